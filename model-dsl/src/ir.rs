@@ -1,0 +1,341 @@
+//! The checked model: every name resolved, every expression typed and dimensioned, and
+//! declarations in dependency order. This is what the generator lowers.
+
+use crate::ast::{Axis, CmpOp};
+use crate::span::{Source, Span};
+use crate::units::Dim;
+
+pub type ParamId = usize;
+pub type CoordId = usize;
+pub type FamilyId = usize;
+pub type LetId = usize;
+pub type FrameId = usize;
+pub type BodyId = usize;
+
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub source: Source,
+    /// Base parameters first in declaration order, then derived ones in dependency order.
+    pub params: Vec<Param>,
+    pub coords: Vec<Coord>,
+    pub families: Vec<Family>,
+    /// Named quantities and functions, in dependency order.
+    pub lets: Vec<Let>,
+    /// Frames, in dependency order.
+    pub frames: Vec<Frame>,
+    pub bodies: Vec<Body>,
+    pub joints: Vec<Joint>,
+    pub loads: Vec<Load>,
+    pub gravity: Option<Expr>,
+    pub outputs: Vec<Output>,
+    pub closures: Vec<Closure>,
+    pub requires: Vec<Require>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Param {
+    pub name: String,
+    pub dim: Dim,
+    /// The unit as written in the model, for documentation.
+    pub unit: String,
+    /// The default value in SI, if the model gives one.
+    pub default: Option<f64>,
+    /// For a derived parameter, its definition in terms of other parameters.
+    pub derived: Option<Expr>,
+    pub doc: Option<String>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Coord {
+    pub name: String,
+    pub dim: Dim,
+    pub range: CoordRange,
+    pub doc: Option<String>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum CoordRange {
+    Interval(Expr, Expr),
+    Periodic(Expr),
+}
+
+#[derive(Clone, Debug)]
+pub struct Family {
+    /// The index variable, `i`.
+    pub index: String,
+    pub lo: Expr,
+    pub hi: Expr,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Let {
+    pub name: String,
+    pub family: Option<FamilyId>,
+    /// Argument names and dimensions; empty for a plain quantity.
+    pub args: Vec<(String, Dim)>,
+    pub value: Expr,
+    pub doc: Option<String>,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameRef {
+    /// Frame A.
+    Inertial,
+    Frame(FrameId),
+}
+
+#[derive(Clone, Debug)]
+pub enum FrameDef {
+    Chain {
+        factors: Vec<(Axis, Expr)>,
+        parent: FrameRef,
+    },
+    Rows([Expr; 3]),
+}
+
+#[derive(Clone, Debug)]
+pub struct Frame {
+    pub name: String,
+    pub family: Option<FamilyId>,
+    pub def: FrameDef,
+    pub doc: Option<String>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Body {
+    pub name: String,
+    pub family: Option<FamilyId>,
+    pub frame: FrameRef,
+    pub mass: Expr,
+    pub cg: Expr,
+    pub inertia: Expr,
+    pub doc: Option<String>,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BodyRef {
+    /// The pump case, fixed in frame A.
+    Case,
+    Body(BodyId),
+}
+
+#[derive(Clone, Debug)]
+pub struct Joint {
+    pub name: String,
+    pub family: Option<FamilyId>,
+    pub from: BodyRef,
+    pub to: BodyRef,
+    pub at: Expr,
+    pub force: Vec<Expr>,
+    pub moment: Vec<Expr>,
+    pub doc: Option<String>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Load {
+    pub name: String,
+    pub family: Option<FamilyId>,
+    pub body: BodyRef,
+    pub at: Expr,
+    pub force: Option<Expr>,
+    pub moment: Option<Expr>,
+    pub doc: Option<String>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Output {
+    pub name: String,
+    pub family: Option<FamilyId>,
+    pub value: Expr,
+    pub doc: Option<String>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Closure {
+    pub name: String,
+    pub family: Option<FamilyId>,
+    pub lhs: Expr,
+    pub rhs: Expr,
+    pub doc: Option<String>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Require {
+    pub name: String,
+    pub family: Option<FamilyId>,
+    /// Feasible when `lhs op rhs`.
+    pub lhs: Expr,
+    pub op: CmpOp,
+    pub rhs: Expr,
+    pub blame: Vec<ParamId>,
+    pub doc: Option<String>,
+    pub span: Span,
+}
+
+/// The type of a value: a scalar, a 3-vector or a 3×3 matrix, each with a dimension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ty {
+    Scalar(Dim),
+    Vector(Dim),
+    Matrix(Dim),
+}
+
+impl Ty {
+    pub fn dim(self) -> Dim {
+        match self {
+            Ty::Scalar(d) | Ty::Vector(d) | Ty::Matrix(d) => d,
+        }
+    }
+
+    pub fn with_dim(self, d: Dim) -> Ty {
+        match self {
+            Ty::Scalar(_) => Ty::Scalar(d),
+            Ty::Vector(_) => Ty::Vector(d),
+            Ty::Matrix(_) => Ty::Matrix(d),
+        }
+    }
+
+    pub fn kind(self) -> &'static str {
+        match self {
+            Ty::Scalar(_) => "a scalar",
+            Ty::Vector(_) => "a vector",
+            Ty::Matrix(_) => "a matrix",
+        }
+    }
+}
+
+impl std::fmt::Display for Ty {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} in {}", self.kind(), self.dim())
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Expr {
+    pub kind: ExprKind,
+    pub ty: Ty,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Builtin {
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Atan2,
+    Exp,
+    Ln,
+    Sqrt,
+    Abs,
+    Sign,
+    Min,
+    Max,
+    Dot,
+    Cross,
+    Norm,
+    Unit,
+    Diag,
+    Transpose,
+}
+
+impl Builtin {
+    pub fn lookup(name: &str) -> Option<Builtin> {
+        use Builtin::*;
+        Some(match name {
+            "sin" => Sin,
+            "cos" => Cos,
+            "tan" => Tan,
+            "asin" => Asin,
+            "acos" => Acos,
+            "atan" => Atan,
+            "atan2" => Atan2,
+            "exp" => Exp,
+            "ln" => Ln,
+            "sqrt" => Sqrt,
+            "abs" => Abs,
+            "sign" => Sign,
+            "min" => Min,
+            "max" => Max,
+            "dot" => Dot,
+            "cross" => Cross,
+            "norm" => Norm,
+            "unit" => Unit,
+            "diag" => Diag,
+            "transpose" => Transpose,
+            _ => return None,
+        })
+    }
+
+    pub const NAMES: &'static [&'static str] = &[
+        "sin",
+        "cos",
+        "tan",
+        "asin",
+        "acos",
+        "atan",
+        "atan2",
+        "exp",
+        "ln",
+        "sqrt",
+        "abs",
+        "sign",
+        "min",
+        "max",
+        "dot",
+        "cross",
+        "norm",
+        "unit",
+        "diag",
+        "transpose",
+        "der",
+    ];
+}
+
+#[derive(Clone, Debug)]
+pub enum ExprKind {
+    Const(f64),
+    Param(ParamId),
+    Coord(CoordId),
+    /// The index of the enclosing family, as a number.
+    Index(FamilyId),
+    /// Argument `k` of the enclosing function.
+    Arg(usize),
+    Let(LetId),
+    Call(LetId, Vec<Expr>),
+    /// Axis `k` (0-based) of a frame, as a unit vector in A.
+    FrameAxis(FrameRef, usize),
+    Neg(Box<Expr>),
+    Add(Box<Expr>, Box<Expr>),
+    Sub(Box<Expr>, Box<Expr>),
+    Mul(Box<Expr>, Box<Expr>),
+    Div(Box<Expr>, Box<Expr>),
+    Pow(Box<Expr>, Box<Expr>),
+    Builtin(Builtin, Vec<Expr>),
+    /// The `n`-th total time derivative.
+    Der(Box<Expr>, u32),
+    Vector(Vec<Expr>),
+    /// A matrix given by its rows.
+    Matrix(Vec<Vec<Expr>>),
+    /// A vector given by its components in a frame, re-expressed in A.
+    In(Box<Expr>, FrameRef),
+    If {
+        lhs: Box<Expr>,
+        op: CmpOp,
+        rhs: Box<Expr>,
+        then: Box<Expr>,
+        els: Box<Expr>,
+    },
+}

@@ -1,0 +1,187 @@
+//! Parameter files: TOML whose keys are parameter names and whose values are numbers
+//! in SI or strings with a unit (`R = "39 mm"`). Tables only group keys; every key
+//! names one parameter wherever it stands.
+
+use crate::diag::{Code, Diagnostic, Diagnostics, closest};
+use crate::span::{Source, Span};
+use crate::units::{Dim, parse_quantity};
+use std::collections::BTreeMap;
+use toml::de::{DeTable, DeValue};
+
+/// One value read from a parameter file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamValue {
+    /// In SI.
+    pub value: f64,
+    /// The dimension of the unit written, or `None` for a bare number (taken as SI).
+    pub dim: Option<Dim>,
+    pub key_span: Span,
+    pub value_span: Span,
+}
+
+/// What a parameter file is checked against: one declared parameter.
+#[derive(Clone, Debug)]
+pub struct ParamSpec<'a> {
+    pub name: &'a str,
+    pub dim: Dim,
+    pub default: Option<f64>,
+    /// Derived parameters are computed, never set.
+    pub derived: bool,
+}
+
+#[derive(Clone, Debug)]
+pub struct ParamFile {
+    pub source: Source,
+    pub values: BTreeMap<String, ParamValue>,
+}
+
+impl ParamFile {
+    pub fn parse(source: Source) -> Result<ParamFile, Diagnostic> {
+        let table = DeTable::parse(&source.text).map_err(|e| {
+            let span = e.span().map_or(Span::new(0, 0), |r| Span::new(r.start, r.end));
+            Diagnostic::new(Code::Syntax, "this parameter file is not valid TOML")
+                .primary(span, e.message().to_string())
+        })?;
+        let mut values = BTreeMap::new();
+        let mut first_seen: BTreeMap<String, Span> = BTreeMap::new();
+        flatten(table.get_ref(), &mut values, &mut first_seen)?;
+        Ok(ParamFile { source, values })
+    }
+
+    /// Checks the file against the declared parameters and returns one SI value per
+    /// spec, in the order given: the file's value, else the model default.
+    pub fn resolve(&self, specs: &[ParamSpec]) -> Result<Vec<f64>, Diagnostics> {
+        let mut diags = Vec::new();
+        let names: Vec<&str> = specs.iter().filter(|s| !s.derived).map(|s| s.name).collect();
+        for (key, v) in &self.values {
+            match specs.iter().find(|s| s.name == key) {
+                None => {
+                    let mut d = Diagnostic::new(Code::UnknownName, format!("unknown parameter `{key}`"))
+                        .primary(v.key_span, "the model declares no such parameter");
+                    if let Some(h) = closest(key, names.iter().copied()) {
+                        d = d.note(format!("did you mean `{h}`?"));
+                    }
+                    diags.push(d);
+                }
+                Some(s) if s.derived => diags.push(
+                    Diagnostic::new(Code::Misplaced, format!("`{key}` is derived from other parameters and cannot be set"))
+                        .primary(v.key_span, "remove this line"),
+                ),
+                Some(s) => {
+                    if let Some(dim) = v.dim {
+                        if dim != s.dim {
+                            diags.push(
+                                Diagnostic::new(
+                                    Code::Dimension,
+                                    format!("dimension mismatch: `{key}` is in {}, but the value is in {dim}", s.dim),
+                                )
+                                .primary(v.value_span, format!("this is in {dim}")),
+                            );
+                        }
+                    }
+                    if !v.value.is_finite() {
+                        diags.push(
+                            Diagnostic::new(Code::Type, format!("`{key}` is not a finite number"))
+                                .primary(v.value_span, "not finite"),
+                        );
+                    }
+                }
+            }
+        }
+        let mut out = Vec::with_capacity(specs.len());
+        let mut missing = Vec::new();
+        for s in specs {
+            let v = if s.derived {
+                Some(f64::NAN)
+            } else {
+                self.values.get(s.name).map(|v| v.value).or(s.default)
+            };
+            match v {
+                Some(v) => out.push(v),
+                None => {
+                    missing.push(s.name);
+                    out.push(f64::NAN);
+                }
+            }
+        }
+        if !missing.is_empty() {
+            let end = self.source.text.len();
+            let list: Vec<String> = missing.iter().map(|m| format!("`{m}`")).collect();
+            diags.push(
+                Diagnostic::new(
+                    Code::UnknownName,
+                    format!("{} parameter(s) have no value: {}", missing.len(), list.join(", ")),
+                )
+                .primary(Span::new(end, end), "add them to this file")
+                .note("the model gives these parameters no default"),
+            );
+        }
+        if diags.is_empty() {
+            Ok(out)
+        } else {
+            diags.sort_by_key(|d| d.primary_span().map(|s| s.start));
+            Err(Diagnostics { diagnostics: diags })
+        }
+    }
+}
+
+fn flatten(
+    table: &DeTable<'_>,
+    out: &mut BTreeMap<String, ParamValue>,
+    seen: &mut BTreeMap<String, Span>,
+) -> Result<(), Diagnostic> {
+    let mut entries: Vec<_> = table.iter().collect();
+    entries.sort_by_key(|(k, _)| k.span().start);
+    for (key, value) in entries {
+        let key_span = Span::new(key.span().start, key.span().end);
+        let value_span = Span::new(value.span().start, value.span().end);
+        let name = key.get_ref().to_string();
+        let (v, dim) = match value.get_ref() {
+            DeValue::Table(t) => {
+                flatten(t, out, seen)?;
+                continue;
+            }
+            DeValue::Integer(i) => (parse_number(i.as_str(), value_span)?, None),
+            DeValue::Float(f) => (parse_number(f.as_str(), value_span)?, None),
+            DeValue::String(s) => {
+                let (v, d) = parse_quantity(s).map_err(|e| {
+                    let code = match e {
+                        crate::units::UnitError::Unknown { .. } => Code::UnknownUnit,
+                        _ => Code::Syntax,
+                    };
+                    Diagnostic::new(code, format!("bad value for `{name}`: {e}")).primary(value_span, "here")
+                })?;
+                (v, Some(d))
+            }
+            other => {
+                return Err(Diagnostic::new(
+                    Code::Type,
+                    format!("`{name}` must be a number or a quantity such as \"38 mm\", not a {}", other.type_str()),
+                )
+                .primary(value_span, "here"));
+            }
+        };
+        if let Some(first) = seen.get(&name) {
+            return Err(Diagnostic::new(Code::Duplicate, format!("`{name}` is given more than once"))
+                .primary(key_span, "given again here")
+                .secondary(*first, "first given here"));
+        }
+        seen.insert(name.clone(), key_span);
+        out.insert(
+            name,
+            ParamValue {
+                value: v,
+                dim,
+                key_span,
+                value_span,
+            },
+        );
+    }
+    Ok(())
+}
+
+fn parse_number(text: &str, span: Span) -> Result<f64, Diagnostic> {
+    text.replace('_', "")
+        .parse::<f64>()
+        .map_err(|_| Diagnostic::new(Code::Syntax, format!("malformed number `{text}`")).primary(span, "here"))
+}

@@ -1,0 +1,678 @@
+//! Recursive-descent parser from tokens to [`crate::ast`]. Declarations start with a
+//! keyword; expressions end where the next token cannot continue them.
+
+use crate::ast::*;
+use crate::diag::{Code, Diagnostic};
+use crate::lexer::{Tok, Token, lex};
+use crate::span::Span;
+
+pub fn parse(text: &str) -> Result<File, Diagnostic> {
+    let tokens = lex(text)?;
+    let mut p = Parser { tokens, pos: 0 };
+    let mut items = Vec::new();
+    while p.peek() != &Tok::Eof {
+        items.push(p.item(false)?);
+    }
+    Ok(File { items })
+}
+
+/// The declaration keywords, for error messages.
+const ITEM_KEYWORDS: &str = "`param`, `derived`, `coord`, `let`, `frame`, `body`, `joint`, `load`, `gravity`, `output`, `closure`, `require` or `for`";
+
+struct Parser {
+    tokens: Vec<Token>,
+    pos: usize,
+}
+
+type PResult<T> = Result<T, Diagnostic>;
+
+impl Parser {
+    fn peek(&self) -> &Tok {
+        &self.tokens[self.pos].tok
+    }
+
+    fn peek_at(&self, k: usize) -> &Tok {
+        let i = (self.pos + k).min(self.tokens.len() - 1);
+        &self.tokens[i].tok
+    }
+
+    fn span(&self) -> Span {
+        self.tokens[self.pos].span
+    }
+
+    fn prev_span(&self) -> Span {
+        self.tokens[self.pos.saturating_sub(1)].span
+    }
+
+    fn bump(&mut self) -> Token {
+        let t = self.tokens[self.pos].clone();
+        if self.pos + 1 < self.tokens.len() {
+            self.pos += 1;
+        }
+        t
+    }
+
+    fn is_keyword(&self, kw: &str) -> bool {
+        matches!(self.peek(), Tok::Ident(s) if s == kw)
+    }
+
+    fn eat(&mut self, tok: &Tok) -> bool {
+        if self.peek() == tok {
+            self.bump();
+            true
+        } else {
+            false
+        }
+    }
+
+    fn eat_keyword(&mut self, kw: &str) -> bool {
+        if self.is_keyword(kw) {
+            self.bump();
+            true
+        } else {
+            false
+        }
+    }
+
+    fn error(&self, expected: &str) -> Diagnostic {
+        let found = self.peek().describe();
+        Diagnostic::new(Code::Syntax, format!("expected {expected}, found {found}"))
+            .primary(self.span(), format!("expected {expected} here"))
+    }
+
+    fn expect(&mut self, tok: Tok, what: &str) -> PResult<Span> {
+        if self.peek() == &tok {
+            Ok(self.bump().span)
+        } else {
+            Err(self.error(what))
+        }
+    }
+
+    fn expect_keyword(&mut self, kw: &str) -> PResult<Span> {
+        if self.is_keyword(kw) {
+            Ok(self.bump().span)
+        } else {
+            Err(self.error(&format!("`{kw}`")))
+        }
+    }
+
+    fn ident(&mut self, what: &str) -> PResult<Ident> {
+        match self.peek().clone() {
+            Tok::Ident(name) => {
+                let span = self.bump().span;
+                Ok(Ident { name, span })
+            }
+            _ => Err(self.error(what)),
+        }
+    }
+
+    fn item(&mut self, in_family: bool) -> PResult<Item> {
+        let start = self.span();
+        let kw = match self.peek() {
+            Tok::Ident(s) => s.clone(),
+            _ => return Err(self.error(&format!("a declaration ({ITEM_KEYWORDS})"))),
+        };
+        let kind = match kw.as_str() {
+            "param" => {
+                self.bump();
+                let name = self.ident("a parameter name")?;
+                self.expect(Tok::Colon, "`:` and the parameter's unit")?;
+                let unit = self.unit()?;
+                let default = if self.eat(&Tok::Eq) {
+                    Some(self.expr()?)
+                } else {
+                    None
+                };
+                ItemKind::Param {
+                    name,
+                    unit,
+                    default,
+                }
+            }
+            "derived" => {
+                self.bump();
+                let name = self.ident("a parameter name")?;
+                self.expect(Tok::Colon, "`:` and the parameter's unit")?;
+                let unit = self.unit()?;
+                self.expect(Tok::Eq, "`=` and the defining expression")?;
+                let value = self.expr()?;
+                ItemKind::Derived { name, unit, value }
+            }
+            "coord" => {
+                self.bump();
+                let name = self.ident("a coordinate name")?;
+                self.expect(Tok::Colon, "`:` and the coordinate's unit")?;
+                let unit = self.unit()?;
+                let range = if self.eat_keyword("in") {
+                    let lo = self.expr()?;
+                    self.expect(Tok::DotDot, "`..` between the ends of the range")?;
+                    let hi = self.expr()?;
+                    CoordRange::Interval(lo, hi)
+                } else if self.eat_keyword("periodic") {
+                    CoordRange::Periodic(self.expr()?)
+                } else {
+                    return Err(self.error("`in LO..HI` or `periodic PERIOD`"));
+                };
+                ItemKind::Coord { name, unit, range }
+            }
+            "let" => {
+                self.bump();
+                let name = self.ident("a name")?;
+                let mut args = Vec::new();
+                if self.eat(&Tok::LParen) {
+                    loop {
+                        let arg = self.ident("an argument name")?;
+                        self.expect(Tok::Colon, "`:` and the argument's unit")?;
+                        let unit = self.unit()?;
+                        args.push((arg, unit));
+                        if !self.eat(&Tok::Comma) {
+                            break;
+                        }
+                    }
+                    self.expect(Tok::RParen, "`)`")?;
+                }
+                let unit = if self.eat(&Tok::Colon) {
+                    Some(self.unit()?)
+                } else {
+                    None
+                };
+                self.expect(Tok::Eq, "`=` and the defining expression")?;
+                let value = self.expr()?;
+                ItemKind::Let {
+                    name,
+                    args,
+                    unit,
+                    value,
+                }
+            }
+            "frame" => {
+                self.bump();
+                let name = self.ident("a frame name")?;
+                self.expect(Tok::Eq, "`=` and the frame's definition")?;
+                let def = self.frame_def()?;
+                ItemKind::Frame { name, def }
+            }
+            "body" => {
+                self.bump();
+                let name = self.ident("a body name")?;
+                let fields = self.fields()?;
+                ItemKind::Body { name, fields }
+            }
+            "joint" => {
+                self.bump();
+                let name = self.ident("a joint name")?;
+                self.expect(Tok::Colon, "`:` and `FROM -> TO`")?;
+                let from = self.ident("the body that exerts the reaction")?;
+                self.expect(Tok::Arrow, "`->`")?;
+                let to = self.ident("the body that receives the reaction")?;
+                self.expect_keyword("at")?;
+                let at = self.expr()?;
+                self.expect(Tok::LBrace, "`{`")?;
+                let mut force = Vec::new();
+                let mut moment = Vec::new();
+                while !self.eat(&Tok::RBrace) {
+                    let list = if self.eat_keyword("force") {
+                        &mut force
+                    } else if self.eat_keyword("moment") {
+                        &mut moment
+                    } else {
+                        return Err(self.error("`force along ...`, `moment along ...` or `}`"));
+                    };
+                    self.expect_keyword("along")?;
+                    loop {
+                        list.push(self.expr()?);
+                        if !self.eat(&Tok::Comma) {
+                            break;
+                        }
+                    }
+                }
+                ItemKind::Joint {
+                    name,
+                    from,
+                    to,
+                    at,
+                    force,
+                    moment,
+                }
+            }
+            "load" => {
+                self.bump();
+                let name = self.ident("a load name")?;
+                self.expect(Tok::Colon, "`:` and the body the load acts on")?;
+                let body = self.ident("a body name")?;
+                self.expect_keyword("at")?;
+                let at = self.expr()?;
+                let fields = self.fields()?;
+                ItemKind::Load {
+                    name,
+                    body,
+                    at,
+                    fields,
+                }
+            }
+            "gravity" => {
+                self.bump();
+                self.expect(Tok::Eq, "`=` and the gravity vector")?;
+                ItemKind::Gravity {
+                    value: self.expr()?,
+                }
+            }
+            "output" => {
+                self.bump();
+                let name = self.ident("an output name")?;
+                let unit = if self.eat(&Tok::Colon) {
+                    Some(self.unit()?)
+                } else {
+                    None
+                };
+                self.expect(Tok::Eq, "`=` and the output's expression")?;
+                let value = self.expr()?;
+                ItemKind::Output { name, unit, value }
+            }
+            "closure" => {
+                self.bump();
+                let name = self.ident("a closure name")?;
+                self.expect(Tok::Colon, "`:`")?;
+                let lhs = self.expr()?;
+                self.expect(Tok::EqEq, "`==`")?;
+                let rhs = self.expr()?;
+                ItemKind::Closure { name, lhs, rhs }
+            }
+            "require" => {
+                self.bump();
+                let name = self.ident("a requirement name")?;
+                self.expect(Tok::Colon, "`:`")?;
+                let lhs = self.expr()?;
+                let op = self.cmp_op()?;
+                let rhs = self.expr()?;
+                self.expect_keyword("blame")?;
+                let mut blame = vec![self.ident("a parameter name")?];
+                while self.eat(&Tok::Comma) {
+                    blame.push(self.ident("a parameter name")?);
+                }
+                ItemKind::Require {
+                    name,
+                    lhs,
+                    op,
+                    rhs,
+                    blame,
+                }
+            }
+            "for" => {
+                let for_span = self.bump().span;
+                if in_family {
+                    return Err(Diagnostic::new(
+                        Code::Misplaced,
+                        "families cannot be nested",
+                    )
+                    .primary(for_span, "a `for` inside a `for`"));
+                }
+                let index = self.ident("an index name")?;
+                self.expect_keyword("in")?;
+                let lo = self.expr()?;
+                self.expect(Tok::DotDot, "`..`")?;
+                let hi = self.expr()?;
+                self.expect(Tok::LBrace, "`{`")?;
+                let mut items = Vec::new();
+                while !self.eat(&Tok::RBrace) {
+                    if self.peek() == &Tok::Eof {
+                        return Err(self.error("`}` to close the family"));
+                    }
+                    items.push(self.item(true)?);
+                }
+                ItemKind::For {
+                    index,
+                    lo,
+                    hi,
+                    items,
+                }
+            }
+            _ => return Err(self.error(&format!("a declaration ({ITEM_KEYWORDS})"))),
+        };
+        let doc = match self.peek().clone() {
+            Tok::Str(s) => {
+                self.bump();
+                Some(s)
+            }
+            _ => None,
+        };
+        Ok(Item {
+            kind,
+            span: start.to(self.prev_span()),
+            doc,
+        })
+    }
+
+    fn fields(&mut self) -> PResult<Vec<Field>> {
+        self.expect(Tok::LBrace, "`{`")?;
+        let mut fields = Vec::new();
+        while !self.eat(&Tok::RBrace) {
+            let key = self.ident("a field name or `}`")?;
+            self.expect(Tok::Eq, "`=`")?;
+            let value = self.expr()?;
+            fields.push(Field { key, value });
+        }
+        Ok(fields)
+    }
+
+    fn frame_def(&mut self) -> PResult<FrameDef> {
+        if self.is_keyword("rows") && self.peek_at(1) == &Tok::LParen {
+            self.bump();
+            self.bump();
+            let mut rows = Vec::new();
+            loop {
+                rows.push(self.expr()?);
+                if !self.eat(&Tok::Comma) {
+                    break;
+                }
+            }
+            self.expect(Tok::RParen, "`)`")?;
+            return Ok(FrameDef::Rows(rows));
+        }
+        let mut factors = Vec::new();
+        loop {
+            let name = self.ident("`Tx(..)`, `Ty(..)`, `Tz(..)`, `rows(..)` or a parent frame")?;
+            let axis = match name.name.as_str() {
+                "Tx" => Some(Axis::X),
+                "Ty" => Some(Axis::Y),
+                "Tz" => Some(Axis::Z),
+                _ => None,
+            };
+            match axis {
+                Some(axis) if self.peek() == &Tok::LParen => {
+                    self.bump();
+                    let angle = self.expr()?;
+                    self.expect(Tok::RParen, "`)`")?;
+                    factors.push((axis, angle));
+                    self.expect(
+                        Tok::Star,
+                        "`*` and the next rotation or the parent frame",
+                    )?;
+                }
+                _ => {
+                    return Ok(FrameDef::Chain {
+                        factors,
+                        parent: name,
+                    });
+                }
+            }
+        }
+    }
+
+    fn cmp_op(&mut self) -> PResult<CmpOp> {
+        let op = match self.peek() {
+            Tok::Lt => CmpOp::Lt,
+            Tok::Le => CmpOp::Le,
+            Tok::Gt => CmpOp::Gt,
+            Tok::Ge => CmpOp::Ge,
+            _ => return Err(self.error("a comparison (`<`, `<=`, `>` or `>=`)")),
+        };
+        self.bump();
+        Ok(op)
+    }
+
+    fn unit(&mut self) -> PResult<UnitExpr> {
+        let start = self.span();
+        let mut factors = Vec::new();
+        let mut sign = 1;
+        loop {
+            let name = match self.peek().clone() {
+                Tok::Ident(name) => {
+                    let span = self.bump().span;
+                    Ident { name, span }
+                }
+                Tok::Num(v) if v == 1.0 => {
+                    let span = self.bump().span;
+                    Ident {
+                        name: "1".into(),
+                        span,
+                    }
+                }
+                _ => return Err(self.error("a unit such as `m`, `kg*m^2` or `1`")),
+            };
+            let mut exp = 1;
+            if self.eat(&Tok::Caret) {
+                let neg = self.eat(&Tok::Minus);
+                match self.peek().clone() {
+                    Tok::Num(v) if v.fract() == 0.0 => {
+                        self.bump();
+                        exp = if neg { -(v as i32) } else { v as i32 };
+                    }
+                    _ => return Err(self.error("a whole-number exponent")),
+                }
+            }
+            factors.push((name, sign * exp));
+            if self.eat(&Tok::Star) {
+                sign = 1;
+            } else if self.eat(&Tok::Slash) {
+                sign = -1;
+            } else {
+                break;
+            }
+        }
+        Ok(UnitExpr {
+            factors,
+            span: start.to(self.prev_span()),
+        })
+    }
+
+    pub fn expr(&mut self) -> PResult<Expr> {
+        if self.is_keyword("if") {
+            let start = self.bump().span;
+            let lhs = self.additive()?;
+            let op = self.cmp_op()?;
+            let rhs = self.additive()?;
+            self.expect_keyword("then")?;
+            let then = self.expr()?;
+            self.expect_keyword("else")?;
+            let els = self.expr()?;
+            let span = start.to(els.span);
+            return Ok(Expr {
+                kind: ExprKind::If {
+                    lhs: Box::new(lhs),
+                    op,
+                    rhs: Box::new(rhs),
+                    then: Box::new(then),
+                    els: Box::new(els),
+                },
+                span,
+            });
+        }
+        self.additive()
+    }
+
+    fn additive(&mut self) -> PResult<Expr> {
+        let mut lhs = self.multiplicative()?;
+        loop {
+            let op = match self.peek() {
+                Tok::Plus => BinOp::Add,
+                Tok::Minus => BinOp::Sub,
+                _ => return Ok(lhs),
+            };
+            self.bump();
+            let rhs = self.multiplicative()?;
+            lhs = bin(op, lhs, rhs);
+        }
+    }
+
+    fn multiplicative(&mut self) -> PResult<Expr> {
+        let mut lhs = self.unary()?;
+        loop {
+            let op = match self.peek() {
+                Tok::Star => BinOp::Mul,
+                Tok::Slash => BinOp::Div,
+                _ => return Ok(lhs),
+            };
+            self.bump();
+            let rhs = self.unary()?;
+            lhs = bin(op, lhs, rhs);
+        }
+    }
+
+    fn unary(&mut self) -> PResult<Expr> {
+        if self.peek() == &Tok::Minus {
+            let start = self.bump().span;
+            let inner = self.unary()?;
+            let span = start.to(inner.span);
+            return Ok(Expr {
+                kind: ExprKind::Neg(Box::new(inner)),
+                span,
+            });
+        }
+        self.power()
+    }
+
+    fn power(&mut self) -> PResult<Expr> {
+        let base = self.postfix()?;
+        if self.eat(&Tok::Caret) {
+            let exp = self.unary()?;
+            return Ok(bin(BinOp::Pow, base, exp));
+        }
+        Ok(base)
+    }
+
+    fn postfix(&mut self) -> PResult<Expr> {
+        let mut e = self.primary()?;
+        loop {
+            if self.peek() == &Tok::Dot {
+                self.bump();
+                let field = self.ident("an axis name such as `e1`")?;
+                let span = e.span.to(field.span);
+                e = Expr {
+                    kind: ExprKind::Member {
+                        base: Box::new(e),
+                        field,
+                    },
+                    span,
+                };
+            } else if self.is_keyword("in") && matches!(self.peek_at(1), Tok::Ident(_)) {
+                self.bump();
+                let frame = self.ident("a frame name")?;
+                let span = e.span.to(frame.span);
+                e = Expr {
+                    kind: ExprKind::In {
+                        value: Box::new(e),
+                        frame,
+                    },
+                    span,
+                };
+            } else {
+                return Ok(e);
+            }
+        }
+    }
+
+    fn primary(&mut self) -> PResult<Expr> {
+        let start = self.span();
+        match self.peek().clone() {
+            Tok::Num(value) => {
+                self.bump();
+                let unit = if self.peek() == &Tok::LBracket {
+                    self.bump();
+                    let u = self.unit()?;
+                    self.expect(Tok::RBracket, "`]` after the unit")?;
+                    Some(u)
+                } else {
+                    None
+                };
+                Ok(Expr {
+                    kind: ExprKind::Num { value, unit },
+                    span: start.to(self.prev_span()),
+                })
+            }
+            Tok::Ident(name) => {
+                if is_reserved(&name) {
+                    return Err(self.error("an expression"));
+                }
+                let ident = Ident {
+                    name,
+                    span: self.bump().span,
+                };
+                if self.peek() == &Tok::LParen {
+                    self.bump();
+                    let mut args = Vec::new();
+                    if self.peek() != &Tok::RParen {
+                        loop {
+                            args.push(self.expr()?);
+                            if !self.eat(&Tok::Comma) {
+                                break;
+                            }
+                        }
+                    }
+                    self.expect(Tok::RParen, "`,` or `)`")?;
+                    return Ok(Expr {
+                        kind: ExprKind::Call { func: ident, args },
+                        span: start.to(self.prev_span()),
+                    });
+                }
+                Ok(Expr {
+                    span: ident.span,
+                    kind: ExprKind::Name(ident),
+                })
+            }
+            Tok::LParen => {
+                self.bump();
+                let mut e = self.expr()?;
+                self.expect(Tok::RParen, "`)`")?;
+                e.span = start.to(self.prev_span());
+                Ok(e)
+            }
+            Tok::LBracket => {
+                self.bump();
+                let mut elems = Vec::new();
+                loop {
+                    elems.push(self.expr()?);
+                    if !self.eat(&Tok::Comma) {
+                        break;
+                    }
+                }
+                self.expect(Tok::RBracket, "`,` or `]`")?;
+                Ok(Expr {
+                    kind: ExprKind::Vector(elems),
+                    span: start.to(self.prev_span()),
+                })
+            }
+            _ => Err(self.error("an expression")),
+        }
+    }
+}
+
+fn bin(op: BinOp, lhs: Expr, rhs: Expr) -> Expr {
+    let span = lhs.span.to(rhs.span);
+    Expr {
+        kind: ExprKind::Bin {
+            op,
+            lhs: Box::new(lhs),
+            rhs: Box::new(rhs),
+        },
+        span,
+    }
+}
+
+/// Words that end an expression rather than name something.
+pub fn is_reserved(name: &str) -> bool {
+    matches!(
+        name,
+        "param"
+            | "derived"
+            | "coord"
+            | "let"
+            | "frame"
+            | "body"
+            | "joint"
+            | "load"
+            | "gravity"
+            | "output"
+            | "closure"
+            | "require"
+            | "for"
+            | "in"
+            | "if"
+            | "then"
+            | "else"
+            | "blame"
+            | "at"
+            | "along"
+            | "periodic"
+    )
+}
