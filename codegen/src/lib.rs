@@ -1,0 +1,2 @@
+//! The bentaxis generator.
+pub mod sym;

@@ -1,0 +1,161 @@
+//! Exact differentiation: partial derivatives with respect to a symbol, and total time
+//! derivatives by the chain rule through the coordinates' derivatives.
+
+use super::{Cmp, F1, F2, Graph, Node, NodeId, Sym};
+
+/// What to differentiate with respect to.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Wrt {
+    /// Time: a coordinate's `k`-th derivative becomes its `k+1`-th; parameters and
+    /// indices are constant.
+    Time,
+    /// One symbol, all others held fixed.
+    Sym(Sym),
+}
+
+impl Graph {
+    /// The derivative of `n`, memoised over the graph's life.
+    pub fn diff(&mut self, n: NodeId, wrt: &Wrt) -> NodeId {
+        if let Some(&d) = self.memo.get(&(n, wrt.clone())) {
+            return d;
+        }
+        let d = self.diff_uncached(n, wrt);
+        self.memo.insert((n, wrt.clone()), d);
+        d
+    }
+
+    /// The `k`-th total time derivative.
+    pub fn der(&mut self, n: NodeId, k: u32) -> NodeId {
+        (0..k).fold(n, |acc, _| self.diff(acc, &Wrt::Time))
+    }
+
+    fn diff_uncached(&mut self, n: NodeId, wrt: &Wrt) -> NodeId {
+        match self.node(n).clone() {
+            Node::Const(_) => self.zero(),
+            Node::Sym(s) => match (wrt, &s) {
+                (Wrt::Time, Sym::Coord { coord, order }) => {
+                    let next = Sym::Coord {
+                        coord: *coord,
+                        order: order + 1,
+                    };
+                    let base = self.sym_name(&s);
+                    let base = base.trim_end_matches('\'').to_string();
+                    let name = format!("{base}{}", "'".repeat(*order as usize + 1));
+                    self.sym(next, &name)
+                }
+                (Wrt::Time, _) => self.zero(),
+                (Wrt::Sym(w), s) => {
+                    if w == s {
+                        self.one()
+                    } else {
+                        self.zero()
+                    }
+                }
+            },
+            Node::Add(terms) => {
+                let ds: Vec<NodeId> = terms.iter().map(|&t| self.diff(t, wrt)).collect();
+                self.add(&ds)
+            }
+            Node::Mul(factors) => {
+                let mut sum = Vec::new();
+                for k in 0..factors.len() {
+                    let dk = self.diff(factors[k], wrt);
+                    if self.as_const(dk) == Some(0.0) {
+                        continue;
+                    }
+                    let mut prod: Vec<NodeId> = factors
+                        .iter()
+                        .enumerate()
+                        .filter(|(j, _)| *j != k)
+                        .map(|(_, f)| *f)
+                        .collect();
+                    prod.push(dk);
+                    sum.push(self.mul(&prod));
+                }
+                self.add(&sum)
+            }
+            Node::Pow(b, e) => {
+                let db = self.diff(b, wrt);
+                match self.as_const(e) {
+                    Some(ev) => {
+                        // e · b^(e-1) · b'
+                        let em1 = self.constant(ev - 1.0);
+                        let p = self.pow(b, em1);
+                        let k = self.constant(ev);
+                        self.mul(&[k, p, db])
+                    }
+                    None => {
+                        // b^e · (e' ln b + e b' / b)
+                        let de = self.diff(e, wrt);
+                        let ln = self.f1(F1::Ln, b);
+                        let t1 = self.mul(&[de, ln]);
+                        let q = self.div(db, b);
+                        let t2 = self.mul(&[e, q]);
+                        let s = self.add(&[t1, t2]);
+                        self.mul(&[n, s])
+                    }
+                }
+            }
+            Node::F1(f, x) => {
+                let dx = self.diff(x, wrt);
+                if self.as_const(dx) == Some(0.0) {
+                    return self.zero();
+                }
+                let outer = match f {
+                    F1::Sin => self.f1(F1::Cos, x),
+                    F1::Cos => {
+                        let s = self.f1(F1::Sin, x);
+                        self.neg(s)
+                    }
+                    F1::Tan => {
+                        let c = self.f1(F1::Cos, x);
+                        self.powi(c, -2)
+                    }
+                    F1::Asin | F1::Acos => {
+                        let one = self.one();
+                        let x2 = self.powi(x, 2);
+                        let d = self.sub(one, x2);
+                        let h = self.constant(-0.5);
+                        let r = self.pow(d, h);
+                        if f == F1::Asin { r } else { self.neg(r) }
+                    }
+                    F1::Atan => {
+                        let one = self.one();
+                        let x2 = self.powi(x, 2);
+                        let d = self.add(&[one, x2]);
+                        self.powi(d, -1)
+                    }
+                    F1::Exp => n,
+                    F1::Ln => self.powi(x, -1),
+                    F1::Abs => self.f1(F1::Sign, x),
+                    F1::Sign => return self.zero(),
+                };
+                self.mul(&[outer, dx])
+            }
+            Node::F2(f, x, y) => {
+                let dx = self.diff(x, wrt);
+                let dy = self.diff(y, wrt);
+                match f {
+                    // atan2(y = x, x = y): d = (y·x' − x·y') / (x² + y²) in the
+                    // argument order atan2(first, second).
+                    F2::Atan2 => {
+                        let num1 = self.mul(&[y, dx]);
+                        let num2 = self.mul(&[x, dy]);
+                        let num = self.sub(num1, num2);
+                        let x2 = self.powi(x, 2);
+                        let y2 = self.powi(y, 2);
+                        let den = self.add(&[x2, y2]);
+                        self.div(num, den)
+                    }
+                    F2::Min => self.select(Cmp::Le, x, y, dx, dy),
+                    F2::Max => self.select(Cmp::Ge, x, y, dx, dy),
+                }
+            }
+            Node::Select(c, [a, b, t, e]) => {
+                let dt = self.diff(t, wrt);
+                let de = self.diff(e, wrt);
+                self.select(c, a, b, dt, de)
+            }
+        }
+    }
+}

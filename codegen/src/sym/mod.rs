@@ -1,0 +1,682 @@
+//! A hash-consed expression DAG over `f64`.
+//!
+//! Every node is built through a constructor that folds constants and puts the node in
+//! canonical form (flattened sums and products, like terms and like powers merged,
+//! operands in a canonical order), so two equal expressions built in any order are the
+//! same [`NodeId`]. The canonical order compares a structural hash computed from the
+//! node's content, never from its id or address, so it does not depend on the order
+//! in which the model was lowered.
+
+mod diff;
+mod eval;
+
+pub use diff::Wrt;
+
+use std::collections::HashMap;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct NodeId(u32);
+
+impl NodeId {
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// A symbol: a leaf whose value the generated code reads from its inputs.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Sym {
+    /// Parameter `k` of the model.
+    Param(u32),
+    /// The `order`-th time derivative of coordinate `coord`.
+    Coord { coord: u32, order: u32 },
+    /// The index of family `k`.
+    Index(u32),
+    /// A free variable, used by tests and by expressions that are not part of a model.
+    Var(u32),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum F1 {
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Exp,
+    Ln,
+    Abs,
+    Sign,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum F2 {
+    Atan2,
+    Min,
+    Max,
+}
+
+/// `a < b`, `a <= b`, … as the condition of a [`Node::Select`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Cmp {
+    Lt,
+    Le,
+    Gt,
+    Ge,
+}
+
+impl Cmp {
+    pub fn holds(self, a: f64, b: f64) -> bool {
+        match self {
+            Cmp::Lt => a < b,
+            Cmp::Le => a <= b,
+            Cmp::Gt => a > b,
+            Cmp::Ge => a >= b,
+        }
+    }
+
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Cmp::Lt => "<",
+            Cmp::Le => "<=",
+            Cmp::Gt => ">",
+            Cmp::Ge => ">=",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Node {
+    /// The bits of an `f64`; `-0.0` is stored as `0.0`.
+    Const(u64),
+    Sym(Sym),
+    /// At least two terms, in canonical order; a constant term comes first.
+    Add(Vec<NodeId>),
+    /// At least two factors, in canonical order; a constant coefficient comes first.
+    Mul(Vec<NodeId>),
+    Pow(NodeId, NodeId),
+    F1(F1, NodeId),
+    F2(F2, NodeId, NodeId),
+    /// `if a cmp b { x } else { y }`
+    Select(Cmp, [NodeId; 4]),
+}
+
+/// The DAG. Nodes are never removed; ids stay valid for the graph's life.
+#[derive(Default)]
+pub struct Graph {
+    nodes: Vec<Node>,
+    keys: Vec<u64>,
+    intern: HashMap<Node, NodeId>,
+    sym_names: HashMap<Sym, String>,
+    memo: HashMap<(NodeId, Wrt), NodeId>,
+}
+
+// FNV-1a over 64-bit words: a content hash that is the same on every machine and
+// every toolchain, unlike std's hasher.
+fn mix(h: u64, word: u64) -> u64 {
+    let mut h = h;
+    for byte in word.to_le_bytes() {
+        h ^= byte as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+const SEED: u64 = 0xcbf2_9ce4_8422_2325;
+
+fn hash_str(s: &str) -> u64 {
+    s.bytes().fold(SEED, |h, b| mix(h, b as u64))
+}
+
+impl Graph {
+    pub fn new() -> Graph {
+        Graph::default()
+    }
+
+    pub fn node(&self, id: NodeId) -> &Node {
+        &self.nodes[id.index()]
+    }
+
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// The structural hash that defines the canonical order.
+    pub fn key(&self, id: NodeId) -> u64 {
+        self.keys[id.index()]
+    }
+
+    /// The display name given to a symbol.
+    pub fn sym_name(&self, s: &Sym) -> String {
+        self.sym_names
+            .get(s)
+            .cloned()
+            .unwrap_or_else(|| format!("{s:?}"))
+    }
+
+    /// Canonical comparison: by structural hash, then by structure for the (never yet
+    /// seen) case of two different nodes with one hash.
+    pub fn cmp(&self, a: NodeId, b: NodeId) -> std::cmp::Ordering {
+        if a == b {
+            return std::cmp::Ordering::Equal;
+        }
+        self.key(a)
+            .cmp(&self.key(b))
+            .then_with(|| self.cmp_structure(a, b))
+    }
+
+    fn cmp_structure(&self, a: NodeId, b: NodeId) -> std::cmp::Ordering {
+        use std::cmp::Ordering::*;
+        let rank = |n: &Node| match n {
+            Node::Const(_) => 0,
+            Node::Sym(_) => 1,
+            Node::Add(_) => 2,
+            Node::Mul(_) => 3,
+            Node::Pow(..) => 4,
+            Node::F1(..) => 5,
+            Node::F2(..) => 6,
+            Node::Select(..) => 7,
+        };
+        let (na, nb) = (self.node(a), self.node(b));
+        let by_list = |x: &[NodeId], y: &[NodeId]| {
+            for (p, q) in x.iter().zip(y) {
+                let o = self.cmp(*p, *q);
+                if o != Equal {
+                    return o;
+                }
+            }
+            x.len().cmp(&y.len())
+        };
+        rank(na).cmp(&rank(nb)).then_with(|| match (na, nb) {
+            (Node::Const(x), Node::Const(y)) => f64::from_bits(*x).total_cmp(&f64::from_bits(*y)),
+            (Node::Sym(x), Node::Sym(y)) => self.sym_name(x).cmp(&self.sym_name(y)).then(x.cmp(y)),
+            (Node::Add(x), Node::Add(y)) | (Node::Mul(x), Node::Mul(y)) => by_list(x, y),
+            (Node::Pow(x1, x2), Node::Pow(y1, y2)) => by_list(&[*x1, *x2], &[*y1, *y2]),
+            (Node::F1(f, x), Node::F1(g, y)) => f.cmp(g).then_with(|| self.cmp(*x, *y)),
+            (Node::F2(f, x1, x2), Node::F2(g, y1, y2)) => {
+                f.cmp(g).then_with(|| by_list(&[*x1, *x2], &[*y1, *y2]))
+            }
+            (Node::Select(c, x), Node::Select(d, y)) => c.cmp(d).then_with(|| by_list(x, y)),
+            _ => Equal,
+        })
+    }
+
+    fn content_key(&self, n: &Node) -> u64 {
+        let kids = |tag: u64, list: &[NodeId]| {
+            list.iter()
+                .fold(mix(SEED, tag), |h, k| mix(h, self.key(*k)))
+        };
+        match n {
+            Node::Const(bits) => mix(mix(SEED, 1), *bits),
+            Node::Sym(s) => mix(mix(SEED, 2), hash_str(&self.sym_name(s))),
+            Node::Add(t) => kids(3, t),
+            Node::Mul(f) => kids(4, f),
+            Node::Pow(b, e) => kids(5, &[*b, *e]),
+            Node::F1(f, x) => mix(kids(6, &[*x]), *f as u64),
+            Node::F2(f, x, y) => mix(kids(7, &[*x, *y]), *f as u64),
+            Node::Select(c, args) => mix(kids(8, args), *c as u64),
+        }
+    }
+
+    fn intern(&mut self, n: Node) -> NodeId {
+        if let Some(&id) = self.intern.get(&n) {
+            return id;
+        }
+        let key = self.content_key(&n);
+        let id = NodeId(self.nodes.len() as u32);
+        self.nodes.push(n.clone());
+        self.keys.push(key);
+        self.intern.insert(n, id);
+        id
+    }
+
+    // ------------------------------------------------------------ leaves
+
+    pub fn constant(&mut self, v: f64) -> NodeId {
+        let v = if v == 0.0 { 0.0 } else { v };
+        self.intern(Node::Const(v.to_bits()))
+    }
+
+    pub fn sym(&mut self, s: Sym, name: &str) -> NodeId {
+        self.sym_names.entry(s.clone()).or_insert_with(|| name.to_string());
+        self.intern(Node::Sym(s))
+    }
+
+    pub fn as_const(&self, id: NodeId) -> Option<f64> {
+        match self.node(id) {
+            Node::Const(b) => Some(f64::from_bits(*b)),
+            _ => None,
+        }
+    }
+
+    pub fn zero(&mut self) -> NodeId {
+        self.constant(0.0)
+    }
+
+    pub fn one(&mut self) -> NodeId {
+        self.constant(1.0)
+    }
+
+    // ------------------------------------------------------------ sums
+
+    pub fn add(&mut self, terms: &[NodeId]) -> NodeId {
+        let mut flat = Vec::new();
+        for &t in terms {
+            match self.node(t) {
+                Node::Add(inner) => flat.extend(inner.iter().copied()),
+                _ => flat.push(t),
+            }
+        }
+        let mut constant = 0.0;
+        let mut parts: Vec<(f64, NodeId)> = Vec::new();
+        for t in flat {
+            if let Some(c) = self.as_const(t) {
+                constant += c;
+                continue;
+            }
+            parts.push(self.split_coefficient(t));
+        }
+        parts.sort_by(|a, b| self.cmp(a.1, b.1));
+        let mut merged: Vec<(f64, NodeId)> = Vec::new();
+        for (c, base) in parts {
+            match merged.last_mut() {
+                Some((mc, mb)) if *mb == base => *mc += c,
+                _ => merged.push((c, base)),
+            }
+        }
+        merged.retain(|(c, _)| *c != 0.0);
+        self.pythagoras(&mut merged);
+        let mut out: Vec<NodeId> = Vec::new();
+        let mut rest = Vec::new();
+        for (c, base) in merged {
+            match self.as_const(base) {
+                Some(k) => constant += c * k,
+                None => rest.push((c, base)),
+            }
+        }
+        if constant != 0.0 {
+            out.push(self.constant(constant));
+        }
+        for (c, base) in rest {
+            let k = self.constant(c);
+            out.push(self.mul(&[k, base]));
+        }
+        self.finish_sum(out)
+    }
+
+    fn finish_sum(&mut self, mut out: Vec<NodeId>) -> NodeId {
+        match out.len() {
+            0 => self.zero(),
+            1 => out[0],
+            _ => {
+                out.sort_by(|a, b| self.const_first(*a, *b));
+                self.intern(Node::Add(out))
+            }
+        }
+    }
+
+    fn const_first(&self, a: NodeId, b: NodeId) -> std::cmp::Ordering {
+        let ca = self.as_const(a).is_some();
+        let cb = self.as_const(b).is_some();
+        cb.cmp(&ca).then_with(|| self.cmp(a, b))
+    }
+
+    /// `c * rest` for a product with a constant coefficient, else `1 * t`.
+    fn split_coefficient(&mut self, t: NodeId) -> (f64, NodeId) {
+        if let Node::Mul(factors) = self.node(t) {
+            if let Some(c) = self.as_const(factors[0]) {
+                let rest: Vec<NodeId> = factors[1..].to_vec();
+                let base = if rest.len() == 1 {
+                    rest[0]
+                } else {
+                    self.intern(Node::Mul(rest))
+                };
+                return (c, base);
+            }
+        }
+        (1.0, t)
+    }
+
+    /// Merges `c·m·sin(u)^2 + c·m·cos(u)^2` into `c·m`, repeatedly. The rotation
+    /// matrices' `T·dTᵀ` collapses to the closed-form rates this way.
+    fn pythagoras(&mut self, terms: &mut Vec<(f64, NodeId)>) {
+        loop {
+            let mut found = None;
+            'outer: for a in 0..terms.len() {
+                let Some((u, rest)) = self.split_trig_square(terms[a].1, F1::Sin) else {
+                    continue;
+                };
+                for b in 0..terms.len() {
+                    if b == a || terms[b].0 != terms[a].0 {
+                        continue;
+                    }
+                    if let Some((v, rest2)) = self.split_trig_square(terms[b].1, F1::Cos) {
+                        if v == u && rest2 == rest {
+                            found = Some((a, b, rest));
+                            break 'outer;
+                        }
+                    }
+                }
+            }
+            let Some((a, b, rest)) = found else {
+                return;
+            };
+            let c = terms[a].0;
+            let (hi, lo) = (a.max(b), a.min(b));
+            terms.remove(hi);
+            terms.remove(lo);
+            let (c2, base) = self.split_coefficient(rest);
+            let c = c * c2;
+            if let Some(k) = self.as_const(base) {
+                // The whole term collapsed to a constant; fold it into a term `k·1`.
+                let one = self.one();
+                terms.push((c * k, one));
+            } else {
+                terms.push((c, base));
+            }
+            terms.sort_by(|x, y| self.cmp(x.1, y.1));
+            let mut merged: Vec<(f64, NodeId)> = Vec::new();
+            for (c, base) in terms.drain(..) {
+                match merged.last_mut() {
+                    Some((mc, mb)) if *mb == base => *mc += c,
+                    _ => merged.push((c, base)),
+                }
+            }
+            merged.retain(|(c, _)| *c != 0.0);
+            *terms = merged;
+        }
+    }
+
+    /// If `t` is `rest · f(u)^2`, returns `(u, rest)`.
+    fn split_trig_square(&mut self, t: NodeId, f: F1) -> Option<(NodeId, NodeId)> {
+        let factors: Vec<NodeId> = match self.node(t) {
+            Node::Mul(fs) => fs.clone(),
+            _ => vec![t],
+        };
+        for (k, &fac) in factors.iter().enumerate() {
+            if let Node::Pow(base, exp) = self.node(fac) {
+                if self.as_const(*exp) == Some(2.0) {
+                    if let Node::F1(g, u) = self.node(*base) {
+                        if *g == f {
+                            let u = *u;
+                            let rest: Vec<NodeId> = factors
+                                .iter()
+                                .enumerate()
+                                .filter(|(j, _)| *j != k)
+                                .map(|(_, x)| *x)
+                                .collect();
+                            let rest = self.mul(&rest);
+                            return Some((u, rest));
+                        }
+                    }
+                }
+            }
+        }
+        None
+    }
+
+    pub fn sub(&mut self, a: NodeId, b: NodeId) -> NodeId {
+        let nb = self.neg(b);
+        self.add(&[a, nb])
+    }
+
+    pub fn neg(&mut self, a: NodeId) -> NodeId {
+        let m = self.constant(-1.0);
+        self.mul(&[m, a])
+    }
+
+    // ------------------------------------------------------------ products
+
+    pub fn mul(&mut self, factors: &[NodeId]) -> NodeId {
+        let mut flat = Vec::new();
+        for &f in factors {
+            match self.node(f) {
+                Node::Mul(inner) => flat.extend(inner.iter().copied()),
+                _ => flat.push(f),
+            }
+        }
+        let mut coef = 1.0;
+        let mut parts: Vec<(NodeId, NodeId)> = Vec::new();
+        for f in flat {
+            if let Some(c) = self.as_const(f) {
+                coef *= c;
+                continue;
+            }
+            let (base, exp) = match self.node(f) {
+                Node::Pow(b, e) => (*b, *e),
+                _ => (f, self.one()),
+            };
+            parts.push((base, exp));
+        }
+        if coef == 0.0 {
+            return self.zero();
+        }
+        parts.sort_by(|a, b| self.cmp(a.0, b.0).then_with(|| self.cmp(a.1, b.1)));
+        // Merge like bases whose exponents are both numbers.
+        let mut merged: Vec<(NodeId, NodeId)> = Vec::new();
+        for (base, exp) in parts {
+            if let Some((mb, me)) = merged.last_mut() {
+                if *mb == base {
+                    if let (Some(x), Some(y)) = (self.as_const(*me), self.as_const(exp)) {
+                        *me = self.constant(x + y);
+                        continue;
+                    }
+                }
+            }
+            merged.push((base, exp));
+        }
+        let mut out = Vec::new();
+        for (base, exp) in merged {
+            if self.as_const(exp) == Some(0.0) {
+                continue;
+            }
+            let p = self.pow(base, exp);
+            match self.as_const(p) {
+                Some(c) => coef *= c,
+                None => match self.node(p) {
+                    // A power that distributed into a product (`(2x)^2`) re-enters.
+                    Node::Mul(_) => {
+                        let inner = self.mul(&[p]);
+                        let (c, rest) = self.split_coefficient(inner);
+                        coef *= c;
+                        match self.node(rest) {
+                            Node::Mul(fs) => out.extend(fs.clone()),
+                            _ => out.push(rest),
+                        }
+                    }
+                    _ => out.push(p),
+                },
+            }
+        }
+        if coef == 0.0 {
+            return self.zero();
+        }
+        out.sort_by(|a, b| self.cmp(*a, *b));
+        if coef != 1.0 || out.is_empty() {
+            let c = self.constant(coef);
+            out.insert(0, c);
+        }
+        match out.len() {
+            1 => out[0],
+            _ => self.intern(Node::Mul(out)),
+        }
+    }
+
+    pub fn div(&mut self, a: NodeId, b: NodeId) -> NodeId {
+        let m = self.constant(-1.0);
+        let inv = self.pow(b, m);
+        self.mul(&[a, inv])
+    }
+
+    pub fn pow(&mut self, base: NodeId, exp: NodeId) -> NodeId {
+        let e = self.as_const(exp);
+        if let (Some(b), Some(e)) = (self.as_const(base), e) {
+            let v = b.powf(e);
+            if v.is_finite() && (e.fract() == 0.0 || b >= 0.0) {
+                return self.constant(v);
+            }
+        }
+        match e {
+            Some(0.0) => return self.one(),
+            Some(1.0) => return base,
+            _ => {}
+        }
+        if self.as_const(base) == Some(1.0) {
+            return self.one();
+        }
+        if let Some(e) = e {
+            match self.node(base).clone() {
+                // (x^a)^e = x^(a e) when e is whole, or when a = 1/2 (x >= 0 there).
+                Node::Pow(x, a) => {
+                    if let Some(a) = self.as_const(a) {
+                        if e.fract() == 0.0 || a == 0.5 {
+                            let ae = self.constant(a * e);
+                            return self.pow(x, ae);
+                        }
+                    }
+                }
+                Node::Mul(fs) if e.fract() == 0.0 => {
+                    let parts: Vec<NodeId> = fs
+                        .iter()
+                        .map(|&f| {
+                            let k = self.constant(e);
+                            self.pow(f, k)
+                        })
+                        .collect();
+                    return self.mul(&parts);
+                }
+                _ => {}
+            }
+        }
+        self.intern(Node::Pow(base, exp))
+    }
+
+    pub fn powi(&mut self, base: NodeId, n: i32) -> NodeId {
+        let e = self.constant(n as f64);
+        self.pow(base, e)
+    }
+
+    pub fn sqrt(&mut self, x: NodeId) -> NodeId {
+        let h = self.constant(0.5);
+        self.pow(x, h)
+    }
+
+    // ------------------------------------------------------------ functions
+
+    pub fn f1(&mut self, f: F1, x: NodeId) -> NodeId {
+        if let Some(v) = self.as_const(x) {
+            let r = eval::apply_f1(f, v);
+            if r.is_finite() {
+                return self.constant(r);
+            }
+        }
+        // Odd and even functions of a negated argument.
+        if let Node::Mul(fs) = self.node(x).clone() {
+            if let Some(c) = self.as_const(fs[0]) {
+                if c < 0.0 {
+                    let pos = {
+                        let k = self.constant(-c);
+                        let mut rest = fs[1..].to_vec();
+                        rest.push(k);
+                        self.mul(&rest)
+                    };
+                    match f {
+                        F1::Sin | F1::Tan | F1::Asin | F1::Atan | F1::Sign => {
+                            let inner = self.f1(f, pos);
+                            return self.neg(inner);
+                        }
+                        F1::Cos | F1::Abs => return self.f1(f, pos),
+                        _ => {}
+                    }
+                }
+            }
+        }
+        if f == F1::Abs {
+            if let Node::F1(F1::Abs, _) = self.node(x) {
+                return x;
+            }
+        }
+        self.intern(Node::F1(f, x))
+    }
+
+    pub fn f2(&mut self, f: F2, x: NodeId, y: NodeId) -> NodeId {
+        if let (Some(a), Some(b)) = (self.as_const(x), self.as_const(y)) {
+            let r = eval::apply_f2(f, a, b);
+            if r.is_finite() {
+                return self.constant(r);
+            }
+        }
+        if x == y && matches!(f, F2::Min | F2::Max) {
+            return x;
+        }
+        self.intern(Node::F2(f, x, y))
+    }
+
+    pub fn select(&mut self, c: Cmp, a: NodeId, b: NodeId, then: NodeId, els: NodeId) -> NodeId {
+        if then == els {
+            return then;
+        }
+        if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b)) {
+            return if c.holds(x, y) { then } else { els };
+        }
+        self.intern(Node::Select(c, [a, b, then, els]))
+    }
+
+    /// The operands of a node, in order.
+    pub fn children(&self, id: NodeId) -> Vec<NodeId> {
+        match self.node(id) {
+            Node::Const(_) | Node::Sym(_) => Vec::new(),
+            Node::Add(t) | Node::Mul(t) => t.clone(),
+            Node::Pow(a, b) | Node::F2(_, a, b) => vec![*a, *b],
+            Node::F1(_, a) => vec![*a],
+            Node::Select(_, args) => args.to_vec(),
+        }
+    }
+
+    /// Every node reachable from `roots`, children before parents, in a deterministic
+    /// order (depth first, operands in order).
+    pub fn topo(&self, roots: &[NodeId]) -> Vec<NodeId> {
+        let mut seen = vec![false; self.len()];
+        let mut out = Vec::new();
+        let mut stack: Vec<(NodeId, bool)> = roots.iter().rev().map(|&r| (r, false)).collect();
+        while let Some((n, expanded)) = stack.pop() {
+            if expanded {
+                out.push(n);
+                continue;
+            }
+            if seen[n.index()] {
+                continue;
+            }
+            seen[n.index()] = true;
+            stack.push((n, true));
+            for c in self.children(n).into_iter().rev() {
+                if !seen[c.index()] {
+                    stack.push((c, false));
+                }
+            }
+        }
+        out
+    }
+
+    /// The arithmetic operations needed to evaluate `roots` once, sharing every
+    /// common subexpression.
+    pub fn op_count(&self, roots: &[NodeId]) -> usize {
+        self.topo(roots)
+            .iter()
+            .map(|&n| match self.node(n) {
+                Node::Const(_) | Node::Sym(_) => 0,
+                Node::Add(t) | Node::Mul(t) => t.len() - 1,
+                Node::Pow(..) | Node::F1(..) | Node::F2(..) => 1,
+                Node::Select(..) => 2,
+            })
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests;

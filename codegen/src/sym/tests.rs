@@ -1,0 +1,224 @@
+use super::*;
+
+fn vars(g: &mut Graph) -> (NodeId, NodeId, NodeId) {
+    (g.sym(Sym::Var(0), "x"), g.sym(Sym::Var(1), "y"), g.sym(Sym::Var(2), "z"))
+}
+
+fn at(g: &Graph, n: NodeId, xs: [f64; 3]) -> f64 {
+    g.eval(&[n], &mut |s| match s {
+        Sym::Var(k) => xs[*k as usize],
+        _ => f64::NAN,
+    })[0]
+}
+
+#[test]
+fn order_of_construction_does_not_matter() {
+    let mut g = Graph::new();
+    let (x, y, z) = vars(&mut g);
+    let a = g.add(&[x, y, z]);
+    let b = g.add(&[z, x, y]);
+    assert_eq!(a, b);
+    let m1 = g.mul(&[x, a, y]);
+    let m2 = g.mul(&[y, b, x]);
+    assert_eq!(m1, m2);
+}
+
+#[test]
+fn canonical_order_ignores_ids() {
+    // Two graphs that create the same symbols in opposite orders order sums alike.
+    let mut g1 = Graph::new();
+    let (x1, y1, _) = vars(&mut g1);
+    let s1 = g1.add(&[x1, y1]);
+    let mut g2 = Graph::new();
+    let y2 = g2.sym(Sym::Var(1), "y");
+    let x2 = g2.sym(Sym::Var(0), "x");
+    let s2 = g2.add(&[y2, x2]);
+    let names = |g: &Graph, s: NodeId| -> Vec<String> {
+        g.children(s)
+            .into_iter()
+            .map(|c| match g.node(c) {
+                Node::Sym(s) => g.sym_name(s),
+                _ => unreachable!(),
+            })
+            .collect()
+    };
+    assert_eq!(names(&g1, s1), names(&g2, s2));
+    assert_eq!(g1.key(s1), g2.key(s2));
+}
+
+#[test]
+fn folding_and_like_terms() {
+    let mut g = Graph::new();
+    let (x, y, _) = vars(&mut g);
+    let two = g.constant(2.0);
+    let three = g.constant(3.0);
+    let five = g.add(&[two, three]);
+    assert_eq!(g.as_const(five), Some(5.0));
+    let xx = g.add(&[x, x]);
+    let two_x = g.mul(&[two, x]);
+    assert_eq!(xx, two_x);
+    let d = g.sub(x, x);
+    assert_eq!(g.as_const(d), Some(0.0));
+    let q = g.div(x, x);
+    assert_eq!(g.as_const(q), Some(1.0));
+    let sq = g.sqrt(x);
+    let back = g.powi(sq, 2);
+    assert_eq!(back, x);
+    let xy = g.mul(&[x, y]);
+    let xy2 = g.powi(xy, 2);
+    let x2 = g.powi(x, 2);
+    let y2 = g.powi(y, 2);
+    let x2y2 = g.mul(&[x2, y2]);
+    assert_eq!(xy2, x2y2);
+}
+
+#[test]
+fn pythagorean_identity() {
+    let mut g = Graph::new();
+    let (x, y, _) = vars(&mut g);
+    let s = g.f1(F1::Sin, x);
+    let c = g.f1(F1::Cos, x);
+    let s2 = g.powi(s, 2);
+    let c2 = g.powi(c, 2);
+    let a = g.mul(&[y, s2]);
+    let b = g.mul(&[y, c2]);
+    let sum = g.add(&[a, b]);
+    assert_eq!(sum, y);
+    let one = g.add(&[s2, c2]);
+    assert_eq!(g.as_const(one), Some(1.0));
+}
+
+#[test]
+fn odd_and_even_functions() {
+    let mut g = Graph::new();
+    let (x, _, _) = vars(&mut g);
+    let nx = g.neg(x);
+    let s = g.f1(F1::Sin, nx);
+    let sx = g.f1(F1::Sin, x);
+    let neg_sx = g.neg(sx);
+    assert_eq!(s, neg_sx);
+    let (c1, c2) = (g.f1(F1::Cos, nx), g.f1(F1::Cos, x));
+    assert_eq!(c1, c2);
+}
+
+/// Builds a pseudo-random expression from a seed, over three variables.
+fn random_expr(g: &mut Graph, seed: &mut u64, depth: u32) -> NodeId {
+    let mut next = || {
+        *seed ^= *seed << 13;
+        *seed ^= *seed >> 7;
+        *seed ^= *seed << 17;
+        *seed
+    };
+    let (x, y, z) = vars(g);
+    if depth == 0 {
+        return match next() % 4 {
+            0 => x,
+            1 => y,
+            2 => z,
+            _ => g.constant((next() % 7) as f64 * 0.5 + 0.25),
+        };
+    }
+    let pick = next() % 9;
+    let a = random_expr(g, seed, depth - 1);
+    let b = random_expr(g, seed, depth - 1);
+    match pick {
+        0 => g.add(&[a, b]),
+        1 => g.sub(a, b),
+        2 => g.mul(&[a, b]),
+        3 => {
+            let one = g.constant(1.5);
+            let a2 = g.powi(a, 2);
+            let den = g.add(&[one, a2]);
+            g.div(b, den)
+        }
+        4 => g.f1(F1::Sin, a),
+        5 => g.f1(F1::Cos, b),
+        6 => {
+            let a2 = g.powi(a, 2);
+            let one = g.one();
+            let s = g.add(&[a2, one]);
+            g.sqrt(s)
+        }
+        7 => g.f2(F2::Atan2, a, b),
+        _ => {
+            let a2 = g.powi(a, 2);
+            let k = g.constant(0.3);
+            let s = g.mul(&[k, a2]);
+            let e = g.f1(F1::Exp, s);
+            g.mul(&[e, b])
+        }
+    }
+}
+
+#[test]
+fn derivatives_match_central_differences() {
+    let mut g = Graph::new();
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut checked = 0;
+    for _ in 0..200 {
+        let e = random_expr(&mut g, &mut seed, 4);
+        let pt = [0.3, -0.7, 1.1];
+        for k in 0..3u32 {
+            let d = g.diff(e, &Wrt::Sym(Sym::Var(k)));
+            let h = 1e-5;
+            let mut lo = pt;
+            let mut hi = pt;
+            lo[k as usize] -= h;
+            hi[k as usize] += h;
+            let fd = (at(&g, e, hi) - at(&g, e, lo)) / (2.0 * h);
+            let exact = at(&g, d, pt);
+            if !fd.is_finite() || !exact.is_finite() {
+                continue;
+            }
+            let scale = 1.0 + exact.abs();
+            assert!(
+                (fd - exact).abs() < 1e-6 * scale,
+                "d/d{k}: exact {exact}, difference {fd}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 400, "only {checked} derivatives were finite");
+}
+
+#[test]
+fn simplification_preserves_value() {
+    // Canonicalisation must never change the value an expression computes.
+    let mut g = Graph::new();
+    let mut seed = 12345u64;
+    let (x, y, z) = vars(&mut g);
+    for _ in 0..100 {
+        let a = random_expr(&mut g, &mut seed, 3);
+        let b = random_expr(&mut g, &mut seed, 3);
+        let ab = g.mul(&[a, b]);
+        let ba = g.mul(&[b, a]);
+        let s1 = g.add(&[ab, x, y]);
+        let s2 = g.add(&[z, ba]);
+        let nz = g.neg(z);
+        let s3 = g.add(&[s1, s2, nz]);
+        let pt = [0.41, 0.27, -0.9];
+        let direct = 2.0 * at(&g, a, pt) * at(&g, b, pt) + pt[0] + pt[1];
+        let v = at(&g, s3, pt);
+        if direct.is_finite() {
+            assert!((v - direct).abs() < 1e-12 * (1.0 + direct.abs()), "{v} vs {direct}");
+        }
+    }
+}
+
+#[test]
+fn time_derivative_follows_coordinates() {
+    let mut g = Graph::new();
+    let phi = g.sym(Sym::Coord { coord: 0, order: 0 }, "phi");
+    let s = g.f1(F1::Sin, phi);
+    let d = g.der(s, 2);
+    // d²/dt² sin(phi) = cos(phi) phi'' - sin(phi) phi'^2
+    let v = g.eval(&[d], &mut |sym| match sym {
+        Sym::Coord { order: 0, .. } => 0.4,
+        Sym::Coord { order: 1, .. } => 2.0,
+        Sym::Coord { order: 2, .. } => -3.0,
+        _ => f64::NAN,
+    })[0];
+    let expect = 0.4f64.cos() * -3.0 - 0.4f64.sin() * 4.0;
+    assert!((v - expect).abs() < 1e-14);
+}
+
