@@ -1,2 +1,89 @@
 //! The bentaxis generator.
+//!
+//! Reads the checked model ([`model_dsl::ir::Model`]), lowers it into one hash-consed
+//! expression DAG ([`sym::Graph`]), derives every body's motion by exact symbolic
+//! differentiation ([`plan`]), verifies the model's closure conditions
+//! ([`verify`]), and emits the generated crate and its equation listing ([`emit`]).
+//!
+//! Entry point: [`generate`].
+
+pub mod emit;
+pub mod lower;
+pub mod plan;
 pub mod sym;
+pub mod verify;
+
+use model_dsl::params::{ParamFile, ParamSpec};
+use model_dsl::{Diagnostics, Source};
+
+/// What regen produces.
+pub struct Generated {
+    pub files: Vec<emit::Emitted>,
+    /// Each emitted function with its operation count.
+    pub functions: Vec<(String, emit::Stats)>,
+    /// The size of the expression DAG.
+    pub nodes: usize,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The model file has errors; `rendered` shows them with their source excerpts.
+    #[error("{rendered}")]
+    Model {
+        rendered: String,
+        diagnostics: Diagnostics,
+    },
+    /// The reference parameter file has errors.
+    #[error("{rendered}")]
+    Params {
+        rendered: String,
+        diagnostics: Diagnostics,
+    },
+}
+
+/// The parameter specs of a model, for checking a parameter file against it.
+pub fn param_specs(model: &model_dsl::ir::Model) -> Vec<ParamSpec<'_>> {
+    model
+        .params
+        .iter()
+        .map(|p| ParamSpec {
+            name: &p.name,
+            dim: p.dim,
+            default: p.default,
+            derived: p.derived.is_some(),
+        })
+        .collect()
+}
+
+/// Generates the crate from a model and the parameter file its closures are verified
+/// with.
+pub fn generate(model_source: Source, params_source: Source) -> Result<Generated, Error> {
+    let model_err = |d: Diagnostics, src: &Source| Error::Model {
+        rendered: d.render(src),
+        diagnostics: d,
+    };
+    let model = model_dsl::load(model_source.clone()).map_err(|d| model_err(d, &model_source))?;
+    let params_err = |d: Diagnostics| Error::Params {
+        rendered: d.render(&params_source),
+        diagnostics: d,
+    };
+    let file = ParamFile::parse(params_source.clone()).map_err(|d| params_err(d.into()))?;
+    let base = file.resolve(&param_specs(&model)).map_err(params_err)?;
+    let plan = plan::plan(&model).map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
+    let values = verify::param_values(&plan, &base);
+    let closure_errors = verify::verify_closures(&plan, &values);
+    if !closure_errors.is_empty() {
+        return Err(model_err(
+            Diagnostics {
+                diagnostics: closure_errors,
+            },
+            &model_source,
+        ));
+    }
+    let out = emit::emit(&plan, &model_source.name);
+    Ok(Generated {
+        files: out.files,
+        functions: out.functions,
+        nodes: plan.low.g.len(),
+    })
+}

@@ -1,0 +1,347 @@
+//! Builds the generated crate's source files as syn trees and prints them with
+//! prettyplease.
+
+use super::expr::{RustRenderer, literal};
+use super::schedule::{Schedule, coord_binding};
+use super::{Emitted, HEADER_RS, Stats};
+use crate::plan::{Function, Kind, Plan, Ret};
+use crate::sym::NodeId;
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+use std::collections::{BTreeSet, HashMap};
+
+pub struct RustFiles<'p, 'm> {
+    pub plan: &'p Plan<'m>,
+    pub names: HashMap<NodeId, String>,
+    params: Vec<String>,
+    coords: Vec<String>,
+    index: Vec<String>,
+}
+
+fn docs(lines: &[String]) -> TokenStream {
+    let attrs = lines.iter().map(|l| {
+        let l = format!(" {l}");
+        quote!(#[doc = #l])
+    });
+    quote!(#(#attrs)*)
+}
+
+fn unparse(items: TokenStream, module_doc: &[String]) -> String {
+    unparse_with_attrs(items, module_doc, TokenStream::new())
+}
+
+pub fn unparse_with_attrs(items: TokenStream, module_doc: &[String], attrs: TokenStream) -> String {
+    let inner = module_doc.iter().map(|l| {
+        let l = format!(" {l}");
+        quote!(#![doc = #l])
+    });
+    let tokens = quote!(#(#inner)* #attrs #items);
+    let file: syn::File = syn::parse2(tokens).expect("the emitter builds valid Rust");
+    format!("{HEADER_RS}{}", prettyplease::unparse(&file))
+}
+
+impl<'p, 'm> RustFiles<'p, 'm> {
+    pub fn new(plan: &'p Plan<'m>) -> RustFiles<'p, 'm> {
+        let mut names = HashMap::new();
+        for (n, name) in &plan.low.names {
+            names.entry(*n).or_insert_with(|| name.clone());
+        }
+        let model = plan.low.model;
+        RustFiles {
+            plan,
+            names,
+            params: model.params.iter().map(|p| p.name.clone()).collect(),
+            coords: model.coords.iter().map(|c| c.name.clone()).collect(),
+            index: model.families.iter().map(|f| f.index.clone()).collect(),
+        }
+    }
+
+    fn renderer<'a>(&'a self, names: &'a HashMap<NodeId, String>, params_expr: &'a str) -> RustRenderer<'a> {
+        RustRenderer {
+            g: &self.plan.low.g,
+            names,
+            params: &self.params,
+            coords: &self.coords,
+            index: &self.index,
+            params_expr,
+        }
+    }
+
+    fn reserved(&self) -> BTreeSet<String> {
+        let mut r: BTreeSet<String> = ["p", "q", "crate", "std"].iter().map(|s| s.to_string()).collect();
+        r.extend(self.index.iter().cloned());
+        for c in &self.coords {
+            for k in 0..=crate::plan::MAX_COORD_ORDER {
+                r.insert(coord_binding(c, k));
+            }
+        }
+        r
+    }
+
+    fn ret_expr(&self, r: &RustRenderer, ret: &Ret) -> TokenStream {
+        let op = |n: &NodeId| {
+            let e = r.operand(*n).0;
+            quote!(#e)
+        };
+        match ret {
+            Ret::Scalar(n) => op(n),
+            Ret::Vector(v) => {
+                let c = v.iter().map(op);
+                quote!([#(#c),*])
+            }
+            Ret::Matrix(m) => {
+                let rows = m.iter().map(|row| {
+                    let c = row.iter().map(op);
+                    quote!([#(#c),*])
+                });
+                quote!([#(#rows),*])
+            }
+            Ret::Struct(name, fields) => {
+                let ty = format_ident!("{}", name);
+                let fs = fields.iter().map(|(f, v)| {
+                    let f = format_ident!("{}", f);
+                    let v = self.ret_expr(r, v);
+                    quote!(#f: #v)
+                });
+                quote!(crate::#ty { #(#fs),* })
+            }
+        }
+    }
+
+    /// One model entity's function: the coordinate bindings, the shared
+    /// subexpressions as `let`s, and the result.
+    pub fn function(&self, f: &Function) -> (TokenStream, Stats) {
+        let model = self.plan.low.model;
+        let g = &self.plan.low.g;
+        let mut roots = Vec::new();
+        f.ret.roots(&mut roots);
+        let single = matches!(f.ret, Ret::Scalar(_));
+        let sched = Schedule::new(g, &roots, &self.names, &self.reserved(), single);
+        let r = self.renderer(&sched.names, "p");
+        let mut stmts = Vec::new();
+        for &(c, k) in &sched.coords {
+            let id = format_ident!("{}", coord_binding(&self.coords[c as usize], k));
+            let field = format_ident!("{}", self.coords[c as usize]);
+            let k = proc_macro2::Literal::usize_unsuffixed(k as usize);
+            stmts.push(quote!(let #id = q.#field[#k];));
+        }
+        if let (true, Some(fam)) = (sched.uses_index, f.family) {
+            let id = format_ident!("{}", self.index[fam]);
+            stmts.push(quote!(let #id = #id as f64;));
+        }
+        for (n, name) in &sched.stmts {
+            let id = format_ident!("{}", name);
+            let e = r.inline(*n).0;
+            stmts.push(quote!(let #id = #e;));
+        }
+        let tail = self.ret_expr(&r, &f.ret);
+        let ops = g.op_count(&roots);
+        let fname = format_ident!("{}", f.name);
+        let p = if sched.uses_params { quote!(p) } else { quote!(_p) };
+        let q = if sched.coords.is_empty() { quote!(_q) } else { quote!(q) };
+        let index_arg = f.family.map(|fam| {
+            let name = &self.index[fam];
+            let id = if sched.uses_index { format_ident!("{}", name) } else { format_ident!("_{}", name) };
+            quote!(, #id: usize)
+        });
+        let ret_ty: syn::Type = syn::parse_str(&match &f.ret {
+            Ret::Struct(name, _) => format!("crate::{name}"),
+            other => other.rust_type(),
+        })
+        .expect("a Rust type");
+        let location = model.source.location(f.span);
+        let mut doc = vec![format!("{} `{}`{}.", capitalise(f.kind.word()), f.entity, family_note(model, f.family))];
+        if let Some(d) = &f.doc {
+            doc.push(String::new());
+            doc.push(format!("{d}."));
+        }
+        doc.push(String::new());
+        doc.push(format!("Source: `{location}`. Operations: {ops}."));
+        let doc = docs(&doc);
+        let item = quote! {
+            #doc
+            #[must_use]
+            pub fn #fname(#p: &crate::Params, #q: &crate::Coords #index_arg) -> #ret_ty {
+                #(#stmts)*
+                #tail
+            }
+        };
+        (item, Stats { ops, statements: sched.stmts.len() })
+    }
+
+    pub fn module(&self, kinds: &[Kind], module_doc: &[String]) -> (String, Vec<(String, Stats)>) {
+        let mut items = Vec::new();
+        let mut stats = Vec::new();
+        for f in self.plan.functions.iter().filter(|f| kinds.contains(&f.kind)) {
+            let (item, st) = self.function(f);
+            items.push(item);
+            stats.push((f.name.clone(), st));
+        }
+        (unparse(quote!(#(#items)*), module_doc), stats)
+    }
+
+    /// `params.rs`: the parameter struct, its table and the derived parameters;
+    /// the coordinate struct and table; the families' bounds.
+    pub fn params_module(&self) -> String {
+        let model = self.plan.low.model;
+        let n = model.params.len();
+        let fields = model.params.iter().map(|p| {
+            let id = format_ident!("{}", p.name);
+            let d = docs(&[format!(
+                "{} [{}]{}",
+                p.doc.clone().unwrap_or_default(),
+                p.dim,
+                if p.derived.is_some() { ", derived" } else { "" }
+            )]);
+            quote!(#d pub #id: f64)
+        });
+        let inits = model.params.iter().enumerate().map(|(k, p)| {
+            let id = format_ident!("{}", p.name);
+            if p.derived.is_some() {
+                quote!(#id: f64::NAN)
+            } else {
+                quote!(#id: values[#k])
+            }
+        });
+        let empty = HashMap::new();
+        let r = self.renderer(&empty, "p");
+        let derive = self.plan.derived.iter().map(|(k, node)| {
+            let id = format_ident!("{}", model.params[*k].name);
+            let e = r.operand(*node).0;
+            quote!(p.#id = #e;)
+        });
+        let getters = model.params.iter().map(|p| {
+            let id = format_ident!("{}", p.name);
+            quote!(self.#id)
+        });
+        let infos = model.params.iter().map(|p| {
+            let name = &p.name;
+            let [a, b, c, d] = p.dim.raw();
+            let unit = p.dim.to_string();
+            let doc = p.doc.clone().unwrap_or_default();
+            let location = model.source.location(p.span);
+            let default = match p.default {
+                Some(v) => {
+                    let l = literal(v).0;
+                    quote!(Some(#l))
+                }
+                None => quote!(None),
+            };
+            let derived = p.derived.is_some();
+            quote!(crate::ParamInfo {
+                name: #name,
+                dim: [#a, #b, #c, #d],
+                unit: #unit,
+                doc: #doc,
+                default: #default,
+                derived: #derived,
+                source: #location,
+            })
+        });
+        let coord_fields = model.coords.iter().map(|c| {
+            let id = format_ident!("{}", c.name);
+            let d = docs(&[format!(
+                "{}: value [{}], rate and acceleration",
+                c.doc.clone().unwrap_or_default(),
+                c.dim
+            )]);
+            quote!(#d pub #id: [f64; 3])
+        });
+        let coord_infos = model.coords.iter().zip(&self.plan.coord_ranges).map(|(c, (lo, hi, periodic))| {
+            let name = &c.name;
+            let doc = c.doc.clone().unwrap_or_default();
+            let arg = if self.uses_params(&[*lo, *hi]) { quote!(p) } else { quote!(_p) };
+            let lo = r.operand(*lo).0;
+            let hi = r.operand(*hi).0;
+            let range = if *periodic {
+                quote!(|#arg| crate::CoordRange::Periodic(#hi))
+            } else {
+                quote!(|#arg| crate::CoordRange::Interval(#lo, #hi))
+            };
+            quote!(crate::CoordInfo { name: #name, doc: #doc, range: #range })
+        });
+        let families = model.families.iter().zip(&self.plan.family_bounds).map(|(f, (lo, hi))| {
+            let index = &f.index;
+            let uses_p = self.uses_params(&[*lo, *hi]);
+            let arg = if uses_p { quote!(p) } else { quote!(_p) };
+            let lo = r.operand(*lo).0;
+            let hi = r.operand(*hi).0;
+            let location = model.source.location(f.span);
+            quote!(crate::FamilyInfo { index: #index, source: #location, bounds: |#arg| (#lo, #hi) })
+        });
+        let n_coords = model.coords.len();
+        let n_families = model.families.len();
+        let items = quote! {
+            /// The number of parameters, base and derived.
+            pub const N_PARAMS: usize = #n;
+
+            /// Every parameter of the model, in SI. Names are the seed's wherever the
+            /// seed names the quantity.
+            #[allow(non_snake_case)]
+            #[derive(Clone, Debug, PartialEq)]
+            pub struct Params {
+                #(#fields,)*
+            }
+
+            impl Params {
+                /// Builds the parameter set from values in the order of [`PARAMS`];
+                /// the values of derived parameters are ignored and computed.
+                #[must_use]
+                pub fn from_values(values: &[f64; N_PARAMS]) -> Params {
+                    let mut p = Params { #(#inits,)* };
+                    #(#derive)*
+                    p
+                }
+
+                /// The values in the order of [`PARAMS`].
+                #[must_use]
+                pub fn values(&self) -> [f64; N_PARAMS] {
+                    [#(#getters),*]
+                }
+            }
+
+            /// What the model declares about each parameter.
+            pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [#(#infos),*];
+
+            /// The generalized coordinates driven from outside, each with its first and
+            /// second time derivatives.
+            #[derive(Clone, Copy, Debug, Default, PartialEq)]
+            pub struct Coords {
+                #(#coord_fields,)*
+            }
+
+            /// The coordinates' declarations and the ranges feasibility checks sweep.
+            pub static COORDS: [crate::CoordInfo; #n_coords] = [#(#coord_infos),*];
+
+            /// The indexed families: the index name and its inclusive bounds.
+            pub static FAMILIES: [crate::FamilyInfo; #n_families] = [#(#families),*];
+        };
+        unparse(items, &["Parameters, coordinates and families of the model.".to_string()])
+    }
+
+    fn uses_params(&self, roots: &[NodeId]) -> bool {
+        let g = &self.plan.low.g;
+        g.topo(roots)
+            .iter()
+            .any(|&n| matches!(g.node(n), crate::sym::Node::Sym(crate::sym::Sym::Param(_))))
+    }
+}
+
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().collect::<String>() + c.as_str(),
+        None => String::new(),
+    }
+}
+
+pub fn family_note(model: &model_dsl::ir::Model, family: Option<usize>) -> String {
+    match family {
+        Some(f) => format!(", one of the family over `{}`", model.families[f].index),
+        None => String::new(),
+    }
+}
+
+pub fn emitted(path: &str, text: String) -> Emitted {
+    Emitted { path: path.to_string(), text }
+}

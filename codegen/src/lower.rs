@@ -1,0 +1,391 @@
+//! Lowers checked model expressions into the DAG: scalars, 3-vectors and 3×3 matrices
+//! of nodes. Named quantities, frames and function calls are lowered once and shared.
+
+use crate::sym::{Cmp, F1, F2, Graph, NodeId, Sym};
+use model_dsl::ast::{Axis, CmpOp};
+use model_dsl::ir::{Builtin, ExprKind, FrameDef, FrameRef, Model};
+use std::collections::HashMap;
+
+/// A lowered value.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Val {
+    S(NodeId),
+    V([NodeId; 3]),
+    M([[NodeId; 3]; 3]),
+}
+
+impl Val {
+    pub fn scalar(&self) -> NodeId {
+        match self {
+            Val::S(n) => *n,
+            _ => panic!("the checker guarantees a scalar here"),
+        }
+    }
+
+    pub fn vector(&self) -> [NodeId; 3] {
+        match self {
+            Val::V(v) => *v,
+            _ => panic!("the checker guarantees a vector here"),
+        }
+    }
+
+    pub fn matrix(&self) -> [[NodeId; 3]; 3] {
+        match self {
+            Val::M(m) => *m,
+            _ => panic!("the checker guarantees a matrix here"),
+        }
+    }
+
+    /// Every node of the value, row by row.
+    pub fn nodes(&self) -> Vec<NodeId> {
+        match self {
+            Val::S(n) => vec![*n],
+            Val::V(v) => v.to_vec(),
+            Val::M(m) => m.iter().flatten().copied().collect(),
+        }
+    }
+}
+
+pub type Mat = [[NodeId; 3]; 3];
+
+pub struct Lowerer<'m> {
+    pub model: &'m Model,
+    pub g: Graph,
+    lets: HashMap<(usize, Vec<NodeId>), Val>,
+    frames: HashMap<usize, Mat>,
+    /// The nodes that are the value of a named quantity, with its name: the emitter
+    /// names its temporaries after them.
+    pub names: Vec<(NodeId, String)>,
+}
+
+impl<'m> Lowerer<'m> {
+    pub fn new(model: &'m Model) -> Lowerer<'m> {
+        Lowerer {
+            model,
+            g: Graph::new(),
+            lets: HashMap::new(),
+            frames: HashMap::new(),
+            names: Vec::new(),
+        }
+    }
+
+    pub fn param(&mut self, id: usize) -> NodeId {
+        let name = self.model.params[id].name.clone();
+        self.g.sym(Sym::Param(id as u32), &name)
+    }
+
+    pub fn coord(&mut self, id: usize, order: u32) -> NodeId {
+        let name = format!("{}{}", self.model.coords[id].name, "'".repeat(order as usize));
+        self.g.sym(
+            Sym::Coord {
+                coord: id as u32,
+                order,
+            },
+            &name,
+        )
+    }
+
+    pub fn index(&mut self, family: usize) -> NodeId {
+        let name = self.model.families[family].index.clone();
+        self.g.sym(Sym::Index(family as u32), &name)
+    }
+
+    pub fn expr(&mut self, e: &model_dsl::ir::Expr, args: &[NodeId]) -> Val {
+        use Val::*;
+        match &e.kind {
+            ExprKind::Const(v) => S(self.g.constant(*v)),
+            ExprKind::Param(id) => S(self.param(*id)),
+            ExprKind::Coord(id) => S(self.coord(*id, 0)),
+            ExprKind::Index(f) => S(self.index(*f)),
+            ExprKind::Arg(k) => S(args[*k]),
+            ExprKind::Let(id) => self.let_value(*id, Vec::new()),
+            ExprKind::Call(id, call_args) => {
+                let vals: Vec<NodeId> = call_args.iter().map(|a| self.expr(a, args).scalar()).collect();
+                self.let_value(*id, vals)
+            }
+            ExprKind::FrameAxis(f, k) => V(self.frame(*f)[*k]),
+            ExprKind::Neg(a) => {
+                let v = self.expr(a, args);
+                self.map(&v, |g, n| g.neg(n))
+            }
+            ExprKind::Add(a, b) | ExprKind::Sub(a, b) => {
+                let x = self.expr(a, args);
+                let y = self.expr(b, args);
+                let sub = matches!(e.kind, ExprKind::Sub(..));
+                self.zip(&x, &y, |g, p, q| if sub { g.sub(p, q) } else { g.add(&[p, q]) })
+            }
+            ExprKind::Mul(a, b) => {
+                let x = self.expr(a, args);
+                let y = self.expr(b, args);
+                self.mul(&x, &y)
+            }
+            ExprKind::Div(a, b) => {
+                let x = self.expr(a, args);
+                let d = self.expr(b, args).scalar();
+                self.map(&x, |g, n| g.div(n, d))
+            }
+            ExprKind::Pow(a, b) => {
+                let x = self.expr(a, args).scalar();
+                let y = self.expr(b, args).scalar();
+                S(self.g.pow(x, y))
+            }
+            ExprKind::Builtin(b, call_args) => {
+                let vals: Vec<Val> = call_args.iter().map(|a| self.expr(a, args)).collect();
+                self.builtin(*b, &vals)
+            }
+            ExprKind::Der(a, k) => {
+                let v = self.expr(a, args);
+                let k = *k;
+                self.map(&v, |g, n| g.der(n, k))
+            }
+            ExprKind::Vector(elems) => {
+                let v: Vec<NodeId> = elems.iter().map(|x| self.expr(x, args).scalar()).collect();
+                V([v[0], v[1], v[2]])
+            }
+            ExprKind::Matrix(rows) => {
+                let mut m = [[self.g.zero(); 3]; 3];
+                for (r, row) in rows.iter().enumerate() {
+                    for (c, x) in row.iter().enumerate() {
+                        m[r][c] = self.expr(x, args).scalar();
+                    }
+                }
+                M(m)
+            }
+            ExprKind::In(v, f) => {
+                let v = self.expr(v, args).vector();
+                let t = self.frame(*f);
+                V(self.transpose_times(&t, v))
+            }
+            ExprKind::If {
+                lhs,
+                op,
+                rhs,
+                then,
+                els,
+            } => {
+                let a = self.expr(lhs, args).scalar();
+                let b = self.expr(rhs, args).scalar();
+                let t = self.expr(then, args);
+                let f = self.expr(els, args);
+                let c = match op {
+                    CmpOp::Lt => Cmp::Lt,
+                    CmpOp::Le => Cmp::Le,
+                    CmpOp::Gt => Cmp::Gt,
+                    CmpOp::Ge => Cmp::Ge,
+                };
+                self.zip(&t, &f, |g, x, y| g.select(c, a, b, x, y))
+            }
+        }
+    }
+
+    fn let_value(&mut self, id: usize, args: Vec<NodeId>) -> Val {
+        if let Some(v) = self.lets.get(&(id, args.clone())) {
+            return v.clone();
+        }
+        let def = &self.model.lets[id];
+        let v = self.expr(&def.value, &args);
+        if args.is_empty() {
+            let name = def.name.clone();
+            match &v {
+                Val::S(n) => self.names.push((*n, name)),
+                Val::V(c) => {
+                    for (k, n) in c.iter().enumerate() {
+                        self.names.push((*n, format!("{name}_{}", k + 1)));
+                    }
+                }
+                Val::M(_) => {}
+            }
+        }
+        self.lets.insert((id, args), v.clone());
+        v
+    }
+
+    /// The rotation matrix of a frame: rows are its axes in A.
+    pub fn frame(&mut self, f: FrameRef) -> Mat {
+        let id = match f {
+            FrameRef::Inertial => return self.identity(),
+            FrameRef::Frame(id) => id,
+        };
+        if let Some(m) = self.frames.get(&id) {
+            return *m;
+        }
+        let m = match &self.model.frames[id].def {
+            FrameDef::Chain { factors, parent } => {
+                let mut m = self.frame(*parent);
+                for (axis, angle) in factors.iter().rev() {
+                    let a = self.expr(angle, &[]).scalar();
+                    let r = self.elementary(*axis, a);
+                    m = self.matmul(&r, &m);
+                }
+                m
+            }
+            FrameDef::Rows(rows) => {
+                let r: Vec<[NodeId; 3]> = rows.iter().map(|x| self.expr(x, &[]).vector()).collect();
+                [r[0], r[1], r[2]]
+            }
+        };
+        self.frames.insert(id, m);
+        m
+    }
+
+    fn identity(&mut self) -> Mat {
+        let (o, z) = (self.g.one(), self.g.zero());
+        [[o, z, z], [z, o, z], [z, z, o]]
+    }
+
+    /// `Tx`, `Ty`, `Tz`: the matrix that maps components in the parent to the child.
+    fn elementary(&mut self, axis: Axis, a: NodeId) -> Mat {
+        let c = self.g.f1(F1::Cos, a);
+        let s = self.g.f1(F1::Sin, a);
+        let ns = self.g.neg(s);
+        let (o, z) = (self.g.one(), self.g.zero());
+        match axis {
+            Axis::X => [[o, z, z], [z, c, s], [z, ns, c]],
+            Axis::Y => [[c, z, ns], [z, o, z], [s, z, c]],
+            Axis::Z => [[c, s, z], [ns, c, z], [z, z, o]],
+        }
+    }
+
+    pub fn matmul(&mut self, a: &Mat, b: &Mat) -> Mat {
+        let mut out = *a;
+        for (r, row) in out.iter_mut().enumerate() {
+            for (c, cell) in row.iter_mut().enumerate() {
+                let terms: Vec<NodeId> = (0..3).map(|k| self.g.mul(&[a[r][k], b[k][c]])).collect();
+                *cell = self.g.add(&terms);
+            }
+        }
+        out
+    }
+
+    pub fn mat_vec(&mut self, m: &Mat, v: [NodeId; 3]) -> [NodeId; 3] {
+        let mut out = v;
+        for (r, cell) in out.iter_mut().enumerate() {
+            let terms: Vec<NodeId> = (0..3).map(|k| self.g.mul(&[m[r][k], v[k]])).collect();
+            *cell = self.g.add(&terms);
+        }
+        out
+    }
+
+    pub fn transpose_times(&mut self, m: &Mat, v: [NodeId; 3]) -> [NodeId; 3] {
+        let mut out = v;
+        for (c, cell) in out.iter_mut().enumerate() {
+            let terms: Vec<NodeId> = (0..3).map(|k| self.g.mul(&[m[k][c], v[k]])).collect();
+            *cell = self.g.add(&terms);
+        }
+        out
+    }
+
+    pub fn dot(&mut self, a: [NodeId; 3], b: [NodeId; 3]) -> NodeId {
+        let terms: Vec<NodeId> = (0..3).map(|k| self.g.mul(&[a[k], b[k]])).collect();
+        self.g.add(&terms)
+    }
+
+    pub fn cross(&mut self, a: [NodeId; 3], b: [NodeId; 3]) -> [NodeId; 3] {
+        let mut out = a;
+        for (k, cell) in out.iter_mut().enumerate() {
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            let p = self.g.mul(&[a[i], b[j]]);
+            let q = self.g.mul(&[a[j], b[i]]);
+            *cell = self.g.sub(p, q);
+        }
+        out
+    }
+
+    fn map(&mut self, v: &Val, mut f: impl FnMut(&mut Graph, NodeId) -> NodeId) -> Val {
+        match v {
+            Val::S(n) => Val::S(f(&mut self.g, *n)),
+            Val::V(c) => Val::V(c.map(|n| f(&mut self.g, n))),
+            Val::M(m) => Val::M(m.map(|row| row.map(|n| f(&mut self.g, n)))),
+        }
+    }
+
+    fn zip(&mut self, a: &Val, b: &Val, mut f: impl FnMut(&mut Graph, NodeId, NodeId) -> NodeId) -> Val {
+        match (a, b) {
+            (Val::S(x), Val::S(y)) => Val::S(f(&mut self.g, *x, *y)),
+            (Val::V(x), Val::V(y)) => {
+                let mut out = *x;
+                for k in 0..3 {
+                    out[k] = f(&mut self.g, x[k], y[k]);
+                }
+                Val::V(out)
+            }
+            (Val::M(x), Val::M(y)) => {
+                let mut out = *x;
+                for r in 0..3 {
+                    for c in 0..3 {
+                        out[r][c] = f(&mut self.g, x[r][c], y[r][c]);
+                    }
+                }
+                Val::M(out)
+            }
+            _ => panic!("the checker guarantees operands of one shape"),
+        }
+    }
+
+    fn mul(&mut self, a: &Val, b: &Val) -> Val {
+        match (a, b) {
+            (Val::S(s), other) | (other, Val::S(s)) => {
+                let s = *s;
+                self.map(other, |g, n| g.mul(&[s, n]))
+            }
+            (Val::M(m), Val::V(v)) => Val::V(self.mat_vec(m, *v)),
+            (Val::M(x), Val::M(y)) => Val::M(self.matmul(x, y)),
+            _ => panic!("the checker rejects vector products written with `*`"),
+        }
+    }
+
+    fn builtin(&mut self, b: Builtin, vals: &[Val]) -> Val {
+        use Builtin::*;
+        let f1 = |f: F1| f;
+        let scalar_fn = match b {
+            Sin => Some(f1(F1::Sin)),
+            Cos => Some(F1::Cos),
+            Tan => Some(F1::Tan),
+            Asin => Some(F1::Asin),
+            Acos => Some(F1::Acos),
+            Atan => Some(F1::Atan),
+            Exp => Some(F1::Exp),
+            Ln => Some(F1::Ln),
+            Abs => Some(F1::Abs),
+            Sign => Some(F1::Sign),
+            _ => None,
+        };
+        if let Some(f) = scalar_fn {
+            return Val::S(self.g.f1(f, vals[0].scalar()));
+        }
+        match b {
+            Sqrt => Val::S(self.g.sqrt(vals[0].scalar())),
+            Atan2 | Min | Max => {
+                let f = match b {
+                    Atan2 => F2::Atan2,
+                    Min => F2::Min,
+                    _ => F2::Max,
+                };
+                Val::S(self.g.f2(f, vals[0].scalar(), vals[1].scalar()))
+            }
+            Dot => Val::S(self.dot(vals[0].vector(), vals[1].vector())),
+            Cross => Val::V(self.cross(vals[0].vector(), vals[1].vector())),
+            Norm => {
+                let v = vals[0].vector();
+                let d = self.dot(v, v);
+                Val::S(self.g.sqrt(d))
+            }
+            Unit => {
+                let v = vals[0].vector();
+                let d = self.dot(v, v);
+                let n = self.g.sqrt(d);
+                Val::V(v.map(|c| self.g.div(c, n)))
+            }
+            Diag => {
+                let z = self.g.zero();
+                let (a, b2, c) = (vals[0].scalar(), vals[1].scalar(), vals[2].scalar());
+                Val::M([[a, z, z], [z, b2, z], [z, z, c]])
+            }
+            Transpose => {
+                let m = vals[0].matrix();
+                Val::M([0, 1, 2].map(|r| [0, 1, 2].map(|c| m[c][r])))
+            }
+            _ => unreachable!("scalar functions are handled above"),
+        }
+    }
+}
