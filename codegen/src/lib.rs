@@ -50,6 +50,7 @@ pub fn param_specs(model: &model_dsl::ir::Model) -> Vec<ParamSpec<'_>> {
             name: &p.name,
             dim: p.dim,
             default: p.default,
+            lower: p.lower,
             derived: p.derived.is_some(),
         })
         .collect()

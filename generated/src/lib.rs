@@ -55,6 +55,8 @@ pub struct ParamInfo {
     pub doc: &'static str,
     /// In SI.
     pub default: Option<f64>,
+    /// A lower bound in SI, and whether it is strict.
+    pub lower: Option<(f64, bool)>,
     pub derived: bool,
     pub source: &'static str,
 }
@@ -75,6 +77,8 @@ pub struct CoordInfo {
 pub struct FamilyInfo {
     pub index: &'static str,
     pub source: &'static str,
+    /// The parameters the bounds read.
+    pub params: &'static [&'static str],
     /// Inclusive bounds of the index.
     pub bounds: fn(&Params) -> (f64, f64),
 }

@@ -25,10 +25,11 @@ pub struct Item {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum ItemKind {
-    /// `param NAME: UNIT [= DEFAULT]`
+    /// `param NAME: UNIT [> BOUND | >= BOUND] [= DEFAULT]`
     Param {
         name: Ident,
         unit: UnitExpr,
+        bound: Option<(CmpOp, Expr)>,
         default: Option<Expr>,
     },
     /// `derived NAME: UNIT = EXPR`, a function of parameters only.

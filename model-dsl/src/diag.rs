@@ -29,6 +29,8 @@ pub enum Code {
     Misplaced,
     /// A closure condition that the closed forms of the model do not satisfy.
     Closure,
+    /// A value outside the bound its declaration gives (a negative mass, say).
+    Bound,
     /// An expression that the generator cannot lower (for example, a derivative of an
     /// order the coordinates do not carry).
     Lowering,
@@ -48,6 +50,7 @@ impl Code {
             Code::Misplaced => "E0009",
             Code::Closure => "E0010",
             Code::Lowering => "E0011",
+            Code::Bound => "E0012",
         }
     }
 }

@@ -40,6 +40,8 @@ pub struct Param {
     pub unit: String,
     /// The default value in SI, if the model gives one.
     pub default: Option<f64>,
+    /// A lower bound in SI that every value must respect; `true` if strict.
+    pub lower: Option<(f64, bool)>,
     /// For a derived parameter, its definition in terms of other parameters.
     pub derived: Option<Expr>,
     pub doc: Option<String>,

@@ -25,6 +25,8 @@ pub struct ParamSpec<'a> {
     pub name: &'a str,
     pub dim: Dim,
     pub default: Option<f64>,
+    /// A lower bound in SI, and whether it is strict.
+    pub lower: Option<(f64, bool)>,
     /// Derived parameters are computed, never set.
     pub derived: bool,
 }
@@ -84,6 +86,17 @@ impl ParamFile {
                             Diagnostic::new(Code::Type, format!("`{key}` is not a finite number"))
                                 .primary(v.value_span, "not finite"),
                         );
+                    } else if let Some((lo, strict)) = s.lower {
+                        if v.value < lo || (strict && v.value == lo) {
+                            let op = if strict { ">" } else { ">=" };
+                            diags.push(
+                                Diagnostic::new(
+                                    Code::Bound,
+                                    format!("non-physical value: `{key}` must be {op} {lo} {}, but it is {} {}", s.dim, v.value, s.dim),
+                                )
+                                .primary(v.value_span, format!("must be {op} {lo}")),
+                            );
+                        }
                     }
                 }
             }

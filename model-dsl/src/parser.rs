@@ -16,6 +16,17 @@ pub fn parse(text: &str) -> Result<File, Diagnostic> {
     Ok(File { items })
 }
 
+/// Parses one expression, such as a drive expression given on the command line.
+pub fn parse_expression(text: &str) -> Result<Expr, Diagnostic> {
+    let tokens = lex(text)?;
+    let mut p = Parser { tokens, pos: 0 };
+    let e = p.expr()?;
+    if p.peek() != &Tok::Eof {
+        return Err(p.error("an operator or the end of the expression"));
+    }
+    Ok(e)
+}
+
 /// The declaration keywords, for error messages.
 const ITEM_KEYWORDS: &str = "`param`, `derived`, `coord`, `let`, `frame`, `body`, `joint`, `load`, `gravity`, `output`, `closure`, `require` or `for`";
 
@@ -118,6 +129,13 @@ impl Parser {
                 let name = self.ident("a parameter name")?;
                 self.expect(Tok::Colon, "`:` and the parameter's unit")?;
                 let unit = self.unit()?;
+                let bound = match self.peek() {
+                    Tok::Gt | Tok::Ge => {
+                        let op = self.cmp_op()?;
+                        Some((op, self.additive()?))
+                    }
+                    _ => None,
+                };
                 let default = if self.eat(&Tok::Eq) {
                     Some(self.expr()?)
                 } else {
@@ -126,6 +144,7 @@ impl Parser {
                 ItemKind::Param {
                     name,
                     unit,
+                    bound,
                     default,
                 }
             }

@@ -19,9 +19,13 @@ fn print_item(out: &mut String, item: &Item, indent: usize) {
         ItemKind::Param {
             name,
             unit,
+            bound,
             default,
         } => {
             write!(out, "param {}: {}", name.name, unit_text(unit)).unwrap();
+            if let Some((op, b)) = bound {
+                write!(out, " {} {}", op.symbol(), wrap(b, 1)).unwrap();
+            }
             if let Some(d) = default {
                 write!(out, " = {}", expr_text(d)).unwrap();
             }

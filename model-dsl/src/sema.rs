@@ -397,6 +397,7 @@ impl<'a> Checker<'a> {
             if let ItemKind::Param {
                 name,
                 unit,
+                bound,
                 default,
             } = &decl.item.kind
             {
@@ -416,11 +417,32 @@ impl<'a> Checker<'a> {
                         Err(()) => None,
                     }
                 });
+                let lower = bound.as_ref().and_then(|(op, e)| {
+                    let (dim, scale) = if has_units(e) {
+                        (unit_value.dim, 1.0)
+                    } else {
+                        (Dim::NONE, unit_value.scale)
+                    };
+                    let v = self.constant(e, dim, &format!("the bound of `{}`", name.name)).ok()?;
+                    Some((v * scale, *op == ast::CmpOp::Gt))
+                });
+                if let (Some((lo, strict)), Some(d)) = (lower, default) {
+                    if d < lo || (strict && d == lo) {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::Misplaced,
+                                format!("the default of `{}` breaks its own bound", name.name),
+                            )
+                            .primary(decl.item.span, format!("{d} is not {} {lo}", if strict { ">" } else { ">=" })),
+                        );
+                    }
+                }
                 params[decl.id] = Some(Param {
                     name: name.name.clone(),
                     dim: unit_value.dim,
                     unit: crate::printer::unit_text(unit),
                     default,
+                    lower,
                     derived: None,
                     doc: decl.item.doc.clone(),
                     span: decl.item.span,
@@ -435,6 +457,7 @@ impl<'a> Checker<'a> {
                     dim: Dim::NONE,
                     unit: String::new(),
                     default: None,
+                    lower: None,
                     derived: None,
                     doc: None,
                     span: Span::default(),
@@ -667,6 +690,7 @@ impl<'a> Checker<'a> {
                         _ => unreachable!(),
                     }),
                     default: None,
+                    lower: None,
                     derived: Some(v),
                     doc: decl.item.doc.clone(),
                     span: decl.item.span,

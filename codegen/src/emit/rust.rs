@@ -228,12 +228,20 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                 None => quote!(None),
             };
             let derived = p.derived.is_some();
+            let lower = match p.lower {
+                Some((v, strict)) => {
+                    let l = literal(v).0;
+                    quote!(Some((#l, #strict)))
+                }
+                None => quote!(None),
+            };
             quote!(crate::ParamInfo {
                 name: #name,
                 dim: [#a, #b, #c, #d],
                 unit: #unit,
                 doc: #doc,
                 default: #default,
+                lower: #lower,
                 derived: #derived,
                 source: #location,
             })
@@ -262,12 +270,23 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         });
         let families = model.families.iter().zip(&self.plan.family_bounds).map(|(f, (lo, hi))| {
             let index = &f.index;
+            let read: Vec<String> = self
+                .plan
+                .low
+                .g
+                .topo(&[*lo, *hi])
+                .iter()
+                .filter_map(|&n| match self.plan.low.g.node(n) {
+                    crate::sym::Node::Sym(crate::sym::Sym::Param(k)) => Some(self.params[*k as usize].clone()),
+                    _ => None,
+                })
+                .collect();
             let uses_p = self.uses_params(&[*lo, *hi]);
             let arg = if uses_p { quote!(p) } else { quote!(_p) };
             let lo = r.operand(*lo).0;
             let hi = r.operand(*hi).0;
             let location = model.source.location(f.span);
-            quote!(crate::FamilyInfo { index: #index, source: #location, bounds: |#arg| (#lo, #hi) })
+            quote!(crate::FamilyInfo { index: #index, source: #location, params: &[#(#read),*], bounds: |#arg| (#lo, #hi) })
         });
         let n_coords = model.coords.len();
         let n_families = model.families.len();

@@ -109,6 +109,8 @@ impl RustFiles<'_, '_> {
                 pub doc: &'static str,
                 /// In SI.
                 pub default: Option<f64>,
+                /// A lower bound in SI, and whether it is strict.
+                pub lower: Option<(f64, bool)>,
                 pub derived: bool,
                 pub source: &'static str,
             }
@@ -132,6 +134,8 @@ impl RustFiles<'_, '_> {
             pub struct FamilyInfo {
                 pub index: &'static str,
                 pub source: &'static str,
+                /// The parameters the bounds read.
+                pub params: &'static [&'static str],
                 /// Inclusive bounds of the index.
                 pub bounds: fn(&Params) -> (f64, f64),
             }
