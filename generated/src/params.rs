@@ -382,7 +382,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "theta_min",
         dim: [0i8, 0i8, 0i8, 0i8],
-        unit: "1",
+        unit: "rad",
         doc: "smallest yoke angle of the design",
         default: None,
         lower: None,
@@ -392,7 +392,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "theta_max",
         dim: [0i8, 0i8, 0i8, 0i8],
-        unit: "1",
+        unit: "rad",
         doc: "largest yoke angle of the design",
         default: None,
         lower: None,
@@ -542,7 +542,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "rod_max_angle",
         dim: [0i8, 0i8, 0i8, 0i8],
-        unit: "1",
+        unit: "rad",
         doc: "largest angle between a rod and its cylinder that the piston skirt allows",
         default: None,
         lower: Some((0.0, true)),
@@ -602,7 +602,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ims11",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the main shaft about b1 at its CG",
         default: None,
         lower: Some((0.0, false)),
@@ -612,7 +612,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ims12",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "product of inertia of the main shaft (b1, b2)",
         default: None,
         lower: None,
@@ -622,7 +622,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ims13",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "product of inertia of the main shaft (b1, b3)",
         default: None,
         lower: None,
@@ -632,7 +632,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ims22",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the main shaft about b2 at its CG",
         default: None,
         lower: Some((0.0, false)),
@@ -642,7 +642,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ims23",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "product of inertia of the main shaft (b2, b3)",
         default: None,
         lower: None,
@@ -652,7 +652,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ims33",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the main shaft about b3 at its CG",
         default: None,
         lower: Some((0.0, false)),
@@ -682,7 +682,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ic11",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of a cross about its first pin axis",
         default: None,
         lower: Some((0.0, false)),
@@ -692,7 +692,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ic12",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of a cross about its second pin axis",
         default: None,
         lower: Some((0.0, false)),
@@ -702,7 +702,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ic13",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of a cross about the axis normal to both pins",
         default: None,
         lower: Some((0.0, false)),
@@ -732,7 +732,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Iim111",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the first intermediate shaft about c1",
         default: None,
         lower: Some((0.0, false)),
@@ -742,7 +742,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Iim113",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "product of inertia of the first intermediate shaft (c1, c3)",
         default: None,
         lower: None,
@@ -752,7 +752,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Iim122",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the first intermediate shaft about c2",
         default: None,
         lower: Some((0.0, false)),
@@ -762,7 +762,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Iim133",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the first intermediate shaft about c3",
         default: None,
         lower: Some((0.0, false)),
@@ -792,7 +792,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Iim211",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the second intermediate shaft about c1",
         default: None,
         lower: Some((0.0, false)),
@@ -802,7 +802,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Iim213",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "product of inertia of the second intermediate shaft (c1, c3)",
         default: None,
         lower: None,
@@ -812,7 +812,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Iim222",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the second intermediate shaft about c2",
         default: None,
         lower: Some((0.0, false)),
@@ -822,7 +822,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Iim233",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the second intermediate shaft about c3",
         default: None,
         lower: Some((0.0, false)),
@@ -852,7 +852,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ios11",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the barrel about d1",
         default: None,
         lower: Some((0.0, false)),
@@ -862,7 +862,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ios12",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "product of inertia of the barrel (d1, d2)",
         default: None,
         lower: None,
@@ -872,7 +872,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ios13",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "product of inertia of the barrel (d1, d3)",
         default: None,
         lower: None,
@@ -882,7 +882,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ios22",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the barrel about d2",
         default: None,
         lower: Some((0.0, false)),
@@ -892,7 +892,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ios23",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "product of inertia of the barrel (d2, d3)",
         default: None,
         lower: None,
@@ -902,7 +902,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ios33",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the barrel about d3",
         default: None,
         lower: Some((0.0, false)),
@@ -932,7 +932,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ip11",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of a piston about a transverse axis at its CG",
         default: None,
         lower: Some((0.0, false)),
@@ -942,7 +942,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ip33",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of a piston about its own axis",
         default: None,
         lower: Some((0.0, false)),
@@ -972,7 +972,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "ICR11",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of a rod about a transverse axis at its CG",
         default: None,
         lower: Some((0.0, false)),
@@ -982,7 +982,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "ICR33",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of a rod about its own axis",
         default: None,
         lower: Some((0.0, false)),
@@ -1022,7 +1022,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ivp11",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the yoke about h1 at its CG",
         default: None,
         lower: Some((0.0, false)),
@@ -1032,7 +1032,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ivp12",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "product of inertia of the yoke (h1, h2)",
         default: None,
         lower: None,
@@ -1042,7 +1042,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ivp13",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "product of inertia of the yoke (h1, h3)",
         default: None,
         lower: None,
@@ -1052,7 +1052,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ivp22",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the yoke about h2 at its CG",
         default: None,
         lower: Some((0.0, false)),
@@ -1062,7 +1062,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ivp23",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "product of inertia of the yoke (h2, h3)",
         default: None,
         lower: None,
@@ -1072,7 +1072,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "Ivp33",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the yoke about h3 at its CG",
         default: None,
         lower: Some((0.0, false)),
@@ -1122,7 +1122,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "gamma5",
         dim: [0i8, 0i8, 0i8, 0i8],
-        unit: "1",
+        unit: "rad",
         doc: "angle of pin 66 on the yoke at theta = 0",
         default: None,
         lower: None,
@@ -1132,7 +1132,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "eps",
         dim: [0i8, 0i8, 0i8, 0i8],
-        unit: "1",
+        unit: "rad",
         doc: "inclination of the ram cylinder",
         default: None,
         lower: None,
@@ -1152,7 +1152,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "IAC11",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the link about its pin axis (a1) at its CG",
         default: None,
         lower: Some((0.0, false)),
@@ -1162,7 +1162,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "IAC22",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the link about its second axis at its CG",
         default: None,
         lower: Some((0.0, false)),
@@ -1172,7 +1172,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
     crate::ParamInfo {
         name: "IAC33",
         dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "m^2·kg",
+        unit: "kg*m^2",
         doc: "inertia of the link about its own axis",
         default: None,
         lower: Some((0.0, false)),
@@ -1229,8 +1229,26 @@ pub struct Coords {
     /// yoke angle: value [1], rate and acceleration
     pub theta: [f64; 3],
 }
+/// The number of coordinates.
+pub const N_COORDS: usize = 2usize;
+impl Coords {
+    /// Builds the coordinates from `[value, rate, acceleration]` each, in the
+    /// order of [`COORDS`].
+    #[must_use]
+    pub fn from_values(values: &[[f64; 3]; N_COORDS]) -> Coords {
+        Coords {
+            phi: values[0usize],
+            theta: values[1usize],
+        }
+    }
+    /// The values in the order of [`COORDS`].
+    #[must_use]
+    pub fn values(&self) -> [[f64; 3]; N_COORDS] {
+        [self.phi, self.theta]
+    }
+}
 /// The coordinates' declarations and the ranges feasibility checks sweep.
-pub static COORDS: [crate::CoordInfo; 2usize] = [
+pub static COORDS: [crate::CoordInfo; N_COORDS] = [
     crate::CoordInfo {
         name: "phi",
         doc: "main-shaft angle; piston 1 is at TDC at phi = 0",

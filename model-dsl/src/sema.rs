@@ -413,7 +413,8 @@ impl<'a> Checker<'a> {
                         (Dim::NONE, unit_value.scale)
                     };
                     match self.constant(e, dim, &format!("the default of `{}`", name.name)) {
-                        Ok(v) => Some(v * scale),
+                        Ok(v) if scale == 1.0 => Some(v),
+                        Ok(v) => Some(unit_value.to_si(v)),
                         Err(()) => None,
                     }
                 });
@@ -424,7 +425,8 @@ impl<'a> Checker<'a> {
                         (Dim::NONE, unit_value.scale)
                     };
                     let v = self.constant(e, dim, &format!("the bound of `{}`", name.name)).ok()?;
-                    Some((v * scale, *op == ast::CmpOp::Gt))
+                    let v = if scale == 1.0 { v } else { unit_value.to_si(v) };
+                    Some((v, *op == ast::CmpOp::Gt))
                 });
                 if let (Some((lo, strict)), Some(d)) = (lower, default) {
                     if d < lo || (strict && d == lo) {
@@ -1304,7 +1306,7 @@ impl<'a> Checker<'a> {
                     Some(u) => self.unit(u).map_err(|_| None)?,
                     None => Unit::ONE,
                 };
-                mk(ExprKind::Const(value * u.scale), Ty::Scalar(u.dim))
+                mk(ExprKind::Const(u.to_si(*value)), Ty::Scalar(u.dim))
             }
             A::Name(id) => self.name(id, scope),
             A::Call { func, args } => self.call(func, args, span, scope),

@@ -104,6 +104,17 @@ impl Unit {
         dim: Dim::NONE,
     };
 
+    /// `value` in this unit, in SI. Sub-units divide (9 mm is 9/1000 m, exactly
+    /// 0.009) rather than multiply by an inexact 0.001.
+    pub fn to_si(self, value: f64) -> f64 {
+        let inverse = 1.0 / self.scale;
+        if self.scale < 1.0 && inverse.fract() == 0.0 {
+            value / inverse
+        } else {
+            value * self.scale
+        }
+    }
+
     pub fn mul(self, o: Unit) -> Unit {
         Unit {
             scale: self.scale * o.scale,
@@ -261,7 +272,7 @@ pub fn parse_quantity(text: &str) -> Result<(f64, Dim), UnitError> {
         text: text.to_string(),
     })?;
     let unit = parse_unit(unit)?;
-    Ok((value * unit.scale, unit.dim))
+    Ok((unit.to_si(value), unit.dim))
 }
 
 #[cfg(test)]
@@ -281,7 +292,8 @@ mod tests {
     #[test]
     fn quantities() {
         let (v, d) = parse_quantity("38 mm").unwrap();
-        assert!((v - 0.038).abs() < 1e-15);
+        assert_eq!(v, 0.038);
+        assert_eq!(parse_quantity("9 mm").unwrap().0, 0.009);
         assert_eq!(d, Dim::LENGTH);
         let (v, _) = parse_quantity("1.5e-3").unwrap();
         assert_eq!(v, 1.5e-3);

@@ -217,7 +217,12 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         let infos = model.params.iter().map(|p| {
             let name = &p.name;
             let [a, b, c, d] = p.dim.raw();
-            let unit = p.dim.to_string();
+            // The unit as the model writes it when that is already SI (`rad`,
+            // `kg*m^2`), else the SI unit of the dimension.
+            let unit = match model_dsl::units::parse_unit(&p.unit) {
+                Ok(u) if u.scale == 1.0 => p.unit.clone(),
+                _ => p.dim.to_string(),
+            };
             let doc = p.doc.clone().unwrap_or_default();
             let location = model.source.location(p.span);
             let default = match p.default {
@@ -289,6 +294,8 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             quote!(crate::FamilyInfo { index: #index, source: #location, params: &[#(#read),*], bounds: |#arg| (#lo, #hi) })
         });
         let n_coords = model.coords.len();
+        let coord_names: Vec<_> = model.coords.iter().map(|c| format_ident!("{}", c.name)).collect();
+        let coord_index: Vec<_> = (0..n_coords).collect();
         let n_families = model.families.len();
         let items = quote! {
             /// The number of parameters, base and derived.
@@ -329,8 +336,26 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                 #(#coord_fields,)*
             }
 
+            /// The number of coordinates.
+            pub const N_COORDS: usize = #n_coords;
+
+            impl Coords {
+                /// Builds the coordinates from `[value, rate, acceleration]` each, in the
+                /// order of [`COORDS`].
+                #[must_use]
+                pub fn from_values(values: &[[f64; 3]; N_COORDS]) -> Coords {
+                    Coords { #(#coord_names: values[#coord_index],)* }
+                }
+
+                /// The values in the order of [`COORDS`].
+                #[must_use]
+                pub fn values(&self) -> [[f64; 3]; N_COORDS] {
+                    [#(self.#coord_names),*]
+                }
+            }
+
             /// The coordinates' declarations and the ranges feasibility checks sweep.
-            pub static COORDS: [crate::CoordInfo; #n_coords] = [#(#coord_infos),*];
+            pub static COORDS: [crate::CoordInfo; N_COORDS] = [#(#coord_infos),*];
 
             /// The indexed families: the index name and its inclusive bounds.
             pub static FAMILIES: [crate::FamilyInfo; #n_families] = [#(#families),*];

@@ -54,7 +54,8 @@ impl RustFiles<'_, '_> {
             .map(|(f, common, call, i)| {
                 let r = model.requires.iter().find(|r| r.name == f.entity).expect("a requirement");
                 let blame = r.blame.iter().map(|k| model.params[*k].name.clone());
-                quote!(RequireInfo { #common blame: &[#(#blame),*], margin: |p, q, #i| #call })
+                let unit = r.lhs.ty.dim().to_string();
+                quote!(RequireInfo { #common unit: #unit, blame: &[#(#blame),*], margin: |p, q, #i| #call })
             })
             .collect();
         let (nb, no, nc, nr) = (bodies.len(), outputs.len(), closures.len(), requires.len());
@@ -184,6 +185,8 @@ impl RustFiles<'_, '_> {
                 pub family: Option<usize>,
                 pub source: &'static str,
                 pub doc: &'static str,
+                /// The SI unit of the margin.
+                pub unit: &'static str,
                 /// The parameters to change when it fails.
                 pub blame: &'static [&'static str],
                 pub margin: fn(&Params, &Coords, usize) -> f64,

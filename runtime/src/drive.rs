@@ -1,0 +1,307 @@
+//! Drive expressions: the shaft speed and the yoke angle as functions of time, given
+//! on the command line (`"1500 + 2000*t"`, `"20 + 10*sin(2*pi*5*t)"`).
+//!
+//! An expression is evaluated on second-order jets (value, first and second time
+//! derivative), so the rates and accelerations it implies are exact, not finite
+//! differences. The shaft angle is the integral of the speed, by Gauss–Legendre
+//! quadrature over each sample interval (exact for polynomials up to degree 9).
+
+use crate::error::Error;
+use model_dsl::ast::{BinOp, CmpOp, Expr, ExprKind};
+use model_dsl::diag::{Code, Diagnostic, closest};
+use model_dsl::{Source, parser::parse_expression};
+
+/// A value with its first and second derivatives in time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jet {
+    pub v: f64,
+    pub d1: f64,
+    pub d2: f64,
+}
+
+impl Jet {
+    pub fn constant(v: f64) -> Jet {
+        Jet { v, d1: 0.0, d2: 0.0 }
+    }
+
+    /// Applies a function given its value and first two derivatives at `self.v`.
+    fn chain(self, f: f64, df: f64, ddf: f64) -> Jet {
+        Jet {
+            v: f,
+            d1: df * self.d1,
+            d2: ddf * self.d1 * self.d1 + df * self.d2,
+        }
+    }
+
+    fn add(self, o: Jet) -> Jet {
+        Jet { v: self.v + o.v, d1: self.d1 + o.d1, d2: self.d2 + o.d2 }
+    }
+
+    fn sub(self, o: Jet) -> Jet {
+        Jet { v: self.v - o.v, d1: self.d1 - o.d1, d2: self.d2 - o.d2 }
+    }
+
+    fn mul(self, o: Jet) -> Jet {
+        Jet {
+            v: self.v * o.v,
+            d1: self.d1 * o.v + self.v * o.d1,
+            d2: self.d2 * o.v + 2.0 * self.d1 * o.d1 + self.v * o.d2,
+        }
+    }
+
+    fn div(self, o: Jet) -> Jet {
+        let q = self.v / o.v;
+        let q1 = (self.d1 - q * o.d1) / o.v;
+        let q2 = (self.d2 - 2.0 * q1 * o.d1 - q * o.d2) / o.v;
+        Jet { v: q, d1: q1, d2: q2 }
+    }
+
+    fn pow(self, o: Jet) -> Jet {
+        if o.d1 == 0.0 && o.d2 == 0.0 {
+            let (x, c) = (self.v, o.v);
+            let p = |e: f64| if e == 0.0 { 1.0 } else { x.powf(e) };
+            return self.chain(p(c), c * p(c - 1.0), c * (c - 1.0) * p(c - 2.0));
+        }
+        // x^y = exp(y ln x)
+        let ln = self.chain(self.v.ln(), 1.0 / self.v, -1.0 / (self.v * self.v));
+        let e = o.mul(ln);
+        e.chain(e.v.exp(), e.v.exp(), e.v.exp())
+    }
+
+    fn atan2(y: Jet, x: Jet) -> Jet {
+        let r2 = x.v * x.v + y.v * y.v;
+        let n = x.v * y.d1 - y.v * x.d1;
+        let d1 = n / r2;
+        let n1 = x.v * y.d2 - y.v * x.d2;
+        let r21 = 2.0 * (x.v * x.d1 + y.v * y.d1);
+        Jet {
+            v: y.v.atan2(x.v),
+            d1,
+            d2: (n1 * r2 - n * r21) / (r2 * r2),
+        }
+    }
+}
+
+/// A checked drive expression in `t`.
+#[derive(Clone, Debug)]
+pub struct Drive {
+    expr: Expr,
+    /// The factor from the expression's unit (rpm, deg) to SI.
+    scale: f64,
+}
+
+const FUNCTIONS: &[&str] = &[
+    "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "exp", "ln", "abs", "sign", "min", "max",
+];
+
+impl Drive {
+    /// Parses `text`; `what` names it in errors (`--speed-rpm`), `scale` converts its
+    /// unit to SI.
+    pub fn parse(text: &str, what: &str, scale: f64) -> Result<Drive, Error> {
+        let source = Source::new(what, text);
+        let fail = |d: Diagnostic| Error::Drive {
+            what: format!("bad expression for {what}"),
+            rendered: format!("\n{}", d.render(&source)),
+        };
+        let expr = parse_expression(text).map_err(fail)?;
+        check(&expr).map_err(fail)?;
+        Ok(Drive { expr, scale })
+    }
+
+    /// The value and its two derivatives at time `t`, in SI.
+    pub fn at(&self, t: f64) -> Jet {
+        let j = eval(&self.expr, Jet { v: t, d1: 1.0, d2: 0.0 });
+        Jet {
+            v: j.v * self.scale,
+            d1: j.d1 * self.scale,
+            d2: j.d2 * self.scale,
+        }
+    }
+
+    /// The integral of the value from `a` to `b`: five-point Gauss–Legendre.
+    pub fn integral(&self, a: f64, b: f64) -> f64 {
+        const X: [f64; 5] = [
+            0.0,
+            -0.538_469_310_105_683_1,
+            0.538_469_310_105_683_1,
+            -0.906_179_845_938_664,
+            0.906_179_845_938_664,
+        ];
+        const W: [f64; 5] = [
+            0.568_888_888_888_888_9,
+            0.478_628_670_499_366_47,
+            0.478_628_670_499_366_47,
+            0.236_926_885_056_189_08,
+            0.236_926_885_056_189_08,
+        ];
+        let (m, h) = ((a + b) / 2.0, (b - a) / 2.0);
+        h * X.iter().zip(W).map(|(x, w)| w * self.at(m + h * x).v).sum::<f64>()
+    }
+}
+
+fn check(e: &Expr) -> Result<(), Diagnostic> {
+    let unsupported = |what: &str| {
+        Err(Diagnostic::new(Code::Syntax, format!("{what} are not allowed in a drive expression"))
+            .primary(e.span, "here")
+            .note("write a number or an expression in t, such as `1500 + 2000*t`"))
+    };
+    match &e.kind {
+        ExprKind::Num { unit: Some(_), .. } => unsupported("units"),
+        ExprKind::Num { .. } => Ok(()),
+        ExprKind::Name(id) if id.name == "t" || id.name == "pi" => Ok(()),
+        ExprKind::Name(id) => {
+            let mut d = Diagnostic::new(Code::UnknownName, format!("unknown name `{}`", id.name))
+                .primary(id.span, "a drive expression knows `t` (seconds) and `pi`");
+            if let Some(h) = closest(&id.name, ["t", "pi"]) {
+                d = d.note(format!("did you mean `{h}`?"));
+            }
+            Err(d)
+        }
+        ExprKind::Call { func, args } => {
+            let arity = match func.name.as_str() {
+                "atan2" | "min" | "max" => 2,
+                f if FUNCTIONS.contains(&f) => 1,
+                _ => {
+                    let mut d = Diagnostic::new(Code::UnknownName, format!("unknown function `{}`", func.name))
+                        .primary(func.span, "not a function of drive expressions");
+                    if let Some(h) = closest(&func.name, FUNCTIONS.iter().copied()) {
+                        d = d.note(format!("did you mean `{h}`?"));
+                    }
+                    return Err(d);
+                }
+            };
+            if args.len() != arity {
+                return Err(Diagnostic::new(
+                    Code::Arity,
+                    format!("`{}` takes {arity} argument(s), not {}", func.name, args.len()),
+                )
+                .primary(e.span, "wrong number of arguments"));
+            }
+            args.iter().try_for_each(check)
+        }
+        ExprKind::Neg(a) => check(a),
+        ExprKind::Bin { lhs, rhs, .. } => check(lhs).and_then(|_| check(rhs)),
+        ExprKind::If { lhs, rhs, then, els, .. } => [lhs, rhs, then, els].into_iter().try_for_each(|x| check(x)),
+        ExprKind::Vector(_) => unsupported("vectors"),
+        ExprKind::Member { .. } | ExprKind::In { .. } => unsupported("frames"),
+    }
+}
+
+fn eval(e: &Expr, t: Jet) -> Jet {
+    match &e.kind {
+        ExprKind::Num { value, .. } => Jet::constant(*value),
+        ExprKind::Name(id) if id.name == "t" => t,
+        ExprKind::Name(_) => Jet::constant(std::f64::consts::PI),
+        ExprKind::Neg(a) => Jet::constant(0.0).sub(eval(a, t)),
+        ExprKind::Bin { op, lhs, rhs } => {
+            let (a, b) = (eval(lhs, t), eval(rhs, t));
+            match op {
+                BinOp::Add => a.add(b),
+                BinOp::Sub => a.sub(b),
+                BinOp::Mul => a.mul(b),
+                BinOp::Div => a.div(b),
+                BinOp::Pow => a.pow(b),
+            }
+        }
+        ExprKind::If { lhs, op, rhs, then, els } => {
+            let (a, b) = (eval(lhs, t).v, eval(rhs, t).v);
+            let holds = match op {
+                CmpOp::Lt => a < b,
+                CmpOp::Le => a <= b,
+                CmpOp::Gt => a > b,
+                CmpOp::Ge => a >= b,
+            };
+            if holds { eval(then, t) } else { eval(els, t) }
+        }
+        ExprKind::Call { func, args } => {
+            let a = eval(&args[0], t);
+            let x = a.v;
+            match func.name.as_str() {
+                "sin" => a.chain(x.sin(), x.cos(), -x.sin()),
+                "cos" => a.chain(x.cos(), -x.sin(), -x.cos()),
+                "tan" => {
+                    let s = 1.0 / (x.cos() * x.cos());
+                    a.chain(x.tan(), s, 2.0 * s * x.tan())
+                }
+                "asin" => {
+                    let r = 1.0 - x * x;
+                    a.chain(x.asin(), 1.0 / r.sqrt(), x / (r * r.sqrt()))
+                }
+                "acos" => {
+                    let r = 1.0 - x * x;
+                    a.chain(x.acos(), -1.0 / r.sqrt(), -x / (r * r.sqrt()))
+                }
+                "atan" => {
+                    let r = 1.0 + x * x;
+                    a.chain(x.atan(), 1.0 / r, -2.0 * x / (r * r))
+                }
+                "sqrt" => a.chain(x.sqrt(), 0.5 / x.sqrt(), -0.25 / (x * x.sqrt())),
+                "exp" => a.chain(x.exp(), x.exp(), x.exp()),
+                "ln" => a.chain(x.ln(), 1.0 / x, -1.0 / (x * x)),
+                "abs" => {
+                    let s = if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 };
+                    a.chain(x.abs(), s, 0.0)
+                }
+                "sign" => Jet::constant(if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 }),
+                "atan2" => Jet::atan2(a, eval(&args[1], t)),
+                "min" | "max" => {
+                    let b = eval(&args[1], t);
+                    let take_a = if func.name == "min" { a.v <= b.v } else { a.v >= b.v };
+                    if take_a { a } else { b }
+                }
+                other => unreachable!("checked: `{other}` is a drive function"),
+            }
+        }
+        ExprKind::Vector(_) | ExprKind::Member { .. } | ExprKind::In { .. } => {
+            unreachable!("checked: drive expressions are scalar")
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fd(d: &Drive, t: f64) -> (f64, f64) {
+        let h = 1e-4;
+        let (a, b, c) = (d.at(t - h).v, d.at(t).v, d.at(t + h).v);
+        ((c - a) / (2.0 * h), (c - 2.0 * b + a) / (h * h))
+    }
+
+    #[test]
+    fn derivatives_are_exact() {
+        for text in [
+            "1500 + 2000*t",
+            "20 + 10*sin(2*pi*5*t)",
+            "sqrt(1 + t^2) * exp(-t) / (2 + cos(t))",
+            "atan2(sin(3*t), 2 + cos(t)) + t^2.5 + ln(1 + t)",
+            "if t < 0.5 then 1 else 2 + t",
+        ] {
+            let d = Drive::parse(text, "test", 1.0).unwrap();
+            for &t in &[0.13, 0.41, 0.77] {
+                let j = d.at(t);
+                let (d1, d2) = fd(&d, t);
+                assert!((j.d1 - d1).abs() < 1e-6 * (1.0 + d1.abs()), "{text}: {} vs {d1}", j.d1);
+                assert!((j.d2 - d2).abs() < 1e-4 * (1.0 + d2.abs()), "{text}: {} vs {d2}", j.d2);
+            }
+        }
+    }
+
+    #[test]
+    fn integral_is_exact_for_polynomials() {
+        let d = Drive::parse("3 + 2*t - 5*t^3 + t^7", "test", 1.0).unwrap();
+        let exact = |t: f64| 3.0 * t + t * t - 1.25 * t.powi(4) + t.powi(8) / 8.0;
+        let v = d.integral(0.2, 0.9);
+        assert!((v - (exact(0.9) - exact(0.2))).abs() < 1e-14);
+    }
+
+    #[test]
+    fn bad_expressions_are_reported() {
+        let e = Drive::parse("1500 + 2000*tt", "--speed-rpm", 1.0).unwrap_err().to_string();
+        assert!(e.contains("unknown name `tt`") && e.contains("did you mean `t`?"), "{e}");
+        let e = Drive::parse("1500 +", "--speed-rpm", 1.0).unwrap_err().to_string();
+        assert!(e.contains("expected an expression"), "{e}");
+        let e = Drive::parse("sinn(t)", "--yoke-deg", 1.0).unwrap_err().to_string();
+        assert!(e.contains("did you mean `sin`?"), "{e}");
+    }
+}

@@ -1,0 +1,183 @@
+//! Sampling the driven coordinates and evaluating every body and output of the
+//! generated model along the way.
+
+use crate::drive::Drive;
+use crate::error::Error;
+use crate::params::{describe, members};
+use generated::{BODIES, BodyMotion, Coords, FAMILIES, OUTPUTS, OutputValue, Params};
+
+/// The shaft speed (rpm) and the yoke angle (degrees) as drive expressions.
+pub struct Drives {
+    pub speed: Drive,
+    pub yoke: Drive,
+}
+
+impl Drives {
+    pub fn parse(speed_rpm: &str, yoke_deg: &str) -> Result<Drives, Error> {
+        Ok(Drives {
+            speed: Drive::parse(speed_rpm, "--speed-rpm", std::f64::consts::TAU / 60.0)?,
+            yoke: Drive::parse(yoke_deg, "--yoke-deg", std::f64::consts::PI / 180.0)?,
+        })
+    }
+}
+
+/// The sample times and the coordinates at each.
+pub struct Trajectory {
+    pub time: Vec<f64>,
+    pub coords: Vec<Coords>,
+}
+
+/// One sample at every `t = k/rate` for `k = 0 … rate·duration`. The shaft angle
+/// starts at 0 (piston 1 at TDC) and integrates the speed.
+pub fn trajectory(drives: &Drives, duration: f64, rate: f64) -> Result<Trajectory, Error> {
+    if !(duration.is_finite() && duration >= 0.0) {
+        return Err(Error::Argument {
+            message: format!("--duration must be a non-negative number of seconds, not {duration}"),
+        });
+    }
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(Error::Argument {
+            message: format!("--rate must be a positive number of samples per second, not {rate}"),
+        });
+    }
+    let n = (duration * rate + 1e-9).floor();
+    if n > 5e7 {
+        return Err(Error::Argument {
+            message: format!("{n} samples is more than this command writes (at most 50 million)"),
+        });
+    }
+    let n = n as usize;
+    let mut time = Vec::with_capacity(n + 1);
+    let mut coords = Vec::with_capacity(n + 1);
+    let mut phi = 0.0;
+    for k in 0..=n {
+        let t = k as f64 / rate;
+        if k > 0 {
+            phi += drives.speed.integral(time[k - 1], t);
+        }
+        let w = drives.speed.at(t);
+        let th = drives.yoke.at(t);
+        time.push(t);
+        coords.push(Coords {
+            phi: [phi, w.v, w.d1],
+            theta: [th.v, th.d1, th.d2],
+        });
+    }
+    Ok(Trajectory { time, coords })
+}
+
+/// A body instance: a body, or one member of a family of bodies.
+#[derive(Clone, Debug)]
+pub struct Instance {
+    /// `main_shaft`, `piston_3`.
+    pub name: String,
+    /// Index into [`BODIES`] or [`OUTPUTS`].
+    pub entity: usize,
+    pub index: usize,
+    pub family: Option<usize>,
+}
+
+fn instances(p: &Params, entities: impl Iterator<Item = (&'static str, Option<usize>)>) -> Result<Vec<Instance>, Error> {
+    let mut out = Vec::new();
+    for (k, (name, family)) in entities.enumerate() {
+        match family {
+            None => out.push(Instance {
+                name: name.to_string(),
+                entity: k,
+                index: 0,
+                family: None,
+            }),
+            Some(f) => {
+                for i in members(p, f)? {
+                    out.push(Instance {
+                        name: format!("{name}_{i}"),
+                        entity: k,
+                        index: i,
+                        family: Some(f),
+                    });
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Every body instance, in the order of [`BODIES`].
+pub fn body_instances(p: &Params) -> Result<Vec<Instance>, Error> {
+    instances(p, BODIES.iter().map(|b| (b.name, b.family)))
+}
+
+/// Every output instance, in the order of [`OUTPUTS`].
+pub fn output_instances(p: &Params) -> Result<Vec<Instance>, Error> {
+    instances(p, OUTPUTS.iter().map(|o| (o.name, o.family)))
+}
+
+/// The motion of every body instance and the value of every output instance at
+/// every sample.
+pub struct Record {
+    pub time: Vec<f64>,
+    pub bodies: Vec<Instance>,
+    /// `motion[sample][body instance]`
+    pub motion: Vec<Vec<BodyMotion>>,
+    pub outputs: Vec<Instance>,
+    /// `values[sample][output instance]`
+    pub values: Vec<Vec<OutputValue>>,
+}
+
+fn finite(v: &OutputValue) -> bool {
+    match v {
+        OutputValue::Scalar(x) => x.is_finite(),
+        OutputValue::Vector(x) => x.iter().all(|c| c.is_finite()),
+        OutputValue::Matrix(m) => m.iter().flatten().all(|c| c.is_finite()),
+    }
+}
+
+fn motion_finite(m: &BodyMotion) -> bool {
+    let vs = [m.omega, m.alpha, m.r_cg, m.v_cg, m.a_cg];
+    vs.iter().flatten().all(|c| c.is_finite()) && m.rotation.iter().flatten().all(|c| c.is_finite())
+}
+
+pub fn evaluate(p: &Params, traj: &Trajectory) -> Result<Record, Error> {
+    let bodies = body_instances(p)?;
+    let outputs = output_instances(p)?;
+    let mut motion = Vec::with_capacity(traj.time.len());
+    let mut values = Vec::with_capacity(traj.time.len());
+    for (t, q) in traj.time.iter().zip(&traj.coords) {
+        let mut row = Vec::with_capacity(bodies.len());
+        for b in &bodies {
+            let info = &BODIES[b.entity];
+            let m = (info.motion)(p, q, b.index);
+            if !motion_finite(&m) {
+                return Err(non_finite(&format!("the motion of body `{}`", b.name), info.source, *t, q, b));
+            }
+            row.push(m);
+        }
+        motion.push(row);
+        let mut row = Vec::with_capacity(outputs.len());
+        for o in &outputs {
+            let info = &OUTPUTS[o.entity];
+            let v = (info.eval)(p, q, o.index);
+            if !finite(&v) {
+                return Err(non_finite(&format!("output `{}`", o.name), info.source, *t, q, o));
+            }
+            row.push(v);
+        }
+        values.push(row);
+    }
+    Ok(Record {
+        time: traj.time.clone(),
+        bodies,
+        motion,
+        outputs,
+        values,
+    })
+}
+
+fn non_finite(entity: &str, source: &str, t: f64, q: &Coords, inst: &Instance) -> Error {
+    Error::NonFinite {
+        entity: entity.to_string(),
+        source_location: source.to_string(),
+        time: t,
+        state: describe(q, inst.family.map(|f| (FAMILIES[f].index, inst.index))),
+    }
+}

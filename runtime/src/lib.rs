@@ -1,0 +1,22 @@
+//! The bentaxis runtime: evaluates the generated pump model ([`generated`]) along
+//! driven trajectories and writes the results.
+//!
+//! Entry points:
+//! - [`params::load`]: read and check a parameter file ([`params::reference`] is the
+//!   shipped reference pump), including the geometry's feasibility over the yoke
+//!   range ([`params::check_feasible`]).
+//! - [`kinematics::Drives::parse`] and [`kinematics::trajectory`]: the shaft speed
+//!   and yoke angle as expressions in time, with exact derivatives ([`drive`]).
+//! - [`kinematics::evaluate`]: every body's motion and every output at every sample.
+//! - [`output::write_json`], [`output::write_csv`], [`report`]: results on disk,
+//!   written atomically ([`output::write_to`]).
+//! - [`error::Error`]: what can go wrong, with where and at which state.
+
+pub mod drive;
+pub mod error;
+pub mod kinematics;
+pub mod output;
+pub mod params;
+pub mod report;
+
+pub use error::Error;

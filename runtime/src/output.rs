@@ -1,0 +1,236 @@
+//! Writing results: JSON and CSV, streamed, and always through a temporary file that
+//! is renamed into place, so that an interrupted run leaves no half-written file.
+
+use crate::error::Error;
+use crate::kinematics::Record;
+use generated::{FAMILIES, OUTPUTS, OutputValue};
+use std::io::Write;
+use std::path::Path;
+
+/// Writes to `path` atomically, or to standard output when `path` is `None`.
+pub fn write_to(path: Option<&Path>, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<(), Error> {
+    match path {
+        None => {
+            let stdout = std::io::stdout();
+            let mut out = std::io::BufWriter::new(stdout.lock());
+            write(&mut out)
+                .and_then(|_| out.flush())
+                .map_err(|source| Error::Io {
+                    path: "<stdout>".into(),
+                    source,
+                })
+        }
+        Some(path) => {
+            let io = |source| Error::Io {
+                path: path.to_path_buf(),
+                source,
+            };
+            let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+            let tmp = path.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+            let result = (|| {
+                let file = std::fs::File::create(&tmp)?;
+                let mut out = std::io::BufWriter::new(file);
+                write(&mut out)?;
+                out.flush()?;
+                out.get_ref().sync_all()?;
+                std::fs::rename(&tmp, path)
+            })();
+            if result.is_err() {
+                let _ = std::fs::remove_file(&tmp);
+            }
+            result.map_err(io)
+        }
+    }
+}
+
+/// A number as JSON: shortest round-trip form.
+fn num(out: &mut dyn Write, v: f64) -> std::io::Result<()> {
+    write!(out, "{v:?}")
+}
+
+fn vec3(out: &mut dyn Write, v: &[f64; 3]) -> std::io::Result<()> {
+    write!(out, "[")?;
+    num(out, v[0])?;
+    write!(out, ",")?;
+    num(out, v[1])?;
+    write!(out, ",")?;
+    num(out, v[2])?;
+    write!(out, "]")
+}
+
+fn value(out: &mut dyn Write, v: &OutputValue) -> std::io::Result<()> {
+    match v {
+        OutputValue::Scalar(x) => num(out, *x),
+        OutputValue::Vector(x) => vec3(out, x),
+        OutputValue::Matrix(m) => {
+            write!(out, "[")?;
+            for (k, row) in m.iter().enumerate() {
+                if k > 0 {
+                    write!(out, ",")?;
+                }
+                vec3(out, row)?;
+            }
+            write!(out, "]")
+        }
+    }
+}
+
+/// The key a family's outputs are grouped under: `pistons` for the model's one
+/// family, `family_<index>` when there are several.
+fn family_key(f: usize) -> String {
+    if FAMILIES.len() == 1 {
+        "pistons".to_string()
+    } else {
+        format!("family_{}", FAMILIES[f].index)
+    }
+}
+
+/// `{"time": [...], "bodies": {...}, "pistons": {...}, "outputs": {...}}`
+pub fn write_json(rec: &Record, out: &mut dyn Write) -> std::io::Result<()> {
+    write!(out, "{{\"time\":[")?;
+    for (k, t) in rec.time.iter().enumerate() {
+        if k > 0 {
+            write!(out, ",")?;
+        }
+        num(out, *t)?;
+    }
+    write!(out, "],\"bodies\":{{")?;
+    for (b, inst) in rec.bodies.iter().enumerate() {
+        if b > 0 {
+            write!(out, ",")?;
+        }
+        write!(out, "\"{}\":{{", inst.name)?;
+        let fields: [(&str, fn(&generated::BodyMotion) -> &[f64; 3]); 4] = [
+            ("omega", |m| &m.omega),
+            ("alpha", |m| &m.alpha),
+            ("v_cg", |m| &m.v_cg),
+            ("a_cg", |m| &m.a_cg),
+        ];
+        for (k, (name, get)) in fields.iter().enumerate() {
+            if k > 0 {
+                write!(out, ",")?;
+            }
+            write!(out, "\"{name}\":[")?;
+            for (s, row) in rec.motion.iter().enumerate() {
+                if s > 0 {
+                    write!(out, ",")?;
+                }
+                vec3(out, get(&row[b]))?;
+            }
+            write!(out, "]")?;
+        }
+        write!(out, "}}")?;
+    }
+    write!(out, "}}")?;
+    // Family outputs: one row per sample, one entry per member.
+    for f in 0..FAMILIES.len() {
+        write!(out, ",\"{}\":{{", family_key(f))?;
+        let mut first = true;
+        for (e, info) in OUTPUTS.iter().enumerate().filter(|(_, o)| o.family == Some(f)) {
+            if !first {
+                write!(out, ",")?;
+            }
+            first = false;
+            let cols: Vec<usize> = (0..rec.outputs.len()).filter(|&c| rec.outputs[c].entity == e).collect();
+            write!(out, "\"{}\":[", info.name)?;
+            for (s, row) in rec.values.iter().enumerate() {
+                if s > 0 {
+                    write!(out, ",")?;
+                }
+                write!(out, "[")?;
+                for (k, c) in cols.iter().enumerate() {
+                    if k > 0 {
+                        write!(out, ",")?;
+                    }
+                    value(out, &row[*c])?;
+                }
+                write!(out, "]")?;
+            }
+            write!(out, "]")?;
+        }
+        write!(out, "}}")?;
+    }
+    write!(out, ",\"outputs\":{{")?;
+    let mut first = true;
+    for (c, inst) in rec.outputs.iter().enumerate().filter(|(_, i)| i.family.is_none()) {
+        if !first {
+            write!(out, ",")?;
+        }
+        first = false;
+        write!(out, "\"{}\":[", inst.name)?;
+        for (s, row) in rec.values.iter().enumerate() {
+            if s > 0 {
+                write!(out, ",")?;
+            }
+            value(out, &row[c])?;
+        }
+        write!(out, "]")?;
+    }
+    writeln!(out, "}}}}")
+}
+
+/// A unit suffix for a column name: `m/s^2` → `m_s2`, `1/s` → `rad_s` for rates.
+pub fn unit_suffix(unit: &str) -> String {
+    match unit {
+        "1" => "rad".to_string(),
+        "1/s" => "rad_s".to_string(),
+        "1/s^2" => "rad_s2".to_string(),
+        u => u.replace('/', "_").replace('^', "").replace('·', "_"),
+    }
+}
+
+/// One header and one row per sample; vectors are spread over `_a1 _a2 _a3`.
+pub fn write_csv(rec: &Record, out: &mut dyn Write) -> std::io::Result<()> {
+    let mut header = vec!["time_s".to_string()];
+    let body_fields = [("omega", "rad_s"), ("alpha", "rad_s2"), ("v_cg", "m_s"), ("a_cg", "m_s2")];
+    for inst in &rec.bodies {
+        for (f, unit) in body_fields {
+            for a in 1..=3 {
+                header.push(format!("{}_{f}_a{a}_{unit}", inst.name));
+            }
+        }
+    }
+    for inst in &rec.outputs {
+        let unit = unit_suffix(OUTPUTS[inst.entity].unit);
+        match rec.values.first().map(|row| &row[rec.outputs.iter().position(|o| o.name == inst.name).unwrap_or(0)]) {
+            Some(OutputValue::Vector(_)) => {
+                for a in 1..=3 {
+                    header.push(format!("{}_a{a}_{unit}", inst.name));
+                }
+            }
+            Some(OutputValue::Matrix(_)) => {
+                for r in 1..=3 {
+                    for c in 1..=3 {
+                        header.push(format!("{}_{r}{c}_{unit}", inst.name));
+                    }
+                }
+            }
+            _ => header.push(format!("{}_{unit}", inst.name)),
+        }
+    }
+    writeln!(out, "{}", header.join(","))?;
+    for (s, t) in rec.time.iter().enumerate() {
+        num(out, *t)?;
+        for m in &rec.motion[s] {
+            for v in [&m.omega, &m.alpha, &m.v_cg, &m.a_cg] {
+                for c in v {
+                    write!(out, ",")?;
+                    num(out, *c)?;
+                }
+            }
+        }
+        for v in &rec.values[s] {
+            let comps: Vec<f64> = match v {
+                OutputValue::Scalar(x) => vec![*x],
+                OutputValue::Vector(x) => x.to_vec(),
+                OutputValue::Matrix(m) => m.iter().flatten().copied().collect(),
+            };
+            for c in comps {
+                write!(out, ",")?;
+                num(out, c)?;
+            }
+        }
+        writeln!(out)?;
+    }
+    Ok(())
+}

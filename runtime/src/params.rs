@@ -1,0 +1,202 @@
+//! Loading a parameter set: the file is checked against the model's declarations
+//! (names, dimensions, bounds), then the geometry is checked for feasibility over the
+//! coordinates' whole ranges.
+
+use crate::error::Error;
+use generated::{CLOSURES, COORDS, CoordRange, Coords, FAMILIES, N_COORDS, N_PARAMS, PARAMS, Params, REQUIREMENTS};
+use model_dsl::params::{ParamFile, ParamSpec};
+use model_dsl::units::Dim;
+use model_dsl::{Diagnostics, Source};
+
+/// The reference pump, as shipped.
+pub fn reference() -> Params {
+    load_source(Source::new(model_dsl::REFERENCE_PARAMS_PATH, model_dsl::REFERENCE_PARAMS))
+        .expect("the reference pump is valid; a test holds it so")
+}
+
+/// Reads a parameter file, or the reference pump when `path` is `None`.
+pub fn load(path: Option<&std::path::Path>) -> Result<Params, Error> {
+    match path {
+        None => Ok(reference()),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|source| Error::Io {
+                path: p.to_path_buf(),
+                source,
+            })?;
+            load_source(Source::new(p.display().to_string(), text))
+        }
+    }
+}
+
+pub fn specs() -> Vec<ParamSpec<'static>> {
+    PARAMS
+        .iter()
+        .map(|p| ParamSpec {
+            name: p.name,
+            dim: Dim::from_raw(p.dim),
+            default: p.default,
+            lower: p.lower,
+            derived: p.derived,
+        })
+        .collect()
+}
+
+/// Parses, resolves and checks a parameter file.
+pub fn load_source(source: Source) -> Result<Params, Error> {
+    let rendered = |d: Diagnostics, s: &Source| Error::Params { rendered: d.render(s) };
+    let file = ParamFile::parse(source.clone()).map_err(|d| rendered(d.into(), &source))?;
+    let values = file.resolve(&specs()).map_err(|d| rendered(d, &source))?;
+    let values: [f64; N_PARAMS] = values.try_into().expect("one value per parameter");
+    let params = Params::from_values(&values);
+    check_feasible(&params)?;
+    Ok(params)
+}
+
+/// The family members `lo..=hi` of family `f`.
+pub fn members(p: &Params, f: usize) -> Result<std::ops::RangeInclusive<usize>, Error> {
+    let info = &FAMILIES[f];
+    let (lo, hi) = (info.bounds)(p);
+    let whole = |x: f64| x.is_finite() && x.fract() == 0.0 && x >= 0.0 && x < 1e6;
+    if !(whole(lo) && whole(hi) && lo <= hi) {
+        return Err(Error::FamilyBounds {
+            index: info.index.to_string(),
+            params: info.params.iter().map(|s| s.to_string()).collect(),
+            lo,
+            hi,
+        });
+    }
+    Ok(lo as usize..=hi as usize)
+}
+
+/// Points per interval coordinate and per period of a periodic one.
+const INTERVAL_POINTS: usize = 19;
+const PERIODIC_POINTS: usize = 72;
+
+/// Every state on the feasibility grid: positions only, at rest.
+pub fn grid(p: &Params) -> Vec<Coords> {
+    let axes: Vec<Vec<f64>> = COORDS
+        .iter()
+        .map(|c| match (c.range)(p) {
+            CoordRange::Interval(lo, hi) => (0..INTERVAL_POINTS)
+                .map(|k| lo + (hi - lo) * k as f64 / (INTERVAL_POINTS - 1) as f64)
+                .collect(),
+            CoordRange::Periodic(period) => (0..PERIODIC_POINTS)
+                .map(|k| period * k as f64 / PERIODIC_POINTS as f64)
+                .collect(),
+        })
+        .collect();
+    let mut states = vec![Vec::<f64>::new()];
+    for axis in &axes {
+        states = states
+            .into_iter()
+            .flat_map(|s| {
+                axis.iter().map(move |&v| {
+                    let mut s = s.clone();
+                    s.push(v);
+                    s
+                })
+            })
+            .collect();
+    }
+    states.into_iter().map(|s| coords_at_rest(&s)).collect()
+}
+
+/// Coordinates with these positions and no motion.
+pub fn coords_at_rest(positions: &[f64]) -> Coords {
+    let mut values = [[0.0; 3]; N_COORDS];
+    for (slot, v) in values.iter_mut().zip(positions) {
+        slot[0] = *v;
+    }
+    Coords::from_values(&values)
+}
+
+/// Describes a state for a message: `phi = 180.00 deg, theta = 45.00 deg, i = 3`.
+pub fn describe(q: &Coords, index: Option<(&str, usize)>) -> String {
+    let values = q.values();
+    let mut parts: Vec<String> = COORDS
+        .iter()
+        .zip(&values)
+        .map(|(c, v)| format!("{} = {:.2} deg", c.name, v[0].to_degrees()))
+        .collect();
+    for (c, v) in COORDS.iter().zip(&values) {
+        if v[1] != 0.0 || v[2] != 0.0 {
+            parts.push(format!("{0}' = {1:.6e} rad/s, {0}'' = {2:.6e} rad/s^2", c.name, v[1], v[2]));
+        }
+    }
+    if let Some((name, i)) = index {
+        parts.push(format!("{name} = {i}"));
+    }
+    parts.join(", ")
+}
+
+/// Checks every requirement, then every closure, over the whole grid. The first
+/// failure, at its worst state, is the error.
+pub fn check_feasible(p: &Params) -> Result<(), Error> {
+    for f in 0..FAMILIES.len() {
+        members(p, f)?;
+    }
+    let grid = grid(p);
+    for req in &REQUIREMENTS {
+        let mut worst: Option<(f64, String)> = None;
+        for_each_member(p, req.family, |i, name| {
+            for q in &grid {
+                let m = (req.margin)(p, q, i);
+                let bad = !(m >= 0.0);
+                if bad && worst.as_ref().is_none_or(|(w, _)| m < *w || m.is_nan()) {
+                    worst = Some((m, describe(q, name.map(|n| (n, i)))));
+                }
+            }
+        })?;
+        if let Some((margin, state)) = worst {
+            let unit = req.unit.to_string();
+            return Err(Error::Infeasible {
+                requirement: req.name.to_string(),
+                doc: req.doc.to_string(),
+                margin,
+                unit,
+                state,
+                blame: req.blame.iter().map(|s| s.to_string()).collect(),
+                source_location: req.source.to_string(),
+            });
+        }
+    }
+    for c in &CLOSURES {
+        let mut worst: Option<(f64, f64, String)> = None;
+        for_each_member(p, c.family, |i, name| {
+            for q in &grid {
+                let r = (c.residual)(p, q, i);
+                let ok = r.error <= 1e-9 * r.scale + 1e-14;
+                if !ok && worst.as_ref().is_none_or(|(e, _, _)| r.error > *e || r.error.is_nan()) {
+                    worst = Some((r.error, r.scale, describe(q, name.map(|n| (n, i)))));
+                }
+            }
+        })?;
+        if let Some((error, scale, state)) = worst {
+            return Err(Error::Closure {
+                closure: c.name.to_string(),
+                state,
+                error,
+                scale,
+                source_location: c.source.to_string(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Runs `f` for each member of a family (or once, with index 0, outside families).
+pub fn for_each_member(
+    p: &Params,
+    family: Option<usize>,
+    mut f: impl FnMut(usize, Option<&'static str>),
+) -> Result<(), Error> {
+    match family {
+        None => f(0, None),
+        Some(fam) => {
+            for i in members(p, fam)? {
+                f(i, Some(FAMILIES[fam].index));
+            }
+        }
+    }
+    Ok(())
+}
