@@ -15,8 +15,12 @@ const STATES: usize = 64;
 pub struct Rng(u64);
 
 impl Rng {
+    /// Seeds through splitmix64, so that small seeds do not start with small draws.
     pub fn new(seed: u64) -> Rng {
-        Rng(seed.max(1))
+        let mut z = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        Rng((z ^ (z >> 31)).max(1))
     }
 
     /// Uniform in `[0, 1)`.

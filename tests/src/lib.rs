@@ -1,0 +1,88 @@
+//! Shared helpers of the acceptance tests.
+
+use generated::{BODIES, BodyMotion, Coords, OUTPUTS, OutputValue, Params};
+use std::path::PathBuf;
+
+pub use codegen::verify::Rng;
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ is in the workspace root")
+        .to_path_buf()
+}
+
+pub fn reference() -> Params {
+    bentaxis::params::reference()
+}
+
+/// The motion of body `name` (member `i` of its family, if it has one).
+pub fn motion(p: &Params, name: &str, q: &Coords, i: usize) -> BodyMotion {
+    let info = BODIES
+        .iter()
+        .find(|b| b.name == name)
+        .unwrap_or_else(|| panic!("no body `{name}`"));
+    (info.motion)(p, q, i)
+}
+
+pub fn output(p: &Params, name: &str, q: &Coords, i: usize) -> OutputValue {
+    let info = OUTPUTS
+        .iter()
+        .find(|o| o.name == name)
+        .unwrap_or_else(|| panic!("no output `{name}`"));
+    (info.eval)(p, q, i)
+}
+
+pub fn scalar(v: OutputValue) -> f64 {
+    match v {
+        OutputValue::Scalar(x) => x,
+        other => panic!("expected a scalar, got {other:?}"),
+    }
+}
+
+pub fn vector(v: OutputValue) -> [f64; 3] {
+    match v {
+        OutputValue::Vector(x) => x,
+        other => panic!("expected a vector, got {other:?}"),
+    }
+}
+
+pub fn norm(v: [f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+pub fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// `Tᵀ v`: a vector given in a body frame, in A.
+pub fn transpose_times(t: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|c| (0..3).map(|k| t[k][c] * v[k]).sum())
+}
+
+pub fn times(t: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|r| (0..3).map(|k| t[r][k] * v[k]).sum())
+}
+
+/// Asserts `|got − want|∞ <= tol · max(‖want‖, floor)`.
+#[track_caller]
+pub fn assert_close(got: [f64; 3], want: [f64; 3], tol: f64, floor: f64, what: &str) {
+    let err = sub(got, want).iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let scale = norm(want).max(floor);
+    assert!(
+        err <= tol * scale,
+        "{what}: got {got:?}, want {want:?} (error {err:.3e}, allowed {:.3e})",
+        tol * scale
+    );
+}
+
+pub const RPM: f64 = std::f64::consts::TAU / 60.0;
