@@ -125,7 +125,7 @@ pub fn verify_closures(plan: &Plan, params: &[f64]) -> Vec<Diagnostic> {
                 )
                 .primary(f.span, "the closed forms of the model do not satisfy this condition")
                 .note(note)
-                .note(format!("the tolerance is {CLOSURE_TOLERANCE:e} relative, checked with the reference parameters")),
+                .note(format!("the tolerance is {CLOSURE_TOLERANCE:e} relative, at random states with the parameters regen checks against")),
             );
         }
     }

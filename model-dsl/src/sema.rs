@@ -1064,6 +1064,16 @@ impl<'a> Checker<'a> {
     /// Evaluates a constant expression (numbers, units, `pi`, arithmetic and scalar
     /// functions) and checks its dimension.
     fn constant(&mut self, e: &ast::Expr, dim: Dim, what: &str) -> Result<f64, ()> {
+        let mut names = Vec::new();
+        collect_names(e, &mut names);
+        if let Some(id) = names.iter().find(|id| id.name != "pi" && Builtin::lookup(&id.name).is_none()) {
+            self.diags.push(
+                Diagnostic::new(Code::Misplaced, format!("{what} must be a constant"))
+                    .primary(id.span, "a constant cannot refer to other names")
+                    .note("write a number with its unit, such as `38 [mm]`; use `derived` for a value computed from parameters"),
+            );
+            return Err(());
+        }
         let v = self.expr(e, GLOBAL).map_err(|d| {
             if let Some(d) = d {
                 self.diags.push(d);
@@ -1112,7 +1122,9 @@ impl<'a> Checker<'a> {
                 ok = false;
             }
         }
-        for r in required {
+        // A misspelt field is reported once, not again as a missing one.
+        let misspelt = !ok;
+        for r in required.iter().filter(|_| !misspelt) {
             if !map.contains_key(r) {
                 self.diags.push(
                     Diagnostic::new(
@@ -1646,9 +1658,16 @@ impl<'a> Checker<'a> {
         }
     }
 
-    fn builtin(&mut self, b: Builtin, func: &ast::Ident, vals: Vec<Expr>, span: Span) -> CResult<Expr> {
+    fn builtin(&mut self, b: Builtin, func: &ast::Ident, mut vals: Vec<Expr>, span: Span) -> CResult<Expr> {
         use Builtin::*;
         let n = vals.len();
+        if matches!(b, Atan2 | Min | Max | Diag) {
+            if let Some(ty) = vals.iter().find(|v| !is_zero(v)).map(|v| v.ty) {
+                for v in vals.iter_mut() {
+                    adopt_zero(v, ty);
+                }
+            }
+        }
         let expected = match b {
             Atan2 | Min | Max | Dot | Cross => 2,
             Diag => 3,
