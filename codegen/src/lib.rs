@@ -70,7 +70,8 @@ pub fn generate(model_source: Source, params_source: Source) -> Result<Generated
     };
     let file = ParamFile::parse(params_source.clone()).map_err(|d| params_err(d.into()))?;
     let base = file.resolve(&param_specs(&model)).map_err(params_err)?;
-    let plan = plan::plan(&model).map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
+    let plan =
+        plan::plan(&model).map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
     let values = verify::param_values(&plan, &base);
     let closure_errors = verify::verify_closures(&plan, &values);
     if !closure_errors.is_empty() {

@@ -75,7 +75,11 @@ impl<'m> Lowerer<'m> {
     }
 
     pub fn coord(&mut self, id: usize, order: u32) -> NodeId {
-        let name = format!("{}{}", self.model.coords[id].name, "'".repeat(order as usize));
+        let name = format!(
+            "{}{}",
+            self.model.coords[id].name,
+            "'".repeat(order as usize)
+        );
         self.g.sym(
             Sym::Coord {
                 coord: id as u32,
@@ -100,7 +104,10 @@ impl<'m> Lowerer<'m> {
             ExprKind::Arg(k) => S(args[*k]),
             ExprKind::Let(id) => self.let_value(*id, Vec::new()),
             ExprKind::Call(id, call_args) => {
-                let vals: Vec<NodeId> = call_args.iter().map(|a| self.expr(a, args).scalar()).collect();
+                let vals: Vec<NodeId> = call_args
+                    .iter()
+                    .map(|a| self.expr(a, args).scalar())
+                    .collect();
                 self.let_value(*id, vals)
             }
             ExprKind::FrameAxis(f, k) => V(self.frame(*f)[*k]),
@@ -112,7 +119,11 @@ impl<'m> Lowerer<'m> {
                 let x = self.expr(a, args);
                 let y = self.expr(b, args);
                 let sub = matches!(e.kind, ExprKind::Sub(..));
-                self.zip(&x, &y, |g, p, q| if sub { g.sub(p, q) } else { g.add(&[p, q]) })
+                self.zip(
+                    &x,
+                    &y,
+                    |g, p, q| if sub { g.sub(p, q) } else { g.add(&[p, q]) },
+                )
             }
             ExprKind::Mul(a, b) => {
                 let x = self.expr(a, args);
@@ -299,7 +310,12 @@ impl<'m> Lowerer<'m> {
         }
     }
 
-    fn zip(&mut self, a: &Val, b: &Val, mut f: impl FnMut(&mut Graph, NodeId, NodeId) -> NodeId) -> Val {
+    fn zip(
+        &mut self,
+        a: &Val,
+        b: &Val,
+        mut f: impl FnMut(&mut Graph, NodeId, NodeId) -> NodeId,
+    ) -> Val {
         match (a, b) {
             (Val::S(x), Val::S(y)) => Val::S(f(&mut self.g, *x, *y)),
             (Val::V(x), Val::V(y)) => {

@@ -180,10 +180,14 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
         .coords
         .iter()
         .map(|c| match &c.range {
-            model_dsl::ir::CoordRange::Interval(lo, hi) => {
-                (low.expr(lo, &[]).scalar(), low.expr(hi, &[]).scalar(), false)
+            model_dsl::ir::CoordRange::Interval(lo, hi) => (
+                low.expr(lo, &[]).scalar(),
+                low.expr(hi, &[]).scalar(),
+                false,
+            ),
+            model_dsl::ir::CoordRange::Periodic(p) => {
+                (low.g.zero(), low.expr(p, &[]).scalar(), true)
             }
-            model_dsl::ir::CoordRange::Periodic(p) => (low.g.zero(), low.expr(p, &[]).scalar(), true),
         })
         .collect();
     let plan = Plan {
@@ -270,7 +274,10 @@ fn derived_in_order(low: &mut Lowerer) -> Vec<(usize, NodeId)> {
                 out.push((k, n));
             }
         }
-        assert!(out.len() > before, "the checker rejects cyclic derived parameters");
+        assert!(
+            out.len() > before,
+            "the checker rejects cyclic derived parameters"
+        );
     }
     out
 }

@@ -49,7 +49,13 @@ pub fn param_values(plan: &Plan, base: &[f64]) -> Vec<f64> {
 
 /// Evaluates nodes with parameter values, coordinate derivatives `coords[c][order]`
 /// and a family index.
-pub fn eval(plan: &Plan, roots: &[NodeId], params: &[f64], coords: &[[f64; 3]], index: Option<f64>) -> Vec<f64> {
+pub fn eval(
+    plan: &Plan,
+    roots: &[NodeId],
+    params: &[f64],
+    coords: &[[f64; 3]],
+    index: Option<f64>,
+) -> Vec<f64> {
     plan.low.g.eval(roots, &mut |s| match s {
         Sym::Param(k) => params[*k as usize],
         Sym::Coord { coord, order } => coords
@@ -68,7 +74,11 @@ pub fn random_coords(plan: &Plan, params: &[f64], rng: &mut Rng) -> Vec<[f64; 3]
         .iter()
         .map(|&(lo, hi, _)| {
             let b = eval(plan, &[lo, hi], params, &[], None);
-            [rng.between(b[0], b[1]), rng.between(-300.0, 300.0), rng.between(-3e4, 3e4)]
+            [
+                rng.between(b[0], b[1]),
+                rng.between(-300.0, 300.0),
+                rng.between(-3e4, 3e4),
+            ]
         })
         .collect()
 }
@@ -109,7 +119,12 @@ pub fn verify_closures(plan: &Plan, params: &[f64]) -> Vec<Diagnostic> {
                 .coords
                 .iter()
                 .zip(&coords)
-                .map(|(c, v)| format!("{} = {:.6} ({}' = {:.3}, {}'' = {:.1})", c.name, v[0], c.name, v[1], c.name, v[2]))
+                .map(|(c, v)| {
+                    format!(
+                        "{} = {:.6} ({}' = {:.3}, {}'' = {:.1})",
+                        c.name, v[0], c.name, v[1], c.name, v[2]
+                    )
+                })
                 .collect();
             let mut note = format!("at {}", state.join(", "));
             if let Some(fam) = f.family {

@@ -3,7 +3,7 @@
 
 //! Parameters, coordinates and families of the model.
 /// The number of parameters, base and derived.
-pub const N_PARAMS: usize = 85usize;
+pub const N_PARAMS: usize = 85;
 /// Every parameter of the model, in SI. Names are the seed's wherever the
 /// seed names the quantity.
 #[allow(non_snake_case)]
@@ -1230,15 +1230,15 @@ pub struct Coords {
     pub theta: [f64; 3],
 }
 /// The number of coordinates.
-pub const N_COORDS: usize = 2usize;
+pub const N_COORDS: usize = 2;
 impl Coords {
     /// Builds the coordinates from `[value, rate, acceleration]` each, in the
     /// order of [`COORDS`].
     #[must_use]
     pub fn from_values(values: &[[f64; 3]; N_COORDS]) -> Coords {
         Coords {
-            phi: values[0usize],
-            theta: values[1usize],
+            phi: values[0],
+            theta: values[1],
         }
     }
     /// The values in the order of [`COORDS`].
@@ -1261,7 +1261,7 @@ pub static COORDS: [crate::CoordInfo; N_COORDS] = [
     },
 ];
 /// The indexed families: the index name and its inclusive bounds.
-pub static FAMILIES: [crate::FamilyInfo; 1usize] = [
+pub static FAMILIES: [crate::FamilyInfo; 1] = [
     crate::FamilyInfo {
         index: "i",
         source: "model-dsl/models/pump.bax:180",

@@ -201,9 +201,15 @@ impl CmpOp {
 #[derive(Clone, Debug, PartialEq)]
 pub enum ExprKind {
     /// A number, optionally with a unit: `2`, `38 [mm]`.
-    Num { value: f64, unit: Option<UnitExpr> },
+    Num {
+        value: f64,
+        unit: Option<UnitExpr>,
+    },
     Name(Ident),
-    Call { func: Ident, args: Vec<Expr> },
+    Call {
+        func: Ident,
+        args: Vec<Expr>,
+    },
     Neg(Box<Expr>),
     Bin {
         op: BinOp,
@@ -213,9 +219,15 @@ pub enum ExprKind {
     /// `[a, b, c]`; a vector of three vectors is a matrix given by rows.
     Vector(Vec<Expr>),
     /// `F.e1`: an axis of a frame, as a unit vector in A.
-    Member { base: Box<Expr>, field: Ident },
+    Member {
+        base: Box<Expr>,
+        field: Ident,
+    },
     /// `v in F`: a vector given by its components in frame F.
-    In { value: Box<Expr>, frame: Ident },
+    In {
+        value: Box<Expr>,
+        frame: Ident,
+    },
     /// `if a < b then x else y`
     If {
         lhs: Box<Expr>,

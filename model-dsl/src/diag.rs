@@ -166,7 +166,14 @@ impl From<Diagnostic> for Diagnostics {
 pub fn closest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
     let limit = (name.chars().count() / 3).max(1);
     // Ties go to the longest common prefix, then to the first name alphabetically.
-    let prefix = |c: &str| usize::MAX - name.chars().zip(c.chars()).take_while(|(a, b)| a == b).count();
+    let prefix = |c: &str| {
+        usize::MAX
+            - name
+                .chars()
+                .zip(c.chars())
+                .take_while(|(a, b)| a == b)
+                .count()
+    };
     candidates
         .into_iter()
         .map(|c| (edit_distance(name, c), prefix(c), c))
@@ -191,7 +198,9 @@ fn edit_distance(a: &str, b: &str) -> usize {
     for i in 1..=n {
         for j in 1..=m {
             let cost = usize::from(a[i - 1] != b[j - 1]);
-            d[i][j] = (d[i - 1][j] + 1).min(d[i][j - 1] + 1).min(d[i - 1][j - 1] + cost);
+            d[i][j] = (d[i - 1][j] + 1)
+                .min(d[i][j - 1] + 1)
+                .min(d[i - 1][j - 1] + cost);
             if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
                 d[i][j] = d[i][j].min(d[i - 2][j - 2] + 1);
             }

@@ -169,11 +169,10 @@ pub fn lex(text: &str) -> Result<Vec<Token>, Diagnostic> {
             (b'.', _) => (Tok::Dot, 1),
             _ => {
                 let ch = text[i..].chars().next().unwrap_or('?');
-                return Err(Diagnostic::new(
-                    Code::Syntax,
-                    format!("unexpected character `{ch}`"),
-                )
-                .primary(Span::new(i, i + ch.len_utf8()), "not part of the language"));
+                return Err(
+                    Diagnostic::new(Code::Syntax, format!("unexpected character `{ch}`"))
+                        .primary(Span::new(i, i + ch.len_utf8()), "not part of the language"),
+                );
             }
         };
         i += len;
@@ -220,7 +219,11 @@ mod tests {
 
     #[test]
     fn ranges_are_not_fractions() {
-        let toks: Vec<Tok> = lex("1..N 2.5e-3").unwrap().into_iter().map(|t| t.tok).collect();
+        let toks: Vec<Tok> = lex("1..N 2.5e-3")
+            .unwrap()
+            .into_iter()
+            .map(|t| t.tok)
+            .collect();
         assert_eq!(
             toks,
             vec![

@@ -40,7 +40,9 @@ pub struct ParamFile {
 impl ParamFile {
     pub fn parse(source: Source) -> Result<ParamFile, Diagnostic> {
         let table = DeTable::parse(&source.text).map_err(|e| {
-            let span = e.span().map_or(Span::new(0, 0), |r| Span::new(r.start, r.end));
+            let span = e
+                .span()
+                .map_or(Span::new(0, 0), |r| Span::new(r.start, r.end));
             Diagnostic::new(Code::Syntax, "this parameter file is not valid TOML")
                 .primary(span, e.message().to_string())
         })?;
@@ -54,20 +56,28 @@ impl ParamFile {
     /// spec, in the order given: the file's value, else the model default.
     pub fn resolve(&self, specs: &[ParamSpec]) -> Result<Vec<f64>, Diagnostics> {
         let mut diags = Vec::new();
-        let names: Vec<&str> = specs.iter().filter(|s| !s.derived).map(|s| s.name).collect();
+        let names: Vec<&str> = specs
+            .iter()
+            .filter(|s| !s.derived)
+            .map(|s| s.name)
+            .collect();
         for (key, v) in &self.values {
             match specs.iter().find(|s| s.name == key) {
                 None => {
-                    let mut d = Diagnostic::new(Code::UnknownName, format!("unknown parameter `{key}`"))
-                        .primary(v.key_span, "the model declares no such parameter");
+                    let mut d =
+                        Diagnostic::new(Code::UnknownName, format!("unknown parameter `{key}`"))
+                            .primary(v.key_span, "the model declares no such parameter");
                     if let Some(h) = closest(key, names.iter().copied()) {
                         d = d.note(format!("did you mean `{h}`?"));
                     }
                     diags.push(d);
                 }
                 Some(s) if s.derived => diags.push(
-                    Diagnostic::new(Code::Misplaced, format!("`{key}` is derived from other parameters and cannot be set"))
-                        .primary(v.key_span, "remove this line"),
+                    Diagnostic::new(
+                        Code::Misplaced,
+                        format!("`{key}` is derived from other parameters and cannot be set"),
+                    )
+                    .primary(v.key_span, "remove this line"),
                 ),
                 Some(s) => {
                     if let Some(dim) = v.dim {
@@ -123,7 +133,11 @@ impl ParamFile {
             diags.push(
                 Diagnostic::new(
                     Code::UnknownName,
-                    format!("{} parameter(s) have no value: {}", missing.len(), list.join(", ")),
+                    format!(
+                        "{} parameter(s) have no value: {}",
+                        missing.len(),
+                        list.join(", ")
+                    ),
                 )
                 .primary(Span::new(end, end), "add them to this file")
                 .note("the model gives these parameters no default"),
@@ -162,22 +176,29 @@ fn flatten(
                         crate::units::UnitError::Unknown { .. } => Code::UnknownUnit,
                         _ => Code::Syntax,
                     };
-                    Diagnostic::new(code, format!("bad value for `{name}`: {e}")).primary(value_span, "here")
+                    Diagnostic::new(code, format!("bad value for `{name}`: {e}"))
+                        .primary(value_span, "here")
                 })?;
                 (v, Some(d))
             }
             other => {
                 return Err(Diagnostic::new(
                     Code::Type,
-                    format!("`{name}` must be a number or a quantity such as \"38 mm\", not a {}", other.type_str()),
+                    format!(
+                        "`{name}` must be a number or a quantity such as \"38 mm\", not a {}",
+                        other.type_str()
+                    ),
                 )
                 .primary(value_span, "here"));
             }
         };
         if let Some(first) = seen.get(&name) {
-            return Err(Diagnostic::new(Code::Duplicate, format!("`{name}` is given more than once"))
-                .primary(key_span, "given again here")
-                .secondary(*first, "first given here"));
+            return Err(Diagnostic::new(
+                Code::Duplicate,
+                format!("`{name}` is given more than once"),
+            )
+            .primary(key_span, "given again here")
+            .secondary(*first, "first given here"));
         }
         seen.insert(name.clone(), key_span);
         out.insert(
@@ -194,7 +215,7 @@ fn flatten(
 }
 
 fn parse_number(text: &str, span: Span) -> Result<f64, Diagnostic> {
-    text.replace('_', "")
-        .parse::<f64>()
-        .map_err(|_| Diagnostic::new(Code::Syntax, format!("malformed number `{text}`")).primary(span, "here"))
+    text.replace('_', "").parse::<f64>().map_err(|_| {
+        Diagnostic::new(Code::Syntax, format!("malformed number `{text}`")).primary(span, "here")
+    })
 }

@@ -320,11 +320,10 @@ impl Parser {
             "for" => {
                 let for_span = self.bump().span;
                 if in_family {
-                    return Err(Diagnostic::new(
-                        Code::Misplaced,
-                        "families cannot be nested",
-                    )
-                    .primary(for_span, "a `for` inside a `for`"));
+                    return Err(
+                        Diagnostic::new(Code::Misplaced, "families cannot be nested")
+                            .primary(for_span, "a `for` inside a `for`"),
+                    );
                 }
                 let index = self.ident("an index name")?;
                 self.expect_keyword("in")?;
@@ -403,10 +402,7 @@ impl Parser {
                     let angle = self.expr()?;
                     self.expect(Tok::RParen, "`)`")?;
                     factors.push((axis, angle));
-                    self.expect(
-                        Tok::Star,
-                        "`*` and the next rotation or the parent frame",
-                    )?;
+                    self.expect(Tok::Star, "`*` and the next rotation or the parent frame")?;
                 }
                 _ => {
                     return Ok(FrameDef::Chain {

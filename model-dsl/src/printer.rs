@@ -118,7 +118,14 @@ fn print_item(out: &mut String, item: &Item, indent: usize) {
             at,
             fields,
         } => {
-            write!(out, "load {}: {} at {} ", name.name, body.name, expr_text(at)).unwrap();
+            write!(
+                out,
+                "load {}: {} at {} ",
+                name.name,
+                body.name,
+                expr_text(at)
+            )
+            .unwrap();
             print_fields(out, fields, &pad);
         }
         ItemKind::Gravity { value } => write!(out, "gravity = {}", expr_text(value)).unwrap(),

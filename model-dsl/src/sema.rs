@@ -137,21 +137,33 @@ impl<'a> Checker<'a> {
     // ---------------------------------------------------------------- declarations
 
     fn collect(&mut self, item: &'a ast::Item, family: Option<FamilyId>, counts: &mut [usize; 11]) {
-        if let ItemKind::For { index, items, lo, hi } = &item.kind {
+        if let ItemKind::For {
+            index,
+            items,
+            lo,
+            hi,
+        } = &item.kind
+        {
             let bounds = |it: &ast::Item| match &it.kind {
                 ItemKind::For { lo, hi, .. } => {
                     (crate::printer::expr_text(lo), crate::printer::expr_text(hi))
                 }
                 _ => (String::new(), String::new()),
             };
-            let existing = self.families.iter().position(|(_, ix)| ix.name == index.name);
+            let existing = self
+                .families
+                .iter()
+                .position(|(_, ix)| ix.name == index.name);
             let f = match existing {
                 Some(f) if bounds(self.families[f].0) == bounds(item) => f,
                 Some(f) => {
                     self.diags.push(
                         Diagnostic::new(
                             Code::Duplicate,
-                            format!("the family over `{}` is declared again with other bounds", index.name),
+                            format!(
+                                "the family over `{}` is declared again with other bounds",
+                                index.name
+                            ),
                         )
                         .primary(lo.span.to(hi.span), "these bounds differ")
                         .secondary(self.families[f].1.span, "first declared here")
@@ -173,8 +185,11 @@ impl<'a> Checker<'a> {
         if let ItemKind::Gravity { value } = &item.kind {
             if family.is_some() {
                 self.diags.push(
-                    Diagnostic::new(Code::Misplaced, "`gravity` cannot be declared inside a family")
-                        .primary(item.span, "move this declaration out of the `for` block"),
+                    Diagnostic::new(
+                        Code::Misplaced,
+                        "`gravity` cannot be declared inside a family",
+                    )
+                    .primary(item.span, "move this declaration out of the `for` block"),
                 );
             } else {
                 self.gravity_items.push((value, item.span));
@@ -225,9 +240,12 @@ impl<'a> Checker<'a> {
     fn claim_output(&mut self, name: &ast::Ident) -> bool {
         if let Some(first) = self.output_names.get(&name.name) {
             self.diags.push(
-                Diagnostic::new(Code::Duplicate, format!("output `{}` is declared more than once", name.name))
-                    .primary(name.span, "declared again here")
-                    .secondary(*first, "first declared here"),
+                Diagnostic::new(
+                    Code::Duplicate,
+                    format!("output `{}` is declared more than once", name.name),
+                )
+                .primary(name.span, "declared again here")
+                .secondary(*first, "first declared here"),
             );
             return false;
         }
@@ -351,7 +369,10 @@ impl<'a> Checker<'a> {
 
     fn report_cycle(&mut self, from: usize, to: usize, use_span: Span, stack: &[(usize, Span)]) {
         // The cycle is `to → … → from → to`: the tail of the stack from `to`.
-        let start = stack.iter().position(|&(n, _)| n == to).unwrap_or(stack.len());
+        let start = stack
+            .iter()
+            .position(|&(n, _)| n == to)
+            .unwrap_or(stack.len());
         let mut links: Vec<(usize, Span)> = stack[start..].to_vec();
         links.push((from, use_span));
         let names: Vec<String> = links
@@ -375,7 +396,8 @@ impl<'a> Checker<'a> {
         for &(n, _) in &links {
             self.poisoned[n] = true;
         }
-        self.diags.push(diag.note("a definition cannot depend on itself, directly or through others"));
+        self.diags
+            .push(diag.note("a definition cannot depend on itself, directly or through others"));
     }
 
     fn name_of(&self, d: usize) -> &str {
@@ -424,7 +446,9 @@ impl<'a> Checker<'a> {
                     } else {
                         (Dim::NONE, unit_value.scale)
                     };
-                    let v = self.constant(e, dim, &format!("the bound of `{}`", name.name)).ok()?;
+                    let v = self
+                        .constant(e, dim, &format!("the bound of `{}`", name.name))
+                        .ok()?;
                     let v = if scale == 1.0 { v } else { unit_value.to_si(v) };
                     Some((v, *op == ast::CmpOp::Gt))
                 });
@@ -435,7 +459,10 @@ impl<'a> Checker<'a> {
                                 Code::Misplaced,
                                 format!("the default of `{}` breaks its own bound", name.name),
                             )
-                            .primary(decl.item.span, format!("{d} is not {} {lo}", if strict { ">" } else { ">=" })),
+                            .primary(
+                                decl.item.span,
+                                format!("{d} is not {} {lo}", if strict { ">" } else { ">=" }),
+                            ),
                         );
                     }
                 }
@@ -565,7 +592,8 @@ impl<'a> Checker<'a> {
                     }
                 }
                 ItemKind::Closure { name, lhs, rhs } => {
-                    let (Some(l), Some(r)) = (self.expr_report(lhs, scope), self.expr_report(rhs, scope))
+                    let (Some(l), Some(r)) =
+                        (self.expr_report(lhs, scope), self.expr_report(rhs, scope))
                     else {
                         continue;
                     };
@@ -587,7 +615,8 @@ impl<'a> Checker<'a> {
                     rhs,
                     blame,
                 } => {
-                    let (Some(l), Some(r)) = (self.expr_report(lhs, scope), self.expr_report(rhs, scope))
+                    let (Some(l), Some(r)) =
+                        (self.expr_report(lhs, scope), self.expr_report(rhs, scope))
                     else {
                         continue;
                     };
@@ -635,8 +664,14 @@ impl<'a> Checker<'a> {
             params: std::mem::take(&mut self.params),
             coords,
             families,
-            lets: std::mem::take(&mut self.lets).into_iter().flatten().collect(),
-            frames: std::mem::take(&mut self.frames).into_iter().flatten().collect(),
+            lets: std::mem::take(&mut self.lets)
+                .into_iter()
+                .flatten()
+                .collect(),
+            frames: std::mem::take(&mut self.frames)
+                .into_iter()
+                .flatten()
+                .collect(),
             bodies,
             joints,
             loads,
@@ -650,7 +685,9 @@ impl<'a> Checker<'a> {
     fn definition_ty(&self, d: usize) -> Ty {
         let decl = self.decls[d];
         match decl.kind {
-            DeclKind::Let => self.lets[decl.id].as_ref().map_or(Ty::Scalar(Dim::NONE), |l| l.value.ty),
+            DeclKind::Let => self.lets[decl.id]
+                .as_ref()
+                .map_or(Ty::Scalar(Dim::NONE), |l| l.value.ty),
             DeclKind::Derived => Ty::Scalar(self.params[decl.id].dim),
             _ => Ty::Scalar(Dim::NONE),
         }
@@ -671,14 +708,19 @@ impl<'a> Checker<'a> {
                 let Some(v) = self.expr_report(value, GLOBAL) else {
                     return false;
                 };
-                if !self.expect_scalar(&v) || !self.expect_dim(&v, unit.dim, "this derived parameter") {
+                if !self.expect_scalar(&v)
+                    || !self.expect_dim(&v, unit.dim, "this derived parameter")
+                {
                     return false;
                 }
                 if let Some(span) = non_param_use(&v) {
                     self.diags.push(
                         Diagnostic::new(
                             Code::Misplaced,
-                            format!("derived parameter `{}` must depend on parameters only", name.name),
+                            format!(
+                                "derived parameter `{}` must depend on parameters only",
+                                name.name
+                            ),
                         )
                         .primary(span, "this is not a parameter"),
                     );
@@ -748,7 +790,9 @@ impl<'a> Checker<'a> {
                             let Some(a) = self.expr_report(angle, scope) else {
                                 return false;
                             };
-                            if !self.expect_scalar(&a) || !self.expect_dim(&a, Dim::NONE, "a rotation angle") {
+                            if !self.expect_scalar(&a)
+                                || !self.expect_dim(&a, Dim::NONE, "a rotation angle")
+                            {
                                 return false;
                             }
                             fs.push((*axis, a));
@@ -771,7 +815,9 @@ impl<'a> Checker<'a> {
                             let Some(v) = self.expr_report(r, scope) else {
                                 return false;
                             };
-                            if !self.expect_vector(&v) || !self.expect_dim(&v, Dim::NONE, "a frame axis") {
+                            if !self.expect_vector(&v)
+                                || !self.expect_dim(&v, Dim::NONE, "a frame axis")
+                            {
                                 return false;
                             }
                             out.push(v);
@@ -942,7 +988,10 @@ impl<'a> Checker<'a> {
                     Code::Misplaced,
                     format!("joint `{}` carries no reaction", name.name),
                 )
-                .primary(name.span, "give at least one `force along` or `moment along`"),
+                .primary(
+                    name.span,
+                    "give at least one `force along` or `moment along`",
+                ),
             );
             return None;
         }
@@ -950,15 +999,20 @@ impl<'a> Checker<'a> {
             let mut out = Vec::new();
             for e in list {
                 let v = self.expr_report(e, scope)?;
-                if !(self.expect_vector(&v) && self.expect_dim(&v, Dim::NONE, "a reaction direction")) {
+                if !(self.expect_vector(&v)
+                    && self.expect_dim(&v, Dim::NONE, "a reaction direction"))
+                {
                     return None;
                 }
                 out.push(v);
             }
             if out.len() > 3 {
                 self.diags.push(
-                    Diagnostic::new(Code::Arity, "a joint carries at most three components of a reaction")
-                        .primary(list[3].span, "one too many"),
+                    Diagnostic::new(
+                        Code::Arity,
+                        "a joint carries at most three components of a reaction",
+                    )
+                    .primary(list[3].span, "one too many"),
                 );
                 return None;
             }
@@ -1045,11 +1099,9 @@ impl<'a> Checker<'a> {
                 Some(unit) => out = out.mul(unit.powi(*exp)),
                 None => {
                     let hint = closest(&name.name, units::UNIT_NAMES.iter().copied());
-                    let mut d = Diagnostic::new(
-                        Code::UnknownUnit,
-                        format!("unknown unit `{}`", name.name),
-                    )
-                    .primary(name.span, "not a unit");
+                    let mut d =
+                        Diagnostic::new(Code::UnknownUnit, format!("unknown unit `{}`", name.name))
+                            .primary(name.span, "not a unit");
                     if let Some(h) = hint {
                         d = d.note(format!("did you mean `{h}`?"));
                     }
@@ -1066,7 +1118,10 @@ impl<'a> Checker<'a> {
     fn constant(&mut self, e: &ast::Expr, dim: Dim, what: &str) -> Result<f64, ()> {
         let mut names = Vec::new();
         collect_names(e, &mut names);
-        if let Some(id) = names.iter().find(|id| id.name != "pi" && Builtin::lookup(&id.name).is_none()) {
+        if let Some(id) = names
+            .iter()
+            .find(|id| id.name != "pi" && Builtin::lookup(&id.name).is_none())
+        {
             self.diags.push(
                 Diagnostic::new(Code::Misplaced, format!("{what} must be a constant"))
                     .primary(id.span, "a constant cannot refer to other names")
@@ -1107,8 +1162,9 @@ impl<'a> Checker<'a> {
         for f in fields {
             if !known.contains(&f.key.name.as_str()) {
                 let hint = closest(&f.key.name, known.iter().copied());
-                let mut d = Diagnostic::new(Code::UnknownName, format!("unknown field `{}`", f.key.name))
-                    .primary(f.key.span, format!("expected one of {}", list_names(known)));
+                let mut d =
+                    Diagnostic::new(Code::UnknownName, format!("unknown field `{}`", f.key.name))
+                        .primary(f.key.span, format!("expected one of {}", list_names(known)));
                 if let Some(h) = hint {
                     d = d.note(format!("did you mean `{h}`?"));
                 }
@@ -1116,8 +1172,11 @@ impl<'a> Checker<'a> {
                 ok = false;
             } else if map.insert(f.key.name.as_str(), &f.value).is_some() {
                 self.diags.push(
-                    Diagnostic::new(Code::Duplicate, format!("field `{}` is given twice", f.key.name))
-                        .primary(f.key.span, "given again here"),
+                    Diagnostic::new(
+                        Code::Duplicate,
+                        format!("field `{}` is given twice", f.key.name),
+                    )
+                    .primary(f.key.span, "given again here"),
                 );
                 ok = false;
             }
@@ -1127,11 +1186,8 @@ impl<'a> Checker<'a> {
         for r in required.iter().filter(|_| !misspelt) {
             if !map.contains_key(r) {
                 self.diags.push(
-                    Diagnostic::new(
-                        Code::Misplaced,
-                        format!("`{}` has no `{r}`", owner.name),
-                    )
-                    .primary(span, format!("add `{r} = ...`")),
+                    Diagnostic::new(Code::Misplaced, format!("`{}` has no `{r}`", owner.name))
+                        .primary(span, format!("add `{r} = ...`")),
                 );
                 ok = false;
             }
@@ -1179,9 +1235,11 @@ impl<'a> Checker<'a> {
         let visible = self
             .by_name
             .iter()
-            .filter(|&(_, &d)| d != usize::MAX && {
-                let f = self.decls[d].family;
-                f.is_none() || f == scope.family
+            .filter(|&(_, &d)| {
+                d != usize::MAX && {
+                    let f = self.decls[d].family;
+                    f.is_none() || f == scope.family
+                }
             })
             .map(|(n, _)| n.as_str())
             .chain(scope.args.iter().map(|(a, _)| a.as_str()))
@@ -1283,7 +1341,10 @@ impl<'a> Checker<'a> {
         self.diags.push(
             Diagnostic::new(
                 Code::Dimension,
-                format!("dimension mismatch: {what} is in {dim}, but this is in {}", e.ty.dim()),
+                format!(
+                    "dimension mismatch: {what} is in {dim}, but this is in {}",
+                    e.ty.dim()
+                ),
             )
             .primary(e.span, format!("this is in {}", e.ty.dim())),
         );
@@ -1291,7 +1352,10 @@ impl<'a> Checker<'a> {
     }
 
     fn same_ty(&mut self, a: &Expr, b: &Expr, what: &str) -> bool {
-        if a.ty == b.ty || (is_zero(a) && matches!(b.ty, Ty::Scalar(_))) || (is_zero(b) && matches!(a.ty, Ty::Scalar(_))) {
+        if a.ty == b.ty
+            || (is_zero(a) && matches!(b.ty, Ty::Scalar(_)))
+            || (is_zero(b) && matches!(a.ty, Ty::Scalar(_)))
+        {
             return true;
         }
         let code = if std::mem::discriminant(&a.ty) == std::mem::discriminant(&b.ty) {
@@ -1348,8 +1412,11 @@ impl<'a> Checker<'a> {
                 }
                 if out.len() != 3 {
                     return Err(Some(
-                        Diagnostic::new(Code::Arity, "vectors and matrix rows have three components")
-                            .primary(span, format!("{} given", out.len())),
+                        Diagnostic::new(
+                            Code::Arity,
+                            "vectors and matrix rows have three components",
+                        )
+                        .primary(span, format!("{} given", out.len())),
                     ));
                 }
                 let first = out
@@ -1361,15 +1428,22 @@ impl<'a> Checker<'a> {
                 }
                 for el in &out[1..] {
                     if el.ty != first {
-                        let code = if std::mem::discriminant(&el.ty) == std::mem::discriminant(&first) {
-                            Code::Dimension
-                        } else {
-                            Code::Type
-                        };
+                        let code =
+                            if std::mem::discriminant(&el.ty) == std::mem::discriminant(&first) {
+                                Code::Dimension
+                            } else {
+                                Code::Type
+                            };
                         return Err(Some(
-                            Diagnostic::new(code, format!("the components of a vector must agree: {} and {}", first, el.ty))
-                                .primary(el.span, format!("this is {}", el.ty))
-                                .secondary(out[0].span, format!("this is {first}")),
+                            Diagnostic::new(
+                                code,
+                                format!(
+                                    "the components of a vector must agree: {} and {}",
+                                    first, el.ty
+                                ),
+                            )
+                            .primary(el.span, format!("this is {}", el.ty))
+                            .secondary(out[0].span, format!("this is {first}")),
                         ));
                     }
                 }
@@ -1409,7 +1483,11 @@ impl<'a> Checker<'a> {
                                     return Err(Some(
                                         Diagnostic::new(
                                             Code::Type,
-                                            format!("`{}` is a {}, and only frames have axes", id.name, decl.kind.describe()),
+                                            format!(
+                                                "`{}` is a {}, and only frames have axes",
+                                                id.name,
+                                                decl.kind.describe()
+                                            ),
                                         )
                                         .primary(id.span, "not a frame"),
                                     ));
@@ -1431,8 +1509,11 @@ impl<'a> Checker<'a> {
                     "e3" => 2,
                     _ => {
                         return Err(Some(
-                            Diagnostic::new(Code::UnknownName, format!("unknown axis `{}`", field.name))
-                                .primary(field.span, "a frame's axes are `e1`, `e2` and `e3`"),
+                            Diagnostic::new(
+                                Code::UnknownName,
+                                format!("unknown axis `{}`", field.name),
+                            )
+                            .primary(field.span, "a frame's axes are `e1`, `e2` and `e3`"),
                         ));
                     }
                 };
@@ -1467,16 +1548,25 @@ impl<'a> Checker<'a> {
                 adopt_zero(&mut f, t.ty);
                 if !matches!(l.ty, Ty::Scalar(_)) || l.ty != r.ty {
                     return Err(Some(
-                        Diagnostic::new(Code::Dimension, format!("a comparison needs two scalars of one dimension, not {} and {}", l.ty, r.ty))
-                            .primary(r.span, format!("this is {}", r.ty))
-                            .secondary(l.span, format!("this is {}", l.ty)),
+                        Diagnostic::new(
+                            Code::Dimension,
+                            format!(
+                                "a comparison needs two scalars of one dimension, not {} and {}",
+                                l.ty, r.ty
+                            ),
+                        )
+                        .primary(r.span, format!("this is {}", r.ty))
+                        .secondary(l.span, format!("this is {}", l.ty)),
                     ));
                 }
                 if t.ty != f.ty {
                     return Err(Some(
-                        Diagnostic::new(Code::Dimension, format!("the branches of `if` do not agree: {} and {}", t.ty, f.ty))
-                            .primary(f.span, format!("this is {}", f.ty))
-                            .secondary(t.span, format!("this is {}", t.ty)),
+                        Diagnostic::new(
+                            Code::Dimension,
+                            format!("the branches of `if` do not agree: {} and {}", t.ty, f.ty),
+                        )
+                        .primary(f.span, format!("this is {}", f.ty))
+                        .secondary(t.span, format!("this is {}", t.ty)),
                     ));
                 }
                 let ty = t.ty;
@@ -1536,11 +1626,17 @@ impl<'a> Checker<'a> {
                     Some(Ok(ty)) => *ty,
                     _ => return Err(None),
                 };
-                if self.lets[decl.id].as_ref().is_some_and(|l| !l.args.is_empty()) {
+                if self.lets[decl.id]
+                    .as_ref()
+                    .is_some_and(|l| !l.args.is_empty())
+                {
                     return Err(Some(
-                        Diagnostic::new(Code::Arity, format!("`{}` is a function; call it with its arguments", id.name))
-                            .primary(span, "missing arguments")
-                            .secondary(decl.name_span, "declared here"),
+                        Diagnostic::new(
+                            Code::Arity,
+                            format!("`{}` is a function; call it with its arguments", id.name),
+                        )
+                        .primary(span, "missing arguments")
+                        .secondary(decl.name_span, "declared here"),
                     ));
                 }
                 mk(ExprKind::Let(decl.id), ty)
@@ -1548,20 +1644,35 @@ impl<'a> Checker<'a> {
             DeclKind::Frame => Err(Some(
                 Diagnostic::new(Code::Type, format!("`{}` is a frame, not a value", id.name))
                     .primary(span, "use one of its axes or give a vector in it")
-                    .note(format!("write `{0}.e1`, `{0}.e2`, `{0}.e3`, or `[x, y, z] in {0}`", id.name)),
+                    .note(format!(
+                        "write `{0}.e1`, `{0}.e2`, `{0}.e3`, or `[x, y, z] in {0}`",
+                        id.name
+                    )),
             )),
             other => Err(Some(
-                Diagnostic::new(Code::Type, format!("`{}` is a {}, not a value", id.name, other.describe()))
-                    .primary(span, "expected a number, a vector or a matrix"),
+                Diagnostic::new(
+                    Code::Type,
+                    format!("`{}` is a {}, not a value", id.name, other.describe()),
+                )
+                .primary(span, "expected a number, a vector or a matrix"),
             )),
         }
     }
 
-    fn call(&mut self, func: &ast::Ident, args: &[ast::Expr], span: Span, scope: Scope) -> CResult<Expr> {
+    fn call(
+        &mut self,
+        func: &ast::Ident,
+        args: &[ast::Expr],
+        span: Span,
+        scope: Scope,
+    ) -> CResult<Expr> {
         let arity = |n: usize, expected: &str| -> Option<Diagnostic> {
             Some(
-                Diagnostic::new(Code::Arity, format!("`{}` takes {expected}, not {n}", func.name))
-                    .primary(span, "wrong number of arguments"),
+                Diagnostic::new(
+                    Code::Arity,
+                    format!("`{}` takes {expected}, not {n}", func.name),
+                )
+                .primary(span, "wrong number of arguments"),
             )
         };
         if func.name == "der" {
@@ -1572,11 +1683,18 @@ impl<'a> Checker<'a> {
             let order = match args.get(1) {
                 None => 1,
                 Some(n) => match n.kind {
-                    A::Num { value, unit: None } if value.fract() == 0.0 && (1.0..=4.0).contains(&value) => value as u32,
+                    A::Num { value, unit: None }
+                        if value.fract() == 0.0 && (1.0..=4.0).contains(&value) =>
+                    {
+                        value as u32
+                    }
                     _ => {
                         return Err(Some(
-                            Diagnostic::new(Code::Type, "the order of `der` is a whole number from 1 to 4")
-                                .primary(n.span, "expected 1, 2, 3 or 4"),
+                            Diagnostic::new(
+                                Code::Type,
+                                "the order of `der` is a whole number from 1 to 4",
+                            )
+                            .primary(n.span, "expected 1, 2, 3 or 4"),
                         ));
                     }
                 },
@@ -1637,8 +1755,15 @@ impl<'a> Checker<'a> {
                 })
             }
             Ok(decl) => Err(Some(
-                Diagnostic::new(Code::Type, format!("`{}` is a {}, not a function", func.name, decl.kind.describe()))
-                    .primary(func.span, "not a function"),
+                Diagnostic::new(
+                    Code::Type,
+                    format!(
+                        "`{}` is a {}, not a function",
+                        func.name,
+                        decl.kind.describe()
+                    ),
+                )
+                .primary(func.span, "not a function"),
             )),
             Err(Some(_)) => {
                 let candidates = Builtin::NAMES.iter().copied().chain(
@@ -1647,8 +1772,11 @@ impl<'a> Checker<'a> {
                         .filter(|&(_, &d)| d != usize::MAX && self.decls[d].kind == DeclKind::Let)
                         .map(|(n, _)| n.as_str()),
                 );
-                let mut d = Diagnostic::new(Code::UnknownName, format!("unknown function `{}`", func.name))
-                    .primary(func.span, "not a built-in or declared function");
+                let mut d = Diagnostic::new(
+                    Code::UnknownName,
+                    format!("unknown function `{}`", func.name),
+                )
+                .primary(func.span, "not a built-in or declared function");
                 if let Some(h) = closest(&func.name, candidates) {
                     d = d.note(format!("did you mean `{h}`?"));
                 }
@@ -1658,7 +1786,13 @@ impl<'a> Checker<'a> {
         }
     }
 
-    fn builtin(&mut self, b: Builtin, func: &ast::Ident, mut vals: Vec<Expr>, span: Span) -> CResult<Expr> {
+    fn builtin(
+        &mut self,
+        b: Builtin,
+        func: &ast::Ident,
+        mut vals: Vec<Expr>,
+        span: Span,
+    ) -> CResult<Expr> {
         use Builtin::*;
         let n = vals.len();
         if matches!(b, Atan2 | Min | Max | Diag) {
@@ -1675,12 +1809,19 @@ impl<'a> Checker<'a> {
         };
         if n != expected {
             return Err(Some(
-                Diagnostic::new(Code::Arity, format!("`{}` takes {expected} argument(s), not {n}", func.name))
-                    .primary(span, "wrong number of arguments"),
+                Diagnostic::new(
+                    Code::Arity,
+                    format!("`{}` takes {expected} argument(s), not {n}", func.name),
+                )
+                .primary(span, "wrong number of arguments"),
             ));
         }
         let bad = |v: &Expr, what: &str| -> CResult<Expr> {
-            let code = if what.contains(" in ") { Code::Dimension } else { Code::Type };
+            let code = if what.contains(" in ") {
+                Code::Dimension
+            } else {
+                Code::Type
+            };
             Err(Some(
                 Diagnostic::new(code, format!("`{}` needs {what}", func.name))
                     .primary(v.span, format!("this is {}", v.ty)),
@@ -1707,8 +1848,15 @@ impl<'a> Checker<'a> {
                 _ => return bad(&vals[0], "a scalar"),
             },
             Atan2 | Min | Max => match (vals[0].ty, vals[1].ty) {
-                (Ty::Scalar(a), Ty::Scalar(c)) if a == c => Ty::Scalar(if b == Atan2 { Dim::NONE } else { a }),
-                (Ty::Scalar(a), _) => return bad(&vals[1], &format!("two scalars in one dimension (the first is in {a})")),
+                (Ty::Scalar(a), Ty::Scalar(c)) if a == c => {
+                    Ty::Scalar(if b == Atan2 { Dim::NONE } else { a })
+                }
+                (Ty::Scalar(a), _) => {
+                    return bad(
+                        &vals[1],
+                        &format!("two scalars in one dimension (the first is in {a})"),
+                    );
+                }
                 _ => return bad(&vals[0], "two scalars"),
             },
             Dot | Cross => match (vals[0].ty, vals[1].ty) {
@@ -1737,7 +1885,10 @@ impl<'a> Checker<'a> {
                 };
                 for v in &vals[1..] {
                     if v.ty != Ty::Scalar(d) {
-                        return bad(v, &format!("three scalars in one dimension (the first is in {d})"));
+                        return bad(
+                            v,
+                            &format!("three scalars in one dimension (the first is in {d})"),
+                        );
                     }
                 }
                 Ty::Matrix(d)
@@ -1784,8 +1935,11 @@ impl<'a> Checker<'a> {
                     (Ty::Matrix(_), Ty::Matrix(_)) => Ty::Matrix(d),
                     _ => {
                         return Err(Some(
-                            Diagnostic::new(Code::Type, format!("cannot multiply {} by {}", l.ty, r.ty))
-                                .primary(span, "use `dot(u, v)` or `cross(u, v)` for vectors"),
+                            Diagnostic::new(
+                                Code::Type,
+                                format!("cannot multiply {} by {}", l.ty, r.ty),
+                            )
+                            .primary(span, "use `dot(u, v)` or `cross(u, v)` for vectors"),
                         ));
                     }
                 }
@@ -1800,8 +1954,11 @@ impl<'a> Checker<'a> {
                 };
                 if !exp.is_none() {
                     return Err(Some(
-                        Diagnostic::new(Code::Dimension, format!("an exponent must be in 1, but this is in {exp}"))
-                            .primary(r.span, "not dimensionless"),
+                        Diagnostic::new(
+                            Code::Dimension,
+                            format!("an exponent must be in 1, but this is in {exp}"),
+                        )
+                        .primary(r.span, "not dimensionless"),
                     ));
                 }
                 if base.is_none() {
@@ -1843,7 +2000,13 @@ fn has_units(e: &ast::Expr) -> bool {
         A::Neg(a) => has_units(a),
         A::Bin { lhs, rhs, .. } => has_units(lhs) || has_units(rhs),
         A::In { value, .. } => has_units(value),
-        A::If { lhs, rhs, then, els, .. } => [lhs, rhs, then, els].iter().any(|x| has_units(x)),
+        A::If {
+            lhs,
+            rhs,
+            then,
+            els,
+            ..
+        } => [lhs, rhs, then, els].iter().any(|x| has_units(x)),
     }
 }
 
@@ -1861,7 +2024,11 @@ fn adopt_zero(e: &mut Expr, ty: Ty) {
 }
 
 fn list_names(names: &[&str]) -> String {
-    names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+    names
+        .iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn unit_dim_quiet(u: &ast::UnitExpr) -> Option<Dim> {
@@ -1942,7 +2109,9 @@ fn non_param_use(e: &Expr) -> Option<Span> {
             then,
             els,
             ..
-        } => [lhs, rhs, then, els].into_iter().find_map(|x| non_param_use(x)),
+        } => [lhs, rhs, then, els]
+            .into_iter()
+            .find_map(|x| non_param_use(x)),
     }
 }
 

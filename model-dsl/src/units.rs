@@ -264,7 +264,8 @@ pub fn parse_quantity(text: &str) -> Result<(f64, Dim), UnitError> {
                 || c == '+'
                 || c == '-'
                 || ((c == 'e' || c == 'E')
-                    && t[i + 1..].starts_with(|d: char| d.is_ascii_digit() || d == '-' || d == '+')))
+                    && t[i + 1..]
+                        .starts_with(|d: char| d.is_ascii_digit() || d == '-' || d == '+')))
         })
         .map_or(t.len(), |(i, _)| i);
     let (num, unit) = t.split_at(split);
@@ -286,7 +287,10 @@ mod tests {
         let p = parse_unit("N/mm^2").unwrap();
         assert_eq!(p.dim, lookup("Pa").unwrap().dim);
         assert!((p.scale - 1e6).abs() < 1e-6);
-        assert_eq!(parse_unit("m/s^2").unwrap().dim, Dim::LENGTH.div(Dim::TIME.powi(2)));
+        assert_eq!(
+            parse_unit("m/s^2").unwrap().dim,
+            Dim::LENGTH.div(Dim::TIME.powi(2))
+        );
     }
 
     #[test]

@@ -7,7 +7,11 @@ fn pump_model_loads() {
     let source = Source::new(PUMP_MODEL_PATH, PUMP_MODEL);
     match load(source.clone()) {
         Ok(model) => {
-            assert_eq!(model.bodies.len(), 11, "bodies declared once each; pistons and rods as a family");
+            assert_eq!(
+                model.bodies.len(),
+                11,
+                "bodies declared once each; pistons and rods as a family"
+            );
             assert_eq!(model.families.len(), 1, "one family of pistons and rods");
         }
         Err(d) => panic!("{}", d.render(&source)),

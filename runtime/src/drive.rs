@@ -21,7 +21,11 @@ pub struct Jet {
 
 impl Jet {
     pub fn constant(v: f64) -> Jet {
-        Jet { v, d1: 0.0, d2: 0.0 }
+        Jet {
+            v,
+            d1: 0.0,
+            d2: 0.0,
+        }
     }
 
     /// Applies a function given its value and first two derivatives at `self.v`.
@@ -34,11 +38,19 @@ impl Jet {
     }
 
     fn add(self, o: Jet) -> Jet {
-        Jet { v: self.v + o.v, d1: self.d1 + o.d1, d2: self.d2 + o.d2 }
+        Jet {
+            v: self.v + o.v,
+            d1: self.d1 + o.d1,
+            d2: self.d2 + o.d2,
+        }
     }
 
     fn sub(self, o: Jet) -> Jet {
-        Jet { v: self.v - o.v, d1: self.d1 - o.d1, d2: self.d2 - o.d2 }
+        Jet {
+            v: self.v - o.v,
+            d1: self.d1 - o.d1,
+            d2: self.d2 - o.d2,
+        }
     }
 
     fn mul(self, o: Jet) -> Jet {
@@ -53,7 +65,11 @@ impl Jet {
         let q = self.v / o.v;
         let q1 = (self.d1 - q * o.d1) / o.v;
         let q2 = (self.d2 - 2.0 * q1 * o.d1 - q * o.d2) / o.v;
-        Jet { v: q, d1: q1, d2: q2 }
+        Jet {
+            v: q,
+            d1: q1,
+            d2: q2,
+        }
     }
 
     fn pow(self, o: Jet) -> Jet {
@@ -91,7 +107,8 @@ pub struct Drive {
 }
 
 const FUNCTIONS: &[&str] = &[
-    "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "exp", "ln", "abs", "sign", "min", "max",
+    "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "exp", "ln", "abs", "sign",
+    "min", "max",
 ];
 
 impl Drive {
@@ -110,7 +127,14 @@ impl Drive {
 
     /// The value and its two derivatives at time `t`, in SI.
     pub fn at(&self, t: f64) -> Jet {
-        let j = eval(&self.expr, Jet { v: t, d1: 1.0, d2: 0.0 });
+        let j = eval(
+            &self.expr,
+            Jet {
+                v: t,
+                d1: 1.0,
+                d2: 0.0,
+            },
+        );
         Jet {
             v: j.v * self.scale,
             d1: j.d1 * self.scale,
@@ -135,15 +159,22 @@ impl Drive {
             0.236_926_885_056_189_08,
         ];
         let (m, h) = ((a + b) / 2.0, (b - a) / 2.0);
-        h * X.iter().zip(W).map(|(x, w)| w * self.at(m + h * x).v).sum::<f64>()
+        h * X
+            .iter()
+            .zip(W)
+            .map(|(x, w)| w * self.at(m + h * x).v)
+            .sum::<f64>()
     }
 }
 
 fn check(e: &Expr) -> Result<(), Diagnostic> {
     let unsupported = |what: &str| {
-        Err(Diagnostic::new(Code::Syntax, format!("{what} are not allowed in a drive expression"))
-            .primary(e.span, "here")
-            .note("write a number or an expression in t, such as `1500 + 2000*t`"))
+        Err(Diagnostic::new(
+            Code::Syntax,
+            format!("{what} are not allowed in a drive expression"),
+        )
+        .primary(e.span, "here")
+        .note("write a number or an expression in t, such as `1500 + 2000*t`"))
     };
     match &e.kind {
         ExprKind::Num { unit: Some(_), .. } => unsupported("units"),
@@ -162,8 +193,11 @@ fn check(e: &Expr) -> Result<(), Diagnostic> {
                 "atan2" | "min" | "max" => 2,
                 f if FUNCTIONS.contains(&f) => 1,
                 _ => {
-                    let mut d = Diagnostic::new(Code::UnknownName, format!("unknown function `{}`", func.name))
-                        .primary(func.span, "not a function of drive expressions");
+                    let mut d = Diagnostic::new(
+                        Code::UnknownName,
+                        format!("unknown function `{}`", func.name),
+                    )
+                    .primary(func.span, "not a function of drive expressions");
                     if let Some(h) = closest(&func.name, FUNCTIONS.iter().copied()) {
                         d = d.note(format!("did you mean `{h}`?"));
                     }
@@ -173,7 +207,11 @@ fn check(e: &Expr) -> Result<(), Diagnostic> {
             if args.len() != arity {
                 return Err(Diagnostic::new(
                     Code::Arity,
-                    format!("`{}` takes {arity} argument(s), not {}", func.name, args.len()),
+                    format!(
+                        "`{}` takes {arity} argument(s), not {}",
+                        func.name,
+                        args.len()
+                    ),
                 )
                 .primary(e.span, "wrong number of arguments"));
             }
@@ -181,7 +219,13 @@ fn check(e: &Expr) -> Result<(), Diagnostic> {
         }
         ExprKind::Neg(a) => check(a),
         ExprKind::Bin { lhs, rhs, .. } => check(lhs).and_then(|_| check(rhs)),
-        ExprKind::If { lhs, rhs, then, els, .. } => [lhs, rhs, then, els].into_iter().try_for_each(|x| check(x)),
+        ExprKind::If {
+            lhs,
+            rhs,
+            then,
+            els,
+            ..
+        } => [lhs, rhs, then, els].into_iter().try_for_each(|x| check(x)),
         ExprKind::Vector(_) => unsupported("vectors"),
         ExprKind::Member { .. } | ExprKind::In { .. } => unsupported("frames"),
     }
@@ -203,7 +247,13 @@ fn eval(e: &Expr, t: Jet) -> Jet {
                 BinOp::Pow => a.pow(b),
             }
         }
-        ExprKind::If { lhs, op, rhs, then, els } => {
+        ExprKind::If {
+            lhs,
+            op,
+            rhs,
+            then,
+            els,
+        } => {
             let (a, b) = (eval(lhs, t).v, eval(rhs, t).v);
             let holds = match op {
                 CmpOp::Lt => a < b,
@@ -239,14 +289,30 @@ fn eval(e: &Expr, t: Jet) -> Jet {
                 "exp" => a.chain(x.exp(), x.exp(), x.exp()),
                 "ln" => a.chain(x.ln(), 1.0 / x, -1.0 / (x * x)),
                 "abs" => {
-                    let s = if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 };
+                    let s = if x > 0.0 {
+                        1.0
+                    } else if x < 0.0 {
+                        -1.0
+                    } else {
+                        0.0
+                    };
                     a.chain(x.abs(), s, 0.0)
                 }
-                "sign" => Jet::constant(if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 }),
+                "sign" => Jet::constant(if x > 0.0 {
+                    1.0
+                } else if x < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                }),
                 "atan2" => Jet::atan2(a, eval(&args[1], t)),
                 "min" | "max" => {
                     let b = eval(&args[1], t);
-                    let take_a = if func.name == "min" { a.v <= b.v } else { a.v >= b.v };
+                    let take_a = if func.name == "min" {
+                        a.v <= b.v
+                    } else {
+                        a.v >= b.v
+                    };
                     if take_a { a } else { b }
                 }
                 other => unreachable!("checked: `{other}` is a drive function"),
@@ -281,8 +347,16 @@ mod tests {
             for &t in &[0.13, 0.41, 0.77] {
                 let j = d.at(t);
                 let (d1, d2) = fd(&d, t);
-                assert!((j.d1 - d1).abs() < 1e-6 * (1.0 + d1.abs()), "{text}: {} vs {d1}", j.d1);
-                assert!((j.d2 - d2).abs() < 1e-4 * (1.0 + d2.abs()), "{text}: {} vs {d2}", j.d2);
+                assert!(
+                    (j.d1 - d1).abs() < 1e-6 * (1.0 + d1.abs()),
+                    "{text}: {} vs {d1}",
+                    j.d1
+                );
+                assert!(
+                    (j.d2 - d2).abs() < 1e-4 * (1.0 + d2.abs()),
+                    "{text}: {} vs {d2}",
+                    j.d2
+                );
             }
         }
     }
@@ -297,11 +371,20 @@ mod tests {
 
     #[test]
     fn bad_expressions_are_reported() {
-        let e = Drive::parse("1500 + 2000*tt", "--speed-rpm", 1.0).unwrap_err().to_string();
-        assert!(e.contains("unknown name `tt`") && e.contains("did you mean `t`?"), "{e}");
-        let e = Drive::parse("1500 +", "--speed-rpm", 1.0).unwrap_err().to_string();
+        let e = Drive::parse("1500 + 2000*tt", "--speed-rpm", 1.0)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("unknown name `tt`") && e.contains("did you mean `t`?"),
+            "{e}"
+        );
+        let e = Drive::parse("1500 +", "--speed-rpm", 1.0)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("expected an expression"), "{e}");
-        let e = Drive::parse("sinn(t)", "--yoke-deg", 1.0).unwrap_err().to_string();
+        let e = Drive::parse("sinn(t)", "--yoke-deg", 1.0)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("did you mean `sin`?"), "{e}");
     }
 }

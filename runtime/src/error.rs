@@ -12,7 +12,8 @@ pub enum Error {
 
     /// The geometry fails one of the model's feasibility requirements.
     #[error(
-        "infeasible geometry: requirement `{requirement}` fails ({doc})\n  at {state}: margin {margin:.4e} {unit}\n  change {}\n  the requirement is declared at {source_location}",
+        "infeasible geometry: requirement `{requirement}` fails ({doc})\n  at {state}: margin {margin:.4e}{}\n  change {}\n  the requirement is declared at {source_location}",
+        if unit == "1" { String::new() } else { format!(" {unit}") },
         blame.iter().map(|b| format!("`{b}`")).collect::<Vec<_>>().join(" or ")
     )]
     Infeasible {
@@ -35,7 +36,9 @@ pub enum Error {
     },
 
     /// A closure condition of the model does not hold for these parameters.
-    #[error("closure `{closure}` does not hold for these parameters at {state}: |lhs - rhs| = {error:.3e} against {scale:.3e} (declared at {source_location})")]
+    #[error(
+        "closure `{closure}` does not hold for these parameters at {state}: |lhs - rhs| = {error:.3e} against {scale:.3e} (declared at {source_location})"
+    )]
     Closure {
         closure: String,
         state: String,

@@ -77,7 +77,10 @@ pub struct Instance {
     pub family: Option<usize>,
 }
 
-fn instances(p: &Params, entities: impl Iterator<Item = (&'static str, Option<usize>)>) -> Result<Vec<Instance>, Error> {
+fn instances(
+    p: &Params,
+    entities: impl Iterator<Item = (&'static str, Option<usize>)>,
+) -> Result<Vec<Instance>, Error> {
     let mut out = Vec::new();
     for (k, (name, family)) in entities.enumerate() {
         match family {
@@ -116,6 +119,8 @@ pub fn output_instances(p: &Params) -> Result<Vec<Instance>, Error> {
 /// every sample.
 pub struct Record {
     pub time: Vec<f64>,
+    /// The driven coordinates at each sample.
+    pub coords: Vec<Coords>,
     pub bodies: Vec<Instance>,
     /// `motion[sample][body instance]`
     pub motion: Vec<Vec<BodyMotion>>,
@@ -148,7 +153,13 @@ pub fn evaluate(p: &Params, traj: &Trajectory) -> Result<Record, Error> {
             let info = &BODIES[b.entity];
             let m = (info.motion)(p, q, b.index);
             if !motion_finite(&m) {
-                return Err(non_finite(&format!("the motion of body `{}`", b.name), info.source, *t, q, b));
+                return Err(non_finite(
+                    &format!("the motion of body `{}`", b.name),
+                    info.source,
+                    *t,
+                    q,
+                    b,
+                ));
             }
             row.push(m);
         }
@@ -158,7 +169,13 @@ pub fn evaluate(p: &Params, traj: &Trajectory) -> Result<Record, Error> {
             let info = &OUTPUTS[o.entity];
             let v = (info.eval)(p, q, o.index);
             if !finite(&v) {
-                return Err(non_finite(&format!("output `{}`", o.name), info.source, *t, q, o));
+                return Err(non_finite(
+                    &format!("output `{}`", o.name),
+                    info.source,
+                    *t,
+                    q,
+                    o,
+                ));
             }
             row.push(v);
         }
@@ -166,6 +183,7 @@ pub fn evaluate(p: &Params, traj: &Trajectory) -> Result<Record, Error> {
     }
     Ok(Record {
         time: traj.time.clone(),
+        coords: traj.coords.clone(),
         bodies,
         motion,
         outputs,

@@ -3,12 +3,15 @@
 
 use crate::error::Error;
 use crate::kinematics::Record;
-use generated::{FAMILIES, OUTPUTS, OutputValue};
+use generated::{COORDS, FAMILIES, OUTPUTS, OutputValue};
 use std::io::Write;
 use std::path::Path;
 
 /// Writes to `path` atomically, or to standard output when `path` is `None`.
-pub fn write_to(path: Option<&Path>, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<(), Error> {
+pub fn write_to(
+    path: Option<&Path>,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), Error> {
     match path {
         None => {
             let stdout = std::io::stdout();
@@ -25,7 +28,10 @@ pub fn write_to(path: Option<&Path>, write: impl FnOnce(&mut dyn Write) -> std::
                 path: path.to_path_buf(),
                 source,
             };
-            let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+            let name = path
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_default();
             let tmp = path.with_file_name(format!(".{name}.partial-{}", std::process::id()));
             let result = (|| {
                 let file = std::fs::File::create(&tmp)?;
@@ -85,7 +91,7 @@ fn family_key(f: usize) -> String {
     }
 }
 
-/// `{"time": [...], "bodies": {...}, "pistons": {...}, "outputs": {...}}`
+/// `{"time": [...], "coords": {...}, "bodies": {...}, "pistons": {...}, "outputs": {...}}`
 pub fn write_json(rec: &Record, out: &mut dyn Write) -> std::io::Result<()> {
     write!(out, "{{\"time\":[")?;
     for (k, t) in rec.time.iter().enumerate() {
@@ -94,7 +100,21 @@ pub fn write_json(rec: &Record, out: &mut dyn Write) -> std::io::Result<()> {
         }
         num(out, *t)?;
     }
-    write!(out, "],\"bodies\":{{")?;
+    write!(out, "],\"coords\":{{")?;
+    for (c, info) in COORDS.iter().enumerate() {
+        if c > 0 {
+            write!(out, ",")?;
+        }
+        write!(out, "\"{}\":[", info.name)?;
+        for (k, q) in rec.coords.iter().enumerate() {
+            if k > 0 {
+                write!(out, ",")?;
+            }
+            vec3(out, &q.values()[c])?;
+        }
+        write!(out, "]")?;
+    }
+    write!(out, "}},\"bodies\":{{")?;
     for (b, inst) in rec.bodies.iter().enumerate() {
         if b > 0 {
             write!(out, ",")?;
@@ -126,12 +146,18 @@ pub fn write_json(rec: &Record, out: &mut dyn Write) -> std::io::Result<()> {
     for f in 0..FAMILIES.len() {
         write!(out, ",\"{}\":{{", family_key(f))?;
         let mut first = true;
-        for (e, info) in OUTPUTS.iter().enumerate().filter(|(_, o)| o.family == Some(f)) {
+        for (e, info) in OUTPUTS
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.family == Some(f))
+        {
             if !first {
                 write!(out, ",")?;
             }
             first = false;
-            let cols: Vec<usize> = (0..rec.outputs.len()).filter(|&c| rec.outputs[c].entity == e).collect();
+            let cols: Vec<usize> = (0..rec.outputs.len())
+                .filter(|&c| rec.outputs[c].entity == e)
+                .collect();
             write!(out, "\"{}\":[", info.name)?;
             for (s, row) in rec.values.iter().enumerate() {
                 if s > 0 {
@@ -152,7 +178,12 @@ pub fn write_json(rec: &Record, out: &mut dyn Write) -> std::io::Result<()> {
     }
     write!(out, ",\"outputs\":{{")?;
     let mut first = true;
-    for (c, inst) in rec.outputs.iter().enumerate().filter(|(_, i)| i.family.is_none()) {
+    for (c, inst) in rec
+        .outputs
+        .iter()
+        .enumerate()
+        .filter(|(_, i)| i.family.is_none())
+    {
         if !first {
             write!(out, ",")?;
         }
@@ -182,7 +213,17 @@ pub fn unit_suffix(unit: &str) -> String {
 /// One header and one row per sample; vectors are spread over `_a1 _a2 _a3`.
 pub fn write_csv(rec: &Record, out: &mut dyn Write) -> std::io::Result<()> {
     let mut header = vec!["time_s".to_string()];
-    let body_fields = [("omega", "rad_s"), ("alpha", "rad_s2"), ("v_cg", "m_s"), ("a_cg", "m_s2")];
+    for c in &COORDS {
+        for (suffix, unit) in [("", "rad"), ("_rate", "rad_s"), ("_accel", "rad_s2")] {
+            header.push(format!("{}{suffix}_{unit}", c.name));
+        }
+    }
+    let body_fields = [
+        ("omega", "rad_s"),
+        ("alpha", "rad_s2"),
+        ("v_cg", "m_s"),
+        ("a_cg", "m_s2"),
+    ];
     for inst in &rec.bodies {
         for (f, unit) in body_fields {
             for a in 1..=3 {
@@ -192,7 +233,13 @@ pub fn write_csv(rec: &Record, out: &mut dyn Write) -> std::io::Result<()> {
     }
     for inst in &rec.outputs {
         let unit = unit_suffix(OUTPUTS[inst.entity].unit);
-        match rec.values.first().map(|row| &row[rec.outputs.iter().position(|o| o.name == inst.name).unwrap_or(0)]) {
+        match rec.values.first().map(|row| {
+            &row[rec
+                .outputs
+                .iter()
+                .position(|o| o.name == inst.name)
+                .unwrap_or(0)]
+        }) {
             Some(OutputValue::Vector(_)) => {
                 for a in 1..=3 {
                     header.push(format!("{}_a{a}_{unit}", inst.name));
@@ -211,6 +258,12 @@ pub fn write_csv(rec: &Record, out: &mut dyn Write) -> std::io::Result<()> {
     writeln!(out, "{}", header.join(","))?;
     for (s, t) in rec.time.iter().enumerate() {
         num(out, *t)?;
+        for c in rec.coords[s].values() {
+            for v in c {
+                write!(out, ",")?;
+                num(out, v)?;
+            }
+        }
         for m in &rec.motion[s] {
             for v in [&m.omega, &m.alpha, &m.v_cg, &m.a_cg] {
                 for c in v {

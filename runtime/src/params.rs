@@ -3,15 +3,21 @@
 //! coordinates' whole ranges.
 
 use crate::error::Error;
-use generated::{CLOSURES, COORDS, CoordRange, Coords, FAMILIES, N_COORDS, N_PARAMS, PARAMS, Params, REQUIREMENTS};
+use generated::{
+    CLOSURES, COORDS, CoordRange, Coords, FAMILIES, N_COORDS, N_PARAMS, PARAMS, Params,
+    REQUIREMENTS,
+};
 use model_dsl::params::{ParamFile, ParamSpec};
 use model_dsl::units::Dim;
 use model_dsl::{Diagnostics, Source};
 
 /// The reference pump, as shipped.
 pub fn reference() -> Params {
-    load_source(Source::new(model_dsl::REFERENCE_PARAMS_PATH, model_dsl::REFERENCE_PARAMS))
-        .expect("the reference pump is valid; a test holds it so")
+    load_source(Source::new(
+        model_dsl::REFERENCE_PARAMS_PATH,
+        model_dsl::REFERENCE_PARAMS,
+    ))
+    .expect("the reference pump is valid; a test holds it so")
 }
 
 /// Reads a parameter file, or the reference pump when `path` is `None`.
@@ -43,7 +49,9 @@ pub fn specs() -> Vec<ParamSpec<'static>> {
 
 /// Parses, resolves and checks a parameter file.
 pub fn load_source(source: Source) -> Result<Params, Error> {
-    let rendered = |d: Diagnostics, s: &Source| Error::Params { rendered: d.render(s) };
+    let rendered = |d: Diagnostics, s: &Source| Error::Params {
+        rendered: d.render(s),
+    };
     let file = ParamFile::parse(source.clone()).map_err(|d| rendered(d.into(), &source))?;
     let values = file.resolve(&specs()).map_err(|d| rendered(d, &source))?;
     let values: [f64; N_PARAMS] = values.try_into().expect("one value per parameter");
@@ -120,7 +128,10 @@ pub fn describe(q: &Coords, index: Option<(&str, usize)>) -> String {
         .collect();
     for (c, v) in COORDS.iter().zip(&values) {
         if v[1] != 0.0 || v[2] != 0.0 {
-            parts.push(format!("{0}' = {1:.6e} rad/s, {0}'' = {2:.6e} rad/s^2", c.name, v[1], v[2]));
+            parts.push(format!(
+                "{0}' = {1:.6e} rad/s, {0}'' = {2:.6e} rad/s^2",
+                c.name, v[1], v[2]
+            ));
         }
     }
     if let Some((name, i)) = index {
@@ -166,7 +177,11 @@ pub fn check_feasible(p: &Params) -> Result<(), Error> {
             for q in &grid {
                 let r = (c.residual)(p, q, i);
                 let ok = r.error <= 1e-9 * r.scale + 1e-14;
-                if !ok && worst.as_ref().is_none_or(|(e, _, _)| r.error > *e || r.error.is_nan()) {
+                if !ok
+                    && worst
+                        .as_ref()
+                        .is_none_or(|(e, _, _)| r.error > *e || r.error.is_nan())
+                {
                     worst = Some((r.error, r.scale, describe(q, name.map(|n| (n, i)))));
                 }
             }

@@ -22,11 +22,18 @@ pub fn params_json(p: &Params, out: &mut dyn Write) -> std::io::Result<()> {
 /// A parameter file in SI. Derived parameters are listed as comments: they are
 /// computed, never set.
 pub fn params_toml(p: &Params, out: &mut dyn Write) -> std::io::Result<()> {
-    writeln!(out, "# bentaxis parameter set, in SI units. Derived parameters are comments.")?;
+    writeln!(
+        out,
+        "# bentaxis parameter set, in SI units. Derived parameters are comments."
+    )?;
     for (info, v) in PARAMS.iter().zip(p.values()) {
         let doc = info.doc.replace('\n', " ");
         if info.derived {
-            writeln!(out, "# {} = {v:?}  # [{}] derived: {doc}", info.name, info.unit)?;
+            writeln!(
+                out,
+                "# {} = {v:?}  # [{}] derived: {doc}",
+                info.name, info.unit
+            )?;
         } else {
             writeln!(out, "{} = {v:?}  # [{}] {doc}", info.name, info.unit)?;
         }

@@ -38,7 +38,10 @@ fn stroke_is_the_notebook_closed_form() {
         let want = notebook_if(&p, th, 0.0) - notebook_if(&p, th, phi_i);
         let got = scalar(output(&p, "stroke", &q, i));
         assert!((got - want).abs() < 1e-14, "piston {i}: {got} vs {want}");
-        assert!(got >= -1e-15, "the stroke from TDC is never negative: {got}");
+        assert!(
+            got >= -1e-15,
+            "the stroke from TDC is never negative: {got}"
+        );
         assert!((notebook_if(&p, th, 0.0) - seed_ih(&p, th)).abs() < 1e-14);
     }
 }
@@ -50,13 +53,21 @@ fn displacement_is_near_the_bent_axis_estimate() {
     for deg in [10.0f64, 20.0, 30.0, 40.0] {
         let th = deg.to_radians();
         let z = |phi: f64| notebook_if(&p, th, 0.0) - notebook_if(&p, th, phi);
-        let stroke = (0..3600).map(|k| z(k as f64 * std::f64::consts::TAU / 3600.0)).fold(0.0, f64::max);
+        let stroke = (0..3600)
+            .map(|k| z(k as f64 * std::f64::consts::TAU / 3600.0))
+            .fold(0.0, f64::max);
         let displacement = p.N * p.Ac * stroke;
         let estimate = p.N * p.Ac * 2.0 * p.R * th.sin();
-        assert!((displacement / estimate - 1.0).abs() < 0.1, "{deg} deg: {displacement} vs {estimate}");
+        assert!(
+            (displacement / estimate - 1.0).abs() < 0.1,
+            "{deg} deg: {displacement} vs {estimate}"
+        );
         if deg == 40.0 {
             let cc = displacement * 1e6;
-            assert!((80.0..=160.0).contains(&cc), "the reference pump displaces {cc} cm^3/rev at 40 deg");
+            assert!(
+                (80.0..=160.0).contains(&cc),
+                "the reference pump displaces {cc} cm^3/rev at 40 deg"
+            );
         }
     }
 }

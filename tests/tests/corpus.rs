@@ -25,7 +25,10 @@ fn check_pass(name: &str) {
     }
     let printed = print_file(&parse(&model.text).unwrap());
     let reprinted = print_file(&parse(&printed).unwrap());
-    assert_eq!(printed, reprinted, "{name}: print → parse → print changes the text");
+    assert_eq!(
+        printed, reprinted,
+        "{name}: print → parse → print changes the text"
+    );
     if let Err(e) = generate(Source::new(name, printed.clone())) {
         panic!("{name}, printed, should generate:\n{e}\n{printed}");
     }
@@ -37,13 +40,19 @@ fn check_fail(name: &str) {
         Ok(_) => panic!("{name} should fail"),
         Err(e) => e.to_string(),
     };
-    let expected_path = root().join(format!("tests/corpus/fail/{}", name.replace(".bax", ".stderr")));
+    let expected_path = root().join(format!(
+        "tests/corpus/fail/{}",
+        name.replace(".bax", ".stderr")
+    ));
     if std::env::var_os("BLESS").is_some() {
         std::fs::write(&expected_path, &rendered).unwrap();
         return;
     }
     let expected = std::fs::read_to_string(&expected_path).unwrap_or_else(|_| {
-        panic!("{} is missing; run with BLESS=1 to create it. The output is:\n{rendered}", expected_path.display())
+        panic!(
+            "{} is missing; run with BLESS=1 to create it. The output is:\n{rendered}",
+            expected_path.display()
+        )
     });
     assert!(
         rendered == expected,

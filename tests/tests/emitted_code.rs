@@ -9,13 +9,24 @@ use generated::{BODIES, CLOSURES, Coords, OUTPUTS, OutputValue, Params, REQUIREM
 use model_dsl::{PUMP_MODEL, PUMP_MODEL_PATH, Source};
 
 fn compiled(kind: Kind, entity: &str, p: &Params, q: &Coords, i: usize) -> Vec<f64> {
-    let find = |name: &str, list: &[&str]| list.iter().position(|n| *n == name).expect("in the table");
+    let find =
+        |name: &str, list: &[&str]| list.iter().position(|n| *n == name).expect("in the table");
     match kind {
         Kind::Body => {
             let names: Vec<&str> = BODIES.iter().map(|b| b.name).collect();
             let m = (BODIES[find(entity, &names)].motion)(p, q, i);
             let mut v: Vec<f64> = m.rotation.iter().flatten().copied().collect();
-            for x in [m.omega, m.omega_body, m.alpha, m.alpha_body, m.r_cg, m.v_cg, m.a_cg, m.v_cg_body, m.a_cg_body] {
+            for x in [
+                m.omega,
+                m.omega_body,
+                m.alpha,
+                m.alpha_body,
+                m.r_cg,
+                m.v_cg,
+                m.a_cg,
+                m.v_cg_body,
+                m.a_cg_body,
+            ] {
                 v.extend(x);
             }
             v
@@ -51,14 +62,28 @@ fn compiled_functions_match_the_interpreter() {
     let mut compared = 0;
     for _ in 0..30 {
         let q = Coords {
-            phi: [rng.between(0.0, 6.3), rng.between(-400.0, 400.0), rng.between(-1e4, 1e4)],
-            theta: [rng.between(0.0, 0.78), rng.between(-20.0, 20.0), rng.between(-2e3, 2e3)],
+            phi: [
+                rng.between(0.0, 6.3),
+                rng.between(-400.0, 400.0),
+                rng.between(-1e4, 1e4),
+            ],
+            theta: [
+                rng.between(0.0, 0.78),
+                rng.between(-20.0, 20.0),
+                rng.between(-2e3, 2e3),
+            ],
         };
         let i = 1 + (rng.next() * 9.0) as usize;
         for f in &plan.functions {
             let mut roots = Vec::new();
             f.ret.roots(&mut roots);
-            let want = eval(&plan, &roots, &values, &[q.phi, q.theta], f.family.map(|_| i as f64));
+            let want = eval(
+                &plan,
+                &roots,
+                &values,
+                &[q.phi, q.theta],
+                f.family.map(|_| i as f64),
+            );
             let got = compiled(f.kind, &f.entity, &p, &q, i);
             // Closures report only their residual's size, which is round-off.
             if f.kind == Kind::Closure {

@@ -47,7 +47,11 @@ fn flat(t: &[[f64; 3]; 3]) -> [f64; 9] {
 
 fn random_state(rng: &mut Rng, p: &Params) -> Coords {
     Coords {
-        phi: [rng.between(0.0, 6.3), rng.between(50.0, 400.0), rng.between(-1e4, 1e4)],
+        phi: [
+            rng.between(0.0, 6.3),
+            rng.between(50.0, 400.0),
+            rng.between(-1e4, 1e4),
+        ],
         theta: [
             rng.between(p.theta_min + 0.02, p.theta_max - 0.02),
             rng.between(-20.0, 20.0),
@@ -66,14 +70,50 @@ fn check_body(p: &Params, name: &str, i: usize, q: &Coords) {
     let w = |r: usize, c: usize| (0..3).map(|k| t[r][k] * dt[3 * c + k]).sum::<f64>();
     let omega_body_fd = [w(2, 1), w(0, 2), w(1, 0)];
     let omega_scale = 1.0;
-    assert_close(now.omega_body, omega_body_fd, TOL, omega_scale, &what("omega_body"));
-    assert_close(now.omega, transpose_times(&t, omega_body_fd), TOL, omega_scale, &what("omega"));
-    assert_close(now.alpha, ddt(q, |q| m(q).omega), TOL, 100.0, &what("alpha"));
-    assert_close(now.alpha_body, times(&t, now.alpha), 1e-12, 100.0, &what("alpha_body"));
+    assert_close(
+        now.omega_body,
+        omega_body_fd,
+        TOL,
+        omega_scale,
+        &what("omega_body"),
+    );
+    assert_close(
+        now.omega,
+        transpose_times(&t, omega_body_fd),
+        TOL,
+        omega_scale,
+        &what("omega"),
+    );
+    assert_close(
+        now.alpha,
+        ddt(q, |q| m(q).omega),
+        TOL,
+        100.0,
+        &what("alpha"),
+    );
+    assert_close(
+        now.alpha_body,
+        times(&t, now.alpha),
+        1e-12,
+        100.0,
+        &what("alpha_body"),
+    );
     assert_close(now.v_cg, ddt(q, |q| m(q).r_cg), TOL, 1e-3, &what("v_cg"));
     assert_close(now.a_cg, ddt(q, |q| m(q).v_cg), TOL, 0.1, &what("a_cg"));
-    assert_close(now.v_cg_body, times(&t, now.v_cg), 1e-12, 1e-3, &what("v_cg_body"));
-    assert_close(now.a_cg_body, times(&t, now.a_cg), 1e-12, 0.1, &what("a_cg_body"));
+    assert_close(
+        now.v_cg_body,
+        times(&t, now.v_cg),
+        1e-12,
+        1e-3,
+        &what("v_cg_body"),
+    );
+    assert_close(
+        now.a_cg_body,
+        times(&t, now.a_cg),
+        1e-12,
+        0.1,
+        &what("a_cg_body"),
+    );
 }
 
 #[test]
@@ -105,9 +145,21 @@ fn piston_and_ram_rates_match_finite_differences() {
         let s = |name: &str, q: &Coords| scalar(output(&p, name, q, i));
         let what = format!("piston {i} at {q:?}");
         let [fd] = ddt(&q, |q| [s("stroke", q)]);
-        assert_close([s("stroke_rate", &q), 0.0, 0.0], [fd, 0.0, 0.0], TOL, 1e-3, &what);
+        assert_close(
+            [s("stroke_rate", &q), 0.0, 0.0],
+            [fd, 0.0, 0.0],
+            TOL,
+            1e-3,
+            &what,
+        );
         let [fd] = ddt(&q, |q| [s("stroke_rate", q)]);
-        assert_close([s("stroke_accel", &q), 0.0, 0.0], [fd, 0.0, 0.0], TOL, 1.0, &what);
+        assert_close(
+            [s("stroke_accel", &q), 0.0, 0.0],
+            [fd, 0.0, 0.0],
+            TOL,
+            1.0,
+            &what,
+        );
         // The velocity relative to the cylinder is -dz/dt along the cylinder's axis.
         let d3 = motion(&p, "piston", &q, i).rotation[2];
         let v_rel = vector(output(&p, "v_rel", &q, i));

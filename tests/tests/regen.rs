@@ -25,7 +25,11 @@ fn regen_is_deterministic() {
     for (x, y) in a.files.iter().zip(&b.files) {
         assert_eq!(x.path, y.path);
         assert!(x.text == y.text, "{} differs between two regens", x.path);
-        assert!(!x.text.contains("/work/") && !x.text.contains("/home/"), "{} holds an absolute path", x.path);
+        assert!(
+            !x.text.contains("/work/") && !x.text.contains("/home/"),
+            "{} holds an absolute path",
+            x.path
+        );
     }
 }
 
@@ -40,7 +44,11 @@ fn scratch(tag: &str) -> std::path::PathBuf {
             std::fs::copy(entry.path(), dir.join(sub).join(entry.file_name())).unwrap();
         }
     }
-    std::fs::copy(root().join("generated/EQUATIONS.md"), dir.join("generated/EQUATIONS.md")).unwrap();
+    std::fs::copy(
+        root().join("generated/EQUATIONS.md"),
+        dir.join("generated/EQUATIONS.md"),
+    )
+    .unwrap();
     dir
 }
 
@@ -55,14 +63,29 @@ fn editing_the_model_makes_check_fail() {
     assert_ne!(text, edited, "the edit applies");
     std::fs::write(&model, edited).unwrap();
     let stale = regen(&dir, Mode::Check).unwrap_or_else(|e| panic!("{e}"));
-    assert!(stale.changed.contains(&"generated/src/kinematics.rs".to_string()), "{:?}", stale.changed);
-    assert!(stale.changed.contains(&"generated/EQUATIONS.md".to_string()), "{:?}", stale.changed);
+    assert!(
+        stale
+            .changed
+            .contains(&"generated/src/kinematics.rs".to_string()),
+        "{:?}",
+        stale.changed
+    );
+    assert!(
+        stale
+            .changed
+            .contains(&"generated/EQUATIONS.md".to_string()),
+        "{:?}",
+        stale.changed
+    );
     // Writing brings the tree back in line; checking again passes.
     regen(&dir, Mode::Write).unwrap();
     assert!(regen(&dir, Mode::Check).unwrap().changed.is_empty());
     // A stray file in generated/src is reported, and removed by a write.
     std::fs::write(dir.join("generated/src/stray.rs"), "// not generated\n").unwrap();
-    assert_eq!(regen(&dir, Mode::Check).unwrap().extra, vec!["generated/src/stray.rs".to_string()]);
+    assert_eq!(
+        regen(&dir, Mode::Check).unwrap().extra,
+        vec!["generated/src/stray.rs".to_string()]
+    );
     regen(&dir, Mode::Write).unwrap();
     assert!(!dir.join("generated/src/stray.rs").exists());
     std::fs::remove_dir_all(&dir).unwrap();
@@ -73,13 +96,23 @@ fn a_broken_model_leaves_the_tree_alone() {
     let dir = scratch("broken");
     let model = dir.join(model_dsl::PUMP_MODEL_PATH);
     let text = std::fs::read_to_string(&model).unwrap();
-    std::fs::write(&model, text.replace("let rJ = [0, 0, Lis]", "let rJ = [0, 0, Lsi]")).unwrap();
+    std::fs::write(
+        &model,
+        text.replace("let rJ = [0, 0, Lis]", "let rJ = [0, 0, Lsi]"),
+    )
+    .unwrap();
     let before = std::fs::read_to_string(dir.join("generated/src/kinematics.rs")).unwrap();
     let err = match regen(&dir, Mode::Write) {
         Ok(_) => panic!("a model with an unknown name must not generate"),
         Err(e) => e.to_string(),
     };
-    assert!(err.contains("unknown name `Lsi`") && err.contains("did you mean `Lis`?"), "{err}");
-    assert_eq!(before, std::fs::read_to_string(dir.join("generated/src/kinematics.rs")).unwrap());
+    assert!(
+        err.contains("unknown name `Lsi`") && err.contains("did you mean `Lis`?"),
+        "{err}"
+    );
+    assert_eq!(
+        before,
+        std::fs::read_to_string(dir.join("generated/src/kinematics.rs")).unwrap()
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

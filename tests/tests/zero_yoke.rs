@@ -15,12 +15,20 @@ fn all_parts_rotate_rigidly_or_rest() {
             theta: [0.0, 0.0, 0.0],
         };
         for b in &BODIES {
-            let members: Vec<usize> = if b.family.is_some() { (1..=9).collect() } else { vec![0] };
+            let members: Vec<usize> = if b.family.is_some() {
+                (1..=9).collect()
+            } else {
+                vec![0]
+            };
             for i in members {
                 let m = motion(&p, b.name, &q, i);
                 let what = format!("{}[{i}]", b.name);
                 let still = matches!(b.name, "yoke" | "actuating_link" | "ram");
-                let (omega, alpha) = if still { ([0.0; 3], [0.0; 3]) } else { ([0.0, 0.0, w], [0.0, 0.0, a]) };
+                let (omega, alpha) = if still {
+                    ([0.0; 3], [0.0; 3])
+                } else {
+                    ([0.0, 0.0, w], [0.0, 0.0, a])
+                };
                 assert_close(m.omega, omega, 1e-12, 1.0, &format!("{what} omega"));
                 assert_close(m.alpha, alpha, 1e-12, 1.0, &format!("{what} alpha"));
                 // v = ω × r and a = α × r + ω × (ω × r) about the shaft axis.

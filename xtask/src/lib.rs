@@ -108,7 +108,8 @@ pub fn regen(root: &Path, mode: Mode) -> Result<Report, RegenError> {
         for name in names {
             if !generated.files.iter().any(|f| f.path == name) {
                 if mode == Mode::Write {
-                    std::fs::remove_file(root.join(&name)).map_err(|e| RegenError::Io(name.clone(), e))?;
+                    std::fs::remove_file(root.join(&name))
+                        .map_err(|e| RegenError::Io(name.clone(), e))?;
                 }
                 extra.push(name);
             }

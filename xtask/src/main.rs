@@ -41,7 +41,10 @@ fn run_regen(mode: Mode) -> ExitCode {
     let elapsed = start.elapsed();
     let total: usize = report.generated.functions.iter().map(|(_, s)| s.ops).sum();
     for (name, stats) in &report.generated.functions {
-        println!("{name:<40} {:>7} ops {:>5} lets", stats.ops, stats.statements);
+        println!(
+            "{name:<40} {:>7} ops {:>5} lets",
+            stats.ops, stats.statements
+        );
     }
     println!(
         "{} functions, {total} operations, {} DAG nodes, in {:.2} s",

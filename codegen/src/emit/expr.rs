@@ -79,7 +79,13 @@ pub fn literal(v: f64) -> (Expr, Prec) {
     }
     let text = format!("{v:?}");
     let lit = syn::LitFloat::new(&text, Span::call_site());
-    (Expr::Lit(syn::ExprLit { attrs: Vec::new(), lit: syn::Lit::Float(lit) }), Prec::Postfix)
+    (
+        Expr::Lit(syn::ExprLit {
+            attrs: Vec::new(),
+            lit: syn::Lit::Float(lit),
+        }),
+        Prec::Postfix,
+    )
 }
 
 impl RustRenderer<'_> {
@@ -99,7 +105,10 @@ impl RustRenderer<'_> {
             if let Some(v) = self.g.as_const(n) {
                 if v >= 0.0 && !NAMED.iter().any(|(_, c)| *c == v) {
                     let lit = syn::LitFloat::new(&format!("{v:?}_f64"), Span::call_site());
-                    return Expr::Lit(syn::ExprLit { attrs: Vec::new(), lit: syn::Lit::Float(lit) });
+                    return Expr::Lit(syn::ExprLit {
+                        attrs: Vec::new(),
+                        lit: syn::Lit::Float(lit),
+                    });
                 }
             }
         }
@@ -119,7 +128,10 @@ impl RustRenderer<'_> {
                         parse_quote!(#base.#f)
                     }
                     Sym::Coord { coord, order } => {
-                        let id = format_ident!("{}", coord_binding(&self.coords[*coord as usize], *order));
+                        let id = format_ident!(
+                            "{}",
+                            coord_binding(&self.coords[*coord as usize], *order)
+                        );
                         parse_quote!(#id)
                     }
                     Sym::Index(k) => {
@@ -346,7 +358,11 @@ impl RustRenderer<'_> {
             // x^(k + 1/2) = x^k · sqrt(x)
             let n = syn::LitInt::new(&format!("{}", e.floor() as i32), Span::call_site());
             let r2 = recv.clone();
-            let whole: Expr = if e.floor() == 1.0 { r2 } else { parse_quote!(#r2.powi(#n)) };
+            let whole: Expr = if e.floor() == 1.0 {
+                r2
+            } else {
+                parse_quote!(#r2.powi(#n))
+            };
             return (parse_quote!(#whole * #recv.sqrt()), Prec::Mul);
         }
         let lit = literal(e).0;

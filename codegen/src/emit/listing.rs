@@ -66,12 +66,23 @@ impl Text<'_> {
             }
             Node::Mul(factors) => {
                 let (neg, body) = self.product(factors);
-                if neg { (format!("-{}", wrap(body, POW)), NEG) } else { body }
+                if neg {
+                    (format!("-{}", wrap(body, POW)), NEG)
+                } else {
+                    body
+                }
             }
             Node::Pow(b, e) => match g.as_const(*e) {
                 Some(0.5) => (format!("sqrt({})", self.operand(*b).0), ATOM),
                 Some(-1.0) => (format!("1/{}", wrap(self.operand(*b), POW)), MUL),
-                _ => (format!("{}^{}", wrap(self.operand(*b), ATOM), wrap(self.operand(*e), ATOM)), POW),
+                _ => (
+                    format!(
+                        "{}^{}",
+                        wrap(self.operand(*b), ATOM),
+                        wrap(self.operand(*e), ATOM)
+                    ),
+                    POW,
+                ),
             },
             Node::F1(f, x) => {
                 let name = match f {
@@ -94,7 +105,10 @@ impl Text<'_> {
                     F2::Min => "min",
                     F2::Max => "max",
                 };
-                (format!("{name}({}, {})", self.operand(*x).0, self.operand(*y).0), ATOM)
+                (
+                    format!("{name}({}, {})", self.operand(*x).0, self.operand(*y).0),
+                    ATOM,
+                )
             }
             Node::Select(c, [a, b, t, e]) => {
                 let op = match c {
@@ -150,7 +164,10 @@ impl Text<'_> {
                         } else if ev == -0.5 {
                             (format!("sqrt({})", self.operand(*b).0), ATOM)
                         } else {
-                            (format!("{}^{}", wrap(self.operand(*b), ATOM), number(-ev).0), POW)
+                            (
+                                format!("{}^{}", wrap(self.operand(*b), ATOM), number(-ev).0),
+                                POW,
+                            )
                         };
                         den.push(wrap(d, POW));
                         continue;
@@ -170,7 +187,11 @@ impl Text<'_> {
                 write!(s, "/({})", den.join("*")).unwrap();
             }
         }
-        let prec = if num.len() > 1 || !den.is_empty() { MUL } else { ATOM };
+        let prec = if num.len() > 1 || !den.is_empty() {
+            MUL
+        } else {
+            ATOM
+        };
         (coef < 0.0, (s, prec))
     }
 
@@ -178,7 +199,12 @@ impl Text<'_> {
         let op = |n: &NodeId| self.operand(*n).0;
         match r {
             Ret::Scalar(n) => writeln!(out, "{name} = {}", op(n)).unwrap(),
-            Ret::Vector(v) => writeln!(out, "{name} = [{}]", v.iter().map(op).collect::<Vec<_>>().join(", ")).unwrap(),
+            Ret::Vector(v) => writeln!(
+                out,
+                "{name} = [{}]",
+                v.iter().map(op).collect::<Vec<_>>().join(", ")
+            )
+            .unwrap(),
             Ret::Matrix(m) => {
                 let rows: Vec<String> = m
                     .iter()
@@ -219,7 +245,12 @@ pub fn listing(plan: &Plan, names: &HashMap<NodeId, String>, model_path: &str) -
             g.op_count(&roots)
         })
         .sum();
-    writeln!(out, "{} functions, {total} operations in all.", plan.functions.len()).unwrap();
+    writeln!(
+        out,
+        "{} functions, {total} operations in all.",
+        plan.functions.len()
+    )
+    .unwrap();
     writeln!(out).unwrap();
     writeln!(out, "## Derived parameters").unwrap();
     writeln!(out).unwrap();
@@ -233,8 +264,17 @@ pub fn listing(plan: &Plan, names: &HashMap<NodeId, String>, model_path: &str) -
     for f in &plan.functions {
         let mut roots = Vec::new();
         f.ret.roots(&mut roots);
-        let sched = Schedule::new(g, &roots, names, &BTreeSet::new(), matches!(f.ret, Ret::Scalar(_)));
-        let text = Text { g, names: &sched.names };
+        let sched = Schedule::new(
+            g,
+            &roots,
+            names,
+            &BTreeSet::new(),
+            matches!(f.ret, Ret::Scalar(_)),
+        );
+        let text = Text {
+            g,
+            names: &sched.names,
+        };
         writeln!(out).unwrap();
         writeln!(
             out,

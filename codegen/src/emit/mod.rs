@@ -47,10 +47,14 @@ pub fn emit(plan: &Plan, model_path: &str) -> Output {
     functions.extend(more);
     let files = vec![
         rust::emitted("generated/src/lib.rs", files_rs.lib_module(model_path)),
+        rust::emitted("generated/src/tables.rs", files_rs.tables_module()),
         rust::emitted("generated/src/params.rs", files_rs.params_module()),
         rust::emitted("generated/src/kinematics.rs", kin),
         rust::emitted("generated/src/checks.rs", checks),
-        rust::emitted("generated/EQUATIONS.md", listing::listing(plan, &files_rs.names, model_path)),
+        rust::emitted(
+            "generated/EQUATIONS.md",
+            listing::listing(plan, &files_rs.names, model_path),
+        ),
     ];
     Output { files, functions }
 }

@@ -56,7 +56,11 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         }
     }
 
-    fn renderer<'a>(&'a self, names: &'a HashMap<NodeId, String>, params_expr: &'a str) -> RustRenderer<'a> {
+    fn renderer<'a>(
+        &'a self,
+        names: &'a HashMap<NodeId, String>,
+        params_expr: &'a str,
+    ) -> RustRenderer<'a> {
         RustRenderer {
             g: &self.plan.low.g,
             names,
@@ -68,7 +72,10 @@ impl<'p, 'm> RustFiles<'p, 'm> {
     }
 
     fn reserved(&self) -> BTreeSet<String> {
-        let mut r: BTreeSet<String> = ["p", "q", "crate", "std"].iter().map(|s| s.to_string()).collect();
+        let mut r: BTreeSet<String> = ["p", "q", "crate", "std"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
         r.extend(self.index.iter().cloned());
         for c in &self.coords {
             for k in 0..=crate::plan::MAX_COORD_ORDER {
@@ -137,11 +144,23 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         let tail = self.ret_expr(&r, &f.ret);
         let ops = g.op_count(&roots);
         let fname = format_ident!("{}", f.name);
-        let p = if sched.uses_params { quote!(p) } else { quote!(_p) };
-        let q = if sched.coords.is_empty() { quote!(_q) } else { quote!(q) };
+        let p = if sched.uses_params {
+            quote!(p)
+        } else {
+            quote!(_p)
+        };
+        let q = if sched.coords.is_empty() {
+            quote!(_q)
+        } else {
+            quote!(q)
+        };
         let index_arg = f.family.map(|fam| {
             let name = &self.index[fam];
-            let id = if sched.uses_index { format_ident!("{}", name) } else { format_ident!("_{}", name) };
+            let id = if sched.uses_index {
+                format_ident!("{}", name)
+            } else {
+                format_ident!("_{}", name)
+            };
             quote!(, #id: usize)
         });
         let ret_ty: syn::Type = syn::parse_str(&match &f.ret {
@@ -150,7 +169,12 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         })
         .expect("a Rust type");
         let location = model.source.location(f.span);
-        let mut doc = vec![format!("{} `{}`{}.", capitalise(f.kind.word()), f.entity, family_note(model, f.family))];
+        let mut doc = vec![format!(
+            "{} `{}`{}.",
+            capitalise(f.kind.word()),
+            f.entity,
+            family_note(model, f.family)
+        )];
         if let Some(d) = &f.doc {
             doc.push(String::new());
             doc.push(format!("{d}."));
@@ -166,13 +190,24 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                 #tail
             }
         };
-        (item, Stats { ops, statements: sched.stmts.len() })
+        (
+            item,
+            Stats {
+                ops,
+                statements: sched.stmts.len(),
+            },
+        )
     }
 
     pub fn module(&self, kinds: &[Kind], module_doc: &[String]) -> (String, Vec<(String, Stats)>) {
         let mut items = Vec::new();
         let mut stats = Vec::new();
-        for f in self.plan.functions.iter().filter(|f| kinds.contains(&f.kind)) {
+        for f in self
+            .plan
+            .functions
+            .iter()
+            .filter(|f| kinds.contains(&f.kind))
+        {
             let (item, st) = self.function(f);
             items.push(item);
             stats.push((f.name.clone(), st));
@@ -184,7 +219,7 @@ impl<'p, 'm> RustFiles<'p, 'm> {
     /// the coordinate struct and table; the families' bounds.
     pub fn params_module(&self) -> String {
         let model = self.plan.low.model;
-        let n = model.params.len();
+        let n = proc_macro2::Literal::usize_unsuffixed(model.params.len());
         let fields = model.params.iter().map(|p| {
             let id = format_ident!("{}", p.name);
             let d = docs(&[format!(
@@ -260,19 +295,28 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             )]);
             quote!(#d pub #id: [f64; 3])
         });
-        let coord_infos = model.coords.iter().zip(&self.plan.coord_ranges).map(|(c, (lo, hi, periodic))| {
-            let name = &c.name;
-            let doc = c.doc.clone().unwrap_or_default();
-            let arg = if self.uses_params(&[*lo, *hi]) { quote!(p) } else { quote!(_p) };
-            let lo = r.operand(*lo).0;
-            let hi = r.operand(*hi).0;
-            let range = if *periodic {
-                quote!(|#arg| crate::CoordRange::Periodic(#hi))
-            } else {
-                quote!(|#arg| crate::CoordRange::Interval(#lo, #hi))
-            };
-            quote!(crate::CoordInfo { name: #name, doc: #doc, range: #range })
-        });
+        let coord_infos =
+            model
+                .coords
+                .iter()
+                .zip(&self.plan.coord_ranges)
+                .map(|(c, (lo, hi, periodic))| {
+                    let name = &c.name;
+                    let doc = c.doc.clone().unwrap_or_default();
+                    let arg = if self.uses_params(&[*lo, *hi]) {
+                        quote!(p)
+                    } else {
+                        quote!(_p)
+                    };
+                    let lo = r.operand(*lo).0;
+                    let hi = r.operand(*hi).0;
+                    let range = if *periodic {
+                        quote!(|#arg| crate::CoordRange::Periodic(#hi))
+                    } else {
+                        quote!(|#arg| crate::CoordRange::Interval(#lo, #hi))
+                    };
+                    quote!(crate::CoordInfo { name: #name, doc: #doc, range: #range })
+                });
         let families = model.families.iter().zip(&self.plan.family_bounds).map(|(f, (lo, hi))| {
             let index = &f.index;
             let read: Vec<String> = self
@@ -293,10 +337,16 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             let location = model.source.location(f.span);
             quote!(crate::FamilyInfo { index: #index, source: #location, params: &[#(#read),*], bounds: |#arg| (#lo, #hi) })
         });
-        let n_coords = model.coords.len();
-        let coord_names: Vec<_> = model.coords.iter().map(|c| format_ident!("{}", c.name)).collect();
-        let coord_index: Vec<_> = (0..n_coords).collect();
-        let n_families = model.families.len();
+        let n_coords = proc_macro2::Literal::usize_unsuffixed(model.coords.len());
+        let coord_names: Vec<_> = model
+            .coords
+            .iter()
+            .map(|c| format_ident!("{}", c.name))
+            .collect();
+        let coord_index: Vec<_> = (0..model.coords.len())
+            .map(proc_macro2::Literal::usize_unsuffixed)
+            .collect();
+        let n_families = proc_macro2::Literal::usize_unsuffixed(model.families.len());
         let items = quote! {
             /// The number of parameters, base and derived.
             pub const N_PARAMS: usize = #n;
@@ -360,7 +410,10 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             /// The indexed families: the index name and its inclusive bounds.
             pub static FAMILIES: [crate::FamilyInfo; #n_families] = [#(#families),*];
         };
-        unparse(items, &["Parameters, coordinates and families of the model.".to_string()])
+        unparse(
+            items,
+            &["Parameters, coordinates and families of the model.".to_string()],
+        )
     }
 
     fn uses_params(&self, roots: &[NodeId]) -> bool {
@@ -387,5 +440,8 @@ pub fn family_note(model: &model_dsl::ir::Model, family: Option<usize>) -> Strin
 }
 
 pub fn emitted(path: &str, text: String) -> Emitted {
-    Emitted { path: path.to_string(), text }
+    Emitted {
+        path: path.to_string(),
+        text,
+    }
 }

@@ -7,7 +7,40 @@ use model_dsl::ir::Model;
 use quote::{format_ident, quote};
 
 impl RustFiles<'_, '_> {
+    /// `lib.rs`: the crate docs and its modules. The modules are prettyplease's
+    /// formatting, so rustfmt is told to leave them alone; this file is formatted the
+    /// same by both.
     pub fn lib_module(&self, model_path: &str) -> String {
+        let doc = [
+            format!("The bentaxis pump model, generated from `{model_path}`."),
+            String::new(),
+            "Every function here is one entity of the model: a body's motion, an output, a"
+                .to_string(),
+            "closure residual or a feasibility margin. Parameters are runtime inputs in"
+                .to_string(),
+            "[`Params`]; the driven coordinates and their derivatives are in [`Coords`]."
+                .to_string(),
+            "The tables [`BODIES`], [`OUTPUTS`], [`CLOSURES`] and [`REQUIREMENTS`] list them."
+                .to_string(),
+            String::new(),
+            "`EQUATIONS.md` beside this crate lists the same equations for review.".to_string(),
+        ];
+        let modules = ["checks", "kinematics", "params", "tables"].map(|m| format_ident!("{}", m));
+        let items = quote! {
+            #(
+                #[rustfmt::skip]
+                mod #modules;
+            )*
+            #(pub use #modules::*;)*
+
+            /// The model file this crate was generated from.
+            pub const MODEL_SOURCE: &str = #model_path;
+        };
+        super::rust::unparse_with_attrs(items, &doc, quote!(#![allow(non_snake_case)]))
+    }
+
+    /// `tables.rs`: the support types and the entity tables.
+    pub fn tables_module(&self) -> String {
         let model: &Model = self.plan.low.model;
         let entry = |kind: Kind| {
             self.plan
@@ -19,7 +52,10 @@ impl RustFiles<'_, '_> {
                     let source = model.source.location(f.span);
                     let doc = f.doc.clone().unwrap_or_default();
                     let family = match f.family {
-                        Some(k) => quote!(Some(#k)),
+                        Some(k) => {
+                            let k = proc_macro2::Literal::usize_unsuffixed(k);
+                            quote!(Some(#k))
+                        }
                         None => quote!(None),
                     };
                     let fname = format_ident!("{}", f.name);
@@ -28,8 +64,17 @@ impl RustFiles<'_, '_> {
                     } else {
                         quote!(crate::#fname(p, q))
                     };
-                    let index = if f.family.is_some() { quote!(i) } else { quote!(_) };
-                    (f, quote!(name: #name, family: #family, source: #source, doc: #doc,), call, index)
+                    let index = if f.family.is_some() {
+                        quote!(i)
+                    } else {
+                        quote!(_)
+                    };
+                    (
+                        f,
+                        quote!(name: #name, family: #family, source: #source, doc: #doc,),
+                        call,
+                        index,
+                    )
                 })
         };
         let bodies: Vec<_> = entry(Kind::Body)
@@ -42,7 +87,11 @@ impl RustFiles<'_, '_> {
                     Ret::Vector(_) => quote!(OutputValue::Vector(#call)),
                     _ => quote!(OutputValue::Matrix(#call)),
                 };
-                let o = model.outputs.iter().find(|o| o.name == f.entity).expect("an output");
+                let o = model
+                    .outputs
+                    .iter()
+                    .find(|o| o.name == f.entity)
+                    .expect("an output");
                 let unit = o.value.ty.dim().to_string();
                 quote!(OutputInfo { #common unit: #unit, eval: |p, q, #i| #wrap })
             })
@@ -58,18 +107,15 @@ impl RustFiles<'_, '_> {
                 quote!(RequireInfo { #common unit: #unit, blame: &[#(#blame),*], margin: |p, q, #i| #call })
             })
             .collect();
-        let (nb, no, nc, nr) = (bodies.len(), outputs.len(), closures.len(), requires.len());
+        let count = proc_macro2::Literal::usize_unsuffixed;
+        let (nb, no, nc, nr) = (
+            count(bodies.len()),
+            count(outputs.len()),
+            count(closures.len()),
+            count(requires.len()),
+        );
         let items = quote! {
-            mod checks;
-            mod kinematics;
-            mod params;
-
-            pub use checks::*;
-            pub use kinematics::*;
-            pub use params::*;
-
-            /// The model file this crate was generated from.
-            pub const MODEL_SOURCE: &str = #model_path;
+            use crate::{Coords, Params};
 
             /// The motion of one rigid body at one instant, in SI. Vectors without a
             /// suffix are in frame A; `_body` ones are in the body's frame.
@@ -213,17 +259,10 @@ impl RustFiles<'_, '_> {
                 }
             }
         };
-        let doc = [
-            format!("The bentaxis pump model, generated from `{model_path}`."),
-            String::new(),
-            "Every function here is one entity of the model: a body's motion, an output, a".to_string(),
-            "closure residual or a feasibility margin. Parameters are runtime inputs in".to_string(),
-            "[`Params`]; the driven coordinates and their derivatives are in [`Coords`].".to_string(),
-            "The tables [`BODIES`], [`OUTPUTS`], [`CLOSURES`] and [`REQUIREMENTS`] list them.".to_string(),
-            String::new(),
-            "`EQUATIONS.md` beside this crate lists the same equations for review.".to_string(),
-        ];
-        let attrs = quote!(#![allow(non_snake_case)]);
-        super::rust::unparse_with_attrs(items, &doc, attrs)
+        super::rust::unparse_with_attrs(
+            items,
+            &["Support types and the tables of the model's entities.".to_string()],
+            quote!(),
+        )
     }
 }

@@ -243,7 +243,9 @@ impl Graph {
     }
 
     pub fn sym(&mut self, s: Sym, name: &str) -> NodeId {
-        self.sym_names.entry(s.clone()).or_insert_with(|| name.to_string());
+        self.sym_names
+            .entry(s.clone())
+            .or_insert_with(|| name.to_string());
         self.intern(Node::Sym(s))
     }
 

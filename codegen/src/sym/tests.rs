@@ -1,7 +1,11 @@
 use super::*;
 
 fn vars(g: &mut Graph) -> (NodeId, NodeId, NodeId) {
-    (g.sym(Sym::Var(0), "x"), g.sym(Sym::Var(1), "y"), g.sym(Sym::Var(2), "z"))
+    (
+        g.sym(Sym::Var(0), "x"),
+        g.sym(Sym::Var(1), "y"),
+        g.sym(Sym::Var(2), "z"),
+    )
 }
 
 fn at(g: &Graph, n: NodeId, xs: [f64; 3]) -> f64 {
@@ -200,7 +204,10 @@ fn simplification_preserves_value() {
         let direct = 2.0 * at(&g, a, pt) * at(&g, b, pt) + pt[0] + pt[1];
         let v = at(&g, s3, pt);
         if direct.is_finite() {
-            assert!((v - direct).abs() < 1e-12 * (1.0 + direct.abs()), "{v} vs {direct}");
+            assert!(
+                (v - direct).abs() < 1e-12 * (1.0 + direct.abs()),
+                "{v} vs {direct}"
+            );
         }
     }
 }
@@ -221,4 +228,3 @@ fn time_derivative_follows_coordinates() {
     let expect = 0.4f64.cos() * -3.0 - 0.4f64.sin() * 4.0;
     assert!((v - expect).abs() < 1e-14);
 }
-
