@@ -291,10 +291,11 @@ impl Plan<'_> {
             let mut roots = Vec::new();
             f.ret.roots(&mut roots);
             for n in self.low.g.topo(&roots) {
-                if let Node::Sym(Sym::Coord { coord, order }) = self.low.g.node(n) {
-                    if *order > MAX_COORD_ORDER {
-                        let name = &self.low.model.coords[*coord as usize].name;
-                        diags.push(
+                if let Node::Sym(Sym::Coord { coord, order }) = self.low.g.node(n)
+                    && *order > MAX_COORD_ORDER
+                {
+                    let name = &self.low.model.coords[*coord as usize].name;
+                    diags.push(
                             Diagnostic::new(
                                 Code::Lowering,
                                 format!(
@@ -305,8 +306,7 @@ impl Plan<'_> {
                             )
                             .primary(f.span, "differentiated too often"),
                         );
-                        break;
-                    }
+                    break;
                 }
             }
         }

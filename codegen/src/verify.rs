@@ -24,7 +24,7 @@ impl Rng {
     }
 
     /// Uniform in `[0, 1)`.
-    pub fn next(&mut self) -> f64 {
+    pub fn uniform(&mut self) -> f64 {
         let mut x = self.0;
         x ^= x << 13;
         x ^= x >> 7;
@@ -34,7 +34,7 @@ impl Rng {
     }
 
     pub fn between(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
+        lo + (hi - lo) * self.uniform()
     }
 }
 
@@ -91,10 +91,18 @@ pub fn family_members(plan: &Plan, family: usize, params: &[f64]) -> Vec<f64> {
     (lo..=hi.min(lo + 1000)).map(|k| k as f64).collect()
 }
 
+/// The worst state found for a closure.
+struct Violation {
+    error: f64,
+    scale: f64,
+    index: f64,
+    coords: Vec<[f64; 3]>,
+}
+
 pub fn verify_closures(plan: &Plan, params: &[f64]) -> Vec<Diagnostic> {
     let model = plan.low.model;
     let mut diags = Vec::new();
-    let mut rng = Rng::new(0x5eed_0f_c105_u64);
+    let mut rng = Rng::new(0x005e_ed0f_c105_u64);
     for f in plan.functions.iter().filter(|f| f.kind == Kind::Closure) {
         let mut roots = Vec::new();
         f.ret.roots(&mut roots);
@@ -102,19 +110,34 @@ pub fn verify_closures(plan: &Plan, params: &[f64]) -> Vec<Diagnostic> {
             Some(fam) => family_members(plan, fam, params),
             None => vec![f64::NAN],
         };
-        let mut worst: Option<(f64, f64, f64, Vec<[f64; 3]>, f64)> = None;
+        let mut worst: Option<Violation> = None;
         for _ in 0..STATES {
             let coords = random_coords(plan, params, &mut rng);
             for &i in &members {
                 let v = eval(plan, &roots, params, &coords, f.family.map(|_| i));
                 let (error, scale) = (v[0], v[1]);
-                let bad = !(error <= CLOSURE_TOLERANCE * scale + 1e-14);
-                if bad && worst.as_ref().is_none_or(|w| error > w.0 || error.is_nan()) {
-                    worst = Some((error, scale, i, coords.clone(), error / scale));
+                let bad = error.is_nan() || error > CLOSURE_TOLERANCE * scale + 1e-14;
+                if bad
+                    && worst
+                        .as_ref()
+                        .is_none_or(|w| error > w.error || error.is_nan())
+                {
+                    worst = Some(Violation {
+                        error,
+                        scale,
+                        index: i,
+                        coords: coords.clone(),
+                    });
                 }
             }
         }
-        if let Some((error, scale, i, coords, _)) = worst {
+        if let Some(Violation {
+            error,
+            scale,
+            index: i,
+            coords,
+        }) = worst
+        {
             let state: Vec<String> = model
                 .coords
                 .iter()

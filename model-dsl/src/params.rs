@@ -80,33 +80,33 @@ impl ParamFile {
                     .primary(v.key_span, "remove this line"),
                 ),
                 Some(s) => {
-                    if let Some(dim) = v.dim {
-                        if dim != s.dim {
-                            diags.push(
+                    if let Some(dim) = v.dim
+                        && dim != s.dim
+                    {
+                        diags.push(
                                 Diagnostic::new(
                                     Code::Dimension,
                                     format!("dimension mismatch: `{key}` is in {}, but the value is in {dim}", s.dim),
                                 )
                                 .primary(v.value_span, format!("this is in {dim}")),
                             );
-                        }
                     }
                     if !v.value.is_finite() {
                         diags.push(
                             Diagnostic::new(Code::Type, format!("`{key}` is not a finite number"))
                                 .primary(v.value_span, "not finite"),
                         );
-                    } else if let Some((lo, strict)) = s.lower {
-                        if v.value < lo || (strict && v.value == lo) {
-                            let op = if strict { ">" } else { ">=" };
-                            diags.push(
+                    } else if let Some((lo, strict)) = s.lower
+                        && (v.value < lo || (strict && v.value == lo))
+                    {
+                        let op = if strict { ">" } else { ">=" };
+                        diags.push(
                                 Diagnostic::new(
                                     Code::Bound,
                                     format!("non-physical value: `{key}` must be {op} {lo} {}, but it is {} {}", s.dim, v.value, s.dim),
                                 )
                                 .primary(v.value_span, format!("must be {op} {lo}")),
                             );
-                        }
                     }
                 }
             }

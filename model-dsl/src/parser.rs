@@ -436,7 +436,7 @@ impl Parser {
                     let span = self.bump().span;
                     Ident { name, span }
                 }
-                Tok::Num(v) if v == 1.0 => {
+                Tok::Num(1.0) => {
                     let span = self.bump().span;
                     Ident {
                         name: "1".into(),

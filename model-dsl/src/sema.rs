@@ -7,6 +7,7 @@ use crate::ir::*;
 use crate::span::{Source, Span};
 use crate::units::{self, Dim, Unit};
 use std::collections::BTreeMap;
+use std::ops::{Div, Mul};
 
 /// Names that the language itself defines.
 const BUILTIN_NAMES: &[&str] = &["A", "case", "pi"];
@@ -319,15 +320,14 @@ impl<'a> Checker<'a> {
                 if args.contains(&ident.name.as_str()) {
                     continue;
                 }
-                if let Some(&t) = self.by_name.get(&ident.name) {
-                    if t != usize::MAX
-                        && matches!(
-                            self.decls[t].kind,
-                            DeclKind::Let | DeclKind::Frame | DeclKind::Derived
-                        )
-                    {
-                        list.push((t, ident.span));
-                    }
+                if let Some(&t) = self.by_name.get(&ident.name)
+                    && t != usize::MAX
+                    && matches!(
+                        self.decls[t].kind,
+                        DeclKind::Let | DeclKind::Frame | DeclKind::Derived
+                    )
+                {
+                    list.push((t, ident.span));
                 }
             }
             deps.insert(d, list);
@@ -452,19 +452,19 @@ impl<'a> Checker<'a> {
                     let v = if scale == 1.0 { v } else { unit_value.to_si(v) };
                     Some((v, *op == ast::CmpOp::Gt))
                 });
-                if let (Some((lo, strict)), Some(d)) = (lower, default) {
-                    if d < lo || (strict && d == lo) {
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::Misplaced,
-                                format!("the default of `{}` breaks its own bound", name.name),
-                            )
-                            .primary(
-                                decl.item.span,
-                                format!("{d} is not {} {lo}", if strict { ">" } else { ">=" }),
-                            ),
-                        );
-                    }
+                if let (Some((lo, strict)), Some(d)) = (lower, default)
+                    && (d < lo || (strict && d == lo))
+                {
+                    self.diags.push(
+                        Diagnostic::new(
+                            Code::Misplaced,
+                            format!("the default of `{}` breaks its own bound", name.name),
+                        )
+                        .primary(
+                            decl.item.span,
+                            format!("{d} is not {} {lo}", if strict { ">" } else { ">=" }),
+                        ),
+                    );
                 }
                 params[decl.id] = Some(Param {
                     name: name.name.clone(),
@@ -577,10 +577,10 @@ impl<'a> Checker<'a> {
                         None => None,
                     };
                     if let Some(value) = self.expr_report(value, scope) {
-                        if let Some(dim) = expected {
-                            if !self.expect_dim(&value, dim, "this output") {
-                                continue;
-                            }
+                        if let Some(dim) = expected
+                            && !self.expect_dim(&value, dim, "this output")
+                        {
+                            continue;
                         }
                         outputs.push(Output {
                             name: name.name.clone(),
@@ -1199,21 +1199,21 @@ impl<'a> Checker<'a> {
         match self.by_name.get(&id.name) {
             Some(&d) if d != usize::MAX => {
                 let decl = self.decls[d];
-                if let Some(f) = decl.family {
-                    if scope.family != Some(f) {
-                        let index = &self.families[f].1.name;
-                        return Err(Some(
-                            Diagnostic::new(
-                                Code::UnknownName,
-                                format!("`{}` is not visible here", id.name),
-                            )
-                            .primary(id.span, "used outside its family")
-                            .secondary(
-                                decl.name_span,
-                                format!("declared inside the family over `{index}`"),
-                            ),
-                        ));
-                    }
+                if let Some(f) = decl.family
+                    && scope.family != Some(f)
+                {
+                    let index = &self.families[f].1.name;
+                    return Err(Some(
+                        Diagnostic::new(
+                            Code::UnknownName,
+                            format!("`{}` is not visible here", id.name),
+                        )
+                        .primary(id.span, "used outside its family")
+                        .secondary(
+                            decl.name_span,
+                            format!("declared inside the family over `{index}`"),
+                        ),
+                    ));
                 }
                 if self.poisoned[d] {
                     return Err(None);
@@ -1477,22 +1477,21 @@ impl<'a> Checker<'a> {
             A::Member { base, field } => {
                 let frame = match &base.kind {
                     A::Name(id) => {
-                        if id.name != "A" {
-                            if let Ok(decl) = self.lookup_decl(id, scope) {
-                                if decl.kind != DeclKind::Frame {
-                                    return Err(Some(
-                                        Diagnostic::new(
-                                            Code::Type,
-                                            format!(
-                                                "`{}` is a {}, and only frames have axes",
-                                                id.name,
-                                                decl.kind.describe()
-                                            ),
-                                        )
-                                        .primary(id.span, "not a frame"),
-                                    ));
-                                }
-                            }
+                        if id.name != "A"
+                            && let Ok(decl) = self.lookup_decl(id, scope)
+                            && decl.kind != DeclKind::Frame
+                        {
+                            return Err(Some(
+                                Diagnostic::new(
+                                    Code::Type,
+                                    format!(
+                                        "`{}` is a {}, and only frames have axes",
+                                        id.name,
+                                        decl.kind.describe()
+                                    ),
+                                )
+                                .primary(id.span, "not a frame"),
+                            ));
                         }
                         self.frame_ref(id, scope).ok_or(None)?
                     }
@@ -1593,10 +1592,10 @@ impl<'a> Checker<'a> {
         if id.name == "pi" {
             return mk(ExprKind::Const(std::f64::consts::PI), Ty::Scalar(Dim::NONE));
         }
-        if let Some(f) = scope.family {
-            if self.families[f].1.name == id.name {
-                return mk(ExprKind::Index(f), Ty::Scalar(Dim::NONE));
-            }
+        if let Some(f) = scope.family
+            && self.families[f].1.name == id.name
+        {
+            return mk(ExprKind::Index(f), Ty::Scalar(Dim::NONE));
         }
         if id.name == "A" || id.name == "case" {
             return Err(Some(
@@ -1795,11 +1794,11 @@ impl<'a> Checker<'a> {
     ) -> CResult<Expr> {
         use Builtin::*;
         let n = vals.len();
-        if matches!(b, Atan2 | Min | Max | Diag) {
-            if let Some(ty) = vals.iter().find(|v| !is_zero(v)).map(|v| v.ty) {
-                for v in vals.iter_mut() {
-                    adopt_zero(v, ty);
-                }
+        if matches!(b, Atan2 | Min | Max | Diag)
+            && let Some(ty) = vals.iter().find(|v| !is_zero(v)).map(|v| v.ty)
+        {
+            for v in vals.iter_mut() {
+                adopt_zero(v, ty);
             }
         }
         let expected = match b {
@@ -2016,10 +2015,10 @@ fn is_zero(e: &Expr) -> bool {
 }
 
 fn adopt_zero(e: &mut Expr, ty: Ty) {
-    if is_zero(e) {
-        if let Ty::Scalar(d) = ty {
-            e.ty = Ty::Scalar(d);
-        }
+    if is_zero(e)
+        && let Ty::Scalar(d) = ty
+    {
+        e.ty = Ty::Scalar(d);
     }
 }
 

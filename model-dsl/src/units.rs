@@ -2,6 +2,7 @@
 //! is a scale to SI plus a dimension.
 
 use std::fmt;
+use std::ops::{Div, Mul};
 
 /// Exponents of length, mass, time and temperature, stored doubled so that a square
 /// root of any dimension is still a dimension.
@@ -19,18 +20,6 @@ impl Dim {
 
     pub fn is_none(self) -> bool {
         self == Dim::NONE
-    }
-
-    pub fn mul(self, o: Dim) -> Dim {
-        let mut r = [0i8; 4];
-        for (k, slot) in r.iter_mut().enumerate() {
-            *slot = self.0[k] + o.0[k];
-        }
-        Dim(r)
-    }
-
-    pub fn div(self, o: Dim) -> Dim {
-        self.mul(o.powi(-1))
     }
 
     pub fn powi(self, n: i32) -> Dim {
@@ -53,6 +42,50 @@ impl Dim {
             *slot = e.round() as i8;
         }
         Some(Dim(r))
+    }
+}
+
+impl Mul for Dim {
+    type Output = Dim;
+
+    // Multiplying quantities adds the exponents of their dimensions.
+    #[allow(clippy::suspicious_arithmetic_impl)]
+    fn mul(self, o: Dim) -> Dim {
+        let mut r = [0i8; 4];
+        for (k, slot) in r.iter_mut().enumerate() {
+            *slot = self.0[k] + o.0[k];
+        }
+        Dim(r)
+    }
+}
+
+impl Div for Dim {
+    type Output = Dim;
+
+    fn div(self, o: Dim) -> Dim {
+        self * o.powi(-1)
+    }
+}
+
+impl Mul for Unit {
+    type Output = Unit;
+
+    fn mul(self, o: Unit) -> Unit {
+        Unit {
+            scale: self.scale * o.scale,
+            dim: self.dim * o.dim,
+        }
+    }
+}
+
+impl Div for Unit {
+    type Output = Unit;
+
+    fn div(self, o: Unit) -> Unit {
+        Unit {
+            scale: self.scale / o.scale,
+            dim: self.dim / o.dim,
+        }
     }
 }
 
@@ -112,20 +145,6 @@ impl Unit {
             value / inverse
         } else {
             value * self.scale
-        }
-    }
-
-    pub fn mul(self, o: Unit) -> Unit {
-        Unit {
-            scale: self.scale * o.scale,
-            dim: self.dim.mul(o.dim),
-        }
-    }
-
-    pub fn div(self, o: Unit) -> Unit {
-        Unit {
-            scale: self.scale / o.scale,
-            dim: self.dim.div(o.dim),
         }
     }
 
@@ -276,6 +295,17 @@ pub fn parse_quantity(text: &str) -> Result<(f64, Dim), UnitError> {
     Ok((unit.to_si(value), unit.dim))
 }
 
+impl Dim {
+    /// The doubled exponents, as stored in generated code.
+    pub fn raw(self) -> [i8; 4] {
+        self.0
+    }
+
+    pub fn from_raw(raw: [i8; 4]) -> Dim {
+        Dim(raw)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -312,16 +342,5 @@ mod tests {
         assert_eq!(Dim::MASS.mul(Dim::LENGTH.powi(2)).to_string(), "m^2·kg");
         assert_eq!(Dim::LENGTH.div(Dim::TIME.powi(2)).to_string(), "m/s^2");
         assert_eq!(Dim::LENGTH.powf(0.5).unwrap().to_string(), "m^(1/2)");
-    }
-}
-
-impl Dim {
-    /// The doubled exponents, as stored in generated code.
-    pub fn raw(self) -> [i8; 4] {
-        self.0
-    }
-
-    pub fn from_raw(raw: [i8; 4]) -> Dim {
-        Dim(raw)
     }
 }

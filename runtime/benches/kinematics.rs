@@ -12,7 +12,7 @@ fn main() {
 fn state() -> Coords {
     Coords {
         phi: [0.7, 157.08, 0.0],
-        theta: [0.5236, 0.0, 0.0],
+        theta: [30f64.to_radians(), 0.0, 0.0],
     }
 }
 

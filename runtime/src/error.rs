@@ -10,42 +10,14 @@ pub enum Error {
     #[error("{rendered}")]
     Params { rendered: String },
 
-    /// The geometry fails one of the model's feasibility requirements.
-    #[error(
-        "infeasible geometry: requirement `{requirement}` fails ({doc})\n  at {state}: margin {margin:.4e}{}\n  change {}\n  the requirement is declared at {source_location}",
-        if unit == "1" { String::new() } else { format!(" {unit}") },
-        blame.iter().map(|b| format!("`{b}`")).collect::<Vec<_>>().join(" or ")
-    )]
-    Infeasible {
-        requirement: String,
-        doc: String,
-        margin: f64,
-        unit: String,
-        state: String,
-        blame: Vec<String>,
-        source_location: String,
-    },
+    #[error(transparent)]
+    Infeasible(Box<Infeasible>),
 
-    /// A family's bounds are not whole numbers in order.
-    #[error("parameter {} gives the family over `{index}` the bounds {lo}..{hi}; they must be whole numbers with {lo} <= {hi}", params.iter().map(|p| format!("`{p}`")).collect::<Vec<_>>().join(", "))]
-    FamilyBounds {
-        index: String,
-        params: Vec<String>,
-        lo: f64,
-        hi: f64,
-    },
+    #[error(transparent)]
+    FamilyBounds(Box<FamilyBounds>),
 
-    /// A closure condition of the model does not hold for these parameters.
-    #[error(
-        "closure `{closure}` does not hold for these parameters at {state}: |lhs - rhs| = {error:.3e} against {scale:.3e} (declared at {source_location})"
-    )]
-    Closure {
-        closure: String,
-        state: String,
-        error: f64,
-        scale: f64,
-        source_location: String,
-    },
+    #[error(transparent)]
+    Closure(Box<ClosureFails>),
 
     /// A drive expression does not parse or uses something it cannot.
     #[error("{what}: {rendered}")]
@@ -55,18 +27,62 @@ pub enum Error {
     #[error("{message}")]
     Argument { message: String },
 
-    /// An evaluation produced NaN or infinity; nothing is written.
-    #[error("{entity} (declared at {source_location}) is not finite at t = {time} s, {state}")]
-    NonFinite {
-        entity: String,
-        source_location: String,
-        time: f64,
-        state: String,
-    },
+    #[error(transparent)]
+    NonFinite(Box<NonFinite>),
 
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
         source: std::io::Error,
     },
+}
+
+/// The geometry fails one of the model's feasibility requirements.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "infeasible geometry: requirement `{requirement}` fails ({doc})\n  at {state}: margin {margin:.4e}{}\n  change {}\n  the requirement is declared at {source_location}",
+    if unit == "1" { String::new() } else { format!(" {unit}") },
+    blame.iter().map(|b| format!("`{b}`")).collect::<Vec<_>>().join(" or ")
+)]
+pub struct Infeasible {
+    pub requirement: String,
+    pub doc: String,
+    pub margin: f64,
+    pub unit: String,
+    pub state: String,
+    pub blame: Vec<String>,
+    pub source_location: String,
+}
+
+/// A family's bounds are not whole numbers in order.
+#[derive(Debug, thiserror::Error)]
+#[error("parameter {} gives the family over `{index}` the bounds {lo}..{hi}; they must be whole numbers with {lo} <= {hi}", params.iter().map(|p| format!("`{p}`")).collect::<Vec<_>>().join(", "))]
+pub struct FamilyBounds {
+    pub index: String,
+    pub params: Vec<String>,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// A closure condition of the model does not hold for these parameters.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "closure `{closure}` does not hold for these parameters at {state}: |lhs - rhs| = {error:.3e} against {scale:.3e} (declared at {source_location})"
+)]
+pub struct ClosureFails {
+    pub closure: String,
+    pub state: String,
+    pub error: f64,
+    pub scale: f64,
+    pub source_location: String,
+}
+
+/// An evaluation produced NaN or infinity; nothing is written.
+#[derive(Debug, thiserror::Error)]
+#[error("{entity} (declared at {source_location}) is not finite at t = {time} s, {state}")]
+pub struct NonFinite {
+    pub entity: String,
+    pub source_location: String,
+    pub time: f64,
+    pub state: String,
 }

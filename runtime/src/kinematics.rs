@@ -2,7 +2,7 @@
 //! generated model along the way.
 
 use crate::drive::Drive;
-use crate::error::Error;
+use crate::error::{Error, NonFinite};
 use crate::params::{describe, members};
 use generated::{BODIES, BodyMotion, Coords, FAMILIES, OUTPUTS, OutputValue, Params};
 
@@ -192,10 +192,10 @@ pub fn evaluate(p: &Params, traj: &Trajectory) -> Result<Record, Error> {
 }
 
 fn non_finite(entity: &str, source: &str, t: f64, q: &Coords, inst: &Instance) -> Error {
-    Error::NonFinite {
+    Error::NonFinite(Box::new(NonFinite {
         entity: entity.to_string(),
         source_location: source.to_string(),
         time: t,
         state: describe(q, inst.family.map(|f| (FAMILIES[f].index, inst.index))),
-    }
+    }))
 }

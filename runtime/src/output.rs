@@ -91,6 +91,9 @@ fn family_key(f: usize) -> String {
     }
 }
 
+/// Reads one vector of a body's motion.
+type Field = fn(&generated::BodyMotion) -> &[f64; 3];
+
 /// `{"time": [...], "coords": {...}, "bodies": {...}, "pistons": {...}, "outputs": {...}}`
 pub fn write_json(rec: &Record, out: &mut dyn Write) -> std::io::Result<()> {
     write!(out, "{{\"time\":[")?;
@@ -120,7 +123,7 @@ pub fn write_json(rec: &Record, out: &mut dyn Write) -> std::io::Result<()> {
             write!(out, ",")?;
         }
         write!(out, "\"{}\":{{", inst.name)?;
-        let fields: [(&str, fn(&generated::BodyMotion) -> &[f64; 3]); 4] = [
+        let fields: [(&str, Field); 4] = [
             ("omega", |m| &m.omega),
             ("alpha", |m| &m.alpha),
             ("v_cg", |m| &m.v_cg),

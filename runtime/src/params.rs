@@ -2,7 +2,7 @@
 //! (names, dimensions, bounds), then the geometry is checked for feasibility over the
 //! coordinates' whole ranges.
 
-use crate::error::Error;
+use crate::error::{ClosureFails, Error, FamilyBounds, Infeasible};
 use generated::{
     CLOSURES, COORDS, CoordRange, Coords, FAMILIES, N_COORDS, N_PARAMS, PARAMS, Params,
     REQUIREMENTS,
@@ -64,14 +64,14 @@ pub fn load_source(source: Source) -> Result<Params, Error> {
 pub fn members(p: &Params, f: usize) -> Result<std::ops::RangeInclusive<usize>, Error> {
     let info = &FAMILIES[f];
     let (lo, hi) = (info.bounds)(p);
-    let whole = |x: f64| x.is_finite() && x.fract() == 0.0 && x >= 0.0 && x < 1e6;
+    let whole = |x: f64| x.is_finite() && x.fract() == 0.0 && (0.0..1e6).contains(&x);
     if !(whole(lo) && whole(hi) && lo <= hi) {
-        return Err(Error::FamilyBounds {
+        return Err(Error::FamilyBounds(Box::new(FamilyBounds {
             index: info.index.to_string(),
             params: info.params.iter().map(|s| s.to_string()).collect(),
             lo,
             hi,
-        });
+        })));
     }
     Ok(lo as usize..=hi as usize)
 }
@@ -152,7 +152,7 @@ pub fn check_feasible(p: &Params) -> Result<(), Error> {
         for_each_member(p, req.family, |i, name| {
             for q in &grid {
                 let m = (req.margin)(p, q, i);
-                let bad = !(m >= 0.0);
+                let bad = m.is_nan() || m < 0.0;
                 if bad && worst.as_ref().is_none_or(|(w, _)| m < *w || m.is_nan()) {
                     worst = Some((m, describe(q, name.map(|n| (n, i)))));
                 }
@@ -160,7 +160,7 @@ pub fn check_feasible(p: &Params) -> Result<(), Error> {
         })?;
         if let Some((margin, state)) = worst {
             let unit = req.unit.to_string();
-            return Err(Error::Infeasible {
+            return Err(Error::Infeasible(Box::new(Infeasible {
                 requirement: req.name.to_string(),
                 doc: req.doc.to_string(),
                 margin,
@@ -168,7 +168,7 @@ pub fn check_feasible(p: &Params) -> Result<(), Error> {
                 state,
                 blame: req.blame.iter().map(|s| s.to_string()).collect(),
                 source_location: req.source.to_string(),
-            });
+            })));
         }
     }
     for c in &CLOSURES {
@@ -187,13 +187,13 @@ pub fn check_feasible(p: &Params) -> Result<(), Error> {
             }
         })?;
         if let Some((error, scale, state)) = worst {
-            return Err(Error::Closure {
+            return Err(Error::Closure(Box::new(ClosureFails {
                 closure: c.name.to_string(),
                 state,
                 error,
                 scale,
                 source_location: c.source.to_string(),
-            });
+            })));
         }
     }
     Ok(())

@@ -29,7 +29,7 @@ fn stroke_is_the_notebook_closed_form() {
     for _ in 0..500 {
         let th = rng.between(p.theta_min, p.theta_max);
         let phi = rng.between(0.0, 6.3);
-        let i = 1 + (rng.next() * 9.0) as usize;
+        let i = 1 + (rng.uniform() * 9.0) as usize;
         let q = Coords {
             phi: [phi, 0.0, 0.0],
             theta: [th, 0.0, 0.0],

@@ -73,7 +73,7 @@ fn compiled_functions_match_the_interpreter() {
                 rng.between(-2e3, 2e3),
             ],
         };
-        let i = 1 + (rng.next() * 9.0) as usize;
+        let i = 1 + (rng.uniform() * 9.0) as usize;
         for f in &plan.functions {
             let mut roots = Vec::new();
             f.ret.roots(&mut roots);

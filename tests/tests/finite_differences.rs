@@ -141,7 +141,7 @@ fn piston_and_ram_rates_match_finite_differences() {
     let mut rng = Rng::new(77);
     for _ in 0..200 {
         let q = random_state(&mut rng, &p);
-        let i = 1 + (rng.next() * 9.0) as usize;
+        let i = 1 + (rng.uniform() * 9.0) as usize;
         let s = |name: &str, q: &Coords| scalar(output(&p, name, q, i));
         let what = format!("piston {i} at {q:?}");
         let [fd] = ddt(&q, |q| [s("stroke", q)]);

@@ -32,24 +32,24 @@ fn mutated_models_never_panic() {
         let mut text = bytes.clone();
         match round % 4 {
             // Cut the file short.
-            0 => text.truncate((rng.next() * text.len() as f64) as usize),
+            0 => text.truncate((rng.uniform() * text.len() as f64) as usize),
             // Delete a span.
             1 => {
-                let at = (rng.next() * text.len() as f64) as usize;
-                let len = 1 + (rng.next() * 12.0) as usize;
+                let at = (rng.uniform() * text.len() as f64) as usize;
+                let len = 1 + (rng.uniform() * 12.0) as usize;
                 text.drain(at..(at + len).min(text.len()));
             }
             // Replace a character.
             2 => {
-                let at = (rng.next() * text.len() as f64) as usize;
-                text[at] = junk[(rng.next() * junk.len() as f64) as usize];
+                let at = (rng.uniform() * text.len() as f64) as usize;
+                text[at] = junk[(rng.uniform() * junk.len() as f64) as usize];
             }
             // Swap two lines.
             _ => {
                 let s: String = text.iter().collect();
                 let mut lines: Vec<&str> = s.lines().collect();
-                let a = (rng.next() * lines.len() as f64) as usize;
-                let b = (rng.next() * lines.len() as f64) as usize;
+                let a = (rng.uniform() * lines.len() as f64) as usize;
+                let b = (rng.uniform() * lines.len() as f64) as usize;
                 lines.swap(a, b);
                 text = lines.join("\n").chars().collect();
             }

@@ -34,10 +34,10 @@ pub enum FileState {
 /// Makes `path` hold `contents`: writes it in [`Mode::Write`], and in
 /// [`Mode::Check`] reports [`FileState::Stale`] when it differs.
 pub fn ensure_file_contents(path: &Path, contents: &str, mode: Mode) -> std::io::Result<FileState> {
-    if let Ok(old) = std::fs::read_to_string(path) {
-        if old == contents {
-            return Ok(FileState::Fresh);
-        }
+    if let Ok(old) = std::fs::read_to_string(path)
+        && old == contents
+    {
+        return Ok(FileState::Fresh);
     }
     match mode {
         Mode::Check => Ok(FileState::Stale),

@@ -101,16 +101,16 @@ impl RustRenderer<'_> {
 
     /// An operand in method-receiver position: a literal there needs its type.
     fn receiver(&self, n: NodeId) -> Expr {
-        if !self.names.contains_key(&n) {
-            if let Some(v) = self.g.as_const(n) {
-                if v >= 0.0 && !NAMED.iter().any(|(_, c)| *c == v) {
-                    let lit = syn::LitFloat::new(&format!("{v:?}_f64"), Span::call_site());
-                    return Expr::Lit(syn::ExprLit {
-                        attrs: Vec::new(),
-                        lit: syn::Lit::Float(lit),
-                    });
-                }
-            }
+        if !self.names.contains_key(&n)
+            && let Some(v) = self.g.as_const(n)
+            && v >= 0.0
+            && !NAMED.iter().any(|(_, c)| *c == v)
+        {
+            let lit = syn::LitFloat::new(&format!("{v:?}_f64"), Span::call_site());
+            return Expr::Lit(syn::ExprLit {
+                attrs: Vec::new(),
+                lit: syn::Lit::Float(lit),
+            });
         }
         at_least(self.operand(n), Prec::Postfix)
     }
@@ -278,15 +278,13 @@ impl RustRenderer<'_> {
                 coef *= c;
                 continue;
             }
-            if !self.names.contains_key(&f) {
-                if let Node::Pow(b, e) = g.node(f) {
-                    if let Some(ev) = g.as_const(*e) {
-                        if ev < 0.0 {
-                            den.push(self.power_value(*b, -ev));
-                            continue;
-                        }
-                    }
-                }
+            if !self.names.contains_key(&f)
+                && let Node::Pow(b, e) = g.node(f)
+                && let Some(ev) = g.as_const(*e)
+                && ev < 0.0
+            {
+                den.push(self.power_value(*b, -ev));
+                continue;
             }
             num.push(self.operand(f));
         }

@@ -138,10 +138,10 @@ impl Text<'_> {
                 let (neg, body) = self.product(fs);
                 return (neg, body);
             }
-            if let Some(c) = self.g.as_const(t) {
-                if c < 0.0 {
-                    return (true, number(-c));
-                }
+            if let Some(c) = self.g.as_const(t)
+                && c < 0.0
+            {
+                return (true, number(-c));
             }
         }
         (false, self.operand(t))
@@ -156,23 +156,22 @@ impl Text<'_> {
                 coef *= c;
                 continue;
             }
-            if let (false, Node::Pow(b, e)) = (self.names.contains_key(&f), self.g.node(f)) {
-                if let Some(ev) = self.g.as_const(*e) {
-                    if ev < 0.0 {
-                        let d = if ev == -1.0 {
-                            self.operand(*b)
-                        } else if ev == -0.5 {
-                            (format!("sqrt({})", self.operand(*b).0), ATOM)
-                        } else {
-                            (
-                                format!("{}^{}", wrap(self.operand(*b), ATOM), number(-ev).0),
-                                POW,
-                            )
-                        };
-                        den.push(wrap(d, POW));
-                        continue;
-                    }
-                }
+            if let (false, Node::Pow(b, e)) = (self.names.contains_key(&f), self.g.node(f))
+                && let Some(ev) = self.g.as_const(*e)
+                && ev < 0.0
+            {
+                let d = if ev == -1.0 {
+                    self.operand(*b)
+                } else if ev == -0.5 {
+                    (format!("sqrt({})", self.operand(*b).0), ATOM)
+                } else {
+                    (
+                        format!("{}^{}", wrap(self.operand(*b), ATOM), number(-ev).0),
+                        POW,
+                    )
+                };
+                den.push(wrap(d, POW));
+                continue;
             }
             num.push(wrap(self.operand(f), POW));
         }

@@ -330,16 +330,16 @@ impl Graph {
 
     /// `c * rest` for a product with a constant coefficient, else `1 * t`.
     fn split_coefficient(&mut self, t: NodeId) -> (f64, NodeId) {
-        if let Node::Mul(factors) = self.node(t) {
-            if let Some(c) = self.as_const(factors[0]) {
-                let rest: Vec<NodeId> = factors[1..].to_vec();
-                let base = if rest.len() == 1 {
-                    rest[0]
-                } else {
-                    self.intern(Node::Mul(rest))
-                };
-                return (c, base);
-            }
+        if let Node::Mul(factors) = self.node(t)
+            && let Some(c) = self.as_const(factors[0])
+        {
+            let rest: Vec<NodeId> = factors[1..].to_vec();
+            let base = if rest.len() == 1 {
+                rest[0]
+            } else {
+                self.intern(Node::Mul(rest))
+            };
+            return (c, base);
         }
         (1.0, t)
     }
@@ -357,11 +357,12 @@ impl Graph {
                     if b == a || terms[b].0 != terms[a].0 {
                         continue;
                     }
-                    if let Some((v, rest2)) = self.split_trig_square(terms[b].1, F1::Cos) {
-                        if v == u && rest2 == rest {
-                            found = Some((a, b, rest));
-                            break 'outer;
-                        }
+                    if let Some((v, rest2)) = self.split_trig_square(terms[b].1, F1::Cos)
+                        && v == u
+                        && rest2 == rest
+                    {
+                        found = Some((a, b, rest));
+                        break 'outer;
                     }
                 }
             }
@@ -401,22 +402,20 @@ impl Graph {
             _ => vec![t],
         };
         for (k, &fac) in factors.iter().enumerate() {
-            if let Node::Pow(base, exp) = self.node(fac) {
-                if self.as_const(*exp) == Some(2.0) {
-                    if let Node::F1(g, u) = self.node(*base) {
-                        if *g == f {
-                            let u = *u;
-                            let rest: Vec<NodeId> = factors
-                                .iter()
-                                .enumerate()
-                                .filter(|(j, _)| *j != k)
-                                .map(|(_, x)| *x)
-                                .collect();
-                            let rest = self.mul(&rest);
-                            return Some((u, rest));
-                        }
-                    }
-                }
+            if let Node::Pow(base, exp) = self.node(fac)
+                && self.as_const(*exp) == Some(2.0)
+                && let Node::F1(g, u) = self.node(*base)
+                && *g == f
+            {
+                let u = *u;
+                let rest: Vec<NodeId> = factors
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, _)| *j != k)
+                    .map(|(_, x)| *x)
+                    .collect();
+                let rest = self.mul(&rest);
+                return Some((u, rest));
             }
         }
         None
@@ -462,13 +461,12 @@ impl Graph {
         // Merge like bases whose exponents are both numbers.
         let mut merged: Vec<(NodeId, NodeId)> = Vec::new();
         for (base, exp) in parts {
-            if let Some((mb, me)) = merged.last_mut() {
-                if *mb == base {
-                    if let (Some(x), Some(y)) = (self.as_const(*me), self.as_const(exp)) {
-                        *me = self.constant(x + y);
-                        continue;
-                    }
-                }
+            if let Some((mb, me)) = merged.last_mut()
+                && *mb == base
+                && let (Some(x), Some(y)) = (self.as_const(*me), self.as_const(exp))
+            {
+                *me = self.constant(x + y);
+                continue;
             }
             merged.push((base, exp));
         }
@@ -535,11 +533,11 @@ impl Graph {
             match self.node(base).clone() {
                 // (x^a)^e = x^(a e) when e is whole, or when a = 1/2 (x >= 0 there).
                 Node::Pow(x, a) => {
-                    if let Some(a) = self.as_const(a) {
-                        if e.fract() == 0.0 || a == 0.5 {
-                            let ae = self.constant(a * e);
-                            return self.pow(x, ae);
-                        }
+                    if let Some(a) = self.as_const(a)
+                        && (e.fract() == 0.0 || a == 0.5)
+                    {
+                        let ae = self.constant(a * e);
+                        return self.pow(x, ae);
                     }
                 }
                 Node::Mul(fs) if e.fract() == 0.0 => {
@@ -578,30 +576,29 @@ impl Graph {
             }
         }
         // Odd and even functions of a negated argument.
-        if let Node::Mul(fs) = self.node(x).clone() {
-            if let Some(c) = self.as_const(fs[0]) {
-                if c < 0.0 {
-                    let pos = {
-                        let k = self.constant(-c);
-                        let mut rest = fs[1..].to_vec();
-                        rest.push(k);
-                        self.mul(&rest)
-                    };
-                    match f {
-                        F1::Sin | F1::Tan | F1::Asin | F1::Atan | F1::Sign => {
-                            let inner = self.f1(f, pos);
-                            return self.neg(inner);
-                        }
-                        F1::Cos | F1::Abs => return self.f1(f, pos),
-                        _ => {}
-                    }
+        if let Node::Mul(fs) = self.node(x).clone()
+            && let Some(c) = self.as_const(fs[0])
+            && c < 0.0
+        {
+            let pos = {
+                let k = self.constant(-c);
+                let mut rest = fs[1..].to_vec();
+                rest.push(k);
+                self.mul(&rest)
+            };
+            match f {
+                F1::Sin | F1::Tan | F1::Asin | F1::Atan | F1::Sign => {
+                    let inner = self.f1(f, pos);
+                    return self.neg(inner);
                 }
+                F1::Cos | F1::Abs => return self.f1(f, pos),
+                _ => {}
             }
         }
-        if f == F1::Abs {
-            if let Node::F1(F1::Abs, _) = self.node(x) {
-                return x;
-            }
+        if f == F1::Abs
+            && let Node::F1(F1::Abs, _) = self.node(x)
+        {
+            return x;
         }
         self.intern(Node::F1(f, x))
     }
