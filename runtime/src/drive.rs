@@ -328,10 +328,13 @@ fn eval(e: &Expr, t: Jet) -> Jet {
 mod tests {
     use super::*;
 
+    /// Central differences: a small step for the first derivative, a larger one for
+    /// the second, whose round-off grows as 1/h².
     fn fd(d: &Drive, t: f64) -> (f64, f64) {
-        let h = 1e-4;
-        let (a, b, c) = (d.at(t - h).v, d.at(t).v, d.at(t + h).v);
-        ((c - a) / (2.0 * h), (c - 2.0 * b + a) / (h * h))
+        let (h1, h2) = (1e-5, 1e-4);
+        let first = (d.at(t + h1).v - d.at(t - h1).v) / (2.0 * h1);
+        let (a, b, c) = (d.at(t - h2).v, d.at(t).v, d.at(t + h2).v);
+        (first, (c - 2.0 * b + a) / (h2 * h2))
     }
 
     #[test]
