@@ -226,6 +226,7 @@ fn body_motion(low: &mut Lowerer, frame: FrameRef, cg: &model_dsl::ir::Expr) -> 
     let r = low.expr(cg, &[]).vector();
     let v = r.map(|n| low.g.der(n, 1));
     let a = v.map(|n| low.g.der(n, 1));
+    let r_body = low.mat_vec(&t, r);
     let v_body = low.mat_vec(&t, v);
     let a_body = low.mat_vec(&t, a);
     Ret::Struct(
@@ -239,6 +240,7 @@ fn body_motion(low: &mut Lowerer, frame: FrameRef, cg: &model_dsl::ir::Expr) -> 
             ("r_cg", Ret::Vector(r)),
             ("v_cg", Ret::Vector(v)),
             ("a_cg", Ret::Vector(a)),
+            ("r_cg_body", Ret::Vector(r_body)),
             ("v_cg_body", Ret::Vector(v_body)),
             ("a_cg_body", Ret::Vector(a_body)),
         ],

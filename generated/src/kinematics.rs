@@ -12,22 +12,24 @@ pub fn body_main_shaft(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotio
     let phi_dd = q.phi[2];
     let t0 = phi.cos();
     let t1 = phi.sin();
+    let t2 = p.rwmsz - p.r5z;
     crate::BodyMotion {
         rotation: [[t0, t1, 0.0], [-t1, t0, 0.0], [0.0, 0.0, 1.0]],
         omega: [0.0, 0.0, phi_d],
         omega_body: [0.0, 0.0, phi_d],
         alpha: [0.0, 0.0, phi_dd],
         alpha_body: [0.0, 0.0, phi_dd],
-        r_cg: [0.0, 0.0, p.rwmsz - p.r5z],
+        r_cg: [0.0, 0.0, t2],
         v_cg: [0.0, 0.0, 0.0],
         a_cg: [0.0, 0.0, 0.0],
+        r_cg_body: [0.0, 0.0, t2],
         v_cg_body: [0.0, 0.0, 0.0],
         a_cg_body: [0.0, 0.0, 0.0],
     }
 }
 /// Body `cross_1`.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 574.
+/// Source: `model-dsl/models/pump.bax:111`. Operations: 577.
 #[must_use]
 pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -128,13 +130,14 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         r_cg: [0.0, 0.0, p.Lis],
         v_cg: [0.0, 0.0, 0.0],
         a_cg: [0.0, 0.0, 0.0],
+        r_cg_body: [0.0, t5 * t6 * p.Lis, t7 * p.Lis],
         v_cg_body: [0.0, 0.0, 0.0],
         a_cg_body: [0.0, 0.0, 0.0],
     }
 }
 /// Body `cross_2`.
 ///
-/// Source: `model-dsl/models/pump.bax:118`. Operations: 956.
+/// Source: `model-dsl/models/pump.bax:118`. Operations: 975.
 #[must_use]
 pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -266,6 +269,11 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         r_cg: [0.0, rI_2, rI_3],
         v_cg: [0.0, -(p.Ry * t1 * theta_d), -(p.Ry * t3 * theta_d)],
         a_cg: [0.0, t48, t49],
+        r_cg_body: [
+            t3 * rI_3 * t2 - p.Ry * t3 * t1 * t2,
+            t7 * rI_3 * t8 - p.Ry * t7 * t3 * t5,
+            rI_3 * t11 - p.Ry * t10 * t3,
+        ],
         v_cg_body: [
             -(p.Ry * t2 * theta_d),
             -(p.Ry * t7 * t3 * theta_d * t8) - p.Ry * t7 * t1 * theta_d * t5,
@@ -280,7 +288,7 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 }
 /// Body `intermediate_shaft_1`.
 ///
-/// Source: `model-dsl/models/pump.bax:132`. Operations: 474.
+/// Source: `model-dsl/models/pump.bax:132`. Operations: 492.
 #[must_use]
 pub fn body_intermediate_shaft_1(
     p: &crate::Params,
@@ -349,8 +357,9 @@ pub fn body_intermediate_shaft_1(
         + t33 * t2 + t5 * t6 * t29 + t11 * t16 * t4 * t13 * t6
         - 0.25 * t5 * t22 * t4 * t2 - 0.5 * t11 * t13 * t34 * theta_d * t6
         - 0.5 * t5 * t4 * t6 * theta_dd - 0.5 * t19 * theta_d * t6;
-    let t37 = 0.25 * t22 * t6 * p.rim1z - 0.5 * p.rim1z * t2 * theta_dd;
-    let t38 = -(0.5 * t6 * p.rim1z * theta_dd) - 0.25 * t22 * p.rim1z * t2;
+    let t37 = p.rim1z * t2 + p.Lis;
+    let t38 = 0.25 * t22 * t6 * p.rim1z - 0.5 * p.rim1z * t2 * theta_dd;
+    let t39 = -(0.5 * t6 * p.rim1z * theta_dd) - 0.25 * t22 * p.rim1z * t2;
     crate::BodyMotion {
         rotation: [[t4, t5 * t2, t5 * t6], [-t5, t4 * t2, t4 * t6], [0.0, -t6, t2]],
         omega: [
@@ -365,24 +374,29 @@ pub fn body_intermediate_shaft_1(
             t4 * t6 * t36 + t4 * t35 * t2 - t5 * t30,
             t2 * t36 - t35 * t6,
         ],
-        r_cg: [0.0, -(t6 * p.rim1z), p.rim1z * t2 + p.Lis],
+        r_cg: [0.0, -(t6 * p.rim1z), t37],
         v_cg: [0.0, -(0.5 * theta_d * p.rim1z * t2), -(0.5 * theta_d * t6 * p.rim1z)],
-        a_cg: [0.0, t37, t38],
+        a_cg: [0.0, t38, t39],
+        r_cg_body: [
+            t5 * t37 * t6 - t5 * t6 * p.rim1z * t2,
+            t4 * t37 * t6 - t4 * t6 * p.rim1z * t2,
+            p.rim1z * t6.powi(2) + t37 * t2,
+        ],
         v_cg_body: [
             -(0.5 * t5 * theta_d * p.rim1z),
             -(0.5 * t4 * theta_d * p.rim1z),
             0.0,
         ],
         a_cg_body: [
-            t5 * t37 * t2 + t38 * t5 * t6,
-            t4 * t37 * t2 + t38 * t4 * t6,
-            t38 * t2 - t37 * t6,
+            t5 * t38 * t2 + t39 * t5 * t6,
+            t4 * t38 * t2 + t39 * t4 * t6,
+            t39 * t2 - t38 * t6,
         ],
     }
 }
 /// Body `intermediate_shaft_2`.
 ///
-/// Source: `model-dsl/models/pump.bax:146`. Operations: 515.
+/// Source: `model-dsl/models/pump.bax:146`. Operations: 532.
 #[must_use]
 pub fn body_intermediate_shaft_2(
     p: &crate::Params,
@@ -453,12 +467,13 @@ pub fn body_intermediate_shaft_2(
         - 0.5 * t5 * t4 * t6 * theta_dd - 0.5 * t19 * theta_d * t6;
     let Lim = 2.0 * p.Ry * t2;
     let t37 = Lim - p.IP;
-    let t38 = t6.powi(2);
-    let t39 = p.Ry * theta_d * t38 - 0.5 * t37 * theta_d * t2;
-    let t40 = -(p.Ry * theta_d * t6 * t2) - 0.5 * t37 * theta_d * t6;
-    let t41 = 0.25 * t22 * t37 * t6 + 1.5 * p.Ry * t22 * t6 * t2 + p.Ry * t38 * theta_dd
+    let t38 = t37 * t2 + p.Lis;
+    let t39 = t6.powi(2);
+    let t40 = p.Ry * theta_d * t39 - 0.5 * t37 * theta_d * t2;
+    let t41 = -(p.Ry * theta_d * t6 * t2) - 0.5 * t37 * theta_d * t6;
+    let t42 = 0.25 * t22 * t37 * t6 + 1.5 * p.Ry * t22 * t6 * t2 + p.Ry * t39 * theta_dd
         - 0.5 * t37 * t2 * theta_dd;
-    let t42 = p.Ry * t22 * t38 - 0.5 * t37 * t6 * theta_dd - 0.5 * p.Ry * t22 * t9
+    let t43 = p.Ry * t22 * t39 - 0.5 * t37 * t6 * theta_dd - 0.5 * p.Ry * t22 * t9
         - 0.25 * t22 * t37 * t2 - p.Ry * t6 * t2 * theta_dd;
     crate::BodyMotion {
         rotation: [[t4, t5 * t2, t5 * t6], [-t5, t4 * t2, t4 * t6], [0.0, -t6, t2]],
@@ -474,24 +489,29 @@ pub fn body_intermediate_shaft_2(
             t4 * t6 * t36 + t4 * t35 * t2 - t5 * t30,
             t2 * t36 - t35 * t6,
         ],
-        r_cg: [0.0, -(t37 * t6), t37 * t2 + p.Lis],
-        v_cg: [0.0, t39, t40],
-        a_cg: [0.0, t41, t42],
+        r_cg: [0.0, -(t37 * t6), t38],
+        v_cg: [0.0, t40, t41],
+        a_cg: [0.0, t42, t43],
+        r_cg_body: [
+            t5 * t38 * t6 - t5 * t37 * t6 * t2,
+            t4 * t38 * t6 - t4 * t37 * t6 * t2,
+            t38 * t2 + t37 * t39,
+        ],
         v_cg_body: [
-            t5 * t40 * t6 + t5 * t39 * t2,
-            t4 * t39 * t2 + t4 * t40 * t6,
-            t40 * t2 - t39 * t6,
+            t5 * t41 * t6 + t5 * t40 * t2,
+            t4 * t40 * t2 + t4 * t41 * t6,
+            t41 * t2 - t40 * t6,
         ],
         a_cg_body: [
-            t5 * t42 * t6 + t5 * t41 * t2,
-            t4 * t42 * t6 + t4 * t41 * t2,
-            t42 * t2 - t41 * t6,
+            t5 * t43 * t6 + t5 * t42 * t2,
+            t4 * t43 * t6 + t4 * t42 * t2,
+            t43 * t2 - t42 * t6,
         ],
     }
 }
 /// Body `barrel`.
 ///
-/// Source: `model-dsl/models/pump.bax:162`. Operations: 337.
+/// Source: `model-dsl/models/pump.bax:162`. Operations: 355.
 #[must_use]
 pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -534,8 +554,9 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let t22 = phi_d * t7 * t3 * t0 + t3 * t15 * t2 + t7 * t1 * t2 * theta_d + t19 * t1
         + t4 * phi_d * t3 * theta_d - t11 * t0 * t1 * t2 - phi_d * t20 * t3 * theta_d
         - t3 * theta_d * t10 - t3 * t0 * t2 * theta_dd;
-    let t23 = t11 * t3 * p.rOSz - t1 * p.rOSz * theta_dd;
-    let t24 = -(t11 * t1 * p.rOSz) - t3 * p.rOSz * theta_dd;
+    let t23 = p.Ry + t1 * p.rOSz + p.Lis;
+    let t24 = t11 * t3 * p.rOSz - t1 * p.rOSz * theta_dd;
+    let t25 = -(t11 * t1 * p.rOSz) - t3 * p.rOSz * theta_dd;
     crate::BodyMotion {
         rotation: [[t0, t1 * t2, t3 * t2], [-t2, t0 * t1, t3 * t0], [0.0, -t3, t1]],
         omega: [
@@ -550,14 +571,19 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
             t3 * t0 * t22 + t21 * t0 * t1 - t16 * t2,
             t1 * t22 - t21 * t3,
         ],
-        r_cg: [0.0, -(t3 * p.rOSz), p.Ry + t1 * p.rOSz + p.Lis],
+        r_cg: [0.0, -(t3 * p.rOSz), t23],
         v_cg: [0.0, -(t1 * theta_d * p.rOSz), -(t3 * theta_d * p.rOSz)],
-        a_cg: [0.0, t23, t24],
+        a_cg: [0.0, t24, t25],
+        r_cg_body: [
+            t3 * t2 * t23 - t3 * t1 * t2 * p.rOSz,
+            t3 * t0 * t23 - t3 * t0 * t1 * p.rOSz,
+            t3.powi(2) * p.rOSz + t1 * t23,
+        ],
         v_cg_body: [-(t2 * theta_d * p.rOSz), -(t0 * theta_d * p.rOSz), 0.0],
         a_cg_body: [
-            t1 * t2 * t23 + t3 * t2 * t24,
-            t0 * t1 * t23 + t3 * t0 * t24,
-            t1 * t24 - t3 * t23,
+            t1 * t2 * t24 + t3 * t2 * t25,
+            t0 * t1 * t24 + t3 * t0 * t25,
+            t1 * t25 - t3 * t24,
         ],
     }
 }
@@ -565,7 +591,7 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 ///
 /// turns with the barrel (3.266).
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 792.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 812.
 #[must_use]
 pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -623,46 +649,48 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         + 2.0 * t0 * t3 * rK_3 * t29 + p.LCR.powi(2) - p.r.powi(2) - t24 * t25;
     let t31 = t0 * p.R * t3 + t30.sqrt() - p.Ry - t1 * rK_3;
     let rI_2 = -(p.Ry * t3);
-    let t32 = 1.0 / t30.sqrt();
-    let t33 = t26.cos();
-    let t34 = t23 * (2.0 * t3 * t1 * theta_d * t20 - 2.0 * t24 * t0 * phi_d * t2)
+    let t32 = rI_2 - t3 * p.rWP - t0 * p.r * t1 - t31 * t3;
+    let t33 = p.Ry + t31 * t1 + p.Ry * t1 + t1 * p.rWP + p.Lis - t0 * p.r * t3;
+    let t34 = 1.0 / t30.sqrt();
+    let t35 = t26.cos();
+    let t36 = t23 * (2.0 * t3 * t1 * theta_d * t20 - 2.0 * t24 * t0 * phi_d * t2)
         + 2.0 * t24 * t0 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t0 * phi_d * t28 * t2 - 2.0 * theta_d * t27 * t20 * t33) * p.R
+        + 2.0 * (4.0 * t0 * phi_d * t28 * t2 - 2.0 * theta_d * t27 * t20 * t35) * p.R
             * p.r + 2.0 * t0 * t1 * theta_d * rK_3 * t29
         - 2.0 * phi_d * t3 * rK_3 * t29 * t2 - 2.0 * t3 * t1 * theta_d * t25;
-    let t35 = t0 * p.R * t1 * theta_d + t3 * theta_d * rK_3 + 0.5 * t32 * t34
+    let t37 = t0 * p.R * t1 * theta_d + t3 * theta_d * rK_3 + 0.5 * t34 * t36
         - p.R * phi_d * t3 * t2;
-    let t36 = t0 * p.r * t3 * theta_d + p.r * phi_d * t1 * t2 - p.Ry * t1 * theta_d
-        - t31 * t1 * theta_d - t35 * t3 - t1 * theta_d * p.rWP;
-    let t37 = t35 * t1 + p.r * phi_d * t3 * t2 - p.Ry * t3 * theta_d
+    let t38 = t0 * p.r * t3 * theta_d + p.r * phi_d * t1 * t2 - p.Ry * t1 * theta_d
+        - t31 * t1 * theta_d - t37 * t3 - t1 * theta_d * p.rWP;
+    let t39 = t37 * t1 + p.r * phi_d * t3 * t2 - p.Ry * t3 * theta_d
         - t3 * theta_d * p.rWP - t31 * t3 * theta_d - t0 * p.r * t1 * theta_d;
-    let t38 = t0 * phi_dd * p.r - p.r * t12 * t2;
-    let t39 = 4.0 * t0 * phi_dd * t28 * t2 + t11 * t28 * t20 + 4.0 * t12 * t28 * t20
-        + 8.0 * t0 * phi_d * theta_d * t27 * t33 * t2 - 2.0 * t27 * t20 * t33 * theta_dd
-        - 4.0 * t12 * t7 * t28 - t11 * t33.powi(2) * t20;
-    let t40 = t1.powi(2);
-    let t41 = 2.0 * t3 * t1 * t20 * theta_dd + 2.0 * t24 * t12 * t7
-        + 2.0 * t11 * t40 * t20 - 2.0 * t24 * t0 * phi_dd * t2 - 2.0 * t24 * t11 * t20
+    let t40 = t0 * phi_dd * p.r - p.r * t12 * t2;
+    let t41 = 4.0 * t0 * phi_dd * t28 * t2 + t11 * t28 * t20 + 4.0 * t12 * t28 * t20
+        + 8.0 * t0 * phi_d * theta_d * t27 * t35 * t2 - 2.0 * t27 * t20 * t35 * theta_dd
+        - 4.0 * t12 * t7 * t28 - t11 * t35.powi(2) * t20;
+    let t42 = t1.powi(2);
+    let t43 = 2.0 * t3 * t1 * t20 * theta_dd + 2.0 * t24 * t12 * t7
+        + 2.0 * t11 * t42 * t20 - 2.0 * t24 * t0 * phi_dd * t2 - 2.0 * t24 * t11 * t20
         - 8.0 * t0 * phi_d * t3 * t1 * theta_d * t2 - 2.0 * t24 * t12 * t20;
-    let t42 = 6.0 * t0 * p.R * t11 * t3 * t1 * rK_3 + 2.0 * p.R * p.r * t39
+    let t44 = 6.0 * t0 * p.R * t11 * t3 * t1 * rK_3 + 2.0 * p.R * p.r * t41
         + 2.0 * t0 * t1 * rK_3 * t29 * theta_dd + 2.0 * t24 * t0 * p.R * rK_3 * theta_dd
-        + 2.0 * t24 * t11 * t25 + t23 * t41 - 2.0 * t0 * t11 * t3 * rK_3 * t29
+        + 2.0 * t24 * t11 * t25 + t23 * t43 - 2.0 * t0 * t11 * t3 * rK_3 * t29
         - 2.0 * t0 * t12 * t3 * rK_3 * t29 - 2.0 * t3 * t1 * t25 * theta_dd
         - 2.0 * phi_dd * t3 * rK_3 * t29 * t2
-        - 4.0 * t24 * p.R * phi_d * theta_d * rK_3 * t2 - 2.0 * t11 * t40 * t25
+        - 4.0 * t24 * p.R * phi_d * theta_d * rK_3 * t2 - 2.0 * t11 * t42 * t25
         - 4.0 * phi_d * t1 * theta_d * rK_3 * t29 * t2;
-    let t43 = t11 * t1 * rK_3 + t0 * p.R * t1 * theta_dd + 0.5 * t42 * t32
+    let t45 = t11 * t1 * rK_3 + t0 * p.R * t1 * theta_dd + 0.5 * t44 * t34
         + t3 * rK_3 * theta_dd - t0 * p.R * t12 * t3 - p.R * phi_dd * t3 * t2
         - t0 * p.R * t11 * t3 - 2.0 * p.R * phi_d * t1 * theta_d * t2
-        - 0.25 * t34.powi(2) / (t30 * t30.sqrt());
-    let t44 = t11 * t31 * t3 + t11 * t3 * p.rWP + t0 * p.r * t3 * theta_dd
+        - 0.25 * t36.powi(2) / (t30 * t30.sqrt());
+    let t46 = t11 * t31 * t3 + t11 * t3 * p.rWP + t0 * p.r * t3 * theta_dd
         + p.Ry * t11 * t3 + t0 * p.r * t11 * t1 + phi_dd * p.r * t1 * t2
-        + t0 * p.r * t12 * t1 - 2.0 * t35 * t1 * theta_d - t1 * p.rWP * theta_dd
-        - p.Ry * t1 * theta_dd - 2.0 * p.r * phi_d * t3 * theta_d * t2 - t43 * t3
+        + t0 * p.r * t12 * t1 - 2.0 * t37 * t1 * theta_d - t1 * p.rWP * theta_dd
+        - p.Ry * t1 * theta_dd - 2.0 * p.r * phi_d * t3 * theta_d * t2 - t45 * t3
         - t31 * t1 * theta_dd;
-    let t45 = phi_dd * p.r * t3 * t2 + t43 * t1 + t0 * p.r * t11 * t3
+    let t47 = phi_dd * p.r * t3 * t2 + t45 * t1 + t0 * p.r * t11 * t3
         + t0 * p.r * t12 * t3 + 2.0 * p.r * phi_d * t1 * theta_d * t2
-        - t0 * p.r * t1 * theta_dd - p.Ry * t11 * t1 - 2.0 * t35 * t3 * theta_d
+        - t0 * p.r * t1 * theta_dd - p.Ry * t11 * t1 - 2.0 * t37 * t3 * theta_d
         - t11 * t1 * p.rWP - t31 * t3 * theta_dd - t11 * t31 * t1 - p.Ry * t3 * theta_dd
         - t3 * p.rWP * theta_dd;
     crate::BodyMotion {
@@ -679,28 +707,29 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
             t0 * t21 * t1 + t0 * t22 * t3 - t16 * t2,
             t22 * t1 - t21 * t3,
         ],
-        r_cg: [
-            rE_1,
-            rI_2 - t3 * p.rWP - t0 * p.r * t1 - t31 * t3,
-            p.Ry + t31 * t1 + p.Ry * t1 + t1 * p.rWP + p.Lis - t0 * p.r * t3,
+        r_cg: [rE_1, t32, t33],
+        v_cg: [t0 * p.r * phi_d, t38, t39],
+        a_cg: [t40, t46, t47],
+        r_cg_body: [
+            t32 * t1 * t2 + t0 * p.r * t2 + t33 * t3 * t2,
+            t0 * t33 * t3 + t0 * t32 * t1 - p.r * t7,
+            t33 * t1 - t32 * t3,
         ],
-        v_cg: [t0 * p.r * phi_d, t36, t37],
-        a_cg: [t38, t44, t45],
         v_cg_body: [
-            t36 * t1 * t2 + p.r * phi_d * t20 + t3 * t37 * t2,
-            t0 * t3 * t37 + t0 * t36 * t1 - t0 * p.r * phi_d * t2,
-            t1 * t37 - t36 * t3,
+            t38 * t1 * t2 + p.r * phi_d * t20 + t3 * t39 * t2,
+            t0 * t3 * t39 + t0 * t38 * t1 - t0 * p.r * phi_d * t2,
+            t1 * t39 - t38 * t3,
         ],
         a_cg_body: [
-            t44 * t1 * t2 + t45 * t3 * t2 + t0 * t38,
-            t45 * t0 * t3 + t0 * t44 * t1 - t38 * t2,
-            t45 * t1 - t3 * t44,
+            t46 * t1 * t2 + t47 * t3 * t2 + t0 * t40,
+            t47 * t0 * t3 + t0 * t46 * t1 - t40 * t2,
+            t47 * t1 - t3 * t46,
         ],
     }
 }
 /// Body `conrod`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:204`. Operations: 2113.
+/// Source: `model-dsl/models/pump.bax:204`. Operations: 2143.
 #[must_use]
 pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -940,15 +969,17 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let t81 = t74 * t25 + t18 * t50 * t30 + t22 * t66 * t20 + t22 * t46 * t36 + t48 * t42
         + t18 * rE_3 * t78 - 0.5 * t35 * t38 * t46 * t20 - 0.5 * rE_3 * t33 * t34 * t50;
     let rB_1 = p.R * t14;
+    let t82 = rB_1 + t18 * t15 * p.rCR;
     let rB_2 = -(t0 * p.R);
-    let t82 = t0 * p.R * phi_d + t18 * t31 * p.rCR - 0.5 * t33 * t15 * t34 * p.rCR;
-    let t83 = t18 * t32 * p.rCR + p.R * phi_d * t14 - 0.5 * t13 * t33 * t34 * p.rCR;
-    let t84 = t18 * t30 * p.rCR - 0.5 * rE_3 * t33 * t34 * p.rCR;
-    let t85 = t0 * p.R * phi_dd + t18 * t54 * p.rCR + 0.75 * t51 * t15 * p.rCR * t52
+    let t83 = t13 * t18 * p.rCR + rB_2;
+    let t84 = t0 * p.R * phi_d + t18 * t31 * p.rCR - 0.5 * t33 * t15 * t34 * p.rCR;
+    let t85 = t18 * t32 * p.rCR + p.R * phi_d * t14 - 0.5 * t13 * t33 * t34 * p.rCR;
+    let t86 = t18 * t30 * p.rCR - 0.5 * rE_3 * t33 * t34 * p.rCR;
+    let t87 = t0 * p.R * phi_dd + t18 * t54 * p.rCR + 0.75 * t51 * t15 * p.rCR * t52
         - p.R * t53 * t14 - t31 * t33 * t34 * p.rCR - 0.5 * t15 * t34 * p.rCR * t65;
-    let t86 = t18 * p.rCR * t62 + p.R * phi_dd * t14 + 0.75 * t51 * t13 * p.rCR * t52
+    let t88 = t18 * p.rCR * t62 + p.R * phi_dd * t14 + 0.75 * t51 * t13 * p.rCR * t52
         + t0 * p.R * t53 - t32 * t33 * t34 * p.rCR - 0.5 * t13 * t34 * p.rCR * t65;
-    let t87 = t18 * t63 * p.rCR + 0.75 * t51 * rE_3 * p.rCR * t52
+    let t89 = t18 * t63 * p.rCR + 0.75 * t51 * rE_3 * p.rCR * t52
         - t33 * t34 * t30 * p.rCR - 0.5 * rE_3 * t34 * p.rCR * t65;
     crate::BodyMotion {
         rotation: [
@@ -968,24 +999,30 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
             t22 * t81 * t20 + t18 * t22 * t0 * rE_3 * t80 - t18 * t22 * rE_3 * t79 * t14,
             t18 * rE_3 * t81 + t18 * t79 * t15 + t13 * t18 * t80,
         ],
-        r_cg: [rB_1 + t18 * t15 * p.rCR, t13 * t18 * p.rCR + rB_2, t18 * rE_3 * p.rCR],
-        v_cg: [t82, t83, t84],
-        a_cg: [t85, t86, t87],
+        r_cg: [t82, t83, t18 * rE_3 * p.rCR],
+        v_cg: [t84, t85, t86],
+        a_cg: [t87, t88, t89],
+        r_cg_body: [
+            t24 * t83 + t18 * rE_3 * t25 * p.rCR + t82 * t23,
+            t18 * t22 * rE_3 * t20 * p.rCR + t18 * t22 * t0 * rE_3 * t83
+                - t18 * t22 * t82 * rE_3 * t14,
+            t19 * t16 * p.rCR + t18 * t82 * t15 + t13 * t18 * t83,
+        ],
         v_cg_body: [
-            t82 * t23 + t84 * t25 + t24 * t83,
-            t84 * t22 * t20 + t18 * t22 * t0 * rE_3 * t83 - t18 * t22 * rE_3 * t82 * t14,
-            t84 * t18 * rE_3 + t13 * t18 * t83 + t18 * t82 * t15,
+            t84 * t23 + t86 * t25 + t24 * t85,
+            t86 * t22 * t20 + t18 * t22 * t0 * rE_3 * t85 - t18 * t22 * rE_3 * t84 * t14,
+            t86 * t18 * rE_3 + t13 * t18 * t85 + t18 * t84 * t15,
         ],
         a_cg_body: [
-            t85 * t23 + t24 * t86 + t87 * t25,
-            t18 * t22 * t0 * rE_3 * t86 + t87 * t22 * t20 - t18 * t22 * t85 * rE_3 * t14,
-            t13 * t18 * t86 + t18 * t85 * t15 + t18 * t87 * rE_3,
+            t87 * t23 + t24 * t88 + t89 * t25,
+            t18 * t22 * t0 * rE_3 * t88 + t89 * t22 * t20 - t18 * t22 * t87 * rE_3 * t14,
+            t13 * t18 * t88 + t18 * t87 * t15 + t18 * t89 * rE_3,
         ],
     }
 }
 /// Body `yoke`.
 ///
-/// Source: `model-dsl/models/pump.bax:239`. Operations: 37.
+/// Source: `model-dsl/models/pump.bax:239`. Operations: 46.
 #[must_use]
 pub fn body_yoke(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
@@ -993,25 +1030,27 @@ pub fn body_yoke(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta_dd = q.theta[2];
     let t0 = theta.cos();
     let t1 = theta.sin();
-    let t2 = theta_d.powi(2);
-    let t3 = t2 * t1 * p.rvpz - t0 * p.rvpz * theta_dd;
-    let t4 = -(t2 * t0 * p.rvpz) - t1 * p.rvpz * theta_dd;
+    let t2 = p.Ry + t0 * p.rvpz + p.Lis;
+    let t3 = theta_d.powi(2);
+    let t4 = t3 * t1 * p.rvpz - t0 * p.rvpz * theta_dd;
+    let t5 = -(t3 * t0 * p.rvpz) - t1 * p.rvpz * theta_dd;
     crate::BodyMotion {
         rotation: [[1.0, 0.0, 0.0], [0.0, t0, t1], [0.0, -t1, t0]],
         omega: [theta_d, 0.0, 0.0],
         omega_body: [theta_d, 0.0, 0.0],
         alpha: [theta_dd, 0.0, 0.0],
         alpha_body: [theta_dd, 0.0, 0.0],
-        r_cg: [p.rvpx, -(t1 * p.rvpz), p.Ry + t0 * p.rvpz + p.Lis],
+        r_cg: [p.rvpx, -(t1 * p.rvpz), t2],
         v_cg: [0.0, -(t0 * p.rvpz * theta_d), -(t1 * p.rvpz * theta_d)],
-        a_cg: [0.0, t3, t4],
+        a_cg: [0.0, t4, t5],
+        r_cg_body: [p.rvpx, t2 * t1 - t1 * t0 * p.rvpz, t1.powi(2) * p.rvpz + t2 * t0],
         v_cg_body: [0.0, -(p.rvpz * theta_d), 0.0],
-        a_cg_body: [0.0, t0 * t3 + t4 * t1, t4 * t0 - t1 * t3],
+        a_cg_body: [0.0, t0 * t4 + t5 * t1, t5 * t0 - t1 * t4],
     }
 }
 /// Body `actuating_link`.
 ///
-/// Source: `model-dsl/models/pump.bax:274`. Operations: 217.
+/// Source: `model-dsl/models/pump.bax:274`. Operations: 224.
 #[must_use]
 pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
@@ -1042,17 +1081,19 @@ pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyM
     let t19 = theta.sin();
     let t20 = p.gamma5.cos();
     let t21 = p.Lac - p.DG;
-    let t22 = t8 * t0 * t21 * t9 * theta_d * p.L3 * t4 + t19 * t17 * theta_d * p.L3
+    let t22 = t21 * t5 - t17 * t18 * p.L3 - t19 * t20 * p.L3;
+    let t23 = t18 * t20 * p.L3 + p.Ry + p.Lis - t19 * t17 * p.L3 - t21 * t4;
+    let t24 = t8 * t0 * t21 * t9 * theta_d * p.L3 * t4 + t19 * t17 * theta_d * p.L3
         - t18 * t20 * theta_d * p.L3;
-    let t23 = t8 * t0 * t21 * t9 * t5 * theta_d * p.L3 - t19 * t20 * theta_d * p.L3
+    let t25 = t8 * t0 * t21 * t9 * t5 * theta_d * p.L3 - t19 * t20 * theta_d * p.L3
         - t17 * t18 * theta_d * p.L3;
-    let t24 = 1.0 / t7;
-    let t25 = t8 * t0 * t21 * t9 * p.L3 * t4 * theta_dd + t11 * t17 * t18 * p.L3
+    let t26 = 1.0 / t7;
+    let t27 = t8 * t0 * t21 * t9 * p.L3 * t4 * theta_dd + t11 * t17 * t18 * p.L3
         + t11 * t19 * t20 * p.L3 + t19 * t17 * p.L3 * theta_dd
-        - t18 * t20 * p.L3 * theta_dd - t12 * t24 * t11 * t21 * t5 * t15 * t6
+        - t18 * t20 * p.L3 * theta_dd - t12 * t26 * t11 * t21 * t5 * t15 * t6
         - t8 * t11 * t0 * t21 * t1 * p.L3 * t4
         - t12 * t13 * t11 * t21 * t2 * t4 * t14 * t15;
-    let t26 = t12 * t24 * t11 * t21 * t4 * t15 * t6
+    let t28 = t12 * t26 * t11 * t21 * t4 * t15 * t6
         + t8 * t0 * t21 * t9 * t5 * p.L3 * theta_dd + t11 * t19 * t17 * p.L3
         - t19 * t20 * p.L3 * theta_dd - t8 * t11 * t0 * t21 * t1 * t5 * p.L3
         - t11 * t18 * t20 * p.L3 - t12 * t13 * t11 * t21 * t2 * t5 * t14 * t15
@@ -1063,15 +1104,12 @@ pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyM
         omega_body: [t10, 0.0, 0.0],
         alpha: [t16, 0.0, 0.0],
         alpha_body: [t16, 0.0, 0.0],
-        r_cg: [
-            0.0,
-            t21 * t5 - t17 * t18 * p.L3 - t19 * t20 * p.L3,
-            t18 * t20 * p.L3 + p.Ry + p.Lis - t19 * t17 * p.L3 - t21 * t4,
-        ],
-        v_cg: [0.0, t22, t23],
-        a_cg: [0.0, t25, t26],
-        v_cg_body: [0.0, t22 * t4 + t23 * t5, t23 * t4 - t5 * t22],
-        a_cg_body: [0.0, t25 * t4 + t26 * t5, t26 * t4 - t5 * t25],
+        r_cg: [0.0, t22, t23],
+        v_cg: [0.0, t24, t25],
+        a_cg: [0.0, t27, t28],
+        r_cg_body: [0.0, t22 * t4 + t23 * t5, t23 * t4 - t22 * t5],
+        v_cg_body: [0.0, t24 * t4 + t25 * t5, t25 * t4 - t5 * t24],
+        a_cg_body: [0.0, t27 * t4 + t28 * t5, t28 * t4 - t5 * t27],
     }
 }
 /// Body `ram`.
@@ -1095,27 +1133,30 @@ pub fn body_ram(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let gamma8 = -(t4 * t6).asin();
     let t7 = gamma8 - p.eps;
     let t8 = t7.sin();
-    let t9 = t7.cos();
-    let t10 = 1.0 / p.Lac.powi(2);
-    let t11 = 1.0 - t6.powi(2) * t10;
-    let t12 = 1.0 / t11.sqrt();
-    let t13 = alpha_y.cos();
-    let t14 = t2 * t0 * theta_d * p.L3 + t12 * t13 * theta_d * p.L3 * t9
+    let t9 = p.Lac * t8 - t0 * t1 * p.L3 - p.rRAMz * p.eps.sin() - t2 * t3 * p.L3;
+    let t10 = t7.cos();
+    let t11 = t1 * t3 * p.L3 + p.Ry + p.Lis - t2 * t0 * p.L3 - p.Lac * t10
+        - p.eps.cos() * p.rRAMz;
+    let t12 = 1.0 / p.Lac.powi(2);
+    let t13 = 1.0 - t6.powi(2) * t12;
+    let t14 = 1.0 / t13.sqrt();
+    let t15 = alpha_y.cos();
+    let t16 = t2 * t0 * theta_d * p.L3 + t14 * t15 * theta_d * p.L3 * t10
         - t1 * t3 * theta_d * p.L3;
-    let t15 = t12 * t13 * t8 * theta_d * p.L3 - t2 * t3 * theta_d * p.L3
+    let t17 = t14 * t15 * t8 * theta_d * p.L3 - t2 * t3 * theta_d * p.L3
         - t0 * t1 * theta_d * p.L3;
-    let t16 = t13.powi(2);
-    let t17 = theta_d.powi(2);
-    let t18 = 1.0 / (t11 * t11.sqrt());
-    let t19 = p.L3.powi(2);
-    let t20 = 1.0 / t11;
-    let t21 = t12 * t13 * p.L3 * t9 * theta_dd + t17 * t0 * t1 * p.L3
-        + t17 * t2 * t3 * p.L3 + t2 * t0 * p.L3 * theta_dd
-        - t16 * t17 * t6 * t9 * t18 * t19 * t10 - t1 * t3 * p.L3 * theta_dd
-        - t12 * t17 * t5 * p.L3 * t9 - t16 * t20 * t17 * t4 * t8 * t19;
-    let t22 = t12 * t13 * t8 * p.L3 * theta_dd + t16 * t20 * t17 * t4 * t9 * t19
-        + t17 * t2 * t0 * p.L3 - t2 * t3 * p.L3 * theta_dd - t12 * t17 * t5 * t8 * p.L3
-        - t16 * t17 * t6 * t8 * t18 * t19 * t10 - t17 * t1 * t3 * p.L3
+    let t18 = t15.powi(2);
+    let t19 = theta_d.powi(2);
+    let t20 = 1.0 / (t13 * t13.sqrt());
+    let t21 = p.L3.powi(2);
+    let t22 = 1.0 / t13;
+    let t23 = t14 * t15 * p.L3 * t10 * theta_dd + t19 * t0 * t1 * p.L3
+        + t19 * t2 * t3 * p.L3 + t2 * t0 * p.L3 * theta_dd
+        - t18 * t19 * t6 * t10 * t20 * t21 * t12 - t1 * t3 * p.L3 * theta_dd
+        - t14 * t19 * t5 * p.L3 * t10 - t18 * t22 * t19 * t4 * t8 * t21;
+    let t24 = t14 * t15 * t8 * p.L3 * theta_dd + t18 * t22 * t19 * t4 * t10 * t21
+        + t19 * t2 * t0 * p.L3 - t2 * t3 * p.L3 * theta_dd - t14 * t19 * t5 * t8 * p.L3
+        - t18 * t19 * t6 * t8 * t20 * t21 * t12 - t19 * t1 * t3 * p.L3
         - t0 * t1 * p.L3 * theta_dd;
     crate::BodyMotion {
         rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
@@ -1123,16 +1164,12 @@ pub fn body_ram(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         omega_body: [0.0, 0.0, 0.0],
         alpha: [0.0, 0.0, 0.0],
         alpha_body: [0.0, 0.0, 0.0],
-        r_cg: [
-            0.0,
-            p.Lac * t8 - t0 * t1 * p.L3 - p.rRAMz * p.eps.sin() - t2 * t3 * p.L3,
-            t1 * t3 * p.L3 + p.Ry + p.Lis - t2 * t0 * p.L3 - p.Lac * t9
-                - p.eps.cos() * p.rRAMz,
-        ],
-        v_cg: [0.0, t14, t15],
-        a_cg: [0.0, t21, t22],
-        v_cg_body: [0.0, t14, t15],
-        a_cg_body: [0.0, t21, t22],
+        r_cg: [0.0, t9, t11],
+        v_cg: [0.0, t16, t17],
+        a_cg: [0.0, t23, t24],
+        r_cg_body: [0.0, t9, t11],
+        v_cg_body: [0.0, t16, t17],
+        a_cg_body: [0.0, t23, t24],
     }
 }
 /// Output `stroke`, one of the family over `i`.

@@ -55,83 +55,83 @@ pub struct Params {
     pub rwmsz: f64,
     /// distance from the left end of the main shaft to the rod balls' plane (O) [m]
     pub r5z: f64,
-    /// inertia of the main shaft about b1 at its CG [m^2·kg]
+    /// inertia of the main shaft about b1 at its CG [kg·m^2]
     pub Ims11: f64,
-    /// product of inertia of the main shaft (b1, b2) [m^2·kg]
+    /// product of inertia of the main shaft (b1, b2) [kg·m^2]
     pub Ims12: f64,
-    /// product of inertia of the main shaft (b1, b3) [m^2·kg]
+    /// product of inertia of the main shaft (b1, b3) [kg·m^2]
     pub Ims13: f64,
-    /// inertia of the main shaft about b2 at its CG [m^2·kg]
+    /// inertia of the main shaft about b2 at its CG [kg·m^2]
     pub Ims22: f64,
-    /// product of inertia of the main shaft (b2, b3) [m^2·kg]
+    /// product of inertia of the main shaft (b2, b3) [kg·m^2]
     pub Ims23: f64,
-    /// inertia of the main shaft about b3 at its CG [m^2·kg]
+    /// inertia of the main shaft about b3 at its CG [kg·m^2]
     pub Ims33: f64,
     /// mass of the first cross [kg]
     pub Mc1: f64,
     /// mass of the second cross [kg]
     pub Mc2: f64,
-    /// inertia of a cross about its first pin axis [m^2·kg]
+    /// inertia of a cross about its first pin axis [kg·m^2]
     pub Ic11: f64,
-    /// inertia of a cross about its second pin axis [m^2·kg]
+    /// inertia of a cross about its second pin axis [kg·m^2]
     pub Ic12: f64,
-    /// inertia of a cross about the axis normal to both pins [m^2·kg]
+    /// inertia of a cross about the axis normal to both pins [kg·m^2]
     pub Ic13: f64,
     /// mass of the first intermediate shaft [kg]
     pub Mim1: f64,
     /// distance from the centre of the first cross to the CG of the first intermediate shaft along c3 [m]
     pub rim1z: f64,
-    /// inertia of the first intermediate shaft about c1 [m^2·kg]
+    /// inertia of the first intermediate shaft about c1 [kg·m^2]
     pub Iim111: f64,
-    /// product of inertia of the first intermediate shaft (c1, c3) [m^2·kg]
+    /// product of inertia of the first intermediate shaft (c1, c3) [kg·m^2]
     pub Iim113: f64,
-    /// inertia of the first intermediate shaft about c2 [m^2·kg]
+    /// inertia of the first intermediate shaft about c2 [kg·m^2]
     pub Iim122: f64,
-    /// inertia of the first intermediate shaft about c3 [m^2·kg]
+    /// inertia of the first intermediate shaft about c3 [kg·m^2]
     pub Iim133: f64,
     /// mass of the second intermediate shaft [kg]
     pub Mim2: f64,
     /// distance from the CG of the second intermediate shaft to the centre of the second cross [m]
     pub IP: f64,
-    /// inertia of the second intermediate shaft about c1 [m^2·kg]
+    /// inertia of the second intermediate shaft about c1 [kg·m^2]
     pub Iim211: f64,
-    /// product of inertia of the second intermediate shaft (c1, c3) [m^2·kg]
+    /// product of inertia of the second intermediate shaft (c1, c3) [kg·m^2]
     pub Iim213: f64,
-    /// inertia of the second intermediate shaft about c2 [m^2·kg]
+    /// inertia of the second intermediate shaft about c2 [kg·m^2]
     pub Iim222: f64,
-    /// inertia of the second intermediate shaft about c3 [m^2·kg]
+    /// inertia of the second intermediate shaft about c3 [kg·m^2]
     pub Iim233: f64,
     /// mass of the barrel and output shaft [kg]
     pub Mos: f64,
     /// distance from the yoke axis to the CG of the barrel along d3 [m]
     pub rOSz: f64,
-    /// inertia of the barrel about d1 [m^2·kg]
+    /// inertia of the barrel about d1 [kg·m^2]
     pub Ios11: f64,
-    /// product of inertia of the barrel (d1, d2) [m^2·kg]
+    /// product of inertia of the barrel (d1, d2) [kg·m^2]
     pub Ios12: f64,
-    /// product of inertia of the barrel (d1, d3) [m^2·kg]
+    /// product of inertia of the barrel (d1, d3) [kg·m^2]
     pub Ios13: f64,
-    /// inertia of the barrel about d2 [m^2·kg]
+    /// inertia of the barrel about d2 [kg·m^2]
     pub Ios22: f64,
-    /// product of inertia of the barrel (d2, d3) [m^2·kg]
+    /// product of inertia of the barrel (d2, d3) [kg·m^2]
     pub Ios23: f64,
-    /// inertia of the barrel about d3 [m^2·kg]
+    /// inertia of the barrel about d3 [kg·m^2]
     pub Ios33: f64,
     /// mass of a piston [kg]
     pub Mp: f64,
     /// distance from the ball centre to the piston's CG along d3 [m]
     pub rWP: f64,
-    /// inertia of a piston about a transverse axis at its CG [m^2·kg]
+    /// inertia of a piston about a transverse axis at its CG [kg·m^2]
     pub Ip11: f64,
-    /// inertia of a piston about its own axis [m^2·kg]
+    /// inertia of a piston about its own axis [kg·m^2]
     pub Ip33: f64,
     /// mass of a connecting rod [kg]
     pub MCR: f64,
     /// distance from the rod's flange-side ball to its CG [m]
     pub rCR: f64,
-    /// inertia of a rod about a transverse axis at its CG [m^2·kg]
+    /// inertia of a rod about a transverse axis at its CG [kg·m^2]
     pub ICR11: f64,
-    /// inertia of a rod about its own axis [m^2·kg]
+    /// inertia of a rod about its own axis [kg·m^2]
     pub ICR33: f64,
     /// mass of the valve plate and yoke [kg]
     pub Mvp: f64,
@@ -139,17 +139,17 @@ pub struct Params {
     pub rvpx: f64,
     /// offset of the yoke's CG along h3 [m]
     pub rvpz: f64,
-    /// inertia of the yoke about h1 at its CG [m^2·kg]
+    /// inertia of the yoke about h1 at its CG [kg·m^2]
     pub Ivp11: f64,
-    /// product of inertia of the yoke (h1, h2) [m^2·kg]
+    /// product of inertia of the yoke (h1, h2) [kg·m^2]
     pub Ivp12: f64,
-    /// product of inertia of the yoke (h1, h3) [m^2·kg]
+    /// product of inertia of the yoke (h1, h3) [kg·m^2]
     pub Ivp13: f64,
-    /// inertia of the yoke about h2 at its CG [m^2·kg]
+    /// inertia of the yoke about h2 at its CG [kg·m^2]
     pub Ivp22: f64,
-    /// product of inertia of the yoke (h2, h3) [m^2·kg]
+    /// product of inertia of the yoke (h2, h3) [kg·m^2]
     pub Ivp23: f64,
-    /// inertia of the yoke about h3 at its CG [m^2·kg]
+    /// inertia of the yoke about h3 at its CG [kg·m^2]
     pub Ivp33: f64,
     /// radius of the yoke pin 66 about the yoke axis (the notebook's L3) [m]
     pub L3: f64,
@@ -165,11 +165,11 @@ pub struct Params {
     pub eps: f64,
     /// mass of the actuating link [kg]
     pub MAC: f64,
-    /// inertia of the link about its pin axis (a1) at its CG [m^2·kg]
+    /// inertia of the link about its pin axis (a1) at its CG [kg·m^2]
     pub IAC11: f64,
-    /// inertia of the link about its second axis at its CG [m^2·kg]
+    /// inertia of the link about its second axis at its CG [kg·m^2]
     pub IAC22: f64,
-    /// inertia of the link about its own axis [m^2·kg]
+    /// inertia of the link about its own axis [kg·m^2]
     pub IAC33: f64,
     /// mass of the ram [kg]
     pub MRAM: f64,

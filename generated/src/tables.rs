@@ -19,6 +19,7 @@ pub struct BodyMotion {
     pub r_cg: [f64; 3],
     pub v_cg: [f64; 3],
     pub a_cg: [f64; 3],
+    pub r_cg_body: [f64; 3],
     pub v_cg_body: [f64; 3],
     pub a_cg_body: [f64; 3],
 }

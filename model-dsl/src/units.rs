@@ -95,6 +95,17 @@ impl fmt::Display for Dim {
         if self.is_none() {
             return write!(f, "1");
         }
+        // The derived units an engineer reads more easily than their base form.
+        const NAMED: [(&str, [i8; 4]); 5] = [
+            ("N", [2, 2, -4, 0]),
+            ("Pa", [-2, 2, -4, 0]),
+            ("N·m", [4, 2, -4, 0]),
+            ("W", [4, 2, -6, 0]),
+            ("kg·m^2", [4, 2, 0, 0]),
+        ];
+        if let Some((name, _)) = NAMED.iter().find(|(_, raw)| *raw == self.0) {
+            return write!(f, "{name}");
+        }
         let term = |k: usize, e: i8| -> String {
             let name = BASE_NAMES[k];
             match e {
@@ -339,7 +350,8 @@ mod tests {
 
     #[test]
     fn dimension_display() {
-        assert_eq!(Dim::MASS.mul(Dim::LENGTH.powi(2)).to_string(), "m^2·kg");
+        assert_eq!(Dim::MASS.mul(Dim::LENGTH.powi(2)).to_string(), "kg·m^2");
+        assert_eq!((Dim::MASS * Dim::LENGTH / Dim::TIME.powi(2)).to_string(), "N");
         assert_eq!(Dim::LENGTH.div(Dim::TIME.powi(2)).to_string(), "m/s^2");
         assert_eq!(Dim::LENGTH.powf(0.5).unwrap().to_string(), "m^(1/2)");
     }

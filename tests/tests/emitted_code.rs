@@ -24,6 +24,7 @@ fn compiled(kind: Kind, entity: &str, p: &Params, q: &Coords, i: usize) -> Vec<f
                 m.r_cg,
                 m.v_cg,
                 m.a_cg,
+                m.r_cg_body,
                 m.v_cg_body,
                 m.a_cg_body,
             ] {

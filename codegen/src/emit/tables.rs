@@ -133,6 +133,7 @@ impl RustFiles<'_, '_> {
                 pub r_cg: [f64; 3],
                 pub v_cg: [f64; 3],
                 pub a_cg: [f64; 3],
+                pub r_cg_body: [f64; 3],
                 pub v_cg_body: [f64; 3],
                 pub a_cg_body: [f64; 3],
             }
