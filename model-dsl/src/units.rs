@@ -351,7 +351,10 @@ mod tests {
     #[test]
     fn dimension_display() {
         assert_eq!(Dim::MASS.mul(Dim::LENGTH.powi(2)).to_string(), "kg·m^2");
-        assert_eq!((Dim::MASS * Dim::LENGTH / Dim::TIME.powi(2)).to_string(), "N");
+        assert_eq!(
+            (Dim::MASS * Dim::LENGTH / Dim::TIME.powi(2)).to_string(),
+            "N"
+        );
         assert_eq!(Dim::LENGTH.div(Dim::TIME.powi(2)).to_string(), "m/s^2");
         assert_eq!(Dim::LENGTH.powf(0.5).unwrap().to_string(), "m^(1/2)");
     }
