@@ -7,7 +7,7 @@
 //! quadrature over each sample interval (exact for polynomials up to degree 9).
 
 use crate::error::Error;
-use model_dsl::ast::{BinOp, CmpOp, Expr, ExprKind};
+use model_dsl::ast::{BinOp, Expr, ExprKind};
 use model_dsl::diag::{Code, Diagnostic, closest};
 use model_dsl::{Source, parser::parse_expression};
 
@@ -254,14 +254,11 @@ fn eval(e: &Expr, t: Jet) -> Jet {
             then,
             els,
         } => {
-            let (a, b) = (eval(lhs, t).v, eval(rhs, t).v);
-            let holds = match op {
-                CmpOp::Lt => a < b,
-                CmpOp::Le => a <= b,
-                CmpOp::Gt => a > b,
-                CmpOp::Ge => a >= b,
-            };
-            if holds { eval(then, t) } else { eval(els, t) }
+            if op.holds(eval(lhs, t).v, eval(rhs, t).v) {
+                eval(then, t)
+            } else {
+                eval(els, t)
+            }
         }
         ExprKind::Call { func, args } => {
             let a = eval(&args[0], t);
