@@ -18,5 +18,6 @@ pub mod kinematics;
 pub mod output;
 pub mod params;
 pub mod report;
+pub mod valve_plate;
 
 pub use error::Error;

@@ -1,0 +1,423 @@
+//! The valve plate's port geometry, computed exactly from its dimensions.
+//!
+//! A kidney-shaped port (on the valve plate or on the barrel face) is the set of points
+//! within `Rk = (R2 − R3)/2` of an arc of radius `Rm = (R2 + R3)/2`: an annular sector
+//! with round ends. At radius ρ ∈ [R3, R2] such a shape is one angular interval,
+//! the arc's span widened at each end by
+//!
+//! ```text
+//! w(ρ) = acos((ρ² + Rm² − Rk²) / (2 ρ Rm))
+//! ```
+//!
+//! so the overlap of two of them is `∫ max(0, L(ρ)) ρ dρ` with `L` the length of the
+//! intersection of their intervals. `L` changes form only where `w(ρ)` takes known
+//! values, which are found in closed form; between those breakpoints the integrand is
+//! smooth in `ρ = Rm + Rk sin s`, and Gauss–Legendre quadrature is exact to round-off.
+//! No fitted curve is involved (the seed's Appendix C fits belong to its own pump).
+//!
+//! Each plate kidney has a V-notch (relief groove) at the end where cylinders arrive.
+//! Its cross-section grows as the square of the distance from its tip, up to `A45`
+//! at its full length `L45`. The part of the notch the cylinder port covers conducts
+//! with the difference of the cross-sections at the covered segment's ends, so the
+//! notch adds nothing once the port has passed it: the area is continuous, and equals
+//! the full port area when the port lies wholly over the kidney.
+//!
+//! Over the lands, the port still leaks through the running gap: `h_leak` times the
+//! port's perimeter (the notebook's `Aor1`), added everywhere.
+
+use std::f64::consts::{PI, TAU};
+
+/// The dimensions that define the ports. Angles are in radians, lengths in metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Geometry {
+    /// Outer and inner radius of every kidney (plate and barrel).
+    pub r2: f64,
+    pub r3: f64,
+    /// Angle between the centres of the round ends of a cylinder's port on the barrel.
+    pub zeta_c: f64,
+    /// Angle from TDC to the centre of the first round end of the suction kidney; the
+    /// plate is symmetric, so the suction kidney spans `[ζ1, π − ζ1]` and the discharge
+    /// kidney `[π + ζ1, 2π − ζ1]` between the centres of their round ends.
+    pub zeta_1: f64,
+    /// Length of each relief notch along the mean radius, and its cross-section there.
+    pub l45: f64,
+    pub a45: f64,
+    /// Running gap between barrel and plate, for leakage over the lands.
+    pub h_leak: f64,
+}
+
+/// Which kidney of the plate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kidney {
+    Suction,
+    Discharge,
+}
+
+fn wrap(a: f64) -> f64 {
+    a.rem_euclid(TAU)
+}
+
+/// Gauss–Legendre nodes and weights on [-1, 1], 16 points.
+const GL: [(f64, f64); 8] = [
+    (0.095_012_509_837_637_44, 0.189_450_610_455_068_5),
+    (0.281_603_550_779_258_9, 0.182_603_415_044_923_6),
+    (0.458_016_777_657_227_4, 0.169_156_519_395_002_5),
+    (0.617_876_244_402_643_8, 0.149_595_988_816_576_7),
+    (0.755_404_408_355_003, 0.124_628_971_255_533_9),
+    (0.865_631_202_387_831_8, 0.095_158_511_682_492_78),
+    (0.944_575_023_073_232_6, 0.062_253_523_938_647_89),
+    (0.989_400_934_991_649_9, 0.027_152_459_411_754_09),
+];
+
+impl Geometry {
+    pub fn rm(&self) -> f64 {
+        (self.r2 + self.r3) / 2.0
+    }
+
+    pub fn rk(&self) -> f64 {
+        (self.r2 - self.r3) / 2.0
+    }
+
+    /// The widening of an arc's span at radius ρ by its round ends.
+    fn w(&self, rho: f64) -> f64 {
+        let (rm, rk) = (self.rm(), self.rk());
+        ((rho * rho + rm * rm - rk * rk) / (2.0 * rho * rm))
+            .clamp(-1.0, 1.0)
+            .acos()
+    }
+
+    /// The radii in `[R3, R2]` where `w(ρ) = c`, for `0 <= c`.
+    fn radii_where_w_is(&self, c: f64) -> Vec<f64> {
+        let (rm, rk) = (self.rm(), self.rk());
+        let disc = rk * rk - rm * rm * c.sin().powi(2);
+        if disc < 0.0 || c >= PI / 2.0 {
+            return Vec::new();
+        }
+        let b = rm * c.cos();
+        [b - disc.sqrt(), b + disc.sqrt()]
+            .into_iter()
+            .filter(|r| *r > self.r3 && *r < self.r2)
+            .collect()
+    }
+
+    /// Area of a port: an annular sector of angle `span` with round ends.
+    pub fn kidney_area(&self, span: f64) -> f64 {
+        PI * self.rk().powi(2) + 0.5 * (self.r2 * self.r2 - self.r3 * self.r3) * span
+    }
+
+    /// Area of the cylinder's port on the barrel face.
+    pub fn port_area(&self) -> f64 {
+        self.kidney_area(self.zeta_c)
+    }
+
+    /// Leakage area over a land: the running gap times the port's perimeter.
+    pub fn leak_area(&self) -> f64 {
+        self.h_leak * (TAU * self.rk() + (self.r2 + self.r3) * self.zeta_c)
+    }
+
+    /// `∫ max(0, d + 2 w(ρ)) ρ dρ` over `[R3, R2]`: the overlap of two arc-shaped
+    /// ports whose arcs' spans overlap by `d` (negative when they are apart).
+    fn overlap_integral(&self, d: f64) -> f64 {
+        // Where d + 2w changes sign, w = -d/2.
+        let mut cuts = vec![self.r3, self.r2];
+        if d < 0.0 {
+            cuts.extend(self.radii_where_w_is(-d / 2.0));
+        }
+        cuts.sort_by(f64::total_cmp);
+        let (rm, rk) = (self.rm(), self.rk());
+        let mut total = 0.0;
+        for pair in cuts.windows(2) {
+            // ρ = Rm + Rk sin s smooths the square-root ends of w.
+            let (s0, s1) = (
+                ((pair[0] - rm) / rk).clamp(-1.0, 1.0).asin(),
+                ((pair[1] - rm) / rk).clamp(-1.0, 1.0).asin(),
+            );
+            let (mid, half) = ((s0 + s1) / 2.0, (s1 - s0) / 2.0);
+            for &(x, wt) in &GL {
+                for s in [mid - half * x, mid + half * x] {
+                    let rho = rm + rk * s.sin();
+                    let l = (d + 2.0 * self.w(rho)).max(0.0);
+                    total += wt * half * l * rho * rk * s.cos();
+                }
+            }
+        }
+        total
+    }
+
+    /// The overlap of a port whose arc spans `[a1, b1]` with one spanning `[a2, b2]`
+    /// (angles in radians, any winding).
+    pub fn overlap(&self, a1: f64, b1: f64, a2: f64, b2: f64) -> f64 {
+        // Bring the second arc to the winding nearest the first.
+        let shift = TAU * ((0.5 * (a1 + b1) - 0.5 * (a2 + b2)) / TAU).round();
+        let (a2, b2) = (a2 + shift, b2 + shift);
+        let d = b1.min(b2) - a1.max(a2);
+        self.overlap_integral(d)
+    }
+
+    /// The span of a plate kidney between the centres of its round ends.
+    pub fn kidney_span(&self, k: Kidney) -> (f64, f64) {
+        match k {
+            Kidney::Suction => (self.zeta_1, PI - self.zeta_1),
+            Kidney::Discharge => (PI + self.zeta_1, TAU - self.zeta_1),
+        }
+    }
+
+    /// The flow area between the port of a cylinder at phase `phase` (its centre's
+    /// angle from TDC) and kidney `k`: the direct overlap, the relief notch, and half
+    /// the leakage area (the other half goes to the other kidney).
+    pub fn area(&self, phase: f64, k: Kidney) -> f64 {
+        let phase = wrap(phase);
+        let (a1, b1) = (phase - self.zeta_c / 2.0, phase + self.zeta_c / 2.0);
+        let (a2, b2) = self.kidney_span(k);
+        self.overlap(a1, b1, a2, b2) + self.notch(a1, b1, a2) + 0.5 * self.leak_area()
+    }
+
+    /// The relief notch ahead of the kidney whose arc starts at `kidney_start`, seen by
+    /// a port whose arc spans `[a1, b1]`.
+    fn notch(&self, a1: f64, b1: f64, kidney_start: f64) -> f64 {
+        if self.l45 <= 0.0 || self.a45 <= 0.0 {
+            return 0.0;
+        }
+        let rm = self.rm();
+        // The notch runs along the mean radius from its tip to the kidney's round end.
+        let reach = self.w(rm);
+        let end = kidney_start - reach;
+        let tip = end - self.l45 / rm;
+        let shift = TAU * ((0.5 * (a1 + b1) - end) / TAU).round();
+        let (lead, trail) = (b1 + reach - shift, a1 - reach - shift);
+        let xi = |angle: f64| ((angle - tip) * rm).clamp(0.0, self.l45);
+        let section = |x: f64| self.a45 * (x / self.l45).powi(2);
+        (section(xi(lead)) - section(xi(trail))).max(0.0)
+    }
+
+    /// The solid land of the barrel between the ports of cylinders at `phase` and
+    /// `phase + spacing` that lies over kidney `k`: the area on which the kidney's
+    /// pressure pushes the barrel away from the plate between those two ports.
+    pub fn solid_area(&self, phase: f64, spacing: f64, k: Kidney) -> f64 {
+        let (a2, b2) = self.kidney_span(k);
+        let gap_start = wrap(phase) + self.zeta_c / 2.0;
+        let gap_end = gap_start + spacing - self.zeta_c;
+        self.land_integral(gap_start, gap_end, a2, b2)
+    }
+
+    /// `∫ |[g0 + w, g1 − w] ∩ [k0 − w, k1 + w]| ρ dρ`: the land between two ports
+    /// (whose facing arc ends are at `g0` and `g1`) that lies over a kidney `[k0, k1]`.
+    fn land_integral(&self, g0: f64, g1: f64, k0: f64, k1: f64) -> f64 {
+        let shift = TAU * ((0.5 * (g0 + g1) - 0.5 * (k0 + k1)) / TAU).round();
+        let (g0, g1) = (g0 - shift, g1 - shift);
+        let (rm, rk) = (self.rm(), self.rk());
+        // The integrand has kinks where an end of one interval meets an end of the
+        // other: where w equals half the differences of those ends.
+        let mut cuts = vec![self.r3, self.r2];
+        for c in [(g1 - g0) / 2.0, (k0 - g0) / 2.0, (g1 - k1) / 2.0] {
+            if c > 0.0 {
+                cuts.extend(self.radii_where_w_is(c));
+            }
+        }
+        cuts.sort_by(f64::total_cmp);
+        let mut total = 0.0;
+        for pair in cuts.windows(2) {
+            let (s0, s1) = (
+                ((pair[0] - rm) / rk).clamp(-1.0, 1.0).asin(),
+                ((pair[1] - rm) / rk).clamp(-1.0, 1.0).asin(),
+            );
+            let (mid, half) = ((s0 + s1) / 2.0, (s1 - s0) / 2.0);
+            for &(x, wt) in &GL {
+                for s in [mid - half * x, mid + half * x] {
+                    let rho = rm + rk * s.sin();
+                    let w = self.w(rho);
+                    let lo = (g0 + w).max(k0 - w);
+                    let hi = (g1 - w).min(k1 + w);
+                    total += wt * half * (hi - lo).max(0.0) * rho * rk * s.cos();
+                }
+            }
+        }
+        total
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Lands wide enough that a port at TDC or BDC touches neither kidney nor notch:
+    /// port half-extent 6° + 6.2° (round end) < notch tip at 30° − 6.2° − 6.2°.
+    fn plate() -> Geometry {
+        Geometry {
+            r2: 0.041,
+            r3: 0.033,
+            zeta_c: 12f64.to_radians(),
+            zeta_1: 30f64.to_radians(),
+            l45: 0.004,
+            a45: 1.5e-6,
+            h_leak: 20e-6,
+        }
+    }
+
+    #[test]
+    fn a_port_overlaps_itself_by_its_area() {
+        let g = plate();
+        for span in [0.0, 0.1, 0.25, 1.0, 2.4] {
+            let exact = g.kidney_area(span);
+            let got = g.overlap(0.3, 0.3 + span, 0.3, 0.3 + span);
+            assert!(
+                (got - exact).abs() < 1e-12 * exact,
+                "span {span}: {got} vs {exact}"
+            );
+        }
+    }
+
+    #[test]
+    fn two_round_ends_overlap_as_a_lens() {
+        // Two zero-span ports are two disks of radius Rk; their centres on the mean
+        // circle are a chord apart, and their overlap is the lens area.
+        let g = plate();
+        let (rm, rk) = (g.rm(), g.rk());
+        for gap in [0.0, 0.02, 0.08, 0.15, 0.2] {
+            let d = 2.0 * rm * (gap / 2.0f64).sin();
+            let lens = if d >= 2.0 * rk {
+                0.0
+            } else {
+                2.0 * rk * rk * (d / (2.0 * rk)).acos() - 0.5 * d * (4.0 * rk * rk - d * d).sqrt()
+            };
+            let got = g.overlap(0.0, 0.0, gap, gap);
+            assert!(
+                (got - lens).abs() < 1e-12 * (rk * rk),
+                "gap {gap}: {got} vs {lens}"
+            );
+        }
+    }
+
+    #[test]
+    fn area_is_continuous_periodic_and_full_when_open() {
+        let g = plate();
+        let full = g.port_area() + 0.5 * g.leak_area();
+        let n = 20_000;
+        let mut prev = g.area(0.0, Kidney::Suction);
+        let mut max_jump: f64 = 0.0;
+        for k in 1..=n {
+            let phi = TAU * k as f64 / n as f64;
+            let a = g.area(phi, Kidney::Suction);
+            max_jump = max_jump.max((a - prev).abs());
+            prev = a;
+        }
+        // A smooth profile changes by at most its slope times the step.
+        assert!(max_jump < 2e-3 * g.port_area(), "largest step {max_jump}");
+        assert!((g.area(TAU, Kidney::Suction) - g.area(0.0, Kidney::Suction)).abs() < 1e-18);
+        assert!(
+            (g.area(PI / 2.0, Kidney::Suction) - full).abs() < 1e-12 * full,
+            "fully open at 90 deg"
+        );
+        assert!((g.area(3.0 * PI / 2.0, Kidney::Discharge) - full).abs() < 1e-12 * full);
+        // Over the land at TDC and BDC the port only leaks.
+        for phase in [0.0, PI] {
+            for k in [Kidney::Suction, Kidney::Discharge] {
+                assert!(
+                    (g.area(phase, k) - 0.5 * g.leak_area()).abs() < 1e-18,
+                    "{phase} {k:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_notch_opens_before_the_kidney() {
+        let g = plate();
+        let (start, _) = g.kidney_span(Kidney::Suction);
+        // The round ends first touch when their centres are 2 Rk apart.
+        let touch = start - g.zeta_c / 2.0 - 2.0 * (g.rk() / g.rm()).asin();
+        let before = g.area(touch - 1e-4, Kidney::Suction) - 0.5 * g.leak_area();
+        assert!(
+            before > 0.0 && before < g.a45,
+            "the notch alone conducts: {before}"
+        );
+        let without = Geometry { a45: 0.0, ..g };
+        assert_eq!(
+            without.area(touch - 1e-4, Kidney::Suction),
+            0.5 * g.leak_area()
+        );
+    }
+
+    /// The areas by brute force: the fraction of a fine polar grid inside both shapes.
+    fn brute(g: &Geometry, inside: impl Fn(f64, f64) -> bool) -> f64 {
+        let (nr, nt) = (300, 12_000);
+        let mut area = 0.0;
+        for i in 0..nr {
+            let rho = g.r3 + (g.r2 - g.r3) * (i as f64 + 0.5) / nr as f64;
+            let dr = (g.r2 - g.r3) / nr as f64;
+            for j in 0..nt {
+                let th = TAU * (j as f64 + 0.5) / nt as f64;
+                if inside(rho, th) {
+                    area += rho * dr * TAU / nt as f64;
+                }
+            }
+        }
+        area
+    }
+
+    /// Whether the point (ρ, θ) is within Rk of the arc of radius Rm over [a, b].
+    fn in_kidney(g: &Geometry, rho: f64, th: f64, a: f64, b: f64) -> bool {
+        let (x, y) = (rho * th.cos(), rho * th.sin());
+        let mid = 0.5 * (a + b);
+        let rel = (th - mid + PI).rem_euclid(TAU) - PI;
+        if rel.abs() <= 0.5 * (b - a) {
+            return (rho - g.rm()).abs() <= g.rk();
+        }
+        [a, b].iter().any(|e| {
+            let (ex, ey) = (g.rm() * e.cos(), g.rm() * e.sin());
+            (x - ex).powi(2) + (y - ey).powi(2) <= g.rk() * g.rk()
+        })
+    }
+
+    #[test]
+    fn areas_match_brute_force() {
+        let g = Geometry {
+            a45: 0.0,
+            h_leak: 0.0,
+            ..plate()
+        };
+        let (k0, k1) = g.kidney_span(Kidney::Suction);
+        for phase in [0.45, 0.52, 0.6, 1.5, 2.55, 2.7] {
+            let (a, b) = (phase - g.zeta_c / 2.0, phase + g.zeta_c / 2.0);
+            let exact = g.area(phase, Kidney::Suction);
+            let approx = brute(&g, |r, t| {
+                in_kidney(&g, r, t, a, b) && in_kidney(&g, r, t, k0, k1)
+            });
+            assert!(
+                (exact - approx).abs() < 2e-3 * g.port_area(),
+                "phase {phase}: {exact} vs {approx}"
+            );
+        }
+        let spacing = TAU / 9.0;
+        for phase in [0.2, 0.4, 2.4, 2.6] {
+            let (g0, g1) = (phase + g.zeta_c / 2.0, phase + spacing - g.zeta_c / 2.0);
+            let exact = g.solid_area(phase, spacing, Kidney::Suction);
+            let approx = brute(&g, |r, t| {
+                let rel = (t - g0).rem_euclid(TAU);
+                rel <= g1 - g0
+                    && !in_kidney(&g, r, t, g0 - g.zeta_c, g0)
+                    && !in_kidney(&g, r, t, g1, g1 + g.zeta_c)
+                    && in_kidney(&g, r, t, k0, k1)
+            });
+            assert!(
+                (exact - approx).abs() < 2e-3 * g.port_area(),
+                "solid at {phase}: {exact} vs {approx}"
+            );
+        }
+    }
+
+    #[test]
+    fn solid_area_between_ports_inside_a_kidney() {
+        let g = plate();
+        let spacing = TAU / 9.0;
+        // Two ports well inside the suction kidney: the land between them over the
+        // kidney is the annular sector between their arcs minus their round ends.
+        let phase = PI / 2.0 - spacing / 2.0;
+        let land = g.solid_area(phase, spacing, Kidney::Suction);
+        let gap = spacing - g.zeta_c;
+        let exact = 0.5 * (g.r2 * g.r2 - g.r3 * g.r3) * gap - PI * g.rk().powi(2);
+        assert!((land - exact).abs() < 1e-12 * exact, "{land} vs {exact}");
+        // Far from the kidney, nothing.
+        assert!(g.solid_area(3.0 * PI / 2.0, spacing, Kidney::Suction) < 1e-18);
+    }
+}
