@@ -1,7 +1,7 @@
 //! Lowers checked model expressions into the DAG: scalars, 3-vectors and 3×3 matrices
 //! of nodes. Named quantities, frames and function calls are lowered once and shared.
 
-use crate::sym::{Cmp, F1, F2, Graph, NodeId, Sym};
+use crate::sym::{Cmp, F1, F2, Graph, Node, NodeId, Sym};
 use model_dsl::ast::{Axis, CmpOp};
 use model_dsl::ir::{Builtin, ExprKind, FrameDef, FrameRef, Model};
 use std::collections::HashMap;
@@ -48,9 +48,30 @@ impl Val {
 
 pub type Mat = [[NodeId; 3]; 3];
 
+/// A call of a runtime function with particular arguments: the runtime evaluates it
+/// and the generated code reads its value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExternSlot {
+    pub func: usize,
+    /// The family whose index the arguments use, if any.
+    pub family: Option<usize>,
+    pub args: Vec<NodeId>,
+}
+
+/// One scalar summed over the members of a family.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SumSlot {
+    pub family: usize,
+    pub summand: NodeId,
+}
+
 pub struct Lowerer<'m> {
     pub model: &'m Model,
     pub g: Graph,
+    pub externs: Vec<ExternSlot>,
+    pub sums: Vec<SumSlot>,
+    /// Errors found while lowering, with the span of the expression.
+    pub errors: Vec<model_dsl::Diagnostic>,
     lets: HashMap<(usize, Vec<NodeId>), Val>,
     frames: HashMap<usize, Mat>,
     /// The nodes that are the value of a named quantity, with its name: the emitter
@@ -66,6 +87,9 @@ impl<'m> Lowerer<'m> {
             lets: HashMap::new(),
             frames: HashMap::new(),
             names: Vec::new(),
+            externs: Vec::new(),
+            sums: Vec::new(),
+            errors: Vec::new(),
         }
     }
 
@@ -146,8 +170,83 @@ impl<'m> Lowerer<'m> {
             }
             ExprKind::Der(a, k) => {
                 let v = self.expr(a, args);
+                if self.reads_dynamic(&v.nodes()) {
+                    self.errors.push(
+                        model_dsl::Diagnostic::new(
+                            model_dsl::diag::Code::Lowering,
+                            "`der` of an expression that depends on a state, a runtime function or a sum",
+                        )
+                        .primary(e.span, "its rate is not known in closed form")
+                        .note("differentiate the kinematic part, and use a state's own rate"),
+                    );
+                }
                 let k = *k;
                 self.map(&v, |g, n| g.der(n, k))
+            }
+            ExprKind::State(id) => {
+                let name = self.model.states[*id].name.clone();
+                S(self.g.sym(Sym::State(*id as u32), &name))
+            }
+            ExprKind::Extern(id, call_args) => {
+                let vals: Vec<NodeId> = call_args
+                    .iter()
+                    .map(|a| self.expr(a, args).scalar())
+                    .collect();
+                if self.reads_states(&vals) {
+                    self.errors.push(
+                        model_dsl::Diagnostic::new(
+                            model_dsl::diag::Code::Lowering,
+                            format!(
+                                "the arguments of `{}` depend on a state",
+                                self.model.externs[*id].name
+                            ),
+                        )
+                        .primary(
+                            e.span,
+                            "a runtime function is evaluated before the states are known",
+                        ),
+                    );
+                }
+                let family = self.family_of(&vals);
+                let slot = ExternSlot {
+                    func: *id,
+                    family,
+                    args: vals,
+                };
+                let k = match self.externs.iter().position(|s| *s == slot) {
+                    Some(k) => k,
+                    None => {
+                        self.externs.push(slot);
+                        self.externs.len() - 1
+                    }
+                };
+                let name = format!("{}#{k}", self.model.externs[*id].name);
+                S(self.g.sym(Sym::Extern(k as u32), &name))
+            }
+            ExprKind::Sum(f, inner) => {
+                let v = self.expr(inner, args);
+                let f = *f;
+                let nodes = v.nodes();
+                let mut out = Vec::new();
+                for n in nodes {
+                    let slot = SumSlot {
+                        family: f,
+                        summand: n,
+                    };
+                    let k = match self.sums.iter().position(|s| *s == slot) {
+                        Some(k) => k,
+                        None => {
+                            self.sums.push(slot);
+                            self.sums.len() - 1
+                        }
+                    };
+                    out.push(self.g.sym(Sym::Sum(k as u32), &format!("sum#{k}")));
+                }
+                match v {
+                    Val::S(_) => S(out[0]),
+                    Val::V(_) => V([out[0], out[1], out[2]]),
+                    Val::M(_) => unreachable!("the checker sums only scalars and vectors"),
+                }
             }
             ExprKind::Vector(elems) => {
                 let v: Vec<NodeId> = elems.iter().map(|x| self.expr(x, args).scalar()).collect();
@@ -187,6 +286,37 @@ impl<'m> Lowerer<'m> {
                 self.zip(&t, &f, |g, x, y| g.select(c, a, b, x, y))
             }
         }
+    }
+
+    /// Whether any of the nodes reads a state, a runtime function or a sum.
+    pub fn reads_dynamic(&self, roots: &[NodeId]) -> bool {
+        self.g.topo(roots).iter().any(|&n| {
+            matches!(
+                self.g.node(n),
+                Node::Sym(Sym::State(_) | Sym::Extern(_) | Sym::Sum(_))
+            )
+        })
+    }
+
+    /// Whether any of the nodes reads a state or a sum of states.
+    pub fn reads_states(&self, roots: &[NodeId]) -> bool {
+        self.g
+            .topo(roots)
+            .iter()
+            .any(|&n| matches!(self.g.node(n), Node::Sym(Sym::State(_) | Sym::Sum(_))))
+    }
+
+    /// The family whose index the nodes use, if any.
+    pub fn family_of(&self, roots: &[NodeId]) -> Option<usize> {
+        self.g
+            .topo(roots)
+            .iter()
+            .find_map(|&n| match self.g.node(n) {
+                Node::Sym(Sym::Index(f)) => Some(*f as usize),
+                Node::Sym(Sym::State(k)) => self.model.states[*k as usize].family,
+                Node::Sym(Sym::Extern(k)) => self.externs[*k as usize].family,
+                _ => None,
+            })
     }
 
     fn let_value(&mut self, id: usize, args: Vec<NodeId>) -> Val {

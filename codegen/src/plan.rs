@@ -19,6 +19,11 @@ pub enum Ret {
     Matrix(Mat),
     /// A struct of the generated support module, with named fields.
     Struct(&'static str, Vec<(&'static str, Ret)>),
+    /// An array of scalars.
+    Array(Vec<NodeId>),
+    /// An array of arrays of scalars, row by row, with the length of a row.
+    Rows(Vec<Vec<NodeId>>, usize),
+    Tuple(Vec<Ret>),
 }
 
 impl Ret {
@@ -29,6 +34,13 @@ impl Ret {
             Ret::Matrix(m) => out.extend(m.iter().flatten()),
             Ret::Struct(_, fields) => {
                 for (_, r) in fields {
+                    r.roots(out);
+                }
+            }
+            Ret::Array(v) => out.extend(v),
+            Ret::Rows(rows, _) => out.extend(rows.iter().flatten()),
+            Ret::Tuple(parts) => {
+                for r in parts {
                     r.roots(out);
                 }
             }
@@ -49,7 +61,17 @@ impl Ret {
             Ret::Scalar(_) => "f64".into(),
             Ret::Vector(_) => "[f64; 3]".into(),
             Ret::Matrix(_) => "[[f64; 3]; 3]".into(),
-            Ret::Struct(name, _) => (*name).into(),
+            Ret::Struct(name, _) => format!("crate::{name}"),
+            Ret::Array(v) => format!("[f64; {}]", v.len()),
+            Ret::Rows(rows, width) => format!("[[f64; {width}]; {}]", rows.len()),
+            Ret::Tuple(parts) => format!(
+                "({})",
+                parts
+                    .iter()
+                    .map(Ret::rust_type)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
         }
     }
 }
@@ -60,6 +82,21 @@ pub enum Kind {
     Output,
     Closure,
     Require,
+    /// The hydraulics: rates, their Jacobian, initial values and runtime-function
+    /// arguments.
+    System,
+}
+
+/// What a generated function takes, beyond the parameters and coordinates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Signature {
+    /// `(p, q)`, or `(p, q, i)` for a member of a family.
+    Kinematic(Option<usize>),
+    /// `(p, q, xf, xg, uf, ug, i)`: a member's own states and runtime values, and the
+    /// global ones.
+    Family(usize),
+    /// `(p, q, xg, ug, sums)`.
+    Global,
 }
 
 impl Kind {
@@ -69,6 +106,7 @@ impl Kind {
             Kind::Output => "output",
             Kind::Closure => "closure",
             Kind::Require => "requirement",
+            Kind::System => "hydraulics",
         }
     }
 }
@@ -82,15 +120,57 @@ pub struct Function {
     /// The Rust function name.
     pub name: String,
     pub family: Option<usize>,
+    pub signature: Signature,
     /// The declaration it comes from.
     pub span: Span,
     pub doc: Option<String>,
     pub ret: Ret,
 }
 
+/// Where the generated code finds states, runtime values and sums.
+#[derive(Clone, Debug, Default)]
+pub struct Layout {
+    /// State ids of each family, in declaration order.
+    pub family_states: Vec<Vec<usize>>,
+    pub global_states: Vec<usize>,
+    /// Runtime-function slots read by each family, and at global scope.
+    pub family_externs: Vec<Vec<usize>>,
+    pub global_externs: Vec<usize>,
+    /// Sum slots of each family; a global function reads them all, in slot order.
+    pub family_sums: Vec<Vec<usize>>,
+}
+
+impl Layout {
+    /// The slice and position a symbol is read from in generated code.
+    pub fn access(&self, s: &Sym) -> Option<(&'static str, usize)> {
+        let find = |list: &[usize], k: u32| list.iter().position(|&x| x == k as usize);
+        match s {
+            Sym::State(k) => {
+                for list in &self.family_states {
+                    if let Some(j) = find(list, *k) {
+                        return Some(("xf", j));
+                    }
+                }
+                find(&self.global_states, *k).map(|j| ("xg", j))
+            }
+            Sym::Extern(k) => {
+                for list in &self.family_externs {
+                    if let Some(j) = find(list, *k) {
+                        return Some(("uf", j));
+                    }
+                }
+                find(&self.global_externs, *k).map(|j| ("ug", j))
+            }
+            Sym::Sum(k) => Some(("sums", *k as usize)),
+            _ => None,
+        }
+    }
+}
+
 pub struct Plan<'m> {
     pub low: Lowerer<'m>,
     pub functions: Vec<Function>,
+    pub layout: Layout,
     /// Derived parameters in dependency order, with their definitions.
     pub derived: Vec<(usize, NodeId)>,
     /// Family bounds `(lo, hi)`, as functions of parameters.
@@ -109,6 +189,7 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
             entity: body.name.clone(),
             name: format!("body_{}", body.name),
             family: body.family,
+            signature: Signature::Kinematic(body.family),
             span: body.span,
             doc: body.doc.clone(),
             ret,
@@ -121,6 +202,7 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
             entity: out.name.clone(),
             name: format!("output_{}", out.name),
             family: out.family,
+            signature: Signature::Kinematic(out.family),
             span: out.span,
             doc: out.doc.clone(),
             ret: Ret::from_val(&v),
@@ -145,6 +227,7 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
             entity: c.name.clone(),
             name: format!("closure_{}", c.name),
             family: c.family,
+            signature: Signature::Kinematic(c.family),
             span: c.span,
             doc: c.doc.clone(),
             ret: Ret::Struct(
@@ -165,11 +248,26 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
             entity: req.name.clone(),
             name: format!("require_{}", req.name),
             family: req.family,
+            signature: Signature::Kinematic(req.family),
             span: req.span,
             doc: req.doc.clone(),
             ret: Ret::Scalar(margin),
         });
     }
+    let mut system = system_functions(&mut low);
+    let layout = layout(&low);
+    // An output that reads the hydraulics takes them as arguments.
+    for f in functions.iter_mut().filter(|f| f.kind == Kind::Output) {
+        let mut roots = Vec::new();
+        f.ret.roots(&mut roots);
+        if low.reads_dynamic(&roots) {
+            f.signature = match f.family {
+                Some(fam) => Signature::Family(fam),
+                None => Signature::Global,
+            };
+        }
+    }
+    functions.append(&mut system);
     let derived = derived_in_order(&mut low);
     let family_bounds = model
         .families
@@ -193,11 +291,13 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
     let plan = Plan {
         low,
         functions,
+        layout,
         derived,
         family_bounds,
         coord_ranges,
     };
     plan.check_coordinate_orders()?;
+    plan.check_dynamic_uses()?;
     Ok(plan)
 }
 
@@ -247,6 +347,217 @@ fn body_motion(low: &mut Lowerer, frame: FrameRef, cg: &model_dsl::ir::Expr) -> 
     )
 }
 
+/// The hydraulics' functions: for each family with states or sums, its members'
+/// rates and summands, their Jacobian blocks, initial values and runtime-function
+/// arguments; then the same at global scope.
+fn system_functions(low: &mut Lowerer) -> Vec<Function> {
+    let model = low.model;
+    if model.states.is_empty() && low.sums.is_empty() {
+        return Vec::new();
+    }
+    // Lower every rate and initial value first: that creates every sum and
+    // runtime-function slot the functions below refer to.
+    let rates: Vec<NodeId> = model
+        .states
+        .iter()
+        .map(|s| low.expr(&s.rate, &[]).scalar())
+        .collect();
+    let inits: Vec<NodeId> = model
+        .states
+        .iter()
+        .map(|s| low.expr(&s.init, &[]).scalar())
+        .collect();
+    for (k, st) in model.states.iter().enumerate() {
+        if low.reads_states(&[inits[k]]) {
+            low.errors.push(
+                Diagnostic::new(
+                    Code::Lowering,
+                    format!("the initial value of `{}` depends on a state", st.name),
+                )
+                .primary(st.span, "states have no value before they are initialised"),
+            );
+        }
+    }
+    let span = model.states.first().map_or(Span::default(), |s| s.span);
+    let globals: Vec<usize> = (0..model.states.len())
+        .filter(|&k| model.states[k].family.is_none())
+        .collect();
+    let global_syms: Vec<Sym> = globals.iter().map(|&k| Sym::State(k as u32)).collect();
+    let sum_syms: Vec<Sym> = (0..low.sums.len()).map(|k| Sym::Sum(k as u32)).collect();
+    let jac = |low: &mut Lowerer, fs: &[NodeId], wrt: &[Sym]| -> Ret {
+        let rows = fs
+            .iter()
+            .map(|&f| {
+                wrt.iter()
+                    .map(|w| low.g.diff(f, &crate::sym::Wrt::Sym(w.clone())))
+                    .collect()
+            })
+            .collect();
+        Ret::Rows(rows, wrt.len())
+    };
+    let mut out = Vec::new();
+    let mut push = |name: String,
+                    entity: &str,
+                    family: Option<usize>,
+                    signature: Signature,
+                    doc: &str,
+                    ret: Ret| {
+        out.push(Function {
+            kind: Kind::System,
+            entity: entity.to_string(),
+            name,
+            family,
+            signature,
+            span,
+            doc: Some(doc.to_string()),
+            ret,
+        });
+    };
+    for f in 0..model.families.len() {
+        let own: Vec<usize> = (0..model.states.len())
+            .filter(|&k| model.states[k].family == Some(f))
+            .collect();
+        let summands: Vec<NodeId> = low
+            .sums
+            .iter()
+            .filter(|s| s.family == f)
+            .map(|s| s.summand)
+            .collect();
+        if own.is_empty() && summands.is_empty() {
+            continue;
+        }
+        let index = model.families[f].index.clone();
+        let own_rates: Vec<NodeId> = own.iter().map(|&k| rates[k]).collect();
+        let own_syms: Vec<Sym> = own.iter().map(|&k| Sym::State(k as u32)).collect();
+        let sig = Signature::Family(f);
+        push(
+            format!("family_{index}_rates"),
+            &format!("rates over {index}"),
+            Some(f),
+            sig,
+            "The rates of a member's states, and its terms of the family sums",
+            Ret::Tuple(vec![
+                Ret::Array(own_rates.clone()),
+                Ret::Array(summands.clone()),
+            ]),
+        );
+        let blocks = vec![
+            jac(low, &own_rates, &own_syms),
+            jac(low, &own_rates, &global_syms),
+            jac(low, &summands, &own_syms),
+            jac(low, &summands, &global_syms),
+        ];
+        push(
+            format!("family_{index}_jacobian"),
+            &format!("jacobian over {index}"),
+            Some(f),
+            sig,
+            "The derivatives of a member's rates and sum terms with respect to its own states and to the global states",
+            Ret::Tuple(blocks),
+        );
+        push(
+            format!("family_{index}_init"),
+            &format!("initial values over {index}"),
+            Some(f),
+            sig,
+            "A member's states at t = 0",
+            Ret::Array(own.iter().map(|&k| inits[k]).collect()),
+        );
+        let args: Vec<NodeId> = low
+            .externs
+            .iter()
+            .filter(|e| e.family == Some(f))
+            .flat_map(|e| e.args.clone())
+            .collect();
+        push(
+            format!("family_{index}_extern_args"),
+            &format!("runtime-function arguments over {index}"),
+            Some(f),
+            Signature::Kinematic(Some(f)),
+            "The arguments of each runtime-function call a member makes, in slot order",
+            Ret::Array(args),
+        );
+    }
+    let global_rates: Vec<NodeId> = globals.iter().map(|&k| rates[k]).collect();
+    push(
+        "global_rates".into(),
+        "global rates",
+        None,
+        Signature::Global,
+        "The rates of the global states",
+        Ret::Array(global_rates.clone()),
+    );
+    let blocks = vec![
+        jac(low, &global_rates, &global_syms),
+        jac(low, &global_rates, &sum_syms),
+    ];
+    push(
+        "global_jacobian".into(),
+        "global jacobian",
+        None,
+        Signature::Global,
+        "The derivatives of the global rates with respect to the global states and to the family sums",
+        Ret::Tuple(blocks),
+    );
+    push(
+        "global_init".into(),
+        "global initial values",
+        None,
+        Signature::Global,
+        "The global states at t = 0",
+        Ret::Array(globals.iter().map(|&k| inits[k]).collect()),
+    );
+    let args: Vec<NodeId> = low
+        .externs
+        .iter()
+        .filter(|e| e.family.is_none())
+        .flat_map(|e| e.args.clone())
+        .collect();
+    push(
+        "global_extern_args".into(),
+        "global runtime-function arguments",
+        None,
+        Signature::Kinematic(None),
+        "The arguments of each global runtime-function call, in slot order",
+        Ret::Array(args),
+    );
+    out
+}
+
+fn layout(low: &Lowerer) -> Layout {
+    let model = low.model;
+    let nf = model.families.len();
+    Layout {
+        family_states: (0..nf)
+            .map(|f| {
+                (0..model.states.len())
+                    .filter(|&k| model.states[k].family == Some(f))
+                    .collect()
+            })
+            .collect(),
+        global_states: (0..model.states.len())
+            .filter(|&k| model.states[k].family.is_none())
+            .collect(),
+        family_externs: (0..nf)
+            .map(|f| {
+                (0..low.externs.len())
+                    .filter(|&k| low.externs[k].family == Some(f))
+                    .collect()
+            })
+            .collect(),
+        global_externs: (0..low.externs.len())
+            .filter(|&k| low.externs[k].family.is_none())
+            .collect(),
+        family_sums: (0..nf)
+            .map(|f| {
+                (0..low.sums.len())
+                    .filter(|&k| low.sums[k].family == f)
+                    .collect()
+            })
+            .collect(),
+    }
+}
+
 /// Derived parameters, each after the parameters it uses.
 fn derived_in_order(low: &mut Lowerer) -> Vec<(usize, NodeId)> {
     let model = low.model;
@@ -285,6 +596,36 @@ fn derived_in_order(low: &mut Lowerer) -> Vec<(usize, NodeId)> {
 }
 
 impl Plan<'_> {
+    /// Bodies, closures and requirements are geometry: they may not read the
+    /// hydraulics. Errors the lowering found are reported here too.
+    fn check_dynamic_uses(&self) -> Result<(), Vec<Diagnostic>> {
+        let mut diags = self.low.errors.clone();
+        for f in &self.functions {
+            if !matches!(f.kind, Kind::Body | Kind::Closure | Kind::Require) {
+                continue;
+            }
+            let mut roots = Vec::new();
+            f.ret.roots(&mut roots);
+            if self.low.reads_dynamic(&roots) {
+                diags.push(
+                    Diagnostic::new(
+                        Code::Lowering,
+                        format!(
+                            "{} `{}` depends on a state, a runtime function or a sum",
+                            f.kind.word(),
+                            f.entity
+                        ),
+                    )
+                    .primary(
+                        f.span,
+                        "bodies, closures and requirements are geometry of the coordinates alone",
+                    ),
+                );
+            }
+        }
+        if diags.is_empty() { Ok(()) } else { Err(diags) }
+    }
+
     /// A `der` that needs a coordinate derivative beyond what the inputs carry is a
     /// model error at the entity that asks for it.
     fn check_coordinate_orders(&self) -> Result<(), Vec<Diagnostic>> {

@@ -56,6 +56,19 @@ pub fn eval(
     coords: &[[f64; 3]],
     index: Option<f64>,
 ) -> Vec<f64> {
+    eval_with(plan, roots, params, coords, index, &|_| f64::NAN)
+}
+
+/// As [`eval`], with the values of states, runtime-function slots and sums from
+/// `dynamic`.
+pub fn eval_with(
+    plan: &Plan,
+    roots: &[NodeId],
+    params: &[f64],
+    coords: &[[f64; 3]],
+    index: Option<f64>,
+    dynamic: &dyn Fn(&Sym) -> f64,
+) -> Vec<f64> {
     plan.low.g.eval(roots, &mut |s| match s {
         Sym::Param(k) => params[*k as usize],
         Sym::Coord { coord, order } => coords
@@ -65,6 +78,7 @@ pub fn eval(
             .unwrap_or(f64::NAN),
         Sym::Index(_) => index.unwrap_or(f64::NAN),
         Sym::Var(_) => f64::NAN,
+        Sym::State(_) | Sym::Extern(_) | Sym::Sum(_) => dynamic(s),
     })
 }
 

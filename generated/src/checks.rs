@@ -360,3 +360,79 @@ pub fn require_link_reach(p: &crate::Params, q: &crate::Coords) -> f64 {
     let alpha_y = p.eps + theta + p.gamma5;
     p.Lac - (p.L4 - alpha_y.sin() * p.L3).abs()
 }
+/// Requirement `kidney_width`.
+///
+/// the kidneys have a positive width.
+///
+/// Source: `model-dsl/models/pump.bax:325`. Operations: 2.
+#[must_use]
+pub fn require_kidney_width(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    p.R2 - p.R3
+}
+/// Requirement `lands_seal`.
+///
+/// a port at TDC or BDC does not yet touch the next kidney or its notch.
+///
+/// Source: `model-dsl/models/pump.bax:326`. Operations: 17.
+#[must_use]
+pub fn require_lands_seal(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    let t0 = p.R3 + p.R2;
+    let reach_port = (1.0 - 0.5 * (p.R2 - p.R3).powi(2) / t0.powi(2)).acos();
+    p.zeta_1 - 2.0 * reach_port - 0.5 * p.zeta_c - 2.0 * p.L45 / t0
+}
+/// Requirement `no_cross_porting`.
+///
+/// no port ever touches both kidneys.
+///
+/// Source: `model-dsl/models/pump.bax:327`. Operations: 18.
+#[must_use]
+pub fn require_no_cross_porting(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    let t0 = p.R3 + p.R2;
+    let reach_port = (1.0 - 0.5 * (p.R2 - p.R3).powi(2) / t0.powi(2)).acos();
+    p.zeta_2 + p.zeta_1 - 4.0 * reach_port - p.zeta_c - 2.0 * p.L45 / t0
+}
+/// Requirement `hpa_bladder`.
+///
+/// the HPA's highest pressure is at most 4 times its pre-charge (3.235).
+///
+/// Source: `model-dsl/models/pump.bax:355`. Operations: 3.
+#[must_use]
+pub fn require_hpa_bladder(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    4.0 * p.PPH - p.PmaxH
+}
+/// Requirement `lpa_bladder`.
+///
+/// the LPA's highest pressure is at most 4 times its pre-charge (3.236).
+///
+/// Source: `model-dsl/models/pump.bax:356`. Operations: 3.
+#[must_use]
+pub fn require_lpa_bladder(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    4.0 * p.PPL - p.PmaxL
+}
+/// Requirement `hpa_range`.
+///
+/// the HPA works over a pressure range.
+///
+/// Source: `model-dsl/models/pump.bax:357`. Operations: 2.
+#[must_use]
+pub fn require_hpa_range(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    p.PmaxH - p.PminH
+}
+/// Requirement `lpa_range`.
+///
+/// the LPA works over a pressure range.
+///
+/// Source: `model-dsl/models/pump.bax:358`. Operations: 2.
+#[must_use]
+pub fn require_lpa_range(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    p.PmaxL - p.PminL
+}
+/// Requirement `lpa_below_hpa`.
+///
+/// the LPA stays below the HPA.
+///
+/// Source: `model-dsl/models/pump.bax:359`. Operations: 2.
+#[must_use]
+pub fn require_lpa_below_hpa(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    p.PminH - p.PmaxL
+}

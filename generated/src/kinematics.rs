@@ -1401,3 +1401,175 @@ pub fn output_ram_speed(p: &crate::Params, q: &crate::Coords) -> f64 {
     t1 * alpha_y.cos() * theta_d * p.L3 / (p.Lac.powi(2) - t1.powi(2)).sqrt()
         + t0 * theta_d * p.L3
 }
+/// Output `p_cyl`, one of the family over `i`.
+///
+/// Source: `model-dsl/models/pump.bax:387`. Operations: 0.
+#[must_use]
+pub fn output_p_cyl(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    _i: usize,
+) -> f64 {
+    xf[0]
+}
+/// Output `q_cyl`, one of the family over `i`.
+///
+/// Source: `model-dsl/models/pump.bax:388`. Operations: 78.
+#[must_use]
+pub fn output_q_cyl(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xf: &[f64],
+    xg: &[f64],
+    uf: &[f64],
+    _ug: &[f64],
+    _i: usize,
+) -> f64 {
+    let phi_d = q.phi[1];
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t0 = -p.PlossL;
+    let PS = P_L + t0;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let PD = p.PlossH + P_H;
+    let t1 = 0.01
+        * (p.eta_a1 * phi_d / p.n_rated + p.eta_a0
+            + phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2))
+        * (-(p.eta_b0 * (xf[0] - (PS * uf[0] + uf[1] * PD) / (uf[1] + uf[0])).abs()))
+            .exp();
+    let eta_v = 1.0_f64.min(t1);
+    let t2 = -xf[0];
+    let t3 = p.PlossH + t2 + P_H;
+    let t4 = p.p_lam.powi(2);
+    let t5 = (2.0 / p.rho).sqrt();
+    let Q_D = p.Cd
+        * (if p.p_lam > 0.0 {
+            t3 / (t4 + t3.powi(2)).powf(0.25)
+        } else {
+            t3.abs().sqrt() * crate::sign(t3)
+        }) * uf[1] * t5;
+    let t6 = P_L + t2 + t0;
+    let Q_S = p.Cd
+        * (if p.p_lam > 0.0 {
+            t6 / (t6.powi(2) + t4).powf(0.25)
+        } else {
+            t6.abs().sqrt() * crate::sign(t6)
+        }) * t5 * uf[0];
+    let Q_port = Q_D + Q_S;
+    Q_D + Q_S - (1.0 - eta_v) * Q_port.abs()
+}
+/// Output `w_cyl`, one of the family over `i`.
+///
+/// Source: `model-dsl/models/pump.bax:389`. Operations: 0.
+#[must_use]
+pub fn output_w_cyl(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    _i: usize,
+) -> f64 {
+    xf[1]
+}
+/// Output `q_discharge`.
+///
+/// flow delivered into the HPA.
+///
+/// Source: `model-dsl/models/pump.bax:392`. Operations: 1.
+#[must_use]
+pub fn output_q_discharge(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    sums: &[f64],
+) -> f64 {
+    -sums[0]
+}
+/// Output `q_suction`.
+///
+/// flow drawn from the LPA.
+///
+/// Source: `model-dsl/models/pump.bax:393`. Operations: 0.
+#[must_use]
+pub fn output_q_suction(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    sums: &[f64],
+) -> f64 {
+    sums[1]
+}
+/// Output `q_leak`.
+///
+/// leakage returned to the LPA.
+///
+/// Source: `model-dsl/models/pump.bax:394`. Operations: 0.
+#[must_use]
+pub fn output_q_leak(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    sums: &[f64],
+) -> f64 {
+    sums[2]
+}
+/// Output `p_hpa`.
+///
+/// Source: `model-dsl/models/pump.bax:395`. Operations: 4.
+#[must_use]
+pub fn output_p_hpa(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+) -> f64 {
+    p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+}
+/// Output `v_gas_hpa`.
+///
+/// Source: `model-dsl/models/pump.bax:396`. Operations: 0.
+#[must_use]
+pub fn output_v_gas_hpa(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+) -> f64 {
+    xg[0]
+}
+/// Output `p_lpa`.
+///
+/// Source: `model-dsl/models/pump.bax:397`. Operations: 4.
+#[must_use]
+pub fn output_p_lpa(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+) -> f64 {
+    p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+}
+/// Output `v_gas_lpa`.
+///
+/// Source: `model-dsl/models/pump.bax:398`. Operations: 0.
+#[must_use]
+pub fn output_v_gas_lpa(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+) -> f64 {
+    xg[1]
+}

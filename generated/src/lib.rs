@@ -13,12 +13,15 @@
 #[rustfmt::skip]
 mod checks;
 #[rustfmt::skip]
+mod hydraulics;
+#[rustfmt::skip]
 mod kinematics;
 #[rustfmt::skip]
 mod params;
 #[rustfmt::skip]
 mod tables;
 pub use checks::*;
+pub use hydraulics::*;
 pub use kinematics::*;
 pub use params::*;
 pub use tables::*;

@@ -91,7 +91,9 @@ pub struct OutputInfo {
     pub doc: &'static str,
     /// The SI unit.
     pub unit: &'static str,
-    pub eval: fn(&Params, &Coords, usize) -> OutputValue,
+    /// Whether it reads the hydraulics (states, runtime functions, sums).
+    pub dynamic: bool,
+    pub eval: fn(&Params, &Coords, &Vars, usize) -> OutputValue,
 }
 #[derive(Clone, Copy, Debug)]
 pub struct ClosureInfo {
@@ -195,14 +197,15 @@ pub static BODIES: [BodyInfo; 11] = [
     },
 ];
 /// Every output of the model.
-pub static OUTPUTS: [OutputInfo; 6] = [
+pub static OUTPUTS: [OutputInfo; 16] = [
     OutputInfo {
         name: "stroke",
         family: Some(0),
         source: "model-dsl/models/pump.bax:211",
         doc: "",
         unit: "m",
-        eval: |p, q, i| OutputValue::Scalar(crate::output_stroke(p, q, i)),
+        dynamic: false,
+        eval: |p, q, _, i| OutputValue::Scalar(crate::output_stroke(p, q, i)),
     },
     OutputInfo {
         name: "stroke_rate",
@@ -210,7 +213,8 @@ pub static OUTPUTS: [OutputInfo; 6] = [
         source: "model-dsl/models/pump.bax:212",
         doc: "",
         unit: "m/s",
-        eval: |p, q, i| OutputValue::Scalar(crate::output_stroke_rate(p, q, i)),
+        dynamic: false,
+        eval: |p, q, _, i| OutputValue::Scalar(crate::output_stroke_rate(p, q, i)),
     },
     OutputInfo {
         name: "stroke_accel",
@@ -218,7 +222,8 @@ pub static OUTPUTS: [OutputInfo; 6] = [
         source: "model-dsl/models/pump.bax:213",
         doc: "",
         unit: "m/s^2",
-        eval: |p, q, i| OutputValue::Scalar(crate::output_stroke_accel(p, q, i)),
+        dynamic: false,
+        eval: |p, q, _, i| OutputValue::Scalar(crate::output_stroke_accel(p, q, i)),
     },
     OutputInfo {
         name: "v_rel",
@@ -226,7 +231,8 @@ pub static OUTPUTS: [OutputInfo; 6] = [
         source: "model-dsl/models/pump.bax:214",
         doc: "velocity of piston i relative to its cylinder, in A (3.265)",
         unit: "m/s",
-        eval: |p, q, i| OutputValue::Vector(crate::output_v_rel(p, q, i)),
+        dynamic: false,
+        eval: |p, q, _, i| OutputValue::Vector(crate::output_v_rel(p, q, i)),
     },
     OutputInfo {
         name: "x_ram",
@@ -234,7 +240,8 @@ pub static OUTPUTS: [OutputInfo; 6] = [
         source: "model-dsl/models/pump.bax:288",
         doc: "",
         unit: "m",
-        eval: |p, q, _| OutputValue::Scalar(crate::output_x_ram(p, q)),
+        dynamic: false,
+        eval: |p, q, _, _| OutputValue::Scalar(crate::output_x_ram(p, q)),
     },
     OutputInfo {
         name: "ram_speed",
@@ -242,7 +249,118 @@ pub static OUTPUTS: [OutputInfo; 6] = [
         source: "model-dsl/models/pump.bax:289",
         doc: "",
         unit: "m/s",
-        eval: |p, q, _| OutputValue::Scalar(crate::output_ram_speed(p, q)),
+        dynamic: false,
+        eval: |p, q, _, _| OutputValue::Scalar(crate::output_ram_speed(p, q)),
+    },
+    OutputInfo {
+        name: "p_cyl",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:387",
+        doc: "",
+        unit: "Pa",
+        dynamic: true,
+        eval: |p, q, v, i| OutputValue::Scalar(
+            crate::output_p_cyl(p, q, v.own, v.global, v.ext_own, v.ext_global, i),
+        ),
+    },
+    OutputInfo {
+        name: "q_cyl",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:388",
+        doc: "",
+        unit: "m^3/s",
+        dynamic: true,
+        eval: |p, q, v, i| OutputValue::Scalar(
+            crate::output_q_cyl(p, q, v.own, v.global, v.ext_own, v.ext_global, i),
+        ),
+    },
+    OutputInfo {
+        name: "w_cyl",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:389",
+        doc: "",
+        unit: "m^3",
+        dynamic: true,
+        eval: |p, q, v, i| OutputValue::Scalar(
+            crate::output_w_cyl(p, q, v.own, v.global, v.ext_own, v.ext_global, i),
+        ),
+    },
+    OutputInfo {
+        name: "q_discharge",
+        family: None,
+        source: "model-dsl/models/pump.bax:392",
+        doc: "flow delivered into the HPA",
+        unit: "m^3/s",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_q_discharge(p, q, v.global, v.ext_global, v.sums),
+        ),
+    },
+    OutputInfo {
+        name: "q_suction",
+        family: None,
+        source: "model-dsl/models/pump.bax:393",
+        doc: "flow drawn from the LPA",
+        unit: "m^3/s",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_q_suction(p, q, v.global, v.ext_global, v.sums),
+        ),
+    },
+    OutputInfo {
+        name: "q_leak",
+        family: None,
+        source: "model-dsl/models/pump.bax:394",
+        doc: "leakage returned to the LPA",
+        unit: "m^3/s",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_q_leak(p, q, v.global, v.ext_global, v.sums),
+        ),
+    },
+    OutputInfo {
+        name: "p_hpa",
+        family: None,
+        source: "model-dsl/models/pump.bax:395",
+        doc: "",
+        unit: "Pa",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_p_hpa(p, q, v.global, v.ext_global, v.sums),
+        ),
+    },
+    OutputInfo {
+        name: "v_gas_hpa",
+        family: None,
+        source: "model-dsl/models/pump.bax:396",
+        doc: "",
+        unit: "m^3",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_v_gas_hpa(p, q, v.global, v.ext_global, v.sums),
+        ),
+    },
+    OutputInfo {
+        name: "p_lpa",
+        family: None,
+        source: "model-dsl/models/pump.bax:397",
+        doc: "",
+        unit: "Pa",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_p_lpa(p, q, v.global, v.ext_global, v.sums),
+        ),
+    },
+    OutputInfo {
+        name: "v_gas_lpa",
+        family: None,
+        source: "model-dsl/models/pump.bax:398",
+        doc: "",
+        unit: "m^3",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_v_gas_lpa(p, q, v.global, v.ext_global, v.sums),
+        ),
     },
 ];
 /// Every closure condition of the model.
@@ -298,7 +416,7 @@ pub static CLOSURES: [ClosureInfo; 7] = [
     },
 ];
 /// Every feasibility requirement of the model.
-pub static REQUIREMENTS: [RequireInfo; 7] = [
+pub static REQUIREMENTS: [RequireInfo; 15] = [
     RequireInfo {
         name: "barrel_clears_flange",
         family: None,
@@ -362,7 +480,286 @@ pub static REQUIREMENTS: [RequireInfo; 7] = [
         blame: &["Lac"],
         margin: |p, q, _| crate::require_link_reach(p, q),
     },
+    RequireInfo {
+        name: "kidney_width",
+        family: None,
+        source: "model-dsl/models/pump.bax:325",
+        doc: "the kidneys have a positive width",
+        unit: "m",
+        blame: &["R2", "R3"],
+        margin: |p, q, _| crate::require_kidney_width(p, q),
+    },
+    RequireInfo {
+        name: "lands_seal",
+        family: None,
+        source: "model-dsl/models/pump.bax:326",
+        doc: "a port at TDC or BDC does not yet touch the next kidney or its notch",
+        unit: "1",
+        blame: &["zeta_1", "zeta_c"],
+        margin: |p, q, _| crate::require_lands_seal(p, q),
+    },
+    RequireInfo {
+        name: "no_cross_porting",
+        family: None,
+        source: "model-dsl/models/pump.bax:327",
+        doc: "no port ever touches both kidneys",
+        unit: "1",
+        blame: &["zeta_1", "zeta_2"],
+        margin: |p, q, _| crate::require_no_cross_porting(p, q),
+    },
+    RequireInfo {
+        name: "hpa_bladder",
+        family: None,
+        source: "model-dsl/models/pump.bax:355",
+        doc: "the HPA's highest pressure is at most 4 times its pre-charge (3.235)",
+        unit: "Pa",
+        blame: &["PmaxH", "PminH"],
+        margin: |p, q, _| crate::require_hpa_bladder(p, q),
+    },
+    RequireInfo {
+        name: "lpa_bladder",
+        family: None,
+        source: "model-dsl/models/pump.bax:356",
+        doc: "the LPA's highest pressure is at most 4 times its pre-charge (3.236)",
+        unit: "Pa",
+        blame: &["PmaxL", "PminL"],
+        margin: |p, q, _| crate::require_lpa_bladder(p, q),
+    },
+    RequireInfo {
+        name: "hpa_range",
+        family: None,
+        source: "model-dsl/models/pump.bax:357",
+        doc: "the HPA works over a pressure range",
+        unit: "Pa",
+        blame: &["PmaxH"],
+        margin: |p, q, _| crate::require_hpa_range(p, q),
+    },
+    RequireInfo {
+        name: "lpa_range",
+        family: None,
+        source: "model-dsl/models/pump.bax:358",
+        doc: "the LPA works over a pressure range",
+        unit: "Pa",
+        blame: &["PmaxL"],
+        margin: |p, q, _| crate::require_lpa_range(p, q),
+    },
+    RequireInfo {
+        name: "lpa_below_hpa",
+        family: None,
+        source: "model-dsl/models/pump.bax:359",
+        doc: "the LPA stays below the HPA",
+        unit: "Pa",
+        blame: &["PminH", "PmaxL"],
+        margin: |p, q, _| crate::require_lpa_below_hpa(p, q),
+    },
 ];
+/// Where a generated function reads the hydraulics: a family member's own
+/// states and runtime values, the global ones, and the family sums.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Vars<'a> {
+    pub own: &'a [f64],
+    pub global: &'a [f64],
+    pub ext_own: &'a [f64],
+    pub ext_global: &'a [f64],
+    pub sums: &'a [f64],
+}
+impl Vars<'_> {
+    /// No hydraulics: what kinematic functions read.
+    pub const EMPTY: Vars<'static> = Vars {
+        own: &[],
+        global: &[],
+        ext_own: &[],
+        ext_global: &[],
+        sums: &[],
+    };
+}
+#[derive(Clone, Copy, Debug)]
+pub struct StateInfo {
+    pub name: &'static str,
+    pub family: Option<usize>,
+    /// The SI unit.
+    pub unit: &'static str,
+    pub doc: &'static str,
+    pub source: &'static str,
+}
+/// A function of the model that the runtime computes.
+#[derive(Clone, Copy, Debug)]
+pub struct ExternInfo {
+    pub name: &'static str,
+    pub args: &'static [&'static str],
+    /// The SI unit of its value.
+    pub unit: &'static str,
+    pub doc: &'static str,
+    pub source: &'static str,
+}
+/// A member's Jacobian blocks, each row-major.
+#[derive(Debug)]
+pub struct FamilyJacobian<'a> {
+    /// d(own rates)/d(own states)
+    pub rates_own: &'a mut [f64],
+    /// d(own rates)/d(global states)
+    pub rates_global: &'a mut [f64],
+    /// d(own sum terms)/d(own states)
+    pub sums_own: &'a mut [f64],
+    /// d(own sum terms)/d(global states)
+    pub sums_global: &'a mut [f64],
+}
+/// The hydraulics of one family's members.
+#[derive(Clone, Copy, Debug)]
+pub struct FamilySystem {
+    pub family: usize,
+    /// The member's states, as indices into [`STATES`].
+    pub states: &'static [usize],
+    /// The runtime function of each of the member's slots, as indices into
+    /// [`EXTERNS`].
+    pub externs: &'static [usize],
+    /// The global sum each of the member's sum terms adds to.
+    pub sums: &'static [usize],
+    /// The arguments of the member's runtime-function calls, slot by slot.
+    pub extern_args: fn(&Params, &Coords, usize, &mut [f64]),
+    pub init: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
+    /// The rates of the member's states and its sum terms.
+    pub rates: fn(&Params, &Coords, &Vars, usize, &mut [f64], &mut [f64]),
+    pub jacobian: fn(&Params, &Coords, &Vars, usize, &mut FamilyJacobian),
+}
+/// The hydraulics at global scope.
+#[derive(Clone, Copy, Debug)]
+pub struct GlobalSystem {
+    pub states: &'static [usize],
+    pub externs: &'static [usize],
+    pub n_sums: usize,
+    pub extern_args: fn(&Params, &Coords, &mut [f64]),
+    pub init: fn(&Params, &Coords, &Vars, &mut [f64]),
+    pub rates: fn(&Params, &Coords, &Vars, &mut [f64]),
+    /// d(rates)/d(global states) and d(rates)/d(sums), row-major.
+    pub jacobian: fn(&Params, &Coords, &Vars, &mut [f64], &mut [f64]),
+}
+/// Every state of the model.
+pub static STATES: [StateInfo; 4] = [
+    StateInfo {
+        name: "V_H",
+        family: None,
+        unit: "m^3",
+        doc: "gas volume in the HPA: it starts at its lowest pressure (3.239), and grows as oil leaves into the cylinders",
+        source: "model-dsl/models/pump.bax:361",
+    },
+    StateInfo {
+        name: "V_L",
+        family: None,
+        unit: "m^3",
+        doc: "gas volume in the LPA: it starts full, grows as oil leaves into the cylinders and shrinks as leakage returns",
+        source: "model-dsl/models/pump.bax:362",
+    },
+    StateInfo {
+        name: "p",
+        family: Some(0),
+        unit: "Pa",
+        doc: "pressure in cylinder i (3.218): the suction side starts at PmaxL, the discharge side at PminH",
+        source: "model-dsl/models/pump.bax:375",
+    },
+    StateInfo {
+        name: "W",
+        family: Some(0),
+        unit: "m^3",
+        doc: "oil that has entered cylinder i since t = 0: with the gas volumes it makes oil conservation a checkable invariant",
+        source: "model-dsl/models/pump.bax:385",
+    },
+];
+/// Every runtime function of the model.
+pub static EXTERNS: [ExternInfo; 2] = [
+    ExternInfo {
+        name: "A_S",
+        args: &["ph"],
+        unit: "m^2",
+        doc: "flow area between the port of a cylinder at phase ph and the suction kidney, with its notch and half the land leakage",
+        source: "model-dsl/models/pump.bax:329",
+    },
+    ExternInfo {
+        name: "A_D",
+        args: &["ph"],
+        unit: "m^2",
+        doc: "flow area between the port of a cylinder at phase ph and the discharge kidney, with its notch and half the land leakage",
+        source: "model-dsl/models/pump.bax:330",
+    },
+];
+/// The hydraulics of each family that has any.
+pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
+    FamilySystem {
+        family: 0,
+        states: &[2, 3],
+        externs: &[0, 1],
+        sums: &[0, 1, 2],
+        extern_args: |p, q, i, out| {
+            out.copy_from_slice(&crate::family_i_extern_args(p, q, i))
+        },
+        init: |p, q, v, i, out| {
+            out
+                .copy_from_slice(
+                    &crate::family_i_init(
+                        p,
+                        q,
+                        v.own,
+                        v.global,
+                        v.ext_own,
+                        v.ext_global,
+                        i,
+                    ),
+                )
+        },
+        rates: |p, q, v, i, rates, sums| {
+            let (r, s) = crate::family_i_rates(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                i,
+            );
+            rates.copy_from_slice(&r);
+            sums.copy_from_slice(&s);
+        },
+        jacobian: |p, q, v, i, out| {
+            let (a, b, c, d) = crate::family_i_jacobian(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                i,
+            );
+            copy_rows(&a, out.rates_own);
+            copy_rows(&b, out.rates_global);
+            copy_rows(&c, out.sums_own);
+            copy_rows(&d, out.sums_global);
+        },
+    },
+];
+/// The global hydraulics, if the model has any.
+pub static GLOBAL_SYSTEM: Option<GlobalSystem> = Some(GlobalSystem {
+    states: &[0, 1],
+    externs: &[],
+    n_sums: 3,
+    extern_args: |p, q, out| out.copy_from_slice(&crate::global_extern_args(p, q)),
+    init: |p, q, v, out| {
+        out.copy_from_slice(&crate::global_init(p, q, v.global, v.ext_global, v.sums))
+    },
+    rates: |p, q, v, out| {
+        out.copy_from_slice(&crate::global_rates(p, q, v.global, v.ext_global, v.sums))
+    },
+    jacobian: |p, q, v, states, sums| {
+        let (a, b) = crate::global_jacobian(p, q, v.global, v.ext_global, v.sums);
+        copy_rows(&a, states);
+        copy_rows(&b, sums);
+    },
+});
+/// Copies rows into a row-major slice.
+fn copy_rows<const N: usize>(rows: &[[f64; N]], out: &mut [f64]) {
+    for (k, row) in rows.iter().enumerate() {
+        out[k * N..(k + 1) * N].copy_from_slice(row);
+    }
+}
 /// The sign of `x`, with `sign(0) = 0` (unlike `f64::signum`).
 #[must_use]
 pub fn sign(x: f64) -> f64 {

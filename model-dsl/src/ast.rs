@@ -45,6 +45,21 @@ pub enum ItemKind {
         unit: UnitExpr,
         range: CoordRange,
     },
+    /// `state NAME: UNIT init = EXPR rate = EXPR`: a state of the hydraulics, with its
+    /// value at t = 0 and its time derivative.
+    State {
+        name: Ident,
+        unit: UnitExpr,
+        init: Expr,
+        rate: Expr,
+    },
+    /// `extern NAME(ARG: UNIT, ...): UNIT`: a function the runtime computes (such as a
+    /// port area from the valve plate's geometry); its arguments may not depend on states.
+    Extern {
+        name: Ident,
+        args: Vec<(Ident, UnitExpr)>,
+        unit: UnitExpr,
+    },
     /// `let NAME[(ARG: UNIT, ...)][: UNIT] = EXPR`, a named quantity or a function.
     Let {
         name: Ident,

@@ -11,6 +11,8 @@ pub type FamilyId = usize;
 pub type LetId = usize;
 pub type FrameId = usize;
 pub type BodyId = usize;
+pub type StateId = usize;
+pub type ExternId = usize;
 
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -18,6 +20,10 @@ pub struct Model {
     /// Base parameters first in declaration order, then derived ones in dependency order.
     pub params: Vec<Param>,
     pub coords: Vec<Coord>,
+    /// States of the hydraulics, in declaration order.
+    pub states: Vec<State>,
+    /// Functions the runtime computes.
+    pub externs: Vec<Extern>,
     pub families: Vec<Family>,
     /// Named quantities and functions, in dependency order.
     pub lets: Vec<Let>,
@@ -61,6 +67,29 @@ pub struct Coord {
 pub enum CoordRange {
     Interval(Expr, Expr),
     Periodic(Expr),
+}
+
+#[derive(Clone, Debug)]
+pub struct State {
+    pub name: String,
+    /// A family state has one value per member.
+    pub family: Option<FamilyId>,
+    pub dim: Dim,
+    /// The value at t = 0.
+    pub init: Expr,
+    /// The time derivative.
+    pub rate: Expr,
+    pub doc: Option<String>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Extern {
+    pub name: String,
+    pub args: Vec<(String, Dim)>,
+    pub dim: Dim,
+    pub doc: Option<String>,
+    pub span: Span,
 }
 
 #[derive(Clone, Debug)]
@@ -317,6 +346,12 @@ pub enum ExprKind {
     Arg(usize),
     Let(LetId),
     Call(LetId, Vec<Expr>),
+    /// The value of a state (for a family state, this member's).
+    State(StateId),
+    /// A call of a runtime function.
+    Extern(ExternId, Vec<Expr>),
+    /// The sum over the members of a family of a family quantity.
+    Sum(FamilyId, Box<Expr>),
     /// Axis `k` (0-based) of a frame, as a unit vector in A.
     FrameAxis(FrameRef, usize),
     Neg(Box<Expr>),

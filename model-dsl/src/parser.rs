@@ -28,7 +28,7 @@ pub fn parse_expression(text: &str) -> Result<Expr, Diagnostic> {
 }
 
 /// The declaration keywords, for error messages.
-const ITEM_KEYWORDS: &str = "`param`, `derived`, `coord`, `let`, `frame`, `body`, `joint`, `load`, `gravity`, `output`, `closure`, `require` or `for`";
+const ITEM_KEYWORDS: &str = "`param`, `derived`, `coord`, `state`, `extern`, `let`, `frame`, `body`, `joint`, `load`, `gravity`, `output`, `closure`, `require` or `for`";
 
 struct Parser {
     tokens: Vec<Token>,
@@ -203,6 +203,42 @@ impl Parser {
                     unit,
                     value,
                 }
+            }
+            "state" => {
+                self.bump();
+                let name = self.ident("a state name")?;
+                self.expect(Tok::Colon, "`:` and the state's unit")?;
+                let unit = self.unit()?;
+                self.expect_keyword("init")?;
+                self.expect(Tok::Eq, "`=` and the initial value")?;
+                let init = self.expr()?;
+                self.expect_keyword("rate")?;
+                self.expect(Tok::Eq, "`=` and the time derivative")?;
+                let rate = self.expr()?;
+                ItemKind::State {
+                    name,
+                    unit,
+                    init,
+                    rate,
+                }
+            }
+            "extern" => {
+                self.bump();
+                let name = self.ident("a function name")?;
+                self.expect(Tok::LParen, "`(` and the arguments")?;
+                let mut args = Vec::new();
+                loop {
+                    let arg = self.ident("an argument name")?;
+                    self.expect(Tok::Colon, "`:` and the argument's unit")?;
+                    args.push((arg, self.unit()?));
+                    if !self.eat(&Tok::Comma) {
+                        break;
+                    }
+                }
+                self.expect(Tok::RParen, "`)`")?;
+                self.expect(Tok::Colon, "`:` and the result's unit")?;
+                let unit = self.unit()?;
+                ItemKind::Extern { name, args, unit }
             }
             "frame" => {
                 self.bump();
@@ -671,6 +707,10 @@ pub fn is_reserved(name: &str) -> bool {
         "param"
             | "derived"
             | "coord"
+            | "state"
+            | "extern"
+            | "init"
+            | "rate"
             | "let"
             | "frame"
             | "body"

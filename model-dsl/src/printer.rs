@@ -49,6 +49,34 @@ fn print_item(out: &mut String, item: &Item, indent: usize) {
                 CoordRange::Periodic(p) => write!(out, "periodic {}", expr_text(p)).unwrap(),
             }
         }
+        ItemKind::State {
+            name,
+            unit,
+            init,
+            rate,
+        } => write!(
+            out,
+            "state {}: {} init = {} rate = {}",
+            name.name,
+            unit_text(unit),
+            expr_text(init),
+            expr_text(rate)
+        )
+        .unwrap(),
+        ItemKind::Extern { name, args, unit } => {
+            let list: Vec<String> = args
+                .iter()
+                .map(|(a, u)| format!("{}: {}", a.name, unit_text(u)))
+                .collect();
+            write!(
+                out,
+                "extern {}({}): {}",
+                name.name,
+                list.join(", "),
+                unit_text(unit)
+            )
+            .unwrap();
+        }
         ItemKind::Let {
             name,
             args,

@@ -17,6 +17,8 @@ enum DeclKind {
     Param,
     Derived,
     Coord,
+    State,
+    Extern,
     Let,
     Frame,
     Body,
@@ -32,6 +34,8 @@ impl DeclKind {
         match self {
             DeclKind::Param | DeclKind::Derived => "parameter",
             DeclKind::Coord => "coordinate",
+            DeclKind::State => "state",
+            DeclKind::Extern => "runtime function",
             DeclKind::Let => "quantity",
             DeclKind::Frame => "frame",
             DeclKind::Body => "body",
@@ -98,7 +102,7 @@ pub fn check(source: Source, file: &ast::File) -> Result<Model, Diagnostics> {
         lets: Vec::new(),
         frames: Vec::new(),
     };
-    let mut counts = [0usize; 11];
+    let mut counts = [0usize; 13];
     for item in &file.items {
         c.collect(item, None, &mut counts);
     }
@@ -122,6 +126,8 @@ fn item_name(item: &ast::Item) -> Option<(&ast::Ident, DeclKind)> {
         ItemKind::Param { name, .. } => (name, DeclKind::Param),
         ItemKind::Derived { name, .. } => (name, DeclKind::Derived),
         ItemKind::Coord { name, .. } => (name, DeclKind::Coord),
+        ItemKind::State { name, .. } => (name, DeclKind::State),
+        ItemKind::Extern { name, .. } => (name, DeclKind::Extern),
         ItemKind::Let { name, .. } => (name, DeclKind::Let),
         ItemKind::Frame { name, .. } => (name, DeclKind::Frame),
         ItemKind::Body { name, .. } => (name, DeclKind::Body),
@@ -137,7 +143,7 @@ fn item_name(item: &ast::Item) -> Option<(&ast::Ident, DeclKind)> {
 impl<'a> Checker<'a> {
     // ---------------------------------------------------------------- declarations
 
-    fn collect(&mut self, item: &'a ast::Item, family: Option<FamilyId>, counts: &mut [usize; 11]) {
+    fn collect(&mut self, item: &'a ast::Item, family: Option<FamilyId>, counts: &mut [usize; 13]) {
         if let ItemKind::For {
             index,
             items,
@@ -200,7 +206,11 @@ impl<'a> Checker<'a> {
         let Some((name, kind)) = item_name(item) else {
             return;
         };
-        if family.is_some() && matches!(kind, DeclKind::Param | DeclKind::Derived | DeclKind::Coord)
+        if family.is_some()
+            && matches!(
+                kind,
+                DeclKind::Param | DeclKind::Derived | DeclKind::Coord | DeclKind::Extern
+            )
         {
             self.diags.push(
                 Diagnostic::new(
@@ -510,6 +520,8 @@ impl<'a> Checker<'a> {
         }
         let families = self.check_families();
         let mut coords = Vec::new();
+        let mut states = Vec::new();
+        let mut externs = Vec::new();
         let mut bodies = Vec::new();
         let mut joints = Vec::new();
         let mut loads = Vec::new();
@@ -528,6 +540,35 @@ impl<'a> Checker<'a> {
                 ItemKind::Coord { name, unit, range } => {
                     if let Some(c) = self.check_coord(name, unit, range, doc, span) {
                         coords.push(c);
+                    }
+                }
+                ItemKind::State {
+                    name,
+                    unit,
+                    init,
+                    rate,
+                } => {
+                    if let Some(st) = self.check_state(name, unit, init, rate, scope, doc, span) {
+                        states.push(st);
+                    }
+                }
+                ItemKind::Extern { name, args, unit } => {
+                    let mut dims = Vec::new();
+                    let mut ok = true;
+                    for (a, u) in args {
+                        match self.unit(u) {
+                            Ok(u) => dims.push((a.name.clone(), u.dim)),
+                            Err(()) => ok = false,
+                        }
+                    }
+                    if let (true, Ok(u)) = (ok, self.unit(unit)) {
+                        externs.push(Extern {
+                            name: name.name.clone(),
+                            args: dims,
+                            dim: u.dim,
+                            doc,
+                            span,
+                        });
                     }
                 }
                 ItemKind::Body { name, fields } => {
@@ -663,6 +704,8 @@ impl<'a> Checker<'a> {
             source,
             params: std::mem::take(&mut self.params),
             coords,
+            states,
+            externs,
             families,
             lets: std::mem::take(&mut self.lets)
                 .into_iter()
@@ -906,6 +949,39 @@ impl<'a> Checker<'a> {
             name: name.name.clone(),
             dim: unit.dim,
             range,
+            doc,
+            span,
+        })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn check_state(
+        &mut self,
+        name: &ast::Ident,
+        unit: &ast::UnitExpr,
+        init: &ast::Expr,
+        rate: &ast::Expr,
+        scope: Scope,
+        doc: Option<String>,
+        span: Span,
+    ) -> Option<State> {
+        let unit = self.unit(unit).ok()?;
+        let init = self.expr_report(init, scope);
+        let rate = self.expr_report(rate, scope);
+        let (init, rate) = (init?, rate?);
+        let ok = self.expect_scalar(&init)
+            & self.expect_dim(&init, unit.dim, "the initial value of this state")
+            & self.expect_scalar(&rate)
+            & self.expect_dim(&rate, unit.dim / Dim::TIME, "the rate of this state");
+        if !ok {
+            return None;
+        }
+        Some(State {
+            name: name.name.clone(),
+            family: scope.family,
+            dim: unit.dim,
+            init,
+            rate,
             doc,
             span,
         })
@@ -1619,6 +1695,24 @@ impl<'a> Checker<'a> {
                 let dim = unit_dim_quiet(unit).ok_or(None)?;
                 mk(ExprKind::Coord(decl.id), Ty::Scalar(dim))
             }
+            DeclKind::State => {
+                let ItemKind::State { unit, .. } = &decl.item.kind else {
+                    unreachable!()
+                };
+                let dim = unit_dim_quiet(unit).ok_or(None)?;
+                mk(ExprKind::State(decl.id), Ty::Scalar(dim))
+            }
+            DeclKind::Extern => Err(Some(
+                Diagnostic::new(
+                    Code::Arity,
+                    format!(
+                        "`{}` is a runtime function; call it with its arguments",
+                        id.name
+                    ),
+                )
+                .primary(span, "missing arguments")
+                .secondary(decl.name_span, "declared here"),
+            )),
             DeclKind::Let => {
                 let d = self.by_name[&id.name];
                 let ty = match self.let_ty.get(&d) {
@@ -1705,6 +1799,9 @@ impl<'a> Checker<'a> {
                 span,
             });
         }
+        if func.name == "sum" {
+            return self.sum(func, args, span, scope);
+        }
         if let Some(b) = Builtin::lookup(&func.name) {
             let mut vals = Vec::new();
             for a in args {
@@ -1753,6 +1850,9 @@ impl<'a> Checker<'a> {
                     span,
                 })
             }
+            Ok(decl) if decl.kind == DeclKind::Extern => {
+                self.extern_call(decl, func, args, span, scope)
+            }
             Ok(decl) => Err(Some(
                 Diagnostic::new(
                     Code::Type,
@@ -1783,6 +1883,119 @@ impl<'a> Checker<'a> {
             }
             Err(None) => Err(None),
         }
+    }
+
+    fn extern_call(
+        &mut self,
+        decl: Decl<'a>,
+        func: &ast::Ident,
+        args: &[ast::Expr],
+        span: Span,
+        scope: Scope,
+    ) -> CResult<Expr> {
+        let ItemKind::Extern {
+            args: params, unit, ..
+        } = &decl.item.kind
+        else {
+            unreachable!()
+        };
+        if params.len() != args.len() {
+            return Err(Some(
+                Diagnostic::new(
+                    Code::Arity,
+                    format!(
+                        "`{}` takes {} argument(s), not {}",
+                        func.name,
+                        params.len(),
+                        args.len()
+                    ),
+                )
+                .primary(span, "wrong number of arguments"),
+            ));
+        }
+        let dim = unit_dim_quiet(unit).ok_or(None)?;
+        let mut vals = Vec::new();
+        for (a, (pname, punit)) in args.iter().zip(params) {
+            let v = self.expr(a, scope)?;
+            let pdim = unit_dim_quiet(punit).ok_or(None)?;
+            if v.ty != Ty::Scalar(pdim) && !is_zero(&v) {
+                return Err(Some(
+                    Diagnostic::new(
+                        Code::Dimension,
+                        format!(
+                            "argument `{}` of `{}` is a scalar in {pdim}, but this is {}",
+                            pname.name, func.name, v.ty
+                        ),
+                    )
+                    .primary(v.span, format!("this is {}", v.ty)),
+                ));
+            }
+            vals.push(v);
+        }
+        Ok(Expr {
+            kind: ExprKind::Extern(decl.id, vals),
+            ty: Ty::Scalar(dim),
+            span,
+        })
+    }
+
+    /// `sum(x)`: outside a family, the sum over its members of a family quantity.
+    fn sum(
+        &mut self,
+        func: &ast::Ident,
+        args: &[ast::Expr],
+        span: Span,
+        scope: Scope,
+    ) -> CResult<Expr> {
+        let [arg] = args else {
+            return Err(Some(
+                Diagnostic::new(
+                    Code::Arity,
+                    format!("`sum` takes one argument, not {}", args.len()),
+                )
+                .primary(span, "wrong number of arguments"),
+            ));
+        };
+        let misplaced = |msg: &str, at: Span| {
+            Err(Some(
+                Diagnostic::new(Code::Misplaced, format!("`{}` {msg}", func.name))
+                    .primary(at, "here")
+                    .note("write `sum(x)` outside the family, where `x` is a quantity or state declared inside it"),
+            ))
+        };
+        if scope.family.is_some() {
+            return misplaced("sums over a family from outside it", span);
+        }
+        let A::Name(id) = &arg.kind else {
+            return misplaced("takes the name of a family quantity", arg.span);
+        };
+        let Some(&d) = self.by_name.get(&id.name) else {
+            return Err(Some(self.unknown(id, scope)));
+        };
+        let family = match self.decls.get(d) {
+            Some(decl) if matches!(decl.kind, DeclKind::Let | DeclKind::State) => match decl.family
+            {
+                Some(f) => f,
+                None => return misplaced("sums a family quantity, and this is not one", id.span),
+            },
+            _ => return misplaced("sums a quantity or state", id.span),
+        };
+        let inner = self.expr(
+            arg,
+            Scope {
+                family: Some(family),
+                args: &[],
+            },
+        )?;
+        if matches!(inner.ty, Ty::Matrix(_)) {
+            return misplaced("sums scalars and vectors", arg.span);
+        }
+        let ty = inner.ty;
+        Ok(Expr {
+            kind: ExprKind::Sum(family, Box::new(inner)),
+            ty,
+            span,
+        })
     }
 
     fn builtin(
@@ -2090,6 +2303,9 @@ fn non_param_use(e: &Expr) -> Option<Span> {
         | ExprKind::Index(_)
         | ExprKind::Arg(_)
         | ExprKind::Let(_)
+        | ExprKind::State(_)
+        | ExprKind::Extern(..)
+        | ExprKind::Sum(..)
         | ExprKind::Call(..)
         | ExprKind::FrameAxis(..)
         | ExprKind::Der(..)

@@ -30,6 +30,9 @@ pub enum Error {
     #[error(transparent)]
     NonFinite(Box<NonFinite>),
 
+    #[error(transparent)]
+    Solver(Box<SolverFailed>),
+
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
@@ -85,4 +88,14 @@ pub struct NonFinite {
     pub source_location: String,
     pub time: f64,
     pub state: String,
+}
+
+/// The integrator stopped: it could not converge, or the state stopped being finite.
+#[derive(Debug, thiserror::Error)]
+#[error("the integrator ({method}) failed at t = {time:.9} s: {message}\n  state: {state}")]
+pub struct SolverFailed {
+    pub method: String,
+    pub time: f64,
+    pub state: String,
+    pub message: String,
 }

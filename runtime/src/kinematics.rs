@@ -79,10 +79,10 @@ pub struct Instance {
 
 fn instances(
     p: &Params,
-    entities: impl Iterator<Item = (&'static str, Option<usize>)>,
+    entities: impl Iterator<Item = (usize, &'static str, Option<usize>)>,
 ) -> Result<Vec<Instance>, Error> {
     let mut out = Vec::new();
-    for (k, (name, family)) in entities.enumerate() {
+    for (k, name, family) in entities {
         match family {
             None => out.push(Instance {
                 name: name.to_string(),
@@ -107,12 +107,26 @@ fn instances(
 
 /// Every body instance, in the order of [`BODIES`].
 pub fn body_instances(p: &Params) -> Result<Vec<Instance>, Error> {
-    instances(p, BODIES.iter().map(|b| (b.name, b.family)))
+    instances(
+        p,
+        BODIES
+            .iter()
+            .enumerate()
+            .map(|(k, b)| (k, b.name, b.family)),
+    )
 }
 
-/// Every output instance, in the order of [`OUTPUTS`].
+/// Every kinematic output instance, in the order of [`OUTPUTS`]; the outputs that
+/// read the hydraulics belong to `simulate`.
 pub fn output_instances(p: &Params) -> Result<Vec<Instance>, Error> {
-    instances(p, OUTPUTS.iter().map(|o| (o.name, o.family)))
+    instances(
+        p,
+        OUTPUTS
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| !o.dynamic)
+            .map(|(k, o)| (k, o.name, o.family)),
+    )
 }
 
 /// The motion of every body instance and the value of every output instance at
@@ -167,7 +181,7 @@ pub fn evaluate(p: &Params, traj: &Trajectory) -> Result<Record, Error> {
         let mut row = Vec::with_capacity(outputs.len());
         for o in &outputs {
             let info = &OUTPUTS[o.entity];
-            let v = (info.eval)(p, q, o.index);
+            let v = (info.eval)(p, q, &generated::Vars::EMPTY, o.index);
             if !finite(&v) {
                 return Err(non_finite(
                     &format!("output `{}`", o.name),

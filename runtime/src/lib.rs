@@ -10,14 +10,20 @@
 //! - [`kinematics::evaluate`]: every body's motion and every output at every sample.
 //! - [`output::write_json`], [`output::write_csv`], [`report`]: results on disk,
 //!   written atomically ([`output::write_to`]).
+//! - [`simulate::simulate`]: the hydraulics integrated with a stiff method and the
+//!   generated Jacobian ([`hydraulics::System`]), port areas from the valve plate's
+//!   geometry ([`valve_plate`]); [`summary`] writes `summary.json` and the time series.
 //! - [`error::Error`]: what can go wrong, with where and at which state.
 
 pub mod drive;
 pub mod error;
+pub mod hydraulics;
 pub mod kinematics;
 pub mod output;
 pub mod params;
 pub mod report;
+pub mod simulate;
+pub mod summary;
 pub mod valve_plate;
 
 pub use error::Error;

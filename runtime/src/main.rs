@@ -1,6 +1,7 @@
 //! The `bentaxis` command line.
 
-use bentaxis::{Error, kinematics, output, params, report};
+use bentaxis::simulate::{Method, Options, Start};
+use bentaxis::{Error, hydraulics, kinematics, output, params, report, simulate, summary};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -46,6 +47,49 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Integrate the hydraulics: cylinder pressures and flows, accumulators.
+    Simulate {
+        /// Shaft speed in rpm: a number or an expression in t (seconds).
+        #[arg(long, allow_hyphen_values = true)]
+        speed_rpm: String,
+        /// Yoke angle in degrees: a number or an expression in t.
+        #[arg(long, allow_hyphen_values = true)]
+        yoke_deg: String,
+        /// Length of the run in seconds.
+        #[arg(long, allow_hyphen_values = true)]
+        duration: f64,
+        /// Output samples per second.
+        #[arg(long, allow_hyphen_values = true)]
+        rate: f64,
+        /// A parameter file (TOML); the reference pump if omitted.
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// The directory for timeseries.csv and summary.json.
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, value_enum, default_value_t = MethodArg::Bdf)]
+        method: MethodArg,
+        /// Relative tolerance of the integrator.
+        #[arg(long, default_value_t = 1e-8)]
+        rtol: f64,
+        /// How the cylinders start: the seed's rule, or a periodic steady state.
+        #[arg(long, value_enum, default_value_t = StartArg::Seed)]
+        start: StartArg,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MethodArg {
+    Bdf,
+    Esdirk34,
+    TrBdf2,
+    Tsit45,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum StartArg {
+    Seed,
+    Periodic,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -58,6 +102,41 @@ enum ParamsFormat {
 enum DataFormat {
     Json,
     Csv,
+}
+
+fn simulate_command(
+    drives: &kinematics::Drives,
+    p: &generated::Params,
+    duration: f64,
+    rate: f64,
+    opts: &Options,
+    out: &std::path::Path,
+) -> Result<(), Error> {
+    std::fs::create_dir_all(out).map_err(|source| Error::Io {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    let bar = indicatif::ProgressBar::new(1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {percent:>3}% of simulated time, {elapsed} elapsed, {eta} left",
+        )
+        .expect("a valid template"),
+    );
+    let externs = hydraulics::Externs::for_model(p)?;
+    let run = simulate::simulate(p, drives, duration, rate, opts, externs, &|f| {
+        bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64)
+    });
+    bar.finish_and_clear();
+    let run = run?;
+    let summary = summary::summarize(&run, p, opts, duration, rate)?;
+    output::write_to(Some(&out.join("timeseries.csv")), |w| {
+        summary::write_timeseries(&run, w)
+    })?;
+    output::write_to(Some(&out.join("summary.json")), |w| {
+        serde_json::to_writer_pretty(&mut *w, &summary)?;
+        writeln!(w)
+    })
 }
 
 fn run(cli: Cli) -> Result<(), Error> {
@@ -86,6 +165,35 @@ fn run(cli: Cli) -> Result<(), Error> {
                 DataFormat::Json => output::write_json(&rec, w),
                 DataFormat::Csv => output::write_csv(&rec, w),
             })
+        }
+        Command::Simulate {
+            speed_rpm,
+            yoke_deg,
+            duration,
+            rate,
+            params,
+            out,
+            method,
+            rtol,
+            start,
+        } => {
+            let drives = kinematics::Drives::parse(&speed_rpm, &yoke_deg)?;
+            let p = params::load(params.as_deref())?;
+            let opts = Options {
+                method: match method {
+                    MethodArg::Bdf => Method::Bdf,
+                    MethodArg::Esdirk34 => Method::Esdirk34,
+                    MethodArg::TrBdf2 => Method::TrBdf2,
+                    MethodArg::Tsit45 => Method::Tsit45,
+                },
+                rtol,
+                start: match start {
+                    StartArg::Seed => Start::Seed,
+                    StartArg::Periodic => Start::Periodic,
+                },
+                ..Options::default()
+            };
+            simulate_command(&drives, &p, duration, rate, &opts, &out)
         }
     }
 }

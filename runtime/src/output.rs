@@ -152,7 +152,7 @@ pub fn write_json(rec: &Record, out: &mut dyn Write) -> std::io::Result<()> {
         for (e, info) in OUTPUTS
             .iter()
             .enumerate()
-            .filter(|(_, o)| o.family == Some(f))
+            .filter(|(_, o)| o.family == Some(f) && !o.dynamic)
         {
             if !first {
                 write!(out, ",")?;

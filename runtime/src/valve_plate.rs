@@ -23,7 +23,11 @@
 //! the full port area when the port lies wholly over the kidney.
 //!
 //! Over the lands, the port still leaks through the running gap: `h_leak` times the
-//! port's perimeter (the notebook's `Aor1`), added everywhere.
+//! port's perimeter (the notebook's `Aor1`). The leak goes to the kidneys by the
+//! notebook's clipped-sine blend across the lands (`Unit11`, `Unit22`): wholly to the
+//! suction kidney a land's width past TDC, wholly to the discharge kidney past BDC,
+//! half each on the lands. It fades as the port opens, so a fully open port's area is
+//! exactly the port's own, and no cylinder is ever joined to both kidneys at once.
 
 use std::f64::consts::{PI, TAU};
 
@@ -35,10 +39,13 @@ pub struct Geometry {
     pub r3: f64,
     /// Angle between the centres of the round ends of a cylinder's port on the barrel.
     pub zeta_c: f64,
-    /// Angle from TDC to the centre of the first round end of the suction kidney; the
-    /// plate is symmetric, so the suction kidney spans `[ζ1, π − ζ1]` and the discharge
-    /// kidney `[π + ζ1, 2π − ζ1]` between the centres of their round ends.
+    /// Angle from TDC to the centre of the suction kidney's first round end (and from
+    /// BDC to the discharge kidney's).
     pub zeta_1: f64,
+    /// Angle from the centre of the suction kidney's last round end to BDC (and from
+    /// the discharge kidney's to TDC): the suction kidney spans `[ζ1, π − ζ2]` and the
+    /// discharge kidney `[π + ζ1, 2π − ζ2]` between the centres of their round ends.
+    pub zeta_2: f64,
     /// Length of each relief notch along the mean radius, and its cross-section there.
     pub l45: f64,
     pub a45: f64,
@@ -157,19 +164,35 @@ impl Geometry {
     /// The span of a plate kidney between the centres of its round ends.
     pub fn kidney_span(&self, k: Kidney) -> (f64, f64) {
         match k {
-            Kidney::Suction => (self.zeta_1, PI - self.zeta_1),
-            Kidney::Discharge => (PI + self.zeta_1, TAU - self.zeta_1),
+            Kidney::Suction => (self.zeta_1, PI - self.zeta_2),
+            Kidney::Discharge => (PI + self.zeta_1, TAU - self.zeta_2),
         }
     }
 
     /// The flow area between the port of a cylinder at phase `phase` (its centre's
-    /// angle from TDC) and kidney `k`: the direct overlap, the relief notch, and half
-    /// the leakage area (the other half goes to the other kidney).
+    /// angle from TDC) and kidney `k`: the direct overlap, the relief notch, and the
+    /// kidney's share of the land leakage.
     pub fn area(&self, phase: f64, k: Kidney) -> f64 {
         let phase = wrap(phase);
         let (a1, b1) = (phase - self.zeta_c / 2.0, phase + self.zeta_c / 2.0);
-        let (a2, b2) = self.kidney_span(k);
-        self.overlap(a1, b1, a2, b2) + self.notch(a1, b1, a2) + 0.5 * self.leak_area()
+        let overlap = |k: Kidney| {
+            let (a2, b2) = self.kidney_span(k);
+            self.overlap(a1, b1, a2, b2)
+        };
+        let (a2, _) = self.kidney_span(k);
+        let open = (overlap(Kidney::Suction) + overlap(Kidney::Discharge)) / self.port_area();
+        let leak = self.leak_area() * self.leak_share(phase, k) * (1.0 - open).max(0.0);
+        overlap(k) + self.notch(a1, b1, a2) + leak
+    }
+
+    /// The share of the land leakage that goes to a kidney: the clipped sine of the
+    /// notebook's boundary pressure, 1/2 on the lands.
+    pub fn leak_share(&self, phase: f64, k: Kidney) -> f64 {
+        let s = (phase.sin() / self.zeta_1.sin()).clamp(-1.0, 1.0);
+        match k {
+            Kidney::Suction => 0.5 * (1.0 + s),
+            Kidney::Discharge => 0.5 * (1.0 - s),
+        }
     }
 
     /// The relief notch ahead of the kidney whose arc starts at `kidney_start`, seen by
@@ -248,6 +271,7 @@ mod tests {
             r3: 0.033,
             zeta_c: 12f64.to_radians(),
             zeta_1: 30f64.to_radians(),
+            zeta_2: 30f64.to_radians(),
             l45: 0.004,
             a45: 1.5e-6,
             h_leak: 20e-6,
@@ -291,7 +315,7 @@ mod tests {
     #[test]
     fn area_is_continuous_periodic_and_full_when_open() {
         let g = plate();
-        let full = g.port_area() + 0.5 * g.leak_area();
+        let full = g.port_area();
         let n = 20_000;
         let mut prev = g.area(0.0, Kidney::Suction);
         let mut max_jump: f64 = 0.0;
@@ -309,7 +333,10 @@ mod tests {
             "fully open at 90 deg"
         );
         assert!((g.area(3.0 * PI / 2.0, Kidney::Discharge) - full).abs() < 1e-12 * full);
-        // Over the land at TDC and BDC the port only leaks.
+        // Over the land at TDC and BDC the port only leaks, half to each kidney; fully
+        // open to one kidney, it sees nothing of the other.
+        assert_eq!(g.area(PI / 2.0, Kidney::Discharge), 0.0);
+        assert_eq!(g.area(3.0 * PI / 2.0, Kidney::Suction), 0.0);
         for phase in [0.0, PI] {
             for k in [Kidney::Suction, Kidney::Discharge] {
                 assert!(
@@ -326,7 +353,8 @@ mod tests {
         let (start, _) = g.kidney_span(Kidney::Suction);
         // The round ends first touch when their centres are 2 Rk apart.
         let touch = start - g.zeta_c / 2.0 - 2.0 * (g.rk() / g.rm()).asin();
-        let before = g.area(touch - 1e-4, Kidney::Suction) - 0.5 * g.leak_area();
+        let leak = |phase: f64| g.leak_area() * g.leak_share(phase, Kidney::Suction);
+        let before = g.area(touch - 1e-4, Kidney::Suction) - leak(touch - 1e-4);
         assert!(
             before > 0.0 && before < g.a45,
             "the notch alone conducts: {before}"
@@ -334,7 +362,7 @@ mod tests {
         let without = Geometry { a45: 0.0, ..g };
         assert_eq!(
             without.area(touch - 1e-4, Kidney::Suction),
-            0.5 * g.leak_area()
+            leak(touch - 1e-4)
         );
     }
 

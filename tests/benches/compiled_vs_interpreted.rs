@@ -31,7 +31,9 @@ fn compiled(bencher: divan::Bencher) {
             acc += (BODIES[b.entity].motion)(&p, q, b.index).alpha[2];
         }
         for o in &outputs {
-            if let OutputValue::Scalar(v) = (OUTPUTS[o.entity].eval)(&p, q, o.index) {
+            if let OutputValue::Scalar(v) =
+                (OUTPUTS[o.entity].eval)(&p, q, &generated::Vars::EMPTY, o.index)
+            {
                 acc += v;
             }
         }

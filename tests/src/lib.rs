@@ -31,7 +31,7 @@ pub fn output(p: &Params, name: &str, q: &Coords, i: usize) -> OutputValue {
         .iter()
         .find(|o| o.name == name)
         .unwrap_or_else(|| panic!("no output `{name}`"));
-    (info.eval)(p, q, i)
+    (info.eval)(p, q, &generated::Vars::EMPTY, i)
 }
 
 pub fn scalar(v: OutputValue) -> f64 {

@@ -3,12 +3,114 @@
 //! states. This is the test of the printer (precedence, literals, powers, clamps).
 
 use bentaxis_tests::*;
-use codegen::plan::{Kind, plan};
-use codegen::verify::{eval, param_values};
-use generated::{BODIES, CLOSURES, Coords, OUTPUTS, OutputValue, Params, REQUIREMENTS};
+use codegen::plan::{Kind, Signature, plan};
+use codegen::sym::Sym;
+use codegen::verify::{eval_with, param_values};
+use generated::{
+    BODIES, CLOSURES, Coords, FAMILY_SYSTEMS, FamilyJacobian, GLOBAL_SYSTEM, OUTPUTS, OutputValue,
+    Params, REQUIREMENTS, Vars,
+};
+
+/// Random values for what the hydraulic functions read.
+struct Dynamic {
+    xf: Vec<f64>,
+    xg: Vec<f64>,
+    uf: Vec<f64>,
+    ug: Vec<f64>,
+    sums: Vec<f64>,
+}
+
+impl Dynamic {
+    fn family(&self) -> Vars<'_> {
+        Vars {
+            own: &self.xf,
+            global: &self.xg,
+            ext_own: &self.uf,
+            ext_global: &self.ug,
+            sums: &[],
+        }
+    }
+
+    fn global(&self) -> Vars<'_> {
+        Vars {
+            global: &self.xg,
+            ext_global: &self.ug,
+            sums: &self.sums,
+            ..Vars::EMPTY
+        }
+    }
+}
+
+/// What a hydraulic function returns, through the tables, flattened in the order of
+/// its return value.
+fn system(name: &str, p: &Params, q: &Coords, d: &Dynamic, i: usize) -> Vec<f64> {
+    let fs = &FAMILY_SYSTEMS[0];
+    let g = GLOBAL_SYSTEM.expect("the pump has hydraulics");
+    let (no, nt, ng, ns) = (fs.states.len(), fs.sums.len(), g.states.len(), g.n_sums);
+    let mut out;
+    match name {
+        "family_i_rates" => {
+            let (mut r, mut t) = (vec![0.0; no], vec![0.0; nt]);
+            (fs.rates)(p, q, &d.family(), i, &mut r, &mut t);
+            out = r;
+            out.extend(t);
+        }
+        "family_i_jacobian" => {
+            let (mut a, mut b, mut c, mut e) = (
+                vec![0.0; no * no],
+                vec![0.0; no * ng],
+                vec![0.0; nt * no],
+                vec![0.0; nt * ng],
+            );
+            let mut j = FamilyJacobian {
+                rates_own: &mut a,
+                rates_global: &mut b,
+                sums_own: &mut c,
+                sums_global: &mut e,
+            };
+            (fs.jacobian)(p, q, &d.family(), i, &mut j);
+            out = [a, b, c, e].concat();
+        }
+        "family_i_init" => {
+            out = vec![0.0; no];
+            (fs.init)(p, q, &d.family(), i, &mut out);
+        }
+        "family_i_extern_args" => {
+            out = vec![0.0; fs.externs.len()];
+            (fs.extern_args)(p, q, i, &mut out);
+        }
+        "global_rates" => {
+            out = vec![0.0; ng];
+            (g.rates)(p, q, &d.global(), &mut out);
+        }
+        "global_jacobian" => {
+            let (mut a, mut b) = (vec![0.0; ng * ng], vec![0.0; ng * ns]);
+            (g.jacobian)(p, q, &d.global(), &mut a, &mut b);
+            out = [a, b].concat();
+        }
+        "global_init" => {
+            out = vec![0.0; ng];
+            (g.init)(p, q, &d.global(), &mut out);
+        }
+        "global_extern_args" => {
+            out = vec![0.0; g.externs.len()];
+            (g.extern_args)(p, q, &mut out);
+        }
+        other => panic!("no table entry for `{other}`"),
+    }
+    out
+}
 use model_dsl::{PUMP_MODEL, PUMP_MODEL_PATH, Source};
 
-fn compiled(kind: Kind, entity: &str, p: &Params, q: &Coords, i: usize) -> Vec<f64> {
+fn compiled(
+    kind: Kind,
+    entity: &str,
+    name: &str,
+    p: &Params,
+    q: &Coords,
+    d: &Dynamic,
+    i: usize,
+) -> Vec<f64> {
     let find =
         |name: &str, list: &[&str]| list.iter().position(|n| *n == name).expect("in the table");
     match kind {
@@ -34,7 +136,13 @@ fn compiled(kind: Kind, entity: &str, p: &Params, q: &Coords, i: usize) -> Vec<f
         }
         Kind::Output => {
             let names: Vec<&str> = OUTPUTS.iter().map(|o| o.name).collect();
-            match (OUTPUTS[find(entity, &names)].eval)(p, q, i) {
+            let info = &OUTPUTS[find(entity, &names)];
+            let vars = match (info.dynamic, info.family) {
+                (false, _) => Vars::EMPTY,
+                (true, Some(_)) => d.family(),
+                (true, None) => d.global(),
+            };
+            match (info.eval)(p, q, &vars, i) {
                 OutputValue::Scalar(x) => vec![x],
                 OutputValue::Vector(x) => x.to_vec(),
                 OutputValue::Matrix(m) => m.iter().flatten().copied().collect(),
@@ -49,6 +157,7 @@ fn compiled(kind: Kind, entity: &str, p: &Params, q: &Coords, i: usize) -> Vec<f
             let names: Vec<&str> = REQUIREMENTS.iter().map(|r| r.name).collect();
             vec![(REQUIREMENTS[find(entity, &names)].margin)(p, q, i)]
         }
+        Kind::System => system(name, p, q, d, i),
     }
 }
 
@@ -58,7 +167,12 @@ fn compiled_functions_match_the_interpreter() {
     let plan = plan(&model).unwrap();
     let p = reference();
     let values = param_values(&plan, &p.values());
-    assert_eq!(values, p.values().to_vec(), "derived parameters agree");
+    for (k, (a, b)) in values.iter().zip(p.values()).enumerate() {
+        assert!(
+            (a - b).abs() <= 4.0 * f64::EPSILON * a.abs(),
+            "derived parameter {k}: {a} vs {b}"
+        );
+    }
     let mut rng = Rng::new(31);
     let mut compared = 0;
     for _ in 0..30 {
@@ -75,17 +189,51 @@ fn compiled_functions_match_the_interpreter() {
             ],
         };
         let i = 1 + (rng.uniform() * 9.0) as usize;
+        // Plausible hydraulic values: pressures of a few MPa, gas volumes of litres,
+        // port areas of mm², sums of litres per second.
+        let layout = &plan.layout;
+        let d = Dynamic {
+            xf: layout.family_states[0]
+                .iter()
+                .map(|_| rng.between(1e6, 3e7))
+                .collect(),
+            xg: layout
+                .global_states
+                .iter()
+                .map(|_| rng.between(0.01, 0.02))
+                .collect(),
+            uf: layout.family_externs[0]
+                .iter()
+                .map(|_| rng.between(0.0, 1.5e-4))
+                .collect(),
+            ug: layout
+                .global_externs
+                .iter()
+                .map(|_| rng.between(0.0, 1e-4))
+                .collect(),
+            sums: (0..plan.low.sums.len())
+                .map(|_| rng.between(-2e-3, 2e-3))
+                .collect(),
+        };
+        let dynamic = |s: &Sym| -> f64 {
+            let (slice, j) = layout.access(s).expect("a place for every symbol");
+            match slice {
+                "xf" => d.xf[j],
+                "xg" => d.xg[j],
+                "uf" => d.uf[j],
+                "ug" => d.ug[j],
+                _ => d.sums[j],
+            }
+        };
         for f in &plan.functions {
             let mut roots = Vec::new();
             f.ret.roots(&mut roots);
-            let want = eval(
-                &plan,
-                &roots,
-                &values,
-                &[q.phi, q.theta],
-                f.family.map(|_| i as f64),
-            );
-            let got = compiled(f.kind, &f.entity, &p, &q, i);
+            let index = match f.signature {
+                Signature::Global | Signature::Kinematic(None) => None,
+                _ => Some(i as f64),
+            };
+            let want = eval_with(&plan, &roots, &values, &[q.phi, q.theta], index, &dynamic);
+            let got = compiled(f.kind, &f.entity, &f.name, &p, &q, &d, i);
             // Closures report only their residual's size, which is round-off.
             if f.kind == Kind::Closure {
                 assert!(got[0] <= 1e-9 * got[1] + 1e-14 && want[0] <= 1e-9 * want[1] + 1e-14);

@@ -29,6 +29,8 @@ pub struct RustRenderer<'a> {
     pub index: &'a [String],
     /// The expression that holds the parameters (`p`, or `self`).
     pub params_expr: &'a str,
+    /// Where states, runtime values and sums are read from.
+    pub layout: &'a crate::plan::Layout,
 }
 
 fn paren(e: Expr) -> Expr {
@@ -141,6 +143,15 @@ impl RustRenderer<'_> {
                     Sym::Var(k) => {
                         let id = format_ident!("x{}", k);
                         parse_quote!(#id)
+                    }
+                    Sym::State(_) | Sym::Extern(_) | Sym::Sum(_) => {
+                        let (slice, j) = self
+                            .layout
+                            .access(s)
+                            .expect("every state, slot and sum has a place");
+                        let id = format_ident!("{}", slice);
+                        let j = proc_macro2::Literal::usize_unsuffixed(j);
+                        parse_quote!(#id[#j])
                     }
                 };
                 (e, Prec::Postfix)

@@ -216,6 +216,21 @@ impl Text<'_> {
                     self.ret(v, f, out);
                 }
             }
+            Ret::Array(v) => {
+                let items: Vec<String> = v.iter().map(op).collect();
+                writeln!(out, "{name} = [{}]", items.join(", ")).unwrap();
+            }
+            Ret::Rows(rows, _) => {
+                for (k, row) in rows.iter().enumerate() {
+                    let items: Vec<String> = row.iter().map(op).collect();
+                    writeln!(out, "{name}[{k}] = [{}]", items.join(", ")).unwrap();
+                }
+            }
+            Ret::Tuple(parts) => {
+                for (k, part) in parts.iter().enumerate() {
+                    self.ret(part, &format!("{name}.{k}"), out);
+                }
+            }
         }
     }
 }

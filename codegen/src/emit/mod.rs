@@ -45,12 +45,18 @@ pub fn emit(plan: &Plan, model_path: &str) -> Output {
         &["Checks: closure residuals and feasibility margins.".to_string()],
     );
     functions.extend(more);
+    let (hydraulics, more) = files_rs.module(
+        &[Kind::System],
+        &["Hydraulics: the rates of the states, their analytic Jacobian, initial values and runtime-function arguments.".to_string()],
+    );
+    functions.extend(more);
     let files = vec![
         rust::emitted("generated/src/lib.rs", files_rs.lib_module(model_path)),
         rust::emitted("generated/src/tables.rs", files_rs.tables_module()),
         rust::emitted("generated/src/params.rs", files_rs.params_module()),
         rust::emitted("generated/src/kinematics.rs", kin),
         rust::emitted("generated/src/checks.rs", checks),
+        rust::emitted("generated/src/hydraulics.rs", hydraulics),
         rust::emitted(
             "generated/EQUATIONS.md",
             listing::listing(plan, &files_rs.names, model_path),

@@ -4,7 +4,7 @@
 use super::expr::{RustRenderer, literal};
 use super::schedule::{Schedule, coord_binding};
 use super::{Emitted, HEADER_RS, Stats};
-use crate::plan::{Function, Kind, Plan, Ret};
+use crate::plan::{Function, Kind, Plan, Ret, Signature};
 use crate::sym::NodeId;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
@@ -68,6 +68,7 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             coords: &self.coords,
             index: &self.index,
             params_expr,
+            layout: &self.plan.layout,
         }
     }
 
@@ -112,6 +113,21 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                 });
                 quote!(crate::#ty { #(#fs),* })
             }
+            Ret::Array(v) => {
+                let c = v.iter().map(op);
+                quote!([#(#c),*])
+            }
+            Ret::Rows(rows, _) => {
+                let rows = rows.iter().map(|row| {
+                    let c = row.iter().map(op);
+                    quote!([#(#c),*])
+                });
+                quote!([#(#rows),*])
+            }
+            Ret::Tuple(parts) => {
+                let p = parts.iter().map(|x| self.ret_expr(r, x));
+                quote!((#(#p),*))
+            }
         }
     }
 
@@ -154,20 +170,47 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         } else {
             quote!(q)
         };
-        let index_arg = f.family.map(|fam| {
+        let used: BTreeSet<&str> = g
+            .topo(&roots)
+            .iter()
+            .filter_map(|&n| match g.node(n) {
+                crate::sym::Node::Sym(s) => self.plan.layout.access(s).map(|(slice, _)| slice),
+                _ => None,
+            })
+            .collect();
+        let slice = |name: &str| {
+            let id = if used.contains(name) {
+                format_ident!("{}", name)
+            } else {
+                format_ident!("_{}", name)
+            };
+            quote!(#id: &[f64])
+        };
+        let index_arg: Option<TokenStream> = f.family.map(|fam| {
             let name = &self.index[fam];
             let id = if sched.uses_index {
                 format_ident!("{}", name)
             } else {
                 format_ident!("_{}", name)
             };
-            quote!(, #id: usize)
+            quote!(#id: usize)
         });
-        let ret_ty: syn::Type = syn::parse_str(&match &f.ret {
-            Ret::Struct(name, _) => format!("crate::{name}"),
-            other => other.rust_type(),
-        })
-        .expect("a Rust type");
+        let args = match f.signature {
+            Signature::Kinematic(_) => {
+                let i = index_arg.iter();
+                quote!(#p: &crate::Params, #q: &crate::Coords #(, #i)*)
+            }
+            Signature::Family(_) => {
+                let (xf, xg, uf, ug) = (slice("xf"), slice("xg"), slice("uf"), slice("ug"));
+                let i = index_arg.iter();
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xf, #xg, #uf, #ug #(, #i)*)
+            }
+            Signature::Global => {
+                let (xg, ug, sums) = (slice("xg"), slice("ug"), slice("sums"));
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug, #sums)
+            }
+        };
+        let ret_ty: syn::Type = syn::parse_str(&f.ret.rust_type()).expect("a Rust type");
         let location = model.source.location(f.span);
         let mut doc = vec![format!(
             "{} `{}`{}.",
@@ -182,10 +225,14 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         doc.push(String::new());
         doc.push(format!("Source: `{location}`. Operations: {ops}."));
         let doc = docs(&doc);
+        // A Jacobian's blocks are a tuple of matrices whose shape the model fixes.
+        let allow = matches!(f.ret, Ret::Tuple(ref parts) if parts.iter().all(|p| matches!(p, Ret::Rows(..))))
+            .then(|| quote!(#[allow(clippy::type_complexity)]));
         let item = quote! {
             #doc
+            #allow
             #[must_use]
-            pub fn #fname(#p: &crate::Params, #q: &crate::Coords #index_arg) -> #ret_ty {
+            pub fn #fname(#args) -> #ret_ty {
                 #(#stmts)*
                 #tail
             }

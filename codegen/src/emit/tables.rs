@@ -2,11 +2,210 @@
 //! tables that let the runtime walk the model's entities without naming them.
 
 use super::rust::RustFiles;
-use crate::plan::{Kind, Ret};
+use crate::plan::{Kind, Ret, Signature};
 use model_dsl::ir::Model;
+use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 impl RustFiles<'_, '_> {
+    /// The states, runtime functions and the family and global systems of the
+    /// hydraulics, as tables.
+    fn system_tables(&self) -> TokenStream {
+        let plan = self.plan;
+        let model = plan.low.model;
+        let layout = &plan.layout;
+        let count = proc_macro2::Literal::usize_unsuffixed;
+        let ids = |list: &[usize]| {
+            let l = list.iter().map(|&k| count(k));
+            quote!(&[#(#l),*])
+        };
+        let states = model.states.iter().map(|st| {
+            let (name, unit, doc) = (&st.name, st.dim.to_string(), st.doc.clone().unwrap_or_default());
+            let source = model.source.location(st.span);
+            let family = match st.family {
+                Some(f) => {
+                    let f = count(f);
+                    quote!(Some(#f))
+                }
+                None => quote!(None),
+            };
+            quote!(StateInfo { name: #name, family: #family, unit: #unit, doc: #doc, source: #source })
+        });
+        let externs = model.externs.iter().map(|e| {
+            let (name, unit, doc) = (&e.name, e.dim.to_string(), e.doc.clone().unwrap_or_default());
+            let source = model.source.location(e.span);
+            let args = e.args.iter().map(|(a, _)| a);
+            quote!(ExternInfo { name: #name, args: &[#(#args),*], unit: #unit, doc: #doc, source: #source })
+        });
+        let slot_funcs = |slots: &[usize]| {
+            ids(&slots
+                .iter()
+                .map(|&k| plan.low.externs[k].func)
+                .collect::<Vec<_>>())
+        };
+        let has = |name: &str| plan.functions.iter().any(|f| f.name == name);
+        let families = model.families.iter().enumerate().filter_map(|(f, fam)| {
+            let index = &fam.index;
+            let rates = format_ident!("family_{}_rates", index);
+            if !has(&rates.to_string()) {
+                return None;
+            }
+            let jacobian = format_ident!("family_{}_jacobian", index);
+            let init = format_ident!("family_{}_init", index);
+            let args = format_ident!("family_{}_extern_args", index);
+            let (states, externs, sums) =
+                (ids(&layout.family_states[f]), slot_funcs(&layout.family_externs[f]), ids(&layout.family_sums[f]));
+            let f = count(f);
+            Some(quote!(FamilySystem {
+                family: #f,
+                states: #states,
+                externs: #externs,
+                sums: #sums,
+                extern_args: |p, q, i, out| out.copy_from_slice(&crate::#args(p, q, i)),
+                init: |p, q, v, i, out| out.copy_from_slice(&crate::#init(p, q, v.own, v.global, v.ext_own, v.ext_global, i)),
+                rates: |p, q, v, i, rates, sums| {
+                    let (r, s) = crate::#rates(p, q, v.own, v.global, v.ext_own, v.ext_global, i);
+                    rates.copy_from_slice(&r);
+                    sums.copy_from_slice(&s);
+                },
+                jacobian: |p, q, v, i, out| {
+                    let (a, b, c, d) = crate::#jacobian(p, q, v.own, v.global, v.ext_own, v.ext_global, i);
+                    copy_rows(&a, out.rates_own);
+                    copy_rows(&b, out.rates_global);
+                    copy_rows(&c, out.sums_own);
+                    copy_rows(&d, out.sums_global);
+                },
+            }))
+        });
+        let families: Vec<_> = families.collect();
+        let global = if has("global_rates") {
+            let (states, externs, n_sums) = (
+                ids(&layout.global_states),
+                slot_funcs(&layout.global_externs),
+                count(plan.low.sums.len()),
+            );
+            quote!(Some(GlobalSystem {
+                states: #states,
+                externs: #externs,
+                n_sums: #n_sums,
+                extern_args: |p, q, out| out.copy_from_slice(&crate::global_extern_args(p, q)),
+                init: |p, q, v, out| out.copy_from_slice(&crate::global_init(p, q, v.global, v.ext_global, v.sums)),
+                rates: |p, q, v, out| out.copy_from_slice(&crate::global_rates(p, q, v.global, v.ext_global, v.sums)),
+                jacobian: |p, q, v, states, sums| {
+                    let (a, b) = crate::global_jacobian(p, q, v.global, v.ext_global, v.sums);
+                    copy_rows(&a, states);
+                    copy_rows(&b, sums);
+                },
+            }))
+        } else {
+            quote!(None)
+        };
+        let (ns, ne, nf) = (
+            count(model.states.len()),
+            count(model.externs.len()),
+            count(families.len()),
+        );
+        quote! {
+            /// Where a generated function reads the hydraulics: a family member's own
+            /// states and runtime values, the global ones, and the family sums.
+            #[derive(Clone, Copy, Debug, Default)]
+            pub struct Vars<'a> {
+                pub own: &'a [f64],
+                pub global: &'a [f64],
+                pub ext_own: &'a [f64],
+                pub ext_global: &'a [f64],
+                pub sums: &'a [f64],
+            }
+
+            impl Vars<'_> {
+                /// No hydraulics: what kinematic functions read.
+                pub const EMPTY: Vars<'static> = Vars { own: &[], global: &[], ext_own: &[], ext_global: &[], sums: &[] };
+            }
+
+            #[derive(Clone, Copy, Debug)]
+            pub struct StateInfo {
+                pub name: &'static str,
+                pub family: Option<usize>,
+                /// The SI unit.
+                pub unit: &'static str,
+                pub doc: &'static str,
+                pub source: &'static str,
+            }
+
+            /// A function of the model that the runtime computes.
+            #[derive(Clone, Copy, Debug)]
+            pub struct ExternInfo {
+                pub name: &'static str,
+                pub args: &'static [&'static str],
+                /// The SI unit of its value.
+                pub unit: &'static str,
+                pub doc: &'static str,
+                pub source: &'static str,
+            }
+
+            /// A member's Jacobian blocks, each row-major.
+            #[derive(Debug)]
+            pub struct FamilyJacobian<'a> {
+                /// d(own rates)/d(own states)
+                pub rates_own: &'a mut [f64],
+                /// d(own rates)/d(global states)
+                pub rates_global: &'a mut [f64],
+                /// d(own sum terms)/d(own states)
+                pub sums_own: &'a mut [f64],
+                /// d(own sum terms)/d(global states)
+                pub sums_global: &'a mut [f64],
+            }
+
+            /// The hydraulics of one family's members.
+            #[derive(Clone, Copy, Debug)]
+            pub struct FamilySystem {
+                pub family: usize,
+                /// The member's states, as indices into [`STATES`].
+                pub states: &'static [usize],
+                /// The runtime function of each of the member's slots, as indices into
+                /// [`EXTERNS`].
+                pub externs: &'static [usize],
+                /// The global sum each of the member's sum terms adds to.
+                pub sums: &'static [usize],
+                /// The arguments of the member's runtime-function calls, slot by slot.
+                pub extern_args: fn(&Params, &Coords, usize, &mut [f64]),
+                pub init: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
+                /// The rates of the member's states and its sum terms.
+                pub rates: fn(&Params, &Coords, &Vars, usize, &mut [f64], &mut [f64]),
+                pub jacobian: fn(&Params, &Coords, &Vars, usize, &mut FamilyJacobian),
+            }
+
+            /// The hydraulics at global scope.
+            #[derive(Clone, Copy, Debug)]
+            pub struct GlobalSystem {
+                pub states: &'static [usize],
+                pub externs: &'static [usize],
+                pub n_sums: usize,
+                pub extern_args: fn(&Params, &Coords, &mut [f64]),
+                pub init: fn(&Params, &Coords, &Vars, &mut [f64]),
+                pub rates: fn(&Params, &Coords, &Vars, &mut [f64]),
+                /// d(rates)/d(global states) and d(rates)/d(sums), row-major.
+                pub jacobian: fn(&Params, &Coords, &Vars, &mut [f64], &mut [f64]),
+            }
+
+            /// Every state of the model.
+            pub static STATES: [StateInfo; #ns] = [#(#states),*];
+            /// Every runtime function of the model.
+            pub static EXTERNS: [ExternInfo; #ne] = [#(#externs),*];
+            /// The hydraulics of each family that has any.
+            pub static FAMILY_SYSTEMS: [FamilySystem; #nf] = [#(#families),*];
+            /// The global hydraulics, if the model has any.
+            pub static GLOBAL_SYSTEM: Option<GlobalSystem> = #global;
+
+            /// Copies rows into a row-major slice.
+            fn copy_rows<const N: usize>(rows: &[[f64; N]], out: &mut [f64]) {
+                for (k, row) in rows.iter().enumerate() {
+                    out[k * N..(k + 1) * N].copy_from_slice(row);
+                }
+            }
+        }
+    }
+
     /// `lib.rs`: the crate docs and its modules. The modules are prettyplease's
     /// formatting, so rustfmt is told to leave them alone; this file is formatted the
     /// same by both.
@@ -25,7 +224,8 @@ impl RustFiles<'_, '_> {
             String::new(),
             "`EQUATIONS.md` beside this crate lists the same equations for review.".to_string(),
         ];
-        let modules = ["checks", "kinematics", "params", "tables"].map(|m| format_ident!("{}", m));
+        let modules = ["checks", "hydraulics", "kinematics", "params", "tables"]
+            .map(|m| format_ident!("{}", m));
         let items = quote! {
             #(
                 #[rustfmt::skip]
@@ -81,7 +281,18 @@ impl RustFiles<'_, '_> {
             .map(|(_, common, call, i)| quote!(BodyInfo { #common motion: |p, q, #i| #call }))
             .collect();
         let outputs: Vec<_> = entry(Kind::Output)
-            .map(|(f, common, call, i)| {
+            .map(|(f, common, _, _)| {
+                let fname = format_ident!("{}", f.name);
+                let (call, i) = match f.signature {
+                    Signature::Kinematic(Some(_)) => (quote!(crate::#fname(p, q, i)), quote!(i)),
+                    Signature::Kinematic(None) => (quote!(crate::#fname(p, q)), quote!(_)),
+                    Signature::Family(_) => (
+                        quote!(crate::#fname(p, q, v.own, v.global, v.ext_own, v.ext_global, i)),
+                        quote!(i),
+                    ),
+                    Signature::Global => (quote!(crate::#fname(p, q, v.global, v.ext_global, v.sums)), quote!(_)),
+                };
+                let v = if matches!(f.signature, Signature::Kinematic(_)) { quote!(_) } else { quote!(v) };
                 let wrap = match &f.ret {
                     Ret::Scalar(_) => quote!(OutputValue::Scalar(#call)),
                     Ret::Vector(_) => quote!(OutputValue::Vector(#call)),
@@ -93,7 +304,8 @@ impl RustFiles<'_, '_> {
                     .find(|o| o.name == f.entity)
                     .expect("an output");
                 let unit = o.value.ty.dim().to_string();
-                quote!(OutputInfo { #common unit: #unit, eval: |p, q, #i| #wrap })
+                let dynamic = !matches!(f.signature, Signature::Kinematic(_));
+                quote!(OutputInfo { #common unit: #unit, dynamic: #dynamic, eval: |p, q, #v, #i| #wrap })
             })
             .collect();
         let closures: Vec<_> = entry(Kind::Closure)
@@ -108,6 +320,7 @@ impl RustFiles<'_, '_> {
             })
             .collect();
         let count = proc_macro2::Literal::usize_unsuffixed;
+        let system = self.system_tables();
         let (nb, no, nc, nr) = (
             count(bodies.len()),
             count(outputs.len()),
@@ -213,7 +426,9 @@ impl RustFiles<'_, '_> {
                 pub doc: &'static str,
                 /// The SI unit.
                 pub unit: &'static str,
-                pub eval: fn(&Params, &Coords, usize) -> OutputValue,
+                /// Whether it reads the hydraulics (states, runtime functions, sums).
+                pub dynamic: bool,
+                pub eval: fn(&Params, &Coords, &Vars, usize) -> OutputValue,
             }
 
             #[derive(Clone, Copy, Debug)]
@@ -247,6 +462,8 @@ impl RustFiles<'_, '_> {
             pub static CLOSURES: [ClosureInfo; #nc] = [#(#closures),*];
             /// Every feasibility requirement of the model.
             pub static REQUIREMENTS: [RequireInfo; #nr] = [#(#requires),*];
+
+            #system
 
             /// The sign of `x`, with `sign(0) = 0` (unlike `f64::signum`).
             #[must_use]

@@ -43,6 +43,9 @@ impl Graph {
                     let name = format!("{base}{}", "'".repeat(*order as usize + 1));
                     self.sym(next, &name)
                 }
+                // Parameters and indices are constant. States, runtime functions and
+                // sums have no closed-form rate here; the lowering refuses to
+                // differentiate them before this is reached.
                 (Wrt::Time, _) => self.zero(),
                 (Wrt::Sym(w), s) => {
                     if w == s {

@@ -32,6 +32,12 @@ pub enum Sym {
     Coord { coord: u32, order: u32 },
     /// The index of family `k`.
     Index(u32),
+    /// The value of state `k` (for a family state, the current member's).
+    State(u32),
+    /// The value of runtime-function call slot `k`.
+    Extern(u32),
+    /// The value of family-sum slot `k`.
+    Sum(u32),
     /// A free variable, used by tests and by expressions that are not part of a model.
     Var(u32),
 }

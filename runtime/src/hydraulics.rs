@@ -1,0 +1,438 @@
+//! The hydraulics as one ODE system, assembled from the generated per-member and
+//! global functions.
+//!
+//! The state vector holds each family member's states in turn (member 1's, then
+//! member 2's, …), then the global states. A member's rates depend only on its own
+//! states and the global ones, and the global rates on the global states and on sums
+//! over the members, so the Jacobian is block-diagonal with a dense border; it is
+//! assembled exactly from the generated blocks by the chain rule through the sums.
+
+use crate::drive::Drive;
+use crate::error::Error;
+use crate::params::members;
+use crate::valve_plate::{Geometry, Kidney};
+use generated::{
+    Coords, EXTERNS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM, GlobalSystem,
+    Params, Vars,
+};
+use std::cell::RefCell;
+
+/// A runtime function's implementation: its value at the given arguments.
+pub type ExternFn = Box<dyn Fn(&[f64]) -> f64 + Send + Sync>;
+
+/// Implementations of the model's runtime functions, indexed like [`EXTERNS`].
+pub struct Externs {
+    pub funcs: Vec<ExternFn>,
+}
+
+impl Externs {
+    /// The runtime's own implementations: the port areas from the valve plate.
+    pub fn for_model(p: &Params) -> Result<Externs, Error> {
+        let g = Geometry {
+            r2: p.R2,
+            r3: p.R3,
+            zeta_c: p.zeta_c,
+            zeta_1: p.zeta_1,
+            zeta_2: p.zeta_2,
+            l45: p.L45,
+            a45: p.A45,
+            h_leak: p.h_leak,
+        };
+        let mut funcs: Vec<ExternFn> = Vec::new();
+        for info in &EXTERNS {
+            let f: ExternFn = match info.name {
+                "A_S" => Box::new(move |a: &[f64]| g.area(a[0], Kidney::Suction)),
+                "A_D" => Box::new(move |a: &[f64]| g.area(a[0], Kidney::Discharge)),
+                other => {
+                    return Err(Error::Argument {
+                        message: format!(
+                            "the model's runtime function `{other}` (declared at {}) has no implementation in this runtime",
+                            info.source
+                        ),
+                    });
+                }
+            };
+            funcs.push(f);
+        }
+        Ok(Externs { funcs })
+    }
+}
+
+/// The shaft angle as the integral of the speed, cached on a grid so that the
+/// integrator can ask for it at any time in any order.
+struct ShaftAngle {
+    step: f64,
+    /// `phi` at `k·step`.
+    table: Vec<f64>,
+}
+
+/// Where one family member's states sit in the state vector.
+#[derive(Clone, Copy, Debug)]
+struct Member {
+    system: usize,
+    index: usize,
+    offset: usize,
+}
+
+/// A Jacobian (row-major) and the time and state it belongs to.
+struct CachedJacobian {
+    t: f64,
+    x: Vec<f64>,
+    j: Vec<f64>,
+}
+
+/// Counts of what the integrator asked for.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    pub rhs_evals: usize,
+    pub jacobian_evals: usize,
+}
+
+pub struct System<'a> {
+    pub p: &'a Params,
+    speed: &'a Drive,
+    yoke: &'a Drive,
+    externs: Externs,
+    members: Vec<Member>,
+    global: GlobalSystem,
+    /// Where the global states start.
+    pub global_offset: usize,
+    pub len: usize,
+    angle: RefCell<ShaftAngle>,
+    counters: RefCell<Counters>,
+    /// The last Jacobian, with the time and state it was computed at.
+    jacobian: RefCell<Option<CachedJacobian>>,
+}
+
+impl<'a> System<'a> {
+    pub fn new(
+        p: &'a Params,
+        speed: &'a Drive,
+        yoke: &'a Drive,
+        externs: Externs,
+    ) -> Result<System<'a>, Error> {
+        let global = GLOBAL_SYSTEM.ok_or_else(|| Error::Argument {
+            message: "the model declares no hydraulics (no `state`)".to_string(),
+        })?;
+        let mut members = Vec::new();
+        let mut offset = 0;
+        for (k, fs) in FAMILY_SYSTEMS.iter().enumerate() {
+            for i in members_of(p, fs)? {
+                members.push(Member {
+                    system: k,
+                    index: i,
+                    offset,
+                });
+                offset += fs.states.len();
+            }
+        }
+        let len = offset + global.states.len();
+        Ok(System {
+            p,
+            speed,
+            yoke,
+            externs,
+            members,
+            global,
+            global_offset: offset,
+            len,
+            angle: RefCell::new(ShaftAngle {
+                step: 1e-3,
+                table: vec![0.0],
+            }),
+            counters: RefCell::new(Counters::default()),
+            jacobian: RefCell::new(None),
+        })
+    }
+
+    pub fn counters(&self) -> Counters {
+        *self.counters.borrow()
+    }
+
+    /// The coordinates at time `t`: phi integrates the speed from phi(0) = 0.
+    pub fn coords(&self, t: f64) -> Coords {
+        let w = self.speed.at(t);
+        let th = self.yoke.at(t);
+        Coords {
+            phi: [self.phi(t), w.v, w.d1],
+            theta: [th.v, th.d1, th.d2],
+        }
+    }
+
+    fn phi(&self, t: f64) -> f64 {
+        let mut a = self.angle.borrow_mut();
+        let k = (t / a.step).floor().max(0.0) as usize;
+        while a.table.len() <= k {
+            let j = a.table.len();
+            let next = a.table[j - 1]
+                + self
+                    .speed
+                    .integral((j - 1) as f64 * a.step, j as f64 * a.step);
+            a.table.push(next);
+        }
+        a.table[k] + self.speed.integral(k as f64 * a.step, t)
+    }
+
+    fn family(&self, m: &Member) -> &'static FamilySystem {
+        &FAMILY_SYSTEMS[m.system]
+    }
+
+    fn extern_values(&self, funcs: &[usize], args: &[f64]) -> Vec<f64> {
+        let mut out = Vec::with_capacity(funcs.len());
+        let mut at = 0;
+        for &f in funcs {
+            let n = EXTERNS[f].args.len();
+            out.push((self.externs.funcs[f])(&args[at..at + n]));
+            at += n;
+        }
+        out
+    }
+
+    fn global_externs(&self, q: &Coords) -> Vec<f64> {
+        let n_args: usize = self
+            .global
+            .externs
+            .iter()
+            .map(|&f| EXTERNS[f].args.len())
+            .sum();
+        let mut args = vec![0.0; n_args];
+        (self.global.extern_args)(self.p, q, &mut args);
+        self.extern_values(self.global.externs, &args)
+    }
+
+    fn member_externs(&self, q: &Coords, m: &Member) -> Vec<f64> {
+        let fs = self.family(m);
+        let n_args: usize = fs.externs.iter().map(|&f| EXTERNS[f].args.len()).sum();
+        let mut args = vec![0.0; n_args];
+        (fs.extern_args)(self.p, q, m.index, &mut args);
+        self.extern_values(fs.externs, &args)
+    }
+
+    /// The states at t = 0.
+    pub fn initial(&self) -> Vec<f64> {
+        let q = self.coords(0.0);
+        let ug = self.global_externs(&q);
+        let mut x = vec![0.0; self.len];
+        for m in &self.members {
+            let fs = self.family(m);
+            let uf = self.member_externs(&q, m);
+            let v = Vars {
+                ext_own: &uf,
+                ext_global: &ug,
+                ..Vars::EMPTY
+            };
+            (fs.init)(
+                self.p,
+                &q,
+                &v,
+                m.index,
+                &mut x[m.offset..m.offset + fs.states.len()],
+            );
+        }
+        let v = Vars {
+            ext_global: &ug,
+            ..Vars::EMPTY
+        };
+        (self.global.init)(self.p, &q, &v, &mut x[self.global_offset..]);
+        x
+    }
+
+    /// Evaluates every member at `(t, x)`: the callback receives each member with its
+    /// coordinates and variables, and the sums are returned.
+    fn sums(
+        &self,
+        q: &Coords,
+        x: &[f64],
+        ug: &[f64],
+        mut each: impl FnMut(&Member, &[f64]),
+    ) -> Vec<f64> {
+        let xg = &x[self.global_offset..];
+        let mut sums = vec![0.0; self.global.n_sums];
+        for m in &self.members {
+            let fs = self.family(m);
+            let uf = self.member_externs(q, m);
+            let own = &x[m.offset..m.offset + fs.states.len()];
+            let v = Vars {
+                own,
+                global: xg,
+                ext_own: &uf,
+                ext_global: ug,
+                sums: &[],
+            };
+            let mut rates = vec![0.0; fs.states.len()];
+            let mut terms = vec![0.0; fs.sums.len()];
+            (fs.rates)(self.p, q, &v, m.index, &mut rates, &mut terms);
+            for (k, &s) in fs.sums.iter().enumerate() {
+                sums[s] += terms[k];
+            }
+            each(m, &rates);
+        }
+        sums
+    }
+
+    /// The time derivative of the state.
+    pub fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        self.counters.borrow_mut().rhs_evals += 1;
+        let q = self.coords(t);
+        let ug = self.global_externs(&q);
+        let sums = self.sums(&q, x, &ug, |m, rates| {
+            dx[m.offset..m.offset + rates.len()].copy_from_slice(rates);
+        });
+        let v = Vars {
+            global: &x[self.global_offset..],
+            ext_global: &ug,
+            sums: &sums,
+            ..Vars::EMPTY
+        };
+        (self.global.rates)(self.p, &q, &v, &mut dx[self.global_offset..]);
+    }
+
+    /// The Jacobian d(rhs)/dx, row-major, exact from the generated blocks.
+    pub fn jacobian(&self, t: f64, x: &[f64]) -> Vec<f64> {
+        self.counters.borrow_mut().jacobian_evals += 1;
+        let n = self.len;
+        let g0 = self.global_offset;
+        let ng = self.global.states.len();
+        let ns = self.global.n_sums;
+        let q = self.coords(t);
+        let ug = self.global_externs(&q);
+        let sums = self.sums(&q, x, &ug, |_, _| {});
+        let v = Vars {
+            global: &x[g0..],
+            ext_global: &ug,
+            sums: &sums,
+            ..Vars::EMPTY
+        };
+        let mut d_global = vec![0.0; ng * ng];
+        let mut d_sums = vec![0.0; ng * ns];
+        (self.global.jacobian)(self.p, &q, &v, &mut d_global, &mut d_sums);
+        let mut j = vec![0.0; n * n];
+        for r in 0..ng {
+            j[(g0 + r) * n + g0..(g0 + r) * n + g0 + ng]
+                .copy_from_slice(&d_global[r * ng..(r + 1) * ng]);
+        }
+        let xg = &x[g0..];
+        for m in &self.members {
+            let fs = self.family(m);
+            let (no, nt) = (fs.states.len(), fs.sums.len());
+            let uf = self.member_externs(&q, m);
+            let own = &x[m.offset..m.offset + no];
+            let v = Vars {
+                own,
+                global: xg,
+                ext_own: &uf,
+                ext_global: &ug,
+                sums: &[],
+            };
+            let (mut ro, mut rg, mut so, mut sg) = (
+                vec![0.0; no * no],
+                vec![0.0; no * ng],
+                vec![0.0; nt * no],
+                vec![0.0; nt * ng],
+            );
+            let mut blocks = FamilyJacobian {
+                rates_own: &mut ro,
+                rates_global: &mut rg,
+                sums_own: &mut so,
+                sums_global: &mut sg,
+            };
+            (fs.jacobian)(self.p, &q, &v, m.index, &mut blocks);
+            for r in 0..no {
+                let row = (m.offset + r) * n;
+                j[row + m.offset..row + m.offset + no].copy_from_slice(&ro[r * no..(r + 1) * no]);
+                j[row + g0..row + g0 + ng].copy_from_slice(&rg[r * ng..(r + 1) * ng]);
+            }
+            // The global rates see this member through its sum terms.
+            for r in 0..ng {
+                let row = (g0 + r) * n;
+                for (k, &s) in fs.sums.iter().enumerate() {
+                    let h = d_sums[r * ns + s];
+                    if h == 0.0 {
+                        continue;
+                    }
+                    for c in 0..no {
+                        j[row + m.offset + c] += h * so[k * no + c];
+                    }
+                    for c in 0..ng {
+                        j[row + g0 + c] += h * sg[k * ng + c];
+                    }
+                }
+            }
+        }
+        j
+    }
+
+    /// `J·v` at `(t, x)`, reusing the last Jacobian while the state is the same.
+    pub fn jacobian_times(&self, t: f64, x: &[f64], v: &[f64], out: &mut [f64]) {
+        let fresh =
+            matches!(&*self.jacobian.borrow(), Some((tj, xj, _)) if *tj == t && xj.as_slice() == x);
+        if !fresh {
+            let j = self.jacobian(t, x);
+            *self.jacobian.borrow_mut() = Some((t, x.to_vec(), j));
+        }
+        let cache = self.jacobian.borrow();
+        let (_, _, j) = cache.as_ref().expect("just computed");
+        let n = self.len;
+        for (r, o) in out.iter_mut().enumerate() {
+            *o = (0..n).map(|c| j[r * n + c] * v[c]).sum();
+        }
+    }
+
+    /// Every dynamic output at `(t, x)`, with the coordinates, in the order of the
+    /// outputs table (a family output once per member).
+    pub fn outputs(
+        &self,
+        t: f64,
+        x: &[f64],
+    ) -> (Coords, Vec<(usize, usize, generated::OutputValue)>) {
+        let q = self.coords(t);
+        let ug = self.global_externs(&q);
+        let xg = &x[self.global_offset..];
+        let sums = self.sums(&q, x, &ug, |_, _| {});
+        let mut out = Vec::new();
+        let externs: Vec<Vec<f64>> = self
+            .members
+            .iter()
+            .map(|m| self.member_externs(&q, m))
+            .collect();
+        for (k, info) in generated::OUTPUTS
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.dynamic)
+        {
+            match info.family {
+                Some(f) => {
+                    for (mi, m) in self.members.iter().enumerate() {
+                        let fs = self.family(m);
+                        if fs.family != f {
+                            continue;
+                        }
+                        let own = &x[m.offset..m.offset + fs.states.len()];
+                        let v = Vars {
+                            own,
+                            global: xg,
+                            ext_own: &externs[mi],
+                            ext_global: &ug,
+                            sums: &[],
+                        };
+                        out.push((k, m.index, (info.eval)(self.p, &q, &v, m.index)));
+                    }
+                }
+                None => {
+                    let v = Vars {
+                        global: xg,
+                        ext_global: &ug,
+                        sums: &sums,
+                        ..Vars::EMPTY
+                    };
+                    out.push((k, 0, (info.eval)(self.p, &q, &v, 0)));
+                }
+            }
+        }
+        (q, out)
+    }
+}
+
+fn members_of(p: &Params, fs: &FamilySystem) -> Result<std::ops::RangeInclusive<usize>, Error> {
+    members(p, fs.family)
+}

@@ -1,0 +1,459 @@
+//! `bentaxis simulate`: integrates the hydraulics along the driven coordinates with a
+//! stiff, error-controlled method (diffsol) and the generated analytic Jacobian, and
+//! samples every dynamic output at `k/rate`.
+
+use crate::error::{Error, SolverFailed};
+use crate::hydraulics::{Counters, Externs, System};
+use crate::kinematics::Drives;
+use diffsol::{
+    NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations, OdeSolverConfig, OdeSolverMethod,
+    OdeSolverStopReason, VectorCommon,
+};
+use generated::{Coords, OUTPUTS, OutputValue, Params, STATES};
+use std::time::Instant;
+
+/// The integration method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Variable-order backward differentiation (stiff).
+    Bdf,
+    /// Fourth-order ESDIRK with an embedded third-order estimate (stiff).
+    Esdirk34,
+    /// TR-BDF2 (stiff).
+    TrBdf2,
+    /// Tsitouras 5(4), explicit: for comparison only, the hydraulics are stiff.
+    Tsit45,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Bdf => "bdf",
+            Method::Esdirk34 => "esdirk34",
+            Method::TrBdf2 => "tr-bdf2",
+            Method::Tsit45 => "tsit45",
+        }
+    }
+}
+
+/// How the cylinders start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// The seed's rule: suction side at PmaxL, discharge side at PminH.
+    Seed,
+    /// Revolutions are run first, accumulators held at their initial state, until the
+    /// cylinder pressures repeat from one revolution to the next.
+    Periodic,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Options {
+    pub method: Method,
+    pub rtol: f64,
+    pub start: Start,
+    /// The integrator gives up after this many steps.
+    pub max_steps: usize,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            method: Method::Bdf,
+            rtol: 1e-8,
+            start: Start::Seed,
+            max_steps: 2_000_000,
+        }
+    }
+}
+
+/// The integrator's figures for a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stats {
+    pub steps: usize,
+    pub rhs_evals: usize,
+    pub jacobian_evals: usize,
+    pub error_test_failures: usize,
+    pub nonlinear_iterations: usize,
+    pub wall_time_s: f64,
+    /// Revolutions run before recording, for a periodic start.
+    pub start_revolutions: usize,
+}
+
+/// A column of the time series: an output, and the member for a family output.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Column {
+    pub output: usize,
+    pub member: usize,
+    pub name: String,
+}
+
+/// The sampled run.
+pub struct Run {
+    pub time: Vec<f64>,
+    pub coords: Vec<Coords>,
+    pub columns: Vec<Column>,
+    /// `values[sample][column]`
+    pub values: Vec<Vec<f64>>,
+    /// The state vector at the first and the last sample.
+    pub first_state: Vec<f64>,
+    pub last_state: Vec<f64>,
+    pub stats: Stats,
+}
+
+/// `Pa` → `pa`, `m^3/s` → `m3s`: the unit part of a time-series column name.
+pub fn unit_suffix(unit: &str) -> String {
+    unit.to_lowercase().replace(['^', '/', '·'], "")
+}
+
+fn scalar(v: &OutputValue) -> f64 {
+    match v {
+        OutputValue::Scalar(x) => *x,
+        OutputValue::Vector(x) => x[0],
+        OutputValue::Matrix(m) => m[0][0],
+    }
+}
+
+/// Absolute tolerances: the relative tolerance times each state's own scale (a
+/// pressure is measured in MPa, a gas volume in litres, an intake volume in cm³).
+fn atol(x0: &[f64], sys: &System, rtol: f64) -> Vec<f64> {
+    let mut out = Vec::with_capacity(x0.len());
+    let units: Vec<&str> = state_units(sys);
+    for (x, unit) in x0.iter().zip(units) {
+        let typical = match unit {
+            "Pa" => 1e5,
+            "m^3" => 1e-6,
+            _ => 1.0,
+        };
+        out.push(rtol * x.abs().max(typical));
+    }
+    out
+}
+
+fn state_units(sys: &System) -> Vec<&'static str> {
+    let mut units = Vec::with_capacity(sys.len);
+    for fs in &generated::FAMILY_SYSTEMS {
+        let n = crate::params::members(sys.p, fs.family)
+            .map(|r| r.count())
+            .unwrap_or(0);
+        for _ in 0..n {
+            units.extend(fs.states.iter().map(|&s| STATES[s].unit));
+        }
+    }
+    if let Some(g) = generated::GLOBAL_SYSTEM {
+        units.extend(g.states.iter().map(|&s| STATES[s].unit));
+    }
+    units
+}
+
+/// Describes a state vector for a message: each state's name and value.
+fn describe_state(sys: &System, x: &[f64]) -> String {
+    let mut names = Vec::new();
+    for fs in &generated::FAMILY_SYSTEMS {
+        for i in crate::params::members(sys.p, fs.family)
+            .into_iter()
+            .flatten()
+        {
+            names.extend(fs.states.iter().map(|&s| format!("{}_{i}", STATES[s].name)));
+        }
+    }
+    if let Some(g) = generated::GLOBAL_SYSTEM {
+        names.extend(g.states.iter().map(|&s| STATES[s].name.to_string()));
+    }
+    names
+        .iter()
+        .zip(x)
+        .map(|(n, v)| format!("{n} = {v:.6e}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The columns of the time series, in the order of the outputs table.
+fn columns(sys: &System, x0: &[f64]) -> Vec<Column> {
+    let (_, outs) = sys.outputs(0.0, x0);
+    outs.iter()
+        .map(|(k, member, _)| {
+            let info = &OUTPUTS[*k];
+            let unit = unit_suffix(info.unit);
+            let name = match info.family {
+                Some(_) => format!("{}_{member}_{unit}", info.name),
+                None => format!("{}_{unit}", info.name),
+            };
+            Column {
+                output: *k,
+                member: *member,
+                name,
+            }
+        })
+        .collect()
+}
+
+/// Integrates from `x0` over `[0, duration]`, calling `sample` at every `k/rate`.
+#[allow(clippy::too_many_arguments)]
+fn integrate(
+    sys: &System,
+    x0: &[f64],
+    duration: f64,
+    rate: f64,
+    opts: &Options,
+    progress: &dyn Fn(f64),
+    mut sample: impl FnMut(f64, &[f64]) -> Result<(), Error>,
+) -> Result<(Vec<f64>, Stats), Error> {
+    let n = sys.len;
+    let atol = atol(x0, sys, opts.rtol);
+    let init = x0.to_vec();
+    let fail = |t: f64, x: &[f64], message: String| {
+        Error::Solver(Box::new(SolverFailed {
+            method: opts.method.name().to_string(),
+            time: t,
+            state: describe_state(sys, x),
+            message,
+        }))
+    };
+    let problem = OdeBuilder::<NalgebraMat<f64>>::new()
+        .rtol(opts.rtol)
+        .atol(atol)
+        .rhs_implicit(
+            |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| sys.rhs(t, x, y),
+            |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
+                sys.jacobian_times(t, x, v, y)
+            },
+        )
+        .init(
+            move |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&init),
+            n,
+        )
+        .build()
+        .map_err(|e| fail(0.0, x0, e.to_string()))?;
+    macro_rules! run {
+        ($solver:expr) => {{
+            let mut solver = $solver.map_err(|e| fail(0.0, x0, e.to_string()))?;
+            drive(
+                &mut solver,
+                sys,
+                x0,
+                duration,
+                rate,
+                opts,
+                progress,
+                &mut sample,
+                &fail,
+            )
+        }};
+    }
+    match opts.method {
+        Method::Bdf => run!(problem.bdf::<NalgebraLU<f64>>()),
+        Method::Esdirk34 => run!(problem.esdirk34::<NalgebraLU<f64>>()),
+        Method::TrBdf2 => run!(problem.tr_bdf2::<NalgebraLU<f64>>()),
+        Method::Tsit45 => run!(problem.tsit45()),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn drive<'a, Eqn, S>(
+    solver: &mut S,
+    sys: &System,
+    x0: &[f64],
+    duration: f64,
+    rate: f64,
+    opts: &Options,
+    progress: &dyn Fn(f64),
+    sample: &mut impl FnMut(f64, &[f64]) -> Result<(), Error>,
+    fail: &dyn Fn(f64, &[f64], String) -> Error,
+) -> Result<(Vec<f64>, Stats), Error>
+where
+    Eqn: OdeEquations<T = f64, V = diffsol::NalgebraVec<f64>> + 'a,
+    S: OdeSolverMethod<'a, Eqn>,
+{
+    let n_out = (duration * rate + 1e-9).floor() as usize;
+    // The runtime keeps its own step limit, with a message that says what it means.
+    *solver.config_mut().as_base_mut().maximum_number_timesteps = opts.max_steps.saturating_add(1);
+    sample(0.0, x0)?;
+    if n_out == 0 || duration <= 0.0 {
+        return Ok((x0.to_vec(), Stats::default()));
+    }
+    solver
+        .set_stop_time(duration)
+        .map_err(|e| fail(0.0, x0, e.to_string()))?;
+    let mut k = 1;
+    let mut steps = 0;
+    let mut last = x0.to_vec();
+    while k <= n_out {
+        let reason = match solver.step() {
+            Ok(r) => r,
+            Err(e) => {
+                let st = solver.state();
+                return Err(fail(st.t, st.y.inner().as_slice(), e.to_string()));
+            }
+        };
+        steps += 1;
+        let t_now = solver.state().t;
+        let y_now = solver.state().y.inner().as_slice().to_vec();
+        if y_now.iter().any(|v| !v.is_finite()) {
+            return Err(fail(
+                t_now,
+                &y_now,
+                "the state is no longer finite".to_string(),
+            ));
+        }
+        if steps > opts.max_steps {
+            return Err(fail(
+                t_now,
+                &y_now,
+                format!(
+                    "no convergence: {steps} steps reached only t = {t_now:.6e} s of {duration} s"
+                ),
+            ));
+        }
+        while k <= n_out && (k as f64) / rate <= t_now * (1.0 + 1e-12) {
+            let tk = (k as f64) / rate;
+            let y = if (tk - t_now).abs() <= 1e-15 * tk.max(1.0) {
+                y_now.clone()
+            } else {
+                solver
+                    .interpolate(tk)
+                    .map_err(|e| fail(tk, &y_now, e.to_string()))?
+                    .inner()
+                    .as_slice()
+                    .to_vec()
+            };
+            sample(tk, &y)?;
+            k += 1;
+        }
+        last = y_now;
+        progress(t_now / duration);
+        if matches!(reason, OdeSolverStopReason::TstopReached) {
+            break;
+        }
+    }
+    let st = solver.get_statistics();
+    let Counters {
+        rhs_evals,
+        jacobian_evals,
+    } = sys.counters();
+    Ok((
+        last,
+        Stats {
+            steps: st.number_of_steps.max(steps),
+            rhs_evals,
+            jacobian_evals,
+            error_test_failures: st.number_of_error_test_failures,
+            nonlinear_iterations: st.number_of_nonlinear_solver_iterations,
+            wall_time_s: 0.0,
+            start_revolutions: 0,
+        },
+    ))
+}
+
+/// Runs whole revolutions at the starting operating point, holding the global states
+/// (the accumulators) at their initial values, until the members' states at the end
+/// of a revolution repeat those at its start to 1e-6.
+fn periodic_start(sys: &System, x0: &[f64], opts: &Options) -> Result<(Vec<f64>, usize), Error> {
+    let w = sys.coords(0.0).phi[1];
+    if w == 0.0 || !w.is_finite() {
+        return Err(Error::Argument {
+            message: "a periodic start needs a turning shaft at t = 0".to_string(),
+        });
+    }
+    let period = std::f64::consts::TAU / w.abs();
+    let inner = Options {
+        start: Start::Seed,
+        ..*opts
+    };
+    let mut x = x0.to_vec();
+    for rev in 1..=40 {
+        let (end, _) = integrate(
+            sys,
+            &x,
+            period,
+            1.0 / period,
+            &inner,
+            &|_| {},
+            |_, _| Ok(()),
+        )?;
+        let g0 = sys.global_offset;
+        let change = (0..g0)
+            .map(|k| (end[k] - x[k]).abs() / x[k].abs().max(1e5))
+            .fold(0.0, f64::max);
+        x[..g0].copy_from_slice(&end[..g0]);
+        if change < 1e-6 {
+            return Ok((x, rev));
+        }
+    }
+    Err(Error::Argument {
+        message: "the periodic start did not settle within 40 revolutions".to_string(),
+    })
+}
+
+/// Simulates the hydraulics and samples every dynamic output.
+pub fn simulate(
+    p: &Params,
+    drives: &Drives,
+    duration: f64,
+    rate: f64,
+    opts: &Options,
+    externs: Externs,
+    progress: &dyn Fn(f64),
+) -> Result<Run, Error> {
+    if !(duration.is_finite() && duration >= 0.0) {
+        return Err(Error::Argument {
+            message: format!("--duration must be a non-negative number of seconds, not {duration}"),
+        });
+    }
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(Error::Argument {
+            message: format!("--rate must be a positive number of samples per second, not {rate}"),
+        });
+    }
+    if !(opts.rtol > 0.0 && opts.rtol < 1e-2) {
+        return Err(Error::Argument {
+            message: format!(
+                "the relative tolerance must lie between 0 and 1e-2, not {}",
+                opts.rtol
+            ),
+        });
+    }
+    let start = Instant::now();
+    let sys = System::new(p, &drives.speed, &drives.yoke, externs)?;
+    let mut x0 = sys.initial();
+    let mut start_revolutions = 0;
+    if opts.start == Start::Periodic {
+        let (x, revs) = periodic_start(&sys, &x0, opts)?;
+        x0 = x;
+        start_revolutions = revs;
+    }
+    let columns = columns(&sys, &x0);
+    let mut time = Vec::new();
+    let mut coords = Vec::new();
+    let mut values = Vec::new();
+    let mut first_state = Vec::new();
+    let (last_state, mut stats) = integrate(&sys, &x0, duration, rate, opts, progress, |t, x| {
+        if first_state.is_empty() {
+            first_state = x.to_vec();
+        }
+        let (q, outs) = sys.outputs(t, x);
+        let row: Vec<f64> = outs.iter().map(|(_, _, v)| scalar(v)).collect();
+        if let Some(bad) = row.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFinite(Box::new(crate::error::NonFinite {
+                entity: format!("column `{}`", columns[bad].name),
+                source_location: OUTPUTS[columns[bad].output].source.to_string(),
+                time: t,
+                state: describe_state(&sys, x),
+            })));
+        }
+        time.push(t);
+        coords.push(q);
+        values.push(row);
+        Ok(())
+    })?;
+    stats.wall_time_s = start.elapsed().as_secs_f64();
+    stats.start_revolutions = start_revolutions;
+    Ok(Run {
+        time,
+        coords,
+        columns,
+        values,
+        first_state,
+        last_state,
+        stats,
+    })
+}
