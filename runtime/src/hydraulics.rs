@@ -364,14 +364,17 @@ impl<'a> System<'a> {
 
     /// `J·v` at `(t, x)`, reusing the last Jacobian while the state is the same.
     pub fn jacobian_times(&self, t: f64, x: &[f64], v: &[f64], out: &mut [f64]) {
-        let fresh =
-            matches!(&*self.jacobian.borrow(), Some((tj, xj, _)) if *tj == t && xj.as_slice() == x);
+        let fresh = matches!(&*self.jacobian.borrow(), Some(c) if c.t == t && c.x.as_slice() == x);
         if !fresh {
             let j = self.jacobian(t, x);
-            *self.jacobian.borrow_mut() = Some((t, x.to_vec(), j));
+            *self.jacobian.borrow_mut() = Some(CachedJacobian {
+                t,
+                x: x.to_vec(),
+                j,
+            });
         }
         let cache = self.jacobian.borrow();
-        let (_, _, j) = cache.as_ref().expect("just computed");
+        let j = &cache.as_ref().expect("just computed").j;
         let n = self.len;
         for (r, o) in out.iter_mut().enumerate() {
             *o = (0..n).map(|c| j[r * n + c] * v[c]).sum();
