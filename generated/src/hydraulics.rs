@@ -6,7 +6,7 @@
 ///
 /// The rates of a member's states, and its terms of the family sums.
 ///
-/// Source: `model-dsl/models/pump.bax:361`. Operations: 269.
+/// Source: `model-dsl/models/pump.bax:361`. Operations: 271.
 #[must_use]
 pub fn family_i_rates(
     p: &crate::Params,
@@ -22,85 +22,86 @@ pub fn family_i_rates(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
+    let t0 = 0.5 * theta;
+    let t1 = t0.sin();
+    let t2 = t1.powi(2);
+    let t3 = -p.r.powi(2);
+    let t4 = theta.sin();
+    let t5 = t4.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t6 = rK_3.powi(2);
+    let t7 = -(t5 * t6);
+    let t8 = theta.cos();
+    let t9 = p.r - p.R * t8;
+    let t10 = p.LCR.powi(2);
+    let t11 = p.R.powi(2);
+    let t12 = 2.0 * (1.0 - 2.0 * t2) * p.R * p.r + t3 + t7 + 2.0 * t4 * rK_3 * t9 + t10
+        + t11 * (-1.0 + t5);
+    let t13 = t12.sqrt();
+    let t14 = p.R * t4;
+    let t15 = -(t8 * rK_3);
+    let LC1 = p.LYtoVP - p.LC2 - (t13 + t14 + p.Lp1 + t15);
+    let t16 = -p.Ry;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t17 = phi_i.cos();
+    let t18 = t17.powi(2);
+    let t19 = t3 + t11 * (-1.0 + t5 * t18) + t7
+        + 2.0 * (1.0 - 2.0 * t2 * t18) * p.R * p.r + 2.0 * t17 * t4 * rK_3 * t9 + t10;
+    let z = t16 + t13 + t14 + t15 - (t16 + t17 * p.R * t4 + t19.sqrt() + t15);
+    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
+    let t20 = uf[1] + uf[0];
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t0 = -p.PlossL;
-    let PS = P_L + t0;
+    let t21 = -p.PlossL;
+    let PS = P_L + t21;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let PD = p.PlossH + P_H;
-    let t1 = 0.01
+    let P_port = if t20 > 0.0 { (PS * uf[0] + uf[1] * PD) / t20 } else { xf[0] };
+    let t22 = 0.01
         * (p.eta_a1 * phi_d / p.n_rated + p.eta_a0
             + phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2))
-        * (-(p.eta_b0 * (xf[0] - (PS * uf[0] + uf[1] * PD) / (uf[1] + uf[0])).abs()))
-            .exp();
-    let eta_v = 1.0_f64.min(t1);
-    let t2 = 1.0 - eta_v;
-    let t3 = -xf[0];
-    let t4 = p.PlossH + t3 + P_H;
-    let t5 = p.p_lam.powi(2);
-    let t6 = (2.0 / p.rho).sqrt();
+        * (-(p.eta_b0 * (xf[0] - P_port).abs())).exp();
+    let eta_v = 1.0_f64.min(t22);
+    let t23 = 1.0 - eta_v;
+    let t24 = -xf[0];
+    let t25 = p.PlossH + t24 + P_H;
+    let t26 = p.p_lam.powi(2);
+    let t27 = (2.0 / p.rho).sqrt();
     let Q_D = p.Cd
         * (if p.p_lam > 0.0 {
-            t4 / (t5 + t4.powi(2)).powf(0.25)
+            t25 / (t26 + t25.powi(2)).powf(0.25)
         } else {
-            t4.abs().sqrt() * crate::sign(t4)
-        }) * uf[1] * t6;
-    let t7 = P_L + t3 + t0;
+            t25.abs().sqrt() * crate::sign(t25)
+        }) * uf[1] * t27;
+    let t28 = P_L + t24 + t21;
     let Q_S = p.Cd
         * (if p.p_lam > 0.0 {
-            t7 / (t7.powi(2) + t5).powf(0.25)
+            t28 / (t28.powi(2) + t26).powf(0.25)
         } else {
-            t7.abs().sqrt() * crate::sign(t7)
-        }) * t6 * uf[0];
+            t28.abs().sqrt() * crate::sign(t28)
+        }) * t27 * uf[0];
     let Q_port = Q_D + Q_S;
-    let t8 = Q_port.abs();
-    let t9 = -(t2 * t8);
-    let t10 = theta.cos();
-    let t11 = p.R * t10 * theta_d;
-    let t12 = 0.5 * theta;
-    let t13 = t12.sin();
-    let t14 = t13.powi(2);
-    let t15 = -p.r.powi(2);
-    let t16 = theta.sin();
-    let t17 = t16.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t18 = rK_3.powi(2);
-    let t19 = -(t17 * t18);
-    let t20 = p.r - p.R * t10;
-    let t21 = p.LCR.powi(2);
-    let t22 = p.R.powi(2);
-    let t23 = 2.0 * (1.0 - 2.0 * t14) * p.R * p.r + t15 + t19 + 2.0 * t16 * rK_3 * t20
-        + t21 + t22 * (-1.0 + t17);
-    let t24 = -(2.0 * t16 * t10 * theta_d * t18);
-    let t25 = t12.cos();
-    let t26 = t24 + 2.0 * t10 * theta_d * rK_3 * t20 + 2.0 * t22 * t16 * t10 * theta_d
-        + 2.0 * t17 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t13 * t25;
-    let t27 = 0.5 * t26 / t23.sqrt();
-    let t28 = t16 * theta_d * rK_3;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t29 = phi_i.cos();
-    let t30 = phi_i.sin();
-    let t31 = t29.powi(2);
-    let t32 = t15 + t22 * (-1.0 + t17 * t31) + t19
-        + 2.0 * (1.0 - 2.0 * t14 * t31) * p.R * p.r + 2.0 * t29 * t16 * rK_3 * t20 + t21;
-    let t33 = t22 * (2.0 * t16 * t10 * theta_d * t31 - 2.0 * t17 * t29 * phi_d * t30)
-        + t24 + 2.0 * t17 * t29 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t29 * phi_d * t14 * t30 - 2.0 * theta_d * t13 * t31 * t25) * p.R
-            * p.r + 2.0 * t29 * t10 * theta_d * rK_3 * t20
-        - 2.0 * phi_d * t16 * rK_3 * t20 * t30;
-    let t34 = t11 + t27 + t28
-        - (t29 * p.R * t10 * theta_d + t28 + 0.5 * t33 / t32.sqrt()
-            - p.R * phi_d * t16 * t30);
-    let t35 = t23.sqrt();
-    let t36 = p.R * t16;
-    let t37 = -(t10 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t35 + t36 + p.Lp1 + t37);
-    let t38 = -p.Ry;
-    let z = t38 + t35 + t36 + t37 - (t38 + t29 * p.R * t16 + t32.sqrt() + t37);
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let Q = t9 + Q_D + Q_S;
-    let Q_leak = t2 * t8;
+    let t29 = Q_port.abs();
+    let t30 = -(t23 * t29);
+    let t31 = p.R * t8 * theta_d;
+    let t32 = -(2.0 * t4 * t8 * theta_d * t6);
+    let t33 = t0.cos();
+    let t34 = t32 + 2.0 * t8 * theta_d * rK_3 * t9 + 2.0 * t11 * t4 * t8 * theta_d
+        + 2.0 * t5 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t1 * t33;
+    let t35 = 0.5 * t34 / t12.sqrt();
+    let t36 = t4 * theta_d * rK_3;
+    let t37 = phi_i.sin();
+    let t38 = t11 * (2.0 * t4 * t8 * theta_d * t18 - 2.0 * t5 * t17 * phi_d * t37) + t32
+        + 2.0 * t5 * t17 * p.R * theta_d * rK_3
+        + 2.0 * (4.0 * t17 * phi_d * t2 * t37 - 2.0 * theta_d * t1 * t18 * t33) * p.R
+            * p.r + 2.0 * t17 * t8 * theta_d * rK_3 * t9
+        - 2.0 * phi_d * t4 * rK_3 * t9 * t37;
+    let t39 = t31 + t35 + t36
+        - (t17 * p.R * t8 * theta_d + t36 + 0.5 * t38 / t19.sqrt()
+            - p.R * phi_d * t4 * t37);
+    let Q = t30 + Q_D + Q_S;
+    let Q_leak = t23 * t29;
     (
-        [p.B * (t9 + Q_D + Q_S - (p.Ac * t34 - p.Ac * (t11 + t27 + t28))) / V, Q],
+        [p.B * (t30 + Q_D + Q_S - (p.Ac * t39 - p.Ac * (t31 + t35 + t36))) / V, Q],
         [Q_D, Q_S, Q_leak],
     )
 }
@@ -108,7 +109,7 @@ pub fn family_i_rates(
 ///
 /// The derivatives of a member's rates and sum terms with respect to its own states and to the global states.
 ///
-/// Source: `model-dsl/models/pump.bax:361`. Operations: 318.
+/// Source: `model-dsl/models/pump.bax:361`. Operations: 331.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn family_i_jacobian(
@@ -124,123 +125,137 @@ pub fn family_i_jacobian(
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let i = i as f64;
-    let t0 = (0.5 * theta).sin().powi(2);
-    let t1 = -p.r.powi(2);
-    let t2 = theta.sin();
-    let t3 = t2.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t4 = -(t3 * rK_3.powi(2));
-    let t5 = theta.cos();
-    let t6 = p.r - p.R * t5;
-    let t7 = p.LCR.powi(2);
-    let t8 = p.R.powi(2);
-    let t9 = (2.0 * (1.0 - 2.0 * t0) * p.R * p.r + t1 + t4 + 2.0 * t2 * rK_3 * t6 + t7
-        + t8 * (-1.0 + t3))
-        .sqrt();
-    let t10 = p.R * t2;
-    let t11 = -(t5 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t9 + t10 + p.Lp1 + t11);
-    let t12 = -p.Ry;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t13 = phi_i.cos();
-    let t14 = t13.powi(2);
-    let t15 = t1 + t8 * (-1.0 + t3 * t14) + t4 + 2.0 * (1.0 - 2.0 * t0 * t14) * p.R * p.r
-        + 2.0 * t13 * t2 * rK_3 * t6 + t7;
-    let z = t12 + t9 + t10 + t11 - (t12 + t13 * p.R * t2 + t15.sqrt() + t11);
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t16 = 1.0 / V;
-    let t17 = p.p_lam.powi(2);
-    let t18 = -xf[0];
-    let t19 = 1.0 / xg[0];
-    let t20 = (t19 * p.VmaxH).powf(p.n_poly);
-    let P_H = p.PminH * t20;
-    let t21 = p.PlossH + t18 + P_H;
-    let t22 = t21.powi(2);
-    let t23 = t17 + t22;
-    let t24 = 1.0 / t23.powf(1.25);
-    let t25 = 1.0 / t23.powf(0.25);
-    let t26 = t21.abs();
-    let t27 = 1.0 / t26.sqrt();
-    let t28 = crate::sign(t21);
-    let t29 = t28.powi(2);
-    let t30 = (2.0 / p.rho).sqrt();
-    let t31 = p.Cd * uf[1]
-        * (if p.p_lam > 0.0 { 0.5 * t24 * t22 - t25 } else { -(0.5 * t27 * t29) }) * t30;
-    let t32 = p.eta_a1 * phi_d / p.n_rated + p.eta_a0
+    let t0 = p.p_lam.powi(2);
+    let t1 = -xf[0];
+    let t2 = 1.0 / xg[0];
+    let t3 = (t2 * p.VmaxH).powf(p.n_poly);
+    let P_H = p.PminH * t3;
+    let t4 = p.PlossH + t1 + P_H;
+    let t5 = t4.powi(2);
+    let t6 = t0 + t5;
+    let t7 = 1.0 / t6.powf(1.25);
+    let t8 = 1.0 / t6.powf(0.25);
+    let t9 = t4.abs();
+    let t10 = 1.0 / t9.sqrt();
+    let t11 = crate::sign(t4);
+    let t12 = t11.powi(2);
+    let t13 = (2.0 / p.rho).sqrt();
+    let t14 = p.Cd * uf[1]
+        * (if p.p_lam > 0.0 { 0.5 * t7 * t5 - t8 } else { -(0.5 * t10 * t12) }) * t13;
+    let t15 = p.eta_a1 * phi_d / p.n_rated + p.eta_a0
         + phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2);
-    let t33 = 1.0 / xg[1];
-    let t34 = (p.VmaxL * t33).powf(p.n_poly);
-    let P_L = p.PminL * t34;
-    let t35 = -p.PlossL;
-    let PS = P_L + t35;
+    let t16 = uf[1] + uf[0];
+    let t17 = 1.0 / xg[1];
+    let t18 = (p.VmaxL * t17).powf(p.n_poly);
+    let P_L = p.PminL * t18;
+    let t19 = -p.PlossL;
+    let PS = P_L + t19;
     let PD = p.PlossH + P_H;
-    let t36 = 1.0 / (uf[1] + uf[0]);
-    let t37 = xf[0] - (PS * uf[0] + uf[1] * PD) * t36;
-    let t38 = (-(p.eta_b0 * t37.abs())).exp();
-    let t39 = 0.01 * t32 * t38;
-    let t40 = crate::sign(t37);
-    let t41 = if 1.0 <= t39 { 0.0 } else { -(0.01 * t40 * t32 * t38 * p.eta_b0) };
-    let Q_D = p.Cd * (if p.p_lam > 0.0 { t21 * t25 } else { t26.sqrt() * t28 }) * uf[1]
-        * t30;
-    let t42 = P_L + t18 + t35;
-    let t43 = t42.powi(2);
-    let t44 = t43 + t17;
-    let t45 = 1.0 / t44.powf(0.25);
-    let t46 = t42.abs();
-    let t47 = crate::sign(t42);
-    let Q_S = p.Cd * (if p.p_lam > 0.0 { t45 * t42 } else { t46.sqrt() * t47 }) * t30
+    let t20 = 1.0 / t16;
+    let P_port = if t16 > 0.0 { (PS * uf[0] + uf[1] * PD) * t20 } else { xf[0] };
+    let t21 = xf[0] - P_port;
+    let t22 = (-(p.eta_b0 * t21.abs())).exp();
+    let t23 = 0.01 * t15 * t22;
+    let t24 = crate::sign(t21);
+    let t25 = if 1.0 <= t23 {
+        0.0
+    } else {
+        -(0.01 * t15 * (1.0 - (if t16 > 0.0 { 0.0 } else { 1.0 })) * p.eta_b0 * t22
+            * t24)
+    };
+    let Q_D = p.Cd * (if p.p_lam > 0.0 { t4 * t8 } else { t9.sqrt() * t11 }) * uf[1]
+        * t13;
+    let t26 = P_L + t1 + t19;
+    let t27 = t26.powi(2);
+    let t28 = t27 + t0;
+    let t29 = 1.0 / t28.powf(0.25);
+    let t30 = t26.abs();
+    let t31 = crate::sign(t26);
+    let Q_S = p.Cd * (if p.p_lam > 0.0 { t29 * t26 } else { t30.sqrt() * t31 }) * t13
         * uf[0];
     let Q_port = Q_D + Q_S;
-    let t48 = Q_port.abs();
-    let eta_v = 1.0_f64.min(t39);
-    let t49 = 1.0 - eta_v;
-    let t50 = crate::sign(Q_port);
-    let t51 = 1.0 / t44.powf(1.25);
-    let t52 = 1.0 / t46.sqrt();
-    let t53 = t47.powi(2);
-    let t54 = p.Cd
-        * (if p.p_lam > 0.0 { 0.5 * t43 * t51 - t45 } else { -(0.5 * t52 * t53) }) * t30
+    let t32 = Q_port.abs();
+    let eta_v = 1.0_f64.min(t23);
+    let t33 = 1.0 - eta_v;
+    let t34 = crate::sign(Q_port);
+    let t35 = 1.0 / t28.powf(1.25);
+    let t36 = 1.0 / t30.sqrt();
+    let t37 = t31.powi(2);
+    let t38 = p.Cd
+        * (if p.p_lam > 0.0 { 0.5 * t27 * t35 - t29 } else { -(0.5 * t36 * t37) }) * t13
         * uf[0];
-    let t55 = t31 + t54;
-    let t56 = t31 + t41 * t48 + t54 - t49 * t50 * t55;
-    let t57 = if 1.0 <= t39 {
-        0.0
-    } else {
-        -(0.01 * t40 * p.PminH * p.n_poly * t19 * t32 * uf[1] * t36 * t38 * p.eta_b0
-            * t20)
-    };
+    let t39 = t14 + t38;
+    let t40 = t14 + t25 * t32 + t38 - t33 * t34 * t39;
+    let t41 = (0.5 * theta).sin().powi(2);
+    let t42 = -p.r.powi(2);
+    let t43 = theta.sin();
+    let t44 = t43.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t45 = -(t44 * rK_3.powi(2));
+    let t46 = theta.cos();
+    let t47 = p.r - p.R * t46;
+    let t48 = p.LCR.powi(2);
+    let t49 = p.R.powi(2);
+    let t50 = (2.0 * (1.0 - 2.0 * t41) * p.R * p.r + t42 + t45 + 2.0 * t43 * rK_3 * t47
+        + t48 + t49 * (-1.0 + t44))
+        .sqrt();
+    let t51 = p.R * t43;
+    let t52 = -(t46 * rK_3);
+    let LC1 = p.LYtoVP - p.LC2 - (t50 + t51 + p.Lp1 + t52);
+    let t53 = -p.Ry;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t54 = phi_i.cos();
+    let t55 = t54.powi(2);
+    let t56 = t42 + t49 * (-1.0 + t44 * t55) + t45
+        + 2.0 * (1.0 - 2.0 * t41 * t55) * p.R * p.r + 2.0 * t54 * t43 * rK_3 * t47 + t48;
+    let z = t53 + t50 + t51 + t52 - (t53 + t54 * p.R * t43 + t56.sqrt() + t52);
+    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
+    let t57 = 1.0 / V;
     let t58 = if p.p_lam > 0.0 {
-        0.5 * t24 * p.PminH * p.n_poly * t19 * t22 * t20
-            - p.PminH * p.n_poly * t19 * t25 * t20
+        0.5 * t7 * p.PminH * p.n_poly * t2 * t5 * t3 - p.PminH * p.n_poly * t2 * t8 * t3
     } else {
-        -(0.5 * p.PminH * p.n_poly * t19 * t27 * t29 * t20)
+        -(0.5 * p.PminH * p.n_poly * t2 * t10 * t12 * t3)
     };
-    let t59 = p.Cd * uf[1] * t58 * t30;
-    let t60 = t48 * t57 + t59 - p.Cd * t49 * uf[1] * t58 * t30 * t50;
-    let t61 = if p.p_lam > 0.0 {
-        0.5 * p.n_poly * t43 * t33 * p.PminL * t51 * t34
-            - t45 * p.n_poly * t33 * p.PminL * t34
-    } else {
-        -(0.5 * t52 * p.n_poly * t53 * t33 * p.PminL * t34)
-    };
-    let t62 = t61 * p.Cd * t30 * uf[0];
-    let t63 = if 1.0 <= t39 {
+    let t59 = if 1.0 <= t23 {
         0.0
     } else {
-        -(0.01 * t40 * p.n_poly * t32 * t36 * t33 * t38 * p.PminL * p.eta_b0 * t34
-            * uf[0])
+        0.01
+            * (if t16 > 0.0 {
+                -(p.PminH * p.n_poly * t2 * uf[1] * t20 * t3)
+            } else {
+                0.0
+            }) * t15 * p.eta_b0 * t22 * t24
     };
-    let t64 = t62 + t48 * t63 - t61 * p.Cd * t49 * t30 * t50 * uf[0];
+    let t60 = p.Cd * uf[1] * t58 * t13;
+    let t61 = t32 * t59 + t60 - p.Cd * t33 * uf[1] * t58 * t13 * t34;
+    let t62 = if p.p_lam > 0.0 {
+        0.5 * p.n_poly * t27 * t17 * p.PminL * t35 * t18
+            - t29 * p.n_poly * t17 * p.PminL * t18
+    } else {
+        -(0.5 * t36 * p.n_poly * t37 * t17 * p.PminL * t18)
+    };
+    let t63 = t62 * p.Cd * t13 * uf[0];
+    let t64 = if 1.0 <= t23 {
+        0.0
+    } else {
+        0.01 * t15
+            * (if t16 > 0.0 {
+                -(p.n_poly * t20 * t17 * p.PminL * t18 * uf[0])
+            } else {
+                0.0
+            }) * p.eta_b0 * t22 * t24
+    };
+    let t65 = t63 + t64 * t32 - t62 * p.Cd * t33 * t13 * t34 * uf[0];
     (
-        [[p.B * t16 * t56, 0.0], [t56, 0.0]],
-        [[p.B * t16 * t60, p.B * t16 * t64], [t60, t64]],
-        [[t31, 0.0], [t54, 0.0], [t49 * t50 * t55 - t41 * t48, 0.0]],
+        [[p.B * t40 * t57, 0.0], [t40, 0.0]],
+        [[p.B * t57 * t61, p.B * t57 * t65], [t61, t65]],
+        [[t14, 0.0], [t38, 0.0], [t33 * t34 * t39 - t25 * t32, 0.0]],
         [
-            [t59, 0.0],
-            [0.0, t62],
+            [t60, 0.0],
+            [0.0, t63],
             [
-                p.Cd * t49 * uf[1] * t58 * t30 * t50 - t48 * t57,
-                t61 * p.Cd * t49 * t30 * t50 * uf[0] - t48 * t63,
+                p.Cd * t33 * uf[1] * t58 * t13 * t34 - t32 * t59,
+                t62 * p.Cd * t33 * t13 * t34 * uf[0] - t64 * t32,
             ],
         ],
     )

@@ -1401,9 +1401,42 @@ pub fn output_ram_speed(p: &crate::Params, q: &crate::Coords) -> f64 {
     t1 * alpha_y.cos() * theta_d * p.L3 / (p.Lac.powi(2) - t1.powi(2)).sqrt()
         + t0 * theta_d * p.L3
 }
+/// Output `v_cyl`, one of the family over `i`.
+///
+/// Source: `model-dsl/models/pump.bax:387`. Operations: 84.
+#[must_use]
+pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
+    let phi = q.phi[0];
+    let theta = q.theta[0];
+    let i = i as f64;
+    let t0 = (0.5 * theta).sin().powi(2);
+    let t1 = -p.r.powi(2);
+    let t2 = theta.sin();
+    let t3 = t2.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t4 = -(t3 * rK_3.powi(2));
+    let t5 = theta.cos();
+    let t6 = p.r - p.R * t5;
+    let t7 = p.LCR.powi(2);
+    let t8 = p.R.powi(2);
+    let t9 = (2.0 * (1.0 - 2.0 * t0) * p.R * p.r + t1 + t4 + 2.0 * t2 * rK_3 * t6 + t7
+        + t8 * (-1.0 + t3))
+        .sqrt();
+    let t10 = p.R * t2;
+    let t11 = -(t5 * rK_3);
+    let LC1 = p.LYtoVP - p.LC2 - (t9 + t10 + p.Lp1 + t11);
+    let t12 = -p.Ry;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t13 = phi_i.cos();
+    let t14 = t13.powi(2);
+    let t15 = t1 + t8 * (-1.0 + t3 * t14) + t4 + 2.0 * (1.0 - 2.0 * t0 * t14) * p.R * p.r
+        + 2.0 * t13 * t2 * rK_3 * t6 + t7;
+    let z = t12 + t9 + t10 + t11 - (t12 + t13 * p.R * t2 + t15.sqrt() + t11);
+    p.Ac * LC1 + p.Vfixed + p.Ac * z
+}
 /// Output `p_cyl`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:387`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:388`. Operations: 0.
 #[must_use]
 pub fn output_p_cyl(
     _p: &crate::Params,
@@ -1418,7 +1451,7 @@ pub fn output_p_cyl(
 }
 /// Output `q_cyl`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:388`. Operations: 78.
+/// Source: `model-dsl/models/pump.bax:389`. Operations: 80.
 #[must_use]
 pub fn output_q_cyl(
     p: &crate::Params,
@@ -1430,40 +1463,41 @@ pub fn output_q_cyl(
     _i: usize,
 ) -> f64 {
     let phi_d = q.phi[1];
+    let t0 = uf[1] + uf[0];
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t0 = -p.PlossL;
-    let PS = P_L + t0;
+    let t1 = -p.PlossL;
+    let PS = P_L + t1;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let PD = p.PlossH + P_H;
-    let t1 = 0.01
+    let P_port = if t0 > 0.0 { (PS * uf[0] + uf[1] * PD) / t0 } else { xf[0] };
+    let t2 = 0.01
         * (p.eta_a1 * phi_d / p.n_rated + p.eta_a0
             + phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2))
-        * (-(p.eta_b0 * (xf[0] - (PS * uf[0] + uf[1] * PD) / (uf[1] + uf[0])).abs()))
-            .exp();
-    let eta_v = 1.0_f64.min(t1);
-    let t2 = -xf[0];
-    let t3 = p.PlossH + t2 + P_H;
-    let t4 = p.p_lam.powi(2);
-    let t5 = (2.0 / p.rho).sqrt();
+        * (-(p.eta_b0 * (xf[0] - P_port).abs())).exp();
+    let eta_v = 1.0_f64.min(t2);
+    let t3 = -xf[0];
+    let t4 = p.PlossH + t3 + P_H;
+    let t5 = p.p_lam.powi(2);
+    let t6 = (2.0 / p.rho).sqrt();
     let Q_D = p.Cd
         * (if p.p_lam > 0.0 {
-            t3 / (t4 + t3.powi(2)).powf(0.25)
+            t4 / (t5 + t4.powi(2)).powf(0.25)
         } else {
-            t3.abs().sqrt() * crate::sign(t3)
-        }) * uf[1] * t5;
-    let t6 = P_L + t2 + t0;
+            t4.abs().sqrt() * crate::sign(t4)
+        }) * uf[1] * t6;
+    let t7 = P_L + t3 + t1;
     let Q_S = p.Cd
         * (if p.p_lam > 0.0 {
-            t6 / (t6.powi(2) + t4).powf(0.25)
+            t7 / (t7.powi(2) + t5).powf(0.25)
         } else {
-            t6.abs().sqrt() * crate::sign(t6)
-        }) * t5 * uf[0];
+            t7.abs().sqrt() * crate::sign(t7)
+        }) * t6 * uf[0];
     let Q_port = Q_D + Q_S;
     Q_D + Q_S - (1.0 - eta_v) * Q_port.abs()
 }
 /// Output `w_cyl`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:389`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:390`. Operations: 0.
 #[must_use]
 pub fn output_w_cyl(
     _p: &crate::Params,
@@ -1480,7 +1514,7 @@ pub fn output_w_cyl(
 ///
 /// flow delivered into the HPA.
 ///
-/// Source: `model-dsl/models/pump.bax:392`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:393`. Operations: 1.
 #[must_use]
 pub fn output_q_discharge(
     _p: &crate::Params,
@@ -1495,7 +1529,7 @@ pub fn output_q_discharge(
 ///
 /// flow drawn from the LPA.
 ///
-/// Source: `model-dsl/models/pump.bax:393`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:394`. Operations: 0.
 #[must_use]
 pub fn output_q_suction(
     _p: &crate::Params,
@@ -1510,7 +1544,7 @@ pub fn output_q_suction(
 ///
 /// leakage returned to the LPA.
 ///
-/// Source: `model-dsl/models/pump.bax:394`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:395`. Operations: 0.
 #[must_use]
 pub fn output_q_leak(
     _p: &crate::Params,
@@ -1523,7 +1557,7 @@ pub fn output_q_leak(
 }
 /// Output `p_hpa`.
 ///
-/// Source: `model-dsl/models/pump.bax:395`. Operations: 4.
+/// Source: `model-dsl/models/pump.bax:396`. Operations: 4.
 #[must_use]
 pub fn output_p_hpa(
     p: &crate::Params,
@@ -1536,7 +1570,7 @@ pub fn output_p_hpa(
 }
 /// Output `v_gas_hpa`.
 ///
-/// Source: `model-dsl/models/pump.bax:396`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:397`. Operations: 0.
 #[must_use]
 pub fn output_v_gas_hpa(
     _p: &crate::Params,
@@ -1549,7 +1583,7 @@ pub fn output_v_gas_hpa(
 }
 /// Output `p_lpa`.
 ///
-/// Source: `model-dsl/models/pump.bax:397`. Operations: 4.
+/// Source: `model-dsl/models/pump.bax:398`. Operations: 4.
 #[must_use]
 pub fn output_p_lpa(
     p: &crate::Params,
@@ -1562,7 +1596,7 @@ pub fn output_p_lpa(
 }
 /// Output `v_gas_lpa`.
 ///
-/// Source: `model-dsl/models/pump.bax:398`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:399`. Operations: 0.
 #[must_use]
 pub fn output_v_gas_lpa(
     _p: &crate::Params,

@@ -1764,7 +1764,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:409",
+        source: "model-dsl/models/pump.bax:410",
     },
     crate::ParamInfo {
         name: "r2z",
@@ -1774,7 +1774,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:410",
+        source: "model-dsl/models/pump.bax:411",
     },
 ];
 /// The generalized coordinates driven from outside, each with its first and

@@ -197,7 +197,7 @@ pub static BODIES: [BodyInfo; 11] = [
     },
 ];
 /// Every output of the model.
-pub static OUTPUTS: [OutputInfo; 16] = [
+pub static OUTPUTS: [OutputInfo; 17] = [
     OutputInfo {
         name: "stroke",
         family: Some(0),
@@ -253,9 +253,18 @@ pub static OUTPUTS: [OutputInfo; 16] = [
         eval: |p, q, _, _| OutputValue::Scalar(crate::output_ram_speed(p, q)),
     },
     OutputInfo {
-        name: "p_cyl",
+        name: "v_cyl",
         family: Some(0),
         source: "model-dsl/models/pump.bax:387",
+        doc: "",
+        unit: "m^3",
+        dynamic: false,
+        eval: |p, q, _, i| OutputValue::Scalar(crate::output_v_cyl(p, q, i)),
+    },
+    OutputInfo {
+        name: "p_cyl",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:388",
         doc: "",
         unit: "Pa",
         dynamic: true,
@@ -266,7 +275,7 @@ pub static OUTPUTS: [OutputInfo; 16] = [
     OutputInfo {
         name: "q_cyl",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:388",
+        source: "model-dsl/models/pump.bax:389",
         doc: "",
         unit: "m^3/s",
         dynamic: true,
@@ -277,7 +286,7 @@ pub static OUTPUTS: [OutputInfo; 16] = [
     OutputInfo {
         name: "w_cyl",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:389",
+        source: "model-dsl/models/pump.bax:390",
         doc: "",
         unit: "m^3",
         dynamic: true,
@@ -288,7 +297,7 @@ pub static OUTPUTS: [OutputInfo; 16] = [
     OutputInfo {
         name: "q_discharge",
         family: None,
-        source: "model-dsl/models/pump.bax:392",
+        source: "model-dsl/models/pump.bax:393",
         doc: "flow delivered into the HPA",
         unit: "m^3/s",
         dynamic: true,
@@ -299,7 +308,7 @@ pub static OUTPUTS: [OutputInfo; 16] = [
     OutputInfo {
         name: "q_suction",
         family: None,
-        source: "model-dsl/models/pump.bax:393",
+        source: "model-dsl/models/pump.bax:394",
         doc: "flow drawn from the LPA",
         unit: "m^3/s",
         dynamic: true,
@@ -310,7 +319,7 @@ pub static OUTPUTS: [OutputInfo; 16] = [
     OutputInfo {
         name: "q_leak",
         family: None,
-        source: "model-dsl/models/pump.bax:394",
+        source: "model-dsl/models/pump.bax:395",
         doc: "leakage returned to the LPA",
         unit: "m^3/s",
         dynamic: true,
@@ -321,7 +330,7 @@ pub static OUTPUTS: [OutputInfo; 16] = [
     OutputInfo {
         name: "p_hpa",
         family: None,
-        source: "model-dsl/models/pump.bax:395",
+        source: "model-dsl/models/pump.bax:396",
         doc: "",
         unit: "Pa",
         dynamic: true,
@@ -332,7 +341,7 @@ pub static OUTPUTS: [OutputInfo; 16] = [
     OutputInfo {
         name: "v_gas_hpa",
         family: None,
-        source: "model-dsl/models/pump.bax:396",
+        source: "model-dsl/models/pump.bax:397",
         doc: "",
         unit: "m^3",
         dynamic: true,
@@ -343,7 +352,7 @@ pub static OUTPUTS: [OutputInfo; 16] = [
     OutputInfo {
         name: "p_lpa",
         family: None,
-        source: "model-dsl/models/pump.bax:397",
+        source: "model-dsl/models/pump.bax:398",
         doc: "",
         unit: "Pa",
         dynamic: true,
@@ -354,7 +363,7 @@ pub static OUTPUTS: [OutputInfo; 16] = [
     OutputInfo {
         name: "v_gas_lpa",
         family: None,
-        source: "model-dsl/models/pump.bax:398",
+        source: "model-dsl/models/pump.bax:399",
         doc: "",
         unit: "m^3",
         dynamic: true,

@@ -100,6 +100,19 @@ pub struct Run {
     pub stats: Stats,
 }
 
+impl Run {
+    /// The index of the column with this name (`p_cyl_3_pa`, `q_discharge_m3s`).
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c.name == name)
+    }
+
+    /// One column over all samples.
+    pub fn series(&self, name: &str) -> Option<Vec<f64>> {
+        let c = self.column(name)?;
+        Some(self.values.iter().map(|row| row[c]).collect())
+    }
+}
+
 /// `Pa` → `pa`, `m^3/s` → `m3s`: the unit part of a time-series column name.
 pub fn unit_suffix(unit: &str) -> String {
     unit.to_lowercase().replace(['^', '/', '·'], "")
@@ -304,9 +317,11 @@ where
                 ),
             ));
         }
+        // Samples up to the solver's time are interpolated; one at that time (to
+        // round-off) is the step's own state.
         while k <= n_out && (k as f64) / rate <= t_now * (1.0 + 1e-12) {
             let tk = (k as f64) / rate;
-            let y = if (tk - t_now).abs() <= 1e-15 * tk.max(1.0) {
+            let y = if tk >= t_now {
                 y_now.clone()
             } else {
                 solver
