@@ -10,7 +10,7 @@
 use crate::drive::Drive;
 use crate::error::Error;
 use crate::params::members;
-use crate::valve_plate::{Geometry, Kidney};
+use crate::valve_plate::Geometry;
 use generated::{
     Coords, EXTERNS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM, GlobalSystem,
     Params, Vars,
@@ -38,11 +38,22 @@ impl Externs {
             a45: p.A45,
             h_leak: p.h_leak,
         };
+        // The model asks for both areas at each phase in turn; they share their
+        // overlaps, so the pair is computed once and remembered.
+        let pair = std::sync::Arc::new(std::sync::Mutex::new((f64::NAN, [0.0; 2])));
+        let area = move |phase: f64, k: usize| {
+            let mut memo = pair.lock().unwrap_or_else(|e| e.into_inner());
+            if memo.0 != phase {
+                *memo = (phase, g.areas(phase));
+            }
+            memo.1[k]
+        };
         let mut funcs: Vec<ExternFn> = Vec::new();
         for info in &EXTERNS {
+            let area = area.clone();
             let f: ExternFn = match info.name {
-                "A_S" => Box::new(move |a: &[f64]| g.area(a[0], Kidney::Suction)),
-                "A_D" => Box::new(move |a: &[f64]| g.area(a[0], Kidney::Discharge)),
+                "A_S" => Box::new(move |a: &[f64]| area(a[0], 0)),
+                "A_D" => Box::new(move |a: &[f64]| area(a[0], 1)),
                 other => {
                     return Err(Error::Argument {
                         message: format!(
@@ -81,6 +92,15 @@ struct CachedJacobian {
     j: Vec<f64>,
 }
 
+/// The coordinates and runtime-function values at one time.
+#[derive(Clone)]
+struct AtTime {
+    t: f64,
+    q: Coords,
+    global: Vec<f64>,
+    members: Vec<Vec<f64>>,
+}
+
 /// Counts of what the integrator asked for.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Counters {
@@ -102,6 +122,9 @@ pub struct System<'a> {
     counters: RefCell<Counters>,
     /// The last Jacobian, with the time and state it was computed at.
     jacobian: RefCell<Option<CachedJacobian>>,
+    /// The runtime-function values at the last time asked for: they depend on the
+    /// coordinates alone, and the integrator asks at one time many times over.
+    at_time: RefCell<Option<AtTime>>,
 }
 
 impl<'a> System<'a> {
@@ -142,6 +165,7 @@ impl<'a> System<'a> {
             }),
             counters: RefCell::new(Counters::default()),
             jacobian: RefCell::new(None),
+            at_time: RefCell::new(None),
         })
     }
 
@@ -208,6 +232,29 @@ impl<'a> System<'a> {
         self.extern_values(fs.externs, &args)
     }
 
+    /// The coordinates and runtime-function values at `t`, from the cache when the
+    /// time is the last one asked for.
+    fn at(&self, t: f64) -> AtTime {
+        if let Some(a) = &*self.at_time.borrow() {
+            if a.t == t {
+                return a.clone();
+            }
+        }
+        let q = self.coords(t);
+        let a = AtTime {
+            t,
+            q,
+            global: self.global_externs(&q),
+            members: self
+                .members
+                .iter()
+                .map(|m| self.member_externs(&q, m))
+                .collect(),
+        };
+        *self.at_time.borrow_mut() = Some(a.clone());
+        a
+    }
+
     /// The states at t = 0.
     pub fn initial(&self) -> Vec<f64> {
         let q = self.coords(0.0);
@@ -239,23 +286,18 @@ impl<'a> System<'a> {
 
     /// Evaluates every member at `(t, x)`: the callback receives each member with its
     /// coordinates and variables, and the sums are returned.
-    fn sums(
-        &self,
-        q: &Coords,
-        x: &[f64],
-        ug: &[f64],
-        mut each: impl FnMut(&Member, &[f64]),
-    ) -> Vec<f64> {
+    fn sums(&self, at: &AtTime, x: &[f64], mut each: impl FnMut(&Member, &[f64])) -> Vec<f64> {
+        let (q, ug) = (&at.q, at.global.as_slice());
         let xg = &x[self.global_offset..];
         let mut sums = vec![0.0; self.global.n_sums];
-        for m in &self.members {
+        for (mi, m) in self.members.iter().enumerate() {
             let fs = self.family(m);
-            let uf = self.member_externs(q, m);
+            let uf = &at.members[mi];
             let own = &x[m.offset..m.offset + fs.states.len()];
             let v = Vars {
                 own,
                 global: xg,
-                ext_own: &uf,
+                ext_own: uf,
                 ext_global: ug,
                 sums: &[],
             };
@@ -273,9 +315,9 @@ impl<'a> System<'a> {
     /// The time derivative of the state.
     pub fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         self.counters.borrow_mut().rhs_evals += 1;
-        let q = self.coords(t);
-        let ug = self.global_externs(&q);
-        let sums = self.sums(&q, x, &ug, |m, rates| {
+        let at = self.at(t);
+        let (q, ug) = (at.q, at.global.clone());
+        let sums = self.sums(&at, x, |m, rates| {
             dx[m.offset..m.offset + rates.len()].copy_from_slice(rates);
         });
         let v = Vars {
@@ -294,9 +336,9 @@ impl<'a> System<'a> {
         let g0 = self.global_offset;
         let ng = self.global.states.len();
         let ns = self.global.n_sums;
-        let q = self.coords(t);
-        let ug = self.global_externs(&q);
-        let sums = self.sums(&q, x, &ug, |_, _| {});
+        let at = self.at(t);
+        let (q, ug) = (at.q, at.global.clone());
+        let sums = self.sums(&at, x, |_, _| {});
         let v = Vars {
             global: &x[g0..],
             ext_global: &ug,
@@ -312,10 +354,10 @@ impl<'a> System<'a> {
                 .copy_from_slice(&d_global[r * ng..(r + 1) * ng]);
         }
         let xg = &x[g0..];
-        for m in &self.members {
+        for (mi, m) in self.members.iter().enumerate() {
             let fs = self.family(m);
             let (no, nt) = (fs.states.len(), fs.sums.len());
-            let uf = self.member_externs(&q, m);
+            let uf = &at.members[mi];
             let own = &x[m.offset..m.offset + no];
             let v = Vars {
                 own,
@@ -388,16 +430,12 @@ impl<'a> System<'a> {
         t: f64,
         x: &[f64],
     ) -> (Coords, Vec<(usize, usize, generated::OutputValue)>) {
-        let q = self.coords(t);
-        let ug = self.global_externs(&q);
+        let at = self.at(t);
+        let (q, ug) = (at.q, at.global.clone());
         let xg = &x[self.global_offset..];
-        let sums = self.sums(&q, x, &ug, |_, _| {});
+        let sums = self.sums(&at, x, |_, _| {});
         let mut out = Vec::new();
-        let externs: Vec<Vec<f64>> = self
-            .members
-            .iter()
-            .map(|m| self.member_externs(&q, m))
-            .collect();
+        let externs = &at.members;
         for (k, info) in generated::OUTPUTS
             .iter()
             .enumerate()

@@ -70,7 +70,7 @@ enum Command {
         #[arg(long, value_enum, default_value_t = MethodArg::Bdf)]
         method: MethodArg,
         /// Relative tolerance of the integrator.
-        #[arg(long, default_value_t = 1e-8)]
+        #[arg(long, default_value_t = 1e-6)]
         rtol: f64,
         /// How the cylinders start: the seed's rule, or a periodic steady state.
         #[arg(long, value_enum, default_value_t = StartArg::Seed)]

@@ -59,7 +59,7 @@ impl Default for Options {
     fn default() -> Options {
         Options {
             method: Method::Bdf,
-            rtol: 1e-8,
+            rtol: 1e-6,
             start: Start::Seed,
             max_steps: 2_000_000,
         }

@@ -173,16 +173,30 @@ impl Geometry {
     /// angle from TDC) and kidney `k`: the direct overlap, the relief notch, and the
     /// kidney's share of the land leakage.
     pub fn area(&self, phase: f64, k: Kidney) -> f64 {
+        let [s, d] = self.areas(phase);
+        match k {
+            Kidney::Suction => s,
+            Kidney::Discharge => d,
+        }
+    }
+
+    /// The flow areas to the suction and to the discharge kidney, computed together.
+    pub fn areas(&self, phase: f64) -> [f64; 2] {
         let phase = wrap(phase);
         let (a1, b1) = (phase - self.zeta_c / 2.0, phase + self.zeta_c / 2.0);
-        let overlap = |k: Kidney| {
+        let kidneys = [Kidney::Suction, Kidney::Discharge];
+        let overlaps = kidneys.map(|k| {
             let (a2, b2) = self.kidney_span(k);
             self.overlap(a1, b1, a2, b2)
-        };
-        let (a2, _) = self.kidney_span(k);
-        let open = (overlap(Kidney::Suction) + overlap(Kidney::Discharge)) / self.port_area();
-        let leak = self.leak_area() * self.leak_share(phase, k) * (1.0 - open).max(0.0);
-        overlap(k) + self.notch(a1, b1, a2) + leak
+        });
+        let open = (overlaps[0] + overlaps[1]) / self.port_area();
+        let mut out = [0.0; 2];
+        for (j, k) in kidneys.into_iter().enumerate() {
+            let (a2, _) = self.kidney_span(k);
+            let leak = self.leak_area() * self.leak_share(phase, k) * (1.0 - open).max(0.0);
+            out[j] = overlaps[j] + self.notch(a1, b1, a2) + leak;
+        }
+        out
     }
 
     /// The share of the land leakage that goes to a kidney: the clipped sine of the
