@@ -235,10 +235,10 @@ impl<'a> System<'a> {
     /// The coordinates and runtime-function values at `t`, from the cache when the
     /// time is the last one asked for.
     fn at(&self, t: f64) -> AtTime {
-        if let Some(a) = &*self.at_time.borrow() {
-            if a.t == t {
-                return a.clone();
-            }
+        if let Some(a) = &*self.at_time.borrow()
+            && a.t == t
+        {
+            return a.clone();
         }
         let q = self.coords(t);
         let a = AtTime {
@@ -362,7 +362,7 @@ impl<'a> System<'a> {
             let v = Vars {
                 own,
                 global: xg,
-                ext_own: &uf,
+                ext_own: uf,
                 ext_global: &ug,
                 sums: &[],
             };
