@@ -347,3 +347,126 @@ fn bad_parameter_files_are_refused() {
         &["not valid TOML", "broken.toml:1:"],
     );
 }
+
+#[test]
+fn simulate_writes_the_time_series_and_the_summary() {
+    let dir = scratch("sim");
+    let out = ok(&[
+        "simulate",
+        "--speed-rpm",
+        "1500",
+        "--yoke-deg",
+        "30",
+        "--duration",
+        "0.01",
+        "--rate",
+        "10000",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.is_empty(), "simulate writes files, not standard output");
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let mut expected = vec!["time_s", "phi_rad", "theta_rad", "omega_shaft_rad_s"];
+    let pressures: Vec<String> = (1..=9).map(|i| format!("p_cyl_{i}_pa")).collect();
+    let flows: Vec<String> = (1..=9).map(|i| format!("q_cyl_{i}_m3s")).collect();
+    expected.extend(pressures.iter().map(String::as_str));
+    expected.extend(flows.iter().map(String::as_str));
+    expected.extend([
+        "q_discharge_m3s",
+        "q_suction_m3s",
+        "p_hpa_pa",
+        "v_gas_hpa_m3",
+        "p_lpa_pa",
+        "v_gas_lpa_m3",
+    ]);
+    for col in &expected {
+        assert!(header.contains(col), "column {col} in {header:?}");
+    }
+    assert_eq!(
+        &header[..4],
+        &expected[..4],
+        "time and the coordinates come first"
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 101, "one row at every k/rate");
+    assert!(rows.iter().all(|r| r.split(',').count() == header.len()));
+    let summary = json(&std::fs::read_to_string(dir.join("summary.json")).unwrap());
+    for key in [
+        "mean_flow_lpm",
+        "flow_ripple_pct",
+        "min_cylinder_pressure_pa",
+        "max_cylinder_pressure_pa",
+        "cavitation",
+        "oil_volume_balance_m3",
+        "steps",
+        "rhs_evals",
+        "jacobian_evals",
+        "wall_time_s",
+    ] {
+        assert!(summary.get(key).is_some(), "summary has `{key}`");
+    }
+    assert_eq!(summary["cavitation"], false);
+    assert!(summary["steps"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn simulate_refuses_bad_input() {
+    let dir = scratch("bad-sim");
+    let d = dir.to_str().unwrap();
+    refused(
+        &[
+            "simulate",
+            "--speed-rpm",
+            "1500",
+            "--yoke-deg",
+            "30",
+            "--duration",
+            "-1",
+            "--rate",
+            "1000",
+            "--out",
+            d,
+        ],
+        &["--duration must be a non-negative"],
+    );
+    refused(
+        &[
+            "simulate",
+            "--speed-rpm",
+            "1500*",
+            "--yoke-deg",
+            "30",
+            "--duration",
+            "1",
+            "--rate",
+            "1000",
+            "--out",
+            d,
+        ],
+        &["bad expression for --speed-rpm"],
+    );
+    refused(
+        &[
+            "simulate",
+            "--speed-rpm",
+            "1500",
+            "--yoke-deg",
+            "30",
+            "--duration",
+            "1",
+            "--rate",
+            "1000",
+            "--rtol",
+            "0",
+            "--out",
+            d,
+        ],
+        &["relative tolerance"],
+    );
+    assert!(
+        !dir.join("summary.json").exists(),
+        "a refused run writes nothing"
+    );
+}

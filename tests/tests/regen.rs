@@ -44,11 +44,10 @@ fn scratch(tag: &str) -> std::path::PathBuf {
             std::fs::copy(entry.path(), dir.join(sub).join(entry.file_name())).unwrap();
         }
     }
-    std::fs::copy(
-        root().join("generated/EQUATIONS.md"),
-        dir.join("generated/EQUATIONS.md"),
-    )
-    .unwrap();
+    for file in ["EQUATIONS.md", "model.json"] {
+        let rel = format!("generated/{file}");
+        std::fs::copy(root().join(&rel), dir.join(&rel)).unwrap();
+    }
     dir
 }
 

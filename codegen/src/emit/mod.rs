@@ -2,6 +2,7 @@
 
 mod expr;
 mod listing;
+mod model_json;
 mod rust;
 mod schedule;
 mod tables;
@@ -60,6 +61,10 @@ pub fn emit(plan: &Plan, model_path: &str) -> Output {
         rust::emitted(
             "generated/EQUATIONS.md",
             listing::listing(plan, &files_rs.names, model_path),
+        ),
+        rust::emitted(
+            "generated/model.json",
+            model_json::model_json(plan, model_path),
         ),
     ];
     Output { files, functions }

@@ -1,0 +1,260 @@
+//! `generated/model.json` holds the same equations as the generated Rust: an evaluator
+//! written here from the format's documentation alone reproduces the compiled
+//! functions.
+
+use bentaxis_tests::{Rng, reference, root};
+use generated::{
+    BODIES, Coords, FAMILY_SYSTEMS, FamilyJacobian, OUTPUTS, OutputValue, Params, Vars,
+};
+use serde_json::Value;
+
+struct Dag {
+    doc: Value,
+}
+
+/// The values a function reads.
+struct Inputs<'a> {
+    p: &'a Params,
+    q: &'a Coords,
+    index: f64,
+    xf: &'a [f64],
+    xg: &'a [f64],
+    uf: &'a [f64],
+    ug: &'a [f64],
+}
+
+impl Dag {
+    fn load() -> Dag {
+        let text = std::fs::read_to_string(root().join("generated/model.json")).unwrap();
+        let doc: Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(doc["format"], "bentaxis-dag/1");
+        Dag { doc }
+    }
+
+    fn symbol(&self, s: &Value, x: &Inputs) -> f64 {
+        let pos = |key: &str| s[key].as_u64().unwrap() as usize;
+        match s["kind"].as_str().unwrap() {
+            "param" => x.p.values()[pos("param")],
+            "coord" => {
+                let c = if s["name"] == "phi" {
+                    x.q.phi
+                } else {
+                    x.q.theta
+                };
+                c[pos("order")]
+            }
+            "index" => x.index,
+            // Global functions read the family sums; this test evaluates family
+            // functions, which do not, so any value serves for the others.
+            "sum" => 0.0,
+            "state" | "extern" => {
+                let slice = match s["slice"].as_str().unwrap() {
+                    "xf" => x.xf,
+                    "xg" => x.xg,
+                    "uf" => x.uf,
+                    _ => x.ug,
+                };
+                slice[pos("position")]
+            }
+            other => panic!("unknown symbol kind `{other}`"),
+        }
+    }
+
+    /// Every node's value, in order.
+    fn eval(&self, x: &Inputs) -> Vec<f64> {
+        let symbols = self.doc["symbols"].as_array().unwrap();
+        let mut v: Vec<f64> = Vec::new();
+        for node in self.doc["nodes"].as_array().unwrap() {
+            let n = node.as_array().unwrap();
+            let arg = |k: usize| v[n[k].as_u64().unwrap() as usize];
+            let list = |k: usize| {
+                n[k].as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|i| v[i.as_u64().unwrap() as usize])
+            };
+            let value = match n[0].as_str().unwrap() {
+                "const" => n[1].as_f64().unwrap(),
+                "sym" => self.symbol(&symbols[n[1].as_u64().unwrap() as usize], x),
+                "add" => list(1).sum(),
+                "mul" => list(1).product(),
+                "pow" => {
+                    let (b, e) = (arg(1), arg(2));
+                    if e.fract() == 0.0 {
+                        b.powi(e as i32)
+                    } else if e == 0.5 {
+                        b.sqrt()
+                    } else {
+                        b.powf(e)
+                    }
+                }
+                "sin" => arg(1).sin(),
+                "cos" => arg(1).cos(),
+                "tan" => arg(1).tan(),
+                "asin" => arg(1).asin(),
+                "acos" => arg(1).acos(),
+                "atan" => arg(1).atan(),
+                "exp" => arg(1).exp(),
+                "ln" => arg(1).ln(),
+                "abs" => arg(1).abs(),
+                "sign" => {
+                    let a = arg(1);
+                    if a > 0.0 {
+                        1.0
+                    } else if a < 0.0 {
+                        -1.0
+                    } else {
+                        0.0
+                    }
+                }
+                "atan2" => arg(1).atan2(arg(2)),
+                "min" => arg(1).min(arg(2)),
+                "max" => arg(1).max(arg(2)),
+                "select" => {
+                    let (a, b) = (arg(2), arg(3));
+                    let holds = match n[1].as_str().unwrap() {
+                        "<" => a < b,
+                        "<=" => a <= b,
+                        ">" => a > b,
+                        _ => a >= b,
+                    };
+                    if holds { arg(4) } else { arg(5) }
+                }
+                other => panic!("unknown operation `{other}`"),
+            };
+            v.push(value);
+        }
+        v
+    }
+
+    /// A function's outputs, flattened, from the node values.
+    fn function(&self, name: &str, values: &[f64]) -> Vec<f64> {
+        let f = self.doc["functions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|f| f["name"] == name)
+            .unwrap();
+        f["outputs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|o| {
+                o["nodes"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|n| values[n.as_u64().unwrap() as usize])
+            })
+            .collect()
+    }
+}
+
+#[track_caller]
+fn close(got: &[f64], want: &[f64], what: &str) {
+    assert_eq!(got.len(), want.len(), "{what}");
+    let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    for (g, w) in got.iter().zip(want) {
+        assert!(
+            (g - w).abs() <= 1e-12 * scale + 1e-15,
+            "{what}: {g} against {w}"
+        );
+    }
+}
+
+#[test]
+fn an_independent_evaluator_reproduces_the_compiled_code() {
+    let dag = Dag::load();
+    let p = reference();
+    let mut rng = Rng::new(8);
+    for _ in 0..10 {
+        let q = Coords {
+            phi: [
+                rng.between(0.0, 6.3),
+                rng.between(50.0, 300.0),
+                rng.between(-1e3, 1e3),
+            ],
+            theta: [
+                rng.between(0.0, 0.7),
+                rng.between(-5.0, 5.0),
+                rng.between(-100.0, 100.0),
+            ],
+        };
+        let i = 1 + (rng.uniform() * 9.0) as usize;
+        let xf = [rng.between(1e6, 2e7), rng.between(-1e-5, 1e-5)];
+        let xg = [rng.between(0.015, 0.02), rng.between(0.01, 0.015)];
+        let uf = [rng.between(0.0, 1.5e-4), rng.between(0.0, 1.5e-4)];
+        let x = Inputs {
+            p: &p,
+            q: &q,
+            index: i as f64,
+            xf: &xf,
+            xg: &xg,
+            uf: &uf,
+            ug: &[],
+        };
+        let values = dag.eval(&x);
+
+        let m = (BODIES.iter().find(|b| b.name == "piston").unwrap().motion)(&p, &q, i);
+        let mut want: Vec<f64> = m.rotation.iter().flatten().copied().collect();
+        for v in [
+            m.omega,
+            m.omega_body,
+            m.alpha,
+            m.alpha_body,
+            m.r_cg,
+            m.v_cg,
+            m.a_cg,
+            m.r_cg_body,
+            m.v_cg_body,
+            m.a_cg_body,
+        ] {
+            want.extend(v);
+        }
+        close(&dag.function("body_piston", &values), &want, "body_piston");
+
+        let stroke = match (OUTPUTS.iter().find(|o| o.name == "stroke").unwrap().eval)(
+            &p,
+            &q,
+            &Vars::EMPTY,
+            i,
+        ) {
+            OutputValue::Scalar(v) => v,
+            _ => unreachable!(),
+        };
+        close(
+            &dag.function("output_stroke", &values),
+            &[stroke],
+            "output_stroke",
+        );
+
+        let fs = &FAMILY_SYSTEMS[0];
+        let v = Vars {
+            own: &xf,
+            global: &xg,
+            ext_own: &uf,
+            ext_global: &[],
+            sums: &[],
+        };
+        let (mut r, mut t) = (vec![0.0; 2], vec![0.0; fs.sums.len()]);
+        (fs.rates)(&p, &q, &v, i, &mut r, &mut t);
+        close(
+            &dag.function("family_i_rates", &values),
+            &[r, t].concat(),
+            "family_i_rates",
+        );
+        let (mut a, mut b, mut c, mut d) = (vec![0.0; 4], vec![0.0; 4], vec![0.0; 6], vec![0.0; 6]);
+        let mut j = FamilyJacobian {
+            rates_own: &mut a,
+            rates_global: &mut b,
+            sums_own: &mut c,
+            sums_global: &mut d,
+        };
+        (fs.jacobian)(&p, &q, &v, i, &mut j);
+        close(
+            &dag.function("family_i_jacobian", &values),
+            &[a, b, c, d].concat(),
+            "family_i_jacobian",
+        );
+    }
+}
