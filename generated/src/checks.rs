@@ -364,16 +364,34 @@ pub fn require_link_reach(p: &crate::Params, q: &crate::Coords) -> f64 {
 ///
 /// the kidneys have a positive width.
 ///
-/// Source: `model-dsl/models/pump.bax:325`. Operations: 2.
+/// Source: `model-dsl/models/pump.bax:336`. Operations: 2.
 #[must_use]
 pub fn require_kidney_width(p: &crate::Params, _q: &crate::Coords) -> f64 {
     p.R2 - p.R3
+}
+/// Requirement `outer_land`.
+///
+/// the outer sealing land lies outside the kidneys.
+///
+/// Source: `model-dsl/models/pump.bax:337`. Operations: 2.
+#[must_use]
+pub fn require_outer_land(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    p.R1 - p.R2
+}
+/// Requirement `inner_land`.
+///
+/// the inner sealing land lies inside the kidneys.
+///
+/// Source: `model-dsl/models/pump.bax:338`. Operations: 2.
+#[must_use]
+pub fn require_inner_land(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    p.R3 - p.R4
 }
 /// Requirement `lands_seal`.
 ///
 /// a port at TDC or BDC does not yet touch the next kidney or its notch.
 ///
-/// Source: `model-dsl/models/pump.bax:326`. Operations: 17.
+/// Source: `model-dsl/models/pump.bax:339`. Operations: 17.
 #[must_use]
 pub fn require_lands_seal(p: &crate::Params, _q: &crate::Coords) -> f64 {
     let t0 = p.R3 + p.R2;
@@ -384,7 +402,7 @@ pub fn require_lands_seal(p: &crate::Params, _q: &crate::Coords) -> f64 {
 ///
 /// no port ever touches both kidneys.
 ///
-/// Source: `model-dsl/models/pump.bax:327`. Operations: 18.
+/// Source: `model-dsl/models/pump.bax:340`. Operations: 18.
 #[must_use]
 pub fn require_no_cross_porting(p: &crate::Params, _q: &crate::Coords) -> f64 {
     let t0 = p.R3 + p.R2;
@@ -395,7 +413,7 @@ pub fn require_no_cross_porting(p: &crate::Params, _q: &crate::Coords) -> f64 {
 ///
 /// the HPA's highest pressure is at most 4 times its pre-charge (3.235).
 ///
-/// Source: `model-dsl/models/pump.bax:355`. Operations: 3.
+/// Source: `model-dsl/models/pump.bax:375`. Operations: 3.
 #[must_use]
 pub fn require_hpa_bladder(p: &crate::Params, _q: &crate::Coords) -> f64 {
     4.0 * p.PPH - p.PmaxH
@@ -404,7 +422,7 @@ pub fn require_hpa_bladder(p: &crate::Params, _q: &crate::Coords) -> f64 {
 ///
 /// the LPA's highest pressure is at most 4 times its pre-charge (3.236).
 ///
-/// Source: `model-dsl/models/pump.bax:356`. Operations: 3.
+/// Source: `model-dsl/models/pump.bax:376`. Operations: 3.
 #[must_use]
 pub fn require_lpa_bladder(p: &crate::Params, _q: &crate::Coords) -> f64 {
     4.0 * p.PPL - p.PmaxL
@@ -413,7 +431,7 @@ pub fn require_lpa_bladder(p: &crate::Params, _q: &crate::Coords) -> f64 {
 ///
 /// the HPA works over a pressure range.
 ///
-/// Source: `model-dsl/models/pump.bax:357`. Operations: 2.
+/// Source: `model-dsl/models/pump.bax:377`. Operations: 2.
 #[must_use]
 pub fn require_hpa_range(p: &crate::Params, _q: &crate::Coords) -> f64 {
     p.PmaxH - p.PminH
@@ -422,7 +440,7 @@ pub fn require_hpa_range(p: &crate::Params, _q: &crate::Coords) -> f64 {
 ///
 /// the LPA works over a pressure range.
 ///
-/// Source: `model-dsl/models/pump.bax:358`. Operations: 2.
+/// Source: `model-dsl/models/pump.bax:378`. Operations: 2.
 #[must_use]
 pub fn require_lpa_range(p: &crate::Params, _q: &crate::Coords) -> f64 {
     p.PmaxL - p.PminL
@@ -431,7 +449,7 @@ pub fn require_lpa_range(p: &crate::Params, _q: &crate::Coords) -> f64 {
 ///
 /// the LPA stays below the HPA.
 ///
-/// Source: `model-dsl/models/pump.bax:359`. Operations: 2.
+/// Source: `model-dsl/models/pump.bax:379`. Operations: 2.
 #[must_use]
 pub fn require_lpa_below_hpa(p: &crate::Params, _q: &crate::Coords) -> f64 {
     p.PminH - p.PmaxL

@@ -6,7 +6,7 @@
 ///
 /// The rates of a member's states, and its terms of the family sums.
 ///
-/// Source: `model-dsl/models/pump.bax:361`. Operations: 271.
+/// Source: `model-dsl/models/pump.bax:381`. Operations: 271.
 #[must_use]
 pub fn family_i_rates(
     p: &crate::Params,
@@ -109,7 +109,7 @@ pub fn family_i_rates(
 ///
 /// The derivatives of a member's rates and sum terms with respect to its own states and to the global states.
 ///
-/// Source: `model-dsl/models/pump.bax:361`. Operations: 331.
+/// Source: `model-dsl/models/pump.bax:381`. Operations: 331.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn family_i_jacobian(
@@ -264,7 +264,7 @@ pub fn family_i_jacobian(
 ///
 /// A member's states at t = 0.
 ///
-/// Source: `model-dsl/models/pump.bax:361`. Operations: 8.
+/// Source: `model-dsl/models/pump.bax:381`. Operations: 8.
 #[must_use]
 pub fn family_i_init(
     p: &crate::Params,
@@ -284,7 +284,7 @@ pub fn family_i_init(
 ///
 /// The arguments of each runtime-function call a member makes, in slot order.
 ///
-/// Source: `model-dsl/models/pump.bax:361`. Operations: 5.
+/// Source: `model-dsl/models/pump.bax:381`. Operations: 5.
 #[must_use]
 pub fn family_i_extern_args(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 2] {
     let phi = q.phi[0];
@@ -296,7 +296,7 @@ pub fn family_i_extern_args(p: &crate::Params, q: &crate::Coords, i: usize) -> [
 ///
 /// The rates of the global states.
 ///
-/// Source: `model-dsl/models/pump.bax:361`. Operations: 2.
+/// Source: `model-dsl/models/pump.bax:381`. Operations: 2.
 #[must_use]
 pub fn global_rates(
     _p: &crate::Params,
@@ -311,7 +311,7 @@ pub fn global_rates(
 ///
 /// The derivatives of the global rates with respect to the global states and to the family sums.
 ///
-/// Source: `model-dsl/models/pump.bax:361`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:381`. Operations: 0.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn global_jacobian(
@@ -327,7 +327,7 @@ pub fn global_jacobian(
 ///
 /// The global states at t = 0.
 ///
-/// Source: `model-dsl/models/pump.bax:361`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:381`. Operations: 0.
 #[must_use]
 pub fn global_init(
     p: &crate::Params,
@@ -342,7 +342,7 @@ pub fn global_init(
 ///
 /// The arguments of each global runtime-function call, in slot order.
 ///
-/// Source: `model-dsl/models/pump.bax:361`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:381`. Operations: 0.
 #[must_use]
 pub fn global_extern_args(_p: &crate::Params, _q: &crate::Coords) -> [f64; 0] {
     []

@@ -1403,7 +1403,7 @@ pub fn output_ram_speed(p: &crate::Params, q: &crate::Coords) -> f64 {
 }
 /// Output `v_cyl`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:387`. Operations: 84.
+/// Source: `model-dsl/models/pump.bax:407`. Operations: 84.
 #[must_use]
 pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -1436,7 +1436,7 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
 }
 /// Output `p_cyl`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:388`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:408`. Operations: 0.
 #[must_use]
 pub fn output_p_cyl(
     _p: &crate::Params,
@@ -1451,7 +1451,7 @@ pub fn output_p_cyl(
 }
 /// Output `q_cyl`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:389`. Operations: 80.
+/// Source: `model-dsl/models/pump.bax:409`. Operations: 80.
 #[must_use]
 pub fn output_q_cyl(
     p: &crate::Params,
@@ -1497,7 +1497,7 @@ pub fn output_q_cyl(
 }
 /// Output `w_cyl`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:390`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:410`. Operations: 0.
 #[must_use]
 pub fn output_w_cyl(
     _p: &crate::Params,
@@ -1514,7 +1514,7 @@ pub fn output_w_cyl(
 ///
 /// flow delivered into the HPA.
 ///
-/// Source: `model-dsl/models/pump.bax:393`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:413`. Operations: 1.
 #[must_use]
 pub fn output_q_discharge(
     _p: &crate::Params,
@@ -1529,7 +1529,7 @@ pub fn output_q_discharge(
 ///
 /// flow drawn from the LPA.
 ///
-/// Source: `model-dsl/models/pump.bax:394`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:414`. Operations: 0.
 #[must_use]
 pub fn output_q_suction(
     _p: &crate::Params,
@@ -1544,7 +1544,7 @@ pub fn output_q_suction(
 ///
 /// leakage returned to the LPA.
 ///
-/// Source: `model-dsl/models/pump.bax:395`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:415`. Operations: 0.
 #[must_use]
 pub fn output_q_leak(
     _p: &crate::Params,
@@ -1557,7 +1557,7 @@ pub fn output_q_leak(
 }
 /// Output `p_hpa`.
 ///
-/// Source: `model-dsl/models/pump.bax:396`. Operations: 4.
+/// Source: `model-dsl/models/pump.bax:416`. Operations: 4.
 #[must_use]
 pub fn output_p_hpa(
     p: &crate::Params,
@@ -1570,7 +1570,7 @@ pub fn output_p_hpa(
 }
 /// Output `v_gas_hpa`.
 ///
-/// Source: `model-dsl/models/pump.bax:397`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:417`. Operations: 0.
 #[must_use]
 pub fn output_v_gas_hpa(
     _p: &crate::Params,
@@ -1583,7 +1583,7 @@ pub fn output_v_gas_hpa(
 }
 /// Output `p_lpa`.
 ///
-/// Source: `model-dsl/models/pump.bax:398`. Operations: 4.
+/// Source: `model-dsl/models/pump.bax:418`. Operations: 4.
 #[must_use]
 pub fn output_p_lpa(
     p: &crate::Params,
@@ -1596,7 +1596,7 @@ pub fn output_p_lpa(
 }
 /// Output `v_gas_lpa`.
 ///
-/// Source: `model-dsl/models/pump.bax:399`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:419`. Operations: 0.
 #[must_use]
 pub fn output_v_gas_lpa(
     _p: &crate::Params,

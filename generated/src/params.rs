@@ -3,7 +3,7 @@
 
 //! Parameters, coordinates and families of the model.
 /// The number of parameters, base and derived.
-pub const N_PARAMS: usize = 124;
+pub const N_PARAMS: usize = 126;
 /// Every parameter of the model, in SI. Names are the seed's wherever the
 /// seed names the quantity.
 #[allow(non_snake_case)]
@@ -195,10 +195,14 @@ pub struct Params {
     pub p_lam: f64,
     /// vapour pressure of the oil: a cylinder below it cavitates [Pa]
     pub p_vap: f64,
+    /// radius of the outer land of the valve plate (Figure 2-5) [m]
+    pub R1: f64,
     /// outer radius of the kidneys of the valve plate and of the cylinder ports (Figure 2-5) [m]
     pub R2: f64,
     /// inner radius of the kidneys and ports [m]
     pub R3: f64,
+    /// radius of the inner land of the valve plate (Figure 2-5) [m]
+    pub R4: f64,
     /// angle between the centres of the round ends of a cylinder's port [1]
     pub zeta_c: f64,
     /// angle from TDC to the centre of the suction kidney's first round end (from BDC to the discharge kidney's) [1]
@@ -357,27 +361,29 @@ impl Params {
             eta_b0: values[90usize],
             p_lam: values[91usize],
             p_vap: values[92usize],
-            R2: values[93usize],
-            R3: values[94usize],
-            zeta_c: values[95usize],
-            zeta_1: values[96usize],
-            zeta_2: values[97usize],
-            L45: values[98usize],
-            A45: values[99usize],
-            h_leak: values[100usize],
+            R1: values[93usize],
+            R2: values[94usize],
+            R3: values[95usize],
+            R4: values[96usize],
+            zeta_c: values[97usize],
+            zeta_1: values[98usize],
+            zeta_2: values[99usize],
+            L45: values[100usize],
+            A45: values[101usize],
+            h_leak: values[102usize],
             Ace: f64::NAN,
             Vfixed: f64::NAN,
-            MH: values[103usize],
-            ML: values[104usize],
-            RN: values[105usize],
-            Tg: values[106usize],
-            PminH: values[107usize],
-            PmaxH: values[108usize],
-            PminL: values[109usize],
-            PmaxL: values[110usize],
-            n_poly: values[111usize],
-            PlossH: values[112usize],
-            PlossL: values[113usize],
+            MH: values[105usize],
+            ML: values[106usize],
+            RN: values[107usize],
+            Tg: values[108usize],
+            PminH: values[109usize],
+            PmaxH: values[110usize],
+            PminL: values[111usize],
+            PmaxL: values[112usize],
+            n_poly: values[113usize],
+            PlossH: values[114usize],
+            PlossL: values[115usize],
             PPH: f64::NAN,
             PPL: f64::NAN,
             VPH: f64::NAN,
@@ -386,8 +392,8 @@ impl Params {
             VminH: f64::NAN,
             VmaxL: f64::NAN,
             VminL: f64::NAN,
-            r1z: values[122usize],
-            r2z: values[123usize],
+            r1z: values[124usize],
+            r2z: values[125usize],
         };
         p.Ac = std::f64::consts::PI * p.rp.powi(2);
         p.Ace = std::f64::consts::FRAC_PI_4 * (p.R2 - p.R3).powi(2)
@@ -500,8 +506,10 @@ impl Params {
             self.eta_b0,
             self.p_lam,
             self.p_vap,
+            self.R1,
             self.R2,
             self.R3,
+            self.R4,
             self.zeta_c,
             self.zeta_1,
             self.zeta_2,
@@ -1374,7 +1382,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:299",
+        source: "model-dsl/models/pump.bax:308",
     },
     crate::ParamInfo {
         name: "rho",
@@ -1384,7 +1392,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:300",
+        source: "model-dsl/models/pump.bax:309",
     },
     crate::ParamInfo {
         name: "Cd",
@@ -1394,7 +1402,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.62),
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:301",
+        source: "model-dsl/models/pump.bax:310",
     },
     crate::ParamInfo {
         name: "n_rated",
@@ -1404,7 +1412,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:302",
+        source: "model-dsl/models/pump.bax:311",
     },
     crate::ParamInfo {
         name: "eta_a0",
@@ -1414,7 +1422,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(89.1),
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:303",
+        source: "model-dsl/models/pump.bax:312",
     },
     crate::ParamInfo {
         name: "eta_a1",
@@ -1424,7 +1432,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(39.0242),
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:304",
+        source: "model-dsl/models/pump.bax:313",
     },
     crate::ParamInfo {
         name: "eta_a2",
@@ -1434,7 +1442,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(-27.725),
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:305",
+        source: "model-dsl/models/pump.bax:314",
     },
     crate::ParamInfo {
         name: "eta_b0",
@@ -1444,7 +1452,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(3.403e-9),
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:306",
+        source: "model-dsl/models/pump.bax:315",
     },
     crate::ParamInfo {
         name: "p_lam",
@@ -1454,7 +1462,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:307",
+        source: "model-dsl/models/pump.bax:316",
     },
     crate::ParamInfo {
         name: "p_vap",
@@ -1464,7 +1472,17 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:308",
+        source: "model-dsl/models/pump.bax:317",
+    },
+    crate::ParamInfo {
+        name: "R1",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "radius of the outer land of the valve plate (Figure 2-5)",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:319",
     },
     crate::ParamInfo {
         name: "R2",
@@ -1474,7 +1492,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:310",
+        source: "model-dsl/models/pump.bax:320",
     },
     crate::ParamInfo {
         name: "R3",
@@ -1484,7 +1502,17 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:311",
+        source: "model-dsl/models/pump.bax:321",
+    },
+    crate::ParamInfo {
+        name: "R4",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "radius of the inner land of the valve plate (Figure 2-5)",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:322",
     },
     crate::ParamInfo {
         name: "zeta_c",
@@ -1494,7 +1522,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:312",
+        source: "model-dsl/models/pump.bax:323",
     },
     crate::ParamInfo {
         name: "zeta_1",
@@ -1504,7 +1532,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:313",
+        source: "model-dsl/models/pump.bax:324",
     },
     crate::ParamInfo {
         name: "zeta_2",
@@ -1514,7 +1542,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:314",
+        source: "model-dsl/models/pump.bax:325",
     },
     crate::ParamInfo {
         name: "L45",
@@ -1524,7 +1552,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:315",
+        source: "model-dsl/models/pump.bax:326",
     },
     crate::ParamInfo {
         name: "A45",
@@ -1534,7 +1562,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:316",
+        source: "model-dsl/models/pump.bax:327",
     },
     crate::ParamInfo {
         name: "h_leak",
@@ -1544,7 +1572,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:317",
+        source: "model-dsl/models/pump.bax:328",
     },
     crate::ParamInfo {
         name: "Ace",
@@ -1554,7 +1582,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:319",
+        source: "model-dsl/models/pump.bax:330",
     },
     crate::ParamInfo {
         name: "Vfixed",
@@ -1564,7 +1592,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:320",
+        source: "model-dsl/models/pump.bax:331",
     },
     crate::ParamInfo {
         name: "MH",
@@ -1574,7 +1602,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:334",
+        source: "model-dsl/models/pump.bax:354",
     },
     crate::ParamInfo {
         name: "ML",
@@ -1584,7 +1612,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:335",
+        source: "model-dsl/models/pump.bax:355",
     },
     crate::ParamInfo {
         name: "RN",
@@ -1594,7 +1622,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(296.8),
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:336",
+        source: "model-dsl/models/pump.bax:356",
     },
     crate::ParamInfo {
         name: "Tg",
@@ -1604,7 +1632,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:337",
+        source: "model-dsl/models/pump.bax:357",
     },
     crate::ParamInfo {
         name: "PminH",
@@ -1614,7 +1642,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:338",
+        source: "model-dsl/models/pump.bax:358",
     },
     crate::ParamInfo {
         name: "PmaxH",
@@ -1624,7 +1652,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:339",
+        source: "model-dsl/models/pump.bax:359",
     },
     crate::ParamInfo {
         name: "PminL",
@@ -1634,7 +1662,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:340",
+        source: "model-dsl/models/pump.bax:360",
     },
     crate::ParamInfo {
         name: "PmaxL",
@@ -1644,7 +1672,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:341",
+        source: "model-dsl/models/pump.bax:361",
     },
     crate::ParamInfo {
         name: "n_poly",
@@ -1654,7 +1682,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(1.4),
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:342",
+        source: "model-dsl/models/pump.bax:362",
     },
     crate::ParamInfo {
         name: "PlossH",
@@ -1664,7 +1692,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:343",
+        source: "model-dsl/models/pump.bax:363",
     },
     crate::ParamInfo {
         name: "PlossL",
@@ -1674,7 +1702,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:344",
+        source: "model-dsl/models/pump.bax:364",
     },
     crate::ParamInfo {
         name: "PPH",
@@ -1684,7 +1712,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:346",
+        source: "model-dsl/models/pump.bax:366",
     },
     crate::ParamInfo {
         name: "PPL",
@@ -1694,7 +1722,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:347",
+        source: "model-dsl/models/pump.bax:367",
     },
     crate::ParamInfo {
         name: "VPH",
@@ -1704,7 +1732,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:348",
+        source: "model-dsl/models/pump.bax:368",
     },
     crate::ParamInfo {
         name: "VPL",
@@ -1714,7 +1742,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:349",
+        source: "model-dsl/models/pump.bax:369",
     },
     crate::ParamInfo {
         name: "VmaxH",
@@ -1724,7 +1752,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:350",
+        source: "model-dsl/models/pump.bax:370",
     },
     crate::ParamInfo {
         name: "VminH",
@@ -1734,7 +1762,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:351",
+        source: "model-dsl/models/pump.bax:371",
     },
     crate::ParamInfo {
         name: "VmaxL",
@@ -1744,7 +1772,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:352",
+        source: "model-dsl/models/pump.bax:372",
     },
     crate::ParamInfo {
         name: "VminL",
@@ -1754,7 +1782,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:353",
+        source: "model-dsl/models/pump.bax:373",
     },
     crate::ParamInfo {
         name: "r1z",
@@ -1764,7 +1792,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:410",
+        source: "model-dsl/models/pump.bax:430",
     },
     crate::ParamInfo {
         name: "r2z",
@@ -1774,7 +1802,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:411",
+        source: "model-dsl/models/pump.bax:431",
     },
 ];
 /// The generalized coordinates driven from outside, each with its first and

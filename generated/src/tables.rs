@@ -255,7 +255,7 @@ pub static OUTPUTS: [OutputInfo; 17] = [
     OutputInfo {
         name: "v_cyl",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:387",
+        source: "model-dsl/models/pump.bax:407",
         doc: "",
         unit: "m^3",
         dynamic: false,
@@ -264,7 +264,7 @@ pub static OUTPUTS: [OutputInfo; 17] = [
     OutputInfo {
         name: "p_cyl",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:388",
+        source: "model-dsl/models/pump.bax:408",
         doc: "",
         unit: "Pa",
         dynamic: true,
@@ -275,7 +275,7 @@ pub static OUTPUTS: [OutputInfo; 17] = [
     OutputInfo {
         name: "q_cyl",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:389",
+        source: "model-dsl/models/pump.bax:409",
         doc: "",
         unit: "m^3/s",
         dynamic: true,
@@ -286,7 +286,7 @@ pub static OUTPUTS: [OutputInfo; 17] = [
     OutputInfo {
         name: "w_cyl",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:390",
+        source: "model-dsl/models/pump.bax:410",
         doc: "",
         unit: "m^3",
         dynamic: true,
@@ -297,7 +297,7 @@ pub static OUTPUTS: [OutputInfo; 17] = [
     OutputInfo {
         name: "q_discharge",
         family: None,
-        source: "model-dsl/models/pump.bax:393",
+        source: "model-dsl/models/pump.bax:413",
         doc: "flow delivered into the HPA",
         unit: "m^3/s",
         dynamic: true,
@@ -308,7 +308,7 @@ pub static OUTPUTS: [OutputInfo; 17] = [
     OutputInfo {
         name: "q_suction",
         family: None,
-        source: "model-dsl/models/pump.bax:394",
+        source: "model-dsl/models/pump.bax:414",
         doc: "flow drawn from the LPA",
         unit: "m^3/s",
         dynamic: true,
@@ -319,7 +319,7 @@ pub static OUTPUTS: [OutputInfo; 17] = [
     OutputInfo {
         name: "q_leak",
         family: None,
-        source: "model-dsl/models/pump.bax:395",
+        source: "model-dsl/models/pump.bax:415",
         doc: "leakage returned to the LPA",
         unit: "m^3/s",
         dynamic: true,
@@ -330,7 +330,7 @@ pub static OUTPUTS: [OutputInfo; 17] = [
     OutputInfo {
         name: "p_hpa",
         family: None,
-        source: "model-dsl/models/pump.bax:396",
+        source: "model-dsl/models/pump.bax:416",
         doc: "",
         unit: "Pa",
         dynamic: true,
@@ -341,7 +341,7 @@ pub static OUTPUTS: [OutputInfo; 17] = [
     OutputInfo {
         name: "v_gas_hpa",
         family: None,
-        source: "model-dsl/models/pump.bax:397",
+        source: "model-dsl/models/pump.bax:417",
         doc: "",
         unit: "m^3",
         dynamic: true,
@@ -352,7 +352,7 @@ pub static OUTPUTS: [OutputInfo; 17] = [
     OutputInfo {
         name: "p_lpa",
         family: None,
-        source: "model-dsl/models/pump.bax:398",
+        source: "model-dsl/models/pump.bax:418",
         doc: "",
         unit: "Pa",
         dynamic: true,
@@ -363,7 +363,7 @@ pub static OUTPUTS: [OutputInfo; 17] = [
     OutputInfo {
         name: "v_gas_lpa",
         family: None,
-        source: "model-dsl/models/pump.bax:399",
+        source: "model-dsl/models/pump.bax:419",
         doc: "",
         unit: "m^3",
         dynamic: true,
@@ -425,7 +425,7 @@ pub static CLOSURES: [ClosureInfo; 7] = [
     },
 ];
 /// Every feasibility requirement of the model.
-pub static REQUIREMENTS: [RequireInfo; 15] = [
+pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "barrel_clears_flange",
         family: None,
@@ -492,16 +492,34 @@ pub static REQUIREMENTS: [RequireInfo; 15] = [
     RequireInfo {
         name: "kidney_width",
         family: None,
-        source: "model-dsl/models/pump.bax:325",
+        source: "model-dsl/models/pump.bax:336",
         doc: "the kidneys have a positive width",
         unit: "m",
         blame: &["R2", "R3"],
         margin: |p, q, _| crate::require_kidney_width(p, q),
     },
     RequireInfo {
+        name: "outer_land",
+        family: None,
+        source: "model-dsl/models/pump.bax:337",
+        doc: "the outer sealing land lies outside the kidneys",
+        unit: "m",
+        blame: &["R1"],
+        margin: |p, q, _| crate::require_outer_land(p, q),
+    },
+    RequireInfo {
+        name: "inner_land",
+        family: None,
+        source: "model-dsl/models/pump.bax:338",
+        doc: "the inner sealing land lies inside the kidneys",
+        unit: "m",
+        blame: &["R4"],
+        margin: |p, q, _| crate::require_inner_land(p, q),
+    },
+    RequireInfo {
         name: "lands_seal",
         family: None,
-        source: "model-dsl/models/pump.bax:326",
+        source: "model-dsl/models/pump.bax:339",
         doc: "a port at TDC or BDC does not yet touch the next kidney or its notch",
         unit: "1",
         blame: &["zeta_1", "zeta_c"],
@@ -510,7 +528,7 @@ pub static REQUIREMENTS: [RequireInfo; 15] = [
     RequireInfo {
         name: "no_cross_porting",
         family: None,
-        source: "model-dsl/models/pump.bax:327",
+        source: "model-dsl/models/pump.bax:340",
         doc: "no port ever touches both kidneys",
         unit: "1",
         blame: &["zeta_1", "zeta_2"],
@@ -519,7 +537,7 @@ pub static REQUIREMENTS: [RequireInfo; 15] = [
     RequireInfo {
         name: "hpa_bladder",
         family: None,
-        source: "model-dsl/models/pump.bax:355",
+        source: "model-dsl/models/pump.bax:375",
         doc: "the HPA's highest pressure is at most 4 times its pre-charge (3.235)",
         unit: "Pa",
         blame: &["PmaxH", "PminH"],
@@ -528,7 +546,7 @@ pub static REQUIREMENTS: [RequireInfo; 15] = [
     RequireInfo {
         name: "lpa_bladder",
         family: None,
-        source: "model-dsl/models/pump.bax:356",
+        source: "model-dsl/models/pump.bax:376",
         doc: "the LPA's highest pressure is at most 4 times its pre-charge (3.236)",
         unit: "Pa",
         blame: &["PmaxL", "PminL"],
@@ -537,7 +555,7 @@ pub static REQUIREMENTS: [RequireInfo; 15] = [
     RequireInfo {
         name: "hpa_range",
         family: None,
-        source: "model-dsl/models/pump.bax:357",
+        source: "model-dsl/models/pump.bax:377",
         doc: "the HPA works over a pressure range",
         unit: "Pa",
         blame: &["PmaxH"],
@@ -546,7 +564,7 @@ pub static REQUIREMENTS: [RequireInfo; 15] = [
     RequireInfo {
         name: "lpa_range",
         family: None,
-        source: "model-dsl/models/pump.bax:358",
+        source: "model-dsl/models/pump.bax:378",
         doc: "the LPA works over a pressure range",
         unit: "Pa",
         blame: &["PmaxL"],
@@ -555,7 +573,7 @@ pub static REQUIREMENTS: [RequireInfo; 15] = [
     RequireInfo {
         name: "lpa_below_hpa",
         family: None,
-        source: "model-dsl/models/pump.bax:359",
+        source: "model-dsl/models/pump.bax:379",
         doc: "the LPA stays below the HPA",
         unit: "Pa",
         blame: &["PminH", "PmaxL"],
@@ -650,28 +668,28 @@ pub static STATES: [StateInfo; 4] = [
         family: None,
         unit: "m^3",
         doc: "gas volume in the HPA: it starts at its lowest pressure (3.239), and grows as oil leaves into the cylinders",
-        source: "model-dsl/models/pump.bax:361",
+        source: "model-dsl/models/pump.bax:381",
     },
     StateInfo {
         name: "V_L",
         family: None,
         unit: "m^3",
         doc: "gas volume in the LPA: it starts full, grows as oil leaves into the cylinders and shrinks as leakage returns",
-        source: "model-dsl/models/pump.bax:362",
+        source: "model-dsl/models/pump.bax:382",
     },
     StateInfo {
         name: "p",
         family: Some(0),
         unit: "Pa",
         doc: "pressure in cylinder i (3.218): the suction side starts at PmaxL, the discharge side at PminH",
-        source: "model-dsl/models/pump.bax:375",
+        source: "model-dsl/models/pump.bax:395",
     },
     StateInfo {
         name: "W",
         family: Some(0),
         unit: "m^3",
         doc: "oil that has entered cylinder i since t = 0: with the gas volumes it makes oil conservation a checkable invariant",
-        source: "model-dsl/models/pump.bax:385",
+        source: "model-dsl/models/pump.bax:405",
     },
 ];
 /// Every runtime function of the model.
@@ -681,14 +699,14 @@ pub static EXTERNS: [ExternInfo; 2] = [
         args: &["ph"],
         unit: "m^2",
         doc: "flow area between the port of a cylinder at phase ph and the suction kidney, with its notch and half the land leakage",
-        source: "model-dsl/models/pump.bax:329",
+        source: "model-dsl/models/pump.bax:342",
     },
     ExternInfo {
         name: "A_D",
         args: &["ph"],
         unit: "m^2",
         doc: "flow area between the port of a cylinder at phase ph and the discharge kidney, with its notch and half the land leakage",
-        source: "model-dsl/models/pump.bax:330",
+        source: "model-dsl/models/pump.bax:343",
     },
 ];
 /// The hydraulics of each family that has any.
