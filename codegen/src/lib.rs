@@ -3,13 +3,16 @@
 //! Reads the checked model ([`model_dsl::ir::Model`]), lowers it into one hash-consed
 //! expression DAG ([`sym::Graph`]), derives every body's motion by exact symbolic
 //! differentiation ([`plan`]), verifies the model's closure conditions
-//! ([`verify`]), and emits the generated crate and its equation listing ([`emit`]).
+//! ([`verify`]), assembles and structures the Newton–Euler equations of every body
+//! into closed-form reaction solves ([`reactions`]), and emits the generated crate
+//! and its equation listing ([`emit`]).
 //!
 //! Entry point: [`generate`].
 
 pub mod emit;
 pub mod lower;
 pub mod plan;
+pub mod reactions;
 pub mod sym;
 pub mod verify;
 
@@ -70,7 +73,7 @@ pub fn generate(model_source: Source, params_source: Source) -> Result<Generated
     };
     let file = ParamFile::parse(params_source.clone()).map_err(|d| params_err(d.into()))?;
     let base = file.resolve(&param_specs(&model)).map_err(params_err)?;
-    let plan =
+    let mut plan =
         plan::plan(&model).map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
     let values = verify::param_values(&plan, &base);
     let closure_errors = verify::verify_closures(&plan, &values);
@@ -82,6 +85,8 @@ pub fn generate(model_source: Source, params_source: Source) -> Result<Generated
             &model_source,
         ));
     }
+    reactions::build(&mut plan, &values)
+        .map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
     let out = emit::emit(&plan, &model_source.name);
     Ok(Generated {
         files: out.files,

@@ -48,6 +48,9 @@ impl Val {
 
 pub type Mat = [[NodeId; 3]; 3];
 
+/// A joint's components: each one's magnitude and unit direction in A.
+pub type Components = Vec<(NodeId, [NodeId; 3])>;
+
 /// A call of a runtime function with particular arguments: the runtime evaluates it
 /// and the generated code reads its value.
 #[derive(Clone, Debug, PartialEq)]
@@ -248,6 +251,8 @@ impl<'m> Lowerer<'m> {
                     Val::M(_) => unreachable!("the checker sums only scalars and vectors"),
                 }
             }
+            ExprKind::JointForce(j) => V(self.joint_force(*j)),
+            ExprKind::JointMoment(j) => V(self.joint_moment(*j)),
             ExprKind::Vector(elems) => {
                 let v: Vec<NodeId> = elems.iter().map(|x| self.expr(x, args).scalar()).collect();
                 V([v[0], v[1], v[2]])
@@ -293,7 +298,13 @@ impl<'m> Lowerer<'m> {
         self.g.topo(roots).iter().any(|&n| {
             matches!(
                 self.g.node(n),
-                Node::Sym(Sym::State(_) | Sym::Extern(_) | Sym::Sum(_))
+                Node::Sym(
+                    Sym::State(_)
+                        | Sym::Extern(_)
+                        | Sym::Sum(_)
+                        | Sym::Reaction(_)
+                        | Sym::ReactionSum(_)
+                )
             )
         })
     }
@@ -315,8 +326,86 @@ impl<'m> Lowerer<'m> {
                 Node::Sym(Sym::Index(f)) => Some(*f as usize),
                 Node::Sym(Sym::State(k)) => self.model.states[*k as usize].family,
                 Node::Sym(Sym::Extern(k)) => self.externs[*k as usize].family,
+                Node::Sym(Sym::Reaction(k)) => {
+                    self.model.joints[self.reaction_joint(*k as usize)].family
+                }
                 _ => None,
             })
+    }
+
+    /// The first reaction component of joint `j`: components are numbered joint by
+    /// joint, forces before moments, in declaration order.
+    pub fn reaction_base(&self, j: usize) -> usize {
+        self.model.joints[..j]
+            .iter()
+            .map(|x| x.force.len() + x.moment.len())
+            .sum()
+    }
+
+    /// The number of reaction components of the model.
+    pub fn reaction_count(&self) -> usize {
+        self.reaction_base(self.model.joints.len())
+    }
+
+    /// The joint reaction component `k` belongs to.
+    pub fn reaction_joint(&self, k: usize) -> usize {
+        let mut base = 0;
+        for (j, x) in self.model.joints.iter().enumerate() {
+            base += x.force.len() + x.moment.len();
+            if k < base {
+                return j;
+            }
+        }
+        panic!("reaction component {k} is numbered from the model's joints")
+    }
+
+    /// The magnitude of reaction component `c` of joint `j`.
+    pub fn reaction(&mut self, j: usize, c: usize) -> NodeId {
+        let k = self.reaction_base(j) + c;
+        let name = format!("{}#{c}", self.model.joints[j].name);
+        self.g.sym(Sym::Reaction(k as u32), &name)
+    }
+
+    /// The joint's components as `(magnitude, unit direction in A)`: forces, then
+    /// moments.
+    pub fn joint_components(&mut self, j: usize) -> (Components, Components) {
+        let joint = &self.model.joints[j];
+        let (nf, force, moment) = (joint.force.len(), joint.force.clone(), joint.moment.clone());
+        let part = |low: &mut Lowerer, dirs: &[model_dsl::ir::Expr], offset: usize| {
+            dirs.iter()
+                .enumerate()
+                .map(|(c, d)| {
+                    let lam = low.reaction(j, offset + c);
+                    (lam, low.expr(d, &[]).vector())
+                })
+                .collect::<Vec<_>>()
+        };
+        let f = part(self, &force, 0);
+        let m = part(self, &moment, nf);
+        (f, m)
+    }
+
+    fn resultant(&mut self, parts: &[(NodeId, [NodeId; 3])]) -> [NodeId; 3] {
+        let mut out = [self.g.zero(); 3];
+        for (lam, dir) in parts {
+            for k in 0..3 {
+                let t = self.g.mul(&[*lam, dir[k]]);
+                out[k] = self.g.add(&[out[k], t]);
+            }
+        }
+        out
+    }
+
+    /// The force joint `j` exerts on its second body, in A.
+    pub fn joint_force(&mut self, j: usize) -> [NodeId; 3] {
+        let (f, _) = self.joint_components(j);
+        self.resultant(&f)
+    }
+
+    /// The moment joint `j` exerts on its second body, in A.
+    pub fn joint_moment(&mut self, j: usize) -> [NodeId; 3] {
+        let (_, m) = self.joint_components(j);
+        self.resultant(&m)
     }
 
     fn let_value(&mut self, id: usize, args: Vec<NodeId>) -> Val {

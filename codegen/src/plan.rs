@@ -85,6 +85,15 @@ pub enum Kind {
     /// The hydraulics: rates, their Jacobian, initial values and runtime-function
     /// arguments.
     System,
+    /// The reaction solve: one block of the Newton–Euler equations solved for its
+    /// reaction components, or a family's reactions summed onto the global bodies.
+    Reaction,
+    /// A body's mass, inertia and weight.
+    Mass,
+    /// A joint's point and the directions of its components.
+    Joint,
+    /// A load's point, force and moment.
+    Load,
 }
 
 /// What a generated function takes, beyond the parameters and coordinates.
@@ -92,10 +101,11 @@ pub enum Kind {
 pub enum Signature {
     /// `(p, q)`, or `(p, q, i)` for a member of a family.
     Kinematic(Option<usize>),
-    /// `(p, q, xf, xg, uf, ug, i)`: a member's own states and runtime values, and the
-    /// global ones.
+    /// `(p, q, xf, xg, uf, ug, lf, i)`: a member's own states, runtime values and
+    /// reactions, and the global states and runtime values.
     Family(usize),
-    /// `(p, q, xg, ug, sums)`.
+    /// `(p, q, xg, ug, sums, lg, rs)`: with the hydraulic sums, the global reactions
+    /// and the reaction sums.
     Global,
 }
 
@@ -107,6 +117,10 @@ impl Kind {
             Kind::Closure => "closure",
             Kind::Require => "requirement",
             Kind::System => "hydraulics",
+            Kind::Reaction => "reactions",
+            Kind::Mass => "mass properties",
+            Kind::Joint => "joint",
+            Kind::Load => "load",
         }
     }
 }
@@ -138,6 +152,9 @@ pub struct Layout {
     pub global_externs: Vec<usize>,
     /// Sum slots of each family; a global function reads them all, in slot order.
     pub family_sums: Vec<Vec<usize>>,
+    /// Reaction components of each family's joints, and of the global joints.
+    pub family_reactions: Vec<Vec<usize>>,
+    pub global_reactions: Vec<usize>,
 }
 
 impl Layout {
@@ -162,6 +179,15 @@ impl Layout {
                 find(&self.global_externs, *k).map(|j| ("ug", j))
             }
             Sym::Sum(k) => Some(("sums", *k as usize)),
+            Sym::Reaction(k) => {
+                let k = *k as usize;
+                self.family_reactions
+                    .iter()
+                    .find_map(|list| find(list, k as u32))
+                    .map(|j| ("lf", j))
+                    .or_else(|| find(&self.global_reactions, k as u32).map(|j| ("lg", j)))
+            }
+            Sym::ReactionSum(k) => Some(("rs", *k as usize)),
             _ => None,
         }
     }
@@ -171,6 +197,8 @@ pub struct Plan<'m> {
     pub low: Lowerer<'m>,
     pub functions: Vec<Function>,
     pub layout: Layout,
+    /// How the reaction blocks chain; filled by [`crate::reactions::build`].
+    pub reactions: crate::reactions::Reactions,
     /// Derived parameters in dependency order, with their definitions.
     pub derived: Vec<(usize, NodeId)>,
     /// Family bounds `(lo, hi)`, as functions of parameters.
@@ -193,6 +221,77 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
             span: body.span,
             doc: body.doc.clone(),
             ret,
+        });
+    }
+    for body in &model.bodies {
+        let mass = low.expr(&body.mass, &[]).scalar();
+        let inertia = low.expr(&body.inertia, &[]).matrix();
+        let weight = match &model.gravity {
+            Some(g) => low.expr(g, &[]).vector().map(|x| low.g.mul(&[mass, x])),
+            None => [low.g.zero(); 3],
+        };
+        functions.push(Function {
+            kind: Kind::Mass,
+            entity: body.name.clone(),
+            name: format!("mass_{}", body.name),
+            family: body.family,
+            signature: Signature::Kinematic(body.family),
+            span: body.span,
+            doc: Some("Mass, inertia about the CG in the body frame, and weight in A".into()),
+            ret: Ret::Struct(
+                "MassProperties",
+                vec![
+                    ("mass", Ret::Scalar(mass)),
+                    ("inertia", Ret::Matrix(inertia)),
+                    ("weight", Ret::Vector(weight)),
+                ],
+            ),
+        });
+    }
+    for (j, joint) in model.joints.iter().enumerate() {
+        let at = low.expr(&joint.at, &[]).vector();
+        let (forces, moments) = low.joint_components(j);
+        let dirs = |parts: Vec<(NodeId, [NodeId; 3])>| {
+            Ret::Rows(parts.into_iter().map(|(_, d)| d.to_vec()).collect(), 3)
+        };
+        functions.push(Function {
+            kind: Kind::Joint,
+            entity: joint.name.clone(),
+            name: format!("joint_{}", joint.name),
+            family: joint.family,
+            signature: Signature::Kinematic(joint.family),
+            span: joint.span,
+            doc: Some(
+                "The joint's point, and the directions of its force and moment components, in A"
+                    .into(),
+            ),
+            ret: Ret::Tuple(vec![Ret::Vector(at), dirs(forces), dirs(moments)]),
+        });
+    }
+    for load in &model.loads {
+        let zero = [low.g.zero(); 3];
+        let at = low.expr(&load.at, &[]).vector();
+        let force = load
+            .force
+            .as_ref()
+            .map_or(zero, |e| low.expr(e, &[]).vector());
+        let moment = load
+            .moment
+            .as_ref()
+            .map_or(zero, |e| low.expr(e, &[]).vector());
+        functions.push(Function {
+            kind: Kind::Load,
+            entity: load.name.clone(),
+            name: format!("load_{}", load.name),
+            family: load.family,
+            signature: Signature::Kinematic(load.family),
+            span: load.span,
+            doc: Some("The load's point, force and moment, in A".into()),
+            ret: Ret::Tuple(vec![
+                Ret::Vector(at),
+                Ret::Vector(force),
+                Ret::Vector(moment),
+            ]),
         });
     }
     for out in &model.outputs {
@@ -256,8 +355,11 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
     }
     let mut system = system_functions(&mut low);
     let layout = layout(&low);
-    // An output that reads the hydraulics takes them as arguments.
-    for f in functions.iter_mut().filter(|f| f.kind == Kind::Output) {
+    // An output or a load that reads the hydraulics takes them as arguments.
+    for f in functions
+        .iter_mut()
+        .filter(|f| matches!(f.kind, Kind::Output | Kind::Load))
+    {
         let mut roots = Vec::new();
         f.ret.roots(&mut roots);
         if low.reads_dynamic(&roots) {
@@ -292,6 +394,7 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
         low,
         functions,
         layout,
+        reactions: Default::default(),
         derived,
         family_bounds,
         coord_ranges,
@@ -309,9 +412,21 @@ fn max_of(g: &mut crate::sym::Graph, xs: &[NodeId]) -> NodeId {
     acc
 }
 
-/// Rotation, angular velocity (skew(ω) = T·dTᵀ/dt) and acceleration, and the CG's
-/// position, velocity and acceleration, in A and in the body frame.
-fn body_motion(low: &mut Lowerer, frame: FrameRef, cg: &model_dsl::ir::Expr) -> Ret {
+/// A body's motion as nodes: rotation, angular velocity (skew(ω) = T·dTᵀ/dt) and
+/// acceleration, and the CG's position, velocity and acceleration, in A and in the
+/// body frame.
+pub struct Motion {
+    pub rotation: Mat,
+    pub omega: [NodeId; 3],
+    pub omega_body: [NodeId; 3],
+    pub alpha: [NodeId; 3],
+    pub alpha_body: [NodeId; 3],
+    pub r_cg: [NodeId; 3],
+    pub v_cg: [NodeId; 3],
+    pub a_cg: [NodeId; 3],
+}
+
+pub fn motion(low: &mut Lowerer, frame: FrameRef, cg: &model_dsl::ir::Expr) -> Motion {
     let t = low.frame(frame);
     let dt = t.map(|row| row.map(|n| low.g.der(n, 1)));
     // W = T·dTᵀ; ω_body = (W32, W13, W21).
@@ -323,23 +438,38 @@ fn body_motion(low: &mut Lowerer, frame: FrameRef, cg: &model_dsl::ir::Expr) -> 
     let omega = low.transpose_times(&t, omega_body);
     let alpha = omega.map(|n| low.g.der(n, 1));
     let alpha_body = low.mat_vec(&t, alpha);
-    let r = low.expr(cg, &[]).vector();
-    let v = r.map(|n| low.g.der(n, 1));
-    let a = v.map(|n| low.g.der(n, 1));
-    let r_body = low.mat_vec(&t, r);
-    let v_body = low.mat_vec(&t, v);
-    let a_body = low.mat_vec(&t, a);
+    let r_cg = low.expr(cg, &[]).vector();
+    let v_cg = r_cg.map(|n| low.g.der(n, 1));
+    let a_cg = v_cg.map(|n| low.g.der(n, 1));
+    Motion {
+        rotation: t,
+        omega,
+        omega_body,
+        alpha,
+        alpha_body,
+        r_cg,
+        v_cg,
+        a_cg,
+    }
+}
+
+fn body_motion(low: &mut Lowerer, frame: FrameRef, cg: &model_dsl::ir::Expr) -> Ret {
+    let m = motion(low, frame, cg);
+    let t = m.rotation;
+    let r_body = low.mat_vec(&t, m.r_cg);
+    let v_body = low.mat_vec(&t, m.v_cg);
+    let a_body = low.mat_vec(&t, m.a_cg);
     Ret::Struct(
         "BodyMotion",
         vec![
             ("rotation", Ret::Matrix(t)),
-            ("omega", Ret::Vector(omega)),
-            ("omega_body", Ret::Vector(omega_body)),
-            ("alpha", Ret::Vector(alpha)),
-            ("alpha_body", Ret::Vector(alpha_body)),
-            ("r_cg", Ret::Vector(r)),
-            ("v_cg", Ret::Vector(v)),
-            ("a_cg", Ret::Vector(a)),
+            ("omega", Ret::Vector(m.omega)),
+            ("omega_body", Ret::Vector(m.omega_body)),
+            ("alpha", Ret::Vector(m.alpha)),
+            ("alpha_body", Ret::Vector(m.alpha_body)),
+            ("r_cg", Ret::Vector(m.r_cg)),
+            ("v_cg", Ret::Vector(m.v_cg)),
+            ("a_cg", Ret::Vector(m.a_cg)),
             ("r_cg_body", Ret::Vector(r_body)),
             ("v_cg_body", Ret::Vector(v_body)),
             ("a_cg_body", Ret::Vector(a_body)),
@@ -555,6 +685,16 @@ fn layout(low: &Lowerer) -> Layout {
                     .collect()
             })
             .collect(),
+        family_reactions: (0..nf)
+            .map(|f| {
+                (0..low.reaction_count())
+                    .filter(|&k| model.joints[low.reaction_joint(k)].family == Some(f))
+                    .collect()
+            })
+            .collect(),
+        global_reactions: (0..low.reaction_count())
+            .filter(|&k| model.joints[low.reaction_joint(k)].family.is_none())
+            .collect(),
     }
 }
 
@@ -601,7 +741,33 @@ impl Plan<'_> {
     fn check_dynamic_uses(&self) -> Result<(), Vec<Diagnostic>> {
         let mut diags = self.low.errors.clone();
         for f in &self.functions {
-            if !matches!(f.kind, Kind::Body | Kind::Closure | Kind::Require) {
+            if f.kind == Kind::System {
+                let mut roots = Vec::new();
+                f.ret.roots(&mut roots);
+                let reads = self.low.g.topo(&roots).iter().any(|&n| {
+                    matches!(
+                        self.low.g.node(n),
+                        Node::Sym(Sym::Reaction(_) | Sym::ReactionSum(_))
+                    )
+                });
+                if reads {
+                    diags.push(
+                        Diagnostic::new(
+                            Code::Lowering,
+                            "the hydraulics depend on a joint's reaction".to_string(),
+                        )
+                        .primary(
+                            f.span,
+                            "reactions are solved after the hydraulics, from their states",
+                        ),
+                    );
+                }
+                continue;
+            }
+            if !matches!(
+                f.kind,
+                Kind::Body | Kind::Closure | Kind::Require | Kind::Mass | Kind::Joint
+            ) {
                 continue;
             }
             let mut roots = Vec::new();
@@ -611,14 +777,14 @@ impl Plan<'_> {
                     Diagnostic::new(
                         Code::Lowering,
                         format!(
-                            "{} `{}` depends on a state, a runtime function or a sum",
+                            "{} `{}` depends on a state, a runtime function, a sum or a reaction",
                             f.kind.word(),
                             f.entity
                         ),
                     )
                     .primary(
                         f.span,
-                        "bodies, closures and requirements are geometry of the coordinates alone",
+                        "bodies, joints, closures and requirements are geometry of the coordinates alone",
                     ),
                 );
             }

@@ -15,6 +15,7 @@ pub fn family_i_rates(
     xg: &[f64],
     uf: &[f64],
     _ug: &[f64],
+    _lf: &[f64],
     i: usize,
 ) -> ([f64; 2], [f64; 3]) {
     let phi = q.phi[0];
@@ -119,6 +120,7 @@ pub fn family_i_jacobian(
     xg: &[f64],
     uf: &[f64],
     _ug: &[f64],
+    _lf: &[f64],
     i: usize,
 ) -> ([[f64; 2]; 2], [[f64; 2]; 2], [[f64; 2]; 3], [[f64; 2]; 3]) {
     let phi = q.phi[0];
@@ -273,6 +275,7 @@ pub fn family_i_init(
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
+    _lf: &[f64],
     i: usize,
 ) -> [f64; 2] {
     let phi = q.phi[0];
@@ -304,6 +307,8 @@ pub fn global_rates(
     _xg: &[f64],
     _ug: &[f64],
     sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
 ) -> [f64; 2] {
     [sums[0], sums[1] - sums[2]]
 }
@@ -320,6 +325,8 @@ pub fn global_jacobian(
     _xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
 ) -> ([[f64; 2]; 2], [[f64; 3]; 2]) {
     ([[0.0, 0.0], [0.0, 0.0]], [[1.0, 0.0, 0.0], [0.0, 1.0, -1.0]])
 }
@@ -335,6 +342,8 @@ pub fn global_init(
     _xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
 ) -> [f64; 2] {
     [p.VmaxH, p.VminL]
 }

@@ -1445,6 +1445,7 @@ pub fn output_p_cyl(
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
+    _lf: &[f64],
     _i: usize,
 ) -> f64 {
     xf[0]
@@ -1460,6 +1461,7 @@ pub fn output_q_cyl(
     xg: &[f64],
     uf: &[f64],
     _ug: &[f64],
+    _lf: &[f64],
     _i: usize,
 ) -> f64 {
     let phi_d = q.phi[1];
@@ -1506,6 +1508,7 @@ pub fn output_w_cyl(
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
+    _lf: &[f64],
     _i: usize,
 ) -> f64 {
     xf[1]
@@ -1522,6 +1525,8 @@ pub fn output_q_discharge(
     _xg: &[f64],
     _ug: &[f64],
     sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
 ) -> f64 {
     -sums[0]
 }
@@ -1537,6 +1542,8 @@ pub fn output_q_suction(
     _xg: &[f64],
     _ug: &[f64],
     sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
 ) -> f64 {
     sums[1]
 }
@@ -1552,6 +1559,8 @@ pub fn output_q_leak(
     _xg: &[f64],
     _ug: &[f64],
     sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
 ) -> f64 {
     sums[2]
 }
@@ -1565,6 +1574,8 @@ pub fn output_p_hpa(
     xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
 ) -> f64 {
     p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
 }
@@ -1578,6 +1589,8 @@ pub fn output_v_gas_hpa(
     xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
 ) -> f64 {
     xg[0]
 }
@@ -1591,6 +1604,8 @@ pub fn output_p_lpa(
     xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
 ) -> f64 {
     p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
 }
@@ -1604,6 +1619,224 @@ pub fn output_v_gas_lpa(
     xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
 ) -> f64 {
     xg[1]
+}
+/// Output `f_ball_a1`.
+///
+/// force of the moving parts on the case at the ball bearing.
+///
+/// Source: `model-dsl/models/pump.bax:550`. Operations: 1.
+#[must_use]
+pub fn output_f_ball_a1(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    -lg[0]
+}
+/// Output `f_ball_a2`.
+///
+/// Source: `model-dsl/models/pump.bax:551`. Operations: 1.
+#[must_use]
+pub fn output_f_ball_a2(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    -lg[1]
+}
+/// Output `f_thrust_a1`.
+///
+/// Source: `model-dsl/models/pump.bax:552`. Operations: 1.
+#[must_use]
+pub fn output_f_thrust_a1(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    -lg[2]
+}
+/// Output `f_thrust_a2`.
+///
+/// Source: `model-dsl/models/pump.bax:553`. Operations: 1.
+#[must_use]
+pub fn output_f_thrust_a2(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    -lg[3]
+}
+/// Output `f_thrust_a3`.
+///
+/// Source: `model-dsl/models/pump.bax:554`. Operations: 1.
+#[must_use]
+pub fn output_f_thrust_a3(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    -lg[4]
+}
+/// Output `f_yoke_suction_a1`.
+///
+/// Source: `model-dsl/models/pump.bax:555`. Operations: 1.
+#[must_use]
+pub fn output_f_yoke_suction_a1(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    -lg[36]
+}
+/// Output `f_yoke_suction_a2`.
+///
+/// Source: `model-dsl/models/pump.bax:556`. Operations: 1.
+#[must_use]
+pub fn output_f_yoke_suction_a2(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    -lg[37]
+}
+/// Output `f_yoke_suction_a3`.
+///
+/// Source: `model-dsl/models/pump.bax:557`. Operations: 1.
+#[must_use]
+pub fn output_f_yoke_suction_a3(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    -lg[38]
+}
+/// Output `f_yoke_discharge_a2`.
+///
+/// Source: `model-dsl/models/pump.bax:558`. Operations: 1.
+#[must_use]
+pub fn output_f_yoke_discharge_a2(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    -lg[39]
+}
+/// Output `f_yoke_discharge_a3`.
+///
+/// Source: `model-dsl/models/pump.bax:559`. Operations: 1.
+#[must_use]
+pub fn output_f_yoke_discharge_a3(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    -lg[40]
+}
+/// Output `f_ram_a2`.
+///
+/// Source: `model-dsl/models/pump.bax:560`. Operations: 7.
+#[must_use]
+pub fn output_f_ram_a2(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    -(p.eps.cos() * lg[45] - lg[47] * p.eps.sin())
+}
+/// Output `f_ram_a3`.
+///
+/// Source: `model-dsl/models/pump.bax:561`. Operations: 8.
+#[must_use]
+pub fn output_f_ram_a3(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    -(-(lg[47] * p.eps.cos()) - p.eps.sin() * lg[45])
+}
+/// Output `t_input`.
+///
+/// torque that drives the main shaft.
+///
+/// Source: `model-dsl/models/pump.bax:562`. Operations: 0.
+#[must_use]
+pub fn output_t_input(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    lg[5]
+}
+/// Output `p_ram`.
+///
+/// pressure on the ram that holds the yoke on its path.
+///
+/// Source: `model-dsl/models/pump.bax:563`. Operations: 2.
+#[must_use]
+pub fn output_p_ram(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    lg[47] / p.ARAM
 }

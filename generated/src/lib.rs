@@ -9,7 +9,7 @@
 //! The tables [`BODIES`], [`OUTPUTS`], [`CLOSURES`] and [`REQUIREMENTS`] list them.
 //!
 //! `EQUATIONS.md` beside this crate lists the same equations for review.
-#![allow(non_snake_case)]
+#![allow(non_snake_case, clippy::too_many_arguments)]
 #[rustfmt::skip]
 mod checks;
 #[rustfmt::skip]
@@ -19,11 +19,14 @@ mod kinematics;
 #[rustfmt::skip]
 mod params;
 #[rustfmt::skip]
+mod reactions;
+#[rustfmt::skip]
 mod tables;
 pub use checks::*;
 pub use hydraulics::*;
 pub use kinematics::*;
 pub use params::*;
+pub use reactions::*;
 pub use tables::*;
 /// The model file this crate was generated from.
 pub const MODEL_SOURCE: &str = "model-dsl/models/pump.bax";

@@ -3,7 +3,7 @@
 
 //! Parameters, coordinates and families of the model.
 /// The number of parameters, base and derived.
-pub const N_PARAMS: usize = 126;
+pub const N_PARAMS: usize = 132;
 /// Every parameter of the model, in SI. Names are the seed's wherever the
 /// seed names the quantity.
 #[allow(non_snake_case)]
@@ -261,6 +261,18 @@ pub struct Params {
     pub r1z: f64,
     /// distance from the left end of the main shaft to its thrust bearing [m]
     pub r2z: f64,
+    /// distance from the yoke axis to the barrel's first needle bearing along d3 [m]
+    pub rB3FtoBz: f64,
+    /// distance from the yoke axis to the barrel's second needle bearing along d3 [m]
+    pub rB3StoBz: f64,
+    /// distance from the yoke axis to the barrel's thrust bearing along d3 [m]
+    pub rB4toBz: f64,
+    /// position along a1 of the yoke pin on the suction side (67), from K [m]
+    pub rCtoY67x: f64,
+    /// position along a1 of the yoke pin on the discharge side (68), from K [m]
+    pub rCtoY68x: f64,
+    /// area of the ram [m^2]
+    pub ARAM: f64,
 }
 impl Params {
     /// Builds the parameter set from values in the order of [`PARAMS`];
@@ -394,6 +406,12 @@ impl Params {
             VminL: f64::NAN,
             r1z: values[124usize],
             r2z: values[125usize],
+            rB3FtoBz: values[126usize],
+            rB3StoBz: values[127usize],
+            rB4toBz: values[128usize],
+            rCtoY67x: values[129usize],
+            rCtoY68x: values[130usize],
+            ARAM: values[131usize],
         };
         p.Ac = std::f64::consts::PI * p.rp.powi(2);
         p.Ace = std::f64::consts::FRAC_PI_4 * (p.R2 - p.R3).powi(2)
@@ -539,6 +557,12 @@ impl Params {
             self.VminL,
             self.r1z,
             self.r2z,
+            self.rB3FtoBz,
+            self.rB3StoBz,
+            self.rB4toBz,
+            self.rCtoY67x,
+            self.rCtoY68x,
+            self.ARAM,
         ]
     }
 }
@@ -1792,7 +1816,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:430",
+        source: "model-dsl/models/pump.bax:440",
     },
     crate::ParamInfo {
         name: "r2z",
@@ -1802,7 +1826,67 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:431",
+        source: "model-dsl/models/pump.bax:441",
+    },
+    crate::ParamInfo {
+        name: "rB3FtoBz",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "distance from the yoke axis to the barrel's first needle bearing along d3",
+        default: None,
+        lower: None,
+        derived: false,
+        source: "model-dsl/models/pump.bax:442",
+    },
+    crate::ParamInfo {
+        name: "rB3StoBz",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "distance from the yoke axis to the barrel's second needle bearing along d3",
+        default: None,
+        lower: None,
+        derived: false,
+        source: "model-dsl/models/pump.bax:443",
+    },
+    crate::ParamInfo {
+        name: "rB4toBz",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "distance from the yoke axis to the barrel's thrust bearing along d3",
+        default: None,
+        lower: None,
+        derived: false,
+        source: "model-dsl/models/pump.bax:444",
+    },
+    crate::ParamInfo {
+        name: "rCtoY67x",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "position along a1 of the yoke pin on the suction side (67), from K",
+        default: None,
+        lower: None,
+        derived: false,
+        source: "model-dsl/models/pump.bax:445",
+    },
+    crate::ParamInfo {
+        name: "rCtoY68x",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "position along a1 of the yoke pin on the discharge side (68), from K",
+        default: None,
+        lower: None,
+        derived: false,
+        source: "model-dsl/models/pump.bax:446",
+    },
+    crate::ParamInfo {
+        name: "ARAM",
+        dim: [4i8, 0i8, 0i8, 0i8],
+        unit: "m^2",
+        doc: "area of the ram",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:447",
     },
 ];
 /// The generalized coordinates driven from outside, each with its first and

@@ -76,6 +76,52 @@ pub struct BodyInfo {
     pub source: &'static str,
     pub doc: &'static str,
     pub motion: fn(&Params, &Coords, usize) -> BodyMotion,
+    pub mass: fn(&Params, &Coords, usize) -> MassProperties,
+}
+/// A body's mass, its inertia about the CG in the body frame, and its
+/// weight in A.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MassProperties {
+    pub mass: f64,
+    pub inertia: [[f64; 3]; 3],
+    pub weight: [f64; 3],
+}
+/// A joint: the bodies it acts between (indices into [`BODIES`], `None`
+/// for the case), with +λ on `to` and −λ on `from`, and its geometry.
+#[derive(Clone, Copy, Debug)]
+pub struct JointInfo {
+    pub name: &'static str,
+    pub family: Option<usize>,
+    pub source: &'static str,
+    pub doc: &'static str,
+    pub from: Option<usize>,
+    pub to: Option<usize>,
+    pub geometry: fn(&Params, &Coords, usize) -> JointGeometry,
+}
+/// A joint's point and the unit directions of its force and moment
+/// components, in A, in the order of [`REACTIONS`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointGeometry {
+    pub at: [f64; 3],
+    pub force: Vec<[f64; 3]>,
+    pub moment: Vec<[f64; 3]>,
+}
+/// A load on a body: its point, force and moment in A.
+#[derive(Clone, Copy, Debug)]
+pub struct LoadInfo {
+    pub name: &'static str,
+    pub family: Option<usize>,
+    pub source: &'static str,
+    pub doc: &'static str,
+    pub body: Option<usize>,
+    pub eval: fn(&Params, &Coords, &Vars, usize) -> LoadValue,
+}
+/// A load's point, force and moment, in A.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoadValue {
+    pub at: [f64; 3],
+    pub force: [f64; 3],
+    pub moment: [f64; 3],
 }
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum OutputValue {
@@ -124,6 +170,7 @@ pub static BODIES: [BodyInfo; 11] = [
         source: "model-dsl/models/pump.bax:98",
         doc: "",
         motion: |p, q, _| crate::body_main_shaft(p, q),
+        mass: |p, q, _| crate::mass_main_shaft(p, q),
     },
     BodyInfo {
         name: "cross_1",
@@ -131,6 +178,7 @@ pub static BODIES: [BodyInfo; 11] = [
         source: "model-dsl/models/pump.bax:111",
         doc: "",
         motion: |p, q, _| crate::body_cross_1(p, q),
+        mass: |p, q, _| crate::mass_cross_1(p, q),
     },
     BodyInfo {
         name: "cross_2",
@@ -138,6 +186,7 @@ pub static BODIES: [BodyInfo; 11] = [
         source: "model-dsl/models/pump.bax:118",
         doc: "",
         motion: |p, q, _| crate::body_cross_2(p, q),
+        mass: |p, q, _| crate::mass_cross_2(p, q),
     },
     BodyInfo {
         name: "intermediate_shaft_1",
@@ -145,6 +194,7 @@ pub static BODIES: [BodyInfo; 11] = [
         source: "model-dsl/models/pump.bax:132",
         doc: "",
         motion: |p, q, _| crate::body_intermediate_shaft_1(p, q),
+        mass: |p, q, _| crate::mass_intermediate_shaft_1(p, q),
     },
     BodyInfo {
         name: "intermediate_shaft_2",
@@ -152,6 +202,7 @@ pub static BODIES: [BodyInfo; 11] = [
         source: "model-dsl/models/pump.bax:146",
         doc: "",
         motion: |p, q, _| crate::body_intermediate_shaft_2(p, q),
+        mass: |p, q, _| crate::mass_intermediate_shaft_2(p, q),
     },
     BodyInfo {
         name: "barrel",
@@ -159,6 +210,7 @@ pub static BODIES: [BodyInfo; 11] = [
         source: "model-dsl/models/pump.bax:162",
         doc: "",
         motion: |p, q, _| crate::body_barrel(p, q),
+        mass: |p, q, _| crate::mass_barrel(p, q),
     },
     BodyInfo {
         name: "piston",
@@ -166,6 +218,7 @@ pub static BODIES: [BodyInfo; 11] = [
         source: "model-dsl/models/pump.bax:197",
         doc: "turns with the barrel (3.266)",
         motion: |p, q, i| crate::body_piston(p, q, i),
+        mass: |p, q, i| crate::mass_piston(p, q, i),
     },
     BodyInfo {
         name: "conrod",
@@ -173,6 +226,7 @@ pub static BODIES: [BodyInfo; 11] = [
         source: "model-dsl/models/pump.bax:204",
         doc: "",
         motion: |p, q, i| crate::body_conrod(p, q, i),
+        mass: |p, q, i| crate::mass_conrod(p, q, i),
     },
     BodyInfo {
         name: "yoke",
@@ -180,6 +234,7 @@ pub static BODIES: [BodyInfo; 11] = [
         source: "model-dsl/models/pump.bax:239",
         doc: "",
         motion: |p, q, _| crate::body_yoke(p, q),
+        mass: |p, q, _| crate::mass_yoke(p, q),
     },
     BodyInfo {
         name: "actuating_link",
@@ -187,6 +242,7 @@ pub static BODIES: [BodyInfo; 11] = [
         source: "model-dsl/models/pump.bax:274",
         doc: "",
         motion: |p, q, _| crate::body_actuating_link(p, q),
+        mass: |p, q, _| crate::mass_actuating_link(p, q),
     },
     BodyInfo {
         name: "ram",
@@ -194,10 +250,377 @@ pub static BODIES: [BodyInfo; 11] = [
         source: "model-dsl/models/pump.bax:281",
         doc: "translates only, so its inertia tensor plays no part",
         motion: |p, q, _| crate::body_ram(p, q),
+        mass: |p, q, _| crate::mass_ram(p, q),
+    },
+];
+/// Every joint of the model.
+pub static JOINTS: [JointInfo; 20] = [
+    JointInfo {
+        name: "ball_bearing",
+        family: None,
+        source: "model-dsl/models/pump.bax:449",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: None,
+        to: Some(0),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_ball_bearing(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "thrust_bearing",
+        family: None,
+        source: "model-dsl/models/pump.bax:453",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: None,
+        to: Some(0),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_thrust_bearing(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "input_torque",
+        family: None,
+        source: "model-dsl/models/pump.bax:457",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: None,
+        to: Some(0),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_input_torque(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "input_pins",
+        family: None,
+        source: "model-dsl/models/pump.bax:461",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: Some(0),
+        to: Some(1),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_input_pins(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "intermediate_pins",
+        family: None,
+        source: "model-dsl/models/pump.bax:466",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: Some(1),
+        to: Some(3),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_intermediate_pins(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "telescope",
+        family: None,
+        source: "model-dsl/models/pump.bax:471",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: Some(3),
+        to: Some(4),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_telescope(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "output_pins",
+        family: None,
+        source: "model-dsl/models/pump.bax:476",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: Some(4),
+        to: Some(2),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_output_pins(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "barrel_pins",
+        family: None,
+        source: "model-dsl/models/pump.bax:481",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: Some(2),
+        to: Some(5),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_barrel_pins(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "needle_front",
+        family: None,
+        source: "model-dsl/models/pump.bax:486",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: Some(8),
+        to: Some(5),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_needle_front(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "needle_rear",
+        family: None,
+        source: "model-dsl/models/pump.bax:490",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: Some(8),
+        to: Some(5),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_needle_rear(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "barrel_thrust",
+        family: None,
+        source: "model-dsl/models/pump.bax:494",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: Some(8),
+        to: Some(5),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_barrel_thrust(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "yoke_pin_suction",
+        family: None,
+        source: "model-dsl/models/pump.bax:498",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: None,
+        to: Some(8),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_yoke_pin_suction(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "yoke_pin_discharge",
+        family: None,
+        source: "model-dsl/models/pump.bax:502",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: None,
+        to: Some(8),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_yoke_pin_discharge(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "link_pin_yoke",
+        family: None,
+        source: "model-dsl/models/pump.bax:506",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: Some(8),
+        to: Some(9),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_link_pin_yoke(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "link_pin_ram",
+        family: None,
+        source: "model-dsl/models/pump.bax:510",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: Some(10),
+        to: Some(9),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_link_pin_ram(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "ram_bore",
+        family: None,
+        source: "model-dsl/models/pump.bax:514",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: None,
+        to: Some(10),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_ram_bore(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "ram_force",
+        family: None,
+        source: "model-dsl/models/pump.bax:519",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: None,
+        to: Some(10),
+        geometry: |p, q, _| {
+            let (at, force, moment) = crate::joint_ram_force(p, q);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "rod_cup",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:527",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: Some(0),
+        to: Some(7),
+        geometry: |p, q, i| {
+            let (at, force, moment) = crate::joint_rod_cup(p, q, i);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "rod_ball",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:532",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: Some(6),
+        to: Some(7),
+        geometry: |p, q, i| {
+            let (at, force, moment) = crate::joint_rod_ball(p, q, i);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+    JointInfo {
+        name: "bore",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:536",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: Some(5),
+        to: Some(6),
+        geometry: |p, q, i| {
+            let (at, force, moment) = crate::joint_bore(p, q, i);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
+];
+/// Every load of the model.
+pub static LOADS: [LoadInfo; 2] = [
+    LoadInfo {
+        name: "pressure",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:541",
+        doc: "The load's point, force and moment, in A",
+        body: Some(6),
+        eval: |p, q, v, i| {
+            let (at, force, moment) = crate::load_pressure(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                i,
+            );
+            LoadValue { at, force, moment }
+        },
+    },
+    LoadInfo {
+        name: "pressure_on_barrel",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:545",
+        doc: "The load's point, force and moment, in A",
+        body: Some(5),
+        eval: |p, q, v, i| {
+            let (at, force, moment) = crate::load_pressure_on_barrel(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                i,
+            );
+            LoadValue { at, force, moment }
+        },
     },
 ];
 /// Every output of the model.
-pub static OUTPUTS: [OutputInfo; 17] = [
+pub static OUTPUTS: [OutputInfo; 31] = [
     OutputInfo {
         name: "stroke",
         family: Some(0),
@@ -269,7 +692,16 @@ pub static OUTPUTS: [OutputInfo; 17] = [
         unit: "Pa",
         dynamic: true,
         eval: |p, q, v, i| OutputValue::Scalar(
-            crate::output_p_cyl(p, q, v.own, v.global, v.ext_own, v.ext_global, i),
+            crate::output_p_cyl(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                i,
+            ),
         ),
     },
     OutputInfo {
@@ -280,7 +712,16 @@ pub static OUTPUTS: [OutputInfo; 17] = [
         unit: "m^3/s",
         dynamic: true,
         eval: |p, q, v, i| OutputValue::Scalar(
-            crate::output_q_cyl(p, q, v.own, v.global, v.ext_own, v.ext_global, i),
+            crate::output_q_cyl(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                i,
+            ),
         ),
     },
     OutputInfo {
@@ -291,7 +732,16 @@ pub static OUTPUTS: [OutputInfo; 17] = [
         unit: "m^3",
         dynamic: true,
         eval: |p, q, v, i| OutputValue::Scalar(
-            crate::output_w_cyl(p, q, v.own, v.global, v.ext_own, v.ext_global, i),
+            crate::output_w_cyl(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                i,
+            ),
         ),
     },
     OutputInfo {
@@ -302,7 +752,15 @@ pub static OUTPUTS: [OutputInfo; 17] = [
         unit: "m^3/s",
         dynamic: true,
         eval: |p, q, v, _| OutputValue::Scalar(
-            crate::output_q_discharge(p, q, v.global, v.ext_global, v.sums),
+            crate::output_q_discharge(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
         ),
     },
     OutputInfo {
@@ -313,7 +771,15 @@ pub static OUTPUTS: [OutputInfo; 17] = [
         unit: "m^3/s",
         dynamic: true,
         eval: |p, q, v, _| OutputValue::Scalar(
-            crate::output_q_suction(p, q, v.global, v.ext_global, v.sums),
+            crate::output_q_suction(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
         ),
     },
     OutputInfo {
@@ -324,7 +790,15 @@ pub static OUTPUTS: [OutputInfo; 17] = [
         unit: "m^3/s",
         dynamic: true,
         eval: |p, q, v, _| OutputValue::Scalar(
-            crate::output_q_leak(p, q, v.global, v.ext_global, v.sums),
+            crate::output_q_leak(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
         ),
     },
     OutputInfo {
@@ -335,7 +809,15 @@ pub static OUTPUTS: [OutputInfo; 17] = [
         unit: "Pa",
         dynamic: true,
         eval: |p, q, v, _| OutputValue::Scalar(
-            crate::output_p_hpa(p, q, v.global, v.ext_global, v.sums),
+            crate::output_p_hpa(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
         ),
     },
     OutputInfo {
@@ -346,7 +828,15 @@ pub static OUTPUTS: [OutputInfo; 17] = [
         unit: "m^3",
         dynamic: true,
         eval: |p, q, v, _| OutputValue::Scalar(
-            crate::output_v_gas_hpa(p, q, v.global, v.ext_global, v.sums),
+            crate::output_v_gas_hpa(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
         ),
     },
     OutputInfo {
@@ -357,7 +847,15 @@ pub static OUTPUTS: [OutputInfo; 17] = [
         unit: "Pa",
         dynamic: true,
         eval: |p, q, v, _| OutputValue::Scalar(
-            crate::output_p_lpa(p, q, v.global, v.ext_global, v.sums),
+            crate::output_p_lpa(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
         ),
     },
     OutputInfo {
@@ -368,7 +866,281 @@ pub static OUTPUTS: [OutputInfo; 17] = [
         unit: "m^3",
         dynamic: true,
         eval: |p, q, v, _| OutputValue::Scalar(
-            crate::output_v_gas_lpa(p, q, v.global, v.ext_global, v.sums),
+            crate::output_v_gas_lpa(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "f_ball_a1",
+        family: None,
+        source: "model-dsl/models/pump.bax:550",
+        doc: "force of the moving parts on the case at the ball bearing",
+        unit: "N",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_f_ball_a1(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "f_ball_a2",
+        family: None,
+        source: "model-dsl/models/pump.bax:551",
+        doc: "",
+        unit: "N",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_f_ball_a2(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "f_thrust_a1",
+        family: None,
+        source: "model-dsl/models/pump.bax:552",
+        doc: "",
+        unit: "N",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_f_thrust_a1(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "f_thrust_a2",
+        family: None,
+        source: "model-dsl/models/pump.bax:553",
+        doc: "",
+        unit: "N",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_f_thrust_a2(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "f_thrust_a3",
+        family: None,
+        source: "model-dsl/models/pump.bax:554",
+        doc: "",
+        unit: "N",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_f_thrust_a3(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "f_yoke_suction_a1",
+        family: None,
+        source: "model-dsl/models/pump.bax:555",
+        doc: "",
+        unit: "N",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_f_yoke_suction_a1(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "f_yoke_suction_a2",
+        family: None,
+        source: "model-dsl/models/pump.bax:556",
+        doc: "",
+        unit: "N",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_f_yoke_suction_a2(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "f_yoke_suction_a3",
+        family: None,
+        source: "model-dsl/models/pump.bax:557",
+        doc: "",
+        unit: "N",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_f_yoke_suction_a3(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "f_yoke_discharge_a2",
+        family: None,
+        source: "model-dsl/models/pump.bax:558",
+        doc: "",
+        unit: "N",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_f_yoke_discharge_a2(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "f_yoke_discharge_a3",
+        family: None,
+        source: "model-dsl/models/pump.bax:559",
+        doc: "",
+        unit: "N",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_f_yoke_discharge_a3(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "f_ram_a2",
+        family: None,
+        source: "model-dsl/models/pump.bax:560",
+        doc: "",
+        unit: "N",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_f_ram_a2(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "f_ram_a3",
+        family: None,
+        source: "model-dsl/models/pump.bax:561",
+        doc: "",
+        unit: "N",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_f_ram_a3(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "t_input",
+        family: None,
+        source: "model-dsl/models/pump.bax:562",
+        doc: "torque that drives the main shaft",
+        unit: "N·m",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_t_input(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "p_ram",
+        family: None,
+        source: "model-dsl/models/pump.bax:563",
+        doc: "pressure on the ram that holds the yoke on its path",
+        unit: "Pa",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_p_ram(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
         ),
     },
 ];
@@ -580,8 +1352,9 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
         margin: |p, q, _| crate::require_lpa_below_hpa(p, q),
     },
 ];
-/// Where a generated function reads the hydraulics: a family member's own
-/// states and runtime values, the global ones, and the family sums.
+/// Where a generated function reads the hydraulics and the reactions: a
+/// family member's own states, runtime values and reactions, the global
+/// ones, the family sums and the reaction sums.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Vars<'a> {
     pub own: &'a [f64],
@@ -589,6 +1362,9 @@ pub struct Vars<'a> {
     pub ext_own: &'a [f64],
     pub ext_global: &'a [f64],
     pub sums: &'a [f64],
+    pub lam_own: &'a [f64],
+    pub lam_global: &'a [f64],
+    pub lam_sums: &'a [f64],
 }
 impl Vars<'_> {
     /// No hydraulics: what kinematic functions read.
@@ -598,6 +1374,9 @@ impl Vars<'_> {
         ext_own: &[],
         ext_global: &[],
         sums: &[],
+        lam_own: &[],
+        lam_global: &[],
+        lam_sums: &[],
     };
 }
 #[derive(Clone, Copy, Debug)]
@@ -729,6 +1508,7 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
                         v.global,
                         v.ext_own,
                         v.ext_global,
+                        v.lam_own,
                         i,
                     ),
                 )
@@ -741,6 +1521,7 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
                 v.global,
                 v.ext_own,
                 v.ext_global,
+                v.lam_own,
                 i,
             );
             rates.copy_from_slice(&r);
@@ -754,6 +1535,7 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
                 v.global,
                 v.ext_own,
                 v.ext_global,
+                v.lam_own,
                 i,
             );
             copy_rows(&a, out.rates_own);
@@ -770,13 +1552,43 @@ pub static GLOBAL_SYSTEM: Option<GlobalSystem> = Some(GlobalSystem {
     n_sums: 3,
     extern_args: |p, q, out| out.copy_from_slice(&crate::global_extern_args(p, q)),
     init: |p, q, v, out| {
-        out.copy_from_slice(&crate::global_init(p, q, v.global, v.ext_global, v.sums))
+        out
+            .copy_from_slice(
+                &crate::global_init(
+                    p,
+                    q,
+                    v.global,
+                    v.ext_global,
+                    v.sums,
+                    v.lam_global,
+                    v.lam_sums,
+                ),
+            )
     },
     rates: |p, q, v, out| {
-        out.copy_from_slice(&crate::global_rates(p, q, v.global, v.ext_global, v.sums))
+        out
+            .copy_from_slice(
+                &crate::global_rates(
+                    p,
+                    q,
+                    v.global,
+                    v.ext_global,
+                    v.sums,
+                    v.lam_global,
+                    v.lam_sums,
+                ),
+            )
     },
     jacobian: |p, q, v, states, sums| {
-        let (a, b) = crate::global_jacobian(p, q, v.global, v.ext_global, v.sums);
+        let (a, b) = crate::global_jacobian(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            v.lam_global,
+            v.lam_sums,
+        );
         copy_rows(&a, states);
         copy_rows(&b, sums);
     },
@@ -786,6 +1598,729 @@ fn copy_rows<const N: usize>(rows: &[[f64; N]], out: &mut [f64]) {
     for (k, row) in rows.iter().enumerate() {
         out[k * N..(k + 1) * N].copy_from_slice(row);
     }
+}
+/// One reaction component: the joint, whether it is a moment, its direction
+/// as the model writes it, and the bodies (index into [`BODIES`], `None`
+/// for the case) it acts between, with +λ on `to` and −λ on `from`.
+#[derive(Clone, Copy, Debug)]
+pub struct ReactionInfo {
+    pub joint: &'static str,
+    pub family: Option<usize>,
+    pub moment: bool,
+    pub along: &'static str,
+    pub from: Option<usize>,
+    pub to: Option<usize>,
+    pub source: &'static str,
+}
+/// A pivot of a reaction block that vanished at run time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Singular {
+    pub block: &'static str,
+    pub equation: &'static str,
+    pub unknown: &'static str,
+    pub pivot: f64,
+    pub scale: f64,
+}
+impl std::fmt::Display for Singular {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "reaction block `{}` is singular: the pivot of {} in {} is {:e} against coefficients up to {:e}",
+            self.block, self.unknown, self.equation, self.pivot, self.scale
+        )
+    }
+}
+impl std::error::Error for Singular {}
+/// Fills a family member's reaction slice.
+pub type MemberSolve = fn(
+    &Params,
+    &Coords,
+    &Vars,
+    usize,
+    &mut [f64],
+) -> Result<(), Singular>;
+/// A family's reaction solve, member by member.
+#[derive(Clone, Copy, Debug)]
+pub struct FamilyReactions {
+    pub family: usize,
+    /// Its components, as indices into [`REACTIONS`], in slice order.
+    pub reactions: &'static [usize],
+    /// The reaction-sum slots its members add to.
+    pub first_sum: usize,
+    pub n_sums: usize,
+    /// Fills the member's reaction slice.
+    pub solve: MemberSolve,
+    /// The member's terms of the reaction sums; reads `v.lam_own`.
+    pub sums: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
+}
+/// The global reaction solve; reads the reaction sums from `v.lam_sums`.
+#[derive(Clone, Copy, Debug)]
+pub struct GlobalReactions {
+    pub reactions: &'static [usize],
+    pub n_sums: usize,
+    pub solve: fn(&Params, &Coords, &Vars, &mut [f64]) -> Result<(), Singular>,
+}
+/// Every reaction component of the model.
+pub static REACTIONS: [ReactionInfo; 60] = [
+    ReactionInfo {
+        joint: "ball_bearing",
+        family: None,
+        moment: false,
+        along: "A.e1",
+        from: None,
+        to: Some(0),
+        source: "model-dsl/models/pump.bax:449",
+    },
+    ReactionInfo {
+        joint: "ball_bearing",
+        family: None,
+        moment: false,
+        along: "A.e2",
+        from: None,
+        to: Some(0),
+        source: "model-dsl/models/pump.bax:449",
+    },
+    ReactionInfo {
+        joint: "thrust_bearing",
+        family: None,
+        moment: false,
+        along: "A.e1",
+        from: None,
+        to: Some(0),
+        source: "model-dsl/models/pump.bax:453",
+    },
+    ReactionInfo {
+        joint: "thrust_bearing",
+        family: None,
+        moment: false,
+        along: "A.e2",
+        from: None,
+        to: Some(0),
+        source: "model-dsl/models/pump.bax:453",
+    },
+    ReactionInfo {
+        joint: "thrust_bearing",
+        family: None,
+        moment: false,
+        along: "A.e3",
+        from: None,
+        to: Some(0),
+        source: "model-dsl/models/pump.bax:453",
+    },
+    ReactionInfo {
+        joint: "input_torque",
+        family: None,
+        moment: true,
+        along: "A.e3",
+        from: None,
+        to: Some(0),
+        source: "model-dsl/models/pump.bax:457",
+    },
+    ReactionInfo {
+        joint: "input_pins",
+        family: None,
+        moment: false,
+        along: "A.e1",
+        from: Some(0),
+        to: Some(1),
+        source: "model-dsl/models/pump.bax:461",
+    },
+    ReactionInfo {
+        joint: "input_pins",
+        family: None,
+        moment: false,
+        along: "A.e2",
+        from: Some(0),
+        to: Some(1),
+        source: "model-dsl/models/pump.bax:461",
+    },
+    ReactionInfo {
+        joint: "input_pins",
+        family: None,
+        moment: false,
+        along: "A.e3",
+        from: Some(0),
+        to: Some(1),
+        source: "model-dsl/models/pump.bax:461",
+    },
+    ReactionInfo {
+        joint: "input_pins",
+        family: None,
+        moment: true,
+        along: "F.e2",
+        from: Some(0),
+        to: Some(1),
+        source: "model-dsl/models/pump.bax:461",
+    },
+    ReactionInfo {
+        joint: "input_pins",
+        family: None,
+        moment: true,
+        along: "F.e3",
+        from: Some(0),
+        to: Some(1),
+        source: "model-dsl/models/pump.bax:461",
+    },
+    ReactionInfo {
+        joint: "intermediate_pins",
+        family: None,
+        moment: false,
+        along: "A.e1",
+        from: Some(1),
+        to: Some(3),
+        source: "model-dsl/models/pump.bax:466",
+    },
+    ReactionInfo {
+        joint: "intermediate_pins",
+        family: None,
+        moment: false,
+        along: "A.e2",
+        from: Some(1),
+        to: Some(3),
+        source: "model-dsl/models/pump.bax:466",
+    },
+    ReactionInfo {
+        joint: "intermediate_pins",
+        family: None,
+        moment: false,
+        along: "A.e3",
+        from: Some(1),
+        to: Some(3),
+        source: "model-dsl/models/pump.bax:466",
+    },
+    ReactionInfo {
+        joint: "intermediate_pins",
+        family: None,
+        moment: true,
+        along: "F.e1",
+        from: Some(1),
+        to: Some(3),
+        source: "model-dsl/models/pump.bax:466",
+    },
+    ReactionInfo {
+        joint: "intermediate_pins",
+        family: None,
+        moment: true,
+        along: "F.e3",
+        from: Some(1),
+        to: Some(3),
+        source: "model-dsl/models/pump.bax:466",
+    },
+    ReactionInfo {
+        joint: "telescope",
+        family: None,
+        moment: false,
+        along: "C.e1",
+        from: Some(3),
+        to: Some(4),
+        source: "model-dsl/models/pump.bax:471",
+    },
+    ReactionInfo {
+        joint: "telescope",
+        family: None,
+        moment: false,
+        along: "C.e2",
+        from: Some(3),
+        to: Some(4),
+        source: "model-dsl/models/pump.bax:471",
+    },
+    ReactionInfo {
+        joint: "telescope",
+        family: None,
+        moment: true,
+        along: "C.e1",
+        from: Some(3),
+        to: Some(4),
+        source: "model-dsl/models/pump.bax:471",
+    },
+    ReactionInfo {
+        joint: "telescope",
+        family: None,
+        moment: true,
+        along: "C.e2",
+        from: Some(3),
+        to: Some(4),
+        source: "model-dsl/models/pump.bax:471",
+    },
+    ReactionInfo {
+        joint: "telescope",
+        family: None,
+        moment: true,
+        along: "C.e3",
+        from: Some(3),
+        to: Some(4),
+        source: "model-dsl/models/pump.bax:471",
+    },
+    ReactionInfo {
+        joint: "output_pins",
+        family: None,
+        moment: false,
+        along: "A.e1",
+        from: Some(4),
+        to: Some(2),
+        source: "model-dsl/models/pump.bax:476",
+    },
+    ReactionInfo {
+        joint: "output_pins",
+        family: None,
+        moment: false,
+        along: "A.e2",
+        from: Some(4),
+        to: Some(2),
+        source: "model-dsl/models/pump.bax:476",
+    },
+    ReactionInfo {
+        joint: "output_pins",
+        family: None,
+        moment: false,
+        along: "A.e3",
+        from: Some(4),
+        to: Some(2),
+        source: "model-dsl/models/pump.bax:476",
+    },
+    ReactionInfo {
+        joint: "output_pins",
+        family: None,
+        moment: true,
+        along: "X2.e1",
+        from: Some(4),
+        to: Some(2),
+        source: "model-dsl/models/pump.bax:476",
+    },
+    ReactionInfo {
+        joint: "output_pins",
+        family: None,
+        moment: true,
+        along: "X2.e3",
+        from: Some(4),
+        to: Some(2),
+        source: "model-dsl/models/pump.bax:476",
+    },
+    ReactionInfo {
+        joint: "barrel_pins",
+        family: None,
+        moment: false,
+        along: "A.e1",
+        from: Some(2),
+        to: Some(5),
+        source: "model-dsl/models/pump.bax:481",
+    },
+    ReactionInfo {
+        joint: "barrel_pins",
+        family: None,
+        moment: false,
+        along: "A.e2",
+        from: Some(2),
+        to: Some(5),
+        source: "model-dsl/models/pump.bax:481",
+    },
+    ReactionInfo {
+        joint: "barrel_pins",
+        family: None,
+        moment: false,
+        along: "A.e3",
+        from: Some(2),
+        to: Some(5),
+        source: "model-dsl/models/pump.bax:481",
+    },
+    ReactionInfo {
+        joint: "barrel_pins",
+        family: None,
+        moment: true,
+        along: "X2.e2",
+        from: Some(2),
+        to: Some(5),
+        source: "model-dsl/models/pump.bax:481",
+    },
+    ReactionInfo {
+        joint: "barrel_pins",
+        family: None,
+        moment: true,
+        along: "X2.e3",
+        from: Some(2),
+        to: Some(5),
+        source: "model-dsl/models/pump.bax:481",
+    },
+    ReactionInfo {
+        joint: "needle_front",
+        family: None,
+        moment: false,
+        along: "D.e1",
+        from: Some(8),
+        to: Some(5),
+        source: "model-dsl/models/pump.bax:486",
+    },
+    ReactionInfo {
+        joint: "needle_front",
+        family: None,
+        moment: false,
+        along: "D.e2",
+        from: Some(8),
+        to: Some(5),
+        source: "model-dsl/models/pump.bax:486",
+    },
+    ReactionInfo {
+        joint: "needle_rear",
+        family: None,
+        moment: false,
+        along: "D.e1",
+        from: Some(8),
+        to: Some(5),
+        source: "model-dsl/models/pump.bax:490",
+    },
+    ReactionInfo {
+        joint: "needle_rear",
+        family: None,
+        moment: false,
+        along: "D.e2",
+        from: Some(8),
+        to: Some(5),
+        source: "model-dsl/models/pump.bax:490",
+    },
+    ReactionInfo {
+        joint: "barrel_thrust",
+        family: None,
+        moment: false,
+        along: "D.e3",
+        from: Some(8),
+        to: Some(5),
+        source: "model-dsl/models/pump.bax:494",
+    },
+    ReactionInfo {
+        joint: "yoke_pin_suction",
+        family: None,
+        moment: false,
+        along: "A.e1",
+        from: None,
+        to: Some(8),
+        source: "model-dsl/models/pump.bax:498",
+    },
+    ReactionInfo {
+        joint: "yoke_pin_suction",
+        family: None,
+        moment: false,
+        along: "A.e2",
+        from: None,
+        to: Some(8),
+        source: "model-dsl/models/pump.bax:498",
+    },
+    ReactionInfo {
+        joint: "yoke_pin_suction",
+        family: None,
+        moment: false,
+        along: "A.e3",
+        from: None,
+        to: Some(8),
+        source: "model-dsl/models/pump.bax:498",
+    },
+    ReactionInfo {
+        joint: "yoke_pin_discharge",
+        family: None,
+        moment: false,
+        along: "A.e2",
+        from: None,
+        to: Some(8),
+        source: "model-dsl/models/pump.bax:502",
+    },
+    ReactionInfo {
+        joint: "yoke_pin_discharge",
+        family: None,
+        moment: false,
+        along: "A.e3",
+        from: None,
+        to: Some(8),
+        source: "model-dsl/models/pump.bax:502",
+    },
+    ReactionInfo {
+        joint: "link_pin_yoke",
+        family: None,
+        moment: false,
+        along: "A.e2",
+        from: Some(8),
+        to: Some(9),
+        source: "model-dsl/models/pump.bax:506",
+    },
+    ReactionInfo {
+        joint: "link_pin_yoke",
+        family: None,
+        moment: false,
+        along: "A.e3",
+        from: Some(8),
+        to: Some(9),
+        source: "model-dsl/models/pump.bax:506",
+    },
+    ReactionInfo {
+        joint: "link_pin_ram",
+        family: None,
+        moment: false,
+        along: "A.e2",
+        from: Some(10),
+        to: Some(9),
+        source: "model-dsl/models/pump.bax:510",
+    },
+    ReactionInfo {
+        joint: "link_pin_ram",
+        family: None,
+        moment: false,
+        along: "A.e3",
+        from: Some(10),
+        to: Some(9),
+        source: "model-dsl/models/pump.bax:510",
+    },
+    ReactionInfo {
+        joint: "ram_bore",
+        family: None,
+        moment: false,
+        along: "[0, cos(eps), -sin(eps)]",
+        from: None,
+        to: Some(10),
+        source: "model-dsl/models/pump.bax:514",
+    },
+    ReactionInfo {
+        joint: "ram_bore",
+        family: None,
+        moment: true,
+        along: "A.e1",
+        from: None,
+        to: Some(10),
+        source: "model-dsl/models/pump.bax:514",
+    },
+    ReactionInfo {
+        joint: "ram_force",
+        family: None,
+        moment: false,
+        along: "u_ram",
+        from: None,
+        to: Some(10),
+        source: "model-dsl/models/pump.bax:519",
+    },
+    ReactionInfo {
+        joint: "rod_cup",
+        family: Some(0),
+        moment: false,
+        along: "A.e1",
+        from: Some(0),
+        to: Some(7),
+        source: "model-dsl/models/pump.bax:527",
+    },
+    ReactionInfo {
+        joint: "rod_cup",
+        family: Some(0),
+        moment: false,
+        along: "A.e2",
+        from: Some(0),
+        to: Some(7),
+        source: "model-dsl/models/pump.bax:527",
+    },
+    ReactionInfo {
+        joint: "rod_cup",
+        family: Some(0),
+        moment: false,
+        along: "A.e3",
+        from: Some(0),
+        to: Some(7),
+        source: "model-dsl/models/pump.bax:527",
+    },
+    ReactionInfo {
+        joint: "rod_cup",
+        family: Some(0),
+        moment: true,
+        along: "u_rod",
+        from: Some(0),
+        to: Some(7),
+        source: "model-dsl/models/pump.bax:527",
+    },
+    ReactionInfo {
+        joint: "rod_ball",
+        family: Some(0),
+        moment: false,
+        along: "A.e1",
+        from: Some(6),
+        to: Some(7),
+        source: "model-dsl/models/pump.bax:532",
+    },
+    ReactionInfo {
+        joint: "rod_ball",
+        family: Some(0),
+        moment: false,
+        along: "A.e2",
+        from: Some(6),
+        to: Some(7),
+        source: "model-dsl/models/pump.bax:532",
+    },
+    ReactionInfo {
+        joint: "rod_ball",
+        family: Some(0),
+        moment: false,
+        along: "A.e3",
+        from: Some(6),
+        to: Some(7),
+        source: "model-dsl/models/pump.bax:532",
+    },
+    ReactionInfo {
+        joint: "bore",
+        family: Some(0),
+        moment: false,
+        along: "Dp.e1",
+        from: Some(5),
+        to: Some(6),
+        source: "model-dsl/models/pump.bax:536",
+    },
+    ReactionInfo {
+        joint: "bore",
+        family: Some(0),
+        moment: false,
+        along: "Dp.e2",
+        from: Some(5),
+        to: Some(6),
+        source: "model-dsl/models/pump.bax:536",
+    },
+    ReactionInfo {
+        joint: "bore",
+        family: Some(0),
+        moment: true,
+        along: "Dp.e1",
+        from: Some(5),
+        to: Some(6),
+        source: "model-dsl/models/pump.bax:536",
+    },
+    ReactionInfo {
+        joint: "bore",
+        family: Some(0),
+        moment: true,
+        along: "Dp.e2",
+        from: Some(5),
+        to: Some(6),
+        source: "model-dsl/models/pump.bax:536",
+    },
+    ReactionInfo {
+        joint: "bore",
+        family: Some(0),
+        moment: true,
+        along: "Dp.e3",
+        from: Some(5),
+        to: Some(6),
+        source: "model-dsl/models/pump.bax:536",
+    },
+];
+/// The reaction solve of each family that has one.
+pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
+    FamilyReactions {
+        family: 0,
+        reactions: &[48, 49, 50, 51, 52, 53, 54, 55, 56, 57, 58, 59],
+        first_sum: 0,
+        n_sums: 12,
+        solve: |p, q, v, i, lam| {
+            let lam: &mut [f64; 12] = lam
+                .try_into()
+                .expect("a slice of the family's reaction count");
+            crate::reactions_i(p, q, v, i, lam)
+        },
+        sums: |p, q, v, i, out| {
+            out
+                .copy_from_slice(
+                    &crate::reaction_sums_i(
+                        p,
+                        q,
+                        v.own,
+                        v.global,
+                        v.ext_own,
+                        v.ext_global,
+                        v.lam_own,
+                        i,
+                    ),
+                )
+        },
+    },
+];
+/// The global reaction solve, if the model has joints.
+pub static GLOBAL_REACTIONS: Option<GlobalReactions> = Some(GlobalReactions {
+    reactions: &[
+        0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22,
+        23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42,
+        43, 44, 45, 46, 47,
+    ],
+    n_sums: 12,
+    solve: |p, q, v, lam| {
+        let lam: &mut [f64; 48] = lam
+            .try_into()
+            .expect("a slice of the global reaction count");
+        crate::reactions_global(p, q, v, lam)
+    },
+});
+/// The largest magnitude, for pivot guards.
+#[must_use]
+pub fn max_abs(xs: &[f64]) -> f64 {
+    xs.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+/// Whether a pivot is finite and above `tolerance` relative to `scale`.
+#[must_use]
+pub fn usable(pivot: f64, scale: f64, tolerance: f64) -> bool {
+    pivot.abs() > tolerance * scale
+}
+/// A reaction block: its coefficient pattern, and what its rows (equations)
+/// and columns (unknowns) are.
+#[derive(Clone, Copy, Debug)]
+pub struct BlockInfo {
+    pub name: &'static str,
+    pub n: usize,
+    pub entries: &'static [(usize, usize)],
+    pub equations: &'static [&'static str],
+    pub unknowns: &'static [&'static str],
+}
+/// Solves a reaction block by Gaussian elimination with partial pivoting:
+/// the fallback of the planned elimination at states where a planned pivot
+/// vanishes.
+///
+/// # Errors
+/// A column without a pivot above [`crate::PIVOT_TOLERANCE`] relative to the
+/// block's largest coefficient.
+pub fn dense_solve<const N: usize>(
+    info: &BlockInfo,
+    e: &[f64],
+    rhs: &[f64; N],
+) -> Result<[f64; N], Singular> {
+    let mut a = [[0.0; N]; N];
+    for (&(r, c), &v) in info.entries.iter().zip(e) {
+        a[r][c] = v;
+    }
+    let mut b = *rhs;
+    let mut rows: [usize; N] = std::array::from_fn(|k| k);
+    let scale = max_abs(e);
+    for c in 0..N {
+        let p = (c..N)
+            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+            .unwrap_or(c);
+        if !usable(a[p][c], scale, crate::PIVOT_TOLERANCE) {
+            return Err(Singular {
+                block: info.name,
+                equation: info.equations[rows[p]],
+                unknown: info.unknowns[c],
+                pivot: a[p][c],
+                scale,
+            });
+        }
+        a.swap(c, p);
+        b.swap(c, p);
+        rows.swap(c, p);
+        let (top, below) = a.split_at_mut(c + 1);
+        let pivot_row = &top[c];
+        for (k, row) in below.iter_mut().enumerate() {
+            let l = row[c] / pivot_row[c];
+            if l != 0.0 {
+                for (x, y) in row[c..].iter_mut().zip(&pivot_row[c..]) {
+                    *x -= l * y;
+                }
+                b[c + 1 + k] -= l * b[c];
+            }
+        }
+    }
+    let mut x = [0.0; N];
+    for r in (0..N).rev() {
+        let s: f64 = (r + 1..N).map(|k| a[r][k] * x[k]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    Ok(x)
 }
 /// The sign of `x`, with `sign(0) = 0` (unlike `f64::signum`).
 #[must_use]

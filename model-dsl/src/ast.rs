@@ -80,6 +80,18 @@ pub enum ItemKind {
         at: Expr,
         force: Vec<Expr>,
         moment: Vec<Expr>,
+        /// `drives COORD`: the joint's one component is the generalized force of
+        /// that coordinate (the input torque of phi, the ram force of theta).
+        drives: Option<Ident>,
+    },
+    /// `assume NAME: BODY ignores force along U, ... moment along V, ...`: a body
+    /// whose equations along those axes are left out of the reaction solve (a planar
+    /// mechanism's out-of-plane balance, say).
+    Assume {
+        name: Ident,
+        body: Ident,
+        force: Vec<Expr>,
+        moment: Vec<Expr>,
     },
     /// `load NAME: BODY at POINT { force = F  moment = M }`, an applied force term.
     Load {

@@ -34,6 +34,9 @@ pub enum Code {
     /// An expression that the generator cannot lower (for example, a derivative of an
     /// order the coordinates do not carry).
     Lowering,
+    /// Joints whose reactions the bodies' equations do not determine: more equations
+    /// than reaction components, fewer, or a structurally singular system.
+    Reactions,
 }
 
 impl Code {
@@ -51,6 +54,7 @@ impl Code {
             Code::Closure => "E0010",
             Code::Lowering => "E0011",
             Code::Bound => "E0012",
+            Code::Reactions => "E0013",
         }
     }
 }

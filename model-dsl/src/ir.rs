@@ -12,6 +12,7 @@ pub type LetId = usize;
 pub type FrameId = usize;
 pub type BodyId = usize;
 pub type StateId = usize;
+pub type JointId = usize;
 pub type ExternId = usize;
 
 #[derive(Clone, Debug)]
@@ -31,6 +32,8 @@ pub struct Model {
     pub frames: Vec<Frame>,
     pub bodies: Vec<Body>,
     pub joints: Vec<Joint>,
+    /// Equations left out of the reaction solve.
+    pub assumptions: Vec<Assume>,
     pub loads: Vec<Load>,
     pub gravity: Option<Expr>,
     pub outputs: Vec<Output>,
@@ -165,6 +168,23 @@ pub struct Joint {
     pub at: Expr,
     pub force: Vec<Expr>,
     pub moment: Vec<Expr>,
+    /// The coordinate whose generalized force this joint's one component is.
+    pub drives: Option<CoordId>,
+    pub doc: Option<String>,
+    pub span: Span,
+}
+
+/// A body's equations along some axes of a frame, left out of the reaction solve.
+#[derive(Clone, Debug)]
+pub struct Assume {
+    pub name: String,
+    pub family: Option<FamilyId>,
+    pub body: BodyRef,
+    pub frame: FrameRef,
+    /// Axes (0-based) of `frame` whose force balance is left out.
+    pub force: Vec<usize>,
+    /// Axes whose moment balance is left out.
+    pub moment: Vec<usize>,
     pub doc: Option<String>,
     pub span: Span,
 }
@@ -332,6 +352,9 @@ impl Builtin {
         "diag",
         "transpose",
         "der",
+        "sum",
+        "force",
+        "moment",
     ];
 }
 
@@ -352,6 +375,10 @@ pub enum ExprKind {
     Extern(ExternId, Vec<Expr>),
     /// The sum over the members of a family of a family quantity.
     Sum(FamilyId, Box<Expr>),
+    /// The force of a joint's reaction (from its first body on its second), in A.
+    JointForce(JointId),
+    /// The moment of a joint's reaction, in A.
+    JointMoment(JointId),
     /// Axis `k` (0-based) of a frame, as a unit vector in A.
     FrameAxis(FrameRef, usize),
     Neg(Box<Expr>),

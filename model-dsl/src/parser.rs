@@ -28,7 +28,7 @@ pub fn parse_expression(text: &str) -> Result<Expr, Diagnostic> {
 }
 
 /// The declaration keywords, for error messages.
-const ITEM_KEYWORDS: &str = "`param`, `derived`, `coord`, `state`, `extern`, `let`, `frame`, `body`, `joint`, `load`, `gravity`, `output`, `closure`, `require` or `for`";
+const ITEM_KEYWORDS: &str = "`param`, `derived`, `coord`, `state`, `extern`, `let`, `frame`, `body`, `joint`, `assume`, `load`, `gravity`, `output`, `closure`, `require` or `for`";
 
 struct Parser {
     tokens: Vec<Token>,
@@ -262,30 +262,32 @@ impl Parser {
                 let to = self.ident("the body that receives the reaction")?;
                 self.expect_keyword("at")?;
                 let at = self.expr()?;
-                self.expect(Tok::LBrace, "`{`")?;
-                let mut force = Vec::new();
-                let mut moment = Vec::new();
-                while !self.eat(&Tok::RBrace) {
-                    let list = if self.eat_keyword("force") {
-                        &mut force
-                    } else if self.eat_keyword("moment") {
-                        &mut moment
-                    } else {
-                        return Err(self.error("`force along ...`, `moment along ...` or `}`"));
-                    };
-                    self.expect_keyword("along")?;
-                    loop {
-                        list.push(self.expr()?);
-                        if !self.eat(&Tok::Comma) {
-                            break;
-                        }
-                    }
-                }
+                let (force, moment) = self.components(Tok::LBrace, Tok::RBrace)?;
+                let drives = if self.eat_keyword("drives") {
+                    Some(self.ident("the coordinate this joint drives")?)
+                } else {
+                    None
+                };
                 ItemKind::Joint {
                     name,
                     from,
                     to,
                     at,
+                    force,
+                    moment,
+                    drives,
+                }
+            }
+            "assume" => {
+                self.bump();
+                let name = self.ident("an assumption name")?;
+                self.expect(Tok::Colon, "`:` and a body")?;
+                let body = self.ident("a body name")?;
+                self.expect_keyword("ignores")?;
+                let (force, moment) = self.component_lists()?;
+                ItemKind::Assume {
+                    name,
+                    body,
                     force,
                     moment,
                 }
@@ -395,6 +397,56 @@ impl Parser {
             span: start.to(self.prev_span()),
             doc,
         })
+    }
+
+    /// `{ force along U, ... moment along V, ... }`
+    fn components(&mut self, open: Tok, close: Tok) -> PResult<(Vec<Expr>, Vec<Expr>)> {
+        self.expect(open, "`{`")?;
+        let mut force = Vec::new();
+        let mut moment = Vec::new();
+        while !self.eat(&close) {
+            let list = if self.eat_keyword("force") {
+                &mut force
+            } else if self.eat_keyword("moment") {
+                &mut moment
+            } else {
+                return Err(self.error("`force along ...`, `moment along ...` or `}`"));
+            };
+            self.expect_keyword("along")?;
+            loop {
+                list.push(self.expr()?);
+                if !self.eat(&Tok::Comma) {
+                    break;
+                }
+            }
+        }
+        Ok((force, moment))
+    }
+
+    /// `force along U, ... moment along V, ...` without braces, ending the item.
+    fn component_lists(&mut self) -> PResult<(Vec<Expr>, Vec<Expr>)> {
+        let mut force = Vec::new();
+        let mut moment = Vec::new();
+        loop {
+            let list = if self.eat_keyword("force") {
+                &mut force
+            } else if self.eat_keyword("moment") {
+                &mut moment
+            } else {
+                break;
+            };
+            self.expect_keyword("along")?;
+            loop {
+                list.push(self.expr()?);
+                if !self.eat(&Tok::Comma) {
+                    break;
+                }
+            }
+        }
+        if force.is_empty() && moment.is_empty() {
+            return Err(self.error("`force along ...` or `moment along ...`"));
+        }
+        Ok((force, moment))
     }
 
     fn fields(&mut self) -> PResult<Vec<Field>> {
@@ -716,6 +768,9 @@ pub fn is_reserved(name: &str) -> bool {
             | "body"
             | "joint"
             | "load"
+            | "assume"
+            | "ignores"
+            | "drives"
             | "gravity"
             | "output"
             | "closure"

@@ -122,6 +122,7 @@ fn print_item(out: &mut String, item: &Item, indent: usize) {
             at,
             force,
             moment,
+            drives,
         } => {
             writeln!(
                 out,
@@ -139,6 +140,23 @@ fn print_item(out: &mut String, item: &Item, indent: usize) {
                 }
             }
             write!(out, "{pad}}}").unwrap();
+            if let Some(c) = drives {
+                write!(out, " drives {}", c.name).unwrap();
+            }
+        }
+        ItemKind::Assume {
+            name,
+            body,
+            force,
+            moment,
+        } => {
+            write!(out, "assume {}: {} ignores", name.name, body.name).unwrap();
+            for (kw, list) in [("force", force), ("moment", moment)] {
+                if !list.is_empty() {
+                    let list: Vec<String> = list.iter().map(expr_text).collect();
+                    write!(out, " {kw} along {}", list.join(", ")).unwrap();
+                }
+            }
         }
         ItemKind::Load {
             name,

@@ -23,6 +23,7 @@ enum DeclKind {
     Frame,
     Body,
     Joint,
+    Assume,
     Load,
     Output,
     Closure,
@@ -40,6 +41,7 @@ impl DeclKind {
             DeclKind::Frame => "frame",
             DeclKind::Body => "body",
             DeclKind::Joint => "joint",
+            DeclKind::Assume => "assumption",
             DeclKind::Load => "load",
             DeclKind::Output => "output",
             DeclKind::Closure => "closure",
@@ -102,7 +104,7 @@ pub fn check(source: Source, file: &ast::File) -> Result<Model, Diagnostics> {
         lets: Vec::new(),
         frames: Vec::new(),
     };
-    let mut counts = [0usize; 13];
+    let mut counts = [0usize; 14];
     for item in &file.items {
         c.collect(item, None, &mut counts);
     }
@@ -132,6 +134,7 @@ fn item_name(item: &ast::Item) -> Option<(&ast::Ident, DeclKind)> {
         ItemKind::Frame { name, .. } => (name, DeclKind::Frame),
         ItemKind::Body { name, .. } => (name, DeclKind::Body),
         ItemKind::Joint { name, .. } => (name, DeclKind::Joint),
+        ItemKind::Assume { name, .. } => (name, DeclKind::Assume),
         ItemKind::Load { name, .. } => (name, DeclKind::Load),
         ItemKind::Output { name, .. } => (name, DeclKind::Output),
         ItemKind::Closure { name, .. } => (name, DeclKind::Closure),
@@ -143,7 +146,7 @@ fn item_name(item: &ast::Item) -> Option<(&ast::Ident, DeclKind)> {
 impl<'a> Checker<'a> {
     // ---------------------------------------------------------------- declarations
 
-    fn collect(&mut self, item: &'a ast::Item, family: Option<FamilyId>, counts: &mut [usize; 13]) {
+    fn collect(&mut self, item: &'a ast::Item, family: Option<FamilyId>, counts: &mut [usize; 14]) {
         if let ItemKind::For {
             index,
             items,
@@ -268,7 +271,7 @@ impl<'a> Checker<'a> {
     fn claim_name(&mut self, name: &ast::Ident, decl: Option<usize>) -> bool {
         if BUILTIN_NAMES.contains(&name.name.as_str())
             || Builtin::lookup(&name.name).is_some()
-            || name.name == "der"
+            || matches!(name.name.as_str(), "der" | "sum" | "force" | "moment")
         {
             self.diags.push(
                 Diagnostic::new(
@@ -524,6 +527,7 @@ impl<'a> Checker<'a> {
         let mut externs = Vec::new();
         let mut bodies = Vec::new();
         let mut joints = Vec::new();
+        let mut assumptions = Vec::new();
         let mut loads = Vec::new();
         let mut outputs = Vec::new();
         let mut closures = Vec::new();
@@ -583,20 +587,38 @@ impl<'a> Checker<'a> {
                     at,
                     force,
                     moment,
+                    drives,
                 } => {
                     let j = self.check_joint(name, from, to, at, force, moment, scope);
                     if let Some((from, to, at, force, moment)) = j {
-                        joints.push(Joint {
-                            name: name.name.clone(),
-                            family: decl.family,
-                            from,
-                            to,
-                            at,
-                            force,
-                            moment,
-                            doc,
-                            span,
-                        });
+                        let drives = drives
+                            .as_ref()
+                            .and_then(|c| self.check_drives(name, c, &force, &moment));
+                        if drives.is_some() || drives_ok(&decl.item.kind) {
+                            joints.push(Joint {
+                                name: name.name.clone(),
+                                family: decl.family,
+                                from,
+                                to,
+                                at,
+                                force,
+                                moment,
+                                drives,
+                                doc,
+                                span,
+                            });
+                        }
+                    }
+                }
+                ItemKind::Assume {
+                    name,
+                    body,
+                    force,
+                    moment,
+                } => {
+                    if let Some(a) = self.check_assume(name, body, force, moment, scope, doc, span)
+                    {
+                        assumptions.push(a);
                     }
                 }
                 ItemKind::Load {
@@ -717,6 +739,7 @@ impl<'a> Checker<'a> {
                 .collect(),
             bodies,
             joints,
+            assumptions,
             loads,
             gravity,
             outputs,
@@ -949,6 +972,118 @@ impl<'a> Checker<'a> {
             name: name.name.clone(),
             dim: unit.dim,
             range,
+            doc,
+            span,
+        })
+    }
+
+    /// A driving joint carries exactly one component, and drives a coordinate.
+    fn check_drives(
+        &mut self,
+        joint: &ast::Ident,
+        coord: &ast::Ident,
+        force: &[Expr],
+        moment: &[Expr],
+    ) -> Option<usize> {
+        let decl = match self.lookup_decl(coord, GLOBAL) {
+            Ok(d) if d.kind == DeclKind::Coord => d,
+            Ok(d) => {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::Type,
+                        format!(
+                            "`{}` is a {}, not a coordinate",
+                            coord.name,
+                            d.kind.describe()
+                        ),
+                    )
+                    .primary(coord.span, "a joint drives a coordinate"),
+                );
+                return None;
+            }
+            Err(d) => {
+                if let Some(d) = d {
+                    self.diags.push(d);
+                }
+                return None;
+            }
+        };
+        if force.len() + moment.len() != 1 {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::Misplaced,
+                    format!(
+                        "joint `{}` drives `{}` but carries {} components",
+                        joint.name,
+                        coord.name,
+                        force.len() + moment.len()
+                    ),
+                )
+                .primary(
+                    joint.span,
+                    "a driving joint carries exactly one component: the generalized force",
+                ),
+            );
+            return None;
+        }
+        Some(decl.id)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn check_assume(
+        &mut self,
+        name: &ast::Ident,
+        body: &ast::Ident,
+        force: &[ast::Expr],
+        moment: &[ast::Expr],
+        scope: Scope,
+        doc: Option<String>,
+        span: Span,
+    ) -> Option<Assume> {
+        let b = self.body_ref(body, scope)?;
+        if b == BodyRef::Case {
+            self.diags.push(
+                Diagnostic::new(Code::Misplaced, "the case has no equations to leave out")
+                    .primary(body.span, "name a moving body"),
+            );
+            return None;
+        }
+        let mut frame: Option<FrameRef> = None;
+        let mut axes = |list: &[ast::Expr]| -> Option<Vec<usize>> {
+            let mut out = Vec::new();
+            for e in list {
+                let v = self.expr_report(e, scope)?;
+                match v.kind {
+                    ExprKind::FrameAxis(f, k) if frame.is_none() || frame == Some(f) => {
+                        frame = Some(f);
+                        out.push(k);
+                    }
+                    _ => {
+                        self.diags.push(
+                            Diagnostic::new(
+                                Code::Type,
+                                "an assumption leaves out equations along the axes of one frame",
+                            )
+                            .primary(
+                                e.span,
+                                "expected an axis such as `A.e1`, of the same frame as the others",
+                            ),
+                        );
+                        return None;
+                    }
+                }
+            }
+            Some(out)
+        };
+        let force = axes(force)?;
+        let moment = axes(moment)?;
+        Some(Assume {
+            name: name.name.clone(),
+            family: scope.family,
+            body: b,
+            frame: frame.unwrap_or(FrameRef::Inertial),
+            force,
+            moment,
             doc,
             span,
         })
@@ -1802,6 +1937,31 @@ impl<'a> Checker<'a> {
         if func.name == "sum" {
             return self.sum(func, args, span, scope);
         }
+        if (func.name == "force" || func.name == "moment") && args.len() == 1 {
+            if let A::Name(id) = &args[0].kind
+                && let Ok(decl) = self.lookup_decl(id, scope)
+                && decl.kind == DeclKind::Joint
+            {
+                let newton = Dim::MASS * Dim::LENGTH / Dim::TIME.powi(2);
+                let (kind, dim) = if func.name == "force" {
+                    (ExprKind::JointForce(decl.id), newton)
+                } else {
+                    (ExprKind::JointMoment(decl.id), newton * Dim::LENGTH)
+                };
+                return Ok(Expr {
+                    kind,
+                    ty: Ty::Vector(dim),
+                    span,
+                });
+            }
+            return Err(Some(
+                Diagnostic::new(
+                    Code::Type,
+                    format!("`{}` takes the name of a joint", func.name),
+                )
+                .primary(args[0].span, "not a joint"),
+            ));
+        }
         if let Some(b) = Builtin::lookup(&func.name) {
             let mut vals = Vec::new();
             for a in args {
@@ -2222,9 +2382,18 @@ fn has_units(e: &ast::Expr) -> bool {
     }
 }
 
-/// A bare `0`, which takes the dimension of whatever it meets.
+/// Whether a joint item declares no `drives` (so it needs no driving check).
+fn drives_ok(kind: &ItemKind) -> bool {
+    matches!(kind, ItemKind::Joint { drives: None, .. })
+}
+
+/// A bare `0` (or `[0, 0, 0]`), which takes the dimension of whatever it meets.
 fn is_zero(e: &Expr) -> bool {
-    matches!(e.kind, ExprKind::Const(v) if v == 0.0) && e.ty == Ty::Scalar(Dim::NONE)
+    match &e.kind {
+        ExprKind::Const(v) => *v == 0.0 && e.ty == Ty::Scalar(Dim::NONE),
+        ExprKind::Vector(c) => e.ty == Ty::Vector(Dim::NONE) && c.iter().all(is_zero),
+        _ => false,
+    }
 }
 
 fn adopt_zero(e: &mut Expr, ty: Ty) {
@@ -2306,6 +2475,8 @@ fn non_param_use(e: &Expr) -> Option<Span> {
         | ExprKind::State(_)
         | ExprKind::Extern(..)
         | ExprKind::Sum(..)
+        | ExprKind::JointForce(_)
+        | ExprKind::JointMoment(_)
         | ExprKind::Call(..)
         | ExprKind::FrameAxis(..)
         | ExprKind::Der(..)

@@ -33,6 +33,9 @@ pub enum Error {
     #[error(transparent)]
     Solver(Box<SolverFailed>),
 
+    #[error(transparent)]
+    Reactions(Box<ReactionsFailed>),
+
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
@@ -98,4 +101,13 @@ pub struct SolverFailed {
     pub time: f64,
     pub state: String,
     pub message: String,
+}
+
+/// A reaction block's pivot vanished: the joints cannot hold the bodies in this state.
+#[derive(Debug, thiserror::Error)]
+#[error("the reaction solve failed at t = {time:.9} s, {state}: {source}")]
+pub struct ReactionsFailed {
+    pub time: f64,
+    pub state: String,
+    pub source: generated::Singular,
 }

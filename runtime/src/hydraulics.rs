@@ -8,14 +8,19 @@
 //! assembled exactly from the generated blocks by the chain rule through the sums.
 
 use crate::drive::Drive;
-use crate::error::Error;
+use crate::error::{Error, ReactionsFailed};
 use crate::params::members;
+use crate::reactions::{self, Snapshot, Solved};
 use crate::valve_plate::Geometry;
 use generated::{
-    Coords, EXTERNS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM, GlobalSystem,
-    Params, Vars,
+    Coords, EXTERNS, FAMILY_REACTIONS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM,
+    GlobalSystem, Params, Vars,
 };
 use std::cell::RefCell;
+
+/// One output's value: its index in the outputs table, the member (0 for a global
+/// output) and the value.
+pub type Sample = (usize, usize, generated::OutputValue);
 
 /// A runtime function's implementation: its value at the given arguments.
 pub type ExternFn = Box<dyn Fn(&[f64]) -> f64 + Send + Sync>;
@@ -94,7 +99,7 @@ struct CachedJacobian {
 
 /// The coordinates and runtime-function values at one time.
 #[derive(Clone)]
-struct AtTime {
+pub struct AtTime {
     t: f64,
     q: Coords,
     global: Vec<f64>,
@@ -299,7 +304,7 @@ impl<'a> System<'a> {
                 global: xg,
                 ext_own: uf,
                 ext_global: ug,
-                sums: &[],
+                ..Vars::EMPTY
             };
             let mut rates = vec![0.0; fs.states.len()];
             let mut terms = vec![0.0; fs.sums.len()];
@@ -364,7 +369,7 @@ impl<'a> System<'a> {
                 global: xg,
                 ext_own: uf,
                 ext_global: &ug,
-                sums: &[],
+                ..Vars::EMPTY
             };
             let (mut ro, mut rg, mut so, mut sg) = (
                 vec![0.0; no * no],
@@ -423,17 +428,76 @@ impl<'a> System<'a> {
         }
     }
 
+    /// The reaction solve's inputs at `(t, x)`: every member of a family with
+    /// hydraulics or reactions, with its states and runtime values.
+    pub fn snapshot<'s>(
+        &'s self,
+        at: &'s AtTime,
+        x: &'s [f64],
+        sums: &'s [f64],
+    ) -> Result<Snapshot<'s>, Error> {
+        let mut all: Vec<reactions::Member> = self
+            .members
+            .iter()
+            .enumerate()
+            .map(|(mi, m)| {
+                let fs = self.family(m);
+                reactions::Member {
+                    family: fs.family,
+                    index: m.index,
+                    own: &x[m.offset..m.offset + fs.states.len()],
+                    ext_own: &at.members[mi],
+                }
+            })
+            .collect();
+        for fr in &FAMILY_REACTIONS {
+            if FAMILY_SYSTEMS.iter().any(|fs| fs.family == fr.family) {
+                continue;
+            }
+            for i in members(self.p, fr.family)? {
+                all.push(reactions::Member {
+                    family: fr.family,
+                    index: i,
+                    own: &[],
+                    ext_own: &[],
+                });
+            }
+        }
+        Ok(Snapshot {
+            p: self.p,
+            q: at.q,
+            members: all,
+            global: &x[self.global_offset..],
+            ext_global: &at.global,
+            sums,
+        })
+    }
+
+    /// The coordinates, runtime values and sums at `(t, x)`.
+    pub fn instant(&self, t: f64, x: &[f64]) -> (AtTime, Vec<f64>) {
+        let at = self.at(t);
+        let sums = self.sums(&at, x, |_, _| {});
+        (at, sums)
+    }
+
+    fn solve_reactions(&self, at: &AtTime, x: &[f64], sums: &[f64]) -> Result<Solved, Error> {
+        self.snapshot(at, x, sums)?.solve().map_err(|e| {
+            Error::Reactions(Box::new(ReactionsFailed {
+                time: at.t,
+                state: crate::params::describe(&at.q, None),
+                source: e,
+            }))
+        })
+    }
+
     /// Every dynamic output at `(t, x)`, with the coordinates, in the order of the
     /// outputs table (a family output once per member).
-    pub fn outputs(
-        &self,
-        t: f64,
-        x: &[f64],
-    ) -> (Coords, Vec<(usize, usize, generated::OutputValue)>) {
+    pub fn outputs(&self, t: f64, x: &[f64]) -> Result<(Coords, Vec<Sample>), Error> {
         let at = self.at(t);
         let (q, ug) = (at.q, at.global.clone());
         let xg = &x[self.global_offset..];
         let sums = self.sums(&at, x, |_, _| {});
+        let lam = self.solve_reactions(&at, x, &sums)?;
         let mut out = Vec::new();
         let externs = &at.members;
         for (k, info) in generated::OUTPUTS
@@ -449,12 +513,18 @@ impl<'a> System<'a> {
                             continue;
                         }
                         let own = &x[m.offset..m.offset + fs.states.len()];
+                        let lam_own = lam
+                            .family
+                            .iter()
+                            .find(|(fam, i, _)| *fam == f && *i == m.index)
+                            .map_or(&[][..], |(_, _, l)| l.as_slice());
                         let v = Vars {
                             own,
                             global: xg,
                             ext_own: &externs[mi],
                             ext_global: &ug,
-                            sums: &[],
+                            lam_own,
+                            ..Vars::EMPTY
                         };
                         out.push((k, m.index, (info.eval)(self.p, &q, &v, m.index)));
                     }
@@ -464,13 +534,15 @@ impl<'a> System<'a> {
                         global: xg,
                         ext_global: &ug,
                         sums: &sums,
+                        lam_global: &lam.global,
+                        lam_sums: &lam.sums,
                         ..Vars::EMPTY
                     };
                     out.push((k, 0, (info.eval)(self.p, &q, &v, 0)));
                 }
             }
         }
-        (q, out)
+        Ok((q, out))
     }
 }
 

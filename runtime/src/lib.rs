@@ -21,6 +21,7 @@ pub mod hydraulics;
 pub mod kinematics;
 pub mod output;
 pub mod params;
+pub mod reactions;
 pub mod report;
 pub mod simulate;
 pub mod summary;

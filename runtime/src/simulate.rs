@@ -181,9 +181,10 @@ fn describe_state(sys: &System, x: &[f64]) -> String {
 }
 
 /// The columns of the time series, in the order of the outputs table.
-fn columns(sys: &System, x0: &[f64]) -> Vec<Column> {
-    let (_, outs) = sys.outputs(0.0, x0);
-    outs.iter()
+fn columns(sys: &System, x0: &[f64]) -> Result<Vec<Column>, Error> {
+    let (_, outs) = sys.outputs(0.0, x0)?;
+    Ok(outs
+        .iter()
         .map(|(k, member, _)| {
             let info = &OUTPUTS[*k];
             let unit = unit_suffix(info.unit);
@@ -197,7 +198,7 @@ fn columns(sys: &System, x0: &[f64]) -> Vec<Column> {
                 name,
             }
         })
-        .collect()
+        .collect())
 }
 
 /// Integrates from `x0` over `[0, duration]`, calling `sample` at every `k/rate`.
@@ -436,7 +437,7 @@ pub fn simulate(
         x0 = x;
         start_revolutions = revs;
     }
-    let columns = columns(&sys, &x0);
+    let columns = columns(&sys, &x0)?;
     let mut time = Vec::new();
     let mut coords = Vec::new();
     let mut values = Vec::new();
@@ -445,7 +446,7 @@ pub fn simulate(
         if first_state.is_empty() {
             first_state = x.to_vec();
         }
-        let (q, outs) = sys.outputs(t, x);
+        let (q, outs) = sys.outputs(t, x)?;
         let row: Vec<f64> = outs.iter().map(|(_, _, v)| scalar(v)).collect();
         if let Some(bad) = row.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFinite(Box::new(crate::error::NonFinite {

@@ -7,8 +7,8 @@ use codegen::plan::{Kind, Signature, plan};
 use codegen::sym::Sym;
 use codegen::verify::{eval_with, param_values};
 use generated::{
-    BODIES, CLOSURES, Coords, FAMILY_SYSTEMS, FamilyJacobian, GLOBAL_SYSTEM, OUTPUTS, OutputValue,
-    Params, REQUIREMENTS, Vars,
+    BODIES, CLOSURES, Coords, FAMILY_SYSTEMS, FamilyJacobian, GLOBAL_SYSTEM, JOINTS, LOADS,
+    OUTPUTS, OutputValue, Params, REQUIREMENTS, Vars,
 };
 
 /// Random values for what the hydraulic functions read.
@@ -18,6 +18,9 @@ struct Dynamic {
     uf: Vec<f64>,
     ug: Vec<f64>,
     sums: Vec<f64>,
+    lf: Vec<f64>,
+    lg: Vec<f64>,
+    rs: Vec<f64>,
 }
 
 impl Dynamic {
@@ -27,7 +30,8 @@ impl Dynamic {
             global: &self.xg,
             ext_own: &self.uf,
             ext_global: &self.ug,
-            sums: &[],
+            lam_own: &self.lf,
+            ..Vars::EMPTY
         }
     }
 
@@ -36,6 +40,8 @@ impl Dynamic {
             global: &self.xg,
             ext_global: &self.ug,
             sums: &self.sums,
+            lam_global: &self.lg,
+            lam_sums: &self.rs,
             ..Vars::EMPTY
         }
     }
@@ -158,6 +164,33 @@ fn compiled(
             vec![(REQUIREMENTS[find(entity, &names)].margin)(p, q, i)]
         }
         Kind::System => system(name, p, q, d, i),
+        Kind::Mass => {
+            let names: Vec<&str> = BODIES.iter().map(|b| b.name).collect();
+            let m = (BODIES[find(entity, &names)].mass)(p, q, i);
+            let mut v = vec![m.mass];
+            v.extend(m.inertia.iter().flatten());
+            v.extend(m.weight);
+            v
+        }
+        Kind::Joint => {
+            let names: Vec<&str> = JOINTS.iter().map(|j| j.name).collect();
+            let g = (JOINTS[find(entity, &names)].geometry)(p, q, i);
+            let mut v = g.at.to_vec();
+            v.extend(g.force.iter().flatten());
+            v.extend(g.moment.iter().flatten());
+            v
+        }
+        Kind::Load => {
+            let names: Vec<&str> = LOADS.iter().map(|l| l.name).collect();
+            let info = &LOADS[find(entity, &names)];
+            let vars = match info.family {
+                Some(_) => d.family(),
+                None => d.global(),
+            };
+            let l = (info.eval)(p, q, &vars, i);
+            [l.at, l.force, l.moment].concat()
+        }
+        Kind::Reaction => unreachable!("plan() alone adds no reaction blocks"),
     }
 }
 
@@ -214,6 +247,17 @@ fn compiled_functions_match_the_interpreter() {
             sums: (0..plan.low.sums.len())
                 .map(|_| rng.between(-2e-3, 2e-3))
                 .collect(),
+            // Reactions of kilonewtons and tens of newton-metres.
+            lf: layout.family_reactions[0]
+                .iter()
+                .map(|_| rng.between(-2e4, 2e4))
+                .collect(),
+            lg: layout
+                .global_reactions
+                .iter()
+                .map(|_| rng.between(-2e4, 2e4))
+                .collect(),
+            rs: Vec::new(),
         };
         let dynamic = |s: &Sym| -> f64 {
             let (slice, j) = layout.access(s).expect("a place for every symbol");
@@ -222,7 +266,10 @@ fn compiled_functions_match_the_interpreter() {
                 "xg" => d.xg[j],
                 "uf" => d.uf[j],
                 "ug" => d.ug[j],
-                _ => d.sums[j],
+                "lf" => d.lf[j],
+                "lg" => d.lg[j],
+                "sums" => d.sums[j],
+                other => panic!("no reaction sums before the reaction solve: {other}"),
             }
         };
         for f in &plan.functions {

@@ -2,6 +2,7 @@
 //! written here from the format's documentation alone reproduces the compiled
 //! functions.
 
+use bentaxis::reactions::{Member, Snapshot};
 use bentaxis_tests::{Rng, reference, root};
 use generated::{
     BODIES, Coords, FAMILY_SYSTEMS, FamilyJacobian, OUTPUTS, OutputValue, Params, Vars,
@@ -21,6 +22,9 @@ struct Inputs<'a> {
     xg: &'a [f64],
     uf: &'a [f64],
     ug: &'a [f64],
+    lf: &'a [f64],
+    lg: &'a [f64],
+    rs: &'a [f64],
 }
 
 impl Dag {
@@ -56,6 +60,14 @@ impl Dag {
                 };
                 slice[pos("position")]
             }
+            "reaction" => {
+                let slice = match s["slice"].as_str().unwrap() {
+                    "lf" => x.lf,
+                    _ => x.lg,
+                };
+                slice[pos("position")]
+            }
+            "reaction_sum" => x.rs[pos("position")],
             other => panic!("unknown symbol kind `{other}`"),
         }
     }
@@ -192,6 +204,11 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
             xg: &xg,
             uf: &uf,
             ug: &[],
+            // The functions compared here read no reactions; the nodes that do
+            // are evaluated all the same.
+            lf: &[0.0; 64],
+            lg: &[0.0; 64],
+            rs: &[0.0; 64],
         };
         let values = dag.eval(&x);
 
@@ -234,7 +251,7 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
             global: &xg,
             ext_own: &uf,
             ext_global: &[],
-            sums: &[],
+            ..Vars::EMPTY
         };
         let (mut r, mut t) = (vec![0.0; 2], vec![0.0; fs.sums.len()]);
         (fs.rates)(&p, &q, &v, i, &mut r, &mut t);
@@ -256,5 +273,128 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
             &[a, b, c, d].concat(),
             "family_i_jacobian",
         );
+    }
+}
+
+/// Gaussian elimination with partial pivoting, written here: the reference the
+/// generated elimination is held to.
+fn dense_solve(n: usize, entries: &[(usize, usize)], e: &[f64], rhs: &[f64]) -> Vec<f64> {
+    let mut a = vec![vec![0.0; n + 1]; n];
+    for (&(r, c), v) in entries.iter().zip(e) {
+        a[r][c] = *v;
+    }
+    for (r, b) in rhs.iter().enumerate() {
+        a[r][n] = *b;
+    }
+    for c in 0..n {
+        let p = (c..n)
+            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+            .unwrap();
+        a.swap(c, p);
+        let pivot = a[c].clone();
+        for (r, row) in a.iter_mut().enumerate() {
+            if r != c {
+                let l = row[c] / pivot[c];
+                for (x, y) in row[c..].iter_mut().zip(&pivot[c..]) {
+                    *x -= l * y;
+                }
+            }
+        }
+    }
+    (0..n).map(|r| a[r][n] / a[r][r]).collect()
+}
+
+/// Every reaction block: its coefficients from the DAG, solved here, give the
+/// components the compiled solve returns.
+#[test]
+fn the_reaction_blocks_solve_to_the_compiled_reactions() {
+    let dag = Dag::load();
+    let p = reference();
+    let mut rng = Rng::new(9);
+    let blocks: Vec<&Value> = dag.doc["functions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|f| f.get("block").is_some())
+        .collect();
+    assert!(blocks.len() > 5, "{} blocks", blocks.len());
+    for _ in 0..10 {
+        let q = Coords {
+            phi: [
+                rng.between(0.0, 6.3),
+                rng.between(50.0, 300.0),
+                rng.between(-1e3, 1e3),
+            ],
+            theta: [
+                rng.between(0.0, 0.7),
+                rng.between(-5.0, 5.0),
+                rng.between(-100.0, 100.0),
+            ],
+        };
+        let xf: Vec<[f64; 2]> = (0..9).map(|_| [rng.between(1e6, 3e7), 0.0]).collect();
+        let uf = [0.0; 2];
+        let xg = [0.015, 0.012];
+        let sums = vec![0.0; FAMILY_SYSTEMS[0].sums.len()];
+        let s = Snapshot {
+            p: &p,
+            q,
+            members: (0..9)
+                .map(|k| Member {
+                    family: 0,
+                    index: k + 1,
+                    own: &xf[k],
+                    ext_own: &uf,
+                })
+                .collect(),
+            global: &xg,
+            ext_global: &[],
+            sums: &sums,
+        };
+        let lam = s.solve().unwrap();
+        let i = 1 + (rng.uniform() * 9.0) as usize;
+        let own = &lam.family.iter().find(|(_, k, _)| *k == i).unwrap().2;
+        let x = Inputs {
+            p: &p,
+            q: &q,
+            index: i as f64,
+            xf: &xf[i - 1],
+            xg: &xg,
+            uf: &uf,
+            ug: &[],
+            lf: own,
+            lg: &lam.global,
+            rs: &lam.sums,
+        };
+        let values = dag.eval(&x);
+        for f in &blocks {
+            let b = &f["block"];
+            let n = b["n"].as_u64().unwrap() as usize;
+            let entries: Vec<(usize, usize)> = b["entries"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|rc| {
+                    (
+                        rc[0].as_u64().unwrap() as usize,
+                        rc[1].as_u64().unwrap() as usize,
+                    )
+                })
+                .collect();
+            let out = dag.function(f["name"].as_str().unwrap(), &values);
+            let (e, rhs) = out.split_at(entries.len());
+            let solved = dense_solve(n, &entries, e, rhs);
+            let compiled = if f["signature"] == "family" {
+                own
+            } else {
+                &lam.global
+            };
+            let want: Vec<f64> = b["positions"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|k| compiled[k.as_u64().unwrap() as usize])
+                .collect();
+            close(&solved, &want, f["name"].as_str().unwrap());
+        }
     }
 }

@@ -144,7 +144,11 @@ impl RustRenderer<'_> {
                         let id = format_ident!("x{}", k);
                         parse_quote!(#id)
                     }
-                    Sym::State(_) | Sym::Extern(_) | Sym::Sum(_) => {
+                    Sym::State(_)
+                    | Sym::Extern(_)
+                    | Sym::Sum(_)
+                    | Sym::Reaction(_)
+                    | Sym::ReactionSum(_) => {
                         let (slice, j) = self
                             .layout
                             .access(s)

@@ -5,6 +5,7 @@ mod listing;
 mod model_json;
 mod rust;
 mod schedule;
+mod solve;
 mod tables;
 
 pub use expr::literal;
@@ -51,6 +52,8 @@ pub fn emit(plan: &Plan, model_path: &str) -> Output {
         &["Hydraulics: the rates of the states, their analytic Jacobian, initial values and runtime-function arguments.".to_string()],
     );
     functions.extend(more);
+    let (reactions, more) = files_rs.reactions_module();
+    functions.extend(more);
     let files = vec![
         rust::emitted("generated/src/lib.rs", files_rs.lib_module(model_path)),
         rust::emitted("generated/src/tables.rs", files_rs.tables_module()),
@@ -58,6 +61,7 @@ pub fn emit(plan: &Plan, model_path: &str) -> Output {
         rust::emitted("generated/src/kinematics.rs", kin),
         rust::emitted("generated/src/checks.rs", checks),
         rust::emitted("generated/src/hydraulics.rs", hydraulics),
+        rust::emitted("generated/src/reactions.rs", reactions),
         rust::emitted(
             "generated/EQUATIONS.md",
             listing::listing(plan, &files_rs.names, model_path),

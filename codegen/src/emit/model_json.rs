@@ -38,7 +38,7 @@
 //! `outputs` is a list of `{"name", "shape", "nodes"}`: `shape` is `[]` for a scalar,
 //! `[3]` for a vector, `[r, c]` for a matrix, and `nodes` lists its entries row by row.
 
-use crate::plan::{Kind, Plan, Ret, Signature};
+use crate::plan::{Plan, Ret, Signature};
 use crate::sym::{Cmp, F1, F2, Node, NodeId, Sym};
 use serde_json::{Value, json};
 use std::collections::HashMap;
@@ -146,14 +146,33 @@ pub fn model_json(plan: &Plan, model_path: &str) -> String {
             .into_iter()
             .map(|(name, shape, ns)| json!({"name": name, "shape": shape, "nodes": ns.iter().map(|n| number[n]).collect::<Vec<_>>()}))
             .collect();
-        functions.push(json!({
+        let mut entry = json!({
             "name": f.name,
-            "kind": match f.kind { Kind::Body => "body", Kind::Output => "output", Kind::Closure => "closure", Kind::Require => "requirement", Kind::System => "hydraulics" },
+            "kind": f.kind.word(),
             "family": f.family,
             "source": model.source.location(f.span),
             "signature": match f.signature { Signature::Kinematic(_) => "kinematic", Signature::Family(_) => "family", Signature::Global => "global" },
             "outputs": outputs,
-        }));
+        });
+        // A reaction block's outputs are its coefficients, then its right-hand
+        // sides; the linear system they form is solved for the unknowns.
+        if let Some(b) = plan
+            .reactions
+            .scopes
+            .iter()
+            .flat_map(|s| &s.blocks)
+            .find(|b| b.system == f.name)
+        {
+            let e = &b.elimination;
+            entry["block"] = json!({
+                "n": e.n,
+                "positions": b.positions,
+                "entries": e.entries,
+                "equations": e.equations,
+                "unknowns": e.unknowns,
+            });
+        }
+        functions.push(entry);
     }
     // One symbol, node and function a line, so that a model change reads as a diff.
     let list = |items: &[Value]| {
@@ -218,6 +237,12 @@ fn symbol(plan: &Plan, s: &Sym) -> Value {
             json!({"kind": "extern", "name": model.externs[func].name, "slice": slice, "position": position})
         }
         Sym::Sum(k) => json!({"kind": "sum", "position": k}),
+        Sym::Reaction(k) => {
+            let (slice, position) = plan.layout.access(s).expect("a reaction has a place");
+            let joint = &model.joints[plan.low.reaction_joint(*k as usize)];
+            json!({"kind": "reaction", "name": joint.name, "slice": slice, "position": position})
+        }
+        Sym::ReactionSum(k) => json!({"kind": "reaction_sum", "position": k}),
         Sym::Var(k) => json!({"kind": "var", "position": k}),
     }
 }

@@ -201,13 +201,25 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                 quote!(#p: &crate::Params, #q: &crate::Coords #(, #i)*)
             }
             Signature::Family(_) => {
-                let (xf, xg, uf, ug) = (slice("xf"), slice("xg"), slice("uf"), slice("ug"));
+                let (xf, xg, uf, ug, lf) = (
+                    slice("xf"),
+                    slice("xg"),
+                    slice("uf"),
+                    slice("ug"),
+                    slice("lf"),
+                );
                 let i = index_arg.iter();
-                quote!(#p: &crate::Params, #q: &crate::Coords, #xf, #xg, #uf, #ug #(, #i)*)
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xf, #xg, #uf, #ug, #lf #(, #i)*)
             }
             Signature::Global => {
-                let (xg, ug, sums) = (slice("xg"), slice("ug"), slice("sums"));
-                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug, #sums)
+                let (xg, ug, sums, lg, rs) = (
+                    slice("xg"),
+                    slice("ug"),
+                    slice("sums"),
+                    slice("lg"),
+                    slice("rs"),
+                );
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug, #sums, #lg, #rs)
             }
         };
         let ret_ty: syn::Type = syn::parse_str(&f.ret.rust_type()).expect("a Rust type");
@@ -220,7 +232,14 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         )];
         if let Some(d) = &f.doc {
             doc.push(String::new());
-            doc.push(format!("{d}."));
+            let lines: Vec<&str> = d.lines().collect();
+            for (k, l) in lines.iter().enumerate() {
+                doc.push(if k + 1 == lines.len() {
+                    format!("{l}.")
+                } else {
+                    l.to_string()
+                });
+            }
         }
         doc.push(String::new());
         doc.push(format!("Source: `{location}`. Operations: {ops}."));
@@ -260,6 +279,36 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             stats.push((f.name.clone(), st));
         }
         (unparse(quote!(#(#items)*), module_doc), stats)
+    }
+
+    /// `reactions.rs`: every block of the reaction solve, each family's reaction
+    /// sums, and the functions that chain the blocks of each scope.
+    pub fn reactions_module(&self) -> (String, Vec<(String, Stats)>) {
+        let mut items = Vec::new();
+        let mut stats = Vec::new();
+        let kinds = [Kind::Mass, Kind::Joint, Kind::Load, Kind::Reaction];
+        for kind in kinds {
+            for f in self.plan.functions.iter().filter(|f| f.kind == kind) {
+                let (item, st) = self.function(f);
+                items.push(item);
+                stats.push((f.name.clone(), st));
+            }
+        }
+        let model = self.plan.low.model;
+        for s in &self.plan.reactions.scopes {
+            for b in &s.blocks {
+                items.push(super::solve::elimination(b));
+            }
+            items.push(super::solve::driver(model, s));
+        }
+        items.push(super::solve::tolerance());
+        (
+            unparse(
+                quote!(#(#items)*),
+                &["Reactions: each body's mass properties, each joint's geometry and each load; the Newton–Euler equations of every body, solved block by block for the joints' reaction components.".to_string()],
+            ),
+            stats,
+        )
     }
 
     /// `params.rs`: the parameter struct, its table and the derived parameters;

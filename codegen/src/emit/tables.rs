@@ -8,6 +8,216 @@ use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 impl RustFiles<'_, '_> {
+    /// The reaction components and the solve of each scope, as tables.
+    fn reaction_tables(&self) -> TokenStream {
+        let plan = self.plan;
+        let model = plan.low.model;
+        let count = proc_macro2::Literal::usize_unsuffixed;
+        let n = plan.low.reaction_count();
+        let infos = (0..n).map(|k| {
+            let j = plan.low.reaction_joint(k);
+            let joint = &model.joints[j];
+            let c = k - plan.low.reaction_base(j);
+            let (moment, dir) = if c < joint.force.len() {
+                (false, &joint.force[c])
+            } else {
+                (true, &joint.moment[c - joint.force.len()])
+            };
+            let along = model.source.text.get(dir.span.range()).unwrap_or("?").to_string();
+            let (name, source) = (&joint.name, model.source.location(joint.span));
+            let family = match joint.family {
+                Some(f) => {
+                    let f = count(f);
+                    quote!(Some(#f))
+                }
+                None => quote!(None),
+            };
+            let (fi, ti) = (body_index(joint.from), body_index(joint.to));
+            quote!(ReactionInfo { joint: #name, family: #family, moment: #moment, along: #along, from: #fi, to: #ti, source: #source })
+        });
+        let families = plan.reactions.scopes.iter().filter_map(|s| {
+            let f = s.family?;
+            let index = &model.families[f].index;
+            let solve = format_ident!("reactions_{}", index);
+            let (sums, first, n_sums) = match &s.sums {
+                Some((name, first, n)) => {
+                    let name = format_ident!("{}", name);
+                    (quote!(|p, q, v, i, out| out.copy_from_slice(&crate::#name(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, i))), *first, *n)
+                }
+                None => (quote!(|_, _, _, _, _| {}), 0, 0),
+            };
+            let (f, nr, first, n_sums) = (count(f), count(s.n), count(first), count(n_sums));
+            let ids = plan.layout.family_reactions[s.family?].iter().map(|&k| count(k));
+            Some(quote!(FamilyReactions {
+                family: #f,
+                reactions: &[#(#ids),*],
+                first_sum: #first,
+                n_sums: #n_sums,
+                solve: |p, q, v, i, lam| {
+                    let lam: &mut [f64; #nr] = lam.try_into().expect("a slice of the family's reaction count");
+                    crate::#solve(p, q, v, i, lam)
+                },
+                sums: #sums,
+            }))
+        });
+        let families: Vec<_> = families.collect();
+        let global = match plan.reactions.scopes.iter().find(|s| s.family.is_none()) {
+            Some(s) => {
+                let nr = count(s.n);
+                let ids = plan.layout.global_reactions.iter().map(|&k| count(k));
+                let ns = count(plan.reactions.n_sums);
+                quote!(Some(GlobalReactions {
+                    reactions: &[#(#ids),*],
+                    n_sums: #ns,
+                    solve: |p, q, v, lam| {
+                        let lam: &mut [f64; #nr] = lam.try_into().expect("a slice of the global reaction count");
+                        crate::reactions_global(p, q, v, lam)
+                    },
+                }))
+            }
+            None => quote!(None),
+        };
+        let (n, nf) = (count(n), count(families.len()));
+        quote! {
+            /// One reaction component: the joint, whether it is a moment, its direction
+            /// as the model writes it, and the bodies (index into [`BODIES`], `None`
+            /// for the case) it acts between, with +λ on `to` and −λ on `from`.
+            #[derive(Clone, Copy, Debug)]
+            pub struct ReactionInfo {
+                pub joint: &'static str,
+                pub family: Option<usize>,
+                pub moment: bool,
+                pub along: &'static str,
+                pub from: Option<usize>,
+                pub to: Option<usize>,
+                pub source: &'static str,
+            }
+
+            /// A pivot of a reaction block that vanished at run time.
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            pub struct Singular {
+                pub block: &'static str,
+                pub equation: &'static str,
+                pub unknown: &'static str,
+                pub pivot: f64,
+                pub scale: f64,
+            }
+
+            impl std::fmt::Display for Singular {
+                fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                    write!(
+                        f,
+                        "reaction block `{}` is singular: the pivot of {} in {} is {:e} against coefficients up to {:e}",
+                        self.block, self.unknown, self.equation, self.pivot, self.scale
+                    )
+                }
+            }
+
+            impl std::error::Error for Singular {}
+
+            /// Fills a family member's reaction slice.
+            pub type MemberSolve = fn(&Params, &Coords, &Vars, usize, &mut [f64]) -> Result<(), Singular>;
+
+            /// A family's reaction solve, member by member.
+            #[derive(Clone, Copy, Debug)]
+            pub struct FamilyReactions {
+                pub family: usize,
+                /// Its components, as indices into [`REACTIONS`], in slice order.
+                pub reactions: &'static [usize],
+                /// The reaction-sum slots its members add to.
+                pub first_sum: usize,
+                pub n_sums: usize,
+                /// Fills the member's reaction slice.
+                pub solve: MemberSolve,
+                /// The member's terms of the reaction sums; reads `v.lam_own`.
+                pub sums: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
+            }
+
+            /// The global reaction solve; reads the reaction sums from `v.lam_sums`.
+            #[derive(Clone, Copy, Debug)]
+            pub struct GlobalReactions {
+                pub reactions: &'static [usize],
+                pub n_sums: usize,
+                pub solve: fn(&Params, &Coords, &Vars, &mut [f64]) -> Result<(), Singular>,
+            }
+
+            /// Every reaction component of the model.
+            pub static REACTIONS: [ReactionInfo; #n] = [#(#infos),*];
+            /// The reaction solve of each family that has one.
+            pub static FAMILY_REACTIONS: [FamilyReactions; #nf] = [#(#families),*];
+            /// The global reaction solve, if the model has joints.
+            pub static GLOBAL_REACTIONS: Option<GlobalReactions> = #global;
+
+            /// The largest magnitude, for pivot guards.
+            #[must_use]
+            pub fn max_abs(xs: &[f64]) -> f64 {
+                xs.iter().fold(0.0, |m, x| m.max(x.abs()))
+            }
+
+            /// Whether a pivot is finite and above `tolerance` relative to `scale`.
+            #[must_use]
+            pub fn usable(pivot: f64, scale: f64, tolerance: f64) -> bool {
+                pivot.abs() > tolerance * scale
+            }
+
+            /// A reaction block: its coefficient pattern, and what its rows (equations)
+            /// and columns (unknowns) are.
+            #[derive(Clone, Copy, Debug)]
+            pub struct BlockInfo {
+                pub name: &'static str,
+                pub n: usize,
+                pub entries: &'static [(usize, usize)],
+                pub equations: &'static [&'static str],
+                pub unknowns: &'static [&'static str],
+            }
+
+            /// Solves a reaction block by Gaussian elimination with partial pivoting:
+            /// the fallback of the planned elimination at states where a planned pivot
+            /// vanishes.
+            ///
+            /// # Errors
+            /// A column without a pivot above [`crate::PIVOT_TOLERANCE`] relative to the
+            /// block's largest coefficient.
+            pub fn dense_solve<const N: usize>(info: &BlockInfo, e: &[f64], rhs: &[f64; N]) -> Result<[f64; N], Singular> {
+                let mut a = [[0.0; N]; N];
+                for (&(r, c), &v) in info.entries.iter().zip(e) {
+                    a[r][c] = v;
+                }
+                let mut b = *rhs;
+                let mut rows: [usize; N] = std::array::from_fn(|k| k);
+                let scale = max_abs(e);
+                for c in 0..N {
+                    let p = (c..N)
+                        .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+                        .unwrap_or(c);
+                    if !usable(a[p][c], scale, crate::PIVOT_TOLERANCE) {
+                        return Err(Singular { block: info.name, equation: info.equations[rows[p]], unknown: info.unknowns[c], pivot: a[p][c], scale });
+                    }
+                    a.swap(c, p);
+                    b.swap(c, p);
+                    rows.swap(c, p);
+                    let (top, below) = a.split_at_mut(c + 1);
+                    let pivot_row = &top[c];
+                    for (k, row) in below.iter_mut().enumerate() {
+                        let l = row[c] / pivot_row[c];
+                        if l != 0.0 {
+                            for (x, y) in row[c..].iter_mut().zip(&pivot_row[c..]) {
+                                *x -= l * y;
+                            }
+                            b[c + 1 + k] -= l * b[c];
+                        }
+                    }
+                }
+                let mut x = [0.0; N];
+                for r in (0..N).rev() {
+                    let s: f64 = (r + 1..N).map(|k| a[r][k] * x[k]).sum();
+                    x[r] = (b[r] - s) / a[r][r];
+                }
+                Ok(x)
+            }
+        }
+    }
+
     /// The states, runtime functions and the family and global systems of the
     /// hydraulics, as tables.
     fn system_tables(&self) -> TokenStream {
@@ -62,14 +272,14 @@ impl RustFiles<'_, '_> {
                 externs: #externs,
                 sums: #sums,
                 extern_args: |p, q, i, out| out.copy_from_slice(&crate::#args(p, q, i)),
-                init: |p, q, v, i, out| out.copy_from_slice(&crate::#init(p, q, v.own, v.global, v.ext_own, v.ext_global, i)),
+                init: |p, q, v, i, out| out.copy_from_slice(&crate::#init(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, i)),
                 rates: |p, q, v, i, rates, sums| {
-                    let (r, s) = crate::#rates(p, q, v.own, v.global, v.ext_own, v.ext_global, i);
+                    let (r, s) = crate::#rates(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, i);
                     rates.copy_from_slice(&r);
                     sums.copy_from_slice(&s);
                 },
                 jacobian: |p, q, v, i, out| {
-                    let (a, b, c, d) = crate::#jacobian(p, q, v.own, v.global, v.ext_own, v.ext_global, i);
+                    let (a, b, c, d) = crate::#jacobian(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, i);
                     copy_rows(&a, out.rates_own);
                     copy_rows(&b, out.rates_global);
                     copy_rows(&c, out.sums_own);
@@ -89,10 +299,10 @@ impl RustFiles<'_, '_> {
                 externs: #externs,
                 n_sums: #n_sums,
                 extern_args: |p, q, out| out.copy_from_slice(&crate::global_extern_args(p, q)),
-                init: |p, q, v, out| out.copy_from_slice(&crate::global_init(p, q, v.global, v.ext_global, v.sums)),
-                rates: |p, q, v, out| out.copy_from_slice(&crate::global_rates(p, q, v.global, v.ext_global, v.sums)),
+                init: |p, q, v, out| out.copy_from_slice(&crate::global_init(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums)),
+                rates: |p, q, v, out| out.copy_from_slice(&crate::global_rates(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums)),
                 jacobian: |p, q, v, states, sums| {
-                    let (a, b) = crate::global_jacobian(p, q, v.global, v.ext_global, v.sums);
+                    let (a, b) = crate::global_jacobian(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums);
                     copy_rows(&a, states);
                     copy_rows(&b, sums);
                 },
@@ -106,8 +316,9 @@ impl RustFiles<'_, '_> {
             count(families.len()),
         );
         quote! {
-            /// Where a generated function reads the hydraulics: a family member's own
-            /// states and runtime values, the global ones, and the family sums.
+            /// Where a generated function reads the hydraulics and the reactions: a
+            /// family member's own states, runtime values and reactions, the global
+            /// ones, the family sums and the reaction sums.
             #[derive(Clone, Copy, Debug, Default)]
             pub struct Vars<'a> {
                 pub own: &'a [f64],
@@ -115,11 +326,14 @@ impl RustFiles<'_, '_> {
                 pub ext_own: &'a [f64],
                 pub ext_global: &'a [f64],
                 pub sums: &'a [f64],
+                pub lam_own: &'a [f64],
+                pub lam_global: &'a [f64],
+                pub lam_sums: &'a [f64],
             }
 
             impl Vars<'_> {
                 /// No hydraulics: what kinematic functions read.
-                pub const EMPTY: Vars<'static> = Vars { own: &[], global: &[], ext_own: &[], ext_global: &[], sums: &[] };
+                pub const EMPTY: Vars<'static> = Vars { own: &[], global: &[], ext_own: &[], ext_global: &[], sums: &[], lam_own: &[], lam_global: &[], lam_sums: &[] };
             }
 
             #[derive(Clone, Copy, Debug)]
@@ -224,8 +438,15 @@ impl RustFiles<'_, '_> {
             String::new(),
             "`EQUATIONS.md` beside this crate lists the same equations for review.".to_string(),
         ];
-        let modules = ["checks", "hydraulics", "kinematics", "params", "tables"]
-            .map(|m| format_ident!("{}", m));
+        let modules = [
+            "checks",
+            "hydraulics",
+            "kinematics",
+            "params",
+            "reactions",
+            "tables",
+        ]
+        .map(|m| format_ident!("{}", m));
         let items = quote! {
             #(
                 #[rustfmt::skip]
@@ -236,7 +457,13 @@ impl RustFiles<'_, '_> {
             /// The model file this crate was generated from.
             pub const MODEL_SOURCE: &str = #model_path;
         };
-        super::rust::unparse_with_attrs(items, &doc, quote!(#![allow(non_snake_case)]))
+        // Family functions take a member's and the global states, runtime values and
+        // reactions as separate slices, so that each reads only what it uses.
+        super::rust::unparse_with_attrs(
+            items,
+            &doc,
+            quote!(#![allow(non_snake_case, clippy::too_many_arguments)]),
+        )
     }
 
     /// `tables.rs`: the support types and the entity tables.
@@ -278,21 +505,70 @@ impl RustFiles<'_, '_> {
                 })
         };
         let bodies: Vec<_> = entry(Kind::Body)
-            .map(|(_, common, call, i)| quote!(BodyInfo { #common motion: |p, q, #i| #call }))
+            .map(|(f, common, call, i)| {
+                let mass = format_ident!("mass_{}", f.entity);
+                let mass = if f.family.is_some() {
+                    quote!(crate::#mass(p, q, i))
+                } else {
+                    quote!(crate::#mass(p, q))
+                };
+                quote!(BodyInfo { #common motion: |p, q, #i| #call, mass: |p, q, #i| #mass })
+            })
+            .collect();
+        // A call through `Vars`, for functions that may read the hydraulics.
+        let dynamic_call = |f: &crate::plan::Function| {
+            let fname = format_ident!("{}", f.name);
+            let (call, i) = match f.signature {
+                Signature::Kinematic(Some(_)) => (quote!(crate::#fname(p, q, i)), quote!(i)),
+                Signature::Kinematic(None) => (quote!(crate::#fname(p, q)), quote!(_)),
+                Signature::Family(_) => (
+                    quote!(crate::#fname(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, i)),
+                    quote!(i),
+                ),
+                Signature::Global => (
+                    quote!(crate::#fname(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums)),
+                    quote!(_),
+                ),
+            };
+            let v = if matches!(f.signature, Signature::Kinematic(_)) {
+                quote!(_)
+            } else {
+                quote!(v)
+            };
+            (call, i, v)
+        };
+        let joints: Vec<_> = entry(Kind::Joint)
+            .map(|(f, common, call, i)| {
+                let joint = model
+                    .joints
+                    .iter()
+                    .find(|j| j.name == f.entity)
+                    .expect("a joint");
+                let (from, to) = (body_index(joint.from), body_index(joint.to));
+                quote!(JointInfo { #common from: #from, to: #to, geometry: |p, q, #i| {
+                    let (at, force, moment) = #call;
+                    JointGeometry { at, force: force.to_vec(), moment: moment.to_vec() }
+                } })
+            })
+            .collect();
+        let loads: Vec<_> = entry(Kind::Load)
+            .map(|(f, common, _, _)| {
+                let load = model
+                    .loads
+                    .iter()
+                    .find(|l| l.name == f.entity)
+                    .expect("a load");
+                let body = body_index(load.body);
+                let (call, i, v) = dynamic_call(f);
+                quote!(LoadInfo { #common body: #body, eval: |p, q, #v, #i| {
+                    let (at, force, moment) = #call;
+                    LoadValue { at, force, moment }
+                } })
+            })
             .collect();
         let outputs: Vec<_> = entry(Kind::Output)
             .map(|(f, common, _, _)| {
-                let fname = format_ident!("{}", f.name);
-                let (call, i) = match f.signature {
-                    Signature::Kinematic(Some(_)) => (quote!(crate::#fname(p, q, i)), quote!(i)),
-                    Signature::Kinematic(None) => (quote!(crate::#fname(p, q)), quote!(_)),
-                    Signature::Family(_) => (
-                        quote!(crate::#fname(p, q, v.own, v.global, v.ext_own, v.ext_global, i)),
-                        quote!(i),
-                    ),
-                    Signature::Global => (quote!(crate::#fname(p, q, v.global, v.ext_global, v.sums)), quote!(_)),
-                };
-                let v = if matches!(f.signature, Signature::Kinematic(_)) { quote!(_) } else { quote!(v) };
+                let (call, i, v) = dynamic_call(f);
                 let wrap = match &f.ret {
                     Ret::Scalar(_) => quote!(OutputValue::Scalar(#call)),
                     Ret::Vector(_) => quote!(OutputValue::Vector(#call)),
@@ -321,12 +597,14 @@ impl RustFiles<'_, '_> {
             .collect();
         let count = proc_macro2::Literal::usize_unsuffixed;
         let system = self.system_tables();
+        let reactions = self.reaction_tables();
         let (nb, no, nc, nr) = (
             count(bodies.len()),
             count(outputs.len()),
             count(closures.len()),
             count(requires.len()),
         );
+        let (nj, nl) = (count(joints.len()), count(loads.len()));
         let items = quote! {
             use crate::{Coords, Params};
 
@@ -409,6 +687,57 @@ impl RustFiles<'_, '_> {
                 pub source: &'static str,
                 pub doc: &'static str,
                 pub motion: fn(&Params, &Coords, usize) -> BodyMotion,
+                pub mass: fn(&Params, &Coords, usize) -> MassProperties,
+            }
+
+            /// A body's mass, its inertia about the CG in the body frame, and its
+            /// weight in A.
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            pub struct MassProperties {
+                pub mass: f64,
+                pub inertia: [[f64; 3]; 3],
+                pub weight: [f64; 3],
+            }
+
+            /// A joint: the bodies it acts between (indices into [`BODIES`], `None`
+            /// for the case), with +λ on `to` and −λ on `from`, and its geometry.
+            #[derive(Clone, Copy, Debug)]
+            pub struct JointInfo {
+                pub name: &'static str,
+                pub family: Option<usize>,
+                pub source: &'static str,
+                pub doc: &'static str,
+                pub from: Option<usize>,
+                pub to: Option<usize>,
+                pub geometry: fn(&Params, &Coords, usize) -> JointGeometry,
+            }
+
+            /// A joint's point and the unit directions of its force and moment
+            /// components, in A, in the order of [`REACTIONS`].
+            #[derive(Clone, Debug, PartialEq)]
+            pub struct JointGeometry {
+                pub at: [f64; 3],
+                pub force: Vec<[f64; 3]>,
+                pub moment: Vec<[f64; 3]>,
+            }
+
+            /// A load on a body: its point, force and moment in A.
+            #[derive(Clone, Copy, Debug)]
+            pub struct LoadInfo {
+                pub name: &'static str,
+                pub family: Option<usize>,
+                pub source: &'static str,
+                pub doc: &'static str,
+                pub body: Option<usize>,
+                pub eval: fn(&Params, &Coords, &Vars, usize) -> LoadValue,
+            }
+
+            /// A load's point, force and moment, in A.
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            pub struct LoadValue {
+                pub at: [f64; 3],
+                pub force: [f64; 3],
+                pub moment: [f64; 3],
             }
 
             #[derive(Clone, Copy, Debug, PartialEq)]
@@ -456,6 +785,10 @@ impl RustFiles<'_, '_> {
 
             /// Every body of the model.
             pub static BODIES: [BodyInfo; #nb] = [#(#bodies),*];
+            /// Every joint of the model.
+            pub static JOINTS: [JointInfo; #nj] = [#(#joints),*];
+            /// Every load of the model.
+            pub static LOADS: [LoadInfo; #nl] = [#(#loads),*];
             /// Every output of the model.
             pub static OUTPUTS: [OutputInfo; #no] = [#(#outputs),*];
             /// Every closure condition of the model.
@@ -464,6 +797,8 @@ impl RustFiles<'_, '_> {
             pub static REQUIREMENTS: [RequireInfo; #nr] = [#(#requires),*];
 
             #system
+
+            #reactions
 
             /// The sign of `x`, with `sign(0) = 0` (unlike `f64::signum`).
             #[must_use]
@@ -482,5 +817,15 @@ impl RustFiles<'_, '_> {
             &["Support types and the tables of the model's entities.".to_string()],
             quote!(),
         )
+    }
+}
+
+fn body_index(b: model_dsl::ir::BodyRef) -> TokenStream {
+    match b {
+        model_dsl::ir::BodyRef::Case => quote!(None),
+        model_dsl::ir::BodyRef::Body(k) => {
+            let k = proc_macro2::Literal::usize_unsuffixed(k);
+            quote!(Some(#k))
+        }
     }
 }

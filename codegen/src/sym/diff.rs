@@ -162,3 +162,59 @@ impl Graph {
         }
     }
 }
+
+impl Graph {
+    /// `n` with every symbol in `with` replaced by its node, rebuilt through the
+    /// canonicalising constructors.
+    pub fn substitute(
+        &mut self,
+        n: NodeId,
+        with: &std::collections::HashMap<Sym, NodeId>,
+    ) -> NodeId {
+        let mut memo = std::collections::HashMap::new();
+        self.substitute_memo(n, with, &mut memo)
+    }
+
+    fn substitute_memo(
+        &mut self,
+        n: NodeId,
+        with: &std::collections::HashMap<Sym, NodeId>,
+        memo: &mut std::collections::HashMap<NodeId, NodeId>,
+    ) -> NodeId {
+        if let Some(&m) = memo.get(&n) {
+            return m;
+        }
+        let node = self.node(n).clone();
+        let mut sub = |g: &mut Graph, k: NodeId| g.substitute_memo(k, with, memo);
+        let out = match node {
+            Node::Const(_) => n,
+            Node::Sym(s) => with.get(&s).copied().unwrap_or(n),
+            Node::Add(t) => {
+                let t: Vec<NodeId> = t.iter().map(|&k| sub(self, k)).collect();
+                self.add(&t)
+            }
+            Node::Mul(t) => {
+                let t: Vec<NodeId> = t.iter().map(|&k| sub(self, k)).collect();
+                self.mul(&t)
+            }
+            Node::Pow(b, e) => {
+                let (b, e) = (sub(self, b), sub(self, e));
+                self.pow(b, e)
+            }
+            Node::F1(f, x) => {
+                let x = sub(self, x);
+                self.f1(f, x)
+            }
+            Node::F2(f, x, y) => {
+                let (x, y) = (sub(self, x), sub(self, y));
+                self.f2(f, x, y)
+            }
+            Node::Select(c, [a, b, t, e]) => {
+                let (a, b, t, e) = (sub(self, a), sub(self, b), sub(self, t), sub(self, e));
+                self.select(c, a, b, t, e)
+            }
+        };
+        memo.insert(n, out);
+        out
+    }
+}

@@ -38,6 +38,12 @@ pub enum Sym {
     Extern(u32),
     /// The value of family-sum slot `k`.
     Sum(u32),
+    /// The magnitude of reaction component `k` (for a family joint, the current
+    /// member's).
+    Reaction(u32),
+    /// The value of reaction-sum slot `k`: a family's reactions and loads on a global
+    /// body, summed over its members.
+    ReactionSum(u32),
     /// A free variable, used by tests and by expressions that are not part of a model.
     Var(u32),
 }
