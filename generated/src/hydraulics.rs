@@ -6,7 +6,7 @@
 ///
 /// The rates of a member's states, and its terms of the family sums.
 ///
-/// Source: `model-dsl/models/pump.bax:381`. Operations: 271.
+/// Source: `model-dsl/models/pump.bax:381`. Operations: 287.
 #[must_use]
 pub fn family_i_rates(
     p: &crate::Params,
@@ -17,7 +17,7 @@ pub fn family_i_rates(
     _ug: &[f64],
     _lf: &[f64],
     i: usize,
-) -> ([f64; 2], [f64; 3]) {
+) -> ([f64; 2], [f64; 7]) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta = q.theta[0];
@@ -66,51 +66,57 @@ pub fn family_i_rates(
     let t24 = -xf[0];
     let t25 = p.PlossH + t24 + P_H;
     let t26 = p.p_lam.powi(2);
-    let t27 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd
-        * (if p.p_lam > 0.0 {
-            t25 / (t26 + t25.powi(2)).powf(0.25)
-        } else {
-            t25.abs().sqrt() * crate::sign(t25)
-        }) * uf[1] * t27;
-    let t28 = P_L + t24 + t21;
-    let Q_S = p.Cd
-        * (if p.p_lam > 0.0 {
-            t28 / (t28.powi(2) + t26).powf(0.25)
-        } else {
-            t28.abs().sqrt() * crate::sign(t28)
-        }) * t27 * uf[0];
+    let t27 = if p.p_lam > 0.0 {
+        t25 / (t26 + t25.powi(2)).powf(0.25)
+    } else {
+        t25.abs().sqrt() * crate::sign(t25)
+    };
+    let t28 = (2.0 / p.rho).sqrt();
+    let Q_D = p.Cd * t27 * uf[1] * t28;
+    let t29 = P_L + t24 + t21;
+    let t30 = if p.p_lam > 0.0 {
+        t29 / (t29.powi(2) + t26).powf(0.25)
+    } else {
+        t29.abs().sqrt() * crate::sign(t29)
+    };
+    let Q_S = p.Cd * t30 * t28 * uf[0];
     let Q_port = Q_D + Q_S;
-    let t29 = Q_port.abs();
-    let t30 = -(t23 * t29);
-    let t31 = p.R * t8 * theta_d;
-    let t32 = -(2.0 * t4 * t8 * theta_d * t6);
-    let t33 = t0.cos();
-    let t34 = t32 + 2.0 * t8 * theta_d * rK_3 * t9 + 2.0 * t11 * t4 * t8 * theta_d
-        + 2.0 * t5 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t1 * t33;
-    let t35 = 0.5 * t34 / t12.sqrt();
-    let t36 = t4 * theta_d * rK_3;
-    let t37 = phi_i.sin();
-    let t38 = t11 * (2.0 * t4 * t8 * theta_d * t18 - 2.0 * t5 * t17 * phi_d * t37) + t32
+    let t31 = Q_port.abs();
+    let t32 = -(t23 * t31);
+    let t33 = p.R * t8 * theta_d;
+    let t34 = -(2.0 * t4 * t8 * theta_d * t6);
+    let t35 = t0.cos();
+    let t36 = t34 + 2.0 * t8 * theta_d * rK_3 * t9 + 2.0 * t11 * t4 * t8 * theta_d
+        + 2.0 * t5 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t1 * t35;
+    let t37 = 0.5 * t36 / t12.sqrt();
+    let t38 = t4 * theta_d * rK_3;
+    let t39 = phi_i.sin();
+    let t40 = t11 * (2.0 * t4 * t8 * theta_d * t18 - 2.0 * t5 * t17 * phi_d * t39) + t34
         + 2.0 * t5 * t17 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t17 * phi_d * t2 * t37 - 2.0 * theta_d * t1 * t18 * t33) * p.R
+        + 2.0 * (4.0 * t17 * phi_d * t2 * t39 - 2.0 * theta_d * t1 * t18 * t35) * p.R
             * p.r + 2.0 * t17 * t8 * theta_d * rK_3 * t9
-        - 2.0 * phi_d * t4 * rK_3 * t9 * t37;
-    let t39 = t31 + t35 + t36
-        - (t17 * p.R * t8 * theta_d + t36 + 0.5 * t38 / t19.sqrt()
-            - p.R * phi_d * t4 * t37);
-    let Q = t30 + Q_D + Q_S;
-    let Q_leak = t23 * t29;
+        - 2.0 * phi_d * t4 * rK_3 * t9 * t39;
+    let t41 = t33 + t37 + t38
+        - (t17 * p.R * t8 * theta_d + t38 + 0.5 * t40 / t19.sqrt()
+            - p.R * phi_d * t4 * t39);
+    let t42 = p.Ac * t41 - p.Ac * (t33 + t37 + t38);
+    let t43 = t32 + Q_D + Q_S - t42;
+    let Q = t32 + Q_D + Q_S;
+    let Q_leak = t23 * t31;
+    let P_piston = -(t42 * xf[0]);
+    let P_compression = xf[0] * t43;
+    let P_throttling = p.Cd * t30 * t28 * t29 * uf[0] + p.Cd * t25 * t27 * uf[1] * t28;
+    let P_leakage = (xf[0] - PS) * t23 * t31;
     (
-        [p.B * (t30 + Q_D + Q_S - (p.Ac * t39 - p.Ac * (t31 + t35 + t36))) / V, Q],
-        [Q_D, Q_S, Q_leak],
+        [p.B * t43 / V, Q],
+        [Q_D, Q_S, Q_leak, P_piston, P_compression, P_throttling, P_leakage],
     )
 }
 /// Hydraulics `jacobian over i`, one of the family over `i`.
 ///
 /// The derivatives of a member's rates and sum terms with respect to its own states and to the global states.
 ///
-/// Source: `model-dsl/models/pump.bax:381`. Operations: 331.
+/// Source: `model-dsl/models/pump.bax:381`. Operations: 522.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn family_i_jacobian(
@@ -122,10 +128,11 @@ pub fn family_i_jacobian(
     _ug: &[f64],
     _lf: &[f64],
     i: usize,
-) -> ([[f64; 2]; 2], [[f64; 2]; 2], [[f64; 2]; 3], [[f64; 2]; 3]) {
+) -> ([[f64; 2]; 2], [[f64; 2]; 2], [[f64; 2]; 7], [[f64; 2]; 7]) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta = q.theta[0];
+    let theta_d = q.theta[1];
     let i = i as f64;
     let t0 = p.p_lam.powi(2);
     let t1 = -xf[0];
@@ -141,123 +148,167 @@ pub fn family_i_jacobian(
     let t10 = 1.0 / t9.sqrt();
     let t11 = crate::sign(t4);
     let t12 = t11.powi(2);
-    let t13 = (2.0 / p.rho).sqrt();
-    let t14 = p.Cd * uf[1]
-        * (if p.p_lam > 0.0 { 0.5 * t7 * t5 - t8 } else { -(0.5 * t10 * t12) }) * t13;
-    let t15 = p.eta_a1 * phi_d / p.n_rated + p.eta_a0
+    let t13 = if p.p_lam > 0.0 { 0.5 * t7 * t5 - t8 } else { -(0.5 * t10 * t12) };
+    let t14 = (2.0 / p.rho).sqrt();
+    let t15 = p.Cd * uf[1] * t13 * t14;
+    let t16 = p.eta_a1 * phi_d / p.n_rated + p.eta_a0
         + phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2);
-    let t16 = uf[1] + uf[0];
-    let t17 = 1.0 / xg[1];
-    let t18 = (p.VmaxL * t17).powf(p.n_poly);
-    let P_L = p.PminL * t18;
-    let t19 = -p.PlossL;
-    let PS = P_L + t19;
+    let t17 = uf[1] + uf[0];
+    let t18 = 1.0 / xg[1];
+    let t19 = (p.VmaxL * t18).powf(p.n_poly);
+    let P_L = p.PminL * t19;
+    let t20 = -p.PlossL;
+    let PS = P_L + t20;
     let PD = p.PlossH + P_H;
-    let t20 = 1.0 / t16;
-    let P_port = if t16 > 0.0 { (PS * uf[0] + uf[1] * PD) * t20 } else { xf[0] };
-    let t21 = xf[0] - P_port;
-    let t22 = (-(p.eta_b0 * t21.abs())).exp();
-    let t23 = 0.01 * t15 * t22;
-    let t24 = crate::sign(t21);
-    let t25 = if 1.0 <= t23 {
+    let t21 = 1.0 / t17;
+    let P_port = if t17 > 0.0 { (PS * uf[0] + uf[1] * PD) * t21 } else { xf[0] };
+    let t22 = xf[0] - P_port;
+    let t23 = (-(p.eta_b0 * t22.abs())).exp();
+    let t24 = 0.01 * t16 * t23;
+    let t25 = crate::sign(t22);
+    let t26 = if 1.0 <= t24 {
         0.0
     } else {
-        -(0.01 * t15 * (1.0 - (if t16 > 0.0 { 0.0 } else { 1.0 })) * p.eta_b0 * t22
-            * t24)
+        -(0.01 * t16 * (1.0 - (if t17 > 0.0 { 0.0 } else { 1.0 })) * p.eta_b0 * t23
+            * t25)
     };
-    let Q_D = p.Cd * (if p.p_lam > 0.0 { t4 * t8 } else { t9.sqrt() * t11 }) * uf[1]
-        * t13;
-    let t26 = P_L + t1 + t19;
-    let t27 = t26.powi(2);
-    let t28 = t27 + t0;
-    let t29 = 1.0 / t28.powf(0.25);
-    let t30 = t26.abs();
-    let t31 = crate::sign(t26);
-    let Q_S = p.Cd * (if p.p_lam > 0.0 { t29 * t26 } else { t30.sqrt() * t31 }) * t13
-        * uf[0];
+    let t27 = if p.p_lam > 0.0 { t4 * t8 } else { t9.sqrt() * t11 };
+    let Q_D = p.Cd * t27 * uf[1] * t14;
+    let t28 = P_L + t1 + t20;
+    let t29 = t28.powi(2);
+    let t30 = t29 + t0;
+    let t31 = 1.0 / t30.powf(0.25);
+    let t32 = t28.abs();
+    let t33 = crate::sign(t28);
+    let t34 = if p.p_lam > 0.0 { t31 * t28 } else { t32.sqrt() * t33 };
+    let Q_S = p.Cd * t34 * t14 * uf[0];
     let Q_port = Q_D + Q_S;
-    let t32 = Q_port.abs();
-    let eta_v = 1.0_f64.min(t23);
-    let t33 = 1.0 - eta_v;
-    let t34 = crate::sign(Q_port);
-    let t35 = 1.0 / t28.powf(1.25);
-    let t36 = 1.0 / t30.sqrt();
-    let t37 = t31.powi(2);
-    let t38 = p.Cd
-        * (if p.p_lam > 0.0 { 0.5 * t27 * t35 - t29 } else { -(0.5 * t36 * t37) }) * t13
-        * uf[0];
-    let t39 = t14 + t38;
-    let t40 = t14 + t25 * t32 + t38 - t33 * t34 * t39;
-    let t41 = (0.5 * theta).sin().powi(2);
-    let t42 = -p.r.powi(2);
-    let t43 = theta.sin();
-    let t44 = t43.powi(2);
+    let t35 = Q_port.abs();
+    let eta_v = 1.0_f64.min(t24);
+    let t36 = 1.0 - eta_v;
+    let t37 = crate::sign(Q_port);
+    let t38 = 1.0 / t30.powf(1.25);
+    let t39 = 1.0 / t32.sqrt();
+    let t40 = t33.powi(2);
+    let t41 = if p.p_lam > 0.0 { 0.5 * t29 * t38 - t31 } else { -(0.5 * t39 * t40) };
+    let t42 = p.Cd * t41 * t14 * uf[0];
+    let t43 = t15 + t42;
+    let t44 = t15 + t26 * t35 + t42 - t36 * t37 * t43;
+    let t45 = 0.5 * theta;
+    let t46 = t45.sin();
+    let t47 = t46.powi(2);
+    let t48 = -p.r.powi(2);
+    let t49 = theta.sin();
+    let t50 = t49.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t45 = -(t44 * rK_3.powi(2));
-    let t46 = theta.cos();
-    let t47 = p.r - p.R * t46;
-    let t48 = p.LCR.powi(2);
-    let t49 = p.R.powi(2);
-    let t50 = (2.0 * (1.0 - 2.0 * t41) * p.R * p.r + t42 + t45 + 2.0 * t43 * rK_3 * t47
-        + t48 + t49 * (-1.0 + t44))
-        .sqrt();
-    let t51 = p.R * t43;
-    let t52 = -(t46 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t50 + t51 + p.Lp1 + t52);
-    let t53 = -p.Ry;
+    let t51 = rK_3.powi(2);
+    let t52 = -(t50 * t51);
+    let t53 = theta.cos();
+    let t54 = p.r - p.R * t53;
+    let t55 = p.LCR.powi(2);
+    let t56 = p.R.powi(2);
+    let t57 = 2.0 * (1.0 - 2.0 * t47) * p.R * p.r + t48 + t52 + 2.0 * t49 * rK_3 * t54
+        + t55 + t56 * (-1.0 + t50);
+    let t58 = t57.sqrt();
+    let t59 = p.R * t49;
+    let t60 = -(t53 * rK_3);
+    let LC1 = p.LYtoVP - p.LC2 - (t58 + t59 + p.Lp1 + t60);
+    let t61 = -p.Ry;
     let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t54 = phi_i.cos();
-    let t55 = t54.powi(2);
-    let t56 = t42 + t49 * (-1.0 + t44 * t55) + t45
-        + 2.0 * (1.0 - 2.0 * t41 * t55) * p.R * p.r + 2.0 * t54 * t43 * rK_3 * t47 + t48;
-    let z = t53 + t50 + t51 + t52 - (t53 + t54 * p.R * t43 + t56.sqrt() + t52);
+    let t62 = phi_i.cos();
+    let t63 = t62.powi(2);
+    let t64 = t48 + t56 * (-1.0 + t50 * t63) + t52
+        + 2.0 * (1.0 - 2.0 * t47 * t63) * p.R * p.r + 2.0 * t62 * t49 * rK_3 * t54 + t55;
+    let z = t61 + t58 + t59 + t60 - (t61 + t62 * p.R * t49 + t64.sqrt() + t60);
     let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t57 = 1.0 / V;
-    let t58 = if p.p_lam > 0.0 {
+    let t65 = 1.0 / V;
+    let t66 = if p.p_lam > 0.0 {
         0.5 * t7 * p.PminH * p.n_poly * t2 * t5 * t3 - p.PminH * p.n_poly * t2 * t8 * t3
     } else {
         -(0.5 * p.PminH * p.n_poly * t2 * t10 * t12 * t3)
     };
-    let t59 = if 1.0 <= t23 {
+    let t67 = if 1.0 <= t24 {
         0.0
     } else {
         0.01
-            * (if t16 > 0.0 {
-                -(p.PminH * p.n_poly * t2 * uf[1] * t20 * t3)
+            * (if t17 > 0.0 {
+                -(p.PminH * p.n_poly * t2 * uf[1] * t21 * t3)
             } else {
                 0.0
-            }) * t15 * p.eta_b0 * t22 * t24
+            }) * t16 * p.eta_b0 * t23 * t25
     };
-    let t60 = p.Cd * uf[1] * t58 * t13;
-    let t61 = t32 * t59 + t60 - p.Cd * t33 * uf[1] * t58 * t13 * t34;
-    let t62 = if p.p_lam > 0.0 {
-        0.5 * p.n_poly * t27 * t17 * p.PminL * t35 * t18
-            - t29 * p.n_poly * t17 * p.PminL * t18
+    let t68 = p.Cd * uf[1] * t66 * t14;
+    let t69 = t35 * t67 + t68 - p.Cd * t36 * uf[1] * t66 * t14 * t37;
+    let t70 = if p.p_lam > 0.0 {
+        0.5 * p.n_poly * t29 * t18 * p.PminL * t38 * t19
+            - t31 * p.n_poly * t18 * p.PminL * t19
     } else {
-        -(0.5 * t36 * p.n_poly * t37 * t17 * p.PminL * t18)
+        -(0.5 * t39 * p.n_poly * t40 * t18 * p.PminL * t19)
     };
-    let t63 = t62 * p.Cd * t13 * uf[0];
-    let t64 = if 1.0 <= t23 {
+    let t71 = t70 * p.Cd * t14 * uf[0];
+    let t72 = if 1.0 <= t24 {
         0.0
     } else {
-        0.01 * t15
-            * (if t16 > 0.0 {
-                -(p.n_poly * t20 * t17 * p.PminL * t18 * uf[0])
+        0.01 * t16
+            * (if t17 > 0.0 {
+                -(p.n_poly * t21 * t18 * p.PminL * t19 * uf[0])
             } else {
                 0.0
-            }) * p.eta_b0 * t22 * t24
+            }) * p.eta_b0 * t23 * t25
     };
-    let t65 = t63 + t64 * t32 - t62 * p.Cd * t33 * t13 * t34 * uf[0];
+    let t73 = t71 + t72 * t35 - t70 * p.Cd * t36 * t14 * t37 * uf[0];
+    let t74 = p.R * t53 * theta_d;
+    let t75 = -(2.0 * t49 * t53 * theta_d * t51);
+    let t76 = t45.cos();
+    let t77 = t75 + 2.0 * t53 * theta_d * rK_3 * t54 + 2.0 * t56 * t49 * t53 * theta_d
+        + 2.0 * t50 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t46 * t76;
+    let t78 = 0.5 * t77 / t57.sqrt();
+    let t79 = t49 * theta_d * rK_3;
+    let t80 = phi_i.sin();
+    let t81 = t56 * (2.0 * t49 * t53 * theta_d * t63 - 2.0 * t50 * t62 * phi_d * t80)
+        + t75 + 2.0 * t50 * t62 * p.R * theta_d * rK_3
+        + 2.0 * (4.0 * t62 * phi_d * t47 * t80 - 2.0 * theta_d * t46 * t63 * t76) * p.R
+            * p.r + 2.0 * t62 * t53 * theta_d * rK_3 * t54
+        - 2.0 * phi_d * t49 * rK_3 * t54 * t80;
+    let t82 = t74 + t78 + t79
+        - (t62 * p.R * t53 * theta_d + t79 + 0.5 * t81 / t64.sqrt()
+            - p.R * phi_d * t49 * t80);
+    let t83 = -(p.Ac * t82 - p.Ac * (t74 + t78 + t79));
+    let t84 = p.Cd * t41 * t14 * t28 * uf[0] + p.Cd * t4 * uf[1] * t13 * t14
+        - p.Cd * t27 * uf[1] * t14 - p.Cd * t34 * t14 * uf[0];
+    let Q_leak = t36 * t35;
+    let t85 = xf[0] - PS;
     (
-        [[p.B * t40 * t57, 0.0], [t40, 0.0]],
-        [[p.B * t57 * t61, p.B * t57 * t65], [t61, t65]],
-        [[t14, 0.0], [t38, 0.0], [t33 * t34 * t39 - t25 * t32, 0.0]],
+        [[p.B * t44 * t65, 0.0], [t44, 0.0]],
+        [[p.B * t65 * t69, p.B * t65 * t73], [t69, t73]],
         [
-            [t60, 0.0],
-            [0.0, t63],
+            [t15, 0.0],
+            [t42, 0.0],
+            [t36 * t37 * t43 - t26 * t35, 0.0],
+            [t83, 0.0],
+            [xf[0] * t44 + t83 + Q_D + Q_S - t36 * t35, 0.0],
+            [t84, 0.0],
+            [Q_leak + t85 * t36 * t37 * t43 - t26 * t85 * t35, 0.0],
+        ],
+        [
+            [t68, 0.0],
+            [0.0, t71],
             [
-                p.Cd * t33 * uf[1] * t58 * t13 * t34 - t32 * t59,
-                t62 * p.Cd * t33 * t13 * t34 * uf[0] - t64 * t32,
+                p.Cd * t36 * uf[1] * t66 * t14 * t37 - t35 * t67,
+                t70 * p.Cd * t36 * t14 * t37 * uf[0] - t72 * t35,
+            ],
+            [0.0, 0.0],
+            [xf[0] * t69, xf[0] * t73],
+            [
+                p.Cd * t4 * uf[1] * t66 * t14
+                    - p.Cd * p.PminH * p.n_poly * t2 * t27 * uf[1] * t14 * t3,
+                t70 * p.Cd * t14 * t28 * uf[0]
+                    - p.Cd * p.n_poly * t34 * t18 * t14 * p.PminL * t19 * uf[0],
+            ],
+            [
+                p.Cd * t85 * t36 * uf[1] * t66 * t14 * t37 - t85 * t35 * t67,
+                t70 * p.Cd * t85 * t36 * t14 * t37 * uf[0]
+                    + p.n_poly * t36 * t35 * t18 * p.PminL * t19 - t72 * t85 * t35,
             ],
         ],
     )
@@ -327,8 +378,11 @@ pub fn global_jacobian(
     _sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
-) -> ([[f64; 2]; 2], [[f64; 3]; 2]) {
-    ([[0.0, 0.0], [0.0, 0.0]], [[1.0, 0.0, 0.0], [0.0, 1.0, -1.0]])
+) -> ([[f64; 2]; 2], [[f64; 7]; 2]) {
+    (
+        [[0.0, 0.0], [0.0, 0.0]],
+        [[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 1.0, -1.0, 0.0, 0.0, 0.0, 0.0]],
+    )
 }
 /// Hydraulics `global initial values`.
 ///

@@ -1840,3 +1840,145 @@ pub fn output_p_ram(
 ) -> f64 {
     lg[47] / p.ARAM
 }
+/// Output `power_shaft`.
+///
+/// power the drive supplies to the shaft.
+///
+/// Source: `model-dsl/models/pump.bax:574`. Operations: 1.
+#[must_use]
+pub fn output_power_shaft(
+    _p: &crate::Params,
+    q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    let phi_d = q.phi[1];
+    phi_d * lg[5]
+}
+/// Output `power_ram`.
+///
+/// power the ram supplies to the yoke.
+///
+/// Source: `model-dsl/models/pump.bax:575`. Operations: 61.
+#[must_use]
+pub fn output_power_ram(
+    p: &crate::Params,
+    q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let t0 = theta.sin();
+    let t1 = p.gamma5.cos();
+    let t2 = p.gamma5.sin();
+    let t3 = theta.cos();
+    let alpha_y = p.eps + theta + p.gamma5;
+    let t4 = p.L4 - alpha_y.sin() * p.L3;
+    let t5 = 1.0 / (1.0 - t4.powi(2) / p.Lac.powi(2)).sqrt();
+    let t6 = alpha_y.cos();
+    let gamma8 = -(t4 / p.Lac).asin();
+    let t7 = gamma8 - p.eps;
+    let t8 = -(lg[47]
+        * (t5 * t6 * t7.sin() * theta_d * p.L3 - t0 * t1 * theta_d * p.L3
+            - t2 * t3 * theta_d * p.L3) * p.eps.cos());
+    t8
+        - lg[47]
+            * (t0 * t2 * theta_d * p.L3 + t5 * t6 * theta_d * p.L3 * t7.cos()
+                - t3 * t1 * theta_d * p.L3) * p.eps.sin()
+}
+/// Output `power_pistons`.
+///
+/// power the pistons do on the oil.
+///
+/// Source: `model-dsl/models/pump.bax:583`. Operations: 0.
+#[must_use]
+pub fn output_power_pistons(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    sums[3]
+}
+/// Output `power_compression`.
+///
+/// power that compresses the oil in the cylinders.
+///
+/// Source: `model-dsl/models/pump.bax:584`. Operations: 0.
+#[must_use]
+pub fn output_power_compression(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    sums[4]
+}
+/// Output `power_throttling`.
+///
+/// power lost across the ports and notches.
+///
+/// Source: `model-dsl/models/pump.bax:585`. Operations: 0.
+#[must_use]
+pub fn output_power_throttling(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    sums[5]
+}
+/// Output `power_leakage`.
+///
+/// power lost by leakage, from cylinder pressure to the suction kidney.
+///
+/// Source: `model-dsl/models/pump.bax:586`. Operations: 0.
+#[must_use]
+pub fn output_power_leakage(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    sums[6]
+}
+/// Output `power_delivered`.
+///
+/// hydraulic power delivered: into the discharge kidney, less what the suction kidney gives.
+///
+/// Source: `model-dsl/models/pump.bax:587`. Operations: 18.
+#[must_use]
+pub fn output_power_delivered(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    xg: &[f64],
+    _ug: &[f64],
+    sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+) -> f64 {
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let PS = P_L - p.PlossL;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let PD = p.PlossH + P_H;
+    -((sums[1] - sums[2]) * PS) - sums[0] * PD
+}

@@ -620,7 +620,7 @@ pub static LOADS: [LoadInfo; 2] = [
     },
 ];
 /// Every output of the model.
-pub static OUTPUTS: [OutputInfo; 31] = [
+pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "stroke",
         family: Some(0),
@@ -1143,6 +1143,139 @@ pub static OUTPUTS: [OutputInfo; 31] = [
             ),
         ),
     },
+    OutputInfo {
+        name: "power_shaft",
+        family: None,
+        source: "model-dsl/models/pump.bax:574",
+        doc: "power the drive supplies to the shaft",
+        unit: "W",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_power_shaft(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "power_ram",
+        family: None,
+        source: "model-dsl/models/pump.bax:575",
+        doc: "power the ram supplies to the yoke",
+        unit: "W",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_power_ram(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "power_pistons",
+        family: None,
+        source: "model-dsl/models/pump.bax:583",
+        doc: "power the pistons do on the oil",
+        unit: "W",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_power_pistons(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "power_compression",
+        family: None,
+        source: "model-dsl/models/pump.bax:584",
+        doc: "power that compresses the oil in the cylinders",
+        unit: "W",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_power_compression(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "power_throttling",
+        family: None,
+        source: "model-dsl/models/pump.bax:585",
+        doc: "power lost across the ports and notches",
+        unit: "W",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_power_throttling(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "power_leakage",
+        family: None,
+        source: "model-dsl/models/pump.bax:586",
+        doc: "power lost by leakage, from cylinder pressure to the suction kidney",
+        unit: "W",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_power_leakage(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "power_delivered",
+        family: None,
+        source: "model-dsl/models/pump.bax:587",
+        doc: "hydraulic power delivered: into the discharge kidney, less what the suction kidney gives",
+        unit: "W",
+        dynamic: true,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_power_delivered(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            ),
+        ),
+    },
 ];
 /// Every closure condition of the model.
 pub static CLOSURES: [ClosureInfo; 7] = [
@@ -1494,7 +1627,7 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
         family: 0,
         states: &[2, 3],
         externs: &[0, 1],
-        sums: &[0, 1, 2],
+        sums: &[0, 1, 2, 3, 4, 5, 6],
         extern_args: |p, q, i, out| {
             out.copy_from_slice(&crate::family_i_extern_args(p, q, i))
         },
@@ -1549,7 +1682,7 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
 pub static GLOBAL_SYSTEM: Option<GlobalSystem> = Some(GlobalSystem {
     states: &[0, 1],
     externs: &[],
-    n_sums: 3,
+    n_sums: 7,
     extern_args: |p, q, out| out.copy_from_slice(&crate::global_extern_args(p, q)),
     init: |p, q, v, out| {
         out

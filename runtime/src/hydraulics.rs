@@ -22,6 +22,15 @@ use std::cell::RefCell;
 /// output) and the value.
 pub type Sample = (usize, usize, generated::OutputValue);
 
+/// Every dynamic output at one instant.
+pub struct Outputs {
+    pub q: Coords,
+    pub samples: Vec<Sample>,
+    /// The relative residual of the moving assembly's balance against the case
+    /// ([`reactions::Balance::relative`]).
+    pub balance: f64,
+}
+
 /// A runtime function's implementation: its value at the given arguments.
 pub type ExternFn = Box<dyn Fn(&[f64]) -> f64 + Send + Sync>;
 
@@ -492,12 +501,16 @@ impl<'a> System<'a> {
 
     /// Every dynamic output at `(t, x)`, with the coordinates, in the order of the
     /// outputs table (a family output once per member).
-    pub fn outputs(&self, t: f64, x: &[f64]) -> Result<(Coords, Vec<Sample>), Error> {
+    pub fn outputs(&self, t: f64, x: &[f64]) -> Result<Outputs, Error> {
         let at = self.at(t);
         let (q, ug) = (at.q, at.global.clone());
         let xg = &x[self.global_offset..];
         let sums = self.sums(&at, x, |_, _| {});
         let lam = self.solve_reactions(&at, x, &sums)?;
+        let balance = self
+            .snapshot(&at, x, &sums)?
+            .global_balance(&lam)
+            .relative();
         let mut out = Vec::new();
         let externs = &at.members;
         for (k, info) in generated::OUTPUTS
@@ -542,7 +555,11 @@ impl<'a> System<'a> {
                 }
             }
         }
-        Ok((q, out))
+        Ok(Outputs {
+            q,
+            samples: out,
+            balance,
+        })
     }
 }
 

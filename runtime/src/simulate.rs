@@ -98,6 +98,9 @@ pub struct Run {
     pub first_state: Vec<f64>,
     pub last_state: Vec<f64>,
     pub stats: Stats,
+    /// The largest relative residual, over the samples, of the moving assembly's
+    /// balance against the case.
+    pub global_balance: f64,
 }
 
 impl Run {
@@ -182,7 +185,7 @@ fn describe_state(sys: &System, x: &[f64]) -> String {
 
 /// The columns of the time series, in the order of the outputs table.
 fn columns(sys: &System, x0: &[f64]) -> Result<Vec<Column>, Error> {
-    let (_, outs) = sys.outputs(0.0, x0)?;
+    let outs = sys.outputs(0.0, x0)?.samples;
     Ok(outs
         .iter()
         .map(|(k, member, _)| {
@@ -442,11 +445,14 @@ pub fn simulate(
     let mut coords = Vec::new();
     let mut values = Vec::new();
     let mut first_state = Vec::new();
+    let mut global_balance = 0.0_f64;
     let (last_state, mut stats) = integrate(&sys, &x0, duration, rate, opts, progress, |t, x| {
         if first_state.is_empty() {
             first_state = x.to_vec();
         }
-        let (q, outs) = sys.outputs(t, x)?;
+        let o = sys.outputs(t, x)?;
+        let (q, outs) = (o.q, o.samples);
+        global_balance = global_balance.max(o.balance);
         let row: Vec<f64> = outs.iter().map(|(_, _, v)| scalar(v)).collect();
         if let Some(bad) = row.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFinite(Box::new(crate::error::NonFinite {
@@ -471,5 +477,6 @@ pub fn simulate(
         first_state,
         last_state,
         stats,
+        global_balance,
     })
 }

@@ -1,5 +1,6 @@
 //! `summary.json` of a simulation: flow, ripple, pressures, cavitation, the oil
-//! balance and the integrator's figures.
+//! balance, the integrator's figures, the reactions on the case, the balance of the
+//! moving assembly and where the drive's power goes.
 
 use crate::error::Error;
 use crate::simulate::{Options, Run};
@@ -34,6 +35,105 @@ pub fn last_revolution(run: &Run) -> (std::ops::Range<usize>, bool) {
         Some(s) if run.coords[0].phi[0] <= end - std::f64::consts::TAU => (s..n, true),
         _ => (0..n, false),
     }
+}
+
+/// The samples of the most whole revolutions that end at the last sample, and their
+/// count; all samples and 0 if the run is shorter than a revolution.
+pub fn whole_revolutions(run: &Run) -> (std::ops::Range<usize>, usize) {
+    let n = run.time.len();
+    let (Some(first), Some(last)) = (run.coords.first(), run.coords.last()) else {
+        return (0..0, 0);
+    };
+    let turns = ((last.phi[0] - first.phi[0]) / std::f64::consts::TAU).floor();
+    if turns < 1.0 {
+        return (0..n, 0);
+    }
+    let from = last.phi[0] - turns * std::f64::consts::TAU;
+    let start = run
+        .coords
+        .iter()
+        .position(|q| q.phi[0] >= from)
+        .unwrap_or(0);
+    (start..n, turns as usize)
+}
+
+/// The time average of a column over a window, by the trapezoidal rule.
+fn mean_over(run: &Run, window: &std::ops::Range<usize>, col: usize) -> f64 {
+    let (a, b) = (window.start, window.end);
+    if b <= a + 1 {
+        return run.values.get(a).map_or(f64::NAN, |r| r[col]);
+    }
+    let sum: f64 = (a..b - 1)
+        .map(|k| {
+            0.5 * (run.time[k + 1] - run.time[k]) * (run.values[k][col] + run.values[k + 1][col])
+        })
+        .sum();
+    sum / (run.time[b - 1] - run.time[a])
+}
+
+/// The channels of the reaction solve `simulate` reports.
+pub const REACTION_CHANNELS: [&str; 14] = [
+    "f_ball_a1",
+    "f_ball_a2",
+    "f_thrust_a1",
+    "f_thrust_a2",
+    "f_thrust_a3",
+    "f_yoke_suction_a1",
+    "f_yoke_suction_a2",
+    "f_yoke_suction_a3",
+    "f_yoke_discharge_a2",
+    "f_yoke_discharge_a3",
+    "f_ram_a2",
+    "f_ram_a3",
+    "t_input",
+    "p_ram",
+];
+
+/// Mean and rms of each reaction channel over whole revolutions.
+fn reaction_stats(run: &Run, window: &std::ops::Range<usize>) -> Result<Value, Error> {
+    let mut out = serde_json::Map::new();
+    for name in REACTION_CHANNELS {
+        let c = columns_of(run, name)?[0];
+        let mean = mean_over(run, window, c);
+        let n = window.len().max(1) as f64;
+        let rms = (window
+            .clone()
+            .map(|k| run.values[k][c].powi(2))
+            .sum::<f64>()
+            / n)
+            .sqrt();
+        out.insert(
+            run.columns[c].name.clone(),
+            json!({"mean": mean, "rms": rms}),
+        );
+    }
+    Ok(Value::Object(out))
+}
+
+/// Where the drive's power goes, as means over whole revolutions.
+fn power_balance(run: &Run, window: &std::ops::Range<usize>, turns: usize) -> Result<Value, Error> {
+    let mean = |name: &str| -> Result<f64, Error> {
+        Ok(mean_over(run, window, columns_of(run, name)?[0]))
+    };
+    let shaft = mean("power_shaft")? + mean("power_ram")?;
+    let pistons = mean("power_pistons")?;
+    let delivered = mean("power_delivered")?;
+    let throttling = mean("power_throttling")?;
+    let compression = mean("power_compression")?;
+    let leakage = mean("power_leakage")?;
+    let accounted = delivered + throttling + compression + leakage;
+    Ok(json!({
+        "shaft_w": shaft,
+        "pistons_w": pistons,
+        "delivered_w": delivered,
+        "throttling_w": throttling,
+        "compression_w": compression,
+        "leakage_w": leakage,
+        "friction_w": Value::Null,
+        "residual_pct": 100.0 * (shaft - accounted) / shaft.abs(),
+        "revolutions": turns,
+        "note": "friction is not modelled yet; the residual is the mean rate of the bodies' kinetic and potential energy, zero over whole revolutions",
+    }))
 }
 
 /// The trapezoidal integral of a column over all samples.
@@ -90,6 +190,9 @@ pub fn summarize(
         run.time[window.end.saturating_sub(1)],
     );
     let s = &run.stats;
+    let (whole, turns) = whole_revolutions(run);
+    let reactions = reaction_stats(run, &whole)?;
+    let power = power_balance(run, &whole, turns)?;
     Ok(json!({
         "mean_flow_lpm": mean * 60_000.0,
         "flow_ripple_pct": ripple,
@@ -115,6 +218,10 @@ pub fn summarize(
         "duration_s": duration,
         "rate_hz": rate,
         "samples": run.time.len(),
+        "reactions": reactions,
+        "reactions_window_s": [run.time.get(whole.start), run.time.last()],
+        "global_balance_residual": run.global_balance,
+        "power_balance": power,
     }))
 }
 

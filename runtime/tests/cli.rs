@@ -380,6 +380,22 @@ fn simulate_writes_the_time_series_and_the_summary() {
         "v_gas_hpa_m3",
         "p_lpa_pa",
         "v_gas_lpa_m3",
+        // The forces of the moving parts on the case, the input torque and the ram
+        // pressure (issue 4's columns).
+        "f_ball_a1_n",
+        "f_ball_a2_n",
+        "f_thrust_a1_n",
+        "f_thrust_a2_n",
+        "f_thrust_a3_n",
+        "f_yoke_suction_a1_n",
+        "f_yoke_suction_a2_n",
+        "f_yoke_suction_a3_n",
+        "f_yoke_discharge_a2_n",
+        "f_yoke_discharge_a3_n",
+        "f_ram_a2_n",
+        "f_ram_a3_n",
+        "t_input_nm",
+        "p_ram_pa",
     ]);
     for col in &expected {
         assert!(header.contains(col), "column {col} in {header:?}");
@@ -409,6 +425,21 @@ fn simulate_writes_the_time_series_and_the_summary() {
     }
     assert_eq!(summary["cavitation"], false);
     assert!(summary["steps"].as_u64().unwrap() > 0);
+    let t = &summary["reactions"]["t_input_nm"];
+    assert!(t["mean"].as_f64().unwrap() > 0.0 && t["rms"].as_f64().unwrap() > 0.0);
+    assert!(summary["global_balance_residual"].as_f64().unwrap() < 1e-9);
+    for key in [
+        "shaft_w",
+        "delivered_w",
+        "throttling_w",
+        "compression_w",
+        "residual_pct",
+    ] {
+        assert!(
+            summary["power_balance"][key].is_number(),
+            "power_balance has `{key}`"
+        );
+    }
 }
 
 #[test]

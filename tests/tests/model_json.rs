@@ -260,7 +260,13 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
             &[r, t].concat(),
             "family_i_rates",
         );
-        let (mut a, mut b, mut c, mut d) = (vec![0.0; 4], vec![0.0; 4], vec![0.0; 6], vec![0.0; 6]);
+        let (no, ng, nt) = (fs.states.len(), xg.len(), fs.sums.len());
+        let (mut a, mut b, mut c, mut d) = (
+            vec![0.0; no * no],
+            vec![0.0; no * ng],
+            vec![0.0; nt * no],
+            vec![0.0; nt * ng],
+        );
         let mut j = FamilyJacobian {
             rates_own: &mut a,
             rates_global: &mut b,

@@ -1,0 +1,179 @@
+//! The forces on the case over simulated revolutions (issue 4): where the drive's
+//! power goes, the spectrum at 1500 rpm and 30°, and the trends against yoke angle.
+
+use bentaxis::hydraulics::Externs;
+use bentaxis::kinematics::Drives;
+use bentaxis::simulate::{Options, Run, simulate};
+use bentaxis::summary::{REACTION_CHANNELS, summarize, whole_revolutions};
+use bentaxis_tests::reference;
+
+fn run(yoke_deg: f64, duration: f64) -> Run {
+    let p = reference();
+    let drives = Drives::parse("1500", &format!("{yoke_deg}")).unwrap();
+    let opts = Options::default();
+    simulate(
+        &p,
+        &drives,
+        duration,
+        10_000.0,
+        &opts,
+        Externs::for_model(&p).unwrap(),
+        &|_| {},
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The samples less their straight-line trend: the accumulators' pressures drift
+/// over a run, and a drift leaks into every order of a spectrum.
+fn detrend(x: &[f64]) -> Vec<f64> {
+    let n = x.len() as f64;
+    let mt = (n - 1.0) / 2.0;
+    let mx = x.iter().sum::<f64>() / n;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (j, v) in x.iter().enumerate() {
+        sxy += (j as f64 - mt) * (v - mx);
+        sxx += (j as f64 - mt).powi(2);
+    }
+    let slope = sxy / sxx;
+    x.iter()
+        .enumerate()
+        .map(|(j, v)| v - slope * (j as f64 - mt))
+        .collect()
+}
+
+/// The amplitude of shaft order `k` over `turns` whole revolutions of samples.
+fn order(samples: &[f64], turns: usize, k: usize) -> f64 {
+    let n = samples.len() as f64;
+    let (mut re, mut im) = (0.0, 0.0);
+    for (j, v) in samples.iter().enumerate() {
+        let a = std::f64::consts::TAU * (k * turns * j) as f64 / n;
+        re += v * a.cos();
+        im -= v * a.sin();
+    }
+    let scale = if k == 0 { 1.0 } else { 2.0 };
+    scale * (re * re + im * im).sqrt() / n
+}
+
+/// Without friction, the drive's mean power over whole revolutions is what the
+/// hydraulics deliver, throttle, compress and leak, within 0.1 %: the reaction
+/// solve's torque against the hydraulics' p·dV.
+#[test]
+fn the_drives_power_goes_into_the_oil() {
+    let r = run(30.0, 0.2);
+    let s = summarize(&r, &reference(), &Options::default(), 0.2, 10_000.0).unwrap();
+    let pb = &s["power_balance"];
+    let residual = pb["residual_pct"].as_f64().unwrap();
+    assert!(residual.abs() < 0.1, "{pb}");
+    assert!(pb["revolutions"].as_u64().unwrap() >= 4, "{pb}");
+    // The parts: most of it is delivered, some is throttled and compressed.
+    let shaft = pb["shaft_w"].as_f64().unwrap();
+    let delivered = pb["delivered_w"].as_f64().unwrap();
+    assert!(delivered > 0.9 * shaft && delivered < shaft, "{pb}");
+    assert!(pb["throttling_w"].as_f64().unwrap() > 0.0);
+    assert!(pb["compression_w"].as_f64().unwrap() > 0.0);
+    assert!(s["global_balance_residual"].as_f64().unwrap() < 1e-9);
+}
+
+/// The spectrum of every case channel at 1500 rpm and 30°, as a table of shaft
+/// orders (run with `--nocapture` to read it). The reference pump is symmetric: the
+/// lines are the piston orders 9 and 18 (225 and 450 Hz) and the CV joint's order 2
+/// (50 Hz); the seed's 25 Hz line and its sidebands at 200, 250 and 350 Hz need an
+/// asymmetry the reference pump does not have.
+#[test]
+fn the_case_forces_have_lines_at_the_piston_orders() {
+    let r = run(30.0, 0.24);
+    let (window, turns) = whole_revolutions(&r);
+    // Drop the window's last sample: it repeats the first phase.
+    let window = window.start..window.end - 1;
+    let orders = [0, 1, 2, 8, 9, 10, 14, 18, 27];
+    println!(
+        "channel                    {}",
+        orders
+            .iter()
+            .map(|k| format!("{:>9}", format!("{} Hz", 25 * k)))
+            .collect::<String>()
+    );
+    for name in REACTION_CHANNELS {
+        let col = r
+            .columns
+            .iter()
+            .position(|c| c.name.starts_with(name))
+            .unwrap();
+        let x: Vec<f64> = detrend(&window.clone().map(|k| r.values[k][col]).collect::<Vec<_>>());
+        let a: Vec<f64> = orders.iter().map(|&k| order(&x, turns, k)).collect();
+        println!(
+            "{:<26} {}",
+            r.columns[col].name,
+            a.iter().map(|v| format!("{v:>9.3e}")).collect::<String>()
+        );
+        let at = |k: usize| a[orders.iter().position(|&o| o == k).unwrap()];
+        // Every channel that moves at all moves at the piston order.
+        let ripple = at(9).max(at(18)).max(at(2));
+        assert!(ripple > 1e-3 * at(0), "{name}: {a:?}");
+        // The piston orders stand far above their neighbours 8 and 10.
+        assert!(
+            at(9) > 20.0 * at(8).max(at(10)),
+            "{name}: order 9 {:e} against 8 and 10 {:e}, {:e}",
+            at(9),
+            at(8),
+            at(10)
+        );
+    }
+    // Where the seed's Figures show them strongest: the thrust bearing's axial force
+    // and the yoke pins at 225 and 450 Hz.
+    let col = r.column("f_thrust_a3_n").unwrap();
+    let x = detrend(&window.clone().map(|k| r.values[k][col]).collect::<Vec<_>>());
+    let (mean, l9, l18, l1) = (
+        order(&x, turns, 0),
+        order(&x, turns, 9),
+        order(&x, turns, 18),
+        order(&x, turns, 1),
+    );
+    assert!(l9 > 0.05 * mean && l18 > 0.01 * mean, "{mean} {l9} {l18}");
+    assert!(
+        l9 > 20.0 * l1,
+        "no shaft-order line in a symmetric pump: {l1} against {l9}"
+    );
+}
+
+/// The means of the ball bearing's a2 force and of the input torque grow in
+/// proportion to the yoke angle, and the ram pressure with it.
+#[test]
+fn the_means_follow_the_yoke_angle() {
+    let angles = [10.0, 20.0, 30.0, 40.0];
+    let runs: Vec<Run> = std::thread::scope(|s| {
+        let handles: Vec<_> = angles
+            .iter()
+            .map(|&a| s.spawn(move || run(a, 0.08)))
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let mean_of = |r: &Run, name: &str| {
+        let (w, _) = whole_revolutions(r);
+        let c = r.column(name).unwrap();
+        let w = w.start..w.end - 1;
+        w.clone().map(|k| r.values[k][c]).sum::<f64>() / w.len() as f64
+    };
+    for name in ["f_ball_a2_n", "t_input_nm", "p_ram_pa"] {
+        let y: Vec<f64> = runs.iter().map(|r| mean_of(r, name)).collect();
+        let mx = angles.iter().sum::<f64>() / 4.0;
+        let my = y.iter().sum::<f64>() / 4.0;
+        let sxy: f64 = angles
+            .iter()
+            .zip(&y)
+            .map(|(x, y)| (x - mx) * (y - my))
+            .sum();
+        let sxx: f64 = angles.iter().map(|x| (x - mx).powi(2)).sum();
+        let syy: f64 = y.iter().map(|y| (y - my).powi(2)).sum();
+        let r2 = sxy * sxy / (sxx * syy);
+        println!("{name}: {y:?}, R² of a line {r2:.4}");
+        assert!(
+            y.windows(2).all(|w| w[1].abs() > w[0].abs()),
+            "{name} grows with the angle: {y:?}"
+        );
+        assert!(
+            r2 > 0.99,
+            "{name} is nearly linear in the angle: {y:?}, R² {r2}"
+        );
+    }
+}
