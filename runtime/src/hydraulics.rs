@@ -489,6 +489,12 @@ impl<'a> System<'a> {
         (at, sums)
     }
 
+    /// Every reaction component at `(t, x)`.
+    pub fn reactions(&self, t: f64, x: &[f64]) -> Result<Solved, Error> {
+        let (at, sums) = self.instant(t, x);
+        self.solve_reactions(&at, x, &sums)
+    }
+
     fn solve_reactions(&self, at: &AtTime, x: &[f64], sums: &[f64]) -> Result<Solved, Error> {
         self.snapshot(at, x, sums)?.solve().map_err(|e| {
             Error::Reactions(Box::new(ReactionsFailed {

@@ -13,6 +13,9 @@
 //! - [`simulate::simulate`]: the hydraulics integrated with a stiff method and the
 //!   generated Jacobian ([`hydraulics::System`]), port areas from the valve plate's
 //!   geometry ([`valve_plate`]); [`summary`] writes `summary.json` and the time series.
+//! - [`reactions::Snapshot`]: the generated reaction solve at one instant, and every
+//!   body's balance and the whole assembly's rebuilt from the tables to check it;
+//!   [`hydraulics::System::reactions`] along a run.
 //! - [`error::Error`]: what can go wrong, with where and at which state.
 
 pub mod drive;

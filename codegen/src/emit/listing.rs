@@ -315,5 +315,50 @@ pub fn listing(plan: &Plan, names: &HashMap<NodeId, String>, model_path: &str) -
         text.ret(&f.ret, "result", &mut out);
         writeln!(out, "```").unwrap();
     }
+    reaction_structure(plan, &mut out);
     out
+}
+
+/// The reaction solve's structure: each scope's blocks in solving order, with their
+/// equations, unknowns and planned pivots, so that a change of a joint shows as a
+/// change of the structure.
+fn reaction_structure(plan: &Plan, out: &mut String) {
+    let model = plan.low.model;
+    for s in &plan.reactions.scopes {
+        writeln!(out).unwrap();
+        match s.family {
+            Some(f) => writeln!(
+                out,
+                "## reaction solve of each member over `{}`",
+                model.families[f].index
+            ),
+            None => writeln!(out, "## reaction solve of the global bodies"),
+        }
+        .unwrap();
+        for b in &s.blocks {
+            let e = &b.elimination;
+            writeln!(out).unwrap();
+            writeln!(
+                out,
+                "Block `{}`: {}, {} nonzero, pivots in order:",
+                b.name,
+                if e.n == 1 {
+                    "1 equation".to_string()
+                } else {
+                    format!("{} equations", e.n)
+                },
+                e.entries.len()
+            )
+            .unwrap();
+            writeln!(out).unwrap();
+            for step in &e.steps {
+                writeln!(
+                    out,
+                    "- {} for {}",
+                    e.equations[step.row], e.unknowns[step.col]
+                )
+                .unwrap();
+            }
+        }
+    }
 }

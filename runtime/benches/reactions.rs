@@ -1,0 +1,50 @@
+//! The reaction solve at one sample: every member's blocks and the global ones, at
+//! 1500 rpm and 30°. Baselines on the same machine: one right-hand side of the
+//! hydraulics (what the integrator calls thousands of times a second), and the
+//! balance recomputed from the tables (what `simulate` checks every sample).
+
+use bentaxis::hydraulics::{Externs, System};
+use bentaxis::kinematics::Drives;
+use bentaxis::params::reference;
+
+fn main() {
+    divan::main();
+}
+
+const T: f64 = 0.0123;
+
+fn with_system(f: impl FnOnce(&System, &[f64])) {
+    let p = reference();
+    let drives = Drives::parse("1500", "30").expect("constant drives");
+    let sys = System::new(
+        &p,
+        &drives.speed,
+        &drives.yoke,
+        Externs::for_model(&p).expect("the reference pump's ports"),
+    )
+    .expect("the reference pump has hydraulics");
+    let x = sys.initial();
+    f(&sys, &x);
+}
+
+#[divan::bench]
+fn reaction_solve(bencher: divan::Bencher) {
+    with_system(|sys, x| {
+        bencher.bench_local(|| sys.reactions(divan::black_box(T), x).expect("solves"));
+    });
+}
+
+#[divan::bench]
+fn hydraulic_rhs(bencher: divan::Bencher) {
+    with_system(|sys, x| {
+        let mut dx = vec![0.0; x.len()];
+        bencher.bench_local(|| sys.rhs(divan::black_box(T), x, &mut dx));
+    });
+}
+
+#[divan::bench]
+fn every_output_with_reactions_and_balance(bencher: divan::Bencher) {
+    with_system(|sys, x| {
+        bencher.bench_local(|| sys.outputs(divan::black_box(T), x).expect("evaluates"));
+    });
+}
