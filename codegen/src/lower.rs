@@ -251,6 +251,13 @@ impl<'m> Lowerer<'m> {
                     Val::M(_) => unreachable!("the checker sums only scalars and vectors"),
                 }
             }
+            ExprKind::BodyOmega(b) => V(match b {
+                model_dsl::ir::BodyRef::Case => [self.g.zero(); 3],
+                model_dsl::ir::BodyRef::Body(k) => {
+                    let body = &self.model.bodies[*k];
+                    crate::plan::motion(self, body.frame, &body.cg).omega
+                }
+            }),
             ExprKind::JointForce(j) => V(self.joint_force(*j)),
             ExprKind::JointMoment(j) => V(self.joint_moment(*j)),
             ExprKind::Vector(elems) => {
@@ -304,6 +311,7 @@ impl<'m> Lowerer<'m> {
                         | Sym::Sum(_)
                         | Sym::Reaction(_)
                         | Sym::ReactionSum(_)
+                        | Sym::Friction(_)
                 )
             )
         })
@@ -328,6 +336,9 @@ impl<'m> Lowerer<'m> {
                 Node::Sym(Sym::Extern(k)) => self.externs[*k as usize].family,
                 Node::Sym(Sym::Reaction(k)) => {
                     self.model.joints[self.reaction_joint(*k as usize)].family
+                }
+                Node::Sym(Sym::Friction(k)) => {
+                    self.model.joints[self.friction_joints()[*k as usize / 6]].family
                 }
                 _ => None,
             })
@@ -357,6 +368,29 @@ impl<'m> Lowerer<'m> {
             }
         }
         panic!("reaction component {k} is numbered from the model's joints")
+    }
+
+    /// The joints with friction, in declaration order: friction slot group `k` (six
+    /// slots: force, then moment, in A) belongs to the `k`-th of them.
+    pub fn friction_joints(&self) -> Vec<usize> {
+        (0..self.model.joints.len())
+            .filter(|&j| {
+                let joint = &self.model.joints[j];
+                joint.friction_force.is_some() || joint.friction_moment.is_some()
+            })
+            .collect()
+    }
+
+    /// The six friction slots of joint `j`, as symbols, if it has friction.
+    pub fn friction_slots(&mut self, j: usize) -> Option<[NodeId; 6]> {
+        let k = self.friction_joints().iter().position(|&x| x == j)?;
+        let name = self.model.joints[j].name.clone();
+        Some(std::array::from_fn(|c| {
+            self.g.sym(
+                Sym::Friction((6 * k + c) as u32),
+                &format!("friction_{name}#{c}"),
+            )
+        }))
     }
 
     /// The magnitude of reaction component `c` of joint `j`.

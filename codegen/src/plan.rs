@@ -94,6 +94,8 @@ pub enum Kind {
     Joint,
     /// A load's point, force and moment.
     Load,
+    /// The friction of a scope's joints, from its reactions.
+    Friction,
 }
 
 /// What a generated function takes, beyond the parameters and coordinates.
@@ -121,6 +123,7 @@ impl Kind {
             Kind::Mass => "mass properties",
             Kind::Joint => "joint",
             Kind::Load => "load",
+            Kind::Friction => "friction",
         }
     }
 }
@@ -155,6 +158,9 @@ pub struct Layout {
     /// Reaction components of each family's joints, and of the global joints.
     pub family_reactions: Vec<Vec<usize>>,
     pub global_reactions: Vec<usize>,
+    /// Friction slots of each family's joints, and of the global joints.
+    pub family_friction: Vec<Vec<usize>>,
+    pub global_friction: Vec<usize>,
 }
 
 impl Layout {
@@ -188,6 +194,18 @@ impl Layout {
                     .or_else(|| find(&self.global_reactions, k as u32).map(|j| ("lg", j)))
             }
             Sym::ReactionSum(k) => Some(("rs", *k as usize)),
+            // A scope's friction slots follow its reaction components in its slice.
+            Sym::Friction(k) => {
+                let k = *k as usize;
+                self.family_friction
+                    .iter()
+                    .zip(&self.family_reactions)
+                    .find_map(|(list, r)| find(list, k as u32).map(|j| ("lf", r.len() + j)))
+                    .or_else(|| {
+                        find(&self.global_friction, k as u32)
+                            .map(|j| ("lg", self.global_reactions.len() + j))
+                    })
+            }
             _ => None,
         }
     }
@@ -695,7 +713,19 @@ fn layout(low: &Lowerer) -> Layout {
         global_reactions: (0..low.reaction_count())
             .filter(|&k| model.joints[low.reaction_joint(k)].family.is_none())
             .collect(),
+        family_friction: (0..nf).map(|f| friction_slots(low, Some(f))).collect(),
+        global_friction: friction_slots(low, None),
     }
+}
+
+/// The friction slots of a scope's joints.
+fn friction_slots(low: &Lowerer, family: Option<usize>) -> Vec<usize> {
+    low.friction_joints()
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| low.model.joints[**j].family == family)
+        .flat_map(|(k, _)| 6 * k..6 * k + 6)
+        .collect()
 }
 
 /// Derived parameters, each after the parameters it uses.
@@ -747,7 +777,7 @@ impl Plan<'_> {
                 let reads = self.low.g.topo(&roots).iter().any(|&n| {
                     matches!(
                         self.low.g.node(n),
-                        Node::Sym(Sym::Reaction(_) | Sym::ReactionSum(_))
+                        Node::Sym(Sym::Reaction(_) | Sym::ReactionSum(_) | Sym::Friction(_))
                     )
                 });
                 if reads {

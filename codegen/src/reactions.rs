@@ -94,6 +94,9 @@ pub struct ScopeSolve {
     /// For a family, the function that returns a member's reaction sums, the first
     /// slot they go to and their count.
     pub sums: Option<(String, usize, usize)>,
+    /// The function that evaluates the scope's friction from its reactions, and the
+    /// number of friction slots (which follow the reactions in the scope's slice).
+    pub friction: Option<(String, usize)>,
 }
 
 /// What the reaction solve adds to the plan besides its functions.
@@ -153,6 +156,10 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
                 if let Some(f) = scope {
                     s.sums = push_sums(plan, f, &sums);
                 }
+                match push_friction(plan, scope) {
+                    Ok(f) => s.friction = f,
+                    Err(mut d) => diags.append(&mut d),
+                }
                 out.scopes.push(s);
             }
             Err(mut d) => diags.append(&mut d),
@@ -202,6 +209,13 @@ fn joint_wrench(low: &mut Lowerer, j: usize, sign: f64, c: [NodeId; 3]) -> [[Nod
         let mag = low.g.mul(&[s, lam]);
         let mk = w.map(|x| low.g.mul(&[mag, x]));
         m = add3(low, m, mk);
+    }
+    // Friction acts like the reaction: on the second body, and opposite on the first.
+    if let Some(slots) = low.friction_slots(j) {
+        let ff = [0, 1, 2].map(|k| low.g.mul(&[s, slots[k]]));
+        let fm = [3, 4, 5].map(|k| low.g.mul(&[s, slots[k]]));
+        f = add3(low, f, ff);
+        m = add3(low, m, fm);
     }
     let arm = sub3(low, p, c);
     let lever = low.cross(arm, f);
@@ -578,6 +592,7 @@ fn solve_scope(
         blocks: Vec::new(),
         n: n_un,
         sums: None,
+        friction: None,
     };
     let mut solved: Vec<bool> = vec![false; n_un];
     for (bk, rows) in blocks.iter().enumerate() {
@@ -1019,6 +1034,95 @@ fn count(n: usize, what: &str) -> String {
     } else {
         format!("{n} {what}s")
     }
+}
+
+/// Pushes the function that evaluates a scope's friction slots, if its joints have
+/// friction. A family's friction may read only its own member's reactions, the
+/// global friction only the global ones.
+fn push_friction(
+    plan: &mut Plan,
+    scope: Option<usize>,
+) -> Result<Option<(String, usize)>, Vec<Diagnostic>> {
+    let model = plan.low.model;
+    let joints: Vec<usize> = plan
+        .low
+        .friction_joints()
+        .into_iter()
+        .filter(|&j| model.joints[j].family == scope)
+        .collect();
+    if joints.is_empty() {
+        return Ok(None);
+    }
+    let mut nodes = Vec::new();
+    let mut diags = Vec::new();
+    for &j in &joints {
+        let joint = &model.joints[j];
+        let zero = [plan.low.g.zero(); 3];
+        let f = joint
+            .friction_force
+            .as_ref()
+            .map_or(zero, |e| plan.low.expr(e, &[]).vector());
+        let m = joint
+            .friction_moment
+            .as_ref()
+            .map_or(zero, |e| plan.low.expr(e, &[]).vector());
+        let roots: Vec<NodeId> = f.iter().chain(&m).copied().collect();
+        let foreign = plan
+            .low
+            .g
+            .topo(&roots)
+            .into_iter()
+            .find_map(|n| match plan.low.g.node(n) {
+                crate::sym::Node::Sym(Sym::Reaction(k)) => {
+                    let other = plan.low.reaction_joint(*k as usize);
+                    (model.joints[other].family != scope).then_some(other)
+                }
+                crate::sym::Node::Sym(Sym::Friction(_) | Sym::ReactionSum(_)) => Some(j),
+                _ => None,
+            });
+        if let Some(other) = foreign {
+            diags.push(
+                Diagnostic::new(
+                    Code::Reactions,
+                    format!(
+                        "the friction of `{}` reads the reaction of `{}`, which is solved in another scope",
+                        joint.name, model.joints[other].name
+                    ),
+                )
+                .primary(joint.span, "a family joint's friction reads its own member's reactions, a global joint's the global ones"),
+            );
+        }
+        nodes.extend(roots);
+    }
+    if !diags.is_empty() {
+        return Err(diags);
+    }
+    let names: Vec<String> = joints
+        .iter()
+        .map(|&j| format!("`{}`", model.joints[j].name))
+        .collect();
+    let name = match scope {
+        Some(f) => format!("friction_{}", model.families[f].index),
+        None => "friction_global".to_string(),
+    };
+    let n = nodes.len();
+    plan.functions.push(Function {
+        kind: Kind::Friction,
+        entity: name.clone(),
+        name: name.clone(),
+        family: scope,
+        signature: match scope {
+            Some(f) => Signature::Family(f),
+            None => Signature::Global,
+        },
+        span: model.joints[joints[0]].span,
+        doc: Some(format!(
+            "The friction force and moment (in A, on the second body) of {}, from the reactions in the slice",
+            names.join(", ")
+        )),
+        ret: Ret::Array(nodes),
+    });
+    Ok(Some((name, n)))
 }
 
 /// Pushes a family's reaction-sum function, if it has sums.

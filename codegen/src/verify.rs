@@ -78,9 +78,12 @@ pub fn eval_with(
             .unwrap_or(f64::NAN),
         Sym::Index(_) => index.unwrap_or(f64::NAN),
         Sym::Var(_) => f64::NAN,
-        Sym::State(_) | Sym::Extern(_) | Sym::Sum(_) | Sym::Reaction(_) | Sym::ReactionSum(_) => {
-            dynamic(s)
-        }
+        Sym::State(_)
+        | Sym::Extern(_)
+        | Sym::Sum(_)
+        | Sym::Reaction(_)
+        | Sym::ReactionSum(_)
+        | Sym::Friction(_) => dynamic(s),
     })
 }
 

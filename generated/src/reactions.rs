@@ -2922,6 +2922,8 @@ pub fn reactions_i_5(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Si
 /// [`reactions_i_0`], [`reactions_i_1`], [`reactions_i_2`], [`reactions_i_3`], [`reactions_i_4`], [`reactions_i_5`], in order.
 ///
 /// `v.lam_own` is not read: `lam` is the member's slice being filled.
+/// The scope has no friction.
+///
 /// # Errors
 /// A block whose pivot vanishes, with where.
 pub fn reactions_i(
@@ -4283,6 +4285,8 @@ pub fn reactions_global_11(
 /// [`reactions_global_0`], [`reactions_global_1`], [`reactions_global_2`], [`reactions_global_3`], [`reactions_global_4`], [`reactions_global_5`], [`reactions_global_6`], [`reactions_global_7`], [`reactions_global_8`], [`reactions_global_9`], [`reactions_global_10`], [`reactions_global_11`], in order.
 ///
 /// `v.lam_global` is not read: `lam` is the slice being filled; the reaction sums are `v.lam_sums`.
+/// The scope has no friction.
+///
 /// # Errors
 /// A block whose pivot vanishes, with where.
 pub fn reactions_global(

@@ -96,6 +96,9 @@ pub struct JointInfo {
     pub doc: &'static str,
     pub from: Option<usize>,
     pub to: Option<usize>,
+    /// Where its friction force and moment (six slots) are in its scope's
+    /// reaction slice, if it has friction.
+    pub friction: Option<usize>,
     pub geometry: fn(&Params, &Coords, usize) -> JointGeometry,
 }
 /// A joint's point and the unit directions of its force and moment
@@ -262,6 +265,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(0),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_ball_bearing(p, q);
             JointGeometry {
@@ -278,6 +282,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(0),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_thrust_bearing(p, q);
             JointGeometry {
@@ -294,6 +299,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(0),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_input_torque(p, q);
             JointGeometry {
@@ -310,6 +316,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(0),
         to: Some(1),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_input_pins(p, q);
             JointGeometry {
@@ -326,6 +333,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(1),
         to: Some(3),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_intermediate_pins(p, q);
             JointGeometry {
@@ -342,6 +350,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(3),
         to: Some(4),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_telescope(p, q);
             JointGeometry {
@@ -358,6 +367,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(4),
         to: Some(2),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_output_pins(p, q);
             JointGeometry {
@@ -374,6 +384,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(2),
         to: Some(5),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_barrel_pins(p, q);
             JointGeometry {
@@ -390,6 +401,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(8),
         to: Some(5),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_needle_front(p, q);
             JointGeometry {
@@ -406,6 +418,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(8),
         to: Some(5),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_needle_rear(p, q);
             JointGeometry {
@@ -422,6 +435,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(8),
         to: Some(5),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_barrel_thrust(p, q);
             JointGeometry {
@@ -438,6 +452,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(8),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_yoke_pin_suction(p, q);
             JointGeometry {
@@ -454,6 +469,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(8),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_yoke_pin_discharge(p, q);
             JointGeometry {
@@ -470,6 +486,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(8),
         to: Some(9),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_link_pin_yoke(p, q);
             JointGeometry {
@@ -486,6 +503,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(10),
         to: Some(9),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_link_pin_ram(p, q);
             JointGeometry {
@@ -502,6 +520,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(10),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_ram_bore(p, q);
             JointGeometry {
@@ -518,6 +537,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(10),
+        friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_ram_force(p, q);
             JointGeometry {
@@ -534,6 +554,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(0),
         to: Some(7),
+        friction: None,
         geometry: |p, q, i| {
             let (at, force, moment) = crate::joint_rod_cup(p, q, i);
             JointGeometry {
@@ -550,6 +571,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(6),
         to: Some(7),
+        friction: None,
         geometry: |p, q, i| {
             let (at, force, moment) = crate::joint_rod_ball(p, q, i);
             JointGeometry {
@@ -566,6 +588,7 @@ pub static JOINTS: [JointInfo; 20] = [
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(5),
         to: Some(6),
+        friction: None,
         geometry: |p, q, i| {
             let (at, force, moment) = crate::joint_bore(p, q, i);
             JointGeometry {
@@ -1785,12 +1808,19 @@ pub struct FamilyReactions {
     pub solve: MemberSolve,
     /// The member's terms of the reaction sums; reads `v.lam_own`.
     pub sums: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
+    /// The friction slots, which follow the reactions in the member's
+    /// slice, and the function that evaluates them from `v.lam_own`.
+    pub n_friction: usize,
+    pub friction: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
 }
 /// The global reaction solve; reads the reaction sums from `v.lam_sums`.
 #[derive(Clone, Copy, Debug)]
 pub struct GlobalReactions {
     pub reactions: &'static [usize],
     pub n_sums: usize,
+    /// The friction slots after the reactions, evaluated from `v.lam_global`.
+    pub n_friction: usize,
+    pub friction: fn(&Params, &Coords, &Vars, &mut [f64]),
     pub solve: fn(&Params, &Coords, &Vars, &mut [f64]) -> Result<(), Singular>,
 }
 /// Every reaction component of the model.
@@ -2343,6 +2373,8 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
         reactions: &[48, 49, 50, 51, 52, 53, 54, 55, 56, 57, 58, 59],
         first_sum: 0,
         n_sums: 12,
+        n_friction: 0,
+        friction: |_, _, _, _, _| {},
         solve: |p, q, v, i, lam| {
             let lam: &mut [f64; 12] = lam
                 .try_into()
@@ -2374,6 +2406,8 @@ pub static GLOBAL_REACTIONS: Option<GlobalReactions> = Some(GlobalReactions {
         43, 44, 45, 46, 47,
     ],
     n_sums: 12,
+    n_friction: 0,
+    friction: |_, _, _, _| {},
     solve: |p, q, v, lam| {
         let lam: &mut [f64; 48] = lam
             .try_into()

@@ -83,6 +83,10 @@ pub enum ItemKind {
         /// `drives COORD`: the joint's one component is the generalized force of
         /// that coordinate (the input torque of phi, the ram force of theta).
         drives: Option<Ident>,
+        /// `friction force = F` and `friction moment = M`: what the joint's friction
+        /// exerts on its second body, in A (the first body takes the opposite).
+        /// They may depend on the reactions, through `force(J)` and `moment(J)`.
+        friction: Friction,
     },
     /// `assume NAME: BODY ignores force along U, ... moment along V, ...`: a body
     /// whose equations along those axes are left out of the reaction solve (a planar
@@ -272,4 +276,11 @@ pub enum ExprKind {
         then: Box<Expr>,
         els: Box<Expr>,
     },
+}
+
+/// A joint's friction terms.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Friction {
+    pub force: Option<Expr>,
+    pub moment: Option<Expr>,
 }

@@ -170,6 +170,9 @@ pub struct Joint {
     pub moment: Vec<Expr>,
     /// The coordinate whose generalized force this joint's one component is.
     pub drives: Option<CoordId>,
+    /// The friction force and moment on the second body, in A.
+    pub friction_force: Option<Expr>,
+    pub friction_moment: Option<Expr>,
     pub doc: Option<String>,
     pub span: Span,
 }
@@ -355,6 +358,7 @@ impl Builtin {
         "sum",
         "force",
         "moment",
+        "omega",
     ];
 }
 
@@ -379,6 +383,8 @@ pub enum ExprKind {
     JointForce(JointId),
     /// The moment of a joint's reaction, in A.
     JointMoment(JointId),
+    /// A body's angular velocity in A (zero for the case).
+    BodyOmega(BodyRef),
     /// Axis `k` (0-based) of a frame, as a unit vector in A.
     FrameAxis(FrameRef, usize),
     Neg(Box<Expr>),

@@ -262,7 +262,7 @@ impl Parser {
                 let to = self.ident("the body that receives the reaction")?;
                 self.expect_keyword("at")?;
                 let at = self.expr()?;
-                let (force, moment) = self.components(Tok::LBrace, Tok::RBrace)?;
+                let (force, moment, friction) = self.components(Tok::LBrace, Tok::RBrace)?;
                 let drives = if self.eat_keyword("drives") {
                     Some(self.ident("the coordinate this joint drives")?)
                 } else {
@@ -276,6 +276,7 @@ impl Parser {
                     force,
                     moment,
                     drives,
+                    friction,
                 }
             }
             "assume" => {
@@ -399,18 +400,37 @@ impl Parser {
         })
     }
 
-    /// `{ force along U, ... moment along V, ... }`
-    fn components(&mut self, open: Tok, close: Tok) -> PResult<(Vec<Expr>, Vec<Expr>)> {
+    /// `{ force along U, ... moment along V, ... friction force = F friction moment = M }`
+    fn components(
+        &mut self,
+        open: Tok,
+        close: Tok,
+    ) -> PResult<(Vec<Expr>, Vec<Expr>, crate::ast::Friction)> {
         self.expect(open, "`{`")?;
         let mut force = Vec::new();
         let mut moment = Vec::new();
+        let mut friction = crate::ast::Friction::default();
         while !self.eat(&close) {
+            if self.eat_keyword("friction") {
+                let slot = if self.eat_keyword("force") {
+                    &mut friction.force
+                } else if self.eat_keyword("moment") {
+                    &mut friction.moment
+                } else {
+                    return Err(self.error("`force = ...` or `moment = ...` after `friction`"));
+                };
+                self.expect(Tok::Eq, "`=`")?;
+                *slot = Some(self.expr()?);
+                continue;
+            }
             let list = if self.eat_keyword("force") {
                 &mut force
             } else if self.eat_keyword("moment") {
                 &mut moment
             } else {
-                return Err(self.error("`force along ...`, `moment along ...` or `}`"));
+                return Err(self.error(
+                    "`force along ...`, `moment along ...`, `friction force = ...`, `friction moment = ...` or `}`",
+                ));
             };
             self.expect_keyword("along")?;
             loop {
@@ -420,7 +440,7 @@ impl Parser {
                 }
             }
         }
-        Ok((force, moment))
+        Ok((force, moment, friction))
     }
 
     /// `force along U, ... moment along V, ...` without braces, ending the item.

@@ -123,6 +123,7 @@ fn print_item(out: &mut String, item: &Item, indent: usize) {
             force,
             moment,
             drives,
+            friction,
         } => {
             writeln!(
                 out,
@@ -137,6 +138,11 @@ fn print_item(out: &mut String, item: &Item, indent: usize) {
                 if !list.is_empty() {
                     let list: Vec<String> = list.iter().map(expr_text).collect();
                     writeln!(out, "{pad}    {kw} along {}", list.join(", ")).unwrap();
+                }
+            }
+            for (kw, e) in [("force", &friction.force), ("moment", &friction.moment)] {
+                if let Some(e) = e {
+                    writeln!(out, "{pad}    friction {kw} = {}", expr_text(e)).unwrap();
                 }
             }
             write!(out, "{pad}}}").unwrap();

@@ -588,9 +588,11 @@ impl<'a> Checker<'a> {
                     force,
                     moment,
                     drives,
+                    friction,
                 } => {
                     let j = self.check_joint(name, from, to, at, force, moment, scope);
-                    if let Some((from, to, at, force, moment)) = j {
+                    let fr = self.check_friction(friction, scope);
+                    if let (Some((from, to, at, force, moment)), Some((ff, fm))) = (j, fr) {
                         let drives = drives
                             .as_ref()
                             .and_then(|c| self.check_drives(name, c, &force, &moment));
@@ -604,6 +606,8 @@ impl<'a> Checker<'a> {
                                 force,
                                 moment,
                                 drives,
+                                friction_force: ff,
+                                friction_moment: fm,
                                 doc,
                                 span,
                             });
@@ -1232,6 +1236,35 @@ impl<'a> Checker<'a> {
         let force = dirs(force)?;
         let moment = dirs(moment)?;
         Some((f, t, at, force, moment))
+    }
+
+    /// A joint's friction force and moment: vectors of force and of moment.
+    fn check_friction(
+        &mut self,
+        friction: &ast::Friction,
+        scope: Scope,
+    ) -> Option<(Option<Expr>, Option<Expr>)> {
+        let newton = Dim::MASS.mul(Dim::LENGTH).div(Dim::TIME.powi(2));
+        let mut get = |e: &Option<ast::Expr>, dim: Dim, what: &str| -> Result<Option<Expr>, ()> {
+            match e {
+                None => Ok(None),
+                Some(e) => {
+                    let v = self.expr_report(e, scope).ok_or(())?;
+                    if self.expect_vector(&v) && self.expect_dim(&v, dim, what) {
+                        Ok(Some(v))
+                    } else {
+                        Err(())
+                    }
+                }
+            }
+        };
+        let f = get(&friction.force, newton, "a friction force");
+        let m = get(
+            &friction.moment,
+            newton.mul(Dim::LENGTH),
+            "a friction moment",
+        );
+        Some((f.ok()?, m.ok()?))
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -1937,6 +1970,26 @@ impl<'a> Checker<'a> {
         if func.name == "sum" {
             return self.sum(func, args, span, scope);
         }
+        if func.name == "omega" {
+            if args.len() != 1 {
+                return Err(arity(args.len(), "one body"));
+            }
+            let body = match &args[0].kind {
+                A::Name(id) => self.body_ref(id, scope),
+                _ => None,
+            };
+            let Some(body) = body else {
+                return Err(Some(
+                    Diagnostic::new(Code::Type, "`omega` takes the name of a body or `case`")
+                        .primary(args[0].span, "expected a body"),
+                ));
+            };
+            return Ok(Expr {
+                kind: ExprKind::BodyOmega(body),
+                ty: Ty::Vector(Dim::NONE.div(Dim::TIME)),
+                span,
+            });
+        }
         if (func.name == "force" || func.name == "moment") && args.len() == 1 {
             if let A::Name(id) = &args[0].kind
                 && let Ok(decl) = self.lookup_decl(id, scope)
@@ -2477,6 +2530,7 @@ fn non_param_use(e: &Expr) -> Option<Span> {
         | ExprKind::Sum(..)
         | ExprKind::JointForce(_)
         | ExprKind::JointMoment(_)
+        | ExprKind::BodyOmega(_)
         | ExprKind::Call(..)
         | ExprKind::FrameAxis(..)
         | ExprKind::Der(..)

@@ -103,11 +103,12 @@ pub struct SolverFailed {
     pub message: String,
 }
 
-/// A reaction block's pivot vanished: the joints cannot hold the bodies in this state.
+/// A reaction block's pivot vanished (the joints cannot hold the bodies in this
+/// state), or the friction's fixed point did not converge.
 #[derive(Debug, thiserror::Error)]
 #[error("the reaction solve failed at t = {time:.9} s, {state}: {source}")]
 pub struct ReactionsFailed {
     pub time: f64,
     pub state: String,
-    pub source: generated::Singular,
+    pub source: crate::reactions::Failure,
 }

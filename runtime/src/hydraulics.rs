@@ -29,6 +29,10 @@ pub struct Outputs {
     /// The relative residual of the moving assembly's balance against the case
     /// ([`reactions::Balance::relative`]).
     pub balance: f64,
+    /// The power of the joints' friction ([`Snapshot::friction_power`]).
+    pub friction_power: f64,
+    /// The solves the friction's fixed point took.
+    pub iterations: usize,
 }
 
 /// A runtime function's implementation: its value at the given arguments.
@@ -139,6 +143,8 @@ pub struct System<'a> {
     /// The runtime-function values at the last time asked for: they depend on the
     /// coordinates alone, and the integrator asks at one time many times over.
     at_time: RefCell<Option<AtTime>>,
+    /// Whether the joints' friction acts in the reaction solve.
+    pub friction: bool,
 }
 
 impl<'a> System<'a> {
@@ -180,6 +186,7 @@ impl<'a> System<'a> {
             counters: RefCell::new(Counters::default()),
             jacobian: RefCell::new(None),
             at_time: RefCell::new(None),
+            friction: true,
         })
     }
 
@@ -479,6 +486,7 @@ impl<'a> System<'a> {
             global: &x[self.global_offset..],
             ext_global: &at.global,
             sums,
+            friction: self.friction,
         })
     }
 
@@ -513,10 +521,9 @@ impl<'a> System<'a> {
         let xg = &x[self.global_offset..];
         let sums = self.sums(&at, x, |_, _| {});
         let lam = self.solve_reactions(&at, x, &sums)?;
-        let balance = self
-            .snapshot(&at, x, &sums)?
-            .global_balance(&lam)
-            .relative();
+        let snapshot = self.snapshot(&at, x, &sums)?;
+        let balance = snapshot.global_balance(&lam).relative();
+        let friction_power = snapshot.friction_power(&lam);
         let mut out = Vec::new();
         let externs = &at.members;
         for (k, info) in generated::OUTPUTS
@@ -565,6 +572,8 @@ impl<'a> System<'a> {
             q,
             samples: out,
             balance,
+            friction_power,
+            iterations: lam.iterations,
         })
     }
 }

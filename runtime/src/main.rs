@@ -75,7 +75,16 @@ enum Command {
         /// How the cylinders start: the seed's rule, or a periodic steady state.
         #[arg(long, value_enum, default_value_t = StartArg::Seed)]
         start: StartArg,
+        /// Friction at the joints: `off` reproduces the seed's simplification (4.3).
+        #[arg(long, value_enum, default_value_t = Switch::On)]
+        friction: Switch,
     },
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Switch {
+    On,
+    Off,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -176,6 +185,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             method,
             rtol,
             start,
+            friction,
         } => {
             let drives = kinematics::Drives::parse(&speed_rpm, &yoke_deg)?;
             let p = params::load(params.as_deref())?;
@@ -191,6 +201,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     StartArg::Seed => Start::Seed,
                     StartArg::Periodic => Start::Periodic,
                 },
+                friction: friction == Switch::On,
                 ..Options::default()
             };
             simulate_command(&drives, &p, duration, rate, &opts, &out)

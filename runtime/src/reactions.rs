@@ -32,20 +32,59 @@ pub struct Snapshot<'a> {
     pub ext_global: &'a [f64],
     /// The hydraulic family sums.
     pub sums: &'a [f64],
+    /// Whether the joints' friction acts (off: the seed's simplification, 4.3).
+    pub friction: bool,
 }
 
 /// The reaction components at one instant.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Solved {
-    /// Each member's components, in the order of its family's
-    /// [`generated::FamilyReactions::reactions`], with its family and index.
+    /// Each member's slice, with its family and index: its components in the order
+    /// of [`generated::FamilyReactions::reactions`], then its friction slots.
     pub family: Vec<(usize, usize, Vec<f64>)>,
-    /// The global components, in the order of [`generated::GlobalReactions::reactions`].
+    /// The global components, in the order of [`generated::GlobalReactions::reactions`],
+    /// then the global friction slots.
     pub global: Vec<f64>,
     pub sums: Vec<f64>,
+    /// The solves the friction's fixed point took (1 without friction).
+    pub iterations: usize,
+}
+
+/// Friction converges when an iterate changes the friction by at most this,
+/// relative to the largest friction term (or absolutely, in N and N·m, below 1).
+pub const FRICTION_TOLERANCE: f64 = 1e-10;
+
+/// The most solves the friction's fixed point may take.
+pub const FRICTION_ITERATIONS: usize = 50;
+
+/// Why the reaction solve failed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Failure {
+    #[error(transparent)]
+    Singular(#[from] Singular),
+    #[error(
+        "the friction does not converge: after {iterations} solves an iterate still changes it by {change:.3e} against {scale:.3e}"
+    )]
+    Friction {
+        iterations: usize,
+        change: f64,
+        scale: f64,
+    },
 }
 
 impl Solved {
+    /// The slice of a joint's scope: member `index` of `family`, or the global one.
+    pub fn slice(&self, family: Option<usize>, index: usize) -> &[f64] {
+        match family {
+            Some(f) => self
+                .family
+                .iter()
+                .find(|(fam, i, _)| *fam == f && *i == index)
+                .map_or(&[][..], |(_, _, l)| l.as_slice()),
+            None => &self.global,
+        }
+    }
+
     /// Component `k` of [`REACTIONS`], of member `index` for a family joint.
     pub fn component(&self, k: usize, index: usize) -> f64 {
         match REACTIONS[k].family {
@@ -184,44 +223,134 @@ impl<'a> Snapshot<'a> {
         }
     }
 
-    /// Every reaction component, block by block.
+    /// Every reaction component, block by block; with friction, as a fixed point:
+    /// solve with the friction of the last iterate (none at first), evaluate the
+    /// friction of the new reactions, until it no longer changes. The reactions
+    /// returned are solved with exactly the friction in their slices.
     ///
     /// # Errors
-    /// The first block whose pivot vanishes.
-    pub fn solve(&self) -> Result<Solved, Singular> {
+    /// The first block whose pivot vanishes, or a friction that does not converge.
+    pub fn solve(&self) -> Result<Solved, Failure> {
         let Some(gr) = GLOBAL_REACTIONS else {
             return Ok(Solved::default());
         };
-        let mut rs = vec![0.0; gr.n_sums];
-        let mut family = Vec::new();
-        for fr in &FAMILY_REACTIONS {
-            for m in self.members.iter().filter(|m| m.family == fr.family) {
-                let v = self.member_vars(m);
-                let mut lam = vec![0.0; fr.reactions.len()];
-                (fr.solve)(self.p, &self.q, &v, m.index, &mut lam)?;
-                let mut terms = vec![0.0; fr.n_sums];
-                let v = Vars { lam_own: &lam, ..v };
-                (fr.sums)(self.p, &self.q, &v, m.index, &mut terms);
-                for (k, t) in terms.iter().enumerate() {
-                    rs[fr.first_sum + k] += t;
+        let mut s = Solved {
+            family: self
+                .family_members()
+                .map(|(fr, m)| {
+                    (
+                        fr.family,
+                        m.index,
+                        vec![0.0; fr.reactions.len() + fr.n_friction],
+                    )
+                })
+                .collect(),
+            global: vec![0.0; gr.reactions.len() + gr.n_friction],
+            sums: vec![0.0; gr.n_sums],
+            iterations: 0,
+        };
+        let (mut change, mut scale) = (0.0, 0.0);
+        while s.iterations < FRICTION_ITERATIONS {
+            s.iterations += 1;
+            self.solve_once(&mut s)?;
+            if !self.friction {
+                return Ok(s);
+            }
+            let (family, global) = self.friction_of(&s);
+            (change, scale) = (0.0_f64, 0.0_f64);
+            let tails = s
+                .family
+                .iter()
+                .map(|(_, _, l)| l.as_slice())
+                .zip(&family)
+                .chain([(s.global.as_slice(), &global)]);
+            for (lam, new) in tails {
+                let old = &lam[lam.len() - new.len()..];
+                for (o, n) in old.iter().zip(new) {
+                    change = change.max((n - o).abs());
+                    scale = scale.max(n.abs());
                 }
-                family.push((fr.family, m.index, lam));
+            }
+            if change <= FRICTION_TOLERANCE * scale.max(1.0) {
+                return Ok(s);
+            }
+            for ((_, _, lam), new) in s.family.iter_mut().zip(&family) {
+                let n = lam.len() - new.len();
+                lam[n..].copy_from_slice(new);
+            }
+            let n = s.global.len() - global.len();
+            s.global[n..].copy_from_slice(&global);
+        }
+        Err(Failure::Friction {
+            iterations: s.iterations,
+            change,
+            scale,
+        })
+    }
+
+    /// Each family member with its family's solve, in slice order.
+    fn family_members(
+        &self,
+    ) -> impl Iterator<Item = (&'static generated::FamilyReactions, &Member<'a>)> {
+        FAMILY_REACTIONS.iter().flat_map(move |fr| {
+            self.members
+                .iter()
+                .filter(move |m| m.family == fr.family)
+                .map(move |m| (fr, m))
+        })
+    }
+
+    /// One pass of the blocks, with the friction in the slices.
+    fn solve_once(&self, s: &mut Solved) -> Result<(), Singular> {
+        let gr = GLOBAL_REACTIONS.expect("a model with joints");
+        s.sums.iter_mut().for_each(|x| *x = 0.0);
+        for ((fr, m), (_, _, lam)) in self.family_members().zip(&mut s.family) {
+            let v = self.member_vars(m);
+            (fr.solve)(self.p, &self.q, &v, m.index, lam)?;
+            let mut terms = vec![0.0; fr.n_sums];
+            let v = Vars { lam_own: lam, ..v };
+            (fr.sums)(self.p, &self.q, &v, m.index, &mut terms);
+            for (k, t) in terms.iter().enumerate() {
+                s.sums[fr.first_sum + k] += t;
             }
         }
-        let mut global = vec![0.0; gr.reactions.len()];
         let v = Vars {
             global: self.global,
             ext_global: self.ext_global,
             sums: self.sums,
-            lam_sums: &rs,
+            lam_sums: &s.sums,
             ..Vars::EMPTY
         };
-        (gr.solve)(self.p, &self.q, &v, &mut global)?;
-        Ok(Solved {
-            family,
-            global,
-            sums: rs,
-        })
+        (gr.solve)(self.p, &self.q, &v, &mut s.global)
+    }
+
+    /// The friction the solved reactions produce: each member's, and the global.
+    fn friction_of(&self, s: &Solved) -> (Vec<Vec<f64>>, Vec<f64>) {
+        let gr = GLOBAL_REACTIONS.expect("a model with joints");
+        let family = self
+            .family_members()
+            .zip(&s.family)
+            .map(|((fr, m), (_, _, lam))| {
+                let v = Vars {
+                    lam_own: lam,
+                    ..self.member_vars(m)
+                };
+                let mut out = vec![0.0; fr.n_friction];
+                (fr.friction)(self.p, &self.q, &v, m.index, &mut out);
+                out
+            })
+            .collect();
+        let v = Vars {
+            global: self.global,
+            ext_global: self.ext_global,
+            sums: self.sums,
+            lam_global: &s.global,
+            lam_sums: &s.sums,
+            ..Vars::EMPTY
+        };
+        let mut global = vec![0.0; gr.n_friction];
+        (gr.friction)(self.p, &self.q, &v, &mut global);
+        (family, global)
     }
 
     /// The instances of body or joint family `family`: one for a global entity.
@@ -267,6 +396,14 @@ impl<'a> Snapshot<'a> {
                     continue;
                 }
                 let g = (joint.geometry)(self.p, &self.q, i);
+                if let Some(pos) = joint.friction {
+                    let slice = lam.slice(joint.family, i);
+                    out.push(Term {
+                        at: g.at,
+                        force: scale(sign, [slice[pos], slice[pos + 1], slice[pos + 2]]),
+                        moment: scale(sign, [slice[pos + 3], slice[pos + 4], slice[pos + 5]]),
+                    });
+                }
                 for c in 0..n {
                     let l = sign * lam.component(first + c, i);
                     if c < n_force {
@@ -350,6 +487,36 @@ impl<'a> Snapshot<'a> {
         out
     }
 
+    /// The power of every joint's friction: its force against the velocity of the
+    /// second body's point relative to the first's, its moment against their relative
+    /// angular velocity. Negative: friction takes power out.
+    pub fn friction_power(&self, lam: &Solved) -> f64 {
+        let mut total = 0.0;
+        for joint in JOINTS.iter().filter(|j| j.friction.is_some()) {
+            let pos = joint.friction.expect("filtered");
+            for inst in self.instances(joint.family) {
+                let i = inst.map_or(0, |m| m.index);
+                let g = (joint.geometry)(self.p, &self.q, i);
+                let slice = lam.slice(joint.family, i);
+                let f = [slice[pos], slice[pos + 1], slice[pos + 2]];
+                let m = [slice[pos + 3], slice[pos + 4], slice[pos + 5]];
+                let motion = |b: Option<usize>| match b {
+                    None => ([0.0; 3], [0.0; 3]),
+                    Some(b) => {
+                        let mo = (BODIES[b].motion)(self.p, &self.q, i);
+                        (add(mo.v_cg, cross(mo.omega, sub(g.at, mo.r_cg))), mo.omega)
+                    }
+                };
+                let (v_to, w_to) = motion(joint.to);
+                let (v_from, w_from) = motion(joint.from);
+                let dv = sub(v_to, v_from);
+                let dw = sub(w_to, w_from);
+                total += (0..3).map(|k| f[k] * dv[k] + m[k] * dw[k]).sum::<f64>();
+            }
+        }
+        total
+    }
+
     /// The case reactions and all loads against the momentum of every body, about O.
     pub fn global_balance(&self, lam: &Solved) -> Balance {
         let mut force = [0.0; 3];
@@ -399,6 +566,12 @@ impl<'a> Snapshot<'a> {
             for inst in self.instances(joint.family) {
                 let i = inst.map_or(0, |m| m.index);
                 let g = (joint.geometry)(self.p, &self.q, i);
+                if let Some(pos) = joint.friction {
+                    let slice = lam.slice(joint.family, i);
+                    let f = scale(sign, [slice[pos], slice[pos + 1], slice[pos + 2]]);
+                    let m = scale(sign, [slice[pos + 3], slice[pos + 4], slice[pos + 5]]);
+                    push(f, add(cross(g.at, f), m), &mut fs, &mut ms);
+                }
                 for c in 0..n {
                     let l = sign * lam.component(first + c, i);
                     if c < n_force {

@@ -53,6 +53,8 @@ pub struct Options {
     pub start: Start,
     /// The integrator gives up after this many steps.
     pub max_steps: usize,
+    /// Whether the joints' friction acts (off: the seed's simplification, 4.3).
+    pub friction: bool,
 }
 
 impl Default for Options {
@@ -62,6 +64,7 @@ impl Default for Options {
             rtol: 1e-6,
             start: Start::Seed,
             max_steps: 2_000_000,
+            friction: true,
         }
     }
 }
@@ -101,6 +104,10 @@ pub struct Run {
     /// The largest relative residual, over the samples, of the moving assembly's
     /// balance against the case.
     pub global_balance: f64,
+    /// The power of the joints' friction at each sample (negative: a loss).
+    pub friction_power: Vec<f64>,
+    /// The solves the friction's fixed point took at each sample.
+    pub friction_iterations: Vec<usize>,
 }
 
 impl Run {
@@ -432,7 +439,8 @@ pub fn simulate(
         });
     }
     let start = Instant::now();
-    let sys = System::new(p, &drives.speed, &drives.yoke, externs)?;
+    let mut sys = System::new(p, &drives.speed, &drives.yoke, externs)?;
+    sys.friction = opts.friction;
     let mut x0 = sys.initial();
     let mut start_revolutions = 0;
     if opts.start == Start::Periodic {
@@ -446,6 +454,8 @@ pub fn simulate(
     let mut values = Vec::new();
     let mut first_state = Vec::new();
     let mut global_balance = 0.0_f64;
+    let mut friction_power = Vec::new();
+    let mut friction_iterations = Vec::new();
     let (last_state, mut stats) = integrate(&sys, &x0, duration, rate, opts, progress, |t, x| {
         if first_state.is_empty() {
             first_state = x.to_vec();
@@ -453,6 +463,8 @@ pub fn simulate(
         let o = sys.outputs(t, x)?;
         let (q, outs) = (o.q, o.samples);
         global_balance = global_balance.max(o.balance);
+        friction_power.push(o.friction_power);
+        friction_iterations.push(o.iterations);
         let row: Vec<f64> = outs.iter().map(|(_, _, v)| scalar(v)).collect();
         if let Some(bad) = row.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFinite(Box::new(crate::error::NonFinite {
@@ -478,5 +490,7 @@ pub fn simulate(
         last_state,
         stats,
         global_balance,
+        friction_power,
+        friction_iterations,
     })
 }

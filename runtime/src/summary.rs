@@ -59,16 +59,20 @@ pub fn whole_revolutions(run: &Run) -> (std::ops::Range<usize>, usize) {
 
 /// The time average of a column over a window, by the trapezoidal rule.
 fn mean_over(run: &Run, window: &std::ops::Range<usize>, col: usize) -> f64 {
+    let x: Vec<f64> = run.values.iter().map(|r| r[col]).collect();
+    series_mean(&run.time, &x, window)
+}
+
+/// The time average of a series over a window, by the trapezoidal rule.
+fn series_mean(time: &[f64], x: &[f64], window: &std::ops::Range<usize>) -> f64 {
     let (a, b) = (window.start, window.end);
     if b <= a + 1 {
-        return run.values.get(a).map_or(f64::NAN, |r| r[col]);
+        return x.get(a).copied().unwrap_or(f64::NAN);
     }
     let sum: f64 = (a..b - 1)
-        .map(|k| {
-            0.5 * (run.time[k + 1] - run.time[k]) * (run.values[k][col] + run.values[k + 1][col])
-        })
+        .map(|k| 0.5 * (time[k + 1] - time[k]) * (x[k] + x[k + 1]))
         .sum();
-    sum / (run.time[b - 1] - run.time[a])
+    sum / (time[b - 1] - time[a])
 }
 
 /// The channels of the reaction solve `simulate` reports.
@@ -121,7 +125,8 @@ fn power_balance(run: &Run, window: &std::ops::Range<usize>, turns: usize) -> Re
     let throttling = mean("power_throttling")?;
     let compression = mean("power_compression")?;
     let leakage = mean("power_leakage")?;
-    let accounted = delivered + throttling + compression + leakage;
+    let friction = -series_mean(&run.time, &run.friction_power, window);
+    let accounted = delivered + throttling + compression + leakage + friction;
     Ok(json!({
         "shaft_w": shaft,
         "pistons_w": pistons,
@@ -129,10 +134,10 @@ fn power_balance(run: &Run, window: &std::ops::Range<usize>, turns: usize) -> Re
         "throttling_w": throttling,
         "compression_w": compression,
         "leakage_w": leakage,
-        "friction_w": Value::Null,
+        "friction_w": friction,
         "residual_pct": 100.0 * (shaft - accounted) / shaft.abs(),
         "revolutions": turns,
-        "note": "friction is not modelled yet; the residual is the mean rate of the bodies' kinetic and potential energy, zero over whole revolutions",
+        "note": "the residual is the mean rate of the bodies' kinetic and potential energy, zero over whole revolutions",
     }))
 }
 
@@ -221,6 +226,11 @@ pub fn summarize(
         "reactions": reactions,
         "reactions_window_s": [run.time.get(whole.start), run.time.last()],
         "global_balance_residual": run.global_balance,
+        "friction": opts.friction,
+        "friction_iterations": {
+            "max": run.friction_iterations.iter().max(),
+            "mean": run.friction_iterations.iter().sum::<usize>() as f64 / run.friction_iterations.len().max(1) as f64,
+        },
         "power_balance": power,
     }))
 }

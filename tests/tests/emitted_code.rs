@@ -190,7 +190,9 @@ fn compiled(
             let l = (info.eval)(p, q, &vars, i);
             [l.at, l.force, l.moment].concat()
         }
-        Kind::Reaction => unreachable!("plan() alone adds no reaction blocks"),
+        Kind::Reaction | Kind::Friction => {
+            unreachable!("plan() alone adds no reaction blocks and no friction")
+        }
     }
 }
 

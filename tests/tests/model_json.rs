@@ -355,6 +355,7 @@ fn the_reaction_blocks_solve_to_the_compiled_reactions() {
             global: &xg,
             ext_global: &[],
             sums: &sums,
+            friction: true,
         };
         let lam = s.solve().unwrap();
         let i = 1 + (rng.uniform() * 9.0) as usize;

@@ -47,6 +47,10 @@ impl Hydraulics {
     }
 
     fn snapshot<'a>(&'a self, p: &'a Params, q: Coords) -> Snapshot<'a> {
+        self.snapshot_with(p, q, true)
+    }
+
+    fn snapshot_with<'a>(&'a self, p: &'a Params, q: Coords, friction: bool) -> Snapshot<'a> {
         Snapshot {
             p,
             q,
@@ -61,6 +65,7 @@ impl Hydraulics {
             global: &self.global,
             ext_global: &[],
             sums: &self.sums,
+            friction,
         }
     }
 }
@@ -216,7 +221,8 @@ fn at_rest_the_drives_balance_the_pressures_by_virtual_work() {
             theta: [rng.between(0.05, 0.7), 0.0, 0.0],
         };
         let h = Hydraulics::random(&mut rng);
-        let s = h.snapshot(&p, q);
+        // Virtual work holds for workless joints: without friction.
+        let s = h.snapshot_with(&p, q, false);
         let lam = solve(&s);
         let ac = p.Ac;
         // Central differences of the oil columns in phi and theta.

@@ -148,7 +148,8 @@ impl RustRenderer<'_> {
                     | Sym::Extern(_)
                     | Sym::Sum(_)
                     | Sym::Reaction(_)
-                    | Sym::ReactionSum(_) => {
+                    | Sym::ReactionSum(_)
+                    | Sym::Friction(_) => {
                         let (slice, j) = self
                             .layout
                             .access(s)

@@ -243,6 +243,11 @@ fn symbol(plan: &Plan, s: &Sym) -> Value {
             json!({"kind": "reaction", "name": joint.name, "slice": slice, "position": position})
         }
         Sym::ReactionSum(k) => json!({"kind": "reaction_sum", "position": k}),
+        Sym::Friction(k) => {
+            let (slice, position) = plan.layout.access(s).expect("a friction slot has a place");
+            let joint = &model.joints[plan.low.friction_joints()[*k as usize / 6]];
+            json!({"kind": "friction", "name": joint.name, "slice": slice, "position": position})
+        }
         Sym::Var(k) => json!({"kind": "var", "position": k}),
     }
 }

@@ -286,7 +286,13 @@ impl<'p, 'm> RustFiles<'p, 'm> {
     pub fn reactions_module(&self) -> (String, Vec<(String, Stats)>) {
         let mut items = Vec::new();
         let mut stats = Vec::new();
-        let kinds = [Kind::Mass, Kind::Joint, Kind::Load, Kind::Reaction];
+        let kinds = [
+            Kind::Mass,
+            Kind::Joint,
+            Kind::Load,
+            Kind::Reaction,
+            Kind::Friction,
+        ];
         for kind in kinds {
             for f in self.plan.functions.iter().filter(|f| f.kind == kind) {
                 let (item, st) = self.function(f);

@@ -206,12 +206,20 @@ pub fn driver(model: &model_dsl::ir::Model, s: &ScopeSolve) -> TokenStream {
     } else {
         " `v.lam_global` is not read: `lam` is the slice being filled; the reaction sums are `v.lam_sums`."
     };
-    let n = proc_macro2::Literal::usize_unsuffixed(s.n);
+    let doc4 = match &s.friction {
+        Some((f, k)) => format!(
+            " Its last {k} entries are the friction slots, read as given: [`{f}`] evaluates them from the reactions."
+        ),
+        None => " The scope has no friction.".to_string(),
+    };
+    let n = proc_macro2::Literal::usize_unsuffixed(s.n + s.friction.as_ref().map_or(0, |f| f.1));
     quote! {
         #[doc = #doc1]
         #[doc = #doc2]
         #[doc = ""]
         #[doc = #doc3]
+        #[doc = #doc4]
+        ///
         /// # Errors
         /// A block whose pivot vanishes, with where.
         pub fn #name(p: &crate::Params, q: &crate::Coords, v: &crate::Vars, #index lam: &mut [f64; #n]) -> Result<(), crate::Singular> {

@@ -46,13 +46,23 @@ impl RustFiles<'_, '_> {
                 }
                 None => (quote!(|_, _, _, _, _| {}), 0, 0),
             };
-            let (f, nr, first, n_sums) = (count(f), count(s.n), count(first), count(n_sums));
+            let nfr = s.friction.as_ref().map_or(0, |f| f.1);
+            let friction = match &s.friction {
+                Some((name, _)) => {
+                    let name = format_ident!("{}", name);
+                    quote!(|p, q, v, i, out| out.copy_from_slice(&crate::#name(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, i)))
+                }
+                None => quote!(|_, _, _, _, _| {}),
+            };
+            let (f, nr, first, n_sums, n_friction) = (count(f), count(s.n + nfr), count(first), count(n_sums), count(nfr));
             let ids = plan.layout.family_reactions[s.family?].iter().map(|&k| count(k));
             Some(quote!(FamilyReactions {
                 family: #f,
                 reactions: &[#(#ids),*],
                 first_sum: #first,
                 n_sums: #n_sums,
+                n_friction: #n_friction,
+                friction: #friction,
                 solve: |p, q, v, i, lam| {
                     let lam: &mut [f64; #nr] = lam.try_into().expect("a slice of the family's reaction count");
                     crate::#solve(p, q, v, i, lam)
@@ -63,12 +73,23 @@ impl RustFiles<'_, '_> {
         let families: Vec<_> = families.collect();
         let global = match plan.reactions.scopes.iter().find(|s| s.family.is_none()) {
             Some(s) => {
-                let nr = count(s.n);
+                let nfr = s.friction.as_ref().map_or(0, |f| f.1);
+                let nr = count(s.n + nfr);
                 let ids = plan.layout.global_reactions.iter().map(|&k| count(k));
                 let ns = count(plan.reactions.n_sums);
+                let friction = match &s.friction {
+                    Some((name, _)) => {
+                        let name = format_ident!("{}", name);
+                        quote!(|p, q, v, out| out.copy_from_slice(&crate::#name(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums)))
+                    }
+                    None => quote!(|_, _, _, _| {}),
+                };
+                let nfr = count(nfr);
                 quote!(Some(GlobalReactions {
                     reactions: &[#(#ids),*],
                     n_sums: #ns,
+                    n_friction: #nfr,
+                    friction: #friction,
                     solve: |p, q, v, lam| {
                         let lam: &mut [f64; #nr] = lam.try_into().expect("a slice of the global reaction count");
                         crate::reactions_global(p, q, v, lam)
@@ -131,6 +152,10 @@ impl RustFiles<'_, '_> {
                 pub solve: MemberSolve,
                 /// The member's terms of the reaction sums; reads `v.lam_own`.
                 pub sums: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
+                /// The friction slots, which follow the reactions in the member's
+                /// slice, and the function that evaluates them from `v.lam_own`.
+                pub n_friction: usize,
+                pub friction: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
             }
 
             /// The global reaction solve; reads the reaction sums from `v.lam_sums`.
@@ -138,6 +163,9 @@ impl RustFiles<'_, '_> {
             pub struct GlobalReactions {
                 pub reactions: &'static [usize],
                 pub n_sums: usize,
+                /// The friction slots after the reactions, evaluated from `v.lam_global`.
+                pub n_friction: usize,
+                pub friction: fn(&Params, &Coords, &Vars, &mut [f64]),
                 pub solve: fn(&Params, &Coords, &Vars, &mut [f64]) -> Result<(), Singular>,
             }
 
@@ -545,7 +573,19 @@ impl RustFiles<'_, '_> {
                     .find(|j| j.name == f.entity)
                     .expect("a joint");
                 let (from, to) = (body_index(joint.from), body_index(joint.to));
-                quote!(JointInfo { #common from: #from, to: #to, geometry: |p, q, #i| {
+                let j = model.joints.iter().position(|x| x.name == f.entity).expect("a joint");
+                let layout = &self.plan.layout;
+                let friction = match self.plan.low.friction_joints().iter().position(|&x| x == j) {
+                    Some(k) => {
+                        let (_, pos) = layout
+                            .access(&crate::sym::Sym::Friction((6 * k) as u32))
+                            .expect("a friction slot has a place");
+                        let pos = proc_macro2::Literal::usize_unsuffixed(pos);
+                        quote!(Some(#pos))
+                    }
+                    None => quote!(None),
+                };
+                quote!(JointInfo { #common from: #from, to: #to, friction: #friction, geometry: |p, q, #i| {
                     let (at, force, moment) = #call;
                     JointGeometry { at, force: force.to_vec(), moment: moment.to_vec() }
                 } })
@@ -709,6 +749,9 @@ impl RustFiles<'_, '_> {
                 pub doc: &'static str,
                 pub from: Option<usize>,
                 pub to: Option<usize>,
+                /// Where its friction force and moment (six slots) are in its scope's
+                /// reaction slice, if it has friction.
+                pub friction: Option<usize>,
                 pub geometry: fn(&Params, &Coords, usize) -> JointGeometry,
             }
 

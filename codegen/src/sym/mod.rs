@@ -44,6 +44,9 @@ pub enum Sym {
     /// The value of reaction-sum slot `k`: a family's reactions and loads on a global
     /// body, summed over its members.
     ReactionSum(u32),
+    /// Friction slot `k`: six per joint with friction (force, then moment, in A),
+    /// computed from the reactions of the previous iterate.
+    Friction(u32),
     /// A free variable, used by tests and by expressions that are not part of a model.
     Var(u32),
 }
