@@ -824,6 +824,8 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - 0.5 * t22 * t33 * t15 * t34 * t20 - 0.5 * t35 * t38 * t18 * t15 * t20;
     let t50 = t48 * t22 * t20 + t18 * t49 * t22 * t0 * rE_3
         - t18 * t22 * rE_3 * t47 * t14;
+    let w_cup_1 = t42 * t23 + t18 * t15 * t50 - t18 * t22 * rE_3 * t46 * t14;
+    let w_cup_2 = t13 * t18 * t50 + t42 * t24 + t18 * t22 * t0 * rE_3 * t46;
     let t51 = 1.0 / (t17.powi(2) * t17.sqrt());
     let t52 = t33.powi(2);
     let t53 = phi_d.powi(2);
@@ -987,11 +989,7 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
             [n_rod_1, n_rod_2, n_rod_3],
             [u_rod_1, u_rod_2, u_rod_3],
         ],
-        omega: [
-            t42 * t23 + t18 * t15 * t50 - t18 * t22 * rE_3 * t46 * t14,
-            t13 * t18 * t50 + t42 * t24 + t18 * t22 * t0 * rE_3 * t46,
-            t22 * t46 * t20 + t18 * rE_3 * t50 + t42 * t25,
-        ],
+        omega: [w_cup_1, w_cup_2, t22 * t46 * t20 + t18 * rE_3 * t50 + t42 * t25],
         omega_body: [t42, t46, t50],
         alpha: [t79, t80, t81],
         alpha_body: [
@@ -1628,7 +1626,7 @@ pub fn output_v_gas_lpa(
 ///
 /// force of the moving parts on the case at the ball bearing.
 ///
-/// Source: `model-dsl/models/pump.bax:550`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:605`. Operations: 1.
 #[must_use]
 pub fn output_f_ball_a1(
     _p: &crate::Params,
@@ -1643,7 +1641,7 @@ pub fn output_f_ball_a1(
 }
 /// Output `f_ball_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:551`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:606`. Operations: 1.
 #[must_use]
 pub fn output_f_ball_a2(
     _p: &crate::Params,
@@ -1658,7 +1656,7 @@ pub fn output_f_ball_a2(
 }
 /// Output `f_thrust_a1`.
 ///
-/// Source: `model-dsl/models/pump.bax:552`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:607`. Operations: 1.
 #[must_use]
 pub fn output_f_thrust_a1(
     _p: &crate::Params,
@@ -1673,7 +1671,7 @@ pub fn output_f_thrust_a1(
 }
 /// Output `f_thrust_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:553`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:608`. Operations: 1.
 #[must_use]
 pub fn output_f_thrust_a2(
     _p: &crate::Params,
@@ -1688,7 +1686,7 @@ pub fn output_f_thrust_a2(
 }
 /// Output `f_thrust_a3`.
 ///
-/// Source: `model-dsl/models/pump.bax:554`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:609`. Operations: 1.
 #[must_use]
 pub fn output_f_thrust_a3(
     _p: &crate::Params,
@@ -1703,7 +1701,7 @@ pub fn output_f_thrust_a3(
 }
 /// Output `f_yoke_suction_a1`.
 ///
-/// Source: `model-dsl/models/pump.bax:555`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:610`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_suction_a1(
     _p: &crate::Params,
@@ -1718,7 +1716,7 @@ pub fn output_f_yoke_suction_a1(
 }
 /// Output `f_yoke_suction_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:556`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:611`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_suction_a2(
     _p: &crate::Params,
@@ -1733,7 +1731,7 @@ pub fn output_f_yoke_suction_a2(
 }
 /// Output `f_yoke_suction_a3`.
 ///
-/// Source: `model-dsl/models/pump.bax:557`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:612`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_suction_a3(
     _p: &crate::Params,
@@ -1748,7 +1746,7 @@ pub fn output_f_yoke_suction_a3(
 }
 /// Output `f_yoke_discharge_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:558`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:613`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_discharge_a2(
     _p: &crate::Params,
@@ -1763,7 +1761,7 @@ pub fn output_f_yoke_discharge_a2(
 }
 /// Output `f_yoke_discharge_a3`.
 ///
-/// Source: `model-dsl/models/pump.bax:559`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:614`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_discharge_a3(
     _p: &crate::Params,
@@ -1778,7 +1776,7 @@ pub fn output_f_yoke_discharge_a3(
 }
 /// Output `f_ram_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:560`. Operations: 7.
+/// Source: `model-dsl/models/pump.bax:615`. Operations: 7.
 #[must_use]
 pub fn output_f_ram_a2(
     p: &crate::Params,
@@ -1793,7 +1791,7 @@ pub fn output_f_ram_a2(
 }
 /// Output `f_ram_a3`.
 ///
-/// Source: `model-dsl/models/pump.bax:561`. Operations: 8.
+/// Source: `model-dsl/models/pump.bax:616`. Operations: 8.
 #[must_use]
 pub fn output_f_ram_a3(
     p: &crate::Params,
@@ -1810,7 +1808,7 @@ pub fn output_f_ram_a3(
 ///
 /// torque that drives the main shaft.
 ///
-/// Source: `model-dsl/models/pump.bax:562`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:617`. Operations: 0.
 #[must_use]
 pub fn output_t_input(
     _p: &crate::Params,
@@ -1827,7 +1825,7 @@ pub fn output_t_input(
 ///
 /// pressure on the ram that holds the yoke on its path.
 ///
-/// Source: `model-dsl/models/pump.bax:563`. Operations: 2.
+/// Source: `model-dsl/models/pump.bax:618`. Operations: 2.
 #[must_use]
 pub fn output_p_ram(
     p: &crate::Params,
@@ -1844,7 +1842,7 @@ pub fn output_p_ram(
 ///
 /// power the drive supplies to the shaft.
 ///
-/// Source: `model-dsl/models/pump.bax:574`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:629`. Operations: 1.
 #[must_use]
 pub fn output_power_shaft(
     _p: &crate::Params,
@@ -1862,7 +1860,7 @@ pub fn output_power_shaft(
 ///
 /// power the ram supplies to the yoke.
 ///
-/// Source: `model-dsl/models/pump.bax:575`. Operations: 61.
+/// Source: `model-dsl/models/pump.bax:630`. Operations: 61.
 #[must_use]
 pub fn output_power_ram(
     p: &crate::Params,
@@ -1897,7 +1895,7 @@ pub fn output_power_ram(
 ///
 /// power the pistons do on the oil.
 ///
-/// Source: `model-dsl/models/pump.bax:583`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:638`. Operations: 0.
 #[must_use]
 pub fn output_power_pistons(
     _p: &crate::Params,
@@ -1914,7 +1912,7 @@ pub fn output_power_pistons(
 ///
 /// power that compresses the oil in the cylinders.
 ///
-/// Source: `model-dsl/models/pump.bax:584`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:639`. Operations: 0.
 #[must_use]
 pub fn output_power_compression(
     _p: &crate::Params,
@@ -1931,7 +1929,7 @@ pub fn output_power_compression(
 ///
 /// power lost across the ports and notches.
 ///
-/// Source: `model-dsl/models/pump.bax:585`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:640`. Operations: 0.
 #[must_use]
 pub fn output_power_throttling(
     _p: &crate::Params,
@@ -1948,7 +1946,7 @@ pub fn output_power_throttling(
 ///
 /// power lost by leakage, from cylinder pressure to the suction kidney.
 ///
-/// Source: `model-dsl/models/pump.bax:586`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:641`. Operations: 0.
 #[must_use]
 pub fn output_power_leakage(
     _p: &crate::Params,
@@ -1965,7 +1963,7 @@ pub fn output_power_leakage(
 ///
 /// hydraulic power delivered: into the discharge kidney, less what the suction kidney gives.
 ///
-/// Source: `model-dsl/models/pump.bax:587`. Operations: 18.
+/// Source: `model-dsl/models/pump.bax:642`. Operations: 18.
 #[must_use]
 pub fn output_power_delivered(
     p: &crate::Params,

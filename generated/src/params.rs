@@ -3,7 +3,7 @@
 
 //! Parameters, coordinates and families of the model.
 /// The number of parameters, base and derived.
-pub const N_PARAMS: usize = 132;
+pub const N_PARAMS: usize = 147;
 /// Every parameter of the model, in SI. Names are the seed's wherever the
 /// seed names the quantity.
 #[allow(non_snake_case)]
@@ -273,6 +273,36 @@ pub struct Params {
     pub rCtoY68x: f64,
     /// area of the ram [m^2]
     pub ARAM: f64,
+    /// kinematic viscosity of the oil at working temperature [m^2/s]
+    pub nu_oil: f64,
+    /// relative angular speed below which friction fades to zero [1/s]
+    pub w_slip: f64,
+    /// mean diameter of the main shaft's ball bearing (point 1) [m]
+    pub dm_ball: f64,
+    /// static load rating of the main shaft's ball bearing [N]
+    pub C0_ball: f64,
+    /// mean diameter of the main shaft's tapered-roller bearing (point 2) [m]
+    pub dm_taper: f64,
+    /// mean diameter of the barrel's needle bearings (point 58) [m]
+    pub dm_needle: f64,
+    /// mean diameter of the barrel's thrust ball bearing [m]
+    pub dm_bthrust: f64,
+    /// static load rating of the barrel's thrust ball bearing [N]
+    pub C0_bthrust: f64,
+    /// radius of a cross pin [m]
+    pub r_cross_pin: f64,
+    /// Coulomb coefficient of the cross pins and the yoke pins [1]
+    pub mu_pin: f64,
+    /// radius of a yoke pin [m]
+    pub r_yoke_pin: f64,
+    /// radius of a rod's ball in the drive flange (3.289) [m]
+    pub R_CR1: f64,
+    /// radius of a rod's ball in its piston [m]
+    pub R_CR2: f64,
+    /// length of a piston in its bore, taken as constant (3.275) [m]
+    pub L_bore: f64,
+    /// radial clearance between a piston and its bore [m]
+    pub h_bore: f64,
 }
 impl Params {
     /// Builds the parameter set from values in the order of [`PARAMS`];
@@ -412,6 +442,21 @@ impl Params {
             rCtoY67x: values[129usize],
             rCtoY68x: values[130usize],
             ARAM: values[131usize],
+            nu_oil: values[132usize],
+            w_slip: values[133usize],
+            dm_ball: values[134usize],
+            C0_ball: values[135usize],
+            dm_taper: values[136usize],
+            dm_needle: values[137usize],
+            dm_bthrust: values[138usize],
+            C0_bthrust: values[139usize],
+            r_cross_pin: values[140usize],
+            mu_pin: values[141usize],
+            r_yoke_pin: values[142usize],
+            R_CR1: values[143usize],
+            R_CR2: values[144usize],
+            L_bore: values[145usize],
+            h_bore: values[146usize],
         };
         p.Ac = std::f64::consts::PI * p.rp.powi(2);
         p.Ace = std::f64::consts::FRAC_PI_4 * (p.R2 - p.R3).powi(2)
@@ -563,6 +608,21 @@ impl Params {
             self.rCtoY67x,
             self.rCtoY68x,
             self.ARAM,
+            self.nu_oil,
+            self.w_slip,
+            self.dm_ball,
+            self.C0_ball,
+            self.dm_taper,
+            self.dm_needle,
+            self.dm_bthrust,
+            self.C0_bthrust,
+            self.r_cross_pin,
+            self.mu_pin,
+            self.r_yoke_pin,
+            self.R_CR1,
+            self.R_CR2,
+            self.L_bore,
+            self.h_bore,
         ]
     }
 }
@@ -1887,6 +1947,156 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         lower: Some((0.0, true)),
         derived: false,
         source: "model-dsl/models/pump.bax:447",
+    },
+    crate::ParamInfo {
+        name: "nu_oil",
+        dim: [4i8, 0i8, -2i8, 0i8],
+        unit: "m^2/s",
+        doc: "kinematic viscosity of the oil at working temperature",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:461",
+    },
+    crate::ParamInfo {
+        name: "w_slip",
+        dim: [0i8, 0i8, -2i8, 0i8],
+        unit: "1/s",
+        doc: "relative angular speed below which friction fades to zero",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:462",
+    },
+    crate::ParamInfo {
+        name: "dm_ball",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "mean diameter of the main shaft's ball bearing (point 1)",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:463",
+    },
+    crate::ParamInfo {
+        name: "C0_ball",
+        dim: [2i8, 2i8, -4i8, 0i8],
+        unit: "N",
+        doc: "static load rating of the main shaft's ball bearing",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:464",
+    },
+    crate::ParamInfo {
+        name: "dm_taper",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "mean diameter of the main shaft's tapered-roller bearing (point 2)",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:465",
+    },
+    crate::ParamInfo {
+        name: "dm_needle",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "mean diameter of the barrel's needle bearings (point 58)",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:466",
+    },
+    crate::ParamInfo {
+        name: "dm_bthrust",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "mean diameter of the barrel's thrust ball bearing",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:467",
+    },
+    crate::ParamInfo {
+        name: "C0_bthrust",
+        dim: [2i8, 2i8, -4i8, 0i8],
+        unit: "N",
+        doc: "static load rating of the barrel's thrust ball bearing",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:468",
+    },
+    crate::ParamInfo {
+        name: "r_cross_pin",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "radius of a cross pin",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:469",
+    },
+    crate::ParamInfo {
+        name: "mu_pin",
+        dim: [0i8, 0i8, 0i8, 0i8],
+        unit: "1",
+        doc: "Coulomb coefficient of the cross pins and the yoke pins",
+        default: None,
+        lower: Some((0.0, false)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:470",
+    },
+    crate::ParamInfo {
+        name: "r_yoke_pin",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "radius of a yoke pin",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:471",
+    },
+    crate::ParamInfo {
+        name: "R_CR1",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "radius of a rod's ball in the drive flange (3.289)",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:472",
+    },
+    crate::ParamInfo {
+        name: "R_CR2",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "radius of a rod's ball in its piston",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:473",
+    },
+    crate::ParamInfo {
+        name: "L_bore",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "length of a piston in its bore, taken as constant (3.275)",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:474",
+    },
+    crate::ParamInfo {
+        name: "h_bore",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "radial clearance between a piston and its bore",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:475",
     },
 ];
 /// The generalized coordinates driven from outside, each with its first and

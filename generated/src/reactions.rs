@@ -186,7 +186,7 @@ pub fn mass_ram(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperties 
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:449`. Operations: 2.
+/// Source: `model-dsl/models/pump.bax:487`. Operations: 2.
 #[must_use]
 pub fn joint_ball_bearing(
     p: &crate::Params,
@@ -198,7 +198,7 @@ pub fn joint_ball_bearing(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:453`. Operations: 2.
+/// Source: `model-dsl/models/pump.bax:492`. Operations: 2.
 #[must_use]
 pub fn joint_thrust_bearing(
     p: &crate::Params,
@@ -210,7 +210,7 @@ pub fn joint_thrust_bearing(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:457`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:497`. Operations: 0.
 #[must_use]
 pub fn joint_input_torque(
     _p: &crate::Params,
@@ -222,7 +222,7 @@ pub fn joint_input_torque(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:461`. Operations: 21.
+/// Source: `model-dsl/models/pump.bax:501`. Operations: 21.
 #[must_use]
 pub fn joint_input_pins(
     p: &crate::Params,
@@ -251,7 +251,7 @@ pub fn joint_input_pins(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:466`. Operations: 18.
+/// Source: `model-dsl/models/pump.bax:507`. Operations: 18.
 #[must_use]
 pub fn joint_intermediate_pins(
     p: &crate::Params,
@@ -276,7 +276,7 @@ pub fn joint_intermediate_pins(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:471`. Operations: 22.
+/// Source: `model-dsl/models/pump.bax:513`. Operations: 22.
 #[must_use]
 pub fn joint_telescope(
     p: &crate::Params,
@@ -305,7 +305,7 @@ pub fn joint_telescope(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:476`. Operations: 38.
+/// Source: `model-dsl/models/pump.bax:518`. Operations: 38.
 #[must_use]
 pub fn joint_output_pins(
     p: &crate::Params,
@@ -342,7 +342,7 @@ pub fn joint_output_pins(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:481`. Operations: 39.
+/// Source: `model-dsl/models/pump.bax:524`. Operations: 39.
 #[must_use]
 pub fn joint_barrel_pins(
     p: &crate::Params,
@@ -379,7 +379,7 @@ pub fn joint_barrel_pins(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:486`. Operations: 14.
+/// Source: `model-dsl/models/pump.bax:530`. Operations: 14.
 #[must_use]
 pub fn joint_needle_front(
     p: &crate::Params,
@@ -401,7 +401,7 @@ pub fn joint_needle_front(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:490`. Operations: 14.
+/// Source: `model-dsl/models/pump.bax:535`. Operations: 14.
 #[must_use]
 pub fn joint_needle_rear(
     p: &crate::Params,
@@ -423,7 +423,7 @@ pub fn joint_needle_rear(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:494`. Operations: 8.
+/// Source: `model-dsl/models/pump.bax:540`. Operations: 8.
 #[must_use]
 pub fn joint_barrel_thrust(
     p: &crate::Params,
@@ -438,7 +438,7 @@ pub fn joint_barrel_thrust(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:498`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:545`. Operations: 1.
 #[must_use]
 pub fn joint_yoke_pin_suction(
     p: &crate::Params,
@@ -451,7 +451,7 @@ pub fn joint_yoke_pin_suction(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:502`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:550`. Operations: 1.
 #[must_use]
 pub fn joint_yoke_pin_discharge(
     p: &crate::Params,
@@ -464,7 +464,7 @@ pub fn joint_yoke_pin_discharge(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:506`. Operations: 19.
+/// Source: `model-dsl/models/pump.bax:555`. Operations: 19.
 #[must_use]
 pub fn joint_link_pin_yoke(
     p: &crate::Params,
@@ -483,7 +483,7 @@ pub fn joint_link_pin_yoke(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:510`. Operations: 38.
+/// Source: `model-dsl/models/pump.bax:559`. Operations: 38.
 #[must_use]
 pub fn joint_link_pin_ram(
     p: &crate::Params,
@@ -505,7 +505,7 @@ pub fn joint_link_pin_ram(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:514`. Operations: 47.
+/// Source: `model-dsl/models/pump.bax:563`. Operations: 47.
 #[must_use]
 pub fn joint_ram_bore(
     p: &crate::Params,
@@ -537,7 +537,7 @@ pub fn joint_ram_bore(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:519`. Operations: 48.
+/// Source: `model-dsl/models/pump.bax:568`. Operations: 48.
 #[must_use]
 pub fn joint_ram_force(
     p: &crate::Params,
@@ -570,7 +570,7 @@ pub fn joint_ram_force(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:527`. Operations: 88.
+/// Source: `model-dsl/models/pump.bax:579`. Operations: 88.
 #[must_use]
 pub fn joint_rod_cup(
     p: &crate::Params,
@@ -614,7 +614,7 @@ pub fn joint_rod_cup(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:532`. Operations: 71.
+/// Source: `model-dsl/models/pump.bax:585`. Operations: 71.
 #[must_use]
 pub fn joint_rod_ball(
     p: &crate::Params,
@@ -646,7 +646,7 @@ pub fn joint_rod_ball(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:536`. Operations: 82.
+/// Source: `model-dsl/models/pump.bax:590`. Operations: 82.
 #[must_use]
 pub fn joint_bore(
     p: &crate::Params,
@@ -690,7 +690,7 @@ pub fn joint_bore(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:541`. Operations: 81.
+/// Source: `model-dsl/models/pump.bax:596`. Operations: 81.
 #[must_use]
 pub fn load_pressure(
     p: &crate::Params,
@@ -733,7 +733,7 @@ pub fn load_pressure(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:545`. Operations: 30.
+/// Source: `model-dsl/models/pump.bax:600`. Operations: 30.
 #[must_use]
 pub fn load_pressure_on_barrel(
     p: &crate::Params,
@@ -780,7 +780,7 @@ pub fn load_pressure_on_barrel(
 /// - `rod_cup`: force along A.e3
 /// - `rod_cup`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 2139.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 2201.
 #[must_use]
 pub fn reactions_i_0_system(
     p: &crate::Params,
@@ -842,239 +842,252 @@ pub fn reactions_i_0_system(
     let u_rod_2 = t21 * t23;
     let t31 = rB_1 + t29;
     let u_rod_3 = t23 * rE_3;
-    let t32 = 1.0 / t13.sqrt();
-    let t33 = t9.cos();
-    let t34 = t5 * (2.0 * t0 * t1 * theta_d * t7 - 2.0 * t6 * t4 * phi_d * t2)
+    let t32 = -(t4 * p.r * t1 * theta_dd);
+    let t33 = theta_d.powi(2);
+    let t34 = -(p.Ry * t33 * t1);
+    let t35 = 1.0 / t13.sqrt();
+    let t36 = t9.cos();
+    let t37 = t5 * (2.0 * t0 * t1 * theta_d * t7 - 2.0 * t6 * t4 * phi_d * t2)
         + 2.0 * t6 * t4 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t4 * phi_d * t11 * t2 - 2.0 * theta_d * t10 * t7 * t33) * p.R
+        + 2.0 * (4.0 * t4 * phi_d * t11 * t2 - 2.0 * theta_d * t10 * t7 * t36) * p.R
             * p.r + 2.0 * t4 * t1 * theta_d * rK_3 * t12
         - 2.0 * phi_d * t0 * rK_3 * t12 * t2 - 2.0 * t0 * t1 * theta_d * t8;
-    let t35 = t4 * p.R * t1 * theta_d + t0 * theta_d * rK_3 + 0.5 * t32 * t34
+    let t38 = t4 * p.R * t1 * theta_d + t0 * theta_d * rK_3 + 0.5 * t35 * t37
         - p.R * phi_d * t0 * t2;
-    let t36 = -(2.0 * t35 * t1 * theta_d);
-    let t37 = theta_d.powi(2);
-    let t38 = t37 * t14 * t0;
-    let t39 = -(p.Ry * t1 * theta_dd);
-    let t40 = t4 * p.r * t0 * theta_dd;
-    let t41 = -(2.0 * p.r * phi_d * t0 * theta_d * t2);
-    let t42 = phi_d.powi(2);
-    let t43 = t2.powi(2);
-    let t44 = 4.0 * t4 * phi_dd * t11 * t2 + t37 * t11 * t7 + 4.0 * t42 * t11 * t7
-        + 8.0 * t4 * phi_d * theta_d * t10 * t33 * t2 - 2.0 * t10 * t7 * t33 * theta_dd
-        - 4.0 * t42 * t43 * t11 - t37 * t33.powi(2) * t7;
-    let t45 = t1.powi(2);
-    let t46 = 2.0 * t0 * t1 * t7 * theta_dd + 2.0 * t6 * t42 * t43 + 2.0 * t37 * t45 * t7
-        - 2.0 * t6 * t4 * phi_dd * t2 - 2.0 * t6 * t37 * t7
-        - 8.0 * t4 * phi_d * t0 * t1 * theta_d * t2 - 2.0 * t6 * t42 * t7;
-    let t47 = 6.0 * t4 * p.R * t37 * t0 * t1 * rK_3 + 2.0 * p.R * p.r * t44
+    let t39 = -(2.0 * t38 * t0 * theta_d);
+    let t40 = phi_dd * p.r * t0 * t2;
+    let t41 = -(t14 * t0 * theta_dd);
+    let t42 = -(t33 * t14 * t1);
+    let t43 = phi_d.powi(2);
+    let t44 = t2.powi(2);
+    let t45 = 4.0 * t4 * phi_dd * t11 * t2 + t33 * t11 * t7 + 4.0 * t43 * t11 * t7
+        + 8.0 * t4 * phi_d * theta_d * t10 * t36 * t2 - 2.0 * t10 * t7 * t36 * theta_dd
+        - 4.0 * t43 * t44 * t11 - t33 * t36.powi(2) * t7;
+    let t46 = t1.powi(2);
+    let t47 = 2.0 * t0 * t1 * t7 * theta_dd + 2.0 * t6 * t43 * t44 + 2.0 * t33 * t46 * t7
+        - 2.0 * t6 * t4 * phi_dd * t2 - 2.0 * t6 * t33 * t7
+        - 8.0 * t4 * phi_d * t0 * t1 * theta_d * t2 - 2.0 * t6 * t43 * t7;
+    let t48 = 6.0 * t4 * p.R * t33 * t0 * t1 * rK_3 + 2.0 * p.R * p.r * t45
         + 2.0 * t4 * t1 * rK_3 * t12 * theta_dd + 2.0 * t6 * t4 * p.R * rK_3 * theta_dd
-        + 2.0 * t6 * t37 * t8 + t5 * t46 - 2.0 * t4 * t37 * t0 * rK_3 * t12
-        - 2.0 * t4 * t42 * t0 * rK_3 * t12 - 2.0 * t0 * t1 * t8 * theta_dd
+        + 2.0 * t6 * t33 * t8 + t5 * t47 - 2.0 * t4 * t33 * t0 * rK_3 * t12
+        - 2.0 * t4 * t43 * t0 * rK_3 * t12 - 2.0 * t0 * t1 * t8 * theta_dd
         - 2.0 * phi_dd * t0 * rK_3 * t12 * t2
-        - 4.0 * t6 * p.R * phi_d * theta_d * rK_3 * t2 - 2.0 * t37 * t45 * t8
+        - 4.0 * t6 * p.R * phi_d * theta_d * rK_3 * t2 - 2.0 * t33 * t46 * t8
         - 4.0 * phi_d * t1 * theta_d * rK_3 * t12 * t2;
-    let t48 = t37 * t1 * rK_3 + t4 * p.R * t1 * theta_dd + 0.5 * t47 * t32
-        + t0 * rK_3 * theta_dd - t4 * p.R * t42 * t0 - p.R * phi_dd * t0 * t2
-        - t4 * p.R * t37 * t0 - 2.0 * p.R * phi_d * t1 * theta_d * t2
-        - 0.25 * t34.powi(2) / (t13 * t13.sqrt());
-    let t49 = -(t48 * t0);
-    let t50 = p.Ry * t37 * t0;
-    let t51 = t4 * p.r * t37 * t1;
-    let t52 = phi_dd * p.r * t1 * t2;
-    let t53 = -(t14 * t1 * theta_dd);
-    let t54 = t4 * p.r * t42 * t1;
-    let t55 = p.Ac * xf[0] * t0 + t4 * lf[8] * t1 + lf[7] * t1 * t2 + p.g * p.Mp
-        - (t36 + t38 + t37 * t0 * p.rWP + t39 + t40 + t41 + t49 + t50 + t51 + t52 + t53
-            + t54 - t1 * p.rWP * theta_dd) * p.Mp;
-    let t56 = -(t4 * p.r * t1 * theta_dd);
-    let t57 = -(p.Ry * t37 * t1);
-    let t58 = -(2.0 * t35 * t0 * theta_d);
-    let t59 = phi_dd * p.r * t0 * t2;
-    let t60 = -(t14 * t0 * theta_dd);
-    let t61 = -(t37 * t14 * t1);
-    let t62 = t48 * t1;
-    let t63 = t4 * p.r * t37 * t0;
-    let t64 = t4 * p.r * t42 * t0;
-    let t65 = -(p.Ry * t0 * theta_dd);
-    let t66 = 2.0 * p.r * phi_d * t1 * theta_d * t2;
-    let t67 = -((t56 + t57 + t58 + t59 + t60 + t61 + t62 + t63 + t64 + t65 + t66
-        - t37 * t1 * p.rWP - t0 * p.rWP * theta_dd) * p.Mp);
-    let t68 = t4 * p.r * phi_d - t4 * p.R * phi_d;
-    let t69 = t35 * t1 + p.r * phi_d * t0 * t2 - p.Ry * t0 * theta_d - t14 * t0 * theta_d
+    let t49 = t33 * t1 * rK_3 + t4 * p.R * t1 * theta_dd + 0.5 * t48 * t35
+        + t0 * rK_3 * theta_dd - t4 * p.R * t43 * t0 - p.R * phi_dd * t0 * t2
+        - t4 * p.R * t33 * t0 - 2.0 * p.R * phi_d * t1 * theta_d * t2
+        - 0.25 * t37.powi(2) / (t13 * t13.sqrt());
+    let t50 = t49 * t1;
+    let t51 = t4 * p.r * t33 * t0;
+    let t52 = t4 * p.r * t43 * t0;
+    let t53 = -(p.Ry * t0 * theta_dd);
+    let t54 = 2.0 * p.r * phi_d * t1 * theta_d * t2;
+    let t55 = -((t32 + t34 + t39 + t40 + t41 + t42 + t50 + t51 + t52 + t53 + t54
+        - t33 * t1 * p.rWP - t0 * p.rWP * theta_dd) * p.Mp);
+    let t56 = -(2.0 * t38 * t1 * theta_d);
+    let t57 = t33 * t14 * t0;
+    let t58 = -(p.Ry * t1 * theta_dd);
+    let t59 = t4 * p.r * t0 * theta_dd;
+    let t60 = -(2.0 * p.r * phi_d * t0 * theta_d * t2);
+    let t61 = -(t49 * t0);
+    let t62 = p.Ry * t33 * t0;
+    let t63 = t4 * p.r * t33 * t1;
+    let t64 = phi_dd * p.r * t1 * t2;
+    let t65 = -(t14 * t1 * theta_dd);
+    let t66 = t4 * p.r * t43 * t1;
+    let t67 = lf[25] + p.Ac * xf[0] * t0 + t4 * lf[8] * t1 + lf[7] * t1 * t2 + p.g * p.Mp
+        - lf[19]
+        - (t56 + t57 + t33 * t0 * p.rWP + t58 + t59 + t60 + t61 + t62 + t63 + t64 + t65
+            + t66 - t1 * p.rWP * theta_dd) * p.Mp;
+    let t68 = t1
+        * (t4 * lf[8] * t0 + lf[26] + lf[7] * t0 * t2 + t55 - p.Ac * xf[0] * t1 - lf[20])
+        - t0 * t67;
+    let t69 = t4 * p.r * phi_d - t4 * p.R * phi_d;
+    let t70 = t38 * t1 + p.r * phi_d * t0 * t2 - p.Ry * t0 * theta_d - t14 * t0 * theta_d
         - t4 * p.r * t1 * theta_d;
-    let t70 = t4 * p.r * t0 * theta_d + p.r * phi_d * t1 * t2 - p.Ry * t1 * theta_d
-        - p.R * phi_d * t2 - t14 * t1 * theta_d - t35 * t0;
-    let t71 = 2.0 * t68 * t3 + 2.0 * rE_3 * t69 + 2.0 * t21 * t70;
-    let t72 = 1.0 / (t22 * t22.sqrt());
-    let t73 = t4 * phi_dd * p.r + p.R * t42 * t2 - p.r * t42 * t2 - t4 * p.R * phi_dd;
-    let t74 = t36 + t38 + t39 + t40 + t41 + t49 + t50 + t51 + t52 + t53 + t54
-        - t4 * p.R * t42 - p.R * phi_dd * t2;
-    let t75 = t56 + t57 + t58 + t59 + t60 + t61 + t62 + t63 + t64 + t65 + t66;
-    let t76 = t69.powi(2);
-    let t77 = 2.0 * t73 * t3 + 2.0 * t70.powi(2) + 2.0 * t21 * t74 + 2.0 * rE_3 * t75
-        + 2.0 * t68.powi(2) + 2.0 * t76;
-    let t78 = 1.0 / (t22.powi(2) * t22.sqrt());
-    let t79 = t71.powi(2);
-    let t80 = t4 * p.R * phi_dd + t23 * t73 * p.rCR + 0.75 * t78 * t3 * p.rCR * t79
-        - p.R * t42 * t2 - t68 * t71 * t72 * p.rCR - 0.5 * t3 * t72 * p.rCR * t77;
-    let t81 = t23 * p.rCR * t74 + p.R * phi_dd * t2 + 0.75 * t78 * t21 * p.rCR * t79
-        + t4 * p.R * t42 - t70 * t71 * t72 * p.rCR - 0.5 * t21 * t72 * p.rCR * t77;
-    let t82 = (t23 * t75 * p.rCR + 0.75 * t78 * rE_3 * p.rCR * t79
-        - t71 * t72 * t69 * p.rCR - 0.5 * rE_3 * t72 * p.rCR * t77) * p.MCR;
-    let t83 = 1.0 / t22;
-    let t84 = t23 * t3 * t2 - t21 * t23 * t4;
-    let t85 = t83 * t18 + t84.powi(2);
-    let t86 = 1.0 / t85.sqrt();
-    let t87 = 1.0 / (t85 * t85.sqrt());
-    let t88 = 0.5 * t21 * t4 * t71 * t72 + t23 * t68 * t2 + t23 * t4 * phi_d * t3
-        + t21 * t23 * phi_d * t2 - t23 * t4 * t70 - 0.5 * t71 * t3 * t72 * t2;
-    let t89 = 1.0 / t22.powi(2);
-    let t90 = 2.0 * t88 * t84 + 2.0 * t83 * rE_3 * t69 - t71 * t89 * t18;
-    let t91 = t23 * t86 * t4 * t69 - 0.5 * t86 * t4 * rE_3 * t71 * t72
-        - t23 * t86 * rE_3 * phi_d * t2 - 0.5 * t87 * t90 * t23 * t4 * rE_3;
-    let t92 = 0.5 * t86 * rE_3 * t71 * t72 * t2 + 0.5 * t87 * t90 * t23 * rE_3 * t2
-        - t23 * t86 * t4 * rE_3 * phi_d - t23 * t86 * t69 * t2;
-    let t93 = t86 * t88 - 0.5 * t87 * t90 * t84;
-    let t94 = t21 * t23 * t4 * t42 + 2.0 * t23 * t70 * phi_d * t2
-        + t23 * t4 * phi_dd * t3 + t23 * t73 * t2 + t21 * t23 * phi_dd * t2
-        + 0.75 * t78 * t3 * t79 * t2 + 0.5 * t21 * t4 * t72 * t77
-        + 2.0 * t23 * t4 * t68 * phi_d + t4 * t70 * t71 * t72 - t23 * t42 * t3 * t2
-        - 0.75 * t78 * t21 * t4 * t79 - t23 * t4 * t74 - 0.5 * t3 * t72 * t77 * t2
-        - t68 * t71 * t72 * t2 - t4 * t71 * phi_d * t3 * t72
-        - t21 * t71 * phi_d * t72 * t2;
-    let t95 = 1.0 / (t85.powi(2) * t85.sqrt());
-    let t96 = t90.powi(2);
-    let t97 = 1.0 / t22.powi(3);
-    let t98 = 2.0 * t97 * t18 * t79 + 2.0 * t94 * t84 + 2.0 * t83 * rE_3 * t75
-        + 2.0 * t83 * t76 + 2.0 * t88.powi(2) - 4.0 * rE_3 * t71 * t89 * t69
-        - t89 * t18 * t77;
-    let t99 = t86 * rE_3 * t71 * phi_d * t72 * t2 + 0.75 * t95 * t23 * t4 * rE_3 * t96
-        + 0.5 * t87 * t90 * t4 * rE_3 * t71 * t72 + 0.75 * t78 * t86 * t4 * rE_3 * t79
-        + t23 * t86 * t4 * t75 + t87 * t90 * t23 * rE_3 * phi_d * t2
-        - 2.0 * t23 * t86 * phi_d * t69 * t2 - t87 * t90 * t23 * t4 * t69
-        - t23 * t86 * rE_3 * phi_dd * t2 - 0.5 * t86 * t4 * rE_3 * t72 * t77
-        - 0.5 * t87 * t23 * t4 * rE_3 * t98 - t23 * t86 * t4 * rE_3 * t42
-        - t86 * t4 * t71 * t72 * t69;
-    let t100 = 0.5 * t87 * t23 * rE_3 * t98 * t2 + t87 * t90 * t23 * t4 * rE_3 * phi_d
-        + 0.5 * t86 * rE_3 * t72 * t77 * t2 + t86 * t4 * rE_3 * t71 * phi_d * t72
-        + t87 * t90 * t23 * t69 * t2 + t23 * t86 * rE_3 * t42 * t2
-        + t86 * t71 * t72 * t69 * t2 - 0.75 * t78 * t86 * rE_3 * t79 * t2
-        - 0.5 * t87 * t90 * rE_3 * t71 * t72 * t2 - t23 * t86 * t75 * t2
-        - 0.75 * t95 * t23 * rE_3 * t96 * t2 - t23 * t86 * t4 * rE_3 * phi_dd
-        - 2.0 * t23 * t86 * t4 * phi_d * t69;
-    let t101 = t23 * t70 * t91
+    let t71 = t4 * p.r * t0 * theta_d + p.r * phi_d * t1 * t2 - p.Ry * t1 * theta_d
+        - p.R * phi_d * t2 - t14 * t1 * theta_d - t38 * t0;
+    let t72 = 2.0 * t69 * t3 + 2.0 * rE_3 * t70 + 2.0 * t21 * t71;
+    let t73 = 1.0 / (t22 * t22.sqrt());
+    let t74 = t4 * phi_dd * p.r + p.R * t43 * t2 - p.r * t43 * t2 - t4 * p.R * phi_dd;
+    let t75 = t56 + t57 + t58 + t59 + t60 + t61 + t62 + t63 + t64 + t65 + t66
+        - t4 * p.R * t43 - p.R * phi_dd * t2;
+    let t76 = t32 + t34 + t39 + t40 + t41 + t42 + t50 + t51 + t52 + t53 + t54;
+    let t77 = t70.powi(2);
+    let t78 = 2.0 * t74 * t3 + 2.0 * t71.powi(2) + 2.0 * t21 * t75 + 2.0 * rE_3 * t76
+        + 2.0 * t69.powi(2) + 2.0 * t77;
+    let t79 = 1.0 / (t22.powi(2) * t22.sqrt());
+    let t80 = t72.powi(2);
+    let t81 = t4 * p.R * phi_dd + t23 * t74 * p.rCR + 0.75 * t79 * t3 * p.rCR * t80
+        - p.R * t43 * t2 - t69 * t72 * t73 * p.rCR - 0.5 * t3 * t73 * p.rCR * t78;
+    let t82 = t23 * p.rCR * t75 + p.R * phi_dd * t2 + 0.75 * t79 * t21 * p.rCR * t80
+        + t4 * p.R * t43 - t71 * t72 * t73 * p.rCR - 0.5 * t21 * t73 * p.rCR * t78;
+    let t83 = -((t23 * t76 * p.rCR + 0.75 * t79 * rE_3 * p.rCR * t80
+        - t72 * t73 * t70 * p.rCR - 0.5 * rE_3 * t73 * p.rCR * t78) * p.MCR);
+    let t84 = 1.0 / t22;
+    let t85 = t23 * t3 * t2 - t21 * t23 * t4;
+    let t86 = t84 * t18 + t85.powi(2);
+    let t87 = 1.0 / t86.sqrt();
+    let t88 = 1.0 / (t86 * t86.sqrt());
+    let t89 = 0.5 * t21 * t4 * t72 * t73 + t23 * t69 * t2 + t23 * t4 * phi_d * t3
+        + t21 * t23 * phi_d * t2 - t23 * t4 * t71 - 0.5 * t72 * t3 * t73 * t2;
+    let t90 = 1.0 / t22.powi(2);
+    let t91 = 2.0 * t89 * t85 + 2.0 * t84 * rE_3 * t70 - t72 * t90 * t18;
+    let t92 = t23 * t87 * t4 * t70 - 0.5 * t87 * t4 * rE_3 * t72 * t73
+        - t23 * t87 * rE_3 * phi_d * t2 - 0.5 * t88 * t91 * t23 * t4 * rE_3;
+    let t93 = 0.5 * t87 * rE_3 * t72 * t73 * t2 + 0.5 * t88 * t91 * t23 * rE_3 * t2
+        - t23 * t87 * t4 * rE_3 * phi_d - t23 * t87 * t70 * t2;
+    let t94 = t87 * t89 - 0.5 * t88 * t91 * t85;
+    let t95 = t21 * t23 * t4 * t43 + 2.0 * t23 * t71 * phi_d * t2
+        + t23 * t4 * phi_dd * t3 + t23 * t74 * t2 + t21 * t23 * phi_dd * t2
+        + 0.75 * t79 * t3 * t80 * t2 + 0.5 * t21 * t4 * t73 * t78
+        + 2.0 * t23 * t4 * t69 * phi_d + t4 * t71 * t72 * t73 - t23 * t43 * t3 * t2
+        - 0.75 * t79 * t21 * t4 * t80 - t23 * t4 * t75 - 0.5 * t3 * t73 * t78 * t2
+        - t69 * t72 * t73 * t2 - t4 * t72 * phi_d * t3 * t73
+        - t21 * t72 * phi_d * t73 * t2;
+    let t96 = 1.0 / (t86.powi(2) * t86.sqrt());
+    let t97 = t91.powi(2);
+    let t98 = 1.0 / t22.powi(3);
+    let t99 = 2.0 * t98 * t18 * t80 + 2.0 * t95 * t85 + 2.0 * t84 * rE_3 * t76
+        + 2.0 * t84 * t77 + 2.0 * t89.powi(2) - 4.0 * rE_3 * t72 * t90 * t70
+        - t90 * t18 * t78;
+    let t100 = t87 * rE_3 * t72 * phi_d * t73 * t2 + 0.75 * t96 * t23 * t4 * rE_3 * t97
+        + 0.5 * t88 * t91 * t4 * rE_3 * t72 * t73 + 0.75 * t79 * t87 * t4 * rE_3 * t80
+        + t23 * t87 * t4 * t76 + t88 * t91 * t23 * rE_3 * phi_d * t2
+        - 2.0 * t23 * t87 * phi_d * t70 * t2 - t88 * t91 * t23 * t4 * t70
+        - t23 * t87 * rE_3 * phi_dd * t2 - 0.5 * t87 * t4 * rE_3 * t73 * t78
+        - 0.5 * t88 * t23 * t4 * rE_3 * t99 - t23 * t87 * t4 * rE_3 * t43
+        - t87 * t4 * t72 * t73 * t70;
+    let t101 = 0.5 * t88 * t23 * rE_3 * t99 * t2 + t88 * t91 * t23 * t4 * rE_3 * phi_d
+        + 0.5 * t87 * rE_3 * t73 * t78 * t2 + t87 * t4 * rE_3 * t72 * phi_d * t73
+        + t88 * t91 * t23 * t70 * t2 + t23 * t87 * rE_3 * t43 * t2
+        + t87 * t72 * t73 * t70 * t2 - 0.75 * t79 * t87 * rE_3 * t80 * t2
+        - 0.5 * t88 * t91 * rE_3 * t72 * t73 * t2 - t23 * t87 * t76 * t2
+        - 0.75 * t96 * t23 * rE_3 * t97 * t2 - t23 * t87 * t4 * rE_3 * phi_dd
+        - 2.0 * t23 * t87 * t4 * phi_d * t70;
+    let t102 = t23 * t71 * t92
         + t23 * rE_3
-            * (t86 * t94 + 0.75 * t95 * t96 * t84 - t87 * t90 * t88
-                - 0.5 * t87 * t98 * t84) + t23 * t69 * t93 + t23 * t68 * t92
-        + t21 * t23 * t99 + t23 * t3 * t100 - 0.5 * t71 * t92 * t3 * t72
-        - 0.5 * rE_3 * t71 * t72 * t93 - 0.5 * t21 * t71 * t91 * t72;
-    let t102 = -(t21 * t83 * t86 * rE_3 * t2) - t83 * t86 * t4 * rE_3 * t3;
-    let t103 = t23 * t68 - 0.5 * t71 * t3 * t72;
-    let t104 = t83 * t86 * t4 * t18 - t21 * t23 * t86 * t84;
-    let t105 = t23 * t69 - 0.5 * rE_3 * t71 * t72;
-    let t106 = t83 * t86 * t18 * t2 + t23 * t86 * t3 * t84;
-    let t107 = t23 * t70 - 0.5 * t21 * t71 * t72;
-    let t108 = t103 * t104 + t105 * t102 + t106 * t107;
-    let t109 = 2.0 * t83 * t86 * t4 * rE_3 * t69 + 0.5 * t21 * t86 * t71 * t72 * t84
-        + 0.5 * t21 * t87 * t90 * t23 * t84 - t21 * t23 * t86 * t88
-        - t83 * t86 * phi_d * t18 * t2 - 0.5 * t87 * t83 * t90 * t4 * t18
-        - t86 * t4 * t71 * t89 * t18 - t23 * t86 * t70 * t84;
-    let t110 = t21 * t86 * rE_3 * t71 * t89 * t2 + t83 * t86 * rE_3 * phi_d * t3 * t2
-        + 0.5 * t21 * t87 * t83 * t90 * rE_3 * t2
-        + 0.5 * t87 * t83 * t90 * t4 * rE_3 * t3 + t86 * t4 * rE_3 * t71 * t89 * t3
-        - t83 * t86 * t4 * t3 * t69 - t21 * t83 * t86 * t69 * t2
-        - t83 * t86 * t4 * t68 * rE_3 - t83 * t86 * rE_3 * t70 * t2
-        - t21 * t83 * t86 * t4 * rE_3 * phi_d;
-    let t111 = 2.0 * t83 * t86 * rE_3 * t69 * t2 + t23 * t86 * t88 * t3
-        + t83 * t86 * t4 * phi_d * t18 + t23 * t86 * t68 * t84
-        - t86 * t71 * t89 * t18 * t2 - 0.5 * t87 * t83 * t90 * t18 * t2
-        - 0.5 * t86 * t71 * t3 * t72 * t84 - 0.5 * t87 * t90 * t23 * t3 * t84;
-    let t112 = t110 * t86 * t84 + t23 * t111 * t86 * t4 * rE_3
-        - t23 * t86 * rE_3 * t109 * t2;
-    let t113 = t106
-        * (0.75 * t78 * t21 * t79 + t23 * t74 - t70 * t71 * t72 - 0.5 * t21 * t72 * t77)
-        + t110 * t105 + t111 * t107 + t103 * t109
-        + (0.75 * t78 * t3 * t79 + t23 * t73 - t68 * t71 * t72 - 0.5 * t3 * t72 * t77)
-            * t104
-        + t102
-            * (t23 * t75 + 0.75 * t78 * rE_3 * t79 - 0.5 * rE_3 * t72 * t77
-                - t71 * t72 * t69);
-    let t114 = t23 * t92 * t3 + t21 * t23 * t91 + t23 * rE_3 * t93;
-    let t115 = 2.0 * t21 * t86 * t71 * t89 * t69 * t2
-        + 2.0 * t86 * t4 * t71 * t89 * t3 * t69 + t87 * t83 * t90 * t4 * t68 * rE_3
-        + 2.0 * t86 * rE_3 * t70 * t71 * t89 * t2 + t21 * t87 * t83 * t90 * t69 * t2
-        + 2.0 * t83 * t86 * phi_d * t3 * t69 * t2 + t87 * t83 * t90 * rE_3 * t70 * t2
-        + 0.5 * t21 * t87 * t83 * rE_3 * t98 * t2 + t86 * t4 * rE_3 * t89 * t3 * t77
-        + t21 * t86 * rE_3 * t89 * t77 * t2
-        + 2.0 * t21 * t86 * t4 * rE_3 * t71 * phi_d * t89
-        + t83 * t86 * rE_3 * phi_dd * t3 * t2 + t21 * t83 * t86 * rE_3 * t42 * t2
-        + t21 * t87 * t83 * t90 * t4 * rE_3 * phi_d
-        + 2.0 * t86 * t4 * t68 * rE_3 * t71 * t89
-        + 2.0 * t83 * t86 * t68 * rE_3 * phi_d * t2
-        + 0.5 * t87 * t83 * t4 * rE_3 * t98 * t3 + t83 * t86 * t4 * rE_3 * t42 * t3
-        + t87 * t83 * t90 * t4 * t3 * t69 - 2.0 * t83 * t86 * t4 * rE_3 * t70 * phi_d
-        - t87 * t83 * t90 * rE_3 * phi_d * t3 * t2
-        - 2.0 * t86 * rE_3 * t71 * phi_d * t89 * t3 * t2 - t21 * t83 * t86 * t75 * t2
-        - t83 * t86 * rE_3 * t74 * t2 - t87 * t90 * t4 * rE_3 * t71 * t89 * t3
-        - 2.0 * t83 * t86 * t70 * t69 * t2 - 2.0 * t83 * t86 * t4 * t68 * t69
-        - t83 * t86 * t73 * t4 * rE_3 - 0.75 * t95 * t83 * t4 * rE_3 * t3 * t96
-        - t21 * t87 * t90 * rE_3 * t71 * t89 * t2 - t83 * t86 * t4 * t75 * t3
-        - 2.0 * t86 * t4 * t97 * rE_3 * t3 * t79 - t21 * t83 * t86 * t4 * rE_3 * phi_dd
-        - 2.0 * t21 * t86 * t97 * rE_3 * t79 * t2
-        - 2.0 * t21 * t83 * t86 * t4 * phi_d * t69
-        - 0.75 * t95 * t21 * t83 * rE_3 * t96 * t2;
-    let t116 = 2.0 * t86 * t4 * t97 * t18 * t79 + 0.75 * t95 * t83 * t4 * t18 * t96
-        + 2.0 * t83 * t86 * t4 * t76 + t21 * t86 * t71 * t88 * t72
-        + t87 * t83 * t90 * phi_d * t18 * t2 + t86 * t70 * t71 * t72 * t84
-        + t21 * t87 * t90 * t23 * t88 + 2.0 * t86 * t71 * phi_d * t89 * t18 * t2
-        + t87 * t90 * t23 * t70 * t84 + t87 * t90 * t4 * t71 * t89 * t18
-        + 2.0 * t83 * t86 * t4 * rE_3 * t75 + 0.5 * t21 * t87 * t23 * t98 * t84
-        + 0.5 * t21 * t86 * t72 * t84 * t77 - t83 * t86 * phi_dd * t18 * t2
-        - 0.5 * t21 * t87 * t90 * t71 * t72 * t84 - t21 * t23 * t86 * t94
-        - 0.75 * t78 * t21 * t86 * t84 * t79 - t83 * t86 * t4 * t42 * t18
-        - 2.0 * t23 * t86 * t70 * t88 - t86 * t4 * t89 * t18 * t77
-        - 0.75 * t95 * t21 * t23 * t96 * t84 - 2.0 * t87 * t83 * t90 * t4 * rE_3 * t69
-        - 0.5 * t87 * t83 * t4 * t98 * t18 - 4.0 * t83 * t86 * rE_3 * phi_d * t69 * t2
-        - t23 * t86 * t84 * t74 - 4.0 * t86 * t4 * rE_3 * t71 * t89 * t69;
-    let t117 = t23 * t86 * t73 * t84 + 2.0 * t23 * t86 * t68 * t88 + t23 * t86 * t3 * t94
-        + 4.0 * t83 * t86 * t4 * rE_3 * phi_d * t69
-        + 0.5 * t87 * t90 * t71 * t3 * t72 * t84 + 0.75 * t78 * t86 * t3 * t84 * t79
-        + t87 * t90 * t71 * t89 * t18 * t2 + 2.0 * t86 * t97 * t18 * t79 * t2
-        + 0.75 * t95 * t23 * t3 * t96 * t84 + t83 * t86 * t4 * phi_dd * t18
-        + 2.0 * t83 * t86 * t76 * t2 + 0.75 * t95 * t83 * t18 * t96 * t2
-        + 2.0 * t83 * t86 * rE_3 * t75 * t2 - 0.5 * t86 * t3 * t72 * t84 * t77
-        - 0.5 * t87 * t23 * t98 * t3 * t84 - t86 * t68 * t71 * t72 * t84
-        - 2.0 * t86 * t4 * t71 * phi_d * t89 * t18 - t87 * t90 * t23 * t68 * t84
-        - t83 * t86 * t42 * t18 * t2 - 4.0 * t86 * rE_3 * t71 * t89 * t69 * t2
-        - t86 * t89 * t18 * t77 * t2 - t87 * t83 * t90 * t4 * phi_d * t18
-        - t87 * t90 * t23 * t88 * t3 - t86 * t71 * t88 * t3 * t72
-        - 0.5 * t87 * t83 * t98 * t18 * t2 - 2.0 * t87 * t83 * t90 * rE_3 * t69 * t2;
-    let t118 = t110 * t86 * t88 + t23 * t111 * t86 * t4 * t69
-        + 0.5 * t86 * rE_3 * t71 * t109 * t72 * t2 + t115 * t86 * t84
-        + t23 * t86 * t4 * rE_3 * t117 + 0.5 * t87 * t90 * t23 * rE_3 * t109 * t2
-        - t23 * t111 * t86 * rE_3 * phi_d * t2 - 0.5 * t87 * t90 * t23 * t111 * t4 * rE_3
-        - 0.5 * t87 * t90 * t110 * t84 - t23 * t86 * t109 * t69 * t2
-        - t23 * t86 * t4 * rE_3 * t109 * phi_d - t23 * t86 * rE_3 * t116 * t2
-        - 0.5 * t111 * t86 * t4 * rE_3 * t71 * t72;
-    let t119 = t101 * t102 + t23 * t112 * t69 + t86 * t113 * t84 + t86 * t108 * t88
-        + t110 * t114 + t23 * rE_3 * t118 - 0.5 * t87 * t90 * t108 * t84
-        - 0.5 * rE_3 * t71 * t72 * t112;
-    let t120 = t101 * t106 + t111 * t114 + t23 * t86 * t4 * rE_3 * t113
-        + t23 * t86 * t4 * t108 * t69 + t21 * t23 * t118 + t23 * t70 * t112
-        - 0.5 * t87 * t90 * t23 * t4 * rE_3 * t108 - 0.5 * t21 * t71 * t72 * t112
-        - 0.5 * t86 * t4 * rE_3 * t71 * t108 * t72
-        - t23 * t86 * rE_3 * t108 * phi_d * t2;
-    let t121 = 0.5 * t86 * rE_3 * t71 * t108 * t72 * t2
-        + 0.5 * t87 * t90 * t23 * rE_3 * t108 * t2 + t101 * t104 + t23 * t3 * t118
-        + t23 * t68 * t112 + t114 * t109 - t23 * t86 * t4 * rE_3 * t108 * phi_d
-        - t23 * t86 * rE_3 * t113 * t2 - 0.5 * t71 * t3 * t72 * t112
-        - t23 * t86 * t108 * t69 * t2;
-    let t122 = (t86 * t119 * t84 + t23 * t86 * t4 * rE_3 * t120
-        - t23 * t86 * rE_3 * t121 * t2) * p.ICR11 + t114 * t112 * p.ICR11
-        - p.ICR33 * t114 * t112;
-    let t123 = t23 * rE_3 * t119 + t23 * t121 * t3 + t21 * t23 * t120;
-    let t124 = p.ICR33 * t108 * t112
-        + (t120 * t106 + t119 * t102 + t121 * t104) * p.ICR11 - t108 * t112 * p.ICR11;
+            * (t87 * t95 + 0.75 * t96 * t97 * t85 - t88 * t91 * t89
+                - 0.5 * t88 * t99 * t85) + t23 * t70 * t94 + t23 * t69 * t93
+        + t21 * t23 * t100 + t23 * t3 * t101 - 0.5 * t72 * t93 * t3 * t73
+        - 0.5 * rE_3 * t72 * t73 * t94 - 0.5 * t21 * t72 * t92 * t73;
+    let t103 = -(t21 * t84 * t87 * rE_3 * t2) - t84 * t87 * t4 * rE_3 * t3;
+    let t104 = t23 * t69 - 0.5 * t72 * t3 * t73;
+    let t105 = t84 * t87 * t4 * t18 - t21 * t23 * t87 * t85;
+    let t106 = t23 * t70 - 0.5 * rE_3 * t72 * t73;
+    let t107 = t84 * t87 * t18 * t2 + t23 * t87 * t3 * t85;
+    let t108 = t23 * t71 - 0.5 * t21 * t72 * t73;
+    let t109 = t104 * t105 + t106 * t103 + t107 * t108;
+    let t110 = 2.0 * t84 * t87 * t4 * rE_3 * t70 + 0.5 * t21 * t87 * t72 * t73 * t85
+        + 0.5 * t21 * t88 * t91 * t23 * t85 - t21 * t23 * t87 * t89
+        - t84 * t87 * phi_d * t18 * t2 - 0.5 * t88 * t84 * t91 * t4 * t18
+        - t87 * t4 * t72 * t90 * t18 - t23 * t87 * t71 * t85;
+    let t111 = t21 * t87 * rE_3 * t72 * t90 * t2 + t84 * t87 * rE_3 * phi_d * t3 * t2
+        + 0.5 * t21 * t88 * t84 * t91 * rE_3 * t2
+        + 0.5 * t88 * t84 * t91 * t4 * rE_3 * t3 + t87 * t4 * rE_3 * t72 * t90 * t3
+        - t84 * t87 * t4 * t3 * t70 - t21 * t84 * t87 * t70 * t2
+        - t84 * t87 * t4 * t69 * rE_3 - t84 * t87 * rE_3 * t71 * t2
+        - t21 * t84 * t87 * t4 * rE_3 * phi_d;
+    let t112 = 2.0 * t84 * t87 * rE_3 * t70 * t2 + t23 * t87 * t89 * t3
+        + t84 * t87 * t4 * phi_d * t18 + t23 * t87 * t69 * t85
+        - t87 * t72 * t90 * t18 * t2 - 0.5 * t88 * t84 * t91 * t18 * t2
+        - 0.5 * t87 * t72 * t3 * t73 * t85 - 0.5 * t88 * t91 * t23 * t3 * t85;
+    let t113 = t111 * t87 * t85 + t23 * t112 * t87 * t4 * rE_3
+        - t23 * t87 * rE_3 * t110 * t2;
+    let t114 = t107
+        * (0.75 * t79 * t21 * t80 + t23 * t75 - t71 * t72 * t73 - 0.5 * t21 * t73 * t78)
+        + t111 * t106 + t112 * t108 + t104 * t110
+        + (0.75 * t79 * t3 * t80 + t23 * t74 - t69 * t72 * t73 - 0.5 * t3 * t73 * t78)
+            * t105
+        + t103
+            * (t23 * t76 + 0.75 * t79 * rE_3 * t80 - 0.5 * rE_3 * t73 * t78
+                - t72 * t73 * t70);
+    let t115 = t23 * t93 * t3 + t21 * t23 * t92 + t23 * rE_3 * t94;
+    let t116 = 2.0 * t21 * t87 * t72 * t90 * t70 * t2
+        + 2.0 * t87 * t4 * t72 * t90 * t3 * t70 + t88 * t84 * t91 * t4 * t69 * rE_3
+        + 2.0 * t87 * rE_3 * t71 * t72 * t90 * t2 + t21 * t88 * t84 * t91 * t70 * t2
+        + 2.0 * t84 * t87 * phi_d * t3 * t70 * t2 + t88 * t84 * t91 * rE_3 * t71 * t2
+        + 0.5 * t21 * t88 * t84 * rE_3 * t99 * t2 + t87 * t4 * rE_3 * t90 * t3 * t78
+        + t21 * t87 * rE_3 * t90 * t78 * t2
+        + 2.0 * t21 * t87 * t4 * rE_3 * t72 * phi_d * t90
+        + t84 * t87 * rE_3 * phi_dd * t3 * t2 + t21 * t84 * t87 * rE_3 * t43 * t2
+        + t21 * t88 * t84 * t91 * t4 * rE_3 * phi_d
+        + 2.0 * t87 * t4 * t69 * rE_3 * t72 * t90
+        + 2.0 * t84 * t87 * t69 * rE_3 * phi_d * t2
+        + 0.5 * t88 * t84 * t4 * rE_3 * t99 * t3 + t84 * t87 * t4 * rE_3 * t43 * t3
+        + t88 * t84 * t91 * t4 * t3 * t70 - 2.0 * t84 * t87 * t4 * rE_3 * t71 * phi_d
+        - t88 * t84 * t91 * rE_3 * phi_d * t3 * t2
+        - 2.0 * t87 * rE_3 * t72 * phi_d * t90 * t3 * t2 - t21 * t84 * t87 * t76 * t2
+        - t84 * t87 * rE_3 * t75 * t2 - t88 * t91 * t4 * rE_3 * t72 * t90 * t3
+        - 2.0 * t84 * t87 * t71 * t70 * t2 - 2.0 * t84 * t87 * t4 * t69 * t70
+        - t84 * t87 * t74 * t4 * rE_3 - 0.75 * t96 * t84 * t4 * rE_3 * t3 * t97
+        - t21 * t88 * t91 * rE_3 * t72 * t90 * t2 - t84 * t87 * t4 * t76 * t3
+        - 2.0 * t87 * t4 * t98 * rE_3 * t3 * t80 - t21 * t84 * t87 * t4 * rE_3 * phi_dd
+        - 2.0 * t21 * t87 * t98 * rE_3 * t80 * t2
+        - 2.0 * t21 * t84 * t87 * t4 * phi_d * t70
+        - 0.75 * t96 * t21 * t84 * rE_3 * t97 * t2;
+    let t117 = 2.0 * t87 * t4 * t98 * t18 * t80 + 0.75 * t96 * t84 * t4 * t18 * t97
+        + 2.0 * t84 * t87 * t4 * t77 + t21 * t87 * t72 * t89 * t73
+        + t88 * t84 * t91 * phi_d * t18 * t2 + t87 * t71 * t72 * t73 * t85
+        + t21 * t88 * t91 * t23 * t89 + 2.0 * t87 * t72 * phi_d * t90 * t18 * t2
+        + t88 * t91 * t23 * t71 * t85 + t88 * t91 * t4 * t72 * t90 * t18
+        + 2.0 * t84 * t87 * t4 * rE_3 * t76 + 0.5 * t21 * t88 * t23 * t99 * t85
+        + 0.5 * t21 * t87 * t73 * t85 * t78 - t84 * t87 * phi_dd * t18 * t2
+        - 0.5 * t21 * t88 * t91 * t72 * t73 * t85 - t21 * t23 * t87 * t95
+        - 0.75 * t79 * t21 * t87 * t85 * t80 - t84 * t87 * t4 * t43 * t18
+        - 2.0 * t23 * t87 * t71 * t89 - t87 * t4 * t90 * t18 * t78
+        - 0.75 * t96 * t21 * t23 * t97 * t85 - 2.0 * t88 * t84 * t91 * t4 * rE_3 * t70
+        - 0.5 * t88 * t84 * t4 * t99 * t18 - 4.0 * t84 * t87 * rE_3 * phi_d * t70 * t2
+        - t23 * t87 * t85 * t75 - 4.0 * t87 * t4 * rE_3 * t72 * t90 * t70;
+    let t118 = t23 * t87 * t74 * t85 + 2.0 * t23 * t87 * t69 * t89 + t23 * t87 * t3 * t95
+        + 4.0 * t84 * t87 * t4 * rE_3 * phi_d * t70
+        + 0.5 * t88 * t91 * t72 * t3 * t73 * t85 + 0.75 * t79 * t87 * t3 * t85 * t80
+        + t88 * t91 * t72 * t90 * t18 * t2 + 2.0 * t87 * t98 * t18 * t80 * t2
+        + 0.75 * t96 * t23 * t3 * t97 * t85 + t84 * t87 * t4 * phi_dd * t18
+        + 2.0 * t84 * t87 * t77 * t2 + 0.75 * t96 * t84 * t18 * t97 * t2
+        + 2.0 * t84 * t87 * rE_3 * t76 * t2 - 0.5 * t87 * t3 * t73 * t85 * t78
+        - 0.5 * t88 * t23 * t99 * t3 * t85 - t87 * t69 * t72 * t73 * t85
+        - 2.0 * t87 * t4 * t72 * phi_d * t90 * t18 - t88 * t91 * t23 * t69 * t85
+        - t84 * t87 * t43 * t18 * t2 - 4.0 * t87 * rE_3 * t72 * t90 * t70 * t2
+        - t87 * t90 * t18 * t78 * t2 - t88 * t84 * t91 * t4 * phi_d * t18
+        - t88 * t91 * t23 * t89 * t3 - t87 * t72 * t89 * t3 * t73
+        - 0.5 * t88 * t84 * t99 * t18 * t2 - 2.0 * t88 * t84 * t91 * rE_3 * t70 * t2;
+    let t119 = t111 * t87 * t89 + t23 * t112 * t87 * t4 * t70
+        + 0.5 * t87 * rE_3 * t72 * t110 * t73 * t2 + t116 * t87 * t85
+        + t23 * t87 * t4 * rE_3 * t118 + 0.5 * t88 * t91 * t23 * rE_3 * t110 * t2
+        - t23 * t112 * t87 * rE_3 * phi_d * t2 - 0.5 * t88 * t91 * t23 * t112 * t4 * rE_3
+        - 0.5 * t88 * t91 * t111 * t85 - t23 * t87 * t110 * t70 * t2
+        - t23 * t87 * t4 * rE_3 * t110 * phi_d - t23 * t87 * rE_3 * t117 * t2
+        - 0.5 * t112 * t87 * t4 * rE_3 * t72 * t73;
+    let t120 = t102 * t103 + t23 * t113 * t70 + t87 * t114 * t85 + t87 * t109 * t89
+        + t111 * t115 + t23 * rE_3 * t119 - 0.5 * t88 * t91 * t109 * t85
+        - 0.5 * rE_3 * t72 * t73 * t113;
+    let t121 = t102 * t107 + t112 * t115 + t23 * t87 * t4 * rE_3 * t114
+        + t23 * t87 * t4 * t109 * t70 + t21 * t23 * t119 + t23 * t71 * t113
+        - 0.5 * t88 * t91 * t23 * t4 * rE_3 * t109 - 0.5 * t21 * t72 * t73 * t113
+        - 0.5 * t87 * t4 * rE_3 * t72 * t109 * t73
+        - t23 * t87 * rE_3 * t109 * phi_d * t2;
+    let t122 = 0.5 * t87 * rE_3 * t72 * t109 * t73 * t2
+        + 0.5 * t88 * t91 * t23 * rE_3 * t109 * t2 + t102 * t105 + t23 * t3 * t119
+        + t23 * t69 * t113 + t115 * t110 - t23 * t87 * t4 * rE_3 * t109 * phi_d
+        - t23 * t87 * rE_3 * t114 * t2 - 0.5 * t72 * t3 * t73 * t113
+        - t23 * t87 * t109 * t70 * t2;
+    let t123 = (t87 * t120 * t85 + t23 * t87 * t4 * rE_3 * t121
+        - t23 * t87 * rE_3 * t122 * t2) * p.ICR11 + t115 * t113 * p.ICR11
+        - p.ICR33 * t115 * t113;
+    let t124 = t23 * rE_3 * t120 + t23 * t122 * t3 + t21 * t23 * t121;
+    let t125 = p.ICR33 * t109 * t113
+        + (t121 * t107 + t120 * t103 + t122 * t105) * p.ICR11 - t109 * t113 * p.ICR11;
+    let t126 = lf[21] + t23 * rE_3 * lf[13] * p.rCR + lf[15] + lf[20] * t27
+        + lf[14] * t28
+        - (t23 * t124 * p.ICR33 * t3 + t125 * t105 - t23 * t87 * rE_3 * t123 * t2)
+        - t25 * lf[19];
+    let t127 = lf[16] + lf[22] + lf[18] * t25 - t23 * rE_3 * lf[12] * p.rCR
+        - (t107 * t125 + t23 * t87 * t4 * rE_3 * t123 + t21 * t23 * t124 * p.ICR33)
+        - t30 * lf[20] - t31 * lf[14];
+    let t128 = lf[23] + lf[17] + t31 * lf[13] + t30 * lf[19] - t28 * lf[12]
+        - lf[18] * t27 - (t23 * t124 * rE_3 * p.ICR33 + t87 * t123 * t85 + t103 * t125);
     (
         [
             t0,
@@ -1102,14 +1115,13 @@ pub fn reactions_i_0_system(
             -t28,
         ],
         [
-            -((t4 * lf[8] * t0 + lf[7] * t0 * t2 + t67 - p.Ac * xf[0] * t1) * t1
-                - t55 * t0),
-            t80 * p.MCR,
-            -(p.g * p.MCR - t81 * p.MCR),
-            t82,
-            t23 * t123 * p.ICR33 * t3 + t124 * t104 - t23 * t86 * rE_3 * t122 * t2,
-            t106 * t124 + t23 * t86 * t4 * rE_3 * t122 + t21 * t23 * t123 * p.ICR33,
-            t23 * t123 * rE_3 * p.ICR33 + t86 * t122 * t84 + t102 * t124,
+            -t68,
+            -(lf[18] + lf[12] - t81 * p.MCR),
+            -(lf[13] + lf[19] + p.g * p.MCR - t82 * p.MCR),
+            -(lf[20] + lf[14] + t83),
+            -t126,
+            -t127,
+            -t128,
         ],
     )
 }
@@ -1121,7 +1133,7 @@ pub fn reactions_i_0_system(
 /// columns are
 /// - `bore`: force along Dp.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 434.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 443.
 #[must_use]
 pub fn reactions_i_1_system(
     p: &crate::Params,
@@ -1140,67 +1152,71 @@ pub fn reactions_i_1_system(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
+    let t0 = theta.sin();
     let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = theta.sin();
+    let t1 = phi_i.cos();
     let t2 = theta.cos();
-    let t3 = theta_d.powi(2);
-    let t4 = phi_i.sin();
+    let t3 = phi_i.sin();
     let rK_3 = p.Ry + p.Lis;
-    let t5 = p.R.powi(2);
+    let t4 = p.R.powi(2);
+    let t5 = t0.powi(2);
     let t6 = t1.powi(2);
-    let t7 = t0.powi(2);
-    let t8 = rK_3.powi(2);
-    let t9 = 0.5 * theta;
-    let t10 = t9.sin();
-    let t11 = t10.powi(2);
-    let t12 = p.r - p.R * t2;
-    let t13 = t5 * (-1.0 + t6 * t7) + 2.0 * (1.0 - 2.0 * t11 * t7) * p.R * p.r
-        + 2.0 * t0 * t1 * rK_3 * t12 + p.LCR.powi(2) - p.r.powi(2) - t6 * t8;
-    let t14 = 1.0 / t13.sqrt();
-    let t15 = t9.cos();
-    let t16 = t5 * (2.0 * t1 * t2 * theta_d * t7 - 2.0 * t6 * t0 * phi_d * t4)
-        + 2.0 * t6 * t0 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t0 * phi_d * t11 * t4 - 2.0 * theta_d * t10 * t7 * t15) * p.R
-            * p.r + 2.0 * t0 * t2 * theta_d * rK_3 * t12
-        - 2.0 * phi_d * t1 * rK_3 * t12 * t4 - 2.0 * t1 * t2 * theta_d * t8;
-    let t17 = t0 * p.R * t2 * theta_d + t1 * theta_d * rK_3 + 0.5 * t14 * t16
-        - p.R * phi_d * t1 * t4;
-    let t18 = t0 * p.R * t1 + t13.sqrt() - p.Ry - t2 * rK_3;
+    let t7 = rK_3.powi(2);
+    let t8 = 0.5 * theta;
+    let t9 = t8.sin();
+    let t10 = t9.powi(2);
+    let t11 = p.r - p.R * t2;
+    let t12 = t4 * (-1.0 + t5 * t6) + 2.0 * (1.0 - 2.0 * t10 * t6) * p.R * p.r
+        + 2.0 * t1 * t0 * rK_3 * t11 + p.LCR.powi(2) - p.r.powi(2) - t5 * t7;
+    let t13 = 1.0 / t12.sqrt();
+    let t14 = t8.cos();
+    let t15 = t4 * (2.0 * t0 * t2 * theta_d * t6 - 2.0 * t5 * t1 * phi_d * t3)
+        + 2.0 * t5 * t1 * p.R * theta_d * rK_3
+        + 2.0 * (4.0 * t1 * phi_d * t10 * t3 - 2.0 * theta_d * t9 * t6 * t14) * p.R * p.r
+        + 2.0 * t1 * t2 * theta_d * rK_3 * t11 - 2.0 * phi_d * t0 * rK_3 * t11 * t3
+        - 2.0 * t0 * t2 * theta_d * t7;
+    let t16 = t1 * p.R * t2 * theta_d + t0 * theta_d * rK_3 + 0.5 * t13 * t15
+        - p.R * phi_d * t0 * t3;
+    let t17 = theta_d.powi(2);
+    let t18 = t1 * p.R * t0 + t12.sqrt() - p.Ry - t2 * rK_3;
     let t19 = phi_d.powi(2);
-    let t20 = t4.powi(2);
-    let t21 = 4.0 * t0 * phi_dd * t11 * t4 + t3 * t11 * t7 + 4.0 * t19 * t11 * t7
-        + 8.0 * t0 * phi_d * theta_d * t10 * t15 * t4 - 2.0 * t10 * t7 * t15 * theta_dd
-        - 4.0 * t19 * t20 * t11 - t3 * t15.powi(2) * t7;
+    let t20 = t3.powi(2);
+    let t21 = 4.0 * t1 * phi_dd * t10 * t3 + t17 * t10 * t6 + 4.0 * t19 * t10 * t6
+        + 8.0 * t1 * phi_d * theta_d * t9 * t14 * t3 - 2.0 * t9 * t6 * t14 * theta_dd
+        - 4.0 * t19 * t20 * t10 - t17 * t14.powi(2) * t6;
     let t22 = t2.powi(2);
-    let t23 = 2.0 * t1 * t2 * t7 * theta_dd + 2.0 * t6 * t19 * t20 + 2.0 * t3 * t22 * t7
-        - 2.0 * t6 * t0 * phi_dd * t4 - 2.0 * t6 * t3 * t7
-        - 8.0 * t0 * phi_d * t1 * t2 * theta_d * t4 - 2.0 * t6 * t19 * t7;
-    let t24 = 6.0 * t0 * p.R * t3 * t1 * t2 * rK_3 + 2.0 * p.R * p.r * t21
-        + 2.0 * t0 * t2 * rK_3 * t12 * theta_dd + 2.0 * t6 * t0 * p.R * rK_3 * theta_dd
-        + 2.0 * t6 * t3 * t8 + t5 * t23 - 2.0 * t0 * t3 * t1 * rK_3 * t12
-        - 2.0 * t0 * t19 * t1 * rK_3 * t12 - 2.0 * t1 * t2 * t8 * theta_dd
-        - 2.0 * phi_dd * t1 * rK_3 * t12 * t4
-        - 4.0 * t6 * p.R * phi_d * theta_d * rK_3 * t4 - 2.0 * t3 * t22 * t8
-        - 4.0 * phi_d * t2 * theta_d * rK_3 * t12 * t4;
-    let t25 = t3 * t2 * rK_3 + t0 * p.R * t2 * theta_dd + 0.5 * t24 * t14
-        + t1 * rK_3 * theta_dd - t0 * p.R * t19 * t1 - p.R * phi_dd * t1 * t4
-        - t0 * p.R * t3 * t1 - 2.0 * p.R * phi_d * t2 * theta_d * t4
-        - 0.25 * t16.powi(2) / (t13 * t13.sqrt());
-    let t26 = phi_dd * p.r * t1 * t4 + t25 * t2 + t0 * p.r * t3 * t1
-        + t0 * p.r * t19 * t1 + 2.0 * p.r * phi_d * t2 * theta_d * t4
-        - t0 * p.r * t2 * theta_dd - p.Ry * t3 * t2 - 2.0 * t17 * t1 * theta_d
-        - t3 * t2 * p.rWP - t18 * t1 * theta_dd - t3 * t18 * t2 - p.Ry * t1 * theta_dd
-        - t1 * p.rWP * theta_dd;
-    let t27 = t3 * t18 * t1 + t3 * t1 * p.rWP + t0 * p.r * t1 * theta_dd + p.Ry * t3 * t1
-        + t0 * p.r * t3 * t2 + phi_dd * p.r * t2 * t4 + t0 * p.r * t19 * t2
-        - 2.0 * t17 * t2 * theta_d - t2 * p.rWP * theta_dd - p.Ry * t2 * theta_dd
-        - 2.0 * p.r * phi_d * t1 * theta_d * t4 - t25 * t1 - t18 * t2 * theta_dd;
-    let t28 = (t0 * lf[8] * t1 - p.Ac * xf[0] * t2 - lf[6] - t26 * p.Mp) * t1 * t4
-        + t0 * (-(lf[8] * t4) - lf[4] - (t0 * phi_dd * p.r - p.r * t19 * t4) * p.Mp)
-        + (p.Ac * xf[0] * t1 + t0 * lf[8] * t2 + p.g * p.Mp - t27 * p.Mp - lf[5]) * t2
-            * t4;
-    ([1.0], [-t28])
+    let t23 = 2.0 * t0 * t2 * t6 * theta_dd + 2.0 * t5 * t19 * t20 + 2.0 * t17 * t22 * t6
+        - 2.0 * t5 * t1 * phi_dd * t3 - 2.0 * t5 * t17 * t6
+        - 8.0 * t1 * phi_d * t0 * t2 * theta_d * t3 - 2.0 * t5 * t19 * t6;
+    let t24 = 6.0 * t1 * p.R * t17 * t0 * t2 * rK_3 + 2.0 * p.R * p.r * t21
+        + 2.0 * t1 * t2 * rK_3 * t11 * theta_dd + 2.0 * t5 * t1 * p.R * rK_3 * theta_dd
+        + 2.0 * t5 * t17 * t7 + t4 * t23 - 2.0 * t1 * t17 * t0 * rK_3 * t11
+        - 2.0 * t1 * t19 * t0 * rK_3 * t11 - 2.0 * t0 * t2 * t7 * theta_dd
+        - 2.0 * phi_dd * t0 * rK_3 * t11 * t3
+        - 4.0 * t5 * p.R * phi_d * theta_d * rK_3 * t3 - 2.0 * t17 * t22 * t7
+        - 4.0 * phi_d * t2 * theta_d * rK_3 * t11 * t3;
+    let t25 = t17 * t2 * rK_3 + t1 * p.R * t2 * theta_dd + 0.5 * t24 * t13
+        + t0 * rK_3 * theta_dd - t1 * p.R * t19 * t0 - p.R * phi_dd * t0 * t3
+        - t1 * p.R * t17 * t0 - 2.0 * p.R * phi_d * t2 * theta_d * t3
+        - 0.25 * t15.powi(2) / (t12 * t12.sqrt());
+    let t26 = t17 * t18 * t0 + t17 * t0 * p.rWP + t1 * p.r * t0 * theta_dd
+        + p.Ry * t17 * t0 + t1 * p.r * t17 * t2 + phi_dd * p.r * t2 * t3
+        + t1 * p.r * t19 * t2 - 2.0 * t16 * t2 * theta_d - t2 * p.rWP * theta_dd
+        - p.Ry * t2 * theta_dd - 2.0 * p.r * phi_d * t0 * theta_d * t3 - t25 * t0
+        - t18 * t2 * theta_dd;
+    let t27 = (lf[25] + p.Ac * xf[0] * t0 + t1 * lf[8] * t2 + p.g * p.Mp - lf[19]
+        - t26 * p.Mp - lf[5]) * t2 * t3;
+    let t28 = lf[24] - lf[8] * t3 - lf[4] - (t1 * phi_dd * p.r - p.r * t19 * t3) * p.Mp
+        - lf[18];
+    let t29 = phi_dd * p.r * t0 * t3 + t25 * t2 + t1 * p.r * t17 * t0
+        + t1 * p.r * t19 * t0 + 2.0 * p.r * phi_d * t2 * theta_d * t3
+        - t1 * p.r * t2 * theta_dd - p.Ry * t17 * t2 - 2.0 * t16 * t0 * theta_d
+        - t17 * t2 * p.rWP - t18 * t0 * theta_dd - t17 * t18 * t2 - p.Ry * t0 * theta_dd
+        - t0 * p.rWP * theta_dd;
+    let t30 = t27 + t1 * t28
+        + (t1 * lf[8] * t0 + lf[26] - p.Ac * xf[0] * t2 - lf[20] - lf[6] - t29 * p.Mp)
+            * t0 * t3;
+    ([1.0], [-t30])
 }
 /// Reactions `reactions_i_2`, one of the family over `i`.
 ///
@@ -1210,7 +1226,7 @@ pub fn reactions_i_1_system(
 /// columns are
 /// - `bore`: force along Dp.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 434.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 443.
 #[must_use]
 pub fn reactions_i_2_system(
     p: &crate::Params,
@@ -1231,66 +1247,69 @@ pub fn reactions_i_2_system(
     let i = i as f64;
     let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
     let t0 = phi_i.cos();
-    let t1 = theta.sin();
-    let t2 = theta.cos();
+    let t1 = theta.cos();
+    let t2 = theta.sin();
     let t3 = phi_i.sin();
+    let t4 = theta_d.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t4 = p.R.powi(2);
-    let t5 = t1.powi(2);
-    let t6 = t0.powi(2);
-    let t7 = rK_3.powi(2);
-    let t8 = 0.5 * theta;
-    let t9 = t8.sin();
-    let t10 = t9.powi(2);
-    let t11 = p.r - p.R * t2;
-    let t12 = t4 * (-1.0 + t5 * t6) + 2.0 * (1.0 - 2.0 * t10 * t6) * p.R * p.r
-        + 2.0 * t0 * t1 * rK_3 * t11 + p.LCR.powi(2) - p.r.powi(2) - t5 * t7;
-    let t13 = 1.0 / t12.sqrt();
-    let t14 = t8.cos();
-    let t15 = t4 * (2.0 * t1 * t2 * theta_d * t6 - 2.0 * t5 * t0 * phi_d * t3)
-        + 2.0 * t5 * t0 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t0 * phi_d * t10 * t3 - 2.0 * theta_d * t9 * t6 * t14) * p.R * p.r
-        + 2.0 * t0 * t2 * theta_d * rK_3 * t11 - 2.0 * phi_d * t1 * rK_3 * t11 * t3
-        - 2.0 * t1 * t2 * theta_d * t7;
-    let t16 = t0 * p.R * t2 * theta_d + t1 * theta_d * rK_3 + 0.5 * t13 * t15
-        - p.R * phi_d * t1 * t3;
-    let t17 = theta_d.powi(2);
-    let t18 = t0 * p.R * t1 + t12.sqrt() - p.Ry - t2 * rK_3;
+    let t5 = p.R.powi(2);
+    let t6 = t2.powi(2);
+    let t7 = t0.powi(2);
+    let t8 = rK_3.powi(2);
+    let t9 = 0.5 * theta;
+    let t10 = t9.sin();
+    let t11 = t10.powi(2);
+    let t12 = p.r - p.R * t1;
+    let t13 = t5 * (-1.0 + t6 * t7) + 2.0 * (1.0 - 2.0 * t11 * t7) * p.R * p.r
+        + 2.0 * t0 * t2 * rK_3 * t12 + p.LCR.powi(2) - p.r.powi(2) - t6 * t8;
+    let t14 = 1.0 / t13.sqrt();
+    let t15 = t9.cos();
+    let t16 = t5 * (2.0 * t2 * t1 * theta_d * t7 - 2.0 * t6 * t0 * phi_d * t3)
+        + 2.0 * t6 * t0 * p.R * theta_d * rK_3
+        + 2.0 * (4.0 * t0 * phi_d * t11 * t3 - 2.0 * theta_d * t10 * t7 * t15) * p.R
+            * p.r + 2.0 * t0 * t1 * theta_d * rK_3 * t12
+        - 2.0 * phi_d * t2 * rK_3 * t12 * t3 - 2.0 * t2 * t1 * theta_d * t8;
+    let t17 = t0 * p.R * t1 * theta_d + t2 * theta_d * rK_3 + 0.5 * t14 * t16
+        - p.R * phi_d * t2 * t3;
+    let t18 = t0 * p.R * t2 + t13.sqrt() - p.Ry - t1 * rK_3;
     let t19 = phi_d.powi(2);
     let t20 = t3.powi(2);
-    let t21 = 4.0 * t0 * phi_dd * t10 * t3 + t17 * t10 * t6 + 4.0 * t19 * t10 * t6
-        + 8.0 * t0 * phi_d * theta_d * t9 * t14 * t3 - 2.0 * t9 * t6 * t14 * theta_dd
-        - 4.0 * t19 * t20 * t10 - t17 * t14.powi(2) * t6;
-    let t22 = t2.powi(2);
-    let t23 = 2.0 * t1 * t2 * t6 * theta_dd + 2.0 * t5 * t19 * t20 + 2.0 * t17 * t22 * t6
-        - 2.0 * t5 * t0 * phi_dd * t3 - 2.0 * t5 * t17 * t6
-        - 8.0 * t0 * phi_d * t1 * t2 * theta_d * t3 - 2.0 * t5 * t19 * t6;
-    let t24 = 6.0 * t0 * p.R * t17 * t1 * t2 * rK_3 + 2.0 * p.R * p.r * t21
-        + 2.0 * t0 * t2 * rK_3 * t11 * theta_dd + 2.0 * t5 * t0 * p.R * rK_3 * theta_dd
-        + 2.0 * t5 * t17 * t7 + t4 * t23 - 2.0 * t0 * t17 * t1 * rK_3 * t11
-        - 2.0 * t0 * t19 * t1 * rK_3 * t11 - 2.0 * t1 * t2 * t7 * theta_dd
-        - 2.0 * phi_dd * t1 * rK_3 * t11 * t3
-        - 4.0 * t5 * p.R * phi_d * theta_d * rK_3 * t3 - 2.0 * t17 * t22 * t7
-        - 4.0 * phi_d * t2 * theta_d * rK_3 * t11 * t3;
-    let t25 = t17 * t2 * rK_3 + t0 * p.R * t2 * theta_dd + 0.5 * t24 * t13
-        + t1 * rK_3 * theta_dd - t0 * p.R * t19 * t1 - p.R * phi_dd * t1 * t3
-        - t0 * p.R * t17 * t1 - 2.0 * p.R * phi_d * t2 * theta_d * t3
-        - 0.25 * t15.powi(2) / (t12 * t12.sqrt());
-    let t26 = t17 * t18 * t1 + t17 * t1 * p.rWP + t0 * p.r * t1 * theta_dd
-        + p.Ry * t17 * t1 + t0 * p.r * t17 * t2 + phi_dd * p.r * t2 * t3
-        + t0 * p.r * t19 * t2 - 2.0 * t16 * t2 * theta_d - t2 * p.rWP * theta_dd
-        - p.Ry * t2 * theta_dd - 2.0 * p.r * phi_d * t1 * theta_d * t3 - t25 * t1
-        - t18 * t2 * theta_dd;
-    let t27 = phi_dd * p.r * t1 * t3 + t25 * t2 + t0 * p.r * t17 * t1
-        + t0 * p.r * t19 * t1 + 2.0 * p.r * phi_d * t2 * theta_d * t3
-        - t0 * p.r * t2 * theta_dd - p.Ry * t17 * t2 - 2.0 * t16 * t1 * theta_d
-        - t17 * t2 * p.rWP - t18 * t1 * theta_dd - t17 * t18 * t2 - p.Ry * t1 * theta_dd
-        - t1 * p.rWP * theta_dd;
+    let t21 = 4.0 * t0 * phi_dd * t11 * t3 + t4 * t11 * t7 + 4.0 * t19 * t11 * t7
+        + 8.0 * t0 * phi_d * theta_d * t10 * t15 * t3 - 2.0 * t10 * t7 * t15 * theta_dd
+        - 4.0 * t19 * t20 * t11 - t4 * t15.powi(2) * t7;
+    let t22 = t1.powi(2);
+    let t23 = 2.0 * t2 * t1 * t7 * theta_dd + 2.0 * t6 * t19 * t20 + 2.0 * t4 * t22 * t7
+        - 2.0 * t6 * t0 * phi_dd * t3 - 2.0 * t6 * t4 * t7
+        - 8.0 * t0 * phi_d * t2 * t1 * theta_d * t3 - 2.0 * t6 * t19 * t7;
+    let t24 = 6.0 * t0 * p.R * t4 * t2 * t1 * rK_3 + 2.0 * p.R * p.r * t21
+        + 2.0 * t0 * t1 * rK_3 * t12 * theta_dd + 2.0 * t6 * t0 * p.R * rK_3 * theta_dd
+        + 2.0 * t6 * t4 * t8 + t5 * t23 - 2.0 * t0 * t4 * t2 * rK_3 * t12
+        - 2.0 * t0 * t19 * t2 * rK_3 * t12 - 2.0 * t2 * t1 * t8 * theta_dd
+        - 2.0 * phi_dd * t2 * rK_3 * t12 * t3
+        - 4.0 * t6 * p.R * phi_d * theta_d * rK_3 * t3 - 2.0 * t4 * t22 * t8
+        - 4.0 * phi_d * t1 * theta_d * rK_3 * t12 * t3;
+    let t25 = t4 * t1 * rK_3 + t0 * p.R * t1 * theta_dd + 0.5 * t24 * t14
+        + t2 * rK_3 * theta_dd - t0 * p.R * t19 * t2 - p.R * phi_dd * t2 * t3
+        - t0 * p.R * t4 * t2 - 2.0 * p.R * phi_d * t1 * theta_d * t3
+        - 0.25 * t16.powi(2) / (t13 * t13.sqrt());
+    let t26 = phi_dd * p.r * t2 * t3 + t25 * t1 + t0 * p.r * t4 * t2
+        + t0 * p.r * t19 * t2 + 2.0 * p.r * phi_d * t1 * theta_d * t3
+        - t0 * p.r * t1 * theta_dd - p.Ry * t4 * t1 - 2.0 * t17 * t2 * theta_d
+        - t4 * t1 * p.rWP - t18 * t2 * theta_dd - t4 * t18 * t1 - p.Ry * t2 * theta_dd
+        - t2 * p.rWP * theta_dd;
+    let t27 = t4 * t18 * t2 + t4 * t2 * p.rWP + t0 * p.r * t2 * theta_dd + p.Ry * t4 * t2
+        + t0 * p.r * t4 * t1 + phi_dd * p.r * t1 * t3 + t0 * p.r * t19 * t1
+        - 2.0 * t17 * t1 * theta_d - t1 * p.rWP * theta_dd - p.Ry * t1 * theta_dd
+        - 2.0 * p.r * phi_d * t2 * theta_d * t3 - t25 * t2 - t18 * t1 * theta_dd;
     let t28 = t0
-        * (p.Ac * xf[0] * t1 + lf[7] * t2 * t3 + p.g * p.Mp - t26 * p.Mp - lf[5]) * t2
-        + t0 * (lf[7] * t1 * t3 - p.Ac * xf[0] * t2 - lf[6] - t27 * p.Mp) * t1
-        - (lf[7] * t0 - lf[4] - (t0 * phi_dd * p.r - p.r * t19 * t3) * p.Mp) * t3;
-    ([1.0], [-t28])
+        * (lf[25] + p.Ac * xf[0] * t2 + lf[7] * t1 * t3 + p.g * p.Mp - lf[19]
+            - t27 * p.Mp - lf[5]) * t1;
+    let t29 = -((lf[24] + lf[7] * t0 - lf[4]
+        - (t0 * phi_dd * p.r - p.r * t19 * t3) * p.Mp - lf[18]) * t3);
+    let t30 = t0
+        * (lf[26] + lf[7] * t2 * t3 - p.Ac * xf[0] * t1 - lf[20] - lf[6] - t26 * p.Mp)
+        * t2 + t28 + t29;
+    ([1.0], [-t30])
 }
 /// Reactions `reactions_i_3`, one of the family over `i`.
 ///
@@ -1300,110 +1319,9 @@ pub fn reactions_i_2_system(
 /// columns are
 /// - `bore`: moment along Dp.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 474.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 495.
 #[must_use]
 pub fn reactions_i_3_system(
-    p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    lf: &[f64],
-    i: usize,
-) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = theta.sin();
-    let t2 = t1.powi(2);
-    let t3 = t0.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t4 = theta.cos();
-    let t5 = p.R.powi(2) * (-1.0 + t2 * t3)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t3) * p.R * p.r
-        + 2.0 * t0 * t1 * rK_3 * (p.r - p.R * t4) + p.LCR.powi(2) - p.r.powi(2)
-        - t2 * rK_3.powi(2);
-    let t6 = t0 * p.R * t1 + t5.sqrt() - p.Ry - t4 * rK_3;
-    let t7 = t6 * t4;
-    let t8 = -(t0 * p.r * t1);
-    let t9 = p.Ry * t4;
-    let t10 = t4 * p.rWP;
-    let t11 = -(p.Ry + t7 + t8 + t9 + t10 + p.Lis);
-    let t12 = p.Ry + t11 + t7 + t8 + t9 + t10 + p.Lis;
-    let t13 = phi_i.sin();
-    let t14 = t0 * phi_d * t4 - t1 * theta_d * t13;
-    let t15 = t13.powi(2);
-    let t16 = t0 * phi_d * t1 + t4 * theta_d * t13;
-    let t17 = t0 * t14 * t4 + t15 * phi_d + t0 * t1 * t16;
-    let t18 = -(t0 * t1 * theta_d) - phi_d * t4 * t13;
-    let t19 = t0 * t4 * theta_d - phi_d * t1 * t13;
-    let t20 = t19 * t4 - t1 * t18;
-    let t21 = theta_d.powi(2);
-    let t22 = phi_d.powi(2);
-    let t23 = 2.0 * phi_d * t1 * theta_d * t13 - phi_dd * t4 * t13 - t0 * t21 * t4
-        - t0 * t1 * theta_dd - t0 * t22 * t4;
-    let t24 = t0 * t4 * theta_dd - t0 * t22 * t1 - 2.0 * phi_d * t4 * theta_d * t13
-        - phi_dd * t1 * t13 - t0 * t21 * t1;
-    let t25 = t4 * t24 - t19 * t1 * theta_d - t4 * theta_d * t18 - t1 * t23;
-    let t26 = t0 * phi_dd * t4 - 2.0 * t0 * phi_d * t1 * theta_d - t21 * t4 * t13
-        - t1 * theta_dd * t13 - t22 * t4 * t13;
-    let t27 = t4 * theta_dd * t13 + 2.0 * t0 * phi_d * t4 * theta_d + t0 * phi_dd * t1
-        - t22 * t1 * t13 - t21 * t1 * t13;
-    let t28 = t0 * t26 * t4 + t0 * t1 * t27 + phi_dd * t15 + t0 * t4 * theta_d * t16
-        + 2.0 * t0 * t22 * t13 - t14 * phi_d * t4 * t13 - t0 * t14 * t1 * theta_d
-        - phi_d * t1 * t16 * t13;
-    let t29 = t25 * t4 * t13 + t0 * phi_d * t4 * t20 + t0 * t21 * t1 * t13
-        + t15 * phi_d * t4 * theta_d - t0 * t4 * theta_dd * t13 - t28 * t1
-        - phi_d * t4 * theta_d * t3 - t1 * theta_d * t20 * t13 - t17 * t4 * theta_d;
-    let t30 = t15 * phi_d * t1 * theta_d + t25 * t1 * t13 + t4 * theta_d * t20 * t13
-        + t0 * phi_d * t1 * t20 + t28 * t4 - phi_d * t1 * theta_d * t3
-        - t0 * t1 * theta_dd * t13 - t17 * t1 * theta_d - t0 * t21 * t4 * t13;
-    let t31 = 2.0 * t0 * phi_d * theta_d * t13 + t25 * t0 + t15 * theta_dd
-        - phi_d * t20 * t13;
-    let t32 = (t0 * t29 * t4 + t0 * t30 * t1 - t31 * t13) * p.Ip11 + t17 * p.Ip11 * t20
-        - t17 * p.Ip33 * t20;
-    let t33 = t17 * p.Ip11 * theta_d * t13
-        + p.Ip11 * (t30 * t1 * t13 + t0 * t31 + t29 * t4 * t13)
-        - t17 * theta_d * p.Ip33 * t13;
-    let t34 = p.Ry + t11 + t7 + t8 + t9 + p.Lis;
-    let t35 = -(t1 * p.rWP);
-    let t36 = -(t0 * p.r * t4);
-    let t37 = -(t6 * t1);
-    let rI_2 = -(p.Ry * t1);
-    let t38 = -(t35 + t36 + t37 + rI_2);
-    let t39 = t38 + t36 + t37 + rI_2;
-    let t40 = t38 + t35 + t36 + t37 + rI_2;
-    let t41 = t34 * lf[5] + (t0 * lf[8] * t1 + lf[7] * t1 * t13) * t40
-        - t12 * (t0 * lf[8] * t4 + lf[7] * t4 * t13) - (t0 * t33 - t32 * t13)
-        - p.Ac * xf[0] * t4 * (t38 + t36 + t37 + rI_2 - t1 * p.Lp1) - t39 * lf[6]
-        - (p.Ry + t11 + t7 + t8 + t9 + t4 * p.Lp1 + p.Lis) * p.Ac * xf[0] * t1
-        - lf[10] * t13;
-    let t42 = lf[7] * t0 - lf[8] * t13;
-    let t43 = t30 * t4 - t29 * t1;
-    let t44 = t0 * t4 * lf[10] + t12 * t42 - lf[11] * t1 - t34 * lf[4]
-        - (t33 * t4 * t13 + t0 * t32 * t4 - t43 * t1 * p.Ip33);
-    let t45 = t0 * t1 * lf[10] + lf[11] * t4 + t39 * lf[4]
-        - (t0 * t32 * t1 + t33 * t1 * t13 + t43 * t4 * p.Ip33) - t40 * t42;
-    ([1.0], [-(t0 * t41 + t44 * t4 * t13 + t45 * t1 * t13)])
-}
-/// Reactions `reactions_i_4`, one of the family over `i`.
-///
-/// The coefficients and right-hand sides of block `reactions_i_4`: rows are
-/// - `piston`: moment balance along Dp.e2
-///
-/// columns are
-/// - `bore`: moment along Dp.e2.
-///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 474.
-#[must_use]
-pub fn reactions_i_4_system(
     p: &crate::Params,
     q: &crate::Coords,
     xf: &[f64],
@@ -1439,59 +1357,167 @@ pub fn reactions_i_4_system(
     let t11 = t1 * p.rWP;
     let t12 = -(p.Ry + t8 + t9 + t10 + t11 + p.Lis);
     let t13 = p.Ry + t12 + t8 + t9 + t10 + t11 + p.Lis;
-    let t14 = lf[7] * t0 - lf[8] * t2;
-    let t15 = p.Ry + t12 + t8 + t9 + t10 + p.Lis;
-    let t16 = t0 * phi_d * t1 - t3 * theta_d * t2;
-    let t17 = t2.powi(2);
-    let t18 = t0 * phi_d * t3 + t1 * theta_d * t2;
-    let t19 = t0 * t16 * t1 + t17 * phi_d + t0 * t3 * t18;
-    let t20 = t0 * t1 * theta_d - phi_d * t3 * t2;
-    let t21 = -(t0 * t3 * theta_d) - phi_d * t1 * t2;
-    let t22 = theta_d.powi(2);
-    let t23 = phi_d.powi(2);
-    let t24 = 2.0 * phi_d * t3 * theta_d * t2 - phi_dd * t1 * t2 - t0 * t22 * t1
-        - t0 * t3 * theta_dd - t0 * t23 * t1;
-    let t25 = t0 * t1 * theta_dd - t0 * t23 * t3 - 2.0 * phi_d * t1 * theta_d * t2
-        - phi_dd * t3 * t2 - t0 * t22 * t3;
-    let t26 = t1 * t25 - t20 * t3 * theta_d - t1 * theta_d * t21 - t3 * t24;
-    let t27 = t20 * t1 - t3 * t21;
-    let t28 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t3 * theta_d - t22 * t1 * t2
-        - t3 * theta_dd * t2 - t23 * t1 * t2;
-    let t29 = t1 * theta_dd * t2 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t3
-        - t23 * t3 * t2 - t22 * t3 * t2;
-    let t30 = t0 * t28 * t1 + t0 * t3 * t29 + phi_dd * t17 + t0 * t1 * theta_d * t18
-        + 2.0 * t0 * t23 * t2 - t16 * phi_d * t1 * t2 - t0 * t16 * t3 * theta_d
-        - phi_d * t3 * t18 * t2;
-    let t31 = t17 * phi_d * t3 * theta_d + t26 * t3 * t2 + t1 * theta_d * t27 * t2
-        + t0 * phi_d * t3 * t27 + t30 * t1 - phi_d * t3 * theta_d * t5
-        - t0 * t3 * theta_dd * t2 - t19 * t3 * theta_d - t0 * t22 * t1 * t2;
-    let t32 = 2.0 * t0 * phi_d * theta_d * t2 + t26 * t0 + t17 * theta_dd
-        - phi_d * t27 * t2;
-    let t33 = t26 * t1 * t2 + t0 * phi_d * t1 * t27 + t0 * t22 * t3 * t2
-        + t17 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t2 - t30 * t3
-        - phi_d * t1 * theta_d * t5 - t3 * theta_d * t27 * t2 - t19 * t1 * theta_d;
-    let t34 = t19 * p.Ip11 * theta_d * t2
-        + p.Ip11 * (t31 * t3 * t2 + t0 * t32 + t33 * t1 * t2)
-        - t19 * theta_d * p.Ip33 * t2;
-    let t35 = t31 * t1 - t33 * t3;
-    let t36 = (t0 * t33 * t1 + t0 * t31 * t3 - t32 * t2) * p.Ip11 + t19 * p.Ip11 * t27
-        - t19 * p.Ip33 * t27;
-    let t37 = lf[9] * t1 * t2 + t13 * t14 - lf[11] * t3 - t15 * lf[4]
-        - (t34 * t1 * t2 + t0 * t36 * t1 - t35 * t3 * p.Ip33);
-    let t38 = -(t3 * p.rWP);
-    let t39 = -(t0 * p.r * t1);
-    let t40 = -(t7 * t3);
+    let t14 = t0 * phi_d * t1 - t3 * theta_d * t2;
+    let t15 = t2.powi(2);
+    let t16 = t0 * phi_d * t3 + t1 * theta_d * t2;
+    let t17 = t0 * t14 * t1 + t15 * phi_d + t0 * t3 * t16;
+    let t18 = -(t0 * t3 * theta_d) - phi_d * t1 * t2;
+    let t19 = t0 * t1 * theta_d - phi_d * t3 * t2;
+    let t20 = t19 * t1 - t3 * t18;
+    let t21 = theta_d.powi(2);
+    let t22 = phi_d.powi(2);
+    let t23 = 2.0 * phi_d * t3 * theta_d * t2 - phi_dd * t1 * t2 - t0 * t21 * t1
+        - t0 * t3 * theta_dd - t0 * t22 * t1;
+    let t24 = t0 * t1 * theta_dd - t0 * t22 * t3 - 2.0 * phi_d * t1 * theta_d * t2
+        - phi_dd * t3 * t2 - t0 * t21 * t3;
+    let t25 = t1 * t24 - t19 * t3 * theta_d - t1 * theta_d * t18 - t3 * t23;
+    let t26 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t3 * theta_d - t21 * t1 * t2
+        - t3 * theta_dd * t2 - t22 * t1 * t2;
+    let t27 = t1 * theta_dd * t2 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t3
+        - t22 * t3 * t2 - t21 * t3 * t2;
+    let t28 = t0 * t26 * t1 + t0 * t3 * t27 + phi_dd * t15 + t0 * t1 * theta_d * t16
+        + 2.0 * t0 * t22 * t2 - t14 * phi_d * t1 * t2 - t0 * t14 * t3 * theta_d
+        - phi_d * t3 * t16 * t2;
+    let t29 = t25 * t1 * t2 + t0 * phi_d * t1 * t20 + t0 * t21 * t3 * t2
+        + t15 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t2 - t28 * t3
+        - phi_d * t1 * theta_d * t5 - t3 * theta_d * t20 * t2 - t17 * t1 * theta_d;
+    let t30 = t15 * phi_d * t3 * theta_d + t25 * t3 * t2 + t1 * theta_d * t20 * t2
+        + t0 * phi_d * t3 * t20 + t28 * t1 - phi_d * t3 * theta_d * t5
+        - t0 * t3 * theta_dd * t2 - t17 * t3 * theta_d - t0 * t21 * t1 * t2;
+    let t31 = 2.0 * t0 * phi_d * theta_d * t2 + t25 * t0 + t15 * theta_dd
+        - phi_d * t20 * t2;
+    let t32 = (t0 * t29 * t1 + t0 * t30 * t3 - t31 * t2) * p.Ip11 + t17 * p.Ip11 * t20
+        - t17 * p.Ip33 * t20;
+    let t33 = t17 * p.Ip11 * theta_d * t2
+        + p.Ip11 * (t30 * t3 * t2 + t0 * t31 + t29 * t1 * t2)
+        - t17 * theta_d * p.Ip33 * t2;
+    let t34 = -(t3 * p.rWP);
+    let t35 = -(t0 * p.r * t1);
+    let t36 = -(t7 * t3);
     let rI_2 = -(p.Ry * t3);
-    let t41 = -(t38 + t39 + t40 + rI_2);
-    let t42 = t41 + t39 + t40 + rI_2;
-    let t43 = t41 + t38 + t39 + t40 + rI_2;
-    let t44 = t0 * lf[9] + t15 * lf[5] + (t0 * lf[8] * t3 + lf[7] * t3 * t2) * t43
-        - t13 * (t0 * lf[8] * t1 + lf[7] * t1 * t2) - (t0 * t34 - t36 * t2)
-        - p.Ac * xf[0] * t1 * (t41 + t39 + t40 + rI_2 - t3 * p.Lp1) - t42 * lf[6]
-        - (p.Ry + t12 + t8 + t9 + t10 + t1 * p.Lp1 + p.Lis) * p.Ac * xf[0] * t3;
-    let t45 = lf[9] * t3 * t2 + lf[11] * t1 + t42 * lf[4]
-        - (t0 * t36 * t3 + t34 * t3 * t2 + t35 * t1 * p.Ip33) - t43 * t14;
-    ([1.0], [-(t0 * t1 * t37 + t0 * t3 * t45 - t44 * t2)])
+    let t37 = -(t34 + t35 + t36 + rI_2);
+    let t38 = t37 + t35 + t36 + rI_2;
+    let t39 = p.Ry + t12 + t8 + t9 + t10 + p.Lis;
+    let t40 = t37 + t34 + t35 + t36 + rI_2;
+    let t41 = lf[27] + (-lf[20] - lf[6]) * t38
+        + (t0 * lf[8] * t3 + lf[26] + lf[7] * t3 * t2) * t40
+        - (lf[25] + t0 * lf[8] * t1 + lf[7] * t1 * t2) * t13 - lf[21]
+        - (t0 * t33 - t32 * t2)
+        - p.Ac * xf[0] * t1 * (t37 + t35 + t36 + rI_2 - t3 * p.Lp1)
+        - (p.Ry + t12 + t8 + t9 + t10 + t1 * p.Lp1 + p.Lis) * p.Ac * xf[0] * t3
+        - (-lf[19] - lf[5]) * t39 - lf[10] * t2;
+    let t42 = -lf[4] - lf[18];
+    let t43 = t30 * t1 - t29 * t3;
+    let t44 = lf[24] + lf[7] * t0 - lf[8] * t2;
+    let t45 = lf[29] + t0 * t3 * lf[10] + lf[11] * t1 - t38 * t42 - lf[23]
+        - (t0 * t32 * t3 + t33 * t3 * t2 + t43 * t1 * p.Ip33) - t40 * t44;
+    let t46 = t13 * t44 + t0 * t1 * lf[10] + t42 * t39 + lf[28] - lf[11] * t3
+        - (t33 * t1 * t2 + t0 * t32 * t1 - t43 * t3 * p.Ip33) - lf[22];
+    ([1.0], [-(t0 * t41 + t45 * t3 * t2 + t46 * t1 * t2)])
+}
+/// Reactions `reactions_i_4`, one of the family over `i`.
+///
+/// The coefficients and right-hand sides of block `reactions_i_4`: rows are
+/// - `piston`: moment balance along Dp.e2
+///
+/// columns are
+/// - `bore`: moment along Dp.e2.
+///
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 495.
+#[must_use]
+pub fn reactions_i_4_system(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    lf: &[f64],
+    i: usize,
+) -> ([f64; 1], [f64; 1]) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let i = i as f64;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t0 = phi_i.cos();
+    let t1 = theta.sin();
+    let t2 = t1.powi(2);
+    let t3 = t0.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t4 = theta.cos();
+    let t5 = p.R.powi(2) * (-1.0 + t2 * t3)
+        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t3) * p.R * p.r
+        + 2.0 * t0 * t1 * rK_3 * (p.r - p.R * t4) + p.LCR.powi(2) - p.r.powi(2)
+        - t2 * rK_3.powi(2);
+    let t6 = t0 * p.R * t1 + t5.sqrt() - p.Ry - t4 * rK_3;
+    let t7 = t6 * t4;
+    let t8 = -(t0 * p.r * t1);
+    let t9 = p.Ry * t4;
+    let t10 = t4 * p.rWP;
+    let t11 = -(p.Ry + t7 + t8 + t9 + t10 + p.Lis);
+    let t12 = p.Ry + t11 + t7 + t8 + t9 + t10 + p.Lis;
+    let t13 = phi_i.sin();
+    let t14 = lf[24] + lf[7] * t0 - lf[8] * t13;
+    let t15 = -lf[4] - lf[18];
+    let t16 = p.Ry + t11 + t7 + t8 + t9 + p.Lis;
+    let t17 = t0 * phi_d * t4 - t1 * theta_d * t13;
+    let t18 = t13.powi(2);
+    let t19 = t0 * phi_d * t1 + t4 * theta_d * t13;
+    let t20 = t0 * t17 * t4 + t18 * phi_d + t0 * t1 * t19;
+    let t21 = t0 * t4 * theta_d - phi_d * t1 * t13;
+    let t22 = -(t0 * t1 * theta_d) - phi_d * t4 * t13;
+    let t23 = theta_d.powi(2);
+    let t24 = phi_d.powi(2);
+    let t25 = 2.0 * phi_d * t1 * theta_d * t13 - phi_dd * t4 * t13 - t0 * t23 * t4
+        - t0 * t1 * theta_dd - t0 * t24 * t4;
+    let t26 = t0 * t4 * theta_dd - t0 * t24 * t1 - 2.0 * phi_d * t4 * theta_d * t13
+        - phi_dd * t1 * t13 - t0 * t23 * t1;
+    let t27 = t4 * t26 - t21 * t1 * theta_d - t4 * theta_d * t22 - t1 * t25;
+    let t28 = t21 * t4 - t1 * t22;
+    let t29 = t0 * phi_dd * t4 - 2.0 * t0 * phi_d * t1 * theta_d - t23 * t4 * t13
+        - t1 * theta_dd * t13 - t24 * t4 * t13;
+    let t30 = t4 * theta_dd * t13 + 2.0 * t0 * phi_d * t4 * theta_d + t0 * phi_dd * t1
+        - t24 * t1 * t13 - t23 * t1 * t13;
+    let t31 = t0 * t29 * t4 + t0 * t1 * t30 + phi_dd * t18 + t0 * t4 * theta_d * t19
+        + 2.0 * t0 * t24 * t13 - t17 * phi_d * t4 * t13 - t0 * t17 * t1 * theta_d
+        - phi_d * t1 * t19 * t13;
+    let t32 = t18 * phi_d * t1 * theta_d + t27 * t1 * t13 + t4 * theta_d * t28 * t13
+        + t0 * phi_d * t1 * t28 + t31 * t4 - phi_d * t1 * theta_d * t3
+        - t0 * t1 * theta_dd * t13 - t20 * t1 * theta_d - t0 * t23 * t4 * t13;
+    let t33 = 2.0 * t0 * phi_d * theta_d * t13 + t27 * t0 + t18 * theta_dd
+        - phi_d * t28 * t13;
+    let t34 = t27 * t4 * t13 + t0 * phi_d * t4 * t28 + t0 * t23 * t1 * t13
+        + t18 * phi_d * t4 * theta_d - t0 * t4 * theta_dd * t13 - t31 * t1
+        - phi_d * t4 * theta_d * t3 - t1 * theta_d * t28 * t13 - t20 * t4 * theta_d;
+    let t35 = t20 * p.Ip11 * theta_d * t13
+        + p.Ip11 * (t32 * t1 * t13 + t0 * t33 + t34 * t4 * t13)
+        - t20 * theta_d * p.Ip33 * t13;
+    let t36 = t32 * t4 - t34 * t1;
+    let t37 = (t0 * t34 * t4 + t0 * t32 * t1 - t33 * t13) * p.Ip11 + t20 * p.Ip11 * t28
+        - t20 * p.Ip33 * t28;
+    let t38 = t12 * t14 + lf[9] * t4 * t13 + t15 * t16 + lf[28] - lf[11] * t1
+        - (t35 * t4 * t13 + t0 * t37 * t4 - t36 * t1 * p.Ip33) - lf[22];
+    let t39 = -(t1 * p.rWP);
+    let t40 = -(t0 * p.r * t4);
+    let t41 = -(t6 * t1);
+    let rI_2 = -(p.Ry * t1);
+    let t42 = -(t39 + t40 + t41 + rI_2);
+    let t43 = t42 + t40 + t41 + rI_2;
+    let t44 = t42 + t39 + t40 + t41 + rI_2;
+    let t45 = lf[29] + lf[9] * t1 * t13 + lf[11] * t4 - t43 * t15 - lf[23]
+        - (t0 * t37 * t1 + t35 * t1 * t13 + t36 * t4 * p.Ip33) - t44 * t14;
+    let t46 = lf[27] + t0 * lf[9] + (-lf[20] - lf[6]) * t43
+        + (t0 * lf[8] * t1 + lf[26] + lf[7] * t1 * t13) * t44
+        - (lf[25] + t0 * lf[8] * t4 + lf[7] * t4 * t13) * t12 - lf[21]
+        - (t0 * t35 - t37 * t13)
+        - p.Ac * xf[0] * t4 * (t42 + t40 + t41 + rI_2 - t1 * p.Lp1)
+        - (p.Ry + t11 + t7 + t8 + t9 + t4 * p.Lp1 + p.Lis) * p.Ac * xf[0] * t1
+        - (-lf[19] - lf[5]) * t16;
+    ([1.0], [-(t0 * t38 * t4 + t0 * t45 * t1 - t46 * t13)])
 }
 /// Reactions `reactions_i_5`, one of the family over `i`.
 ///
@@ -1501,7 +1527,7 @@ pub fn reactions_i_4_system(
 /// columns are
 /// - `bore`: moment along Dp.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 421.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 431.
 #[must_use]
 pub fn reactions_i_5_system(
     p: &crate::Params,
@@ -1523,76 +1549,77 @@ pub fn reactions_i_5_system(
     let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
     let t0 = phi_i.cos();
     let t1 = theta.sin();
-    let t2 = phi_i.sin();
-    let t3 = theta.cos();
-    let t4 = t0 * phi_d * t3 - t1 * theta_d * t2;
-    let t5 = t2.powi(2);
-    let t6 = t0 * phi_d * t1 + t3 * theta_d * t2;
-    let t7 = t0 * t4 * t3 + t5 * phi_d + t0 * t1 * t6;
-    let t8 = -(t0 * t1 * theta_d) - phi_d * t3 * t2;
-    let t9 = t0 * t3 * theta_d - phi_d * t1 * t2;
-    let t10 = t9 * t3 - t1 * t8;
-    let t11 = theta_d.powi(2);
-    let t12 = phi_d.powi(2);
-    let t13 = 2.0 * phi_d * t1 * theta_d * t2 - phi_dd * t3 * t2 - t0 * t11 * t3
-        - t0 * t1 * theta_dd - t0 * t12 * t3;
-    let t14 = t0 * t3 * theta_dd - t0 * t12 * t1 - 2.0 * phi_d * t3 * theta_d * t2
-        - phi_dd * t1 * t2 - t0 * t11 * t1;
-    let t15 = t3 * t14 - t9 * t1 * theta_d - t3 * theta_d * t8 - t1 * t13;
-    let t16 = t0 * phi_dd * t3 - 2.0 * t0 * phi_d * t1 * theta_d - t11 * t3 * t2
-        - t1 * theta_dd * t2 - t12 * t3 * t2;
-    let t17 = t3 * theta_dd * t2 + 2.0 * t0 * phi_d * t3 * theta_d + t0 * phi_dd * t1
-        - t12 * t1 * t2 - t11 * t1 * t2;
-    let t18 = t0 * t16 * t3 + t0 * t1 * t17 + phi_dd * t5 + t0 * t3 * theta_d * t6
-        + 2.0 * t0 * t12 * t2 - t4 * phi_d * t3 * t2 - t0 * t4 * t1 * theta_d
-        - phi_d * t1 * t6 * t2;
-    let t19 = t0.powi(2);
-    let t20 = t15 * t3 * t2 + t0 * phi_d * t3 * t10 + t0 * t11 * t1 * t2
-        + t5 * phi_d * t3 * theta_d - t0 * t3 * theta_dd * t2 - t18 * t1
-        - phi_d * t3 * theta_d * t19 - t1 * theta_d * t10 * t2 - t7 * t3 * theta_d;
-    let t21 = t5 * phi_d * t1 * theta_d + t15 * t1 * t2 + t3 * theta_d * t10 * t2
-        + t0 * phi_d * t1 * t10 + t18 * t3 - phi_d * t1 * theta_d * t19
-        - t0 * t1 * theta_dd * t2 - t7 * t1 * theta_d - t0 * t11 * t3 * t2;
-    let t22 = 2.0 * t0 * phi_d * theta_d * t2 + t15 * t0 + t5 * theta_dd
-        - phi_d * t10 * t2;
-    let t23 = (t0 * t20 * t3 + t0 * t21 * t1 - t22 * t2) * p.Ip11 + t7 * p.Ip11 * t10
-        - t7 * p.Ip33 * t10;
-    let t24 = t7 * p.Ip11 * theta_d * t2
-        + p.Ip11 * (t21 * t1 * t2 + t0 * t22 + t20 * t3 * t2)
-        - t7 * theta_d * p.Ip33 * t2;
-    let t25 = t21 * t3 - t20 * t1;
-    let t26 = -(t1 * p.rWP);
-    let t27 = -(t0 * p.r * t3);
-    let t28 = t1.powi(2);
+    let t2 = t1.powi(2);
+    let t3 = t0.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t29 = p.R.powi(2) * (-1.0 + t28 * t19)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t19) * p.R * p.r
-        + 2.0 * t0 * t1 * rK_3 * (p.r - p.R * t3) + p.LCR.powi(2) - p.r.powi(2)
-        - t28 * rK_3.powi(2);
-    let t30 = t0 * p.R * t1 + t29.sqrt() - p.Ry - t3 * rK_3;
-    let t31 = -(t30 * t1);
+    let t4 = theta.cos();
+    let t5 = p.R.powi(2) * (-1.0 + t2 * t3)
+        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t3) * p.R * p.r
+        + 2.0 * t0 * t1 * rK_3 * (p.r - p.R * t4) + p.LCR.powi(2) - p.r.powi(2)
+        - t2 * rK_3.powi(2);
+    let t6 = t0 * p.R * t1 + t5.sqrt() - p.Ry - t4 * rK_3;
+    let t7 = t6 * t4;
+    let t8 = -(t0 * p.r * t1);
+    let t9 = p.Ry * t4;
+    let t10 = t4 * p.rWP;
+    let t11 = -(p.Ry + t7 + t8 + t9 + t10 + p.Lis);
+    let t12 = phi_i.sin();
+    let t13 = lf[24] + lf[7] * t0 - lf[8] * t12;
+    let t14 = -lf[4] - lf[18];
+    let t15 = t0 * phi_d * t4 - t1 * theta_d * t12;
+    let t16 = t12.powi(2);
+    let t17 = t0 * phi_d * t1 + t4 * theta_d * t12;
+    let t18 = t0 * t15 * t4 + t16 * phi_d + t0 * t1 * t17;
+    let t19 = t0 * t4 * theta_d - phi_d * t1 * t12;
+    let t20 = -(t0 * t1 * theta_d) - phi_d * t4 * t12;
+    let t21 = theta_d.powi(2);
+    let t22 = phi_d.powi(2);
+    let t23 = 2.0 * phi_d * t1 * theta_d * t12 - phi_dd * t4 * t12 - t0 * t21 * t4
+        - t0 * t1 * theta_dd - t0 * t22 * t4;
+    let t24 = t0 * t4 * theta_dd - t0 * t22 * t1 - 2.0 * phi_d * t4 * theta_d * t12
+        - phi_dd * t1 * t12 - t0 * t21 * t1;
+    let t25 = t4 * t24 - t19 * t1 * theta_d - t4 * theta_d * t20 - t1 * t23;
+    let t26 = t19 * t4 - t1 * t20;
+    let t27 = t0 * phi_dd * t4 - 2.0 * t0 * phi_d * t1 * theta_d - t21 * t4 * t12
+        - t1 * theta_dd * t12 - t22 * t4 * t12;
+    let t28 = t4 * theta_dd * t12 + 2.0 * t0 * phi_d * t4 * theta_d + t0 * phi_dd * t1
+        - t22 * t1 * t12 - t21 * t1 * t12;
+    let t29 = t0 * t27 * t4 + t0 * t1 * t28 + phi_dd * t16 + t0 * t4 * theta_d * t17
+        + 2.0 * t0 * t22 * t12 - t15 * phi_d * t4 * t12 - t0 * t15 * t1 * theta_d
+        - phi_d * t1 * t17 * t12;
+    let t30 = t16 * phi_d * t1 * theta_d + t25 * t1 * t12 + t4 * theta_d * t26 * t12
+        + t0 * phi_d * t1 * t26 + t29 * t4 - phi_d * t1 * theta_d * t3
+        - t0 * t1 * theta_dd * t12 - t18 * t1 * theta_d - t0 * t21 * t4 * t12;
+    let t31 = 2.0 * t0 * phi_d * theta_d * t12 + t25 * t0 + t16 * theta_dd
+        - phi_d * t26 * t12;
+    let t32 = t25 * t4 * t12 + t0 * phi_d * t4 * t26 + t0 * t21 * t1 * t12
+        + t16 * phi_d * t4 * theta_d - t0 * t4 * theta_dd * t12 - t29 * t1
+        - phi_d * t4 * theta_d * t3 - t1 * theta_d * t26 * t12 - t18 * t4 * theta_d;
+    let t33 = t18 * p.Ip11 * theta_d * t12
+        + p.Ip11 * (t30 * t1 * t12 + t0 * t31 + t32 * t4 * t12)
+        - t18 * theta_d * p.Ip33 * t12;
+    let t34 = t30 * t4 - t32 * t1;
+    let t35 = (t0 * t32 * t4 + t0 * t30 * t1 - t31 * t12) * p.Ip11 + t18 * p.Ip11 * t26
+        - t18 * p.Ip33 * t26;
+    let t36 = (p.Ry + t11 + t7 + t8 + t9 + t10 + p.Lis) * t13 + t0 * t4 * lf[10]
+        + lf[9] * t4 * t12 + t14 * (p.Ry + t11 + t7 + t8 + t9 + p.Lis) + lf[28]
+        - (t33 * t4 * t12 + t0 * t35 * t4 - t34 * t1 * p.Ip33) - lf[22];
+    let t37 = -(t1 * p.rWP);
+    let t38 = -(t0 * p.r * t4);
+    let t39 = -(t6 * t1);
     let rI_2 = -(p.Ry * t1);
-    let t32 = -(t26 + t27 + t31 + rI_2);
-    let t33 = lf[7] * t0 - lf[8] * t2;
-    let t34 = t0 * t1 * lf[10] + lf[9] * t1 * t2 + (t32 + t27 + t31 + rI_2) * lf[4]
-        - (t0 * t23 * t1 + t24 * t1 * t2 + t25 * t3 * p.Ip33)
-        - (t32 + t26 + t27 + t31 + rI_2) * t33;
-    let t35 = t30 * t3;
-    let t36 = -(t0 * p.r * t1);
-    let t37 = p.Ry * t3;
-    let t38 = t3 * p.rWP;
-    let t39 = -(p.Ry + t35 + t36 + t37 + t38 + p.Lis);
-    let t40 = t0 * t3 * lf[10] + lf[9] * t3 * t2
-        + (p.Ry + t39 + t35 + t36 + t37 + t38 + p.Lis) * t33
-        - (p.Ry + t39 + t35 + t36 + t37 + p.Lis) * lf[4]
-        - (t24 * t3 * t2 + t0 * t23 * t3 - t25 * t1 * p.Ip33);
-    ([1.0], [-(t34 * t3 - t1 * t40)])
+    let t40 = -(t37 + t38 + t39 + rI_2);
+    let t41 = lf[29] + t0 * t1 * lf[10] + lf[9] * t1 * t12
+        - (t40 + t38 + t39 + rI_2) * t14 - lf[23]
+        - (t0 * t35 * t1 + t33 * t1 * t12 + t34 * t4 * p.Ip33)
+        - (t40 + t37 + t38 + t39 + rI_2) * t13;
+    ([1.0], [-(t41 * t4 - t36 * t1)])
 }
 /// Reactions `reaction sums over i`, one of the family over `i`.
 ///
 /// A member's joint reactions and loads on `main_shaft`, `barrel`: force, then moment about the CG, in A, each summed over the members.
 ///
-/// Source: `model-dsl/models/pump.bax:180`. Operations: 231.
+/// Source: `model-dsl/models/pump.bax:180`. Operations: 257.
 #[must_use]
 pub fn reaction_sums_i(
     p: &crate::Params,
@@ -1607,63 +1634,68 @@ pub fn reaction_sums_i(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let t0 = -lf[12] - lf[0];
+    let t1 = -lf[13] - lf[1];
+    let t2 = -lf[14] - lf[2];
+    let t3 = p.rwmsz - p.r5z;
     let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = phi_i.sin();
-    let rE_1 = p.r * t1;
-    let t2 = rE_1 - p.R * t1;
-    let t3 = theta.sin();
-    let t4 = t3.powi(2);
-    let t5 = t0.powi(2);
+    let t4 = phi_i.cos();
+    let t5 = phi_i.sin();
+    let rE_1 = p.r * t5;
+    let t6 = rE_1 - p.R * t5;
+    let t7 = theta.sin();
+    let t8 = t7.powi(2);
+    let t9 = t4.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t6 = theta.cos();
-    let t7 = p.R.powi(2) * (-1.0 + t4 * t5)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t5) * p.R * p.r
-        + 2.0 * t0 * t3 * rK_3 * (p.r - p.R * t6) + p.LCR.powi(2) - p.r.powi(2)
-        - t4 * rK_3.powi(2);
-    let t8 = t0 * p.R * t3 + t7.sqrt() - p.Ry - t6 * rK_3;
-    let t9 = t8 * t6;
-    let t10 = -(t0 * p.r * t3);
-    let t11 = p.Ry * t6;
-    let rE_3 = p.Ry + t9 + t10 + t11 + p.Lis;
-    let t12 = -(t0 * p.r * t6);
-    let t13 = -(t8 * t3);
-    let rI_2 = -(p.Ry * t3);
-    let t14 = t12 + t13 + rI_2 + t0 * p.R;
-    let t15 = 1.0 / (t2.powi(2) + rE_3.powi(2) + t14.powi(2)).sqrt();
-    let t16 = p.rwmsz - p.r5z;
-    let t17 = lf[8] * t1 - lf[7] * t0;
-    let t18 = -(t0 * lf[8] * t6);
-    let t19 = -(lf[7] * t6 * t1);
-    let t20 = -(lf[7] * t3 * t1);
-    let t21 = -(t0 * lf[8] * t3);
-    let t22 = p.LYtoVP - p.LC2;
-    let t23 = t3 * p.rOSz;
-    let t24 = t18 + t19;
-    let t25 = -(p.Ry + t6 * p.rOSz + p.Lis);
-    let t26 = p.Ry + t9 + t25 + t10 + t11 + t6 * p.rWP + p.Lis;
-    let t27 = t12 + t23 + t13 + rI_2 - t3 * p.rWP;
-    let t28 = t20 + t21;
-    let t29 = p.Ac * xf[0] * t6 * (t12 + t23 - t3 * t22) + t27 * t28 + lf[10] * t1
-        + p.Ac * xf[0] * (p.Ry + t6 * t22 + t25 + t10 + p.Lis) * t3 - t24 * t26
-        - t0 * lf[9];
-    let t30 = lf[11] * t3 + t26 * t17 - lf[9] * t6 * t1 - p.Ac * p.r * xf[0] * t6 * t1
-        - t0 * t6 * lf[10] - p.r * t28 * t1;
-    let t31 = t24 * p.r * t1 - p.Ac * p.r * xf[0] * t3 * t1 - t27 * t17 - lf[11] * t6
-        - lf[9] * t3 * t1 - t0 * t3 * lf[10];
+    let t10 = theta.cos();
+    let t11 = p.R.powi(2) * (-1.0 + t8 * t9)
+        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t9) * p.R * p.r
+        + 2.0 * t4 * t7 * rK_3 * (p.r - p.R * t10) + p.LCR.powi(2) - p.r.powi(2)
+        - t8 * rK_3.powi(2);
+    let t12 = t4 * p.R * t7 + t11.sqrt() - p.Ry - t10 * rK_3;
+    let t13 = t12 * t10;
+    let t14 = -(t4 * p.r * t7);
+    let t15 = p.Ry * t10;
+    let rE_3 = p.Ry + t13 + t14 + t15 + p.Lis;
+    let t16 = -(t4 * p.r * t10);
+    let t17 = -(t12 * t7);
+    let rI_2 = -(p.Ry * t7);
+    let t18 = t16 + t17 + rI_2 + t4 * p.R;
+    let t19 = 1.0 / (t6.powi(2) + rE_3.powi(2) + t18.powi(2)).sqrt();
+    let t20 = lf[8] * t5 - lf[24] - lf[7] * t4;
+    let t21 = -lf[25];
+    let t22 = -(t4 * lf[8] * t10);
+    let t23 = -(lf[7] * t10 * t5);
+    let t24 = -(lf[7] * t7 * t5);
+    let t25 = -lf[26];
+    let t26 = -(t4 * lf[8] * t7);
+    let t27 = p.LYtoVP - p.LC2;
+    let t28 = t7 * p.rOSz;
+    let t29 = t21 + t22 + t23;
+    let t30 = -(p.Ry + t10 * p.rOSz + p.Lis);
+    let t31 = p.Ry + t13 + t30 + t14 + t15 + t10 * p.rWP + p.Lis;
+    let t32 = t16 + t28 + t17 + rI_2 - t7 * p.rWP;
+    let t33 = t24 + t25 + t26;
+    let t34 = p.Ac * xf[0] * t10 * (t16 + t28 - t7 * t27) + lf[10] * t5 + t32 * t33
+        + p.Ac * xf[0] * (p.Ry + t10 * t27 + t30 + t14 + p.Lis) * t7 - lf[27]
+        - t4 * lf[9] - t29 * t31;
+    let t35 = lf[11] * t7 + t20 * t31 - lf[9] * t10 * t5 - lf[28]
+        - p.Ac * p.r * xf[0] * t10 * t5 - t4 * t10 * lf[10] - p.r * t33 * t5;
+    let t36 = t29 * p.r * t5 - lf[29] - p.Ac * p.r * xf[0] * t7 * t5 - t20 * t32
+        - lf[11] * t10 - lf[9] * t7 * t5 - t4 * t7 * lf[10];
     [
-        -lf[0],
-        -lf[1],
-        -lf[2],
-        t0 * p.R * lf[2] - t15 * t2 * lf[3] - lf[1] * t16,
-        p.R * lf[2] * t1 + lf[0] * t16 - t14 * t15 * lf[3],
-        -(t0 * p.R * lf[0]) - t15 * rE_3 * lf[3] - p.R * lf[1] * t1,
-        t17,
-        t18 + t19 - p.Ac * xf[0] * t3,
-        t20 + t21 + p.Ac * xf[0] * t6,
-        t29,
-        t30,
-        t31,
+        t0,
+        t1,
+        t2,
+        t1 * t3 - t4 * p.R * t2 - t19 * t6 * lf[3] - lf[15],
+        -(t18 * t19 * lf[3]) - p.R * t2 * t5 - lf[16] - t0 * t3,
+        t1 * p.R * t5 + t4 * p.R * t0 - lf[17] - t19 * rE_3 * lf[3],
+        t20,
+        t21 + t22 + t23 - p.Ac * xf[0] * t7,
+        t24 + t25 + t26 + p.Ac * xf[0] * t10,
+        t34,
+        t35,
+        t36,
     ]
 }
 /// Reactions `reactions_global_0`.
@@ -1726,7 +1758,7 @@ pub fn reaction_sums_i(
 /// - `needle_front`: force along D.e1
 /// - `barrel_pins`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 2197.
+/// Source: `model-dsl/models/pump.bax:111`. Operations: 2379.
 #[must_use]
 pub fn reactions_global_0_system(
     p: &crate::Params,
@@ -1734,7 +1766,7 @@ pub fn reactions_global_0_system(
     _xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
-    _lg: &[f64],
+    lg: &[f64],
     rs: &[f64],
 ) -> ([f64; 133], [f64; 27]) {
     let phi = q.phi[0];
@@ -1954,87 +1986,104 @@ pub fn reactions_global_0_system(
         + p.Ic12 * (t4 * t129 * t2 + t4 * t5 * t131 - t8 * t130) - t124 * t113 * p.Ic13;
     let t134 = t122 * p.Ic12 * t113 + p.Ic13 * (t24 * t131 + t130 * t18 + t20 * t129)
         - p.Ic11 * t122 * t113;
-    let t135 = t66 * t4 * t61 * t5 + 0.5 * t8 * theta_d * t2;
-    let t136 = t66 * t4 * t61 * t2 - 0.5 * t8 * theta_d * t5;
-    let t137 = t8.powi(2);
-    let t138 = t4 * t135 * t5 + t4 * t136 * t2 + t66 * t137 * t61;
-    let t139 = t67 * t2 - t5 * t78;
-    let t140 = p.Iim133 * t138 + t139 * p.Iim113;
-    let t141 = t66 * t4 * t75 * t2 - 0.5 * t8 * t5 * theta_dd - t76 * t4 * t61 * t2 * t65
+    let rI_3 = p.Ry + t46 + p.Lis;
+    let t135 = p.Ry + t46 + p.Lis - rI_3;
+    let t136 = lg[75] + t135 * lg[79] - (t132 * t3 + t18 * t134 - t133 * t8) - lg[81]
+        - t135 * lg[73];
+    let t137 = lg[76] + t135 * lg[72] - lg[82]
+        - (t133 * t4 * t2 + t20 * t134 + t132 * t16 * t0) - lg[78] * t135;
+    let t138 = t66 * t4 * t61 * t5 + 0.5 * t8 * theta_d * t2;
+    let t139 = t66 * t4 * t61 * t2 - 0.5 * t8 * theta_d * t5;
+    let t140 = t8.powi(2);
+    let t141 = t4 * t138 * t5 + t4 * t139 * t2 + t66 * t140 * t61;
+    let t142 = t67 * t2 - t5 * t78;
+    let t143 = p.Iim133 * t141 + t142 * p.Iim113;
+    let t144 = t66 * t4 * t75 * t2 - 0.5 * t8 * t5 * theta_dd - t76 * t4 * t61 * t2 * t65
         - t62 * t8 * t2 * t65 - 0.25 * t8 * t73 * t2 - t66 * t4 * t61 * theta_d * t5;
-    let t142 = t66 * t4 * t61 * theta_d * t2 + t66 * t4 * t75 * t5
+    let t145 = t66 * t4 * t61 * theta_d * t2 + t66 * t4 * t75 * t5
         + 0.5 * t8 * t2 * theta_dd - t62 * t8 * t5 * t65 - t76 * t4 * t61 * t5 * t65
         - 0.25 * t8 * t73 * t5;
-    let t143 = t4 * t141 * t2 + t66 * t137 * t75 + 0.5 * t4 * theta_d * t135 * t2
-        + 2.0 * t62 * t8 * t4 * t65 + t4 * t5 * t142 - 0.5 * t4 * t136 * theta_d * t5
-        - t66 * t8 * t61 * t136 * t2 - t137 * t76 * t61 * t65
-        - t66 * t8 * t61 * t135 * t5;
-    let t144 = t80 * t2 - 0.5 * t67 * theta_d * t5 - 0.5 * theta_d * t78 * t2 - t77 * t5;
-    let t145 = 0.5 * t66 * t137 * t61 * theta_d * t5 + 0.5 * t139 * t8 * theta_d * t2
-        + t143 * t2 + t8 * t5 * t144 + t66 * t139 * t4 * t61 * t5
+    let t146 = t4 * t144 * t2 + t66 * t140 * t75 + 0.5 * t4 * theta_d * t138 * t2
+        + 2.0 * t62 * t8 * t4 * t65 + t4 * t5 * t145 - 0.5 * t4 * t139 * theta_d * t5
+        - t66 * t8 * t61 * t139 * t2 - t140 * t76 * t61 * t65
+        - t66 * t8 * t61 * t138 * t5;
+    let t147 = t80 * t2 - 0.5 * t67 * theta_d * t5 - 0.5 * theta_d * t78 * t2 - t77 * t5;
+    let t148 = 0.5 * t66 * t140 * t61 * theta_d * t5 + 0.5 * t142 * t8 * theta_d * t2
+        + t146 * t2 + t8 * t5 * t147 + t66 * t142 * t4 * t61 * t5
         - 0.25 * t8 * t73 * t4 * t2 - 0.5 * t66 * t61 * t79 * theta_d * t5
-        - 0.5 * t8 * t4 * t5 * theta_dd - 0.5 * t138 * theta_d * t5;
-    let t146 = t66 * t8 * t4 * t61 * theta_d + t4 * t144 + 0.5 * t137 * theta_dd
-        - t66 * t139 * t8 * t61;
-    let t147 = t66 * t139 * t4 * t61 * t2 + t8 * t2 * t144
-        + 0.5 * t66 * t137 * t61 * theta_d * t2 + 0.25 * t8 * t73 * t4 * t5
-        - 0.5 * t138 * theta_d * t2 - 0.5 * t8 * t4 * t2 * theta_dd - t143 * t5
-        - 0.5 * t66 * t61 * t79 * theta_d * t2 - 0.5 * t139 * t8 * theta_d * t5;
-    let t148 = t8 * t5 * t145 + t4 * t146 + t8 * t147 * t2;
-    let t149 = t2 * t145 - t147 * t5;
-    let t150 = 0.5 * t8 * p.Iim122 * t138 * theta_d + t148 * p.Iim111 + t149 * p.Iim113
-        - 0.5 * t140 * t8 * theta_d;
-    let t151 = t4 * t5 * t145 + t4 * t147 * t2 - t8 * t146;
-    let t152 = t138 * p.Iim113 + t139 * p.Iim111;
-    let t153 = p.Iim122 * t151 + t152 * t138 - t139 * t140;
-    let t154 = 0.5 * t152 * t8 * theta_d + p.Iim133 * t149 + t148 * p.Iim113
-        - 0.5 * t139 * t8 * p.Iim122 * theta_d;
-    let t155 = t5.powi(2);
-    let t156 = p.g * p.Mim2
-        - (0.25 * t73 * t41 * t5 + 1.5 * p.Ry * t73 * t5 * t2 + p.Ry * t155 * theta_dd
+        - 0.5 * t8 * t4 * t5 * theta_dd - 0.5 * t141 * theta_d * t5;
+    let t149 = t66 * t8 * t4 * t61 * theta_d + t4 * t147 + 0.5 * t140 * theta_dd
+        - t66 * t142 * t8 * t61;
+    let t150 = t66 * t142 * t4 * t61 * t2 + t8 * t2 * t147
+        + 0.5 * t66 * t140 * t61 * theta_d * t2 + 0.25 * t8 * t73 * t4 * t5
+        - 0.5 * t141 * theta_d * t2 - 0.5 * t8 * t4 * t2 * theta_dd - t146 * t5
+        - 0.5 * t66 * t61 * t79 * theta_d * t2 - 0.5 * t142 * t8 * theta_d * t5;
+    let t151 = t8 * t5 * t148 + t4 * t149 + t8 * t150 * t2;
+    let t152 = t2 * t148 - t150 * t5;
+    let t153 = 0.5 * t8 * p.Iim122 * t141 * theta_d + t151 * p.Iim111 + t152 * p.Iim113
+        - 0.5 * t143 * t8 * theta_d;
+    let t154 = t4 * t5 * t148 + t4 * t150 * t2 - t8 * t149;
+    let t155 = t141 * p.Iim113 + t142 * p.Iim111;
+    let t156 = p.Iim122 * t154 + t155 * t141 - t142 * t143;
+    let t157 = 0.5 * t155 * t8 * theta_d + p.Iim133 * t152 + t151 * p.Iim113
+        - 0.5 * t142 * t8 * p.Iim122 * theta_d;
+    let t158 = t5.powi(2);
+    let t159 = p.g * p.Mim2 - lg[73]
+        - (0.25 * t73 * t41 * t5 + 1.5 * p.Ry * t73 * t5 * t2 + p.Ry * t158 * theta_dd
             - 0.5 * t41 * t2 * theta_dd) * p.Mim2;
-    let t157 = p.Ry * t73 * t155 - 0.5 * t41 * t5 * theta_dd - 0.5 * p.Ry * t73 * t34
+    let t160 = p.Ry * t73 * t158 - 0.5 * t41 * t5 * theta_dd - 0.5 * p.Ry * t73 * t34
         - 0.25 * t73 * t41 * t2 - p.Ry * t5 * t2 * theta_dd;
-    let t158 = t138 * p.Iim213 + t139 * p.Iim211;
-    let t159 = p.Iim233 * t138 + t139 * p.Iim213;
-    let t160 = t138 * t158 + p.Iim222 * t151 - t139 * t159;
-    let t161 = p.Iim211 * t148 + t149 * p.Iim213 + 0.5 * t8 * p.Iim222 * t138 * theta_d
-        - 0.5 * t159 * t8 * theta_d;
-    let t162 = t148 * p.Iim213 + 0.5 * t8 * theta_d * t158 + p.Iim233 * t149
-        - 0.5 * t139 * t8 * p.Iim222 * theta_d;
-    let t163 = t3 * t16 * theta_d - phi_d * t17 * t0;
-    let t164 = -(phi_d * t16 * t0) - t17 * t3 * theta_d;
-    let t165 = t163 * t16 - t164 * t17;
-    let t166 = t3 * t16 * theta_dd - t73 * t17 * t3 - phi_dd * t17 * t0
+    let t161 = t141 * p.Iim213 + t142 * p.Iim211;
+    let t162 = p.Iim233 * t141 + t142 * p.Iim213;
+    let t163 = t141 * t161 + p.Iim222 * t154 - t142 * t162;
+    let t164 = p.Iim211 * t151 + t152 * p.Iim213 + 0.5 * t8 * p.Iim222 * t141 * theta_d
+        - 0.5 * t162 * t8 * theta_d;
+    let t165 = t151 * p.Iim213 + 0.5 * t8 * theta_d * t161 + p.Iim233 * t152
+        - 0.5 * t142 * t8 * p.Iim222 * theta_d;
+    let t166 = -(-lg[76] - (t8 * t164 * t2 + t4 * t163 * t2 - t165 * t5) - t47 * lg[72]);
+    let t167 = t53 - p.rB4toBz * t17;
+    let t168 = t3 * t16 * theta_d - phi_d * t17 * t0;
+    let t169 = -(phi_d * t16 * t0) - t17 * t3 * theta_d;
+    let t170 = t168 * t16 - t169 * t17;
+    let t171 = t3 * t16 * theta_dd - t73 * t17 * t3 - phi_dd * t17 * t0
         - 2.0 * phi_d * t16 * t0 * theta_d - t72 * t17 * t3;
-    let t167 = 2.0 * phi_d * t17 * t0 * theta_d - t73 * t3 * t16 - t72 * t3 * t16
+    let t172 = 2.0 * phi_d * t17 * t0 * theta_d - t73 * t3 * t16 - t72 * t3 * t16
         - t17 * t3 * theta_dd - phi_dd * t16 * t0;
-    let t168 = t166 * t16 - t164 * t16 * theta_d - t167 * t17 - t163 * t17 * theta_d;
-    let t169 = t60 * phi_d + t114 * t17 * t3 + t3 * t16 * t116;
-    let t170 = t114 * t3 * t16 * theta_d + t115 * t3 * t16 + phi_dd * t60
+    let t173 = t171 * t16 - t169 * t16 * theta_d - t172 * t17 - t168 * t17 * theta_d;
+    let t174 = t60 * phi_d + t114 * t17 * t3 + t3 * t16 * t116;
+    let t175 = t114 * t3 * t16 * theta_d + t115 * t3 * t16 + phi_dd * t60
         + 2.0 * t72 * t3 * t0 + t17 * t3 * t117 - t114 * phi_d * t17 * t0
         - t17 * t3 * t116 * theta_d - phi_d * t16 * t116 * t0;
-    let t171 = phi_d * t165 * t17 * t3 + t17 * t168 * t0 + t165 * t16 * t0 * theta_d
-        + t170 * t16 + t60 * phi_d * t17 * theta_d - t73 * t3 * t16 * t0
-        - phi_d * t63 * t17 * theta_d - t17 * theta_d * t169 - t17 * t3 * t0 * theta_dd;
-    let t172 = 2.0 * phi_d * t3 * t0 * theta_d + t168 * t3 + t60 * theta_dd
-        - phi_d * t165 * t0;
-    let t173 = t73 * t17 * t3 * t0 + t168 * t16 * t0 + t60 * phi_d * t16 * theta_d
-        + phi_d * t165 * t3 * t16 - t16 * theta_d * t169 - t17 * t170
-        - phi_d * t63 * t16 * theta_d - t165 * t17 * t0 * theta_d
+    let t176 = phi_d * t170 * t17 * t3 + t17 * t173 * t0 + t170 * t16 * t0 * theta_d
+        + t175 * t16 + t60 * phi_d * t17 * theta_d - t73 * t3 * t16 * t0
+        - phi_d * t63 * t17 * theta_d - t17 * theta_d * t174 - t17 * t3 * t0 * theta_dd;
+    let t177 = 2.0 * phi_d * t3 * t0 * theta_d + t173 * t3 + t60 * theta_dd
+        - phi_d * t170 * t0;
+    let t178 = t73 * t17 * t3 * t0 + t173 * t16 * t0 + t60 * phi_d * t16 * theta_d
+        + phi_d * t170 * t3 * t16 - t16 * theta_d * t174 - t17 * t175
+        - phi_d * t63 * t16 * theta_d - t170 * t17 * t0 * theta_d
         - t3 * t16 * t0 * theta_dd;
-    let t174 = t17 * t0 * t171 + t172 * t3 + t173 * t16 * t0;
-    let t175 = p.Ios13 * t169 + p.Ios11 * t165 - p.Ios12 * t0 * theta_d;
-    let t176 = t17 * t3 * t171 + t173 * t3 * t16 - t172 * t0;
-    let t177 = t16 * t171 - t173 * t17;
-    let t178 = p.Ios13 * t165 + p.Ios33 * t169 - p.Ios23 * t0 * theta_d;
-    let t179 = p.Ios12 * t174 + t169 * t175 + p.Ios22 * t176 + p.Ios23 * t177
-        - t165 * t178;
-    let t180 = p.Ios23 * t169 + p.Ios12 * t165 - p.Ios22 * t0 * theta_d;
-    let t181 = p.Ios12 * t176 + p.Ios11 * t174 + p.Ios13 * t177 - t169 * t180
-        - t178 * t0 * theta_d;
-    let t182 = p.Ios23 * t176 + t0 * theta_d * t175 + p.Ios33 * t177 + p.Ios13 * t174
-        + t165 * t180;
+    let t179 = t17 * t0 * t176 + t177 * t3 + t178 * t16 * t0;
+    let t180 = p.Ios13 * t174 + p.Ios11 * t170 - p.Ios12 * t0 * theta_d;
+    let t181 = t17 * t3 * t176 + t178 * t3 * t16 - t177 * t0;
+    let t182 = t16 * t176 - t178 * t17;
+    let t183 = p.Ios13 * t170 + p.Ios33 * t174 - p.Ios23 * t0 * theta_d;
+    let t184 = p.Ios12 * t179 + t174 * t180 + p.Ios22 * t181 + p.Ios23 * t182
+        - t170 * t183;
+    let t185 = p.Ios23 * t174 + p.Ios12 * t170 - p.Ios22 * t0 * theta_d;
+    let t186 = p.Ios12 * t181 + p.Ios11 * t179 + p.Ios13 * t182 - t174 * t185
+        - t183 * t0 * theta_d;
+    let t187 = p.Ry + t51 + p.rB4toBz * t16 + p.Lis;
+    let t188 = t56 * lg[92] + t167 * lg[98] + lg[86] * t58 + lg[80] * t54 + lg[93]
+        + lg[99] + lg[81] + rs[9] + lg[87] - (t186 * t3 - t184 * t0) - t55 * lg[91]
+        - t52 * lg[79] - t187 * lg[97] - lg[85] * t57;
+    let t189 = p.Ios23 * t181 + t0 * theta_d * t180 + p.Ios33 * t182 + p.Ios13 * t179
+        + t170 * t185;
+    let t190 = t55 * lg[90] + lg[84] * t57 + lg[82] + lg[94] + lg[96] * t187 + lg[88]
+        + lg[100] + rs[10] + lg[78] * t52
+        - (t184 * t3 * t16 + t186 * t16 * t0 - t189 * t17);
+    let t191 = lg[83] + lg[89] + rs[11] + lg[95] + lg[101] - t167 * lg[96] - t56 * lg[90]
+        - lg[78] * t54 - lg[84] * t58 - (t189 * t16 + t186 * t17 * t0 + t184 * t17 * t3);
     (
         [
             t6,
@@ -2172,35 +2221,40 @@ pub fn reactions_global_0_system(
             -t54,
         ],
         [
-            t109 * t3 + t111 * t4 * t0 * t5 - t112 * t8,
-            t109 * t0 + t112 * t4 * t2 - t111 * t4 * t3 * t5,
-            t14 * t111 + t112 * t4 * t5,
-            0.0,
-            -(p.Mc2 * p.g - p.Mc2 * (p.Ry * t73 * t17 - p.Ry * t16 * theta_dd)),
-            p.Mc2 * (-(p.Ry * t73 * t16) - p.Ry * t17 * theta_dd),
-            t132 * t3 + t18 * t134 - t133 * t8,
-            t133 * t4 * t2 + t20 * t134 + t132 * t16 * t0,
-            t133 * t4 * t5 + t24 * t134 + t132 * t17 * t0,
-            0.0,
-            -(p.g * p.Mim1
+            -(lg[63] - lg[69] - (t109 * t3 + t111 * t4 * t0 * t5 - t112 * t8)),
+            -(lg[64] - (t109 * t0 + t112 * t4 * t2 - t111 * t4 * t3 * t5) - lg[70]),
+            -(lg[65] - lg[71] - (t14 * t111 + t112 * t4 * t5)),
+            -(lg[72] - lg[78]),
+            -(lg[73] + p.Mc2 * p.g - p.Mc2 * (p.Ry * t73 * t17 - p.Ry * t16 * theta_dd)
+                - lg[79]),
+            -(lg[74] - lg[80] - p.Mc2 * (-(p.Ry * t73 * t16) - p.Ry * t17 * theta_dd)),
+            -t136,
+            -t137,
+            -(lg[77] - lg[83] - (t133 * t4 * t5 + t24 * t134 + t132 * t17 * t0)),
+            -lg[66],
+            -(lg[67] + p.g * p.Mim1
                 - p.Mim1 * (0.25 * t73 * t5 * p.rim1z - 0.5 * p.rim1z * t2 * theta_dd)),
-            (-(0.5 * t5 * p.rim1z * theta_dd) - 0.25 * t73 * p.rim1z * t2) * p.Mim1,
-            t4 * t150 - t153 * t8,
-            t153 * t4 * t2 + t8 * t150 * t2 - t154 * t5,
-            t8 * t5 * t150 + t153 * t4 * t5 + t154 * t2,
-            0.0,
-            -t156,
-            t157 * p.Mim2,
-            t161 * t4 - t8 * t160,
-            t8 * t161 * t2 + t4 * t160 * t2 - t162 * t5,
-            t4 * t160 * t5 + t162 * t2 + t8 * t161 * t5,
-            -rs[6],
-            -(p.g * p.Mos + rs[7]
+            -(lg[68]
+                - (-(0.5 * t5 * p.rim1z * theta_dd) - 0.25 * t73 * p.rim1z * t2)
+                    * p.Mim1),
+            -(lg[68] * t5 * p.rim1z + lg[69] - (t4 * t153 - t156 * t8) - lg[67] * t32),
+            -(t32 * lg[66] + lg[70] - (t156 * t4 * t2 + t8 * t153 * t2 - t157 * t5)),
+            -(lg[71] - lg[66] * t5 * p.rim1z
+                - (t8 * t5 * t153 + t156 * t4 * t5 + t157 * t2)),
+            lg[72],
+            -t159,
+            -(-lg[74] - t160 * p.Mim2),
+            -(t47 * lg[73] - lg[74] * t48 - lg[75] - (t164 * t4 - t8 * t163)),
+            t166,
+            -(lg[72] * t48 - (t4 * t163 * t5 + t165 * t2 + t8 * t164 * t5) - lg[77]),
+            -(lg[96] + lg[78] + rs[6] + lg[84] + lg[90]),
+            -(p.g * p.Mos + lg[91] + lg[85] + lg[97] + rs[7] + lg[79]
                 - p.Mos * (t73 * t17 * p.rOSz - t16 * p.rOSz * theta_dd)),
-            -(rs[8] - p.Mos * (-(t73 * t16 * p.rOSz) - t17 * p.rOSz * theta_dd)),
-            -(rs[9] - (t181 * t3 - t179 * t0)),
-            -(rs[10] - (t179 * t3 * t16 + t181 * t16 * t0 - t182 * t17)),
-            -(rs[11] - (t182 * t16 + t181 * t17 * t0 + t179 * t17 * t3)),
+            -(lg[80] + lg[98] + lg[86] + rs[8] + lg[92]
+                - p.Mos * (-(t73 * t16 * p.rOSz) - t17 * p.rOSz * theta_dd)),
+            -t188,
+            -t190,
+            -t191,
         ],
     )
 }
@@ -2212,7 +2266,7 @@ pub fn reactions_global_0_system(
 /// columns are
 /// - `input_pins`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:111`. Operations: 5.
 #[must_use]
 pub fn reactions_global_1_system(
     _p: &crate::Params,
@@ -2223,7 +2277,7 @@ pub fn reactions_global_1_system(
     lg: &[f64],
     _rs: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [lg[11]])
+    ([1.0], [-(lg[60] - lg[66] - lg[11])])
 }
 /// Reactions `reactions_global_2`.
 ///
@@ -2235,7 +2289,7 @@ pub fn reactions_global_1_system(
 /// - `thrust_bearing`: force along A.e1
 /// - `ball_bearing`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:98`. Operations: 44.
+/// Source: `model-dsl/models/pump.bax:98`. Operations: 56.
 #[must_use]
 pub fn reactions_global_2_system(
     p: &crate::Params,
@@ -2252,17 +2306,22 @@ pub fn reactions_global_2_system(
     let theta = q.theta[0];
     let t0 = -p.r5z;
     let t1 = -(t0 + p.rwmsz);
-    let t2 = phi.sin();
-    let t3 = 0.5 * theta;
-    let t4 = t3.cos();
-    let t5 = phi.cos();
-    let delta = (t2 * t4).atan2(t5);
-    let t6 = delta.cos();
-    let t7 = phi_d.powi(2);
-    let t8 = lg[10] * t6 * t5 * t3.sin() + rs[4] - (t1 + p.Lis) * lg[6] - lg[9] * t6 * t4
-        - ((phi_dd * p.Ims13 - t7 * p.Ims23) * t2
-            + (phi_dd * p.Ims23 + t7 * p.Ims13) * t5);
-    ([1.0, 1.0, p.r2z + t0 + t1, t0 + p.r1z + t1], [-(rs[0] - lg[6]), -t8])
+    let t2 = p.r2z + t0 + t1;
+    let t3 = t0 + p.r1z + t1;
+    let t4 = -lg[60];
+    let t5 = -lg[6];
+    let t6 = phi.sin();
+    let t7 = 0.5 * theta;
+    let t8 = t7.cos();
+    let t9 = phi.cos();
+    let delta = (t6 * t8).atan2(t9);
+    let t10 = delta.cos();
+    let t11 = phi_d.powi(2);
+    let t12 = (t1 + p.Lis) * (t4 + t5) + lg[54] * t2 + t3 * lg[48]
+        + lg[10] * t10 * t9 * t7.sin() + lg[58] + lg[52] + rs[4] - lg[9] * t10 * t8
+        - ((phi_dd * p.Ims13 - t11 * p.Ims23) * t6
+            + (phi_dd * p.Ims23 + t11 * p.Ims13) * t9) - lg[64];
+    ([1.0, 1.0, t2, t3], [-(t4 + lg[54] + rs[0] + t5 + lg[48]), -t12])
 }
 /// Reactions `reactions_global_3`.
 ///
@@ -2272,7 +2331,7 @@ pub fn reactions_global_2_system(
 /// columns are
 /// - `input_pins`: force along A.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 4.
+/// Source: `model-dsl/models/pump.bax:111`. Operations: 7.
 #[must_use]
 pub fn reactions_global_3_system(
     p: &crate::Params,
@@ -2283,7 +2342,7 @@ pub fn reactions_global_3_system(
     lg: &[f64],
     _rs: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [-(p.g * p.Mc1 - lg[12])])
+    ([1.0], [-(lg[61] + p.g * p.Mc1 - lg[67] - lg[12])])
 }
 /// Reactions `reactions_global_4`.
 ///
@@ -2295,7 +2354,7 @@ pub fn reactions_global_3_system(
 /// - `thrust_bearing`: force along A.e2
 /// - `ball_bearing`: force along A.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:98`. Operations: 48.
+/// Source: `model-dsl/models/pump.bax:98`. Operations: 64.
 #[must_use]
 pub fn reactions_global_4_system(
     p: &crate::Params,
@@ -2312,19 +2371,21 @@ pub fn reactions_global_4_system(
     let theta = q.theta[0];
     let t0 = -p.r5z;
     let t1 = -(t0 + p.rwmsz);
-    let t2 = phi.sin();
-    let t3 = 0.5 * theta;
-    let t4 = phi.cos();
-    let delta = (t2 * t3.cos()).atan2(t4);
-    let t5 = phi_d.powi(2);
-    let t6 = lg[9] * delta.sin() + rs[3] + lg[7] * (t1 + p.Lis)
-        - ((phi_dd * p.Ims13 - t5 * p.Ims23) * t4
-            - (phi_dd * p.Ims23 + t5 * p.Ims13) * t2)
-        - lg[10] * delta.cos() * t2 * t3.sin();
-    (
-        [1.0, 1.0, -(p.r2z + t0 + t1), -(t0 + p.r1z + t1)],
-        [-(rs[1] + p.g * p.MMS - lg[7]), -t6],
-    )
+    let t2 = p.r2z + t0 + t1;
+    let t3 = t0 + p.r1z + t1;
+    let t4 = -lg[7];
+    let t5 = -lg[61];
+    let t6 = phi.sin();
+    let t7 = 0.5 * theta;
+    let t8 = phi.cos();
+    let delta = (t6 * t7.cos()).atan2(t8);
+    let t9 = phi_d.powi(2);
+    let t10 = lg[9] * delta.sin() + rs[3] + lg[51] + lg[57] - lg[63] - t2 * lg[55]
+        - (t1 + p.Lis) * (t4 + t5) - lg[49] * t3
+        - ((phi_dd * p.Ims13 - t9 * p.Ims23) * t8
+            - (phi_dd * p.Ims23 + t9 * p.Ims13) * t6)
+        - lg[10] * delta.cos() * t6 * t7.sin();
+    ([1.0, 1.0, -t2, -t3], [-(lg[49] + t4 + rs[1] + t5 + lg[55] + p.g * p.MMS), -t10])
 }
 /// Reactions `reactions_global_5`.
 ///
@@ -2334,7 +2395,7 @@ pub fn reactions_global_4_system(
 /// columns are
 /// - `input_pins`: force along A.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:111`. Operations: 5.
 #[must_use]
 pub fn reactions_global_5_system(
     _p: &crate::Params,
@@ -2345,7 +2406,7 @@ pub fn reactions_global_5_system(
     lg: &[f64],
     _rs: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [lg[13]])
+    ([1.0], [-(lg[62] - lg[68] - lg[13])])
 }
 /// Reactions `reactions_global_6`.
 ///
@@ -2355,7 +2416,7 @@ pub fn reactions_global_5_system(
 /// columns are
 /// - `thrust_bearing`: force along A.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:98`. Operations: 3.
+/// Source: `model-dsl/models/pump.bax:98`. Operations: 7.
 #[must_use]
 pub fn reactions_global_6_system(
     _p: &crate::Params,
@@ -2366,7 +2427,7 @@ pub fn reactions_global_6_system(
     lg: &[f64],
     rs: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [-(rs[2] - lg[8])])
+    ([1.0], [-(lg[50] + lg[56] + rs[2] - lg[62] - lg[8])])
 }
 /// Reactions `reactions_global_7`.
 ///
@@ -2376,7 +2437,7 @@ pub fn reactions_global_6_system(
 /// columns are
 /// - `input_torque`: moment along A.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:98`. Operations: 24.
+/// Source: `model-dsl/models/pump.bax:98`. Operations: 28.
 #[must_use]
 pub fn reactions_global_7_system(
     p: &crate::Params,
@@ -2396,9 +2457,9 @@ pub fn reactions_global_7_system(
     let t3 = phi.cos();
     let delta = (t0 * t2).atan2(t3);
     let t4 = delta.cos();
-    let t5 = -(rs[5] - (t4 * t3 * t2 + delta.sin() * t0) * lg[10] - phi_dd * p.Ims33
-        - lg[9] * t4 * t1.sin());
-    ([1.0], [t5])
+    let t5 = lg[53] + rs[5] + lg[59] - (t4 * t3 * t2 + delta.sin() * t0) * lg[10]
+        - phi_dd * p.Ims33 - lg[9] * t4 * t1.sin() - lg[65];
+    ([1.0], [-t5])
 }
 /// Reactions `reactions_global_8`.
 ///
@@ -2408,7 +2469,7 @@ pub fn reactions_global_7_system(
 /// columns are
 /// - `yoke_pin_suction`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:239`. Operations: 12.
+/// Source: `model-dsl/models/pump.bax:239`. Operations: 20.
 #[must_use]
 pub fn reactions_global_8_system(
     _p: &crate::Params,
@@ -2422,7 +2483,9 @@ pub fn reactions_global_8_system(
     let phi = q.phi[0];
     let t0 = phi.sin();
     let t1 = phi.cos();
-    ([1.0], [-(t0 * lg[34] + lg[32] * t0 - t1 * lg[33] - lg[31] * t1)])
+    let t2 = t0 * lg[34] + lg[108] + lg[32] * t0 + lg[102] - t1 * lg[33] - lg[31] * t1
+        - lg[84] - lg[90] - lg[96];
+    ([1.0], [-t2])
 }
 /// Reactions `reactions_global_9`.
 ///
@@ -2446,7 +2509,7 @@ pub fn reactions_global_8_system(
 /// - `link_pin_ram`: force along A.e3
 /// - `link_pin_yoke`: force along A.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:239`. Operations: 381.
+/// Source: `model-dsl/models/pump.bax:239`. Operations: 459.
 #[must_use]
 pub fn reactions_global_9_system(
     p: &crate::Params,
@@ -2490,55 +2553,71 @@ pub fn reactions_global_9_system(
     let t24 = phi.sin();
     let t25 = -(t0 * lg[33] * t24);
     let t26 = theta_d.powi(2);
-    let t27 = phi.cos();
-    let t28 = -(t27 * t0 * lg[34]);
-    let t29 = -(lg[32] * t27 * t0);
-    let t30 = -(lg[31] * t0 * t24);
-    let t31 = -(t25 + p.g * p.Mvp + t28 + t29 + t30 + t6 * lg[35]
-        - p.Mvp * (t26 * t6 * p.rvpz - t0 * p.rvpz * theta_dd));
-    let t32 = -(t6 * lg[33] * t24);
-    let t33 = -(t6 * t27 * lg[34]);
-    let t34 = -(lg[31] * t6 * t24);
-    let t35 = -(lg[32] * t6 * t27);
-    let t36 = -(t32 + t33 + t34 + t35
-        - (-(t26 * t0 * p.rvpz) - t6 * p.rvpz * theta_dd) * p.Mvp - lg[35] * t0);
-    let t37 = t9 - t6 * p.rB3StoBz;
-    let t38 = t32 + t33;
-    let t39 = t1 + p.Ry + p.rB3FtoBz * t0 + p.Lis;
-    let t40 = t29 + t30;
-    let t41 = t25 + t28;
-    let t42 = t1 + p.Ry + p.rB3StoBz * t0 + p.Lis;
-    let t43 = t34 + t35;
-    let t44 = t9 - p.rB3FtoBz * t6;
-    let t45 = t37 * t38 + t43 * t44 - p.Ivp11 * theta_dd
-        - t6 * (t1 + p.Ry + p.rB4toBz * t0 + p.Lis) * lg[35] - t39 * t40
-        - lg[35] * t0 * (t9 - p.rB4toBz * t6) - t41 * t42;
-    let t46 = lg[32] * t24 - lg[31] * t27;
-    let t47 = p.Ivp13 * theta_dd + p.Ivp12 * t26;
-    let t48 = p.Ivp12 * theta_dd - t26 * p.Ivp13;
-    let t49 = t24 * lg[34] - t27 * lg[33];
-    let t50 = t39 * t46 + p.rvpx * t43 + t2 * lg[36] + p.rvpx * t38 + t49 * t42
-        - p.rvpx * lg[35] * t0 - (t48 * t0 - t6 * t47);
-    let t51 = -(t44 * t46) - t49 * t37 - (t48 * t6 + t47 * t0) - p.rvpx * t6 * lg[35]
-        - lg[36] * t6 * p.rvpz - t40 * p.rvpx - t41 * p.rvpx;
-    let t52 = 1.0 / p.Lac.powi(2);
-    let t53 = 1.0 - t18.powi(2) * t52;
-    let t54 = 1.0 / t53.sqrt();
-    let t55 = alpha_y.cos();
-    let t56 = t55.powi(2);
-    let t57 = 1.0 / t53;
-    let t58 = p.L3.powi(2);
-    let t59 = 1.0 / p.Lac.powi(3);
-    let t60 = 1.0 / (t53 * t53.sqrt());
-    let t61 = t54 * t16 * t15 * t55 * p.L3 * t22 * theta_dd + t26 * t4 * t0 * p.L3
+    let t27 = -lg[91];
+    let t28 = -lg[85];
+    let t29 = -lg[97];
+    let t30 = phi.cos();
+    let t31 = -(t30 * t0 * lg[34]);
+    let t32 = -(lg[32] * t30 * t0);
+    let t33 = -(lg[31] * t0 * t24);
+    let t34 = t6 * lg[35];
+    let t35 = t25 + t27 + t28 + t29 + lg[103] + lg[109] + p.g * p.Mvp + t31 + t32 + t33
+        + t34 - p.Mvp * (t26 * t6 * p.rvpz - t0 * p.rvpz * theta_dd);
+    let t36 = -(t6 * lg[33] * t24);
+    let t37 = -lg[98];
+    let t38 = -(t6 * t30 * lg[34]);
+    let t39 = -(lg[35] * t0);
+    let t40 = -(lg[31] * t6 * t24);
+    let t41 = -lg[92];
+    let t42 = -(lg[32] * t6 * t30);
+    let t43 = -lg[86];
+    let t44 = t36 + lg[110] + t37 + lg[104] + t38 + t39 + t40 + t41 + t42 + t43
+        - (-(t26 * t0 * p.rvpz) - t6 * p.rvpz * theta_dd) * p.Mvp;
+    let t45 = t37 + t39;
+    let t46 = t9 - p.rB4toBz * t6;
+    let t47 = t25 + t27 + t31;
+    let t48 = t1 + p.Ry + p.rB3StoBz * t0 + p.Lis;
+    let t49 = t29 + t34;
+    let t50 = t1 + p.Ry + p.rB4toBz * t0 + p.Lis;
+    let t51 = t1 + p.Ry + p.rB3FtoBz * t0 + p.Lis;
+    let t52 = t28 + t32 + t33;
+    let t53 = t9 - p.rB3FtoBz * t6;
+    let t54 = t40 + t42 + t43;
+    let t55 = t36 + t38 + t41;
+    let t56 = t9 - t6 * p.rB3StoBz;
+    let t57 = lg[111] + t45 * t46 + lg[110] * t6 * p.rvpz + lg[104] * t6 * p.rvpz
+        + lg[105] + t53 * t54 + t55 * t56 - p.Ivp11 * theta_dd - lg[87] - lg[109] * t2
+        - t47 * t48 - lg[103] * t2 - t49 * t50 - lg[93] - t51 * t52 - lg[99];
+    let t58 = p.Ivp13 * theta_dd + p.Ivp12 * t26;
+    let t59 = p.Ivp12 * theta_dd - t26 * p.Ivp13;
+    let t60 = lg[36] + lg[102];
+    let t61 = t24 * lg[34] - t30 * lg[33] - lg[90];
+    let t62 = lg[32] * t24 - lg[31] * t30 - lg[84];
+    let t63 = lg[106] + t2 * lg[108] + t2 * t60 + t61 * t48 + t55 * p.rvpx + t51 * t62
+        + lg[112] + p.rvpx * t45 + p.rvpx * t54 - lg[88] - (t59 * t0 - t6 * t58) - lg[94]
+        - lg[104] * t13 - lg[110] * t14 - lg[100] - lg[96] * t50;
+    let t64 = lg[103] * t13 + lg[96] * t46 + lg[113] + lg[109] * t14 + lg[107]
+        - t6 * lg[108] * p.rvpz - p.rvpx * t52 - lg[89] - lg[95] - t56 * t61
+        - p.rvpx * t47 - t60 * t6 * p.rvpz - lg[101] - t62 * t53 - t49 * p.rvpx
+        - (t59 * t6 + t58 * t0);
+    let t65 = 1.0 / p.Lac.powi(2);
+    let t66 = 1.0 - t18.powi(2) * t65;
+    let t67 = 1.0 / t66.sqrt();
+    let t68 = alpha_y.cos();
+    let t69 = t68.powi(2);
+    let t70 = 1.0 / t66;
+    let t71 = p.L3.powi(2);
+    let t72 = 1.0 / p.Lac.powi(3);
+    let t73 = 1.0 / (t66 * t66.sqrt());
+    let t74 = t67 * t16 * t15 * t68 * p.L3 * t22 * theta_dd + t26 * t4 * t0 * p.L3
         + t26 * t6 * t7 * p.L3 + t6 * t4 * p.L3 * theta_dd - t0 * t7 * p.L3 * theta_dd
-        - t56 * t57 * t26 * t15 * t20 * t58 * t52
-        - t54 * t26 * t16 * t15 * t17 * p.L3 * t22
-        - t56 * t59 * t26 * t15 * t18 * t22 * t60 * t58;
-    let t62 = t56 * t57 * t26 * t15 * t22 * t58 * t52
-        + t54 * t16 * t15 * t55 * t20 * p.L3 * theta_dd + t26 * t6 * t4 * p.L3
-        - t6 * t7 * p.L3 * theta_dd - t54 * t26 * t16 * t15 * t17 * t20 * p.L3
-        - t26 * t0 * t7 * p.L3 - t56 * t59 * t26 * t15 * t18 * t20 * t60 * t58
+        - t69 * t70 * t26 * t15 * t20 * t71 * t65
+        - t67 * t26 * t16 * t15 * t17 * p.L3 * t22
+        - t69 * t72 * t26 * t15 * t18 * t22 * t73 * t71;
+    let t75 = t69 * t70 * t26 * t15 * t22 * t71 * t65
+        + t67 * t16 * t15 * t68 * t20 * p.L3 * theta_dd + t26 * t6 * t4 * p.L3
+        - t6 * t7 * p.L3 * theta_dd - t67 * t26 * t16 * t15 * t17 * t20 * p.L3
+        - t26 * t0 * t7 * p.L3 - t69 * t72 * t26 * t15 * t18 * t20 * t73 * t71
         - t4 * t0 * p.L3 * theta_dd;
     (
         [
@@ -2568,15 +2647,15 @@ pub fn reactions_global_9_system(
             -(t23 + t10 + p.Ry + t11 + p.Lis),
         ],
         [
-            t31,
-            t36,
-            -t45,
-            -t50,
-            -t51,
-            -(p.g * p.MAC - p.MAC * t61),
-            t62 * p.MAC,
-            (t54 * t16 * t55 * p.L3 * theta_dd - t54 * t26 * t16 * t17 * p.L3
-                - t56 * t59 * t26 * t18 * t60 * t58) * p.IAC11,
+            -t35,
+            -t44,
+            -t57,
+            -t63,
+            -t64,
+            -(p.g * p.MAC - p.MAC * t74),
+            t75 * p.MAC,
+            (t67 * t16 * t68 * p.L3 * theta_dd - t67 * t26 * t16 * t17 * p.L3
+                - t69 * t72 * t26 * t18 * t73 * t71) * p.IAC11,
         ],
     )
 }
@@ -2686,6 +2765,394 @@ pub fn reactions_global_11_system(
         - lg[47] * t0 * t12 - t0 * t18 * lg[45] - t4 * lg[45] * t12
         - lg[44] * (t3 + t8 + t11 + t10);
     ([1.0], [-t19])
+}
+/// Friction `friction_i`, one of the family over `i`.
+///
+/// The friction force and moment (in A, on the second body) of `rod_cup`, `rod_ball`, `bore`, from the reactions in the slice.
+///
+/// Source: `model-dsl/models/pump.bax:579`. Operations: 743.
+#[must_use]
+pub fn friction_i(
+    p: &crate::Params,
+    q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    lf: &[f64],
+    i: usize,
+) -> [f64; 18] {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let i = i as f64;
+    let t0 = p.w_slip.powi(2);
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t1 = phi_i.cos();
+    let t2 = theta.cos();
+    let t3 = theta.sin();
+    let t4 = -p.r.powi(2);
+    let t5 = p.R.powi(2);
+    let t6 = t3.powi(2);
+    let t7 = t1.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t8 = rK_3.powi(2);
+    let t9 = -(t6 * t8);
+    let t10 = 0.5 * theta;
+    let t11 = t10.sin();
+    let t12 = t11.powi(2);
+    let t13 = p.r - p.R * t2;
+    let t14 = p.LCR.powi(2);
+    let t15 = t4 + t5 * (-1.0 + t6 * t7) + t9 + 2.0 * (1.0 - 2.0 * t12 * t7) * p.R * p.r
+        + 2.0 * t1 * t3 * rK_3 * t13 + t14;
+    let t16 = t1 * p.R * t3 + t15.sqrt() - p.Ry - t2 * rK_3;
+    let rI_2 = -(p.Ry * t3);
+    let t17 = rI_2 + t1 * p.R - t1 * p.r * t2 - t16 * t3;
+    let t18 = phi_i.sin();
+    let rE_1 = p.r * t18;
+    let t19 = rE_1 - p.R * t18;
+    let rE_3 = p.Ry + t16 * t2 + p.Ry * t2 + p.Lis - t1 * p.r * t3;
+    let t20 = rE_3.powi(2);
+    let t21 = t19.powi(2) + t20 + t17.powi(2);
+    let t22 = 1.0 / t21.sqrt();
+    let t23 = 1.0 / t21;
+    let t24 = t22 * t19 * t18 - t17 * t22 * t1;
+    let t25 = t23 * t20 + t24.powi(2);
+    let t26 = 1.0 / t25.sqrt();
+    let t27 = t1 * p.r * phi_d - t1 * p.R * phi_d;
+    let t28 = t3 * theta_d * rK_3;
+    let t29 = -(2.0 * t3 * t2 * theta_d * t8);
+    let t30 = t10.cos();
+    let t31 = t5 * (2.0 * t3 * t2 * theta_d * t7 - 2.0 * t6 * t1 * phi_d * t18) + t29
+        + 2.0 * t6 * t1 * p.R * theta_d * rK_3
+        + 2.0 * (4.0 * t1 * phi_d * t12 * t18 - 2.0 * theta_d * t11 * t7 * t30) * p.R
+            * p.r + 2.0 * t1 * t2 * theta_d * rK_3 * t13
+        - 2.0 * phi_d * t3 * rK_3 * t13 * t18;
+    let t32 = t1 * p.R * t2 * theta_d + t28 + 0.5 * t31 / t15.sqrt()
+        - p.R * phi_d * t3 * t18;
+    let t33 = t32 * t2 + p.r * phi_d * t3 * t18 - p.Ry * t3 * theta_d
+        - t16 * t3 * theta_d - t1 * p.r * t2 * theta_d;
+    let t34 = t1 * p.r * t3 * theta_d + p.r * phi_d * t2 * t18 - p.Ry * t2 * theta_d
+        - p.R * phi_d * t18 - t16 * t2 * theta_d - t32 * t3;
+    let t35 = 2.0 * t27 * t19 + 2.0 * rE_3 * t33 + 2.0 * t17 * t34;
+    let t36 = 1.0 / (t21 * t21.sqrt());
+    let t37 = 0.5 * t17 * t1 * t35 * t36 + t22 * t27 * t18 + t22 * t1 * phi_d * t19
+        + t17 * t22 * phi_d * t18 - t22 * t1 * t34 - 0.5 * t35 * t19 * t36 * t18;
+    let t38 = 1.0 / (t25 * t25.sqrt());
+    let t39 = 1.0 / t21.powi(2);
+    let t40 = 2.0 * t37 * t24 + 2.0 * t23 * rE_3 * t33 - t35 * t39 * t20;
+    let t41 = 2.0 * t23 * t26 * t1 * rE_3 * t33 + 0.5 * t17 * t26 * t35 * t36 * t24
+        + 0.5 * t17 * t38 * t40 * t22 * t24 - t17 * t22 * t26 * t37
+        - t23 * t26 * phi_d * t20 * t18 - 0.5 * t38 * t23 * t40 * t1 * t20
+        - t26 * t1 * t35 * t39 * t20 - t22 * t26 * t34 * t24;
+    let t42 = t17 * t26 * rE_3 * t35 * t39 * t18 + t23 * t26 * rE_3 * phi_d * t19 * t18
+        + 0.5 * t17 * t38 * t23 * t40 * rE_3 * t18
+        + 0.5 * t38 * t23 * t40 * t1 * rE_3 * t19 + t26 * t1 * rE_3 * t35 * t39 * t19
+        - t23 * t26 * t1 * t19 * t33 - t17 * t23 * t26 * t33 * t18
+        - t23 * t26 * t1 * t27 * rE_3 - t23 * t26 * rE_3 * t34 * t18
+        - t17 * t23 * t26 * t1 * rE_3 * phi_d;
+    let t43 = 2.0 * t23 * t26 * rE_3 * t33 * t18 + t22 * t26 * t37 * t19
+        + t23 * t26 * t1 * phi_d * t20 + t22 * t26 * t27 * t24
+        - t26 * t35 * t39 * t20 * t18 - 0.5 * t38 * t23 * t40 * t20 * t18
+        - 0.5 * t26 * t35 * t19 * t36 * t24 - 0.5 * t38 * t40 * t22 * t19 * t24;
+    let t44 = t42 * t26 * t24 + t22 * t43 * t26 * t1 * rE_3
+        - t22 * t26 * rE_3 * t41 * t18;
+    let t45 = t17 * t22 * t44;
+    let t46 = 0.5 * t26 * rE_3 * t35 * t36 * t18 + 0.5 * t38 * t40 * t22 * rE_3 * t18
+        - t22 * t26 * t1 * rE_3 * phi_d - t22 * t26 * t33 * t18;
+    let t47 = t22 * t26 * t1 * t33 - 0.5 * t26 * t1 * rE_3 * t35 * t36
+        - t22 * t26 * rE_3 * phi_d * t18 - 0.5 * t38 * t40 * t22 * t1 * rE_3;
+    let t48 = t22 * t46 * t19 + t17 * t22 * t47
+        + t22 * rE_3 * (t26 * t37 - 0.5 * t38 * t40 * t24);
+    let t49 = t23 * t26 * t20 * t18 + t22 * t26 * t19 * t24;
+    let t50 = t48 * t49;
+    let t51 = t23 * t26 * t1 * t20 - t17 * t22 * t26 * t24;
+    let t52 = -(t17 * t23 * t26 * rE_3 * t18) - t23 * t26 * t1 * rE_3 * t19;
+    let t53 = (t22 * t27 - 0.5 * t35 * t19 * t36) * t51
+        + (t22 * t33 - 0.5 * rE_3 * t35 * t36) * t52
+        + t49 * (t22 * t34 - 0.5 * t17 * t35 * t36);
+    let t54 = t22 * t26 * t1 * rE_3 * t53;
+    let w_cup_2 = t45 + t50 + t54;
+    let t55 = w_cup_2.powi(2);
+    let t56 = t26 * t53 * t24;
+    let t57 = t22 * rE_3 * t44;
+    let t58 = t48 * t52;
+    let w_cup_3 = t56 + t57 + t58 - phi_d;
+    let t59 = w_cup_3.powi(2);
+    let t60 = t48 * t51;
+    let t61 = -(t22 * t26 * rE_3 * t53 * t18);
+    let t62 = t22 * t19 * t44;
+    let w_cup_1 = t60 + t61 + t62;
+    let t63 = w_cup_1.powi(2);
+    let t64 = 1.0 / (t0 + t55 + t59 + t63).sqrt();
+    let t65 = (lf[1].powi(2) + lf[0].powi(2) + lf[2].powi(2)).sqrt();
+    let t66 = (t55 + t59 + t63).sqrt();
+    let t67 = if t66 * p.R_CR1 < 0.7 {
+        0.0905 - 0.0716 * t66 * p.R_CR1
+    } else {
+        0.04038
+    };
+    let t68 = t18.powi(2);
+    let t69 = t1 * (t1 * phi_d * t2 - t3 * theta_d * t18) * t2 + t68 * phi_d
+        + t1 * t3 * (t1 * phi_d * t3 + t2 * theta_d * t18);
+    let t70 = (t1 * t2 * theta_d - phi_d * t3 * t18) * t2
+        - t3 * (-(t1 * t3 * theta_d) - phi_d * t2 * t18);
+    let w_ball_3 = t56 + t57 + t58
+        - (t69 * t2 + t3 * t70 * t18 - t1 * t3 * theta_d * t18);
+    let t71 = w_ball_3.powi(2);
+    let w_ball_2 = t45 + t50 + t54
+        - (t2 * t70 * t18 - t1 * t2 * theta_d * t18 - t69 * t3);
+    let t72 = w_ball_2.powi(2);
+    let w_ball_1 = t60 + t61 + t62 - (t1 * t70 + t68 * theta_d);
+    let t73 = w_ball_1.powi(2);
+    let t74 = (t71 + t72 + t73).sqrt();
+    let t75 = if p.R_CR2 * t74 < 0.7 {
+        0.0905 - 0.0716 * p.R_CR2 * t74
+    } else {
+        0.04038
+    };
+    let t76 = 1.0 / (t71 + t0 + t72 + t73).sqrt();
+    let t77 = (lf[4].powi(2) + lf[5].powi(2) + lf[6].powi(2)).sqrt();
+    let t78 = 1.0 / p.h_bore;
+    let t79 = 1.0
+        / (2.0 * (1.0 - 2.0 * t12) * p.R * p.r + t4 + t9 + 2.0 * t3 * rK_3 * t13 + t14
+            + t5 * (-1.0 + t6))
+            .sqrt();
+    let t80 = t29 + 2.0 * t2 * theta_d * rK_3 * t13 + 2.0 * t5 * t3 * t2 * theta_d
+        + 2.0 * t6 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t11 * t30;
+    let t81 = p.R * t2 * theta_d + 0.5 * t79 * t80 + t28 - t32;
+    [
+        0.0,
+        0.0,
+        0.0,
+        -(t64 * t65 * p.R_CR1 * t67 * w_cup_1),
+        -(t64 * t65 * p.R_CR1 * t67 * w_cup_2),
+        -(w_cup_3 * t64 * t65 * p.R_CR1 * t67),
+        0.0,
+        0.0,
+        0.0,
+        -(t75 * p.R_CR2 * t76 * t77 * w_ball_1),
+        -(t75 * p.R_CR2 * w_ball_2 * t76 * t77),
+        -(w_ball_3 * t75 * p.R_CR2 * t76 * t77),
+        0.0,
+        -(std::f64::consts::TAU * p.L_bore * p.rp * p.rho * p.nu_oil * t3 * t78 * t81),
+        std::f64::consts::TAU * p.L_bore * p.rp * p.rho * p.nu_oil * t78 * t81 * t2,
+        0.0,
+        0.0,
+        0.0,
+    ]
+}
+/// Friction `friction_global`.
+///
+/// The friction force and moment (in A, on the second body) of `ball_bearing`, `thrust_bearing`, `input_pins`, `intermediate_pins`, `output_pins`, `barrel_pins`, `needle_front`, `needle_rear`, `barrel_thrust`, `yoke_pin_suction`, `yoke_pin_discharge`, from the reactions in the slice.
+///
+/// Source: `model-dsl/models/pump.bax:487`. Operations: 696.
+#[must_use]
+pub fn friction_global(
+    p: &crate::Params,
+    q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+) -> [f64; 66] {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let t0 = (lg[1].powi(2) + lg[0].powi(2)).sqrt();
+    let t1 = 9549296.58551372 * phi_d.abs() * p.nu_oil;
+    let t2 = if t1 >= 2000.0 { 1e-7 * t1.powf(0.6666666666666666) } else { 1.6e-5 };
+    let t3 = p.w_slip.powi(2);
+    let t4 = 1.0 / (t3 + phi_d.powi(2)).sqrt();
+    let t5 = 9e-6 * lg[4].abs() * p.dm_taper
+        + 0.0004 * (lg[3].powi(2) + lg[4].powi(2) + lg[2].powi(2)).sqrt() * p.dm_taper
+        + 4500000.0 * t2 * p.dm_taper.powi(3);
+    let t6 = (lg[7].powi(2) + lg[8].powi(2) + lg[6].powi(2)).sqrt();
+    let t7 = phi.sin();
+    let t8 = 0.5 * theta;
+    let t9 = t8.cos();
+    let t10 = phi.cos();
+    let delta = (t7 * t9).atan2(t10);
+    let t11 = delta.cos();
+    let t12 = t8.sin();
+    let t13 = t7.powi(2);
+    let t14 = 1.0 / (t13 * t9.powi(2) + t10.powi(2));
+    let t15 = delta.sin();
+    let t16 = (phi_d * t10 * t9 - 0.5 * t7 * theta_d * t12) * t10 + t13 * phi_d * t9;
+    let t17 = -(t14 * t15 * t16 * t9) - 0.5 * t11 * theta_d * t12;
+    let t18 = t11 * t10 * t9;
+    let t19 = t18 + t15 * t7;
+    let t20 = 0.5 * t11 * theta_d * t9 - t14 * t15 * t16 * t12;
+    let t21 = t19 * t20 - t11 * t10 * t12 * t17 - t14 * t16 * t11.powi(2) * t7 * t12;
+    let t22 = t15 * phi_d * t7;
+    let t23 = t11 * phi_d * t10 * t9 + t22;
+    let t24 = t14 * t15 * t16 * t10 * t12;
+    let t25 = -(0.5 * t11 * t10 * theta_d * t9);
+    let t26 = t11 * phi_d * t7 * t12;
+    let t27 = (t24 + t25 + t26) * t7
+        + t10
+            * (0.5 * t11 * t7 * theta_d * t9 + t11 * phi_d * t10 * t12
+                - t14 * t15 * t16 * t7 * t12);
+    let t28 = t7 * t21 + t27 * t11 * t9 - t11 * t10 * t12 * t23;
+    let t29 = t10 * t21 + t11 * t7 * t12 * t23 - t15 * t27;
+    let t30 = t28 * t7 + t29 * t10;
+    let t31 = 1.0 / (t3 + t30.powi(2)).sqrt();
+    let t32 = t15.powi(2);
+    let t33 = 0.5 * t32 * theta_d;
+    let t34 = t20 * t9 - t12 * t17;
+    let t35 = t34 * t11;
+    let t36 = t11 * (t14 * t11 * t16 * t12 + 0.5 * t15 * theta_d * t9) * t12
+        + t11 * (t14 * t11 * t16 * t9 - 0.5 * t15 * theta_d * t12) * t9
+        + t14 * t32 * t16;
+    let t37 = -(t36 * t12);
+    let t38 = -(0.5 * t15 * t11 * theta_d * t9);
+    let t39 = t34 * t15 * t9;
+    let t40 = -(0.5 * t15 * t11 * theta_d * t12);
+    let t41 = t34 * t15 * t12;
+    let t42 = t36 * t9;
+    let t43 = t11 * t9 * (t37 + t38 + t39 - t28)
+        + (t40 + t41 + t42 - (t27 * t11 * t12 + t19 * t23)) * t11 * t12
+        - (t33 + t35 - t29) * t15;
+    let t44 = 1.0 / (t3 + t43.powi(2)).sqrt();
+    let t45 = (lg[12].powi(2) + lg[13].powi(2) + lg[11].powi(2)).sqrt();
+    let t46 = (lg[23].powi(2) + lg[22].powi(2) + lg[21].powi(2)).sqrt();
+    let t47 = theta.sin();
+    let t48 = theta.cos();
+    let t49 = t15 * phi_d * t10 * t48 + t14 * t11 * t16 * t48 * t7
+        - 0.5 * t11 * t10 * theta_d * t12 - t11 * phi_d * t7 * t9
+        - t15 * t47 * t7 * theta_d - t14 * t15 * t16 * t10 * t9;
+    let t50 = t11 * phi_d * t10 * t48 * t12 + t14 * t15 * t16 * t47 * t7 * t9
+        - t11 * phi_d * t47 * t10 * t9 - 0.5 * t11 * t48 * t7 * theta_d * t9
+        - 0.5 * t11 * t47 * t7 * theta_d * t12 - t14 * t15 * t16 * t48 * t7 * t12;
+    let t51 = (t24 + t25 + t26 - t15 * phi_d * t47 * t10 - t15 * t48 * t7 * theta_d
+        - t14 * t11 * t16 * t47 * t7) * t48 * t7;
+    let t52 = t47 * t7 * t49 + t10 * t50 + t51;
+    let t53 = -(t15 * t52);
+    let t54 = t18 + t15 * t48 * t7;
+    let t55 = -(t15 * t47 * t7) - t11 * t10 * t12;
+    let t56 = t11 * t48 * t7 * t12 - t11 * t47 * t7 * t9;
+    let t57 = t20 * t54 + t55 * t17 - t14 * t11 * t16 * t56;
+    let t58 = t10 * t57;
+    let t59 = phi_d * t10 * t48 - t47 * t7 * theta_d;
+    let t60 = phi_d * t47 * t10 + t48 * t7 * theta_d;
+    let t61 = t11 * t59 * t9 + t22 + t60 * t11 * t12;
+    let t62 = t61 * t56;
+    let t63 = t11 * t52 * t12;
+    let t64 = t47 * t57 * t7;
+    let t65 = t61 * t54;
+    let t66 = t48 * t57 * t7;
+    let t67 = t11 * t52 * t9;
+    let t68 = t61 * t55;
+    let t69 = t11 * t12 * (t63 + t64 + t65 - (t40 + t41 + t42))
+        + (t66 + t67 + t68 - (t37 + t38 + t39)) * t11 * t9
+        - t15 * (t53 + t58 + t62 - (t33 + t35));
+    let t70 = 1.0 / (t69.powi(2) + t3).sqrt();
+    let t71 = (lg[27].powi(2) + lg[26].powi(2) + lg[28].powi(2)).sqrt();
+    let t72 = (t10 * t48 * theta_d - phi_d * t47 * t7) * t48
+        - (-(phi_d * t48 * t7) - t47 * t10 * theta_d) * t47;
+    let t73 = t72 * t48 * t7;
+    let t74 = t13 * phi_d + t60 * t47 * t10 + t10 * t48 * t59;
+    let t75 = -(t47 * t74);
+    let t76 = -(t10 * t48 * t7 * theta_d);
+    let t77 = t48 * t74;
+    let t78 = -(t47 * t10 * t7 * theta_d);
+    let t79 = t72 * t47 * t7;
+    let t80 = t48 * t7 * (t73 + t75 + t76 - (t66 + t67 + t68))
+        + t10 * (t13 * theta_d + t72 * t10 - (t53 + t58 + t62))
+        + t47 * t7 * (t77 + t78 + t79 - (t63 + t64 + t65));
+    let t81 = 1.0 / (t3 + t80.powi(2)).sqrt();
+    let w_barrel = (t77 + t78 + t79) * t48 - t47 * (t73 + t75 + t76);
+    let t82 = 1.0 / (t3 + w_barrel.powi(2)).sqrt();
+    let t83 = (lg[31] * t10 - lg[32] * t7).powi(2)
+        + (lg[31] * t47 * t7 + lg[32] * t47 * t10).powi(2)
+        + (lg[31] * t48 * t7 + lg[32] * t10 * t48).powi(2);
+    let t84 = 9549296.58551372 * p.nu_oil * w_barrel.abs();
+    let t85 = if t84 >= 2000.0 { 1e-7 * t84.powf(0.6666666666666666) } else { 1.6e-5 };
+    let t86 = 5250000.0 * t85 * p.dm_needle.powi(3);
+    let t87 = 0.0005 * p.dm_needle * t83.sqrt() + t86;
+    let t88 = (t10 * lg[33] - t7 * lg[34]).powi(2)
+        + (t47 * lg[33] * t7 + t47 * t10 * lg[34]).powi(2)
+        + (t48 * lg[33] * t7 + t10 * t48 * lg[34]).powi(2);
+    let t89 = 0.0005 * t88.sqrt() * p.dm_needle + t86;
+    let t90 = lg[35].powi(2).sqrt();
+    let t91 = 1500000.0 * t85 * p.dm_bthrust.powi(3)
+        + 0.0012 * (t90 / p.C0_bthrust).powf(0.33) * p.dm_bthrust * t90;
+    let t92 = 1.0 / (t3 + theta_d.powi(2)).sqrt();
+    [
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -(phi_d
+            * (0.0007 * p.dm_ball * t0 * (t0 / p.C0_ball).sqrt()
+                + 2000000.0 * t2 * p.dm_ball.powi(3)) * t4),
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -(t5 * phi_d * t4),
+        0.0,
+        0.0,
+        0.0,
+        -(t6 * p.r_cross_pin * t30 * t10 * t31 * p.mu_pin),
+        -(t6 * p.r_cross_pin * t30 * t31 * t7 * p.mu_pin),
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        t15 * t44 * p.r_cross_pin * t45 * t43 * p.mu_pin,
+        -(t11 * t44 * p.r_cross_pin * t45 * t43 * p.mu_pin * t9),
+        -(t11 * t44 * p.r_cross_pin * t45 * t43 * t12 * p.mu_pin),
+        0.0,
+        0.0,
+        0.0,
+        t46 * t15 * p.r_cross_pin * t69 * p.mu_pin * t70,
+        -(t46 * t11 * p.r_cross_pin * t69 * p.mu_pin * t70 * t9),
+        -(t46 * t11 * p.r_cross_pin * t69 * t12 * p.mu_pin * t70),
+        0.0,
+        0.0,
+        0.0,
+        -(t71 * t81 * p.r_cross_pin * t80 * t10 * p.mu_pin),
+        -(t71 * t81 * p.r_cross_pin * t80 * t48 * t7 * p.mu_pin),
+        -(t71 * t81 * p.r_cross_pin * t80 * t47 * t7 * p.mu_pin),
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        t82 * w_barrel * t47 * t87,
+        -(t82 * w_barrel * t87 * t48),
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        t82 * w_barrel * t47 * t89,
+        -(t82 * w_barrel * t48 * t89),
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        t82 * w_barrel * t91 * t47,
+        -(t82 * w_barrel * t91 * t48),
+        0.0,
+        0.0,
+        0.0,
+        -(t92 * (lg[38].powi(2) + lg[37].powi(2) + lg[36].powi(2)).sqrt() * p.r_yoke_pin
+            * theta_d * p.mu_pin),
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -(t92 * (lg[39].powi(2) + lg[40].powi(2)).sqrt() * p.r_yoke_pin * theta_d
+            * p.mu_pin),
+        0.0,
+        0.0,
+    ]
 }
 /// Block `reactions_i_0`: its pattern and what its rows and columns are.
 pub static REACTIONS_I_0: crate::BlockInfo = crate::BlockInfo {
@@ -2922,7 +3389,7 @@ pub fn reactions_i_5(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Si
 /// [`reactions_i_0`], [`reactions_i_1`], [`reactions_i_2`], [`reactions_i_3`], [`reactions_i_4`], [`reactions_i_5`], in order.
 ///
 /// `v.lam_own` is not read: `lam` is the member's slice being filled.
-/// The scope has no friction.
+/// Its last 18 entries are the friction slots, read as given: [`friction_i`] evaluates them from the reactions.
 ///
 /// # Errors
 /// A block whose pivot vanishes, with where.
@@ -2931,7 +3398,7 @@ pub fn reactions_i(
     q: &crate::Coords,
     v: &crate::Vars,
     i: usize,
-    lam: &mut [f64; 12],
+    lam: &mut [f64; 30],
 ) -> Result<(), crate::Singular> {
     let (e, rhs) = crate::reactions_i_0_system(
         p,
@@ -4285,7 +4752,7 @@ pub fn reactions_global_11(
 /// [`reactions_global_0`], [`reactions_global_1`], [`reactions_global_2`], [`reactions_global_3`], [`reactions_global_4`], [`reactions_global_5`], [`reactions_global_6`], [`reactions_global_7`], [`reactions_global_8`], [`reactions_global_9`], [`reactions_global_10`], [`reactions_global_11`], in order.
 ///
 /// `v.lam_global` is not read: `lam` is the slice being filled; the reaction sums are `v.lam_sums`.
-/// The scope has no friction.
+/// Its last 66 entries are the friction slots, read as given: [`friction_global`] evaluates them from the reactions.
 ///
 /// # Errors
 /// A block whose pivot vanishes, with where.
@@ -4293,7 +4760,7 @@ pub fn reactions_global(
     p: &crate::Params,
     q: &crate::Coords,
     v: &crate::Vars,
-    lam: &mut [f64; 48],
+    lam: &mut [f64; 114],
 ) -> Result<(), crate::Singular> {
     let (e, rhs) = crate::reactions_global_0_system(
         p,

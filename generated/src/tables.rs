@@ -96,6 +96,8 @@ pub struct JointInfo {
     pub doc: &'static str,
     pub from: Option<usize>,
     pub to: Option<usize>,
+    /// Whether its component is a coordinate's generalized force.
+    pub drives: bool,
     /// Where its friction force and moment (six slots) are in its scope's
     /// reaction slice, if it has friction.
     pub friction: Option<usize>,
@@ -261,11 +263,12 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "ball_bearing",
         family: None,
-        source: "model-dsl/models/pump.bax:449",
+        source: "model-dsl/models/pump.bax:487",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(0),
-        friction: None,
+        drives: false,
+        friction: Some(48),
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_ball_bearing(p, q);
             JointGeometry {
@@ -278,11 +281,12 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "thrust_bearing",
         family: None,
-        source: "model-dsl/models/pump.bax:453",
+        source: "model-dsl/models/pump.bax:492",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(0),
-        friction: None,
+        drives: false,
+        friction: Some(54),
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_thrust_bearing(p, q);
             JointGeometry {
@@ -295,10 +299,11 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "input_torque",
         family: None,
-        source: "model-dsl/models/pump.bax:457",
+        source: "model-dsl/models/pump.bax:497",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(0),
+        drives: true,
         friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_input_torque(p, q);
@@ -312,11 +317,12 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "input_pins",
         family: None,
-        source: "model-dsl/models/pump.bax:461",
+        source: "model-dsl/models/pump.bax:501",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(0),
         to: Some(1),
-        friction: None,
+        drives: false,
+        friction: Some(60),
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_input_pins(p, q);
             JointGeometry {
@@ -329,11 +335,12 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "intermediate_pins",
         family: None,
-        source: "model-dsl/models/pump.bax:466",
+        source: "model-dsl/models/pump.bax:507",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(1),
         to: Some(3),
-        friction: None,
+        drives: false,
+        friction: Some(66),
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_intermediate_pins(p, q);
             JointGeometry {
@@ -346,10 +353,11 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "telescope",
         family: None,
-        source: "model-dsl/models/pump.bax:471",
+        source: "model-dsl/models/pump.bax:513",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(3),
         to: Some(4),
+        drives: false,
         friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_telescope(p, q);
@@ -363,11 +371,12 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "output_pins",
         family: None,
-        source: "model-dsl/models/pump.bax:476",
+        source: "model-dsl/models/pump.bax:518",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(4),
         to: Some(2),
-        friction: None,
+        drives: false,
+        friction: Some(72),
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_output_pins(p, q);
             JointGeometry {
@@ -380,11 +389,12 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "barrel_pins",
         family: None,
-        source: "model-dsl/models/pump.bax:481",
+        source: "model-dsl/models/pump.bax:524",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(2),
         to: Some(5),
-        friction: None,
+        drives: false,
+        friction: Some(78),
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_barrel_pins(p, q);
             JointGeometry {
@@ -397,11 +407,12 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "needle_front",
         family: None,
-        source: "model-dsl/models/pump.bax:486",
+        source: "model-dsl/models/pump.bax:530",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(8),
         to: Some(5),
-        friction: None,
+        drives: false,
+        friction: Some(84),
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_needle_front(p, q);
             JointGeometry {
@@ -414,11 +425,12 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "needle_rear",
         family: None,
-        source: "model-dsl/models/pump.bax:490",
+        source: "model-dsl/models/pump.bax:535",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(8),
         to: Some(5),
-        friction: None,
+        drives: false,
+        friction: Some(90),
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_needle_rear(p, q);
             JointGeometry {
@@ -431,11 +443,12 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "barrel_thrust",
         family: None,
-        source: "model-dsl/models/pump.bax:494",
+        source: "model-dsl/models/pump.bax:540",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(8),
         to: Some(5),
-        friction: None,
+        drives: false,
+        friction: Some(96),
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_barrel_thrust(p, q);
             JointGeometry {
@@ -448,11 +461,12 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "yoke_pin_suction",
         family: None,
-        source: "model-dsl/models/pump.bax:498",
+        source: "model-dsl/models/pump.bax:545",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(8),
-        friction: None,
+        drives: false,
+        friction: Some(102),
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_yoke_pin_suction(p, q);
             JointGeometry {
@@ -465,11 +479,12 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "yoke_pin_discharge",
         family: None,
-        source: "model-dsl/models/pump.bax:502",
+        source: "model-dsl/models/pump.bax:550",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(8),
-        friction: None,
+        drives: false,
+        friction: Some(108),
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_yoke_pin_discharge(p, q);
             JointGeometry {
@@ -482,10 +497,11 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "link_pin_yoke",
         family: None,
-        source: "model-dsl/models/pump.bax:506",
+        source: "model-dsl/models/pump.bax:555",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(8),
         to: Some(9),
+        drives: false,
         friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_link_pin_yoke(p, q);
@@ -499,10 +515,11 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "link_pin_ram",
         family: None,
-        source: "model-dsl/models/pump.bax:510",
+        source: "model-dsl/models/pump.bax:559",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(10),
         to: Some(9),
+        drives: false,
         friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_link_pin_ram(p, q);
@@ -516,10 +533,11 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "ram_bore",
         family: None,
-        source: "model-dsl/models/pump.bax:514",
+        source: "model-dsl/models/pump.bax:563",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(10),
+        drives: false,
         friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_ram_bore(p, q);
@@ -533,10 +551,11 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "ram_force",
         family: None,
-        source: "model-dsl/models/pump.bax:519",
+        source: "model-dsl/models/pump.bax:568",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(10),
+        drives: true,
         friction: None,
         geometry: |p, q, _| {
             let (at, force, moment) = crate::joint_ram_force(p, q);
@@ -550,11 +569,12 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "rod_cup",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:527",
+        source: "model-dsl/models/pump.bax:579",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(0),
         to: Some(7),
-        friction: None,
+        drives: false,
+        friction: Some(12),
         geometry: |p, q, i| {
             let (at, force, moment) = crate::joint_rod_cup(p, q, i);
             JointGeometry {
@@ -567,11 +587,12 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "rod_ball",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:532",
+        source: "model-dsl/models/pump.bax:585",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(6),
         to: Some(7),
-        friction: None,
+        drives: false,
+        friction: Some(18),
         geometry: |p, q, i| {
             let (at, force, moment) = crate::joint_rod_ball(p, q, i);
             JointGeometry {
@@ -584,11 +605,12 @@ pub static JOINTS: [JointInfo; 20] = [
     JointInfo {
         name: "bore",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:536",
+        source: "model-dsl/models/pump.bax:590",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(5),
         to: Some(6),
-        friction: None,
+        drives: false,
+        friction: Some(24),
         geometry: |p, q, i| {
             let (at, force, moment) = crate::joint_bore(p, q, i);
             JointGeometry {
@@ -604,7 +626,7 @@ pub static LOADS: [LoadInfo; 2] = [
     LoadInfo {
         name: "pressure",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:541",
+        source: "model-dsl/models/pump.bax:596",
         doc: "The load's point, force and moment, in A",
         body: Some(6),
         eval: |p, q, v, i| {
@@ -624,7 +646,7 @@ pub static LOADS: [LoadInfo; 2] = [
     LoadInfo {
         name: "pressure_on_barrel",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:545",
+        source: "model-dsl/models/pump.bax:600",
         doc: "The load's point, force and moment, in A",
         body: Some(5),
         eval: |p, q, v, i| {
@@ -903,7 +925,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_ball_a1",
         family: None,
-        source: "model-dsl/models/pump.bax:550",
+        source: "model-dsl/models/pump.bax:605",
         doc: "force of the moving parts on the case at the ball bearing",
         unit: "N",
         dynamic: true,
@@ -922,7 +944,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_ball_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:551",
+        source: "model-dsl/models/pump.bax:606",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -941,7 +963,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_thrust_a1",
         family: None,
-        source: "model-dsl/models/pump.bax:552",
+        source: "model-dsl/models/pump.bax:607",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -960,7 +982,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_thrust_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:553",
+        source: "model-dsl/models/pump.bax:608",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -979,7 +1001,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_thrust_a3",
         family: None,
-        source: "model-dsl/models/pump.bax:554",
+        source: "model-dsl/models/pump.bax:609",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -998,7 +1020,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_yoke_suction_a1",
         family: None,
-        source: "model-dsl/models/pump.bax:555",
+        source: "model-dsl/models/pump.bax:610",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1017,7 +1039,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_yoke_suction_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:556",
+        source: "model-dsl/models/pump.bax:611",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1036,7 +1058,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_yoke_suction_a3",
         family: None,
-        source: "model-dsl/models/pump.bax:557",
+        source: "model-dsl/models/pump.bax:612",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1055,7 +1077,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_yoke_discharge_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:558",
+        source: "model-dsl/models/pump.bax:613",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1074,7 +1096,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_yoke_discharge_a3",
         family: None,
-        source: "model-dsl/models/pump.bax:559",
+        source: "model-dsl/models/pump.bax:614",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1093,7 +1115,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_ram_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:560",
+        source: "model-dsl/models/pump.bax:615",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1112,7 +1134,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_ram_a3",
         family: None,
-        source: "model-dsl/models/pump.bax:561",
+        source: "model-dsl/models/pump.bax:616",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1131,7 +1153,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "t_input",
         family: None,
-        source: "model-dsl/models/pump.bax:562",
+        source: "model-dsl/models/pump.bax:617",
         doc: "torque that drives the main shaft",
         unit: "N·m",
         dynamic: true,
@@ -1150,7 +1172,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "p_ram",
         family: None,
-        source: "model-dsl/models/pump.bax:563",
+        source: "model-dsl/models/pump.bax:618",
         doc: "pressure on the ram that holds the yoke on its path",
         unit: "Pa",
         dynamic: true,
@@ -1169,7 +1191,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "power_shaft",
         family: None,
-        source: "model-dsl/models/pump.bax:574",
+        source: "model-dsl/models/pump.bax:629",
         doc: "power the drive supplies to the shaft",
         unit: "W",
         dynamic: true,
@@ -1188,7 +1210,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "power_ram",
         family: None,
-        source: "model-dsl/models/pump.bax:575",
+        source: "model-dsl/models/pump.bax:630",
         doc: "power the ram supplies to the yoke",
         unit: "W",
         dynamic: true,
@@ -1207,7 +1229,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "power_pistons",
         family: None,
-        source: "model-dsl/models/pump.bax:583",
+        source: "model-dsl/models/pump.bax:638",
         doc: "power the pistons do on the oil",
         unit: "W",
         dynamic: true,
@@ -1226,7 +1248,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "power_compression",
         family: None,
-        source: "model-dsl/models/pump.bax:584",
+        source: "model-dsl/models/pump.bax:639",
         doc: "power that compresses the oil in the cylinders",
         unit: "W",
         dynamic: true,
@@ -1245,7 +1267,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "power_throttling",
         family: None,
-        source: "model-dsl/models/pump.bax:585",
+        source: "model-dsl/models/pump.bax:640",
         doc: "power lost across the ports and notches",
         unit: "W",
         dynamic: true,
@@ -1264,7 +1286,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "power_leakage",
         family: None,
-        source: "model-dsl/models/pump.bax:586",
+        source: "model-dsl/models/pump.bax:641",
         doc: "power lost by leakage, from cylinder pressure to the suction kidney",
         unit: "W",
         dynamic: true,
@@ -1283,7 +1305,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "power_delivered",
         family: None,
-        source: "model-dsl/models/pump.bax:587",
+        source: "model-dsl/models/pump.bax:642",
         doc: "hydraulic power delivered: into the discharge kidney, less what the suction kidney gives",
         unit: "W",
         dynamic: true,
@@ -1832,7 +1854,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e1",
         from: None,
         to: Some(0),
-        source: "model-dsl/models/pump.bax:449",
+        source: "model-dsl/models/pump.bax:487",
     },
     ReactionInfo {
         joint: "ball_bearing",
@@ -1841,7 +1863,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e2",
         from: None,
         to: Some(0),
-        source: "model-dsl/models/pump.bax:449",
+        source: "model-dsl/models/pump.bax:487",
     },
     ReactionInfo {
         joint: "thrust_bearing",
@@ -1850,7 +1872,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e1",
         from: None,
         to: Some(0),
-        source: "model-dsl/models/pump.bax:453",
+        source: "model-dsl/models/pump.bax:492",
     },
     ReactionInfo {
         joint: "thrust_bearing",
@@ -1859,7 +1881,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e2",
         from: None,
         to: Some(0),
-        source: "model-dsl/models/pump.bax:453",
+        source: "model-dsl/models/pump.bax:492",
     },
     ReactionInfo {
         joint: "thrust_bearing",
@@ -1868,7 +1890,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e3",
         from: None,
         to: Some(0),
-        source: "model-dsl/models/pump.bax:453",
+        source: "model-dsl/models/pump.bax:492",
     },
     ReactionInfo {
         joint: "input_torque",
@@ -1877,7 +1899,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e3",
         from: None,
         to: Some(0),
-        source: "model-dsl/models/pump.bax:457",
+        source: "model-dsl/models/pump.bax:497",
     },
     ReactionInfo {
         joint: "input_pins",
@@ -1886,7 +1908,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e1",
         from: Some(0),
         to: Some(1),
-        source: "model-dsl/models/pump.bax:461",
+        source: "model-dsl/models/pump.bax:501",
     },
     ReactionInfo {
         joint: "input_pins",
@@ -1895,7 +1917,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e2",
         from: Some(0),
         to: Some(1),
-        source: "model-dsl/models/pump.bax:461",
+        source: "model-dsl/models/pump.bax:501",
     },
     ReactionInfo {
         joint: "input_pins",
@@ -1904,7 +1926,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e3",
         from: Some(0),
         to: Some(1),
-        source: "model-dsl/models/pump.bax:461",
+        source: "model-dsl/models/pump.bax:501",
     },
     ReactionInfo {
         joint: "input_pins",
@@ -1913,7 +1935,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "F.e2",
         from: Some(0),
         to: Some(1),
-        source: "model-dsl/models/pump.bax:461",
+        source: "model-dsl/models/pump.bax:501",
     },
     ReactionInfo {
         joint: "input_pins",
@@ -1922,7 +1944,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "F.e3",
         from: Some(0),
         to: Some(1),
-        source: "model-dsl/models/pump.bax:461",
+        source: "model-dsl/models/pump.bax:501",
     },
     ReactionInfo {
         joint: "intermediate_pins",
@@ -1931,7 +1953,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e1",
         from: Some(1),
         to: Some(3),
-        source: "model-dsl/models/pump.bax:466",
+        source: "model-dsl/models/pump.bax:507",
     },
     ReactionInfo {
         joint: "intermediate_pins",
@@ -1940,7 +1962,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e2",
         from: Some(1),
         to: Some(3),
-        source: "model-dsl/models/pump.bax:466",
+        source: "model-dsl/models/pump.bax:507",
     },
     ReactionInfo {
         joint: "intermediate_pins",
@@ -1949,7 +1971,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e3",
         from: Some(1),
         to: Some(3),
-        source: "model-dsl/models/pump.bax:466",
+        source: "model-dsl/models/pump.bax:507",
     },
     ReactionInfo {
         joint: "intermediate_pins",
@@ -1958,7 +1980,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "F.e1",
         from: Some(1),
         to: Some(3),
-        source: "model-dsl/models/pump.bax:466",
+        source: "model-dsl/models/pump.bax:507",
     },
     ReactionInfo {
         joint: "intermediate_pins",
@@ -1967,7 +1989,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "F.e3",
         from: Some(1),
         to: Some(3),
-        source: "model-dsl/models/pump.bax:466",
+        source: "model-dsl/models/pump.bax:507",
     },
     ReactionInfo {
         joint: "telescope",
@@ -1976,7 +1998,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "C.e1",
         from: Some(3),
         to: Some(4),
-        source: "model-dsl/models/pump.bax:471",
+        source: "model-dsl/models/pump.bax:513",
     },
     ReactionInfo {
         joint: "telescope",
@@ -1985,7 +2007,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "C.e2",
         from: Some(3),
         to: Some(4),
-        source: "model-dsl/models/pump.bax:471",
+        source: "model-dsl/models/pump.bax:513",
     },
     ReactionInfo {
         joint: "telescope",
@@ -1994,7 +2016,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "C.e1",
         from: Some(3),
         to: Some(4),
-        source: "model-dsl/models/pump.bax:471",
+        source: "model-dsl/models/pump.bax:513",
     },
     ReactionInfo {
         joint: "telescope",
@@ -2003,7 +2025,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "C.e2",
         from: Some(3),
         to: Some(4),
-        source: "model-dsl/models/pump.bax:471",
+        source: "model-dsl/models/pump.bax:513",
     },
     ReactionInfo {
         joint: "telescope",
@@ -2012,7 +2034,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "C.e3",
         from: Some(3),
         to: Some(4),
-        source: "model-dsl/models/pump.bax:471",
+        source: "model-dsl/models/pump.bax:513",
     },
     ReactionInfo {
         joint: "output_pins",
@@ -2021,7 +2043,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e1",
         from: Some(4),
         to: Some(2),
-        source: "model-dsl/models/pump.bax:476",
+        source: "model-dsl/models/pump.bax:518",
     },
     ReactionInfo {
         joint: "output_pins",
@@ -2030,7 +2052,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e2",
         from: Some(4),
         to: Some(2),
-        source: "model-dsl/models/pump.bax:476",
+        source: "model-dsl/models/pump.bax:518",
     },
     ReactionInfo {
         joint: "output_pins",
@@ -2039,7 +2061,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e3",
         from: Some(4),
         to: Some(2),
-        source: "model-dsl/models/pump.bax:476",
+        source: "model-dsl/models/pump.bax:518",
     },
     ReactionInfo {
         joint: "output_pins",
@@ -2048,7 +2070,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "X2.e1",
         from: Some(4),
         to: Some(2),
-        source: "model-dsl/models/pump.bax:476",
+        source: "model-dsl/models/pump.bax:518",
     },
     ReactionInfo {
         joint: "output_pins",
@@ -2057,7 +2079,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "X2.e3",
         from: Some(4),
         to: Some(2),
-        source: "model-dsl/models/pump.bax:476",
+        source: "model-dsl/models/pump.bax:518",
     },
     ReactionInfo {
         joint: "barrel_pins",
@@ -2066,7 +2088,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e1",
         from: Some(2),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:481",
+        source: "model-dsl/models/pump.bax:524",
     },
     ReactionInfo {
         joint: "barrel_pins",
@@ -2075,7 +2097,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e2",
         from: Some(2),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:481",
+        source: "model-dsl/models/pump.bax:524",
     },
     ReactionInfo {
         joint: "barrel_pins",
@@ -2084,7 +2106,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e3",
         from: Some(2),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:481",
+        source: "model-dsl/models/pump.bax:524",
     },
     ReactionInfo {
         joint: "barrel_pins",
@@ -2093,7 +2115,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "X2.e2",
         from: Some(2),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:481",
+        source: "model-dsl/models/pump.bax:524",
     },
     ReactionInfo {
         joint: "barrel_pins",
@@ -2102,7 +2124,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "X2.e3",
         from: Some(2),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:481",
+        source: "model-dsl/models/pump.bax:524",
     },
     ReactionInfo {
         joint: "needle_front",
@@ -2111,7 +2133,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "D.e1",
         from: Some(8),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:486",
+        source: "model-dsl/models/pump.bax:530",
     },
     ReactionInfo {
         joint: "needle_front",
@@ -2120,7 +2142,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "D.e2",
         from: Some(8),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:486",
+        source: "model-dsl/models/pump.bax:530",
     },
     ReactionInfo {
         joint: "needle_rear",
@@ -2129,7 +2151,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "D.e1",
         from: Some(8),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:490",
+        source: "model-dsl/models/pump.bax:535",
     },
     ReactionInfo {
         joint: "needle_rear",
@@ -2138,7 +2160,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "D.e2",
         from: Some(8),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:490",
+        source: "model-dsl/models/pump.bax:535",
     },
     ReactionInfo {
         joint: "barrel_thrust",
@@ -2147,7 +2169,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "D.e3",
         from: Some(8),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:494",
+        source: "model-dsl/models/pump.bax:540",
     },
     ReactionInfo {
         joint: "yoke_pin_suction",
@@ -2156,7 +2178,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e1",
         from: None,
         to: Some(8),
-        source: "model-dsl/models/pump.bax:498",
+        source: "model-dsl/models/pump.bax:545",
     },
     ReactionInfo {
         joint: "yoke_pin_suction",
@@ -2165,7 +2187,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e2",
         from: None,
         to: Some(8),
-        source: "model-dsl/models/pump.bax:498",
+        source: "model-dsl/models/pump.bax:545",
     },
     ReactionInfo {
         joint: "yoke_pin_suction",
@@ -2174,7 +2196,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e3",
         from: None,
         to: Some(8),
-        source: "model-dsl/models/pump.bax:498",
+        source: "model-dsl/models/pump.bax:545",
     },
     ReactionInfo {
         joint: "yoke_pin_discharge",
@@ -2183,7 +2205,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e2",
         from: None,
         to: Some(8),
-        source: "model-dsl/models/pump.bax:502",
+        source: "model-dsl/models/pump.bax:550",
     },
     ReactionInfo {
         joint: "yoke_pin_discharge",
@@ -2192,7 +2214,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e3",
         from: None,
         to: Some(8),
-        source: "model-dsl/models/pump.bax:502",
+        source: "model-dsl/models/pump.bax:550",
     },
     ReactionInfo {
         joint: "link_pin_yoke",
@@ -2201,7 +2223,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e2",
         from: Some(8),
         to: Some(9),
-        source: "model-dsl/models/pump.bax:506",
+        source: "model-dsl/models/pump.bax:555",
     },
     ReactionInfo {
         joint: "link_pin_yoke",
@@ -2210,7 +2232,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e3",
         from: Some(8),
         to: Some(9),
-        source: "model-dsl/models/pump.bax:506",
+        source: "model-dsl/models/pump.bax:555",
     },
     ReactionInfo {
         joint: "link_pin_ram",
@@ -2219,7 +2241,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e2",
         from: Some(10),
         to: Some(9),
-        source: "model-dsl/models/pump.bax:510",
+        source: "model-dsl/models/pump.bax:559",
     },
     ReactionInfo {
         joint: "link_pin_ram",
@@ -2228,7 +2250,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e3",
         from: Some(10),
         to: Some(9),
-        source: "model-dsl/models/pump.bax:510",
+        source: "model-dsl/models/pump.bax:559",
     },
     ReactionInfo {
         joint: "ram_bore",
@@ -2237,7 +2259,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "[0, cos(eps), -sin(eps)]",
         from: None,
         to: Some(10),
-        source: "model-dsl/models/pump.bax:514",
+        source: "model-dsl/models/pump.bax:563",
     },
     ReactionInfo {
         joint: "ram_bore",
@@ -2246,7 +2268,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e1",
         from: None,
         to: Some(10),
-        source: "model-dsl/models/pump.bax:514",
+        source: "model-dsl/models/pump.bax:563",
     },
     ReactionInfo {
         joint: "ram_force",
@@ -2255,7 +2277,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "u_ram",
         from: None,
         to: Some(10),
-        source: "model-dsl/models/pump.bax:519",
+        source: "model-dsl/models/pump.bax:568",
     },
     ReactionInfo {
         joint: "rod_cup",
@@ -2264,7 +2286,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e1",
         from: Some(0),
         to: Some(7),
-        source: "model-dsl/models/pump.bax:527",
+        source: "model-dsl/models/pump.bax:579",
     },
     ReactionInfo {
         joint: "rod_cup",
@@ -2273,7 +2295,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e2",
         from: Some(0),
         to: Some(7),
-        source: "model-dsl/models/pump.bax:527",
+        source: "model-dsl/models/pump.bax:579",
     },
     ReactionInfo {
         joint: "rod_cup",
@@ -2282,7 +2304,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e3",
         from: Some(0),
         to: Some(7),
-        source: "model-dsl/models/pump.bax:527",
+        source: "model-dsl/models/pump.bax:579",
     },
     ReactionInfo {
         joint: "rod_cup",
@@ -2291,7 +2313,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "u_rod",
         from: Some(0),
         to: Some(7),
-        source: "model-dsl/models/pump.bax:527",
+        source: "model-dsl/models/pump.bax:579",
     },
     ReactionInfo {
         joint: "rod_ball",
@@ -2300,7 +2322,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e1",
         from: Some(6),
         to: Some(7),
-        source: "model-dsl/models/pump.bax:532",
+        source: "model-dsl/models/pump.bax:585",
     },
     ReactionInfo {
         joint: "rod_ball",
@@ -2309,7 +2331,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e2",
         from: Some(6),
         to: Some(7),
-        source: "model-dsl/models/pump.bax:532",
+        source: "model-dsl/models/pump.bax:585",
     },
     ReactionInfo {
         joint: "rod_ball",
@@ -2318,7 +2340,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "A.e3",
         from: Some(6),
         to: Some(7),
-        source: "model-dsl/models/pump.bax:532",
+        source: "model-dsl/models/pump.bax:585",
     },
     ReactionInfo {
         joint: "bore",
@@ -2327,7 +2349,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "Dp.e1",
         from: Some(5),
         to: Some(6),
-        source: "model-dsl/models/pump.bax:536",
+        source: "model-dsl/models/pump.bax:590",
     },
     ReactionInfo {
         joint: "bore",
@@ -2336,7 +2358,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "Dp.e2",
         from: Some(5),
         to: Some(6),
-        source: "model-dsl/models/pump.bax:536",
+        source: "model-dsl/models/pump.bax:590",
     },
     ReactionInfo {
         joint: "bore",
@@ -2345,7 +2367,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "Dp.e1",
         from: Some(5),
         to: Some(6),
-        source: "model-dsl/models/pump.bax:536",
+        source: "model-dsl/models/pump.bax:590",
     },
     ReactionInfo {
         joint: "bore",
@@ -2354,7 +2376,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "Dp.e2",
         from: Some(5),
         to: Some(6),
-        source: "model-dsl/models/pump.bax:536",
+        source: "model-dsl/models/pump.bax:590",
     },
     ReactionInfo {
         joint: "bore",
@@ -2363,7 +2385,7 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         along: "Dp.e3",
         from: Some(5),
         to: Some(6),
-        source: "model-dsl/models/pump.bax:536",
+        source: "model-dsl/models/pump.bax:590",
     },
 ];
 /// The reaction solve of each family that has one.
@@ -2373,10 +2395,24 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
         reactions: &[48, 49, 50, 51, 52, 53, 54, 55, 56, 57, 58, 59],
         first_sum: 0,
         n_sums: 12,
-        n_friction: 0,
-        friction: |_, _, _, _, _| {},
+        n_friction: 18,
+        friction: |p, q, v, i, out| {
+            out
+                .copy_from_slice(
+                    &crate::friction_i(
+                        p,
+                        q,
+                        v.own,
+                        v.global,
+                        v.ext_own,
+                        v.ext_global,
+                        v.lam_own,
+                        i,
+                    ),
+                )
+        },
         solve: |p, q, v, i, lam| {
-            let lam: &mut [f64; 12] = lam
+            let lam: &mut [f64; 30] = lam
                 .try_into()
                 .expect("a slice of the family's reaction count");
             crate::reactions_i(p, q, v, i, lam)
@@ -2406,10 +2442,23 @@ pub static GLOBAL_REACTIONS: Option<GlobalReactions> = Some(GlobalReactions {
         43, 44, 45, 46, 47,
     ],
     n_sums: 12,
-    n_friction: 0,
-    friction: |_, _, _, _| {},
+    n_friction: 66,
+    friction: |p, q, v, out| {
+        out
+            .copy_from_slice(
+                &crate::friction_global(
+                    p,
+                    q,
+                    v.global,
+                    v.ext_global,
+                    v.sums,
+                    v.lam_global,
+                    v.lam_sums,
+                ),
+            )
+    },
     solve: |p, q, v, lam| {
-        let lam: &mut [f64; 48] = lam
+        let lam: &mut [f64; 114] = lam
             .try_into()
             .expect("a slice of the global reaction count");
         crate::reactions_global(p, q, v, lam)

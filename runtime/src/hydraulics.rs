@@ -31,6 +31,8 @@ pub struct Outputs {
     pub balance: f64,
     /// The power of the joints' friction ([`Snapshot::friction_power`]).
     pub friction_power: f64,
+    /// The power of the non-driving reactions ([`Snapshot::constraint_power`]).
+    pub constraint_power: f64,
     /// The solves the friction's fixed point took.
     pub iterations: usize,
 }
@@ -524,6 +526,7 @@ impl<'a> System<'a> {
         let snapshot = self.snapshot(&at, x, &sums)?;
         let balance = snapshot.global_balance(&lam).relative();
         let friction_power = snapshot.friction_power(&lam);
+        let constraint_power = snapshot.constraint_power(&lam);
         let mut out = Vec::new();
         let externs = &at.members;
         for (k, info) in generated::OUTPUTS
@@ -573,6 +576,7 @@ impl<'a> System<'a> {
             samples: out,
             balance,
             friction_power,
+            constraint_power,
             iterations: lam.iterations,
         })
     }

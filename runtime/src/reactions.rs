@@ -168,6 +168,26 @@ impl Balance {
     }
 }
 
+/// The largest difference between the friction in the slices and `family` and
+/// `global`, and the largest of the latter.
+fn difference(s: &Solved, family: &[Vec<f64>], global: &[f64]) -> (f64, f64) {
+    let (mut change, mut scale) = (0.0_f64, 0.0_f64);
+    let tails = s
+        .family
+        .iter()
+        .map(|(_, _, l)| l.as_slice())
+        .zip(family.iter().map(Vec::as_slice))
+        .chain([(s.global.as_slice(), global)]);
+    for (lam, new) in tails {
+        let old = &lam[lam.len() - new.len()..];
+        for (o, n) in old.iter().zip(new) {
+            change = change.max((n - o).abs());
+            scale = scale.max(n.abs());
+        }
+    }
+    (change, scale)
+}
+
 fn max_abs(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, x| m.max(x.abs()))
 }
@@ -257,20 +277,7 @@ impl<'a> Snapshot<'a> {
                 return Ok(s);
             }
             let (family, global) = self.friction_of(&s);
-            (change, scale) = (0.0_f64, 0.0_f64);
-            let tails = s
-                .family
-                .iter()
-                .map(|(_, _, l)| l.as_slice())
-                .zip(&family)
-                .chain([(s.global.as_slice(), &global)]);
-            for (lam, new) in tails {
-                let old = &lam[lam.len() - new.len()..];
-                for (o, n) in old.iter().zip(new) {
-                    change = change.max((n - o).abs());
-                    scale = scale.max(n.abs());
-                }
-            }
+            (change, scale) = difference(&s, &family, &global);
             if change <= FRICTION_TOLERANCE * scale.max(1.0) {
                 return Ok(s);
             }
@@ -286,6 +293,13 @@ impl<'a> Snapshot<'a> {
             change,
             scale,
         })
+    }
+
+    /// How far the friction in the slices is from the friction the solved
+    /// reactions produce: the largest difference, and the largest friction term.
+    pub fn friction_residual(&self, s: &Solved) -> (f64, f64) {
+        let (family, global) = self.friction_of(s);
+        difference(s, &family, &global)
     }
 
     /// Each family member with its family's solve, in slice order.
@@ -487,6 +501,62 @@ impl<'a> Snapshot<'a> {
         out
     }
 
+    /// The power of the reactions of every joint that does not drive a coordinate:
+    /// zero for ideal joints, whose components act only along directions the
+    /// kinematics keeps still. A joint whose constrained direction moves (the rods'
+    /// prescribed spin, say) shows here.
+    pub fn constraint_power(&self, lam: &Solved) -> f64 {
+        let mut total = 0.0;
+        let mut component = 0;
+        for joint in &JOINTS {
+            let first = component;
+            let n = REACTIONS[first..]
+                .iter()
+                .take_while(|r| r.joint == joint.name)
+                .count();
+            component += n;
+            if joint.drives {
+                continue;
+            }
+            for inst in self.instances(joint.family) {
+                let i = inst.map_or(0, |m| m.index);
+                let g = (joint.geometry)(self.p, &self.q, i);
+                let (dv, dw) = self.relative_motion(joint.from, joint.to, g.at, i);
+                let nf = g.force.len();
+                for c in 0..n {
+                    let l = lam.component(first + c, i);
+                    let (d, rel) = if c < nf {
+                        (g.force[c], dv)
+                    } else {
+                        (g.moment[c - nf], dw)
+                    };
+                    total += l * (0..3).map(|k| d[k] * rel[k]).sum::<f64>();
+                }
+            }
+        }
+        total
+    }
+
+    /// The velocity at `at` and the angular velocity of body `to` relative to `from`.
+    fn relative_motion(
+        &self,
+        from: Option<usize>,
+        to: Option<usize>,
+        at: [f64; 3],
+        i: usize,
+    ) -> ([f64; 3], [f64; 3]) {
+        let motion = |b: Option<usize>| match b {
+            None => ([0.0; 3], [0.0; 3]),
+            Some(b) => {
+                let mo = (BODIES[b].motion)(self.p, &self.q, i);
+                (add(mo.v_cg, cross(mo.omega, sub(at, mo.r_cg))), mo.omega)
+            }
+        };
+        let (v_to, w_to) = motion(to);
+        let (v_from, w_from) = motion(from);
+        (sub(v_to, v_from), sub(w_to, w_from))
+    }
+
     /// The power of every joint's friction: its force against the velocity of the
     /// second body's point relative to the first's, its moment against their relative
     /// angular velocity. Negative: friction takes power out.
@@ -500,17 +570,7 @@ impl<'a> Snapshot<'a> {
                 let slice = lam.slice(joint.family, i);
                 let f = [slice[pos], slice[pos + 1], slice[pos + 2]];
                 let m = [slice[pos + 3], slice[pos + 4], slice[pos + 5]];
-                let motion = |b: Option<usize>| match b {
-                    None => ([0.0; 3], [0.0; 3]),
-                    Some(b) => {
-                        let mo = (BODIES[b].motion)(self.p, &self.q, i);
-                        (add(mo.v_cg, cross(mo.omega, sub(g.at, mo.r_cg))), mo.omega)
-                    }
-                };
-                let (v_to, w_to) = motion(joint.to);
-                let (v_from, w_from) = motion(joint.from);
-                let dv = sub(v_to, v_from);
-                let dw = sub(w_to, w_from);
+                let (dv, dw) = self.relative_motion(joint.from, joint.to, g.at, i);
                 total += (0..3).map(|k| f[k] * dv[k] + m[k] * dw[k]).sum::<f64>();
             }
         }

@@ -106,6 +106,8 @@ pub struct Run {
     pub global_balance: f64,
     /// The power of the joints' friction at each sample (negative: a loss).
     pub friction_power: Vec<f64>,
+    /// The power of the non-driving reactions at each sample.
+    pub constraint_power: Vec<f64>,
     /// The solves the friction's fixed point took at each sample.
     pub friction_iterations: Vec<usize>,
 }
@@ -455,6 +457,7 @@ pub fn simulate(
     let mut first_state = Vec::new();
     let mut global_balance = 0.0_f64;
     let mut friction_power = Vec::new();
+    let mut constraint_power = Vec::new();
     let mut friction_iterations = Vec::new();
     let (last_state, mut stats) = integrate(&sys, &x0, duration, rate, opts, progress, |t, x| {
         if first_state.is_empty() {
@@ -464,6 +467,7 @@ pub fn simulate(
         let (q, outs) = (o.q, o.samples);
         global_balance = global_balance.max(o.balance);
         friction_power.push(o.friction_power);
+        constraint_power.push(o.constraint_power);
         friction_iterations.push(o.iterations);
         let row: Vec<f64> = outs.iter().map(|(_, _, v)| scalar(v)).collect();
         if let Some(bad) = row.iter().position(|v| !v.is_finite()) {
@@ -491,6 +495,7 @@ pub fn simulate(
         stats,
         global_balance,
         friction_power,
+        constraint_power,
         friction_iterations,
     })
 }

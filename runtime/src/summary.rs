@@ -126,7 +126,11 @@ fn power_balance(run: &Run, window: &std::ops::Range<usize>, turns: usize) -> Re
     let compression = mean("power_compression")?;
     let leakage = mean("power_leakage")?;
     let friction = -series_mean(&run.time, &run.friction_power, window);
-    let accounted = delivered + throttling + compression + leakage + friction;
+    let constraint = -series_mean(&run.time, &run.constraint_power, window);
+    // The rods' prescribed spin is not exactly the shaft's (frame CR), so once the
+    // ball friction loads it, the cup's spin constraint does work: it is listed as
+    // constraint_w rather than hidden in the residual.
+    let accounted = delivered + throttling + compression + leakage + friction + constraint;
     Ok(json!({
         "shaft_w": shaft,
         "pistons_w": pistons,
@@ -135,9 +139,10 @@ fn power_balance(run: &Run, window: &std::ops::Range<usize>, turns: usize) -> Re
         "compression_w": compression,
         "leakage_w": leakage,
         "friction_w": friction,
+        "constraint_w": constraint,
         "residual_pct": 100.0 * (shaft - accounted) / shaft.abs(),
         "revolutions": turns,
-        "note": "the residual is the mean rate of the bodies' kinetic and potential energy, zero over whole revolutions",
+        "note": "losses are positive; constraint_w is the work of joints whose constrained direction moves (the rods' prescribed spin); the residual is the mean rate of the bodies' kinetic and potential energy, zero over whole revolutions",
     }))
 }
 

@@ -60,7 +60,7 @@ impl Dag {
                 };
                 slice[pos("position")]
             }
-            "reaction" => {
+            "reaction" | "friction" => {
                 let slice = match s["slice"].as_str().unwrap() {
                     "lf" => x.lf,
                     _ => x.lg,
@@ -206,9 +206,9 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
             ug: &[],
             // The functions compared here read no reactions; the nodes that do
             // are evaluated all the same.
-            lf: &[0.0; 64],
-            lg: &[0.0; 64],
-            rs: &[0.0; 64],
+            lf: &[0.0; 256],
+            lg: &[0.0; 256],
+            rs: &[0.0; 256],
         };
         let values = dag.eval(&x);
 

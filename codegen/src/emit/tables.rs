@@ -585,7 +585,8 @@ impl RustFiles<'_, '_> {
                     }
                     None => quote!(None),
                 };
-                quote!(JointInfo { #common from: #from, to: #to, friction: #friction, geometry: |p, q, #i| {
+                let drives = joint.drives.is_some();
+                quote!(JointInfo { #common from: #from, to: #to, drives: #drives, friction: #friction, geometry: |p, q, #i| {
                     let (at, force, moment) = #call;
                     JointGeometry { at, force: force.to_vec(), moment: moment.to_vec() }
                 } })
@@ -749,6 +750,8 @@ impl RustFiles<'_, '_> {
                 pub doc: &'static str,
                 pub from: Option<usize>,
                 pub to: Option<usize>,
+                /// Whether its component is a coordinate's generalized force.
+                pub drives: bool,
                 /// Where its friction force and moment (six slots) are in its scope's
                 /// reaction slice, if it has friction.
                 pub friction: Option<usize>,
