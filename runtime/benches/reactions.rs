@@ -1,7 +1,8 @@
 //! The reaction solve at one sample: every member's blocks and the global ones, at
-//! 1500 rpm and 30°. Baselines on the same machine: one right-hand side of the
-//! hydraulics (what the integrator calls thousands of times a second), and the
-//! balance recomputed from the tables (what `simulate` checks every sample).
+//! 1500 rpm and 30°, with friction (cold and warm-started fixed point) and without.
+//! Baseline on the same machine: one right-hand side of the hydraulics (what the
+//! integrator calls thousands of times a second). The last case is everything
+//! `simulate` does per sample: outputs, reactions, balance check, friction power.
 
 use bentaxis::hydraulics::{Externs, System};
 use bentaxis::kinematics::Drives;
@@ -31,6 +32,33 @@ fn with_system(f: impl FnOnce(&System, &[f64])) {
 fn reaction_solve(bencher: divan::Bencher) {
     with_system(|sys, x| {
         bencher.bench_local(|| sys.reactions(divan::black_box(T), x).expect("solves"));
+    });
+}
+
+/// Friction off: one pass of the blocks, the seed's simplification.
+#[divan::bench]
+fn reaction_solve_without_friction(bencher: divan::Bencher) {
+    with_system(|sys, x| {
+        let (at, sums) = sys.instant(T, x);
+        let mut s = sys.snapshot(&at, x, &sums).expect("a snapshot");
+        s.friction = false;
+        bencher.bench_local(|| s.solve().expect("solves"));
+    });
+}
+
+/// The fixed point started from the solution 0.1 ms earlier, as `simulate` does.
+#[divan::bench]
+fn reaction_solve_warm_started(bencher: divan::Bencher) {
+    with_system(|sys, x| {
+        let (at0, sums0) = sys.instant(T - 1e-4, x);
+        let before = sys
+            .snapshot(&at0, x, &sums0)
+            .expect("a snapshot")
+            .solve()
+            .expect("solves");
+        let (at, sums) = sys.instant(T, x);
+        let s = sys.snapshot(&at, x, &sums).expect("a snapshot");
+        bencher.bench_local(|| s.solve_from(Some(&before)).expect("solves"));
     });
 }
 

@@ -147,6 +147,8 @@ pub struct System<'a> {
     at_time: RefCell<Option<AtTime>>,
     /// Whether the joints' friction acts in the reaction solve.
     pub friction: bool,
+    /// The last reaction solution: the friction's fixed point starts from it.
+    last_reactions: RefCell<Option<Solved>>,
 }
 
 impl<'a> System<'a> {
@@ -189,6 +191,7 @@ impl<'a> System<'a> {
             jacobian: RefCell::new(None),
             at_time: RefCell::new(None),
             friction: true,
+            last_reactions: RefCell::new(None),
         })
     }
 
@@ -506,7 +509,12 @@ impl<'a> System<'a> {
     }
 
     fn solve_reactions(&self, at: &AtTime, x: &[f64], sums: &[f64]) -> Result<Solved, Error> {
-        self.snapshot(at, x, sums)?.solve().map_err(|e| {
+        let last = self.last_reactions.borrow().clone();
+        let solved = self.snapshot(at, x, sums)?.solve_from(last.as_ref());
+        if let Ok(s) = &solved {
+            *self.last_reactions.borrow_mut() = Some(s.clone());
+        }
+        solved.map_err(|e| {
             Error::Reactions(Box::new(ReactionsFailed {
                 time: at.t,
                 state: crate::params::describe(&at.q, None),

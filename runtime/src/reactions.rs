@@ -251,6 +251,15 @@ impl<'a> Snapshot<'a> {
     /// # Errors
     /// The first block whose pivot vanishes, or a friction that does not converge.
     pub fn solve(&self) -> Result<Solved, Failure> {
+        self.solve_from(None)
+    }
+
+    /// As [`Snapshot::solve`], with the fixed point started from the friction of
+    /// `start` (a nearby instant's solution), when it has the same shape.
+    ///
+    /// # Errors
+    /// As [`Snapshot::solve`].
+    pub fn solve_from(&self, start: Option<&Solved>) -> Result<Solved, Failure> {
         let Some(gr) = GLOBAL_REACTIONS else {
             return Ok(Solved::default());
         };
@@ -269,6 +278,21 @@ impl<'a> Snapshot<'a> {
             sums: vec![0.0; gr.n_sums],
             iterations: 0,
         };
+        if let Some(start) = start.filter(|st| {
+            self.friction
+                && st.global.len() == s.global.len()
+                && st.family.len() == s.family.len()
+                && st
+                    .family
+                    .iter()
+                    .zip(&s.family)
+                    .all(|(a, b)| a.2.len() == b.2.len())
+        }) {
+            s.global.copy_from_slice(&start.global);
+            for (a, b) in s.family.iter_mut().zip(&start.family) {
+                a.2.copy_from_slice(&b.2);
+            }
+        }
         let (mut change, mut scale) = (0.0, 0.0);
         while s.iterations < FRICTION_ITERATIONS {
             s.iterations += 1;

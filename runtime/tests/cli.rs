@@ -443,6 +443,30 @@ fn simulate_writes_the_time_series_and_the_summary() {
 }
 
 #[test]
+fn simulate_can_leave_friction_out() {
+    let dir = scratch("sim-nofriction");
+    ok(&[
+        "simulate",
+        "--speed-rpm",
+        "1500",
+        "--yoke-deg",
+        "30",
+        "--duration",
+        "0.005",
+        "--rate",
+        "10000",
+        "--friction",
+        "off",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let summary = json(&std::fs::read_to_string(dir.join("summary.json")).unwrap());
+    assert_eq!(summary["friction"], false);
+    assert_eq!(summary["power_balance"]["friction_w"].as_f64(), Some(0.0));
+    assert_eq!(summary["friction_iterations"]["max"].as_u64(), Some(1));
+}
+
+#[test]
 fn simulate_refuses_bad_input() {
     let dir = scratch("bad-sim");
     let d = dir.to_str().unwrap();
