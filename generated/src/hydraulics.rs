@@ -50,65 +50,65 @@ pub fn family_i_rates(
         + 2.0 * (1.0 - 2.0 * t2 * t18) * p.R * p.r + 2.0 * t17 * t4 * rK_3 * t9 + t10;
     let z = t16 + t13 + t14 + t15 - (t16 + t17 * p.R * t4 + t19.sqrt() + t15);
     let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t20 = uf[1] + uf[0];
+    let A_port = uf[1] + uf[0];
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t21 = -p.PlossL;
-    let PS = P_L + t21;
+    let t20 = -p.PlossL;
+    let PS = P_L + t20;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let PD = p.PlossH + P_H;
-    let P_port = if t20 > 0.0 { (PS * uf[0] + uf[1] * PD) / t20 } else { xf[0] };
-    let t22 = 0.01
+    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
+    let t21 = 0.01
         * (p.eta_a1 * phi_d / p.n_rated + p.eta_a0
             + phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2))
         * (-(p.eta_b0 * (xf[0] - P_port).abs())).exp();
-    let eta_v = 1.0_f64.min(t22);
-    let t23 = 1.0 - eta_v;
-    let t24 = -xf[0];
-    let t25 = p.PlossH + t24 + P_H;
-    let t26 = p.p_lam.powi(2);
-    let t27 = if p.p_lam > 0.0 {
-        t25 / (t26 + t25.powi(2)).powf(0.25)
+    let eta_v = 1.0_f64.min(t21);
+    let t22 = 1.0 - eta_v;
+    let t23 = -xf[0];
+    let t24 = p.PlossH + t23 + P_H;
+    let t25 = p.p_lam.powi(2);
+    let t26 = if p.p_lam > 0.0 {
+        t24 / (t25 + t24.powi(2)).powf(0.25)
     } else {
-        t25.abs().sqrt() * crate::sign(t25)
+        t24.abs().sqrt() * crate::sign(t24)
     };
-    let t28 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd * t27 * uf[1] * t28;
-    let t29 = P_L + t24 + t21;
-    let t30 = if p.p_lam > 0.0 {
-        t29 / (t29.powi(2) + t26).powf(0.25)
+    let t27 = (2.0 / p.rho).sqrt();
+    let Q_D = p.Cd * t26 * uf[1] * t27;
+    let t28 = P_L + t23 + t20;
+    let t29 = if p.p_lam > 0.0 {
+        t28 / (t28.powi(2) + t25).powf(0.25)
     } else {
-        t29.abs().sqrt() * crate::sign(t29)
+        t28.abs().sqrt() * crate::sign(t28)
     };
-    let Q_S = p.Cd * t30 * t28 * uf[0];
+    let Q_S = p.Cd * t29 * t27 * uf[0];
     let Q_port = Q_D + Q_S;
-    let t31 = Q_port.abs();
-    let t32 = -(t23 * t31);
-    let t33 = p.R * t8 * theta_d;
-    let t34 = -(2.0 * t4 * t8 * theta_d * t6);
-    let t35 = t0.cos();
-    let t36 = t34 + 2.0 * t8 * theta_d * rK_3 * t9 + 2.0 * t11 * t4 * t8 * theta_d
-        + 2.0 * t5 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t1 * t35;
-    let t37 = 0.5 * t36 / t12.sqrt();
-    let t38 = t4 * theta_d * rK_3;
-    let t39 = phi_i.sin();
-    let t40 = t11 * (2.0 * t4 * t8 * theta_d * t18 - 2.0 * t5 * t17 * phi_d * t39) + t34
+    let t30 = Q_port.abs();
+    let t31 = -(t22 * t30);
+    let t32 = p.R * t8 * theta_d;
+    let t33 = -(2.0 * t4 * t8 * theta_d * t6);
+    let t34 = t0.cos();
+    let t35 = t33 + 2.0 * t8 * theta_d * rK_3 * t9 + 2.0 * t11 * t4 * t8 * theta_d
+        + 2.0 * t5 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t1 * t34;
+    let t36 = 0.5 * t35 / t12.sqrt();
+    let t37 = t4 * theta_d * rK_3;
+    let t38 = phi_i.sin();
+    let t39 = t11 * (2.0 * t4 * t8 * theta_d * t18 - 2.0 * t5 * t17 * phi_d * t38) + t33
         + 2.0 * t5 * t17 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t17 * phi_d * t2 * t39 - 2.0 * theta_d * t1 * t18 * t35) * p.R
+        + 2.0 * (4.0 * t17 * phi_d * t2 * t38 - 2.0 * theta_d * t1 * t18 * t34) * p.R
             * p.r + 2.0 * t17 * t8 * theta_d * rK_3 * t9
-        - 2.0 * phi_d * t4 * rK_3 * t9 * t39;
-    let t41 = t33 + t37 + t38
-        - (t17 * p.R * t8 * theta_d + t38 + 0.5 * t40 / t19.sqrt()
-            - p.R * phi_d * t4 * t39);
-    let t42 = p.Ac * t41 - p.Ac * (t33 + t37 + t38);
-    let t43 = t32 + Q_D + Q_S - t42;
-    let Q = t32 + Q_D + Q_S;
-    let Q_leak = t23 * t31;
-    let P_piston = -(t42 * xf[0]);
-    let P_compression = xf[0] * t43;
-    let P_throttling = p.Cd * t30 * t28 * t29 * uf[0] + p.Cd * t25 * t27 * uf[1] * t28;
-    let P_leakage = (xf[0] - PS) * t23 * t31;
+        - 2.0 * phi_d * t4 * rK_3 * t9 * t38;
+    let t40 = t32 + t36 + t37
+        - (t17 * p.R * t8 * theta_d + t37 + 0.5 * t39 / t19.sqrt()
+            - p.R * phi_d * t4 * t38);
+    let t41 = p.Ac * t40 - p.Ac * (t32 + t36 + t37);
+    let t42 = t31 + Q_D + Q_S - t41;
+    let Q = t31 + Q_D + Q_S;
+    let Q_leak = t22 * t30;
+    let P_piston = -(t41 * xf[0]);
+    let P_compression = xf[0] * t42;
+    let P_throttling = p.Cd * t29 * t27 * t28 * uf[0] + p.Cd * t24 * t26 * uf[1] * t27;
+    let P_leakage = (xf[0] - PS) * t22 * t30;
     (
-        [p.B * t43 / V, Q],
+        [p.B * t42 / V, Q],
         [Q_D, Q_S, Q_leak, P_piston, P_compression, P_throttling, P_leakage],
     )
 }
@@ -153,162 +153,162 @@ pub fn family_i_jacobian(
     let t15 = p.Cd * uf[1] * t13 * t14;
     let t16 = p.eta_a1 * phi_d / p.n_rated + p.eta_a0
         + phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2);
-    let t17 = uf[1] + uf[0];
-    let t18 = 1.0 / xg[1];
-    let t19 = (p.VmaxL * t18).powf(p.n_poly);
-    let P_L = p.PminL * t19;
-    let t20 = -p.PlossL;
-    let PS = P_L + t20;
+    let A_port = uf[1] + uf[0];
+    let t17 = 1.0 / xg[1];
+    let t18 = (p.VmaxL * t17).powf(p.n_poly);
+    let P_L = p.PminL * t18;
+    let t19 = -p.PlossL;
+    let PS = P_L + t19;
     let PD = p.PlossH + P_H;
-    let t21 = 1.0 / t17;
-    let P_port = if t17 > 0.0 { (PS * uf[0] + uf[1] * PD) * t21 } else { xf[0] };
-    let t22 = xf[0] - P_port;
-    let t23 = (-(p.eta_b0 * t22.abs())).exp();
-    let t24 = 0.01 * t16 * t23;
-    let t25 = crate::sign(t22);
-    let t26 = if 1.0 <= t24 {
+    let t20 = 1.0 / A_port;
+    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) * t20 } else { xf[0] };
+    let t21 = xf[0] - P_port;
+    let t22 = (-(p.eta_b0 * t21.abs())).exp();
+    let t23 = 0.01 * t16 * t22;
+    let t24 = crate::sign(t21);
+    let t25 = if 1.0 <= t23 {
         0.0
     } else {
-        -(0.01 * t16 * (1.0 - (if t17 > 0.0 { 0.0 } else { 1.0 })) * p.eta_b0 * t23
-            * t25)
+        -(0.01 * t16 * (1.0 - (if A_port > 0.0 { 0.0 } else { 1.0 })) * p.eta_b0 * t22
+            * t24)
     };
-    let t27 = if p.p_lam > 0.0 { t4 * t8 } else { t9.sqrt() * t11 };
-    let Q_D = p.Cd * t27 * uf[1] * t14;
-    let t28 = P_L + t1 + t20;
-    let t29 = t28.powi(2);
-    let t30 = t29 + t0;
-    let t31 = 1.0 / t30.powf(0.25);
-    let t32 = t28.abs();
-    let t33 = crate::sign(t28);
-    let t34 = if p.p_lam > 0.0 { t31 * t28 } else { t32.sqrt() * t33 };
-    let Q_S = p.Cd * t34 * t14 * uf[0];
+    let t26 = if p.p_lam > 0.0 { t4 * t8 } else { t9.sqrt() * t11 };
+    let Q_D = p.Cd * t26 * uf[1] * t14;
+    let t27 = P_L + t1 + t19;
+    let t28 = t27.powi(2);
+    let t29 = t28 + t0;
+    let t30 = 1.0 / t29.powf(0.25);
+    let t31 = t27.abs();
+    let t32 = crate::sign(t27);
+    let t33 = if p.p_lam > 0.0 { t30 * t27 } else { t31.sqrt() * t32 };
+    let Q_S = p.Cd * t33 * t14 * uf[0];
     let Q_port = Q_D + Q_S;
-    let t35 = Q_port.abs();
-    let eta_v = 1.0_f64.min(t24);
-    let t36 = 1.0 - eta_v;
-    let t37 = crate::sign(Q_port);
-    let t38 = 1.0 / t30.powf(1.25);
-    let t39 = 1.0 / t32.sqrt();
-    let t40 = t33.powi(2);
-    let t41 = if p.p_lam > 0.0 { 0.5 * t29 * t38 - t31 } else { -(0.5 * t39 * t40) };
-    let t42 = p.Cd * t41 * t14 * uf[0];
-    let t43 = t15 + t42;
-    let t44 = t15 + t26 * t35 + t42 - t36 * t37 * t43;
-    let t45 = 0.5 * theta;
-    let t46 = t45.sin();
-    let t47 = t46.powi(2);
-    let t48 = -p.r.powi(2);
-    let t49 = theta.sin();
-    let t50 = t49.powi(2);
+    let t34 = Q_port.abs();
+    let eta_v = 1.0_f64.min(t23);
+    let t35 = 1.0 - eta_v;
+    let t36 = crate::sign(Q_port);
+    let t37 = 1.0 / t29.powf(1.25);
+    let t38 = 1.0 / t31.sqrt();
+    let t39 = t32.powi(2);
+    let t40 = if p.p_lam > 0.0 { 0.5 * t28 * t37 - t30 } else { -(0.5 * t38 * t39) };
+    let t41 = p.Cd * t40 * t14 * uf[0];
+    let t42 = t15 + t41;
+    let t43 = t15 + t25 * t34 + t41 - t35 * t36 * t42;
+    let t44 = 0.5 * theta;
+    let t45 = t44.sin();
+    let t46 = t45.powi(2);
+    let t47 = -p.r.powi(2);
+    let t48 = theta.sin();
+    let t49 = t48.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t51 = rK_3.powi(2);
-    let t52 = -(t50 * t51);
-    let t53 = theta.cos();
-    let t54 = p.r - p.R * t53;
-    let t55 = p.LCR.powi(2);
-    let t56 = p.R.powi(2);
-    let t57 = 2.0 * (1.0 - 2.0 * t47) * p.R * p.r + t48 + t52 + 2.0 * t49 * rK_3 * t54
-        + t55 + t56 * (-1.0 + t50);
-    let t58 = t57.sqrt();
-    let t59 = p.R * t49;
-    let t60 = -(t53 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t58 + t59 + p.Lp1 + t60);
-    let t61 = -p.Ry;
+    let t50 = rK_3.powi(2);
+    let t51 = -(t49 * t50);
+    let t52 = theta.cos();
+    let t53 = p.r - p.R * t52;
+    let t54 = p.LCR.powi(2);
+    let t55 = p.R.powi(2);
+    let t56 = 2.0 * (1.0 - 2.0 * t46) * p.R * p.r + t47 + t51 + 2.0 * t48 * rK_3 * t53
+        + t54 + t55 * (-1.0 + t49);
+    let t57 = t56.sqrt();
+    let t58 = p.R * t48;
+    let t59 = -(t52 * rK_3);
+    let LC1 = p.LYtoVP - p.LC2 - (t57 + t58 + p.Lp1 + t59);
+    let t60 = -p.Ry;
     let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t62 = phi_i.cos();
-    let t63 = t62.powi(2);
-    let t64 = t48 + t56 * (-1.0 + t50 * t63) + t52
-        + 2.0 * (1.0 - 2.0 * t47 * t63) * p.R * p.r + 2.0 * t62 * t49 * rK_3 * t54 + t55;
-    let z = t61 + t58 + t59 + t60 - (t61 + t62 * p.R * t49 + t64.sqrt() + t60);
+    let t61 = phi_i.cos();
+    let t62 = t61.powi(2);
+    let t63 = t47 + t55 * (-1.0 + t49 * t62) + t51
+        + 2.0 * (1.0 - 2.0 * t46 * t62) * p.R * p.r + 2.0 * t61 * t48 * rK_3 * t53 + t54;
+    let z = t60 + t57 + t58 + t59 - (t60 + t61 * p.R * t48 + t63.sqrt() + t59);
     let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t65 = 1.0 / V;
-    let t66 = if p.p_lam > 0.0 {
+    let t64 = 1.0 / V;
+    let t65 = if p.p_lam > 0.0 {
         0.5 * t7 * p.PminH * p.n_poly * t2 * t5 * t3 - p.PminH * p.n_poly * t2 * t8 * t3
     } else {
         -(0.5 * p.PminH * p.n_poly * t2 * t10 * t12 * t3)
     };
-    let t67 = if 1.0 <= t24 {
+    let t66 = if 1.0 <= t23 {
         0.0
     } else {
         0.01
-            * (if t17 > 0.0 {
-                -(p.PminH * p.n_poly * t2 * uf[1] * t21 * t3)
+            * (if A_port > 0.0 {
+                -(p.PminH * p.n_poly * t2 * uf[1] * t20 * t3)
             } else {
                 0.0
-            }) * t16 * p.eta_b0 * t23 * t25
+            }) * t16 * p.eta_b0 * t22 * t24
     };
-    let t68 = p.Cd * uf[1] * t66 * t14;
-    let t69 = t35 * t67 + t68 - p.Cd * t36 * uf[1] * t66 * t14 * t37;
-    let t70 = if p.p_lam > 0.0 {
-        0.5 * p.n_poly * t29 * t18 * p.PminL * t38 * t19
-            - t31 * p.n_poly * t18 * p.PminL * t19
+    let t67 = p.Cd * uf[1] * t65 * t14;
+    let t68 = t34 * t66 + t67 - p.Cd * t35 * uf[1] * t65 * t14 * t36;
+    let t69 = if p.p_lam > 0.0 {
+        0.5 * p.n_poly * t28 * t17 * p.PminL * t37 * t18
+            - t30 * p.n_poly * t17 * p.PminL * t18
     } else {
-        -(0.5 * t39 * p.n_poly * t40 * t18 * p.PminL * t19)
+        -(0.5 * t38 * p.n_poly * t39 * t17 * p.PminL * t18)
     };
-    let t71 = t70 * p.Cd * t14 * uf[0];
-    let t72 = if 1.0 <= t24 {
+    let t70 = t69 * p.Cd * t14 * uf[0];
+    let t71 = if 1.0 <= t23 {
         0.0
     } else {
         0.01 * t16
-            * (if t17 > 0.0 {
-                -(p.n_poly * t21 * t18 * p.PminL * t19 * uf[0])
+            * (if A_port > 0.0 {
+                -(p.n_poly * t20 * t17 * p.PminL * t18 * uf[0])
             } else {
                 0.0
-            }) * p.eta_b0 * t23 * t25
+            }) * p.eta_b0 * t22 * t24
     };
-    let t73 = t71 + t72 * t35 - t70 * p.Cd * t36 * t14 * t37 * uf[0];
-    let t74 = p.R * t53 * theta_d;
-    let t75 = -(2.0 * t49 * t53 * theta_d * t51);
-    let t76 = t45.cos();
-    let t77 = t75 + 2.0 * t53 * theta_d * rK_3 * t54 + 2.0 * t56 * t49 * t53 * theta_d
-        + 2.0 * t50 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t46 * t76;
-    let t78 = 0.5 * t77 / t57.sqrt();
-    let t79 = t49 * theta_d * rK_3;
-    let t80 = phi_i.sin();
-    let t81 = t56 * (2.0 * t49 * t53 * theta_d * t63 - 2.0 * t50 * t62 * phi_d * t80)
-        + t75 + 2.0 * t50 * t62 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t62 * phi_d * t47 * t80 - 2.0 * theta_d * t46 * t63 * t76) * p.R
-            * p.r + 2.0 * t62 * t53 * theta_d * rK_3 * t54
-        - 2.0 * phi_d * t49 * rK_3 * t54 * t80;
-    let t82 = t74 + t78 + t79
-        - (t62 * p.R * t53 * theta_d + t79 + 0.5 * t81 / t64.sqrt()
-            - p.R * phi_d * t49 * t80);
-    let t83 = -(p.Ac * t82 - p.Ac * (t74 + t78 + t79));
-    let t84 = p.Cd * t41 * t14 * t28 * uf[0] + p.Cd * t4 * uf[1] * t13 * t14
-        - p.Cd * t27 * uf[1] * t14 - p.Cd * t34 * t14 * uf[0];
-    let Q_leak = t36 * t35;
-    let t85 = xf[0] - PS;
+    let t72 = t70 + t71 * t34 - t69 * p.Cd * t35 * t14 * t36 * uf[0];
+    let t73 = p.R * t52 * theta_d;
+    let t74 = -(2.0 * t48 * t52 * theta_d * t50);
+    let t75 = t44.cos();
+    let t76 = t74 + 2.0 * t52 * theta_d * rK_3 * t53 + 2.0 * t55 * t48 * t52 * theta_d
+        + 2.0 * t49 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t45 * t75;
+    let t77 = 0.5 * t76 / t56.sqrt();
+    let t78 = t48 * theta_d * rK_3;
+    let t79 = phi_i.sin();
+    let t80 = t55 * (2.0 * t48 * t52 * theta_d * t62 - 2.0 * t49 * t61 * phi_d * t79)
+        + t74 + 2.0 * t49 * t61 * p.R * theta_d * rK_3
+        + 2.0 * (4.0 * t61 * phi_d * t46 * t79 - 2.0 * theta_d * t45 * t62 * t75) * p.R
+            * p.r + 2.0 * t61 * t52 * theta_d * rK_3 * t53
+        - 2.0 * phi_d * t48 * rK_3 * t53 * t79;
+    let t81 = t73 + t77 + t78
+        - (t61 * p.R * t52 * theta_d + t78 + 0.5 * t80 / t63.sqrt()
+            - p.R * phi_d * t48 * t79);
+    let t82 = -(p.Ac * t81 - p.Ac * (t73 + t77 + t78));
+    let t83 = p.Cd * t40 * t14 * t27 * uf[0] + p.Cd * t4 * uf[1] * t13 * t14
+        - p.Cd * t26 * uf[1] * t14 - p.Cd * t33 * t14 * uf[0];
+    let Q_leak = t35 * t34;
+    let t84 = xf[0] - PS;
     (
-        [[p.B * t44 * t65, 0.0], [t44, 0.0]],
-        [[p.B * t65 * t69, p.B * t65 * t73], [t69, t73]],
+        [[p.B * t43 * t64, 0.0], [t43, 0.0]],
+        [[p.B * t64 * t68, p.B * t64 * t72], [t68, t72]],
         [
             [t15, 0.0],
-            [t42, 0.0],
-            [t36 * t37 * t43 - t26 * t35, 0.0],
+            [t41, 0.0],
+            [t35 * t36 * t42 - t25 * t34, 0.0],
+            [t82, 0.0],
+            [xf[0] * t43 + t82 + Q_D + Q_S - t35 * t34, 0.0],
             [t83, 0.0],
-            [xf[0] * t44 + t83 + Q_D + Q_S - t36 * t35, 0.0],
-            [t84, 0.0],
-            [Q_leak + t85 * t36 * t37 * t43 - t26 * t85 * t35, 0.0],
+            [Q_leak + t84 * t35 * t36 * t42 - t25 * t84 * t34, 0.0],
         ],
         [
-            [t68, 0.0],
-            [0.0, t71],
+            [t67, 0.0],
+            [0.0, t70],
             [
-                p.Cd * t36 * uf[1] * t66 * t14 * t37 - t35 * t67,
-                t70 * p.Cd * t36 * t14 * t37 * uf[0] - t72 * t35,
+                p.Cd * t35 * uf[1] * t65 * t14 * t36 - t34 * t66,
+                t69 * p.Cd * t35 * t14 * t36 * uf[0] - t71 * t34,
             ],
             [0.0, 0.0],
-            [xf[0] * t69, xf[0] * t73],
+            [xf[0] * t68, xf[0] * t72],
             [
-                p.Cd * t4 * uf[1] * t66 * t14
-                    - p.Cd * p.PminH * p.n_poly * t2 * t27 * uf[1] * t14 * t3,
-                t70 * p.Cd * t14 * t28 * uf[0]
-                    - p.Cd * p.n_poly * t34 * t18 * t14 * p.PminL * t19 * uf[0],
+                p.Cd * t4 * uf[1] * t65 * t14
+                    - p.Cd * p.PminH * p.n_poly * t2 * t26 * uf[1] * t14 * t3,
+                t69 * p.Cd * t14 * t27 * uf[0]
+                    - p.Cd * p.n_poly * t33 * t17 * t14 * p.PminL * t18 * uf[0],
             ],
             [
-                p.Cd * t85 * t36 * uf[1] * t66 * t14 * t37 - t85 * t35 * t67,
-                t70 * p.Cd * t85 * t36 * t14 * t37 * uf[0]
-                    + p.n_poly * t36 * t35 * t18 * p.PminL * t19 - t72 * t85 * t35,
+                p.Cd * t84 * t35 * uf[1] * t65 * t14 * t36 - t84 * t34 * t66,
+                t69 * p.Cd * t84 * t35 * t14 * t36 * uf[0]
+                    + p.n_poly * t35 * t34 * t17 * p.PminL * t18 - t71 * t84 * t34,
             ],
         ],
     )
@@ -338,13 +338,15 @@ pub fn family_i_init(
 ///
 /// The arguments of each runtime-function call a member makes, in slot order.
 ///
-/// Source: `model-dsl/models/pump.bax:381`. Operations: 5.
+/// Source: `model-dsl/models/pump.bax:381`. Operations: 6.
 #[must_use]
-pub fn family_i_extern_args(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 2] {
+pub fn family_i_extern_args(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 6] {
     let phi = q.phi[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    [phi_i, phi_i]
+    let t0 = 1.0 / p.N;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) * t0 + phi;
+    let t1 = std::f64::consts::TAU * t0;
+    [phi_i, phi_i, phi_i, t1, phi_i, t1]
 }
 /// Hydraulics `global rates`.
 ///

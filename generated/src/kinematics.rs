@@ -1170,6 +1170,106 @@ pub fn body_ram(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         a_cg_body: [0.0, t23, t24],
     }
 }
+/// Body `oil`, one of the family over `i`.
+///
+/// the oil in cylinder i: a control volume moving with the barrel (3.197-3.203), a column of the bore's radius.
+///
+/// Source: `model-dsl/models/pump.bax:681`. Operations: 486.
+#[must_use]
+pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMotion {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let i = i as f64;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t0 = phi_i.cos();
+    let t1 = theta.cos();
+    let t2 = phi_i.sin();
+    let t3 = theta.sin();
+    let t4 = -(t0 * t3 * theta_d) - phi_d * t1 * t2;
+    let t5 = t0 * t1 * theta_d - phi_d * t3 * t2;
+    let t6 = t5 * t1 - t3 * t4;
+    let t7 = t2.powi(2);
+    let t8 = t0 * phi_d * t1 - t3 * theta_d * t2;
+    let t9 = t0 * phi_d * t3 + t1 * theta_d * t2;
+    let t10 = t0 * t8 * t1 + t7 * phi_d + t0 * t3 * t9;
+    let t11 = theta_d.powi(2);
+    let t12 = phi_d.powi(2);
+    let t13 = 2.0 * phi_d * t3 * theta_d * t2 - phi_dd * t1 * t2 - t0 * t11 * t1
+        - t0 * t3 * theta_dd - t0 * t12 * t1;
+    let t14 = t0 * t1 * theta_dd - t0 * t12 * t3 - 2.0 * phi_d * t1 * theta_d * t2
+        - phi_dd * t3 * t2 - t0 * t11 * t3;
+    let t15 = t1 * t14 - t5 * t3 * theta_d - t1 * theta_d * t4 - t3 * t13;
+    let t16 = 2.0 * t0 * phi_d * theta_d * t2 + t15 * t0 + t7 * theta_dd
+        - phi_d * t6 * t2;
+    let t17 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t3 * theta_d - t11 * t1 * t2
+        - t3 * theta_dd * t2 - t12 * t1 * t2;
+    let t18 = t1 * theta_dd * t2 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t3
+        - t12 * t3 * t2 - t11 * t3 * t2;
+    let t19 = t0 * t17 * t1 + t0 * t3 * t18 + phi_dd * t7 + t0 * t1 * theta_d * t9
+        + 2.0 * t0 * t12 * t2 - t8 * phi_d * t1 * t2 - t0 * t8 * t3 * theta_d
+        - phi_d * t3 * t9 * t2;
+    let t20 = t0.powi(2);
+    let t21 = t15 * t1 * t2 + t0 * phi_d * t1 * t6 + t0 * t11 * t3 * t2
+        + t7 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t2 - t19 * t3
+        - phi_d * t1 * theta_d * t20 - t3 * theta_d * t6 * t2 - t10 * t1 * theta_d;
+    let t22 = t7 * phi_d * t3 * theta_d + t15 * t3 * t2 + t1 * theta_d * t6 * t2
+        + t0 * phi_d * t3 * t6 + t19 * t1 - phi_d * t3 * theta_d * t20
+        - t0 * t3 * theta_dd * t2 - t10 * t3 * theta_d - t0 * t11 * t1 * t2;
+    let rE_1 = p.r * t2;
+    let plate_2 = -(t3 * p.LYtoVP);
+    let oil_cg_2 = p.LC2 * t3 + plate_2 - t0 * p.r * t1;
+    let oil_cg_3 = p.Ry + p.LYtoVP * t1 + p.Lis - p.LC2 * t1 - t0 * p.r * t3;
+    let t23 = p.LC2 * t1 * theta_d + t0 * p.r * t3 * theta_d + p.r * phi_d * t1 * t2
+        - p.LYtoVP * t1 * theta_d;
+    let t24 = p.LC2 * t3 * theta_d + p.r * phi_d * t3 * t2 - t0 * p.r * t1 * theta_d
+        - t3 * p.LYtoVP * theta_d;
+    let t25 = t0 * phi_dd * p.r - p.r * t12 * t2;
+    let t26 = p.LC2 * t1 * theta_dd + t11 * t3 * p.LYtoVP + t0 * p.r * t3 * theta_dd
+        + t0 * p.r * t11 * t1 + phi_dd * p.r * t1 * t2 + t0 * p.r * t12 * t1
+        - 2.0 * p.r * phi_d * t3 * theta_d * t2 - p.LC2 * t11 * t3
+        - p.LYtoVP * t1 * theta_dd;
+    let t27 = p.LC2 * t11 * t1 + phi_dd * p.r * t3 * t2 + p.LC2 * t3 * theta_dd
+        + t0 * p.r * t11 * t3 + t0 * p.r * t12 * t3
+        + 2.0 * p.r * phi_d * t1 * theta_d * t2 - t0 * p.r * t1 * theta_dd
+        - t3 * p.LYtoVP * theta_dd - t11 * p.LYtoVP * t1;
+    crate::BodyMotion {
+        rotation: [[t0, t1 * t2, t3 * t2], [-t2, t0 * t1, t0 * t3], [0.0, -t3, t1]],
+        omega: [
+            t0 * t6 + t7 * theta_d,
+            t1 * t6 * t2 - t0 * t1 * theta_d * t2 - t10 * t3,
+            t10 * t1 + t3 * t6 * t2 - t0 * t3 * theta_d * t2,
+        ],
+        omega_body: [t6, -(theta_d * t2), t10],
+        alpha: [t16, t21, t22],
+        alpha_body: [
+            t22 * t3 * t2 + t0 * t16 + t21 * t1 * t2,
+            t0 * t21 * t1 + t0 * t22 * t3 - t16 * t2,
+            t22 * t1 - t21 * t3,
+        ],
+        r_cg: [rE_1, oil_cg_2, oil_cg_3],
+        v_cg: [t0 * p.r * phi_d, t23, t24],
+        a_cg: [t25, t26, t27],
+        r_cg_body: [
+            oil_cg_3 * t3 * t2 + t1 * oil_cg_2 * t2 + t0 * p.r * t2,
+            t0 * oil_cg_3 * t3 + t0 * t1 * oil_cg_2 - p.r * t7,
+            oil_cg_3 * t1 - t3 * oil_cg_2,
+        ],
+        v_cg_body: [
+            t1 * t23 * t2 + p.r * phi_d * t20 + t24 * t3 * t2,
+            t0 * t24 * t3 + t0 * t1 * t23 - t0 * p.r * phi_d * t2,
+            t24 * t1 - t3 * t23,
+        ],
+        a_cg_body: [
+            t27 * t3 * t2 + t26 * t1 * t2 + t0 * t25,
+            t0 * t26 * t1 + t27 * t0 * t3 - t25 * t2,
+            t27 * t1 - t26 * t3,
+        ],
+    }
+}
 /// Output `stroke`, one of the family over `i`.
 ///
 /// Source: `model-dsl/models/pump.bax:211`. Operations: 73.
@@ -1463,35 +1563,35 @@ pub fn output_q_cyl(
     _i: usize,
 ) -> f64 {
     let phi_d = q.phi[1];
-    let t0 = uf[1] + uf[0];
+    let A_port = uf[1] + uf[0];
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t1 = -p.PlossL;
-    let PS = P_L + t1;
+    let t0 = -p.PlossL;
+    let PS = P_L + t0;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let PD = p.PlossH + P_H;
-    let P_port = if t0 > 0.0 { (PS * uf[0] + uf[1] * PD) / t0 } else { xf[0] };
-    let t2 = 0.01
+    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
+    let t1 = 0.01
         * (p.eta_a1 * phi_d / p.n_rated + p.eta_a0
             + phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2))
         * (-(p.eta_b0 * (xf[0] - P_port).abs())).exp();
-    let eta_v = 1.0_f64.min(t2);
-    let t3 = -xf[0];
-    let t4 = p.PlossH + t3 + P_H;
-    let t5 = p.p_lam.powi(2);
-    let t6 = (2.0 / p.rho).sqrt();
+    let eta_v = 1.0_f64.min(t1);
+    let t2 = -xf[0];
+    let t3 = p.PlossH + t2 + P_H;
+    let t4 = p.p_lam.powi(2);
+    let t5 = (2.0 / p.rho).sqrt();
     let Q_D = p.Cd
         * (if p.p_lam > 0.0 {
-            t4 / (t5 + t4.powi(2)).powf(0.25)
+            t3 / (t4 + t3.powi(2)).powf(0.25)
         } else {
-            t4.abs().sqrt() * crate::sign(t4)
-        }) * uf[1] * t6;
-    let t7 = P_L + t3 + t1;
+            t3.abs().sqrt() * crate::sign(t3)
+        }) * uf[1] * t5;
+    let t6 = P_L + t2 + t0;
     let Q_S = p.Cd
         * (if p.p_lam > 0.0 {
-            t7 / (t7.powi(2) + t5).powf(0.25)
+            t6 / (t6.powi(2) + t4).powf(0.25)
         } else {
-            t7.abs().sqrt() * crate::sign(t7)
-        }) * t6 * uf[0];
+            t6.abs().sqrt() * crate::sign(t6)
+        }) * t5 * uf[0];
     let Q_port = Q_D + Q_S;
     Q_D + Q_S - (1.0 - eta_v) * Q_port.abs()
 }
@@ -1622,11 +1722,36 @@ pub fn output_v_gas_lpa(
 ) -> f64 {
     xg[1]
 }
+/// Output `power_film`.
+///
+/// power the film's drag takes from the barrel.
+///
+/// Source: `model-dsl/models/pump.bax:671`. Operations: 84.
+#[must_use]
+pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let t0 = theta.sin();
+    let t1 = phi.cos();
+    let t2 = theta.cos();
+    let t3 = phi.sin();
+    let t4 = (t1 * t2 * theta_d - phi_d * t0 * t3) * t2
+        - (-(phi_d * t2 * t3) - t0 * t1 * theta_d) * t0;
+    let t5 = t3.powi(2) * phi_d + (phi_d * t0 * t1 + t2 * t3 * theta_d) * t0 * t1
+        + t1 * t2 * (phi_d * t1 * t2 - t0 * t3 * theta_d);
+    let w_barrel = (t2 * t5 + t4 * t0 * t3 - t0 * t1 * t3 * theta_d) * t2
+        - t0 * (t4 * t2 * t3 - t0 * t5 - t1 * t2 * t3 * theta_d);
+    0.5 * zeta_k * w_barrel.powi(2) * p.rho * p.nu_oil
+        * (p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4)) / p.h_leak
+}
 /// Output `f_ball_a1`.
 ///
 /// force of the moving parts on the case at the ball bearing.
 ///
-/// Source: `model-dsl/models/pump.bax:605`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:718`. Operations: 1.
 #[must_use]
 pub fn output_f_ball_a1(
     _p: &crate::Params,
@@ -1641,7 +1766,7 @@ pub fn output_f_ball_a1(
 }
 /// Output `f_ball_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:606`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:719`. Operations: 1.
 #[must_use]
 pub fn output_f_ball_a2(
     _p: &crate::Params,
@@ -1656,7 +1781,7 @@ pub fn output_f_ball_a2(
 }
 /// Output `f_thrust_a1`.
 ///
-/// Source: `model-dsl/models/pump.bax:607`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:720`. Operations: 1.
 #[must_use]
 pub fn output_f_thrust_a1(
     _p: &crate::Params,
@@ -1671,7 +1796,7 @@ pub fn output_f_thrust_a1(
 }
 /// Output `f_thrust_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:608`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:721`. Operations: 1.
 #[must_use]
 pub fn output_f_thrust_a2(
     _p: &crate::Params,
@@ -1686,7 +1811,7 @@ pub fn output_f_thrust_a2(
 }
 /// Output `f_thrust_a3`.
 ///
-/// Source: `model-dsl/models/pump.bax:609`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:722`. Operations: 1.
 #[must_use]
 pub fn output_f_thrust_a3(
     _p: &crate::Params,
@@ -1701,7 +1826,7 @@ pub fn output_f_thrust_a3(
 }
 /// Output `f_yoke_suction_a1`.
 ///
-/// Source: `model-dsl/models/pump.bax:610`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:723`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_suction_a1(
     _p: &crate::Params,
@@ -1716,7 +1841,7 @@ pub fn output_f_yoke_suction_a1(
 }
 /// Output `f_yoke_suction_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:611`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:724`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_suction_a2(
     _p: &crate::Params,
@@ -1731,7 +1856,7 @@ pub fn output_f_yoke_suction_a2(
 }
 /// Output `f_yoke_suction_a3`.
 ///
-/// Source: `model-dsl/models/pump.bax:612`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:725`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_suction_a3(
     _p: &crate::Params,
@@ -1746,7 +1871,7 @@ pub fn output_f_yoke_suction_a3(
 }
 /// Output `f_yoke_discharge_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:613`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:726`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_discharge_a2(
     _p: &crate::Params,
@@ -1761,7 +1886,7 @@ pub fn output_f_yoke_discharge_a2(
 }
 /// Output `f_yoke_discharge_a3`.
 ///
-/// Source: `model-dsl/models/pump.bax:614`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:727`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_discharge_a3(
     _p: &crate::Params,
@@ -1776,7 +1901,7 @@ pub fn output_f_yoke_discharge_a3(
 }
 /// Output `f_ram_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:615`. Operations: 7.
+/// Source: `model-dsl/models/pump.bax:728`. Operations: 7.
 #[must_use]
 pub fn output_f_ram_a2(
     p: &crate::Params,
@@ -1791,7 +1916,7 @@ pub fn output_f_ram_a2(
 }
 /// Output `f_ram_a3`.
 ///
-/// Source: `model-dsl/models/pump.bax:616`. Operations: 8.
+/// Source: `model-dsl/models/pump.bax:729`. Operations: 8.
 #[must_use]
 pub fn output_f_ram_a3(
     p: &crate::Params,
@@ -1808,7 +1933,7 @@ pub fn output_f_ram_a3(
 ///
 /// torque that drives the main shaft.
 ///
-/// Source: `model-dsl/models/pump.bax:617`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:730`. Operations: 0.
 #[must_use]
 pub fn output_t_input(
     _p: &crate::Params,
@@ -1825,7 +1950,7 @@ pub fn output_t_input(
 ///
 /// pressure on the ram that holds the yoke on its path.
 ///
-/// Source: `model-dsl/models/pump.bax:618`. Operations: 2.
+/// Source: `model-dsl/models/pump.bax:731`. Operations: 2.
 #[must_use]
 pub fn output_p_ram(
     p: &crate::Params,
@@ -1842,7 +1967,7 @@ pub fn output_p_ram(
 ///
 /// power the drive supplies to the shaft.
 ///
-/// Source: `model-dsl/models/pump.bax:629`. Operations: 1.
+/// Source: `model-dsl/models/pump.bax:742`. Operations: 1.
 #[must_use]
 pub fn output_power_shaft(
     _p: &crate::Params,
@@ -1860,7 +1985,7 @@ pub fn output_power_shaft(
 ///
 /// power the ram supplies to the yoke.
 ///
-/// Source: `model-dsl/models/pump.bax:630`. Operations: 61.
+/// Source: `model-dsl/models/pump.bax:743`. Operations: 61.
 #[must_use]
 pub fn output_power_ram(
     p: &crate::Params,
@@ -1895,7 +2020,7 @@ pub fn output_power_ram(
 ///
 /// power the pistons do on the oil.
 ///
-/// Source: `model-dsl/models/pump.bax:638`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:751`. Operations: 0.
 #[must_use]
 pub fn output_power_pistons(
     _p: &crate::Params,
@@ -1912,7 +2037,7 @@ pub fn output_power_pistons(
 ///
 /// power that compresses the oil in the cylinders.
 ///
-/// Source: `model-dsl/models/pump.bax:639`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:752`. Operations: 0.
 #[must_use]
 pub fn output_power_compression(
     _p: &crate::Params,
@@ -1929,7 +2054,7 @@ pub fn output_power_compression(
 ///
 /// power lost across the ports and notches.
 ///
-/// Source: `model-dsl/models/pump.bax:640`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:753`. Operations: 0.
 #[must_use]
 pub fn output_power_throttling(
     _p: &crate::Params,
@@ -1946,7 +2071,7 @@ pub fn output_power_throttling(
 ///
 /// power lost by leakage, from cylinder pressure to the suction kidney.
 ///
-/// Source: `model-dsl/models/pump.bax:641`. Operations: 0.
+/// Source: `model-dsl/models/pump.bax:754`. Operations: 0.
 #[must_use]
 pub fn output_power_leakage(
     _p: &crate::Params,
@@ -1963,7 +2088,7 @@ pub fn output_power_leakage(
 ///
 /// hydraulic power delivered: into the discharge kidney, less what the suction kidney gives.
 ///
-/// Source: `model-dsl/models/pump.bax:642`. Operations: 18.
+/// Source: `model-dsl/models/pump.bax:755`. Operations: 18.
 #[must_use]
 pub fn output_power_delivered(
     p: &crate::Params,

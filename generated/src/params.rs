@@ -3,7 +3,7 @@
 
 //! Parameters, coordinates and families of the model.
 /// The number of parameters, base and derived.
-pub const N_PARAMS: usize = 147;
+pub const N_PARAMS: usize = 151;
 /// Every parameter of the model, in SI. Names are the seed's wherever the
 /// seed names the quantity.
 #[allow(non_snake_case)]
@@ -303,6 +303,14 @@ pub struct Params {
     pub L_bore: f64,
     /// radial clearance between a piston and its bore [m]
     pub h_bore: f64,
+    /// pressure in the pump case, around the moving parts [Pa]
+    pub p_case: f64,
+    /// area of the suction and discharge exits at the yoke's trunnions (the seed's A78) [m^2]
+    pub A_hose: f64,
+    /// angle of the hoses' line of action from -a3 [1]
+    pub theta_L: f64,
+    /// distance along a1 from K to each trunnion exit (points 78, 79) [m]
+    pub r_hose: f64,
 }
 impl Params {
     /// Builds the parameter set from values in the order of [`PARAMS`];
@@ -457,6 +465,10 @@ impl Params {
             R_CR2: values[144usize],
             L_bore: values[145usize],
             h_bore: values[146usize],
+            p_case: values[147usize],
+            A_hose: values[148usize],
+            theta_L: values[149usize],
+            r_hose: values[150usize],
         };
         p.Ac = std::f64::consts::PI * p.rp.powi(2);
         p.Ace = std::f64::consts::FRAC_PI_4 * (p.R2 - p.R3).powi(2)
@@ -623,6 +635,10 @@ impl Params {
             self.R_CR2,
             self.L_bore,
             self.h_bore,
+            self.p_case,
+            self.A_hose,
+            self.theta_L,
+            self.r_hose,
         ]
     }
 }
@@ -2097,6 +2113,46 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         lower: Some((0.0, true)),
         derived: false,
         source: "model-dsl/models/pump.bax:475",
+    },
+    crate::ParamInfo {
+        name: "p_case",
+        dim: [-2i8, 2i8, -4i8, 0i8],
+        unit: "Pa",
+        doc: "pressure in the pump case, around the moving parts",
+        default: None,
+        lower: Some((0.0, false)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:629",
+    },
+    crate::ParamInfo {
+        name: "A_hose",
+        dim: [4i8, 0i8, 0i8, 0i8],
+        unit: "m^2",
+        doc: "area of the suction and discharge exits at the yoke's trunnions (the seed's A78)",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:630",
+    },
+    crate::ParamInfo {
+        name: "theta_L",
+        dim: [0i8, 0i8, 0i8, 0i8],
+        unit: "rad",
+        doc: "angle of the hoses' line of action from -a3",
+        default: None,
+        lower: None,
+        derived: false,
+        source: "model-dsl/models/pump.bax:631",
+    },
+    crate::ParamInfo {
+        name: "r_hose",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "distance along a1 from K to each trunnion exit (points 78, 79)",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "model-dsl/models/pump.bax:632",
     },
 ];
 /// The generalized coordinates driven from outside, each with its first and

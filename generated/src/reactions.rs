@@ -182,6 +182,52 @@ pub fn mass_ram(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperties 
         weight: [0.0, p.g * p.MRAM, 0.0],
     }
 }
+/// Mass properties `oil`, one of the family over `i`.
+///
+/// Mass, inertia about the CG in the body frame, and weight in A.
+///
+/// Source: `model-dsl/models/pump.bax:681`. Operations: 99.
+#[must_use]
+pub fn mass_oil(
+    p: &crate::Params,
+    q: &crate::Coords,
+    i: usize,
+) -> crate::MassProperties {
+    let phi = q.phi[0];
+    let theta = q.theta[0];
+    let i = i as f64;
+    let t0 = (0.5 * theta).sin().powi(2);
+    let t1 = -p.r.powi(2);
+    let t2 = theta.sin();
+    let t3 = t2.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t4 = -(t3 * rK_3.powi(2));
+    let t5 = theta.cos();
+    let t6 = p.r - p.R * t5;
+    let t7 = p.LCR.powi(2);
+    let t8 = p.R.powi(2);
+    let t9 = (2.0 * (1.0 - 2.0 * t0) * p.R * p.r + t1 + t4 + 2.0 * t2 * rK_3 * t6 + t7
+        + t8 * (-1.0 + t3))
+        .sqrt();
+    let t10 = p.R * t2;
+    let t11 = -(t5 * rK_3);
+    let LC1 = p.LYtoVP - p.LC2 - (t9 + t10 + p.Lp1 + t11);
+    let t12 = -p.Ry;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t13 = phi_i.cos();
+    let t14 = t13.powi(2);
+    let t15 = t1 + t8 * (-1.0 + t3 * t14) + t4 + 2.0 * (1.0 - 2.0 * t0 * t14) * p.R * p.r
+        + 2.0 * t13 * t2 * rK_3 * t6 + t7;
+    let z = t12 + t9 + t10 + t11 - (t12 + t13 * p.R * t2 + t15.sqrt() + t11);
+    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
+    let t16 = p.rp.powi(2);
+    let t17 = 0.08333333333333333 * (V.powi(2) / p.Ac.powi(2) + 3.0 * t16) * p.rho * V;
+    crate::MassProperties {
+        mass: p.rho * V,
+        inertia: [[t17, 0.0, 0.0], [0.0, t17, 0.0], [0.0, 0.0, 0.5 * t16 * p.rho * V]],
+        weight: [0.0, p.g * p.rho * V, 0.0],
+    }
+}
 /// Joint `ball_bearing`.
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
@@ -686,11 +732,46 @@ pub fn joint_bore(
         [[t2, t8, t9], [t10, t11, t12], [0.0, -t1, t3]],
     )
 }
+/// Joint `walls`, one of the family over `i`.
+///
+/// The joint's point, and the directions of its force and moment components, in A.
+///
+/// Source: `model-dsl/models/pump.bax:688`. Operations: 34.
+#[must_use]
+pub fn joint_walls(
+    p: &crate::Params,
+    q: &crate::Coords,
+    i: usize,
+) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 3]) {
+    let phi = q.phi[0];
+    let theta = q.theta[0];
+    let i = i as f64;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t0 = phi_i.sin();
+    let rE_1 = p.r * t0;
+    let t1 = theta.sin();
+    let t2 = phi_i.cos();
+    let t3 = theta.cos();
+    let plate_2 = -(t1 * p.LYtoVP);
+    let oil_cg_2 = p.LC2 * t1 + plate_2 - t2 * p.r * t3;
+    let oil_cg_3 = p.Ry + p.LYtoVP * t3 + p.Lis - p.LC2 * t3 - t2 * p.r * t1;
+    let t4 = t3 * t0;
+    let t5 = t1 * t0;
+    let t6 = -t0;
+    let t7 = t2 * t3;
+    let t8 = t2 * t1;
+    let t9 = -t1;
+    (
+        [rE_1, oil_cg_2, oil_cg_3],
+        [[t2, t4, t5], [t6, t7, t8], [0.0, t9, t3]],
+        [[t2, t4, t5], [t6, t7, t8], [0.0, t9, t3]],
+    )
+}
 /// Load `pressure`, one of the family over `i`.
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:596`. Operations: 81.
+/// Source: `model-dsl/models/pump.bax:596`. Operations: 83.
 #[must_use]
 pub fn load_pressure(
     p: &crate::Params,
@@ -719,23 +800,243 @@ pub fn load_pressure(
         - t3 * rK_3.powi(2);
     let t6 = t1 * p.R * t0 + t5.sqrt() - p.Ry - t2 * rK_3;
     let rI_2 = -(p.Ry * t0);
+    let t7 = xf[0] - p.p_case;
     (
         [
             rE_1,
             rI_2 - t0 * p.Lp1 - t1 * p.r * t2 - t6 * t0,
             p.Ry + t6 * t2 + p.Ry * t2 + t2 * p.Lp1 + p.Lis - t1 * p.r * t0,
         ],
-        [0.0, p.Ac * xf[0] * t0, -(p.Ac * xf[0] * t2)],
+        [0.0, p.Ac * t0 * t7, -(p.Ac * t2 * t7)],
         [0.0, 0.0, 0.0],
     )
 }
-/// Load `pressure_on_barrel`, one of the family over `i`.
+/// Load `film_on_barrel`.
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:600`. Operations: 30.
+/// Source: `model-dsl/models/pump.bax:653`. Operations: 257.
 #[must_use]
-pub fn load_pressure_on_barrel(
+pub fn load_film_on_barrel(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let t0 = theta.sin();
+    let plate_2 = -(t0 * p.LYtoVP);
+    let t1 = theta.cos();
+    let plate_3 = p.Ry + p.LYtoVP * t1 + p.Lis;
+    let t2 = -p.zeta_2;
+    let zeta_k = std::f64::consts::PI + t2 - p.zeta_1;
+    let t3 = p.R3 - p.R4;
+    let t4 = phi_d.powi(2);
+    let t5 = t3.powi(2);
+    let t6 = p.R4 + p.R3;
+    let t7 = -(t4 * p.rho * t5 * t6);
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let t8 = -p.p_case;
+    let PDg = p.PlossH + P_H + t8;
+    let t9 = t7 + 6.0 * p.R3 * PDg;
+    let t10 = p.R1 - p.R2;
+    let t11 = t10.powi(2);
+    let t12 = t11 * (p.R1 + p.R2) * t4 * p.rho;
+    let t13 = p.R1 + 2.0 * p.R2;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let PSg = P_L + t8 - p.PlossL;
+    let t14 = t7 + 6.0 * p.R3 * PSg;
+    let F_film = 0.08333333333333333 * zeta_k * t3 * t9
+        + 0.08333333333333333 * zeta_k * (t12 + 2.0 * t13 * PDg) * t10
+        + 0.08333333333333333 * zeta_k * t3 * t14
+        + 0.08333333333333333 * zeta_k * (t12 + 2.0 * t13 * PSg) * t10;
+    let a_S = 0.5 * (std::f64::consts::PI + t2 + p.zeta_1);
+    let t15 = p.R1.powi(2);
+    let t16 = 3.0 * p.R2.powi(2);
+    let t17 = 2.0 * p.R1 * p.R2 + t15 + t16;
+    let t18 = t11 * t4 * p.rho * (4.0 * p.R1 * p.R2 + 3.0 * t15 + t16);
+    let t19 = p.R4 + 2.0 * p.R3;
+    let t20 = -(2.0 * (7.0 * p.R4 * p.R3 + 4.0 * p.R3.powi(2) + 4.0 * p.R4.powi(2)) * t4
+        * p.rho * t5);
+    let t21 = -(15.0 * t4 * p.rho * t5 * t6);
+    let t22 = 0.016666666666666666 * zeta_k * (5.0 * t17 * PDg + t18) * t10
+        + 0.08333333333333333 * zeta_k * (30.0 * p.R3 * t19 * PDg + t20) * t3 * t9
+            / (90.0 * p.R3 * PDg + t21);
+    let t23 = 0.016666666666666666 * zeta_k * (5.0 * t17 * PSg + t18) * t10
+        + 0.08333333333333333 * zeta_k * t3 * (t20 + 30.0 * p.R3 * PSg * t19) * t14
+            / (t21 + 90.0 * p.R3 * PSg) - t22;
+    let t24 = (0.5 * zeta_k).sin();
+    let t25 = 1.0 / zeta_k;
+    let t26 = phi.cos();
+    let t27 = phi.sin();
+    let t28 = (t26 * t1 * theta_d - phi_d * t0 * t27) * t1
+        - (-(phi_d * t1 * t27) - t0 * t26 * theta_d) * t0;
+    let t29 = t27.powi(2) * phi_d + (phi_d * t0 * t26 + t1 * t27 * theta_d) * t0 * t26
+        + t26 * t1 * (phi_d * t26 * t1 - t0 * t27 * theta_d);
+    let w_barrel = (t1 * t29 + t28 * t0 * t27 - t0 * t26 * t27 * theta_d) * t1
+        - t0 * (t28 * t1 * t27 - t0 * t29 - t26 * t1 * t27 * theta_d);
+    let t30 = p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4);
+    let t31 = 1.0 / p.h_leak;
+    let u_S_1 = a_S.sin();
+    (
+        [0.0, plate_2, plate_3],
+        [0.0, F_film * t0, -(F_film * t1)],
+        [
+            2.0 * a_S.cos() * t23 * t24 * t25,
+            0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t0 * t30 * t31
+                + 2.0 * t23 * t24 * t25 * t1 * u_S_1,
+            2.0 * t23 * t24 * t25 * t0 * u_S_1
+                - 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t1 * t30 * t31,
+        ],
+    )
+}
+/// Load `film_on_plate`.
+///
+/// The load's point, force and moment, in A.
+///
+/// Source: `model-dsl/models/pump.bax:658`. Operations: 257.
+#[must_use]
+pub fn load_film_on_plate(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let t0 = theta.sin();
+    let plate_2 = -(t0 * p.LYtoVP);
+    let t1 = theta.cos();
+    let plate_3 = p.Ry + p.LYtoVP * t1 + p.Lis;
+    let t2 = -p.zeta_2;
+    let zeta_k = std::f64::consts::PI + t2 - p.zeta_1;
+    let t3 = p.R3 - p.R4;
+    let t4 = phi_d.powi(2);
+    let t5 = t3.powi(2);
+    let t6 = p.R4 + p.R3;
+    let t7 = -(t4 * p.rho * t5 * t6);
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let t8 = -p.p_case;
+    let PDg = p.PlossH + P_H + t8;
+    let t9 = t7 + 6.0 * p.R3 * PDg;
+    let t10 = p.R1 - p.R2;
+    let t11 = t10.powi(2);
+    let t12 = t11 * (p.R1 + p.R2) * t4 * p.rho;
+    let t13 = p.R1 + 2.0 * p.R2;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let PSg = P_L + t8 - p.PlossL;
+    let t14 = t7 + 6.0 * p.R3 * PSg;
+    let F_film = 0.08333333333333333 * zeta_k * t3 * t9
+        + 0.08333333333333333 * zeta_k * (t12 + 2.0 * t13 * PDg) * t10
+        + 0.08333333333333333 * zeta_k * t3 * t14
+        + 0.08333333333333333 * zeta_k * (t12 + 2.0 * t13 * PSg) * t10;
+    let a_S = 0.5 * (std::f64::consts::PI + t2 + p.zeta_1);
+    let t15 = p.R1.powi(2);
+    let t16 = 3.0 * p.R2.powi(2);
+    let t17 = 2.0 * p.R1 * p.R2 + t15 + t16;
+    let t18 = t11 * t4 * p.rho * (4.0 * p.R1 * p.R2 + 3.0 * t15 + t16);
+    let t19 = p.R4 + 2.0 * p.R3;
+    let t20 = -(2.0 * (7.0 * p.R4 * p.R3 + 4.0 * p.R3.powi(2) + 4.0 * p.R4.powi(2)) * t4
+        * p.rho * t5);
+    let t21 = -(15.0 * t4 * p.rho * t5 * t6);
+    let t22 = 0.016666666666666666 * zeta_k * (5.0 * t17 * PDg + t18) * t10
+        + 0.08333333333333333 * zeta_k * (30.0 * p.R3 * t19 * PDg + t20) * t3 * t9
+            / (90.0 * p.R3 * PDg + t21);
+    let t23 = 0.016666666666666666 * zeta_k * (5.0 * t17 * PSg + t18) * t10
+        + 0.08333333333333333 * zeta_k * t3 * (t20 + 30.0 * p.R3 * PSg * t19) * t14
+            / (t21 + 90.0 * p.R3 * PSg) - t22;
+    let t24 = (0.5 * zeta_k).sin();
+    let t25 = 1.0 / zeta_k;
+    let M_film_1 = -(2.0 * a_S.cos() * t23 * t24 * t25);
+    let u_S_1 = a_S.sin();
+    let M_film_2 = -(2.0 * t23 * t24 * t25 * t1 * u_S_1);
+    let t26 = phi.cos();
+    let t27 = phi.sin();
+    let t28 = (t26 * t1 * theta_d - phi_d * t0 * t27) * t1
+        - (-(phi_d * t1 * t27) - t0 * t26 * theta_d) * t0;
+    let t29 = t27.powi(2) * phi_d + (phi_d * t0 * t26 + t1 * t27 * theta_d) * t0 * t26
+        + t26 * t1 * (phi_d * t26 * t1 - t0 * t27 * theta_d);
+    let w_barrel = (t1 * t29 + t28 * t0 * t27 - t0 * t26 * t27 * theta_d) * t1
+        - t0 * (t28 * t1 * t27 - t0 * t29 - t26 * t1 * t27 * theta_d);
+    let t30 = p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4);
+    let t31 = 1.0 / p.h_leak;
+    let M_film_3 = -(2.0 * t23 * t24 * t25 * t0 * u_S_1);
+    (
+        [0.0, plate_2, plate_3],
+        [0.0, -(F_film * t0), F_film * t1],
+        [
+            M_film_1,
+            M_film_2 - 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t0 * t30 * t31,
+            0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t1 * t30 * t31 + M_film_3,
+        ],
+    )
+}
+/// Load `hose_suction`.
+///
+/// The load's point, force and moment, in A.
+///
+/// Source: `model-dsl/models/pump.bax:663`. Operations: 16.
+#[must_use]
+pub fn load_hose_suction(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let rK_3 = p.Ry + p.Lis;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let PSg = P_L - p.p_case - p.PlossL;
+    (
+        [p.r_hose, 0.0, rK_3],
+        [0.0, -(p.A_hose * PSg * p.theta_L.sin()), p.A_hose * PSg * p.theta_L.cos()],
+        [0.0, 0.0, 0.0],
+    )
+}
+/// Load `hose_discharge`.
+///
+/// The load's point, force and moment, in A.
+///
+/// Source: `model-dsl/models/pump.bax:667`. Operations: 16.
+#[must_use]
+pub fn load_hose_discharge(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let rK_3 = p.Ry + p.Lis;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let PDg = p.PlossH + P_H - p.p_case;
+    (
+        [-p.r_hose, 0.0, rK_3],
+        [0.0, -(p.A_hose * p.theta_L.sin() * PDg), p.A_hose * p.theta_L.cos() * PDg],
+        [0.0, 0.0, 0.0],
+    )
+}
+/// Load `piston_on_oil`, one of the family over `i`.
+///
+/// The load's point, force and moment, in A.
+///
+/// Source: `model-dsl/models/pump.bax:693`. Operations: 83.
+#[must_use]
+pub fn load_piston_on_oil(
     p: &crate::Params,
     q: &crate::Coords,
     xf: &[f64],
@@ -751,14 +1052,239 @@ pub fn load_pressure_on_barrel(
     let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
     let rE_1 = p.r * phi_i.sin();
     let t0 = theta.sin();
-    let t1 = p.LYtoVP - p.LC2;
-    let t2 = phi_i.cos();
-    let t3 = theta.cos();
+    let t1 = phi_i.cos();
+    let t2 = theta.cos();
+    let t3 = t0.powi(2);
+    let t4 = t1.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t5 = p.R.powi(2) * (-1.0 + t3 * t4)
+        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t4) * p.R * p.r
+        + 2.0 * t1 * t0 * rK_3 * (p.r - p.R * t2) + p.LCR.powi(2) - p.r.powi(2)
+        - t3 * rK_3.powi(2);
+    let t6 = t1 * p.R * t0 + t5.sqrt() - p.Ry - t2 * rK_3;
+    let rI_2 = -(p.Ry * t0);
+    let t7 = xf[0] - p.p_case;
     (
-        [rE_1, -(t0 * t1) - t2 * p.r * t3, p.Ry + t3 * t1 + p.Lis - t2 * p.r * t0],
-        [0.0, -(p.Ac * xf[0] * t0), p.Ac * xf[0] * t3],
+        [
+            rE_1,
+            rI_2 - t0 * p.Lp1 - t1 * p.r * t2 - t6 * t0,
+            p.Ry + t6 * t2 + p.Ry * t2 + t2 * p.Lp1 + p.Lis - t1 * p.r * t0,
+        ],
+        [0.0, -(p.Ac * t0 * t7), p.Ac * t2 * t7],
         [0.0, 0.0, 0.0],
     )
+}
+/// Load `port_on_oil`, one of the family over `i`.
+///
+/// The load's point, force and moment, in A.
+///
+/// Source: `model-dsl/models/pump.bax:697`. Operations: 49.
+#[must_use]
+pub fn load_port_on_oil(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xf: &[f64],
+    xg: &[f64],
+    uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    i: usize,
+) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let phi = q.phi[0];
+    let theta = q.theta[0];
+    let i = i as f64;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let rE_1 = p.r * phi_i.sin();
+    let t0 = phi_i.cos();
+    let t1 = theta.cos();
+    let t2 = theta.sin();
+    let plate_2 = -(t2 * p.LYtoVP);
+    let port_2 = plate_2 - t0 * p.r * t1;
+    let port_3 = p.Ry + p.LYtoVP * t1 + p.Lis - t0 * p.r * t2;
+    let A_port = uf[1] + uf[0];
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let PS = P_L - p.PlossL;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let PD = p.PlossH + P_H;
+    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
+    let t3 = P_port - p.p_case;
+    (
+        [rE_1, port_2, port_3],
+        [0.0, t2 * t3 * A_port, -(t3 * t1 * A_port)],
+        [0.0, 0.0, 0.0],
+    )
+}
+/// Load `jet`, one of the family over `i`.
+///
+/// The load's point, force and moment, in A.
+///
+/// Source: `model-dsl/models/pump.bax:701`. Operations: 79.
+#[must_use]
+pub fn load_jet(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xf: &[f64],
+    xg: &[f64],
+    uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    i: usize,
+) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let phi = q.phi[0];
+    let theta = q.theta[0];
+    let i = i as f64;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let rE_1 = p.r * phi_i.sin();
+    let t0 = phi_i.cos();
+    let t1 = theta.cos();
+    let t2 = theta.sin();
+    let plate_2 = -(t2 * p.LYtoVP);
+    let port_2 = plate_2 - t0 * p.r * t1;
+    let port_3 = p.Ry + p.LYtoVP * t1 + p.Lis - t0 * p.r * t2;
+    let t3 = -xf[0];
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let t4 = p.PlossH + t3 + P_H;
+    let t5 = p.p_lam.powi(2);
+    let t6 = (2.0 / p.rho).sqrt();
+    let Q_D = p.Cd
+        * (if p.p_lam > 0.0 {
+            t4 / (t5 + t4.powi(2)).powf(0.25)
+        } else {
+            t4.abs().sqrt() * crate::sign(t4)
+        }) * uf[1] * t6;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t7 = P_L + t3 - p.PlossL;
+    let Q_S = p.Cd
+        * (if p.p_lam > 0.0 {
+            t7 / (t7.powi(2) + t5).powf(0.25)
+        } else {
+            t7.abs().sqrt() * crate::sign(t7)
+        }) * t6 * uf[0];
+    let Q_port = Q_D + Q_S;
+    let t8 = Q_port.powi(2);
+    let A_port = uf[1] + uf[0];
+    let t9 = 1.0 / A_port.max(1e-6);
+    (
+        [rE_1, port_2, port_3],
+        [0.0, p.rho * t2 * t8 * t9, -(p.rho * t8 * t1 * t9)],
+        [0.0, 0.0, 0.0],
+    )
+}
+/// Load `oil_on_plate`, one of the family over `i`.
+///
+/// The load's point, force and moment, in A.
+///
+/// Source: `model-dsl/models/pump.bax:705`. Operations: 49.
+#[must_use]
+pub fn load_oil_on_plate(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xf: &[f64],
+    xg: &[f64],
+    uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    i: usize,
+) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let phi = q.phi[0];
+    let theta = q.theta[0];
+    let i = i as f64;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let rE_1 = p.r * phi_i.sin();
+    let t0 = phi_i.cos();
+    let t1 = theta.cos();
+    let t2 = theta.sin();
+    let plate_2 = -(t2 * p.LYtoVP);
+    let port_2 = plate_2 - t0 * p.r * t1;
+    let port_3 = p.Ry + p.LYtoVP * t1 + p.Lis - t0 * p.r * t2;
+    let A_port = uf[1] + uf[0];
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let PS = P_L - p.PlossL;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let PD = p.PlossH + P_H;
+    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
+    let t3 = P_port - p.p_case;
+    (
+        [rE_1, port_2, port_3],
+        [0.0, -(t2 * t3 * A_port), t3 * t1 * A_port],
+        [0.0, 0.0, 0.0],
+    )
+}
+/// Load `web_on_plate`, one of the family over `i`.
+///
+/// The load's point, force and moment, in A.
+///
+/// Source: `model-dsl/models/pump.bax:709`. Operations: 47.
+#[must_use]
+pub fn load_web_on_plate(
+    p: &crate::Params,
+    q: &crate::Coords,
+    _xf: &[f64],
+    xg: &[f64],
+    uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    i: usize,
+) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let phi = q.phi[0];
+    let theta = q.theta[0];
+    let i = i as f64;
+    let t0 = p.R3 + p.R2;
+    let t1 = 1.0 / p.N;
+    let t2 = std::f64::consts::TAU * (-1.0 + i) * t1 + std::f64::consts::PI * t1 + phi;
+    let web_1 = 0.5 * t0 * t2.sin();
+    let t3 = theta.cos();
+    let t4 = t2.cos();
+    let t5 = theta.sin();
+    let plate_2 = -(t5 * p.LYtoVP);
+    let web_2 = plate_2 - 0.5 * t0 * t3 * t4;
+    let web_3 = p.Ry + p.LYtoVP * t3 + p.Lis - 0.5 * t0 * t5 * t4;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t6 = -p.p_case;
+    let PSg = P_L + t6 - p.PlossL;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let PDg = p.PlossH + P_H + t6;
+    let t7 = uf[2] * PSg + uf[3] * PDg;
+    let F_web_2 = -(t7 * t5);
+    let F_web_3 = t7 * t3;
+    ([web_1, web_2, web_3], [0.0, F_web_2, F_web_3], [0.0, 0.0, 0.0])
+}
+/// Load `web_on_barrel`, one of the family over `i`.
+///
+/// The load's point, force and moment, in A.
+///
+/// Source: `model-dsl/models/pump.bax:713`. Operations: 47.
+#[must_use]
+pub fn load_web_on_barrel(
+    p: &crate::Params,
+    q: &crate::Coords,
+    _xf: &[f64],
+    xg: &[f64],
+    uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    i: usize,
+) -> ([f64; 3], [f64; 3], [f64; 3]) {
+    let phi = q.phi[0];
+    let theta = q.theta[0];
+    let i = i as f64;
+    let t0 = p.R3 + p.R2;
+    let t1 = 1.0 / p.N;
+    let t2 = std::f64::consts::TAU * (-1.0 + i) * t1 + std::f64::consts::PI * t1 + phi;
+    let web_1 = 0.5 * t0 * t2.sin();
+    let t3 = theta.cos();
+    let t4 = t2.cos();
+    let t5 = theta.sin();
+    let plate_2 = -(t5 * p.LYtoVP);
+    let web_2 = plate_2 - 0.5 * t0 * t3 * t4;
+    let web_3 = p.Ry + p.LYtoVP * t3 + p.Lis - 0.5 * t0 * t5 * t4;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t6 = -p.p_case;
+    let PSg = P_L + t6 - p.PlossL;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let PDg = p.PlossH + P_H + t6;
+    let t7 = uf[2] * PSg + uf[3] * PDg;
+    ([web_1, web_2, web_3], [0.0, t7 * t5, -(t7 * t3)], [0.0, 0.0, 0.0])
 }
 /// Reactions `reactions_i_0`, one of the family over `i`.
 ///
@@ -780,7 +1306,7 @@ pub fn load_pressure_on_barrel(
 /// - `rod_cup`: force along A.e3
 /// - `rod_cup`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 2201.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 2203.
 #[must_use]
 pub fn reactions_i_0_system(
     p: &crate::Params,
@@ -842,252 +1368,252 @@ pub fn reactions_i_0_system(
     let u_rod_2 = t21 * t23;
     let t31 = rB_1 + t29;
     let u_rod_3 = t23 * rE_3;
-    let t32 = -(t4 * p.r * t1 * theta_dd);
-    let t33 = theta_d.powi(2);
-    let t34 = -(p.Ry * t33 * t1);
-    let t35 = 1.0 / t13.sqrt();
-    let t36 = t9.cos();
-    let t37 = t5 * (2.0 * t0 * t1 * theta_d * t7 - 2.0 * t6 * t4 * phi_d * t2)
+    let t32 = xf[0] - p.p_case;
+    let t33 = -(t4 * p.r * t1 * theta_dd);
+    let t34 = theta_d.powi(2);
+    let t35 = -(p.Ry * t34 * t1);
+    let t36 = 1.0 / t13.sqrt();
+    let t37 = t9.cos();
+    let t38 = t5 * (2.0 * t0 * t1 * theta_d * t7 - 2.0 * t6 * t4 * phi_d * t2)
         + 2.0 * t6 * t4 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t4 * phi_d * t11 * t2 - 2.0 * theta_d * t10 * t7 * t36) * p.R
+        + 2.0 * (4.0 * t4 * phi_d * t11 * t2 - 2.0 * theta_d * t10 * t7 * t37) * p.R
             * p.r + 2.0 * t4 * t1 * theta_d * rK_3 * t12
         - 2.0 * phi_d * t0 * rK_3 * t12 * t2 - 2.0 * t0 * t1 * theta_d * t8;
-    let t38 = t4 * p.R * t1 * theta_d + t0 * theta_d * rK_3 + 0.5 * t35 * t37
+    let t39 = t4 * p.R * t1 * theta_d + t0 * theta_d * rK_3 + 0.5 * t36 * t38
         - p.R * phi_d * t0 * t2;
-    let t39 = -(2.0 * t38 * t0 * theta_d);
-    let t40 = phi_dd * p.r * t0 * t2;
-    let t41 = -(t14 * t0 * theta_dd);
-    let t42 = -(t33 * t14 * t1);
-    let t43 = phi_d.powi(2);
-    let t44 = t2.powi(2);
-    let t45 = 4.0 * t4 * phi_dd * t11 * t2 + t33 * t11 * t7 + 4.0 * t43 * t11 * t7
-        + 8.0 * t4 * phi_d * theta_d * t10 * t36 * t2 - 2.0 * t10 * t7 * t36 * theta_dd
-        - 4.0 * t43 * t44 * t11 - t33 * t36.powi(2) * t7;
-    let t46 = t1.powi(2);
-    let t47 = 2.0 * t0 * t1 * t7 * theta_dd + 2.0 * t6 * t43 * t44 + 2.0 * t33 * t46 * t7
-        - 2.0 * t6 * t4 * phi_dd * t2 - 2.0 * t6 * t33 * t7
-        - 8.0 * t4 * phi_d * t0 * t1 * theta_d * t2 - 2.0 * t6 * t43 * t7;
-    let t48 = 6.0 * t4 * p.R * t33 * t0 * t1 * rK_3 + 2.0 * p.R * p.r * t45
+    let t40 = -(2.0 * t39 * t0 * theta_d);
+    let t41 = phi_dd * p.r * t0 * t2;
+    let t42 = -(t14 * t0 * theta_dd);
+    let t43 = -(t34 * t14 * t1);
+    let t44 = phi_d.powi(2);
+    let t45 = t2.powi(2);
+    let t46 = 4.0 * t4 * phi_dd * t11 * t2 + t34 * t11 * t7 + 4.0 * t44 * t11 * t7
+        + 8.0 * t4 * phi_d * theta_d * t10 * t37 * t2 - 2.0 * t10 * t7 * t37 * theta_dd
+        - 4.0 * t44 * t45 * t11 - t34 * t37.powi(2) * t7;
+    let t47 = t1.powi(2);
+    let t48 = 2.0 * t0 * t1 * t7 * theta_dd + 2.0 * t6 * t44 * t45 + 2.0 * t34 * t47 * t7
+        - 2.0 * t6 * t4 * phi_dd * t2 - 2.0 * t6 * t34 * t7
+        - 8.0 * t4 * phi_d * t0 * t1 * theta_d * t2 - 2.0 * t6 * t44 * t7;
+    let t49 = 6.0 * t4 * p.R * t34 * t0 * t1 * rK_3 + 2.0 * p.R * p.r * t46
         + 2.0 * t4 * t1 * rK_3 * t12 * theta_dd + 2.0 * t6 * t4 * p.R * rK_3 * theta_dd
-        + 2.0 * t6 * t33 * t8 + t5 * t47 - 2.0 * t4 * t33 * t0 * rK_3 * t12
-        - 2.0 * t4 * t43 * t0 * rK_3 * t12 - 2.0 * t0 * t1 * t8 * theta_dd
+        + 2.0 * t6 * t34 * t8 + t5 * t48 - 2.0 * t4 * t34 * t0 * rK_3 * t12
+        - 2.0 * t4 * t44 * t0 * rK_3 * t12 - 2.0 * t0 * t1 * t8 * theta_dd
         - 2.0 * phi_dd * t0 * rK_3 * t12 * t2
-        - 4.0 * t6 * p.R * phi_d * theta_d * rK_3 * t2 - 2.0 * t33 * t46 * t8
+        - 4.0 * t6 * p.R * phi_d * theta_d * rK_3 * t2 - 2.0 * t34 * t47 * t8
         - 4.0 * phi_d * t1 * theta_d * rK_3 * t12 * t2;
-    let t49 = t33 * t1 * rK_3 + t4 * p.R * t1 * theta_dd + 0.5 * t48 * t35
-        + t0 * rK_3 * theta_dd - t4 * p.R * t43 * t0 - p.R * phi_dd * t0 * t2
-        - t4 * p.R * t33 * t0 - 2.0 * p.R * phi_d * t1 * theta_d * t2
-        - 0.25 * t37.powi(2) / (t13 * t13.sqrt());
-    let t50 = t49 * t1;
-    let t51 = t4 * p.r * t33 * t0;
-    let t52 = t4 * p.r * t43 * t0;
-    let t53 = -(p.Ry * t0 * theta_dd);
-    let t54 = 2.0 * p.r * phi_d * t1 * theta_d * t2;
-    let t55 = -((t32 + t34 + t39 + t40 + t41 + t42 + t50 + t51 + t52 + t53 + t54
-        - t33 * t1 * p.rWP - t0 * p.rWP * theta_dd) * p.Mp);
-    let t56 = -(2.0 * t38 * t1 * theta_d);
-    let t57 = t33 * t14 * t0;
-    let t58 = -(p.Ry * t1 * theta_dd);
-    let t59 = t4 * p.r * t0 * theta_dd;
-    let t60 = -(2.0 * p.r * phi_d * t0 * theta_d * t2);
-    let t61 = -(t49 * t0);
-    let t62 = p.Ry * t33 * t0;
-    let t63 = t4 * p.r * t33 * t1;
-    let t64 = phi_dd * p.r * t1 * t2;
-    let t65 = -(t14 * t1 * theta_dd);
-    let t66 = t4 * p.r * t43 * t1;
-    let t67 = lf[25] + p.Ac * xf[0] * t0 + t4 * lf[8] * t1 + lf[7] * t1 * t2 + p.g * p.Mp
-        - lf[19]
-        - (t56 + t57 + t33 * t0 * p.rWP + t58 + t59 + t60 + t61 + t62 + t63 + t64 + t65
-            + t66 - t1 * p.rWP * theta_dd) * p.Mp;
-    let t68 = t1
-        * (t4 * lf[8] * t0 + lf[26] + lf[7] * t0 * t2 + t55 - p.Ac * xf[0] * t1 - lf[20])
-        - t0 * t67;
-    let t69 = t4 * p.r * phi_d - t4 * p.R * phi_d;
-    let t70 = t38 * t1 + p.r * phi_d * t0 * t2 - p.Ry * t0 * theta_d - t14 * t0 * theta_d
+    let t50 = t34 * t1 * rK_3 + t4 * p.R * t1 * theta_dd + 0.5 * t49 * t36
+        + t0 * rK_3 * theta_dd - t4 * p.R * t44 * t0 - p.R * phi_dd * t0 * t2
+        - t4 * p.R * t34 * t0 - 2.0 * p.R * phi_d * t1 * theta_d * t2
+        - 0.25 * t38.powi(2) / (t13 * t13.sqrt());
+    let t51 = t50 * t1;
+    let t52 = t4 * p.r * t34 * t0;
+    let t53 = t4 * p.r * t44 * t0;
+    let t54 = -(p.Ry * t0 * theta_dd);
+    let t55 = 2.0 * p.r * phi_d * t1 * theta_d * t2;
+    let t56 = -((t33 + t35 + t40 + t41 + t42 + t43 + t51 + t52 + t53 + t54 + t55
+        - t34 * t1 * p.rWP - t0 * p.rWP * theta_dd) * p.Mp);
+    let t57 = -(2.0 * t39 * t1 * theta_d);
+    let t58 = t34 * t14 * t0;
+    let t59 = -(p.Ry * t1 * theta_dd);
+    let t60 = t4 * p.r * t0 * theta_dd;
+    let t61 = -(2.0 * p.r * phi_d * t0 * theta_d * t2);
+    let t62 = -(t50 * t0);
+    let t63 = p.Ry * t34 * t0;
+    let t64 = t4 * p.r * t34 * t1;
+    let t65 = phi_dd * p.r * t1 * t2;
+    let t66 = -(t14 * t1 * theta_dd);
+    let t67 = t4 * p.r * t44 * t1;
+    let t68 = lf[31] + p.Ac * t0 * t32 + t4 * lf[8] * t1 + lf[7] * t1 * t2 + p.g * p.Mp
+        - lf[25]
+        - (t57 + t58 + t34 * t0 * p.rWP + t59 + t60 + t61 + t62 + t63 + t64 + t65 + t66
+            + t67 - t1 * p.rWP * theta_dd) * p.Mp;
+    let t69 = (t4 * lf[8] * t0 + lf[32] + lf[7] * t0 * t2 + t56 - p.Ac * t1 * t32
+        - lf[26]) * t1 - t68 * t0;
+    let t70 = t4 * p.r * phi_d - t4 * p.R * phi_d;
+    let t71 = t39 * t1 + p.r * phi_d * t0 * t2 - p.Ry * t0 * theta_d - t14 * t0 * theta_d
         - t4 * p.r * t1 * theta_d;
-    let t71 = t4 * p.r * t0 * theta_d + p.r * phi_d * t1 * t2 - p.Ry * t1 * theta_d
-        - p.R * phi_d * t2 - t14 * t1 * theta_d - t38 * t0;
-    let t72 = 2.0 * t69 * t3 + 2.0 * rE_3 * t70 + 2.0 * t21 * t71;
-    let t73 = 1.0 / (t22 * t22.sqrt());
-    let t74 = t4 * phi_dd * p.r + p.R * t43 * t2 - p.r * t43 * t2 - t4 * p.R * phi_dd;
-    let t75 = t56 + t57 + t58 + t59 + t60 + t61 + t62 + t63 + t64 + t65 + t66
-        - t4 * p.R * t43 - p.R * phi_dd * t2;
-    let t76 = t32 + t34 + t39 + t40 + t41 + t42 + t50 + t51 + t52 + t53 + t54;
-    let t77 = t70.powi(2);
-    let t78 = 2.0 * t74 * t3 + 2.0 * t71.powi(2) + 2.0 * t21 * t75 + 2.0 * rE_3 * t76
-        + 2.0 * t69.powi(2) + 2.0 * t77;
-    let t79 = 1.0 / (t22.powi(2) * t22.sqrt());
-    let t80 = t72.powi(2);
-    let t81 = t4 * p.R * phi_dd + t23 * t74 * p.rCR + 0.75 * t79 * t3 * p.rCR * t80
-        - p.R * t43 * t2 - t69 * t72 * t73 * p.rCR - 0.5 * t3 * t73 * p.rCR * t78;
-    let t82 = t23 * p.rCR * t75 + p.R * phi_dd * t2 + 0.75 * t79 * t21 * p.rCR * t80
-        + t4 * p.R * t43 - t71 * t72 * t73 * p.rCR - 0.5 * t21 * t73 * p.rCR * t78;
-    let t83 = -((t23 * t76 * p.rCR + 0.75 * t79 * rE_3 * p.rCR * t80
-        - t72 * t73 * t70 * p.rCR - 0.5 * rE_3 * t73 * p.rCR * t78) * p.MCR);
-    let t84 = 1.0 / t22;
-    let t85 = t23 * t3 * t2 - t21 * t23 * t4;
-    let t86 = t84 * t18 + t85.powi(2);
-    let t87 = 1.0 / t86.sqrt();
-    let t88 = 1.0 / (t86 * t86.sqrt());
-    let t89 = 0.5 * t21 * t4 * t72 * t73 + t23 * t69 * t2 + t23 * t4 * phi_d * t3
-        + t21 * t23 * phi_d * t2 - t23 * t4 * t71 - 0.5 * t72 * t3 * t73 * t2;
-    let t90 = 1.0 / t22.powi(2);
-    let t91 = 2.0 * t89 * t85 + 2.0 * t84 * rE_3 * t70 - t72 * t90 * t18;
-    let t92 = t23 * t87 * t4 * t70 - 0.5 * t87 * t4 * rE_3 * t72 * t73
-        - t23 * t87 * rE_3 * phi_d * t2 - 0.5 * t88 * t91 * t23 * t4 * rE_3;
-    let t93 = 0.5 * t87 * rE_3 * t72 * t73 * t2 + 0.5 * t88 * t91 * t23 * rE_3 * t2
-        - t23 * t87 * t4 * rE_3 * phi_d - t23 * t87 * t70 * t2;
-    let t94 = t87 * t89 - 0.5 * t88 * t91 * t85;
-    let t95 = t21 * t23 * t4 * t43 + 2.0 * t23 * t71 * phi_d * t2
-        + t23 * t4 * phi_dd * t3 + t23 * t74 * t2 + t21 * t23 * phi_dd * t2
-        + 0.75 * t79 * t3 * t80 * t2 + 0.5 * t21 * t4 * t73 * t78
-        + 2.0 * t23 * t4 * t69 * phi_d + t4 * t71 * t72 * t73 - t23 * t43 * t3 * t2
-        - 0.75 * t79 * t21 * t4 * t80 - t23 * t4 * t75 - 0.5 * t3 * t73 * t78 * t2
-        - t69 * t72 * t73 * t2 - t4 * t72 * phi_d * t3 * t73
-        - t21 * t72 * phi_d * t73 * t2;
-    let t96 = 1.0 / (t86.powi(2) * t86.sqrt());
-    let t97 = t91.powi(2);
-    let t98 = 1.0 / t22.powi(3);
-    let t99 = 2.0 * t98 * t18 * t80 + 2.0 * t95 * t85 + 2.0 * t84 * rE_3 * t76
-        + 2.0 * t84 * t77 + 2.0 * t89.powi(2) - 4.0 * rE_3 * t72 * t90 * t70
-        - t90 * t18 * t78;
-    let t100 = t87 * rE_3 * t72 * phi_d * t73 * t2 + 0.75 * t96 * t23 * t4 * rE_3 * t97
-        + 0.5 * t88 * t91 * t4 * rE_3 * t72 * t73 + 0.75 * t79 * t87 * t4 * rE_3 * t80
-        + t23 * t87 * t4 * t76 + t88 * t91 * t23 * rE_3 * phi_d * t2
-        - 2.0 * t23 * t87 * phi_d * t70 * t2 - t88 * t91 * t23 * t4 * t70
-        - t23 * t87 * rE_3 * phi_dd * t2 - 0.5 * t87 * t4 * rE_3 * t73 * t78
-        - 0.5 * t88 * t23 * t4 * rE_3 * t99 - t23 * t87 * t4 * rE_3 * t43
-        - t87 * t4 * t72 * t73 * t70;
-    let t101 = 0.5 * t88 * t23 * rE_3 * t99 * t2 + t88 * t91 * t23 * t4 * rE_3 * phi_d
-        + 0.5 * t87 * rE_3 * t73 * t78 * t2 + t87 * t4 * rE_3 * t72 * phi_d * t73
-        + t88 * t91 * t23 * t70 * t2 + t23 * t87 * rE_3 * t43 * t2
-        + t87 * t72 * t73 * t70 * t2 - 0.75 * t79 * t87 * rE_3 * t80 * t2
-        - 0.5 * t88 * t91 * rE_3 * t72 * t73 * t2 - t23 * t87 * t76 * t2
-        - 0.75 * t96 * t23 * rE_3 * t97 * t2 - t23 * t87 * t4 * rE_3 * phi_dd
-        - 2.0 * t23 * t87 * t4 * phi_d * t70;
-    let t102 = t23 * t71 * t92
+    let t72 = t4 * p.r * t0 * theta_d + p.r * phi_d * t1 * t2 - p.Ry * t1 * theta_d
+        - p.R * phi_d * t2 - t14 * t1 * theta_d - t39 * t0;
+    let t73 = 2.0 * t70 * t3 + 2.0 * rE_3 * t71 + 2.0 * t21 * t72;
+    let t74 = 1.0 / (t22 * t22.sqrt());
+    let t75 = t4 * phi_dd * p.r + p.R * t44 * t2 - p.r * t44 * t2 - t4 * p.R * phi_dd;
+    let t76 = t57 + t58 + t59 + t60 + t61 + t62 + t63 + t64 + t65 + t66 + t67
+        - t4 * p.R * t44 - p.R * phi_dd * t2;
+    let t77 = t33 + t35 + t40 + t41 + t42 + t43 + t51 + t52 + t53 + t54 + t55;
+    let t78 = t71.powi(2);
+    let t79 = 2.0 * t75 * t3 + 2.0 * t72.powi(2) + 2.0 * t21 * t76 + 2.0 * rE_3 * t77
+        + 2.0 * t70.powi(2) + 2.0 * t78;
+    let t80 = 1.0 / (t22.powi(2) * t22.sqrt());
+    let t81 = t73.powi(2);
+    let t82 = t4 * p.R * phi_dd + t23 * t75 * p.rCR + 0.75 * t80 * t3 * p.rCR * t81
+        - p.R * t44 * t2 - t70 * t73 * t74 * p.rCR - 0.5 * t3 * t74 * p.rCR * t79;
+    let t83 = t23 * p.rCR * t76 + p.R * phi_dd * t2 + 0.75 * t80 * t21 * p.rCR * t81
+        + t4 * p.R * t44 - t72 * t73 * t74 * p.rCR - 0.5 * t21 * t74 * p.rCR * t79;
+    let t84 = -((t23 * t77 * p.rCR + 0.75 * t80 * rE_3 * p.rCR * t81
+        - t73 * t74 * t71 * p.rCR - 0.5 * rE_3 * t74 * p.rCR * t79) * p.MCR);
+    let t85 = 1.0 / t22;
+    let t86 = t23 * t3 * t2 - t21 * t23 * t4;
+    let t87 = t85 * t18 + t86.powi(2);
+    let t88 = 1.0 / t87.sqrt();
+    let t89 = 1.0 / (t87 * t87.sqrt());
+    let t90 = 0.5 * t21 * t4 * t73 * t74 + t23 * t70 * t2 + t23 * t4 * phi_d * t3
+        + t21 * t23 * phi_d * t2 - t23 * t4 * t72 - 0.5 * t73 * t3 * t74 * t2;
+    let t91 = 1.0 / t22.powi(2);
+    let t92 = 2.0 * t90 * t86 + 2.0 * t85 * rE_3 * t71 - t73 * t91 * t18;
+    let t93 = t23 * t88 * t4 * t71 - 0.5 * t88 * t4 * rE_3 * t73 * t74
+        - t23 * t88 * rE_3 * phi_d * t2 - 0.5 * t89 * t92 * t23 * t4 * rE_3;
+    let t94 = 0.5 * t88 * rE_3 * t73 * t74 * t2 + 0.5 * t89 * t92 * t23 * rE_3 * t2
+        - t23 * t88 * t4 * rE_3 * phi_d - t23 * t88 * t71 * t2;
+    let t95 = t88 * t90 - 0.5 * t89 * t92 * t86;
+    let t96 = t21 * t23 * t4 * t44 + 2.0 * t23 * t72 * phi_d * t2
+        + t23 * t4 * phi_dd * t3 + t23 * t75 * t2 + t21 * t23 * phi_dd * t2
+        + 0.75 * t80 * t3 * t81 * t2 + 0.5 * t21 * t4 * t74 * t79
+        + 2.0 * t23 * t4 * t70 * phi_d + t4 * t72 * t73 * t74 - t23 * t44 * t3 * t2
+        - 0.75 * t80 * t21 * t4 * t81 - t23 * t4 * t76 - 0.5 * t3 * t74 * t79 * t2
+        - t70 * t73 * t74 * t2 - t4 * t73 * phi_d * t3 * t74
+        - t21 * t73 * phi_d * t74 * t2;
+    let t97 = 1.0 / (t87.powi(2) * t87.sqrt());
+    let t98 = t92.powi(2);
+    let t99 = 1.0 / t22.powi(3);
+    let t100 = 2.0 * t99 * t18 * t81 + 2.0 * t96 * t86 + 2.0 * t85 * rE_3 * t77
+        + 2.0 * t85 * t78 + 2.0 * t90.powi(2) - 4.0 * rE_3 * t73 * t91 * t71
+        - t91 * t18 * t79;
+    let t101 = t88 * rE_3 * t73 * phi_d * t74 * t2 + 0.75 * t97 * t23 * t4 * rE_3 * t98
+        + 0.5 * t89 * t92 * t4 * rE_3 * t73 * t74 + 0.75 * t80 * t88 * t4 * rE_3 * t81
+        + t23 * t88 * t4 * t77 + t89 * t92 * t23 * rE_3 * phi_d * t2
+        - 2.0 * t23 * t88 * phi_d * t71 * t2 - t89 * t92 * t23 * t4 * t71
+        - t23 * t88 * rE_3 * phi_dd * t2 - 0.5 * t88 * t4 * rE_3 * t74 * t79
+        - 0.5 * t89 * t23 * t4 * rE_3 * t100 - t23 * t88 * t4 * rE_3 * t44
+        - t88 * t4 * t73 * t74 * t71;
+    let t102 = 0.5 * t89 * t23 * rE_3 * t100 * t2 + t89 * t92 * t23 * t4 * rE_3 * phi_d
+        + 0.5 * t88 * rE_3 * t74 * t79 * t2 + t88 * t4 * rE_3 * t73 * phi_d * t74
+        + t89 * t92 * t23 * t71 * t2 + t23 * t88 * rE_3 * t44 * t2
+        + t88 * t73 * t74 * t71 * t2 - 0.75 * t80 * t88 * rE_3 * t81 * t2
+        - 0.5 * t89 * t92 * rE_3 * t73 * t74 * t2 - t23 * t88 * t77 * t2
+        - 0.75 * t97 * t23 * rE_3 * t98 * t2 - t23 * t88 * t4 * rE_3 * phi_dd
+        - 2.0 * t23 * t88 * t4 * phi_d * t71;
+    let t103 = t23 * t72 * t93
         + t23 * rE_3
-            * (t87 * t95 + 0.75 * t96 * t97 * t85 - t88 * t91 * t89
-                - 0.5 * t88 * t99 * t85) + t23 * t70 * t94 + t23 * t69 * t93
-        + t21 * t23 * t100 + t23 * t3 * t101 - 0.5 * t72 * t93 * t3 * t73
-        - 0.5 * rE_3 * t72 * t73 * t94 - 0.5 * t21 * t72 * t92 * t73;
-    let t103 = -(t21 * t84 * t87 * rE_3 * t2) - t84 * t87 * t4 * rE_3 * t3;
-    let t104 = t23 * t69 - 0.5 * t72 * t3 * t73;
-    let t105 = t84 * t87 * t4 * t18 - t21 * t23 * t87 * t85;
-    let t106 = t23 * t70 - 0.5 * rE_3 * t72 * t73;
-    let t107 = t84 * t87 * t18 * t2 + t23 * t87 * t3 * t85;
-    let t108 = t23 * t71 - 0.5 * t21 * t72 * t73;
-    let t109 = t104 * t105 + t106 * t103 + t107 * t108;
-    let t110 = 2.0 * t84 * t87 * t4 * rE_3 * t70 + 0.5 * t21 * t87 * t72 * t73 * t85
-        + 0.5 * t21 * t88 * t91 * t23 * t85 - t21 * t23 * t87 * t89
-        - t84 * t87 * phi_d * t18 * t2 - 0.5 * t88 * t84 * t91 * t4 * t18
-        - t87 * t4 * t72 * t90 * t18 - t23 * t87 * t71 * t85;
-    let t111 = t21 * t87 * rE_3 * t72 * t90 * t2 + t84 * t87 * rE_3 * phi_d * t3 * t2
-        + 0.5 * t21 * t88 * t84 * t91 * rE_3 * t2
-        + 0.5 * t88 * t84 * t91 * t4 * rE_3 * t3 + t87 * t4 * rE_3 * t72 * t90 * t3
-        - t84 * t87 * t4 * t3 * t70 - t21 * t84 * t87 * t70 * t2
-        - t84 * t87 * t4 * t69 * rE_3 - t84 * t87 * rE_3 * t71 * t2
-        - t21 * t84 * t87 * t4 * rE_3 * phi_d;
-    let t112 = 2.0 * t84 * t87 * rE_3 * t70 * t2 + t23 * t87 * t89 * t3
-        + t84 * t87 * t4 * phi_d * t18 + t23 * t87 * t69 * t85
-        - t87 * t72 * t90 * t18 * t2 - 0.5 * t88 * t84 * t91 * t18 * t2
-        - 0.5 * t87 * t72 * t3 * t73 * t85 - 0.5 * t88 * t91 * t23 * t3 * t85;
-    let t113 = t111 * t87 * t85 + t23 * t112 * t87 * t4 * rE_3
-        - t23 * t87 * rE_3 * t110 * t2;
-    let t114 = t107
-        * (0.75 * t79 * t21 * t80 + t23 * t75 - t71 * t72 * t73 - 0.5 * t21 * t73 * t78)
-        + t111 * t106 + t112 * t108 + t104 * t110
-        + (0.75 * t79 * t3 * t80 + t23 * t74 - t69 * t72 * t73 - 0.5 * t3 * t73 * t78)
-            * t105
-        + t103
-            * (t23 * t76 + 0.75 * t79 * rE_3 * t80 - 0.5 * rE_3 * t73 * t78
-                - t72 * t73 * t70);
-    let t115 = t23 * t93 * t3 + t21 * t23 * t92 + t23 * rE_3 * t94;
-    let t116 = 2.0 * t21 * t87 * t72 * t90 * t70 * t2
-        + 2.0 * t87 * t4 * t72 * t90 * t3 * t70 + t88 * t84 * t91 * t4 * t69 * rE_3
-        + 2.0 * t87 * rE_3 * t71 * t72 * t90 * t2 + t21 * t88 * t84 * t91 * t70 * t2
-        + 2.0 * t84 * t87 * phi_d * t3 * t70 * t2 + t88 * t84 * t91 * rE_3 * t71 * t2
-        + 0.5 * t21 * t88 * t84 * rE_3 * t99 * t2 + t87 * t4 * rE_3 * t90 * t3 * t78
-        + t21 * t87 * rE_3 * t90 * t78 * t2
-        + 2.0 * t21 * t87 * t4 * rE_3 * t72 * phi_d * t90
-        + t84 * t87 * rE_3 * phi_dd * t3 * t2 + t21 * t84 * t87 * rE_3 * t43 * t2
-        + t21 * t88 * t84 * t91 * t4 * rE_3 * phi_d
-        + 2.0 * t87 * t4 * t69 * rE_3 * t72 * t90
-        + 2.0 * t84 * t87 * t69 * rE_3 * phi_d * t2
-        + 0.5 * t88 * t84 * t4 * rE_3 * t99 * t3 + t84 * t87 * t4 * rE_3 * t43 * t3
-        + t88 * t84 * t91 * t4 * t3 * t70 - 2.0 * t84 * t87 * t4 * rE_3 * t71 * phi_d
-        - t88 * t84 * t91 * rE_3 * phi_d * t3 * t2
-        - 2.0 * t87 * rE_3 * t72 * phi_d * t90 * t3 * t2 - t21 * t84 * t87 * t76 * t2
-        - t84 * t87 * rE_3 * t75 * t2 - t88 * t91 * t4 * rE_3 * t72 * t90 * t3
-        - 2.0 * t84 * t87 * t71 * t70 * t2 - 2.0 * t84 * t87 * t4 * t69 * t70
-        - t84 * t87 * t74 * t4 * rE_3 - 0.75 * t96 * t84 * t4 * rE_3 * t3 * t97
-        - t21 * t88 * t91 * rE_3 * t72 * t90 * t2 - t84 * t87 * t4 * t76 * t3
-        - 2.0 * t87 * t4 * t98 * rE_3 * t3 * t80 - t21 * t84 * t87 * t4 * rE_3 * phi_dd
-        - 2.0 * t21 * t87 * t98 * rE_3 * t80 * t2
-        - 2.0 * t21 * t84 * t87 * t4 * phi_d * t70
-        - 0.75 * t96 * t21 * t84 * rE_3 * t97 * t2;
-    let t117 = 2.0 * t87 * t4 * t98 * t18 * t80 + 0.75 * t96 * t84 * t4 * t18 * t97
-        + 2.0 * t84 * t87 * t4 * t77 + t21 * t87 * t72 * t89 * t73
-        + t88 * t84 * t91 * phi_d * t18 * t2 + t87 * t71 * t72 * t73 * t85
-        + t21 * t88 * t91 * t23 * t89 + 2.0 * t87 * t72 * phi_d * t90 * t18 * t2
-        + t88 * t91 * t23 * t71 * t85 + t88 * t91 * t4 * t72 * t90 * t18
-        + 2.0 * t84 * t87 * t4 * rE_3 * t76 + 0.5 * t21 * t88 * t23 * t99 * t85
-        + 0.5 * t21 * t87 * t73 * t85 * t78 - t84 * t87 * phi_dd * t18 * t2
-        - 0.5 * t21 * t88 * t91 * t72 * t73 * t85 - t21 * t23 * t87 * t95
-        - 0.75 * t79 * t21 * t87 * t85 * t80 - t84 * t87 * t4 * t43 * t18
-        - 2.0 * t23 * t87 * t71 * t89 - t87 * t4 * t90 * t18 * t78
-        - 0.75 * t96 * t21 * t23 * t97 * t85 - 2.0 * t88 * t84 * t91 * t4 * rE_3 * t70
-        - 0.5 * t88 * t84 * t4 * t99 * t18 - 4.0 * t84 * t87 * rE_3 * phi_d * t70 * t2
-        - t23 * t87 * t85 * t75 - 4.0 * t87 * t4 * rE_3 * t72 * t90 * t70;
-    let t118 = t23 * t87 * t74 * t85 + 2.0 * t23 * t87 * t69 * t89 + t23 * t87 * t3 * t95
-        + 4.0 * t84 * t87 * t4 * rE_3 * phi_d * t70
-        + 0.5 * t88 * t91 * t72 * t3 * t73 * t85 + 0.75 * t79 * t87 * t3 * t85 * t80
-        + t88 * t91 * t72 * t90 * t18 * t2 + 2.0 * t87 * t98 * t18 * t80 * t2
-        + 0.75 * t96 * t23 * t3 * t97 * t85 + t84 * t87 * t4 * phi_dd * t18
-        + 2.0 * t84 * t87 * t77 * t2 + 0.75 * t96 * t84 * t18 * t97 * t2
-        + 2.0 * t84 * t87 * rE_3 * t76 * t2 - 0.5 * t87 * t3 * t73 * t85 * t78
-        - 0.5 * t88 * t23 * t99 * t3 * t85 - t87 * t69 * t72 * t73 * t85
-        - 2.0 * t87 * t4 * t72 * phi_d * t90 * t18 - t88 * t91 * t23 * t69 * t85
-        - t84 * t87 * t43 * t18 * t2 - 4.0 * t87 * rE_3 * t72 * t90 * t70 * t2
-        - t87 * t90 * t18 * t78 * t2 - t88 * t84 * t91 * t4 * phi_d * t18
-        - t88 * t91 * t23 * t89 * t3 - t87 * t72 * t89 * t3 * t73
-        - 0.5 * t88 * t84 * t99 * t18 * t2 - 2.0 * t88 * t84 * t91 * rE_3 * t70 * t2;
-    let t119 = t111 * t87 * t89 + t23 * t112 * t87 * t4 * t70
-        + 0.5 * t87 * rE_3 * t72 * t110 * t73 * t2 + t116 * t87 * t85
-        + t23 * t87 * t4 * rE_3 * t118 + 0.5 * t88 * t91 * t23 * rE_3 * t110 * t2
-        - t23 * t112 * t87 * rE_3 * phi_d * t2 - 0.5 * t88 * t91 * t23 * t112 * t4 * rE_3
-        - 0.5 * t88 * t91 * t111 * t85 - t23 * t87 * t110 * t70 * t2
-        - t23 * t87 * t4 * rE_3 * t110 * phi_d - t23 * t87 * rE_3 * t117 * t2
-        - 0.5 * t112 * t87 * t4 * rE_3 * t72 * t73;
-    let t120 = t102 * t103 + t23 * t113 * t70 + t87 * t114 * t85 + t87 * t109 * t89
-        + t111 * t115 + t23 * rE_3 * t119 - 0.5 * t88 * t91 * t109 * t85
-        - 0.5 * rE_3 * t72 * t73 * t113;
-    let t121 = t102 * t107 + t112 * t115 + t23 * t87 * t4 * rE_3 * t114
-        + t23 * t87 * t4 * t109 * t70 + t21 * t23 * t119 + t23 * t71 * t113
-        - 0.5 * t88 * t91 * t23 * t4 * rE_3 * t109 - 0.5 * t21 * t72 * t73 * t113
-        - 0.5 * t87 * t4 * rE_3 * t72 * t109 * t73
-        - t23 * t87 * rE_3 * t109 * phi_d * t2;
-    let t122 = 0.5 * t87 * rE_3 * t72 * t109 * t73 * t2
-        + 0.5 * t88 * t91 * t23 * rE_3 * t109 * t2 + t102 * t105 + t23 * t3 * t119
-        + t23 * t69 * t113 + t115 * t110 - t23 * t87 * t4 * rE_3 * t109 * phi_d
-        - t23 * t87 * rE_3 * t114 * t2 - 0.5 * t72 * t3 * t73 * t113
-        - t23 * t87 * t109 * t70 * t2;
-    let t123 = (t87 * t120 * t85 + t23 * t87 * t4 * rE_3 * t121
-        - t23 * t87 * rE_3 * t122 * t2) * p.ICR11 + t115 * t113 * p.ICR11
-        - p.ICR33 * t115 * t113;
-    let t124 = t23 * rE_3 * t120 + t23 * t122 * t3 + t21 * t23 * t121;
-    let t125 = p.ICR33 * t109 * t113
-        + (t121 * t107 + t120 * t103 + t122 * t105) * p.ICR11 - t109 * t113 * p.ICR11;
-    let t126 = lf[21] + t23 * rE_3 * lf[13] * p.rCR + lf[15] + lf[20] * t27
-        + lf[14] * t28
-        - (t23 * t124 * p.ICR33 * t3 + t125 * t105 - t23 * t87 * rE_3 * t123 * t2)
-        - t25 * lf[19];
-    let t127 = lf[16] + lf[22] + lf[18] * t25 - t23 * rE_3 * lf[12] * p.rCR
-        - (t107 * t125 + t23 * t87 * t4 * rE_3 * t123 + t21 * t23 * t124 * p.ICR33)
-        - t30 * lf[20] - t31 * lf[14];
-    let t128 = lf[23] + lf[17] + t31 * lf[13] + t30 * lf[19] - t28 * lf[12]
-        - lf[18] * t27 - (t23 * t124 * rE_3 * p.ICR33 + t87 * t123 * t85 + t103 * t125);
+            * (t88 * t96 + 0.75 * t97 * t98 * t86 - t89 * t92 * t90
+                - 0.5 * t89 * t100 * t86) + t23 * t71 * t95 + t23 * t70 * t94
+        + t21 * t23 * t101 + t23 * t3 * t102 - 0.5 * t73 * t94 * t3 * t74
+        - 0.5 * rE_3 * t73 * t74 * t95 - 0.5 * t21 * t73 * t93 * t74;
+    let t104 = -(t21 * t85 * t88 * rE_3 * t2) - t85 * t88 * t4 * rE_3 * t3;
+    let t105 = t23 * t70 - 0.5 * t73 * t3 * t74;
+    let t106 = t85 * t88 * t4 * t18 - t21 * t23 * t88 * t86;
+    let t107 = t23 * t71 - 0.5 * rE_3 * t73 * t74;
+    let t108 = t85 * t88 * t18 * t2 + t23 * t88 * t3 * t86;
+    let t109 = t23 * t72 - 0.5 * t21 * t73 * t74;
+    let t110 = t105 * t106 + t107 * t104 + t108 * t109;
+    let t111 = 2.0 * t85 * t88 * t4 * rE_3 * t71 + 0.5 * t21 * t88 * t73 * t74 * t86
+        + 0.5 * t21 * t89 * t92 * t23 * t86 - t21 * t23 * t88 * t90
+        - t85 * t88 * phi_d * t18 * t2 - 0.5 * t89 * t85 * t92 * t4 * t18
+        - t88 * t4 * t73 * t91 * t18 - t23 * t88 * t72 * t86;
+    let t112 = t21 * t88 * rE_3 * t73 * t91 * t2 + t85 * t88 * rE_3 * phi_d * t3 * t2
+        + 0.5 * t21 * t89 * t85 * t92 * rE_3 * t2
+        + 0.5 * t89 * t85 * t92 * t4 * rE_3 * t3 + t88 * t4 * rE_3 * t73 * t91 * t3
+        - t85 * t88 * t4 * t3 * t71 - t21 * t85 * t88 * t71 * t2
+        - t85 * t88 * t4 * t70 * rE_3 - t85 * t88 * rE_3 * t72 * t2
+        - t21 * t85 * t88 * t4 * rE_3 * phi_d;
+    let t113 = 2.0 * t85 * t88 * rE_3 * t71 * t2 + t23 * t88 * t90 * t3
+        + t85 * t88 * t4 * phi_d * t18 + t23 * t88 * t70 * t86
+        - t88 * t73 * t91 * t18 * t2 - 0.5 * t89 * t85 * t92 * t18 * t2
+        - 0.5 * t88 * t73 * t3 * t74 * t86 - 0.5 * t89 * t92 * t23 * t3 * t86;
+    let t114 = t112 * t88 * t86 + t23 * t113 * t88 * t4 * rE_3
+        - t23 * t88 * rE_3 * t111 * t2;
+    let t115 = t108
+        * (0.75 * t80 * t21 * t81 + t23 * t76 - t72 * t73 * t74 - 0.5 * t21 * t74 * t79)
+        + t112 * t107 + t113 * t109 + t105 * t111
+        + (0.75 * t80 * t3 * t81 + t23 * t75 - t70 * t73 * t74 - 0.5 * t3 * t74 * t79)
+            * t106
+        + t104
+            * (t23 * t77 + 0.75 * t80 * rE_3 * t81 - 0.5 * rE_3 * t74 * t79
+                - t73 * t74 * t71);
+    let t116 = t23 * t94 * t3 + t21 * t23 * t93 + t23 * rE_3 * t95;
+    let t117 = 2.0 * t21 * t88 * t73 * t91 * t71 * t2
+        + 2.0 * t88 * t4 * t73 * t91 * t3 * t71 + t89 * t85 * t92 * t4 * t70 * rE_3
+        + 2.0 * t88 * rE_3 * t72 * t73 * t91 * t2 + t21 * t89 * t85 * t92 * t71 * t2
+        + 2.0 * t85 * t88 * phi_d * t3 * t71 * t2 + t89 * t85 * t92 * rE_3 * t72 * t2
+        + 0.5 * t21 * t89 * t85 * rE_3 * t100 * t2 + t88 * t4 * rE_3 * t91 * t3 * t79
+        + t21 * t88 * rE_3 * t91 * t79 * t2
+        + 2.0 * t21 * t88 * t4 * rE_3 * t73 * phi_d * t91
+        + t85 * t88 * rE_3 * phi_dd * t3 * t2 + t21 * t85 * t88 * rE_3 * t44 * t2
+        + t21 * t89 * t85 * t92 * t4 * rE_3 * phi_d
+        + 2.0 * t88 * t4 * t70 * rE_3 * t73 * t91
+        + 2.0 * t85 * t88 * t70 * rE_3 * phi_d * t2
+        + 0.5 * t89 * t85 * t4 * rE_3 * t100 * t3 + t85 * t88 * t4 * rE_3 * t44 * t3
+        + t89 * t85 * t92 * t4 * t3 * t71 - 2.0 * t85 * t88 * t4 * rE_3 * t72 * phi_d
+        - t89 * t85 * t92 * rE_3 * phi_d * t3 * t2
+        - 2.0 * t88 * rE_3 * t73 * phi_d * t91 * t3 * t2 - t21 * t85 * t88 * t77 * t2
+        - t85 * t88 * rE_3 * t76 * t2 - t89 * t92 * t4 * rE_3 * t73 * t91 * t3
+        - 2.0 * t85 * t88 * t72 * t71 * t2 - 2.0 * t85 * t88 * t4 * t70 * t71
+        - t85 * t88 * t75 * t4 * rE_3 - 0.75 * t97 * t85 * t4 * rE_3 * t3 * t98
+        - t21 * t89 * t92 * rE_3 * t73 * t91 * t2 - t85 * t88 * t4 * t77 * t3
+        - 2.0 * t88 * t4 * t99 * rE_3 * t3 * t81 - t21 * t85 * t88 * t4 * rE_3 * phi_dd
+        - 2.0 * t21 * t88 * t99 * rE_3 * t81 * t2
+        - 2.0 * t21 * t85 * t88 * t4 * phi_d * t71
+        - 0.75 * t97 * t21 * t85 * rE_3 * t98 * t2;
+    let t118 = 2.0 * t88 * t4 * t99 * t18 * t81 + 0.75 * t97 * t85 * t4 * t18 * t98
+        + 2.0 * t85 * t88 * t4 * t78 + t21 * t88 * t73 * t90 * t74
+        + t89 * t85 * t92 * phi_d * t18 * t2 + t88 * t72 * t73 * t74 * t86
+        + t21 * t89 * t92 * t23 * t90 + 2.0 * t88 * t73 * phi_d * t91 * t18 * t2
+        + t89 * t92 * t23 * t72 * t86 + t89 * t92 * t4 * t73 * t91 * t18
+        + 2.0 * t85 * t88 * t4 * rE_3 * t77 + 0.5 * t21 * t89 * t23 * t100 * t86
+        + 0.5 * t21 * t88 * t74 * t86 * t79 - t85 * t88 * phi_dd * t18 * t2
+        - 0.5 * t21 * t89 * t92 * t73 * t74 * t86 - t21 * t23 * t88 * t96
+        - 0.75 * t80 * t21 * t88 * t86 * t81 - t85 * t88 * t4 * t44 * t18
+        - 2.0 * t23 * t88 * t72 * t90 - t88 * t4 * t91 * t18 * t79
+        - 0.75 * t97 * t21 * t23 * t98 * t86 - 2.0 * t89 * t85 * t92 * t4 * rE_3 * t71
+        - 0.5 * t89 * t85 * t4 * t100 * t18 - 4.0 * t85 * t88 * rE_3 * phi_d * t71 * t2
+        - t23 * t88 * t86 * t76 - 4.0 * t88 * t4 * rE_3 * t73 * t91 * t71;
+    let t119 = t23 * t88 * t75 * t86 + 2.0 * t23 * t88 * t70 * t90 + t23 * t88 * t3 * t96
+        + 4.0 * t85 * t88 * t4 * rE_3 * phi_d * t71
+        + 0.5 * t89 * t92 * t73 * t3 * t74 * t86 + 0.75 * t80 * t88 * t3 * t86 * t81
+        + t89 * t92 * t73 * t91 * t18 * t2 + 2.0 * t88 * t99 * t18 * t81 * t2
+        + 0.75 * t97 * t23 * t3 * t98 * t86 + t85 * t88 * t4 * phi_dd * t18
+        + 2.0 * t85 * t88 * t78 * t2 + 0.75 * t97 * t85 * t18 * t98 * t2
+        + 2.0 * t85 * t88 * rE_3 * t77 * t2 - 0.5 * t88 * t3 * t74 * t86 * t79
+        - 0.5 * t89 * t23 * t100 * t3 * t86 - t88 * t70 * t73 * t74 * t86
+        - 2.0 * t88 * t4 * t73 * phi_d * t91 * t18 - t89 * t92 * t23 * t70 * t86
+        - t85 * t88 * t44 * t18 * t2 - 4.0 * t88 * rE_3 * t73 * t91 * t71 * t2
+        - t88 * t91 * t18 * t79 * t2 - t89 * t85 * t92 * t4 * phi_d * t18
+        - t89 * t92 * t23 * t90 * t3 - t88 * t73 * t90 * t3 * t74
+        - 0.5 * t89 * t85 * t100 * t18 * t2 - 2.0 * t89 * t85 * t92 * rE_3 * t71 * t2;
+    let t120 = t112 * t88 * t90 + t23 * t113 * t88 * t4 * t71
+        + 0.5 * t88 * rE_3 * t73 * t111 * t74 * t2 + t117 * t88 * t86
+        + t23 * t88 * t4 * rE_3 * t119 + 0.5 * t89 * t92 * t23 * rE_3 * t111 * t2
+        - t23 * t113 * t88 * rE_3 * phi_d * t2 - 0.5 * t89 * t92 * t23 * t113 * t4 * rE_3
+        - 0.5 * t89 * t92 * t112 * t86 - t23 * t88 * t111 * t71 * t2
+        - t23 * t88 * t4 * rE_3 * t111 * phi_d - t23 * t88 * rE_3 * t118 * t2
+        - 0.5 * t113 * t88 * t4 * rE_3 * t73 * t74;
+    let t121 = t103 * t104 + t23 * t114 * t71 + t88 * t115 * t86 + t88 * t110 * t90
+        + t112 * t116 + t23 * rE_3 * t120 - 0.5 * t89 * t92 * t110 * t86
+        - 0.5 * rE_3 * t73 * t74 * t114;
+    let t122 = t103 * t108 + t113 * t116 + t23 * t88 * t4 * rE_3 * t115
+        + t23 * t88 * t4 * t110 * t71 + t21 * t23 * t120 + t23 * t72 * t114
+        - 0.5 * t89 * t92 * t23 * t4 * rE_3 * t110 - 0.5 * t21 * t73 * t74 * t114
+        - 0.5 * t88 * t4 * rE_3 * t73 * t110 * t74
+        - t23 * t88 * rE_3 * t110 * phi_d * t2;
+    let t123 = 0.5 * t88 * rE_3 * t73 * t110 * t74 * t2
+        + 0.5 * t89 * t92 * t23 * rE_3 * t110 * t2 + t103 * t106 + t23 * t3 * t120
+        + t23 * t70 * t114 + t116 * t111 - t23 * t88 * t4 * rE_3 * t110 * phi_d
+        - t23 * t88 * rE_3 * t115 * t2 - 0.5 * t73 * t3 * t74 * t114
+        - t23 * t88 * t110 * t71 * t2;
+    let t124 = (t88 * t121 * t86 + t23 * t88 * t4 * rE_3 * t122
+        - t23 * t88 * rE_3 * t123 * t2) * p.ICR11 + t116 * t114 * p.ICR11
+        - p.ICR33 * t116 * t114;
+    let t125 = t23 * rE_3 * t121 + t23 * t123 * t3 + t21 * t23 * t122;
+    let t126 = p.ICR33 * t110 * t114
+        + (t122 * t108 + t121 * t104 + t123 * t106) * p.ICR11 - t110 * t114 * p.ICR11;
+    let t127 = lf[27] + t23 * rE_3 * lf[19] * p.rCR + lf[21] + lf[26] * t27
+        + lf[20] * t28
+        - (t23 * t125 * p.ICR33 * t3 + t126 * t106 - t23 * t88 * rE_3 * t124 * t2)
+        - t25 * lf[25];
+    let t128 = lf[22] + lf[28] + lf[24] * t25 - t23 * rE_3 * lf[18] * p.rCR
+        - (t108 * t126 + t23 * t88 * t4 * rE_3 * t124 + t21 * t23 * t125 * p.ICR33)
+        - t30 * lf[26] - t31 * lf[20];
+    let t129 = lf[29] + lf[23] + t31 * lf[19] + t30 * lf[25] - t28 * lf[18]
+        - lf[24] * t27 - (t23 * t125 * rE_3 * p.ICR33 + t88 * t124 * t86 + t104 * t126);
     (
         [
             t0,
@@ -1115,13 +1641,13 @@ pub fn reactions_i_0_system(
             -t28,
         ],
         [
-            -t68,
-            -(lf[18] + lf[12] - t81 * p.MCR),
-            -(lf[13] + lf[19] + p.g * p.MCR - t82 * p.MCR),
-            -(lf[20] + lf[14] + t83),
-            -t126,
+            -t69,
+            -(lf[24] + lf[18] - t82 * p.MCR),
+            -(lf[19] + lf[25] + p.g * p.MCR - t83 * p.MCR),
+            -(lf[26] + lf[20] + t84),
             -t127,
             -t128,
+            -t129,
         ],
     )
 }
@@ -1133,7 +1659,7 @@ pub fn reactions_i_0_system(
 /// columns are
 /// - `bore`: force along Dp.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 443.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 445.
 #[must_use]
 pub fn reactions_i_1_system(
     p: &crate::Params,
@@ -1156,67 +1682,67 @@ pub fn reactions_i_1_system(
     let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
     let t1 = phi_i.cos();
     let t2 = theta.cos();
-    let t3 = phi_i.sin();
+    let t3 = xf[0] - p.p_case;
+    let t4 = theta_d.powi(2);
+    let t5 = phi_i.sin();
     let rK_3 = p.Ry + p.Lis;
-    let t4 = p.R.powi(2);
-    let t5 = t0.powi(2);
-    let t6 = t1.powi(2);
-    let t7 = rK_3.powi(2);
-    let t8 = 0.5 * theta;
-    let t9 = t8.sin();
-    let t10 = t9.powi(2);
-    let t11 = p.r - p.R * t2;
-    let t12 = t4 * (-1.0 + t5 * t6) + 2.0 * (1.0 - 2.0 * t10 * t6) * p.R * p.r
-        + 2.0 * t1 * t0 * rK_3 * t11 + p.LCR.powi(2) - p.r.powi(2) - t5 * t7;
-    let t13 = 1.0 / t12.sqrt();
-    let t14 = t8.cos();
-    let t15 = t4 * (2.0 * t0 * t2 * theta_d * t6 - 2.0 * t5 * t1 * phi_d * t3)
-        + 2.0 * t5 * t1 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t1 * phi_d * t10 * t3 - 2.0 * theta_d * t9 * t6 * t14) * p.R * p.r
-        + 2.0 * t1 * t2 * theta_d * rK_3 * t11 - 2.0 * phi_d * t0 * rK_3 * t11 * t3
-        - 2.0 * t0 * t2 * theta_d * t7;
-    let t16 = t1 * p.R * t2 * theta_d + t0 * theta_d * rK_3 + 0.5 * t13 * t15
-        - p.R * phi_d * t0 * t3;
-    let t17 = theta_d.powi(2);
-    let t18 = t1 * p.R * t0 + t12.sqrt() - p.Ry - t2 * rK_3;
-    let t19 = phi_d.powi(2);
-    let t20 = t3.powi(2);
-    let t21 = 4.0 * t1 * phi_dd * t10 * t3 + t17 * t10 * t6 + 4.0 * t19 * t10 * t6
-        + 8.0 * t1 * phi_d * theta_d * t9 * t14 * t3 - 2.0 * t9 * t6 * t14 * theta_dd
-        - 4.0 * t19 * t20 * t10 - t17 * t14.powi(2) * t6;
-    let t22 = t2.powi(2);
-    let t23 = 2.0 * t0 * t2 * t6 * theta_dd + 2.0 * t5 * t19 * t20 + 2.0 * t17 * t22 * t6
-        - 2.0 * t5 * t1 * phi_dd * t3 - 2.0 * t5 * t17 * t6
-        - 8.0 * t1 * phi_d * t0 * t2 * theta_d * t3 - 2.0 * t5 * t19 * t6;
-    let t24 = 6.0 * t1 * p.R * t17 * t0 * t2 * rK_3 + 2.0 * p.R * p.r * t21
-        + 2.0 * t1 * t2 * rK_3 * t11 * theta_dd + 2.0 * t5 * t1 * p.R * rK_3 * theta_dd
-        + 2.0 * t5 * t17 * t7 + t4 * t23 - 2.0 * t1 * t17 * t0 * rK_3 * t11
-        - 2.0 * t1 * t19 * t0 * rK_3 * t11 - 2.0 * t0 * t2 * t7 * theta_dd
-        - 2.0 * phi_dd * t0 * rK_3 * t11 * t3
-        - 4.0 * t5 * p.R * phi_d * theta_d * rK_3 * t3 - 2.0 * t17 * t22 * t7
-        - 4.0 * phi_d * t2 * theta_d * rK_3 * t11 * t3;
-    let t25 = t17 * t2 * rK_3 + t1 * p.R * t2 * theta_dd + 0.5 * t24 * t13
-        + t0 * rK_3 * theta_dd - t1 * p.R * t19 * t0 - p.R * phi_dd * t0 * t3
-        - t1 * p.R * t17 * t0 - 2.0 * p.R * phi_d * t2 * theta_d * t3
-        - 0.25 * t15.powi(2) / (t12 * t12.sqrt());
-    let t26 = t17 * t18 * t0 + t17 * t0 * p.rWP + t1 * p.r * t0 * theta_dd
-        + p.Ry * t17 * t0 + t1 * p.r * t17 * t2 + phi_dd * p.r * t2 * t3
-        + t1 * p.r * t19 * t2 - 2.0 * t16 * t2 * theta_d - t2 * p.rWP * theta_dd
-        - p.Ry * t2 * theta_dd - 2.0 * p.r * phi_d * t0 * theta_d * t3 - t25 * t0
-        - t18 * t2 * theta_dd;
-    let t27 = (lf[25] + p.Ac * xf[0] * t0 + t1 * lf[8] * t2 + p.g * p.Mp - lf[19]
-        - t26 * p.Mp - lf[5]) * t2 * t3;
-    let t28 = lf[24] - lf[8] * t3 - lf[4] - (t1 * phi_dd * p.r - p.r * t19 * t3) * p.Mp
-        - lf[18];
-    let t29 = phi_dd * p.r * t0 * t3 + t25 * t2 + t1 * p.r * t17 * t0
-        + t1 * p.r * t19 * t0 + 2.0 * p.r * phi_d * t2 * theta_d * t3
-        - t1 * p.r * t2 * theta_dd - p.Ry * t17 * t2 - 2.0 * t16 * t0 * theta_d
-        - t17 * t2 * p.rWP - t18 * t0 * theta_dd - t17 * t18 * t2 - p.Ry * t0 * theta_dd
+    let t6 = p.R.powi(2);
+    let t7 = t0.powi(2);
+    let t8 = t1.powi(2);
+    let t9 = rK_3.powi(2);
+    let t10 = 0.5 * theta;
+    let t11 = t10.sin();
+    let t12 = t11.powi(2);
+    let t13 = p.r - p.R * t2;
+    let t14 = t6 * (-1.0 + t7 * t8) + 2.0 * (1.0 - 2.0 * t12 * t8) * p.R * p.r
+        + 2.0 * t1 * t0 * rK_3 * t13 + p.LCR.powi(2) - p.r.powi(2) - t7 * t9;
+    let t15 = 1.0 / t14.sqrt();
+    let t16 = t10.cos();
+    let t17 = t6 * (2.0 * t0 * t2 * theta_d * t8 - 2.0 * t7 * t1 * phi_d * t5)
+        + 2.0 * t7 * t1 * p.R * theta_d * rK_3
+        + 2.0 * (4.0 * t1 * phi_d * t12 * t5 - 2.0 * theta_d * t11 * t8 * t16) * p.R
+            * p.r + 2.0 * t1 * t2 * theta_d * rK_3 * t13
+        - 2.0 * phi_d * t0 * rK_3 * t13 * t5 - 2.0 * t0 * t2 * theta_d * t9;
+    let t18 = t1 * p.R * t2 * theta_d + t0 * theta_d * rK_3 + 0.5 * t15 * t17
+        - p.R * phi_d * t0 * t5;
+    let t19 = t1 * p.R * t0 + t14.sqrt() - p.Ry - t2 * rK_3;
+    let t20 = phi_d.powi(2);
+    let t21 = t5.powi(2);
+    let t22 = 4.0 * t1 * phi_dd * t12 * t5 + t4 * t12 * t8 + 4.0 * t20 * t12 * t8
+        + 8.0 * t1 * phi_d * theta_d * t11 * t16 * t5 - 2.0 * t11 * t8 * t16 * theta_dd
+        - 4.0 * t20 * t21 * t12 - t4 * t16.powi(2) * t8;
+    let t23 = t2.powi(2);
+    let t24 = 2.0 * t0 * t2 * t8 * theta_dd + 2.0 * t7 * t20 * t21 + 2.0 * t4 * t23 * t8
+        - 2.0 * t7 * t1 * phi_dd * t5 - 2.0 * t7 * t4 * t8
+        - 8.0 * t1 * phi_d * t0 * t2 * theta_d * t5 - 2.0 * t7 * t20 * t8;
+    let t25 = 6.0 * t1 * p.R * t4 * t0 * t2 * rK_3 + 2.0 * p.R * p.r * t22
+        + 2.0 * t1 * t2 * rK_3 * t13 * theta_dd + 2.0 * t7 * t1 * p.R * rK_3 * theta_dd
+        + 2.0 * t7 * t4 * t9 + t6 * t24 - 2.0 * t1 * t4 * t0 * rK_3 * t13
+        - 2.0 * t1 * t20 * t0 * rK_3 * t13 - 2.0 * t0 * t2 * t9 * theta_dd
+        - 2.0 * phi_dd * t0 * rK_3 * t13 * t5
+        - 4.0 * t7 * p.R * phi_d * theta_d * rK_3 * t5 - 2.0 * t4 * t23 * t9
+        - 4.0 * phi_d * t2 * theta_d * rK_3 * t13 * t5;
+    let t26 = t4 * t2 * rK_3 + t1 * p.R * t2 * theta_dd + 0.5 * t25 * t15
+        + t0 * rK_3 * theta_dd - t1 * p.R * t20 * t0 - p.R * phi_dd * t0 * t5
+        - t1 * p.R * t4 * t0 - 2.0 * p.R * phi_d * t2 * theta_d * t5
+        - 0.25 * t17.powi(2) / (t14 * t14.sqrt());
+    let t27 = phi_dd * p.r * t0 * t5 + t26 * t2 + t1 * p.r * t4 * t0
+        + t1 * p.r * t20 * t0 + 2.0 * p.r * phi_d * t2 * theta_d * t5
+        - t1 * p.r * t2 * theta_dd - p.Ry * t4 * t2 - 2.0 * t18 * t0 * theta_d
+        - t4 * t2 * p.rWP - t19 * t0 * theta_dd - t4 * t19 * t2 - p.Ry * t0 * theta_dd
         - t0 * p.rWP * theta_dd;
-    let t30 = t27 + t1 * t28
-        + (t1 * lf[8] * t0 + lf[26] - p.Ac * xf[0] * t2 - lf[20] - lf[6] - t29 * p.Mp)
-            * t0 * t3;
-    ([1.0], [-t30])
+    let t28 = lf[30] - lf[8] * t5 - lf[4] - (t1 * phi_dd * p.r - p.r * t20 * t5) * p.Mp
+        - lf[24];
+    let t29 = t4 * t19 * t0 + t4 * t0 * p.rWP + t1 * p.r * t0 * theta_dd + p.Ry * t4 * t0
+        + t1 * p.r * t4 * t2 + phi_dd * p.r * t2 * t5 + t1 * p.r * t20 * t2
+        - 2.0 * t18 * t2 * theta_d - t2 * p.rWP * theta_dd - p.Ry * t2 * theta_dd
+        - 2.0 * p.r * phi_d * t0 * theta_d * t5 - t26 * t0 - t19 * t2 * theta_dd;
+    let t30 = (lf[31] + p.Ac * t0 * t3 + t1 * lf[8] * t2 + p.g * p.Mp - lf[25]
+        - t29 * p.Mp - lf[5]) * t2 * t5;
+    let t31 = t0
+        * (t1 * lf[8] * t0 + lf[32] - p.Ac * t2 * t3 - lf[26] - lf[6] - t27 * p.Mp) * t5
+        + t1 * t28 + t30;
+    ([1.0], [-t31])
 }
 /// Reactions `reactions_i_2`, one of the family over `i`.
 ///
@@ -1226,7 +1752,7 @@ pub fn reactions_i_1_system(
 /// columns are
 /// - `bore`: force along Dp.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 443.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 445.
 #[must_use]
 pub fn reactions_i_2_system(
     p: &crate::Params,
@@ -1249,8 +1775,8 @@ pub fn reactions_i_2_system(
     let t0 = phi_i.cos();
     let t1 = theta.cos();
     let t2 = theta.sin();
-    let t3 = phi_i.sin();
-    let t4 = theta_d.powi(2);
+    let t3 = xf[0] - p.p_case;
+    let t4 = phi_i.sin();
     let rK_3 = p.Ry + p.Lis;
     let t5 = p.R.powi(2);
     let t6 = t2.powi(2);
@@ -1264,52 +1790,54 @@ pub fn reactions_i_2_system(
         + 2.0 * t0 * t2 * rK_3 * t12 + p.LCR.powi(2) - p.r.powi(2) - t6 * t8;
     let t14 = 1.0 / t13.sqrt();
     let t15 = t9.cos();
-    let t16 = t5 * (2.0 * t2 * t1 * theta_d * t7 - 2.0 * t6 * t0 * phi_d * t3)
+    let t16 = t5 * (2.0 * t2 * t1 * theta_d * t7 - 2.0 * t6 * t0 * phi_d * t4)
         + 2.0 * t6 * t0 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t0 * phi_d * t11 * t3 - 2.0 * theta_d * t10 * t7 * t15) * p.R
+        + 2.0 * (4.0 * t0 * phi_d * t11 * t4 - 2.0 * theta_d * t10 * t7 * t15) * p.R
             * p.r + 2.0 * t0 * t1 * theta_d * rK_3 * t12
-        - 2.0 * phi_d * t2 * rK_3 * t12 * t3 - 2.0 * t2 * t1 * theta_d * t8;
+        - 2.0 * phi_d * t2 * rK_3 * t12 * t4 - 2.0 * t2 * t1 * theta_d * t8;
     let t17 = t0 * p.R * t1 * theta_d + t2 * theta_d * rK_3 + 0.5 * t14 * t16
-        - p.R * phi_d * t2 * t3;
-    let t18 = t0 * p.R * t2 + t13.sqrt() - p.Ry - t1 * rK_3;
-    let t19 = phi_d.powi(2);
-    let t20 = t3.powi(2);
-    let t21 = 4.0 * t0 * phi_dd * t11 * t3 + t4 * t11 * t7 + 4.0 * t19 * t11 * t7
-        + 8.0 * t0 * phi_d * theta_d * t10 * t15 * t3 - 2.0 * t10 * t7 * t15 * theta_dd
-        - 4.0 * t19 * t20 * t11 - t4 * t15.powi(2) * t7;
-    let t22 = t1.powi(2);
-    let t23 = 2.0 * t2 * t1 * t7 * theta_dd + 2.0 * t6 * t19 * t20 + 2.0 * t4 * t22 * t7
-        - 2.0 * t6 * t0 * phi_dd * t3 - 2.0 * t6 * t4 * t7
-        - 8.0 * t0 * phi_d * t2 * t1 * theta_d * t3 - 2.0 * t6 * t19 * t7;
-    let t24 = 6.0 * t0 * p.R * t4 * t2 * t1 * rK_3 + 2.0 * p.R * p.r * t21
+        - p.R * phi_d * t2 * t4;
+    let t18 = theta_d.powi(2);
+    let t19 = t0 * p.R * t2 + t13.sqrt() - p.Ry - t1 * rK_3;
+    let t20 = phi_d.powi(2);
+    let t21 = t4.powi(2);
+    let t22 = 4.0 * t0 * phi_dd * t11 * t4 + t18 * t11 * t7 + 4.0 * t20 * t11 * t7
+        + 8.0 * t0 * phi_d * theta_d * t10 * t15 * t4 - 2.0 * t10 * t7 * t15 * theta_dd
+        - 4.0 * t20 * t21 * t11 - t18 * t15.powi(2) * t7;
+    let t23 = t1.powi(2);
+    let t24 = 2.0 * t2 * t1 * t7 * theta_dd + 2.0 * t6 * t20 * t21 + 2.0 * t18 * t23 * t7
+        - 2.0 * t6 * t0 * phi_dd * t4 - 2.0 * t6 * t18 * t7
+        - 8.0 * t0 * phi_d * t2 * t1 * theta_d * t4 - 2.0 * t6 * t20 * t7;
+    let t25 = 6.0 * t0 * p.R * t18 * t2 * t1 * rK_3 + 2.0 * p.R * p.r * t22
         + 2.0 * t0 * t1 * rK_3 * t12 * theta_dd + 2.0 * t6 * t0 * p.R * rK_3 * theta_dd
-        + 2.0 * t6 * t4 * t8 + t5 * t23 - 2.0 * t0 * t4 * t2 * rK_3 * t12
-        - 2.0 * t0 * t19 * t2 * rK_3 * t12 - 2.0 * t2 * t1 * t8 * theta_dd
-        - 2.0 * phi_dd * t2 * rK_3 * t12 * t3
-        - 4.0 * t6 * p.R * phi_d * theta_d * rK_3 * t3 - 2.0 * t4 * t22 * t8
-        - 4.0 * phi_d * t1 * theta_d * rK_3 * t12 * t3;
-    let t25 = t4 * t1 * rK_3 + t0 * p.R * t1 * theta_dd + 0.5 * t24 * t14
-        + t2 * rK_3 * theta_dd - t0 * p.R * t19 * t2 - p.R * phi_dd * t2 * t3
-        - t0 * p.R * t4 * t2 - 2.0 * p.R * phi_d * t1 * theta_d * t3
+        + 2.0 * t6 * t18 * t8 + t5 * t24 - 2.0 * t0 * t18 * t2 * rK_3 * t12
+        - 2.0 * t0 * t20 * t2 * rK_3 * t12 - 2.0 * t2 * t1 * t8 * theta_dd
+        - 2.0 * phi_dd * t2 * rK_3 * t12 * t4
+        - 4.0 * t6 * p.R * phi_d * theta_d * rK_3 * t4 - 2.0 * t18 * t23 * t8
+        - 4.0 * phi_d * t1 * theta_d * rK_3 * t12 * t4;
+    let t26 = t18 * t1 * rK_3 + t0 * p.R * t1 * theta_dd + 0.5 * t25 * t14
+        + t2 * rK_3 * theta_dd - t0 * p.R * t20 * t2 - p.R * phi_dd * t2 * t4
+        - t0 * p.R * t18 * t2 - 2.0 * p.R * phi_d * t1 * theta_d * t4
         - 0.25 * t16.powi(2) / (t13 * t13.sqrt());
-    let t26 = phi_dd * p.r * t2 * t3 + t25 * t1 + t0 * p.r * t4 * t2
-        + t0 * p.r * t19 * t2 + 2.0 * p.r * phi_d * t1 * theta_d * t3
-        - t0 * p.r * t1 * theta_dd - p.Ry * t4 * t1 - 2.0 * t17 * t2 * theta_d
-        - t4 * t1 * p.rWP - t18 * t2 * theta_dd - t4 * t18 * t1 - p.Ry * t2 * theta_dd
+    let t27 = t18 * t19 * t2 + t18 * t2 * p.rWP + t0 * p.r * t2 * theta_dd
+        + p.Ry * t18 * t2 + t0 * p.r * t18 * t1 + phi_dd * p.r * t1 * t4
+        + t0 * p.r * t20 * t1 - 2.0 * t17 * t1 * theta_d - t1 * p.rWP * theta_dd
+        - p.Ry * t1 * theta_dd - 2.0 * p.r * phi_d * t2 * theta_d * t4 - t26 * t2
+        - t19 * t1 * theta_dd;
+    let t28 = t0 * t1
+        * (lf[31] + p.Ac * t2 * t3 + lf[7] * t1 * t4 + p.g * p.Mp - lf[25] - t27 * p.Mp
+            - lf[5]);
+    let t29 = phi_dd * p.r * t2 * t4 + t26 * t1 + t0 * p.r * t18 * t2
+        + t0 * p.r * t20 * t2 + 2.0 * p.r * phi_d * t1 * theta_d * t4
+        - t0 * p.r * t1 * theta_dd - p.Ry * t18 * t1 - 2.0 * t17 * t2 * theta_d
+        - t18 * t1 * p.rWP - t19 * t2 * theta_dd - t18 * t19 * t1 - p.Ry * t2 * theta_dd
         - t2 * p.rWP * theta_dd;
-    let t27 = t4 * t18 * t2 + t4 * t2 * p.rWP + t0 * p.r * t2 * theta_dd + p.Ry * t4 * t2
-        + t0 * p.r * t4 * t1 + phi_dd * p.r * t1 * t3 + t0 * p.r * t19 * t1
-        - 2.0 * t17 * t1 * theta_d - t1 * p.rWP * theta_dd - p.Ry * t1 * theta_dd
-        - 2.0 * p.r * phi_d * t2 * theta_d * t3 - t25 * t2 - t18 * t1 * theta_dd;
-    let t28 = t0
-        * (lf[25] + p.Ac * xf[0] * t2 + lf[7] * t1 * t3 + p.g * p.Mp - lf[19]
-            - t27 * p.Mp - lf[5]) * t1;
-    let t29 = -((lf[24] + lf[7] * t0 - lf[4]
-        - (t0 * phi_dd * p.r - p.r * t19 * t3) * p.Mp - lf[18]) * t3);
-    let t30 = t0
-        * (lf[26] + lf[7] * t2 * t3 - p.Ac * xf[0] * t1 - lf[20] - lf[6] - t26 * p.Mp)
-        * t2 + t28 + t29;
-    ([1.0], [-t30])
+    let t30 = -((lf[30] + lf[7] * t0 - lf[4]
+        - (t0 * phi_dd * p.r - p.r * t20 * t4) * p.Mp - lf[24]) * t4);
+    let t31 = t28
+        + t0 * (lf[32] + lf[7] * t2 * t4 - p.Ac * t1 * t3 - lf[26] - lf[6] - t29 * p.Mp)
+            * t2 + t30;
+    ([1.0], [-t31])
 }
 /// Reactions `reactions_i_3`, one of the family over `i`.
 ///
@@ -1319,7 +1847,7 @@ pub fn reactions_i_2_system(
 /// columns are
 /// - `bore`: moment along Dp.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 495.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 497.
 #[must_use]
 pub fn reactions_i_3_system(
     p: &crate::Params,
@@ -1357,63 +1885,63 @@ pub fn reactions_i_3_system(
     let t11 = t1 * p.rWP;
     let t12 = -(p.Ry + t8 + t9 + t10 + t11 + p.Lis);
     let t13 = p.Ry + t12 + t8 + t9 + t10 + t11 + p.Lis;
-    let t14 = t0 * phi_d * t1 - t3 * theta_d * t2;
-    let t15 = t2.powi(2);
-    let t16 = t0 * phi_d * t3 + t1 * theta_d * t2;
-    let t17 = t0 * t14 * t1 + t15 * phi_d + t0 * t3 * t16;
-    let t18 = -(t0 * t3 * theta_d) - phi_d * t1 * t2;
-    let t19 = t0 * t1 * theta_d - phi_d * t3 * t2;
-    let t20 = t19 * t1 - t3 * t18;
-    let t21 = theta_d.powi(2);
-    let t22 = phi_d.powi(2);
-    let t23 = 2.0 * phi_d * t3 * theta_d * t2 - phi_dd * t1 * t2 - t0 * t21 * t1
-        - t0 * t3 * theta_dd - t0 * t22 * t1;
-    let t24 = t0 * t1 * theta_dd - t0 * t22 * t3 - 2.0 * phi_d * t1 * theta_d * t2
-        - phi_dd * t3 * t2 - t0 * t21 * t3;
-    let t25 = t1 * t24 - t19 * t3 * theta_d - t1 * theta_d * t18 - t3 * t23;
-    let t26 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t3 * theta_d - t21 * t1 * t2
-        - t3 * theta_dd * t2 - t22 * t1 * t2;
-    let t27 = t1 * theta_dd * t2 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t3
-        - t22 * t3 * t2 - t21 * t3 * t2;
-    let t28 = t0 * t26 * t1 + t0 * t3 * t27 + phi_dd * t15 + t0 * t1 * theta_d * t16
-        + 2.0 * t0 * t22 * t2 - t14 * phi_d * t1 * t2 - t0 * t14 * t3 * theta_d
-        - phi_d * t3 * t16 * t2;
-    let t29 = t25 * t1 * t2 + t0 * phi_d * t1 * t20 + t0 * t21 * t3 * t2
-        + t15 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t2 - t28 * t3
-        - phi_d * t1 * theta_d * t5 - t3 * theta_d * t20 * t2 - t17 * t1 * theta_d;
-    let t30 = t15 * phi_d * t3 * theta_d + t25 * t3 * t2 + t1 * theta_d * t20 * t2
-        + t0 * phi_d * t3 * t20 + t28 * t1 - phi_d * t3 * theta_d * t5
-        - t0 * t3 * theta_dd * t2 - t17 * t3 * theta_d - t0 * t21 * t1 * t2;
-    let t31 = 2.0 * t0 * phi_d * theta_d * t2 + t25 * t0 + t15 * theta_dd
-        - phi_d * t20 * t2;
-    let t32 = (t0 * t29 * t1 + t0 * t30 * t3 - t31 * t2) * p.Ip11 + t17 * p.Ip11 * t20
-        - t17 * p.Ip33 * t20;
-    let t33 = t17 * p.Ip11 * theta_d * t2
-        + p.Ip11 * (t30 * t3 * t2 + t0 * t31 + t29 * t1 * t2)
-        - t17 * theta_d * p.Ip33 * t2;
-    let t34 = -(t3 * p.rWP);
-    let t35 = -(t0 * p.r * t1);
-    let t36 = -(t7 * t3);
+    let t14 = xf[0] - p.p_case;
+    let t15 = t0 * phi_d * t1 - t3 * theta_d * t2;
+    let t16 = t2.powi(2);
+    let t17 = t0 * phi_d * t3 + t1 * theta_d * t2;
+    let t18 = t0 * t15 * t1 + t16 * phi_d + t0 * t3 * t17;
+    let t19 = -(t0 * t3 * theta_d) - phi_d * t1 * t2;
+    let t20 = t0 * t1 * theta_d - phi_d * t3 * t2;
+    let t21 = t20 * t1 - t3 * t19;
+    let t22 = theta_d.powi(2);
+    let t23 = phi_d.powi(2);
+    let t24 = 2.0 * phi_d * t3 * theta_d * t2 - phi_dd * t1 * t2 - t0 * t22 * t1
+        - t0 * t3 * theta_dd - t0 * t23 * t1;
+    let t25 = t0 * t1 * theta_dd - t0 * t23 * t3 - 2.0 * phi_d * t1 * theta_d * t2
+        - phi_dd * t3 * t2 - t0 * t22 * t3;
+    let t26 = t1 * t25 - t20 * t3 * theta_d - t1 * theta_d * t19 - t3 * t24;
+    let t27 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t3 * theta_d - t22 * t1 * t2
+        - t3 * theta_dd * t2 - t23 * t1 * t2;
+    let t28 = t1 * theta_dd * t2 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t3
+        - t23 * t3 * t2 - t22 * t3 * t2;
+    let t29 = t0 * t27 * t1 + t0 * t3 * t28 + phi_dd * t16 + t0 * t1 * theta_d * t17
+        + 2.0 * t0 * t23 * t2 - t15 * phi_d * t1 * t2 - t0 * t15 * t3 * theta_d
+        - phi_d * t3 * t17 * t2;
+    let t30 = t26 * t1 * t2 + t0 * phi_d * t1 * t21 + t0 * t22 * t3 * t2
+        + t16 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t2 - t29 * t3
+        - phi_d * t1 * theta_d * t5 - t3 * theta_d * t21 * t2 - t18 * t1 * theta_d;
+    let t31 = t16 * phi_d * t3 * theta_d + t26 * t3 * t2 + t1 * theta_d * t21 * t2
+        + t0 * phi_d * t3 * t21 + t29 * t1 - phi_d * t3 * theta_d * t5
+        - t0 * t3 * theta_dd * t2 - t18 * t3 * theta_d - t0 * t22 * t1 * t2;
+    let t32 = 2.0 * t0 * phi_d * theta_d * t2 + t26 * t0 + t16 * theta_dd
+        - phi_d * t21 * t2;
+    let t33 = (t0 * t30 * t1 + t0 * t31 * t3 - t32 * t2) * p.Ip11 + t18 * p.Ip11 * t21
+        - t18 * p.Ip33 * t21;
+    let t34 = t18 * p.Ip11 * theta_d * t2
+        + p.Ip11 * (t31 * t3 * t2 + t0 * t32 + t30 * t1 * t2)
+        - t18 * theta_d * p.Ip33 * t2;
+    let t35 = -(t3 * p.rWP);
+    let t36 = -(t0 * p.r * t1);
+    let t37 = -(t7 * t3);
     let rI_2 = -(p.Ry * t3);
-    let t37 = -(t34 + t35 + t36 + rI_2);
-    let t38 = t37 + t35 + t36 + rI_2;
-    let t39 = p.Ry + t12 + t8 + t9 + t10 + p.Lis;
-    let t40 = t37 + t34 + t35 + t36 + rI_2;
-    let t41 = lf[27] + (-lf[20] - lf[6]) * t38
-        + (t0 * lf[8] * t3 + lf[26] + lf[7] * t3 * t2) * t40
-        - (lf[25] + t0 * lf[8] * t1 + lf[7] * t1 * t2) * t13 - lf[21]
-        - (t0 * t33 - t32 * t2)
-        - p.Ac * xf[0] * t1 * (t37 + t35 + t36 + rI_2 - t3 * p.Lp1)
-        - (p.Ry + t12 + t8 + t9 + t10 + t1 * p.Lp1 + p.Lis) * p.Ac * xf[0] * t3
-        - (-lf[19] - lf[5]) * t39 - lf[10] * t2;
-    let t42 = -lf[4] - lf[18];
-    let t43 = t30 * t1 - t29 * t3;
-    let t44 = lf[24] + lf[7] * t0 - lf[8] * t2;
-    let t45 = lf[29] + t0 * t3 * lf[10] + lf[11] * t1 - t38 * t42 - lf[23]
-        - (t0 * t32 * t3 + t33 * t3 * t2 + t43 * t1 * p.Ip33) - t40 * t44;
-    let t46 = t13 * t44 + t0 * t1 * lf[10] + t42 * t39 + lf[28] - lf[11] * t3
-        - (t33 * t1 * t2 + t0 * t32 * t1 - t43 * t3 * p.Ip33) - lf[22];
-    ([1.0], [-(t0 * t41 + t45 * t3 * t2 + t46 * t1 * t2)])
+    let t38 = -(t35 + t36 + t37 + rI_2);
+    let t39 = t38 + t36 + t37 + rI_2;
+    let t40 = p.Ry + t12 + t8 + t9 + t10 + p.Lis;
+    let t41 = t38 + t35 + t36 + t37 + rI_2;
+    let t42 = lf[33] + (-lf[26] - lf[6]) * t39
+        + (t0 * lf[8] * t3 + lf[32] + lf[7] * t3 * t2) * t41
+        - (lf[31] + t0 * lf[8] * t1 + lf[7] * t1 * t2) * t13
+        - (p.Ry + t12 + t8 + t9 + t10 + t1 * p.Lp1 + p.Lis) * p.Ac * t3 * t14 - lf[27]
+        - (t0 * t34 - t33 * t2) - p.Ac * t1 * t14 * (t38 + t36 + t37 + rI_2 - t3 * p.Lp1)
+        - (-lf[25] - lf[5]) * t40 - lf[10] * t2;
+    let t43 = -lf[4] - lf[24];
+    let t44 = t31 * t1 - t30 * t3;
+    let t45 = lf[30] + lf[7] * t0 - lf[8] * t2;
+    let t46 = lf[35] + t0 * t3 * lf[10] + lf[11] * t1 - t39 * t43 - lf[29]
+        - (t0 * t33 * t3 + t34 * t3 * t2 + t44 * t1 * p.Ip33) - t41 * t45;
+    let t47 = t13 * t45 + t0 * t1 * lf[10] + t43 * t40 + lf[34] - lf[11] * t3
+        - (t34 * t1 * t2 + t0 * t33 * t1 - t44 * t3 * p.Ip33) - lf[28];
+    ([1.0], [-(t0 * t42 + t46 * t3 * t2 + t47 * t1 * t2)])
 }
 /// Reactions `reactions_i_4`, one of the family over `i`.
 ///
@@ -1423,7 +1951,7 @@ pub fn reactions_i_3_system(
 /// columns are
 /// - `bore`: moment along Dp.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 495.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 497.
 #[must_use]
 pub fn reactions_i_4_system(
     p: &crate::Params,
@@ -1461,8 +1989,8 @@ pub fn reactions_i_4_system(
     let t11 = -(p.Ry + t7 + t8 + t9 + t10 + p.Lis);
     let t12 = p.Ry + t11 + t7 + t8 + t9 + t10 + p.Lis;
     let t13 = phi_i.sin();
-    let t14 = lf[24] + lf[7] * t0 - lf[8] * t13;
-    let t15 = -lf[4] - lf[18];
+    let t14 = lf[30] + lf[7] * t0 - lf[8] * t13;
+    let t15 = -lf[4] - lf[24];
     let t16 = p.Ry + t11 + t7 + t8 + t9 + p.Lis;
     let t17 = t0 * phi_d * t4 - t1 * theta_d * t13;
     let t18 = t13.powi(2);
@@ -1499,8 +2027,8 @@ pub fn reactions_i_4_system(
     let t36 = t32 * t4 - t34 * t1;
     let t37 = (t0 * t34 * t4 + t0 * t32 * t1 - t33 * t13) * p.Ip11 + t20 * p.Ip11 * t28
         - t20 * p.Ip33 * t28;
-    let t38 = t12 * t14 + lf[9] * t4 * t13 + t15 * t16 + lf[28] - lf[11] * t1
-        - (t35 * t4 * t13 + t0 * t37 * t4 - t36 * t1 * p.Ip33) - lf[22];
+    let t38 = t12 * t14 + lf[9] * t4 * t13 + t15 * t16 + lf[34] - lf[11] * t1
+        - (t35 * t4 * t13 + t0 * t37 * t4 - t36 * t1 * p.Ip33) - lf[28];
     let t39 = -(t1 * p.rWP);
     let t40 = -(t0 * p.r * t4);
     let t41 = -(t6 * t1);
@@ -1508,16 +2036,17 @@ pub fn reactions_i_4_system(
     let t42 = -(t39 + t40 + t41 + rI_2);
     let t43 = t42 + t40 + t41 + rI_2;
     let t44 = t42 + t39 + t40 + t41 + rI_2;
-    let t45 = lf[29] + lf[9] * t1 * t13 + lf[11] * t4 - t43 * t15 - lf[23]
+    let t45 = lf[35] + lf[9] * t1 * t13 + lf[11] * t4 - t43 * t15 - lf[29]
         - (t0 * t37 * t1 + t35 * t1 * t13 + t36 * t4 * p.Ip33) - t44 * t14;
-    let t46 = lf[27] + t0 * lf[9] + (-lf[20] - lf[6]) * t43
-        + (t0 * lf[8] * t1 + lf[26] + lf[7] * t1 * t13) * t44
-        - (lf[25] + t0 * lf[8] * t4 + lf[7] * t4 * t13) * t12 - lf[21]
+    let t46 = xf[0] - p.p_case;
+    let t47 = lf[33] + t0 * lf[9] + (-lf[26] - lf[6]) * t43
+        + (t0 * lf[8] * t1 + lf[32] + lf[7] * t1 * t13) * t44
+        - (lf[31] + t0 * lf[8] * t4 + lf[7] * t4 * t13) * t12
+        - (p.Ry + t11 + t7 + t8 + t9 + t4 * p.Lp1 + p.Lis) * p.Ac * t1 * t46 - lf[27]
         - (t0 * t35 - t37 * t13)
-        - p.Ac * xf[0] * t4 * (t42 + t40 + t41 + rI_2 - t1 * p.Lp1)
-        - (p.Ry + t11 + t7 + t8 + t9 + t4 * p.Lp1 + p.Lis) * p.Ac * xf[0] * t1
-        - (-lf[19] - lf[5]) * t16;
-    ([1.0], [-(t0 * t38 * t4 + t0 * t45 * t1 - t46 * t13)])
+        - p.Ac * t4 * t46 * (t42 + t40 + t41 + rI_2 - t1 * p.Lp1)
+        - (-lf[25] - lf[5]) * t16;
+    ([1.0], [-(t0 * t38 * t4 + t0 * t45 * t1 - t47 * t13)])
 }
 /// Reactions `reactions_i_5`, one of the family over `i`.
 ///
@@ -1564,8 +2093,8 @@ pub fn reactions_i_5_system(
     let t10 = t4 * p.rWP;
     let t11 = -(p.Ry + t7 + t8 + t9 + t10 + p.Lis);
     let t12 = phi_i.sin();
-    let t13 = lf[24] + lf[7] * t0 - lf[8] * t12;
-    let t14 = -lf[4] - lf[18];
+    let t13 = lf[30] + lf[7] * t0 - lf[8] * t12;
+    let t14 = -lf[4] - lf[24];
     let t15 = t0 * phi_d * t4 - t1 * theta_d * t12;
     let t16 = t12.powi(2);
     let t17 = t0 * phi_d * t1 + t4 * theta_d * t12;
@@ -1602,100 +2131,867 @@ pub fn reactions_i_5_system(
     let t35 = (t0 * t32 * t4 + t0 * t30 * t1 - t31 * t12) * p.Ip11 + t18 * p.Ip11 * t26
         - t18 * p.Ip33 * t26;
     let t36 = (p.Ry + t11 + t7 + t8 + t9 + t10 + p.Lis) * t13 + t0 * t4 * lf[10]
-        + lf[9] * t4 * t12 + t14 * (p.Ry + t11 + t7 + t8 + t9 + p.Lis) + lf[28]
-        - (t33 * t4 * t12 + t0 * t35 * t4 - t34 * t1 * p.Ip33) - lf[22];
+        + lf[9] * t4 * t12 + t14 * (p.Ry + t11 + t7 + t8 + t9 + p.Lis) + lf[34]
+        - (t33 * t4 * t12 + t0 * t35 * t4 - t34 * t1 * p.Ip33) - lf[28];
     let t37 = -(t1 * p.rWP);
     let t38 = -(t0 * p.r * t4);
     let t39 = -(t6 * t1);
     let rI_2 = -(p.Ry * t1);
     let t40 = -(t37 + t38 + t39 + rI_2);
-    let t41 = lf[29] + t0 * t1 * lf[10] + lf[9] * t1 * t12
-        - (t40 + t38 + t39 + rI_2) * t14 - lf[23]
+    let t41 = lf[35] + t0 * t1 * lf[10] + lf[9] * t1 * t12
+        - (t40 + t38 + t39 + rI_2) * t14 - lf[29]
         - (t0 * t35 * t1 + t33 * t1 * t12 + t34 * t4 * p.Ip33)
         - (t40 + t37 + t38 + t39 + rI_2) * t13;
     ([1.0], [-(t41 * t4 - t36 * t1)])
 }
-/// Reactions `reaction sums over i`, one of the family over `i`.
+/// Reactions `reactions_i_6`, one of the family over `i`.
 ///
-/// A member's joint reactions and loads on `main_shaft`, `barrel`: force, then moment about the CG, in A, each summed over the members.
+/// The coefficients and right-hand sides of block `reactions_i_6`: rows are
+/// - `oil`: force balance along Dp.e1
 ///
-/// Source: `model-dsl/models/pump.bax:180`. Operations: 257.
+/// columns are
+/// - `walls`: force along Dp.e1.
+///
+/// Source: `model-dsl/models/pump.bax:681`. Operations: 282.
 #[must_use]
-pub fn reaction_sums_i(
+pub fn reactions_i_6_system(
     p: &crate::Params,
     q: &crate::Coords,
     xf: &[f64],
+    xg: &[f64],
+    uf: &[f64],
+    _ug: &[f64],
+    lf: &[f64],
+    i: usize,
+) -> ([f64; 1], [f64; 1]) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let i = i as f64;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t0 = phi_i.sin();
+    let t1 = phi_i.cos();
+    let t2 = phi_d.powi(2);
+    let t3 = (0.5 * theta).sin().powi(2);
+    let t4 = -p.r.powi(2);
+    let t5 = theta.sin();
+    let t6 = t5.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t7 = -(t6 * rK_3.powi(2));
+    let t8 = theta.cos();
+    let t9 = p.r - p.R * t8;
+    let t10 = p.LCR.powi(2);
+    let t11 = p.R.powi(2);
+    let t12 = (2.0 * (1.0 - 2.0 * t3) * p.R * p.r + t4 + t7 + 2.0 * t5 * rK_3 * t9 + t10
+        + t11 * (-1.0 + t6))
+        .sqrt();
+    let t13 = p.R * t5;
+    let t14 = -(t8 * rK_3);
+    let LC1 = p.LYtoVP - p.LC2 - (t12 + t13 + p.Lp1 + t14);
+    let t15 = -p.Ry;
+    let t16 = t1.powi(2);
+    let t17 = t4 + t11 * (-1.0 + t6 * t16) + t7
+        + 2.0 * (1.0 - 2.0 * t3 * t16) * p.R * p.r + 2.0 * t1 * t5 * rK_3 * t9 + t10;
+    let z = t15 + t12 + t13 + t14 - (t15 + t1 * p.R * t5 + t17.sqrt() + t14);
+    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
+    let t18 = -p.p_case;
+    let t19 = xf[0] + t18;
+    let t20 = theta_d.powi(2);
+    let t21 = p.LC2 * t8 * theta_dd + t20 * t5 * p.LYtoVP + t1 * p.r * t5 * theta_dd
+        + t1 * p.r * t20 * t8 + phi_dd * p.r * t8 * t0 + t1 * p.r * t2 * t8
+        - 2.0 * p.r * phi_d * t5 * theta_d * t0 - p.LC2 * t20 * t5
+        - p.LYtoVP * t8 * theta_dd;
+    let t22 = -xf[0];
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let t23 = p.PlossH + t22 + P_H;
+    let t24 = p.p_lam.powi(2);
+    let t25 = (2.0 / p.rho).sqrt();
+    let Q_D = p.Cd
+        * (if p.p_lam > 0.0 {
+            t23 / (t24 + t23.powi(2)).powf(0.25)
+        } else {
+            t23.abs().sqrt() * crate::sign(t23)
+        }) * uf[1] * t25;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t26 = -p.PlossL;
+    let t27 = P_L + t22 + t26;
+    let Q_S = p.Cd
+        * (if p.p_lam > 0.0 {
+            t27 / (t27.powi(2) + t24).powf(0.25)
+        } else {
+            t27.abs().sqrt() * crate::sign(t27)
+        }) * t25 * uf[0];
+    let Q_port = Q_D + Q_S;
+    let t28 = Q_port.powi(2);
+    let A_port = uf[1] + uf[0];
+    let t29 = 1.0 / A_port.max(1e-6);
+    let PS = P_L + t26;
+    let PD = p.PlossH + P_H;
+    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
+    let t30 = P_port + t18;
+    let t31 = p.g * p.rho * V + t1 * t8 * lf[13] + p.rho * t5 * t28 * t29
+        + t5 * t30 * A_port - lf[14] * t5 - p.Ac * t5 * t19 - p.rho * t21 * V;
+    let t32 = p.LC2 * t20 * t8 + phi_dd * p.r * t5 * t0 + p.LC2 * t5 * theta_dd
+        + t1 * p.r * t20 * t5 + t1 * p.r * t2 * t5
+        + 2.0 * p.r * phi_d * t8 * theta_d * t0 - t1 * p.r * t8 * theta_dd
+        - t5 * p.LYtoVP * theta_dd - t20 * p.LYtoVP * t8;
+    let t33 = p.Ac * t8 * t19 + lf[14] * t8 + t1 * t5 * lf[13] - p.rho * t28 * t8 * t29
+        - t30 * t8 * A_port - t32 * p.rho * V;
+    let t34 = (-(lf[13] * t0) - p.rho * (t1 * phi_dd * p.r - p.r * t2 * t0) * V) * t1
+        + t8 * t31 * t0 + t5 * t33 * t0;
+    ([1.0], [-t34])
+}
+/// Reactions `reactions_i_7`, one of the family over `i`.
+///
+/// The coefficients and right-hand sides of block `reactions_i_7`: rows are
+/// - `oil`: force balance along Dp.e2
+///
+/// columns are
+/// - `walls`: force along Dp.e2.
+///
+/// Source: `model-dsl/models/pump.bax:681`. Operations: 282.
+#[must_use]
+pub fn reactions_i_7_system(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xf: &[f64],
+    xg: &[f64],
+    uf: &[f64],
+    _ug: &[f64],
+    lf: &[f64],
+    i: usize,
+) -> ([f64; 1], [f64; 1]) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let i = i as f64;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t0 = phi_i.cos();
+    let t1 = (0.5 * theta).sin().powi(2);
+    let t2 = -p.r.powi(2);
+    let t3 = theta.sin();
+    let t4 = t3.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t5 = -(t4 * rK_3.powi(2));
+    let t6 = theta.cos();
+    let t7 = p.r - p.R * t6;
+    let t8 = p.LCR.powi(2);
+    let t9 = p.R.powi(2);
+    let t10 = (2.0 * (1.0 - 2.0 * t1) * p.R * p.r + t2 + t5 + 2.0 * t3 * rK_3 * t7 + t8
+        + t9 * (-1.0 + t4))
+        .sqrt();
+    let t11 = p.R * t3;
+    let t12 = -(t6 * rK_3);
+    let LC1 = p.LYtoVP - p.LC2 - (t10 + t11 + p.Lp1 + t12);
+    let t13 = -p.Ry;
+    let t14 = t0.powi(2);
+    let t15 = t2 + t9 * (-1.0 + t4 * t14) + t5 + 2.0 * (1.0 - 2.0 * t1 * t14) * p.R * p.r
+        + 2.0 * t0 * t3 * rK_3 * t7 + t8;
+    let z = t13 + t10 + t11 + t12 - (t13 + t0 * p.R * t3 + t15.sqrt() + t12);
+    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
+    let t16 = phi_i.sin();
+    let t17 = -p.p_case;
+    let t18 = xf[0] + t17;
+    let t19 = theta_d.powi(2);
+    let t20 = phi_d.powi(2);
+    let t21 = p.LC2 * t6 * theta_dd + t19 * t3 * p.LYtoVP + t0 * p.r * t3 * theta_dd
+        + t0 * p.r * t19 * t6 + phi_dd * p.r * t6 * t16 + t0 * p.r * t20 * t6
+        - 2.0 * p.r * phi_d * t3 * theta_d * t16 - p.LC2 * t19 * t3
+        - p.LYtoVP * t6 * theta_dd;
+    let t22 = -xf[0];
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let t23 = p.PlossH + t22 + P_H;
+    let t24 = p.p_lam.powi(2);
+    let t25 = (2.0 / p.rho).sqrt();
+    let Q_D = p.Cd
+        * (if p.p_lam > 0.0 {
+            t23 / (t24 + t23.powi(2)).powf(0.25)
+        } else {
+            t23.abs().sqrt() * crate::sign(t23)
+        }) * uf[1] * t25;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t26 = -p.PlossL;
+    let t27 = P_L + t22 + t26;
+    let Q_S = p.Cd
+        * (if p.p_lam > 0.0 {
+            t27 / (t27.powi(2) + t24).powf(0.25)
+        } else {
+            t27.abs().sqrt() * crate::sign(t27)
+        }) * t25 * uf[0];
+    let Q_port = Q_D + Q_S;
+    let t28 = Q_port.powi(2);
+    let A_port = uf[1] + uf[0];
+    let t29 = 1.0 / A_port.max(1e-6);
+    let PS = P_L + t26;
+    let PD = p.PlossH + P_H;
+    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
+    let t30 = P_port + t17;
+    let t31 = p.g * p.rho * V + lf[12] * t6 * t16 + p.rho * t3 * t28 * t29
+        + t3 * t30 * A_port - lf[14] * t3 - p.Ac * t3 * t18 - p.rho * t21 * V;
+    let t32 = p.LC2 * t19 * t6 + phi_dd * p.r * t3 * t16 + p.LC2 * t3 * theta_dd
+        + t0 * p.r * t19 * t3 + t0 * p.r * t20 * t3
+        + 2.0 * p.r * phi_d * t6 * theta_d * t16 - t0 * p.r * t6 * theta_dd
+        - t3 * p.LYtoVP * theta_dd - t19 * p.LYtoVP * t6;
+    let t33 = p.Ac * t6 * t18 + lf[14] * t6 + lf[12] * t3 * t16 - p.rho * t28 * t6 * t29
+        - t30 * t6 * A_port - t32 * p.rho * V;
+    let t34 = t0 * t31 * t6 + t0 * t33 * t3
+        - (t0 * lf[12] - p.rho * (t0 * phi_dd * p.r - p.r * t20 * t16) * V) * t16;
+    ([1.0], [-t34])
+}
+/// Reactions `reactions_i_8`, one of the family over `i`.
+///
+/// The coefficients and right-hand sides of block `reactions_i_8`: rows are
+/// - `oil`: force balance along Dp.e3
+///
+/// columns are
+/// - `walls`: force along Dp.e3.
+///
+/// Source: `model-dsl/models/pump.bax:681`. Operations: 268.
+#[must_use]
+pub fn reactions_i_8_system(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xf: &[f64],
+    xg: &[f64],
+    uf: &[f64],
+    _ug: &[f64],
+    lf: &[f64],
+    i: usize,
+) -> ([f64; 1], [f64; 1]) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let i = i as f64;
+    let t0 = (0.5 * theta).sin().powi(2);
+    let t1 = -p.r.powi(2);
+    let t2 = theta.sin();
+    let t3 = t2.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t4 = -(t3 * rK_3.powi(2));
+    let t5 = theta.cos();
+    let t6 = p.r - p.R * t5;
+    let t7 = p.LCR.powi(2);
+    let t8 = p.R.powi(2);
+    let t9 = (2.0 * (1.0 - 2.0 * t0) * p.R * p.r + t1 + t4 + 2.0 * t2 * rK_3 * t6 + t7
+        + t8 * (-1.0 + t3))
+        .sqrt();
+    let t10 = p.R * t2;
+    let t11 = -(t5 * rK_3);
+    let LC1 = p.LYtoVP - p.LC2 - (t9 + t10 + p.Lp1 + t11);
+    let t12 = -p.Ry;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t13 = phi_i.cos();
+    let t14 = t13.powi(2);
+    let t15 = t1 + t8 * (-1.0 + t3 * t14) + t4 + 2.0 * (1.0 - 2.0 * t0 * t14) * p.R * p.r
+        + 2.0 * t13 * t2 * rK_3 * t6 + t7;
+    let z = t12 + t9 + t10 + t11 - (t12 + t13 * p.R * t2 + t15.sqrt() + t11);
+    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
+    let t16 = phi_i.sin();
+    let t17 = -p.p_case;
+    let t18 = xf[0] + t17;
+    let t19 = theta_d.powi(2);
+    let t20 = phi_d.powi(2);
+    let t21 = p.LC2 * t5 * theta_dd + t19 * t2 * p.LYtoVP + t13 * p.r * t2 * theta_dd
+        + t13 * p.r * t19 * t5 + phi_dd * p.r * t5 * t16 + t13 * p.r * t20 * t5
+        - 2.0 * p.r * phi_d * t2 * theta_d * t16 - p.LC2 * t19 * t2
+        - p.LYtoVP * t5 * theta_dd;
+    let t22 = -xf[0];
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let t23 = p.PlossH + t22 + P_H;
+    let t24 = p.p_lam.powi(2);
+    let t25 = (2.0 / p.rho).sqrt();
+    let Q_D = p.Cd
+        * (if p.p_lam > 0.0 {
+            t23 / (t24 + t23.powi(2)).powf(0.25)
+        } else {
+            t23.abs().sqrt() * crate::sign(t23)
+        }) * uf[1] * t25;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t26 = -p.PlossL;
+    let t27 = P_L + t22 + t26;
+    let Q_S = p.Cd
+        * (if p.p_lam > 0.0 {
+            t27 / (t27.powi(2) + t24).powf(0.25)
+        } else {
+            t27.abs().sqrt() * crate::sign(t27)
+        }) * t25 * uf[0];
+    let Q_port = Q_D + Q_S;
+    let t28 = Q_port.powi(2);
+    let A_port = uf[1] + uf[0];
+    let t29 = 1.0 / A_port.max(1e-6);
+    let PS = P_L + t26;
+    let PD = p.PlossH + P_H;
+    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
+    let t30 = P_port + t17;
+    let t31 = p.g * p.rho * V + lf[12] * t5 * t16 + t13 * t5 * lf[13]
+        + p.rho * t2 * t28 * t29 + t2 * t30 * A_port - p.Ac * t2 * t18 - p.rho * t21 * V;
+    let t32 = p.LC2 * t19 * t5 + phi_dd * p.r * t2 * t16 + p.LC2 * t2 * theta_dd
+        + t13 * p.r * t19 * t2 + t13 * p.r * t20 * t2
+        + 2.0 * p.r * phi_d * t5 * theta_d * t16 - t13 * p.r * t5 * theta_dd
+        - t2 * p.LYtoVP * theta_dd - t19 * p.LYtoVP * t5;
+    let t33 = p.Ac * t5 * t18 + lf[12] * t2 * t16 + t13 * t2 * lf[13]
+        - p.rho * t28 * t5 * t29 - t30 * t5 * A_port - t32 * p.rho * V;
+    ([1.0], [-(t33 * t5 - t31 * t2)])
+}
+/// Reactions `reactions_i_9`, one of the family over `i`.
+///
+/// The coefficients and right-hand sides of block `reactions_i_9`: rows are
+/// - `oil`: moment balance along Dp.e1
+///
+/// columns are
+/// - `walls`: moment along Dp.e1.
+///
+/// Source: `model-dsl/models/pump.bax:681`. Operations: 607.
+#[must_use]
+pub fn reactions_i_9_system(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xf: &[f64],
+    xg: &[f64],
+    uf: &[f64],
+    _ug: &[f64],
+    lf: &[f64],
+    i: usize,
+) -> ([f64; 1], [f64; 1]) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let i = i as f64;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t0 = phi_i.cos();
+    let t1 = theta.cos();
+    let t2 = -p.p_case;
+    let t3 = xf[0] + t2;
+    let t4 = theta.sin();
+    let t5 = p.LC2 * t4;
+    let t6 = -(t0 * p.r * t1);
+    let plate_2 = -(t4 * p.LYtoVP);
+    let oil_cg_2 = t5 + t6 + plate_2;
+    let t7 = -oil_cg_2;
+    let t8 = -p.Ry;
+    let t9 = -p.r.powi(2);
+    let t10 = p.R.powi(2);
+    let t11 = t4.powi(2);
+    let t12 = t0.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t13 = -(t11 * rK_3.powi(2));
+    let t14 = (0.5 * theta).sin().powi(2);
+    let t15 = p.r - p.R * t1;
+    let t16 = p.LCR.powi(2);
+    let t17 = t9 + t10 * (-1.0 + t11 * t12) + t13
+        + 2.0 * (1.0 - 2.0 * t14 * t12) * p.R * p.r + 2.0 * t0 * t4 * rK_3 * t15 + t16;
+    let t18 = -(t1 * rK_3);
+    let t19 = t8 + t0 * p.R * t4 + t17.sqrt() + t18;
+    let rI_2 = -(p.Ry * t4);
+    let t20 = phi_i.sin();
+    let t21 = t7 + t6 + plate_2;
+    let t22 = -xf[0];
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let t23 = p.PlossH + t22 + P_H;
+    let t24 = p.p_lam.powi(2);
+    let t25 = (2.0 / p.rho).sqrt();
+    let Q_D = p.Cd
+        * (if p.p_lam > 0.0 {
+            t23 / (t24 + t23.powi(2)).powf(0.25)
+        } else {
+            t23.abs().sqrt() * crate::sign(t23)
+        }) * uf[1] * t25;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t26 = -p.PlossL;
+    let t27 = P_L + t22 + t26;
+    let Q_S = p.Cd
+        * (if p.p_lam > 0.0 {
+            t27 / (t27.powi(2) + t24).powf(0.25)
+        } else {
+            t27.abs().sqrt() * crate::sign(t27)
+        }) * t25 * uf[0];
+    let Q_port = Q_D + Q_S;
+    let t28 = Q_port.powi(2);
+    let A_port = uf[1] + uf[0];
+    let t29 = 1.0 / A_port.max(1e-6);
+    let t30 = t7 + t5 + t6 + plate_2;
+    let t31 = p.rp.powi(2);
+    let t32 = t0 * phi_d * t1 - t4 * theta_d * t20;
+    let t33 = t20.powi(2);
+    let t34 = t0 * phi_d * t4 + t1 * theta_d * t20;
+    let t35 = t0 * t32 * t1 + t33 * phi_d + t0 * t4 * t34;
+    let t36 = (2.0 * (1.0 - 2.0 * t14) * p.R * p.r + t9 + t13 + 2.0 * t4 * rK_3 * t15
+        + t16 + t10 * (-1.0 + t11))
+        .sqrt();
+    let t37 = p.R * t4;
+    let LC1 = p.LYtoVP - p.LC2 - (t36 + t37 + p.Lp1 + t18);
+    let z = t8 + t36 + t37 + t18 - t19;
+    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
+    let t38 = -(t0 * t4 * theta_d) - phi_d * t1 * t20;
+    let t39 = t0 * t1 * theta_d - phi_d * t4 * t20;
+    let t40 = t39 * t1 - t4 * t38;
+    let t41 = V.powi(2) / p.Ac.powi(2) + 3.0 * t31;
+    let t42 = theta_d.powi(2);
+    let t43 = phi_d.powi(2);
+    let t44 = 2.0 * phi_d * t4 * theta_d * t20 - phi_dd * t1 * t20 - t0 * t42 * t1
+        - t0 * t4 * theta_dd - t0 * t43 * t1;
+    let t45 = t0 * t1 * theta_dd - t0 * t43 * t4 - 2.0 * phi_d * t1 * theta_d * t20
+        - phi_dd * t4 * t20 - t0 * t42 * t4;
+    let t46 = t1 * t45 - t39 * t4 * theta_d - t1 * theta_d * t38 - t4 * t44;
+    let t47 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t4 * theta_d - t42 * t1 * t20
+        - t4 * theta_dd * t20 - t43 * t1 * t20;
+    let t48 = t1 * theta_dd * t20 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t4
+        - t43 * t4 * t20 - t42 * t4 * t20;
+    let t49 = t0 * t47 * t1 + t0 * t4 * t48 + phi_dd * t33 + t0 * t1 * theta_d * t34
+        + 2.0 * t0 * t43 * t20 - t32 * phi_d * t1 * t20 - t0 * t32 * t4 * theta_d
+        - phi_d * t4 * t34 * t20;
+    let t50 = t46 * t1 * t20 + t0 * phi_d * t1 * t40 + t0 * t42 * t4 * t20
+        + t33 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t20 - t49 * t4
+        - phi_d * t1 * theta_d * t12 - t4 * theta_d * t40 * t20 - t35 * t1 * theta_d;
+    let t51 = t33 * phi_d * t4 * theta_d + t46 * t4 * t20 + t1 * theta_d * t40 * t20
+        + t0 * phi_d * t4 * t40 + t49 * t1 - phi_d * t4 * theta_d * t12
+        - t0 * t4 * theta_dd * t20 - t35 * t4 * theta_d - t0 * t42 * t1 * t20;
+    let t52 = 2.0 * t0 * phi_d * theta_d * t20 + t46 * t0 + t33 * theta_dd
+        - phi_d * t40 * t20;
+    let t53 = 0.08333333333333333 * t41 * (t0 * t50 * t1 + t0 * t51 * t4 - t52 * t20)
+        * p.rho * V + 0.08333333333333333 * t41 * t35 * p.rho * V * t40
+        - 0.5 * t31 * t35 * p.rho * V * t40;
+    let t54 = 0.08333333333333333 * t41 * p.rho * V
+        * (t51 * t4 * t20 + t0 * t52 + t50 * t1 * t20)
+        + 0.08333333333333333 * t41 * t35 * p.rho * V * theta_d * t20
+        - 0.5 * t31 * t35 * p.rho * V * theta_d * t20;
+    let t55 = -(p.LC2 * t1);
+    let t56 = -(t0 * p.r * t4);
+    let t57 = p.LYtoVP * t1;
+    let oil_cg_3 = t55 + p.Ry + t56 + t57 + p.Lis;
+    let t58 = -oil_cg_3;
+    let t59 = t55 + p.Ry + t58 + t56 + t57 + p.Lis;
+    let t60 = p.Ry + t58 + t56 + t57 + p.Lis;
+    let PS = P_L + t26;
+    let PD = p.PlossH + P_H;
+    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
+    let t61 = P_port + t2;
+    let t62 = p.Ac * t1 * t3 * (t7 + t6 + rI_2 - t4 * p.Lp1 - t19 * t4)
+        + (lf[14] * t1 + lf[12] * t4 * t20 + t0 * t4 * lf[13]) * t30
+        + p.Ac * t4 * (p.Ry + t58 + t19 * t1 + t56 + p.Ry * t1 + t1 * p.Lp1 + p.Lis) * t3
+        - lf[16] * t20 - t21 * p.rho * t28 * t1 * t29 - (t0 * t54 - t53 * t20)
+        - (lf[12] * t1 * t20 + t0 * t1 * lf[13] - lf[14] * t4) * t59
+        - p.rho * t4 * t28 * t60 * t29 - t4 * t60 * t61 * A_port
+        - t21 * t61 * t1 * A_port;
+    let t63 = t0 * lf[12] - lf[13] * t20;
+    let t64 = t51 * t1 - t50 * t4;
+    let t65 = t0 * lf[16] * t1 + t59 * t63 - lf[17] * t4
+        - (t54 * t1 * t20 + t53 * t0 * t1 - 0.5 * t64 * t31 * p.rho * t4 * V);
+    let t66 = t0 * lf[16] * t4 + lf[17] * t1
+        - (t53 * t0 * t4 + t54 * t4 * t20 + 0.5 * t64 * t31 * p.rho * t1 * V)
+        - t30 * t63;
+    ([1.0], [-(t0 * t62 + t65 * t1 * t20 + t4 * t66 * t20)])
+}
+/// Reactions `reactions_i_10`, one of the family over `i`.
+///
+/// The coefficients and right-hand sides of block `reactions_i_10`: rows are
+/// - `oil`: moment balance along Dp.e2
+///
+/// columns are
+/// - `walls`: moment along Dp.e2.
+///
+/// Source: `model-dsl/models/pump.bax:681`. Operations: 607.
+#[must_use]
+pub fn reactions_i_10_system(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xf: &[f64],
+    xg: &[f64],
+    uf: &[f64],
+    _ug: &[f64],
+    lf: &[f64],
+    i: usize,
+) -> ([f64; 1], [f64; 1]) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let i = i as f64;
+    let t0 = theta.cos();
+    let t1 = -p.p_case;
+    let t2 = xf[0] + t1;
+    let t3 = theta.sin();
+    let t4 = p.LC2 * t3;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t5 = phi_i.cos();
+    let t6 = -(t5 * p.r * t0);
+    let plate_2 = -(t3 * p.LYtoVP);
+    let oil_cg_2 = t4 + t6 + plate_2;
+    let t7 = -oil_cg_2;
+    let t8 = -p.Ry;
+    let t9 = -p.r.powi(2);
+    let t10 = p.R.powi(2);
+    let t11 = t3.powi(2);
+    let t12 = t5.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t13 = -(t11 * rK_3.powi(2));
+    let t14 = (0.5 * theta).sin().powi(2);
+    let t15 = p.r - p.R * t0;
+    let t16 = p.LCR.powi(2);
+    let t17 = t9 + t10 * (-1.0 + t11 * t12) + t13
+        + 2.0 * (1.0 - 2.0 * t14 * t12) * p.R * p.r + 2.0 * t5 * t3 * rK_3 * t15 + t16;
+    let t18 = -(t0 * rK_3);
+    let t19 = t8 + t5 * p.R * t3 + t17.sqrt() + t18;
+    let rI_2 = -(p.Ry * t3);
+    let t20 = t7 + t6 + plate_2;
+    let t21 = -xf[0];
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let t22 = p.PlossH + t21 + P_H;
+    let t23 = p.p_lam.powi(2);
+    let t24 = (2.0 / p.rho).sqrt();
+    let Q_D = p.Cd
+        * (if p.p_lam > 0.0 {
+            t22 / (t23 + t22.powi(2)).powf(0.25)
+        } else {
+            t22.abs().sqrt() * crate::sign(t22)
+        }) * uf[1] * t24;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t25 = -p.PlossL;
+    let t26 = P_L + t21 + t25;
+    let Q_S = p.Cd
+        * (if p.p_lam > 0.0 {
+            t26 / (t26.powi(2) + t23).powf(0.25)
+        } else {
+            t26.abs().sqrt() * crate::sign(t26)
+        }) * t24 * uf[0];
+    let Q_port = Q_D + Q_S;
+    let t27 = Q_port.powi(2);
+    let A_port = uf[1] + uf[0];
+    let t28 = 1.0 / A_port.max(1e-6);
+    let t29 = phi_i.sin();
+    let t30 = t7 + t4 + t6 + plate_2;
+    let t31 = p.rp.powi(2);
+    let t32 = t5 * phi_d * t0 - t3 * theta_d * t29;
+    let t33 = t29.powi(2);
+    let t34 = t5 * phi_d * t3 + t0 * theta_d * t29;
+    let t35 = t5 * t32 * t0 + t33 * phi_d + t5 * t3 * t34;
+    let t36 = (2.0 * (1.0 - 2.0 * t14) * p.R * p.r + t9 + t13 + 2.0 * t3 * rK_3 * t15
+        + t16 + t10 * (-1.0 + t11))
+        .sqrt();
+    let t37 = p.R * t3;
+    let LC1 = p.LYtoVP - p.LC2 - (t36 + t37 + p.Lp1 + t18);
+    let z = t8 + t36 + t37 + t18 - t19;
+    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
+    let t38 = -(t5 * t3 * theta_d) - phi_d * t0 * t29;
+    let t39 = t5 * t0 * theta_d - phi_d * t3 * t29;
+    let t40 = t39 * t0 - t3 * t38;
+    let t41 = V.powi(2) / p.Ac.powi(2) + 3.0 * t31;
+    let t42 = theta_d.powi(2);
+    let t43 = phi_d.powi(2);
+    let t44 = 2.0 * phi_d * t3 * theta_d * t29 - phi_dd * t0 * t29 - t5 * t42 * t0
+        - t5 * t3 * theta_dd - t5 * t43 * t0;
+    let t45 = t5 * t0 * theta_dd - t5 * t43 * t3 - 2.0 * phi_d * t0 * theta_d * t29
+        - phi_dd * t3 * t29 - t5 * t42 * t3;
+    let t46 = t0 * t45 - t39 * t3 * theta_d - t0 * theta_d * t38 - t3 * t44;
+    let t47 = t5 * phi_dd * t0 - 2.0 * t5 * phi_d * t3 * theta_d - t42 * t0 * t29
+        - t3 * theta_dd * t29 - t43 * t0 * t29;
+    let t48 = t0 * theta_dd * t29 + 2.0 * t5 * phi_d * t0 * theta_d + t5 * phi_dd * t3
+        - t43 * t3 * t29 - t42 * t3 * t29;
+    let t49 = t5 * t47 * t0 + t5 * t3 * t48 + phi_dd * t33 + t5 * t0 * theta_d * t34
+        + 2.0 * t5 * t43 * t29 - t32 * phi_d * t0 * t29 - t5 * t32 * t3 * theta_d
+        - phi_d * t3 * t34 * t29;
+    let t50 = t46 * t0 * t29 + t5 * phi_d * t0 * t40 + t5 * t42 * t3 * t29
+        + t33 * phi_d * t0 * theta_d - t5 * t0 * theta_dd * t29 - t49 * t3
+        - phi_d * t0 * theta_d * t12 - t3 * theta_d * t40 * t29 - t35 * t0 * theta_d;
+    let t51 = t33 * phi_d * t3 * theta_d + t46 * t3 * t29 + t0 * theta_d * t40 * t29
+        + t5 * phi_d * t3 * t40 + t49 * t0 - phi_d * t3 * theta_d * t12
+        - t5 * t3 * theta_dd * t29 - t35 * t3 * theta_d - t5 * t42 * t0 * t29;
+    let t52 = 2.0 * t5 * phi_d * theta_d * t29 + t46 * t5 + t33 * theta_dd
+        - phi_d * t40 * t29;
+    let t53 = 0.08333333333333333 * t41 * (t5 * t50 * t0 + t5 * t51 * t3 - t52 * t29)
+        * p.rho * V + 0.08333333333333333 * t41 * t35 * p.rho * V * t40
+        - 0.5 * t31 * t35 * p.rho * V * t40;
+    let t54 = 0.08333333333333333 * t41 * p.rho * V
+        * (t51 * t3 * t29 + t5 * t52 + t50 * t0 * t29)
+        + 0.08333333333333333 * t41 * t35 * p.rho * V * theta_d * t29
+        - 0.5 * t31 * t35 * p.rho * V * theta_d * t29;
+    let t55 = -(p.LC2 * t0);
+    let t56 = -(t5 * p.r * t3);
+    let t57 = p.LYtoVP * t0;
+    let oil_cg_3 = t55 + p.Ry + t56 + t57 + p.Lis;
+    let t58 = -oil_cg_3;
+    let t59 = t55 + p.Ry + t58 + t56 + t57 + p.Lis;
+    let t60 = p.Ry + t58 + t56 + t57 + p.Lis;
+    let PS = P_L + t25;
+    let PD = p.PlossH + P_H;
+    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
+    let t61 = P_port + t1;
+    let t62 = p.Ac * t0 * t2 * (t7 + t6 + rI_2 - t3 * p.Lp1 - t19 * t3) + t5 * lf[15]
+        + (lf[14] * t0 + lf[12] * t3 * t29 + t5 * t3 * lf[13]) * t30
+        + p.Ac * t3 * (p.Ry + t58 + t19 * t0 + t56 + p.Ry * t0 + t0 * p.Lp1 + p.Lis) * t2
+        - t20 * p.rho * t27 * t0 * t28 - (t5 * t54 - t53 * t29)
+        - (lf[12] * t0 * t29 + t5 * t0 * lf[13] - lf[14] * t3) * t59
+        - p.rho * t3 * t27 * t60 * t28 - t3 * t60 * t61 * A_port
+        - t20 * t61 * t0 * A_port;
+    let t63 = t51 * t0 - t50 * t3;
+    let t64 = t5 * lf[12] - lf[13] * t29;
+    let t65 = lf[17] * t0 + lf[15] * t3 * t29
+        - (t53 * t5 * t3 + t54 * t3 * t29 + 0.5 * t63 * t31 * p.rho * t0 * V)
+        - t30 * t64;
+    let t66 = t59 * t64 + lf[15] * t0 * t29 - lf[17] * t3
+        - (t54 * t0 * t29 + t53 * t5 * t0 - 0.5 * t63 * t31 * p.rho * t3 * V);
+    ([1.0], [-(t5 * t65 * t3 + t5 * t0 * t66 - t62 * t29)])
+}
+/// Reactions `reactions_i_11`, one of the family over `i`.
+///
+/// The coefficients and right-hand sides of block `reactions_i_11`: rows are
+/// - `oil`: moment balance along Dp.e3
+///
+/// columns are
+/// - `walls`: moment along Dp.e3.
+///
+/// Source: `model-dsl/models/pump.bax:681`. Operations: 461.
+#[must_use]
+pub fn reactions_i_11_system(
+    p: &crate::Params,
+    q: &crate::Coords,
+    _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     i: usize,
-) -> [f64; 12] {
+) -> ([f64; 1], [f64; 1]) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let i = i as f64;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t0 = phi_i.cos();
+    let t1 = theta.cos();
+    let t2 = -(p.LC2 * t1);
+    let t3 = theta.sin();
+    let t4 = -(t0 * p.r * t3);
+    let t5 = p.LYtoVP * t1;
+    let oil_cg_3 = t2 + p.Ry + t4 + t5 + p.Lis;
+    let t6 = phi_i.sin();
+    let t7 = t0 * lf[12] - lf[13] * t6;
+    let t8 = t0 * t1 * theta_d - phi_d * t3 * t6;
+    let t9 = -(t0 * t3 * theta_d) - phi_d * t1 * t6;
+    let t10 = theta_d.powi(2);
+    let t11 = phi_d.powi(2);
+    let t12 = 2.0 * phi_d * t3 * theta_d * t6 - phi_dd * t1 * t6 - t0 * t10 * t1
+        - t0 * t3 * theta_dd - t0 * t11 * t1;
+    let t13 = t0 * t1 * theta_dd - t0 * t11 * t3 - 2.0 * phi_d * t1 * theta_d * t6
+        - phi_dd * t3 * t6 - t0 * t10 * t3;
+    let t14 = t1 * t13 - t8 * t3 * theta_d - t1 * theta_d * t9 - t3 * t12;
+    let t15 = t0 * phi_d * t1 - t3 * theta_d * t6;
+    let t16 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t3 * theta_d - t10 * t1 * t6
+        - t3 * theta_dd * t6 - t11 * t1 * t6;
+    let t17 = t1 * theta_dd * t6 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t3
+        - t11 * t3 * t6 - t10 * t3 * t6;
+    let t18 = t6.powi(2);
+    let t19 = t0 * phi_d * t3 + t1 * theta_d * t6;
+    let t20 = t0 * t16 * t1 + t0 * t3 * t17 + phi_dd * t18 + t0 * t1 * theta_d * t19
+        + 2.0 * t0 * t11 * t6 - t15 * phi_d * t1 * t6 - t0 * t15 * t3 * theta_d
+        - phi_d * t3 * t19 * t6;
+    let t21 = t0.powi(2);
+    let t22 = t8 * t1 - t3 * t9;
+    let t23 = t0 * t15 * t1 + t18 * phi_d + t0 * t3 * t19;
+    let t24 = t14 * t1 * t6 + t0 * phi_d * t1 * t22 + t0 * t10 * t3 * t6
+        + t18 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t6 - t20 * t3
+        - phi_d * t1 * theta_d * t21 - t3 * theta_d * t22 * t6 - t23 * t1 * theta_d;
+    let t25 = t18 * phi_d * t3 * theta_d + t14 * t3 * t6 + t1 * theta_d * t22 * t6
+        + t0 * phi_d * t3 * t22 + t20 * t1 - phi_d * t3 * theta_d * t21
+        - t0 * t3 * theta_dd * t6 - t23 * t3 * theta_d - t0 * t10 * t1 * t6;
+    let t26 = t25 * t1 - t24 * t3;
+    let t27 = p.rp.powi(2);
+    let t28 = (0.5 * theta).sin().powi(2);
+    let t29 = -p.r.powi(2);
+    let t30 = t3.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t31 = -(t30 * rK_3.powi(2));
+    let t32 = p.r - p.R * t1;
+    let t33 = p.LCR.powi(2);
+    let t34 = p.R.powi(2);
+    let t35 = (2.0 * (1.0 - 2.0 * t28) * p.R * p.r + t29 + t31 + 2.0 * t3 * rK_3 * t32
+        + t33 + t34 * (-1.0 + t30))
+        .sqrt();
+    let t36 = p.R * t3;
+    let t37 = -(t1 * rK_3);
+    let LC1 = p.LYtoVP - p.LC2 - (t35 + t36 + p.Lp1 + t37);
+    let t38 = -p.Ry;
+    let t39 = t29 + t34 * (-1.0 + t30 * t21) + t31
+        + 2.0 * (1.0 - 2.0 * t28 * t21) * p.R * p.r + 2.0 * t0 * t3 * rK_3 * t32 + t33;
+    let z = t38 + t35 + t36 + t37 - (t38 + t0 * p.R * t3 + t39.sqrt() + t37);
+    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
+    let t40 = V.powi(2) / p.Ac.powi(2) + 3.0 * t27;
+    let t41 = 2.0 * t0 * phi_d * theta_d * t6 + t14 * t0 + t18 * theta_dd
+        - phi_d * t22 * t6;
+    let t42 = 0.08333333333333333 * t40 * p.rho * V
+        * (t25 * t3 * t6 + t0 * t41 + t24 * t1 * t6)
+        + 0.08333333333333333 * t40 * t23 * p.rho * V * theta_d * t6
+        - 0.5 * t27 * t23 * p.rho * V * theta_d * t6;
+    let t43 = 0.08333333333333333 * t40 * (t0 * t24 * t1 + t0 * t25 * t3 - t41 * t6)
+        * p.rho * V + 0.08333333333333333 * t40 * t23 * p.rho * V * t22
+        - 0.5 * t27 * t23 * p.rho * V * t22;
+    let t44 = t0 * lf[16] * t1 + (t2 + p.Ry + t4 + t5 + p.Lis - oil_cg_3) * t7
+        + lf[15] * t1 * t6
+        - (t42 * t1 * t6 + t43 * t0 * t1 - 0.5 * t26 * t27 * p.rho * t3 * V);
+    let t45 = p.LC2 * t3;
+    let t46 = -(t0 * p.r * t1);
+    let plate_2 = -(t3 * p.LYtoVP);
+    let oil_cg_2 = t45 + t46 + plate_2;
+    let t47 = t0 * lf[16] * t3 + lf[15] * t3 * t6
+        - (t43 * t0 * t3 + t42 * t3 * t6 + 0.5 * t26 * t27 * p.rho * t1 * V)
+        - (t45 + t46 + plate_2 - oil_cg_2) * t7;
+    ([1.0], [-(t1 * t47 - t44 * t3)])
+}
+/// Reactions `reaction sums over i`, one of the family over `i`.
+///
+/// A member's joint reactions and loads on `main_shaft`, `barrel`, `yoke`: force, then moment about the CG, in A, each summed over the members.
+///
+/// Source: `model-dsl/models/pump.bax:180`. Operations: 439.
+#[must_use]
+pub fn reaction_sums_i(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xf: &[f64],
+    xg: &[f64],
+    uf: &[f64],
+    _ug: &[f64],
+    lf: &[f64],
+    i: usize,
+) -> [f64; 18] {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let t0 = -lf[12] - lf[0];
-    let t1 = -lf[13] - lf[1];
-    let t2 = -lf[14] - lf[2];
+    let t0 = -lf[18] - lf[0];
+    let t1 = -lf[19] - lf[1];
+    let t2 = -lf[20] - lf[2];
     let t3 = p.rwmsz - p.r5z;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t4 = phi_i.cos();
-    let t5 = phi_i.sin();
-    let rE_1 = p.r * t5;
-    let t6 = rE_1 - p.R * t5;
-    let t7 = theta.sin();
-    let t8 = t7.powi(2);
-    let t9 = t4.powi(2);
+    let t4 = 1.0 / p.N;
+    let t5 = std::f64::consts::TAU * (-1.0 + i) * t4;
+    let phi_i = t5 + phi;
+    let t6 = phi_i.cos();
+    let t7 = phi_i.sin();
+    let rE_1 = p.r * t7;
+    let t8 = rE_1 - p.R * t7;
+    let t9 = theta.sin();
+    let t10 = t9.powi(2);
+    let t11 = t6.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t10 = theta.cos();
-    let t11 = p.R.powi(2) * (-1.0 + t8 * t9)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t9) * p.R * p.r
-        + 2.0 * t4 * t7 * rK_3 * (p.r - p.R * t10) + p.LCR.powi(2) - p.r.powi(2)
-        - t8 * rK_3.powi(2);
-    let t12 = t4 * p.R * t7 + t11.sqrt() - p.Ry - t10 * rK_3;
-    let t13 = t12 * t10;
-    let t14 = -(t4 * p.r * t7);
-    let t15 = p.Ry * t10;
-    let rE_3 = p.Ry + t13 + t14 + t15 + p.Lis;
-    let t16 = -(t4 * p.r * t10);
-    let t17 = -(t12 * t7);
-    let rI_2 = -(p.Ry * t7);
-    let t18 = t16 + t17 + rI_2 + t4 * p.R;
-    let t19 = 1.0 / (t6.powi(2) + rE_3.powi(2) + t18.powi(2)).sqrt();
-    let t20 = lf[8] * t5 - lf[24] - lf[7] * t4;
-    let t21 = -lf[25];
-    let t22 = -(t4 * lf[8] * t10);
-    let t23 = -(lf[7] * t10 * t5);
-    let t24 = -(lf[7] * t7 * t5);
-    let t25 = -lf[26];
-    let t26 = -(t4 * lf[8] * t7);
-    let t27 = p.LYtoVP - p.LC2;
-    let t28 = t7 * p.rOSz;
-    let t29 = t21 + t22 + t23;
-    let t30 = -(p.Ry + t10 * p.rOSz + p.Lis);
-    let t31 = p.Ry + t13 + t30 + t14 + t15 + t10 * p.rWP + p.Lis;
-    let t32 = t16 + t28 + t17 + rI_2 - t7 * p.rWP;
-    let t33 = t24 + t25 + t26;
-    let t34 = p.Ac * xf[0] * t10 * (t16 + t28 - t7 * t27) + lf[10] * t5 + t32 * t33
-        + p.Ac * xf[0] * (p.Ry + t10 * t27 + t30 + t14 + p.Lis) * t7 - lf[27]
-        - t4 * lf[9] - t29 * t31;
-    let t35 = lf[11] * t7 + t20 * t31 - lf[9] * t10 * t5 - lf[28]
-        - p.Ac * p.r * xf[0] * t10 * t5 - t4 * t10 * lf[10] - p.r * t33 * t5;
-    let t36 = t29 * p.r * t5 - lf[29] - p.Ac * p.r * xf[0] * t7 * t5 - t20 * t32
-        - lf[11] * t10 - lf[9] * t7 * t5 - t4 * t7 * lf[10];
+    let t12 = theta.cos();
+    let t13 = p.R.powi(2) * (-1.0 + t10 * t11)
+        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t11) * p.R * p.r
+        + 2.0 * t6 * t9 * rK_3 * (p.r - p.R * t12) + p.LCR.powi(2) - p.r.powi(2)
+        - t10 * rK_3.powi(2);
+    let t14 = t6 * p.R * t9 + t13.sqrt() - p.Ry - t12 * rK_3;
+    let t15 = t14 * t12;
+    let t16 = -(t6 * p.r * t9);
+    let t17 = p.Ry * t12;
+    let rE_3 = p.Ry + t15 + t16 + t17 + p.Lis;
+    let t18 = -(t6 * p.r * t12);
+    let t19 = -(t14 * t9);
+    let rI_2 = -(p.Ry * t9);
+    let t20 = t18 + t19 + rI_2 + t6 * p.R;
+    let t21 = 1.0 / (t8.powi(2) + rE_3.powi(2) + t20.powi(2)).sqrt();
+    let t22 = -lf[30];
+    let t23 = -(lf[7] * t6);
+    let t24 = -(t6 * lf[12]);
+    let t25 = lf[8] * t7;
+    let t26 = lf[13] * t7;
+    let t27 = -lf[31];
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t28 = -p.p_case;
+    let t29 = -p.PlossL;
+    let PSg = P_L + t28 + t29;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let PDg = p.PlossH + P_H + t28;
+    let t30 = uf[2] * PSg + uf[3] * PDg;
+    let t31 = -(t6 * t12 * lf[13]);
+    let t32 = -(t6 * lf[8] * t12);
+    let t33 = -(lf[12] * t12 * t7);
+    let t34 = -(lf[7] * t12 * t7);
+    let t35 = lf[14] * t9;
+    let t36 = -(lf[14] * t12);
+    let t37 = -(lf[7] * t9 * t7);
+    let t38 = -lf[32];
+    let t39 = -(t6 * lf[8] * t9);
+    let t40 = -(t6 * t9 * lf[13]);
+    let t41 = -(lf[12] * t9 * t7);
+    let t42 = -(p.Ry + t12 * p.rOSz + p.Lis);
+    let t43 = p.LYtoVP * t12;
+    let t44 = p.R3 + p.R2;
+    let t45 = t5 + std::f64::consts::PI * t4 + phi;
+    let t46 = t45.cos();
+    let t47 = -(0.5 * t44 * t9 * t46);
+    let t48 = t9 * p.rOSz;
+    let plate_2 = -(t9 * p.LYtoVP);
+    let t49 = p.LC2 * t9 + t18 + t48 + plate_2;
+    let t50 = t36 + t40 + t41;
+    let t51 = t27 + t32 + t34;
+    let t52 = p.Ry + t15 + t42 + t16 + t17 + t12 * p.rWP + p.Lis;
+    let t53 = -(0.5 * t44 * t12 * t46);
+    let t54 = p.Ry + t42 + t16 + t43 + p.Lis - p.LC2 * t12;
+    let t55 = t31 + t33 + t35;
+    let t56 = t18 + t48 + t19 + rI_2 - t9 * p.rWP;
+    let t57 = t37 + t38 + t39;
+    let t58 = t49 * t50 + lf[10] * t7 + t56 * t57 + lf[16] * t7
+        - t30 * (p.Ry + t42 + t43 + t47 + p.Lis) * t9 - t6 * lf[15] - lf[33] - t6 * lf[9]
+        - t51 * t52 - t30 * (t53 + t48 + plate_2) * t12 - t54 * t55;
+    let t59 = t24 + t26;
+    let t60 = t45.sin();
+    let t61 = t22 + t23 + t25;
+    let t62 = lf[17] * t9 + t54 * t59 + lf[11] * t9 + 0.5 * t44 * t30 * t12 * t60
+        + t61 * t52 - lf[15] * t12 * t7 - lf[9] * t12 * t7 - lf[34] - t6 * lf[16] * t12
+        - t6 * t12 * lf[10] - t50 * p.r * t7 - p.r * t57 * t7;
+    let t63 = t51 * p.r * t7 + t55 * p.r * t7 + 0.5 * t44 * t30 * t9 * t60 - lf[35]
+        - lf[17] * t12 - t61 * t56 - lf[11] * t12 - lf[15] * t9 * t7 - t6 * lf[16] * t9
+        - lf[9] * t9 * t7 - t49 * t59 - t6 * t9 * lf[10];
+    let F_web_2 = -(t30 * t9);
+    let A_port = uf[1] + uf[0];
+    let PS = P_L + t29;
+    let PD = p.PlossH + P_H;
+    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
+    let t64 = P_port + t28;
+    let F_web_3 = t30 * t12;
+    let t65 = t9 * p.rvpz;
+    let t66 = -(p.Ry + t12 * p.rvpz + p.Lis);
+    let t67 = (t18 + t65 + plate_2) * t64 * t12 * A_port
+        + t30 * (t53 + t65 + plate_2) * t12
+        + t9 * t64 * (t66 + p.Ry + t16 + t43 + p.Lis) * A_port
+        + t30 * (t66 + p.Ry + t43 + t47 + p.Lis) * t9;
+    let t68 = -p.rvpx;
+    let web_1 = 0.5 * t44 * t60;
+    let t69 = t68 + web_1;
+    let t70 = t68 + rE_1;
     [
         t0,
         t1,
         t2,
-        t1 * t3 - t4 * p.R * t2 - t19 * t6 * lf[3] - lf[15],
-        -(t18 * t19 * lf[3]) - p.R * t2 * t5 - lf[16] - t0 * t3,
-        t1 * p.R * t5 + t4 * p.R * t0 - lf[17] - t19 * rE_3 * lf[3],
-        t20,
-        t21 + t22 + t23 - p.Ac * xf[0] * t7,
-        t24 + t25 + t26 + p.Ac * xf[0] * t10,
-        t34,
-        t35,
-        t36,
+        t1 * t3 - t6 * p.R * t2 - t21 * t8 * lf[3] - lf[21],
+        -(t20 * t21 * lf[3]) - p.R * t2 * t7 - lf[22] - t0 * t3,
+        t1 * p.R * t7 + t6 * p.R * t0 - lf[23] - t21 * rE_3 * lf[3],
+        t22 + t23 + t24 + t25 + t26,
+        t27 + t30 * t9 + t31 + t32 + t33 + t34 + t35,
+        t36 + t37 + t38 + t39 + t40 + t41 - t30 * t12,
+        t58,
+        t62,
+        t63,
+        0.0,
+        F_web_2 - t9 * t64 * A_port,
+        t64 * t12 * A_port + F_web_3,
+        t67,
+        -(t30 * t69 * t12) - t70 * t64 * t12 * A_port,
+        -(t70 * t9 * t64 * A_port) - t30 * t69 * t9,
     ]
 }
 /// Reactions `reactions_global_0`.
@@ -1758,12 +3054,12 @@ pub fn reaction_sums_i(
 /// - `needle_front`: force along D.e1
 /// - `barrel_pins`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 2379.
+/// Source: `model-dsl/models/pump.bax:111`. Operations: 2610.
 #[must_use]
 pub fn reactions_global_0_system(
     p: &crate::Params,
     q: &crate::Coords,
-    _xg: &[f64],
+    xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
     lg: &[f64],
@@ -2041,49 +3337,103 @@ pub fn reactions_global_0_system(
     let t165 = t151 * p.Iim213 + 0.5 * t8 * theta_d * t161 + p.Iim233 * t152
         - 0.5 * t142 * t8 * p.Iim222 * theta_d;
     let t166 = -(-lg[76] - (t8 * t164 * t2 + t4 * t163 * t2 - t165 * t5) - t47 * lg[72]);
-    let t167 = t53 - p.rB4toBz * t17;
-    let t168 = t3 * t16 * theta_d - phi_d * t17 * t0;
-    let t169 = -(phi_d * t16 * t0) - t17 * t3 * theta_d;
-    let t170 = t168 * t16 - t169 * t17;
-    let t171 = t3 * t16 * theta_dd - t73 * t17 * t3 - phi_dd * t17 * t0
+    let t167 = -p.zeta_2;
+    let zeta_k = std::f64::consts::PI + t167 - p.zeta_1;
+    let t168 = p.R3 - p.R4;
+    let t169 = t168.powi(2);
+    let t170 = p.R4 + p.R3;
+    let t171 = -(t72 * p.rho * t169 * t170);
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let t172 = -p.p_case;
+    let PDg = p.PlossH + P_H + t172;
+    let t173 = t171 + 6.0 * p.R3 * PDg;
+    let t174 = p.R1 - p.R2;
+    let t175 = t174.powi(2);
+    let t176 = t175 * (p.R1 + p.R2) * t72 * p.rho;
+    let t177 = p.R1 + 2.0 * p.R2;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let PSg = P_L + t172 - p.PlossL;
+    let t178 = t171 + 6.0 * p.R3 * PSg;
+    let F_film = 0.08333333333333333 * zeta_k * t168 * t173
+        + 0.08333333333333333 * zeta_k * (t176 + 2.0 * t177 * PDg) * t174
+        + 0.08333333333333333 * zeta_k * t168 * t178
+        + 0.08333333333333333 * zeta_k * (t176 + 2.0 * t177 * PSg) * t174;
+    let t179 = p.g * p.Mos + lg[91] + F_film * t17 + lg[85] + lg[97] + rs[7] + lg[79]
+        - p.Mos * (t73 * t17 * p.rOSz - t16 * p.rOSz * theta_dd);
+    let t180 = -(lg[80] + lg[98] + lg[86] + rs[8] + lg[92] - F_film * t16
+        - p.Mos * (-(t73 * t16 * p.rOSz) - t17 * p.rOSz * theta_dd));
+    let t181 = t53 - p.rB4toBz * t17;
+    let t182 = t3 * t16 * theta_d - phi_d * t17 * t0;
+    let t183 = -(phi_d * t16 * t0) - t17 * t3 * theta_d;
+    let t184 = t182 * t16 - t183 * t17;
+    let t185 = t3 * t16 * theta_dd - t73 * t17 * t3 - phi_dd * t17 * t0
         - 2.0 * phi_d * t16 * t0 * theta_d - t72 * t17 * t3;
-    let t172 = 2.0 * phi_d * t17 * t0 * theta_d - t73 * t3 * t16 - t72 * t3 * t16
+    let t186 = 2.0 * phi_d * t17 * t0 * theta_d - t73 * t3 * t16 - t72 * t3 * t16
         - t17 * t3 * theta_dd - phi_dd * t16 * t0;
-    let t173 = t171 * t16 - t169 * t16 * theta_d - t172 * t17 - t168 * t17 * theta_d;
-    let t174 = t60 * phi_d + t114 * t17 * t3 + t3 * t16 * t116;
-    let t175 = t114 * t3 * t16 * theta_d + t115 * t3 * t16 + phi_dd * t60
+    let t187 = t185 * t16 - t183 * t16 * theta_d - t186 * t17 - t182 * t17 * theta_d;
+    let t188 = t60 * phi_d + t114 * t17 * t3 + t3 * t16 * t116;
+    let t189 = t114 * t3 * t16 * theta_d + t115 * t3 * t16 + phi_dd * t60
         + 2.0 * t72 * t3 * t0 + t17 * t3 * t117 - t114 * phi_d * t17 * t0
         - t17 * t3 * t116 * theta_d - phi_d * t16 * t116 * t0;
-    let t176 = phi_d * t170 * t17 * t3 + t17 * t173 * t0 + t170 * t16 * t0 * theta_d
-        + t175 * t16 + t60 * phi_d * t17 * theta_d - t73 * t3 * t16 * t0
-        - phi_d * t63 * t17 * theta_d - t17 * theta_d * t174 - t17 * t3 * t0 * theta_dd;
-    let t177 = 2.0 * phi_d * t3 * t0 * theta_d + t173 * t3 + t60 * theta_dd
-        - phi_d * t170 * t0;
-    let t178 = t73 * t17 * t3 * t0 + t173 * t16 * t0 + t60 * phi_d * t16 * theta_d
-        + phi_d * t170 * t3 * t16 - t16 * theta_d * t174 - t17 * t175
-        - phi_d * t63 * t16 * theta_d - t170 * t17 * t0 * theta_d
+    let t190 = phi_d * t184 * t17 * t3 + t17 * t187 * t0 + t184 * t16 * t0 * theta_d
+        + t189 * t16 + t60 * phi_d * t17 * theta_d - t73 * t3 * t16 * t0
+        - phi_d * t63 * t17 * theta_d - t17 * theta_d * t188 - t17 * t3 * t0 * theta_dd;
+    let t191 = 2.0 * phi_d * t3 * t0 * theta_d + t187 * t3 + t60 * theta_dd
+        - phi_d * t184 * t0;
+    let t192 = t73 * t17 * t3 * t0 + t187 * t16 * t0 + t60 * phi_d * t16 * theta_d
+        + phi_d * t184 * t3 * t16 - t16 * theta_d * t188 - t17 * t189
+        - phi_d * t63 * t16 * theta_d - t184 * t17 * t0 * theta_d
         - t3 * t16 * t0 * theta_dd;
-    let t179 = t17 * t0 * t176 + t177 * t3 + t178 * t16 * t0;
-    let t180 = p.Ios13 * t174 + p.Ios11 * t170 - p.Ios12 * t0 * theta_d;
-    let t181 = t17 * t3 * t176 + t178 * t3 * t16 - t177 * t0;
-    let t182 = t16 * t176 - t178 * t17;
-    let t183 = p.Ios13 * t170 + p.Ios33 * t174 - p.Ios23 * t0 * theta_d;
-    let t184 = p.Ios12 * t179 + t174 * t180 + p.Ios22 * t181 + p.Ios23 * t182
-        - t170 * t183;
-    let t185 = p.Ios23 * t174 + p.Ios12 * t170 - p.Ios22 * t0 * theta_d;
-    let t186 = p.Ios12 * t181 + p.Ios11 * t179 + p.Ios13 * t182 - t174 * t185
-        - t183 * t0 * theta_d;
-    let t187 = p.Ry + t51 + p.rB4toBz * t16 + p.Lis;
-    let t188 = t56 * lg[92] + t167 * lg[98] + lg[86] * t58 + lg[80] * t54 + lg[93]
-        + lg[99] + lg[81] + rs[9] + lg[87] - (t186 * t3 - t184 * t0) - t55 * lg[91]
-        - t52 * lg[79] - t187 * lg[97] - lg[85] * t57;
-    let t189 = p.Ios23 * t181 + t0 * theta_d * t180 + p.Ios33 * t182 + p.Ios13 * t179
-        + t170 * t185;
-    let t190 = t55 * lg[90] + lg[84] * t57 + lg[82] + lg[94] + lg[96] * t187 + lg[88]
+    let t193 = t17 * t0 * t190 + t191 * t3 + t192 * t16 * t0;
+    let t194 = p.Ios13 * t188 + p.Ios11 * t184 - p.Ios12 * t0 * theta_d;
+    let t195 = t17 * t3 * t190 + t192 * t3 * t16 - t191 * t0;
+    let t196 = t16 * t190 - t192 * t17;
+    let t197 = p.Ios13 * t184 + p.Ios33 * t188 - p.Ios23 * t0 * theta_d;
+    let t198 = p.Ios12 * t193 + t188 * t194 + p.Ios22 * t195 + p.Ios23 * t196
+        - t184 * t197;
+    let t199 = p.Ios23 * t188 + p.Ios12 * t184 - p.Ios22 * t0 * theta_d;
+    let t200 = p.Ios12 * t195 + p.Ios11 * t193 + p.Ios13 * t196 - t188 * t199
+        - t197 * t0 * theta_d;
+    let t201 = p.Ry + t51 + p.rB4toBz * t16 + p.Lis;
+    let a_S = 0.5 * (std::f64::consts::PI + t167 + p.zeta_1);
+    let t202 = p.R1.powi(2);
+    let t203 = 3.0 * p.R2.powi(2);
+    let t204 = 2.0 * p.R1 * p.R2 + t202 + t203;
+    let t205 = t175 * t72 * p.rho * (4.0 * p.R1 * p.R2 + 3.0 * t202 + t203);
+    let t206 = p.R4 + 2.0 * p.R3;
+    let t207 = -(2.0 * (7.0 * p.R4 * p.R3 + 4.0 * p.R3.powi(2) + 4.0 * p.R4.powi(2))
+        * t72 * p.rho * t169);
+    let t208 = -(15.0 * t72 * p.rho * t169 * t170);
+    let t209 = 0.016666666666666666 * zeta_k * (5.0 * t204 * PDg + t205) * t174
+        + 0.08333333333333333 * zeta_k * (30.0 * p.R3 * t206 * PDg + t207) * t168 * t173
+            / (90.0 * p.R3 * PDg + t208);
+    let t210 = 0.016666666666666666 * zeta_k * (5.0 * t204 * PSg + t205) * t174
+        + 0.08333333333333333 * zeta_k * t168 * (t207 + 30.0 * p.R3 * PSg * t206) * t178
+            / (t208 + 90.0 * p.R3 * PSg) - t209;
+    let t211 = (0.5 * zeta_k).sin();
+    let t212 = 1.0 / zeta_k;
+    let plate_2 = -(t17 * p.LYtoVP);
+    let t213 = t56 * lg[92] + t181 * lg[98] + 2.0 * a_S.cos() * t210 * t211 * t212
+        + lg[86] * t58 + lg[80] * t54 + lg[93] + lg[99] + lg[81] + rs[9] + lg[87]
+        - (t200 * t3 - t198 * t0) - t55 * lg[91] - t52 * lg[79] - t201 * lg[97]
+        - F_film * (p.Ry + t51 + p.LYtoVP * t16 + p.Lis) * t17 - lg[85] * t57
+        - F_film * t16 * (t53 + plate_2);
+    let w_barrel = (t16 * t188 + t184 * t17 * t0 - t17 * t3 * t0 * theta_d) * t16
+        - t17 * (t184 * t16 * t0 - t17 * t188 - t3 * t16 * t0 * theta_d);
+    let t214 = p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4);
+    let t215 = 1.0 / p.h_leak;
+    let t216 = p.Ios23 * t195 + t0 * theta_d * t194 + p.Ios33 * t196 + p.Ios13 * t193
+        + t184 * t199;
+    let u_S_1 = a_S.sin();
+    let t217 = t55 * lg[90] + lg[84] * t57
+        + 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t17 * t214 * t215 + lg[82]
+        + 2.0 * t210 * t211 * t212 * t16 * u_S_1 + lg[94] + lg[96] * t201 + lg[88]
         + lg[100] + rs[10] + lg[78] * t52
-        - (t184 * t3 * t16 + t186 * t16 * t0 - t189 * t17);
-    let t191 = lg[83] + lg[89] + rs[11] + lg[95] + lg[101] - t167 * lg[96] - t56 * lg[90]
-        - lg[78] * t54 - lg[84] * t58 - (t189 * t16 + t186 * t17 * t0 + t184 * t17 * t3);
+        - (t198 * t3 * t16 + t200 * t16 * t0 - t216 * t17);
+    let t218 = lg[83] + lg[89] + rs[11] + lg[95] + 2.0 * t210 * t211 * t212 * t17 * u_S_1
+        + lg[101] - t181 * lg[96] - t56 * lg[90] - lg[78] * t54 - lg[84] * t58
+        - 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t16 * t214 * t215
+        - (t216 * t16 + t200 * t17 * t0 + t198 * t17 * t3);
     (
         [
             t6,
@@ -2248,13 +3598,11 @@ pub fn reactions_global_0_system(
             t166,
             -(lg[72] * t48 - (t4 * t163 * t5 + t165 * t2 + t8 * t164 * t5) - lg[77]),
             -(lg[96] + lg[78] + rs[6] + lg[84] + lg[90]),
-            -(p.g * p.Mos + lg[91] + lg[85] + lg[97] + rs[7] + lg[79]
-                - p.Mos * (t73 * t17 * p.rOSz - t16 * p.rOSz * theta_dd)),
-            -(lg[80] + lg[98] + lg[86] + rs[8] + lg[92]
-                - p.Mos * (-(t73 * t16 * p.rOSz) - t17 * p.rOSz * theta_dd)),
-            -t188,
-            -t190,
-            -t191,
+            -t179,
+            t180,
+            -t213,
+            -t217,
+            -t218,
         ],
     )
 }
@@ -2469,7 +3817,7 @@ pub fn reactions_global_7_system(
 /// columns are
 /// - `yoke_pin_suction`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:239`. Operations: 20.
+/// Source: `model-dsl/models/pump.bax:239`. Operations: 21.
 #[must_use]
 pub fn reactions_global_8_system(
     _p: &crate::Params,
@@ -2478,13 +3826,13 @@ pub fn reactions_global_8_system(
     _ug: &[f64],
     _sums: &[f64],
     lg: &[f64],
-    _rs: &[f64],
+    rs: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
     let phi = q.phi[0];
     let t0 = phi.sin();
     let t1 = phi.cos();
-    let t2 = t0 * lg[34] + lg[108] + lg[32] * t0 + lg[102] - t1 * lg[33] - lg[31] * t1
-        - lg[84] - lg[90] - lg[96];
+    let t2 = t0 * lg[34] + rs[12] + lg[108] + lg[32] * t0 + lg[102] - t1 * lg[33]
+        - lg[31] * t1 - lg[84] - lg[90] - lg[96];
     ([1.0], [-t2])
 }
 /// Reactions `reactions_global_9`.
@@ -2509,18 +3857,19 @@ pub fn reactions_global_8_system(
 /// - `link_pin_ram`: force along A.e3
 /// - `link_pin_yoke`: force along A.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:239`. Operations: 459.
+/// Source: `model-dsl/models/pump.bax:239`. Operations: 793.
 #[must_use]
 pub fn reactions_global_9_system(
     p: &crate::Params,
     q: &crate::Coords,
-    _xg: &[f64],
+    xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
     lg: &[f64],
-    _rs: &[f64],
+    rs: &[f64],
 ) -> ([f64; 24], [f64; 8]) {
     let phi = q.phi[0];
+    let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
@@ -2556,68 +3905,136 @@ pub fn reactions_global_9_system(
     let t27 = -lg[91];
     let t28 = -lg[85];
     let t29 = -lg[97];
-    let t30 = phi.cos();
-    let t31 = -(t30 * t0 * lg[34]);
-    let t32 = -(lg[32] * t30 * t0);
-    let t33 = -(lg[31] * t0 * t24);
-    let t34 = t6 * lg[35];
-    let t35 = t25 + t27 + t28 + t29 + lg[103] + lg[109] + p.g * p.Mvp + t31 + t32 + t33
-        + t34 - p.Mvp * (t26 * t6 * p.rvpz - t0 * p.rvpz * theta_dd);
-    let t36 = -(t6 * lg[33] * t24);
-    let t37 = -lg[98];
-    let t38 = -(t6 * t30 * lg[34]);
-    let t39 = -(lg[35] * t0);
-    let t40 = -(lg[31] * t6 * t24);
-    let t41 = -lg[92];
-    let t42 = -(lg[32] * t6 * t30);
-    let t43 = -lg[86];
-    let t44 = t36 + lg[110] + t37 + lg[104] + t38 + t39 + t40 + t41 + t42 + t43
+    let t30 = -p.zeta_2;
+    let zeta_k = std::f64::consts::PI + t30 - p.zeta_1;
+    let t31 = p.R3 - p.R4;
+    let t32 = phi_d.powi(2);
+    let t33 = t31.powi(2);
+    let t34 = p.R4 + p.R3;
+    let t35 = -(t32 * p.rho * t33 * t34);
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let t36 = -p.p_case;
+    let PDg = p.PlossH + P_H + t36;
+    let t37 = t35 + 6.0 * p.R3 * PDg;
+    let t38 = p.R1 - p.R2;
+    let t39 = t38.powi(2);
+    let t40 = t39 * (p.R1 + p.R2) * t32 * p.rho;
+    let t41 = p.R1 + 2.0 * p.R2;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let PSg = P_L + t36 - p.PlossL;
+    let t42 = t35 + 6.0 * p.R3 * PSg;
+    let F_film = 0.08333333333333333 * zeta_k * t31 * t37
+        + 0.08333333333333333 * zeta_k * (t40 + 2.0 * t41 * PDg) * t38
+        + 0.08333333333333333 * zeta_k * t31 * t42
+        + 0.08333333333333333 * zeta_k * (t40 + 2.0 * t41 * PSg) * t38;
+    let t43 = p.theta_L.sin();
+    let t44 = phi.cos();
+    let t45 = -(t44 * t0 * lg[34]);
+    let t46 = -(lg[32] * t44 * t0);
+    let t47 = -(lg[31] * t0 * t24);
+    let t48 = t6 * lg[35];
+    let t49 = t25 + t27 + t28 + t29 + lg[103] + lg[109] + p.g * p.Mvp + rs[13] + t45
+        + t46 + t47 + t48 - p.Mvp * (t26 * t6 * p.rvpz - t0 * p.rvpz * theta_dd)
+        - F_film * t6 - p.A_hose * t43 * PDg - p.A_hose * PSg * t43;
+    let t50 = p.theta_L.cos();
+    let t51 = -(t6 * lg[33] * t24);
+    let t52 = -lg[98];
+    let t53 = -(t6 * t44 * lg[34]);
+    let t54 = -(lg[35] * t0);
+    let t55 = -(lg[31] * t6 * t24);
+    let t56 = -lg[92];
+    let t57 = -(lg[32] * t6 * t44);
+    let t58 = -lg[86];
+    let t59 = p.A_hose * t50 * PDg + t51 + p.A_hose * PSg * t50 + lg[110] + F_film * t0
+        + t52 + lg[104] + t53 + t54 + rs[14] + t55 + t56 + t57 + t58
         - (-(t26 * t0 * p.rvpz) - t6 * p.rvpz * theta_dd) * p.Mvp;
-    let t45 = t37 + t39;
-    let t46 = t9 - p.rB4toBz * t6;
-    let t47 = t25 + t27 + t31;
-    let t48 = t1 + p.Ry + p.rB3StoBz * t0 + p.Lis;
-    let t49 = t29 + t34;
-    let t50 = t1 + p.Ry + p.rB4toBz * t0 + p.Lis;
-    let t51 = t1 + p.Ry + p.rB3FtoBz * t0 + p.Lis;
-    let t52 = t28 + t32 + t33;
-    let t53 = t9 - p.rB3FtoBz * t6;
-    let t54 = t40 + t42 + t43;
-    let t55 = t36 + t38 + t41;
-    let t56 = t9 - t6 * p.rB3StoBz;
-    let t57 = lg[111] + t45 * t46 + lg[110] * t6 * p.rvpz + lg[104] * t6 * p.rvpz
-        + lg[105] + t53 * t54 + t55 * t56 - p.Ivp11 * theta_dd - lg[87] - lg[109] * t2
-        - t47 * t48 - lg[103] * t2 - t49 * t50 - lg[93] - t51 * t52 - lg[99];
-    let t58 = p.Ivp13 * theta_dd + p.Ivp12 * t26;
-    let t59 = p.Ivp12 * theta_dd - t26 * p.Ivp13;
-    let t60 = lg[36] + lg[102];
-    let t61 = t24 * lg[34] - t30 * lg[33] - lg[90];
-    let t62 = lg[32] * t24 - lg[31] * t30 - lg[84];
-    let t63 = lg[106] + t2 * lg[108] + t2 * t60 + t61 * t48 + t55 * p.rvpx + t51 * t62
-        + lg[112] + p.rvpx * t45 + p.rvpx * t54 - lg[88] - (t59 * t0 - t6 * t58) - lg[94]
-        - lg[104] * t13 - lg[110] * t14 - lg[100] - lg[96] * t50;
-    let t64 = lg[103] * t13 + lg[96] * t46 + lg[113] + lg[109] * t14 + lg[107]
-        - t6 * lg[108] * p.rvpz - p.rvpx * t52 - lg[89] - lg[95] - t56 * t61
-        - p.rvpx * t47 - t60 * t6 * p.rvpz - lg[101] - t62 * t53 - t49 * p.rvpx
-        - (t59 * t6 + t58 * t0);
-    let t65 = 1.0 / p.Lac.powi(2);
-    let t66 = 1.0 - t18.powi(2) * t65;
-    let t67 = 1.0 / t66.sqrt();
-    let t68 = alpha_y.cos();
-    let t69 = t68.powi(2);
-    let t70 = 1.0 / t66;
-    let t71 = p.L3.powi(2);
-    let t72 = 1.0 / p.Lac.powi(3);
-    let t73 = 1.0 / (t66 * t66.sqrt());
-    let t74 = t67 * t16 * t15 * t68 * p.L3 * t22 * theta_dd + t26 * t4 * t0 * p.L3
+    let t60 = t52 + t54;
+    let t61 = t9 - p.rB4toBz * t6;
+    let a_S = 0.5 * (std::f64::consts::PI + t30 + p.zeta_1);
+    let t62 = p.R1.powi(2);
+    let t63 = 3.0 * p.R2.powi(2);
+    let t64 = 2.0 * p.R1 * p.R2 + t62 + t63;
+    let t65 = t39 * t32 * p.rho * (4.0 * p.R1 * p.R2 + 3.0 * t62 + t63);
+    let t66 = p.R4 + 2.0 * p.R3;
+    let t67 = -(2.0 * (7.0 * p.R4 * p.R3 + 4.0 * p.R3.powi(2) + 4.0 * p.R4.powi(2)) * t32
+        * p.rho * t33);
+    let t68 = -(15.0 * t32 * p.rho * t33 * t34);
+    let t69 = 0.016666666666666666 * zeta_k * (5.0 * t64 * PDg + t65) * t38
+        + 0.08333333333333333 * zeta_k * (30.0 * p.R3 * t66 * PDg + t67) * t31 * t37
+            / (90.0 * p.R3 * PDg + t68);
+    let t70 = 0.016666666666666666 * zeta_k * (5.0 * t64 * PSg + t65) * t38
+        + 0.08333333333333333 * zeta_k * t31 * (t67 + 30.0 * p.R3 * PSg * t66) * t42
+            / (t68 + 90.0 * p.R3 * PSg) - t69;
+    let t71 = (0.5 * zeta_k).sin();
+    let t72 = 1.0 / zeta_k;
+    let M_film_1 = -(2.0 * a_S.cos() * t70 * t71 * t72);
+    let t73 = t25 + t27 + t45;
+    let t74 = t1 + p.Ry + p.rB3StoBz * t0 + p.Lis;
+    let plate_2 = -(t6 * p.LYtoVP);
+    let t75 = t29 + t48;
+    let t76 = t1 + p.Ry + p.rB4toBz * t0 + p.Lis;
+    let t77 = t1 + p.Ry + p.rB3FtoBz * t0 + p.Lis;
+    let t78 = t28 + t46 + t47;
+    let t79 = t9 - p.rB3FtoBz * t6;
+    let t80 = t55 + t57 + t58;
+    let t81 = t51 + t53 + t56;
+    let t82 = t9 - t6 * p.rB3StoBz;
+    let t83 = rs[15] + lg[111] + t60 * t61 + p.A_hose * t50 * t6 * p.rvpz * PDg
+        + lg[110] * t6 * p.rvpz + F_film * (t1 + p.Ry + p.LYtoVP * t0 + p.Lis) * t6
+        + M_film_1 + p.A_hose * PSg * t50 * t6 * p.rvpz + F_film * t0 * (t9 + plate_2)
+        + p.A_hose * PSg * t43 * t2 + lg[104] * t6 * p.rvpz + lg[105] + t79 * t80
+        + t81 * t82 + p.A_hose * t43 * t2 * PDg - p.Ivp11 * theta_dd - lg[87]
+        - lg[109] * t2 - t73 * t74 - lg[103] * t2 - t75 * t76 - lg[93] - t77 * t78
+        - lg[99];
+    let t84 = t12 - p.r_hose;
+    let t85 = p.Ivp13 * theta_dd + p.Ivp12 * t26;
+    let t86 = p.Ivp12 * theta_dd - t26 * p.Ivp13;
+    let t87 = t12 + p.r_hose;
+    let t88 = lg[36] + lg[102];
+    let u_S_1 = a_S.sin();
+    let M_film_2 = -(2.0 * t70 * t71 * t72 * t0 * u_S_1);
+    let t89 = t24 * lg[34] - t44 * lg[33] - lg[90];
+    let t90 = lg[32] * t24 - lg[31] * t44 - lg[84];
+    let t91 = (t44 * t0 * theta_d - phi_d * t6 * t24) * t0
+        - (-(phi_d * t0 * t24) - t6 * t44 * theta_d) * t6;
+    let t92 = t24.powi(2) * phi_d + (phi_d * t6 * t44 + t0 * t24 * theta_d) * t6 * t44
+        + t44 * t0 * (phi_d * t44 * t0 - t6 * t24 * theta_d);
+    let w_barrel = (t0 * t92 + t91 * t6 * t24 - t6 * t44 * t24 * theta_d) * t0
+        - t6 * (t91 * t0 * t24 - t6 * t92 - t44 * t0 * t24 * theta_d);
+    let t93 = p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4);
+    let t94 = 1.0 / p.h_leak;
+    let t95 = lg[106] + t2 * lg[108] + t2 * t88 + M_film_2 + t89 * t74 + t81 * p.rvpx
+        + t77 * t90 + lg[112] + p.rvpx * t60 + F_film * p.rvpx * t0 + rs[16]
+        + p.rvpx * t80 - p.A_hose * t50 * t84 * PDg - lg[88] - (t86 * t0 - t6 * t85)
+        - p.A_hose * PSg * t87 * t50 - lg[94] - lg[104] * t13 - lg[110] * t14
+        - 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t6 * t93 * t94 - lg[100]
+        - lg[96] * t76;
+    let M_film_3 = -(2.0 * t70 * t71 * t72 * t6 * u_S_1);
+    let t96 = lg[103] * t13 + lg[96] * t61
+        + 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t0 * t93 * t94
+        + F_film * p.rvpx * t6 + M_film_3 + lg[113] + lg[109] * t14 + rs[17] + lg[107]
+        - t6 * lg[108] * p.rvpz - p.rvpx * t78 - lg[89] - lg[95]
+        - p.A_hose * t43 * t84 * PDg - t82 * t89 - p.rvpx * t73 - t88 * t6 * p.rvpz
+        - lg[101] - t90 * t79 - t75 * p.rvpx - (t86 * t6 + t85 * t0)
+        - p.A_hose * PSg * t87 * t43;
+    let t97 = 1.0 / p.Lac.powi(2);
+    let t98 = 1.0 - t18.powi(2) * t97;
+    let t99 = 1.0 / t98.sqrt();
+    let t100 = alpha_y.cos();
+    let t101 = t100.powi(2);
+    let t102 = 1.0 / t98;
+    let t103 = p.L3.powi(2);
+    let t104 = 1.0 / p.Lac.powi(3);
+    let t105 = 1.0 / (t98 * t98.sqrt());
+    let t106 = t99 * t16 * t15 * t100 * p.L3 * t22 * theta_dd + t26 * t4 * t0 * p.L3
         + t26 * t6 * t7 * p.L3 + t6 * t4 * p.L3 * theta_dd - t0 * t7 * p.L3 * theta_dd
-        - t69 * t70 * t26 * t15 * t20 * t71 * t65
-        - t67 * t26 * t16 * t15 * t17 * p.L3 * t22
-        - t69 * t72 * t26 * t15 * t18 * t22 * t73 * t71;
-    let t75 = t69 * t70 * t26 * t15 * t22 * t71 * t65
-        + t67 * t16 * t15 * t68 * t20 * p.L3 * theta_dd + t26 * t6 * t4 * p.L3
-        - t6 * t7 * p.L3 * theta_dd - t67 * t26 * t16 * t15 * t17 * t20 * p.L3
-        - t26 * t0 * t7 * p.L3 - t69 * t72 * t26 * t15 * t18 * t20 * t73 * t71
+        - t101 * t102 * t26 * t15 * t20 * t103 * t97
+        - t99 * t26 * t16 * t15 * t17 * p.L3 * t22
+        - t101 * t104 * t26 * t15 * t18 * t22 * t105 * t103;
+    let t107 = t101 * t102 * t26 * t15 * t22 * t103 * t97
+        + t99 * t16 * t15 * t100 * t20 * p.L3 * theta_dd + t26 * t6 * t4 * p.L3
+        - t6 * t7 * p.L3 * theta_dd - t99 * t26 * t16 * t15 * t17 * t20 * p.L3
+        - t26 * t0 * t7 * p.L3 - t101 * t104 * t26 * t15 * t18 * t20 * t105 * t103
         - t4 * t0 * p.L3 * theta_dd;
     (
         [
@@ -2647,15 +4064,15 @@ pub fn reactions_global_9_system(
             -(t23 + t10 + p.Ry + t11 + p.Lis),
         ],
         [
-            -t35,
-            -t44,
-            -t57,
-            -t63,
-            -t64,
-            -(p.g * p.MAC - p.MAC * t74),
-            t75 * p.MAC,
-            (t67 * t16 * t68 * p.L3 * theta_dd - t67 * t26 * t16 * t17 * p.L3
-                - t69 * t72 * t26 * t18 * t73 * t71) * p.IAC11,
+            -t49,
+            -t59,
+            -t83,
+            -t95,
+            -t96,
+            -(p.g * p.MAC - p.MAC * t106),
+            t107 * p.MAC,
+            (t99 * t16 * t100 * p.L3 * theta_dd - t99 * t26 * t16 * t17 * p.L3
+                - t101 * t104 * t26 * t18 * t105 * t103) * p.IAC11,
         ],
     )
 }
@@ -3385,8 +4802,122 @@ pub fn reactions_i_5(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Si
     let x0 = b0 / a0_0;
     Ok([x0])
 }
+/// Block `reactions_i_6`: its pattern and what its rows and columns are.
+pub static REACTIONS_I_6: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_i_6",
+    n: 1,
+    entries: &[(0, 0)],
+    equations: &["`oil`: force balance along Dp.e1"],
+    unknowns: &["`walls`: force along Dp.e1"],
+};
+/// Solves block `reactions_i_6` from the coefficients and right-hand sides [`reactions_i_6_system`] returns.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_i_6(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
+    let a0_0 = e[0];
+    let b0 = rhs[0];
+    let x0 = b0 / a0_0;
+    Ok([x0])
+}
+/// Block `reactions_i_7`: its pattern and what its rows and columns are.
+pub static REACTIONS_I_7: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_i_7",
+    n: 1,
+    entries: &[(0, 0)],
+    equations: &["`oil`: force balance along Dp.e2"],
+    unknowns: &["`walls`: force along Dp.e2"],
+};
+/// Solves block `reactions_i_7` from the coefficients and right-hand sides [`reactions_i_7_system`] returns.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_i_7(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
+    let a0_0 = e[0];
+    let b0 = rhs[0];
+    let x0 = b0 / a0_0;
+    Ok([x0])
+}
+/// Block `reactions_i_8`: its pattern and what its rows and columns are.
+pub static REACTIONS_I_8: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_i_8",
+    n: 1,
+    entries: &[(0, 0)],
+    equations: &["`oil`: force balance along Dp.e3"],
+    unknowns: &["`walls`: force along Dp.e3"],
+};
+/// Solves block `reactions_i_8` from the coefficients and right-hand sides [`reactions_i_8_system`] returns.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_i_8(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
+    let a0_0 = e[0];
+    let b0 = rhs[0];
+    let x0 = b0 / a0_0;
+    Ok([x0])
+}
+/// Block `reactions_i_9`: its pattern and what its rows and columns are.
+pub static REACTIONS_I_9: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_i_9",
+    n: 1,
+    entries: &[(0, 0)],
+    equations: &["`oil`: moment balance along Dp.e1"],
+    unknowns: &["`walls`: moment along Dp.e1"],
+};
+/// Solves block `reactions_i_9` from the coefficients and right-hand sides [`reactions_i_9_system`] returns.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_i_9(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
+    let a0_0 = e[0];
+    let b0 = rhs[0];
+    let x0 = b0 / a0_0;
+    Ok([x0])
+}
+/// Block `reactions_i_10`: its pattern and what its rows and columns are.
+pub static REACTIONS_I_10: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_i_10",
+    n: 1,
+    entries: &[(0, 0)],
+    equations: &["`oil`: moment balance along Dp.e2"],
+    unknowns: &["`walls`: moment along Dp.e2"],
+};
+/// Solves block `reactions_i_10` from the coefficients and right-hand sides [`reactions_i_10_system`] returns.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_i_10(
+    e: &[f64; 1],
+    rhs: &[f64; 1],
+) -> Result<[f64; 1], crate::Singular> {
+    let a0_0 = e[0];
+    let b0 = rhs[0];
+    let x0 = b0 / a0_0;
+    Ok([x0])
+}
+/// Block `reactions_i_11`: its pattern and what its rows and columns are.
+pub static REACTIONS_I_11: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_i_11",
+    n: 1,
+    entries: &[(0, 0)],
+    equations: &["`oil`: moment balance along Dp.e3"],
+    unknowns: &["`walls`: moment along Dp.e3"],
+};
+/// Solves block `reactions_i_11` from the coefficients and right-hand sides [`reactions_i_11_system`] returns.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_i_11(
+    e: &[f64; 1],
+    rhs: &[f64; 1],
+) -> Result<[f64; 1], crate::Singular> {
+    let a0_0 = e[0];
+    let b0 = rhs[0];
+    let x0 = b0 / a0_0;
+    Ok([x0])
+}
 /// The reaction components of one member over `i`, in the order of the scope's slice: the blocks
-/// [`reactions_i_0`], [`reactions_i_1`], [`reactions_i_2`], [`reactions_i_3`], [`reactions_i_4`], [`reactions_i_5`], in order.
+/// [`reactions_i_0`], [`reactions_i_1`], [`reactions_i_2`], [`reactions_i_3`], [`reactions_i_4`], [`reactions_i_5`], [`reactions_i_6`], [`reactions_i_7`], [`reactions_i_8`], [`reactions_i_9`], [`reactions_i_10`], [`reactions_i_11`], in order.
 ///
 /// `v.lam_own` is not read: `lam` is the member's slice being filled.
 /// Its last 18 entries are the friction slots, read as given: [`friction_i`] evaluates them from the reactions.
@@ -3398,7 +4929,7 @@ pub fn reactions_i(
     q: &crate::Coords,
     v: &crate::Vars,
     i: usize,
-    lam: &mut [f64; 30],
+    lam: &mut [f64; 36],
 ) -> Result<(), crate::Singular> {
     let (e, rhs) = crate::reactions_i_0_system(
         p,
@@ -3478,6 +5009,78 @@ pub fn reactions_i(
     );
     let x = crate::reactions_i_5(&e, &rhs)?;
     lam[11] = x[0];
+    let (e, rhs) = crate::reactions_i_6_system(
+        p,
+        q,
+        v.own,
+        v.global,
+        v.ext_own,
+        v.ext_global,
+        lam,
+        i,
+    );
+    let x = crate::reactions_i_6(&e, &rhs)?;
+    lam[12] = x[0];
+    let (e, rhs) = crate::reactions_i_7_system(
+        p,
+        q,
+        v.own,
+        v.global,
+        v.ext_own,
+        v.ext_global,
+        lam,
+        i,
+    );
+    let x = crate::reactions_i_7(&e, &rhs)?;
+    lam[13] = x[0];
+    let (e, rhs) = crate::reactions_i_8_system(
+        p,
+        q,
+        v.own,
+        v.global,
+        v.ext_own,
+        v.ext_global,
+        lam,
+        i,
+    );
+    let x = crate::reactions_i_8(&e, &rhs)?;
+    lam[14] = x[0];
+    let (e, rhs) = crate::reactions_i_9_system(
+        p,
+        q,
+        v.own,
+        v.global,
+        v.ext_own,
+        v.ext_global,
+        lam,
+        i,
+    );
+    let x = crate::reactions_i_9(&e, &rhs)?;
+    lam[15] = x[0];
+    let (e, rhs) = crate::reactions_i_10_system(
+        p,
+        q,
+        v.own,
+        v.global,
+        v.ext_own,
+        v.ext_global,
+        lam,
+        i,
+    );
+    let x = crate::reactions_i_10(&e, &rhs)?;
+    lam[16] = x[0];
+    let (e, rhs) = crate::reactions_i_11_system(
+        p,
+        q,
+        v.own,
+        v.global,
+        v.ext_own,
+        v.ext_global,
+        lam,
+        i,
+    );
+    let x = crate::reactions_i_11(&e, &rhs)?;
+    lam[17] = x[0];
     Ok(())
 }
 /// Block `reactions_global_0`: its pattern and what its rows and columns are.

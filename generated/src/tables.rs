@@ -168,7 +168,7 @@ pub struct RequireInfo {
     pub margin: fn(&Params, &Coords, usize) -> f64,
 }
 /// Every body of the model.
-pub static BODIES: [BodyInfo; 11] = [
+pub static BODIES: [BodyInfo; 12] = [
     BodyInfo {
         name: "main_shaft",
         family: None,
@@ -257,9 +257,17 @@ pub static BODIES: [BodyInfo; 11] = [
         motion: |p, q, _| crate::body_ram(p, q),
         mass: |p, q, _| crate::mass_ram(p, q),
     },
+    BodyInfo {
+        name: "oil",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:681",
+        doc: "the oil in cylinder i: a control volume moving with the barrel (3.197-3.203), a column of the bore's radius",
+        motion: |p, q, i| crate::body_oil(p, q, i),
+        mass: |p, q, i| crate::mass_oil(p, q, i),
+    },
 ];
 /// Every joint of the model.
-pub static JOINTS: [JointInfo; 20] = [
+pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "ball_bearing",
         family: None,
@@ -574,7 +582,7 @@ pub static JOINTS: [JointInfo; 20] = [
         from: Some(0),
         to: Some(7),
         drives: false,
-        friction: Some(12),
+        friction: Some(18),
         geometry: |p, q, i| {
             let (at, force, moment) = crate::joint_rod_cup(p, q, i);
             JointGeometry {
@@ -592,7 +600,7 @@ pub static JOINTS: [JointInfo; 20] = [
         from: Some(6),
         to: Some(7),
         drives: false,
-        friction: Some(18),
+        friction: Some(24),
         geometry: |p, q, i| {
             let (at, force, moment) = crate::joint_rod_ball(p, q, i);
             JointGeometry {
@@ -610,7 +618,7 @@ pub static JOINTS: [JointInfo; 20] = [
         from: Some(5),
         to: Some(6),
         drives: false,
-        friction: Some(24),
+        friction: Some(30),
         geometry: |p, q, i| {
             let (at, force, moment) = crate::joint_bore(p, q, i);
             JointGeometry {
@@ -620,9 +628,27 @@ pub static JOINTS: [JointInfo; 20] = [
             }
         },
     },
+    JointInfo {
+        name: "walls",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:688",
+        doc: "The joint's point, and the directions of its force and moment components, in A",
+        from: Some(5),
+        to: Some(11),
+        drives: false,
+        friction: None,
+        geometry: |p, q, i| {
+            let (at, force, moment) = crate::joint_walls(p, q, i);
+            JointGeometry {
+                at,
+                force: force.to_vec(),
+                moment: moment.to_vec(),
+            }
+        },
+    },
 ];
 /// Every load of the model.
-pub static LOADS: [LoadInfo; 2] = [
+pub static LOADS: [LoadInfo; 11] = [
     LoadInfo {
         name: "pressure",
         family: Some(0),
@@ -644,13 +670,189 @@ pub static LOADS: [LoadInfo; 2] = [
         },
     },
     LoadInfo {
-        name: "pressure_on_barrel",
+        name: "film_on_barrel",
+        family: None,
+        source: "model-dsl/models/pump.bax:653",
+        doc: "The load's point, force and moment, in A",
+        body: Some(5),
+        eval: |p, q, v, _| {
+            let (at, force, moment) = crate::load_film_on_barrel(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            );
+            LoadValue { at, force, moment }
+        },
+    },
+    LoadInfo {
+        name: "film_on_plate",
+        family: None,
+        source: "model-dsl/models/pump.bax:658",
+        doc: "The load's point, force and moment, in A",
+        body: Some(8),
+        eval: |p, q, v, _| {
+            let (at, force, moment) = crate::load_film_on_plate(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            );
+            LoadValue { at, force, moment }
+        },
+    },
+    LoadInfo {
+        name: "hose_suction",
+        family: None,
+        source: "model-dsl/models/pump.bax:663",
+        doc: "The load's point, force and moment, in A",
+        body: Some(8),
+        eval: |p, q, v, _| {
+            let (at, force, moment) = crate::load_hose_suction(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            );
+            LoadValue { at, force, moment }
+        },
+    },
+    LoadInfo {
+        name: "hose_discharge",
+        family: None,
+        source: "model-dsl/models/pump.bax:667",
+        doc: "The load's point, force and moment, in A",
+        body: Some(8),
+        eval: |p, q, v, _| {
+            let (at, force, moment) = crate::load_hose_discharge(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+            );
+            LoadValue { at, force, moment }
+        },
+    },
+    LoadInfo {
+        name: "piston_on_oil",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:600",
+        source: "model-dsl/models/pump.bax:693",
+        doc: "The load's point, force and moment, in A",
+        body: Some(11),
+        eval: |p, q, v, i| {
+            let (at, force, moment) = crate::load_piston_on_oil(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                i,
+            );
+            LoadValue { at, force, moment }
+        },
+    },
+    LoadInfo {
+        name: "port_on_oil",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:697",
+        doc: "The load's point, force and moment, in A",
+        body: Some(11),
+        eval: |p, q, v, i| {
+            let (at, force, moment) = crate::load_port_on_oil(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                i,
+            );
+            LoadValue { at, force, moment }
+        },
+    },
+    LoadInfo {
+        name: "jet",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:701",
+        doc: "The load's point, force and moment, in A",
+        body: Some(11),
+        eval: |p, q, v, i| {
+            let (at, force, moment) = crate::load_jet(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                i,
+            );
+            LoadValue { at, force, moment }
+        },
+    },
+    LoadInfo {
+        name: "oil_on_plate",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:705",
+        doc: "The load's point, force and moment, in A",
+        body: Some(8),
+        eval: |p, q, v, i| {
+            let (at, force, moment) = crate::load_oil_on_plate(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                i,
+            );
+            LoadValue { at, force, moment }
+        },
+    },
+    LoadInfo {
+        name: "web_on_plate",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:709",
+        doc: "The load's point, force and moment, in A",
+        body: Some(8),
+        eval: |p, q, v, i| {
+            let (at, force, moment) = crate::load_web_on_plate(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                i,
+            );
+            LoadValue { at, force, moment }
+        },
+    },
+    LoadInfo {
+        name: "web_on_barrel",
+        family: Some(0),
+        source: "model-dsl/models/pump.bax:713",
         doc: "The load's point, force and moment, in A",
         body: Some(5),
         eval: |p, q, v, i| {
-            let (at, force, moment) = crate::load_pressure_on_barrel(
+            let (at, force, moment) = crate::load_web_on_barrel(
                 p,
                 q,
                 v.own,
@@ -665,7 +867,7 @@ pub static LOADS: [LoadInfo; 2] = [
     },
 ];
 /// Every output of the model.
-pub static OUTPUTS: [OutputInfo; 38] = [
+pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "stroke",
         family: Some(0),
@@ -923,9 +1125,18 @@ pub static OUTPUTS: [OutputInfo; 38] = [
         ),
     },
     OutputInfo {
+        name: "power_film",
+        family: None,
+        source: "model-dsl/models/pump.bax:671",
+        doc: "power the film's drag takes from the barrel",
+        unit: "W",
+        dynamic: false,
+        eval: |p, q, _, _| OutputValue::Scalar(crate::output_power_film(p, q)),
+    },
+    OutputInfo {
         name: "f_ball_a1",
         family: None,
-        source: "model-dsl/models/pump.bax:605",
+        source: "model-dsl/models/pump.bax:718",
         doc: "force of the moving parts on the case at the ball bearing",
         unit: "N",
         dynamic: true,
@@ -944,7 +1155,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_ball_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:606",
+        source: "model-dsl/models/pump.bax:719",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -963,7 +1174,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_thrust_a1",
         family: None,
-        source: "model-dsl/models/pump.bax:607",
+        source: "model-dsl/models/pump.bax:720",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -982,7 +1193,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_thrust_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:608",
+        source: "model-dsl/models/pump.bax:721",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1001,7 +1212,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_thrust_a3",
         family: None,
-        source: "model-dsl/models/pump.bax:609",
+        source: "model-dsl/models/pump.bax:722",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1020,7 +1231,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_yoke_suction_a1",
         family: None,
-        source: "model-dsl/models/pump.bax:610",
+        source: "model-dsl/models/pump.bax:723",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1039,7 +1250,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_yoke_suction_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:611",
+        source: "model-dsl/models/pump.bax:724",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1058,7 +1269,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_yoke_suction_a3",
         family: None,
-        source: "model-dsl/models/pump.bax:612",
+        source: "model-dsl/models/pump.bax:725",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1077,7 +1288,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_yoke_discharge_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:613",
+        source: "model-dsl/models/pump.bax:726",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1096,7 +1307,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_yoke_discharge_a3",
         family: None,
-        source: "model-dsl/models/pump.bax:614",
+        source: "model-dsl/models/pump.bax:727",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1115,7 +1326,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_ram_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:615",
+        source: "model-dsl/models/pump.bax:728",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1134,7 +1345,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "f_ram_a3",
         family: None,
-        source: "model-dsl/models/pump.bax:616",
+        source: "model-dsl/models/pump.bax:729",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1153,7 +1364,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "t_input",
         family: None,
-        source: "model-dsl/models/pump.bax:617",
+        source: "model-dsl/models/pump.bax:730",
         doc: "torque that drives the main shaft",
         unit: "N·m",
         dynamic: true,
@@ -1172,7 +1383,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "p_ram",
         family: None,
-        source: "model-dsl/models/pump.bax:618",
+        source: "model-dsl/models/pump.bax:731",
         doc: "pressure on the ram that holds the yoke on its path",
         unit: "Pa",
         dynamic: true,
@@ -1191,7 +1402,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "power_shaft",
         family: None,
-        source: "model-dsl/models/pump.bax:629",
+        source: "model-dsl/models/pump.bax:742",
         doc: "power the drive supplies to the shaft",
         unit: "W",
         dynamic: true,
@@ -1210,7 +1421,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "power_ram",
         family: None,
-        source: "model-dsl/models/pump.bax:630",
+        source: "model-dsl/models/pump.bax:743",
         doc: "power the ram supplies to the yoke",
         unit: "W",
         dynamic: true,
@@ -1229,7 +1440,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "power_pistons",
         family: None,
-        source: "model-dsl/models/pump.bax:638",
+        source: "model-dsl/models/pump.bax:751",
         doc: "power the pistons do on the oil",
         unit: "W",
         dynamic: true,
@@ -1248,7 +1459,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "power_compression",
         family: None,
-        source: "model-dsl/models/pump.bax:639",
+        source: "model-dsl/models/pump.bax:752",
         doc: "power that compresses the oil in the cylinders",
         unit: "W",
         dynamic: true,
@@ -1267,7 +1478,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "power_throttling",
         family: None,
-        source: "model-dsl/models/pump.bax:640",
+        source: "model-dsl/models/pump.bax:753",
         doc: "power lost across the ports and notches",
         unit: "W",
         dynamic: true,
@@ -1286,7 +1497,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "power_leakage",
         family: None,
-        source: "model-dsl/models/pump.bax:641",
+        source: "model-dsl/models/pump.bax:754",
         doc: "power lost by leakage, from cylinder pressure to the suction kidney",
         unit: "W",
         dynamic: true,
@@ -1305,7 +1516,7 @@ pub static OUTPUTS: [OutputInfo; 38] = [
     OutputInfo {
         name: "power_delivered",
         family: None,
-        source: "model-dsl/models/pump.bax:642",
+        source: "model-dsl/models/pump.bax:755",
         doc: "hydraulic power delivered: into the discharge kidney, less what the suction kidney gives",
         unit: "W",
         dynamic: true,
@@ -1591,6 +1802,9 @@ pub struct FamilyJacobian<'a> {
 /// The hydraulics of one family's members.
 #[derive(Clone, Copy, Debug)]
 pub struct FamilySystem {
+    /// For each of `externs`, whether the rates, their Jacobian or the
+    /// initial values read it (the others serve outputs and loads).
+    pub for_rates: &'static [bool],
     pub family: usize,
     /// The member's states, as indices into [`STATES`].
     pub states: &'static [usize],
@@ -1609,6 +1823,8 @@ pub struct FamilySystem {
 /// The hydraulics at global scope.
 #[derive(Clone, Copy, Debug)]
 pub struct GlobalSystem {
+    /// As [`FamilySystem::for_rates`].
+    pub for_rates: &'static [bool],
     pub states: &'static [usize],
     pub externs: &'static [usize],
     pub n_sums: usize,
@@ -1650,7 +1866,7 @@ pub static STATES: [StateInfo; 4] = [
     },
 ];
 /// Every runtime function of the model.
-pub static EXTERNS: [ExternInfo; 2] = [
+pub static EXTERNS: [ExternInfo; 4] = [
     ExternInfo {
         name: "A_S",
         args: &["ph"],
@@ -1665,13 +1881,28 @@ pub static EXTERNS: [ExternInfo; 2] = [
         doc: "flow area between the port of a cylinder at phase ph and the discharge kidney, with its notch and half the land leakage",
         source: "model-dsl/models/pump.bax:343",
     },
+    ExternInfo {
+        name: "A_webS",
+        args: &["ph", "sp"],
+        unit: "m^2",
+        doc: "the barrel's solid land over the suction kidney between the ports at phases ph and ph + sp",
+        source: "model-dsl/models/pump.bax:634",
+    },
+    ExternInfo {
+        name: "A_webD",
+        args: &["ph", "sp"],
+        unit: "m^2",
+        doc: "the barrel's solid land over the discharge kidney between the ports at phases ph and ph + sp",
+        source: "model-dsl/models/pump.bax:635",
+    },
 ];
 /// The hydraulics of each family that has any.
 pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
     FamilySystem {
         family: 0,
         states: &[2, 3],
-        externs: &[0, 1],
+        externs: &[0, 1, 2, 3],
+        for_rates: &[true, true, false, false],
         sums: &[0, 1, 2, 3, 4, 5, 6],
         extern_args: |p, q, i, out| {
             out.copy_from_slice(&crate::family_i_extern_args(p, q, i))
@@ -1727,6 +1958,7 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
 pub static GLOBAL_SYSTEM: Option<GlobalSystem> = Some(GlobalSystem {
     states: &[0, 1],
     externs: &[],
+    for_rates: &[],
     n_sums: 7,
     extern_args: |p, q, out| out.copy_from_slice(&crate::global_extern_args(p, q)),
     init: |p, q, v, out| {
@@ -1846,7 +2078,7 @@ pub struct GlobalReactions {
     pub solve: fn(&Params, &Coords, &Vars, &mut [f64]) -> Result<(), Singular>,
 }
 /// Every reaction component of the model.
-pub static REACTIONS: [ReactionInfo; 60] = [
+pub static REACTIONS: [ReactionInfo; 66] = [
     ReactionInfo {
         joint: "ball_bearing",
         family: None,
@@ -2387,14 +2619,70 @@ pub static REACTIONS: [ReactionInfo; 60] = [
         to: Some(6),
         source: "model-dsl/models/pump.bax:590",
     },
+    ReactionInfo {
+        joint: "walls",
+        family: Some(0),
+        moment: false,
+        along: "Dp.e1",
+        from: Some(5),
+        to: Some(11),
+        source: "model-dsl/models/pump.bax:688",
+    },
+    ReactionInfo {
+        joint: "walls",
+        family: Some(0),
+        moment: false,
+        along: "Dp.e2",
+        from: Some(5),
+        to: Some(11),
+        source: "model-dsl/models/pump.bax:688",
+    },
+    ReactionInfo {
+        joint: "walls",
+        family: Some(0),
+        moment: false,
+        along: "Dp.e3",
+        from: Some(5),
+        to: Some(11),
+        source: "model-dsl/models/pump.bax:688",
+    },
+    ReactionInfo {
+        joint: "walls",
+        family: Some(0),
+        moment: true,
+        along: "Dp.e1",
+        from: Some(5),
+        to: Some(11),
+        source: "model-dsl/models/pump.bax:688",
+    },
+    ReactionInfo {
+        joint: "walls",
+        family: Some(0),
+        moment: true,
+        along: "Dp.e2",
+        from: Some(5),
+        to: Some(11),
+        source: "model-dsl/models/pump.bax:688",
+    },
+    ReactionInfo {
+        joint: "walls",
+        family: Some(0),
+        moment: true,
+        along: "Dp.e3",
+        from: Some(5),
+        to: Some(11),
+        source: "model-dsl/models/pump.bax:688",
+    },
 ];
 /// The reaction solve of each family that has one.
 pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
     FamilyReactions {
         family: 0,
-        reactions: &[48, 49, 50, 51, 52, 53, 54, 55, 56, 57, 58, 59],
+        reactions: &[
+            48, 49, 50, 51, 52, 53, 54, 55, 56, 57, 58, 59, 60, 61, 62, 63, 64, 65,
+        ],
         first_sum: 0,
-        n_sums: 12,
+        n_sums: 18,
         n_friction: 18,
         friction: |p, q, v, i, out| {
             out
@@ -2412,7 +2700,7 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
                 )
         },
         solve: |p, q, v, i, lam| {
-            let lam: &mut [f64; 30] = lam
+            let lam: &mut [f64; 36] = lam
                 .try_into()
                 .expect("a slice of the family's reaction count");
             crate::reactions_i(p, q, v, i, lam)
@@ -2441,7 +2729,7 @@ pub static GLOBAL_REACTIONS: Option<GlobalReactions> = Some(GlobalReactions {
         23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42,
         43, 44, 45, 46, 47,
     ],
-    n_sums: 12,
+    n_sums: 18,
     n_friction: 66,
     friction: |p, q, v, out| {
         out

@@ -9,10 +9,14 @@ fn pump_model_loads() {
         Ok(model) => {
             assert_eq!(
                 model.bodies.len(),
-                11,
-                "bodies declared once each; pistons and rods as a family"
+                12,
+                "bodies declared once each; pistons, rods and their oil as a family"
             );
-            assert_eq!(model.families.len(), 1, "one family of pistons and rods");
+            assert_eq!(
+                model.families.len(),
+                1,
+                "one family of pistons, rods and oil"
+            );
         }
         Err(d) => panic!("{}", d.render(&source)),
     }

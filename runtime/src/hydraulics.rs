@@ -11,7 +11,7 @@ use crate::drive::Drive;
 use crate::error::{Error, ReactionsFailed};
 use crate::params::members;
 use crate::reactions::{self, Snapshot, Solved};
-use crate::valve_plate::Geometry;
+use crate::valve_plate::{Geometry, Kidney};
 use generated::{
     Coords, EXTERNS, FAMILY_REACTIONS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM,
     GlobalSystem, Params, Vars,
@@ -46,7 +46,8 @@ pub struct Externs {
 }
 
 impl Externs {
-    /// The runtime's own implementations: the port areas from the valve plate.
+    /// The runtime's own implementations: the port areas and the solid lands
+    /// between ports, from the valve plate.
     pub fn for_model(p: &Params) -> Result<Externs, Error> {
         let g = Geometry {
             r2: p.R2,
@@ -74,6 +75,8 @@ impl Externs {
             let f: ExternFn = match info.name {
                 "A_S" => Box::new(move |a: &[f64]| area(a[0], 0)),
                 "A_D" => Box::new(move |a: &[f64]| area(a[0], 1)),
+                "A_webS" => Box::new(move |a: &[f64]| g.solid_area(a[0], a[1], Kidney::Suction)),
+                "A_webD" => Box::new(move |a: &[f64]| g.solid_area(a[0], a[1], Kidney::Discharge)),
                 other => {
                     return Err(Error::Argument {
                         message: format!(
@@ -117,6 +120,8 @@ struct CachedJacobian {
 pub struct AtTime {
     t: f64,
     q: Coords,
+    /// Whether every runtime function is evaluated, or only the hydraulics' own.
+    full: bool,
     global: Vec<f64>,
     members: Vec<Vec<f64>>,
 }
@@ -161,6 +166,20 @@ impl<'a> System<'a> {
         let global = GLOBAL_SYSTEM.ok_or_else(|| Error::Argument {
             message: "the model declares no hydraulics (no `state`)".to_string(),
         })?;
+        if externs.funcs.len() != EXTERNS.len() {
+            return Err(Error::Argument {
+                message: format!(
+                    "{} runtime functions are given, but the model declares {} ({})",
+                    externs.funcs.len(),
+                    EXTERNS.len(),
+                    EXTERNS
+                        .iter()
+                        .map(|e| e.name)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            });
+        }
         let mut members = Vec::new();
         let mut offset = 0;
         for (k, fs) in FAMILY_SYSTEMS.iter().enumerate() {
@@ -227,18 +246,24 @@ impl<'a> System<'a> {
         &FAMILY_SYSTEMS[m.system]
     }
 
-    fn extern_values(&self, funcs: &[usize], args: &[f64]) -> Vec<f64> {
+    /// The values of runtime functions `funcs` at their arguments; a slot that
+    /// `wanted` leaves out is NaN, so that a read of it cannot pass unnoticed.
+    fn extern_values(&self, funcs: &[usize], args: &[f64], wanted: Option<&[bool]>) -> Vec<f64> {
         let mut out = Vec::with_capacity(funcs.len());
         let mut at = 0;
-        for &f in funcs {
+        for (k, &f) in funcs.iter().enumerate() {
             let n = EXTERNS[f].args.len();
-            out.push((self.externs.funcs[f])(&args[at..at + n]));
+            out.push(if wanted.is_none_or(|w| w[k]) {
+                (self.externs.funcs[f])(&args[at..at + n])
+            } else {
+                f64::NAN
+            });
             at += n;
         }
         out
     }
 
-    fn global_externs(&self, q: &Coords) -> Vec<f64> {
+    fn global_externs(&self, q: &Coords, full: bool) -> Vec<f64> {
         let n_args: usize = self
             .global
             .externs
@@ -247,22 +272,35 @@ impl<'a> System<'a> {
             .sum();
         let mut args = vec![0.0; n_args];
         (self.global.extern_args)(self.p, q, &mut args);
-        self.extern_values(self.global.externs, &args)
+        let wanted = (!full).then_some(self.global.for_rates);
+        self.extern_values(self.global.externs, &args, wanted)
     }
 
-    fn member_externs(&self, q: &Coords, m: &Member) -> Vec<f64> {
+    fn member_externs(&self, q: &Coords, m: &Member, full: bool) -> Vec<f64> {
         let fs = self.family(m);
         let n_args: usize = fs.externs.iter().map(|&f| EXTERNS[f].args.len()).sum();
         let mut args = vec![0.0; n_args];
         (fs.extern_args)(self.p, q, m.index, &mut args);
-        self.extern_values(fs.externs, &args)
+        let wanted = (!full).then_some(fs.for_rates);
+        self.extern_values(fs.externs, &args, wanted)
     }
 
-    /// The coordinates and runtime-function values at `t`, from the cache when the
-    /// time is the last one asked for.
+    /// The coordinates and the runtime-function values the hydraulics read at `t`,
+    /// from the cache when the time is the last one asked for.
     fn at(&self, t: f64) -> AtTime {
+        self.at_with(t, false)
+    }
+
+    /// As [`System::at`], with every runtime function: outputs and loads read the
+    /// ones the hydraulics do not (the lands between ports).
+    fn at_full(&self, t: f64) -> AtTime {
+        self.at_with(t, true)
+    }
+
+    fn at_with(&self, t: f64, full: bool) -> AtTime {
         if let Some(a) = &*self.at_time.borrow()
             && a.t == t
+            && (a.full || !full)
         {
             return a.clone();
         }
@@ -270,11 +308,12 @@ impl<'a> System<'a> {
         let a = AtTime {
             t,
             q,
-            global: self.global_externs(&q),
+            full,
+            global: self.global_externs(&q, full),
             members: self
                 .members
                 .iter()
-                .map(|m| self.member_externs(&q, m))
+                .map(|m| self.member_externs(&q, m, full))
                 .collect(),
         };
         *self.at_time.borrow_mut() = Some(a.clone());
@@ -284,11 +323,11 @@ impl<'a> System<'a> {
     /// The states at t = 0.
     pub fn initial(&self) -> Vec<f64> {
         let q = self.coords(0.0);
-        let ug = self.global_externs(&q);
+        let ug = self.global_externs(&q, false);
         let mut x = vec![0.0; self.len];
         for m in &self.members {
             let fs = self.family(m);
-            let uf = self.member_externs(&q, m);
+            let uf = self.member_externs(&q, m, false);
             let v = Vars {
                 ext_own: &uf,
                 ext_global: &ug,
@@ -495,9 +534,9 @@ impl<'a> System<'a> {
         })
     }
 
-    /// The coordinates, runtime values and sums at `(t, x)`.
+    /// The coordinates, every runtime value and the sums at `(t, x)`.
     pub fn instant(&self, t: f64, x: &[f64]) -> (AtTime, Vec<f64>) {
-        let at = self.at(t);
+        let at = self.at_full(t);
         let sums = self.sums(&at, x, |_, _| {});
         (at, sums)
     }
@@ -523,10 +562,11 @@ impl<'a> System<'a> {
         })
     }
 
-    /// Every dynamic output at `(t, x)`, with the coordinates, in the order of the
-    /// outputs table (a family output once per member).
+    /// Every dynamic output and every global scalar output at `(t, x)`, with the
+    /// coordinates, in the order of the outputs table (a family output once per
+    /// member).
     pub fn outputs(&self, t: f64, x: &[f64]) -> Result<Outputs, Error> {
-        let at = self.at(t);
+        let at = self.at_full(t);
         let (q, ug) = (at.q, at.global.clone());
         let xg = &x[self.global_offset..];
         let sums = self.sums(&at, x, |_, _| {});
@@ -540,7 +580,7 @@ impl<'a> System<'a> {
         for (k, info) in generated::OUTPUTS
             .iter()
             .enumerate()
-            .filter(|(_, o)| o.dynamic)
+            .filter(|(_, o)| o.dynamic || o.family.is_none())
         {
             match info.family {
                 Some(f) => {
@@ -575,7 +615,12 @@ impl<'a> System<'a> {
                         lam_sums: &lam.sums,
                         ..Vars::EMPTY
                     };
-                    out.push((k, 0, (info.eval)(self.p, &q, &v, 0)));
+                    // A global kinematic output is a column too, if it is a number
+                    // (the ram's travel, the film's power).
+                    let value = (info.eval)(self.p, &q, &v, 0);
+                    if info.dynamic || matches!(value, generated::OutputValue::Scalar(_)) {
+                        out.push((k, 0, value));
+                    }
                 }
             }
         }

@@ -383,10 +383,15 @@ fn periodic_start(sys: &System, x0: &[f64], opts: &Options) -> Result<(Vec<f64>,
         });
     }
     let period = std::f64::consts::TAU / w.abs();
+    // The revolutions are integrated ten times tighter than the run, and the start
+    // is settled when a revolution changes the states by ten times the run's
+    // tolerance: a threshold at the integrator's own noise is met only by chance.
     let inner = Options {
         start: Start::Seed,
+        rtol: opts.rtol / 10.0,
         ..*opts
     };
+    let settled = 10.0 * opts.rtol;
     let mut x = x0.to_vec();
     for rev in 1..=40 {
         let (end, _) = integrate(
@@ -403,12 +408,14 @@ fn periodic_start(sys: &System, x0: &[f64], opts: &Options) -> Result<(Vec<f64>,
             .map(|k| (end[k] - x[k]).abs() / x[k].abs().max(1e5))
             .fold(0.0, f64::max);
         x[..g0].copy_from_slice(&end[..g0]);
-        if change < 1e-6 {
+        if change < settled {
             return Ok((x, rev));
         }
     }
     Err(Error::Argument {
-        message: "the periodic start did not settle within 40 revolutions".to_string(),
+        message: format!(
+            "the periodic start did not settle within 40 revolutions (to {settled:e} of the states)"
+        ),
     })
 }
 

@@ -125,12 +125,13 @@ fn power_balance(run: &Run, window: &std::ops::Range<usize>, turns: usize) -> Re
     let throttling = mean("power_throttling")?;
     let compression = mean("power_compression")?;
     let leakage = mean("power_leakage")?;
+    let film = mean("power_film")?;
     let friction = -series_mean(&run.time, &run.friction_power, window);
     let constraint = -series_mean(&run.time, &run.constraint_power, window);
     // The rods' prescribed spin is not exactly the shaft's (frame CR), so once the
     // ball friction loads it, the cup's spin constraint does work: it is listed as
     // constraint_w rather than hidden in the residual.
-    let accounted = delivered + throttling + compression + leakage + friction + constraint;
+    let accounted = delivered + throttling + compression + leakage + film + friction + constraint;
     Ok(json!({
         "shaft_w": shaft,
         "pistons_w": pistons,
@@ -138,6 +139,7 @@ fn power_balance(run: &Run, window: &std::ops::Range<usize>, turns: usize) -> Re
         "throttling_w": throttling,
         "compression_w": compression,
         "leakage_w": leakage,
+        "film_w": film,
         "friction_w": friction,
         "constraint_w": constraint,
         "residual_pct": 100.0 * (shaft - accounted) / shaft.abs(),

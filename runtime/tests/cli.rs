@@ -117,6 +117,7 @@ fn kinematics_json_has_the_documented_layout() {
     for i in 1..=9 {
         expected.push(format!("piston_{i}"));
         expected.push(format!("conrod_{i}"));
+        expected.push(format!("oil_{i}"));
     }
     assert_eq!(bodies.len(), expected.len());
     for name in &expected {

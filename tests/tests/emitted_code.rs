@@ -7,8 +7,8 @@ use codegen::plan::{Kind, Signature, plan};
 use codegen::sym::Sym;
 use codegen::verify::{eval_with, param_values};
 use generated::{
-    BODIES, CLOSURES, Coords, FAMILY_SYSTEMS, FamilyJacobian, GLOBAL_SYSTEM, JOINTS, LOADS,
-    OUTPUTS, OutputValue, Params, REQUIREMENTS, Vars,
+    BODIES, CLOSURES, Coords, EXTERNS, FAMILY_SYSTEMS, FamilyJacobian, GLOBAL_SYSTEM, JOINTS,
+    LOADS, OUTPUTS, OutputValue, Params, REQUIREMENTS, Vars,
 };
 
 /// Random values for what the hydraulic functions read.
@@ -82,7 +82,7 @@ fn system(name: &str, p: &Params, q: &Coords, d: &Dynamic, i: usize) -> Vec<f64>
             (fs.init)(p, q, &d.family(), i, &mut out);
         }
         "family_i_extern_args" => {
-            out = vec![0.0; fs.externs.len()];
+            out = vec![0.0; fs.externs.iter().map(|&f| EXTERNS[f].args.len()).sum()];
             (fs.extern_args)(p, q, i, &mut out);
         }
         "global_rates" => {
@@ -99,7 +99,7 @@ fn system(name: &str, p: &Params, q: &Coords, d: &Dynamic, i: usize) -> Vec<f64>
             (g.init)(p, q, &d.global(), &mut out);
         }
         "global_extern_args" => {
-            out = vec![0.0; g.externs.len()];
+            out = vec![0.0; g.externs.iter().map(|&f| EXTERNS[f].args.len()).sum()];
             (g.extern_args)(p, q, &mut out);
         }
         other => panic!("no table entry for `{other}`"),

@@ -25,7 +25,7 @@ fn working() -> (Coords, Vec<[f64; 2]>) {
 }
 
 fn snapshot<'a>(p: &'a Params, q: Coords, own: &'a [[f64; 2]], friction: bool) -> Snapshot<'a> {
-    const UF: [f64; 2] = [0.0; 2];
+    static UF: [f64; 16] = [0.0; 16];
     const XG: [f64; 2] = [0.015, 0.012];
     static SUMS: [f64; 64] = [0.0; 64];
     Snapshot {
@@ -36,7 +36,7 @@ fn snapshot<'a>(p: &'a Params, q: Coords, own: &'a [[f64; 2]], friction: bool) -
                 family: 0,
                 index: k + 1,
                 own: &own[k],
-                ext_own: &UF,
+                ext_own: &UF[..FAMILY_SYSTEMS[0].externs.len()],
             })
             .collect(),
         global: &XG,

@@ -41,10 +41,13 @@ fn ports(
     suction: impl Fn(f64) -> f64 + Send + Sync + 'static,
     discharge: impl Fn(f64) -> f64 + Send + Sync + 'static,
 ) -> Externs {
+    // The lands between ports serve only the reactions; these tests leave them bare.
     Externs {
         funcs: vec![
             Box::new(move |a: &[f64]| suction(a[0])),
             Box::new(move |a: &[f64]| discharge(a[0])),
+            Box::new(|_: &[f64]| 0.0),
+            Box::new(|_: &[f64]| 0.0),
         ],
     }
 }

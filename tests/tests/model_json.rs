@@ -195,7 +195,9 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
         let i = 1 + (rng.uniform() * 9.0) as usize;
         let xf = [rng.between(1e6, 2e7), rng.between(-1e-5, 1e-5)];
         let xg = [rng.between(0.015, 0.02), rng.between(0.01, 0.015)];
-        let uf = [rng.between(0.0, 1.5e-4), rng.between(0.0, 1.5e-4)];
+        let uf: Vec<f64> = (0..FAMILY_SYSTEMS[0].externs.len())
+            .map(|_| rng.between(0.0, 1.5e-4))
+            .collect();
         let x = Inputs {
             p: &p,
             q: &q,
@@ -338,7 +340,7 @@ fn the_reaction_blocks_solve_to_the_compiled_reactions() {
             ],
         };
         let xf: Vec<[f64; 2]> = (0..9).map(|_| [rng.between(1e6, 3e7), 0.0]).collect();
-        let uf = [0.0; 2];
+        let uf = vec![0.0; FAMILY_SYSTEMS[0].externs.len()];
         let xg = [0.015, 0.012];
         let sums = vec![0.0; FAMILY_SYSTEMS[0].sums.len()];
         let s = Snapshot {
@@ -401,7 +403,17 @@ fn the_reaction_blocks_solve_to_the_compiled_reactions() {
                 .iter()
                 .map(|k| compiled[k.as_u64().unwrap() as usize])
                 .collect();
-            close(&solved, &want, f["name"].as_str().unwrap());
+            // Round-off is judged against the scope's largest component: a block
+            // whose unknowns nearly vanish (an oil column's moment) keeps the
+            // absolute error of the forces around it.
+            let scale = compiled.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for (g, w) in solved.iter().zip(&want) {
+                assert!(
+                    (g - w).abs() <= 1e-12 * scale,
+                    "{}: {g} against {w} (scope scale {scale:e})",
+                    f["name"]
+                );
+            }
         }
     }
 }

@@ -184,23 +184,47 @@ fn the_moving_assembly_balances_against_the_case() {
     }
 }
 
-/// The length of cylinder `i`'s oil column, between the pressure's points on the
-/// piston and on the barrel, along the cylinder's axis.
-fn column(p: &Params, q: &Coords, i: usize) -> f64 {
-    let v = Vars {
-        own: &[1.0, 0.0],
-        ..Vars::EMPTY
-    };
-    let on = |name: &str| {
-        let l = LOADS.iter().find(|l| l.name == name).unwrap();
-        (l.eval)(p, q, &v, i)
-    };
-    let (piston, f_piston) = (on("pressure").at, on("pressure").force);
-    let barrel = on("pressure_on_barrel").at;
-    // The force on the piston is −p·Ac·d3.
-    let d3 = f_piston.map(|x| -x / norm(f_piston));
-    let d = sub(barrel, piston);
-    d[0] * d3[0] + d[1] * d3[1] + d[2] * d3[2]
+/// The virtual power of every load when the pump, at rest in `q`, moves with the
+/// rates `dphi` and `dtheta`: each load's force against the velocity of its body at
+/// its point, its moment against the body's angular velocity.
+fn load_power(p: &Params, q: &Coords, h: &Hydraulics, dphi: f64, dtheta: f64) -> f64 {
+    let mut moving = *q;
+    moving.phi[1] = dphi;
+    moving.theta[1] = dtheta;
+    let mut total = 0.0;
+    for load in &LOADS {
+        let members: Vec<usize> = match load.family {
+            Some(_) => (1..=9).collect(),
+            None => vec![0],
+        };
+        for i in members {
+            let v = match load.family {
+                Some(_) => Vars {
+                    own: &h.own[i - 1],
+                    global: &h.global,
+                    ext_own: &h.ext_own[i - 1],
+                    ..Vars::EMPTY
+                },
+                None => Vars {
+                    global: &h.global,
+                    sums: &h.sums,
+                    ..Vars::EMPTY
+                },
+            };
+            let l = (load.eval)(p, q, &v, i);
+            let b = load.body.expect("loads act on bodies");
+            let m = (BODIES[b].motion)(p, &moving, i);
+            let at = add(m.v_cg, cross(m.omega, sub(l.at, m.r_cg)));
+            total += (0..3)
+                .map(|k| l.force[k] * at[k] + l.moment[k] * m.omega[k])
+                .sum::<f64>();
+        }
+    }
+    total
+}
+
+fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
 fn output_named(name: &str) -> usize {
@@ -208,7 +232,9 @@ fn output_named(name: &str) -> usize {
 }
 
 /// At rest and without weight, the drive torque and the ram's force do the virtual
-/// work the cylinder pressures do: T·δφ + F_ram·δs_ram = −Σ p_i·Ac·δℓ_i.
+/// work the loads do (the cylinder pressures on pistons and oil, the ports, the
+/// lands, the film, the hoses): T·δφ + F_ram·δs_ram = −Σ F·δr − Σ M·δα. And the case
+/// takes what the hoses, the only loads from outside, put on the yoke.
 #[test]
 fn at_rest_the_drives_balance_the_pressures_by_virtual_work() {
     let mut p = reference();
@@ -220,32 +246,24 @@ fn at_rest_the_drives_balance_the_pressures_by_virtual_work() {
             phi: [rng.between(0.0, 6.3), 0.0, 0.0],
             theta: [rng.between(0.05, 0.7), 0.0, 0.0],
         };
-        let h = Hydraulics::random(&mut rng);
+        let mut h = Hydraulics::random(&mut rng);
+        // Sealed ports: no flow, so no jets, and the hoses are the only outside load.
+        for uf in &mut h.ext_own {
+            uf[0] = 0.0;
+            uf[1] = 0.0;
+        }
         // Virtual work holds for workless joints: without friction.
         let s = h.snapshot_with(&p, q, false);
         let lam = solve(&s);
-        let ac = p.Ac;
-        // Central differences of the oil columns in phi and theta.
-        let dl = |i: usize, dphi: f64, dth: f64| {
-            let at = |k: f64| {
-                let mut q2 = q;
-                q2.phi[0] += k * dphi;
-                q2.theta[0] += k * dth;
-                column(&p, &q2, i)
-            };
-            let hstep = 1e-6;
-            (at(hstep) - at(-hstep)) / (2.0 * hstep)
-        };
-        let mut work_phi = 0.0;
-        let mut work_theta = 0.0;
-        let mut scale = 0.0_f64;
-        for k in 0..9 {
-            let pi = h.own[k][0];
-            work_phi += pi * ac * dl(k + 1, 1.0, 0.0);
-            work_theta += pi * ac * dl(k + 1, 0.0, 1.0);
-            scale = scale.max(pi * ac * 0.01);
-        }
+        let work_phi = load_power(&p, &q, &h, 1.0, 0.0);
+        let work_theta = load_power(&p, &q, &h, 0.0, 1.0);
+        let scale = h
+            .own
+            .iter()
+            .map(|x| x[0] * p.Ac * 0.01)
+            .fold(0.0_f64, f64::max);
         let vars = Vars {
+            global: &h.global,
             lam_global: &lam.global,
             lam_sums: &lam.sums,
             ..Vars::EMPTY
@@ -253,11 +271,9 @@ fn at_rest_the_drives_balance_the_pressures_by_virtual_work() {
         let eval = |name: &str| scalar((OUTPUTS[output_named(name)].eval)(&p, &q, &vars, 0));
         let torque = eval("t_input");
         largest = largest.max(work_phi.abs().min(work_theta.abs()));
-        // The pressure does work p·dV = p·Ac·dℓ on the oil's boundary; the drive
-        // supplies the opposite.
         assert!(
             (torque + work_phi).abs() <= 1e-8 * scale,
-            "at {q:?}: t_input = {torque} N·m, virtual work of the pressures {work_phi} N·m"
+            "at {q:?}: t_input = {torque} N·m, virtual work of the loads {work_phi} N·m"
         );
         // The ram's force along its motion times the ram's travel per radian.
         let ram = BODIES.iter().position(|b| b.name == "ram").unwrap();
@@ -274,10 +290,38 @@ fn at_rest_the_drives_balance_the_pressures_by_virtual_work() {
         let ram_work = f_ram * (u[0] * travel[0] + u[1] * travel[1] + u[2] * travel[2]);
         assert!(
             (ram_work + work_theta).abs() <= 1e-8 * scale,
-            "at {q:?}: ram {ram_work} N·m per rad, pressures {work_theta} N·m per rad"
+            "at {q:?}: ram {ram_work} N·m per rad, loads {work_theta} N·m per rad"
         );
         let p_ram = eval("p_ram");
         assert!((p_ram * p.ARAM - f_ram).abs() <= 1e-9 * f_ram.abs());
+        // The case: every reaction on it, against the hoses' pressure, in closed form.
+        let mut on_case = [0.0; 3];
+        let mut component = 0;
+        for joint in &JOINTS {
+            let n = REACTIONS[component..]
+                .iter()
+                .take_while(|r| r.joint == joint.name)
+                .count();
+            if joint.from.is_none() {
+                let g = (joint.geometry)(&p, &q, 0);
+                for (c, d) in g.force.iter().enumerate() {
+                    let l = lam.component(component + c, 0);
+                    for k in 0..3 {
+                        on_case[k] -= l * d[k];
+                    }
+                }
+            }
+            component += n;
+        }
+        let gauge = eval("p_hpa") + p.PlossH - p.p_case + eval("p_lpa") - p.PlossL - p.p_case;
+        let hoses = [0.0, -p.theta_L.sin(), p.theta_L.cos()].map(|x| gauge * p.A_hose * x);
+        assert_close(
+            on_case,
+            hoses,
+            1e-9,
+            1.0,
+            "the case's reactions against the hoses",
+        );
     }
     // Tens of MPa on 9 cylinders do hundreds of N·m per radian.
     assert!(largest > 100.0, "nothing to check: {largest}");

@@ -8,6 +8,30 @@ use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 impl RustFiles<'_, '_> {
+    /// For each runtime-function slot, whether any of these functions reads it.
+    fn read_by(&self, functions: &[String], slots: &[usize]) -> Vec<bool> {
+        let plan = self.plan;
+        let mut roots = Vec::new();
+        for f in plan
+            .functions
+            .iter()
+            .filter(|f| functions.contains(&f.name))
+        {
+            f.ret.roots(&mut roots);
+        }
+        let read: std::collections::BTreeSet<usize> = plan
+            .low
+            .g
+            .topo(&roots)
+            .into_iter()
+            .filter_map(|n| match plan.low.g.node(n) {
+                crate::sym::Node::Sym(crate::sym::Sym::Extern(k)) => Some(*k as usize),
+                _ => None,
+            })
+            .collect();
+        slots.iter().map(|k| read.contains(k)).collect()
+    }
+
     /// The reaction components and the solve of each scope, as tables.
     fn reaction_tables(&self) -> TokenStream {
         let plan = self.plan;
@@ -293,11 +317,13 @@ impl RustFiles<'_, '_> {
             let args = format_ident!("family_{}_extern_args", index);
             let (states, externs, sums) =
                 (ids(&layout.family_states[f]), slot_funcs(&layout.family_externs[f]), ids(&layout.family_sums[f]));
+            let for_rates = self.read_by(&[rates.to_string(), jacobian.to_string(), init.to_string()], &layout.family_externs[f]);
             let f = count(f);
             Some(quote!(FamilySystem {
                 family: #f,
                 states: #states,
                 externs: #externs,
+                for_rates: &[#(#for_rates),*],
                 sums: #sums,
                 extern_args: |p, q, i, out| out.copy_from_slice(&crate::#args(p, q, i)),
                 init: |p, q, v, i, out| out.copy_from_slice(&crate::#init(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, i)),
@@ -322,9 +348,18 @@ impl RustFiles<'_, '_> {
                 slot_funcs(&layout.global_externs),
                 count(plan.low.sums.len()),
             );
+            let for_rates = self.read_by(
+                &[
+                    "global_rates".into(),
+                    "global_jacobian".into(),
+                    "global_init".into(),
+                ],
+                &layout.global_externs,
+            );
             quote!(Some(GlobalSystem {
                 states: #states,
                 externs: #externs,
+                for_rates: &[#(#for_rates),*],
                 n_sums: #n_sums,
                 extern_args: |p, q, out| out.copy_from_slice(&crate::global_extern_args(p, q)),
                 init: |p, q, v, out| out.copy_from_slice(&crate::global_init(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums)),
@@ -401,6 +436,9 @@ impl RustFiles<'_, '_> {
             /// The hydraulics of one family's members.
             #[derive(Clone, Copy, Debug)]
             pub struct FamilySystem {
+                /// For each of `externs`, whether the rates, their Jacobian or the
+                /// initial values read it (the others serve outputs and loads).
+                pub for_rates: &'static [bool],
                 pub family: usize,
                 /// The member's states, as indices into [`STATES`].
                 pub states: &'static [usize],
@@ -420,6 +458,8 @@ impl RustFiles<'_, '_> {
             /// The hydraulics at global scope.
             #[derive(Clone, Copy, Debug)]
             pub struct GlobalSystem {
+                /// As [`FamilySystem::for_rates`].
+                pub for_rates: &'static [bool],
                 pub states: &'static [usize],
                 pub externs: &'static [usize],
                 pub n_sums: usize,
