@@ -411,6 +411,34 @@ mod tests {
         })
     }
 
+    /// At any shaft angle the nine ports and the lands between them cover each
+    /// kidney exactly: what the port forces and the land forces press on adds up to
+    /// the kidney.
+    #[test]
+    fn ports_and_lands_tile_each_kidney() {
+        let g = plate();
+        let n = 9;
+        let spacing = TAU / n as f64;
+        for k in [Kidney::Suction, Kidney::Discharge] {
+            let (a2, b2) = g.kidney_span(k);
+            let kidney = g.kidney_area(b2 - a2);
+            for step in 0..40 {
+                let phi = step as f64 * 0.0377;
+                let covered: f64 = (0..n)
+                    .map(|i| {
+                        let phase = wrap(phi + spacing * i as f64);
+                        let (a1, b1) = (phase - g.zeta_c / 2.0, phase + g.zeta_c / 2.0);
+                        g.overlap(a1, b1, a2, b2) + g.solid_area(phase, spacing, k)
+                    })
+                    .sum();
+                assert!(
+                    (covered - kidney).abs() <= 1e-9 * kidney,
+                    "{k:?} at {phi}: {covered:e} against {kidney:e}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn areas_match_brute_force() {
         let g = Geometry {
