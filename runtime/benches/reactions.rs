@@ -28,10 +28,13 @@ fn with_system(f: impl FnOnce(&System, &[f64])) {
     f(&sys, &x);
 }
 
+/// Friction on, the fixed point started from no friction.
 #[divan::bench]
 fn reaction_solve(bencher: divan::Bencher) {
     with_system(|sys, x| {
-        bencher.bench_local(|| sys.reactions(divan::black_box(T), x).expect("solves"));
+        let (at, sums) = sys.instant(T, x);
+        let s = sys.snapshot(&at, x, &sums).expect("a snapshot");
+        bencher.bench_local(|| s.solve().expect("solves"));
     });
 }
 
