@@ -27,6 +27,7 @@ pub mod params;
 pub mod reactions;
 pub mod report;
 pub mod simulate;
+pub mod spectrum;
 pub mod summary;
 pub mod valve_plate;
 

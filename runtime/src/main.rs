@@ -1,7 +1,9 @@
 //! The `bentaxis` command line.
 
 use bentaxis::simulate::{Method, Options, Start};
-use bentaxis::{Error, hydraulics, kinematics, output, params, report, simulate, summary};
+use bentaxis::{
+    Error, hydraulics, kinematics, output, params, report, simulate, spectrum, summary,
+};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -78,7 +80,20 @@ enum Command {
         /// Friction at the joints: `off` reproduces the seed's simplification (4.3).
         #[arg(long, value_enum, default_value_t = Switch::On)]
         friction: Switch,
+        /// The window of the spectra; whole revolutions make `rectangular` exact.
+        #[arg(long, value_enum, default_value_t = WindowArg::Rectangular)]
+        window: WindowArg,
+        /// Revolutions left out of the spectra at the start (the start-up transient).
+        #[arg(long, default_value_t = 1)]
+        skip_revolutions: usize,
     },
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum WindowArg {
+    Rectangular,
+    Hann,
+    Flattop,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -119,6 +134,7 @@ fn simulate_command(
     duration: f64,
     rate: f64,
     opts: &Options,
+    analysis: &summary::Analysis,
     out: &std::path::Path,
 ) -> Result<(), Error> {
     std::fs::create_dir_all(out).map_err(|source| Error::Io {
@@ -138,9 +154,16 @@ fn simulate_command(
     });
     bar.finish_and_clear();
     let run = run?;
-    let summary = summary::summarize(&run, p, opts, duration, rate)?;
+    let mut summary = summary::summarize(&run, p, opts, duration, rate)?;
+    summary["harmonics"] = summary::harmonics_json(&run, analysis)?;
     output::write_to(Some(&out.join("timeseries.csv")), |w| {
         summary::write_timeseries(&run, w)
+    })?;
+    output::write_to(Some(&out.join("harmonics.csv")), |w| {
+        summary::write_harmonics(&run, analysis, w)
+    })?;
+    output::write_to(Some(&out.join("spectra.csv")), |w| {
+        summary::write_spectra(&run, analysis, w)
     })?;
     output::write_to(Some(&out.join("summary.json")), |w| {
         serde_json::to_writer_pretty(&mut *w, &summary)?;
@@ -186,6 +209,8 @@ fn run(cli: Cli) -> Result<(), Error> {
             rtol,
             start,
             friction,
+            window,
+            skip_revolutions,
         } => {
             let drives = kinematics::Drives::parse(&speed_rpm, &yoke_deg)?;
             let p = params::load(params.as_deref())?;
@@ -204,7 +229,16 @@ fn run(cli: Cli) -> Result<(), Error> {
                 friction: friction == Switch::On,
                 ..Options::default()
             };
-            simulate_command(&drives, &p, duration, rate, &opts, &out)
+            let analysis = summary::Analysis {
+                window: match window {
+                    WindowArg::Rectangular => spectrum::Window::Rectangular,
+                    WindowArg::Hann => spectrum::Window::Hann,
+                    WindowArg::Flattop => spectrum::Window::FlatTop,
+                },
+                skip: skip_revolutions,
+                ..summary::Analysis::default()
+            };
+            simulate_command(&drives, &p, duration, rate, &opts, &analysis, &out)
         }
     }
 }

@@ -37,24 +37,15 @@ pub fn last_revolution(run: &Run) -> (std::ops::Range<usize>, bool) {
     }
 }
 
-/// The samples of the most whole revolutions that end at the last sample, and their
-/// count; all samples and 0 if the run is shorter than a revolution.
+/// The samples of the most whole revolutions from the first sample, the last
+/// revolution's end included, and their count; all samples and 0 if the run is
+/// shorter than a revolution.
 pub fn whole_revolutions(run: &Run) -> (std::ops::Range<usize>, usize) {
-    let n = run.time.len();
-    let (Some(first), Some(last)) = (run.coords.first(), run.coords.last()) else {
-        return (0..0, 0);
-    };
-    let turns = ((last.phi[0] - first.phi[0]) / std::f64::consts::TAU).floor();
-    if turns < 1.0 {
-        return (0..n, 0);
+    let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
+    match crate::spectrum::revolutions(&phi, 0) {
+        Some(r) => (r.start..r.start + r.len + 1, r.turns),
+        None => (0..run.time.len(), 0),
     }
-    let from = last.phi[0] - turns * std::f64::consts::TAU;
-    let start = run
-        .coords
-        .iter()
-        .position(|q| q.phi[0] >= from)
-        .unwrap_or(0);
-    (start..n, turns as usize)
 }
 
 /// The time average of a column over a window, by the trapezoidal rule.
@@ -259,4 +250,135 @@ pub fn write_timeseries(run: &Run, out: &mut dyn std::io::Write) -> std::io::Res
         writeln!(out)?;
     }
     Ok(())
+}
+
+/// How the spectra of a run are taken.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Analysis {
+    pub window: crate::spectrum::Window,
+    /// Revolutions left out at the start, for the start-up transient.
+    pub skip: usize,
+    /// The highest shaft order in the harmonic tables.
+    pub max_order: usize,
+}
+
+impl Default for Analysis {
+    fn default() -> Analysis {
+        Analysis {
+            window: crate::spectrum::Window::Rectangular,
+            skip: 1,
+            max_order: 40,
+        }
+    }
+}
+
+/// The whole revolutions the spectra are taken over: after `skip` of them, or after
+/// none when the run is too short for that.
+fn analysis_revolutions(run: &Run, a: &Analysis) -> Option<crate::spectrum::Revolutions> {
+    let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
+    crate::spectrum::revolutions(&phi, a.skip).or_else(|| crate::spectrum::revolutions(&phi, 0))
+}
+
+/// Each column's harmonics over whole revolutions, with the window they were taken
+/// over; `None` for a run shorter than a revolution.
+pub fn column_harmonics(
+    run: &Run,
+    a: &Analysis,
+) -> Option<(
+    crate::spectrum::Revolutions,
+    Vec<Vec<crate::spectrum::Harmonic>>,
+)> {
+    let rev = analysis_revolutions(run, a)?;
+    let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
+    let table = (0..run.columns.len())
+        .map(|c| {
+            let x: Vec<f64> = run.values.iter().map(|r| r[c]).collect();
+            crate::spectrum::harmonics(&run.time, &phi, &x, &rev, a.max_order, a.window)
+        })
+        .collect();
+    Some((rev, table))
+}
+
+/// `harmonics.csv`: one row per column and shaft order, the amplitude calibrated
+/// (order 0 is the mean).
+pub fn write_harmonics(
+    run: &Run,
+    a: &Analysis,
+    out: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
+    writeln!(out, "channel,order,frequency_hz,amplitude,phase_rad")?;
+    if let Some((_, table)) = column_harmonics(run, a) {
+        for (c, lines) in table.iter().enumerate() {
+            for h in lines {
+                writeln!(
+                    out,
+                    "{},{},{:?},{:?},{:?}",
+                    run.columns[c].name, h.order, h.hz, h.amplitude, h.phase
+                )?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `spectra.csv`: every column's amplitude spectrum over the analysis window, one
+/// row per frequency.
+pub fn write_spectra(run: &Run, a: &Analysis, out: &mut dyn std::io::Write) -> std::io::Result<()> {
+    let mut header = vec!["frequency_hz".to_string()];
+    header.extend(run.columns.iter().map(|c| c.name.clone()));
+    writeln!(out, "{}", header.join(","))?;
+    let Some(rev) = analysis_revolutions(run, a) else {
+        return Ok(());
+    };
+    let dt = (run.time[rev.start + rev.len] - run.time[rev.start]) / rev.len as f64;
+    let spectra: Vec<crate::spectrum::Spectrum> = (0..run.columns.len())
+        .map(|c| {
+            let x: Vec<f64> = (rev.start..rev.start + rev.len)
+                .map(|k| run.values[k][c])
+                .collect();
+            crate::spectrum::spectrum(&x, dt, a.window)
+        })
+        .collect();
+    let Some(first) = spectra.first() else {
+        return Ok(());
+    };
+    for k in 0..first.frequency.len() {
+        write!(out, "{:?}", first.frequency[k])?;
+        for s in &spectra {
+            write!(out, ",{:?}", s.amplitude[k])?;
+        }
+        writeln!(out)?;
+    }
+    Ok(())
+}
+
+/// For `summary.json`: the window, and for each case channel its mean and its five
+/// strongest shaft orders.
+pub fn harmonics_json(run: &Run, a: &Analysis) -> Result<Value, Error> {
+    let Some((rev, table)) = column_harmonics(run, a) else {
+        return Ok(json!({"note": "the run is shorter than one revolution"}));
+    };
+    let mut channels = serde_json::Map::new();
+    for name in REACTION_CHANNELS {
+        let c = columns_of(run, name)?[0];
+        let lines = &table[c];
+        let mut strongest: Vec<&crate::spectrum::Harmonic> =
+            lines.iter().filter(|h| h.order > 0).collect();
+        strongest.sort_by(|x, y| y.amplitude.total_cmp(&x.amplitude));
+        channels.insert(
+            run.columns[c].name.clone(),
+            json!({
+                "mean": lines.first().map(|h| h.amplitude),
+                "strongest": strongest.iter().take(5).map(|h| json!({"order": h.order, "hz": h.hz, "amplitude": h.amplitude})).collect::<Vec<_>>(),
+            }),
+        );
+    }
+    Ok(json!({
+        "window": a.window.name(),
+        "revolutions": rev.turns,
+        "from_s": run.time[rev.start],
+        "to_s": run.time[rev.start + rev.len],
+        "resampled_in_angle": !rev.uniform,
+        "channels": channels,
+    }))
 }

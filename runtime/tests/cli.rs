@@ -426,6 +426,13 @@ fn simulate_writes_the_time_series_and_the_summary() {
     }
     assert_eq!(summary["cavitation"], false);
     assert!(summary["steps"].as_u64().unwrap() > 0);
+    let harmonics = std::fs::read_to_string(dir.join("harmonics.csv")).unwrap();
+    assert_eq!(
+        harmonics.lines().next(),
+        Some("channel,order,frequency_hz,amplitude,phase_rad")
+    );
+    let spectra = std::fs::read_to_string(dir.join("spectra.csv")).unwrap();
+    assert!(spectra.starts_with("frequency_hz,"));
     let t = &summary["reactions"]["t_input_nm"];
     assert!(t["mean"].as_f64().unwrap() > 0.0 && t["rms"].as_f64().unwrap() > 0.0);
     assert!(summary["global_balance_residual"].as_f64().unwrap() < 1e-9);

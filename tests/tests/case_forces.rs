@@ -134,6 +134,25 @@ fn the_case_forces_have_lines_at_the_piston_orders() {
         l9 > 20.0 * l1,
         "no shaft-order line in a symmetric pump: {l1} against {l9}"
     );
+    // The harmonic tables `simulate` writes: the same lines as the DFT here, over the
+    // same revolutions, without the detrending.
+    let analysis = bentaxis::summary::Analysis {
+        skip: 0,
+        ..Default::default()
+    };
+    let (rev, table) = bentaxis::summary::column_harmonics(&r, &analysis).unwrap();
+    assert_eq!((rev.start, rev.len), (window.start, window.len()));
+    let raw: Vec<f64> = window.clone().map(|k| r.values[k][col]).collect();
+    for k in [0, 1, 2, 9, 18] {
+        let want = order(&raw, turns, k);
+        // The table's mean keeps its sign.
+        let got = table[col][k].amplitude.abs();
+        assert!(
+            (got - want).abs() <= 1e-9 * want.max(1.0),
+            "order {k}: {got} against {want}"
+        );
+        assert!((table[col][k].hz - 25.0 * k as f64).abs() < 1e-6);
+    }
 }
 
 /// The means of the ball bearing's a2 force and of the input torque grow in

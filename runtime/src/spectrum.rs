@@ -1,0 +1,420 @@
+//! Amplitude spectra and shaft-order harmonics of sampled channels.
+//!
+//! Amplitudes are calibrated: a sine of amplitude A shows as A at its bin, for every
+//! window (the window's coherent gain is divided out), and bin 0 is the mean, the
+//! seed's "harmonic at 0 Hz". Harmonics are taken over whole revolutions, so that
+//! shaft order k falls on bin k·revolutions exactly: in the time domain when the
+//! samples are uniform in shaft angle (constant speed, a whole number of samples per
+//! revolution), and otherwise after resampling at uniform shaft angle (order
+//! tracking) with 8-point Lagrange interpolation. [`refine`] fits a line that falls
+//! between bins.
+
+use realfft::RealFftPlanner;
+
+/// A spectral window.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Window {
+    /// No window: exact for lines on bins, which whole revolutions give.
+    Rectangular,
+    Hann,
+    /// Flat top (HFT-like five-term): amplitude within 0.01 dB between bins.
+    FlatTop,
+}
+
+impl Window {
+    pub fn name(self) -> &'static str {
+        match self {
+            Window::Rectangular => "rectangular",
+            Window::Hann => "hann",
+            Window::FlatTop => "flattop",
+        }
+    }
+
+    /// The periodic window of length `n` (the length of the transform).
+    pub fn weights(self, n: usize) -> Vec<f64> {
+        let x = |k: usize| std::f64::consts::TAU * k as f64 / n as f64;
+        match self {
+            Window::Rectangular => vec![1.0; n],
+            Window::Hann => (0..n).map(|k| 0.5 - 0.5 * x(k).cos()).collect(),
+            Window::FlatTop => {
+                let a = [
+                    0.215_578_95,
+                    0.416_631_58,
+                    0.277_263_158,
+                    0.083_578_947,
+                    0.006_947_368,
+                ];
+                (0..n)
+                    .map(|k| {
+                        let t = x(k);
+                        a[0] - a[1] * t.cos() + a[2] * (2.0 * t).cos() - a[3] * (3.0 * t).cos()
+                            + a[4] * (4.0 * t).cos()
+                    })
+                    .collect()
+            }
+        }
+    }
+}
+
+/// A one-sided amplitude spectrum.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spectrum {
+    /// Bin frequencies, in Hz (for an angle-domain spectrum: in shaft orders).
+    pub frequency: Vec<f64>,
+    /// Calibrated amplitude of each bin; bin 0 is the mean, with its sign.
+    pub amplitude: Vec<f64>,
+    /// Phase of each bin's cosine, in rad.
+    pub phase: Vec<f64>,
+}
+
+/// The amplitude spectrum of `x`, sampled every `dt`.
+pub fn spectrum(x: &[f64], dt: f64, window: Window) -> Spectrum {
+    let n = x.len();
+    if n == 0 {
+        return Spectrum {
+            frequency: Vec::new(),
+            amplitude: Vec::new(),
+            phase: Vec::new(),
+        };
+    }
+    let w = window.weights(n);
+    let gain: f64 = w.iter().sum();
+    let mut input: Vec<f64> = x.iter().zip(&w).map(|(a, b)| a * b).collect();
+    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+    let mut out = fft.make_output_vec();
+    fft.process(&mut input, &mut out)
+        .expect("the buffers are the planner's own");
+    let nyquist = n.is_multiple_of(2);
+    let last = out.len() - 1;
+    let amplitude = out
+        .iter()
+        .enumerate()
+        .map(|(k, c)| match k {
+            // The mean keeps its sign.
+            0 => c.re / gain,
+            k if nyquist && k == last => c.norm() / gain,
+            _ => 2.0 * c.norm() / gain,
+        })
+        .collect();
+    Spectrum {
+        frequency: (0..out.len()).map(|k| k as f64 / (n as f64 * dt)).collect(),
+        amplitude,
+        phase: out.iter().map(|c| c.arg()).collect(),
+    }
+}
+
+/// A line fitted to the samples: `mean + amplitude·cos(2π·frequency·t + phase)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Line {
+    pub frequency: f64,
+    pub amplitude: f64,
+    pub phase: f64,
+    pub mean: f64,
+}
+
+/// The line nearest `f0` (Hz), by Gauss-Newton on the samples from the spectrum's
+/// estimate: exact for a pure sine between bins, where a window's peak is not.
+pub fn refine(x: &[f64], dt: f64, f0: f64) -> Line {
+    let n = x.len();
+    let t = |k: usize| k as f64 * dt;
+    // Linear least squares for mean, cos and sin at frequency f.
+    let fit = |f: f64| -> ([f64; 3], f64) {
+        let mut a = [[0.0; 3]; 3];
+        let mut b = [0.0; 3];
+        for (k, &v) in x.iter().enumerate() {
+            let w = std::f64::consts::TAU * f * t(k);
+            let row = [1.0, w.cos(), w.sin()];
+            for i in 0..3 {
+                b[i] += row[i] * v;
+                for j in 0..3 {
+                    a[i][j] += row[i] * row[j];
+                }
+            }
+        }
+        let c = solve3(a, b);
+        let r: f64 = x
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| {
+                let w = std::f64::consts::TAU * f * t(k);
+                (v - c[0] - c[1] * w.cos() - c[2] * w.sin()).powi(2)
+            })
+            .sum();
+        (c, r)
+    };
+    // Golden-section search of the residual over a bin either side, then the
+    // coefficients at the best frequency.
+    let width = 1.0 / (n as f64 * dt);
+    let (mut lo, mut hi) = (f0 - width, f0 + width);
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut a, mut b) = (hi - g * (hi - lo), lo + g * (hi - lo));
+    let (mut fa, mut fb) = (fit(a).1, fit(b).1);
+    for _ in 0..200 {
+        if hi - lo <= 1e-13 * f0.abs().max(width) {
+            break;
+        }
+        if fa < fb {
+            hi = b;
+            b = a;
+            fb = fa;
+            a = hi - g * (hi - lo);
+            fa = fit(a).1;
+        } else {
+            lo = a;
+            a = b;
+            fa = fb;
+            b = lo + g * (hi - lo);
+            fb = fit(b).1;
+        }
+    }
+    let f = 0.5 * (lo + hi);
+    let (c, _) = fit(f);
+    Line {
+        frequency: f,
+        amplitude: c[1].hypot(c[2]),
+        phase: (-c[2]).atan2(c[1]),
+        mean: c[0],
+    }
+}
+
+fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> [f64; 3] {
+    for c in 0..3 {
+        let p = (c..3)
+            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+            .unwrap_or(c);
+        a.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..3 {
+            let l = a[r][c] / a[c][c];
+            let pivot = a[c];
+            for (v, p) in a[r].iter_mut().zip(pivot).skip(c) {
+                *v -= l * p;
+            }
+            b[r] -= l * b[c];
+        }
+    }
+    let mut x = [0.0; 3];
+    for r in (0..3).rev() {
+        let s: f64 = (r + 1..3).map(|k| a[r][k] * x[k]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    x
+}
+
+/// One shaft-order line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Harmonic {
+    pub order: usize,
+    /// Its frequency at the window's mean shaft speed.
+    pub hz: f64,
+    pub amplitude: f64,
+    pub phase: f64,
+}
+
+/// Where the harmonics are taken: the samples of whole revolutions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Revolutions {
+    /// The first sample, and the number of samples (the last revolution's end is
+    /// not included: it repeats the first angle).
+    pub start: usize,
+    pub len: usize,
+    pub turns: usize,
+    /// Whether the samples are uniform in shaft angle, so that no resampling is
+    /// needed.
+    pub uniform: bool,
+}
+
+/// The most whole revolutions after the first `skip`, from shaft angles `phi`
+/// sampled every `dt`. `None` if fewer than one revolution remains.
+pub fn revolutions(phi: &[f64], skip: usize) -> Option<Revolutions> {
+    let (&first, &last) = (phi.first()?, phi.last()?);
+    let tau = std::f64::consts::TAU;
+    let from = first + skip as f64 * tau;
+    let turns = ((last - from) / tau).floor();
+    if turns < 1.0 {
+        return None;
+    }
+    let start = phi.iter().position(|&p| p >= from - 1e-9)?;
+    let end_angle = phi[start] + turns * tau;
+    let end = phi.iter().position(|&p| p >= end_angle - 1e-9)?;
+    // Uniform in angle: equal angle steps, and the window ends on a sample.
+    let step = phi[start + 1] - phi[start];
+    let uniform = phi[start..=end]
+        .windows(2)
+        .all(|w| ((w[1] - w[0]) - step).abs() <= 1e-9 * step)
+        && (phi[end] - end_angle).abs() <= 1e-9 * step;
+    Some(Revolutions {
+        start,
+        len: end - start,
+        turns: turns as usize,
+        uniform,
+    })
+}
+
+/// The harmonics of orders `0..=max_order` of `x` over `rev`, with `phi` the shaft
+/// angle and `time` the sample times.
+pub fn harmonics(
+    time: &[f64],
+    phi: &[f64],
+    x: &[f64],
+    rev: &Revolutions,
+    max_order: usize,
+    window: Window,
+) -> Vec<Harmonic> {
+    let seconds = time[rev.start + rev.len] - time[rev.start];
+    let shaft_hz = rev.turns as f64 / seconds;
+    let samples: Vec<f64> = if rev.uniform {
+        x[rev.start..rev.start + rev.len].to_vec()
+    } else {
+        resample(phi, x, rev)
+    };
+    let per_turn = samples.len() / rev.turns;
+    // Angle-domain bins: bin k is k/turns shaft orders.
+    let s = spectrum(&samples, 1.0 / per_turn as f64, window);
+    (0..=max_order)
+        .filter_map(|order| {
+            let k = order * rev.turns;
+            (k < s.amplitude.len()).then(|| Harmonic {
+                order,
+                hz: order as f64 * shaft_hz,
+                amplitude: s.amplitude[k],
+                phase: s.phase[k],
+            })
+        })
+        .collect()
+}
+
+/// `x` at uniform shaft angle over `rev`: the number of points a revolution is
+/// the power of two at or above the samples it has, so no content is lost.
+fn resample(phi: &[f64], x: &[f64], rev: &Revolutions) -> Vec<f64> {
+    let per_turn = (rev.len as f64 / rev.turns as f64).ceil() as usize;
+    let per_turn = per_turn.next_power_of_two();
+    let n = per_turn * rev.turns;
+    let a0 = phi[rev.start];
+    let step = std::f64::consts::TAU / per_turn as f64;
+    let mut k = rev.start;
+    (0..n)
+        .map(|j| {
+            let a = a0 + j as f64 * step;
+            while k + 1 < phi.len() && phi[k + 1] <= a {
+                k += 1;
+            }
+            lagrange(phi, x, k, a)
+        })
+        .collect()
+}
+
+/// 8-point Lagrange interpolation of `x(phi)` at `a`, around sample `k`.
+fn lagrange(phi: &[f64], x: &[f64], k: usize, a: f64) -> f64 {
+    let lo = k.saturating_sub(3).min(phi.len().saturating_sub(8));
+    let hi = (lo + 8).min(phi.len());
+    let mut total = 0.0;
+    for i in lo..hi {
+        let mut w = 1.0;
+        for j in lo..hi {
+            if j != i {
+                w *= (a - phi[j]) / (phi[i] - phi[j]);
+            }
+        }
+        total += w * x[i];
+    }
+    total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sine(n: usize, dt: f64, f: f64, a: f64, ph: f64, mean: f64) -> Vec<f64> {
+        (0..n)
+            .map(|k| mean + a * (std::f64::consts::TAU * f * k as f64 * dt + ph).cos())
+            .collect()
+    }
+
+    /// On a bin, every window gives the amplitude, the phase and the mean.
+    #[test]
+    fn a_sine_on_a_bin_shows_its_amplitude_in_every_window() {
+        let (n, dt) = (2000, 1e-4);
+        let x = sine(n, dt, 225.0, 3.7, 0.4, 12.5);
+        for w in [Window::Rectangular, Window::Hann, Window::FlatTop] {
+            let s = spectrum(&x, dt, w);
+            let k = 45;
+            assert!((s.frequency[k] - 225.0).abs() < 1e-9);
+            assert!(
+                (s.amplitude[k] - 3.7).abs() <= 1e-6 * 3.7,
+                "{}: {}",
+                w.name(),
+                s.amplitude[k]
+            );
+            assert!((s.amplitude[0] - 12.5).abs() <= 1e-6 * 12.5, "{}", w.name());
+            if w == Window::Rectangular {
+                assert!((s.phase[k] - 0.4).abs() < 1e-9);
+                let leak = s
+                    .amplitude
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, _)| *j != k && *j != 0)
+                    .fold(0.0f64, |m, (_, v)| m.max(*v));
+                assert!(leak < 1e-9, "{leak}");
+            }
+        }
+    }
+
+    /// Between bins, the fit finds the line to 1e-6.
+    #[test]
+    fn a_sine_between_bins_is_refined_to_its_frequency_and_amplitude() {
+        let (n, dt) = (2000, 1e-4);
+        let f = 231.37;
+        let x = sine(n, dt, f, 2.5, -1.1, 0.3);
+        let s = spectrum(&x, dt, Window::Hann);
+        let peak = (1..s.amplitude.len())
+            .max_by(|&a, &b| s.amplitude[a].total_cmp(&s.amplitude[b]))
+            .unwrap();
+        let line = refine(&x, dt, s.frequency[peak]);
+        assert!((line.frequency - f).abs() <= 1e-6 * f, "{}", line.frequency);
+        assert!(
+            (line.amplitude - 2.5).abs() <= 1e-6 * 2.5,
+            "{}",
+            line.amplitude
+        );
+        assert!((line.mean - 0.3).abs() <= 1e-6);
+    }
+
+    /// A shaft-order line is found at its order, at constant speed directly and
+    /// along a speed ramp through the angle-domain resampling.
+    #[test]
+    fn orders_are_tracked_at_constant_and_varying_speed() {
+        let dt = 1e-4;
+        for ramp in [0.0, 400.0] {
+            // phi = w t + ramp t^2 / 2
+            let w0 = std::f64::consts::TAU * 25.0;
+            let n = 3000;
+            let time: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
+            let phi: Vec<f64> = time.iter().map(|t| w0 * t + 0.5 * ramp * t * t).collect();
+            let x: Vec<f64> = phi
+                .iter()
+                .map(|a| 4.0 + 2.0 * (9.0 * a).cos() + 0.5 * (18.0 * a + 0.3).cos())
+                .collect();
+            let rev = revolutions(&phi, 0).unwrap();
+            assert_eq!(rev.uniform, ramp == 0.0, "400 samples a turn at 1500 rpm");
+            let h = harmonics(&time, &phi, &x, &rev, 20, Window::Rectangular);
+            let tol = if rev.uniform { 1e-9 } else { 1e-6 };
+            assert!(
+                (h[0].amplitude - 4.0).abs() <= tol * 4.0,
+                "{ramp}: {:?}",
+                h[0]
+            );
+            assert!(
+                (h[9].amplitude - 2.0).abs() <= tol * 2.0,
+                "{ramp}: {:?}",
+                h[9]
+            );
+            assert!(
+                (h[18].amplitude - 0.5).abs() <= tol * 2.0,
+                "{ramp}: {:?}",
+                h[18]
+            );
+            assert!(h[5].amplitude <= tol * 2.0, "{ramp}: {:?}", h[5]);
+        }
+    }
+}
