@@ -194,6 +194,7 @@ impl Layout {
                     .or_else(|| find(&self.global_reactions, k as u32).map(|j| ("lg", j)))
             }
             Sym::ReactionSum(k) => Some(("rs", *k as usize)),
+            Sym::Source(k) => Some(("w", *k as usize)),
             // A scope's friction slots follow its reaction components in its slice.
             Sym::Friction(k) => {
                 let k = *k as usize;

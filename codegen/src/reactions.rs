@@ -212,8 +212,9 @@ fn joint_wrench(low: &mut Lowerer, j: usize, sign: f64, c: [NodeId; 3]) -> [[Nod
     }
     // Friction acts like the reaction: on the second body, and opposite on the first.
     if let Some(slots) = low.friction_slots(j) {
-        let ff = [0, 1, 2].map(|k| low.g.mul(&[s, slots[k]]));
-        let fm = [3, 4, 5].map(|k| low.g.mul(&[s, slots[k]]));
+        let w = source_weight(low, Term::Friction);
+        let ff = [0, 1, 2].map(|k| low.g.mul(&[s, w, slots[k]]));
+        let fm = [3, 4, 5].map(|k| low.g.mul(&[s, w, slots[k]]));
         f = add3(low, f, ff);
         m = add3(low, m, fm);
     }
@@ -237,7 +238,42 @@ fn load_wrench(low: &mut Lowerer, l: usize, c: [NodeId; 3]) -> [[NodeId; 3]; 2] 
     let p = low.expr(&load.at, &[]).vector();
     let arm = sub3(low, p, c);
     let lever = low.cross(arm, f);
-    [f, add3(low, m, lever)]
+    let w = source_weight(low, Term::Load(l));
+    let m = add3(low, m, lever);
+    [scale3(low, w, f), scale3(low, w, m)]
+}
+
+/// A term of the balances that a source can hold.
+#[derive(Clone, Copy)]
+enum Term {
+    Load(usize),
+    Inertia(usize),
+    Weight,
+    Friction,
+}
+
+/// The weight of the source that holds `term` (`w[k]` in the generated code: 1 in
+/// the whole solve, and 1 for one source alone in its contribution), or 1 when the
+/// model declares no sources.
+fn source_weight(low: &mut Lowerer, term: Term) -> NodeId {
+    let sources = &low.model.sources;
+    let k = sources.iter().position(|g| match term {
+        Term::Load(l) => g.loads.contains(&l),
+        Term::Inertia(b) => g.inertia.contains(&b),
+        Term::Weight => g.weight,
+        Term::Friction => g.friction,
+    });
+    match k {
+        Some(k) => {
+            let name = format!("w_{}", sources[k].name);
+            low.g.sym(Sym::Source(k as u32), &name)
+        }
+        None => low.g.constant(1.0),
+    }
+}
+
+fn scale3(low: &mut Lowerer, s: NodeId, v: [NodeId; 3]) -> [NodeId; 3] {
+    v.map(|x| low.g.mul(&[s, x]))
 }
 
 fn add3(low: &mut Lowerer, a: [NodeId; 3], b: [NodeId; 3]) -> [NodeId; 3] {
@@ -336,13 +372,15 @@ fn body_equations(
     let mass = low.expr(&body.mass, &[]).scalar();
     let inertia = low.expr(&body.inertia, &[]).matrix();
     // Inertial terms: −m·a_c and −Tᵀ(I·α + ω × I·ω).
+    let w_inertia = source_weight(low, Term::Inertia(b));
     let mut force = mo.a_cg.map(|a| {
         let m = low.g.neg(mass);
-        low.g.mul(&[m, a])
+        low.g.mul(&[w_inertia, m, a])
     });
     if let Some(gv) = &model.gravity {
         let gv = low.expr(gv, &[]).vector();
-        let w = gv.map(|x| low.g.mul(&[mass, x]));
+        let w_weight = source_weight(low, Term::Weight);
+        let w = gv.map(|x| low.g.mul(&[w_weight, mass, x]));
         force = add3(low, force, w);
     }
     let i_alpha = mat_vec(low, &inertia, mo.alpha_body);
@@ -350,7 +388,10 @@ fn body_equations(
     let gyro = low.cross(mo.omega_body, i_omega);
     let rate_body = add3(low, i_alpha, gyro);
     let rate = low.transpose_times(&mo.rotation, rate_body);
-    let mut moment = rate.map(|x| low.g.neg(x));
+    let mut moment = rate.map(|x| {
+        let r = low.g.neg(x);
+        low.g.mul(&[w_inertia, r])
+    });
     for (j, joint) in model.joints.iter().enumerate() {
         if joint.family != body.family {
             continue;

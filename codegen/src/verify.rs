@@ -78,6 +78,8 @@ pub fn eval_with(
             .unwrap_or(f64::NAN),
         Sym::Index(_) => index.unwrap_or(f64::NAN),
         Sym::Var(_) => f64::NAN,
+        // Closures and pivots are checked in the whole solve, every source acting.
+        Sym::Source(_) => 1.0,
         Sym::State(_)
         | Sym::Extern(_)
         | Sym::Sum(_)

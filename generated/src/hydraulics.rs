@@ -16,6 +16,7 @@ pub fn family_i_rates(
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
+    _w: &[f64],
     i: usize,
 ) -> ([f64; 2], [f64; 7]) {
     let phi = q.phi[0];
@@ -127,6 +128,7 @@ pub fn family_i_jacobian(
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
+    _w: &[f64],
     i: usize,
 ) -> ([[f64; 2]; 2], [[f64; 2]; 2], [[f64; 2]; 7], [[f64; 2]; 7]) {
     let phi = q.phi[0];
@@ -327,6 +329,7 @@ pub fn family_i_init(
     _uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
+    _w: &[f64],
     i: usize,
 ) -> [f64; 2] {
     let phi = q.phi[0];
@@ -362,6 +365,7 @@ pub fn global_rates(
     sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> [f64; 2] {
     [sums[0], sums[1] - sums[2]]
 }
@@ -380,6 +384,7 @@ pub fn global_jacobian(
     _sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> ([[f64; 2]; 2], [[f64; 7]; 2]) {
     (
         [[0.0, 0.0], [0.0, 0.0]],
@@ -400,6 +405,7 @@ pub fn global_init(
     _sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> [f64; 2] {
     [p.VmaxH, p.VminL]
 }

@@ -1544,6 +1544,7 @@ pub fn output_p_cyl(
     _uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
+    _w: &[f64],
     _i: usize,
 ) -> f64 {
     xf[0]
@@ -1560,6 +1561,7 @@ pub fn output_q_cyl(
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
+    _w: &[f64],
     _i: usize,
 ) -> f64 {
     let phi_d = q.phi[1];
@@ -1607,6 +1609,7 @@ pub fn output_w_cyl(
     _uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
+    _w: &[f64],
     _i: usize,
 ) -> f64 {
     xf[1]
@@ -1625,6 +1628,7 @@ pub fn output_q_discharge(
     sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     -sums[0]
 }
@@ -1642,6 +1646,7 @@ pub fn output_q_suction(
     sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     sums[1]
 }
@@ -1659,6 +1664,7 @@ pub fn output_q_leak(
     sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     sums[2]
 }
@@ -1674,6 +1680,7 @@ pub fn output_p_hpa(
     _sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
 }
@@ -1689,6 +1696,7 @@ pub fn output_v_gas_hpa(
     _sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     xg[0]
 }
@@ -1704,6 +1712,7 @@ pub fn output_p_lpa(
     _sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
 }
@@ -1719,6 +1728,7 @@ pub fn output_v_gas_lpa(
     _sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     xg[1]
 }
@@ -1761,6 +1771,7 @@ pub fn output_f_ball_a1(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     -lg[0]
 }
@@ -1776,6 +1787,7 @@ pub fn output_f_ball_a2(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     -lg[1]
 }
@@ -1791,6 +1803,7 @@ pub fn output_f_thrust_a1(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     -lg[2]
 }
@@ -1806,6 +1819,7 @@ pub fn output_f_thrust_a2(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     -lg[3]
 }
@@ -1821,6 +1835,7 @@ pub fn output_f_thrust_a3(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     -lg[4]
 }
@@ -1836,6 +1851,7 @@ pub fn output_f_yoke_suction_a1(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     -lg[36]
 }
@@ -1851,6 +1867,7 @@ pub fn output_f_yoke_suction_a2(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     -lg[37]
 }
@@ -1866,6 +1883,7 @@ pub fn output_f_yoke_suction_a3(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     -lg[38]
 }
@@ -1881,6 +1899,7 @@ pub fn output_f_yoke_discharge_a2(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     -lg[39]
 }
@@ -1896,6 +1915,7 @@ pub fn output_f_yoke_discharge_a3(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     -lg[40]
 }
@@ -1911,6 +1931,7 @@ pub fn output_f_ram_a2(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     -(p.eps.cos() * lg[45] - lg[47] * p.eps.sin())
 }
@@ -1926,6 +1947,7 @@ pub fn output_f_ram_a3(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     -(-(lg[47] * p.eps.cos()) - p.eps.sin() * lg[45])
 }
@@ -1943,6 +1965,7 @@ pub fn output_t_input(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     lg[5]
 }
@@ -1960,6 +1983,7 @@ pub fn output_p_ram(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     lg[47] / p.ARAM
 }
@@ -1977,6 +2001,7 @@ pub fn output_power_shaft(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     let phi_d = q.phi[1];
     phi_d * lg[5]
@@ -1995,6 +2020,7 @@ pub fn output_power_ram(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
@@ -2030,6 +2056,7 @@ pub fn output_power_pistons(
     sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     sums[3]
 }
@@ -2047,6 +2074,7 @@ pub fn output_power_compression(
     sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     sums[4]
 }
@@ -2064,6 +2092,7 @@ pub fn output_power_throttling(
     sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     sums[5]
 }
@@ -2081,6 +2110,7 @@ pub fn output_power_leakage(
     sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     sums[6]
 }
@@ -2098,6 +2128,7 @@ pub fn output_power_delivered(
     sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> f64 {
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
     let PS = P_L - p.PlossL;

@@ -781,6 +781,7 @@ pub fn load_pressure(
     _uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
+    _w: &[f64],
     i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let phi = q.phi[0];
@@ -825,6 +826,7 @@ pub fn load_film_on_barrel(
     _sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
@@ -910,6 +912,7 @@ pub fn load_film_on_plate(
     _sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
@@ -996,6 +999,7 @@ pub fn load_hose_suction(
     _sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let rK_3 = p.Ry + p.Lis;
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
@@ -1020,6 +1024,7 @@ pub fn load_hose_discharge(
     _sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let rK_3 = p.Ry + p.Lis;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
@@ -1044,6 +1049,7 @@ pub fn load_piston_on_oil(
     _uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
+    _w: &[f64],
     i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let phi = q.phi[0];
@@ -1088,6 +1094,7 @@ pub fn load_port_on_oil(
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
+    _w: &[f64],
     i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let phi = q.phi[0];
@@ -1128,6 +1135,7 @@ pub fn load_jet(
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
+    _w: &[f64],
     i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let phi = q.phi[0];
@@ -1184,6 +1192,7 @@ pub fn load_oil_on_plate(
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
+    _w: &[f64],
     i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let phi = q.phi[0];
@@ -1224,6 +1233,7 @@ pub fn load_web_on_plate(
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
+    _w: &[f64],
     i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let phi = q.phi[0];
@@ -1263,6 +1273,7 @@ pub fn load_web_on_barrel(
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
+    _w: &[f64],
     i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let phi = q.phi[0];
@@ -1306,7 +1317,7 @@ pub fn load_web_on_barrel(
 /// - `rod_cup`: force along A.e3
 /// - `rod_cup`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 2203.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 2243.
 #[must_use]
 pub fn reactions_i_0_system(
     p: &crate::Params,
@@ -1316,6 +1327,7 @@ pub fn reactions_i_0_system(
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
+    w: &[f64],
     i: usize,
 ) -> ([f64; 23], [f64; 7]) {
     let phi = q.phi[0];
@@ -1369,251 +1381,253 @@ pub fn reactions_i_0_system(
     let t31 = rB_1 + t29;
     let u_rod_3 = t23 * rE_3;
     let t32 = xf[0] - p.p_case;
-    let t33 = -(t4 * p.r * t1 * theta_dd);
-    let t34 = theta_d.powi(2);
-    let t35 = -(p.Ry * t34 * t1);
-    let t36 = 1.0 / t13.sqrt();
-    let t37 = t9.cos();
-    let t38 = t5 * (2.0 * t0 * t1 * theta_d * t7 - 2.0 * t6 * t4 * phi_d * t2)
+    let t33 = 1.0 / t13.sqrt();
+    let t34 = t9.cos();
+    let t35 = t5 * (2.0 * t0 * t1 * theta_d * t7 - 2.0 * t6 * t4 * phi_d * t2)
         + 2.0 * t6 * t4 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t4 * phi_d * t11 * t2 - 2.0 * theta_d * t10 * t7 * t37) * p.R
+        + 2.0 * (4.0 * t4 * phi_d * t11 * t2 - 2.0 * theta_d * t10 * t7 * t34) * p.R
             * p.r + 2.0 * t4 * t1 * theta_d * rK_3 * t12
         - 2.0 * phi_d * t0 * rK_3 * t12 * t2 - 2.0 * t0 * t1 * theta_d * t8;
-    let t39 = t4 * p.R * t1 * theta_d + t0 * theta_d * rK_3 + 0.5 * t36 * t38
+    let t36 = t4 * p.R * t1 * theta_d + t0 * theta_d * rK_3 + 0.5 * t33 * t35
         - p.R * phi_d * t0 * t2;
-    let t40 = -(2.0 * t39 * t0 * theta_d);
-    let t41 = phi_dd * p.r * t0 * t2;
-    let t42 = -(t14 * t0 * theta_dd);
-    let t43 = -(t34 * t14 * t1);
-    let t44 = phi_d.powi(2);
-    let t45 = t2.powi(2);
-    let t46 = 4.0 * t4 * phi_dd * t11 * t2 + t34 * t11 * t7 + 4.0 * t44 * t11 * t7
-        + 8.0 * t4 * phi_d * theta_d * t10 * t37 * t2 - 2.0 * t10 * t7 * t37 * theta_dd
-        - 4.0 * t44 * t45 * t11 - t34 * t37.powi(2) * t7;
-    let t47 = t1.powi(2);
-    let t48 = 2.0 * t0 * t1 * t7 * theta_dd + 2.0 * t6 * t44 * t45 + 2.0 * t34 * t47 * t7
-        - 2.0 * t6 * t4 * phi_dd * t2 - 2.0 * t6 * t34 * t7
-        - 8.0 * t4 * phi_d * t0 * t1 * theta_d * t2 - 2.0 * t6 * t44 * t7;
-    let t49 = 6.0 * t4 * p.R * t34 * t0 * t1 * rK_3 + 2.0 * p.R * p.r * t46
+    let t37 = -(2.0 * t36 * t1 * theta_d);
+    let t38 = theta_d.powi(2);
+    let t39 = t38 * t14 * t0;
+    let t40 = -(p.Ry * t1 * theta_dd);
+    let t41 = t4 * p.r * t0 * theta_dd;
+    let t42 = -(2.0 * p.r * phi_d * t0 * theta_d * t2);
+    let t43 = phi_d.powi(2);
+    let t44 = t2.powi(2);
+    let t45 = 4.0 * t4 * phi_dd * t11 * t2 + t38 * t11 * t7 + 4.0 * t43 * t11 * t7
+        + 8.0 * t4 * phi_d * theta_d * t10 * t34 * t2 - 2.0 * t10 * t7 * t34 * theta_dd
+        - 4.0 * t43 * t44 * t11 - t38 * t34.powi(2) * t7;
+    let t46 = t1.powi(2);
+    let t47 = 2.0 * t0 * t1 * t7 * theta_dd + 2.0 * t6 * t43 * t44 + 2.0 * t38 * t46 * t7
+        - 2.0 * t6 * t4 * phi_dd * t2 - 2.0 * t6 * t38 * t7
+        - 8.0 * t4 * phi_d * t0 * t1 * theta_d * t2 - 2.0 * t6 * t43 * t7;
+    let t48 = 6.0 * t4 * p.R * t38 * t0 * t1 * rK_3 + 2.0 * p.R * p.r * t45
         + 2.0 * t4 * t1 * rK_3 * t12 * theta_dd + 2.0 * t6 * t4 * p.R * rK_3 * theta_dd
-        + 2.0 * t6 * t34 * t8 + t5 * t48 - 2.0 * t4 * t34 * t0 * rK_3 * t12
-        - 2.0 * t4 * t44 * t0 * rK_3 * t12 - 2.0 * t0 * t1 * t8 * theta_dd
+        + 2.0 * t6 * t38 * t8 + t5 * t47 - 2.0 * t4 * t38 * t0 * rK_3 * t12
+        - 2.0 * t4 * t43 * t0 * rK_3 * t12 - 2.0 * t0 * t1 * t8 * theta_dd
         - 2.0 * phi_dd * t0 * rK_3 * t12 * t2
-        - 4.0 * t6 * p.R * phi_d * theta_d * rK_3 * t2 - 2.0 * t34 * t47 * t8
+        - 4.0 * t6 * p.R * phi_d * theta_d * rK_3 * t2 - 2.0 * t38 * t46 * t8
         - 4.0 * phi_d * t1 * theta_d * rK_3 * t12 * t2;
-    let t50 = t34 * t1 * rK_3 + t4 * p.R * t1 * theta_dd + 0.5 * t49 * t36
-        + t0 * rK_3 * theta_dd - t4 * p.R * t44 * t0 - p.R * phi_dd * t0 * t2
-        - t4 * p.R * t34 * t0 - 2.0 * p.R * phi_d * t1 * theta_d * t2
-        - 0.25 * t38.powi(2) / (t13 * t13.sqrt());
-    let t51 = t50 * t1;
-    let t52 = t4 * p.r * t34 * t0;
-    let t53 = t4 * p.r * t44 * t0;
-    let t54 = -(p.Ry * t0 * theta_dd);
-    let t55 = 2.0 * p.r * phi_d * t1 * theta_d * t2;
-    let t56 = -((t33 + t35 + t40 + t41 + t42 + t43 + t51 + t52 + t53 + t54 + t55
-        - t34 * t1 * p.rWP - t0 * p.rWP * theta_dd) * p.Mp);
-    let t57 = -(2.0 * t39 * t1 * theta_d);
-    let t58 = t34 * t14 * t0;
-    let t59 = -(p.Ry * t1 * theta_dd);
-    let t60 = t4 * p.r * t0 * theta_dd;
-    let t61 = -(2.0 * p.r * phi_d * t0 * theta_d * t2);
-    let t62 = -(t50 * t0);
-    let t63 = p.Ry * t34 * t0;
-    let t64 = t4 * p.r * t34 * t1;
-    let t65 = phi_dd * p.r * t1 * t2;
-    let t66 = -(t14 * t1 * theta_dd);
-    let t67 = t4 * p.r * t44 * t1;
-    let t68 = lf[31] + p.Ac * t0 * t32 + t4 * lf[8] * t1 + lf[7] * t1 * t2 + p.g * p.Mp
-        - lf[25]
-        - (t57 + t58 + t34 * t0 * p.rWP + t59 + t60 + t61 + t62 + t63 + t64 + t65 + t66
-            + t67 - t1 * p.rWP * theta_dd) * p.Mp;
-    let t69 = (t4 * lf[8] * t0 + lf[32] + lf[7] * t0 * t2 + t56 - p.Ac * t1 * t32
-        - lf[26]) * t1 - t68 * t0;
-    let t70 = t4 * p.r * phi_d - t4 * p.R * phi_d;
-    let t71 = t39 * t1 + p.r * phi_d * t0 * t2 - p.Ry * t0 * theta_d - t14 * t0 * theta_d
+    let t49 = t38 * t1 * rK_3 + t4 * p.R * t1 * theta_dd + 0.5 * t48 * t33
+        + t0 * rK_3 * theta_dd - t4 * p.R * t43 * t0 - p.R * phi_dd * t0 * t2
+        - t4 * p.R * t38 * t0 - 2.0 * p.R * phi_d * t1 * theta_d * t2
+        - 0.25 * t35.powi(2) / (t13 * t13.sqrt());
+    let t50 = -(t49 * t0);
+    let t51 = p.Ry * t38 * t0;
+    let t52 = t4 * p.r * t38 * t1;
+    let t53 = phi_dd * p.r * t1 * t2;
+    let t54 = -(t14 * t1 * theta_dd);
+    let t55 = t4 * p.r * t43 * t1;
+    let t56 = -((t37 + t39 + t38 * t0 * p.rWP + t40 + t41 + t42 + t50 + t51 + t52 + t53
+        + t54 + t55 - t1 * p.rWP * theta_dd) * w[2] * p.Mp);
+    let t57 = p.Ac * w[0] * t0 * t32 + t56 + lf[31] * w[8] + p.g * w[7] * p.Mp
+        + t4 * lf[8] * t1 + lf[7] * t1 * t2 - w[8] * lf[25];
+    let t58 = -(t4 * p.r * t1 * theta_dd);
+    let t59 = -(p.Ry * t38 * t1);
+    let t60 = -(2.0 * t36 * t0 * theta_d);
+    let t61 = phi_dd * p.r * t0 * t2;
+    let t62 = -(t14 * t0 * theta_dd);
+    let t63 = -(t38 * t14 * t1);
+    let t64 = t49 * t1;
+    let t65 = t4 * p.r * t38 * t0;
+    let t66 = t4 * p.r * t43 * t0;
+    let t67 = -(p.Ry * t0 * theta_dd);
+    let t68 = 2.0 * p.r * phi_d * t1 * theta_d * t2;
+    let t69 = -((t58 + t59 + t60 + t61 + t62 + t63 + t64 + t65 + t66 + t67 + t68
+        - t38 * t1 * p.rWP - t0 * p.rWP * theta_dd) * w[2] * p.Mp);
+    let t70 = (t4 * lf[8] * t0 + t69 + lf[32] * w[8] + lf[7] * t0 * t2
+        - p.Ac * w[0] * t1 * t32 - lf[26] * w[8]) * t1;
+    let t71 = t4 * p.r * phi_d - t4 * p.R * phi_d;
+    let t72 = t36 * t1 + p.r * phi_d * t0 * t2 - p.Ry * t0 * theta_d - t14 * t0 * theta_d
         - t4 * p.r * t1 * theta_d;
-    let t72 = t4 * p.r * t0 * theta_d + p.r * phi_d * t1 * t2 - p.Ry * t1 * theta_d
-        - p.R * phi_d * t2 - t14 * t1 * theta_d - t39 * t0;
-    let t73 = 2.0 * t70 * t3 + 2.0 * rE_3 * t71 + 2.0 * t21 * t72;
-    let t74 = 1.0 / (t22 * t22.sqrt());
-    let t75 = t4 * phi_dd * p.r + p.R * t44 * t2 - p.r * t44 * t2 - t4 * p.R * phi_dd;
-    let t76 = t57 + t58 + t59 + t60 + t61 + t62 + t63 + t64 + t65 + t66 + t67
-        - t4 * p.R * t44 - p.R * phi_dd * t2;
-    let t77 = t33 + t35 + t40 + t41 + t42 + t43 + t51 + t52 + t53 + t54 + t55;
-    let t78 = t71.powi(2);
-    let t79 = 2.0 * t75 * t3 + 2.0 * t72.powi(2) + 2.0 * t21 * t76 + 2.0 * rE_3 * t77
-        + 2.0 * t70.powi(2) + 2.0 * t78;
-    let t80 = 1.0 / (t22.powi(2) * t22.sqrt());
-    let t81 = t73.powi(2);
-    let t82 = t4 * p.R * phi_dd + t23 * t75 * p.rCR + 0.75 * t80 * t3 * p.rCR * t81
-        - p.R * t44 * t2 - t70 * t73 * t74 * p.rCR - 0.5 * t3 * t74 * p.rCR * t79;
-    let t83 = t23 * p.rCR * t76 + p.R * phi_dd * t2 + 0.75 * t80 * t21 * p.rCR * t81
-        + t4 * p.R * t44 - t72 * t73 * t74 * p.rCR - 0.5 * t21 * t74 * p.rCR * t79;
-    let t84 = -((t23 * t77 * p.rCR + 0.75 * t80 * rE_3 * p.rCR * t81
-        - t73 * t74 * t71 * p.rCR - 0.5 * rE_3 * t74 * p.rCR * t79) * p.MCR);
-    let t85 = 1.0 / t22;
-    let t86 = t23 * t3 * t2 - t21 * t23 * t4;
-    let t87 = t85 * t18 + t86.powi(2);
-    let t88 = 1.0 / t87.sqrt();
-    let t89 = 1.0 / (t87 * t87.sqrt());
-    let t90 = 0.5 * t21 * t4 * t73 * t74 + t23 * t70 * t2 + t23 * t4 * phi_d * t3
-        + t21 * t23 * phi_d * t2 - t23 * t4 * t72 - 0.5 * t73 * t3 * t74 * t2;
-    let t91 = 1.0 / t22.powi(2);
-    let t92 = 2.0 * t90 * t86 + 2.0 * t85 * rE_3 * t71 - t73 * t91 * t18;
-    let t93 = t23 * t88 * t4 * t71 - 0.5 * t88 * t4 * rE_3 * t73 * t74
-        - t23 * t88 * rE_3 * phi_d * t2 - 0.5 * t89 * t92 * t23 * t4 * rE_3;
-    let t94 = 0.5 * t88 * rE_3 * t73 * t74 * t2 + 0.5 * t89 * t92 * t23 * rE_3 * t2
-        - t23 * t88 * t4 * rE_3 * phi_d - t23 * t88 * t71 * t2;
-    let t95 = t88 * t90 - 0.5 * t89 * t92 * t86;
-    let t96 = t21 * t23 * t4 * t44 + 2.0 * t23 * t72 * phi_d * t2
-        + t23 * t4 * phi_dd * t3 + t23 * t75 * t2 + t21 * t23 * phi_dd * t2
-        + 0.75 * t80 * t3 * t81 * t2 + 0.5 * t21 * t4 * t74 * t79
-        + 2.0 * t23 * t4 * t70 * phi_d + t4 * t72 * t73 * t74 - t23 * t44 * t3 * t2
-        - 0.75 * t80 * t21 * t4 * t81 - t23 * t4 * t76 - 0.5 * t3 * t74 * t79 * t2
-        - t70 * t73 * t74 * t2 - t4 * t73 * phi_d * t3 * t74
-        - t21 * t73 * phi_d * t74 * t2;
-    let t97 = 1.0 / (t87.powi(2) * t87.sqrt());
-    let t98 = t92.powi(2);
-    let t99 = 1.0 / t22.powi(3);
-    let t100 = 2.0 * t99 * t18 * t81 + 2.0 * t96 * t86 + 2.0 * t85 * rE_3 * t77
-        + 2.0 * t85 * t78 + 2.0 * t90.powi(2) - 4.0 * rE_3 * t73 * t91 * t71
-        - t91 * t18 * t79;
-    let t101 = t88 * rE_3 * t73 * phi_d * t74 * t2 + 0.75 * t97 * t23 * t4 * rE_3 * t98
-        + 0.5 * t89 * t92 * t4 * rE_3 * t73 * t74 + 0.75 * t80 * t88 * t4 * rE_3 * t81
-        + t23 * t88 * t4 * t77 + t89 * t92 * t23 * rE_3 * phi_d * t2
-        - 2.0 * t23 * t88 * phi_d * t71 * t2 - t89 * t92 * t23 * t4 * t71
-        - t23 * t88 * rE_3 * phi_dd * t2 - 0.5 * t88 * t4 * rE_3 * t74 * t79
-        - 0.5 * t89 * t23 * t4 * rE_3 * t100 - t23 * t88 * t4 * rE_3 * t44
-        - t88 * t4 * t73 * t74 * t71;
-    let t102 = 0.5 * t89 * t23 * rE_3 * t100 * t2 + t89 * t92 * t23 * t4 * rE_3 * phi_d
-        + 0.5 * t88 * rE_3 * t74 * t79 * t2 + t88 * t4 * rE_3 * t73 * phi_d * t74
-        + t89 * t92 * t23 * t71 * t2 + t23 * t88 * rE_3 * t44 * t2
-        + t88 * t73 * t74 * t71 * t2 - 0.75 * t80 * t88 * rE_3 * t81 * t2
-        - 0.5 * t89 * t92 * rE_3 * t73 * t74 * t2 - t23 * t88 * t77 * t2
-        - 0.75 * t97 * t23 * rE_3 * t98 * t2 - t23 * t88 * t4 * rE_3 * phi_dd
-        - 2.0 * t23 * t88 * t4 * phi_d * t71;
-    let t103 = t23 * t72 * t93
+    let t73 = t4 * p.r * t0 * theta_d + p.r * phi_d * t1 * t2 - p.Ry * t1 * theta_d
+        - p.R * phi_d * t2 - t14 * t1 * theta_d - t36 * t0;
+    let t74 = 2.0 * t71 * t3 + 2.0 * rE_3 * t72 + 2.0 * t21 * t73;
+    let t75 = 1.0 / (t22 * t22.sqrt());
+    let t76 = t4 * phi_dd * p.r + p.R * t43 * t2 - p.r * t43 * t2 - t4 * p.R * phi_dd;
+    let t77 = t37 + t39 + t40 + t41 + t42 + t50 + t51 + t52 + t53 + t54 + t55
+        - t4 * p.R * t43 - p.R * phi_dd * t2;
+    let t78 = t58 + t59 + t60 + t61 + t62 + t63 + t64 + t65 + t66 + t67 + t68;
+    let t79 = t72.powi(2);
+    let t80 = 2.0 * t76 * t3 + 2.0 * t73.powi(2) + 2.0 * t21 * t77 + 2.0 * rE_3 * t78
+        + 2.0 * t71.powi(2) + 2.0 * t79;
+    let t81 = 1.0 / (t22.powi(2) * t22.sqrt());
+    let t82 = t74.powi(2);
+    let t83 = t4 * p.R * phi_dd + t23 * t76 * p.rCR + 0.75 * t81 * t3 * p.rCR * t82
+        - p.R * t43 * t2 - t71 * t74 * t75 * p.rCR - 0.5 * t3 * t75 * p.rCR * t80;
+    let t84 = t23 * p.rCR * t77 + p.R * phi_dd * t2 + 0.75 * t81 * t21 * p.rCR * t82
+        + t4 * p.R * t43 - t73 * t74 * t75 * p.rCR - 0.5 * t21 * t75 * p.rCR * t80;
+    let t85 = -((t23 * t78 * p.rCR + 0.75 * t81 * rE_3 * p.rCR * t82
+        - t74 * t75 * t72 * p.rCR - 0.5 * rE_3 * t75 * p.rCR * t80) * p.MCR * w[2]);
+    let t86 = 1.0 / t22;
+    let t87 = t23 * t3 * t2 - t21 * t23 * t4;
+    let t88 = t86 * t18 + t87.powi(2);
+    let t89 = 1.0 / t88.sqrt();
+    let t90 = 1.0 / (t88 * t88.sqrt());
+    let t91 = 0.5 * t21 * t4 * t74 * t75 + t23 * t71 * t2 + t23 * t4 * phi_d * t3
+        + t21 * t23 * phi_d * t2 - t23 * t4 * t73 - 0.5 * t74 * t3 * t75 * t2;
+    let t92 = 1.0 / t22.powi(2);
+    let t93 = 2.0 * t91 * t87 + 2.0 * t86 * rE_3 * t72 - t74 * t92 * t18;
+    let t94 = t23 * t89 * t4 * t72 - 0.5 * t89 * t4 * rE_3 * t74 * t75
+        - t23 * t89 * rE_3 * phi_d * t2 - 0.5 * t90 * t93 * t23 * t4 * rE_3;
+    let t95 = 0.5 * t89 * rE_3 * t74 * t75 * t2 + 0.5 * t90 * t93 * t23 * rE_3 * t2
+        - t23 * t89 * t4 * rE_3 * phi_d - t23 * t89 * t72 * t2;
+    let t96 = t89 * t91 - 0.5 * t90 * t93 * t87;
+    let t97 = t21 * t23 * t4 * t43 + 2.0 * t23 * t73 * phi_d * t2
+        + t23 * t4 * phi_dd * t3 + t23 * t76 * t2 + t21 * t23 * phi_dd * t2
+        + 0.75 * t81 * t3 * t82 * t2 + 0.5 * t21 * t4 * t75 * t80
+        + 2.0 * t23 * t4 * t71 * phi_d + t4 * t73 * t74 * t75 - t23 * t43 * t3 * t2
+        - 0.75 * t81 * t21 * t4 * t82 - t23 * t4 * t77 - 0.5 * t3 * t75 * t80 * t2
+        - t71 * t74 * t75 * t2 - t4 * t74 * phi_d * t3 * t75
+        - t21 * t74 * phi_d * t75 * t2;
+    let t98 = 1.0 / (t88.powi(2) * t88.sqrt());
+    let t99 = t93.powi(2);
+    let t100 = 1.0 / t22.powi(3);
+    let t101 = 2.0 * t100 * t18 * t82 + 2.0 * t97 * t87 + 2.0 * t86 * rE_3 * t78
+        + 2.0 * t86 * t79 + 2.0 * t91.powi(2) - 4.0 * rE_3 * t74 * t92 * t72
+        - t92 * t18 * t80;
+    let t102 = t89 * rE_3 * t74 * phi_d * t75 * t2 + 0.75 * t98 * t23 * t4 * rE_3 * t99
+        + 0.5 * t90 * t93 * t4 * rE_3 * t74 * t75 + 0.75 * t81 * t89 * t4 * rE_3 * t82
+        + t23 * t89 * t4 * t78 + t90 * t93 * t23 * rE_3 * phi_d * t2
+        - 2.0 * t23 * t89 * phi_d * t72 * t2 - t90 * t93 * t23 * t4 * t72
+        - t23 * t89 * rE_3 * phi_dd * t2 - 0.5 * t89 * t4 * rE_3 * t75 * t80
+        - 0.5 * t90 * t23 * t4 * rE_3 * t101 - t23 * t89 * t4 * rE_3 * t43
+        - t89 * t4 * t74 * t75 * t72;
+    let t103 = 0.5 * t90 * t23 * rE_3 * t101 * t2 + t90 * t93 * t23 * t4 * rE_3 * phi_d
+        + 0.5 * t89 * rE_3 * t75 * t80 * t2 + t89 * t4 * rE_3 * t74 * phi_d * t75
+        + t90 * t93 * t23 * t72 * t2 + t23 * t89 * rE_3 * t43 * t2
+        + t89 * t74 * t75 * t72 * t2 - 0.75 * t81 * t89 * rE_3 * t82 * t2
+        - 0.5 * t90 * t93 * rE_3 * t74 * t75 * t2 - t23 * t89 * t78 * t2
+        - 0.75 * t98 * t23 * rE_3 * t99 * t2 - t23 * t89 * t4 * rE_3 * phi_dd
+        - 2.0 * t23 * t89 * t4 * phi_d * t72;
+    let t104 = t23 * t73 * t94
         + t23 * rE_3
-            * (t88 * t96 + 0.75 * t97 * t98 * t86 - t89 * t92 * t90
-                - 0.5 * t89 * t100 * t86) + t23 * t71 * t95 + t23 * t70 * t94
-        + t21 * t23 * t101 + t23 * t3 * t102 - 0.5 * t73 * t94 * t3 * t74
-        - 0.5 * rE_3 * t73 * t74 * t95 - 0.5 * t21 * t73 * t93 * t74;
-    let t104 = -(t21 * t85 * t88 * rE_3 * t2) - t85 * t88 * t4 * rE_3 * t3;
-    let t105 = t23 * t70 - 0.5 * t73 * t3 * t74;
-    let t106 = t85 * t88 * t4 * t18 - t21 * t23 * t88 * t86;
-    let t107 = t23 * t71 - 0.5 * rE_3 * t73 * t74;
-    let t108 = t85 * t88 * t18 * t2 + t23 * t88 * t3 * t86;
-    let t109 = t23 * t72 - 0.5 * t21 * t73 * t74;
-    let t110 = t105 * t106 + t107 * t104 + t108 * t109;
-    let t111 = 2.0 * t85 * t88 * t4 * rE_3 * t71 + 0.5 * t21 * t88 * t73 * t74 * t86
-        + 0.5 * t21 * t89 * t92 * t23 * t86 - t21 * t23 * t88 * t90
-        - t85 * t88 * phi_d * t18 * t2 - 0.5 * t89 * t85 * t92 * t4 * t18
-        - t88 * t4 * t73 * t91 * t18 - t23 * t88 * t72 * t86;
-    let t112 = t21 * t88 * rE_3 * t73 * t91 * t2 + t85 * t88 * rE_3 * phi_d * t3 * t2
-        + 0.5 * t21 * t89 * t85 * t92 * rE_3 * t2
-        + 0.5 * t89 * t85 * t92 * t4 * rE_3 * t3 + t88 * t4 * rE_3 * t73 * t91 * t3
-        - t85 * t88 * t4 * t3 * t71 - t21 * t85 * t88 * t71 * t2
-        - t85 * t88 * t4 * t70 * rE_3 - t85 * t88 * rE_3 * t72 * t2
-        - t21 * t85 * t88 * t4 * rE_3 * phi_d;
-    let t113 = 2.0 * t85 * t88 * rE_3 * t71 * t2 + t23 * t88 * t90 * t3
-        + t85 * t88 * t4 * phi_d * t18 + t23 * t88 * t70 * t86
-        - t88 * t73 * t91 * t18 * t2 - 0.5 * t89 * t85 * t92 * t18 * t2
-        - 0.5 * t88 * t73 * t3 * t74 * t86 - 0.5 * t89 * t92 * t23 * t3 * t86;
-    let t114 = t112 * t88 * t86 + t23 * t113 * t88 * t4 * rE_3
-        - t23 * t88 * rE_3 * t111 * t2;
-    let t115 = t108
-        * (0.75 * t80 * t21 * t81 + t23 * t76 - t72 * t73 * t74 - 0.5 * t21 * t74 * t79)
-        + t112 * t107 + t113 * t109 + t105 * t111
-        + (0.75 * t80 * t3 * t81 + t23 * t75 - t70 * t73 * t74 - 0.5 * t3 * t74 * t79)
-            * t106
-        + t104
-            * (t23 * t77 + 0.75 * t80 * rE_3 * t81 - 0.5 * rE_3 * t74 * t79
-                - t73 * t74 * t71);
-    let t116 = t23 * t94 * t3 + t21 * t23 * t93 + t23 * rE_3 * t95;
-    let t117 = 2.0 * t21 * t88 * t73 * t91 * t71 * t2
-        + 2.0 * t88 * t4 * t73 * t91 * t3 * t71 + t89 * t85 * t92 * t4 * t70 * rE_3
-        + 2.0 * t88 * rE_3 * t72 * t73 * t91 * t2 + t21 * t89 * t85 * t92 * t71 * t2
-        + 2.0 * t85 * t88 * phi_d * t3 * t71 * t2 + t89 * t85 * t92 * rE_3 * t72 * t2
-        + 0.5 * t21 * t89 * t85 * rE_3 * t100 * t2 + t88 * t4 * rE_3 * t91 * t3 * t79
-        + t21 * t88 * rE_3 * t91 * t79 * t2
-        + 2.0 * t21 * t88 * t4 * rE_3 * t73 * phi_d * t91
-        + t85 * t88 * rE_3 * phi_dd * t3 * t2 + t21 * t85 * t88 * rE_3 * t44 * t2
-        + t21 * t89 * t85 * t92 * t4 * rE_3 * phi_d
-        + 2.0 * t88 * t4 * t70 * rE_3 * t73 * t91
-        + 2.0 * t85 * t88 * t70 * rE_3 * phi_d * t2
-        + 0.5 * t89 * t85 * t4 * rE_3 * t100 * t3 + t85 * t88 * t4 * rE_3 * t44 * t3
-        + t89 * t85 * t92 * t4 * t3 * t71 - 2.0 * t85 * t88 * t4 * rE_3 * t72 * phi_d
-        - t89 * t85 * t92 * rE_3 * phi_d * t3 * t2
-        - 2.0 * t88 * rE_3 * t73 * phi_d * t91 * t3 * t2 - t21 * t85 * t88 * t77 * t2
-        - t85 * t88 * rE_3 * t76 * t2 - t89 * t92 * t4 * rE_3 * t73 * t91 * t3
-        - 2.0 * t85 * t88 * t72 * t71 * t2 - 2.0 * t85 * t88 * t4 * t70 * t71
-        - t85 * t88 * t75 * t4 * rE_3 - 0.75 * t97 * t85 * t4 * rE_3 * t3 * t98
-        - t21 * t89 * t92 * rE_3 * t73 * t91 * t2 - t85 * t88 * t4 * t77 * t3
-        - 2.0 * t88 * t4 * t99 * rE_3 * t3 * t81 - t21 * t85 * t88 * t4 * rE_3 * phi_dd
-        - 2.0 * t21 * t88 * t99 * rE_3 * t81 * t2
-        - 2.0 * t21 * t85 * t88 * t4 * phi_d * t71
-        - 0.75 * t97 * t21 * t85 * rE_3 * t98 * t2;
-    let t118 = 2.0 * t88 * t4 * t99 * t18 * t81 + 0.75 * t97 * t85 * t4 * t18 * t98
-        + 2.0 * t85 * t88 * t4 * t78 + t21 * t88 * t73 * t90 * t74
-        + t89 * t85 * t92 * phi_d * t18 * t2 + t88 * t72 * t73 * t74 * t86
-        + t21 * t89 * t92 * t23 * t90 + 2.0 * t88 * t73 * phi_d * t91 * t18 * t2
-        + t89 * t92 * t23 * t72 * t86 + t89 * t92 * t4 * t73 * t91 * t18
-        + 2.0 * t85 * t88 * t4 * rE_3 * t77 + 0.5 * t21 * t89 * t23 * t100 * t86
-        + 0.5 * t21 * t88 * t74 * t86 * t79 - t85 * t88 * phi_dd * t18 * t2
-        - 0.5 * t21 * t89 * t92 * t73 * t74 * t86 - t21 * t23 * t88 * t96
-        - 0.75 * t80 * t21 * t88 * t86 * t81 - t85 * t88 * t4 * t44 * t18
-        - 2.0 * t23 * t88 * t72 * t90 - t88 * t4 * t91 * t18 * t79
-        - 0.75 * t97 * t21 * t23 * t98 * t86 - 2.0 * t89 * t85 * t92 * t4 * rE_3 * t71
-        - 0.5 * t89 * t85 * t4 * t100 * t18 - 4.0 * t85 * t88 * rE_3 * phi_d * t71 * t2
-        - t23 * t88 * t86 * t76 - 4.0 * t88 * t4 * rE_3 * t73 * t91 * t71;
-    let t119 = t23 * t88 * t75 * t86 + 2.0 * t23 * t88 * t70 * t90 + t23 * t88 * t3 * t96
-        + 4.0 * t85 * t88 * t4 * rE_3 * phi_d * t71
-        + 0.5 * t89 * t92 * t73 * t3 * t74 * t86 + 0.75 * t80 * t88 * t3 * t86 * t81
-        + t89 * t92 * t73 * t91 * t18 * t2 + 2.0 * t88 * t99 * t18 * t81 * t2
-        + 0.75 * t97 * t23 * t3 * t98 * t86 + t85 * t88 * t4 * phi_dd * t18
-        + 2.0 * t85 * t88 * t78 * t2 + 0.75 * t97 * t85 * t18 * t98 * t2
-        + 2.0 * t85 * t88 * rE_3 * t77 * t2 - 0.5 * t88 * t3 * t74 * t86 * t79
-        - 0.5 * t89 * t23 * t100 * t3 * t86 - t88 * t70 * t73 * t74 * t86
-        - 2.0 * t88 * t4 * t73 * phi_d * t91 * t18 - t89 * t92 * t23 * t70 * t86
-        - t85 * t88 * t44 * t18 * t2 - 4.0 * t88 * rE_3 * t73 * t91 * t71 * t2
-        - t88 * t91 * t18 * t79 * t2 - t89 * t85 * t92 * t4 * phi_d * t18
-        - t89 * t92 * t23 * t90 * t3 - t88 * t73 * t90 * t3 * t74
-        - 0.5 * t89 * t85 * t100 * t18 * t2 - 2.0 * t89 * t85 * t92 * rE_3 * t71 * t2;
-    let t120 = t112 * t88 * t90 + t23 * t113 * t88 * t4 * t71
-        + 0.5 * t88 * rE_3 * t73 * t111 * t74 * t2 + t117 * t88 * t86
-        + t23 * t88 * t4 * rE_3 * t119 + 0.5 * t89 * t92 * t23 * rE_3 * t111 * t2
-        - t23 * t113 * t88 * rE_3 * phi_d * t2 - 0.5 * t89 * t92 * t23 * t113 * t4 * rE_3
-        - 0.5 * t89 * t92 * t112 * t86 - t23 * t88 * t111 * t71 * t2
-        - t23 * t88 * t4 * rE_3 * t111 * phi_d - t23 * t88 * rE_3 * t118 * t2
-        - 0.5 * t113 * t88 * t4 * rE_3 * t73 * t74;
-    let t121 = t103 * t104 + t23 * t114 * t71 + t88 * t115 * t86 + t88 * t110 * t90
-        + t112 * t116 + t23 * rE_3 * t120 - 0.5 * t89 * t92 * t110 * t86
-        - 0.5 * rE_3 * t73 * t74 * t114;
-    let t122 = t103 * t108 + t113 * t116 + t23 * t88 * t4 * rE_3 * t115
-        + t23 * t88 * t4 * t110 * t71 + t21 * t23 * t120 + t23 * t72 * t114
-        - 0.5 * t89 * t92 * t23 * t4 * rE_3 * t110 - 0.5 * t21 * t73 * t74 * t114
-        - 0.5 * t88 * t4 * rE_3 * t73 * t110 * t74
-        - t23 * t88 * rE_3 * t110 * phi_d * t2;
-    let t123 = 0.5 * t88 * rE_3 * t73 * t110 * t74 * t2
-        + 0.5 * t89 * t92 * t23 * rE_3 * t110 * t2 + t103 * t106 + t23 * t3 * t120
-        + t23 * t70 * t114 + t116 * t111 - t23 * t88 * t4 * rE_3 * t110 * phi_d
-        - t23 * t88 * rE_3 * t115 * t2 - 0.5 * t73 * t3 * t74 * t114
-        - t23 * t88 * t110 * t71 * t2;
-    let t124 = (t88 * t121 * t86 + t23 * t88 * t4 * rE_3 * t122
-        - t23 * t88 * rE_3 * t123 * t2) * p.ICR11 + t116 * t114 * p.ICR11
-        - p.ICR33 * t116 * t114;
-    let t125 = t23 * rE_3 * t121 + t23 * t123 * t3 + t21 * t23 * t122;
-    let t126 = p.ICR33 * t110 * t114
-        + (t122 * t108 + t121 * t104 + t123 * t106) * p.ICR11 - t110 * t114 * p.ICR11;
-    let t127 = lf[27] + t23 * rE_3 * lf[19] * p.rCR + lf[21] + lf[26] * t27
-        + lf[20] * t28
-        - (t23 * t125 * p.ICR33 * t3 + t126 * t106 - t23 * t88 * rE_3 * t124 * t2)
-        - t25 * lf[25];
-    let t128 = lf[22] + lf[28] + lf[24] * t25 - t23 * rE_3 * lf[18] * p.rCR
-        - (t108 * t126 + t23 * t88 * t4 * rE_3 * t124 + t21 * t23 * t125 * p.ICR33)
-        - t30 * lf[26] - t31 * lf[20];
-    let t129 = lf[29] + lf[23] + t31 * lf[19] + t30 * lf[25] - t28 * lf[18]
-        - lf[24] * t27 - (t23 * t125 * rE_3 * p.ICR33 + t88 * t124 * t86 + t104 * t126);
+            * (t89 * t97 + 0.75 * t98 * t99 * t87 - t90 * t93 * t91
+                - 0.5 * t90 * t101 * t87) + t23 * t72 * t96 + t23 * t71 * t95
+        + t21 * t23 * t102 + t23 * t3 * t103 - 0.5 * t74 * t95 * t3 * t75
+        - 0.5 * rE_3 * t74 * t75 * t96 - 0.5 * t21 * t74 * t94 * t75;
+    let t105 = -(t21 * t86 * t89 * rE_3 * t2) - t86 * t89 * t4 * rE_3 * t3;
+    let t106 = t23 * t71 - 0.5 * t74 * t3 * t75;
+    let t107 = t86 * t89 * t4 * t18 - t21 * t23 * t89 * t87;
+    let t108 = t23 * t72 - 0.5 * rE_3 * t74 * t75;
+    let t109 = t86 * t89 * t18 * t2 + t23 * t89 * t3 * t87;
+    let t110 = t23 * t73 - 0.5 * t21 * t74 * t75;
+    let t111 = t106 * t107 + t108 * t105 + t109 * t110;
+    let t112 = 2.0 * t86 * t89 * t4 * rE_3 * t72 + 0.5 * t21 * t89 * t74 * t75 * t87
+        + 0.5 * t21 * t90 * t93 * t23 * t87 - t21 * t23 * t89 * t91
+        - t86 * t89 * phi_d * t18 * t2 - 0.5 * t90 * t86 * t93 * t4 * t18
+        - t89 * t4 * t74 * t92 * t18 - t23 * t89 * t73 * t87;
+    let t113 = t21 * t89 * rE_3 * t74 * t92 * t2 + t86 * t89 * rE_3 * phi_d * t3 * t2
+        + 0.5 * t21 * t90 * t86 * t93 * rE_3 * t2
+        + 0.5 * t90 * t86 * t93 * t4 * rE_3 * t3 + t89 * t4 * rE_3 * t74 * t92 * t3
+        - t86 * t89 * t4 * t3 * t72 - t21 * t86 * t89 * t72 * t2
+        - t86 * t89 * t4 * t71 * rE_3 - t86 * t89 * rE_3 * t73 * t2
+        - t21 * t86 * t89 * t4 * rE_3 * phi_d;
+    let t114 = 2.0 * t86 * t89 * rE_3 * t72 * t2 + t23 * t89 * t91 * t3
+        + t86 * t89 * t4 * phi_d * t18 + t23 * t89 * t71 * t87
+        - t89 * t74 * t92 * t18 * t2 - 0.5 * t90 * t86 * t93 * t18 * t2
+        - 0.5 * t89 * t74 * t3 * t75 * t87 - 0.5 * t90 * t93 * t23 * t3 * t87;
+    let t115 = t113 * t89 * t87 + t23 * t114 * t89 * t4 * rE_3
+        - t23 * t89 * rE_3 * t112 * t2;
+    let t116 = t109
+        * (0.75 * t81 * t21 * t82 + t23 * t77 - t73 * t74 * t75 - 0.5 * t21 * t75 * t80)
+        + t113 * t108 + t114 * t110 + t106 * t112
+        + (0.75 * t81 * t3 * t82 + t23 * t76 - t71 * t74 * t75 - 0.5 * t3 * t75 * t80)
+            * t107
+        + t105
+            * (t23 * t78 + 0.75 * t81 * rE_3 * t82 - 0.5 * rE_3 * t75 * t80
+                - t74 * t75 * t72);
+    let t117 = t23 * t95 * t3 + t21 * t23 * t94 + t23 * rE_3 * t96;
+    let t118 = 2.0 * t21 * t89 * t74 * t92 * t72 * t2
+        + 2.0 * t89 * t4 * t74 * t92 * t3 * t72 + t90 * t86 * t93 * t4 * t71 * rE_3
+        + 2.0 * t89 * rE_3 * t73 * t74 * t92 * t2 + t21 * t90 * t86 * t93 * t72 * t2
+        + 2.0 * t86 * t89 * phi_d * t3 * t72 * t2 + t90 * t86 * t93 * rE_3 * t73 * t2
+        + 0.5 * t21 * t90 * t86 * rE_3 * t101 * t2 + t89 * t4 * rE_3 * t92 * t3 * t80
+        + t21 * t89 * rE_3 * t92 * t80 * t2
+        + 2.0 * t21 * t89 * t4 * rE_3 * t74 * phi_d * t92
+        + t86 * t89 * rE_3 * phi_dd * t3 * t2 + t21 * t86 * t89 * rE_3 * t43 * t2
+        + t21 * t90 * t86 * t93 * t4 * rE_3 * phi_d
+        + 2.0 * t89 * t4 * t71 * rE_3 * t74 * t92
+        + 2.0 * t86 * t89 * t71 * rE_3 * phi_d * t2
+        + 0.5 * t90 * t86 * t4 * rE_3 * t101 * t3 + t86 * t89 * t4 * rE_3 * t43 * t3
+        + t90 * t86 * t93 * t4 * t3 * t72 - 2.0 * t86 * t89 * t4 * rE_3 * t73 * phi_d
+        - t90 * t86 * t93 * rE_3 * phi_d * t3 * t2
+        - 2.0 * t89 * rE_3 * t74 * phi_d * t92 * t3 * t2 - t21 * t86 * t89 * t78 * t2
+        - t86 * t89 * rE_3 * t77 * t2 - t90 * t93 * t4 * rE_3 * t74 * t92 * t3
+        - 2.0 * t86 * t89 * t73 * t72 * t2 - 2.0 * t86 * t89 * t4 * t71 * t72
+        - t86 * t89 * t76 * t4 * rE_3 - 0.75 * t98 * t86 * t4 * rE_3 * t3 * t99
+        - t21 * t90 * t93 * rE_3 * t74 * t92 * t2 - t86 * t89 * t4 * t78 * t3
+        - 2.0 * t89 * t4 * t100 * rE_3 * t3 * t82 - t21 * t86 * t89 * t4 * rE_3 * phi_dd
+        - 2.0 * t21 * t89 * t100 * rE_3 * t82 * t2
+        - 2.0 * t21 * t86 * t89 * t4 * phi_d * t72
+        - 0.75 * t98 * t21 * t86 * rE_3 * t99 * t2;
+    let t119 = 2.0 * t89 * t4 * t100 * t18 * t82 + 0.75 * t98 * t86 * t4 * t18 * t99
+        + 2.0 * t86 * t89 * t4 * t79 + t21 * t89 * t74 * t91 * t75
+        + t90 * t86 * t93 * phi_d * t18 * t2 + t89 * t73 * t74 * t75 * t87
+        + t21 * t90 * t93 * t23 * t91 + 2.0 * t89 * t74 * phi_d * t92 * t18 * t2
+        + t90 * t93 * t23 * t73 * t87 + t90 * t93 * t4 * t74 * t92 * t18
+        + 2.0 * t86 * t89 * t4 * rE_3 * t78 + 0.5 * t21 * t90 * t23 * t101 * t87
+        + 0.5 * t21 * t89 * t75 * t87 * t80 - t86 * t89 * phi_dd * t18 * t2
+        - 0.5 * t21 * t90 * t93 * t74 * t75 * t87 - t21 * t23 * t89 * t97
+        - 0.75 * t81 * t21 * t89 * t87 * t82 - t86 * t89 * t4 * t43 * t18
+        - 2.0 * t23 * t89 * t73 * t91 - t89 * t4 * t92 * t18 * t80
+        - 0.75 * t98 * t21 * t23 * t99 * t87 - 2.0 * t90 * t86 * t93 * t4 * rE_3 * t72
+        - 0.5 * t90 * t86 * t4 * t101 * t18 - 4.0 * t86 * t89 * rE_3 * phi_d * t72 * t2
+        - t23 * t89 * t87 * t77 - 4.0 * t89 * t4 * rE_3 * t74 * t92 * t72;
+    let t120 = t23 * t89 * t76 * t87 + 2.0 * t23 * t89 * t71 * t91 + t23 * t89 * t3 * t97
+        + 4.0 * t86 * t89 * t4 * rE_3 * phi_d * t72
+        + 0.5 * t90 * t93 * t74 * t3 * t75 * t87 + 0.75 * t81 * t89 * t3 * t87 * t82
+        + t90 * t93 * t74 * t92 * t18 * t2 + 2.0 * t89 * t100 * t18 * t82 * t2
+        + 0.75 * t98 * t23 * t3 * t99 * t87 + t86 * t89 * t4 * phi_dd * t18
+        + 2.0 * t86 * t89 * t79 * t2 + 0.75 * t98 * t86 * t18 * t99 * t2
+        + 2.0 * t86 * t89 * rE_3 * t78 * t2 - 0.5 * t89 * t3 * t75 * t87 * t80
+        - 0.5 * t90 * t23 * t101 * t3 * t87 - t89 * t71 * t74 * t75 * t87
+        - 2.0 * t89 * t4 * t74 * phi_d * t92 * t18 - t90 * t93 * t23 * t71 * t87
+        - t86 * t89 * t43 * t18 * t2 - 4.0 * t89 * rE_3 * t74 * t92 * t72 * t2
+        - t89 * t92 * t18 * t80 * t2 - t90 * t86 * t93 * t4 * phi_d * t18
+        - t90 * t93 * t23 * t91 * t3 - t89 * t74 * t91 * t3 * t75
+        - 0.5 * t90 * t86 * t101 * t18 * t2 - 2.0 * t90 * t86 * t93 * rE_3 * t72 * t2;
+    let t121 = t113 * t89 * t91 + t23 * t114 * t89 * t4 * t72
+        + 0.5 * t89 * rE_3 * t74 * t112 * t75 * t2 + t118 * t89 * t87
+        + t23 * t89 * t4 * rE_3 * t120 + 0.5 * t90 * t93 * t23 * rE_3 * t112 * t2
+        - t23 * t114 * t89 * rE_3 * phi_d * t2 - 0.5 * t90 * t93 * t23 * t114 * t4 * rE_3
+        - 0.5 * t90 * t93 * t113 * t87 - t23 * t89 * t112 * t72 * t2
+        - t23 * t89 * t4 * rE_3 * t112 * phi_d - t23 * t89 * rE_3 * t119 * t2
+        - 0.5 * t114 * t89 * t4 * rE_3 * t74 * t75;
+    let t122 = t104 * t105 + t23 * t115 * t72 + t89 * t116 * t87 + t89 * t111 * t91
+        + t113 * t117 + t23 * rE_3 * t121 - 0.5 * t90 * t93 * t111 * t87
+        - 0.5 * rE_3 * t74 * t75 * t115;
+    let t123 = t104 * t109 + t114 * t117 + t23 * t89 * t4 * rE_3 * t116
+        + t23 * t89 * t4 * t111 * t72 + t21 * t23 * t121 + t23 * t73 * t115
+        - 0.5 * t90 * t93 * t23 * t4 * rE_3 * t111 - 0.5 * t21 * t74 * t75 * t115
+        - 0.5 * t89 * t4 * rE_3 * t74 * t111 * t75
+        - t23 * t89 * rE_3 * t111 * phi_d * t2;
+    let t124 = 0.5 * t89 * rE_3 * t74 * t111 * t75 * t2
+        + 0.5 * t90 * t93 * t23 * rE_3 * t111 * t2 + t104 * t107 + t23 * t3 * t121
+        + t23 * t71 * t115 + t117 * t112 - t23 * t89 * t4 * rE_3 * t111 * phi_d
+        - t23 * t89 * rE_3 * t116 * t2 - 0.5 * t74 * t3 * t75 * t115
+        - t23 * t89 * t111 * t72 * t2;
+    let t125 = (t89 * t122 * t87 + t23 * t89 * t4 * rE_3 * t123
+        - t23 * t89 * rE_3 * t124 * t2) * p.ICR11 + t117 * t115 * p.ICR11
+        - p.ICR33 * t117 * t115;
+    let t126 = t23 * rE_3 * t122 + t23 * t124 * t3 + t21 * t23 * t123;
+    let t127 = p.ICR33 * t111 * t115
+        + (t123 * t109 + t122 * t105 + t124 * t107) * p.ICR11 - t111 * t115 * p.ICR11;
+    let t128 = lf[20] * t28 * w[8] + lf[26] * w[8] * t27 + lf[27] * w[8]
+        + t23 * rE_3 * w[8] * lf[19] * p.rCR + lf[21] * w[8]
+        - (t23 * t126 * p.ICR33 * t3 + t127 * t107 - t23 * t89 * rE_3 * t125 * t2) * w[2]
+        - w[8] * t25 * lf[25];
+    let t129 = lf[24] * w[8] * t25 + lf[22] * w[8] + lf[28] * w[8]
+        - t23 * rE_3 * w[8] * lf[18] * p.rCR - t31 * lf[20] * w[8]
+        - (t109 * t127 + t23 * t89 * t4 * rE_3 * t125 + t21 * t23 * t126 * p.ICR33)
+            * w[2] - t30 * lf[26] * w[8];
+    let t130 = lf[23] * w[8] + t31 * w[8] * lf[19] + lf[29] * w[8] + t30 * w[8] * lf[25]
+        - t28 * w[8] * lf[18] - lf[24] * w[8] * t27
+        - (t23 * t126 * rE_3 * p.ICR33 + t89 * t125 * t87 + t105 * t127) * w[2];
     (
         [
             t0,
@@ -1641,13 +1655,13 @@ pub fn reactions_i_0_system(
             -t28,
         ],
         [
-            -t69,
-            -(lf[24] + lf[18] - t82 * p.MCR),
-            -(lf[19] + lf[25] + p.g * p.MCR - t83 * p.MCR),
-            -(lf[26] + lf[20] + t84),
-            -t127,
+            -(t70 - t0 * t57),
+            -(lf[24] * w[8] + w[8] * lf[18] - t83 * p.MCR * w[2]),
+            -(w[8] * lf[25] + p.g * p.MCR * w[7] + w[8] * lf[19] - t84 * p.MCR * w[2]),
+            -(lf[20] * w[8] + t85 + lf[26] * w[8]),
             -t128,
             -t129,
+            -t130,
         ],
     )
 }
@@ -1659,7 +1673,7 @@ pub fn reactions_i_0_system(
 /// columns are
 /// - `bore`: force along Dp.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 445.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 457.
 #[must_use]
 pub fn reactions_i_1_system(
     p: &crate::Params,
@@ -1669,99 +1683,7 @@ pub fn reactions_i_1_system(
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
-    i: usize,
-) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let t0 = theta.sin();
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t1 = phi_i.cos();
-    let t2 = theta.cos();
-    let t3 = xf[0] - p.p_case;
-    let t4 = theta_d.powi(2);
-    let t5 = phi_i.sin();
-    let rK_3 = p.Ry + p.Lis;
-    let t6 = p.R.powi(2);
-    let t7 = t0.powi(2);
-    let t8 = t1.powi(2);
-    let t9 = rK_3.powi(2);
-    let t10 = 0.5 * theta;
-    let t11 = t10.sin();
-    let t12 = t11.powi(2);
-    let t13 = p.r - p.R * t2;
-    let t14 = t6 * (-1.0 + t7 * t8) + 2.0 * (1.0 - 2.0 * t12 * t8) * p.R * p.r
-        + 2.0 * t1 * t0 * rK_3 * t13 + p.LCR.powi(2) - p.r.powi(2) - t7 * t9;
-    let t15 = 1.0 / t14.sqrt();
-    let t16 = t10.cos();
-    let t17 = t6 * (2.0 * t0 * t2 * theta_d * t8 - 2.0 * t7 * t1 * phi_d * t5)
-        + 2.0 * t7 * t1 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t1 * phi_d * t12 * t5 - 2.0 * theta_d * t11 * t8 * t16) * p.R
-            * p.r + 2.0 * t1 * t2 * theta_d * rK_3 * t13
-        - 2.0 * phi_d * t0 * rK_3 * t13 * t5 - 2.0 * t0 * t2 * theta_d * t9;
-    let t18 = t1 * p.R * t2 * theta_d + t0 * theta_d * rK_3 + 0.5 * t15 * t17
-        - p.R * phi_d * t0 * t5;
-    let t19 = t1 * p.R * t0 + t14.sqrt() - p.Ry - t2 * rK_3;
-    let t20 = phi_d.powi(2);
-    let t21 = t5.powi(2);
-    let t22 = 4.0 * t1 * phi_dd * t12 * t5 + t4 * t12 * t8 + 4.0 * t20 * t12 * t8
-        + 8.0 * t1 * phi_d * theta_d * t11 * t16 * t5 - 2.0 * t11 * t8 * t16 * theta_dd
-        - 4.0 * t20 * t21 * t12 - t4 * t16.powi(2) * t8;
-    let t23 = t2.powi(2);
-    let t24 = 2.0 * t0 * t2 * t8 * theta_dd + 2.0 * t7 * t20 * t21 + 2.0 * t4 * t23 * t8
-        - 2.0 * t7 * t1 * phi_dd * t5 - 2.0 * t7 * t4 * t8
-        - 8.0 * t1 * phi_d * t0 * t2 * theta_d * t5 - 2.0 * t7 * t20 * t8;
-    let t25 = 6.0 * t1 * p.R * t4 * t0 * t2 * rK_3 + 2.0 * p.R * p.r * t22
-        + 2.0 * t1 * t2 * rK_3 * t13 * theta_dd + 2.0 * t7 * t1 * p.R * rK_3 * theta_dd
-        + 2.0 * t7 * t4 * t9 + t6 * t24 - 2.0 * t1 * t4 * t0 * rK_3 * t13
-        - 2.0 * t1 * t20 * t0 * rK_3 * t13 - 2.0 * t0 * t2 * t9 * theta_dd
-        - 2.0 * phi_dd * t0 * rK_3 * t13 * t5
-        - 4.0 * t7 * p.R * phi_d * theta_d * rK_3 * t5 - 2.0 * t4 * t23 * t9
-        - 4.0 * phi_d * t2 * theta_d * rK_3 * t13 * t5;
-    let t26 = t4 * t2 * rK_3 + t1 * p.R * t2 * theta_dd + 0.5 * t25 * t15
-        + t0 * rK_3 * theta_dd - t1 * p.R * t20 * t0 - p.R * phi_dd * t0 * t5
-        - t1 * p.R * t4 * t0 - 2.0 * p.R * phi_d * t2 * theta_d * t5
-        - 0.25 * t17.powi(2) / (t14 * t14.sqrt());
-    let t27 = phi_dd * p.r * t0 * t5 + t26 * t2 + t1 * p.r * t4 * t0
-        + t1 * p.r * t20 * t0 + 2.0 * p.r * phi_d * t2 * theta_d * t5
-        - t1 * p.r * t2 * theta_dd - p.Ry * t4 * t2 - 2.0 * t18 * t0 * theta_d
-        - t4 * t2 * p.rWP - t19 * t0 * theta_dd - t4 * t19 * t2 - p.Ry * t0 * theta_dd
-        - t0 * p.rWP * theta_dd;
-    let t28 = lf[30] - lf[8] * t5 - lf[4] - (t1 * phi_dd * p.r - p.r * t20 * t5) * p.Mp
-        - lf[24];
-    let t29 = t4 * t19 * t0 + t4 * t0 * p.rWP + t1 * p.r * t0 * theta_dd + p.Ry * t4 * t0
-        + t1 * p.r * t4 * t2 + phi_dd * p.r * t2 * t5 + t1 * p.r * t20 * t2
-        - 2.0 * t18 * t2 * theta_d - t2 * p.rWP * theta_dd - p.Ry * t2 * theta_dd
-        - 2.0 * p.r * phi_d * t0 * theta_d * t5 - t26 * t0 - t19 * t2 * theta_dd;
-    let t30 = (lf[31] + p.Ac * t0 * t3 + t1 * lf[8] * t2 + p.g * p.Mp - lf[25]
-        - t29 * p.Mp - lf[5]) * t2 * t5;
-    let t31 = t0
-        * (t1 * lf[8] * t0 + lf[32] - p.Ac * t2 * t3 - lf[26] - lf[6] - t27 * p.Mp) * t5
-        + t1 * t28 + t30;
-    ([1.0], [-t31])
-}
-/// Reactions `reactions_i_2`, one of the family over `i`.
-///
-/// The coefficients and right-hand sides of block `reactions_i_2`: rows are
-/// - `piston`: force balance along Dp.e2
-///
-/// columns are
-/// - `bore`: force along Dp.e2.
-///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 445.
-#[must_use]
-pub fn reactions_i_2_system(
-    p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    lf: &[f64],
+    w: &[f64],
     i: usize,
 ) -> ([f64; 1], [f64; 1]) {
     let phi = q.phi[0];
@@ -1773,71 +1695,162 @@ pub fn reactions_i_2_system(
     let i = i as f64;
     let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
     let t0 = phi_i.cos();
-    let t1 = theta.cos();
-    let t2 = theta.sin();
-    let t3 = xf[0] - p.p_case;
+    let t1 = phi_i.sin();
+    let t2 = phi_d.powi(2);
+    let t3 = lf[30] * w[8] - lf[24] * w[8] - lf[8] * t1 - lf[4]
+        - (t0 * phi_dd * p.r - p.r * t2 * t1) * w[2] * p.Mp;
+    let t4 = theta.cos();
+    let t5 = xf[0] - p.p_case;
+    let t6 = theta.sin();
+    let t7 = theta_d.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t8 = p.R.powi(2);
+    let t9 = t6.powi(2);
+    let t10 = t0.powi(2);
+    let t11 = rK_3.powi(2);
+    let t12 = 0.5 * theta;
+    let t13 = t12.sin();
+    let t14 = t13.powi(2);
+    let t15 = p.r - p.R * t4;
+    let t16 = t8 * (-1.0 + t9 * t10) + 2.0 * (1.0 - 2.0 * t14 * t10) * p.R * p.r
+        + 2.0 * t0 * t6 * rK_3 * t15 + p.LCR.powi(2) - p.r.powi(2) - t9 * t11;
+    let t17 = 1.0 / t16.sqrt();
+    let t18 = t12.cos();
+    let t19 = t8 * (2.0 * t6 * t4 * theta_d * t10 - 2.0 * t9 * t0 * phi_d * t1)
+        + 2.0 * t9 * t0 * p.R * theta_d * rK_3
+        + 2.0 * (4.0 * t0 * phi_d * t14 * t1 - 2.0 * theta_d * t13 * t10 * t18) * p.R
+            * p.r + 2.0 * t0 * t4 * theta_d * rK_3 * t15
+        - 2.0 * phi_d * t6 * rK_3 * t15 * t1 - 2.0 * t6 * t4 * theta_d * t11;
+    let t20 = t0 * p.R * t4 * theta_d + t6 * theta_d * rK_3 + 0.5 * t17 * t19
+        - p.R * phi_d * t6 * t1;
+    let t21 = t0 * p.R * t6 + t16.sqrt() - p.Ry - t4 * rK_3;
+    let t22 = t1.powi(2);
+    let t23 = 4.0 * t0 * phi_dd * t14 * t1 + t7 * t14 * t10 + 4.0 * t2 * t14 * t10
+        + 8.0 * t0 * phi_d * theta_d * t13 * t18 * t1 - 2.0 * t13 * t10 * t18 * theta_dd
+        - 4.0 * t2 * t22 * t14 - t7 * t18.powi(2) * t10;
+    let t24 = t4.powi(2);
+    let t25 = 2.0 * t6 * t4 * t10 * theta_dd + 2.0 * t9 * t2 * t22 + 2.0 * t7 * t24 * t10
+        - 2.0 * t9 * t0 * phi_dd * t1 - 2.0 * t9 * t7 * t10
+        - 8.0 * t0 * phi_d * t6 * t4 * theta_d * t1 - 2.0 * t9 * t2 * t10;
+    let t26 = 6.0 * t0 * p.R * t7 * t6 * t4 * rK_3 + 2.0 * p.R * p.r * t23
+        + 2.0 * t0 * t4 * rK_3 * t15 * theta_dd + 2.0 * t9 * t0 * p.R * rK_3 * theta_dd
+        + 2.0 * t9 * t7 * t11 + t8 * t25 - 2.0 * t0 * t7 * t6 * rK_3 * t15
+        - 2.0 * t0 * t2 * t6 * rK_3 * t15 - 2.0 * t6 * t4 * t11 * theta_dd
+        - 2.0 * phi_dd * t6 * rK_3 * t15 * t1
+        - 4.0 * t9 * p.R * phi_d * theta_d * rK_3 * t1 - 2.0 * t7 * t24 * t11
+        - 4.0 * phi_d * t4 * theta_d * rK_3 * t15 * t1;
+    let t27 = t7 * t4 * rK_3 + t0 * p.R * t4 * theta_dd + 0.5 * t26 * t17
+        + t6 * rK_3 * theta_dd - t0 * p.R * t2 * t6 - p.R * phi_dd * t6 * t1
+        - t0 * p.R * t7 * t6 - 2.0 * p.R * phi_d * t4 * theta_d * t1
+        - 0.25 * t19.powi(2) / (t16 * t16.sqrt());
+    let t28 = phi_dd * p.r * t6 * t1 + t27 * t4 + t0 * p.r * t7 * t6 + t0 * p.r * t2 * t6
+        + 2.0 * p.r * phi_d * t4 * theta_d * t1 - t0 * p.r * t4 * theta_dd
+        - p.Ry * t7 * t4 - 2.0 * t20 * t6 * theta_d - t7 * t4 * p.rWP
+        - t21 * t6 * theta_dd - t7 * t21 * t4 - p.Ry * t6 * theta_dd
+        - t6 * p.rWP * theta_dd;
+    let t29 = t0 * lf[8] * t6 + lf[32] * w[8] - p.Ac * w[0] * t4 * t5 - t28 * w[2] * p.Mp
+        - lf[26] * w[8] - lf[6];
+    let t30 = t7 * t21 * t6 + t7 * t6 * p.rWP + t0 * p.r * t6 * theta_dd + p.Ry * t7 * t6
+        + t0 * p.r * t7 * t4 + phi_dd * p.r * t4 * t1 + t0 * p.r * t2 * t4
+        - 2.0 * t20 * t4 * theta_d - t4 * p.rWP * theta_dd - p.Ry * t4 * theta_dd
+        - 2.0 * p.r * phi_d * t6 * theta_d * t1 - t27 * t6 - t21 * t4 * theta_dd;
+    let t31 = p.Ac * w[0] * t6 * t5 + lf[31] * w[8] + p.g * w[7] * p.Mp + t0 * lf[8] * t4
+        - t30 * w[2] * p.Mp - w[8] * lf[25] - lf[5];
+    ([1.0], [-(t0 * t3 + t29 * t6 * t1 + t31 * t4 * t1)])
+}
+/// Reactions `reactions_i_2`, one of the family over `i`.
+///
+/// The coefficients and right-hand sides of block `reactions_i_2`: rows are
+/// - `piston`: force balance along Dp.e2
+///
+/// columns are
+/// - `bore`: force along Dp.e2.
+///
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 457.
+#[must_use]
+pub fn reactions_i_2_system(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    lf: &[f64],
+    w: &[f64],
+    i: usize,
+) -> ([f64; 1], [f64; 1]) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let i = i as f64;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t0 = phi_i.cos();
+    let t1 = theta.sin();
+    let t2 = xf[0] - p.p_case;
+    let t3 = theta.cos();
     let t4 = phi_i.sin();
     let rK_3 = p.Ry + p.Lis;
     let t5 = p.R.powi(2);
-    let t6 = t2.powi(2);
+    let t6 = t1.powi(2);
     let t7 = t0.powi(2);
     let t8 = rK_3.powi(2);
     let t9 = 0.5 * theta;
     let t10 = t9.sin();
     let t11 = t10.powi(2);
-    let t12 = p.r - p.R * t1;
+    let t12 = p.r - p.R * t3;
     let t13 = t5 * (-1.0 + t6 * t7) + 2.0 * (1.0 - 2.0 * t11 * t7) * p.R * p.r
-        + 2.0 * t0 * t2 * rK_3 * t12 + p.LCR.powi(2) - p.r.powi(2) - t6 * t8;
+        + 2.0 * t0 * t1 * rK_3 * t12 + p.LCR.powi(2) - p.r.powi(2) - t6 * t8;
     let t14 = 1.0 / t13.sqrt();
     let t15 = t9.cos();
-    let t16 = t5 * (2.0 * t2 * t1 * theta_d * t7 - 2.0 * t6 * t0 * phi_d * t4)
+    let t16 = t5 * (2.0 * t1 * t3 * theta_d * t7 - 2.0 * t6 * t0 * phi_d * t4)
         + 2.0 * t6 * t0 * p.R * theta_d * rK_3
         + 2.0 * (4.0 * t0 * phi_d * t11 * t4 - 2.0 * theta_d * t10 * t7 * t15) * p.R
-            * p.r + 2.0 * t0 * t1 * theta_d * rK_3 * t12
-        - 2.0 * phi_d * t2 * rK_3 * t12 * t4 - 2.0 * t2 * t1 * theta_d * t8;
-    let t17 = t0 * p.R * t1 * theta_d + t2 * theta_d * rK_3 + 0.5 * t14 * t16
-        - p.R * phi_d * t2 * t4;
+            * p.r + 2.0 * t0 * t3 * theta_d * rK_3 * t12
+        - 2.0 * phi_d * t1 * rK_3 * t12 * t4 - 2.0 * t1 * t3 * theta_d * t8;
+    let t17 = t0 * p.R * t3 * theta_d + t1 * theta_d * rK_3 + 0.5 * t14 * t16
+        - p.R * phi_d * t1 * t4;
     let t18 = theta_d.powi(2);
-    let t19 = t0 * p.R * t2 + t13.sqrt() - p.Ry - t1 * rK_3;
+    let t19 = t0 * p.R * t1 + t13.sqrt() - p.Ry - t3 * rK_3;
     let t20 = phi_d.powi(2);
     let t21 = t4.powi(2);
     let t22 = 4.0 * t0 * phi_dd * t11 * t4 + t18 * t11 * t7 + 4.0 * t20 * t11 * t7
         + 8.0 * t0 * phi_d * theta_d * t10 * t15 * t4 - 2.0 * t10 * t7 * t15 * theta_dd
         - 4.0 * t20 * t21 * t11 - t18 * t15.powi(2) * t7;
-    let t23 = t1.powi(2);
-    let t24 = 2.0 * t2 * t1 * t7 * theta_dd + 2.0 * t6 * t20 * t21 + 2.0 * t18 * t23 * t7
+    let t23 = t3.powi(2);
+    let t24 = 2.0 * t1 * t3 * t7 * theta_dd + 2.0 * t6 * t20 * t21 + 2.0 * t18 * t23 * t7
         - 2.0 * t6 * t0 * phi_dd * t4 - 2.0 * t6 * t18 * t7
-        - 8.0 * t0 * phi_d * t2 * t1 * theta_d * t4 - 2.0 * t6 * t20 * t7;
-    let t25 = 6.0 * t0 * p.R * t18 * t2 * t1 * rK_3 + 2.0 * p.R * p.r * t22
-        + 2.0 * t0 * t1 * rK_3 * t12 * theta_dd + 2.0 * t6 * t0 * p.R * rK_3 * theta_dd
-        + 2.0 * t6 * t18 * t8 + t5 * t24 - 2.0 * t0 * t18 * t2 * rK_3 * t12
-        - 2.0 * t0 * t20 * t2 * rK_3 * t12 - 2.0 * t2 * t1 * t8 * theta_dd
-        - 2.0 * phi_dd * t2 * rK_3 * t12 * t4
+        - 8.0 * t0 * phi_d * t1 * t3 * theta_d * t4 - 2.0 * t6 * t20 * t7;
+    let t25 = 6.0 * t0 * p.R * t18 * t1 * t3 * rK_3 + 2.0 * p.R * p.r * t22
+        + 2.0 * t0 * t3 * rK_3 * t12 * theta_dd + 2.0 * t6 * t0 * p.R * rK_3 * theta_dd
+        + 2.0 * t6 * t18 * t8 + t5 * t24 - 2.0 * t0 * t18 * t1 * rK_3 * t12
+        - 2.0 * t0 * t20 * t1 * rK_3 * t12 - 2.0 * t1 * t3 * t8 * theta_dd
+        - 2.0 * phi_dd * t1 * rK_3 * t12 * t4
         - 4.0 * t6 * p.R * phi_d * theta_d * rK_3 * t4 - 2.0 * t18 * t23 * t8
-        - 4.0 * phi_d * t1 * theta_d * rK_3 * t12 * t4;
-    let t26 = t18 * t1 * rK_3 + t0 * p.R * t1 * theta_dd + 0.5 * t25 * t14
-        + t2 * rK_3 * theta_dd - t0 * p.R * t20 * t2 - p.R * phi_dd * t2 * t4
-        - t0 * p.R * t18 * t2 - 2.0 * p.R * phi_d * t1 * theta_d * t4
+        - 4.0 * phi_d * t3 * theta_d * rK_3 * t12 * t4;
+    let t26 = t18 * t3 * rK_3 + t0 * p.R * t3 * theta_dd + 0.5 * t25 * t14
+        + t1 * rK_3 * theta_dd - t0 * p.R * t20 * t1 - p.R * phi_dd * t1 * t4
+        - t0 * p.R * t18 * t1 - 2.0 * p.R * phi_d * t3 * theta_d * t4
         - 0.25 * t16.powi(2) / (t13 * t13.sqrt());
-    let t27 = t18 * t19 * t2 + t18 * t2 * p.rWP + t0 * p.r * t2 * theta_dd
-        + p.Ry * t18 * t2 + t0 * p.r * t18 * t1 + phi_dd * p.r * t1 * t4
-        + t0 * p.r * t20 * t1 - 2.0 * t17 * t1 * theta_d - t1 * p.rWP * theta_dd
-        - p.Ry * t1 * theta_dd - 2.0 * p.r * phi_d * t2 * theta_d * t4 - t26 * t2
-        - t19 * t1 * theta_dd;
-    let t28 = t0 * t1
-        * (lf[31] + p.Ac * t2 * t3 + lf[7] * t1 * t4 + p.g * p.Mp - lf[25] - t27 * p.Mp
-            - lf[5]);
-    let t29 = phi_dd * p.r * t2 * t4 + t26 * t1 + t0 * p.r * t18 * t2
-        + t0 * p.r * t20 * t2 + 2.0 * p.r * phi_d * t1 * theta_d * t4
-        - t0 * p.r * t1 * theta_dd - p.Ry * t18 * t1 - 2.0 * t17 * t2 * theta_d
-        - t18 * t1 * p.rWP - t19 * t2 * theta_dd - t18 * t19 * t1 - p.Ry * t2 * theta_dd
-        - t2 * p.rWP * theta_dd;
-    let t30 = -((lf[30] + lf[7] * t0 - lf[4]
-        - (t0 * phi_dd * p.r - p.r * t20 * t4) * p.Mp - lf[24]) * t4);
-    let t31 = t28
-        + t0 * (lf[32] + lf[7] * t2 * t4 - p.Ac * t1 * t3 - lf[26] - lf[6] - t29 * p.Mp)
-            * t2 + t30;
-    ([1.0], [-t31])
+    let t27 = t18 * t19 * t1 + t18 * t1 * p.rWP + t0 * p.r * t1 * theta_dd
+        + p.Ry * t18 * t1 + t0 * p.r * t18 * t3 + phi_dd * p.r * t3 * t4
+        + t0 * p.r * t20 * t3 - 2.0 * t17 * t3 * theta_d - t3 * p.rWP * theta_dd
+        - p.Ry * t3 * theta_dd - 2.0 * p.r * phi_d * t1 * theta_d * t4 - t26 * t1
+        - t19 * t3 * theta_dd;
+    let t28 = p.Ac * w[0] * t1 * t2 + lf[31] * w[8] + p.g * w[7] * p.Mp + lf[7] * t3 * t4
+        - t27 * w[2] * p.Mp - w[8] * lf[25] - lf[5];
+    let t29 = phi_dd * p.r * t1 * t4 + t26 * t3 + t0 * p.r * t18 * t1
+        + t0 * p.r * t20 * t1 + 2.0 * p.r * phi_d * t3 * theta_d * t4
+        - t0 * p.r * t3 * theta_dd - p.Ry * t18 * t3 - 2.0 * t17 * t1 * theta_d
+        - t18 * t3 * p.rWP - t19 * t1 * theta_dd - t18 * t19 * t3 - p.Ry * t1 * theta_dd
+        - t1 * p.rWP * theta_dd;
+    let t30 = lf[32] * w[8] + lf[7] * t1 * t4 - p.Ac * w[0] * t3 * t2 - t29 * w[2] * p.Mp
+        - lf[26] * w[8] - lf[6];
+    let t31 = lf[30] * w[8] + lf[7] * t0 - lf[24] * w[8] - lf[4]
+        - (t0 * phi_dd * p.r - p.r * t20 * t4) * w[2] * p.Mp;
+    ([1.0], [-(t0 * t28 * t3 + t0 * t1 * t30 - t31 * t4)])
 }
 /// Reactions `reactions_i_3`, one of the family over `i`.
 ///
@@ -1847,7 +1860,7 @@ pub fn reactions_i_2_system(
 /// columns are
 /// - `bore`: moment along Dp.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 497.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 513.
 #[must_use]
 pub fn reactions_i_3_system(
     p: &crate::Params,
@@ -1857,6 +1870,114 @@ pub fn reactions_i_3_system(
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
+    w: &[f64],
+    i: usize,
+) -> ([f64; 1], [f64; 1]) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let i = i as f64;
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t0 = phi_i.sin();
+    let t1 = phi_i.cos();
+    let t2 = lf[30] * w[8] + lf[7] * t1 - lf[8] * t0;
+    let t3 = theta.sin();
+    let t4 = t3.powi(2);
+    let t5 = t1.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t6 = theta.cos();
+    let t7 = p.R.powi(2) * (-1.0 + t4 * t5)
+        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t5) * p.R * p.r
+        + 2.0 * t1 * t3 * rK_3 * (p.r - p.R * t6) + p.LCR.powi(2) - p.r.powi(2)
+        - t4 * rK_3.powi(2);
+    let t8 = t1 * p.R * t3 + t7.sqrt() - p.Ry - t6 * rK_3;
+    let t9 = t8 * t6;
+    let t10 = -(t1 * p.r * t3);
+    let t11 = p.Ry * t6;
+    let t12 = t6 * p.rWP;
+    let t13 = -(p.Ry + t9 + t10 + t11 + t12 + p.Lis);
+    let t14 = p.Ry + t13 + t9 + t10 + t11 + t12 + p.Lis;
+    let t15 = p.Ry + t13 + t9 + t10 + t11 + p.Lis;
+    let t16 = -(lf[24] * w[8]) - lf[4];
+    let t17 = t1 * phi_d * t6 - t3 * theta_d * t0;
+    let t18 = t0.powi(2);
+    let t19 = t1 * phi_d * t3 + t6 * theta_d * t0;
+    let t20 = t1 * t17 * t6 + t18 * phi_d + t1 * t3 * t19;
+    let t21 = t1 * t6 * theta_d - phi_d * t3 * t0;
+    let t22 = -(t1 * t3 * theta_d) - phi_d * t6 * t0;
+    let t23 = theta_d.powi(2);
+    let t24 = phi_d.powi(2);
+    let t25 = 2.0 * phi_d * t3 * theta_d * t0 - phi_dd * t6 * t0 - t1 * t23 * t6
+        - t1 * t3 * theta_dd - t1 * t24 * t6;
+    let t26 = t1 * t6 * theta_dd - t1 * t24 * t3 - 2.0 * phi_d * t6 * theta_d * t0
+        - phi_dd * t3 * t0 - t1 * t23 * t3;
+    let t27 = t6 * t26 - t21 * t3 * theta_d - t6 * theta_d * t22 - t3 * t25;
+    let t28 = t21 * t6 - t3 * t22;
+    let t29 = t1 * phi_dd * t6 - 2.0 * t1 * phi_d * t3 * theta_d - t23 * t6 * t0
+        - t3 * theta_dd * t0 - t24 * t6 * t0;
+    let t30 = t6 * theta_dd * t0 + 2.0 * t1 * phi_d * t6 * theta_d + t1 * phi_dd * t3
+        - t24 * t3 * t0 - t23 * t3 * t0;
+    let t31 = t1 * t29 * t6 + t1 * t3 * t30 + phi_dd * t18 + t1 * t6 * theta_d * t19
+        + 2.0 * t1 * t24 * t0 - t17 * phi_d * t6 * t0 - t1 * t17 * t3 * theta_d
+        - phi_d * t3 * t19 * t0;
+    let t32 = t18 * phi_d * t3 * theta_d + t27 * t3 * t0 + t6 * theta_d * t28 * t0
+        + t1 * phi_d * t3 * t28 + t31 * t6 - phi_d * t3 * theta_d * t5
+        - t1 * t3 * theta_dd * t0 - t20 * t3 * theta_d - t1 * t23 * t6 * t0;
+    let t33 = 2.0 * t1 * phi_d * theta_d * t0 + t27 * t1 + t18 * theta_dd
+        - phi_d * t28 * t0;
+    let t34 = t27 * t6 * t0 + t1 * phi_d * t6 * t28 + t1 * t23 * t3 * t0
+        + t18 * phi_d * t6 * theta_d - t1 * t6 * theta_dd * t0 - t31 * t3
+        - phi_d * t6 * theta_d * t5 - t3 * theta_d * t28 * t0 - t20 * t6 * theta_d;
+    let t35 = t20 * p.Ip11 * theta_d * t0
+        + p.Ip11 * (t32 * t3 * t0 + t1 * t33 + t34 * t6 * t0)
+        - t20 * theta_d * p.Ip33 * t0;
+    let t36 = t32 * t6 - t34 * t3;
+    let t37 = (t1 * t34 * t6 + t1 * t32 * t3 - t33 * t0) * p.Ip11 + t20 * p.Ip11 * t28
+        - t20 * p.Ip33 * t28;
+    let t38 = w[8] * lf[34] + t2 * t14 + t1 * t6 * lf[10] + t15 * t16 - lf[28] * w[8]
+        - lf[11] * t3 - (t35 * t6 * t0 + t1 * t37 * t6 - t36 * t3 * p.Ip33) * w[2];
+    let t39 = -(t3 * p.rWP);
+    let t40 = -(t1 * p.r * t6);
+    let t41 = -(t8 * t3);
+    let rI_2 = -(p.Ry * t3);
+    let t42 = -(t39 + t40 + t41 + rI_2);
+    let t43 = t42 + t40 + t41 + rI_2;
+    let t44 = t42 + t39 + t40 + t41 + rI_2;
+    let t45 = xf[0] - p.p_case;
+    let t46 = -((p.Ry + t13 + t9 + t10 + t11 + t6 * p.Lp1 + p.Lis) * p.Ac * t3 * t45)
+        - p.Ac * t6 * t45 * (t42 + t40 + t41 + rI_2 - t3 * p.Lp1);
+    let t47 = t43 * (-(lf[26] * w[8]) - lf[6])
+        + t44 * (t1 * lf[8] * t3 + lf[32] * w[8] + lf[7] * t3 * t0) + t46 * w[0]
+        + lf[33] * w[8] - (lf[31] * w[8] + t1 * lf[8] * t6 + lf[7] * t6 * t0) * t14
+        - (t1 * t35 - t37 * t0) * w[2] - lf[27] * w[8] - lf[10] * t0
+        - t15 * (-(w[8] * lf[25]) - lf[5]);
+    let t48 = w[8] * lf[35] + t1 * t3 * lf[10] + lf[11] * t6
+        - (t1 * t37 * t3 + t35 * t3 * t0 + t36 * t6 * p.Ip33) * w[2] - t44 * t2
+        - lf[29] * w[8] - t43 * t16;
+    ([1.0], [-(t38 * t6 * t0 + t47 * t1 + t48 * t3 * t0)])
+}
+/// Reactions `reactions_i_4`, one of the family over `i`.
+///
+/// The coefficients and right-hand sides of block `reactions_i_4`: rows are
+/// - `piston`: moment balance along Dp.e2
+///
+/// columns are
+/// - `bore`: moment along Dp.e2.
+///
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 513.
+#[must_use]
+pub fn reactions_i_4_system(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    lf: &[f64],
+    w: &[f64],
     i: usize,
 ) -> ([f64; 1], [f64; 1]) {
     let phi = q.phi[0];
@@ -1885,168 +2006,65 @@ pub fn reactions_i_3_system(
     let t11 = t1 * p.rWP;
     let t12 = -(p.Ry + t8 + t9 + t10 + t11 + p.Lis);
     let t13 = p.Ry + t12 + t8 + t9 + t10 + t11 + p.Lis;
-    let t14 = xf[0] - p.p_case;
-    let t15 = t0 * phi_d * t1 - t3 * theta_d * t2;
-    let t16 = t2.powi(2);
-    let t17 = t0 * phi_d * t3 + t1 * theta_d * t2;
-    let t18 = t0 * t15 * t1 + t16 * phi_d + t0 * t3 * t17;
-    let t19 = -(t0 * t3 * theta_d) - phi_d * t1 * t2;
-    let t20 = t0 * t1 * theta_d - phi_d * t3 * t2;
-    let t21 = t20 * t1 - t3 * t19;
-    let t22 = theta_d.powi(2);
-    let t23 = phi_d.powi(2);
-    let t24 = 2.0 * phi_d * t3 * theta_d * t2 - phi_dd * t1 * t2 - t0 * t22 * t1
-        - t0 * t3 * theta_dd - t0 * t23 * t1;
-    let t25 = t0 * t1 * theta_dd - t0 * t23 * t3 - 2.0 * phi_d * t1 * theta_d * t2
-        - phi_dd * t3 * t2 - t0 * t22 * t3;
-    let t26 = t1 * t25 - t20 * t3 * theta_d - t1 * theta_d * t19 - t3 * t24;
-    let t27 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t3 * theta_d - t22 * t1 * t2
-        - t3 * theta_dd * t2 - t23 * t1 * t2;
-    let t28 = t1 * theta_dd * t2 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t3
-        - t23 * t3 * t2 - t22 * t3 * t2;
-    let t29 = t0 * t27 * t1 + t0 * t3 * t28 + phi_dd * t16 + t0 * t1 * theta_d * t17
-        + 2.0 * t0 * t23 * t2 - t15 * phi_d * t1 * t2 - t0 * t15 * t3 * theta_d
-        - phi_d * t3 * t17 * t2;
-    let t30 = t26 * t1 * t2 + t0 * phi_d * t1 * t21 + t0 * t22 * t3 * t2
-        + t16 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t2 - t29 * t3
-        - phi_d * t1 * theta_d * t5 - t3 * theta_d * t21 * t2 - t18 * t1 * theta_d;
-    let t31 = t16 * phi_d * t3 * theta_d + t26 * t3 * t2 + t1 * theta_d * t21 * t2
-        + t0 * phi_d * t3 * t21 + t29 * t1 - phi_d * t3 * theta_d * t5
-        - t0 * t3 * theta_dd * t2 - t18 * t3 * theta_d - t0 * t22 * t1 * t2;
-    let t32 = 2.0 * t0 * phi_d * theta_d * t2 + t26 * t0 + t16 * theta_dd
-        - phi_d * t21 * t2;
-    let t33 = (t0 * t30 * t1 + t0 * t31 * t3 - t32 * t2) * p.Ip11 + t18 * p.Ip11 * t21
-        - t18 * p.Ip33 * t21;
-    let t34 = t18 * p.Ip11 * theta_d * t2
-        + p.Ip11 * (t31 * t3 * t2 + t0 * t32 + t30 * t1 * t2)
-        - t18 * theta_d * p.Ip33 * t2;
-    let t35 = -(t3 * p.rWP);
-    let t36 = -(t0 * p.r * t1);
-    let t37 = -(t7 * t3);
+    let t14 = t0 * phi_d * t1 - t3 * theta_d * t2;
+    let t15 = t2.powi(2);
+    let t16 = t0 * phi_d * t3 + t1 * theta_d * t2;
+    let t17 = t0 * t14 * t1 + t15 * phi_d + t0 * t3 * t16;
+    let t18 = -(t0 * t3 * theta_d) - phi_d * t1 * t2;
+    let t19 = t0 * t1 * theta_d - phi_d * t3 * t2;
+    let t20 = t19 * t1 - t3 * t18;
+    let t21 = theta_d.powi(2);
+    let t22 = phi_d.powi(2);
+    let t23 = 2.0 * phi_d * t3 * theta_d * t2 - phi_dd * t1 * t2 - t0 * t21 * t1
+        - t0 * t3 * theta_dd - t0 * t22 * t1;
+    let t24 = t0 * t1 * theta_dd - t0 * t22 * t3 - 2.0 * phi_d * t1 * theta_d * t2
+        - phi_dd * t3 * t2 - t0 * t21 * t3;
+    let t25 = t1 * t24 - t19 * t3 * theta_d - t1 * theta_d * t18 - t3 * t23;
+    let t26 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t3 * theta_d - t21 * t1 * t2
+        - t3 * theta_dd * t2 - t22 * t1 * t2;
+    let t27 = t1 * theta_dd * t2 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t3
+        - t22 * t3 * t2 - t21 * t3 * t2;
+    let t28 = t0 * t26 * t1 + t0 * t3 * t27 + phi_dd * t15 + t0 * t1 * theta_d * t16
+        + 2.0 * t0 * t22 * t2 - t14 * phi_d * t1 * t2 - t0 * t14 * t3 * theta_d
+        - phi_d * t3 * t16 * t2;
+    let t29 = t25 * t1 * t2 + t0 * phi_d * t1 * t20 + t0 * t21 * t3 * t2
+        + t15 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t2 - t28 * t3
+        - phi_d * t1 * theta_d * t5 - t3 * theta_d * t20 * t2 - t17 * t1 * theta_d;
+    let t30 = t15 * phi_d * t3 * theta_d + t25 * t3 * t2 + t1 * theta_d * t20 * t2
+        + t0 * phi_d * t3 * t20 + t28 * t1 - phi_d * t3 * theta_d * t5
+        - t0 * t3 * theta_dd * t2 - t17 * t3 * theta_d - t0 * t21 * t1 * t2;
+    let t31 = 2.0 * t0 * phi_d * theta_d * t2 + t25 * t0 + t15 * theta_dd
+        - phi_d * t20 * t2;
+    let t32 = (t0 * t29 * t1 + t0 * t30 * t3 - t31 * t2) * p.Ip11 + t17 * p.Ip11 * t20
+        - t17 * p.Ip33 * t20;
+    let t33 = t17 * p.Ip11 * theta_d * t2
+        + p.Ip11 * (t30 * t3 * t2 + t0 * t31 + t29 * t1 * t2)
+        - t17 * theta_d * p.Ip33 * t2;
+    let t34 = -(t3 * p.rWP);
+    let t35 = -(t0 * p.r * t1);
+    let t36 = -(t7 * t3);
     let rI_2 = -(p.Ry * t3);
-    let t38 = -(t35 + t36 + t37 + rI_2);
-    let t39 = t38 + t36 + t37 + rI_2;
-    let t40 = p.Ry + t12 + t8 + t9 + t10 + p.Lis;
-    let t41 = t38 + t35 + t36 + t37 + rI_2;
-    let t42 = lf[33] + (-lf[26] - lf[6]) * t39
-        + (t0 * lf[8] * t3 + lf[32] + lf[7] * t3 * t2) * t41
-        - (lf[31] + t0 * lf[8] * t1 + lf[7] * t1 * t2) * t13
-        - (p.Ry + t12 + t8 + t9 + t10 + t1 * p.Lp1 + p.Lis) * p.Ac * t3 * t14 - lf[27]
-        - (t0 * t34 - t33 * t2) - p.Ac * t1 * t14 * (t38 + t36 + t37 + rI_2 - t3 * p.Lp1)
-        - (-lf[25] - lf[5]) * t40 - lf[10] * t2;
-    let t43 = -lf[4] - lf[24];
-    let t44 = t31 * t1 - t30 * t3;
-    let t45 = lf[30] + lf[7] * t0 - lf[8] * t2;
-    let t46 = lf[35] + t0 * t3 * lf[10] + lf[11] * t1 - t39 * t43 - lf[29]
-        - (t0 * t33 * t3 + t34 * t3 * t2 + t44 * t1 * p.Ip33) - t41 * t45;
-    let t47 = t13 * t45 + t0 * t1 * lf[10] + t43 * t40 + lf[34] - lf[11] * t3
-        - (t34 * t1 * t2 + t0 * t33 * t1 - t44 * t3 * p.Ip33) - lf[28];
-    ([1.0], [-(t0 * t42 + t46 * t3 * t2 + t47 * t1 * t2)])
-}
-/// Reactions `reactions_i_4`, one of the family over `i`.
-///
-/// The coefficients and right-hand sides of block `reactions_i_4`: rows are
-/// - `piston`: moment balance along Dp.e2
-///
-/// columns are
-/// - `bore`: moment along Dp.e2.
-///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 497.
-#[must_use]
-pub fn reactions_i_4_system(
-    p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    lf: &[f64],
-    i: usize,
-) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = theta.sin();
-    let t2 = t1.powi(2);
-    let t3 = t0.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t4 = theta.cos();
-    let t5 = p.R.powi(2) * (-1.0 + t2 * t3)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t3) * p.R * p.r
-        + 2.0 * t0 * t1 * rK_3 * (p.r - p.R * t4) + p.LCR.powi(2) - p.r.powi(2)
-        - t2 * rK_3.powi(2);
-    let t6 = t0 * p.R * t1 + t5.sqrt() - p.Ry - t4 * rK_3;
-    let t7 = t6 * t4;
-    let t8 = -(t0 * p.r * t1);
-    let t9 = p.Ry * t4;
-    let t10 = t4 * p.rWP;
-    let t11 = -(p.Ry + t7 + t8 + t9 + t10 + p.Lis);
-    let t12 = p.Ry + t11 + t7 + t8 + t9 + t10 + p.Lis;
-    let t13 = phi_i.sin();
-    let t14 = lf[30] + lf[7] * t0 - lf[8] * t13;
-    let t15 = -lf[4] - lf[24];
-    let t16 = p.Ry + t11 + t7 + t8 + t9 + p.Lis;
-    let t17 = t0 * phi_d * t4 - t1 * theta_d * t13;
-    let t18 = t13.powi(2);
-    let t19 = t0 * phi_d * t1 + t4 * theta_d * t13;
-    let t20 = t0 * t17 * t4 + t18 * phi_d + t0 * t1 * t19;
-    let t21 = t0 * t4 * theta_d - phi_d * t1 * t13;
-    let t22 = -(t0 * t1 * theta_d) - phi_d * t4 * t13;
-    let t23 = theta_d.powi(2);
-    let t24 = phi_d.powi(2);
-    let t25 = 2.0 * phi_d * t1 * theta_d * t13 - phi_dd * t4 * t13 - t0 * t23 * t4
-        - t0 * t1 * theta_dd - t0 * t24 * t4;
-    let t26 = t0 * t4 * theta_dd - t0 * t24 * t1 - 2.0 * phi_d * t4 * theta_d * t13
-        - phi_dd * t1 * t13 - t0 * t23 * t1;
-    let t27 = t4 * t26 - t21 * t1 * theta_d - t4 * theta_d * t22 - t1 * t25;
-    let t28 = t21 * t4 - t1 * t22;
-    let t29 = t0 * phi_dd * t4 - 2.0 * t0 * phi_d * t1 * theta_d - t23 * t4 * t13
-        - t1 * theta_dd * t13 - t24 * t4 * t13;
-    let t30 = t4 * theta_dd * t13 + 2.0 * t0 * phi_d * t4 * theta_d + t0 * phi_dd * t1
-        - t24 * t1 * t13 - t23 * t1 * t13;
-    let t31 = t0 * t29 * t4 + t0 * t1 * t30 + phi_dd * t18 + t0 * t4 * theta_d * t19
-        + 2.0 * t0 * t24 * t13 - t17 * phi_d * t4 * t13 - t0 * t17 * t1 * theta_d
-        - phi_d * t1 * t19 * t13;
-    let t32 = t18 * phi_d * t1 * theta_d + t27 * t1 * t13 + t4 * theta_d * t28 * t13
-        + t0 * phi_d * t1 * t28 + t31 * t4 - phi_d * t1 * theta_d * t3
-        - t0 * t1 * theta_dd * t13 - t20 * t1 * theta_d - t0 * t23 * t4 * t13;
-    let t33 = 2.0 * t0 * phi_d * theta_d * t13 + t27 * t0 + t18 * theta_dd
-        - phi_d * t28 * t13;
-    let t34 = t27 * t4 * t13 + t0 * phi_d * t4 * t28 + t0 * t23 * t1 * t13
-        + t18 * phi_d * t4 * theta_d - t0 * t4 * theta_dd * t13 - t31 * t1
-        - phi_d * t4 * theta_d * t3 - t1 * theta_d * t28 * t13 - t20 * t4 * theta_d;
-    let t35 = t20 * p.Ip11 * theta_d * t13
-        + p.Ip11 * (t32 * t1 * t13 + t0 * t33 + t34 * t4 * t13)
-        - t20 * theta_d * p.Ip33 * t13;
-    let t36 = t32 * t4 - t34 * t1;
-    let t37 = (t0 * t34 * t4 + t0 * t32 * t1 - t33 * t13) * p.Ip11 + t20 * p.Ip11 * t28
-        - t20 * p.Ip33 * t28;
-    let t38 = t12 * t14 + lf[9] * t4 * t13 + t15 * t16 + lf[34] - lf[11] * t1
-        - (t35 * t4 * t13 + t0 * t37 * t4 - t36 * t1 * p.Ip33) - lf[28];
-    let t39 = -(t1 * p.rWP);
-    let t40 = -(t0 * p.r * t4);
-    let t41 = -(t6 * t1);
-    let rI_2 = -(p.Ry * t1);
-    let t42 = -(t39 + t40 + t41 + rI_2);
-    let t43 = t42 + t40 + t41 + rI_2;
-    let t44 = t42 + t39 + t40 + t41 + rI_2;
-    let t45 = lf[35] + lf[9] * t1 * t13 + lf[11] * t4 - t43 * t15 - lf[29]
-        - (t0 * t37 * t1 + t35 * t1 * t13 + t36 * t4 * p.Ip33) - t44 * t14;
-    let t46 = xf[0] - p.p_case;
-    let t47 = lf[33] + t0 * lf[9] + (-lf[26] - lf[6]) * t43
-        + (t0 * lf[8] * t1 + lf[32] + lf[7] * t1 * t13) * t44
-        - (lf[31] + t0 * lf[8] * t4 + lf[7] * t4 * t13) * t12
-        - (p.Ry + t11 + t7 + t8 + t9 + t4 * p.Lp1 + p.Lis) * p.Ac * t1 * t46 - lf[27]
-        - (t0 * t35 - t37 * t13)
-        - p.Ac * t4 * t46 * (t42 + t40 + t41 + rI_2 - t1 * p.Lp1)
-        - (-lf[25] - lf[5]) * t16;
-    ([1.0], [-(t0 * t38 * t4 + t0 * t45 * t1 - t47 * t13)])
+    let t37 = -(t34 + t35 + t36 + rI_2);
+    let t38 = t37 + t35 + t36 + rI_2;
+    let t39 = t37 + t34 + t35 + t36 + rI_2;
+    let t40 = xf[0] - p.p_case;
+    let t41 = -((p.Ry + t12 + t8 + t9 + t10 + t1 * p.Lp1 + p.Lis) * p.Ac * t3 * t40)
+        - p.Ac * t1 * t40 * (t37 + t35 + t36 + rI_2 - t3 * p.Lp1);
+    let t42 = p.Ry + t12 + t8 + t9 + t10 + p.Lis;
+    let t43 = t0 * lf[9] + t38 * (-(lf[26] * w[8]) - lf[6])
+        + t39 * (t0 * lf[8] * t3 + lf[32] * w[8] + lf[7] * t3 * t2) + t41 * w[0]
+        + lf[33] * w[8] - (lf[31] * w[8] + t0 * lf[8] * t1 + lf[7] * t1 * t2) * t13
+        - (t0 * t33 - t32 * t2) * w[2] - lf[27] * w[8]
+        - t42 * (-(w[8] * lf[25]) - lf[5]);
+    let t44 = lf[30] * w[8] + lf[7] * t0 - lf[8] * t2;
+    let t45 = -(lf[24] * w[8]) - lf[4];
+    let t46 = t30 * t1 - t29 * t3;
+    let t47 = w[8] * lf[34] + t44 * t13 + lf[9] * t1 * t2 + t42 * t45 - lf[28] * w[8]
+        - lf[11] * t3 - (t33 * t1 * t2 + t0 * t32 * t1 - t46 * t3 * p.Ip33) * w[2];
+    let t48 = w[8] * lf[35] + lf[9] * t3 * t2 + lf[11] * t1
+        - (t0 * t32 * t3 + t33 * t3 * t2 + t46 * t1 * p.Ip33) * w[2] - t39 * t44
+        - lf[29] * w[8] - t38 * t45;
+    ([1.0], [-(t0 * t1 * t47 + t0 * t48 * t3 - t43 * t2)])
 }
 /// Reactions `reactions_i_5`, one of the family over `i`.
 ///
@@ -2056,7 +2074,7 @@ pub fn reactions_i_4_system(
 /// columns are
 /// - `bore`: moment along Dp.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 431.
+/// Source: `model-dsl/models/pump.bax:197`. Operations: 439.
 #[must_use]
 pub fn reactions_i_5_system(
     p: &crate::Params,
@@ -2066,6 +2084,105 @@ pub fn reactions_i_5_system(
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
+    w: &[f64],
+    i: usize,
+) -> ([f64; 1], [f64; 1]) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let i = i as f64;
+    let t0 = theta.sin();
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t1 = phi_i.sin();
+    let t2 = phi_i.cos();
+    let t3 = lf[30] * w[8] + lf[7] * t2 - lf[8] * t1;
+    let t4 = t0.powi(2);
+    let t5 = t2.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t6 = theta.cos();
+    let t7 = p.R.powi(2) * (-1.0 + t4 * t5)
+        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t5) * p.R * p.r
+        + 2.0 * t2 * t0 * rK_3 * (p.r - p.R * t6) + p.LCR.powi(2) - p.r.powi(2)
+        - t4 * rK_3.powi(2);
+    let t8 = t2 * p.R * t0 + t7.sqrt() - p.Ry - t6 * rK_3;
+    let t9 = t8 * t6;
+    let t10 = -(t2 * p.r * t0);
+    let t11 = p.Ry * t6;
+    let t12 = t6 * p.rWP;
+    let t13 = -(p.Ry + t9 + t10 + t11 + t12 + p.Lis);
+    let t14 = -(lf[24] * w[8]) - lf[4];
+    let t15 = t2 * phi_d * t6 - t0 * theta_d * t1;
+    let t16 = t1.powi(2);
+    let t17 = t2 * phi_d * t0 + t6 * theta_d * t1;
+    let t18 = t2 * t15 * t6 + t16 * phi_d + t2 * t0 * t17;
+    let t19 = t2 * t6 * theta_d - phi_d * t0 * t1;
+    let t20 = -(t2 * t0 * theta_d) - phi_d * t6 * t1;
+    let t21 = theta_d.powi(2);
+    let t22 = phi_d.powi(2);
+    let t23 = 2.0 * phi_d * t0 * theta_d * t1 - phi_dd * t6 * t1 - t2 * t21 * t6
+        - t2 * t0 * theta_dd - t2 * t22 * t6;
+    let t24 = t2 * t6 * theta_dd - t2 * t22 * t0 - 2.0 * phi_d * t6 * theta_d * t1
+        - phi_dd * t0 * t1 - t2 * t21 * t0;
+    let t25 = t6 * t24 - t19 * t0 * theta_d - t6 * theta_d * t20 - t0 * t23;
+    let t26 = t19 * t6 - t0 * t20;
+    let t27 = t2 * phi_dd * t6 - 2.0 * t2 * phi_d * t0 * theta_d - t21 * t6 * t1
+        - t0 * theta_dd * t1 - t22 * t6 * t1;
+    let t28 = t6 * theta_dd * t1 + 2.0 * t2 * phi_d * t6 * theta_d + t2 * phi_dd * t0
+        - t22 * t0 * t1 - t21 * t0 * t1;
+    let t29 = t2 * t27 * t6 + t2 * t0 * t28 + phi_dd * t16 + t2 * t6 * theta_d * t17
+        + 2.0 * t2 * t22 * t1 - t15 * phi_d * t6 * t1 - t2 * t15 * t0 * theta_d
+        - phi_d * t0 * t17 * t1;
+    let t30 = t16 * phi_d * t0 * theta_d + t25 * t0 * t1 + t6 * theta_d * t26 * t1
+        + t2 * phi_d * t0 * t26 + t29 * t6 - phi_d * t0 * theta_d * t5
+        - t2 * t0 * theta_dd * t1 - t18 * t0 * theta_d - t2 * t21 * t6 * t1;
+    let t31 = 2.0 * t2 * phi_d * theta_d * t1 + t25 * t2 + t16 * theta_dd
+        - phi_d * t26 * t1;
+    let t32 = t25 * t6 * t1 + t2 * phi_d * t6 * t26 + t2 * t21 * t0 * t1
+        + t16 * phi_d * t6 * theta_d - t2 * t6 * theta_dd * t1 - t29 * t0
+        - phi_d * t6 * theta_d * t5 - t0 * theta_d * t26 * t1 - t18 * t6 * theta_d;
+    let t33 = t18 * p.Ip11 * theta_d * t1
+        + p.Ip11 * (t30 * t0 * t1 + t2 * t31 + t32 * t6 * t1)
+        - t18 * theta_d * p.Ip33 * t1;
+    let t34 = t30 * t6 - t32 * t0;
+    let t35 = (t2 * t32 * t6 + t2 * t30 * t0 - t31 * t1) * p.Ip11 + t18 * p.Ip11 * t26
+        - t18 * p.Ip33 * t26;
+    let t36 = w[8] * lf[34] + t3 * (p.Ry + t13 + t9 + t10 + t11 + t12 + p.Lis)
+        + t2 * t6 * lf[10] + lf[9] * t6 * t1
+        + (p.Ry + t13 + t9 + t10 + t11 + p.Lis) * t14 - lf[28] * w[8]
+        - (t33 * t6 * t1 + t2 * t35 * t6 - t34 * t0 * p.Ip33) * w[2];
+    let t37 = -(t0 * p.rWP);
+    let t38 = -(t2 * p.r * t6);
+    let t39 = -(t8 * t0);
+    let rI_2 = -(p.Ry * t0);
+    let t40 = -(t37 + t38 + t39 + rI_2);
+    let t41 = w[8] * lf[35] + t2 * t0 * lf[10] + lf[9] * t0 * t1
+        - (t2 * t35 * t0 + t33 * t0 * t1 + t34 * t6 * p.Ip33) * w[2]
+        - (t40 + t37 + t38 + t39 + rI_2) * t3 - lf[29] * w[8]
+        - (t40 + t38 + t39 + rI_2) * t14;
+    ([1.0], [-(t41 * t6 - t0 * t36)])
+}
+/// Reactions `reactions_i_6`, one of the family over `i`.
+///
+/// The coefficients and right-hand sides of block `reactions_i_6`: rows are
+/// - `oil`: force balance along Dp.e1
+///
+/// columns are
+/// - `walls`: force along Dp.e1.
+///
+/// Source: `model-dsl/models/pump.bax:681`. Operations: 292.
+#[must_use]
+pub fn reactions_i_6_system(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xf: &[f64],
+    xg: &[f64],
+    uf: &[f64],
+    _ug: &[f64],
+    lf: &[f64],
+    w: &[f64],
     i: usize,
 ) -> ([f64; 1], [f64; 1]) {
     let phi = q.phi[0];
@@ -2077,103 +2194,7 @@ pub fn reactions_i_5_system(
     let i = i as f64;
     let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
     let t0 = phi_i.cos();
-    let t1 = theta.sin();
-    let t2 = t1.powi(2);
-    let t3 = t0.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t4 = theta.cos();
-    let t5 = p.R.powi(2) * (-1.0 + t2 * t3)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t3) * p.R * p.r
-        + 2.0 * t0 * t1 * rK_3 * (p.r - p.R * t4) + p.LCR.powi(2) - p.r.powi(2)
-        - t2 * rK_3.powi(2);
-    let t6 = t0 * p.R * t1 + t5.sqrt() - p.Ry - t4 * rK_3;
-    let t7 = t6 * t4;
-    let t8 = -(t0 * p.r * t1);
-    let t9 = p.Ry * t4;
-    let t10 = t4 * p.rWP;
-    let t11 = -(p.Ry + t7 + t8 + t9 + t10 + p.Lis);
-    let t12 = phi_i.sin();
-    let t13 = lf[30] + lf[7] * t0 - lf[8] * t12;
-    let t14 = -lf[4] - lf[24];
-    let t15 = t0 * phi_d * t4 - t1 * theta_d * t12;
-    let t16 = t12.powi(2);
-    let t17 = t0 * phi_d * t1 + t4 * theta_d * t12;
-    let t18 = t0 * t15 * t4 + t16 * phi_d + t0 * t1 * t17;
-    let t19 = t0 * t4 * theta_d - phi_d * t1 * t12;
-    let t20 = -(t0 * t1 * theta_d) - phi_d * t4 * t12;
-    let t21 = theta_d.powi(2);
-    let t22 = phi_d.powi(2);
-    let t23 = 2.0 * phi_d * t1 * theta_d * t12 - phi_dd * t4 * t12 - t0 * t21 * t4
-        - t0 * t1 * theta_dd - t0 * t22 * t4;
-    let t24 = t0 * t4 * theta_dd - t0 * t22 * t1 - 2.0 * phi_d * t4 * theta_d * t12
-        - phi_dd * t1 * t12 - t0 * t21 * t1;
-    let t25 = t4 * t24 - t19 * t1 * theta_d - t4 * theta_d * t20 - t1 * t23;
-    let t26 = t19 * t4 - t1 * t20;
-    let t27 = t0 * phi_dd * t4 - 2.0 * t0 * phi_d * t1 * theta_d - t21 * t4 * t12
-        - t1 * theta_dd * t12 - t22 * t4 * t12;
-    let t28 = t4 * theta_dd * t12 + 2.0 * t0 * phi_d * t4 * theta_d + t0 * phi_dd * t1
-        - t22 * t1 * t12 - t21 * t1 * t12;
-    let t29 = t0 * t27 * t4 + t0 * t1 * t28 + phi_dd * t16 + t0 * t4 * theta_d * t17
-        + 2.0 * t0 * t22 * t12 - t15 * phi_d * t4 * t12 - t0 * t15 * t1 * theta_d
-        - phi_d * t1 * t17 * t12;
-    let t30 = t16 * phi_d * t1 * theta_d + t25 * t1 * t12 + t4 * theta_d * t26 * t12
-        + t0 * phi_d * t1 * t26 + t29 * t4 - phi_d * t1 * theta_d * t3
-        - t0 * t1 * theta_dd * t12 - t18 * t1 * theta_d - t0 * t21 * t4 * t12;
-    let t31 = 2.0 * t0 * phi_d * theta_d * t12 + t25 * t0 + t16 * theta_dd
-        - phi_d * t26 * t12;
-    let t32 = t25 * t4 * t12 + t0 * phi_d * t4 * t26 + t0 * t21 * t1 * t12
-        + t16 * phi_d * t4 * theta_d - t0 * t4 * theta_dd * t12 - t29 * t1
-        - phi_d * t4 * theta_d * t3 - t1 * theta_d * t26 * t12 - t18 * t4 * theta_d;
-    let t33 = t18 * p.Ip11 * theta_d * t12
-        + p.Ip11 * (t30 * t1 * t12 + t0 * t31 + t32 * t4 * t12)
-        - t18 * theta_d * p.Ip33 * t12;
-    let t34 = t30 * t4 - t32 * t1;
-    let t35 = (t0 * t32 * t4 + t0 * t30 * t1 - t31 * t12) * p.Ip11 + t18 * p.Ip11 * t26
-        - t18 * p.Ip33 * t26;
-    let t36 = (p.Ry + t11 + t7 + t8 + t9 + t10 + p.Lis) * t13 + t0 * t4 * lf[10]
-        + lf[9] * t4 * t12 + t14 * (p.Ry + t11 + t7 + t8 + t9 + p.Lis) + lf[34]
-        - (t33 * t4 * t12 + t0 * t35 * t4 - t34 * t1 * p.Ip33) - lf[28];
-    let t37 = -(t1 * p.rWP);
-    let t38 = -(t0 * p.r * t4);
-    let t39 = -(t6 * t1);
-    let rI_2 = -(p.Ry * t1);
-    let t40 = -(t37 + t38 + t39 + rI_2);
-    let t41 = lf[35] + t0 * t1 * lf[10] + lf[9] * t1 * t12
-        - (t40 + t38 + t39 + rI_2) * t14 - lf[29]
-        - (t0 * t35 * t1 + t33 * t1 * t12 + t34 * t4 * p.Ip33)
-        - (t40 + t37 + t38 + t39 + rI_2) * t13;
-    ([1.0], [-(t41 * t4 - t36 * t1)])
-}
-/// Reactions `reactions_i_6`, one of the family over `i`.
-///
-/// The coefficients and right-hand sides of block `reactions_i_6`: rows are
-/// - `oil`: force balance along Dp.e1
-///
-/// columns are
-/// - `walls`: force along Dp.e1.
-///
-/// Source: `model-dsl/models/pump.bax:681`. Operations: 282.
-#[must_use]
-pub fn reactions_i_6_system(
-    p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
-    xg: &[f64],
-    uf: &[f64],
-    _ug: &[f64],
-    lf: &[f64],
-    i: usize,
-) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.sin();
-    let t1 = phi_i.cos();
+    let t1 = phi_i.sin();
     let t2 = phi_d.powi(2);
     let t3 = (0.5 * theta).sin().powi(2);
     let t4 = -p.r.powi(2);
@@ -2192,56 +2213,59 @@ pub fn reactions_i_6_system(
     let t14 = -(t8 * rK_3);
     let LC1 = p.LYtoVP - p.LC2 - (t12 + t13 + p.Lp1 + t14);
     let t15 = -p.Ry;
-    let t16 = t1.powi(2);
+    let t16 = t0.powi(2);
     let t17 = t4 + t11 * (-1.0 + t6 * t16) + t7
-        + 2.0 * (1.0 - 2.0 * t3 * t16) * p.R * p.r + 2.0 * t1 * t5 * rK_3 * t9 + t10;
-    let z = t15 + t12 + t13 + t14 - (t15 + t1 * p.R * t5 + t17.sqrt() + t14);
+        + 2.0 * (1.0 - 2.0 * t3 * t16) * p.R * p.r + 2.0 * t0 * t5 * rK_3 * t9 + t10;
+    let z = t15 + t12 + t13 + t14 - (t15 + t0 * p.R * t5 + t17.sqrt() + t14);
     let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t18 = -p.p_case;
-    let t19 = xf[0] + t18;
-    let t20 = theta_d.powi(2);
-    let t21 = p.LC2 * t8 * theta_dd + t20 * t5 * p.LYtoVP + t1 * p.r * t5 * theta_dd
-        + t1 * p.r * t20 * t8 + phi_dd * p.r * t8 * t0 + t1 * p.r * t2 * t8
-        - 2.0 * p.r * phi_d * t5 * theta_d * t0 - p.LC2 * t20 * t5
-        - p.LYtoVP * t8 * theta_dd;
-    let t22 = -xf[0];
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let t23 = p.PlossH + t22 + P_H;
-    let t24 = p.p_lam.powi(2);
-    let t25 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd
-        * (if p.p_lam > 0.0 {
-            t23 / (t24 + t23.powi(2)).powf(0.25)
-        } else {
-            t23.abs().sqrt() * crate::sign(t23)
-        }) * uf[1] * t25;
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t26 = -p.PlossL;
-    let t27 = P_L + t22 + t26;
-    let Q_S = p.Cd
-        * (if p.p_lam > 0.0 {
-            t27 / (t27.powi(2) + t24).powf(0.25)
-        } else {
-            t27.abs().sqrt() * crate::sign(t27)
-        }) * t25 * uf[0];
-    let Q_port = Q_D + Q_S;
-    let t28 = Q_port.powi(2);
     let A_port = uf[1] + uf[0];
-    let t29 = 1.0 / A_port.max(1e-6);
-    let PS = P_L + t26;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t18 = -p.PlossL;
+    let PS = P_L + t18;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let PD = p.PlossH + P_H;
     let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t30 = P_port + t18;
-    let t31 = p.g * p.rho * V + t1 * t8 * lf[13] + p.rho * t5 * t28 * t29
-        + t5 * t30 * A_port - lf[14] * t5 - p.Ac * t5 * t19 - p.rho * t21 * V;
-    let t32 = p.LC2 * t20 * t8 + phi_dd * p.r * t5 * t0 + p.LC2 * t5 * theta_dd
-        + t1 * p.r * t20 * t5 + t1 * p.r * t2 * t5
-        + 2.0 * p.r * phi_d * t8 * theta_d * t0 - t1 * p.r * t8 * theta_dd
-        - t5 * p.LYtoVP * theta_dd - t20 * p.LYtoVP * t8;
-    let t33 = p.Ac * t8 * t19 + lf[14] * t8 + t1 * t5 * lf[13] - p.rho * t28 * t8 * t29
-        - t30 * t8 * A_port - t32 * p.rho * V;
-    let t34 = (-(lf[13] * t0) - p.rho * (t1 * phi_dd * p.r - p.r * t2 * t0) * V) * t1
-        + t8 * t31 * t0 + t5 * t33 * t0;
+    let t19 = -p.p_case;
+    let t20 = P_port + t19;
+    let t21 = -xf[0];
+    let t22 = p.PlossH + t21 + P_H;
+    let t23 = p.p_lam.powi(2);
+    let t24 = (2.0 / p.rho).sqrt();
+    let Q_D = p.Cd
+        * (if p.p_lam > 0.0 {
+            t22 / (t23 + t22.powi(2)).powf(0.25)
+        } else {
+            t22.abs().sqrt() * crate::sign(t22)
+        }) * uf[1] * t24;
+    let t25 = P_L + t21 + t18;
+    let Q_S = p.Cd
+        * (if p.p_lam > 0.0 {
+            t25 / (t25.powi(2) + t23).powf(0.25)
+        } else {
+            t25.abs().sqrt() * crate::sign(t25)
+        }) * t24 * uf[0];
+    let Q_port = Q_D + Q_S;
+    let t26 = Q_port.powi(2);
+    let t27 = 1.0 / A_port.max(1e-6);
+    let t28 = xf[0] + t19;
+    let t29 = theta_d.powi(2);
+    let t30 = p.LC2 * t29 * t8 + phi_dd * p.r * t5 * t1 + p.LC2 * t5 * theta_dd
+        + t0 * p.r * t29 * t5 + t0 * p.r * t2 * t5
+        + 2.0 * p.r * phi_d * t8 * theta_d * t1 - t0 * p.r * t8 * theta_dd
+        - t5 * p.LYtoVP * theta_dd - t29 * p.LYtoVP * t8;
+    let t31 = lf[14] * t8 + p.Ac * w[0] * t8 * t28 + t0 * t5 * lf[13]
+        - w[0] * t20 * t8 * A_port - w[5] * p.rho * t26 * t8 * t27
+        - t30 * w[5] * p.rho * V;
+    let t32 = p.LC2 * t8 * theta_dd + t29 * t5 * p.LYtoVP + t0 * p.r * t5 * theta_dd
+        + t0 * p.r * t29 * t8 + phi_dd * p.r * t8 * t1 + t0 * p.r * t2 * t8
+        - 2.0 * p.r * phi_d * t5 * theta_d * t1 - p.LC2 * t29 * t5
+        - p.LYtoVP * t8 * theta_dd;
+    let t33 = w[0] * t5 * t20 * A_port + t0 * t8 * lf[13] + w[5] * p.rho * t5 * t26 * t27
+        + p.g * p.rho * V * w[7] - p.Ac * w[0] * t5 * t28 - lf[14] * t5
+        - w[5] * p.rho * t32 * V;
+    let t34 = t0
+        * (-(lf[13] * t1) - w[5] * p.rho * (t0 * phi_dd * p.r - p.r * t2 * t1) * V)
+        + t31 * t5 * t1 + t33 * t8 * t1;
     ([1.0], [-t34])
 }
 /// Reactions `reactions_i_7`, one of the family over `i`.
@@ -2252,7 +2276,7 @@ pub fn reactions_i_6_system(
 /// columns are
 /// - `walls`: force along Dp.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:681`. Operations: 282.
+/// Source: `model-dsl/models/pump.bax:681`. Operations: 292.
 #[must_use]
 pub fn reactions_i_7_system(
     p: &crate::Params,
@@ -2262,6 +2286,7 @@ pub fn reactions_i_7_system(
     uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
+    w: &[f64],
     i: usize,
 ) -> ([f64; 1], [f64; 1]) {
     let phi = q.phi[0];
@@ -2273,75 +2298,77 @@ pub fn reactions_i_7_system(
     let i = i as f64;
     let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
     let t0 = phi_i.cos();
-    let t1 = (0.5 * theta).sin().powi(2);
-    let t2 = -p.r.powi(2);
-    let t3 = theta.sin();
-    let t4 = t3.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t5 = -(t4 * rK_3.powi(2));
-    let t6 = theta.cos();
-    let t7 = p.r - p.R * t6;
-    let t8 = p.LCR.powi(2);
-    let t9 = p.R.powi(2);
-    let t10 = (2.0 * (1.0 - 2.0 * t1) * p.R * p.r + t2 + t5 + 2.0 * t3 * rK_3 * t7 + t8
-        + t9 * (-1.0 + t4))
-        .sqrt();
-    let t11 = p.R * t3;
-    let t12 = -(t6 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t10 + t11 + p.Lp1 + t12);
-    let t13 = -p.Ry;
-    let t14 = t0.powi(2);
-    let t15 = t2 + t9 * (-1.0 + t4 * t14) + t5 + 2.0 * (1.0 - 2.0 * t1 * t14) * p.R * p.r
-        + 2.0 * t0 * t3 * rK_3 * t7 + t8;
-    let z = t13 + t10 + t11 + t12 - (t13 + t0 * p.R * t3 + t15.sqrt() + t12);
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t16 = phi_i.sin();
-    let t17 = -p.p_case;
-    let t18 = xf[0] + t17;
-    let t19 = theta_d.powi(2);
-    let t20 = phi_d.powi(2);
-    let t21 = p.LC2 * t6 * theta_dd + t19 * t3 * p.LYtoVP + t0 * p.r * t3 * theta_dd
-        + t0 * p.r * t19 * t6 + phi_dd * p.r * t6 * t16 + t0 * p.r * t20 * t6
-        - 2.0 * p.r * phi_d * t3 * theta_d * t16 - p.LC2 * t19 * t3
-        - p.LYtoVP * t6 * theta_dd;
-    let t22 = -xf[0];
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let t23 = p.PlossH + t22 + P_H;
-    let t24 = p.p_lam.powi(2);
-    let t25 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd
-        * (if p.p_lam > 0.0 {
-            t23 / (t24 + t23.powi(2)).powf(0.25)
-        } else {
-            t23.abs().sqrt() * crate::sign(t23)
-        }) * uf[1] * t25;
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t26 = -p.PlossL;
-    let t27 = P_L + t22 + t26;
-    let Q_S = p.Cd
-        * (if p.p_lam > 0.0 {
-            t27 / (t27.powi(2) + t24).powf(0.25)
-        } else {
-            t27.abs().sqrt() * crate::sign(t27)
-        }) * t25 * uf[0];
-    let Q_port = Q_D + Q_S;
-    let t28 = Q_port.powi(2);
+    let t1 = theta.cos();
+    let t2 = theta.sin();
     let A_port = uf[1] + uf[0];
-    let t29 = 1.0 / A_port.max(1e-6);
-    let PS = P_L + t26;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t3 = -p.PlossL;
+    let PS = P_L + t3;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let PD = p.PlossH + P_H;
     let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t30 = P_port + t17;
-    let t31 = p.g * p.rho * V + lf[12] * t6 * t16 + p.rho * t3 * t28 * t29
-        + t3 * t30 * A_port - lf[14] * t3 - p.Ac * t3 * t18 - p.rho * t21 * V;
-    let t32 = p.LC2 * t19 * t6 + phi_dd * p.r * t3 * t16 + p.LC2 * t3 * theta_dd
-        + t0 * p.r * t19 * t3 + t0 * p.r * t20 * t3
-        + 2.0 * p.r * phi_d * t6 * theta_d * t16 - t0 * p.r * t6 * theta_dd
-        - t3 * p.LYtoVP * theta_dd - t19 * p.LYtoVP * t6;
-    let t33 = p.Ac * t6 * t18 + lf[14] * t6 + lf[12] * t3 * t16 - p.rho * t28 * t6 * t29
-        - t30 * t6 * A_port - t32 * p.rho * V;
-    let t34 = t0 * t31 * t6 + t0 * t33 * t3
-        - (t0 * lf[12] - p.rho * (t0 * phi_dd * p.r - p.r * t20 * t16) * V) * t16;
+    let t4 = -p.p_case;
+    let t5 = P_port + t4;
+    let t6 = xf[0] + t4;
+    let t7 = phi_i.sin();
+    let t8 = -xf[0];
+    let t9 = p.PlossH + t8 + P_H;
+    let t10 = p.p_lam.powi(2);
+    let t11 = (2.0 / p.rho).sqrt();
+    let Q_D = p.Cd
+        * (if p.p_lam > 0.0 {
+            t9 / (t10 + t9.powi(2)).powf(0.25)
+        } else {
+            t9.abs().sqrt() * crate::sign(t9)
+        }) * uf[1] * t11;
+    let t12 = P_L + t8 + t3;
+    let Q_S = p.Cd
+        * (if p.p_lam > 0.0 {
+            t12 / (t12.powi(2) + t10).powf(0.25)
+        } else {
+            t12.abs().sqrt() * crate::sign(t12)
+        }) * t11 * uf[0];
+    let Q_port = Q_D + Q_S;
+    let t13 = Q_port.powi(2);
+    let t14 = 1.0 / A_port.max(1e-6);
+    let t15 = (0.5 * theta).sin().powi(2);
+    let t16 = -p.r.powi(2);
+    let t17 = t2.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t18 = -(t17 * rK_3.powi(2));
+    let t19 = p.r - p.R * t1;
+    let t20 = p.LCR.powi(2);
+    let t21 = p.R.powi(2);
+    let t22 = (2.0 * (1.0 - 2.0 * t15) * p.R * p.r + t16 + t18 + 2.0 * t2 * rK_3 * t19
+        + t20 + t21 * (-1.0 + t17))
+        .sqrt();
+    let t23 = p.R * t2;
+    let t24 = -(t1 * rK_3);
+    let LC1 = p.LYtoVP - p.LC2 - (t22 + t23 + p.Lp1 + t24);
+    let t25 = -p.Ry;
+    let t26 = t0.powi(2);
+    let t27 = t16 + t21 * (-1.0 + t17 * t26) + t18
+        + 2.0 * (1.0 - 2.0 * t15 * t26) * p.R * p.r + 2.0 * t0 * t2 * rK_3 * t19 + t20;
+    let z = t25 + t22 + t23 + t24 - (t25 + t0 * p.R * t2 + t27.sqrt() + t24);
+    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
+    let t28 = theta_d.powi(2);
+    let t29 = phi_d.powi(2);
+    let t30 = p.LC2 * t1 * theta_dd + t28 * t2 * p.LYtoVP + t0 * p.r * t2 * theta_dd
+        + t0 * p.r * t28 * t1 + phi_dd * p.r * t1 * t7 + t0 * p.r * t29 * t1
+        - 2.0 * p.r * phi_d * t2 * theta_d * t7 - p.LC2 * t28 * t2
+        - p.LYtoVP * t1 * theta_dd;
+    let t31 = w[0] * t2 * t5 * A_port + lf[12] * t1 * t7 + w[5] * p.rho * t2 * t13 * t14
+        + p.g * p.rho * V * w[7] - p.Ac * w[0] * t2 * t6 - lf[14] * t2
+        - w[5] * p.rho * t30 * V;
+    let t32 = p.LC2 * t28 * t1 + phi_dd * p.r * t2 * t7 + p.LC2 * t2 * theta_dd
+        + t0 * p.r * t28 * t2 + t0 * p.r * t29 * t2
+        + 2.0 * p.r * phi_d * t1 * theta_d * t7 - t0 * p.r * t1 * theta_dd
+        - t2 * p.LYtoVP * theta_dd - t28 * p.LYtoVP * t1;
+    let t33 = lf[14] * t1 + p.Ac * w[0] * t1 * t6 + lf[12] * t2 * t7
+        - w[0] * t5 * t1 * A_port - w[5] * p.rho * t13 * t1 * t14
+        - t32 * w[5] * p.rho * V;
+    let t34 = t0 * t1 * t31 + t0 * t2 * t33
+        - (t0 * lf[12] - w[5] * p.rho * (t0 * phi_dd * p.r - p.r * t29 * t7) * V) * t7;
     ([1.0], [-t34])
 }
 /// Reactions `reactions_i_8`, one of the family over `i`.
@@ -2352,7 +2379,7 @@ pub fn reactions_i_7_system(
 /// columns are
 /// - `walls`: force along Dp.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:681`. Operations: 268.
+/// Source: `model-dsl/models/pump.bax:681`. Operations: 277.
 #[must_use]
 pub fn reactions_i_8_system(
     p: &crate::Params,
@@ -2362,6 +2389,7 @@ pub fn reactions_i_8_system(
     uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
+    w: &[f64],
     i: usize,
 ) -> ([f64; 1], [f64; 1]) {
     let phi = q.phi[0];
@@ -2371,76 +2399,78 @@ pub fn reactions_i_8_system(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let t0 = (0.5 * theta).sin().powi(2);
-    let t1 = -p.r.powi(2);
-    let t2 = theta.sin();
-    let t3 = t2.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t4 = -(t3 * rK_3.powi(2));
-    let t5 = theta.cos();
-    let t6 = p.r - p.R * t5;
-    let t7 = p.LCR.powi(2);
-    let t8 = p.R.powi(2);
-    let t9 = (2.0 * (1.0 - 2.0 * t0) * p.R * p.r + t1 + t4 + 2.0 * t2 * rK_3 * t6 + t7
-        + t8 * (-1.0 + t3))
-        .sqrt();
-    let t10 = p.R * t2;
-    let t11 = -(t5 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t9 + t10 + p.Lp1 + t11);
-    let t12 = -p.Ry;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t13 = phi_i.cos();
-    let t14 = t13.powi(2);
-    let t15 = t1 + t8 * (-1.0 + t3 * t14) + t4 + 2.0 * (1.0 - 2.0 * t0 * t14) * p.R * p.r
-        + 2.0 * t13 * t2 * rK_3 * t6 + t7;
-    let z = t12 + t9 + t10 + t11 - (t12 + t13 * p.R * t2 + t15.sqrt() + t11);
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t16 = phi_i.sin();
-    let t17 = -p.p_case;
-    let t18 = xf[0] + t17;
-    let t19 = theta_d.powi(2);
-    let t20 = phi_d.powi(2);
-    let t21 = p.LC2 * t5 * theta_dd + t19 * t2 * p.LYtoVP + t13 * p.r * t2 * theta_dd
-        + t13 * p.r * t19 * t5 + phi_dd * p.r * t5 * t16 + t13 * p.r * t20 * t5
-        - 2.0 * p.r * phi_d * t2 * theta_d * t16 - p.LC2 * t19 * t2
-        - p.LYtoVP * t5 * theta_dd;
-    let t22 = -xf[0];
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let t23 = p.PlossH + t22 + P_H;
-    let t24 = p.p_lam.powi(2);
-    let t25 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd
-        * (if p.p_lam > 0.0 {
-            t23 / (t24 + t23.powi(2)).powf(0.25)
-        } else {
-            t23.abs().sqrt() * crate::sign(t23)
-        }) * uf[1] * t25;
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t26 = -p.PlossL;
-    let t27 = P_L + t22 + t26;
-    let Q_S = p.Cd
-        * (if p.p_lam > 0.0 {
-            t27 / (t27.powi(2) + t24).powf(0.25)
-        } else {
-            t27.abs().sqrt() * crate::sign(t27)
-        }) * t25 * uf[0];
-    let Q_port = Q_D + Q_S;
-    let t28 = Q_port.powi(2);
+    let t0 = theta.sin();
     let A_port = uf[1] + uf[0];
-    let t29 = 1.0 / A_port.max(1e-6);
-    let PS = P_L + t26;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t1 = -p.PlossL;
+    let PS = P_L + t1;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let PD = p.PlossH + P_H;
     let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t30 = P_port + t17;
-    let t31 = p.g * p.rho * V + lf[12] * t5 * t16 + t13 * t5 * lf[13]
-        + p.rho * t2 * t28 * t29 + t2 * t30 * A_port - p.Ac * t2 * t18 - p.rho * t21 * V;
-    let t32 = p.LC2 * t19 * t5 + phi_dd * p.r * t2 * t16 + p.LC2 * t2 * theta_dd
-        + t13 * p.r * t19 * t2 + t13 * p.r * t20 * t2
-        + 2.0 * p.r * phi_d * t5 * theta_d * t16 - t13 * p.r * t5 * theta_dd
-        - t2 * p.LYtoVP * theta_dd - t19 * p.LYtoVP * t5;
-    let t33 = p.Ac * t5 * t18 + lf[12] * t2 * t16 + t13 * t2 * lf[13]
-        - p.rho * t28 * t5 * t29 - t30 * t5 * A_port - t32 * p.rho * V;
-    ([1.0], [-(t33 * t5 - t31 * t2)])
+    let t2 = -p.p_case;
+    let t3 = P_port + t2;
+    let t4 = xf[0] + t2;
+    let t5 = theta.cos();
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t6 = phi_i.sin();
+    let t7 = phi_i.cos();
+    let t8 = -xf[0];
+    let t9 = p.PlossH + t8 + P_H;
+    let t10 = p.p_lam.powi(2);
+    let t11 = (2.0 / p.rho).sqrt();
+    let Q_D = p.Cd
+        * (if p.p_lam > 0.0 {
+            t9 / (t10 + t9.powi(2)).powf(0.25)
+        } else {
+            t9.abs().sqrt() * crate::sign(t9)
+        }) * uf[1] * t11;
+    let t12 = P_L + t8 + t1;
+    let Q_S = p.Cd
+        * (if p.p_lam > 0.0 {
+            t12 / (t12.powi(2) + t10).powf(0.25)
+        } else {
+            t12.abs().sqrt() * crate::sign(t12)
+        }) * t11 * uf[0];
+    let Q_port = Q_D + Q_S;
+    let t13 = Q_port.powi(2);
+    let t14 = 1.0 / A_port.max(1e-6);
+    let t15 = (0.5 * theta).sin().powi(2);
+    let t16 = -p.r.powi(2);
+    let t17 = t0.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t18 = -(t17 * rK_3.powi(2));
+    let t19 = p.r - p.R * t5;
+    let t20 = p.LCR.powi(2);
+    let t21 = p.R.powi(2);
+    let t22 = (2.0 * (1.0 - 2.0 * t15) * p.R * p.r + t16 + t18 + 2.0 * t0 * rK_3 * t19
+        + t20 + t21 * (-1.0 + t17))
+        .sqrt();
+    let t23 = p.R * t0;
+    let t24 = -(t5 * rK_3);
+    let LC1 = p.LYtoVP - p.LC2 - (t22 + t23 + p.Lp1 + t24);
+    let t25 = -p.Ry;
+    let t26 = t7.powi(2);
+    let t27 = t16 + t21 * (-1.0 + t17 * t26) + t18
+        + 2.0 * (1.0 - 2.0 * t15 * t26) * p.R * p.r + 2.0 * t7 * t0 * rK_3 * t19 + t20;
+    let z = t25 + t22 + t23 + t24 - (t25 + t7 * p.R * t0 + t27.sqrt() + t24);
+    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
+    let t28 = theta_d.powi(2);
+    let t29 = phi_d.powi(2);
+    let t30 = p.LC2 * t5 * theta_dd + t28 * t0 * p.LYtoVP + t7 * p.r * t0 * theta_dd
+        + t7 * p.r * t28 * t5 + phi_dd * p.r * t5 * t6 + t7 * p.r * t29 * t5
+        - 2.0 * p.r * phi_d * t0 * theta_d * t6 - p.LC2 * t28 * t0
+        - p.LYtoVP * t5 * theta_dd;
+    let t31 = w[0] * t0 * t3 * A_port + lf[12] * t5 * t6 + t7 * t5 * lf[13]
+        + w[5] * p.rho * t0 * t13 * t14 + p.g * p.rho * V * w[7] - p.Ac * w[0] * t0 * t4
+        - w[5] * p.rho * t30 * V;
+    let t32 = p.LC2 * t28 * t5 + phi_dd * p.r * t0 * t6 + p.LC2 * t0 * theta_dd
+        + t7 * p.r * t28 * t0 + t7 * p.r * t29 * t0
+        + 2.0 * p.r * phi_d * t5 * theta_d * t6 - t7 * p.r * t5 * theta_dd
+        - t0 * p.LYtoVP * theta_dd - t28 * p.LYtoVP * t5;
+    let t33 = p.Ac * w[0] * t5 * t4 + lf[12] * t0 * t6 + t7 * t0 * lf[13]
+        - w[0] * t3 * t5 * A_port - w[5] * p.rho * t13 * t5 * t14
+        - t32 * w[5] * p.rho * V;
+    ([1.0], [-(t5 * t33 - t31 * t0)])
 }
 /// Reactions `reactions_i_9`, one of the family over `i`.
 ///
@@ -2450,7 +2480,7 @@ pub fn reactions_i_8_system(
 /// columns are
 /// - `walls`: moment along Dp.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:681`. Operations: 607.
+/// Source: `model-dsl/models/pump.bax:681`. Operations: 613.
 #[must_use]
 pub fn reactions_i_9_system(
     p: &crate::Params,
@@ -2460,6 +2490,7 @@ pub fn reactions_i_9_system(
     uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
+    w: &[f64],
     i: usize,
 ) -> ([f64; 1], [f64; 1]) {
     let phi = q.phi[0];
@@ -2471,128 +2502,129 @@ pub fn reactions_i_9_system(
     let i = i as f64;
     let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
     let t0 = phi_i.cos();
-    let t1 = theta.cos();
-    let t2 = -p.p_case;
-    let t3 = xf[0] + t2;
-    let t4 = theta.sin();
-    let t5 = p.LC2 * t4;
-    let t6 = -(t0 * p.r * t1);
-    let plate_2 = -(t4 * p.LYtoVP);
-    let oil_cg_2 = t5 + t6 + plate_2;
-    let t7 = -oil_cg_2;
-    let t8 = -p.Ry;
-    let t9 = -p.r.powi(2);
-    let t10 = p.R.powi(2);
-    let t11 = t4.powi(2);
-    let t12 = t0.powi(2);
+    let t1 = phi_i.sin();
+    let t2 = theta.cos();
+    let t3 = theta.sin();
+    let t4 = p.LC2 * t3;
+    let t5 = -(t0 * p.r * t2);
+    let plate_2 = -(t3 * p.LYtoVP);
+    let oil_cg_2 = t4 + t5 + plate_2;
+    let t6 = -oil_cg_2;
+    let t7 = t6 + t4 + t5 + plate_2;
+    let t8 = -p.p_case;
+    let t9 = xf[0] + t8;
+    let t10 = -p.Ry;
+    let t11 = -p.r.powi(2);
+    let t12 = p.R.powi(2);
+    let t13 = t3.powi(2);
+    let t14 = t0.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t13 = -(t11 * rK_3.powi(2));
-    let t14 = (0.5 * theta).sin().powi(2);
-    let t15 = p.r - p.R * t1;
-    let t16 = p.LCR.powi(2);
-    let t17 = t9 + t10 * (-1.0 + t11 * t12) + t13
-        + 2.0 * (1.0 - 2.0 * t14 * t12) * p.R * p.r + 2.0 * t0 * t4 * rK_3 * t15 + t16;
-    let t18 = -(t1 * rK_3);
-    let t19 = t8 + t0 * p.R * t4 + t17.sqrt() + t18;
-    let rI_2 = -(p.Ry * t4);
-    let t20 = phi_i.sin();
-    let t21 = t7 + t6 + plate_2;
-    let t22 = -xf[0];
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let t23 = p.PlossH + t22 + P_H;
-    let t24 = p.p_lam.powi(2);
-    let t25 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd
-        * (if p.p_lam > 0.0 {
-            t23 / (t24 + t23.powi(2)).powf(0.25)
-        } else {
-            t23.abs().sqrt() * crate::sign(t23)
-        }) * uf[1] * t25;
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t26 = -p.PlossL;
-    let t27 = P_L + t22 + t26;
-    let Q_S = p.Cd
-        * (if p.p_lam > 0.0 {
-            t27 / (t27.powi(2) + t24).powf(0.25)
-        } else {
-            t27.abs().sqrt() * crate::sign(t27)
-        }) * t25 * uf[0];
-    let Q_port = Q_D + Q_S;
-    let t28 = Q_port.powi(2);
+    let t15 = -(t13 * rK_3.powi(2));
+    let t16 = (0.5 * theta).sin().powi(2);
+    let t17 = p.r - p.R * t2;
+    let t18 = p.LCR.powi(2);
+    let t19 = t11 + t12 * (-1.0 + t13 * t14) + t15
+        + 2.0 * (1.0 - 2.0 * t16 * t14) * p.R * p.r + 2.0 * t0 * t3 * rK_3 * t17 + t18;
+    let t20 = -(t2 * rK_3);
+    let t21 = t10 + t0 * p.R * t3 + t19.sqrt() + t20;
+    let rI_2 = -(p.Ry * t3);
+    let t22 = -(p.LC2 * t2);
+    let t23 = -(t0 * p.r * t3);
+    let t24 = p.LYtoVP * t2;
+    let oil_cg_3 = t22 + p.Ry + t23 + t24 + p.Lis;
+    let t25 = -oil_cg_3;
+    let t26 = p.Ac * t2 * t9 * (t6 + t5 + rI_2 - t3 * p.Lp1 - t21 * t3)
+        + p.Ac * t3 * (p.Ry + t25 + t21 * t2 + t23 + p.Ry * t2 + t2 * p.Lp1 + p.Lis)
+            * t9;
+    let t27 = p.Ry + t25 + t23 + t24 + p.Lis;
     let A_port = uf[1] + uf[0];
-    let t29 = 1.0 / A_port.max(1e-6);
-    let t30 = t7 + t5 + t6 + plate_2;
-    let t31 = p.rp.powi(2);
-    let t32 = t0 * phi_d * t1 - t4 * theta_d * t20;
-    let t33 = t20.powi(2);
-    let t34 = t0 * phi_d * t4 + t1 * theta_d * t20;
-    let t35 = t0 * t32 * t1 + t33 * phi_d + t0 * t4 * t34;
-    let t36 = (2.0 * (1.0 - 2.0 * t14) * p.R * p.r + t9 + t13 + 2.0 * t4 * rK_3 * t15
-        + t16 + t10 * (-1.0 + t11))
-        .sqrt();
-    let t37 = p.R * t4;
-    let LC1 = p.LYtoVP - p.LC2 - (t36 + t37 + p.Lp1 + t18);
-    let z = t8 + t36 + t37 + t18 - t19;
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t38 = -(t0 * t4 * theta_d) - phi_d * t1 * t20;
-    let t39 = t0 * t1 * theta_d - phi_d * t4 * t20;
-    let t40 = t39 * t1 - t4 * t38;
-    let t41 = V.powi(2) / p.Ac.powi(2) + 3.0 * t31;
-    let t42 = theta_d.powi(2);
-    let t43 = phi_d.powi(2);
-    let t44 = 2.0 * phi_d * t4 * theta_d * t20 - phi_dd * t1 * t20 - t0 * t42 * t1
-        - t0 * t4 * theta_dd - t0 * t43 * t1;
-    let t45 = t0 * t1 * theta_dd - t0 * t43 * t4 - 2.0 * phi_d * t1 * theta_d * t20
-        - phi_dd * t4 * t20 - t0 * t42 * t4;
-    let t46 = t1 * t45 - t39 * t4 * theta_d - t1 * theta_d * t38 - t4 * t44;
-    let t47 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t4 * theta_d - t42 * t1 * t20
-        - t4 * theta_dd * t20 - t43 * t1 * t20;
-    let t48 = t1 * theta_dd * t20 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t4
-        - t43 * t4 * t20 - t42 * t4 * t20;
-    let t49 = t0 * t47 * t1 + t0 * t4 * t48 + phi_dd * t33 + t0 * t1 * theta_d * t34
-        + 2.0 * t0 * t43 * t20 - t32 * phi_d * t1 * t20 - t0 * t32 * t4 * theta_d
-        - phi_d * t4 * t34 * t20;
-    let t50 = t46 * t1 * t20 + t0 * phi_d * t1 * t40 + t0 * t42 * t4 * t20
-        + t33 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t20 - t49 * t4
-        - phi_d * t1 * theta_d * t12 - t4 * theta_d * t40 * t20 - t35 * t1 * theta_d;
-    let t51 = t33 * phi_d * t4 * theta_d + t46 * t4 * t20 + t1 * theta_d * t40 * t20
-        + t0 * phi_d * t4 * t40 + t49 * t1 - phi_d * t4 * theta_d * t12
-        - t0 * t4 * theta_dd * t20 - t35 * t4 * theta_d - t0 * t42 * t1 * t20;
-    let t52 = 2.0 * t0 * phi_d * theta_d * t20 + t46 * t0 + t33 * theta_dd
-        - phi_d * t40 * t20;
-    let t53 = 0.08333333333333333 * t41 * (t0 * t50 * t1 + t0 * t51 * t4 - t52 * t20)
-        * p.rho * V + 0.08333333333333333 * t41 * t35 * p.rho * V * t40
-        - 0.5 * t31 * t35 * p.rho * V * t40;
-    let t54 = 0.08333333333333333 * t41 * p.rho * V
-        * (t51 * t4 * t20 + t0 * t52 + t50 * t1 * t20)
-        + 0.08333333333333333 * t41 * t35 * p.rho * V * theta_d * t20
-        - 0.5 * t31 * t35 * p.rho * V * theta_d * t20;
-    let t55 = -(p.LC2 * t1);
-    let t56 = -(t0 * p.r * t4);
-    let t57 = p.LYtoVP * t1;
-    let oil_cg_3 = t55 + p.Ry + t56 + t57 + p.Lis;
-    let t58 = -oil_cg_3;
-    let t59 = t55 + p.Ry + t58 + t56 + t57 + p.Lis;
-    let t60 = p.Ry + t58 + t56 + t57 + p.Lis;
-    let PS = P_L + t26;
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t28 = -p.PlossL;
+    let PS = P_L + t28;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let PD = p.PlossH + P_H;
     let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t61 = P_port + t2;
-    let t62 = p.Ac * t1 * t3 * (t7 + t6 + rI_2 - t4 * p.Lp1 - t19 * t4)
-        + (lf[14] * t1 + lf[12] * t4 * t20 + t0 * t4 * lf[13]) * t30
-        + p.Ac * t4 * (p.Ry + t58 + t19 * t1 + t56 + p.Ry * t1 + t1 * p.Lp1 + p.Lis) * t3
-        - lf[16] * t20 - t21 * p.rho * t28 * t1 * t29 - (t0 * t54 - t53 * t20)
-        - (lf[12] * t1 * t20 + t0 * t1 * lf[13] - lf[14] * t4) * t59
-        - p.rho * t4 * t28 * t60 * t29 - t4 * t60 * t61 * A_port
-        - t21 * t61 * t1 * A_port;
-    let t63 = t0 * lf[12] - lf[13] * t20;
-    let t64 = t51 * t1 - t50 * t4;
-    let t65 = t0 * lf[16] * t1 + t59 * t63 - lf[17] * t4
-        - (t54 * t1 * t20 + t53 * t0 * t1 - 0.5 * t64 * t31 * p.rho * t4 * V);
-    let t66 = t0 * lf[16] * t4 + lf[17] * t1
-        - (t53 * t0 * t4 + t54 * t4 * t20 + 0.5 * t64 * t31 * p.rho * t1 * V)
-        - t30 * t63;
-    ([1.0], [-(t0 * t62 + t65 * t1 * t20 + t4 * t66 * t20)])
+    let t29 = P_port + t8;
+    let t30 = t6 + t5 + plate_2;
+    let t31 = t22 + p.Ry + t25 + t23 + t24 + p.Lis;
+    let t32 = -xf[0];
+    let t33 = p.PlossH + t32 + P_H;
+    let t34 = p.p_lam.powi(2);
+    let t35 = (2.0 / p.rho).sqrt();
+    let Q_D = p.Cd
+        * (if p.p_lam > 0.0 {
+            t33 / (t34 + t33.powi(2)).powf(0.25)
+        } else {
+            t33.abs().sqrt() * crate::sign(t33)
+        }) * uf[1] * t35;
+    let t36 = P_L + t32 + t28;
+    let Q_S = p.Cd
+        * (if p.p_lam > 0.0 {
+            t36 / (t36.powi(2) + t34).powf(0.25)
+        } else {
+            t36.abs().sqrt() * crate::sign(t36)
+        }) * t35 * uf[0];
+    let Q_port = Q_D + Q_S;
+    let t37 = Q_port.powi(2);
+    let t38 = 1.0 / A_port.max(1e-6);
+    let t39 = p.rp.powi(2);
+    let t40 = t0 * phi_d * t2 - t3 * theta_d * t1;
+    let t41 = t1.powi(2);
+    let t42 = t0 * phi_d * t3 + t2 * theta_d * t1;
+    let t43 = t0 * t40 * t2 + t41 * phi_d + t0 * t3 * t42;
+    let t44 = (2.0 * (1.0 - 2.0 * t16) * p.R * p.r + t11 + t15 + 2.0 * t3 * rK_3 * t17
+        + t18 + t12 * (-1.0 + t13))
+        .sqrt();
+    let t45 = p.R * t3;
+    let LC1 = p.LYtoVP - p.LC2 - (t44 + t45 + p.Lp1 + t20);
+    let z = t10 + t44 + t45 + t20 - t21;
+    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
+    let t46 = -(t0 * t3 * theta_d) - phi_d * t2 * t1;
+    let t47 = t0 * t2 * theta_d - phi_d * t3 * t1;
+    let t48 = t47 * t2 - t3 * t46;
+    let t49 = V.powi(2) / p.Ac.powi(2) + 3.0 * t39;
+    let t50 = theta_d.powi(2);
+    let t51 = phi_d.powi(2);
+    let t52 = 2.0 * phi_d * t3 * theta_d * t1 - phi_dd * t2 * t1 - t0 * t50 * t2
+        - t0 * t3 * theta_dd - t0 * t51 * t2;
+    let t53 = t0 * t2 * theta_dd - t0 * t51 * t3 - 2.0 * phi_d * t2 * theta_d * t1
+        - phi_dd * t3 * t1 - t0 * t50 * t3;
+    let t54 = t2 * t53 - t47 * t3 * theta_d - t2 * theta_d * t46 - t3 * t52;
+    let t55 = t0 * phi_dd * t2 - 2.0 * t0 * phi_d * t3 * theta_d - t50 * t2 * t1
+        - t3 * theta_dd * t1 - t51 * t2 * t1;
+    let t56 = t2 * theta_dd * t1 + 2.0 * t0 * phi_d * t2 * theta_d + t0 * phi_dd * t3
+        - t51 * t3 * t1 - t50 * t3 * t1;
+    let t57 = t0 * t55 * t2 + t0 * t3 * t56 + phi_dd * t41 + t0 * t2 * theta_d * t42
+        + 2.0 * t0 * t51 * t1 - t40 * phi_d * t2 * t1 - t0 * t40 * t3 * theta_d
+        - phi_d * t3 * t42 * t1;
+    let t58 = t54 * t2 * t1 + t0 * phi_d * t2 * t48 + t0 * t50 * t3 * t1
+        + t41 * phi_d * t2 * theta_d - t0 * t2 * theta_dd * t1 - t57 * t3
+        - phi_d * t2 * theta_d * t14 - t3 * theta_d * t48 * t1 - t43 * t2 * theta_d;
+    let t59 = t41 * phi_d * t3 * theta_d + t54 * t3 * t1 + t2 * theta_d * t48 * t1
+        + t0 * phi_d * t3 * t48 + t57 * t2 - phi_d * t3 * theta_d * t14
+        - t0 * t3 * theta_dd * t1 - t43 * t3 * theta_d - t0 * t50 * t2 * t1;
+    let t60 = 2.0 * t0 * phi_d * theta_d * t1 + t54 * t0 + t41 * theta_dd
+        - phi_d * t48 * t1;
+    let t61 = 0.08333333333333333 * t49 * (t0 * t58 * t2 + t0 * t59 * t3 - t60 * t1)
+        * p.rho * V + 0.08333333333333333 * t49 * t43 * p.rho * V * t48
+        - 0.5 * t39 * t43 * p.rho * V * t48;
+    let t62 = 0.08333333333333333 * t49 * p.rho * V
+        * (t59 * t3 * t1 + t0 * t60 + t58 * t2 * t1)
+        + 0.08333333333333333 * t49 * t43 * p.rho * V * theta_d * t1
+        - 0.5 * t39 * t43 * p.rho * V * theta_d * t1;
+    let t63 = (lf[14] * t2 + lf[12] * t3 * t1 + t0 * t3 * lf[13]) * t7 + w[0] * t26
+        + (-(t3 * t27 * t29 * A_port) - t30 * t29 * t2 * A_port) * w[0]
+        + (-(t30 * p.rho * t37 * t2 * t38) - p.rho * t3 * t37 * t27 * t38) * w[5]
+        - lf[16] * t1 - (lf[12] * t2 * t1 + t0 * t2 * lf[13] - lf[14] * t3) * t31
+        - (t0 * t62 - t61 * t1) * w[5];
+    let t64 = t59 * t2 - t58 * t3;
+    let t65 = t0 * lf[12] - lf[13] * t1;
+    let t66 = t0 * lf[16] * t3 + lf[17] * t2
+        - w[5] * (t61 * t0 * t3 + t62 * t3 * t1 + 0.5 * t64 * t39 * p.rho * t2 * V)
+        - t7 * t65;
+    let t67 = t0 * lf[16] * t2 + t31 * t65 - lf[17] * t3
+        - w[5] * (t62 * t2 * t1 + t61 * t0 * t2 - 0.5 * t64 * t39 * p.rho * t3 * V);
+    ([1.0], [-(t0 * t63 + t66 * t3 * t1 + t2 * t67 * t1)])
 }
 /// Reactions `reactions_i_10`, one of the family over `i`.
 ///
@@ -2602,7 +2634,7 @@ pub fn reactions_i_9_system(
 /// columns are
 /// - `walls`: moment along Dp.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:681`. Operations: 607.
+/// Source: `model-dsl/models/pump.bax:681`. Operations: 613.
 #[must_use]
 pub fn reactions_i_10_system(
     p: &crate::Params,
@@ -2612,158 +2644,7 @@ pub fn reactions_i_10_system(
     uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
-    i: usize,
-) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let t0 = theta.cos();
-    let t1 = -p.p_case;
-    let t2 = xf[0] + t1;
-    let t3 = theta.sin();
-    let t4 = p.LC2 * t3;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t5 = phi_i.cos();
-    let t6 = -(t5 * p.r * t0);
-    let plate_2 = -(t3 * p.LYtoVP);
-    let oil_cg_2 = t4 + t6 + plate_2;
-    let t7 = -oil_cg_2;
-    let t8 = -p.Ry;
-    let t9 = -p.r.powi(2);
-    let t10 = p.R.powi(2);
-    let t11 = t3.powi(2);
-    let t12 = t5.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t13 = -(t11 * rK_3.powi(2));
-    let t14 = (0.5 * theta).sin().powi(2);
-    let t15 = p.r - p.R * t0;
-    let t16 = p.LCR.powi(2);
-    let t17 = t9 + t10 * (-1.0 + t11 * t12) + t13
-        + 2.0 * (1.0 - 2.0 * t14 * t12) * p.R * p.r + 2.0 * t5 * t3 * rK_3 * t15 + t16;
-    let t18 = -(t0 * rK_3);
-    let t19 = t8 + t5 * p.R * t3 + t17.sqrt() + t18;
-    let rI_2 = -(p.Ry * t3);
-    let t20 = t7 + t6 + plate_2;
-    let t21 = -xf[0];
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let t22 = p.PlossH + t21 + P_H;
-    let t23 = p.p_lam.powi(2);
-    let t24 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd
-        * (if p.p_lam > 0.0 {
-            t22 / (t23 + t22.powi(2)).powf(0.25)
-        } else {
-            t22.abs().sqrt() * crate::sign(t22)
-        }) * uf[1] * t24;
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t25 = -p.PlossL;
-    let t26 = P_L + t21 + t25;
-    let Q_S = p.Cd
-        * (if p.p_lam > 0.0 {
-            t26 / (t26.powi(2) + t23).powf(0.25)
-        } else {
-            t26.abs().sqrt() * crate::sign(t26)
-        }) * t24 * uf[0];
-    let Q_port = Q_D + Q_S;
-    let t27 = Q_port.powi(2);
-    let A_port = uf[1] + uf[0];
-    let t28 = 1.0 / A_port.max(1e-6);
-    let t29 = phi_i.sin();
-    let t30 = t7 + t4 + t6 + plate_2;
-    let t31 = p.rp.powi(2);
-    let t32 = t5 * phi_d * t0 - t3 * theta_d * t29;
-    let t33 = t29.powi(2);
-    let t34 = t5 * phi_d * t3 + t0 * theta_d * t29;
-    let t35 = t5 * t32 * t0 + t33 * phi_d + t5 * t3 * t34;
-    let t36 = (2.0 * (1.0 - 2.0 * t14) * p.R * p.r + t9 + t13 + 2.0 * t3 * rK_3 * t15
-        + t16 + t10 * (-1.0 + t11))
-        .sqrt();
-    let t37 = p.R * t3;
-    let LC1 = p.LYtoVP - p.LC2 - (t36 + t37 + p.Lp1 + t18);
-    let z = t8 + t36 + t37 + t18 - t19;
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t38 = -(t5 * t3 * theta_d) - phi_d * t0 * t29;
-    let t39 = t5 * t0 * theta_d - phi_d * t3 * t29;
-    let t40 = t39 * t0 - t3 * t38;
-    let t41 = V.powi(2) / p.Ac.powi(2) + 3.0 * t31;
-    let t42 = theta_d.powi(2);
-    let t43 = phi_d.powi(2);
-    let t44 = 2.0 * phi_d * t3 * theta_d * t29 - phi_dd * t0 * t29 - t5 * t42 * t0
-        - t5 * t3 * theta_dd - t5 * t43 * t0;
-    let t45 = t5 * t0 * theta_dd - t5 * t43 * t3 - 2.0 * phi_d * t0 * theta_d * t29
-        - phi_dd * t3 * t29 - t5 * t42 * t3;
-    let t46 = t0 * t45 - t39 * t3 * theta_d - t0 * theta_d * t38 - t3 * t44;
-    let t47 = t5 * phi_dd * t0 - 2.0 * t5 * phi_d * t3 * theta_d - t42 * t0 * t29
-        - t3 * theta_dd * t29 - t43 * t0 * t29;
-    let t48 = t0 * theta_dd * t29 + 2.0 * t5 * phi_d * t0 * theta_d + t5 * phi_dd * t3
-        - t43 * t3 * t29 - t42 * t3 * t29;
-    let t49 = t5 * t47 * t0 + t5 * t3 * t48 + phi_dd * t33 + t5 * t0 * theta_d * t34
-        + 2.0 * t5 * t43 * t29 - t32 * phi_d * t0 * t29 - t5 * t32 * t3 * theta_d
-        - phi_d * t3 * t34 * t29;
-    let t50 = t46 * t0 * t29 + t5 * phi_d * t0 * t40 + t5 * t42 * t3 * t29
-        + t33 * phi_d * t0 * theta_d - t5 * t0 * theta_dd * t29 - t49 * t3
-        - phi_d * t0 * theta_d * t12 - t3 * theta_d * t40 * t29 - t35 * t0 * theta_d;
-    let t51 = t33 * phi_d * t3 * theta_d + t46 * t3 * t29 + t0 * theta_d * t40 * t29
-        + t5 * phi_d * t3 * t40 + t49 * t0 - phi_d * t3 * theta_d * t12
-        - t5 * t3 * theta_dd * t29 - t35 * t3 * theta_d - t5 * t42 * t0 * t29;
-    let t52 = 2.0 * t5 * phi_d * theta_d * t29 + t46 * t5 + t33 * theta_dd
-        - phi_d * t40 * t29;
-    let t53 = 0.08333333333333333 * t41 * (t5 * t50 * t0 + t5 * t51 * t3 - t52 * t29)
-        * p.rho * V + 0.08333333333333333 * t41 * t35 * p.rho * V * t40
-        - 0.5 * t31 * t35 * p.rho * V * t40;
-    let t54 = 0.08333333333333333 * t41 * p.rho * V
-        * (t51 * t3 * t29 + t5 * t52 + t50 * t0 * t29)
-        + 0.08333333333333333 * t41 * t35 * p.rho * V * theta_d * t29
-        - 0.5 * t31 * t35 * p.rho * V * theta_d * t29;
-    let t55 = -(p.LC2 * t0);
-    let t56 = -(t5 * p.r * t3);
-    let t57 = p.LYtoVP * t0;
-    let oil_cg_3 = t55 + p.Ry + t56 + t57 + p.Lis;
-    let t58 = -oil_cg_3;
-    let t59 = t55 + p.Ry + t58 + t56 + t57 + p.Lis;
-    let t60 = p.Ry + t58 + t56 + t57 + p.Lis;
-    let PS = P_L + t25;
-    let PD = p.PlossH + P_H;
-    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t61 = P_port + t1;
-    let t62 = p.Ac * t0 * t2 * (t7 + t6 + rI_2 - t3 * p.Lp1 - t19 * t3) + t5 * lf[15]
-        + (lf[14] * t0 + lf[12] * t3 * t29 + t5 * t3 * lf[13]) * t30
-        + p.Ac * t3 * (p.Ry + t58 + t19 * t0 + t56 + p.Ry * t0 + t0 * p.Lp1 + p.Lis) * t2
-        - t20 * p.rho * t27 * t0 * t28 - (t5 * t54 - t53 * t29)
-        - (lf[12] * t0 * t29 + t5 * t0 * lf[13] - lf[14] * t3) * t59
-        - p.rho * t3 * t27 * t60 * t28 - t3 * t60 * t61 * A_port
-        - t20 * t61 * t0 * A_port;
-    let t63 = t51 * t0 - t50 * t3;
-    let t64 = t5 * lf[12] - lf[13] * t29;
-    let t65 = lf[17] * t0 + lf[15] * t3 * t29
-        - (t53 * t5 * t3 + t54 * t3 * t29 + 0.5 * t63 * t31 * p.rho * t0 * V)
-        - t30 * t64;
-    let t66 = t59 * t64 + lf[15] * t0 * t29 - lf[17] * t3
-        - (t54 * t0 * t29 + t53 * t5 * t0 - 0.5 * t63 * t31 * p.rho * t3 * V);
-    ([1.0], [-(t5 * t65 * t3 + t5 * t0 * t66 - t62 * t29)])
-}
-/// Reactions `reactions_i_11`, one of the family over `i`.
-///
-/// The coefficients and right-hand sides of block `reactions_i_11`: rows are
-/// - `oil`: moment balance along Dp.e3
-///
-/// columns are
-/// - `walls`: moment along Dp.e3.
-///
-/// Source: `model-dsl/models/pump.bax:681`. Operations: 461.
-#[must_use]
-pub fn reactions_i_11_system(
-    p: &crate::Params,
-    q: &crate::Coords,
-    _xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    lf: &[f64],
+    w: &[f64],
     i: usize,
 ) -> ([f64; 1], [f64; 1]) {
     let phi = q.phi[0];
@@ -2776,89 +2657,243 @@ pub fn reactions_i_11_system(
     let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
     let t0 = phi_i.cos();
     let t1 = theta.cos();
-    let t2 = -(p.LC2 * t1);
-    let t3 = theta.sin();
-    let t4 = -(t0 * p.r * t3);
-    let t5 = p.LYtoVP * t1;
-    let oil_cg_3 = t2 + p.Ry + t4 + t5 + p.Lis;
-    let t6 = phi_i.sin();
-    let t7 = t0 * lf[12] - lf[13] * t6;
-    let t8 = t0 * t1 * theta_d - phi_d * t3 * t6;
-    let t9 = -(t0 * t3 * theta_d) - phi_d * t1 * t6;
-    let t10 = theta_d.powi(2);
-    let t11 = phi_d.powi(2);
-    let t12 = 2.0 * phi_d * t3 * theta_d * t6 - phi_dd * t1 * t6 - t0 * t10 * t1
-        - t0 * t3 * theta_dd - t0 * t11 * t1;
-    let t13 = t0 * t1 * theta_dd - t0 * t11 * t3 - 2.0 * phi_d * t1 * theta_d * t6
-        - phi_dd * t3 * t6 - t0 * t10 * t3;
-    let t14 = t1 * t13 - t8 * t3 * theta_d - t1 * theta_d * t9 - t3 * t12;
-    let t15 = t0 * phi_d * t1 - t3 * theta_d * t6;
-    let t16 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t3 * theta_d - t10 * t1 * t6
-        - t3 * theta_dd * t6 - t11 * t1 * t6;
-    let t17 = t1 * theta_dd * t6 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t3
-        - t11 * t3 * t6 - t10 * t3 * t6;
-    let t18 = t6.powi(2);
-    let t19 = t0 * phi_d * t3 + t1 * theta_d * t6;
-    let t20 = t0 * t16 * t1 + t0 * t3 * t17 + phi_dd * t18 + t0 * t1 * theta_d * t19
-        + 2.0 * t0 * t11 * t6 - t15 * phi_d * t1 * t6 - t0 * t15 * t3 * theta_d
-        - phi_d * t3 * t19 * t6;
-    let t21 = t0.powi(2);
-    let t22 = t8 * t1 - t3 * t9;
-    let t23 = t0 * t15 * t1 + t18 * phi_d + t0 * t3 * t19;
-    let t24 = t14 * t1 * t6 + t0 * phi_d * t1 * t22 + t0 * t10 * t3 * t6
-        + t18 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t6 - t20 * t3
-        - phi_d * t1 * theta_d * t21 - t3 * theta_d * t22 * t6 - t23 * t1 * theta_d;
-    let t25 = t18 * phi_d * t3 * theta_d + t14 * t3 * t6 + t1 * theta_d * t22 * t6
-        + t0 * phi_d * t3 * t22 + t20 * t1 - phi_d * t3 * theta_d * t21
-        - t0 * t3 * theta_dd * t6 - t23 * t3 * theta_d - t0 * t10 * t1 * t6;
-    let t26 = t25 * t1 - t24 * t3;
-    let t27 = p.rp.powi(2);
-    let t28 = (0.5 * theta).sin().powi(2);
-    let t29 = -p.r.powi(2);
-    let t30 = t3.powi(2);
+    let t2 = theta.sin();
+    let t3 = phi_i.sin();
+    let t4 = p.LC2 * t2;
+    let t5 = -(t0 * p.r * t1);
+    let plate_2 = -(t2 * p.LYtoVP);
+    let oil_cg_2 = t4 + t5 + plate_2;
+    let t6 = -oil_cg_2;
+    let t7 = t6 + t4 + t5 + plate_2;
+    let t8 = -p.p_case;
+    let t9 = xf[0] + t8;
+    let t10 = -p.Ry;
+    let t11 = -p.r.powi(2);
+    let t12 = p.R.powi(2);
+    let t13 = t2.powi(2);
+    let t14 = t0.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t31 = -(t30 * rK_3.powi(2));
-    let t32 = p.r - p.R * t1;
-    let t33 = p.LCR.powi(2);
-    let t34 = p.R.powi(2);
-    let t35 = (2.0 * (1.0 - 2.0 * t28) * p.R * p.r + t29 + t31 + 2.0 * t3 * rK_3 * t32
-        + t33 + t34 * (-1.0 + t30))
+    let t15 = -(t13 * rK_3.powi(2));
+    let t16 = (0.5 * theta).sin().powi(2);
+    let t17 = p.r - p.R * t1;
+    let t18 = p.LCR.powi(2);
+    let t19 = t11 + t12 * (-1.0 + t13 * t14) + t15
+        + 2.0 * (1.0 - 2.0 * t16 * t14) * p.R * p.r + 2.0 * t0 * t2 * rK_3 * t17 + t18;
+    let t20 = -(t1 * rK_3);
+    let t21 = t10 + t0 * p.R * t2 + t19.sqrt() + t20;
+    let rI_2 = -(p.Ry * t2);
+    let t22 = -(p.LC2 * t1);
+    let t23 = -(t0 * p.r * t2);
+    let t24 = p.LYtoVP * t1;
+    let oil_cg_3 = t22 + p.Ry + t23 + t24 + p.Lis;
+    let t25 = -oil_cg_3;
+    let t26 = p.Ac * t1 * t9 * (t6 + t5 + rI_2 - t2 * p.Lp1 - t21 * t2)
+        + p.Ac * t2 * (p.Ry + t25 + t21 * t1 + t23 + p.Ry * t1 + t1 * p.Lp1 + p.Lis)
+            * t9;
+    let t27 = p.Ry + t25 + t23 + t24 + p.Lis;
+    let A_port = uf[1] + uf[0];
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t28 = -p.PlossL;
+    let PS = P_L + t28;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let PD = p.PlossH + P_H;
+    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
+    let t29 = P_port + t8;
+    let t30 = t6 + t5 + plate_2;
+    let t31 = t22 + p.Ry + t25 + t23 + t24 + p.Lis;
+    let t32 = -xf[0];
+    let t33 = p.PlossH + t32 + P_H;
+    let t34 = p.p_lam.powi(2);
+    let t35 = (2.0 / p.rho).sqrt();
+    let Q_D = p.Cd
+        * (if p.p_lam > 0.0 {
+            t33 / (t34 + t33.powi(2)).powf(0.25)
+        } else {
+            t33.abs().sqrt() * crate::sign(t33)
+        }) * uf[1] * t35;
+    let t36 = P_L + t32 + t28;
+    let Q_S = p.Cd
+        * (if p.p_lam > 0.0 {
+            t36 / (t36.powi(2) + t34).powf(0.25)
+        } else {
+            t36.abs().sqrt() * crate::sign(t36)
+        }) * t35 * uf[0];
+    let Q_port = Q_D + Q_S;
+    let t37 = Q_port.powi(2);
+    let t38 = 1.0 / A_port.max(1e-6);
+    let t39 = p.rp.powi(2);
+    let t40 = t0 * phi_d * t1 - t2 * theta_d * t3;
+    let t41 = t3.powi(2);
+    let t42 = t0 * phi_d * t2 + t1 * theta_d * t3;
+    let t43 = t0 * t40 * t1 + t41 * phi_d + t0 * t2 * t42;
+    let t44 = (2.0 * (1.0 - 2.0 * t16) * p.R * p.r + t11 + t15 + 2.0 * t2 * rK_3 * t17
+        + t18 + t12 * (-1.0 + t13))
         .sqrt();
-    let t36 = p.R * t3;
-    let t37 = -(t1 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t35 + t36 + p.Lp1 + t37);
-    let t38 = -p.Ry;
-    let t39 = t29 + t34 * (-1.0 + t30 * t21) + t31
-        + 2.0 * (1.0 - 2.0 * t28 * t21) * p.R * p.r + 2.0 * t0 * t3 * rK_3 * t32 + t33;
-    let z = t38 + t35 + t36 + t37 - (t38 + t0 * p.R * t3 + t39.sqrt() + t37);
+    let t45 = p.R * t2;
+    let LC1 = p.LYtoVP - p.LC2 - (t44 + t45 + p.Lp1 + t20);
+    let z = t10 + t44 + t45 + t20 - t21;
     let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t40 = V.powi(2) / p.Ac.powi(2) + 3.0 * t27;
-    let t41 = 2.0 * t0 * phi_d * theta_d * t6 + t14 * t0 + t18 * theta_dd
-        - phi_d * t22 * t6;
-    let t42 = 0.08333333333333333 * t40 * p.rho * V
-        * (t25 * t3 * t6 + t0 * t41 + t24 * t1 * t6)
-        + 0.08333333333333333 * t40 * t23 * p.rho * V * theta_d * t6
-        - 0.5 * t27 * t23 * p.rho * V * theta_d * t6;
-    let t43 = 0.08333333333333333 * t40 * (t0 * t24 * t1 + t0 * t25 * t3 - t41 * t6)
-        * p.rho * V + 0.08333333333333333 * t40 * t23 * p.rho * V * t22
-        - 0.5 * t27 * t23 * p.rho * V * t22;
-    let t44 = t0 * lf[16] * t1 + (t2 + p.Ry + t4 + t5 + p.Lis - oil_cg_3) * t7
-        + lf[15] * t1 * t6
-        - (t42 * t1 * t6 + t43 * t0 * t1 - 0.5 * t26 * t27 * p.rho * t3 * V);
-    let t45 = p.LC2 * t3;
-    let t46 = -(t0 * p.r * t1);
-    let plate_2 = -(t3 * p.LYtoVP);
+    let t46 = -(t0 * t2 * theta_d) - phi_d * t1 * t3;
+    let t47 = t0 * t1 * theta_d - phi_d * t2 * t3;
+    let t48 = t47 * t1 - t2 * t46;
+    let t49 = V.powi(2) / p.Ac.powi(2) + 3.0 * t39;
+    let t50 = theta_d.powi(2);
+    let t51 = phi_d.powi(2);
+    let t52 = 2.0 * phi_d * t2 * theta_d * t3 - phi_dd * t1 * t3 - t0 * t50 * t1
+        - t0 * t2 * theta_dd - t0 * t51 * t1;
+    let t53 = t0 * t1 * theta_dd - t0 * t51 * t2 - 2.0 * phi_d * t1 * theta_d * t3
+        - phi_dd * t2 * t3 - t0 * t50 * t2;
+    let t54 = t1 * t53 - t47 * t2 * theta_d - t1 * theta_d * t46 - t2 * t52;
+    let t55 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t2 * theta_d - t50 * t1 * t3
+        - t2 * theta_dd * t3 - t51 * t1 * t3;
+    let t56 = t1 * theta_dd * t3 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t2
+        - t51 * t2 * t3 - t50 * t2 * t3;
+    let t57 = t0 * t55 * t1 + t0 * t2 * t56 + phi_dd * t41 + t0 * t1 * theta_d * t42
+        + 2.0 * t0 * t51 * t3 - t40 * phi_d * t1 * t3 - t0 * t40 * t2 * theta_d
+        - phi_d * t2 * t42 * t3;
+    let t58 = t54 * t1 * t3 + t0 * phi_d * t1 * t48 + t0 * t50 * t2 * t3
+        + t41 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t3 - t57 * t2
+        - phi_d * t1 * theta_d * t14 - t2 * theta_d * t48 * t3 - t43 * t1 * theta_d;
+    let t59 = t41 * phi_d * t2 * theta_d + t54 * t2 * t3 + t1 * theta_d * t48 * t3
+        + t0 * phi_d * t2 * t48 + t57 * t1 - phi_d * t2 * theta_d * t14
+        - t0 * t2 * theta_dd * t3 - t43 * t2 * theta_d - t0 * t50 * t1 * t3;
+    let t60 = 2.0 * t0 * phi_d * theta_d * t3 + t54 * t0 + t41 * theta_dd
+        - phi_d * t48 * t3;
+    let t61 = 0.08333333333333333 * t49 * (t0 * t58 * t1 + t0 * t59 * t2 - t60 * t3)
+        * p.rho * V + 0.08333333333333333 * t49 * t43 * p.rho * V * t48
+        - 0.5 * t39 * t43 * p.rho * V * t48;
+    let t62 = 0.08333333333333333 * t49 * p.rho * V
+        * (t59 * t2 * t3 + t0 * t60 + t58 * t1 * t3)
+        + 0.08333333333333333 * t49 * t43 * p.rho * V * theta_d * t3
+        - 0.5 * t39 * t43 * p.rho * V * theta_d * t3;
+    let t63 = t0 * lf[15] + (lf[14] * t1 + lf[12] * t2 * t3 + t0 * t2 * lf[13]) * t7
+        + w[0] * t26 + (-(t2 * t27 * t29 * A_port) - t30 * t29 * t1 * A_port) * w[0]
+        + (-(t30 * p.rho * t37 * t1 * t38) - p.rho * t2 * t37 * t27 * t38) * w[5]
+        - (lf[12] * t1 * t3 + t0 * t1 * lf[13] - lf[14] * t2) * t31
+        - (t0 * t62 - t61 * t3) * w[5];
+    let t64 = t59 * t1 - t58 * t2;
+    let t65 = t0 * lf[12] - lf[13] * t3;
+    let t66 = lf[17] * t1 + lf[15] * t2 * t3
+        - w[5] * (t61 * t0 * t2 + t62 * t2 * t3 + 0.5 * t64 * t39 * p.rho * t1 * V)
+        - t7 * t65;
+    let t67 = t31 * t65 + lf[15] * t1 * t3 - lf[17] * t2
+        - w[5] * (t62 * t1 * t3 + t61 * t0 * t1 - 0.5 * t64 * t39 * p.rho * t2 * V);
+    ([1.0], [-(t0 * t2 * t66 + t0 * t1 * t67 - t63 * t3)])
+}
+/// Reactions `reactions_i_11`, one of the family over `i`.
+///
+/// The coefficients and right-hand sides of block `reactions_i_11`: rows are
+/// - `oil`: moment balance along Dp.e3
+///
+/// columns are
+/// - `walls`: moment along Dp.e3.
+///
+/// Source: `model-dsl/models/pump.bax:681`. Operations: 463.
+#[must_use]
+pub fn reactions_i_11_system(
+    p: &crate::Params,
+    q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    lf: &[f64],
+    w: &[f64],
+    i: usize,
+) -> ([f64; 1], [f64; 1]) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let i = i as f64;
+    let t0 = theta.sin();
+    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let t1 = phi_i.cos();
+    let t2 = theta.cos();
+    let t3 = phi_i.sin();
+    let t4 = t1 * t2 * theta_d - phi_d * t0 * t3;
+    let t5 = -(t1 * t0 * theta_d) - phi_d * t2 * t3;
+    let t6 = theta_d.powi(2);
+    let t7 = phi_d.powi(2);
+    let t8 = 2.0 * phi_d * t0 * theta_d * t3 - phi_dd * t2 * t3 - t1 * t6 * t2
+        - t1 * t0 * theta_dd - t1 * t7 * t2;
+    let t9 = t1 * t2 * theta_dd - t1 * t7 * t0 - 2.0 * phi_d * t2 * theta_d * t3
+        - phi_dd * t0 * t3 - t1 * t6 * t0;
+    let t10 = t2 * t9 - t4 * t0 * theta_d - t2 * theta_d * t5 - t0 * t8;
+    let t11 = t1 * phi_d * t2 - t0 * theta_d * t3;
+    let t12 = t1 * phi_dd * t2 - 2.0 * t1 * phi_d * t0 * theta_d - t6 * t2 * t3
+        - t0 * theta_dd * t3 - t7 * t2 * t3;
+    let t13 = t2 * theta_dd * t3 + 2.0 * t1 * phi_d * t2 * theta_d + t1 * phi_dd * t0
+        - t7 * t0 * t3 - t6 * t0 * t3;
+    let t14 = t3.powi(2);
+    let t15 = t1 * phi_d * t0 + t2 * theta_d * t3;
+    let t16 = t1 * t12 * t2 + t1 * t0 * t13 + phi_dd * t14 + t1 * t2 * theta_d * t15
+        + 2.0 * t1 * t7 * t3 - t11 * phi_d * t2 * t3 - t1 * t11 * t0 * theta_d
+        - phi_d * t0 * t15 * t3;
+    let t17 = t1.powi(2);
+    let t18 = t4 * t2 - t0 * t5;
+    let t19 = t1 * t11 * t2 + t14 * phi_d + t1 * t0 * t15;
+    let t20 = t10 * t2 * t3 + t1 * phi_d * t2 * t18 + t1 * t6 * t0 * t3
+        + t14 * phi_d * t2 * theta_d - t1 * t2 * theta_dd * t3 - t16 * t0
+        - phi_d * t2 * theta_d * t17 - t0 * theta_d * t18 * t3 - t19 * t2 * theta_d;
+    let t21 = t14 * phi_d * t0 * theta_d + t10 * t0 * t3 + t2 * theta_d * t18 * t3
+        + t1 * phi_d * t0 * t18 + t16 * t2 - phi_d * t0 * theta_d * t17
+        - t1 * t0 * theta_dd * t3 - t19 * t0 * theta_d - t1 * t6 * t2 * t3;
+    let t22 = t21 * t2 - t20 * t0;
+    let t23 = p.rp.powi(2);
+    let t24 = (0.5 * theta).sin().powi(2);
+    let t25 = -p.r.powi(2);
+    let t26 = t0.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t27 = -(t26 * rK_3.powi(2));
+    let t28 = p.r - p.R * t2;
+    let t29 = p.LCR.powi(2);
+    let t30 = p.R.powi(2);
+    let t31 = (2.0 * (1.0 - 2.0 * t24) * p.R * p.r + t25 + t27 + 2.0 * t0 * rK_3 * t28
+        + t29 + t30 * (-1.0 + t26))
+        .sqrt();
+    let t32 = p.R * t0;
+    let t33 = -(t2 * rK_3);
+    let LC1 = p.LYtoVP - p.LC2 - (t31 + t32 + p.Lp1 + t33);
+    let t34 = -p.Ry;
+    let t35 = t25 + t30 * (-1.0 + t26 * t17) + t27
+        + 2.0 * (1.0 - 2.0 * t24 * t17) * p.R * p.r + 2.0 * t1 * t0 * rK_3 * t28 + t29;
+    let z = t34 + t31 + t32 + t33 - (t34 + t1 * p.R * t0 + t35.sqrt() + t33);
+    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
+    let t36 = V.powi(2) / p.Ac.powi(2) + 3.0 * t23;
+    let t37 = 2.0 * t1 * phi_d * theta_d * t3 + t10 * t1 + t14 * theta_dd
+        - phi_d * t18 * t3;
+    let t38 = 0.08333333333333333 * t36 * p.rho * V
+        * (t21 * t0 * t3 + t1 * t37 + t20 * t2 * t3)
+        + 0.08333333333333333 * t36 * t19 * p.rho * V * theta_d * t3
+        - 0.5 * t23 * t19 * p.rho * V * theta_d * t3;
+    let t39 = 0.08333333333333333 * t36 * (t1 * t20 * t2 + t1 * t21 * t0 - t37 * t3)
+        * p.rho * V + 0.08333333333333333 * t36 * t19 * p.rho * V * t18
+        - 0.5 * t23 * t19 * p.rho * V * t18;
+    let t40 = -(p.LC2 * t2);
+    let t41 = -(t1 * p.r * t0);
+    let t42 = p.LYtoVP * t2;
+    let oil_cg_3 = t40 + p.Ry + t41 + t42 + p.Lis;
+    let t43 = t1 * lf[12] - lf[13] * t3;
+    let t44 = t1 * lf[16] * t2 + (t40 + p.Ry + t41 + t42 + p.Lis - oil_cg_3) * t43
+        + lf[15] * t2 * t3
+        - w[5] * (t38 * t2 * t3 + t39 * t1 * t2 - 0.5 * t22 * t23 * p.rho * t0 * V);
+    let t45 = p.LC2 * t0;
+    let t46 = -(t1 * p.r * t2);
+    let plate_2 = -(t0 * p.LYtoVP);
     let oil_cg_2 = t45 + t46 + plate_2;
-    let t47 = t0 * lf[16] * t3 + lf[15] * t3 * t6
-        - (t43 * t0 * t3 + t42 * t3 * t6 + 0.5 * t26 * t27 * p.rho * t1 * V)
-        - (t45 + t46 + plate_2 - oil_cg_2) * t7;
-    ([1.0], [-(t1 * t47 - t44 * t3)])
+    let t47 = t1 * lf[16] * t0 + lf[15] * t0 * t3
+        - w[5] * (t39 * t1 * t0 + t38 * t0 * t3 + 0.5 * t22 * t23 * p.rho * t2 * V)
+        - (t45 + t46 + plate_2 - oil_cg_2) * t43;
+    ([1.0], [-(t47 * t2 - t0 * t44)])
 }
 /// Reactions `reaction sums over i`, one of the family over `i`.
 ///
 /// A member's joint reactions and loads on `main_shaft`, `barrel`, `yoke`: force, then moment about the CG, in A, each summed over the members.
 ///
-/// Source: `model-dsl/models/pump.bax:180`. Operations: 439.
+/// Source: `model-dsl/models/pump.bax:180`. Operations: 466.
 #[must_use]
 pub fn reaction_sums_i(
     p: &crate::Params,
@@ -2868,130 +2903,132 @@ pub fn reaction_sums_i(
     uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
+    w: &[f64],
     i: usize,
 ) -> [f64; 18] {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let t0 = -lf[18] - lf[0];
-    let t1 = -lf[19] - lf[1];
-    let t2 = -lf[20] - lf[2];
-    let t3 = p.rwmsz - p.r5z;
-    let t4 = 1.0 / p.N;
-    let t5 = std::f64::consts::TAU * (-1.0 + i) * t4;
-    let phi_i = t5 + phi;
-    let t6 = phi_i.cos();
-    let t7 = phi_i.sin();
-    let rE_1 = p.r * t7;
-    let t8 = rE_1 - p.R * t7;
-    let t9 = theta.sin();
-    let t10 = t9.powi(2);
-    let t11 = t6.powi(2);
+    let t0 = -(w[8] * lf[18]) - lf[0];
+    let t1 = -lf[1] - w[8] * lf[19];
+    let t2 = -(lf[20] * w[8]) - lf[2];
+    let t3 = 1.0 / p.N;
+    let t4 = std::f64::consts::TAU * (-1.0 + i) * t3;
+    let phi_i = t4 + phi;
+    let t5 = phi_i.sin();
+    let rE_1 = p.r * t5;
+    let t6 = rE_1 - p.R * t5;
+    let t7 = phi_i.cos();
+    let t8 = theta.sin();
+    let t9 = t8.powi(2);
+    let t10 = t7.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t12 = theta.cos();
-    let t13 = p.R.powi(2) * (-1.0 + t10 * t11)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t11) * p.R * p.r
-        + 2.0 * t6 * t9 * rK_3 * (p.r - p.R * t12) + p.LCR.powi(2) - p.r.powi(2)
-        - t10 * rK_3.powi(2);
-    let t14 = t6 * p.R * t9 + t13.sqrt() - p.Ry - t12 * rK_3;
-    let t15 = t14 * t12;
-    let t16 = -(t6 * p.r * t9);
-    let t17 = p.Ry * t12;
-    let rE_3 = p.Ry + t15 + t16 + t17 + p.Lis;
-    let t18 = -(t6 * p.r * t12);
-    let t19 = -(t14 * t9);
-    let rI_2 = -(p.Ry * t9);
-    let t20 = t18 + t19 + rI_2 + t6 * p.R;
-    let t21 = 1.0 / (t8.powi(2) + rE_3.powi(2) + t20.powi(2)).sqrt();
-    let t22 = -lf[30];
-    let t23 = -(lf[7] * t6);
-    let t24 = -(t6 * lf[12]);
-    let t25 = lf[8] * t7;
-    let t26 = lf[13] * t7;
-    let t27 = -lf[31];
+    let t11 = theta.cos();
+    let t12 = p.R.powi(2) * (-1.0 + t9 * t10)
+        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t10) * p.R * p.r
+        + 2.0 * t7 * t8 * rK_3 * (p.r - p.R * t11) + p.LCR.powi(2) - p.r.powi(2)
+        - t9 * rK_3.powi(2);
+    let t13 = t7 * p.R * t8 + t12.sqrt() - p.Ry - t11 * rK_3;
+    let t14 = t13 * t11;
+    let t15 = -(t7 * p.r * t8);
+    let t16 = p.Ry * t11;
+    let rE_3 = p.Ry + t14 + t15 + t16 + p.Lis;
+    let t17 = -(t7 * p.r * t11);
+    let t18 = -(t13 * t8);
+    let rI_2 = -(p.Ry * t8);
+    let t19 = t17 + t18 + rI_2 + t7 * p.R;
+    let t20 = 1.0 / (t6.powi(2) + rE_3.powi(2) + t19.powi(2)).sqrt();
+    let t21 = p.rwmsz - p.r5z;
+    let t22 = -(lf[7] * t7);
+    let t23 = -(lf[30] * w[8]);
+    let t24 = -(t7 * lf[12]);
+    let t25 = lf[8] * t5;
+    let t26 = lf[13] * t5;
+    let t27 = -(t7 * t11 * lf[13]);
+    let t28 = -(t7 * lf[8] * t11);
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t28 = -p.p_case;
-    let t29 = -p.PlossL;
-    let PSg = P_L + t28 + t29;
+    let t29 = -p.p_case;
+    let t30 = -p.PlossL;
+    let PSg = P_L + t29 + t30;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PDg = p.PlossH + P_H + t28;
-    let t30 = uf[2] * PSg + uf[3] * PDg;
-    let t31 = -(t6 * t12 * lf[13]);
-    let t32 = -(t6 * lf[8] * t12);
-    let t33 = -(lf[12] * t12 * t7);
-    let t34 = -(lf[7] * t12 * t7);
-    let t35 = lf[14] * t9;
-    let t36 = -(lf[14] * t12);
-    let t37 = -(lf[7] * t9 * t7);
-    let t38 = -lf[32];
-    let t39 = -(t6 * lf[8] * t9);
-    let t40 = -(t6 * t9 * lf[13]);
-    let t41 = -(lf[12] * t9 * t7);
-    let t42 = -(p.Ry + t12 * p.rOSz + p.Lis);
-    let t43 = p.LYtoVP * t12;
-    let t44 = p.R3 + p.R2;
-    let t45 = t5 + std::f64::consts::PI * t4 + phi;
-    let t46 = t45.cos();
-    let t47 = -(0.5 * t44 * t9 * t46);
-    let t48 = t9 * p.rOSz;
-    let plate_2 = -(t9 * p.LYtoVP);
-    let t49 = p.LC2 * t9 + t18 + t48 + plate_2;
-    let t50 = t36 + t40 + t41;
-    let t51 = t27 + t32 + t34;
-    let t52 = p.Ry + t15 + t42 + t16 + t17 + t12 * p.rWP + p.Lis;
-    let t53 = -(0.5 * t44 * t12 * t46);
-    let t54 = p.Ry + t42 + t16 + t43 + p.Lis - p.LC2 * t12;
-    let t55 = t31 + t33 + t35;
-    let t56 = t18 + t48 + t19 + rI_2 - t9 * p.rWP;
-    let t57 = t37 + t38 + t39;
-    let t58 = t49 * t50 + lf[10] * t7 + t56 * t57 + lf[16] * t7
-        - t30 * (p.Ry + t42 + t43 + t47 + p.Lis) * t9 - t6 * lf[15] - lf[33] - t6 * lf[9]
-        - t51 * t52 - t30 * (t53 + t48 + plate_2) * t12 - t54 * t55;
-    let t59 = t24 + t26;
-    let t60 = t45.sin();
-    let t61 = t22 + t23 + t25;
-    let t62 = lf[17] * t9 + t54 * t59 + lf[11] * t9 + 0.5 * t44 * t30 * t12 * t60
-        + t61 * t52 - lf[15] * t12 * t7 - lf[9] * t12 * t7 - lf[34] - t6 * lf[16] * t12
-        - t6 * t12 * lf[10] - t50 * p.r * t7 - p.r * t57 * t7;
-    let t63 = t51 * p.r * t7 + t55 * p.r * t7 + 0.5 * t44 * t30 * t9 * t60 - lf[35]
-        - lf[17] * t12 - t61 * t56 - lf[11] * t12 - lf[15] * t9 * t7 - t6 * lf[16] * t9
-        - lf[9] * t9 * t7 - t49 * t59 - t6 * t9 * lf[10];
-    let F_web_2 = -(t30 * t9);
+    let PDg = p.PlossH + P_H + t29;
+    let t31 = uf[2] * PSg + uf[3] * PDg;
+    let t32 = -(lf[12] * t11 * t5);
+    let t33 = -(lf[7] * t11 * t5);
+    let t34 = -(lf[31] * w[8]);
+    let t35 = lf[14] * t8;
+    let t36 = -(lf[14] * t11);
+    let t37 = -(lf[32] * w[8]);
+    let t38 = -(lf[7] * t8 * t5);
+    let t39 = -(t7 * lf[8] * t8);
+    let t40 = -(t7 * t8 * lf[13]);
+    let t41 = -(lf[12] * t8 * t5);
+    let t42 = t8 * p.rOSz;
+    let plate_2 = -(t8 * p.LYtoVP);
+    let t43 = p.LC2 * t8 + t17 + t42 + plate_2;
+    let t44 = t36 + t40 + t41;
+    let t45 = -(p.Ry + t11 * p.rOSz + p.Lis);
+    let t46 = p.Ry + t14 + t45 + t15 + t16 + t11 * p.rWP + p.Lis;
+    let t47 = t28 + t33 + t34;
+    let t48 = p.LYtoVP * t11;
+    let t49 = p.Ry + t45 + t15 + t48 + p.Lis - p.LC2 * t11;
+    let t50 = t27 + t32 + t35;
+    let t51 = t17 + t42 + t18 + rI_2 - t8 * p.rWP;
+    let t52 = t37 + t38 + t39;
+    let t53 = p.R3 + p.R2;
+    let t54 = t4 + std::f64::consts::PI * t3 + phi;
+    let t55 = t54.cos();
+    let t56 = -(0.5 * t53 * t8 * t55);
+    let t57 = -(0.5 * t53 * t11 * t55);
+    let t58 = t43 * t44 + lf[10] * t5 + t51 * t52 + lf[16] * t5
+        + w[0]
+            * (-(t31 * (p.Ry + t45 + t48 + t56 + p.Lis) * t8)
+                - t31 * (t57 + t42 + plate_2) * t11) - t7 * lf[15] - t7 * lf[9]
+        - t46 * t47 - t49 * t50 - lf[33] * w[8];
+    let t59 = t54.sin();
+    let t60 = t22 + t23 + t25;
+    let t61 = t24 + t26;
+    let t62 = 0.5 * t53 * t31 * w[0] * t11 * t59 + t60 * t46 + lf[17] * t8 + t49 * t61
+        + lf[11] * t8 - lf[15] * t11 * t5 - lf[9] * t11 * t5 - p.r * t52 * t5
+        - t7 * lf[16] * t11 - t7 * t11 * lf[10] - w[8] * lf[34] - t44 * p.r * t5;
+    let t63 = p.r * t47 * t5 + t50 * p.r * t5 + 0.5 * t53 * t31 * w[0] * t8 * t59
+        - lf[17] * t11 - lf[11] * t11 - w[8] * lf[35] - t60 * t51 - lf[15] * t8 * t5
+        - t7 * lf[16] * t8 - lf[9] * t8 * t5 - t43 * t61 - t7 * t8 * lf[10];
     let A_port = uf[1] + uf[0];
-    let PS = P_L + t29;
+    let PS = P_L + t30;
     let PD = p.PlossH + P_H;
     let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t64 = P_port + t28;
-    let F_web_3 = t30 * t12;
-    let t65 = t9 * p.rvpz;
-    let t66 = -(p.Ry + t12 * p.rvpz + p.Lis);
-    let t67 = (t18 + t65 + plate_2) * t64 * t12 * A_port
-        + t30 * (t53 + t65 + plate_2) * t12
-        + t9 * t64 * (t66 + p.Ry + t16 + t43 + p.Lis) * A_port
-        + t30 * (t66 + p.Ry + t43 + t47 + p.Lis) * t9;
+    let t64 = P_port + t29;
+    let t65 = t8 * p.rvpz;
+    let t66 = -(p.Ry + t11 * p.rvpz + p.Lis);
+    let t67 = (t31 * (t57 + t65 + plate_2) * t11
+        + t31 * (t66 + p.Ry + t48 + t56 + p.Lis) * t8) * w[0]
+        + w[0]
+            * ((t17 + t65 + plate_2) * t64 * t11 * A_port
+                + t8 * t64 * (t66 + p.Ry + t15 + t48 + p.Lis) * A_port);
     let t68 = -p.rvpx;
-    let web_1 = 0.5 * t44 * t60;
+    let web_1 = 0.5 * t53 * t59;
     let t69 = t68 + web_1;
     let t70 = t68 + rE_1;
     [
         t0,
         t1,
         t2,
-        t1 * t3 - t6 * p.R * t2 - t21 * t8 * lf[3] - lf[21],
-        -(t20 * t21 * lf[3]) - p.R * t2 * t7 - lf[22] - t0 * t3,
-        t1 * p.R * t7 + t6 * p.R * t0 - lf[23] - t21 * rE_3 * lf[3],
+        t1 * t21 - lf[21] * w[8] - t20 * t6 * lf[3] - t7 * p.R * t2,
+        -(p.R * t2 * t5) - t19 * t20 * lf[3] - lf[22] * w[8] - t0 * t21,
+        t7 * p.R * t0 + p.R * t1 * t5 - lf[23] * w[8] - t20 * rE_3 * lf[3],
         t22 + t23 + t24 + t25 + t26,
-        t27 + t30 * t9 + t31 + t32 + t33 + t34 + t35,
-        t36 + t37 + t38 + t39 + t40 + t41 - t30 * t12,
+        t27 + t28 + t31 * w[0] * t8 + t32 + t33 + t34 + t35,
+        t36 + t37 + t38 + t39 + t40 + t41 - t31 * w[0] * t11,
         t58,
         t62,
         t63,
         0.0,
-        F_web_2 - t9 * t64 * A_port,
-        t64 * t12 * A_port + F_web_3,
+        -(w[0] * t8 * t64 * A_port) - t31 * w[0] * t8,
+        t31 * w[0] * t11 + w[0] * t64 * t11 * A_port,
         t67,
-        -(t30 * t69 * t12) - t70 * t64 * t12 * A_port,
-        -(t70 * t9 * t64 * A_port) - t30 * t69 * t9,
+        -(t31 * t69 * w[0] * t11) - t70 * w[0] * t64 * t11 * A_port,
+        -(t70 * w[0] * t8 * t64 * A_port) - t31 * t69 * w[0] * t8,
     ]
 }
 /// Reactions `reactions_global_0`.
@@ -3054,7 +3091,7 @@ pub fn reaction_sums_i(
 /// - `needle_front`: force along D.e1
 /// - `barrel_pins`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 2610.
+/// Source: `model-dsl/models/pump.bax:111`. Operations: 2723.
 #[must_use]
 pub fn reactions_global_0_system(
     p: &crate::Params,
@@ -3064,6 +3101,7 @@ pub fn reactions_global_0_system(
     _sums: &[f64],
     lg: &[f64],
     rs: &[f64],
+    w: &[f64],
 ) -> ([f64; 133], [f64; 27]) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
@@ -3216,29 +3254,40 @@ pub fn reactions_global_0_system(
         + t106 * p.Ic12 * t84 - p.Ic11 * t106 * t84;
     let t112 = p.Ic11 * t84 * t83
         + (t4 * t110 * t5 + t108 * t4 * t2 - t8 * t107) * p.Ic12 - t84 * p.Ic13 * t83;
-    let t113 = t67 * t24 + t20 * t78 - t66 * t4 * t61 * t18;
-    let t114 = phi_d * t17 * t3 + t16 * t0 * theta_d;
-    let t115 = phi_dd * t3 * t16 - 2.0 * phi_d * t17 * t3 * theta_d - t17 * t0 * theta_dd
+    let t113 = -(w[8] * lg[63] - w[8] * lg[69]
+        - w[3] * (t109 * t3 + t111 * t4 * t0 * t5 - t112 * t8));
+    let t114 = w[8] * lg[64] - w[3] * (t109 * t0 + t112 * t4 * t2 - t111 * t4 * t3 * t5)
+        - w[8] * lg[70];
+    let t115 = w[8] * lg[72];
+    let t116 = w[8] * lg[73] + p.Mc2 * p.g * w[7] - w[8] * lg[79]
+        - w[3] * p.Mc2 * (p.Ry * t73 * t17 - p.Ry * t16 * theta_dd);
+    let t117 = -(w[8] * lg[74] - lg[80] * w[8]
+        - w[3] * p.Mc2 * (-(p.Ry * t73 * t16) - p.Ry * t17 * theta_dd));
+    let rI_3 = p.Ry + t46 + p.Lis;
+    let t118 = p.Ry + t46 + p.Lis - rI_3;
+    let t119 = t67 * t24 + t20 * t78 - t66 * t4 * t61 * t18;
+    let t120 = phi_d * t17 * t3 + t16 * t0 * theta_d;
+    let t121 = phi_dd * t3 * t16 - 2.0 * phi_d * t17 * t3 * theta_d - t17 * t0 * theta_dd
         - t72 * t16 * t0 - t73 * t16 * t0;
-    let t116 = phi_d * t3 * t16 - t17 * t0 * theta_d;
-    let t117 = t16 * t0 * theta_dd + 2.0 * phi_d * t3 * t16 * theta_d + phi_dd * t17 * t3
+    let t122 = phi_d * t3 * t16 - t17 * t0 * theta_d;
+    let t123 = t16 * t0 * theta_dd + 2.0 * phi_d * t3 * t16 * theta_d + phi_dd * t17 * t3
         - t72 * t17 * t0 - t73 * t17 * t0;
-    let t118 = 0.5 * t114 * t4 * theta_d * t2 + t4 * t115 * t2 + t85 + t86 + t87
-        + t4 * t5 * t117 - t66 * t114 * t8 * t61 * t5 - t66 * t8 * t61 * t116 * t2
-        - 0.5 * t4 * t116 * theta_d * t5;
-    let t119 = t8 * phi_d * t3 * t16 + t66 * t4 * t61 * t16 * t0 + t68 + t69 + t70
+    let t124 = 0.5 * t120 * t4 * theta_d * t2 + t4 * t121 * t2 + t85 + t86 + t87
+        + t4 * t5 * t123 - t66 * t120 * t8 * t61 * t5 - t66 * t8 * t61 * t122 * t2
+        - 0.5 * t4 * t122 * theta_d * t5;
+    let t125 = t8 * phi_d * t3 * t16 + t66 * t4 * t61 * t16 * t0 + t68 + t69 + t70
         - t8 * t17 * t0 * theta_d;
-    let t120 = t4 * phi_d * t3 * t16 * t5 + t66 * t8 * t61 * t17 * t0 * t2
+    let t126 = t4 * phi_d * t3 * t16 * t5 + t66 * t8 * t61 * t17 * t0 * t2
         - t4 * phi_d * t17 * t3 * t2 - 0.5 * t4 * t16 * t0 * theta_d * t2
         - 0.5 * t4 * t17 * t0 * theta_d * t5 - t66 * t8 * t61 * t16 * t0 * t5;
-    let t121 = t101 + t102 + t103 - t8 * phi_d * t17 * t3 - t8 * t16 * t0 * theta_d
+    let t127 = t101 + t102 + t103 - t8 * phi_d * t17 * t3 - t8 * t16 * t0 * theta_d
         - t66 * t4 * t61 * t17 * t0;
-    let t122 = t17 * t0 * t119 + t3 * t120 + t121 * t16 * t0;
-    let t123 = t62 * t8 * t18 * t65 + t76 * t4 * t61 * t18 * t65 + t67 * t119
-        + t121 * t78 + t80 * t24 + t77 * t20 - t66 * t4 * t75 * t18
-        - t66 * t4 * t61 * t120;
-    let t124 = t4 * t116 * t2 + t82 + t114 * t4 * t5;
-    let t125 = t62 * t4 * t17 * t0 * t2 * t65 + t66 * t8 * t61 * t17 * t0 * theta_d * t5
+    let t128 = t17 * t0 * t125 + t3 * t126 + t127 * t16 * t0;
+    let t129 = t62 * t8 * t18 * t65 + t76 * t4 * t61 * t18 * t65 + t67 * t125
+        + t127 * t78 + t80 * t24 + t77 * t20 - t66 * t4 * t75 * t18
+        - t66 * t4 * t61 * t126;
+    let t130 = t4 * t122 * t2 + t82 + t120 * t4 * t5;
+    let t131 = t62 * t4 * t17 * t0 * t2 * t65 + t66 * t8 * t61 * t17 * t0 * theta_d * t5
         + t66 * t8 * t75 * t17 * t0 * t2 + phi_dd * t4 * t3 * t16 * t5
         + t66 * t8 * t61 * t16 * t0 * theta_d * t2 + t8 * t76 * t61 * t16 * t0 * t5 * t65
         + t4 * t72 * t17 * t0 * t2 + 0.25 * t73 * t4 * t17 * t0 * t2
@@ -3249,13 +3298,13 @@ pub fn reactions_global_0_system(
         - 0.5 * t4 * t17 * t0 * t5 * theta_dd - t4 * phi_d * t3 * t16 * theta_d * t2
         - 0.5 * t4 * t16 * t0 * t2 * theta_dd - t4 * t72 * t16 * t0 * t5
         - phi_dd * t4 * t17 * t3 * t2;
-    let t126 = t91 + t8 * t73 * t17 * t0 + t92 + t93 + t76 * t4 * t61 * t17 * t0 * t65
+    let t132 = t91 + t8 * t73 * t17 * t0 + t92 + t93 + t76 * t4 * t61 * t17 * t0 * t65
         + t94 + t95 + t96 + t97 + t98 + t99 + t100 + t8 * t72 * t17 * t0
         + t62 * t8 * t17 * t0 * t65 - 2.0 * t66 * t4 * t61 * t16 * t0 * theta_d
         - 2.0 * t8 * phi_d * t3 * t16 * theta_d - t8 * phi_dd * t17 * t3
         - 2.0 * t66 * t4 * t61 * phi_d * t17 * t3 - t66 * t4 * t75 * t17 * t0
         - t8 * t16 * t0 * theta_dd;
-    let t127 = 2.0 * t66 * t8 * t61 * phi_d * t0 * t2 + t8 * phi_dd * t3 * t16
+    let t133 = 2.0 * t66 * t8 * t61 * phi_d * t0 * t2 + t8 * phi_dd * t3 * t16
         + t66 * t8 * t61 * t3 * theta_d * t5 + t8 * t76 * t61 * t3 * t2 * t65
         + t4 * phi_d * t0 * theta_d * t5 + t66 * t4 * t75 * t16 * t0
         + 2.0 * t66 * t4 * t61 * phi_d * t3 * t16 - 0.25 * t73 * t4 * t3 * t2
@@ -3265,175 +3314,199 @@ pub fn reactions_global_0_system(
         - 2.0 * t66 * t4 * t61 * t17 * t0 * theta_d - 0.5 * t4 * t3 * t5 * theta_dd
         - t8 * t73 * t16 * t0 - t62 * t4 * t3 * t2 * t65 - t4 * t72 * t3 * t2
         - t62 * t8 * t16 * t0 * t65;
-    let t128 = t125 * t3 + t16 * t0 * theta_d * t119 + phi_d * t17 * t3 * t119
-        + phi_d * t121 * t3 * t16 + t126 * t16 * t0 + t17 * t0 * t127
-        - t17 * t121 * t0 * theta_d - phi_d * t120 * t0;
-    let t129 = t20 * t118 + t16 * t0 * t123 + t124 * t121 + phi_d * t3 * t16 * t113
-        + t128 * t4 * t2 - t17 * t113 * t0 * theta_d - 0.5 * t4 * t122 * theta_d * t5
-        - t66 * t8 * t61 * t122 * t2;
-    let t130 = t118 * t18 + t124 * t120 + t3 * t123 - t66 * t4 * t61 * t122 - t8 * t128
-        - phi_d * t113 * t0;
-    let t131 = t128 * t4 * t5 + t124 * t119 + t118 * t24 + 0.5 * t4 * t122 * theta_d * t2
-        + t16 * t113 * t0 * theta_d + phi_d * t17 * t3 * t113 + t17 * t0 * t123
-        - t66 * t8 * t61 * t122 * t5;
-    let t132 = p.Ic11 * (t129 * t16 * t0 + t130 * t3 + t17 * t0 * t131)
-        + t124 * t122 * p.Ic13 - t124 * t122 * p.Ic12;
-    let t133 = p.Ic11 * t124 * t113
-        + p.Ic12 * (t4 * t129 * t2 + t4 * t5 * t131 - t8 * t130) - t124 * t113 * p.Ic13;
-    let t134 = t122 * p.Ic12 * t113 + p.Ic13 * (t24 * t131 + t130 * t18 + t20 * t129)
-        - p.Ic11 * t122 * t113;
-    let rI_3 = p.Ry + t46 + p.Lis;
-    let t135 = p.Ry + t46 + p.Lis - rI_3;
-    let t136 = lg[75] + t135 * lg[79] - (t132 * t3 + t18 * t134 - t133 * t8) - lg[81]
-        - t135 * lg[73];
-    let t137 = lg[76] + t135 * lg[72] - lg[82]
-        - (t133 * t4 * t2 + t20 * t134 + t132 * t16 * t0) - lg[78] * t135;
-    let t138 = t66 * t4 * t61 * t5 + 0.5 * t8 * theta_d * t2;
-    let t139 = t66 * t4 * t61 * t2 - 0.5 * t8 * theta_d * t5;
-    let t140 = t8.powi(2);
-    let t141 = t4 * t138 * t5 + t4 * t139 * t2 + t66 * t140 * t61;
-    let t142 = t67 * t2 - t5 * t78;
-    let t143 = p.Iim133 * t141 + t142 * p.Iim113;
-    let t144 = t66 * t4 * t75 * t2 - 0.5 * t8 * t5 * theta_dd - t76 * t4 * t61 * t2 * t65
+    let t134 = t131 * t3 + t16 * t0 * theta_d * t125 + phi_d * t17 * t3 * t125
+        + phi_d * t127 * t3 * t16 + t132 * t16 * t0 + t17 * t0 * t133
+        - t17 * t127 * t0 * theta_d - phi_d * t126 * t0;
+    let t135 = t20 * t124 + t16 * t0 * t129 + t130 * t127 + phi_d * t3 * t16 * t119
+        + t134 * t4 * t2 - t17 * t119 * t0 * theta_d - 0.5 * t4 * t128 * theta_d * t5
+        - t66 * t8 * t61 * t128 * t2;
+    let t136 = t124 * t18 + t130 * t126 + t3 * t129 - t66 * t4 * t61 * t128 - t8 * t134
+        - phi_d * t119 * t0;
+    let t137 = t134 * t4 * t5 + t130 * t125 + t124 * t24 + 0.5 * t4 * t128 * theta_d * t2
+        + t16 * t119 * t0 * theta_d + phi_d * t17 * t3 * t119 + t17 * t0 * t129
+        - t66 * t8 * t61 * t128 * t5;
+    let t138 = p.Ic11 * (t135 * t16 * t0 + t136 * t3 + t17 * t0 * t137)
+        + t130 * t128 * p.Ic13 - t130 * t128 * p.Ic12;
+    let t139 = p.Ic11 * t130 * t119
+        + p.Ic12 * (t4 * t135 * t2 + t4 * t5 * t137 - t8 * t136) - t130 * t119 * p.Ic13;
+    let t140 = t128 * p.Ic12 * t119 + p.Ic13 * (t24 * t137 + t136 * t18 + t20 * t135)
+        - p.Ic11 * t128 * t119;
+    let t141 = t118 * w[8] * lg[79] + w[8] * lg[75] - w[8] * lg[81]
+        - t118 * w[8] * lg[73] - w[3] * (t138 * t3 + t18 * t140 - t139 * t8);
+    let t142 = lg[76] * w[8] + t118 * w[8] * lg[72]
+        - w[3] * (t139 * t4 * t2 + t20 * t140 + t138 * t16 * t0) - w[8] * lg[82]
+        - lg[78] * t118 * w[8];
+    let t143 = -(w[8] * lg[77] - lg[83] * w[8]
+        - w[3] * (t139 * t4 * t5 + t24 * t140 + t138 * t17 * t0));
+    let t144 = -(lg[67] * w[8] + p.g * p.Mim1 * w[7]
+        - w[3] * p.Mim1 * (0.25 * t73 * t5 * p.rim1z - 0.5 * p.rim1z * t2 * theta_dd));
+    let t145 = t66 * t4 * t61 * t5 + 0.5 * t8 * theta_d * t2;
+    let t146 = t66 * t4 * t61 * t2 - 0.5 * t8 * theta_d * t5;
+    let t147 = t8.powi(2);
+    let t148 = t4 * t145 * t5 + t4 * t146 * t2 + t66 * t147 * t61;
+    let t149 = t67 * t2 - t5 * t78;
+    let t150 = p.Iim133 * t148 + t149 * p.Iim113;
+    let t151 = t66 * t4 * t75 * t2 - 0.5 * t8 * t5 * theta_dd - t76 * t4 * t61 * t2 * t65
         - t62 * t8 * t2 * t65 - 0.25 * t8 * t73 * t2 - t66 * t4 * t61 * theta_d * t5;
-    let t145 = t66 * t4 * t61 * theta_d * t2 + t66 * t4 * t75 * t5
+    let t152 = t66 * t4 * t61 * theta_d * t2 + t66 * t4 * t75 * t5
         + 0.5 * t8 * t2 * theta_dd - t62 * t8 * t5 * t65 - t76 * t4 * t61 * t5 * t65
         - 0.25 * t8 * t73 * t5;
-    let t146 = t4 * t144 * t2 + t66 * t140 * t75 + 0.5 * t4 * theta_d * t138 * t2
-        + 2.0 * t62 * t8 * t4 * t65 + t4 * t5 * t145 - 0.5 * t4 * t139 * theta_d * t5
-        - t66 * t8 * t61 * t139 * t2 - t140 * t76 * t61 * t65
-        - t66 * t8 * t61 * t138 * t5;
-    let t147 = t80 * t2 - 0.5 * t67 * theta_d * t5 - 0.5 * theta_d * t78 * t2 - t77 * t5;
-    let t148 = 0.5 * t66 * t140 * t61 * theta_d * t5 + 0.5 * t142 * t8 * theta_d * t2
-        + t146 * t2 + t8 * t5 * t147 + t66 * t142 * t4 * t61 * t5
+    let t153 = t4 * t151 * t2 + t66 * t147 * t75 + 0.5 * t4 * theta_d * t145 * t2
+        + 2.0 * t62 * t8 * t4 * t65 + t4 * t5 * t152 - 0.5 * t4 * t146 * theta_d * t5
+        - t66 * t8 * t61 * t146 * t2 - t147 * t76 * t61 * t65
+        - t66 * t8 * t61 * t145 * t5;
+    let t154 = t80 * t2 - 0.5 * t67 * theta_d * t5 - 0.5 * theta_d * t78 * t2 - t77 * t5;
+    let t155 = 0.5 * t66 * t147 * t61 * theta_d * t5 + 0.5 * t149 * t8 * theta_d * t2
+        + t153 * t2 + t8 * t5 * t154 + t66 * t149 * t4 * t61 * t5
         - 0.25 * t8 * t73 * t4 * t2 - 0.5 * t66 * t61 * t79 * theta_d * t5
-        - 0.5 * t8 * t4 * t5 * theta_dd - 0.5 * t141 * theta_d * t5;
-    let t149 = t66 * t8 * t4 * t61 * theta_d + t4 * t147 + 0.5 * t140 * theta_dd
-        - t66 * t142 * t8 * t61;
-    let t150 = t66 * t142 * t4 * t61 * t2 + t8 * t2 * t147
-        + 0.5 * t66 * t140 * t61 * theta_d * t2 + 0.25 * t8 * t73 * t4 * t5
-        - 0.5 * t141 * theta_d * t2 - 0.5 * t8 * t4 * t2 * theta_dd - t146 * t5
-        - 0.5 * t66 * t61 * t79 * theta_d * t2 - 0.5 * t142 * t8 * theta_d * t5;
-    let t151 = t8 * t5 * t148 + t4 * t149 + t8 * t150 * t2;
-    let t152 = t2 * t148 - t150 * t5;
-    let t153 = 0.5 * t8 * p.Iim122 * t141 * theta_d + t151 * p.Iim111 + t152 * p.Iim113
-        - 0.5 * t143 * t8 * theta_d;
-    let t154 = t4 * t5 * t148 + t4 * t150 * t2 - t8 * t149;
-    let t155 = t141 * p.Iim113 + t142 * p.Iim111;
-    let t156 = p.Iim122 * t154 + t155 * t141 - t142 * t143;
-    let t157 = 0.5 * t155 * t8 * theta_d + p.Iim133 * t152 + t151 * p.Iim113
-        - 0.5 * t142 * t8 * p.Iim122 * theta_d;
-    let t158 = t5.powi(2);
-    let t159 = p.g * p.Mim2 - lg[73]
-        - (0.25 * t73 * t41 * t5 + 1.5 * p.Ry * t73 * t5 * t2 + p.Ry * t158 * theta_dd
-            - 0.5 * t41 * t2 * theta_dd) * p.Mim2;
-    let t160 = p.Ry * t73 * t158 - 0.5 * t41 * t5 * theta_dd - 0.5 * p.Ry * t73 * t34
+        - 0.5 * t8 * t4 * t5 * theta_dd - 0.5 * t148 * theta_d * t5;
+    let t156 = t66 * t8 * t4 * t61 * theta_d + t4 * t154 + 0.5 * t147 * theta_dd
+        - t66 * t149 * t8 * t61;
+    let t157 = t66 * t149 * t4 * t61 * t2 + t8 * t2 * t154
+        + 0.5 * t66 * t147 * t61 * theta_d * t2 + 0.25 * t8 * t73 * t4 * t5
+        - 0.5 * t148 * theta_d * t2 - 0.5 * t8 * t4 * t2 * theta_dd - t153 * t5
+        - 0.5 * t66 * t61 * t79 * theta_d * t2 - 0.5 * t149 * t8 * theta_d * t5;
+    let t158 = t8 * t5 * t155 + t4 * t156 + t8 * t157 * t2;
+    let t159 = t2 * t155 - t157 * t5;
+    let t160 = 0.5 * t8 * p.Iim122 * t148 * theta_d + t158 * p.Iim111 + t159 * p.Iim113
+        - 0.5 * t150 * t8 * theta_d;
+    let t161 = t4 * t5 * t155 + t4 * t157 * t2 - t8 * t156;
+    let t162 = t148 * p.Iim113 + t149 * p.Iim111;
+    let t163 = p.Iim122 * t161 + t162 * t148 - t149 * t150;
+    let t164 = w[8] * lg[69] + w[8] * lg[68] * t5 * p.rim1z - lg[67] * w[8] * t32
+        - w[3] * (t4 * t160 - t163 * t8);
+    let t165 = 0.5 * t162 * t8 * theta_d + p.Iim133 * t159 + t158 * p.Iim113
+        - 0.5 * t149 * t8 * p.Iim122 * theta_d;
+    let t166 = -(w[8] * lg[70] + w[8] * t32 * lg[66]
+        - w[3] * (t163 * t4 * t2 + t8 * t160 * t2 - t165 * t5));
+    let t167 = w[8] * lg[71] - w[8] * lg[66] * t5 * p.rim1z
+        - w[3] * (t8 * t5 * t160 + t163 * t4 * t5 + t165 * t2);
+    let t168 = t5.powi(2);
+    let t169 = -(w[3]
+        * (0.25 * t73 * t41 * t5 + 1.5 * p.Ry * t73 * t5 * t2 + p.Ry * t168 * theta_dd
+            - 0.5 * t41 * t2 * theta_dd) * p.Mim2);
+    let t170 = p.Ry * t73 * t168 - 0.5 * t41 * t5 * theta_dd - 0.5 * p.Ry * t73 * t34
         - 0.25 * t73 * t41 * t2 - p.Ry * t5 * t2 * theta_dd;
-    let t161 = t141 * p.Iim213 + t142 * p.Iim211;
-    let t162 = p.Iim233 * t141 + t142 * p.Iim213;
-    let t163 = t141 * t161 + p.Iim222 * t154 - t142 * t162;
-    let t164 = p.Iim211 * t151 + t152 * p.Iim213 + 0.5 * t8 * p.Iim222 * t141 * theta_d
-        - 0.5 * t162 * t8 * theta_d;
-    let t165 = t151 * p.Iim213 + 0.5 * t8 * theta_d * t161 + p.Iim233 * t152
-        - 0.5 * t142 * t8 * p.Iim222 * theta_d;
-    let t166 = -(-lg[76] - (t8 * t164 * t2 + t4 * t163 * t2 - t165 * t5) - t47 * lg[72]);
-    let t167 = -p.zeta_2;
-    let zeta_k = std::f64::consts::PI + t167 - p.zeta_1;
-    let t168 = p.R3 - p.R4;
-    let t169 = t168.powi(2);
-    let t170 = p.R4 + p.R3;
-    let t171 = -(t72 * p.rho * t169 * t170);
+    let t171 = t148 * p.Iim213 + t149 * p.Iim211;
+    let t172 = p.Iim233 * t148 + t149 * p.Iim213;
+    let t173 = t148 * t171 + p.Iim222 * t161 - t149 * t172;
+    let t174 = p.Iim211 * t158 + t159 * p.Iim213 + 0.5 * t8 * p.Iim222 * t148 * theta_d
+        - 0.5 * t172 * t8 * theta_d;
+    let t175 = t47 * w[8] * lg[73] - w[8] * lg[75] - w[8] * lg[74] * t48
+        - (t174 * t4 - t8 * t173) * w[3];
+    let t176 = t158 * p.Iim213 + 0.5 * t8 * theta_d * t171 + p.Iim233 * t159
+        - 0.5 * t149 * t8 * p.Iim222 * theta_d;
+    let t177 = -(w[3] * (t8 * t174 * t2 + t4 * t173 * t2 - t176 * t5))
+        - t47 * w[8] * lg[72] - lg[76] * w[8];
+    let t178 = -(w[8] * lg[72] * t48
+        - w[3] * (t4 * t173 * t5 + t176 * t2 + t8 * t174 * t5) - w[8] * lg[77]);
+    let t179 = -p.zeta_2;
+    let zeta_k = std::f64::consts::PI + t179 - p.zeta_1;
+    let t180 = p.R3 - p.R4;
+    let t181 = t180.powi(2);
+    let t182 = p.R4 + p.R3;
+    let t183 = -(t72 * p.rho * t181 * t182);
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let t172 = -p.p_case;
-    let PDg = p.PlossH + P_H + t172;
-    let t173 = t171 + 6.0 * p.R3 * PDg;
-    let t174 = p.R1 - p.R2;
-    let t175 = t174.powi(2);
-    let t176 = t175 * (p.R1 + p.R2) * t72 * p.rho;
-    let t177 = p.R1 + 2.0 * p.R2;
+    let t184 = -p.p_case;
+    let PDg = p.PlossH + P_H + t184;
+    let t185 = t183 + 6.0 * p.R3 * PDg;
+    let t186 = p.R1 - p.R2;
+    let t187 = t186.powi(2);
+    let t188 = t187 * (p.R1 + p.R2) * t72 * p.rho;
+    let t189 = p.R1 + 2.0 * p.R2;
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let PSg = P_L + t172 - p.PlossL;
-    let t178 = t171 + 6.0 * p.R3 * PSg;
-    let F_film = 0.08333333333333333 * zeta_k * t168 * t173
-        + 0.08333333333333333 * zeta_k * (t176 + 2.0 * t177 * PDg) * t174
-        + 0.08333333333333333 * zeta_k * t168 * t178
-        + 0.08333333333333333 * zeta_k * (t176 + 2.0 * t177 * PSg) * t174;
-    let t179 = p.g * p.Mos + lg[91] + F_film * t17 + lg[85] + lg[97] + rs[7] + lg[79]
-        - p.Mos * (t73 * t17 * p.rOSz - t16 * p.rOSz * theta_dd);
-    let t180 = -(lg[80] + lg[98] + lg[86] + rs[8] + lg[92] - F_film * t16
-        - p.Mos * (-(t73 * t16 * p.rOSz) - t17 * p.rOSz * theta_dd));
-    let t181 = t53 - p.rB4toBz * t17;
-    let t182 = t3 * t16 * theta_d - phi_d * t17 * t0;
-    let t183 = -(phi_d * t16 * t0) - t17 * t3 * theta_d;
-    let t184 = t182 * t16 - t183 * t17;
-    let t185 = t3 * t16 * theta_dd - t73 * t17 * t3 - phi_dd * t17 * t0
-        - 2.0 * phi_d * t16 * t0 * theta_d - t72 * t17 * t3;
-    let t186 = 2.0 * phi_d * t17 * t0 * theta_d - t73 * t3 * t16 - t72 * t3 * t16
-        - t17 * t3 * theta_dd - phi_dd * t16 * t0;
-    let t187 = t185 * t16 - t183 * t16 * theta_d - t186 * t17 - t182 * t17 * theta_d;
-    let t188 = t60 * phi_d + t114 * t17 * t3 + t3 * t16 * t116;
-    let t189 = t114 * t3 * t16 * theta_d + t115 * t3 * t16 + phi_dd * t60
-        + 2.0 * t72 * t3 * t0 + t17 * t3 * t117 - t114 * phi_d * t17 * t0
-        - t17 * t3 * t116 * theta_d - phi_d * t16 * t116 * t0;
-    let t190 = phi_d * t184 * t17 * t3 + t17 * t187 * t0 + t184 * t16 * t0 * theta_d
-        + t189 * t16 + t60 * phi_d * t17 * theta_d - t73 * t3 * t16 * t0
-        - phi_d * t63 * t17 * theta_d - t17 * theta_d * t188 - t17 * t3 * t0 * theta_dd;
-    let t191 = 2.0 * phi_d * t3 * t0 * theta_d + t187 * t3 + t60 * theta_dd
-        - phi_d * t184 * t0;
-    let t192 = t73 * t17 * t3 * t0 + t187 * t16 * t0 + t60 * phi_d * t16 * theta_d
-        + phi_d * t184 * t3 * t16 - t16 * theta_d * t188 - t17 * t189
-        - phi_d * t63 * t16 * theta_d - t184 * t17 * t0 * theta_d
-        - t3 * t16 * t0 * theta_dd;
-    let t193 = t17 * t0 * t190 + t191 * t3 + t192 * t16 * t0;
-    let t194 = p.Ios13 * t188 + p.Ios11 * t184 - p.Ios12 * t0 * theta_d;
-    let t195 = t17 * t3 * t190 + t192 * t3 * t16 - t191 * t0;
-    let t196 = t16 * t190 - t192 * t17;
-    let t197 = p.Ios13 * t184 + p.Ios33 * t188 - p.Ios23 * t0 * theta_d;
-    let t198 = p.Ios12 * t193 + t188 * t194 + p.Ios22 * t195 + p.Ios23 * t196
-        - t184 * t197;
-    let t199 = p.Ios23 * t188 + p.Ios12 * t184 - p.Ios22 * t0 * theta_d;
-    let t200 = p.Ios12 * t195 + p.Ios11 * t193 + p.Ios13 * t196 - t188 * t199
-        - t197 * t0 * theta_d;
-    let t201 = p.Ry + t51 + p.rB4toBz * t16 + p.Lis;
-    let a_S = 0.5 * (std::f64::consts::PI + t167 + p.zeta_1);
-    let t202 = p.R1.powi(2);
-    let t203 = 3.0 * p.R2.powi(2);
-    let t204 = 2.0 * p.R1 * p.R2 + t202 + t203;
-    let t205 = t175 * t72 * p.rho * (4.0 * p.R1 * p.R2 + 3.0 * t202 + t203);
-    let t206 = p.R4 + 2.0 * p.R3;
-    let t207 = -(2.0 * (7.0 * p.R4 * p.R3 + 4.0 * p.R3.powi(2) + 4.0 * p.R4.powi(2))
-        * t72 * p.rho * t169);
-    let t208 = -(15.0 * t72 * p.rho * t169 * t170);
-    let t209 = 0.016666666666666666 * zeta_k * (5.0 * t204 * PDg + t205) * t174
-        + 0.08333333333333333 * zeta_k * (30.0 * p.R3 * t206 * PDg + t207) * t168 * t173
-            / (90.0 * p.R3 * PDg + t208);
-    let t210 = 0.016666666666666666 * zeta_k * (5.0 * t204 * PSg + t205) * t174
-        + 0.08333333333333333 * zeta_k * t168 * (t207 + 30.0 * p.R3 * PSg * t206) * t178
-            / (t208 + 90.0 * p.R3 * PSg) - t209;
-    let t211 = (0.5 * zeta_k).sin();
-    let t212 = 1.0 / zeta_k;
+    let PSg = P_L + t184 - p.PlossL;
+    let t190 = t183 + 6.0 * p.R3 * PSg;
+    let F_film = 0.08333333333333333 * zeta_k * t180 * t185
+        + 0.08333333333333333 * zeta_k * (t188 + 2.0 * t189 * PDg) * t186
+        + 0.08333333333333333 * zeta_k * t180 * t190
+        + 0.08333333333333333 * zeta_k * (t188 + 2.0 * t189 * PSg) * t186;
+    let t191 = p.g * p.Mos * w[7] + w[8] * lg[79] + rs[7] + lg[85] * w[8] + lg[91] * w[8]
+        + F_film * w[1] * t17 + w[8] * lg[97]
+        - p.Mos * w[4] * (t73 * t17 * p.rOSz - t16 * p.rOSz * theta_dd);
+    let t192 = lg[98] * w[8] + w[8] * lg[86] + lg[80] * w[8] + rs[8] + w[8] * lg[92]
+        - F_film * w[1] * t16
+        - p.Mos * w[4] * (-(t73 * t16 * p.rOSz) - t17 * p.rOSz * theta_dd);
+    let t193 = t53 - p.rB4toBz * t17;
+    let a_S = 0.5 * (std::f64::consts::PI + t179 + p.zeta_1);
+    let t194 = p.R1.powi(2);
+    let t195 = 3.0 * p.R2.powi(2);
+    let t196 = 2.0 * p.R1 * p.R2 + t194 + t195;
+    let t197 = t187 * t72 * p.rho * (4.0 * p.R1 * p.R2 + 3.0 * t194 + t195);
+    let t198 = p.R4 + 2.0 * p.R3;
+    let t199 = -(2.0 * (7.0 * p.R4 * p.R3 + 4.0 * p.R3.powi(2) + 4.0 * p.R4.powi(2))
+        * t72 * p.rho * t181);
+    let t200 = -(15.0 * t72 * p.rho * t181 * t182);
+    let t201 = 0.016666666666666666 * zeta_k * (5.0 * t196 * PDg + t197) * t186
+        + 0.08333333333333333 * zeta_k * (30.0 * p.R3 * t198 * PDg + t199) * t180 * t185
+            / (90.0 * p.R3 * PDg + t200);
+    let t202 = 0.016666666666666666 * zeta_k * (5.0 * t196 * PSg + t197) * t186
+        + 0.08333333333333333 * zeta_k * t180 * (t199 + 30.0 * p.R3 * PSg * t198) * t190
+            / (t200 + 90.0 * p.R3 * PSg) - t201;
+    let t203 = (0.5 * zeta_k).sin();
+    let t204 = 1.0 / zeta_k;
     let plate_2 = -(t17 * p.LYtoVP);
-    let t213 = t56 * lg[92] + t181 * lg[98] + 2.0 * a_S.cos() * t210 * t211 * t212
-        + lg[86] * t58 + lg[80] * t54 + lg[93] + lg[99] + lg[81] + rs[9] + lg[87]
-        - (t200 * t3 - t198 * t0) - t55 * lg[91] - t52 * lg[79] - t201 * lg[97]
-        - F_film * (p.Ry + t51 + p.LYtoVP * t16 + p.Lis) * t17 - lg[85] * t57
+    let t205 = 2.0 * a_S.cos() * t202 * t203 * t204
+        - F_film * (p.Ry + t51 + p.LYtoVP * t16 + p.Lis) * t17
         - F_film * t16 * (t53 + plate_2);
-    let w_barrel = (t16 * t188 + t184 * t17 * t0 - t17 * t3 * t0 * theta_d) * t16
-        - t17 * (t184 * t16 * t0 - t17 * t188 - t3 * t16 * t0 * theta_d);
-    let t214 = p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4);
-    let t215 = 1.0 / p.h_leak;
-    let t216 = p.Ios23 * t195 + t0 * theta_d * t194 + p.Ios33 * t196 + p.Ios13 * t193
-        + t184 * t199;
+    let t206 = t3 * t16 * theta_d - phi_d * t17 * t0;
+    let t207 = -(phi_d * t16 * t0) - t17 * t3 * theta_d;
+    let t208 = t206 * t16 - t207 * t17;
+    let t209 = t3 * t16 * theta_dd - t73 * t17 * t3 - phi_dd * t17 * t0
+        - 2.0 * phi_d * t16 * t0 * theta_d - t72 * t17 * t3;
+    let t210 = 2.0 * phi_d * t17 * t0 * theta_d - t73 * t3 * t16 - t72 * t3 * t16
+        - t17 * t3 * theta_dd - phi_dd * t16 * t0;
+    let t211 = t209 * t16 - t207 * t16 * theta_d - t210 * t17 - t206 * t17 * theta_d;
+    let t212 = t60 * phi_d + t120 * t17 * t3 + t3 * t16 * t122;
+    let t213 = t120 * t3 * t16 * theta_d + t121 * t3 * t16 + phi_dd * t60
+        + 2.0 * t72 * t3 * t0 + t17 * t3 * t123 - t120 * phi_d * t17 * t0
+        - t17 * t3 * t122 * theta_d - phi_d * t16 * t122 * t0;
+    let t214 = phi_d * t208 * t17 * t3 + t17 * t211 * t0 + t208 * t16 * t0 * theta_d
+        + t213 * t16 + t60 * phi_d * t17 * theta_d - t73 * t3 * t16 * t0
+        - phi_d * t63 * t17 * theta_d - t17 * theta_d * t212 - t17 * t3 * t0 * theta_dd;
+    let t215 = 2.0 * phi_d * t3 * t0 * theta_d + t211 * t3 + t60 * theta_dd
+        - phi_d * t208 * t0;
+    let t216 = t73 * t17 * t3 * t0 + t211 * t16 * t0 + t60 * phi_d * t16 * theta_d
+        + phi_d * t208 * t3 * t16 - t16 * theta_d * t212 - t17 * t213
+        - phi_d * t63 * t16 * theta_d - t208 * t17 * t0 * theta_d
+        - t3 * t16 * t0 * theta_dd;
+    let t217 = t17 * t0 * t214 + t215 * t3 + t216 * t16 * t0;
+    let t218 = p.Ios13 * t212 + p.Ios11 * t208 - p.Ios12 * t0 * theta_d;
+    let t219 = t17 * t3 * t214 + t216 * t3 * t16 - t215 * t0;
+    let t220 = t16 * t214 - t216 * t17;
+    let t221 = p.Ios13 * t208 + p.Ios33 * t212 - p.Ios23 * t0 * theta_d;
+    let t222 = p.Ios12 * t217 + t212 * t218 + p.Ios22 * t219 + p.Ios23 * t220
+        - t208 * t221;
+    let t223 = p.Ios23 * t212 + p.Ios12 * t208 - p.Ios22 * t0 * theta_d;
+    let t224 = p.Ios12 * t219 + p.Ios11 * t217 + p.Ios13 * t220 - t212 * t223
+        - t221 * t0 * theta_d;
+    let t225 = p.Ry + t51 + p.rB4toBz * t16 + p.Lis;
+    let t226 = w[8] * t56 * lg[92] + t193 * lg[98] * w[8] + lg[80] * w[8] * t54
+        + w[1] * t205 + w[8] * lg[87] + w[8] * lg[93] + w[8] * lg[99] + rs[9]
+        + w[8] * lg[81] + w[8] * lg[86] * t58 - lg[85] * w[8] * t57
+        - w[4] * (t224 * t3 - t222 * t0) - w[8] * t52 * lg[79] - t55 * lg[91] * w[8]
+        - t225 * w[8] * lg[97];
+    let t227 = p.Ios23 * t219 + t0 * theta_d * t218 + p.Ios33 * t220 + p.Ios13 * t217
+        + t208 * t223;
+    let w_barrel = (t16 * t212 + t208 * t17 * t0 - t17 * t3 * t0 * theta_d) * t16
+        - t17 * (t208 * t16 * t0 - t17 * t212 - t3 * t16 * t0 * theta_d);
+    let t228 = p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4);
+    let t229 = 1.0 / p.h_leak;
     let u_S_1 = a_S.sin();
-    let t217 = t55 * lg[90] + lg[84] * t57
-        + 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t17 * t214 * t215 + lg[82]
-        + 2.0 * t210 * t211 * t212 * t16 * u_S_1 + lg[94] + lg[96] * t201 + lg[88]
-        + lg[100] + rs[10] + lg[78] * t52
-        - (t198 * t3 * t16 + t200 * t16 * t0 - t216 * t17);
-    let t218 = lg[83] + lg[89] + rs[11] + lg[95] + 2.0 * t210 * t211 * t212 * t17 * u_S_1
-        + lg[101] - t181 * lg[96] - t56 * lg[90] - lg[78] * t54 - lg[84] * t58
-        - 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t16 * t214 * t215
-        - (t216 * t16 + t200 * t17 * t0 + t198 * t17 * t3);
+    let t230 = t55 * w[8] * lg[90] + w[8] * lg[84] * t57 + w[8] * lg[82]
+        + lg[96] * t225 * w[8] + w[8] * lg[88]
+        + w[1]
+            * (0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t17 * t228 * t229
+                + 2.0 * t202 * t203 * t204 * t16 * u_S_1) + w[8] * lg[100]
+        + w[8] * lg[94] + rs[10] + lg[78] * w[8] * t52
+        - w[4] * (t222 * t3 * t16 + t224 * t16 * t0 - t227 * t17);
+    let t231 = lg[89] * w[8] + w[8] * lg[95] + rs[11] + w[8] * lg[101]
+        + w[1]
+            * (2.0 * t202 * t203 * t204 * t17 * u_S_1
+                - 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t16 * t228 * t229)
+        + lg[83] * w[8] - w[4] * (t227 * t16 + t224 * t17 * t0 + t222 * t17 * t3)
+        - t193 * lg[96] * w[8] - w[8] * t56 * lg[90] - lg[78] * w[8] * t54
+        - w[8] * lg[84] * t58;
     (
         [
             t6,
@@ -3571,38 +3644,35 @@ pub fn reactions_global_0_system(
             -t54,
         ],
         [
-            -(lg[63] - lg[69] - (t109 * t3 + t111 * t4 * t0 * t5 - t112 * t8)),
-            -(lg[64] - (t109 * t0 + t112 * t4 * t2 - t111 * t4 * t3 * t5) - lg[70]),
-            -(lg[65] - lg[71] - (t14 * t111 + t112 * t4 * t5)),
-            -(lg[72] - lg[78]),
-            -(lg[73] + p.Mc2 * p.g - p.Mc2 * (p.Ry * t73 * t17 - p.Ry * t16 * theta_dd)
-                - lg[79]),
-            -(lg[74] - lg[80] - p.Mc2 * (-(p.Ry * t73 * t16) - p.Ry * t17 * theta_dd)),
-            -t136,
-            -t137,
-            -(lg[77] - lg[83] - (t133 * t4 * t5 + t24 * t134 + t132 * t17 * t0)),
-            -lg[66],
-            -(lg[67] + p.g * p.Mim1
-                - p.Mim1 * (0.25 * t73 * t5 * p.rim1z - 0.5 * p.rim1z * t2 * theta_dd)),
-            -(lg[68]
-                - (-(0.5 * t5 * p.rim1z * theta_dd) - 0.25 * t73 * p.rim1z * t2)
+            t113,
+            -t114,
+            -(w[8] * lg[65] - w[8] * lg[71] - w[3] * (t14 * t111 + t112 * t4 * t5)),
+            -(t115 - lg[78] * w[8]),
+            -t116,
+            t117,
+            -t141,
+            -t142,
+            t143,
+            -(w[8] * lg[66]),
+            t144,
+            -(w[8] * lg[68]
+                - (-(0.5 * t5 * p.rim1z * theta_dd) - 0.25 * t73 * p.rim1z * t2) * w[3]
                     * p.Mim1),
-            -(lg[68] * t5 * p.rim1z + lg[69] - (t4 * t153 - t156 * t8) - lg[67] * t32),
-            -(t32 * lg[66] + lg[70] - (t156 * t4 * t2 + t8 * t153 * t2 - t157 * t5)),
-            -(lg[71] - lg[66] * t5 * p.rim1z
-                - (t8 * t5 * t153 + t156 * t4 * t5 + t157 * t2)),
-            lg[72],
-            -t159,
-            -(-lg[74] - t160 * p.Mim2),
-            -(t47 * lg[73] - lg[74] * t48 - lg[75] - (t164 * t4 - t8 * t163)),
+            -t164,
             t166,
-            -(lg[72] * t48 - (t4 * t163 * t5 + t165 * t2 + t8 * t164 * t5) - lg[77]),
-            -(lg[96] + lg[78] + rs[6] + lg[84] + lg[90]),
-            -t179,
-            t180,
-            -t213,
-            -t217,
-            -t218,
+            -t167,
+            t115,
+            -(p.g * w[7] * p.Mim2 + t169 - w[8] * lg[73]),
+            -(-(w[3] * t170 * p.Mim2) - w[8] * lg[74]),
+            -t175,
+            -t177,
+            t178,
+            -(lg[78] * w[8] + rs[6] + w[8] * lg[90] + lg[96] * w[8] + w[8] * lg[84]),
+            -t191,
+            -t192,
+            -t226,
+            -t230,
+            -t231,
         ],
     )
 }
@@ -3614,7 +3684,7 @@ pub fn reactions_global_0_system(
 /// columns are
 /// - `input_pins`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 5.
+/// Source: `model-dsl/models/pump.bax:111`. Operations: 7.
 #[must_use]
 pub fn reactions_global_1_system(
     _p: &crate::Params,
@@ -3624,8 +3694,9 @@ pub fn reactions_global_1_system(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    w: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [-(lg[60] - lg[66] - lg[11])])
+    ([1.0], [-(w[8] * lg[60] - w[8] * lg[66] - lg[11])])
 }
 /// Reactions `reactions_global_2`.
 ///
@@ -3637,7 +3708,7 @@ pub fn reactions_global_1_system(
 /// - `thrust_bearing`: force along A.e1
 /// - `ball_bearing`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:98`. Operations: 56.
+/// Source: `model-dsl/models/pump.bax:98`. Operations: 65.
 #[must_use]
 pub fn reactions_global_2_system(
     p: &crate::Params,
@@ -3647,6 +3718,7 @@ pub fn reactions_global_2_system(
     _sums: &[f64],
     lg: &[f64],
     rs: &[f64],
+    w: &[f64],
 ) -> ([f64; 4], [f64; 2]) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
@@ -3656,20 +3728,22 @@ pub fn reactions_global_2_system(
     let t1 = -(t0 + p.rwmsz);
     let t2 = p.r2z + t0 + t1;
     let t3 = t0 + p.r1z + t1;
-    let t4 = -lg[60];
+    let t4 = -(w[8] * lg[60]);
     let t5 = -lg[6];
-    let t6 = phi.sin();
-    let t7 = 0.5 * theta;
-    let t8 = t7.cos();
-    let t9 = phi.cos();
-    let delta = (t6 * t8).atan2(t9);
-    let t10 = delta.cos();
-    let t11 = phi_d.powi(2);
-    let t12 = (t1 + p.Lis) * (t4 + t5) + lg[54] * t2 + t3 * lg[48]
-        + lg[10] * t10 * t9 * t7.sin() + lg[58] + lg[52] + rs[4] - lg[9] * t10 * t8
-        - ((phi_dd * p.Ims13 - t11 * p.Ims23) * t6
-            + (phi_dd * p.Ims23 + t11 * p.Ims13) * t9) - lg[64];
-    ([1.0, 1.0, t2, t3], [-(t4 + lg[54] + rs[0] + t5 + lg[48]), -t12])
+    let t6 = phi_d.powi(2);
+    let t7 = phi.sin();
+    let t8 = phi.cos();
+    let t9 = 0.5 * theta;
+    let t10 = t9.cos();
+    let delta = (t7 * t10).atan2(t8);
+    let t11 = delta.cos();
+    let t12 = w[8] * lg[52] + lg[10] * t11 * t8 * t9.sin() + w[8] * t3 * lg[48] + rs[4]
+        + (t1 + p.Lis) * (t4 + t5) + w[8] * lg[58] + w[8] * lg[54] * t2
+        - w[3]
+            * ((phi_dd * p.Ims13 - t6 * p.Ims23) * t7
+                + (phi_dd * p.Ims23 + t6 * p.Ims13) * t8) - lg[9] * t11 * t10
+        - w[8] * lg[64];
+    ([1.0, 1.0, t2, t3], [-(w[8] * lg[54] + rs[0] + t4 + w[8] * lg[48] + t5), -t12])
 }
 /// Reactions `reactions_global_3`.
 ///
@@ -3679,7 +3753,7 @@ pub fn reactions_global_2_system(
 /// columns are
 /// - `input_pins`: force along A.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 7.
+/// Source: `model-dsl/models/pump.bax:111`. Operations: 10.
 #[must_use]
 pub fn reactions_global_3_system(
     p: &crate::Params,
@@ -3689,8 +3763,9 @@ pub fn reactions_global_3_system(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    w: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [-(lg[61] + p.g * p.Mc1 - lg[67] - lg[12])])
+    ([1.0], [-(p.g * w[7] * p.Mc1 + w[8] * lg[61] - lg[67] * w[8] - lg[12])])
 }
 /// Reactions `reactions_global_4`.
 ///
@@ -3702,7 +3777,7 @@ pub fn reactions_global_3_system(
 /// - `thrust_bearing`: force along A.e2
 /// - `ball_bearing`: force along A.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:98`. Operations: 64.
+/// Source: `model-dsl/models/pump.bax:98`. Operations: 74.
 #[must_use]
 pub fn reactions_global_4_system(
     p: &crate::Params,
@@ -3712,6 +3787,7 @@ pub fn reactions_global_4_system(
     _sums: &[f64],
     lg: &[f64],
     rs: &[f64],
+    w: &[f64],
 ) -> ([f64; 4], [f64; 2]) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
@@ -3722,18 +3798,22 @@ pub fn reactions_global_4_system(
     let t2 = p.r2z + t0 + t1;
     let t3 = t0 + p.r1z + t1;
     let t4 = -lg[7];
-    let t5 = -lg[61];
+    let t5 = -(w[8] * lg[61]);
     let t6 = phi.sin();
     let t7 = 0.5 * theta;
     let t8 = phi.cos();
     let delta = (t6 * t7.cos()).atan2(t8);
     let t9 = phi_d.powi(2);
-    let t10 = lg[9] * delta.sin() + rs[3] + lg[51] + lg[57] - lg[63] - t2 * lg[55]
-        - (t1 + p.Lis) * (t4 + t5) - lg[49] * t3
-        - ((phi_dd * p.Ims13 - t9 * p.Ims23) * t8
-            - (phi_dd * p.Ims23 + t9 * p.Ims13) * t6)
-        - lg[10] * delta.cos() * t6 * t7.sin();
-    ([1.0, 1.0, -t2, -t3], [-(lg[49] + t4 + rs[1] + t5 + lg[55] + p.g * p.MMS), -t10])
+    let t10 = w[8] * lg[57] + lg[9] * delta.sin() + rs[3] + w[8] * lg[51]
+        - (t1 + p.Lis) * (t4 + t5) - w[8] * lg[63] - lg[10] * delta.cos() * t6 * t7.sin()
+        - lg[49] * w[8] * t3 - w[8] * t2 * lg[55]
+        - w[3]
+            * ((phi_dd * p.Ims13 - t9 * p.Ims23) * t8
+                - (phi_dd * p.Ims23 + t9 * p.Ims13) * t6);
+    (
+        [1.0, 1.0, -t2, -t3],
+        [-(w[8] * lg[55] + t4 + rs[1] + t5 + lg[49] * w[8] + p.g * w[7] * p.MMS), -t10],
+    )
 }
 /// Reactions `reactions_global_5`.
 ///
@@ -3743,7 +3823,7 @@ pub fn reactions_global_4_system(
 /// columns are
 /// - `input_pins`: force along A.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 5.
+/// Source: `model-dsl/models/pump.bax:111`. Operations: 7.
 #[must_use]
 pub fn reactions_global_5_system(
     _p: &crate::Params,
@@ -3753,8 +3833,9 @@ pub fn reactions_global_5_system(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    w: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [-(lg[62] - lg[68] - lg[13])])
+    ([1.0], [-(lg[62] * w[8] - lg[13] - w[8] * lg[68])])
 }
 /// Reactions `reactions_global_6`.
 ///
@@ -3764,7 +3845,7 @@ pub fn reactions_global_5_system(
 /// columns are
 /// - `thrust_bearing`: force along A.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:98`. Operations: 7.
+/// Source: `model-dsl/models/pump.bax:98`. Operations: 10.
 #[must_use]
 pub fn reactions_global_6_system(
     _p: &crate::Params,
@@ -3774,8 +3855,9 @@ pub fn reactions_global_6_system(
     _sums: &[f64],
     lg: &[f64],
     rs: &[f64],
+    w: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [-(lg[50] + lg[56] + rs[2] - lg[62] - lg[8])])
+    ([1.0], [-(lg[50] * w[8] + rs[2] + lg[56] * w[8] - lg[62] * w[8] - lg[8])])
 }
 /// Reactions `reactions_global_7`.
 ///
@@ -3785,7 +3867,7 @@ pub fn reactions_global_6_system(
 /// columns are
 /// - `input_torque`: moment along A.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:98`. Operations: 28.
+/// Source: `model-dsl/models/pump.bax:98`. Operations: 32.
 #[must_use]
 pub fn reactions_global_7_system(
     p: &crate::Params,
@@ -3795,6 +3877,7 @@ pub fn reactions_global_7_system(
     _sums: &[f64],
     lg: &[f64],
     rs: &[f64],
+    w: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
     let phi = q.phi[0];
     let phi_dd = q.phi[2];
@@ -3805,8 +3888,9 @@ pub fn reactions_global_7_system(
     let t3 = phi.cos();
     let delta = (t0 * t2).atan2(t3);
     let t4 = delta.cos();
-    let t5 = lg[53] + rs[5] + lg[59] - (t4 * t3 * t2 + delta.sin() * t0) * lg[10]
-        - phi_dd * p.Ims33 - lg[9] * t4 * t1.sin() - lg[65];
+    let t5 = rs[5] + lg[53] * w[8] + w[8] * lg[59] - w[8] * lg[65]
+        - (t4 * t3 * t2 + delta.sin() * t0) * lg[10] - w[3] * phi_dd * p.Ims33
+        - lg[9] * t4 * t1.sin();
     ([1.0], [-t5])
 }
 /// Reactions `reactions_global_8`.
@@ -3817,7 +3901,7 @@ pub fn reactions_global_7_system(
 /// columns are
 /// - `yoke_pin_suction`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:239`. Operations: 21.
+/// Source: `model-dsl/models/pump.bax:239`. Operations: 26.
 #[must_use]
 pub fn reactions_global_8_system(
     _p: &crate::Params,
@@ -3827,12 +3911,13 @@ pub fn reactions_global_8_system(
     _sums: &[f64],
     lg: &[f64],
     rs: &[f64],
+    w: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
     let phi = q.phi[0];
     let t0 = phi.sin();
     let t1 = phi.cos();
-    let t2 = t0 * lg[34] + rs[12] + lg[108] + lg[32] * t0 + lg[102] - t1 * lg[33]
-        - lg[31] * t1 - lg[84] - lg[90] - lg[96];
+    let t2 = t0 * lg[34] + rs[12] + w[8] * lg[108] + w[8] * lg[102] + lg[32] * t0
+        - t1 * lg[33] - lg[31] * t1 - w[8] * lg[90] - lg[96] * w[8] - w[8] * lg[84];
     ([1.0], [-t2])
 }
 /// Reactions `reactions_global_9`.
@@ -3857,7 +3942,7 @@ pub fn reactions_global_8_system(
 /// - `link_pin_ram`: force along A.e3
 /// - `link_pin_yoke`: force along A.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:239`. Operations: 793.
+/// Source: `model-dsl/models/pump.bax:239`. Operations: 858.
 #[must_use]
 pub fn reactions_global_9_system(
     p: &crate::Params,
@@ -3867,6 +3952,7 @@ pub fn reactions_global_9_system(
     _sums: &[f64],
     lg: &[f64],
     rs: &[f64],
+    w: &[f64],
 ) -> ([f64; 24], [f64; 8]) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
@@ -3901,122 +3987,131 @@ pub fn reactions_global_9_system(
     let t23 = -(t10 + p.Ry + t11 + p.Lis - t15 * t22);
     let t24 = phi.sin();
     let t25 = -(t0 * lg[33] * t24);
-    let t26 = theta_d.powi(2);
-    let t27 = -lg[91];
-    let t28 = -lg[85];
-    let t29 = -lg[97];
-    let t30 = -p.zeta_2;
-    let zeta_k = std::f64::consts::PI + t30 - p.zeta_1;
-    let t31 = p.R3 - p.R4;
-    let t32 = phi_d.powi(2);
-    let t33 = t31.powi(2);
-    let t34 = p.R4 + p.R3;
-    let t35 = -(t32 * p.rho * t33 * t34);
+    let t26 = -(lg[91] * w[8]);
+    let t27 = p.theta_L.sin();
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let t36 = -p.p_case;
-    let PDg = p.PlossH + P_H + t36;
-    let t37 = t35 + 6.0 * p.R3 * PDg;
-    let t38 = p.R1 - p.R2;
-    let t39 = t38.powi(2);
-    let t40 = t39 * (p.R1 + p.R2) * t32 * p.rho;
-    let t41 = p.R1 + 2.0 * p.R2;
+    let t28 = -p.p_case;
+    let PDg = p.PlossH + P_H + t28;
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let PSg = P_L + t36 - p.PlossL;
-    let t42 = t35 + 6.0 * p.R3 * PSg;
-    let F_film = 0.08333333333333333 * zeta_k * t31 * t37
-        + 0.08333333333333333 * zeta_k * (t40 + 2.0 * t41 * PDg) * t38
-        + 0.08333333333333333 * zeta_k * t31 * t42
-        + 0.08333333333333333 * zeta_k * (t40 + 2.0 * t41 * PSg) * t38;
-    let t43 = p.theta_L.sin();
-    let t44 = phi.cos();
-    let t45 = -(t44 * t0 * lg[34]);
-    let t46 = -(lg[32] * t44 * t0);
+    let PSg = P_L + t28 - p.PlossL;
+    let t29 = -(lg[85] * w[8]);
+    let t30 = -(w[8] * lg[97]);
+    let t31 = phi.cos();
+    let t32 = -(t31 * t0 * lg[34]);
+    let t33 = -p.zeta_2;
+    let zeta_k = std::f64::consts::PI + t33 - p.zeta_1;
+    let t34 = p.R3 - p.R4;
+    let t35 = phi_d.powi(2);
+    let t36 = t34.powi(2);
+    let t37 = p.R4 + p.R3;
+    let t38 = -(t35 * p.rho * t36 * t37);
+    let t39 = t38 + 6.0 * p.R3 * PDg;
+    let t40 = p.R1 - p.R2;
+    let t41 = t40.powi(2);
+    let t42 = t41 * (p.R1 + p.R2) * t35 * p.rho;
+    let t43 = p.R1 + 2.0 * p.R2;
+    let t44 = t38 + 6.0 * p.R3 * PSg;
+    let F_film = 0.08333333333333333 * zeta_k * t34 * t39
+        + 0.08333333333333333 * zeta_k * (t42 + 2.0 * t43 * PDg) * t40
+        + 0.08333333333333333 * zeta_k * t34 * t44
+        + 0.08333333333333333 * zeta_k * (t42 + 2.0 * t43 * PSg) * t40;
+    let t45 = theta_d.powi(2);
+    let t46 = -(lg[32] * t31 * t0);
     let t47 = -(lg[31] * t0 * t24);
     let t48 = t6 * lg[35];
-    let t49 = t25 + t27 + t28 + t29 + lg[103] + lg[109] + p.g * p.Mvp + rs[13] + t45
-        + t46 + t47 + t48 - p.Mvp * (t26 * t6 * p.rvpz - t0 * p.rvpz * theta_dd)
-        - F_film * t6 - p.A_hose * t43 * PDg - p.A_hose * PSg * t43;
-    let t50 = p.theta_L.cos();
-    let t51 = -(t6 * lg[33] * t24);
-    let t52 = -lg[98];
-    let t53 = -(t6 * t44 * lg[34]);
-    let t54 = -(lg[35] * t0);
-    let t55 = -(lg[31] * t6 * t24);
-    let t56 = -lg[92];
-    let t57 = -(lg[32] * t6 * t44);
-    let t58 = -lg[86];
-    let t59 = p.A_hose * t50 * PDg + t51 + p.A_hose * PSg * t50 + lg[110] + F_film * t0
-        + t52 + lg[104] + t53 + t54 + rs[14] + t55 + t56 + t57 + t58
-        - (-(t26 * t0 * p.rvpz) - t6 * p.rvpz * theta_dd) * p.Mvp;
-    let t60 = t52 + t54;
-    let t61 = t9 - p.rB4toBz * t6;
-    let a_S = 0.5 * (std::f64::consts::PI + t30 + p.zeta_1);
-    let t62 = p.R1.powi(2);
-    let t63 = 3.0 * p.R2.powi(2);
-    let t64 = 2.0 * p.R1 * p.R2 + t62 + t63;
-    let t65 = t39 * t32 * p.rho * (4.0 * p.R1 * p.R2 + 3.0 * t62 + t63);
-    let t66 = p.R4 + 2.0 * p.R3;
-    let t67 = -(2.0 * (7.0 * p.R4 * p.R3 + 4.0 * p.R3.powi(2) + 4.0 * p.R4.powi(2)) * t32
-        * p.rho * t33);
-    let t68 = -(15.0 * t32 * p.rho * t33 * t34);
-    let t69 = 0.016666666666666666 * zeta_k * (5.0 * t64 * PDg + t65) * t38
-        + 0.08333333333333333 * zeta_k * (30.0 * p.R3 * t66 * PDg + t67) * t31 * t37
-            / (90.0 * p.R3 * PDg + t68);
-    let t70 = 0.016666666666666666 * zeta_k * (5.0 * t64 * PSg + t65) * t38
-        + 0.08333333333333333 * zeta_k * t31 * (t67 + 30.0 * p.R3 * PSg * t66) * t42
-            / (t68 + 90.0 * p.R3 * PSg) - t69;
-    let t71 = (0.5 * zeta_k).sin();
-    let t72 = 1.0 / zeta_k;
-    let M_film_1 = -(2.0 * a_S.cos() * t70 * t71 * t72);
-    let t73 = t25 + t27 + t45;
-    let t74 = t1 + p.Ry + p.rB3StoBz * t0 + p.Lis;
+    let t49 = t25 + t26 + t29 + t30 + w[8] * lg[109] + rs[13] + p.g * p.Mvp * w[7] + t32
+        + t46 + t47 + lg[103] * w[8] + t48 - p.A_hose * t27 * w[0] * PDg
+        - p.A_hose * PSg * t27 * w[0] - F_film * w[1] * t6
+        - p.Mvp * w[6] * (t45 * t6 * p.rvpz - t0 * p.rvpz * theta_dd);
+    let t50 = -(t6 * lg[33] * t24);
+    let t51 = p.theta_L.cos();
+    let t52 = -(w[8] * lg[86]);
+    let t53 = -(t6 * t31 * lg[34]);
+    let t54 = -(w[8] * lg[92]);
+    let t55 = -(lg[35] * t0);
+    let t56 = -(lg[98] * w[8]);
+    let t57 = -(lg[31] * t6 * t24);
+    let t58 = -(lg[32] * t6 * t31);
+    let t59 = t50 + lg[110] * w[8] + p.A_hose * t51 * w[0] * PDg + F_film * w[1] * t0
+        + p.A_hose * PSg * t51 * w[0] + t52 + t53 + t54 + t55 + t56 + rs[14] + t57 + t58
+        + w[8] * lg[104]
+        - (-(t45 * t0 * p.rvpz) - t6 * p.rvpz * theta_dd) * p.Mvp * w[6];
+    let t60 = t1 + p.Ry + p.rB3FtoBz * t0 + p.Lis;
+    let t61 = t29 + t46 + t47;
+    let t62 = t52 + t57 + t58;
+    let t63 = t9 - p.rB3FtoBz * t6;
+    let t64 = t55 + t56;
+    let t65 = t9 - p.rB4toBz * t6;
+    let a_S = 0.5 * (std::f64::consts::PI + t33 + p.zeta_1);
+    let t66 = p.R1.powi(2);
+    let t67 = 3.0 * p.R2.powi(2);
+    let t68 = 2.0 * p.R1 * p.R2 + t66 + t67;
+    let t69 = t41 * t35 * p.rho * (4.0 * p.R1 * p.R2 + 3.0 * t66 + t67);
+    let t70 = p.R4 + 2.0 * p.R3;
+    let t71 = -(2.0 * (7.0 * p.R4 * p.R3 + 4.0 * p.R3.powi(2) + 4.0 * p.R4.powi(2)) * t35
+        * p.rho * t36);
+    let t72 = -(15.0 * t35 * p.rho * t36 * t37);
+    let t73 = 0.016666666666666666 * zeta_k * (5.0 * t68 * PDg + t69) * t40
+        + 0.08333333333333333 * zeta_k * (30.0 * p.R3 * t70 * PDg + t71) * t34 * t39
+            / (90.0 * p.R3 * PDg + t72);
+    let t74 = 0.016666666666666666 * zeta_k * (5.0 * t68 * PSg + t69) * t40
+        + 0.08333333333333333 * zeta_k * t34 * (t71 + 30.0 * p.R3 * PSg * t70) * t44
+            / (t72 + 90.0 * p.R3 * PSg) - t73;
+    let t75 = (0.5 * zeta_k).sin();
+    let t76 = 1.0 / zeta_k;
+    let M_film_1 = -(2.0 * a_S.cos() * t74 * t75 * t76);
     let plate_2 = -(t6 * p.LYtoVP);
-    let t75 = t29 + t48;
-    let t76 = t1 + p.Ry + p.rB4toBz * t0 + p.Lis;
-    let t77 = t1 + p.Ry + p.rB3FtoBz * t0 + p.Lis;
-    let t78 = t28 + t46 + t47;
-    let t79 = t9 - p.rB3FtoBz * t6;
-    let t80 = t55 + t57 + t58;
-    let t81 = t51 + t53 + t56;
-    let t82 = t9 - t6 * p.rB3StoBz;
-    let t83 = rs[15] + lg[111] + t60 * t61 + p.A_hose * t50 * t6 * p.rvpz * PDg
-        + lg[110] * t6 * p.rvpz + F_film * (t1 + p.Ry + p.LYtoVP * t0 + p.Lis) * t6
-        + M_film_1 + p.A_hose * PSg * t50 * t6 * p.rvpz + F_film * t0 * (t9 + plate_2)
-        + p.A_hose * PSg * t43 * t2 + lg[104] * t6 * p.rvpz + lg[105] + t79 * t80
-        + t81 * t82 + p.A_hose * t43 * t2 * PDg - p.Ivp11 * theta_dd - lg[87]
-        - lg[109] * t2 - t73 * t74 - lg[103] * t2 - t75 * t76 - lg[93] - t77 * t78
-        - lg[99];
+    let t77 = t50 + t53 + t54;
+    let t78 = t9 - t6 * p.rB3StoBz;
+    let t79 = t1 + p.Ry + p.rB3StoBz * t0 + p.Lis;
+    let t80 = t25 + t26 + t32;
+    let t81 = t30 + t48;
+    let t82 = t1 + p.Ry + p.rB4toBz * t0 + p.Lis;
+    let t83 = rs[15] + lg[111] * w[8] + w[8] * lg[104] * t6 * p.rvpz + t62 * t63
+        + (p.A_hose * t51 * t6 * p.rvpz * PDg + p.A_hose * t27 * t2 * PDg) * w[0]
+        + t64 * t65
+        + w[1]
+            * (F_film * (t1 + p.Ry + p.LYtoVP * t0 + p.Lis) * t6 + M_film_1
+                + F_film * t0 * (t9 + plate_2)) + t77 * t78 + w[8] * lg[105]
+        + lg[110] * w[8] * t6 * p.rvpz
+        + w[0] * (p.A_hose * PSg * t51 * t6 * p.rvpz + p.A_hose * PSg * t27 * t2)
+        - t60 * t61 - p.Ivp11 * w[6] * theta_dd - w[8] * lg[99] - w[8] * lg[87]
+        - w[8] * lg[93] - lg[103] * w[8] * t2 - t79 * t80 - w[8] * lg[109] * t2
+        - t81 * t82;
     let t84 = t12 - p.r_hose;
-    let t85 = p.Ivp13 * theta_dd + p.Ivp12 * t26;
-    let t86 = p.Ivp12 * theta_dd - t26 * p.Ivp13;
-    let t87 = t12 + p.r_hose;
-    let t88 = lg[36] + lg[102];
+    let t85 = lg[32] * t24 - lg[31] * t31 - w[8] * lg[84];
     let u_S_1 = a_S.sin();
-    let M_film_2 = -(2.0 * t70 * t71 * t72 * t0 * u_S_1);
-    let t89 = t24 * lg[34] - t44 * lg[33] - lg[90];
-    let t90 = lg[32] * t24 - lg[31] * t44 - lg[84];
-    let t91 = (t44 * t0 * theta_d - phi_d * t6 * t24) * t0
-        - (-(phi_d * t0 * t24) - t6 * t44 * theta_d) * t6;
-    let t92 = t24.powi(2) * phi_d + (phi_d * t6 * t44 + t0 * t24 * theta_d) * t6 * t44
-        + t44 * t0 * (phi_d * t44 * t0 - t6 * t24 * theta_d);
-    let w_barrel = (t0 * t92 + t91 * t6 * t24 - t6 * t44 * t24 * theta_d) * t0
-        - t6 * (t91 * t0 * t24 - t6 * t92 - t44 * t0 * t24 * theta_d);
-    let t93 = p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4);
-    let t94 = 1.0 / p.h_leak;
-    let t95 = lg[106] + t2 * lg[108] + t2 * t88 + M_film_2 + t89 * t74 + t81 * p.rvpx
-        + t77 * t90 + lg[112] + p.rvpx * t60 + F_film * p.rvpx * t0 + rs[16]
-        + p.rvpx * t80 - p.A_hose * t50 * t84 * PDg - lg[88] - (t86 * t0 - t6 * t85)
-        - p.A_hose * PSg * t87 * t50 - lg[94] - lg[104] * t13 - lg[110] * t14
-        - 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t6 * t93 * t94 - lg[100]
-        - lg[96] * t76;
-    let M_film_3 = -(2.0 * t70 * t71 * t72 * t6 * u_S_1);
-    let t96 = lg[103] * t13 + lg[96] * t61
-        + 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t0 * t93 * t94
-        + F_film * p.rvpx * t6 + M_film_3 + lg[113] + lg[109] * t14 + rs[17] + lg[107]
-        - t6 * lg[108] * p.rvpz - p.rvpx * t78 - lg[89] - lg[95]
-        - p.A_hose * t43 * t84 * PDg - t82 * t89 - p.rvpx * t73 - t88 * t6 * p.rvpz
-        - lg[101] - t90 * t79 - t75 * p.rvpx - (t86 * t6 + t85 * t0)
-        - p.A_hose * PSg * t87 * t43;
+    let M_film_2 = -(2.0 * t74 * t75 * t76 * t0 * u_S_1);
+    let t86 = (t31 * t0 * theta_d - phi_d * t6 * t24) * t0
+        - (-(phi_d * t0 * t24) - t6 * t31 * theta_d) * t6;
+    let t87 = t24.powi(2) * phi_d + (phi_d * t6 * t31 + t0 * t24 * theta_d) * t6 * t31
+        + t31 * t0 * (phi_d * t31 * t0 - t6 * t24 * theta_d);
+    let w_barrel = (t0 * t87 + t86 * t6 * t24 - t6 * t31 * t24 * theta_d) * t0
+        - t6 * (t86 * t0 * t24 - t6 * t87 - t31 * t0 * t24 * theta_d);
+    let t88 = p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4);
+    let t89 = 1.0 / p.h_leak;
+    let t90 = t24 * lg[34] - t31 * lg[33] - w[8] * lg[90];
+    let t91 = p.Ivp13 * theta_dd + p.Ivp12 * t45;
+    let t92 = p.Ivp12 * theta_dd - t45 * p.Ivp13;
+    let t93 = w[8] * lg[102] + lg[36];
+    let t94 = t12 + p.r_hose;
+    let t95 = lg[106] * w[8] + t60 * t85 + t64 * p.rvpx + w[8] * t2 * lg[108]
+        + w[1]
+            * (M_film_2 + F_film * p.rvpx * t0
+                - 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t6 * t88 * t89)
+        + t90 * t79 + p.rvpx * t62 + lg[112] * w[8] + t77 * p.rvpx + rs[16] + t2 * t93
+        - p.A_hose * t51 * w[0] * t84 * PDg - lg[110] * w[8] * t14 - w[8] * lg[100]
+        - w[8] * lg[94] - (t92 * t0 - t6 * t91) * w[6] - w[8] * lg[104] * t13
+        - lg[96] * w[8] * t82 - w[8] * lg[88] - p.A_hose * PSg * t94 * t51 * w[0];
+    let M_film_3 = -(2.0 * t74 * t75 * t76 * t6 * u_S_1);
+    let t96 = w[1]
+        * (0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t0 * t88 * t89
+            + F_film * p.rvpx * t6 + M_film_3) + lg[103] * w[8] * t13
+        + lg[96] * w[8] * t65 + w[8] * lg[107] + w[8] * lg[109] * t14 + rs[17]
+        + w[8] * lg[113] - p.A_hose * t27 * w[0] * t84 * PDg - w[8] * lg[101]
+        - p.A_hose * PSg * t94 * t27 * w[0] - w[8] * t6 * lg[108] * p.rvpz - t61 * p.rvpx
+        - t6 * p.rvpz * t93 - p.rvpx * t80 - p.rvpx * t81 - lg[89] * w[8] - t78 * t90
+        - w[8] * lg[95] - t85 * t63 - w[6] * (t92 * t6 + t91 * t0);
     let t97 = 1.0 / p.Lac.powi(2);
     let t98 = 1.0 - t18.powi(2) * t97;
     let t99 = 1.0 / t98.sqrt();
@@ -4026,16 +4121,18 @@ pub fn reactions_global_9_system(
     let t103 = p.L3.powi(2);
     let t104 = 1.0 / p.Lac.powi(3);
     let t105 = 1.0 / (t98 * t98.sqrt());
-    let t106 = t99 * t16 * t15 * t100 * p.L3 * t22 * theta_dd + t26 * t4 * t0 * p.L3
-        + t26 * t6 * t7 * p.L3 + t6 * t4 * p.L3 * theta_dd - t0 * t7 * p.L3 * theta_dd
-        - t101 * t102 * t26 * t15 * t20 * t103 * t97
-        - t99 * t26 * t16 * t15 * t17 * p.L3 * t22
-        - t101 * t104 * t26 * t15 * t18 * t22 * t105 * t103;
-    let t107 = t101 * t102 * t26 * t15 * t22 * t103 * t97
-        + t99 * t16 * t15 * t100 * t20 * p.L3 * theta_dd + t26 * t6 * t4 * p.L3
-        - t6 * t7 * p.L3 * theta_dd - t99 * t26 * t16 * t15 * t17 * t20 * p.L3
-        - t26 * t0 * t7 * p.L3 - t101 * t104 * t26 * t15 * t18 * t20 * t105 * t103
+    let t106 = t99 * t16 * t15 * t100 * p.L3 * t22 * theta_dd + t45 * t4 * t0 * p.L3
+        + t45 * t6 * t7 * p.L3 + t6 * t4 * p.L3 * theta_dd - t0 * t7 * p.L3 * theta_dd
+        - t101 * t102 * t45 * t15 * t20 * t103 * t97
+        - t99 * t45 * t16 * t15 * t17 * p.L3 * t22
+        - t101 * t104 * t45 * t15 * t18 * t22 * t105 * t103;
+    let t107 = t101 * t102 * t45 * t15 * t22 * t103 * t97
+        + t99 * t16 * t15 * t100 * t20 * p.L3 * theta_dd + t45 * t6 * t4 * p.L3
+        - t6 * t7 * p.L3 * theta_dd - t99 * t45 * t16 * t15 * t17 * t20 * p.L3
+        - t45 * t0 * t7 * p.L3 - t101 * t104 * t45 * t15 * t18 * t20 * t105 * t103
         - t4 * t0 * p.L3 * theta_dd;
+    let t108 = (t99 * t16 * t100 * p.L3 * theta_dd - t99 * t45 * t16 * t17 * p.L3
+        - t101 * t104 * t45 * t18 * t105 * t103) * w[6] * p.IAC11;
     (
         [
             1.0,
@@ -4069,10 +4166,9 @@ pub fn reactions_global_9_system(
             -t83,
             -t95,
             -t96,
-            -(p.g * p.MAC - p.MAC * t106),
-            t107 * p.MAC,
-            (t99 * t16 * t100 * p.L3 * theta_dd - t99 * t26 * t16 * t17 * p.L3
-                - t101 * t104 * t26 * t18 * t105 * t103) * p.IAC11,
+            -(p.g * p.MAC * w[7] - w[6] * p.MAC * t106),
+            t107 * w[6] * p.MAC,
+            t108,
         ],
     )
 }
@@ -4086,7 +4182,7 @@ pub fn reactions_global_9_system(
 /// - `ram_force`: force along u_ram
 /// - `ram_bore`: force along [0, cos(eps), -sin(eps)].
 ///
-/// Source: `model-dsl/models/pump.bax:281`. Operations: 131.
+/// Source: `model-dsl/models/pump.bax:281`. Operations: 134.
 #[must_use]
 pub fn reactions_global_10_system(
     p: &crate::Params,
@@ -4096,6 +4192,7 @@ pub fn reactions_global_10_system(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    w: &[f64],
 ) -> ([f64; 4], [f64; 2]) {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
@@ -4134,7 +4231,10 @@ pub fn reactions_global_10_system(
         - t3 * t14 * t15 * p.L3 - t18 * t14 * p.L3 * theta_dd;
     (
         [u_ram_2, t0, u_ram_3, u_ram_2],
-        [-(p.g * p.MRAM - lg[43] - t20 * p.MRAM), -(-lg[44] - p.MRAM * t21)],
+        [
+            -(p.g * p.MRAM * w[7] - lg[43] - t20 * p.MRAM * w[6]),
+            -(-lg[44] - p.MRAM * w[6] * t21),
+        ],
     )
 }
 /// Reactions `reactions_global_11`.
@@ -4155,6 +4255,7 @@ pub fn reactions_global_11_system(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
     let theta = q.theta[0];
     let t0 = p.eps.cos();
@@ -4197,6 +4298,7 @@ pub fn friction_i(
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
+    _w: &[f64],
     i: usize,
 ) -> [f64; 18] {
     let phi = q.phi[0];
@@ -4374,6 +4476,7 @@ pub fn friction_global(
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
+    _w: &[f64],
 ) -> [f64; 66] {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
@@ -4939,6 +5042,7 @@ pub fn reactions_i(
         v.ext_own,
         v.ext_global,
         lam,
+        v.sources,
         i,
     );
     let x = crate::reactions_i_0(&e, &rhs)?;
@@ -4957,6 +5061,7 @@ pub fn reactions_i(
         v.ext_own,
         v.ext_global,
         lam,
+        v.sources,
         i,
     );
     let x = crate::reactions_i_1(&e, &rhs)?;
@@ -4969,6 +5074,7 @@ pub fn reactions_i(
         v.ext_own,
         v.ext_global,
         lam,
+        v.sources,
         i,
     );
     let x = crate::reactions_i_2(&e, &rhs)?;
@@ -4981,6 +5087,7 @@ pub fn reactions_i(
         v.ext_own,
         v.ext_global,
         lam,
+        v.sources,
         i,
     );
     let x = crate::reactions_i_3(&e, &rhs)?;
@@ -4993,6 +5100,7 @@ pub fn reactions_i(
         v.ext_own,
         v.ext_global,
         lam,
+        v.sources,
         i,
     );
     let x = crate::reactions_i_4(&e, &rhs)?;
@@ -5005,6 +5113,7 @@ pub fn reactions_i(
         v.ext_own,
         v.ext_global,
         lam,
+        v.sources,
         i,
     );
     let x = crate::reactions_i_5(&e, &rhs)?;
@@ -5017,6 +5126,7 @@ pub fn reactions_i(
         v.ext_own,
         v.ext_global,
         lam,
+        v.sources,
         i,
     );
     let x = crate::reactions_i_6(&e, &rhs)?;
@@ -5029,6 +5139,7 @@ pub fn reactions_i(
         v.ext_own,
         v.ext_global,
         lam,
+        v.sources,
         i,
     );
     let x = crate::reactions_i_7(&e, &rhs)?;
@@ -5041,6 +5152,7 @@ pub fn reactions_i(
         v.ext_own,
         v.ext_global,
         lam,
+        v.sources,
         i,
     );
     let x = crate::reactions_i_8(&e, &rhs)?;
@@ -5053,6 +5165,7 @@ pub fn reactions_i(
         v.ext_own,
         v.ext_global,
         lam,
+        v.sources,
         i,
     );
     let x = crate::reactions_i_9(&e, &rhs)?;
@@ -5065,6 +5178,7 @@ pub fn reactions_i(
         v.ext_own,
         v.ext_global,
         lam,
+        v.sources,
         i,
     );
     let x = crate::reactions_i_10(&e, &rhs)?;
@@ -5077,6 +5191,7 @@ pub fn reactions_i(
         v.ext_own,
         v.ext_global,
         lam,
+        v.sources,
         i,
     );
     let x = crate::reactions_i_11(&e, &rhs)?;
@@ -6373,6 +6488,7 @@ pub fn reactions_global(
         v.sums,
         lam,
         v.lam_sums,
+        v.sources,
     );
     let x = crate::reactions_global_0(&e, &rhs)?;
     lam[10] = x[0];
@@ -6410,6 +6526,7 @@ pub fn reactions_global(
         v.sums,
         lam,
         v.lam_sums,
+        v.sources,
     );
     let x = crate::reactions_global_1(&e, &rhs)?;
     lam[6] = x[0];
@@ -6421,6 +6538,7 @@ pub fn reactions_global(
         v.sums,
         lam,
         v.lam_sums,
+        v.sources,
     );
     let x = crate::reactions_global_2(&e, &rhs)?;
     lam[2] = x[0];
@@ -6433,6 +6551,7 @@ pub fn reactions_global(
         v.sums,
         lam,
         v.lam_sums,
+        v.sources,
     );
     let x = crate::reactions_global_3(&e, &rhs)?;
     lam[7] = x[0];
@@ -6444,6 +6563,7 @@ pub fn reactions_global(
         v.sums,
         lam,
         v.lam_sums,
+        v.sources,
     );
     let x = crate::reactions_global_4(&e, &rhs)?;
     lam[3] = x[0];
@@ -6456,6 +6576,7 @@ pub fn reactions_global(
         v.sums,
         lam,
         v.lam_sums,
+        v.sources,
     );
     let x = crate::reactions_global_5(&e, &rhs)?;
     lam[8] = x[0];
@@ -6467,6 +6588,7 @@ pub fn reactions_global(
         v.sums,
         lam,
         v.lam_sums,
+        v.sources,
     );
     let x = crate::reactions_global_6(&e, &rhs)?;
     lam[4] = x[0];
@@ -6478,6 +6600,7 @@ pub fn reactions_global(
         v.sums,
         lam,
         v.lam_sums,
+        v.sources,
     );
     let x = crate::reactions_global_7(&e, &rhs)?;
     lam[5] = x[0];
@@ -6489,6 +6612,7 @@ pub fn reactions_global(
         v.sums,
         lam,
         v.lam_sums,
+        v.sources,
     );
     let x = crate::reactions_global_8(&e, &rhs)?;
     lam[36] = x[0];
@@ -6500,6 +6624,7 @@ pub fn reactions_global(
         v.sums,
         lam,
         v.lam_sums,
+        v.sources,
     );
     let x = crate::reactions_global_9(&e, &rhs)?;
     lam[37] = x[0];
@@ -6518,6 +6643,7 @@ pub fn reactions_global(
         v.sums,
         lam,
         v.lam_sums,
+        v.sources,
     );
     let x = crate::reactions_global_10(&e, &rhs)?;
     lam[47] = x[0];
@@ -6530,6 +6656,7 @@ pub fn reactions_global(
         v.sums,
         lam,
         v.lam_sums,
+        v.sources,
     );
     let x = crate::reactions_global_11(&e, &rhs)?;
     lam[46] = x[0];

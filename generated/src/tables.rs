@@ -128,6 +128,14 @@ pub struct LoadValue {
     pub force: [f64; 3],
     pub moment: [f64; 3],
 }
+/// A group of the reaction solve's terms (`source` in the model), whose
+/// share of every reaction is the solve with only its terms.
+#[derive(Clone, Copy, Debug)]
+pub struct SourceInfo {
+    pub name: &'static str,
+    pub source: &'static str,
+    pub doc: &'static str,
+}
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum OutputValue {
     Scalar(f64),
@@ -664,6 +672,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.ext_own,
                 v.ext_global,
                 v.lam_own,
+                v.sources,
                 i,
             );
             LoadValue { at, force, moment }
@@ -684,6 +693,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             );
             LoadValue { at, force, moment }
         },
@@ -703,6 +713,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             );
             LoadValue { at, force, moment }
         },
@@ -722,6 +733,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             );
             LoadValue { at, force, moment }
         },
@@ -741,6 +753,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             );
             LoadValue { at, force, moment }
         },
@@ -760,6 +773,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.ext_own,
                 v.ext_global,
                 v.lam_own,
+                v.sources,
                 i,
             );
             LoadValue { at, force, moment }
@@ -780,6 +794,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.ext_own,
                 v.ext_global,
                 v.lam_own,
+                v.sources,
                 i,
             );
             LoadValue { at, force, moment }
@@ -800,6 +815,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.ext_own,
                 v.ext_global,
                 v.lam_own,
+                v.sources,
                 i,
             );
             LoadValue { at, force, moment }
@@ -820,6 +836,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.ext_own,
                 v.ext_global,
                 v.lam_own,
+                v.sources,
                 i,
             );
             LoadValue { at, force, moment }
@@ -840,6 +857,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.ext_own,
                 v.ext_global,
                 v.lam_own,
+                v.sources,
                 i,
             );
             LoadValue { at, force, moment }
@@ -860,10 +878,61 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.ext_own,
                 v.ext_global,
                 v.lam_own,
+                v.sources,
                 i,
             );
             LoadValue { at, force, moment }
         },
+    },
+];
+/// How many sources the reaction solve's terms are split into.
+pub const N_SOURCES: usize = 9;
+/// The sources, in the order of [`Vars::sources`].
+pub static SOURCES: [SourceInfo; N_SOURCES] = [
+    SourceInfo {
+        name: "pressure",
+        source: "model-dsl/models/pump.bax:765",
+        doc: "the cylinders' and the kidneys' pressure on pistons, oil, valve plate, barrel and hoses",
+    },
+    SourceInfo {
+        name: "film",
+        source: "model-dsl/models/pump.bax:766",
+        doc: "the valve plate's oil film: the lands' force and the drag",
+    },
+    SourceInfo {
+        name: "pistons_and_rods",
+        source: "model-dsl/models/pump.bax:767",
+        doc: "the inertia of the pistons and the connecting rods",
+    },
+    SourceInfo {
+        name: "cv_joint",
+        source: "model-dsl/models/pump.bax:768",
+        doc: "the inertia of the main shaft and the CV joint",
+    },
+    SourceInfo {
+        name: "barrel",
+        source: "model-dsl/models/pump.bax:769",
+        doc: "the inertia of the barrel and output shaft",
+    },
+    SourceInfo {
+        name: "oil",
+        source: "model-dsl/models/pump.bax:770",
+        doc: "the momentum of the cylinders' oil",
+    },
+    SourceInfo {
+        name: "displacement",
+        source: "model-dsl/models/pump.bax:771",
+        doc: "the inertia of the yoke, the actuating link and the ram",
+    },
+    SourceInfo {
+        name: "weight",
+        source: "model-dsl/models/pump.bax:772",
+        doc: "the weights of every part",
+    },
+    SourceInfo {
+        name: "friction",
+        source: "model-dsl/models/pump.bax:773",
+        doc: "the friction of every joint",
     },
 ];
 /// Every output of the model.
@@ -947,6 +1016,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.ext_own,
                 v.ext_global,
                 v.lam_own,
+                v.sources,
                 i,
             ),
         ),
@@ -967,6 +1037,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.ext_own,
                 v.ext_global,
                 v.lam_own,
+                v.sources,
                 i,
             ),
         ),
@@ -987,6 +1058,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.ext_own,
                 v.ext_global,
                 v.lam_own,
+                v.sources,
                 i,
             ),
         ),
@@ -1007,6 +1079,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1026,6 +1099,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1045,6 +1119,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1064,6 +1139,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1083,6 +1159,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1102,6 +1179,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1121,6 +1199,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1149,6 +1228,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1168,6 +1248,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1187,6 +1268,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1206,6 +1288,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1225,6 +1308,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1244,6 +1328,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1263,6 +1348,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1282,6 +1368,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1301,6 +1388,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1320,6 +1408,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1339,6 +1428,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1358,6 +1448,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1377,6 +1468,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1396,6 +1488,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1415,6 +1508,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1434,6 +1528,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1453,6 +1548,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1472,6 +1568,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1491,6 +1588,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1510,6 +1608,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1529,6 +1628,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
                 v.sums,
                 v.lam_global,
                 v.lam_sums,
+                v.sources,
             ),
         ),
     },
@@ -1754,6 +1854,9 @@ pub struct Vars<'a> {
     pub lam_own: &'a [f64],
     pub lam_global: &'a [f64],
     pub lam_sums: &'a [f64],
+    /// The weight of each source's terms in the reaction solve: all ones
+    /// for the whole solve, one 1 for a source's contribution.
+    pub sources: &'a [f64],
 }
 impl Vars<'_> {
     /// No hydraulics: what kinematic functions read.
@@ -1766,6 +1869,7 @@ impl Vars<'_> {
         lam_own: &[],
         lam_global: &[],
         lam_sums: &[],
+        sources: &[1.0; N_SOURCES],
     };
 }
 #[derive(Clone, Copy, Debug)]
@@ -1918,6 +2022,7 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
                         v.ext_own,
                         v.ext_global,
                         v.lam_own,
+                        v.sources,
                         i,
                     ),
                 )
@@ -1931,6 +2036,7 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
                 v.ext_own,
                 v.ext_global,
                 v.lam_own,
+                v.sources,
                 i,
             );
             rates.copy_from_slice(&r);
@@ -1945,6 +2051,7 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
                 v.ext_own,
                 v.ext_global,
                 v.lam_own,
+                v.sources,
                 i,
             );
             copy_rows(&a, out.rates_own);
@@ -1972,6 +2079,7 @@ pub static GLOBAL_SYSTEM: Option<GlobalSystem> = Some(GlobalSystem {
                     v.sums,
                     v.lam_global,
                     v.lam_sums,
+                    v.sources,
                 ),
             )
     },
@@ -1986,6 +2094,7 @@ pub static GLOBAL_SYSTEM: Option<GlobalSystem> = Some(GlobalSystem {
                     v.sums,
                     v.lam_global,
                     v.lam_sums,
+                    v.sources,
                 ),
             )
     },
@@ -1998,6 +2107,7 @@ pub static GLOBAL_SYSTEM: Option<GlobalSystem> = Some(GlobalSystem {
             v.sums,
             v.lam_global,
             v.lam_sums,
+            v.sources,
         );
         copy_rows(&a, states);
         copy_rows(&b, sums);
@@ -2695,6 +2805,7 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
                         v.ext_own,
                         v.ext_global,
                         v.lam_own,
+                        v.sources,
                         i,
                     ),
                 )
@@ -2716,6 +2827,7 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
                         v.ext_own,
                         v.ext_global,
                         v.lam_own,
+                        v.sources,
                         i,
                     ),
                 )
@@ -2742,6 +2854,7 @@ pub static GLOBAL_REACTIONS: Option<GlobalReactions> = Some(GlobalReactions {
                     v.sums,
                     v.lam_global,
                     v.lam_sums,
+                    v.sources,
                 ),
             )
     },

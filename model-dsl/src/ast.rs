@@ -14,6 +14,13 @@ pub struct File {
     pub items: Vec<Item>,
 }
 
+/// A member of a `source`: `NAME` or `NAME(ARG)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SourceMember {
+    pub name: Ident,
+    pub arg: Option<Ident>,
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Item {
     pub kind: ItemKind,
@@ -106,6 +113,13 @@ pub enum ItemKind {
     },
     /// `gravity = G`, the acceleration of gravity in frame A.
     Gravity { value: Expr },
+    /// `source NAME: MEMBER, ...`: a group of the terms the reaction solve balances,
+    /// whose share of every reaction is reported on its own (a contribution). A
+    /// member is a load's name, `inertia(BODY)`, `weight` or `friction`.
+    Source {
+        name: Ident,
+        members: Vec<SourceMember>,
+    },
     /// `output NAME[: UNIT] = EXPR`
     Output {
         name: Ident,

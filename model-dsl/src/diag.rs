@@ -37,6 +37,9 @@ pub enum Code {
     /// Joints whose reactions the bodies' equations do not determine: more equations
     /// than reaction components, fewer, or a structurally singular system.
     Reactions,
+    /// Sources that do not partition the reaction solve's terms: a term in none, or
+    /// in two.
+    Sources,
 }
 
 impl Code {
@@ -55,6 +58,7 @@ impl Code {
             Code::Lowering => "E0011",
             Code::Bound => "E0012",
             Code::Reactions => "E0013",
+            Code::Sources => "E0014",
         }
     }
 }

@@ -36,6 +36,9 @@ pub struct Model {
     pub assumptions: Vec<Assume>,
     pub loads: Vec<Load>,
     pub gravity: Option<Expr>,
+    /// The groups the reaction solve's terms are split into for contributions;
+    /// empty, or a partition of every load, inertia, the weights and the friction.
+    pub sources: Vec<SourceGroup>,
     pub outputs: Vec<Output>,
     pub closures: Vec<Closure>,
     pub requires: Vec<Require>,
@@ -188,6 +191,23 @@ pub struct Assume {
     pub force: Vec<usize>,
     /// Axes whose moment balance is left out.
     pub moment: Vec<usize>,
+    pub doc: Option<String>,
+    pub span: Span,
+}
+
+/// A group of the terms the reaction solve balances: since the solve is linear in
+/// them, each group's share of every reaction is a solve with only that group.
+#[derive(Clone, Debug)]
+pub struct SourceGroup {
+    pub name: String,
+    /// Indices into [`Model::loads`].
+    pub loads: Vec<usize>,
+    /// Bodies whose inertia (−m·a and −dH/dt) is in the group.
+    pub inertia: Vec<BodyId>,
+    /// Whether the weights of every body are.
+    pub weight: bool,
+    /// Whether the friction of every joint is.
+    pub friction: bool,
     pub doc: Option<String>,
     pub span: Span,
 }

@@ -28,7 +28,7 @@ pub fn parse_expression(text: &str) -> Result<Expr, Diagnostic> {
 }
 
 /// The declaration keywords, for error messages.
-const ITEM_KEYWORDS: &str = "`param`, `derived`, `coord`, `state`, `extern`, `let`, `frame`, `body`, `joint`, `assume`, `load`, `gravity`, `output`, `closure`, `require` or `for`";
+const ITEM_KEYWORDS: &str = "`param`, `derived`, `coord`, `state`, `extern`, `let`, `frame`, `body`, `joint`, `assume`, `load`, `gravity`, `source`, `output`, `closure`, `require` or `for`";
 
 struct Parser {
     tokens: Vec<Token>,
@@ -314,6 +314,27 @@ impl Parser {
                 ItemKind::Gravity {
                     value: self.expr()?,
                 }
+            }
+            "source" => {
+                self.bump();
+                let name = self.ident("a source name")?;
+                self.expect(Tok::Colon, "`:` and the source's members")?;
+                let mut members = Vec::new();
+                loop {
+                    let name = self.ident("a load, `inertia(BODY)`, `weight` or `friction`")?;
+                    let arg = if self.eat(&Tok::LParen) {
+                        let arg = self.ident("a body name")?;
+                        self.expect(Tok::RParen, "`)`")?;
+                        Some(arg)
+                    } else {
+                        None
+                    };
+                    members.push(SourceMember { name, arg });
+                    if !self.eat(&Tok::Comma) {
+                        break;
+                    }
+                }
+                ItemKind::Source { name, members }
             }
             "output" => {
                 self.bump();
@@ -792,6 +813,7 @@ pub fn is_reserved(name: &str) -> bool {
             | "ignores"
             | "drives"
             | "gravity"
+            | "source"
             | "output"
             | "closure"
             | "require"

@@ -181,6 +181,16 @@ fn print_item(out: &mut String, item: &Item, indent: usize) {
             print_fields(out, fields, &pad);
         }
         ItemKind::Gravity { value } => write!(out, "gravity = {}", expr_text(value)).unwrap(),
+        ItemKind::Source { name, members } => {
+            let members: Vec<String> = members
+                .iter()
+                .map(|m| match &m.arg {
+                    Some(a) => format!("{}({})", m.name.name, a.name),
+                    None => m.name.name.clone(),
+                })
+                .collect();
+            write!(out, "source {}: {}", name.name, members.join(", ")).unwrap();
+        }
         ItemKind::Output { name, unit, value } => {
             write!(out, "output {}", name.name).unwrap();
             if let Some(u) = unit {

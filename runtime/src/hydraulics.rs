@@ -562,6 +562,55 @@ impl<'a> System<'a> {
         })
     }
 
+    /// Each source's share ([`Snapshot::shares`]) of the global scalar outputs
+    /// `outputs` (indices into [`generated::OUTPUTS`]) at `(t, x)`: `[source][k]`.
+    /// The outputs must be linear in the reactions (a case force, say) for the
+    /// shares to add up to the output.
+    ///
+    /// # Errors
+    /// As [`System::outputs`].
+    pub fn shares(&self, t: f64, x: &[f64], outputs: &[usize]) -> Result<Vec<Vec<f64>>, Error> {
+        let at = self.at_full(t);
+        let xg = &x[self.global_offset..];
+        let sums = self.sums(&at, x, |_, _| {});
+        let lam = self.solve_reactions(&at, x, &sums)?;
+        let snapshot = self.snapshot(&at, x, &sums)?;
+        let shares = snapshot.shares(&lam).map_err(|e| {
+            Error::Reactions(Box::new(ReactionsFailed {
+                time: t,
+                state: crate::params::describe(&at.q, None),
+                source: e.into(),
+            }))
+        })?;
+        let mut weights = vec![0.0; generated::N_SOURCES];
+        Ok(shares
+            .iter()
+            .enumerate()
+            .map(|(k, share)| {
+                weights.iter_mut().for_each(|w| *w = 0.0);
+                weights[k] = 1.0;
+                let v = Vars {
+                    global: xg,
+                    ext_global: &at.global,
+                    sums: &sums,
+                    lam_global: &share.global,
+                    lam_sums: &share.sums,
+                    sources: &weights,
+                    ..Vars::EMPTY
+                };
+                outputs
+                    .iter()
+                    .map(
+                        |&o| match (generated::OUTPUTS[o].eval)(self.p, &at.q, &v, 0) {
+                            generated::OutputValue::Scalar(x) => x,
+                            _ => f64::NAN,
+                        },
+                    )
+                    .collect()
+            })
+            .collect())
+    }
+
     /// Every dynamic output and every global scalar output at `(t, x)`, with the
     /// coordinates, in the order of the outputs table (a family output once per
     /// member).

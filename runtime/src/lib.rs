@@ -16,8 +16,12 @@
 //! - [`reactions::Snapshot`]: the generated reaction solve at one instant, and every
 //!   body's balance and the whole assembly's rebuilt from the tables to check it;
 //!   [`hydraulics::System::reactions`] along a run.
+//! - [`spectrum`]: calibrated spectra and shaft-order harmonics over whole
+//!   revolutions; [`contributions::Contributions`]: each case channel's harmonics
+//!   split into the model's sources.
 //! - [`error::Error`]: what can go wrong, with where and at which state.
 
+pub mod contributions;
 pub mod drive;
 pub mod error;
 pub mod hydraulics;

@@ -2,7 +2,8 @@
 
 use bentaxis::simulate::{Method, Options, Start};
 use bentaxis::{
-    Error, hydraulics, kinematics, output, params, report, simulate, spectrum, summary,
+    Error, contributions, hydraulics, kinematics, output, params, report, simulate, spectrum,
+    summary,
 };
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -86,6 +87,10 @@ enum Command {
         /// Revolutions left out of the spectra at the start (the start-up transient).
         #[arg(long, default_value_t = 1)]
         skip_revolutions: usize,
+        /// Split each case force's harmonics into the model's sources
+        /// (contributions.csv): one more reaction solve per source and sample.
+        #[arg(long, value_enum, default_value_t = Switch::On)]
+        contributions: Switch,
     },
 }
 
@@ -156,6 +161,14 @@ fn simulate_command(
     let run = run?;
     let mut summary = summary::summarize(&run, p, opts, duration, rate)?;
     summary["harmonics"] = summary::harmonics_json(&run, analysis)?;
+    if opts.contributions {
+        use contributions::Contributions;
+        let split = Contributions::of(&run, analysis);
+        summary["contributions"] = Contributions::json(split.as_ref(), &run, opts.friction);
+        output::write_to(Some(&out.join("contributions.csv")), |w| {
+            Contributions::write_csv(split.as_ref(), &run, w)
+        })?;
+    }
     output::write_to(Some(&out.join("timeseries.csv")), |w| {
         summary::write_timeseries(&run, w)
     })?;
@@ -211,6 +224,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             friction,
             window,
             skip_revolutions,
+            contributions,
         } => {
             let drives = kinematics::Drives::parse(&speed_rpm, &yoke_deg)?;
             let p = params::load(params.as_deref())?;
@@ -227,6 +241,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     StartArg::Periodic => Start::Periodic,
                 },
                 friction: friction == Switch::On,
+                contributions: contributions == Switch::On,
                 ..Options::default()
             };
             let analysis = summary::Analysis {

@@ -9,8 +9,8 @@
 //! solved components, so they check the solve rather than repeat it.
 
 use generated::{
-    BODIES, Coords, FAMILY_REACTIONS, GLOBAL_REACTIONS, JOINTS, LOADS, Params, REACTIONS, Singular,
-    Vars,
+    BODIES, Coords, FAMILY_REACTIONS, GLOBAL_REACTIONS, JOINTS, LOADS, N_SOURCES, Params,
+    REACTIONS, Singular, Vars,
 };
 
 /// One family member's hydraulic variables.
@@ -338,12 +338,50 @@ impl<'a> Snapshot<'a> {
         })
     }
 
+    /// Each source's share of the reactions `total` (a solve of this snapshot): the
+    /// blocks solved with only that source's terms, in the order of
+    /// [`generated::SOURCES`]. The solve is linear in the terms for given friction,
+    /// so with the friction in `total`'s slices held, the shares add up to `total`;
+    /// the `friction` source's share is the response to that friction.
+    ///
+    /// # Errors
+    /// A block whose pivot vanishes (it would have in `total`'s solve too).
+    pub fn shares(&self, total: &Solved) -> Result<Vec<Solved>, Singular> {
+        (0..N_SOURCES)
+            .map(|k| {
+                let mut weights = [0.0; N_SOURCES];
+                weights[k] = 1.0;
+                // The reactions start from zero: a block's right-hand side is its
+                // rows at the slice's values, less its unknowns' part, and starting
+                // from `total` would leave its round-off in the share.
+                let mut s = total.clone();
+                for ((fr, _), (_, _, lam)) in self.family_members().zip(&mut s.family) {
+                    lam[..fr.reactions.len()].iter_mut().for_each(|x| *x = 0.0);
+                }
+                let gr = GLOBAL_REACTIONS.expect("a model with joints");
+                s.global[..gr.reactions.len()]
+                    .iter_mut()
+                    .for_each(|x| *x = 0.0);
+                self.solve_weighted(&mut s, &weights)?;
+                Ok(s)
+            })
+            .collect()
+    }
+
     /// One pass of the blocks, with the friction in the slices.
     fn solve_once(&self, s: &mut Solved) -> Result<(), Singular> {
+        self.solve_weighted(s, Vars::EMPTY.sources)
+    }
+
+    /// One pass of the blocks with each source's terms scaled by its weight.
+    fn solve_weighted(&self, s: &mut Solved, weights: &[f64]) -> Result<(), Singular> {
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
         s.sums.iter_mut().for_each(|x| *x = 0.0);
         for ((fr, m), (_, _, lam)) in self.family_members().zip(&mut s.family) {
-            let v = self.member_vars(m);
+            let v = Vars {
+                sources: weights,
+                ..self.member_vars(m)
+            };
             (fr.solve)(self.p, &self.q, &v, m.index, lam)?;
             let mut terms = vec![0.0; fr.n_sums];
             let v = Vars { lam_own: lam, ..v };
@@ -357,6 +395,7 @@ impl<'a> Snapshot<'a> {
             ext_global: self.ext_global,
             sums: self.sums,
             lam_sums: &s.sums,
+            sources: weights,
             ..Vars::EMPTY
         };
         (gr.solve)(self.p, &self.q, &v, &mut s.global)

@@ -55,6 +55,10 @@ pub struct Options {
     pub max_steps: usize,
     /// Whether the joints' friction acts (off: the seed's simplification, 4.3).
     pub friction: bool,
+    /// Whether each source's share of the case channels
+    /// ([`crate::summary::REACTION_CHANNELS`]) is recorded at every sample
+    /// ([`crate::hydraulics::System::shares`]).
+    pub contributions: bool,
 }
 
 impl Default for Options {
@@ -65,6 +69,7 @@ impl Default for Options {
             start: Start::Seed,
             max_steps: 2_000_000,
             friction: true,
+            contributions: false,
         }
     }
 }
@@ -110,6 +115,10 @@ pub struct Run {
     pub constraint_power: Vec<f64>,
     /// The solves the friction's fixed point took at each sample.
     pub friction_iterations: Vec<usize>,
+    /// `shares[sample][source][k]`: each source's share of case channel `k`
+    /// ([`crate::summary::REACTION_CHANNELS`]), in the order of
+    /// [`generated::SOURCES`]; empty unless [`Options::contributions`].
+    pub shares: Vec<Vec<Vec<f64>>>,
 }
 
 impl Run {
@@ -466,6 +475,11 @@ pub fn simulate(
     let mut friction_power = Vec::new();
     let mut constraint_power = Vec::new();
     let mut friction_iterations = Vec::new();
+    let mut shares = Vec::new();
+    let share_outputs: Vec<usize> = crate::summary::REACTION_CHANNELS
+        .iter()
+        .filter_map(|name| OUTPUTS.iter().position(|o| o.name == *name))
+        .collect();
     let (last_state, mut stats) = integrate(&sys, &x0, duration, rate, opts, progress, |t, x| {
         if first_state.is_empty() {
             first_state = x.to_vec();
@@ -476,6 +490,9 @@ pub fn simulate(
         friction_power.push(o.friction_power);
         constraint_power.push(o.constraint_power);
         friction_iterations.push(o.iterations);
+        if opts.contributions {
+            shares.push(sys.shares(t, x, &share_outputs)?);
+        }
         let row: Vec<f64> = outs.iter().map(|(_, _, v)| scalar(v)).collect();
         if let Some(bad) = row.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFinite(Box::new(crate::error::NonFinite {
@@ -504,5 +521,6 @@ pub fn simulate(
         friction_power,
         constraint_power,
         friction_iterations,
+        shares,
     })
 }

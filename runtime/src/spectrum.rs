@@ -99,7 +99,12 @@ pub fn spectrum(x: &[f64], dt: f64, window: Window) -> Spectrum {
     Spectrum {
         frequency: (0..out.len()).map(|k| k as f64 / (n as f64 * dt)).collect(),
         amplitude,
-        phase: out.iter().map(|c| c.arg()).collect(),
+        // The mean's sign is in its amplitude.
+        phase: out
+            .iter()
+            .enumerate()
+            .map(|(k, c)| if k == 0 { 0.0 } else { c.arg() })
+            .collect(),
     }
 }
 

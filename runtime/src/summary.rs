@@ -274,7 +274,7 @@ impl Default for Analysis {
 
 /// The whole revolutions the spectra are taken over: after `skip` of them, or after
 /// none when the run is too short for that.
-fn analysis_revolutions(run: &Run, a: &Analysis) -> Option<crate::spectrum::Revolutions> {
+pub fn analysis_revolutions(run: &Run, a: &Analysis) -> Option<crate::spectrum::Revolutions> {
     let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
     crate::spectrum::revolutions(&phi, a.skip).or_else(|| crate::spectrum::revolutions(&phi, 0))
 }

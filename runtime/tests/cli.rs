@@ -433,6 +433,22 @@ fn simulate_writes_the_time_series_and_the_summary() {
     );
     let spectra = std::fs::read_to_string(dir.join("spectra.csv")).unwrap();
     assert!(spectra.starts_with("frequency_hz,"));
+    // Every case channel's orders, once per source.
+    let split = std::fs::read_to_string(dir.join("contributions.csv")).unwrap();
+    let mut rows = split.lines();
+    assert_eq!(
+        rows.next(),
+        Some("channel,order,frequency_hz,source,amplitude,phase_rad,fraction")
+    );
+    let n_orders = harmonics
+        .lines()
+        .filter(|l| l.starts_with("t_input_nm,"))
+        .count();
+    assert_eq!(rows.count(), 14 * n_orders * generated::N_SOURCES);
+    assert_eq!(
+        summary["contributions"]["sources"].as_array().map(Vec::len),
+        Some(generated::N_SOURCES)
+    );
     let t = &summary["reactions"]["t_input_nm"];
     assert!(t["mean"].as_f64().unwrap() > 0.0 && t["rms"].as_f64().unwrap() > 0.0);
     assert!(summary["global_balance_residual"].as_f64().unwrap() < 1e-9);

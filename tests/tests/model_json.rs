@@ -68,6 +68,8 @@ impl Dag {
                 slice[pos("position")]
             }
             "reaction_sum" => x.rs[pos("position")],
+            // The compiled code is called for the whole solve: every source acts.
+            "source" => 1.0,
             other => panic!("unknown symbol kind `{other}`"),
         }
     }

@@ -149,7 +149,8 @@ impl RustRenderer<'_> {
                     | Sym::Sum(_)
                     | Sym::Reaction(_)
                     | Sym::ReactionSum(_)
-                    | Sym::Friction(_) => {
+                    | Sym::Friction(_)
+                    | Sym::Source(_) => {
                         let (slice, j) = self
                             .layout
                             .access(s)

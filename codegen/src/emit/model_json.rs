@@ -23,7 +23,14 @@
 //!   from a member's own states (`xf`) or from the global ones (`xg`);
 //! - `{"kind": "extern", "name": "A_S", "slice": "uf", "position": 0}`: the value of a
 //!   runtime-function call, from the member's (`uf`) or the global (`ug`) slots;
-//! - `{"kind": "sum", "position": 0}`: a sum over a family's members (`sums`).
+//! - `{"kind": "sum", "position": 0}`: a sum over a family's members (`sums`);
+//! - `{"kind": "reaction", "name": "bore", "slice": "lf", "position": 0}`: a reaction
+//!   component, from the member's (`lf`) or the global (`lg`) slice; `"friction"`
+//!   is a friction slot, read the same way;
+//! - `{"kind": "reaction_sum", "position": 0}`: a family's reactions and loads on a
+//!   global body, summed over its members (`rs`);
+//! - `{"kind": "source", "name": "film", "slice": "w", "position": 1}`: the weight
+//!   of a source's terms in the reaction solve (`w`): 1 in the whole solve.
 //!
 //! A NODE is an array whose first element names the operation; the others are
 //! numbers or indices of earlier nodes:
@@ -247,6 +254,9 @@ fn symbol(plan: &Plan, s: &Sym) -> Value {
             let (slice, position) = plan.layout.access(s).expect("a friction slot has a place");
             let joint = &model.joints[plan.low.friction_joints()[*k as usize / 6]];
             json!({"kind": "friction", "name": joint.name, "slice": slice, "position": position})
+        }
+        Sym::Source(k) => {
+            json!({"kind": "source", "name": model.sources[*k as usize].name, "slice": "w", "position": k})
         }
         Sym::Var(k) => json!({"kind": "var", "position": k}),
     }

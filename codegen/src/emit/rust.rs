@@ -201,25 +201,27 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                 quote!(#p: &crate::Params, #q: &crate::Coords #(, #i)*)
             }
             Signature::Family(_) => {
-                let (xf, xg, uf, ug, lf) = (
+                let (xf, xg, uf, ug, lf, w) = (
                     slice("xf"),
                     slice("xg"),
                     slice("uf"),
                     slice("ug"),
                     slice("lf"),
+                    slice("w"),
                 );
                 let i = index_arg.iter();
-                quote!(#p: &crate::Params, #q: &crate::Coords, #xf, #xg, #uf, #ug, #lf #(, #i)*)
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xf, #xg, #uf, #ug, #lf, #w #(, #i)*)
             }
             Signature::Global => {
-                let (xg, ug, sums, lg, rs) = (
+                let (xg, ug, sums, lg, rs, w) = (
                     slice("xg"),
                     slice("ug"),
                     slice("sums"),
                     slice("lg"),
                     slice("rs"),
+                    slice("w"),
                 );
-                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug, #sums, #lg, #rs)
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug, #sums, #lg, #rs, #w)
             }
         };
         let ret_ty: syn::Type = syn::parse_str(&f.ret.rust_type()).expect("a Rust type");

@@ -165,9 +165,9 @@ pub fn driver(model: &model_dsl::ir::Model, s: &ScopeSolve) -> TokenStream {
         let system = format_ident!("{}", block.system);
         let call = match &index_id {
             Some(i) => {
-                quote!(crate::#system(p, q, v.own, v.global, v.ext_own, v.ext_global, lam, #i))
+                quote!(crate::#system(p, q, v.own, v.global, v.ext_own, v.ext_global, lam, v.sources, #i))
             }
-            None => quote!(crate::#system(p, q, v.global, v.ext_global, v.sums, lam, v.lam_sums)),
+            None => quote!(crate::#system(p, q, v.global, v.ext_global, v.sums, lam, v.lam_sums, v.sources)),
         };
         let stores = block.positions.iter().enumerate().map(|(k, &pos)| {
             let k = proc_macro2::Literal::usize_unsuffixed(k);

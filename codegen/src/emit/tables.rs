@@ -66,7 +66,7 @@ impl RustFiles<'_, '_> {
             let (sums, first, n_sums) = match &s.sums {
                 Some((name, first, n)) => {
                     let name = format_ident!("{}", name);
-                    (quote!(|p, q, v, i, out| out.copy_from_slice(&crate::#name(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, i))), *first, *n)
+                    (quote!(|p, q, v, i, out| out.copy_from_slice(&crate::#name(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i))), *first, *n)
                 }
                 None => (quote!(|_, _, _, _, _| {}), 0, 0),
             };
@@ -74,7 +74,7 @@ impl RustFiles<'_, '_> {
             let friction = match &s.friction {
                 Some((name, _)) => {
                     let name = format_ident!("{}", name);
-                    quote!(|p, q, v, i, out| out.copy_from_slice(&crate::#name(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, i)))
+                    quote!(|p, q, v, i, out| out.copy_from_slice(&crate::#name(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i)))
                 }
                 None => quote!(|_, _, _, _, _| {}),
             };
@@ -104,7 +104,7 @@ impl RustFiles<'_, '_> {
                 let friction = match &s.friction {
                     Some((name, _)) => {
                         let name = format_ident!("{}", name);
-                        quote!(|p, q, v, out| out.copy_from_slice(&crate::#name(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums)))
+                        quote!(|p, q, v, out| out.copy_from_slice(&crate::#name(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources)))
                     }
                     None => quote!(|_, _, _, _| {}),
                 };
@@ -326,14 +326,14 @@ impl RustFiles<'_, '_> {
                 for_rates: &[#(#for_rates),*],
                 sums: #sums,
                 extern_args: |p, q, i, out| out.copy_from_slice(&crate::#args(p, q, i)),
-                init: |p, q, v, i, out| out.copy_from_slice(&crate::#init(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, i)),
+                init: |p, q, v, i, out| out.copy_from_slice(&crate::#init(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i)),
                 rates: |p, q, v, i, rates, sums| {
-                    let (r, s) = crate::#rates(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, i);
+                    let (r, s) = crate::#rates(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i);
                     rates.copy_from_slice(&r);
                     sums.copy_from_slice(&s);
                 },
                 jacobian: |p, q, v, i, out| {
-                    let (a, b, c, d) = crate::#jacobian(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, i);
+                    let (a, b, c, d) = crate::#jacobian(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i);
                     copy_rows(&a, out.rates_own);
                     copy_rows(&b, out.rates_global);
                     copy_rows(&c, out.sums_own);
@@ -362,10 +362,10 @@ impl RustFiles<'_, '_> {
                 for_rates: &[#(#for_rates),*],
                 n_sums: #n_sums,
                 extern_args: |p, q, out| out.copy_from_slice(&crate::global_extern_args(p, q)),
-                init: |p, q, v, out| out.copy_from_slice(&crate::global_init(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums)),
-                rates: |p, q, v, out| out.copy_from_slice(&crate::global_rates(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums)),
+                init: |p, q, v, out| out.copy_from_slice(&crate::global_init(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources)),
+                rates: |p, q, v, out| out.copy_from_slice(&crate::global_rates(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources)),
                 jacobian: |p, q, v, states, sums| {
-                    let (a, b) = crate::global_jacobian(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums);
+                    let (a, b) = crate::global_jacobian(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources);
                     copy_rows(&a, states);
                     copy_rows(&b, sums);
                 },
@@ -392,11 +392,14 @@ impl RustFiles<'_, '_> {
                 pub lam_own: &'a [f64],
                 pub lam_global: &'a [f64],
                 pub lam_sums: &'a [f64],
+                /// The weight of each source's terms in the reaction solve: all ones
+                /// for the whole solve, one 1 for a source's contribution.
+                pub sources: &'a [f64],
             }
 
             impl Vars<'_> {
                 /// No hydraulics: what kinematic functions read.
-                pub const EMPTY: Vars<'static> = Vars { own: &[], global: &[], ext_own: &[], ext_global: &[], sums: &[], lam_own: &[], lam_global: &[], lam_sums: &[] };
+                pub const EMPTY: Vars<'static> = Vars { own: &[], global: &[], ext_own: &[], ext_global: &[], sums: &[], lam_own: &[], lam_global: &[], lam_sums: &[], sources: &[1.0; N_SOURCES] };
             }
 
             #[derive(Clone, Copy, Debug)]
@@ -590,11 +593,11 @@ impl RustFiles<'_, '_> {
                 Signature::Kinematic(Some(_)) => (quote!(crate::#fname(p, q, i)), quote!(i)),
                 Signature::Kinematic(None) => (quote!(crate::#fname(p, q)), quote!(_)),
                 Signature::Family(_) => (
-                    quote!(crate::#fname(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, i)),
+                    quote!(crate::#fname(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i)),
                     quote!(i),
                 ),
                 Signature::Global => (
-                    quote!(crate::#fname(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums)),
+                    quote!(crate::#fname(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources)),
                     quote!(_),
                 ),
             };
@@ -686,6 +689,16 @@ impl RustFiles<'_, '_> {
             count(requires.len()),
         );
         let (nj, nl) = (count(joints.len()), count(loads.len()));
+        let sources: Vec<_> = model
+            .sources
+            .iter()
+            .map(|g| {
+                let (name, doc) = (&g.name, g.doc.clone().unwrap_or_default());
+                let source = model.source.location(g.span);
+                quote!(SourceInfo { name: #name, source: #source, doc: #doc })
+            })
+            .collect();
+        let ns = count(sources.len());
         let items = quote! {
             use crate::{Coords, Params};
 
@@ -826,6 +839,15 @@ impl RustFiles<'_, '_> {
                 pub moment: [f64; 3],
             }
 
+            /// A group of the reaction solve's terms (`source` in the model), whose
+            /// share of every reaction is the solve with only its terms.
+            #[derive(Clone, Copy, Debug)]
+            pub struct SourceInfo {
+                pub name: &'static str,
+                pub source: &'static str,
+                pub doc: &'static str,
+            }
+
             #[derive(Clone, Copy, Debug, PartialEq)]
             pub enum OutputValue {
                 Scalar(f64),
@@ -875,6 +897,10 @@ impl RustFiles<'_, '_> {
             pub static JOINTS: [JointInfo; #nj] = [#(#joints),*];
             /// Every load of the model.
             pub static LOADS: [LoadInfo; #nl] = [#(#loads),*];
+            /// How many sources the reaction solve's terms are split into.
+            pub const N_SOURCES: usize = #ns;
+            /// The sources, in the order of [`Vars::sources`].
+            pub static SOURCES: [SourceInfo; N_SOURCES] = [#(#sources),*];
             /// Every output of the model.
             pub static OUTPUTS: [OutputInfo; #no] = [#(#outputs),*];
             /// Every closure condition of the model.

@@ -47,6 +47,8 @@ pub enum Sym {
     /// Friction slot `k`: six per joint with friction (force, then moment, in A),
     /// computed from the reactions of the previous iterate.
     Friction(u32),
+    /// The weight of source `k`'s terms in the reaction solve (1 in the whole solve).
+    Source(u32),
     /// A free variable, used by tests and by expressions that are not part of a model.
     Var(u32),
 }

@@ -1,0 +1,176 @@
+//! Source contributions: each case channel's harmonics split into the shares of the
+//! model's sources (`source` declarations: pressure, film, inertia groups, weight,
+//! friction).
+//!
+//! The reaction solve is linear in its terms once the friction is given, and so
+//! are the case channels and the harmonics (a DFT, after a linear resampling), so
+//! each source's share of a harmonic is the harmonic of its share of the channel,
+//! and the shares' complex amplitudes add up to the channel's. With friction off
+//! the split is exact. With friction on, the friction of the converged fixed point
+//! is held as a given load: the `friction` source is the response to it, and the
+//! others are the responses to their own terms with that friction in place (the
+//! friction's own dependence on the other terms is not split further).
+
+use crate::simulate::Run;
+use crate::spectrum::{Harmonic, Revolutions, harmonics};
+use crate::summary::{Analysis, REACTION_CHANNELS, analysis_revolutions};
+use generated::SOURCES;
+use serde_json::{Value, json};
+
+/// Every case channel's harmonics, in total and per source.
+#[derive(Clone, Debug)]
+pub struct Contributions {
+    pub revolutions: Revolutions,
+    /// The column of each case channel, in the order of [`REACTION_CHANNELS`].
+    pub columns: Vec<usize>,
+    /// `total[channel][order]`
+    pub total: Vec<Vec<Harmonic>>,
+    /// `shares[channel][source][order]`, sources in the order of [`SOURCES`].
+    pub shares: Vec<Vec<Vec<Harmonic>>>,
+}
+
+/// The complex amplitude of a harmonic (order 0: the signed mean).
+pub fn phasor(h: &Harmonic) -> (f64, f64) {
+    (h.amplitude * h.phase.cos(), h.amplitude * h.phase.sin())
+}
+
+/// The part of `total` along its own phase that `share` makes up: the fractions of
+/// all sources add up to 1. Zero for a vanishing total.
+pub fn fraction(share: &Harmonic, total: &Harmonic) -> f64 {
+    let (sr, si) = phasor(share);
+    let (tr, ti) = phasor(total);
+    let norm = tr * tr + ti * ti;
+    if norm > 0.0 {
+        (sr * tr + si * ti) / norm
+    } else {
+        0.0
+    }
+}
+
+impl Contributions {
+    /// The split of a run that recorded its shares (`Options::contributions`), over
+    /// the analysis window; `None` if it did not, or is shorter than a revolution.
+    pub fn of(run: &Run, a: &Analysis) -> Option<Contributions> {
+        if run.shares.len() != run.time.len() || run.shares.is_empty() {
+            return None;
+        }
+        let rev = analysis_revolutions(run, a)?;
+        let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
+        let lines = |x: &[f64]| harmonics(&run.time, &phi, x, &rev, a.max_order, a.window);
+        let columns: Vec<usize> = REACTION_CHANNELS
+            .iter()
+            .filter_map(|name| {
+                run.columns
+                    .iter()
+                    .position(|c| generated::OUTPUTS[c.output].name == *name)
+            })
+            .collect();
+        let total = columns
+            .iter()
+            .map(|&c| lines(&run.values.iter().map(|r| r[c]).collect::<Vec<_>>()))
+            .collect();
+        let shares = (0..columns.len())
+            .map(|k| {
+                (0..SOURCES.len())
+                    .map(|s| lines(&run.shares.iter().map(|r| r[s][k]).collect::<Vec<_>>()))
+                    .collect()
+            })
+            .collect();
+        Some(Contributions {
+            revolutions: rev,
+            columns,
+            total,
+            shares,
+        })
+    }
+
+    /// `contributions.csv`: one row per case channel, shaft order and source, with
+    /// the share's own amplitude and phase and its fraction of the total; only the
+    /// header for a run too short to split (`split` is `None`).
+    pub fn write_csv(
+        split: Option<&Contributions>,
+        run: &Run,
+        out: &mut dyn std::io::Write,
+    ) -> std::io::Result<()> {
+        writeln!(
+            out,
+            "channel,order,frequency_hz,source,amplitude,phase_rad,fraction"
+        )?;
+        let Some(split) = split else {
+            return Ok(());
+        };
+        split.rows(run, out)
+    }
+
+    fn rows(&self, run: &Run, out: &mut dyn std::io::Write) -> std::io::Result<()> {
+        for (k, &c) in self.columns.iter().enumerate() {
+            for (order, total) in self.total[k].iter().enumerate() {
+                for (s, info) in SOURCES.iter().enumerate() {
+                    let h = &self.shares[k][s][order];
+                    writeln!(
+                        out,
+                        "{},{},{:?},{},{:?},{:?},{:?}",
+                        run.columns[c].name,
+                        h.order,
+                        h.hz,
+                        info.name,
+                        h.amplitude,
+                        h.phase,
+                        fraction(h, total)
+                    )?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// For `summary.json`: the method, the sources, and for each case channel its
+    /// mean and its five strongest orders, each with every source's amplitude and
+    /// fraction (no channels for a run too short to split).
+    pub fn json(split: Option<&Contributions>, run: &Run, friction: bool) -> Value {
+        let channels = split.map_or_else(serde_json::Map::new, |s| s.channels(run));
+        json!({
+            "method": if friction {
+                "the friction of the converged fixed point held as a given load: `friction` is the response to it, every other source the response to its own terms"
+            } else {
+                "exact: the reaction solve is linear in its terms"
+            },
+            "sources": SOURCES.iter().map(|s| json!({"name": s.name, "doc": s.doc})).collect::<Vec<_>>(),
+            "channels": channels,
+        })
+    }
+
+    fn channels(&self, run: &Run) -> serde_json::Map<String, Value> {
+        let mut channels = serde_json::Map::new();
+        for (k, &c) in self.columns.iter().enumerate() {
+            let mut orders: Vec<usize> = (1..self.total[k].len()).collect();
+            orders.sort_by(|&x, &y| {
+                self.total[k][y]
+                    .amplitude
+                    .total_cmp(&self.total[k][x].amplitude)
+            });
+            orders.truncate(5);
+            orders.insert(0, 0);
+            let lines: Vec<Value> = orders
+                .iter()
+                .map(|&o| {
+                    let total = &self.total[k][o];
+                    let sources: serde_json::Map<String, Value> = SOURCES
+                        .iter()
+                        .enumerate()
+                        .map(|(s, info)| {
+                            let h = &self.shares[k][s][o];
+                            (
+                                info.name.to_string(),
+                                json!({"amplitude": h.amplitude, "fraction": fraction(h, total)}),
+                            )
+                        })
+                        .collect();
+                    json!({"order": o, "hz": total.hz, "amplitude": total.amplitude, "sources": sources})
+                })
+                .collect();
+            channels.insert(run.columns[c].name.clone(), Value::Array(lines));
+        }
+        channels
+    }
+}
