@@ -19,6 +19,38 @@ impl Drives {
             yoke: Drive::parse(yoke_deg, "--yoke-deg", std::f64::consts::PI / 180.0)?,
         })
     }
+
+    /// Checks that the yoke angle stays in the model's range for `theta` (the range
+    /// the geometry's feasibility is checked over) at every `duration/1000` over the
+    /// run, and at its ends.
+    ///
+    /// # Errors
+    /// The first time it leaves the range, with the angle and the range.
+    pub fn check_yoke_range(&self, p: &Params, duration: f64) -> Result<(), Error> {
+        let Some(info) = generated::COORDS.iter().find(|c| c.name == "theta") else {
+            return Ok(());
+        };
+        let generated::CoordRange::Interval(lo, hi) = (info.range)(p) else {
+            return Ok(());
+        };
+        let steps = 1000;
+        for k in 0..=steps {
+            let t = duration * k as f64 / steps as f64;
+            let th = self.yoke.at(t).v;
+            if !(lo - 1e-12..=hi + 1e-12).contains(&th) {
+                let deg = 180.0 / std::f64::consts::PI;
+                return Err(Error::Argument {
+                    message: format!(
+                        "--yoke-deg gives {:.4}° at t = {t} s, outside the yoke's range {:.4}° to {:.4}° (theta_min, theta_max in the parameters)",
+                        th * deg,
+                        lo * deg,
+                        hi * deg
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The sample times and the coordinates at each.

@@ -19,6 +19,8 @@
 //! - [`spectrum`]: calibrated spectra and shaft-order harmonics over whole
 //!   revolutions; [`contributions::Contributions`]: each case channel's harmonics
 //!   split into the model's sources.
+//! - [`sweep::sweep`]: a study at every combination of speed and yoke angle, in
+//!   parallel, reduced to tables of each channel's orders.
 //! - [`error::Error`]: what can go wrong, with where and at which state.
 
 pub mod contributions;
@@ -33,6 +35,7 @@ pub mod report;
 pub mod simulate;
 pub mod spectrum;
 pub mod summary;
+pub mod sweep;
 pub mod valve_plate;
 
 pub use error::Error;

@@ -3,7 +3,7 @@
 use bentaxis::simulate::{Method, Options, Start};
 use bentaxis::{
     Error, contributions, hydraulics, kinematics, output, params, report, simulate, spectrum,
-    summary,
+    summary, sweep,
 };
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -58,40 +58,94 @@ enum Command {
         /// Yoke angle in degrees: a number or an expression in t.
         #[arg(long, allow_hyphen_values = true)]
         yoke_deg: String,
-        /// Length of the run in seconds.
-        #[arg(long, allow_hyphen_values = true)]
-        duration: f64,
-        /// Output samples per second.
-        #[arg(long, allow_hyphen_values = true)]
-        rate: f64,
-        /// A parameter file (TOML); the reference pump if omitted.
-        #[arg(long)]
-        params: Option<PathBuf>,
-        /// The directory for timeseries.csv and summary.json.
+        /// The directory for timeseries.csv, summary.json and the spectra.
         #[arg(long)]
         out: PathBuf,
-        #[arg(long, value_enum, default_value_t = MethodArg::Bdf)]
-        method: MethodArg,
-        /// Relative tolerance of the integrator.
-        #[arg(long, default_value_t = 1e-6)]
-        rtol: f64,
-        /// How the cylinders start: the seed's rule, or a periodic steady state.
-        #[arg(long, value_enum, default_value_t = StartArg::Seed)]
-        start: StartArg,
-        /// Friction at the joints: `off` reproduces the seed's simplification (4.3).
-        #[arg(long, value_enum, default_value_t = Switch::On)]
-        friction: Switch,
-        /// The window of the spectra; whole revolutions make `rectangular` exact.
-        #[arg(long, value_enum, default_value_t = WindowArg::Rectangular)]
-        window: WindowArg,
-        /// Revolutions left out of the spectra at the start (the start-up transient).
-        #[arg(long, default_value_t = 1)]
-        skip_revolutions: usize,
+        #[command(flatten)]
+        study: StudyArgs,
         /// Split each case force's harmonics into the model's sources
         /// (contributions.csv): one more reaction solve per source and sample.
         #[arg(long, value_enum, default_value_t = Switch::On)]
         contributions: Switch,
     },
+    /// Simulate every combination of shaft speed and yoke angle, in parallel, and
+    /// tabulate each channel's mean and shaft orders against them.
+    Sweep {
+        /// Shaft speeds in rpm, comma-separated: `1000,1500,2000`.
+        #[arg(long)]
+        speed_rpm: String,
+        /// Yoke angles in degrees, comma-separated: `5,10,20,30,40`.
+        #[arg(long, allow_hyphen_values = true)]
+        yoke_deg: String,
+        /// The directory for one table per channel and sweep.json.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        study: StudyArgs,
+    },
+}
+
+/// What a study runs with, at one operating point or at each of a sweep.
+#[derive(clap::Args)]
+struct StudyArgs {
+    /// Length of the run in seconds.
+    #[arg(long, allow_hyphen_values = true)]
+    duration: f64,
+    /// Output samples per second.
+    #[arg(long, allow_hyphen_values = true)]
+    rate: f64,
+    /// A parameter file (TOML); the reference pump if omitted.
+    #[arg(long)]
+    params: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t = MethodArg::Bdf)]
+    method: MethodArg,
+    /// Relative tolerance of the integrator.
+    #[arg(long, default_value_t = 1e-6)]
+    rtol: f64,
+    /// How the cylinders start: the seed's rule, or a periodic steady state.
+    #[arg(long, value_enum, default_value_t = StartArg::Seed)]
+    start: StartArg,
+    /// Friction at the joints: `off` reproduces the seed's simplification (4.3).
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    friction: Switch,
+    /// The window of the spectra; whole revolutions make `rectangular` exact.
+    #[arg(long, value_enum, default_value_t = WindowArg::Rectangular)]
+    window: WindowArg,
+    /// Revolutions left out of the spectra at the start (the start-up transient).
+    #[arg(long, default_value_t = 1)]
+    skip_revolutions: usize,
+}
+
+impl StudyArgs {
+    fn options(&self) -> Options {
+        Options {
+            method: match self.method {
+                MethodArg::Bdf => Method::Bdf,
+                MethodArg::Esdirk34 => Method::Esdirk34,
+                MethodArg::TrBdf2 => Method::TrBdf2,
+                MethodArg::Tsit45 => Method::Tsit45,
+            },
+            rtol: self.rtol,
+            start: match self.start {
+                StartArg::Seed => Start::Seed,
+                StartArg::Periodic => Start::Periodic,
+            },
+            friction: self.friction == Switch::On,
+            ..Options::default()
+        }
+    }
+
+    fn analysis(&self) -> summary::Analysis {
+        summary::Analysis {
+            window: match self.window {
+                WindowArg::Rectangular => spectrum::Window::Rectangular,
+                WindowArg::Hann => spectrum::Window::Hann,
+                WindowArg::Flattop => spectrum::Window::FlatTop,
+            },
+            skip: self.skip_revolutions,
+            ..summary::Analysis::default()
+        }
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -204,6 +258,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         } => {
             let drives = kinematics::Drives::parse(&speed_rpm, &yoke_deg)?;
             let p = params::load(params.as_deref())?;
+            drives.check_yoke_range(&p, duration)?;
             let traj = kinematics::trajectory(&drives, duration, rate)?;
             let rec = kinematics::evaluate(&p, &traj)?;
             output::write_to(out.as_deref(), |w| match format {
@@ -214,47 +269,108 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Simulate {
             speed_rpm,
             yoke_deg,
-            duration,
-            rate,
-            params,
             out,
-            method,
-            rtol,
-            start,
-            friction,
-            window,
-            skip_revolutions,
+            study,
             contributions,
         } => {
             let drives = kinematics::Drives::parse(&speed_rpm, &yoke_deg)?;
-            let p = params::load(params.as_deref())?;
+            let p = params::load(study.params.as_deref())?;
             let opts = Options {
-                method: match method {
-                    MethodArg::Bdf => Method::Bdf,
-                    MethodArg::Esdirk34 => Method::Esdirk34,
-                    MethodArg::TrBdf2 => Method::TrBdf2,
-                    MethodArg::Tsit45 => Method::Tsit45,
-                },
-                rtol,
-                start: match start {
-                    StartArg::Seed => Start::Seed,
-                    StartArg::Periodic => Start::Periodic,
-                },
-                friction: friction == Switch::On,
                 contributions: contributions == Switch::On,
-                ..Options::default()
+                ..study.options()
             };
-            let analysis = summary::Analysis {
-                window: match window {
-                    WindowArg::Rectangular => spectrum::Window::Rectangular,
-                    WindowArg::Hann => spectrum::Window::Hann,
-                    WindowArg::Flattop => spectrum::Window::FlatTop,
-                },
-                skip: skip_revolutions,
-                ..summary::Analysis::default()
-            };
-            simulate_command(&drives, &p, duration, rate, &opts, &analysis, &out)
+            simulate_command(
+                &drives,
+                &p,
+                study.duration,
+                study.rate,
+                &opts,
+                &study.analysis(),
+                &out,
+            )
         }
+        Command::Sweep {
+            speed_rpm,
+            yoke_deg,
+            out,
+            study,
+        } => {
+            let speeds = sweep::parse_list("--speed-rpm", &speed_rpm)?;
+            let yokes = sweep::parse_list("--yoke-deg", &yoke_deg)?;
+            let p = params::load(study.params.as_deref())?;
+            sweep_command(&p, &sweep::grid(&speeds, &yokes), &study, &out)
+        }
+    }
+}
+
+fn sweep_command(
+    p: &generated::Params,
+    points: &[sweep::Point],
+    study: &StudyArgs,
+    out: &std::path::Path,
+) -> Result<(), Error> {
+    std::fs::create_dir_all(out).map_err(|source| Error::Io {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    let bar = indicatif::ProgressBar::new(points.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} operating points, {elapsed} elapsed, {eta} left",
+        )
+        .expect("a valid template"),
+    );
+    let (opts, analysis) = (study.options(), study.analysis());
+    let results = sweep::sweep(
+        p,
+        points,
+        study.duration,
+        study.rate,
+        &opts,
+        &analysis,
+        &|| bar.inc(1),
+    );
+    bar.finish_and_clear();
+    let mut ok = Vec::new();
+    let mut listing = Vec::new();
+    let mut failed = Vec::new();
+    for (point, r) in points.iter().zip(results) {
+        let mut entry =
+            serde_json::json!({"speed_rpm": point.speed_rpm, "yoke_deg": point.yoke_deg});
+        match r {
+            Ok(r) => {
+                entry["summary"] = r.summary.clone();
+                ok.push(r);
+            }
+            Err(e) => {
+                entry["error"] = serde_json::json!(e.to_string());
+                failed.push(format!("{} rpm, {}°: {e}", point.speed_rpm, point.yoke_deg));
+            }
+        }
+        listing.push(entry);
+    }
+    if let Some(first) = ok.first() {
+        for (c, column) in first.columns.iter().enumerate() {
+            output::write_to(Some(&out.join(format!("{column}.csv"))), |w| {
+                sweep::write_table(&ok, c, w)
+            })?;
+        }
+    }
+    output::write_to(Some(&out.join("sweep.json")), |w| {
+        serde_json::to_writer_pretty(&mut *w, &serde_json::json!({"points": listing}))?;
+        writeln!(w)
+    })?;
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::Argument {
+            message: format!(
+                "{} of {} operating points failed (the others are written):\n  {}",
+                failed.len(),
+                points.len(),
+                failed.join("\n  ")
+            ),
+        })
     }
 }
 

@@ -456,6 +456,7 @@ pub fn simulate(
             ),
         });
     }
+    drives.check_yoke_range(p, duration)?;
     let start = Instant::now();
     let mut sys = System::new(p, &drives.speed, &drives.yoke, externs)?;
     sys.friction = opts.friction;
