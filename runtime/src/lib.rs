@@ -21,15 +21,19 @@
 //!   split into the model's sources.
 //! - [`sweep::sweep`]: a study at every combination of speed and yoke angle, in
 //!   parallel, reduced to tables of each channel's orders.
+//! - [`plot::Figure`]: SVG and PNG plots with an embedded font; [`figures`] draws
+//!   a run's and a sweep's.
 //! - [`error::Error`]: what can go wrong, with where and at which state.
 
 pub mod contributions;
 pub mod drive;
 pub mod error;
+pub mod figures;
 pub mod hydraulics;
 pub mod kinematics;
 pub mod output;
 pub mod params;
+pub mod plot;
 pub mod reactions;
 pub mod report;
 pub mod simulate;

@@ -2,8 +2,8 @@
 
 use bentaxis::simulate::{Method, Options, Start};
 use bentaxis::{
-    Error, contributions, hydraulics, kinematics, output, params, report, simulate, spectrum,
-    summary, sweep,
+    Error, contributions, figures, hydraulics, kinematics, output, params, report, simulate,
+    spectrum, summary, sweep,
 };
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -67,6 +67,9 @@ enum Command {
         /// (contributions.csv): one more reaction solve per source and sample.
         #[arg(long, value_enum, default_value_t = Switch::On)]
         contributions: Switch,
+        /// SVG and PNG plots of the case forces under DIR/plots.
+        #[arg(long, value_enum, default_value_t = Switch::On)]
+        plots: Switch,
     },
     /// Simulate every combination of shaft speed and yoke angle, in parallel, and
     /// tabulate each channel's mean and shaft orders against them.
@@ -82,6 +85,10 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         study: StudyArgs,
+        /// SVG and PNG plots of each channel against yoke angle and speed under
+        /// DIR/plots.
+        #[arg(long, value_enum, default_value_t = Switch::On)]
+        plots: Switch,
     },
 }
 
@@ -190,12 +197,12 @@ enum DataFormat {
 fn simulate_command(
     drives: &kinematics::Drives,
     p: &generated::Params,
-    duration: f64,
-    rate: f64,
+    study: &StudyArgs,
     opts: &Options,
-    analysis: &summary::Analysis,
     out: &std::path::Path,
+    plots: bool,
 ) -> Result<(), Error> {
+    let (duration, rate, analysis) = (study.duration, study.rate, &study.analysis());
     std::fs::create_dir_all(out).map_err(|source| Error::Io {
         path: out.to_path_buf(),
         source,
@@ -215,9 +222,16 @@ fn simulate_command(
     let run = run?;
     let mut summary = summary::summarize(&run, p, opts, duration, rate)?;
     summary["harmonics"] = summary::harmonics_json(&run, analysis)?;
+    let split = if opts.contributions {
+        contributions::Contributions::of(&run, analysis)
+    } else {
+        None
+    };
+    if plots && let Some((rev, table)) = summary::column_harmonics(&run, analysis) {
+        figures::write_run(&run, &rev, &table, split.as_ref(), &out.join("plots"))?;
+    }
     if opts.contributions {
         use contributions::Contributions;
-        let split = Contributions::of(&run, analysis);
         summary["contributions"] = Contributions::json(split.as_ref(), &run, opts.friction);
         output::write_to(Some(&out.join("contributions.csv")), |w| {
             Contributions::write_csv(split.as_ref(), &run, w)
@@ -272,6 +286,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             out,
             study,
             contributions,
+            plots,
         } => {
             let drives = kinematics::Drives::parse(&speed_rpm, &yoke_deg)?;
             let p = params::load(study.params.as_deref())?;
@@ -279,26 +294,25 @@ fn run(cli: Cli) -> Result<(), Error> {
                 contributions: contributions == Switch::On,
                 ..study.options()
             };
-            simulate_command(
-                &drives,
-                &p,
-                study.duration,
-                study.rate,
-                &opts,
-                &study.analysis(),
-                &out,
-            )
+            simulate_command(&drives, &p, &study, &opts, &out, plots == Switch::On)
         }
         Command::Sweep {
             speed_rpm,
             yoke_deg,
             out,
             study,
+            plots,
         } => {
             let speeds = sweep::parse_list("--speed-rpm", &speed_rpm)?;
             let yokes = sweep::parse_list("--yoke-deg", &yoke_deg)?;
             let p = params::load(study.params.as_deref())?;
-            sweep_command(&p, &sweep::grid(&speeds, &yokes), &study, &out)
+            sweep_command(
+                &p,
+                &sweep::grid(&speeds, &yokes),
+                &study,
+                &out,
+                plots == Switch::On,
+            )
         }
     }
 }
@@ -308,6 +322,7 @@ fn sweep_command(
     points: &[sweep::Point],
     study: &StudyArgs,
     out: &std::path::Path,
+    plots: bool,
 ) -> Result<(), Error> {
     std::fs::create_dir_all(out).map_err(|source| Error::Io {
         path: out.to_path_buf(),
@@ -355,6 +370,9 @@ fn sweep_command(
                 sweep::write_table(&ok, c, w)
             })?;
         }
+    }
+    if plots && !ok.is_empty() {
+        figures::write_sweep(&ok, &out.join("plots"))?;
     }
     output::write_to(Some(&out.join("sweep.json")), |w| {
         serde_json::to_writer_pretty(&mut *w, &serde_json::json!({"points": listing}))?;

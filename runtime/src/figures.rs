@@ -1,0 +1,251 @@
+//! The figures `simulate` and `sweep` draw beside their data ([`crate::plot`]): a
+//! case channel's time history, its harmonics, its sources' shares, and across a
+//! sweep its strongest orders against yoke angle and its Campbell diagram.
+
+use crate::contributions::Contributions;
+use crate::error::Error;
+use crate::plot::{Figure, Mark, Series};
+use crate::simulate::Run;
+use crate::spectrum::{Harmonic, Revolutions};
+use crate::sweep::PointResult;
+use generated::{OUTPUTS, SOURCES};
+use std::path::Path;
+
+/// `f_thrust_a3_n` → `f_thrust_a3 [N]`.
+fn label(run: &Run, column: usize) -> String {
+    let info = &OUTPUTS[run.columns[column].output];
+    format!("{} [{}]", info.name, info.unit)
+}
+
+/// A channel over the analysis window's revolutions.
+pub fn time_history(run: &Run, column: usize, rev: &Revolutions) -> Figure {
+    let points = (rev.start..=rev.start + rev.len)
+        .map(|k| (run.time[k], run.values[k][column]))
+        .collect();
+    Figure {
+        title: format!(
+            "{} over {} revolutions",
+            run.columns[column].name, rev.turns
+        ),
+        x_label: "time [s]".into(),
+        y_label: label(run, column),
+        series: vec![Series::new(label(run, column), Mark::Line, points)],
+    }
+}
+
+/// A channel's shaft orders as lines at their frequencies; the mean in the title.
+pub fn spectrum(run: &Run, column: usize, lines: &[Harmonic]) -> Figure {
+    let mean = lines.first().map_or(0.0, |h| h.amplitude);
+    let points = lines.iter().skip(1).map(|h| (h.hz, h.amplitude)).collect();
+    Figure {
+        title: format!(
+            "{}: shaft orders (mean {mean:.4e})",
+            run.columns[column].name
+        ),
+        x_label: "frequency [Hz]".into(),
+        y_label: format!("amplitude, {}", label(run, column)),
+        series: vec![Series::new("amplitude", Mark::Stem, points)],
+    }
+}
+
+/// Each source's amplitude at a channel's orders, the sources side by side.
+pub fn contributions(run: &Run, split: &Contributions, k: usize) -> Figure {
+    let column = split.columns[k];
+    let n = SOURCES.len() as f64;
+    let series = SOURCES
+        .iter()
+        .enumerate()
+        .map(|(s, info)| {
+            let offset = (s as f64 - (n - 1.0) / 2.0) * 0.8 / n;
+            let points = split.shares[k][s]
+                .iter()
+                .skip(1)
+                .map(|h| (h.order as f64 + offset, h.amplitude))
+                .collect();
+            Series::new(info.name, Mark::Stem, points)
+        })
+        .collect();
+    Figure {
+        title: format!(
+            "{}: each source's share of every order",
+            run.columns[column].name
+        ),
+        x_label: "shaft order".into(),
+        y_label: format!("amplitude, {}", label(run, column)),
+        series,
+    }
+}
+
+/// The unit of a sweep's channel, from the model's outputs.
+fn sweep_label(results: &[PointResult], channel: usize) -> String {
+    let name = &results[0].columns[channel];
+    let unit = OUTPUTS
+        .iter()
+        .find(|o| name.starts_with(o.name) && name.len() > o.name.len())
+        .map_or("", |o| o.unit);
+    format!("{name} [{unit}]")
+}
+
+/// The orders with the largest amplitude anywhere in the sweep.
+fn strongest_orders(results: &[PointResult], channel: usize, n: usize) -> Vec<usize> {
+    let orders = results[0].harmonics[channel].len();
+    let mut best: Vec<(usize, f64)> = (1..orders)
+        .map(|o| {
+            let a = results
+                .iter()
+                .map(|r| r.harmonics[channel][o].amplitude)
+                .fold(0.0, f64::max);
+            (o, a)
+        })
+        .collect();
+    best.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let mut out: Vec<usize> = best.into_iter().take(n).map(|b| b.0).collect();
+    out.sort_unstable();
+    out
+}
+
+/// The strongest orders' amplitudes against yoke angle, a line per order and speed
+/// (the seed's figures 4-42, 4-44).
+pub fn against_yoke(results: &[PointResult], channel: usize) -> Figure {
+    let mut speeds: Vec<f64> = results.iter().map(|r| r.point.speed_rpm).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    let mut series = Vec::new();
+    for order in strongest_orders(results, channel, 3) {
+        for &s in &speeds {
+            let mut points: Vec<(f64, f64)> = results
+                .iter()
+                .filter(|r| r.point.speed_rpm == s)
+                .map(|r| (r.point.yoke_deg, r.harmonics[channel][order].amplitude))
+                .collect();
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            series.push(Series::new(
+                format!("order {order}, {s} rpm"),
+                Mark::Line,
+                points,
+            ));
+        }
+    }
+    Figure {
+        title: format!(
+            "{}: strongest orders against yoke angle",
+            results[0].columns[channel]
+        ),
+        x_label: "yoke angle [deg]".into(),
+        y_label: format!("amplitude, {}", sweep_label(results, channel)),
+        series,
+    }
+}
+
+/// Frequency against speed at one yoke angle, each order's amplitude as a circle's
+/// area, with the lines of the strongest orders.
+pub fn campbell(results: &[PointResult], channel: usize, yoke_deg: f64) -> Figure {
+    let at: Vec<&PointResult> = results
+        .iter()
+        .filter(|r| r.point.yoke_deg == yoke_deg)
+        .collect();
+    let largest = at
+        .iter()
+        .flat_map(|r| r.harmonics[channel].iter().skip(1).map(|h| h.amplitude))
+        .fold(f64::MIN_POSITIVE, f64::max);
+    let bubbles = Series {
+        name: "amplitude (area)".into(),
+        points: at
+            .iter()
+            .flat_map(|r| {
+                r.harmonics[channel].iter().skip(1).map(|h| {
+                    (
+                        r.point.speed_rpm,
+                        h.hz,
+                        18.0 * (h.amplitude / largest).sqrt(),
+                    )
+                })
+            })
+            .collect(),
+        mark: Mark::Bubble,
+    };
+    let (lo, hi) = at.iter().fold((f64::INFINITY, 0.0_f64), |(a, b), r| {
+        (a.min(r.point.speed_rpm), b.max(r.point.speed_rpm))
+    });
+    let mut series = vec![bubbles];
+    for order in strongest_orders(results, channel, 3) {
+        let f = |rpm: f64| order as f64 * rpm / 60.0;
+        series.push(Series::new(
+            format!("order {order}"),
+            Mark::Line,
+            vec![(lo, f(lo)), (hi, f(hi))],
+        ));
+    }
+    Figure {
+        title: format!(
+            "{}: Campbell diagram at {yoke_deg}°",
+            results[0].columns[channel]
+        ),
+        x_label: "shaft speed [rpm]".into(),
+        y_label: "frequency [Hz]".into(),
+        series,
+    }
+}
+
+/// The figures of one run, under `dir`: each case channel's time history, orders
+/// and (if split) sources.
+///
+/// # Errors
+/// A figure that cannot be drawn or written.
+pub fn write_run(
+    run: &Run,
+    rev: &Revolutions,
+    table: &[Vec<Harmonic>],
+    split: Option<&Contributions>,
+    dir: &Path,
+) -> Result<(), Error> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    for name in crate::summary::REACTION_CHANNELS {
+        let Some(c) = run
+            .columns
+            .iter()
+            .position(|col| OUTPUTS[col.output].name == name)
+        else {
+            continue;
+        };
+        let base = &run.columns[c].name;
+        time_history(run, c, rev).write(dir, &format!("time_{base}"))?;
+        spectrum(run, c, &table[c]).write(dir, &format!("orders_{base}"))?;
+        if let Some(split) = split
+            && let Some(k) = split.columns.iter().position(|&x| x == c)
+        {
+            contributions(run, split, k).write(dir, &format!("sources_{base}"))?;
+        }
+    }
+    Ok(())
+}
+
+/// The figures of a sweep, under `dir`: each channel against yoke angle, and its
+/// Campbell diagram at the largest yoke angle swept at more than one speed.
+///
+/// # Errors
+/// A figure that cannot be drawn or written.
+pub fn write_sweep(results: &[PointResult], dir: &Path) -> Result<(), Error> {
+    let Some(first) = results.first() else {
+        return Ok(());
+    };
+    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let yoke = results
+        .iter()
+        .map(|r| r.point.yoke_deg)
+        .filter(|&y| results.iter().filter(|r| r.point.yoke_deg == y).count() > 1)
+        .fold(None, |m: Option<f64>, y| Some(m.map_or(y, |m| m.max(y))));
+    for (c, name) in first.columns.iter().enumerate() {
+        against_yoke(results, c).write(dir, &format!("yoke_{name}"))?;
+        if let Some(y) = yoke {
+            campbell(results, c, y).write(dir, &format!("campbell_{name}"))?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,206 @@
+//! Plots as SVG and PNG, drawn with plotters and an embedded font (DejaVu Sans), so
+//! no system library is needed: time histories, harmonic spectra, source
+//! contributions, harmonics against yoke angle, and Campbell diagrams.
+//!
+//! Every plot is a [`Figure`] drawn once per backend; [`Figure::svg`] and
+//! [`Figure::png`] give the bytes, [`Figure::write`] writes both beside the data.
+
+use crate::error::Error;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Width and height of every figure, in pixels.
+pub const SIZE: (u32, u32) = (1000, 600);
+
+const FONT: &str = "sans-serif";
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular())
+            .unwrap_or_else(|_| panic!("the embedded DejaVu Sans is a valid font"));
+    });
+}
+
+/// How a series is drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mark {
+    Line,
+    /// A vertical stem from zero to each point (a spectrum's lines).
+    Stem,
+    /// A circle at each point whose radius is the third value, in pixels.
+    Bubble,
+}
+
+/// A named set of points.
+#[derive(Clone, Debug)]
+pub struct Series {
+    pub name: String,
+    /// `(x, y)`, or `(x, y, radius)` for [`Mark::Bubble`].
+    pub points: Vec<(f64, f64, f64)>,
+    pub mark: Mark,
+}
+
+impl Series {
+    pub fn new(name: impl Into<String>, mark: Mark, points: Vec<(f64, f64)>) -> Series {
+        Series {
+            name: name.into(),
+            points: points.into_iter().map(|(x, y)| (x, y, 0.0)).collect(),
+            mark,
+        }
+    }
+}
+
+/// One chart: a title, labelled axes with units, and its series with a legend.
+#[derive(Clone, Debug)]
+pub struct Figure {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+}
+
+/// The range a set of values spans, padded, and never empty.
+fn span(values: impl Iterator<Item = f64>, from_zero: bool) -> (f64, f64) {
+    let (mut lo, mut hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !lo.is_finite() {
+        (lo, hi) = (0.0, 1.0);
+    }
+    if from_zero {
+        lo = lo.min(0.0);
+        hi = hi.max(0.0);
+    }
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        lo.abs().max(1.0) * 0.05
+    };
+    (lo - pad, hi + pad)
+}
+
+impl Figure {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        root.fill(&WHITE).map_err(err)?;
+        let stems = self.series.iter().any(|s| s.mark == Mark::Stem);
+        let xs = span(
+            self.series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.0)),
+            false,
+        );
+        let ys = span(
+            self.series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.1)),
+            stems,
+        );
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, (FONT, 26))
+            .margin(20)
+            .x_label_area_size(55)
+            .y_label_area_size(90)
+            .build_cartesian_2d(xs.0..xs.1, ys.0..ys.1)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .label_style((FONT, 16))
+            .axis_desc_style((FONT, 18))
+            .draw()
+            .map_err(err)?;
+        for (k, s) in self.series.iter().enumerate() {
+            let color = Palette99::pick(k).to_rgba();
+            let style = ShapeStyle::from(color).stroke_width(2);
+            let legend = match s.mark {
+                Mark::Line => chart
+                    .draw_series(LineSeries::new(s.points.iter().map(|p| (p.0, p.1)), style))
+                    .map_err(err)?,
+                Mark::Stem => chart
+                    .draw_series(s.points.iter().map(|p| {
+                        PathElement::new(vec![(p.0, 0.0), (p.0, p.1)], style.stroke_width(4))
+                    }))
+                    .map_err(err)?,
+                Mark::Bubble => chart
+                    .draw_series(
+                        s.points
+                            .iter()
+                            .map(|p| Circle::new((p.0, p.1), p.2.max(1.0) as i32, style.filled())),
+                    )
+                    .map_err(err)?,
+            };
+            legend.label(&s.name).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+            });
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 16))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(err)?;
+        root.present().map_err(err)
+    }
+
+    /// The figure as an SVG document.
+    pub fn svg(&self) -> Result<String, Error> {
+        register_font();
+        let mut text = String::new();
+        {
+            let root = SVGBackend::with_string(&mut text, SIZE).into_drawing_area();
+            self.draw(&root).map_err(|message| self.failed(message))?;
+        }
+        Ok(text)
+    }
+
+    /// The figure as a PNG image.
+    pub fn png(&self) -> Result<Vec<u8>, Error> {
+        register_font();
+        let (w, h) = SIZE;
+        let mut rgb = vec![0u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
+            self.draw(&root).map_err(|message| self.failed(message))?;
+        }
+        let mut bytes = Vec::new();
+        {
+            let mut enc = png::Encoder::new(&mut bytes, w, h);
+            enc.set_color(png::ColorType::Rgb);
+            enc.set_depth(png::BitDepth::Eight);
+            let mut writer = enc.write_header().map_err(|e| self.failed(e.to_string()))?;
+            writer
+                .write_image_data(&rgb)
+                .map_err(|e| self.failed(e.to_string()))?;
+        }
+        Ok(bytes)
+    }
+
+    fn failed(&self, message: String) -> Error {
+        Error::Argument {
+            message: format!("the plot `{}` could not be drawn: {message}", self.title),
+        }
+    }
+
+    /// Writes `DIR/NAME.svg` and `DIR/NAME.png`, each atomically.
+    ///
+    /// # Errors
+    /// A plot that cannot be drawn, or a file that cannot be written.
+    pub fn write(&self, dir: &Path, name: &str) -> Result<(), Error> {
+        let svg = self.svg()?;
+        let png = self.png()?;
+        crate::output::write_to(Some(&dir.join(format!("{name}.svg"))), |w| {
+            w.write_all(svg.as_bytes())
+        })?;
+        crate::output::write_to(Some(&dir.join(format!("{name}.png"))), |w| {
+            w.write_all(&png)
+        })
+    }
+}

@@ -1,0 +1,86 @@
+//! Plots (issue 5): every figure type renders to a valid, non-empty SVG and PNG
+//! that carry its axis labels.
+
+use bentaxis::contributions::Contributions;
+use bentaxis::figures;
+use bentaxis::plot::{Figure, SIZE};
+use bentaxis::simulate::{Options, Run};
+use bentaxis::summary::{Analysis, column_harmonics};
+use bentaxis::sweep::{grid, sweep};
+use bentaxis_tests::reference;
+
+fn run() -> Run {
+    let p = reference();
+    let opts = Options {
+        contributions: true,
+        ..Options::default()
+    };
+    let point = grid(&[1500.0], &[30.0])[0];
+    bentaxis::sweep::run_point(&p, point, 0.1, 10_000.0, &opts).unwrap()
+}
+
+/// The figure as both formats, checked: an SVG document with the labels as text,
+/// and a PNG of the figure's size with more than a background's few colours.
+fn check(f: &Figure) {
+    let svg = f.svg().unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    for text in [&f.x_label, &f.y_label] {
+        assert!(svg.contains(text.as_str()), "the SVG labels `{text}`");
+    }
+    assert!(
+        svg.matches("<polyline").count()
+            + svg.matches("<circle").count()
+            + svg.matches("<line").count()
+            > 10
+    );
+
+    let png = f.png().unwrap();
+    let decoder = png::Decoder::new(std::io::Cursor::new(&png));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), SIZE);
+    let mut colours: Vec<&[u8]> = buf[..info.buffer_size()].chunks(3).collect();
+    colours.sort_unstable();
+    colours.dedup();
+    assert!(
+        colours.len() > 20,
+        "{} colours: a blank image",
+        colours.len()
+    );
+    let dark = buf.chunks(3).filter(|c| c.iter().all(|&v| v < 80)).count();
+    assert!(dark > 500, "text and axes are drawn: {dark} dark pixels");
+}
+
+#[test]
+fn a_runs_figures_render() {
+    let run = run();
+    let a = Analysis::default();
+    let (rev, table) = column_harmonics(&run, &a).unwrap();
+    let c = run.column("f_thrust_a3_n").unwrap();
+    check(&figures::time_history(&run, c, &rev));
+    check(&figures::spectrum(&run, c, &table[c]));
+    let split = Contributions::of(&run, &a).unwrap();
+    let k = split.columns.iter().position(|&x| x == c).unwrap();
+    check(&figures::contributions(&run, &split, k));
+}
+
+#[test]
+fn a_sweeps_figures_render() {
+    let p = reference();
+    let points = grid(&[1200.0, 1800.0], &[15.0, 30.0]);
+    let results: Vec<_> = sweep(
+        &p,
+        &points,
+        0.1,
+        5_000.0,
+        &Options::default(),
+        &Analysis::default(),
+        &|| {},
+    )
+    .into_iter()
+    .map(Result::unwrap)
+    .collect();
+    check(&figures::against_yoke(&results, 0));
+    check(&figures::campbell(&results, 0, 30.0));
+}
