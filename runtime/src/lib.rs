@@ -23,6 +23,7 @@
 //!   parallel, reduced to tables of each channel's orders.
 //! - [`plot::Figure`]: SVG and PNG plots with an embedded font; [`figures`] draws
 //!   a run's and a sweep's.
+//! - [`review::html`]: one self-contained HTML page of a run, for a review.
 //! - [`error::Error`]: what can go wrong, with where and at which state.
 
 pub mod contributions;
@@ -36,6 +37,7 @@ pub mod params;
 pub mod plot;
 pub mod reactions;
 pub mod report;
+pub mod review;
 pub mod simulate;
 pub mod spectrum;
 pub mod summary;

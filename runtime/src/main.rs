@@ -2,8 +2,8 @@
 
 use bentaxis::simulate::{Method, Options, Start};
 use bentaxis::{
-    Error, contributions, figures, hydraulics, kinematics, output, params, report, simulate,
-    spectrum, summary, sweep,
+    Error, contributions, figures, hydraulics, kinematics, output, params, report, review,
+    simulate, spectrum, summary, sweep,
 };
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -89,6 +89,15 @@ enum Command {
         /// DIR/plots.
         #[arg(long, value_enum, default_value_t = Switch::On)]
         plots: Switch,
+    },
+    /// Write one self-contained HTML page of a `simulate` run: its summary, the
+    /// harmonic and contribution tables and the plots.
+    Report {
+        /// The directory `simulate --out` wrote.
+        dir: PathBuf,
+        /// Where to write the page; DIR/report.html if omitted.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -295,6 +304,11 @@ fn run(cli: Cli) -> Result<(), Error> {
                 ..study.options()
             };
             simulate_command(&drives, &p, &study, &opts, &out, plots == Switch::On)
+        }
+        Command::Report { dir, out } => {
+            let page = review::html(&dir)?;
+            let path = out.unwrap_or_else(|| dir.join("report.html"));
+            output::write_to(Some(&path), |w| w.write_all(page.as_bytes()))
         }
         Command::Sweep {
             speed_rpm,

@@ -549,3 +549,44 @@ fn simulate_refuses_bad_input() {
         "a refused run writes nothing"
     );
 }
+
+#[test]
+fn report_assembles_a_run_into_one_page() {
+    let dir = scratch("report");
+    ok(&[
+        "simulate",
+        "--speed-rpm",
+        "1500",
+        "--yoke-deg",
+        "30",
+        "--duration",
+        "0.05",
+        "--rate",
+        "5000",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let plots: Vec<_> = std::fs::read_dir(dir.join("plots"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    assert!(plots.iter().any(|p| p == "orders_f_thrust_a3_n.png"));
+    assert!(plots.iter().all(|p| !p.contains("partial")), "{plots:?}");
+    ok(&["report", dir.to_str().unwrap()]);
+    let page = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    for needle in [
+        "<h2>Summary</h2>",
+        "<h2>Harmonics of the case forces</h2>",
+        "<h2>Source contributions</h2>",
+        "f_thrust_a3_n",
+    ] {
+        assert!(page.contains(needle), "the page has {needle}");
+    }
+    // Every SVG plot is inline, so the page stands alone.
+    let svgs = plots.iter().filter(|p| p.ends_with(".svg")).count();
+    assert_eq!(page.matches("<svg").count(), svgs);
+    refused(
+        &["report", dir.join("missing").to_str().unwrap()],
+        &["summary.json"],
+    );
+}

@@ -1,0 +1,148 @@
+//! `bentaxis report DIR`: one self-contained HTML page of a `simulate` run for a
+//! review: its summary, the harmonic and contribution tables of the case forces, and
+//! the plots inline (the SVGs themselves, so the page needs no other file).
+
+use crate::error::Error;
+use std::fmt::Write as _;
+use std::path::Path;
+
+fn read(dir: &Path, name: &str) -> Result<String, Error> {
+    let path = dir.join(name);
+    std::fs::read_to_string(&path).map_err(|source| Error::Io { path, source })
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// A number as a table shows it: four significant digits.
+fn cell(v: &serde_json::Value) -> String {
+    match v.as_f64() {
+        Some(x) if x != 0.0 && (x.abs() >= 1e5 || x.abs() < 1e-2) => format!("{x:.4e}"),
+        Some(x) => format!("{x:.4}"),
+        None => escape(&v.to_string()),
+    }
+}
+
+/// The page for the run in `dir` (a `simulate --out` directory).
+///
+/// # Errors
+/// A file of the run that is missing or not what `simulate` writes.
+pub fn html(dir: &Path) -> Result<String, Error> {
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(dir, "summary.json")?).map_err(|e| Error::Argument {
+            message: format!(
+                "{}: not a summary.json: {e}",
+                dir.join("summary.json").display()
+            ),
+        })?;
+    let mut page = String::from(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>bentaxis run</title>\n\
+         <style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse;margin:1em 0}\
+         td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}th{background:#eee}svg{max-width:100%;height:auto}</style>\n\
+         </head><body>\n<h1>bentaxis run</h1>\n",
+    );
+    let _ = writeln!(page, "<p>{}</p>", escape(&dir.display().to_string()));
+    page.push_str("<h2>Summary</h2>\n<table>\n");
+    if let Some(map) = summary.as_object() {
+        for (k, v) in map {
+            if v.is_number() || v.is_boolean() || v.is_string() {
+                let _ = writeln!(page, "<tr><th>{}</th><td>{}</td></tr>", escape(k), cell(v));
+            }
+        }
+    }
+    page.push_str("</table>\n");
+    if let Some(pb) = summary["power_balance"].as_object() {
+        page.push_str("<h3>Power balance</h3>\n<table>\n");
+        for (k, v) in pb {
+            let _ = writeln!(page, "<tr><th>{}</th><td>{}</td></tr>", escape(k), cell(v));
+        }
+        page.push_str("</table>\n");
+    }
+    if let Some(channels) = summary["harmonics"]["channels"].as_object() {
+        page.push_str("<h2>Harmonics of the case forces</h2>\n<table>\n<tr><th>channel</th><th>mean</th><th colspan=\"5\">strongest orders: order (Hz) amplitude</th></tr>\n");
+        for (name, c) in channels {
+            let _ = write!(
+                page,
+                "<tr><th>{}</th><td>{}</td>",
+                escape(name),
+                cell(&c["mean"])
+            );
+            for h in c["strongest"].as_array().into_iter().flatten() {
+                let _ = write!(
+                    page,
+                    "<td>{} ({:.1} Hz) {}</td>",
+                    h["order"],
+                    h["hz"].as_f64().unwrap_or(f64::NAN),
+                    cell(&h["amplitude"])
+                );
+            }
+            page.push_str("</tr>\n");
+        }
+        page.push_str("</table>\n");
+    }
+    if let Some(channels) = summary["contributions"]["channels"].as_object() {
+        let _ = writeln!(
+            page,
+            "<h2>Source contributions</h2>\n<p>{}</p>",
+            escape(summary["contributions"]["method"].as_str().unwrap_or(""))
+        );
+        for (name, lines) in channels {
+            let lines = lines.as_array().cloned().unwrap_or_default();
+            let Some(first) = lines.first() else { continue };
+            let sources: Vec<String> = first["sources"]
+                .as_object()
+                .map(|m| m.keys().cloned().collect())
+                .unwrap_or_default();
+            let _ = write!(
+                page,
+                "<h3>{}</h3>\n<table>\n<tr><th>order</th><th>amplitude</th>",
+                escape(name)
+            );
+            for s in &sources {
+                let _ = write!(page, "<th>{}</th>", escape(s));
+            }
+            page.push_str("</tr>\n");
+            for l in &lines {
+                let _ = write!(
+                    page,
+                    "<tr><th>{}</th><td>{}</td>",
+                    l["order"],
+                    cell(&l["amplitude"])
+                );
+                for s in &sources {
+                    let f = l["sources"][s]["fraction"].as_f64().unwrap_or(f64::NAN);
+                    let _ = write!(page, "<td>{:.2} %</td>", 100.0 * f);
+                }
+                page.push_str("</tr>\n");
+            }
+            page.push_str("</table>\n");
+        }
+    }
+    let plots = dir.join("plots");
+    if let Ok(entries) = std::fs::read_dir(&plots) {
+        let mut svgs: Vec<_> = entries
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "svg"))
+            .collect();
+        svgs.sort();
+        if !svgs.is_empty() {
+            page.push_str("<h2>Plots</h2>\n");
+        }
+        for path in svgs {
+            let svg = std::fs::read_to_string(&path).map_err(|source| Error::Io {
+                path: path.clone(),
+                source,
+            })?;
+            page.push_str("<figure>\n");
+            page.push_str(&svg);
+            page.push_str("\n</figure>\n");
+        }
+    }
+    page.push_str("</body></html>\n");
+    Ok(page)
+}
