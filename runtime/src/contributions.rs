@@ -12,8 +12,8 @@
 //! friction's own dependence on the other terms is not split further).
 
 use crate::simulate::Run;
-use crate::spectrum::{Harmonic, Revolutions, harmonics};
-use crate::summary::{Analysis, REACTION_CHANNELS, analysis_revolutions};
+use crate::spectrum::{Harmonic, Revolutions};
+use crate::summary::{Analysis, Harmonics, REACTION_CHANNELS};
 use generated::SOURCES;
 use serde_json::{Value, json};
 
@@ -49,14 +49,16 @@ pub fn fraction(share: &Harmonic, total: &Harmonic) -> f64 {
 
 impl Contributions {
     /// The split of a run that recorded its shares (`Options::contributions`), over
-    /// the analysis window; `None` if it did not, or is shorter than a revolution.
-    pub fn of(run: &Run, a: &Analysis) -> Option<Contributions> {
+    /// the revolutions of its harmonics (`None` for a run shorter than one), which
+    /// are the totals; `None` if it recorded none.
+    pub fn of(run: &Run, a: &Analysis, harmonics: Option<&Harmonics>) -> Option<Contributions> {
+        let (rev, table) = harmonics?;
         if run.shares.len() != run.time.len() || run.shares.is_empty() {
             return None;
         }
-        let rev = analysis_revolutions(run, a)?;
         let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
-        let lines = |x: &[f64]| harmonics(&run.time, &phi, x, &rev, a.max_order, a.window);
+        let lines =
+            |x: &[f64]| crate::spectrum::harmonics(&run.time, &phi, x, rev, a.max_order, a.window);
         let columns: Vec<usize> = REACTION_CHANNELS
             .iter()
             .filter_map(|name| {
@@ -65,10 +67,7 @@ impl Contributions {
                     .position(|c| generated::OUTPUTS[c.output].name == *name)
             })
             .collect();
-        let total = columns
-            .iter()
-            .map(|&c| lines(&run.values.iter().map(|r| r[c]).collect::<Vec<_>>()))
-            .collect();
+        let total = columns.iter().map(|&c| table[c].clone()).collect();
         let shares = (0..columns.len())
             .map(|k| {
                 (0..SOURCES.len())
@@ -77,7 +76,7 @@ impl Contributions {
             })
             .collect();
         Some(Contributions {
-            revolutions: rev,
+            revolutions: rev.clone(),
             columns,
             total,
             shares,

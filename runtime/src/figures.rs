@@ -76,14 +76,14 @@ pub fn contributions(run: &Run, split: &Contributions, k: usize) -> Figure {
     }
 }
 
-/// The unit of a sweep's channel, from the model's outputs.
+/// `f_thrust_a3_n [N]`: a sweep's channel `channel` of [`crate::sweep::channels`].
 fn sweep_label(results: &[PointResult], channel: usize) -> String {
-    let name = &results[0].columns[channel];
+    let output = crate::sweep::channels()[channel];
     let unit = OUTPUTS
         .iter()
-        .find(|o| name.starts_with(o.name) && name.len() > o.name.len())
+        .find(|o| o.name == output)
         .map_or("", |o| o.unit);
-    format!("{name} [{unit}]")
+    format!("{} [{unit}]", results[0].columns[channel])
 }
 
 /// The orders with the largest amplitude anywhere in the sweep.

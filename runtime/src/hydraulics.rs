@@ -35,6 +35,9 @@ pub struct Outputs {
     pub constraint_power: f64,
     /// The solves the friction's fixed point took.
     pub iterations: usize,
+    /// `[source][k]`: each source's share of output `shares_of[k]`
+    /// ([`System::outputs_with_shares`]); empty when none is asked for.
+    pub shares: Vec<Vec<f64>>,
 }
 
 /// A runtime function's implementation: its value at the given arguments.
@@ -553,74 +556,66 @@ impl<'a> System<'a> {
         if let Ok(s) = &solved {
             *self.last_reactions.borrow_mut() = Some(s.clone());
         }
-        solved.map_err(|e| {
-            Error::Reactions(Box::new(ReactionsFailed {
-                time: at.t,
-                state: crate::params::describe(&at.q, None),
-                source: e,
-            }))
-        })
-    }
-
-    /// Each source's share ([`Snapshot::shares`]) of the global scalar outputs
-    /// `outputs` (indices into [`generated::OUTPUTS`]) at `(t, x)`: `[source][k]`.
-    /// The outputs must be linear in the reactions (a case force, say) for the
-    /// shares to add up to the output.
-    ///
-    /// # Errors
-    /// As [`System::outputs`].
-    pub fn shares(&self, t: f64, x: &[f64], outputs: &[usize]) -> Result<Vec<Vec<f64>>, Error> {
-        let at = self.at_full(t);
-        let xg = &x[self.global_offset..];
-        let sums = self.sums(&at, x, |_, _| {});
-        let lam = self.solve_reactions(&at, x, &sums)?;
-        let snapshot = self.snapshot(&at, x, &sums)?;
-        let shares = snapshot.shares(&lam).map_err(|e| {
-            Error::Reactions(Box::new(ReactionsFailed {
-                time: t,
-                state: crate::params::describe(&at.q, None),
-                source: e.into(),
-            }))
-        })?;
-        let mut weights = vec![0.0; generated::N_SOURCES];
-        Ok(shares
-            .iter()
-            .enumerate()
-            .map(|(k, share)| {
-                weights.iter_mut().for_each(|w| *w = 0.0);
-                weights[k] = 1.0;
-                let v = Vars {
-                    global: xg,
-                    ext_global: &at.global,
-                    sums: &sums,
-                    lam_global: &share.global,
-                    lam_sums: &share.sums,
-                    sources: &weights,
-                    ..Vars::EMPTY
-                };
-                outputs
-                    .iter()
-                    .map(
-                        |&o| match (generated::OUTPUTS[o].eval)(self.p, &at.q, &v, 0) {
-                            generated::OutputValue::Scalar(x) => x,
-                            _ => f64::NAN,
-                        },
-                    )
-                    .collect()
-            })
-            .collect())
+        solved.map_err(|e| reactions_failed(at, e))
     }
 
     /// Every dynamic output and every global scalar output at `(t, x)`, with the
     /// coordinates, in the order of the outputs table (a family output once per
     /// member).
     pub fn outputs(&self, t: f64, x: &[f64]) -> Result<Outputs, Error> {
+        self.outputs_with_shares(t, x, &[])
+    }
+
+    /// As [`System::outputs`], with each source's share ([`Snapshot::shares`]) of
+    /// the global scalar outputs `shares_of` (indices into [`generated::OUTPUTS`]) in
+    /// [`Outputs::shares`]. The outputs must be linear in the reactions (a case
+    /// force, say) for the shares to add up to the output.
+    ///
+    /// # Errors
+    /// As [`System::outputs`].
+    pub fn outputs_with_shares(
+        &self,
+        t: f64,
+        x: &[f64],
+        shares_of: &[usize],
+    ) -> Result<Outputs, Error> {
         let at = self.at_full(t);
         let (q, ug) = (at.q, at.global.clone());
         let xg = &x[self.global_offset..];
         let sums = self.sums(&at, x, |_, _| {});
         let lam = self.solve_reactions(&at, x, &sums)?;
         let snapshot = self.snapshot(&at, x, &sums)?;
+        let global_output = |o: usize, lam: &Solved, sources: &[f64]| {
+            let v = Vars {
+                global: xg,
+                ext_global: &ug,
+                sums: &sums,
+                lam_global: &lam.global,
+                lam_sums: &lam.sums,
+                sources,
+                ..Vars::EMPTY
+            };
+            (generated::OUTPUTS[o].eval)(self.p, &q, &v, 0)
+        };
+        let mut shares = Vec::new();
+        if !shares_of.is_empty() {
+            let split = snapshot
+                .shares(&lam)
+                .map_err(|e| reactions_failed(&at, e.into()))?;
+            for (k, share) in split.iter().enumerate() {
+                let mut weights = [0.0; generated::N_SOURCES];
+                weights[k] = 1.0;
+                shares.push(
+                    shares_of
+                        .iter()
+                        .map(|&o| match global_output(o, share, &weights) {
+                            generated::OutputValue::Scalar(x) => x,
+                            _ => f64::NAN,
+                        })
+                        .collect(),
+                );
+            }
+        }
         let balance = snapshot.global_balance(&lam).relative();
         let friction_power = snapshot.friction_power(&lam);
         let constraint_power = snapshot.constraint_power(&lam);
@@ -656,17 +651,9 @@ impl<'a> System<'a> {
                     }
                 }
                 None => {
-                    let v = Vars {
-                        global: xg,
-                        ext_global: &ug,
-                        sums: &sums,
-                        lam_global: &lam.global,
-                        lam_sums: &lam.sums,
-                        ..Vars::EMPTY
-                    };
                     // A global kinematic output is a column too, if it is a number
                     // (the ram's travel, the film's power).
-                    let value = (info.eval)(self.p, &q, &v, 0);
+                    let value = global_output(k, &lam, Vars::EMPTY.sources);
                     if info.dynamic || matches!(value, generated::OutputValue::Scalar(_)) {
                         out.push((k, 0, value));
                     }
@@ -680,8 +667,17 @@ impl<'a> System<'a> {
             friction_power,
             constraint_power,
             iterations: lam.iterations,
+            shares,
         })
     }
+}
+
+fn reactions_failed(at: &AtTime, source: reactions::Failure) -> Error {
+    Error::Reactions(Box::new(ReactionsFailed {
+        time: at.t,
+        state: crate::params::describe(&at.q, None),
+        source,
+    }))
 }
 
 fn members_of(p: &Params, fs: &FamilySystem) -> Result<std::ops::RangeInclusive<usize>, Error> {

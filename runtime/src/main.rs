@@ -35,15 +35,8 @@ enum Command {
         /// Yoke angle in degrees: a number or an expression in t, e.g. "20 + 10*sin(2*pi*5*t)".
         #[arg(long, allow_hyphen_values = true)]
         yoke_deg: String,
-        /// Length of the run in seconds.
-        #[arg(long, allow_hyphen_values = true)]
-        duration: f64,
-        /// Samples per second.
-        #[arg(long, allow_hyphen_values = true)]
-        rate: f64,
-        /// A parameter file (TOML); the reference pump if omitted.
-        #[arg(long)]
-        params: Option<PathBuf>,
+        #[command(flatten)]
+        sampling: SamplingArgs,
         #[arg(long, value_enum, default_value_t = DataFormat::Json)]
         format: DataFormat,
         /// Where to write; standard output if omitted.
@@ -101,9 +94,9 @@ enum Command {
     },
 }
 
-/// What a study runs with, at one operating point or at each of a sweep.
+/// The pump and the samples of a run.
 #[derive(clap::Args)]
-struct StudyArgs {
+struct SamplingArgs {
     /// Length of the run in seconds.
     #[arg(long, allow_hyphen_values = true)]
     duration: f64,
@@ -113,6 +106,13 @@ struct StudyArgs {
     /// A parameter file (TOML); the reference pump if omitted.
     #[arg(long)]
     params: Option<PathBuf>,
+}
+
+/// What a study runs with, at one operating point or at each of a sweep.
+#[derive(clap::Args)]
+struct StudyArgs {
+    #[command(flatten)]
+    sampling: SamplingArgs,
     #[arg(long, value_enum, default_value_t = MethodArg::Bdf)]
     method: MethodArg,
     /// Relative tolerance of the integrator.
@@ -211,7 +211,11 @@ fn simulate_command(
     out: &std::path::Path,
     plots: bool,
 ) -> Result<(), Error> {
-    let (duration, rate, analysis) = (study.duration, study.rate, &study.analysis());
+    let (duration, rate, analysis) = (
+        study.sampling.duration,
+        study.sampling.rate,
+        &study.analysis(),
+    );
     std::fs::create_dir_all(out).map_err(|source| Error::Io {
         path: out.to_path_buf(),
         source,
@@ -230,14 +234,11 @@ fn simulate_command(
     bar.finish_and_clear();
     let run = run?;
     let mut summary = summary::summarize(&run, p, opts, duration, rate)?;
-    summary["harmonics"] = summary::harmonics_json(&run, analysis)?;
-    let split = if opts.contributions {
-        contributions::Contributions::of(&run, analysis)
-    } else {
-        None
-    };
-    if plots && let Some((rev, table)) = summary::column_harmonics(&run, analysis) {
-        figures::write_run(&run, &rev, &table, split.as_ref(), &out.join("plots"))?;
+    let harmonics = summary::column_harmonics(&run, analysis);
+    summary["harmonics"] = summary::harmonics_json(&run, analysis, harmonics.as_ref())?;
+    let split = contributions::Contributions::of(&run, analysis, harmonics.as_ref());
+    if plots && let Some((rev, table)) = &harmonics {
+        figures::write_run(&run, rev, table, split.as_ref(), &out.join("plots"))?;
     }
     if opts.contributions {
         use contributions::Contributions;
@@ -250,7 +251,7 @@ fn simulate_command(
         summary::write_timeseries(&run, w)
     })?;
     output::write_to(Some(&out.join("harmonics.csv")), |w| {
-        summary::write_harmonics(&run, analysis, w)
+        summary::write_harmonics(&run, harmonics.as_ref(), w)
     })?;
     output::write_to(Some(&out.join("spectra.csv")), |w| {
         summary::write_spectra(&run, analysis, w)
@@ -273,16 +274,14 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Kinematics {
             speed_rpm,
             yoke_deg,
-            duration,
-            rate,
-            params,
+            sampling,
             format,
             out,
         } => {
             let drives = kinematics::Drives::parse(&speed_rpm, &yoke_deg)?;
-            let p = params::load(params.as_deref())?;
-            drives.check_yoke_range(&p, duration)?;
-            let traj = kinematics::trajectory(&drives, duration, rate)?;
+            let p = params::load(sampling.params.as_deref())?;
+            drives.check_yoke_range(&p, sampling.duration)?;
+            let traj = kinematics::trajectory(&drives, sampling.duration, sampling.rate)?;
             let rec = kinematics::evaluate(&p, &traj)?;
             output::write_to(out.as_deref(), |w| match format {
                 DataFormat::Json => output::write_json(&rec, w),
@@ -298,7 +297,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             plots,
         } => {
             let drives = kinematics::Drives::parse(&speed_rpm, &yoke_deg)?;
-            let p = params::load(study.params.as_deref())?;
+            let p = params::load(study.sampling.params.as_deref())?;
             let opts = Options {
                 contributions: contributions == Switch::On,
                 ..study.options()
@@ -319,7 +318,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         } => {
             let speeds = sweep::parse_list("--speed-rpm", &speed_rpm)?;
             let yokes = sweep::parse_list("--yoke-deg", &yoke_deg)?;
-            let p = params::load(study.params.as_deref())?;
+            let p = params::load(study.sampling.params.as_deref())?;
             sweep_command(
                 &p,
                 &sweep::grid(&speeds, &yokes),
@@ -353,8 +352,8 @@ fn sweep_command(
     let results = sweep::sweep(
         p,
         points,
-        study.duration,
-        study.rate,
+        study.sampling.duration,
+        study.sampling.rate,
         &opts,
         &analysis,
         &|| bar.inc(1),

@@ -477,22 +477,26 @@ pub fn simulate(
     let mut constraint_power = Vec::new();
     let mut friction_iterations = Vec::new();
     let mut shares = Vec::new();
-    let share_outputs: Vec<usize> = crate::summary::REACTION_CHANNELS
-        .iter()
-        .filter_map(|name| OUTPUTS.iter().position(|o| o.name == *name))
-        .collect();
+    let share_outputs: Vec<usize> = if opts.contributions {
+        crate::summary::REACTION_CHANNELS
+            .iter()
+            .filter_map(|name| OUTPUTS.iter().position(|o| o.name == *name))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let (last_state, mut stats) = integrate(&sys, &x0, duration, rate, opts, progress, |t, x| {
         if first_state.is_empty() {
             first_state = x.to_vec();
         }
-        let o = sys.outputs(t, x)?;
+        let o = sys.outputs_with_shares(t, x, &share_outputs)?;
         let (q, outs) = (o.q, o.samples);
         global_balance = global_balance.max(o.balance);
         friction_power.push(o.friction_power);
         constraint_power.push(o.constraint_power);
         friction_iterations.push(o.iterations);
         if opts.contributions {
-            shares.push(sys.shares(t, x, &share_outputs)?);
+            shares.push(o.shares);
         }
         let row: Vec<f64> = outs.iter().map(|(_, _, v)| scalar(v)).collect();
         if let Some(bad) = row.iter().position(|v| !v.is_finite()) {

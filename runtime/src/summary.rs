@@ -279,15 +279,17 @@ pub fn analysis_revolutions(run: &Run, a: &Analysis) -> Option<crate::spectrum::
     crate::spectrum::revolutions(&phi, a.skip).or_else(|| crate::spectrum::revolutions(&phi, 0))
 }
 
-/// Each column's harmonics over whole revolutions, with the window they were taken
-/// over; `None` for a run shorter than a revolution.
-pub fn column_harmonics(
-    run: &Run,
-    a: &Analysis,
-) -> Option<(
+/// The revolutions the harmonics are taken over, and each column's harmonics
+/// (`[column][order]`).
+pub type Harmonics = (
     crate::spectrum::Revolutions,
     Vec<Vec<crate::spectrum::Harmonic>>,
-)> {
+);
+
+/// Each column's harmonics over whole revolutions, with the window they were taken
+/// over; `None` for a run shorter than a revolution. The writers below take it
+/// computed once.
+pub fn column_harmonics(run: &Run, a: &Analysis) -> Option<Harmonics> {
     let rev = analysis_revolutions(run, a)?;
     let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
     let table = (0..run.columns.len())
@@ -303,11 +305,11 @@ pub fn column_harmonics(
 /// (order 0 is the mean).
 pub fn write_harmonics(
     run: &Run,
-    a: &Analysis,
+    harmonics: Option<&Harmonics>,
     out: &mut dyn std::io::Write,
 ) -> std::io::Result<()> {
     writeln!(out, "channel,order,frequency_hz,amplitude,phase_rad")?;
-    if let Some((_, table)) = column_harmonics(run, a) {
+    if let Some((_, table)) = harmonics {
         for (c, lines) in table.iter().enumerate() {
             for h in lines {
                 writeln!(
@@ -354,8 +356,12 @@ pub fn write_spectra(run: &Run, a: &Analysis, out: &mut dyn std::io::Write) -> s
 
 /// For `summary.json`: the window, and for each case channel its mean and its five
 /// strongest shaft orders.
-pub fn harmonics_json(run: &Run, a: &Analysis) -> Result<Value, Error> {
-    let Some((rev, table)) = column_harmonics(run, a) else {
+pub fn harmonics_json(
+    run: &Run,
+    a: &Analysis,
+    harmonics: Option<&Harmonics>,
+) -> Result<Value, Error> {
+    let Some((rev, table)) = harmonics else {
         return Ok(json!({"note": "the run is shorter than one revolution"}));
     };
     let mut channels = serde_json::Map::new();

@@ -119,14 +119,17 @@ pub fn reduce(
     opts: &Options,
     a: &Analysis,
 ) -> Result<PointResult, Error> {
-    let (_, table) = column_harmonics(run, a).ok_or_else(|| Error::Argument {
-        message: format!(
-            "--duration {duration} s is shorter than one revolution at {} rpm",
-            point.speed_rpm
-        ),
-    })?;
+    let harmonics = column_harmonics(run, a);
+    let Some((_, table)) = &harmonics else {
+        return Err(Error::Argument {
+            message: format!(
+                "--duration {duration} s is shorter than one revolution at {} rpm",
+                point.speed_rpm
+            ),
+        });
+    };
     let mut columns = Vec::new();
-    let mut harmonics = Vec::new();
+    let mut lines = Vec::new();
     for name in channels() {
         let c = run
             .columns
@@ -136,14 +139,14 @@ pub fn reduce(
                 message: format!("the model has no output `{name}`, which `sweep` tabulates"),
             })?;
         columns.push(run.columns[c].name.clone());
-        harmonics.push(table[c].clone());
+        lines.push(table[c].clone());
     }
     let mut summary = crate::summary::summarize(run, p, opts, duration, rate)?;
-    summary["harmonics"] = crate::summary::harmonics_json(run, a)?;
+    summary["harmonics"] = crate::summary::harmonics_json(run, a, harmonics.as_ref())?;
     Ok(PointResult {
         point,
         columns,
-        harmonics,
+        harmonics: lines,
         summary,
     })
 }

@@ -7,7 +7,7 @@ use bentaxis::contributions::{Contributions, fraction, phasor};
 use bentaxis::hydraulics::Externs;
 use bentaxis::kinematics::Drives;
 use bentaxis::simulate::{Options, Run, simulate};
-use bentaxis::summary::{Analysis, REACTION_CHANNELS};
+use bentaxis::summary::{Analysis, REACTION_CHANNELS, column_harmonics};
 use bentaxis_tests::reference;
 use generated::{BODIES, SOURCES};
 
@@ -68,7 +68,12 @@ fn without_friction_the_shares_add_up_to_every_sample_and_every_harmonic() {
     let gap = worst_sample_gap(&run);
     assert!(gap < 1e-9, "the shares miss the samples by {gap:.3e}");
 
-    let split = Contributions::of(&run, &Analysis::default()).expect("two revolutions");
+    let split = Contributions::of(
+        &run,
+        &Analysis::default(),
+        column_harmonics(&run, &Analysis::default()).as_ref(),
+    )
+    .expect("two revolutions");
     assert_eq!(split.total.len(), REACTION_CHANNELS.len());
     let mut worst = 0.0_f64;
     for (k, total) in split.total.iter().enumerate() {

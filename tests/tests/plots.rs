@@ -56,11 +56,12 @@ fn check(f: &Figure) {
 fn a_runs_figures_render() {
     let run = run();
     let a = Analysis::default();
-    let (rev, table) = column_harmonics(&run, &a).unwrap();
+    let harmonics = column_harmonics(&run, &a);
+    let (rev, table) = harmonics.as_ref().unwrap();
     let c = run.column("f_thrust_a3_n").unwrap();
-    check(&figures::time_history(&run, c, &rev));
+    check(&figures::time_history(&run, c, rev));
     check(&figures::spectrum(&run, c, &table[c]));
-    let split = Contributions::of(&run, &a).unwrap();
+    let split = Contributions::of(&run, &a, harmonics.as_ref()).unwrap();
     let k = split.columns.iter().position(|&x| x == c).unwrap();
     check(&figures::contributions(&run, &split, k));
 }
