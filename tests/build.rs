@@ -1,11 +1,13 @@
-//! Writes one `#[test]` per file of the model corpus, so that a new corpus file is a
-//! new test without touching any code.
+//! Writes one `#[test]` per file of each corpus (model files, scenario files), so
+//! that a new corpus file is a new test without touching any code.
 
 use std::fmt::Write;
 use std::path::Path;
 
-fn main() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus");
+/// One `check_pass("NAME")` or `check_fail("NAME")` test per `*.EXT` file under
+/// `DIR/pass` and `DIR/fail`, written to `OUT_DIR/DEST`.
+fn corpus(dir: &str, ext: &str, dest: &str) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
     println!("cargo::rerun-if-changed={}", dir.display());
     let mut out = String::new();
     for kind in ["pass", "fail"] {
@@ -15,13 +17,13 @@ fn main() {
             .map(|d| {
                 d.filter_map(|e| e.ok())
                     .map(|e| e.file_name().to_string_lossy().to_string())
-                    .filter(|n| n.ends_with(".bax"))
+                    .filter(|n| n.ends_with(ext))
                     .collect()
             })
             .unwrap_or_default();
         names.sort();
         for name in names {
-            let stem = name.trim_end_matches(".bax");
+            let stem = name.trim_end_matches(ext);
             writeln!(
                 out,
                 "#[test]\nfn {kind}_{}() {{\n    check_{kind}(\"{name}\");\n}}\n",
@@ -30,6 +32,11 @@ fn main() {
             .unwrap();
         }
     }
-    let dest = Path::new(&std::env::var("OUT_DIR").unwrap()).join("corpus_tests.rs");
+    let dest = Path::new(&std::env::var("OUT_DIR").unwrap()).join(dest);
     std::fs::write(dest, out).unwrap();
+}
+
+fn main() {
+    corpus("corpus", ".bax", "corpus_tests.rs");
+    corpus("scenarios", ".toml", "scenario_tests.rs");
 }

@@ -113,6 +113,18 @@ impl Diagnostic {
         self
     }
 
+    /// The same diagnostic with every span moved `offset` bytes on: for a text
+    /// checked on its own and reported where it stands in a larger file.
+    pub fn shifted(mut self, offset: u32) -> Diagnostic {
+        for l in &mut self.labels {
+            l.span = Span {
+                start: l.span.start + offset,
+                end: l.span.end + offset,
+            };
+        }
+        self
+    }
+
     /// The span of the first primary label, if any.
     pub fn primary_span(&self) -> Option<Span> {
         self.labels.iter().find(|l| l.primary).map(|l| l.span)

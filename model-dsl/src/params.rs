@@ -46,15 +46,82 @@ impl ParamFile {
             Diagnostic::new(Code::Syntax, "this parameter file is not valid TOML")
                 .primary(span, e.message().to_string())
         })?;
+        ParamFile::from_table(source.clone(), table.get_ref())
+    }
+
+    /// The parameters of one table of a larger document (a scenario's
+    /// `[pump.overrides]`): `table`'s spans are into `source`.
+    pub fn from_table(source: Source, table: &DeTable<'_>) -> Result<ParamFile, Diagnostic> {
         let mut values = BTreeMap::new();
         let mut first_seen: BTreeMap<String, Span> = BTreeMap::new();
-        flatten(table.get_ref(), &mut values, &mut first_seen)?;
+        flatten(table, &mut values, &mut first_seen)?;
         Ok(ParamFile { source, values })
+    }
+
+    /// Checks each value given against its declaration and returns them as
+    /// `(index into specs, SI value)`, in key order: the values that replace others.
+    pub fn overrides(&self, specs: &[ParamSpec]) -> Result<Vec<(usize, f64)>, Diagnostics> {
+        let diags = self.check_values(specs);
+        if !diags.is_empty() {
+            return Err(Diagnostics { diagnostics: diags });
+        }
+        Ok(self
+            .values
+            .iter()
+            .filter_map(|(key, v)| {
+                let i = specs.iter().position(|s| s.name == key)?;
+                Some((i, v.value))
+            })
+            .collect())
     }
 
     /// Checks the file against the declared parameters and returns one SI value per
     /// spec, in the order given: the file's value, else the model default.
     pub fn resolve(&self, specs: &[ParamSpec]) -> Result<Vec<f64>, Diagnostics> {
+        let mut diags = self.check_values(specs);
+        let mut out = Vec::with_capacity(specs.len());
+        let mut missing = Vec::new();
+        for s in specs {
+            let v = if s.derived {
+                Some(f64::NAN)
+            } else {
+                self.values.get(s.name).map(|v| v.value).or(s.default)
+            };
+            match v {
+                Some(v) => out.push(v),
+                None => {
+                    missing.push(s.name);
+                    out.push(f64::NAN);
+                }
+            }
+        }
+        if !missing.is_empty() {
+            let end = self.source.text.len();
+            let list: Vec<String> = missing.iter().map(|m| format!("`{m}`")).collect();
+            diags.push(
+                Diagnostic::new(
+                    Code::UnknownName,
+                    format!(
+                        "{} parameter(s) have no value: {}",
+                        missing.len(),
+                        list.join(", ")
+                    ),
+                )
+                .primary(Span::new(end, end), "add them to this file")
+                .note("the model gives these parameters no default"),
+            );
+        }
+        if diags.is_empty() {
+            Ok(out)
+        } else {
+            diags.sort_by_key(|d| d.primary_span().map(|s| s.start));
+            Err(Diagnostics { diagnostics: diags })
+        }
+    }
+
+    /// Each value given, against its declaration: the name, whether it may be set,
+    /// its dimension and its bound.
+    fn check_values(&self, specs: &[ParamSpec]) -> Vec<Diagnostic> {
         let mut diags = Vec::new();
         let names: Vec<&str> = specs
             .iter()
@@ -111,44 +178,7 @@ impl ParamFile {
                 }
             }
         }
-        let mut out = Vec::with_capacity(specs.len());
-        let mut missing = Vec::new();
-        for s in specs {
-            let v = if s.derived {
-                Some(f64::NAN)
-            } else {
-                self.values.get(s.name).map(|v| v.value).or(s.default)
-            };
-            match v {
-                Some(v) => out.push(v),
-                None => {
-                    missing.push(s.name);
-                    out.push(f64::NAN);
-                }
-            }
-        }
-        if !missing.is_empty() {
-            let end = self.source.text.len();
-            let list: Vec<String> = missing.iter().map(|m| format!("`{m}`")).collect();
-            diags.push(
-                Diagnostic::new(
-                    Code::UnknownName,
-                    format!(
-                        "{} parameter(s) have no value: {}",
-                        missing.len(),
-                        list.join(", ")
-                    ),
-                )
-                .primary(Span::new(end, end), "add them to this file")
-                .note("the model gives these parameters no default"),
-            );
-        }
-        if diags.is_empty() {
-            Ok(out)
-        } else {
-            diags.sort_by_key(|d| d.primary_span().map(|s| s.start));
-            Err(Diagnostics { diagnostics: diags })
-        }
+        diags
     }
 }
 

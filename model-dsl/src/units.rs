@@ -192,6 +192,7 @@ pub fn lookup(name: &str) -> Option<Unit> {
         "min" => u(60.0, t),
         "h" => u(3600.0, t),
         "Hz" => u(1.0, t.powi(-1)),
+        "kHz" => u(1e3, t.powi(-1)),
         "N" => u(1.0, force),
         "kN" => u(1e3, force),
         "Pa" => u(1.0, pressure),
@@ -217,9 +218,9 @@ pub fn lookup(name: &str) -> Option<Unit> {
 
 /// Every unit symbol, for "did you mean" hints.
 pub const UNIT_NAMES: &[&str] = &[
-    "m", "mm", "cm", "um", "km", "kg", "g", "s", "ms", "us", "min", "h", "Hz", "N", "kN", "Pa",
-    "kPa", "MPa", "GPa", "bar", "J", "W", "kW", "K", "rad", "deg", "rev", "rpm", "L", "mL", "cc",
-    "percent",
+    "m", "mm", "cm", "um", "km", "kg", "g", "s", "ms", "us", "min", "h", "Hz", "kHz", "N", "kN",
+    "Pa", "kPa", "MPa", "GPa", "bar", "J", "W", "kW", "K", "rad", "deg", "rev", "rpm", "L", "mL",
+    "cc", "percent",
 ];
 
 /// Errors from [`parse_unit`] and [`parse_quantity`].

@@ -115,14 +115,29 @@ impl Drive {
     /// Parses `text`; `what` names it in errors (`--speed-rpm`), `scale` converts its
     /// unit to SI.
     pub fn parse(text: &str, what: &str, scale: f64) -> Result<Drive, Error> {
-        let source = Source::new(what, text);
-        let fail = |d: Diagnostic| Error::Drive {
+        Drive::checked(text, scale).map_err(|d| Error::Drive {
             what: format!("bad expression for {what}"),
-            rendered: format!("\n{}", d.render(&source)),
-        };
-        let expr = parse_expression(text).map_err(fail)?;
-        check(&expr).map_err(fail)?;
+            rendered: format!("\n{}", d.render(&Source::new(what, text))),
+        })
+    }
+
+    /// As [`Drive::parse`], with the error's spans into `text`, for a caller that
+    /// reports it where `text` stands (a scenario file).
+    pub fn checked(text: &str, scale: f64) -> Result<Drive, Diagnostic> {
+        let expr = parse_expression(text)?;
+        check(&expr)?;
         Ok(Drive { expr, scale })
+    }
+
+    /// A constant, in the unit `scale` converts to SI.
+    pub fn constant(value: f64, scale: f64) -> Drive {
+        Drive {
+            expr: Expr {
+                kind: ExprKind::Num { value, unit: None },
+                span: model_dsl::Span::default(),
+            },
+            scale,
+        }
     }
 
     /// The value and its two derivatives at time `t`, in SI.

@@ -19,6 +19,10 @@ pub enum Error {
     #[error(transparent)]
     Closure(Box<ClosureFails>),
 
+    /// The scenario file does not parse or has keys or values it cannot have.
+    #[error("{rendered}")]
+    Scenario { rendered: String },
+
     /// A drive expression does not parse or uses something it cannot.
     #[error("{what}: {rendered}")]
     Drive { what: String, rendered: String },

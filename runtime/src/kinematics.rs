@@ -12,12 +12,25 @@ pub struct Drives {
     pub yoke: Drive,
 }
 
+/// One rpm in rad/s: the shaft speed's unit in drives.
+pub const RPM: f64 = std::f64::consts::TAU / 60.0;
+/// One degree in rad: the yoke angle's unit in drives.
+pub const DEG: f64 = std::f64::consts::PI / 180.0;
+
 impl Drives {
     pub fn parse(speed_rpm: &str, yoke_deg: &str) -> Result<Drives, Error> {
         Ok(Drives {
-            speed: Drive::parse(speed_rpm, "--speed-rpm", std::f64::consts::TAU / 60.0)?,
-            yoke: Drive::parse(yoke_deg, "--yoke-deg", std::f64::consts::PI / 180.0)?,
+            speed: Drive::parse(speed_rpm, "--speed-rpm", RPM)?,
+            yoke: Drive::parse(yoke_deg, "--yoke-deg", DEG)?,
         })
+    }
+
+    /// A constant speed and yoke angle.
+    pub fn constant(speed_rpm: f64, yoke_deg: f64) -> Drives {
+        Drives {
+            speed: Drive::constant(speed_rpm, RPM),
+            yoke: Drive::constant(yoke_deg, DEG),
+        }
     }
 
     /// Checks that the yoke angle stays in the model's range for `theta` (the range

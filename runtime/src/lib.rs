@@ -24,6 +24,8 @@
 //! - [`plot::Figure`]: SVG and PNG plots with an embedded font; [`figures`] draws
 //!   a run's and a sweep's.
 //! - [`review::html`]: one self-contained HTML page of a run, for a review.
+//! - [`scenario::Settings`]: a study stated in a scenario file, merged with the
+//!   command line's flags into a [`scenario::Study`].
 //! - [`error::Error`]: what can go wrong, with where and at which state.
 
 pub mod contributions;
@@ -38,6 +40,7 @@ pub mod plot;
 pub mod reactions;
 pub mod report;
 pub mod review;
+pub mod scenario;
 pub mod simulate;
 pub mod spectrum;
 pub mod summary;

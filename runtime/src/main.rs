@@ -1,12 +1,14 @@
 //! The `bentaxis` command line.
 
-use bentaxis::simulate::{Method, Options, Start};
+use bentaxis::scenario::{Given, Setting, Settings, Study};
+use bentaxis::simulate::{Method, Start};
+use bentaxis::spectrum::Window;
 use bentaxis::{
     Error, contributions, figures, hydraulics, kinematics, output, params, report, review,
-    simulate, spectrum, summary, sweep,
+    simulate, summary, sweep,
 };
 use clap::{Parser, Subcommand, ValueEnum};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// bentaxis: noise-source analysis of bent-axis piston pumps.
@@ -31,10 +33,10 @@ enum Command {
     Kinematics {
         /// Shaft speed in rpm: a number or an expression in t (seconds), e.g. "1500 + 2000*t".
         #[arg(long, allow_hyphen_values = true)]
-        speed_rpm: String,
+        speed_rpm: Option<String>,
         /// Yoke angle in degrees: a number or an expression in t, e.g. "20 + 10*sin(2*pi*5*t)".
         #[arg(long, allow_hyphen_values = true)]
-        yoke_deg: String,
+        yoke_deg: Option<String>,
         #[command(flatten)]
         sampling: SamplingArgs,
         #[arg(long, value_enum, default_value_t = DataFormat::Json)]
@@ -47,41 +49,40 @@ enum Command {
     Simulate {
         /// Shaft speed in rpm: a number or an expression in t (seconds).
         #[arg(long, allow_hyphen_values = true)]
-        speed_rpm: String,
+        speed_rpm: Option<String>,
         /// Yoke angle in degrees: a number or an expression in t.
         #[arg(long, allow_hyphen_values = true)]
-        yoke_deg: String,
-        /// The directory for timeseries.csv, summary.json and the spectra.
+        yoke_deg: Option<String>,
+        /// The directory for timeseries.csv, summary.json, the spectra and
+        /// scenario.toml, the study as run.
         #[arg(long)]
         out: PathBuf,
         #[command(flatten)]
         study: StudyArgs,
         /// Split each case force's harmonics into the model's sources
-        /// (contributions.csv): one more reaction solve per source and sample.
-        #[arg(long, value_enum, default_value_t = Switch::On)]
-        contributions: Switch,
-        /// SVG and PNG plots of the case forces under DIR/plots.
-        #[arg(long, value_enum, default_value_t = Switch::On)]
-        plots: Switch,
+        /// (contributions.csv): one more reaction solve per source and sample
+        /// [default: on].
+        #[arg(long, value_enum)]
+        contributions: Option<Switch>,
+        /// report.html, as `bentaxis report` writes it [default: off].
+        #[arg(long, value_enum)]
+        report: Option<Switch>,
     },
     /// Simulate every combination of shaft speed and yoke angle, in parallel, and
     /// tabulate each channel's mean and shaft orders against them.
     Sweep {
         /// Shaft speeds in rpm, comma-separated: `1000,1500,2000`.
         #[arg(long)]
-        speed_rpm: String,
+        speed_rpm: Option<String>,
         /// Yoke angles in degrees, comma-separated: `5,10,20,30,40`.
         #[arg(long, allow_hyphen_values = true)]
-        yoke_deg: String,
-        /// The directory for one table per channel and sweep.json.
+        yoke_deg: Option<String>,
+        /// The directory for one table per channel, sweep.json and scenario.toml,
+        /// the study as run.
         #[arg(long)]
         out: PathBuf,
         #[command(flatten)]
         study: StudyArgs,
-        /// SVG and PNG plots of each channel against yoke angle and speed under
-        /// DIR/plots.
-        #[arg(long, value_enum, default_value_t = Switch::On)]
-        plots: Switch,
     },
     /// Write one self-contained HTML page of a `simulate` run: its summary, the
     /// harmonic and contribution tables and the plots.
@@ -94,18 +95,39 @@ enum Command {
     },
 }
 
-/// The pump and the samples of a run.
+/// The pump and the samples of a run, from a scenario file and the flags over it.
 #[derive(clap::Args)]
 struct SamplingArgs {
+    /// A scenario file (TOML) that states the study; each flag given overrides the
+    /// file's key of the same name.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
     /// Length of the run in seconds.
     #[arg(long, allow_hyphen_values = true)]
-    duration: f64,
+    duration: Option<f64>,
     /// Output samples per second.
     #[arg(long, allow_hyphen_values = true)]
-    rate: f64,
+    rate: Option<f64>,
     /// A parameter file (TOML); the reference pump if omitted.
     #[arg(long)]
     params: Option<PathBuf>,
+}
+
+impl SamplingArgs {
+    /// The flags given, over the scenario file's settings.
+    fn settings(&self, flags: Settings) -> Result<Settings, Error> {
+        let file = match &self.scenario {
+            Some(path) => Settings::load(path)?,
+            None => Settings::default(),
+        };
+        let flags = Settings {
+            duration: self.duration,
+            rate: self.rate,
+            params: self.params.clone(),
+            ..flags
+        };
+        Ok(flags.or(file))
+    }
 }
 
 /// What a study runs with, at one operating point or at each of a sweep.
@@ -113,62 +135,47 @@ struct SamplingArgs {
 struct StudyArgs {
     #[command(flatten)]
     sampling: SamplingArgs,
-    #[arg(long, value_enum, default_value_t = MethodArg::Bdf)]
-    method: MethodArg,
-    /// Relative tolerance of the integrator.
-    #[arg(long, default_value_t = 1e-6)]
-    rtol: f64,
-    /// How the cylinders start: the seed's rule, or a periodic steady state.
-    #[arg(long, value_enum, default_value_t = StartArg::Seed)]
-    start: StartArg,
-    /// Friction at the joints: `off` reproduces the seed's simplification (4.3).
-    #[arg(long, value_enum, default_value_t = Switch::On)]
-    friction: Switch,
-    /// The window of the spectra; whole revolutions make `rectangular` exact.
-    #[arg(long, value_enum, default_value_t = WindowArg::Rectangular)]
-    window: WindowArg,
-    /// Revolutions left out of the spectra at the start (the start-up transient).
-    #[arg(long, default_value_t = 1)]
-    skip_revolutions: usize,
+    /// The integrator [default: bdf].
+    #[arg(long, value_enum)]
+    method: Option<Method>,
+    /// Relative tolerance of the integrator [default: 1e-6].
+    #[arg(long)]
+    rtol: Option<f64>,
+    /// How the cylinders start: the seed's rule, or a periodic steady state
+    /// [default: seed].
+    #[arg(long, value_enum)]
+    start: Option<Start>,
+    /// Friction at the joints: `off` reproduces the seed's simplification (4.3)
+    /// [default: on].
+    #[arg(long, value_enum)]
+    friction: Option<Switch>,
+    /// The window of the spectra; whole revolutions make `rectangular` exact
+    /// [default: rectangular].
+    #[arg(long, value_enum)]
+    window: Option<Window>,
+    /// Revolutions left out of the spectra at the start (the start-up transient)
+    /// [default: 1].
+    #[arg(long)]
+    skip_revolutions: Option<usize>,
+    /// SVG and PNG plots under DIR/plots [default: on].
+    #[arg(long, value_enum)]
+    plots: Option<Switch>,
 }
 
 impl StudyArgs {
-    fn options(&self) -> Options {
-        Options {
-            method: match self.method {
-                MethodArg::Bdf => Method::Bdf,
-                MethodArg::Esdirk34 => Method::Esdirk34,
-                MethodArg::TrBdf2 => Method::TrBdf2,
-                MethodArg::Tsit45 => Method::Tsit45,
-            },
+    /// The flags given, over the scenario file's settings.
+    fn settings(&self, flags: Settings) -> Result<Settings, Error> {
+        self.sampling.settings(Settings {
+            method: self.method,
             rtol: self.rtol,
-            start: match self.start {
-                StartArg::Seed => Start::Seed,
-                StartArg::Periodic => Start::Periodic,
-            },
-            friction: self.friction == Switch::On,
-            ..Options::default()
-        }
+            start: self.start,
+            friction: self.friction.map(Switch::on),
+            window: self.window,
+            skip_revolutions: self.skip_revolutions,
+            plots: self.plots.map(Switch::on),
+            ..flags
+        })
     }
-
-    fn analysis(&self) -> summary::Analysis {
-        summary::Analysis {
-            window: match self.window {
-                WindowArg::Rectangular => spectrum::Window::Rectangular,
-                WindowArg::Hann => spectrum::Window::Hann,
-                WindowArg::Flattop => spectrum::Window::FlatTop,
-            },
-            skip: self.skip_revolutions,
-            ..summary::Analysis::default()
-        }
-    }
-}
-
-#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum WindowArg {
-    Rectangular,
-    Hann,
-    Flattop,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -177,18 +184,18 @@ enum Switch {
     Off,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum MethodArg {
-    Bdf,
-    Esdirk34,
-    TrBdf2,
-    Tsit45,
+impl Switch {
+    fn on(self) -> bool {
+        self == Switch::On
+    }
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum StartArg {
-    Seed,
-    Periodic,
+/// A drive flag's text, as one operating point's expression.
+fn expression(text: Option<String>) -> Option<Given> {
+    text.map(|t| Given {
+        setting: Setting::Expr(t),
+        at: None,
+    })
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -203,23 +210,24 @@ enum DataFormat {
     Csv,
 }
 
-fn simulate_command(
-    drives: &kinematics::Drives,
-    p: &generated::Params,
-    study: &StudyArgs,
-    opts: &Options,
-    out: &std::path::Path,
-    plots: bool,
-) -> Result<(), Error> {
-    let (duration, rate, analysis) = (
-        study.sampling.duration,
-        study.sampling.rate,
-        &study.analysis(),
-    );
+/// Creates the output directory and writes the study into it as `scenario.toml`.
+fn prepare(out: &Path, study: &Study, command: &str) -> Result<(), Error> {
     std::fs::create_dir_all(out).map_err(|source| Error::Io {
         path: out.to_path_buf(),
         source,
     })?;
+    output::write_to(Some(&out.join("scenario.toml")), |w| {
+        w.write_all(study.to_toml(command).as_bytes())
+    })
+}
+
+fn simulate_command(study: &Study, out: &Path) -> Result<(), Error> {
+    let drives = study.drives()?;
+    let p = study.pump()?;
+    let (duration, rate, opts, analysis) =
+        (study.duration, study.rate, &study.options, &study.analysis);
+    drives.check_yoke_range(&p, duration)?;
+    prepare(out, study, "simulate")?;
     let bar = indicatif::ProgressBar::new(1000);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -227,17 +235,22 @@ fn simulate_command(
         )
         .expect("a valid template"),
     );
-    let externs = hydraulics::Externs::for_model(p)?;
-    let run = simulate::simulate(p, drives, duration, rate, opts, externs, &|f| {
+    let externs = hydraulics::Externs::for_model(&p)?;
+    let run = simulate::simulate(&p, &drives, duration, rate, opts, externs, &|f| {
         bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64)
     });
     bar.finish_and_clear();
     let run = run?;
-    let mut summary = summary::summarize(&run, p, opts, duration, rate)?;
+    let mut summary = summary::summarize(&run, &p, opts, duration, rate)?;
+    if let Some(d) = &study.description {
+        summary["description"] = serde_json::json!(d);
+    }
     let harmonics = summary::column_harmonics(&run, analysis);
     summary["harmonics"] = summary::harmonics_json(&run, analysis, harmonics.as_ref())?;
     let split = contributions::Contributions::of(&run, analysis, harmonics.as_ref());
-    if plots && let Some((rev, table)) = &harmonics {
+    if study.plots
+        && let Some((rev, table)) = &harmonics
+    {
         figures::write_run(&run, rev, table, split.as_ref(), &out.join("plots"))?;
     }
     if opts.contributions {
@@ -259,7 +272,17 @@ fn simulate_command(
     output::write_to(Some(&out.join("summary.json")), |w| {
         serde_json::to_writer_pretty(&mut *w, &summary)?;
         writeln!(w)
-    })
+    })?;
+    if study.report {
+        write_report(out, None)?;
+    }
+    Ok(())
+}
+
+fn write_report(dir: &Path, out: Option<PathBuf>) -> Result<(), Error> {
+    let page = review::html(dir)?;
+    let path = out.unwrap_or_else(|| dir.join("report.html"));
+    output::write_to(Some(&path), |w| w.write_all(page.as_bytes()))
 }
 
 fn run(cli: Cli) -> Result<(), Error> {
@@ -278,10 +301,17 @@ fn run(cli: Cli) -> Result<(), Error> {
             format,
             out,
         } => {
-            let drives = kinematics::Drives::parse(&speed_rpm, &yoke_deg)?;
-            let p = params::load(sampling.params.as_deref())?;
-            drives.check_yoke_range(&p, sampling.duration)?;
-            let traj = kinematics::trajectory(&drives, sampling.duration, sampling.rate)?;
+            let study = sampling
+                .settings(Settings {
+                    speed_rpm: expression(speed_rpm),
+                    yoke_deg: expression(yoke_deg),
+                    ..Settings::default()
+                })?
+                .study()?;
+            let drives = study.drives()?;
+            let p = study.pump()?;
+            drives.check_yoke_range(&p, study.duration)?;
+            let traj = kinematics::trajectory(&drives, study.duration, study.rate)?;
             let rec = kinematics::evaluate(&p, &traj)?;
             output::write_to(out.as_deref(), |w| match format {
                 DataFormat::Json => output::write_json(&rec, w),
@@ -294,53 +324,51 @@ fn run(cli: Cli) -> Result<(), Error> {
             out,
             study,
             contributions,
-            plots,
+            report,
         } => {
-            let drives = kinematics::Drives::parse(&speed_rpm, &yoke_deg)?;
-            let p = params::load(study.sampling.params.as_deref())?;
-            let opts = Options {
-                contributions: contributions == Switch::On,
-                ..study.options()
-            };
-            simulate_command(&drives, &p, &study, &opts, &out, plots == Switch::On)
+            let study = study
+                .settings(Settings {
+                    speed_rpm: expression(speed_rpm),
+                    yoke_deg: expression(yoke_deg),
+                    contributions: contributions.map(Switch::on),
+                    report: report.map(Switch::on),
+                    ..Settings::default()
+                })?
+                .study()?;
+            simulate_command(&study, &out)
         }
-        Command::Report { dir, out } => {
-            let page = review::html(&dir)?;
-            let path = out.unwrap_or_else(|| dir.join("report.html"));
-            output::write_to(Some(&path), |w| w.write_all(page.as_bytes()))
-        }
+        Command::Report { dir, out } => write_report(&dir, out),
         Command::Sweep {
             speed_rpm,
             yoke_deg,
             out,
             study,
-            plots,
         } => {
-            let speeds = sweep::parse_list("--speed-rpm", &speed_rpm)?;
-            let yokes = sweep::parse_list("--yoke-deg", &yoke_deg)?;
-            let p = params::load(study.sampling.params.as_deref())?;
-            sweep_command(
-                &p,
-                &sweep::grid(&speeds, &yokes),
-                &study,
-                &out,
-                plots == Switch::On,
-            )
+            let list = |flag: &str, text: Option<String>| -> Result<Option<Given>, Error> {
+                text.map(|t| {
+                    Ok(Given {
+                        setting: Setting::List(sweep::parse_list(flag, &t)?),
+                        at: None,
+                    })
+                })
+                .transpose()
+            };
+            let study = study
+                .settings(Settings {
+                    speed_rpm: list("--speed-rpm", speed_rpm)?,
+                    yoke_deg: list("--yoke-deg", yoke_deg)?,
+                    ..Settings::default()
+                })?
+                .study()?;
+            sweep_command(&study, &out)
         }
     }
 }
 
-fn sweep_command(
-    p: &generated::Params,
-    points: &[sweep::Point],
-    study: &StudyArgs,
-    out: &std::path::Path,
-    plots: bool,
-) -> Result<(), Error> {
-    std::fs::create_dir_all(out).map_err(|source| Error::Io {
-        path: out.to_path_buf(),
-        source,
-    })?;
+fn sweep_command(study: &Study, out: &Path) -> Result<(), Error> {
+    let points = study.points()?;
+    let p = study.pump()?;
+    prepare(out, study, "sweep")?;
     let bar = indicatif::ProgressBar::new(points.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -348,14 +376,13 @@ fn sweep_command(
         )
         .expect("a valid template"),
     );
-    let (opts, analysis) = (study.options(), study.analysis());
     let results = sweep::sweep(
-        p,
-        points,
-        study.sampling.duration,
-        study.sampling.rate,
-        &opts,
-        &analysis,
+        &p,
+        &points,
+        study.duration,
+        study.rate,
+        &study.options,
+        &study.analysis,
         &|| bar.inc(1),
     );
     bar.finish_and_clear();
@@ -384,7 +411,7 @@ fn sweep_command(
             })?;
         }
     }
-    if plots && !ok.is_empty() {
+    if study.plots && !ok.is_empty() {
         figures::write_sweep(&ok, &out.join("plots"))?;
     }
     output::write_to(Some(&out.join("sweep.json")), |w| {
@@ -409,7 +436,13 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            // Diagnostics of a file carry their own `error[E…]:` header.
+            let text = e.to_string();
+            if text.starts_with("error[") {
+                eprint!("{text}");
+            } else {
+                eprintln!("error: {text}");
+            }
             ExitCode::FAILURE
         }
     }

@@ -7,6 +7,12 @@ use generated::{COORDS, FAMILIES, OUTPUTS, OutputValue};
 use std::io::Write;
 use std::path::Path;
 
+/// The format of the tables a run writes; summaries are always JSON.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    Csv,
+}
+
 /// Writes to `path` atomically, or to standard output when `path` is `None`.
 pub fn write_to(
     path: Option<&Path>,

@@ -22,16 +22,32 @@ pub fn reference() -> Params {
 
 /// Reads a parameter file, or the reference pump when `path` is `None`.
 pub fn load(path: Option<&std::path::Path>) -> Result<Params, Error> {
-    match path {
-        None => Ok(reference()),
+    load_with(path, &[])
+}
+
+/// As [`load`], with some parameters set over the file's: `(index into
+/// [`PARAMS`], SI value)`, checked against their declarations already (a scenario's
+/// overrides). Feasibility is checked once, of the result.
+pub fn load_with(
+    path: Option<&std::path::Path>,
+    overrides: &[(usize, f64)],
+) -> Result<Params, Error> {
+    let mut values = match path {
+        None => reference().values(),
         Some(p) => {
             let text = std::fs::read_to_string(p).map_err(|source| Error::Io {
                 path: p.to_path_buf(),
                 source,
             })?;
-            load_source(Source::new(p.display().to_string(), text))
+            resolve(Source::new(p.display().to_string(), text))?
         }
+    };
+    for &(i, v) in overrides {
+        values[i] = v;
     }
+    let params = Params::from_values(&values);
+    check_feasible(&params)?;
+    Ok(params)
 }
 
 pub fn specs() -> Vec<ParamSpec<'static>> {
@@ -49,15 +65,19 @@ pub fn specs() -> Vec<ParamSpec<'static>> {
 
 /// Parses, resolves and checks a parameter file.
 pub fn load_source(source: Source) -> Result<Params, Error> {
+    let params = Params::from_values(&resolve(source)?);
+    check_feasible(&params)?;
+    Ok(params)
+}
+
+/// A parameter file's value of every parameter (NaN for the derived ones).
+fn resolve(source: Source) -> Result<[f64; N_PARAMS], Error> {
     let rendered = |d: Diagnostics, s: &Source| Error::Params {
         rendered: d.render(s),
     };
     let file = ParamFile::parse(source.clone()).map_err(|d| rendered(d.into(), &source))?;
     let values = file.resolve(&specs()).map_err(|d| rendered(d, &source))?;
-    let values: [f64; N_PARAMS] = values.try_into().expect("one value per parameter");
-    let params = Params::from_values(&values);
-    check_feasible(&params)?;
-    Ok(params)
+    Ok(values.try_into().expect("one value per parameter"))
 }
 
 /// The family members `lo..=hi` of family `f`.

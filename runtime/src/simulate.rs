@@ -13,7 +13,7 @@ use generated::{Coords, OUTPUTS, OutputValue, Params, STATES};
 use std::time::Instant;
 
 /// The integration method.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Method {
     /// Variable-order backward differentiation (stiff).
     Bdf,
@@ -37,7 +37,7 @@ impl Method {
 }
 
 /// How the cylinders start.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Start {
     /// The seed's rule: suction side at PmaxL, discharge side at PminH.
     Seed,
@@ -46,7 +46,7 @@ pub enum Start {
     Periodic,
 }
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Options {
     pub method: Method,
     pub rtol: f64,

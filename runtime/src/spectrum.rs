@@ -12,12 +12,13 @@
 use realfft::RealFftPlanner;
 
 /// A spectral window.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Window {
     /// No window: exact for lines on bins, which whole revolutions give.
     Rectangular,
     Hann,
     /// Flat top (HFT-like five-term): amplitude within 0.01 dB between bins.
+    #[value(name = "flattop")]
     FlatTop,
 }
 

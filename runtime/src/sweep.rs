@@ -91,10 +91,7 @@ pub fn run_point(
     rate: f64,
     opts: &Options,
 ) -> Result<Run, Error> {
-    let drives = Drives::parse(
-        &format!("{:?}", point.speed_rpm),
-        &format!("{:?}", point.yoke_deg),
-    )?;
+    let drives = Drives::constant(point.speed_rpm, point.yoke_deg);
     simulate(
         p,
         &drives,

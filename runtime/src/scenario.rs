@@ -1,0 +1,760 @@
+//! Scenario files: one TOML file that states a study, one operating point or a
+//! sweep, so that the file alone reproduces it.
+//!
+//! ```toml
+//! description = "the reference pump at its design point"
+//!
+//! [drive]
+//! speed_rpm = 1500                    # a number, an expression in t, or a list (a sweep)
+//! yoke_deg = "20 + 10*sin(2*pi*5*t)"
+//!
+//! [sampling]
+//! duration = "0.24 s"                 # seconds, or a quantity with a unit
+//! rate = "10 kHz"
+//!
+//! [solver]                            # method, rtol, start, friction
+//! [analysis]                          # window, skip_revolutions
+//! [outputs]                           # contributions, plots, report, format
+//!
+//! [pump]
+//! params = "big_pump.toml"            # relative to this file; the reference pump if omitted
+//! [pump.overrides]
+//! R = "40 mm"
+//! ```
+//!
+//! Every key has the name and the values of the command-line flag it stands for, so
+//! a flag given with `--scenario` overrides the file's key ([`Settings::or`]). Errors
+//! name the key and point at its line; all of a file's errors are reported at once.
+//! [`Study::to_toml`] writes the study a run ran, flags and file merged, so that
+//! `DIR/scenario.toml` repeats it.
+
+use crate::drive::Drive;
+use crate::error::Error;
+use crate::kinematics::{DEG, Drives, RPM};
+use crate::output::Format;
+use crate::simulate::{Method, Options, Start};
+use crate::spectrum::Window;
+use crate::summary::Analysis;
+use crate::sweep::Point;
+use clap::ValueEnum;
+use model_dsl::diag::{Code, Diagnostic, Diagnostics, closest};
+use model_dsl::params::ParamFile;
+use model_dsl::units::{Dim, parse_quantity};
+use model_dsl::{Source, Span};
+use std::path::{Path, PathBuf};
+use toml::de::{DeTable, DeValue};
+
+/// A shaft speed (rpm) or a yoke angle (degrees).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Setting {
+    Number(f64),
+    /// An expression in `t`, for one operating point.
+    Expr(String),
+    /// The values of a sweep.
+    List(Vec<f64>),
+}
+
+/// A setting and where it was given: `None` for a flag, else `file:line`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Given {
+    pub setting: Setting,
+    pub at: Option<String>,
+}
+
+/// Everything a study can state, each `None` where neither file nor flag says.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Settings {
+    pub speed_rpm: Option<Given>,
+    pub yoke_deg: Option<Given>,
+    pub duration: Option<f64>,
+    pub rate: Option<f64>,
+    pub params: Option<PathBuf>,
+    /// Parameters set over the parameter file's: (index into `generated::PARAMS`, SI).
+    pub overrides: Vec<(usize, f64)>,
+    pub method: Option<Method>,
+    pub rtol: Option<f64>,
+    pub start: Option<Start>,
+    pub friction: Option<bool>,
+    pub window: Option<Window>,
+    pub skip_revolutions: Option<usize>,
+    pub contributions: Option<bool>,
+    pub plots: Option<bool>,
+    pub report: Option<bool>,
+    pub format: Option<Format>,
+    pub description: Option<String>,
+}
+
+/// A study with every setting decided.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Study {
+    pub speed_rpm: Given,
+    pub yoke_deg: Given,
+    pub duration: f64,
+    pub rate: f64,
+    pub params: Option<PathBuf>,
+    pub overrides: Vec<(usize, f64)>,
+    pub options: Options,
+    pub analysis: Analysis,
+    pub plots: bool,
+    pub report: bool,
+    pub format: Format,
+    pub description: Option<String>,
+}
+
+impl Settings {
+    /// Reads a scenario file.
+    ///
+    /// # Errors
+    /// [`Error::Io`] if it cannot be read; [`Error::Scenario`] with every error in it,
+    /// each at its key's line.
+    pub fn load(path: &Path) -> Result<Settings, Error> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        Settings::parse(&Source::new(path.display().to_string(), text), dir)
+    }
+
+    /// Reads a scenario from its text; relative paths in it are taken from `dir`.
+    ///
+    /// # Errors
+    /// As [`Settings::load`].
+    pub fn parse(source: &Source, dir: &Path) -> Result<Settings, Error> {
+        let mut r = Reader {
+            source,
+            diags: Vec::new(),
+        };
+        let settings = match DeTable::parse(&source.text) {
+            Ok(doc) => r.settings(doc.get_ref(), dir),
+            Err(e) => {
+                let span = e
+                    .span()
+                    .map_or(Span::new(0, 0), |s| Span::new(s.start, s.end));
+                r.diags.push(
+                    Diagnostic::new(Code::Syntax, "this scenario file is not valid TOML")
+                        .primary(span, e.message().to_string()),
+                );
+                Settings::default()
+            }
+        };
+        if r.diags.is_empty() {
+            Ok(settings)
+        } else {
+            r.diags.sort_by_key(|d| d.primary_span().map(|s| s.start));
+            Err(Error::Scenario {
+                rendered: Diagnostics {
+                    diagnostics: r.diags,
+                }
+                .render(source),
+            })
+        }
+    }
+
+    /// These settings where they say something, `under`'s elsewhere: flags over a
+    /// file. Overrides apply in order, `under`'s first.
+    #[must_use]
+    pub fn or(self, under: Settings) -> Settings {
+        Settings {
+            speed_rpm: self.speed_rpm.or(under.speed_rpm),
+            yoke_deg: self.yoke_deg.or(under.yoke_deg),
+            duration: self.duration.or(under.duration),
+            rate: self.rate.or(under.rate),
+            params: self.params.or(under.params),
+            overrides: [under.overrides, self.overrides].concat(),
+            method: self.method.or(under.method),
+            rtol: self.rtol.or(under.rtol),
+            start: self.start.or(under.start),
+            friction: self.friction.or(under.friction),
+            window: self.window.or(under.window),
+            skip_revolutions: self.skip_revolutions.or(under.skip_revolutions),
+            contributions: self.contributions.or(under.contributions),
+            plots: self.plots.or(under.plots),
+            report: self.report.or(under.report),
+            format: self.format.or(under.format),
+            description: self.description.or(under.description),
+        }
+    }
+
+    /// Decides every setting: the defaults where nothing was said.
+    ///
+    /// # Errors
+    /// A setting with no default that nothing gave.
+    pub fn study(self) -> Result<Study, Error> {
+        let required = |flag: &str, key: &str| Error::Argument {
+            message: format!("no {flag}: give it, or `{key}` in a --scenario file"),
+        };
+        let defaults = Options::default();
+        let analysis = Analysis::default();
+        Ok(Study {
+            speed_rpm: self
+                .speed_rpm
+                .ok_or_else(|| required("--speed-rpm", "drive.speed_rpm"))?,
+            yoke_deg: self
+                .yoke_deg
+                .ok_or_else(|| required("--yoke-deg", "drive.yoke_deg"))?,
+            duration: self
+                .duration
+                .ok_or_else(|| required("--duration", "sampling.duration"))?,
+            rate: self
+                .rate
+                .ok_or_else(|| required("--rate", "sampling.rate"))?,
+            params: self.params,
+            overrides: self.overrides,
+            options: Options {
+                method: self.method.unwrap_or(defaults.method),
+                rtol: self.rtol.unwrap_or(defaults.rtol),
+                start: self.start.unwrap_or(defaults.start),
+                friction: self.friction.unwrap_or(defaults.friction),
+                contributions: self.contributions.unwrap_or(true),
+                ..defaults
+            },
+            analysis: Analysis {
+                window: self.window.unwrap_or(analysis.window),
+                skip: self.skip_revolutions.unwrap_or(analysis.skip),
+                ..analysis
+            },
+            plots: self.plots.unwrap_or(true),
+            report: self.report.unwrap_or(false),
+            format: self.format.unwrap_or(Format::Csv),
+            description: self.description,
+        })
+    }
+}
+
+const SECTIONS: &[&str] = &[
+    "description",
+    "drive",
+    "sampling",
+    "solver",
+    "analysis",
+    "outputs",
+    "pump",
+];
+
+/// Walks a scenario document, collecting every error instead of stopping at the first.
+struct Reader<'s> {
+    source: &'s Source,
+    diags: Vec<Diagnostic>,
+}
+
+type Entry<'t, 'i> = (
+    &'t toml::Spanned<std::borrow::Cow<'i, str>>,
+    &'t toml::Spanned<DeValue<'i>>,
+);
+
+fn span_of<T>(s: &toml::Spanned<T>) -> Span {
+    Span::new(s.span().start, s.span().end)
+}
+
+impl Reader<'_> {
+    fn settings(&mut self, doc: &DeTable<'_>, dir: &Path) -> Settings {
+        let mut s = Settings::default();
+        self.known(doc, "", SECTIONS);
+        if let Some((_, v)) = self.entry(doc, "description") {
+            s.description = self.string(v, "description");
+        }
+        if let Some(t) = self.section(doc, "drive", &["speed_rpm", "yoke_deg"]) {
+            s.speed_rpm = self.drive(t, "drive", "speed_rpm", RPM);
+            s.yoke_deg = self.drive(t, "drive", "yoke_deg", DEG);
+        }
+        if let Some(t) = self.section(doc, "sampling", &["duration", "rate"]) {
+            s.duration = self.quantity(t, "sampling", "duration", Dim::TIME, 0.0, false);
+            s.rate = self.quantity(t, "sampling", "rate", Dim::TIME.powi(-1), 0.0, true);
+        }
+        let solver = ["method", "rtol", "start", "friction"];
+        if let Some(t) = self.section(doc, "solver", &solver) {
+            s.method = self.choice(t, "solver", "method");
+            s.rtol = self.quantity(t, "solver", "rtol", Dim::NONE, 0.0, true);
+            s.start = self.choice(t, "solver", "start");
+            s.friction = self.flag(t, "solver", "friction");
+        }
+        if let Some(t) = self.section(doc, "analysis", &["window", "skip_revolutions"]) {
+            s.window = self.choice(t, "analysis", "window");
+            s.skip_revolutions = self.whole(t, "analysis", "skip_revolutions");
+        }
+        let outputs = ["contributions", "plots", "report", "format"];
+        if let Some(t) = self.section(doc, "outputs", &outputs) {
+            s.contributions = self.flag(t, "outputs", "contributions");
+            s.plots = self.flag(t, "outputs", "plots");
+            s.report = self.flag(t, "outputs", "report");
+            s.format = self.choice(t, "outputs", "format");
+        }
+        if let Some(t) = self.section(doc, "pump", &["params", "overrides"]) {
+            if let Some((_, v)) = self.entry(t, "params") {
+                s.params = self.string(v, "pump.params").map(|p| dir.join(p));
+            }
+            if let Some(o) = self.section(t, "overrides", &[]) {
+                s.overrides = self.overrides(o);
+            }
+        }
+        s
+    }
+
+    fn push(&mut self, d: Diagnostic) {
+        self.diags.push(d);
+    }
+
+    fn entry<'t, 'i>(&self, table: &'t DeTable<'i>, key: &str) -> Option<Entry<'t, 'i>> {
+        table.iter().find(|(k, _)| k.get_ref() == key)
+    }
+
+    /// Reports the keys of `table` that are not in `known` (none are checked when
+    /// `known` is empty: the table's keys are names from elsewhere).
+    fn known(&mut self, table: &DeTable<'_>, section: &str, known: &[&str]) {
+        if known.is_empty() {
+            return;
+        }
+        for (k, _) in table.iter() {
+            let key: &str = k.get_ref();
+            if known.contains(&key) {
+                continue;
+            }
+            let place = if section.is_empty() {
+                "at the top of a scenario".to_string()
+            } else {
+                format!("in [{section}]")
+            };
+            let mut d = Diagnostic::new(Code::UnknownName, format!("unknown key `{key}` {place}"))
+                .primary(span_of(k), "not a scenario key");
+            d = match closest(key, known.iter().copied()) {
+                Some(h) => d.note(format!("did you mean `{h}`?")),
+                None => d.note(format!(
+                    "the keys here are {}",
+                    known
+                        .iter()
+                        .map(|k| format!("`{k}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )),
+            };
+            self.push(d);
+        }
+    }
+
+    fn section<'t, 'i>(
+        &mut self,
+        table: &'t DeTable<'i>,
+        key: &str,
+        known: &[&str],
+    ) -> Option<&'t DeTable<'i>> {
+        let (_, v) = self.entry(table, key)?;
+        match v.get_ref() {
+            DeValue::Table(t) => {
+                self.known(t, key, known);
+                Some(t)
+            }
+            other => {
+                let d = Diagnostic::new(
+                    Code::Type,
+                    format!("`{key}` must be a table, not {}", a(other.type_str())),
+                )
+                .primary(span_of(v), format!("write it as [{key}] and keys under it"));
+                self.push(d);
+                None
+            }
+        }
+    }
+
+    fn wrong(&mut self, v: &toml::Spanned<DeValue<'_>>, key: &str, wanted: &str) {
+        let d = Diagnostic::new(
+            Code::Type,
+            format!(
+                "`{key}` must be {wanted}, not {}",
+                a(v.get_ref().type_str())
+            ),
+        )
+        .primary(span_of(v), "here");
+        self.push(d);
+    }
+
+    fn string(&mut self, v: &toml::Spanned<DeValue<'_>>, key: &str) -> Option<String> {
+        match v.get_ref() {
+            DeValue::String(s) => Some(s.to_string()),
+            _ => {
+                self.wrong(v, key, "a string");
+                None
+            }
+        }
+    }
+
+    fn number(&mut self, v: &toml::Spanned<DeValue<'_>>, key: &str) -> Option<f64> {
+        let text = match v.get_ref() {
+            DeValue::Integer(i) => i.as_str(),
+            DeValue::Float(f) => f.as_str(),
+            _ => {
+                self.wrong(v, key, "a number");
+                return None;
+            }
+        };
+        let parsed = text.replace('_', "").parse::<f64>().ok();
+        if parsed.is_none_or(|x| !x.is_finite()) {
+            let d = Diagnostic::new(Code::Type, format!("`{key}` is not a finite number"))
+                .primary(span_of(v), "here");
+            self.push(d);
+            return None;
+        }
+        parsed
+    }
+
+    /// A number in SI, or a string with a unit of dimension `dim`, above `lower`
+    /// (or at it, unless `strict`).
+    fn quantity(
+        &mut self,
+        t: &DeTable<'_>,
+        section: &str,
+        key: &str,
+        dim: Dim,
+        lower: f64,
+        strict: bool,
+    ) -> Option<f64> {
+        let (_, v) = self.entry(t, key)?;
+        let name = format!("{section}.{key}");
+        let value = match v.get_ref() {
+            DeValue::String(s) => match parse_quantity(s) {
+                Ok((x, d)) if d == dim => Some(x),
+                Ok((_, d)) => {
+                    let msg = format!(
+                        "dimension mismatch: `{name}` is in {dim}, but the value is in {d}"
+                    );
+                    self.push(
+                        Diagnostic::new(Code::Dimension, msg)
+                            .primary(span_of(v), format!("this is in {d}")),
+                    );
+                    None
+                }
+                Err(e) => {
+                    let msg = format!("bad value for `{name}`: {e}");
+                    self.push(Diagnostic::new(Code::UnknownUnit, msg).primary(span_of(v), "here"));
+                    None
+                }
+            },
+            _ => self.number(v, &name),
+        }?;
+        if value < lower || (strict && value == lower) {
+            let op = if strict { ">" } else { ">=" };
+            let msg =
+                format!("non-physical value: `{name}` must be {op} {lower}, but it is {value}");
+            self.push(
+                Diagnostic::new(Code::Bound, msg)
+                    .primary(span_of(v), format!("must be {op} {lower}")),
+            );
+            return None;
+        }
+        Some(value)
+    }
+
+    fn whole(&mut self, t: &DeTable<'_>, section: &str, key: &str) -> Option<usize> {
+        let (_, v) = self.entry(t, key)?;
+        let name = format!("{section}.{key}");
+        match v.get_ref() {
+            DeValue::Integer(i) if i.radix() == 10 => {
+                let n = i.as_str().replace('_', "").parse::<usize>().ok();
+                if n.is_none() {
+                    let msg = format!(
+                        "`{name}` must be a whole number, 0 or more, not {}",
+                        i.as_str()
+                    );
+                    self.push(Diagnostic::new(Code::Bound, msg).primary(span_of(v), "here"));
+                }
+                n
+            }
+            _ => {
+                self.wrong(v, &name, "a whole number, 0 or more");
+                None
+            }
+        }
+    }
+
+    fn flag(&mut self, t: &DeTable<'_>, section: &str, key: &str) -> Option<bool> {
+        let (_, v) = self.entry(t, key)?;
+        match v.get_ref() {
+            DeValue::Boolean(b) => Some(*b),
+            _ => {
+                self.wrong(v, &format!("{section}.{key}"), "true or false");
+                None
+            }
+        }
+    }
+
+    /// One of a flag's values, by the flag's own names.
+    fn choice<T: ValueEnum>(&mut self, t: &DeTable<'_>, section: &str, key: &str) -> Option<T> {
+        let (_, v) = self.entry(t, key)?;
+        let name = format!("{section}.{key}");
+        let text = self.string(v, &name)?;
+        let names: Vec<String> = T::value_variants()
+            .iter()
+            .filter_map(|x| x.to_possible_value().map(|p| p.get_name().to_string()))
+            .collect();
+        if let Some(x) = T::value_variants()
+            .iter()
+            .find(|x| x.to_possible_value().is_some_and(|p| p.get_name() == text))
+        {
+            return Some(x.clone());
+        }
+        let mut d = Diagnostic::new(Code::UnknownName, format!("`{name}` cannot be `{text}`"))
+            .primary(span_of(v), "not one of the choices");
+        d = d.note(format!(
+            "the choices are {}",
+            names
+                .iter()
+                .map(|n| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+        if let Some(h) = closest(&text, names.iter().map(String::as_str)) {
+            d = d.note(format!("did you mean `{h}`?"));
+        }
+        self.push(d);
+        None
+    }
+
+    /// A speed or a yoke angle: a number, an expression in t (checked here, its
+    /// errors at their place in the file) or a list of numbers.
+    fn drive(&mut self, t: &DeTable<'_>, section: &str, key: &str, scale: f64) -> Option<Given> {
+        let (_, v) = self.entry(t, key)?;
+        let name = format!("{section}.{key}");
+        let span = span_of(v);
+        let setting = match v.get_ref() {
+            DeValue::Integer(_) | DeValue::Float(_) => Setting::Number(self.number(v, &name)?),
+            DeValue::String(s) => {
+                if let Err(d) = Drive::checked(s, scale) {
+                    // A string written without escapes stands in the file as it
+                    // parsed, one quote on: the error can point into it.
+                    let raw = &self.source.text[span.range()];
+                    let inner = raw.len() == s.len() + 2 && raw[1..raw.len() - 1] == **s;
+                    let d = if inner {
+                        d.shifted(span.start + 1)
+                    } else {
+                        Diagnostic {
+                            labels: Vec::new(),
+                            ..d
+                        }
+                        .primary(span, "in this expression")
+                    };
+                    self.push(Diagnostic {
+                        message: format!("bad expression for `{name}`: {}", d.message),
+                        ..d
+                    });
+                    return None;
+                }
+                Setting::Expr(s.to_string())
+            }
+            DeValue::Array(items) => {
+                let values: Option<Vec<f64>> =
+                    items.iter().map(|x| self.number(x, &name)).collect();
+                let values = values?;
+                if values.is_empty() {
+                    let d = Diagnostic::new(Code::Type, format!("`{name}` lists no values"))
+                        .primary(span, "empty");
+                    self.push(d);
+                    return None;
+                }
+                Setting::List(values)
+            }
+            _ => {
+                self.wrong(
+                    v,
+                    &name,
+                    "a number, an expression in t or a list of numbers",
+                );
+                return None;
+            }
+        };
+        Some(Given {
+            setting,
+            at: Some(format!("`{name}` at {}", self.source.location(span))),
+        })
+    }
+
+    fn overrides(&mut self, t: &DeTable<'_>) -> Vec<(usize, f64)> {
+        let specs = crate::params::specs();
+        let checked = ParamFile::from_table(self.source.clone(), t)
+            .map_err(Diagnostics::from)
+            .and_then(|f| f.overrides(&specs));
+        match checked {
+            Ok(o) => o,
+            Err(d) => {
+                self.diags.extend(d.diagnostics);
+                Vec::new()
+            }
+        }
+    }
+}
+
+impl Study {
+    /// The pump: the parameter file (or the reference pump) with the overrides set,
+    /// then checked for feasibility.
+    ///
+    /// # Errors
+    /// As [`crate::params::load_with`].
+    pub fn pump(&self) -> Result<generated::Params, Error> {
+        crate::params::load_with(self.params.as_deref(), &self.overrides)
+    }
+
+    /// The drives of one operating point.
+    ///
+    /// # Errors
+    /// A list of values (a sweep), or an expression that does not parse.
+    pub fn drives(&self) -> Result<Drives, Error> {
+        let one = |g: &Given, flag: &str, scale: f64| match &g.setting {
+            Setting::Number(v) => Ok(Drive::constant(*v, scale)),
+            Setting::Expr(text) => Drive::parse(text, flag, scale),
+            Setting::List(v) => Err(Error::Argument {
+                message: format!(
+                    "{} lists {} values, which is a sweep: run `bentaxis sweep`, or give {flag} with one value",
+                    g.at.as_deref().unwrap_or(flag),
+                    v.len()
+                ),
+            }),
+        };
+        Ok(Drives {
+            speed: one(&self.speed_rpm, "--speed-rpm", RPM)?,
+            yoke: one(&self.yoke_deg, "--yoke-deg", DEG)?,
+        })
+    }
+
+    /// The operating points of a sweep: every combination, speeds outermost.
+    ///
+    /// # Errors
+    /// An expression in t, which a sweep cannot take.
+    pub fn points(&self) -> Result<Vec<Point>, Error> {
+        let values = |g: &Given, flag: &str| match &g.setting {
+            Setting::Number(v) => Ok(vec![*v]),
+            Setting::List(v) => Ok(v.clone()),
+            Setting::Expr(text) => Err(Error::Argument {
+                message: format!(
+                    "{} is the expression `{text}`; a sweep takes numbers (`bentaxis simulate` takes expressions in t)",
+                    g.at.as_deref().unwrap_or(flag)
+                ),
+            }),
+        };
+        Ok(crate::sweep::grid(
+            &values(&self.speed_rpm, "--speed-rpm")?,
+            &values(&self.yoke_deg, "--yoke-deg")?,
+        ))
+    }
+
+    /// The study as a scenario file: given to `bentaxis COMMAND --scenario`, it
+    /// repeats this study. Paths are absolute; overrides are in SI.
+    pub fn to_toml(&self, command: &str) -> String {
+        use toml::{Table, Value};
+        let setting = |g: &Given| match &g.setting {
+            Setting::Number(v) => Value::Float(*v),
+            Setting::Expr(s) => Value::String(s.clone()),
+            Setting::List(v) => Value::Array(v.iter().map(|x| Value::Float(*x)).collect()),
+        };
+        let table = |entries: Vec<(&str, Value)>| {
+            Value::Table(
+                entries
+                    .into_iter()
+                    .map(|(k, v)| (k.to_string(), v))
+                    .collect::<Table>(),
+            )
+        };
+        let o = &self.options;
+        let mut doc = Table::new();
+        if let Some(d) = &self.description {
+            doc.insert("description".into(), Value::String(d.clone()));
+        }
+        doc.insert(
+            "drive".into(),
+            table(vec![
+                ("speed_rpm", setting(&self.speed_rpm)),
+                ("yoke_deg", setting(&self.yoke_deg)),
+            ]),
+        );
+        doc.insert(
+            "sampling".into(),
+            table(vec![
+                ("duration", Value::Float(self.duration)),
+                ("rate", Value::Float(self.rate)),
+            ]),
+        );
+        doc.insert(
+            "solver".into(),
+            table(vec![
+                ("method", value_name(&o.method)),
+                ("rtol", Value::Float(o.rtol)),
+                ("start", value_name(&o.start)),
+                ("friction", Value::Boolean(o.friction)),
+            ]),
+        );
+        doc.insert(
+            "analysis".into(),
+            table(vec![
+                ("window", value_name(&self.analysis.window)),
+                (
+                    "skip_revolutions",
+                    Value::Integer(self.analysis.skip as i64),
+                ),
+            ]),
+        );
+        doc.insert(
+            "outputs".into(),
+            table(vec![
+                ("contributions", Value::Boolean(o.contributions)),
+                ("plots", Value::Boolean(self.plots)),
+                ("report", Value::Boolean(self.report)),
+                ("format", value_name(&self.format)),
+            ]),
+        );
+        let mut pump = Table::new();
+        if let Some(p) = &self.params {
+            let p = std::path::absolute(p).unwrap_or_else(|_| p.clone());
+            pump.insert("params".into(), Value::String(p.display().to_string()));
+        }
+        let overrides: Table = self
+            .overrides
+            .iter()
+            .map(|&(i, v)| (generated::PARAMS[i].name.to_string(), Value::Float(v)))
+            .collect();
+        if !overrides.is_empty() {
+            pump.insert("overrides".into(), Value::Table(overrides));
+        }
+        if !pump.is_empty() {
+            doc.insert("pump".into(), Value::Table(pump));
+        }
+        format!(
+            "# The study as run, flags and scenario file merged; overrides are in SI.\n\
+             # `bentaxis {command} --scenario THIS_FILE --out DIR` repeats it.\n\n{}",
+            toml::to_string(&doc).expect("a table of plain values serializes")
+        )
+    }
+}
+
+/// A TOML type's name with its article: "an integer", "a string".
+fn a(kind: &str) -> String {
+    let article = if kind.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    };
+    format!("{article} {kind}")
+}
+
+/// The command-line name of a choice, which is also its name in a scenario file.
+fn value_name<T: ValueEnum>(v: &T) -> toml::Value {
+    toml::Value::String(
+        v.to_possible_value()
+            .map(|p| p.get_name().to_string())
+            .unwrap_or_default(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A scenario's names for choices are the flags', and the summary's.
+    #[test]
+    fn choice_names_are_the_names_the_summary_writes() {
+        let name = |v: toml::Value| v.as_str().unwrap().to_string();
+        for m in Method::value_variants() {
+            assert_eq!(name(value_name(m)), m.name());
+        }
+        for w in Window::value_variants() {
+            assert_eq!(name(value_name(w)), w.name());
+        }
+    }
+}
