@@ -14,6 +14,7 @@
 use crate::simulate::Run;
 use crate::spectrum::{Harmonic, Revolutions};
 use crate::summary::{Analysis, Harmonics, REACTION_CHANNELS};
+use crate::table::{Table, Values};
 use generated::SOURCES;
 use serde_json::{Value, json};
 
@@ -83,44 +84,42 @@ impl Contributions {
         })
     }
 
-    /// `contributions.csv`: one row per case channel, shaft order and source, with
-    /// the share's own amplitude and phase and its fraction of the total; only the
-    /// header for a run too short to split (`split` is `None`).
-    pub fn write_csv(
-        split: Option<&Contributions>,
-        run: &Run,
-        out: &mut dyn std::io::Write,
-    ) -> std::io::Result<()> {
-        writeln!(
-            out,
-            "channel,order,frequency_hz,source,amplitude,phase_rad,fraction"
-        )?;
-        let Some(split) = split else {
-            return Ok(());
-        };
-        split.rows(run, out)
-    }
-
-    fn rows(&self, run: &Run, out: &mut dyn std::io::Write) -> std::io::Result<()> {
-        for (k, &c) in self.columns.iter().enumerate() {
-            for (order, total) in self.total[k].iter().enumerate() {
-                for (s, info) in SOURCES.iter().enumerate() {
-                    let h = &self.shares[k][s][order];
-                    writeln!(
-                        out,
-                        "{},{},{:?},{},{:?},{:?},{:?}",
-                        run.columns[c].name,
-                        h.order,
-                        h.hz,
-                        info.name,
-                        h.amplitude,
-                        h.phase,
-                        fraction(h, total)
-                    )?;
+    /// `contributions`: one row per case channel, shaft order and source, with the
+    /// share's own amplitude and phase and its fraction of the total; no rows for a
+    /// run too short to split (`split` is `None`).
+    pub fn table(split: Option<&Contributions>, run: &Run) -> Table {
+        // (case channel, source, this source's line, the total's line)
+        let mut rows: Vec<(usize, usize, &Harmonic, &Harmonic)> = Vec::new();
+        if let Some(split) = split {
+            for (k, &c) in split.columns.iter().enumerate() {
+                for (order, total) in split.total[k].iter().enumerate() {
+                    for s in 0..SOURCES.len() {
+                        rows.push((c, s, &split.shares[k][s][order], total));
+                    }
                 }
             }
         }
-        Ok(())
+        let float = |f: fn(&Harmonic) -> f64| Values::Float(rows.iter().map(|r| f(r.2)).collect());
+        Table::default()
+            .with(
+                "channel",
+                Values::Text(rows.iter().map(|r| run.columns[r.0].name.clone()).collect()),
+            )
+            .with(
+                "order",
+                Values::Int(rows.iter().map(|r| r.2.order as i64).collect()),
+            )
+            .with("frequency_hz", float(|h| h.hz))
+            .with(
+                "source",
+                Values::Text(rows.iter().map(|r| SOURCES[r.1].name.to_string()).collect()),
+            )
+            .with("amplitude", float(|h| h.amplitude))
+            .with("phase_rad", float(|h| h.phase))
+            .with(
+                "fraction",
+                Values::Float(rows.iter().map(|r| fraction(r.2, r.3)).collect()),
+            )
     }
 
     /// For `summary.json`: the method, the sources, and for each case channel its

@@ -45,6 +45,7 @@ pub mod simulate;
 pub mod spectrum;
 pub mod summary;
 pub mod sweep;
+pub mod table;
 pub mod valve_plate;
 
 pub use error::Error;

@@ -160,6 +160,10 @@ struct StudyArgs {
     /// SVG and PNG plots under DIR/plots [default: on].
     #[arg(long, value_enum)]
     plots: Option<Switch>,
+    /// The tables' format; summaries are JSON. Parquet needs a build with
+    /// `--features parquet` [default: csv].
+    #[arg(long, value_enum)]
+    format: Option<output::Format>,
 }
 
 impl StudyArgs {
@@ -173,6 +177,7 @@ impl StudyArgs {
             window: self.window,
             skip_revolutions: self.skip_revolutions,
             plots: self.plots.map(Switch::on),
+            format: self.format,
             ..flags
         })
     }
@@ -222,6 +227,7 @@ fn prepare(out: &Path, study: &Study, command: &str) -> Result<(), Error> {
 }
 
 fn simulate_command(study: &Study, out: &Path) -> Result<(), Error> {
+    study.format.available()?;
     let drives = study.drives()?;
     let p = study.pump()?;
     let (duration, rate, opts, analysis) =
@@ -253,22 +259,15 @@ fn simulate_command(study: &Study, out: &Path) -> Result<(), Error> {
     {
         figures::write_run(&run, rev, table, split.as_ref(), &out.join("plots"))?;
     }
+    let format = study.format;
     if opts.contributions {
         use contributions::Contributions;
         summary["contributions"] = Contributions::json(split.as_ref(), &run, opts.friction);
-        output::write_to(Some(&out.join("contributions.csv")), |w| {
-            Contributions::write_csv(split.as_ref(), &run, w)
-        })?;
+        Contributions::table(split.as_ref(), &run).write(out, "contributions", format)?;
     }
-    output::write_to(Some(&out.join("timeseries.csv")), |w| {
-        summary::write_timeseries(&run, w)
-    })?;
-    output::write_to(Some(&out.join("harmonics.csv")), |w| {
-        summary::write_harmonics(&run, harmonics.as_ref(), w)
-    })?;
-    output::write_to(Some(&out.join("spectra.csv")), |w| {
-        summary::write_spectra(&run, analysis, w)
-    })?;
+    summary::timeseries(&run).write(out, "timeseries", format)?;
+    summary::harmonics_table(&run, harmonics.as_ref()).write(out, "harmonics", format)?;
+    summary::spectra_table(&run, analysis).write(out, "spectra", format)?;
     output::write_to(Some(&out.join("summary.json")), |w| {
         serde_json::to_writer_pretty(&mut *w, &summary)?;
         writeln!(w)
@@ -366,6 +365,7 @@ fn run(cli: Cli) -> Result<(), Error> {
 }
 
 fn sweep_command(study: &Study, out: &Path) -> Result<(), Error> {
+    study.format.available()?;
     let points = study.points()?;
     let p = study.pump()?;
     prepare(out, study, "sweep")?;
@@ -406,9 +406,7 @@ fn sweep_command(study: &Study, out: &Path) -> Result<(), Error> {
     }
     if let Some(first) = ok.first() {
         for (c, column) in first.columns.iter().enumerate() {
-            output::write_to(Some(&out.join(format!("{column}.csv"))), |w| {
-                sweep::write_table(&ok, c, w)
-            })?;
+            sweep::table(&ok, c).write(out, column, study.format)?;
         }
     }
     if study.plots && !ok.is_empty() {

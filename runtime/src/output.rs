@@ -11,6 +11,8 @@ use std::path::Path;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
     Csv,
+    /// Needs the `parquet` feature.
+    Parquet,
 }
 
 /// Writes to `path` atomically, or to standard output when `path` is `None`.

@@ -4,6 +4,7 @@
 
 use crate::error::Error;
 use crate::simulate::{Options, Run};
+use crate::table::{Table, Values};
 use generated::{OUTPUTS, Params};
 use serde_json::{Value, json};
 
@@ -233,23 +234,21 @@ pub fn summarize(
     }))
 }
 
-/// `time_s, phi_rad, theta_rad, omega_shaft_rad_s,` then every column of the run.
-pub fn write_timeseries(run: &Run, out: &mut dyn std::io::Write) -> std::io::Result<()> {
-    let mut header = vec!["time_s", "phi_rad", "theta_rad", "omega_shaft_rad_s"]
-        .into_iter()
-        .map(String::from)
-        .collect::<Vec<_>>();
-    header.extend(run.columns.iter().map(|c| c.name.clone()));
-    writeln!(out, "{}", header.join(","))?;
-    for (k, t) in run.time.iter().enumerate() {
-        let q = &run.coords[k];
-        write!(out, "{t:?},{:?},{:?},{:?}", q.phi[0], q.theta[0], q.phi[1])?;
-        for v in &run.values[k] {
-            write!(out, ",{v:?}")?;
-        }
-        writeln!(out)?;
+/// The time series: `time_s, phi_rad, theta_rad, omega_shaft_rad_s`, then every
+/// column of the run.
+pub fn timeseries(run: &Run) -> Table {
+    let coord =
+        |f: fn(&generated::Coords) -> f64| Values::Float(run.coords.iter().map(f).collect());
+    let mut table = Table::default()
+        .with("time_s", Values::Float(run.time.clone()))
+        .with("phi_rad", coord(|q| q.phi[0]))
+        .with("theta_rad", coord(|q| q.theta[0]))
+        .with("omega_shaft_rad_s", coord(|q| q.phi[1]));
+    for (c, column) in run.columns.iter().enumerate() {
+        let values = run.values.iter().map(|row| row[c]).collect();
+        table = table.with(column.name.clone(), Values::Float(values));
     }
-    Ok(())
+    table
 }
 
 /// How the spectra of a run are taken.
@@ -303,55 +302,66 @@ pub fn column_harmonics(run: &Run, a: &Analysis) -> Option<Harmonics> {
 
 /// `harmonics.csv`: one row per column and shaft order, the amplitude calibrated
 /// (order 0 is the mean).
-pub fn write_harmonics(
-    run: &Run,
-    harmonics: Option<&Harmonics>,
-    out: &mut dyn std::io::Write,
-) -> std::io::Result<()> {
-    writeln!(out, "channel,order,frequency_hz,amplitude,phase_rad")?;
-    if let Some((_, table)) = harmonics {
-        for (c, lines) in table.iter().enumerate() {
-            for h in lines {
-                writeln!(
-                    out,
-                    "{},{},{:?},{:?},{:?}",
-                    run.columns[c].name, h.order, h.hz, h.amplitude, h.phase
-                )?;
-            }
-        }
-    }
-    Ok(())
+pub fn harmonics_table(run: &Run, harmonics: Option<&Harmonics>) -> Table {
+    let lines: Vec<(usize, &crate::spectrum::Harmonic)> = harmonics
+        .map(|(_, table)| {
+            table
+                .iter()
+                .enumerate()
+                .flat_map(|(c, lines)| lines.iter().map(move |h| (c, h)))
+                .collect()
+        })
+        .unwrap_or_default();
+    let float = |f: fn(&crate::spectrum::Harmonic) -> f64| {
+        Values::Float(lines.iter().map(|(_, h)| f(h)).collect())
+    };
+    Table::default()
+        .with(
+            "channel",
+            Values::Text(
+                lines
+                    .iter()
+                    .map(|(c, _)| run.columns[*c].name.clone())
+                    .collect(),
+            ),
+        )
+        .with(
+            "order",
+            Values::Int(lines.iter().map(|(_, h)| h.order as i64).collect()),
+        )
+        .with("frequency_hz", float(|h| h.hz))
+        .with("amplitude", float(|h| h.amplitude))
+        .with("phase_rad", float(|h| h.phase))
 }
 
-/// `spectra.csv`: every column's amplitude spectrum over the analysis window, one
-/// row per frequency.
-pub fn write_spectra(run: &Run, a: &Analysis, out: &mut dyn std::io::Write) -> std::io::Result<()> {
-    let mut header = vec!["frequency_hz".to_string()];
-    header.extend(run.columns.iter().map(|c| c.name.clone()));
-    writeln!(out, "{}", header.join(","))?;
-    let Some(rev) = analysis_revolutions(run, a) else {
-        return Ok(());
-    };
-    let dt = (run.time[rev.start + rev.len] - run.time[rev.start]) / rev.len as f64;
-    let spectra: Vec<crate::spectrum::Spectrum> = (0..run.columns.len())
-        .map(|c| {
-            let x: Vec<f64> = (rev.start..rev.start + rev.len)
-                .map(|k| run.values[k][c])
-                .collect();
-            crate::spectrum::spectrum(&x, dt, a.window)
-        })
-        .collect();
-    let Some(first) = spectra.first() else {
-        return Ok(());
-    };
-    for k in 0..first.frequency.len() {
-        write!(out, "{:?}", first.frequency[k])?;
-        for s in &spectra {
-            write!(out, ",{:?}", s.amplitude[k])?;
+/// `spectra`: every column's amplitude spectrum over the analysis window, one row
+/// per frequency (no rows for a run shorter than the window).
+pub fn spectra_table(run: &Run, a: &Analysis) -> Table {
+    let spectra: Vec<crate::spectrum::Spectrum> = match analysis_revolutions(run, a) {
+        None => Vec::new(),
+        Some(rev) => {
+            let dt = (run.time[rev.start + rev.len] - run.time[rev.start]) / rev.len as f64;
+            (0..run.columns.len())
+                .map(|c| {
+                    let x: Vec<f64> = (rev.start..rev.start + rev.len)
+                        .map(|k| run.values[k][c])
+                        .collect();
+                    crate::spectrum::spectrum(&x, dt, a.window)
+                })
+                .collect()
         }
-        writeln!(out)?;
+    };
+    let frequency = spectra.first().map(|s| s.frequency.clone());
+    let mut table =
+        Table::default().with("frequency_hz", Values::Float(frequency.unwrap_or_default()));
+    for (c, column) in run.columns.iter().enumerate() {
+        let amplitude = spectra.get(c).map(|s| s.amplitude.clone());
+        table = table.with(
+            column.name.clone(),
+            Values::Float(amplitude.unwrap_or_default()),
+        );
     }
-    Ok(())
+    table
 }
 
 /// For `summary.json`: the window, and for each case channel its mean and its five

@@ -9,6 +9,7 @@ use crate::kinematics::Drives;
 use crate::simulate::{Options, Run, simulate};
 use crate::spectrum::Harmonic;
 use crate::summary::{Analysis, REACTION_CHANNELS, column_harmonics};
+use crate::table::{Table, Values};
 use generated::Params;
 use rayon::prelude::*;
 
@@ -170,25 +171,30 @@ pub fn sweep(
         .collect()
 }
 
-/// `DIR/<column>.csv` for one channel: a row per operating point with its speed,
+/// `DIR/<column>.csv` (or `.parquet`) for one channel: a row per operating point with its speed,
 /// yoke angle, mean and the amplitude of every shaft order.
-pub fn write_table(
-    results: &[PointResult],
-    channel: usize,
-    out: &mut dyn std::io::Write,
-) -> std::io::Result<()> {
+pub fn table(results: &[PointResult], channel: usize) -> Table {
     let orders = results.first().map_or(0, |r| r.harmonics[channel].len());
-    let mut header = vec!["speed_rpm".to_string(), "yoke_deg".into(), "mean".into()];
-    header.extend((1..orders).map(|k| format!("order_{k}")));
-    writeln!(out, "{}", header.join(","))?;
-    for r in results {
-        let lines = &r.harmonics[channel];
-        let mut row = vec![
-            format!("{:?}", r.point.speed_rpm),
-            format!("{:?}", r.point.yoke_deg),
-        ];
-        row.extend(lines.iter().map(|h| format!("{:?}", h.amplitude)));
-        writeln!(out, "{}", row.join(","))?;
+    let mut table = Table::default()
+        .with(
+            "speed_rpm",
+            Values::Float(results.iter().map(|r| r.point.speed_rpm).collect()),
+        )
+        .with(
+            "yoke_deg",
+            Values::Float(results.iter().map(|r| r.point.yoke_deg).collect()),
+        );
+    for k in 0..orders {
+        let name = if k == 0 {
+            "mean".to_string()
+        } else {
+            format!("order_{k}")
+        };
+        let amplitude = results
+            .iter()
+            .map(|r| r.harmonics[channel][k].amplitude)
+            .collect();
+        table = table.with(name, Values::Float(amplitude));
     }
-    Ok(())
+    table
 }

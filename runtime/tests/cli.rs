@@ -748,3 +748,95 @@ fn a_bad_scenario_is_refused_with_every_key_and_line_and_nothing_is_written() {
         &["no/such/file.toml"],
     );
 }
+
+/// Parquet holds exactly the numbers CSV holds, column for column.
+#[cfg(feature = "parquet")]
+#[test]
+fn parquet_tables_hold_what_the_csv_tables_hold() {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let file = scratch("parquet_scenario.toml");
+    std::fs::write(&file, SCENARIO.replace("60 ms", "90 ms")).unwrap();
+    let f = file.to_str().unwrap();
+    let (csv_dir, pq_dir) = (scratch("pq_csv"), scratch("pq_parquet"));
+    ok(&[
+        "simulate",
+        "--scenario",
+        f,
+        "--contributions",
+        "on",
+        "--out",
+        csv_dir.to_str().unwrap(),
+    ]);
+    ok(&[
+        "simulate",
+        "--scenario",
+        f,
+        "--contributions",
+        "on",
+        "--format",
+        "parquet",
+        "--out",
+        pq_dir.to_str().unwrap(),
+    ]);
+    for stem in ["timeseries", "harmonics", "spectra", "contributions"] {
+        let csv = std::fs::read_to_string(csv_dir.join(format!("{stem}.csv"))).unwrap();
+        assert!(!pq_dir.join(format!("{stem}.csv")).exists());
+        let reader = SerializedFileReader::new(
+            std::fs::File::open(pq_dir.join(format!("{stem}.parquet"))).unwrap(),
+        )
+        .unwrap();
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let rows: Vec<_> = reader
+            .get_row_iter(None)
+            .unwrap()
+            .map(|r| r.unwrap())
+            .collect();
+        let csv_rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), csv_rows.len(), "{stem}: rows");
+        assert!(!rows.is_empty(), "{stem} has rows");
+        for (row, line) in rows.iter().zip(csv_rows) {
+            let cells: Vec<&str> = line.split(',').collect();
+            let fields: Vec<_> = row.get_column_iter().collect();
+            assert_eq!(fields.len(), header.len(), "{stem}: columns");
+            for ((name, field), (cell, head)) in fields.iter().zip(cells.iter().zip(&header)) {
+                assert_eq!(name.as_str(), *head, "{stem}: column names");
+                match field {
+                    Field::Double(v) => {
+                        assert_eq!(*v, cell.parse::<f64>().unwrap(), "{stem}.{head}")
+                    }
+                    Field::Long(v) => assert_eq!(v.to_string(), *cell, "{stem}.{head}"),
+                    Field::Str(v) => assert_eq!(v, cell, "{stem}.{head}"),
+                    other => panic!("{stem}.{head}: unexpected {other:?}"),
+                }
+            }
+        }
+    }
+}
+
+/// Without the feature, Parquet is refused before anything runs or is written.
+#[cfg(not(feature = "parquet"))]
+#[test]
+fn parquet_is_refused_by_a_build_without_it() {
+    let out = scratch("no_parquet");
+    refused(
+        &[
+            "simulate",
+            "--speed-rpm",
+            "1500",
+            "--yoke-deg",
+            "30",
+            "--duration",
+            "0.01",
+            "--rate",
+            "1000",
+            "--format",
+            "parquet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &["--features parquet"],
+    );
+    assert!(!out.exists());
+}

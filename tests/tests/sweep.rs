@@ -4,7 +4,7 @@ use bentaxis::hydraulics::Externs;
 use bentaxis::kinematics::Drives;
 use bentaxis::simulate::{Options, simulate};
 use bentaxis::summary::{Analysis, column_harmonics};
-use bentaxis::sweep::{Point, channels, grid, sweep, write_table};
+use bentaxis::sweep::{Point, channels, grid, sweep, table};
 use bentaxis_tests::reference;
 
 #[test]
@@ -52,7 +52,7 @@ fn a_sweep_gives_what_the_single_runs_give() {
     // The table: one row per point, the mean and every order.
     let ok: Vec<_> = results.into_iter().map(Result::unwrap).collect();
     let mut csv = Vec::new();
-    write_table(&ok, 0, &mut csv).unwrap();
+    table(&ok, 0).write_csv(&mut csv).unwrap();
     let csv = String::from_utf8(csv).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

@@ -1,0 +1,247 @@
+//! Tables of results, built whole and then written as CSV or, with the `parquet`
+//! feature, as Parquet: one builder per table, whatever the format.
+//!
+//! CSV writes numbers with Rust's shortest round-trip form (`{:?}`), so reading a
+//! CSV back gives the computed `f64`s exactly; Parquet stores them as DOUBLE, text
+//! as UTF-8 BYTE_ARRAY and counts as INT64, in one row group, Snappy-compressed.
+
+use crate::error::Error;
+use crate::output::{Format, write_to};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// One column's values.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Values {
+    Float(Vec<f64>),
+    Int(Vec<i64>),
+    Text(Vec<String>),
+}
+
+impl Values {
+    fn len(&self) -> usize {
+        match self {
+            Values::Float(v) => v.len(),
+            Values::Int(v) => v.len(),
+            Values::Text(v) => v.len(),
+        }
+    }
+
+    fn write_cell(&self, row: usize, out: &mut dyn Write) -> std::io::Result<()> {
+        match self {
+            Values::Float(v) => write!(out, "{:?}", v[row]),
+            Values::Int(v) => write!(out, "{}", v[row]),
+            Values::Text(v) => write!(out, "{}", v[row]),
+        }
+    }
+}
+
+/// Named columns of equal length.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Table {
+    pub names: Vec<String>,
+    pub columns: Vec<Values>,
+}
+
+impl Table {
+    /// Adds a column. A table's columns are built by its module and always have
+    /// the table's length; a mismatch is a bug, so it panics.
+    #[must_use]
+    pub fn with(mut self, name: impl Into<String>, values: Values) -> Table {
+        if let Some(first) = self.columns.first() {
+            assert_eq!(
+                first.len(),
+                values.len(),
+                "columns of one table differ in length"
+            );
+        }
+        self.names.push(name.into());
+        self.columns.push(values);
+        self
+    }
+
+    pub fn rows(&self) -> usize {
+        self.columns.first().map_or(0, Values::len)
+    }
+
+    /// A header line of the names, then a line per row. Names and text hold no
+    /// commas or quotes (they are the model's identifiers), so nothing is quoted.
+    pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        writeln!(out, "{}", self.names.join(","))?;
+        for row in 0..self.rows() {
+            for (c, column) in self.columns.iter().enumerate() {
+                if c > 0 {
+                    out.write_all(b",")?;
+                }
+                column.write_cell(row, out)?;
+            }
+            writeln!(out)?;
+        }
+        Ok(())
+    }
+
+    /// The table as one Parquet file.
+    #[cfg(feature = "parquet")]
+    pub fn write_parquet(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        parquet_file(self)
+            .and_then(|bytes| out.write_all(&bytes).map_err(Into::into))
+            .map_err(std::io::Error::other)
+    }
+
+    /// Writes the table as `DIR/STEM.csv` or `DIR/STEM.parquet`, atomically.
+    ///
+    /// # Errors
+    /// The file cannot be written, or Parquet was asked of a build without it.
+    pub fn write(&self, dir: &Path, stem: &str, format: Format) -> Result<PathBuf, Error> {
+        format.available()?;
+        let path = dir.join(format!("{stem}.{}", format.extension()));
+        match format {
+            Format::Csv => write_to(Some(&path), |w| self.write_csv(w))?,
+            #[cfg(feature = "parquet")]
+            Format::Parquet => write_to(Some(&path), |w| self.write_parquet(w))?,
+            #[cfg(not(feature = "parquet"))]
+            Format::Parquet => unreachable!("`available` refuses Parquet without the feature"),
+        }
+        Ok(path)
+    }
+}
+
+impl Format {
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Csv => "csv",
+            Format::Parquet => "parquet",
+        }
+    }
+
+    /// Whether this build can write the format.
+    ///
+    /// # Errors
+    /// Parquet in a build without the `parquet` feature.
+    pub fn available(self) -> Result<(), Error> {
+        if self == Format::Parquet && !cfg!(feature = "parquet") {
+            return Err(Error::Argument {
+                message: "this bentaxis was built without Parquet; build it with \
+                          `cargo build --release -p bentaxis --features parquet`, or write CSV"
+                    .into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(feature = "parquet")]
+fn parquet_file(table: &Table) -> parquet::errors::Result<Vec<u8>> {
+    use parquet::basic::{Compression, LogicalType, Repetition, Type as Physical};
+    use parquet::data_type::{ByteArray, ByteArrayType, DoubleType, Int64Type};
+    use parquet::file::properties::WriterProperties;
+    use parquet::file::writer::SerializedFileWriter;
+    use parquet::schema::types::Type;
+    use std::sync::Arc;
+
+    let fields = table
+        .names
+        .iter()
+        .zip(&table.columns)
+        .map(|(name, values)| {
+            let (physical, logical) = match values {
+                Values::Float(_) => (Physical::DOUBLE, None),
+                Values::Int(_) => (Physical::INT64, None),
+                Values::Text(_) => (Physical::BYTE_ARRAY, Some(LogicalType::String)),
+            };
+            Type::primitive_type_builder(name, physical)
+                .with_repetition(Repetition::REQUIRED)
+                .with_logical_type(logical)
+                .build()
+                .map(Arc::new)
+        })
+        .collect::<parquet::errors::Result<Vec<_>>>()?;
+    let schema = Arc::new(
+        Type::group_type_builder("bentaxis")
+            .with_fields(fields)
+            .build()?,
+    );
+    let props = Arc::new(
+        WriterProperties::builder()
+            .set_compression(Compression::SNAPPY)
+            .set_created_by(format!("bentaxis {}", env!("CARGO_PKG_VERSION")))
+            .build(),
+    );
+    let mut bytes = Vec::new();
+    let mut writer = SerializedFileWriter::new(&mut bytes, schema, props)?;
+    let mut group = writer.next_row_group()?;
+    for values in &table.columns {
+        let mut column = group
+            .next_column()?
+            .expect("the schema has a column per table column");
+        match values {
+            Values::Float(v) => {
+                column.typed::<DoubleType>().write_batch(v, None, None)?;
+            }
+            Values::Int(v) => {
+                column.typed::<Int64Type>().write_batch(v, None, None)?;
+            }
+            Values::Text(v) => {
+                let v: Vec<ByteArray> = v.iter().map(|s| ByteArray::from(s.as_str())).collect();
+                column
+                    .typed::<ByteArrayType>()
+                    .write_batch(&v, None, None)?;
+            }
+        }
+        column.close()?;
+    }
+    group.close()?;
+    writer.close()?;
+    Ok(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Table {
+        Table::default()
+            .with("channel", Values::Text(vec!["f_a".into(), "f_b".into()]))
+            .with("order", Values::Int(vec![0, 9]))
+            .with("amplitude_n", Values::Float(vec![0.1 + 0.2, -1e-300]))
+    }
+
+    #[test]
+    fn csv_round_trips_every_number() {
+        let mut out = Vec::new();
+        sample().write_csv(&mut out).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        assert_eq!(
+            text,
+            "channel,order,amplitude_n\nf_a,0,0.30000000000000004\nf_b,9,-1e-300\n"
+        );
+    }
+
+    #[test]
+    #[should_panic(expected = "differ in length")]
+    fn columns_of_different_lengths_are_a_bug() {
+        let _ = sample().with("short", Values::Float(vec![1.0]));
+    }
+
+    #[cfg(feature = "parquet")]
+    #[test]
+    fn parquet_reads_back_the_same_values() {
+        use parquet::file::reader::{FileReader, SerializedFileReader};
+        use parquet::record::RowAccessor;
+        let dir = std::env::temp_dir().join(format!("bentaxis-table-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = sample().write(&dir, "sample", Format::Parquet).unwrap();
+        assert_eq!(&std::fs::read(&path).unwrap()[..4], b"PAR1");
+        let reader = SerializedFileReader::new(std::fs::File::open(&path).unwrap()).unwrap();
+        let rows: Vec<_> = reader
+            .get_row_iter(None)
+            .unwrap()
+            .map(|r| r.unwrap())
+            .collect();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[1].get_string(0).unwrap(), "f_b");
+        assert_eq!(rows[1].get_long(1).unwrap(), 9);
+        assert_eq!(rows[0].get_double(2).unwrap(), 0.1 + 0.2);
+        assert_eq!(rows[1].get_double(2).unwrap(), -1e-300);
+    }
+}
