@@ -4,11 +4,13 @@
 //! expression DAG ([`sym::Graph`]), derives every body's motion by exact symbolic
 //! differentiation ([`plan`]), verifies the model's closure conditions
 //! ([`verify`]), assembles and structures the Newton–Euler equations of every body
-//! into closed-form reaction solves ([`reactions`]), and emits the generated crate
-//! and its equation listing ([`emit`]).
+//! into closed-form reaction solves ([`reactions`]), derives the free coordinates'
+//! generalized forces and inertia by virtual power ([`dynamics`]), and emits the
+//! generated crate and its equation listing ([`emit`]).
 //!
 //! Entry point: [`generate`].
 
+pub mod dynamics;
 pub mod emit;
 pub mod lower;
 pub mod plan;
@@ -86,6 +88,8 @@ pub fn generate(model_source: Source, params_source: Source) -> Result<Generated
         ));
     }
     reactions::build(&mut plan, &values)
+        .map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
+    dynamics::build(&mut plan, &values)
         .map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
     let out = emit::emit(&plan, &model_source.name);
     Ok(Generated {

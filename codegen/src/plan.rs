@@ -96,6 +96,8 @@ pub enum Kind {
     Load,
     /// The friction of a scope's joints, from its reactions.
     Friction,
+    /// Free coordinates: generalized forces, generalized inertia, drive factors.
+    Dynamics,
 }
 
 /// What a generated function takes, beyond the parameters and coordinates.
@@ -124,6 +126,7 @@ impl Kind {
             Kind::Joint => "joint",
             Kind::Load => "load",
             Kind::Friction => "friction",
+            Kind::Dynamics => "dynamics",
         }
     }
 }
@@ -218,6 +221,8 @@ pub struct Plan<'m> {
     pub layout: Layout,
     /// How the reaction blocks chain; filled by [`crate::reactions::build`].
     pub reactions: crate::reactions::Reactions,
+    /// The free coordinates' functions; filled by [`crate::dynamics::build`].
+    pub dynamics: crate::dynamics::Dynamics,
     /// Derived parameters in dependency order, with their definitions.
     pub derived: Vec<(usize, NodeId)>,
     /// Family bounds `(lo, hi)`, as functions of parameters.
@@ -414,6 +419,7 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
         functions,
         layout,
         reactions: Default::default(),
+        dynamics: Default::default(),
         derived,
         family_bounds,
         coord_ranges,

@@ -224,7 +224,7 @@ fn joint_wrench(low: &mut Lowerer, j: usize, sign: f64, c: [NodeId; 3]) -> [[Nod
 }
 
 /// The force and moment about `c` of load `l`.
-fn load_wrench(low: &mut Lowerer, l: usize, c: [NodeId; 3]) -> [[NodeId; 3]; 2] {
+pub(crate) fn load_wrench(low: &mut Lowerer, l: usize, c: [NodeId; 3]) -> [[NodeId; 3]; 2] {
     let load = &low.model.loads[l];
     let zero = [low.g.zero(); 3];
     let f = match &load.force {
@@ -245,7 +245,7 @@ fn load_wrench(low: &mut Lowerer, l: usize, c: [NodeId; 3]) -> [[NodeId; 3]; 2] 
 
 /// A term of the balances that a source can hold.
 #[derive(Clone, Copy)]
-enum Term {
+pub(crate) enum Term {
     Load(usize),
     Inertia(usize),
     Weight,
@@ -255,7 +255,7 @@ enum Term {
 /// The weight of the source that holds `term` (`w[k]` in the generated code: 1 in
 /// the whole solve, and 1 for one source alone in its contribution), or 1 when the
 /// model declares no sources.
-fn source_weight(low: &mut Lowerer, term: Term) -> NodeId {
+pub(crate) fn source_weight(low: &mut Lowerer, term: Term) -> NodeId {
     let sources = &low.model.sources;
     let k = sources.iter().position(|g| match term {
         Term::Load(l) => g.loads.contains(&l),
@@ -272,19 +272,19 @@ fn source_weight(low: &mut Lowerer, term: Term) -> NodeId {
     }
 }
 
-fn scale3(low: &mut Lowerer, s: NodeId, v: [NodeId; 3]) -> [NodeId; 3] {
+pub(crate) fn scale3(low: &mut Lowerer, s: NodeId, v: [NodeId; 3]) -> [NodeId; 3] {
     v.map(|x| low.g.mul(&[s, x]))
 }
 
-fn add3(low: &mut Lowerer, a: [NodeId; 3], b: [NodeId; 3]) -> [NodeId; 3] {
+pub(crate) fn add3(low: &mut Lowerer, a: [NodeId; 3], b: [NodeId; 3]) -> [NodeId; 3] {
     [0, 1, 2].map(|k| low.g.add(&[a[k], b[k]]))
 }
 
-fn sub3(low: &mut Lowerer, a: [NodeId; 3], b: [NodeId; 3]) -> [NodeId; 3] {
+pub(crate) fn sub3(low: &mut Lowerer, a: [NodeId; 3], b: [NodeId; 3]) -> [NodeId; 3] {
     [0, 1, 2].map(|k| low.g.sub(a[k], b[k]))
 }
 
-fn body_cg(low: &mut Lowerer, b: usize) -> [NodeId; 3] {
+pub(crate) fn body_cg(low: &mut Lowerer, b: usize) -> [NodeId; 3] {
     low.expr(&low.model.bodies[b].cg, &[]).vector()
 }
 
@@ -369,29 +369,7 @@ fn body_equations(
     let body = &model.bodies[b];
     let mo = motion(low, body.frame, &body.cg);
     let c = mo.r_cg;
-    let mass = low.expr(&body.mass, &[]).scalar();
-    let inertia = low.expr(&body.inertia, &[]).matrix();
-    // Inertial terms: −m·a_c and −Tᵀ(I·α + ω × I·ω).
-    let w_inertia = source_weight(low, Term::Inertia(b));
-    let mut force = mo.a_cg.map(|a| {
-        let m = low.g.neg(mass);
-        low.g.mul(&[w_inertia, m, a])
-    });
-    if let Some(gv) = &model.gravity {
-        let gv = low.expr(gv, &[]).vector();
-        let w_weight = source_weight(low, Term::Weight);
-        let w = gv.map(|x| low.g.mul(&[w_weight, mass, x]));
-        force = add3(low, force, w);
-    }
-    let i_alpha = mat_vec(low, &inertia, mo.alpha_body);
-    let i_omega = mat_vec(low, &inertia, mo.omega_body);
-    let gyro = low.cross(mo.omega_body, i_omega);
-    let rate_body = add3(low, i_alpha, gyro);
-    let rate = low.transpose_times(&mo.rotation, rate_body);
-    let mut moment = rate.map(|x| {
-        let r = low.g.neg(x);
-        low.g.mul(&[w_inertia, r])
-    });
+    let [mut force, mut moment] = inertia_and_weight(low, b, &mo);
     for (j, joint) in model.joints.iter().enumerate() {
         if joint.family != body.family {
             continue;
@@ -470,6 +448,40 @@ fn body_equations(
             });
         }
     }
+}
+
+/// The inertial terms of body `b`, −m·a_c and −Tᵀ(I·α + ω × I·ω) about its CG,
+/// with its weight, each weighted by its source.
+pub(crate) fn inertia_and_weight(
+    low: &mut Lowerer,
+    b: usize,
+    mo: &crate::plan::Motion,
+) -> [[NodeId; 3]; 2] {
+    let model = low.model;
+    let body = &model.bodies[b];
+    let mass = low.expr(&body.mass, &[]).scalar();
+    let inertia = low.expr(&body.inertia, &[]).matrix();
+    let w_inertia = source_weight(low, Term::Inertia(b));
+    let mut force = mo.a_cg.map(|a| {
+        let m = low.g.neg(mass);
+        low.g.mul(&[w_inertia, m, a])
+    });
+    if let Some(gv) = &model.gravity {
+        let gv = low.expr(gv, &[]).vector();
+        let w_weight = source_weight(low, Term::Weight);
+        let w = gv.map(|x| low.g.mul(&[w_weight, mass, x]));
+        force = add3(low, force, w);
+    }
+    let i_alpha = mat_vec(low, &inertia, mo.alpha_body);
+    let i_omega = mat_vec(low, &inertia, mo.omega_body);
+    let gyro = low.cross(mo.omega_body, i_omega);
+    let rate_body = add3(low, i_alpha, gyro);
+    let rate = low.transpose_times(&mo.rotation, rate_body);
+    let moment = rate.map(|x| {
+        let r = low.g.neg(x);
+        low.g.mul(&[w_inertia, r])
+    });
+    [force, moment]
 }
 
 /// A and the body's own frame, whichever makes more of the body's coefficients

@@ -13,6 +13,8 @@
 #[rustfmt::skip]
 mod checks;
 #[rustfmt::skip]
+mod dynamics;
+#[rustfmt::skip]
 mod hydraulics;
 #[rustfmt::skip]
 mod kinematics;
@@ -23,6 +25,7 @@ mod reactions;
 #[rustfmt::skip]
 mod tables;
 pub use checks::*;
+pub use dynamics::*;
 pub use hydraulics::*;
 pub use kinematics::*;
 pub use params::*;

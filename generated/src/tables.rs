@@ -2939,6 +2939,103 @@ pub fn dense_solve<const N: usize>(
     }
     Ok(x)
 }
+/// One scope's share of the free coordinates' equations: a member's (for a
+/// family, `i`) or the global bodies', loads' and joints'.
+#[derive(Clone, Copy, Debug)]
+pub struct GeneralizedScope {
+    pub family: Option<usize>,
+    /// The generalized force, per coordinate, that the drives must supply;
+    /// reads the friction and the non-ideal components from the reaction
+    /// slices of `v`.
+    pub force: fn(&Params, &Coords, &Vars, usize) -> [f64; crate::N_COORDS],
+    /// The generalized inertia, row-major: `∂force/∂q̈`.
+    pub inertia: fn(&Params, &Coords, &Vars, usize) -> [f64; 4],
+}
+/// A joint whose one component is a coordinate's generalized force.
+#[derive(Clone, Copy, Debug)]
+pub struct DriveInfo {
+    pub name: &'static str,
+    /// Index into [`JOINTS`].
+    pub joint: usize,
+    /// Index into [`COORDS`].
+    pub coord: usize,
+    /// Index into [`REACTIONS`].
+    pub component: usize,
+}
+/// Every scope's generalized forces and inertia: their sums over the
+/// scopes (and a family's members) are the free coordinates' equations.
+pub static GENERALIZED: [GeneralizedScope; 2] = [
+    GeneralizedScope {
+        family: Some(0),
+        force: |p, q, v, i| crate::generalized_i(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            v.lam_own,
+            v.sources,
+            i,
+        ),
+        inertia: |p, q, v, i| crate::generalized_inertia_i(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            v.lam_own,
+            v.sources,
+            i,
+        ),
+    },
+    GeneralizedScope {
+        family: None,
+        force: |p, q, v, _| crate::generalized_global(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            v.lam_global,
+            v.lam_sums,
+            v.sources,
+        ),
+        inertia: |p, q, v, _| crate::generalized_inertia_global(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            v.lam_global,
+            v.lam_sums,
+            v.sources,
+        ),
+    },
+];
+/// The joints that drive the coordinates.
+pub static DRIVES: [DriveInfo; 2] = [
+    DriveInfo {
+        name: "input_torque",
+        joint: 2,
+        coord: 0,
+        component: 5,
+    },
+    DriveInfo {
+        name: "ram_force",
+        joint: 16,
+        coord: 1,
+        component: 47,
+    },
+];
+/// Each drive's partial velocity along its component, per coordinate.
+pub type DriveFactors = fn(&Params, &Coords) -> [[f64; crate::N_COORDS]; 2];
+/// The drives' partial velocities, if the model has drives.
+pub static DRIVE_FACTORS: Option<DriveFactors> = Some(crate::drive_factors);
+/// Reaction components (into [`REACTIONS`]) whose constrained direction
+/// moves, so that they enter the generalized forces.
+pub static NON_IDEAL: [usize; 1] = [51];
 /// The sign of `x`, with `sign(0) = 0` (unlike `f64::signum`).
 #[must_use]
 pub fn sign(x: f64) -> f64 {

@@ -26,10 +26,13 @@
 //! - [`review::html`]: one self-contained HTML page of a run, for a review.
 //! - [`scenario::Settings`]: a study stated in a scenario file, merged with the
 //!   command line's flags into a [`scenario::Study`].
+//! - [`dynamics`]: the free coordinates' generalized forces and inertia, by
+//!   virtual power from the generated equations.
 //! - [`error::Error`]: what can go wrong, with where and at which state.
 
 pub mod contributions;
 pub mod drive;
+pub mod dynamics;
 pub mod error;
 pub mod figures;
 pub mod hydraulics;

@@ -232,7 +232,7 @@ struct Term {
 }
 
 impl<'a> Snapshot<'a> {
-    fn member_vars(&self, m: &Member<'a>) -> Vars<'a> {
+    pub(crate) fn member_vars(&self, m: &Member<'a>) -> Vars<'a> {
         Vars {
             own: m.own,
             global: self.global,

@@ -1,6 +1,9 @@
 //! Shared helpers of the acceptance tests.
 
-use generated::{BODIES, BodyMotion, Coords, OUTPUTS, OutputValue, Params};
+use bentaxis::reactions::{Member, Snapshot};
+use generated::{
+    BODIES, BodyMotion, Coords, FAMILY_SYSTEMS, GLOBAL_SYSTEM, OUTPUTS, OutputValue, Params,
+};
 use std::path::PathBuf;
 
 pub use codegen::verify::Rng;
@@ -86,3 +89,82 @@ pub fn assert_close(got: [f64; 3], want: [f64; 3], tol: f64, floor: f64, what: &
 }
 
 pub const RPM: f64 = std::f64::consts::TAU / 60.0;
+
+/// Hydraulic variables of a state: cylinder pressures of up to 35 MPa.
+pub struct Hydraulics {
+    pub own: Vec<Vec<f64>>,
+    pub ext_own: Vec<Vec<f64>>,
+    pub global: Vec<f64>,
+    pub sums: Vec<f64>,
+}
+
+impl Hydraulics {
+    pub fn random(rng: &mut Rng) -> Hydraulics {
+        let fs = &FAMILY_SYSTEMS[0];
+        let gs = GLOBAL_SYSTEM.unwrap();
+        Hydraulics {
+            own: (0..9)
+                .map(|_| {
+                    (0..fs.states.len())
+                        .map(|k| {
+                            if k == 0 {
+                                rng.between(1e5, 3.5e7)
+                            } else {
+                                rng.between(-1e-5, 1e-5)
+                            }
+                        })
+                        .collect()
+                })
+                .collect(),
+            ext_own: (0..9)
+                .map(|_| {
+                    (0..fs.externs.len())
+                        .map(|_| rng.between(0.0, 1.5e-4))
+                        .collect()
+                })
+                .collect(),
+            global: vec![0.015; gs.states.len()],
+            sums: vec![0.0; gs.n_sums],
+        }
+    }
+
+    pub fn snapshot<'a>(&'a self, p: &'a Params, q: Coords) -> Snapshot<'a> {
+        self.snapshot_with(p, q, true)
+    }
+
+    pub fn snapshot_with<'a>(&'a self, p: &'a Params, q: Coords, friction: bool) -> Snapshot<'a> {
+        Snapshot {
+            p,
+            q,
+            members: (0..9)
+                .map(|k| Member {
+                    family: 0,
+                    index: k + 1,
+                    own: &self.own[k],
+                    ext_own: &self.ext_own[k],
+                })
+                .collect(),
+            global: &self.global,
+            ext_global: &[],
+            sums: &self.sums,
+            friction,
+        }
+    }
+}
+
+/// Coordinates anywhere in the yoke's range, with rates and accelerations beyond
+/// what a run meets.
+pub fn random_coords(rng: &mut Rng) -> Coords {
+    Coords {
+        phi: [
+            rng.between(0.0, 6.3),
+            rng.between(-400.0, 400.0),
+            rng.between(-1e4, 1e4),
+        ],
+        theta: [
+            rng.between(0.0, 0.7),
+            rng.between(-5.0, 5.0),
+            rng.between(-500.0, 500.0),
+        ],
+    }
+}

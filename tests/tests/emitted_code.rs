@@ -190,8 +190,8 @@ fn compiled(
             let l = (info.eval)(p, q, &vars, i);
             [l.at, l.force, l.moment].concat()
         }
-        Kind::Reaction | Kind::Friction => {
-            unreachable!("plan() alone adds no reaction blocks and no friction")
+        Kind::Reaction | Kind::Friction | Kind::Dynamics => {
+            unreachable!("plan() alone adds no reaction blocks, friction or dynamics")
         }
     }
 }

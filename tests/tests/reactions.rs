@@ -2,88 +2,9 @@
 //! Newton–Euler balance rebuilt from the tables, the balance of the whole moving
 //! assembly, and virtual work at rest.
 
-use bentaxis::reactions::{Member, Snapshot, Solved};
+use bentaxis::reactions::{Snapshot, Solved};
 use bentaxis_tests::*;
-use generated::{
-    BODIES, Coords, FAMILY_SYSTEMS, GLOBAL_SYSTEM, JOINTS, LOADS, OUTPUTS, Params, REACTIONS, Vars,
-};
-
-/// Hydraulic variables of a state: cylinder pressures of up to 35 MPa.
-struct Hydraulics {
-    own: Vec<Vec<f64>>,
-    ext_own: Vec<Vec<f64>>,
-    global: Vec<f64>,
-    sums: Vec<f64>,
-}
-
-impl Hydraulics {
-    fn random(rng: &mut Rng) -> Hydraulics {
-        let fs = &FAMILY_SYSTEMS[0];
-        let gs = GLOBAL_SYSTEM.unwrap();
-        Hydraulics {
-            own: (0..9)
-                .map(|_| {
-                    (0..fs.states.len())
-                        .map(|k| {
-                            if k == 0 {
-                                rng.between(1e5, 3.5e7)
-                            } else {
-                                rng.between(-1e-5, 1e-5)
-                            }
-                        })
-                        .collect()
-                })
-                .collect(),
-            ext_own: (0..9)
-                .map(|_| {
-                    (0..fs.externs.len())
-                        .map(|_| rng.between(0.0, 1.5e-4))
-                        .collect()
-                })
-                .collect(),
-            global: vec![0.015; gs.states.len()],
-            sums: vec![0.0; gs.n_sums],
-        }
-    }
-
-    fn snapshot<'a>(&'a self, p: &'a Params, q: Coords) -> Snapshot<'a> {
-        self.snapshot_with(p, q, true)
-    }
-
-    fn snapshot_with<'a>(&'a self, p: &'a Params, q: Coords, friction: bool) -> Snapshot<'a> {
-        Snapshot {
-            p,
-            q,
-            members: (0..9)
-                .map(|k| Member {
-                    family: 0,
-                    index: k + 1,
-                    own: &self.own[k],
-                    ext_own: &self.ext_own[k],
-                })
-                .collect(),
-            global: &self.global,
-            ext_global: &[],
-            sums: &self.sums,
-            friction,
-        }
-    }
-}
-
-fn random_coords(rng: &mut Rng) -> Coords {
-    Coords {
-        phi: [
-            rng.between(0.0, 6.3),
-            rng.between(-400.0, 400.0),
-            rng.between(-1e4, 1e4),
-        ],
-        theta: [
-            rng.between(0.0, 0.7),
-            rng.between(-5.0, 5.0),
-            rng.between(-500.0, 500.0),
-        ],
-    }
-}
+use generated::{BODIES, Coords, JOINTS, LOADS, OUTPUTS, Params, REACTIONS, Vars};
 
 fn solve(s: &Snapshot) -> Solved {
     s.solve()

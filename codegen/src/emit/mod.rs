@@ -54,6 +54,11 @@ pub fn emit(plan: &Plan, model_path: &str) -> Output {
     functions.extend(more);
     let (reactions, more) = files_rs.reactions_module();
     functions.extend(more);
+    let (dynamics, more) = files_rs.module(
+        &[Kind::Dynamics],
+        &["Dynamics: each coordinate's generalized force and the generalized inertia by virtual power, and the drives' partial velocities, for coordinates that move freely under given drive forces.".to_string()],
+    );
+    functions.extend(more);
     let files = vec![
         rust::emitted("generated/src/lib.rs", files_rs.lib_module(model_path)),
         rust::emitted("generated/src/tables.rs", files_rs.tables_module()),
@@ -62,6 +67,7 @@ pub fn emit(plan: &Plan, model_path: &str) -> Output {
         rust::emitted("generated/src/checks.rs", checks),
         rust::emitted("generated/src/hydraulics.rs", hydraulics),
         rust::emitted("generated/src/reactions.rs", reactions),
+        rust::emitted("generated/src/dynamics.rs", dynamics),
         rust::emitted(
             "generated/EQUATIONS.md",
             listing::listing(plan, &files_rs.names, model_path),

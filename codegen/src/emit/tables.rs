@@ -32,6 +32,90 @@ impl RustFiles<'_, '_> {
         slots.iter().map(|k| read.contains(k)).collect()
     }
 
+    /// The free coordinates' scopes, the drives and the non-ideal components.
+    fn dynamics_tables(&self) -> TokenStream {
+        let plan = self.plan;
+        let model = plan.low.model;
+        let d = &plan.dynamics;
+        let count = proc_macro2::Literal::usize_unsuffixed;
+        let scopes = d.scopes.iter().map(|s| {
+            let (force, inertia) = (format_ident!("{}", s.force), format_ident!("{}", s.inertia));
+            match s.family {
+                Some(f) => {
+                    let f = count(f);
+                    quote!(GeneralizedScope {
+                        family: Some(#f),
+                        force: |p, q, v, i| crate::#force(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i),
+                        inertia: |p, q, v, i| crate::#inertia(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i),
+                    })
+                }
+                None => quote!(GeneralizedScope {
+                    family: None,
+                    force: |p, q, v, _| crate::#force(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources),
+                    inertia: |p, q, v, _| crate::#inertia(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources),
+                }),
+            }
+        });
+        let drives = d.drives.iter().map(|x| {
+            let name = &model.joints[x.joint].name;
+            let (j, c, k) = (count(x.joint), count(x.coord), count(x.component));
+            quote!(DriveInfo { name: #name, joint: #j, coord: #c, component: #k })
+        });
+        let non_ideal = d.non_ideal.iter().map(|&k| count(k));
+        let (ns, nd, nn) = (
+            count(d.scopes.len()),
+            count(d.drives.len()),
+            count(d.non_ideal.len()),
+        );
+        let factors = match &d.factors {
+            Some(f) => {
+                let f = format_ident!("{}", f);
+                quote!(Some(crate::#f))
+            }
+            None => quote!(None),
+        };
+        let n2 = count(model.coords.len() * model.coords.len());
+        quote! {
+            /// One scope's share of the free coordinates' equations: a member's (for a
+            /// family, `i`) or the global bodies', loads' and joints'.
+            #[derive(Clone, Copy, Debug)]
+            pub struct GeneralizedScope {
+                pub family: Option<usize>,
+                /// The generalized force, per coordinate, that the drives must supply;
+                /// reads the friction and the non-ideal components from the reaction
+                /// slices of `v`.
+                pub force: fn(&Params, &Coords, &Vars, usize) -> [f64; crate::N_COORDS],
+                /// The generalized inertia, row-major: `∂force/∂q̈`.
+                pub inertia: fn(&Params, &Coords, &Vars, usize) -> [f64; #n2],
+            }
+
+            /// A joint whose one component is a coordinate's generalized force.
+            #[derive(Clone, Copy, Debug)]
+            pub struct DriveInfo {
+                pub name: &'static str,
+                /// Index into [`JOINTS`].
+                pub joint: usize,
+                /// Index into [`COORDS`].
+                pub coord: usize,
+                /// Index into [`REACTIONS`].
+                pub component: usize,
+            }
+
+            /// Every scope's generalized forces and inertia: their sums over the
+            /// scopes (and a family's members) are the free coordinates' equations.
+            pub static GENERALIZED: [GeneralizedScope; #ns] = [#(#scopes),*];
+            /// The joints that drive the coordinates.
+            pub static DRIVES: [DriveInfo; #nd] = [#(#drives),*];
+            /// Each drive's partial velocity along its component, per coordinate.
+            pub type DriveFactors = fn(&Params, &Coords) -> [[f64; crate::N_COORDS]; #nd];
+            /// The drives' partial velocities, if the model has drives.
+            pub static DRIVE_FACTORS: Option<DriveFactors> = #factors;
+            /// Reaction components (into [`REACTIONS`]) whose constrained direction
+            /// moves, so that they enter the generalized forces.
+            pub static NON_IDEAL: [usize; #nn] = [#(#non_ideal),*];
+        }
+    }
+
     /// The reaction components and the solve of each scope, as tables.
     fn reaction_tables(&self) -> TokenStream {
         let plan = self.plan;
@@ -511,6 +595,7 @@ impl RustFiles<'_, '_> {
         ];
         let modules = [
             "checks",
+            "dynamics",
             "hydraulics",
             "kinematics",
             "params",
@@ -682,6 +767,7 @@ impl RustFiles<'_, '_> {
         let count = proc_macro2::Literal::usize_unsuffixed;
         let system = self.system_tables();
         let reactions = self.reaction_tables();
+        let dynamics = self.dynamics_tables();
         let (nb, no, nc, nr) = (
             count(bodies.len()),
             count(outputs.len()),
@@ -911,6 +997,7 @@ impl RustFiles<'_, '_> {
             #system
 
             #reactions
+            #dynamics
 
             /// The sign of `x`, with `sign(0) = 0` (unlike `f64::signum`).
             #[must_use]

@@ -1,0 +1,396 @@
+//! Free coordinates: each coordinate's generalized force, by virtual power (Kane's
+//! method), from the same bodies, loads and joints as the reaction solve.
+//!
+//! With `∂v/∂q̇ₖ` and `∂ω/∂q̇ₖ` a body's partial velocities, every body's balance
+//! projected on them and summed is zero. An ideal joint's components do no virtual
+//! power (their relative motion is orthogonal to them), so what is left is
+//!
+//! ```text
+//! Σ_drives λ_d g_dk = Gₖ = −Σ_bodies (F·∂v_c/∂q̇ₖ + M_c·∂ω/∂q̇ₖ)  − Σ_non-ideal λ_c g_ck
+//! ```
+//!
+//! with (F, M_c) the inertial terms, the weights, the loads and the friction of
+//! every body, about its CG, and `g` a component's partial velocity along itself:
+//! the drive factors of the `drives` joints, and those of components whose
+//! constrained direction moves (the rods' prescribed spin). A component is ideal
+//! when `g` vanishes at random states; the generator decides it, and the listing
+//! names the non-ideal ones.
+//!
+//! G is linear in the accelerations q̈; its exact derivative is the generalized
+//! inertia M(q), so a free coordinate's acceleration solves M q̈ = Q − G(q̈ = 0).
+//! Friction and the non-ideal components enter G as the values in the reaction
+//! slices, which depend on q̈ too: the runtime iterates them with the reaction solve.
+
+use crate::lower::Lowerer;
+use crate::plan::{Function, Kind, Plan, Ret, Signature, motion};
+use crate::reactions::{Term, add3, inertia_and_weight, load_wrench, source_weight, sub3};
+use crate::sym::{NodeId, Sym, Wrt};
+use crate::verify::{Rng, eval_with, family_members, random_coords};
+use model_dsl::ir::BodyRef;
+use model_dsl::{Diagnostic, diag::Code};
+
+/// A partial velocity this small against the bodies' own partial velocities, at
+/// every sample state, is an ideal component's exact zero.
+const IDEAL: f64 = 1e-9;
+
+/// How many random states a component is classified at.
+const SAMPLES: usize = 6;
+
+/// One scope's functions: a member's (or the global bodies') terms of G, and of M.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scope {
+    pub family: Option<usize>,
+    pub force: String,
+    pub inertia: String,
+}
+
+/// A `drives` joint: its one component and the coordinate it drives.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Drive {
+    pub joint: usize,
+    pub coord: usize,
+    /// Index into the model's reaction components.
+    pub component: usize,
+}
+
+/// What [`build`] adds to the plan besides its functions.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Dynamics {
+    pub scopes: Vec<Scope>,
+    pub drives: Vec<Drive>,
+    /// The function returning every drive's factors, `N_DRIVES × N_COORDS`.
+    pub factors: Option<String>,
+    /// Reaction components whose constrained direction moves.
+    pub non_ideal: Vec<usize>,
+}
+
+/// A body's partial velocities: of the CG and the angular velocity, per coordinate.
+struct Partials {
+    cg: [NodeId; 3],
+    v: Vec<[NodeId; 3]>,
+    w: Vec<[NodeId; 3]>,
+}
+
+fn partials(low: &mut Lowerer, b: BodyRef) -> Option<Partials> {
+    let BodyRef::Body(b) = b else {
+        return None;
+    };
+    let body = &low.model.bodies[b];
+    let mo = motion(low, body.frame, &body.cg);
+    let n = low.model.coords.len();
+    let (mut v, mut w) = (Vec::new(), Vec::new());
+    for k in 0..n {
+        let wrt = Wrt::Sym(Sym::Coord {
+            coord: k as u32,
+            order: 1,
+        });
+        v.push(mo.v_cg.map(|x| low.g.diff(x, &wrt)));
+        w.push(mo.omega.map(|x| low.g.diff(x, &wrt)));
+    }
+    Some(Partials { cg: mo.r_cg, v, w })
+}
+
+/// The partial velocity, per coordinate, of the material point of `b` at `p`.
+fn point_partials(
+    low: &mut Lowerer,
+    b: &Option<Partials>,
+    p: [NodeId; 3],
+    n: usize,
+) -> Vec<[NodeId; 3]> {
+    match b {
+        None => vec![[low.g.zero(); 3]; n],
+        Some(b) => (0..n)
+            .map(|k| {
+                let arm = sub3(low, p, b.cg);
+                let turn = low.cross(b.w[k], arm);
+                add3(low, b.v[k], turn)
+            })
+            .collect(),
+    }
+}
+
+/// The virtual power, per coordinate, of a force at the CG and a moment.
+fn power(low: &mut Lowerer, b: &Partials, f: [NodeId; 3], m: [NodeId; 3]) -> Vec<NodeId> {
+    (0..b.v.len())
+        .map(|k| {
+            let pf = low.dot(f, b.v[k]);
+            let pm = low.dot(m, b.w[k]);
+            low.g.add(&[pf, pm])
+        })
+        .collect()
+}
+
+/// One component's partial velocity along itself, per coordinate: the relative
+/// motion of its second body against its first.
+fn component_partials(low: &mut Lowerer, j: usize) -> Vec<(usize, Vec<NodeId>)> {
+    let model = low.model;
+    let joint = &model.joints[j];
+    let n = model.coords.len();
+    let p = low.expr(&joint.at, &[]).vector();
+    let (to, from) = (partials(low, joint.to), partials(low, joint.from));
+    let (vt, vf) = (
+        point_partials(low, &to, p, n),
+        point_partials(low, &from, p, n),
+    );
+    let zero = [low.g.zero(); 3];
+    let wt: Vec<[NodeId; 3]> = to.as_ref().map_or(vec![zero; n], |b| b.w.clone());
+    let wf: Vec<[NodeId; 3]> = from.as_ref().map_or(vec![zero; n], |b| b.w.clone());
+    let dv: Vec<[NodeId; 3]> = (0..n).map(|k| sub3(low, vt[k], vf[k])).collect();
+    let dw: Vec<[NodeId; 3]> = (0..n).map(|k| sub3(low, wt[k], wf[k])).collect();
+    let (forces, moments) = low.joint_components(j);
+    let base = low.reaction_base(j);
+    let mut out = Vec::new();
+    for (c, (_, u)) in forces.iter().enumerate() {
+        out.push((base + c, (0..n).map(|k| low.dot(*u, dv[k])).collect()));
+    }
+    for (c, (_, w)) in moments.iter().enumerate() {
+        let g = (0..n).map(|k| low.dot(*w, dw[k])).collect();
+        out.push((base + forces.len() + c, g));
+    }
+    out
+}
+
+/// Whether a component's partial velocities vanish at every sample state.
+fn is_ideal(
+    plan: &Plan,
+    family: Option<usize>,
+    g: &[NodeId],
+    params: &[f64],
+    rng: &mut Rng,
+) -> bool {
+    let members = family.map(|f| family_members(plan, f, params));
+    (0..SAMPLES).all(|_| {
+        let coords = random_coords(plan, params, rng);
+        let index = members
+            .as_ref()
+            .map(|m| m[((rng.uniform() * m.len() as f64) as usize).min(m.len() - 1)]);
+        let v = eval_with(plan, g, params, &coords, index, &|_| f64::NAN);
+        // Against a partial velocity of order one per unit rate: the model is in SI,
+        // its lengths of order 0.1 m.
+        v.iter().all(|x| x.abs() <= IDEAL)
+    })
+}
+
+/// Builds every scope's generalized forces and inertia and the drive factors, and
+/// pushes their functions into the plan.
+pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
+    let model = plan.low.model;
+    let n = model.coords.len();
+    let mut diags = Vec::new();
+    let mut drives = Vec::new();
+    for (j, joint) in model.joints.iter().enumerate() {
+        let Some(coord) = joint.drives else { continue };
+        let components = joint.force.len() + joint.moment.len();
+        if joint.family.is_some() || components != 1 {
+            diags.push(
+                Diagnostic::new(
+                    Code::Reactions,
+                    format!(
+                        "`{}` drives a coordinate, so it must be one component outside any family",
+                        joint.name
+                    ),
+                )
+                .primary(joint.span, format!("{components} component(s)"))
+                .note("a coordinate's generalized force is one joint's one component"),
+            );
+            continue;
+        }
+        drives.push(Drive {
+            joint: j,
+            coord,
+            component: plan.low.reaction_base(j),
+        });
+    }
+    if drives.is_empty() || !diags.is_empty() {
+        return if diags.is_empty() { Ok(()) } else { Err(diags) };
+    }
+    let mut rng = Rng::new(0x00d1_4a31_c500);
+    let mut out = Dynamics {
+        drives,
+        ..Dynamics::default()
+    };
+    let mut factors = vec![Vec::new(); out.drives.len()];
+    let scopes: Vec<Option<usize>> = (0..model.families.len()).map(Some).chain([None]).collect();
+    for scope in scopes {
+        let mut g = vec![plan.low.g.zero(); n];
+        let subtract = |low: &mut Lowerer, g: &mut Vec<NodeId>, p: Vec<NodeId>| {
+            for (gk, pk) in g.iter_mut().zip(p) {
+                *gk = low.g.sub(*gk, pk);
+            }
+        };
+        for b in (0..model.bodies.len()).filter(|&b| model.bodies[b].family == scope) {
+            let body = &model.bodies[b];
+            let mo = motion(&mut plan.low, body.frame, &body.cg);
+            let [f, m] = inertia_and_weight(&mut plan.low, b, &mo);
+            let pb = partials(&mut plan.low, BodyRef::Body(b)).expect("a body");
+            let p = power(&mut plan.low, &pb, f, m);
+            subtract(&mut plan.low, &mut g, p);
+        }
+        for (l, load) in model
+            .loads
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.family == scope)
+        {
+            let Some(pb) = partials(&mut plan.low, load.body) else {
+                continue;
+            };
+            let [f, m] = load_wrench(&mut plan.low, l, pb.cg);
+            let p = power(&mut plan.low, &pb, f, m);
+            subtract(&mut plan.low, &mut g, p);
+        }
+        for (j, joint) in model
+            .joints
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| j.family == scope)
+        {
+            // Friction: its force on the second body at the joint's point, its moment;
+            // the first body takes the opposite.
+            if let Some(slots) = plan.low.friction_slots(j) {
+                let w = source_weight(&mut plan.low, Term::Friction);
+                let p = plan.low.expr(&joint.at, &[]).vector();
+                let (to, from) = (
+                    partials(&mut plan.low, joint.to),
+                    partials(&mut plan.low, joint.from),
+                );
+                let vt = point_partials(&mut plan.low, &to, p, n);
+                let vf = point_partials(&mut plan.low, &from, p, n);
+                for k in 0..n {
+                    let dv = sub3(&mut plan.low, vt[k], vf[k]);
+                    let zero = [plan.low.g.zero(); 3];
+                    let wt = to.as_ref().map_or(zero, |b| b.w[k]);
+                    let wf = from.as_ref().map_or(zero, |b| b.w[k]);
+                    let dw = sub3(&mut plan.low, wt, wf);
+                    let pf = plan.low.dot([slots[0], slots[1], slots[2]], dv);
+                    let pm = plan.low.dot([slots[3], slots[4], slots[5]], dw);
+                    let pw = plan.low.g.add(&[pf, pm]);
+                    let pw = plan.low.g.mul(&[w, pw]);
+                    g[k] = plan.low.g.sub(g[k], pw);
+                }
+            }
+            for (c, gc) in component_partials(&mut plan.low, j) {
+                if let Some(d) = out.drives.iter().position(|d| d.component == c) {
+                    factors[d] = gc;
+                } else if !is_ideal(plan, scope, &gc, params, &mut rng) {
+                    out.non_ideal.push(c);
+                    let lam = plan.low.g.sym(
+                        Sym::Reaction(c as u32),
+                        &format!("{}#{}", joint.name, c - plan.low.reaction_base(j)),
+                    );
+                    for k in 0..n {
+                        let t = plan.low.g.mul(&[lam, gc[k]]);
+                        g[k] = plan.low.g.sub(g[k], t);
+                    }
+                }
+            }
+        }
+        let inertia: Vec<NodeId> = (0..n * n)
+            .map(|kl| {
+                let wrt = Wrt::Sym(Sym::Coord {
+                    coord: (kl % n) as u32,
+                    order: 2,
+                });
+                plan.low.g.diff(g[kl / n], &wrt)
+            })
+            .collect();
+        let (suffix, signature, span) = match scope {
+            Some(f) => (
+                model.families[f].index.clone(),
+                Signature::Family(f),
+                model.families[f].span,
+            ),
+            None => (
+                "global".to_string(),
+                Signature::Global,
+                model.joints[out.drives[0].joint].span,
+            ),
+        };
+        let (what, entity) = match scope {
+            Some(f) => {
+                let index = &model.families[f].index;
+                (
+                    format!("a member of the family over `{index}`"),
+                    format!("over {index}"),
+                )
+            }
+            None => (
+                "the global bodies, loads and joints".to_string(),
+                "global".to_string(),
+            ),
+        };
+        let moving: Vec<String> = out
+            .non_ideal
+            .iter()
+            .filter(|&&c| model.joints[plan.low.reaction_joint(c)].family == scope)
+            .map(|&c| {
+                let j = plan.low.reaction_joint(c);
+                format!(
+                    "`{}` component {}",
+                    model.joints[j].name,
+                    c - plan.low.reaction_base(j)
+                )
+            })
+            .collect();
+        let moving = if moving.is_empty() {
+            String::new()
+        } else {
+            format!(". Constraints whose direction moves: {}", moving.join(", "))
+        };
+        let (force, inertia_name) = (
+            format!("generalized_{suffix}"),
+            format!("generalized_inertia_{suffix}"),
+        );
+        plan.functions.push(Function {
+            kind: Kind::Dynamics,
+            entity: format!("generalized forces {entity}"),
+            name: force.clone(),
+            family: scope,
+            signature,
+            span,
+            doc: Some(format!(
+                "The generalized force, per coordinate, that the drives must supply for {what}: minus the virtual power of its inertia, weight, loads, friction and non-ideal constraints{moving}"
+            )),
+            ret: Ret::Array(g),
+        });
+        plan.functions.push(Function {
+            kind: Kind::Dynamics,
+            entity: format!("generalized inertia {entity}"),
+            name: inertia_name.clone(),
+            family: scope,
+            signature,
+            span,
+            doc: Some(format!(
+                "The generalized inertia of {what}, row-major: the derivative of its generalized forces with respect to the coordinates' accelerations"
+            )),
+            ret: Ret::Array(inertia),
+        });
+        out.scopes.push(Scope {
+            family: scope,
+            force,
+            inertia: inertia_name,
+        });
+    }
+    let names: Vec<String> = out
+        .drives
+        .iter()
+        .map(|d| format!("`{}`", model.joints[d.joint].name))
+        .collect();
+    plan.functions.push(Function {
+        kind: Kind::Dynamics,
+        entity: "drive factors".to_string(),
+        name: "drive_factors".to_string(),
+        family: None,
+        signature: Signature::Kinematic(None),
+        span: model.joints[out.drives[0].joint].span,
+        doc: Some(format!(
+            "The partial velocity of {} along its component, per coordinate, row by row: its generalized force is its reaction times these",
+            names.join(", ")
+        )),
+        ret: Ret::Rows(factors, n),
+    });
+    out.factors = Some("drive_factors".to_string());
+    out.non_ideal.sort_unstable();
+    plan.dynamics = out;
+    Ok(())
+}
