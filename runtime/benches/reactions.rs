@@ -32,7 +32,7 @@ fn with_system(f: impl FnOnce(&System, &[f64])) {
 #[divan::bench]
 fn reaction_solve(bencher: divan::Bencher) {
     with_system(|sys, x| {
-        let (at, sums) = sys.instant(T, x);
+        let (at, sums) = sys.instant(T, x).unwrap();
         let s = sys.snapshot(&at, x, &sums).expect("a snapshot");
         bencher.bench_local(|| s.solve().expect("solves"));
     });
@@ -42,7 +42,7 @@ fn reaction_solve(bencher: divan::Bencher) {
 #[divan::bench]
 fn reaction_solve_without_friction(bencher: divan::Bencher) {
     with_system(|sys, x| {
-        let (at, sums) = sys.instant(T, x);
+        let (at, sums) = sys.instant(T, x).unwrap();
         let mut s = sys.snapshot(&at, x, &sums).expect("a snapshot");
         s.friction = false;
         bencher.bench_local(|| s.solve().expect("solves"));
@@ -53,13 +53,13 @@ fn reaction_solve_without_friction(bencher: divan::Bencher) {
 #[divan::bench]
 fn reaction_solve_warm_started(bencher: divan::Bencher) {
     with_system(|sys, x| {
-        let (at0, sums0) = sys.instant(T - 1e-4, x);
+        let (at0, sums0) = sys.instant(T - 1e-4, x).unwrap();
         let before = sys
             .snapshot(&at0, x, &sums0)
             .expect("a snapshot")
             .solve()
             .expect("solves");
-        let (at, sums) = sys.instant(T, x);
+        let (at, sums) = sys.instant(T, x).unwrap();
         let s = sys.snapshot(&at, x, &sums).expect("a snapshot");
         bencher.bench_local(|| s.solve_from(Some(&before)).expect("solves"));
     });

@@ -5,10 +5,179 @@
 //! The drives must supply `G(q, q̇, q̈)` per coordinate. For a prescribed
 //! coordinate that is the drive's reaction (times its partial velocity); for a free
 //! one the drive's force is given, and `M q̈ = Q − G(q̈ = 0)` gives the acceleration
-//! ([`Generalized::accelerations`]).
+//! ([`accelerations`]).
 
-use crate::reactions::{Snapshot, Solved};
-use generated::{DRIVE_FACTORS, DRIVES, GENERALIZED, N_COORDS, Vars};
+use crate::drive::Drive;
+use crate::reactions::{Failure, Snapshot, Solved};
+use generated::{Coords, DRIVE_FACTORS, DRIVES, GENERALIZED, N_COORDS, NON_IDEAL, Vars};
+
+/// How a coordinate moves.
+pub enum Coordinate<'a> {
+    /// Its position is given in time (the yoke angle); its drive's force is a
+    /// reaction.
+    Position(&'a Drive),
+    /// Its rate is given in time and its position integrates it from 0 (the shaft).
+    Rate(&'a Drive),
+    /// Its drive's force is given, and it moves as the equations of motion say.
+    Free(Free<'a>),
+}
+
+/// A drive force as a function of time and the coordinates.
+pub type ForceLaw<'a> = Box<dyn Fn(f64, &Coords) -> f64 + Sync + 'a>;
+
+/// A free coordinate's drive and start.
+pub struct Free<'a> {
+    /// The force of the coordinate's drive (its joint in [`DRIVES`]: N·m for the
+    /// shaft's torque, N for the ram's force) at `t` and the coordinates.
+    pub force: ForceLaw<'a>,
+    /// An inertia that moves with the coordinate besides the pump's own, added to
+    /// the generalized inertia's diagonal: for the shaft, the drive line reflected to
+    /// it (kg·m²).
+    pub inertia: f64,
+    /// Position and rate at t = 0.
+    pub start: [f64; 2],
+}
+
+/// The accelerations converge when an iterate changes them by at most this,
+/// relative to the largest of them and of each generalized force over its inertia
+/// (or absolutely, in rad/s², below 1).
+pub const ACCELERATION_TOLERANCE: f64 = 1e-10;
+
+/// The most reaction solves the accelerations may take.
+pub const ACCELERATION_ITERATIONS: usize = 30;
+
+/// The drive of each coordinate, if it has one.
+pub fn drive_of(coord: usize) -> Option<usize> {
+    DRIVES.iter().position(|d| d.coord == coord)
+}
+
+/// Every free coordinate's acceleration at the snapshot (whose free accelerations
+/// are a first guess) and the reactions there. The generalized forces are linear in
+/// the accelerations for given friction and reactions of the moving constraints
+/// ([`generated::NON_IDEAL`]), so each iterate solves for the accelerations exactly
+/// and a reaction solve updates those; without friction and moving constraints one
+/// iterate is exact. A prescribed coordinate's drive force is solved alongside.
+///
+/// # Errors
+/// A reaction block's pivot vanishes, the equations of motion are singular, or the
+/// iterates do not converge.
+pub fn accelerations(
+    s: &Snapshot,
+    coordinates: &[Coordinate],
+    t: f64,
+    start: Option<&Solved>,
+) -> Result<(Coords, Solved), Failure> {
+    let mut values = s.q.values();
+    let needs_reactions = s.friction || !NON_IDEAL.is_empty();
+    let mut lam = if needs_reactions {
+        s.solve_from(start)?
+    } else {
+        Solved::default()
+    };
+    let mut change = f64::INFINITY;
+    for _ in 0..ACCELERATION_ITERATIONS {
+        let snap = Snapshot {
+            q: Coords::from_values(&values),
+            ..s.clone()
+        };
+        let g = snap.generalized(&lam);
+        let factors = DRIVE_FACTORS.map(|f| f(snap.p, &snap.q));
+        let mut a = [[0.0; N_COORDS]; N_COORDS];
+        let mut b = [0.0; N_COORDS];
+        for (k, bk) in b.iter_mut().enumerate() {
+            *bk = -g.force[k];
+        }
+        for (l, c) in coordinates.iter().enumerate() {
+            let d = drive_of(l);
+            let g_d = |k: usize| match (&factors, d) {
+                (Some(f), Some(d)) => f[d][k],
+                _ => 0.0,
+            };
+            match c {
+                Coordinate::Free(free) => {
+                    let force = (free.force)(t, &snap.q);
+                    for k in 0..N_COORDS {
+                        a[k][l] = g.inertia[k][l];
+                        b[k] += force * g_d(k);
+                    }
+                    a[l][l] += free.inertia;
+                    b[l] -= free.inertia * values[l][2];
+                }
+                // The drive's force is the unknown of this column.
+                Coordinate::Position(_) | Coordinate::Rate(_) => {
+                    for (k, row) in a.iter_mut().enumerate() {
+                        row[l] = -g_d(k);
+                    }
+                }
+            }
+        }
+        // The accelerations' round-off is that of the generalized forces over the
+        // inertia: the scale the change is measured against.
+        let mut scale = 1.0_f64;
+        for (l, c) in coordinates.iter().enumerate() {
+            if matches!(c, Coordinate::Free(_)) {
+                scale = scale.max(g.force[l].abs() / a[l][l].abs());
+            }
+        }
+        let u = solve(a, b)?;
+        change = 0.0;
+        for (l, c) in coordinates.iter().enumerate() {
+            if matches!(c, Coordinate::Free(_)) {
+                values[l][2] += u[l];
+                change = change.max(u[l].abs());
+                scale = scale.max(values[l][2].abs());
+            }
+        }
+        if !needs_reactions {
+            return Ok((Coords::from_values(&values), lam));
+        }
+        let moved = Snapshot {
+            q: Coords::from_values(&values),
+            ..s.clone()
+        };
+        lam = moved.solve_from(Some(&lam))?;
+        if change <= ACCELERATION_TOLERANCE * scale {
+            return Ok((moved.q, lam));
+        }
+    }
+    Err(Failure::Accelerations {
+        iterations: ACCELERATION_ITERATIONS,
+        change,
+    })
+}
+
+/// Solves `a u = b` by Gaussian elimination with partial pivoting.
+fn solve(
+    mut a: [[f64; N_COORDS]; N_COORDS],
+    mut b: [f64; N_COORDS],
+) -> Result<[f64; N_COORDS], Failure> {
+    let scale = a.iter().flatten().fold(0.0_f64, |m, x| m.max(x.abs()));
+    for c in 0..N_COORDS {
+        let p = (c..N_COORDS)
+            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+            .expect("a column");
+        let pivot = a[p][c];
+        if pivot.is_nan() || pivot.abs() <= 1e-14 * scale {
+            return Err(Failure::Motion { pivot });
+        }
+        a.swap(c, p);
+        b.swap(c, p);
+        let row = a[c];
+        for r in c + 1..N_COORDS {
+            let f = a[r][c] / row[c];
+            for (x, y) in a[r][c..].iter_mut().zip(&row[c..]) {
+                *x -= f * y;
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut u = [0.0; N_COORDS];
+    for c in (0..N_COORDS).rev() {
+        let rest: f64 = (c + 1..N_COORDS).map(|k| a[c][k] * u[k]).sum();
+        u[c] = (b[c] - rest) / a[c][c];
+    }
+    Ok(u)
+}
 
 /// The generalized forces the drives must supply, per coordinate, and the
 /// generalized inertia `∂G/∂q̈`, at one instant.

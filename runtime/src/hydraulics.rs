@@ -6,15 +6,21 @@
 //! states and the global ones, and the global rates on the global states and on sums
 //! over the members, so the Jacobian is block-diagonal with a dense border; it is
 //! assembled exactly from the generated blocks by the chain rule through the sums.
+//!
+//! A free coordinate ([`Coordinate::Free`]) adds its position and rate after the
+//! global states; its acceleration solves the generated equations of motion
+//! ([`crate::dynamics`]) at every evaluation, and its Jacobian entries are finite
+//! differences.
 
 use crate::drive::Drive;
+use crate::dynamics::{Coordinate, accelerations};
 use crate::error::{Error, ReactionsFailed};
 use crate::params::members;
 use crate::reactions::{self, Snapshot, Solved};
 use crate::valve_plate::{Geometry, Kidney};
 use generated::{
     Coords, EXTERNS, FAMILY_REACTIONS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM,
-    GlobalSystem, Params, Vars,
+    GlobalSystem, N_COORDS, Params, Vars,
 };
 use std::cell::RefCell;
 
@@ -138,13 +144,16 @@ pub struct Counters {
 
 pub struct System<'a> {
     pub p: &'a Params,
-    speed: &'a Drive,
-    yoke: &'a Drive,
+    /// Each coordinate, in the order of [`generated::COORDS`].
+    pub coordinates: Vec<Coordinate<'a>>,
     externs: Externs,
     members: Vec<Member>,
     global: GlobalSystem,
     /// Where the global states start.
     pub global_offset: usize,
+    /// Where the free coordinates' positions and rates start, after the global
+    /// states: the hydraulic states are `..free_offset`.
+    pub free_offset: usize,
     pub len: usize,
     angle: RefCell<ShaftAngle>,
     counters: RefCell<Counters>,
@@ -157,15 +166,49 @@ pub struct System<'a> {
     pub friction: bool,
     /// The last reaction solution: the friction's fixed point starts from it.
     last_reactions: RefCell<Option<Solved>>,
+    /// Why the last evaluation of the rates failed.
+    failure: RefCell<Option<Error>>,
 }
 
 impl<'a> System<'a> {
+    /// The system with the shaft speed and the yoke angle prescribed.
     pub fn new(
         p: &'a Params,
         speed: &'a Drive,
         yoke: &'a Drive,
         externs: Externs,
     ) -> Result<System<'a>, Error> {
+        System::with_coordinates(
+            p,
+            vec![Coordinate::Rate(speed), Coordinate::Position(yoke)],
+            externs,
+        )
+    }
+
+    /// The system with each coordinate prescribed or free.
+    pub fn with_coordinates(
+        p: &'a Params,
+        coordinates: Vec<Coordinate<'a>>,
+        externs: Externs,
+    ) -> Result<System<'a>, Error> {
+        if coordinates.len() != N_COORDS {
+            return Err(Error::Argument {
+                message: format!(
+                    "{} coordinates are given, but the model has {N_COORDS}",
+                    coordinates.len()
+                ),
+            });
+        }
+        for (k, c) in coordinates.iter().enumerate() {
+            if matches!(c, Coordinate::Free(_)) && crate::dynamics::drive_of(k).is_none() {
+                return Err(Error::Argument {
+                    message: format!(
+                        "`{}` cannot move freely: no joint of the model `drives` it, so nothing applies its force",
+                        generated::COORDS[k].name
+                    ),
+                });
+            }
+        }
         let global = GLOBAL_SYSTEM.ok_or_else(|| Error::Argument {
             message: "the model declares no hydraulics (no `state`)".to_string(),
         })?;
@@ -195,16 +238,20 @@ impl<'a> System<'a> {
                 offset += fs.states.len();
             }
         }
-        let len = offset + global.states.len();
+        let free_offset = offset + global.states.len();
+        let n_free = coordinates
+            .iter()
+            .filter(|c| matches!(c, Coordinate::Free(_)))
+            .count();
         Ok(System {
             p,
-            speed,
-            yoke,
+            coordinates,
             externs,
             members,
             global,
             global_offset: offset,
-            len,
+            free_offset,
+            len: free_offset + 2 * n_free,
             angle: RefCell::new(ShaftAngle {
                 step: 1e-3,
                 table: vec![0.0],
@@ -214,6 +261,7 @@ impl<'a> System<'a> {
             at_time: RefCell::new(None),
             friction: true,
             last_reactions: RefCell::new(None),
+            failure: RefCell::new(None),
         })
     }
 
@@ -221,28 +269,51 @@ impl<'a> System<'a> {
         *self.counters.borrow()
     }
 
-    /// The coordinates at time `t`: phi integrates the speed from phi(0) = 0.
-    pub fn coords(&self, t: f64) -> Coords {
-        let w = self.speed.at(t);
-        let th = self.yoke.at(t);
-        Coords {
-            phi: [self.phi(t), w.v, w.d1],
-            theta: [th.v, th.d1, th.d2],
-        }
+    /// The free coordinates, with the position of each one's position in the state.
+    pub fn free(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.coordinates
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| matches!(c, Coordinate::Free(_)))
+            .enumerate()
+            .map(|(f, (k, _))| (k, self.free_offset + 2 * f))
     }
 
-    fn phi(&self, t: f64) -> f64 {
+    /// The coordinates at `(t, x)`: a prescribed one from its drive (a rate drive
+    /// integrated from 0), a free one's position and rate from the state,
+    /// with its acceleration left at zero ([`System::accelerated`] solves it).
+    pub fn coords(&self, t: f64, x: &[f64]) -> Coords {
+        let mut values = [[0.0; 3]; N_COORDS];
+        for (k, c) in self.coordinates.iter().enumerate() {
+            match c {
+                Coordinate::Position(d) => {
+                    let j = d.at(t);
+                    values[k] = [j.v, j.d1, j.d2];
+                }
+                Coordinate::Rate(d) => {
+                    let j = d.at(t);
+                    values[k] = [self.angle(d, t), j.v, j.d1];
+                }
+                Coordinate::Free(_) => {}
+            }
+        }
+        for (k, at) in self.free() {
+            values[k] = [x[at], x[at + 1], 0.0];
+        }
+        Coords::from_values(&values)
+    }
+
+    /// The integral of `rate` from 0 to `t` (one coordinate at most is driven by
+    /// its rate: the shaft).
+    fn angle(&self, rate: &Drive, t: f64) -> f64 {
         let mut a = self.angle.borrow_mut();
         let k = (t / a.step).floor().max(0.0) as usize;
         while a.table.len() <= k {
             let j = a.table.len();
-            let next = a.table[j - 1]
-                + self
-                    .speed
-                    .integral((j - 1) as f64 * a.step, j as f64 * a.step);
+            let next = a.table[j - 1] + rate.integral((j - 1) as f64 * a.step, j as f64 * a.step);
             a.table.push(next);
         }
-        a.table[k] + self.speed.integral(k as f64 * a.step, t)
+        a.table[k] + rate.integral(k as f64 * a.step, t)
     }
 
     fn family(&self, m: &Member) -> &'static FamilySystem {
@@ -288,26 +359,27 @@ impl<'a> System<'a> {
         self.extern_values(fs.externs, &args, wanted)
     }
 
-    /// The coordinates and the runtime-function values the hydraulics read at `t`,
-    /// from the cache when the time is the last one asked for.
-    fn at(&self, t: f64) -> AtTime {
-        self.at_with(t, false)
+    /// The coordinates and the runtime-function values the hydraulics read at
+    /// `(t, x)`, from the cache when the coordinates are the last ones asked for.
+    fn at(&self, t: f64, x: &[f64]) -> AtTime {
+        self.at_with(t, x, false)
     }
 
     /// As [`System::at`], with every runtime function: outputs and loads read the
     /// ones the hydraulics do not (the lands between ports).
-    fn at_full(&self, t: f64) -> AtTime {
-        self.at_with(t, true)
+    fn at_full(&self, t: f64, x: &[f64]) -> AtTime {
+        self.at_with(t, x, true)
     }
 
-    fn at_with(&self, t: f64, full: bool) -> AtTime {
+    fn at_with(&self, t: f64, x: &[f64], full: bool) -> AtTime {
+        let q = self.coords(t, x);
         if let Some(a) = &*self.at_time.borrow()
             && a.t == t
+            && a.q == q
             && (a.full || !full)
         {
             return a.clone();
         }
-        let q = self.coords(t);
         let a = AtTime {
             t,
             q,
@@ -323,11 +395,18 @@ impl<'a> System<'a> {
         a
     }
 
-    /// The states at t = 0.
+    /// The states at t = 0: the free coordinates' from their start.
     pub fn initial(&self) -> Vec<f64> {
-        let q = self.coords(0.0);
-        let ug = self.global_externs(&q, false);
         let mut x = vec![0.0; self.len];
+        let free: Vec<(usize, usize)> = self.free().collect();
+        for (k, at) in free {
+            if let Coordinate::Free(f) = &self.coordinates[k] {
+                x[at] = f.start[0];
+                x[at + 1] = f.start[1];
+            }
+        }
+        let q = self.coords(0.0, &x);
+        let ug = self.global_externs(&q, false);
         for m in &self.members {
             let fs = self.family(m);
             let uf = self.member_externs(&q, m, false);
@@ -348,7 +427,7 @@ impl<'a> System<'a> {
             ext_global: &ug,
             ..Vars::EMPTY
         };
-        (self.global.init)(self.p, &q, &v, &mut x[self.global_offset..]);
+        (self.global.init)(self.p, &q, &v, &mut x[self.global_offset..self.free_offset]);
         x
     }
 
@@ -356,7 +435,7 @@ impl<'a> System<'a> {
     /// coordinates and variables, and the sums are returned.
     fn sums(&self, at: &AtTime, x: &[f64], mut each: impl FnMut(&Member, &[f64])) -> Vec<f64> {
         let (q, ug) = (&at.q, at.global.as_slice());
-        let xg = &x[self.global_offset..];
+        let xg = &x[self.global_offset..self.free_offset];
         let mut sums = vec![0.0; self.global.n_sums];
         for (mi, m) in self.members.iter().enumerate() {
             let fs = self.family(m);
@@ -380,21 +459,69 @@ impl<'a> System<'a> {
         sums
     }
 
-    /// The time derivative of the state.
+    /// The time derivative of the state. A free coordinate whose acceleration
+    /// cannot be solved makes its rates NaN, which stops the integrator at that
+    /// time and state; [`System::take_failure`] says why.
     pub fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
         self.counters.borrow_mut().rhs_evals += 1;
-        let at = self.at(t);
+        // Free coordinates' accelerations read the loads, which read every runtime
+        // function.
+        let at = self.at_with(t, x, self.free_offset < self.len);
         let (q, ug) = (at.q, at.global.clone());
         let sums = self.sums(&at, x, |m, rates| {
             dx[m.offset..m.offset + rates.len()].copy_from_slice(rates);
         });
         let v = Vars {
-            global: &x[self.global_offset..],
+            global: &x[self.global_offset..self.free_offset],
             ext_global: &ug,
             sums: &sums,
             ..Vars::EMPTY
         };
-        (self.global.rates)(self.p, &q, &v, &mut dx[self.global_offset..]);
+        (self.global.rates)(
+            self.p,
+            &q,
+            &v,
+            &mut dx[self.global_offset..self.free_offset],
+        );
+        if self.free_offset == self.len {
+            return;
+        }
+        let q = match self.accelerated(&at, x, &sums) {
+            Ok(q) => q,
+            Err(e) => {
+                // The first failure is the cause; later ones follow from it.
+                self.failure.borrow_mut().get_or_insert(e);
+                dx[self.free_offset..].fill(f64::NAN);
+                return;
+            }
+        };
+        let values = q.values();
+        let free: Vec<(usize, usize)> = self.free().collect();
+        for (k, at) in free {
+            dx[at] = values[k][1];
+            dx[at + 1] = values[k][2];
+        }
+    }
+
+    /// The coordinates at `at` with every free coordinate's acceleration solved.
+    ///
+    /// # Errors
+    /// The reaction solve fails, or the accelerations do not converge.
+    pub fn accelerated(&self, at: &AtTime, x: &[f64], sums: &[f64]) -> Result<Coords, Error> {
+        if self.free_offset == self.len {
+            return Ok(at.q);
+        }
+        let last = self.last_reactions.borrow().clone();
+        let snapshot = self.snapshot(at, x, sums)?;
+        let (q, lam) = accelerations(&snapshot, &self.coordinates, at.t, last.as_ref())
+            .map_err(|e| reactions_failed(at, e))?;
+        *self.last_reactions.borrow_mut() = Some(lam);
+        Ok(q)
+    }
+
+    /// Why the last evaluation of the rates failed, if it did.
+    pub fn take_failure(&self) -> Option<Error> {
+        self.failure.borrow_mut().take()
     }
 
     /// The Jacobian d(rhs)/dx, row-major, exact from the generated blocks.
@@ -404,11 +531,11 @@ impl<'a> System<'a> {
         let g0 = self.global_offset;
         let ng = self.global.states.len();
         let ns = self.global.n_sums;
-        let at = self.at(t);
+        let at = self.at(t, x);
         let (q, ug) = (at.q, at.global.clone());
         let sums = self.sums(&at, x, |_, _| {});
         let v = Vars {
-            global: &x[g0..],
+            global: &x[g0..g0 + ng],
             ext_global: &ug,
             sums: &sums,
             ..Vars::EMPTY
@@ -421,7 +548,7 @@ impl<'a> System<'a> {
             j[(g0 + r) * n + g0..(g0 + r) * n + g0 + ng]
                 .copy_from_slice(&d_global[r * ng..(r + 1) * ng]);
         }
-        let xg = &x[g0..];
+        let xg = &x[g0..g0 + ng];
         for (mi, m) in self.members.iter().enumerate() {
             let fs = self.family(m);
             let (no, nt) = (fs.states.len(), fs.sums.len());
@@ -469,7 +596,32 @@ impl<'a> System<'a> {
                 }
             }
         }
+        if self.free_offset < n {
+            self.free_columns(t, x, &mut j);
+        }
         j
+    }
+
+    /// The Jacobian's entries that the free coordinates bring, by forward
+    /// differences of the rates: every row of a free coordinate's column, and the
+    /// free coordinates' rows of every hydraulic column.
+    fn free_columns(&self, t: f64, x: &[f64], j: &mut [f64]) {
+        let (n, f0) = (self.len, self.free_offset);
+        let mut base = vec![0.0; n];
+        self.rhs(t, x, &mut base);
+        let mut moved = x.to_vec();
+        let mut rates = vec![0.0; n];
+        for c in 0..n {
+            let floor = if c < f0 { 1e-6 } else { 1.0 };
+            let h = 1e-7 * x[c].abs().max(floor);
+            moved[c] = x[c] + h;
+            self.rhs(t, &moved, &mut rates);
+            moved[c] = x[c];
+            let rows = if c < f0 { f0..n } else { 0..n };
+            for r in rows {
+                j[r * n + c] = (rates[r] - base[r]) / h;
+            }
+        }
     }
 
     /// `J·v` at `(t, x)`, reusing the last Jacobian while the state is the same.
@@ -530,7 +682,7 @@ impl<'a> System<'a> {
             p: self.p,
             q: at.q,
             members: all,
-            global: &x[self.global_offset..],
+            global: &x[self.global_offset..self.free_offset],
             ext_global: &at.global,
             sums,
             friction: self.friction,
@@ -538,15 +690,16 @@ impl<'a> System<'a> {
     }
 
     /// The coordinates, every runtime value and the sums at `(t, x)`.
-    pub fn instant(&self, t: f64, x: &[f64]) -> (AtTime, Vec<f64>) {
-        let at = self.at_full(t);
+    pub fn instant(&self, t: f64, x: &[f64]) -> Result<(AtTime, Vec<f64>), Error> {
+        let mut at = self.at_full(t, x);
         let sums = self.sums(&at, x, |_, _| {});
-        (at, sums)
+        at.q = self.accelerated(&at, x, &sums)?;
+        Ok((at, sums))
     }
 
     /// Every reaction component at `(t, x)`.
     pub fn reactions(&self, t: f64, x: &[f64]) -> Result<Solved, Error> {
-        let (at, sums) = self.instant(t, x);
+        let (at, sums) = self.instant(t, x)?;
         self.solve_reactions(&at, x, &sums)
     }
 
@@ -579,10 +732,9 @@ impl<'a> System<'a> {
         x: &[f64],
         shares_of: &[usize],
     ) -> Result<Outputs, Error> {
-        let at = self.at_full(t);
+        let (at, sums) = self.instant(t, x)?;
         let (q, ug) = (at.q, at.global.clone());
-        let xg = &x[self.global_offset..];
-        let sums = self.sums(&at, x, |_, _| {});
+        let xg = &x[self.global_offset..self.free_offset];
         let lam = self.solve_reactions(&at, x, &sums)?;
         let snapshot = self.snapshot(&at, x, &sums)?;
         let global_output = |o: usize, lam: &Solved, sources: &[f64]| {

@@ -70,6 +70,14 @@ pub enum Failure {
         change: f64,
         scale: f64,
     },
+    #[error(
+        "the free coordinates' equations of motion are singular: a pivot of {pivot:e} (a free coordinate without inertia, or a drive that cannot move its coordinate)"
+    )]
+    Motion { pivot: f64 },
+    #[error(
+        "the free coordinates' accelerations do not converge: after {iterations} solves an iterate still changes them by {change:.3e} rad/s^2"
+    )]
+    Accelerations { iterations: usize, change: f64 },
 }
 
 impl Solved {

@@ -2,6 +2,7 @@
 //! stiff, error-controlled method (diffsol) and the generated analytic Jacobian, and
 //! samples every dynamic output at `k/rate`.
 
+use crate::dynamics::Coordinate;
 use crate::error::{Error, SolverFailed};
 use crate::hydraulics::{Counters, Externs, System};
 use crate::kinematics::Drives;
@@ -176,6 +177,9 @@ fn state_units(sys: &System) -> Vec<&'static str> {
     if let Some(g) = generated::GLOBAL_SYSTEM {
         units.extend(g.states.iter().map(|&s| STATES[s].unit));
     }
+    for _ in sys.free() {
+        units.extend(["rad", "rad/s"]);
+    }
     units
 }
 
@@ -192,6 +196,11 @@ fn describe_state(sys: &System, x: &[f64]) -> String {
     }
     if let Some(g) = generated::GLOBAL_SYSTEM {
         names.extend(g.states.iter().map(|&s| STATES[s].name.to_string()));
+    }
+    for (k, _) in sys.free() {
+        let name = generated::COORDS[k].name;
+        names.push(name.to_string());
+        names.push(format!("{name}'"));
     }
     names
         .iter()
@@ -385,7 +394,12 @@ where
 /// (the accumulators) at their initial values, until the members' states at the end
 /// of a revolution repeat those at its start to 1e-6.
 fn periodic_start(sys: &System, x0: &[f64], opts: &Options) -> Result<(Vec<f64>, usize), Error> {
-    let w = sys.coords(0.0).phi[1];
+    if sys.free_offset != sys.len {
+        return Err(Error::Argument {
+            message: "a periodic start holds the operating point, so it needs every coordinate prescribed; start free coordinates with `--start seed`".to_string(),
+        });
+    }
+    let w = sys.coords(0.0, x0).phi[1];
     if w == 0.0 || !w.is_finite() {
         return Err(Error::Argument {
             message: "a periodic start needs a turning shaft at t = 0".to_string(),
@@ -428,16 +442,8 @@ fn periodic_start(sys: &System, x0: &[f64], opts: &Options) -> Result<(Vec<f64>,
     })
 }
 
-/// Simulates the hydraulics and samples every dynamic output.
-pub fn simulate(
-    p: &Params,
-    drives: &Drives,
-    duration: f64,
-    rate: f64,
-    opts: &Options,
-    externs: Externs,
-    progress: &dyn Fn(f64),
-) -> Result<Run, Error> {
+/// The run's length, sampling and tolerance, checked.
+fn check_sampling(duration: f64, rate: f64, opts: &Options) -> Result<(), Error> {
     if !(duration.is_finite() && duration >= 0.0) {
         return Err(Error::Argument {
             message: format!("--duration must be a non-negative number of seconds, not {duration}"),
@@ -456,9 +462,53 @@ pub fn simulate(
             ),
         });
     }
+    Ok(())
+}
+
+/// Simulates the hydraulics and samples every dynamic output.
+pub fn simulate(
+    p: &Params,
+    drives: &Drives,
+    duration: f64,
+    rate: f64,
+    opts: &Options,
+    externs: Externs,
+    progress: &dyn Fn(f64),
+) -> Result<Run, Error> {
+    check_sampling(duration, rate, opts)?;
     drives.check_yoke_range(p, duration)?;
+    simulate_coordinates(
+        p,
+        vec![
+            Coordinate::Rate(&drives.speed),
+            Coordinate::Position(&drives.yoke),
+        ],
+        duration,
+        rate,
+        opts,
+        externs,
+        progress,
+    )
+}
+
+/// As [`simulate`], with each coordinate prescribed or free
+/// ([`crate::dynamics::Coordinate`]). A free yoke that leaves the model's range
+/// stops the run with the time and the state.
+///
+/// # Errors
+/// As [`simulate`]; also a free coordinate whose accelerations cannot be solved.
+pub fn simulate_coordinates(
+    p: &Params,
+    coordinates: Vec<Coordinate>,
+    duration: f64,
+    rate: f64,
+    opts: &Options,
+    externs: Externs,
+    progress: &dyn Fn(f64),
+) -> Result<Run, Error> {
+    check_sampling(duration, rate, opts)?;
     let start = Instant::now();
-    let mut sys = System::new(p, &drives.speed, &drives.yoke, externs)?;
+    let mut sys = System::with_coordinates(p, coordinates, externs)?;
     sys.friction = opts.friction;
     let mut x0 = sys.initial();
     let mut start_revolutions = 0;
@@ -485,11 +535,32 @@ pub fn simulate(
     } else {
         Vec::new()
     };
-    let (last_state, mut stats) = integrate(&sys, &x0, duration, rate, opts, progress, |t, x| {
+    // A free coordinate must stay in the range the geometry is checked over.
+    let ranges: Vec<(usize, f64, f64)> = sys
+        .free()
+        .filter_map(|(k, _)| match (generated::COORDS[k].range)(p) {
+            generated::CoordRange::Interval(lo, hi) => Some((k, lo, hi)),
+            generated::CoordRange::Periodic(_) => None,
+        })
+        .collect();
+    let result = integrate(&sys, &x0, duration, rate, opts, progress, |t, x| {
         if first_state.is_empty() {
             first_state = x.to_vec();
         }
         let o = sys.outputs_with_shares(t, x, &share_outputs)?;
+        let q_values = o.q.values();
+        for &(k, lo, hi) in &ranges {
+            let v = q_values[k][0];
+            if !(lo..=hi).contains(&v) {
+                return Err(Error::Argument {
+                    message: format!(
+                        "the free coordinate `{}` left its range {lo:.6} to {hi:.6} at t = {t:.9} s: it is {v:.6}\n  state: {}",
+                        generated::COORDS[k].name,
+                        describe_state(&sys, x)
+                    ),
+                });
+            }
+        }
         let (q, outs) = (o.q, o.samples);
         global_balance = global_balance.max(o.balance);
         friction_power.push(o.friction_power);
@@ -511,7 +582,9 @@ pub fn simulate(
         coords.push(q);
         values.push(row);
         Ok(())
-    })?;
+    });
+    // A failed evaluation of the rates says why the integrator stopped.
+    let (last_state, mut stats) = result.map_err(|e| sys.take_failure().unwrap_or(e))?;
     stats.wall_time_s = start.elapsed().as_secs_f64();
     stats.start_revolutions = start_revolutions;
     Ok(Run {
