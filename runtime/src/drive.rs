@@ -125,7 +125,7 @@ impl Drive {
     /// reports it where `text` stands (a scenario file).
     pub fn checked(text: &str, scale: f64) -> Result<Drive, Diagnostic> {
         let expr = parse_expression(text)?;
-        check(&expr)?;
+        check(&expr, DRIVE_NAMES)?;
         Ok(Drive { expr, scale })
     }
 
@@ -144,10 +144,14 @@ impl Drive {
     pub fn at(&self, t: f64) -> Jet {
         let j = eval(
             &self.expr,
-            Jet {
-                v: t,
-                d1: 1.0,
-                d2: 0.0,
+            Env {
+                t: Jet {
+                    v: t,
+                    d1: 1.0,
+                    d2: 0.0,
+                },
+                // A drive expression cannot name the speed (`check` refuses it).
+                w: f64::NAN,
             },
         );
         Jet {
@@ -182,7 +186,51 @@ impl Drive {
     }
 }
 
-fn check(e: &Expr) -> Result<(), Diagnostic> {
+/// A drive force as an expression in `t` (seconds) and `w` (the shaft speed, rad/s):
+/// a torque in N·m or a force in N, times `scale`.
+#[derive(Clone, Debug)]
+pub struct Law {
+    expr: Expr,
+    scale: f64,
+}
+
+impl Law {
+    /// Parses `text`; `what` names it in errors.
+    pub fn parse(text: &str, what: &str, scale: f64) -> Result<Law, Error> {
+        Law::checked(text, scale).map_err(|d| Error::Drive {
+            what: format!("bad expression for {what}"),
+            rendered: format!("\n{}", d.render(&Source::new(what, text))),
+        })
+    }
+
+    /// As [`Law::parse`], with the error's spans into `text`.
+    pub fn checked(text: &str, scale: f64) -> Result<Law, Diagnostic> {
+        let expr = parse_expression(text)?;
+        check(&expr, LAW_NAMES)?;
+        Ok(Law { expr, scale })
+    }
+
+    /// The value at time `t` and shaft speed `w`.
+    pub fn at(&self, t: f64, w: f64) -> f64 {
+        self.scale
+            * eval(
+                &self.expr,
+                Env {
+                    t: Jet::constant(t),
+                    w,
+                },
+            )
+            .v
+    }
+}
+
+/// The names a drive expression knows besides `pi`, with what they are.
+const DRIVE_NAMES: &[(&str, &str)] = &[("t", "seconds")];
+
+/// The names a drive law knows besides `pi`.
+const LAW_NAMES: &[(&str, &str)] = &[("t", "seconds"), ("w", "the shaft speed, rad/s")];
+
+fn check(e: &Expr, names: &[(&str, &str)]) -> Result<(), Diagnostic> {
     let unsupported = |what: &str| {
         Err(Diagnostic::new(
             Code::Syntax,
@@ -194,11 +242,19 @@ fn check(e: &Expr) -> Result<(), Diagnostic> {
     match &e.kind {
         ExprKind::Num { unit: Some(_), .. } => unsupported("units"),
         ExprKind::Num { .. } => Ok(()),
-        ExprKind::Name(id) if id.name == "t" || id.name == "pi" => Ok(()),
+        ExprKind::Name(id) if id.name == "pi" || names.iter().any(|n| n.0 == id.name) => Ok(()),
         ExprKind::Name(id) => {
+            let known: Vec<String> = names
+                .iter()
+                .map(|(n, what)| format!("`{n}` ({what})"))
+                .collect();
             let mut d = Diagnostic::new(Code::UnknownName, format!("unknown name `{}`", id.name))
-                .primary(id.span, "a drive expression knows `t` (seconds) and `pi`");
-            if let Some(h) = closest(&id.name, ["t", "pi"]) {
+                .primary(
+                    id.span,
+                    format!("a drive expression knows {} and `pi`", known.join(", ")),
+                );
+            let candidates = names.iter().map(|n| n.0).chain(["pi"]);
+            if let Some(h) = closest(&id.name, candidates) {
                 d = d.note(format!("did you mean `{h}`?"));
             }
             Err(d)
@@ -230,30 +286,40 @@ fn check(e: &Expr) -> Result<(), Diagnostic> {
                 )
                 .primary(e.span, "wrong number of arguments"));
             }
-            args.iter().try_for_each(check)
+            args.iter().try_for_each(|a| check(a, names))
         }
-        ExprKind::Neg(a) => check(a),
-        ExprKind::Bin { lhs, rhs, .. } => check(lhs).and_then(|_| check(rhs)),
+        ExprKind::Neg(a) => check(a, names),
+        ExprKind::Bin { lhs, rhs, .. } => check(lhs, names).and_then(|_| check(rhs, names)),
         ExprKind::If {
             lhs,
             rhs,
             then,
             els,
             ..
-        } => [lhs, rhs, then, els].into_iter().try_for_each(|x| check(x)),
+        } => [lhs, rhs, then, els]
+            .into_iter()
+            .try_for_each(|x| check(x, names)),
         ExprKind::Vector(_) => unsupported("vectors"),
         ExprKind::Member { .. } | ExprKind::In { .. } => unsupported("frames"),
     }
 }
 
-fn eval(e: &Expr, t: Jet) -> Jet {
+/// The values of a law's names: the time as a jet, the shaft speed as a number.
+#[derive(Clone, Copy)]
+struct Env {
+    t: Jet,
+    w: f64,
+}
+
+fn eval(e: &Expr, env: Env) -> Jet {
     match &e.kind {
         ExprKind::Num { value, .. } => Jet::constant(*value),
-        ExprKind::Name(id) if id.name == "t" => t,
+        ExprKind::Name(id) if id.name == "t" => env.t,
+        ExprKind::Name(id) if id.name == "w" => Jet::constant(env.w),
         ExprKind::Name(_) => Jet::constant(std::f64::consts::PI),
-        ExprKind::Neg(a) => Jet::constant(0.0).sub(eval(a, t)),
+        ExprKind::Neg(a) => Jet::constant(0.0).sub(eval(a, env)),
         ExprKind::Bin { op, lhs, rhs } => {
-            let (a, b) = (eval(lhs, t), eval(rhs, t));
+            let (a, b) = (eval(lhs, env), eval(rhs, env));
             match op {
                 BinOp::Add => a.add(b),
                 BinOp::Sub => a.sub(b),
@@ -269,14 +335,14 @@ fn eval(e: &Expr, t: Jet) -> Jet {
             then,
             els,
         } => {
-            if op.holds(eval(lhs, t).v, eval(rhs, t).v) {
-                eval(then, t)
+            if op.holds(eval(lhs, env).v, eval(rhs, env).v) {
+                eval(then, env)
             } else {
-                eval(els, t)
+                eval(els, env)
             }
         }
         ExprKind::Call { func, args } => {
-            let a = eval(&args[0], t);
+            let a = eval(&args[0], env);
             let x = a.v;
             match func.name.as_str() {
                 "sin" => a.chain(x.sin(), x.cos(), -x.sin()),
@@ -317,9 +383,9 @@ fn eval(e: &Expr, t: Jet) -> Jet {
                 } else {
                     0.0
                 }),
-                "atan2" => Jet::atan2(a, eval(&args[1], t)),
+                "atan2" => Jet::atan2(a, eval(&args[1], env)),
                 "min" | "max" => {
-                    let b = eval(&args[1], t);
+                    let b = eval(&args[1], env);
                     let take_a = if func.name == "min" {
                         a.v <= b.v
                     } else {

@@ -25,11 +25,46 @@ pub enum Coordinate<'a> {
 /// A drive force as a function of time and the coordinates.
 pub type ForceLaw<'a> = Box<dyn Fn(f64, &Coords) -> f64 + Sync + 'a>;
 
-/// A free coordinate's drive and start.
-pub struct Free<'a> {
+/// What moves a free coordinate's drive.
+pub enum Forcing<'a> {
     /// The force of the coordinate's drive (its joint in [`DRIVES`]: N·m for the
     /// shaft's torque, N for the ram's force) at `t` and the coordinates.
-    pub force: ForceLaw<'a>,
+    Law(ForceLaw<'a>),
+    /// A position controller's pressure on an area ([`Controller`]).
+    Controller(Controller<'a>),
+}
+
+/// A position controller: a PID on the coordinate's error from its command sets a
+/// pressure, which reaches the drive (the ram) through a first-order valve lag and
+/// acts on `area`. Its states are the error's integral and the lagged pressure.
+///
+/// The rate term is needed: on the yoke's inertia a pressure is a force on a double
+/// integrator, and a PI alone leaves the loop without damping.
+pub struct Controller<'a> {
+    /// The commanded position (rad, by the drive's scale).
+    pub command: &'a Drive,
+    /// Pa per rad of error, Pa per rad·s of its integral, Pa·s per rad of its rate.
+    pub kp: f64,
+    pub ki: f64,
+    pub kd: f64,
+    /// The valve's time constant, s.
+    pub lag: f64,
+    /// The area the pressure acts on, m².
+    pub area: f64,
+}
+
+impl Controller<'_> {
+    /// The commanded pressure at `t` with the coordinate at `(q, q̇)`, the error's
+    /// integral `integral`, from `bias` (the pressure that holds the start).
+    pub fn pressure(&self, t: f64, q: [f64; 3], integral: f64, bias: f64) -> f64 {
+        let c = self.command.at(t);
+        bias + self.kp * (c.v - q[0]) + self.ki * integral + self.kd * (c.d1 - q[1])
+    }
+}
+
+/// A free coordinate's drive and start.
+pub struct Free<'a> {
+    pub force: Forcing<'a>,
     /// An inertia that moves with the coordinate besides the pump's own, added to
     /// the generalized inertia's diagonal: for the shaft, the drive line reflected to
     /// it (kg·m²).
@@ -52,7 +87,7 @@ pub fn drive_of(coord: usize) -> Option<usize> {
 }
 
 /// Every free coordinate's acceleration at the snapshot (whose free accelerations
-/// are a first guess) and the reactions there. The generalized forces are linear in
+/// are a first guess), under its drive's force `forces[k]`, and the reactions there. The generalized forces are linear in
 /// the accelerations for given friction and reactions of the moving constraints
 /// ([`generated::NON_IDEAL`]), so each iterate solves for the accelerations exactly
 /// and a reaction solve updates those; without friction and moving constraints one
@@ -64,7 +99,7 @@ pub fn drive_of(coord: usize) -> Option<usize> {
 pub fn accelerations(
     s: &Snapshot,
     coordinates: &[Coordinate],
-    t: f64,
+    forces: &[f64; N_COORDS],
     start: Option<&Solved>,
 ) -> Result<(Coords, Solved), Failure> {
     let mut values = s.q.values();
@@ -95,7 +130,7 @@ pub fn accelerations(
             };
             match c {
                 Coordinate::Free(free) => {
-                    let force = (free.force)(t, &snap.q);
+                    let force = forces[l];
                     for k in 0..N_COORDS {
                         a[k][l] = g.inertia[k][l];
                         b[k] += force * g_d(k);

@@ -13,7 +13,7 @@
 //! differences.
 
 use crate::drive::Drive;
-use crate::dynamics::{Coordinate, accelerations};
+use crate::dynamics::{Coordinate, Forcing, accelerations};
 use crate::error::{Error, ReactionsFailed};
 use crate::params::members;
 use crate::reactions::{self, Snapshot, Solved};
@@ -168,6 +168,8 @@ pub struct System<'a> {
     last_reactions: RefCell<Option<Solved>>,
     /// Why the last evaluation of the rates failed.
     failure: RefCell<Option<Error>>,
+    /// Each controlled coordinate's holding pressure at the start.
+    biases: Vec<f64>,
 }
 
 impl<'a> System<'a> {
@@ -243,7 +245,19 @@ impl<'a> System<'a> {
             .iter()
             .filter(|c| matches!(c, Coordinate::Free(_)))
             .count();
-        Ok(System {
+        let n_controllers = coordinates
+            .iter()
+            .filter(|c| {
+                matches!(
+                    c,
+                    Coordinate::Free(crate::dynamics::Free {
+                        force: Forcing::Controller(_),
+                        ..
+                    })
+                )
+            })
+            .count();
+        let mut sys = System {
             p,
             coordinates,
             externs,
@@ -251,7 +265,8 @@ impl<'a> System<'a> {
             global,
             global_offset: offset,
             free_offset,
-            len: free_offset + 2 * n_free,
+            len: free_offset + 2 * n_free + 2 * n_controllers,
+            biases: vec![0.0; N_COORDS],
             angle: RefCell::new(ShaftAngle {
                 step: 1e-3,
                 table: vec![0.0],
@@ -262,7 +277,89 @@ impl<'a> System<'a> {
             friction: true,
             last_reactions: RefCell::new(None),
             failure: RefCell::new(None),
-        })
+        };
+        sys.biases = sys.holding_pressures()?;
+        Ok(sys)
+    }
+
+    /// For each controlled coordinate, the pressure that holds it still at the
+    /// start (its generalized force with no acceleration, through its drive).
+    fn holding_pressures(&self) -> Result<Vec<f64>, Error> {
+        let mut out = vec![0.0; N_COORDS];
+        if self.controllers().next().is_none() {
+            return Ok(out);
+        }
+        let x = self.initial_without_controllers();
+        let mut at = self.at_full(0.0, &x);
+        let sums = self.sums(&at, &x, |_, _| {});
+        at.q = self.coords(0.0, &x);
+        let s = self.snapshot(&at, &x, &sums)?;
+        let lam = s.solve().map_err(|e| reactions_failed(&at, e))?;
+        let g = s.generalized(&lam).force;
+        let factors = generated::DRIVE_FACTORS.map(|f| f(self.p, &at.q));
+        for (k, _) in self.controllers() {
+            let Coordinate::Free(crate::dynamics::Free {
+                force: Forcing::Controller(c),
+                ..
+            }) = &self.coordinates[k]
+            else {
+                continue;
+            };
+            let d = crate::dynamics::drive_of(k).expect("checked: a free coordinate has a drive");
+            let gk = factors.map_or(0.0, |f| f[d][k]);
+            out[k] = g[k] / (gk * c.area);
+            if !out[k].is_finite() {
+                return Err(Error::Argument {
+                    message: format!(
+                        "the controller of `{}` cannot hold it at the start: its drive does not move it there",
+                        generated::COORDS[k].name
+                    ),
+                });
+            }
+        }
+        Ok(out)
+    }
+
+    /// The controlled coordinates, with the position of each one's two controller
+    /// states (the error's integral, the lagged pressure).
+    pub fn controllers(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let first = self.free_offset + 2 * self.free().count();
+        self.coordinates
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| {
+                matches!(
+                    c,
+                    Coordinate::Free(crate::dynamics::Free {
+                        force: Forcing::Controller(_),
+                        ..
+                    })
+                )
+            })
+            .enumerate()
+            .map(move |(n, (k, _))| (k, first + 2 * n))
+    }
+
+    /// The force of each free coordinate's drive at `(t, x)` with coordinates `q`.
+    fn drive_forces(&self, t: f64, x: &[f64], q: &Coords) -> [f64; N_COORDS] {
+        let mut out = [0.0; N_COORDS];
+        let controllers: Vec<(usize, usize)> = self.controllers().collect();
+        for (k, c) in self.coordinates.iter().enumerate() {
+            if let Coordinate::Free(f) = c {
+                out[k] = match &f.force {
+                    Forcing::Law(law) => law(t, q),
+                    Forcing::Controller(ctl) => {
+                        let at = controllers
+                            .iter()
+                            .find(|(j, _)| *j == k)
+                            .expect("a controlled coordinate has states")
+                            .1;
+                        x[at + 1] * ctl.area
+                    }
+                };
+            }
+        }
+        out
     }
 
     pub fn counters(&self) -> Counters {
@@ -395,8 +492,19 @@ impl<'a> System<'a> {
         a
     }
 
-    /// The states at t = 0: the free coordinates' from their start.
+    /// The states at t = 0: the free coordinates' from their start, a controller's
+    /// integral at zero and its pressure at the holding pressure.
     pub fn initial(&self) -> Vec<f64> {
+        let mut x = self.initial_without_controllers();
+        let controllers: Vec<(usize, usize)> = self.controllers().collect();
+        for (k, at) in controllers {
+            x[at] = 0.0;
+            x[at + 1] = self.biases[k];
+        }
+        x
+    }
+
+    fn initial_without_controllers(&self) -> Vec<f64> {
         let mut x = vec![0.0; self.len];
         let free: Vec<(usize, usize)> = self.free().collect();
         for (k, at) in free {
@@ -501,6 +609,18 @@ impl<'a> System<'a> {
             dx[at] = values[k][1];
             dx[at + 1] = values[k][2];
         }
+        let controllers: Vec<(usize, usize)> = self.controllers().collect();
+        for (k, at) in controllers {
+            if let Coordinate::Free(crate::dynamics::Free {
+                force: Forcing::Controller(c),
+                ..
+            }) = &self.coordinates[k]
+            {
+                dx[at] = c.command.at(t).v - values[k][0];
+                let target = c.pressure(t, values[k], x[at], self.biases[k]);
+                dx[at + 1] = (target - x[at + 1]) / c.lag;
+            }
+        }
     }
 
     /// The coordinates at `at` with every free coordinate's acceleration solved.
@@ -513,7 +633,8 @@ impl<'a> System<'a> {
         }
         let last = self.last_reactions.borrow().clone();
         let snapshot = self.snapshot(at, x, sums)?;
-        let (q, lam) = accelerations(&snapshot, &self.coordinates, at.t, last.as_ref())
+        let forces = self.drive_forces(at.t, x, &at.q);
+        let (q, lam) = accelerations(&snapshot, &self.coordinates, &forces, last.as_ref())
             .map_err(|e| reactions_failed(at, e))?;
         *self.last_reactions.borrow_mut() = Some(lam);
         Ok(q)

@@ -180,6 +180,9 @@ fn state_units(sys: &System) -> Vec<&'static str> {
     for _ in sys.free() {
         units.extend(["rad", "rad/s"]);
     }
+    for _ in sys.controllers() {
+        units.extend(["rad*s", "Pa"]);
+    }
     units
 }
 
@@ -201,6 +204,11 @@ fn describe_state(sys: &System, x: &[f64]) -> String {
         let name = generated::COORDS[k].name;
         names.push(name.to_string());
         names.push(format!("{name}'"));
+    }
+    for (k, _) in sys.controllers() {
+        let name = generated::COORDS[k].name;
+        names.push(format!("{name}_error_integral"));
+        names.push(format!("{name}_control_pressure"));
     }
     names
         .iter()

@@ -2,7 +2,7 @@
 //! forces produce, fed back to a free run, is the prescribed motion.
 
 use bentaxis::drive::Drive;
-use bentaxis::dynamics::{Coordinate, Free};
+use bentaxis::dynamics::{Controller, Coordinate, Forcing, Free};
 use bentaxis::hydraulics::Externs;
 use bentaxis::kinematics::{DEG, RPM};
 use bentaxis::simulate::{Options, Run, simulate_coordinates};
@@ -85,12 +85,12 @@ fn the_drive_forces_of_a_prescribed_run_reproduce_its_motion() {
         &p,
         vec![
             Coordinate::Free(Free {
-                force: Box::new(|t, _| torque.at(t)),
+                force: Forcing::Law(Box::new(|t, _| torque.at(t))),
                 inertia: 0.05,
                 start: [0.0, 1500.0 * RPM],
             }),
             Coordinate::Free(Free {
-                force: Box::new(|t, _| ram.at(t)),
+                force: Forcing::Law(Box::new(|t, _| ram.at(t))),
                 inertia: 0.0,
                 start: [30.0 * DEG, 0.0],
             }),
@@ -112,5 +112,80 @@ fn the_drive_forces_of_a_prescribed_run_reproduce_its_motion() {
     assert!(
         phi <= 1e-6 && theta <= 1e-6,
         "phi {phi:e} rad, theta {theta:e} rad"
+    );
+}
+
+/// The reference gains of the yoke's controller (`runtime/scenarios`, README): a
+/// 30 Hz, 0.9-damped loop on the yoke's inertia (0.20 kg·m² about its axis) and the
+/// ram's lever (3.6e-5 N·m per Pa), with the valve's 2 ms lag.
+fn reference_controller<'a>(command: &'a Drive, p: &Params) -> Controller<'a> {
+    Controller {
+        command,
+        kp: 2.0e8,
+        ki: 7.5e9,
+        kd: 1.9e6,
+        lag: 2e-3,
+        area: p.ARAM,
+    }
+}
+
+#[test]
+fn a_yoke_step_settles_without_sustained_oscillation() {
+    let p = reference();
+    let speed = Drive::constant(1500.0, RPM);
+    let command = Drive::parse("if t < 0.1 then 20 else 25", "command", DEG).unwrap();
+    let opts = Options {
+        friction: false,
+        ..Options::default()
+    };
+    let rate = 2000.0;
+    let run = run(
+        &p,
+        vec![
+            Coordinate::Rate(&speed),
+            Coordinate::Free(Free {
+                force: Forcing::Controller(reference_controller(&command, &p)),
+                inertia: 0.0,
+                start: [20.0 * DEG, 0.0],
+            }),
+        ],
+        0.3,
+        rate,
+        &opts,
+    );
+    let theta: Vec<f64> = run.coords.iter().map(|q| q.theta[0] / DEG).collect();
+    let after = &theta[(0.1 * rate) as usize..];
+    let peak = after.iter().copied().fold(f64::MIN, f64::max);
+    let tail = &theta[(0.25 * rate) as usize..];
+    let (lo, hi) = tail
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    let mean = tail.iter().sum::<f64>() / tail.len() as f64;
+    let settle = (0..after.len())
+        .rev()
+        .find(|&k| (after[k] - 25.0).abs() > 0.05)
+        .map_or(0.0, |k| (k + 1) as f64 / rate);
+    let before = theta[(0.099 * rate) as usize];
+    eprintln!(
+        "step 20° → 25° at 0.1 s: {before:.4}° before, peak {peak:.4}°, within 0.05° of 25° after {:.1} ms, last 50 ms {lo:.4}° to {hi:.4}° (mean {mean:.4}°); {:?}",
+        settle * 1e3,
+        run.stats
+    );
+    assert!(
+        (before - 20.0).abs() < 0.05,
+        "the yoke holds 20° before the step: {before}°"
+    );
+    assert!(
+        peak < 25.0 + 0.2 * 5.0,
+        "overshoot above 20 % of the step: {peak}°"
+    );
+    assert!(
+        settle < 0.1,
+        "still outside 0.05° of the command {settle} s after the step"
+    );
+    // What is left is the pump's own ripple forcing the yoke, not a limit cycle.
+    assert!(
+        hi - lo < 0.05 && (mean - 25.0).abs() < 0.01,
+        "the last 50 ms span {lo}° to {hi}°, mean {mean}°"
     );
 }
