@@ -223,6 +223,127 @@ pub fn write_run(
     Ok(())
 }
 
+/// A channel's short-time spectrum: time against frequency, each cell's colour its
+/// amplitude on a 60 dB scale below the largest line (the mean left out).
+pub fn spectrogram(run: &Run, column: usize, sg: &crate::spectrum::Spectrogram) -> Figure {
+    let largest = sg
+        .amplitude
+        .iter()
+        .flat_map(|a| a.iter().skip(1))
+        .fold(0.0_f64, |m, &x| m.max(x.abs()));
+    let (dt, df) = (
+        sg.time
+            .get(1)
+            .zip(sg.time.first())
+            .map_or(1.0, |(b, a)| b - a),
+        sg.frequency.get(1).map_or(1.0, |f| *f),
+    );
+    let points = sg
+        .time
+        .iter()
+        .enumerate()
+        .flat_map(|(k, t)| {
+            sg.frequency.iter().enumerate().skip(1).map(move |(b, f)| {
+                let db = 20.0 * (sg.amplitude[k][b].abs() / largest).log10();
+                (*t, *f, ((db + 60.0) / 60.0).clamp(0.0, 1.0))
+            })
+        })
+        .collect();
+    Figure {
+        title: format!(
+            "{}: short-time spectrum, colour 0 to -60 dB of {largest:.3e} {}",
+            run.columns[column].name, OUTPUTS[run.columns[column].output].unit
+        ),
+        x_label: "time [s]".into(),
+        y_label: "frequency [Hz]".into(),
+        series: vec![Series {
+            name: "amplitude".into(),
+            points,
+            mark: Mark::Cell {
+                width: dt,
+                height: df,
+            },
+        }],
+    }
+}
+
+/// A transient's motion and charge over the whole run: the shaft's speed, the yoke
+/// angle and the HPA's pressure.
+pub fn transient(run: &Run) -> Vec<(String, Figure)> {
+    let mut out = Vec::new();
+    let series = |f: &dyn Fn(usize) -> f64| {
+        run.time
+            .iter()
+            .enumerate()
+            .map(|(k, t)| (*t, f(k)))
+            .collect::<Vec<_>>()
+    };
+    let line = |name: &str, y: &str, points| Figure {
+        title: format!("{name} through the run"),
+        x_label: "time [s]".into(),
+        y_label: y.into(),
+        series: vec![Series::new(name, Mark::Line, points)],
+    };
+    let rpm = 60.0 / std::f64::consts::TAU;
+    out.push((
+        "time_shaft_speed".to_string(),
+        line(
+            "shaft speed",
+            "speed [rpm]",
+            series(&|k| run.coords[k].phi[1] * rpm),
+        ),
+    ));
+    out.push((
+        "time_yoke_angle".to_string(),
+        line(
+            "yoke angle",
+            "angle [deg]",
+            series(&|k| run.coords[k].theta[0].to_degrees()),
+        ),
+    ));
+    if let Some(c) = run
+        .columns
+        .iter()
+        .position(|c| OUTPUTS[c.output].name == "p_hpa")
+    {
+        out.push((
+            "time_p_hpa".to_string(),
+            line(
+                "HPA pressure",
+                "pressure [MPa]",
+                series(&|k| run.values[k][c] * 1e-6),
+            ),
+        ));
+    }
+    out
+}
+
+/// The figures of a transient run under `dir`: its motion and each case
+/// channel's short-time spectrum.
+///
+/// # Errors
+/// A figure that cannot be drawn or written.
+pub fn write_transient(
+    run: &Run,
+    sgs: &[(usize, crate::spectrum::Spectrogram)],
+    dir: &Path,
+) -> Result<(), Error> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    for (name, figure) in transient(run) {
+        figure.write(dir, &name)?;
+    }
+    for (c, sg) in sgs {
+        if !sg.time.is_empty() {
+            spectrogram(run, *c, sg)
+                .write(dir, &format!("spectrogram_{}", run.columns[*c].name))?;
+        }
+    }
+    Ok(())
+}
+
 /// The figures of a sweep, under `dir`: each channel against yoke angle, and its
 /// Campbell diagram at the largest yoke angle swept at more than one speed.
 ///

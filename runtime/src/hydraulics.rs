@@ -44,6 +44,9 @@ pub struct Outputs {
     /// `[source][k]`: each source's share of output `shares_of[k]`
     /// ([`System::outputs_with_shares`]); empty when none is asked for.
     pub shares: Vec<Vec<f64>>,
+    /// The kinetic energy of the moving parts, ½q̇ᵀMq̇ from the generated
+    /// generalized inertia, with the free coordinates' drive lines; J.
+    pub kinetic: f64,
 }
 
 /// A runtime function's implementation: its value at the given arguments.
@@ -889,6 +892,17 @@ impl<'a> System<'a> {
                 );
             }
         }
+        let inertia = snapshot.generalized(&lam).inertia;
+        let values = q.values();
+        let mut kinetic = 0.0;
+        for (k, row) in inertia.iter().enumerate() {
+            for (l, m) in row.iter().enumerate() {
+                kinetic += 0.5 * values[k][1] * m * values[l][1];
+            }
+            if let Coordinate::Free(f) = &self.coordinates[k] {
+                kinetic += 0.5 * f.inertia * values[k][1] * values[k][1];
+            }
+        }
         let balance = snapshot.global_balance(&lam).relative();
         let friction_power = snapshot.friction_power(&lam);
         let constraint_power = snapshot.constraint_power(&lam);
@@ -941,6 +955,7 @@ impl<'a> System<'a> {
             constraint_power,
             iterations: lam.iterations,
             shares,
+            kinetic,
         })
     }
 }

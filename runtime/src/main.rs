@@ -67,6 +67,17 @@ enum Command {
         /// report.html, as `bentaxis report` writes it [default: off].
         #[arg(long, value_enum)]
         report: Option<Switch>,
+        /// The drive line's torque on the shaft in N·m, an expression in t and w
+        /// (the shaft speed, rad/s): the shaft then moves freely, from --speed-rpm.
+        #[arg(long, allow_hyphen_values = true)]
+        torque_nm: Option<String>,
+        /// The drive line's inertia on a free shaft, kg·m² [default: 0].
+        #[arg(long)]
+        drive_inertia: Option<f64>,
+        /// Hold the yoke with the reference position controller on the ram
+        /// pressure, commanded by --yoke-deg: the yoke then moves freely.
+        #[arg(long, value_enum)]
+        yoke_control: Option<Switch>,
     },
     /// Simulate every combination of shaft speed and yoke angle, in parallel, and
     /// tabulate each channel's mean and shaft orders against them.
@@ -242,14 +253,30 @@ fn simulate_command(study: &Study, out: &Path) -> Result<(), Error> {
         .expect("a valid template"),
     );
     let externs = hydraulics::Externs::for_model(&p)?;
-    let run = simulate::simulate(&p, &drives, duration, rate, opts, externs, &|f| {
-        bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64)
-    });
+    let progress = |f: f64| bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
+    let torque = study.torque()?;
+    let run = if study.is_free() {
+        let coordinates = study.coordinates(&p, &drives, torque.as_ref())?;
+        simulate::simulate_coordinates(&p, coordinates, duration, rate, opts, externs, &progress)
+    } else {
+        simulate::simulate(&p, &drives, duration, rate, opts, externs, &progress)
+    };
     bar.finish_and_clear();
     let run = run?;
     let mut summary = summary::summarize(&run, &p, opts, duration, rate)?;
     if let Some(d) = &study.description {
         summary["description"] = serde_json::json!(d);
+    }
+    if let Some(e) = summary::energy(&run, &p)? {
+        summary["energy"] = e;
+    }
+    // A transient's lines move: its short-time spectra show them through the run.
+    if run.free {
+        let sgs = summary::spectrograms(&run);
+        summary::spectrogram_table(&run, &sgs).write(out, "spectrogram", study.format)?;
+        if study.plots {
+            figures::write_transient(&run, &sgs, &out.join("plots"))?;
+        }
     }
     let harmonics = summary::column_harmonics(&run, analysis);
     summary["harmonics"] = summary::harmonics_json(&run, analysis, harmonics.as_ref())?;
@@ -324,16 +351,28 @@ fn run(cli: Cli) -> Result<(), Error> {
             study,
             contributions,
             report,
+            torque_nm,
+            drive_inertia,
+            yoke_control,
         } => {
-            let study = study
+            let mut study = study
                 .settings(Settings {
                     speed_rpm: expression(speed_rpm),
                     yoke_deg: expression(yoke_deg),
                     contributions: contributions.map(Switch::on),
                     report: report.map(Switch::on),
+                    torque_nm: expression(torque_nm),
+                    drive_inertia,
                     ..Settings::default()
                 })?
                 .study()?;
+            match yoke_control {
+                Some(Switch::On) if study.control.is_none() => {
+                    study.control = Some(bentaxis::scenario::Control::reference());
+                }
+                Some(Switch::Off) => study.control = None,
+                _ => {}
+            }
             simulate_command(&study, &out)
         }
         Command::Report { dir, out } => write_report(&dir, out),

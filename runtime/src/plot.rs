@@ -31,6 +31,37 @@ pub enum Mark {
     Stem,
     /// A circle at each point whose radius is the third value, in pixels.
     Bubble,
+    /// A filled cell of this width and height centred on each point, coloured by
+    /// the third value from 0 (dark) to 1 (bright): a spectrogram's.
+    Cell {
+        width: f64,
+        height: f64,
+    },
+}
+
+/// A dark-to-bright colour map for [`Mark::Cell`]: navy, blue, teal, yellow, red.
+fn heat(v: f64) -> RGBColor {
+    const STOPS: [(f64, [f64; 3]); 5] = [
+        (0.0, [8.0, 16.0, 64.0]),
+        (0.3, [30.0, 80.0, 200.0]),
+        (0.55, [40.0, 180.0, 160.0]),
+        (0.8, [240.0, 220.0, 60.0]),
+        (1.0, [200.0, 30.0, 20.0]),
+    ];
+    let v = if v.is_finite() {
+        v.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let k = STOPS
+        .iter()
+        .rposition(|s| s.0 <= v)
+        .unwrap_or(0)
+        .min(STOPS.len() - 2);
+    let (a, b) = (STOPS[k], STOPS[k + 1]);
+    let u = (v - a.0) / (b.0 - a.0);
+    let c = |i: usize| (a.1[i] + u * (b.1[i] - a.1[i])).round() as u8;
+    RGBColor(c(0), c(1), c(2))
 }
 
 /// A named set of points.
@@ -134,19 +165,34 @@ impl Figure {
                             .map(|p| Circle::new((p.0, p.1), p.2.max(1.0) as i32, style.filled())),
                     )
                     .map_err(err)?,
+                Mark::Cell { width, height } => chart
+                    .draw_series(s.points.iter().map(|p| {
+                        let (w, h) = (0.5 * width, 0.5 * height);
+                        Rectangle::new([(p.0 - w, p.1 - h), (p.0 + w, p.1 + h)], heat(p.2).filled())
+                    }))
+                    .map_err(err)?,
             };
-            legend.label(&s.name).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
-            });
+            // A map's colours are its own legend (the title gives their scale).
+            if !matches!(s.mark, Mark::Cell { .. }) {
+                legend.label(&s.name).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+                });
+            }
         }
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 16))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(err)?;
+        if self
+            .series
+            .iter()
+            .any(|s| !matches!(s.mark, Mark::Cell { .. }))
+        {
+            chart
+                .configure_series_labels()
+                .label_font((FONT, 16))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(err)?;
+        }
         root.present().map_err(err)
     }
 

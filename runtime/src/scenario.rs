@@ -28,7 +28,8 @@
 //! [`Study::to_toml`] writes the study a run ran, flags and file merged, so that
 //! `DIR/scenario.toml` repeats it.
 
-use crate::drive::Drive;
+use crate::drive::{Drive, Law};
+use crate::dynamics::{Controller, Coordinate, Forcing, Free};
 use crate::error::Error;
 use crate::kinematics::{DEG, Drives, RPM};
 use crate::output::Format;
@@ -82,6 +83,39 @@ pub struct Settings {
     pub report: Option<bool>,
     pub format: Option<Format>,
     pub description: Option<String>,
+    /// The shaft's drive-line torque (N·m, in t and w): the shaft is free.
+    pub torque_nm: Option<Given>,
+    /// The drive line's inertia on the shaft, kg·m².
+    pub drive_inertia: Option<f64>,
+    /// The yoke's controller: the yoke is free, `yoke_deg` its command.
+    pub control: Option<Control>,
+}
+
+/// The gains of the yoke's position controller ([`crate::dynamics::Controller`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Control {
+    /// Pa per rad of error.
+    pub kp: f64,
+    /// Pa per rad·s of the error's integral.
+    pub ki: f64,
+    /// Pa·s per rad of the error's rate.
+    pub kd: f64,
+    /// The valve's time constant, s.
+    pub lag: f64,
+}
+
+impl Control {
+    /// The reference gains: a 30 Hz loop damped at 0.9 on the reference yoke's
+    /// inertia (0.20 kg·m²) and the ram's lever (3.6e-5 N·m per Pa), behind a 2 ms
+    /// valve (tested in `tests/tests/free.rs`).
+    pub fn reference() -> Control {
+        Control {
+            kp: 2.0e8,
+            ki: 7.5e9,
+            kd: 1.9e6,
+            lag: 2e-3,
+        }
+    }
 }
 
 /// A study with every setting decided.
@@ -99,6 +133,9 @@ pub struct Study {
     pub report: bool,
     pub format: Format,
     pub description: Option<String>,
+    pub torque_nm: Option<Given>,
+    pub drive_inertia: f64,
+    pub control: Option<Control>,
 }
 
 impl Settings {
@@ -173,6 +210,9 @@ impl Settings {
             report: self.report.or(under.report),
             format: self.format.or(under.format),
             description: self.description.or(under.description),
+            torque_nm: self.torque_nm.or(under.torque_nm),
+            drive_inertia: self.drive_inertia.or(under.drive_inertia),
+            control: self.control.or(under.control),
         }
     }
 
@@ -218,6 +258,9 @@ impl Settings {
             report: self.report.unwrap_or(false),
             format: self.format.unwrap_or(Format::Csv),
             description: self.description,
+            torque_nm: self.torque_nm,
+            drive_inertia: self.drive_inertia.unwrap_or(0.0),
+            control: self.control,
         })
     }
 }
@@ -225,6 +268,7 @@ impl Settings {
 const SECTIONS: &[&str] = &[
     "description",
     "drive",
+    "control",
     "sampling",
     "solver",
     "analysis",
@@ -254,9 +298,37 @@ impl Reader<'_> {
         if let Some((_, v)) = self.entry(doc, "description") {
             s.description = self.string(v, "description");
         }
-        if let Some(t) = self.section(doc, "drive", &["speed_rpm", "yoke_deg"]) {
+        let drive = ["speed_rpm", "yoke_deg", "torque_nm", "inertia"];
+        if let Some(t) = self.section(doc, "drive", &drive) {
             s.speed_rpm = self.drive(t, "drive", "speed_rpm", RPM);
             s.yoke_deg = self.drive(t, "drive", "yoke_deg", DEG);
+            s.torque_nm = self.law(t, "drive", "torque_nm");
+            let inertia = Dim::MASS * Dim::LENGTH.powi(2);
+            s.drive_inertia = self.quantity(t, "drive", "inertia", inertia, 0.0, false);
+            if let (Some(_), None) = (self.entry(t, "inertia"), self.entry(t, "torque_nm")) {
+                let (k, _) = self.entry(t, "inertia").expect("just found");
+                let d = Diagnostic::new(
+                    Code::Misplaced,
+                    "a drive line's inertia needs its torque: the shaft is free only under a given torque",
+                )
+                .primary(span_of(k), "no `torque_nm` beside it")
+                .note("give `torque_nm` (an expression in t and w, the shaft speed in rad/s; 0 for a coasting drive line)");
+                self.push(d);
+            }
+        }
+        let control = ["kp", "ki", "kd", "lag"];
+        if let Some(t) = self.section(doc, "control", &control) {
+            let r = Control::reference();
+            let kp = self.gain(t, "kp", r.kp);
+            let ki = self.gain(t, "ki", r.ki);
+            let kd = self.gain(t, "kd", r.kd);
+            let lag = match self.entry(t, "lag") {
+                None => Some(r.lag),
+                Some(_) => self.quantity(t, "control", "lag", Dim::TIME, 0.0, true),
+            };
+            if let (Some(kp), Some(ki), Some(kd), Some(lag)) = (kp, ki, kd, lag) {
+                s.control = Some(Control { kp, ki, kd, lag });
+            }
         }
         if let Some(t) = self.section(doc, "sampling", &["duration", "rate"]) {
             s.duration = self.quantity(t, "sampling", "duration", Dim::TIME, 0.0, false);
@@ -509,6 +581,60 @@ impl Reader<'_> {
         None
     }
 
+    /// Reports an expression's error where the expression stands: a string written
+    /// without escapes stands in the file as it parsed, one quote on, so the error
+    /// can point into it.
+    fn bad_expression(&mut self, d: Diagnostic, text: &str, span: Span, name: &str) {
+        let raw = &self.source.text[span.range()];
+        let inner = raw.len() == text.len() + 2 && raw[1..raw.len() - 1] == *text;
+        let d = if inner {
+            d.shifted(span.start + 1)
+        } else {
+            Diagnostic {
+                labels: Vec::new(),
+                ..d
+            }
+            .primary(span, "in this expression")
+        };
+        self.push(Diagnostic {
+            message: format!("bad expression for `{name}`: {}", d.message),
+            ..d
+        });
+    }
+
+    /// A controller gain in SI, or `default` when the key is absent.
+    fn gain(&mut self, t: &DeTable<'_>, key: &str, default: f64) -> Option<f64> {
+        match self.entry(t, key) {
+            None => Some(default),
+            Some((_, v)) => self.number(v, &format!("control.{key}")),
+        }
+    }
+
+    /// A drive law: a number, or an expression in t and w (the shaft speed).
+    fn law(&mut self, t: &DeTable<'_>, section: &str, key: &str) -> Option<Given> {
+        let (_, v) = self.entry(t, key)?;
+        let name = format!("{section}.{key}");
+        let span = span_of(v);
+        let setting = match v.get_ref() {
+            DeValue::Integer(_) | DeValue::Float(_) => Setting::Number(self.number(v, &name)?),
+            DeValue::String(s) => {
+                if let Err(d) = Law::checked(s, 1.0) {
+                    self.bad_expression(d, s, span, &name);
+                    return None;
+                }
+                Setting::Expr(s.to_string())
+            }
+            _ => {
+                self.wrong(v, &name, "a number or an expression in t and w");
+                return None;
+            }
+        };
+        Some(Given {
+            setting,
+            at: Some(format!("`{name}` at {}", self.source.location(span))),
+        })
+    }
+
     /// A speed or a yoke angle: a number, an expression in t (checked here, its
     /// errors at their place in the file) or a list of numbers.
     fn drive(&mut self, t: &DeTable<'_>, section: &str, key: &str, scale: f64) -> Option<Given> {
@@ -519,23 +645,7 @@ impl Reader<'_> {
             DeValue::Integer(_) | DeValue::Float(_) => Setting::Number(self.number(v, &name)?),
             DeValue::String(s) => {
                 if let Err(d) = Drive::checked(s, scale) {
-                    // A string written without escapes stands in the file as it
-                    // parsed, one quote on: the error can point into it.
-                    let raw = &self.source.text[span.range()];
-                    let inner = raw.len() == s.len() + 2 && raw[1..raw.len() - 1] == **s;
-                    let d = if inner {
-                        d.shifted(span.start + 1)
-                    } else {
-                        Diagnostic {
-                            labels: Vec::new(),
-                            ..d
-                        }
-                        .primary(span, "in this expression")
-                    };
-                    self.push(Diagnostic {
-                        message: format!("bad expression for `{name}`: {}", d.message),
-                        ..d
-                    });
+                    self.bad_expression(d, s, span, &name);
                     return None;
                 }
                 Setting::Expr(s.to_string())
@@ -614,11 +724,87 @@ impl Study {
         })
     }
 
+    /// The drive line's torque, if the shaft is free.
+    ///
+    /// # Errors
+    /// An expression that does not parse (a flag's; a file's is checked on reading).
+    pub fn torque(&self) -> Result<Option<Law>, Error> {
+        self.torque_nm
+            .as_ref()
+            .map(|g| match &g.setting {
+                Setting::Number(v) => Law::parse(&format!("{v:?}"), "--torque-nm", 1.0),
+                Setting::Expr(text) => Law::parse(text, "--torque-nm", 1.0),
+                Setting::List(_) => Err(Error::Argument {
+                    message: "the drive line's torque is one expression, not a list".into(),
+                }),
+            })
+            .transpose()
+    }
+
+    /// Whether a coordinate moves freely (the shaft under a torque, the yoke under
+    /// its controller).
+    pub fn is_free(&self) -> bool {
+        self.torque_nm.is_some() || self.control.is_some()
+    }
+
+    /// Each coordinate's motion: the shaft free under `torque` (from the drives'
+    /// speed at t = 0) or at the drives' speed; the yoke free under its controller
+    /// (commanded by the drives' yoke angle) or at that angle.
+    ///
+    /// # Errors
+    /// A controlled yoke in a model without the ram's area `ARAM`.
+    pub fn coordinates<'a>(
+        &self,
+        p: &generated::Params,
+        drives: &'a Drives,
+        torque: Option<&'a Law>,
+    ) -> Result<Vec<Coordinate<'a>>, Error> {
+        let shaft = match torque {
+            Some(law) => Coordinate::Free(Free {
+                force: Forcing::Law(Box::new(move |t, q| law.at(t, q.phi[1]))),
+                inertia: self.drive_inertia,
+                start: [0.0, drives.speed.at(0.0).v],
+            }),
+            None => Coordinate::Rate(&drives.speed),
+        };
+        let yoke = match &self.control {
+            Some(c) => {
+                let area = generated::PARAMS
+                    .iter()
+                    .position(|x| x.name == "ARAM")
+                    .map(|k| p.values()[k])
+                    .ok_or_else(|| Error::Argument {
+                        message: "the yoke's controller acts through the ram's area, but the model has no parameter `ARAM`".into(),
+                    })?;
+                let start = drives.yoke.at(0.0);
+                Coordinate::Free(Free {
+                    force: Forcing::Controller(Controller {
+                        command: &drives.yoke,
+                        kp: c.kp,
+                        ki: c.ki,
+                        kd: c.kd,
+                        lag: c.lag,
+                        area,
+                    }),
+                    inertia: 0.0,
+                    start: [start.v, start.d1],
+                })
+            }
+            None => Coordinate::Position(&drives.yoke),
+        };
+        Ok(vec![shaft, yoke])
+    }
+
     /// The operating points of a sweep: every combination, speeds outermost.
     ///
     /// # Errors
     /// An expression in t, which a sweep cannot take.
     pub fn points(&self) -> Result<Vec<Point>, Error> {
+        if self.is_free() {
+            return Err(Error::Argument {
+                message: "a sweep runs prescribed operating points; a free shaft (`torque_nm`) or a controlled yoke (`[control]`) is for `bentaxis simulate`".into(),
+            });
+        }
         let values = |g: &Given, flag: &str| match &g.setting {
             Setting::Number(v) => Ok(vec![*v]),
             Setting::List(v) => Ok(v.clone()),
@@ -657,13 +843,26 @@ impl Study {
         if let Some(d) = &self.description {
             doc.insert("description".into(), Value::String(d.clone()));
         }
-        doc.insert(
-            "drive".into(),
-            table(vec![
-                ("speed_rpm", setting(&self.speed_rpm)),
-                ("yoke_deg", setting(&self.yoke_deg)),
-            ]),
-        );
+        let mut drive = vec![
+            ("speed_rpm", setting(&self.speed_rpm)),
+            ("yoke_deg", setting(&self.yoke_deg)),
+        ];
+        if let Some(torque) = &self.torque_nm {
+            drive.push(("torque_nm", setting(torque)));
+            drive.push(("inertia", Value::Float(self.drive_inertia)));
+        }
+        doc.insert("drive".into(), table(drive));
+        if let Some(c) = &self.control {
+            doc.insert(
+                "control".into(),
+                table(vec![
+                    ("kp", Value::Float(c.kp)),
+                    ("ki", Value::Float(c.ki)),
+                    ("kd", Value::Float(c.kd)),
+                    ("lag", Value::Float(c.lag)),
+                ]),
+            );
+        }
         doc.insert(
             "sampling".into(),
             table(vec![

@@ -120,6 +120,11 @@ pub struct Run {
     /// ([`crate::summary::REACTION_CHANNELS`]), in the order of
     /// [`generated::SOURCES`]; empty unless [`Options::contributions`].
     pub shares: Vec<Vec<Vec<f64>>>,
+    /// The moving parts' kinetic energy at each sample, with the free coordinates'
+    /// drive lines ([`crate::hydraulics::Outputs::kinetic`]), J.
+    pub kinetic: Vec<f64>,
+    /// Whether any coordinate moved freely.
+    pub free: bool,
 }
 
 impl Run {
@@ -535,6 +540,7 @@ pub fn simulate_coordinates(
     let mut constraint_power = Vec::new();
     let mut friction_iterations = Vec::new();
     let mut shares = Vec::new();
+    let mut kinetic = Vec::new();
     let share_outputs: Vec<usize> = if opts.contributions {
         crate::summary::REACTION_CHANNELS
             .iter()
@@ -574,6 +580,7 @@ pub fn simulate_coordinates(
         friction_power.push(o.friction_power);
         constraint_power.push(o.constraint_power);
         friction_iterations.push(o.iterations);
+        kinetic.push(o.kinetic);
         if opts.contributions {
             shares.push(o.shares);
         }
@@ -608,5 +615,7 @@ pub fn simulate_coordinates(
         constraint_power,
         friction_iterations,
         shares,
+        kinetic,
+        free: sys.free_offset < sys.len,
     })
 }

@@ -68,6 +68,43 @@ pub struct Spectrum {
     pub phase: Vec<f64>,
 }
 
+/// A short-time spectrum: calibrated amplitude spectra of overlapping segments.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spectrogram {
+    /// The centre of each segment, s.
+    pub time: Vec<f64>,
+    /// Bin frequencies, Hz.
+    pub frequency: Vec<f64>,
+    /// `amplitude[segment][bin]`, calibrated as [`spectrum`]'s (bin 0 the mean).
+    pub amplitude: Vec<Vec<f64>>,
+}
+
+/// The spectra of `x` (sampled every `dt`) over segments of `length` samples that
+/// start every `hop` samples, each with `window`. No segment when `x` is shorter
+/// than one.
+pub fn spectrogram(x: &[f64], dt: f64, length: usize, hop: usize, window: Window) -> Spectrogram {
+    let mut out = Spectrogram {
+        time: Vec::new(),
+        frequency: Vec::new(),
+        amplitude: Vec::new(),
+    };
+    if length == 0 || hop == 0 || x.len() < length {
+        return out;
+    }
+    let mut start = 0;
+    while start + length <= x.len() {
+        let s = spectrum(&x[start..start + length], dt, window);
+        if out.frequency.is_empty() {
+            out.frequency = s.frequency;
+        }
+        out.time
+            .push((start as f64 + 0.5 * (length - 1) as f64) * dt);
+        out.amplitude.push(s.amplitude);
+        start += hop;
+    }
+    out
+}
+
 /// The amplitude spectrum of `x`, sampled every `dt`.
 pub fn spectrum(x: &[f64], dt: f64, window: Window) -> Spectrum {
     let n = x.len();
@@ -422,5 +459,39 @@ mod tests {
             );
             assert!(h[5].amplitude <= tol * 2.0, "{ramp}: {:?}", h[5]);
         }
+    }
+
+    /// A tone that jumps from 100 Hz to 300 Hz shows in the segments before and
+    /// after the jump at its own frequency and amplitude.
+    #[test]
+    fn a_spectrogram_follows_a_tone_that_changes() {
+        let dt = 1e-4;
+        let x: Vec<f64> = (0..20_000)
+            .map(|k| {
+                let t = k as f64 * dt;
+                if t < 1.0 {
+                    2.0 * (std::f64::consts::TAU * 100.0 * t).sin()
+                } else {
+                    0.5 * (std::f64::consts::TAU * 300.0 * t).sin()
+                }
+            })
+            .collect();
+        let sg = spectrogram(&x, dt, 1000, 500, Window::Hann);
+        assert_eq!(sg.time.len(), 39);
+        let peak = |seg: usize| {
+            let a = &sg.amplitude[seg];
+            let k = (1..a.len()).max_by(|&i, &j| a[i].total_cmp(&a[j])).unwrap();
+            (sg.frequency[k], a[k])
+        };
+        let (f, a) = peak(5);
+        assert!(
+            (f - 100.0).abs() < 1e-9 && (a - 2.0).abs() < 1e-6,
+            "{f} Hz, {a}"
+        );
+        let (f, a) = peak(35);
+        assert!(
+            (f - 300.0).abs() < 1e-9 && (a - 0.5).abs() < 1e-6,
+            "{f} Hz, {a}"
+        );
     }
 }

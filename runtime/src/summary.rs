@@ -234,6 +234,54 @@ pub fn summarize(
     }))
 }
 
+/// For a run with free coordinates: the kinetic energy the moving parts and their
+/// drive lines lost, against what the accumulators' gas stored (polytropic work,
+/// (pV − p₀V₀)/(n − 1)) and what the run's losses took (the time integrals of the
+/// throttling, leakage, film and friction powers). `None` for a prescribed run,
+/// whose drive supplies whatever the motion needs.
+///
+/// # Errors
+/// A channel the model does not have.
+pub fn energy(run: &Run, p: &Params) -> Result<Option<Value>, Error> {
+    if !run.free || run.time.len() < 2 {
+        return Ok(None);
+    }
+    let column = |name: &str| -> Result<Vec<f64>, Error> {
+        let c = columns_of(run, name)?[0];
+        Ok(run.values.iter().map(|row| row[c]).collect())
+    };
+    let gas = |pressure: &str, volume: &str| -> Result<f64, Error> {
+        let (pr, v) = (column(pressure)?, column(volume)?);
+        let last = pr.len() - 1;
+        Ok((pr[last] * v[last] - pr[0] * v[0]) / (p.n_poly - 1.0))
+    };
+    let integral = |values: &[f64]| -> f64 {
+        (1..values.len())
+            .map(|k| 0.5 * (values[k] + values[k - 1]) * (run.time[k] - run.time[k - 1]))
+            .sum()
+    };
+    let (k0, k1) = (run.kinetic[0], run.kinetic[run.kinetic.len() - 1]);
+    let hpa = gas("p_hpa", "v_gas_hpa")?;
+    let lpa = gas("p_lpa", "v_gas_lpa")?;
+    let mut losses = 0.0;
+    for name in ["power_throttling", "power_leakage", "power_film"] {
+        losses += integral(&column(name)?);
+    }
+    losses -= integral(&run.friction_power);
+    let lost = k0 - k1;
+    Ok(Some(json!({
+        "kinetic_start_j": k0,
+        "kinetic_end_j": k1,
+        "kinetic_lost_j": lost,
+        "hpa_stored_j": hpa,
+        "lpa_stored_j": lpa,
+        "stored_j": hpa + lpa,
+        "stored_fraction_of_kinetic_lost": if lost != 0.0 { (hpa + lpa) / lost } else { f64::NAN },
+        "losses_j": losses,
+        "note": "kinetic: the moving parts' ½q̇ᵀMq̇ from the generated generalized inertia, with the drive lines; stored: the accumulators' polytropic gas work (the LPA's is negative as it gives oil); losses: throttling, leakage, the valve plate's film and the joints' friction; the drive line's own torque supplies or takes the rest",
+    })))
+}
+
 /// The time series: `time_s, phi_rad, theta_rad, omega_shaft_rad_s`, then every
 /// column of the run.
 pub fn timeseries(run: &Run) -> Table {
@@ -397,4 +445,62 @@ pub fn harmonics_json(
         "resampled_in_angle": !rev.uniform,
         "channels": channels,
     }))
+}
+
+/// Segment length, hop (s) and highest frequency (Hz) of the case channels'
+/// short-time spectra ([`spectrograms`]): a 0.05 s Hann segment resolves 20 Hz, a
+/// sixth of the shaft's frequency at 1200 rpm.
+pub const SPECTROGRAM: (f64, f64, f64) = (0.05, 0.0125, 2000.0);
+
+/// Each case channel's short-time spectrum through the run, bins up to
+/// [`SPECTROGRAM`]'s highest frequency: (column, spectrogram).
+pub fn spectrograms(run: &Run) -> Vec<(usize, crate::spectrum::Spectrogram)> {
+    if run.time.len() < 2 {
+        return Vec::new();
+    }
+    let dt = run.time[1] - run.time[0];
+    let (segment, hop, max_hz) = SPECTROGRAM;
+    let (length, step) = (
+        (segment / dt).round() as usize,
+        ((hop / dt).round() as usize).max(1),
+    );
+    REACTION_CHANNELS
+        .iter()
+        .filter_map(|name| {
+            let c = run
+                .columns
+                .iter()
+                .position(|col| OUTPUTS[col.output].name == *name)?;
+            let x: Vec<f64> = run.values.iter().map(|row| row[c]).collect();
+            let mut sg =
+                crate::spectrum::spectrogram(&x, dt, length, step, crate::spectrum::Window::Hann);
+            let bins = sg.frequency.iter().take_while(|&&f| f <= max_hz).count();
+            sg.frequency.truncate(bins);
+            for a in &mut sg.amplitude {
+                a.truncate(bins);
+            }
+            Some((c, sg))
+        })
+        .collect()
+}
+
+/// `spectrogram`: one row per case channel, segment and bin.
+pub fn spectrogram_table(run: &Run, sgs: &[(usize, crate::spectrum::Spectrogram)]) -> Table {
+    let (mut channel, mut time, mut frequency, mut amplitude) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (c, sg) in sgs {
+        for (k, t) in sg.time.iter().enumerate() {
+            for (b, f) in sg.frequency.iter().enumerate() {
+                channel.push(run.columns[*c].name.clone());
+                time.push(*t);
+                frequency.push(*f);
+                amplitude.push(sg.amplitude[k][b]);
+            }
+        }
+    }
+    Table::default()
+        .with("channel", Values::Text(channel))
+        .with("time_s", Values::Float(time))
+        .with("frequency_hz", Values::Float(frequency))
+        .with("amplitude", Values::Float(amplitude))
 }

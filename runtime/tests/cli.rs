@@ -840,3 +840,123 @@ fn parquet_is_refused_by_a_build_without_it() {
     );
     assert!(!out.exists());
 }
+
+/// The shipped braking event, cut short: the shaft and the yoke move freely, the
+/// summary weighs the kinetic energy lost against what the accumulators stored, and
+/// the short-time spectra of the case forces are written.
+#[test]
+fn the_braking_event_runs_free_and_weighs_its_energy() {
+    let scenario = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/braking_event.toml");
+    let out = scratch("braking");
+    ok(&[
+        "simulate",
+        "--scenario",
+        scenario,
+        "--duration",
+        "0.06",
+        "--rate",
+        "5000",
+        "--friction",
+        "off",
+        "--plots",
+        "off",
+        "--report",
+        "off",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let summary = json(&std::fs::read_to_string(out.join("summary.json")).unwrap());
+    let e = &summary["energy"];
+    let number = |key: &str| {
+        e[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("energy.{key} in {e}"))
+    };
+    // 40.5 kg·m² at 1474 rpm: 482.6 kJ, slowing under the road load and the pump.
+    assert!(
+        (number("kinetic_start_j")
+            - 0.5 * (40.5 + 0.0089) * (1474.0_f64 * std::f64::consts::TAU / 60.0).powi(2))
+        .abs()
+            < 0.01 * number("kinetic_start_j")
+    );
+    assert!(number("kinetic_lost_j") > 0.0, "the vehicle slows: {e}");
+    // The road load alone takes 44 N·m × 154 rad/s × 0.06 s = 410 J; the pump the rest.
+    let road = 44.0 * 154.3 * 0.06;
+    assert!(number("kinetic_lost_j") > road, "{e}");
+    let series = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+    assert!(header.contains(&"omega_shaft_rad_s") && header.contains(&"theta_rad"));
+    // The energy closes: what the vehicle lost is what the road load took (44 N·m
+    // over the shaft's turn), the accumulators stored and the losses took, less the
+    // ram's work on the yoke and what the oil in the cylinders holds compressed.
+    let phi = header.iter().position(|h| *h == "phi_rad").unwrap();
+    let rows: Vec<Vec<f64>> = series
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let turned = rows[rows.len() - 1][phi] - rows[0][phi];
+    let accounted = 44.0 * turned + number("stored_j") + number("losses_j");
+    let lost = number("kinetic_lost_j");
+    eprintln!("kinetic lost {lost} J, accounted {accounted} J");
+    assert!(
+        (lost - accounted).abs() < 0.02 * lost,
+        "lost {lost} J, accounted {accounted} J: {e}"
+    );
+    let spectrogram = std::fs::read_to_string(out.join("spectrogram.csv")).unwrap();
+    assert!(spectrogram.starts_with("channel,time_s,frequency_hz,amplitude\n"));
+    assert!(
+        spectrogram.lines().count() > 14,
+        "a segment per case channel"
+    );
+    let written = std::fs::read_to_string(out.join("scenario.toml")).unwrap();
+    assert!(
+        written.contains("[control]") && written.contains("torque_nm"),
+        "{written}"
+    );
+}
+
+/// A controller that pushes the yoke away from its command is stopped when the
+/// yoke leaves its range, with the time and the state, and nothing is left half
+/// written.
+#[test]
+fn a_diverging_controller_is_reported_with_the_time_and_the_state() {
+    let file = scratch("diverging.toml");
+    std::fs::write(&file, "[drive]\nspeed_rpm = 1500\nyoke_deg = 20\n[control]\nkp = -2e8\nki = 0\nkd = 0\n[sampling]\nduration = 0.2\nrate = 2000\n[solver]\nfriction = false\n[outputs]\nplots = false\ncontributions = false\n").unwrap();
+    let out = scratch("diverging_out");
+    refused(
+        &[
+            "simulate",
+            "--scenario",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &["`theta` left its range", "at t = ", "state: "],
+    );
+    assert!(
+        !out.join("timeseries.csv").exists(),
+        "no time series of a failed run"
+    );
+    let speed_only = scratch("torque_and_periodic");
+    refused(
+        &[
+            "simulate",
+            "--speed-rpm",
+            "1500",
+            "--yoke-deg",
+            "20",
+            "--torque-nm",
+            "0",
+            "--duration",
+            "0.01",
+            "--rate",
+            "1000",
+            "--start",
+            "periodic",
+            "--out",
+            speed_only.to_str().unwrap(),
+        ],
+        &["periodic start", "--start seed"],
+    );
+}

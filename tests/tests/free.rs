@@ -189,3 +189,102 @@ fn a_yoke_step_settles_without_sustained_oscillation() {
         "the last 50 ms span {lo}° to {hi}°, mean {mean}°"
     );
 }
+
+/// A free shaft with the ports closed (a discharge coefficient of 1e-12, a leakage
+/// gap of 0.1 µm, an oil of negligible viscosity), no friction and no gravity is a
+/// conservative system: its kinetic energy and the oil's compression energy trade
+/// against each other and their sum stays.
+#[test]
+fn a_free_shaft_on_sealed_cylinders_keeps_its_energy() {
+    let index = |name: &str| {
+        generated::PARAMS
+            .iter()
+            .position(|p| p.name == name)
+            .unwrap()
+    };
+    let p = bentaxis::params::load_with(
+        None,
+        &[
+            (index("Cd"), 1e-12),
+            (index("h_leak"), 1e-7),
+            (index("nu_oil"), 1e-14),
+            (index("g"), 0.0),
+        ],
+    )
+    .unwrap();
+    let yoke = Drive::constant(30.0, DEG);
+    let opts = Options {
+        rtol: 1e-9,
+        friction: false,
+        ..Options::default()
+    };
+    let run = run(
+        &p,
+        vec![
+            Coordinate::Free(Free {
+                force: Forcing::Law(Box::new(|_, _| 0.0)),
+                inertia: 0.0,
+                start: [0.3, 2.0],
+            }),
+            Coordinate::Position(&yoke),
+        ],
+        1.0,
+        2000.0,
+        &opts,
+    );
+    let cols = |name: &str| -> Vec<usize> {
+        (0..run.columns.len())
+            .filter(|&c| OUTPUTS[run.columns[c].output].name == name)
+            .collect()
+    };
+    let pressures = cols("p_cyl");
+    // The cylinders' volumes follow from the motion alone.
+    let volume = |k: usize, i: usize| scalar(output(&p, "v_cyl", &run.coords[k], i + 1));
+    let v0: Vec<f64> = (0..pressures.len()).map(|i| volume(0, i)).collect();
+    let p0: Vec<f64> = pressures.iter().map(|&c| run.values[0][c]).collect();
+    // A sealed cylinder of constant bulk modulus: p = p0 − B ln(V/V0), and the
+    // work done on its oil is −∫p dV.
+    let oil = |k: usize| -> f64 {
+        (0..pressures.len())
+            .map(|i| {
+                let v = volume(k, i);
+                -(p0[i] * (v - v0[i]) - p.B * (v * (v / v0[i]).ln() - v + v0[i]))
+            })
+            .sum()
+    };
+    let total = |k: usize| run.kinetic[k] + oil(k);
+    let mut sealed = 0.0_f64;
+    for k in 0..run.time.len() {
+        for (i, &c) in pressures.iter().enumerate() {
+            let formula = p0[i] - p.B * (volume(k, i) / v0[i]).ln();
+            sealed = sealed.max((run.values[k][c] - formula).abs() / p0[i]);
+        }
+    }
+    eprintln!("the cylinders' pressures follow the sealed law to {sealed:.3e} of their start");
+    let e0 = total(0);
+    let (mut drift, mut swing) = (0.0_f64, 0.0_f64);
+    for k in 0..run.time.len() {
+        drift = drift.max((total(k) - e0).abs());
+        swing = swing.max((run.kinetic[k] - run.kinetic[0]).abs());
+    }
+    eprintln!(
+        "kinetic {:.4e} J at the start, swinging by {swing:.4e} J; total drifts by {drift:.3e} J over 1 s; {:?}",
+        run.kinetic[0], run.stats
+    );
+    // The start's pressures push the shaft: about 2 J change hands between the
+    // motion and the oil, a hundred times the start's kinetic energy.
+    assert!(
+        swing > 10.0 * run.kinetic[0],
+        "the oil and the motion trade energy"
+    );
+    // The integrator holds each pressure to the sealed law within 1e-5 (rtol 1e-9
+    // over 38 000 steps); the energy is held as well as the pressures are.
+    assert!(
+        sealed < 1e-5,
+        "the pressures leave the sealed law by {sealed:e}"
+    );
+    assert!(
+        drift < 1e-4 * swing,
+        "the energy drifts by {drift:e} J of {swing:e} J exchanged"
+    );
+}

@@ -24,6 +24,9 @@ fn read(rel: &str) -> Result<Study, String> {
 fn comparable(mut s: Study) -> Study {
     s.speed_rpm.at = None;
     s.yoke_deg.at = None;
+    if let Some(t) = &mut s.torque_nm {
+        t.at = None;
+    }
     s.params = s.params.map(|p| std::fs::canonicalize(&p).unwrap_or(p));
     s
 }
