@@ -26,8 +26,11 @@
 //! - [`review::html`]: one self-contained HTML page of a run, for a review.
 //! - [`scenario::Settings`]: a study stated in a scenario file, merged with the
 //!   command line's flags into a [`scenario::Study`].
-//! - [`dynamics`]: the free coordinates' generalized forces and inertia, by
-//!   virtual power from the generated equations.
+//! - [`simulate::simulate_coordinates`]: a run with each coordinate prescribed or
+//!   free ([`dynamics::Coordinate`]): a free shaft under a drive-line torque law
+//!   ([`drive::Law`]), a yoke held by its controller ([`dynamics::Controller`]);
+//!   [`dynamics::accelerations`] solves the generated equations of motion, and
+//!   [`summary::energy`] and [`summary::spectrograms`] describe a transient.
 //! - [`error::Error`]: what can go wrong, with where and at which state.
 
 pub mod contributions;

@@ -224,6 +224,11 @@ impl Settings {
         let required = |flag: &str, key: &str| Error::Argument {
             message: format!("no {flag}: give it, or `{key}` in a --scenario file"),
         };
+        if self.drive_inertia.is_some() && self.torque_nm.is_none() {
+            return Err(Error::Argument {
+                message: "a drive line's inertia needs its torque: the shaft is free only under a given torque (--torque-nm, or `drive.torque_nm`; 0 for a coasting drive line)".into(),
+            });
+        }
         let defaults = Options::default();
         let analysis = Analysis::default();
         Ok(Study {

@@ -58,7 +58,7 @@ pub struct Options {
     pub friction: bool,
     /// Whether each source's share of the case channels
     /// ([`crate::summary::REACTION_CHANNELS`]) is recorded at every sample
-    /// ([`crate::hydraulics::System::shares`]).
+    /// ([`crate::hydraulics::System::outputs_with_shares`]).
     pub contributions: bool,
 }
 

@@ -68,7 +68,8 @@ pub struct Spectrum {
     pub phase: Vec<f64>,
 }
 
-/// A short-time spectrum: calibrated amplitude spectra of overlapping segments.
+/// A short-time spectrum: calibrated amplitude spectra of overlapping segments,
+/// each segment's mean in bin 0.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Spectrogram {
     /// The centre of each segment, s.
@@ -93,7 +94,13 @@ pub fn spectrogram(x: &[f64], dt: f64, length: usize, hop: usize, window: Window
     }
     let mut start = 0;
     while start + length <= x.len() {
-        let s = spectrum(&x[start..start + length], dt, window);
+        // The mean is taken out before the window, whose main lobe would spread it
+        // over the lowest bins, and given back as bin 0.
+        let segment = &x[start..start + length];
+        let mean = segment.iter().sum::<f64>() / length as f64;
+        let centred: Vec<f64> = segment.iter().map(|v| v - mean).collect();
+        let mut s = spectrum(&centred, dt, window);
+        s.amplitude[0] = mean;
         if out.frequency.is_empty() {
             out.frequency = s.frequency;
         }
@@ -470,9 +477,9 @@ mod tests {
             .map(|k| {
                 let t = k as f64 * dt;
                 if t < 1.0 {
-                    2.0 * (std::f64::consts::TAU * 100.0 * t).sin()
+                    3.0 + 2.0 * (std::f64::consts::TAU * 100.0 * t).sin()
                 } else {
-                    0.5 * (std::f64::consts::TAU * 300.0 * t).sin()
+                    3.0 + 0.5 * (std::f64::consts::TAU * 300.0 * t).sin()
                 }
             })
             .collect();

@@ -938,6 +938,26 @@ fn a_diverging_controller_is_reported_with_the_time_and_the_state() {
         !out.join("timeseries.csv").exists(),
         "no time series of a failed run"
     );
+    let no_torque = scratch("inertia_without_torque");
+    refused(
+        &[
+            "simulate",
+            "--speed-rpm",
+            "1500",
+            "--yoke-deg",
+            "20",
+            "--drive-inertia",
+            "2",
+            "--duration",
+            "0.01",
+            "--rate",
+            "1000",
+            "--out",
+            no_torque.to_str().unwrap(),
+        ],
+        &["needs its torque", "--torque-nm"],
+    );
+    assert!(!no_torque.exists(), "a refused study writes nothing");
     let speed_only = scratch("torque_and_periodic");
     refused(
         &[

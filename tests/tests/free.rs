@@ -73,20 +73,21 @@ fn the_drive_forces_of_a_prescribed_run_reproduce_its_motion() {
         &p,
         vec![Coordinate::Rate(&speed), Coordinate::Position(&yoke)],
         duration,
-        400_000.0,
+        1_000_000.0,
         &opts,
     );
     let torque = Recorded::of(&prescribed, "t_input", 1.0);
     let ram = Recorded::of(&prescribed, "p_ram", p.ARAM);
-    // The drive line: an electric motor's rotor, 0.05 kg·m², five times the pump's
-    // own inertia about the shaft. Without it the recorded torque's interpolation
-    // across the port transitions leaves 2.2e-6 rad after a revolution.
+    // The pump alone, no drive line: its 0.009 kg·m² about the shaft turns the
+    // recorded torque's interpolation error into angle, and the kinks of the port
+    // transitions make that error first order in the interval (recorded at 400 kHz,
+    // phi is off by 2.2e-6 rad after the revolution; at 1 MHz by 4.9e-7 rad).
     let free = run(
         &p,
         vec![
             Coordinate::Free(Free {
                 force: Forcing::Law(Box::new(|t, _| torque.at(t))),
-                inertia: 0.05,
+                inertia: 0.0,
                 start: [0.0, 1500.0 * RPM],
             }),
             Coordinate::Free(Free {
@@ -101,7 +102,7 @@ fn the_drive_forces_of_a_prescribed_run_reproduce_its_motion() {
     );
     let (mut phi, mut theta) = (0.0_f64, 0.0_f64);
     for (k, q) in free.coords.iter().enumerate() {
-        let r = &prescribed.coords[400 * k];
+        let r = &prescribed.coords[1000 * k];
         phi = phi.max((q.phi[0] - r.phi[0]).abs());
         theta = theta.max((q.theta[0] - r.theta[0]).abs());
     }
