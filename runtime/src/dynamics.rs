@@ -104,10 +104,12 @@ pub fn accelerations(
 ) -> Result<(Coords, Solved), Failure> {
     let mut values = s.q.values();
     let needs_reactions = s.friction || !NON_IDEAL.is_empty();
-    let mut lam = if needs_reactions {
-        s.solve_from(start)?
-    } else {
-        Solved::default()
+    // A nearby instant's reactions (the last evaluation's) are a close first guess
+    // of the friction and the moving constraints; without one, solve at the guess.
+    let mut lam = match (needs_reactions, start) {
+        (false, _) => Solved::default(),
+        (true, Some(last)) => last.clone(),
+        (true, None) => s.solve()?,
     };
     let mut change = f64::INFINITY;
     for _ in 0..ACCELERATION_ITERATIONS {
