@@ -141,11 +141,24 @@ pub fn accelerations(
                     b[l] -= free.inertia * values[l][2];
                 }
                 // The drive's force is the unknown of this column.
-                Coordinate::Position(_) | Coordinate::Rate(_) => {
+                Coordinate::Position(_) | Coordinate::Rate(_) if d.is_some() => {
                     for (k, row) in a.iter_mut().enumerate() {
                         row[l] = -g_d(k);
                     }
                 }
+                Coordinate::Position(_) | Coordinate::Rate(_) => {}
+            }
+        }
+        // A prescribed coordinate that nothing drives has its motion imposed: its
+        // own equation is left out and its unknown is an identity.
+        for (l, c) in coordinates.iter().enumerate() {
+            if !matches!(c, Coordinate::Free(_)) && drive_of(l).is_none() {
+                for row in a.iter_mut() {
+                    row[l] = 0.0;
+                }
+                a[l] = [0.0; N_COORDS];
+                a[l][l] = 1.0;
+                b[l] = 0.0;
             }
         }
         // The accelerations' round-off is that of the generalized forces over the

@@ -204,6 +204,16 @@ impl<'a> System<'a> {
                 ),
             });
         }
+        if coordinates
+            .iter()
+            .filter(|c| matches!(c, Coordinate::Rate(_)))
+            .count()
+            > 1
+        {
+            return Err(Error::Argument {
+                message: "one coordinate at most is driven by its rate (the shaft, whose angle integrates its speed)".into(),
+            });
+        }
         for (k, c) in coordinates.iter().enumerate() {
             if matches!(c, Coordinate::Free(_)) && crate::dynamics::drive_of(k).is_none() {
                 return Err(Error::Argument {

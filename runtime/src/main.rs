@@ -334,6 +334,11 @@ fn run(cli: Cli) -> Result<(), Error> {
                     ..Settings::default()
                 })?
                 .study()?;
+            if study.is_free() {
+                return Err(Error::Argument {
+                    message: "kinematics samples prescribed motion; a free shaft (`torque_nm`) or a controlled yoke (`[control]`) moves as `bentaxis simulate` integrates it".into(),
+                });
+            }
             let drives = study.drives()?;
             let p = study.pump()?;
             drives.check_yoke_range(&p, study.duration)?;

@@ -7,6 +7,11 @@
 //! [drive]
 //! speed_rpm = 1500                    # a number, an expression in t, or a list (a sweep)
 //! yoke_deg = "20 + 10*sin(2*pi*5*t)"
+//! torque_nm = "-0.3*w"                # makes the shaft free: a law in t and w (rad/s)
+//! inertia = "40 kg*m^2"               # the drive line's, with torque_nm
+//!
+//! [control]                           # makes the yoke free, held by its controller
+//! kp = 2.0e8                          # (kp, ki, kd, lag: the reference gains if omitted)
 //!
 //! [sampling]
 //! duration = "0.24 s"                 # seconds, or a quantity with a unit

@@ -938,6 +938,10 @@ fn a_diverging_controller_is_reported_with_the_time_and_the_state() {
         !out.join("timeseries.csv").exists(),
         "no time series of a failed run"
     );
+    refused(
+        &["kinematics", "--scenario", file.to_str().unwrap()],
+        &["kinematics samples prescribed motion"],
+    );
     let no_torque = scratch("inertia_without_torque");
     refused(
         &[
