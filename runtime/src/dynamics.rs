@@ -22,6 +22,19 @@ pub enum Coordinate<'a> {
     Free(Free<'a>),
 }
 
+impl<'a> Coordinate<'a> {
+    /// The controller that holds this coordinate, if one does.
+    pub fn controller(&self) -> Option<&Controller<'a>> {
+        match self {
+            Coordinate::Free(Free {
+                force: Forcing::Controller(c),
+                ..
+            }) => Some(c),
+            _ => None,
+        }
+    }
+}
+
 /// A drive force as a function of time and the coordinates.
 pub type ForceLaw<'a> = Box<dyn Fn(f64, &Coords) -> f64 + Sync + 'a>;
 

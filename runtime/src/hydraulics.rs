@@ -13,7 +13,7 @@
 //! differences.
 
 use crate::drive::Drive;
-use crate::dynamics::{Coordinate, Forcing, accelerations};
+use crate::dynamics::{Controller, Coordinate, Forcing, accelerations};
 use crate::error::{Error, ReactionsFailed};
 use crate::params::members;
 use crate::reactions::{self, Snapshot, Solved};
@@ -260,15 +260,7 @@ impl<'a> System<'a> {
             .count();
         let n_controllers = coordinates
             .iter()
-            .filter(|c| {
-                matches!(
-                    c,
-                    Coordinate::Free(crate::dynamics::Free {
-                        force: Forcing::Controller(_),
-                        ..
-                    })
-                )
-            })
+            .filter(|c| c.controller().is_some())
             .count();
         let mut sys = System {
             p,
@@ -310,14 +302,7 @@ impl<'a> System<'a> {
         let lam = s.solve().map_err(|e| reactions_failed(&at, e))?;
         let g = s.generalized(&lam).force;
         let factors = generated::DRIVE_FACTORS.map(|f| f(self.p, &at.q));
-        for (k, _) in self.controllers() {
-            let Coordinate::Free(crate::dynamics::Free {
-                force: Forcing::Controller(c),
-                ..
-            }) = &self.coordinates[k]
-            else {
-                continue;
-            };
+        for (k, _, c) in self.controllers() {
             let d = crate::dynamics::drive_of(k).expect("checked: a free coordinate has a drive");
             let gk = factors.map_or(0.0, |f| f[d][k]);
             out[k] = g[k] / (gk * c.area);
@@ -333,44 +318,32 @@ impl<'a> System<'a> {
         Ok(out)
     }
 
-    /// The controlled coordinates, with the position of each one's two controller
-    /// states (the error's integral, the lagged pressure).
-    pub fn controllers(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+    /// The controlled coordinates, each with the position of its two controller
+    /// states (the error's integral, the lagged pressure) and its controller.
+    pub fn controllers(&self) -> impl Iterator<Item = (usize, usize, &Controller<'a>)> + '_ {
         let first = self.free_offset + 2 * self.free().count();
         self.coordinates
             .iter()
             .enumerate()
-            .filter(|(_, c)| {
-                matches!(
-                    c,
-                    Coordinate::Free(crate::dynamics::Free {
-                        force: Forcing::Controller(_),
-                        ..
-                    })
-                )
-            })
+            .filter_map(|(k, c)| Some((k, c.controller()?)))
             .enumerate()
-            .map(move |(n, (k, _))| (k, first + 2 * n))
+            .map(move |(n, (k, c))| (k, first + 2 * n, c))
     }
 
     /// The force of each free coordinate's drive at `(t, x)` with coordinates `q`.
     fn drive_forces(&self, t: f64, x: &[f64], q: &Coords) -> [f64; N_COORDS] {
         let mut out = [0.0; N_COORDS];
-        let controllers: Vec<(usize, usize)> = self.controllers().collect();
         for (k, c) in self.coordinates.iter().enumerate() {
-            if let Coordinate::Free(f) = c {
-                out[k] = match &f.force {
-                    Forcing::Law(law) => law(t, q),
-                    Forcing::Controller(ctl) => {
-                        let at = controllers
-                            .iter()
-                            .find(|(j, _)| *j == k)
-                            .expect("a controlled coordinate has states")
-                            .1;
-                        x[at + 1] * ctl.area
-                    }
-                };
+            if let Coordinate::Free(crate::dynamics::Free {
+                force: Forcing::Law(law),
+                ..
+            }) = c
+            {
+                out[k] = law(t, q);
             }
+        }
+        for (k, at, c) in self.controllers() {
+            out[k] = x[at + 1] * c.area;
         }
         out
     }
@@ -509,8 +482,7 @@ impl<'a> System<'a> {
     /// integral at zero and its pressure at the holding pressure.
     pub fn initial(&self) -> Vec<f64> {
         let mut x = self.initial_without_controllers();
-        let controllers: Vec<(usize, usize)> = self.controllers().collect();
-        for (k, at) in controllers {
+        for (k, at, _) in self.controllers() {
             x[at] = 0.0;
             x[at + 1] = self.biases[k];
         }
@@ -622,17 +594,10 @@ impl<'a> System<'a> {
             dx[at] = values[k][1];
             dx[at + 1] = values[k][2];
         }
-        let controllers: Vec<(usize, usize)> = self.controllers().collect();
-        for (k, at) in controllers {
-            if let Coordinate::Free(crate::dynamics::Free {
-                force: Forcing::Controller(c),
-                ..
-            }) = &self.coordinates[k]
-            {
-                dx[at] = c.command.at(t).v - values[k][0];
-                let target = c.pressure(t, values[k], x[at], self.biases[k]);
-                dx[at + 1] = (target - x[at + 1]) / c.lag;
-            }
+        for (k, at, c) in self.controllers() {
+            dx[at] = c.command.at(t).v - values[k][0];
+            let target = c.pressure(t, values[k], x[at], self.biases[k]);
+            dx[at + 1] = (target - x[at + 1]) / c.lag;
         }
     }
 

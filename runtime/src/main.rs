@@ -64,9 +64,6 @@ enum Command {
         /// [default: on].
         #[arg(long, value_enum)]
         contributions: Option<Switch>,
-        /// report.html, as `bentaxis report` writes it [default: off].
-        #[arg(long, value_enum)]
-        report: Option<Switch>,
         /// The drive line's torque on the shaft in N·m, an expression in t and w
         /// (the shaft speed, rad/s): the shaft then moves freely, from --speed-rpm.
         #[arg(long, allow_hyphen_values = true)]
@@ -95,10 +92,11 @@ enum Command {
         #[command(flatten)]
         study: StudyArgs,
     },
-    /// Write one self-contained HTML page of a `simulate` run: its summary, the
-    /// harmonic and contribution tables and the plots.
+    /// Write one self-contained HTML page of a `simulate` run (its summary, the
+    /// harmonic and contribution tables, a transient's energy and the plots) or of a
+    /// `sweep` (every operating point's figures or error, and the plots).
     Report {
-        /// The directory `simulate --out` wrote.
+        /// The directory `simulate --out` or `sweep --out` wrote.
         dir: PathBuf,
         /// Where to write the page; DIR/report.html if omitted.
         #[arg(long)]
@@ -171,6 +169,9 @@ struct StudyArgs {
     /// SVG and PNG plots under DIR/plots [default: on].
     #[arg(long, value_enum)]
     plots: Option<Switch>,
+    /// DIR/report.html, as `bentaxis report` writes it [default: off].
+    #[arg(long, value_enum)]
+    report: Option<Switch>,
     /// The tables' format; summaries are JSON. Parquet needs a build with
     /// `--features parquet` [default: csv].
     #[arg(long, value_enum)]
@@ -188,6 +189,7 @@ impl StudyArgs {
             window: self.window,
             skip_revolutions: self.skip_revolutions,
             plots: self.plots.map(Switch::on),
+            report: self.report.map(Switch::on),
             format: self.format,
             ..flags
         })
@@ -355,7 +357,6 @@ fn run(cli: Cli) -> Result<(), Error> {
             out,
             study,
             contributions,
-            report,
             torque_nm,
             drive_inertia,
             yoke_control,
@@ -365,7 +366,6 @@ fn run(cli: Cli) -> Result<(), Error> {
                     speed_rpm: expression(speed_rpm),
                     yoke_deg: expression(yoke_deg),
                     contributions: contributions.map(Switch::on),
-                    report: report.map(Switch::on),
                     torque_nm: expression(torque_nm),
                     drive_inertia,
                     ..Settings::default()
@@ -460,6 +460,9 @@ fn sweep_command(study: &Study, out: &Path) -> Result<(), Error> {
         serde_json::to_writer_pretty(&mut *w, &serde_json::json!({"points": listing}))?;
         writeln!(w)
     })?;
+    if study.report {
+        write_report(out, None)?;
+    }
     if failed.is_empty() {
         Ok(())
     } else {

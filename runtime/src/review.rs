@@ -1,6 +1,8 @@
 //! `bentaxis report DIR`: one self-contained HTML page of a `simulate` run for a
-//! review: its summary, the harmonic and contribution tables of the case forces, and
-//! the plots inline (the SVGs themselves, so the page needs no other file).
+//! review: its summary, the harmonic and contribution tables of the case forces, a
+//! transient's energy, and the plots inline (the SVGs themselves, so the page needs
+//! no other file). For a `sweep` directory: every operating point's figures, its
+//! errors, and the sweep's plots.
 
 use crate::error::Error;
 use std::fmt::Write as _;
@@ -27,24 +29,48 @@ fn cell(v: &serde_json::Value) -> String {
     }
 }
 
-/// The page for the run in `dir` (a `simulate --out` directory).
+fn json(dir: &Path, name: &str) -> Result<serde_json::Value, Error> {
+    serde_json::from_str(&read(dir, name)?).map_err(|e| Error::Argument {
+        message: format!(
+            "{}: not the {name} bentaxis writes: {e}",
+            dir.join(name).display()
+        ),
+    })
+}
+
+fn head(title: &str) -> String {
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{title}</title>\n\
+         <style>body{{font-family:sans-serif;max-width:1100px;margin:auto}}table{{border-collapse:collapse;margin:1em 0}}\
+         td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}}th{{background:#eee}}svg{{max-width:100%;height:auto}}</style>\n\
+         </head><body>\n<h1>{title}</h1>\n"
+    )
+}
+
+/// An object's scalar entries as a two-column table under a heading.
+fn object_table(page: &mut String, title: &str, value: &serde_json::Value) {
+    if let Some(map) = value.as_object() {
+        let _ = writeln!(page, "<h3>{}</h3>\n<table>", escape(title));
+        for (k, v) in map {
+            if v.is_number() || v.is_boolean() || v.is_string() {
+                let _ = writeln!(page, "<tr><th>{}</th><td>{}</td></tr>", escape(k), cell(v));
+            }
+        }
+        page.push_str("</table>\n");
+    }
+}
+
+/// The page for the run in `dir`: a `simulate --out` directory, or a `sweep --out`
+/// one (with `sweep.json` and no `summary.json`).
 ///
 /// # Errors
-/// A file of the run that is missing or not what `simulate` writes.
+/// A file of the run that is missing or not what `simulate` or `sweep` writes.
 pub fn html(dir: &Path) -> Result<String, Error> {
-    let summary: serde_json::Value =
-        serde_json::from_str(&read(dir, "summary.json")?).map_err(|e| Error::Argument {
-            message: format!(
-                "{}: not a summary.json: {e}",
-                dir.join("summary.json").display()
-            ),
-        })?;
-    let mut page = String::from(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>bentaxis run</title>\n\
-         <style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse;margin:1em 0}\
-         td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}th{background:#eee}svg{max-width:100%;height:auto}</style>\n\
-         </head><body>\n<h1>bentaxis run</h1>\n",
-    );
+    if !dir.join("summary.json").exists() && dir.join("sweep.json").exists() {
+        return sweep_html(dir);
+    }
+    let summary = json(dir, "summary.json")?;
+    let mut page = head("bentaxis run");
     let _ = writeln!(page, "<p>{}</p>", escape(&dir.display().to_string()));
     page.push_str("<h2>Summary</h2>\n<table>\n");
     if let Some(map) = summary.as_object() {
@@ -55,13 +81,8 @@ pub fn html(dir: &Path) -> Result<String, Error> {
         }
     }
     page.push_str("</table>\n");
-    if let Some(pb) = summary["power_balance"].as_object() {
-        page.push_str("<h3>Power balance</h3>\n<table>\n");
-        for (k, v) in pb {
-            let _ = writeln!(page, "<tr><th>{}</th><td>{}</td></tr>", escape(k), cell(v));
-        }
-        page.push_str("</table>\n");
-    }
+    object_table(&mut page, "Power balance", &summary["power_balance"]);
+    object_table(&mut page, "Energy of the transient", &summary["energy"]);
     if let Some(channels) = summary["harmonics"]["channels"].as_object() {
         page.push_str("<h2>Harmonics of the case forces</h2>\n<table>\n<tr><th>channel</th><th>mean</th><th colspan=\"5\">strongest orders: order (Hz) amplitude</th></tr>\n");
         for (name, c) in channels {
@@ -122,6 +143,67 @@ pub fn html(dir: &Path) -> Result<String, Error> {
             page.push_str("</table>\n");
         }
     }
+    plots(&mut page, dir)?;
+    page.push_str("</body></html>\n");
+    Ok(page)
+}
+
+/// A sweep's page: a row per operating point with its figures or its error.
+fn sweep_html(dir: &Path) -> Result<String, Error> {
+    let sweep = json(dir, "sweep.json")?;
+    let mut page = head("bentaxis sweep");
+    let _ = writeln!(page, "<p>{}</p>", escape(&dir.display().to_string()));
+    const KEYS: [&str; 5] = [
+        "mean_flow_lpm",
+        "flow_ripple_pct",
+        "max_cylinder_pressure_pa",
+        "min_cylinder_pressure_pa",
+        "steps",
+    ];
+    page.push_str(
+        "<h2>Operating points</h2>\n<table>\n<tr><th>speed [rpm]</th><th>yoke [deg]</th>",
+    );
+    for k in KEYS {
+        let _ = write!(page, "<th>{}</th>", escape(k));
+    }
+    page.push_str("<th>shaft power [W]</th></tr>\n");
+    for point in sweep["points"].as_array().into_iter().flatten() {
+        let _ = write!(
+            page,
+            "<tr><td>{}</td><td>{}</td>",
+            cell(&point["speed_rpm"]),
+            cell(&point["yoke_deg"])
+        );
+        match point["error"].as_str() {
+            Some(e) => {
+                let _ = write!(
+                    page,
+                    "<td colspan=\"{}\" style=\"text-align:left\">{}</td>",
+                    KEYS.len() + 1,
+                    escape(e)
+                );
+            }
+            None => {
+                for k in KEYS {
+                    let _ = write!(page, "<td>{}</td>", cell(&point["summary"][k]));
+                }
+                let _ = write!(
+                    page,
+                    "<td>{}</td>",
+                    cell(&point["summary"]["power_balance"]["shaft_w"])
+                );
+            }
+        }
+        page.push_str("</tr>\n");
+    }
+    page.push_str("</table>\n");
+    plots(&mut page, dir)?;
+    page.push_str("</body></html>\n");
+    Ok(page)
+}
+
+/// Every SVG under `dir/plots`, inline, in name order.
+fn plots(page: &mut String, dir: &Path) -> Result<(), Error> {
     let plots = dir.join("plots");
     if let Ok(entries) = std::fs::read_dir(&plots) {
         let mut svgs: Vec<_> = entries
@@ -143,6 +225,5 @@ pub fn html(dir: &Path) -> Result<String, Error> {
             page.push_str("\n</figure>\n");
         }
     }
-    page.push_str("</body></html>\n");
-    Ok(page)
+    Ok(())
 }

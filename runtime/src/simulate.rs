@@ -210,7 +210,7 @@ fn describe_state(sys: &System, x: &[f64]) -> String {
         names.push(name.to_string());
         names.push(format!("{name}'"));
     }
-    for (k, _) in sys.controllers() {
+    for (k, _, _) in sys.controllers() {
         let name = generated::COORDS[k].name;
         names.push(format!("{name}_error_integral"));
         names.push(format!("{name}_control_pressure"));

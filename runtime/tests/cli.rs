@@ -694,6 +694,10 @@ fn a_sweep_scenario_runs_as_a_sweep_and_is_refused_as_one_point() {
             .unwrap()
             .contains("yoke_deg = [20.0, 30.0]")
     );
+    ok(&["report", out.to_str().unwrap()]);
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(page.contains("<h2>Operating points</h2>"), "a sweep's page");
+    assert_eq!(page.matches("<tr><td>1500").count(), 2, "a row per point");
     let one = scratch("sweep_as_point");
     refused(
         &["simulate", "--scenario", f, "--out", one.to_str().unwrap()],
@@ -861,10 +865,15 @@ fn the_braking_event_runs_free_and_weighs_its_energy() {
         "--plots",
         "off",
         "--report",
-        "off",
+        "on",
         "--out",
         out.to_str().unwrap(),
     ]);
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        page.contains("<h3>Energy of the transient</h3>"),
+        "the report weighs the energy"
+    );
     let summary = json(&std::fs::read_to_string(out.join("summary.json")).unwrap());
     let e = &summary["energy"];
     let number = |key: &str| {
