@@ -283,6 +283,26 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
             &[a, b, c, d].concat(),
             "family_i_jacobian",
         );
+
+        // The free coordinates' generalized forces and inertia of a member.
+        let scope = generated::GENERALIZED
+            .iter()
+            .find(|s| s.family == Some(0))
+            .expect("the pistons' family has generalized forces");
+        let v = Vars {
+            lam_own: &[0.0; 256],
+            ..v
+        };
+        close(
+            &dag.function("generalized_i", &values),
+            &(scope.force)(&p, &q, &v, i),
+            "generalized_i",
+        );
+        close(
+            &dag.function("generalized_inertia_i", &values),
+            &(scope.inertia)(&p, &q, &v, i),
+            "generalized_inertia_i",
+        );
     }
 }
 
