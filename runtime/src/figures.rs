@@ -30,6 +30,7 @@ pub fn time_history(run: &Run, column: usize, rev: &Revolutions) -> Figure {
         x_label: "time [s]".into(),
         y_label: label(run, column),
         series: vec![Series::new(label(run, column), Mark::Line, points)],
+        log_y: None,
     }
 }
 
@@ -45,6 +46,7 @@ pub fn spectrum(run: &Run, column: usize, lines: &[Harmonic]) -> Figure {
         x_label: "frequency [Hz]".into(),
         y_label: format!("amplitude, {}", label(run, column)),
         series: vec![Series::new("amplitude", Mark::Stem, points)],
+        log_y: None,
     }
 }
 
@@ -67,12 +69,13 @@ pub fn contributions(run: &Run, split: &Contributions, k: usize) -> Figure {
         .collect();
     Figure {
         title: format!(
-            "{}: each source's share of every order",
+            "{}: each source's share of every order (four decades)",
             run.columns[column].name
         ),
         x_label: "shaft order".into(),
         y_label: format!("amplitude, {}", label(run, column)),
         series,
+        log_y: Some(4),
     }
 }
 
@@ -134,6 +137,7 @@ pub fn against_yoke(results: &[PointResult], channel: usize) -> Figure {
         x_label: "yoke angle [deg]".into(),
         y_label: format!("amplitude, {}", sweep_label(results, channel)),
         series,
+        log_y: None,
     }
 }
 
@@ -184,6 +188,7 @@ pub fn campbell(results: &[PointResult], channel: usize, yoke_deg: f64) -> Figur
         x_label: "shaft speed [rpm]".into(),
         y_label: "frequency [Hz]".into(),
         series,
+        log_y: None,
     }
 }
 
@@ -264,6 +269,7 @@ pub fn spectrogram(run: &Run, column: usize, sg: &crate::spectrum::Spectrogram) 
                 height: df,
             },
         }],
+        log_y: None,
     }
 }
 
@@ -283,6 +289,7 @@ pub fn transient(run: &Run) -> Vec<(String, Figure)> {
         x_label: "time [s]".into(),
         y_label: y.into(),
         series: vec![Series::new(name, Mark::Line, points)],
+        log_y: None,
     };
     let rpm = 60.0 / std::f64::consts::TAU;
     out.push((

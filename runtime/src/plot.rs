@@ -7,6 +7,8 @@
 
 use crate::error::Error;
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::{Ranged, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -90,6 +92,9 @@ pub struct Figure {
     pub x_label: String,
     pub y_label: String,
     pub series: Vec<Series>,
+    /// A logarithmic y axis over this many decades below the largest value, for
+    /// lines whose sizes differ by orders (the sources' shares); linear if `None`.
+    pub log_y: Option<u32>,
 }
 
 /// The range a set of values spans, padded, and never empty.
@@ -125,19 +130,52 @@ impl Figure {
                 .flat_map(|s| s.points.iter().map(|p| p.0)),
             false,
         );
-        let ys = span(
-            self.series
-                .iter()
-                .flat_map(|s| s.points.iter().map(|p| p.1)),
-            stems,
-        );
-        let mut chart = ChartBuilder::on(root)
+        let mut builder = ChartBuilder::on(root);
+        builder
             .caption(&self.title, (FONT, 26))
             .margin(20)
             .x_label_area_size(55)
-            .y_label_area_size(90)
-            .build_cartesian_2d(xs.0..xs.1, ys.0..ys.1)
-            .map_err(err)?;
+            .y_label_area_size(90);
+        if let Some(decades) = self.log_y {
+            // The largest value and `decades` below it; stems rise from the floor.
+            let top = self
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.1.abs()))
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .fold(0.0_f64, f64::max);
+            let top = if top > 0.0 { top * 1.5 } else { 1.0 };
+            let floor = top * 10f64.powi(-(decades as i32));
+            let chart = builder
+                .build_cartesian_2d(xs.0..xs.1, (floor..top).log_scale())
+                .map_err(err)?;
+            self.draw_in(chart, floor)
+        } else {
+            let ys = span(
+                self.series
+                    .iter()
+                    .flat_map(|s| s.points.iter().map(|p| p.1)),
+                stems,
+            );
+            let chart = builder
+                .build_cartesian_2d(xs.0..xs.1, ys.0..ys.1)
+                .map_err(err)?;
+            self.draw_in(chart, 0.0)
+        }?;
+        root.present().map_err(err)
+    }
+
+    /// Draws the series on a chart whose y axis is linear or logarithmic; stems
+    /// rise from `base`.
+    fn draw_in<'a, DB: DrawingBackend + 'a, Y>(
+        &self,
+        mut chart: ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Y>>,
+        base: f64,
+    ) -> Result<(), String>
+    where
+        Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         chart
             .configure_mesh()
             .x_desc(&self.x_label)
@@ -146,24 +184,35 @@ impl Figure {
             .axis_desc_style((FONT, 18))
             .draw()
             .map_err(err)?;
+        let visible = |y: f64| {
+            if self.log_y.is_some() {
+                y.abs().max(base)
+            } else {
+                y
+            }
+        };
         for (k, s) in self.series.iter().enumerate() {
             let color = Palette99::pick(k).to_rgba();
             let style = ShapeStyle::from(color).stroke_width(2);
             let legend = match s.mark {
                 Mark::Line => chart
-                    .draw_series(LineSeries::new(s.points.iter().map(|p| (p.0, p.1)), style))
+                    .draw_series(LineSeries::new(
+                        s.points.iter().map(|p| (p.0, visible(p.1))),
+                        style,
+                    ))
                     .map_err(err)?,
                 Mark::Stem => chart
                     .draw_series(s.points.iter().map(|p| {
-                        PathElement::new(vec![(p.0, 0.0), (p.0, p.1)], style.stroke_width(4))
+                        PathElement::new(
+                            vec![(p.0, base), (p.0, visible(p.1))],
+                            style.stroke_width(4),
+                        )
                     }))
                     .map_err(err)?,
                 Mark::Bubble => chart
-                    .draw_series(
-                        s.points
-                            .iter()
-                            .map(|p| Circle::new((p.0, p.1), p.2.max(1.0) as i32, style.filled())),
-                    )
+                    .draw_series(s.points.iter().map(|p| {
+                        Circle::new((p.0, visible(p.1)), p.2.max(1.0) as i32, style.filled())
+                    }))
                     .map_err(err)?,
                 Mark::Cell { width, height } => chart
                     .draw_series(s.points.iter().map(|p| {
@@ -193,7 +242,7 @@ impl Figure {
                 .draw()
                 .map_err(err)?;
         }
-        root.present().map_err(err)
+        Ok(())
     }
 
     /// The figure as an SVG document.

@@ -63,7 +63,22 @@ fn a_runs_figures_render() {
     check(&figures::spectrum(&run, c, &table[c]));
     let split = Contributions::of(&run, &a, harmonics.as_ref()).unwrap();
     let k = split.columns.iter().position(|&x| x == c).unwrap();
-    check(&figures::contributions(&run, &split, k));
+    let sources = figures::contributions(&run, &split, k);
+    assert_eq!(sources.log_y, Some(4), "the sources' shares on a log axis");
+    check(&sources);
+    // A transient's figures: the motion through the run and a spectrogram.
+    for (_, f) in figures::transient(&run) {
+        check(&f);
+    }
+    let sgs = bentaxis::summary::spectrograms(&run);
+    let (column, sg) = sgs.iter().find(|(x, _)| *x == c).unwrap();
+    assert!(!sg.time.is_empty(), "the run is longer than a segment");
+    let map = figures::spectrogram(&run, *column, sg);
+    check(&map);
+    assert!(
+        map.svg().unwrap().matches("<rect").count() > sg.time.len() * 10,
+        "a cell per segment and bin"
+    );
 }
 
 #[test]
