@@ -125,12 +125,17 @@ pub fn accelerations(
         (true, None) => s.solve()?,
     };
     let mut change = f64::INFINITY;
+    // The inertia depends on the positions alone: one evaluation serves every iterate.
+    let inertia = s.generalized_inertia(&lam);
     for _ in 0..ACCELERATION_ITERATIONS {
         let snap = Snapshot {
             q: Coords::from_values(&values),
             ..s.clone()
         };
-        let g = snap.generalized(&lam);
+        let g = Generalized {
+            force: snap.generalized_force(&lam),
+            inertia,
+        };
         let factors = DRIVE_FACTORS.map(|f| f(snap.p, &snap.q));
         let mut a = [[0.0; N_COORDS]; N_COORDS];
         let mut b = [0.0; N_COORDS];
@@ -251,33 +256,22 @@ pub struct Generalized {
 }
 
 impl Snapshot<'_> {
-    /// The generalized forces and inertia, with the friction and the non-ideal
-    /// components ([`generated::NON_IDEAL`]) that `lam` holds.
-    pub fn generalized(&self, lam: &Solved) -> Generalized {
-        let mut out = Generalized {
-            force: [0.0; N_COORDS],
-            inertia: [[0.0; N_COORDS]; N_COORDS],
-        };
-        let mut add = |f: [f64; N_COORDS], m: &[f64]| {
-            for k in 0..N_COORDS {
-                out.force[k] += f[k];
-                for l in 0..N_COORDS {
-                    out.inertia[k][l] += m[k * N_COORDS + l];
-                }
-            }
-        };
+    /// Calls `f` with every scope of [`GENERALIZED`], its variables (the reaction
+    /// slices of `lam`) and its member index.
+    fn each_scope(
+        &self,
+        lam: &Solved,
+        mut f: impl FnMut(&generated::GeneralizedScope, &Vars, usize),
+    ) {
         for scope in &GENERALIZED {
             match scope.family {
-                Some(f) => {
-                    for m in self.members.iter().filter(|m| m.family == f) {
+                Some(fam) => {
+                    for m in self.members.iter().filter(|m| m.family == fam) {
                         let v = Vars {
-                            lam_own: lam.slice(Some(f), m.index),
+                            lam_own: lam.slice(Some(fam), m.index),
                             ..self.member_vars(m)
                         };
-                        add(
-                            (scope.force)(self.p, &self.q, &v, m.index),
-                            &(scope.inertia)(self.p, &self.q, &v, m.index),
-                        );
+                        f(scope, &v, m.index);
                     }
                 }
                 None => {
@@ -289,13 +283,43 @@ impl Snapshot<'_> {
                         lam_sums: &lam.sums,
                         ..Vars::EMPTY
                     };
-                    add(
-                        (scope.force)(self.p, &self.q, &v, 0),
-                        &(scope.inertia)(self.p, &self.q, &v, 0),
-                    );
+                    f(scope, &v, 0);
                 }
             }
         }
+    }
+
+    /// The generalized forces and inertia, with the friction and the non-ideal
+    /// components ([`generated::NON_IDEAL`]) that `lam` holds.
+    pub fn generalized(&self, lam: &Solved) -> Generalized {
+        Generalized {
+            force: self.generalized_force(lam),
+            inertia: self.generalized_inertia(lam),
+        }
+    }
+
+    /// The generalized inertia alone.
+    pub fn generalized_inertia(&self, lam: &Solved) -> [[f64; N_COORDS]; N_COORDS] {
+        let mut out = [[0.0; N_COORDS]; N_COORDS];
+        self.each_scope(lam, |scope, v, i| {
+            let m = (scope.inertia)(self.p, &self.q, v, i);
+            for (k, row) in out.iter_mut().enumerate() {
+                for (l, x) in row.iter_mut().enumerate() {
+                    *x += m[k * N_COORDS + l];
+                }
+            }
+        });
+        out
+    }
+
+    /// The generalized forces alone: the inertia does not change with the reactions.
+    pub fn generalized_force(&self, lam: &Solved) -> [f64; N_COORDS] {
+        let mut out = [0.0; N_COORDS];
+        self.each_scope(lam, |scope, v, i| {
+            for (o, g) in out.iter_mut().zip((scope.force)(self.p, &self.q, v, i)) {
+                *o += g;
+            }
+        });
         out
     }
 

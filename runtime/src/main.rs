@@ -242,6 +242,7 @@ fn prepare(out: &Path, study: &Study, command: &str) -> Result<(), Error> {
 fn simulate_command(study: &Study, out: &Path) -> Result<(), Error> {
     study.format.available()?;
     let drives = study.drives()?;
+    let torque = study.torque()?;
     let p = study.pump()?;
     let (duration, rate, opts, analysis) =
         (study.duration, study.rate, &study.options, &study.analysis);
@@ -256,7 +257,6 @@ fn simulate_command(study: &Study, out: &Path) -> Result<(), Error> {
     );
     let externs = hydraulics::Externs::for_model(&p)?;
     let progress = |f: f64| bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
-    let torque = study.torque()?;
     let run = if study.is_free() {
         let coordinates = study.coordinates(&p, &drives, torque.as_ref())?;
         simulate::simulate_coordinates(&p, coordinates, duration, rate, opts, externs, &progress)

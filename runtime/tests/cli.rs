@@ -951,6 +951,26 @@ fn a_diverging_controller_is_reported_with_the_time_and_the_state() {
         &["kinematics", "--scenario", file.to_str().unwrap()],
         &["kinematics samples prescribed motion"],
     );
+    let bad_law = scratch("bad_torque_law");
+    refused(
+        &[
+            "simulate",
+            "--speed-rpm",
+            "1500",
+            "--yoke-deg",
+            "20",
+            "--torque-nm",
+            "5*rpm",
+            "--duration",
+            "0.01",
+            "--rate",
+            "1000",
+            "--out",
+            bad_law.to_str().unwrap(),
+        ],
+        &["unknown name `rpm`", "`w` (the shaft speed, rad/s)"],
+    );
+    assert!(!bad_law.exists(), "a refused study writes nothing");
     let no_torque = scratch("inertia_without_torque");
     refused(
         &[
