@@ -22,7 +22,7 @@ enum Mode {
 fn case(mode: Mode, friction: bool) -> Stats {
     let p = reference();
     let (speed, yoke) = (Drive::constant(1500.0, RPM), Drive::constant(30.0, DEG));
-    let torque = Law::parse("0", "torque", 1.0).expect("a constant law");
+    let torque = Law::constant(0.0, 1.0);
     let shaft = || {
         Coordinate::Free(Free {
             force: Forcing::Law(Box::new(|t, q| torque.at(t, q.phi[1]))),

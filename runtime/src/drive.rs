@@ -210,6 +210,14 @@ impl Law {
         Ok(Law { expr, scale })
     }
 
+    /// A constant, times `scale`.
+    pub fn constant(value: f64, scale: f64) -> Law {
+        Law {
+            expr: Drive::constant(value, 1.0).expr,
+            scale,
+        }
+    }
+
     /// The value at time `t` and shaft speed `w`.
     pub fn at(&self, t: f64, w: f64) -> f64 {
         self.scale

@@ -742,7 +742,7 @@ impl Study {
         self.torque_nm
             .as_ref()
             .map(|g| match &g.setting {
-                Setting::Number(v) => Law::parse(&format!("{v:?}"), "--torque-nm", 1.0),
+                Setting::Number(v) => Ok(Law::constant(*v, 1.0)),
                 Setting::Expr(text) => Law::parse(text, "--torque-nm", 1.0),
                 Setting::List(_) => Err(Error::Argument {
                     message: "the drive line's torque is one expression, not a list".into(),
