@@ -44,6 +44,7 @@ fn case(mode: Mode, friction: bool) -> Stats {
                     kd: c.kd,
                     lag: c.lag,
                     area: p.ARAM,
+                    p_max: p.PmaxH,
                 }),
                 inertia: 0.0,
                 start: [30.0 * DEG, 0.0],

@@ -64,14 +64,27 @@ pub struct Controller<'a> {
     pub lag: f64,
     /// The area the pressure acts on, m².
     pub area: f64,
+    /// The supply pressure, the most the valve can command (its least is the tank's,
+    /// 0), Pa.
+    pub p_max: f64,
 }
 
 impl Controller<'_> {
-    /// The commanded pressure at `t` with the coordinate at `(q, q̇)`, the error's
-    /// integral `integral`, from `bias` (the pressure that holds the start).
-    pub fn pressure(&self, t: f64, q: [f64; 3], integral: f64, bias: f64) -> f64 {
+    /// The pressure the valve is commanded at `t` with the coordinate at `(q, q̇)`
+    /// and the error's integral `integral`, from `bias` (the pressure that holds the
+    /// start), within the valve's range; and the error's rate of integration, zero
+    /// while the command is held at a limit the error pushes it beyond (so that the
+    /// integral does not wind up).
+    pub fn command(&self, t: f64, q: [f64; 3], integral: f64, bias: f64) -> (f64, f64) {
         let c = self.command.at(t);
-        bias + self.kp * (c.v - q[0]) + self.ki * integral + self.kd * (c.d1 - q[1])
+        let error = c.v - q[0];
+        let wanted = bias + self.kp * error + self.ki * integral + self.kd * (c.d1 - q[1]);
+        let held = (wanted > self.p_max && error * self.ki > 0.0)
+            || (wanted < 0.0 && error * self.ki < 0.0);
+        (
+            wanted.clamp(0.0, self.p_max),
+            if held { 0.0 } else { error },
+        )
     }
 }
 
@@ -100,11 +113,12 @@ pub fn drive_of(coord: usize) -> Option<usize> {
 }
 
 /// Every free coordinate's acceleration at the snapshot (whose free accelerations
-/// are a first guess), under its drive's force `forces[k]`, and the reactions there. The generalized forces are linear in
-/// the accelerations for given friction and reactions of the moving constraints
-/// ([`generated::NON_IDEAL`]), so each iterate solves for the accelerations exactly
-/// and a reaction solve updates those; without friction and moving constraints one
-/// iterate is exact. A prescribed coordinate's drive force is solved alongside.
+/// are a first guess), under its drive's force `forces[k]`, and the reactions there.
+/// The generalized forces are linear in the accelerations for given friction and
+/// reactions of the moving constraints ([`generated::NON_IDEAL`]), so each iterate
+/// solves for the accelerations exactly and a reaction solve updates those; without
+/// friction and moving constraints one iterate is exact. A prescribed coordinate's
+/// drive force is solved alongside.
 ///
 /// # Errors
 /// A reaction block's pivot vanishes, the equations of motion are singular, or the

@@ -595,8 +595,8 @@ impl<'a> System<'a> {
             dx[at + 1] = values[k][2];
         }
         for (k, at, c) in self.controllers() {
-            dx[at] = c.command.at(t).v - values[k][0];
-            let target = c.pressure(t, values[k], x[at], self.biases[k]);
+            let (target, error) = c.command(t, values[k], x[at], self.biases[k]);
+            dx[at] = error;
             dx[at + 1] = (target - x[at + 1]) / c.lag;
         }
     }

@@ -12,6 +12,7 @@
 //!
 //! [control]                           # makes the yoke free, held by its controller
 //! kp = 2.0e8                          # (kp, ki, kd, lag: the reference gains if omitted)
+//! p_max = "35 MPa"                    # the valve's supply (the HPA's PmaxH if omitted)
 //!
 //! [sampling]
 //! duration = "0.24 s"                 # seconds, or a quantity with a unit
@@ -107,6 +108,9 @@ pub struct Control {
     pub kd: f64,
     /// The valve's time constant, s.
     pub lag: f64,
+    /// The valve's supply pressure, Pa; the HPA's highest working pressure (`PmaxH`)
+    /// if `None`.
+    pub p_max: Option<f64>,
 }
 
 impl Control {
@@ -119,6 +123,7 @@ impl Control {
             ki: 7.5e9,
             kd: 1.9e6,
             lag: 2e-3,
+            p_max: None,
         }
     }
 }
@@ -326,7 +331,7 @@ impl Reader<'_> {
                 self.push(d);
             }
         }
-        let control = ["kp", "ki", "kd", "lag"];
+        let control = ["kp", "ki", "kd", "lag", "p_max"];
         if let Some(t) = self.section(doc, "control", &control) {
             let r = Control::reference();
             let kp = self.gain(t, "kp", r.kp);
@@ -336,8 +341,19 @@ impl Reader<'_> {
                 None => Some(r.lag),
                 Some(_) => self.quantity(t, "control", "lag", Dim::TIME, 0.0, true),
             };
-            if let (Some(kp), Some(ki), Some(kd), Some(lag)) = (kp, ki, kd, lag) {
-                s.control = Some(Control { kp, ki, kd, lag });
+            let pressure = Dim::MASS / (Dim::LENGTH * Dim::TIME.powi(2));
+            let p_max = self.quantity(t, "control", "p_max", pressure, 0.0, true);
+            let given = self.entry(t, "p_max").is_some();
+            if let (Some(kp), Some(ki), Some(kd), Some(lag)) = (kp, ki, kd, lag)
+                && (p_max.is_some() || !given)
+            {
+                s.control = Some(Control {
+                    kp,
+                    ki,
+                    kd,
+                    lag,
+                    p_max,
+                });
             }
         }
         if let Some(t) = self.section(doc, "sampling", &["duration", "rate"]) {
@@ -795,6 +811,7 @@ impl Study {
                         kd: c.kd,
                         lag: c.lag,
                         area,
+                        p_max: c.p_max.unwrap_or(p.PmaxH),
                     }),
                     inertia: 0.0,
                     start: [start.v, start.d1],
@@ -865,12 +882,17 @@ impl Study {
         if let Some(c) = &self.control {
             doc.insert(
                 "control".into(),
-                table(vec![
-                    ("kp", Value::Float(c.kp)),
-                    ("ki", Value::Float(c.ki)),
-                    ("kd", Value::Float(c.kd)),
-                    ("lag", Value::Float(c.lag)),
-                ]),
+                table(
+                    vec![
+                        ("kp", Value::Float(c.kp)),
+                        ("ki", Value::Float(c.ki)),
+                        ("kd", Value::Float(c.kd)),
+                        ("lag", Value::Float(c.lag)),
+                    ]
+                    .into_iter()
+                    .chain(c.p_max.map(|x| ("p_max", Value::Float(x))))
+                    .collect(),
+                ),
             );
         }
         doc.insert(

@@ -127,11 +127,13 @@ fn reference_controller<'a>(command: &'a Drive, p: &Params) -> Controller<'a> {
         kd: 1.9e6,
         lag: 2e-3,
         area: p.ARAM,
+        p_max: p.PmaxH,
     }
 }
 
-#[test]
-fn a_yoke_step_settles_without_sustained_oscillation() {
+/// A 20° → 25° step of the yoke's command at 0.1 s, the shaft at 1500 rpm, the
+/// controller's supply at `p_max`: the yoke angle (deg) at 2 kHz and the ram pressure.
+fn yoke_step(p_max: f64) -> (Vec<f64>, Vec<f64>, Run) {
     let p = reference();
     let speed = Drive::constant(1500.0, RPM);
     let command = Drive::parse("if t < 0.1 then 20 else 25", "command", DEG).unwrap();
@@ -139,34 +141,70 @@ fn a_yoke_step_settles_without_sustained_oscillation() {
         friction: false,
         ..Options::default()
     };
-    let rate = 2000.0;
     let run = run(
         &p,
         vec![
             Coordinate::Rate(&speed),
             Coordinate::Free(Free {
-                force: Forcing::Controller(reference_controller(&command, &p)),
+                force: Forcing::Controller(Controller {
+                    p_max,
+                    ..reference_controller(&command, &p)
+                }),
                 inertia: 0.0,
                 start: [20.0 * DEG, 0.0],
             }),
         ],
         0.3,
-        rate,
+        2000.0,
         &opts,
     );
-    let theta: Vec<f64> = run.coords.iter().map(|q| q.theta[0] / DEG).collect();
+    let theta = run.coords.iter().map(|q| q.theta[0] / DEG).collect();
+    let pressure = Recorded::of(&run, "p_ram", 1.0).values;
+    (theta, pressure, run)
+}
+
+/// How a step went: the angle before it, the peak after it, when it last was
+/// more than 0.05° from 25°, and the span and mean of its last 50 ms.
+struct Step {
+    before: f64,
+    peak: f64,
+    settle: f64,
+    lo: f64,
+    hi: f64,
+    mean: f64,
+}
+
+fn step_figures(theta: &[f64]) -> Step {
+    let rate = 2000.0;
     let after = &theta[(0.1 * rate) as usize..];
-    let peak = after.iter().copied().fold(f64::MIN, f64::max);
     let tail = &theta[(0.25 * rate) as usize..];
     let (lo, hi) = tail
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
-    let mean = tail.iter().sum::<f64>() / tail.len() as f64;
-    let settle = (0..after.len())
-        .rev()
-        .find(|&k| (after[k] - 25.0).abs() > 0.05)
-        .map_or(0.0, |k| (k + 1) as f64 / rate);
-    let before = theta[(0.099 * rate) as usize];
+    Step {
+        before: theta[(0.099 * rate) as usize],
+        peak: after.iter().copied().fold(f64::MIN, f64::max),
+        settle: (0..after.len())
+            .rev()
+            .find(|&k| (after[k] - 25.0).abs() > 0.05)
+            .map_or(0.0, |k| (k + 1) as f64 / rate),
+        lo,
+        hi,
+        mean: tail.iter().sum::<f64>() / tail.len() as f64,
+    }
+}
+
+#[test]
+fn a_yoke_step_settles_without_sustained_oscillation() {
+    let (theta, _, run) = yoke_step(reference().PmaxH);
+    let Step {
+        before,
+        peak,
+        settle,
+        lo,
+        hi,
+        mean,
+    } = step_figures(&theta);
     eprintln!(
         "step 20° → 25° at 0.1 s: {before:.4}° before, peak {peak:.4}°, within 0.05° of 25° after {:.1} ms, last 50 ms {lo:.4}° to {hi:.4}° (mean {mean:.4}°); {:?}",
         settle * 1e3,
@@ -189,6 +227,31 @@ fn a_yoke_step_settles_without_sustained_oscillation() {
         hi - lo < 0.05 && (mean - 25.0).abs() < 0.01,
         "the last 50 ms span {lo}° to {hi}°, mean {mean}°"
     );
+}
+
+/// With a supply just above what holds 25° (about 8.4 MPa) the valve saturates
+/// through the step: the pressure never passes the supply, and with the integral
+/// held while it does, the yoke arrives with a quarter of the unsaturated
+/// overshoot (0.28° against 0.92°) and settles as fast.
+#[test]
+fn a_saturated_valve_does_not_wind_up() {
+    let supply = 9.0e6;
+    let (theta, pressure, _) = yoke_step(supply);
+    let Step {
+        peak, settle, mean, ..
+    } = step_figures(&theta);
+    let highest = pressure.iter().copied().fold(f64::MIN, f64::max);
+    eprintln!(
+        "supply {supply:e} Pa: highest ram pressure {highest:.4e} Pa, peak {peak:.4}°, within 0.05° of 25° after {:.1} ms, mean of the last 50 ms {mean:.4}°",
+        settle * 1e3
+    );
+    assert!(highest <= supply * (1.0 + 1e-6), "the ram saw {highest} Pa");
+    assert!(peak < 25.5, "overshoot: {peak}°");
+    assert!(
+        settle < 0.1,
+        "still outside 0.05° of the command {settle} s after the step"
+    );
+    assert!((mean - 25.0).abs() < 0.01, "the yoke ends at {mean}°");
 }
 
 /// A free shaft with the ports closed (a discharge coefficient of 1e-12, a leakage
