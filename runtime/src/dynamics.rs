@@ -139,8 +139,10 @@ pub fn accelerations(
         (true, None) => s.solve()?,
     };
     let mut change = f64::INFINITY;
-    // The inertia depends on the positions alone: one evaluation serves every iterate.
+    // The inertia and the drives' partial velocities depend on the positions alone:
+    // one evaluation serves every iterate.
     let inertia = s.generalized_inertia(&lam);
+    let factors = DRIVE_FACTORS.map(|f| f(s.p, &s.q));
     for _ in 0..ACCELERATION_ITERATIONS {
         let snap = Snapshot {
             q: Coords::from_values(&values),
@@ -150,7 +152,6 @@ pub fn accelerations(
             force: snap.generalized_force(&lam),
             inertia,
         };
-        let factors = DRIVE_FACTORS.map(|f| f(snap.p, &snap.q));
         let mut a = [[0.0; N_COORDS]; N_COORDS];
         let mut b = [0.0; N_COORDS];
         for (k, bk) in b.iter_mut().enumerate() {

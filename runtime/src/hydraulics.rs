@@ -295,9 +295,8 @@ impl<'a> System<'a> {
             return Ok(out);
         }
         let x = self.initial_without_controllers();
-        let mut at = self.at_full(0.0, &x);
+        let at = self.at_full(0.0, &x);
         let sums = self.sums(&at, &x, |_, _| {});
-        at.q = self.coords(0.0, &x);
         let s = self.snapshot(&at, &x, &sums)?;
         let lam = s.solve().map_err(|e| reactions_failed(&at, e))?;
         let g = s.generalized(&lam).force;
@@ -491,8 +490,7 @@ impl<'a> System<'a> {
 
     fn initial_without_controllers(&self) -> Vec<f64> {
         let mut x = vec![0.0; self.len];
-        let free: Vec<(usize, usize)> = self.free().collect();
-        for (k, at) in free {
+        for (k, at) in self.free() {
             if let Coordinate::Free(f) = &self.coordinates[k] {
                 x[at] = f.start[0];
                 x[at + 1] = f.start[1];
@@ -589,8 +587,7 @@ impl<'a> System<'a> {
             }
         };
         let values = q.values();
-        let free: Vec<(usize, usize)> = self.free().collect();
-        for (k, at) in free {
+        for (k, at) in self.free() {
             dx[at] = values[k][1];
             dx[at + 1] = values[k][2];
         }
@@ -867,7 +864,7 @@ impl<'a> System<'a> {
                 );
             }
         }
-        let inertia = snapshot.generalized(&lam).inertia;
+        let inertia = snapshot.generalized_inertia(&lam);
         let values = q.values();
         let mut kinetic = 0.0;
         for (k, row) in inertia.iter().enumerate() {

@@ -258,7 +258,7 @@ fn simulate_command(study: &Study, out: &Path) -> Result<(), Error> {
     let externs = hydraulics::Externs::for_model(&p)?;
     let progress = |f: f64| bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
     let run = if study.is_free() {
-        let coordinates = study.coordinates(&p, &drives, torque.as_ref())?;
+        let coordinates = study.coordinates(&p, &drives, torque.as_ref());
         simulate::simulate_coordinates(&p, coordinates, duration, rate, opts, externs, &progress)
     } else {
         simulate::simulate(&p, &drives, duration, rate, opts, externs, &progress)

@@ -291,6 +291,15 @@ const SECTIONS: &[&str] = &[
     "pump",
 ];
 
+/// What an expression-valued key takes.
+#[derive(Clone, Copy)]
+enum Takes {
+    /// A drive expression in t, in a unit `scale` converts to SI, or a sweep's list.
+    Drive(f64),
+    /// A drive law in t and w.
+    Law,
+}
+
 /// Walks a scenario document, collecting every error instead of stopping at the first.
 struct Reader<'s> {
     source: &'s Source,
@@ -315,9 +324,9 @@ impl Reader<'_> {
         }
         let drive = ["speed_rpm", "yoke_deg", "torque_nm", "inertia"];
         if let Some(t) = self.section(doc, "drive", &drive) {
-            s.speed_rpm = self.drive(t, "drive", "speed_rpm", RPM);
-            s.yoke_deg = self.drive(t, "drive", "yoke_deg", DEG);
-            s.torque_nm = self.law(t, "drive", "torque_nm");
+            s.speed_rpm = self.setting(t, "drive", "speed_rpm", Takes::Drive(RPM));
+            s.yoke_deg = self.setting(t, "drive", "yoke_deg", Takes::Drive(DEG));
+            s.torque_nm = self.setting(t, "drive", "torque_nm", Takes::Law);
             let inertia = Dim::MASS * Dim::LENGTH.powi(2);
             s.drive_inertia = self.quantity(t, "drive", "inertia", inertia, 0.0, false);
             if let (Some(_), None) = (self.entry(t, "inertia"), self.entry(t, "torque_nm")) {
@@ -636,47 +645,32 @@ impl Reader<'_> {
         }
     }
 
-    /// A drive law: a number, or an expression in t and w (the shaft speed).
-    fn law(&mut self, t: &DeTable<'_>, section: &str, key: &str) -> Option<Given> {
+    /// A setting that takes an expression: a number, an expression (checked here,
+    /// its errors at their place in the file) or, for a drive, a list of numbers.
+    fn setting(
+        &mut self,
+        t: &DeTable<'_>,
+        section: &str,
+        key: &str,
+        takes: Takes,
+    ) -> Option<Given> {
         let (_, v) = self.entry(t, key)?;
         let name = format!("{section}.{key}");
         let span = span_of(v);
         let setting = match v.get_ref() {
             DeValue::Integer(_) | DeValue::Float(_) => Setting::Number(self.number(v, &name)?),
             DeValue::String(s) => {
-                if let Err(d) = Law::checked(s, 1.0) {
+                let checked = match takes {
+                    Takes::Drive(scale) => Drive::checked(s, scale).map(drop),
+                    Takes::Law => Law::checked(s, 1.0).map(drop),
+                };
+                if let Err(d) = checked {
                     self.bad_expression(d, s, span, &name);
                     return None;
                 }
                 Setting::Expr(s.to_string())
             }
-            _ => {
-                self.wrong(v, &name, "a number or an expression in t and w");
-                return None;
-            }
-        };
-        Some(Given {
-            setting,
-            at: Some(format!("`{name}` at {}", self.source.location(span))),
-        })
-    }
-
-    /// A speed or a yoke angle: a number, an expression in t (checked here, its
-    /// errors at their place in the file) or a list of numbers.
-    fn drive(&mut self, t: &DeTable<'_>, section: &str, key: &str, scale: f64) -> Option<Given> {
-        let (_, v) = self.entry(t, key)?;
-        let name = format!("{section}.{key}");
-        let span = span_of(v);
-        let setting = match v.get_ref() {
-            DeValue::Integer(_) | DeValue::Float(_) => Setting::Number(self.number(v, &name)?),
-            DeValue::String(s) => {
-                if let Err(d) = Drive::checked(s, scale) {
-                    self.bad_expression(d, s, span, &name);
-                    return None;
-                }
-                Setting::Expr(s.to_string())
-            }
-            DeValue::Array(items) => {
+            DeValue::Array(items) if matches!(takes, Takes::Drive(_)) => {
                 let values: Option<Vec<f64>> =
                     items.iter().map(|x| self.number(x, &name)).collect();
                 let values = values?;
@@ -689,11 +683,11 @@ impl Reader<'_> {
                 Setting::List(values)
             }
             _ => {
-                self.wrong(
-                    v,
-                    &name,
-                    "a number, an expression in t or a list of numbers",
-                );
+                let wanted = match takes {
+                    Takes::Drive(_) => "a number, an expression in t or a list of numbers",
+                    Takes::Law => "a number or an expression in t and w",
+                };
+                self.wrong(v, &name, wanted);
                 return None;
             }
         };
@@ -775,16 +769,14 @@ impl Study {
 
     /// Each coordinate's motion: the shaft free under `torque` (from the drives'
     /// speed at t = 0) or at the drives' speed; the yoke free under its controller
-    /// (commanded by the drives' yoke angle) or at that angle.
-    ///
-    /// # Errors
-    /// A controlled yoke in a model without the ram's area `ARAM`.
+    /// (commanded by the drives' yoke angle, acting on the ram's area) or at that
+    /// angle.
     pub fn coordinates<'a>(
         &self,
         p: &generated::Params,
         drives: &'a Drives,
         torque: Option<&'a Law>,
-    ) -> Result<Vec<Coordinate<'a>>, Error> {
+    ) -> Vec<Coordinate<'a>> {
         let shaft = match torque {
             Some(law) => Coordinate::Free(Free {
                 force: Forcing::Law(Box::new(move |t, q| law.at(t, q.phi[1]))),
@@ -795,13 +787,6 @@ impl Study {
         };
         let yoke = match &self.control {
             Some(c) => {
-                let area = generated::PARAMS
-                    .iter()
-                    .position(|x| x.name == "ARAM")
-                    .map(|k| p.values()[k])
-                    .ok_or_else(|| Error::Argument {
-                        message: "the yoke's controller acts through the ram's area, but the model has no parameter `ARAM`".into(),
-                    })?;
                 let start = drives.yoke.at(0.0);
                 Coordinate::Free(Free {
                     force: Forcing::Controller(Controller {
@@ -810,7 +795,7 @@ impl Study {
                         ki: c.ki,
                         kd: c.kd,
                         lag: c.lag,
-                        area,
+                        area: p.ARAM,
                         p_max: c.p_max.unwrap_or(p.PmaxH),
                     }),
                     inertia: 0.0,
@@ -819,7 +804,7 @@ impl Study {
             }
             None => Coordinate::Position(&drives.yoke),
         };
-        Ok(vec![shaft, yoke])
+        vec![shaft, yoke]
     }
 
     /// The operating points of a sweep: every combination, speeds outermost.

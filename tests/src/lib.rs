@@ -20,6 +20,25 @@ pub fn reference() -> Params {
     bentaxis::params::reference()
 }
 
+/// Holds `rendered` (the diagnostics of corpus file `name`) to the `.stderr` file at
+/// `expected`, or with `BLESS` set writes it there.
+pub fn check_expected(name: &str, rendered: &str, expected: &std::path::Path) {
+    if std::env::var_os("BLESS").is_some() {
+        std::fs::write(expected, rendered).unwrap();
+        return;
+    }
+    let want = std::fs::read_to_string(expected).unwrap_or_else(|_| {
+        panic!(
+            "{} is missing; run with BLESS=1 to create it. The output is:\n{rendered}",
+            expected.display()
+        )
+    });
+    assert!(
+        rendered == want,
+        "{name}: the diagnostics changed.\n--- expected\n{want}\n--- got\n{rendered}\nrun with BLESS=1 to accept"
+    );
+}
+
 /// The motion of body `name` (member `i` of its family, if it has one).
 pub fn motion(p: &Params, name: &str, q: &Coords, i: usize) -> BodyMotion {
     let info = BODIES

@@ -3,7 +3,7 @@
 //! the `.stderr` file beside it. `BLESS=1 cargo test -p bentaxis-tests --test corpus`
 //! rewrites the `.stderr` files.
 
-use bentaxis_tests::root;
+use bentaxis_tests::{check_expected, root};
 use model_dsl::{Source, parser::parse, printer::print_file};
 
 fn source(kind: &str, name: &str) -> Source {
@@ -40,24 +40,11 @@ fn check_fail(name: &str) {
         Ok(_) => panic!("{name} should fail"),
         Err(e) => e.to_string(),
     };
-    let expected_path = root().join(format!(
+    let expected = root().join(format!(
         "tests/corpus/fail/{}",
         name.replace(".bax", ".stderr")
     ));
-    if std::env::var_os("BLESS").is_some() {
-        std::fs::write(&expected_path, &rendered).unwrap();
-        return;
-    }
-    let expected = std::fs::read_to_string(&expected_path).unwrap_or_else(|_| {
-        panic!(
-            "{} is missing; run with BLESS=1 to create it. The output is:\n{rendered}",
-            expected_path.display()
-        )
-    });
-    assert!(
-        rendered == expected,
-        "{name}: the diagnostics changed.\n--- expected\n{expected}\n--- got\n{rendered}\nrun with BLESS=1 to accept"
-    );
+    check_expected(name, &rendered, &expected);
 }
 
 include!(concat!(env!("OUT_DIR"), "/corpus_tests.rs"));

@@ -6,7 +6,7 @@
 //! checked the same way.
 
 use bentaxis::scenario::{Settings, Study};
-use bentaxis_tests::root;
+use bentaxis_tests::{check_expected, root};
 use model_dsl::Source;
 use std::path::Path;
 
@@ -57,20 +57,10 @@ fn check_fail(name: &str) {
         Ok(_) => panic!("{name} should fail"),
         Err(e) => e,
     };
-    let expected_path = root().join(rel.replace(".toml", ".stderr"));
-    if std::env::var_os("BLESS").is_some() {
-        std::fs::write(&expected_path, &rendered).unwrap();
-        return;
-    }
-    let expected = std::fs::read_to_string(&expected_path).unwrap_or_else(|_| {
-        panic!(
-            "{} is missing; run with BLESS=1 to create it. The output is:\n{rendered}",
-            expected_path.display()
-        )
-    });
-    assert!(
-        rendered == expected,
-        "{name}: the diagnostics changed.\n--- expected\n{expected}\n--- got\n{rendered}\nrun with BLESS=1 to accept"
+    check_expected(
+        name,
+        &rendered,
+        &root().join(rel.replace(".toml", ".stderr")),
     );
 }
 
