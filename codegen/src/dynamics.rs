@@ -176,6 +176,7 @@ fn is_ideal(
 pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
     let model = plan.low.model;
     let n = model.coords.len();
+    let coord_names: Vec<String> = model.coords.iter().map(|c| c.name.clone()).collect();
     let mut diags = Vec::new();
     let mut drives = Vec::new();
     for (j, joint) in model.joints.iter().enumerate() {
@@ -274,10 +275,7 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
                     factors[d] = gc;
                 } else if !is_ideal(plan, scope, &gc, params, &mut rng) {
                     out.non_ideal.push(c);
-                    let lam = plan.low.g.sym(
-                        Sym::Reaction(c as u32),
-                        &format!("{}#{}", joint.name, c - plan.low.reaction_base(j)),
-                    );
+                    let lam = plan.low.reaction(j, c - plan.low.reaction_base(j));
                     for k in 0..n {
                         let t = plan.low.g.mul(&[lam, gc[k]]);
                         g[k] = plan.low.g.sub(g[k], t);
@@ -351,7 +349,12 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
             doc: Some(format!(
                 "The generalized force, per coordinate, that the drives must supply for {what}: minus the virtual power of its inertia, weight, loads, friction and non-ideal constraints{moving}"
             )),
-            ret: Ret::Array(g),
+            ret: Ret::Array(
+                g.iter()
+                    .zip(&coord_names)
+                    .map(|(n, c)| (format!("G({c})"), *n))
+                    .collect(),
+            ),
         });
         plan.functions.push(Function {
             kind: Kind::Dynamics,
@@ -363,7 +366,18 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
             doc: Some(format!(
                 "The generalized inertia of {what}, row-major: the derivative of its generalized forces with respect to the coordinates' accelerations"
             )),
-            ret: Ret::Array(inertia),
+            ret: Ret::Array(
+                inertia
+                    .iter()
+                    .enumerate()
+                    .map(|(kl, x)| {
+                        (
+                            format!("M({}, {})", coord_names[kl / n], coord_names[kl % n]),
+                            *x,
+                        )
+                    })
+                    .collect(),
+            ),
         });
         out.scopes.push(Scope {
             family: scope,
@@ -387,7 +401,14 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
             "The partial velocity of {} along its component, per coordinate, row by row: its generalized force is its reaction times these",
             names.join(", ")
         )),
-        ret: Ret::Rows(factors, n),
+        ret: Ret::Rows {
+            rows: factors
+                .into_iter()
+                .zip(&out.drives)
+                .map(|(row, d)| (plan.low.component_label(d.joint, d.component - plan.low.reaction_base(d.joint)), row))
+                .collect(),
+            columns: coord_names.clone(),
+        },
     });
     out.factors = Some("drive_factors".to_string());
     out.non_ideal.sort_unstable();

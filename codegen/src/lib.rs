@@ -91,6 +91,8 @@ pub fn generate(model_source: Source, params_source: Source) -> Result<Generated
         .map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
     dynamics::build(&mut plan, &values)
         .map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
+    plan.check_finite()
+        .map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
     let out = emit::emit(&plan, &model_source.name);
     Ok(Generated {
         files: out.files,

@@ -1,7 +1,7 @@
 //! Lowers checked model expressions into the DAG: scalars, 3-vectors and 3×3 matrices
 //! of nodes. Named quantities, frames and function calls are lowered once and shared.
 
-use crate::sym::{Cmp, F1, F2, Graph, Node, NodeId, Sym};
+use crate::sym::{Cmp, F1, F2, Graph, Identity, Node, NodeId, Sym};
 use model_dsl::ast::{Axis, CmpOp};
 use model_dsl::ir::{Builtin, ExprKind, FrameDef, FrameRef, Model};
 use std::collections::HashMap;
@@ -59,6 +59,8 @@ pub struct ExternSlot {
     /// The family whose index the arguments use, if any.
     pub family: Option<usize>,
     pub args: Vec<NodeId>,
+    /// The call as the model writes it: `A_S(phi_i)`.
+    pub label: String,
 }
 
 /// One scalar summed over the members of a family.
@@ -66,6 +68,18 @@ pub struct ExternSlot {
 pub struct SumSlot {
     pub family: usize,
     pub summand: NodeId,
+    /// The sum as the model writes it, with the component of a vector's:
+    /// `sum(Q_D)`, `sum(F)[2]`.
+    pub label: String,
+}
+
+/// The text of a declaration's description, or nothing.
+fn doc(d: &Option<String>) -> &str {
+    d.as_deref().unwrap_or("")
+}
+
+fn dim_word(d: model_dsl::units::Dim) -> String {
+    format!("{:?}", d.raw())
 }
 
 pub struct Lowerer<'m> {
@@ -96,29 +110,58 @@ impl<'m> Lowerer<'m> {
         }
     }
 
+    /// A parameter is what its declaration says of it, without its name.
     pub fn param(&mut self, id: usize) -> NodeId {
-        let name = self.model.params[id].name.clone();
-        self.g.sym(Sym::Param(id as u32), &name)
+        let p = &self.model.params[id];
+        let identity = Identity::of(&[
+            "param",
+            &dim_word(p.dim),
+            &format!("{:?} {:?}", p.lower, p.default),
+            if p.derived.is_some() {
+                "derived"
+            } else {
+                "base"
+            },
+            doc(&p.doc),
+        ]);
+        let name = p.name.clone();
+        self.g.sym(Sym::Param(id as u32), &name, identity)
     }
 
     pub fn coord(&mut self, id: usize, order: u32) -> NodeId {
-        let name = format!(
-            "{}{}",
-            self.model.coords[id].name,
-            "'".repeat(order as usize)
-        );
+        let c = &self.model.coords[id];
+        let range = match c.range {
+            model_dsl::ir::CoordRange::Interval(..) => "interval",
+            model_dsl::ir::CoordRange::Periodic(_) => "periodic",
+        };
+        let mut identity = Identity::of(&["coord", &dim_word(c.dim), range, doc(&c.doc)]);
+        for _ in 0..order {
+            identity = identity.with(&["der"]);
+        }
+        let name = format!("{}{}", c.name, "'".repeat(order as usize));
         self.g.sym(
             Sym::Coord {
                 coord: id as u32,
                 order,
             },
             &name,
+            identity,
         )
     }
 
+    /// A family's index is identified by its bounds.
     pub fn index(&mut self, family: usize) -> NodeId {
-        let name = self.model.families[family].index.clone();
-        self.g.sym(Sym::Index(family as u32), &name)
+        let f = &self.model.families[family];
+        let lo = self.expr(&f.lo, &[]).scalar();
+        let hi = self.expr(&f.hi, &[]).scalar();
+        let identity = Identity::of(&["index"]).with_nodes(&self.g, &[lo, hi]);
+        let name = f.index.clone();
+        self.g.sym(Sym::Index(family as u32), &name, identity)
+    }
+
+    /// The source text of a model expression.
+    pub fn text(&self, e: &model_dsl::ir::Expr) -> &'m str {
+        &self.model.source.text[e.span.range()]
     }
 
     pub fn expr(&mut self, e: &model_dsl::ir::Expr, args: &[NodeId]) -> Val {
@@ -187,8 +230,19 @@ impl<'m> Lowerer<'m> {
                 self.map(&v, |g, n| g.der(n, k))
             }
             ExprKind::State(id) => {
-                let name = self.model.states[*id].name.clone();
-                S(self.g.sym(Sym::State(*id as u32), &name))
+                let st = &self.model.states[*id];
+                let identity = Identity::of(&[
+                    "state",
+                    &dim_word(st.dim),
+                    if st.family.is_some() {
+                        "member"
+                    } else {
+                        "global"
+                    },
+                    doc(&st.doc),
+                ]);
+                let name = st.name.clone();
+                S(self.g.sym(Sym::State(*id as u32), &name, identity))
             }
             ExprKind::Extern(id, call_args) => {
                 let vals: Vec<NodeId> = call_args
@@ -211,39 +265,60 @@ impl<'m> Lowerer<'m> {
                     );
                 }
                 let family = self.family_of(&vals);
-                let slot = ExternSlot {
-                    func: *id,
-                    family,
-                    args: vals,
-                };
-                let k = match self.externs.iter().position(|s| *s == slot) {
+                let func = &self.model.externs[*id];
+                let identity = Identity::of(&["extern", &dim_word(func.dim), doc(&func.doc)])
+                    .with_nodes(&self.g, &vals);
+                let k = match self
+                    .externs
+                    .iter()
+                    .position(|s| s.func == *id && s.args == vals)
+                {
                     Some(k) => k,
                     None => {
-                        self.externs.push(slot);
+                        let label = self.text(e).to_string();
+                        self.externs.push(ExternSlot {
+                            func: *id,
+                            family,
+                            args: vals,
+                            label,
+                        });
                         self.externs.len() - 1
                     }
                 };
-                let name = format!("{}#{k}", self.model.externs[*id].name);
-                S(self.g.sym(Sym::Extern(k as u32), &name))
+                let name = self.externs[k].label.clone();
+                S(self.g.sym(Sym::Extern(k as u32), &name, identity))
             }
             ExprKind::Sum(f, inner) => {
                 let v = self.expr(inner, args);
                 let f = *f;
                 let nodes = v.nodes();
                 let mut out = Vec::new();
-                for n in nodes {
-                    let slot = SumSlot {
-                        family: f,
-                        summand: n,
-                    };
-                    let k = match self.sums.iter().position(|s| *s == slot) {
+                let text = self.text(e);
+                let vector = nodes.len() > 1;
+                for (c, n) in nodes.into_iter().enumerate() {
+                    let k = match self
+                        .sums
+                        .iter()
+                        .position(|s| s.family == f && s.summand == n)
+                    {
                         Some(k) => k,
                         None => {
-                            self.sums.push(slot);
+                            let label = if vector {
+                                format!("{text}[{c}]")
+                            } else {
+                                text.to_string()
+                            };
+                            self.sums.push(SumSlot {
+                                family: f,
+                                summand: n,
+                                label,
+                            });
                             self.sums.len() - 1
                         }
                     };
-                    out.push(self.g.sym(Sym::Sum(k as u32), &format!("sum#{k}")));
+                    let identity = Identity::of(&["sum"]).with_nodes(&self.g, &[n]);
+                    let name = self.sums[k].label.clone();
+                    out.push(self.g.sym(Sym::Sum(k as u32), &name, identity));
                 }
                 match v {
                     Val::S(_) => S(out[0]),
@@ -381,23 +456,58 @@ impl<'m> Lowerer<'m> {
             .collect()
     }
 
-    /// The six friction slots of joint `j`, as symbols, if it has friction.
+    /// A joint is identified by its point and its components' directions.
+    fn joint_identity(&mut self, j: usize) -> Identity {
+        let joint = &self.model.joints[j];
+        let mut nodes = self.expr(&joint.at, &[]).vector().to_vec();
+        for d in joint.force.iter().chain(&joint.moment) {
+            nodes.extend(self.expr(d, &[]).vector());
+        }
+        Identity::of(&["joint", doc(&joint.doc)]).with_nodes(&self.g, &nodes)
+    }
+
+    /// The six friction slots of joint `j`, as symbols, if it has friction: force,
+    /// then moment, along A's axes.
     pub fn friction_slots(&mut self, j: usize) -> Option<[NodeId; 6]> {
         let k = self.friction_joints().iter().position(|&x| x == j)?;
         let name = self.model.joints[j].name.clone();
+        let identity = self.joint_identity(j).with(&["friction"]);
         Some(std::array::from_fn(|c| {
+            let part = if c < 3 { "force" } else { "moment" };
             self.g.sym(
                 Sym::Friction((6 * k + c) as u32),
-                &format!("friction_{name}#{c}"),
+                &format!("friction({name}).{part}.a{}", c % 3 + 1),
+                identity.with_number(c as u64),
             )
         }))
+    }
+
+    /// How reaction component `c` of joint `j` reads: `bore.force(Dp.e1)`.
+    pub fn component_label(&self, j: usize, c: usize) -> String {
+        let joint = &self.model.joints[j];
+        let nf = joint.force.len();
+        let (part, dir) = if c < nf {
+            ("force", &joint.force[c])
+        } else {
+            ("moment", &joint.moment[c - nf])
+        };
+        format!("{}.{part}({})", joint.name, self.text(dir))
     }
 
     /// The magnitude of reaction component `c` of joint `j`.
     pub fn reaction(&mut self, j: usize, c: usize) -> NodeId {
         let k = self.reaction_base(j) + c;
-        let name = format!("{}#{c}", self.model.joints[j].name);
-        self.g.sym(Sym::Reaction(k as u32), &name)
+        let joint = &self.model.joints[j];
+        let nf = joint.force.len();
+        let (part, dir) = if c < nf {
+            ("force", joint.force[c].clone())
+        } else {
+            ("moment", joint.moment[c - nf].clone())
+        };
+        let d = self.expr(&dir, &[]).vector();
+        let identity = self.joint_identity(j).with(&[part]).with_nodes(&self.g, &d);
+        let name = self.component_label(j, c);
+        self.g.sym(Sym::Reaction(k as u32), &name, identity)
     }
 
     /// The joint's components as `(magnitude, unit direction in A)`: forces, then

@@ -19,11 +19,16 @@ pub enum Ret {
     Matrix(Mat),
     /// A struct of the generated support module, with named fields.
     Struct(&'static str, Vec<(&'static str, Ret)>),
-    /// An array of scalars.
-    Array(Vec<NodeId>),
-    /// An array of arrays of scalars, row by row, with the length of a row.
-    Rows(Vec<Vec<NodeId>>, usize),
-    Tuple(Vec<Ret>),
+    /// An array of scalars, each with what it is (`p'`, `sum(Q_D)`).
+    Array(Vec<(String, NodeId)>),
+    /// An array of arrays of scalars: each row with what it is, and what each column
+    /// is (a Jacobian's rows are rates, its columns states).
+    Rows {
+        rows: Vec<(String, Vec<NodeId>)>,
+        columns: Vec<String>,
+    },
+    /// Parts, each with its name.
+    Tuple(Vec<(&'static str, Ret)>),
 }
 
 impl Ret {
@@ -37,10 +42,10 @@ impl Ret {
                     r.roots(out);
                 }
             }
-            Ret::Array(v) => out.extend(v),
-            Ret::Rows(rows, _) => out.extend(rows.iter().flatten()),
+            Ret::Array(v) => out.extend(v.iter().map(|(_, n)| *n)),
+            Ret::Rows { rows, .. } => out.extend(rows.iter().flat_map(|(_, r)| r.iter().copied())),
             Ret::Tuple(parts) => {
-                for r in parts {
+                for (_, r) in parts {
                     r.roots(out);
                 }
             }
@@ -63,12 +68,12 @@ impl Ret {
             Ret::Matrix(_) => "[[f64; 3]; 3]".into(),
             Ret::Struct(name, _) => format!("crate::{name}"),
             Ret::Array(v) => format!("[f64; {}]", v.len()),
-            Ret::Rows(rows, width) => format!("[[f64; {width}]; {}]", rows.len()),
+            Ret::Rows { rows, columns } => format!("[[f64; {}]; {}]", columns.len(), rows.len()),
             Ret::Tuple(parts) => format!(
                 "({})",
                 parts
                     .iter()
-                    .map(Ret::rust_type)
+                    .map(|(_, r)| r.rust_type())
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
@@ -275,8 +280,13 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
     for (j, joint) in model.joints.iter().enumerate() {
         let at = low.expr(&joint.at, &[]).vector();
         let (forces, moments) = low.joint_components(j);
-        let dirs = |parts: Vec<(NodeId, [NodeId; 3])>| {
-            Ret::Rows(parts.into_iter().map(|(_, d)| d.to_vec()).collect(), 3)
+        let dirs = |parts: Vec<(NodeId, [NodeId; 3])>, exprs: &[model_dsl::ir::Expr]| Ret::Rows {
+            rows: parts
+                .into_iter()
+                .zip(exprs)
+                .map(|((_, d), e)| (low.text(e).to_string(), d.to_vec()))
+                .collect(),
+            columns: axes(),
         };
         functions.push(Function {
             kind: Kind::Joint,
@@ -289,7 +299,11 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
                 "The joint's point, and the directions of its force and moment components, in A"
                     .into(),
             ),
-            ret: Ret::Tuple(vec![Ret::Vector(at), dirs(forces), dirs(moments)]),
+            ret: Ret::Tuple(vec![
+                ("at", Ret::Vector(at)),
+                ("force", dirs(forces, &joint.force)),
+                ("moment", dirs(moments, &joint.moment)),
+            ]),
         });
     }
     for load in &model.loads {
@@ -312,9 +326,9 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
             span: load.span,
             doc: Some("The load's point, force and moment, in A".into()),
             ret: Ret::Tuple(vec![
-                Ret::Vector(at),
-                Ret::Vector(force),
-                Ret::Vector(moment),
+                ("at", Ret::Vector(at)),
+                ("force", Ret::Vector(force)),
+                ("moment", Ret::Vector(moment)),
             ]),
         });
     }
@@ -426,7 +440,13 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
     };
     plan.check_coordinate_orders()?;
     plan.check_dynamic_uses()?;
+    plan.check_finite()?;
     Ok(plan)
+}
+
+/// The labels of A's axes, for the columns of a table of directions.
+pub fn axes() -> Vec<String> {
+    ["a1", "a2", "a3"].map(String::from).to_vec()
 }
 
 fn max_of(g: &mut crate::sym::Graph, xs: &[NodeId]) -> NodeId {
@@ -537,18 +557,46 @@ fn system_functions(low: &mut Lowerer) -> Vec<Function> {
     let globals: Vec<usize> = (0..model.states.len())
         .filter(|&k| model.states[k].family.is_none())
         .collect();
-    let global_syms: Vec<Sym> = globals.iter().map(|&k| Sym::State(k as u32)).collect();
-    let sum_syms: Vec<Sym> = (0..low.sums.len()).map(|k| Sym::Sum(k as u32)).collect();
-    let jac = |low: &mut Lowerer, fs: &[NodeId], wrt: &[Sym]| -> Ret {
+    let state = |k: usize| (model.states[k].name.clone(), Sym::State(k as u32));
+    let rate = |k: usize| (format!("{}'", model.states[k].name), rates[k]);
+    let init = |k: usize| (format!("{}(0)", model.states[k].name), inits[k]);
+    let global_syms: Vec<(String, Sym)> = globals.iter().map(|&k| state(k)).collect();
+    let sum_syms: Vec<(String, Sym)> = low
+        .sums
+        .iter()
+        .enumerate()
+        .map(|(k, s)| (s.label.clone(), Sym::Sum(k as u32)))
+        .collect();
+    let jac = |low: &mut Lowerer, fs: &[(String, NodeId)], wrt: &[(String, Sym)]| -> Ret {
         let rows = fs
             .iter()
-            .map(|&f| {
-                wrt.iter()
-                    .map(|w| low.g.diff(f, &crate::sym::Wrt::Sym(w.clone())))
-                    .collect()
+            .map(|(label, f)| {
+                let row = wrt
+                    .iter()
+                    .map(|(_, w)| low.g.diff(*f, &crate::sym::Wrt::Sym(w.clone())))
+                    .collect();
+                (label.clone(), row)
             })
             .collect();
-        Ret::Rows(rows, wrt.len())
+        Ret::Rows {
+            rows,
+            columns: wrt.iter().map(|(l, _)| l.clone()).collect(),
+        }
+    };
+    // Each runtime-function call's arguments, labelled `A_S(phi_i) ph`.
+    let args_of = |low: &Lowerer, family: Option<usize>| -> Vec<(String, NodeId)> {
+        low.externs
+            .iter()
+            .filter(|e| e.family == family)
+            .flat_map(|e| {
+                let names = &model.externs[e.func].args;
+                e.args
+                    .iter()
+                    .zip(names)
+                    .map(|(n, (arg, _))| (format!("{} {arg}", e.label), *n))
+                    .collect::<Vec<_>>()
+            })
+            .collect()
     };
     let mut out = Vec::new();
     let mut push = |name: String,
@@ -572,18 +620,18 @@ fn system_functions(low: &mut Lowerer) -> Vec<Function> {
         let own: Vec<usize> = (0..model.states.len())
             .filter(|&k| model.states[k].family == Some(f))
             .collect();
-        let summands: Vec<NodeId> = low
+        let summands: Vec<(String, NodeId)> = low
             .sums
             .iter()
             .filter(|s| s.family == f)
-            .map(|s| s.summand)
+            .map(|s| (s.label.clone(), s.summand))
             .collect();
         if own.is_empty() && summands.is_empty() {
             continue;
         }
         let index = model.families[f].index.clone();
-        let own_rates: Vec<NodeId> = own.iter().map(|&k| rates[k]).collect();
-        let own_syms: Vec<Sym> = own.iter().map(|&k| Sym::State(k as u32)).collect();
+        let own_rates: Vec<(String, NodeId)> = own.iter().map(|&k| rate(k)).collect();
+        let own_syms: Vec<(String, Sym)> = own.iter().map(|&k| state(k)).collect();
         let sig = Signature::Family(f);
         push(
             format!("family_{index}_rates"),
@@ -592,15 +640,18 @@ fn system_functions(low: &mut Lowerer) -> Vec<Function> {
             sig,
             "The rates of a member's states, and its terms of the family sums",
             Ret::Tuple(vec![
-                Ret::Array(own_rates.clone()),
-                Ret::Array(summands.clone()),
+                ("rates", Ret::Array(own_rates.clone())),
+                ("sum terms", Ret::Array(summands.clone())),
             ]),
         );
         let blocks = vec![
-            jac(low, &own_rates, &own_syms),
-            jac(low, &own_rates, &global_syms),
-            jac(low, &summands, &own_syms),
-            jac(low, &summands, &global_syms),
+            ("rates by own states", jac(low, &own_rates, &own_syms)),
+            ("rates by global states", jac(low, &own_rates, &global_syms)),
+            ("sum terms by own states", jac(low, &summands, &own_syms)),
+            (
+                "sum terms by global states",
+                jac(low, &summands, &global_syms),
+            ),
         ];
         push(
             format!("family_{index}_jacobian"),
@@ -616,24 +667,18 @@ fn system_functions(low: &mut Lowerer) -> Vec<Function> {
             Some(f),
             sig,
             "A member's states at t = 0",
-            Ret::Array(own.iter().map(|&k| inits[k]).collect()),
+            Ret::Array(own.iter().map(|&k| init(k)).collect()),
         );
-        let args: Vec<NodeId> = low
-            .externs
-            .iter()
-            .filter(|e| e.family == Some(f))
-            .flat_map(|e| e.args.clone())
-            .collect();
         push(
             format!("family_{index}_extern_args"),
             &format!("runtime-function arguments over {index}"),
             Some(f),
             Signature::Kinematic(Some(f)),
             "The arguments of each runtime-function call a member makes, in slot order",
-            Ret::Array(args),
+            Ret::Array(args_of(low, Some(f))),
         );
     }
-    let global_rates: Vec<NodeId> = globals.iter().map(|&k| rates[k]).collect();
+    let global_rates: Vec<(String, NodeId)> = globals.iter().map(|&k| rate(k)).collect();
     push(
         "global_rates".into(),
         "global rates",
@@ -643,8 +688,11 @@ fn system_functions(low: &mut Lowerer) -> Vec<Function> {
         Ret::Array(global_rates.clone()),
     );
     let blocks = vec![
-        jac(low, &global_rates, &global_syms),
-        jac(low, &global_rates, &sum_syms),
+        (
+            "rates by global states",
+            jac(low, &global_rates, &global_syms),
+        ),
+        ("rates by sums", jac(low, &global_rates, &sum_syms)),
     ];
     push(
         "global_jacobian".into(),
@@ -660,21 +708,15 @@ fn system_functions(low: &mut Lowerer) -> Vec<Function> {
         None,
         Signature::Global,
         "The global states at t = 0",
-        Ret::Array(globals.iter().map(|&k| inits[k]).collect()),
+        Ret::Array(globals.iter().map(|&k| init(k)).collect()),
     );
-    let args: Vec<NodeId> = low
-        .externs
-        .iter()
-        .filter(|e| e.family.is_none())
-        .flat_map(|e| e.args.clone())
-        .collect();
     push(
         "global_extern_args".into(),
         "global runtime-function arguments",
         None,
         Signature::Kinematic(None),
         "The arguments of each global runtime-function call, in slot order",
-        Ret::Array(args),
+        Ret::Array(args_of(low, None)),
     );
     out
 }
@@ -773,6 +815,52 @@ fn derived_in_order(low: &mut Lowerer) -> Vec<(usize, NodeId)> {
 }
 
 impl Plan<'_> {
+    /// A constant that folds to infinity or NaN (`1e200*1e200`) is a model error at
+    /// the entity that holds it, not a literal the emitter cannot write.
+    pub fn check_finite(&self) -> Result<(), Vec<Diagnostic>> {
+        let g = &self.low.g;
+        let bad = |roots: &[NodeId]| {
+            g.topo(roots)
+                .into_iter()
+                .any(|n| g.as_const(n).is_some_and(|v| !v.is_finite()))
+        };
+        let mut diags = Vec::new();
+        for f in &self.functions {
+            let mut roots = Vec::new();
+            f.ret.roots(&mut roots);
+            if bad(&roots) {
+                diags.push(
+                    Diagnostic::new(
+                        Code::NonFinite,
+                        format!(
+                            "{} `{}` holds a constant that folds to infinity or NaN",
+                            f.kind.word(),
+                            f.entity
+                        ),
+                    )
+                    .primary(f.span, "a product or power of numbers here overflows")
+                    .note("write the constant in a range a 64-bit float holds (about 1e-308 to 1e308)"),
+                );
+            }
+        }
+        for (k, n) in &self.derived {
+            if bad(&[*n]) {
+                let p = &self.low.model.params[*k];
+                diags.push(
+                    Diagnostic::new(
+                        Code::NonFinite,
+                        format!(
+                            "derived parameter `{}` holds a constant that folds to infinity or NaN",
+                            p.name
+                        ),
+                    )
+                    .primary(p.span, "a product or power of numbers here overflows"),
+                );
+            }
+        }
+        if diags.is_empty() { Ok(()) } else { Err(diags) }
+    }
+
     /// Bodies, closures and requirements are geometry: they may not read the
     /// hydraulics. Errors the lowering found are reported here too.
     fn check_dynamic_uses(&self) -> Result<(), Vec<Diagnostic>> {

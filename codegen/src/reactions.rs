@@ -23,7 +23,7 @@
 
 use crate::lower::Lowerer;
 use crate::plan::{Function, Kind, Plan, Ret, Signature, motion};
-use crate::sym::{NodeId, Sym, Wrt};
+use crate::sym::{Identity, NodeId, Sym, Wrt};
 use crate::verify::{Rng, eval_with, family_members, random_coords};
 use model_dsl::ir::{BodyRef, FrameRef, Model};
 use model_dsl::{Diagnostic, Span, diag::Code};
@@ -181,6 +181,19 @@ struct SumGroup {
     nodes: Vec<NodeId>,
 }
 
+impl SumGroup {
+    /// How slot `k` of the group reads: `sum_i(barrel).force.a1`.
+    fn label(&self, model: &Model, k: usize) -> String {
+        let part = if k < 3 { "force" } else { "moment" };
+        format!(
+            "sum_{}({}).{part}.a{}",
+            model.families[self.family].index,
+            model.bodies[self.body].name,
+            k % 3 + 1
+        )
+    }
+}
+
 /// The sign a joint acts on `b` with, if it acts on it.
 fn side(joint: &model_dsl::ir::Joint, b: usize) -> Option<f64> {
     if joint.to == BodyRef::Body(b) {
@@ -266,7 +279,8 @@ pub(crate) fn source_weight(low: &mut Lowerer, term: Term) -> NodeId {
     match k {
         Some(k) => {
             let name = format!("w_{}", sources[k].name);
-            low.g.sym(Sym::Source(k as u32), &name)
+            let identity = Identity::of(&["source", sources[k].doc.as_deref().unwrap_or("")]);
+            low.g.sym(Sym::Source(k as u32), &name, identity)
         }
         None => low.g.constant(1.0),
     }
@@ -390,9 +404,12 @@ fn body_equations(
     for group in sums.iter().filter(|g| g.body == b) {
         for k in 0..6 {
             let slot = group.first + k;
+            let summand = group.nodes[k];
+            let identity = Identity::of(&["reaction sum"]).with_nodes(&low.g, &[summand]);
             let s = low.g.sym(
                 Sym::ReactionSum(slot as u32),
-                &format!("reaction_sum#{slot}"),
+                &group.label(low.model, k),
+                identity,
             );
             if k < 3 {
                 force[k] = low.g.add(&[force[k], s]);
@@ -539,6 +556,17 @@ fn frame_name(model: &Model, f: FrameRef) -> String {
 fn equation_label(model: &Model, e: &Equation) -> String {
     format!(
         "`{}`: {} balance along {}.e{}",
+        model.bodies[e.body].name,
+        if e.moment { "moment" } else { "force" },
+        frame_name(model, e.frame),
+        e.axis + 1
+    )
+}
+
+/// An equation as the listing names it: `piston: force along A.e1`.
+fn short_equation_label(model: &Model, e: &Equation) -> String {
+    format!(
+        "{}: {} along {}.e{}",
         model.bodies[e.body].name,
         if e.moment { "moment" } else { "force" },
         frame_name(model, e.frame),
@@ -708,6 +736,10 @@ fn solve_scope(
             .iter()
             .map(|&c| (Sym::Reaction(unknowns[c] as u32), zero))
             .collect();
+        let eq_short: Vec<String> = rows
+            .iter()
+            .map(|&r| short_equation_label(model, eqs[r]))
+            .collect();
         let mut coefs = Vec::new();
         let mut entries = Vec::new();
         let mut constants = Vec::new();
@@ -715,16 +747,20 @@ fn solve_scope(
             for (lc, &c) in cols.iter().enumerate() {
                 if let (true, Some(node)) = (local[lr][lc], coef[r][c]) {
                     entries.push((lr, lc));
-                    coefs.push(node);
+                    let k = unknowns[c];
+                    let j = plan.low.reaction_joint(k);
+                    let unknown = plan.low.component_label(j, k - plan.low.reaction_base(j));
+                    coefs.push((format!("{unknown} in {}", eq_short[lr]), node));
                     constants.push(plan.low.g.as_const(node));
                 }
             }
         }
-        let rhs: Vec<NodeId> = rows
+        let rhs: Vec<(String, NodeId)> = rows
             .iter()
-            .map(|&r| {
+            .zip(&eq_short)
+            .map(|(&r, label)| {
                 let rest = plan.low.g.substitute(eqs[r].residual, &with);
-                plan.low.g.neg(rest)
+                (format!("rest of {label}"), plan.low.g.neg(rest))
             })
             .collect();
         for &c in &cols {
@@ -747,7 +783,10 @@ fn solve_scope(
                 eq_labels.iter().map(|l| format!("- {l}")).collect::<Vec<_>>().join("\n"),
                 un_labels.iter().map(|l| format!("- {l}")).collect::<Vec<_>>().join("\n"),
             )),
-            ret: Ret::Tuple(vec![Ret::Array(coefs), Ret::Array(rhs)]),
+            ret: Ret::Tuple(vec![
+                ("coefficients", Ret::Array(coefs)),
+                ("right-hand sides", Ret::Array(rhs)),
+            ]),
         });
         solve.blocks.push(Block {
             name: block_name.clone(),
@@ -1120,6 +1159,17 @@ fn push_friction(
             .as_ref()
             .map_or(zero, |e| plan.low.expr(e, &[]).vector());
         let roots: Vec<NodeId> = f.iter().chain(&m).copied().collect();
+        let labelled: Vec<(String, NodeId)> = roots
+            .iter()
+            .enumerate()
+            .map(|(c, n)| {
+                let part = if c < 3 { "force" } else { "moment" };
+                (
+                    format!("friction({}).{part}.a{}", joint.name, c % 3 + 1),
+                    *n,
+                )
+            })
+            .collect();
         let foreign = plan
             .low
             .g
@@ -1145,7 +1195,7 @@ fn push_friction(
                 .primary(joint.span, "a family joint's friction reads its own member's reactions, a global joint's the global ones"),
             );
         }
-        nodes.extend(roots);
+        nodes.extend(labelled);
     }
     if !diags.is_empty() {
         return Err(diags);
@@ -1181,10 +1231,15 @@ fn push_friction(
 /// Pushes a family's reaction-sum function, if it has sums.
 fn push_sums(plan: &mut Plan, f: usize, sums: &[SumGroup]) -> Option<(String, usize, usize)> {
     let model = plan.low.model;
-    let nodes: Vec<NodeId> = sums
+    let nodes: Vec<(String, NodeId)> = sums
         .iter()
         .filter(|g| g.family == f)
-        .flat_map(|g| g.nodes.clone())
+        .flat_map(|g| {
+            g.nodes
+                .iter()
+                .enumerate()
+                .map(|(k, n)| (g.label(model, k), *n))
+        })
         .collect();
     if nodes.is_empty() {
         return None;

@@ -6,7 +6,7 @@
 ///
 /// the cardan condition that defines delta.
 ///
-/// Source: `model-dsl/models/pump.bax:53`. Operations: 15.
+/// From `closure first_cross_pins_orthogonal`. Operations: 15.
 #[must_use]
 pub fn closure_first_cross_pins_orthogonal(
     _p: &crate::Params,
@@ -14,21 +14,18 @@ pub fn closure_first_cross_pins_orthogonal(
 ) -> crate::Residual {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let t0 = phi.sin();
-    let t1 = (0.5 * theta).cos();
-    let t2 = phi.cos();
-    let delta = (t0 * t1).atan2(t2);
-    let t3 = (delta.cos() * t0 * t1 - delta.sin() * t2).abs();
-    crate::Residual {
-        error: t3,
-        scale: t3.max(0.0),
-    }
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let t_8d4ad = (0.5 * theta).cos();
+    let delta = (t_8d4ad * sin_phi).atan2(cos_phi);
+    let t_05ddc = (delta.cos() * t_8d4ad * sin_phi - delta.sin() * cos_phi).abs();
+    crate::Residual { error: t_05ddc, scale: t_05ddc.max(0.0) }
 }
 /// Closure `second_cross_pins_orthogonal`.
 ///
 /// the second joint closes with the same delta.
 ///
-/// Source: `model-dsl/models/pump.bax:54`. Operations: 23.
+/// From `closure second_cross_pins_orthogonal`. Operations: 23.
 #[must_use]
 pub fn closure_second_cross_pins_orthogonal(
     _p: &crate::Params,
@@ -36,80 +33,75 @@ pub fn closure_second_cross_pins_orthogonal(
 ) -> crate::Residual {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let t0 = phi.sin();
-    let t1 = 0.5 * theta;
-    let t2 = t1.cos();
-    let t3 = phi.cos();
-    let delta = (t0 * t2).atan2(t3);
-    let t4 = delta.cos();
-    let t5 = (t4 * theta.cos() * t0 * t2 + t4 * theta.sin() * t0 * t1.sin()
-        - delta.sin() * t3)
-        .abs();
-    crate::Residual {
-        error: t5,
-        scale: t5.max(0.0),
-    }
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let half_theta = 0.5 * theta;
+    let cos_half_theta = half_theta.cos();
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let cos_delta = delta.cos();
+    let t_0b922 = (cos_delta * half_theta.sin() * sin_phi * theta.sin()
+        + cos_delta * theta.cos() * cos_half_theta * sin_phi
+        - delta.sin() * cos_phi).abs();
+    crate::Residual { error: t_0b922, scale: t_0b922.max(0.0) }
 }
 /// Closure `intermediate_shafts_reach`.
 ///
 /// the telescoping intermediate shafts join J to I along c3.
 ///
-/// Source: `model-dsl/models/pump.bax:59`. Operations: 35.
+/// From `closure intermediate_shafts_reach`. Operations: 37.
 #[must_use]
 pub fn closure_intermediate_shafts_reach(
     p: &crate::Params,
     q: &crate::Coords,
 ) -> crate::Residual {
     let theta = q.theta[0];
-    let t0 = p.Ry * theta.sin();
-    let t1 = 0.5 * theta;
-    let t2 = t1.sin();
-    let t3 = t1.cos();
-    let rI_3 = p.Ry + p.Ry * theta.cos() + p.Lis;
-    let t4 = 2.0 * p.Ry * t3.powi(2);
+    let cos_theta = theta.cos();
+    let half_theta = 0.5 * theta;
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let t_a35d5 = p.Ry * theta.sin();
+    let rI_3 = p.Ry * cos_theta + p.Ry + p.Lis;
+    let t_2f107 = 2.0 * p.Ry * cos_half_theta.powi(2);
     crate::Residual {
-        error: 0.0_f64
-            .max((t0 - 2.0 * p.Ry * t2 * t3).abs())
-            .max((t4 + p.Lis - rI_3).abs()),
-        scale: 0.0_f64
-            .max((2.0 * p.Ry * t2 * t3).abs())
-            .max(t0.abs())
-            .max((t4 + p.Lis).abs())
-            .max(rI_3.abs()),
+        error: 0.0_f64.max((t_a35d5 - 2.0 * p.Ry * sin_half_theta * cos_half_theta).abs()).max((t_2f107 - p.Ry * cos_theta - p.Ry).abs()),
+        scale: 0.0_f64.max((2.0 * p.Ry * sin_half_theta * cos_half_theta).abs()).max(t_a35d5.abs()).max((t_2f107 + p.Lis).abs()).max(rI_3.abs()),
     }
 }
 /// Closure `tdc_closed_form`.
 ///
 /// the seed's closed form of IH (3.262) agrees with IF(theta, 0).
 ///
-/// Source: `model-dsl/models/pump.bax:70`. Operations: 61.
+/// From `closure tdc_closed_form`. Operations: 61.
 #[must_use]
 pub fn closure_tdc_closed_form(p: &crate::Params, q: &crate::Coords) -> crate::Residual {
     let theta = q.theta[0];
-    let t0 = -p.Ry;
-    let t1 = theta.cos();
-    let t2 = -(p.R * t1);
-    let t3 = theta.sin();
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let minus_Ry = -p.Ry;
     let rK_3 = p.Ry + p.Lis;
-    let t4 = p.R * t3;
-    let t5 = -(t1 * rK_3);
-    let t6 = t0 + ((p.r + t2 - t3 * rK_3) / p.LCR).asin().cos() * p.LCR + t4 + t5;
-    let t7 = t3.powi(2);
-    let t8 = 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2)) * p.R * p.r
-        + 2.0 * t3 * rK_3 * (p.r + t2) + p.LCR.powi(2) + p.R.powi(2) * (-1.0 + t7)
-        - p.r.powi(2) - t7 * rK_3.powi(2);
-    let t9 = t8.sqrt();
-    let IH = t0 + t9 + t4 + t5;
+    let t_1a298 = -(cos_theta * rK_3);
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_a1478 = -(p.R * cos_theta);
+    let t_db498 = p.R * sin_theta;
+    let t_a110e = ((t_a1478 + p.r - sin_theta * rK_3) / p.LCR).asin().cos();
+    let t_e6b40 = p.LCR.powi(2)
+        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2)) * p.R * p.r
+        + (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (t_a1478 + p.r)
+        + (-1.0 + sin_theta_sq) * p.R.powi(2)
+        - rK_3.powi(2) * sin_theta_sq
+        - p.r.powi(2);
+    let sqrt_t_e6b40 = t_e6b40.sqrt();
+    let IH = t_1a298 + sqrt_t_e6b40 + minus_Ry + t_db498;
     crate::Residual {
-        error: (t0 + t9 + t4 + t5 - t6).abs(),
-        scale: IH.abs().max(t6.abs()),
+        error: (sqrt_t_e6b40 - t_a110e * p.LCR).abs(),
+        scale: IH.abs().max((t_1a298 + t_a110e * p.LCR + minus_Ry + t_db498).abs()),
     }
 }
 /// Closure `rod_length`, one of the family over `i`.
 ///
 /// IF is the closed form of |E - B| = LCR.
 ///
-/// Source: `model-dsl/models/pump.bax:189`. Operations: 88.
+/// From `family i / closure rod_length`. Operations: 90.
 #[must_use]
 pub fn closure_rod_length(
     p: &crate::Params,
@@ -119,252 +111,278 @@ pub fn closure_rod_length(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.sin();
-    let rE_1 = p.r * t0;
-    let t1 = phi_i.cos();
-    let t2 = theta.sin();
-    let t3 = t2.powi(2);
-    let t4 = t1.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
-    let t5 = theta.cos();
-    let t6 = p.R.powi(2) * (-1.0 + t3 * t4)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t4) * p.R * p.r
-        + 2.0 * t1 * t2 * rK_3 * (p.r - p.R * t5) + p.LCR.powi(2) - p.r.powi(2)
-        - t3 * rK_3.powi(2);
-    let t7 = t1 * p.R * t2 + t6.sqrt() - p.Ry - t5 * rK_3;
-    let rE_3 = p.Ry + t7 * t5 + p.Ry * t5 + p.Lis - t1 * p.r * t2;
-    let rI_2 = -(p.Ry * t2);
-    let t8 = (rE_1 - p.R * t0).powi(2) + rE_3.powi(2)
-        + (rI_2 + t1 * p.R - t1 * p.r * t5 - t7 * t2).powi(2);
-    let t9 = t8.sqrt();
+    let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rE_1 = sin_phi_i * p.r;
+    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        - rK_3.powi(2) * sin_theta_sq
+        - p.r.powi(2);
+    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
+    let rE_3 = p.Ry * cos_theta + p.Ry + p.Lis + cos_theta * t_d40af - cos_phi_i * sin_theta * p.r;
+    let t_35286 = rE_3.powi(2)
+        + (cos_phi_i * p.R + rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * t_d40af).powi(2)
+        + (rE_1 - sin_phi_i * p.R).powi(2);
+    let sqrt_t_35286 = t_35286.sqrt();
     crate::Residual {
-        error: (t9 - p.LCR).abs(),
-        scale: t9.abs().max(p.LCR.abs()),
+        error: (sqrt_t_35286 - p.LCR).abs(),
+        scale: sqrt_t_35286.abs().max(p.LCR.abs()),
     }
 }
 /// Closure `ram_on_its_line`.
 ///
 /// pin 90 stays on the ram's line.
 ///
-/// Source: `model-dsl/models/pump.bax:269`. Operations: 53.
+/// From `closure ram_on_its_line`. Operations: 48.
 #[must_use]
 pub fn closure_ram_on_its_line(p: &crate::Params, q: &crate::Coords) -> crate::Residual {
     let theta = q.theta[0];
-    let t0 = p.gamma5.sin();
-    let t1 = theta.cos();
-    let t2 = theta.sin();
-    let t3 = p.gamma5.cos();
-    let alpha_y = p.eps + theta + p.gamma5;
+    let cos_theta = theta.cos();
+    let alpha_y = theta + p.eps + p.gamma5;
+    let sin_theta = theta.sin();
+    let cos_gamma5 = p.gamma5.cos();
+    let sin_gamma5 = p.gamma5.sin();
     let gamma8 = -((p.L4 - alpha_y.sin() * p.L3) / p.Lac).asin();
-    let t4 = gamma8 - p.eps;
-    let r90_2 = p.Lac * t4.sin() - t0 * t1 * p.L3 - t2 * t3 * p.L3;
-    let t5 = r90_2 * p.eps.cos();
-    let rK_3 = p.Ry + p.Lis;
-    let t6 = -((t1 * t3 * p.L3 + p.Ry + p.Lis - t2 * t0 * p.L3 - p.Lac * t4.cos() - rK_3)
-        * p.eps.sin());
+    let t_9ec79 = gamma8 - p.eps;
+    let r90_2 = t_9ec79.sin() * p.Lac - sin_theta * p.L3 * cos_gamma5 - cos_theta * p.L3 * sin_gamma5;
+    let t_328df = r90_2 * p.eps.cos();
+    let t_ce31f = -((cos_theta * p.L3 * cos_gamma5 - p.Lac * t_9ec79.cos() - sin_theta * p.L3 * sin_gamma5) * p.eps.sin());
     crate::Residual {
-        error: (p.L4 + t5 + t6).abs(),
-        scale: (t5 + t6).abs().max(p.L4.abs()),
+        error: (t_328df + p.L4 + t_ce31f).abs(),
+        scale: (t_328df + t_ce31f).abs().max(p.L4.abs()),
     }
 }
 /// Closure `ram_travel`.
 ///
 /// the closed form of x moves pin 90 along the ram.
 ///
-/// Source: `model-dsl/models/pump.bax:270`. Operations: 77.
+/// From `closure ram_travel`. Operations: 79.
 #[must_use]
 pub fn closure_ram_travel(p: &crate::Params, q: &crate::Coords) -> crate::Residual {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let t0 = theta.sin();
-    let t1 = p.gamma5.cos();
-    let t2 = p.gamma5.sin();
-    let t3 = theta.cos();
-    let alpha_y = p.eps + theta + p.gamma5;
-    let t4 = alpha_y.sin();
-    let t5 = p.L4 - t4 * p.L3;
-    let t6 = t5.powi(2);
-    let t7 = 1.0 / (1.0 - t6 / p.Lac.powi(2)).sqrt();
-    let t8 = alpha_y.cos();
-    let gamma8 = -(t5 / p.Lac).asin();
-    let t9 = gamma8 - p.eps;
-    let t10 = -((t7 * t8 * t9.sin() * theta_d * p.L3 - t0 * t1 * theta_d * p.L3
-        - t2 * t3 * theta_d * p.L3) * p.eps.cos())
-        - (t0 * t2 * theta_d * p.L3 + t7 * t8 * theta_d * p.L3 * t9.cos()
-            - t3 * t1 * theta_d * p.L3) * p.eps.sin();
-    let t11 = t5 * t8 * theta_d * p.L3 / (p.Lac.powi(2) - t6).sqrt();
-    let t12 = t4 * theta_d * p.L3;
+    let cos_theta = theta.cos();
+    let alpha_y = theta + p.eps + p.gamma5;
+    let sin_theta = theta.sin();
+    let sin_eps = p.eps.sin();
+    let cos_gamma5 = p.gamma5.cos();
+    let cos_eps = p.eps.cos();
+    let sin_gamma5 = p.gamma5.sin();
+    let sin_alpha_y = alpha_y.sin();
+    let cos_alpha_y = alpha_y.cos();
+    let t_70f92 = theta_d * sin_alpha_y * p.L3;
+    let t_f360f = p.L4 - sin_alpha_y * p.L3;
+    let t_f360f_sq = t_f360f.powi(2);
+    let gamma8 = -(t_f360f / p.Lac).asin();
+    let t_48cda = 1.0 / (1.0 - t_f360f_sq / p.Lac.powi(2)).sqrt();
+    let t_9ec79 = gamma8 - p.eps;
+    let t_7b413 = theta_d * cos_alpha_y * p.L3 * t_f360f / (p.Lac.powi(2) - t_f360f_sq).sqrt();
+    let t_31618 = theta_d * sin_theta * p.L3 * sin_gamma5
+        + theta_d * t_48cda * cos_alpha_y * p.L3 * t_9ec79.cos()
+        - theta_d * cos_theta * p.L3 * cos_gamma5;
+    let t_480bc = theta_d * t_48cda * cos_alpha_y * t_9ec79.sin() * p.L3
+        - theta_d * cos_theta * p.L3 * sin_gamma5
+        - theta_d * sin_theta * p.L3 * cos_gamma5;
     crate::Residual {
-        error: (t11 + t12 - t10).abs(),
-        scale: (t11 + t12).abs().max(t10.abs()),
+        error: (t_70f92 + t_7b413 + t_480bc * cos_eps + t_31618 * sin_eps).abs(),
+        scale: (t_70f92 + t_7b413).abs().max((-(t_31618 * sin_eps) - t_480bc * cos_eps).abs()),
     }
 }
 /// Requirement `barrel_clears_flange`.
 ///
 /// the rear rim of the barrel stays in front of the drive flange.
 ///
-/// Source: `model-dsl/models/pump.bax:84`. Operations: 10.
+/// From `requirement barrel_clears_flange`. Operations: 10.
 #[must_use]
 pub fn require_barrel_clears_flange(p: &crate::Params, q: &crate::Coords) -> f64 {
     let theta = q.theta[0];
-    p.Ry + p.Lis + theta.cos() * (p.LYtoVP - p.Lbar) - theta.sin() * p.Rbar
+    p.Ry
+        + p.Lis
+        + theta.cos() * (p.LYtoVP - p.Lbar)
+        - p.Rbar * theta.sin()
 }
 /// Requirement `rod_reach`, one of the family over `i`.
 ///
 /// the rod reaches from the flange to the piston.
 ///
-/// Source: `model-dsl/models/pump.bax:216`. Operations: 42.
+/// From `family i / requirement rod_reach`. Operations: 44.
 #[must_use]
 pub fn require_rod_reach(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let t0 = theta.sin();
-    let t1 = t0.powi(2);
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t2 = phi_i.cos();
-    let t3 = t2.powi(2);
+    let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
-    p.R.powi(2) * (-1.0 + t1 * t3)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t3) * p.R * p.r
-        + 2.0 * t2 * t0 * rK_3 * (p.r - p.R * theta.cos()) + p.LCR.powi(2) - p.r.powi(2)
-        - t1 * rK_3.powi(2)
+    let sin_theta_sq = sin_theta.powi(2);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * theta.cos())
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        - rK_3.powi(2) * sin_theta_sq
+        - p.r.powi(2)
 }
 /// Requirement `rod_angle`, one of the family over `i`.
 ///
 /// the rod stays within the piston skirt's relief.
 ///
-/// Source: `model-dsl/models/pump.bax:217`. Operations: 91.
+/// From `family i / requirement rod_angle`. Operations: 93.
 #[must_use]
 pub fn require_rod_angle(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = theta.cos();
-    let t2 = theta.sin();
-    let t3 = t2.powi(2);
-    let t4 = t0.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
-    let t5 = p.R.powi(2) * (-1.0 + t3 * t4)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t4) * p.R * p.r
-        + 2.0 * t0 * t2 * rK_3 * (p.r - p.R * t1) + p.LCR.powi(2) - p.r.powi(2)
-        - t3 * rK_3.powi(2);
-    let t6 = t0 * p.R * t2 + t5.sqrt() - p.Ry - t1 * rK_3;
-    let rI_2 = -(p.Ry * t2);
-    let t7 = rI_2 + t0 * p.R - t0 * p.r * t1 - t6 * t2;
-    let t8 = phi_i.sin();
-    let rE_1 = p.r * t8;
-    let rE_3 = p.Ry + t6 * t1 + p.Ry * t1 + p.Lis - t0 * p.r * t2;
-    let t9 = 1.0 / ((rE_1 - p.R * t8).powi(2) + rE_3.powi(2) + t7.powi(2)).sqrt();
-    t9 * rE_3 * t1 - t7 * t9 * t2 - p.rod_max_angle.cos()
+    let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rE_1 = sin_phi_i * p.r;
+    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        - rK_3.powi(2) * sin_theta_sq
+        - p.r.powi(2);
+    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
+    let rE_3 = p.Ry * cos_theta + p.Ry + p.Lis + cos_theta * t_d40af - cos_phi_i * sin_theta * p.r;
+    let t_ffd61 = cos_phi_i * p.R + rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * t_d40af;
+    let t_e04d0 = 1.0 / (rE_3.powi(2) + t_ffd61.powi(2) + (rE_1 - sin_phi_i * p.R).powi(2)).sqrt();
+    cos_theta * t_e04d0 * rE_3 - sin_theta * t_e04d0 * t_ffd61 - p.rod_max_angle.cos()
 }
 /// Requirement `bore_engagement`, one of the family over `i`.
 ///
 /// enough of the piston stays in its bore at BDC.
 ///
-/// Source: `model-dsl/models/pump.bax:218`. Operations: 56.
+/// From `family i / requirement bore_engagement`. Operations: 57.
 #[must_use]
 pub fn require_bore_engagement(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = theta.sin();
-    let t2 = t1.powi(2);
-    let t3 = t0.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
-    let t4 = theta.cos();
-    let t5 = p.R.powi(2) * (-1.0 + t2 * t3)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t3) * p.R * p.r
-        + 2.0 * t0 * t1 * rK_3 * (p.r - p.R * t4) + p.LCR.powi(2) - p.r.powi(2)
-        - t2 * rK_3.powi(2);
-    t0 * p.R * t1 + p.Lp1 + t5.sqrt() - (p.LYtoVP - p.Lbar) - p.Lp_min - t4 * rK_3
+    let sin_theta_sq = sin_theta.powi(2);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        - rK_3.powi(2) * sin_theta_sq
+        - p.r.powi(2);
+    cos_phi_i * p.R * sin_theta
+        + p.Lp1
+        + p.Lbar
+        + t_b2ff6.sqrt()
+        - p.Lp_min
+        - cos_theta * rK_3
+        - p.LYtoVP
 }
 /// Requirement `port_clearance`, one of the family over `i`.
 ///
 /// the piston's face stops short of the cylinder's end at TDC.
 ///
-/// Source: `model-dsl/models/pump.bax:219`. Operations: 54.
+/// From `family i / requirement port_clearance`. Operations: 57.
 #[must_use]
 pub fn require_port_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = theta.sin();
-    let t2 = t1.powi(2);
-    let t3 = t0.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
-    let t4 = theta.cos();
-    let t5 = p.R.powi(2) * (-1.0 + t2 * t3)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t3) * p.R * p.r
-        + 2.0 * t0 * t1 * rK_3 * (p.r - p.R * t4) + p.LCR.powi(2) - p.r.powi(2)
-        - t2 * rK_3.powi(2);
-    p.LYtoVP - p.LC2 - (t0 * p.R * t1 + p.Lp1 + t5.sqrt() - t4 * rK_3)
+    let sin_theta_sq = sin_theta.powi(2);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        - rK_3.powi(2) * sin_theta_sq
+        - p.r.powi(2);
+    p.LYtoVP + cos_theta * rK_3 - t_b2ff6.sqrt() - p.LC2 - p.Lp1 - cos_phi_i * p.R * sin_theta
 }
 /// Requirement `cv_clearance`, one of the family over `i`.
 ///
 /// the rod clears the CV joint.
 ///
-/// Source: `model-dsl/models/pump.bax:224`. Operations: 124.
+/// From `family i / requirement cv_clearance`. Operations: 128.
 #[must_use]
 pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.sin();
-    let rE_1 = p.r * t0;
-    let t1 = rE_1 - p.R * t0;
-    let t2 = phi_i.cos();
-    let t3 = 0.5 * theta;
-    let t4 = t3.cos();
-    let t5 = -(t2 * p.R * t4);
-    let t6 = t3.sin();
-    let t7 = -(t6 * p.Lis);
-    let w0_1 = t5 + t7;
-    let t8 = theta.cos();
-    let t9 = theta.sin();
-    let t10 = t9.powi(2);
-    let t11 = t2.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
-    let t12 = p.R.powi(2) * (-1.0 + t10 * t11)
-        + 2.0 * (1.0 - 2.0 * t6.powi(2) * t11) * p.R * p.r
-        + 2.0 * t2 * t9 * rK_3 * (p.r - p.R * t8) + p.LCR.powi(2) - p.r.powi(2)
-        - t10 * rK_3.powi(2);
-    let t13 = t2 * p.R * t9 + t12.sqrt() - p.Ry - t8 * rK_3;
-    let rI_2 = -(p.Ry * t9);
-    let rE_3 = p.Ry + t13 * t8 + p.Ry * t8 + p.Lis - t2 * p.r * t9;
-    let w1_1 = (rI_2 + t2 * p.R - t2 * p.r * t8 - t13 * t9) * t4 + rE_3 * t6;
-    let s_near = (-((p.R * t1 * t0 + w0_1 * w1_1) / (w1_1.powi(2) + t1.powi(2))))
-        .clamp(0.0, 1.0);
-    let w0_2 = -(p.R * t4 * t0);
-    let w0_3 = -(p.R * t6 * t0);
-    let t14 = (s_near * w1_1 + t5 + t7).powi(2) + (w0_2 - s_near * t1 * t4).powi(2)
-        + (w0_3 - s_near * t1 * t6).powi(2);
-    t14.sqrt() - (p.r_rod + p.r_im)
+    let half_theta = 0.5 * theta;
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let t_c865f = -(sin_half_theta * p.Lis);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let w0_3 = -(sin_phi_i * p.R * sin_half_theta);
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_794b3 = -(cos_phi_i * p.R * cos_half_theta);
+    let rE_1 = sin_phi_i * p.r;
+    let w0_2 = -(sin_phi_i * p.R * cos_half_theta);
+    let w0_1 = t_794b3 + t_c865f;
+    let t_ba1fb = rE_1 - sin_phi_i * p.R;
+    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta.powi(2))
+        - rK_3.powi(2) * sin_theta_sq
+        - p.r.powi(2);
+    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
+    let rE_3 = p.Ry * cos_theta + p.Ry + p.Lis + cos_theta * t_d40af - cos_phi_i * sin_theta * p.r;
+    let w1_1 = cos_half_theta * (cos_phi_i * p.R + rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * t_d40af)
+        + sin_half_theta * rE_3;
+    let s_near = ((-(sin_phi_i * p.R * t_ba1fb) - w1_1 * w0_1)
+        / (w1_1.powi(2) + t_ba1fb.powi(2))).clamp(0.0, 1.0);
+    let t_ad888 = (t_794b3 + t_c865f + w1_1 * s_near).powi(2)
+        + (w0_3 - sin_half_theta * t_ba1fb * s_near).powi(2)
+        + (w0_2 - cos_half_theta * t_ba1fb * s_near).powi(2);
+    t_ad888.sqrt() - p.r_rod - p.r_im
 }
 /// Requirement `link_reach`.
 ///
 /// the link reaches from the yoke pin to the ram's line.
 ///
-/// Source: `model-dsl/models/pump.bax:272`. Operations: 9.
+/// From `requirement link_reach`. Operations: 9.
 #[must_use]
 pub fn require_link_reach(p: &crate::Params, q: &crate::Coords) -> f64 {
     let theta = q.theta[0];
-    let alpha_y = p.eps + theta + p.gamma5;
+    let alpha_y = theta + p.eps + p.gamma5;
     p.Lac - (p.L4 - alpha_y.sin() * p.L3).abs()
 }
 /// Requirement `kidney_width`.
 ///
 /// the kidneys have a positive width.
 ///
-/// Source: `model-dsl/models/pump.bax:336`. Operations: 2.
+/// From `requirement kidney_width`. Operations: 2.
 #[must_use]
 pub fn require_kidney_width(p: &crate::Params, _q: &crate::Coords) -> f64 {
     p.R2 - p.R3
@@ -373,7 +391,7 @@ pub fn require_kidney_width(p: &crate::Params, _q: &crate::Coords) -> f64 {
 ///
 /// the outer sealing land lies outside the kidneys.
 ///
-/// Source: `model-dsl/models/pump.bax:337`. Operations: 2.
+/// From `requirement outer_land`. Operations: 2.
 #[must_use]
 pub fn require_outer_land(p: &crate::Params, _q: &crate::Coords) -> f64 {
     p.R1 - p.R2
@@ -382,7 +400,7 @@ pub fn require_outer_land(p: &crate::Params, _q: &crate::Coords) -> f64 {
 ///
 /// the inner sealing land lies inside the kidneys.
 ///
-/// Source: `model-dsl/models/pump.bax:338`. Operations: 2.
+/// From `requirement inner_land`. Operations: 2.
 #[must_use]
 pub fn require_inner_land(p: &crate::Params, _q: &crate::Coords) -> f64 {
     p.R3 - p.R4
@@ -391,29 +409,31 @@ pub fn require_inner_land(p: &crate::Params, _q: &crate::Coords) -> f64 {
 ///
 /// a port at TDC or BDC does not yet touch the next kidney or its notch.
 ///
-/// Source: `model-dsl/models/pump.bax:339`. Operations: 17.
+/// From `requirement lands_seal`. Operations: 19.
 #[must_use]
 pub fn require_lands_seal(p: &crate::Params, _q: &crate::Coords) -> f64 {
-    let t0 = p.R3 + p.R2;
-    let reach_port = (1.0 - 0.5 * (p.R2 - p.R3).powi(2) / t0.powi(2)).acos();
-    p.zeta_1 - 2.0 * reach_port - 0.5 * p.zeta_c - 2.0 * p.L45 / t0
+    let half_R2 = 0.5 * p.R2;
+    let rm_port = half_R2 + 0.5 * p.R3;
+    let reach_port = (1.0 - 0.5 * (half_R2 - 0.5 * p.R3).powi(2) / rm_port.powi(2)).acos();
+    p.zeta_1 - 2.0 * reach_port - p.L45 / rm_port - 0.5 * p.zeta_c
 }
 /// Requirement `no_cross_porting`.
 ///
 /// no port ever touches both kidneys.
 ///
-/// Source: `model-dsl/models/pump.bax:340`. Operations: 18.
+/// From `requirement no_cross_porting`. Operations: 20.
 #[must_use]
 pub fn require_no_cross_porting(p: &crate::Params, _q: &crate::Coords) -> f64 {
-    let t0 = p.R3 + p.R2;
-    let reach_port = (1.0 - 0.5 * (p.R2 - p.R3).powi(2) / t0.powi(2)).acos();
-    p.zeta_2 + p.zeta_1 - 4.0 * reach_port - p.zeta_c - 2.0 * p.L45 / t0
+    let half_R2 = 0.5 * p.R2;
+    let rm_port = half_R2 + 0.5 * p.R3;
+    let reach_port = (1.0 - 0.5 * (half_R2 - 0.5 * p.R3).powi(2) / rm_port.powi(2)).acos();
+    p.zeta_2 + p.zeta_1 - p.L45 / rm_port - 4.0 * reach_port - p.zeta_c
 }
 /// Requirement `hpa_bladder`.
 ///
 /// the HPA's highest pressure is at most 4 times its pre-charge (3.235).
 ///
-/// Source: `model-dsl/models/pump.bax:375`. Operations: 3.
+/// From `requirement hpa_bladder`. Operations: 3.
 #[must_use]
 pub fn require_hpa_bladder(p: &crate::Params, _q: &crate::Coords) -> f64 {
     4.0 * p.PPH - p.PmaxH
@@ -422,7 +442,7 @@ pub fn require_hpa_bladder(p: &crate::Params, _q: &crate::Coords) -> f64 {
 ///
 /// the LPA's highest pressure is at most 4 times its pre-charge (3.236).
 ///
-/// Source: `model-dsl/models/pump.bax:376`. Operations: 3.
+/// From `requirement lpa_bladder`. Operations: 3.
 #[must_use]
 pub fn require_lpa_bladder(p: &crate::Params, _q: &crate::Coords) -> f64 {
     4.0 * p.PPL - p.PmaxL
@@ -431,7 +451,7 @@ pub fn require_lpa_bladder(p: &crate::Params, _q: &crate::Coords) -> f64 {
 ///
 /// the HPA works over a pressure range.
 ///
-/// Source: `model-dsl/models/pump.bax:377`. Operations: 2.
+/// From `requirement hpa_range`. Operations: 2.
 #[must_use]
 pub fn require_hpa_range(p: &crate::Params, _q: &crate::Coords) -> f64 {
     p.PmaxH - p.PminH
@@ -440,7 +460,7 @@ pub fn require_hpa_range(p: &crate::Params, _q: &crate::Coords) -> f64 {
 ///
 /// the LPA works over a pressure range.
 ///
-/// Source: `model-dsl/models/pump.bax:378`. Operations: 2.
+/// From `requirement lpa_range`. Operations: 2.
 #[must_use]
 pub fn require_lpa_range(p: &crate::Params, _q: &crate::Coords) -> f64 {
     p.PmaxL - p.PminL
@@ -449,7 +469,7 @@ pub fn require_lpa_range(p: &crate::Params, _q: &crate::Coords) -> f64 {
 ///
 /// the LPA stays below the HPA.
 ///
-/// Source: `model-dsl/models/pump.bax:379`. Operations: 2.
+/// From `requirement lpa_below_hpa`. Operations: 2.
 #[must_use]
 pub fn require_lpa_below_hpa(p: &crate::Params, _q: &crate::Coords) -> f64 {
     p.PminH - p.PmaxL

@@ -6,7 +6,7 @@
 ///
 /// The generalized force, per coordinate, that the drives must supply for a member of the family over `i`: minus the virtual power of its inertia, weight, loads, friction and non-ideal constraints. Constraints whose direction moves: `rod_cup` component 3.
 ///
-/// Source: `model-dsl/models/pump.bax:180`. Operations: 3947.
+/// From `family i / dynamics generalized forces over i`. Operations: 3823.
 #[must_use]
 pub fn generalized_i(
     p: &crate::Params,
@@ -26,603 +26,955 @@ pub fn generalized_i(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let t0 = 1.0 / p.N;
-    let t1 = std::f64::consts::TAU * (-1.0 + i) * t0;
-    let phi_i = t1 + phi;
-    let t2 = phi_i.sin();
-    let rE_1 = p.r * t2;
-    let t3 = -(p.R * t2);
-    let t4 = rE_1 + t3;
-    let t5 = -p.Ry;
-    let t6 = phi_i.cos();
-    let t7 = theta.sin();
-    let t8 = -p.r.powi(2);
-    let t9 = p.R.powi(2);
-    let t10 = t7.powi(2);
-    let t11 = t6.powi(2);
+    let inv_N = 1.0 / p.N;
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let A_port = uf[0] + uf[1];
+    let minus_PlossL = -p.PlossL;
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
+    let t_d4677 = -xf[0];
+    let p_lam_sq = p.p_lam.powi(2);
+    let rp_sq = p.rp.powi(2);
+    let minus_p_case = -p.p_case;
     let rK_3 = p.Ry + p.Lis;
-    let t12 = rK_3.powi(2);
-    let t13 = -(t10 * t12);
-    let t14 = 0.5 * theta;
-    let t15 = t14.sin();
-    let t16 = t15.powi(2);
-    let t17 = theta.cos();
-    let t18 = p.r - p.R * t17;
-    let t19 = p.LCR.powi(2);
-    let t20 = t8 + t9 * (-1.0 + t10 * t11) + t13
-        + 2.0 * (1.0 - 2.0 * t16 * t11) * p.R * p.r + 2.0 * t6 * t7 * rK_3 * t18 + t19;
-    let t21 = -(t17 * rK_3);
-    let t22 = t5 + t6 * p.R * t7 + t20.sqrt() + t21;
-    let t23 = t22 * t17;
-    let t24 = -(t6 * p.r * t7);
-    let t25 = p.Ry * t17;
-    let rE_3 = p.Ry + t23 + t24 + t25 + p.Lis;
-    let t26 = rE_3.powi(2);
-    let t27 = -(t6 * p.r * t17);
-    let t28 = -(t22 * t7);
-    let rI_2 = -(p.Ry * t7);
-    let t29 = t6 * p.R;
-    let t30 = t27 + t28 + rI_2 + t29;
-    let t31 = t4.powi(2) + t26 + t30.powi(2);
-    let t32 = 1.0 / t31;
-    let t33 = 1.0 / t31.sqrt();
-    let t34 = t33 * t4 * t2 - t30 * t33 * t6;
-    let t35 = t32 * t26 + t34.powi(2);
-    let t36 = 1.0 / t35.sqrt();
-    let t37 = t32 * t36 * t6 * t26;
-    let t38 = t37 - t30 * t33 * t36 * t34;
-    let rB_2 = -(t6 * p.R);
-    let t39 = t6 * p.r;
-    let t40 = rB_2 + t39;
-    let t41 = 1.0 / (t31 * t31.sqrt());
-    let t42 = 1.0 / t20.sqrt();
-    let t43 = 0.5
-        * (8.0 * t6 * p.R * p.r * t16 * t2 - 2.0 * t7 * rK_3 * t18 * t2
-            - 2.0 * t10 * t6 * t9 * t2) * t42 - p.R * t7 * t2;
-    let t44 = -(t43 * t7);
-    let t45 = p.r * t17 * t2;
-    let t46 = t44 + t3 + t45;
-    let t47 = t43 * t17;
-    let t48 = p.r * t7 * t2;
-    let t49 = t47 + t48;
-    let t50 = 2.0 * t40 * t4 + 2.0 * t30 * t46 + 2.0 * rE_3 * t49;
-    let t51 = t32 * t36 * t26 * t2 + t33 * t36 * t4 * t34;
-    let t52 = -(t30 * t32 * t36 * rE_3 * t2) - t32 * t36 * t6 * rE_3 * t4;
-    let t53 = t38 * (t33 * t40 - 0.5 * t4 * t41 * t50)
-        + t51 * (t33 * t46 - 0.5 * t30 * t41 * t50)
-        + (t33 * t49 - 0.5 * rE_3 * t41 * t50) * t52;
-    let t54 = t36 * t34 * t53;
-    let t55 = t33 * t40 * t2 + 0.5 * t30 * t6 * t41 * t50 + t33 * t6 * t4
-        + t30 * t33 * t2 - 0.5 * t4 * t41 * t50 * t2 - t33 * t6 * t46;
-    let t56 = 1.0 / (t35 * t35.sqrt());
-    let t57 = 1.0 / t31.powi(2);
-    let t58 = 2.0 * t55 * t34 + 2.0 * t32 * rE_3 * t49 - t57 * t26 * t50;
-    let t59 = 0.5 * t56 * t33 * rE_3 * t58 * t2 + 0.5 * t36 * rE_3 * t41 * t50 * t2
-        - t33 * t36 * t49 * t2 - t33 * t36 * t6 * rE_3;
-    let n_rod_1 = -(t33 * t36 * rE_3 * t2);
-    let t60 = t33 * rE_3 * (t36 * t55 - 0.5 * t56 * t58 * t34) + t33 * t4 * t59
-        + t30 * t33
-            * (t33 * t36 * t6 * t49 + n_rod_1 - 0.5 * t56 * t33 * t6 * rE_3 * t58
-                - 0.5 * t36 * t6 * rE_3 * t41 * t50);
-    let t61 = t60 * t52;
-    let t62 = 2.0 * t32 * t36 * rE_3 * t49 * t2 + t33 * t36 * t40 * t34
-        + t33 * t36 * t4 * t55 + t37 - t36 * t57 * t26 * t50 * t2
-        - 0.5 * t56 * t32 * t58 * t26 * t2 - 0.5 * t36 * t4 * t41 * t34 * t50
-        - 0.5 * t56 * t33 * t58 * t4 * t34;
-    let t63 = 0.5 * t56 * t32 * t6 * rE_3 * t58 * t4 + t36 * t6 * rE_3 * t57 * t4 * t50
-        + t30 * t36 * rE_3 * t57 * t50 * t2 + t32 * t36 * rE_3 * t4 * t2
-        + 0.5 * t30 * t56 * t32 * rE_3 * t58 * t2 - t32 * t36 * rE_3 * t46 * t2
-        - t32 * t36 * t6 * t4 * t49 - t32 * t36 * t6 * rE_3 * t40
-        - t30 * t32 * t36 * t6 * rE_3 - t30 * t32 * t36 * t49 * t2;
-    let t64 = 0.5 * t30 * t56 * t33 * t58 * t34 + 2.0 * t32 * t36 * t6 * rE_3 * t49
-        + 0.5 * t30 * t36 * t41 * t34 * t50 - t33 * t36 * t46 * t34
-        - t36 * t6 * t57 * t26 * t50 - t30 * t33 * t36 * t55
-        - 0.5 * t56 * t32 * t6 * t58 * t26 - t32 * t36 * t26 * t2;
-    let t65 = t33 * t36 * t6 * rE_3 * t62 + t36 * t63 * t34
-        - t33 * t36 * rE_3 * t64 * t2;
-    let t66 = t33 * rE_3 * t65;
-    let t67 = -1.0 + t54 + t61 + t66;
-    let t68 = t33 * t46 * p.rCR;
-    let rB_1 = p.R * t2;
-    let t69 = -(rB_1 + t33 * t4 * p.rCR);
-    let t70 = rB_1 + t69;
-    let t71 = t54 + t61 + t66;
-    let t72 = -(0.5 * t30 * t41 * p.rCR * t50);
-    let t73 = t33 * t4 * t65 + t60 * t38 - t33 * t36 * rE_3 * t53 * t2;
-    let t74 = -(t30 * t33 * p.rCR + rB_2);
-    let t75 = rB_2 + t74;
-    let t76 = t33 * t40 * p.rCR;
-    let t77 = -(0.5 * t4 * t41 * p.rCR * t50);
-    let t78 = t30 * t33 * t65;
-    let t79 = t60 * t51;
-    let t80 = t33 * t36 * t6 * rE_3 * t53;
-    let t81 = t78 + t79 + t80;
-    let t82 = -(0.5 * rE_3 * t41 * p.rCR * t50);
-    let t83 = t33 * t49 * p.rCR;
-    let t84 = lf[23] * t67 + (t68 + t70 * t71 + t72 + t33 * rE_3 * t73 * p.rCR) * lf[19]
-        + lf[18] * (t76 + t77 - t75 * t71 - t33 * t81 * rE_3 * p.rCR)
-        + lf[20] * (t75 * t73 + t82 + t83 - t70 * t81) + t81 * lf[22] + lf[21] * t73;
-    let t85 = -p.p_case;
-    let t86 = xf[0] + t85;
-    let t87 = t44 + t45;
-    let t88 = t14.cos();
-    let t89 = t9 * (2.0 * t7 * t17 * theta_d * t11 - 2.0 * t10 * t6 * phi_d * t2)
-        + 2.0 * t10 * t6 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t6 * phi_d * t16 * t2 - 2.0 * theta_d * t15 * t11 * t88) * p.R
-            * p.r + 2.0 * t6 * t17 * theta_d * rK_3 * t18
-        - 2.0 * phi_d * t7 * rK_3 * t18 * t2 - 2.0 * t7 * t17 * theta_d * t12;
-    let t90 = t6 * p.R * t17 * theta_d + t7 * theta_d * rK_3 + 0.5 * t42 * t89
-        - p.R * phi_d * t7 * t2;
-    let t91 = -(2.0 * t90 * t17 * theta_d);
-    let t92 = phi_d.powi(2);
-    let t93 = theta_d.powi(2);
-    let t94 = t93 * t22 * t7;
-    let t95 = -(p.Ry * t17 * theta_dd);
-    let t96 = t6 * p.r * t7 * theta_dd;
-    let t97 = -(2.0 * p.r * phi_d * t7 * theta_d * t2);
-    let t98 = t2.powi(2);
-    let t99 = 4.0 * t6 * phi_dd * t16 * t2 + t93 * t16 * t11 + 4.0 * t92 * t16 * t11
-        + 8.0 * t6 * phi_d * theta_d * t15 * t88 * t2 - 2.0 * t15 * t11 * t88 * theta_dd
-        - 4.0 * t92 * t98 * t16 - t93 * t88.powi(2) * t11;
-    let t100 = t17.powi(2);
-    let t101 = 2.0 * t7 * t17 * t11 * theta_dd + 2.0 * t10 * t92 * t98
-        + 2.0 * t93 * t100 * t11 - 2.0 * t10 * t6 * phi_dd * t2 - 2.0 * t10 * t93 * t11
-        - 8.0 * t6 * phi_d * t7 * t17 * theta_d * t2 - 2.0 * t10 * t92 * t11;
-    let t102 = 6.0 * t6 * p.R * t93 * t7 * t17 * rK_3 + 2.0 * p.R * p.r * t99
-        + 2.0 * t6 * t17 * rK_3 * t18 * theta_dd + 2.0 * t10 * t6 * p.R * rK_3 * theta_dd
-        + 2.0 * t10 * t93 * t12 + t9 * t101 - 2.0 * t6 * t93 * t7 * rK_3 * t18
-        - 2.0 * t6 * t92 * t7 * rK_3 * t18 - 2.0 * t7 * t17 * t12 * theta_dd
-        - 2.0 * phi_dd * t7 * rK_3 * t18 * t2
-        - 4.0 * t10 * p.R * phi_d * theta_d * rK_3 * t2 - 2.0 * t93 * t100 * t12
-        - 4.0 * phi_d * t17 * theta_d * rK_3 * t18 * t2;
-    let t103 = t93 * t17 * rK_3 + t6 * p.R * t17 * theta_dd + 0.5 * t102 * t42
-        + t7 * rK_3 * theta_dd - t6 * p.R * t92 * t7 - p.R * phi_dd * t7 * t2
-        - t6 * p.R * t93 * t7 - 2.0 * p.R * phi_d * t17 * theta_d * t2
-        - 0.25 * t89.powi(2) / (t20 * t20.sqrt());
-    let t104 = -(t103 * t7);
-    let t105 = p.Ry * t93 * t7;
-    let t106 = t6 * p.r * t93 * t17;
-    let t107 = phi_dd * p.r * t17 * t2;
-    let t108 = -(t22 * t17 * theta_dd);
-    let t109 = t6 * p.r * t92 * t17;
-    let t110 = t91 + t94 + t95 + t96 + t97 + t104 + t105 + t106 + t107 + t108 + t109
-        - t6 * p.R * t92 - p.R * phi_dd * t2;
-    let t111 = t6 * p.r * t7 * theta_d + p.r * phi_d * t17 * t2 - p.Ry * t17 * theta_d
-        - p.R * phi_d * t2 - t22 * t17 * theta_d - t90 * t7;
-    let t112 = t6 * p.r * phi_d - t6 * p.R * phi_d;
-    let t113 = t90 * t17 + p.r * phi_d * t7 * t2 - p.Ry * t7 * theta_d
-        - t22 * t7 * theta_d - t6 * p.r * t17 * theta_d;
-    let t114 = 2.0 * t112 * t4 + 2.0 * rE_3 * t113 + 2.0 * t30 * t111;
-    let t115 = 1.0 / (t31.powi(2) * t31.sqrt());
-    let t116 = t114.powi(2);
-    let t117 = t6 * phi_dd * p.r;
-    let t118 = -(p.r * t92 * t2);
-    let t119 = t117 + t118 + p.R * t92 * t2 - t6 * p.R * phi_dd;
-    let t120 = -(t6 * p.r * t17 * theta_dd);
-    let t121 = -(p.Ry * t93 * t17);
-    let t122 = -(2.0 * t90 * t7 * theta_d);
-    let t123 = phi_dd * p.r * t7 * t2;
-    let t124 = -(t22 * t7 * theta_dd);
-    let t125 = -(t93 * t22 * t17);
-    let t126 = t103 * t17;
-    let t127 = t6 * p.r * t93 * t7;
-    let t128 = t6 * p.r * t92 * t7;
-    let t129 = -(p.Ry * t7 * theta_dd);
-    let t130 = 2.0 * p.r * phi_d * t17 * theta_d * t2;
-    let t131 = t120 + t121 + t122 + t123 + t124 + t125 + t126 + t127 + t128 + t129
-        + t130;
-    let t132 = t113.powi(2);
-    let t133 = 2.0 * t119 * t4 + 2.0 * t111.powi(2) + 2.0 * t30 * t110
-        + 2.0 * rE_3 * t131 + 2.0 * t112.powi(2) + 2.0 * t132;
-    let t134 = t33 * p.rCR * t110 + p.R * phi_dd * t2 + 0.75 * t115 * t30 * p.rCR * t116
-        + t6 * p.R * t92 - t111 * t114 * t41 * p.rCR - 0.5 * t30 * t41 * p.rCR * t133;
-    let t135 = p.g * p.MCR * w[7] - t134 * p.MCR * w[2];
-    let t136 = 0.5 * t30 * t6 * t114 * t41 + t33 * t112 * t2 + t33 * t6 * phi_d * t4
-        + t30 * t33 * phi_d * t2 - t33 * t6 * t111 - 0.5 * t114 * t4 * t41 * t2;
-    let t137 = 2.0 * t136 * t34 + 2.0 * t32 * rE_3 * t113 - t114 * t57 * t26;
-    let t138 = t33 * t36 * t6 * t113 - 0.5 * t36 * t6 * rE_3 * t114 * t41
-        - t33 * t36 * rE_3 * phi_d * t2 - 0.5 * t56 * t137 * t33 * t6 * rE_3;
-    let t139 = 0.5 * t36 * rE_3 * t114 * t41 * t2 + 0.5 * t56 * t137 * t33 * rE_3 * t2
-        - t33 * t36 * t6 * rE_3 * phi_d - t33 * t36 * t113 * t2;
-    let t140 = t36 * t136 - 0.5 * t56 * t137 * t34;
-    let t141 = t30 * t33 * t6 * t92 + 2.0 * t33 * t111 * phi_d * t2
-        + t33 * t6 * phi_dd * t4 + t33 * t119 * t2 + t30 * t33 * phi_dd * t2
-        + 0.75 * t115 * t4 * t116 * t2 + 0.5 * t30 * t6 * t41 * t133
-        + 2.0 * t33 * t6 * t112 * phi_d + t6 * t111 * t114 * t41 - t33 * t92 * t4 * t2
-        - 0.75 * t115 * t30 * t6 * t116 - t33 * t6 * t110 - 0.5 * t4 * t41 * t133 * t2
-        - t112 * t114 * t41 * t2 - t6 * t114 * phi_d * t4 * t41
-        - t30 * t114 * phi_d * t41 * t2;
-    let t142 = 1.0 / (t35.powi(2) * t35.sqrt());
-    let t143 = t137.powi(2);
-    let t144 = 1.0 / t31.powi(3);
-    let t145 = 2.0 * t144 * t26 * t116 + 2.0 * t141 * t34 + 2.0 * t32 * rE_3 * t131
-        + 2.0 * t32 * t132 + 2.0 * t136.powi(2) - 4.0 * rE_3 * t114 * t57 * t113
-        - t57 * t26 * t133;
-    let t146 = t36 * rE_3 * t114 * phi_d * t41 * t2
-        + 0.75 * t142 * t33 * t6 * rE_3 * t143
-        + 0.5 * t56 * t137 * t6 * rE_3 * t114 * t41
-        + 0.75 * t115 * t36 * t6 * rE_3 * t116 + t33 * t36 * t6 * t131
-        + t56 * t137 * t33 * rE_3 * phi_d * t2 - 2.0 * t33 * t36 * phi_d * t113 * t2
-        - t56 * t137 * t33 * t6 * t113 - t33 * t36 * rE_3 * phi_dd * t2
-        - 0.5 * t36 * t6 * rE_3 * t41 * t133 - 0.5 * t56 * t33 * t6 * rE_3 * t145
-        - t33 * t36 * t6 * rE_3 * t92 - t36 * t6 * t114 * t41 * t113;
-    let t147 = 0.5 * t56 * t33 * rE_3 * t145 * t2 + t56 * t137 * t33 * t6 * rE_3 * phi_d
-        + 0.5 * t36 * rE_3 * t41 * t133 * t2 + t36 * t6 * rE_3 * t114 * phi_d * t41
-        + t56 * t137 * t33 * t113 * t2 + t33 * t36 * rE_3 * t92 * t2
-        + t36 * t114 * t41 * t113 * t2 - 0.75 * t115 * t36 * rE_3 * t116 * t2
-        - 0.5 * t56 * t137 * rE_3 * t114 * t41 * t2 - t33 * t36 * t131 * t2
-        - 0.75 * t142 * t33 * rE_3 * t143 * t2 - t33 * t36 * t6 * rE_3 * phi_dd
-        - 2.0 * t33 * t36 * t6 * phi_d * t113;
-    let t148 = t33 * t111 * t138
-        + t33 * rE_3
-            * (t36 * t141 + 0.75 * t142 * t143 * t34 - t56 * t137 * t136
-                - 0.5 * t56 * t145 * t34) + t33 * t113 * t140 + t33 * t112 * t139
-        + t30 * t33 * t146 + t33 * t4 * t147 - 0.5 * t114 * t139 * t4 * t41
-        - 0.5 * rE_3 * t114 * t41 * t140 - 0.5 * t30 * t114 * t138 * t41;
-    let t149 = t33 * t112 - 0.5 * t114 * t4 * t41;
-    let t150 = t33 * t113 - 0.5 * rE_3 * t114 * t41;
-    let t151 = t33 * t111 - 0.5 * t30 * t114 * t41;
-    let t152 = t149 * t38 + t150 * t52 + t51 * t151;
-    let t153 = 2.0 * t32 * t36 * t6 * rE_3 * t113 + 0.5 * t30 * t36 * t114 * t41 * t34
-        + 0.5 * t30 * t56 * t137 * t33 * t34 - t30 * t33 * t36 * t136
-        - t32 * t36 * phi_d * t26 * t2 - 0.5 * t56 * t32 * t137 * t6 * t26
-        - t36 * t6 * t114 * t57 * t26 - t33 * t36 * t111 * t34;
-    let t154 = t30 * t36 * rE_3 * t114 * t57 * t2 + t32 * t36 * rE_3 * phi_d * t4 * t2
-        + 0.5 * t30 * t56 * t32 * t137 * rE_3 * t2
-        + 0.5 * t56 * t32 * t137 * t6 * rE_3 * t4 + t36 * t6 * rE_3 * t114 * t57 * t4
-        - t32 * t36 * t6 * t4 * t113 - t30 * t32 * t36 * t113 * t2
-        - t32 * t36 * t6 * t112 * rE_3 - t32 * t36 * rE_3 * t111 * t2
-        - t30 * t32 * t36 * t6 * rE_3 * phi_d;
-    let t155 = 2.0 * t32 * t36 * rE_3 * t113 * t2 + t33 * t36 * t136 * t4
-        + t32 * t36 * t6 * phi_d * t26 + t33 * t36 * t112 * t34
-        - t36 * t114 * t57 * t26 * t2 - 0.5 * t56 * t32 * t137 * t26 * t2
-        - 0.5 * t36 * t114 * t4 * t41 * t34 - 0.5 * t56 * t137 * t33 * t4 * t34;
-    let t156 = t154 * t36 * t34 + t33 * t155 * t36 * t6 * rE_3
-        - t33 * t36 * rE_3 * t153 * t2;
-    let t157 = t51
-        * (0.75 * t115 * t30 * t116 + t33 * t110 - t111 * t114 * t41
-            - 0.5 * t30 * t41 * t133) + t154 * t150 + t155 * t151 + t149 * t153
-        + (0.75 * t115 * t4 * t116 + t33 * t119 - t112 * t114 * t41
-            - 0.5 * t4 * t41 * t133) * t38
-        + t52
-            * (t33 * t131 + 0.75 * t115 * rE_3 * t116 - 0.5 * rE_3 * t41 * t133
-                - t114 * t41 * t113);
-    let t158 = t33 * t139 * t4 + t30 * t33 * t138 + t33 * rE_3 * t140;
-    let t159 = 2.0 * t30 * t36 * t114 * t57 * t113 * t2
-        + 2.0 * t36 * t6 * t114 * t57 * t4 * t113 + t56 * t32 * t137 * t6 * t112 * rE_3
-        + 2.0 * t36 * rE_3 * t111 * t114 * t57 * t2 + t30 * t56 * t32 * t137 * t113 * t2
-        + 2.0 * t32 * t36 * phi_d * t4 * t113 * t2 + t56 * t32 * t137 * rE_3 * t111 * t2
-        + 0.5 * t30 * t56 * t32 * rE_3 * t145 * t2 + t36 * t6 * rE_3 * t57 * t4 * t133
-        + t30 * t36 * rE_3 * t57 * t133 * t2
-        + 2.0 * t30 * t36 * t6 * rE_3 * t114 * phi_d * t57
-        + t32 * t36 * rE_3 * phi_dd * t4 * t2 + t30 * t32 * t36 * rE_3 * t92 * t2
-        + t30 * t56 * t32 * t137 * t6 * rE_3 * phi_d
-        + 2.0 * t36 * t6 * t112 * rE_3 * t114 * t57
-        + 2.0 * t32 * t36 * t112 * rE_3 * phi_d * t2
-        + 0.5 * t56 * t32 * t6 * rE_3 * t145 * t4 + t32 * t36 * t6 * rE_3 * t92 * t4
-        + t56 * t32 * t137 * t6 * t4 * t113 - 2.0 * t32 * t36 * t6 * rE_3 * t111 * phi_d
-        - t56 * t32 * t137 * rE_3 * phi_d * t4 * t2
-        - 2.0 * t36 * rE_3 * t114 * phi_d * t57 * t4 * t2 - t30 * t32 * t36 * t131 * t2
-        - t32 * t36 * rE_3 * t110 * t2 - t56 * t137 * t6 * rE_3 * t114 * t57 * t4
-        - 2.0 * t32 * t36 * t111 * t113 * t2 - 2.0 * t32 * t36 * t6 * t112 * t113
-        - t32 * t36 * t119 * t6 * rE_3 - 0.75 * t142 * t32 * t6 * rE_3 * t4 * t143
-        - t30 * t56 * t137 * rE_3 * t114 * t57 * t2 - t32 * t36 * t6 * t131 * t4
-        - 2.0 * t36 * t6 * t144 * rE_3 * t4 * t116 - t30 * t32 * t36 * t6 * rE_3 * phi_dd
-        - 2.0 * t30 * t36 * t144 * rE_3 * t116 * t2
-        - 2.0 * t30 * t32 * t36 * t6 * phi_d * t113
-        - 0.75 * t142 * t30 * t32 * rE_3 * t143 * t2;
-    let t160 = 2.0 * t36 * t6 * t144 * t26 * t116 + 0.75 * t142 * t32 * t6 * t26 * t143
-        + 2.0 * t32 * t36 * t6 * t132 + t30 * t36 * t114 * t136 * t41
-        + t56 * t32 * t137 * phi_d * t26 * t2 + t36 * t111 * t114 * t41 * t34
-        + t30 * t56 * t137 * t33 * t136 + 2.0 * t36 * t114 * phi_d * t57 * t26 * t2
-        + t56 * t137 * t33 * t111 * t34 + t56 * t137 * t6 * t114 * t57 * t26
-        + 2.0 * t32 * t36 * t6 * rE_3 * t131 + 0.5 * t30 * t56 * t33 * t145 * t34
-        + 0.5 * t30 * t36 * t41 * t34 * t133 - t32 * t36 * phi_dd * t26 * t2
-        - 0.5 * t30 * t56 * t137 * t114 * t41 * t34 - t30 * t33 * t36 * t141
-        - 0.75 * t115 * t30 * t36 * t34 * t116 - t32 * t36 * t6 * t92 * t26
-        - 2.0 * t33 * t36 * t111 * t136 - t36 * t6 * t57 * t26 * t133
-        - 0.75 * t142 * t30 * t33 * t143 * t34
-        - 2.0 * t56 * t32 * t137 * t6 * rE_3 * t113 - 0.5 * t56 * t32 * t6 * t145 * t26
-        - 4.0 * t32 * t36 * rE_3 * phi_d * t113 * t2 - t33 * t36 * t34 * t110
-        - 4.0 * t36 * t6 * rE_3 * t114 * t57 * t113;
-    let t161 = t33 * t36 * t119 * t34 + 2.0 * t33 * t36 * t112 * t136
-        + t33 * t36 * t4 * t141 + 4.0 * t32 * t36 * t6 * rE_3 * phi_d * t113
-        + 0.5 * t56 * t137 * t114 * t4 * t41 * t34 + 0.75 * t115 * t36 * t4 * t34 * t116
-        + t56 * t137 * t114 * t57 * t26 * t2 + 2.0 * t36 * t144 * t26 * t116 * t2
-        + 0.75 * t142 * t33 * t4 * t143 * t34 + t32 * t36 * t6 * phi_dd * t26
-        + 2.0 * t32 * t36 * t132 * t2 + 0.75 * t142 * t32 * t26 * t143 * t2
-        + 2.0 * t32 * t36 * rE_3 * t131 * t2 - 0.5 * t36 * t4 * t41 * t34 * t133
-        - 0.5 * t56 * t33 * t145 * t4 * t34 - t36 * t112 * t114 * t41 * t34
-        - 2.0 * t36 * t6 * t114 * phi_d * t57 * t26 - t56 * t137 * t33 * t112 * t34
-        - t32 * t36 * t92 * t26 * t2 - 4.0 * t36 * rE_3 * t114 * t57 * t113 * t2
-        - t36 * t57 * t26 * t133 * t2 - t56 * t32 * t137 * t6 * phi_d * t26
-        - t56 * t137 * t33 * t136 * t4 - t36 * t114 * t136 * t4 * t41
-        - 0.5 * t56 * t32 * t145 * t26 * t2 - 2.0 * t56 * t32 * t137 * rE_3 * t113 * t2;
-    let t162 = t154 * t36 * t136 + t33 * t155 * t36 * t6 * t113
-        + 0.5 * t36 * rE_3 * t114 * t153 * t41 * t2 + t159 * t36 * t34
-        + t33 * t36 * t6 * rE_3 * t161 + 0.5 * t56 * t137 * t33 * rE_3 * t153 * t2
-        - t33 * t155 * t36 * rE_3 * phi_d * t2
-        - 0.5 * t56 * t137 * t33 * t155 * t6 * rE_3 - 0.5 * t56 * t137 * t154 * t34
-        - t33 * t36 * t153 * t113 * t2 - t33 * t36 * t6 * rE_3 * t153 * phi_d
-        - t33 * t36 * rE_3 * t160 * t2 - 0.5 * t155 * t36 * t6 * rE_3 * t114 * t41;
-    let t163 = t148 * t52 + t33 * t156 * t113 + t36 * t157 * t34 + t36 * t152 * t136
-        + t154 * t158 + t33 * rE_3 * t162 - 0.5 * t56 * t137 * t152 * t34
-        - 0.5 * rE_3 * t114 * t41 * t156;
-    let t164 = t148 * t51 + t155 * t158 + t33 * t36 * t6 * rE_3 * t157
-        + t33 * t36 * t6 * t152 * t113 + t30 * t33 * t162 + t33 * t111 * t156
-        - 0.5 * t56 * t137 * t33 * t6 * rE_3 * t152 - 0.5 * t30 * t114 * t41 * t156
-        - 0.5 * t36 * t6 * rE_3 * t114 * t152 * t41
-        - t33 * t36 * rE_3 * t152 * phi_d * t2;
-    let t165 = 0.5 * t36 * rE_3 * t114 * t152 * t41 * t2
-        + 0.5 * t56 * t137 * t33 * rE_3 * t152 * t2 + t148 * t38 + t33 * t4 * t162
-        + t33 * t112 * t156 + t158 * t153 - t33 * t36 * t6 * rE_3 * t152 * phi_d
-        - t33 * t36 * rE_3 * t157 * t2 - 0.5 * t114 * t4 * t41 * t156
-        - t33 * t36 * t152 * t113 * t2;
-    let t166 = (t36 * t163 * t34 + t33 * t36 * t6 * rE_3 * t164
-        - t33 * t36 * rE_3 * t165 * t2) * p.ICR11 + t158 * t156 * p.ICR11
-        - p.ICR33 * t158 * t156;
-    let t167 = t33 * rE_3 * t163 + t33 * t165 * t4 + t30 * t33 * t164;
-    let t168 = p.ICR33 * t152 * t156 + (t164 * t51 + t163 * t52 + t165 * t38) * p.ICR11
-        - t152 * t156 * p.ICR11;
-    let t169 = t33 * t167 * p.ICR33 * t4 + t168 * t38 - t33 * t36 * rE_3 * t166 * t2;
-    let t170 = t51 * t168 + t33 * t36 * t6 * rE_3 * t166 + t30 * t33 * t167 * p.ICR33;
-    let t171 = t6 * p.R * phi_dd + t33 * t119 * p.rCR + 0.75 * t115 * t4 * p.rCR * t116
-        - p.R * t92 * t2 - t112 * t114 * t41 * p.rCR - 0.5 * t4 * t41 * p.rCR * t133;
-    let t172 = t33 * t131 * p.rCR + 0.75 * t115 * rE_3 * p.rCR * t116
-        - t114 * t41 * t113 * p.rCR - 0.5 * rE_3 * t41 * p.rCR * t133;
-    let t173 = t33 * t167 * rE_3 * p.ICR33 + t36 * t166 * t34 + t52 * t168;
-    let t174 = t135 * (rB_1 + t68 + t72) - t73 * t169 * w[2] - t81 * t170 * w[2]
-        - (t76 + t77 + t29) * t171 * p.MCR * w[2] - t172 * (t82 + t83) * p.MCR * w[2]
-        - t173 * t71 * w[2];
-    let t175 = (2.0 * (1.0 - 2.0 * t16) * p.R * p.r + t8 + t13 + 2.0 * t7 * rK_3 * t18
-        + t19 + t9 * (-1.0 + t10))
-        .sqrt();
-    let t176 = p.R * t7;
-    let LC1 = p.LYtoVP - p.LC2 - (t175 + t176 + p.Lp1 + t21);
-    let z = t5 + t175 + t176 + t21 - t22;
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t177 = -(w[5] * p.rho
-        * (p.LC2 * t17 * theta_dd + t93 * t7 * p.LYtoVP + t96 + t97 + t106 + t107 + t109
-            - p.LC2 * t93 * t7 - p.LYtoVP * t17 * theta_dd) * V);
-    let t178 = p.g * p.rho * V * w[7] + t177;
-    let t179 = t6 * t17 * theta_d - phi_d * t7 * t2;
-    let t180 = -(t6 * t7 * theta_d) - phi_d * t17 * t2;
-    let t181 = 2.0 * phi_d * t7 * theta_d * t2 - phi_dd * t17 * t2 - t6 * t93 * t17
-        - t6 * t7 * theta_dd - t6 * t92 * t17;
-    let t182 = t6 * t17 * theta_dd - t6 * t92 * t7 - 2.0 * phi_d * t17 * theta_d * t2
-        - phi_dd * t7 * t2 - t6 * t93 * t7;
-    let t183 = t17 * t182 - t179 * t7 * theta_d - t17 * theta_d * t180 - t7 * t181;
-    let t184 = t6 * phi_d * t17 - t7 * theta_d * t2;
-    let t185 = t6 * phi_dd * t17 - 2.0 * t6 * phi_d * t7 * theta_d - t93 * t17 * t2
-        - t7 * theta_dd * t2 - t92 * t17 * t2;
-    let t186 = t17 * theta_dd * t2 + 2.0 * t6 * phi_d * t17 * theta_d + t6 * phi_dd * t7
-        - t92 * t7 * t2 - t93 * t7 * t2;
-    let t187 = t6 * phi_d * t7 + t17 * theta_d * t2;
-    let t188 = t6 * t185 * t17 + t6 * t7 * t186 + phi_dd * t98
-        + t6 * t17 * theta_d * t187 + 2.0 * t6 * t92 * t2 - t184 * phi_d * t17 * t2
-        - t6 * t184 * t7 * theta_d - phi_d * t7 * t187 * t2;
-    let t189 = t179 * t17 - t7 * t180;
-    let t190 = t6 * t184 * t17 + t98 * phi_d + t6 * t7 * t187;
-    let t191 = t183 * t17 * t2 + t6 * phi_d * t17 * t189 + t6 * t93 * t7 * t2
-        + t98 * phi_d * t17 * theta_d - t6 * t17 * theta_dd * t2 - t188 * t7
-        - phi_d * t17 * theta_d * t11 - t7 * theta_d * t189 * t2 - t190 * t17 * theta_d;
-    let t192 = t98 * phi_d * t7 * theta_d + t183 * t7 * t2 + t17 * theta_d * t189 * t2
-        + t6 * phi_d * t7 * t189 + t188 * t17 - phi_d * t7 * theta_d * t11
-        - t6 * t7 * theta_dd * t2 - t190 * t7 * theta_d - t6 * t93 * t17 * t2;
-    let t193 = t192 * t17 - t191 * t7;
-    let t194 = p.rp.powi(2);
-    let t195 = V.powi(2) / p.Ac.powi(2) + 3.0 * t194;
-    let t196 = 2.0 * t6 * phi_d * theta_d * t2 + t183 * t6 + t98 * theta_dd
-        - phi_d * t189 * t2;
-    let t197 = t192 * t7 * t2 + t6 * t196 + t191 * t17 * t2;
-    let t198 = 0.08333333333333333 * t195 * p.rho * V * t197
-        + 0.08333333333333333 * t195 * t190 * p.rho * V * theta_d * t2
-        - 0.5 * t194 * t190 * p.rho * V * theta_d * t2;
-    let t199 = t6 * t191 * t17 + t6 * t192 * t7 - t196 * t2;
-    let t200 = 0.08333333333333333 * t195 * t199 * p.rho * V
-        + 0.08333333333333333 * t195 * t190 * p.rho * V * t189
-        - 0.5 * t194 * t190 * p.rho * V * t189;
-    let t201 = t117 + t118;
-    let t202 = t120 + p.LC2 * t93 * t17 + t123 + p.LC2 * t7 * theta_dd + t127 + t128
-        + t130 - t7 * p.LYtoVP * theta_dd - t93 * p.LYtoVP * t17;
-    let t203 = t178 * p.r * t17 * t2
-        + w[5] * (t198 * t17 * t2 + t200 * t6 * t17 - 0.5 * t193 * t194 * p.rho * t7 * V)
-            * t7
-        - w[5] * t17
-            * (t200 * t6 * t7 + t198 * t7 * t2 + 0.5 * t193 * t194 * p.rho * t17 * V)
-        - t6 * w[5] * p.r * p.rho * t201 * V - t202 * w[5] * p.r * p.rho * t7 * V * t2;
-    let t204 = phi.cos().powi(2);
-    let t205 = t10 * t204 + phi.sin().powi(2) + t204 * t100;
-    let t206 = -(t7 * p.rWP);
-    let t207 = t206 + t27 + t28 + rI_2;
-    let t208 = -t207;
-    let t209 = t17 * p.rWP;
-    let t210 = -(p.Ry + t23 + t24 + t25 + t209 + p.Lis);
-    let t211 = p.Ry + t210 + t23 + t24 + t25 + t209 + p.Lis;
-    let t212 = t7 * p.rOSz;
-    let t213 = -(p.Ry + t17 * p.rOSz + p.Lis);
-    let t214 = p.Ry + t23 + t213 + t24 + t25 + t209 + p.Lis;
-    let t215 = t39 - (t208 + t206 + t27 + t28 + rI_2) * t17 - t7 * t211
-        - (-((t206 + t27 + t212 + t28 + rI_2) * t205 * t17) - t205 * t214 * t7);
-    let t216 = (t205 * t7 - t7) * lf[34] + lf[35] * (t17 - t205 * t17) + lf[30] * t215
-        + lf[31] * (t44 + t45 - p.r * t205 * t17 * t2)
-        + lf[32] * (t47 + t48 - p.r * t205 * t7 * t2);
-    let t217 = t69 + rE_1;
-    let t218 = t27 + t74 + t28 + rI_2;
-    let t219 = p.Ry + t23 + t24 + t25 + p.Lis - t33 * rE_3 * p.rCR;
-    let t220 = p.Ry + t210 + t23 + t24 + t25 + p.Lis;
-    let t221 = t76 + t81 * t219 + t77 + t29 - t71 * t218
-        - (t39 - (t208 + t27 + t28 + rI_2) * t17 - t220 * t7);
-    let t222 = lf[26] * (t82 + t83 + t73 * t218 - t49 - t217 * t81) + lf[24] * t221
-        + lf[28] * (t78 + t79 + t80 + t7) + lf[27] * t73
-        + (rB_1 + t217 * t71 + t68 + t72 - t219 * t73 - t87) * lf[25]
-        + lf[29] * (t54 + t61 + t66 - t17);
-    let t223 = -((t91 + t94 + t93 * t7 * p.rWP + t95 + t96 + t97 + t104 + t105 + t106
-        + t107 + t108 + t109 - t17 * p.rWP * theta_dd) * w[2] * p.Mp);
-    let t224 = t223 + p.g * w[7] * p.Mp;
-    let t225 = t199 * p.Ip11 + t190 * p.Ip11 * t189 - t190 * p.Ip33 * t189;
-    let t226 = t190 * p.Ip11 * theta_d * t2 + p.Ip11 * t197
-        - t190 * theta_d * p.Ip33 * t2;
-    let t227 = t120 + t121 + t122 + t123 + t124 + t125 + t126 + t127 + t128 + t129 + t130
-        - t93 * t17 * p.rWP - t7 * p.rWP * theta_dd;
-    let t228 = t87 * t224
-        + t7 * (t226 * t17 * t2 + t6 * t225 * t17 - t193 * t7 * p.Ip33) * w[2]
-        - t6 * p.r * t201 * w[2] * p.Mp
-        - (t6 * t225 * t7 + t226 * t7 * t2 + t193 * t17 * p.Ip33) * t17 * w[2]
-        - t227 * t49 * w[2] * p.Mp;
-    let t229 = -(w[8] * t84)
-        - (p.Ac * t87 * w[0] * t7 * t86 - p.Ac * w[0] * t49 * t17 * t86) - t174 - t203
-        - t216 * w[8] - w[8] * t222 - t228
-        - (t30 * t33 * t81 + t33 * rE_3 * t67 + t33 * t4 * t73) * lf[3];
-    let t230 = 2.0 * t10 * t6 * p.R * rK_3 + 2.0 * t9 * t7 * t17 * t11
-        + 2.0 * t6 * t17 * rK_3 * t18 - 4.0 * p.R * p.r * t15 * t11 * t88
-        - 2.0 * t7 * t17 * t12;
-    let t231 = 0.5 * t42 * t230 + t6 * p.R * t17 + t7 * rK_3;
-    let t232 = t231 * t17;
-    let t233 = t232 + t27 + t28 + rI_2;
-    let t234 = -(t231 * t7);
-    let t235 = t6 * p.r * t7;
-    let t236 = -(t22 * t17);
-    let t237 = -(p.Ry * t17);
-    let t238 = t234 + t235 + t236 + t237;
-    let t239 = 2.0 * rE_3 * t233 + 2.0 * t30 * t238;
-    let t240 = 0.5 * t30 * t6 * t239 * t41 - t33 * t6 * t238
-        - 0.5 * t239 * t4 * t41 * t2;
-    let t241 = 2.0 * t240 * t34 + 2.0 * t32 * rE_3 * t233 - t57 * t239 * t26;
-    let t242 = 2.0 * t32 * t36 * t6 * rE_3 * t233 + 0.5 * t30 * t36 * t239 * t41 * t34
-        + 0.5 * t30 * t56 * t33 * t241 * t34 - t36 * t6 * t57 * t239 * t26
-        - t33 * t36 * t238 * t34 - t30 * t33 * t36 * t240
-        - 0.5 * t56 * t32 * t6 * t241 * t26;
-    let t243 = t33 * t36 * t4 * t240 + 2.0 * t32 * t36 * rE_3 * t233 * t2
-        - 0.5 * t56 * t32 * t241 * t26 * t2 - 0.5 * t56 * t33 * t241 * t4 * t34
-        - t36 * t57 * t239 * t26 * t2 - 0.5 * t36 * t239 * t4 * t41 * t34;
-    let t244 = t36 * t6 * rE_3 * t57 * t239 * t4 + t30 * t36 * rE_3 * t57 * t239 * t2
-        + 0.5 * t30 * t56 * t32 * rE_3 * t241 * t2
-        + 0.5 * t56 * t32 * t6 * rE_3 * t241 * t4 - t32 * t36 * t6 * t233 * t4
-        - t32 * t36 * rE_3 * t238 * t2 - t30 * t32 * t36 * t233 * t2;
-    let t245 = t33 * t36 * t6 * t243 * rE_3 + t36 * t244 * t34
-        - t33 * t36 * rE_3 * t242 * t2;
-    let t246 = t33 * t245 * t4;
-    let t247 = t33 * t4
-        * (0.5 * t36 * rE_3 * t239 * t41 * t2 + 0.5 * t56 * t33 * rE_3 * t241 * t2
-            - t33 * t36 * t233 * t2) + (t36 * t240 - 0.5 * t56 * t241 * t34) * t33 * rE_3
-        + t30 * t33
-            * (t33 * t36 * t6 * t233 - 0.5 * t36 * t6 * rE_3 * t239 * t41
-                - 0.5 * t56 * t33 * t6 * rE_3 * t241);
-    let t248 = t247 * t38;
-    let t249 = t52 * (t33 * t233 - 0.5 * rE_3 * t239 * t41)
-        + t51 * (t33 * t238 - 0.5 * t30 * t239 * t41) - 0.5 * t239 * t4 * t41 * t38;
-    let t250 = -(t249 * t33 * t36 * rE_3 * t2);
-    let t251 = t246 + t248 + t250;
-    let t252 = t249 * t36 * t34 + t247 * t52 + t33 * rE_3 * t245;
-    let t253 = t247 * t51 + t30 * t33 * t245 + t249 * t33 * t36 * t6 * rE_3;
-    let t254 = -(t17 * p.rWP);
-    let t255 = t254 + t234 + t235 + t236 + t237;
-    let t256 = t232 + t206 + t27 + t28 + rI_2;
-    let t257 = p.LC2 * t17 + t235 - p.LYtoVP * t17;
-    let plate_2 = -(t7 * p.LYtoVP);
-    let oil_cg_2 = p.LC2 * t7 + t27 + plate_2;
-    let t258 = -oil_cg_2;
-    let t259 = -(t7 * p.Lp1);
-    let t260 = p.LYtoVP * t17;
-    let oil_cg_3 = p.Ry + t24 + t260 + p.Lis - p.LC2 * t17;
-    let t261 = -oil_cg_3;
-    let t262 = t17 * p.Lp1;
-    let t263 = w[0]
-        * (p.Ac * t17 * t86 * (t258 + t259 + t27 + t28 + rI_2)
-            + p.Ac * t7 * (p.Ry + t261 + t23 + t24 + t25 + t262 + p.Lis) * t86);
-    let A_port = uf[1] + uf[0];
+    let half_theta = 0.5 * theta;
+    let t_04d43 = -(p.Ry * cos_theta * theta_dd);
+    let t_0c759 = p.Ry * cos_theta;
+    let t_1a4ff = -(p.rOSz * cos_theta);
+    let cos_theta_sq = cos_theta.powi(2);
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
+    let t_425c4 = -(cos_theta * p.rvpz);
+    let t_438eb = p.rOSz * sin_theta;
+    let t_516af = -(theta_d_sq * p.Ry * cos_theta);
+    let rK_3_sq = rK_3.powi(2);
+    let t_5894a = p.p_case + t_d4677;
+    let t_68dc4 = -(p.Lp1 * sin_theta);
+    let sin_half_theta = half_theta.sin();
+    let t_6fa51 = xf[0] + minus_p_case;
+    let t_761dc = -(p.Ry * cos_theta);
+    let t_80e05 = sin_theta * p.rvpz;
+    let t_89882 = -(p.Ry * sin_theta * theta_dd);
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_92304 = cos_theta * p.LYtoVP;
+    let t_9dcc0 = -(sin_theta * p.rWP);
+    let t_b20ab = -(cos_theta * p.rWP);
+    let t_c40a0 = -p.r.powi(2);
+    let t_dac2e = -(cos_theta * p.LYtoVP);
+    let t_df3ce = cos_theta * p.LC2;
+    let t_dfafa = p.Lp1 * cos_theta;
+    let rI_2 = -(p.Ry * sin_theta);
+    let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_f62db = theta_d_sq * p.Ry * sin_theta;
+    let t_365b2 = -(rK_3_sq * sin_theta_sq);
+    let t_45daf = (2.0 / p.rho).sqrt();
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let t_bf276 = inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let t_db4eb = 1.0 / A_port.max(1e-6);
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t264 = -p.PlossL;
-    let PS = P_L + t264;
+    let phi_i = phi + t_bf276;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PD = p.PlossH + P_H;
-    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t265 = P_port + t85;
-    let t266 = p.Ry + t261 + t24 + t260 + p.Lis;
-    let t267 = t258 + t27 + plate_2;
-    let t268 = t257 * w[0] * t7 * t265 * A_port
-        + (-(t7 * t266 * t265 * A_port) - t267 * t265 * t17 * A_port) * w[0]
-        - w[0] * t265 * t17 * oil_cg_2 * A_port;
-    let t269 = -(0.5 * t239 * t4 * t41 * p.rCR);
-    let t270 = -(0.5 * t30 * t239 * t41 * p.rCR);
-    let t271 = t33 * t238 * p.rCR;
-    let t272 = t33 * t233 * p.rCR;
-    let t273 = -(0.5 * rE_3 * t239 * t41 * p.rCR);
-    let t274 = -(2.0 * p.Ry * t7);
-    let t275 = -(2.0 * t22 * t7);
-    let t276 = -(2.0 * t6 * p.r * t17);
-    let t277 = lf[24] * (t269 + t219 * t253 - t252 * t218)
-        + lf[27] * (-1.0 + t246 + t248 + t250) + lf[29] * t252 + lf[28] * t253
-        + (t270 + t271 + t217 * t252 - (t254 + t234 + t235 + t236 + t237 - t220)
-            - t251 * t219) * lf[25]
-        + lf[26]
-            * (t272 + t251 * t218 + t273 - t217 * t253
-                - (t208 + t232 + t274 + t206 + t275 + t276));
-    let t278 = -xf[0];
-    let t279 = p.PlossH + t278 + P_H;
-    let t280 = p.p_lam.powi(2);
-    let t281 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd
-        * (if p.p_lam > 0.0 {
-            t279 / (t280 + t279.powi(2)).powf(0.25)
+    let cos_phi_i = phi_i.cos();
+    let PS = minus_PlossL + P_L;
+    let sin_phi_i = phi_i.sin();
+    let PD = P_H + p.PlossH;
+    let t_61d46 = (phi + t_bf276 + std::f64::consts::PI * inv_N).cos();
+    let PSg = minus_PlossL + P_L + minus_p_case;
+    let t_ae446 = minus_PlossL + P_L + t_d4677;
+    let t_e0493 = P_H + p.PlossH + t_d4677;
+    let PDg = P_H + p.PlossH + minus_p_case;
+    let t_068af = sin_phi_i * phi_dd * sin_theta * p.r;
+    let rB_2 = -(cos_phi_i * p.R);
+    let t_17061 = -(sin_phi_i * p.R);
+    let t_21acb = -(rm_port * t_61d46 * cos_theta);
+    let t_23c36 = cos_phi_i * theta_d_sq * cos_theta * p.r;
+    let t_30fc2 = -(cos_phi_i * cos_theta * p.r * theta_dd);
+    let t_423ff = cos_phi_i * theta_d_sq * sin_theta * p.r;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rB_1 = sin_phi_i * p.R;
+    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_6c567 = 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r;
+    let t_7ecf0 = cos_phi_i * p.R;
+    let t_7f64d = cos_phi_i * phi_d_sq * sin_theta * p.r;
+    let t_875f7 = cos_phi_i * sin_theta * p.r;
+    let t_882ec = -(cos_phi_i * sin_theta * p.r);
+    let t_8d65b = cos_phi_i * phi_dd * p.r;
+    let t_8f273 = sin_phi_i * phi_dd * cos_theta * p.r;
+    let t_906ec = -(2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r);
+    let t_912ac = cos_phi_i * sin_theta * p.r * theta_dd;
+    let rE_1 = sin_phi_i * p.r;
+    let t_9fb65 = cos_phi_i * p.r;
+    let t_a0d60 = cos_phi_i * phi_d_sq * cos_theta * p.r;
+    let t_c058f = -(rm_port * t_61d46 * sin_theta);
+    let t_de786 = sin_phi_i * cos_theta * p.r;
+    let t_ec9f7 = -(phi_d_sq * sin_phi_i * p.r);
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_0e56e = cos_phi_i * phi_dd * cos_theta
+        - sin_phi_i * sin_theta * theta_dd
+        - theta_d_sq * sin_phi_i * cos_theta
+        - phi_d_sq * sin_phi_i * cos_theta
+        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
+    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
+        - cos_phi_i * phi_d_sq * sin_theta
+        - cos_phi_i * theta_d_sq * sin_theta
+        - sin_phi_i * phi_dd * sin_theta;
+    let t_4283f = cos_phi_i * phi_d * p.r - cos_phi_i * phi_d * p.R;
+    let oil_cg_2 = p.LC2 * sin_theta + t_5e0fe + plate_2;
+    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
+    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
+    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
+        + cos_phi_i * phi_dd * sin_theta
+        + sin_phi_i * cos_theta * theta_dd
+        - theta_d_sq * sin_phi_i * sin_theta
+        - phi_d_sq * sin_phi_i * sin_theta;
+    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
+    let t_b3215 = t_8d65b + t_ec9f7 + phi_d_sq * sin_phi_i * p.R - cos_phi_i * p.R * phi_dd;
+    let t_ba1fb = t_17061 + rE_1;
+    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
+        - cos_phi_i * phi_d_sq * cos_theta
+        - sin_phi_i * phi_dd * cos_theta
+        - cos_phi_i * theta_d_sq * cos_theta
+        - cos_phi_i * sin_theta * theta_dd;
+    let t_bda9f = rB_2 + t_9fb65;
+    let t_bfe72 = uf[2] * PSg + uf[3] * PDg;
+    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
+    let t_d76a4 = t_068af
+        + t_30fc2
+        + t_423ff
+        + t_6c567
+        + t_7f64d
+        + theta_d_sq * cos_theta * p.LC2
+        + p.LC2 * sin_theta * theta_dd
+        - sin_theta * p.LYtoVP * theta_dd
+        - theta_d_sq * cos_theta * p.LYtoVP;
+    let t_f6b19 = t_875f7 + t_dac2e + t_df3ce;
+    let t_f819c = t_8d65b + t_ec9f7;
+    let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
+        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
+        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
+        + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
+        - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
+        - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
+        - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
+    let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
+        + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
+        + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
+        - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
+        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
+        - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
+        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
+    let t_a769c = 2.0 * cos_phi_i_sq * cos_theta * sin_theta * R_sq
+        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        - 2.0 * rK_3_sq * cos_theta * sin_theta
+        - 4.0 * cos_phi_i_sq * p.R * sin_half_theta * cos_half_theta * p.r;
+    let t_bee27 = (t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + t_c40a0
+        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let P_port = if A_port > 0.0 { (PD * uf[1] + PS * uf[0]) / A_port } else { xf[0] };
+    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta + cos_phi_i * t_60be2 * cos_theta + phi_d * sin_phi_i_sq;
+    let t_63638 = t_11ad0 * cos_theta - theta_d * t_653ed * cos_theta - sin_theta * t_bbbde - theta_d * sin_theta * t_cf9bd;
+    let t_86e4a = phi_dd * sin_phi_i_sq
+        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
+        + theta_d * cos_phi_i * cos_theta * t_7d5f5
+        + t_0e56e * cos_phi_i * cos_theta
+        + cos_phi_i * t_75788 * sin_theta
+        - theta_d * cos_phi_i * t_60be2 * sin_theta
+        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
+        - sin_phi_i * phi_d * t_60be2 * cos_theta;
+    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
+    let LC1 = p.LYtoVP + cos_theta * rK_3 - p.LC2 - p.Lp1 - t_bee27 - p.R * sin_theta;
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
+        - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
+    let t_8beeb = t_97796 * R_sq
+        + 2.0 * p.R * t_90fb9 * p.r
+        + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
+        + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
+        + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
+        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
+        - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
+        - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
+        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
+        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
+        - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
+        - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
+        - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+    let t_bac01 = P_port + minus_p_case;
+    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
+        + cos_theta * t_86e4a
+        + sin_phi_i * t_63638 * sin_theta
+        + cos_phi_i * phi_d * sin_theta * t_a255d
+        + theta_d * phi_d * sin_theta * sin_phi_i_sq
+        - theta_d * t_56045 * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * sin_theta
+        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
+        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
+    let t_6701a = cos_phi_i * t_63638
+        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
+        + sin_phi_i_sq * theta_dd
+        - sin_phi_i * phi_d * t_a255d;
+    let t_842a1 = sin_phi_i * t_63638 * cos_theta
+        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
+        + theta_d * phi_d * cos_theta * sin_phi_i_sq
+        + cos_phi_i * phi_d * cos_theta * t_a255d
+        - theta_d * t_56045 * cos_theta
+        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
+        - t_86e4a * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * cos_theta
+        - theta_d * sin_phi_i * sin_theta * t_a255d;
+    let Q_S = (if p.p_lam > 0.0 {
+            t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
         } else {
-            t279.abs().sqrt() * crate::sign(t279)
-        }) * uf[1] * t281;
-    let t282 = P_L + t278 + t264;
-    let Q_S = p.Cd
-        * (if p.p_lam > 0.0 {
-            t282 / (t282.powi(2) + t280).powf(0.25)
+            crate::sign(t_ae446) * t_ae446.abs().sqrt()
+        })
+        * t_45daf
+        * uf[0]
+        * p.Cd;
+    let t_a45b6 = p.p_case - P_port;
+    let Q_D = (if p.p_lam > 0.0 {
+            t_e0493 / (p_lam_sq + t_e0493.powi(2)).powf(0.25)
         } else {
-            t282.abs().sqrt() * crate::sign(t282)
-        }) * t281 * uf[0];
-    let Q_port = Q_D + Q_S;
-    let t283 = Q_port.powi(2);
-    let t284 = 1.0 / A_port.max(1e-6);
-    let t285 = w[5] * t257 * p.rho * t7 * t283 * t284
-        + (-(t267 * p.rho * t283 * t17 * t284) - p.rho * t7 * t283 * t266 * t284) * w[5]
-        - w[5] * p.rho * t283 * t17 * oil_cg_2 * t284;
-    let t286 = lf[32] * (t232 + t274 + t275 + t276 - 2.0 * t207 - 2.0 * t7 * p.rWP)
-        + lf[31] * (t254 + t234 + t235 + t236 + t237 - t211 - (-t214 - t17 * p.rOSz));
-    let PSg = P_L + t85 + t264;
-    let PDg = p.PlossH + P_H + t85;
-    let t287 = uf[2] * PSg + uf[3] * PDg;
-    let t288 = p.R3 + p.R2;
-    let t289 = (t1 + std::f64::consts::PI * t0 + phi).cos();
-    let t290 = -(0.5 * t288 * t17 * t289);
-    let t291 = t7 * p.rvpz;
-    let t292 = -(p.Ry + t17 * p.rvpz + p.Lis);
-    let t293 = -(0.5 * t288 * t7 * t289);
-    let t294 = lf[22] * t253 + lf[20] * (t75 * t251 + t272 + t273 - t70 * t253)
-        + lf[19] * (t270 + t70 * t252 + t271 + t33 * rE_3 * t251 * p.rCR) + lf[23] * t252
-        + t251 * lf[21] + (t269 - t33 * rE_3 * t253 * p.rCR - t75 * t252) * lf[18];
-    let t295 = 0.5 * t171 * t239 * t4 * t41 * p.MCR * p.rCR * w[2] + t135 * (t270 + t271)
-        - t172 * p.MCR * (t272 + t273) * w[2] - t170 * t253 * w[2] - t251 * t169 * w[2]
-        - t173 * t252 * w[2];
-    let t296 = -((p.Ry + t210 + t23 + t24 + t25 + t262 + p.Lis) * p.Ac * t7 * t86)
-        - p.Ac * t17 * t86 * (t208 + t259 + t27 + t28 + rI_2);
-    let t297 = -((t33 * t251 * t4 + t33 * rE_3 * t252 + t30 * t33 * t253) * lf[3])
-        - (t224 * t255 - (t6 * t226 - t225 * t2) * w[2] - t227 * t256 * w[2] * p.Mp)
-        - (t263 + p.Ac * w[0] * t17 * t86 * oil_cg_2 - p.Ac * t257 * w[0] * t7 * t86)
-        - t268 - w[8] * t277 - t285 - w[8] * t286
-        - (t287 * (t290 + t291 + plate_2) * t17
-            + t287 * (t292 + p.Ry + t260 + t293 + p.Lis) * t7) * w[0]
-        - (t178 * t257 - t202 * w[5] * p.rho * V * oil_cg_2
-            - (t6 * t198 - t200 * t2) * w[5]) - t294 * w[8] - t295
+            t_e0493.abs().sqrt() * crate::sign(t_e0493)
+        })
+        * t_45daf
+        * uf[1]
+        * p.Cd;
+    let sqrt_t_b2ff6 = t_b2ff6.sqrt();
+    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let Q_port = Q_S + Q_D;
+    let t_d40af = cos_phi_i * p.R * sin_theta + sqrt_t_b2ff6 - cos_theta * rK_3 - p.Ry;
+    let Q_port_sq = Q_port.powi(2);
+    let t_1215e = theta_d_sq * sin_theta * t_d40af;
+    let t_379da = theta_d * sin_theta * rK_3
+        + theta_d * cos_phi_i * p.R * cos_theta
+        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+        - sin_phi_i * phi_d * p.R * sin_theta;
+    let t_458d4 = -(cos_theta * t_d40af * theta_dd);
+    let t_4b8d6 = -(theta_d_sq * cos_theta * t_d40af);
+    let t_68647 = sin_theta * rK_3 + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * cos_theta;
+    let z = t_bee27 + p.R * sin_theta - sqrt_t_b2ff6 - cos_phi_i * p.R * sin_theta;
+    let t_6a1c0 = 0.5
+            * (8.0 * cos_phi_i * sin_phi_i * p.R * sin_half_theta_sq * p.r
+                - 2.0 * cos_phi_i * sin_phi_i * sin_theta_sq * R_sq
+                - sin_phi_i * t_3ae81 * sin_theta * t_a8240)
+            * inv_sqrt_t_b2ff6
+        - sin_phi_i * p.R * sin_theta;
+    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
+        + theta_d_sq * cos_theta * rK_3
+        + sin_theta * rK_3 * theta_dd
+        + cos_phi_i * p.R * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
+        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+        - cos_phi_i * phi_d_sq * p.R * sin_theta
+        - sin_phi_i * p.R * phi_dd * sin_theta
+        - cos_phi_i * theta_d_sq * p.R * sin_theta;
+    let t_82804 = -(sin_theta * t_d40af * theta_dd);
+    let t_98ce9 = -(cos_theta * t_d40af);
+    let t_a5ead = cos_theta * t_d40af;
+    let t_b55c4 = sin_phi_i * t_66a34 * sin_theta + cos_phi_i * t_6701a + sin_phi_i * cos_theta * t_842a1;
+    let t_c2fa7 = t_66a34 * cos_theta - t_842a1 * sin_theta;
+    let t_e37ed = cos_phi_i * t_66a34 * sin_theta + cos_phi_i * cos_theta * t_842a1 - sin_phi_i * t_6701a;
+    let t_f5c5d = -(sin_theta * t_d40af);
+    let t_03c3d = -(2.0 * theta_d * t_379da * cos_theta);
+    let t_1b136 = -(t_6a1c0 * sin_theta);
+    let t_2d90d = -(2.0 * theta_d * t_379da * sin_theta);
+    let t_3615f = t_68647 * cos_theta;
+    let t_5592b = -(t_739f6 * sin_theta);
+    let t_5fbef = cos_theta * t_739f6;
+    let t_c1473 = -(t_68647 * sin_theta);
+    let rE_3 = t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
+    let t_ffd61 = t_5e0fe + t_7ecf0 + rI_2 + t_f5c5d;
+    let t_0a8de = sin_phi_i * sin_theta * p.r + t_6a1c0 * cos_theta;
+    let t_107a0 = t_1b136 + t_de786;
+    let t_13479 = t_3615f + t_5e0fe + t_9dcc0 + rI_2 + t_f5c5d;
+    let t_23687 = t_761dc + t_875f7 + t_98ce9 + t_c1473;
+    let t_3020d = p.Ip11 * t_e37ed + t_56045 * t_a255d * p.Ip11 - t_56045 * t_a255d * p.Ip33;
+    let t_40b3f = t_761dc + t_875f7 + t_98ce9 + t_b20ab + t_c1473;
+    let t_4eaae = t_3615f + t_5e0fe + rI_2 + t_f5c5d;
+    let t_56896 = t_379da * cos_theta
+        + sin_phi_i * phi_d * sin_theta * p.r
+        - theta_d * cos_phi_i * cos_theta * p.r
+        - theta_d * p.Ry * sin_theta
+        - theta_d * sin_theta * t_d40af;
+    let rE_3_sq = rE_3.powi(2);
+    let t_a522c = sin_phi_i * phi_d * cos_theta * p.r
+        + theta_d * cos_phi_i * sin_theta * p.r
+        - sin_phi_i * phi_d * p.R
+        - t_379da * sin_theta
+        - theta_d * cos_theta * t_d40af
+        - theta_d * p.Ry * cos_theta;
+    let t_b6c9d = t_17061 + t_1b136 + t_de786;
+    let t_b70fa = t_b55c4 * p.Ip11 + theta_d * sin_phi_i * t_56045 * p.Ip11 - theta_d * sin_phi_i * t_56045 * p.Ip33;
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let t_cb264 = t_03c3d
+        + t_04d43
+        + t_1215e
+        + t_23c36
+        + t_458d4
+        + t_5592b
+        + t_8f273
+        + t_906ec
+        + t_912ac
+        + t_a0d60
+        + t_f62db
+        - sin_phi_i * p.R * phi_dd
+        - cos_phi_i * phi_d_sq * p.R;
+    let t_dd80b = t_068af
+        + t_2d90d
+        + t_30fc2
+        + t_423ff
+        + t_4b8d6
+        + t_516af
+        + t_5fbef
+        + t_6c567
+        + t_7f64d
+        + t_82804
+        + t_89882;
+    let t_ee3ee = t_068af
+        + t_2d90d
+        + t_30fc2
+        + t_423ff
+        + t_4b8d6
+        + t_516af
+        + t_5fbef
+        + t_6c567
+        + t_7f64d
+        + t_82804
+        + t_89882
+        - theta_d_sq * cos_theta * p.rWP
+        - sin_theta * p.rWP * theta_dd;
+    let t_1dbc5 = -(p.rho
+        * w[5]
+        * V
+        * (cos_theta * p.LC2 * theta_dd
+            + t_23c36
+            + t_8f273
+            + t_906ec
+            + t_912ac
+            + t_a0d60
+            + theta_d_sq * sin_theta * p.LYtoVP
+            - cos_theta * p.LYtoVP * theta_dd
+            - theta_d_sq * p.LC2 * sin_theta));
+    let t_30c2e = p.Ac * (t_0c759 + t_a5ead + t_dac2e + t_df3ce + t_dfafa) * t_6fa51 * sin_theta
+        + p.Ac * t_6fa51 * cos_theta * (sin_theta * p.LYtoVP + t_68dc4 + rI_2 + t_f5c5d - p.LC2 * sin_theta);
+    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
+    let t_5c234 = -(w[2]
+        * p.Mp
+        * (t_03c3d
+            + t_04d43
+            + t_1215e
+            + t_23c36
+            + t_458d4
+            + t_5592b
+            + theta_d_sq * sin_theta * p.rWP
+            + t_8f273
+            + t_906ec
+            + t_912ac
+            + t_a0d60
+            + t_f62db
+            - cos_theta * p.rWP * theta_dd));
+    let t_56896_sq = t_56896.powi(2);
+    let t_04f86 = 2.0 * t_4283f * t_ba1fb + 2.0 * t_a522c * t_ffd61 + 2.0 * t_56896 * rE_3;
+    let t_0554f = t_1dbc5 + w[7] * p.g * p.rho * V;
+    let t_1026a = 1.0 / t_35286.powi(3);
+    let t_18455 = 2.0 * t_b6c9d * t_ffd61 + 2.0 * t_0a8de * rE_3 + 2.0 * t_ba1fb * t_bda9f;
+    let t_211aa = t_5c234 + w[7] * p.g * p.Mp;
+    let t_62df6 = 1.0 / (t_35286 * t_35286.sqrt());
+    let t_8ba7e = 2.0 * t_4eaae * rE_3 + 2.0 * t_23687 * t_ffd61;
+    let t_b6559 = 1.0 / (t_35286.powi(2) * t_35286.sqrt());
+    let inv_t_35286_sq = 1.0 / t_35286.powi(2);
+    let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
+    let inv_t_35286 = 1.0 / t_35286;
+    let t_07597 = lf[32] * t_6a1c0 * cos_theta
+        + lf[30]
+            * (t_9fb65
+                + sin_theta * (t_0c759 + t_1a4ff + cos_theta * p.rWP + t_882ec + t_a5ead)
+                + cos_theta * (t_438eb + t_5e0fe + t_9dcc0 + rI_2 + t_f5c5d))
+        - t_6a1c0 * sin_theta * lf[31];
+    let t_16699 = p.rCR * t_b6c9d * inv_sqrt_t_35286;
+    let t_1d6a9 = p.rCR * t_bda9f * inv_sqrt_t_35286;
+    let t_2e219 = -(0.5 * t_18455 * t_62df6 * p.rCR * t_ffd61);
+    let t_04f86_sq = t_04f86.powi(2);
+    let t_5e21e = 2.0 * t_dd80b * rE_3
+        + 2.0 * t_4283f.powi(2)
+        + 2.0 * t_a522c.powi(2)
+        + 2.0 * t_56896_sq
+        + 2.0 * t_cb264 * t_ffd61
+        + 2.0 * t_b3215 * t_ba1fb;
+    let t_689dc = -(0.5 * t_18455 * t_62df6 * p.rCR * t_ba1fb);
+    let t_7d7a9 = t_0a8de * p.rCR * inv_sqrt_t_35286;
+    let t_a3379 = -(0.5 * t_18455 * t_62df6 * p.rCR * rE_3);
+    let t_a4081 = -(0.5 * t_62df6 * p.rCR * t_8ba7e * rE_3);
+    let t_cc756 = 0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2);
+    let t_d27fd = -(0.5 * t_62df6 * p.rCR * t_8ba7e * t_ffd61);
+    let t_d5bbc = -(0.5 * t_62df6 * p.rCR * t_8ba7e * t_ba1fb);
+    let t_d65b7 = t_23687 * p.rCR * inv_sqrt_t_35286;
+    let t_e9968 = t_4eaae * p.rCR * inv_sqrt_t_35286;
+    let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
+    let t_204c8 = t_17061 + rE_1 - p.rCR * t_ba1fb * inv_sqrt_t_35286;
+    let t_3ad51 = sin_phi_i * inv_sqrt_t_35286 * t_ffd61
+        + sin_phi_i * t_bda9f * inv_sqrt_t_35286
+        + 0.5 * cos_phi_i * t_18455 * t_62df6 * t_ffd61
+        + cos_phi_i * t_ba1fb * inv_sqrt_t_35286
+        - 0.5 * t_18455 * sin_phi_i * t_62df6 * t_ba1fb
+        - cos_phi_i * t_b6c9d * inv_sqrt_t_35286;
+    let t_43ff2 = t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead - p.rCR * inv_sqrt_t_35286 * rE_3;
+    let t_6d760 = t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61;
+    let t_88192 = t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3;
+    let t_e3466 = 0.5 * cos_phi_i * t_62df6 * t_8ba7e * t_ffd61
+        - 0.5 * sin_phi_i * t_62df6 * t_8ba7e * t_ba1fb
+        - cos_phi_i * t_23687 * inv_sqrt_t_35286;
+    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
+        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
+        + sin_phi_i * t_4283f * inv_sqrt_t_35286
+        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
+        - cos_phi_i * t_a522c * inv_sqrt_t_35286
+        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
+    let t_e76e8 = t_5e0fe + t_7ecf0 + rI_2 + t_f5c5d - p.rCR * inv_sqrt_t_35286 * t_ffd61;
+    let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
+    let t_7eda6 = theta_d * sin_phi_i * t_56045 * p.rho * V * t_cc756
+        + p.rho * t_b55c4 * V * t_cc756
+        - 0.5 * theta_d * sin_phi_i * t_56045 * p.rho * V * rp_sq;
+    let t_7f890 = 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ffd61
+        + sin_phi_i * p.R * phi_dd
+        + p.rCR * t_cb264 * inv_sqrt_t_35286
+        + cos_phi_i * phi_d_sq * p.R
+        - t_04f86 * t_62df6 * p.rCR * t_a522c
+        - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ffd61;
+    let t_80bdc = 0.75 * t_04f86_sq * p.rCR * t_b6559 * rE_3
+        + p.rCR * t_dd80b * inv_sqrt_t_35286
+        - t_04f86 * t_56896 * t_62df6 * p.rCR
+        - 0.5 * t_5e21e * t_62df6 * p.rCR * rE_3;
+    let t_88645 = p.rho * V * t_cc756 * t_e37ed
+        + t_56045 * p.rho * t_a255d * V * t_cc756
+        - 0.5 * t_56045 * p.rho * t_a255d * V * rp_sq;
+    let t_d528c = p.rCR * t_b3215 * inv_sqrt_t_35286
+        + cos_phi_i * p.R * phi_dd
+        + 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ba1fb
+        - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ba1fb
+        - t_04f86 * t_4283f * t_62df6 * p.rCR
+        - phi_d_sq * sin_phi_i * p.R;
+    let t_d66ea = t_04f86 * cos_phi_i * t_62df6 * t_a522c
+        + 0.75 * sin_phi_i * t_04f86_sq * t_b6559 * t_ba1fb
+        + 2.0 * cos_phi_i * t_4283f * phi_d * inv_sqrt_t_35286
+        + 0.5 * cos_phi_i * t_5e21e * t_62df6 * t_ffd61
+        + 2.0 * sin_phi_i * phi_d * t_a522c * inv_sqrt_t_35286
+        + sin_phi_i * t_b3215 * inv_sqrt_t_35286
+        + cos_phi_i * phi_d_sq * inv_sqrt_t_35286 * t_ffd61
+        + cos_phi_i * phi_dd * t_ba1fb * inv_sqrt_t_35286
+        + sin_phi_i * phi_dd * inv_sqrt_t_35286 * t_ffd61
+        - 0.5 * sin_phi_i * t_5e21e * t_62df6 * t_ba1fb
+        - t_04f86 * sin_phi_i * phi_d * t_62df6 * t_ffd61
+        - t_04f86 * sin_phi_i * t_4283f * t_62df6
+        - 0.75 * cos_phi_i * t_04f86_sq * t_b6559 * t_ffd61
+        - cos_phi_i * t_cb264 * inv_sqrt_t_35286
+        - t_04f86 * cos_phi_i * phi_d * t_62df6 * t_ba1fb
+        - phi_d_sq * sin_phi_i * t_ba1fb * inv_sqrt_t_35286;
+    let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
+    let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286 + 2.0 * t_1cbc9 * t_e4c1d - t_04f86 * rE_3_sq * inv_t_35286_sq;
+    let t_70df6 = 2.0 * t_4eaae * rE_3 * inv_t_35286 + 2.0 * t_1cbc9 * t_e3466 - rE_3_sq * t_8ba7e * inv_t_35286_sq;
+    let t_9ca41 = 2.0 * t_0a8de * rE_3 * inv_t_35286 + 2.0 * t_1cbc9 * t_3ad51 - t_18455 * rE_3_sq * inv_t_35286_sq;
+    let t_117c8 = 2.0 * t_1026a * t_04f86_sq * rE_3_sq
+        + 2.0 * t_1cbc9 * t_d66ea
+        + 2.0 * t_dd80b * rE_3 * inv_t_35286
+        + 2.0 * t_56896_sq * inv_t_35286
+        + 2.0 * t_e4c1d.powi(2)
+        - 4.0 * t_04f86 * t_56896 * inv_t_35286_sq * rE_3
+        - t_5e21e * rE_3_sq * inv_t_35286_sq;
+    let t_2e782 = 1.0 / (t_50166 * t_50166.sqrt());
+    let t_773c9 = w[7] * p.g * p.MCR - w[2] * t_7f890 * p.MCR;
+    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
+    let t_53871_sq = t_53871.powi(2);
+    let t_b2edd = 1.0 / (t_50166.powi(2) * t_50166.sqrt());
+    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3);
+    let t_939c3 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
+    let t_01d91 = t_04f86 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286_sq
+        + 2.0 * t_04f86 * sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        + 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ffd61
+        + t_04f86 * t_62df6 * inv_sqrt_t_50166 * t_e4c1d * t_ffd61
+        + 0.75 * cos_phi_i * rE_3_sq * t_53871_sq * t_b2edd * inv_t_35286
+        + 2.0 * cos_phi_i * inv_sqrt_t_50166 * t_56896_sq * inv_t_35286
+        + 0.5 * t_117c8 * t_1cbc9 * t_2e782 * inv_sqrt_t_35286 * t_ffd61
+        + 2.0 * cos_phi_i * inv_sqrt_t_50166 * t_dd80b * rE_3 * inv_t_35286
+        + t_1cbc9 * t_2e782 * t_53871 * t_a522c * inv_sqrt_t_35286
+        + 2.0 * t_1026a * cos_phi_i * t_04f86_sq * rE_3_sq * inv_sqrt_t_50166
+        + t_04f86 * t_1cbc9 * t_62df6 * t_a522c * inv_sqrt_t_50166
+        + t_2e782 * sin_phi_i * phi_d * t_53871 * rE_3_sq * inv_t_35286
+        + t_2e782 * t_53871 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
+        - 0.75 * t_1cbc9 * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * t_ffd61
+        - sin_phi_i * phi_dd * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - 4.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
+        - 0.75 * t_1cbc9 * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * t_ffd61
+        - 0.5 * t_117c8 * cos_phi_i * t_2e782 * rE_3_sq * inv_t_35286
+        - 2.0 * cos_phi_i * t_2e782 * t_53871 * t_56896 * rE_3 * inv_t_35286
+        - inv_sqrt_t_50166 * t_d66ea * inv_sqrt_t_35286 * t_ffd61
+        - t_1cbc9 * inv_sqrt_t_50166 * t_cb264 * inv_sqrt_t_35286
+        - 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ffd61
+        - 4.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        - 2.0 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
+        - cos_phi_i * phi_d_sq * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - cos_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
+    let t_099d4 = t_939c3 - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
+    let t_1854b = t_1cbc9 * inv_sqrt_t_50166 * t_bda9f * inv_sqrt_t_35286
+        + 2.0 * t_0a8de * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + t_3ad51 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
+        + t_939c3
+        - 0.5 * t_2e782 * sin_phi_i * rE_3_sq * t_9ca41 * inv_t_35286
+        - t_18455 * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - 0.5 * t_1cbc9 * t_2e782 * t_9ca41 * t_ba1fb * inv_sqrt_t_35286
+        - 0.5 * t_18455 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb;
+    let t_18b9f = 0.5 * t_2e782 * sin_phi_i * t_9ca41 * inv_sqrt_t_35286 * rE_3
+        + 0.5 * t_18455 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
+        - t_0a8de * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - cos_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_3a644 = 0.5 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * rE_3 * inv_t_35286
+        + t_04f86 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
+        + sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
+        + t_04f86 * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
+        + 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3 * inv_t_35286 * t_ffd61
+        - cos_phi_i * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
+        - cos_phi_i * t_4283f * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        - cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
+        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
+        - sin_phi_i * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286;
+    let t_42576 = 2.0 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + 0.5 * t_1cbc9 * t_2e782 * t_53871 * inv_sqrt_t_35286 * t_ffd61
+        + 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ffd61
+        - t_04f86 * cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - t_1cbc9 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
+        - 0.5 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286;
+    let t_44996 = t_04f86 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286_sq
+        + 0.75 * t_1cbc9 * t_53871_sq * t_b2edd * t_ba1fb * inv_sqrt_t_35286
+        + 0.75 * t_1cbc9 * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * t_ba1fb
+        + cos_phi_i * phi_dd * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        + 2.0 * sin_phi_i * inv_sqrt_t_50166 * t_dd80b * rE_3 * inv_t_35286
+        + inv_sqrt_t_50166 * t_ba1fb * t_d66ea * inv_sqrt_t_35286
+        + 0.75 * sin_phi_i * rE_3_sq * t_53871_sq * t_b2edd * inv_t_35286
+        + t_1cbc9 * inv_sqrt_t_50166 * t_b3215 * inv_sqrt_t_35286
+        + 2.0 * sin_phi_i * inv_sqrt_t_50166 * t_56896_sq * inv_t_35286
+        + 4.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + 2.0 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
+        + 2.0 * t_1026a * sin_phi_i * t_04f86_sq * rE_3_sq * inv_sqrt_t_50166
+        + 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ba1fb
+        - t_04f86 * t_1cbc9 * t_4283f * t_62df6 * inv_sqrt_t_50166
+        - t_04f86 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb * t_e4c1d
+        - sin_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - t_1cbc9 * t_2e782 * t_4283f * t_53871 * inv_sqrt_t_35286
+        - cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3_sq * inv_t_35286
+        - 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3_sq * inv_t_35286
+        - 0.5 * t_117c8 * t_1cbc9 * t_2e782 * t_ba1fb * inv_sqrt_t_35286
+        - 4.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
+        - phi_d_sq * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
+        - 2.0 * t_2e782 * sin_phi_i * t_53871 * t_56896 * rE_3 * inv_t_35286
+        - 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
+        - 2.0 * t_04f86 * cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
+    let t_45168 = 2.0 * t_0a8de * cos_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + 0.5 * t_18455 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ffd61
+        + 0.5 * t_1cbc9 * t_2e782 * t_9ca41 * inv_sqrt_t_35286 * t_ffd61
+        - sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - 0.5 * cos_phi_i * t_2e782 * rE_3_sq * t_9ca41 * inv_t_35286
+        - t_3ad51 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61
+        - cos_phi_i * t_18455 * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - t_1cbc9 * inv_sqrt_t_50166 * t_b6c9d * inv_sqrt_t_35286;
+    let t_4548e = 2.0 * sin_phi_i * t_4eaae * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 * t_e3466
+        - 0.5 * t_2e782 * sin_phi_i * rE_3_sq * t_70df6 * inv_t_35286
+        - 0.5 * t_1cbc9 * t_2e782 * t_70df6 * t_ba1fb * inv_sqrt_t_35286
+        - sin_phi_i * rE_3_sq * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq
+        - 0.5 * t_1cbc9 * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * t_ba1fb;
+    let t_4befa = inv_sqrt_t_50166 * t_e4c1d - 0.5 * t_1cbc9 * t_2e782 * t_53871;
+    let t_52414 = 0.5 * t_2e782 * sin_phi_i * t_9ca41 * rE_3 * inv_t_35286 * t_ffd61
+        + 0.5 * cos_phi_i * t_2e782 * t_9ca41 * t_ba1fb * rE_3 * inv_t_35286
+        + t_18455 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
+        + cos_phi_i * t_18455 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
+        + sin_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
+        - t_0a8de * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
+        - cos_phi_i * inv_sqrt_t_50166 * t_bda9f * rE_3 * inv_t_35286
+        - cos_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
+        - sin_phi_i * inv_sqrt_t_50166 * t_b6c9d * rE_3 * inv_t_35286
+        - t_0a8de * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286;
+    let t_60ab0 = 2.0 * sin_phi_i * t_4283f * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + t_2e782 * sin_phi_i * t_53871 * t_a522c * rE_3 * inv_t_35286
+        + cos_phi_i * phi_d_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
+        + 2.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq
+        + 2.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * t_ffd61
+        + 2.0 * t_04f86 * cos_phi_i * t_4283f * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
+        + cos_phi_i * t_5e21e * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
+        + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_t_35286 * t_ffd61
+        + cos_phi_i * t_2e782 * t_4283f * t_53871 * rE_3 * inv_t_35286
+        + cos_phi_i * t_2e782 * t_53871 * t_56896 * t_ba1fb * inv_t_35286
+        + 2.0 * t_04f86 * sin_phi_i * t_a522c * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
+        + sin_phi_i * t_5e21e * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
+        + 0.5 * t_117c8 * cos_phi_i * t_2e782 * t_ba1fb * rE_3 * inv_t_35286
+        + phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
+        + 2.0 * t_04f86 * cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
+        + sin_phi_i * phi_dd * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
+        + cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3 * inv_t_35286 * t_ffd61
+        + 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
+        + 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3 * inv_t_35286 * t_ffd61
+        - cos_phi_i * inv_sqrt_t_50166 * t_b3215 * rE_3 * inv_t_35286
+        - 2.0 * t_1026a * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3
+        - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * rE_3 * inv_t_35286 * t_ffd61
+        - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_t_35286 * t_ffd61
+        - 2.0 * t_04f86 * sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
+        - sin_phi_i * inv_sqrt_t_50166 * t_cb264 * rE_3 * inv_t_35286
+        - t_04f86 * t_2e782 * sin_phi_i * t_53871 * inv_t_35286_sq * rE_3 * t_ffd61
+        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * t_dd80b * inv_t_35286
+        - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
+        - 0.75 * cos_phi_i * t_53871_sq * t_b2edd * t_ba1fb * rE_3 * inv_t_35286
+        - 2.0 * cos_phi_i * phi_d * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        - t_2e782 * sin_phi_i * phi_d * t_53871 * t_ba1fb * rE_3 * inv_t_35286
+        - cos_phi_i * phi_dd * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
+        - 2.0 * sin_phi_i * t_56896 * t_a522c * inv_sqrt_t_50166 * inv_t_35286
+        - 2.0 * t_1026a * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * rE_3 * t_ffd61
+        - 2.0 * cos_phi_i * t_4283f * t_56896 * inv_sqrt_t_50166 * inv_t_35286
+        - t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * inv_t_35286_sq * rE_3;
+    let t_67f21 = 0.75 * cos_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3
+        + t_2e782 * sin_phi_i * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
+        + cos_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
+        + 0.5 * t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_62df6 * rE_3
+        + t_04f86 * sin_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
+        + 0.75 * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
+        - cos_phi_i * phi_d_sq * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * cos_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
+        - sin_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - t_04f86 * cos_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
+        - 0.5 * t_117c8 * cos_phi_i * t_2e782 * inv_sqrt_t_35286 * rE_3
+        - cos_phi_i * t_2e782 * t_53871 * t_56896 * inv_sqrt_t_35286;
+    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
+        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
+    let t_7c3f1 = 0.5 * t_2e782 * sin_phi_i * t_53871 * inv_sqrt_t_35286 * rE_3
+        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
+        - cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
+    let t_7edc1 = cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - 0.5 * cos_phi_i * t_2e782 * t_53871 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3;
+    let t_8b44b = cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        + 2.0 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + t_1cbc9 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        + inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
+        - t_04f86 * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286
+        - 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
+        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286;
+    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
+    let t_bf607 = 0.5 * t_2e782 * sin_phi_i * t_70df6 * rE_3 * inv_t_35286 * t_ffd61
+        + sin_phi_i * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
+        + 0.5 * cos_phi_i * t_2e782 * t_70df6 * t_ba1fb * rE_3 * inv_t_35286
+        + cos_phi_i * t_8ba7e * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
+        - t_23687 * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        - cos_phi_i * t_4eaae * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
+        - sin_phi_i * t_4eaae * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61;
+    let t_ce904 = cos_phi_i * t_2e782 * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
+        + t_04f86 * sin_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
+        + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_sqrt_t_35286
+        + t_04f86 * cos_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
+        + 0.5 * t_117c8 * t_2e782 * sin_phi_i * inv_sqrt_t_35286 * rE_3
+        + phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        + 0.5 * sin_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
+        - cos_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.75 * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
+        - 0.5 * t_04f86 * t_2e782 * sin_phi_i * t_53871 * t_62df6 * rE_3
+        - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
+        - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3;
+    let t_d10c5 = 2.0 * cos_phi_i * t_4eaae * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + 0.5 * t_1cbc9 * t_2e782 * t_70df6 * inv_sqrt_t_35286 * t_ffd61
+        + 0.5 * t_1cbc9 * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * t_ffd61
+        - inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e3466 * t_ffd61
+        - 0.5 * cos_phi_i * t_2e782 * rE_3_sq * t_70df6 * inv_t_35286
+        - cos_phi_i * rE_3_sq * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq
+        - t_1cbc9 * t_23687 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
+    let t_191ab = t_1cbc9 * inv_sqrt_t_50166 * t_bf607
+        + cos_phi_i * t_4548e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * inv_sqrt_t_50166 * t_d10c5 * inv_sqrt_t_35286 * rE_3;
+    let t_21469 = t_720c1 * (t_4eaae * inv_sqrt_t_35286 - 0.5 * t_62df6 * t_8ba7e * rE_3)
+        + t_bd2fe * (t_23687 * inv_sqrt_t_35286 - 0.5 * t_62df6 * t_8ba7e * t_ffd61)
+        - 0.5 * t_099d4 * t_62df6 * t_8ba7e * t_ba1fb;
+    let t_43abb = (t_b6c9d * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * t_ffd61) * t_bd2fe
+        + t_720c1 * (t_0a8de * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * rE_3)
+        + t_099d4 * (t_bda9f * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * t_ba1fb);
+    let t_49222 = t_4befa * inv_sqrt_t_35286 * rE_3 + t_7edc1 * inv_sqrt_t_35286 * t_ffd61 + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
+    let t_5645d = t_1cbc9 * t_52414 * inv_sqrt_t_50166
+        + cos_phi_i * t_1854b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_45168 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_7e440 = t_1cbc9 * t_3a644 * inv_sqrt_t_50166
+        + cos_phi_i * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_42576 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_865fe = t_ba1fb * t_ce904 * inv_sqrt_t_35286
+        + t_4befa * t_56896 * inv_sqrt_t_35286
+        + t_67f21 * inv_sqrt_t_35286 * t_ffd61
+        + t_7edc1 * t_a522c * inv_sqrt_t_35286
+        + t_4283f * t_7c3f1 * inv_sqrt_t_35286
+        + inv_sqrt_t_35286
+            * rE_3
+            * (inv_sqrt_t_50166 * t_d66ea
+                + 0.75 * t_1cbc9 * t_53871_sq * t_b2edd
+                - t_2e782 * t_53871 * t_e4c1d
+                - 0.5 * t_117c8 * t_1cbc9 * t_2e782)
+        - 0.5 * t_04f86 * t_62df6 * t_7edc1 * t_ffd61
+        - 0.5 * t_04f86 * t_62df6 * t_7c3f1 * t_ba1fb
+        - 0.5 * t_04f86 * t_4befa * t_62df6 * rE_3;
+    let t_8aaec = t_6d760 * t_8b44b
+        + t_720c1
+            * (t_dd80b * inv_sqrt_t_35286
+                + 0.75 * t_04f86_sq * t_b6559 * rE_3
+                - 0.5 * t_5e21e * t_62df6 * rE_3
+                - t_04f86 * t_56896 * t_62df6)
+        + t_099d4
+            * (t_b3215 * inv_sqrt_t_35286
+                + 0.75 * t_04f86_sq * t_b6559 * t_ba1fb
+                - t_04f86 * t_4283f * t_62df6
+                - 0.5 * t_5e21e * t_62df6 * t_ba1fb)
+        + t_3a644 * t_88192
+        + (t_cb264 * inv_sqrt_t_35286
+                + 0.75 * t_04f86_sq * t_b6559 * t_ffd61
+                - t_04f86 * t_62df6 * t_a522c
+                - 0.5 * t_5e21e * t_62df6 * t_ffd61)
+            * t_bd2fe
+        + t_42576 * t_ead61;
+    let t_95069 = t_18b9f * t_ba1fb * inv_sqrt_t_35286
+        + (t_3ad51 * inv_sqrt_t_50166 - 0.5 * t_1cbc9 * t_2e782 * t_9ca41) * inv_sqrt_t_35286 * rE_3
+        + (n_rod_1
+                + t_0a8de * cos_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286
+                - 0.5 * cos_phi_i * t_18455 * t_62df6 * inv_sqrt_t_50166 * rE_3
+                - 0.5 * cos_phi_i * t_2e782 * t_9ca41 * inv_sqrt_t_35286 * rE_3)
+            * inv_sqrt_t_35286
+            * t_ffd61;
+    let t_c5cce = (inv_sqrt_t_50166 * t_e3466 - 0.5 * t_1cbc9 * t_2e782 * t_70df6) * inv_sqrt_t_35286 * rE_3
+        + (0.5 * t_2e782 * sin_phi_i * t_70df6 * inv_sqrt_t_35286 * rE_3
+                + 0.5 * sin_phi_i * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * rE_3
+                - sin_phi_i * t_4eaae * inv_sqrt_t_50166 * inv_sqrt_t_35286)
+            * t_ba1fb
+            * inv_sqrt_t_35286
+        + (cos_phi_i * t_4eaae * inv_sqrt_t_50166 * inv_sqrt_t_35286
+                - 0.5 * cos_phi_i * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * rE_3
+                - 0.5 * cos_phi_i * t_2e782 * t_70df6 * inv_sqrt_t_35286 * rE_3)
+            * inv_sqrt_t_35286
+            * t_ffd61;
+    let t_cc5e4 = t_720c1 * t_88192 + t_6d760 * t_bd2fe + t_099d4 * t_ead61;
+    let t_db5fa = cos_phi_i * t_44996 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        + 0.5 * t_04f86 * sin_phi_i * t_42576 * t_62df6 * inv_sqrt_t_50166 * rE_3
+        + t_3a644 * inv_sqrt_t_50166 * t_e4c1d
+        + t_1cbc9 * t_60ab0 * inv_sqrt_t_50166
+        + cos_phi_i * t_56896 * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        + 0.5 * t_2e782 * sin_phi_i * t_42576 * t_53871 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * phi_d * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * cos_phi_i * t_2e782 * t_53871 * t_8b44b * inv_sqrt_t_35286 * rE_3
+        - t_01d91 * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_42576 * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - cos_phi_i * t_42576 * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_8b44b * inv_sqrt_t_50166 * rE_3
+        - 0.5 * t_1cbc9 * t_2e782 * t_3a644 * t_53871;
+    let t_1a3e2 = t_720c1 * t_95069;
+    let t_45e77 = t_191ab * t_ba1fb * inv_sqrt_t_35286;
+    let t_48649 = t_5645d * inv_sqrt_t_35286 * rE_3;
+    let t_52921 = t_95069 * t_bd2fe;
+    let t_76a29 = t_099d4 * t_c5cce;
+    let t_8bcd7 = cos_phi_i * t_43abb * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_8e1d9 = t_5645d * inv_sqrt_t_35286 * t_ffd61;
+    let t_98d7e = -(t_21469 * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3);
+    let t_a6ab8 = t_1cbc9 * t_43abb * inv_sqrt_t_50166;
+    let t_4753e = t_865fe * t_bd2fe
+        + cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
+        + t_49222 * t_8b44b
+        + t_7e440 * t_a522c * inv_sqrt_t_35286
+        + t_db5fa * inv_sqrt_t_35286 * t_ffd61
+        + cos_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * t_cc5e4 * rE_3
+        - sin_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * t_04f86 * t_62df6 * t_7e440 * t_ffd61
+        - 0.5 * cos_phi_i * t_2e782 * t_53871 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
+    let t_59ab7 = t_099d4 * t_95069 + t_5645d * t_ba1fb * inv_sqrt_t_35286 - sin_phi_i * t_43abb * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_60e71 = t_56896 * t_7e440 * inv_sqrt_t_35286
+        + t_1cbc9 * t_8aaec * inv_sqrt_t_50166
+        + t_db5fa * inv_sqrt_t_35286 * rE_3
+        + t_720c1 * t_865fe
+        + t_3a644 * t_49222
+        + inv_sqrt_t_50166 * t_cc5e4 * t_e4c1d
+        - 0.5 * t_04f86 * t_62df6 * t_7e440 * rE_3
+        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_cc5e4;
+    let t_6c151 = t_52921 + t_8bcd7 + t_8e1d9;
+    let t_6eade = t_45e77 + t_76a29 + t_98d7e;
+    let t_71640 = -1.0 + t_1a3e2 + t_48649 + t_a6ab8;
+    let t_75a08 = t_720c1 * t_c5cce + t_1cbc9 * t_21469 * inv_sqrt_t_50166 + t_191ab * inv_sqrt_t_35286 * rE_3;
+    let t_7e8c7 = t_ba1fb * t_db5fa * inv_sqrt_t_35286
+        + t_4283f * t_7e440 * inv_sqrt_t_35286
+        + t_099d4 * t_865fe
+        + 0.5 * t_2e782 * sin_phi_i * t_53871 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
+        + t_42576 * t_49222
+        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * t_cc5e4 * rE_3
+        - 0.5 * t_04f86 * t_62df6 * t_7e440 * t_ba1fb
+        - cos_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
+        - sin_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_a6726 = t_1a3e2 + t_48649 + t_a6ab8;
+    let t_c69a3 = cos_phi_i * t_21469 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3 + t_191ab * inv_sqrt_t_35286 * t_ffd61 + t_bd2fe * t_c5cce;
+    let t_f436e = t_7e8c7 * t_ba1fb * inv_sqrt_t_35286 + t_60e71 * inv_sqrt_t_35286 * rE_3 + t_4753e * inv_sqrt_t_35286 * t_ffd61;
+    let t_1ebcd = lf[26]
+        * (cos_phi_i * cos_theta * p.r
+            + sin_theta * t_d40af
+            + t_6eade * t_e76e8
+            + p.Ry * sin_theta
+            + t_a4081
+            + t_e9968
+            - t_204c8 * t_c69a3
+            - t_68647 * cos_theta);
+    let t_14036 = t_1ebcd
+        + (t_d5bbc + t_43ff2 * t_c69a3 - t_75a08 * t_e76e8) * lf[24]
+        + lf[29] * t_75a08
+        + lf[25] * (t_0c759 + t_882ec + t_a5ead + t_204c8 * t_75a08 + t_68647 * sin_theta + t_d27fd + t_d65b7 - t_43ff2 * t_6eade)
+        + (-1.0 + t_45e77 + t_76a29 + t_98d7e) * lf[27]
+        + lf[28] * t_c69a3;
+    let t_48d4e = t_7e440 * t_cc5e4 * p.ICR33
+        + p.ICR11 * (t_60e71 * t_720c1 + t_099d4 * t_7e8c7 + t_4753e * t_bd2fe)
+        - t_7e440 * p.ICR11 * t_cc5e4;
+    let t_72b9b = (t_1cbc9 * t_60e71 * inv_sqrt_t_50166
+                + cos_phi_i * t_4753e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+                - sin_phi_i * t_7e8c7 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3)
+            * p.ICR11
+        + t_49222 * t_7e440 * p.ICR11
+        - t_49222 * t_7e440 * p.ICR33;
+    let t_8f466 = lf[20] * (p.rCR * t_ba1fb * t_c69a3 * inv_sqrt_t_35286 + t_a4081 + t_e9968 - t_6eade * p.rCR * inv_sqrt_t_35286 * t_ffd61)
+        + (t_6eade * p.rCR * inv_sqrt_t_35286 * rE_3 + t_d27fd + t_d65b7 - p.rCR * t_75a08 * t_ba1fb * inv_sqrt_t_35286) * lf[19]
+        + t_75a08 * lf[23]
+        + t_c69a3 * lf[22]
+        + lf[18] * (p.rCR * t_75a08 * inv_sqrt_t_35286 * t_ffd61 + t_d5bbc - p.rCR * t_c69a3 * inv_sqrt_t_35286 * rE_3)
+        + lf[21] * t_6eade;
+    let t_e83ed = lf[21] * t_59ab7
+        + lf[20] * (t_6c151 * p.rCR * t_ba1fb * inv_sqrt_t_35286 + t_7d7a9 + t_a3379 - t_59ab7 * p.rCR * inv_sqrt_t_35286 * t_ffd61)
+        + t_6c151 * lf[22]
+        + t_71640 * lf[23]
+        + lf[19] * (t_16699 + t_2e219 + t_59ab7 * p.rCR * inv_sqrt_t_35286 * rE_3 - p.rCR * t_a6726 * t_ba1fb * inv_sqrt_t_35286)
+        + lf[18] * (t_1d6a9 + t_689dc + p.rCR * t_a6726 * inv_sqrt_t_35286 * t_ffd61 - t_6c151 * p.rCR * inv_sqrt_t_35286 * rE_3);
+    let t_fff3e = t_59ab7 * lf[27]
+        + (t_7d7a9 + t_a3379 + t_59ab7 * t_e76e8 - t_6a1c0 * cos_theta - t_204c8 * t_6c151 - sin_phi_i * sin_theta * p.r) * lf[26]
+        + lf[28] * (t_52921 + t_8bcd7 + t_8e1d9 + sin_theta)
+        + lf[25]
+            * (t_16699
+                + t_2e219
+                + t_204c8 * t_a6726
+                + rB_1
+                + t_6a1c0 * sin_theta
+                - sin_phi_i * cos_theta * p.r
+                - t_43ff2 * t_59ab7)
+        + lf[24] * (t_1d6a9 + t_689dc + t_7ecf0 + t_43ff2 * t_6c151 - t_a6726 * t_e76e8 - cos_phi_i * p.r)
+        + lf[29] * (t_1a3e2 + t_48649 + t_a6ab8 - cos_theta);
+    let t_9c40f = -(t_48d4e * t_720c1)
+        - p.ICR33 * inv_sqrt_t_35286 * rE_3 * t_f436e
+        - t_1cbc9 * t_72b9b * inv_sqrt_t_50166;
+    let t_ae257 = sin_phi_i * t_72b9b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - t_ba1fb * p.ICR33 * inv_sqrt_t_35286 * t_f436e
+        - t_099d4 * t_48d4e;
+    let t_f9729 = -(p.ICR33 * inv_sqrt_t_35286 * t_f436e * t_ffd61)
+        - t_48d4e * t_bd2fe
+        - cos_phi_i * t_72b9b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_029cb = t_13479 * w[2] * p.Mp * t_ee3ee
+        + Q_port_sq * oil_cg_2 * cos_theta * p.rho * w[5] * t_db4eb
+        + w[2] * (t_a4081 + t_e9968) * t_80bdc * p.MCR
+        + w[0] * A_port * sin_theta * t_a45b6 * t_f6b19
+        + w[0] * p.Ac * t_6fa51 * sin_theta * t_f6b19
+        + w[0] * p.Ac * t_40b3f * t_5894a * sin_theta
+        + oil_cg_2 * p.rho * w[5] * V * t_d76a4
+        - w[0] * A_port * oil_cg_2 * cos_theta * t_a45b6
         - w[0]
-            * ((t27 + t291 + plate_2) * t265 * t17 * A_port
-                + t7 * t265 * (t292 + p.Ry + t24 + t260 + p.Lis) * A_port)
+            * (-(sin_theta * (t_1a4ff + t_92304 + t_c058f) * t_bfe72)
+                - (t_21acb + t_438eb + plate_2) * cos_theta * t_bfe72)
+        - w[0] * t_13479 * p.Ac * t_5894a * cos_theta
+        - t_773c9 * (t_d27fd + t_d65b7)
+        - 0.5 * w[2] * t_62df6 * p.rCR * t_8ba7e * p.MCR * t_ba1fb * t_d528c
+        - w[8] * (lf[32] * t_68647 * cos_theta - t_68647 * sin_theta * lf[31])
+        - (t_6eade * t_ba1fb * inv_sqrt_t_35286 + t_c69a3 * inv_sqrt_t_35286 * t_ffd61 + t_75a08 * inv_sqrt_t_35286 * rE_3) * lf[3]
+        - t_211aa * t_40b3f
+        - w[0] * p.Ac * oil_cg_2 * t_6fa51 * cos_theta
         - w[0]
-            * (-(t287 * (p.Ry + t213 + t260 + t293 + p.Lis) * t7)
-                - t287 * (t290 + t212 + plate_2) * t17)
-        - (p.Ac * w[0] * t7 * t86 * t255 + t296 * w[0] - p.Ac * t256 * w[0] * t17 * t86);
-    [t229, t297]
+            * (p.Ac * (t_68dc4 + sin_theta * p.rWP) * t_5894a * cos_theta
+                + p.Ac * t_5894a * (t_b20ab + t_dfafa) * sin_theta)
+        - w[2] * t_6eade * t_ae257
+        - w[2] * (t_3020d * sin_phi_i - cos_phi_i * t_b70fa)
+        - w[8] * t_8f466
+        - t_0554f * t_f6b19
+        - w[2] * t_c69a3 * t_f9729
+        - Q_port_sq * sin_theta * p.rho * w[5] * t_db4eb * t_f6b19
+        - (sin_phi_i * t_88645 - cos_phi_i * t_7eda6) * w[5]
+        - w[0]
+            * ((t_425c4 + t_92304 + t_c058f) * sin_theta * t_bfe72
+                + cos_theta * t_bfe72 * (t_21acb + t_80e05 + plate_2))
+        - t_14036 * w[8]
+        - w[0]
+            * (A_port * cos_theta * (t_5e0fe + t_80e05 + plate_2) * t_bac01
+                + A_port * sin_theta * t_bac01 * (t_425c4 + t_882ec + t_92304))
+        - w[2] * t_75a08 * t_9c40f
+        - w[0] * t_30c2e;
+    let t_50749 = cos_phi_i * p.rho * w[5] * p.r * V * t_f819c
+        + w[2] * t_80bdc * p.MCR * (t_7d7a9 + t_a3379)
+        + sin_phi_i * sin_theta * p.rho * w[5] * p.r * V * t_d76a4
+        + t_0a8de * w[2] * p.Mp * t_ee3ee
+        + w[2] * cos_phi_i * p.Mp * p.r * t_f819c
+        + w[0] * t_107a0 * p.Ac * t_5894a * sin_theta
+        + w[2] * p.MCR * (t_1d6a9 + t_689dc + t_7ecf0) * t_d528c
+        + w[2] * (sin_theta * p.Ip33 * t_c2fa7 - sin_phi_i * cos_theta * t_b70fa - cos_phi_i * t_3020d * cos_theta) * sin_theta
+        + sin_theta
+            * (0.5 * sin_theta * p.rho * t_c2fa7 * V * rp_sq
+                - cos_phi_i * cos_theta * t_88645
+                - sin_phi_i * cos_theta * t_7eda6)
+            * w[5]
+        - t_0554f * sin_phi_i * cos_theta * p.r
+        - w[0] * t_0a8de * p.Ac * t_5894a * cos_theta
+        - w[8] * t_fff3e
+        - t_07597 * w[8]
+        - (t_71640 * inv_sqrt_t_35286 * rE_3 + t_6c151 * inv_sqrt_t_35286 * t_ffd61 + t_59ab7 * t_ba1fb * inv_sqrt_t_35286) * lf[3]
+        - (t_16699 + t_2e219 + rB_1) * t_773c9
+        - w[2] * t_9c40f * t_a6726
+        - w[2]
+            * (-(cos_phi_i * t_3020d * sin_theta)
+                - cos_theta * p.Ip33 * t_c2fa7
+                - sin_phi_i * sin_theta * t_b70fa)
+            * cos_theta
+        - w[2] * t_59ab7 * t_ae257
+        - w[8] * t_e83ed
+        - (-(0.5 * cos_theta * p.rho * t_c2fa7 * V * rp_sq)
+                - cos_phi_i * t_88645 * sin_theta
+                - sin_phi_i * t_7eda6 * sin_theta)
+            * cos_theta
+            * w[5]
+        - t_107a0 * t_211aa
+        - w[2] * t_6c151 * t_f9729;
+    [t_50749, t_029cb]
 }
 /// Dynamics `generalized inertia over i`, one of the family over `i`.
 ///
 /// The generalized inertia of a member of the family over `i`, row-major: the derivative of its generalized forces with respect to the coordinates' accelerations.
 ///
-/// Source: `model-dsl/models/pump.bax:180`. Operations: 1162.
+/// From `family i / dynamics generalized inertia over i`. Operations: 1152.
 #[must_use]
 pub fn generalized_inertia_i(
     p: &crate::Params,
@@ -638,211 +990,296 @@ pub fn generalized_inertia_i(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let t0 = p.rp.powi(2);
-    let t1 = 0.5 * theta;
-    let t2 = t1.sin();
-    let t3 = t2.powi(2);
-    let t4 = p.r.powi(2);
-    let t5 = -t4;
-    let t6 = theta.sin();
-    let t7 = t6.powi(2);
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
+    let rp_sq = p.rp.powi(2);
+    let r_sq = p.r.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t8 = rK_3.powi(2);
-    let t9 = -(t7 * t8);
-    let t10 = theta.cos();
-    let t11 = p.r - p.R * t10;
-    let t12 = p.LCR.powi(2);
-    let t13 = p.R.powi(2);
-    let t14 = (2.0 * (1.0 - 2.0 * t3) * p.R * p.r + t5 + t9 + 2.0 * t6 * rK_3 * t11 + t12
-        + t13 * (-1.0 + t7))
-        .sqrt();
-    let t15 = p.R * t6;
-    let t16 = -(t10 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t14 + t15 + p.Lp1 + t16);
-    let t17 = -p.Ry;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t18 = phi_i.cos();
-    let t19 = t18.powi(2);
-    let t20 = t5 + t13 * (-1.0 + t7 * t19) + t9
-        + 2.0 * (1.0 - 2.0 * t3 * t19) * p.R * p.r + 2.0 * t18 * t6 * rK_3 * t11 + t12;
-    let t21 = t17 + t18 * p.R * t6 + t20.sqrt() + t16;
-    let z = t17 + t14 + t15 + t16 - t21;
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t22 = -(t18 * p.r * t10);
-    let t23 = -(t21 * t6);
-    let rI_2 = -(p.Ry * t6);
-    let t24 = t18 * p.R;
-    let t25 = t22 + t23 + rI_2 + t24;
-    let t26 = phi_i.sin();
-    let rE_1 = p.r * t26;
-    let t27 = -(p.R * t26);
-    let t28 = rE_1 + t27;
-    let t29 = t28.powi(2);
-    let rE_3 = p.Ry + t21 * t10 + p.Ry * t10 + p.Lis - t18 * p.r * t6;
-    let t30 = rE_3.powi(2);
-    let t31 = t29 + t30 + t25.powi(2);
-    let t32 = 1.0 / t31.sqrt();
-    let t33 = 1.0 / t31;
-    let t34 = t32 * t28 * t26 - t25 * t32 * t18;
-    let t35 = t33 * t30 + t34.powi(2);
-    let t36 = 1.0 / t35.sqrt();
-    let t37 = 1.0 / t20.sqrt();
-    let t38 = 0.5
-        * (8.0 * t18 * p.R * p.r * t3 * t26 - 2.0 * t6 * rK_3 * t11 * t26
-            - 2.0 * t7 * t18 * t13 * t26) * t37 - p.R * t6 * t26;
-    let t39 = t38 * t10 + p.r * t6 * t26;
-    let rB_2 = -(t18 * p.R);
-    let t40 = rB_2 + t18 * p.r;
-    let t41 = 1.0 / t31.powi(2);
-    let t42 = -(t38 * t6);
-    let t43 = p.r * t10 * t26;
-    let t44 = t42 + t27 + t43;
-    let t45 = 2.0 * t40 * t28 + 2.0 * t25 * t44 + 2.0 * rE_3 * t39;
-    let t46 = 1.0 / (t35 * t35.sqrt());
-    let t47 = 1.0 / (t31 * t31.sqrt());
-    let t48 = t32 * t40 * t26 + 0.5 * t25 * t18 * t47 * t45 + t32 * t18 * t28
-        + t25 * t32 * t26 - 0.5 * t28 * t47 * t45 * t26 - t32 * t18 * t44;
-    let t49 = 2.0 * t48 * t34 + 2.0 * t33 * rE_3 * t39 - t41 * t30 * t45;
-    let t50 = t33 * t36 * t18 * t30;
-    let t51 = 2.0 * t33 * t36 * rE_3 * t39 * t26 + t32 * t36 * t40 * t34
-        + t32 * t36 * t28 * t48 + t50 - t36 * t41 * t30 * t45 * t26
-        - 0.5 * t46 * t33 * t49 * t30 * t26 - 0.5 * t36 * t28 * t47 * t34 * t45
-        - 0.5 * t46 * t32 * t49 * t28 * t34;
-    let t52 = 0.5 * t46 * t33 * t18 * rE_3 * t49 * t28
-        + t36 * t18 * rE_3 * t41 * t28 * t45 + t25 * t36 * rE_3 * t41 * t45 * t26
-        + t33 * t36 * rE_3 * t28 * t26 + 0.5 * t25 * t46 * t33 * rE_3 * t49 * t26
-        - t33 * t36 * rE_3 * t44 * t26 - t33 * t36 * t18 * t28 * t39
-        - t33 * t36 * t18 * rE_3 * t40 - t25 * t33 * t36 * t18 * rE_3
-        - t25 * t33 * t36 * t39 * t26;
-    let t53 = 0.5 * t25 * t46 * t32 * t49 * t34 + 2.0 * t33 * t36 * t18 * rE_3 * t39
-        + 0.5 * t25 * t36 * t47 * t34 * t45 - t32 * t36 * t44 * t34
-        - t36 * t18 * t41 * t30 * t45 - t25 * t32 * t36 * t48
-        - 0.5 * t46 * t33 * t18 * t49 * t30 - t33 * t36 * t30 * t26;
-    let t54 = t32 * t36 * t18 * rE_3 * t51 + t36 * t52 * t34
-        - t32 * t36 * rE_3 * t53 * t26;
-    let t55 = 0.5 * t46 * t32 * rE_3 * t49 * t26 + 0.5 * t36 * rE_3 * t47 * t45 * t26
-        - t32 * t36 * t39 * t26 - t32 * t36 * t18 * rE_3;
-    let n_rod_1 = -(t32 * t36 * rE_3 * t26);
-    let t56 = t32 * rE_3 * (t36 * t48 - 0.5 * t46 * t49 * t34) + t32 * t28 * t55
-        + t25 * t32
-            * (t32 * t36 * t18 * t39 + n_rod_1 - 0.5 * t46 * t32 * t18 * rE_3 * t49
-                - 0.5 * t36 * t18 * rE_3 * t47 * t45);
-    let t57 = t33 * t36 * t30 * t26 + t32 * t36 * t28 * t34;
-    let t58 = t50 - t25 * t32 * t36 * t34;
-    let t59 = -(t25 * t33 * t36 * rE_3 * t26) - t33 * t36 * t18 * rE_3 * t28;
-    let t60 = t58 * (t32 * t40 - 0.5 * t28 * t47 * t45)
-        + t57 * (t32 * t44 - 0.5 * t25 * t47 * t45)
-        + (t32 * t39 - 0.5 * rE_3 * t47 * t45) * t59;
-    let t61 = t25 * t32 * t54 + t56 * t57 + t32 * t36 * t18 * rE_3 * t60;
-    let t62 = t32 * t28 * t54 + t56 * t58 - t32 * t36 * rE_3 * t60 * t26;
-    let t63 = t36 * t34 * t60 + t56 * t59 + t32 * rE_3 * t54;
-    let t64 = t36 * t63 * t34 + t32 * t36 * t61 * t18 * rE_3
-        - t32 * t36 * rE_3 * t62 * t26;
-    let t65 = t62 * t58 + t59 * t63 + t61 * t57;
-    let t66 = t25 * t32 * t61 + t32 * t28 * t62 + t32 * rE_3 * t63;
-    let t67 = t32 * t36 * t18 * t64 * rE_3 * p.ICR11 + t65 * t57 * p.ICR11
-        + t25 * t32 * p.ICR33 * t66;
-    let t68 = t32 * rE_3 * p.ICR33 * t66 + t36 * t64 * t34 * p.ICR11
-        + t65 * t59 * p.ICR11;
-    let t69 = t65 * t58 * p.ICR11 + t32 * p.ICR33 * t28 * t66
-        - t32 * t36 * t64 * rE_3 * p.ICR11 * t26;
-    let rB_1 = p.R * t26;
-    let t70 = rB_1 + t32 * t44 * p.rCR - 0.5 * t25 * t47 * p.rCR * t45;
-    let t71 = t32 * t39 * p.rCR - 0.5 * rE_3 * t47 * p.rCR * t45;
-    let t72 = t32 * t40 * p.rCR + t24 - 0.5 * t28 * t47 * p.rCR * t45;
-    let t73 = -(t61 * t67 * w[2]) - t68 * t63 * w[2] - t69 * t62 * w[2]
-        - t70.powi(2) * p.MCR * w[2] - t71.powi(2) * p.MCR * w[2]
-        - p.MCR * t72.powi(2) * w[2];
-    let t74 = t42 + t43;
-    let t75 = -(p.Ip33 * w[2]) - t74.powi(2) * w[2] * p.Mp - t39.powi(2) * w[2] * p.Mp
-        - t4 * t19 * w[2] * p.Mp;
-    let t76 = 2.0 * t7 * t18 * p.R * rK_3 + 2.0 * t13 * t6 * t10 * t19
-        + 2.0 * t18 * t10 * rK_3 * t11 - 4.0 * p.R * p.r * t2 * t19 * t1.cos()
-        - 2.0 * t6 * t10 * t8;
-    let t77 = 0.5 * t37 * t76 + t18 * p.R * t10 + t6 * rK_3;
-    let t78 = -(t77 * t6);
-    let t79 = t18 * p.r * t6;
-    let t80 = -(t21 * t10);
-    let t81 = -(p.Ry * t10);
-    let t82 = t78 + t79 + t80 + t81 - t10 * p.rWP;
-    let t83 = t77 * t10;
-    let t84 = t83 + t22 + t23 + rI_2 - t6 * p.rWP;
-    let t85 = -(-(t74 * t82 * w[2] * p.Mp) - t84 * t39 * w[2] * p.Mp);
-    let plate_2 = -(t6 * p.LYtoVP);
-    let oil_cg_2 = p.LC2 * t6 + t22 + plate_2;
-    let t86 = p.LC2 * t10 + t79 - p.LYtoVP * t10;
-    let t87 = -(-(w[5] * p.r * p.rho * t6 * V * oil_cg_2 * t26)
-        - w[5] * t86 * p.r * p.rho * t10 * V * t26);
-    let t88 = t83 + t22 + t23 + rI_2;
-    let t89 = t78 + t79 + t80 + t81;
-    let t90 = 2.0 * rE_3 * t88 + 2.0 * t25 * t89;
-    let t91 = t32 * t88 * p.rCR - 0.5 * rE_3 * t90 * t47 * p.rCR;
-    let t92 = -(t71 * p.MCR * t91 * w[2]);
-    let t93 = 0.5 * t72 * t90 * t28 * t47 * p.MCR * p.rCR * w[2];
-    let t94 = t32 * t89 * p.rCR - 0.5 * t25 * t90 * t47 * p.rCR;
-    let t95 = -(t70 * p.MCR * w[2] * t94);
-    let t96 = 0.5 * t25 * t18 * t90 * t47 - t32 * t18 * t89
-        - 0.5 * t90 * t28 * t47 * t26;
-    let t97 = 2.0 * t96 * t34 + 2.0 * t33 * rE_3 * t88 - t41 * t90 * t30;
-    let t98 = 2.0 * t33 * t36 * t18 * rE_3 * t88 + 0.5 * t25 * t36 * t90 * t47 * t34
-        + 0.5 * t25 * t46 * t32 * t97 * t34 - t36 * t18 * t41 * t90 * t30
-        - t32 * t36 * t89 * t34 - t25 * t32 * t36 * t96
-        - 0.5 * t46 * t33 * t18 * t97 * t30;
-    let t99 = t32 * t36 * t28 * t96 + 2.0 * t33 * t36 * rE_3 * t88 * t26
-        - 0.5 * t46 * t33 * t97 * t30 * t26 - 0.5 * t46 * t32 * t97 * t28 * t34
-        - t36 * t41 * t90 * t30 * t26 - 0.5 * t36 * t90 * t28 * t47 * t34;
-    let t100 = t36 * t18 * rE_3 * t41 * t90 * t28 + t25 * t36 * rE_3 * t41 * t90 * t26
-        + 0.5 * t25 * t46 * t33 * rE_3 * t97 * t26
-        + 0.5 * t46 * t33 * t18 * rE_3 * t97 * t28 - t33 * t36 * t18 * t88 * t28
-        - t33 * t36 * rE_3 * t89 * t26 - t25 * t33 * t36 * t88 * t26;
-    let t101 = t32 * t36 * t18 * t99 * rE_3 + t36 * t100 * t34
-        - t32 * t36 * rE_3 * t98 * t26;
-    let t102 = t32 * t28
-        * (0.5 * t36 * rE_3 * t90 * t47 * t26 + 0.5 * t46 * t32 * rE_3 * t97 * t26
-            - t32 * t36 * t88 * t26) + (t36 * t96 - 0.5 * t46 * t97 * t34) * t32 * rE_3
-        + t25 * t32
-            * (t32 * t36 * t18 * t88 - 0.5 * t36 * t18 * rE_3 * t90 * t47
-                - 0.5 * t46 * t32 * t18 * rE_3 * t97);
-    let t103 = t59 * (t32 * t88 - 0.5 * rE_3 * t90 * t47)
-        + t57 * (t32 * t89 - 0.5 * t25 * t90 * t47) - 0.5 * t90 * t28 * t47 * t58;
-    let t104 = t32 * t101 * t28 + t102 * t58 - t103 * t32 * t36 * rE_3 * t26;
-    let t105 = t103 * t36 * t34 + t102 * t59 + t32 * rE_3 * t101;
-    let t106 = t102 * t57 + t25 * t32 * t101 + t103 * t32 * t36 * t18 * rE_3;
-    let t107 = t36 * t105 * t34 + t32 * t36 * t18 * rE_3 * t106
-        - t32 * t36 * rE_3 * t104 * t26;
-    let t108 = t32 * t104 * t28 + t32 * rE_3 * t105 + t25 * t32 * t106;
-    let t109 = t57 * t106 + t104 * t58 + t59 * t105;
-    let t110 = t32 * p.ICR33 * t108 * t28 + t109 * t58 * p.ICR11
-        - t32 * t36 * rE_3 * t107 * p.ICR11 * t26;
-    let t111 = t32 * t36 * t18 * rE_3 * t107 * p.ICR11 + t25 * t32 * p.ICR33 * t108
-        + t57 * t109 * p.ICR11;
-    let t112 = t59 * t109 * p.ICR11 + t36 * t34 * t107 * p.ICR11
-        + t32 * rE_3 * p.ICR33 * t108;
-    let t113 = -(t94.powi(2) * p.MCR * w[2])
-        - 0.25 * t90.powi(2) * p.rCR.powi(2) * t29 * p.MCR * w[2] / t31.powi(3)
-        - t105 * t112 * w[2] - t111 * t106 * w[2] - p.MCR * w[2] * t91.powi(2)
-        - t110 * t104 * w[2];
-    let t114 = -(w[5] * p.rho * t86.powi(2) * V) - w[5] * p.rho * V * oil_cg_2.powi(2)
-        - 0.08333333333333333 * w[5] * (V.powi(2) / p.Ac.powi(2) + 3.0 * t0) * p.rho * V;
-    let t115 = -t113
-        - (-(p.Ip11 * w[2]) - w[2] * p.Mp * t84.powi(2) - t82.powi(2) * w[2] * p.Mp)
-        - t114;
+    let half_theta = 0.5 * theta;
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3_sq = rK_3.powi(2);
+    let sin_half_theta = half_theta.sin();
+    let t_761dc = -(p.Ry * cos_theta);
+    let sin_theta_sq = sin_theta.powi(2);
+    let minus_r_sq = -r_sq;
+    let rI_2 = -(p.Ry * sin_theta);
+    let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_365b2 = -(rK_3_sq * sin_theta_sq);
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let rB_2 = -(cos_phi_i * p.R);
+    let t_17061 = -(sin_phi_i * p.R);
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rB_1 = sin_phi_i * p.R;
+    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_7ecf0 = cos_phi_i * p.R;
+    let t_875f7 = cos_phi_i * sin_theta * p.r;
+    let rE_1 = sin_phi_i * p.r;
+    let t_de786 = sin_phi_i * cos_theta * p.r;
+    let oil_cg_2 = p.LC2 * sin_theta + t_5e0fe + plate_2;
+    let t_ba1fb = t_17061 + rE_1;
+    let t_bda9f = rB_2 + cos_phi_i * p.r;
+    let t_f6b19 = t_875f7 + cos_theta * p.LC2 - cos_theta * p.LYtoVP;
+    let t_a769c = 2.0 * cos_phi_i_sq * cos_theta * sin_theta * R_sq
+        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        - 2.0 * rK_3_sq * cos_theta * sin_theta
+        - 4.0 * cos_phi_i_sq * p.R * sin_half_theta * half_theta.cos() * p.r;
+    let t_bee27 = (t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + minus_r_sq
+        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_ba1fb_sq = t_ba1fb.powi(2);
+    let LC1 = p.LYtoVP + cos_theta * rK_3 - p.LC2 - p.Lp1 - t_bee27 - p.R * sin_theta;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + minus_r_sq
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+    let sqrt_t_b2ff6 = t_b2ff6.sqrt();
+    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let t_d40af = cos_phi_i * p.R * sin_theta + sqrt_t_b2ff6 - cos_theta * rK_3 - p.Ry;
+    let t_68647 = sin_theta * rK_3 + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * cos_theta;
+    let z = t_bee27 + p.R * sin_theta - sqrt_t_b2ff6 - cos_phi_i * p.R * sin_theta;
+    let t_6a1c0 = 0.5
+            * (8.0 * cos_phi_i * sin_phi_i * p.R * sin_half_theta_sq * p.r
+                - 2.0 * cos_phi_i * sin_phi_i * sin_theta_sq * R_sq
+                - sin_phi_i * t_3ae81 * sin_theta * t_a8240)
+            * inv_sqrt_t_b2ff6
+        - sin_phi_i * p.R * sin_theta;
+    let t_98ce9 = -(cos_theta * t_d40af);
+    let t_f5c5d = -(sin_theta * t_d40af);
+    let t_1b136 = -(t_6a1c0 * sin_theta);
+    let t_3615f = t_68647 * cos_theta;
+    let t_c1473 = -(t_68647 * sin_theta);
+    let rE_3 = p.Ry * cos_theta + p.Ry + p.Lis + cos_theta * t_d40af - cos_phi_i * sin_theta * p.r;
+    let t_ffd61 = t_5e0fe + t_7ecf0 + rI_2 + t_f5c5d;
+    let t_0a8de = sin_phi_i * sin_theta * p.r + t_6a1c0 * cos_theta;
+    let t_107a0 = t_1b136 + t_de786;
+    let t_13479 = t_3615f + t_5e0fe + rI_2 + t_f5c5d - sin_theta * p.rWP;
+    let t_23687 = t_761dc + t_875f7 + t_98ce9 + t_c1473;
+    let t_40b3f = t_761dc + t_875f7 + t_98ce9 + t_c1473 - cos_theta * p.rWP;
+    let t_4eaae = t_3615f + t_5e0fe + rI_2 + t_f5c5d;
+    let rE_3_sq = rE_3.powi(2);
+    let t_b6c9d = t_17061 + t_1b136 + t_de786;
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let t_233e5 = sin_phi_i * cos_theta * p.rho * w[5] * p.r * V * t_f6b19;
+    let t_23abd = t_0a8de * t_13479 * w[2] * p.Mp;
+    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb_sq;
+    let t_6455a = t_107a0 * w[2] * t_40b3f * p.Mp;
+    let t_f4d2b = sin_phi_i * oil_cg_2 * sin_theta * p.rho * w[5] * p.r * V;
+    let t_18455 = 2.0 * t_b6c9d * t_ffd61 + 2.0 * t_0a8de * rE_3 + 2.0 * t_ba1fb * t_bda9f;
+    let t_62df6 = 1.0 / (t_35286 * t_35286.sqrt());
+    let t_8ba7e = 2.0 * t_4eaae * rE_3 + 2.0 * t_23687 * t_ffd61;
+    let inv_t_35286_sq = 1.0 / t_35286.powi(2);
+    let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
+    let inv_t_35286 = 1.0 / t_35286;
+    let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
+    let t_39e48 = p.rCR * t_b6c9d * inv_sqrt_t_35286 + rB_1 - 0.5 * t_18455 * t_62df6 * p.rCR * t_ffd61;
+    let t_3ad51 = sin_phi_i * inv_sqrt_t_35286 * t_ffd61
+        + sin_phi_i * t_bda9f * inv_sqrt_t_35286
+        + 0.5 * cos_phi_i * t_18455 * t_62df6 * t_ffd61
+        + cos_phi_i * t_ba1fb * inv_sqrt_t_35286
+        - 0.5 * t_18455 * sin_phi_i * t_62df6 * t_ba1fb
+        - cos_phi_i * t_b6c9d * inv_sqrt_t_35286;
+    let t_7678c = t_4eaae * p.rCR * inv_sqrt_t_35286 - 0.5 * t_62df6 * p.rCR * t_8ba7e * rE_3;
+    let t_a27ef = t_0a8de * p.rCR * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * p.rCR * rE_3;
+    let t_a47c3 = p.rCR * t_bda9f * inv_sqrt_t_35286 + t_7ecf0 - 0.5 * t_18455 * t_62df6 * p.rCR * t_ba1fb;
+    let t_b8bec = t_23687 * p.rCR * inv_sqrt_t_35286 - 0.5 * t_62df6 * p.rCR * t_8ba7e * t_ffd61;
+    let t_e3466 = 0.5 * cos_phi_i * t_62df6 * t_8ba7e * t_ffd61
+        - 0.5 * sin_phi_i * t_62df6 * t_8ba7e * t_ba1fb
+        - cos_phi_i * t_23687 * inv_sqrt_t_35286;
+    let t_2b452 = w[2] * t_39e48 * p.MCR * t_b8bec;
+    let t_33108 = -(0.5 * w[2] * t_62df6 * p.rCR * t_8ba7e * p.MCR * t_a47c3 * t_ba1fb);
+    let t_9bfbc = w[2] * t_7678c * p.MCR * t_a27ef;
+    let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
+    let t_70df6 = 2.0 * t_4eaae * rE_3 * inv_t_35286 + 2.0 * t_1cbc9 * t_e3466 - rE_3_sq * t_8ba7e * inv_t_35286_sq;
+    let t_9ca41 = 2.0 * t_0a8de * rE_3 * inv_t_35286 + 2.0 * t_1cbc9 * t_3ad51 - t_18455 * rE_3_sq * inv_t_35286_sq;
+    let t_2e782 = 1.0 / (t_50166 * t_50166.sqrt());
+    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
+    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3);
+    let t_939c3 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
+    let t_099d4 = t_939c3 - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
+    let t_1854b = t_1cbc9 * inv_sqrt_t_50166 * t_bda9f * inv_sqrt_t_35286
+        + 2.0 * t_0a8de * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + t_3ad51 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
+        + t_939c3
+        - 0.5 * t_2e782 * sin_phi_i * rE_3_sq * t_9ca41 * inv_t_35286
+        - t_18455 * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - 0.5 * t_1cbc9 * t_2e782 * t_9ca41 * t_ba1fb * inv_sqrt_t_35286
+        - 0.5 * t_18455 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb;
+    let t_18b9f = 0.5 * t_2e782 * sin_phi_i * t_9ca41 * inv_sqrt_t_35286 * rE_3
+        + 0.5 * t_18455 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
+        - t_0a8de * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - cos_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_45168 = 2.0 * t_0a8de * cos_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + 0.5 * t_18455 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ffd61
+        + 0.5 * t_1cbc9 * t_2e782 * t_9ca41 * inv_sqrt_t_35286 * t_ffd61
+        - sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - 0.5 * cos_phi_i * t_2e782 * rE_3_sq * t_9ca41 * inv_t_35286
+        - t_3ad51 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61
+        - cos_phi_i * t_18455 * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - t_1cbc9 * inv_sqrt_t_50166 * t_b6c9d * inv_sqrt_t_35286;
+    let t_4548e = 2.0 * sin_phi_i * t_4eaae * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 * t_e3466
+        - 0.5 * t_2e782 * sin_phi_i * rE_3_sq * t_70df6 * inv_t_35286
+        - 0.5 * t_1cbc9 * t_2e782 * t_70df6 * t_ba1fb * inv_sqrt_t_35286
+        - sin_phi_i * rE_3_sq * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq
+        - 0.5 * t_1cbc9 * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * t_ba1fb;
+    let t_52414 = 0.5 * t_2e782 * sin_phi_i * t_9ca41 * rE_3 * inv_t_35286 * t_ffd61
+        + 0.5 * cos_phi_i * t_2e782 * t_9ca41 * t_ba1fb * rE_3 * inv_t_35286
+        + t_18455 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
+        + cos_phi_i * t_18455 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
+        + sin_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
+        - t_0a8de * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
+        - cos_phi_i * inv_sqrt_t_50166 * t_bda9f * rE_3 * inv_t_35286
+        - cos_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
+        - sin_phi_i * inv_sqrt_t_50166 * t_b6c9d * rE_3 * inv_t_35286
+        - t_0a8de * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286;
+    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
+        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
+    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
+    let t_bf607 = 0.5 * t_2e782 * sin_phi_i * t_70df6 * rE_3 * inv_t_35286 * t_ffd61
+        + sin_phi_i * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
+        + 0.5 * cos_phi_i * t_2e782 * t_70df6 * t_ba1fb * rE_3 * inv_t_35286
+        + cos_phi_i * t_8ba7e * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
+        - t_23687 * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        - cos_phi_i * t_4eaae * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
+        - sin_phi_i * t_4eaae * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61;
+    let t_d10c5 = 2.0 * cos_phi_i * t_4eaae * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + 0.5 * t_1cbc9 * t_2e782 * t_70df6 * inv_sqrt_t_35286 * t_ffd61
+        + 0.5 * t_1cbc9 * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * t_ffd61
+        - inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e3466 * t_ffd61
+        - 0.5 * cos_phi_i * t_2e782 * rE_3_sq * t_70df6 * inv_t_35286
+        - cos_phi_i * rE_3_sq * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq
+        - t_1cbc9 * t_23687 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
+    let t_191ab = t_1cbc9 * inv_sqrt_t_50166 * t_bf607
+        + cos_phi_i * t_4548e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * inv_sqrt_t_50166 * t_d10c5 * inv_sqrt_t_35286 * rE_3;
+    let t_21469 = t_720c1 * (t_4eaae * inv_sqrt_t_35286 - 0.5 * t_62df6 * t_8ba7e * rE_3)
+        + t_bd2fe * (t_23687 * inv_sqrt_t_35286 - 0.5 * t_62df6 * t_8ba7e * t_ffd61)
+        - 0.5 * t_099d4 * t_62df6 * t_8ba7e * t_ba1fb;
+    let t_43abb = (t_b6c9d * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * t_ffd61) * t_bd2fe
+        + t_720c1 * (t_0a8de * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * rE_3)
+        + t_099d4 * (t_bda9f * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * t_ba1fb);
+    let t_5645d = t_1cbc9 * t_52414 * inv_sqrt_t_50166
+        + cos_phi_i * t_1854b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_45168 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_95069 = t_18b9f * t_ba1fb * inv_sqrt_t_35286
+        + (t_3ad51 * inv_sqrt_t_50166 - 0.5 * t_1cbc9 * t_2e782 * t_9ca41) * inv_sqrt_t_35286 * rE_3
+        + (n_rod_1
+                + t_0a8de * cos_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286
+                - 0.5 * cos_phi_i * t_18455 * t_62df6 * inv_sqrt_t_50166 * rE_3
+                - 0.5 * cos_phi_i * t_2e782 * t_9ca41 * inv_sqrt_t_35286 * rE_3)
+            * inv_sqrt_t_35286
+            * t_ffd61;
+    let t_c5cce = (inv_sqrt_t_50166 * t_e3466 - 0.5 * t_1cbc9 * t_2e782 * t_70df6) * inv_sqrt_t_35286 * rE_3
+        + (0.5 * t_2e782 * sin_phi_i * t_70df6 * inv_sqrt_t_35286 * rE_3
+                + 0.5 * sin_phi_i * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * rE_3
+                - sin_phi_i * t_4eaae * inv_sqrt_t_50166 * inv_sqrt_t_35286)
+            * t_ba1fb
+            * inv_sqrt_t_35286
+        + (cos_phi_i * t_4eaae * inv_sqrt_t_50166 * inv_sqrt_t_35286
+                - 0.5 * cos_phi_i * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * rE_3
+                - 0.5 * cos_phi_i * t_2e782 * t_70df6 * inv_sqrt_t_35286 * rE_3)
+            * inv_sqrt_t_35286
+            * t_ffd61;
+    let t_59ab7 = t_099d4 * t_95069 + t_5645d * t_ba1fb * inv_sqrt_t_35286 - sin_phi_i * t_43abb * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_6c151 = t_95069 * t_bd2fe + cos_phi_i * t_43abb * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3 + t_5645d * inv_sqrt_t_35286 * t_ffd61;
+    let t_6eade = t_191ab * t_ba1fb * inv_sqrt_t_35286 + t_099d4 * t_c5cce - t_21469 * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_75a08 = t_720c1 * t_c5cce + t_1cbc9 * t_21469 * inv_sqrt_t_50166 + t_191ab * inv_sqrt_t_35286 * rE_3;
+    let t_a6726 = t_720c1 * t_95069 + t_5645d * inv_sqrt_t_35286 * rE_3 + t_1cbc9 * t_43abb * inv_sqrt_t_50166;
+    let t_c69a3 = cos_phi_i * t_21469 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3 + t_191ab * inv_sqrt_t_35286 * t_ffd61 + t_bd2fe * t_c5cce;
+    let t_2ed49 = t_6eade * t_ba1fb * inv_sqrt_t_35286 + t_c69a3 * inv_sqrt_t_35286 * t_ffd61 + t_75a08 * inv_sqrt_t_35286 * rE_3;
+    let t_9fdec = t_6c151 * t_bd2fe + t_099d4 * t_59ab7 + t_720c1 * t_a6726;
+    let t_a851e = t_720c1 * t_75a08 + t_099d4 * t_6eade + t_bd2fe * t_c69a3;
+    let t_ad205 = t_6c151 * inv_sqrt_t_35286 * t_ffd61 + t_59ab7 * t_ba1fb * inv_sqrt_t_35286 + t_a6726 * inv_sqrt_t_35286 * rE_3;
+    let t_b5fee = t_1cbc9 * t_75a08 * inv_sqrt_t_50166
+        + cos_phi_i * inv_sqrt_t_50166 * t_c69a3 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_6eade * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_ed62f = cos_phi_i * t_6c151 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        + t_1cbc9 * inv_sqrt_t_50166 * t_a6726
+        - sin_phi_i * t_59ab7 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_3832e = -(p.ICR11 * t_9fdec * t_bd2fe)
+        - t_ad205 * p.ICR33 * inv_sqrt_t_35286 * t_ffd61
+        - cos_phi_i * p.ICR11 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ed62f * rE_3;
+    let t_59a73 = -(t_2ed49 * p.ICR33 * inv_sqrt_t_35286 * rE_3)
+        - t_720c1 * p.ICR11 * t_a851e
+        - t_1cbc9 * p.ICR11 * inv_sqrt_t_50166 * t_b5fee;
+    let t_7a92c = -(cos_phi_i * p.ICR11 * inv_sqrt_t_50166 * t_b5fee * inv_sqrt_t_35286 * rE_3)
+        - t_2ed49 * p.ICR33 * inv_sqrt_t_35286 * t_ffd61
+        - p.ICR11 * t_a851e * t_bd2fe;
+    let t_9db83 = sin_phi_i * p.ICR11 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ed62f * rE_3
+        - t_ad205 * t_ba1fb * p.ICR33 * inv_sqrt_t_35286
+        - t_099d4 * p.ICR11 * t_9fdec;
+    let t_9e722 = -(t_1cbc9 * p.ICR11 * inv_sqrt_t_50166 * t_ed62f)
+        - t_720c1 * p.ICR11 * t_9fdec
+        - t_ad205 * p.ICR33 * inv_sqrt_t_35286 * rE_3;
+    let t_bc9ab = sin_phi_i * p.ICR11 * inv_sqrt_t_50166 * t_b5fee * inv_sqrt_t_35286 * rE_3
+        - t_2ed49 * t_ba1fb * p.ICR33 * inv_sqrt_t_35286
+        - t_099d4 * p.ICR11 * t_a851e;
+    let t_30687 = 0.5 * p.rho * w[5] * V * rp_sq
+        + w[2] * t_0a8de.powi(2) * p.Mp
+        + w[2] * p.Ip33
+        + w[2] * t_107a0.powi(2) * p.Mp
+        + w[2] * t_a27ef.powi(2) * p.MCR
+        + w[2] * p.MCR * t_39e48.powi(2)
+        + w[2] * t_a47c3.powi(2) * p.MCR
+        + p.rho * w[5] * V * r_sq
+        + w[2] * cos_phi_i_sq * p.Mp * r_sq
+        - w[2] * t_3832e * t_6c151
+        - w[2] * t_59ab7 * t_9db83
+        - w[2] * t_9e722 * t_a6726;
+    let t_d1121 = t_f6b19.powi(2) * p.rho * w[5] * V
+        + w[2] * p.MCR * t_b8bec.powi(2)
+        + oil_cg_2.powi(2) * p.rho * w[5] * V
+        + w[2] * p.Mp * t_13479.powi(2)
+        + w[2] * t_7678c.powi(2) * p.MCR
+        + w[2] * p.Ip11
+        + w[2] * p.Mp * t_40b3f.powi(2)
+        + 0.25 * w[2] * p.rCR.powi(2) * p.MCR * t_8ba7e.powi(2) * t_ba1fb_sq / t_35286.powi(3)
+        + p.rho * w[5] * V * (0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2))
+        - w[2] * t_6eade * t_bc9ab
+        - w[2] * t_7a92c * t_c69a3
+        - w[2] * t_59a73 * t_75a08;
     [
-        -(-(0.5 * w[5] * t0 * p.rho * V) - w[5] * t4 * p.rho * V) - t73 - t75,
-        t85 + t87
-            - (t92 + t93 + t95 - t110 * t62 * w[2] - t61 * t111 * w[2]
-                - t63 * t112 * w[2]),
-        t85 + t87
-            - (t92 + t93 + t95 - t106 * t67 * w[2] - t68 * t105 * w[2]
-                - t104 * t69 * w[2]),
-        t115,
+        t_30687,
+        t_233e5
+            + t_23abd
+            + t_2b452
+            + t_33108
+            + t_6455a
+            + t_9bfbc
+            + t_f4d2b
+            - w[2] * t_6c151 * t_7a92c
+            - w[2] * t_59ab7 * t_bc9ab
+            - w[2] * t_59a73 * t_a6726,
+        t_233e5
+            + t_23abd
+            + t_2b452
+            + t_33108
+            + t_6455a
+            + t_9bfbc
+            + t_f4d2b
+            - w[2] * t_3832e * t_c69a3
+            - w[2] * t_75a08 * t_9e722
+            - w[2] * t_6eade * t_9db83,
+        t_d1121,
     ]
 }
 /// Dynamics `generalized forces global`.
 ///
 /// The generalized force, per coordinate, that the drives must supply for the global bodies, loads and joints: minus the virtual power of its inertia, weight, loads, friction and non-ideal constraints.
 ///
-/// Source: `model-dsl/models/pump.bax:497`. Operations: 3551.
+/// From `dynamics generalized forces global`. Operations: 3592.
 #[must_use]
 pub fn generalized_global(
     p: &crate::Params,
@@ -860,577 +1297,925 @@ pub fn generalized_global(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let t0 = theta.sin();
-    let t1 = phi.cos();
-    let t2 = t1.powi(2);
-    let t3 = phi.sin();
-    let t4 = t3.powi(2);
-    let t5 = theta.cos();
-    let t6 = t0.powi(2) * t2 + t4 + t2 * t5.powi(2);
-    let t7 = t1 * t5 * theta_d - phi_d * t0 * t3;
-    let t8 = -(phi_d * t5 * t3) - t0 * t1 * theta_d;
-    let t9 = t7 * t5 - t8 * t0;
-    let t10 = theta_d.powi(2);
-    let t11 = phi_d.powi(2);
-    let t12 = t1 * t5 * theta_dd - t10 * t0 * t1 - phi_dd * t0 * t3
-        - 2.0 * phi_d * t5 * t3 * theta_d - t11 * t0 * t1;
-    let t13 = 2.0 * phi_d * t0 * t3 * theta_d - t10 * t1 * t5 - t11 * t1 * t5
-        - t0 * t1 * theta_dd - phi_dd * t5 * t3;
-    let t14 = t12 * t5 - t8 * t5 * theta_d - t13 * t0 - t7 * t0 * theta_d;
-    let t15 = 2.0 * phi_d * t1 * t3 * theta_d + t14 * t1 + t4 * theta_dd
-        - phi_d * t9 * t3;
-    let t16 = phi_d * t0 * t1 + t5 * t3 * theta_d;
-    let t17 = phi_d * t1 * t5 - t0 * t3 * theta_d;
-    let t18 = t4 * phi_d + t16 * t0 * t1 + t1 * t5 * t17;
-    let t19 = phi_dd * t1 * t5 - 2.0 * phi_d * t0 * t1 * theta_d - t0 * t3 * theta_dd
-        - t11 * t5 * t3 - t10 * t5 * t3;
-    let t20 = t5 * t3 * theta_dd + 2.0 * phi_d * t1 * t5 * theta_d + phi_dd * t0 * t1
-        - t11 * t0 * t3 - t10 * t0 * t3;
-    let t21 = t16 * t1 * t5 * theta_d + t19 * t1 * t5 + phi_dd * t4 + 2.0 * t11 * t1 * t3
-        + t0 * t1 * t20 - t16 * phi_d * t0 * t3 - t0 * t1 * t17 * theta_d
-        - phi_d * t5 * t17 * t3;
-    let t22 = phi_d * t9 * t0 * t1 + t0 * t14 * t3 + t9 * t5 * t3 * theta_d + t21 * t5
-        + t4 * phi_d * t0 * theta_d - t10 * t1 * t5 * t3 - phi_d * t2 * t0 * theta_d
-        - t0 * theta_d * t18 - t0 * t1 * t3 * theta_dd;
-    let t23 = t10 * t0 * t1 * t3 + t14 * t5 * t3 + t4 * phi_d * t5 * theta_d
-        + phi_d * t9 * t1 * t5 - t5 * theta_d * t18 - t0 * t21
-        - phi_d * t2 * t5 * theta_d - t9 * t0 * t3 * theta_d - t1 * t5 * t3 * theta_dd;
-    let t24 = t0 * t1 * t22 + t23 * t1 * t5 - t15 * t3;
-    let t25 = p.Ios13 * t18 + p.Ios11 * t9 - p.Ios12 * t3 * theta_d;
-    let t26 = t5 * t22 - t23 * t0;
-    let t27 = t0 * t3 * t22 + t15 * t1 + t23 * t5 * t3;
-    let t28 = p.Ios23 * t18 + p.Ios12 * t9 - p.Ios22 * t3 * theta_d;
-    let t29 = p.Ios23 * t24 + t3 * theta_d * t25 + p.Ios33 * t26 + p.Ios13 * t27
-        + t9 * t28;
-    let t30 = p.Ios13 * t9 + p.Ios33 * t18 - p.Ios23 * t3 * theta_d;
-    let t31 = p.Ios12 * t24 + p.Ios11 * t27 + p.Ios13 * t26 - t18 * t28
-        - t30 * t3 * theta_d;
-    let t32 = p.Ios12 * t27 + t18 * t25 + p.Ios22 * t24 + p.Ios23 * t26 - t9 * t30;
-    let t33 = w[4] * t6 * t0 * (t32 * t1 * t5 + t31 * t5 * t3 - t29 * t0)
-        - w[4] * t6 * t5 * (t29 * t5 + t31 * t0 * t3 + t32 * t0 * t1);
-    let t34 = -(p.Ry + t5 * p.rOSz + p.Lis);
-    let t35 = p.rB3FtoBz * t5;
-    let t36 = p.Ry + t34 + t35 + p.Lis;
-    let t37 = t0 * p.rOSz;
-    let t38 = lg[84] * (-(t6 * t0 * t36) - t6 * (t37 - p.rB3FtoBz * t0) * t5)
-        + lg[89] * t6 * t5 - t6 * t0 * lg[88];
-    let t39 = p.rB4toBz * t5;
-    let t40 = p.Ry + t34 + t39 + p.Lis;
-    let t41 = t6 * t5 * lg[101]
-        + lg[96] * (-((t37 - p.rB4toBz * t0) * t6 * t5) - t40 * t6 * t0)
-        - t6 * t0 * lg[100];
-    let t42 = 0.5 * theta;
-    let t43 = t42.cos();
-    let delta = (t3 * t43).atan2(t1);
-    let t44 = delta.cos();
-    let t45 = t44 * t1 * t43;
-    let t46 = delta.sin();
-    let t47 = t46 * t3;
-    let t48 = t45 + t47;
-    let t49 = t42.sin();
-    let t50 = t43.powi(2);
-    let t51 = t4 * t50 + t2;
-    let t52 = 1.0 / t51;
-    let t53 = t44 * t3 * t49;
-    let t54 = t52 * t46 * t1 * t49 * t43;
-    let t55 = t1 * (t44 * t1 * t49 - t52 * t46 * t3 * t49 * t43) + (t53 + t54) * t3;
-    let t56 = t44.powi(2);
-    let t57 = t52 * t46 * t44 * t50 * t1 * t49 - t48 * t52 * t46 * t49 * t43
-        - t52 * t56 * t3 * t49 * t43;
-    let t58 = t48 * t44 * t3 * t49 + t1 * t57 - t46 * t55;
-    let t59 = t57 * t3 + t55 * t44 * t43 - t48 * t44 * t1 * t49;
-    let t60 = t48.powi(2);
-    let t61 = t55 * t44 * t49;
-    let t62 = p.Ry * t5;
-    let t63 = p.Ry + t34 + t62 + p.Lis;
-    let rI_3 = p.Ry + t62 + p.Lis;
-    let t64 = p.Ry + t62 + p.Lis - rI_3;
-    let t65 = t45 + t46 * t5 * t3;
-    let t66 = t44 * t5 * t3 * t49 - t44 * t0 * t3 * t43;
-    let t67 = -(t46 * t0 * t3);
-    let t68 = t67 - t44 * t1 * t49;
-    let t69 = -(t52 * t46 * t49 * t65 * t43) - t52 * t44 * t66 * t43
-        - t52 * t46 * t50 * t68;
-    let t70 = t69 * t5 * t3;
-    let t71 = t52 * t46 * t50 * t0 * t3 + t44 * t1 * t5 * t49 - t44 * t0 * t1 * t43
-        - t52 * t46 * t5 * t3 * t49 * t43;
-    let t72 = (t52 * t44 * t5 * t3 * t43 + t46 * t1 * t5 - t52 * t46 * t50 * t1
-        - t44 * t3 * t43) * t0 * t3;
-    let t73 = t1 * t71
-        + (t53 + t54 - t52 * t44 * t0 * t3 * t43 - t46 * t0 * t1) * t5 * t3 + t72;
-    let t74 = t44 * t73 * t43;
-    let t75 = t44 * t0 * t1 * t49 + t47 + t44 * t1 * t5 * t43;
-    let t76 = t68 * t75;
-    let t77 = t70 + t74 + t76;
-    let rI_2 = -(p.Ry * t0);
-    let t78 = t69 * t0 * t3;
-    let t79 = t75 * t65;
-    let t80 = t44 * t73 * t49;
-    let t81 = t78 + t79 + t80;
-    let t82 = t75 * t66 + t69 * t1 - t46 * t73;
-    let t83 = lg[78] * (-(t6 * t0 * t63) - t64 * t77 - t6 * t5 * (t37 + rI_2))
-        + lg[83] * (t6 * t5 - t81) + t64 * t82 * lg[79] + lg[82] * (-t77 - t6 * t0)
-        - t82 * lg[81];
-    let t84 = phi_d * t1 * t43 - 0.5 * t3 * theta_d * t49;
-    let t85 = t84 * t1 + t4 * phi_d * t43;
-    let t86 = t52 * t44 * t85 * t49 + 0.5 * t46 * theta_d * t43;
-    let t87 = t52 * t44 * t85 * t43 - 0.5 * t46 * theta_d * t49;
-    let t88 = t46.powi(2);
-    let t89 = t44 * t86 * t49 + t44 * t87 * t43 + t52 * t88 * t85;
-    let t90 = -(t52 * t46 * t85 * t43) - 0.5 * t44 * theta_d * t49;
-    let t91 = 0.5 * t44 * theta_d * t43 - t52 * t46 * t85 * t49;
-    let t92 = t91 * t43 - t49 * t90;
-    let t93 = p.Iim233 * t89 + t92 * p.Iim213;
-    let t94 = 2.0 * t50 * phi_d * t1 * t3 - 2.0 * phi_d * t1 * t3
-        - t4 * theta_d * t49 * t43;
-    let t95 = 1.0 / t51.powi(2);
-    let t96 = t85.powi(2);
-    let t97 = phi_dd * t1 * t43 - 0.25 * t10 * t3 * t43 - 0.5 * t3 * t49 * theta_dd
-        - t11 * t3 * t43 - phi_d * t1 * theta_d * t49;
-    let t98 = 2.0 * t11 * t1 * t3 * t43 + phi_dd * t4 * t43 + t97 * t1
-        - 0.5 * t4 * phi_d * theta_d * t49 - t84 * phi_d * t3;
-    let t99 = t52 * t44 * t98 * t43 - 0.5 * t46 * t49 * theta_dd
-        - t94 * t44 * t85 * t43 * t95 - t96 * t46 * t43 * t95 - 0.25 * t46 * t10 * t43
-        - t52 * t44 * t85 * theta_d * t49;
-    let t100 = t52 * t44 * t85 * theta_d * t43 + t52 * t44 * t98 * t49
-        + 0.5 * t46 * t43 * theta_dd - t96 * t46 * t49 * t95
-        - t94 * t44 * t85 * t49 * t95 - 0.25 * t46 * t10 * t49;
-    let t101 = t44 * t99 * t43 + t52 * t88 * t98 + 0.5 * t44 * theta_d * t86 * t43
-        + 2.0 * t96 * t46 * t44 * t95 + t44 * t49 * t100
-        - 0.5 * t44 * t87 * theta_d * t49 - t52 * t46 * t85 * t87 * t43
-        - t88 * t94 * t85 * t95 - t52 * t46 * t85 * t86 * t49;
-    let t102 = t46 * t94 * t85 * t49 * t95 + 0.5 * t44 * t43 * theta_dd
-        - t52 * t46 * t85 * theta_d * t43 - 0.25 * t10 * t44 * t49
-        - t52 * t46 * t98 * t49 - t96 * t44 * t49 * t95;
-    let t103 = t52 * t46 * t85 * theta_d * t49 + t46 * t94 * t85 * t43 * t95
-        - 0.5 * t44 * t49 * theta_dd - t52 * t46 * t98 * t43 - t96 * t44 * t43 * t95
-        - 0.25 * t10 * t44 * t43;
-    let t104 = t102 * t43 - 0.5 * t91 * theta_d * t49 - 0.5 * theta_d * t90 * t43
-        - t103 * t49;
-    let t105 = 0.5 * t52 * t88 * t85 * theta_d * t49 + 0.5 * t92 * t46 * theta_d * t43
-        + t101 * t43 + t46 * t49 * t104 + t52 * t92 * t44 * t85 * t49
-        - 0.25 * t46 * t10 * t44 * t43 - 0.5 * t52 * t85 * t56 * theta_d * t49
-        - 0.5 * t46 * t44 * t49 * theta_dd - 0.5 * t89 * theta_d * t49;
-    let t106 = t52 * t46 * t44 * t85 * theta_d + t44 * t104 + 0.5 * t88 * theta_dd
-        - t52 * t92 * t46 * t85;
-    let t107 = t52 * t92 * t44 * t85 * t43 + t46 * t43 * t104
-        + 0.5 * t52 * t88 * t85 * theta_d * t43 + 0.25 * t46 * t10 * t44 * t49
-        - 0.5 * t89 * theta_d * t43 - 0.5 * t46 * t44 * t43 * theta_dd - t101 * t49
-        - 0.5 * t52 * t85 * t56 * theta_d * t43 - 0.5 * t92 * t46 * theta_d * t49;
-    let t108 = t46 * t49 * t105 + t44 * t106 + t46 * t107 * t43;
-    let t109 = t43 * t105 - t107 * t49;
-    let t110 = p.Iim211 * t108 + t109 * p.Iim213 + 0.5 * t46 * p.Iim222 * t89 * theta_d
-        - 0.5 * t93 * t46 * theta_d;
-    let t111 = t89 * p.Iim213 + t92 * p.Iim211;
-    let t112 = t44 * t49 * t105 + t44 * t107 * t43 - t46 * t106;
-    let t113 = t89 * t111 + p.Iim222 * t112 - t92 * t93;
-    let t114 = t108 * p.Iim213 + 0.5 * t46 * theta_d * t111 + p.Iim233 * t109
-        - 0.5 * t92 * t46 * p.Iim222 * theta_d;
-    let t115 = t46 * t110 * t43 + t44 * t113 * t43 - t114 * t49;
-    let t116 = t49.powi(2);
-    let t117 = t52 * t88 * t43 + t52 * t56 * t116 * t43 + t52 * t43.powi(3) * t56;
-    let t118 = t44 * t113 * t49 + t114 * t43 + t46 * t110 * t49;
-    let Lim = 2.0 * p.Ry * t43;
-    let t119 = Lim - p.IP;
-    let t120 = t119 * t49 + rI_2;
-    let t121 = p.Ry + t62 + p.Lis - (t119 * t43 + p.Lis);
-    let t122 = (t64 * t77 - (-(t120 * t117 * t43) - t121 * t49 * t117)) * lg[72]
-        + lg[76] * (t70 + t74 + t49 * t117 + t76)
-        + (t78 + t79 + t80 - t117 * t43) * lg[77] + t82 * lg[75] - t64 * t82 * lg[73];
-    let t123 = -p.zeta_2;
-    let zeta_k = std::f64::consts::PI + t123 - p.zeta_1;
-    let t124 = p.R1.powi(2);
-    let t125 = 3.0 * p.R2.powi(2);
-    let t126 = 2.0 * p.R1 * p.R2 + t124 + t125;
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t127 = -p.p_case;
-    let PSg = P_L + t127 - p.PlossL;
-    let t128 = p.R1 - p.R2;
-    let t129 = t128.powi(2);
-    let t130 = t129 * t11 * p.rho * (4.0 * p.R1 * p.R2 + 3.0 * t124 + t125);
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PDg = p.PlossH + P_H + t127;
-    let t131 = p.R4 + 2.0 * p.R3;
-    let t132 = p.R3 - p.R4;
-    let t133 = t132.powi(2);
-    let t134 = -(2.0 * (7.0 * p.R4 * p.R3 + 4.0 * p.R3.powi(2) + 4.0 * p.R4.powi(2))
-        * t11 * p.rho * t133);
-    let t135 = p.R4 + p.R3;
-    let t136 = -(15.0 * t11 * p.rho * t133 * t135);
-    let t137 = -(t11 * p.rho * t133 * t135);
-    let t138 = t137 + 6.0 * p.R3 * PDg;
-    let t139 = 0.016666666666666666 * zeta_k * (5.0 * t126 * PDg + t130) * t128
-        + 0.08333333333333333 * zeta_k * (30.0 * p.R3 * t131 * PDg + t134) * t132 * t138
-            / (90.0 * p.R3 * PDg + t136);
-    let t140 = t137 + 6.0 * p.R3 * PSg;
-    let t141 = 0.016666666666666666 * zeta_k * (5.0 * t126 * PSg + t130) * t128
-        + 0.08333333333333333 * zeta_k * t132 * (t134 + 30.0 * p.R3 * PSg * t131) * t140
-            / (t136 + 90.0 * p.R3 * PSg) - t139;
-    let t142 = (0.5 * zeta_k).sin();
-    let t143 = 1.0 / zeta_k;
-    let a_S = 0.5 * (std::f64::consts::PI + t123 + p.zeta_1);
+    let theta_d_sq = theta_d.powi(2);
+    let t_27a15 = p.R2 + p.R1;
+    let t_293cc = -(2.0 * p.p_case);
+    let phi_d_sq = phi_d.powi(2);
+    let R1_sq = p.R1.powi(2);
+    let t_4bd5c = -(6.0 * p.p_case);
+    let L3_sq = p.L3.powi(2);
+    let t_4ed3d = -(0.5 * p.zeta_2);
+    let cos_theta = theta.cos();
+    let t_79d69 = -(5.0 * p.p_case);
+    let inv_h_leak = 1.0 / p.h_leak;
+    let t_859d9 = p.R3 + p.R4;
+    let alpha_y = theta + p.eps + p.gamma5;
+    let sin_phi = phi.sin();
+    let t_91afd = -(90.0 * p.p_case);
+    let sin_theta = theta.sin();
+    let sin_theta_L = p.theta_L.sin();
+    let cos_phi = phi.cos();
+    let inv_Lac = 1.0 / p.Lac;
+    let t_b41f1 = 1.0 / p.Lac.powi(3);
+    let cos_theta_L = p.theta_L.cos();
+    let cos_gamma5 = p.gamma5.cos();
+    let t_d9946 = -(30.0 * p.p_case);
+    let minus_p_case = -p.p_case;
+    let sin_gamma5 = p.gamma5.sin();
+    let inv_Lac_sq = 1.0 / p.Lac.powi(2);
+    let half_theta = 0.5 * theta;
+    let t_053f1 = sin_theta * p.L3 * sin_gamma5 * theta_dd;
+    let t_0c759 = p.Ry * cos_theta;
+    let t_0eb4d = -(cos_theta * p.L3 * cos_gamma5 * theta_dd);
+    let t_13958 = -(cos_theta * p.L3 * sin_gamma5 * theta_dd);
+    let t_1a4ff = -(p.rOSz * cos_theta);
+    let t_20308 = theta_d_sq * sin_theta * p.L3 * cos_gamma5;
+    let t_30c74 = theta_d_sq * cos_theta * p.L3 * sin_gamma5;
+    let t_438eb = p.rOSz * sin_theta;
+    let t_447e0 = -(sin_theta * p.L3 * cos_gamma5 * theta_dd);
+    let t_56497 = 2.0 * p.R3 + p.R4;
+    let sin_half_theta = half_theta.sin();
+    let cos_phi_sq = cos_phi.powi(2);
+    let t_75ba8 = p.Lac - p.DG;
+    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let sin_phi_sq = sin_phi.powi(2);
+    let t_8c8ed = -(cos_theta * p.L3 * cos_gamma5);
+    let cos_half_theta = half_theta.cos();
+    let sin_alpha_y = alpha_y.sin();
+    let t_92304 = cos_theta * p.LYtoVP;
+    let t_96388 = -(theta_d_sq * cos_theta * p.L3 * cos_gamma5);
+    let t_9d81d = p.R1 - p.R2;
+    let t_a080d = 3.0 * p.R2.powi(2);
+    let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
+    let t_a6e0f = -(sin_theta * p.L3 * cos_gamma5);
+    let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
+    let cos_alpha_y = alpha_y.cos();
+    let t_db46b = -(cos_theta * p.L3 * sin_gamma5);
+    let t_e02a1 = p.R3 - p.R4;
+    let t_e1760 = sin_theta * p.L3 * sin_gamma5;
+    let rI_2 = -(p.Ry * sin_theta);
+    let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_e8342 = 2.0 * p.R2 + p.R1;
+    let t_ff658 = theta_d_sq * sin_theta * p.L3 * sin_gamma5;
+    let t_081f6 = theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta;
+    let cos_a_S = a_S.cos();
+    let t_9d81d_sq = t_9d81d.powi(2);
+    let t_e02a1_sq = t_e02a1.powi(2);
+    let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
+    let t_3ccdd = phi_dd * cos_theta * cos_phi
+        - 2.0 * theta_d * phi_d * sin_theta * cos_phi
+        - sin_phi * sin_theta * theta_dd
+        - phi_d_sq * cos_theta * sin_phi
+        - theta_d_sq * cos_theta * sin_phi;
+    let t_540d0 = phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi;
+    let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
+    let cos_half_theta_sq = cos_half_theta.powi(2);
+    let t_73dcb = cos_theta * cos_phi * theta_dd
+        - 2.0 * theta_d * phi_d * cos_theta * sin_phi
+        - phi_dd * sin_phi * sin_theta
+        - phi_d_sq * sin_theta * cos_phi
+        - theta_d_sq * sin_theta * cos_phi;
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let cos_alpha_y_sq = cos_alpha_y.powi(2);
+    let t_83cfe = 2.0 * theta_d * phi_d * sin_phi * sin_theta
+        - sin_theta * cos_phi * theta_dd
+        - theta_d_sq * cos_theta * cos_phi
+        - phi_dd * cos_theta * sin_phi
+        - phi_d_sq * cos_theta * cos_phi;
+    let inv_t_a11d5 = 1.0 / t_a11d5;
+    let t_8e30f = 2.0 * theta_d * phi_d * cos_theta * cos_phi
+        + phi_dd * sin_theta * cos_phi
+        + cos_theta * sin_phi * theta_dd
+        - phi_d_sq * sin_phi * sin_theta
+        - theta_d_sq * sin_phi * sin_theta;
+    let t_9aa77 = -(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi;
+    let t_9e3f0 = (p.VmaxL / xg[1]).powf(p.n_poly);
+    let sin_t_a11d5 = t_a11d5.sin();
+    let Lim = 2.0 * p.Ry * cos_half_theta;
+    let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
+    let t_ed4f4 = (p.VmaxH / xg[0]).powf(p.n_poly);
     let u_S_1 = a_S.sin();
-    let w_barrel = (t5 * t18 + t9 * t0 * t3 - t0 * t1 * t3 * theta_d) * t5
-        - t0 * (t9 * t5 * t3 - t0 * t18 - t1 * t5 * t3 * theta_d);
-    let t144 = p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4);
-    let t145 = 1.0 / p.h_leak;
-    let t146 = w[1] * t6 * t5
-        * (2.0 * t141 * t142 * t143 * t0 * u_S_1
-            - 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t5 * t144 * t145)
-        - w[1] * t6 * t0
-            * (0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t0 * t144 * t145
-                + 2.0 * t141 * t142 * t143 * t5 * u_S_1);
-    let t147 = t91 * t65 + t68 * t90 - t52 * t44 * t85 * t66;
-    let t148 = t46 * phi_dd * t3;
-    let t149 = t46 * t11 * t1;
-    let t150 = t52 * t44 * t85 * phi_d * t3;
-    let t151 = 0.5 * t16 * t44 * theta_d * t43 + t44 * t19 * t43 + t148 + t149 + t150
-        + t44 * t49 * t20 - t52 * t16 * t46 * t85 * t49 - t52 * t46 * t85 * t17 * t43
-        - 0.5 * t44 * t17 * theta_d * t49;
-    let t152 = -(0.5 * t44 * t1 * theta_d * t49);
-    let t153 = -(t44 * phi_d * t3 * t43);
-    let t154 = -(t52 * t46 * t85 * t1 * t43);
-    let t155 = t46 * phi_d * t1 * t5 + t52 * t44 * t85 * t5 * t3 + t152 + t153 + t154
-        - t46 * t0 * t3 * theta_d;
-    let t156 = t44 * phi_d * t1 * t5 * t49 + t52 * t46 * t85 * t0 * t3 * t43
-        - t44 * phi_d * t0 * t1 * t43 - 0.5 * t44 * t5 * t3 * theta_d * t43
-        - 0.5 * t44 * t0 * t3 * theta_d * t49 - t52 * t46 * t85 * t5 * t3 * t49;
-    let t157 = t52 * t46 * t85 * t1 * t49;
-    let t158 = -(0.5 * t44 * t1 * theta_d * t43);
-    let t159 = t44 * phi_d * t3 * t49;
-    let t160 = t157 + t158 + t159 - t46 * phi_d * t0 * t1 - t46 * t5 * t3 * theta_d
-        - t52 * t44 * t85 * t0 * t3;
-    let t161 = t0 * t3 * t155 + t1 * t156 + t160 * t5 * t3;
-    let t162 = t96 * t46 * t66 * t95 + t94 * t44 * t85 * t66 * t95 + t91 * t155
-        + t160 * t90 + t102 * t65 + t103 * t68 - t52 * t44 * t98 * t66
-        - t52 * t44 * t85 * t156;
-    let t163 = t46 * phi_d * t3;
-    let t164 = t44 * t17 * t43 + t163 + t16 * t44 * t49;
-    let t165 = t96 * t44 * t0 * t3 * t43 * t95
-        + t52 * t46 * t85 * t0 * t3 * theta_d * t49 + t52 * t46 * t98 * t0 * t3 * t43
-        + phi_dd * t44 * t1 * t5 * t49 + t52 * t46 * t85 * t5 * t3 * theta_d * t43
-        + t46 * t94 * t85 * t5 * t3 * t49 * t95 + t44 * t11 * t0 * t3 * t43
-        + 0.25 * t10 * t44 * t0 * t3 * t43
-        + 2.0 * t52 * t46 * t85 * phi_d * t0 * t1 * t43
-        - 2.0 * t52 * t46 * t85 * phi_d * t1 * t5 * t49 - t52 * t46 * t98 * t5 * t3 * t49
-        - 0.25 * t10 * t44 * t5 * t3 * t49 - t96 * t44 * t5 * t3 * t49 * t95
-        - t44 * phi_d * t0 * t1 * theta_d * t49 - t46 * t94 * t85 * t0 * t3 * t43 * t95
-        - 0.5 * t44 * t0 * t3 * t49 * theta_dd - t44 * phi_d * t1 * t5 * theta_d * t43
-        - 0.5 * t44 * t5 * t3 * t43 * theta_dd - t44 * t11 * t5 * t3 * t49
-        - phi_dd * t44 * t0 * t1 * t43;
-    let t166 = -(2.0 * t52 * t46 * t85 * phi_d * t3 * t49);
-    let t167 = 0.25 * t10 * t44 * t1 * t49;
-    let t168 = t52 * t46 * t98 * t1 * t49;
-    let t169 = t96 * t44 * t1 * t49 * t95;
-    let t170 = phi_dd * t44 * t3 * t49;
-    let t171 = t52 * t46 * t85 * t1 * theta_d * t43;
-    let t172 = t44 * phi_d * t3 * theta_d * t43;
-    let t173 = t44 * t11 * t1 * t49;
-    let t174 = -(t46 * t94 * t85 * t1 * t49 * t95);
-    let t175 = -(0.5 * t44 * t1 * t43 * theta_dd);
-    let t176 = t166 + t46 * t10 * t0 * t3 + t167 + t168 + t94 * t44 * t85 * t0 * t3 * t95
-        + t169 + t170 + t171 + t172 + t173 + t174 + t175 + t46 * t11 * t0 * t3
-        + t96 * t46 * t0 * t3 * t95 - 2.0 * t52 * t44 * t85 * t5 * t3 * theta_d
-        - 2.0 * t46 * phi_d * t1 * t5 * theta_d - t46 * phi_dd * t0 * t1
-        - 2.0 * t52 * t44 * t85 * phi_d * t0 * t1 - t52 * t44 * t98 * t0 * t3
-        - t46 * t5 * t3 * theta_dd;
-    let t177 = 2.0 * t52 * t46 * t85 * phi_d * t3 * t43 + t46 * phi_dd * t1 * t5
-        + t52 * t46 * t85 * t1 * theta_d * t49 + t46 * t94 * t85 * t1 * t43 * t95
-        + t44 * phi_d * t3 * theta_d * t49 + t52 * t44 * t98 * t5 * t3
-        + 2.0 * t52 * t44 * t85 * phi_d * t1 * t5 - 0.25 * t10 * t44 * t1 * t43
-        - t46 * t11 * t5 * t3 - 2.0 * t46 * phi_d * t0 * t1 * theta_d
-        - t46 * t0 * t3 * theta_dd - t52 * t46 * t98 * t1 * t43
-        - t94 * t44 * t85 * t5 * t3 * t95 - phi_dd * t44 * t3 * t43
-        - 2.0 * t52 * t44 * t85 * t0 * t3 * theta_d - 0.5 * t44 * t1 * t49 * theta_dd
-        - t46 * t10 * t5 * t3 - t96 * t44 * t1 * t43 * t95 - t44 * t11 * t1 * t43
-        - t96 * t46 * t5 * t3 * t95;
-    let t178 = t165 * t1 + t5 * t3 * theta_d * t155 + phi_d * t0 * t1 * t155
-        + phi_d * t160 * t1 * t5 + t176 * t5 * t3 + t0 * t3 * t177
-        - t0 * t160 * t3 * theta_d - phi_d * t156 * t3;
-    let t179 = t68 * t151 + t5 * t3 * t162 + t164 * t160 + phi_d * t1 * t5 * t147
-        + t178 * t44 * t43 - t0 * t147 * t3 * theta_d - 0.5 * t44 * t161 * theta_d * t49
-        - t52 * t46 * t85 * t161 * t43;
-    let t180 = t151 * t66 + t164 * t156 + t1 * t162 - t52 * t44 * t85 * t161 - t46 * t178
-        - phi_d * t147 * t3;
-    let t181 = t178 * t44 * t49 + t164 * t155 + t151 * t65
-        + 0.5 * t44 * t161 * theta_d * t43 + t5 * t147 * t3 * theta_d
-        + phi_d * t0 * t1 * t147 + t0 * t3 * t162 - t52 * t46 * t85 * t161 * t49;
-    let t182 = p.Ic11 * (t179 * t5 * t3 + t180 * t1 + t0 * t3 * t181)
-        + t164 * t161 * p.Ic13 - t164 * t161 * p.Ic12;
-    let t183 = p.Ic11 * t164 * t147
-        + p.Ic12 * (t44 * t179 * t43 + t44 * t49 * t181 - t46 * t180)
-        - t164 * t147 * p.Ic13;
-    let t184 = t161 * p.Ic12 * t147 + p.Ic13 * (t65 * t181 + t180 * t66 + t68 * t179)
-        - p.Ic11 * t161 * t147;
-    let t185 = t182 * t1 + t66 * t184 - t183 * t46;
-    let t186 = t183 * t44 * t49 + t65 * t184 + t182 * t0 * t3;
-    let t187 = t183 * t44 * t43 + t68 * t184 + t182 * t5 * t3;
-    let t188 = t60 + t61;
-    let t189 = p.Lis - (p.rim1z * t43 + p.Lis);
-    let t190 = (t117 * t43 - t188) * lg[71]
-        + (-(t189 * t49 * t117) - t49 * p.rim1z * t117 * t43) * lg[66]
-        + (-(t49 * t117) - t59) * lg[70] - lg[69] * t58;
-    let t191 = p.rB3StoBz * t5;
-    let t192 = p.Ry + t34 + t191 + p.Lis;
-    let t193 = lg[95] * t6 * t5
-        + lg[90] * (-(t6 * (t37 - t0 * p.rB3StoBz) * t5) - t192 * t6 * t0)
-        - t6 * lg[94] * t0;
-    let t194 = t46 * phi_d * t1 + t52 * t44 * t85 * t3 + t152 + t153 + t154;
-    let t195 = 2.0 * t96 * t46 * t44 * t3 * t49 * t95 + t91 * t194
-        + t94 * t85 * t56 * t3 * t49 * t95 + t48 * t102 + t44 * phi_d * t3 * t49 * t90
-        + t52 * t46 * t85 * t1 * t49 * t90 - t103 * t44 * t1 * t49
-        - 0.5 * t44 * t1 * theta_d * t90 * t43 - t52 * t98 * t56 * t3 * t49
-        - t52 * t85 * t56 * phi_d * t1 * t49
-        - 0.5 * t52 * t85 * t56 * t3 * theta_d * t43;
-    let t196 = t44 * phi_d * t1 * t43 + t163;
-    let t197 = t48 * t91 - t44 * t1 * t49 * t90 - t52 * t85 * t56 * t3 * t49;
-    let t198 = phi_dd * t44 * t1 * t43 + t148 + t149 + t150
-        - 0.5 * t44 * phi_d * t1 * theta_d * t49 - t52 * t46 * t85 * phi_d * t1 * t43
-        - t44 * t11 * t3 * t43;
-    let t199 = 0.5 * t44 * t3 * theta_d * t43 + t44 * phi_d * t1 * t49
-        - t52 * t46 * t85 * t3 * t49;
-    let t200 = phi_dd * t44 * t1 * t49 + 0.5 * t44 * t3 * t43 * theta_dd
-        + t46 * t94 * t85 * t3 * t49 * t95 + t44 * phi_d * t1 * theta_d * t43
-        - 0.25 * t10 * t44 * t3 * t49 - t96 * t44 * t3 * t49 * t95
-        - 2.0 * t52 * t46 * t85 * phi_d * t1 * t49 - t52 * t46 * t85 * t3 * theta_d * t43
-        - t52 * t46 * t98 * t3 * t49 - t44 * t11 * t3 * t49;
-    let t201 = t157 + t158 + t159;
-    let t202 = t200 * t1
-        + (t166 + t167 + t168 + t169 + t170 + t171 + t172 + t173 + t174 + t175) * t3
-        + t201 * phi_d * t1 - phi_d * t199 * t3;
-    let t203 = t201 * t3 + t1 * t199;
-    let t204 = t195 * t1 + t44 * t198 * t3 * t49 + 0.5 * t44 * t3 * theta_d * t196 * t43
-        + t44 * phi_d * t1 * t49 * t196 - t52 * t46 * t85 * t3 * t49 * t196
-        - phi_d * t3 * t197 - t202 * t46 - t52 * t203 * t44 * t85;
-    let t205 = t202 * t44 * t43 + t52 * t46 * t85 * t1 * t49 * t196 + phi_d * t1 * t197
-        + t195 * t3 + t44 * phi_d * t3 * t49 * t196 - t52 * t46 * t203 * t85 * t43
-        - 0.5 * t203 * t44 * theta_d * t49 - t44 * t198 * t1 * t49
-        - 0.5 * t44 * t1 * theta_d * t196 * t43;
-    let t206 = p.Ic11 * (t204 * t1 + t205 * t3) + t203 * p.Ic13 * t196
-        - t203 * p.Ic12 * t196;
-    let t207 = t202 * t44 * t49 + t48 * t198 + t194 * t196
-        + 0.5 * t203 * t44 * theta_d * t43 - t52 * t46 * t203 * t85 * t49;
-    let t208 = (t48 * t207 + t204 * t44 * t3 * t49 - t205 * t44 * t1 * t49) * p.Ic13
-        + t203 * p.Ic12 * t197 - p.Ic11 * t203 * t197;
-    let t209 = p.Ic11 * t197 * t196
-        + (t44 * t207 * t49 + t205 * t44 * t43 - t46 * t204) * p.Ic12
-        - t197 * p.Ic13 * t196;
-    let t210 = t206 * t1 + t208 * t44 * t3 * t49 - t209 * t46;
-    let t211 = t206 * t3 + t209 * t44 * t43 - t208 * t44 * t1 * t49;
-    let t212 = t48 * t208 + t209 * t44 * t49;
-    let t213 = p.Iim133 * t89 + t92 * p.Iim113;
-    let t214 = 0.5 * t46 * p.Iim122 * t89 * theta_d + t108 * p.Iim111 + t109 * p.Iim113
-        - 0.5 * t213 * t46 * theta_d;
-    let t215 = t89 * p.Iim113 + t92 * p.Iim111;
-    let t216 = p.Iim122 * t112 + t215 * t89 - t92 * t213;
-    let t217 = 0.5 * t215 * t46 * theta_d + p.Iim133 * t109 + t108 * p.Iim113
-        - 0.5 * t92 * t46 * p.Iim122 * theta_d;
-    let t218 = t46 * t49 * t214 + t216 * t44 * t49 + t217 * t43;
-    let t219 = t216 * t44 * t43 + t46 * t214 * t43 - t217 * t49;
-    let t220 = w[3] * phi_dd * p.Ims33 - t33 - w[8] * t38 - w[8] * t41
-        - w[8] * (lg[63] * t58 + t59 * lg[64] + (-1.0 + t60 + t61) * lg[65]) - w[8] * t83
-        - (w[3] * t115 * t49 * t117 - w[3] * t118 * t117 * t43) - t122 * w[8] - t146
-        - (-(w[3] * t82 * t185) - w[3] * t81 * t186 - w[3] * t187 * t77) - t190 * w[8]
-        - w[8] * lg[59] - lg[53] * w[8] - w[8] * t193
-        - (-(w[3] * t210 * t58) - w[3] * t211 * t59 - w[3] * t188 * t212)
-        - (w[3] * t219 * t49 * t117 - w[3] * t218 * t117 * t43);
-    let t221 = 0.5 * t88;
-    let t222 = -(0.5 * t52 * t46 * t2 * t3 * t116);
-    let t223 = -(0.5 * t44 * t1 * t43);
-    let t224 = (t222 + t223) * t3
-        + (0.5 * t52 * t46 * t4 * t1 * t116 + 0.5 * t44 * t3 * t43) * t1;
-    let t225 = 0.5 * t52 * t46 * t1 * t3 * t49 * t43 - 0.5 * t44 * t49;
-    let t226 = 0.5 * t52 * t46 * t1 * t3 * t116 + 0.5 * t44 * t43;
-    let t227 = 0.5 * t52 * t4 * t56 * t1 * t116 + t48 * t226 - t44 * t225 * t1 * t49;
-    let t228 = t1 * t227 - t46 * t224;
-    let t229 = t226 * t43 - t225 * t49;
-    let t230 = t44 * t229;
-    let t231 = -(0.5 * t46 * t44 * t43);
-    let t232 = t46 * t229 * t43;
-    let t233 = (0.5 * t46 * t43 - 0.5 * t52 * t44 * t1 * t3 * t116) * t44 * t49
-        + t44 * (-(0.5 * t46 * t49) - 0.5 * t52 * t44 * t1 * t3 * t49 * t43) * t43
-        - 0.5 * t52 * t88 * t1 * t3 * t49;
-    let t234 = -(t233 * t49);
-    let t235 = t231 + t232 + t234;
-    let t236 = -(0.5 * t46 * t44 * t49);
-    let t237 = t46 * t229 * t49;
-    let t238 = t233 * t43;
-    let t239 = t236 + t237 + t238;
-    let t240 = t3 * t227 + t44 * t224 * t43;
-    let t241 = t221 + t230;
-    let t242 = (t221 + t230 - t228) * lg[69]
-        + lg[66] * (t189 * t235 - t239 * t49 * p.rim1z)
-        + (t231 + t232 + t234 - t240) * lg[70]
-        + lg[67] * (-(t241 * t189) - 0.5 * p.rim1z * t43)
-        + (t241 * t49 * p.rim1z - 0.5 * t49 * p.rim1z) * lg[68]
-        + lg[71] * (t236 + t237 + t238 - t44 * t224 * t49);
-    let t243 = p.theta_L.sin();
-    let t244 = p.theta_L.cos();
-    let t245 = -(p.Ry + t5 * p.rvpz + p.Lis);
-    let t246 = t245 + p.Ry + p.Lis;
-    let t247 = p.A_hose * PSg * t243 * w[0] * t5 * p.rvpz
-        + w[0] * (p.A_hose * PSg * t244 * t0 * p.rvpz + p.A_hose * PSg * t243 * t246)
-        - p.A_hose * PSg * t244 * w[0] * t0 * p.rvpz;
-    let t248 = -(w[3]
-        * (0.25 * t10 * t119 * t49 + 1.5 * p.Ry * t10 * t49 * t43
-            + p.Ry * t116 * theta_dd - 0.5 * t119 * t43 * theta_dd) * p.Mim2);
-    let t249 = -(0.5 * t119 * t43);
-    let t250 = p.Ry * t116;
-    let t251 = -(0.5 * t119 * t49);
-    let t252 = -(p.Ry * t49 * t43);
-    let t253 = p.Ry * t10 * t116 - 0.5 * t119 * t49 * theta_dd - 0.5 * p.Ry * t10 * t50
-        - 0.25 * t10 * t119 * t43 - p.Ry * t49 * t43 * theta_dd;
-    let t254 = (p.g * w[7] * p.Mim2 + t248) * (t249 + t250)
-        - w[3] * (t251 + t252) * t253 * p.Mim2 - w[3] * t115 * t235
-        - (t110 * t44 - t46 * t113) * w[3] * t241 - w[3] * t239 * t118;
-    let t255 = 0.5 * (-(0.5 * t49 * p.rim1z * theta_dd) - 0.25 * t10 * p.rim1z * t43)
-        * w[3] * p.Mim1 * t49 * p.rim1z
+    let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
+    let t_043f8 = phi_dd * cos_half_theta * cos_phi
+        - theta_d * phi_d * sin_half_theta * cos_phi
+        - 0.5 * sin_half_theta * sin_phi * theta_dd
+        - phi_d_sq * cos_half_theta * sin_phi
+        - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
+    let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
+    let t_3edf8 = -(2.0
+        * (4.0 * p.R4.powi(2) + 4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4)
+        * t_e02a1_sq
+        * phi_d_sq
+        * p.rho);
+    let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
+    let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
+    let t_65773 = Lim - p.IP;
+    let P_L = p.PminL * t_9e3f0;
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let P_H = p.PminH * t_ed4f4;
+    let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_f360f = p.L4 - sin_alpha_y * p.L3;
+    let t_0ad7e = 2.0 * p.PlossH + t_293cc + 2.0 * p.PminH * t_ed4f4;
+    let t_16da2 = cos_theta * t_73dcb - t_081f6 * theta_d * sin_theta - theta_d * cos_theta * t_9aa77 - t_83cfe * sin_theta;
+    let sin_delta = delta.sin();
+    let t_28fda = phi_d * sin_phi_sq + cos_theta * cos_phi * t_df862 + t_540d0 * sin_theta * cos_phi;
+    let t_30d25 = 2.0 * phi_d * cos_half_theta_sq * sin_phi * cos_phi
+        - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
+        - 2.0 * phi_d * sin_phi * cos_phi;
+    let cos_delta = delta.cos();
+    let t_66929 = t_3ccdd * cos_theta * cos_phi
+        + phi_dd * sin_phi_sq
+        + theta_d * t_540d0 * cos_theta * cos_phi
+        + t_8e30f * sin_theta * cos_phi
+        + 2.0 * phi_d_sq * sin_phi * cos_phi
+        - phi_d * cos_theta * sin_phi * t_df862
+        - phi_d * t_540d0 * sin_phi * sin_theta
+        - theta_d * sin_theta * cos_phi * t_df862;
+    let t_8fa94 = t_293cc + 2.0 * p.PminL * t_9e3f0 - 2.0 * p.PlossL;
+    let PSg = P_L + minus_p_case - p.PlossL;
+    let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi_sq;
+    let PDg = P_H + p.PlossH + minus_p_case;
+    let t_ff068 = t_081f6 * cos_theta - sin_theta * t_9aa77;
+    let t_1875e = cos_delta * phi_d * sin_half_theta * sin_phi;
+    let t_18ce7 = -(0.5 * sin_delta * cos_delta * cos_half_theta);
+    let t_20613 = -(0.5 * cos_delta * cos_half_theta * cos_phi);
+    let t_2357a = theta_d * cos_delta * phi_d * cos_half_theta * sin_phi;
+    let t_39f0d = sin_delta * sin_phi;
+    let t_3be22 = t_65773 * sin_half_theta + rI_2;
+    let t_3c5c7 = 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_phi;
+    let t_4d4f4 = -(0.5 * cos_delta * cos_half_theta * cos_phi * theta_dd);
+    let sin_delta_sq = sin_delta.powi(2);
+    let t_673e4 = sin_delta * phi_dd * sin_phi;
+    let t_6b4ab = sin_delta * phi_d * sin_phi;
+    let t_73208 = -(0.5 * sin_delta * cos_delta * sin_half_theta);
+    let t_889d3 = -(0.5 * theta_d * cos_delta * sin_half_theta * cos_phi);
+    let inv_t_d7e41 = 1.0 / t_d7e41;
+    let t_8eeec = t_0c759 + p.Ry - t_65773 * cos_half_theta;
+    let t_8fe8f = theta_d_sq * p.Ry * sin_half_theta_sq
+        - 0.5 * theta_d_sq * p.Ry * cos_half_theta_sq
+        - 0.5 * t_65773 * sin_half_theta * theta_dd
+        - p.Ry * sin_half_theta * cos_half_theta * theta_dd
+        - 0.25 * theta_d_sq * t_65773 * cos_half_theta;
+    let cos_delta_sq = cos_delta.powi(2);
+    let t_9c9a3 = -(cos_delta * phi_d * cos_half_theta * sin_phi);
+    let t_a0d3b = cos_delta * cos_half_theta * cos_phi;
+    let t_a7c07 = t_043f8 * cos_phi
+        + 2.0 * phi_d_sq * cos_half_theta * sin_phi * cos_phi
+        + phi_dd * sin_phi_sq * cos_half_theta
+        - t_01733 * phi_d * sin_phi
+        - 0.5 * theta_d * phi_d * sin_half_theta * sin_phi_sq;
+    let t_b073c = cos_delta * sin_half_theta * sin_phi;
+    let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
+    let t_bc319 = phi_d_sq * cos_delta * sin_half_theta * cos_phi;
+    let t_c8bc0 = sin_delta * phi_d_sq * cos_phi;
+    let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
+    let t_de762 = cos_delta * phi_dd * sin_half_theta * sin_phi;
+    let t_e351a = -(sin_delta * sin_phi * sin_theta);
+    let t_e7735 = -(0.5 * theta_d * cos_delta * cos_half_theta * cos_phi);
+    let t_028c7 = t_e351a - cos_delta * sin_half_theta * cos_phi;
+    let t_07798 = sin_delta * sin_half_theta * inv_t_d7e41 * cos_half_theta * cos_phi;
+    let t_0bd43 = t_6b4ab + cos_delta * t_540d0 * sin_half_theta + cos_delta * cos_half_theta * t_df862;
+    let t_171ba = -(2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a);
+    let t_268f6 = theta_d_sq * sin_phi * sin_theta * cos_phi
+        + phi_d * cos_theta * cos_phi * t_ff068
+        + t_16da2 * cos_theta * sin_phi
+        + theta_d * phi_d * cos_theta * sin_phi_sq
+        - theta_d * t_28fda * cos_theta
+        - cos_theta * sin_phi * cos_phi * theta_dd
+        - theta_d * sin_phi * sin_theta * t_ff068
+        - theta_d * phi_d * cos_phi_sq * cos_theta
+        - t_66929 * sin_theta;
+    let t_28b59 = t_8fa94 * t_e8342 + t_8ff4b;
+    let t_2adf6 = p.Ios13 * t_ff068 + t_28fda * p.Ios33 - p.Ios23 * theta_d * sin_phi;
+    let t_34bd7 = theta_d * cos_theta * sin_phi * t_ff068
+        + phi_d * sin_theta * cos_phi * t_ff068
+        + theta_d * phi_d * sin_phi_sq * sin_theta
+        + t_16da2 * sin_phi * sin_theta
+        + t_66929 * cos_theta
+        - theta_d * phi_d * cos_phi_sq * sin_theta
+        - sin_phi * sin_theta * cos_phi * theta_dd
+        - theta_d * t_28fda * sin_theta
+        - theta_d_sq * cos_theta * sin_phi * cos_phi;
+    let t_56939 = -(sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a);
+    let t_5b3c8 = t_39f0d + t_a0d3b;
+    let t_675c5 = (t_4bd5c + 6.0 * p.PminL * t_9e3f0 - 6.0 * p.PlossL) * p.R3 + t_46f6d;
+    let t_68aa1 = theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
+    let t_7074b = sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07 * cos_phi;
+    let t_7455b = t_0ad7e * t_e8342 + t_8ff4b;
+    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
+    let t_84a84 = t_a0d3b + sin_delta * cos_theta * sin_phi;
+    let t_b623a_sq = t_b623a.powi(2);
+    let t_8e180 = -(sin_delta * t_30d25 * sin_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq);
+    let t_8ee12 = cos_delta * phi_d * inv_t_d7e41 * sin_phi * t_b623a;
+    let half_sin_delta_sq = 0.5 * sin_delta_sq;
+    let t_992ec = p.Ios11 * t_ff068 + t_28fda * p.Ios13 - theta_d * sin_phi * p.Ios12;
+    let t_aaf5c = cos_theta * lg[89]
+        + (-((t_1a4ff + cos_theta * p.rB3FtoBz) * sin_theta)
+                - cos_theta * (t_438eb - sin_theta * p.rB3FtoBz))
+            * lg[84]
+        - lg[88] * sin_theta;
+    let t_ae68c = -(0.5 * sin_delta * cos_phi_sq * sin_half_theta_sq * inv_t_d7e41 * sin_phi);
+    let t_b53d7 = -((0.25 * theta_d_sq * t_65773 * sin_half_theta
+            + 1.5 * theta_d_sq * p.Ry * sin_half_theta * cos_half_theta
+            + p.Ry * sin_half_theta_sq * theta_dd
+            - 0.5 * t_65773 * cos_half_theta * theta_dd)
+        * p.Mim2
+        * w[3]);
+    let t_b99c8 = t_16da2 * cos_phi
+        + sin_phi_sq * theta_dd
+        + 2.0 * theta_d * phi_d * sin_phi * cos_phi
+        - phi_d * sin_phi * t_ff068;
+    let t_c862c = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a;
+    let gamma8 = -(inv_Lac * t_f360f).asin();
+    let t_d331e = lg[101] * cos_theta
+        + (-(cos_theta * (t_438eb - p.rB4toBz * sin_theta))
+                - (t_1a4ff + cos_theta * p.rB4toBz) * sin_theta)
+            * lg[96]
+        - lg[100] * sin_theta;
+    let t_d4b12 = p.R3 * (6.0 * p.PlossH + t_4bd5c + 6.0 * p.PminH * t_ed4f4) + t_46f6d;
+    let t_e8d33 = lg[95] * cos_theta
+        + (-(sin_theta * (t_1a4ff + p.rB3StoBz * cos_theta))
+                - cos_theta * (t_438eb - p.rB3StoBz * sin_theta))
+            * lg[90]
+        - lg[94] * sin_theta;
+    let t_e929e = t_39f0d + cos_delta * cos_theta * cos_half_theta * cos_phi + cos_delta * sin_half_theta * sin_theta * cos_phi;
+    let t_ed561 = p.Ios23 * t_28fda + p.Ios12 * t_ff068 - theta_d * p.Ios22 * sin_phi;
+    let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi - cos_delta * cos_half_theta * sin_phi * sin_theta;
+    let t_f6561 = cos_delta * phi_d * cos_half_theta * cos_phi + t_6b4ab;
+    let t_0288b = sin_half_theta_sq * inv_t_d7e41 * cos_half_theta * cos_delta_sq
+        + inv_t_d7e41 * cos_delta_sq * cos_half_theta.powi(3)
+        + sin_delta_sq * inv_t_d7e41 * cos_half_theta;
+    let t_02eec = t_84a84 * t_f4047;
+    let t_0b1ab = t_028c7 * t_e929e;
+    let t_146ff = sin_delta * cos_half_theta_sq * inv_t_d7e41 * sin_phi * sin_theta
+        + cos_delta * sin_half_theta * cos_theta * cos_phi
+        - cos_delta * cos_half_theta * sin_theta * cos_phi
+        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * cos_half_theta * sin_phi;
+    let t_5b3c8_sq = t_5b3c8.powi(2);
+    let t_35a26 = t_673e4
+        + cos_delta * phi_dd * cos_half_theta * cos_phi
+        + t_8ee12
+        + t_c8bc0
+        - phi_d_sq * cos_delta * cos_half_theta * sin_phi
+        - 0.5 * theta_d * cos_delta * phi_d * sin_half_theta * cos_phi
+        - sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
+    let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
+    let t_4c83f = sin_delta * phi_d * cos_theta * cos_phi
+        + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
+        + t_56939
+        + t_889d3
+        + t_9c9a3
+        - theta_d * sin_delta * sin_phi * sin_theta;
+    let t_4e000 = t_1875e
+        + t_c862c
+        + t_e7735
+        - cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
+        - sin_delta * phi_d * sin_theta * cos_phi
+        - theta_d * sin_delta * cos_theta * sin_phi;
+    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_570c6 = cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a - 0.5 * theta_d * sin_delta * sin_half_theta;
+    let t_5a06a = t_1875e + t_c862c + t_e7735;
+    let t_61f4c = 0.5 * theta_d * sin_delta * cos_half_theta + cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_65145 = cos_delta * sin_half_theta * t_b623a_sq * cos_phi * inv_t_d7e41_sq;
+    let t_85b8e = cos_delta * sin_half_theta * t_8e30f
+        + t_673e4
+        + t_8ee12
+        + cos_delta * t_3ccdd * cos_half_theta
+        + t_c8bc0
+        + 0.5 * theta_d * cos_delta * t_540d0 * cos_half_theta
+        - sin_delta * t_540d0 * sin_half_theta * inv_t_d7e41 * t_b623a
+        - 0.5 * theta_d * cos_delta * sin_half_theta * t_df862
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a * t_df862;
+    let t_91c56 = sin_delta * phi_d * cos_phi + t_56939 + t_889d3 + t_9c9a3 + cos_delta * inv_t_d7e41 * sin_phi * t_b623a;
+    let t_9ec79 = gamma8 - p.eps;
+    let inv_t_7bcf5 = 1.0 / t_7bcf5;
+    let t_a3a99 = 0.5 * sin_delta * cos_theta * sin_half_theta_sq * sin_phi_sq * inv_t_d7e41 * cos_phi
+        - 0.5 * cos_delta * sin_half_theta * sin_phi * sin_theta
+        - 0.5 * cos_delta * cos_theta * cos_half_theta * sin_phi
+        - 0.5 * sin_delta * sin_half_theta * sin_phi_sq * inv_t_d7e41 * cos_half_theta * sin_theta * cos_phi;
+    let t_a4d04 = 1.0 / (t_7bcf5 * t_7bcf5.sqrt());
+    let t_f4047_sq = t_f4047.powi(2);
+    let t_bcb01 = t_84a84 * t_e929e;
+    let t_d4f50 = cos_delta * phi_d * sin_half_theta * cos_theta * cos_phi
+        + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_b623a
+        - 0.5 * theta_d * cos_delta * sin_half_theta * sin_phi * sin_theta
+        - cos_delta * phi_d * cos_half_theta * sin_theta * cos_phi
+        - 0.5 * theta_d * cos_delta * cos_theta * cos_half_theta * sin_phi
+        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a;
+    let t_d67c5 = 0.5 * cos_delta * cos_half_theta + 0.5 * sin_delta * sin_half_theta_sq * inv_t_d7e41 * sin_phi * cos_phi;
+    let t_dd24b = cos_delta * phi_d * sin_half_theta * cos_phi
+        + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi
+        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a;
+    let t_e44d9 = 0.5 * sin_delta * sin_half_theta * inv_t_d7e41 * cos_half_theta * sin_phi * cos_phi - 0.5 * cos_delta * sin_half_theta;
+    let t_ec5ad = t_028c7 * t_f4047;
+    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
+    let t_0018f = cos_delta * t_b623a_sq * cos_half_theta * sin_phi * sin_theta * inv_t_d7e41_sq
+        + theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
+        + theta_d * sin_delta * cos_theta * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
+        + sin_delta * t_30d25 * sin_half_theta * cos_theta * sin_phi * t_b623a * inv_t_d7e41_sq
+        + cos_delta * phi_dd * sin_half_theta * cos_theta * cos_phi
+        + phi_d_sq * cos_delta * cos_half_theta * sin_phi * sin_theta
+        + 0.25 * theta_d_sq * cos_delta * cos_half_theta * sin_phi * sin_theta
+        + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_a7c07
+        + 2.0 * sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * sin_theta * cos_phi * t_b623a
+        - sin_delta * t_30d25 * cos_half_theta * sin_phi * sin_theta * t_b623a * inv_t_d7e41_sq
+        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * sin_phi * t_a7c07
+        - 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_theta * sin_phi
+        - phi_d_sq * cos_delta * sin_half_theta * cos_theta * sin_phi
+        - cos_delta * phi_dd * cos_half_theta * sin_theta * cos_phi
+        - theta_d * cos_delta * phi_d * cos_theta * cos_half_theta * cos_phi
+        - 0.5 * cos_delta * sin_half_theta * sin_phi * sin_theta * theta_dd
+        - theta_d * cos_delta * phi_d * sin_half_theta * sin_theta * cos_phi
+        - cos_delta * sin_half_theta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
+        - 0.5 * cos_delta * cos_theta * cos_half_theta * sin_phi * theta_dd
+        - 2.0 * sin_delta * phi_d * sin_half_theta * cos_theta * inv_t_d7e41 * cos_phi * t_b623a;
+    let t_0a5eb = -(0.08333333333333333 * t_28b59 * zeta_k * t_9d81d)
+        - 0.08333333333333333 * t_675c5 * zeta_k * t_e02a1
+        - 0.08333333333333333 * zeta_k * t_d4b12 * t_e02a1
+        - 0.08333333333333333 * t_7455b * zeta_k * t_9d81d;
+    let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
+        + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.25 * theta_d_sq * cos_delta * sin_half_theta
+        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
+        - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
+    let t_29c4e = -(0.08333333333333333
+        * (t_5fedb + t_66ed7 * (t_79d69 + 5.0 * p.PminH * t_ed4f4 + 5.0 * p.PlossH))
+        * t_7455b
+        * zeta_k
+        * t_9d81d
+        / (t_b072f + 5.0 * t_0ad7e * t_e8342));
+    let t_2d11d = cos_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
+        - sin_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq
+        - 0.25 * sin_delta * theta_d_sq * cos_half_theta
+        - theta_d * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
+        - t_30d25 * cos_delta * cos_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.5 * sin_delta * sin_half_theta * theta_dd;
+    let t_390c2 = 2.0 * cos_delta * phi_d * cos_theta * inv_t_d7e41 * cos_phi * t_b623a
+        + theta_d * cos_delta * phi_d * sin_half_theta * sin_phi
+        + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_a7c07
+        + sin_delta * phi_dd * cos_theta * cos_phi
+        + 2.0 * sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
+        + theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
+        + sin_delta * t_30d25 * cos_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq
+        - 2.0 * theta_d * cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
+        - sin_delta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
+        - 0.5 * cos_delta * sin_half_theta * cos_phi * theta_dd
+        - sin_delta * theta_d_sq * cos_theta * sin_phi
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07 * cos_phi
+        - cos_delta * t_b623a_sq * cos_half_theta * cos_phi * inv_t_d7e41_sq
+        - sin_delta * sin_phi * sin_theta * theta_dd
+        - 2.0 * theta_d * sin_delta * phi_d * sin_theta * cos_phi
+        - t_30d25 * cos_delta * cos_theta * sin_phi * t_b623a * inv_t_d7e41_sq
+        - cos_delta * phi_dd * cos_half_theta * sin_phi
+        - phi_d_sq * cos_delta * cos_half_theta * cos_phi
+        - sin_delta * phi_d_sq * cos_theta * sin_phi
+        - 0.25 * theta_d_sq * cos_delta * cos_half_theta * cos_phi;
+    let t_3985b = 0.5 * sin_delta * cos_half_theta * theta_dd
+        + theta_d * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        + cos_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
+        - 0.25 * sin_delta * theta_d_sq * sin_half_theta
+        - sin_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq
+        - t_30d25 * cos_delta * sin_half_theta * t_b623a * inv_t_d7e41_sq;
+    let t_4115d = 0.08333333333333333
+        * t_675c5
+        * (t_3edf8
+            + t_56497 * p.R3 * (t_d9946 + 30.0 * p.PminL * t_9e3f0 - 30.0 * p.PlossL))
+        * zeta_k
+        * t_e02a1
+        / (t_154c0 + p.R3 * (t_91afd + 90.0 * p.PminL * t_9e3f0 - 90.0 * p.PlossL));
+    let t_4257e = -(0.08333333333333333
+        * zeta_k
+        * ((30.0 * p.PlossH + 30.0 * p.PminH * t_ed4f4 + t_d9946) * t_56497 * p.R3
+            + t_3edf8)
+        * t_d4b12
+        * t_e02a1
+        / (t_154c0 + (t_91afd + 90.0 * p.PlossH + 90.0 * p.PminH * t_ed4f4) * p.R3));
+    let t_48be5 = sin_delta * cos_delta * sin_half_theta * cos_half_theta_sq * inv_t_d7e41 * cos_phi
+        - sin_delta * t_5b3c8 * sin_half_theta * inv_t_d7e41 * cos_half_theta
+        - sin_half_theta * inv_t_d7e41 * cos_half_theta * sin_phi * cos_delta_sq;
+    let w_barrel = cos_theta * (t_28fda * cos_theta + sin_phi * sin_theta * t_ff068 - theta_d * sin_phi * sin_theta * cos_phi)
+        - sin_theta * (cos_theta * sin_phi * t_ff068 - t_28fda * sin_theta - theta_d * cos_theta * sin_phi * cos_phi);
+    let t_5ff3b = 0.08333333333333333
+        * t_28b59
+        * zeta_k
+        * t_9d81d
+        * (t_66ed7 * (t_79d69 + 5.0 * p.PminL * t_9e3f0 - 5.0 * p.PlossL) + t_5fedb)
+        / (5.0 * t_8fa94 * t_e8342 + t_b072f);
+    let F_film = 0.08333333333333333 * zeta_k * t_d4b12 * t_e02a1
+        + 0.08333333333333333 * t_7455b * zeta_k * t_9d81d
+        + 0.08333333333333333 * t_675c5 * zeta_k * t_e02a1
+        + 0.08333333333333333 * t_28b59 * zeta_k * t_9d81d;
+    let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
+        + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.5 * cos_delta * sin_half_theta * theta_dd
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
+        - 0.25 * theta_d_sq * cos_delta * cos_half_theta
+        - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
+    let t_68151 = 0.5 * cos_delta * cos_half_theta * sin_phi * theta_dd
+        + sin_delta * t_30d25 * sin_half_theta * sin_phi * t_b623a * inv_t_d7e41_sq
+        + theta_d * cos_delta * phi_d * cos_half_theta * cos_phi
+        + cos_delta * phi_dd * sin_half_theta * cos_phi
+        - cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
+        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
+        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_a7c07
+        - 2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
+        - 0.25 * theta_d_sq * cos_delta * sin_half_theta * sin_phi
+        - phi_d_sq * cos_delta * sin_half_theta * sin_phi;
+    let t_71f66 = (sin_delta * cos_theta * cos_phi
+            + cos_delta * cos_theta * inv_t_d7e41 * cos_half_theta * sin_phi
+            - cos_delta * cos_half_theta * sin_phi
+            - sin_delta * cos_half_theta_sq * inv_t_d7e41 * cos_phi)
+        * sin_phi
+        * sin_theta;
+    let t_8bed0 = t_34bd7 * sin_phi * sin_theta + t_268f6 * cos_theta * sin_phi + cos_phi * t_b99c8;
+    let t_a88ef = t_34bd7 * sin_theta * cos_phi + t_268f6 * cos_theta * cos_phi - sin_phi * t_b99c8;
+    let t_be064 = -(sin_delta * sin_half_theta * t_84a84 * inv_t_d7e41 * cos_half_theta)
+        - cos_delta * inv_t_d7e41 * cos_half_theta * t_f4047
+        - t_028c7 * sin_delta * cos_half_theta_sq * inv_t_d7e41;
+    let sin_t_9ec79 = t_9ec79.sin();
+    let t_cce98 = t_34bd7 * cos_theta - t_268f6 * sin_theta;
+    let t_ce854 = t_171ba
+        + t_2357a
+        + sin_delta * phi_d_sq * sin_phi * sin_theta
+        + t_3c5c7
+        + t_4d4f4
+        + t_30d25 * cos_delta * sin_phi * sin_theta * t_b623a * inv_t_d7e41_sq
+        + t_65145
+        + t_68aa1
+        + t_7074b
+        + t_8e180
+        + sin_delta * theta_d_sq * sin_phi * sin_theta
+        + t_bc319
+        + t_de762
+        + sin_delta * t_b623a_sq * sin_phi * sin_theta * inv_t_d7e41_sq
+        - 2.0 * cos_delta * phi_d * inv_t_d7e41 * sin_theta * cos_phi * t_b623a
+        - sin_delta * phi_dd * sin_theta * cos_phi
+        - cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_a7c07
+        - 2.0 * theta_d * cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
+        - 2.0 * theta_d * sin_delta * phi_d * cos_theta * cos_phi
+        - sin_delta * cos_theta * sin_phi * theta_dd;
+    let t_d26d2 = sin_phi
+        * sin_theta
+        * (0.5 * sin_delta * sin_half_theta * cos_phi_sq * inv_t_d7e41 * cos_half_theta * sin_phi
+            + t_e351a
+            - 0.5 * cos_delta * sin_half_theta * cos_theta * sin_phi_sq * inv_t_d7e41 * cos_phi
+            - 0.5 * cos_delta * sin_half_theta * cos_phi);
+    let cos_t_9ec79 = t_9ec79.cos();
+    let t_1fe54 = cos_theta * sin_phi * t_be064;
+    let t_2678c = t_4fb23 * cos_half_theta - sin_half_theta * t_f4f01;
+    let t_3ebde = t_146ff * cos_phi
+        + t_71f66
+        + cos_theta * sin_phi * (t_07798 + t_b073c - cos_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta - sin_delta * sin_theta * cos_phi);
+    let t_42c2b = sin_phi * sin_theta * t_be064;
+    let t_4bfd1 = t_4fb23 * t_5b3c8
+        - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_b623a
+        - cos_delta * sin_half_theta * cos_phi * t_f4f01;
+    let t_62735 = cos_delta * t_570c6 * cos_half_theta + cos_delta * t_61f4c * sin_half_theta + sin_delta_sq * inv_t_d7e41 * t_b623a;
+    let t_775ba = t_84a84 * t_d67c5
+        + t_028c7 * t_e44d9
+        + 0.5 * cos_delta * sin_half_theta * inv_t_d7e41 * sin_phi * cos_phi * t_f4047;
+    let t_7db4b = t_028c7 * t_f4f01 + t_4fb23 * t_84a84 - cos_delta * inv_t_d7e41 * t_b623a * t_f4047;
+    let t_81746 = 0.5 * sin_half_theta_sq * sin_phi_sq * inv_t_d7e41 * cos_delta_sq * cos_phi
+        + t_5b3c8 * t_d67c5
+        - cos_delta * sin_half_theta * cos_phi * t_e44d9;
+    let t_acc31 = cos_half_theta * t_d67c5 - sin_half_theta * t_e44d9;
+    let t_aed4a = t_4e000 * cos_theta * sin_phi + t_4c83f * sin_phi * sin_theta + cos_phi * t_d4f50;
+    let t_b59d3 = t_a3a99 * cos_phi
+        + cos_theta
+            * sin_phi
+            * (t_20613
+                + 0.5 * cos_delta * sin_half_theta * sin_phi_sq * inv_t_d7e41 * sin_theta * cos_phi
+                + t_ae68c
+                - sin_delta * cos_theta * sin_phi)
+        + t_d26d2;
+    let t_ba18d = (0.5 * sin_delta * sin_half_theta_sq * sin_phi_sq * inv_t_d7e41 * cos_phi + 0.5 * cos_delta * cos_half_theta * sin_phi) * cos_phi
+        + sin_phi * (t_20613 + t_ae68c);
+    let t_bf01a = (t_07798 + t_b073c) * sin_phi
+        + (cos_delta * sin_half_theta * cos_phi - sin_delta * sin_half_theta * inv_t_d7e41 * cos_half_theta * sin_phi) * cos_phi;
+    let t_d78ae = t_29c4e + t_4115d + t_4257e + t_5ff3b;
+    let t_d9f63 = cos_delta
+            * cos_half_theta
+            * (-(0.5 * sin_delta * sin_half_theta)
+                - 0.5 * cos_delta * sin_half_theta * inv_t_d7e41 * cos_half_theta * sin_phi * cos_phi)
+        + cos_delta * (0.5 * sin_delta * cos_half_theta - 0.5 * cos_delta * sin_half_theta_sq * inv_t_d7e41 * sin_phi * cos_phi) * sin_half_theta
+        - 0.5 * sin_delta_sq * sin_half_theta * inv_t_d7e41 * sin_phi * cos_phi;
+    let t_df0cf = cos_phi * t_dd24b + t_5a06a * sin_phi;
+    let t_03c43 = t_775ba * cos_phi;
+    let t_0732c = cos_delta * sin_half_theta * t_b59d3;
+    let t_08c2c = cos_delta * t_3ebde * sin_half_theta;
+    let t_0906f = t_390c2 * sin_phi * sin_theta
+        + theta_d * t_4c83f * cos_theta * sin_phi
+        + phi_d * t_4e000 * cos_theta * cos_phi
+        + cos_theta * sin_phi * t_ce854
+        + t_4c83f * phi_d * sin_theta * cos_phi
+        + t_0018f * cos_phi
+        - theta_d * t_4e000 * sin_phi * sin_theta
+        - phi_d * sin_phi * t_d4f50;
+    let t_141ff = t_2d11d * cos_delta * cos_half_theta
+        + 2.0 * sin_delta * cos_delta * t_b623a_sq * inv_t_d7e41_sq
+        + sin_delta_sq * inv_t_d7e41 * t_a7c07
+        + 0.5 * theta_d * cos_delta * t_61f4c * cos_half_theta
+        + cos_delta * t_3985b * sin_half_theta
+        - 0.5 * theta_d * cos_delta * t_570c6 * sin_half_theta
+        - t_30d25 * sin_delta_sq * t_b623a * inv_t_d7e41_sq
+        - sin_delta * t_61f4c * sin_half_theta * inv_t_d7e41 * t_b623a
+        - sin_delta * t_570c6 * inv_t_d7e41 * cos_half_theta * t_b623a;
+    let t_15b56 = t_775ba * sin_phi * sin_theta;
+    let t_1a39c = -(sin_delta * t_b59d3);
+    let t_2ba35 = t_053f1
+        + t_0eb4d
+        + t_20308
+        + t_30c74
+        + inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 * theta_dd
+        - theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * sin_t_9ec79
+        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3 * cos_t_9ec79
+        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq;
+    let t_3a238 = t_1fef3 * t_84a84
+        + t_30d25 * cos_delta * t_b623a * inv_t_d7e41_sq * t_f4047
+        + t_028c7 * t_67b52
+        + sin_delta * t_b623a_sq * inv_t_d7e41_sq * t_f4047
+        + t_4e000 * t_f4f01
+        + t_4c83f * t_4fb23
+        - cos_delta * inv_t_d7e41 * t_b623a * t_d4f50
+        - cos_delta * inv_t_d7e41 * t_a7c07 * t_f4047;
+    let t_46017 = t_053f1
+        + t_0eb4d
+        + t_20308
+        + t_30c74
+        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79 * theta_dd
+        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
+        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * t_a4d04 * t_b41f1 * cos_t_9ec79 * t_f360f
+        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq;
+    let t_495ac = sin_phi * (t_171ba + t_2357a + t_3c5c7 + t_4d4f4 + t_65145 + t_68aa1 + t_7074b + t_8e180 + t_bc319 + t_de762)
+        + phi_d * t_5a06a * cos_phi
+        + t_68151 * cos_phi
+        - phi_d * sin_phi * t_dd24b;
+    let t_5c07a = cos_delta * t_acc31;
+    let t_5c945 = t_1fef3 * cos_half_theta
+        - 0.5 * theta_d * t_4fb23 * sin_half_theta
+        - 0.5 * theta_d * cos_half_theta * t_f4f01
+        - t_67b52 * sin_half_theta;
+    let M_film_1 = -(cos_a_S * inv_t_a11d5 * sin_t_a11d5 * t_d78ae);
+    let t_7c903 = sin_delta * sin_half_theta * t_acc31;
+    let t_824ef = t_13958
+        + t_447e0
+        + t_96388
+        + inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 * theta_dd
+        + theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * cos_t_9ec79
+        + t_ff658
+        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79 * p.L3
+        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq;
+    let t_8ddc6 = p.Ios22 * t_a88ef + p.Ios23 * t_cce98 + t_8bed0 * p.Ios12 + t_28fda * t_992ec - t_2adf6 * t_ff068;
+    let t_95cc0 = p.IAC11
+        * inv_sqrt_t_7bcf5
+        * w[6]
+        * cos_alpha_y
+        * inv_Lac
+        * p.L3
+        * (inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
+            - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
+            - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f);
+    let t_95ef5 = sin_delta * cos_half_theta * t_acc31;
+    let t_9dab2 = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f4f01
+        + 2.0 * sin_delta * cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
+        + cos_delta * phi_d * sin_half_theta * sin_phi * t_f4f01
+        + t_30d25 * sin_half_theta * sin_phi * cos_delta_sq * t_b623a * inv_t_d7e41_sq
+        + t_1fef3 * t_5b3c8
+        + t_4fb23 * t_91c56
+        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi * t_f4f01
+        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * sin_phi * cos_delta_sq * t_b623a
+        - cos_delta * t_67b52 * sin_half_theta * cos_phi
+        - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_a7c07
+        - phi_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * cos_phi * t_b623a;
+    let t_a93a7 = t_ed561 * t_ff068
+        + p.Ios23 * t_a88ef
+        + p.Ios33 * t_cce98
+        + t_8bed0 * p.Ios13
+        + theta_d * sin_phi * t_992ec;
+    let t_af8fb = cos_delta * t_3ebde * cos_half_theta;
+    let t_bc751 = cos_theta * t_775ba * sin_phi;
+    let t_c0404 = -(sin_half_theta * t_d9f63);
+    let t_e0fae = cos_half_theta * t_d9f63;
+    let t_e521a = t_a88ef * p.Ios12
+        + t_8bed0 * p.Ios11
+        + p.Ios13 * t_cce98
+        - theta_d * t_2adf6 * sin_phi
+        - t_28fda * t_ed561;
+    let t_efbee = cos_delta * cos_half_theta * t_b59d3;
+    let t_f6a6e = cos_delta * sin_half_theta * t_bf01a;
+    let t_f7b79 = theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq
+        + t_13958
+        + t_447e0
+        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3 * theta_dd
+        + t_96388
+        + t_ff658
+        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
+        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * t_a4d04 * t_b41f1 * sin_t_9ec79 * t_f360f;
+    let t_00270 = cos_delta * t_5b3c8 * sin_half_theta * sin_phi + t_48be5 * cos_phi - sin_delta * t_bf01a;
+    let t_14cb2 = t_62735 * p.Iim233 + t_2678c * p.Iim213;
+    let t_457c8 = p.Iim211 * t_2678c + t_62735 * p.Iim213;
+    let t_63781 = t_73208 + t_7c903 + t_e0fae;
+    let t_6497c = t_48be5 * sin_phi + cos_delta * cos_half_theta * t_bf01a - cos_delta * t_5b3c8 * sin_half_theta * cos_phi;
+    let t_68630 = t_81746 * cos_phi - sin_delta * t_ba18d;
+    let t_94941 = t_2678c * p.Iim111 + t_62735 * p.Iim113;
+    let t_96369 = t_2678c * p.Iim113 + t_62735 * p.Iim133;
+    let t_99998 = t_81746 * sin_phi + cos_delta * cos_half_theta * t_ba18d;
+    let t_c5a94 = t_5c07a + half_sin_delta_sq;
+    let t_cda17 = t_18ce7 + t_95ef5 + t_c0404;
+    let t_e906e = cos_phi * t_be064 + t_e929e * t_f4047 - sin_delta * t_3ebde;
+    let t_21b28 = cos_delta * t_495ac * sin_half_theta
+        + t_35a26 * t_5b3c8
+        + t_91c56 * t_f6561
+        + 0.5 * theta_d * cos_delta * cos_half_theta * t_df0cf
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a * t_df0cf;
+    let t_40089 = 0.5 * theta_d * sin_delta_sq * sin_half_theta * inv_t_d7e41 * t_b623a
+        + t_2678c * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
+        + t_141ff * cos_half_theta
+        + 0.5 * theta_d * sin_delta * t_2678c * cos_half_theta
+        + sin_delta * t_5c945 * sin_half_theta
+        - 0.5 * sin_delta * cos_delta * sin_half_theta * theta_dd
+        - 0.5 * theta_d * t_62735 * sin_half_theta
+        - 0.25 * sin_delta * theta_d_sq * cos_delta * cos_half_theta
+        - 0.5 * theta_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * t_b623a;
+    let t_5d918 = t_0bd43 * t_d4f50
+        + t_3a238 * cos_phi
+        + t_85b8e * t_f4047
+        - cos_delta * inv_t_d7e41 * t_aed4a * t_b623a
+        - phi_d * t_7db4b * sin_phi
+        - t_0906f * sin_delta;
+    let t_5e1cb = sin_delta * t_5c945 * cos_half_theta
+        + t_2678c * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        + 0.25 * sin_delta * theta_d_sq * cos_delta * sin_half_theta
+        + 0.5 * theta_d * sin_delta_sq * inv_t_d7e41 * cos_half_theta * t_b623a
+        - 0.5 * sin_delta * cos_delta * cos_half_theta * theta_dd
+        - 0.5 * theta_d * sin_delta * t_2678c * sin_half_theta
+        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * cos_delta_sq * t_b623a
+        - t_141ff * sin_half_theta
+        - 0.5 * theta_d * t_62735 * cos_half_theta;
+    let t_67662 = t_4bfd1 * phi_d * cos_phi
+        + cos_delta * phi_d * sin_half_theta * sin_phi * t_f6561
+        + cos_delta * t_495ac * cos_half_theta
+        + sin_phi * t_9dab2
+        + sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f6561
+        - 0.5 * theta_d * cos_delta * sin_half_theta * t_df0cf
+        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi * t_f6561
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a * t_df0cf
+        - t_35a26 * cos_delta * sin_half_theta * cos_phi;
+    let t_69c6d = phi_d * cos_theta * t_7db4b * cos_phi
+        + t_028c7 * t_85b8e
+        + t_3a238 * cos_theta * sin_phi
+        + t_0bd43 * t_4e000
+        + t_0906f * cos_delta * cos_half_theta
+        - 0.5 * theta_d * cos_delta * sin_half_theta * t_aed4a
+        - theta_d * t_7db4b * sin_phi * sin_theta
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_aed4a * t_b623a;
+    let t_71c8e = t_9dab2 * cos_phi
+        + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi * t_f6561
+        + cos_delta * phi_d * sin_half_theta * cos_phi * t_f6561
+        + t_35a26 * cos_delta * sin_half_theta * sin_phi
+        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a * t_f6561
+        - sin_delta * t_495ac
+        - t_4bfd1 * phi_d * sin_phi
+        - cos_delta * inv_t_d7e41 * t_b623a * t_df0cf;
+    let t_a2dde = theta_d * sin_delta * cos_delta * inv_t_d7e41 * t_b623a
+        + 0.5 * sin_delta_sq * theta_dd
+        + cos_delta * t_5c945
+        - sin_delta * t_2678c * inv_t_d7e41 * t_b623a;
+    let t_dbbca = t_0bd43 * t_4c83f
+        + 0.5 * theta_d * cos_delta * cos_half_theta * t_aed4a
+        + t_84a84 * t_85b8e
+        + phi_d * t_7db4b * sin_theta * cos_phi
+        + t_0906f * cos_delta * sin_half_theta
+        + theta_d * cos_theta * t_7db4b * sin_phi
+        + t_3a238 * sin_phi * sin_theta
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_aed4a * t_b623a;
+    let t_2c9d4 = (t_0288b * sin_half_theta * t_8eeec + t_0288b * t_3be22 * cos_half_theta) * lg[72]
+        + (t_0b1ab + t_0288b * sin_half_theta + t_1fe54 + t_af8fb) * lg[76]
+        + lg[75] * t_e906e
+        + lg[77] * (t_08c2c + t_42c2b + t_bcb01 - t_0288b * cos_half_theta);
+    let t_5ee5a = (t_0288b * cos_half_theta - t_5b3c8_sq - cos_delta * sin_half_theta * t_bf01a) * lg[71]
+        + lg[70] * (cos_delta * t_5b3c8 * sin_half_theta * cos_phi - t_48be5 * sin_phi - t_0288b * sin_half_theta - cos_delta * cos_half_theta * t_bf01a)
+        + lg[69] * (sin_delta * t_bf01a - t_48be5 * cos_phi - cos_delta * t_5b3c8 * sin_half_theta * sin_phi);
+    let t_8e007 = lg[81] * (sin_delta * t_3ebde - cos_phi * t_be064 - t_e929e * t_f4047)
+        + (cos_theta - t_84a84 * t_e929e - cos_delta * t_3ebde * sin_half_theta - sin_phi * sin_theta * t_be064) * lg[83]
+        + (-(t_028c7 * t_e929e)
+                - cos_theta * sin_phi * t_be064
+                - sin_theta
+                - cos_delta * t_3ebde * cos_half_theta)
+            * lg[82]
+        + lg[78]
+            * (-(cos_theta * (t_438eb + rI_2))
+                - (t_0c759 + t_1a4ff) * sin_theta);
+    let t_a4fe3 = lg[81] * (1.0 + sin_delta * t_b59d3 - t_f4047_sq - t_775ba * cos_phi)
+        + lg[82] * (-(t_028c7 * t_f4047) - cos_delta * cos_half_theta * t_b59d3 - cos_theta * t_775ba * sin_phi)
+        + (-(t_775ba * sin_phi * sin_theta) - t_84a84 * t_f4047 - cos_delta * sin_half_theta * t_b59d3) * lg[83];
+    let t_15674 = t_40089 * cos_half_theta - t_5e1cb * sin_half_theta;
+    let t_22f3b = cos_delta * t_a2dde + sin_delta * t_5e1cb * cos_half_theta + sin_delta * t_40089 * sin_half_theta;
+    let t_8e8c3 = cos_delta * t_40089 * sin_half_theta + cos_delta * t_5e1cb * cos_half_theta - sin_delta * t_a2dde;
+    let t_2378b = lg[69] * (t_5c07a + half_sin_delta_sq + sin_delta * t_ba18d - t_81746 * cos_phi)
+        + (-(p.rim1z * cos_half_theta * t_cda17) - p.rim1z * t_63781 * sin_half_theta) * lg[66]
+        + (p.rim1z * sin_half_theta * t_c5a94 - 0.5 * p.rim1z * sin_half_theta) * lg[68]
+        + lg[71] * (t_73208 + t_7c903 + t_e0fae - cos_delta * sin_half_theta * t_ba18d)
+        + (p.rim1z * cos_half_theta * t_c5a94 - 0.5 * p.rim1z * cos_half_theta) * lg[67]
+        + lg[70] * (t_18ce7 + t_95ef5 + t_c0404 - cos_delta * cos_half_theta * t_ba18d - t_81746 * sin_phi);
+    let t_609ba = lg[74] * (p.Ry * sin_half_theta * cos_half_theta + 0.5 * t_65773 * sin_half_theta + rI_2 - t_3be22 * t_c5a94)
+        + (t_8eeec * t_c5a94 + 0.5 * t_65773 * cos_half_theta - p.Ry * cos_theta - p.Ry * sin_half_theta_sq) * lg[73]
+        + (t_03c43 + t_1a39c + t_f4047_sq - 0.5 * sin_delta_sq - cos_delta * t_acc31) * lg[75]
+        + (sin_half_theta * t_d9f63
+                + t_bc751
+                + 0.5 * sin_delta * cos_delta * cos_half_theta
+                + t_ec5ad
+                + t_efbee
+                - sin_delta * cos_half_theta * t_acc31)
+            * lg[76]
+        + (t_02eec
+                + t_0732c
+                + t_15b56
+                + 0.5 * sin_delta * cos_delta * sin_half_theta
+                - cos_half_theta * t_d9f63
+                - sin_delta * sin_half_theta * t_acc31)
+            * lg[77]
+        + (t_3be22 * t_63781 - t_8eeec * t_cda17) * lg[72];
+    let t_0ba36 = p.Ic11 * (t_5d918 * cos_phi + sin_phi * sin_theta * t_dbbca + t_69c6d * cos_theta * sin_phi)
+        + t_0bd43 * p.Ic13 * t_aed4a
+        - t_0bd43 * p.Ic12 * t_aed4a;
+    let t_3575b = t_4bfd1 * p.Ic12 * t_df0cf
+        + p.Ic13 * (cos_delta * sin_half_theta * t_71c8e * sin_phi + t_21b28 * t_5b3c8 - cos_delta * t_67662 * sin_half_theta * cos_phi)
+        - p.Ic11 * t_4bfd1 * t_df0cf;
+    let t_36e14 = t_457c8 * t_62735 + p.Iim222 * t_8e8c3 - t_14cb2 * t_2678c;
+    let t_47f49 = p.Ic11 * (t_67662 * sin_phi + t_71c8e * cos_phi)
+        + p.Ic13 * t_df0cf * t_f6561
+        - p.Ic12 * t_df0cf * t_f6561;
+    let t_627db = 0.5 * theta_d * sin_delta * t_62735 * p.Iim222
+        + t_15674 * p.Iim213
+        + p.Iim211 * t_22f3b
+        - 0.5 * t_14cb2 * theta_d * sin_delta;
+    let t_6add2 = t_22f3b * p.Iim111
+        + t_15674 * p.Iim113
+        + 0.5 * theta_d * sin_delta * p.Iim122 * t_62735
+        - 0.5 * theta_d * sin_delta * t_96369;
+    let t_8eba4 = t_15674 * p.Iim133
+        + 0.5 * theta_d * sin_delta * t_94941
+        + t_22f3b * p.Iim113
+        - 0.5 * theta_d * sin_delta * t_2678c * p.Iim122;
+    let t_936f1 = p.Ic11 * t_4bfd1 * t_f6561
+        + p.Ic12 * (cos_delta * t_67662 * cos_half_theta + t_21b28 * cos_delta * sin_half_theta - sin_delta * t_71c8e)
+        - p.Ic13 * t_4bfd1 * t_f6561;
+    let t_9faae = p.Iim122 * t_8e8c3 + t_62735 * t_94941 - t_2678c * t_96369;
+    let t_ca814 = 0.5 * theta_d * sin_delta * t_457c8
+        + t_22f3b * p.Iim213
+        + t_15674 * p.Iim233
+        - 0.5 * theta_d * sin_delta * t_2678c * p.Iim222;
+    let t_e37de = p.Ic12 * t_7db4b * t_aed4a
+        + p.Ic13 * (t_028c7 * t_69c6d + t_84a84 * t_dbbca + t_5d918 * t_f4047)
+        - p.Ic11 * t_7db4b * t_aed4a;
+    let t_fe2c1 = p.Ic12 * (cos_delta * t_69c6d * cos_half_theta + cos_delta * sin_half_theta * t_dbbca - sin_delta * t_5d918)
+        + p.Ic11 * t_0bd43 * t_7db4b
+        - t_0bd43 * p.Ic13 * t_7db4b;
+    let t_4c4e2 = t_3575b * cos_delta * sin_half_theta * cos_phi - cos_delta * cos_half_theta * t_936f1 - t_47f49 * sin_phi;
+    let t_79c78 = -(cos_delta * t_36e14 * sin_half_theta)
+        - sin_delta * t_627db * sin_half_theta
+        - cos_half_theta * t_ca814;
+    let t_825b0 = -(cos_delta * sin_half_theta * t_9faae)
+        - sin_delta * t_6add2 * sin_half_theta
+        - cos_half_theta * t_8eba4;
+    let t_9b341 = -(t_3575b * t_5b3c8) - cos_delta * sin_half_theta * t_936f1;
+    let t_9f382 = sin_half_theta * t_8eba4 - cos_delta * cos_half_theta * t_9faae - sin_delta * t_6add2 * cos_half_theta;
+    let t_a4223 = sin_delta * t_fe2c1 - t_0ba36 * cos_phi - t_e37de * t_f4047;
+    let t_af70a = sin_delta * t_936f1 - t_3575b * cos_delta * sin_half_theta * sin_phi - t_47f49 * cos_phi;
+    let t_cafa0 = -(cos_delta * sin_half_theta * t_fe2c1)
+        - t_0ba36 * sin_phi * sin_theta
+        - t_84a84 * t_e37de;
+    let t_cd43c = sin_half_theta * t_ca814 - sin_delta * t_627db * cos_half_theta - cos_delta * t_36e14 * cos_half_theta;
+    let t_f2586 = -(cos_delta * cos_half_theta * t_fe2c1)
+        - t_0ba36 * cos_theta * sin_phi
+        - t_028c7 * t_e37de;
+    let t_147aa = w[0] * p.A_hose * sin_theta * PSg * cos_theta_L * p.rvpz
+        + cos_theta
+            * (w[7] * p.g * p.Mvp
+                - p.Mvp * w[6] * (theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz))
+            * p.rvpz
+        + p.MRAM * t_824ef * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 + t_a6e0f + t_db46b) * w[6]
+        + p.Ivp11 * w[6] * theta_dd
+        + w[0] * p.A_hose * sin_theta * cos_theta_L * PDg * p.rvpz
+        + 0.5
+            * (w[7] * p.Mim1 * p.g
+                - p.Mim1 * (0.25 * theta_d_sq * p.rim1z * sin_half_theta - 0.5 * p.rim1z * cos_half_theta * theta_dd) * w[3])
+            * p.rim1z
+            * cos_half_theta
+        + t_95cc0
+        + w[6] * (t_a6e0f + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3 + t_db46b) * p.MAC * t_f7b79
+        + (-(0.5 * t_65773 * sin_half_theta) - p.Ry * sin_half_theta * cos_half_theta) * t_8fe8f * p.Mim2 * w[3]
+        + p.rOSz
+            * cos_theta
+            * (w[7] * p.g * p.Mos
+                - w[4] * (theta_d_sq * p.rOSz * sin_theta - p.rOSz * cos_theta * theta_dd) * p.Mos)
+        + (w[7] * p.Mc2 * p.g
+                - p.Mc2 * w[3] * (theta_d_sq * p.Ry * sin_theta - p.Ry * cos_theta * theta_dd))
+            * p.Ry
+            * cos_theta
+        - w[0] * (p.A_hose * sin_theta * PSg * cos_theta_L * p.rvpz - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz)
+        - w[0] * cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz
+        - (-(sin_theta * theta_dd * p.rvpz) - theta_d_sq * cos_theta * p.rvpz)
+            * p.Mvp
+            * sin_theta
+            * w[6]
+            * p.rvpz
+        - w[8] * (cos_delta * sin_half_theta * t_ba18d * lg[65] + lg[64] * t_99998 + lg[63] * t_68630)
+        - (w[7] * p.g * p.MAC - t_46017 * w[6] * p.MAC)
+            * (t_8c8ed + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79 + t_e1760)
+        - w[8] * t_609ba
+        - t_cafa0 * w[3] * (t_02eec + t_0732c + t_15b56)
+        - w[4] * (t_8ddc6 * sin_phi - cos_phi * t_e521a)
+        - (inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 + t_8c8ed + t_e1760)
+            * (w[7] * p.MRAM * p.g - p.MRAM * t_2ba35 * w[6])
+        - t_4c4e2 * t_99998 * w[3]
         - 0.5
-            * (p.g * p.Mim1 * w[7]
-                - w[3] * p.Mim1
-                    * (0.25 * t10 * t49 * p.rim1z - 0.5 * p.rim1z * t43 * theta_dd))
-            * p.rim1z * t43 - w[3] * t241 * (t44 * t214 - t216 * t46)
-        - w[3] * t218 * t239 - w[3] * t219 * t235;
-    let t256 = t226 * t65 + t68 * t225 + 0.5 * t52 * t44 * t1 * t3 * t49 * t66;
-    let t257 = t256 * t1;
-    let t258 = 0.5 * t52 * t46 * t4 * t1 * t5 * t116 - 0.5 * t44 * t0 * t3 * t49
-        - 0.5 * t44 * t5 * t3 * t43 - 0.5 * t52 * t46 * t4 * t0 * t1 * t49 * t43;
-    let t259 = (0.5 * t52 * t46 * t2 * t3 * t49 * t43 + t67
-        - 0.5 * t52 * t4 * t44 * t1 * t5 * t49 - 0.5 * t44 * t1 * t49) * t0 * t3;
-    let t260 = t5 * t3
-        * (t222 + t223 + 0.5 * t52 * t4 * t44 * t0 * t1 * t49 - t46 * t5 * t3)
-        + t258 * t1 + t259;
-    let t261 = -(t46 * t260);
-    let t262 = t66.powi(2);
-    let t263 = t257 + t261 + t262;
-    let t264 = t65 * t66;
-    let t265 = t256 * t0 * t3;
-    let t266 = t260 * t44 * t49;
-    let t267 = t264 + t265 + t266;
-    let t268 = t260 * t44 * t43;
-    let t269 = t256 * t5 * t3;
-    let t270 = t68 * t66;
-    let t271 = t268 + t269 + t270;
-    let t272 = p.Ry * w[3] * p.Mc2 * t0 * (-(p.Ry * t10 * t5) - p.Ry * t0 * theta_dd)
-        - w[3] * t263 * t185 - w[3] * t267 * t186
-        - p.Ry
-            * (p.Mc2 * p.g * w[7]
-                - w[3] * p.Mc2 * (p.Ry * t10 * t0 - p.Ry * t5 * theta_dd)) * t5
-        - w[3] * t187 * t271;
-    let t273 = -(t263 * t64);
-    let t274 = -(p.Ry * t5);
-    let t275 = lg[74] * (rI_2 - (t251 + t252 + t241 * t120))
-        + (t257 + t261 + t262 - t241) * lg[75] + (t264 + t265 + t266 - t239) * lg[77]
-        + (t273 + t274 - (t249 + t250 - t121 * t241)) * lg[73]
-        + lg[72] * (t64 * t271 - (t121 * t235 - t239 * t120))
-        + lg[76] * (t268 + t269 + t270 - t235);
-    let t276 = a_S.cos();
-    let t277 = t129 * (p.R1 + p.R2) * t11 * p.rho;
-    let t278 = p.R1 + 2.0 * p.R2;
-    let F_film = 0.08333333333333333 * zeta_k * t132 * t138
-        + 0.08333333333333333 * zeta_k * (t277 + 2.0 * t278 * PDg) * t128
-        + 0.08333333333333333 * zeta_k * t132 * t140
-        + 0.08333333333333333 * zeta_k * (t277 + 2.0 * t278 * PSg) * t128;
-    let t279 = p.LYtoVP * t5;
-    let plate_2 = -(t0 * p.LYtoVP);
-    let t280 = -(w[1]
-        * (2.0 * t276 * t141 * t142 * t143 - F_film * (p.Ry + t34 + t279 + p.Lis) * t0
-            - F_film * t5 * (t37 + plate_2)));
-    let t281 = -(t5 * p.rvpz);
-    let t282 = -(t5 * p.rOSz);
-    let t283 = t281 - t246;
-    let M_film_1 = -(2.0 * t276 * t141 * t142 * t143);
-    let t284 = (p.A_hose * t244 * t0 * p.rvpz * PDg + p.A_hose * t243 * t246 * PDg)
-        * w[0] + p.A_hose * t243 * w[0] * t5 * p.rvpz * PDg
-        - p.A_hose * t244 * w[0] * t0 * p.rvpz * PDg;
-    let alpha_y = p.eps + theta + p.gamma5;
-    let t285 = alpha_y.cos();
-    let t286 = t285.powi(2);
-    let t287 = alpha_y.sin();
-    let t288 = p.L4 - t287 * p.L3;
-    let t289 = 1.0 / p.Lac;
-    let gamma8 = -(t289 * t288).asin();
-    let t290 = gamma8 - p.eps;
-    let t291 = t290.cos();
-    let t292 = 1.0 / p.Lac.powi(2);
-    let t293 = 1.0 - t288.powi(2) * t292;
-    let t294 = 1.0 / (t293 * t293.sqrt());
-    let t295 = p.L3.powi(2);
-    let t296 = 1.0 / t293.sqrt();
-    let t297 = p.gamma5.cos();
-    let t298 = -(t5 * t297 * p.L3 * theta_dd);
-    let t299 = 1.0 / t293;
-    let t300 = t290.sin();
-    let t301 = p.gamma5.sin();
-    let t302 = t10 * t301 * t5 * p.L3;
-    let t303 = t10 * t0 * t297 * p.L3;
-    let t304 = t0 * t301 * p.L3 * theta_dd;
-    let t305 = t296 * t285 * p.L3 * t291 * theta_dd + t298 + t302 + t303 + t304
-        - t286 * t10 * t288 * t291 * t294 * t295 * t292 - t296 * t10 * t287 * p.L3 * t291
-        - t286 * t299 * t10 * t289 * t300 * t295;
-    let t306 = -(t5 * t297 * p.L3);
-    let t307 = t0 * t301 * p.L3;
-    let t308 = -(t0 * t297 * p.L3 * theta_dd);
-    let t309 = -(t10 * t5 * t297 * p.L3);
-    let t310 = t10 * t0 * t301 * p.L3;
-    let t311 = -(t301 * t5 * p.L3 * theta_dd);
-    let t312 = t308 + t296 * t285 * t300 * p.L3 * theta_dd + t309
-        + t286 * t299 * t10 * t289 * t291 * t295 + t310 + t311
-        - t296 * t10 * t287 * t300 * p.L3
-        - t286 * t10 * t288 * t300 * t294 * t295 * t292;
-    let t313 = -(t301 * t5 * p.L3);
-    let t314 = -(t0 * t297 * p.L3);
-    let t315 = (p.g * p.MRAM * w[7] - t305 * p.MRAM * w[6])
-        * (t296 * t285 * p.L3 * t291 + t306 + t307)
-        - p.MRAM * w[6] * t312 * (t313 + t314 + t296 * t285 * t300 * p.L3);
-    let t316 = 1.0 / p.Lac.powi(3);
-    let t317 = -(t296
-        * (t296 * t289 * t285 * p.L3 * theta_dd - t296 * t10 * t289 * t287 * p.L3
-            - t286 * t316 * t10 * t288 * t294 * t295) * t289 * w[6] * t285 * p.IAC11
-        * p.L3);
-    let t318 = p.Lac - p.DG;
-    let t319 = t308 + t286 * t299 * t10 * t318 * t291 * t295 * t292
-        + t296 * t289 * t318 * t285 * t300 * p.L3 * theta_dd + t309 + t310 + t311
-        - t296 * t10 * t289 * t318 * t287 * t300 * p.L3
-        - t286 * t316 * t10 * t318 * t288 * t300 * t294 * t295;
-    let t320 = t298 + t296 * t289 * t318 * t285 * p.L3 * t291 * theta_dd + t302 + t303
-        + t304 - t286 * t299 * t10 * t318 * t300 * t295 * t292
-        - t296 * t10 * t289 * t318 * t287 * p.L3 * t291
-        - t286 * t316 * t10 * t318 * t288 * t291 * t294 * t295;
-    let t321 = t317
-        + (p.g * p.MAC * w[7] - w[6] * p.MAC * t320)
-            * (t296 * t289 * t318 * t285 * p.L3 * t291 + t306 + t307)
-        - (t313 + t296 * t289 * t318 * t285 * t300 * p.L3 + t314) * t319 * w[6] * p.MAC;
-    let t322 = p.Mos * w[4] * t0 * p.rOSz
-        * (-(t10 * t5 * p.rOSz) - t0 * p.rOSz * theta_dd)
-        - (p.g * p.Mos * w[7]
-            - p.Mos * w[4] * (t10 * t0 * p.rOSz - t5 * p.rOSz * theta_dd)) * t5 * p.rOSz
-        - w[4] * (t31 * t1 - t32 * t3);
-    let t323 = (-(t10 * t5 * p.rvpz) - t0 * p.rvpz * theta_dd) * p.Mvp * t0 * w[6]
-        * p.rvpz - p.Ivp11 * w[6] * theta_dd
-        - (p.g * p.Mvp * w[7]
-            - p.Mvp * w[6] * (t10 * t0 * p.rvpz - t5 * p.rvpz * theta_dd)) * t5 * p.rvpz;
-    let t324 = (t282 - t63 - (t273 + t274)) * lg[79] + lg[81] * (1.0 - t263)
-        - lg[78] * t64 * t271 - lg[83] * t267 - lg[82] * t271;
-    let t325 = t280 - w[8] * t242 - t247 - t254 - t255 - t272 - w[8] * t275
-        - w[8] * lg[97] * (t282 - t40 - (t281 - (t245 + p.Ry + t39 + p.Lis)))
-        - lg[91] * w[8] * (t282 - (t281 - (t245 + p.Ry + t191 + p.Lis)) - t192)
-        - w[8] * (lg[111] + t283 * lg[109])
-        - (-(w[3] * t240 * t211) - w[3] * t44 * t224 * t49 * t212 - w[3] * t210 * t228)
+            * (-(0.25 * theta_d_sq * p.rim1z * cos_half_theta)
+                - 0.5 * p.rim1z * sin_half_theta * theta_dd)
+            * p.Mim1
+            * p.rim1z
+            * sin_half_theta
+            * w[3]
+        - t_2378b * w[8]
+        - w[8] * lg[105]
+        - t_9f382 * t_cda17 * w[3]
+        - w[0] * cos_theta * p.A_hose * sin_theta_L * PDg * p.rvpz
+        - w[4]
+            * p.Mos
+            * p.rOSz
+            * sin_theta
+            * (-(p.rOSz * sin_theta * theta_dd) - theta_d_sq * p.rOSz * cos_theta)
+        - t_63781 * t_79c78 * w[3]
+        - t_cd43c * t_cda17 * w[3]
+        - t_a4223 * w[3] * (t_03c43 + t_1a39c + t_f4047_sq)
+        - (sin_delta * t_36e14 - cos_delta * t_627db) * t_c5a94 * w[3]
+        - w[8] * lg[111]
+        - w[0] * (p.A_hose * sin_theta * cos_theta_L * PDg * p.rvpz - cos_theta * p.A_hose * sin_theta_L * PDg * p.rvpz)
+        - t_c5a94 * w[3] * (sin_delta * t_9faae - cos_delta * t_6add2)
+        - cos_delta * sin_half_theta * t_9b341 * t_ba18d * w[3]
+        - w[8] * t_a4fe3
         - w[1]
-            * (F_film * (t245 + p.Ry + t279 + p.Lis) * t0 + M_film_1
-                + F_film * t5 * (t0 * p.rvpz + plate_2))
-        - lg[85] * w[8] * (t282 - t36 - (t281 - (t245 + p.Ry + t35 + p.Lis))) - t284
-        - t315 - t321 - (t283 * lg[103] + lg[105]) * w[8] - t322
-        - w[8] * (lg[63] * t228 + t240 * lg[64] + t44 * t224 * lg[65] * t49) - t323
-        - w[8] * t324;
-    [t220, t325]
+            * (F_film * cos_theta * (sin_theta * p.rvpz + plate_2)
+                + M_film_1
+                + F_film * sin_theta * (t_92304 - cos_theta * p.rvpz))
+        - (p.Ry * sin_half_theta_sq - 0.5 * t_65773 * cos_half_theta) * (w[7] * p.g * p.Mim2 + t_b53d7)
+        - t_68630 * t_af70a * w[3]
+        - w[1]
+            * (t_0a5eb * sin_theta * (t_1a4ff + t_92304)
+                + t_0a5eb * cos_theta * (t_438eb + plate_2)
+                + cos_a_S * inv_t_a11d5 * sin_t_a11d5 * t_d78ae)
+        - t_63781 * t_825b0 * w[3]
+        - (t_bc751 + t_ec5ad + t_efbee) * w[3] * t_f2586
+        - p.Mc2
+            * p.Ry
+            * sin_theta
+            * (-(theta_d_sq * p.Ry * cos_theta) - p.Ry * sin_theta * theta_dd)
+            * w[3];
+    let t_8e2b1 = phi_dd * w[3] * p.Ims33
+        + t_0288b * sin_half_theta * t_cd43c * w[3]
+        + w[4] * (sin_theta * t_a93a7 - cos_theta * sin_phi * t_e521a - cos_theta * t_8ddc6 * cos_phi) * sin_theta
+        + t_0288b * sin_half_theta * t_9f382 * w[3]
+        + w[1]
+            * sin_theta
+            * (0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
+                + cos_theta * inv_t_a11d5 * sin_t_a11d5 * t_d78ae * u_S_1)
+        - w[8] * t_5ee5a
+        - w[8] * (t_6497c * lg[64] + t_00270 * lg[63] + (-1.0 + t_5b3c8_sq + t_f6a6e) * lg[65])
+        - t_2c9d4 * w[8]
+        - w[8] * lg[53]
+        - (t_08c2c + t_42c2b + t_bcb01) * t_cafa0 * w[3]
+        - t_0288b * t_825b0 * cos_half_theta * w[3]
+        - lg[59] * w[8]
+        - t_0288b * t_79c78 * cos_half_theta * w[3]
+        - w[4]
+            * cos_theta
+            * (-(sin_phi * sin_theta * t_e521a)
+                - cos_theta * t_a93a7
+                - t_8ddc6 * sin_theta * cos_phi)
+        - w[8] * t_8e007
+        - w[8] * t_aaf5c
+        - w[1]
+            * cos_theta
+            * (inv_t_a11d5 * sin_theta * sin_t_a11d5 * t_d78ae * u_S_1
+                - 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho)
+        - t_9b341 * w[3] * (t_5b3c8_sq + t_f6a6e)
+        - w[8] * t_e8d33
+        - w[8] * t_d331e
+        - t_4c4e2 * t_6497c * w[3]
+        - t_00270 * t_af70a * w[3]
+        - (t_0b1ab + t_1fe54 + t_af8fb) * w[3] * t_f2586
+        - t_a4223 * w[3] * t_e906e;
+    [t_8e2b1, t_147aa]
 }
 /// Dynamics `generalized inertia global`.
 ///
 /// The generalized inertia of the global bodies, loads and joints, row-major: the derivative of its generalized forces with respect to the coordinates' accelerations.
 ///
-/// Source: `model-dsl/models/pump.bax:497`. Operations: 1139.
+/// From `dynamics generalized inertia global`. Operations: 1129.
 #[must_use]
 pub fn generalized_inertia_global(
     p: &crate::Params,
@@ -1444,199 +2229,290 @@ pub fn generalized_inertia_global(
 ) -> [f64; 4] {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let t0 = phi.sin();
-    let t1 = 0.5 * theta;
-    let t2 = t1.cos();
-    let t3 = phi.cos();
-    let delta = (t0 * t2).atan2(t3);
-    let t4 = delta.sin();
-    let t5 = t1.sin();
-    let t6 = t0.powi(2);
-    let t7 = t2.powi(2);
-    let t8 = t3.powi(2);
-    let t9 = 1.0 / (t6 * t7 + t8);
-    let t10 = t4.powi(2);
-    let t11 = delta.cos();
-    let t12 = t11.powi(2);
-    let t13 = t5.powi(2);
-    let t14 = t9 * t10 * t2 + t9 * t12 * t13 * t2 + t9 * t2.powi(3) * t12;
-    let t15 = t4 * t5 * p.Iim213 * t14 + p.Iim233 * t14 * t2;
-    let t16 = t4 * p.Iim213 * t14 * t2 - p.Iim233 * t5 * t14;
-    let t17 = theta.sin();
-    let t18 = t4 * t0;
-    let t19 = theta.cos();
-    let t20 = t11 * t17 * t3 * t5 + t18 + t11 * t3 * t19 * t2;
-    let t21 = t11 * t19 * t0 * t5 - t11 * t17 * t0 * t2;
-    let t22 = t9 * t4 * t7 * t17 * t0 + t11 * t3 * t19 * t5 - t11 * t17 * t3 * t2
-        - t9 * t4 * t19 * t0 * t5 * t2;
-    let t23 = t11 * t0 * t5;
-    let t24 = t9 * t4 * t3 * t5 * t2;
-    let t25 = (t9 * t11 * t19 * t0 * t2 + t4 * t3 * t19 - t9 * t4 * t7 * t3
-        - t11 * t0 * t2) * t17 * t0;
-    let t26 = t3 * t22
-        + (t23 + t24 - t9 * t11 * t17 * t0 * t2 - t4 * t17 * t3) * t19 * t0 + t25;
-    let t27 = t11 * t3 * t2;
-    let t28 = t27 + t4 * t19 * t0;
-    let t29 = -(t4 * t17 * t0);
-    let t30 = t29 - t11 * t3 * t5;
-    let t31 = -(t9 * t4 * t5 * t28 * t2) - t9 * t11 * t21 * t2 - t9 * t4 * t7 * t30;
-    let t32 = t20 * t21 + t31 * t3 - t4 * t26;
-    let t33 = t31 * t19 * t0 + t11 * t26 * t2 + t30 * t20;
-    let t34 = t31 * t17 * t0 + t20 * t28 + t11 * t26 * t5;
-    let t35 = t33 * t19 * t0 + t34 * t17 * t0 + t32 * t3;
-    let t36 = t11 * t33 * t2 + t11 * t34 * t5 - t32 * t4;
-    let t37 = t32 * t21 + t34 * t28 + t30 * t33;
-    let t38 = p.Ic11 * t3 * t35 + t37 * p.Ic13 * t21 - t4 * t36 * p.Ic12;
-    let t39 = t37 * p.Ic13 * t28 + t11 * t36 * p.Ic12 * t5 + p.Ic11 * t17 * t0 * t35;
-    let t40 = t37 * t30 * p.Ic13 + p.Ic11 * t19 * t0 * t35 + t11 * t36 * p.Ic12 * t2;
-    let t41 = t4 * t14 * t2 * p.Iim113 - p.Iim133 * t5 * t14;
-    let t42 = t4 * t5 * t14 * p.Iim113 + p.Iim133 * t14 * t2;
-    let t43 = t27 + t18;
-    let t44 = t3 * (t11 * t3 * t5 - t9 * t4 * t0 * t5 * t2) + (t23 + t24) * t0;
-    let t45 = t9 * t4 * t11 * t7 * t3 * t5 - t43 * t9 * t4 * t5 * t2
-        - t9 * t12 * t0 * t5 * t2;
-    let t46 = t43 * t11 * t0 * t5 + t3 * t45 - t4 * t44;
-    let t47 = t43.powi(2) + t44 * t11 * t5;
-    let t48 = t45 * t0 + t44 * t11 * t2 - t43 * t11 * t3 * t5;
-    let t49 = t43 * t47 + t11 * t0 * t5 * t46 - t11 * t3 * t5 * t48;
-    let t50 = t11 * t48 * t2 + t11 * t47 * t5 - t4 * t46;
-    let t51 = t0 * t48 + t3 * t46;
-    let t52 = t11 * t49 * t0 * t5 * p.Ic13 + t51 * p.Ic11 * t3 - t4 * t50 * p.Ic12;
-    let t53 = t11 * t50 * p.Ic12 * t2 + t51 * p.Ic11 * t0 - t11 * t49 * t3 * t5 * p.Ic13;
-    let t54 = t11 * t50 * p.Ic12 * t5 + t43 * t49 * p.Ic13;
-    let t55 = t17.powi(2) * t8 + t6 + t8 * t19.powi(2);
-    let t56 = w[4] * t55 * t17
-        * (t55 * p.Ios23 * t3 * t19 + p.Ios13 * t55 * t19 * t0 - t55 * t17 * p.Ios33)
-        - w[4] * t55 * t19
-            * (p.Ios13 * t55 * t17 * t0 + t55 * p.Ios23 * t17 * t3
-                + t55 * t19 * p.Ios33);
-    let t57 = w[3] * p.Ims33 - (w[3] * t16 * t5 * t14 - w[3] * t15 * t14 * t2)
-        - (-(w[3] * t32 * t38) - w[3] * t34 * t39 - w[3] * t33 * t40)
-        - (t41 * w[3] * t5 * t14 - w[3] * t42 * t14 * t2)
-        - (-(w[3] * t46 * t52) - w[3] * t53 * t48 - w[3] * t54 * t47) - t56;
-    let t58 = 0.5 * t9 * t4 * t3 * t0 * t13 + 0.5 * t11 * t2;
-    let t59 = 0.5 * t9 * t4 * t3 * t0 * t5 * t2 - 0.5 * t11 * t5;
-    let t60 = t58 * t28 + t30 * t59 + 0.5 * t9 * t11 * t3 * t0 * t5 * t21;
-    let t61 = -(0.5 * t9 * t4 * t8 * t0 * t13);
-    let t62 = -(0.5 * t11 * t3 * t2);
-    let t63 = 0.5 * t9 * t4 * t6 * t3 * t19 * t13 - 0.5 * t11 * t17 * t0 * t5
-        - 0.5 * t11 * t19 * t0 * t2 - 0.5 * t9 * t4 * t6 * t17 * t3 * t5 * t2;
-    let t64 = (0.5 * t9 * t4 * t8 * t0 * t5 * t2 + t29
-        - 0.5 * t9 * t6 * t11 * t3 * t19 * t5 - 0.5 * t11 * t3 * t5) * t17 * t0;
-    let t65 = t19 * t0
-        * (t61 + t62 + 0.5 * t9 * t6 * t11 * t17 * t3 * t5 - t4 * t19 * t0) + t63 * t3
-        + t64;
-    let t66 = t60 * t3 + t21.powi(2) - t4 * t65;
-    let t67 = t65 * t11 * t2 + t60 * t19 * t0 + t30 * t21;
-    let t68 = t28 * t21 + t60 * t17 * t0 + t65 * t11 * t5;
-    let t69 = t66 * t3 + t67 * t19 * t0 + t17 * t68 * t0;
-    let t70 = t11 * t68 * t5 + t11 * t67 * t2 - t66 * t4;
-    let t71 = t66 * t21 + t30 * t67 + t68 * t28;
-    let t72 = t69 * p.Ic11 * t17 * t0 + t11 * p.Ic12 * t5 * t70 + t71 * p.Ic13 * t28;
-    let t73 = t11 * p.Ic12 * t70 * t2 + t71 * t30 * p.Ic13 + t69 * p.Ic11 * t19 * t0;
-    let t74 = t69 * p.Ic11 * t3 + t71 * p.Ic13 * t21 - t4 * p.Ic12 * t70;
-    let t75 = 0.5 * t9 * t6 * t12 * t3 * t13 + t43 * t58 - t11 * t59 * t3 * t5;
-    let t76 = (t61 + t62) * t0
-        + (0.5 * t9 * t4 * t6 * t3 * t13 + 0.5 * t11 * t0 * t2) * t3;
-    let t77 = t0 * t75 + t11 * t76 * t2;
-    let t78 = t3 * t75 - t4 * t76;
-    let t79 = t11 * t78 * t0 * t5 + t43 * t11 * t76 * t5 - t11 * t77 * t3 * t5;
-    let t80 = t76 * t12 * t13 + t11 * t77 * t2 - t4 * t78;
-    let t81 = t43 * t79 * p.Ic13 + t11 * t80 * p.Ic12 * t5;
-    let t82 = t77 * t0 + t78 * t3;
-    let t83 = t11 * t80 * p.Ic12 * t2 + p.Ic11 * t82 * t0 - t11 * t79 * t3 * t5 * p.Ic13;
-    let t84 = t11 * t79 * t0 * t5 * p.Ic13 + p.Ic11 * t3 * t82 - t4 * t80 * p.Ic12;
-    let t85 = t58 * t2 - t59 * t5;
-    let t86 = (0.5 * t4 * t2 - 0.5 * t9 * t11 * t3 * t0 * t13) * t11 * t5
-        + t11 * (-(0.5 * t4 * t5) - 0.5 * t9 * t11 * t3 * t0 * t5 * t2) * t2
-        - 0.5 * t9 * t10 * t3 * t0 * t5;
-    let t87 = t4 * t85 * t2 - 0.5 * t4 * t11 * t2 - t86 * t5;
-    let t88 = 0.5 * t10 + t11 * t85;
-    let t89 = t4 * t85 * t5 + t86 * t2 - 0.5 * t4 * t11 * t5;
-    let t90 = t4 * t87 * t2 + t11 * t88 + t4 * t89 * t5;
-    let t91 = t89 * t2 - t5 * t87;
-    let t92 = t90 * p.Iim113 + p.Iim133 * t91;
-    let t93 = t90 * p.Iim111 + t91 * p.Iim113;
-    let t94 = t11 * t87 * t2 + t11 * t89 * t5 - t4 * t88;
-    let t95 = t4 * t93 * t2 + t94 * p.Iim122 * t11 * t2 - t5 * t92;
-    let t96 = t92 * t2 + t4 * t93 * t5 + t94 * p.Iim122 * t11 * t5;
-    let t97 = p.Iim233 * t91 + t90 * p.Iim213;
-    let t98 = t91 * p.Iim213 + t90 * p.Iim211;
-    let t99 = t97 * t2 + t4 * t98 * t5 + t94 * p.Iim222 * t11 * t5;
-    let t100 = t94 * p.Iim222 * t11 * t2 + t4 * t98 * t2 - t97 * t5;
-    let t101 = p.Ios12 * t3 - p.Ios22 * t0;
-    let t102 = p.Ios11 * t3 - p.Ios12 * t0;
-    let t103 = p.Ios13 * t3 - p.Ios23 * t0;
-    let t104 = w[4] * (t19 * t0 * t102 + t3 * t101 * t19 - t17 * t103) * t55 * t17
-        - w[4] * t55 * (t17 * t3 * t101 + t17 * t0 * t102 + t19 * t103) * t19;
-    let t105 = -(-(w[3] * t34 * t72) - w[3] * t73 * t33 - w[3] * t32 * t74)
-        - (-(w[3] * t81 * t47) - w[3] * t48 * t83 - w[3] * t84 * t46)
-        - (w[3] * t95 * t5 * t14 - w[3] * t96 * t14 * t2)
-        - (w[3] * t5 * t100 * t14 - w[3] * t99 * t14 * t2) - t104;
-    let t106 = w[4] * (p.Ios13 * t55 * t3 - t55 * p.Ios23 * t0)
-        - (-(w[3] * t89 * t42) - t41 * w[3] * t87 - w[3] * t11 * t88 * t14 * p.Iim113)
-        - (-(w[3] * t16 * t87) - w[3] * t15 * t89 - w[3] * t11 * t88 * p.Iim213 * t14)
-        - (-(w[3] * t66 * t38) - w[3] * t68 * t39 - w[3] * t67 * t40)
-        - (-(w[3] * t53 * t77) - w[3] * t11 * t76 * t54 * t5 - w[3] * t78 * t52);
-    let Lim = 2.0 * p.Ry * t2;
-    let t107 = Lim - p.IP;
-    let t108 = -(w[3] * (p.Ry * t13 - 0.5 * t107 * t2).powi(2) * p.Mim2)
-        - w[3] * t99 * t89 - w[3] * t88 * (t11 * t98 - t94 * t4 * p.Iim222)
-        - w[3] * (-(0.5 * t107 * t5) - p.Ry * t5 * t2).powi(2) * p.Mim2
-        - w[3] * t100 * t87;
-    let t109 = -(w[3] * (t11 * t93 - t94 * t4 * p.Iim122) * t88) - w[3] * t95 * t87
-        - 0.25 * w[3] * p.Mim1 * p.rim1z.powi(2) - w[3] * t96 * t89;
-    let alpha_y = p.eps + theta + p.gamma5;
-    let t110 = p.L4 - alpha_y.sin() * p.L3;
-    let t111 = 1.0 / p.Lac.powi(2);
-    let t112 = 1.0 - t110.powi(2) * t111;
-    let t113 = 1.0 / t112.sqrt();
-    let t114 = alpha_y.cos();
-    let t115 = 1.0 / p.Lac;
-    let gamma8 = -(t115 * t110).asin();
-    let t116 = gamma8 - p.eps;
-    let t117 = t116.cos();
-    let t118 = p.gamma5.cos();
-    let t119 = -(t19 * t118 * p.L3);
-    let t120 = p.gamma5.sin();
-    let t121 = t17 * t120 * p.L3;
-    let t122 = -(t120 * t19 * p.L3);
-    let t123 = -(t17 * t118 * p.L3);
-    let t124 = t116.sin();
-    let t125 = -(p.MRAM * w[6] * (t113 * t114 * p.L3 * t117 + t119 + t121).powi(2))
-        - p.MRAM * (t122 + t123 + t113 * t114 * t124 * p.L3).powi(2) * w[6];
-    let t126 = -(-(w[3] * t72 * t68) - w[3] * t66 * t74 - w[3] * t73 * t67
-        - w[3] * p.Mc2 * p.Ry.powi(2));
-    let t127 = p.Lac - p.DG;
-    let t128 = -((t122 + t113 * t115 * t127 * t114 * t124 * p.L3 + t123).powi(2) * w[6]
-        * p.MAC)
-        - w[6] * p.MAC * (t113 * t115 * t127 * t114 * p.L3 * t117 + t119 + t121).powi(2)
-        - t114.powi(2) * w[6] * p.IAC11 * p.L3.powi(2) * t111 / t112;
-    let t129 = t126 - t108 - (-(p.Ivp11 * w[6]) - p.Mvp * w[6] * p.rvpz.powi(2)) - t109
-        - t125 - (-(w[3] * t84 * t78) - w[3] * t11 * t76 * t81 * t5 - w[3] * t77 * t83)
-        - (-((t3 * t102 - t101 * t0) * w[4]) - p.Mos * w[4] * p.rOSz.powi(2)) - t128;
-    [t57, t105, t106, t129]
+    let cos_theta = theta.cos();
+    let alpha_y = theta + p.eps + p.gamma5;
+    let sin_phi = phi.sin();
+    let sin_theta = theta.sin();
+    let cos_phi = phi.cos();
+    let inv_Lac = 1.0 / p.Lac;
+    let cos_gamma5 = p.gamma5.cos();
+    let sin_gamma5 = p.gamma5.sin();
+    let inv_Lac_sq = 1.0 / p.Lac.powi(2);
+    let half_theta = 0.5 * theta;
+    let sin_half_theta = half_theta.sin();
+    let cos_phi_sq = cos_phi.powi(2);
+    let t_75ba8 = p.Lac - p.DG;
+    let sin_phi_sq = sin_phi.powi(2);
+    let t_8c8ed = -(cos_theta * p.L3 * cos_gamma5);
+    let cos_half_theta = half_theta.cos();
+    let t_a6e0f = -(sin_theta * p.L3 * cos_gamma5);
+    let cos_alpha_y = alpha_y.cos();
+    let t_db46b = -(cos_theta * p.L3 * sin_gamma5);
+    let t_e1760 = sin_theta * p.L3 * sin_gamma5;
+    let t_519c9 = p.Ios13 * cos_phi - p.Ios23 * sin_phi;
+    let cos_half_theta_sq = cos_half_theta.powi(2);
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_8b334 = cos_phi * p.Ios11 - sin_phi * p.Ios12;
+    let t_a7667 = cos_phi * p.Ios12 - p.Ios22 * sin_phi;
+    let Lim = 2.0 * p.Ry * cos_half_theta;
+    let t_65773 = Lim - p.IP;
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let t_f360f = p.L4 - alpha_y.sin() * p.L3;
+    let sin_delta = delta.sin();
+    let cos_delta = delta.cos();
+    let t_20613 = -(0.5 * cos_delta * cos_half_theta * cos_phi);
+    let t_39f0d = sin_delta * sin_phi;
+    let sin_delta_sq = sin_delta.powi(2);
+    let t_8b1c8 = 1.0 / (cos_half_theta_sq * sin_phi_sq + cos_phi_sq);
+    let cos_delta_sq = cos_delta.powi(2);
+    let t_a0d3b = cos_delta * cos_half_theta * cos_phi;
+    let t_b073c = cos_delta * sin_half_theta * sin_phi;
+    let t_e351a = -(sin_delta * sin_phi * sin_theta);
+    let t_028c7 = t_e351a - cos_delta * sin_half_theta * cos_phi;
+    let t_07798 = sin_delta * sin_half_theta * t_8b1c8 * cos_half_theta * cos_phi;
+    let t_5b3c8 = t_39f0d + t_a0d3b;
+    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
+    let t_84a84 = t_a0d3b + sin_delta * cos_theta * sin_phi;
+    let t_ae68c = -(0.5 * sin_delta * cos_phi_sq * sin_half_theta_sq * t_8b1c8 * sin_phi);
+    let gamma8 = -(inv_Lac * t_f360f).asin();
+    let t_e929e = t_39f0d + cos_delta * cos_theta * cos_half_theta * cos_phi + cos_delta * sin_half_theta * sin_theta * cos_phi;
+    let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi - cos_delta * cos_half_theta * sin_phi * sin_theta;
+    let t_0288b = sin_half_theta_sq * t_8b1c8 * cos_half_theta * cos_delta_sq
+        + t_8b1c8 * cos_delta_sq * cos_half_theta.powi(3)
+        + sin_delta_sq * t_8b1c8 * cos_half_theta;
+    let t_146ff = sin_delta * cos_half_theta_sq * t_8b1c8 * sin_phi * sin_theta
+        + cos_delta * sin_half_theta * cos_theta * cos_phi
+        - cos_delta * cos_half_theta * sin_theta * cos_phi
+        - sin_delta * sin_half_theta * cos_theta * t_8b1c8 * cos_half_theta * sin_phi;
+    let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
+    let t_9ec79 = gamma8 - p.eps;
+    let t_a3a99 = 0.5 * sin_delta * cos_theta * sin_half_theta_sq * sin_phi_sq * t_8b1c8 * cos_phi
+        - 0.5 * cos_delta * sin_half_theta * sin_phi * sin_theta
+        - 0.5 * cos_delta * cos_theta * cos_half_theta * sin_phi
+        - 0.5 * sin_delta * sin_half_theta * sin_phi_sq * t_8b1c8 * cos_half_theta * sin_theta * cos_phi;
+    let t_d67c5 = 0.5 * cos_delta * cos_half_theta + 0.5 * sin_delta * sin_half_theta_sq * t_8b1c8 * sin_phi * cos_phi;
+    let t_e44d9 = 0.5 * sin_delta * sin_half_theta * t_8b1c8 * cos_half_theta * sin_phi * cos_phi - 0.5 * cos_delta * sin_half_theta;
+    let t_48be5 = sin_delta * cos_delta * sin_half_theta * cos_half_theta_sq * t_8b1c8 * cos_phi
+        - sin_delta * t_5b3c8 * sin_half_theta * t_8b1c8 * cos_half_theta
+        - sin_half_theta * t_8b1c8 * cos_half_theta * sin_phi * cos_delta_sq;
+    let t_71f66 = (sin_delta * cos_theta * cos_phi
+            + cos_delta * cos_theta * t_8b1c8 * cos_half_theta * sin_phi
+            - cos_delta * cos_half_theta * sin_phi
+            - sin_delta * cos_half_theta_sq * t_8b1c8 * cos_phi)
+        * sin_phi
+        * sin_theta;
+    let t_be064 = -(sin_delta * sin_half_theta * t_84a84 * t_8b1c8 * cos_half_theta)
+        - cos_delta * t_8b1c8 * cos_half_theta * t_f4047
+        - t_028c7 * sin_delta * cos_half_theta_sq * t_8b1c8;
+    let sin_t_9ec79 = t_9ec79.sin();
+    let t_d26d2 = sin_phi
+        * sin_theta
+        * (0.5 * sin_delta * sin_half_theta * cos_phi_sq * t_8b1c8 * cos_half_theta * sin_phi
+            + t_e351a
+            - 0.5 * cos_delta * sin_half_theta * cos_theta * sin_phi_sq * t_8b1c8 * cos_phi
+            - 0.5 * cos_delta * sin_half_theta * cos_phi);
+    let cos_t_9ec79 = t_9ec79.cos();
+    let t_113ea = t_0288b * sin_half_theta * p.Iim233 - t_0288b * sin_delta * p.Iim213 * cos_half_theta;
+    let t_22de2 = t_0288b * sin_half_theta * p.Iim133 - t_0288b * sin_delta * cos_half_theta * p.Iim113;
+    let t_32f97 = -(t_0288b * cos_half_theta * p.Iim233) - t_0288b * sin_delta * sin_half_theta * p.Iim213;
+    let t_3ebde = t_146ff * cos_phi
+        + t_71f66
+        + cos_theta * sin_phi * (t_07798 + t_b073c - cos_delta * t_8b1c8 * cos_half_theta * sin_phi * sin_theta - sin_delta * sin_theta * cos_phi);
+    let t_775ba = t_84a84 * t_d67c5
+        + t_028c7 * t_e44d9
+        + 0.5 * cos_delta * sin_half_theta * t_8b1c8 * sin_phi * cos_phi * t_f4047;
+    let t_81746 = 0.5 * sin_half_theta_sq * sin_phi_sq * t_8b1c8 * cos_delta_sq * cos_phi
+        + t_5b3c8 * t_d67c5
+        - cos_delta * sin_half_theta * cos_phi * t_e44d9;
+    let t_acc31 = cos_half_theta * t_d67c5 - sin_half_theta * t_e44d9;
+    let t_b59d3 = t_a3a99 * cos_phi
+        + cos_theta
+            * sin_phi
+            * (t_20613
+                + 0.5 * cos_delta * sin_half_theta * sin_phi_sq * t_8b1c8 * sin_theta * cos_phi
+                + t_ae68c
+                - sin_delta * cos_theta * sin_phi)
+        + t_d26d2;
+    let t_ba18d = (0.5 * sin_delta * sin_half_theta_sq * sin_phi_sq * t_8b1c8 * cos_phi + 0.5 * cos_delta * cos_half_theta * sin_phi) * cos_phi
+        + sin_phi * (t_20613 + t_ae68c);
+    let t_bf01a = (t_07798 + t_b073c) * sin_phi
+        + (cos_delta * sin_half_theta * cos_phi - sin_delta * sin_half_theta * t_8b1c8 * cos_half_theta * sin_phi) * cos_phi;
+    let t_d9f63 = cos_delta
+            * cos_half_theta
+            * (-(0.5 * sin_delta * sin_half_theta)
+                - 0.5 * cos_delta * sin_half_theta * t_8b1c8 * cos_half_theta * sin_phi * cos_phi)
+        + cos_delta * (0.5 * sin_delta * cos_half_theta - 0.5 * cos_delta * sin_half_theta_sq * t_8b1c8 * sin_phi * cos_phi) * sin_half_theta
+        - 0.5 * sin_delta_sq * sin_half_theta * t_8b1c8 * sin_phi * cos_phi;
+    let t_eb202 = -(t_0288b * p.Iim133 * cos_half_theta) - t_0288b * sin_delta * sin_half_theta * p.Iim113;
+    let t_00270 = cos_delta * t_5b3c8 * sin_half_theta * sin_phi + t_48be5 * cos_phi - sin_delta * t_bf01a;
+    let t_13e07 = cos_delta * t_3ebde * sin_half_theta + sin_phi * sin_theta * t_be064 + t_84a84 * t_e929e;
+    let t_37be3 = cos_theta * t_775ba * sin_phi + t_028c7 * t_f4047 + cos_delta * cos_half_theta * t_b59d3;
+    let t_63781 = sin_delta * sin_half_theta * t_acc31 + cos_half_theta * t_d9f63 - 0.5 * sin_delta * cos_delta * sin_half_theta;
+    let t_6497c = t_48be5 * sin_phi + cos_delta * cos_half_theta * t_bf01a - cos_delta * t_5b3c8 * sin_half_theta * cos_phi;
+    let t_68630 = t_81746 * cos_phi - sin_delta * t_ba18d;
+    let t_84dae = t_028c7 * t_e929e + cos_theta * sin_phi * t_be064 + cos_delta * t_3ebde * cos_half_theta;
+    let t_99998 = t_81746 * sin_phi + cos_delta * cos_half_theta * t_ba18d;
+    let t_c5a94 = cos_delta * t_acc31 + 0.5 * sin_delta_sq;
+    let t_cda17 = sin_delta * cos_half_theta * t_acc31 - 0.5 * sin_delta * cos_delta * cos_half_theta - sin_half_theta * t_d9f63;
+    let t_dfb17 = t_775ba * cos_phi + t_f4047.powi(2) - sin_delta * t_b59d3;
+    let t_e6104 = t_5b3c8.powi(2) + cos_delta * sin_half_theta * t_bf01a;
+    let t_e906e = cos_phi * t_be064 + t_e929e * t_f4047 - sin_delta * t_3ebde;
+    let t_fa80d = t_84a84 * t_f4047 + cos_delta * sin_half_theta * t_b59d3 + t_775ba * sin_phi * sin_theta;
+    let t_00006 = t_68630 * cos_phi + sin_phi * t_99998;
+    let t_000be = cos_delta * cos_half_theta * t_99998 + sin_half_theta_sq * cos_delta_sq * t_ba18d - sin_delta * t_68630;
+    let t_00f5b = t_63781 * cos_half_theta - sin_half_theta * t_cda17;
+    let t_58278 = t_84a84 * t_fa80d + t_028c7 * t_37be3 + t_dfb17 * t_f4047;
+    let t_6aba8 = t_5b3c8 * t_e6104 + t_00270 * cos_delta * sin_half_theta * sin_phi - cos_delta * t_6497c * sin_half_theta * cos_phi;
+    let t_77282 = cos_delta * sin_half_theta * t_fa80d + cos_delta * t_37be3 * cos_half_theta - sin_delta * t_dfb17;
+    let t_925fd = cos_phi * t_dfb17 + sin_phi * sin_theta * t_fa80d + t_37be3 * cos_theta * sin_phi;
+    let t_92a42 = cos_delta * t_84dae * cos_half_theta + t_13e07 * cos_delta * sin_half_theta - sin_delta * t_e906e;
+    let t_d9a11 = t_6497c * sin_phi + t_00270 * cos_phi;
+    let t_df1da = sin_delta * t_63781 * sin_half_theta + cos_delta * t_c5a94 + sin_delta * cos_half_theta * t_cda17;
+    let t_dfcfb = cos_delta * cos_half_theta * t_cda17 + cos_delta * t_63781 * sin_half_theta - sin_delta * t_c5a94;
+    let t_edca1 = cos_delta * sin_half_theta * t_e6104 + cos_delta * t_6497c * cos_half_theta - t_00270 * sin_delta;
+    let t_f425d = t_13e07 * t_84a84 + t_028c7 * t_84dae + t_e906e * t_f4047;
+    let t_fd33e = cos_delta * t_5b3c8 * sin_half_theta * t_ba18d
+        + cos_delta * t_68630 * sin_half_theta * sin_phi
+        - cos_delta * sin_half_theta * t_99998 * cos_phi;
+    let t_fdfc1 = t_13e07 * sin_phi * sin_theta + cos_theta * t_84dae * sin_phi + cos_phi * t_e906e;
+    let t_0744f = -(cos_delta * p.Ic12 * sin_half_theta * t_77282)
+        - p.Ic13 * t_58278 * t_84a84
+        - p.Ic11 * sin_phi * sin_theta * t_925fd;
+    let t_0d78e = -(p.Ic13 * t_5b3c8 * t_fd33e) - t_000be * cos_delta * p.Ic12 * sin_half_theta;
+    let t_3a3ed = p.Iim111 * t_df1da + t_00f5b * p.Iim113;
+    let t_480fa = -(cos_delta * p.Ic12 * sin_half_theta * t_edca1) - p.Ic13 * t_5b3c8 * t_6aba8;
+    let t_6a2a0 = t_000be * sin_delta * p.Ic12
+        - t_00006 * p.Ic11 * cos_phi
+        - p.Ic13 * cos_delta * sin_half_theta * sin_phi * t_fd33e;
+    let t_6be00 = t_00f5b * p.Iim213 + p.Iim211 * t_df1da;
+    let t_968f5 = p.Ic13 * cos_delta * sin_half_theta * cos_phi * t_fd33e
+        - t_00006 * p.Ic11 * sin_phi
+        - t_000be * cos_delta * p.Ic12 * cos_half_theta;
+    let t_976a0 = -(t_028c7 * p.Ic13 * t_58278)
+        - cos_delta * p.Ic12 * t_77282 * cos_half_theta
+        - p.Ic11 * cos_theta * sin_phi * t_925fd;
+    let t_99cb2 = sin_delta * p.Ic12 * t_edca1
+        - p.Ic11 * cos_phi * t_d9a11
+        - p.Ic13 * cos_delta * t_6aba8 * sin_half_theta * sin_phi;
+    let t_add9e = -(p.Ic11 * sin_phi * sin_theta * t_fdfc1)
+        - cos_delta * p.Ic12 * sin_half_theta * t_92a42
+        - p.Ic13 * t_84a84 * t_f425d;
+    let t_bf964 = sin_delta * p.Ic12 * t_77282 - p.Ic11 * t_925fd * cos_phi - p.Ic13 * t_58278 * t_f4047;
+    let t_c4fbe = t_00f5b * p.Iim233 + p.Iim213 * t_df1da;
+    let t_cd0e2 = p.Ic13 * cos_delta * t_6aba8 * sin_half_theta * cos_phi
+        - cos_delta * p.Ic12 * cos_half_theta * t_edca1
+        - p.Ic11 * sin_phi * t_d9a11;
+    let t_d1ff3 = -(t_028c7 * p.Ic13 * t_f425d)
+        - p.Ic11 * cos_theta * sin_phi * t_fdfc1
+        - cos_delta * p.Ic12 * cos_half_theta * t_92a42;
+    let t_df44d = sin_delta * p.Ic12 * t_92a42 - p.Ic11 * cos_phi * t_fdfc1 - p.Ic13 * t_f4047 * t_f425d;
+    let t_f8a74 = t_00f5b * p.Iim133 + p.Iim113 * t_df1da;
+    let t_0e34f = t_0288b * cos_delta * p.Iim213 * t_c5a94 * w[3]
+        + t_0288b * cos_delta * p.Iim113 * t_c5a94 * w[3]
+        - t_68630 * t_99cb2 * w[3]
+        - w[4] * (p.Ios23 * sin_phi - p.Ios13 * cos_phi)
+        - t_37be3 * w[3] * t_d1ff3
+        - w[3] * t_df44d * t_dfb17
+        - t_32f97 * t_63781 * w[3]
+        - t_113ea * t_cda17 * w[3]
+        - cos_delta * t_480fa * sin_half_theta * t_ba18d * w[3]
+        - t_99998 * t_cd0e2 * w[3]
+        - t_add9e * w[3] * t_fa80d
+        - t_22de2 * t_cda17 * w[3]
+        - t_63781 * w[3] * t_eb202;
+    let t_1d922 = sin_half_theta * t_f8a74 - cos_delta * p.Iim122 * cos_half_theta * t_dfcfb - sin_delta * t_3a3ed * cos_half_theta;
+    let t_3f415 = w[4] * (sin_theta * p.Ios33 - cos_theta * sin_phi * p.Ios13 - p.Ios23 * cos_theta * cos_phi) * sin_theta
+        + t_0288b * t_22de2 * sin_half_theta * w[3]
+        + w[3] * p.Ims33
+        + t_0288b * t_113ea * sin_half_theta * w[3]
+        - t_13e07 * t_add9e * w[3]
+        - t_0288b * cos_half_theta * w[3] * t_eb202
+        - t_0288b * t_32f97 * cos_half_theta * w[3]
+        - t_00270 * t_99cb2 * w[3]
+        - t_6497c * t_cd0e2 * w[3]
+        - t_480fa * w[3] * t_e6104
+        - w[4]
+            * cos_theta
+            * (-(p.Ios23 * sin_theta * cos_phi)
+                - cos_theta * p.Ios33
+                - sin_phi * p.Ios13 * sin_theta)
+        - t_84dae * w[3] * t_d1ff3
+        - w[3] * t_df44d * t_e906e;
+    let t_d126e = -(sin_delta * t_3a3ed * sin_half_theta)
+        - cos_delta * p.Iim122 * sin_half_theta * t_dfcfb
+        - cos_half_theta * t_f8a74;
+    let t_e0baa = -(cos_half_theta * t_c4fbe)
+        - cos_delta * sin_half_theta * p.Iim222 * t_dfcfb
+        - sin_delta * t_6be00 * sin_half_theta;
+    let t_ee399 = sin_half_theta * t_c4fbe - sin_delta * t_6be00 * cos_half_theta - cos_delta * cos_half_theta * p.Iim222 * t_dfcfb;
+    let t_409a3 = w[4] * (t_519c9 * sin_theta - cos_theta * t_a7667 * cos_phi - cos_theta * t_8b334 * sin_phi) * sin_theta
+        + t_0288b * sin_half_theta * w[3] * t_ee399
+        + t_0288b * t_1d922 * sin_half_theta * w[3]
+        - t_0288b * cos_half_theta * w[3] * t_d126e
+        - t_0744f * t_13e07 * w[3]
+        - t_00270 * t_6a2a0 * w[3]
+        - t_bf964 * w[3] * t_e906e
+        - w[4]
+            * cos_theta
+            * (-(sin_theta * t_a7667 * cos_phi)
+                - t_8b334 * sin_phi * sin_theta
+                - t_519c9 * cos_theta)
+        - t_84dae * t_976a0 * w[3]
+        - t_6497c * t_968f5 * w[3]
+        - t_0288b * cos_half_theta * w[3] * t_e0baa
+        - t_0d78e * w[3] * t_e6104;
+    let t_709c9 = w[6] * p.MAC * (t_8c8ed + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79 + t_e1760).powi(2)
+        + p.MRAM * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 + t_a6e0f + t_db46b).powi(2) * w[6]
+        + w[4] * p.Mos * p.rOSz.powi(2)
+        + p.Mvp * w[6] * p.rvpz.powi(2)
+        + p.Ivp11 * w[6]
+        + (t_a6e0f + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3 + t_db46b).powi(2) * w[6] * p.MAC
+        + p.Mc2 * p.Ry.powi(2) * w[3]
+        + p.MRAM * w[6] * (inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 + t_8c8ed + t_e1760).powi(2)
+        + 0.25 * p.Mim1 * p.rim1z.powi(2) * w[3]
+        + p.IAC11 * p.L3.powi(2) * cos_alpha_y.powi(2) * w[6] * inv_Lac_sq / t_7bcf5
+        + (-(0.5 * t_65773 * sin_half_theta) - p.Ry * sin_half_theta * cos_half_theta).powi(2) * p.Mim2 * w[3]
+        + (p.Ry * sin_half_theta_sq - 0.5 * t_65773 * cos_half_theta).powi(2) * p.Mim2 * w[3]
+        - t_63781 * w[3] * t_d126e
+        - w[4] * (sin_phi * t_a7667 - t_8b334 * cos_phi)
+        - t_68630 * t_6a2a0 * w[3]
+        - t_c5a94 * w[3] * (sin_delta * p.Iim222 * t_dfcfb - cos_delta * t_6be00)
+        - t_bf964 * w[3] * t_dfb17
+        - t_63781 * w[3] * t_e0baa
+        - t_cda17 * w[3] * t_ee399
+        - t_0d78e * cos_delta * sin_half_theta * t_ba18d * w[3]
+        - (sin_delta * p.Iim122 * t_dfcfb - cos_delta * t_3a3ed) * t_c5a94 * w[3]
+        - t_1d922 * t_cda17 * w[3]
+        - t_0744f * w[3] * t_fa80d
+        - t_968f5 * t_99998 * w[3]
+        - t_37be3 * t_976a0 * w[3];
+    [t_3f415, t_409a3, t_0e34f, t_709c9]
 }
 /// Dynamics `drive factors`.
 ///
 /// The partial velocity of `input_torque`, `ram_force` along its component, per coordinate, row by row: its generalized force is its reaction times these.
 ///
-/// Source: `model-dsl/models/pump.bax:497`. Operations: 53.
+/// From `dynamics drive factors`. Operations: 53.
 #[must_use]
 pub fn drive_factors(p: &crate::Params, q: &crate::Coords) -> [[f64; 2]; 2] {
     let theta = q.theta[0];
-    let t0 = p.gamma5.sin();
-    let t1 = theta.cos();
-    let t2 = theta.sin();
-    let t3 = p.gamma5.cos();
-    let alpha_y = p.eps + theta + p.gamma5;
-    let t4 = p.L4 - alpha_y.sin() * p.L3;
-    let t5 = 1.0 / (1.0 - t4.powi(2) / p.Lac.powi(2)).sqrt();
-    let t6 = alpha_y.cos();
-    let gamma8 = -(t4 / p.Lac).asin();
-    let t7 = gamma8 - p.eps;
-    let t8 = -(p.eps.cos()
-        * (t5 * t6 * t7.sin() * p.L3 - t0 * t1 * p.L3 - t2 * t3 * p.L3))
-        - (t5 * t6 * p.L3 * t7.cos() + t2 * t0 * p.L3 - t1 * t3 * p.L3) * p.eps.sin();
-    [[1.0, 0.0], [0.0, t8]]
+    let cos_theta = theta.cos();
+    let alpha_y = theta + p.eps + p.gamma5;
+    let sin_theta = theta.sin();
+    let cos_gamma5 = p.gamma5.cos();
+    let sin_gamma5 = p.gamma5.sin();
+    let cos_alpha_y = alpha_y.cos();
+    let t_f360f = p.L4 - alpha_y.sin() * p.L3;
+    let gamma8 = -(t_f360f / p.Lac).asin();
+    let t_48cda = 1.0 / (1.0 - t_f360f.powi(2) / p.Lac.powi(2)).sqrt();
+    let t_9ec79 = gamma8 - p.eps;
+    let t_99e60 = -((t_48cda * cos_alpha_y * t_9ec79.sin() * p.L3
+                - sin_theta * p.L3 * cos_gamma5
+                - cos_theta * p.L3 * sin_gamma5)
+            * p.eps.cos())
+        - p.eps.sin()
+            * (t_48cda * cos_alpha_y * p.L3 * t_9ec79.cos()
+                + sin_theta * p.L3 * sin_gamma5
+                - cos_theta * p.L3 * cos_gamma5);
+    [[1.0, 0.0], [0.0, t_99e60]]
 }

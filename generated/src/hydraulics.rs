@@ -6,7 +6,7 @@
 ///
 /// The rates of a member's states, and its terms of the family sums.
 ///
-/// Source: `model-dsl/models/pump.bax:381`. Operations: 287.
+/// From `family i / hydraulics rates over i`. Operations: 292.
 #[must_use]
 pub fn family_i_rates(
     p: &crate::Params,
@@ -24,92 +24,108 @@ pub fn family_i_rates(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
-    let t0 = 0.5 * theta;
-    let t1 = t0.sin();
-    let t2 = t1.powi(2);
-    let t3 = -p.r.powi(2);
-    let t4 = theta.sin();
-    let t5 = t4.powi(2);
+    let A_port = uf[0] + uf[1];
+    let minus_PlossL = -p.PlossL;
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
+    let t_d4677 = -xf[0];
+    let p_lam_sq = p.p_lam.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t6 = rK_3.powi(2);
-    let t7 = -(t5 * t6);
-    let t8 = theta.cos();
-    let t9 = p.r - p.R * t8;
-    let t10 = p.LCR.powi(2);
-    let t11 = p.R.powi(2);
-    let t12 = 2.0 * (1.0 - 2.0 * t2) * p.R * p.r + t3 + t7 + 2.0 * t4 * rK_3 * t9 + t10
-        + t11 * (-1.0 + t5);
-    let t13 = t12.sqrt();
-    let t14 = p.R * t4;
-    let t15 = -(t8 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t13 + t14 + p.Lp1 + t15);
-    let t16 = -p.Ry;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t17 = phi_i.cos();
-    let t18 = t17.powi(2);
-    let t19 = t3 + t11 * (-1.0 + t5 * t18) + t7
-        + 2.0 * (1.0 - 2.0 * t2 * t18) * p.R * p.r + 2.0 * t17 * t4 * rK_3 * t9 + t10;
-    let z = t16 + t13 + t14 + t15 - (t16 + t17 * p.R * t4 + t19.sqrt() + t15);
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let A_port = uf[1] + uf[0];
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t20 = -p.PlossL;
-    let PS = P_L + t20;
+    let half_theta = 0.5 * theta;
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3_sq = rK_3.powi(2);
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_365b2 = -(rK_3_sq * sin_theta_sq);
+    let t_45daf = (2.0 / p.rho).sqrt();
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_9e3f0 = (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let P_L = p.PminL * t_9e3f0;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PD = p.PlossH + P_H;
-    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t21 = 0.01
-        * (p.eta_a1 * phi_d / p.n_rated + p.eta_a0
-            + phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2))
+    let cos_phi_i = phi_i.cos();
+    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * t_3ae81 * cos_theta * t_a8240
+        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
+        + t_e69ad
+        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let PS = minus_PlossL + P_L;
+    let sin_phi_i = phi_i.sin();
+    let PD = P_H + p.PlossH;
+    let t_ae446 = minus_PlossL + P_L + t_d4677;
+    let t_e0493 = P_H + p.PlossH + t_d4677;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_e6b40 = t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + t_c40a0
+        + (-1.0 + sin_theta_sq) * R_sq;
+    let inv_sqrt_t_e6b40 = 1.0 / t_e6b40.sqrt();
+    let sqrt_t_e6b40 = t_e6b40.sqrt();
+    let P_port = if A_port > 0.0 { (PD * uf[1] + PS * uf[0]) / A_port } else { xf[0] };
+    let t_1268f = if p.p_lam > 0.0 {
+        t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
+    } else {
+        crate::sign(t_ae446) * t_ae446.abs().sqrt()
+    };
+    let t_34bdb = if p.p_lam > 0.0 {
+        t_e0493 / (p_lam_sq + t_e0493.powi(2)).powf(0.25)
+    } else {
+        t_e0493.abs().sqrt() * crate::sign(t_e0493)
+    };
+    let t_4449f = -(theta_d * sin_theta * rK_3)
+        - 0.5 * t_18fd7 * inv_sqrt_t_e6b40
+        - theta_d * p.R * cos_theta;
+    let LC1 = p.LYtoVP + cos_theta * rK_3 - p.LC2 - p.Lp1 - sqrt_t_e6b40 - p.R * sin_theta;
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        + t_e69ad
+        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+    let Q_S = t_1268f * t_45daf * uf[0] * p.Cd;
+    let Q_D = t_34bdb * t_45daf * uf[1] * p.Cd;
+    let Q_port = Q_S + Q_D;
+    let P_throttling = t_34bdb * t_45daf * uf[1] * p.Cd * t_e0493 + t_1268f * t_45daf * uf[0] * p.Cd * t_ae446;
+    let t_625e9 = 0.5 * t_18fd7 * inv_sqrt_t_e6b40
+        + theta_d * p.R * cos_theta
+        + sin_phi_i * phi_d * p.R * sin_theta
+        - 0.5 * t_81a0f / t_b2ff6.sqrt()
+        - theta_d * cos_phi_i * p.R * cos_theta;
+    let z = sqrt_t_e6b40 + p.R * sin_theta - t_b2ff6.sqrt() - cos_phi_i * p.R * sin_theta;
+    let abs_Q_port = Q_port.abs();
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let t_e2422 = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
+            + 0.01 * p.eta_a0
+            + 0.01 * p.eta_a1 * phi_d / p.n_rated)
         * (-(p.eta_b0 * (xf[0] - P_port).abs())).exp();
-    let eta_v = 1.0_f64.min(t21);
-    let t22 = 1.0 - eta_v;
-    let t23 = -xf[0];
-    let t24 = p.PlossH + t23 + P_H;
-    let t25 = p.p_lam.powi(2);
-    let t26 = if p.p_lam > 0.0 {
-        t24 / (t25 + t24.powi(2)).powf(0.25)
-    } else {
-        t24.abs().sqrt() * crate::sign(t24)
-    };
-    let t27 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd * t26 * uf[1] * t27;
-    let t28 = P_L + t23 + t20;
-    let t29 = if p.p_lam > 0.0 {
-        t28 / (t28.powi(2) + t25).powf(0.25)
-    } else {
-        t28.abs().sqrt() * crate::sign(t28)
-    };
-    let Q_S = p.Cd * t29 * t27 * uf[0];
-    let Q_port = Q_D + Q_S;
-    let t30 = Q_port.abs();
-    let t31 = -(t22 * t30);
-    let t32 = p.R * t8 * theta_d;
-    let t33 = -(2.0 * t4 * t8 * theta_d * t6);
-    let t34 = t0.cos();
-    let t35 = t33 + 2.0 * t8 * theta_d * rK_3 * t9 + 2.0 * t11 * t4 * t8 * theta_d
-        + 2.0 * t5 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t1 * t34;
-    let t36 = 0.5 * t35 / t12.sqrt();
-    let t37 = t4 * theta_d * rK_3;
-    let t38 = phi_i.sin();
-    let t39 = t11 * (2.0 * t4 * t8 * theta_d * t18 - 2.0 * t5 * t17 * phi_d * t38) + t33
-        + 2.0 * t5 * t17 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t17 * phi_d * t2 * t38 - 2.0 * theta_d * t1 * t18 * t34) * p.R
-            * p.r + 2.0 * t17 * t8 * theta_d * rK_3 * t9
-        - 2.0 * phi_d * t4 * rK_3 * t9 * t38;
-    let t40 = t32 + t36 + t37
-        - (t17 * p.R * t8 * theta_d + t37 + 0.5 * t39 / t19.sqrt()
-            - p.R * phi_d * t4 * t38);
-    let t41 = p.Ac * t40 - p.Ac * (t32 + t36 + t37);
-    let t42 = t31 + Q_D + Q_S - t41;
-    let Q = t31 + Q_D + Q_S;
-    let Q_leak = t22 * t30;
-    let P_piston = -(t41 * xf[0]);
-    let P_compression = xf[0] * t42;
-    let P_throttling = p.Cd * t29 * t27 * t28 * uf[0] + p.Cd * t24 * t26 * uf[1] * t27;
-    let P_leakage = (xf[0] - PS) * t22 * t30;
+    let eta_v = 1.0_f64.min(t_e2422);
+    let P_piston = -(xf[0] * (p.Ac * t_4449f + p.Ac * t_625e9));
+    let t_aedbf = 1.0 - eta_v;
+    let P_leakage = (xf[0] + p.PlossL - p.PminL * t_9e3f0) * t_aedbf * abs_Q_port;
+    let Q_leak = t_aedbf * abs_Q_port;
+    let t_a2b64 = -(t_aedbf * abs_Q_port);
+    let t_b1637 = Q_S + t_a2b64 + Q_D - p.Ac * t_625e9 - p.Ac * t_4449f;
+    let Q = Q_S + t_a2b64 + Q_D;
+    let P_compression = xf[0] * t_b1637;
     (
-        [p.B * t42 / V, Q],
+        [p.B * t_b1637 / V, Q],
         [Q_D, Q_S, Q_leak, P_piston, P_compression, P_throttling, P_leakage],
     )
 }
@@ -117,7 +133,7 @@ pub fn family_i_rates(
 ///
 /// The derivatives of a member's rates and sum terms with respect to its own states and to the global states.
 ///
-/// Source: `model-dsl/models/pump.bax:381`. Operations: 522.
+/// From `family i / hydraulics jacobian over i`. Operations: 536.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn family_i_jacobian(
@@ -136,181 +152,219 @@ pub fn family_i_jacobian(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
-    let t0 = p.p_lam.powi(2);
-    let t1 = -xf[0];
-    let t2 = 1.0 / xg[0];
-    let t3 = (t2 * p.VmaxH).powf(p.n_poly);
-    let P_H = p.PminH * t3;
-    let t4 = p.PlossH + t1 + P_H;
-    let t5 = t4.powi(2);
-    let t6 = t0 + t5;
-    let t7 = 1.0 / t6.powf(1.25);
-    let t8 = 1.0 / t6.powf(0.25);
-    let t9 = t4.abs();
-    let t10 = 1.0 / t9.sqrt();
-    let t11 = crate::sign(t4);
-    let t12 = t11.powi(2);
-    let t13 = if p.p_lam > 0.0 { 0.5 * t7 * t5 - t8 } else { -(0.5 * t10 * t12) };
-    let t14 = (2.0 / p.rho).sqrt();
-    let t15 = p.Cd * uf[1] * t13 * t14;
-    let t16 = p.eta_a1 * phi_d / p.n_rated + p.eta_a0
-        + phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2);
-    let A_port = uf[1] + uf[0];
-    let t17 = 1.0 / xg[1];
-    let t18 = (p.VmaxL * t17).powf(p.n_poly);
-    let P_L = p.PminL * t18;
-    let t19 = -p.PlossL;
-    let PS = P_L + t19;
-    let PD = p.PlossH + P_H;
-    let t20 = 1.0 / A_port;
-    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) * t20 } else { xf[0] };
-    let t21 = xf[0] - P_port;
-    let t22 = (-(p.eta_b0 * t21.abs())).exp();
-    let t23 = 0.01 * t16 * t22;
-    let t24 = crate::sign(t21);
-    let t25 = if 1.0 <= t23 {
-        0.0
-    } else {
-        -(0.01 * t16 * (1.0 - (if A_port > 0.0 { 0.0 } else { 1.0 })) * p.eta_b0 * t22
-            * t24)
-    };
-    let t26 = if p.p_lam > 0.0 { t4 * t8 } else { t9.sqrt() * t11 };
-    let Q_D = p.Cd * t26 * uf[1] * t14;
-    let t27 = P_L + t1 + t19;
-    let t28 = t27.powi(2);
-    let t29 = t28 + t0;
-    let t30 = 1.0 / t29.powf(0.25);
-    let t31 = t27.abs();
-    let t32 = crate::sign(t27);
-    let t33 = if p.p_lam > 0.0 { t30 * t27 } else { t31.sqrt() * t32 };
-    let Q_S = p.Cd * t33 * t14 * uf[0];
-    let Q_port = Q_D + Q_S;
-    let t34 = Q_port.abs();
-    let eta_v = 1.0_f64.min(t23);
-    let t35 = 1.0 - eta_v;
-    let t36 = crate::sign(Q_port);
-    let t37 = 1.0 / t29.powf(1.25);
-    let t38 = 1.0 / t31.sqrt();
-    let t39 = t32.powi(2);
-    let t40 = if p.p_lam > 0.0 { 0.5 * t28 * t37 - t30 } else { -(0.5 * t38 * t39) };
-    let t41 = p.Cd * t40 * t14 * uf[0];
-    let t42 = t15 + t41;
-    let t43 = t15 + t25 * t34 + t41 - t35 * t36 * t42;
-    let t44 = 0.5 * theta;
-    let t45 = t44.sin();
-    let t46 = t45.powi(2);
-    let t47 = -p.r.powi(2);
-    let t48 = theta.sin();
-    let t49 = t48.powi(2);
+    let A_port = uf[0] + uf[1];
+    let minus_PlossL = -p.PlossL;
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let t_8806f = 1.0 / xg[1];
+    let sin_theta = theta.sin();
+    let t_b261e = 2.0 * xf[0];
+    let t_bf766 = 1.0 / xg[0];
+    let R_sq = p.R.powi(2);
+    let t_d4677 = -xf[0];
+    let p_lam_sq = p.p_lam.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t50 = rK_3.powi(2);
-    let t51 = -(t49 * t50);
-    let t52 = theta.cos();
-    let t53 = p.r - p.R * t52;
-    let t54 = p.LCR.powi(2);
-    let t55 = p.R.powi(2);
-    let t56 = 2.0 * (1.0 - 2.0 * t46) * p.R * p.r + t47 + t51 + 2.0 * t48 * rK_3 * t53
-        + t54 + t55 * (-1.0 + t49);
-    let t57 = t56.sqrt();
-    let t58 = p.R * t48;
-    let t59 = -(t52 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t57 + t58 + p.Lp1 + t59);
-    let t60 = -p.Ry;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t61 = phi_i.cos();
-    let t62 = t61.powi(2);
-    let t63 = t47 + t55 * (-1.0 + t49 * t62) + t51
-        + 2.0 * (1.0 - 2.0 * t46 * t62) * p.R * p.r + 2.0 * t61 * t48 * rK_3 * t53 + t54;
-    let z = t60 + t57 + t58 + t59 - (t60 + t61 * p.R * t48 + t63.sqrt() + t59);
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t64 = 1.0 / V;
-    let t65 = if p.p_lam > 0.0 {
-        0.5 * t7 * p.PminH * p.n_poly * t2 * t5 * t3 - p.PminH * p.n_poly * t2 * t8 * t3
+    let half_theta = 0.5 * theta;
+    let inv_A_port = 1.0 / A_port;
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3_sq = rK_3.powi(2);
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_2fef1 = 0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
+        + 0.01 * p.eta_a0
+        + 0.01 * p.eta_a1 * phi_d / p.n_rated;
+    let t_365b2 = -(rK_3_sq * sin_theta_sq);
+    let t_45daf = (2.0 / p.rho).sqrt();
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_9e3f0 = (p.VmaxL * t_8806f).powf(p.n_poly);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let t_ed4f4 = (p.VmaxH * t_bf766).powf(p.n_poly);
+    let P_L = p.PminL * t_9e3f0;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let P_H = p.PminH * t_ed4f4;
+    let cos_phi_i = phi_i.cos();
+    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * t_3ae81 * cos_theta * t_a8240
+        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
+        + t_e69ad
+        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let PS = minus_PlossL + P_L;
+    let sin_phi_i = phi_i.sin();
+    let PD = P_H + p.PlossH;
+    let t_a6656 = xf[0] + p.PlossL - p.PminL * t_9e3f0;
+    let t_ae446 = minus_PlossL + P_L + t_d4677;
+    let t_e0493 = P_H + p.PlossH + t_d4677;
+    let sign_t_ae446 = crate::sign(t_ae446);
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let sign_t_e0493 = crate::sign(t_e0493);
+    let t_ae446_sq = t_ae446.powi(2);
+    let abs_t_ae446 = t_ae446.abs();
+    let t_e0493_sq = t_e0493.powi(2);
+    let abs_t_e0493 = t_e0493.abs();
+    let t_1a180 = p_lam_sq + t_e0493_sq;
+    let inv_sqrt_abs_t_ae446 = 1.0 / abs_t_ae446.sqrt();
+    let sign_t_e0493_sq = sign_t_e0493.powi(2);
+    let inv_sqrt_abs_t_e0493 = 1.0 / abs_t_e0493.sqrt();
+    let sign_t_ae446_sq = sign_t_ae446.powi(2);
+    let t_e6b40 = t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + t_c40a0
+        + (-1.0 + sin_theta_sq) * R_sq;
+    let t_ee706 = p_lam_sq + t_ae446_sq;
+    let inv_sqrt_t_e6b40 = 1.0 / t_e6b40.sqrt();
+    let t_31bf4 = 1.0 / t_ee706.powf(0.25);
+    let t_57f46 = 1.0 / t_ee706.powf(1.25);
+    let sqrt_t_e6b40 = t_e6b40.sqrt();
+    let t_dfb2a = 1.0 / t_1a180.powf(1.25);
+    let t_f18f7 = 1.0 / t_1a180.powf(0.25);
+    let P_port = if A_port > 0.0 { inv_A_port * (PD * uf[1] + PS * uf[0]) } else { xf[0] };
+    let t_1268f = if p.p_lam > 0.0 { t_31bf4 * t_ae446 } else { sign_t_ae446 * abs_t_ae446.sqrt() };
+    let t_34bdb = if p.p_lam > 0.0 { t_e0493 * t_f18f7 } else { abs_t_e0493.sqrt() * sign_t_e0493 };
+    let LC1 = p.LYtoVP + cos_theta * rK_3 - p.LC2 - p.Lp1 - sqrt_t_e6b40 - p.R * sin_theta;
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        + t_e69ad
+        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+    let t_10379 = if p.p_lam > 0.0 {
+        0.5 * p.n_poly * p.PminH * t_bf766 * t_dfb2a * t_ed4f4 * t_e0493_sq
+            - p.n_poly * p.PminH * t_bf766 * t_ed4f4 * t_f18f7
     } else {
-        -(0.5 * p.PminH * p.n_poly * t2 * t10 * t12 * t3)
+        -(0.5 * p.n_poly * sign_t_e0493_sq * inv_sqrt_abs_t_e0493 * p.PminH * t_bf766 * t_ed4f4)
     };
-    let t66 = if 1.0 <= t23 {
+    let t_138cc = if p.p_lam > 0.0 {
+        -(0.25 * t_57f46 * t_ae446 * (t_b261e + 2.0 * p.PlossL - 2.0 * p.PminL * t_9e3f0))
+            - t_31bf4
+    } else {
+        -(0.5 * inv_sqrt_abs_t_ae446 * sign_t_ae446_sq)
+    };
+    let t_27b78 = xf[0] - P_port;
+    let t_465dd = if p.p_lam > 0.0 {
+        0.5 * p.PminL * p.n_poly * t_57f46 * t_8806f * t_9e3f0 * t_ae446_sq
+            - p.PminL * t_31bf4 * p.n_poly * t_8806f * t_9e3f0
+    } else {
+        -(0.5 * p.PminL * inv_sqrt_abs_t_ae446 * p.n_poly * t_8806f * t_9e3f0 * sign_t_ae446_sq)
+    };
+    let t_77f65 = if p.p_lam > 0.0 {
+        -t_f18f7
+            - 0.25 * (t_b261e - 2.0 * p.PminH * t_ed4f4 - 2.0 * p.PlossH) * t_dfb2a * t_e0493
+    } else {
+        -(0.5 * sign_t_e0493_sq * inv_sqrt_abs_t_e0493)
+    };
+    let Q_S = t_1268f * t_45daf * uf[0] * p.Cd;
+    let Q_D = t_34bdb * t_45daf * uf[1] * p.Cd;
+    let t_e8e37 = -(p.Ac
+        * (-(theta_d * sin_theta * rK_3)
+            - 0.5 * t_18fd7 * inv_sqrt_t_e6b40
+            - theta_d * p.R * cos_theta));
+    let t_2a1a5 = t_138cc * t_45daf * uf[0] * p.Cd;
+    let t_490de = t_45daf * t_465dd * uf[0] * p.Cd;
+    let sign_t_27b78 = crate::sign(t_27b78);
+    let Q_port = Q_S + Q_D;
+    let t_f2afc = t_10379 * t_45daf * uf[1] * p.Cd;
+    let t_f5c48 = t_45daf * uf[1] * t_77f65 * p.Cd;
+    let t_1dcc8 = t_45daf * uf[1] * t_77f65 * p.Cd * t_e0493
+        + t_138cc * t_45daf * uf[0] * p.Cd * t_ae446
+        - t_34bdb * t_45daf * uf[1] * p.Cd
+        - t_1268f * t_45daf * uf[0] * p.Cd;
+    let t_625e9 = 0.5 * t_18fd7 * inv_sqrt_t_e6b40
+        + theta_d * p.R * cos_theta
+        + sin_phi_i * phi_d * p.R * sin_theta
+        - 0.5 * t_81a0f / t_b2ff6.sqrt()
+        - theta_d * cos_phi_i * p.R * cos_theta;
+    let z = sqrt_t_e6b40 + p.R * sin_theta - t_b2ff6.sqrt() - cos_phi_i * p.R * sin_theta;
+    let t_86f6d = t_2a1a5 + t_f5c48;
+    let sign_Q_port = crate::sign(Q_port);
+    let abs_Q_port = Q_port.abs();
+    let t_31748 = (-(p.eta_b0 * t_27b78.abs())).exp();
+    let t_69ae7 = -(p.Ac * t_625e9);
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let t_e2422 = t_2fef1 * t_31748;
+    let inv_V = 1.0 / V;
+    let eta_v = 1.0_f64.min(t_e2422);
+    let t_c510a = if 1.0 <= t_e2422 {
         0.0
     } else {
-        0.01
+        p.eta_b0
+            * t_2fef1
+            * t_31748
             * (if A_port > 0.0 {
-                -(p.PminH * p.n_poly * t2 * uf[1] * t20 * t3)
+                -(p.PminL * inv_A_port * p.n_poly * uf[0] * t_8806f * t_9e3f0)
             } else {
                 0.0
-            }) * t16 * p.eta_b0 * t22 * t24
+            })
+            * sign_t_27b78
     };
-    let t67 = p.Cd * uf[1] * t65 * t14;
-    let t68 = t34 * t66 + t67 - p.Cd * t35 * uf[1] * t65 * t14 * t36;
-    let t69 = if p.p_lam > 0.0 {
-        0.5 * p.n_poly * t28 * t17 * p.PminL * t37 * t18
-            - t30 * p.n_poly * t17 * p.PminL * t18
-    } else {
-        -(0.5 * t38 * p.n_poly * t39 * t17 * p.PminL * t18)
-    };
-    let t70 = t69 * p.Cd * t14 * uf[0];
-    let t71 = if 1.0 <= t23 {
+    let t_c8504 = if 1.0 <= t_e2422 {
         0.0
     } else {
-        0.01 * t16
-            * (if A_port > 0.0 {
-                -(p.n_poly * t20 * t17 * p.PminL * t18 * uf[0])
+        -(p.eta_b0 * t_2fef1 * t_31748 * sign_t_27b78 * (1.0 - (if A_port > 0.0 { 0.0 } else { 1.0 })))
+    };
+    let t_c8af8 = if 1.0 <= t_e2422 {
+        0.0
+    } else {
+        (if A_port > 0.0 {
+                -(inv_A_port * p.n_poly * uf[1] * p.PminH * t_bf766 * t_ed4f4)
             } else {
                 0.0
-            }) * p.eta_b0 * t22 * t24
+            })
+            * p.eta_b0
+            * t_2fef1
+            * t_31748
+            * sign_t_27b78
     };
-    let t72 = t70 + t71 * t34 - t69 * p.Cd * t35 * t14 * t36 * uf[0];
-    let t73 = p.R * t52 * theta_d;
-    let t74 = -(2.0 * t48 * t52 * theta_d * t50);
-    let t75 = t44.cos();
-    let t76 = t74 + 2.0 * t52 * theta_d * rK_3 * t53 + 2.0 * t55 * t48 * t52 * theta_d
-        + 2.0 * t49 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t45 * t75;
-    let t77 = 0.5 * t76 / t56.sqrt();
-    let t78 = t48 * theta_d * rK_3;
-    let t79 = phi_i.sin();
-    let t80 = t55 * (2.0 * t48 * t52 * theta_d * t62 - 2.0 * t49 * t61 * phi_d * t79)
-        + t74 + 2.0 * t49 * t61 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t61 * phi_d * t46 * t79 - 2.0 * theta_d * t45 * t62 * t75) * p.R
-            * p.r + 2.0 * t61 * t52 * theta_d * rK_3 * t53
-        - 2.0 * phi_d * t48 * rK_3 * t53 * t79;
-    let t81 = t73 + t77 + t78
-        - (t61 * p.R * t52 * theta_d + t78 + 0.5 * t80 / t63.sqrt()
-            - p.R * phi_d * t48 * t79);
-    let t82 = -(p.Ac * t81 - p.Ac * (t73 + t77 + t78));
-    let t83 = p.Cd * t40 * t14 * t27 * uf[0] + p.Cd * t4 * uf[1] * t13 * t14
-        - p.Cd * t26 * uf[1] * t14 - p.Cd * t33 * t14 * uf[0];
-    let Q_leak = t35 * t34;
-    let t84 = xf[0] - PS;
+    let t_aedbf = 1.0 - eta_v;
+    let Q_leak = t_aedbf * abs_Q_port;
+    let t_78299 = t_2a1a5 + abs_Q_port * t_c8504 + t_f5c48 - t_86f6d * sign_Q_port * t_aedbf;
+    let t_a95c1 = t_490de + t_c510a * abs_Q_port - t_45daf * t_465dd * uf[0] * p.Cd * sign_Q_port * t_aedbf;
+    let t_ba712 = abs_Q_port * t_c8af8 + t_f2afc - t_10379 * t_45daf * uf[1] * p.Cd * sign_Q_port * t_aedbf;
     (
-        [[p.B * t43 * t64, 0.0], [t43, 0.0]],
-        [[p.B * t64 * t68, p.B * t64 * t72], [t68, t72]],
+        [[inv_V * t_78299 * p.B, 0.0], [t_78299, 0.0]],
+        [[inv_V * p.B * t_ba712, inv_V * p.B * t_a95c1], [t_ba712, t_a95c1]],
         [
-            [t15, 0.0],
-            [t41, 0.0],
-            [t35 * t36 * t42 - t25 * t34, 0.0],
-            [t82, 0.0],
-            [xf[0] * t43 + t82 + Q_D + Q_S - t35 * t34, 0.0],
-            [t83, 0.0],
-            [Q_leak + t84 * t35 * t36 * t42 - t25 * t84 * t34, 0.0],
+            [t_f5c48, 0.0],
+            [t_2a1a5, 0.0],
+            [t_86f6d * sign_Q_port * t_aedbf - abs_Q_port * t_c8504, 0.0],
+            [t_69ae7 + t_e8e37, 0.0],
+            [t_69ae7 + xf[0] * t_78299 + Q_S + Q_D + t_e8e37 - t_aedbf * abs_Q_port, 0.0],
+            [t_1dcc8, 0.0],
+            [t_86f6d * t_a6656 * sign_Q_port * t_aedbf + Q_leak - t_a6656 * abs_Q_port * t_c8504, 0.0],
         ],
         [
-            [t67, 0.0],
-            [0.0, t70],
+            [t_f2afc, 0.0],
+            [0.0, t_490de],
             [
-                p.Cd * t35 * uf[1] * t65 * t14 * t36 - t34 * t66,
-                t69 * p.Cd * t35 * t14 * t36 * uf[0] - t71 * t34,
+                t_10379 * t_45daf * uf[1] * p.Cd * sign_Q_port * t_aedbf - abs_Q_port * t_c8af8,
+                t_45daf * t_465dd * uf[0] * p.Cd * sign_Q_port * t_aedbf - t_c510a * abs_Q_port,
             ],
             [0.0, 0.0],
-            [xf[0] * t68, xf[0] * t72],
+            [xf[0] * t_ba712, xf[0] * t_a95c1],
             [
-                p.Cd * t4 * uf[1] * t65 * t14
-                    - p.Cd * p.PminH * p.n_poly * t2 * t26 * uf[1] * t14 * t3,
-                t69 * p.Cd * t14 * t27 * uf[0]
-                    - p.Cd * p.n_poly * t33 * t17 * t14 * p.PminL * t18 * uf[0],
+                t_10379 * t_45daf * uf[1] * p.Cd * t_e0493
+                    - t_34bdb * p.n_poly * t_45daf * uf[1] * p.PminH * p.Cd * t_bf766 * t_ed4f4,
+                t_45daf * t_465dd * uf[0] * p.Cd * t_ae446
+                    - p.PminL * t_1268f * p.n_poly * t_45daf * uf[0] * t_8806f * p.Cd * t_9e3f0,
             ],
             [
-                p.Cd * t84 * t35 * uf[1] * t65 * t14 * t36 - t84 * t34 * t66,
-                t69 * p.Cd * t84 * t35 * t14 * t36 * uf[0]
-                    + p.n_poly * t35 * t34 * t17 * p.PminL * t18 - t71 * t84 * t34,
+                t_10379 * t_45daf * uf[1] * p.Cd * t_a6656 * sign_Q_port * t_aedbf - t_a6656 * abs_Q_port * t_c8af8,
+                p.PminL * p.n_poly * t_8806f * t_9e3f0 * t_aedbf * abs_Q_port
+                    + t_45daf * t_465dd * uf[0] * p.Cd * t_a6656 * sign_Q_port * t_aedbf
+                    - t_a6656 * t_c510a * abs_Q_port,
             ],
         ],
     )
@@ -319,7 +373,7 @@ pub fn family_i_jacobian(
 ///
 /// A member's states at t = 0.
 ///
-/// Source: `model-dsl/models/pump.bax:381`. Operations: 8.
+/// From `family i / hydraulics initial values over i`. Operations: 8.
 #[must_use]
 pub fn family_i_init(
     p: &crate::Params,
@@ -334,28 +388,28 @@ pub fn family_i_init(
 ) -> [f64; 2] {
     let phi = q.phi[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     [if phi_i.sin() >= 0.0 { p.PmaxL } else { p.PminH }, 0.0]
 }
 /// Hydraulics `runtime-function arguments over i`, one of the family over `i`.
 ///
 /// The arguments of each runtime-function call a member makes, in slot order.
 ///
-/// Source: `model-dsl/models/pump.bax:381`. Operations: 6.
+/// From `family i / hydraulics runtime-function arguments over i`. Operations: 6.
 #[must_use]
 pub fn family_i_extern_args(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 6] {
     let phi = q.phi[0];
     let i = i as f64;
-    let t0 = 1.0 / p.N;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) * t0 + phi;
-    let t1 = std::f64::consts::TAU * t0;
-    [phi_i, phi_i, phi_i, t1, phi_i, t1]
+    let inv_N = 1.0 / p.N;
+    let t_5b95a = std::f64::consts::TAU * inv_N;
+    let phi_i = phi + inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    [phi_i, phi_i, phi_i, t_5b95a, phi_i, t_5b95a]
 }
 /// Hydraulics `global rates`.
 ///
 /// The rates of the global states.
 ///
-/// Source: `model-dsl/models/pump.bax:381`. Operations: 2.
+/// From `hydraulics global rates`. Operations: 2.
 #[must_use]
 pub fn global_rates(
     _p: &crate::Params,
@@ -373,7 +427,7 @@ pub fn global_rates(
 ///
 /// The derivatives of the global rates with respect to the global states and to the family sums.
 ///
-/// Source: `model-dsl/models/pump.bax:381`. Operations: 0.
+/// From `hydraulics global jacobian`. Operations: 0.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn global_jacobian(
@@ -388,14 +442,17 @@ pub fn global_jacobian(
 ) -> ([[f64; 2]; 2], [[f64; 7]; 2]) {
     (
         [[0.0, 0.0], [0.0, 0.0]],
-        [[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 1.0, -1.0, 0.0, 0.0, 0.0, 0.0]],
+        [
+            [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, -1.0, 0.0, 0.0, 0.0, 0.0],
+        ],
     )
 }
 /// Hydraulics `global initial values`.
 ///
 /// The global states at t = 0.
 ///
-/// Source: `model-dsl/models/pump.bax:381`. Operations: 0.
+/// From `hydraulics global initial values`. Operations: 0.
 #[must_use]
 pub fn global_init(
     p: &crate::Params,
@@ -413,7 +470,7 @@ pub fn global_init(
 ///
 /// The arguments of each global runtime-function call, in slot order.
 ///
-/// Source: `model-dsl/models/pump.bax:381`. Operations: 0.
+/// From `hydraulics global runtime-function arguments`. Operations: 0.
 #[must_use]
 pub fn global_extern_args(_p: &crate::Params, _q: &crate::Coords) -> [f64; 0] {
     []

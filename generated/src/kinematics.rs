@@ -4,32 +4,32 @@
 //! Kinematics: the motion of every body and the model's outputs.
 /// Body `main_shaft`.
 ///
-/// Source: `model-dsl/models/pump.bax:98`. Operations: 5.
+/// From `body main_shaft`. Operations: 5.
 #[must_use]
 pub fn body_main_shaft(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
-    let t0 = phi.cos();
-    let t1 = phi.sin();
-    let t2 = p.rwmsz - p.r5z;
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let t_a2bfe = p.rwmsz - p.r5z;
     crate::BodyMotion {
-        rotation: [[t0, t1, 0.0], [-t1, t0, 0.0], [0.0, 0.0, 1.0]],
+        rotation: [[cos_phi, sin_phi, 0.0], [-sin_phi, cos_phi, 0.0], [0.0, 0.0, 1.0]],
         omega: [0.0, 0.0, phi_d],
         omega_body: [0.0, 0.0, phi_d],
         alpha: [0.0, 0.0, phi_dd],
         alpha_body: [0.0, 0.0, phi_dd],
-        r_cg: [0.0, 0.0, t2],
+        r_cg: [0.0, 0.0, t_a2bfe],
         v_cg: [0.0, 0.0, 0.0],
         a_cg: [0.0, 0.0, 0.0],
-        r_cg_body: [0.0, 0.0, t2],
+        r_cg_body: [0.0, 0.0, t_a2bfe],
         v_cg_body: [0.0, 0.0, 0.0],
         a_cg_body: [0.0, 0.0, 0.0],
     }
 }
 /// Body `cross_1`.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 577.
+/// From `body cross_1`. Operations: 577.
 #[must_use]
 pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -38,106 +38,160 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let t0 = phi.cos();
-    let t1 = phi.sin();
-    let t2 = 0.5 * theta;
-    let t3 = t2.cos();
-    let delta = (t1 * t3).atan2(t0);
-    let t4 = delta.sin();
-    let t5 = delta.cos();
-    let t6 = t2.sin();
-    let t7 = t5 * t0 * t3 + t4 * t1;
-    let t8 = t1.powi(2);
-    let t9 = t3.powi(2);
-    let t10 = t8 * t9 + t0.powi(2);
-    let t11 = 1.0 / t10;
-    let t12 = phi_d * t0 * t3 - 0.5 * t1 * theta_d * t6;
-    let t13 = t12 * t0 + t8 * phi_d * t3;
-    let t14 = -(t11 * t4 * t13 * t3) - 0.5 * t5 * theta_d * t6;
-    let t15 = t5.powi(2);
-    let t16 = 0.5 * t5 * theta_d * t3 - t11 * t4 * t13 * t6;
-    let t17 = t7 * t16 - t5 * t0 * t6 * t14 - t11 * t13 * t15 * t1 * t6;
-    let t18 = t5 * phi_d * t0 * t3 + t4 * phi_d * t1;
-    let t19 = t11 * t4 * t13 * t0 * t6 + t5 * phi_d * t1 * t6
-        - 0.5 * t5 * t0 * theta_d * t3;
-    let t20 = 0.5 * t5 * t1 * theta_d * t3 + t5 * phi_d * t0 * t6
-        - t11 * t4 * t13 * t1 * t6;
-    let t21 = t19 * t1 + t0 * t20;
-    let t22 = t13.powi(2);
-    let t23 = 1.0 / t10.powi(2);
-    let t24 = t4 * phi_d * t0 + t11 * t5 * t13 * t1 - 0.5 * t5 * t0 * theta_d * t6
-        - t5 * phi_d * t1 * t3 - t11 * t4 * t13 * t0 * t3;
-    let t25 = phi_d.powi(2);
-    let t26 = theta_d.powi(2);
-    let t27 = phi_dd * t0 * t3 - 0.25 * t26 * t1 * t3 - 0.5 * t1 * t6 * theta_dd
-        - t25 * t1 * t3 - phi_d * t0 * theta_d * t6;
-    let t28 = 2.0 * t25 * t0 * t1 * t3 + phi_dd * t8 * t3 + t27 * t0
-        - 0.5 * t8 * phi_d * theta_d * t6 - t12 * phi_d * t1;
-    let t29 = 2.0 * t9 * phi_d * t0 * t1 - 2.0 * phi_d * t0 * t1
-        - t8 * theta_d * t6 * t3;
-    let t30 = t11 * t4 * t13 * theta_d * t6 + t4 * t29 * t13 * t3 * t23
-        - 0.5 * t5 * t6 * theta_dd - t11 * t4 * t28 * t3 - t22 * t5 * t3 * t23
-        - 0.25 * t26 * t5 * t3;
-    let t31 = t4 * t29 * t13 * t6 * t23 + 0.5 * t5 * t3 * theta_dd
-        - t11 * t4 * t13 * theta_d * t3 - 0.25 * t26 * t5 * t6 - t11 * t4 * t28 * t6
-        - t22 * t5 * t6 * t23;
-    let t32 = 2.0 * t22 * t4 * t5 * t1 * t6 * t23 + t16 * t24
-        + t29 * t13 * t15 * t1 * t6 * t23 + t7 * t31 + t5 * phi_d * t1 * t6 * t14
-        + t11 * t4 * t13 * t0 * t6 * t14 - t30 * t5 * t0 * t6
-        - 0.5 * t5 * t0 * theta_d * t14 * t3 - t11 * t28 * t15 * t1 * t6
-        - t11 * t13 * t15 * phi_d * t0 * t6 - 0.5 * t11 * t13 * t15 * t1 * theta_d * t3;
-    let t33 = phi_dd * t5 * t0 * t3 + t4 * phi_dd * t1 + t4 * t25 * t0
-        + t11 * t5 * t13 * phi_d * t1 - 0.5 * t5 * phi_d * t0 * theta_d * t6
-        - t11 * t4 * t13 * phi_d * t0 * t3 - t5 * t25 * t1 * t3;
-    let t34 = phi_dd * t5 * t0 * t6 + 0.5 * t5 * t1 * t3 * theta_dd
-        + t4 * t29 * t13 * t1 * t6 * t23 + t5 * phi_d * t0 * theta_d * t3
-        - 0.25 * t26 * t5 * t1 * t6 - t22 * t5 * t1 * t6 * t23
-        - 2.0 * t11 * t4 * t13 * phi_d * t0 * t6 - t11 * t4 * t13 * t1 * theta_d * t3
-        - t11 * t4 * t28 * t1 * t6 - t5 * t25 * t1 * t6;
-    let t35 = 0.25 * t26 * t5 * t0 * t6 + t11 * t4 * t28 * t0 * t6
-        + t22 * t5 * t0 * t6 * t23 + phi_dd * t5 * t1 * t6
-        + t11 * t4 * t13 * t0 * theta_d * t3 + t5 * phi_d * t1 * theta_d * t3
-        + t5 * t25 * t0 * t6 - 2.0 * t11 * t4 * t13 * phi_d * t1 * t6
-        - t4 * t29 * t13 * t0 * t6 * t23 - 0.5 * t5 * t0 * t3 * theta_dd;
-    let t36 = t34 * t0 + t35 * t1 + t19 * phi_d * t0 - phi_d * t20 * t1;
-    let t37 = t32 * t0 + t5 * t33 * t1 * t6 + 0.5 * t5 * t1 * theta_d * t18 * t3
-        + t5 * phi_d * t0 * t6 * t18 - t11 * t4 * t13 * t1 * t6 * t18 - phi_d * t1 * t17
-        - t36 * t4 - t11 * t21 * t5 * t13;
-    let t38 = t36 * t5 * t3 + t11 * t4 * t13 * t0 * t6 * t18 + phi_d * t0 * t17
-        + t32 * t1 + t5 * phi_d * t1 * t6 * t18 - t11 * t4 * t21 * t13 * t3
-        - 0.5 * t21 * t5 * theta_d * t6 - t5 * t33 * t0 * t6
-        - 0.5 * t5 * t0 * theta_d * t18 * t3;
-    let t39 = t36 * t5 * t6 + t7 * t33 + t24 * t18 + 0.5 * t21 * t5 * theta_d * t3
-        - t11 * t4 * t21 * t13 * t6;
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let half_theta = 0.5 * theta;
+    let sin_half_theta = half_theta.sin();
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_half_theta = half_theta.cos();
+    let cos_half_theta_sq = cos_half_theta.powi(2);
+    let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
+    let t_043f8 = phi_dd * cos_half_theta * cos_phi
+        - theta_d * phi_d * sin_half_theta * cos_phi
+        - 0.5 * sin_half_theta * sin_phi * theta_dd
+        - phi_d_sq * cos_half_theta * sin_phi
+        - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let sin_delta = delta.sin();
+    let t_30d25 = 2.0 * phi_d * cos_half_theta_sq * sin_phi * cos_phi
+        - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
+        - 2.0 * phi_d * sin_phi * cos_phi;
+    let cos_delta = delta.cos();
+    let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi.powi(2);
+    let inv_t_d7e41 = 1.0 / t_d7e41;
+    let cos_delta_sq = cos_delta.powi(2);
+    let t_a7c07 = t_043f8 * cos_phi
+        + 2.0 * phi_d_sq * cos_half_theta * sin_phi * cos_phi
+        + phi_dd * sin_phi_sq * cos_half_theta
+        - t_01733 * phi_d * sin_phi
+        - 0.5 * theta_d * phi_d * sin_half_theta * sin_phi_sq;
+    let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
+    let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
+    let t_5b3c8 = sin_delta * sin_phi + cos_delta * cos_half_theta * cos_phi;
+    let t_b623a_sq = t_b623a.powi(2);
+    let t_f6561 = cos_delta * phi_d * cos_half_theta * cos_phi + sin_delta * phi_d * sin_phi;
+    let t_35a26 = sin_delta * phi_dd * sin_phi
+        + cos_delta * phi_dd * cos_half_theta * cos_phi
+        + cos_delta * phi_d * inv_t_d7e41 * sin_phi * t_b623a
+        + sin_delta * phi_d_sq * cos_phi
+        - phi_d_sq * cos_delta * cos_half_theta * sin_phi
+        - 0.5 * theta_d * cos_delta * phi_d * sin_half_theta * cos_phi
+        - sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
+    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_5a06a = cos_delta * phi_d * sin_half_theta * sin_phi
+        + sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
+        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi;
+    let t_91c56 = sin_delta * phi_d * cos_phi
+        + cos_delta * inv_t_d7e41 * sin_phi * t_b623a
+        - sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a
+        - 0.5 * theta_d * cos_delta * sin_half_theta * cos_phi
+        - cos_delta * phi_d * cos_half_theta * sin_phi;
+    let t_dd24b = cos_delta * phi_d * sin_half_theta * cos_phi
+        + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi
+        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a;
+    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
+    let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
+        + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.25 * theta_d_sq * cos_delta * sin_half_theta
+        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
+        - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
+    let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
+        + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.5 * cos_delta * sin_half_theta * theta_dd
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
+        - 0.25 * theta_d_sq * cos_delta * cos_half_theta
+        - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
+    let t_68151 = 0.5 * cos_delta * cos_half_theta * sin_phi * theta_dd
+        + sin_delta * t_30d25 * sin_half_theta * sin_phi * t_b623a * inv_t_d7e41_sq
+        + theta_d * cos_delta * phi_d * cos_half_theta * cos_phi
+        + cos_delta * phi_dd * sin_half_theta * cos_phi
+        - cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
+        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
+        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_a7c07
+        - 2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
+        - 0.25 * theta_d_sq * cos_delta * sin_half_theta * sin_phi
+        - phi_d_sq * cos_delta * sin_half_theta * sin_phi;
+    let t_96a8b = theta_d * cos_delta * phi_d * cos_half_theta * sin_phi
+        + 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_phi
+        + cos_delta * sin_half_theta * t_b623a_sq * cos_phi * inv_t_d7e41_sq
+        + theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a
+        + sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07 * cos_phi
+        + phi_d_sq * cos_delta * sin_half_theta * cos_phi
+        + cos_delta * phi_dd * sin_half_theta * sin_phi
+        - 2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a
+        - 0.5 * cos_delta * cos_half_theta * cos_phi * theta_dd
+        - sin_delta * t_30d25 * sin_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq;
+    let t_4bfd1 = t_4fb23 * t_5b3c8
+        - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_b623a
+        - cos_delta * sin_half_theta * cos_phi * t_f4f01;
+    let t_df0cf = cos_phi * t_dd24b + t_5a06a * sin_phi;
+    let t_495ac = sin_phi * t_96a8b + phi_d * t_5a06a * cos_phi + t_68151 * cos_phi - phi_d * sin_phi * t_dd24b;
+    let t_9dab2 = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f4f01
+        + 2.0 * sin_delta * cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
+        + cos_delta * phi_d * sin_half_theta * sin_phi * t_f4f01
+        + t_30d25 * sin_half_theta * sin_phi * cos_delta_sq * t_b623a * inv_t_d7e41_sq
+        + t_1fef3 * t_5b3c8
+        + t_4fb23 * t_91c56
+        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi * t_f4f01
+        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * sin_phi * cos_delta_sq * t_b623a
+        - cos_delta * t_67b52 * sin_half_theta * cos_phi
+        - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_a7c07
+        - phi_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * cos_phi * t_b623a;
+    let t_21b28 = cos_delta * t_495ac * sin_half_theta
+        + t_35a26 * t_5b3c8
+        + t_91c56 * t_f6561
+        + 0.5 * theta_d * cos_delta * cos_half_theta * t_df0cf
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a * t_df0cf;
+    let t_67662 = t_4bfd1 * phi_d * cos_phi
+        + cos_delta * phi_d * sin_half_theta * sin_phi * t_f6561
+        + cos_delta * t_495ac * cos_half_theta
+        + sin_phi * t_9dab2
+        + sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f6561
+        - 0.5 * theta_d * cos_delta * sin_half_theta * t_df0cf
+        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi * t_f6561
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a * t_df0cf
+        - t_35a26 * cos_delta * sin_half_theta * cos_phi;
+    let t_71c8e = t_9dab2 * cos_phi
+        + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi * t_f6561
+        + cos_delta * phi_d * sin_half_theta * cos_phi * t_f6561
+        + t_35a26 * cos_delta * sin_half_theta * sin_phi
+        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a * t_f6561
+        - sin_delta * t_495ac
+        - t_4bfd1 * phi_d * sin_phi
+        - cos_delta * inv_t_d7e41 * t_b623a * t_df0cf;
     crate::BodyMotion {
         rotation: [
-            [t0, t1, 0.0],
-            [-t4, t5 * t3, t5 * t6],
-            [t5 * t1 * t6, -(t5 * t0 * t6), t7],
+            [cos_phi, sin_phi, 0.0],
+            [-sin_delta, cos_delta * cos_half_theta, cos_delta * sin_half_theta],
+            [cos_delta * sin_half_theta * sin_phi, -(cos_delta * sin_half_theta * cos_phi), t_5b3c8],
         ],
         omega: [
-            t0 * t17 + t5 * t1 * t6 * t18 - t4 * t21,
-            t1 * t17 + t21 * t5 * t3 - t5 * t0 * t6 * t18,
-            t21 * t5 * t6 + t7 * t18,
+            t_4bfd1 * cos_phi + cos_delta * sin_half_theta * sin_phi * t_f6561 - sin_delta * t_df0cf,
+            t_4bfd1 * sin_phi + cos_delta * cos_half_theta * t_df0cf - cos_delta * sin_half_theta * cos_phi * t_f6561,
+            cos_delta * sin_half_theta * t_df0cf + t_5b3c8 * t_f6561,
         ],
-        omega_body: [t17, t21, t18],
-        alpha: [t37, t38, t39],
+        omega_body: [t_4bfd1, t_df0cf, t_f6561],
+        alpha: [t_71c8e, t_67662, t_21b28],
         alpha_body: [
-            t37 * t0 + t38 * t1,
-            t5 * t39 * t6 + t38 * t5 * t3 - t4 * t37,
-            t7 * t39 + t37 * t5 * t1 * t6 - t38 * t5 * t0 * t6,
+            t_67662 * sin_phi + t_71c8e * cos_phi,
+            cos_delta * t_67662 * cos_half_theta + t_21b28 * cos_delta * sin_half_theta - sin_delta * t_71c8e,
+            cos_delta * sin_half_theta * t_71c8e * sin_phi + t_21b28 * t_5b3c8 - cos_delta * t_67662 * sin_half_theta * cos_phi,
         ],
         r_cg: [0.0, 0.0, p.Lis],
         v_cg: [0.0, 0.0, 0.0],
         a_cg: [0.0, 0.0, 0.0],
-        r_cg_body: [0.0, t5 * t6 * p.Lis, t7 * p.Lis],
+        r_cg_body: [0.0, cos_delta * sin_half_theta * p.Lis, t_5b3c8 * p.Lis],
         v_cg_body: [0.0, 0.0, 0.0],
         a_cg_body: [0.0, 0.0, 0.0],
     }
 }
 /// Body `cross_2`.
 ///
-/// Source: `model-dsl/models/pump.bax:118`. Operations: 975.
+/// From `body cross_2`. Operations: 975.
 #[must_use]
 pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -146,149 +200,248 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let t0 = phi.cos();
-    let t1 = theta.cos();
-    let t2 = phi.sin();
-    let t3 = theta.sin();
-    let t4 = 0.5 * theta;
-    let t5 = t4.cos();
-    let delta = (t2 * t5).atan2(t0);
-    let t6 = delta.sin();
-    let t7 = delta.cos();
-    let t8 = t4.sin();
-    let t9 = t7 * t1 * t2 * t8 - t7 * t3 * t2 * t5;
-    let t10 = -(t6 * t3 * t2) - t7 * t0 * t8;
-    let t11 = t7 * t0 * t5 + t6 * t1 * t2;
-    let t12 = t2.powi(2);
-    let t13 = t5.powi(2);
-    let t14 = t12 * t13 + t0.powi(2);
-    let t15 = 1.0 / t14;
-    let t16 = phi_d * t0 * t5 - 0.5 * t2 * theta_d * t8;
-    let t17 = t16 * t0 + t12 * phi_d * t5;
-    let t18 = t6 * phi_d * t0 * t1 + t15 * t7 * t17 * t1 * t2
-        - 0.5 * t7 * t0 * theta_d * t8 - t7 * phi_d * t2 * t5 - t6 * t3 * t2 * theta_d
-        - t15 * t6 * t17 * t0 * t5;
-    let t19 = t7 * phi_d * t0 * t1 * t8 + t15 * t6 * t17 * t3 * t2 * t5
-        - t7 * phi_d * t3 * t0 * t5 - 0.5 * t7 * t1 * t2 * theta_d * t5
-        - 0.5 * t7 * t3 * t2 * theta_d * t8 - t15 * t6 * t17 * t1 * t2 * t8;
-    let t20 = t15 * t6 * t17 * t0 * t8 + t7 * phi_d * t2 * t8 - t6 * phi_d * t3 * t0
-        - 0.5 * t7 * t0 * theta_d * t5 - t6 * t1 * t2 * theta_d
-        - t15 * t7 * t17 * t3 * t2;
-    let t21 = t3 * t2 * t18 + t0 * t19 + t20 * t1 * t2;
-    let t22 = 0.5 * t7 * theta_d * t5 - t15 * t6 * t17 * t8;
-    let t23 = -(t15 * t6 * t17 * t5) - 0.5 * t7 * theta_d * t8;
-    let t24 = t22 * t11 + t10 * t23 - t15 * t7 * t17 * t9;
-    let t25 = phi_d * t0 * t1 - t3 * t2 * theta_d;
-    let t26 = phi_d * t3 * t0 + t1 * t2 * theta_d;
-    let t27 = t7 * t25 * t5 + t6 * phi_d * t2 + t26 * t7 * t8;
-    let t28 = phi_d.powi(2);
-    let t29 = theta_d.powi(2);
-    let t30 = phi_dd * t0 * t1 - 2.0 * phi_d * t3 * t0 * theta_d - t3 * t2 * theta_dd
-        - t28 * t1 * t2 - t29 * t1 * t2;
-    let t31 = t1 * t2 * theta_dd + 2.0 * phi_d * t0 * t1 * theta_d + phi_dd * t3 * t0
-        - t28 * t3 * t2 - t29 * t3 * t2;
-    let t32 = 0.5 * t26 * t7 * theta_d * t5 + t7 * t30 * t5 + t6 * phi_dd * t2
-        + t6 * t28 * t0 + t15 * t7 * t17 * phi_d * t2 + t7 * t8 * t31
-        - t15 * t26 * t6 * t17 * t8 - t15 * t6 * t17 * t25 * t5
-        - 0.5 * t7 * t25 * theta_d * t8;
-    let t33 = t17.powi(2);
-    let t34 = 1.0 / t14.powi(2);
-    let t35 = 2.0 * t13 * phi_d * t0 * t2 - 2.0 * phi_d * t0 * t2
-        - t12 * theta_d * t8 * t5;
-    let t36 = phi_dd * t0 * t5 - 0.25 * t29 * t2 * t5 - 0.5 * t2 * t8 * theta_dd
-        - t28 * t2 * t5 - phi_d * t0 * theta_d * t8;
-    let t37 = 2.0 * t28 * t0 * t2 * t5 + phi_dd * t12 * t5 + t36 * t0
-        - 0.5 * t12 * phi_d * theta_d * t8 - t16 * phi_d * t2;
-    let t38 = t6 * t35 * t17 * t8 * t34 + 0.5 * t7 * t5 * theta_dd
-        - t15 * t6 * t17 * theta_d * t5 - 0.25 * t29 * t7 * t8 - t15 * t6 * t37 * t8
-        - t33 * t7 * t8 * t34;
-    let t39 = t15 * t6 * t17 * theta_d * t8 + t6 * t35 * t17 * t5 * t34
-        - 0.5 * t7 * t8 * theta_dd - t15 * t6 * t37 * t5 - t33 * t7 * t5 * t34
-        - 0.25 * t29 * t7 * t5;
-    let t40 = t33 * t6 * t9 * t34 + t35 * t7 * t17 * t9 * t34 + t22 * t18 + t20 * t23
-        + t38 * t11 + t39 * t10 - t15 * t7 * t37 * t9 - t15 * t7 * t17 * t19;
-    let t41 = t33 * t7 * t3 * t2 * t5 * t34 + t15 * t6 * t17 * t3 * t2 * theta_d * t8
-        + t15 * t6 * t37 * t3 * t2 * t5 + phi_dd * t7 * t0 * t1 * t8
-        + t15 * t6 * t17 * t1 * t2 * theta_d * t5 + t6 * t35 * t17 * t1 * t2 * t8 * t34
-        + t7 * t28 * t3 * t2 * t5 + 0.25 * t29 * t7 * t3 * t2 * t5
-        + 2.0 * t15 * t6 * t17 * phi_d * t3 * t0 * t5
-        - 2.0 * t15 * t6 * t17 * phi_d * t0 * t1 * t8 - t15 * t6 * t37 * t1 * t2 * t8
-        - 0.25 * t29 * t7 * t1 * t2 * t8 - t33 * t7 * t1 * t2 * t8 * t34
-        - t7 * phi_d * t3 * t0 * theta_d * t8 - t6 * t35 * t17 * t3 * t2 * t5 * t34
-        - 0.5 * t7 * t3 * t2 * t8 * theta_dd - t7 * phi_d * t0 * t1 * theta_d * t5
-        - 0.5 * t7 * t1 * t2 * t5 * theta_dd - t7 * t28 * t1 * t2 * t8
-        - phi_dd * t7 * t3 * t0 * t5;
-    let t42 = t6 * t29 * t3 * t2 + 0.25 * t29 * t7 * t0 * t8 + t15 * t6 * t37 * t0 * t8
-        + t35 * t7 * t17 * t3 * t2 * t34 + t33 * t7 * t0 * t8 * t34
-        + phi_dd * t7 * t2 * t8 + t15 * t6 * t17 * t0 * theta_d * t5
-        + t7 * phi_d * t2 * theta_d * t5 + t7 * t28 * t0 * t8 + t6 * t28 * t3 * t2
-        + t33 * t6 * t3 * t2 * t34 - 2.0 * t15 * t6 * t17 * phi_d * t2 * t8
-        - 2.0 * t15 * t7 * t17 * t1 * t2 * theta_d - 2.0 * t6 * phi_d * t0 * t1 * theta_d
-        - t6 * phi_dd * t3 * t0 - 2.0 * t15 * t7 * t17 * phi_d * t3 * t0
-        - t15 * t7 * t37 * t3 * t2 - t6 * t35 * t17 * t0 * t8 * t34
-        - 0.5 * t7 * t0 * t5 * theta_dd - t6 * t1 * t2 * theta_dd;
-    let t43 = 2.0 * t15 * t6 * t17 * phi_d * t2 * t5 + t6 * phi_dd * t0 * t1
-        + t15 * t6 * t17 * t0 * theta_d * t8 + t6 * t35 * t17 * t0 * t5 * t34
-        + t7 * phi_d * t2 * theta_d * t8 + t15 * t7 * t37 * t1 * t2
-        + 2.0 * t15 * t7 * t17 * phi_d * t0 * t1 - 0.25 * t29 * t7 * t0 * t5
-        - t6 * t28 * t1 * t2 - 2.0 * t6 * phi_d * t3 * t0 * theta_d
-        - t6 * t3 * t2 * theta_dd - t15 * t6 * t37 * t0 * t5
-        - t35 * t7 * t17 * t1 * t2 * t34 - phi_dd * t7 * t2 * t5
-        - 2.0 * t15 * t7 * t17 * t3 * t2 * theta_d - 0.5 * t7 * t0 * t8 * theta_dd
-        - t6 * t29 * t1 * t2 - t33 * t7 * t0 * t5 * t34 - t7 * t28 * t0 * t5
-        - t33 * t6 * t1 * t2 * t34;
-    let t44 = t41 * t0 + t1 * t2 * theta_d * t18 + phi_d * t3 * t0 * t18
-        + phi_d * t20 * t0 * t1 + t42 * t1 * t2 + t3 * t2 * t43 - t3 * t20 * t2 * theta_d
-        - phi_d * t19 * t2;
-    let t45 = t32 * t9 + t27 * t19 + t0 * t40 - t15 * t7 * t17 * t21 - t6 * t44
-        - phi_d * t24 * t2;
-    let t46 = t10 * t32 + t1 * t2 * t40 + t27 * t20 + phi_d * t0 * t1 * t24
-        + t44 * t7 * t5 - t3 * t24 * t2 * theta_d - 0.5 * t7 * t21 * theta_d * t8
-        - t15 * t6 * t17 * t21 * t5;
-    let t47 = t44 * t7 * t8 + t27 * t18 + t32 * t11 + 0.5 * t7 * t21 * theta_d * t5
-        + t1 * t24 * t2 * theta_d + phi_d * t3 * t0 * t24 + t3 * t2 * t40
-        - t15 * t6 * t17 * t21 * t8;
-    let rI_2 = -(p.Ry * t3);
-    let rI_3 = p.Ry + p.Ry * t1 + p.Lis;
-    let t48 = p.Ry * t29 * t3 - p.Ry * t1 * theta_dd;
-    let t49 = -(p.Ry * t29 * t1) - p.Ry * t3 * theta_dd;
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
+    let sin_phi = phi.sin();
+    let sin_theta = theta.sin();
+    let cos_phi = phi.cos();
+    let half_theta = 0.5 * theta;
+    let sin_half_theta = half_theta.sin();
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_half_theta = half_theta.cos();
+    let rI_2 = -(p.Ry * sin_theta);
+    let t_3ccdd = phi_dd * cos_theta * cos_phi
+        - 2.0 * theta_d * phi_d * sin_theta * cos_phi
+        - sin_phi * sin_theta * theta_dd
+        - phi_d_sq * cos_theta * sin_phi
+        - theta_d_sq * cos_theta * sin_phi;
+    let t_540d0 = phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi;
+    let cos_half_theta_sq = cos_half_theta.powi(2);
+    let t_8e30f = 2.0 * theta_d * phi_d * cos_theta * cos_phi
+        + phi_dd * sin_theta * cos_phi
+        + cos_theta * sin_phi * theta_dd
+        - phi_d_sq * sin_phi * sin_theta
+        - theta_d_sq * sin_phi * sin_theta;
+    let t_ce72b = -(theta_d_sq * p.Ry * cos_theta) - p.Ry * sin_theta * theta_dd;
+    let t_db24c = theta_d_sq * p.Ry * sin_theta - p.Ry * cos_theta * theta_dd;
+    let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
+    let rI_3 = p.Ry * cos_theta + p.Ry + p.Lis;
+    let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
+    let t_043f8 = phi_dd * cos_half_theta * cos_phi
+        - theta_d * phi_d * sin_half_theta * cos_phi
+        - 0.5 * sin_half_theta * sin_phi * theta_dd
+        - phi_d_sq * cos_half_theta * sin_phi
+        - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let sin_delta = delta.sin();
+    let t_30d25 = 2.0 * phi_d * cos_half_theta_sq * sin_phi * cos_phi
+        - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
+        - 2.0 * phi_d * sin_phi * cos_phi;
+    let cos_delta = delta.cos();
+    let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi.powi(2);
+    let inv_t_d7e41 = 1.0 / t_d7e41;
+    let t_a7c07 = t_043f8 * cos_phi
+        + 2.0 * phi_d_sq * cos_half_theta * sin_phi * cos_phi
+        + phi_dd * sin_phi_sq * cos_half_theta
+        - t_01733 * phi_d * sin_phi
+        - 0.5 * theta_d * phi_d * sin_half_theta * sin_phi_sq;
+    let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
+    let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
+    let t_028c7 = -(cos_delta * sin_half_theta * cos_phi) - sin_delta * sin_phi * sin_theta;
+    let t_0bd43 = sin_delta * phi_d * sin_phi + cos_delta * t_540d0 * sin_half_theta + cos_delta * cos_half_theta * t_df862;
+    let t_84a84 = cos_delta * cos_half_theta * cos_phi + sin_delta * cos_theta * sin_phi;
+    let t_b623a_sq = t_b623a.powi(2);
+    let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi - cos_delta * cos_half_theta * sin_phi * sin_theta;
+    let t_4c83f = sin_delta * phi_d * cos_theta * cos_phi
+        + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
+        - sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a
+        - 0.5 * theta_d * cos_delta * sin_half_theta * cos_phi
+        - cos_delta * phi_d * cos_half_theta * sin_phi
+        - theta_d * sin_delta * sin_phi * sin_theta;
+    let t_4e000 = cos_delta * phi_d * sin_half_theta * sin_phi
+        + sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
+        - cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
+        - sin_delta * phi_d * sin_theta * cos_phi
+        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi
+        - theta_d * sin_delta * cos_theta * sin_phi;
+    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_85b8e = cos_delta * sin_half_theta * t_8e30f
+        + sin_delta * phi_dd * sin_phi
+        + cos_delta * phi_d * inv_t_d7e41 * sin_phi * t_b623a
+        + cos_delta * t_3ccdd * cos_half_theta
+        + sin_delta * phi_d_sq * cos_phi
+        + 0.5 * theta_d * cos_delta * t_540d0 * cos_half_theta
+        - sin_delta * t_540d0 * sin_half_theta * inv_t_d7e41 * t_b623a
+        - 0.5 * theta_d * cos_delta * sin_half_theta * t_df862
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a * t_df862;
+    let t_d4f50 = cos_delta * phi_d * sin_half_theta * cos_theta * cos_phi
+        + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_b623a
+        - 0.5 * theta_d * cos_delta * sin_half_theta * sin_phi * sin_theta
+        - cos_delta * phi_d * cos_half_theta * sin_theta * cos_phi
+        - 0.5 * theta_d * cos_delta * cos_theta * cos_half_theta * sin_phi
+        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a;
+    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
+    let t_0018f = cos_delta * t_b623a_sq * cos_half_theta * sin_phi * sin_theta * inv_t_d7e41_sq
+        + theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
+        + theta_d * sin_delta * cos_theta * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
+        + sin_delta * t_30d25 * sin_half_theta * cos_theta * sin_phi * t_b623a * inv_t_d7e41_sq
+        + cos_delta * phi_dd * sin_half_theta * cos_theta * cos_phi
+        + phi_d_sq * cos_delta * cos_half_theta * sin_phi * sin_theta
+        + 0.25 * theta_d_sq * cos_delta * cos_half_theta * sin_phi * sin_theta
+        + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_a7c07
+        + 2.0 * sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * sin_theta * cos_phi * t_b623a
+        - sin_delta * t_30d25 * cos_half_theta * sin_phi * sin_theta * t_b623a * inv_t_d7e41_sq
+        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * sin_phi * t_a7c07
+        - 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_theta * sin_phi
+        - phi_d_sq * cos_delta * sin_half_theta * cos_theta * sin_phi
+        - cos_delta * phi_dd * cos_half_theta * sin_theta * cos_phi
+        - theta_d * cos_delta * phi_d * cos_theta * cos_half_theta * cos_phi
+        - 0.5 * cos_delta * sin_half_theta * sin_phi * sin_theta * theta_dd
+        - theta_d * cos_delta * phi_d * sin_half_theta * sin_theta * cos_phi
+        - cos_delta * sin_half_theta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
+        - 0.5 * cos_delta * cos_theta * cos_half_theta * sin_phi * theta_dd
+        - 2.0 * sin_delta * phi_d * sin_half_theta * cos_theta * inv_t_d7e41 * cos_phi * t_b623a;
+    let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
+        + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.25 * theta_d_sq * cos_delta * sin_half_theta
+        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
+        - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
+    let t_390c2 = 2.0 * cos_delta * phi_d * cos_theta * inv_t_d7e41 * cos_phi * t_b623a
+        + theta_d * cos_delta * phi_d * sin_half_theta * sin_phi
+        + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_a7c07
+        + sin_delta * phi_dd * cos_theta * cos_phi
+        + 2.0 * sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
+        + theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
+        + sin_delta * t_30d25 * cos_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq
+        - 2.0 * theta_d * cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
+        - sin_delta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
+        - 0.5 * cos_delta * sin_half_theta * cos_phi * theta_dd
+        - sin_delta * theta_d_sq * cos_theta * sin_phi
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07 * cos_phi
+        - cos_delta * t_b623a_sq * cos_half_theta * cos_phi * inv_t_d7e41_sq
+        - sin_delta * sin_phi * sin_theta * theta_dd
+        - 2.0 * theta_d * sin_delta * phi_d * sin_theta * cos_phi
+        - t_30d25 * cos_delta * cos_theta * sin_phi * t_b623a * inv_t_d7e41_sq
+        - cos_delta * phi_dd * cos_half_theta * sin_phi
+        - phi_d_sq * cos_delta * cos_half_theta * cos_phi
+        - sin_delta * phi_d_sq * cos_theta * sin_phi
+        - 0.25 * theta_d_sq * cos_delta * cos_half_theta * cos_phi;
+    let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
+        + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.5 * cos_delta * sin_half_theta * theta_dd
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
+        - 0.25 * theta_d_sq * cos_delta * cos_half_theta
+        - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
+    let t_ce854 = theta_d * cos_delta * phi_d * cos_half_theta * sin_phi
+        + sin_delta * phi_d_sq * sin_phi * sin_theta
+        + 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_phi
+        + t_30d25 * cos_delta * sin_phi * sin_theta * t_b623a * inv_t_d7e41_sq
+        + cos_delta * sin_half_theta * t_b623a_sq * cos_phi * inv_t_d7e41_sq
+        + theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a
+        + sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07 * cos_phi
+        + sin_delta * theta_d_sq * sin_phi * sin_theta
+        + phi_d_sq * cos_delta * sin_half_theta * cos_phi
+        + cos_delta * phi_dd * sin_half_theta * sin_phi
+        + sin_delta * t_b623a_sq * sin_phi * sin_theta * inv_t_d7e41_sq
+        - 2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a
+        - 2.0 * cos_delta * phi_d * inv_t_d7e41 * sin_theta * cos_phi * t_b623a
+        - 0.5 * cos_delta * cos_half_theta * cos_phi * theta_dd
+        - sin_delta * phi_dd * sin_theta * cos_phi
+        - cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_a7c07
+        - sin_delta * t_30d25 * sin_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq
+        - 2.0 * theta_d * cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
+        - 2.0 * theta_d * sin_delta * phi_d * cos_theta * cos_phi
+        - sin_delta * cos_theta * sin_phi * theta_dd;
+    let t_7db4b = t_028c7 * t_f4f01 + t_4fb23 * t_84a84 - cos_delta * inv_t_d7e41 * t_b623a * t_f4047;
+    let t_aed4a = t_4e000 * cos_theta * sin_phi + t_4c83f * sin_phi * sin_theta + cos_phi * t_d4f50;
+    let t_0906f = t_390c2 * sin_phi * sin_theta
+        + theta_d * t_4c83f * cos_theta * sin_phi
+        + phi_d * t_4e000 * cos_theta * cos_phi
+        + cos_theta * sin_phi * t_ce854
+        + t_4c83f * phi_d * sin_theta * cos_phi
+        + t_0018f * cos_phi
+        - theta_d * t_4e000 * sin_phi * sin_theta
+        - phi_d * sin_phi * t_d4f50;
+    let t_3a238 = t_1fef3 * t_84a84
+        + t_30d25 * cos_delta * t_b623a * inv_t_d7e41_sq * t_f4047
+        + t_028c7 * t_67b52
+        + sin_delta * t_b623a_sq * inv_t_d7e41_sq * t_f4047
+        + t_4e000 * t_f4f01
+        + t_4c83f * t_4fb23
+        - cos_delta * inv_t_d7e41 * t_b623a * t_d4f50
+        - cos_delta * inv_t_d7e41 * t_a7c07 * t_f4047;
+    let t_5d918 = t_0bd43 * t_d4f50
+        + t_3a238 * cos_phi
+        + t_85b8e * t_f4047
+        - cos_delta * inv_t_d7e41 * t_aed4a * t_b623a
+        - phi_d * t_7db4b * sin_phi
+        - t_0906f * sin_delta;
+    let t_69c6d = phi_d * cos_theta * t_7db4b * cos_phi
+        + t_028c7 * t_85b8e
+        + t_3a238 * cos_theta * sin_phi
+        + t_0bd43 * t_4e000
+        + t_0906f * cos_delta * cos_half_theta
+        - 0.5 * theta_d * cos_delta * sin_half_theta * t_aed4a
+        - theta_d * t_7db4b * sin_phi * sin_theta
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_aed4a * t_b623a;
+    let t_dbbca = t_0bd43 * t_4c83f
+        + 0.5 * theta_d * cos_delta * cos_half_theta * t_aed4a
+        + t_84a84 * t_85b8e
+        + phi_d * t_7db4b * sin_theta * cos_phi
+        + t_0906f * cos_delta * sin_half_theta
+        + theta_d * cos_theta * t_7db4b * sin_phi
+        + t_3a238 * sin_phi * sin_theta
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_aed4a * t_b623a;
     crate::BodyMotion {
-        rotation: [[t0, t1 * t2, t3 * t2], [-t6, t7 * t5, t7 * t8], [t9, t10, t11]],
-        omega: [
-            t0 * t24 + t27 * t9 - t6 * t21,
-            t1 * t24 * t2 + t7 * t21 * t5 + t27 * t10,
-            t7 * t21 * t8 + t3 * t24 * t2 + t27 * t11,
+        rotation: [
+            [cos_phi, cos_theta * sin_phi, sin_phi * sin_theta],
+            [-sin_delta, cos_delta * cos_half_theta, cos_delta * sin_half_theta],
+            [t_f4047, t_028c7, t_84a84],
         ],
-        omega_body: [t24, t21, t27],
-        alpha: [t45, t46, t47],
+        omega: [
+            t_7db4b * cos_phi + t_0bd43 * t_f4047 - sin_delta * t_aed4a,
+            cos_delta * cos_half_theta * t_aed4a + t_028c7 * t_0bd43 + cos_theta * t_7db4b * sin_phi,
+            t_0bd43 * t_84a84 + cos_delta * sin_half_theta * t_aed4a + t_7db4b * sin_phi * sin_theta,
+        ],
+        omega_body: [t_7db4b, t_aed4a, t_0bd43],
+        alpha: [t_5d918, t_69c6d, t_dbbca],
         alpha_body: [
-            t46 * t1 * t2 + t45 * t0 + t3 * t2 * t47,
-            t7 * t46 * t5 + t7 * t8 * t47 - t6 * t45,
-            t11 * t47 + t45 * t9 + t10 * t46,
+            t_5d918 * cos_phi + sin_phi * sin_theta * t_dbbca + t_69c6d * cos_theta * sin_phi,
+            cos_delta * t_69c6d * cos_half_theta + cos_delta * sin_half_theta * t_dbbca - sin_delta * t_5d918,
+            t_028c7 * t_69c6d + t_84a84 * t_dbbca + t_5d918 * t_f4047,
         ],
         r_cg: [0.0, rI_2, rI_3],
-        v_cg: [0.0, -(p.Ry * t1 * theta_d), -(p.Ry * t3 * theta_d)],
-        a_cg: [0.0, t48, t49],
+        v_cg: [
+            0.0,
+            -(theta_d * p.Ry * cos_theta),
+            -(theta_d * p.Ry * sin_theta),
+        ],
+        a_cg: [0.0, t_db24c, t_ce72b],
         r_cg_body: [
-            t3 * rI_3 * t2 - p.Ry * t3 * t1 * t2,
-            t7 * rI_3 * t8 - p.Ry * t7 * t3 * t5,
-            rI_3 * t11 - p.Ry * t10 * t3,
+            sin_phi * sin_theta * rI_3 - p.Ry * cos_theta * sin_phi * sin_theta,
+            cos_delta * sin_half_theta * rI_3 - cos_delta * p.Ry * cos_half_theta * sin_theta,
+            t_84a84 * rI_3 - t_028c7 * p.Ry * sin_theta,
         ],
         v_cg_body: [
-            -(p.Ry * t2 * theta_d),
-            -(p.Ry * t7 * t3 * theta_d * t8) - p.Ry * t7 * t1 * theta_d * t5,
-            -(p.Ry * t3 * theta_d * t11) - p.Ry * t10 * t1 * theta_d,
+            -(theta_d * p.Ry * sin_phi),
+            -(theta_d * cos_delta * p.Ry * cos_theta * cos_half_theta)
+                - theta_d * cos_delta * p.Ry * sin_half_theta * sin_theta,
+            -(t_028c7 * theta_d * p.Ry * cos_theta)
+                - theta_d * p.Ry * t_84a84 * sin_theta,
         ],
         a_cg_body: [
-            t3 * t2 * t49 + t48 * t1 * t2,
-            t48 * t7 * t5 + t7 * t8 * t49,
-            t49 * t11 + t48 * t10,
+            sin_phi * sin_theta * t_ce72b + cos_theta * sin_phi * t_db24c,
+            cos_delta * sin_half_theta * t_ce72b + cos_delta * cos_half_theta * t_db24c,
+            t_84a84 * t_ce72b + t_028c7 * t_db24c,
         ],
     }
 }
 /// Body `intermediate_shaft_1`.
 ///
-/// Source: `model-dsl/models/pump.bax:132`. Operations: 492.
+/// From `body intermediate_shaft_1`. Operations: 492.
 #[must_use]
 pub fn body_intermediate_shaft_1(
     p: &crate::Params,
@@ -300,103 +453,154 @@ pub fn body_intermediate_shaft_1(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let t0 = phi.sin();
-    let t1 = 0.5 * theta;
-    let t2 = t1.cos();
-    let t3 = phi.cos();
-    let delta = (t0 * t2).atan2(t3);
-    let t4 = delta.cos();
-    let t5 = delta.sin();
-    let t6 = t1.sin();
-    let t7 = t5.powi(2);
-    let t8 = t0.powi(2);
-    let t9 = t2.powi(2);
-    let t10 = t8 * t9 + t3.powi(2);
-    let t11 = 1.0 / t10;
-    let t12 = phi_d * t3 * t2 - 0.5 * t0 * theta_d * t6;
-    let t13 = t12 * t3 + t8 * phi_d * t2;
-    let t14 = -(t11 * t5 * t13 * t2) - 0.5 * t4 * theta_d * t6;
-    let t15 = 0.5 * t4 * theta_d * t2 - t11 * t5 * t13 * t6;
-    let t16 = t15 * t2 - t6 * t14;
-    let t17 = t11 * t4 * t13 * t6 + 0.5 * t5 * theta_d * t2;
-    let t18 = t11 * t4 * t13 * t2 - 0.5 * t5 * theta_d * t6;
-    let t19 = t4 * t17 * t6 + t4 * t18 * t2 + t11 * t7 * t13;
-    let t20 = 2.0 * t9 * phi_d * t3 * t0 - 2.0 * phi_d * t3 * t0
-        - t8 * theta_d * t6 * t2;
-    let t21 = 1.0 / t10.powi(2);
-    let t22 = theta_d.powi(2);
-    let t23 = phi_d.powi(2);
-    let t24 = phi_dd * t3 * t2 - 0.25 * t22 * t0 * t2 - 0.5 * t0 * t6 * theta_dd
-        - t23 * t0 * t2 - phi_d * t3 * theta_d * t6;
-    let t25 = 2.0 * t23 * t3 * t0 * t2 + phi_dd * t8 * t2 + t24 * t3
-        - 0.5 * t8 * phi_d * theta_d * t6 - t12 * phi_d * t0;
-    let t26 = t13.powi(2);
-    let t27 = t5 * t20 * t13 * t6 * t21 + 0.5 * t4 * t2 * theta_dd
-        - t11 * t5 * t13 * theta_d * t2 - 0.25 * t22 * t4 * t6 - t11 * t5 * t25 * t6
-        - t26 * t4 * t6 * t21;
-    let t28 = t11 * t5 * t13 * theta_d * t6 + t5 * t20 * t13 * t2 * t21
-        - 0.5 * t4 * t6 * theta_dd - t11 * t5 * t25 * t2 - t26 * t4 * t2 * t21
-        - 0.25 * t22 * t4 * t2;
-    let t29 = t27 * t2 - 0.5 * t15 * theta_d * t6 - 0.5 * theta_d * t14 * t2 - t28 * t6;
-    let t30 = t11 * t5 * t4 * t13 * theta_d + t4 * t29 + 0.5 * t7 * theta_dd
-        - t11 * t16 * t5 * t13;
-    let t31 = t11 * t4 * t25 * t2 - 0.5 * t5 * t6 * theta_dd - t20 * t4 * t13 * t2 * t21
-        - t26 * t5 * t2 * t21 - 0.25 * t5 * t22 * t2 - t11 * t4 * t13 * theta_d * t6;
-    let t32 = t11 * t4 * t13 * theta_d * t2 + t11 * t4 * t25 * t6
-        + 0.5 * t5 * t2 * theta_dd - t26 * t5 * t6 * t21 - t20 * t4 * t13 * t6 * t21
-        - 0.25 * t5 * t22 * t6;
-    let t33 = t4 * t31 * t2 + t11 * t7 * t25 + 0.5 * t4 * theta_d * t17 * t2
-        + 2.0 * t26 * t5 * t4 * t21 + t4 * t6 * t32 - 0.5 * t4 * t18 * theta_d * t6
-        - t11 * t5 * t13 * t18 * t2 - t7 * t20 * t13 * t21 - t11 * t5 * t13 * t17 * t6;
-    let t34 = t4.powi(2);
-    let t35 = t11 * t16 * t4 * t13 * t2 + t5 * t2 * t29
-        + 0.5 * t11 * t7 * t13 * theta_d * t2 + 0.25 * t5 * t22 * t4 * t6
-        - 0.5 * t19 * theta_d * t2 - 0.5 * t5 * t4 * t2 * theta_dd - t33 * t6
-        - 0.5 * t11 * t13 * t34 * theta_d * t2 - 0.5 * t16 * t5 * theta_d * t6;
-    let t36 = 0.5 * t11 * t7 * t13 * theta_d * t6 + 0.5 * t16 * t5 * theta_d * t2
-        + t33 * t2 + t5 * t6 * t29 + t11 * t16 * t4 * t13 * t6
-        - 0.25 * t5 * t22 * t4 * t2 - 0.5 * t11 * t13 * t34 * theta_d * t6
-        - 0.5 * t5 * t4 * t6 * theta_dd - 0.5 * t19 * theta_d * t6;
-    let t37 = p.rim1z * t2 + p.Lis;
-    let t38 = 0.25 * t22 * t6 * p.rim1z - 0.5 * p.rim1z * t2 * theta_dd;
-    let t39 = -(0.5 * t6 * p.rim1z * theta_dd) - 0.25 * t22 * p.rim1z * t2;
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let half_theta = 0.5 * theta;
+    let sin_half_theta = half_theta.sin();
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_half_theta = half_theta.cos();
+    let cos_half_theta_sq = cos_half_theta.powi(2);
+    let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
+    let t_043f8 = phi_dd * cos_half_theta * cos_phi
+        - theta_d * phi_d * sin_half_theta * cos_phi
+        - 0.5 * sin_half_theta * sin_phi * theta_dd
+        - phi_d_sq * cos_half_theta * sin_phi
+        - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
+    let t_1be69 = -(0.25 * theta_d_sq * p.rim1z * cos_half_theta)
+        - 0.5 * p.rim1z * sin_half_theta * theta_dd;
+    let t_21e0a = 0.25 * theta_d_sq * p.rim1z * sin_half_theta - 0.5 * p.rim1z * cos_half_theta * theta_dd;
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let t_9f918 = p.rim1z * cos_half_theta + p.Lis;
+    let sin_delta = delta.sin();
+    let t_30d25 = 2.0 * phi_d * cos_half_theta_sq * sin_phi * cos_phi
+        - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
+        - 2.0 * phi_d * sin_phi * cos_phi;
+    let cos_delta = delta.cos();
+    let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi.powi(2);
+    let sin_delta_sq = sin_delta.powi(2);
+    let inv_t_d7e41 = 1.0 / t_d7e41;
+    let cos_delta_sq = cos_delta.powi(2);
+    let t_a7c07 = t_043f8 * cos_phi
+        + 2.0 * phi_d_sq * cos_half_theta * sin_phi * cos_phi
+        + phi_dd * sin_phi_sq * cos_half_theta
+        - t_01733 * phi_d * sin_phi
+        - 0.5 * theta_d * phi_d * sin_half_theta * sin_phi_sq;
+    let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
+    let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
+    let t_b623a_sq = t_b623a.powi(2);
+    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_570c6 = cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a - 0.5 * theta_d * sin_delta * sin_half_theta;
+    let t_61f4c = 0.5 * theta_d * sin_delta * cos_half_theta + cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
+    let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
+        + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.25 * theta_d_sq * cos_delta * sin_half_theta
+        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
+        - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
+    let t_2d11d = cos_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
+        - sin_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq
+        - 0.25 * sin_delta * theta_d_sq * cos_half_theta
+        - theta_d * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
+        - t_30d25 * cos_delta * cos_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.5 * sin_delta * sin_half_theta * theta_dd;
+    let t_3985b = 0.5 * sin_delta * cos_half_theta * theta_dd
+        + theta_d * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        + cos_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
+        - 0.25 * sin_delta * theta_d_sq * sin_half_theta
+        - sin_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq
+        - t_30d25 * cos_delta * sin_half_theta * t_b623a * inv_t_d7e41_sq;
+    let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
+        + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.5 * cos_delta * sin_half_theta * theta_dd
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
+        - 0.25 * theta_d_sq * cos_delta * cos_half_theta
+        - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
+    let t_2678c = t_4fb23 * cos_half_theta - sin_half_theta * t_f4f01;
+    let t_62735 = cos_delta * t_570c6 * cos_half_theta + cos_delta * t_61f4c * sin_half_theta + sin_delta_sq * inv_t_d7e41 * t_b623a;
+    let t_141ff = t_2d11d * cos_delta * cos_half_theta
+        + 2.0 * sin_delta * cos_delta * t_b623a_sq * inv_t_d7e41_sq
+        + sin_delta_sq * inv_t_d7e41 * t_a7c07
+        + 0.5 * theta_d * cos_delta * t_61f4c * cos_half_theta
+        + cos_delta * t_3985b * sin_half_theta
+        - 0.5 * theta_d * cos_delta * t_570c6 * sin_half_theta
+        - t_30d25 * sin_delta_sq * t_b623a * inv_t_d7e41_sq
+        - sin_delta * t_61f4c * sin_half_theta * inv_t_d7e41 * t_b623a
+        - sin_delta * t_570c6 * inv_t_d7e41 * cos_half_theta * t_b623a;
+    let t_5c945 = t_1fef3 * cos_half_theta
+        - 0.5 * theta_d * t_4fb23 * sin_half_theta
+        - 0.5 * theta_d * cos_half_theta * t_f4f01
+        - t_67b52 * sin_half_theta;
+    let t_40089 = 0.5 * theta_d * sin_delta_sq * sin_half_theta * inv_t_d7e41 * t_b623a
+        + t_2678c * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
+        + t_141ff * cos_half_theta
+        + 0.5 * theta_d * sin_delta * t_2678c * cos_half_theta
+        + sin_delta * t_5c945 * sin_half_theta
+        - 0.5 * sin_delta * cos_delta * sin_half_theta * theta_dd
+        - 0.5 * theta_d * t_62735 * sin_half_theta
+        - 0.25 * sin_delta * theta_d_sq * cos_delta * cos_half_theta
+        - 0.5 * theta_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * t_b623a;
+    let t_5e1cb = sin_delta * t_5c945 * cos_half_theta
+        + t_2678c * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        + 0.25 * sin_delta * theta_d_sq * cos_delta * sin_half_theta
+        + 0.5 * theta_d * sin_delta_sq * inv_t_d7e41 * cos_half_theta * t_b623a
+        - 0.5 * sin_delta * cos_delta * cos_half_theta * theta_dd
+        - 0.5 * theta_d * sin_delta * t_2678c * sin_half_theta
+        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * cos_delta_sq * t_b623a
+        - t_141ff * sin_half_theta
+        - 0.5 * theta_d * t_62735 * cos_half_theta;
+    let t_a2dde = theta_d * sin_delta * cos_delta * inv_t_d7e41 * t_b623a
+        + 0.5 * sin_delta_sq * theta_dd
+        + cos_delta * t_5c945
+        - sin_delta * t_2678c * inv_t_d7e41 * t_b623a;
     crate::BodyMotion {
-        rotation: [[t4, t5 * t2, t5 * t6], [-t5, t4 * t2, t4 * t6], [0.0, -t6, t2]],
+        rotation: [
+            [cos_delta, sin_delta * cos_half_theta, sin_delta * sin_half_theta],
+            [-sin_delta, cos_delta * cos_half_theta, cos_delta * sin_half_theta],
+            [0.0, -sin_half_theta, cos_half_theta],
+        ],
         omega: [
-            0.5 * t7 * theta_d + t16 * t4,
-            t16 * t5 * t2 - t19 * t6 - 0.5 * t5 * t4 * theta_d * t2,
-            t16 * t5 * t6 + t19 * t2 - 0.5 * t5 * t4 * theta_d * t6,
+            0.5 * theta_d * sin_delta_sq + t_2678c * cos_delta,
+            sin_delta * t_2678c * cos_half_theta - t_62735 * sin_half_theta - 0.5 * theta_d * sin_delta * cos_delta * cos_half_theta,
+            t_62735 * cos_half_theta + sin_delta * t_2678c * sin_half_theta - 0.5 * theta_d * sin_delta * cos_delta * sin_half_theta,
         ],
-        omega_body: [t16, -(0.5 * t5 * theta_d), t19],
-        alpha: [t30, t35, t36],
+        omega_body: [t_2678c, -(0.5 * theta_d * sin_delta), t_62735],
+        alpha: [t_a2dde, t_5e1cb, t_40089],
         alpha_body: [
-            t5 * t6 * t36 + t4 * t30 + t5 * t35 * t2,
-            t4 * t6 * t36 + t4 * t35 * t2 - t5 * t30,
-            t2 * t36 - t35 * t6,
+            cos_delta * t_a2dde + sin_delta * t_5e1cb * cos_half_theta + sin_delta * t_40089 * sin_half_theta,
+            cos_delta * t_40089 * sin_half_theta + cos_delta * t_5e1cb * cos_half_theta - sin_delta * t_a2dde,
+            t_40089 * cos_half_theta - t_5e1cb * sin_half_theta,
         ],
-        r_cg: [0.0, -(t6 * p.rim1z), t37],
-        v_cg: [0.0, -(0.5 * theta_d * p.rim1z * t2), -(0.5 * theta_d * t6 * p.rim1z)],
-        a_cg: [0.0, t38, t39],
+        r_cg: [0.0, -(p.rim1z * sin_half_theta), t_9f918],
+        v_cg: [
+            0.0,
+            -(0.5 * theta_d * p.rim1z * cos_half_theta),
+            -(0.5 * theta_d * p.rim1z * sin_half_theta),
+        ],
+        a_cg: [0.0, t_21e0a, t_1be69],
         r_cg_body: [
-            t5 * t37 * t6 - t5 * t6 * p.rim1z * t2,
-            t4 * t37 * t6 - t4 * t6 * p.rim1z * t2,
-            p.rim1z * t6.powi(2) + t37 * t2,
+            sin_delta * sin_half_theta * t_9f918 - sin_delta * p.rim1z * sin_half_theta * cos_half_theta,
+            cos_delta * sin_half_theta * t_9f918 - cos_delta * p.rim1z * sin_half_theta * cos_half_theta,
+            p.rim1z * sin_half_theta.powi(2) + cos_half_theta * t_9f918,
         ],
         v_cg_body: [
-            -(0.5 * t5 * theta_d * p.rim1z),
-            -(0.5 * t4 * theta_d * p.rim1z),
+            -(0.5 * theta_d * sin_delta * p.rim1z),
+            -(0.5 * theta_d * cos_delta * p.rim1z),
             0.0,
         ],
         a_cg_body: [
-            t5 * t38 * t2 + t39 * t5 * t6,
-            t4 * t38 * t2 + t39 * t4 * t6,
-            t39 * t2 - t38 * t6,
+            sin_delta * t_21e0a * cos_half_theta + sin_delta * t_1be69 * sin_half_theta,
+            t_1be69 * cos_delta * sin_half_theta + t_21e0a * cos_delta * cos_half_theta,
+            t_1be69 * cos_half_theta - t_21e0a * sin_half_theta,
         ],
     }
 }
 /// Body `intermediate_shaft_2`.
 ///
-/// Source: `model-dsl/models/pump.bax:146`. Operations: 532.
+/// From `body intermediate_shaft_2`. Operations: 532.
 #[must_use]
 pub fn body_intermediate_shaft_2(
     p: &crate::Params,
@@ -408,110 +612,162 @@ pub fn body_intermediate_shaft_2(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let t0 = phi.sin();
-    let t1 = 0.5 * theta;
-    let t2 = t1.cos();
-    let t3 = phi.cos();
-    let delta = (t0 * t2).atan2(t3);
-    let t4 = delta.cos();
-    let t5 = delta.sin();
-    let t6 = t1.sin();
-    let t7 = t5.powi(2);
-    let t8 = t0.powi(2);
-    let t9 = t2.powi(2);
-    let t10 = t8 * t9 + t3.powi(2);
-    let t11 = 1.0 / t10;
-    let t12 = phi_d * t3 * t2 - 0.5 * t0 * theta_d * t6;
-    let t13 = t12 * t3 + t8 * phi_d * t2;
-    let t14 = -(t11 * t5 * t13 * t2) - 0.5 * t4 * theta_d * t6;
-    let t15 = 0.5 * t4 * theta_d * t2 - t11 * t5 * t13 * t6;
-    let t16 = t15 * t2 - t6 * t14;
-    let t17 = t11 * t4 * t13 * t6 + 0.5 * t5 * theta_d * t2;
-    let t18 = t11 * t4 * t13 * t2 - 0.5 * t5 * theta_d * t6;
-    let t19 = t4 * t17 * t6 + t4 * t18 * t2 + t11 * t7 * t13;
-    let t20 = 2.0 * t9 * phi_d * t3 * t0 - 2.0 * phi_d * t3 * t0
-        - t8 * theta_d * t6 * t2;
-    let t21 = 1.0 / t10.powi(2);
-    let t22 = theta_d.powi(2);
-    let t23 = phi_d.powi(2);
-    let t24 = phi_dd * t3 * t2 - 0.25 * t22 * t0 * t2 - 0.5 * t0 * t6 * theta_dd
-        - t23 * t0 * t2 - phi_d * t3 * theta_d * t6;
-    let t25 = 2.0 * t23 * t3 * t0 * t2 + phi_dd * t8 * t2 + t24 * t3
-        - 0.5 * t8 * phi_d * theta_d * t6 - t12 * phi_d * t0;
-    let t26 = t13.powi(2);
-    let t27 = t5 * t20 * t13 * t6 * t21 + 0.5 * t4 * t2 * theta_dd
-        - t11 * t5 * t13 * theta_d * t2 - 0.25 * t22 * t4 * t6 - t11 * t5 * t25 * t6
-        - t26 * t4 * t6 * t21;
-    let t28 = t11 * t5 * t13 * theta_d * t6 + t5 * t20 * t13 * t2 * t21
-        - 0.5 * t4 * t6 * theta_dd - t11 * t5 * t25 * t2 - t26 * t4 * t2 * t21
-        - 0.25 * t22 * t4 * t2;
-    let t29 = t27 * t2 - 0.5 * t15 * theta_d * t6 - 0.5 * theta_d * t14 * t2 - t28 * t6;
-    let t30 = t11 * t5 * t4 * t13 * theta_d + t4 * t29 + 0.5 * t7 * theta_dd
-        - t11 * t16 * t5 * t13;
-    let t31 = t11 * t4 * t25 * t2 - 0.5 * t5 * t6 * theta_dd - t20 * t4 * t13 * t2 * t21
-        - t26 * t5 * t2 * t21 - 0.25 * t5 * t22 * t2 - t11 * t4 * t13 * theta_d * t6;
-    let t32 = t11 * t4 * t13 * theta_d * t2 + t11 * t4 * t25 * t6
-        + 0.5 * t5 * t2 * theta_dd - t26 * t5 * t6 * t21 - t20 * t4 * t13 * t6 * t21
-        - 0.25 * t5 * t22 * t6;
-    let t33 = t4 * t31 * t2 + t11 * t7 * t25 + 0.5 * t4 * theta_d * t17 * t2
-        + 2.0 * t26 * t5 * t4 * t21 + t4 * t6 * t32 - 0.5 * t4 * t18 * theta_d * t6
-        - t11 * t5 * t13 * t18 * t2 - t7 * t20 * t13 * t21 - t11 * t5 * t13 * t17 * t6;
-    let t34 = t4.powi(2);
-    let t35 = t11 * t16 * t4 * t13 * t2 + t5 * t2 * t29
-        + 0.5 * t11 * t7 * t13 * theta_d * t2 + 0.25 * t5 * t22 * t4 * t6
-        - 0.5 * t19 * theta_d * t2 - 0.5 * t5 * t4 * t2 * theta_dd - t33 * t6
-        - 0.5 * t11 * t13 * t34 * theta_d * t2 - 0.5 * t16 * t5 * theta_d * t6;
-    let t36 = 0.5 * t11 * t7 * t13 * theta_d * t6 + 0.5 * t16 * t5 * theta_d * t2
-        + t33 * t2 + t5 * t6 * t29 + t11 * t16 * t4 * t13 * t6
-        - 0.25 * t5 * t22 * t4 * t2 - 0.5 * t11 * t13 * t34 * theta_d * t6
-        - 0.5 * t5 * t4 * t6 * theta_dd - 0.5 * t19 * theta_d * t6;
-    let Lim = 2.0 * p.Ry * t2;
-    let t37 = Lim - p.IP;
-    let t38 = t37 * t2 + p.Lis;
-    let t39 = t6.powi(2);
-    let t40 = p.Ry * theta_d * t39 - 0.5 * t37 * theta_d * t2;
-    let t41 = -(p.Ry * theta_d * t6 * t2) - 0.5 * t37 * theta_d * t6;
-    let t42 = 0.25 * t22 * t37 * t6 + 1.5 * p.Ry * t22 * t6 * t2 + p.Ry * t39 * theta_dd
-        - 0.5 * t37 * t2 * theta_dd;
-    let t43 = p.Ry * t22 * t39 - 0.5 * t37 * t6 * theta_dd - 0.5 * p.Ry * t22 * t9
-        - 0.25 * t22 * t37 * t2 - p.Ry * t6 * t2 * theta_dd;
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let half_theta = 0.5 * theta;
+    let sin_half_theta = half_theta.sin();
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_half_theta = half_theta.cos();
+    let cos_half_theta_sq = cos_half_theta.powi(2);
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let Lim = 2.0 * p.Ry * cos_half_theta;
+    let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
+    let t_043f8 = phi_dd * cos_half_theta * cos_phi
+        - theta_d * phi_d * sin_half_theta * cos_phi
+        - 0.5 * sin_half_theta * sin_phi * theta_dd
+        - phi_d_sq * cos_half_theta * sin_phi
+        - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
+    let t_65773 = Lim - p.IP;
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let sin_delta = delta.sin();
+    let t_30d25 = 2.0 * phi_d * cos_half_theta_sq * sin_phi * cos_phi
+        - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
+        - 2.0 * phi_d * sin_phi * cos_phi;
+    let cos_delta = delta.cos();
+    let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi.powi(2);
+    let t_0261b = theta_d * p.Ry * sin_half_theta_sq - 0.5 * theta_d * t_65773 * cos_half_theta;
+    let t_0e413 = 0.25 * theta_d_sq * t_65773 * sin_half_theta
+        + 1.5 * theta_d_sq * p.Ry * sin_half_theta * cos_half_theta
+        + p.Ry * sin_half_theta_sq * theta_dd
+        - 0.5 * t_65773 * cos_half_theta * theta_dd;
+    let sin_delta_sq = sin_delta.powi(2);
+    let t_6450b = p.Lis + t_65773 * cos_half_theta;
+    let inv_t_d7e41 = 1.0 / t_d7e41;
+    let t_8fe8f = theta_d_sq * p.Ry * sin_half_theta_sq
+        - 0.5 * theta_d_sq * p.Ry * cos_half_theta_sq
+        - 0.5 * t_65773 * sin_half_theta * theta_dd
+        - p.Ry * sin_half_theta * cos_half_theta * theta_dd
+        - 0.25 * theta_d_sq * t_65773 * cos_half_theta;
+    let cos_delta_sq = cos_delta.powi(2);
+    let t_a7c07 = t_043f8 * cos_phi
+        + 2.0 * phi_d_sq * cos_half_theta * sin_phi * cos_phi
+        + phi_dd * sin_phi_sq * cos_half_theta
+        - t_01733 * phi_d * sin_phi
+        - 0.5 * theta_d * phi_d * sin_half_theta * sin_phi_sq;
+    let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
+    let t_bb519 = -(theta_d * p.Ry * sin_half_theta * cos_half_theta)
+        - 0.5 * theta_d * t_65773 * sin_half_theta;
+    let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
+    let t_b623a_sq = t_b623a.powi(2);
+    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_570c6 = cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a - 0.5 * theta_d * sin_delta * sin_half_theta;
+    let t_61f4c = 0.5 * theta_d * sin_delta * cos_half_theta + cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
+    let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
+        + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.25 * theta_d_sq * cos_delta * sin_half_theta
+        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
+        - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
+    let t_2d11d = cos_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
+        - sin_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq
+        - 0.25 * sin_delta * theta_d_sq * cos_half_theta
+        - theta_d * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
+        - t_30d25 * cos_delta * cos_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.5 * sin_delta * sin_half_theta * theta_dd;
+    let t_3985b = 0.5 * sin_delta * cos_half_theta * theta_dd
+        + theta_d * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        + cos_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
+        - 0.25 * sin_delta * theta_d_sq * sin_half_theta
+        - sin_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq
+        - t_30d25 * cos_delta * sin_half_theta * t_b623a * inv_t_d7e41_sq;
+    let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
+        + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.5 * cos_delta * sin_half_theta * theta_dd
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
+        - 0.25 * theta_d_sq * cos_delta * cos_half_theta
+        - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
+    let t_2678c = t_4fb23 * cos_half_theta - sin_half_theta * t_f4f01;
+    let t_62735 = cos_delta * t_570c6 * cos_half_theta + cos_delta * t_61f4c * sin_half_theta + sin_delta_sq * inv_t_d7e41 * t_b623a;
+    let t_141ff = t_2d11d * cos_delta * cos_half_theta
+        + 2.0 * sin_delta * cos_delta * t_b623a_sq * inv_t_d7e41_sq
+        + sin_delta_sq * inv_t_d7e41 * t_a7c07
+        + 0.5 * theta_d * cos_delta * t_61f4c * cos_half_theta
+        + cos_delta * t_3985b * sin_half_theta
+        - 0.5 * theta_d * cos_delta * t_570c6 * sin_half_theta
+        - t_30d25 * sin_delta_sq * t_b623a * inv_t_d7e41_sq
+        - sin_delta * t_61f4c * sin_half_theta * inv_t_d7e41 * t_b623a
+        - sin_delta * t_570c6 * inv_t_d7e41 * cos_half_theta * t_b623a;
+    let t_5c945 = t_1fef3 * cos_half_theta
+        - 0.5 * theta_d * t_4fb23 * sin_half_theta
+        - 0.5 * theta_d * cos_half_theta * t_f4f01
+        - t_67b52 * sin_half_theta;
+    let t_40089 = 0.5 * theta_d * sin_delta_sq * sin_half_theta * inv_t_d7e41 * t_b623a
+        + t_2678c * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
+        + t_141ff * cos_half_theta
+        + 0.5 * theta_d * sin_delta * t_2678c * cos_half_theta
+        + sin_delta * t_5c945 * sin_half_theta
+        - 0.5 * sin_delta * cos_delta * sin_half_theta * theta_dd
+        - 0.5 * theta_d * t_62735 * sin_half_theta
+        - 0.25 * sin_delta * theta_d_sq * cos_delta * cos_half_theta
+        - 0.5 * theta_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * t_b623a;
+    let t_5e1cb = sin_delta * t_5c945 * cos_half_theta
+        + t_2678c * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        + 0.25 * sin_delta * theta_d_sq * cos_delta * sin_half_theta
+        + 0.5 * theta_d * sin_delta_sq * inv_t_d7e41 * cos_half_theta * t_b623a
+        - 0.5 * sin_delta * cos_delta * cos_half_theta * theta_dd
+        - 0.5 * theta_d * sin_delta * t_2678c * sin_half_theta
+        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * cos_delta_sq * t_b623a
+        - t_141ff * sin_half_theta
+        - 0.5 * theta_d * t_62735 * cos_half_theta;
+    let t_a2dde = theta_d * sin_delta * cos_delta * inv_t_d7e41 * t_b623a
+        + 0.5 * sin_delta_sq * theta_dd
+        + cos_delta * t_5c945
+        - sin_delta * t_2678c * inv_t_d7e41 * t_b623a;
     crate::BodyMotion {
-        rotation: [[t4, t5 * t2, t5 * t6], [-t5, t4 * t2, t4 * t6], [0.0, -t6, t2]],
+        rotation: [
+            [cos_delta, sin_delta * cos_half_theta, sin_delta * sin_half_theta],
+            [-sin_delta, cos_delta * cos_half_theta, cos_delta * sin_half_theta],
+            [0.0, -sin_half_theta, cos_half_theta],
+        ],
         omega: [
-            0.5 * t7 * theta_d + t16 * t4,
-            t16 * t5 * t2 - t19 * t6 - 0.5 * t5 * t4 * theta_d * t2,
-            t16 * t5 * t6 + t19 * t2 - 0.5 * t5 * t4 * theta_d * t6,
+            0.5 * theta_d * sin_delta_sq + t_2678c * cos_delta,
+            sin_delta * t_2678c * cos_half_theta - t_62735 * sin_half_theta - 0.5 * theta_d * sin_delta * cos_delta * cos_half_theta,
+            t_62735 * cos_half_theta + sin_delta * t_2678c * sin_half_theta - 0.5 * theta_d * sin_delta * cos_delta * sin_half_theta,
         ],
-        omega_body: [t16, -(0.5 * t5 * theta_d), t19],
-        alpha: [t30, t35, t36],
+        omega_body: [t_2678c, -(0.5 * theta_d * sin_delta), t_62735],
+        alpha: [t_a2dde, t_5e1cb, t_40089],
         alpha_body: [
-            t5 * t6 * t36 + t4 * t30 + t5 * t35 * t2,
-            t4 * t6 * t36 + t4 * t35 * t2 - t5 * t30,
-            t2 * t36 - t35 * t6,
+            cos_delta * t_a2dde + sin_delta * t_5e1cb * cos_half_theta + sin_delta * t_40089 * sin_half_theta,
+            cos_delta * t_40089 * sin_half_theta + cos_delta * t_5e1cb * cos_half_theta - sin_delta * t_a2dde,
+            t_40089 * cos_half_theta - t_5e1cb * sin_half_theta,
         ],
-        r_cg: [0.0, -(t37 * t6), t38],
-        v_cg: [0.0, t40, t41],
-        a_cg: [0.0, t42, t43],
+        r_cg: [0.0, -(t_65773 * sin_half_theta), t_6450b],
+        v_cg: [0.0, t_0261b, t_bb519],
+        a_cg: [0.0, t_0e413, t_8fe8f],
         r_cg_body: [
-            t5 * t38 * t6 - t5 * t37 * t6 * t2,
-            t4 * t38 * t6 - t4 * t37 * t6 * t2,
-            t38 * t2 + t37 * t39,
+            sin_delta * t_6450b * sin_half_theta - sin_delta * t_65773 * sin_half_theta * cos_half_theta,
+            cos_delta * t_6450b * sin_half_theta - cos_delta * t_65773 * sin_half_theta * cos_half_theta,
+            t_65773 * sin_half_theta_sq + t_6450b * cos_half_theta,
         ],
         v_cg_body: [
-            t5 * t41 * t6 + t5 * t40 * t2,
-            t4 * t40 * t2 + t4 * t41 * t6,
-            t41 * t2 - t40 * t6,
+            sin_delta * sin_half_theta * t_bb519 + t_0261b * sin_delta * cos_half_theta,
+            cos_delta * sin_half_theta * t_bb519 + t_0261b * cos_delta * cos_half_theta,
+            cos_half_theta * t_bb519 - t_0261b * sin_half_theta,
         ],
         a_cg_body: [
-            t5 * t43 * t6 + t5 * t42 * t2,
-            t4 * t43 * t6 + t4 * t42 * t2,
-            t43 * t2 - t42 * t6,
+            sin_delta * sin_half_theta * t_8fe8f + t_0e413 * sin_delta * cos_half_theta,
+            cos_delta * sin_half_theta * t_8fe8f + t_0e413 * cos_delta * cos_half_theta,
+            cos_half_theta * t_8fe8f - t_0e413 * sin_half_theta,
         ],
     }
 }
 /// Body `barrel`.
 ///
-/// Source: `model-dsl/models/pump.bax:162`. Operations: 355.
+/// From `body barrel`. Operations: 355.
 #[must_use]
 pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -520,70 +776,113 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let t0 = phi.cos();
-    let t1 = theta.cos();
-    let t2 = phi.sin();
-    let t3 = theta.sin();
-    let t4 = t2.powi(2);
-    let t5 = t0 * t1 * theta_d - phi_d * t3 * t2;
-    let t6 = -(phi_d * t1 * t2) - t3 * t0 * theta_d;
-    let t7 = t5 * t1 - t6 * t3;
-    let t8 = phi_d * t3 * t0 + t1 * t2 * theta_d;
-    let t9 = phi_d * t0 * t1 - t3 * t2 * theta_d;
-    let t10 = t4 * phi_d + t8 * t3 * t0 + t0 * t1 * t9;
-    let t11 = theta_d.powi(2);
-    let t12 = phi_d.powi(2);
-    let t13 = t0 * t1 * theta_dd - t11 * t3 * t0 - phi_dd * t3 * t2
-        - 2.0 * phi_d * t1 * t2 * theta_d - t12 * t3 * t0;
-    let t14 = 2.0 * phi_d * t3 * t2 * theta_d - t11 * t0 * t1 - t12 * t0 * t1
-        - t3 * t0 * theta_dd - phi_dd * t1 * t2;
-    let t15 = t13 * t1 - t6 * t1 * theta_d - t14 * t3 - t5 * t3 * theta_d;
-    let t16 = 2.0 * phi_d * t0 * t2 * theta_d + t15 * t0 + t4 * theta_dd
-        - phi_d * t7 * t2;
-    let t17 = phi_dd * t0 * t1 - 2.0 * phi_d * t3 * t0 * theta_d - t3 * t2 * theta_dd
-        - t12 * t1 * t2 - t11 * t1 * t2;
-    let t18 = t1 * t2 * theta_dd + 2.0 * phi_d * t0 * t1 * theta_d + phi_dd * t3 * t0
-        - t12 * t3 * t2 - t11 * t3 * t2;
-    let t19 = t8 * t0 * t1 * theta_d + t17 * t0 * t1 + phi_dd * t4 + 2.0 * t12 * t0 * t2
-        + t3 * t0 * t18 - t8 * phi_d * t3 * t2 - t3 * t0 * t9 * theta_d
-        - phi_d * t1 * t9 * t2;
-    let t20 = t0.powi(2);
-    let t21 = t11 * t3 * t0 * t2 + t15 * t1 * t2 + t4 * phi_d * t1 * theta_d
-        + phi_d * t7 * t0 * t1 - t1 * theta_d * t10 - t3 * t19
-        - phi_d * t20 * t1 * theta_d - t7 * t3 * t2 * theta_d - t0 * t1 * t2 * theta_dd;
-    let t22 = phi_d * t7 * t3 * t0 + t3 * t15 * t2 + t7 * t1 * t2 * theta_d + t19 * t1
-        + t4 * phi_d * t3 * theta_d - t11 * t0 * t1 * t2 - phi_d * t20 * t3 * theta_d
-        - t3 * theta_d * t10 - t3 * t0 * t2 * theta_dd;
-    let t23 = p.Ry + t1 * p.rOSz + p.Lis;
-    let t24 = t11 * t3 * p.rOSz - t1 * p.rOSz * theta_dd;
-    let t25 = -(t11 * t1 * p.rOSz) - t3 * p.rOSz * theta_dd;
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
+    let sin_phi = phi.sin();
+    let sin_theta = theta.sin();
+    let cos_phi = phi.cos();
+    let cos_phi_sq = cos_phi.powi(2);
+    let sin_phi_sq = sin_phi.powi(2);
+    let t_081f6 = theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta;
+    let t_1add7 = p.Ry + p.Lis + p.rOSz * cos_theta;
+    let t_2410b = theta_d_sq * p.rOSz * sin_theta - p.rOSz * cos_theta * theta_dd;
+    let t_3ccdd = phi_dd * cos_theta * cos_phi
+        - 2.0 * theta_d * phi_d * sin_theta * cos_phi
+        - sin_phi * sin_theta * theta_dd
+        - phi_d_sq * cos_theta * sin_phi
+        - theta_d_sq * cos_theta * sin_phi;
+    let t_540d0 = phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi;
+    let t_73dcb = cos_theta * cos_phi * theta_dd
+        - 2.0 * theta_d * phi_d * cos_theta * sin_phi
+        - phi_dd * sin_phi * sin_theta
+        - phi_d_sq * sin_theta * cos_phi
+        - theta_d_sq * sin_theta * cos_phi;
+    let t_83cfe = 2.0 * theta_d * phi_d * sin_phi * sin_theta
+        - sin_theta * cos_phi * theta_dd
+        - theta_d_sq * cos_theta * cos_phi
+        - phi_dd * cos_theta * sin_phi
+        - phi_d_sq * cos_theta * cos_phi;
+    let t_8e30f = 2.0 * theta_d * phi_d * cos_theta * cos_phi
+        + phi_dd * sin_theta * cos_phi
+        + cos_theta * sin_phi * theta_dd
+        - phi_d_sq * sin_phi * sin_theta
+        - theta_d_sq * sin_phi * sin_theta;
+    let t_9aa77 = -(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi;
+    let t_b640c = -(p.rOSz * sin_theta * theta_dd) - theta_d_sq * p.rOSz * cos_theta;
+    let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
+    let t_16da2 = cos_theta * t_73dcb - t_081f6 * theta_d * sin_theta - theta_d * cos_theta * t_9aa77 - t_83cfe * sin_theta;
+    let t_28fda = phi_d * sin_phi_sq + cos_theta * cos_phi * t_df862 + t_540d0 * sin_theta * cos_phi;
+    let t_66929 = t_3ccdd * cos_theta * cos_phi
+        + phi_dd * sin_phi_sq
+        + theta_d * t_540d0 * cos_theta * cos_phi
+        + t_8e30f * sin_theta * cos_phi
+        + 2.0 * phi_d_sq * sin_phi * cos_phi
+        - phi_d * cos_theta * sin_phi * t_df862
+        - phi_d * t_540d0 * sin_phi * sin_theta
+        - theta_d * sin_theta * cos_phi * t_df862;
+    let t_ff068 = t_081f6 * cos_theta - sin_theta * t_9aa77;
+    let t_268f6 = theta_d_sq * sin_phi * sin_theta * cos_phi
+        + phi_d * cos_theta * cos_phi * t_ff068
+        + t_16da2 * cos_theta * sin_phi
+        + theta_d * phi_d * cos_theta * sin_phi_sq
+        - theta_d * t_28fda * cos_theta
+        - cos_theta * sin_phi * cos_phi * theta_dd
+        - theta_d * sin_phi * sin_theta * t_ff068
+        - theta_d * phi_d * cos_phi_sq * cos_theta
+        - t_66929 * sin_theta;
+    let t_34bd7 = theta_d * cos_theta * sin_phi * t_ff068
+        + phi_d * sin_theta * cos_phi * t_ff068
+        + theta_d * phi_d * sin_phi_sq * sin_theta
+        + t_16da2 * sin_phi * sin_theta
+        + t_66929 * cos_theta
+        - theta_d * phi_d * cos_phi_sq * sin_theta
+        - sin_phi * sin_theta * cos_phi * theta_dd
+        - theta_d * t_28fda * sin_theta
+        - theta_d_sq * cos_theta * sin_phi * cos_phi;
+    let t_b99c8 = t_16da2 * cos_phi
+        + sin_phi_sq * theta_dd
+        + 2.0 * theta_d * phi_d * sin_phi * cos_phi
+        - phi_d * sin_phi * t_ff068;
     crate::BodyMotion {
-        rotation: [[t0, t1 * t2, t3 * t2], [-t2, t0 * t1, t3 * t0], [0.0, -t3, t1]],
+        rotation: [
+            [cos_phi, cos_theta * sin_phi, sin_phi * sin_theta],
+            [-sin_phi, cos_theta * cos_phi, sin_theta * cos_phi],
+            [0.0, -sin_theta, cos_theta],
+        ],
         omega: [
-            t4 * theta_d + t7 * t0,
-            t7 * t1 * t2 - t3 * t10 - t0 * t1 * t2 * theta_d,
-            t1 * t10 + t7 * t3 * t2 - t3 * t0 * t2 * theta_d,
+            cos_phi * t_ff068 + theta_d * sin_phi_sq,
+            cos_theta * sin_phi * t_ff068 - t_28fda * sin_theta - theta_d * cos_theta * sin_phi * cos_phi,
+            t_28fda * cos_theta + sin_phi * sin_theta * t_ff068 - theta_d * sin_phi * sin_theta * cos_phi,
         ],
-        omega_body: [t7, -(t2 * theta_d), t10],
-        alpha: [t16, t21, t22],
+        omega_body: [t_ff068, -(theta_d * sin_phi), t_28fda],
+        alpha: [t_b99c8, t_268f6, t_34bd7],
         alpha_body: [
-            t3 * t2 * t22 + t16 * t0 + t21 * t1 * t2,
-            t3 * t0 * t22 + t21 * t0 * t1 - t16 * t2,
-            t1 * t22 - t21 * t3,
+            t_34bd7 * sin_phi * sin_theta + t_268f6 * cos_theta * sin_phi + cos_phi * t_b99c8,
+            t_34bd7 * sin_theta * cos_phi + t_268f6 * cos_theta * cos_phi - sin_phi * t_b99c8,
+            t_34bd7 * cos_theta - t_268f6 * sin_theta,
         ],
-        r_cg: [0.0, -(t3 * p.rOSz), t23],
-        v_cg: [0.0, -(t1 * theta_d * p.rOSz), -(t3 * theta_d * p.rOSz)],
-        a_cg: [0.0, t24, t25],
+        r_cg: [0.0, -(p.rOSz * sin_theta), t_1add7],
+        v_cg: [
+            0.0,
+            -(theta_d * p.rOSz * cos_theta),
+            -(theta_d * p.rOSz * sin_theta),
+        ],
+        a_cg: [0.0, t_2410b, t_b640c],
         r_cg_body: [
-            t3 * t2 * t23 - t3 * t1 * t2 * p.rOSz,
-            t3 * t0 * t23 - t3 * t0 * t1 * p.rOSz,
-            t3.powi(2) * p.rOSz + t1 * t23,
+            t_1add7 * sin_phi * sin_theta - p.rOSz * cos_theta * sin_phi * sin_theta,
+            t_1add7 * sin_theta * cos_phi - p.rOSz * cos_theta * sin_theta * cos_phi,
+            t_1add7 * cos_theta + p.rOSz * sin_theta.powi(2),
         ],
-        v_cg_body: [-(t2 * theta_d * p.rOSz), -(t0 * theta_d * p.rOSz), 0.0],
+        v_cg_body: [
+            -(theta_d * p.rOSz * sin_phi),
+            -(theta_d * p.rOSz * cos_phi),
+            0.0,
+        ],
         a_cg_body: [
-            t1 * t2 * t24 + t3 * t2 * t25,
-            t0 * t1 * t24 + t3 * t0 * t25,
-            t1 * t25 - t3 * t24,
+            t_2410b * cos_theta * sin_phi + sin_phi * sin_theta * t_b640c,
+            t_2410b * cos_theta * cos_phi + sin_theta * cos_phi * t_b640c,
+            cos_theta * t_b640c - t_2410b * sin_theta,
         ],
     }
 }
@@ -591,7 +890,7 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 ///
 /// turns with the barrel (3.266).
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 812.
+/// From `family i / body piston`. Operations: 810.
 #[must_use]
 pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -601,135 +900,229 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = theta.cos();
-    let t2 = phi_i.sin();
-    let t3 = theta.sin();
-    let t4 = -(t0 * t3 * theta_d) - phi_d * t1 * t2;
-    let t5 = t0 * t1 * theta_d - phi_d * t3 * t2;
-    let t6 = t5 * t1 - t3 * t4;
-    let t7 = t2.powi(2);
-    let t8 = t0 * phi_d * t1 - t3 * theta_d * t2;
-    let t9 = t0 * phi_d * t3 + t1 * theta_d * t2;
-    let t10 = t0 * t8 * t1 + t7 * phi_d + t0 * t3 * t9;
-    let t11 = theta_d.powi(2);
-    let t12 = phi_d.powi(2);
-    let t13 = 2.0 * phi_d * t3 * theta_d * t2 - phi_dd * t1 * t2 - t0 * t11 * t1
-        - t0 * t3 * theta_dd - t0 * t12 * t1;
-    let t14 = t0 * t1 * theta_dd - t0 * t12 * t3 - 2.0 * phi_d * t1 * theta_d * t2
-        - phi_dd * t3 * t2 - t0 * t11 * t3;
-    let t15 = t1 * t14 - t5 * t3 * theta_d - t1 * theta_d * t4 - t3 * t13;
-    let t16 = 2.0 * t0 * phi_d * theta_d * t2 + t15 * t0 + t7 * theta_dd
-        - phi_d * t6 * t2;
-    let t17 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t3 * theta_d - t11 * t1 * t2
-        - t3 * theta_dd * t2 - t12 * t1 * t2;
-    let t18 = t1 * theta_dd * t2 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t3
-        - t12 * t3 * t2 - t11 * t3 * t2;
-    let t19 = t0 * t17 * t1 + t0 * t3 * t18 + phi_dd * t7 + t0 * t1 * theta_d * t9
-        + 2.0 * t0 * t12 * t2 - t8 * phi_d * t1 * t2 - t0 * t8 * t3 * theta_d
-        - phi_d * t3 * t9 * t2;
-    let t20 = t0.powi(2);
-    let t21 = t15 * t1 * t2 + t0 * phi_d * t1 * t6 + t0 * t11 * t3 * t2
-        + t7 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t2 - t19 * t3
-        - phi_d * t1 * theta_d * t20 - t3 * theta_d * t6 * t2 - t10 * t1 * theta_d;
-    let t22 = t7 * phi_d * t3 * theta_d + t15 * t3 * t2 + t1 * theta_d * t6 * t2
-        + t0 * phi_d * t3 * t6 + t19 * t1 - phi_d * t3 * theta_d * t20
-        - t0 * t3 * theta_dd * t2 - t10 * t3 * theta_d - t0 * t11 * t1 * t2;
-    let rE_1 = p.r * t2;
-    let t23 = p.R.powi(2);
-    let t24 = t3.powi(2);
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t25 = rK_3.powi(2);
-    let t26 = 0.5 * theta;
-    let t27 = t26.sin();
-    let t28 = t27.powi(2);
-    let t29 = p.r - p.R * t1;
-    let t30 = t23 * (-1.0 + t24 * t20) + 2.0 * (1.0 - 2.0 * t28 * t20) * p.R * p.r
-        + 2.0 * t0 * t3 * rK_3 * t29 + p.LCR.powi(2) - p.r.powi(2) - t24 * t25;
-    let t31 = t0 * p.R * t3 + t30.sqrt() - p.Ry - t1 * rK_3;
-    let rI_2 = -(p.Ry * t3);
-    let t32 = rI_2 - t3 * p.rWP - t0 * p.r * t1 - t31 * t3;
-    let t33 = p.Ry + t31 * t1 + p.Ry * t1 + t1 * p.rWP + p.Lis - t0 * p.r * t3;
-    let t34 = 1.0 / t30.sqrt();
-    let t35 = t26.cos();
-    let t36 = t23 * (2.0 * t3 * t1 * theta_d * t20 - 2.0 * t24 * t0 * phi_d * t2)
-        + 2.0 * t24 * t0 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t0 * phi_d * t28 * t2 - 2.0 * theta_d * t27 * t20 * t35) * p.R
-            * p.r + 2.0 * t0 * t1 * theta_d * rK_3 * t29
-        - 2.0 * phi_d * t3 * rK_3 * t29 * t2 - 2.0 * t3 * t1 * theta_d * t25;
-    let t37 = t0 * p.R * t1 * theta_d + t3 * theta_d * rK_3 + 0.5 * t34 * t36
-        - p.R * phi_d * t3 * t2;
-    let t38 = t0 * p.r * t3 * theta_d + p.r * phi_d * t1 * t2 - p.Ry * t1 * theta_d
-        - t31 * t1 * theta_d - t37 * t3 - t1 * theta_d * p.rWP;
-    let t39 = t37 * t1 + p.r * phi_d * t3 * t2 - p.Ry * t3 * theta_d
-        - t3 * theta_d * p.rWP - t31 * t3 * theta_d - t0 * p.r * t1 * theta_d;
-    let t40 = t0 * phi_dd * p.r - p.r * t12 * t2;
-    let t41 = 4.0 * t0 * phi_dd * t28 * t2 + t11 * t28 * t20 + 4.0 * t12 * t28 * t20
-        + 8.0 * t0 * phi_d * theta_d * t27 * t35 * t2 - 2.0 * t27 * t20 * t35 * theta_dd
-        - 4.0 * t12 * t7 * t28 - t11 * t35.powi(2) * t20;
-    let t42 = t1.powi(2);
-    let t43 = 2.0 * t3 * t1 * t20 * theta_dd + 2.0 * t24 * t12 * t7
-        + 2.0 * t11 * t42 * t20 - 2.0 * t24 * t0 * phi_dd * t2 - 2.0 * t24 * t11 * t20
-        - 8.0 * t0 * phi_d * t3 * t1 * theta_d * t2 - 2.0 * t24 * t12 * t20;
-    let t44 = 6.0 * t0 * p.R * t11 * t3 * t1 * rK_3 + 2.0 * p.R * p.r * t41
-        + 2.0 * t0 * t1 * rK_3 * t29 * theta_dd + 2.0 * t24 * t0 * p.R * rK_3 * theta_dd
-        + 2.0 * t24 * t11 * t25 + t23 * t43 - 2.0 * t0 * t11 * t3 * rK_3 * t29
-        - 2.0 * t0 * t12 * t3 * rK_3 * t29 - 2.0 * t3 * t1 * t25 * theta_dd
-        - 2.0 * phi_dd * t3 * rK_3 * t29 * t2
-        - 4.0 * t24 * p.R * phi_d * theta_d * rK_3 * t2 - 2.0 * t11 * t42 * t25
-        - 4.0 * phi_d * t1 * theta_d * rK_3 * t29 * t2;
-    let t45 = t11 * t1 * rK_3 + t0 * p.R * t1 * theta_dd + 0.5 * t44 * t34
-        + t3 * rK_3 * theta_dd - t0 * p.R * t12 * t3 - p.R * phi_dd * t3 * t2
-        - t0 * p.R * t11 * t3 - 2.0 * p.R * phi_d * t1 * theta_d * t2
-        - 0.25 * t36.powi(2) / (t30 * t30.sqrt());
-    let t46 = t11 * t31 * t3 + t11 * t3 * p.rWP + t0 * p.r * t3 * theta_dd
-        + p.Ry * t11 * t3 + t0 * p.r * t11 * t1 + phi_dd * p.r * t1 * t2
-        + t0 * p.r * t12 * t1 - 2.0 * t37 * t1 * theta_d - t1 * p.rWP * theta_dd
-        - p.Ry * t1 * theta_dd - 2.0 * p.r * phi_d * t3 * theta_d * t2 - t45 * t3
-        - t31 * t1 * theta_dd;
-    let t47 = phi_dd * p.r * t3 * t2 + t45 * t1 + t0 * p.r * t11 * t3
-        + t0 * p.r * t12 * t3 + 2.0 * p.r * phi_d * t1 * theta_d * t2
-        - t0 * p.r * t1 * theta_dd - p.Ry * t11 * t1 - 2.0 * t37 * t3 * theta_d
-        - t11 * t1 * p.rWP - t31 * t3 * theta_dd - t11 * t31 * t1 - p.Ry * t3 * theta_dd
-        - t3 * p.rWP * theta_dd;
+    let half_theta = 0.5 * theta;
+    let cos_theta_sq = cos_theta.powi(2);
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3_sq = rK_3.powi(2);
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rE_1 = sin_phi_i * p.r;
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_0e56e = cos_phi_i * phi_dd * cos_theta
+        - sin_phi_i * sin_theta * theta_dd
+        - theta_d_sq * sin_phi_i * cos_theta
+        - phi_d_sq * sin_phi_i * cos_theta
+        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
+    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
+        - cos_phi_i * phi_d_sq * sin_theta
+        - cos_phi_i * theta_d_sq * sin_theta
+        - sin_phi_i * phi_dd * sin_theta;
+    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
+    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
+    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
+        + cos_phi_i * phi_dd * sin_theta
+        + sin_phi_i * cos_theta * theta_dd
+        - theta_d_sq * sin_phi_i * sin_theta
+        - phi_d_sq * sin_phi_i * sin_theta;
+    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
+    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
+        - cos_phi_i * phi_d_sq * cos_theta
+        - sin_phi_i * phi_dd * cos_theta
+        - cos_phi_i * theta_d_sq * cos_theta
+        - cos_phi_i * sin_theta * theta_dd;
+    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
+    let t_f819c = cos_phi_i * phi_dd * p.r - phi_d_sq * sin_phi_i * p.r;
+    let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
+        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
+        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
+        + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
+        - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
+        - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
+        - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
+    let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
+        + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
+        + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
+        - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
+        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
+        - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
+        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
+    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta + cos_phi_i * t_60be2 * cos_theta + phi_d * sin_phi_i_sq;
+    let t_63638 = t_11ad0 * cos_theta - theta_d * t_653ed * cos_theta - sin_theta * t_bbbde - theta_d * sin_theta * t_cf9bd;
+    let t_86e4a = phi_dd * sin_phi_i_sq
+        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
+        + theta_d * cos_phi_i * cos_theta * t_7d5f5
+        + t_0e56e * cos_phi_i * cos_theta
+        + cos_phi_i * t_75788 * sin_theta
+        - theta_d * cos_phi_i * t_60be2 * sin_theta
+        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
+        - sin_phi_i * phi_d * t_60be2 * cos_theta;
+    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
+        - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
+    let t_8beeb = t_97796 * R_sq
+        + 2.0 * p.R * t_90fb9 * p.r
+        + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
+        + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
+        + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
+        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
+        - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
+        - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
+        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
+        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
+        - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
+        - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
+        - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
+    let t_b2ff6 = cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
+        - rK_3_sq * sin_theta_sq
+        - p.r.powi(2);
+    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
+        + cos_theta * t_86e4a
+        + sin_phi_i * t_63638 * sin_theta
+        + cos_phi_i * phi_d * sin_theta * t_a255d
+        + theta_d * phi_d * sin_theta * sin_phi_i_sq
+        - theta_d * t_56045 * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * sin_theta
+        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
+        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
+    let t_6701a = cos_phi_i * t_63638
+        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
+        + sin_phi_i_sq * theta_dd
+        - sin_phi_i * phi_d * t_a255d;
+    let t_842a1 = sin_phi_i * t_63638 * cos_theta
+        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
+        + theta_d * phi_d * cos_theta * sin_phi_i_sq
+        + cos_phi_i * phi_d * cos_theta * t_a255d
+        - theta_d * t_56045 * cos_theta
+        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
+        - t_86e4a * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * cos_theta
+        - theta_d * sin_phi_i * sin_theta * t_a255d;
+    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
+    let t_379da = theta_d * sin_theta * rK_3
+        + theta_d * cos_phi_i * p.R * cos_theta
+        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+        - sin_phi_i * phi_d * p.R * sin_theta;
+    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
+        + theta_d_sq * cos_theta * rK_3
+        + sin_theta * rK_3 * theta_dd
+        + cos_phi_i * p.R * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
+        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+        - cos_phi_i * phi_d_sq * p.R * sin_theta
+        - sin_phi_i * p.R * phi_dd * sin_theta
+        - cos_phi_i * theta_d_sq * p.R * sin_theta;
+    let t_685da = p.Ry * cos_theta
+        + p.Ry
+        + cos_theta * p.rWP
+        + p.Lis
+        + cos_theta * t_d40af
+        - cos_phi_i * sin_theta * p.r;
+    let t_dc369 = rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * p.rWP - sin_theta * t_d40af;
+    let t_44835 = t_379da * cos_theta
+        + sin_phi_i * phi_d * sin_theta * p.r
+        - theta_d * cos_phi_i * cos_theta * p.r
+        - theta_d * p.Ry * sin_theta
+        - theta_d * sin_theta * t_d40af
+        - theta_d * sin_theta * p.rWP;
+    let t_a4d20 = sin_phi_i * phi_d * cos_theta * p.r
+        + theta_d * cos_phi_i * sin_theta * p.r
+        - t_379da * sin_theta
+        - theta_d * cos_theta * p.rWP
+        - theta_d * cos_theta * t_d40af
+        - theta_d * p.Ry * cos_theta;
+    let t_ee3ee = sin_phi_i * phi_dd * sin_theta * p.r
+        + cos_phi_i * theta_d_sq * sin_theta * p.r
+        + cos_theta * t_739f6
+        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
+        + cos_phi_i * phi_d_sq * sin_theta * p.r
+        - 2.0 * theta_d * t_379da * sin_theta
+        - cos_phi_i * cos_theta * p.r * theta_dd
+        - theta_d_sq * cos_theta * t_d40af
+        - theta_d_sq * p.Ry * cos_theta
+        - theta_d_sq * cos_theta * p.rWP
+        - sin_theta * t_d40af * theta_dd
+        - p.Ry * sin_theta * theta_dd
+        - sin_theta * p.rWP * theta_dd;
+    let t_fe2f1 = theta_d_sq * sin_theta * t_d40af
+        + cos_phi_i * theta_d_sq * cos_theta * p.r
+        + theta_d_sq * sin_theta * p.rWP
+        + sin_phi_i * phi_dd * cos_theta * p.r
+        + cos_phi_i * sin_theta * p.r * theta_dd
+        + cos_phi_i * phi_d_sq * cos_theta * p.r
+        + theta_d_sq * p.Ry * sin_theta
+        - 2.0 * theta_d * t_379da * cos_theta
+        - p.Ry * cos_theta * theta_dd
+        - cos_theta * p.rWP * theta_dd
+        - cos_theta * t_d40af * theta_dd
+        - t_739f6 * sin_theta
+        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r;
     crate::BodyMotion {
-        rotation: [[t0, t1 * t2, t3 * t2], [-t2, t0 * t1, t0 * t3], [0.0, -t3, t1]],
+        rotation: [
+            [cos_phi_i, sin_phi_i * cos_theta, sin_phi_i * sin_theta],
+            [-sin_phi_i, cos_phi_i * cos_theta, cos_phi_i * sin_theta],
+            [0.0, -sin_theta, cos_theta],
+        ],
         omega: [
-            t0 * t6 + t7 * theta_d,
-            t1 * t6 * t2 - t0 * t1 * theta_d * t2 - t10 * t3,
-            t10 * t1 + t3 * t6 * t2 - t0 * t3 * theta_d * t2,
+            theta_d * sin_phi_i_sq + cos_phi_i * t_a255d,
+            sin_phi_i * cos_theta * t_a255d - theta_d * cos_phi_i * sin_phi_i * cos_theta - t_56045 * sin_theta,
+            t_56045 * cos_theta + sin_phi_i * sin_theta * t_a255d - theta_d * cos_phi_i * sin_phi_i * sin_theta,
         ],
-        omega_body: [t6, -(theta_d * t2), t10],
-        alpha: [t16, t21, t22],
+        omega_body: [t_a255d, -(theta_d * sin_phi_i), t_56045],
+        alpha: [t_6701a, t_842a1, t_66a34],
         alpha_body: [
-            t22 * t3 * t2 + t0 * t16 + t21 * t1 * t2,
-            t0 * t21 * t1 + t0 * t22 * t3 - t16 * t2,
-            t22 * t1 - t21 * t3,
+            sin_phi_i * t_66a34 * sin_theta + cos_phi_i * t_6701a + sin_phi_i * cos_theta * t_842a1,
+            cos_phi_i * t_66a34 * sin_theta + cos_phi_i * cos_theta * t_842a1 - sin_phi_i * t_6701a,
+            t_66a34 * cos_theta - t_842a1 * sin_theta,
         ],
-        r_cg: [rE_1, t32, t33],
-        v_cg: [t0 * p.r * phi_d, t38, t39],
-        a_cg: [t40, t46, t47],
+        r_cg: [rE_1, t_dc369, t_685da],
+        v_cg: [cos_phi_i * phi_d * p.r, t_a4d20, t_44835],
+        a_cg: [t_f819c, t_fe2f1, t_ee3ee],
         r_cg_body: [
-            t32 * t1 * t2 + t0 * p.r * t2 + t33 * t3 * t2,
-            t0 * t33 * t3 + t0 * t32 * t1 - p.r * t7,
-            t33 * t1 - t32 * t3,
+            sin_phi_i * cos_theta * t_dc369 + cos_phi_i * sin_phi_i * p.r + sin_phi_i * t_685da * sin_theta,
+            cos_phi_i * cos_theta * t_dc369 + cos_phi_i * t_685da * sin_theta - p.r * sin_phi_i_sq,
+            t_685da * cos_theta - sin_theta * t_dc369,
         ],
         v_cg_body: [
-            t38 * t1 * t2 + p.r * phi_d * t20 + t3 * t39 * t2,
-            t0 * t3 * t39 + t0 * t38 * t1 - t0 * p.r * phi_d * t2,
-            t1 * t39 - t38 * t3,
+            sin_phi_i * t_44835 * sin_theta + cos_phi_i_sq * phi_d * p.r + sin_phi_i * cos_theta * t_a4d20,
+            cos_phi_i * t_44835 * sin_theta + cos_phi_i * cos_theta * t_a4d20 - cos_phi_i * sin_phi_i * phi_d * p.r,
+            t_44835 * cos_theta - sin_theta * t_a4d20,
         ],
         a_cg_body: [
-            t46 * t1 * t2 + t47 * t3 * t2 + t0 * t40,
-            t47 * t0 * t3 + t0 * t46 * t1 - t40 * t2,
-            t47 * t1 - t3 * t46,
+            cos_phi_i * t_f819c + sin_phi_i * cos_theta * t_fe2f1 + sin_phi_i * sin_theta * t_ee3ee,
+            cos_phi_i * sin_theta * t_ee3ee + cos_phi_i * cos_theta * t_fe2f1 - sin_phi_i * t_f819c,
+            cos_theta * t_ee3ee - sin_theta * t_fe2f1,
         ],
     }
 }
 /// Body `conrod`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:204`. Operations: 2143.
+/// From `family i / body conrod`. Operations: 2141.
 #[must_use]
 pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -739,442 +1132,679 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = theta.cos();
-    let t2 = theta.sin();
-    let t3 = p.R.powi(2);
-    let t4 = t2.powi(2);
-    let t5 = t0.powi(2);
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t6 = rK_3.powi(2);
-    let t7 = 0.5 * theta;
-    let t8 = t7.sin();
-    let t9 = t8.powi(2);
-    let t10 = p.r - p.R * t1;
-    let t11 = t3 * (-1.0 + t4 * t5) + 2.0 * (1.0 - 2.0 * t9 * t5) * p.R * p.r
-        + 2.0 * t0 * t2 * rK_3 * t10 + p.LCR.powi(2) - p.r.powi(2) - t4 * t6;
-    let t12 = t0 * p.R * t2 + t11.sqrt() - p.Ry - t1 * rK_3;
-    let rI_2 = -(p.Ry * t2);
-    let t13 = rI_2 + t0 * p.R - t0 * p.r * t1 - t12 * t2;
-    let t14 = phi_i.sin();
-    let rE_1 = p.r * t14;
-    let t15 = rE_1 - p.R * t14;
-    let rE_3 = p.Ry + t12 * t1 + p.Ry * t1 + p.Lis - t0 * p.r * t2;
-    let t16 = rE_3.powi(2);
-    let t17 = t15.powi(2) + t16 + t13.powi(2);
-    let t18 = 1.0 / t17.sqrt();
-    let t19 = 1.0 / t17;
-    let t20 = t18 * t15 * t14 - t13 * t18 * t0;
-    let t21 = t19 * t16 + t20.powi(2);
-    let t22 = 1.0 / t21.sqrt();
-    let t23 = t19 * t22 * t0 * t16 - t13 * t18 * t22 * t20;
-    let t24 = t19 * t22 * t16 * t14 + t18 * t22 * t15 * t20;
-    let t25 = -(t13 * t19 * t22 * rE_3 * t14) - t19 * t22 * t0 * rE_3 * t15;
-    let n_rod_1 = -(t18 * t22 * rE_3 * t14);
-    let n_rod_2 = t18 * t22 * t0 * rE_3;
-    let n_rod_3 = t22 * t20;
-    let u_rod_1 = t18 * t15;
-    let u_rod_2 = t13 * t18;
-    let u_rod_3 = t18 * rE_3;
-    let t26 = 1.0 / t11.sqrt();
-    let t27 = t7.cos();
-    let t28 = t3 * (2.0 * t2 * t1 * theta_d * t5 - 2.0 * t4 * t0 * phi_d * t14)
-        + 2.0 * t4 * t0 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t0 * phi_d * t9 * t14 - 2.0 * theta_d * t8 * t5 * t27) * p.R * p.r
-        + 2.0 * t0 * t1 * theta_d * rK_3 * t10 - 2.0 * phi_d * t2 * rK_3 * t10 * t14
-        - 2.0 * t2 * t1 * theta_d * t6;
-    let t29 = t0 * p.R * t1 * theta_d + t2 * theta_d * rK_3 + 0.5 * t26 * t28
-        - p.R * phi_d * t2 * t14;
-    let t30 = t29 * t1 + p.r * phi_d * t2 * t14 - p.Ry * t2 * theta_d
-        - t12 * t2 * theta_d - t0 * p.r * t1 * theta_d;
-    let t31 = t0 * p.r * phi_d - t0 * p.R * phi_d;
-    let t32 = t0 * p.r * t2 * theta_d + p.r * phi_d * t1 * t14 - p.Ry * t1 * theta_d
-        - p.R * phi_d * t14 - t12 * t1 * theta_d - t29 * t2;
-    let t33 = 2.0 * t31 * t15 + 2.0 * rE_3 * t30 + 2.0 * t13 * t32;
-    let t34 = 1.0 / (t17 * t17.sqrt());
-    let t35 = 1.0 / (t21 * t21.sqrt());
-    let t36 = 0.5 * t13 * t0 * t33 * t34 + t18 * t31 * t14 + t18 * t0 * phi_d * t15
-        + t13 * t18 * phi_d * t14 - t18 * t0 * t32 - 0.5 * t33 * t15 * t34 * t14;
-    let t37 = 1.0 / t17.powi(2);
-    let t38 = 2.0 * t36 * t20 + 2.0 * t19 * rE_3 * t30 - t33 * t37 * t16;
-    let t39 = 0.5 * t22 * rE_3 * t33 * t34 * t14 + 0.5 * t35 * t38 * t18 * rE_3 * t14
-        - t18 * t22 * t0 * rE_3 * phi_d - t18 * t22 * t30 * t14;
-    let t40 = t18 * t22 * t0 * t30 - 0.5 * t22 * t0 * rE_3 * t33 * t34
-        - t18 * t22 * rE_3 * phi_d * t14 - 0.5 * t35 * t38 * t18 * t0 * rE_3;
-    let t41 = t22 * t36 - 0.5 * t35 * t38 * t20;
-    let t42 = t18 * t39 * t15 + t13 * t18 * t40 + t18 * rE_3 * t41;
-    let t43 = t18 * t31 - 0.5 * t33 * t15 * t34;
-    let t44 = t18 * t30 - 0.5 * rE_3 * t33 * t34;
-    let t45 = t18 * t32 - 0.5 * t13 * t33 * t34;
-    let t46 = t43 * t23 + t44 * t25 + t24 * t45;
-    let t47 = 2.0 * t19 * t22 * t0 * rE_3 * t30 + 0.5 * t13 * t22 * t33 * t34 * t20
-        + 0.5 * t13 * t35 * t38 * t18 * t20 - t13 * t18 * t22 * t36
-        - t19 * t22 * phi_d * t16 * t14 - 0.5 * t35 * t19 * t38 * t0 * t16
-        - t22 * t0 * t33 * t37 * t16 - t18 * t22 * t32 * t20;
-    let t48 = t13 * t22 * rE_3 * t33 * t37 * t14 + t19 * t22 * rE_3 * phi_d * t15 * t14
-        + 0.5 * t13 * t35 * t19 * t38 * rE_3 * t14
-        + 0.5 * t35 * t19 * t38 * t0 * rE_3 * t15 + t22 * t0 * rE_3 * t33 * t37 * t15
-        - t19 * t22 * t0 * t15 * t30 - t13 * t19 * t22 * t30 * t14
-        - t19 * t22 * t0 * t31 * rE_3 - t19 * t22 * rE_3 * t32 * t14
-        - t13 * t19 * t22 * t0 * rE_3 * phi_d;
-    let t49 = 2.0 * t19 * t22 * rE_3 * t30 * t14 + t18 * t22 * t36 * t15
-        + t19 * t22 * t0 * phi_d * t16 + t18 * t22 * t31 * t20
-        - t22 * t33 * t37 * t16 * t14 - 0.5 * t35 * t19 * t38 * t16 * t14
-        - 0.5 * t22 * t33 * t15 * t34 * t20 - 0.5 * t35 * t38 * t18 * t15 * t20;
-    let t50 = t48 * t22 * t20 + t18 * t49 * t22 * t0 * rE_3
-        - t18 * t22 * rE_3 * t47 * t14;
-    let w_cup_1 = t42 * t23 + t18 * t15 * t50 - t18 * t22 * rE_3 * t46 * t14;
-    let w_cup_2 = t13 * t18 * t50 + t42 * t24 + t18 * t22 * t0 * rE_3 * t46;
-    let t51 = 1.0 / (t17.powi(2) * t17.sqrt());
-    let t52 = t33.powi(2);
-    let t53 = phi_d.powi(2);
-    let t54 = t0 * phi_dd * p.r + p.R * t53 * t14 - p.r * t53 * t14 - t0 * p.R * phi_dd;
-    let t55 = theta_d.powi(2);
-    let t56 = t14.powi(2);
-    let t57 = 4.0 * t0 * phi_dd * t9 * t14 + t55 * t9 * t5 + 4.0 * t53 * t9 * t5
-        + 8.0 * t0 * phi_d * theta_d * t8 * t27 * t14 - 2.0 * t8 * t5 * t27 * theta_dd
-        - 4.0 * t53 * t56 * t9 - t55 * t27.powi(2) * t5;
-    let t58 = t1.powi(2);
-    let t59 = 2.0 * t2 * t1 * t5 * theta_dd + 2.0 * t4 * t53 * t56 + 2.0 * t55 * t58 * t5
-        - 2.0 * t4 * t0 * phi_dd * t14 - 2.0 * t4 * t55 * t5
-        - 8.0 * t0 * phi_d * t2 * t1 * theta_d * t14 - 2.0 * t4 * t53 * t5;
-    let t60 = 6.0 * t0 * p.R * t55 * t2 * t1 * rK_3 + 2.0 * p.R * p.r * t57
-        + 2.0 * t0 * t1 * rK_3 * t10 * theta_dd + 2.0 * t4 * t0 * p.R * rK_3 * theta_dd
-        + 2.0 * t4 * t55 * t6 + t3 * t59 - 2.0 * t0 * t55 * t2 * rK_3 * t10
-        - 2.0 * t0 * t53 * t2 * rK_3 * t10 - 2.0 * t2 * t1 * t6 * theta_dd
-        - 2.0 * phi_dd * t2 * rK_3 * t10 * t14
-        - 4.0 * t4 * p.R * phi_d * theta_d * rK_3 * t14 - 2.0 * t55 * t58 * t6
-        - 4.0 * phi_d * t1 * theta_d * rK_3 * t10 * t14;
-    let t61 = t55 * t1 * rK_3 + t0 * p.R * t1 * theta_dd + 0.5 * t60 * t26
-        + t2 * rK_3 * theta_dd - t0 * p.R * t53 * t2 - p.R * phi_dd * t2 * t14
-        - t0 * p.R * t55 * t2 - 2.0 * p.R * phi_d * t1 * theta_d * t14
-        - 0.25 * t28.powi(2) / (t11 * t11.sqrt());
-    let t62 = t55 * t12 * t2 + t0 * p.r * t2 * theta_dd + p.Ry * t55 * t2
-        + t0 * p.r * t55 * t1 + phi_dd * p.r * t1 * t14 + t0 * p.r * t53 * t1
-        - 2.0 * t29 * t1 * theta_d - t0 * p.R * t53 - p.R * phi_dd * t14
-        - p.Ry * t1 * theta_dd - 2.0 * p.r * phi_d * t2 * theta_d * t14 - t61 * t2
-        - t12 * t1 * theta_dd;
-    let t63 = phi_dd * p.r * t2 * t14 + t61 * t1 + t0 * p.r * t55 * t2
-        + t0 * p.r * t53 * t2 + 2.0 * p.r * phi_d * t1 * theta_d * t14
-        - t0 * p.r * t1 * theta_dd - p.Ry * t55 * t1 - 2.0 * t29 * t2 * theta_d
-        - t12 * t2 * theta_dd - t55 * t12 * t1 - p.Ry * t2 * theta_dd;
-    let t64 = t30.powi(2);
-    let t65 = 2.0 * t54 * t15 + 2.0 * t32.powi(2) + 2.0 * t13 * t62 + 2.0 * rE_3 * t63
-        + 2.0 * t31.powi(2) + 2.0 * t64;
-    let t66 = t24
-        * (0.75 * t51 * t13 * t52 + t18 * t62 - t32 * t33 * t34 - 0.5 * t13 * t34 * t65)
-        + t48 * t44 + t49 * t45 + t43 * t47
-        + (0.75 * t51 * t15 * t52 + t18 * t54 - t31 * t33 * t34 - 0.5 * t15 * t34 * t65)
-            * t23
-        + t25
-            * (t18 * t63 + 0.75 * t51 * rE_3 * t52 - 0.5 * rE_3 * t34 * t65
-                - t33 * t34 * t30);
-    let t67 = t13 * t18 * t0 * t53 + 2.0 * t18 * t32 * phi_d * t14
-        + t18 * t0 * phi_dd * t15 + t18 * t54 * t14 + t13 * t18 * phi_dd * t14
-        + 0.75 * t51 * t15 * t52 * t14 + 0.5 * t13 * t0 * t34 * t65
-        + 2.0 * t18 * t0 * t31 * phi_d + t0 * t32 * t33 * t34 - t18 * t53 * t15 * t14
-        - 0.75 * t51 * t13 * t0 * t52 - t18 * t0 * t62 - 0.5 * t15 * t34 * t65 * t14
-        - t31 * t33 * t34 * t14 - t0 * t33 * phi_d * t15 * t34
-        - t13 * t33 * phi_d * t34 * t14;
-    let t68 = 1.0 / (t21.powi(2) * t21.sqrt());
-    let t69 = t38.powi(2);
-    let t70 = 1.0 / t17.powi(3);
-    let t71 = 2.0 * t70 * t16 * t52 + 2.0 * t67 * t20 + 2.0 * t19 * rE_3 * t63
-        + 2.0 * t19 * t64 + 2.0 * t36.powi(2) - 4.0 * rE_3 * t33 * t37 * t30
-        - t37 * t16 * t65;
-    let t72 = t22 * rE_3 * t33 * phi_d * t34 * t14 + 0.75 * t68 * t18 * t0 * rE_3 * t69
-        + 0.5 * t35 * t38 * t0 * rE_3 * t33 * t34 + 0.75 * t51 * t22 * t0 * rE_3 * t52
-        + t18 * t22 * t0 * t63 + t35 * t38 * t18 * rE_3 * phi_d * t14
-        - 2.0 * t18 * t22 * phi_d * t30 * t14 - t35 * t38 * t18 * t0 * t30
-        - t18 * t22 * rE_3 * phi_dd * t14 - 0.5 * t22 * t0 * rE_3 * t34 * t65
-        - 0.5 * t35 * t18 * t0 * rE_3 * t71 - t18 * t22 * t0 * rE_3 * t53
-        - t22 * t0 * t33 * t34 * t30;
-    let t73 = 0.5 * t35 * t18 * rE_3 * t71 * t14 + t35 * t38 * t18 * t0 * rE_3 * phi_d
-        + 0.5 * t22 * rE_3 * t34 * t65 * t14 + t22 * t0 * rE_3 * t33 * phi_d * t34
-        + t35 * t38 * t18 * t30 * t14 + t18 * t22 * rE_3 * t53 * t14
-        + t22 * t33 * t34 * t30 * t14 - 0.75 * t51 * t22 * rE_3 * t52 * t14
-        - 0.5 * t35 * t38 * rE_3 * t33 * t34 * t14 - t18 * t22 * t63 * t14
-        - 0.75 * t68 * t18 * rE_3 * t69 * t14 - t18 * t22 * t0 * rE_3 * phi_dd
-        - 2.0 * t18 * t22 * t0 * phi_d * t30;
-    let t74 = t18 * t32 * t40
-        + t18 * rE_3
-            * (t22 * t67 + 0.75 * t68 * t69 * t20 - t35 * t38 * t36
-                - 0.5 * t35 * t71 * t20) + t18 * t30 * t41 + t18 * t31 * t39
-        + t13 * t18 * t72 + t18 * t15 * t73 - 0.5 * t33 * t39 * t15 * t34
-        - 0.5 * rE_3 * t33 * t34 * t41 - 0.5 * t13 * t33 * t40 * t34;
-    let t75 = 2.0 * t13 * t22 * t33 * t37 * t30 * t14
-        + 2.0 * t22 * t0 * t33 * t37 * t15 * t30 + t35 * t19 * t38 * t0 * t31 * rE_3
-        + 2.0 * t22 * rE_3 * t32 * t33 * t37 * t14 + t13 * t35 * t19 * t38 * t30 * t14
-        + 2.0 * t19 * t22 * phi_d * t15 * t30 * t14 + t35 * t19 * t38 * rE_3 * t32 * t14
-        + 0.5 * t13 * t35 * t19 * rE_3 * t71 * t14 + t22 * t0 * rE_3 * t37 * t15 * t65
-        + t13 * t22 * rE_3 * t37 * t65 * t14
-        + 2.0 * t13 * t22 * t0 * rE_3 * t33 * phi_d * t37
-        + t19 * t22 * rE_3 * phi_dd * t15 * t14 + t13 * t19 * t22 * rE_3 * t53 * t14
-        + t13 * t35 * t19 * t38 * t0 * rE_3 * phi_d
-        + 2.0 * t22 * t0 * t31 * rE_3 * t33 * t37
-        + 2.0 * t19 * t22 * t31 * rE_3 * phi_d * t14
-        + 0.5 * t35 * t19 * t0 * rE_3 * t71 * t15 + t19 * t22 * t0 * rE_3 * t53 * t15
-        + t35 * t19 * t38 * t0 * t15 * t30 - 2.0 * t19 * t22 * t0 * rE_3 * t32 * phi_d
-        - t35 * t19 * t38 * rE_3 * phi_d * t15 * t14
-        - 2.0 * t22 * rE_3 * t33 * phi_d * t37 * t15 * t14 - t13 * t19 * t22 * t63 * t14
-        - t19 * t22 * rE_3 * t62 * t14 - t35 * t38 * t0 * rE_3 * t33 * t37 * t15
-        - 2.0 * t19 * t22 * t32 * t30 * t14 - 2.0 * t19 * t22 * t0 * t31 * t30
-        - t19 * t22 * t54 * t0 * rE_3 - 0.75 * t68 * t19 * t0 * rE_3 * t15 * t69
-        - t13 * t35 * t38 * rE_3 * t33 * t37 * t14 - t19 * t22 * t0 * t63 * t15
-        - 2.0 * t22 * t0 * t70 * rE_3 * t15 * t52 - t13 * t19 * t22 * t0 * rE_3 * phi_dd
-        - 2.0 * t13 * t22 * t70 * rE_3 * t52 * t14
-        - 2.0 * t13 * t19 * t22 * t0 * phi_d * t30
-        - 0.75 * t68 * t13 * t19 * rE_3 * t69 * t14;
-    let t76 = 2.0 * t22 * t0 * t70 * t16 * t52 + 0.75 * t68 * t19 * t0 * t16 * t69
-        + 2.0 * t19 * t22 * t0 * t64 + t13 * t22 * t33 * t36 * t34
-        + t35 * t19 * t38 * phi_d * t16 * t14 + t22 * t32 * t33 * t34 * t20
-        + t13 * t35 * t38 * t18 * t36 + 2.0 * t22 * t33 * phi_d * t37 * t16 * t14
-        + t35 * t38 * t18 * t32 * t20 + t35 * t38 * t0 * t33 * t37 * t16
-        + 2.0 * t19 * t22 * t0 * rE_3 * t63 + 0.5 * t13 * t35 * t18 * t71 * t20
-        + 0.5 * t13 * t22 * t34 * t20 * t65 - t19 * t22 * phi_dd * t16 * t14
-        - 0.5 * t13 * t35 * t38 * t33 * t34 * t20 - t13 * t18 * t22 * t67
-        - 0.75 * t51 * t13 * t22 * t20 * t52 - t19 * t22 * t0 * t53 * t16
-        - 2.0 * t18 * t22 * t32 * t36 - t22 * t0 * t37 * t16 * t65
-        - 0.75 * t68 * t13 * t18 * t69 * t20 - 2.0 * t35 * t19 * t38 * t0 * rE_3 * t30
-        - 0.5 * t35 * t19 * t0 * t71 * t16 - 4.0 * t19 * t22 * rE_3 * phi_d * t30 * t14
-        - t18 * t22 * t20 * t62 - 4.0 * t22 * t0 * rE_3 * t33 * t37 * t30;
-    let t77 = t18 * t22 * t54 * t20 + 2.0 * t18 * t22 * t31 * t36 + t18 * t22 * t15 * t67
-        + 4.0 * t19 * t22 * t0 * rE_3 * phi_d * t30
-        + 0.5 * t35 * t38 * t33 * t15 * t34 * t20 + 0.75 * t51 * t22 * t15 * t20 * t52
-        + t35 * t38 * t33 * t37 * t16 * t14 + 2.0 * t22 * t70 * t16 * t52 * t14
-        + 0.75 * t68 * t18 * t15 * t69 * t20 + t19 * t22 * t0 * phi_dd * t16
-        + 2.0 * t19 * t22 * t64 * t14 + 0.75 * t68 * t19 * t16 * t69 * t14
-        + 2.0 * t19 * t22 * rE_3 * t63 * t14 - 0.5 * t22 * t15 * t34 * t20 * t65
-        - 0.5 * t35 * t18 * t71 * t15 * t20 - t22 * t31 * t33 * t34 * t20
-        - 2.0 * t22 * t0 * t33 * phi_d * t37 * t16 - t35 * t38 * t18 * t31 * t20
-        - t19 * t22 * t53 * t16 * t14 - 4.0 * t22 * rE_3 * t33 * t37 * t30 * t14
-        - t22 * t37 * t16 * t65 * t14 - t35 * t19 * t38 * t0 * phi_d * t16
-        - t35 * t38 * t18 * t36 * t15 - t22 * t33 * t36 * t15 * t34
-        - 0.5 * t35 * t19 * t71 * t16 * t14 - 2.0 * t35 * t19 * t38 * rE_3 * t30 * t14;
-    let t78 = t48 * t22 * t36 + t18 * t49 * t22 * t0 * t30
-        + 0.5 * t22 * rE_3 * t33 * t47 * t34 * t14 + t75 * t22 * t20
-        + t18 * t22 * t0 * rE_3 * t77 + 0.5 * t35 * t38 * t18 * rE_3 * t47 * t14
-        - t18 * t49 * t22 * rE_3 * phi_d * t14 - 0.5 * t35 * t38 * t18 * t49 * t0 * rE_3
-        - 0.5 * t35 * t38 * t48 * t20 - t18 * t22 * t47 * t30 * t14
-        - t18 * t22 * t0 * rE_3 * t47 * phi_d - t18 * t22 * rE_3 * t76 * t14
-        - 0.5 * t49 * t22 * t0 * rE_3 * t33 * t34;
-    let t79 = 0.5 * t22 * rE_3 * t33 * t46 * t34 * t14
-        + 0.5 * t35 * t38 * t18 * rE_3 * t46 * t14 + t74 * t23 + t18 * t15 * t78
-        + t18 * t31 * t50 + t42 * t47 - t18 * t22 * t0 * rE_3 * t46 * phi_d
-        - t18 * t22 * rE_3 * t66 * t14 - 0.5 * t33 * t15 * t34 * t50
-        - t18 * t22 * t46 * t30 * t14;
-    let t80 = t74 * t24 + t49 * t42 + t18 * t22 * t0 * rE_3 * t66
-        + t18 * t22 * t0 * t46 * t30 + t13 * t18 * t78 + t18 * t32 * t50
-        - 0.5 * t35 * t38 * t18 * t0 * rE_3 * t46 - 0.5 * t13 * t33 * t34 * t50
-        - 0.5 * t22 * t0 * rE_3 * t33 * t46 * t34 - t18 * t22 * rE_3 * t46 * phi_d * t14;
-    let t81 = t74 * t25 + t18 * t50 * t30 + t22 * t66 * t20 + t22 * t46 * t36 + t48 * t42
-        + t18 * rE_3 * t78 - 0.5 * t35 * t38 * t46 * t20 - 0.5 * rE_3 * t33 * t34 * t50;
-    let rB_1 = p.R * t14;
-    let t82 = rB_1 + t18 * t15 * p.rCR;
-    let rB_2 = -(t0 * p.R);
-    let t83 = t13 * t18 * p.rCR + rB_2;
-    let t84 = t0 * p.R * phi_d + t18 * t31 * p.rCR - 0.5 * t33 * t15 * t34 * p.rCR;
-    let t85 = t18 * t32 * p.rCR + p.R * phi_d * t14 - 0.5 * t13 * t33 * t34 * p.rCR;
-    let t86 = t18 * t30 * p.rCR - 0.5 * rE_3 * t33 * t34 * p.rCR;
-    let t87 = t0 * p.R * phi_dd + t18 * t54 * p.rCR + 0.75 * t51 * t15 * p.rCR * t52
-        - p.R * t53 * t14 - t31 * t33 * t34 * p.rCR - 0.5 * t15 * t34 * p.rCR * t65;
-    let t88 = t18 * p.rCR * t62 + p.R * phi_dd * t14 + 0.75 * t51 * t13 * p.rCR * t52
-        + t0 * p.R * t53 - t32 * t33 * t34 * p.rCR - 0.5 * t13 * t34 * p.rCR * t65;
-    let t89 = t18 * t63 * p.rCR + 0.75 * t51 * rE_3 * p.rCR * t52
-        - t33 * t34 * t30 * p.rCR - 0.5 * rE_3 * t34 * p.rCR * t65;
+    let half_theta = 0.5 * theta;
+    let cos_theta_sq = cos_theta.powi(2);
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3_sq = rK_3.powi(2);
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let rB_2 = -(cos_phi_i * p.R);
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rB_1 = sin_phi_i * p.R;
+    let rE_1 = sin_phi_i * p.r;
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_4283f = cos_phi_i * phi_d * p.r - cos_phi_i * phi_d * p.R;
+    let t_b3215 = cos_phi_i * phi_dd * p.r
+        + phi_d_sq * sin_phi_i * p.R
+        - cos_phi_i * p.R * phi_dd
+        - phi_d_sq * sin_phi_i * p.r;
+    let t_ba1fb = rE_1 - sin_phi_i * p.R;
+    let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
+        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
+        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
+        + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
+        - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
+        - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
+        - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
+    let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
+        + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
+        + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
+        - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
+        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
+        - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
+        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
+        - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
+    let t_8beeb = t_97796 * R_sq
+        + 2.0 * p.R * t_90fb9 * p.r
+        + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
+        + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
+        + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
+        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
+        - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
+        - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
+        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
+        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
+        - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
+        - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
+        - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
+    let t_b2ff6 = cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
+        - rK_3_sq * sin_theta_sq
+        - p.r.powi(2);
+    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
+    let t_379da = theta_d * sin_theta * rK_3
+        + theta_d * cos_phi_i * p.R * cos_theta
+        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+        - sin_phi_i * phi_d * p.R * sin_theta;
+    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
+        + theta_d_sq * cos_theta * rK_3
+        + sin_theta * rK_3 * theta_dd
+        + cos_phi_i * p.R * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
+        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+        - cos_phi_i * phi_d_sq * p.R * sin_theta
+        - sin_phi_i * p.R * phi_dd * sin_theta
+        - cos_phi_i * theta_d_sq * p.R * sin_theta;
+    let rE_3 = p.Ry * cos_theta + p.Ry + p.Lis + cos_theta * t_d40af - cos_phi_i * sin_theta * p.r;
+    let t_ffd61 = cos_phi_i * p.R + rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * t_d40af;
+    let t_56896 = t_379da * cos_theta
+        + sin_phi_i * phi_d * sin_theta * p.r
+        - theta_d * cos_phi_i * cos_theta * p.r
+        - theta_d * p.Ry * sin_theta
+        - theta_d * sin_theta * t_d40af;
+    let rE_3_sq = rE_3.powi(2);
+    let t_a522c = sin_phi_i * phi_d * cos_theta * p.r
+        + theta_d * cos_phi_i * sin_theta * p.r
+        - sin_phi_i * phi_d * p.R
+        - t_379da * sin_theta
+        - theta_d * cos_theta * t_d40af
+        - theta_d * p.Ry * cos_theta;
+    let t_cb264 = theta_d_sq * sin_theta * t_d40af
+        + cos_phi_i * theta_d_sq * cos_theta * p.r
+        + sin_phi_i * phi_dd * cos_theta * p.r
+        + cos_phi_i * sin_theta * p.r * theta_dd
+        + cos_phi_i * phi_d_sq * cos_theta * p.r
+        + theta_d_sq * p.Ry * sin_theta
+        - 2.0 * theta_d * t_379da * cos_theta
+        - p.Ry * cos_theta * theta_dd
+        - cos_theta * t_d40af * theta_dd
+        - t_739f6 * sin_theta
+        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r
+        - sin_phi_i * p.R * phi_dd
+        - cos_phi_i * phi_d_sq * p.R;
+    let t_dd80b = sin_phi_i * phi_dd * sin_theta * p.r
+        + cos_phi_i * theta_d_sq * sin_theta * p.r
+        + cos_theta * t_739f6
+        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
+        + cos_phi_i * phi_d_sq * sin_theta * p.r
+        - 2.0 * theta_d * t_379da * sin_theta
+        - cos_phi_i * cos_theta * p.r * theta_dd
+        - theta_d_sq * cos_theta * t_d40af
+        - theta_d_sq * p.Ry * cos_theta
+        - sin_theta * t_d40af * theta_dd
+        - p.Ry * sin_theta * theta_dd;
+    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
+    let t_56896_sq = t_56896.powi(2);
+    let t_04f86 = 2.0 * t_4283f * t_ba1fb + 2.0 * t_a522c * t_ffd61 + 2.0 * t_56896 * rE_3;
+    let t_1026a = 1.0 / t_35286.powi(3);
+    let t_62df6 = 1.0 / (t_35286 * t_35286.sqrt());
+    let t_b6559 = 1.0 / (t_35286.powi(2) * t_35286.sqrt());
+    let inv_t_35286_sq = 1.0 / t_35286.powi(2);
+    let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
+    let inv_t_35286 = 1.0 / t_35286;
+    let u_rod_1 = t_ba1fb * inv_sqrt_t_35286;
+    let t_04f86_sq = t_04f86.powi(2);
+    let t_5e21e = 2.0 * t_dd80b * rE_3
+        + 2.0 * t_4283f.powi(2)
+        + 2.0 * t_a522c.powi(2)
+        + 2.0 * t_56896_sq
+        + 2.0 * t_cb264 * t_ffd61
+        + 2.0 * t_b3215 * t_ba1fb;
+    let u_rod_2 = inv_sqrt_t_35286 * t_ffd61;
+    let u_rod_3 = inv_sqrt_t_35286 * rE_3;
+    let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
+    let t_575d3 = p.rCR * t_a522c * inv_sqrt_t_35286
+        + sin_phi_i * phi_d * p.R
+        - 0.5 * t_04f86 * t_62df6 * p.rCR * t_ffd61;
+    let t_6a247 = t_56896 * p.rCR * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * p.rCR * rE_3;
+    let t_6d760 = t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61;
+    let t_88192 = t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3;
+    let t_c2d0c = p.rCR * t_ba1fb * inv_sqrt_t_35286 + rB_1;
+    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
+        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
+        + sin_phi_i * t_4283f * inv_sqrt_t_35286
+        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
+        - cos_phi_i * t_a522c * inv_sqrt_t_35286
+        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
+    let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
+    let t_f6aef = rB_2 + p.rCR * inv_sqrt_t_35286 * t_ffd61;
+    let t_f86e5 = cos_phi_i * phi_d * p.R
+        + t_4283f * p.rCR * inv_sqrt_t_35286
+        - 0.5 * t_04f86 * t_62df6 * p.rCR * t_ba1fb;
+    let t_7f890 = 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ffd61
+        + sin_phi_i * p.R * phi_dd
+        + p.rCR * t_cb264 * inv_sqrt_t_35286
+        + cos_phi_i * phi_d_sq * p.R
+        - t_04f86 * t_62df6 * p.rCR * t_a522c
+        - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ffd61;
+    let t_80bdc = 0.75 * t_04f86_sq * p.rCR * t_b6559 * rE_3
+        + p.rCR * t_dd80b * inv_sqrt_t_35286
+        - t_04f86 * t_56896 * t_62df6 * p.rCR
+        - 0.5 * t_5e21e * t_62df6 * p.rCR * rE_3;
+    let t_d528c = p.rCR * t_b3215 * inv_sqrt_t_35286
+        + cos_phi_i * p.R * phi_dd
+        + 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ba1fb
+        - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ba1fb
+        - t_04f86 * t_4283f * t_62df6 * p.rCR
+        - phi_d_sq * sin_phi_i * p.R;
+    let t_d66ea = t_04f86 * cos_phi_i * t_62df6 * t_a522c
+        + 0.75 * sin_phi_i * t_04f86_sq * t_b6559 * t_ba1fb
+        + 2.0 * cos_phi_i * t_4283f * phi_d * inv_sqrt_t_35286
+        + 0.5 * cos_phi_i * t_5e21e * t_62df6 * t_ffd61
+        + 2.0 * sin_phi_i * phi_d * t_a522c * inv_sqrt_t_35286
+        + sin_phi_i * t_b3215 * inv_sqrt_t_35286
+        + cos_phi_i * phi_d_sq * inv_sqrt_t_35286 * t_ffd61
+        + cos_phi_i * phi_dd * t_ba1fb * inv_sqrt_t_35286
+        + sin_phi_i * phi_dd * inv_sqrt_t_35286 * t_ffd61
+        - 0.5 * sin_phi_i * t_5e21e * t_62df6 * t_ba1fb
+        - t_04f86 * sin_phi_i * phi_d * t_62df6 * t_ffd61
+        - t_04f86 * sin_phi_i * t_4283f * t_62df6
+        - 0.75 * cos_phi_i * t_04f86_sq * t_b6559 * t_ffd61
+        - cos_phi_i * t_cb264 * inv_sqrt_t_35286
+        - t_04f86 * cos_phi_i * phi_d * t_62df6 * t_ba1fb
+        - phi_d_sq * sin_phi_i * t_ba1fb * inv_sqrt_t_35286;
+    let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
+    let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286 + 2.0 * t_1cbc9 * t_e4c1d - t_04f86 * rE_3_sq * inv_t_35286_sq;
+    let t_117c8 = 2.0 * t_1026a * t_04f86_sq * rE_3_sq
+        + 2.0 * t_1cbc9 * t_d66ea
+        + 2.0 * t_dd80b * rE_3 * inv_t_35286
+        + 2.0 * t_56896_sq * inv_t_35286
+        + 2.0 * t_e4c1d.powi(2)
+        - 4.0 * t_04f86 * t_56896 * inv_t_35286_sq * rE_3
+        - t_5e21e * rE_3_sq * inv_t_35286_sq;
+    let t_2e782 = 1.0 / (t_50166 * t_50166.sqrt());
+    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
+    let t_53871_sq = t_53871.powi(2);
+    let t_b2edd = 1.0 / (t_50166.powi(2) * t_50166.sqrt());
+    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3);
+    let n_rod_3 = t_1cbc9 * inv_sqrt_t_50166;
+    let n_rod_2 = cos_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_01d91 = t_04f86 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286_sq
+        + 2.0 * t_04f86 * sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        + 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ffd61
+        + t_04f86 * t_62df6 * inv_sqrt_t_50166 * t_e4c1d * t_ffd61
+        + 0.75 * cos_phi_i * rE_3_sq * t_53871_sq * t_b2edd * inv_t_35286
+        + 2.0 * cos_phi_i * inv_sqrt_t_50166 * t_56896_sq * inv_t_35286
+        + 0.5 * t_117c8 * t_1cbc9 * t_2e782 * inv_sqrt_t_35286 * t_ffd61
+        + 2.0 * cos_phi_i * inv_sqrt_t_50166 * t_dd80b * rE_3 * inv_t_35286
+        + t_1cbc9 * t_2e782 * t_53871 * t_a522c * inv_sqrt_t_35286
+        + 2.0 * t_1026a * cos_phi_i * t_04f86_sq * rE_3_sq * inv_sqrt_t_50166
+        + t_04f86 * t_1cbc9 * t_62df6 * t_a522c * inv_sqrt_t_50166
+        + t_2e782 * sin_phi_i * phi_d * t_53871 * rE_3_sq * inv_t_35286
+        + t_2e782 * t_53871 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
+        - 0.75 * t_1cbc9 * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * t_ffd61
+        - sin_phi_i * phi_dd * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - 4.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
+        - 0.75 * t_1cbc9 * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * t_ffd61
+        - 0.5 * t_117c8 * cos_phi_i * t_2e782 * rE_3_sq * inv_t_35286
+        - 2.0 * cos_phi_i * t_2e782 * t_53871 * t_56896 * rE_3 * inv_t_35286
+        - inv_sqrt_t_50166 * t_d66ea * inv_sqrt_t_35286 * t_ffd61
+        - t_1cbc9 * inv_sqrt_t_50166 * t_cb264 * inv_sqrt_t_35286
+        - 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ffd61
+        - 4.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        - 2.0 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
+        - cos_phi_i * phi_d_sq * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - cos_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
+    let t_099d4 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286 - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
+    let t_3a644 = 0.5 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * rE_3 * inv_t_35286
+        + t_04f86 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
+        + sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
+        + t_04f86 * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
+        + 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3 * inv_t_35286 * t_ffd61
+        - cos_phi_i * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
+        - cos_phi_i * t_4283f * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        - cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
+        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
+        - sin_phi_i * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286;
+    let t_42576 = 2.0 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + 0.5 * t_1cbc9 * t_2e782 * t_53871 * inv_sqrt_t_35286 * t_ffd61
+        + 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ffd61
+        - t_04f86 * cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - t_1cbc9 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
+        - 0.5 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286;
+    let t_44996 = t_04f86 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286_sq
+        + 0.75 * t_1cbc9 * t_53871_sq * t_b2edd * t_ba1fb * inv_sqrt_t_35286
+        + 0.75 * t_1cbc9 * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * t_ba1fb
+        + cos_phi_i * phi_dd * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        + 2.0 * sin_phi_i * inv_sqrt_t_50166 * t_dd80b * rE_3 * inv_t_35286
+        + inv_sqrt_t_50166 * t_ba1fb * t_d66ea * inv_sqrt_t_35286
+        + 0.75 * sin_phi_i * rE_3_sq * t_53871_sq * t_b2edd * inv_t_35286
+        + t_1cbc9 * inv_sqrt_t_50166 * t_b3215 * inv_sqrt_t_35286
+        + 2.0 * sin_phi_i * inv_sqrt_t_50166 * t_56896_sq * inv_t_35286
+        + 4.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + 2.0 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
+        + 2.0 * t_1026a * sin_phi_i * t_04f86_sq * rE_3_sq * inv_sqrt_t_50166
+        + 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ba1fb
+        - t_04f86 * t_1cbc9 * t_4283f * t_62df6 * inv_sqrt_t_50166
+        - t_04f86 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb * t_e4c1d
+        - sin_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - t_1cbc9 * t_2e782 * t_4283f * t_53871 * inv_sqrt_t_35286
+        - cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3_sq * inv_t_35286
+        - 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3_sq * inv_t_35286
+        - 0.5 * t_117c8 * t_1cbc9 * t_2e782 * t_ba1fb * inv_sqrt_t_35286
+        - 4.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
+        - phi_d_sq * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
+        - 2.0 * t_2e782 * sin_phi_i * t_53871 * t_56896 * rE_3 * inv_t_35286
+        - 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
+        - 2.0 * t_04f86 * cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
+    let t_4befa = inv_sqrt_t_50166 * t_e4c1d - 0.5 * t_1cbc9 * t_2e782 * t_53871;
+    let t_60ab0 = 2.0 * sin_phi_i * t_4283f * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + t_2e782 * sin_phi_i * t_53871 * t_a522c * rE_3 * inv_t_35286
+        + cos_phi_i * phi_d_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
+        + 2.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq
+        + 2.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * t_ffd61
+        + 2.0 * t_04f86 * cos_phi_i * t_4283f * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
+        + cos_phi_i * t_5e21e * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
+        + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_t_35286 * t_ffd61
+        + cos_phi_i * t_2e782 * t_4283f * t_53871 * rE_3 * inv_t_35286
+        + cos_phi_i * t_2e782 * t_53871 * t_56896 * t_ba1fb * inv_t_35286
+        + 2.0 * t_04f86 * sin_phi_i * t_a522c * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
+        + sin_phi_i * t_5e21e * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
+        + 0.5 * t_117c8 * cos_phi_i * t_2e782 * t_ba1fb * rE_3 * inv_t_35286
+        + phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
+        + 2.0 * t_04f86 * cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
+        + sin_phi_i * phi_dd * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
+        + cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3 * inv_t_35286 * t_ffd61
+        + 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
+        + 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3 * inv_t_35286 * t_ffd61
+        - cos_phi_i * inv_sqrt_t_50166 * t_b3215 * rE_3 * inv_t_35286
+        - 2.0 * t_1026a * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3
+        - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * rE_3 * inv_t_35286 * t_ffd61
+        - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_t_35286 * t_ffd61
+        - 2.0 * t_04f86 * sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
+        - sin_phi_i * inv_sqrt_t_50166 * t_cb264 * rE_3 * inv_t_35286
+        - t_04f86 * t_2e782 * sin_phi_i * t_53871 * inv_t_35286_sq * rE_3 * t_ffd61
+        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * t_dd80b * inv_t_35286
+        - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
+        - 0.75 * cos_phi_i * t_53871_sq * t_b2edd * t_ba1fb * rE_3 * inv_t_35286
+        - 2.0 * cos_phi_i * phi_d * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        - t_2e782 * sin_phi_i * phi_d * t_53871 * t_ba1fb * rE_3 * inv_t_35286
+        - cos_phi_i * phi_dd * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
+        - 2.0 * sin_phi_i * t_56896 * t_a522c * inv_sqrt_t_50166 * inv_t_35286
+        - 2.0 * t_1026a * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * rE_3 * t_ffd61
+        - 2.0 * cos_phi_i * t_4283f * t_56896 * inv_sqrt_t_50166 * inv_t_35286
+        - t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * inv_t_35286_sq * rE_3;
+    let t_67f21 = 0.75 * cos_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3
+        + t_2e782 * sin_phi_i * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
+        + cos_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
+        + 0.5 * t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_62df6 * rE_3
+        + t_04f86 * sin_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
+        + 0.75 * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
+        - cos_phi_i * phi_d_sq * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * cos_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
+        - sin_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - t_04f86 * cos_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
+        - 0.5 * t_117c8 * cos_phi_i * t_2e782 * inv_sqrt_t_35286 * rE_3
+        - cos_phi_i * t_2e782 * t_53871 * t_56896 * inv_sqrt_t_35286;
+    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
+        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
+    let t_7c3f1 = 0.5 * t_2e782 * sin_phi_i * t_53871 * inv_sqrt_t_35286 * rE_3
+        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
+        - cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
+    let t_7edc1 = cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - 0.5 * cos_phi_i * t_2e782 * t_53871 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3;
+    let t_8b44b = cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        + 2.0 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + t_1cbc9 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        + inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
+        - t_04f86 * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286
+        - 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
+        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286;
+    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
+    let t_ce904 = cos_phi_i * t_2e782 * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
+        + t_04f86 * sin_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
+        + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_sqrt_t_35286
+        + t_04f86 * cos_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
+        + 0.5 * t_117c8 * t_2e782 * sin_phi_i * inv_sqrt_t_35286 * rE_3
+        + phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        + 0.5 * sin_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
+        - cos_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.75 * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
+        - 0.5 * t_04f86 * t_2e782 * sin_phi_i * t_53871 * t_62df6 * rE_3
+        - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
+        - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3;
+    let t_49222 = t_4befa * inv_sqrt_t_35286 * rE_3 + t_7edc1 * inv_sqrt_t_35286 * t_ffd61 + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
+    let t_7e440 = t_1cbc9 * t_3a644 * inv_sqrt_t_50166
+        + cos_phi_i * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_42576 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_865fe = t_ba1fb * t_ce904 * inv_sqrt_t_35286
+        + t_4befa * t_56896 * inv_sqrt_t_35286
+        + t_67f21 * inv_sqrt_t_35286 * t_ffd61
+        + t_7edc1 * t_a522c * inv_sqrt_t_35286
+        + t_4283f * t_7c3f1 * inv_sqrt_t_35286
+        + inv_sqrt_t_35286
+            * rE_3
+            * (inv_sqrt_t_50166 * t_d66ea
+                + 0.75 * t_1cbc9 * t_53871_sq * t_b2edd
+                - t_2e782 * t_53871 * t_e4c1d
+                - 0.5 * t_117c8 * t_1cbc9 * t_2e782)
+        - 0.5 * t_04f86 * t_62df6 * t_7edc1 * t_ffd61
+        - 0.5 * t_04f86 * t_62df6 * t_7c3f1 * t_ba1fb
+        - 0.5 * t_04f86 * t_4befa * t_62df6 * rE_3;
+    let t_8aaec = t_6d760 * t_8b44b
+        + t_720c1
+            * (t_dd80b * inv_sqrt_t_35286
+                + 0.75 * t_04f86_sq * t_b6559 * rE_3
+                - 0.5 * t_5e21e * t_62df6 * rE_3
+                - t_04f86 * t_56896 * t_62df6)
+        + t_099d4
+            * (t_b3215 * inv_sqrt_t_35286
+                + 0.75 * t_04f86_sq * t_b6559 * t_ba1fb
+                - t_04f86 * t_4283f * t_62df6
+                - 0.5 * t_5e21e * t_62df6 * t_ba1fb)
+        + t_3a644 * t_88192
+        + (t_cb264 * inv_sqrt_t_35286
+                + 0.75 * t_04f86_sq * t_b6559 * t_ffd61
+                - t_04f86 * t_62df6 * t_a522c
+                - 0.5 * t_5e21e * t_62df6 * t_ffd61)
+            * t_bd2fe
+        + t_42576 * t_ead61;
+    let t_cc5e4 = t_720c1 * t_88192 + t_6d760 * t_bd2fe + t_099d4 * t_ead61;
+    let t_db5fa = cos_phi_i * t_44996 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        + 0.5 * t_04f86 * sin_phi_i * t_42576 * t_62df6 * inv_sqrt_t_50166 * rE_3
+        + t_3a644 * inv_sqrt_t_50166 * t_e4c1d
+        + t_1cbc9 * t_60ab0 * inv_sqrt_t_50166
+        + cos_phi_i * t_56896 * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        + 0.5 * t_2e782 * sin_phi_i * t_42576 * t_53871 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * phi_d * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * cos_phi_i * t_2e782 * t_53871 * t_8b44b * inv_sqrt_t_35286 * rE_3
+        - t_01d91 * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_42576 * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - cos_phi_i * t_42576 * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_8b44b * inv_sqrt_t_50166 * rE_3
+        - 0.5 * t_1cbc9 * t_2e782 * t_3a644 * t_53871;
+    let t_4753e = t_865fe * t_bd2fe
+        + cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
+        + t_49222 * t_8b44b
+        + t_7e440 * t_a522c * inv_sqrt_t_35286
+        + t_db5fa * inv_sqrt_t_35286 * t_ffd61
+        + cos_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * t_cc5e4 * rE_3
+        - sin_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * t_04f86 * t_62df6 * t_7e440 * t_ffd61
+        - 0.5 * cos_phi_i * t_2e782 * t_53871 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
+    let t_60e71 = t_56896 * t_7e440 * inv_sqrt_t_35286
+        + t_1cbc9 * t_8aaec * inv_sqrt_t_50166
+        + t_db5fa * inv_sqrt_t_35286 * rE_3
+        + t_720c1 * t_865fe
+        + t_3a644 * t_49222
+        + inv_sqrt_t_50166 * t_cc5e4 * t_e4c1d
+        - 0.5 * t_04f86 * t_62df6 * t_7e440 * rE_3
+        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_cc5e4;
+    let t_7e8c7 = t_ba1fb * t_db5fa * inv_sqrt_t_35286
+        + t_4283f * t_7e440 * inv_sqrt_t_35286
+        + t_099d4 * t_865fe
+        + 0.5 * t_2e782 * sin_phi_i * t_53871 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
+        + t_42576 * t_49222
+        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * t_cc5e4 * rE_3
+        - 0.5 * t_04f86 * t_62df6 * t_7e440 * t_ba1fb
+        - cos_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
+        - sin_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let w_cup_1 = t_099d4 * t_49222 + t_7e440 * t_ba1fb * inv_sqrt_t_35286 - sin_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
+    let w_cup_2 = t_49222 * t_bd2fe + t_7e440 * inv_sqrt_t_35286 * t_ffd61 + cos_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
     crate::BodyMotion {
-        rotation: [
-            [t23, t24, t25],
-            [n_rod_1, n_rod_2, n_rod_3],
-            [u_rod_1, u_rod_2, u_rod_3],
-        ],
-        omega: [w_cup_1, w_cup_2, t22 * t46 * t20 + t18 * rE_3 * t50 + t42 * t25],
-        omega_body: [t42, t46, t50],
-        alpha: [t79, t80, t81],
+        rotation: [[t_099d4, t_bd2fe, t_720c1], [n_rod_1, n_rod_2, n_rod_3], [u_rod_1, u_rod_2, u_rod_3]],
+        omega: [w_cup_1, w_cup_2, t_7e440 * inv_sqrt_t_35286 * rE_3 + t_1cbc9 * inv_sqrt_t_50166 * t_cc5e4 + t_49222 * t_720c1],
+        omega_body: [t_49222, t_cc5e4, t_7e440],
+        alpha: [t_7e8c7, t_4753e, t_60e71],
         alpha_body: [
-            t80 * t24 + t81 * t25 + t79 * t23,
-            t22 * t81 * t20 + t18 * t22 * t0 * rE_3 * t80 - t18 * t22 * rE_3 * t79 * t14,
-            t18 * rE_3 * t81 + t18 * t79 * t15 + t13 * t18 * t80,
+            t_60e71 * t_720c1 + t_099d4 * t_7e8c7 + t_4753e * t_bd2fe,
+            t_1cbc9 * t_60e71 * inv_sqrt_t_50166
+                + cos_phi_i * t_4753e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+                - sin_phi_i * t_7e8c7 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3,
+            t_7e8c7 * t_ba1fb * inv_sqrt_t_35286 + t_60e71 * inv_sqrt_t_35286 * rE_3 + t_4753e * inv_sqrt_t_35286 * t_ffd61,
         ],
-        r_cg: [t82, t83, t18 * rE_3 * p.rCR],
-        v_cg: [t84, t85, t86],
-        a_cg: [t87, t88, t89],
+        r_cg: [t_c2d0c, t_f6aef, p.rCR * inv_sqrt_t_35286 * rE_3],
+        v_cg: [t_f86e5, t_575d3, t_6a247],
+        a_cg: [t_d528c, t_7f890, t_80bdc],
         r_cg_body: [
-            t24 * t83 + t18 * rE_3 * t25 * p.rCR + t82 * t23,
-            t18 * t22 * rE_3 * t20 * p.rCR + t18 * t22 * t0 * rE_3 * t83
-                - t18 * t22 * t82 * rE_3 * t14,
-            t19 * t16 * p.rCR + t18 * t82 * t15 + t13 * t18 * t83,
+            t_bd2fe * t_f6aef + t_099d4 * t_c2d0c + p.rCR * t_720c1 * inv_sqrt_t_35286 * rE_3,
+            cos_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3 * t_f6aef
+                + t_1cbc9 * p.rCR * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+                - sin_phi_i * inv_sqrt_t_50166 * t_c2d0c * inv_sqrt_t_35286 * rE_3,
+            inv_sqrt_t_35286 * t_f6aef * t_ffd61 + t_ba1fb * t_c2d0c * inv_sqrt_t_35286 + rE_3_sq * p.rCR * inv_t_35286,
         ],
         v_cg_body: [
-            t84 * t23 + t86 * t25 + t24 * t85,
-            t86 * t22 * t20 + t18 * t22 * t0 * rE_3 * t85 - t18 * t22 * rE_3 * t84 * t14,
-            t86 * t18 * rE_3 + t13 * t18 * t85 + t18 * t84 * t15,
+            t_099d4 * t_f86e5 + t_575d3 * t_bd2fe + t_6a247 * t_720c1,
+            cos_phi_i * t_575d3 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+                + t_1cbc9 * t_6a247 * inv_sqrt_t_50166
+                - sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3 * t_f86e5,
+            t_575d3 * inv_sqrt_t_35286 * t_ffd61 + t_6a247 * inv_sqrt_t_35286 * rE_3 + t_ba1fb * inv_sqrt_t_35286 * t_f86e5,
         ],
         a_cg_body: [
-            t87 * t23 + t24 * t88 + t89 * t25,
-            t18 * t22 * t0 * rE_3 * t88 + t89 * t22 * t20 - t18 * t22 * t87 * rE_3 * t14,
-            t13 * t18 * t88 + t18 * t87 * t15 + t18 * t89 * rE_3,
+            t_7f890 * t_bd2fe + t_720c1 * t_80bdc + t_099d4 * t_d528c,
+            cos_phi_i * t_7f890 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+                + t_1cbc9 * t_80bdc * inv_sqrt_t_50166
+                - sin_phi_i * inv_sqrt_t_50166 * t_d528c * inv_sqrt_t_35286 * rE_3,
+            t_80bdc * inv_sqrt_t_35286 * rE_3 + t_7f890 * inv_sqrt_t_35286 * t_ffd61 + t_ba1fb * t_d528c * inv_sqrt_t_35286,
         ],
     }
 }
 /// Body `yoke`.
 ///
-/// Source: `model-dsl/models/pump.bax:239`. Operations: 46.
+/// From `body yoke`. Operations: 46.
 #[must_use]
 pub fn body_yoke(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let t0 = theta.cos();
-    let t1 = theta.sin();
-    let t2 = p.Ry + t0 * p.rvpz + p.Lis;
-    let t3 = theta_d.powi(2);
-    let t4 = t3 * t1 * p.rvpz - t0 * p.rvpz * theta_dd;
-    let t5 = -(t3 * t0 * p.rvpz) - t1 * p.rvpz * theta_dd;
+    let theta_d_sq = theta_d.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let t_58762 = -(sin_theta * theta_dd * p.rvpz) - theta_d_sq * cos_theta * p.rvpz;
+    let t_6c80a = p.Ry + p.Lis + cos_theta * p.rvpz;
+    let t_d6323 = theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz;
     crate::BodyMotion {
-        rotation: [[1.0, 0.0, 0.0], [0.0, t0, t1], [0.0, -t1, t0]],
+        rotation: [[1.0, 0.0, 0.0], [0.0, cos_theta, sin_theta], [0.0, -sin_theta, cos_theta]],
         omega: [theta_d, 0.0, 0.0],
         omega_body: [theta_d, 0.0, 0.0],
         alpha: [theta_dd, 0.0, 0.0],
         alpha_body: [theta_dd, 0.0, 0.0],
-        r_cg: [p.rvpx, -(t1 * p.rvpz), t2],
-        v_cg: [0.0, -(t0 * p.rvpz * theta_d), -(t1 * p.rvpz * theta_d)],
-        a_cg: [0.0, t4, t5],
-        r_cg_body: [p.rvpx, t2 * t1 - t1 * t0 * p.rvpz, t1.powi(2) * p.rvpz + t2 * t0],
-        v_cg_body: [0.0, -(p.rvpz * theta_d), 0.0],
-        a_cg_body: [0.0, t0 * t4 + t5 * t1, t5 * t0 - t1 * t4],
+        r_cg: [p.rvpx, -(sin_theta * p.rvpz), t_6c80a],
+        v_cg: [
+            0.0,
+            -(theta_d * cos_theta * p.rvpz),
+            -(theta_d * sin_theta * p.rvpz),
+        ],
+        a_cg: [0.0, t_d6323, t_58762],
+        r_cg_body: [
+            p.rvpx,
+            t_6c80a * sin_theta - cos_theta * sin_theta * p.rvpz,
+            sin_theta.powi(2) * p.rvpz + t_6c80a * cos_theta,
+        ],
+        v_cg_body: [0.0, -(theta_d * p.rvpz), 0.0],
+        a_cg_body: [0.0, cos_theta * t_d6323 + t_58762 * sin_theta, t_58762 * cos_theta - sin_theta * t_d6323],
     }
 }
 /// Body `actuating_link`.
 ///
-/// Source: `model-dsl/models/pump.bax:274`. Operations: 224.
+/// From `body actuating_link`. Operations: 224.
 #[must_use]
 pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let t0 = 1.0 / p.Lac;
-    let alpha_y = p.eps + theta + p.gamma5;
-    let t1 = alpha_y.sin();
-    let t2 = p.L4 - t1 * p.L3;
-    let gamma8 = -(t0 * t2).asin();
-    let t3 = gamma8 - p.eps;
-    let t4 = t3.cos();
-    let t5 = t3.sin();
-    let t6 = 1.0 / p.Lac.powi(2);
-    let t7 = 1.0 - t2.powi(2) * t6;
-    let t8 = 1.0 / t7.sqrt();
-    let t9 = alpha_y.cos();
-    let t10 = t8 * t0 * t9 * theta_d * p.L3;
-    let t11 = theta_d.powi(2);
-    let t12 = t9.powi(2);
-    let t13 = 1.0 / p.Lac.powi(3);
-    let t14 = 1.0 / (t7 * t7.sqrt());
-    let t15 = p.L3.powi(2);
-    let t16 = t8 * t0 * t9 * p.L3 * theta_dd - t8 * t11 * t0 * t1 * p.L3
-        - t12 * t13 * t11 * t2 * t14 * t15;
-    let t17 = p.gamma5.sin();
-    let t18 = theta.cos();
-    let t19 = theta.sin();
-    let t20 = p.gamma5.cos();
-    let t21 = p.Lac - p.DG;
-    let t22 = t21 * t5 - t17 * t18 * p.L3 - t19 * t20 * p.L3;
-    let t23 = t18 * t20 * p.L3 + p.Ry + p.Lis - t19 * t17 * p.L3 - t21 * t4;
-    let t24 = t8 * t0 * t21 * t9 * theta_d * p.L3 * t4 + t19 * t17 * theta_d * p.L3
-        - t18 * t20 * theta_d * p.L3;
-    let t25 = t8 * t0 * t21 * t9 * t5 * theta_d * p.L3 - t19 * t20 * theta_d * p.L3
-        - t17 * t18 * theta_d * p.L3;
-    let t26 = 1.0 / t7;
-    let t27 = t8 * t0 * t21 * t9 * p.L3 * t4 * theta_dd + t11 * t17 * t18 * p.L3
-        + t11 * t19 * t20 * p.L3 + t19 * t17 * p.L3 * theta_dd
-        - t18 * t20 * p.L3 * theta_dd - t12 * t26 * t11 * t21 * t5 * t15 * t6
-        - t8 * t11 * t0 * t21 * t1 * p.L3 * t4
-        - t12 * t13 * t11 * t21 * t2 * t4 * t14 * t15;
-    let t28 = t12 * t26 * t11 * t21 * t4 * t15 * t6
-        + t8 * t0 * t21 * t9 * t5 * p.L3 * theta_dd + t11 * t19 * t17 * p.L3
-        - t19 * t20 * p.L3 * theta_dd - t8 * t11 * t0 * t21 * t1 * t5 * p.L3
-        - t11 * t18 * t20 * p.L3 - t12 * t13 * t11 * t21 * t2 * t5 * t14 * t15
-        - t17 * t18 * p.L3 * theta_dd;
+    let theta_d_sq = theta_d.powi(2);
+    let L3_sq = p.L3.powi(2);
+    let cos_theta = theta.cos();
+    let alpha_y = theta + p.eps + p.gamma5;
+    let sin_theta = theta.sin();
+    let inv_Lac = 1.0 / p.Lac;
+    let t_b41f1 = 1.0 / p.Lac.powi(3);
+    let cos_gamma5 = p.gamma5.cos();
+    let sin_gamma5 = p.gamma5.sin();
+    let inv_Lac_sq = 1.0 / p.Lac.powi(2);
+    let t_75ba8 = p.Lac - p.DG;
+    let sin_alpha_y = alpha_y.sin();
+    let cos_alpha_y = alpha_y.cos();
+    let cos_alpha_y_sq = cos_alpha_y.powi(2);
+    let t_f360f = p.L4 - sin_alpha_y * p.L3;
+    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
+    let gamma8 = -(inv_Lac * t_f360f).asin();
+    let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
+    let t_9ec79 = gamma8 - p.eps;
+    let inv_t_7bcf5 = 1.0 / t_7bcf5;
+    let t_a4d04 = 1.0 / (t_7bcf5 * t_7bcf5.sqrt());
+    let t_6d653 = theta_d * inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3;
+    let sin_t_9ec79 = t_9ec79.sin();
+    let cos_t_9ec79 = t_9ec79.cos();
+    let t_ce2c3 = inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
+        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
+        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f;
+    let t_0186c = theta_d * inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
+        - theta_d * cos_theta * p.L3 * sin_gamma5
+        - theta_d * sin_theta * p.L3 * cos_gamma5;
+    let t_46017 = sin_theta * p.L3 * sin_gamma5 * theta_dd
+        + theta_d_sq * sin_theta * p.L3 * cos_gamma5
+        + theta_d_sq * cos_theta * p.L3 * sin_gamma5
+        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79 * theta_dd
+        - cos_theta * p.L3 * cos_gamma5 * theta_dd
+        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
+        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * t_a4d04 * t_b41f1 * cos_t_9ec79 * t_f360f
+        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq;
+    let t_5b9e8 = t_75ba8 * sin_t_9ec79 - sin_theta * p.L3 * cos_gamma5 - cos_theta * p.L3 * sin_gamma5;
+    let t_a19de = p.Ry + p.Lis + cos_theta * p.L3 * cos_gamma5 - t_75ba8 * cos_t_9ec79 - sin_theta * p.L3 * sin_gamma5;
+    let t_aafcf = theta_d * inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
+        + theta_d * sin_theta * p.L3 * sin_gamma5
+        - theta_d * cos_theta * p.L3 * cos_gamma5;
+    let t_f7b79 = theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq
+        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3 * theta_dd
+        + theta_d_sq * sin_theta * p.L3 * sin_gamma5
+        - cos_theta * p.L3 * sin_gamma5 * theta_dd
+        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
+        - sin_theta * p.L3 * cos_gamma5 * theta_dd
+        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * t_a4d04 * t_b41f1 * sin_t_9ec79 * t_f360f
+        - theta_d_sq * cos_theta * p.L3 * cos_gamma5;
     crate::BodyMotion {
-        rotation: [[1.0, 0.0, 0.0], [0.0, t4, t5], [0.0, -t5, t4]],
-        omega: [t10, 0.0, 0.0],
-        omega_body: [t10, 0.0, 0.0],
-        alpha: [t16, 0.0, 0.0],
-        alpha_body: [t16, 0.0, 0.0],
-        r_cg: [0.0, t22, t23],
-        v_cg: [0.0, t24, t25],
-        a_cg: [0.0, t27, t28],
-        r_cg_body: [0.0, t22 * t4 + t23 * t5, t23 * t4 - t22 * t5],
-        v_cg_body: [0.0, t24 * t4 + t25 * t5, t25 * t4 - t5 * t24],
-        a_cg_body: [0.0, t27 * t4 + t28 * t5, t28 * t4 - t5 * t27],
+        rotation: [[1.0, 0.0, 0.0], [0.0, cos_t_9ec79, sin_t_9ec79], [0.0, -sin_t_9ec79, cos_t_9ec79]],
+        omega: [t_6d653, 0.0, 0.0],
+        omega_body: [t_6d653, 0.0, 0.0],
+        alpha: [t_ce2c3, 0.0, 0.0],
+        alpha_body: [t_ce2c3, 0.0, 0.0],
+        r_cg: [0.0, t_5b9e8, t_a19de],
+        v_cg: [0.0, t_aafcf, t_0186c],
+        a_cg: [0.0, t_46017, t_f7b79],
+        r_cg_body: [0.0, t_a19de * sin_t_9ec79 + t_5b9e8 * cos_t_9ec79, t_a19de * cos_t_9ec79 - t_5b9e8 * sin_t_9ec79],
+        v_cg_body: [0.0, t_aafcf * cos_t_9ec79 + t_0186c * sin_t_9ec79, t_0186c * cos_t_9ec79 - t_aafcf * sin_t_9ec79],
+        a_cg_body: [0.0, sin_t_9ec79 * t_f7b79 + t_46017 * cos_t_9ec79, cos_t_9ec79 * t_f7b79 - t_46017 * sin_t_9ec79],
     }
 }
 /// Body `ram`.
 ///
 /// translates only, so its inertia tensor plays no part.
 ///
-/// Source: `model-dsl/models/pump.bax:281`. Operations: 170.
+/// From `body ram`. Operations: 170.
 #[must_use]
 pub fn body_ram(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let t0 = p.gamma5.sin();
-    let t1 = theta.cos();
-    let t2 = theta.sin();
-    let t3 = p.gamma5.cos();
-    let t4 = 1.0 / p.Lac;
-    let alpha_y = p.eps + theta + p.gamma5;
-    let t5 = alpha_y.sin();
-    let t6 = p.L4 - t5 * p.L3;
-    let gamma8 = -(t4 * t6).asin();
-    let t7 = gamma8 - p.eps;
-    let t8 = t7.sin();
-    let t9 = p.Lac * t8 - t0 * t1 * p.L3 - p.rRAMz * p.eps.sin() - t2 * t3 * p.L3;
-    let t10 = t7.cos();
-    let t11 = t1 * t3 * p.L3 + p.Ry + p.Lis - t2 * t0 * p.L3 - p.Lac * t10
-        - p.eps.cos() * p.rRAMz;
-    let t12 = 1.0 / p.Lac.powi(2);
-    let t13 = 1.0 - t6.powi(2) * t12;
-    let t14 = 1.0 / t13.sqrt();
-    let t15 = alpha_y.cos();
-    let t16 = t2 * t0 * theta_d * p.L3 + t14 * t15 * theta_d * p.L3 * t10
-        - t1 * t3 * theta_d * p.L3;
-    let t17 = t14 * t15 * t8 * theta_d * p.L3 - t2 * t3 * theta_d * p.L3
-        - t0 * t1 * theta_d * p.L3;
-    let t18 = t15.powi(2);
-    let t19 = theta_d.powi(2);
-    let t20 = 1.0 / (t13 * t13.sqrt());
-    let t21 = p.L3.powi(2);
-    let t22 = 1.0 / t13;
-    let t23 = t14 * t15 * p.L3 * t10 * theta_dd + t19 * t0 * t1 * p.L3
-        + t19 * t2 * t3 * p.L3 + t2 * t0 * p.L3 * theta_dd
-        - t18 * t19 * t6 * t10 * t20 * t21 * t12 - t1 * t3 * p.L3 * theta_dd
-        - t14 * t19 * t5 * p.L3 * t10 - t18 * t22 * t19 * t4 * t8 * t21;
-    let t24 = t14 * t15 * t8 * p.L3 * theta_dd + t18 * t22 * t19 * t4 * t10 * t21
-        + t19 * t2 * t0 * p.L3 - t2 * t3 * p.L3 * theta_dd - t14 * t19 * t5 * t8 * p.L3
-        - t18 * t19 * t6 * t8 * t20 * t21 * t12 - t19 * t1 * t3 * p.L3
-        - t0 * t1 * p.L3 * theta_dd;
+    let theta_d_sq = theta_d.powi(2);
+    let L3_sq = p.L3.powi(2);
+    let cos_theta = theta.cos();
+    let alpha_y = theta + p.eps + p.gamma5;
+    let sin_theta = theta.sin();
+    let inv_Lac = 1.0 / p.Lac;
+    let cos_gamma5 = p.gamma5.cos();
+    let sin_gamma5 = p.gamma5.sin();
+    let inv_Lac_sq = 1.0 / p.Lac.powi(2);
+    let sin_alpha_y = alpha_y.sin();
+    let cos_alpha_y = alpha_y.cos();
+    let cos_alpha_y_sq = cos_alpha_y.powi(2);
+    let t_f360f = p.L4 - sin_alpha_y * p.L3;
+    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
+    let gamma8 = -(inv_Lac * t_f360f).asin();
+    let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
+    let t_9ec79 = gamma8 - p.eps;
+    let inv_t_7bcf5 = 1.0 / t_7bcf5;
+    let t_a4d04 = 1.0 / (t_7bcf5 * t_7bcf5.sqrt());
+    let sin_t_9ec79 = t_9ec79.sin();
+    let cos_t_9ec79 = t_9ec79.cos();
+    let t_2ba35 = sin_theta * p.L3 * sin_gamma5 * theta_dd
+        + theta_d_sq * sin_theta * p.L3 * cos_gamma5
+        + theta_d_sq * cos_theta * p.L3 * sin_gamma5
+        + inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 * theta_dd
+        - theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * sin_t_9ec79
+        - cos_theta * p.L3 * cos_gamma5 * theta_dd
+        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3 * cos_t_9ec79
+        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq;
+    let t_31618 = theta_d * sin_theta * p.L3 * sin_gamma5
+        + theta_d * inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79
+        - theta_d * cos_theta * p.L3 * cos_gamma5;
+    let t_480bc = theta_d * inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3
+        - theta_d * cos_theta * p.L3 * sin_gamma5
+        - theta_d * sin_theta * p.L3 * cos_gamma5;
+    let t_824ef = inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 * theta_dd
+        + theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * cos_t_9ec79
+        + theta_d_sq * sin_theta * p.L3 * sin_gamma5
+        - cos_theta * p.L3 * sin_gamma5 * theta_dd
+        - sin_theta * p.L3 * cos_gamma5 * theta_dd
+        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79 * p.L3
+        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq
+        - theta_d_sq * cos_theta * p.L3 * cos_gamma5;
+    let t_e038b = p.Ry
+        + p.Lis
+        + cos_theta * p.L3 * cos_gamma5
+        - p.rRAMz * p.eps.cos()
+        - p.Lac * cos_t_9ec79
+        - sin_theta * p.L3 * sin_gamma5;
+    let t_f75d8 = sin_t_9ec79 * p.Lac
+        - sin_theta * p.L3 * cos_gamma5
+        - cos_theta * p.L3 * sin_gamma5
+        - p.rRAMz * p.eps.sin();
     crate::BodyMotion {
         rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         omega: [0.0, 0.0, 0.0],
         omega_body: [0.0, 0.0, 0.0],
         alpha: [0.0, 0.0, 0.0],
         alpha_body: [0.0, 0.0, 0.0],
-        r_cg: [0.0, t9, t11],
-        v_cg: [0.0, t16, t17],
-        a_cg: [0.0, t23, t24],
-        r_cg_body: [0.0, t9, t11],
-        v_cg_body: [0.0, t16, t17],
-        a_cg_body: [0.0, t23, t24],
+        r_cg: [0.0, t_f75d8, t_e038b],
+        v_cg: [0.0, t_31618, t_480bc],
+        a_cg: [0.0, t_2ba35, t_824ef],
+        r_cg_body: [0.0, t_f75d8, t_e038b],
+        v_cg_body: [0.0, t_31618, t_480bc],
+        a_cg_body: [0.0, t_2ba35, t_824ef],
     }
 }
 /// Body `oil`, one of the family over `i`.
 ///
 /// the oil in cylinder i: a control volume moving with the barrel (3.197-3.203), a column of the bore's radius.
 ///
-/// Source: `model-dsl/models/pump.bax:681`. Operations: 486.
+/// From `family i / body oil`. Operations: 486.
 #[must_use]
 pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -1184,125 +1814,181 @@ pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMo
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = theta.cos();
-    let t2 = phi_i.sin();
-    let t3 = theta.sin();
-    let t4 = -(t0 * t3 * theta_d) - phi_d * t1 * t2;
-    let t5 = t0 * t1 * theta_d - phi_d * t3 * t2;
-    let t6 = t5 * t1 - t3 * t4;
-    let t7 = t2.powi(2);
-    let t8 = t0 * phi_d * t1 - t3 * theta_d * t2;
-    let t9 = t0 * phi_d * t3 + t1 * theta_d * t2;
-    let t10 = t0 * t8 * t1 + t7 * phi_d + t0 * t3 * t9;
-    let t11 = theta_d.powi(2);
-    let t12 = phi_d.powi(2);
-    let t13 = 2.0 * phi_d * t3 * theta_d * t2 - phi_dd * t1 * t2 - t0 * t11 * t1
-        - t0 * t3 * theta_dd - t0 * t12 * t1;
-    let t14 = t0 * t1 * theta_dd - t0 * t12 * t3 - 2.0 * phi_d * t1 * theta_d * t2
-        - phi_dd * t3 * t2 - t0 * t11 * t3;
-    let t15 = t1 * t14 - t5 * t3 * theta_d - t1 * theta_d * t4 - t3 * t13;
-    let t16 = 2.0 * t0 * phi_d * theta_d * t2 + t15 * t0 + t7 * theta_dd
-        - phi_d * t6 * t2;
-    let t17 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t3 * theta_d - t11 * t1 * t2
-        - t3 * theta_dd * t2 - t12 * t1 * t2;
-    let t18 = t1 * theta_dd * t2 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t3
-        - t12 * t3 * t2 - t11 * t3 * t2;
-    let t19 = t0 * t17 * t1 + t0 * t3 * t18 + phi_dd * t7 + t0 * t1 * theta_d * t9
-        + 2.0 * t0 * t12 * t2 - t8 * phi_d * t1 * t2 - t0 * t8 * t3 * theta_d
-        - phi_d * t3 * t9 * t2;
-    let t20 = t0.powi(2);
-    let t21 = t15 * t1 * t2 + t0 * phi_d * t1 * t6 + t0 * t11 * t3 * t2
-        + t7 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t2 - t19 * t3
-        - phi_d * t1 * theta_d * t20 - t3 * theta_d * t6 * t2 - t10 * t1 * theta_d;
-    let t22 = t7 * phi_d * t3 * theta_d + t15 * t3 * t2 + t1 * theta_d * t6 * t2
-        + t0 * phi_d * t3 * t6 + t19 * t1 - phi_d * t3 * theta_d * t20
-        - t0 * t3 * theta_dd * t2 - t10 * t3 * theta_d - t0 * t11 * t1 * t2;
-    let rE_1 = p.r * t2;
-    let plate_2 = -(t3 * p.LYtoVP);
-    let oil_cg_2 = p.LC2 * t3 + plate_2 - t0 * p.r * t1;
-    let oil_cg_3 = p.Ry + p.LYtoVP * t1 + p.Lis - p.LC2 * t1 - t0 * p.r * t3;
-    let t23 = p.LC2 * t1 * theta_d + t0 * p.r * t3 * theta_d + p.r * phi_d * t1 * t2
-        - p.LYtoVP * t1 * theta_d;
-    let t24 = p.LC2 * t3 * theta_d + p.r * phi_d * t3 * t2 - t0 * p.r * t1 * theta_d
-        - t3 * p.LYtoVP * theta_d;
-    let t25 = t0 * phi_dd * p.r - p.r * t12 * t2;
-    let t26 = p.LC2 * t1 * theta_dd + t11 * t3 * p.LYtoVP + t0 * p.r * t3 * theta_dd
-        + t0 * p.r * t11 * t1 + phi_dd * p.r * t1 * t2 + t0 * p.r * t12 * t1
-        - 2.0 * p.r * phi_d * t3 * theta_d * t2 - p.LC2 * t11 * t3
-        - p.LYtoVP * t1 * theta_dd;
-    let t27 = p.LC2 * t11 * t1 + phi_dd * p.r * t3 * t2 + p.LC2 * t3 * theta_dd
-        + t0 * p.r * t11 * t3 + t0 * p.r * t12 * t3
-        + 2.0 * p.r * phi_d * t1 * theta_d * t2 - t0 * p.r * t1 * theta_dd
-        - t3 * p.LYtoVP * theta_dd - t11 * p.LYtoVP * t1;
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let plate_2 = -(sin_theta * p.LYtoVP);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rE_1 = sin_phi_i * p.r;
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let oil_cg_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_theta * p.LC2 - cos_phi_i * sin_theta * p.r;
+    let t_0e56e = cos_phi_i * phi_dd * cos_theta
+        - sin_phi_i * sin_theta * theta_dd
+        - theta_d_sq * sin_phi_i * cos_theta
+        - phi_d_sq * sin_phi_i * cos_theta
+        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
+    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
+        - cos_phi_i * phi_d_sq * sin_theta
+        - cos_phi_i * theta_d_sq * sin_theta
+        - sin_phi_i * phi_dd * sin_theta;
+    let oil_cg_2 = p.LC2 * sin_theta + plate_2 - cos_phi_i * cos_theta * p.r;
+    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
+    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
+    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
+        + cos_phi_i * phi_dd * sin_theta
+        + sin_phi_i * cos_theta * theta_dd
+        - theta_d_sq * sin_phi_i * sin_theta
+        - phi_d_sq * sin_phi_i * sin_theta;
+    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
+    let t_8b346 = theta_d * cos_theta * p.LC2
+        + sin_phi_i * phi_d * cos_theta * p.r
+        + theta_d * cos_phi_i * sin_theta * p.r
+        - theta_d * cos_theta * p.LYtoVP;
+    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
+        - cos_phi_i * phi_d_sq * cos_theta
+        - sin_phi_i * phi_dd * cos_theta
+        - cos_phi_i * theta_d_sq * cos_theta
+        - cos_phi_i * sin_theta * theta_dd;
+    let t_cbce5 = cos_theta * p.LC2 * theta_dd
+        + cos_phi_i * theta_d_sq * cos_theta * p.r
+        + sin_phi_i * phi_dd * cos_theta * p.r
+        + cos_phi_i * sin_theta * p.r * theta_dd
+        + cos_phi_i * phi_d_sq * cos_theta * p.r
+        + theta_d_sq * sin_theta * p.LYtoVP
+        - cos_theta * p.LYtoVP * theta_dd
+        - theta_d_sq * p.LC2 * sin_theta
+        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r;
+    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
+    let t_d76a4 = sin_phi_i * phi_dd * sin_theta * p.r
+        + cos_phi_i * theta_d_sq * sin_theta * p.r
+        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
+        + cos_phi_i * phi_d_sq * sin_theta * p.r
+        + theta_d_sq * cos_theta * p.LC2
+        + p.LC2 * sin_theta * theta_dd
+        - cos_phi_i * cos_theta * p.r * theta_dd
+        - sin_theta * p.LYtoVP * theta_dd
+        - theta_d_sq * cos_theta * p.LYtoVP;
+    let t_f819c = cos_phi_i * phi_dd * p.r - phi_d_sq * sin_phi_i * p.r;
+    let t_fa890 = sin_phi_i * phi_d * sin_theta * p.r
+        + theta_d * p.LC2 * sin_theta
+        - theta_d * cos_phi_i * cos_theta * p.r
+        - theta_d * sin_theta * p.LYtoVP;
+    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta + cos_phi_i * t_60be2 * cos_theta + phi_d * sin_phi_i_sq;
+    let t_63638 = t_11ad0 * cos_theta - theta_d * t_653ed * cos_theta - sin_theta * t_bbbde - theta_d * sin_theta * t_cf9bd;
+    let t_86e4a = phi_dd * sin_phi_i_sq
+        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
+        + theta_d * cos_phi_i * cos_theta * t_7d5f5
+        + t_0e56e * cos_phi_i * cos_theta
+        + cos_phi_i * t_75788 * sin_theta
+        - theta_d * cos_phi_i * t_60be2 * sin_theta
+        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
+        - sin_phi_i * phi_d * t_60be2 * cos_theta;
+    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
+    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
+        + cos_theta * t_86e4a
+        + sin_phi_i * t_63638 * sin_theta
+        + cos_phi_i * phi_d * sin_theta * t_a255d
+        + theta_d * phi_d * sin_theta * sin_phi_i_sq
+        - theta_d * t_56045 * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * sin_theta
+        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
+        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
+    let t_6701a = cos_phi_i * t_63638
+        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
+        + sin_phi_i_sq * theta_dd
+        - sin_phi_i * phi_d * t_a255d;
+    let t_842a1 = sin_phi_i * t_63638 * cos_theta
+        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
+        + theta_d * phi_d * cos_theta * sin_phi_i_sq
+        + cos_phi_i * phi_d * cos_theta * t_a255d
+        - theta_d * t_56045 * cos_theta
+        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
+        - t_86e4a * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * cos_theta
+        - theta_d * sin_phi_i * sin_theta * t_a255d;
     crate::BodyMotion {
-        rotation: [[t0, t1 * t2, t3 * t2], [-t2, t0 * t1, t0 * t3], [0.0, -t3, t1]],
-        omega: [
-            t0 * t6 + t7 * theta_d,
-            t1 * t6 * t2 - t0 * t1 * theta_d * t2 - t10 * t3,
-            t10 * t1 + t3 * t6 * t2 - t0 * t3 * theta_d * t2,
+        rotation: [
+            [cos_phi_i, sin_phi_i * cos_theta, sin_phi_i * sin_theta],
+            [-sin_phi_i, cos_phi_i * cos_theta, cos_phi_i * sin_theta],
+            [0.0, -sin_theta, cos_theta],
         ],
-        omega_body: [t6, -(theta_d * t2), t10],
-        alpha: [t16, t21, t22],
+        omega: [
+            theta_d * sin_phi_i_sq + cos_phi_i * t_a255d,
+            sin_phi_i * cos_theta * t_a255d - theta_d * cos_phi_i * sin_phi_i * cos_theta - t_56045 * sin_theta,
+            t_56045 * cos_theta + sin_phi_i * sin_theta * t_a255d - theta_d * cos_phi_i * sin_phi_i * sin_theta,
+        ],
+        omega_body: [t_a255d, -(theta_d * sin_phi_i), t_56045],
+        alpha: [t_6701a, t_842a1, t_66a34],
         alpha_body: [
-            t22 * t3 * t2 + t0 * t16 + t21 * t1 * t2,
-            t0 * t21 * t1 + t0 * t22 * t3 - t16 * t2,
-            t22 * t1 - t21 * t3,
+            sin_phi_i * t_66a34 * sin_theta + cos_phi_i * t_6701a + sin_phi_i * cos_theta * t_842a1,
+            cos_phi_i * t_66a34 * sin_theta + cos_phi_i * cos_theta * t_842a1 - sin_phi_i * t_6701a,
+            t_66a34 * cos_theta - t_842a1 * sin_theta,
         ],
         r_cg: [rE_1, oil_cg_2, oil_cg_3],
-        v_cg: [t0 * p.r * phi_d, t23, t24],
-        a_cg: [t25, t26, t27],
+        v_cg: [cos_phi_i * phi_d * p.r, t_8b346, t_fa890],
+        a_cg: [t_f819c, t_cbce5, t_d76a4],
         r_cg_body: [
-            oil_cg_3 * t3 * t2 + t1 * oil_cg_2 * t2 + t0 * p.r * t2,
-            t0 * oil_cg_3 * t3 + t0 * t1 * oil_cg_2 - p.r * t7,
-            oil_cg_3 * t1 - t3 * oil_cg_2,
+            oil_cg_3 * sin_phi_i * sin_theta + cos_phi_i * sin_phi_i * p.r + sin_phi_i * oil_cg_2 * cos_theta,
+            oil_cg_3 * cos_phi_i * sin_theta + cos_phi_i * oil_cg_2 * cos_theta - p.r * sin_phi_i_sq,
+            oil_cg_3 * cos_theta - oil_cg_2 * sin_theta,
         ],
         v_cg_body: [
-            t1 * t23 * t2 + p.r * phi_d * t20 + t24 * t3 * t2,
-            t0 * t24 * t3 + t0 * t1 * t23 - t0 * p.r * phi_d * t2,
-            t24 * t1 - t3 * t23,
+            sin_phi_i * cos_theta * t_8b346 + cos_phi_i_sq * phi_d * p.r + sin_phi_i * sin_theta * t_fa890,
+            cos_phi_i * cos_theta * t_8b346 + cos_phi_i * sin_theta * t_fa890 - cos_phi_i * sin_phi_i * phi_d * p.r,
+            cos_theta * t_fa890 - t_8b346 * sin_theta,
         ],
         a_cg_body: [
-            t27 * t3 * t2 + t26 * t1 * t2 + t0 * t25,
-            t0 * t26 * t1 + t27 * t0 * t3 - t25 * t2,
-            t27 * t1 - t26 * t3,
+            sin_phi_i * cos_theta * t_cbce5 + cos_phi_i * t_f819c + sin_phi_i * sin_theta * t_d76a4,
+            cos_phi_i * sin_theta * t_d76a4 + cos_phi_i * cos_theta * t_cbce5 - sin_phi_i * t_f819c,
+            cos_theta * t_d76a4 - sin_theta * t_cbce5,
         ],
     }
 }
 /// Output `stroke`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:211`. Operations: 73.
+/// From `family i / output stroke`. Operations: 68.
 #[must_use]
 pub fn output_stroke(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let t0 = -p.Ry;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t1 = phi_i.cos();
-    let t2 = theta.sin();
-    let t3 = -p.r.powi(2);
-    let t4 = p.R.powi(2);
-    let t5 = t2.powi(2);
-    let t6 = t1.powi(2);
+    let LCR_sq = p.LCR.powi(2);
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t7 = -(t5 * rK_3.powi(2));
-    let t8 = (0.5 * theta).sin().powi(2);
-    let t9 = theta.cos();
-    let t10 = p.r - p.R * t9;
-    let t11 = p.LCR.powi(2);
-    let t12 = t3 + t4 * (-1.0 + t5 * t6) + t7 + 2.0 * (1.0 - 2.0 * t8 * t6) * p.R * p.r
-        + 2.0 * t1 * t2 * rK_3 * t10 + t11;
-    let t13 = -(t9 * rK_3);
-    let t14 = (2.0 * (1.0 - 2.0 * t8) * p.R * p.r + t3 + t7 + 2.0 * t2 * rK_3 * t10 + t11
-        + t4 * (-1.0 + t5))
-        .sqrt();
-    t0 + t14 + p.R * t2 + t13 - (t0 + t1 * p.R * t2 + t12.sqrt() + t13)
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_a8240 = p.r - p.R * theta.cos();
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
+    (t_365b2
+            + LCR_sq
+            + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
+            + t_3ae81 * sin_theta * t_a8240
+            + t_c40a0
+            + (-1.0 + sin_theta_sq) * R_sq).sqrt()
+        + p.R * sin_theta
+        - t_b2ff6.sqrt()
+        - cos_phi_i * p.R * sin_theta
 }
 /// Output `stroke_rate`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:212`. Operations: 150.
+/// From `family i / output stroke_rate`. Operations: 142.
 #[must_use]
 pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -1310,45 +1996,63 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
-    let t0 = theta.cos();
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t1 = phi_i.cos();
-    let t2 = theta.sin();
-    let t3 = phi_i.sin();
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t4 = t2 * theta_d * rK_3;
-    let t5 = -p.r.powi(2);
-    let t6 = p.R.powi(2);
-    let t7 = t2.powi(2);
-    let t8 = t1.powi(2);
-    let t9 = rK_3.powi(2);
-    let t10 = -(t7 * t9);
-    let t11 = 0.5 * theta;
-    let t12 = t11.sin();
-    let t13 = t12.powi(2);
-    let t14 = p.r - p.R * t0;
-    let t15 = p.LCR.powi(2);
-    let t16 = t5 + t6 * (-1.0 + t7 * t8) + t10 + 2.0 * (1.0 - 2.0 * t13 * t8) * p.R * p.r
-        + 2.0 * t1 * t2 * rK_3 * t14 + t15;
-    let t17 = -(2.0 * t2 * t0 * theta_d * t9);
-    let t18 = t11.cos();
-    let t19 = t6 * (2.0 * t2 * t0 * theta_d * t8 - 2.0 * t7 * t1 * phi_d * t3) + t17
-        + 2.0 * t7 * t1 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t1 * phi_d * t13 * t3 - 2.0 * theta_d * t12 * t8 * t18) * p.R
-            * p.r + 2.0 * t1 * t0 * theta_d * rK_3 * t14
-        - 2.0 * phi_d * t2 * rK_3 * t14 * t3;
-    let t20 = 1.0
-        / (2.0 * (1.0 - 2.0 * t13) * p.R * p.r + t5 + t10 + 2.0 * t2 * rK_3 * t14 + t15
-            + t6 * (-1.0 + t7))
-            .sqrt();
-    let t21 = t17 + 2.0 * t0 * theta_d * rK_3 * t14 + 2.0 * t6 * t2 * t0 * theta_d
-        + 2.0 * t7 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t12 * t18;
-    p.R * t0 * theta_d + 0.5 * t20 * t21 + t4
-        - (t1 * p.R * t0 * theta_d + t4 + 0.5 * t19 / t16.sqrt() - p.R * phi_d * t2 * t3)
+    let half_theta = 0.5 * theta;
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3_sq = rK_3.powi(2);
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_365b2 = -(rK_3_sq * sin_theta_sq);
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * t_3ae81 * cos_theta * t_a8240
+        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
+        + t_e69ad
+        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_1c046 = 0.5
+        * t_18fd7
+        / (t_365b2
+            + LCR_sq
+            + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
+            + t_3ae81 * sin_theta * t_a8240
+            + t_c40a0
+            + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        + t_e69ad
+        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+    t_1c046
+        + theta_d * p.R * cos_theta
+        + sin_phi_i * phi_d * p.R * sin_theta
+        - 0.5 * t_81a0f / t_b2ff6.sqrt()
+        - theta_d * cos_phi_i * p.R * cos_theta
 }
 /// Output `stroke_accel`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:213`. Operations: 373.
+/// From `family i / output stroke_accel`. Operations: 355.
 #[must_use]
 pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -1358,76 +2062,117 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let t0 = p.R.powi(2);
-    let t1 = theta_d.powi(2);
-    let t2 = theta.cos();
-    let t3 = t2.powi(2);
-    let t4 = 0.5 * theta;
-    let t5 = t4.cos();
-    let t6 = t5.powi(2);
-    let t7 = theta.sin();
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t8 = rK_3.powi(2);
-    let t9 = -(2.0 * t7 * t2 * t8 * theta_dd);
-    let t10 = t4.sin();
-    let t11 = t10.powi(2);
-    let t12 = p.r - p.R * t2;
-    let t13 = t7.powi(2);
-    let t14 = 2.0 * t13 * t1 * t8;
-    let t15 = -(2.0 * t1 * t3 * t8);
-    let t16 = 2.0 * t0 * t1 * t3 + t9 + 2.0 * p.R * p.r * t1 * t11
-        + 2.0 * t2 * rK_3 * t12 * theta_dd + 6.0 * p.R * t1 * t7 * t2 * rK_3
-        + 2.0 * t0 * t7 * t2 * theta_dd + 2.0 * t13 * p.R * rK_3 * theta_dd + t14 + t15
-        - 2.0 * p.R * p.r * t1 * t6 - 2.0 * t1 * t7 * rK_3 * t12 - 2.0 * t13 * t0 * t1
-        - 4.0 * p.R * p.r * t10 * t5 * theta_dd;
-    let t17 = -p.r.powi(2);
-    let t18 = -(t13 * t8);
-    let t19 = p.LCR.powi(2);
-    let t20 = 2.0 * (1.0 - 2.0 * t11) * p.R * p.r + t17 + t18 + 2.0 * t7 * rK_3 * t12
-        + t19 + t0 * (-1.0 + t13);
-    let t21 = -(2.0 * t7 * t2 * theta_d * t8);
-    let t22 = t21 + 2.0 * t2 * theta_d * rK_3 * t12 + 2.0 * t0 * t7 * t2 * theta_d
-        + 2.0 * t13 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t10 * t5;
-    let t23 = t1 * t2 * rK_3;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t24 = phi_i.cos();
-    let t25 = phi_d.powi(2);
-    let t26 = t24.powi(2);
-    let t27 = phi_i.sin();
-    let t28 = t27.powi(2);
-    let t29 = 4.0 * t24 * phi_dd * t11 * t27 + t1 * t11 * t26 + 4.0 * t25 * t11 * t26
-        + 8.0 * t24 * phi_d * theta_d * t10 * t5 * t27 - 2.0 * t10 * t26 * t5 * theta_dd
-        - 4.0 * t25 * t28 * t11 - t1 * t6 * t26;
-    let t30 = 2.0 * t7 * t2 * t26 * theta_dd + 2.0 * t13 * t25 * t28
-        + 2.0 * t1 * t3 * t26 - 2.0 * t13 * t24 * phi_dd * t27 - 2.0 * t13 * t1 * t26
-        - 8.0 * t24 * phi_d * t7 * t2 * theta_d * t27 - 2.0 * t13 * t25 * t26;
-    let t31 = 6.0 * t24 * p.R * t1 * t7 * t2 * rK_3 + t9 + 2.0 * p.R * p.r * t29
-        + 2.0 * t24 * t2 * rK_3 * t12 * theta_dd
-        + 2.0 * t13 * t24 * p.R * rK_3 * theta_dd + t14 + t0 * t30 + t15
-        - 2.0 * t24 * t1 * t7 * rK_3 * t12 - 2.0 * t24 * t25 * t7 * rK_3 * t12
-        - 2.0 * phi_dd * t7 * rK_3 * t12 * t27
-        - 4.0 * t13 * p.R * phi_d * theta_d * rK_3 * t27
-        - 4.0 * phi_d * t2 * theta_d * rK_3 * t12 * t27;
-    let t32 = t17 + t0 * (-1.0 + t13 * t26) + t18
-        + 2.0 * (1.0 - 2.0 * t11 * t26) * p.R * p.r + 2.0 * t24 * t7 * rK_3 * t12 + t19;
-    let t33 = t7 * rK_3 * theta_dd;
-    let t34 = t0 * (2.0 * t7 * t2 * theta_d * t26 - 2.0 * t13 * t24 * phi_d * t27) + t21
-        + 2.0 * t13 * t24 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t24 * phi_d * t11 * t27 - 2.0 * theta_d * t10 * t26 * t5) * p.R
-            * p.r + 2.0 * t24 * t2 * theta_d * rK_3 * t12
-        - 2.0 * phi_d * t7 * rK_3 * t12 * t27;
-    let t35 = t23 + t24 * p.R * t2 * theta_dd + 0.5 * t31 / t32.sqrt() + t33
-        - t24 * p.R * t25 * t7 - p.R * phi_dd * t7 * t27 - t24 * p.R * t1 * t7
-        - 2.0 * p.R * phi_d * t2 * theta_d * t27
-        - 0.25 * t34.powi(2) / (t32 * t32.sqrt());
-    0.5 * t16 / t20.sqrt() + t23 + p.R * t2 * theta_dd + t33
-        - 0.25 * t22.powi(2) / (t20 * t20.sqrt()) - t35 - p.R * t1 * t7
+    let half_theta = 0.5 * theta;
+    let cos_theta_sq = cos_theta.powi(2);
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3_sq = rK_3.powi(2);
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_365b2 = -(rK_3_sq * sin_theta_sq);
+    let t_45584 = -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd);
+    let cos_half_theta_sq = cos_half_theta.powi(2);
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let t_d35e1 = -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq);
+    let t_e4e39 = 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq;
+    let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * t_3ae81 * cos_theta * t_a8240
+        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
+        + t_e69ad
+        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let sin_phi_i = phi_i.sin();
+    let t_b8607 = t_3ae81 * p.R * sin_theta_sq * theta_dd
+        + 3.0 * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
+        + t_45584
+        + 2.0 * theta_d_sq * cos_theta_sq * R_sq
+        + t_3ae81 * cos_theta * t_a8240 * theta_dd
+        + 2.0 * cos_theta * sin_theta * R_sq * theta_dd
+        + t_d35e1
+        + t_e4e39
+        + 2.0 * theta_d_sq * p.R * sin_half_theta_sq * p.r
+        - 2.0 * theta_d_sq * p.R * cos_half_theta_sq * p.r
+        - theta_d_sq * t_3ae81 * sin_theta * t_a8240
+        - 2.0 * theta_d_sq * sin_theta_sq * R_sq
+        - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r * theta_dd;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_e6b40 = t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + t_c40a0
+        + (-1.0 + sin_theta_sq) * R_sq;
+    let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
+        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
+        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
+        + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
+        - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
+        - theta_d_sq * cos_phi_i_sq * cos_half_theta_sq
+        - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
+    let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
+        + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
+        + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
+        - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
+        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
+        - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
+        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        + t_e69ad
+        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+    let t_8beeb = t_97796 * R_sq
+        + t_45584
+        + 2.0 * p.R * t_90fb9 * p.r
+        + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
+        + t_d35e1
+        + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
+        + t_e4e39
+        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
+        - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
+        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
+        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
+        - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
+        - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+    cos_phi_i * phi_d_sq * p.R * sin_theta
+        + 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+        + p.R * cos_theta * theta_dd
+        + cos_phi_i * theta_d_sq * p.R * sin_theta
+        + 0.5 * t_b8607 / t_e6b40.sqrt()
+        + 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
+        + sin_phi_i * p.R * phi_dd * sin_theta
+        - cos_phi_i * p.R * cos_theta * theta_dd
+        - 0.25 * t_18fd7.powi(2) / (t_e6b40 * t_e6b40.sqrt())
+        - theta_d_sq * p.R * sin_theta
+        - 0.5 * t_8beeb / t_b2ff6.sqrt()
 }
 /// Output `v_rel`, one of the family over `i`.
 ///
 /// velocity of piston i relative to its cylinder, in A (3.265).
 ///
-/// Source: `model-dsl/models/pump.bax:214`. Operations: 153.
+/// From `family i / output v_rel`. Operations: 146.
 #[must_use]
 pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] {
     let phi = q.phi[0];
@@ -1435,106 +2180,128 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
-    let t0 = theta.sin();
-    let t1 = theta.cos();
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t2 = phi_i.cos();
-    let t3 = phi_i.sin();
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t4 = t0 * theta_d * rK_3;
-    let t5 = -p.r.powi(2);
-    let t6 = p.R.powi(2);
-    let t7 = t0.powi(2);
-    let t8 = t2.powi(2);
-    let t9 = rK_3.powi(2);
-    let t10 = -(t7 * t9);
-    let t11 = 0.5 * theta;
-    let t12 = t11.sin();
-    let t13 = t12.powi(2);
-    let t14 = p.r - p.R * t1;
-    let t15 = p.LCR.powi(2);
-    let t16 = t5 + t6 * (-1.0 + t7 * t8) + t10 + 2.0 * (1.0 - 2.0 * t13 * t8) * p.R * p.r
-        + 2.0 * t2 * t0 * rK_3 * t14 + t15;
-    let t17 = -(2.0 * t0 * t1 * theta_d * t9);
-    let t18 = t11.cos();
-    let t19 = t6 * (2.0 * t0 * t1 * theta_d * t8 - 2.0 * t7 * t2 * phi_d * t3) + t17
-        + 2.0 * t7 * t2 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t2 * phi_d * t13 * t3 - 2.0 * theta_d * t12 * t8 * t18) * p.R
-            * p.r + 2.0 * t2 * t1 * theta_d * rK_3 * t14
-        - 2.0 * phi_d * t0 * rK_3 * t14 * t3;
-    let t20 = 1.0
-        / (2.0 * (1.0 - 2.0 * t13) * p.R * p.r + t5 + t10 + 2.0 * t0 * rK_3 * t14 + t15
-            + t6 * (-1.0 + t7))
-            .sqrt();
-    let t21 = t17 + 2.0 * t1 * theta_d * rK_3 * t14 + 2.0 * t6 * t0 * t1 * theta_d
-        + 2.0 * t7 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t12 * t18;
-    let t22 = p.R * t1 * theta_d + 0.5 * t20 * t21 + t4
-        - (t2 * p.R * t1 * theta_d + t4 + 0.5 * t19 / t16.sqrt()
-            - p.R * phi_d * t0 * t3);
-    [0.0, t0 * t22, -(t22 * t1)]
+    let half_theta = 0.5 * theta;
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3_sq = rK_3.powi(2);
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_365b2 = -(rK_3_sq * sin_theta_sq);
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * t_3ae81 * cos_theta * t_a8240
+        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
+        + t_e69ad
+        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_8f490 = -(0.5
+        * t_18fd7
+        / (t_365b2
+            + LCR_sq
+            + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
+            + t_3ae81 * sin_theta * t_a8240
+            + t_c40a0
+            + (-1.0 + sin_theta_sq) * R_sq).sqrt());
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        + t_e69ad
+        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+    let t_1e22c = theta_d * cos_phi_i * p.R * cos_theta
+        + 0.5 * t_81a0f / t_b2ff6.sqrt()
+        + t_8f490
+        - sin_phi_i * phi_d * p.R * sin_theta
+        - theta_d * p.R * cos_theta;
+    [0.0, -(t_1e22c * sin_theta), t_1e22c * cos_theta]
 }
 /// Output `x_ram`.
 ///
-/// Source: `model-dsl/models/pump.bax:288`. Operations: 28.
+/// From `output x_ram`. Operations: 28.
 #[must_use]
 pub fn output_x_ram(p: &crate::Params, q: &crate::Coords) -> f64 {
     let theta = q.theta[0];
-    let alpha_y = p.eps + theta + p.gamma5;
-    let t0 = p.Lac.powi(2);
-    let t1 = p.eps + p.gamma5;
-    (t0 - (p.L4 - alpha_y.sin() * p.L3).powi(2)).sqrt()
-        + (t1.cos() - alpha_y.cos()) * p.L3
-        - (t0 - (p.L4 - t1.sin() * p.L3).powi(2)).sqrt()
+    let Lac_sq = p.Lac.powi(2);
+    let alpha_y = theta + p.eps + p.gamma5;
+    let t_e4ed9 = p.eps + p.gamma5;
+    (Lac_sq - (p.L4 - alpha_y.sin() * p.L3).powi(2)).sqrt()
+        + (t_e4ed9.cos() - alpha_y.cos()) * p.L3
+        - (Lac_sq - (p.L4 - t_e4ed9.sin() * p.L3).powi(2)).sqrt()
 }
 /// Output `ram_speed`.
 ///
-/// Source: `model-dsl/models/pump.bax:289`. Operations: 19.
+/// From `output ram_speed`. Operations: 19.
 #[must_use]
 pub fn output_ram_speed(p: &crate::Params, q: &crate::Coords) -> f64 {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let alpha_y = p.eps + theta + p.gamma5;
-    let t0 = alpha_y.sin();
-    let t1 = p.L4 - t0 * p.L3;
-    t1 * alpha_y.cos() * theta_d * p.L3 / (p.Lac.powi(2) - t1.powi(2)).sqrt()
-        + t0 * theta_d * p.L3
+    let alpha_y = theta + p.eps + p.gamma5;
+    let sin_alpha_y = alpha_y.sin();
+    let t_f360f = p.L4 - sin_alpha_y * p.L3;
+    theta_d * sin_alpha_y * p.L3
+        + theta_d * alpha_y.cos() * p.L3 * t_f360f / (p.Lac.powi(2) - t_f360f.powi(2)).sqrt()
 }
 /// Output `v_cyl`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:407`. Operations: 84.
+/// From `family i / output v_cyl`. Operations: 83.
 #[must_use]
 pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let t0 = (0.5 * theta).sin().powi(2);
-    let t1 = -p.r.powi(2);
-    let t2 = theta.sin();
-    let t3 = t2.powi(2);
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t4 = -(t3 * rK_3.powi(2));
-    let t5 = theta.cos();
-    let t6 = p.r - p.R * t5;
-    let t7 = p.LCR.powi(2);
-    let t8 = p.R.powi(2);
-    let t9 = (2.0 * (1.0 - 2.0 * t0) * p.R * p.r + t1 + t4 + 2.0 * t2 * rK_3 * t6 + t7
-        + t8 * (-1.0 + t3))
-        .sqrt();
-    let t10 = p.R * t2;
-    let t11 = -(t5 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t9 + t10 + p.Lp1 + t11);
-    let t12 = -p.Ry;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t13 = phi_i.cos();
-    let t14 = t13.powi(2);
-    let t15 = t1 + t8 * (-1.0 + t3 * t14) + t4 + 2.0 * (1.0 - 2.0 * t0 * t14) * p.R * p.r
-        + 2.0 * t13 * t2 * rK_3 * t6 + t7;
-    let z = t12 + t9 + t10 + t11 - (t12 + t13 * p.R * t2 + t15.sqrt() + t11);
-    p.Ac * LC1 + p.Vfixed + p.Ac * z
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_bee27 = (t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + t_c40a0
+        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let LC1 = p.LYtoVP + cos_theta * rK_3 - p.LC2 - p.Lp1 - t_bee27 - p.R * sin_theta;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
+    let z = t_bee27 + p.R * sin_theta - t_b2ff6.sqrt() - cos_phi_i * p.R * sin_theta;
+    p.Ac * z + p.Vfixed + p.Ac * LC1
 }
 /// Output `p_cyl`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:408`. Operations: 0.
+/// From `family i / output p_cyl`. Operations: 0.
 #[must_use]
 pub fn output_p_cyl(
     _p: &crate::Params,
@@ -1551,7 +2318,7 @@ pub fn output_p_cyl(
 }
 /// Output `q_cyl`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:409`. Operations: 80.
+/// From `family i / output q_cyl`. Operations: 82.
 #[must_use]
 pub fn output_q_cyl(
     p: &crate::Params,
@@ -1565,41 +2332,45 @@ pub fn output_q_cyl(
     _i: usize,
 ) -> f64 {
     let phi_d = q.phi[1];
-    let A_port = uf[1] + uf[0];
+    let A_port = uf[0] + uf[1];
+    let minus_PlossL = -p.PlossL;
+    let t_d4677 = -xf[0];
+    let p_lam_sq = p.p_lam.powi(2);
+    let t_45daf = (2.0 / p.rho).sqrt();
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t0 = -p.PlossL;
-    let PS = P_L + t0;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PD = p.PlossH + P_H;
-    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t1 = 0.01
-        * (p.eta_a1 * phi_d / p.n_rated + p.eta_a0
-            + phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2))
+    let PS = minus_PlossL + P_L;
+    let PD = P_H + p.PlossH;
+    let t_ae446 = minus_PlossL + P_L + t_d4677;
+    let t_e0493 = P_H + p.PlossH + t_d4677;
+    let P_port = if A_port > 0.0 { (PD * uf[1] + PS * uf[0]) / A_port } else { xf[0] };
+    let Q_S = (if p.p_lam > 0.0 {
+            t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
+        } else {
+            crate::sign(t_ae446) * t_ae446.abs().sqrt()
+        })
+        * t_45daf
+        * uf[0]
+        * p.Cd;
+    let Q_D = (if p.p_lam > 0.0 {
+            t_e0493 / (p_lam_sq + t_e0493.powi(2)).powf(0.25)
+        } else {
+            t_e0493.abs().sqrt() * crate::sign(t_e0493)
+        })
+        * t_45daf
+        * uf[1]
+        * p.Cd;
+    let Q_port = Q_S + Q_D;
+    let t_e2422 = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
+            + 0.01 * p.eta_a0
+            + 0.01 * p.eta_a1 * phi_d / p.n_rated)
         * (-(p.eta_b0 * (xf[0] - P_port).abs())).exp();
-    let eta_v = 1.0_f64.min(t1);
-    let t2 = -xf[0];
-    let t3 = p.PlossH + t2 + P_H;
-    let t4 = p.p_lam.powi(2);
-    let t5 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd
-        * (if p.p_lam > 0.0 {
-            t3 / (t4 + t3.powi(2)).powf(0.25)
-        } else {
-            t3.abs().sqrt() * crate::sign(t3)
-        }) * uf[1] * t5;
-    let t6 = P_L + t2 + t0;
-    let Q_S = p.Cd
-        * (if p.p_lam > 0.0 {
-            t6 / (t6.powi(2) + t4).powf(0.25)
-        } else {
-            t6.abs().sqrt() * crate::sign(t6)
-        }) * t5 * uf[0];
-    let Q_port = Q_D + Q_S;
-    Q_D + Q_S - (1.0 - eta_v) * Q_port.abs()
+    let eta_v = 1.0_f64.min(t_e2422);
+    Q_S + Q_D - (1.0 - eta_v) * Q_port.abs()
 }
 /// Output `w_cyl`, one of the family over `i`.
 ///
-/// Source: `model-dsl/models/pump.bax:410`. Operations: 0.
+/// From `family i / output w_cyl`. Operations: 0.
 #[must_use]
 pub fn output_w_cyl(
     _p: &crate::Params,
@@ -1618,7 +2389,7 @@ pub fn output_w_cyl(
 ///
 /// flow delivered into the HPA.
 ///
-/// Source: `model-dsl/models/pump.bax:413`. Operations: 1.
+/// From `output q_discharge`. Operations: 1.
 #[must_use]
 pub fn output_q_discharge(
     _p: &crate::Params,
@@ -1636,7 +2407,7 @@ pub fn output_q_discharge(
 ///
 /// flow drawn from the LPA.
 ///
-/// Source: `model-dsl/models/pump.bax:414`. Operations: 0.
+/// From `output q_suction`. Operations: 0.
 #[must_use]
 pub fn output_q_suction(
     _p: &crate::Params,
@@ -1654,7 +2425,7 @@ pub fn output_q_suction(
 ///
 /// leakage returned to the LPA.
 ///
-/// Source: `model-dsl/models/pump.bax:415`. Operations: 0.
+/// From `output q_leak`. Operations: 0.
 #[must_use]
 pub fn output_q_leak(
     _p: &crate::Params,
@@ -1670,7 +2441,7 @@ pub fn output_q_leak(
 }
 /// Output `p_hpa`.
 ///
-/// Source: `model-dsl/models/pump.bax:416`. Operations: 4.
+/// From `output p_hpa`. Operations: 4.
 #[must_use]
 pub fn output_p_hpa(
     p: &crate::Params,
@@ -1686,7 +2457,7 @@ pub fn output_p_hpa(
 }
 /// Output `v_gas_hpa`.
 ///
-/// Source: `model-dsl/models/pump.bax:417`. Operations: 0.
+/// From `output v_gas_hpa`. Operations: 0.
 #[must_use]
 pub fn output_v_gas_hpa(
     _p: &crate::Params,
@@ -1702,7 +2473,7 @@ pub fn output_v_gas_hpa(
 }
 /// Output `p_lpa`.
 ///
-/// Source: `model-dsl/models/pump.bax:418`. Operations: 4.
+/// From `output p_lpa`. Operations: 4.
 #[must_use]
 pub fn output_p_lpa(
     p: &crate::Params,
@@ -1718,7 +2489,7 @@ pub fn output_p_lpa(
 }
 /// Output `v_gas_lpa`.
 ///
-/// Source: `model-dsl/models/pump.bax:419`. Operations: 0.
+/// From `output v_gas_lpa`. Operations: 0.
 #[must_use]
 pub fn output_v_gas_lpa(
     _p: &crate::Params,
@@ -1736,32 +2507,38 @@ pub fn output_v_gas_lpa(
 ///
 /// power the film's drag takes from the barrel.
 ///
-/// Source: `model-dsl/models/pump.bax:671`. Operations: 84.
+/// From `output power_film`. Operations: 84.
 #[must_use]
 pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
+    let cos_theta = theta.cos();
+    let sin_phi = phi.sin();
+    let sin_theta = theta.sin();
+    let cos_phi = phi.cos();
     let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
-    let t0 = theta.sin();
-    let t1 = phi.cos();
-    let t2 = theta.cos();
-    let t3 = phi.sin();
-    let t4 = (t1 * t2 * theta_d - phi_d * t0 * t3) * t2
-        - (-(phi_d * t2 * t3) - t0 * t1 * theta_d) * t0;
-    let t5 = t3.powi(2) * phi_d + (phi_d * t0 * t1 + t2 * t3 * theta_d) * t0 * t1
-        + t1 * t2 * (phi_d * t1 * t2 - t0 * t3 * theta_d);
-    let w_barrel = (t2 * t5 + t4 * t0 * t3 - t0 * t1 * t3 * theta_d) * t2
-        - t0 * (t4 * t2 * t3 - t0 * t5 - t1 * t2 * t3 * theta_d);
-    0.5 * zeta_k * w_barrel.powi(2) * p.rho * p.nu_oil
-        * (p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4)) / p.h_leak
+    let t_28fda = phi_d * sin_phi.powi(2)
+        + cos_theta * cos_phi * (phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta)
+        + (phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi) * sin_theta * cos_phi;
+    let t_ff068 = (theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta) * cos_theta
+        - sin_theta * (-(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi);
+    let w_barrel = cos_theta * (t_28fda * cos_theta + sin_phi * sin_theta * t_ff068 - theta_d * sin_phi * sin_theta * cos_phi)
+        - sin_theta * (cos_theta * sin_phi * t_ff068 - t_28fda * sin_theta - theta_d * cos_theta * sin_phi * cos_phi);
+    0.5
+        * (p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4))
+        * p.nu_oil
+        * w_barrel.powi(2)
+        * zeta_k
+        * p.rho
+        / p.h_leak
 }
 /// Output `f_ball_a1`.
 ///
 /// force of the moving parts on the case at the ball bearing.
 ///
-/// Source: `model-dsl/models/pump.bax:718`. Operations: 1.
+/// From `output f_ball_a1`. Operations: 1.
 #[must_use]
 pub fn output_f_ball_a1(
     _p: &crate::Params,
@@ -1777,7 +2554,7 @@ pub fn output_f_ball_a1(
 }
 /// Output `f_ball_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:719`. Operations: 1.
+/// From `output f_ball_a2`. Operations: 1.
 #[must_use]
 pub fn output_f_ball_a2(
     _p: &crate::Params,
@@ -1793,7 +2570,7 @@ pub fn output_f_ball_a2(
 }
 /// Output `f_thrust_a1`.
 ///
-/// Source: `model-dsl/models/pump.bax:720`. Operations: 1.
+/// From `output f_thrust_a1`. Operations: 1.
 #[must_use]
 pub fn output_f_thrust_a1(
     _p: &crate::Params,
@@ -1809,7 +2586,7 @@ pub fn output_f_thrust_a1(
 }
 /// Output `f_thrust_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:721`. Operations: 1.
+/// From `output f_thrust_a2`. Operations: 1.
 #[must_use]
 pub fn output_f_thrust_a2(
     _p: &crate::Params,
@@ -1825,7 +2602,7 @@ pub fn output_f_thrust_a2(
 }
 /// Output `f_thrust_a3`.
 ///
-/// Source: `model-dsl/models/pump.bax:722`. Operations: 1.
+/// From `output f_thrust_a3`. Operations: 1.
 #[must_use]
 pub fn output_f_thrust_a3(
     _p: &crate::Params,
@@ -1841,7 +2618,7 @@ pub fn output_f_thrust_a3(
 }
 /// Output `f_yoke_suction_a1`.
 ///
-/// Source: `model-dsl/models/pump.bax:723`. Operations: 1.
+/// From `output f_yoke_suction_a1`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_suction_a1(
     _p: &crate::Params,
@@ -1857,7 +2634,7 @@ pub fn output_f_yoke_suction_a1(
 }
 /// Output `f_yoke_suction_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:724`. Operations: 1.
+/// From `output f_yoke_suction_a2`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_suction_a2(
     _p: &crate::Params,
@@ -1873,7 +2650,7 @@ pub fn output_f_yoke_suction_a2(
 }
 /// Output `f_yoke_suction_a3`.
 ///
-/// Source: `model-dsl/models/pump.bax:725`. Operations: 1.
+/// From `output f_yoke_suction_a3`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_suction_a3(
     _p: &crate::Params,
@@ -1889,7 +2666,7 @@ pub fn output_f_yoke_suction_a3(
 }
 /// Output `f_yoke_discharge_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:726`. Operations: 1.
+/// From `output f_yoke_discharge_a2`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_discharge_a2(
     _p: &crate::Params,
@@ -1905,7 +2682,7 @@ pub fn output_f_yoke_discharge_a2(
 }
 /// Output `f_yoke_discharge_a3`.
 ///
-/// Source: `model-dsl/models/pump.bax:727`. Operations: 1.
+/// From `output f_yoke_discharge_a3`. Operations: 1.
 #[must_use]
 pub fn output_f_yoke_discharge_a3(
     _p: &crate::Params,
@@ -1921,7 +2698,7 @@ pub fn output_f_yoke_discharge_a3(
 }
 /// Output `f_ram_a2`.
 ///
-/// Source: `model-dsl/models/pump.bax:728`. Operations: 7.
+/// From `output f_ram_a2`. Operations: 6.
 #[must_use]
 pub fn output_f_ram_a2(
     p: &crate::Params,
@@ -1933,11 +2710,11 @@ pub fn output_f_ram_a2(
     _rs: &[f64],
     _w: &[f64],
 ) -> f64 {
-    -(p.eps.cos() * lg[45] - lg[47] * p.eps.sin())
+    lg[47] * p.eps.sin() - lg[45] * p.eps.cos()
 }
 /// Output `f_ram_a3`.
 ///
-/// Source: `model-dsl/models/pump.bax:729`. Operations: 8.
+/// From `output f_ram_a3`. Operations: 5.
 #[must_use]
 pub fn output_f_ram_a3(
     p: &crate::Params,
@@ -1949,13 +2726,13 @@ pub fn output_f_ram_a3(
     _rs: &[f64],
     _w: &[f64],
 ) -> f64 {
-    -(-(lg[47] * p.eps.cos()) - p.eps.sin() * lg[45])
+    lg[47] * p.eps.cos() + lg[45] * p.eps.sin()
 }
 /// Output `t_input`.
 ///
 /// torque that drives the main shaft.
 ///
-/// Source: `model-dsl/models/pump.bax:730`. Operations: 0.
+/// From `output t_input`. Operations: 0.
 #[must_use]
 pub fn output_t_input(
     _p: &crate::Params,
@@ -1973,7 +2750,7 @@ pub fn output_t_input(
 ///
 /// pressure on the ram that holds the yoke on its path.
 ///
-/// Source: `model-dsl/models/pump.bax:731`. Operations: 2.
+/// From `output p_ram`. Operations: 2.
 #[must_use]
 pub fn output_p_ram(
     p: &crate::Params,
@@ -1991,7 +2768,7 @@ pub fn output_p_ram(
 ///
 /// power the drive supplies to the shaft.
 ///
-/// Source: `model-dsl/models/pump.bax:742`. Operations: 1.
+/// From `output power_shaft`. Operations: 1.
 #[must_use]
 pub fn output_power_shaft(
     _p: &crate::Params,
@@ -2010,7 +2787,7 @@ pub fn output_power_shaft(
 ///
 /// power the ram supplies to the yoke.
 ///
-/// Source: `model-dsl/models/pump.bax:743`. Operations: 61.
+/// From `output power_ram`. Operations: 61.
 #[must_use]
 pub fn output_power_ram(
     p: &crate::Params,
@@ -2024,29 +2801,33 @@ pub fn output_power_ram(
 ) -> f64 {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let t0 = theta.sin();
-    let t1 = p.gamma5.cos();
-    let t2 = p.gamma5.sin();
-    let t3 = theta.cos();
-    let alpha_y = p.eps + theta + p.gamma5;
-    let t4 = p.L4 - alpha_y.sin() * p.L3;
-    let t5 = 1.0 / (1.0 - t4.powi(2) / p.Lac.powi(2)).sqrt();
-    let t6 = alpha_y.cos();
-    let gamma8 = -(t4 / p.Lac).asin();
-    let t7 = gamma8 - p.eps;
-    let t8 = -(lg[47]
-        * (t5 * t6 * t7.sin() * theta_d * p.L3 - t0 * t1 * theta_d * p.L3
-            - t2 * t3 * theta_d * p.L3) * p.eps.cos());
-    t8
-        - lg[47]
-            * (t0 * t2 * theta_d * p.L3 + t5 * t6 * theta_d * p.L3 * t7.cos()
-                - t3 * t1 * theta_d * p.L3) * p.eps.sin()
+    let cos_theta = theta.cos();
+    let alpha_y = theta + p.eps + p.gamma5;
+    let sin_theta = theta.sin();
+    let cos_gamma5 = p.gamma5.cos();
+    let sin_gamma5 = p.gamma5.sin();
+    let cos_alpha_y = alpha_y.cos();
+    let t_f360f = p.L4 - alpha_y.sin() * p.L3;
+    let gamma8 = -(t_f360f / p.Lac).asin();
+    let t_48cda = 1.0 / (1.0 - t_f360f.powi(2) / p.Lac.powi(2)).sqrt();
+    let t_9ec79 = gamma8 - p.eps;
+    let t_46f12 = -((theta_d * t_48cda * cos_alpha_y * t_9ec79.sin() * p.L3
+            - theta_d * cos_theta * p.L3 * sin_gamma5
+            - theta_d * sin_theta * p.L3 * cos_gamma5)
+        * lg[47]
+        * p.eps.cos());
+    t_46f12
+        - (theta_d * sin_theta * p.L3 * sin_gamma5
+                + theta_d * t_48cda * cos_alpha_y * p.L3 * t_9ec79.cos()
+                - theta_d * cos_theta * p.L3 * cos_gamma5)
+            * lg[47]
+            * p.eps.sin()
 }
 /// Output `power_pistons`.
 ///
 /// power the pistons do on the oil.
 ///
-/// Source: `model-dsl/models/pump.bax:751`. Operations: 0.
+/// From `output power_pistons`. Operations: 0.
 #[must_use]
 pub fn output_power_pistons(
     _p: &crate::Params,
@@ -2064,7 +2845,7 @@ pub fn output_power_pistons(
 ///
 /// power that compresses the oil in the cylinders.
 ///
-/// Source: `model-dsl/models/pump.bax:752`. Operations: 0.
+/// From `output power_compression`. Operations: 0.
 #[must_use]
 pub fn output_power_compression(
     _p: &crate::Params,
@@ -2082,7 +2863,7 @@ pub fn output_power_compression(
 ///
 /// power lost across the ports and notches.
 ///
-/// Source: `model-dsl/models/pump.bax:753`. Operations: 0.
+/// From `output power_throttling`. Operations: 0.
 #[must_use]
 pub fn output_power_throttling(
     _p: &crate::Params,
@@ -2100,7 +2881,7 @@ pub fn output_power_throttling(
 ///
 /// power lost by leakage, from cylinder pressure to the suction kidney.
 ///
-/// Source: `model-dsl/models/pump.bax:754`. Operations: 0.
+/// From `output power_leakage`. Operations: 0.
 #[must_use]
 pub fn output_power_leakage(
     _p: &crate::Params,
@@ -2118,7 +2899,7 @@ pub fn output_power_leakage(
 ///
 /// hydraulic power delivered: into the discharge kidney, less what the suction kidney gives.
 ///
-/// Source: `model-dsl/models/pump.bax:755`. Operations: 18.
+/// From `output power_delivered`. Operations: 19.
 #[must_use]
 pub fn output_power_delivered(
     p: &crate::Params,
@@ -2132,7 +2913,6 @@ pub fn output_power_delivered(
 ) -> f64 {
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
     let PS = P_L - p.PlossL;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PD = p.PlossH + P_H;
-    -((sums[1] - sums[2]) * PS) - sums[0] * PD
+    (-(p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)) - p.PlossH) * sums[0]
+        - PS * (sums[1] - sums[2])
 }

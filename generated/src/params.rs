@@ -471,16 +471,16 @@ impl Params {
             r_hose: values[150usize],
         };
         p.Ac = std::f64::consts::PI * p.rp.powi(2);
-        p.Ace = std::f64::consts::FRAC_PI_4 * (p.R2 - p.R3).powi(2)
-            + 0.5 * (p.R2.powi(2) - p.R3.powi(2)) * p.zeta_c;
-        p.Vfixed = 0.3333333333333333 * p.LC2 * (p.Ac + p.Ace + (p.Ac * p.Ace).sqrt());
+        p.Ace = std::f64::consts::PI * (0.5 * p.R2 - 0.5 * p.R3).powi(2)
+            + p.zeta_c * (0.5 * p.R2.powi(2) - 0.5 * p.R3.powi(2));
+        p.Vfixed = 0.3333333333333333 * (p.Ac + (p.Ac * p.Ace).sqrt() + p.Ace) * p.LC2;
         p.PPH = 0.9 * p.PminH;
         p.PPL = 0.9 * p.PminL;
-        p.VPH = p.Tg * p.MH * p.RN / p.PPH;
-        p.VPL = p.Tg * p.ML * p.RN / p.PPL;
+        p.VPH = p.RN * p.MH * p.Tg / p.PPH;
+        p.VPL = p.RN * p.ML * p.Tg / p.PPL;
         p.VmaxH = p.VPH * (p.PPH / p.PminH).powf(1.0 / p.n_poly);
-        p.VminH = p.VPH * (p.PPH / p.PmaxH).powf(1.0 / p.n_poly);
-        p.VmaxL = (p.PPL / p.PminL).powf(1.0 / p.n_poly) * p.VPL;
+        p.VminH = (p.PPH / p.PmaxH).powf(1.0 / p.n_poly) * p.VPH;
+        p.VmaxL = p.VPL * (p.PPL / p.PminL).powf(1.0 / p.n_poly);
         p.VminL = p.VPL * (p.PPL / p.PmaxL).powf(1.0 / p.n_poly);
         p
     }
@@ -652,7 +652,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(9.80665),
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:18",
+        source: "param g",
     },
     crate::ParamInfo {
         name: "theta_min",
@@ -662,7 +662,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:22",
+        source: "param theta_min",
     },
     crate::ParamInfo {
         name: "theta_max",
@@ -672,7 +672,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:23",
+        source: "param theta_max",
     },
     crate::ParamInfo {
         name: "N",
@@ -682,7 +682,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(9.0),
         lower: Some((1.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:30",
+        source: "param N",
     },
     crate::ParamInfo {
         name: "Lis",
@@ -692,7 +692,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:31",
+        source: "param Lis",
     },
     crate::ParamInfo {
         name: "Ry",
@@ -702,7 +702,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:32",
+        source: "param Ry",
     },
     crate::ParamInfo {
         name: "R",
@@ -712,7 +712,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:33",
+        source: "param R",
     },
     crate::ParamInfo {
         name: "r",
@@ -722,7 +722,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:34",
+        source: "param r",
     },
     crate::ParamInfo {
         name: "LCR",
@@ -732,7 +732,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:35",
+        source: "param LCR",
     },
     crate::ParamInfo {
         name: "rp",
@@ -742,7 +742,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:36",
+        source: "param rp",
     },
     crate::ParamInfo {
         name: "Ac",
@@ -752,7 +752,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:38",
+        source: "param Ac",
     },
     crate::ParamInfo {
         name: "Lp1",
@@ -762,7 +762,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:74",
+        source: "param Lp1",
     },
     crate::ParamInfo {
         name: "LYtoVP",
@@ -772,7 +772,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:75",
+        source: "param LYtoVP",
     },
     crate::ParamInfo {
         name: "LC2",
@@ -782,7 +782,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:76",
+        source: "param LC2",
     },
     crate::ParamInfo {
         name: "Lbar",
@@ -792,7 +792,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:77",
+        source: "param Lbar",
     },
     crate::ParamInfo {
         name: "Rbar",
@@ -802,7 +802,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:78",
+        source: "param Rbar",
     },
     crate::ParamInfo {
         name: "Lp_min",
@@ -812,7 +812,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:79",
+        source: "param Lp_min",
     },
     crate::ParamInfo {
         name: "rod_max_angle",
@@ -822,7 +822,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:80",
+        source: "param rod_max_angle",
     },
     crate::ParamInfo {
         name: "r_rod",
@@ -832,7 +832,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:81",
+        source: "param r_rod",
     },
     crate::ParamInfo {
         name: "r_im",
@@ -842,7 +842,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:82",
+        source: "param r_im",
     },
     crate::ParamInfo {
         name: "MMS",
@@ -852,7 +852,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:88",
+        source: "param MMS",
     },
     crate::ParamInfo {
         name: "rwmsz",
@@ -862,7 +862,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:89",
+        source: "param rwmsz",
     },
     crate::ParamInfo {
         name: "r5z",
@@ -872,7 +872,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:90",
+        source: "param r5z",
     },
     crate::ParamInfo {
         name: "Ims11",
@@ -882,7 +882,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:91",
+        source: "param Ims11",
     },
     crate::ParamInfo {
         name: "Ims12",
@@ -892,7 +892,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:92",
+        source: "param Ims12",
     },
     crate::ParamInfo {
         name: "Ims13",
@@ -902,7 +902,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:93",
+        source: "param Ims13",
     },
     crate::ParamInfo {
         name: "Ims22",
@@ -912,7 +912,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:94",
+        source: "param Ims22",
     },
     crate::ParamInfo {
         name: "Ims23",
@@ -922,7 +922,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:95",
+        source: "param Ims23",
     },
     crate::ParamInfo {
         name: "Ims33",
@@ -932,7 +932,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:96",
+        source: "param Ims33",
     },
     crate::ParamInfo {
         name: "Mc1",
@@ -942,7 +942,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:105",
+        source: "param Mc1",
     },
     crate::ParamInfo {
         name: "Mc2",
@@ -952,7 +952,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:106",
+        source: "param Mc2",
     },
     crate::ParamInfo {
         name: "Ic11",
@@ -962,7 +962,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:107",
+        source: "param Ic11",
     },
     crate::ParamInfo {
         name: "Ic12",
@@ -972,7 +972,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:108",
+        source: "param Ic12",
     },
     crate::ParamInfo {
         name: "Ic13",
@@ -982,7 +982,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:109",
+        source: "param Ic13",
     },
     crate::ParamInfo {
         name: "Mim1",
@@ -992,7 +992,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:125",
+        source: "param Mim1",
     },
     crate::ParamInfo {
         name: "rim1z",
@@ -1002,7 +1002,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:126",
+        source: "param rim1z",
     },
     crate::ParamInfo {
         name: "Iim111",
@@ -1012,7 +1012,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:127",
+        source: "param Iim111",
     },
     crate::ParamInfo {
         name: "Iim113",
@@ -1022,7 +1022,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:128",
+        source: "param Iim113",
     },
     crate::ParamInfo {
         name: "Iim122",
@@ -1032,7 +1032,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:129",
+        source: "param Iim122",
     },
     crate::ParamInfo {
         name: "Iim133",
@@ -1042,7 +1042,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:130",
+        source: "param Iim133",
     },
     crate::ParamInfo {
         name: "Mim2",
@@ -1052,7 +1052,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:139",
+        source: "param Mim2",
     },
     crate::ParamInfo {
         name: "IP",
@@ -1062,7 +1062,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:140",
+        source: "param IP",
     },
     crate::ParamInfo {
         name: "Iim211",
@@ -1072,7 +1072,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:141",
+        source: "param Iim211",
     },
     crate::ParamInfo {
         name: "Iim213",
@@ -1082,7 +1082,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:142",
+        source: "param Iim213",
     },
     crate::ParamInfo {
         name: "Iim222",
@@ -1092,7 +1092,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:143",
+        source: "param Iim222",
     },
     crate::ParamInfo {
         name: "Iim233",
@@ -1102,7 +1102,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:144",
+        source: "param Iim233",
     },
     crate::ParamInfo {
         name: "Mos",
@@ -1112,7 +1112,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:153",
+        source: "param Mos",
     },
     crate::ParamInfo {
         name: "rOSz",
@@ -1122,7 +1122,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:154",
+        source: "param rOSz",
     },
     crate::ParamInfo {
         name: "Ios11",
@@ -1132,7 +1132,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:155",
+        source: "param Ios11",
     },
     crate::ParamInfo {
         name: "Ios12",
@@ -1142,7 +1142,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:156",
+        source: "param Ios12",
     },
     crate::ParamInfo {
         name: "Ios13",
@@ -1152,7 +1152,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:157",
+        source: "param Ios13",
     },
     crate::ParamInfo {
         name: "Ios22",
@@ -1162,7 +1162,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:158",
+        source: "param Ios22",
     },
     crate::ParamInfo {
         name: "Ios23",
@@ -1172,7 +1172,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:159",
+        source: "param Ios23",
     },
     crate::ParamInfo {
         name: "Ios33",
@@ -1182,7 +1182,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:160",
+        source: "param Ios33",
     },
     crate::ParamInfo {
         name: "Mp",
@@ -1192,7 +1192,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:171",
+        source: "param Mp",
     },
     crate::ParamInfo {
         name: "rWP",
@@ -1202,7 +1202,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:172",
+        source: "param rWP",
     },
     crate::ParamInfo {
         name: "Ip11",
@@ -1212,7 +1212,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:173",
+        source: "param Ip11",
     },
     crate::ParamInfo {
         name: "Ip33",
@@ -1222,7 +1222,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:174",
+        source: "param Ip33",
     },
     crate::ParamInfo {
         name: "MCR",
@@ -1232,7 +1232,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:175",
+        source: "param MCR",
     },
     crate::ParamInfo {
         name: "rCR",
@@ -1242,7 +1242,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:176",
+        source: "param rCR",
     },
     crate::ParamInfo {
         name: "ICR11",
@@ -1252,7 +1252,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:177",
+        source: "param ICR11",
     },
     crate::ParamInfo {
         name: "ICR33",
@@ -1262,7 +1262,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:178",
+        source: "param ICR33",
     },
     crate::ParamInfo {
         name: "Mvp",
@@ -1272,7 +1272,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:229",
+        source: "param Mvp",
     },
     crate::ParamInfo {
         name: "rvpx",
@@ -1282,7 +1282,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:230",
+        source: "param rvpx",
     },
     crate::ParamInfo {
         name: "rvpz",
@@ -1292,7 +1292,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:231",
+        source: "param rvpz",
     },
     crate::ParamInfo {
         name: "Ivp11",
@@ -1302,7 +1302,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:232",
+        source: "param Ivp11",
     },
     crate::ParamInfo {
         name: "Ivp12",
@@ -1312,7 +1312,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:233",
+        source: "param Ivp12",
     },
     crate::ParamInfo {
         name: "Ivp13",
@@ -1322,7 +1322,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:234",
+        source: "param Ivp13",
     },
     crate::ParamInfo {
         name: "Ivp22",
@@ -1332,7 +1332,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:235",
+        source: "param Ivp22",
     },
     crate::ParamInfo {
         name: "Ivp23",
@@ -1342,7 +1342,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:236",
+        source: "param Ivp23",
     },
     crate::ParamInfo {
         name: "Ivp33",
@@ -1352,7 +1352,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:237",
+        source: "param Ivp33",
     },
     crate::ParamInfo {
         name: "L3",
@@ -1362,7 +1362,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:246",
+        source: "param L3",
     },
     crate::ParamInfo {
         name: "L4",
@@ -1372,7 +1372,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:247",
+        source: "param L4",
     },
     crate::ParamInfo {
         name: "Lac",
@@ -1382,7 +1382,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:248",
+        source: "param Lac",
     },
     crate::ParamInfo {
         name: "DG",
@@ -1392,7 +1392,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:249",
+        source: "param DG",
     },
     crate::ParamInfo {
         name: "gamma5",
@@ -1402,7 +1402,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:250",
+        source: "param gamma5",
     },
     crate::ParamInfo {
         name: "eps",
@@ -1412,7 +1412,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:251",
+        source: "param eps",
     },
     crate::ParamInfo {
         name: "MAC",
@@ -1422,7 +1422,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:252",
+        source: "param MAC",
     },
     crate::ParamInfo {
         name: "IAC11",
@@ -1432,7 +1432,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:253",
+        source: "param IAC11",
     },
     crate::ParamInfo {
         name: "IAC22",
@@ -1442,7 +1442,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:254",
+        source: "param IAC22",
     },
     crate::ParamInfo {
         name: "IAC33",
@@ -1452,7 +1452,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:255",
+        source: "param IAC33",
     },
     crate::ParamInfo {
         name: "MRAM",
@@ -1462,7 +1462,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:256",
+        source: "param MRAM",
     },
     crate::ParamInfo {
         name: "rRAMz",
@@ -1472,7 +1472,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:257",
+        source: "param rRAMz",
     },
     crate::ParamInfo {
         name: "B",
@@ -1482,7 +1482,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:308",
+        source: "param B",
     },
     crate::ParamInfo {
         name: "rho",
@@ -1492,7 +1492,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:309",
+        source: "param rho",
     },
     crate::ParamInfo {
         name: "Cd",
@@ -1502,7 +1502,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.62),
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:310",
+        source: "param Cd",
     },
     crate::ParamInfo {
         name: "n_rated",
@@ -1512,7 +1512,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:311",
+        source: "param n_rated",
     },
     crate::ParamInfo {
         name: "eta_a0",
@@ -1522,7 +1522,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(89.1),
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:312",
+        source: "param eta_a0",
     },
     crate::ParamInfo {
         name: "eta_a1",
@@ -1532,7 +1532,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(39.0242),
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:313",
+        source: "param eta_a1",
     },
     crate::ParamInfo {
         name: "eta_a2",
@@ -1542,7 +1542,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(-27.725),
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:314",
+        source: "param eta_a2",
     },
     crate::ParamInfo {
         name: "eta_b0",
@@ -1552,7 +1552,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(3.403e-9),
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:315",
+        source: "param eta_b0",
     },
     crate::ParamInfo {
         name: "p_lam",
@@ -1562,7 +1562,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:316",
+        source: "param p_lam",
     },
     crate::ParamInfo {
         name: "p_vap",
@@ -1572,7 +1572,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:317",
+        source: "param p_vap",
     },
     crate::ParamInfo {
         name: "R1",
@@ -1582,7 +1582,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:319",
+        source: "param R1",
     },
     crate::ParamInfo {
         name: "R2",
@@ -1592,7 +1592,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:320",
+        source: "param R2",
     },
     crate::ParamInfo {
         name: "R3",
@@ -1602,7 +1602,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:321",
+        source: "param R3",
     },
     crate::ParamInfo {
         name: "R4",
@@ -1612,7 +1612,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:322",
+        source: "param R4",
     },
     crate::ParamInfo {
         name: "zeta_c",
@@ -1622,7 +1622,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:323",
+        source: "param zeta_c",
     },
     crate::ParamInfo {
         name: "zeta_1",
@@ -1632,7 +1632,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:324",
+        source: "param zeta_1",
     },
     crate::ParamInfo {
         name: "zeta_2",
@@ -1642,7 +1642,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:325",
+        source: "param zeta_2",
     },
     crate::ParamInfo {
         name: "L45",
@@ -1652,7 +1652,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:326",
+        source: "param L45",
     },
     crate::ParamInfo {
         name: "A45",
@@ -1662,7 +1662,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:327",
+        source: "param A45",
     },
     crate::ParamInfo {
         name: "h_leak",
@@ -1672,7 +1672,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:328",
+        source: "param h_leak",
     },
     crate::ParamInfo {
         name: "Ace",
@@ -1682,7 +1682,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:330",
+        source: "param Ace",
     },
     crate::ParamInfo {
         name: "Vfixed",
@@ -1692,7 +1692,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:331",
+        source: "param Vfixed",
     },
     crate::ParamInfo {
         name: "MH",
@@ -1702,7 +1702,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:354",
+        source: "param MH",
     },
     crate::ParamInfo {
         name: "ML",
@@ -1712,7 +1712,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:355",
+        source: "param ML",
     },
     crate::ParamInfo {
         name: "RN",
@@ -1722,7 +1722,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(296.8),
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:356",
+        source: "param RN",
     },
     crate::ParamInfo {
         name: "Tg",
@@ -1732,7 +1732,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:357",
+        source: "param Tg",
     },
     crate::ParamInfo {
         name: "PminH",
@@ -1742,7 +1742,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:358",
+        source: "param PminH",
     },
     crate::ParamInfo {
         name: "PmaxH",
@@ -1752,7 +1752,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:359",
+        source: "param PmaxH",
     },
     crate::ParamInfo {
         name: "PminL",
@@ -1762,7 +1762,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:360",
+        source: "param PminL",
     },
     crate::ParamInfo {
         name: "PmaxL",
@@ -1772,7 +1772,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:361",
+        source: "param PmaxL",
     },
     crate::ParamInfo {
         name: "n_poly",
@@ -1782,7 +1782,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(1.4),
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:362",
+        source: "param n_poly",
     },
     crate::ParamInfo {
         name: "PlossH",
@@ -1792,7 +1792,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:363",
+        source: "param PlossH",
     },
     crate::ParamInfo {
         name: "PlossL",
@@ -1802,7 +1802,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:364",
+        source: "param PlossL",
     },
     crate::ParamInfo {
         name: "PPH",
@@ -1812,7 +1812,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:366",
+        source: "param PPH",
     },
     crate::ParamInfo {
         name: "PPL",
@@ -1822,7 +1822,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:367",
+        source: "param PPL",
     },
     crate::ParamInfo {
         name: "VPH",
@@ -1832,7 +1832,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:368",
+        source: "param VPH",
     },
     crate::ParamInfo {
         name: "VPL",
@@ -1842,7 +1842,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:369",
+        source: "param VPL",
     },
     crate::ParamInfo {
         name: "VmaxH",
@@ -1852,7 +1852,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:370",
+        source: "param VmaxH",
     },
     crate::ParamInfo {
         name: "VminH",
@@ -1862,7 +1862,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:371",
+        source: "param VminH",
     },
     crate::ParamInfo {
         name: "VmaxL",
@@ -1872,7 +1872,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:372",
+        source: "param VmaxL",
     },
     crate::ParamInfo {
         name: "VminL",
@@ -1882,7 +1882,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
-        source: "model-dsl/models/pump.bax:373",
+        source: "param VminL",
     },
     crate::ParamInfo {
         name: "r1z",
@@ -1892,7 +1892,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:440",
+        source: "param r1z",
     },
     crate::ParamInfo {
         name: "r2z",
@@ -1902,7 +1902,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:441",
+        source: "param r2z",
     },
     crate::ParamInfo {
         name: "rB3FtoBz",
@@ -1912,7 +1912,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:442",
+        source: "param rB3FtoBz",
     },
     crate::ParamInfo {
         name: "rB3StoBz",
@@ -1922,7 +1922,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:443",
+        source: "param rB3StoBz",
     },
     crate::ParamInfo {
         name: "rB4toBz",
@@ -1932,7 +1932,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:444",
+        source: "param rB4toBz",
     },
     crate::ParamInfo {
         name: "rCtoY67x",
@@ -1942,7 +1942,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:445",
+        source: "param rCtoY67x",
     },
     crate::ParamInfo {
         name: "rCtoY68x",
@@ -1952,7 +1952,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:446",
+        source: "param rCtoY68x",
     },
     crate::ParamInfo {
         name: "ARAM",
@@ -1962,7 +1962,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:447",
+        source: "param ARAM",
     },
     crate::ParamInfo {
         name: "nu_oil",
@@ -1972,7 +1972,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:461",
+        source: "param nu_oil",
     },
     crate::ParamInfo {
         name: "w_slip",
@@ -1982,7 +1982,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:462",
+        source: "param w_slip",
     },
     crate::ParamInfo {
         name: "dm_ball",
@@ -1992,7 +1992,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:463",
+        source: "param dm_ball",
     },
     crate::ParamInfo {
         name: "C0_ball",
@@ -2002,7 +2002,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:464",
+        source: "param C0_ball",
     },
     crate::ParamInfo {
         name: "dm_taper",
@@ -2012,7 +2012,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:465",
+        source: "param dm_taper",
     },
     crate::ParamInfo {
         name: "dm_needle",
@@ -2022,7 +2022,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:466",
+        source: "param dm_needle",
     },
     crate::ParamInfo {
         name: "dm_bthrust",
@@ -2032,7 +2032,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:467",
+        source: "param dm_bthrust",
     },
     crate::ParamInfo {
         name: "C0_bthrust",
@@ -2042,7 +2042,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:468",
+        source: "param C0_bthrust",
     },
     crate::ParamInfo {
         name: "r_cross_pin",
@@ -2052,7 +2052,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:469",
+        source: "param r_cross_pin",
     },
     crate::ParamInfo {
         name: "mu_pin",
@@ -2062,7 +2062,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:470",
+        source: "param mu_pin",
     },
     crate::ParamInfo {
         name: "r_yoke_pin",
@@ -2072,7 +2072,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:471",
+        source: "param r_yoke_pin",
     },
     crate::ParamInfo {
         name: "R_CR1",
@@ -2082,7 +2082,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:472",
+        source: "param R_CR1",
     },
     crate::ParamInfo {
         name: "R_CR2",
@@ -2092,7 +2092,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:473",
+        source: "param R_CR2",
     },
     crate::ParamInfo {
         name: "L_bore",
@@ -2102,7 +2102,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:474",
+        source: "param L_bore",
     },
     crate::ParamInfo {
         name: "h_bore",
@@ -2112,7 +2112,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:475",
+        source: "param h_bore",
     },
     crate::ParamInfo {
         name: "p_case",
@@ -2122,7 +2122,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
-        source: "model-dsl/models/pump.bax:629",
+        source: "param p_case",
     },
     crate::ParamInfo {
         name: "A_hose",
@@ -2132,7 +2132,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:630",
+        source: "param A_hose",
     },
     crate::ParamInfo {
         name: "theta_L",
@@ -2142,7 +2142,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
-        source: "model-dsl/models/pump.bax:631",
+        source: "param theta_L",
     },
     crate::ParamInfo {
         name: "r_hose",
@@ -2152,7 +2152,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
-        source: "model-dsl/models/pump.bax:632",
+        source: "param r_hose",
     },
 ];
 /// The generalized coordinates driven from outside, each with its first and
@@ -2199,7 +2199,7 @@ pub static COORDS: [crate::CoordInfo; N_COORDS] = [
 pub static FAMILIES: [crate::FamilyInfo; 1] = [
     crate::FamilyInfo {
         index: "i",
-        source: "model-dsl/models/pump.bax:180",
+        source: "family i",
         params: &["N"],
         bounds: |p| (1.0, p.N),
     },

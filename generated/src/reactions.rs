@@ -6,16 +6,12 @@
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// Source: `model-dsl/models/pump.bax:98`. Operations: 1.
+/// From `body main_shaft`. Operations: 1.
 #[must_use]
 pub fn mass_main_shaft(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperties {
     crate::MassProperties {
         mass: p.MMS,
-        inertia: [
-            [p.Ims11, p.Ims12, p.Ims13],
-            [p.Ims12, p.Ims22, p.Ims23],
-            [p.Ims13, p.Ims23, p.Ims33],
-        ],
+        inertia: [[p.Ims11, p.Ims12, p.Ims13], [p.Ims12, p.Ims22, p.Ims23], [p.Ims13, p.Ims23, p.Ims33]],
         weight: [0.0, p.g * p.MMS, 0.0],
     }
 }
@@ -23,7 +19,7 @@ pub fn mass_main_shaft(p: &crate::Params, _q: &crate::Coords) -> crate::MassProp
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 1.
+/// From `body cross_1`. Operations: 1.
 #[must_use]
 pub fn mass_cross_1(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperties {
     crate::MassProperties {
@@ -36,7 +32,7 @@ pub fn mass_cross_1(p: &crate::Params, _q: &crate::Coords) -> crate::MassPropert
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// Source: `model-dsl/models/pump.bax:118`. Operations: 1.
+/// From `body cross_2`. Operations: 1.
 #[must_use]
 pub fn mass_cross_2(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperties {
     crate::MassProperties {
@@ -49,7 +45,7 @@ pub fn mass_cross_2(p: &crate::Params, _q: &crate::Coords) -> crate::MassPropert
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// Source: `model-dsl/models/pump.bax:132`. Operations: 1.
+/// From `body intermediate_shaft_1`. Operations: 1.
 #[must_use]
 pub fn mass_intermediate_shaft_1(
     p: &crate::Params,
@@ -57,19 +53,15 @@ pub fn mass_intermediate_shaft_1(
 ) -> crate::MassProperties {
     crate::MassProperties {
         mass: p.Mim1,
-        inertia: [
-            [p.Iim111, 0.0, p.Iim113],
-            [0.0, p.Iim122, 0.0],
-            [p.Iim113, 0.0, p.Iim133],
-        ],
-        weight: [0.0, p.g * p.Mim1, 0.0],
+        inertia: [[p.Iim111, 0.0, p.Iim113], [0.0, p.Iim122, 0.0], [p.Iim113, 0.0, p.Iim133]],
+        weight: [0.0, p.Mim1 * p.g, 0.0],
     }
 }
 /// Mass properties `intermediate_shaft_2`.
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// Source: `model-dsl/models/pump.bax:146`. Operations: 1.
+/// From `body intermediate_shaft_2`. Operations: 1.
 #[must_use]
 pub fn mass_intermediate_shaft_2(
     p: &crate::Params,
@@ -77,11 +69,7 @@ pub fn mass_intermediate_shaft_2(
 ) -> crate::MassProperties {
     crate::MassProperties {
         mass: p.Mim2,
-        inertia: [
-            [p.Iim211, 0.0, p.Iim213],
-            [0.0, p.Iim222, 0.0],
-            [p.Iim213, 0.0, p.Iim233],
-        ],
+        inertia: [[p.Iim211, 0.0, p.Iim213], [0.0, p.Iim222, 0.0], [p.Iim213, 0.0, p.Iim233]],
         weight: [0.0, p.g * p.Mim2, 0.0],
     }
 }
@@ -89,16 +77,12 @@ pub fn mass_intermediate_shaft_2(
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// Source: `model-dsl/models/pump.bax:162`. Operations: 1.
+/// From `body barrel`. Operations: 1.
 #[must_use]
 pub fn mass_barrel(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperties {
     crate::MassProperties {
         mass: p.Mos,
-        inertia: [
-            [p.Ios11, p.Ios12, p.Ios13],
-            [p.Ios12, p.Ios22, p.Ios23],
-            [p.Ios13, p.Ios23, p.Ios33],
-        ],
+        inertia: [[p.Ios11, p.Ios12, p.Ios13], [p.Ios12, p.Ios22, p.Ios23], [p.Ios13, p.Ios23, p.Ios33]],
         weight: [0.0, p.g * p.Mos, 0.0],
     }
 }
@@ -106,7 +90,7 @@ pub fn mass_barrel(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperti
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 1.
+/// From `family i / body piston`. Operations: 1.
 #[must_use]
 pub fn mass_piston(
     p: &crate::Params,
@@ -123,7 +107,7 @@ pub fn mass_piston(
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// Source: `model-dsl/models/pump.bax:204`. Operations: 1.
+/// From `family i / body conrod`. Operations: 1.
 #[must_use]
 pub fn mass_conrod(
     p: &crate::Params,
@@ -140,16 +124,12 @@ pub fn mass_conrod(
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// Source: `model-dsl/models/pump.bax:239`. Operations: 1.
+/// From `body yoke`. Operations: 1.
 #[must_use]
 pub fn mass_yoke(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperties {
     crate::MassProperties {
         mass: p.Mvp,
-        inertia: [
-            [p.Ivp11, p.Ivp12, p.Ivp13],
-            [p.Ivp12, p.Ivp22, p.Ivp23],
-            [p.Ivp13, p.Ivp23, p.Ivp33],
-        ],
+        inertia: [[p.Ivp11, p.Ivp12, p.Ivp13], [p.Ivp12, p.Ivp22, p.Ivp23], [p.Ivp13, p.Ivp23, p.Ivp33]],
         weight: [0.0, p.g * p.Mvp, 0.0],
     }
 }
@@ -157,7 +137,7 @@ pub fn mass_yoke(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperties
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// Source: `model-dsl/models/pump.bax:274`. Operations: 1.
+/// From `body actuating_link`. Operations: 1.
 #[must_use]
 pub fn mass_actuating_link(
     p: &crate::Params,
@@ -173,20 +153,20 @@ pub fn mass_actuating_link(
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// Source: `model-dsl/models/pump.bax:281`. Operations: 1.
+/// From `body ram`. Operations: 1.
 #[must_use]
 pub fn mass_ram(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperties {
     crate::MassProperties {
         mass: p.MRAM,
         inertia: [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
-        weight: [0.0, p.g * p.MRAM, 0.0],
+        weight: [0.0, p.MRAM * p.g, 0.0],
     }
 }
 /// Mass properties `oil`, one of the family over `i`.
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// Source: `model-dsl/models/pump.bax:681`. Operations: 99.
+/// From `family i / body oil`. Operations: 98.
 #[must_use]
 pub fn mass_oil(
     p: &crate::Params,
@@ -196,35 +176,44 @@ pub fn mass_oil(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let t0 = (0.5 * theta).sin().powi(2);
-    let t1 = -p.r.powi(2);
-    let t2 = theta.sin();
-    let t3 = t2.powi(2);
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
+    let rp_sq = p.rp.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t4 = -(t3 * rK_3.powi(2));
-    let t5 = theta.cos();
-    let t6 = p.r - p.R * t5;
-    let t7 = p.LCR.powi(2);
-    let t8 = p.R.powi(2);
-    let t9 = (2.0 * (1.0 - 2.0 * t0) * p.R * p.r + t1 + t4 + 2.0 * t2 * rK_3 * t6 + t7
-        + t8 * (-1.0 + t3))
-        .sqrt();
-    let t10 = p.R * t2;
-    let t11 = -(t5 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t9 + t10 + p.Lp1 + t11);
-    let t12 = -p.Ry;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t13 = phi_i.cos();
-    let t14 = t13.powi(2);
-    let t15 = t1 + t8 * (-1.0 + t3 * t14) + t4 + 2.0 * (1.0 - 2.0 * t0 * t14) * p.R * p.r
-        + 2.0 * t13 * t2 * rK_3 * t6 + t7;
-    let z = t12 + t9 + t10 + t11 - (t12 + t13 * p.R * t2 + t15.sqrt() + t11);
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t16 = p.rp.powi(2);
-    let t17 = 0.08333333333333333 * (V.powi(2) / p.Ac.powi(2) + 3.0 * t16) * p.rho * V;
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_bee27 = (t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + t_c40a0
+        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let LC1 = p.LYtoVP + cos_theta * rK_3 - p.LC2 - p.Lp1 - t_bee27 - p.R * sin_theta;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
+    let z = t_bee27 + p.R * sin_theta - t_b2ff6.sqrt() - cos_phi_i * p.R * sin_theta;
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let t_0af76 = p.rho * V * (0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2));
     crate::MassProperties {
         mass: p.rho * V,
-        inertia: [[t17, 0.0, 0.0], [0.0, t17, 0.0], [0.0, 0.0, 0.5 * t16 * p.rho * V]],
+        inertia: [
+            [t_0af76, 0.0, 0.0],
+            [0.0, t_0af76, 0.0],
+            [0.0, 0.0, 0.5 * p.rho * V * rp_sq],
+        ],
         weight: [0.0, p.g * p.rho * V, 0.0],
     }
 }
@@ -232,31 +221,39 @@ pub fn mass_oil(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:487`. Operations: 2.
+/// From `joint ball_bearing`. Operations: 2.
 #[must_use]
 pub fn joint_ball_bearing(
     p: &crate::Params,
     _q: &crate::Coords,
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 0]) {
-    ([0.0, 0.0, p.r1z - p.r5z], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], [])
+    (
+        [0.0, 0.0, p.r1z - p.r5z],
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        [],
+    )
 }
 /// Joint `thrust_bearing`.
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:492`. Operations: 2.
+/// From `joint thrust_bearing`. Operations: 2.
 #[must_use]
 pub fn joint_thrust_bearing(
     p: &crate::Params,
     _q: &crate::Coords,
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 0]) {
-    ([0.0, 0.0, p.r2z - p.r5z], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [])
+    (
+        [0.0, 0.0, p.r2z - p.r5z],
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        [],
+    )
 }
 /// Joint `input_torque`.
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:497`. Operations: 0.
+/// From `joint input_torque`. Operations: 0.
 #[must_use]
 pub fn joint_input_torque(
     _p: &crate::Params,
@@ -268,7 +265,7 @@ pub fn joint_input_torque(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:501`. Operations: 21.
+/// From `joint input_pins`. Operations: 21.
 #[must_use]
 pub fn joint_input_pins(
     p: &crate::Params,
@@ -276,20 +273,24 @@ pub fn joint_input_pins(
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 2]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let t0 = phi.sin();
-    let t1 = 0.5 * theta;
-    let t2 = t1.cos();
-    let t3 = phi.cos();
-    let delta = (t0 * t2).atan2(t3);
-    let t4 = delta.sin();
-    let t5 = delta.cos();
-    let t6 = t1.sin();
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let half_theta = 0.5 * theta;
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let sin_delta = delta.sin();
+    let cos_delta = delta.cos();
     (
         [0.0, 0.0, p.Lis],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         [
-            [-t4, t5 * t2, t5 * t6],
-            [t5 * t0 * t6, -(t5 * t3 * t6), t5 * t3 * t2 + t4 * t0],
+            [-sin_delta, cos_delta * cos_half_theta, cos_delta * sin_half_theta],
+            [
+                cos_delta * sin_half_theta * sin_phi,
+                -(cos_delta * sin_half_theta * cos_phi),
+                sin_delta * sin_phi + cos_delta * cos_half_theta * cos_phi,
+            ],
         ],
     )
 }
@@ -297,7 +298,7 @@ pub fn joint_input_pins(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:507`. Operations: 18.
+/// From `joint intermediate_pins`. Operations: 18.
 #[must_use]
 pub fn joint_intermediate_pins(
     p: &crate::Params,
@@ -305,24 +306,31 @@ pub fn joint_intermediate_pins(
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 2]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let t0 = phi.cos();
-    let t1 = phi.sin();
-    let t2 = 0.5 * theta;
-    let t3 = t2.cos();
-    let delta = (t1 * t3).atan2(t0);
-    let t4 = delta.cos();
-    let t5 = t2.sin();
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let half_theta = 0.5 * theta;
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let cos_delta = delta.cos();
     (
         [0.0, 0.0, p.Lis],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-        [[t0, t1, 0.0], [t4 * t1 * t5, -(t4 * t0 * t5), t4 * t0 * t3 + delta.sin() * t1]],
+        [
+            [cos_phi, sin_phi, 0.0],
+            [
+                cos_delta * sin_half_theta * sin_phi,
+                -(cos_delta * sin_half_theta * cos_phi),
+                delta.sin() * sin_phi + cos_delta * cos_half_theta * cos_phi,
+            ],
+        ],
     )
 }
 /// Joint `telescope`.
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:513`. Operations: 22.
+/// From `joint telescope`. Operations: 22.
 #[must_use]
 pub fn joint_telescope(
     p: &crate::Params,
@@ -330,28 +338,32 @@ pub fn joint_telescope(
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 3]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let t0 = 0.5 * theta;
-    let t1 = t0.sin();
-    let t2 = t0.cos();
-    let delta = (phi.sin() * t2).atan2(phi.cos());
-    let t3 = delta.cos();
-    let t4 = delta.sin();
-    let t5 = t4 * t2;
-    let t6 = t4 * t1;
-    let t7 = -t4;
-    let t8 = t3 * t2;
-    let t9 = t3 * t1;
+    let half_theta = 0.5 * theta;
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let delta = (cos_half_theta * phi.sin()).atan2(phi.cos());
+    let sin_delta = delta.sin();
+    let cos_delta = delta.cos();
+    let t_15444 = sin_delta * sin_half_theta;
+    let t_5667e = cos_delta * sin_half_theta;
+    let t_71aba = sin_delta * cos_half_theta;
+    let t_949ad = cos_delta * cos_half_theta;
+    let minus_sin_delta = -sin_delta;
     (
-        [0.0, -(2.0 * p.Ry * t1 * t2), 2.0 * p.Ry * t2.powi(2) + p.Lis],
-        [[t3, t5, t6], [t7, t8, t9]],
-        [[t3, t5, t6], [t7, t8, t9], [0.0, -t1, t2]],
+        [
+            0.0,
+            -(2.0 * p.Ry * sin_half_theta * cos_half_theta),
+            2.0 * p.Ry * cos_half_theta.powi(2) + p.Lis,
+        ],
+        [[cos_delta, t_71aba, t_15444], [minus_sin_delta, t_949ad, t_5667e]],
+        [[cos_delta, t_71aba, t_15444], [minus_sin_delta, t_949ad, t_5667e], [0.0, -sin_half_theta, cos_half_theta]],
     )
 }
 /// Joint `output_pins`.
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:518`. Operations: 38.
+/// From `joint output_pins`. Operations: 38.
 #[must_use]
 pub fn joint_output_pins(
     p: &crate::Params,
@@ -359,27 +371,27 @@ pub fn joint_output_pins(
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 2]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let t0 = theta.sin();
-    let rI_2 = -(p.Ry * t0);
-    let t1 = theta.cos();
-    let rI_3 = p.Ry + p.Ry * t1 + p.Lis;
-    let t2 = phi.cos();
-    let t3 = phi.sin();
-    let t4 = 0.5 * theta;
-    let t5 = t4.cos();
-    let delta = (t3 * t5).atan2(t2);
-    let t6 = delta.cos();
-    let t7 = t4.sin();
-    let t8 = delta.sin();
+    let cos_theta = theta.cos();
+    let sin_phi = phi.sin();
+    let sin_theta = theta.sin();
+    let cos_phi = phi.cos();
+    let half_theta = 0.5 * theta;
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let rI_2 = -(p.Ry * sin_theta);
+    let rI_3 = p.Ry * cos_theta + p.Ry + p.Lis;
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let sin_delta = delta.sin();
+    let cos_delta = delta.cos();
     (
         [0.0, rI_2, rI_3],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         [
-            [t2, t1 * t3, t0 * t3],
+            [cos_phi, cos_theta * sin_phi, sin_phi * sin_theta],
             [
-                t6 * t1 * t3 * t7 - t6 * t0 * t3 * t5,
-                -(t8 * t0 * t3) - t6 * t2 * t7,
-                t6 * t2 * t5 + t8 * t1 * t3,
+                cos_delta * sin_half_theta * cos_theta * sin_phi - cos_delta * cos_half_theta * sin_phi * sin_theta,
+                -(cos_delta * sin_half_theta * cos_phi) - sin_delta * sin_phi * sin_theta,
+                cos_delta * cos_half_theta * cos_phi + sin_delta * cos_theta * sin_phi,
             ],
         ],
     )
@@ -388,7 +400,7 @@ pub fn joint_output_pins(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:524`. Operations: 39.
+/// From `joint barrel_pins`. Operations: 39.
 #[must_use]
 pub fn joint_barrel_pins(
     p: &crate::Params,
@@ -396,27 +408,27 @@ pub fn joint_barrel_pins(
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 2]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let t0 = theta.sin();
-    let rI_2 = -(p.Ry * t0);
-    let t1 = theta.cos();
-    let rI_3 = p.Ry + p.Ry * t1 + p.Lis;
-    let t2 = phi.sin();
-    let t3 = 0.5 * theta;
-    let t4 = t3.cos();
-    let t5 = phi.cos();
-    let delta = (t2 * t4).atan2(t5);
-    let t6 = delta.sin();
-    let t7 = delta.cos();
-    let t8 = t3.sin();
+    let cos_theta = theta.cos();
+    let sin_phi = phi.sin();
+    let sin_theta = theta.sin();
+    let cos_phi = phi.cos();
+    let half_theta = 0.5 * theta;
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let rI_2 = -(p.Ry * sin_theta);
+    let rI_3 = p.Ry * cos_theta + p.Ry + p.Lis;
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let sin_delta = delta.sin();
+    let cos_delta = delta.cos();
     (
         [0.0, rI_2, rI_3],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         [
-            [-t6, t7 * t4, t7 * t8],
+            [-sin_delta, cos_delta * cos_half_theta, cos_delta * sin_half_theta],
             [
-                t7 * t1 * t2 * t8 - t7 * t0 * t2 * t4,
-                -(t6 * t0 * t2) - t7 * t5 * t8,
-                t7 * t5 * t4 + t6 * t1 * t2,
+                cos_delta * sin_half_theta * cos_theta * sin_phi - cos_delta * cos_half_theta * sin_phi * sin_theta,
+                -(cos_delta * sin_half_theta * cos_phi) - sin_delta * sin_phi * sin_theta,
+                cos_delta * cos_half_theta * cos_phi + sin_delta * cos_theta * sin_phi,
             ],
         ],
     )
@@ -425,7 +437,7 @@ pub fn joint_barrel_pins(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:530`. Operations: 14.
+/// From `joint needle_front`. Operations: 14.
 #[must_use]
 pub fn joint_needle_front(
     p: &crate::Params,
@@ -433,13 +445,16 @@ pub fn joint_needle_front(
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 0]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let t0 = theta.sin();
-    let t1 = theta.cos();
-    let t2 = phi.cos();
-    let t3 = phi.sin();
+    let cos_theta = theta.cos();
+    let sin_phi = phi.sin();
+    let sin_theta = theta.sin();
+    let cos_phi = phi.cos();
     (
-        [0.0, -(p.rB3FtoBz * t0), p.Ry + p.rB3FtoBz * t1 + p.Lis],
-        [[t2, t1 * t3, t0 * t3], [-t3, t2 * t1, t0 * t2]],
+        [0.0, -(sin_theta * p.rB3FtoBz), p.Ry + p.Lis + cos_theta * p.rB3FtoBz],
+        [
+            [cos_phi, cos_theta * sin_phi, sin_phi * sin_theta],
+            [-sin_phi, cos_theta * cos_phi, sin_theta * cos_phi],
+        ],
         [],
     )
 }
@@ -447,7 +462,7 @@ pub fn joint_needle_front(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:535`. Operations: 14.
+/// From `joint needle_rear`. Operations: 14.
 #[must_use]
 pub fn joint_needle_rear(
     p: &crate::Params,
@@ -455,13 +470,16 @@ pub fn joint_needle_rear(
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 0]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let t0 = theta.sin();
-    let t1 = theta.cos();
-    let t2 = phi.cos();
-    let t3 = phi.sin();
+    let cos_theta = theta.cos();
+    let sin_phi = phi.sin();
+    let sin_theta = theta.sin();
+    let cos_phi = phi.cos();
     (
-        [0.0, -(t0 * p.rB3StoBz), p.Ry + p.rB3StoBz * t1 + p.Lis],
-        [[t2, t1 * t3, t0 * t3], [-t3, t2 * t1, t0 * t2]],
+        [0.0, -(p.rB3StoBz * sin_theta), p.Ry + p.Lis + p.rB3StoBz * cos_theta],
+        [
+            [cos_phi, cos_theta * sin_phi, sin_phi * sin_theta],
+            [-sin_phi, cos_theta * cos_phi, sin_theta * cos_phi],
+        ],
         [],
     )
 }
@@ -469,35 +487,43 @@ pub fn joint_needle_rear(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:540`. Operations: 8.
+/// From `joint barrel_thrust`. Operations: 8.
 #[must_use]
 pub fn joint_barrel_thrust(
     p: &crate::Params,
     q: &crate::Coords,
 ) -> ([f64; 3], [[f64; 3]; 1], [[f64; 3]; 0]) {
     let theta = q.theta[0];
-    let t0 = theta.sin();
-    let t1 = theta.cos();
-    ([0.0, -(p.rB4toBz * t0), p.Ry + p.rB4toBz * t1 + p.Lis], [[0.0, -t0, t1]], [])
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    (
+        [0.0, -(p.rB4toBz * sin_theta), p.Ry + p.Lis + cos_theta * p.rB4toBz],
+        [[0.0, -sin_theta, cos_theta]],
+        [],
+    )
 }
 /// Joint `yoke_pin_suction`.
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:545`. Operations: 1.
+/// From `joint yoke_pin_suction`. Operations: 1.
 #[must_use]
 pub fn joint_yoke_pin_suction(
     p: &crate::Params,
     _q: &crate::Coords,
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 0]) {
     let rK_3 = p.Ry + p.Lis;
-    ([p.rCtoY67x, 0.0, rK_3], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [])
+    (
+        [p.rCtoY67x, 0.0, rK_3],
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        [],
+    )
 }
 /// Joint `yoke_pin_discharge`.
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:550`. Operations: 1.
+/// From `joint yoke_pin_discharge`. Operations: 1.
 #[must_use]
 pub fn joint_yoke_pin_discharge(
     p: &crate::Params,
@@ -510,72 +536,83 @@ pub fn joint_yoke_pin_discharge(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:555`. Operations: 19.
+/// From `joint link_pin_yoke`. Operations: 19.
 #[must_use]
 pub fn joint_link_pin_yoke(
     p: &crate::Params,
     q: &crate::Coords,
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 0]) {
     let theta = q.theta[0];
-    let t0 = p.gamma5.sin();
-    let t1 = theta.cos();
-    let t2 = theta.sin();
-    let t3 = p.gamma5.cos();
-    let r66_2 = -(t0 * t1 * p.L3) - t2 * t3 * p.L3;
-    let r66_3 = t1 * t3 * p.L3 + p.Ry + p.Lis - t2 * t0 * p.L3;
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let cos_gamma5 = p.gamma5.cos();
+    let sin_gamma5 = p.gamma5.sin();
+    let r66_2 = -(sin_theta * p.L3 * cos_gamma5) - cos_theta * p.L3 * sin_gamma5;
+    let r66_3 = p.Ry + p.Lis + cos_theta * p.L3 * cos_gamma5 - sin_theta * p.L3 * sin_gamma5;
     ([0.0, r66_2, r66_3], [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [])
 }
 /// Joint `link_pin_ram`.
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:559`. Operations: 38.
+/// From `joint link_pin_ram`. Operations: 38.
 #[must_use]
 pub fn joint_link_pin_ram(
     p: &crate::Params,
     q: &crate::Coords,
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 0]) {
     let theta = q.theta[0];
-    let t0 = p.gamma5.sin();
-    let t1 = theta.cos();
-    let t2 = theta.sin();
-    let t3 = p.gamma5.cos();
-    let alpha_y = p.eps + theta + p.gamma5;
+    let cos_theta = theta.cos();
+    let alpha_y = theta + p.eps + p.gamma5;
+    let sin_theta = theta.sin();
+    let cos_gamma5 = p.gamma5.cos();
+    let sin_gamma5 = p.gamma5.sin();
     let gamma8 = -((p.L4 - alpha_y.sin() * p.L3) / p.Lac).asin();
-    let t4 = gamma8 - p.eps;
-    let r90_2 = p.Lac * t4.sin() - t0 * t1 * p.L3 - t2 * t3 * p.L3;
-    let r90_3 = t1 * t3 * p.L3 + p.Ry + p.Lis - t2 * t0 * p.L3 - p.Lac * t4.cos();
+    let t_9ec79 = gamma8 - p.eps;
+    let r90_2 = t_9ec79.sin() * p.Lac - sin_theta * p.L3 * cos_gamma5 - cos_theta * p.L3 * sin_gamma5;
+    let r90_3 = p.Ry
+        + p.Lis
+        + cos_theta * p.L3 * cos_gamma5
+        - p.Lac * t_9ec79.cos()
+        - sin_theta * p.L3 * sin_gamma5;
     ([0.0, r90_2, r90_3], [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [])
 }
 /// Joint `ram_bore`.
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:563`. Operations: 47.
+/// From `joint ram_bore`. Operations: 47.
 #[must_use]
 pub fn joint_ram_bore(
     p: &crate::Params,
     q: &crate::Coords,
 ) -> ([f64; 3], [[f64; 3]; 1], [[f64; 3]; 1]) {
     let theta = q.theta[0];
-    let t0 = p.gamma5.sin();
-    let t1 = theta.cos();
-    let t2 = p.eps.sin();
-    let t3 = theta.sin();
-    let t4 = p.gamma5.cos();
-    let alpha_y = p.eps + theta + p.gamma5;
+    let cos_theta = theta.cos();
+    let alpha_y = theta + p.eps + p.gamma5;
+    let sin_theta = theta.sin();
+    let sin_eps = p.eps.sin();
+    let cos_gamma5 = p.gamma5.cos();
+    let cos_eps = p.eps.cos();
+    let sin_gamma5 = p.gamma5.sin();
+    let u_ram_2 = -sin_eps;
     let gamma8 = -((p.L4 - alpha_y.sin() * p.L3) / p.Lac).asin();
-    let t5 = gamma8 - p.eps;
-    let t6 = p.eps.cos();
-    let u_ram_2 = -t2;
+    let t_9ec79 = gamma8 - p.eps;
     (
         [
             0.0,
-            p.Lac * t5.sin() - t0 * t1 * p.L3 - p.rRAMz * t2 - t3 * t4 * p.L3,
-            t1 * t4 * p.L3 + p.Ry + p.Lis - t3 * t0 * p.L3 - p.Lac * t5.cos()
-                - t6 * p.rRAMz,
+            t_9ec79.sin() * p.Lac
+                - sin_theta * p.L3 * cos_gamma5
+                - cos_theta * p.L3 * sin_gamma5
+                - p.rRAMz * sin_eps,
+            p.Ry
+                + p.Lis
+                + cos_theta * p.L3 * cos_gamma5
+                - p.rRAMz * cos_eps
+                - p.Lac * t_9ec79.cos()
+                - sin_theta * p.L3 * sin_gamma5,
         ],
-        [[0.0, t6, u_ram_2]],
+        [[0.0, cos_eps, u_ram_2]],
         [[1.0, 0.0, 0.0]],
     )
 }
@@ -583,30 +620,37 @@ pub fn joint_ram_bore(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:568`. Operations: 48.
+/// From `joint ram_force`. Operations: 48.
 #[must_use]
 pub fn joint_ram_force(
     p: &crate::Params,
     q: &crate::Coords,
 ) -> ([f64; 3], [[f64; 3]; 1], [[f64; 3]; 0]) {
     let theta = q.theta[0];
-    let t0 = p.gamma5.sin();
-    let t1 = theta.cos();
-    let t2 = p.eps.sin();
-    let t3 = theta.sin();
-    let t4 = p.gamma5.cos();
-    let alpha_y = p.eps + theta + p.gamma5;
+    let cos_theta = theta.cos();
+    let alpha_y = theta + p.eps + p.gamma5;
+    let sin_theta = theta.sin();
+    let sin_eps = p.eps.sin();
+    let cos_gamma5 = p.gamma5.cos();
+    let cos_eps = p.eps.cos();
+    let sin_gamma5 = p.gamma5.sin();
+    let u_ram_3 = -cos_eps;
+    let u_ram_2 = -sin_eps;
     let gamma8 = -((p.L4 - alpha_y.sin() * p.L3) / p.Lac).asin();
-    let t5 = gamma8 - p.eps;
-    let t6 = p.eps.cos();
-    let u_ram_2 = -t2;
-    let u_ram_3 = -t6;
+    let t_9ec79 = gamma8 - p.eps;
     (
         [
             0.0,
-            p.Lac * t5.sin() - t0 * t1 * p.L3 - p.rRAMz * t2 - t3 * t4 * p.L3,
-            t1 * t4 * p.L3 + p.Ry + p.Lis - t3 * t0 * p.L3 - p.Lac * t5.cos()
-                - t6 * p.rRAMz,
+            t_9ec79.sin() * p.Lac
+                - sin_theta * p.L3 * cos_gamma5
+                - cos_theta * p.L3 * sin_gamma5
+                - p.rRAMz * sin_eps,
+            p.Ry
+                + p.Lis
+                + cos_theta * p.L3 * cos_gamma5
+                - p.rRAMz * cos_eps
+                - p.Lac * t_9ec79.cos()
+                - sin_theta * p.L3 * sin_gamma5,
         ],
         [[0.0, u_ram_2, u_ram_3]],
         [],
@@ -616,7 +660,7 @@ pub fn joint_ram_force(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:579`. Operations: 88.
+/// From `family i / joint rod_cup`. Operations: 90.
 #[must_use]
 pub fn joint_rod_cup(
     p: &crate::Params,
@@ -626,30 +670,32 @@ pub fn joint_rod_cup(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.sin();
-    let rB_1 = p.R * t0;
-    let t1 = phi_i.cos();
-    let rB_2 = -(t1 * p.R);
-    let rE_1 = p.r * t0;
-    let t2 = rE_1 - p.R * t0;
-    let t3 = theta.sin();
-    let t4 = t3.powi(2);
-    let t5 = t1.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
-    let t6 = theta.cos();
-    let t7 = p.R.powi(2) * (-1.0 + t4 * t5)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t5) * p.R * p.r
-        + 2.0 * t1 * t3 * rK_3 * (p.r - p.R * t6) + p.LCR.powi(2) - p.r.powi(2)
-        - t4 * rK_3.powi(2);
-    let t8 = t1 * p.R * t3 + t7.sqrt() - p.Ry - t6 * rK_3;
-    let rE_3 = p.Ry + t8 * t6 + p.Ry * t6 + p.Lis - t1 * p.r * t3;
-    let rI_2 = -(p.Ry * t3);
-    let t9 = rI_2 + t1 * p.R - t1 * p.r * t6 - t8 * t3;
-    let t10 = 1.0 / (t2.powi(2) + rE_3.powi(2) + t9.powi(2)).sqrt();
-    let u_rod_1 = t10 * t2;
-    let u_rod_2 = t9 * t10;
-    let u_rod_3 = t10 * rE_3;
+    let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let rB_2 = -(cos_phi_i * p.R);
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rB_1 = sin_phi_i * p.R;
+    let rE_1 = sin_phi_i * p.r;
+    let t_ba1fb = rE_1 - sin_phi_i * p.R;
+    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        - rK_3.powi(2) * sin_theta_sq
+        - p.r.powi(2);
+    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
+    let rE_3 = p.Ry * cos_theta + p.Ry + p.Lis + cos_theta * t_d40af - cos_phi_i * sin_theta * p.r;
+    let t_ffd61 = cos_phi_i * p.R + rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * t_d40af;
+    let t_e04d0 = 1.0 / (rE_3.powi(2) + t_ffd61.powi(2) + t_ba1fb.powi(2)).sqrt();
+    let u_rod_1 = t_ba1fb * t_e04d0;
+    let u_rod_2 = t_e04d0 * t_ffd61;
+    let u_rod_3 = t_e04d0 * rE_3;
     (
         [rB_1, rB_2, 0.0],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
@@ -660,7 +706,7 @@ pub fn joint_rod_cup(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:585`. Operations: 71.
+/// From `family i / joint rod_ball`. Operations: 73.
 #[must_use]
 pub fn joint_rod_ball(
     p: &crate::Params,
@@ -670,29 +716,35 @@ pub fn joint_rod_ball(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let rE_1 = p.r * phi_i.sin();
-    let t0 = phi_i.cos();
-    let t1 = theta.cos();
-    let t2 = theta.sin();
-    let t3 = t2.powi(2);
-    let t4 = t0.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
-    let t5 = p.R.powi(2) * (-1.0 + t3 * t4)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t4) * p.R * p.r
-        + 2.0 * t0 * t2 * rK_3 * (p.r - p.R * t1) + p.LCR.powi(2) - p.r.powi(2)
-        - t3 * rK_3.powi(2);
-    let t6 = t0 * p.R * t2 + t5.sqrt() - p.Ry - t1 * rK_3;
-    let rI_2 = -(p.Ry * t2);
-    let rE_2 = rI_2 - t0 * p.r * t1 - t6 * t2;
-    let rE_3 = p.Ry + t6 * t1 + p.Ry * t1 + p.Lis - t0 * p.r * t2;
-    ([rE_1, rE_2, rE_3], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [])
+    let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rE_1 = phi_i.sin() * p.r;
+    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        - rK_3.powi(2) * sin_theta_sq
+        - p.r.powi(2);
+    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
+    let rE_2 = rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * t_d40af;
+    let rE_3 = p.Ry * cos_theta + p.Ry + p.Lis + cos_theta * t_d40af - cos_phi_i * sin_theta * p.r;
+    (
+        [rE_1, rE_2, rE_3],
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        [],
+    )
 }
 /// Joint `bore`, one of the family over `i`.
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:590`. Operations: 82.
+/// From `family i / joint bore`. Operations: 84.
 #[must_use]
 pub fn joint_bore(
     p: &crate::Params,
@@ -702,41 +754,48 @@ pub fn joint_bore(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.sin();
-    let rE_1 = p.r * t0;
-    let t1 = theta.sin();
-    let t2 = phi_i.cos();
-    let t3 = theta.cos();
-    let t4 = t1.powi(2);
-    let t5 = t2.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
-    let t6 = p.R.powi(2) * (-1.0 + t4 * t5)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t5) * p.R * p.r
-        + 2.0 * t2 * t1 * rK_3 * (p.r - p.R * t3) + p.LCR.powi(2) - p.r.powi(2)
-        - t4 * rK_3.powi(2);
-    let t7 = t2 * p.R * t1 + t6.sqrt() - p.Ry - t3 * rK_3;
-    let rI_2 = -(p.Ry * t1);
-    let t8 = t3 * t0;
-    let t9 = t1 * t0;
-    let t10 = -t0;
-    let t11 = t2 * t3;
-    let t12 = t2 * t1;
+    let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let t_352c6 = sin_phi_i * sin_theta;
+    let t_44e30 = cos_phi_i * cos_theta;
+    let minus_sin_phi_i = -sin_phi_i;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_5b108 = sin_phi_i * cos_theta;
+    let rE_1 = sin_phi_i * p.r;
+    let t_fb06c = cos_phi_i * sin_theta;
+    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        - rK_3.powi(2) * sin_theta_sq
+        - p.r.powi(2);
+    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
     (
         [
             rE_1,
-            rI_2 - t1 * p.rWP - t2 * p.r * t3 - t7 * t1,
-            p.Ry + t7 * t3 + p.Ry * t3 + t3 * p.rWP + p.Lis - t2 * p.r * t1,
+            rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * p.rWP - sin_theta * t_d40af,
+            p.Ry * cos_theta
+                + p.Ry
+                + cos_theta * p.rWP
+                + p.Lis
+                + cos_theta * t_d40af
+                - cos_phi_i * sin_theta * p.r,
         ],
-        [[t2, t8, t9], [t10, t11, t12]],
-        [[t2, t8, t9], [t10, t11, t12], [0.0, -t1, t3]],
+        [[cos_phi_i, t_5b108, t_352c6], [minus_sin_phi_i, t_44e30, t_fb06c]],
+        [[cos_phi_i, t_5b108, t_352c6], [minus_sin_phi_i, t_44e30, t_fb06c], [0.0, -sin_theta, cos_theta]],
     )
 }
 /// Joint `walls`, one of the family over `i`.
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:688`. Operations: 34.
+/// From `family i / joint walls`. Operations: 34.
 #[must_use]
 pub fn joint_walls(
     p: &crate::Params,
@@ -746,32 +805,32 @@ pub fn joint_walls(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.sin();
-    let rE_1 = p.r * t0;
-    let t1 = theta.sin();
-    let t2 = phi_i.cos();
-    let t3 = theta.cos();
-    let plate_2 = -(t1 * p.LYtoVP);
-    let oil_cg_2 = p.LC2 * t1 + plate_2 - t2 * p.r * t3;
-    let oil_cg_3 = p.Ry + p.LYtoVP * t3 + p.Lis - p.LC2 * t3 - t2 * p.r * t1;
-    let t4 = t3 * t0;
-    let t5 = t1 * t0;
-    let t6 = -t0;
-    let t7 = t2 * t3;
-    let t8 = t2 * t1;
-    let t9 = -t1;
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let minus_sin_theta = -sin_theta;
+    let plate_2 = -(sin_theta * p.LYtoVP);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let t_352c6 = sin_phi_i * sin_theta;
+    let t_44e30 = cos_phi_i * cos_theta;
+    let minus_sin_phi_i = -sin_phi_i;
+    let t_5b108 = sin_phi_i * cos_theta;
+    let rE_1 = sin_phi_i * p.r;
+    let t_fb06c = cos_phi_i * sin_theta;
+    let oil_cg_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_theta * p.LC2 - cos_phi_i * sin_theta * p.r;
+    let oil_cg_2 = p.LC2 * sin_theta + plate_2 - cos_phi_i * cos_theta * p.r;
     (
         [rE_1, oil_cg_2, oil_cg_3],
-        [[t2, t4, t5], [t6, t7, t8], [0.0, t9, t3]],
-        [[t2, t4, t5], [t6, t7, t8], [0.0, t9, t3]],
+        [[cos_phi_i, t_5b108, t_352c6], [minus_sin_phi_i, t_44e30, t_fb06c], [0.0, minus_sin_theta, cos_theta]],
+        [[cos_phi_i, t_5b108, t_352c6], [minus_sin_phi_i, t_44e30, t_fb06c], [0.0, minus_sin_theta, cos_theta]],
     )
 }
 /// Load `pressure`, one of the family over `i`.
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:596`. Operations: 83.
+/// From `family i / load pressure`. Operations: 85.
 #[must_use]
 pub fn load_pressure(
     p: &crate::Params,
@@ -787,28 +846,35 @@ pub fn load_pressure(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let rE_1 = p.r * phi_i.sin();
-    let t0 = theta.sin();
-    let t1 = phi_i.cos();
-    let t2 = theta.cos();
-    let t3 = t0.powi(2);
-    let t4 = t1.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
-    let t5 = p.R.powi(2) * (-1.0 + t3 * t4)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t4) * p.R * p.r
-        + 2.0 * t1 * t0 * rK_3 * (p.r - p.R * t2) + p.LCR.powi(2) - p.r.powi(2)
-        - t3 * rK_3.powi(2);
-    let t6 = t1 * p.R * t0 + t5.sqrt() - p.Ry - t2 * rK_3;
-    let rI_2 = -(p.Ry * t0);
-    let t7 = xf[0] - p.p_case;
+    let t_5894a = p.p_case - xf[0];
+    let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rE_1 = phi_i.sin() * p.r;
+    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        - rK_3.powi(2) * sin_theta_sq
+        - p.r.powi(2);
+    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
     (
         [
             rE_1,
-            rI_2 - t0 * p.Lp1 - t1 * p.r * t2 - t6 * t0,
-            p.Ry + t6 * t2 + p.Ry * t2 + t2 * p.Lp1 + p.Lis - t1 * p.r * t0,
+            rI_2 - cos_phi_i * cos_theta * p.r - p.Lp1 * sin_theta - sin_theta * t_d40af,
+            p.Ry * cos_theta
+                + p.Ry
+                + p.Lis
+                + cos_theta * t_d40af
+                + p.Lp1 * cos_theta
+                - cos_phi_i * sin_theta * p.r,
         ],
-        [0.0, p.Ac * t0 * t7, -(p.Ac * t2 * t7)],
+        [0.0, -(p.Ac * t_5894a * sin_theta), p.Ac * t_5894a * cos_theta],
         [0.0, 0.0, 0.0],
     )
 }
@@ -816,7 +882,7 @@ pub fn load_pressure(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:653`. Operations: 257.
+/// From `load film_on_barrel`. Operations: 309.
 #[must_use]
 pub fn load_film_on_barrel(
     p: &crate::Params,
@@ -832,69 +898,103 @@ pub fn load_film_on_barrel(
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let t0 = theta.sin();
-    let plate_2 = -(t0 * p.LYtoVP);
-    let t1 = theta.cos();
-    let plate_3 = p.Ry + p.LYtoVP * t1 + p.Lis;
-    let t2 = -p.zeta_2;
-    let zeta_k = std::f64::consts::PI + t2 - p.zeta_1;
-    let t3 = p.R3 - p.R4;
-    let t4 = phi_d.powi(2);
-    let t5 = t3.powi(2);
-    let t6 = p.R4 + p.R3;
-    let t7 = -(t4 * p.rho * t5 * t6);
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let t8 = -p.p_case;
-    let PDg = p.PlossH + P_H + t8;
-    let t9 = t7 + 6.0 * p.R3 * PDg;
-    let t10 = p.R1 - p.R2;
-    let t11 = t10.powi(2);
-    let t12 = t11 * (p.R1 + p.R2) * t4 * p.rho;
-    let t13 = p.R1 + 2.0 * p.R2;
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let PSg = P_L + t8 - p.PlossL;
-    let t14 = t7 + 6.0 * p.R3 * PSg;
-    let F_film = 0.08333333333333333 * zeta_k * t3 * t9
-        + 0.08333333333333333 * zeta_k * (t12 + 2.0 * t13 * PDg) * t10
-        + 0.08333333333333333 * zeta_k * t3 * t14
-        + 0.08333333333333333 * zeta_k * (t12 + 2.0 * t13 * PSg) * t10;
-    let a_S = 0.5 * (std::f64::consts::PI + t2 + p.zeta_1);
-    let t15 = p.R1.powi(2);
-    let t16 = 3.0 * p.R2.powi(2);
-    let t17 = 2.0 * p.R1 * p.R2 + t15 + t16;
-    let t18 = t11 * t4 * p.rho * (4.0 * p.R1 * p.R2 + 3.0 * t15 + t16);
-    let t19 = p.R4 + 2.0 * p.R3;
-    let t20 = -(2.0 * (7.0 * p.R4 * p.R3 + 4.0 * p.R3.powi(2) + 4.0 * p.R4.powi(2)) * t4
-        * p.rho * t5);
-    let t21 = -(15.0 * t4 * p.rho * t5 * t6);
-    let t22 = 0.016666666666666666 * zeta_k * (5.0 * t17 * PDg + t18) * t10
-        + 0.08333333333333333 * zeta_k * (30.0 * p.R3 * t19 * PDg + t20) * t3 * t9
-            / (90.0 * p.R3 * PDg + t21);
-    let t23 = 0.016666666666666666 * zeta_k * (5.0 * t17 * PSg + t18) * t10
-        + 0.08333333333333333 * zeta_k * t3 * (t20 + 30.0 * p.R3 * PSg * t19) * t14
-            / (t21 + 90.0 * p.R3 * PSg) - t22;
-    let t24 = (0.5 * zeta_k).sin();
-    let t25 = 1.0 / zeta_k;
-    let t26 = phi.cos();
-    let t27 = phi.sin();
-    let t28 = (t26 * t1 * theta_d - phi_d * t0 * t27) * t1
-        - (-(phi_d * t1 * t27) - t0 * t26 * theta_d) * t0;
-    let t29 = t27.powi(2) * phi_d + (phi_d * t0 * t26 + t1 * t27 * theta_d) * t0 * t26
-        + t26 * t1 * (phi_d * t26 * t1 - t0 * t27 * theta_d);
-    let w_barrel = (t1 * t29 + t28 * t0 * t27 - t0 * t26 * t27 * theta_d) * t1
-        - t0 * (t28 * t1 * t27 - t0 * t29 - t26 * t1 * t27 * theta_d);
-    let t30 = p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4);
-    let t31 = 1.0 / p.h_leak;
+    let t_27a15 = p.R2 + p.R1;
+    let t_293cc = -(2.0 * p.p_case);
+    let phi_d_sq = phi_d.powi(2);
+    let R1_sq = p.R1.powi(2);
+    let t_4bd5c = -(6.0 * p.p_case);
+    let t_4ed3d = -(0.5 * p.zeta_2);
+    let cos_theta = theta.cos();
+    let t_79d69 = -(5.0 * p.p_case);
+    let inv_h_leak = 1.0 / p.h_leak;
+    let t_859d9 = p.R3 + p.R4;
+    let sin_phi = phi.sin();
+    let t_91afd = -(90.0 * p.p_case);
+    let sin_theta = theta.sin();
+    let cos_phi = phi.cos();
+    let t_d9946 = -(30.0 * p.p_case);
+    let t_56497 = 2.0 * p.R3 + p.R4;
+    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let t_9d81d = p.R1 - p.R2;
+    let t_a080d = 3.0 * p.R2.powi(2);
+    let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
+    let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
+    let t_e02a1 = p.R3 - p.R4;
+    let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_e8342 = 2.0 * p.R2 + p.R1;
+    let t_9d81d_sq = t_9d81d.powi(2);
+    let t_e02a1_sq = t_e02a1.powi(2);
+    let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
+    let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
+    let plate_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP;
+    let inv_t_a11d5 = 1.0 / t_a11d5;
+    let t_9e3f0 = (p.VmaxL / xg[1]).powf(p.n_poly);
+    let sin_t_a11d5 = t_a11d5.sin();
+    let t_ed4f4 = (p.VmaxH / xg[0]).powf(p.n_poly);
     let u_S_1 = a_S.sin();
+    let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
+    let t_3edf8 = -(2.0
+        * (4.0 * p.R4.powi(2) + 4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4)
+        * t_e02a1_sq
+        * phi_d_sq
+        * p.rho);
+    let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
+    let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
+    let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_0ad7e = 2.0 * p.PlossH + t_293cc + 2.0 * p.PminH * t_ed4f4;
+    let t_28fda = phi_d * sin_phi.powi(2)
+        + cos_theta * cos_phi * (phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta)
+        + (phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi) * sin_theta * cos_phi;
+    let t_8fa94 = t_293cc + 2.0 * p.PminL * t_9e3f0 - 2.0 * p.PlossL;
+    let t_ff068 = (theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta) * cos_theta
+        - sin_theta * (-(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi);
+    let t_28b59 = t_8fa94 * t_e8342 + t_8ff4b;
+    let t_675c5 = (t_4bd5c + 6.0 * p.PminL * t_9e3f0 - 6.0 * p.PlossL) * p.R3 + t_46f6d;
+    let t_7455b = t_0ad7e * t_e8342 + t_8ff4b;
+    let t_d4b12 = p.R3 * (6.0 * p.PlossH + t_4bd5c + 6.0 * p.PminH * t_ed4f4) + t_46f6d;
+    let t_0a5eb = -(0.08333333333333333 * t_28b59 * zeta_k * t_9d81d)
+        - 0.08333333333333333 * t_675c5 * zeta_k * t_e02a1
+        - 0.08333333333333333 * zeta_k * t_d4b12 * t_e02a1
+        - 0.08333333333333333 * t_7455b * zeta_k * t_9d81d;
+    let t_29c4e = -(0.08333333333333333
+        * (t_5fedb + t_66ed7 * (t_79d69 + 5.0 * p.PminH * t_ed4f4 + 5.0 * p.PlossH))
+        * t_7455b
+        * zeta_k
+        * t_9d81d
+        / (t_b072f + 5.0 * t_0ad7e * t_e8342));
+    let t_4115d = 0.08333333333333333
+        * t_675c5
+        * (t_3edf8
+            + t_56497 * p.R3 * (t_d9946 + 30.0 * p.PminL * t_9e3f0 - 30.0 * p.PlossL))
+        * zeta_k
+        * t_e02a1
+        / (t_154c0 + p.R3 * (t_91afd + 90.0 * p.PminL * t_9e3f0 - 90.0 * p.PlossL));
+    let t_4257e = -(0.08333333333333333
+        * zeta_k
+        * ((30.0 * p.PlossH + 30.0 * p.PminH * t_ed4f4 + t_d9946) * t_56497 * p.R3
+            + t_3edf8)
+        * t_d4b12
+        * t_e02a1
+        / (t_154c0 + (t_91afd + 90.0 * p.PlossH + 90.0 * p.PminH * t_ed4f4) * p.R3));
+    let w_barrel = cos_theta * (t_28fda * cos_theta + sin_phi * sin_theta * t_ff068 - theta_d * sin_phi * sin_theta * cos_phi)
+        - sin_theta * (cos_theta * sin_phi * t_ff068 - t_28fda * sin_theta - theta_d * cos_theta * sin_phi * cos_phi);
+    let t_5ff3b = 0.08333333333333333
+        * t_28b59
+        * zeta_k
+        * t_9d81d
+        * (t_66ed7 * (t_79d69 + 5.0 * p.PminL * t_9e3f0 - 5.0 * p.PlossL) + t_5fedb)
+        / (5.0 * t_8fa94 * t_e8342 + t_b072f);
+    let t_d78ae = t_29c4e + t_4115d + t_4257e + t_5ff3b;
     (
         [0.0, plate_2, plate_3],
-        [0.0, F_film * t0, -(F_film * t1)],
+        [0.0, -(t_0a5eb * sin_theta), t_0a5eb * cos_theta],
         [
-            2.0 * a_S.cos() * t23 * t24 * t25,
-            0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t0 * t30 * t31
-                + 2.0 * t23 * t24 * t25 * t1 * u_S_1,
-            2.0 * t23 * t24 * t25 * t0 * u_S_1
-                - 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t1 * t30 * t31,
+            a_S.cos() * inv_t_a11d5 * sin_t_a11d5 * t_d78ae,
+            0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
+                + cos_theta * inv_t_a11d5 * sin_t_a11d5 * t_d78ae * u_S_1,
+            inv_t_a11d5 * sin_theta * sin_t_a11d5 * t_d78ae * u_S_1
+                - 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
         ],
     )
 }
@@ -902,7 +1002,7 @@ pub fn load_film_on_barrel(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:658`. Operations: 257.
+/// From `load film_on_plate`. Operations: 312.
 #[must_use]
 pub fn load_film_on_plate(
     p: &crate::Params,
@@ -918,70 +1018,104 @@ pub fn load_film_on_plate(
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let t0 = theta.sin();
-    let plate_2 = -(t0 * p.LYtoVP);
-    let t1 = theta.cos();
-    let plate_3 = p.Ry + p.LYtoVP * t1 + p.Lis;
-    let t2 = -p.zeta_2;
-    let zeta_k = std::f64::consts::PI + t2 - p.zeta_1;
-    let t3 = p.R3 - p.R4;
-    let t4 = phi_d.powi(2);
-    let t5 = t3.powi(2);
-    let t6 = p.R4 + p.R3;
-    let t7 = -(t4 * p.rho * t5 * t6);
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let t8 = -p.p_case;
-    let PDg = p.PlossH + P_H + t8;
-    let t9 = t7 + 6.0 * p.R3 * PDg;
-    let t10 = p.R1 - p.R2;
-    let t11 = t10.powi(2);
-    let t12 = t11 * (p.R1 + p.R2) * t4 * p.rho;
-    let t13 = p.R1 + 2.0 * p.R2;
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let PSg = P_L + t8 - p.PlossL;
-    let t14 = t7 + 6.0 * p.R3 * PSg;
-    let F_film = 0.08333333333333333 * zeta_k * t3 * t9
-        + 0.08333333333333333 * zeta_k * (t12 + 2.0 * t13 * PDg) * t10
-        + 0.08333333333333333 * zeta_k * t3 * t14
-        + 0.08333333333333333 * zeta_k * (t12 + 2.0 * t13 * PSg) * t10;
-    let a_S = 0.5 * (std::f64::consts::PI + t2 + p.zeta_1);
-    let t15 = p.R1.powi(2);
-    let t16 = 3.0 * p.R2.powi(2);
-    let t17 = 2.0 * p.R1 * p.R2 + t15 + t16;
-    let t18 = t11 * t4 * p.rho * (4.0 * p.R1 * p.R2 + 3.0 * t15 + t16);
-    let t19 = p.R4 + 2.0 * p.R3;
-    let t20 = -(2.0 * (7.0 * p.R4 * p.R3 + 4.0 * p.R3.powi(2) + 4.0 * p.R4.powi(2)) * t4
-        * p.rho * t5);
-    let t21 = -(15.0 * t4 * p.rho * t5 * t6);
-    let t22 = 0.016666666666666666 * zeta_k * (5.0 * t17 * PDg + t18) * t10
-        + 0.08333333333333333 * zeta_k * (30.0 * p.R3 * t19 * PDg + t20) * t3 * t9
-            / (90.0 * p.R3 * PDg + t21);
-    let t23 = 0.016666666666666666 * zeta_k * (5.0 * t17 * PSg + t18) * t10
-        + 0.08333333333333333 * zeta_k * t3 * (t20 + 30.0 * p.R3 * PSg * t19) * t14
-            / (t21 + 90.0 * p.R3 * PSg) - t22;
-    let t24 = (0.5 * zeta_k).sin();
-    let t25 = 1.0 / zeta_k;
-    let M_film_1 = -(2.0 * a_S.cos() * t23 * t24 * t25);
+    let t_27a15 = p.R2 + p.R1;
+    let t_293cc = -(2.0 * p.p_case);
+    let phi_d_sq = phi_d.powi(2);
+    let R1_sq = p.R1.powi(2);
+    let t_4bd5c = -(6.0 * p.p_case);
+    let t_4ed3d = -(0.5 * p.zeta_2);
+    let cos_theta = theta.cos();
+    let t_79d69 = -(5.0 * p.p_case);
+    let inv_h_leak = 1.0 / p.h_leak;
+    let t_859d9 = p.R3 + p.R4;
+    let sin_phi = phi.sin();
+    let t_91afd = -(90.0 * p.p_case);
+    let sin_theta = theta.sin();
+    let cos_phi = phi.cos();
+    let t_d9946 = -(30.0 * p.p_case);
+    let t_56497 = 2.0 * p.R3 + p.R4;
+    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let t_9d81d = p.R1 - p.R2;
+    let t_a080d = 3.0 * p.R2.powi(2);
+    let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
+    let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
+    let t_e02a1 = p.R3 - p.R4;
+    let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_e8342 = 2.0 * p.R2 + p.R1;
+    let t_9d81d_sq = t_9d81d.powi(2);
+    let t_e02a1_sq = t_e02a1.powi(2);
+    let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
+    let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
+    let plate_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP;
+    let inv_t_a11d5 = 1.0 / t_a11d5;
+    let t_9e3f0 = (p.VmaxL / xg[1]).powf(p.n_poly);
+    let sin_t_a11d5 = t_a11d5.sin();
+    let t_ed4f4 = (p.VmaxH / xg[0]).powf(p.n_poly);
     let u_S_1 = a_S.sin();
-    let M_film_2 = -(2.0 * t23 * t24 * t25 * t1 * u_S_1);
-    let t26 = phi.cos();
-    let t27 = phi.sin();
-    let t28 = (t26 * t1 * theta_d - phi_d * t0 * t27) * t1
-        - (-(phi_d * t1 * t27) - t0 * t26 * theta_d) * t0;
-    let t29 = t27.powi(2) * phi_d + (phi_d * t0 * t26 + t1 * t27 * theta_d) * t0 * t26
-        + t26 * t1 * (phi_d * t26 * t1 - t0 * t27 * theta_d);
-    let w_barrel = (t1 * t29 + t28 * t0 * t27 - t0 * t26 * t27 * theta_d) * t1
-        - t0 * (t28 * t1 * t27 - t0 * t29 - t26 * t1 * t27 * theta_d);
-    let t30 = p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4);
-    let t31 = 1.0 / p.h_leak;
-    let M_film_3 = -(2.0 * t23 * t24 * t25 * t0 * u_S_1);
+    let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
+    let t_3edf8 = -(2.0
+        * (4.0 * p.R4.powi(2) + 4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4)
+        * t_e02a1_sq
+        * phi_d_sq
+        * p.rho);
+    let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
+    let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
+    let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_0ad7e = 2.0 * p.PlossH + t_293cc + 2.0 * p.PminH * t_ed4f4;
+    let t_28fda = phi_d * sin_phi.powi(2)
+        + cos_theta * cos_phi * (phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta)
+        + (phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi) * sin_theta * cos_phi;
+    let t_8fa94 = t_293cc + 2.0 * p.PminL * t_9e3f0 - 2.0 * p.PlossL;
+    let t_ff068 = (theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta) * cos_theta
+        - sin_theta * (-(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi);
+    let t_28b59 = t_8fa94 * t_e8342 + t_8ff4b;
+    let t_675c5 = (t_4bd5c + 6.0 * p.PminL * t_9e3f0 - 6.0 * p.PlossL) * p.R3 + t_46f6d;
+    let t_7455b = t_0ad7e * t_e8342 + t_8ff4b;
+    let t_d4b12 = p.R3 * (6.0 * p.PlossH + t_4bd5c + 6.0 * p.PminH * t_ed4f4) + t_46f6d;
+    let t_29c4e = -(0.08333333333333333
+        * (t_5fedb + t_66ed7 * (t_79d69 + 5.0 * p.PminH * t_ed4f4 + 5.0 * p.PlossH))
+        * t_7455b
+        * zeta_k
+        * t_9d81d
+        / (t_b072f + 5.0 * t_0ad7e * t_e8342));
+    let t_4115d = 0.08333333333333333
+        * t_675c5
+        * (t_3edf8
+            + t_56497 * p.R3 * (t_d9946 + 30.0 * p.PminL * t_9e3f0 - 30.0 * p.PlossL))
+        * zeta_k
+        * t_e02a1
+        / (t_154c0 + p.R3 * (t_91afd + 90.0 * p.PminL * t_9e3f0 - 90.0 * p.PlossL));
+    let t_4257e = -(0.08333333333333333
+        * zeta_k
+        * ((30.0 * p.PlossH + 30.0 * p.PminH * t_ed4f4 + t_d9946) * t_56497 * p.R3
+            + t_3edf8)
+        * t_d4b12
+        * t_e02a1
+        / (t_154c0 + (t_91afd + 90.0 * p.PlossH + 90.0 * p.PminH * t_ed4f4) * p.R3));
+    let w_barrel = cos_theta * (t_28fda * cos_theta + sin_phi * sin_theta * t_ff068 - theta_d * sin_phi * sin_theta * cos_phi)
+        - sin_theta * (cos_theta * sin_phi * t_ff068 - t_28fda * sin_theta - theta_d * cos_theta * sin_phi * cos_phi);
+    let t_5ff3b = 0.08333333333333333
+        * t_28b59
+        * zeta_k
+        * t_9d81d
+        * (t_66ed7 * (t_79d69 + 5.0 * p.PminL * t_9e3f0 - 5.0 * p.PlossL) + t_5fedb)
+        / (5.0 * t_8fa94 * t_e8342 + t_b072f);
+    let F_film = 0.08333333333333333 * zeta_k * t_d4b12 * t_e02a1
+        + 0.08333333333333333 * t_7455b * zeta_k * t_9d81d
+        + 0.08333333333333333 * t_675c5 * zeta_k * t_e02a1
+        + 0.08333333333333333 * t_28b59 * zeta_k * t_9d81d;
+    let t_d78ae = t_29c4e + t_4115d + t_4257e + t_5ff3b;
+    let M_film_1 = -(a_S.cos() * inv_t_a11d5 * sin_t_a11d5 * t_d78ae);
+    let M_film_2 = -(cos_theta * inv_t_a11d5 * sin_t_a11d5 * t_d78ae * u_S_1);
+    let M_film_3 = -(inv_t_a11d5 * sin_theta * sin_t_a11d5 * t_d78ae * u_S_1);
     (
         [0.0, plate_2, plate_3],
-        [0.0, -(F_film * t0), F_film * t1],
+        [0.0, -(F_film * sin_theta), F_film * cos_theta],
         [
             M_film_1,
-            M_film_2 - 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t0 * t30 * t31,
-            0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t1 * t30 * t31 + M_film_3,
+            M_film_2 - 0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho,
+            M_film_3 + 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
         ],
     )
 }
@@ -989,7 +1123,7 @@ pub fn load_film_on_plate(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:663`. Operations: 16.
+/// From `load hose_suction`. Operations: 16.
 #[must_use]
 pub fn load_hose_suction(
     p: &crate::Params,
@@ -1003,10 +1137,14 @@ pub fn load_hose_suction(
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let rK_3 = p.Ry + p.Lis;
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let PSg = P_L - p.p_case - p.PlossL;
+    let PSg = P_L - p.PlossL - p.p_case;
     (
         [p.r_hose, 0.0, rK_3],
-        [0.0, -(p.A_hose * PSg * p.theta_L.sin()), p.A_hose * PSg * p.theta_L.cos()],
+        [
+            0.0,
+            -(p.A_hose * p.theta_L.sin() * PSg),
+            p.A_hose * PSg * p.theta_L.cos(),
+        ],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1014,7 +1152,7 @@ pub fn load_hose_suction(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:667`. Operations: 16.
+/// From `load hose_discharge`. Operations: 16.
 #[must_use]
 pub fn load_hose_discharge(
     p: &crate::Params,
@@ -1028,10 +1166,14 @@ pub fn load_hose_discharge(
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let rK_3 = p.Ry + p.Lis;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PDg = p.PlossH + P_H - p.p_case;
+    let PDg = P_H + p.PlossH - p.p_case;
     (
         [-p.r_hose, 0.0, rK_3],
-        [0.0, -(p.A_hose * p.theta_L.sin() * PDg), p.A_hose * p.theta_L.cos() * PDg],
+        [
+            0.0,
+            -(p.A_hose * p.theta_L.sin() * PDg),
+            p.A_hose * p.theta_L.cos() * PDg,
+        ],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1039,7 +1181,7 @@ pub fn load_hose_discharge(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:693`. Operations: 83.
+/// From `family i / load piston_on_oil`. Operations: 85.
 #[must_use]
 pub fn load_piston_on_oil(
     p: &crate::Params,
@@ -1055,28 +1197,35 @@ pub fn load_piston_on_oil(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let rE_1 = p.r * phi_i.sin();
-    let t0 = theta.sin();
-    let t1 = phi_i.cos();
-    let t2 = theta.cos();
-    let t3 = t0.powi(2);
-    let t4 = t1.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
-    let t5 = p.R.powi(2) * (-1.0 + t3 * t4)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t4) * p.R * p.r
-        + 2.0 * t1 * t0 * rK_3 * (p.r - p.R * t2) + p.LCR.powi(2) - p.r.powi(2)
-        - t3 * rK_3.powi(2);
-    let t6 = t1 * p.R * t0 + t5.sqrt() - p.Ry - t2 * rK_3;
-    let rI_2 = -(p.Ry * t0);
-    let t7 = xf[0] - p.p_case;
+    let t_6fa51 = xf[0] - p.p_case;
+    let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rE_1 = phi_i.sin() * p.r;
+    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        - rK_3.powi(2) * sin_theta_sq
+        - p.r.powi(2);
+    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
     (
         [
             rE_1,
-            rI_2 - t0 * p.Lp1 - t1 * p.r * t2 - t6 * t0,
-            p.Ry + t6 * t2 + p.Ry * t2 + t2 * p.Lp1 + p.Lis - t1 * p.r * t0,
+            rI_2 - cos_phi_i * cos_theta * p.r - p.Lp1 * sin_theta - sin_theta * t_d40af,
+            p.Ry * cos_theta
+                + p.Ry
+                + p.Lis
+                + cos_theta * t_d40af
+                + p.Lp1 * cos_theta
+                - cos_phi_i * sin_theta * p.r,
         ],
-        [0.0, -(p.Ac * t0 * t7), p.Ac * t2 * t7],
+        [0.0, -(p.Ac * t_6fa51 * sin_theta), p.Ac * t_6fa51 * cos_theta],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1084,7 +1233,7 @@ pub fn load_piston_on_oil(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:697`. Operations: 49.
+/// From `family i / load port_on_oil`. Operations: 49.
 #[must_use]
 pub fn load_port_on_oil(
     p: &crate::Params,
@@ -1100,24 +1249,24 @@ pub fn load_port_on_oil(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let rE_1 = p.r * phi_i.sin();
-    let t0 = phi_i.cos();
-    let t1 = theta.cos();
-    let t2 = theta.sin();
-    let plate_2 = -(t2 * p.LYtoVP);
-    let port_2 = plate_2 - t0 * p.r * t1;
-    let port_3 = p.Ry + p.LYtoVP * t1 + p.Lis - t0 * p.r * t2;
-    let A_port = uf[1] + uf[0];
+    let A_port = uf[0] + uf[1];
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let plate_2 = -(sin_theta * p.LYtoVP);
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let PS = P_L - p.PlossL;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PD = p.PlossH + P_H;
-    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t3 = P_port - p.p_case;
+    let cos_phi_i = phi_i.cos();
+    let PS = P_L - p.PlossL;
+    let PD = P_H + p.PlossH;
+    let rE_1 = phi_i.sin() * p.r;
+    let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
+    let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
+    let P_port = if A_port > 0.0 { (PD * uf[1] + PS * uf[0]) / A_port } else { xf[0] };
+    let t_a45b6 = p.p_case - P_port;
     (
         [rE_1, port_2, port_3],
-        [0.0, t2 * t3 * A_port, -(t3 * t1 * A_port)],
+        [0.0, -(A_port * sin_theta * t_a45b6), A_port * cos_theta * t_a45b6],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1125,7 +1274,7 @@ pub fn load_port_on_oil(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:701`. Operations: 79.
+/// From `family i / load jet`. Operations: 79.
 #[must_use]
 pub fn load_jet(
     p: &crate::Params,
@@ -1141,40 +1290,48 @@ pub fn load_jet(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let rE_1 = p.r * phi_i.sin();
-    let t0 = phi_i.cos();
-    let t1 = theta.cos();
-    let t2 = theta.sin();
-    let plate_2 = -(t2 * p.LYtoVP);
-    let port_2 = plate_2 - t0 * p.r * t1;
-    let port_3 = p.Ry + p.LYtoVP * t1 + p.Lis - t0 * p.r * t2;
-    let t3 = -xf[0];
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let t4 = p.PlossH + t3 + P_H;
-    let t5 = p.p_lam.powi(2);
-    let t6 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd
-        * (if p.p_lam > 0.0 {
-            t4 / (t5 + t4.powi(2)).powf(0.25)
-        } else {
-            t4.abs().sqrt() * crate::sign(t4)
-        }) * uf[1] * t6;
+    let A_port = uf[0] + uf[1];
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let t_d4677 = -xf[0];
+    let p_lam_sq = p.p_lam.powi(2);
+    let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_45daf = (2.0 / p.rho).sqrt();
+    let t_db4eb = 1.0 / A_port.max(1e-6);
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t7 = P_L + t3 - p.PlossL;
-    let Q_S = p.Cd
-        * (if p.p_lam > 0.0 {
-            t7 / (t7.powi(2) + t5).powf(0.25)
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let cos_phi_i = phi_i.cos();
+    let t_ae446 = P_L + t_d4677 - p.PlossL;
+    let t_e0493 = P_H + p.PlossH + t_d4677;
+    let rE_1 = phi_i.sin() * p.r;
+    let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
+    let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
+    let Q_S = (if p.p_lam > 0.0 {
+            t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
         } else {
-            t7.abs().sqrt() * crate::sign(t7)
-        }) * t6 * uf[0];
-    let Q_port = Q_D + Q_S;
-    let t8 = Q_port.powi(2);
-    let A_port = uf[1] + uf[0];
-    let t9 = 1.0 / A_port.max(1e-6);
+            crate::sign(t_ae446) * t_ae446.abs().sqrt()
+        })
+        * t_45daf
+        * uf[0]
+        * p.Cd;
+    let Q_D = (if p.p_lam > 0.0 {
+            t_e0493 / (p_lam_sq + t_e0493.powi(2)).powf(0.25)
+        } else {
+            t_e0493.abs().sqrt() * crate::sign(t_e0493)
+        })
+        * t_45daf
+        * uf[1]
+        * p.Cd;
+    let Q_port = Q_S + Q_D;
+    let Q_port_sq = Q_port.powi(2);
     (
         [rE_1, port_2, port_3],
-        [0.0, p.rho * t2 * t8 * t9, -(p.rho * t8 * t1 * t9)],
+        [
+            0.0,
+            Q_port_sq * sin_theta * p.rho * t_db4eb,
+            -(Q_port_sq * cos_theta * p.rho * t_db4eb),
+        ],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1182,7 +1339,7 @@ pub fn load_jet(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:705`. Operations: 49.
+/// From `family i / load oil_on_plate`. Operations: 49.
 #[must_use]
 pub fn load_oil_on_plate(
     p: &crate::Params,
@@ -1198,24 +1355,24 @@ pub fn load_oil_on_plate(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let rE_1 = p.r * phi_i.sin();
-    let t0 = phi_i.cos();
-    let t1 = theta.cos();
-    let t2 = theta.sin();
-    let plate_2 = -(t2 * p.LYtoVP);
-    let port_2 = plate_2 - t0 * p.r * t1;
-    let port_3 = p.Ry + p.LYtoVP * t1 + p.Lis - t0 * p.r * t2;
-    let A_port = uf[1] + uf[0];
+    let A_port = uf[0] + uf[1];
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let plate_2 = -(sin_theta * p.LYtoVP);
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let PS = P_L - p.PlossL;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PD = p.PlossH + P_H;
-    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t3 = P_port - p.p_case;
+    let cos_phi_i = phi_i.cos();
+    let PS = P_L - p.PlossL;
+    let PD = P_H + p.PlossH;
+    let rE_1 = phi_i.sin() * p.r;
+    let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
+    let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
+    let P_port = if A_port > 0.0 { (PD * uf[1] + PS * uf[0]) / A_port } else { xf[0] };
+    let t_bac01 = P_port - p.p_case;
     (
         [rE_1, port_2, port_3],
-        [0.0, -(t2 * t3 * A_port), t3 * t1 * A_port],
+        [0.0, -(A_port * sin_theta * t_bac01), A_port * cos_theta * t_bac01],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1223,7 +1380,7 @@ pub fn load_oil_on_plate(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:709`. Operations: 47.
+/// From `family i / load web_on_plate`. Operations: 48.
 #[must_use]
 pub fn load_web_on_plate(
     p: &crate::Params,
@@ -1239,31 +1396,31 @@ pub fn load_web_on_plate(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let t0 = p.R3 + p.R2;
-    let t1 = 1.0 / p.N;
-    let t2 = std::f64::consts::TAU * (-1.0 + i) * t1 + std::f64::consts::PI * t1 + phi;
-    let web_1 = 0.5 * t0 * t2.sin();
-    let t3 = theta.cos();
-    let t4 = t2.cos();
-    let t5 = theta.sin();
-    let plate_2 = -(t5 * p.LYtoVP);
-    let web_2 = plate_2 - 0.5 * t0 * t3 * t4;
-    let web_3 = p.Ry + p.LYtoVP * t3 + p.Lis - 0.5 * t0 * t5 * t4;
+    let inv_N = 1.0 / p.N;
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let minus_p_case = -p.p_case;
+    let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
+    let plate_2 = -(sin_theta * p.LYtoVP);
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t6 = -p.p_case;
-    let PSg = P_L + t6 - p.PlossL;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PDg = p.PlossH + P_H + t6;
-    let t7 = uf[2] * PSg + uf[3] * PDg;
-    let F_web_2 = -(t7 * t5);
-    let F_web_3 = t7 * t3;
+    let t_d72ce = phi + inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i) + std::f64::consts::PI * inv_N;
+    let cos_t_d72ce = t_d72ce.cos();
+    let PSg = P_L + minus_p_case - p.PlossL;
+    let PDg = P_H + p.PlossH + minus_p_case;
+    let web_1 = rm_port * t_d72ce.sin();
+    let web_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - rm_port * cos_t_d72ce * sin_theta;
+    let t_bfe72 = uf[2] * PSg + uf[3] * PDg;
+    let web_2 = plate_2 - rm_port * cos_t_d72ce * cos_theta;
+    let F_web_2 = -(sin_theta * t_bfe72);
+    let F_web_3 = cos_theta * t_bfe72;
     ([web_1, web_2, web_3], [0.0, F_web_2, F_web_3], [0.0, 0.0, 0.0])
 }
 /// Load `web_on_barrel`, one of the family over `i`.
 ///
 /// The load's point, force and moment, in A.
 ///
-/// Source: `model-dsl/models/pump.bax:713`. Operations: 47.
+/// From `family i / load web_on_barrel`. Operations: 48.
 #[must_use]
 pub fn load_web_on_barrel(
     p: &crate::Params,
@@ -1279,23 +1436,27 @@ pub fn load_web_on_barrel(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let t0 = p.R3 + p.R2;
-    let t1 = 1.0 / p.N;
-    let t2 = std::f64::consts::TAU * (-1.0 + i) * t1 + std::f64::consts::PI * t1 + phi;
-    let web_1 = 0.5 * t0 * t2.sin();
-    let t3 = theta.cos();
-    let t4 = t2.cos();
-    let t5 = theta.sin();
-    let plate_2 = -(t5 * p.LYtoVP);
-    let web_2 = plate_2 - 0.5 * t0 * t3 * t4;
-    let web_3 = p.Ry + p.LYtoVP * t3 + p.Lis - 0.5 * t0 * t5 * t4;
+    let inv_N = 1.0 / p.N;
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let minus_p_case = -p.p_case;
+    let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
+    let plate_2 = -(sin_theta * p.LYtoVP);
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t6 = -p.p_case;
-    let PSg = P_L + t6 - p.PlossL;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PDg = p.PlossH + P_H + t6;
-    let t7 = uf[2] * PSg + uf[3] * PDg;
-    ([web_1, web_2, web_3], [0.0, t7 * t5, -(t7 * t3)], [0.0, 0.0, 0.0])
+    let t_d72ce = phi + inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i) + std::f64::consts::PI * inv_N;
+    let cos_t_d72ce = t_d72ce.cos();
+    let PSg = P_L + minus_p_case - p.PlossL;
+    let PDg = P_H + p.PlossH + minus_p_case;
+    let web_1 = rm_port * t_d72ce.sin();
+    let web_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - rm_port * cos_t_d72ce * sin_theta;
+    let t_bfe72 = uf[2] * PSg + uf[3] * PDg;
+    let web_2 = plate_2 - rm_port * cos_t_d72ce * cos_theta;
+    (
+        [web_1, web_2, web_3],
+        [0.0, sin_theta * t_bfe72, -(cos_theta * t_bfe72)],
+        [0.0, 0.0, 0.0],
+    )
 }
 /// Reactions `reactions_i_0`, one of the family over `i`.
 ///
@@ -1317,7 +1478,7 @@ pub fn load_web_on_barrel(
 /// - `rod_cup`: force along A.e3
 /// - `rod_cup`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 2243.
+/// From `family i / reactions reactions_i_0`. Operations: 2276.
 #[must_use]
 pub fn reactions_i_0_system(
     p: &crate::Params,
@@ -1337,331 +1498,596 @@ pub fn reactions_i_0_system(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let t0 = theta.sin();
-    let t1 = theta.cos();
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t2 = phi_i.sin();
-    let rE_1 = p.r * t2;
-    let t3 = rE_1 - p.R * t2;
-    let t4 = phi_i.cos();
-    let t5 = p.R.powi(2);
-    let t6 = t0.powi(2);
-    let t7 = t4.powi(2);
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let minus_Ry = -p.Ry;
+    let R_sq = p.R.powi(2);
+    let t_d83dd = -(w[8] * lf[25]);
     let rK_3 = p.Ry + p.Lis;
-    let t8 = rK_3.powi(2);
-    let t9 = 0.5 * theta;
-    let t10 = t9.sin();
-    let t11 = t10.powi(2);
-    let t12 = p.r - p.R * t1;
-    let t13 = t5 * (-1.0 + t6 * t7) + 2.0 * (1.0 - 2.0 * t11 * t7) * p.R * p.r
-        + 2.0 * t4 * t0 * rK_3 * t12 + p.LCR.powi(2) - p.r.powi(2) - t6 * t8;
-    let t14 = t4 * p.R * t0 + t13.sqrt() - p.Ry - t1 * rK_3;
-    let t15 = t14 * t1;
-    let t16 = -(t4 * p.r * t0);
-    let t17 = p.Ry * t1;
-    let rE_3 = p.Ry + t15 + t16 + t17 + p.Lis;
-    let t18 = rE_3.powi(2);
-    let t19 = -(t4 * p.r * t1);
-    let t20 = -(t14 * t0);
-    let rI_2 = -(p.Ry * t0);
-    let t21 = t19 + t20 + rI_2 + t4 * p.R;
-    let t22 = t3.powi(2) + t18 + t21.powi(2);
-    let t23 = 1.0 / t22.sqrt();
-    let t24 = -(t23 * rE_3 * p.rCR);
-    let t25 = t24 + p.Ry + t15 + t16 + t17 + p.Lis;
-    let rB_2 = -(t4 * p.R);
-    let t26 = -(t21 * t23 * p.rCR + rB_2);
-    let t27 = t19 + t26 + t20 + rI_2;
-    let u_rod_1 = t23 * t3;
-    let t28 = rB_2 + t26;
-    let rB_1 = p.R * t2;
-    let t29 = -(rB_1 + t23 * t3 * p.rCR);
-    let t30 = t29 + rE_1;
-    let u_rod_2 = t21 * t23;
-    let t31 = rB_1 + t29;
-    let u_rod_3 = t23 * rE_3;
-    let t32 = xf[0] - p.p_case;
-    let t33 = 1.0 / t13.sqrt();
-    let t34 = t9.cos();
-    let t35 = t5 * (2.0 * t0 * t1 * theta_d * t7 - 2.0 * t6 * t4 * phi_d * t2)
-        + 2.0 * t6 * t4 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t4 * phi_d * t11 * t2 - 2.0 * theta_d * t10 * t7 * t34) * p.R
-            * p.r + 2.0 * t4 * t1 * theta_d * rK_3 * t12
-        - 2.0 * phi_d * t0 * rK_3 * t12 * t2 - 2.0 * t0 * t1 * theta_d * t8;
-    let t36 = t4 * p.R * t1 * theta_d + t0 * theta_d * rK_3 + 0.5 * t33 * t35
-        - p.R * phi_d * t0 * t2;
-    let t37 = -(2.0 * t36 * t1 * theta_d);
-    let t38 = theta_d.powi(2);
-    let t39 = t38 * t14 * t0;
-    let t40 = -(p.Ry * t1 * theta_dd);
-    let t41 = t4 * p.r * t0 * theta_dd;
-    let t42 = -(2.0 * p.r * phi_d * t0 * theta_d * t2);
-    let t43 = phi_d.powi(2);
-    let t44 = t2.powi(2);
-    let t45 = 4.0 * t4 * phi_dd * t11 * t2 + t38 * t11 * t7 + 4.0 * t43 * t11 * t7
-        + 8.0 * t4 * phi_d * theta_d * t10 * t34 * t2 - 2.0 * t10 * t7 * t34 * theta_dd
-        - 4.0 * t43 * t44 * t11 - t38 * t34.powi(2) * t7;
-    let t46 = t1.powi(2);
-    let t47 = 2.0 * t0 * t1 * t7 * theta_dd + 2.0 * t6 * t43 * t44 + 2.0 * t38 * t46 * t7
-        - 2.0 * t6 * t4 * phi_dd * t2 - 2.0 * t6 * t38 * t7
-        - 8.0 * t4 * phi_d * t0 * t1 * theta_d * t2 - 2.0 * t6 * t43 * t7;
-    let t48 = 6.0 * t4 * p.R * t38 * t0 * t1 * rK_3 + 2.0 * p.R * p.r * t45
-        + 2.0 * t4 * t1 * rK_3 * t12 * theta_dd + 2.0 * t6 * t4 * p.R * rK_3 * theta_dd
-        + 2.0 * t6 * t38 * t8 + t5 * t47 - 2.0 * t4 * t38 * t0 * rK_3 * t12
-        - 2.0 * t4 * t43 * t0 * rK_3 * t12 - 2.0 * t0 * t1 * t8 * theta_dd
-        - 2.0 * phi_dd * t0 * rK_3 * t12 * t2
-        - 4.0 * t6 * p.R * phi_d * theta_d * rK_3 * t2 - 2.0 * t38 * t46 * t8
-        - 4.0 * phi_d * t1 * theta_d * rK_3 * t12 * t2;
-    let t49 = t38 * t1 * rK_3 + t4 * p.R * t1 * theta_dd + 0.5 * t48 * t33
-        + t0 * rK_3 * theta_dd - t4 * p.R * t43 * t0 - p.R * phi_dd * t0 * t2
-        - t4 * p.R * t38 * t0 - 2.0 * p.R * phi_d * t1 * theta_d * t2
-        - 0.25 * t35.powi(2) / (t13 * t13.sqrt());
-    let t50 = -(t49 * t0);
-    let t51 = p.Ry * t38 * t0;
-    let t52 = t4 * p.r * t38 * t1;
-    let t53 = phi_dd * p.r * t1 * t2;
-    let t54 = -(t14 * t1 * theta_dd);
-    let t55 = t4 * p.r * t43 * t1;
-    let t56 = -((t37 + t39 + t38 * t0 * p.rWP + t40 + t41 + t42 + t50 + t51 + t52 + t53
-        + t54 + t55 - t1 * p.rWP * theta_dd) * w[2] * p.Mp);
-    let t57 = p.Ac * w[0] * t0 * t32 + t56 + lf[31] * w[8] + p.g * w[7] * p.Mp
-        + t4 * lf[8] * t1 + lf[7] * t1 * t2 - w[8] * lf[25];
-    let t58 = -(t4 * p.r * t1 * theta_dd);
-    let t59 = -(p.Ry * t38 * t1);
-    let t60 = -(2.0 * t36 * t0 * theta_d);
-    let t61 = phi_dd * p.r * t0 * t2;
-    let t62 = -(t14 * t0 * theta_dd);
-    let t63 = -(t38 * t14 * t1);
-    let t64 = t49 * t1;
-    let t65 = t4 * p.r * t38 * t0;
-    let t66 = t4 * p.r * t43 * t0;
-    let t67 = -(p.Ry * t0 * theta_dd);
-    let t68 = 2.0 * p.r * phi_d * t1 * theta_d * t2;
-    let t69 = -((t58 + t59 + t60 + t61 + t62 + t63 + t64 + t65 + t66 + t67 + t68
-        - t38 * t1 * p.rWP - t0 * p.rWP * theta_dd) * w[2] * p.Mp);
-    let t70 = (t4 * lf[8] * t0 + t69 + lf[32] * w[8] + lf[7] * t0 * t2
-        - p.Ac * w[0] * t1 * t32 - lf[26] * w[8]) * t1;
-    let t71 = t4 * p.r * phi_d - t4 * p.R * phi_d;
-    let t72 = t36 * t1 + p.r * phi_d * t0 * t2 - p.Ry * t0 * theta_d - t14 * t0 * theta_d
-        - t4 * p.r * t1 * theta_d;
-    let t73 = t4 * p.r * t0 * theta_d + p.r * phi_d * t1 * t2 - p.Ry * t1 * theta_d
-        - p.R * phi_d * t2 - t14 * t1 * theta_d - t36 * t0;
-    let t74 = 2.0 * t71 * t3 + 2.0 * rE_3 * t72 + 2.0 * t21 * t73;
-    let t75 = 1.0 / (t22 * t22.sqrt());
-    let t76 = t4 * phi_dd * p.r + p.R * t43 * t2 - p.r * t43 * t2 - t4 * p.R * phi_dd;
-    let t77 = t37 + t39 + t40 + t41 + t42 + t50 + t51 + t52 + t53 + t54 + t55
-        - t4 * p.R * t43 - p.R * phi_dd * t2;
-    let t78 = t58 + t59 + t60 + t61 + t62 + t63 + t64 + t65 + t66 + t67 + t68;
-    let t79 = t72.powi(2);
-    let t80 = 2.0 * t76 * t3 + 2.0 * t73.powi(2) + 2.0 * t21 * t77 + 2.0 * rE_3 * t78
-        + 2.0 * t71.powi(2) + 2.0 * t79;
-    let t81 = 1.0 / (t22.powi(2) * t22.sqrt());
-    let t82 = t74.powi(2);
-    let t83 = t4 * p.R * phi_dd + t23 * t76 * p.rCR + 0.75 * t81 * t3 * p.rCR * t82
-        - p.R * t43 * t2 - t71 * t74 * t75 * p.rCR - 0.5 * t3 * t75 * p.rCR * t80;
-    let t84 = t23 * p.rCR * t77 + p.R * phi_dd * t2 + 0.75 * t81 * t21 * p.rCR * t82
-        + t4 * p.R * t43 - t73 * t74 * t75 * p.rCR - 0.5 * t21 * t75 * p.rCR * t80;
-    let t85 = -((t23 * t78 * p.rCR + 0.75 * t81 * rE_3 * p.rCR * t82
-        - t74 * t75 * t72 * p.rCR - 0.5 * rE_3 * t75 * p.rCR * t80) * p.MCR * w[2]);
-    let t86 = 1.0 / t22;
-    let t87 = t23 * t3 * t2 - t21 * t23 * t4;
-    let t88 = t86 * t18 + t87.powi(2);
-    let t89 = 1.0 / t88.sqrt();
-    let t90 = 1.0 / (t88 * t88.sqrt());
-    let t91 = 0.5 * t21 * t4 * t74 * t75 + t23 * t71 * t2 + t23 * t4 * phi_d * t3
-        + t21 * t23 * phi_d * t2 - t23 * t4 * t73 - 0.5 * t74 * t3 * t75 * t2;
-    let t92 = 1.0 / t22.powi(2);
-    let t93 = 2.0 * t91 * t87 + 2.0 * t86 * rE_3 * t72 - t74 * t92 * t18;
-    let t94 = t23 * t89 * t4 * t72 - 0.5 * t89 * t4 * rE_3 * t74 * t75
-        - t23 * t89 * rE_3 * phi_d * t2 - 0.5 * t90 * t93 * t23 * t4 * rE_3;
-    let t95 = 0.5 * t89 * rE_3 * t74 * t75 * t2 + 0.5 * t90 * t93 * t23 * rE_3 * t2
-        - t23 * t89 * t4 * rE_3 * phi_d - t23 * t89 * t72 * t2;
-    let t96 = t89 * t91 - 0.5 * t90 * t93 * t87;
-    let t97 = t21 * t23 * t4 * t43 + 2.0 * t23 * t73 * phi_d * t2
-        + t23 * t4 * phi_dd * t3 + t23 * t76 * t2 + t21 * t23 * phi_dd * t2
-        + 0.75 * t81 * t3 * t82 * t2 + 0.5 * t21 * t4 * t75 * t80
-        + 2.0 * t23 * t4 * t71 * phi_d + t4 * t73 * t74 * t75 - t23 * t43 * t3 * t2
-        - 0.75 * t81 * t21 * t4 * t82 - t23 * t4 * t77 - 0.5 * t3 * t75 * t80 * t2
-        - t71 * t74 * t75 * t2 - t4 * t74 * phi_d * t3 * t75
-        - t21 * t74 * phi_d * t75 * t2;
-    let t98 = 1.0 / (t88.powi(2) * t88.sqrt());
-    let t99 = t93.powi(2);
-    let t100 = 1.0 / t22.powi(3);
-    let t101 = 2.0 * t100 * t18 * t82 + 2.0 * t97 * t87 + 2.0 * t86 * rE_3 * t78
-        + 2.0 * t86 * t79 + 2.0 * t91.powi(2) - 4.0 * rE_3 * t74 * t92 * t72
-        - t92 * t18 * t80;
-    let t102 = t89 * rE_3 * t74 * phi_d * t75 * t2 + 0.75 * t98 * t23 * t4 * rE_3 * t99
-        + 0.5 * t90 * t93 * t4 * rE_3 * t74 * t75 + 0.75 * t81 * t89 * t4 * rE_3 * t82
-        + t23 * t89 * t4 * t78 + t90 * t93 * t23 * rE_3 * phi_d * t2
-        - 2.0 * t23 * t89 * phi_d * t72 * t2 - t90 * t93 * t23 * t4 * t72
-        - t23 * t89 * rE_3 * phi_dd * t2 - 0.5 * t89 * t4 * rE_3 * t75 * t80
-        - 0.5 * t90 * t23 * t4 * rE_3 * t101 - t23 * t89 * t4 * rE_3 * t43
-        - t89 * t4 * t74 * t75 * t72;
-    let t103 = 0.5 * t90 * t23 * rE_3 * t101 * t2 + t90 * t93 * t23 * t4 * rE_3 * phi_d
-        + 0.5 * t89 * rE_3 * t75 * t80 * t2 + t89 * t4 * rE_3 * t74 * phi_d * t75
-        + t90 * t93 * t23 * t72 * t2 + t23 * t89 * rE_3 * t43 * t2
-        + t89 * t74 * t75 * t72 * t2 - 0.75 * t81 * t89 * rE_3 * t82 * t2
-        - 0.5 * t90 * t93 * rE_3 * t74 * t75 * t2 - t23 * t89 * t78 * t2
-        - 0.75 * t98 * t23 * rE_3 * t99 * t2 - t23 * t89 * t4 * rE_3 * phi_dd
-        - 2.0 * t23 * t89 * t4 * phi_d * t72;
-    let t104 = t23 * t73 * t94
-        + t23 * rE_3
-            * (t89 * t97 + 0.75 * t98 * t99 * t87 - t90 * t93 * t91
-                - 0.5 * t90 * t101 * t87) + t23 * t72 * t96 + t23 * t71 * t95
-        + t21 * t23 * t102 + t23 * t3 * t103 - 0.5 * t74 * t95 * t3 * t75
-        - 0.5 * rE_3 * t74 * t75 * t96 - 0.5 * t21 * t74 * t94 * t75;
-    let t105 = -(t21 * t86 * t89 * rE_3 * t2) - t86 * t89 * t4 * rE_3 * t3;
-    let t106 = t23 * t71 - 0.5 * t74 * t3 * t75;
-    let t107 = t86 * t89 * t4 * t18 - t21 * t23 * t89 * t87;
-    let t108 = t23 * t72 - 0.5 * rE_3 * t74 * t75;
-    let t109 = t86 * t89 * t18 * t2 + t23 * t89 * t3 * t87;
-    let t110 = t23 * t73 - 0.5 * t21 * t74 * t75;
-    let t111 = t106 * t107 + t108 * t105 + t109 * t110;
-    let t112 = 2.0 * t86 * t89 * t4 * rE_3 * t72 + 0.5 * t21 * t89 * t74 * t75 * t87
-        + 0.5 * t21 * t90 * t93 * t23 * t87 - t21 * t23 * t89 * t91
-        - t86 * t89 * phi_d * t18 * t2 - 0.5 * t90 * t86 * t93 * t4 * t18
-        - t89 * t4 * t74 * t92 * t18 - t23 * t89 * t73 * t87;
-    let t113 = t21 * t89 * rE_3 * t74 * t92 * t2 + t86 * t89 * rE_3 * phi_d * t3 * t2
-        + 0.5 * t21 * t90 * t86 * t93 * rE_3 * t2
-        + 0.5 * t90 * t86 * t93 * t4 * rE_3 * t3 + t89 * t4 * rE_3 * t74 * t92 * t3
-        - t86 * t89 * t4 * t3 * t72 - t21 * t86 * t89 * t72 * t2
-        - t86 * t89 * t4 * t71 * rE_3 - t86 * t89 * rE_3 * t73 * t2
-        - t21 * t86 * t89 * t4 * rE_3 * phi_d;
-    let t114 = 2.0 * t86 * t89 * rE_3 * t72 * t2 + t23 * t89 * t91 * t3
-        + t86 * t89 * t4 * phi_d * t18 + t23 * t89 * t71 * t87
-        - t89 * t74 * t92 * t18 * t2 - 0.5 * t90 * t86 * t93 * t18 * t2
-        - 0.5 * t89 * t74 * t3 * t75 * t87 - 0.5 * t90 * t93 * t23 * t3 * t87;
-    let t115 = t113 * t89 * t87 + t23 * t114 * t89 * t4 * rE_3
-        - t23 * t89 * rE_3 * t112 * t2;
-    let t116 = t109
-        * (0.75 * t81 * t21 * t82 + t23 * t77 - t73 * t74 * t75 - 0.5 * t21 * t75 * t80)
-        + t113 * t108 + t114 * t110 + t106 * t112
-        + (0.75 * t81 * t3 * t82 + t23 * t76 - t71 * t74 * t75 - 0.5 * t3 * t75 * t80)
-            * t107
-        + t105
-            * (t23 * t78 + 0.75 * t81 * rE_3 * t82 - 0.5 * rE_3 * t75 * t80
-                - t74 * t75 * t72);
-    let t117 = t23 * t95 * t3 + t21 * t23 * t94 + t23 * rE_3 * t96;
-    let t118 = 2.0 * t21 * t89 * t74 * t92 * t72 * t2
-        + 2.0 * t89 * t4 * t74 * t92 * t3 * t72 + t90 * t86 * t93 * t4 * t71 * rE_3
-        + 2.0 * t89 * rE_3 * t73 * t74 * t92 * t2 + t21 * t90 * t86 * t93 * t72 * t2
-        + 2.0 * t86 * t89 * phi_d * t3 * t72 * t2 + t90 * t86 * t93 * rE_3 * t73 * t2
-        + 0.5 * t21 * t90 * t86 * rE_3 * t101 * t2 + t89 * t4 * rE_3 * t92 * t3 * t80
-        + t21 * t89 * rE_3 * t92 * t80 * t2
-        + 2.0 * t21 * t89 * t4 * rE_3 * t74 * phi_d * t92
-        + t86 * t89 * rE_3 * phi_dd * t3 * t2 + t21 * t86 * t89 * rE_3 * t43 * t2
-        + t21 * t90 * t86 * t93 * t4 * rE_3 * phi_d
-        + 2.0 * t89 * t4 * t71 * rE_3 * t74 * t92
-        + 2.0 * t86 * t89 * t71 * rE_3 * phi_d * t2
-        + 0.5 * t90 * t86 * t4 * rE_3 * t101 * t3 + t86 * t89 * t4 * rE_3 * t43 * t3
-        + t90 * t86 * t93 * t4 * t3 * t72 - 2.0 * t86 * t89 * t4 * rE_3 * t73 * phi_d
-        - t90 * t86 * t93 * rE_3 * phi_d * t3 * t2
-        - 2.0 * t89 * rE_3 * t74 * phi_d * t92 * t3 * t2 - t21 * t86 * t89 * t78 * t2
-        - t86 * t89 * rE_3 * t77 * t2 - t90 * t93 * t4 * rE_3 * t74 * t92 * t3
-        - 2.0 * t86 * t89 * t73 * t72 * t2 - 2.0 * t86 * t89 * t4 * t71 * t72
-        - t86 * t89 * t76 * t4 * rE_3 - 0.75 * t98 * t86 * t4 * rE_3 * t3 * t99
-        - t21 * t90 * t93 * rE_3 * t74 * t92 * t2 - t86 * t89 * t4 * t78 * t3
-        - 2.0 * t89 * t4 * t100 * rE_3 * t3 * t82 - t21 * t86 * t89 * t4 * rE_3 * phi_dd
-        - 2.0 * t21 * t89 * t100 * rE_3 * t82 * t2
-        - 2.0 * t21 * t86 * t89 * t4 * phi_d * t72
-        - 0.75 * t98 * t21 * t86 * rE_3 * t99 * t2;
-    let t119 = 2.0 * t89 * t4 * t100 * t18 * t82 + 0.75 * t98 * t86 * t4 * t18 * t99
-        + 2.0 * t86 * t89 * t4 * t79 + t21 * t89 * t74 * t91 * t75
-        + t90 * t86 * t93 * phi_d * t18 * t2 + t89 * t73 * t74 * t75 * t87
-        + t21 * t90 * t93 * t23 * t91 + 2.0 * t89 * t74 * phi_d * t92 * t18 * t2
-        + t90 * t93 * t23 * t73 * t87 + t90 * t93 * t4 * t74 * t92 * t18
-        + 2.0 * t86 * t89 * t4 * rE_3 * t78 + 0.5 * t21 * t90 * t23 * t101 * t87
-        + 0.5 * t21 * t89 * t75 * t87 * t80 - t86 * t89 * phi_dd * t18 * t2
-        - 0.5 * t21 * t90 * t93 * t74 * t75 * t87 - t21 * t23 * t89 * t97
-        - 0.75 * t81 * t21 * t89 * t87 * t82 - t86 * t89 * t4 * t43 * t18
-        - 2.0 * t23 * t89 * t73 * t91 - t89 * t4 * t92 * t18 * t80
-        - 0.75 * t98 * t21 * t23 * t99 * t87 - 2.0 * t90 * t86 * t93 * t4 * rE_3 * t72
-        - 0.5 * t90 * t86 * t4 * t101 * t18 - 4.0 * t86 * t89 * rE_3 * phi_d * t72 * t2
-        - t23 * t89 * t87 * t77 - 4.0 * t89 * t4 * rE_3 * t74 * t92 * t72;
-    let t120 = t23 * t89 * t76 * t87 + 2.0 * t23 * t89 * t71 * t91 + t23 * t89 * t3 * t97
-        + 4.0 * t86 * t89 * t4 * rE_3 * phi_d * t72
-        + 0.5 * t90 * t93 * t74 * t3 * t75 * t87 + 0.75 * t81 * t89 * t3 * t87 * t82
-        + t90 * t93 * t74 * t92 * t18 * t2 + 2.0 * t89 * t100 * t18 * t82 * t2
-        + 0.75 * t98 * t23 * t3 * t99 * t87 + t86 * t89 * t4 * phi_dd * t18
-        + 2.0 * t86 * t89 * t79 * t2 + 0.75 * t98 * t86 * t18 * t99 * t2
-        + 2.0 * t86 * t89 * rE_3 * t78 * t2 - 0.5 * t89 * t3 * t75 * t87 * t80
-        - 0.5 * t90 * t23 * t101 * t3 * t87 - t89 * t71 * t74 * t75 * t87
-        - 2.0 * t89 * t4 * t74 * phi_d * t92 * t18 - t90 * t93 * t23 * t71 * t87
-        - t86 * t89 * t43 * t18 * t2 - 4.0 * t89 * rE_3 * t74 * t92 * t72 * t2
-        - t89 * t92 * t18 * t80 * t2 - t90 * t86 * t93 * t4 * phi_d * t18
-        - t90 * t93 * t23 * t91 * t3 - t89 * t74 * t91 * t3 * t75
-        - 0.5 * t90 * t86 * t101 * t18 * t2 - 2.0 * t90 * t86 * t93 * rE_3 * t72 * t2;
-    let t121 = t113 * t89 * t91 + t23 * t114 * t89 * t4 * t72
-        + 0.5 * t89 * rE_3 * t74 * t112 * t75 * t2 + t118 * t89 * t87
-        + t23 * t89 * t4 * rE_3 * t120 + 0.5 * t90 * t93 * t23 * rE_3 * t112 * t2
-        - t23 * t114 * t89 * rE_3 * phi_d * t2 - 0.5 * t90 * t93 * t23 * t114 * t4 * rE_3
-        - 0.5 * t90 * t93 * t113 * t87 - t23 * t89 * t112 * t72 * t2
-        - t23 * t89 * t4 * rE_3 * t112 * phi_d - t23 * t89 * rE_3 * t119 * t2
-        - 0.5 * t114 * t89 * t4 * rE_3 * t74 * t75;
-    let t122 = t104 * t105 + t23 * t115 * t72 + t89 * t116 * t87 + t89 * t111 * t91
-        + t113 * t117 + t23 * rE_3 * t121 - 0.5 * t90 * t93 * t111 * t87
-        - 0.5 * rE_3 * t74 * t75 * t115;
-    let t123 = t104 * t109 + t114 * t117 + t23 * t89 * t4 * rE_3 * t116
-        + t23 * t89 * t4 * t111 * t72 + t21 * t23 * t121 + t23 * t73 * t115
-        - 0.5 * t90 * t93 * t23 * t4 * rE_3 * t111 - 0.5 * t21 * t74 * t75 * t115
-        - 0.5 * t89 * t4 * rE_3 * t74 * t111 * t75
-        - t23 * t89 * rE_3 * t111 * phi_d * t2;
-    let t124 = 0.5 * t89 * rE_3 * t74 * t111 * t75 * t2
-        + 0.5 * t90 * t93 * t23 * rE_3 * t111 * t2 + t104 * t107 + t23 * t3 * t121
-        + t23 * t71 * t115 + t117 * t112 - t23 * t89 * t4 * rE_3 * t111 * phi_d
-        - t23 * t89 * rE_3 * t116 * t2 - 0.5 * t74 * t3 * t75 * t115
-        - t23 * t89 * t111 * t72 * t2;
-    let t125 = (t89 * t122 * t87 + t23 * t89 * t4 * rE_3 * t123
-        - t23 * t89 * rE_3 * t124 * t2) * p.ICR11 + t117 * t115 * p.ICR11
-        - p.ICR33 * t117 * t115;
-    let t126 = t23 * rE_3 * t122 + t23 * t124 * t3 + t21 * t23 * t123;
-    let t127 = p.ICR33 * t111 * t115
-        + (t123 * t109 + t122 * t105 + t124 * t107) * p.ICR11 - t111 * t115 * p.ICR11;
-    let t128 = lf[20] * t28 * w[8] + lf[26] * w[8] * t27 + lf[27] * w[8]
-        + t23 * rE_3 * w[8] * lf[19] * p.rCR + lf[21] * w[8]
-        - (t23 * t126 * p.ICR33 * t3 + t127 * t107 - t23 * t89 * rE_3 * t125 * t2) * w[2]
-        - w[8] * t25 * lf[25];
-    let t129 = lf[24] * w[8] * t25 + lf[22] * w[8] + lf[28] * w[8]
-        - t23 * rE_3 * w[8] * lf[18] * p.rCR - t31 * lf[20] * w[8]
-        - (t109 * t127 + t23 * t89 * t4 * rE_3 * t125 + t21 * t23 * t126 * p.ICR33)
-            * w[2] - t30 * lf[26] * w[8];
-    let t130 = lf[23] * w[8] + t31 * w[8] * lf[19] + lf[29] * w[8] + t30 * w[8] * lf[25]
-        - t28 * w[8] * lf[18] - lf[24] * w[8] * t27
-        - (t23 * t126 * rE_3 * p.ICR33 + t89 * t125 * t87 + t105 * t127) * w[2];
+    let half_theta = 0.5 * theta;
+    let t_ff726 = -(lf[26] * w[8]);
+    let t_04d43 = -(p.Ry * cos_theta * theta_dd);
+    let t_0c759 = p.Ry * cos_theta;
+    let cos_theta_sq = cos_theta.powi(2);
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_516af = -(theta_d_sq * p.Ry * cos_theta);
+    let rK_3_sq = rK_3.powi(2);
+    let t_5894a = p.p_case - xf[0];
+    let sin_half_theta = half_theta.sin();
+    let t_89882 = -(p.Ry * sin_theta * theta_dd);
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let t_f62db = theta_d_sq * p.Ry * sin_theta;
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let t_068af = sin_phi_i * phi_dd * sin_theta * p.r;
+    let rB_2 = -(cos_phi_i * p.R);
+    let t_17061 = -(sin_phi_i * p.R);
+    let t_23c36 = cos_phi_i * theta_d_sq * cos_theta * p.r;
+    let t_30fc2 = -(cos_phi_i * cos_theta * p.r * theta_dd);
+    let t_423ff = cos_phi_i * theta_d_sq * sin_theta * p.r;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rB_1 = sin_phi_i * p.R;
+    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_6c567 = 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r;
+    let t_7ecf0 = cos_phi_i * p.R;
+    let t_7f64d = cos_phi_i * phi_d_sq * sin_theta * p.r;
+    let t_882ec = -(cos_phi_i * sin_theta * p.r);
+    let t_8f273 = sin_phi_i * phi_dd * cos_theta * p.r;
+    let t_906ec = -(2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r);
+    let t_912ac = cos_phi_i * sin_theta * p.r * theta_dd;
+    let rE_1 = sin_phi_i * p.r;
+    let t_a0d60 = cos_phi_i * phi_d_sq * cos_theta * p.r;
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_4283f = cos_phi_i * phi_d * p.r - cos_phi_i * phi_d * p.R;
+    let t_b3215 = cos_phi_i * phi_dd * p.r
+        + phi_d_sq * sin_phi_i * p.R
+        - cos_phi_i * p.R * phi_dd
+        - phi_d_sq * sin_phi_i * p.r;
+    let t_ba1fb = t_17061 + rE_1;
+    let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
+        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
+        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
+        + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
+        - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
+        - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
+        - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
+    let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
+        + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
+        + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
+        - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
+        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
+        - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
+        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
+        - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
+    let t_8beeb = t_97796 * R_sq
+        + 2.0 * p.R * t_90fb9 * p.r
+        + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
+        + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
+        + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
+        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
+        - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
+        - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
+        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
+        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
+        - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
+        - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
+        - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
+    let t_b2ff6 = cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
+        - rK_3_sq * sin_theta_sq
+        - p.r.powi(2);
+    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let t_d40af = cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt() - cos_theta * rK_3;
+    let t_1215e = theta_d_sq * sin_theta * t_d40af;
+    let t_379da = theta_d * sin_theta * rK_3
+        + theta_d * cos_phi_i * p.R * cos_theta
+        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+        - sin_phi_i * phi_d * p.R * sin_theta;
+    let t_458d4 = -(cos_theta * t_d40af * theta_dd);
+    let t_4b8d6 = -(theta_d_sq * cos_theta * t_d40af);
+    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
+        + theta_d_sq * cos_theta * rK_3
+        + sin_theta * rK_3 * theta_dd
+        + cos_phi_i * p.R * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
+        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+        - cos_phi_i * phi_d_sq * p.R * sin_theta
+        - sin_phi_i * p.R * phi_dd * sin_theta
+        - cos_phi_i * theta_d_sq * p.R * sin_theta;
+    let t_82804 = -(sin_theta * t_d40af * theta_dd);
+    let t_a5ead = cos_theta * t_d40af;
+    let t_f5c5d = -(sin_theta * t_d40af);
+    let t_03c3d = -(2.0 * theta_d * t_379da * cos_theta);
+    let t_2d90d = -(2.0 * theta_d * t_379da * sin_theta);
+    let t_5592b = -(t_739f6 * sin_theta);
+    let t_5fbef = cos_theta * t_739f6;
+    let rE_3 = t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
+    let t_ffd61 = t_5e0fe + t_7ecf0 + rI_2 + t_f5c5d;
+    let t_56896 = t_379da * cos_theta
+        + sin_phi_i * phi_d * sin_theta * p.r
+        - theta_d * cos_phi_i * cos_theta * p.r
+        - theta_d * p.Ry * sin_theta
+        - theta_d * sin_theta * t_d40af;
+    let rE_3_sq = rE_3.powi(2);
+    let t_a522c = sin_phi_i * phi_d * cos_theta * p.r
+        + theta_d * cos_phi_i * sin_theta * p.r
+        - sin_phi_i * phi_d * p.R
+        - t_379da * sin_theta
+        - theta_d * cos_theta * t_d40af
+        - theta_d * p.Ry * cos_theta;
+    let t_cb264 = t_03c3d
+        + t_04d43
+        + t_1215e
+        + t_23c36
+        + t_458d4
+        + t_5592b
+        + t_8f273
+        + t_906ec
+        + t_912ac
+        + t_a0d60
+        + t_f62db
+        - sin_phi_i * p.R * phi_dd
+        - cos_phi_i * phi_d_sq * p.R;
+    let t_dd80b = t_068af
+        + t_2d90d
+        + t_30fc2
+        + t_423ff
+        + t_4b8d6
+        + t_516af
+        + t_5fbef
+        + t_6c567
+        + t_7f64d
+        + t_82804
+        + t_89882;
+    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
+    let t_5c234 = -(w[2]
+        * p.Mp
+        * (t_03c3d
+            + t_04d43
+            + t_1215e
+            + t_23c36
+            + t_458d4
+            + t_5592b
+            + theta_d_sq * sin_theta * p.rWP
+            + t_8f273
+            + t_906ec
+            + t_912ac
+            + t_a0d60
+            + t_f62db
+            - cos_theta * p.rWP * theta_dd));
+    let t_cde5f = -(w[2]
+        * p.Mp
+        * (t_068af
+            + t_2d90d
+            + t_30fc2
+            + t_423ff
+            + t_4b8d6
+            + t_516af
+            + t_5fbef
+            + t_6c567
+            + t_7f64d
+            + t_82804
+            + t_89882
+            - theta_d_sq * cos_theta * p.rWP
+            - sin_theta * p.rWP * theta_dd));
+    let t_56896_sq = t_56896.powi(2);
+    let t_04f86 = 2.0 * t_4283f * t_ba1fb + 2.0 * t_a522c * t_ffd61 + 2.0 * t_56896 * rE_3;
+    let t_1026a = 1.0 / t_35286.powi(3);
+    let t_62df6 = 1.0 / (t_35286 * t_35286.sqrt());
+    let t_b6559 = 1.0 / (t_35286.powi(2) * t_35286.sqrt());
+    let inv_t_35286_sq = 1.0 / t_35286.powi(2);
+    let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
+    let inv_t_35286 = 1.0 / t_35286;
+    let t_04e38 = -(p.rCR * inv_sqrt_t_35286 * rE_3);
+    let u_rod_1 = t_ba1fb * inv_sqrt_t_35286;
+    let t_1e9c5 = -(p.rCR * t_ba1fb * inv_sqrt_t_35286);
+    let t_2545b = p.rCR * t_ba1fb * inv_sqrt_t_35286;
+    let t_04f86_sq = t_04f86.powi(2);
+    let t_58a47 = p.rCR * inv_sqrt_t_35286 * rE_3;
+    let t_5e21e = 2.0 * t_dd80b * rE_3
+        + 2.0 * t_4283f.powi(2)
+        + 2.0 * t_a522c.powi(2)
+        + 2.0 * t_56896_sq
+        + 2.0 * t_cb264 * t_ffd61
+        + 2.0 * t_b3215 * t_ba1fb;
+    let u_rod_2 = inv_sqrt_t_35286 * t_ffd61;
+    let u_rod_3 = inv_sqrt_t_35286 * rE_3;
+    let t_a855b = sin_theta
+        * (w[8] * lf[31]
+            + sin_phi_i * cos_theta * lf[7]
+            + t_5c234
+            + cos_phi_i * cos_theta * lf[8]
+            + w[7] * p.g * p.Mp
+            + t_d83dd
+            - w[0] * p.Ac * t_5894a * sin_theta);
+    let t_b875a = -(p.rCR * inv_sqrt_t_35286 * t_ffd61);
+    let t_e0c20 = p.rCR * inv_sqrt_t_35286 * t_ffd61;
+    let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
+    let t_204c8 = t_17061 + t_1e9c5 + rE_1;
+    let t_43ff2 = t_04e38 + t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
+    let t_6d760 = t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61;
+    let t_88192 = t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3;
+    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
+        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
+        + sin_phi_i * t_4283f * inv_sqrt_t_35286
+        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
+        - cos_phi_i * t_a522c * inv_sqrt_t_35286
+        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
+    let t_e76e8 = t_5e0fe + t_7ecf0 + t_b875a + rI_2 + t_f5c5d;
+    let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
+    let t_7f890 = 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ffd61
+        + sin_phi_i * p.R * phi_dd
+        + p.rCR * t_cb264 * inv_sqrt_t_35286
+        + cos_phi_i * phi_d_sq * p.R
+        - t_04f86 * t_62df6 * p.rCR * t_a522c
+        - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ffd61;
+    let t_d528c = p.rCR * t_b3215 * inv_sqrt_t_35286
+        + cos_phi_i * p.R * phi_dd
+        + 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ba1fb
+        - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ba1fb
+        - t_04f86 * t_4283f * t_62df6 * p.rCR
+        - phi_d_sq * sin_phi_i * p.R;
+    let t_d66ea = t_04f86 * cos_phi_i * t_62df6 * t_a522c
+        + 0.75 * sin_phi_i * t_04f86_sq * t_b6559 * t_ba1fb
+        + 2.0 * cos_phi_i * t_4283f * phi_d * inv_sqrt_t_35286
+        + 0.5 * cos_phi_i * t_5e21e * t_62df6 * t_ffd61
+        + 2.0 * sin_phi_i * phi_d * t_a522c * inv_sqrt_t_35286
+        + sin_phi_i * t_b3215 * inv_sqrt_t_35286
+        + cos_phi_i * phi_d_sq * inv_sqrt_t_35286 * t_ffd61
+        + cos_phi_i * phi_dd * t_ba1fb * inv_sqrt_t_35286
+        + sin_phi_i * phi_dd * inv_sqrt_t_35286 * t_ffd61
+        - 0.5 * sin_phi_i * t_5e21e * t_62df6 * t_ba1fb
+        - t_04f86 * sin_phi_i * phi_d * t_62df6 * t_ffd61
+        - t_04f86 * sin_phi_i * t_4283f * t_62df6
+        - 0.75 * cos_phi_i * t_04f86_sq * t_b6559 * t_ffd61
+        - cos_phi_i * t_cb264 * inv_sqrt_t_35286
+        - t_04f86 * cos_phi_i * phi_d * t_62df6 * t_ba1fb
+        - phi_d_sq * sin_phi_i * t_ba1fb * inv_sqrt_t_35286;
+    let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
+    let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286 + 2.0 * t_1cbc9 * t_e4c1d - t_04f86 * rE_3_sq * inv_t_35286_sq;
+    let t_ed166 = w[2]
+        * (0.75 * t_04f86_sq * p.rCR * t_b6559 * rE_3
+            + p.rCR * t_dd80b * inv_sqrt_t_35286
+            - t_04f86 * t_56896 * t_62df6 * p.rCR
+            - 0.5 * t_5e21e * t_62df6 * p.rCR * rE_3)
+        * p.MCR;
+    let t_117c8 = 2.0 * t_1026a * t_04f86_sq * rE_3_sq
+        + 2.0 * t_1cbc9 * t_d66ea
+        + 2.0 * t_dd80b * rE_3 * inv_t_35286
+        + 2.0 * t_56896_sq * inv_t_35286
+        + 2.0 * t_e4c1d.powi(2)
+        - 4.0 * t_04f86 * t_56896 * inv_t_35286_sq * rE_3
+        - t_5e21e * rE_3_sq * inv_t_35286_sq;
+    let t_2e782 = 1.0 / (t_50166 * t_50166.sqrt());
+    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
+    let t_53871_sq = t_53871.powi(2);
+    let t_b2edd = 1.0 / (t_50166.powi(2) * t_50166.sqrt());
+    let t_01d91 = t_04f86 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286_sq
+        + 2.0 * t_04f86 * sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        + 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ffd61
+        + t_04f86 * t_62df6 * inv_sqrt_t_50166 * t_e4c1d * t_ffd61
+        + 0.75 * cos_phi_i * rE_3_sq * t_53871_sq * t_b2edd * inv_t_35286
+        + 2.0 * cos_phi_i * inv_sqrt_t_50166 * t_56896_sq * inv_t_35286
+        + 0.5 * t_117c8 * t_1cbc9 * t_2e782 * inv_sqrt_t_35286 * t_ffd61
+        + 2.0 * cos_phi_i * inv_sqrt_t_50166 * t_dd80b * rE_3 * inv_t_35286
+        + t_1cbc9 * t_2e782 * t_53871 * t_a522c * inv_sqrt_t_35286
+        + 2.0 * t_1026a * cos_phi_i * t_04f86_sq * rE_3_sq * inv_sqrt_t_50166
+        + t_04f86 * t_1cbc9 * t_62df6 * t_a522c * inv_sqrt_t_50166
+        + t_2e782 * sin_phi_i * phi_d * t_53871 * rE_3_sq * inv_t_35286
+        + t_2e782 * t_53871 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
+        - 0.75 * t_1cbc9 * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * t_ffd61
+        - sin_phi_i * phi_dd * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - 4.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
+        - 0.75 * t_1cbc9 * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * t_ffd61
+        - 0.5 * t_117c8 * cos_phi_i * t_2e782 * rE_3_sq * inv_t_35286
+        - 2.0 * cos_phi_i * t_2e782 * t_53871 * t_56896 * rE_3 * inv_t_35286
+        - inv_sqrt_t_50166 * t_d66ea * inv_sqrt_t_35286 * t_ffd61
+        - t_1cbc9 * inv_sqrt_t_50166 * t_cb264 * inv_sqrt_t_35286
+        - 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ffd61
+        - 4.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        - 2.0 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
+        - cos_phi_i * phi_d_sq * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - cos_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
+    let t_099d4 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286 - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
+    let t_3a644 = 0.5 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * rE_3 * inv_t_35286
+        + t_04f86 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
+        + sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
+        + t_04f86 * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
+        + 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3 * inv_t_35286 * t_ffd61
+        - cos_phi_i * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
+        - cos_phi_i * t_4283f * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        - cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
+        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
+        - sin_phi_i * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286;
+    let t_42576 = 2.0 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + 0.5 * t_1cbc9 * t_2e782 * t_53871 * inv_sqrt_t_35286 * t_ffd61
+        + 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ffd61
+        - t_04f86 * cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - t_1cbc9 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
+        - 0.5 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286;
+    let t_44996 = t_04f86 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286_sq
+        + 0.75 * t_1cbc9 * t_53871_sq * t_b2edd * t_ba1fb * inv_sqrt_t_35286
+        + 0.75 * t_1cbc9 * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * t_ba1fb
+        + cos_phi_i * phi_dd * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        + 2.0 * sin_phi_i * inv_sqrt_t_50166 * t_dd80b * rE_3 * inv_t_35286
+        + inv_sqrt_t_50166 * t_ba1fb * t_d66ea * inv_sqrt_t_35286
+        + 0.75 * sin_phi_i * rE_3_sq * t_53871_sq * t_b2edd * inv_t_35286
+        + t_1cbc9 * inv_sqrt_t_50166 * t_b3215 * inv_sqrt_t_35286
+        + 2.0 * sin_phi_i * inv_sqrt_t_50166 * t_56896_sq * inv_t_35286
+        + 4.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + 2.0 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
+        + 2.0 * t_1026a * sin_phi_i * t_04f86_sq * rE_3_sq * inv_sqrt_t_50166
+        + 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ba1fb
+        - t_04f86 * t_1cbc9 * t_4283f * t_62df6 * inv_sqrt_t_50166
+        - t_04f86 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb * t_e4c1d
+        - sin_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - t_1cbc9 * t_2e782 * t_4283f * t_53871 * inv_sqrt_t_35286
+        - cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3_sq * inv_t_35286
+        - 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3_sq * inv_t_35286
+        - 0.5 * t_117c8 * t_1cbc9 * t_2e782 * t_ba1fb * inv_sqrt_t_35286
+        - 4.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
+        - phi_d_sq * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
+        - 2.0 * t_2e782 * sin_phi_i * t_53871 * t_56896 * rE_3 * inv_t_35286
+        - 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
+        - 2.0 * t_04f86 * cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
+    let t_4befa = inv_sqrt_t_50166 * t_e4c1d - 0.5 * t_1cbc9 * t_2e782 * t_53871;
+    let t_60ab0 = 2.0 * sin_phi_i * t_4283f * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + t_2e782 * sin_phi_i * t_53871 * t_a522c * rE_3 * inv_t_35286
+        + cos_phi_i * phi_d_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
+        + 2.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq
+        + 2.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * t_ffd61
+        + 2.0 * t_04f86 * cos_phi_i * t_4283f * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
+        + cos_phi_i * t_5e21e * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
+        + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_t_35286 * t_ffd61
+        + cos_phi_i * t_2e782 * t_4283f * t_53871 * rE_3 * inv_t_35286
+        + cos_phi_i * t_2e782 * t_53871 * t_56896 * t_ba1fb * inv_t_35286
+        + 2.0 * t_04f86 * sin_phi_i * t_a522c * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
+        + sin_phi_i * t_5e21e * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
+        + 0.5 * t_117c8 * cos_phi_i * t_2e782 * t_ba1fb * rE_3 * inv_t_35286
+        + phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
+        + 2.0 * t_04f86 * cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
+        + sin_phi_i * phi_dd * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
+        + cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3 * inv_t_35286 * t_ffd61
+        + 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
+        + 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3 * inv_t_35286 * t_ffd61
+        - cos_phi_i * inv_sqrt_t_50166 * t_b3215 * rE_3 * inv_t_35286
+        - 2.0 * t_1026a * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3
+        - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * rE_3 * inv_t_35286 * t_ffd61
+        - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_t_35286 * t_ffd61
+        - 2.0 * t_04f86 * sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
+        - sin_phi_i * inv_sqrt_t_50166 * t_cb264 * rE_3 * inv_t_35286
+        - t_04f86 * t_2e782 * sin_phi_i * t_53871 * inv_t_35286_sq * rE_3 * t_ffd61
+        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * t_dd80b * inv_t_35286
+        - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
+        - 0.75 * cos_phi_i * t_53871_sq * t_b2edd * t_ba1fb * rE_3 * inv_t_35286
+        - 2.0 * cos_phi_i * phi_d * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        - t_2e782 * sin_phi_i * phi_d * t_53871 * t_ba1fb * rE_3 * inv_t_35286
+        - cos_phi_i * phi_dd * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
+        - 2.0 * sin_phi_i * t_56896 * t_a522c * inv_sqrt_t_50166 * inv_t_35286
+        - 2.0 * t_1026a * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * rE_3 * t_ffd61
+        - 2.0 * cos_phi_i * t_4283f * t_56896 * inv_sqrt_t_50166 * inv_t_35286
+        - t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * inv_t_35286_sq * rE_3;
+    let t_67f21 = 0.75 * cos_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3
+        + t_2e782 * sin_phi_i * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
+        + cos_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
+        + 0.5 * t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_62df6 * rE_3
+        + t_04f86 * sin_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
+        + 0.75 * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
+        - cos_phi_i * phi_d_sq * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * cos_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
+        - sin_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - t_04f86 * cos_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
+        - 0.5 * t_117c8 * cos_phi_i * t_2e782 * inv_sqrt_t_35286 * rE_3
+        - cos_phi_i * t_2e782 * t_53871 * t_56896 * inv_sqrt_t_35286;
+    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
+        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
+    let t_7c3f1 = 0.5 * t_2e782 * sin_phi_i * t_53871 * inv_sqrt_t_35286 * rE_3
+        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
+        - cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
+    let t_7edc1 = cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - 0.5 * cos_phi_i * t_2e782 * t_53871 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3;
+    let t_8b44b = cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        + 2.0 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + t_1cbc9 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        + inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
+        - t_04f86 * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286
+        - 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
+        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286;
+    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
+    let t_ce904 = cos_phi_i * t_2e782 * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
+        + t_04f86 * sin_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
+        + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_sqrt_t_35286
+        + t_04f86 * cos_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
+        + 0.5 * t_117c8 * t_2e782 * sin_phi_i * inv_sqrt_t_35286 * rE_3
+        + phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        + 0.5 * sin_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
+        - cos_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.75 * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
+        - 0.5 * t_04f86 * t_2e782 * sin_phi_i * t_53871 * t_62df6 * rE_3
+        - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
+        - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3;
+    let t_49222 = t_4befa * inv_sqrt_t_35286 * rE_3 + t_7edc1 * inv_sqrt_t_35286 * t_ffd61 + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
+    let t_7e440 = t_1cbc9 * t_3a644 * inv_sqrt_t_50166
+        + cos_phi_i * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_42576 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_865fe = t_ba1fb * t_ce904 * inv_sqrt_t_35286
+        + t_4befa * t_56896 * inv_sqrt_t_35286
+        + t_67f21 * inv_sqrt_t_35286 * t_ffd61
+        + t_7edc1 * t_a522c * inv_sqrt_t_35286
+        + t_4283f * t_7c3f1 * inv_sqrt_t_35286
+        + inv_sqrt_t_35286
+            * rE_3
+            * (inv_sqrt_t_50166 * t_d66ea
+                + 0.75 * t_1cbc9 * t_53871_sq * t_b2edd
+                - t_2e782 * t_53871 * t_e4c1d
+                - 0.5 * t_117c8 * t_1cbc9 * t_2e782)
+        - 0.5 * t_04f86 * t_62df6 * t_7edc1 * t_ffd61
+        - 0.5 * t_04f86 * t_62df6 * t_7c3f1 * t_ba1fb
+        - 0.5 * t_04f86 * t_4befa * t_62df6 * rE_3;
+    let t_8aaec = t_6d760 * t_8b44b
+        + t_720c1
+            * (t_dd80b * inv_sqrt_t_35286
+                + 0.75 * t_04f86_sq * t_b6559 * rE_3
+                - 0.5 * t_5e21e * t_62df6 * rE_3
+                - t_04f86 * t_56896 * t_62df6)
+        + t_099d4
+            * (t_b3215 * inv_sqrt_t_35286
+                + 0.75 * t_04f86_sq * t_b6559 * t_ba1fb
+                - t_04f86 * t_4283f * t_62df6
+                - 0.5 * t_5e21e * t_62df6 * t_ba1fb)
+        + t_3a644 * t_88192
+        + (t_cb264 * inv_sqrt_t_35286
+                + 0.75 * t_04f86_sq * t_b6559 * t_ffd61
+                - t_04f86 * t_62df6 * t_a522c
+                - 0.5 * t_5e21e * t_62df6 * t_ffd61)
+            * t_bd2fe
+        + t_42576 * t_ead61;
+    let t_cc5e4 = t_720c1 * t_88192 + t_6d760 * t_bd2fe + t_099d4 * t_ead61;
+    let t_db5fa = cos_phi_i * t_44996 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        + 0.5 * t_04f86 * sin_phi_i * t_42576 * t_62df6 * inv_sqrt_t_50166 * rE_3
+        + t_3a644 * inv_sqrt_t_50166 * t_e4c1d
+        + t_1cbc9 * t_60ab0 * inv_sqrt_t_50166
+        + cos_phi_i * t_56896 * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        + 0.5 * t_2e782 * sin_phi_i * t_42576 * t_53871 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * phi_d * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * cos_phi_i * t_2e782 * t_53871 * t_8b44b * inv_sqrt_t_35286 * rE_3
+        - t_01d91 * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_42576 * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - cos_phi_i * t_42576 * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_8b44b * inv_sqrt_t_50166 * rE_3
+        - 0.5 * t_1cbc9 * t_2e782 * t_3a644 * t_53871;
+    let t_4753e = t_865fe * t_bd2fe
+        + cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
+        + t_49222 * t_8b44b
+        + t_7e440 * t_a522c * inv_sqrt_t_35286
+        + t_db5fa * inv_sqrt_t_35286 * t_ffd61
+        + cos_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * t_cc5e4 * rE_3
+        - sin_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * t_04f86 * t_62df6 * t_7e440 * t_ffd61
+        - 0.5 * cos_phi_i * t_2e782 * t_53871 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
+    let t_60e71 = t_56896 * t_7e440 * inv_sqrt_t_35286
+        + t_1cbc9 * t_8aaec * inv_sqrt_t_50166
+        + t_db5fa * inv_sqrt_t_35286 * rE_3
+        + t_720c1 * t_865fe
+        + t_3a644 * t_49222
+        + inv_sqrt_t_50166 * t_cc5e4 * t_e4c1d
+        - 0.5 * t_04f86 * t_62df6 * t_7e440 * rE_3
+        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_cc5e4;
+    let t_7e8c7 = t_ba1fb * t_db5fa * inv_sqrt_t_35286
+        + t_4283f * t_7e440 * inv_sqrt_t_35286
+        + t_099d4 * t_865fe
+        + 0.5 * t_2e782 * sin_phi_i * t_53871 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
+        + t_42576 * t_49222
+        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * t_cc5e4 * rE_3
+        - 0.5 * t_04f86 * t_62df6 * t_7e440 * t_ba1fb
+        - cos_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
+        - sin_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_f436e = t_7e8c7 * t_ba1fb * inv_sqrt_t_35286 + t_60e71 * inv_sqrt_t_35286 * rE_3 + t_4753e * inv_sqrt_t_35286 * t_ffd61;
+    let t_48d4e = t_7e440 * t_cc5e4 * p.ICR33
+        + p.ICR11 * (t_60e71 * t_720c1 + t_099d4 * t_7e8c7 + t_4753e * t_bd2fe)
+        - t_7e440 * p.ICR11 * t_cc5e4;
+    let t_72b9b = (t_1cbc9 * t_60e71 * inv_sqrt_t_50166
+                + cos_phi_i * t_4753e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+                - sin_phi_i * t_7e8c7 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3)
+            * p.ICR11
+        + t_49222 * t_7e440 * p.ICR11
+        - t_49222 * t_7e440 * p.ICR33;
+    let t_0703b = w[8] * lf[18] * p.rCR * inv_sqrt_t_35286 * rE_3
+        + t_204c8 * lf[26] * w[8]
+        - w[8] * lf[22]
+        - lf[24] * t_43ff2 * w[8]
+        - lf[20] * w[8] * p.rCR * t_ba1fb * inv_sqrt_t_35286
+        - w[2]
+            * (-(p.ICR33 * inv_sqrt_t_35286 * t_f436e * t_ffd61)
+                - t_48d4e * t_bd2fe
+                - cos_phi_i * t_72b9b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3)
+        - w[8] * lf[28];
+    let t_34072 = lf[20] * w[8] * p.rCR * inv_sqrt_t_35286 * t_ffd61
+        + t_43ff2 * w[8] * lf[25]
+        - w[2] * (sin_phi_i * t_72b9b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3 - t_ba1fb * p.ICR33 * inv_sqrt_t_35286 * t_f436e - t_099d4 * t_48d4e)
+        - w[8] * lf[27]
+        - lf[26] * w[8] * t_e76e8
+        - lf[21] * w[8]
+        - w[8] * p.rCR * inv_sqrt_t_35286 * lf[19] * rE_3;
+    let t_6c9c2 = w[8] * p.rCR * t_ba1fb * inv_sqrt_t_35286 * lf[19]
+        + lf[24] * w[8] * t_e76e8
+        - w[8] * lf[23]
+        - w[8] * lf[18] * p.rCR * inv_sqrt_t_35286 * t_ffd61
+        - w[2]
+            * (-(t_48d4e * t_720c1)
+                - p.ICR33 * inv_sqrt_t_35286 * rE_3 * t_f436e
+                - t_1cbc9 * t_72b9b * inv_sqrt_t_50166)
+        - w[8] * lf[29]
+        - t_204c8 * w[8] * lf[25];
     (
         [
-            t0,
-            -t1,
+            sin_theta,
+            -cos_theta,
             1.0,
             1.0,
             1.0,
             1.0,
             1.0,
             1.0,
-            -t25,
-            t23 * rE_3 * p.rCR,
-            t27,
+            t_58a47 + cos_phi_i * sin_theta * p.r + minus_Ry - p.Lis - p.Ry * cos_theta - cos_theta * t_d40af,
+            t_58a47,
+            t_e76e8,
             u_rod_1,
-            t28,
-            t25,
-            -t30,
+            t_b875a,
+            t_43ff2,
+            t_2545b + rB_1 - sin_phi_i * p.r,
             u_rod_2,
-            -t31,
-            t24,
-            t30,
-            -t27,
-            t31,
+            t_2545b,
+            t_04e38,
+            t_204c8,
+            rB_2 + cos_phi_i * cos_theta * p.r + sin_theta * t_d40af + p.Ry * sin_theta + t_e0c20,
+            t_1e9c5,
             u_rod_3,
-            -t28,
+            t_e0c20,
         ],
         [
-            -(t70 - t0 * t57),
-            -(lf[24] * w[8] + w[8] * lf[18] - t83 * p.MCR * w[2]),
-            -(w[8] * lf[25] + p.g * p.MCR * w[7] + w[8] * lf[19] - t84 * p.MCR * w[2]),
-            -(lf[20] * w[8] + t85 + lf[26] * w[8]),
-            -t128,
-            -t129,
-            -t130,
+            t_a855b
+                - (sin_phi_i * sin_theta * lf[7]
+                        + lf[32] * w[8]
+                        + cos_phi_i * lf[8] * sin_theta
+                        + t_cde5f
+                        + w[0] * p.Ac * t_5894a * cos_theta
+                        + t_ff726)
+                    * cos_theta,
+            w[2] * p.MCR * t_d528c - lf[24] * w[8] - w[8] * lf[18],
+            w[2] * t_7f890 * p.MCR + t_d83dd - w[7] * p.g * p.MCR - w[8] * lf[19],
+            t_ed166 + t_ff726 - lf[20] * w[8],
+            t_34072,
+            t_0703b,
+            t_6c9c2,
         ],
     )
 }
@@ -1673,7 +2099,7 @@ pub fn reactions_i_0_system(
 /// columns are
 /// - `bore`: force along Dp.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 457.
+/// From `family i / reactions reactions_i_1`. Operations: 457.
 #[must_use]
 pub fn reactions_i_1_system(
     p: &crate::Params,
@@ -1693,70 +2119,136 @@ pub fn reactions_i_1_system(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = phi_i.sin();
-    let t2 = phi_d.powi(2);
-    let t3 = lf[30] * w[8] - lf[24] * w[8] - lf[8] * t1 - lf[4]
-        - (t0 * phi_dd * p.r - p.r * t2 * t1) * w[2] * p.Mp;
-    let t4 = theta.cos();
-    let t5 = xf[0] - p.p_case;
-    let t6 = theta.sin();
-    let t7 = theta_d.powi(2);
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t8 = p.R.powi(2);
-    let t9 = t6.powi(2);
-    let t10 = t0.powi(2);
-    let t11 = rK_3.powi(2);
-    let t12 = 0.5 * theta;
-    let t13 = t12.sin();
-    let t14 = t13.powi(2);
-    let t15 = p.r - p.R * t4;
-    let t16 = t8 * (-1.0 + t9 * t10) + 2.0 * (1.0 - 2.0 * t14 * t10) * p.R * p.r
-        + 2.0 * t0 * t6 * rK_3 * t15 + p.LCR.powi(2) - p.r.powi(2) - t9 * t11;
-    let t17 = 1.0 / t16.sqrt();
-    let t18 = t12.cos();
-    let t19 = t8 * (2.0 * t6 * t4 * theta_d * t10 - 2.0 * t9 * t0 * phi_d * t1)
-        + 2.0 * t9 * t0 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t0 * phi_d * t14 * t1 - 2.0 * theta_d * t13 * t10 * t18) * p.R
-            * p.r + 2.0 * t0 * t4 * theta_d * rK_3 * t15
-        - 2.0 * phi_d * t6 * rK_3 * t15 * t1 - 2.0 * t6 * t4 * theta_d * t11;
-    let t20 = t0 * p.R * t4 * theta_d + t6 * theta_d * rK_3 + 0.5 * t17 * t19
-        - p.R * phi_d * t6 * t1;
-    let t21 = t0 * p.R * t6 + t16.sqrt() - p.Ry - t4 * rK_3;
-    let t22 = t1.powi(2);
-    let t23 = 4.0 * t0 * phi_dd * t14 * t1 + t7 * t14 * t10 + 4.0 * t2 * t14 * t10
-        + 8.0 * t0 * phi_d * theta_d * t13 * t18 * t1 - 2.0 * t13 * t10 * t18 * theta_dd
-        - 4.0 * t2 * t22 * t14 - t7 * t18.powi(2) * t10;
-    let t24 = t4.powi(2);
-    let t25 = 2.0 * t6 * t4 * t10 * theta_dd + 2.0 * t9 * t2 * t22 + 2.0 * t7 * t24 * t10
-        - 2.0 * t9 * t0 * phi_dd * t1 - 2.0 * t9 * t7 * t10
-        - 8.0 * t0 * phi_d * t6 * t4 * theta_d * t1 - 2.0 * t9 * t2 * t10;
-    let t26 = 6.0 * t0 * p.R * t7 * t6 * t4 * rK_3 + 2.0 * p.R * p.r * t23
-        + 2.0 * t0 * t4 * rK_3 * t15 * theta_dd + 2.0 * t9 * t0 * p.R * rK_3 * theta_dd
-        + 2.0 * t9 * t7 * t11 + t8 * t25 - 2.0 * t0 * t7 * t6 * rK_3 * t15
-        - 2.0 * t0 * t2 * t6 * rK_3 * t15 - 2.0 * t6 * t4 * t11 * theta_dd
-        - 2.0 * phi_dd * t6 * rK_3 * t15 * t1
-        - 4.0 * t9 * p.R * phi_d * theta_d * rK_3 * t1 - 2.0 * t7 * t24 * t11
-        - 4.0 * phi_d * t4 * theta_d * rK_3 * t15 * t1;
-    let t27 = t7 * t4 * rK_3 + t0 * p.R * t4 * theta_dd + 0.5 * t26 * t17
-        + t6 * rK_3 * theta_dd - t0 * p.R * t2 * t6 - p.R * phi_dd * t6 * t1
-        - t0 * p.R * t7 * t6 - 2.0 * p.R * phi_d * t4 * theta_d * t1
-        - 0.25 * t19.powi(2) / (t16 * t16.sqrt());
-    let t28 = phi_dd * p.r * t6 * t1 + t27 * t4 + t0 * p.r * t7 * t6 + t0 * p.r * t2 * t6
-        + 2.0 * p.r * phi_d * t4 * theta_d * t1 - t0 * p.r * t4 * theta_dd
-        - p.Ry * t7 * t4 - 2.0 * t20 * t6 * theta_d - t7 * t4 * p.rWP
-        - t21 * t6 * theta_dd - t7 * t21 * t4 - p.Ry * t6 * theta_dd
-        - t6 * p.rWP * theta_dd;
-    let t29 = t0 * lf[8] * t6 + lf[32] * w[8] - p.Ac * w[0] * t4 * t5 - t28 * w[2] * p.Mp
-        - lf[26] * w[8] - lf[6];
-    let t30 = t7 * t21 * t6 + t7 * t6 * p.rWP + t0 * p.r * t6 * theta_dd + p.Ry * t7 * t6
-        + t0 * p.r * t7 * t4 + phi_dd * p.r * t4 * t1 + t0 * p.r * t2 * t4
-        - 2.0 * t20 * t4 * theta_d - t4 * p.rWP * theta_dd - p.Ry * t4 * theta_dd
-        - 2.0 * p.r * phi_d * t6 * theta_d * t1 - t27 * t6 - t21 * t4 * theta_dd;
-    let t31 = p.Ac * w[0] * t6 * t5 + lf[31] * w[8] + p.g * w[7] * p.Mp + t0 * lf[8] * t4
-        - t30 * w[2] * p.Mp - w[8] * lf[25] - lf[5];
-    ([1.0], [-(t0 * t3 + t29 * t6 * t1 + t31 * t4 * t1)])
+    let half_theta = 0.5 * theta;
+    let cos_theta_sq = cos_theta.powi(2);
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3_sq = rK_3.powi(2);
+    let t_5894a = p.p_case - xf[0];
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
+        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
+        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
+        + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
+        - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
+        - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
+        - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
+    let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
+        + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
+        + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
+        - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
+        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
+        - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
+        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
+    let t_5693d = w[8] * lf[30]
+        - sin_phi_i * lf[8]
+        - lf[4]
+        - lf[24] * w[8]
+        - w[2] * p.Mp * (cos_phi_i * phi_dd * p.r - phi_d_sq * sin_phi_i * p.r);
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
+        - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
+    let t_8beeb = t_97796 * R_sq
+        + 2.0 * p.R * t_90fb9 * p.r
+        + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
+        + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
+        + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
+        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
+        - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
+        - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
+        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
+        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
+        - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
+        - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
+        - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
+    let t_b2ff6 = cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
+        - rK_3_sq * sin_theta_sq
+        - p.r.powi(2);
+    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
+    let t_379da = theta_d * sin_theta * rK_3
+        + theta_d * cos_phi_i * p.R * cos_theta
+        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+        - sin_phi_i * phi_d * p.R * sin_theta;
+    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
+        + theta_d_sq * cos_theta * rK_3
+        + sin_theta * rK_3 * theta_dd
+        + cos_phi_i * p.R * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
+        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+        - cos_phi_i * phi_d_sq * p.R * sin_theta
+        - sin_phi_i * p.R * phi_dd * sin_theta
+        - cos_phi_i * theta_d_sq * p.R * sin_theta;
+    let t_ee3ee = sin_phi_i * phi_dd * sin_theta * p.r
+        + cos_phi_i * theta_d_sq * sin_theta * p.r
+        + cos_theta * t_739f6
+        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
+        + cos_phi_i * phi_d_sq * sin_theta * p.r
+        - 2.0 * theta_d * t_379da * sin_theta
+        - cos_phi_i * cos_theta * p.r * theta_dd
+        - theta_d_sq * cos_theta * t_d40af
+        - theta_d_sq * p.Ry * cos_theta
+        - theta_d_sq * cos_theta * p.rWP
+        - sin_theta * t_d40af * theta_dd
+        - p.Ry * sin_theta * theta_dd
+        - sin_theta * p.rWP * theta_dd;
+    let t_fe2f1 = theta_d_sq * sin_theta * t_d40af
+        + cos_phi_i * theta_d_sq * cos_theta * p.r
+        + theta_d_sq * sin_theta * p.rWP
+        + sin_phi_i * phi_dd * cos_theta * p.r
+        + cos_phi_i * sin_theta * p.r * theta_dd
+        + cos_phi_i * phi_d_sq * cos_theta * p.r
+        + theta_d_sq * p.Ry * sin_theta
+        - 2.0 * theta_d * t_379da * cos_theta
+        - p.Ry * cos_theta * theta_dd
+        - cos_theta * p.rWP * theta_dd
+        - cos_theta * t_d40af * theta_dd
+        - t_739f6 * sin_theta
+        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r;
+    let t_80bbc = lf[32] * w[8]
+        + cos_phi_i * lf[8] * sin_theta
+        + w[0] * p.Ac * t_5894a * cos_theta
+        - lf[6]
+        - w[2] * p.Mp * t_ee3ee
+        - lf[26] * w[8];
+    let t_c349e = w[8] * lf[31]
+        + cos_phi_i * cos_theta * lf[8]
+        + w[7] * p.g * p.Mp
+        - w[0] * p.Ac * t_5894a * sin_theta
+        - lf[5]
+        - w[2] * p.Mp * t_fe2f1
+        - w[8] * lf[25];
+    (
+        [1.0],
+        [
+            -(sin_phi_i * t_80bbc * sin_theta)
+                - sin_phi_i * cos_theta * t_c349e
+                - cos_phi_i * t_5693d,
+        ],
+    )
 }
 /// Reactions `reactions_i_2`, one of the family over `i`.
 ///
@@ -1766,7 +2258,7 @@ pub fn reactions_i_1_system(
 /// columns are
 /// - `bore`: force along Dp.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 457.
+/// From `family i / reactions reactions_i_2`. Operations: 455.
 #[must_use]
 pub fn reactions_i_2_system(
     p: &crate::Params,
@@ -1786,71 +2278,129 @@ pub fn reactions_i_2_system(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = theta.sin();
-    let t2 = xf[0] - p.p_case;
-    let t3 = theta.cos();
-    let t4 = phi_i.sin();
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t5 = p.R.powi(2);
-    let t6 = t1.powi(2);
-    let t7 = t0.powi(2);
-    let t8 = rK_3.powi(2);
-    let t9 = 0.5 * theta;
-    let t10 = t9.sin();
-    let t11 = t10.powi(2);
-    let t12 = p.r - p.R * t3;
-    let t13 = t5 * (-1.0 + t6 * t7) + 2.0 * (1.0 - 2.0 * t11 * t7) * p.R * p.r
-        + 2.0 * t0 * t1 * rK_3 * t12 + p.LCR.powi(2) - p.r.powi(2) - t6 * t8;
-    let t14 = 1.0 / t13.sqrt();
-    let t15 = t9.cos();
-    let t16 = t5 * (2.0 * t1 * t3 * theta_d * t7 - 2.0 * t6 * t0 * phi_d * t4)
-        + 2.0 * t6 * t0 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t0 * phi_d * t11 * t4 - 2.0 * theta_d * t10 * t7 * t15) * p.R
-            * p.r + 2.0 * t0 * t3 * theta_d * rK_3 * t12
-        - 2.0 * phi_d * t1 * rK_3 * t12 * t4 - 2.0 * t1 * t3 * theta_d * t8;
-    let t17 = t0 * p.R * t3 * theta_d + t1 * theta_d * rK_3 + 0.5 * t14 * t16
-        - p.R * phi_d * t1 * t4;
-    let t18 = theta_d.powi(2);
-    let t19 = t0 * p.R * t1 + t13.sqrt() - p.Ry - t3 * rK_3;
-    let t20 = phi_d.powi(2);
-    let t21 = t4.powi(2);
-    let t22 = 4.0 * t0 * phi_dd * t11 * t4 + t18 * t11 * t7 + 4.0 * t20 * t11 * t7
-        + 8.0 * t0 * phi_d * theta_d * t10 * t15 * t4 - 2.0 * t10 * t7 * t15 * theta_dd
-        - 4.0 * t20 * t21 * t11 - t18 * t15.powi(2) * t7;
-    let t23 = t3.powi(2);
-    let t24 = 2.0 * t1 * t3 * t7 * theta_dd + 2.0 * t6 * t20 * t21 + 2.0 * t18 * t23 * t7
-        - 2.0 * t6 * t0 * phi_dd * t4 - 2.0 * t6 * t18 * t7
-        - 8.0 * t0 * phi_d * t1 * t3 * theta_d * t4 - 2.0 * t6 * t20 * t7;
-    let t25 = 6.0 * t0 * p.R * t18 * t1 * t3 * rK_3 + 2.0 * p.R * p.r * t22
-        + 2.0 * t0 * t3 * rK_3 * t12 * theta_dd + 2.0 * t6 * t0 * p.R * rK_3 * theta_dd
-        + 2.0 * t6 * t18 * t8 + t5 * t24 - 2.0 * t0 * t18 * t1 * rK_3 * t12
-        - 2.0 * t0 * t20 * t1 * rK_3 * t12 - 2.0 * t1 * t3 * t8 * theta_dd
-        - 2.0 * phi_dd * t1 * rK_3 * t12 * t4
-        - 4.0 * t6 * p.R * phi_d * theta_d * rK_3 * t4 - 2.0 * t18 * t23 * t8
-        - 4.0 * phi_d * t3 * theta_d * rK_3 * t12 * t4;
-    let t26 = t18 * t3 * rK_3 + t0 * p.R * t3 * theta_dd + 0.5 * t25 * t14
-        + t1 * rK_3 * theta_dd - t0 * p.R * t20 * t1 - p.R * phi_dd * t1 * t4
-        - t0 * p.R * t18 * t1 - 2.0 * p.R * phi_d * t3 * theta_d * t4
-        - 0.25 * t16.powi(2) / (t13 * t13.sqrt());
-    let t27 = t18 * t19 * t1 + t18 * t1 * p.rWP + t0 * p.r * t1 * theta_dd
-        + p.Ry * t18 * t1 + t0 * p.r * t18 * t3 + phi_dd * p.r * t3 * t4
-        + t0 * p.r * t20 * t3 - 2.0 * t17 * t3 * theta_d - t3 * p.rWP * theta_dd
-        - p.Ry * t3 * theta_dd - 2.0 * p.r * phi_d * t1 * theta_d * t4 - t26 * t1
-        - t19 * t3 * theta_dd;
-    let t28 = p.Ac * w[0] * t1 * t2 + lf[31] * w[8] + p.g * w[7] * p.Mp + lf[7] * t3 * t4
-        - t27 * w[2] * p.Mp - w[8] * lf[25] - lf[5];
-    let t29 = phi_dd * p.r * t1 * t4 + t26 * t3 + t0 * p.r * t18 * t1
-        + t0 * p.r * t20 * t1 + 2.0 * p.r * phi_d * t3 * theta_d * t4
-        - t0 * p.r * t3 * theta_dd - p.Ry * t18 * t3 - 2.0 * t17 * t1 * theta_d
-        - t18 * t3 * p.rWP - t19 * t1 * theta_dd - t18 * t19 * t3 - p.Ry * t1 * theta_dd
-        - t1 * p.rWP * theta_dd;
-    let t30 = lf[32] * w[8] + lf[7] * t1 * t4 - p.Ac * w[0] * t3 * t2 - t29 * w[2] * p.Mp
-        - lf[26] * w[8] - lf[6];
-    let t31 = lf[30] * w[8] + lf[7] * t0 - lf[24] * w[8] - lf[4]
-        - (t0 * phi_dd * p.r - p.r * t20 * t4) * w[2] * p.Mp;
-    ([1.0], [-(t0 * t28 * t3 + t0 * t1 * t30 - t31 * t4)])
+    let half_theta = 0.5 * theta;
+    let cos_theta_sq = cos_theta.powi(2);
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3_sq = rK_3.powi(2);
+    let t_5894a = p.p_case - xf[0];
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
+        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
+        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
+        + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
+        - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
+        - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
+        - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
+    let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
+        + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
+        + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
+        - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
+        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
+        - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
+        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
+    let t_9a3c5 = w[8] * lf[30]
+        + cos_phi_i * lf[7]
+        - lf[4]
+        - lf[24] * w[8]
+        - w[2] * p.Mp * (cos_phi_i * phi_dd * p.r - phi_d_sq * sin_phi_i * p.r);
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
+        - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
+    let t_8beeb = t_97796 * R_sq
+        + 2.0 * p.R * t_90fb9 * p.r
+        + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
+        + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
+        + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
+        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
+        - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
+        - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
+        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
+        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
+        - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
+        - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
+        - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
+    let t_b2ff6 = cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
+        - rK_3_sq * sin_theta_sq
+        - p.r.powi(2);
+    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
+    let t_379da = theta_d * sin_theta * rK_3
+        + theta_d * cos_phi_i * p.R * cos_theta
+        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+        - sin_phi_i * phi_d * p.R * sin_theta;
+    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
+        + theta_d_sq * cos_theta * rK_3
+        + sin_theta * rK_3 * theta_dd
+        + cos_phi_i * p.R * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
+        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+        - cos_phi_i * phi_d_sq * p.R * sin_theta
+        - sin_phi_i * p.R * phi_dd * sin_theta
+        - cos_phi_i * theta_d_sq * p.R * sin_theta;
+    let t_ee3ee = sin_phi_i * phi_dd * sin_theta * p.r
+        + cos_phi_i * theta_d_sq * sin_theta * p.r
+        + cos_theta * t_739f6
+        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
+        + cos_phi_i * phi_d_sq * sin_theta * p.r
+        - 2.0 * theta_d * t_379da * sin_theta
+        - cos_phi_i * cos_theta * p.r * theta_dd
+        - theta_d_sq * cos_theta * t_d40af
+        - theta_d_sq * p.Ry * cos_theta
+        - theta_d_sq * cos_theta * p.rWP
+        - sin_theta * t_d40af * theta_dd
+        - p.Ry * sin_theta * theta_dd
+        - sin_theta * p.rWP * theta_dd;
+    let t_fe2f1 = theta_d_sq * sin_theta * t_d40af
+        + cos_phi_i * theta_d_sq * cos_theta * p.r
+        + theta_d_sq * sin_theta * p.rWP
+        + sin_phi_i * phi_dd * cos_theta * p.r
+        + cos_phi_i * sin_theta * p.r * theta_dd
+        + cos_phi_i * phi_d_sq * cos_theta * p.r
+        + theta_d_sq * p.Ry * sin_theta
+        - 2.0 * theta_d * t_379da * cos_theta
+        - p.Ry * cos_theta * theta_dd
+        - cos_theta * p.rWP * theta_dd
+        - cos_theta * t_d40af * theta_dd
+        - t_739f6 * sin_theta
+        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r;
+    let t_355f7 = sin_phi_i * sin_theta * lf[7]
+        + lf[32] * w[8]
+        + w[0] * p.Ac * t_5894a * cos_theta
+        - lf[6]
+        - w[2] * p.Mp * t_ee3ee
+        - lf[26] * w[8];
+    let t_e1d40 = w[8] * lf[31]
+        + sin_phi_i * cos_theta * lf[7]
+        + w[7] * p.g * p.Mp
+        - w[0] * p.Ac * t_5894a * sin_theta
+        - lf[5]
+        - w[2] * p.Mp * t_fe2f1
+        - w[8] * lf[25];
+    ([1.0], [sin_phi_i * t_9a3c5 - cos_phi_i * cos_theta * t_e1d40 - cos_phi_i * t_355f7 * sin_theta])
 }
 /// Reactions `reactions_i_3`, one of the family over `i`.
 ///
@@ -1860,7 +2410,7 @@ pub fn reactions_i_2_system(
 /// columns are
 /// - `bore`: moment along Dp.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 513.
+/// From `family i / reactions reactions_i_3`. Operations: 398.
 #[must_use]
 pub fn reactions_i_3_system(
     p: &crate::Params,
@@ -1880,84 +2430,113 @@ pub fn reactions_i_3_system(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.sin();
-    let t1 = phi_i.cos();
-    let t2 = lf[30] * w[8] + lf[7] * t1 - lf[8] * t0;
-    let t3 = theta.sin();
-    let t4 = t3.powi(2);
-    let t5 = t1.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t6 = theta.cos();
-    let t7 = p.R.powi(2) * (-1.0 + t4 * t5)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t5) * p.R * p.r
-        + 2.0 * t1 * t3 * rK_3 * (p.r - p.R * t6) + p.LCR.powi(2) - p.r.powi(2)
-        - t4 * rK_3.powi(2);
-    let t8 = t1 * p.R * t3 + t7.sqrt() - p.Ry - t6 * rK_3;
-    let t9 = t8 * t6;
-    let t10 = -(t1 * p.r * t3);
-    let t11 = p.Ry * t6;
-    let t12 = t6 * p.rWP;
-    let t13 = -(p.Ry + t9 + t10 + t11 + t12 + p.Lis);
-    let t14 = p.Ry + t13 + t9 + t10 + t11 + t12 + p.Lis;
-    let t15 = p.Ry + t13 + t9 + t10 + t11 + p.Lis;
-    let t16 = -(lf[24] * w[8]) - lf[4];
-    let t17 = t1 * phi_d * t6 - t3 * theta_d * t0;
-    let t18 = t0.powi(2);
-    let t19 = t1 * phi_d * t3 + t6 * theta_d * t0;
-    let t20 = t1 * t17 * t6 + t18 * phi_d + t1 * t3 * t19;
-    let t21 = t1 * t6 * theta_d - phi_d * t3 * t0;
-    let t22 = -(t1 * t3 * theta_d) - phi_d * t6 * t0;
-    let t23 = theta_d.powi(2);
-    let t24 = phi_d.powi(2);
-    let t25 = 2.0 * phi_d * t3 * theta_d * t0 - phi_dd * t6 * t0 - t1 * t23 * t6
-        - t1 * t3 * theta_dd - t1 * t24 * t6;
-    let t26 = t1 * t6 * theta_dd - t1 * t24 * t3 - 2.0 * phi_d * t6 * theta_d * t0
-        - phi_dd * t3 * t0 - t1 * t23 * t3;
-    let t27 = t6 * t26 - t21 * t3 * theta_d - t6 * theta_d * t22 - t3 * t25;
-    let t28 = t21 * t6 - t3 * t22;
-    let t29 = t1 * phi_dd * t6 - 2.0 * t1 * phi_d * t3 * theta_d - t23 * t6 * t0
-        - t3 * theta_dd * t0 - t24 * t6 * t0;
-    let t30 = t6 * theta_dd * t0 + 2.0 * t1 * phi_d * t6 * theta_d + t1 * phi_dd * t3
-        - t24 * t3 * t0 - t23 * t3 * t0;
-    let t31 = t1 * t29 * t6 + t1 * t3 * t30 + phi_dd * t18 + t1 * t6 * theta_d * t19
-        + 2.0 * t1 * t24 * t0 - t17 * phi_d * t6 * t0 - t1 * t17 * t3 * theta_d
-        - phi_d * t3 * t19 * t0;
-    let t32 = t18 * phi_d * t3 * theta_d + t27 * t3 * t0 + t6 * theta_d * t28 * t0
-        + t1 * phi_d * t3 * t28 + t31 * t6 - phi_d * t3 * theta_d * t5
-        - t1 * t3 * theta_dd * t0 - t20 * t3 * theta_d - t1 * t23 * t6 * t0;
-    let t33 = 2.0 * t1 * phi_d * theta_d * t0 + t27 * t1 + t18 * theta_dd
-        - phi_d * t28 * t0;
-    let t34 = t27 * t6 * t0 + t1 * phi_d * t6 * t28 + t1 * t23 * t3 * t0
-        + t18 * phi_d * t6 * theta_d - t1 * t6 * theta_dd * t0 - t31 * t3
-        - phi_d * t6 * theta_d * t5 - t3 * theta_d * t28 * t0 - t20 * t6 * theta_d;
-    let t35 = t20 * p.Ip11 * theta_d * t0
-        + p.Ip11 * (t32 * t3 * t0 + t1 * t33 + t34 * t6 * t0)
-        - t20 * theta_d * p.Ip33 * t0;
-    let t36 = t32 * t6 - t34 * t3;
-    let t37 = (t1 * t34 * t6 + t1 * t32 * t3 - t33 * t0) * p.Ip11 + t20 * p.Ip11 * t28
-        - t20 * p.Ip33 * t28;
-    let t38 = w[8] * lf[34] + t2 * t14 + t1 * t6 * lf[10] + t15 * t16 - lf[28] * w[8]
-        - lf[11] * t3 - (t35 * t6 * t0 + t1 * t37 * t6 - t36 * t3 * p.Ip33) * w[2];
-    let t39 = -(t3 * p.rWP);
-    let t40 = -(t1 * p.r * t6);
-    let t41 = -(t8 * t3);
-    let rI_2 = -(p.Ry * t3);
-    let t42 = -(t39 + t40 + t41 + rI_2);
-    let t43 = t42 + t40 + t41 + rI_2;
-    let t44 = t42 + t39 + t40 + t41 + rI_2;
-    let t45 = xf[0] - p.p_case;
-    let t46 = -((p.Ry + t13 + t9 + t10 + t11 + t6 * p.Lp1 + p.Lis) * p.Ac * t3 * t45)
-        - p.Ac * t6 * t45 * (t42 + t40 + t41 + rI_2 - t3 * p.Lp1);
-    let t47 = t43 * (-(lf[26] * w[8]) - lf[6])
-        + t44 * (t1 * lf[8] * t3 + lf[32] * w[8] + lf[7] * t3 * t0) + t46 * w[0]
-        + lf[33] * w[8] - (lf[31] * w[8] + t1 * lf[8] * t6 + lf[7] * t6 * t0) * t14
-        - (t1 * t35 - t37 * t0) * w[2] - lf[27] * w[8] - lf[10] * t0
-        - t15 * (-(w[8] * lf[25]) - lf[5]);
-    let t48 = w[8] * lf[35] + t1 * t3 * lf[10] + lf[11] * t6
-        - (t1 * t37 * t3 + t35 * t3 * t0 + t36 * t6 * p.Ip33) * w[2] - t44 * t2
-        - lf[29] * w[8] - t43 * t16;
-    ([1.0], [-(t38 * t6 * t0 + t47 * t1 + t48 * t3 * t0)])
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let t_5894a = p.p_case - xf[0];
+    let t_9c8d6 = -lf[4] - lf[24] * w[8];
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let t_51a5c = p.Ac * (sin_theta * p.rWP - p.Lp1 * sin_theta) * t_5894a * cos_theta
+        + p.Ac * t_5894a * (p.Lp1 * cos_theta - cos_theta * p.rWP) * sin_theta;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_0e56e = cos_phi_i * phi_dd * cos_theta
+        - sin_phi_i * sin_theta * theta_dd
+        - theta_d_sq * sin_phi_i * cos_theta
+        - phi_d_sq * sin_phi_i * cos_theta
+        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
+    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
+        - cos_phi_i * phi_d_sq * sin_theta
+        - cos_phi_i * theta_d_sq * sin_theta
+        - sin_phi_i * phi_dd * sin_theta;
+    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
+    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
+    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
+        + cos_phi_i * phi_dd * sin_theta
+        + sin_phi_i * cos_theta * theta_dd
+        - theta_d_sq * sin_phi_i * sin_theta
+        - phi_d_sq * sin_phi_i * sin_theta;
+    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
+    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
+        - cos_phi_i * phi_d_sq * cos_theta
+        - sin_phi_i * phi_dd * cos_theta
+        - cos_phi_i * theta_d_sq * cos_theta
+        - cos_phi_i * sin_theta * theta_dd;
+    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
+    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta + cos_phi_i * t_60be2 * cos_theta + phi_d * sin_phi_i_sq;
+    let t_63638 = t_11ad0 * cos_theta - theta_d * t_653ed * cos_theta - sin_theta * t_bbbde - theta_d * sin_theta * t_cf9bd;
+    let t_86e4a = phi_dd * sin_phi_i_sq
+        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
+        + theta_d * cos_phi_i * cos_theta * t_7d5f5
+        + t_0e56e * cos_phi_i * cos_theta
+        + cos_phi_i * t_75788 * sin_theta
+        - theta_d * cos_phi_i * t_60be2 * sin_theta
+        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
+        - sin_phi_i * phi_d * t_60be2 * cos_theta;
+    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
+    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
+        + cos_theta * t_86e4a
+        + sin_phi_i * t_63638 * sin_theta
+        + cos_phi_i * phi_d * sin_theta * t_a255d
+        + theta_d * phi_d * sin_theta * sin_phi_i_sq
+        - theta_d * t_56045 * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * sin_theta
+        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
+        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
+    let t_6701a = cos_phi_i * t_63638
+        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
+        + sin_phi_i_sq * theta_dd
+        - sin_phi_i * phi_d * t_a255d;
+    let t_842a1 = sin_phi_i * t_63638 * cos_theta
+        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
+        + theta_d * phi_d * cos_theta * sin_phi_i_sq
+        + cos_phi_i * phi_d * cos_theta * t_a255d
+        - theta_d * t_56045 * cos_theta
+        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
+        - t_86e4a * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * cos_theta
+        - theta_d * sin_phi_i * sin_theta * t_a255d;
+    let t_c2fa7 = t_66a34 * cos_theta - t_842a1 * sin_theta;
+    let t_3020d = p.Ip11 * (cos_phi_i * t_66a34 * sin_theta + cos_phi_i * cos_theta * t_842a1 - sin_phi_i * t_6701a)
+        + t_56045 * t_a255d * p.Ip11
+        - t_56045 * t_a255d * p.Ip33;
+    let t_b70fa = (sin_phi_i * t_66a34 * sin_theta + cos_phi_i * t_6701a + sin_phi_i * cos_theta * t_842a1) * p.Ip11
+        + theta_d * sin_phi_i * t_56045 * p.Ip11
+        - theta_d * sin_phi_i * t_56045 * p.Ip33;
+    let t_2df50 = w[2]
+            * (-(cos_phi_i * t_3020d * sin_theta)
+                - cos_theta * p.Ip33 * t_c2fa7
+                - sin_phi_i * sin_theta * t_b70fa)
+        + lf[11] * cos_theta
+        + w[8] * lf[35]
+        + cos_phi_i * lf[10] * sin_theta
+        - sin_theta * t_9c8d6 * p.rWP
+        - w[8] * lf[29];
+    let t_e2ffa = sin_theta * (-lf[6] - lf[26] * w[8]) * p.rWP
+        + w[2] * (t_3020d * sin_phi_i - cos_phi_i * t_b70fa)
+        + lf[33] * w[8]
+        + cos_theta * (-lf[5] - w[8] * lf[25]) * p.rWP
+        + w[0] * t_51a5c
+        - w[8] * lf[27]
+        - sin_phi_i * lf[10];
+    let t_ee9b5 = w[2] * (sin_theta * p.Ip33 * t_c2fa7 - sin_phi_i * cos_theta * t_b70fa - cos_phi_i * t_3020d * cos_theta)
+        + cos_phi_i * cos_theta * lf[10]
+        + w[8] * lf[34]
+        - lf[11] * sin_theta
+        - cos_theta * t_9c8d6 * p.rWP
+        - w[8] * lf[28];
+    (
+        [1.0],
+        [
+            -(sin_phi_i * cos_theta * t_ee9b5)
+                - t_2df50 * sin_phi_i * sin_theta
+                - cos_phi_i * t_e2ffa,
+        ],
+    )
 }
 /// Reactions `reactions_i_4`, one of the family over `i`.
 ///
@@ -1967,7 +2546,7 @@ pub fn reactions_i_3_system(
 /// columns are
 /// - `bore`: moment along Dp.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 513.
+/// From `family i / reactions reactions_i_4`. Operations: 396.
 #[must_use]
 pub fn reactions_i_4_system(
     p: &crate::Params,
@@ -1987,84 +2566,106 @@ pub fn reactions_i_4_system(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = theta.cos();
-    let t2 = phi_i.sin();
-    let t3 = theta.sin();
-    let t4 = t3.powi(2);
-    let t5 = t0.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t6 = p.R.powi(2) * (-1.0 + t4 * t5)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t5) * p.R * p.r
-        + 2.0 * t0 * t3 * rK_3 * (p.r - p.R * t1) + p.LCR.powi(2) - p.r.powi(2)
-        - t4 * rK_3.powi(2);
-    let t7 = t0 * p.R * t3 + t6.sqrt() - p.Ry - t1 * rK_3;
-    let t8 = t7 * t1;
-    let t9 = -(t0 * p.r * t3);
-    let t10 = p.Ry * t1;
-    let t11 = t1 * p.rWP;
-    let t12 = -(p.Ry + t8 + t9 + t10 + t11 + p.Lis);
-    let t13 = p.Ry + t12 + t8 + t9 + t10 + t11 + p.Lis;
-    let t14 = t0 * phi_d * t1 - t3 * theta_d * t2;
-    let t15 = t2.powi(2);
-    let t16 = t0 * phi_d * t3 + t1 * theta_d * t2;
-    let t17 = t0 * t14 * t1 + t15 * phi_d + t0 * t3 * t16;
-    let t18 = -(t0 * t3 * theta_d) - phi_d * t1 * t2;
-    let t19 = t0 * t1 * theta_d - phi_d * t3 * t2;
-    let t20 = t19 * t1 - t3 * t18;
-    let t21 = theta_d.powi(2);
-    let t22 = phi_d.powi(2);
-    let t23 = 2.0 * phi_d * t3 * theta_d * t2 - phi_dd * t1 * t2 - t0 * t21 * t1
-        - t0 * t3 * theta_dd - t0 * t22 * t1;
-    let t24 = t0 * t1 * theta_dd - t0 * t22 * t3 - 2.0 * phi_d * t1 * theta_d * t2
-        - phi_dd * t3 * t2 - t0 * t21 * t3;
-    let t25 = t1 * t24 - t19 * t3 * theta_d - t1 * theta_d * t18 - t3 * t23;
-    let t26 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t3 * theta_d - t21 * t1 * t2
-        - t3 * theta_dd * t2 - t22 * t1 * t2;
-    let t27 = t1 * theta_dd * t2 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t3
-        - t22 * t3 * t2 - t21 * t3 * t2;
-    let t28 = t0 * t26 * t1 + t0 * t3 * t27 + phi_dd * t15 + t0 * t1 * theta_d * t16
-        + 2.0 * t0 * t22 * t2 - t14 * phi_d * t1 * t2 - t0 * t14 * t3 * theta_d
-        - phi_d * t3 * t16 * t2;
-    let t29 = t25 * t1 * t2 + t0 * phi_d * t1 * t20 + t0 * t21 * t3 * t2
-        + t15 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t2 - t28 * t3
-        - phi_d * t1 * theta_d * t5 - t3 * theta_d * t20 * t2 - t17 * t1 * theta_d;
-    let t30 = t15 * phi_d * t3 * theta_d + t25 * t3 * t2 + t1 * theta_d * t20 * t2
-        + t0 * phi_d * t3 * t20 + t28 * t1 - phi_d * t3 * theta_d * t5
-        - t0 * t3 * theta_dd * t2 - t17 * t3 * theta_d - t0 * t21 * t1 * t2;
-    let t31 = 2.0 * t0 * phi_d * theta_d * t2 + t25 * t0 + t15 * theta_dd
-        - phi_d * t20 * t2;
-    let t32 = (t0 * t29 * t1 + t0 * t30 * t3 - t31 * t2) * p.Ip11 + t17 * p.Ip11 * t20
-        - t17 * p.Ip33 * t20;
-    let t33 = t17 * p.Ip11 * theta_d * t2
-        + p.Ip11 * (t30 * t3 * t2 + t0 * t31 + t29 * t1 * t2)
-        - t17 * theta_d * p.Ip33 * t2;
-    let t34 = -(t3 * p.rWP);
-    let t35 = -(t0 * p.r * t1);
-    let t36 = -(t7 * t3);
-    let rI_2 = -(p.Ry * t3);
-    let t37 = -(t34 + t35 + t36 + rI_2);
-    let t38 = t37 + t35 + t36 + rI_2;
-    let t39 = t37 + t34 + t35 + t36 + rI_2;
-    let t40 = xf[0] - p.p_case;
-    let t41 = -((p.Ry + t12 + t8 + t9 + t10 + t1 * p.Lp1 + p.Lis) * p.Ac * t3 * t40)
-        - p.Ac * t1 * t40 * (t37 + t35 + t36 + rI_2 - t3 * p.Lp1);
-    let t42 = p.Ry + t12 + t8 + t9 + t10 + p.Lis;
-    let t43 = t0 * lf[9] + t38 * (-(lf[26] * w[8]) - lf[6])
-        + t39 * (t0 * lf[8] * t3 + lf[32] * w[8] + lf[7] * t3 * t2) + t41 * w[0]
-        + lf[33] * w[8] - (lf[31] * w[8] + t0 * lf[8] * t1 + lf[7] * t1 * t2) * t13
-        - (t0 * t33 - t32 * t2) * w[2] - lf[27] * w[8]
-        - t42 * (-(w[8] * lf[25]) - lf[5]);
-    let t44 = lf[30] * w[8] + lf[7] * t0 - lf[8] * t2;
-    let t45 = -(lf[24] * w[8]) - lf[4];
-    let t46 = t30 * t1 - t29 * t3;
-    let t47 = w[8] * lf[34] + t44 * t13 + lf[9] * t1 * t2 + t42 * t45 - lf[28] * w[8]
-        - lf[11] * t3 - (t33 * t1 * t2 + t0 * t32 * t1 - t46 * t3 * p.Ip33) * w[2];
-    let t48 = w[8] * lf[35] + lf[9] * t3 * t2 + lf[11] * t1
-        - (t0 * t32 * t3 + t33 * t3 * t2 + t46 * t1 * p.Ip33) * w[2] - t39 * t44
-        - lf[29] * w[8] - t38 * t45;
-    ([1.0], [-(t0 * t1 * t47 + t0 * t48 * t3 - t43 * t2)])
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let t_5894a = p.p_case - xf[0];
+    let t_9c8d6 = -lf[4] - lf[24] * w[8];
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let t_51a5c = p.Ac * (sin_theta * p.rWP - p.Lp1 * sin_theta) * t_5894a * cos_theta
+        + p.Ac * t_5894a * (p.Lp1 * cos_theta - cos_theta * p.rWP) * sin_theta;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_0e56e = cos_phi_i * phi_dd * cos_theta
+        - sin_phi_i * sin_theta * theta_dd
+        - theta_d_sq * sin_phi_i * cos_theta
+        - phi_d_sq * sin_phi_i * cos_theta
+        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
+    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
+        - cos_phi_i * phi_d_sq * sin_theta
+        - cos_phi_i * theta_d_sq * sin_theta
+        - sin_phi_i * phi_dd * sin_theta;
+    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
+    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
+    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
+        + cos_phi_i * phi_dd * sin_theta
+        + sin_phi_i * cos_theta * theta_dd
+        - theta_d_sq * sin_phi_i * sin_theta
+        - phi_d_sq * sin_phi_i * sin_theta;
+    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
+    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
+        - cos_phi_i * phi_d_sq * cos_theta
+        - sin_phi_i * phi_dd * cos_theta
+        - cos_phi_i * theta_d_sq * cos_theta
+        - cos_phi_i * sin_theta * theta_dd;
+    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
+    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta + cos_phi_i * t_60be2 * cos_theta + phi_d * sin_phi_i_sq;
+    let t_63638 = t_11ad0 * cos_theta - theta_d * t_653ed * cos_theta - sin_theta * t_bbbde - theta_d * sin_theta * t_cf9bd;
+    let t_86e4a = phi_dd * sin_phi_i_sq
+        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
+        + theta_d * cos_phi_i * cos_theta * t_7d5f5
+        + t_0e56e * cos_phi_i * cos_theta
+        + cos_phi_i * t_75788 * sin_theta
+        - theta_d * cos_phi_i * t_60be2 * sin_theta
+        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
+        - sin_phi_i * phi_d * t_60be2 * cos_theta;
+    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
+    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
+        + cos_theta * t_86e4a
+        + sin_phi_i * t_63638 * sin_theta
+        + cos_phi_i * phi_d * sin_theta * t_a255d
+        + theta_d * phi_d * sin_theta * sin_phi_i_sq
+        - theta_d * t_56045 * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * sin_theta
+        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
+        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
+    let t_6701a = cos_phi_i * t_63638
+        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
+        + sin_phi_i_sq * theta_dd
+        - sin_phi_i * phi_d * t_a255d;
+    let t_842a1 = sin_phi_i * t_63638 * cos_theta
+        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
+        + theta_d * phi_d * cos_theta * sin_phi_i_sq
+        + cos_phi_i * phi_d * cos_theta * t_a255d
+        - theta_d * t_56045 * cos_theta
+        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
+        - t_86e4a * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * cos_theta
+        - theta_d * sin_phi_i * sin_theta * t_a255d;
+    let t_c2fa7 = t_66a34 * cos_theta - t_842a1 * sin_theta;
+    let t_3020d = p.Ip11 * (cos_phi_i * t_66a34 * sin_theta + cos_phi_i * cos_theta * t_842a1 - sin_phi_i * t_6701a)
+        + t_56045 * t_a255d * p.Ip11
+        - t_56045 * t_a255d * p.Ip33;
+    let t_b70fa = (sin_phi_i * t_66a34 * sin_theta + cos_phi_i * t_6701a + sin_phi_i * cos_theta * t_842a1) * p.Ip11
+        + theta_d * sin_phi_i * t_56045 * p.Ip11
+        - theta_d * sin_phi_i * t_56045 * p.Ip33;
+    let t_6c2df = sin_theta * (-lf[6] - lf[26] * w[8]) * p.rWP
+        + w[2] * (t_3020d * sin_phi_i - cos_phi_i * t_b70fa)
+        + lf[33] * w[8]
+        + cos_phi_i * lf[9]
+        + cos_theta * (-lf[5] - w[8] * lf[25]) * p.rWP
+        + w[0] * t_51a5c
+        - w[8] * lf[27];
+    let t_cc1b8 = w[2] * (sin_theta * p.Ip33 * t_c2fa7 - sin_phi_i * cos_theta * t_b70fa - cos_phi_i * t_3020d * cos_theta)
+        + w[8] * lf[34]
+        + sin_phi_i * lf[9] * cos_theta
+        - lf[11] * sin_theta
+        - cos_theta * t_9c8d6 * p.rWP
+        - w[8] * lf[28];
+    let t_e9f2f = w[2]
+            * (-(cos_phi_i * t_3020d * sin_theta)
+                - cos_theta * p.Ip33 * t_c2fa7
+                - sin_phi_i * sin_theta * t_b70fa)
+        + lf[11] * cos_theta
+        + w[8] * lf[35]
+        + sin_phi_i * lf[9] * sin_theta
+        - sin_theta * t_9c8d6 * p.rWP
+        - w[8] * lf[29];
+    ([1.0], [sin_phi_i * t_6c2df - cos_phi_i * sin_theta * t_e9f2f - cos_phi_i * cos_theta * t_cc1b8])
 }
 /// Reactions `reactions_i_5`, one of the family over `i`.
 ///
@@ -2074,7 +2675,7 @@ pub fn reactions_i_4_system(
 /// columns are
 /// - `bore`: moment along Dp.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:197`. Operations: 439.
+/// From `family i / reactions reactions_i_5`. Operations: 347.
 #[must_use]
 pub fn reactions_i_5_system(
     p: &crate::Params,
@@ -2094,75 +2695,96 @@ pub fn reactions_i_5_system(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let t0 = theta.sin();
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t1 = phi_i.sin();
-    let t2 = phi_i.cos();
-    let t3 = lf[30] * w[8] + lf[7] * t2 - lf[8] * t1;
-    let t4 = t0.powi(2);
-    let t5 = t2.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t6 = theta.cos();
-    let t7 = p.R.powi(2) * (-1.0 + t4 * t5)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t5) * p.R * p.r
-        + 2.0 * t2 * t0 * rK_3 * (p.r - p.R * t6) + p.LCR.powi(2) - p.r.powi(2)
-        - t4 * rK_3.powi(2);
-    let t8 = t2 * p.R * t0 + t7.sqrt() - p.Ry - t6 * rK_3;
-    let t9 = t8 * t6;
-    let t10 = -(t2 * p.r * t0);
-    let t11 = p.Ry * t6;
-    let t12 = t6 * p.rWP;
-    let t13 = -(p.Ry + t9 + t10 + t11 + t12 + p.Lis);
-    let t14 = -(lf[24] * w[8]) - lf[4];
-    let t15 = t2 * phi_d * t6 - t0 * theta_d * t1;
-    let t16 = t1.powi(2);
-    let t17 = t2 * phi_d * t0 + t6 * theta_d * t1;
-    let t18 = t2 * t15 * t6 + t16 * phi_d + t2 * t0 * t17;
-    let t19 = t2 * t6 * theta_d - phi_d * t0 * t1;
-    let t20 = -(t2 * t0 * theta_d) - phi_d * t6 * t1;
-    let t21 = theta_d.powi(2);
-    let t22 = phi_d.powi(2);
-    let t23 = 2.0 * phi_d * t0 * theta_d * t1 - phi_dd * t6 * t1 - t2 * t21 * t6
-        - t2 * t0 * theta_dd - t2 * t22 * t6;
-    let t24 = t2 * t6 * theta_dd - t2 * t22 * t0 - 2.0 * phi_d * t6 * theta_d * t1
-        - phi_dd * t0 * t1 - t2 * t21 * t0;
-    let t25 = t6 * t24 - t19 * t0 * theta_d - t6 * theta_d * t20 - t0 * t23;
-    let t26 = t19 * t6 - t0 * t20;
-    let t27 = t2 * phi_dd * t6 - 2.0 * t2 * phi_d * t0 * theta_d - t21 * t6 * t1
-        - t0 * theta_dd * t1 - t22 * t6 * t1;
-    let t28 = t6 * theta_dd * t1 + 2.0 * t2 * phi_d * t6 * theta_d + t2 * phi_dd * t0
-        - t22 * t0 * t1 - t21 * t0 * t1;
-    let t29 = t2 * t27 * t6 + t2 * t0 * t28 + phi_dd * t16 + t2 * t6 * theta_d * t17
-        + 2.0 * t2 * t22 * t1 - t15 * phi_d * t6 * t1 - t2 * t15 * t0 * theta_d
-        - phi_d * t0 * t17 * t1;
-    let t30 = t16 * phi_d * t0 * theta_d + t25 * t0 * t1 + t6 * theta_d * t26 * t1
-        + t2 * phi_d * t0 * t26 + t29 * t6 - phi_d * t0 * theta_d * t5
-        - t2 * t0 * theta_dd * t1 - t18 * t0 * theta_d - t2 * t21 * t6 * t1;
-    let t31 = 2.0 * t2 * phi_d * theta_d * t1 + t25 * t2 + t16 * theta_dd
-        - phi_d * t26 * t1;
-    let t32 = t25 * t6 * t1 + t2 * phi_d * t6 * t26 + t2 * t21 * t0 * t1
-        + t16 * phi_d * t6 * theta_d - t2 * t6 * theta_dd * t1 - t29 * t0
-        - phi_d * t6 * theta_d * t5 - t0 * theta_d * t26 * t1 - t18 * t6 * theta_d;
-    let t33 = t18 * p.Ip11 * theta_d * t1
-        + p.Ip11 * (t30 * t0 * t1 + t2 * t31 + t32 * t6 * t1)
-        - t18 * theta_d * p.Ip33 * t1;
-    let t34 = t30 * t6 - t32 * t0;
-    let t35 = (t2 * t32 * t6 + t2 * t30 * t0 - t31 * t1) * p.Ip11 + t18 * p.Ip11 * t26
-        - t18 * p.Ip33 * t26;
-    let t36 = w[8] * lf[34] + t3 * (p.Ry + t13 + t9 + t10 + t11 + t12 + p.Lis)
-        + t2 * t6 * lf[10] + lf[9] * t6 * t1
-        + (p.Ry + t13 + t9 + t10 + t11 + p.Lis) * t14 - lf[28] * w[8]
-        - (t33 * t6 * t1 + t2 * t35 * t6 - t34 * t0 * p.Ip33) * w[2];
-    let t37 = -(t0 * p.rWP);
-    let t38 = -(t2 * p.r * t6);
-    let t39 = -(t8 * t0);
-    let rI_2 = -(p.Ry * t0);
-    let t40 = -(t37 + t38 + t39 + rI_2);
-    let t41 = w[8] * lf[35] + t2 * t0 * lf[10] + lf[9] * t0 * t1
-        - (t2 * t35 * t0 + t33 * t0 * t1 + t34 * t6 * p.Ip33) * w[2]
-        - (t40 + t37 + t38 + t39 + rI_2) * t3 - lf[29] * w[8]
-        - (t40 + t38 + t39 + rI_2) * t14;
-    ([1.0], [-(t41 * t6 - t0 * t36)])
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let t_9c8d6 = -lf[4] - lf[24] * w[8];
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_0e56e = cos_phi_i * phi_dd * cos_theta
+        - sin_phi_i * sin_theta * theta_dd
+        - theta_d_sq * sin_phi_i * cos_theta
+        - phi_d_sq * sin_phi_i * cos_theta
+        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
+    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
+        - cos_phi_i * phi_d_sq * sin_theta
+        - cos_phi_i * theta_d_sq * sin_theta
+        - sin_phi_i * phi_dd * sin_theta;
+    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
+    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
+    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
+        + cos_phi_i * phi_dd * sin_theta
+        + sin_phi_i * cos_theta * theta_dd
+        - theta_d_sq * sin_phi_i * sin_theta
+        - phi_d_sq * sin_phi_i * sin_theta;
+    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
+    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
+        - cos_phi_i * phi_d_sq * cos_theta
+        - sin_phi_i * phi_dd * cos_theta
+        - cos_phi_i * theta_d_sq * cos_theta
+        - cos_phi_i * sin_theta * theta_dd;
+    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
+    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta + cos_phi_i * t_60be2 * cos_theta + phi_d * sin_phi_i_sq;
+    let t_63638 = t_11ad0 * cos_theta - theta_d * t_653ed * cos_theta - sin_theta * t_bbbde - theta_d * sin_theta * t_cf9bd;
+    let t_86e4a = phi_dd * sin_phi_i_sq
+        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
+        + theta_d * cos_phi_i * cos_theta * t_7d5f5
+        + t_0e56e * cos_phi_i * cos_theta
+        + cos_phi_i * t_75788 * sin_theta
+        - theta_d * cos_phi_i * t_60be2 * sin_theta
+        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
+        - sin_phi_i * phi_d * t_60be2 * cos_theta;
+    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
+    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
+        + cos_theta * t_86e4a
+        + sin_phi_i * t_63638 * sin_theta
+        + cos_phi_i * phi_d * sin_theta * t_a255d
+        + theta_d * phi_d * sin_theta * sin_phi_i_sq
+        - theta_d * t_56045 * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * sin_theta
+        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
+        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
+    let t_6701a = cos_phi_i * t_63638
+        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
+        + sin_phi_i_sq * theta_dd
+        - sin_phi_i * phi_d * t_a255d;
+    let t_842a1 = sin_phi_i * t_63638 * cos_theta
+        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
+        + theta_d * phi_d * cos_theta * sin_phi_i_sq
+        + cos_phi_i * phi_d * cos_theta * t_a255d
+        - theta_d * t_56045 * cos_theta
+        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
+        - t_86e4a * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * cos_theta
+        - theta_d * sin_phi_i * sin_theta * t_a255d;
+    let t_c2fa7 = t_66a34 * cos_theta - t_842a1 * sin_theta;
+    let t_3020d = p.Ip11 * (cos_phi_i * t_66a34 * sin_theta + cos_phi_i * cos_theta * t_842a1 - sin_phi_i * t_6701a)
+        + t_56045 * t_a255d * p.Ip11
+        - t_56045 * t_a255d * p.Ip33;
+    let t_b70fa = (sin_phi_i * t_66a34 * sin_theta + cos_phi_i * t_6701a + sin_phi_i * cos_theta * t_842a1) * p.Ip11
+        + theta_d * sin_phi_i * t_56045 * p.Ip11
+        - theta_d * sin_phi_i * t_56045 * p.Ip33;
+    let t_bd8e1 = w[2]
+            * (-(cos_phi_i * t_3020d * sin_theta)
+                - cos_theta * p.Ip33 * t_c2fa7
+                - sin_phi_i * sin_theta * t_b70fa)
+        + w[8] * lf[35]
+        + cos_phi_i * lf[10] * sin_theta
+        + sin_phi_i * lf[9] * sin_theta
+        - sin_theta * t_9c8d6 * p.rWP
+        - w[8] * lf[29];
+    let t_d4279 = w[2] * (sin_theta * p.Ip33 * t_c2fa7 - sin_phi_i * cos_theta * t_b70fa - cos_phi_i * t_3020d * cos_theta)
+        + cos_phi_i * cos_theta * lf[10]
+        + w[8] * lf[34]
+        + sin_phi_i * lf[9] * cos_theta
+        - cos_theta * t_9c8d6 * p.rWP
+        - w[8] * lf[28];
+    ([1.0], [sin_theta * t_d4279 - cos_theta * t_bd8e1])
 }
 /// Reactions `reactions_i_6`, one of the family over `i`.
 ///
@@ -2172,7 +2794,7 @@ pub fn reactions_i_5_system(
 /// columns are
 /// - `walls`: force along Dp.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:681`. Operations: 292.
+/// From `family i / reactions reactions_i_6`. Operations: 294.
 #[must_use]
 pub fn reactions_i_6_system(
     p: &crate::Params,
@@ -2192,81 +2814,108 @@ pub fn reactions_i_6_system(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = phi_i.sin();
-    let t2 = phi_d.powi(2);
-    let t3 = (0.5 * theta).sin().powi(2);
-    let t4 = -p.r.powi(2);
-    let t5 = theta.sin();
-    let t6 = t5.powi(2);
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let A_port = uf[0] + uf[1];
+    let minus_PlossL = -p.PlossL;
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
+    let t_d4677 = -xf[0];
+    let p_lam_sq = p.p_lam.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t7 = -(t6 * rK_3.powi(2));
-    let t8 = theta.cos();
-    let t9 = p.r - p.R * t8;
-    let t10 = p.LCR.powi(2);
-    let t11 = p.R.powi(2);
-    let t12 = (2.0 * (1.0 - 2.0 * t3) * p.R * p.r + t4 + t7 + 2.0 * t5 * rK_3 * t9 + t10
-        + t11 * (-1.0 + t6))
-        .sqrt();
-    let t13 = p.R * t5;
-    let t14 = -(t8 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t12 + t13 + p.Lp1 + t14);
-    let t15 = -p.Ry;
-    let t16 = t0.powi(2);
-    let t17 = t4 + t11 * (-1.0 + t6 * t16) + t7
-        + 2.0 * (1.0 - 2.0 * t3 * t16) * p.R * p.r + 2.0 * t0 * t5 * rK_3 * t9 + t10;
-    let z = t15 + t12 + t13 + t14 - (t15 + t0 * p.R * t5 + t17.sqrt() + t14);
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let A_port = uf[1] + uf[0];
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_6fa51 = xf[0] - p.p_case;
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_45daf = (2.0 / p.rho).sqrt();
+    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let t_db4eb = 1.0 / A_port.max(1e-6);
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t18 = -p.PlossL;
-    let PS = P_L + t18;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PD = p.PlossH + P_H;
-    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t19 = -p.p_case;
-    let t20 = P_port + t19;
-    let t21 = -xf[0];
-    let t22 = p.PlossH + t21 + P_H;
-    let t23 = p.p_lam.powi(2);
-    let t24 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd
-        * (if p.p_lam > 0.0 {
-            t22 / (t23 + t22.powi(2)).powf(0.25)
+    let cos_phi_i = phi_i.cos();
+    let PS = minus_PlossL + P_L;
+    let sin_phi_i = phi_i.sin();
+    let PD = P_H + p.PlossH;
+    let t_ae446 = minus_PlossL + P_L + t_d4677;
+    let t_e0493 = P_H + p.PlossH + t_d4677;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_cbce5 = cos_theta * p.LC2 * theta_dd
+        + cos_phi_i * theta_d_sq * cos_theta * p.r
+        + sin_phi_i * phi_dd * cos_theta * p.r
+        + cos_phi_i * sin_theta * p.r * theta_dd
+        + cos_phi_i * phi_d_sq * cos_theta * p.r
+        + theta_d_sq * sin_theta * p.LYtoVP
+        - cos_theta * p.LYtoVP * theta_dd
+        - theta_d_sq * p.LC2 * sin_theta
+        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r;
+    let t_d76a4 = sin_phi_i * phi_dd * sin_theta * p.r
+        + cos_phi_i * theta_d_sq * sin_theta * p.r
+        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
+        + cos_phi_i * phi_d_sq * sin_theta * p.r
+        + theta_d_sq * cos_theta * p.LC2
+        + p.LC2 * sin_theta * theta_dd
+        - cos_phi_i * cos_theta * p.r * theta_dd
+        - sin_theta * p.LYtoVP * theta_dd
+        - theta_d_sq * cos_theta * p.LYtoVP;
+    let t_bee27 = (t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + t_c40a0
+        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let P_port = if A_port > 0.0 { (PD * uf[1] + PS * uf[0]) / A_port } else { xf[0] };
+    let LC1 = p.LYtoVP + cos_theta * rK_3 - p.LC2 - p.Lp1 - t_bee27 - p.R * sin_theta;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
+    let Q_S = (if p.p_lam > 0.0 {
+            t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
         } else {
-            t22.abs().sqrt() * crate::sign(t22)
-        }) * uf[1] * t24;
-    let t25 = P_L + t21 + t18;
-    let Q_S = p.Cd
-        * (if p.p_lam > 0.0 {
-            t25 / (t25.powi(2) + t23).powf(0.25)
+            crate::sign(t_ae446) * t_ae446.abs().sqrt()
+        })
+        * t_45daf
+        * uf[0]
+        * p.Cd;
+    let t_a45b6 = p.p_case - P_port;
+    let Q_D = (if p.p_lam > 0.0 {
+            t_e0493 / (p_lam_sq + t_e0493.powi(2)).powf(0.25)
         } else {
-            t25.abs().sqrt() * crate::sign(t25)
-        }) * t24 * uf[0];
-    let Q_port = Q_D + Q_S;
-    let t26 = Q_port.powi(2);
-    let t27 = 1.0 / A_port.max(1e-6);
-    let t28 = xf[0] + t19;
-    let t29 = theta_d.powi(2);
-    let t30 = p.LC2 * t29 * t8 + phi_dd * p.r * t5 * t1 + p.LC2 * t5 * theta_dd
-        + t0 * p.r * t29 * t5 + t0 * p.r * t2 * t5
-        + 2.0 * p.r * phi_d * t8 * theta_d * t1 - t0 * p.r * t8 * theta_dd
-        - t5 * p.LYtoVP * theta_dd - t29 * p.LYtoVP * t8;
-    let t31 = lf[14] * t8 + p.Ac * w[0] * t8 * t28 + t0 * t5 * lf[13]
-        - w[0] * t20 * t8 * A_port - w[5] * p.rho * t26 * t8 * t27
-        - t30 * w[5] * p.rho * V;
-    let t32 = p.LC2 * t8 * theta_dd + t29 * t5 * p.LYtoVP + t0 * p.r * t5 * theta_dd
-        + t0 * p.r * t29 * t8 + phi_dd * p.r * t8 * t1 + t0 * p.r * t2 * t8
-        - 2.0 * p.r * phi_d * t5 * theta_d * t1 - p.LC2 * t29 * t5
-        - p.LYtoVP * t8 * theta_dd;
-    let t33 = w[0] * t5 * t20 * A_port + t0 * t8 * lf[13] + w[5] * p.rho * t5 * t26 * t27
-        + p.g * p.rho * V * w[7] - p.Ac * w[0] * t5 * t28 - lf[14] * t5
-        - w[5] * p.rho * t32 * V;
-    let t34 = t0
-        * (-(lf[13] * t1) - w[5] * p.rho * (t0 * phi_dd * p.r - p.r * t2 * t1) * V)
-        + t31 * t5 * t1 + t33 * t8 * t1;
-    ([1.0], [-t34])
+            t_e0493.abs().sqrt() * crate::sign(t_e0493)
+        })
+        * t_45daf
+        * uf[1]
+        * p.Cd;
+    let Q_port = Q_S + Q_D;
+    let Q_port_sq = Q_port.powi(2);
+    let z = t_bee27 + p.R * sin_theta - t_b2ff6.sqrt() - cos_phi_i * p.R * sin_theta;
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let t_74d44 = Q_port_sq * sin_theta * p.rho * w[5] * t_db4eb
+        + cos_phi_i * cos_theta * lf[13]
+        + w[7] * p.g * p.rho * V
+        - p.rho * w[5] * V * t_cbce5
+        - lf[14] * sin_theta
+        - w[0] * A_port * sin_theta * t_a45b6
+        - w[0] * p.Ac * t_6fa51 * sin_theta;
+    let t_c5f9c = cos_phi_i * lf[13] * sin_theta
+        + lf[14] * cos_theta
+        + w[0] * p.Ac * t_6fa51 * cos_theta
+        + w[0] * A_port * cos_theta * t_a45b6
+        - Q_port_sq * cos_theta * p.rho * w[5] * t_db4eb
+        - p.rho * w[5] * V * t_d76a4;
+    let t_93ef0 = -(sin_phi_i * sin_theta * t_c5f9c)
+        - sin_phi_i * cos_theta * t_74d44
+        - (-(sin_phi_i * lf[13])
+                - p.rho * w[5] * V * (cos_phi_i * phi_dd * p.r - phi_d_sq * sin_phi_i * p.r))
+            * cos_phi_i;
+    ([1.0], [t_93ef0])
 }
 /// Reactions `reactions_i_7`, one of the family over `i`.
 ///
@@ -2276,7 +2925,7 @@ pub fn reactions_i_6_system(
 /// columns are
 /// - `walls`: force along Dp.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:681`. Operations: 292.
+/// From `family i / reactions reactions_i_7`. Operations: 292.
 #[must_use]
 pub fn reactions_i_7_system(
     p: &crate::Params,
@@ -2296,80 +2945,108 @@ pub fn reactions_i_7_system(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = theta.cos();
-    let t2 = theta.sin();
-    let A_port = uf[1] + uf[0];
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t3 = -p.PlossL;
-    let PS = P_L + t3;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PD = p.PlossH + P_H;
-    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t4 = -p.p_case;
-    let t5 = P_port + t4;
-    let t6 = xf[0] + t4;
-    let t7 = phi_i.sin();
-    let t8 = -xf[0];
-    let t9 = p.PlossH + t8 + P_H;
-    let t10 = p.p_lam.powi(2);
-    let t11 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd
-        * (if p.p_lam > 0.0 {
-            t9 / (t10 + t9.powi(2)).powf(0.25)
-        } else {
-            t9.abs().sqrt() * crate::sign(t9)
-        }) * uf[1] * t11;
-    let t12 = P_L + t8 + t3;
-    let Q_S = p.Cd
-        * (if p.p_lam > 0.0 {
-            t12 / (t12.powi(2) + t10).powf(0.25)
-        } else {
-            t12.abs().sqrt() * crate::sign(t12)
-        }) * t11 * uf[0];
-    let Q_port = Q_D + Q_S;
-    let t13 = Q_port.powi(2);
-    let t14 = 1.0 / A_port.max(1e-6);
-    let t15 = (0.5 * theta).sin().powi(2);
-    let t16 = -p.r.powi(2);
-    let t17 = t2.powi(2);
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let A_port = uf[0] + uf[1];
+    let minus_PlossL = -p.PlossL;
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
+    let t_d4677 = -xf[0];
+    let p_lam_sq = p.p_lam.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t18 = -(t17 * rK_3.powi(2));
-    let t19 = p.r - p.R * t1;
-    let t20 = p.LCR.powi(2);
-    let t21 = p.R.powi(2);
-    let t22 = (2.0 * (1.0 - 2.0 * t15) * p.R * p.r + t16 + t18 + 2.0 * t2 * rK_3 * t19
-        + t20 + t21 * (-1.0 + t17))
-        .sqrt();
-    let t23 = p.R * t2;
-    let t24 = -(t1 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t22 + t23 + p.Lp1 + t24);
-    let t25 = -p.Ry;
-    let t26 = t0.powi(2);
-    let t27 = t16 + t21 * (-1.0 + t17 * t26) + t18
-        + 2.0 * (1.0 - 2.0 * t15 * t26) * p.R * p.r + 2.0 * t0 * t2 * rK_3 * t19 + t20;
-    let z = t25 + t22 + t23 + t24 - (t25 + t0 * p.R * t2 + t27.sqrt() + t24);
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t28 = theta_d.powi(2);
-    let t29 = phi_d.powi(2);
-    let t30 = p.LC2 * t1 * theta_dd + t28 * t2 * p.LYtoVP + t0 * p.r * t2 * theta_dd
-        + t0 * p.r * t28 * t1 + phi_dd * p.r * t1 * t7 + t0 * p.r * t29 * t1
-        - 2.0 * p.r * phi_d * t2 * theta_d * t7 - p.LC2 * t28 * t2
-        - p.LYtoVP * t1 * theta_dd;
-    let t31 = w[0] * t2 * t5 * A_port + lf[12] * t1 * t7 + w[5] * p.rho * t2 * t13 * t14
-        + p.g * p.rho * V * w[7] - p.Ac * w[0] * t2 * t6 - lf[14] * t2
-        - w[5] * p.rho * t30 * V;
-    let t32 = p.LC2 * t28 * t1 + phi_dd * p.r * t2 * t7 + p.LC2 * t2 * theta_dd
-        + t0 * p.r * t28 * t2 + t0 * p.r * t29 * t2
-        + 2.0 * p.r * phi_d * t1 * theta_d * t7 - t0 * p.r * t1 * theta_dd
-        - t2 * p.LYtoVP * theta_dd - t28 * p.LYtoVP * t1;
-    let t33 = lf[14] * t1 + p.Ac * w[0] * t1 * t6 + lf[12] * t2 * t7
-        - w[0] * t5 * t1 * A_port - w[5] * p.rho * t13 * t1 * t14
-        - t32 * w[5] * p.rho * V;
-    let t34 = t0 * t1 * t31 + t0 * t2 * t33
-        - (t0 * lf[12] - w[5] * p.rho * (t0 * phi_dd * p.r - p.r * t29 * t7) * V) * t7;
-    ([1.0], [-t34])
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_6fa51 = xf[0] - p.p_case;
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_45daf = (2.0 / p.rho).sqrt();
+    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let t_db4eb = 1.0 / A_port.max(1e-6);
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let cos_phi_i = phi_i.cos();
+    let PS = minus_PlossL + P_L;
+    let sin_phi_i = phi_i.sin();
+    let PD = P_H + p.PlossH;
+    let t_ae446 = minus_PlossL + P_L + t_d4677;
+    let t_e0493 = P_H + p.PlossH + t_d4677;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_cbce5 = cos_theta * p.LC2 * theta_dd
+        + cos_phi_i * theta_d_sq * cos_theta * p.r
+        + sin_phi_i * phi_dd * cos_theta * p.r
+        + cos_phi_i * sin_theta * p.r * theta_dd
+        + cos_phi_i * phi_d_sq * cos_theta * p.r
+        + theta_d_sq * sin_theta * p.LYtoVP
+        - cos_theta * p.LYtoVP * theta_dd
+        - theta_d_sq * p.LC2 * sin_theta
+        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r;
+    let t_d76a4 = sin_phi_i * phi_dd * sin_theta * p.r
+        + cos_phi_i * theta_d_sq * sin_theta * p.r
+        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
+        + cos_phi_i * phi_d_sq * sin_theta * p.r
+        + theta_d_sq * cos_theta * p.LC2
+        + p.LC2 * sin_theta * theta_dd
+        - cos_phi_i * cos_theta * p.r * theta_dd
+        - sin_theta * p.LYtoVP * theta_dd
+        - theta_d_sq * cos_theta * p.LYtoVP;
+    let t_bee27 = (t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + t_c40a0
+        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let P_port = if A_port > 0.0 { (PD * uf[1] + PS * uf[0]) / A_port } else { xf[0] };
+    let LC1 = p.LYtoVP + cos_theta * rK_3 - p.LC2 - p.Lp1 - t_bee27 - p.R * sin_theta;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
+    let Q_S = (if p.p_lam > 0.0 {
+            t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
+        } else {
+            crate::sign(t_ae446) * t_ae446.abs().sqrt()
+        })
+        * t_45daf
+        * uf[0]
+        * p.Cd;
+    let t_a45b6 = p.p_case - P_port;
+    let Q_D = (if p.p_lam > 0.0 {
+            t_e0493 / (p_lam_sq + t_e0493.powi(2)).powf(0.25)
+        } else {
+            t_e0493.abs().sqrt() * crate::sign(t_e0493)
+        })
+        * t_45daf
+        * uf[1]
+        * p.Cd;
+    let Q_port = Q_S + Q_D;
+    let Q_port_sq = Q_port.powi(2);
+    let z = t_bee27 + p.R * sin_theta - t_b2ff6.sqrt() - cos_phi_i * p.R * sin_theta;
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let t_10f8a = Q_port_sq * sin_theta * p.rho * w[5] * t_db4eb
+        + sin_phi_i * lf[12] * cos_theta
+        + w[7] * p.g * p.rho * V
+        - p.rho * w[5] * V * t_cbce5
+        - lf[14] * sin_theta
+        - w[0] * A_port * sin_theta * t_a45b6
+        - w[0] * p.Ac * t_6fa51 * sin_theta;
+    let t_22238 = sin_phi_i * lf[12] * sin_theta
+        + lf[14] * cos_theta
+        + w[0] * p.Ac * t_6fa51 * cos_theta
+        + w[0] * A_port * cos_theta * t_a45b6
+        - Q_port_sq * cos_theta * p.rho * w[5] * t_db4eb
+        - p.rho * w[5] * V * t_d76a4;
+    let t_b4d9b = sin_phi_i
+            * (cos_phi_i * lf[12]
+                - p.rho * w[5] * V * (cos_phi_i * phi_dd * p.r - phi_d_sq * sin_phi_i * p.r))
+        - cos_phi_i * t_22238 * sin_theta
+        - t_10f8a * cos_phi_i * cos_theta;
+    ([1.0], [t_b4d9b])
 }
 /// Reactions `reactions_i_8`, one of the family over `i`.
 ///
@@ -2379,7 +3056,7 @@ pub fn reactions_i_7_system(
 /// columns are
 /// - `walls`: force along Dp.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:681`. Operations: 277.
+/// From `family i / reactions reactions_i_8`. Operations: 276.
 #[must_use]
 pub fn reactions_i_8_system(
     p: &crate::Params,
@@ -2399,78 +3076,103 @@ pub fn reactions_i_8_system(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let t0 = theta.sin();
-    let A_port = uf[1] + uf[0];
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t1 = -p.PlossL;
-    let PS = P_L + t1;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PD = p.PlossH + P_H;
-    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t2 = -p.p_case;
-    let t3 = P_port + t2;
-    let t4 = xf[0] + t2;
-    let t5 = theta.cos();
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t6 = phi_i.sin();
-    let t7 = phi_i.cos();
-    let t8 = -xf[0];
-    let t9 = p.PlossH + t8 + P_H;
-    let t10 = p.p_lam.powi(2);
-    let t11 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd
-        * (if p.p_lam > 0.0 {
-            t9 / (t10 + t9.powi(2)).powf(0.25)
-        } else {
-            t9.abs().sqrt() * crate::sign(t9)
-        }) * uf[1] * t11;
-    let t12 = P_L + t8 + t1;
-    let Q_S = p.Cd
-        * (if p.p_lam > 0.0 {
-            t12 / (t12.powi(2) + t10).powf(0.25)
-        } else {
-            t12.abs().sqrt() * crate::sign(t12)
-        }) * t11 * uf[0];
-    let Q_port = Q_D + Q_S;
-    let t13 = Q_port.powi(2);
-    let t14 = 1.0 / A_port.max(1e-6);
-    let t15 = (0.5 * theta).sin().powi(2);
-    let t16 = -p.r.powi(2);
-    let t17 = t0.powi(2);
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let A_port = uf[0] + uf[1];
+    let minus_PlossL = -p.PlossL;
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
+    let t_d4677 = -xf[0];
+    let p_lam_sq = p.p_lam.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t18 = -(t17 * rK_3.powi(2));
-    let t19 = p.r - p.R * t5;
-    let t20 = p.LCR.powi(2);
-    let t21 = p.R.powi(2);
-    let t22 = (2.0 * (1.0 - 2.0 * t15) * p.R * p.r + t16 + t18 + 2.0 * t0 * rK_3 * t19
-        + t20 + t21 * (-1.0 + t17))
-        .sqrt();
-    let t23 = p.R * t0;
-    let t24 = -(t5 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t22 + t23 + p.Lp1 + t24);
-    let t25 = -p.Ry;
-    let t26 = t7.powi(2);
-    let t27 = t16 + t21 * (-1.0 + t17 * t26) + t18
-        + 2.0 * (1.0 - 2.0 * t15 * t26) * p.R * p.r + 2.0 * t7 * t0 * rK_3 * t19 + t20;
-    let z = t25 + t22 + t23 + t24 - (t25 + t7 * p.R * t0 + t27.sqrt() + t24);
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t28 = theta_d.powi(2);
-    let t29 = phi_d.powi(2);
-    let t30 = p.LC2 * t5 * theta_dd + t28 * t0 * p.LYtoVP + t7 * p.r * t0 * theta_dd
-        + t7 * p.r * t28 * t5 + phi_dd * p.r * t5 * t6 + t7 * p.r * t29 * t5
-        - 2.0 * p.r * phi_d * t0 * theta_d * t6 - p.LC2 * t28 * t0
-        - p.LYtoVP * t5 * theta_dd;
-    let t31 = w[0] * t0 * t3 * A_port + lf[12] * t5 * t6 + t7 * t5 * lf[13]
-        + w[5] * p.rho * t0 * t13 * t14 + p.g * p.rho * V * w[7] - p.Ac * w[0] * t0 * t4
-        - w[5] * p.rho * t30 * V;
-    let t32 = p.LC2 * t28 * t5 + phi_dd * p.r * t0 * t6 + p.LC2 * t0 * theta_dd
-        + t7 * p.r * t28 * t0 + t7 * p.r * t29 * t0
-        + 2.0 * p.r * phi_d * t5 * theta_d * t6 - t7 * p.r * t5 * theta_dd
-        - t0 * p.LYtoVP * theta_dd - t28 * p.LYtoVP * t5;
-    let t33 = p.Ac * w[0] * t5 * t4 + lf[12] * t0 * t6 + t7 * t0 * lf[13]
-        - w[0] * t3 * t5 * A_port - w[5] * p.rho * t13 * t5 * t14
-        - t32 * w[5] * p.rho * V;
-    ([1.0], [-(t5 * t33 - t31 * t0)])
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_6fa51 = xf[0] - p.p_case;
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_45daf = (2.0 / p.rho).sqrt();
+    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let t_db4eb = 1.0 / A_port.max(1e-6);
+    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let cos_phi_i = phi_i.cos();
+    let PS = minus_PlossL + P_L;
+    let sin_phi_i = phi_i.sin();
+    let PD = P_H + p.PlossH;
+    let t_ae446 = minus_PlossL + P_L + t_d4677;
+    let t_e0493 = P_H + p.PlossH + t_d4677;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_cbce5 = cos_theta * p.LC2 * theta_dd
+        + cos_phi_i * theta_d_sq * cos_theta * p.r
+        + sin_phi_i * phi_dd * cos_theta * p.r
+        + cos_phi_i * sin_theta * p.r * theta_dd
+        + cos_phi_i * phi_d_sq * cos_theta * p.r
+        + theta_d_sq * sin_theta * p.LYtoVP
+        - cos_theta * p.LYtoVP * theta_dd
+        - theta_d_sq * p.LC2 * sin_theta
+        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r;
+    let t_d76a4 = sin_phi_i * phi_dd * sin_theta * p.r
+        + cos_phi_i * theta_d_sq * sin_theta * p.r
+        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
+        + cos_phi_i * phi_d_sq * sin_theta * p.r
+        + theta_d_sq * cos_theta * p.LC2
+        + p.LC2 * sin_theta * theta_dd
+        - cos_phi_i * cos_theta * p.r * theta_dd
+        - sin_theta * p.LYtoVP * theta_dd
+        - theta_d_sq * cos_theta * p.LYtoVP;
+    let t_bee27 = (t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + t_c40a0
+        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let P_port = if A_port > 0.0 { (PD * uf[1] + PS * uf[0]) / A_port } else { xf[0] };
+    let LC1 = p.LYtoVP + cos_theta * rK_3 - p.LC2 - p.Lp1 - t_bee27 - p.R * sin_theta;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
+    let Q_S = (if p.p_lam > 0.0 {
+            t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
+        } else {
+            crate::sign(t_ae446) * t_ae446.abs().sqrt()
+        })
+        * t_45daf
+        * uf[0]
+        * p.Cd;
+    let t_a45b6 = p.p_case - P_port;
+    let Q_D = (if p.p_lam > 0.0 {
+            t_e0493 / (p_lam_sq + t_e0493.powi(2)).powf(0.25)
+        } else {
+            t_e0493.abs().sqrt() * crate::sign(t_e0493)
+        })
+        * t_45daf
+        * uf[1]
+        * p.Cd;
+    let Q_port = Q_S + Q_D;
+    let Q_port_sq = Q_port.powi(2);
+    let z = t_bee27 + p.R * sin_theta - t_b2ff6.sqrt() - cos_phi_i * p.R * sin_theta;
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let t_2399e = sin_phi_i * lf[12] * sin_theta
+        + cos_phi_i * lf[13] * sin_theta
+        + w[0] * p.Ac * t_6fa51 * cos_theta
+        + w[0] * A_port * cos_theta * t_a45b6
+        - Q_port_sq * cos_theta * p.rho * w[5] * t_db4eb
+        - p.rho * w[5] * V * t_d76a4;
+    let t_5df08 = Q_port_sq * sin_theta * p.rho * w[5] * t_db4eb
+        + sin_phi_i * lf[12] * cos_theta
+        + cos_phi_i * cos_theta * lf[13]
+        + w[7] * p.g * p.rho * V
+        - p.rho * w[5] * V * t_cbce5
+        - w[0] * A_port * sin_theta * t_a45b6
+        - w[0] * p.Ac * t_6fa51 * sin_theta;
+    ([1.0], [t_5df08 * sin_theta - t_2399e * cos_theta])
 }
 /// Reactions `reactions_i_9`, one of the family over `i`.
 ///
@@ -2480,14 +3182,14 @@ pub fn reactions_i_8_system(
 /// columns are
 /// - `walls`: moment along Dp.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:681`. Operations: 613.
+/// From `family i / reactions reactions_i_9`. Operations: 478.
 #[must_use]
 pub fn reactions_i_9_system(
     p: &crate::Params,
     q: &crate::Coords,
     xf: &[f64],
-    xg: &[f64],
-    uf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
@@ -2500,131 +3202,130 @@ pub fn reactions_i_9_system(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = phi_i.sin();
-    let t2 = theta.cos();
-    let t3 = theta.sin();
-    let t4 = p.LC2 * t3;
-    let t5 = -(t0 * p.r * t2);
-    let plate_2 = -(t3 * p.LYtoVP);
-    let oil_cg_2 = t4 + t5 + plate_2;
-    let t6 = -oil_cg_2;
-    let t7 = t6 + t4 + t5 + plate_2;
-    let t8 = -p.p_case;
-    let t9 = xf[0] + t8;
-    let t10 = -p.Ry;
-    let t11 = -p.r.powi(2);
-    let t12 = p.R.powi(2);
-    let t13 = t3.powi(2);
-    let t14 = t0.powi(2);
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
+    let rp_sq = p.rp.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t15 = -(t13 * rK_3.powi(2));
-    let t16 = (0.5 * theta).sin().powi(2);
-    let t17 = p.r - p.R * t2;
-    let t18 = p.LCR.powi(2);
-    let t19 = t11 + t12 * (-1.0 + t13 * t14) + t15
-        + 2.0 * (1.0 - 2.0 * t16 * t14) * p.R * p.r + 2.0 * t0 * t3 * rK_3 * t17 + t18;
-    let t20 = -(t2 * rK_3);
-    let t21 = t10 + t0 * p.R * t3 + t19.sqrt() + t20;
-    let rI_2 = -(p.Ry * t3);
-    let t22 = -(p.LC2 * t2);
-    let t23 = -(t0 * p.r * t3);
-    let t24 = p.LYtoVP * t2;
-    let oil_cg_3 = t22 + p.Ry + t23 + t24 + p.Lis;
-    let t25 = -oil_cg_3;
-    let t26 = p.Ac * t2 * t9 * (t6 + t5 + rI_2 - t3 * p.Lp1 - t21 * t3)
-        + p.Ac * t3 * (p.Ry + t25 + t21 * t2 + t23 + p.Ry * t2 + t2 * p.Lp1 + p.Lis)
-            * t9;
-    let t27 = p.Ry + t25 + t23 + t24 + p.Lis;
-    let A_port = uf[1] + uf[0];
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t28 = -p.PlossL;
-    let PS = P_L + t28;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PD = p.PlossH + P_H;
-    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t29 = P_port + t8;
-    let t30 = t6 + t5 + plate_2;
-    let t31 = t22 + p.Ry + t25 + t23 + t24 + p.Lis;
-    let t32 = -xf[0];
-    let t33 = p.PlossH + t32 + P_H;
-    let t34 = p.p_lam.powi(2);
-    let t35 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd
-        * (if p.p_lam > 0.0 {
-            t33 / (t34 + t33.powi(2)).powf(0.25)
-        } else {
-            t33.abs().sqrt() * crate::sign(t33)
-        }) * uf[1] * t35;
-    let t36 = P_L + t32 + t28;
-    let Q_S = p.Cd
-        * (if p.p_lam > 0.0 {
-            t36 / (t36.powi(2) + t34).powf(0.25)
-        } else {
-            t36.abs().sqrt() * crate::sign(t36)
-        }) * t35 * uf[0];
-    let Q_port = Q_D + Q_S;
-    let t37 = Q_port.powi(2);
-    let t38 = 1.0 / A_port.max(1e-6);
-    let t39 = p.rp.powi(2);
-    let t40 = t0 * phi_d * t2 - t3 * theta_d * t1;
-    let t41 = t1.powi(2);
-    let t42 = t0 * phi_d * t3 + t2 * theta_d * t1;
-    let t43 = t0 * t40 * t2 + t41 * phi_d + t0 * t3 * t42;
-    let t44 = (2.0 * (1.0 - 2.0 * t16) * p.R * p.r + t11 + t15 + 2.0 * t3 * rK_3 * t17
-        + t18 + t12 * (-1.0 + t13))
-        .sqrt();
-    let t45 = p.R * t3;
-    let LC1 = p.LYtoVP - p.LC2 - (t44 + t45 + p.Lp1 + t20);
-    let z = t10 + t44 + t45 + t20 - t21;
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t46 = -(t0 * t3 * theta_d) - phi_d * t2 * t1;
-    let t47 = t0 * t2 * theta_d - phi_d * t3 * t1;
-    let t48 = t47 * t2 - t3 * t46;
-    let t49 = V.powi(2) / p.Ac.powi(2) + 3.0 * t39;
-    let t50 = theta_d.powi(2);
-    let t51 = phi_d.powi(2);
-    let t52 = 2.0 * phi_d * t3 * theta_d * t1 - phi_dd * t2 * t1 - t0 * t50 * t2
-        - t0 * t3 * theta_dd - t0 * t51 * t2;
-    let t53 = t0 * t2 * theta_dd - t0 * t51 * t3 - 2.0 * phi_d * t2 * theta_d * t1
-        - phi_dd * t3 * t1 - t0 * t50 * t3;
-    let t54 = t2 * t53 - t47 * t3 * theta_d - t2 * theta_d * t46 - t3 * t52;
-    let t55 = t0 * phi_dd * t2 - 2.0 * t0 * phi_d * t3 * theta_d - t50 * t2 * t1
-        - t3 * theta_dd * t1 - t51 * t2 * t1;
-    let t56 = t2 * theta_dd * t1 + 2.0 * t0 * phi_d * t2 * theta_d + t0 * phi_dd * t3
-        - t51 * t3 * t1 - t50 * t3 * t1;
-    let t57 = t0 * t55 * t2 + t0 * t3 * t56 + phi_dd * t41 + t0 * t2 * theta_d * t42
-        + 2.0 * t0 * t51 * t1 - t40 * phi_d * t2 * t1 - t0 * t40 * t3 * theta_d
-        - phi_d * t3 * t42 * t1;
-    let t58 = t54 * t2 * t1 + t0 * phi_d * t2 * t48 + t0 * t50 * t3 * t1
-        + t41 * phi_d * t2 * theta_d - t0 * t2 * theta_dd * t1 - t57 * t3
-        - phi_d * t2 * theta_d * t14 - t3 * theta_d * t48 * t1 - t43 * t2 * theta_d;
-    let t59 = t41 * phi_d * t3 * theta_d + t54 * t3 * t1 + t2 * theta_d * t48 * t1
-        + t0 * phi_d * t3 * t48 + t57 * t2 - phi_d * t3 * theta_d * t14
-        - t0 * t3 * theta_dd * t1 - t43 * t3 * theta_d - t0 * t50 * t2 * t1;
-    let t60 = 2.0 * t0 * phi_d * theta_d * t1 + t54 * t0 + t41 * theta_dd
-        - phi_d * t48 * t1;
-    let t61 = 0.08333333333333333 * t49 * (t0 * t58 * t2 + t0 * t59 * t3 - t60 * t1)
-        * p.rho * V + 0.08333333333333333 * t49 * t43 * p.rho * V * t48
-        - 0.5 * t39 * t43 * p.rho * V * t48;
-    let t62 = 0.08333333333333333 * t49 * p.rho * V
-        * (t59 * t3 * t1 + t0 * t60 + t58 * t2 * t1)
-        + 0.08333333333333333 * t49 * t43 * p.rho * V * theta_d * t1
-        - 0.5 * t39 * t43 * p.rho * V * theta_d * t1;
-    let t63 = (lf[14] * t2 + lf[12] * t3 * t1 + t0 * t3 * lf[13]) * t7 + w[0] * t26
-        + (-(t3 * t27 * t29 * A_port) - t30 * t29 * t2 * A_port) * w[0]
-        + (-(t30 * p.rho * t37 * t2 * t38) - p.rho * t3 * t37 * t27 * t38) * w[5]
-        - lf[16] * t1 - (lf[12] * t2 * t1 + t0 * t2 * lf[13] - lf[14] * t3) * t31
-        - (t0 * t62 - t61 * t1) * w[5];
-    let t64 = t59 * t2 - t58 * t3;
-    let t65 = t0 * lf[12] - lf[13] * t1;
-    let t66 = t0 * lf[16] * t3 + lf[17] * t2
-        - w[5] * (t61 * t0 * t3 + t62 * t3 * t1 + 0.5 * t64 * t39 * p.rho * t2 * V)
-        - t7 * t65;
-    let t67 = t0 * lf[16] * t2 + t31 * t65 - lf[17] * t3
-        - w[5] * (t62 * t2 * t1 + t61 * t0 * t2 - 0.5 * t64 * t39 * p.rho * t3 * V);
-    ([1.0], [-(t0 * t63 + t66 * t3 * t1 + t2 * t67 * t1)])
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_6fa51 = xf[0] - p.p_case;
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_0e56e = cos_phi_i * phi_dd * cos_theta
+        - sin_phi_i * sin_theta * theta_dd
+        - theta_d_sq * sin_phi_i * cos_theta
+        - phi_d_sq * sin_phi_i * cos_theta
+        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
+    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
+        - cos_phi_i * phi_d_sq * sin_theta
+        - cos_phi_i * theta_d_sq * sin_theta
+        - sin_phi_i * phi_dd * sin_theta;
+    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
+    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
+    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
+        + cos_phi_i * phi_dd * sin_theta
+        + sin_phi_i * cos_theta * theta_dd
+        - theta_d_sq * sin_phi_i * sin_theta
+        - phi_d_sq * sin_phi_i * sin_theta;
+    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
+    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
+        - cos_phi_i * phi_d_sq * cos_theta
+        - sin_phi_i * phi_dd * cos_theta
+        - cos_phi_i * theta_d_sq * cos_theta
+        - cos_phi_i * sin_theta * theta_dd;
+    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
+    let t_bee27 = (t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + t_c40a0
+        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta + cos_phi_i * t_60be2 * cos_theta + phi_d * sin_phi_i_sq;
+    let t_63638 = t_11ad0 * cos_theta - theta_d * t_653ed * cos_theta - sin_theta * t_bbbde - theta_d * sin_theta * t_cf9bd;
+    let t_86e4a = phi_dd * sin_phi_i_sq
+        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
+        + theta_d * cos_phi_i * cos_theta * t_7d5f5
+        + t_0e56e * cos_phi_i * cos_theta
+        + cos_phi_i * t_75788 * sin_theta
+        - theta_d * cos_phi_i * t_60be2 * sin_theta
+        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
+        - sin_phi_i * phi_d * t_60be2 * cos_theta;
+    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
+    let LC1 = p.LYtoVP + cos_theta * rK_3 - p.LC2 - p.Lp1 - t_bee27 - p.R * sin_theta;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
+    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
+        + cos_theta * t_86e4a
+        + sin_phi_i * t_63638 * sin_theta
+        + cos_phi_i * phi_d * sin_theta * t_a255d
+        + theta_d * phi_d * sin_theta * sin_phi_i_sq
+        - theta_d * t_56045 * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * sin_theta
+        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
+        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
+    let t_6701a = cos_phi_i * t_63638
+        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
+        + sin_phi_i_sq * theta_dd
+        - sin_phi_i * phi_d * t_a255d;
+    let t_842a1 = sin_phi_i * t_63638 * cos_theta
+        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
+        + theta_d * phi_d * cos_theta * sin_phi_i_sq
+        + cos_phi_i * phi_d * cos_theta * t_a255d
+        - theta_d * t_56045 * cos_theta
+        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
+        - t_86e4a * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * cos_theta
+        - theta_d * sin_phi_i * sin_theta * t_a255d;
+    let sqrt_t_b2ff6 = t_b2ff6.sqrt();
+    let t_d40af = cos_phi_i * p.R * sin_theta + sqrt_t_b2ff6 - cos_theta * rK_3 - p.Ry;
+    let z = t_bee27 + p.R * sin_theta - sqrt_t_b2ff6 - cos_phi_i * p.R * sin_theta;
+    let t_c2fa7 = t_66a34 * cos_theta - t_842a1 * sin_theta;
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let t_30c2e = p.Ac
+            * (p.Ry * cos_theta + cos_theta * t_d40af + cos_theta * p.LC2 + p.Lp1 * cos_theta - cos_theta * p.LYtoVP)
+            * t_6fa51
+            * sin_theta
+        + p.Ac * t_6fa51 * cos_theta * (sin_theta * p.LYtoVP + rI_2 - p.Lp1 * sin_theta - p.LC2 * sin_theta - sin_theta * t_d40af);
+    let t_cc756 = 0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2);
+    let t_7eda6 = theta_d * sin_phi_i * t_56045 * p.rho * V * t_cc756
+        + p.rho * (sin_phi_i * t_66a34 * sin_theta + cos_phi_i * t_6701a + sin_phi_i * cos_theta * t_842a1) * V * t_cc756
+        - 0.5 * theta_d * sin_phi_i * t_56045 * p.rho * V * rp_sq;
+    let t_88645 = p.rho * V * t_cc756 * (cos_phi_i * t_66a34 * sin_theta + cos_phi_i * cos_theta * t_842a1 - sin_phi_i * t_6701a)
+        + t_56045 * p.rho * t_a255d * V * t_cc756
+        - 0.5 * t_56045 * p.rho * t_a255d * V * rp_sq;
+    let t_ab301 = cos_phi_i * cos_theta * lf[16]
+        + (0.5 * sin_theta * p.rho * t_c2fa7 * V * rp_sq
+                - cos_phi_i * cos_theta * t_88645
+                - sin_phi_i * cos_theta * t_7eda6)
+            * w[5]
+        - sin_theta * lf[17];
+    let t_d967b = cos_phi_i * lf[16] * sin_theta
+        + cos_theta * lf[17]
+        + (-(0.5 * cos_theta * p.rho * t_c2fa7 * V * rp_sq)
+                - cos_phi_i * t_88645 * sin_theta
+                - sin_phi_i * t_7eda6 * sin_theta)
+            * w[5];
+    let t_0d289 = -(sin_phi_i * sin_theta * t_d967b)
+        - cos_phi_i * ((sin_phi_i * t_88645 - cos_phi_i * t_7eda6) * w[5] + w[0] * t_30c2e - sin_phi_i * lf[16])
+        - sin_phi_i * cos_theta * t_ab301;
+    ([1.0], [t_0d289])
 }
 /// Reactions `reactions_i_10`, one of the family over `i`.
 ///
@@ -2634,14 +3335,14 @@ pub fn reactions_i_9_system(
 /// columns are
 /// - `walls`: moment along Dp.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:681`. Operations: 613.
+/// From `family i / reactions reactions_i_10`. Operations: 476.
 #[must_use]
 pub fn reactions_i_10_system(
     p: &crate::Params,
     q: &crate::Coords,
     xf: &[f64],
-    xg: &[f64],
-    uf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
@@ -2654,131 +3355,130 @@ pub fn reactions_i_10_system(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t0 = phi_i.cos();
-    let t1 = theta.cos();
-    let t2 = theta.sin();
-    let t3 = phi_i.sin();
-    let t4 = p.LC2 * t2;
-    let t5 = -(t0 * p.r * t1);
-    let plate_2 = -(t2 * p.LYtoVP);
-    let oil_cg_2 = t4 + t5 + plate_2;
-    let t6 = -oil_cg_2;
-    let t7 = t6 + t4 + t5 + plate_2;
-    let t8 = -p.p_case;
-    let t9 = xf[0] + t8;
-    let t10 = -p.Ry;
-    let t11 = -p.r.powi(2);
-    let t12 = p.R.powi(2);
-    let t13 = t2.powi(2);
-    let t14 = t0.powi(2);
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
+    let rp_sq = p.rp.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t15 = -(t13 * rK_3.powi(2));
-    let t16 = (0.5 * theta).sin().powi(2);
-    let t17 = p.r - p.R * t1;
-    let t18 = p.LCR.powi(2);
-    let t19 = t11 + t12 * (-1.0 + t13 * t14) + t15
-        + 2.0 * (1.0 - 2.0 * t16 * t14) * p.R * p.r + 2.0 * t0 * t2 * rK_3 * t17 + t18;
-    let t20 = -(t1 * rK_3);
-    let t21 = t10 + t0 * p.R * t2 + t19.sqrt() + t20;
-    let rI_2 = -(p.Ry * t2);
-    let t22 = -(p.LC2 * t1);
-    let t23 = -(t0 * p.r * t2);
-    let t24 = p.LYtoVP * t1;
-    let oil_cg_3 = t22 + p.Ry + t23 + t24 + p.Lis;
-    let t25 = -oil_cg_3;
-    let t26 = p.Ac * t1 * t9 * (t6 + t5 + rI_2 - t2 * p.Lp1 - t21 * t2)
-        + p.Ac * t2 * (p.Ry + t25 + t21 * t1 + t23 + p.Ry * t1 + t1 * p.Lp1 + p.Lis)
-            * t9;
-    let t27 = p.Ry + t25 + t23 + t24 + p.Lis;
-    let A_port = uf[1] + uf[0];
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t28 = -p.PlossL;
-    let PS = P_L + t28;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PD = p.PlossH + P_H;
-    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t29 = P_port + t8;
-    let t30 = t6 + t5 + plate_2;
-    let t31 = t22 + p.Ry + t25 + t23 + t24 + p.Lis;
-    let t32 = -xf[0];
-    let t33 = p.PlossH + t32 + P_H;
-    let t34 = p.p_lam.powi(2);
-    let t35 = (2.0 / p.rho).sqrt();
-    let Q_D = p.Cd
-        * (if p.p_lam > 0.0 {
-            t33 / (t34 + t33.powi(2)).powf(0.25)
-        } else {
-            t33.abs().sqrt() * crate::sign(t33)
-        }) * uf[1] * t35;
-    let t36 = P_L + t32 + t28;
-    let Q_S = p.Cd
-        * (if p.p_lam > 0.0 {
-            t36 / (t36.powi(2) + t34).powf(0.25)
-        } else {
-            t36.abs().sqrt() * crate::sign(t36)
-        }) * t35 * uf[0];
-    let Q_port = Q_D + Q_S;
-    let t37 = Q_port.powi(2);
-    let t38 = 1.0 / A_port.max(1e-6);
-    let t39 = p.rp.powi(2);
-    let t40 = t0 * phi_d * t1 - t2 * theta_d * t3;
-    let t41 = t3.powi(2);
-    let t42 = t0 * phi_d * t2 + t1 * theta_d * t3;
-    let t43 = t0 * t40 * t1 + t41 * phi_d + t0 * t2 * t42;
-    let t44 = (2.0 * (1.0 - 2.0 * t16) * p.R * p.r + t11 + t15 + 2.0 * t2 * rK_3 * t17
-        + t18 + t12 * (-1.0 + t13))
-        .sqrt();
-    let t45 = p.R * t2;
-    let LC1 = p.LYtoVP - p.LC2 - (t44 + t45 + p.Lp1 + t20);
-    let z = t10 + t44 + t45 + t20 - t21;
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t46 = -(t0 * t2 * theta_d) - phi_d * t1 * t3;
-    let t47 = t0 * t1 * theta_d - phi_d * t2 * t3;
-    let t48 = t47 * t1 - t2 * t46;
-    let t49 = V.powi(2) / p.Ac.powi(2) + 3.0 * t39;
-    let t50 = theta_d.powi(2);
-    let t51 = phi_d.powi(2);
-    let t52 = 2.0 * phi_d * t2 * theta_d * t3 - phi_dd * t1 * t3 - t0 * t50 * t1
-        - t0 * t2 * theta_dd - t0 * t51 * t1;
-    let t53 = t0 * t1 * theta_dd - t0 * t51 * t2 - 2.0 * phi_d * t1 * theta_d * t3
-        - phi_dd * t2 * t3 - t0 * t50 * t2;
-    let t54 = t1 * t53 - t47 * t2 * theta_d - t1 * theta_d * t46 - t2 * t52;
-    let t55 = t0 * phi_dd * t1 - 2.0 * t0 * phi_d * t2 * theta_d - t50 * t1 * t3
-        - t2 * theta_dd * t3 - t51 * t1 * t3;
-    let t56 = t1 * theta_dd * t3 + 2.0 * t0 * phi_d * t1 * theta_d + t0 * phi_dd * t2
-        - t51 * t2 * t3 - t50 * t2 * t3;
-    let t57 = t0 * t55 * t1 + t0 * t2 * t56 + phi_dd * t41 + t0 * t1 * theta_d * t42
-        + 2.0 * t0 * t51 * t3 - t40 * phi_d * t1 * t3 - t0 * t40 * t2 * theta_d
-        - phi_d * t2 * t42 * t3;
-    let t58 = t54 * t1 * t3 + t0 * phi_d * t1 * t48 + t0 * t50 * t2 * t3
-        + t41 * phi_d * t1 * theta_d - t0 * t1 * theta_dd * t3 - t57 * t2
-        - phi_d * t1 * theta_d * t14 - t2 * theta_d * t48 * t3 - t43 * t1 * theta_d;
-    let t59 = t41 * phi_d * t2 * theta_d + t54 * t2 * t3 + t1 * theta_d * t48 * t3
-        + t0 * phi_d * t2 * t48 + t57 * t1 - phi_d * t2 * theta_d * t14
-        - t0 * t2 * theta_dd * t3 - t43 * t2 * theta_d - t0 * t50 * t1 * t3;
-    let t60 = 2.0 * t0 * phi_d * theta_d * t3 + t54 * t0 + t41 * theta_dd
-        - phi_d * t48 * t3;
-    let t61 = 0.08333333333333333 * t49 * (t0 * t58 * t1 + t0 * t59 * t2 - t60 * t3)
-        * p.rho * V + 0.08333333333333333 * t49 * t43 * p.rho * V * t48
-        - 0.5 * t39 * t43 * p.rho * V * t48;
-    let t62 = 0.08333333333333333 * t49 * p.rho * V
-        * (t59 * t2 * t3 + t0 * t60 + t58 * t1 * t3)
-        + 0.08333333333333333 * t49 * t43 * p.rho * V * theta_d * t3
-        - 0.5 * t39 * t43 * p.rho * V * theta_d * t3;
-    let t63 = t0 * lf[15] + (lf[14] * t1 + lf[12] * t2 * t3 + t0 * t2 * lf[13]) * t7
-        + w[0] * t26 + (-(t2 * t27 * t29 * A_port) - t30 * t29 * t1 * A_port) * w[0]
-        + (-(t30 * p.rho * t37 * t1 * t38) - p.rho * t2 * t37 * t27 * t38) * w[5]
-        - (lf[12] * t1 * t3 + t0 * t1 * lf[13] - lf[14] * t2) * t31
-        - (t0 * t62 - t61 * t3) * w[5];
-    let t64 = t59 * t1 - t58 * t2;
-    let t65 = t0 * lf[12] - lf[13] * t3;
-    let t66 = lf[17] * t1 + lf[15] * t2 * t3
-        - w[5] * (t61 * t0 * t2 + t62 * t2 * t3 + 0.5 * t64 * t39 * p.rho * t1 * V)
-        - t7 * t65;
-    let t67 = t31 * t65 + lf[15] * t1 * t3 - lf[17] * t2
-        - w[5] * (t62 * t1 * t3 + t61 * t0 * t1 - 0.5 * t64 * t39 * p.rho * t2 * V);
-    ([1.0], [-(t0 * t2 * t66 + t0 * t1 * t67 - t63 * t3)])
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_6fa51 = xf[0] - p.p_case;
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_0e56e = cos_phi_i * phi_dd * cos_theta
+        - sin_phi_i * sin_theta * theta_dd
+        - theta_d_sq * sin_phi_i * cos_theta
+        - phi_d_sq * sin_phi_i * cos_theta
+        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
+    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
+        - cos_phi_i * phi_d_sq * sin_theta
+        - cos_phi_i * theta_d_sq * sin_theta
+        - sin_phi_i * phi_dd * sin_theta;
+    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
+    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
+    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
+        + cos_phi_i * phi_dd * sin_theta
+        + sin_phi_i * cos_theta * theta_dd
+        - theta_d_sq * sin_phi_i * sin_theta
+        - phi_d_sq * sin_phi_i * sin_theta;
+    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
+    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
+        - cos_phi_i * phi_d_sq * cos_theta
+        - sin_phi_i * phi_dd * cos_theta
+        - cos_phi_i * theta_d_sq * cos_theta
+        - cos_phi_i * sin_theta * theta_dd;
+    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
+    let t_bee27 = (t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + t_c40a0
+        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta + cos_phi_i * t_60be2 * cos_theta + phi_d * sin_phi_i_sq;
+    let t_63638 = t_11ad0 * cos_theta - theta_d * t_653ed * cos_theta - sin_theta * t_bbbde - theta_d * sin_theta * t_cf9bd;
+    let t_86e4a = phi_dd * sin_phi_i_sq
+        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
+        + theta_d * cos_phi_i * cos_theta * t_7d5f5
+        + t_0e56e * cos_phi_i * cos_theta
+        + cos_phi_i * t_75788 * sin_theta
+        - theta_d * cos_phi_i * t_60be2 * sin_theta
+        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
+        - sin_phi_i * phi_d * t_60be2 * cos_theta;
+    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
+    let LC1 = p.LYtoVP + cos_theta * rK_3 - p.LC2 - p.Lp1 - t_bee27 - p.R * sin_theta;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
+    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
+        + cos_theta * t_86e4a
+        + sin_phi_i * t_63638 * sin_theta
+        + cos_phi_i * phi_d * sin_theta * t_a255d
+        + theta_d * phi_d * sin_theta * sin_phi_i_sq
+        - theta_d * t_56045 * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * sin_theta
+        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
+        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
+    let t_6701a = cos_phi_i * t_63638
+        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
+        + sin_phi_i_sq * theta_dd
+        - sin_phi_i * phi_d * t_a255d;
+    let t_842a1 = sin_phi_i * t_63638 * cos_theta
+        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
+        + theta_d * phi_d * cos_theta * sin_phi_i_sq
+        + cos_phi_i * phi_d * cos_theta * t_a255d
+        - theta_d * t_56045 * cos_theta
+        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
+        - t_86e4a * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * cos_theta
+        - theta_d * sin_phi_i * sin_theta * t_a255d;
+    let sqrt_t_b2ff6 = t_b2ff6.sqrt();
+    let t_d40af = cos_phi_i * p.R * sin_theta + sqrt_t_b2ff6 - cos_theta * rK_3 - p.Ry;
+    let z = t_bee27 + p.R * sin_theta - sqrt_t_b2ff6 - cos_phi_i * p.R * sin_theta;
+    let t_c2fa7 = t_66a34 * cos_theta - t_842a1 * sin_theta;
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let t_30c2e = p.Ac
+            * (p.Ry * cos_theta + cos_theta * t_d40af + cos_theta * p.LC2 + p.Lp1 * cos_theta - cos_theta * p.LYtoVP)
+            * t_6fa51
+            * sin_theta
+        + p.Ac * t_6fa51 * cos_theta * (sin_theta * p.LYtoVP + rI_2 - p.Lp1 * sin_theta - p.LC2 * sin_theta - sin_theta * t_d40af);
+    let t_cc756 = 0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2);
+    let t_7eda6 = theta_d * sin_phi_i * t_56045 * p.rho * V * t_cc756
+        + p.rho * (sin_phi_i * t_66a34 * sin_theta + cos_phi_i * t_6701a + sin_phi_i * cos_theta * t_842a1) * V * t_cc756
+        - 0.5 * theta_d * sin_phi_i * t_56045 * p.rho * V * rp_sq;
+    let t_88645 = p.rho * V * t_cc756 * (cos_phi_i * t_66a34 * sin_theta + cos_phi_i * cos_theta * t_842a1 - sin_phi_i * t_6701a)
+        + t_56045 * p.rho * t_a255d * V * t_cc756
+        - 0.5 * t_56045 * p.rho * t_a255d * V * rp_sq;
+    let t_9e4fa = sin_phi_i * cos_theta * lf[15]
+        + (0.5 * sin_theta * p.rho * t_c2fa7 * V * rp_sq
+                - cos_phi_i * cos_theta * t_88645
+                - sin_phi_i * cos_theta * t_7eda6)
+            * w[5]
+        - sin_theta * lf[17];
+    let t_9ebcb = sin_phi_i * sin_theta * lf[15]
+        + cos_theta * lf[17]
+        + (-(0.5 * cos_theta * p.rho * t_c2fa7 * V * rp_sq)
+                - cos_phi_i * t_88645 * sin_theta
+                - sin_phi_i * t_7eda6 * sin_theta)
+            * w[5];
+    let t_c268d = sin_phi_i * ((sin_phi_i * t_88645 - cos_phi_i * t_7eda6) * w[5] + w[0] * t_30c2e + cos_phi_i * lf[15])
+        - cos_phi_i * sin_theta * t_9ebcb
+        - cos_phi_i * cos_theta * t_9e4fa;
+    ([1.0], [t_c268d])
 }
 /// Reactions `reactions_i_11`, one of the family over `i`.
 ///
@@ -2788,7 +3488,7 @@ pub fn reactions_i_10_system(
 /// columns are
 /// - `walls`: moment along Dp.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:681`. Operations: 463.
+/// From `family i / reactions reactions_i_11`. Operations: 423.
 #[must_use]
 pub fn reactions_i_11_system(
     p: &crate::Params,
@@ -2808,92 +3508,124 @@ pub fn reactions_i_11_system(
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let t0 = theta.sin();
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t1 = phi_i.cos();
-    let t2 = theta.cos();
-    let t3 = phi_i.sin();
-    let t4 = t1 * t2 * theta_d - phi_d * t0 * t3;
-    let t5 = -(t1 * t0 * theta_d) - phi_d * t2 * t3;
-    let t6 = theta_d.powi(2);
-    let t7 = phi_d.powi(2);
-    let t8 = 2.0 * phi_d * t0 * theta_d * t3 - phi_dd * t2 * t3 - t1 * t6 * t2
-        - t1 * t0 * theta_dd - t1 * t7 * t2;
-    let t9 = t1 * t2 * theta_dd - t1 * t7 * t0 - 2.0 * phi_d * t2 * theta_d * t3
-        - phi_dd * t0 * t3 - t1 * t6 * t0;
-    let t10 = t2 * t9 - t4 * t0 * theta_d - t2 * theta_d * t5 - t0 * t8;
-    let t11 = t1 * phi_d * t2 - t0 * theta_d * t3;
-    let t12 = t1 * phi_dd * t2 - 2.0 * t1 * phi_d * t0 * theta_d - t6 * t2 * t3
-        - t0 * theta_dd * t3 - t7 * t2 * t3;
-    let t13 = t2 * theta_dd * t3 + 2.0 * t1 * phi_d * t2 * theta_d + t1 * phi_dd * t0
-        - t7 * t0 * t3 - t6 * t0 * t3;
-    let t14 = t3.powi(2);
-    let t15 = t1 * phi_d * t0 + t2 * theta_d * t3;
-    let t16 = t1 * t12 * t2 + t1 * t0 * t13 + phi_dd * t14 + t1 * t2 * theta_d * t15
-        + 2.0 * t1 * t7 * t3 - t11 * phi_d * t2 * t3 - t1 * t11 * t0 * theta_d
-        - phi_d * t0 * t15 * t3;
-    let t17 = t1.powi(2);
-    let t18 = t4 * t2 - t0 * t5;
-    let t19 = t1 * t11 * t2 + t14 * phi_d + t1 * t0 * t15;
-    let t20 = t10 * t2 * t3 + t1 * phi_d * t2 * t18 + t1 * t6 * t0 * t3
-        + t14 * phi_d * t2 * theta_d - t1 * t2 * theta_dd * t3 - t16 * t0
-        - phi_d * t2 * theta_d * t17 - t0 * theta_d * t18 * t3 - t19 * t2 * theta_d;
-    let t21 = t14 * phi_d * t0 * theta_d + t10 * t0 * t3 + t2 * theta_d * t18 * t3
-        + t1 * phi_d * t0 * t18 + t16 * t2 - phi_d * t0 * theta_d * t17
-        - t1 * t0 * theta_dd * t3 - t19 * t0 * theta_d - t1 * t6 * t2 * t3;
-    let t22 = t21 * t2 - t20 * t0;
-    let t23 = p.rp.powi(2);
-    let t24 = (0.5 * theta).sin().powi(2);
-    let t25 = -p.r.powi(2);
-    let t26 = t0.powi(2);
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
+    let rp_sq = p.rp.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t27 = -(t26 * rK_3.powi(2));
-    let t28 = p.r - p.R * t2;
-    let t29 = p.LCR.powi(2);
-    let t30 = p.R.powi(2);
-    let t31 = (2.0 * (1.0 - 2.0 * t24) * p.R * p.r + t25 + t27 + 2.0 * t0 * rK_3 * t28
-        + t29 + t30 * (-1.0 + t26))
-        .sqrt();
-    let t32 = p.R * t0;
-    let t33 = -(t2 * rK_3);
-    let LC1 = p.LYtoVP - p.LC2 - (t31 + t32 + p.Lp1 + t33);
-    let t34 = -p.Ry;
-    let t35 = t25 + t30 * (-1.0 + t26 * t17) + t27
-        + 2.0 * (1.0 - 2.0 * t24 * t17) * p.R * p.r + 2.0 * t1 * t0 * rK_3 * t28 + t29;
-    let z = t34 + t31 + t32 + t33 - (t34 + t1 * p.R * t0 + t35.sqrt() + t33);
-    let V = p.Ac * LC1 + p.Vfixed + p.Ac * z;
-    let t36 = V.powi(2) / p.Ac.powi(2) + 3.0 * t23;
-    let t37 = 2.0 * t1 * phi_d * theta_d * t3 + t10 * t1 + t14 * theta_dd
-        - phi_d * t18 * t3;
-    let t38 = 0.08333333333333333 * t36 * p.rho * V
-        * (t21 * t0 * t3 + t1 * t37 + t20 * t2 * t3)
-        + 0.08333333333333333 * t36 * t19 * p.rho * V * theta_d * t3
-        - 0.5 * t23 * t19 * p.rho * V * theta_d * t3;
-    let t39 = 0.08333333333333333 * t36 * (t1 * t20 * t2 + t1 * t21 * t0 - t37 * t3)
-        * p.rho * V + 0.08333333333333333 * t36 * t19 * p.rho * V * t18
-        - 0.5 * t23 * t19 * p.rho * V * t18;
-    let t40 = -(p.LC2 * t2);
-    let t41 = -(t1 * p.r * t0);
-    let t42 = p.LYtoVP * t2;
-    let oil_cg_3 = t40 + p.Ry + t41 + t42 + p.Lis;
-    let t43 = t1 * lf[12] - lf[13] * t3;
-    let t44 = t1 * lf[16] * t2 + (t40 + p.Ry + t41 + t42 + p.Lis - oil_cg_3) * t43
-        + lf[15] * t2 * t3
-        - w[5] * (t38 * t2 * t3 + t39 * t1 * t2 - 0.5 * t22 * t23 * p.rho * t0 * V);
-    let t45 = p.LC2 * t0;
-    let t46 = -(t1 * p.r * t2);
-    let plate_2 = -(t0 * p.LYtoVP);
-    let oil_cg_2 = t45 + t46 + plate_2;
-    let t47 = t1 * lf[16] * t0 + lf[15] * t0 * t3
-        - w[5] * (t39 * t1 * t0 + t38 * t0 * t3 + 0.5 * t22 * t23 * p.rho * t2 * V)
-        - (t45 + t46 + plate_2 - oil_cg_2) * t43;
-    ([1.0], [-(t47 * t2 - t0 * t44)])
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_0e56e = cos_phi_i * phi_dd * cos_theta
+        - sin_phi_i * sin_theta * theta_dd
+        - theta_d_sq * sin_phi_i * cos_theta
+        - phi_d_sq * sin_phi_i * cos_theta
+        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
+    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
+        - cos_phi_i * phi_d_sq * sin_theta
+        - cos_phi_i * theta_d_sq * sin_theta
+        - sin_phi_i * phi_dd * sin_theta;
+    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
+    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
+    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
+        + cos_phi_i * phi_dd * sin_theta
+        + sin_phi_i * cos_theta * theta_dd
+        - theta_d_sq * sin_phi_i * sin_theta
+        - phi_d_sq * sin_phi_i * sin_theta;
+    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
+    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
+        - cos_phi_i * phi_d_sq * cos_theta
+        - sin_phi_i * phi_dd * cos_theta
+        - cos_phi_i * theta_d_sq * cos_theta
+        - cos_phi_i * sin_theta * theta_dd;
+    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
+    let t_bee27 = (t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + t_c40a0
+        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta + cos_phi_i * t_60be2 * cos_theta + phi_d * sin_phi_i_sq;
+    let t_63638 = t_11ad0 * cos_theta - theta_d * t_653ed * cos_theta - sin_theta * t_bbbde - theta_d * sin_theta * t_cf9bd;
+    let t_86e4a = phi_dd * sin_phi_i_sq
+        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
+        + theta_d * cos_phi_i * cos_theta * t_7d5f5
+        + t_0e56e * cos_phi_i * cos_theta
+        + cos_phi_i * t_75788 * sin_theta
+        - theta_d * cos_phi_i * t_60be2 * sin_theta
+        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
+        - sin_phi_i * phi_d * t_60be2 * cos_theta;
+    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
+    let LC1 = p.LYtoVP + cos_theta * rK_3 - p.LC2 - p.Lp1 - t_bee27 - p.R * sin_theta;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
+    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
+        + cos_theta * t_86e4a
+        + sin_phi_i * t_63638 * sin_theta
+        + cos_phi_i * phi_d * sin_theta * t_a255d
+        + theta_d * phi_d * sin_theta * sin_phi_i_sq
+        - theta_d * t_56045 * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * sin_theta
+        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
+        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
+    let t_6701a = cos_phi_i * t_63638
+        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
+        + sin_phi_i_sq * theta_dd
+        - sin_phi_i * phi_d * t_a255d;
+    let t_842a1 = sin_phi_i * t_63638 * cos_theta
+        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
+        + theta_d * phi_d * cos_theta * sin_phi_i_sq
+        + cos_phi_i * phi_d * cos_theta * t_a255d
+        - theta_d * t_56045 * cos_theta
+        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
+        - t_86e4a * sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * cos_theta
+        - theta_d * sin_phi_i * sin_theta * t_a255d;
+    let z = t_bee27 + p.R * sin_theta - t_b2ff6.sqrt() - cos_phi_i * p.R * sin_theta;
+    let t_c2fa7 = t_66a34 * cos_theta - t_842a1 * sin_theta;
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let t_cc756 = 0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2);
+    let t_7eda6 = theta_d * sin_phi_i * t_56045 * p.rho * V * t_cc756
+        + p.rho * (sin_phi_i * t_66a34 * sin_theta + cos_phi_i * t_6701a + sin_phi_i * cos_theta * t_842a1) * V * t_cc756
+        - 0.5 * theta_d * sin_phi_i * t_56045 * p.rho * V * rp_sq;
+    let t_88645 = p.rho * V * t_cc756 * (cos_phi_i * t_66a34 * sin_theta + cos_phi_i * cos_theta * t_842a1 - sin_phi_i * t_6701a)
+        + t_56045 * p.rho * t_a255d * V * t_cc756
+        - 0.5 * t_56045 * p.rho * t_a255d * V * rp_sq;
+    let t_54464 = cos_phi_i * lf[16] * sin_theta
+        + sin_phi_i * sin_theta * lf[15]
+        + (-(0.5 * cos_theta * p.rho * t_c2fa7 * V * rp_sq)
+                - cos_phi_i * t_88645 * sin_theta
+                - sin_phi_i * t_7eda6 * sin_theta)
+            * w[5];
+    let t_f29dc = sin_phi_i * cos_theta * lf[15]
+        + cos_phi_i * cos_theta * lf[16]
+        + (0.5 * sin_theta * p.rho * t_c2fa7 * V * rp_sq
+                - cos_phi_i * cos_theta * t_88645
+                - sin_phi_i * cos_theta * t_7eda6)
+            * w[5];
+    ([1.0], [sin_theta * t_f29dc - t_54464 * cos_theta])
 }
 /// Reactions `reaction sums over i`, one of the family over `i`.
 ///
 /// A member's joint reactions and loads on `main_shaft`, `barrel`, `yoke`: force, then moment about the CG, in A, each summed over the members.
 ///
-/// Source: `model-dsl/models/pump.bax:180`. Operations: 466.
+/// From `family i / reactions reaction sums over i`. Operations: 453.
 #[must_use]
 pub fn reaction_sums_i(
     p: &crate::Params,
@@ -2909,126 +3641,162 @@ pub fn reaction_sums_i(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let t0 = -(w[8] * lf[18]) - lf[0];
-    let t1 = -lf[1] - w[8] * lf[19];
-    let t2 = -(lf[20] * w[8]) - lf[2];
-    let t3 = 1.0 / p.N;
-    let t4 = std::f64::consts::TAU * (-1.0 + i) * t3;
-    let phi_i = t4 + phi;
-    let t5 = phi_i.sin();
-    let rE_1 = p.r * t5;
-    let t6 = rE_1 - p.R * t5;
-    let t7 = phi_i.cos();
-    let t8 = theta.sin();
-    let t9 = t8.powi(2);
-    let t10 = t7.powi(2);
+    let inv_N = 1.0 / p.N;
+    let t_34a67 = -(lf[32] * w[8]);
+    let A_port = uf[0] + uf[1];
+    let minus_PlossL = -p.PlossL;
+    let cos_theta = theta.cos();
+    let t_793b5 = -(w[8] * lf[30]);
+    let minus_rvpx = -p.rvpx;
+    let sin_theta = theta.sin();
+    let t_d8e29 = -(w[8] * lf[31]);
+    let minus_p_case = -p.p_case;
     let rK_3 = p.Ry + p.Lis;
-    let t11 = theta.cos();
-    let t12 = p.R.powi(2) * (-1.0 + t9 * t10)
-        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2) * t10) * p.R * p.r
-        + 2.0 * t7 * t8 * rK_3 * (p.r - p.R * t11) + p.LCR.powi(2) - p.r.powi(2)
-        - t9 * rK_3.powi(2);
-    let t13 = t7 * p.R * t8 + t12.sqrt() - p.Ry - t11 * rK_3;
-    let t14 = t13 * t11;
-    let t15 = -(t7 * p.r * t8);
-    let t16 = p.Ry * t11;
-    let rE_3 = p.Ry + t14 + t15 + t16 + p.Lis;
-    let t17 = -(t7 * p.r * t11);
-    let t18 = -(t13 * t8);
-    let rI_2 = -(p.Ry * t8);
-    let t19 = t17 + t18 + rI_2 + t7 * p.R;
-    let t20 = 1.0 / (t6.powi(2) + rE_3.powi(2) + t19.powi(2)).sqrt();
-    let t21 = p.rwmsz - p.r5z;
-    let t22 = -(lf[7] * t7);
-    let t23 = -(lf[30] * w[8]);
-    let t24 = -(t7 * lf[12]);
-    let t25 = lf[8] * t5;
-    let t26 = lf[13] * t5;
-    let t27 = -(t7 * t11 * lf[13]);
-    let t28 = -(t7 * lf[8] * t11);
+    let t_0c759 = p.Ry * cos_theta;
+    let t_1a4ff = -(p.rOSz * cos_theta);
+    let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
+    let t_425c4 = -(cos_theta * p.rvpz);
+    let t_438eb = p.rOSz * sin_theta;
+    let t_51cc8 = -lf[0] - w[8] * lf[18];
+    let t_56237 = p.r5z - p.rwmsz;
+    let t_80e05 = sin_theta * p.rvpz;
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_92304 = cos_theta * p.LYtoVP;
+    let rI_2 = -(p.Ry * sin_theta);
+    let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_e7be5 = -(lf[14] * cos_theta);
+    let t_e932a = -lf[1] - w[8] * lf[19];
+    let t_ec468 = lf[14] * sin_theta;
+    let t_fd3b2 = -lf[2] - lf[20] * w[8];
+    let t_bf276 = inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t29 = -p.p_case;
-    let t30 = -p.PlossL;
-    let PSg = P_L + t29 + t30;
+    let phi_i = phi + t_bf276;
     let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let PDg = p.PlossH + P_H + t29;
-    let t31 = uf[2] * PSg + uf[3] * PDg;
-    let t32 = -(lf[12] * t11 * t5);
-    let t33 = -(lf[7] * t11 * t5);
-    let t34 = -(lf[31] * w[8]);
-    let t35 = lf[14] * t8;
-    let t36 = -(lf[14] * t11);
-    let t37 = -(lf[32] * w[8]);
-    let t38 = -(lf[7] * t8 * t5);
-    let t39 = -(t7 * lf[8] * t8);
-    let t40 = -(t7 * t8 * lf[13]);
-    let t41 = -(lf[12] * t8 * t5);
-    let t42 = t8 * p.rOSz;
-    let plate_2 = -(t8 * p.LYtoVP);
-    let t43 = p.LC2 * t8 + t17 + t42 + plate_2;
-    let t44 = t36 + t40 + t41;
-    let t45 = -(p.Ry + t11 * p.rOSz + p.Lis);
-    let t46 = p.Ry + t14 + t45 + t15 + t16 + t11 * p.rWP + p.Lis;
-    let t47 = t28 + t33 + t34;
-    let t48 = p.LYtoVP * t11;
-    let t49 = p.Ry + t45 + t15 + t48 + p.Lis - p.LC2 * t11;
-    let t50 = t27 + t32 + t35;
-    let t51 = t17 + t42 + t18 + rI_2 - t8 * p.rWP;
-    let t52 = t37 + t38 + t39;
-    let t53 = p.R3 + p.R2;
-    let t54 = t4 + std::f64::consts::PI * t3 + phi;
-    let t55 = t54.cos();
-    let t56 = -(0.5 * t53 * t8 * t55);
-    let t57 = -(0.5 * t53 * t11 * t55);
-    let t58 = t43 * t44 + lf[10] * t5 + t51 * t52 + lf[16] * t5
+    let t_d72ce = phi + t_bf276 + std::f64::consts::PI * inv_N;
+    let cos_phi_i = phi_i.cos();
+    let PS = minus_PlossL + P_L;
+    let sin_phi_i = phi_i.sin();
+    let PD = P_H + p.PlossH;
+    let cos_t_d72ce = t_d72ce.cos();
+    let sin_t_d72ce = t_d72ce.sin();
+    let PSg = minus_PlossL + P_L + minus_p_case;
+    let PDg = P_H + p.PlossH + minus_p_case;
+    let web_1 = rm_port * sin_t_d72ce;
+    let t_18f21 = -(sin_phi_i * sin_theta * lf[7]);
+    let t_21acb = -(rm_port * cos_t_d72ce * cos_theta);
+    let t_23268 = -(sin_phi_i * lf[12] * sin_theta);
+    let t_31bde = -(sin_phi_i * cos_theta * lf[7]);
+    let t_3a322 = -(cos_phi_i * cos_theta * lf[13]);
+    let t_3e4f7 = -(cos_phi_i * lf[13] * sin_theta);
+    let t_4069b = -(cos_phi_i * lf[7]);
+    let t_4a4ba = -(cos_phi_i * cos_theta * lf[8]);
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_51ce4 = -(cos_phi_i * lf[12]);
+    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_7edc9 = sin_phi_i * lf[13];
+    let t_81414 = sin_phi_i * lf[8];
+    let t_882ec = -(cos_phi_i * sin_theta * p.r);
+    let t_914f2 = -(sin_phi_i * lf[12] * cos_theta);
+    let t_96077 = -(cos_phi_i * lf[8] * sin_theta);
+    let rE_1 = sin_phi_i * p.r;
+    let t_c058f = -(rm_port * cos_t_d72ce * sin_theta);
+    let t_310f8 = t_1a4ff + t_882ec + t_92304 - cos_theta * p.LC2;
+    let t_49949 = p.LC2 * sin_theta + t_438eb + t_5e0fe + plate_2;
+    let t_74e14 = minus_rvpx + rE_1;
+    let t_9376a = t_3a322 + t_914f2 + t_ec468;
+    let t_979bf = t_4069b + t_793b5 + t_81414;
+    let t_99be9 = t_31bde + t_4a4ba + t_d8e29;
+    let t_a2d21 = t_18f21 + t_34a67 + t_96077;
+    let t_af197 = t_51ce4 + t_7edc9;
+    let t_ba1fb = rE_1 - sin_phi_i * p.R;
+    let t_bfe72 = uf[2] * PSg + uf[3] * PDg;
+    let t_e3559 = web_1 + minus_rvpx;
+    let t_ef369 = t_23268 + t_3e4f7 + t_e7be5;
+    let P_port = if A_port > 0.0 { (PD * uf[1] + PS * uf[0]) / A_port } else { xf[0] };
+    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+        + p.LCR.powi(2)
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        - rK_3.powi(2) * sin_theta_sq
+        - p.r.powi(2);
+    let t_bac01 = P_port + minus_p_case;
+    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
+    let t_a5ead = cos_theta * t_d40af;
+    let t_f5c5d = -(sin_theta * t_d40af);
+    let t_332dd = w[0]
+            * ((t_425c4 + t_92304 + t_c058f) * sin_theta * t_bfe72
+                + cos_theta * t_bfe72 * (t_21acb + t_80e05 + plate_2))
         + w[0]
-            * (-(t31 * (p.Ry + t45 + t48 + t56 + p.Lis) * t8)
-                - t31 * (t57 + t42 + plate_2) * t11) - t7 * lf[15] - t7 * lf[9]
-        - t46 * t47 - t49 * t50 - lf[33] * w[8];
-    let t59 = t54.sin();
-    let t60 = t22 + t23 + t25;
-    let t61 = t24 + t26;
-    let t62 = 0.5 * t53 * t31 * w[0] * t11 * t59 + t60 * t46 + lf[17] * t8 + t49 * t61
-        + lf[11] * t8 - lf[15] * t11 * t5 - lf[9] * t11 * t5 - p.r * t52 * t5
-        - t7 * lf[16] * t11 - t7 * t11 * lf[10] - w[8] * lf[34] - t44 * p.r * t5;
-    let t63 = p.r * t47 * t5 + t50 * p.r * t5 + 0.5 * t53 * t31 * w[0] * t8 * t59
-        - lf[17] * t11 - lf[11] * t11 - w[8] * lf[35] - t60 * t51 - lf[15] * t8 * t5
-        - t7 * lf[16] * t8 - lf[9] * t8 * t5 - t43 * t61 - t7 * t8 * lf[10];
-    let A_port = uf[1] + uf[0];
-    let PS = P_L + t30;
-    let PD = p.PlossH + P_H;
-    let P_port = if A_port > 0.0 { (PS * uf[0] + uf[1] * PD) / A_port } else { xf[0] };
-    let t64 = P_port + t29;
-    let t65 = t8 * p.rvpz;
-    let t66 = -(p.Ry + t11 * p.rvpz + p.Lis);
-    let t67 = (t31 * (t57 + t65 + plate_2) * t11
-        + t31 * (t66 + p.Ry + t48 + t56 + p.Lis) * t8) * w[0]
+            * (A_port * cos_theta * (t_5e0fe + t_80e05 + plate_2) * t_bac01
+                + A_port * sin_theta * t_bac01 * (t_425c4 + t_882ec + t_92304));
+    let t_cc98d = t_438eb + t_5e0fe + rI_2 + t_f5c5d - sin_theta * p.rWP;
+    let rE_3 = t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
+    let t_f6e3d = t_0c759 + t_1a4ff + cos_theta * p.rWP + t_882ec + t_a5ead;
+    let t_ffd61 = t_5e0fe + cos_phi_i * p.R + rI_2 + t_f5c5d;
+    let t_26572 = sin_theta * lf[17]
+        + t_979bf * t_f6e3d
+        + w[0] * rm_port * cos_theta * sin_t_d72ce * t_bfe72
+        + lf[11] * sin_theta
+        + t_310f8 * t_af197
+        - cos_phi_i * cos_theta * lf[16]
+        - cos_phi_i * cos_theta * lf[10]
+        - sin_phi_i * cos_theta * lf[15]
+        - sin_phi_i * lf[9] * cos_theta
+        - w[8] * lf[34]
+        - sin_phi_i * p.r * t_ef369
+        - sin_phi_i * t_a2d21 * p.r;
+    let t_6741b = t_a2d21 * t_cc98d
+        + sin_phi_i * lf[16]
+        + t_49949 * t_ef369
+        + sin_phi_i * lf[10]
         + w[0]
-            * ((t17 + t65 + plate_2) * t64 * t11 * A_port
-                + t8 * t64 * (t66 + p.Ry + t15 + t48 + p.Lis) * A_port);
-    let t68 = -p.rvpx;
-    let web_1 = 0.5 * t53 * t59;
-    let t69 = t68 + web_1;
-    let t70 = t68 + rE_1;
+            * (-(sin_theta * (t_1a4ff + t_92304 + t_c058f) * t_bfe72)
+                - (t_21acb + t_438eb + plate_2) * cos_theta * t_bfe72)
+        - cos_phi_i * lf[9]
+        - lf[33] * w[8]
+        - cos_phi_i * lf[15]
+        - t_99be9 * t_f6e3d
+        - t_310f8 * t_9376a;
+    let t_c138d = sin_phi_i * t_9376a * p.r
+        + sin_phi_i * t_99be9 * p.r
+        + w[0] * rm_port * sin_t_d72ce * sin_theta * t_bfe72
+        - cos_phi_i * lf[16] * sin_theta
+        - sin_phi_i * lf[9] * sin_theta
+        - cos_theta * lf[17]
+        - t_49949 * t_af197
+        - t_979bf * t_cc98d
+        - lf[11] * cos_theta
+        - cos_phi_i * lf[10] * sin_theta
+        - sin_phi_i * sin_theta * lf[15]
+        - w[8] * lf[35];
+    let t_e04d0 = 1.0 / (rE_3.powi(2) + t_ffd61.powi(2) + t_ba1fb.powi(2)).sqrt();
     [
-        t0,
-        t1,
-        t2,
-        t1 * t21 - lf[21] * w[8] - t20 * t6 * lf[3] - t7 * p.R * t2,
-        -(p.R * t2 * t5) - t19 * t20 * lf[3] - lf[22] * w[8] - t0 * t21,
-        t7 * p.R * t0 + p.R * t1 * t5 - lf[23] * w[8] - t20 * rE_3 * lf[3],
-        t22 + t23 + t24 + t25 + t26,
-        t27 + t28 + t31 * w[0] * t8 + t32 + t33 + t34 + t35,
-        t36 + t37 + t38 + t39 + t40 + t41 - t31 * w[0] * t11,
-        t58,
-        t62,
-        t63,
+        t_51cc8,
+        t_e932a,
+        t_fd3b2,
+        -(lf[21] * w[8])
+            - t_56237 * t_e932a
+            - cos_phi_i * p.R * t_fd3b2
+            - lf[3] * t_ba1fb * t_e04d0,
+        t_51cc8 * t_56237 - w[8] * lf[22] - sin_phi_i * p.R * t_fd3b2 - lf[3] * t_e04d0 * t_ffd61,
+        sin_phi_i * p.R * t_e932a
+            + cos_phi_i * p.R * t_51cc8
+            - w[8] * lf[23]
+            - lf[3] * t_e04d0 * rE_3,
+        t_4069b + t_51ce4 + t_793b5 + t_7edc9 + t_81414,
+        t_31bde + t_3a322 + t_4a4ba + t_914f2 + w[0] * sin_theta * t_bfe72 + t_d8e29 + t_ec468,
+        t_18f21 + t_23268 + t_34a67 + t_3e4f7 + t_96077 + t_e7be5 - w[0] * cos_theta * t_bfe72,
+        t_6741b,
+        t_26572,
+        t_c138d,
         0.0,
-        -(w[0] * t8 * t64 * A_port) - t31 * w[0] * t8,
-        t31 * w[0] * t11 + w[0] * t64 * t11 * A_port,
-        t67,
-        -(t31 * t69 * w[0] * t11) - t70 * w[0] * t64 * t11 * A_port,
-        -(t70 * w[0] * t8 * t64 * A_port) - t31 * t69 * w[0] * t8,
+        -(w[0] * A_port * sin_theta * t_bac01) - w[0] * sin_theta * t_bfe72,
+        w[0] * cos_theta * t_bfe72 + w[0] * A_port * cos_theta * t_bac01,
+        t_332dd,
+        -(w[0] * A_port * cos_theta * t_74e14 * t_bac01)
+            - w[0] * cos_theta * t_bfe72 * t_e3559,
+        -(w[0] * sin_theta * t_bfe72 * t_e3559)
+            - w[0] * A_port * t_74e14 * sin_theta * t_bac01,
     ]
 }
 /// Reactions `reactions_global_0`.
@@ -3091,7 +3859,7 @@ pub fn reaction_sums_i(
 /// - `needle_front`: force along D.e1
 /// - `barrel_pins`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 2723.
+/// From `reactions reactions_global_0`. Operations: 2793.
 #[must_use]
 pub fn reactions_global_0_system(
     p: &crate::Params,
@@ -3109,570 +3877,858 @@ pub fn reactions_global_0_system(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let t0 = phi.sin();
-    let t1 = 0.5 * theta;
-    let t2 = t1.cos();
-    let t3 = phi.cos();
-    let delta = (t0 * t2).atan2(t3);
-    let t4 = delta.cos();
-    let t5 = t1.sin();
-    let t6 = t4 * t0 * t5;
-    let t7 = -t3;
-    let t8 = delta.sin();
-    let t9 = -t8;
-    let t10 = -(t4 * t3 * t5);
-    let t11 = -t0;
-    let t12 = t4 * t2;
-    let t13 = t4 * t3 * t2;
-    let t14 = t13 + t8 * t0;
-    let t15 = t4 * t5;
-    let t16 = theta.cos();
-    let t17 = theta.sin();
-    let t18 = t4 * t16 * t0 * t5 - t4 * t17 * t0 * t2;
-    let t19 = -t18;
-    let t20 = t10 - t8 * t17 * t0;
-    let t21 = -t20;
-    let t22 = -(t4 * t2);
-    let t23 = t16 * t0;
-    let t24 = t13 + t8 * t16 * t0;
-    let t25 = -t24;
-    let t26 = -(t4 * t5);
-    let t27 = t17 * t0;
-    let t28 = -t4;
-    let t29 = -(t8 * t2);
-    let t30 = -(t8 * t5);
-    let t31 = -(p.rim1z * t2 + p.Lis);
-    let t32 = t31 + p.Lis;
-    let t33 = t5 * p.rim1z;
-    let t34 = t2.powi(2);
-    let t35 = 2.0 * p.Ry * t34;
-    let t36 = t31 + t35 + p.Lis;
-    let t37 = -(2.0 * p.Ry * t5 * t2);
-    let t38 = t33 + t37;
-    let t39 = t8 * t2;
-    let t40 = t8 * t5;
-    let Lim = 2.0 * p.Ry * t2;
-    let t41 = Lim - p.IP;
-    let t42 = t41 * t5;
-    let t43 = t42 + t37;
-    let t44 = -(t41 * t2 + p.Lis);
-    let t45 = t35 + t44 + p.Lis;
-    let t46 = p.Ry * t16;
-    let t47 = p.Ry + t46 + t44 + p.Lis;
-    let rI_2 = -(p.Ry * t17);
-    let t48 = t42 + rI_2;
-    let t49 = t3 * t16;
-    let t50 = t17 * t3;
-    let t51 = -(p.Ry + t16 * p.rOSz + p.Lis);
-    let t52 = p.Ry + t51 + t46 + p.Lis;
-    let t53 = t17 * p.rOSz;
-    let t54 = t53 + rI_2;
-    let t55 = p.Ry + t51 + p.rB3StoBz * t16 + p.Lis;
-    let t56 = t53 - t17 * p.rB3StoBz;
-    let t57 = p.Ry + t51 + p.rB3FtoBz * t16 + p.Lis;
-    let t58 = t53 - p.rB3FtoBz * t17;
-    let t59 = phi_d * t3 * t2 - 0.5 * t0 * theta_d * t5;
-    let t60 = t0.powi(2);
-    let t61 = t59 * t3 + t60 * phi_d * t2;
-    let t62 = t61.powi(2);
-    let t63 = t3.powi(2);
-    let t64 = t60 * t34 + t63;
-    let t65 = 1.0 / t64.powi(2);
-    let t66 = 1.0 / t64;
-    let t67 = 0.5 * t4 * theta_d * t2 - t66 * t8 * t61 * t5;
-    let t68 = -(0.5 * t4 * t3 * theta_d * t5);
-    let t69 = -(t4 * phi_d * t0 * t2);
-    let t70 = -(t66 * t8 * t61 * t3 * t2);
-    let t71 = t8 * phi_d * t3 + t66 * t4 * t61 * t0 + t68 + t69 + t70;
-    let t72 = phi_d.powi(2);
-    let t73 = theta_d.powi(2);
-    let t74 = phi_dd * t3 * t2 - 0.25 * t73 * t0 * t2 - 0.5 * t0 * t5 * theta_dd
-        - t72 * t0 * t2 - phi_d * t3 * theta_d * t5;
-    let t75 = 2.0 * t72 * t3 * t0 * t2 + phi_dd * t60 * t2 + t74 * t3
-        - 0.5 * t60 * phi_d * theta_d * t5 - t59 * phi_d * t0;
-    let t76 = 2.0 * t34 * phi_d * t3 * t0 - 2.0 * phi_d * t3 * t0
-        - t60 * theta_d * t5 * t2;
-    let t77 = t66 * t8 * t61 * theta_d * t5 + t8 * t76 * t61 * t2 * t65
-        - 0.5 * t4 * t5 * theta_dd - t66 * t8 * t75 * t2 - t62 * t4 * t2 * t65
-        - 0.25 * t73 * t4 * t2;
-    let t78 = -(t66 * t8 * t61 * t2) - 0.5 * t4 * theta_d * t5;
-    let t79 = t4.powi(2);
-    let t80 = t8 * t76 * t61 * t5 * t65 + 0.5 * t4 * t2 * theta_dd
-        - t66 * t8 * t61 * theta_d * t2 - 0.25 * t73 * t4 * t5 - t66 * t8 * t75 * t5
-        - t62 * t4 * t5 * t65;
-    let t81 = 2.0 * t62 * t8 * t4 * t0 * t5 * t65 + t67 * t71
-        + t76 * t61 * t79 * t0 * t5 * t65 + t14 * t80 + t4 * phi_d * t0 * t5 * t78
-        + t66 * t8 * t61 * t3 * t5 * t78 - t77 * t4 * t3 * t5
-        - 0.5 * t4 * t3 * theta_d * t78 * t2 - t66 * t75 * t79 * t0 * t5
-        - t66 * t61 * t79 * phi_d * t3 * t5 - 0.5 * t66 * t61 * t79 * t0 * theta_d * t2;
-    let t82 = t8 * phi_d * t0;
-    let t83 = t4 * phi_d * t3 * t2 + t82;
-    let t84 = t14 * t67 - t4 * t3 * t5 * t78 - t66 * t61 * t79 * t0 * t5;
-    let t85 = t8 * phi_dd * t0;
-    let t86 = t8 * t72 * t3;
-    let t87 = t66 * t4 * t61 * phi_d * t0;
-    let t88 = phi_dd * t4 * t3 * t2 + t85 + t86 + t87
-        - 0.5 * t4 * phi_d * t3 * theta_d * t5 - t66 * t8 * t61 * phi_d * t3 * t2
-        - t4 * t72 * t0 * t2;
-    let t89 = 0.5 * t4 * t0 * theta_d * t2 + t4 * phi_d * t3 * t5
-        - t66 * t8 * t61 * t0 * t5;
-    let t90 = phi_dd * t4 * t3 * t5 + 0.5 * t4 * t0 * t2 * theta_dd
-        + t8 * t76 * t61 * t0 * t5 * t65 + t4 * phi_d * t3 * theta_d * t2
-        - 0.25 * t73 * t4 * t0 * t5 - t62 * t4 * t0 * t5 * t65
-        - 2.0 * t66 * t8 * t61 * phi_d * t3 * t5 - t66 * t8 * t61 * t0 * theta_d * t2
-        - t66 * t8 * t75 * t0 * t5 - t4 * t72 * t0 * t5;
-    let t91 = -(2.0 * t66 * t8 * t61 * phi_d * t0 * t5);
-    let t92 = 0.25 * t73 * t4 * t3 * t5;
-    let t93 = t66 * t8 * t75 * t3 * t5;
-    let t94 = t62 * t4 * t3 * t5 * t65;
-    let t95 = phi_dd * t4 * t0 * t5;
-    let t96 = t66 * t8 * t61 * t3 * theta_d * t2;
-    let t97 = t4 * phi_d * t0 * theta_d * t2;
-    let t98 = t4 * t72 * t3 * t5;
-    let t99 = -(t8 * t76 * t61 * t3 * t5 * t65);
-    let t100 = -(0.5 * t4 * t3 * t2 * theta_dd);
-    let t101 = t66 * t8 * t61 * t3 * t5;
-    let t102 = -(0.5 * t4 * t3 * theta_d * t2);
-    let t103 = t4 * phi_d * t0 * t5;
-    let t104 = t101 + t102 + t103;
-    let t105 = t90 * t3
-        + (t91 + t92 + t93 + t94 + t95 + t96 + t97 + t98 + t99 + t100) * t0
-        + t104 * phi_d * t3 - phi_d * t89 * t0;
-    let t106 = t104 * t0 + t3 * t89;
-    let t107 = t81 * t3 + t4 * t88 * t0 * t5 + 0.5 * t4 * t0 * theta_d * t83 * t2
-        + t4 * phi_d * t3 * t5 * t83 - t66 * t8 * t61 * t0 * t5 * t83 - phi_d * t0 * t84
-        - t105 * t8 - t66 * t106 * t4 * t61;
-    let t108 = t105 * t4 * t2 + t66 * t8 * t61 * t3 * t5 * t83 + phi_d * t3 * t84
-        + t81 * t0 + t4 * phi_d * t0 * t5 * t83 - t66 * t8 * t106 * t61 * t2
-        - 0.5 * t106 * t4 * theta_d * t5 - t4 * t88 * t3 * t5
-        - 0.5 * t4 * t3 * theta_d * t83 * t2;
-    let t109 = p.Ic11 * (t107 * t3 + t108 * t0) + t106 * p.Ic13 * t83
-        - t106 * p.Ic12 * t83;
-    let t110 = t105 * t4 * t5 + t14 * t88 + t71 * t83 + 0.5 * t106 * t4 * theta_d * t2
-        - t66 * t8 * t106 * t61 * t5;
-    let t111 = (t14 * t110 + t107 * t4 * t0 * t5 - t108 * t4 * t3 * t5) * p.Ic13
-        + t106 * p.Ic12 * t84 - p.Ic11 * t106 * t84;
-    let t112 = p.Ic11 * t84 * t83
-        + (t4 * t110 * t5 + t108 * t4 * t2 - t8 * t107) * p.Ic12 - t84 * p.Ic13 * t83;
-    let t113 = -(w[8] * lg[63] - w[8] * lg[69]
-        - w[3] * (t109 * t3 + t111 * t4 * t0 * t5 - t112 * t8));
-    let t114 = w[8] * lg[64] - w[3] * (t109 * t0 + t112 * t4 * t2 - t111 * t4 * t3 * t5)
-        - w[8] * lg[70];
-    let t115 = w[8] * lg[72];
-    let t116 = w[8] * lg[73] + p.Mc2 * p.g * w[7] - w[8] * lg[79]
-        - w[3] * p.Mc2 * (p.Ry * t73 * t17 - p.Ry * t16 * theta_dd);
-    let t117 = -(w[8] * lg[74] - lg[80] * w[8]
-        - w[3] * p.Mc2 * (-(p.Ry * t73 * t16) - p.Ry * t17 * theta_dd));
-    let rI_3 = p.Ry + t46 + p.Lis;
-    let t118 = p.Ry + t46 + p.Lis - rI_3;
-    let t119 = t67 * t24 + t20 * t78 - t66 * t4 * t61 * t18;
-    let t120 = phi_d * t17 * t3 + t16 * t0 * theta_d;
-    let t121 = phi_dd * t3 * t16 - 2.0 * phi_d * t17 * t3 * theta_d - t17 * t0 * theta_dd
-        - t72 * t16 * t0 - t73 * t16 * t0;
-    let t122 = phi_d * t3 * t16 - t17 * t0 * theta_d;
-    let t123 = t16 * t0 * theta_dd + 2.0 * phi_d * t3 * t16 * theta_d + phi_dd * t17 * t3
-        - t72 * t17 * t0 - t73 * t17 * t0;
-    let t124 = 0.5 * t120 * t4 * theta_d * t2 + t4 * t121 * t2 + t85 + t86 + t87
-        + t4 * t5 * t123 - t66 * t120 * t8 * t61 * t5 - t66 * t8 * t61 * t122 * t2
-        - 0.5 * t4 * t122 * theta_d * t5;
-    let t125 = t8 * phi_d * t3 * t16 + t66 * t4 * t61 * t16 * t0 + t68 + t69 + t70
-        - t8 * t17 * t0 * theta_d;
-    let t126 = t4 * phi_d * t3 * t16 * t5 + t66 * t8 * t61 * t17 * t0 * t2
-        - t4 * phi_d * t17 * t3 * t2 - 0.5 * t4 * t16 * t0 * theta_d * t2
-        - 0.5 * t4 * t17 * t0 * theta_d * t5 - t66 * t8 * t61 * t16 * t0 * t5;
-    let t127 = t101 + t102 + t103 - t8 * phi_d * t17 * t3 - t8 * t16 * t0 * theta_d
-        - t66 * t4 * t61 * t17 * t0;
-    let t128 = t17 * t0 * t125 + t3 * t126 + t127 * t16 * t0;
-    let t129 = t62 * t8 * t18 * t65 + t76 * t4 * t61 * t18 * t65 + t67 * t125
-        + t127 * t78 + t80 * t24 + t77 * t20 - t66 * t4 * t75 * t18
-        - t66 * t4 * t61 * t126;
-    let t130 = t4 * t122 * t2 + t82 + t120 * t4 * t5;
-    let t131 = t62 * t4 * t17 * t0 * t2 * t65 + t66 * t8 * t61 * t17 * t0 * theta_d * t5
-        + t66 * t8 * t75 * t17 * t0 * t2 + phi_dd * t4 * t3 * t16 * t5
-        + t66 * t8 * t61 * t16 * t0 * theta_d * t2 + t8 * t76 * t61 * t16 * t0 * t5 * t65
-        + t4 * t72 * t17 * t0 * t2 + 0.25 * t73 * t4 * t17 * t0 * t2
-        + 2.0 * t66 * t8 * t61 * phi_d * t17 * t3 * t2
-        - 2.0 * t66 * t8 * t61 * phi_d * t3 * t16 * t5 - t66 * t8 * t75 * t16 * t0 * t5
-        - 0.25 * t73 * t4 * t16 * t0 * t5 - t62 * t4 * t16 * t0 * t5 * t65
-        - t4 * phi_d * t17 * t3 * theta_d * t5 - t8 * t76 * t61 * t17 * t0 * t2 * t65
-        - 0.5 * t4 * t17 * t0 * t5 * theta_dd - t4 * phi_d * t3 * t16 * theta_d * t2
-        - 0.5 * t4 * t16 * t0 * t2 * theta_dd - t4 * t72 * t16 * t0 * t5
-        - phi_dd * t4 * t17 * t3 * t2;
-    let t132 = t91 + t8 * t73 * t17 * t0 + t92 + t93 + t76 * t4 * t61 * t17 * t0 * t65
-        + t94 + t95 + t96 + t97 + t98 + t99 + t100 + t8 * t72 * t17 * t0
-        + t62 * t8 * t17 * t0 * t65 - 2.0 * t66 * t4 * t61 * t16 * t0 * theta_d
-        - 2.0 * t8 * phi_d * t3 * t16 * theta_d - t8 * phi_dd * t17 * t3
-        - 2.0 * t66 * t4 * t61 * phi_d * t17 * t3 - t66 * t4 * t75 * t17 * t0
-        - t8 * t16 * t0 * theta_dd;
-    let t133 = 2.0 * t66 * t8 * t61 * phi_d * t0 * t2 + t8 * phi_dd * t3 * t16
-        + t66 * t8 * t61 * t3 * theta_d * t5 + t8 * t76 * t61 * t3 * t2 * t65
-        + t4 * phi_d * t0 * theta_d * t5 + t66 * t4 * t75 * t16 * t0
-        + 2.0 * t66 * t4 * t61 * phi_d * t3 * t16 - 0.25 * t73 * t4 * t3 * t2
-        - t8 * t72 * t16 * t0 - 2.0 * t8 * phi_d * t17 * t3 * theta_d
-        - t8 * t17 * t0 * theta_dd - t66 * t8 * t75 * t3 * t2
-        - t76 * t4 * t61 * t16 * t0 * t65 - phi_dd * t4 * t0 * t2
-        - 2.0 * t66 * t4 * t61 * t17 * t0 * theta_d - 0.5 * t4 * t3 * t5 * theta_dd
-        - t8 * t73 * t16 * t0 - t62 * t4 * t3 * t2 * t65 - t4 * t72 * t3 * t2
-        - t62 * t8 * t16 * t0 * t65;
-    let t134 = t131 * t3 + t16 * t0 * theta_d * t125 + phi_d * t17 * t3 * t125
-        + phi_d * t127 * t3 * t16 + t132 * t16 * t0 + t17 * t0 * t133
-        - t17 * t127 * t0 * theta_d - phi_d * t126 * t0;
-    let t135 = t20 * t124 + t16 * t0 * t129 + t130 * t127 + phi_d * t3 * t16 * t119
-        + t134 * t4 * t2 - t17 * t119 * t0 * theta_d - 0.5 * t4 * t128 * theta_d * t5
-        - t66 * t8 * t61 * t128 * t2;
-    let t136 = t124 * t18 + t130 * t126 + t3 * t129 - t66 * t4 * t61 * t128 - t8 * t134
-        - phi_d * t119 * t0;
-    let t137 = t134 * t4 * t5 + t130 * t125 + t124 * t24 + 0.5 * t4 * t128 * theta_d * t2
-        + t16 * t119 * t0 * theta_d + phi_d * t17 * t3 * t119 + t17 * t0 * t129
-        - t66 * t8 * t61 * t128 * t5;
-    let t138 = p.Ic11 * (t135 * t16 * t0 + t136 * t3 + t17 * t0 * t137)
-        + t130 * t128 * p.Ic13 - t130 * t128 * p.Ic12;
-    let t139 = p.Ic11 * t130 * t119
-        + p.Ic12 * (t4 * t135 * t2 + t4 * t5 * t137 - t8 * t136) - t130 * t119 * p.Ic13;
-    let t140 = t128 * p.Ic12 * t119 + p.Ic13 * (t24 * t137 + t136 * t18 + t20 * t135)
-        - p.Ic11 * t128 * t119;
-    let t141 = t118 * w[8] * lg[79] + w[8] * lg[75] - w[8] * lg[81]
-        - t118 * w[8] * lg[73] - w[3] * (t138 * t3 + t18 * t140 - t139 * t8);
-    let t142 = lg[76] * w[8] + t118 * w[8] * lg[72]
-        - w[3] * (t139 * t4 * t2 + t20 * t140 + t138 * t16 * t0) - w[8] * lg[82]
-        - lg[78] * t118 * w[8];
-    let t143 = -(w[8] * lg[77] - lg[83] * w[8]
-        - w[3] * (t139 * t4 * t5 + t24 * t140 + t138 * t17 * t0));
-    let t144 = -(lg[67] * w[8] + p.g * p.Mim1 * w[7]
-        - w[3] * p.Mim1 * (0.25 * t73 * t5 * p.rim1z - 0.5 * p.rim1z * t2 * theta_dd));
-    let t145 = t66 * t4 * t61 * t5 + 0.5 * t8 * theta_d * t2;
-    let t146 = t66 * t4 * t61 * t2 - 0.5 * t8 * theta_d * t5;
-    let t147 = t8.powi(2);
-    let t148 = t4 * t145 * t5 + t4 * t146 * t2 + t66 * t147 * t61;
-    let t149 = t67 * t2 - t5 * t78;
-    let t150 = p.Iim133 * t148 + t149 * p.Iim113;
-    let t151 = t66 * t4 * t75 * t2 - 0.5 * t8 * t5 * theta_dd - t76 * t4 * t61 * t2 * t65
-        - t62 * t8 * t2 * t65 - 0.25 * t8 * t73 * t2 - t66 * t4 * t61 * theta_d * t5;
-    let t152 = t66 * t4 * t61 * theta_d * t2 + t66 * t4 * t75 * t5
-        + 0.5 * t8 * t2 * theta_dd - t62 * t8 * t5 * t65 - t76 * t4 * t61 * t5 * t65
-        - 0.25 * t8 * t73 * t5;
-    let t153 = t4 * t151 * t2 + t66 * t147 * t75 + 0.5 * t4 * theta_d * t145 * t2
-        + 2.0 * t62 * t8 * t4 * t65 + t4 * t5 * t152 - 0.5 * t4 * t146 * theta_d * t5
-        - t66 * t8 * t61 * t146 * t2 - t147 * t76 * t61 * t65
-        - t66 * t8 * t61 * t145 * t5;
-    let t154 = t80 * t2 - 0.5 * t67 * theta_d * t5 - 0.5 * theta_d * t78 * t2 - t77 * t5;
-    let t155 = 0.5 * t66 * t147 * t61 * theta_d * t5 + 0.5 * t149 * t8 * theta_d * t2
-        + t153 * t2 + t8 * t5 * t154 + t66 * t149 * t4 * t61 * t5
-        - 0.25 * t8 * t73 * t4 * t2 - 0.5 * t66 * t61 * t79 * theta_d * t5
-        - 0.5 * t8 * t4 * t5 * theta_dd - 0.5 * t148 * theta_d * t5;
-    let t156 = t66 * t8 * t4 * t61 * theta_d + t4 * t154 + 0.5 * t147 * theta_dd
-        - t66 * t149 * t8 * t61;
-    let t157 = t66 * t149 * t4 * t61 * t2 + t8 * t2 * t154
-        + 0.5 * t66 * t147 * t61 * theta_d * t2 + 0.25 * t8 * t73 * t4 * t5
-        - 0.5 * t148 * theta_d * t2 - 0.5 * t8 * t4 * t2 * theta_dd - t153 * t5
-        - 0.5 * t66 * t61 * t79 * theta_d * t2 - 0.5 * t149 * t8 * theta_d * t5;
-    let t158 = t8 * t5 * t155 + t4 * t156 + t8 * t157 * t2;
-    let t159 = t2 * t155 - t157 * t5;
-    let t160 = 0.5 * t8 * p.Iim122 * t148 * theta_d + t158 * p.Iim111 + t159 * p.Iim113
-        - 0.5 * t150 * t8 * theta_d;
-    let t161 = t4 * t5 * t155 + t4 * t157 * t2 - t8 * t156;
-    let t162 = t148 * p.Iim113 + t149 * p.Iim111;
-    let t163 = p.Iim122 * t161 + t162 * t148 - t149 * t150;
-    let t164 = w[8] * lg[69] + w[8] * lg[68] * t5 * p.rim1z - lg[67] * w[8] * t32
-        - w[3] * (t4 * t160 - t163 * t8);
-    let t165 = 0.5 * t162 * t8 * theta_d + p.Iim133 * t159 + t158 * p.Iim113
-        - 0.5 * t149 * t8 * p.Iim122 * theta_d;
-    let t166 = -(w[8] * lg[70] + w[8] * t32 * lg[66]
-        - w[3] * (t163 * t4 * t2 + t8 * t160 * t2 - t165 * t5));
-    let t167 = w[8] * lg[71] - w[8] * lg[66] * t5 * p.rim1z
-        - w[3] * (t8 * t5 * t160 + t163 * t4 * t5 + t165 * t2);
-    let t168 = t5.powi(2);
-    let t169 = -(w[3]
-        * (0.25 * t73 * t41 * t5 + 1.5 * p.Ry * t73 * t5 * t2 + p.Ry * t168 * theta_dd
-            - 0.5 * t41 * t2 * theta_dd) * p.Mim2);
-    let t170 = p.Ry * t73 * t168 - 0.5 * t41 * t5 * theta_dd - 0.5 * p.Ry * t73 * t34
-        - 0.25 * t73 * t41 * t2 - p.Ry * t5 * t2 * theta_dd;
-    let t171 = t148 * p.Iim213 + t149 * p.Iim211;
-    let t172 = p.Iim233 * t148 + t149 * p.Iim213;
-    let t173 = t148 * t171 + p.Iim222 * t161 - t149 * t172;
-    let t174 = p.Iim211 * t158 + t159 * p.Iim213 + 0.5 * t8 * p.Iim222 * t148 * theta_d
-        - 0.5 * t172 * t8 * theta_d;
-    let t175 = t47 * w[8] * lg[73] - w[8] * lg[75] - w[8] * lg[74] * t48
-        - (t174 * t4 - t8 * t173) * w[3];
-    let t176 = t158 * p.Iim213 + 0.5 * t8 * theta_d * t171 + p.Iim233 * t159
-        - 0.5 * t149 * t8 * p.Iim222 * theta_d;
-    let t177 = -(w[3] * (t8 * t174 * t2 + t4 * t173 * t2 - t176 * t5))
-        - t47 * w[8] * lg[72] - lg[76] * w[8];
-    let t178 = -(w[8] * lg[72] * t48
-        - w[3] * (t4 * t173 * t5 + t176 * t2 + t8 * t174 * t5) - w[8] * lg[77]);
-    let t179 = -p.zeta_2;
-    let zeta_k = std::f64::consts::PI + t179 - p.zeta_1;
-    let t180 = p.R3 - p.R4;
-    let t181 = t180.powi(2);
-    let t182 = p.R4 + p.R3;
-    let t183 = -(t72 * p.rho * t181 * t182);
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let t184 = -p.p_case;
-    let PDg = p.PlossH + P_H + t184;
-    let t185 = t183 + 6.0 * p.R3 * PDg;
-    let t186 = p.R1 - p.R2;
-    let t187 = t186.powi(2);
-    let t188 = t187 * (p.R1 + p.R2) * t72 * p.rho;
-    let t189 = p.R1 + 2.0 * p.R2;
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let PSg = P_L + t184 - p.PlossL;
-    let t190 = t183 + 6.0 * p.R3 * PSg;
-    let F_film = 0.08333333333333333 * zeta_k * t180 * t185
-        + 0.08333333333333333 * zeta_k * (t188 + 2.0 * t189 * PDg) * t186
-        + 0.08333333333333333 * zeta_k * t180 * t190
-        + 0.08333333333333333 * zeta_k * (t188 + 2.0 * t189 * PSg) * t186;
-    let t191 = p.g * p.Mos * w[7] + w[8] * lg[79] + rs[7] + lg[85] * w[8] + lg[91] * w[8]
-        + F_film * w[1] * t17 + w[8] * lg[97]
-        - p.Mos * w[4] * (t73 * t17 * p.rOSz - t16 * p.rOSz * theta_dd);
-    let t192 = lg[98] * w[8] + w[8] * lg[86] + lg[80] * w[8] + rs[8] + w[8] * lg[92]
-        - F_film * w[1] * t16
-        - p.Mos * w[4] * (-(t73 * t16 * p.rOSz) - t17 * p.rOSz * theta_dd);
-    let t193 = t53 - p.rB4toBz * t17;
-    let a_S = 0.5 * (std::f64::consts::PI + t179 + p.zeta_1);
-    let t194 = p.R1.powi(2);
-    let t195 = 3.0 * p.R2.powi(2);
-    let t196 = 2.0 * p.R1 * p.R2 + t194 + t195;
-    let t197 = t187 * t72 * p.rho * (4.0 * p.R1 * p.R2 + 3.0 * t194 + t195);
-    let t198 = p.R4 + 2.0 * p.R3;
-    let t199 = -(2.0 * (7.0 * p.R4 * p.R3 + 4.0 * p.R3.powi(2) + 4.0 * p.R4.powi(2))
-        * t72 * p.rho * t181);
-    let t200 = -(15.0 * t72 * p.rho * t181 * t182);
-    let t201 = 0.016666666666666666 * zeta_k * (5.0 * t196 * PDg + t197) * t186
-        + 0.08333333333333333 * zeta_k * (30.0 * p.R3 * t198 * PDg + t199) * t180 * t185
-            / (90.0 * p.R3 * PDg + t200);
-    let t202 = 0.016666666666666666 * zeta_k * (5.0 * t196 * PSg + t197) * t186
-        + 0.08333333333333333 * zeta_k * t180 * (t199 + 30.0 * p.R3 * PSg * t198) * t190
-            / (t200 + 90.0 * p.R3 * PSg) - t201;
-    let t203 = (0.5 * zeta_k).sin();
-    let t204 = 1.0 / zeta_k;
-    let plate_2 = -(t17 * p.LYtoVP);
-    let t205 = 2.0 * a_S.cos() * t202 * t203 * t204
-        - F_film * (p.Ry + t51 + p.LYtoVP * t16 + p.Lis) * t17
-        - F_film * t16 * (t53 + plate_2);
-    let t206 = t3 * t16 * theta_d - phi_d * t17 * t0;
-    let t207 = -(phi_d * t16 * t0) - t17 * t3 * theta_d;
-    let t208 = t206 * t16 - t207 * t17;
-    let t209 = t3 * t16 * theta_dd - t73 * t17 * t3 - phi_dd * t17 * t0
-        - 2.0 * phi_d * t16 * t0 * theta_d - t72 * t17 * t3;
-    let t210 = 2.0 * phi_d * t17 * t0 * theta_d - t73 * t3 * t16 - t72 * t3 * t16
-        - t17 * t3 * theta_dd - phi_dd * t16 * t0;
-    let t211 = t209 * t16 - t207 * t16 * theta_d - t210 * t17 - t206 * t17 * theta_d;
-    let t212 = t60 * phi_d + t120 * t17 * t3 + t3 * t16 * t122;
-    let t213 = t120 * t3 * t16 * theta_d + t121 * t3 * t16 + phi_dd * t60
-        + 2.0 * t72 * t3 * t0 + t17 * t3 * t123 - t120 * phi_d * t17 * t0
-        - t17 * t3 * t122 * theta_d - phi_d * t16 * t122 * t0;
-    let t214 = phi_d * t208 * t17 * t3 + t17 * t211 * t0 + t208 * t16 * t0 * theta_d
-        + t213 * t16 + t60 * phi_d * t17 * theta_d - t73 * t3 * t16 * t0
-        - phi_d * t63 * t17 * theta_d - t17 * theta_d * t212 - t17 * t3 * t0 * theta_dd;
-    let t215 = 2.0 * phi_d * t3 * t0 * theta_d + t211 * t3 + t60 * theta_dd
-        - phi_d * t208 * t0;
-    let t216 = t73 * t17 * t3 * t0 + t211 * t16 * t0 + t60 * phi_d * t16 * theta_d
-        + phi_d * t208 * t3 * t16 - t16 * theta_d * t212 - t17 * t213
-        - phi_d * t63 * t16 * theta_d - t208 * t17 * t0 * theta_d
-        - t3 * t16 * t0 * theta_dd;
-    let t217 = t17 * t0 * t214 + t215 * t3 + t216 * t16 * t0;
-    let t218 = p.Ios13 * t212 + p.Ios11 * t208 - p.Ios12 * t0 * theta_d;
-    let t219 = t17 * t3 * t214 + t216 * t3 * t16 - t215 * t0;
-    let t220 = t16 * t214 - t216 * t17;
-    let t221 = p.Ios13 * t208 + p.Ios33 * t212 - p.Ios23 * t0 * theta_d;
-    let t222 = p.Ios12 * t217 + t212 * t218 + p.Ios22 * t219 + p.Ios23 * t220
-        - t208 * t221;
-    let t223 = p.Ios23 * t212 + p.Ios12 * t208 - p.Ios22 * t0 * theta_d;
-    let t224 = p.Ios12 * t219 + p.Ios11 * t217 + p.Ios13 * t220 - t212 * t223
-        - t221 * t0 * theta_d;
-    let t225 = p.Ry + t51 + p.rB4toBz * t16 + p.Lis;
-    let t226 = w[8] * t56 * lg[92] + t193 * lg[98] * w[8] + lg[80] * w[8] * t54
-        + w[1] * t205 + w[8] * lg[87] + w[8] * lg[93] + w[8] * lg[99] + rs[9]
-        + w[8] * lg[81] + w[8] * lg[86] * t58 - lg[85] * w[8] * t57
-        - w[4] * (t224 * t3 - t222 * t0) - w[8] * t52 * lg[79] - t55 * lg[91] * w[8]
-        - t225 * w[8] * lg[97];
-    let t227 = p.Ios23 * t219 + t0 * theta_d * t218 + p.Ios33 * t220 + p.Ios13 * t217
-        + t208 * t223;
-    let w_barrel = (t16 * t212 + t208 * t17 * t0 - t17 * t3 * t0 * theta_d) * t16
-        - t17 * (t208 * t16 * t0 - t17 * t212 - t3 * t16 * t0 * theta_d);
-    let t228 = p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4);
-    let t229 = 1.0 / p.h_leak;
+    let theta_d_sq = theta_d.powi(2);
+    let t_27a15 = p.R2 + p.R1;
+    let t_293cc = -(2.0 * p.p_case);
+    let phi_d_sq = phi_d.powi(2);
+    let R1_sq = p.R1.powi(2);
+    let t_4bd5c = -(6.0 * p.p_case);
+    let t_4ed3d = -(0.5 * p.zeta_2);
+    let cos_theta = theta.cos();
+    let t_79d69 = -(5.0 * p.p_case);
+    let inv_h_leak = 1.0 / p.h_leak;
+    let t_859d9 = p.R3 + p.R4;
+    let sin_phi = phi.sin();
+    let t_91afd = -(90.0 * p.p_case);
+    let sin_theta = theta.sin();
+    let cos_phi = phi.cos();
+    let t_d9946 = -(30.0 * p.p_case);
+    let half_theta = 0.5 * theta;
+    let t_0c759 = p.Ry * cos_theta;
+    let t_1a4ff = -(p.rOSz * cos_theta);
+    let t_438eb = p.rOSz * sin_theta;
+    let minus_cos_phi = -cos_phi;
+    let t_56497 = 2.0 * p.R3 + p.R4;
+    let t_59644 = cos_theta * cos_phi;
+    let minus_sin_phi = -sin_phi;
+    let sin_half_theta = half_theta.sin();
+    let cos_phi_sq = cos_phi.powi(2);
+    let t_761dc = -(p.Ry * cos_theta);
+    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let sin_phi_sq = sin_phi.powi(2);
+    let t_87f39 = cos_theta * sin_phi;
+    let cos_half_theta = half_theta.cos();
+    let t_8d92d = sin_phi * sin_theta;
+    let t_9d81d = p.R1 - p.R2;
+    let t_a036d = sin_theta * cos_phi;
+    let t_a080d = 3.0 * p.R2.powi(2);
+    let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
+    let t_a35d5 = p.Ry * sin_theta;
+    let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
+    let t_e02a1 = p.R3 - p.R4;
+    let rI_2 = -(p.Ry * sin_theta);
+    let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_e8342 = 2.0 * p.R2 + p.R1;
+    let t_081f6 = theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta;
+    let t_0ebd7 = p.rim1z * sin_half_theta;
+    let t_9d81d_sq = t_9d81d.powi(2);
+    let t_e02a1_sq = t_e02a1.powi(2);
+    let t_20be6 = t_0c759 + t_1a4ff;
+    let t_22ada = -(2.0 * p.Ry * sin_half_theta * cos_half_theta);
+    let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
+    let t_3a3f3 = t_1a4ff + cos_theta * p.rB4toBz;
+    let t_3ccdd = phi_dd * cos_theta * cos_phi
+        - 2.0 * theta_d * phi_d * sin_theta * cos_phi
+        - sin_phi * sin_theta * theta_dd
+        - phi_d_sq * cos_theta * sin_phi
+        - theta_d_sq * cos_theta * sin_phi;
+    let t_540d0 = phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi;
+    let t_5af53 = t_1a4ff + cos_theta * p.rB3FtoBz;
+    let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
+    let cos_half_theta_sq = cos_half_theta.powi(2);
+    let t_73dcb = cos_theta * cos_phi * theta_dd
+        - 2.0 * theta_d * phi_d * cos_theta * sin_phi
+        - phi_dd * sin_phi * sin_theta
+        - phi_d_sq * sin_theta * cos_phi
+        - theta_d_sq * sin_theta * cos_phi;
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_7a806 = -(p.rim1z * cos_half_theta);
+    let t_83cfe = 2.0 * theta_d * phi_d * sin_phi * sin_theta
+        - sin_theta * cos_phi * theta_dd
+        - theta_d_sq * cos_theta * cos_phi
+        - phi_dd * cos_theta * sin_phi
+        - phi_d_sq * cos_theta * cos_phi;
+    let inv_t_a11d5 = 1.0 / t_a11d5;
+    let t_8e30f = 2.0 * theta_d * phi_d * cos_theta * cos_phi
+        + phi_dd * sin_theta * cos_phi
+        + cos_theta * sin_phi * theta_dd
+        - phi_d_sq * sin_phi * sin_theta
+        - theta_d_sq * sin_phi * sin_theta;
+    let t_9aa77 = -(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi;
+    let t_9e3f0 = (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t_a84ef = t_1a4ff + p.rB3StoBz * cos_theta;
+    let t_bad32 = t_438eb - sin_theta * p.rB3FtoBz;
+    let sin_t_a11d5 = t_a11d5.sin();
+    let t_cb507 = t_438eb - p.rB4toBz * sin_theta;
+    let Lim = 2.0 * p.Ry * cos_half_theta;
+    let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
+    let t_ed4f4 = (p.VmaxH / xg[0]).powf(p.n_poly);
     let u_S_1 = a_S.sin();
-    let t230 = t55 * w[8] * lg[90] + w[8] * lg[84] * t57 + w[8] * lg[82]
-        + lg[96] * t225 * w[8] + w[8] * lg[88]
-        + w[1]
-            * (0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t17 * t228 * t229
-                + 2.0 * t202 * t203 * t204 * t16 * u_S_1) + w[8] * lg[100]
-        + w[8] * lg[94] + rs[10] + lg[78] * w[8] * t52
-        - w[4] * (t222 * t3 * t16 + t224 * t16 * t0 - t227 * t17);
-    let t231 = lg[89] * w[8] + w[8] * lg[95] + rs[11] + w[8] * lg[101]
-        + w[1]
-            * (2.0 * t202 * t203 * t204 * t17 * u_S_1
-                - 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t16 * t228 * t229)
-        + lg[83] * w[8] - w[4] * (t227 * t16 + t224 * t17 * t0 + t222 * t17 * t3)
-        - t193 * lg[96] * w[8] - w[8] * t56 * lg[90] - lg[78] * w[8] * t54
-        - w[8] * lg[84] * t58;
+    let t_f5a09 = t_438eb + rI_2;
+    let t_f8edc = t_438eb - p.rB3StoBz * sin_theta;
+    let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
+    let t_043f8 = phi_dd * cos_half_theta * cos_phi
+        - theta_d * phi_d * sin_half_theta * cos_phi
+        - 0.5 * sin_half_theta * sin_phi * theta_dd
+        - phi_d_sq * cos_half_theta * sin_phi
+        - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
+    let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
+    let t_2f107 = 2.0 * p.Ry * cos_half_theta_sq;
+    let t_3edf8 = -(2.0
+        * (4.0 * p.R4.powi(2) + 4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4)
+        * t_e02a1_sq
+        * phi_d_sq
+        * p.rho);
+    let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
+    let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
+    let t_65773 = Lim - p.IP;
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_d7514 = t_0ebd7 + t_22ada;
+    let t_00862 = t_65773 * sin_half_theta;
+    let t_0ad7e = 2.0 * p.PlossH + t_293cc + 2.0 * p.PminH * t_ed4f4;
+    let t_16da2 = cos_theta * t_73dcb - t_081f6 * theta_d * sin_theta - theta_d * cos_theta * t_9aa77 - t_83cfe * sin_theta;
+    let sin_delta = delta.sin();
+    let t_28fda = phi_d * sin_phi_sq + cos_theta * cos_phi * t_df862 + t_540d0 * sin_theta * cos_phi;
+    let t_30d25 = 2.0 * phi_d * cos_half_theta_sq * sin_phi * cos_phi
+        - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
+        - 2.0 * phi_d * sin_phi * cos_phi;
+    let cos_delta = delta.cos();
+    let t_3c55c = -(t_65773 * cos_half_theta);
+    let t_66929 = t_3ccdd * cos_theta * cos_phi
+        + phi_dd * sin_phi_sq
+        + theta_d * t_540d0 * cos_theta * cos_phi
+        + t_8e30f * sin_theta * cos_phi
+        + 2.0 * phi_d_sq * sin_phi * cos_phi
+        - phi_d * cos_theta * sin_phi * t_df862
+        - phi_d * t_540d0 * sin_phi * sin_theta
+        - theta_d * sin_theta * cos_phi * t_df862;
+    let t_6def0 = lg[79] * w[8]
+        + p.Mc2 * w[3] * (theta_d_sq * p.Ry * sin_theta - p.Ry * cos_theta * theta_dd)
+        - w[7] * p.Mc2 * p.g
+        - w[8] * lg[73];
+    let t_8fa94 = t_293cc + 2.0 * p.PminL * t_9e3f0 - 2.0 * p.PlossL;
+    let t_aba28 = t_2f107 + t_7a806;
+    let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi_sq;
+    let t_ff068 = t_081f6 * cos_theta - sin_theta * t_9aa77;
+    let t_15444 = sin_delta * sin_half_theta;
+    let t_1875e = cos_delta * phi_d * sin_half_theta * sin_phi;
+    let t_1fcb1 = t_2f107 + t_3c55c;
+    let t_2357a = theta_d * cos_delta * phi_d * cos_half_theta * sin_phi;
+    let t_31dad = -(cos_delta * cos_half_theta * cos_phi);
+    let t_3be22 = t_00862 + rI_2;
+    let t_3c5c7 = 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_phi;
+    let t_4d4f4 = -(0.5 * cos_delta * cos_half_theta * cos_phi * theta_dd);
+    let sin_delta_sq = sin_delta.powi(2);
+    let t_5667e = cos_delta * sin_half_theta;
+    let t_673e4 = sin_delta * phi_dd * sin_phi;
+    let t_68484 = -(sin_delta * sin_half_theta);
+    let t_6b4ab = sin_delta * phi_d * sin_phi;
+    let t_71aba = sin_delta * cos_half_theta;
+    let t_791ac = t_00862 + t_22ada;
+    let t_83603 = -(cos_delta * sin_half_theta * cos_phi);
+    let t_889d3 = -(0.5 * theta_d * cos_delta * sin_half_theta * cos_phi);
+    let inv_t_d7e41 = 1.0 / t_d7e41;
+    let t_8eeec = t_0c759 + t_3c55c + p.Ry;
+    let t_8fe8f = theta_d_sq * p.Ry * sin_half_theta_sq
+        - 0.5 * theta_d_sq * p.Ry * cos_half_theta_sq
+        - 0.5 * t_65773 * sin_half_theta * theta_dd
+        - p.Ry * sin_half_theta * cos_half_theta * theta_dd
+        - 0.25 * theta_d_sq * t_65773 * cos_half_theta;
+    let cos_delta_sq = cos_delta.powi(2);
+    let t_949ad = cos_delta * cos_half_theta;
+    let t_9c9a3 = -(cos_delta * phi_d * cos_half_theta * sin_phi);
+    let t_a0d3b = cos_delta * cos_half_theta * cos_phi;
+    let t_a7c07 = t_043f8 * cos_phi
+        + 2.0 * phi_d_sq * cos_half_theta * sin_phi * cos_phi
+        + phi_dd * sin_phi_sq * cos_half_theta
+        - t_01733 * phi_d * sin_phi
+        - 0.5 * theta_d * phi_d * sin_half_theta * sin_phi_sq;
+    let t_b073c = cos_delta * sin_half_theta * sin_phi;
+    let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
+    let t_bb087 = cos_delta * sin_half_theta * cos_phi;
+    let t_bc319 = phi_d_sq * cos_delta * sin_half_theta * cos_phi;
+    let t_bfbc8 = -(cos_delta * sin_half_theta);
+    let minus_sin_delta = -sin_delta;
+    let t_c8bc0 = sin_delta * phi_d_sq * cos_phi;
+    let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
+    let minus_cos_delta = -cos_delta;
+    let t_de762 = cos_delta * phi_dd * sin_half_theta * sin_phi;
+    let t_e2b3c = -(cos_delta * cos_half_theta);
+    let t_e7735 = -(0.5 * theta_d * cos_delta * cos_half_theta * cos_phi);
+    let t_ec1c3 = -(sin_delta * cos_half_theta);
+    let t_028c7 = t_83603 - sin_delta * sin_phi * sin_theta;
+    let t_0bd43 = t_6b4ab + cos_delta * t_540d0 * sin_half_theta + cos_delta * cos_half_theta * t_df862;
+    let t_171ba = -(2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a);
+    let t_268f6 = theta_d_sq * sin_phi * sin_theta * cos_phi
+        + phi_d * cos_theta * cos_phi * t_ff068
+        + t_16da2 * cos_theta * sin_phi
+        + theta_d * phi_d * cos_theta * sin_phi_sq
+        - theta_d * t_28fda * cos_theta
+        - cos_theta * sin_phi * cos_phi * theta_dd
+        - theta_d * sin_phi * sin_theta * t_ff068
+        - theta_d * phi_d * cos_phi_sq * cos_theta
+        - t_66929 * sin_theta;
+    let t_28b59 = t_8fa94 * t_e8342 + t_8ff4b;
+    let t_2adf6 = p.Ios13 * t_ff068 + t_28fda * p.Ios33 - p.Ios23 * theta_d * sin_phi;
+    let t_34bd7 = theta_d * cos_theta * sin_phi * t_ff068
+        + phi_d * sin_theta * cos_phi * t_ff068
+        + theta_d * phi_d * sin_phi_sq * sin_theta
+        + t_16da2 * sin_phi * sin_theta
+        + t_66929 * cos_theta
+        - theta_d * phi_d * cos_phi_sq * sin_theta
+        - sin_phi * sin_theta * cos_phi * theta_dd
+        - theta_d * t_28fda * sin_theta
+        - theta_d_sq * cos_theta * sin_phi * cos_phi;
+    let t_56939 = -(sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a);
+    let t_5b3c8 = sin_delta * sin_phi + t_a0d3b;
+    let t_675c5 = (t_4bd5c + 6.0 * p.PminL * t_9e3f0 - 6.0 * p.PlossL) * p.R3 + t_46f6d;
+    let t_68aa1 = theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
+    let t_7074b = sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07 * cos_phi;
+    let t_7455b = t_0ad7e * t_e8342 + t_8ff4b;
+    let t_84a84 = t_a0d3b + sin_delta * cos_theta * sin_phi;
+    let t_b623a_sq = t_b623a.powi(2);
+    let t_8e180 = -(sin_delta * t_30d25 * sin_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq);
+    let t_8ee12 = cos_delta * phi_d * inv_t_d7e41 * sin_phi * t_b623a;
+    let t_93a74 = cos_delta * cos_half_theta * sin_phi * sin_theta - cos_delta * sin_half_theta * cos_theta * sin_phi;
+    let t_992ec = p.Ios11 * t_ff068 + t_28fda * p.Ios13 - theta_d * sin_phi * p.Ios12;
+    let t_b99c8 = t_16da2 * cos_phi
+        + sin_phi_sq * theta_dd
+        + 2.0 * theta_d * phi_d * sin_phi * cos_phi
+        - phi_d * sin_phi * t_ff068;
+    let t_c2e4b = t_31dad - sin_delta * cos_theta * sin_phi;
+    let t_c862c = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a;
+    let t_d4b12 = p.R3 * (6.0 * p.PlossH + t_4bd5c + 6.0 * p.PminH * t_ed4f4) + t_46f6d;
+    let t_ed561 = p.Ios23 * t_28fda + p.Ios12 * t_ff068 - theta_d * p.Ios22 * sin_phi;
+    let t_f1058 = sin_delta * sin_phi * sin_theta + t_bb087;
+    let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi - cos_delta * cos_half_theta * sin_phi * sin_theta;
+    let t_f6561 = cos_delta * phi_d * cos_half_theta * cos_phi + t_6b4ab;
+    let t_35a26 = t_673e4
+        + cos_delta * phi_dd * cos_half_theta * cos_phi
+        + t_8ee12
+        + t_c8bc0
+        - phi_d_sq * cos_delta * cos_half_theta * sin_phi
+        - 0.5 * theta_d * cos_delta * phi_d * sin_half_theta * cos_phi
+        - sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
+    let t_410a9 = w[8] * lg[73]
+        + (0.25 * theta_d_sq * t_65773 * sin_half_theta
+                + 1.5 * theta_d_sq * p.Ry * sin_half_theta * cos_half_theta
+                + p.Ry * sin_half_theta_sq * theta_dd
+                - 0.5 * t_65773 * cos_half_theta * theta_dd)
+            * p.Mim2
+            * w[3]
+        - w[7] * p.g * p.Mim2;
+    let t_4c83f = sin_delta * phi_d * cos_theta * cos_phi
+        + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
+        + t_56939
+        + t_889d3
+        + t_9c9a3
+        - theta_d * sin_delta * sin_phi * sin_theta;
+    let t_4e000 = t_1875e
+        + t_c862c
+        + t_e7735
+        - cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
+        - sin_delta * phi_d * sin_theta * cos_phi
+        - theta_d * sin_delta * cos_theta * sin_phi;
+    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_570c6 = cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a - 0.5 * theta_d * sin_delta * sin_half_theta;
+    let t_5a06a = t_1875e + t_c862c + t_e7735;
+    let t_61f4c = 0.5 * theta_d * sin_delta * cos_half_theta + cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_65145 = cos_delta * sin_half_theta * t_b623a_sq * cos_phi * inv_t_d7e41_sq;
+    let t_85b8e = cos_delta * sin_half_theta * t_8e30f
+        + t_673e4
+        + t_8ee12
+        + cos_delta * t_3ccdd * cos_half_theta
+        + t_c8bc0
+        + 0.5 * theta_d * cos_delta * t_540d0 * cos_half_theta
+        - sin_delta * t_540d0 * sin_half_theta * inv_t_d7e41 * t_b623a
+        - 0.5 * theta_d * cos_delta * sin_half_theta * t_df862
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a * t_df862;
+    let t_91c56 = sin_delta * phi_d * cos_phi + t_56939 + t_889d3 + t_9c9a3 + cos_delta * inv_t_d7e41 * sin_phi * t_b623a;
+    let t_d4f50 = cos_delta * phi_d * sin_half_theta * cos_theta * cos_phi
+        + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_b623a
+        - 0.5 * theta_d * cos_delta * sin_half_theta * sin_phi * sin_theta
+        - cos_delta * phi_d * cos_half_theta * sin_theta * cos_phi
+        - 0.5 * theta_d * cos_delta * cos_theta * cos_half_theta * sin_phi
+        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a;
+    let t_dd24b = cos_delta * phi_d * sin_half_theta * cos_phi
+        + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi
+        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a;
+    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
+    let t_0018f = cos_delta * t_b623a_sq * cos_half_theta * sin_phi * sin_theta * inv_t_d7e41_sq
+        + theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
+        + theta_d * sin_delta * cos_theta * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
+        + sin_delta * t_30d25 * sin_half_theta * cos_theta * sin_phi * t_b623a * inv_t_d7e41_sq
+        + cos_delta * phi_dd * sin_half_theta * cos_theta * cos_phi
+        + phi_d_sq * cos_delta * cos_half_theta * sin_phi * sin_theta
+        + 0.25 * theta_d_sq * cos_delta * cos_half_theta * sin_phi * sin_theta
+        + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_a7c07
+        + 2.0 * sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * sin_theta * cos_phi * t_b623a
+        - sin_delta * t_30d25 * cos_half_theta * sin_phi * sin_theta * t_b623a * inv_t_d7e41_sq
+        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * sin_phi * t_a7c07
+        - 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_theta * sin_phi
+        - phi_d_sq * cos_delta * sin_half_theta * cos_theta * sin_phi
+        - cos_delta * phi_dd * cos_half_theta * sin_theta * cos_phi
+        - theta_d * cos_delta * phi_d * cos_theta * cos_half_theta * cos_phi
+        - 0.5 * cos_delta * sin_half_theta * sin_phi * sin_theta * theta_dd
+        - theta_d * cos_delta * phi_d * sin_half_theta * sin_theta * cos_phi
+        - cos_delta * sin_half_theta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
+        - 0.5 * cos_delta * cos_theta * cos_half_theta * sin_phi * theta_dd
+        - 2.0 * sin_delta * phi_d * sin_half_theta * cos_theta * inv_t_d7e41 * cos_phi * t_b623a;
+    let t_0a5eb = -(0.08333333333333333 * t_28b59 * zeta_k * t_9d81d)
+        - 0.08333333333333333 * t_675c5 * zeta_k * t_e02a1
+        - 0.08333333333333333 * zeta_k * t_d4b12 * t_e02a1
+        - 0.08333333333333333 * t_7455b * zeta_k * t_9d81d;
+    let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
+        + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.25 * theta_d_sq * cos_delta * sin_half_theta
+        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
+        - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
+    let t_29c4e = -(0.08333333333333333
+        * (t_5fedb + t_66ed7 * (t_79d69 + 5.0 * p.PminH * t_ed4f4 + 5.0 * p.PlossH))
+        * t_7455b
+        * zeta_k
+        * t_9d81d
+        / (t_b072f + 5.0 * t_0ad7e * t_e8342));
+    let t_2d11d = cos_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
+        - sin_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq
+        - 0.25 * sin_delta * theta_d_sq * cos_half_theta
+        - theta_d * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
+        - t_30d25 * cos_delta * cos_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.5 * sin_delta * sin_half_theta * theta_dd;
+    let t_390c2 = 2.0 * cos_delta * phi_d * cos_theta * inv_t_d7e41 * cos_phi * t_b623a
+        + theta_d * cos_delta * phi_d * sin_half_theta * sin_phi
+        + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_a7c07
+        + sin_delta * phi_dd * cos_theta * cos_phi
+        + 2.0 * sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
+        + theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
+        + sin_delta * t_30d25 * cos_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq
+        - 2.0 * theta_d * cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
+        - sin_delta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
+        - 0.5 * cos_delta * sin_half_theta * cos_phi * theta_dd
+        - sin_delta * theta_d_sq * cos_theta * sin_phi
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07 * cos_phi
+        - cos_delta * t_b623a_sq * cos_half_theta * cos_phi * inv_t_d7e41_sq
+        - sin_delta * sin_phi * sin_theta * theta_dd
+        - 2.0 * theta_d * sin_delta * phi_d * sin_theta * cos_phi
+        - t_30d25 * cos_delta * cos_theta * sin_phi * t_b623a * inv_t_d7e41_sq
+        - cos_delta * phi_dd * cos_half_theta * sin_phi
+        - phi_d_sq * cos_delta * cos_half_theta * cos_phi
+        - sin_delta * phi_d_sq * cos_theta * sin_phi
+        - 0.25 * theta_d_sq * cos_delta * cos_half_theta * cos_phi;
+    let t_3985b = 0.5 * sin_delta * cos_half_theta * theta_dd
+        + theta_d * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        + cos_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
+        - 0.25 * sin_delta * theta_d_sq * sin_half_theta
+        - sin_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq
+        - t_30d25 * cos_delta * sin_half_theta * t_b623a * inv_t_d7e41_sq;
+    let t_4115d = 0.08333333333333333
+        * t_675c5
+        * (t_3edf8
+            + t_56497 * p.R3 * (t_d9946 + 30.0 * p.PminL * t_9e3f0 - 30.0 * p.PlossL))
+        * zeta_k
+        * t_e02a1
+        / (t_154c0 + p.R3 * (t_91afd + 90.0 * p.PminL * t_9e3f0 - 90.0 * p.PlossL));
+    let t_4257e = -(0.08333333333333333
+        * zeta_k
+        * ((30.0 * p.PlossH + 30.0 * p.PminH * t_ed4f4 + t_d9946) * t_56497 * p.R3
+            + t_3edf8)
+        * t_d4b12
+        * t_e02a1
+        / (t_154c0 + (t_91afd + 90.0 * p.PlossH + 90.0 * p.PminH * t_ed4f4) * p.R3));
+    let w_barrel = cos_theta * (t_28fda * cos_theta + sin_phi * sin_theta * t_ff068 - theta_d * sin_phi * sin_theta * cos_phi)
+        - sin_theta * (cos_theta * sin_phi * t_ff068 - t_28fda * sin_theta - theta_d * cos_theta * sin_phi * cos_phi);
+    let t_5ff3b = 0.08333333333333333
+        * t_28b59
+        * zeta_k
+        * t_9d81d
+        * (t_66ed7 * (t_79d69 + 5.0 * p.PminL * t_9e3f0 - 5.0 * p.PlossL) + t_5fedb)
+        / (5.0 * t_8fa94 * t_e8342 + t_b072f);
+    let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
+        + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
+        - 0.5 * cos_delta * sin_half_theta * theta_dd
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
+        - 0.25 * theta_d_sq * cos_delta * cos_half_theta
+        - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
+    let t_68151 = 0.5 * cos_delta * cos_half_theta * sin_phi * theta_dd
+        + sin_delta * t_30d25 * sin_half_theta * sin_phi * t_b623a * inv_t_d7e41_sq
+        + theta_d * cos_delta * phi_d * cos_half_theta * cos_phi
+        + cos_delta * phi_dd * sin_half_theta * cos_phi
+        - cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
+        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
+        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_a7c07
+        - 2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
+        - 0.25 * theta_d_sq * cos_delta * sin_half_theta * sin_phi
+        - phi_d_sq * cos_delta * sin_half_theta * sin_phi;
+    let t_8bed0 = t_34bd7 * sin_phi * sin_theta + t_268f6 * cos_theta * sin_phi + cos_phi * t_b99c8;
+    let t_a88ef = t_34bd7 * sin_theta * cos_phi + t_268f6 * cos_theta * cos_phi - sin_phi * t_b99c8;
+    let t_cce98 = t_34bd7 * cos_theta - t_268f6 * sin_theta;
+    let t_ce854 = t_171ba
+        + t_2357a
+        + sin_delta * phi_d_sq * sin_phi * sin_theta
+        + t_3c5c7
+        + t_4d4f4
+        + t_30d25 * cos_delta * sin_phi * sin_theta * t_b623a * inv_t_d7e41_sq
+        + t_65145
+        + t_68aa1
+        + t_7074b
+        + t_8e180
+        + sin_delta * theta_d_sq * sin_phi * sin_theta
+        + t_bc319
+        + t_de762
+        + sin_delta * t_b623a_sq * sin_phi * sin_theta * inv_t_d7e41_sq
+        - 2.0 * cos_delta * phi_d * inv_t_d7e41 * sin_theta * cos_phi * t_b623a
+        - sin_delta * phi_dd * sin_theta * cos_phi
+        - cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_a7c07
+        - 2.0 * theta_d * cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
+        - 2.0 * theta_d * sin_delta * phi_d * cos_theta * cos_phi
+        - sin_delta * cos_theta * sin_phi * theta_dd;
+    let t_2678c = t_4fb23 * cos_half_theta - sin_half_theta * t_f4f01;
+    let t_4bfd1 = t_4fb23 * t_5b3c8
+        - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_b623a
+        - cos_delta * sin_half_theta * cos_phi * t_f4f01;
+    let t_62735 = cos_delta * t_570c6 * cos_half_theta + cos_delta * t_61f4c * sin_half_theta + sin_delta_sq * inv_t_d7e41 * t_b623a;
+    let t_7db4b = t_028c7 * t_f4f01 + t_4fb23 * t_84a84 - cos_delta * inv_t_d7e41 * t_b623a * t_f4047;
+    let t_aed4a = t_4e000 * cos_theta * sin_phi + t_4c83f * sin_phi * sin_theta + cos_phi * t_d4f50;
+    let t_d78ae = t_29c4e + t_4115d + t_4257e + t_5ff3b;
+    let t_df0cf = cos_phi * t_dd24b + t_5a06a * sin_phi;
+    let t_0906f = t_390c2 * sin_phi * sin_theta
+        + theta_d * t_4c83f * cos_theta * sin_phi
+        + phi_d * t_4e000 * cos_theta * cos_phi
+        + cos_theta * sin_phi * t_ce854
+        + t_4c83f * phi_d * sin_theta * cos_phi
+        + t_0018f * cos_phi
+        - theta_d * t_4e000 * sin_phi * sin_theta
+        - phi_d * sin_phi * t_d4f50;
+    let t_141ff = t_2d11d * cos_delta * cos_half_theta
+        + 2.0 * sin_delta * cos_delta * t_b623a_sq * inv_t_d7e41_sq
+        + sin_delta_sq * inv_t_d7e41 * t_a7c07
+        + 0.5 * theta_d * cos_delta * t_61f4c * cos_half_theta
+        + cos_delta * t_3985b * sin_half_theta
+        - 0.5 * theta_d * cos_delta * t_570c6 * sin_half_theta
+        - t_30d25 * sin_delta_sq * t_b623a * inv_t_d7e41_sq
+        - sin_delta * t_61f4c * sin_half_theta * inv_t_d7e41 * t_b623a
+        - sin_delta * t_570c6 * inv_t_d7e41 * cos_half_theta * t_b623a;
+    let t_3096a = t_0a5eb * w[1] * sin_theta
+        + w[4] * (theta_d_sq * p.rOSz * sin_theta - p.rOSz * cos_theta * theta_dd) * p.Mos
+        - w[8] * lg[85]
+        - lg[97] * w[8]
+        - w[8] * lg[91]
+        - lg[79] * w[8]
+        - w[7] * p.g * p.Mos
+        - rs[7];
+    let t_3a238 = t_1fef3 * t_84a84
+        + t_30d25 * cos_delta * t_b623a * inv_t_d7e41_sq * t_f4047
+        + t_028c7 * t_67b52
+        + sin_delta * t_b623a_sq * inv_t_d7e41_sq * t_f4047
+        + t_4e000 * t_f4f01
+        + t_4c83f * t_4fb23
+        - cos_delta * inv_t_d7e41 * t_b623a * t_d4f50
+        - cos_delta * inv_t_d7e41 * t_a7c07 * t_f4047;
+    let t_495ac = sin_phi * (t_171ba + t_2357a + t_3c5c7 + t_4d4f4 + t_65145 + t_68aa1 + t_7074b + t_8e180 + t_bc319 + t_de762)
+        + phi_d * t_5a06a * cos_phi
+        + t_68151 * cos_phi
+        - phi_d * sin_phi * t_dd24b;
+    let t_5c945 = t_1fef3 * cos_half_theta
+        - 0.5 * theta_d * t_4fb23 * sin_half_theta
+        - 0.5 * theta_d * cos_half_theta * t_f4f01
+        - t_67b52 * sin_half_theta;
+    let t_8ddc6 = p.Ios22 * t_a88ef + p.Ios23 * t_cce98 + t_8bed0 * p.Ios12 + t_28fda * t_992ec - t_2adf6 * t_ff068;
+    let t_9dab2 = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f4f01
+        + 2.0 * sin_delta * cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
+        + cos_delta * phi_d * sin_half_theta * sin_phi * t_f4f01
+        + t_30d25 * sin_half_theta * sin_phi * cos_delta_sq * t_b623a * inv_t_d7e41_sq
+        + t_1fef3 * t_5b3c8
+        + t_4fb23 * t_91c56
+        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi * t_f4f01
+        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * sin_phi * cos_delta_sq * t_b623a
+        - cos_delta * t_67b52 * sin_half_theta * cos_phi
+        - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_a7c07
+        - phi_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * cos_phi * t_b623a;
+    let t_a93a7 = t_ed561 * t_ff068
+        + p.Ios23 * t_a88ef
+        + p.Ios33 * t_cce98
+        + t_8bed0 * p.Ios13
+        + theta_d * sin_phi * t_992ec;
+    let t_be50f = w[4] * p.Mos * (-(p.rOSz * sin_theta * theta_dd) - theta_d_sq * p.rOSz * cos_theta)
+        - w[8] * lg[92]
+        - w[8] * lg[86]
+        - rs[8]
+        - w[8] * lg[98]
+        - t_0a5eb * w[1] * cos_theta
+        - w[8] * lg[80];
+    let t_e521a = t_a88ef * p.Ios12
+        + t_8bed0 * p.Ios11
+        + p.Ios13 * t_cce98
+        - theta_d * t_2adf6 * sin_phi
+        - t_28fda * t_ed561;
+    let t_14cb2 = t_62735 * p.Iim233 + t_2678c * p.Iim213;
+    let t_457c8 = p.Iim211 * t_2678c + t_62735 * p.Iim213;
+    let t_94941 = t_2678c * p.Iim111 + t_62735 * p.Iim113;
+    let t_96369 = t_2678c * p.Iim113 + t_62735 * p.Iim133;
+    let t_21b28 = cos_delta * t_495ac * sin_half_theta
+        + t_35a26 * t_5b3c8
+        + t_91c56 * t_f6561
+        + 0.5 * theta_d * cos_delta * cos_half_theta * t_df0cf
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a * t_df0cf;
+    let t_40089 = 0.5 * theta_d * sin_delta_sq * sin_half_theta * inv_t_d7e41 * t_b623a
+        + t_2678c * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
+        + t_141ff * cos_half_theta
+        + 0.5 * theta_d * sin_delta * t_2678c * cos_half_theta
+        + sin_delta * t_5c945 * sin_half_theta
+        - 0.5 * sin_delta * cos_delta * sin_half_theta * theta_dd
+        - 0.5 * theta_d * t_62735 * sin_half_theta
+        - 0.25 * sin_delta * theta_d_sq * cos_delta * cos_half_theta
+        - 0.5 * theta_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * t_b623a;
+    let t_5d918 = t_0bd43 * t_d4f50
+        + t_3a238 * cos_phi
+        + t_85b8e * t_f4047
+        - cos_delta * inv_t_d7e41 * t_aed4a * t_b623a
+        - phi_d * t_7db4b * sin_phi
+        - t_0906f * sin_delta;
+    let t_5e1cb = sin_delta * t_5c945 * cos_half_theta
+        + t_2678c * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        + 0.25 * sin_delta * theta_d_sq * cos_delta * sin_half_theta
+        + 0.5 * theta_d * sin_delta_sq * inv_t_d7e41 * cos_half_theta * t_b623a
+        - 0.5 * sin_delta * cos_delta * cos_half_theta * theta_dd
+        - 0.5 * theta_d * sin_delta * t_2678c * sin_half_theta
+        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * cos_delta_sq * t_b623a
+        - t_141ff * sin_half_theta
+        - 0.5 * theta_d * t_62735 * cos_half_theta;
+    let t_67662 = t_4bfd1 * phi_d * cos_phi
+        + cos_delta * phi_d * sin_half_theta * sin_phi * t_f6561
+        + cos_delta * t_495ac * cos_half_theta
+        + sin_phi * t_9dab2
+        + sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f6561
+        - 0.5 * theta_d * cos_delta * sin_half_theta * t_df0cf
+        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi * t_f6561
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a * t_df0cf
+        - t_35a26 * cos_delta * sin_half_theta * cos_phi;
+    let t_69c6d = phi_d * cos_theta * t_7db4b * cos_phi
+        + t_028c7 * t_85b8e
+        + t_3a238 * cos_theta * sin_phi
+        + t_0bd43 * t_4e000
+        + t_0906f * cos_delta * cos_half_theta
+        - 0.5 * theta_d * cos_delta * sin_half_theta * t_aed4a
+        - theta_d * t_7db4b * sin_phi * sin_theta
+        - sin_delta * inv_t_d7e41 * cos_half_theta * t_aed4a * t_b623a;
+    let t_71c8e = t_9dab2 * cos_phi
+        + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi * t_f6561
+        + cos_delta * phi_d * sin_half_theta * cos_phi * t_f6561
+        + t_35a26 * cos_delta * sin_half_theta * sin_phi
+        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a * t_f6561
+        - sin_delta * t_495ac
+        - t_4bfd1 * phi_d * sin_phi
+        - cos_delta * inv_t_d7e41 * t_b623a * t_df0cf;
+    let t_a2dde = theta_d * sin_delta * cos_delta * inv_t_d7e41 * t_b623a
+        + 0.5 * sin_delta_sq * theta_dd
+        + cos_delta * t_5c945
+        - sin_delta * t_2678c * inv_t_d7e41 * t_b623a;
+    let t_dbbca = t_0bd43 * t_4c83f
+        + 0.5 * theta_d * cos_delta * cos_half_theta * t_aed4a
+        + t_84a84 * t_85b8e
+        + phi_d * t_7db4b * sin_theta * cos_phi
+        + t_0906f * cos_delta * sin_half_theta
+        + theta_d * cos_theta * t_7db4b * sin_phi
+        + t_3a238 * sin_phi * sin_theta
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_aed4a * t_b623a;
+    let t_15674 = t_40089 * cos_half_theta - t_5e1cb * sin_half_theta;
+    let t_22f3b = cos_delta * t_a2dde + sin_delta * t_5e1cb * cos_half_theta + sin_delta * t_40089 * sin_half_theta;
+    let t_45fad = w[8] * t_5af53 * lg[85]
+        + lg[79] * t_20be6 * w[8]
+        + t_3a3f3 * lg[97] * w[8]
+        + w[8] * t_a84ef * lg[91]
+        - w[8] * lg[80] * t_f5a09
+        - w[8] * lg[86] * t_bad32
+        - rs[9]
+        - w[8] * lg[87]
+        - w[4] * (t_8ddc6 * sin_phi - cos_phi * t_e521a)
+        - w[8] * lg[99]
+        - w[8] * lg[92] * t_f8edc
+        - w[8] * t_cb507 * lg[98]
+        - w[8] * lg[93]
+        - lg[81] * w[8]
+        - w[1]
+            * (t_0a5eb * sin_theta * (t_1a4ff + cos_theta * p.LYtoVP)
+                + t_0a5eb * cos_theta * (t_438eb + plate_2)
+                + a_S.cos() * inv_t_a11d5 * sin_t_a11d5 * t_d78ae);
+    let t_7ee2d = -(w[8] * lg[94])
+        - t_20be6 * w[8] * lg[78]
+        - rs[10]
+        - w[8] * t_a84ef * lg[90]
+        - lg[100] * w[8]
+        - w[8] * lg[82]
+        - w[1]
+            * (0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
+                + cos_theta * inv_t_a11d5 * sin_t_a11d5 * t_d78ae * u_S_1)
+        - t_3a3f3 * w[8] * lg[96]
+        - w[4] * (sin_theta * t_a93a7 - cos_theta * sin_phi * t_e521a - cos_theta * t_8ddc6 * cos_phi)
+        - w[8] * t_5af53 * lg[84]
+        - w[8] * lg[88];
+    let t_8e8c3 = cos_delta * t_40089 * sin_half_theta + cos_delta * t_5e1cb * cos_half_theta - sin_delta * t_a2dde;
+    let t_d41ff = w[8] * lg[96] * t_cb507
+        + w[8] * lg[84] * t_bad32
+        + w[8] * lg[78] * t_f5a09
+        + w[8] * lg[90] * t_f8edc
+        - w[4] * (-(sin_phi * sin_theta * t_e521a) - cos_theta * t_a93a7 - t_8ddc6 * sin_theta * cos_phi)
+        - lg[95] * w[8]
+        - w[8] * lg[83]
+        - w[1]
+            * (inv_t_a11d5 * sin_theta * sin_t_a11d5 * t_d78ae * u_S_1
+                - 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho)
+        - lg[101] * w[8]
+        - w[8] * lg[89]
+        - rs[11];
+    let t_0ba36 = p.Ic11 * (t_5d918 * cos_phi + sin_phi * sin_theta * t_dbbca + t_69c6d * cos_theta * sin_phi)
+        + t_0bd43 * p.Ic13 * t_aed4a
+        - t_0bd43 * p.Ic12 * t_aed4a;
+    let t_3575b = t_4bfd1 * p.Ic12 * t_df0cf
+        + p.Ic13 * (cos_delta * sin_half_theta * t_71c8e * sin_phi + t_21b28 * t_5b3c8 - cos_delta * t_67662 * sin_half_theta * cos_phi)
+        - p.Ic11 * t_4bfd1 * t_df0cf;
+    let t_36e14 = t_457c8 * t_62735 + p.Iim222 * t_8e8c3 - t_14cb2 * t_2678c;
+    let t_47f49 = p.Ic11 * (t_67662 * sin_phi + t_71c8e * cos_phi)
+        + p.Ic13 * t_df0cf * t_f6561
+        - p.Ic12 * t_df0cf * t_f6561;
+    let t_627db = 0.5 * theta_d * sin_delta * t_62735 * p.Iim222
+        + t_15674 * p.Iim213
+        + p.Iim211 * t_22f3b
+        - 0.5 * t_14cb2 * theta_d * sin_delta;
+    let t_6add2 = t_22f3b * p.Iim111
+        + t_15674 * p.Iim113
+        + 0.5 * theta_d * sin_delta * p.Iim122 * t_62735
+        - 0.5 * theta_d * sin_delta * t_96369;
+    let t_8eba4 = t_15674 * p.Iim133
+        + 0.5 * theta_d * sin_delta * t_94941
+        + t_22f3b * p.Iim113
+        - 0.5 * theta_d * sin_delta * t_2678c * p.Iim122;
+    let t_936f1 = p.Ic11 * t_4bfd1 * t_f6561
+        + p.Ic12 * (cos_delta * t_67662 * cos_half_theta + t_21b28 * cos_delta * sin_half_theta - sin_delta * t_71c8e)
+        - p.Ic13 * t_4bfd1 * t_f6561;
+    let t_9faae = p.Iim122 * t_8e8c3 + t_62735 * t_94941 - t_2678c * t_96369;
+    let t_ca814 = 0.5 * theta_d * sin_delta * t_457c8
+        + t_22f3b * p.Iim213
+        + t_15674 * p.Iim233
+        - 0.5 * theta_d * sin_delta * t_2678c * p.Iim222;
+    let t_e37de = p.Ic12 * t_7db4b * t_aed4a
+        + p.Ic13 * (t_028c7 * t_69c6d + t_84a84 * t_dbbca + t_5d918 * t_f4047)
+        - p.Ic11 * t_7db4b * t_aed4a;
+    let t_fe2c1 = p.Ic12 * (cos_delta * t_69c6d * cos_half_theta + cos_delta * sin_half_theta * t_dbbca - sin_delta * t_5d918)
+        + p.Ic11 * t_0bd43 * t_7db4b
+        - t_0bd43 * p.Ic13 * t_7db4b;
+    let t_0384c = w[8] * lg[83]
+        - w[8] * lg[77]
+        - (-(cos_delta * sin_half_theta * t_fe2c1) - t_0ba36 * sin_phi * sin_theta - t_84a84 * t_e37de) * w[3];
+    let t_43455 = lg[69] * w[8]
+        - lg[63] * w[8]
+        - (sin_delta * t_936f1 - t_3575b * cos_delta * sin_half_theta * sin_phi - t_47f49 * cos_phi) * w[3];
+    let t_4b97b = w[8] * t_8eeec * lg[72]
+        + w[8] * lg[76]
+        - (sin_half_theta * t_ca814 - sin_delta * t_627db * cos_half_theta - cos_delta * t_36e14 * cos_half_theta) * w[3];
+    let t_6588f = -(lg[69] * w[8])
+        - w[8] * p.rim1z * sin_half_theta * lg[68]
+        - w[3] * (sin_delta * t_9faae - cos_delta * t_6add2)
+        - w[8] * p.rim1z * lg[67] * cos_half_theta;
+    let t_6ddc5 = w[8] * lg[77]
+        - (-(cos_delta * t_36e14 * sin_half_theta) - sin_delta * t_627db * sin_half_theta - cos_half_theta * t_ca814) * w[3]
+        - t_3be22 * w[8] * lg[72];
+    let t_8ffc2 = w[8] * p.rim1z * sin_half_theta * lg[66]
+        - (-(cos_delta * sin_half_theta * t_9faae) - sin_delta * t_6add2 * sin_half_theta - cos_half_theta * t_8eba4) * w[3]
+        - w[8] * lg[71];
+    let t_91f2d = w[8] * lg[70]
+        - (t_3575b * cos_delta * sin_half_theta * cos_phi - cos_delta * cos_half_theta * t_936f1 - t_47f49 * sin_phi) * w[3]
+        - w[8] * lg[64];
+    let t_9adc2 = w[8] * p.rim1z * cos_half_theta * lg[66]
+        - (sin_half_theta * t_8eba4 - cos_delta * cos_half_theta * t_9faae - sin_delta * t_6add2 * cos_half_theta) * w[3]
+        - w[8] * lg[70];
+    let t_ec031 = w[8] * lg[82]
+        - w[3] * (-(cos_delta * cos_half_theta * t_fe2c1) - t_0ba36 * cos_theta * sin_phi - t_028c7 * t_e37de)
+        - w[8] * lg[76];
     (
         [
-            t6,
-            t7,
-            t9,
-            -(t4 * t0 * t5),
-            t10,
-            t11,
-            t12,
-            t4 * t3 * t5,
-            t14,
-            t15,
-            -t14,
+            t_b073c,
+            minus_cos_phi,
+            minus_sin_delta,
+            -(cos_delta * sin_half_theta * sin_phi),
+            t_83603,
+            minus_sin_phi,
+            t_949ad,
+            t_bb087,
+            t_5b3c8,
+            t_5667e,
+            t_31dad - sin_delta * sin_phi,
             1.0,
             -1.0,
             -1.0,
             1.0,
             -1.0,
             1.0,
-            t19,
-            t8,
-            t18,
-            t3,
-            t21,
-            t22,
-            t20,
-            t23,
-            t25,
-            t26,
-            t24,
-            t27,
+            t_93a74,
+            sin_delta,
+            t_f4047,
+            cos_phi,
+            t_f1058,
+            t_e2b3c,
+            t_028c7,
+            t_87f39,
+            t_c2e4b,
+            t_bfbc8,
+            t_84a84,
+            t_8d92d,
             1.0,
-            t28,
-            t8,
+            minus_cos_delta,
+            sin_delta,
             1.0,
-            t29,
-            t22,
+            t_ec1c3,
+            t_e2b3c,
             1.0,
-            t30,
-            t26,
-            t3,
-            -t32,
-            t33,
-            t8,
-            t6,
-            t8 * t36 * t2 - t8 * t38 * t5,
-            t4 * t36 * t2 - t4 * t38 * t5,
-            t28,
-            t0,
-            t32,
-            t22,
-            t5,
-            t10,
-            -(t4 * t36),
-            t8 * t36,
-            t29,
-            -(t5 * p.rim1z),
-            t26,
-            -t2,
-            t14,
-            t4 * t38,
-            -(t8 * t38),
-            t30,
+            t_68484,
+            t_bfbc8,
+            cos_phi,
+            p.rim1z * cos_half_theta,
+            t_0ebd7,
+            sin_delta,
+            t_b073c,
+            sin_delta * cos_half_theta * t_aba28 - sin_delta * sin_half_theta * t_d7514,
+            cos_delta * cos_half_theta * t_aba28 - cos_delta * sin_half_theta * t_d7514,
+            minus_cos_delta,
+            sin_phi,
+            t_7a806,
+            t_e2b3c,
+            sin_half_theta,
+            t_83603,
+            -(cos_delta * t_aba28),
+            sin_delta * t_aba28,
+            t_ec1c3,
+            -(p.rim1z * sin_half_theta),
+            t_bfbc8,
+            -cos_half_theta,
+            t_5b3c8,
+            cos_delta * t_d7514,
+            -(sin_delta * t_d7514),
+            t_68484,
             -1.0,
-            t4,
-            t9,
-            t39,
+            cos_delta,
+            minus_sin_delta,
+            t_71aba,
             -1.0,
-            t12,
-            t40,
+            t_949ad,
+            t_15444,
             -1.0,
-            t15,
-            t19,
-            t9,
-            t8 * t43 * t5 - t8 * t45 * t2,
-            t47,
-            -t48,
-            t4 * t43 * t5 - t4 * t45 * t2,
-            t4,
-            t7,
-            -t47,
-            t21,
-            t12,
-            -t5,
-            t4 * t45,
-            -(t8 * t45),
-            t39,
-            -(t16 * t0),
-            t48,
-            t25,
-            t15,
-            t2,
-            -(t4 * t43),
-            t8 * t43,
-            t40,
-            -(t17 * t0),
-            t11,
-            t3,
-            t11,
-            t3,
+            t_5667e,
+            t_93a74,
+            minus_sin_delta,
+            sin_delta * sin_half_theta * t_791ac - sin_delta * t_1fcb1 * cos_half_theta,
+            t_8eeec,
+            t_a35d5 - t_65773 * sin_half_theta,
+            cos_delta * sin_half_theta * t_791ac - t_1fcb1 * cos_delta * cos_half_theta,
+            cos_delta,
+            minus_cos_phi,
+            t_761dc + t_65773 * cos_half_theta - p.Ry,
+            t_f1058,
+            t_949ad,
+            -sin_half_theta,
+            t_1fcb1 * cos_delta,
+            -(sin_delta * t_1fcb1),
+            t_71aba,
+            -(cos_theta * sin_phi),
+            t_3be22,
+            t_c2e4b,
+            t_5667e,
+            cos_half_theta,
+            -(cos_delta * t_791ac),
+            sin_delta * t_791ac,
+            t_15444,
+            -(sin_phi * sin_theta),
+            minus_sin_phi,
+            cos_phi,
+            minus_sin_phi,
+            cos_phi,
             1.0,
             1.0,
-            t49,
-            -t17,
-            t23,
-            t49,
-            t23,
+            t_59644,
+            -sin_theta,
+            t_87f39,
+            t_59644,
+            t_87f39,
             1.0,
-            t50,
-            t16,
-            t27,
-            t50,
-            t27,
-            -t52,
-            t54,
-            t18,
-            t9,
-            t56 * t17 * t3 - t55 * t3 * t16,
-            t56 * t17 * t0 - t55 * t16 * t0,
-            t58 * t17 * t3 - t3 * t16 * t57,
-            t58 * t17 * t0 - t16 * t0 * t57,
-            t20,
-            t12,
-            -(t55 * t0),
-            t55 * t3,
-            -(t0 * t57),
-            t3 * t57,
-            t52,
-            t24,
-            t15,
-            t56 * t0,
-            -(t56 * t3),
-            t58 * t0,
-            -(t58 * t3),
-            -t54,
+            t_a036d,
+            cos_theta,
+            t_8d92d,
+            t_a036d,
+            t_8d92d,
+            t_761dc + p.rOSz * cos_theta,
+            t_f5a09,
+            t_f4047,
+            minus_sin_delta,
+            sin_theta * cos_phi * t_f8edc - cos_theta * t_a84ef * cos_phi,
+            sin_phi * sin_theta * t_f8edc - cos_theta * sin_phi * t_a84ef,
+            sin_theta * cos_phi * t_bad32 - t_5af53 * cos_theta * cos_phi,
+            sin_phi * sin_theta * t_bad32 - t_5af53 * cos_theta * sin_phi,
+            t_028c7,
+            t_949ad,
+            -(sin_phi * t_a84ef),
+            t_a84ef * cos_phi,
+            -(t_5af53 * sin_phi),
+            t_5af53 * cos_phi,
+            t_20be6,
+            t_84a84,
+            t_5667e,
+            sin_phi * t_f8edc,
+            -(cos_phi * t_f8edc),
+            sin_phi * t_bad32,
+            -(cos_phi * t_bad32),
+            t_a35d5 - p.rOSz * sin_theta,
         ],
         [
-            t113,
-            -t114,
-            -(w[8] * lg[65] - w[8] * lg[71] - w[3] * (t14 * t111 + t112 * t4 * t5)),
-            -(t115 - lg[78] * w[8]),
-            -t116,
-            t117,
-            -t141,
-            -t142,
-            t143,
+            t_43455,
+            t_91f2d,
+            w[8] * lg[71]
+                - (-(t_3575b * t_5b3c8) - cos_delta * sin_half_theta * t_936f1) * w[3]
+                - w[8] * lg[65],
+            w[8] * lg[78] - w[8] * lg[72],
+            t_6def0,
+            w[8] * lg[80]
+                + p.Mc2 * (-(theta_d_sq * p.Ry * cos_theta) - p.Ry * sin_theta * theta_dd) * w[3]
+                - w[8] * lg[74],
+            lg[81] * w[8]
+                - w[8] * lg[75]
+                - (sin_delta * t_fe2c1 - t_0ba36 * cos_phi - t_e37de * t_f4047) * w[3],
+            t_ec031,
+            t_0384c,
             -(w[8] * lg[66]),
-            t144,
-            -(w[8] * lg[68]
-                - (-(0.5 * t5 * p.rim1z * theta_dd) - 0.25 * t73 * p.rim1z * t2) * w[3]
-                    * p.Mim1),
-            -t164,
-            t166,
-            -t167,
-            t115,
-            -(p.g * w[7] * p.Mim2 + t169 - w[8] * lg[73]),
-            -(-(w[3] * t170 * p.Mim2) - w[8] * lg[74]),
-            -t175,
-            -t177,
-            t178,
-            -(lg[78] * w[8] + rs[6] + w[8] * lg[90] + lg[96] * w[8] + w[8] * lg[84]),
-            -t191,
-            -t192,
-            -t226,
-            -t230,
-            -t231,
+            p.Mim1 * (0.25 * theta_d_sq * p.rim1z * sin_half_theta - 0.5 * p.rim1z * cos_half_theta * theta_dd) * w[3]
+                - w[8] * lg[67]
+                - w[7] * p.Mim1 * p.g,
+            (-(0.25 * theta_d_sq * p.rim1z * cos_half_theta)
+                        - 0.5 * p.rim1z * sin_half_theta * theta_dd)
+                    * p.Mim1
+                    * w[3]
+                - w[8] * lg[68],
+            t_6588f,
+            t_9adc2,
+            t_8ffc2,
+            w[8] * lg[72],
+            t_410a9,
+            w[8] * lg[74] + t_8fe8f * p.Mim2 * w[3],
+            t_3be22 * w[8] * lg[74]
+                + w[8] * lg[75]
+                - (sin_delta * t_36e14 - cos_delta * t_627db) * w[3]
+                - w[8] * t_8eeec * lg[73],
+            t_4b97b,
+            t_6ddc5,
+            -(w[8] * lg[78])
+                - w[8] * lg[84]
+                - w[8] * lg[90]
+                - w[8] * lg[96]
+                - rs[6],
+            t_3096a,
+            t_be50f,
+            t_45fad,
+            t_7ee2d,
+            t_d41ff,
         ],
     )
 }
@@ -3684,7 +4740,7 @@ pub fn reactions_global_0_system(
 /// columns are
 /// - `input_pins`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 7.
+/// From `reactions reactions_global_1`. Operations: 5.
 #[must_use]
 pub fn reactions_global_1_system(
     _p: &crate::Params,
@@ -3696,7 +4752,7 @@ pub fn reactions_global_1_system(
     _rs: &[f64],
     w: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [-(w[8] * lg[60] - w[8] * lg[66] - lg[11])])
+    ([1.0], [lg[11] + w[8] * lg[66] - lg[60] * w[8]])
 }
 /// Reactions `reactions_global_2`.
 ///
@@ -3708,7 +4764,7 @@ pub fn reactions_global_1_system(
 /// - `thrust_bearing`: force along A.e1
 /// - `ball_bearing`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:98`. Operations: 65.
+/// From `reactions reactions_global_2`. Operations: 71.
 #[must_use]
 pub fn reactions_global_2_system(
     p: &crate::Params,
@@ -3724,26 +4780,33 @@ pub fn reactions_global_2_system(
     let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
     let theta = q.theta[0];
-    let t0 = -p.r5z;
-    let t1 = -(t0 + p.rwmsz);
-    let t2 = p.r2z + t0 + t1;
-    let t3 = t0 + p.r1z + t1;
-    let t4 = -(w[8] * lg[60]);
-    let t5 = -lg[6];
-    let t6 = phi_d.powi(2);
-    let t7 = phi.sin();
-    let t8 = phi.cos();
-    let t9 = 0.5 * theta;
-    let t10 = t9.cos();
-    let delta = (t7 * t10).atan2(t8);
-    let t11 = delta.cos();
-    let t12 = w[8] * lg[52] + lg[10] * t11 * t8 * t9.sin() + w[8] * t3 * lg[48] + rs[4]
-        + (t1 + p.Lis) * (t4 + t5) + w[8] * lg[58] + w[8] * lg[54] * t2
-        - w[3]
-            * ((phi_dd * p.Ims13 - t6 * p.Ims23) * t7
-                + (phi_dd * p.Ims23 + t6 * p.Ims13) * t8) - lg[9] * t11 * t10
-        - w[8] * lg[64];
-    ([1.0, 1.0, t2, t3], [-(w[8] * lg[54] + rs[0] + t4 + w[8] * lg[48] + t5), -t12])
+    let phi_d_sq = phi_d.powi(2);
+    let minus_rwmsz = -p.rwmsz;
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let half_theta = 0.5 * theta;
+    let t_3a00f = p.r2z + minus_rwmsz;
+    let t_846e5 = p.r1z + minus_rwmsz;
+    let cos_half_theta = half_theta.cos();
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let cos_delta = delta.cos();
+    let t_b43e0 = -((-(cos_phi * (phi_dd * p.Ims23 + p.Ims13 * phi_d_sq))
+            - sin_phi * (p.Ims13 * phi_dd - phi_d_sq * p.Ims23))
+        * w[3]);
+    let t_1ca34 = w[8] * lg[64]
+        + cos_delta * cos_half_theta * lg[9]
+        + t_b43e0
+        - rs[4]
+        - lg[48] * w[8] * t_846e5
+        - lg[54] * t_3a00f * w[8]
+        - (p.r5z + minus_rwmsz + p.Lis) * (-(lg[60] * w[8]) - lg[6])
+        - w[8] * lg[58]
+        - cos_delta * half_theta.sin() * cos_phi * lg[10]
+        - w[8] * lg[52];
+    (
+        [1.0, 1.0, t_3a00f, t_846e5],
+        [lg[6] + lg[60] * w[8] - rs[0] - lg[48] * w[8] - lg[54] * w[8], t_1ca34],
+    )
 }
 /// Reactions `reactions_global_3`.
 ///
@@ -3753,7 +4816,7 @@ pub fn reactions_global_2_system(
 /// columns are
 /// - `input_pins`: force along A.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 10.
+/// From `reactions reactions_global_3`. Operations: 9.
 #[must_use]
 pub fn reactions_global_3_system(
     p: &crate::Params,
@@ -3765,7 +4828,7 @@ pub fn reactions_global_3_system(
     _rs: &[f64],
     w: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [-(p.g * w[7] * p.Mc1 + w[8] * lg[61] - lg[67] * w[8] - lg[12])])
+    ([1.0], [w[8] * lg[67] + lg[12] - w[7] * p.g * p.Mc1 - w[8] * lg[61]])
 }
 /// Reactions `reactions_global_4`.
 ///
@@ -3777,7 +4840,7 @@ pub fn reactions_global_3_system(
 /// - `thrust_bearing`: force along A.e2
 /// - `ball_bearing`: force along A.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:98`. Operations: 74.
+/// From `reactions reactions_global_4`. Operations: 75.
 #[must_use]
 pub fn reactions_global_4_system(
     p: &crate::Params,
@@ -3793,26 +4856,35 @@ pub fn reactions_global_4_system(
     let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
     let theta = q.theta[0];
-    let t0 = -p.r5z;
-    let t1 = -(t0 + p.rwmsz);
-    let t2 = p.r2z + t0 + t1;
-    let t3 = t0 + p.r1z + t1;
-    let t4 = -lg[7];
-    let t5 = -(w[8] * lg[61]);
-    let t6 = phi.sin();
-    let t7 = 0.5 * theta;
-    let t8 = phi.cos();
-    let delta = (t6 * t7.cos()).atan2(t8);
-    let t9 = phi_d.powi(2);
-    let t10 = w[8] * lg[57] + lg[9] * delta.sin() + rs[3] + w[8] * lg[51]
-        - (t1 + p.Lis) * (t4 + t5) - w[8] * lg[63] - lg[10] * delta.cos() * t6 * t7.sin()
-        - lg[49] * w[8] * t3 - w[8] * t2 * lg[55]
-        - w[3]
-            * ((phi_dd * p.Ims13 - t9 * p.Ims23) * t8
-                - (phi_dd * p.Ims23 + t9 * p.Ims13) * t6);
+    let phi_d_sq = phi_d.powi(2);
+    let minus_rwmsz = -p.rwmsz;
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let half_theta = 0.5 * theta;
+    let delta = (half_theta.cos() * sin_phi).atan2(cos_phi);
+    let t_d5b99 = delta.cos() * half_theta.sin() * sin_phi * lg[10]
+        + (p.r2z + minus_rwmsz) * w[8] * lg[55]
+        + w[8] * lg[49] * (p.r1z + minus_rwmsz)
+        + (p.r5z + minus_rwmsz + p.Lis) * (-(w[8] * lg[61]) - lg[7])
+        + lg[63] * w[8]
+        - delta.sin() * lg[9]
+        - w[8] * lg[57]
+        - w[8] * lg[51]
+        - rs[3]
+        - (sin_phi * (phi_dd * p.Ims23 + p.Ims13 * phi_d_sq)
+                - (p.Ims13 * phi_dd - phi_d_sq * p.Ims23) * cos_phi)
+            * w[3];
     (
-        [1.0, 1.0, -t2, -t3],
-        [-(w[8] * lg[55] + t4 + rs[1] + t5 + lg[49] * w[8] + p.g * w[7] * p.MMS), -t10],
+        [1.0, 1.0, p.rwmsz - p.r2z, p.rwmsz - p.r1z],
+        [
+            lg[7]
+                + w[8] * lg[61]
+                - w[8] * lg[55]
+                - w[8] * lg[49]
+                - rs[1]
+                - w[7] * p.g * p.MMS,
+            t_d5b99,
+        ],
     )
 }
 /// Reactions `reactions_global_5`.
@@ -3823,7 +4895,7 @@ pub fn reactions_global_4_system(
 /// columns are
 /// - `input_pins`: force along A.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:111`. Operations: 7.
+/// From `reactions reactions_global_5`. Operations: 5.
 #[must_use]
 pub fn reactions_global_5_system(
     _p: &crate::Params,
@@ -3835,7 +4907,7 @@ pub fn reactions_global_5_system(
     _rs: &[f64],
     w: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [-(lg[62] * w[8] - lg[13] - w[8] * lg[68])])
+    ([1.0], [w[8] * lg[68] + lg[13] - lg[62] * w[8]])
 }
 /// Reactions `reactions_global_6`.
 ///
@@ -3845,7 +4917,7 @@ pub fn reactions_global_5_system(
 /// columns are
 /// - `thrust_bearing`: force along A.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:98`. Operations: 10.
+/// From `reactions reactions_global_6`. Operations: 10.
 #[must_use]
 pub fn reactions_global_6_system(
     _p: &crate::Params,
@@ -3857,7 +4929,7 @@ pub fn reactions_global_6_system(
     rs: &[f64],
     w: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [-(lg[50] * w[8] + rs[2] + lg[56] * w[8] - lg[62] * w[8] - lg[8])])
+    ([1.0], [lg[62] * w[8] + lg[8] - lg[50] * w[8] - w[8] * lg[56] - rs[2]])
 }
 /// Reactions `reactions_global_7`.
 ///
@@ -3867,7 +4939,7 @@ pub fn reactions_global_6_system(
 /// columns are
 /// - `input_torque`: moment along A.e3.
 ///
-/// Source: `model-dsl/models/pump.bax:98`. Operations: 32.
+/// From `reactions reactions_global_7`. Operations: 30.
 #[must_use]
 pub fn reactions_global_7_system(
     p: &crate::Params,
@@ -3882,16 +4954,20 @@ pub fn reactions_global_7_system(
     let phi = q.phi[0];
     let phi_dd = q.phi[2];
     let theta = q.theta[0];
-    let t0 = phi.sin();
-    let t1 = 0.5 * theta;
-    let t2 = t1.cos();
-    let t3 = phi.cos();
-    let delta = (t0 * t2).atan2(t3);
-    let t4 = delta.cos();
-    let t5 = rs[5] + lg[53] * w[8] + w[8] * lg[59] - w[8] * lg[65]
-        - (t4 * t3 * t2 + delta.sin() * t0) * lg[10] - w[3] * phi_dd * p.Ims33
-        - lg[9] * t4 * t1.sin();
-    ([1.0], [-t5])
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let half_theta = 0.5 * theta;
+    let cos_half_theta = half_theta.cos();
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let cos_delta = delta.cos();
+    let t_727d4 = cos_delta * half_theta.sin() * lg[9]
+        + phi_dd * w[3] * p.Ims33
+        + w[8] * lg[65]
+        + (delta.sin() * sin_phi + cos_delta * cos_half_theta * cos_phi) * lg[10]
+        - w[8] * lg[53]
+        - rs[5]
+        - lg[59] * w[8];
+    ([1.0], [t_727d4])
 }
 /// Reactions `reactions_global_8`.
 ///
@@ -3901,7 +4977,7 @@ pub fn reactions_global_7_system(
 /// columns are
 /// - `yoke_pin_suction`: force along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:239`. Operations: 26.
+/// From `reactions reactions_global_8`. Operations: 25.
 #[must_use]
 pub fn reactions_global_8_system(
     _p: &crate::Params,
@@ -3914,11 +4990,19 @@ pub fn reactions_global_8_system(
     w: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
     let phi = q.phi[0];
-    let t0 = phi.sin();
-    let t1 = phi.cos();
-    let t2 = t0 * lg[34] + rs[12] + w[8] * lg[108] + w[8] * lg[102] + lg[32] * t0
-        - t1 * lg[33] - lg[31] * t1 - w[8] * lg[90] - lg[96] * w[8] - w[8] * lg[84];
-    ([1.0], [-t2])
+    let sin_phi = phi.sin();
+    let cos_phi = phi.cos();
+    let t_c1c30 = w[8] * lg[84]
+        + w[8] * lg[90]
+        + w[8] * lg[96]
+        + lg[31] * cos_phi
+        + cos_phi * lg[33]
+        - lg[32] * sin_phi
+        - w[8] * lg[102]
+        - rs[12]
+        - sin_phi * lg[34]
+        - w[8] * lg[108];
+    ([1.0], [t_c1c30])
 }
 /// Reactions `reactions_global_9`.
 ///
@@ -3942,7 +5026,7 @@ pub fn reactions_global_8_system(
 /// - `link_pin_ram`: force along A.e3
 /// - `link_pin_yoke`: force along A.e2.
 ///
-/// Source: `model-dsl/models/pump.bax:239`. Operations: 858.
+/// From `reactions reactions_global_9`. Operations: 920.
 #[must_use]
 pub fn reactions_global_9_system(
     p: &crate::Params,
@@ -3959,180 +5043,280 @@ pub fn reactions_global_9_system(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let t0 = theta.cos();
-    let t1 = -(p.Ry + t0 * p.rvpz + p.Lis);
-    let t2 = t1 + p.Ry + p.Lis;
-    let t3 = -t2;
-    let t4 = p.gamma5.sin();
-    let t5 = -(t4 * t0 * p.L3);
-    let t6 = theta.sin();
-    let t7 = p.gamma5.cos();
-    let t8 = -(t6 * t7 * p.L3);
-    let t9 = t6 * p.rvpz;
-    let t10 = t0 * t7 * p.L3;
-    let t11 = -(t6 * t4 * p.L3);
-    let t12 = -p.rvpx;
-    let t13 = t12 + p.rCtoY67x;
-    let t14 = p.rCtoY68x + t12;
-    let t15 = p.Lac - p.DG;
-    let t16 = 1.0 / p.Lac;
-    let alpha_y = p.eps + theta + p.gamma5;
-    let t17 = alpha_y.sin();
-    let t18 = p.L4 - t17 * p.L3;
-    let gamma8 = -(t16 * t18).asin();
-    let t19 = gamma8 - p.eps;
-    let t20 = t19.sin();
-    let t21 = -(t5 + t8 + t15 * t20);
-    let t22 = t19.cos();
-    let t23 = -(t10 + p.Ry + t11 + p.Lis - t15 * t22);
-    let t24 = phi.sin();
-    let t25 = -(t0 * lg[33] * t24);
-    let t26 = -(lg[91] * w[8]);
-    let t27 = p.theta_L.sin();
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let t28 = -p.p_case;
-    let PDg = p.PlossH + P_H + t28;
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let PSg = P_L + t28 - p.PlossL;
-    let t29 = -(lg[85] * w[8]);
-    let t30 = -(w[8] * lg[97]);
-    let t31 = phi.cos();
-    let t32 = -(t31 * t0 * lg[34]);
-    let t33 = -p.zeta_2;
-    let zeta_k = std::f64::consts::PI + t33 - p.zeta_1;
-    let t34 = p.R3 - p.R4;
-    let t35 = phi_d.powi(2);
-    let t36 = t34.powi(2);
-    let t37 = p.R4 + p.R3;
-    let t38 = -(t35 * p.rho * t36 * t37);
-    let t39 = t38 + 6.0 * p.R3 * PDg;
-    let t40 = p.R1 - p.R2;
-    let t41 = t40.powi(2);
-    let t42 = t41 * (p.R1 + p.R2) * t35 * p.rho;
-    let t43 = p.R1 + 2.0 * p.R2;
-    let t44 = t38 + 6.0 * p.R3 * PSg;
-    let F_film = 0.08333333333333333 * zeta_k * t34 * t39
-        + 0.08333333333333333 * zeta_k * (t42 + 2.0 * t43 * PDg) * t40
-        + 0.08333333333333333 * zeta_k * t34 * t44
-        + 0.08333333333333333 * zeta_k * (t42 + 2.0 * t43 * PSg) * t40;
-    let t45 = theta_d.powi(2);
-    let t46 = -(lg[32] * t31 * t0);
-    let t47 = -(lg[31] * t0 * t24);
-    let t48 = t6 * lg[35];
-    let t49 = t25 + t26 + t29 + t30 + w[8] * lg[109] + rs[13] + p.g * p.Mvp * w[7] + t32
-        + t46 + t47 + lg[103] * w[8] + t48 - p.A_hose * t27 * w[0] * PDg
-        - p.A_hose * PSg * t27 * w[0] - F_film * w[1] * t6
-        - p.Mvp * w[6] * (t45 * t6 * p.rvpz - t0 * p.rvpz * theta_dd);
-    let t50 = -(t6 * lg[33] * t24);
-    let t51 = p.theta_L.cos();
-    let t52 = -(w[8] * lg[86]);
-    let t53 = -(t6 * t31 * lg[34]);
-    let t54 = -(w[8] * lg[92]);
-    let t55 = -(lg[35] * t0);
-    let t56 = -(lg[98] * w[8]);
-    let t57 = -(lg[31] * t6 * t24);
-    let t58 = -(lg[32] * t6 * t31);
-    let t59 = t50 + lg[110] * w[8] + p.A_hose * t51 * w[0] * PDg + F_film * w[1] * t0
-        + p.A_hose * PSg * t51 * w[0] + t52 + t53 + t54 + t55 + t56 + rs[14] + t57 + t58
-        + w[8] * lg[104]
-        - (-(t45 * t0 * p.rvpz) - t6 * p.rvpz * theta_dd) * p.Mvp * w[6];
-    let t60 = t1 + p.Ry + p.rB3FtoBz * t0 + p.Lis;
-    let t61 = t29 + t46 + t47;
-    let t62 = t52 + t57 + t58;
-    let t63 = t9 - p.rB3FtoBz * t6;
-    let t64 = t55 + t56;
-    let t65 = t9 - p.rB4toBz * t6;
-    let a_S = 0.5 * (std::f64::consts::PI + t33 + p.zeta_1);
-    let t66 = p.R1.powi(2);
-    let t67 = 3.0 * p.R2.powi(2);
-    let t68 = 2.0 * p.R1 * p.R2 + t66 + t67;
-    let t69 = t41 * t35 * p.rho * (4.0 * p.R1 * p.R2 + 3.0 * t66 + t67);
-    let t70 = p.R4 + 2.0 * p.R3;
-    let t71 = -(2.0 * (7.0 * p.R4 * p.R3 + 4.0 * p.R3.powi(2) + 4.0 * p.R4.powi(2)) * t35
-        * p.rho * t36);
-    let t72 = -(15.0 * t35 * p.rho * t36 * t37);
-    let t73 = 0.016666666666666666 * zeta_k * (5.0 * t68 * PDg + t69) * t40
-        + 0.08333333333333333 * zeta_k * (30.0 * p.R3 * t70 * PDg + t71) * t34 * t39
-            / (90.0 * p.R3 * PDg + t72);
-    let t74 = 0.016666666666666666 * zeta_k * (5.0 * t68 * PSg + t69) * t40
-        + 0.08333333333333333 * zeta_k * t34 * (t71 + 30.0 * p.R3 * PSg * t70) * t44
-            / (t72 + 90.0 * p.R3 * PSg) - t73;
-    let t75 = (0.5 * zeta_k).sin();
-    let t76 = 1.0 / zeta_k;
-    let M_film_1 = -(2.0 * a_S.cos() * t74 * t75 * t76);
-    let plate_2 = -(t6 * p.LYtoVP);
-    let t77 = t50 + t53 + t54;
-    let t78 = t9 - t6 * p.rB3StoBz;
-    let t79 = t1 + p.Ry + p.rB3StoBz * t0 + p.Lis;
-    let t80 = t25 + t26 + t32;
-    let t81 = t30 + t48;
-    let t82 = t1 + p.Ry + p.rB4toBz * t0 + p.Lis;
-    let t83 = rs[15] + lg[111] * w[8] + w[8] * lg[104] * t6 * p.rvpz + t62 * t63
-        + (p.A_hose * t51 * t6 * p.rvpz * PDg + p.A_hose * t27 * t2 * PDg) * w[0]
-        + t64 * t65
-        + w[1]
-            * (F_film * (t1 + p.Ry + p.LYtoVP * t0 + p.Lis) * t6 + M_film_1
-                + F_film * t0 * (t9 + plate_2)) + t77 * t78 + w[8] * lg[105]
-        + lg[110] * w[8] * t6 * p.rvpz
-        + w[0] * (p.A_hose * PSg * t51 * t6 * p.rvpz + p.A_hose * PSg * t27 * t2)
-        - t60 * t61 - p.Ivp11 * w[6] * theta_dd - w[8] * lg[99] - w[8] * lg[87]
-        - w[8] * lg[93] - lg[103] * w[8] * t2 - t79 * t80 - w[8] * lg[109] * t2
-        - t81 * t82;
-    let t84 = t12 - p.r_hose;
-    let t85 = lg[32] * t24 - lg[31] * t31 - w[8] * lg[84];
+    let theta_d_sq = theta_d.powi(2);
+    let t_27a15 = p.R2 + p.R1;
+    let t_293cc = -(2.0 * p.p_case);
+    let phi_d_sq = phi_d.powi(2);
+    let R1_sq = p.R1.powi(2);
+    let t_4bd5c = -(6.0 * p.p_case);
+    let L3_sq = p.L3.powi(2);
+    let t_4ed3d = -(0.5 * p.zeta_2);
+    let cos_theta = theta.cos();
+    let t_79d69 = -(5.0 * p.p_case);
+    let inv_h_leak = 1.0 / p.h_leak;
+    let minus_rvpx = -p.rvpx;
+    let t_859d9 = p.R3 + p.R4;
+    let alpha_y = theta + p.eps + p.gamma5;
+    let sin_phi = phi.sin();
+    let t_91afd = -(90.0 * p.p_case);
+    let sin_theta = theta.sin();
+    let sin_theta_L = p.theta_L.sin();
+    let cos_phi = phi.cos();
+    let inv_Lac = 1.0 / p.Lac;
+    let t_b41f1 = 1.0 / p.Lac.powi(3);
+    let cos_theta_L = p.theta_L.cos();
+    let cos_gamma5 = p.gamma5.cos();
+    let t_d9946 = -(30.0 * p.p_case);
+    let minus_p_case = -p.p_case;
+    let sin_gamma5 = p.gamma5.sin();
+    let inv_Lac_sq = 1.0 / p.Lac.powi(2);
+    let t_23d80 = minus_rvpx + p.rCtoY68x;
+    let t_425c4 = -(cos_theta * p.rvpz);
+    let t_4387b = minus_rvpx - p.r_hose;
+    let t_56497 = 2.0 * p.R3 + p.R4;
+    let t_75ba8 = p.Lac - p.DG;
+    let t_80e05 = sin_theta * p.rvpz;
+    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let t_8b9b4 = p.r_hose + minus_rvpx;
+    let sin_alpha_y = alpha_y.sin();
+    let t_9d81d = p.R1 - p.R2;
+    let t_a080d = 3.0 * p.R2.powi(2);
+    let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
+    let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
+    let cos_alpha_y = alpha_y.cos();
+    let t_afb5e = cos_theta * p.rvpz;
+    let t_b11f1 = lg[36] + w[8] * lg[102];
+    let t_e02a1 = p.R3 - p.R4;
+    let t_e19eb = minus_rvpx + p.rCtoY67x;
+    let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_e8342 = 2.0 * p.R2 + p.R1;
+    let t_024df = t_425c4 + p.rB3StoBz * cos_theta;
+    let t_9d81d_sq = t_9d81d.powi(2);
+    let t_e02a1_sq = t_e02a1.powi(2);
+    let t_22034 = -(w[8] * lg[92])
+        - sin_theta * cos_phi * lg[34]
+        - sin_phi * sin_theta * lg[33];
+    let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
+    let t_40578 = sin_phi * lg[34] - cos_phi * lg[33] - w[8] * lg[90];
+    let t_52b10 = -(cos_theta * cos_phi * lg[34])
+        - w[8] * lg[91]
+        - cos_theta * sin_phi * lg[33];
+    let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
+    let t_7ab9b = t_425c4 + cos_theta * p.rB3FtoBz;
+    let cos_alpha_y_sq = cos_alpha_y.powi(2);
+    let inv_t_a11d5 = 1.0 / t_a11d5;
+    let t_96c4d = lg[35] * sin_theta - lg[97] * w[8];
+    let t_97edb = t_80e05 - sin_theta * p.rB3FtoBz;
+    let t_97f71 = -(lg[32] * cos_theta * cos_phi)
+        - w[8] * lg[85]
+        - cos_theta * sin_phi * lg[31];
+    let t_9e3f0 = (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t_ac0e8 = -(w[8] * lg[86])
+        - lg[32] * sin_theta * cos_phi
+        - sin_phi * sin_theta * lg[31];
+    let t_b55f7 = theta_d_sq * p.Ivp12 + p.Ivp13 * theta_dd;
+    let t_b82b0 = t_80e05 - p.rB4toBz * sin_theta;
+    let sin_t_a11d5 = t_a11d5.sin();
+    let t_e8f94 = t_80e05 - p.rB3StoBz * sin_theta;
+    let t_eb177 = lg[32] * sin_phi - w[8] * lg[84] - lg[31] * cos_phi;
+    let t_ed4f4 = (p.VmaxH / xg[0]).powf(p.n_poly);
+    let t_edc98 = t_425c4 + cos_theta * p.rB4toBz;
+    let t_f41d9 = p.Ivp12 * theta_dd - theta_d_sq * p.Ivp13;
     let u_S_1 = a_S.sin();
-    let M_film_2 = -(2.0 * t74 * t75 * t76 * t0 * u_S_1);
-    let t86 = (t31 * t0 * theta_d - phi_d * t6 * t24) * t0
-        - (-(phi_d * t0 * t24) - t6 * t31 * theta_d) * t6;
-    let t87 = t24.powi(2) * phi_d + (phi_d * t6 * t31 + t0 * t24 * theta_d) * t6 * t31
-        + t31 * t0 * (phi_d * t31 * t0 - t6 * t24 * theta_d);
-    let w_barrel = (t0 * t87 + t86 * t6 * t24 - t6 * t31 * t24 * theta_d) * t0
-        - t6 * (t86 * t0 * t24 - t6 * t87 - t31 * t0 * t24 * theta_d);
-    let t88 = p.R3.powi(4) + p.R1.powi(4) - p.R4.powi(4) - p.R2.powi(4);
-    let t89 = 1.0 / p.h_leak;
-    let t90 = t24 * lg[34] - t31 * lg[33] - w[8] * lg[90];
-    let t91 = p.Ivp13 * theta_dd + p.Ivp12 * t45;
-    let t92 = p.Ivp12 * theta_dd - t45 * p.Ivp13;
-    let t93 = w[8] * lg[102] + lg[36];
-    let t94 = t12 + p.r_hose;
-    let t95 = lg[106] * w[8] + t60 * t85 + t64 * p.rvpx + w[8] * t2 * lg[108]
-        + w[1]
-            * (M_film_2 + F_film * p.rvpx * t0
-                - 0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t6 * t88 * t89)
-        + t90 * t79 + p.rvpx * t62 + lg[112] * w[8] + t77 * p.rvpx + rs[16] + t2 * t93
-        - p.A_hose * t51 * w[0] * t84 * PDg - lg[110] * w[8] * t14 - w[8] * lg[100]
-        - w[8] * lg[94] - (t92 * t0 - t6 * t91) * w[6] - w[8] * lg[104] * t13
-        - lg[96] * w[8] * t82 - w[8] * lg[88] - p.A_hose * PSg * t94 * t51 * w[0];
-    let M_film_3 = -(2.0 * t74 * t75 * t76 * t6 * u_S_1);
-    let t96 = w[1]
-        * (0.5 * zeta_k * w_barrel * p.rho * p.nu_oil * t0 * t88 * t89
-            + F_film * p.rvpx * t6 + M_film_3) + lg[103] * w[8] * t13
-        + lg[96] * w[8] * t65 + w[8] * lg[107] + w[8] * lg[109] * t14 + rs[17]
-        + w[8] * lg[113] - p.A_hose * t27 * w[0] * t84 * PDg - w[8] * lg[101]
-        - p.A_hose * PSg * t94 * t27 * w[0] - w[8] * t6 * lg[108] * p.rvpz - t61 * p.rvpx
-        - t6 * p.rvpz * t93 - p.rvpx * t80 - p.rvpx * t81 - lg[89] * w[8] - t78 * t90
-        - w[8] * lg[95] - t85 * t63 - w[6] * (t92 * t6 + t91 * t0);
-    let t97 = 1.0 / p.Lac.powi(2);
-    let t98 = 1.0 - t18.powi(2) * t97;
-    let t99 = 1.0 / t98.sqrt();
-    let t100 = alpha_y.cos();
-    let t101 = t100.powi(2);
-    let t102 = 1.0 / t98;
-    let t103 = p.L3.powi(2);
-    let t104 = 1.0 / p.Lac.powi(3);
-    let t105 = 1.0 / (t98 * t98.sqrt());
-    let t106 = t99 * t16 * t15 * t100 * p.L3 * t22 * theta_dd + t45 * t4 * t0 * p.L3
-        + t45 * t6 * t7 * p.L3 + t6 * t4 * p.L3 * theta_dd - t0 * t7 * p.L3 * theta_dd
-        - t101 * t102 * t45 * t15 * t20 * t103 * t97
-        - t99 * t45 * t16 * t15 * t17 * p.L3 * t22
-        - t101 * t104 * t45 * t15 * t18 * t22 * t105 * t103;
-    let t107 = t101 * t102 * t45 * t15 * t22 * t103 * t97
-        + t99 * t16 * t15 * t100 * t20 * p.L3 * theta_dd + t45 * t6 * t4 * p.L3
-        - t6 * t7 * p.L3 * theta_dd - t99 * t45 * t16 * t15 * t17 * t20 * p.L3
-        - t45 * t0 * t7 * p.L3 - t101 * t104 * t45 * t15 * t18 * t20 * t105 * t103
-        - t4 * t0 * p.L3 * theta_dd;
-    let t108 = (t99 * t16 * t100 * p.L3 * theta_dd - t99 * t45 * t16 * t17 * p.L3
-        - t101 * t104 * t45 * t18 * t105 * t103) * w[6] * p.IAC11;
+    let t_fdc6f = -(lg[35] * cos_theta) - w[8] * lg[98];
+    let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
+    let t_3edf8 = -(2.0
+        * (4.0 * p.R4.powi(2) + 4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4)
+        * t_e02a1_sq
+        * phi_d_sq
+        * p.rho);
+    let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
+    let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
+    let P_L = p.PminL * t_9e3f0;
+    let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let P_H = p.PminH * t_ed4f4;
+    let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_f360f = p.L4 - sin_alpha_y * p.L3;
+    let t_0ad7e = 2.0 * p.PlossH + t_293cc + 2.0 * p.PminH * t_ed4f4;
+    let t_28fda = phi_d * sin_phi.powi(2)
+        + cos_theta * cos_phi * (phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta)
+        + (phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi) * sin_theta * cos_phi;
+    let t_8fa94 = t_293cc + 2.0 * p.PminL * t_9e3f0 - 2.0 * p.PlossL;
+    let PSg = P_L + minus_p_case - p.PlossL;
+    let PDg = P_H + p.PlossH + minus_p_case;
+    let t_ff068 = (theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta) * cos_theta
+        - sin_theta * (-(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi);
+    let t_28b59 = t_8fa94 * t_e8342 + t_8ff4b;
+    let t_675c5 = (t_4bd5c + 6.0 * p.PminL * t_9e3f0 - 6.0 * p.PlossL) * p.R3 + t_46f6d;
+    let t_7455b = t_0ad7e * t_e8342 + t_8ff4b;
+    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
+    let gamma8 = -(inv_Lac * t_f360f).asin();
+    let t_d4b12 = p.R3 * (6.0 * p.PlossH + t_4bd5c + 6.0 * p.PminH * t_ed4f4) + t_46f6d;
+    let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
+    let t_9ec79 = gamma8 - p.eps;
+    let inv_t_7bcf5 = 1.0 / t_7bcf5;
+    let t_a4d04 = 1.0 / (t_7bcf5 * t_7bcf5.sqrt());
+    let t_29c4e = -(0.08333333333333333
+        * (t_5fedb + t_66ed7 * (t_79d69 + 5.0 * p.PminH * t_ed4f4 + 5.0 * p.PlossH))
+        * t_7455b
+        * zeta_k
+        * t_9d81d
+        / (t_b072f + 5.0 * t_0ad7e * t_e8342));
+    let t_4115d = 0.08333333333333333
+        * t_675c5
+        * (t_3edf8
+            + t_56497 * p.R3 * (t_d9946 + 30.0 * p.PminL * t_9e3f0 - 30.0 * p.PlossL))
+        * zeta_k
+        * t_e02a1
+        / (t_154c0 + p.R3 * (t_91afd + 90.0 * p.PminL * t_9e3f0 - 90.0 * p.PlossL));
+    let t_4257e = -(0.08333333333333333
+        * zeta_k
+        * ((30.0 * p.PlossH + 30.0 * p.PminH * t_ed4f4 + t_d9946) * t_56497 * p.R3
+            + t_3edf8)
+        * t_d4b12
+        * t_e02a1
+        / (t_154c0 + (t_91afd + 90.0 * p.PlossH + 90.0 * p.PminH * t_ed4f4) * p.R3));
+    let w_barrel = cos_theta * (t_28fda * cos_theta + sin_phi * sin_theta * t_ff068 - theta_d * sin_phi * sin_theta * cos_phi)
+        - sin_theta * (cos_theta * sin_phi * t_ff068 - t_28fda * sin_theta - theta_d * cos_theta * sin_phi * cos_phi);
+    let t_5ff3b = 0.08333333333333333
+        * t_28b59
+        * zeta_k
+        * t_9d81d
+        * (t_66ed7 * (t_79d69 + 5.0 * p.PminL * t_9e3f0 - 5.0 * p.PlossL) + t_5fedb)
+        / (5.0 * t_8fa94 * t_e8342 + t_b072f);
+    let F_film = 0.08333333333333333 * zeta_k * t_d4b12 * t_e02a1
+        + 0.08333333333333333 * t_7455b * zeta_k * t_9d81d
+        + 0.08333333333333333 * t_675c5 * zeta_k * t_e02a1
+        + 0.08333333333333333 * t_28b59 * zeta_k * t_9d81d;
+    let sin_t_9ec79 = t_9ec79.sin();
+    let cos_t_9ec79 = t_9ec79.cos();
+    let t_4da41 = -(t_75ba8 * cos_t_9ec79);
+    let t_59495 = -(t_75ba8 * sin_t_9ec79);
+    let t_d78ae = t_29c4e + t_4115d + t_4257e + t_5ff3b;
+    let t_287e3 = w[8] * lg[91]
+        + p.Mvp * w[6] * (theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz)
+        + w[8] * lg[85]
+        + w[0] * p.A_hose * sin_theta_L * PDg
+        + cos_theta * sin_phi * lg[31]
+        + lg[97] * w[8]
+        + lg[32] * cos_theta * cos_phi
+        + w[0] * p.A_hose * sin_theta_L * PSg
+        + cos_theta * sin_phi * lg[33]
+        + cos_theta * cos_phi * lg[34]
+        + w[1] * F_film * sin_theta
+        - w[8] * lg[109]
+        - w[7] * p.g * p.Mvp
+        - lg[35] * sin_theta
+        - w[8] * lg[103]
+        - rs[13];
+    let t_46017 = sin_theta * p.L3 * sin_gamma5 * theta_dd
+        + theta_d_sq * sin_theta * p.L3 * cos_gamma5
+        + theta_d_sq * cos_theta * p.L3 * sin_gamma5
+        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79 * theta_dd
+        - cos_theta * p.L3 * cos_gamma5 * theta_dd
+        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
+        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * t_a4d04 * t_b41f1 * cos_t_9ec79 * t_f360f
+        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq;
+    let t_65db5 = p.IAC11
+        * w[6]
+        * (inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
+            - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
+            - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f);
+    let t_68f12 = sin_theta * cos_phi * lg[34]
+        + lg[35] * cos_theta
+        + w[8] * lg[86]
+        + w[8] * lg[98]
+        + sin_phi * sin_theta * lg[33]
+        + sin_phi * sin_theta * lg[31]
+        + lg[32] * sin_theta * cos_phi
+        + w[8] * lg[92]
+        + (-(sin_theta * theta_dd * p.rvpz) - theta_d_sq * cos_theta * p.rvpz) * p.Mvp * w[6]
+        - w[8] * lg[110]
+        - w[0] * p.A_hose * cos_theta_L * PDg
+        - rs[14]
+        - w[1] * F_film * cos_theta
+        - w[0] * p.A_hose * PSg * cos_theta_L
+        - w[8] * lg[104];
+    let M_film_1 = -(a_S.cos() * inv_t_a11d5 * sin_t_a11d5 * t_d78ae);
+    let M_film_2 = -(cos_theta * inv_t_a11d5 * sin_t_a11d5 * t_d78ae * u_S_1);
+    let M_film_3 = -(inv_t_a11d5 * sin_theta * sin_t_a11d5 * t_d78ae * u_S_1);
+    let t_f7b79 = theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq
+        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3 * theta_dd
+        + theta_d_sq * sin_theta * p.L3 * sin_gamma5
+        - cos_theta * p.L3 * sin_gamma5 * theta_dd
+        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
+        - sin_theta * p.L3 * cos_gamma5 * theta_dd
+        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * t_a4d04 * t_b41f1 * sin_t_9ec79 * t_f360f
+        - theta_d_sq * cos_theta * p.L3 * cos_gamma5;
+    let t_07ed6 = t_024df * t_52b10
+        + w[8] * lg[93]
+        + p.Ivp11 * w[6] * theta_dd
+        + t_96c4d * t_edc98
+        + w[8] * lg[99]
+        + t_7ab9b * t_97f71
+        + w[8] * lg[87]
+        - w[0] * (p.A_hose * sin_theta * PSg * cos_theta_L * p.rvpz - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz)
+        - w[8] * lg[110] * sin_theta * p.rvpz
+        - w[8] * cos_theta * lg[109] * p.rvpz
+        - t_97edb * t_ac0e8
+        - w[8] * lg[105]
+        - rs[15]
+        - w[8] * sin_theta * lg[104] * p.rvpz
+        - t_22034 * t_e8f94
+        - w[8] * lg[103] * cos_theta * p.rvpz
+        - w[8] * lg[111]
+        - w[0] * (p.A_hose * sin_theta * cos_theta_L * PDg * p.rvpz - cos_theta * p.A_hose * sin_theta_L * PDg * p.rvpz)
+        - t_b82b0 * t_fdc6f
+        - w[1]
+            * (F_film * cos_theta * (t_80e05 + plate_2)
+                + M_film_1
+                + F_film * sin_theta * (t_425c4 + cos_theta * p.LYtoVP));
+    let t_7a7fd = w[0] * t_8b9b4 * p.A_hose * sin_theta_L * PSg
+        + sin_theta * t_b11f1 * p.rvpz
+        + p.rvpx * t_96c4d
+        + t_52b10 * p.rvpx
+        + p.rvpx * t_97f71
+        + lg[101] * w[8]
+        + t_97edb * t_eb177
+        + w[0] * t_4387b * p.A_hose * sin_theta_L * PDg
+        + t_40578 * t_e8f94
+        + w[8] * lg[89]
+        + w[8] * lg[108] * sin_theta * p.rvpz
+        + lg[95] * w[8]
+        - rs[17]
+        - (-(cos_theta * t_b55f7) - sin_theta * t_f41d9) * w[6]
+        - w[8] * lg[103] * t_e19eb
+        - w[8] * lg[113]
+        - w[1]
+            * (F_film * p.rvpx * sin_theta
+                + M_film_3
+                + 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho)
+        - w[8] * lg[96] * t_b82b0
+        - w[8] * lg[107]
+        - t_23d80 * w[8] * lg[109];
+    let t_9ade6 = w[8] * lg[94]
+        + w[8] * lg[96] * t_edc98
+        + cos_theta * t_b11f1 * p.rvpz
+        + lg[100] * w[8]
+        + t_23d80 * w[8] * lg[110]
+        + w[8] * lg[108] * cos_theta * p.rvpz
+        + w[8] * lg[88]
+        + w[8] * lg[104] * t_e19eb
+        + w[0] * t_4387b * p.A_hose * cos_theta_L * PDg
+        + w[0] * t_8b9b4 * p.A_hose * PSg * cos_theta_L
+        - t_22034 * p.rvpx
+        - rs[16]
+        - w[8] * lg[112]
+        - (sin_theta * t_b55f7 - cos_theta * t_f41d9) * w[6]
+        - t_7ab9b * t_eb177
+        - p.rvpx * t_ac0e8
+        - lg[106] * w[8]
+        - t_024df * t_40578
+        - p.rvpx * t_fdc6f
+        - w[1]
+            * (M_film_2
+                + F_film * cos_theta * p.rvpx
+                - 0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho);
     (
         [
             1.0,
@@ -4141,34 +5325,34 @@ pub fn reactions_global_9_system(
             -1.0,
             1.0,
             1.0,
-            t3,
-            -(t5 + t8 + t9),
-            t9,
-            t9,
-            t3,
-            t10 + t1 + p.Ry + t11 + p.Lis,
-            -t13,
-            -t14,
-            t13,
-            t14,
+            t_afb5e,
+            sin_theta * p.L3 * cos_gamma5 + cos_theta * p.L3 * sin_gamma5 - sin_theta * p.rvpz,
+            t_80e05,
+            t_80e05,
+            t_afb5e,
+            t_425c4 + cos_theta * p.L3 * cos_gamma5 - sin_theta * p.L3 * sin_gamma5,
+            p.rvpx - p.rCtoY67x,
+            p.rvpx - p.rCtoY68x,
+            t_e19eb,
+            t_23d80,
             1.0,
             1.0,
             1.0,
             1.0,
-            t5 + t8 + t21,
-            -(t23 + t10 + p.Ry + t11 + p.Lis - p.Lac * t22),
-            t5 + t8 + t21 + p.Lac * t20,
-            -(t23 + t10 + p.Ry + t11 + p.Lis),
+            t_59495,
+            p.Lac * cos_t_9ec79 + t_4da41,
+            t_59495 + sin_t_9ec79 * p.Lac,
+            t_4da41,
         ],
         [
-            -t49,
-            -t59,
-            -t83,
-            -t95,
-            -t96,
-            -(p.g * p.MAC * w[7] - w[6] * p.MAC * t106),
-            t107 * w[6] * p.MAC,
-            t108,
+            t_287e3,
+            t_68f12,
+            t_07ed6,
+            t_9ade6,
+            t_7a7fd,
+            t_46017 * w[6] * p.MAC - w[7] * p.g * p.MAC,
+            w[6] * p.MAC * t_f7b79,
+            t_65db5,
         ],
     )
 }
@@ -4182,7 +5366,7 @@ pub fn reactions_global_9_system(
 /// - `ram_force`: force along u_ram
 /// - `ram_bore`: force along [0, cos(eps), -sin(eps)].
 ///
-/// Source: `model-dsl/models/pump.bax:281`. Operations: 134.
+/// From `reactions reactions_global_10`. Operations: 129.
 #[must_use]
 pub fn reactions_global_10_system(
     p: &crate::Params,
@@ -4197,43 +5381,51 @@ pub fn reactions_global_10_system(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
+    let theta_d_sq = theta_d.powi(2);
+    let L3_sq = p.L3.powi(2);
+    let cos_theta = theta.cos();
+    let alpha_y = theta + p.eps + p.gamma5;
+    let sin_theta = theta.sin();
+    let inv_Lac = 1.0 / p.Lac;
+    let cos_gamma5 = p.gamma5.cos();
+    let cos_eps = p.eps.cos();
+    let sin_gamma5 = p.gamma5.sin();
+    let inv_Lac_sq = 1.0 / p.Lac.powi(2);
+    let u_ram_3 = -cos_eps;
+    let sin_alpha_y = alpha_y.sin();
+    let cos_alpha_y = alpha_y.cos();
     let u_ram_2 = -p.eps.sin();
-    let t0 = p.eps.cos();
-    let u_ram_3 = -t0;
-    let alpha_y = p.eps + theta + p.gamma5;
-    let t1 = alpha_y.cos();
-    let t2 = t1.powi(2);
-    let t3 = theta_d.powi(2);
-    let t4 = alpha_y.sin();
-    let t5 = p.L4 - t4 * p.L3;
-    let t6 = 1.0 / p.Lac;
-    let gamma8 = -(t6 * t5).asin();
-    let t7 = gamma8 - p.eps;
-    let t8 = t7.cos();
-    let t9 = 1.0 / p.Lac.powi(2);
-    let t10 = 1.0 - t5.powi(2) * t9;
-    let t11 = 1.0 / (t10 * t10.sqrt());
-    let t12 = p.L3.powi(2);
-    let t13 = 1.0 / t10.sqrt();
-    let t14 = theta.cos();
-    let t15 = p.gamma5.cos();
-    let t16 = 1.0 / t10;
-    let t17 = t7.sin();
-    let t18 = p.gamma5.sin();
-    let t19 = theta.sin();
-    let t20 = t13 * t1 * p.L3 * t8 * theta_dd + t3 * t18 * t14 * p.L3
-        + t3 * t19 * t15 * p.L3 + t19 * t18 * p.L3 * theta_dd
-        - t2 * t3 * t5 * t8 * t11 * t12 * t9 - t14 * t15 * p.L3 * theta_dd
-        - t13 * t3 * t4 * p.L3 * t8 - t2 * t16 * t3 * t6 * t17 * t12;
-    let t21 = t13 * t1 * t17 * p.L3 * theta_dd + t2 * t16 * t3 * t6 * t8 * t12
-        + t3 * t19 * t18 * p.L3 - t19 * t15 * p.L3 * theta_dd
-        - t13 * t3 * t4 * t17 * p.L3 - t2 * t3 * t5 * t17 * t11 * t12 * t9
-        - t3 * t14 * t15 * p.L3 - t18 * t14 * p.L3 * theta_dd;
+    let cos_alpha_y_sq = cos_alpha_y.powi(2);
+    let t_f360f = p.L4 - sin_alpha_y * p.L3;
+    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
+    let gamma8 = -(inv_Lac * t_f360f).asin();
+    let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
+    let t_9ec79 = gamma8 - p.eps;
+    let inv_t_7bcf5 = 1.0 / t_7bcf5;
+    let t_a4d04 = 1.0 / (t_7bcf5 * t_7bcf5.sqrt());
+    let sin_t_9ec79 = t_9ec79.sin();
+    let cos_t_9ec79 = t_9ec79.cos();
+    let t_2ba35 = sin_theta * p.L3 * sin_gamma5 * theta_dd
+        + theta_d_sq * sin_theta * p.L3 * cos_gamma5
+        + theta_d_sq * cos_theta * p.L3 * sin_gamma5
+        + inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 * theta_dd
+        - theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * sin_t_9ec79
+        - cos_theta * p.L3 * cos_gamma5 * theta_dd
+        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3 * cos_t_9ec79
+        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq;
+    let t_824ef = inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 * theta_dd
+        + theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * cos_t_9ec79
+        + theta_d_sq * sin_theta * p.L3 * sin_gamma5
+        - cos_theta * p.L3 * sin_gamma5 * theta_dd
+        - sin_theta * p.L3 * cos_gamma5 * theta_dd
+        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79 * p.L3
+        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq
+        - theta_d_sq * cos_theta * p.L3 * cos_gamma5;
     (
-        [u_ram_2, t0, u_ram_3, u_ram_2],
+        [u_ram_2, cos_eps, u_ram_3, u_ram_2],
         [
-            -(p.g * p.MRAM * w[7] - lg[43] - t20 * p.MRAM * w[6]),
-            -(-lg[44] - p.MRAM * w[6] * t21),
+            lg[43] + p.MRAM * t_2ba35 * w[6] - w[7] * p.MRAM * p.g,
+            p.MRAM * t_824ef * w[6] + lg[44],
         ],
     )
 }
@@ -4245,11 +5437,11 @@ pub fn reactions_global_10_system(
 /// columns are
 /// - `ram_bore`: moment along A.e1.
 ///
-/// Source: `model-dsl/models/pump.bax:281`. Operations: 86.
+/// From `reactions reactions_global_11`. Operations: 8.
 #[must_use]
 pub fn reactions_global_11_system(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     _xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
@@ -4257,38 +5449,13 @@ pub fn reactions_global_11_system(
     _rs: &[f64],
     _w: &[f64],
 ) -> ([f64; 1], [f64; 1]) {
-    let theta = q.theta[0];
-    let t0 = p.eps.cos();
-    let t1 = p.gamma5.sin();
-    let t2 = theta.cos();
-    let t3 = -(t1 * t2 * p.L3);
-    let t4 = p.eps.sin();
-    let t5 = -(p.rRAMz * t4);
-    let t6 = theta.sin();
-    let t7 = p.gamma5.cos();
-    let t8 = -(t6 * t7 * p.L3);
-    let alpha_y = p.eps + theta + p.gamma5;
-    let gamma8 = -((p.L4 - alpha_y.sin() * p.L3) / p.Lac).asin();
-    let t9 = gamma8 - p.eps;
-    let t10 = p.Lac * t9.sin();
-    let t11 = -(t3 + t5 + t8 + t10);
-    let t12 = t3 + t5 + t8 + t11 + t10;
-    let t13 = t2 * t7 * p.L3;
-    let t14 = -(t6 * t1 * p.L3);
-    let t15 = -(p.Lac * t9.cos());
-    let t16 = -(t0 * p.rRAMz);
-    let t17 = -(t13 + p.Ry + t14 + t15 + t16 + p.Lis);
-    let t18 = t13 + p.Ry + t14 + t17 + t15 + t16 + p.Lis;
-    let t19 = lg[43] * (t13 + p.Ry + t14 + t17 + t15 + p.Lis) + lg[47] * t4 * t18
-        - lg[47] * t0 * t12 - t0 * t18 * lg[45] - t4 * lg[45] * t12
-        - lg[44] * (t3 + t8 + t11 + t10);
-    ([1.0], [-t19])
+    ([1.0], [lg[44] * p.rRAMz * p.eps.sin() - lg[43] * p.rRAMz * p.eps.cos()])
 }
 /// Friction `friction_i`, one of the family over `i`.
 ///
 /// The friction force and moment (in A, on the second body) of `rod_cup`, `rod_ball`, `bore`, from the reactions in the slice.
 ///
-/// Source: `model-dsl/models/pump.bax:579`. Operations: 743.
+/// From `family i / friction friction_i`. Operations: 748.
 #[must_use]
 pub fn friction_i(
     p: &crate::Params,
@@ -4306,157 +5473,210 @@ pub fn friction_i(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
-    let t0 = p.w_slip.powi(2);
-    let phi_i = std::f64::consts::TAU * (-1.0 + i) / p.N + phi;
-    let t1 = phi_i.cos();
-    let t2 = theta.cos();
-    let t3 = theta.sin();
-    let t4 = -p.r.powi(2);
-    let t5 = p.R.powi(2);
-    let t6 = t3.powi(2);
-    let t7 = t1.powi(2);
+    let inv_h_bore = 1.0 / p.h_bore;
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let w_slip_sq = p.w_slip.powi(2);
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
-    let t8 = rK_3.powi(2);
-    let t9 = -(t6 * t8);
-    let t10 = 0.5 * theta;
-    let t11 = t10.sin();
-    let t12 = t11.powi(2);
-    let t13 = p.r - p.R * t2;
-    let t14 = p.LCR.powi(2);
-    let t15 = t4 + t5 * (-1.0 + t6 * t7) + t9 + 2.0 * (1.0 - 2.0 * t12 * t7) * p.R * p.r
-        + 2.0 * t1 * t3 * rK_3 * t13 + t14;
-    let t16 = t1 * p.R * t3 + t15.sqrt() - p.Ry - t2 * rK_3;
-    let rI_2 = -(p.Ry * t3);
-    let t17 = rI_2 + t1 * p.R - t1 * p.r * t2 - t16 * t3;
-    let t18 = phi_i.sin();
-    let rE_1 = p.r * t18;
-    let t19 = rE_1 - p.R * t18;
-    let rE_3 = p.Ry + t16 * t2 + p.Ry * t2 + p.Lis - t1 * p.r * t3;
-    let t20 = rE_3.powi(2);
-    let t21 = t19.powi(2) + t20 + t17.powi(2);
-    let t22 = 1.0 / t21.sqrt();
-    let t23 = 1.0 / t21;
-    let t24 = t22 * t19 * t18 - t17 * t22 * t1;
-    let t25 = t23 * t20 + t24.powi(2);
-    let t26 = 1.0 / t25.sqrt();
-    let t27 = t1 * p.r * phi_d - t1 * p.R * phi_d;
-    let t28 = t3 * theta_d * rK_3;
-    let t29 = -(2.0 * t3 * t2 * theta_d * t8);
-    let t30 = t10.cos();
-    let t31 = t5 * (2.0 * t3 * t2 * theta_d * t7 - 2.0 * t6 * t1 * phi_d * t18) + t29
-        + 2.0 * t6 * t1 * p.R * theta_d * rK_3
-        + 2.0 * (4.0 * t1 * phi_d * t12 * t18 - 2.0 * theta_d * t11 * t7 * t30) * p.R
-            * p.r + 2.0 * t1 * t2 * theta_d * rK_3 * t13
-        - 2.0 * phi_d * t3 * rK_3 * t13 * t18;
-    let t32 = t1 * p.R * t2 * theta_d + t28 + 0.5 * t31 / t15.sqrt()
-        - p.R * phi_d * t3 * t18;
-    let t33 = t32 * t2 + p.r * phi_d * t3 * t18 - p.Ry * t3 * theta_d
-        - t16 * t3 * theta_d - t1 * p.r * t2 * theta_d;
-    let t34 = t1 * p.r * t3 * theta_d + p.r * phi_d * t2 * t18 - p.Ry * t2 * theta_d
-        - p.R * phi_d * t18 - t16 * t2 * theta_d - t32 * t3;
-    let t35 = 2.0 * t27 * t19 + 2.0 * rE_3 * t33 + 2.0 * t17 * t34;
-    let t36 = 1.0 / (t21 * t21.sqrt());
-    let t37 = 0.5 * t17 * t1 * t35 * t36 + t22 * t27 * t18 + t22 * t1 * phi_d * t19
-        + t17 * t22 * phi_d * t18 - t22 * t1 * t34 - 0.5 * t35 * t19 * t36 * t18;
-    let t38 = 1.0 / (t25 * t25.sqrt());
-    let t39 = 1.0 / t21.powi(2);
-    let t40 = 2.0 * t37 * t24 + 2.0 * t23 * rE_3 * t33 - t35 * t39 * t20;
-    let t41 = 2.0 * t23 * t26 * t1 * rE_3 * t33 + 0.5 * t17 * t26 * t35 * t36 * t24
-        + 0.5 * t17 * t38 * t40 * t22 * t24 - t17 * t22 * t26 * t37
-        - t23 * t26 * phi_d * t20 * t18 - 0.5 * t38 * t23 * t40 * t1 * t20
-        - t26 * t1 * t35 * t39 * t20 - t22 * t26 * t34 * t24;
-    let t42 = t17 * t26 * rE_3 * t35 * t39 * t18 + t23 * t26 * rE_3 * phi_d * t19 * t18
-        + 0.5 * t17 * t38 * t23 * t40 * rE_3 * t18
-        + 0.5 * t38 * t23 * t40 * t1 * rE_3 * t19 + t26 * t1 * rE_3 * t35 * t39 * t19
-        - t23 * t26 * t1 * t19 * t33 - t17 * t23 * t26 * t33 * t18
-        - t23 * t26 * t1 * t27 * rE_3 - t23 * t26 * rE_3 * t34 * t18
-        - t17 * t23 * t26 * t1 * rE_3 * phi_d;
-    let t43 = 2.0 * t23 * t26 * rE_3 * t33 * t18 + t22 * t26 * t37 * t19
-        + t23 * t26 * t1 * phi_d * t20 + t22 * t26 * t27 * t24
-        - t26 * t35 * t39 * t20 * t18 - 0.5 * t38 * t23 * t40 * t20 * t18
-        - 0.5 * t26 * t35 * t19 * t36 * t24 - 0.5 * t38 * t40 * t22 * t19 * t24;
-    let t44 = t42 * t26 * t24 + t22 * t43 * t26 * t1 * rE_3
-        - t22 * t26 * rE_3 * t41 * t18;
-    let t45 = t17 * t22 * t44;
-    let t46 = 0.5 * t26 * rE_3 * t35 * t36 * t18 + 0.5 * t38 * t40 * t22 * rE_3 * t18
-        - t22 * t26 * t1 * rE_3 * phi_d - t22 * t26 * t33 * t18;
-    let t47 = t22 * t26 * t1 * t33 - 0.5 * t26 * t1 * rE_3 * t35 * t36
-        - t22 * t26 * rE_3 * phi_d * t18 - 0.5 * t38 * t40 * t22 * t1 * rE_3;
-    let t48 = t22 * t46 * t19 + t17 * t22 * t47
-        + t22 * rE_3 * (t26 * t37 - 0.5 * t38 * t40 * t24);
-    let t49 = t23 * t26 * t20 * t18 + t22 * t26 * t19 * t24;
-    let t50 = t48 * t49;
-    let t51 = t23 * t26 * t1 * t20 - t17 * t22 * t26 * t24;
-    let t52 = -(t17 * t23 * t26 * rE_3 * t18) - t23 * t26 * t1 * rE_3 * t19;
-    let t53 = (t22 * t27 - 0.5 * t35 * t19 * t36) * t51
-        + (t22 * t33 - 0.5 * rE_3 * t35 * t36) * t52
-        + t49 * (t22 * t34 - 0.5 * t17 * t35 * t36);
-    let t54 = t22 * t26 * t1 * rE_3 * t53;
-    let w_cup_2 = t45 + t50 + t54;
-    let t55 = w_cup_2.powi(2);
-    let t56 = t26 * t53 * t24;
-    let t57 = t22 * rE_3 * t44;
-    let t58 = t48 * t52;
-    let w_cup_3 = t56 + t57 + t58 - phi_d;
-    let t59 = w_cup_3.powi(2);
-    let t60 = t48 * t51;
-    let t61 = -(t22 * t26 * rE_3 * t53 * t18);
-    let t62 = t22 * t19 * t44;
-    let w_cup_1 = t60 + t61 + t62;
-    let t63 = w_cup_1.powi(2);
-    let t64 = 1.0 / (t0 + t55 + t59 + t63).sqrt();
-    let t65 = (lf[1].powi(2) + lf[0].powi(2) + lf[2].powi(2)).sqrt();
-    let t66 = (t55 + t59 + t63).sqrt();
-    let t67 = if t66 * p.R_CR1 < 0.7 {
-        0.0905 - 0.0716 * t66 * p.R_CR1
-    } else {
-        0.04038
-    };
-    let t68 = t18.powi(2);
-    let t69 = t1 * (t1 * phi_d * t2 - t3 * theta_d * t18) * t2 + t68 * phi_d
-        + t1 * t3 * (t1 * phi_d * t3 + t2 * theta_d * t18);
-    let t70 = (t1 * t2 * theta_d - phi_d * t3 * t18) * t2
-        - t3 * (-(t1 * t3 * theta_d) - phi_d * t2 * t18);
-    let w_ball_3 = t56 + t57 + t58
-        - (t69 * t2 + t3 * t70 * t18 - t1 * t3 * theta_d * t18);
-    let t71 = w_ball_3.powi(2);
-    let w_ball_2 = t45 + t50 + t54
-        - (t2 * t70 * t18 - t1 * t2 * theta_d * t18 - t69 * t3);
-    let t72 = w_ball_2.powi(2);
-    let w_ball_1 = t60 + t61 + t62 - (t1 * t70 + t68 * theta_d);
-    let t73 = w_ball_1.powi(2);
-    let t74 = (t71 + t72 + t73).sqrt();
-    let t75 = if p.R_CR2 * t74 < 0.7 {
-        0.0905 - 0.0716 * p.R_CR2 * t74
-    } else {
-        0.04038
-    };
-    let t76 = 1.0 / (t71 + t0 + t72 + t73).sqrt();
-    let t77 = (lf[4].powi(2) + lf[5].powi(2) + lf[6].powi(2)).sqrt();
-    let t78 = 1.0 / p.h_bore;
-    let t79 = 1.0
-        / (2.0 * (1.0 - 2.0 * t12) * p.R * p.r + t4 + t9 + 2.0 * t3 * rK_3 * t13 + t14
-            + t5 * (-1.0 + t6))
-            .sqrt();
-    let t80 = t29 + 2.0 * t2 * theta_d * rK_3 * t13 + 2.0 * t5 * t3 * t2 * theta_d
-        + 2.0 * t6 * p.R * theta_d * rK_3 - 4.0 * p.R * p.r * theta_d * t11 * t30;
-    let t81 = p.R * t2 * theta_d + 0.5 * t79 * t80 + t28 - t32;
+    let half_theta = 0.5 * theta;
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3_sq = rK_3.powi(2);
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let t_28aa8 = (lf[0].powi(2) + lf[1].powi(2) + lf[2].powi(2)).sqrt();
+    let t_29ff6 = (lf[6].powi(2) + lf[4].powi(2) + lf[5].powi(2)).sqrt();
+    let t_365b2 = -(rK_3_sq * sin_theta_sq);
+    let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
+    let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * t_3ae81 * cos_theta * t_a8240
+        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
+        + t_e69ad
+        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rE_1 = sin_phi_i * p.r;
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_4283f = cos_phi_i * phi_d * p.r - cos_phi_i * phi_d * p.R;
+    let t_ba1fb = rE_1 - sin_phi_i * p.R;
+    let t_1c046 = 0.5
+        * t_18fd7
+        / (t_365b2
+            + LCR_sq
+            + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
+            + t_3ae81 * sin_theta * t_a8240
+            + t_c40a0
+            + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_56045 = cos_phi_i * (cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta) * sin_theta
+        + cos_phi_i * (cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta) * cos_theta
+        + phi_d * sin_phi_i_sq;
+    let t_a255d = cos_theta * (theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta)
+        - (-(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta) * sin_theta;
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        + t_e69ad
+        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
+    let t_379da = theta_d * sin_theta * rK_3
+        + theta_d * cos_phi_i * p.R * cos_theta
+        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+        - sin_phi_i * phi_d * p.R * sin_theta;
+    let t_625e9 = t_1c046
+        + theta_d * p.R * cos_theta
+        + sin_phi_i * phi_d * p.R * sin_theta
+        - 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+        - theta_d * cos_phi_i * p.R * cos_theta;
+    let rE_3 = p.Ry * cos_theta + p.Ry + p.Lis + cos_theta * t_d40af - cos_phi_i * sin_theta * p.r;
+    let t_ffd61 = cos_phi_i * p.R + rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * t_d40af;
+    let t_56896 = t_379da * cos_theta
+        + sin_phi_i * phi_d * sin_theta * p.r
+        - theta_d * cos_phi_i * cos_theta * p.r
+        - theta_d * p.Ry * sin_theta
+        - theta_d * sin_theta * t_d40af;
+    let rE_3_sq = rE_3.powi(2);
+    let t_a522c = sin_phi_i * phi_d * cos_theta * p.r
+        + theta_d * cos_phi_i * sin_theta * p.r
+        - sin_phi_i * phi_d * p.R
+        - t_379da * sin_theta
+        - theta_d * cos_theta * t_d40af
+        - theta_d * p.Ry * cos_theta;
+    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
+    let t_04f86 = 2.0 * t_4283f * t_ba1fb + 2.0 * t_a522c * t_ffd61 + 2.0 * t_56896 * rE_3;
+    let t_62df6 = 1.0 / (t_35286 * t_35286.sqrt());
+    let inv_t_35286_sq = 1.0 / t_35286.powi(2);
+    let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
+    let inv_t_35286 = 1.0 / t_35286;
+    let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
+    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
+        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
+        + sin_phi_i * t_4283f * inv_sqrt_t_35286
+        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
+        - cos_phi_i * t_a522c * inv_sqrt_t_35286
+        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
+    let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
+    let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286 + 2.0 * t_1cbc9 * t_e4c1d - t_04f86 * rE_3_sq * inv_t_35286_sq;
+    let t_2e782 = 1.0 / (t_50166 * t_50166.sqrt());
+    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
+    let t_099d4 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286 - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
+    let t_3a644 = 0.5 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * rE_3 * inv_t_35286
+        + t_04f86 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
+        + sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
+        + t_04f86 * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
+        + 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3 * inv_t_35286 * t_ffd61
+        - cos_phi_i * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
+        - cos_phi_i * t_4283f * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        - cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
+        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
+        - sin_phi_i * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286;
+    let t_42576 = 2.0 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + 0.5 * t_1cbc9 * t_2e782 * t_53871 * inv_sqrt_t_35286 * t_ffd61
+        + 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ffd61
+        - t_04f86 * cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - t_1cbc9 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
+        - 0.5 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286;
+    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
+        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
+    let t_7c3f1 = 0.5 * t_2e782 * sin_phi_i * t_53871 * inv_sqrt_t_35286 * rE_3
+        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
+        - cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
+    let t_7edc1 = cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        - 0.5 * cos_phi_i * t_2e782 * t_53871 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3;
+    let t_8b44b = cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        + 2.0 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
+        + t_1cbc9 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286
+        + inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
+        - t_04f86 * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
+        - 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286
+        - 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
+        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286;
+    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
+    let t_49222 = (inv_sqrt_t_50166 * t_e4c1d - 0.5 * t_1cbc9 * t_2e782 * t_53871) * inv_sqrt_t_35286 * rE_3
+        + t_7edc1 * inv_sqrt_t_35286 * t_ffd61
+        + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
+    let t_7e440 = t_1cbc9 * t_3a644 * inv_sqrt_t_50166
+        + cos_phi_i * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * t_42576 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_cc5e4 = t_720c1 * (t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3)
+        + (t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61) * t_bd2fe
+        + t_099d4 * (t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb);
+    let t_0ab70 = t_49222 * t_bd2fe;
+    let t_26983 = t_7e440 * inv_sqrt_t_35286 * rE_3;
+    let t_84244 = -(sin_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3);
+    let t_8d225 = t_7e440 * inv_sqrt_t_35286 * t_ffd61;
+    let t_b8179 = t_099d4 * t_49222;
+    let t_bd385 = t_7e440 * t_ba1fb * inv_sqrt_t_35286;
+    let t_c8a38 = cos_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
+    let t_cccd8 = t_1cbc9 * inv_sqrt_t_50166 * t_cc5e4;
+    let t_dd176 = t_49222 * t_720c1;
+    let w_ball_3 = t_26983
+        + t_cccd8
+        + t_dd176
+        + theta_d * cos_phi_i * sin_phi_i * sin_theta
+        - sin_phi_i * sin_theta * t_a255d
+        - t_56045 * cos_theta;
+    let w_ball_1 = t_84244 + t_b8179 + t_bd385 - cos_phi_i * t_a255d - theta_d * sin_phi_i_sq;
+    let w_cup_1 = t_84244 + t_b8179 + t_bd385;
+    let w_cup_2 = t_0ab70 + t_8d225 + t_c8a38;
+    let w_ball_2 = t_0ab70
+        + t_8d225
+        + t_c8a38
+        + t_56045 * sin_theta
+        + theta_d * cos_phi_i * sin_phi_i * cos_theta
+        - sin_phi_i * cos_theta * t_a255d;
+    let w_cup_3 = t_26983 + t_cccd8 + t_dd176 - phi_d;
+    let w_cup_2_sq = w_cup_2.powi(2);
+    let w_ball_3_sq = w_ball_3.powi(2);
+    let w_cup_1_sq = w_cup_1.powi(2);
+    let w_cup_3_sq = w_cup_3.powi(2);
+    let w_ball_1_sq = w_ball_1.powi(2);
+    let w_ball_2_sq = w_ball_2.powi(2);
+    let t_20a81 = (w_ball_3_sq + w_ball_1_sq + w_ball_2_sq).sqrt();
+    let t_6c669 = 1.0 / (w_ball_3_sq + w_slip_sq + w_ball_1_sq + w_ball_2_sq).sqrt();
+    let t_9b16f = 1.0 / (w_cup_2_sq + w_cup_1_sq + w_slip_sq + w_cup_3_sq).sqrt();
+    let t_ced4b = (w_cup_2_sq + w_cup_1_sq + w_cup_3_sq).sqrt();
+    let t_1528e = if t_20a81 * p.R_CR2 < 0.7 { 0.0905 - 0.0716 * t_20a81 * p.R_CR2 } else { 0.04038 };
+    let t_ce15a = if p.R_CR1 * t_ced4b < 0.7 { 0.0905 - 0.0716 * p.R_CR1 * t_ced4b } else { 0.04038 };
     [
         0.0,
         0.0,
         0.0,
-        -(t64 * t65 * p.R_CR1 * t67 * w_cup_1),
-        -(t64 * t65 * p.R_CR1 * t67 * w_cup_2),
-        -(w_cup_3 * t64 * t65 * p.R_CR1 * t67),
+        -(t_28aa8 * p.R_CR1 * w_cup_1 * t_9b16f * t_ce15a),
+        -(t_28aa8 * p.R_CR1 * w_cup_2 * t_9b16f * t_ce15a),
+        -(t_28aa8 * p.R_CR1 * t_9b16f * w_cup_3 * t_ce15a),
         0.0,
         0.0,
         0.0,
-        -(t75 * p.R_CR2 * t76 * t77 * w_ball_1),
-        -(t75 * p.R_CR2 * w_ball_2 * t76 * t77),
-        -(w_ball_3 * t75 * p.R_CR2 * t76 * t77),
+        -(t_1528e * t_29ff6 * t_6c669 * p.R_CR2 * w_ball_1),
+        -(t_1528e * t_29ff6 * t_6c669 * p.R_CR2 * w_ball_2),
+        -(t_1528e * t_29ff6 * w_ball_3 * t_6c669 * p.R_CR2),
         0.0,
-        -(std::f64::consts::TAU * p.L_bore * p.rp * p.rho * p.nu_oil * t3 * t78 * t81),
-        std::f64::consts::TAU * p.L_bore * p.rp * p.rho * p.nu_oil * t78 * t81 * t2,
+        -(std::f64::consts::TAU * inv_h_bore * p.rp * p.nu_oil * t_625e9 * p.L_bore * sin_theta * p.rho),
+        std::f64::consts::TAU * inv_h_bore * p.rp * p.nu_oil * t_625e9 * p.L_bore * cos_theta * p.rho,
         0.0,
         0.0,
         0.0,
@@ -4466,7 +5686,7 @@ pub fn friction_i(
 ///
 /// The friction force and moment (in A, on the second body) of `ball_bearing`, `thrust_bearing`, `input_pins`, `intermediate_pins`, `output_pins`, `barrel_pins`, `needle_front`, `needle_rear`, `barrel_thrust`, `yoke_pin_suction`, `yoke_pin_discharge`, from the reactions in the slice.
 ///
-/// Source: `model-dsl/models/pump.bax:487`. Operations: 696.
+/// From `friction friction_global`. Operations: 748.
 #[must_use]
 pub fn friction_global(
     p: &crate::Params,
@@ -4482,194 +5702,237 @@ pub fn friction_global(
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let t0 = (lg[1].powi(2) + lg[0].powi(2)).sqrt();
-    let t1 = 9549296.58551372 * phi_d.abs() * p.nu_oil;
-    let t2 = if t1 >= 2000.0 { 1e-7 * t1.powf(0.6666666666666666) } else { 1.6e-5 };
-    let t3 = p.w_slip.powi(2);
-    let t4 = 1.0 / (t3 + phi_d.powi(2)).sqrt();
-    let t5 = 9e-6 * lg[4].abs() * p.dm_taper
-        + 0.0004 * (lg[3].powi(2) + lg[4].powi(2) + lg[2].powi(2)).sqrt() * p.dm_taper
-        + 4500000.0 * t2 * p.dm_taper.powi(3);
-    let t6 = (lg[7].powi(2) + lg[8].powi(2) + lg[6].powi(2)).sqrt();
-    let t7 = phi.sin();
-    let t8 = 0.5 * theta;
-    let t9 = t8.cos();
-    let t10 = phi.cos();
-    let delta = (t7 * t9).atan2(t10);
-    let t11 = delta.cos();
-    let t12 = t8.sin();
-    let t13 = t7.powi(2);
-    let t14 = 1.0 / (t13 * t9.powi(2) + t10.powi(2));
-    let t15 = delta.sin();
-    let t16 = (phi_d * t10 * t9 - 0.5 * t7 * theta_d * t12) * t10 + t13 * phi_d * t9;
-    let t17 = -(t14 * t15 * t16 * t9) - 0.5 * t11 * theta_d * t12;
-    let t18 = t11 * t10 * t9;
-    let t19 = t18 + t15 * t7;
-    let t20 = 0.5 * t11 * theta_d * t9 - t14 * t15 * t16 * t12;
-    let t21 = t19 * t20 - t11 * t10 * t12 * t17 - t14 * t16 * t11.powi(2) * t7 * t12;
-    let t22 = t15 * phi_d * t7;
-    let t23 = t11 * phi_d * t10 * t9 + t22;
-    let t24 = t14 * t15 * t16 * t10 * t12;
-    let t25 = -(0.5 * t11 * t10 * theta_d * t9);
-    let t26 = t11 * phi_d * t7 * t12;
-    let t27 = (t24 + t25 + t26) * t7
-        + t10
-            * (0.5 * t11 * t7 * theta_d * t9 + t11 * phi_d * t10 * t12
-                - t14 * t15 * t16 * t7 * t12);
-    let t28 = t7 * t21 + t27 * t11 * t9 - t11 * t10 * t12 * t23;
-    let t29 = t10 * t21 + t11 * t7 * t12 * t23 - t15 * t27;
-    let t30 = t28 * t7 + t29 * t10;
-    let t31 = 1.0 / (t3 + t30.powi(2)).sqrt();
-    let t32 = t15.powi(2);
-    let t33 = 0.5 * t32 * theta_d;
-    let t34 = t20 * t9 - t12 * t17;
-    let t35 = t34 * t11;
-    let t36 = t11 * (t14 * t11 * t16 * t12 + 0.5 * t15 * theta_d * t9) * t12
-        + t11 * (t14 * t11 * t16 * t9 - 0.5 * t15 * theta_d * t12) * t9
-        + t14 * t32 * t16;
-    let t37 = -(t36 * t12);
-    let t38 = -(0.5 * t15 * t11 * theta_d * t9);
-    let t39 = t34 * t15 * t9;
-    let t40 = -(0.5 * t15 * t11 * theta_d * t12);
-    let t41 = t34 * t15 * t12;
-    let t42 = t36 * t9;
-    let t43 = t11 * t9 * (t37 + t38 + t39 - t28)
-        + (t40 + t41 + t42 - (t27 * t11 * t12 + t19 * t23)) * t11 * t12
-        - (t33 + t35 - t29) * t15;
-    let t44 = 1.0 / (t3 + t43.powi(2)).sqrt();
-    let t45 = (lg[12].powi(2) + lg[13].powi(2) + lg[11].powi(2)).sqrt();
-    let t46 = (lg[23].powi(2) + lg[22].powi(2) + lg[21].powi(2)).sqrt();
-    let t47 = theta.sin();
-    let t48 = theta.cos();
-    let t49 = t15 * phi_d * t10 * t48 + t14 * t11 * t16 * t48 * t7
-        - 0.5 * t11 * t10 * theta_d * t12 - t11 * phi_d * t7 * t9
-        - t15 * t47 * t7 * theta_d - t14 * t15 * t16 * t10 * t9;
-    let t50 = t11 * phi_d * t10 * t48 * t12 + t14 * t15 * t16 * t47 * t7 * t9
-        - t11 * phi_d * t47 * t10 * t9 - 0.5 * t11 * t48 * t7 * theta_d * t9
-        - 0.5 * t11 * t47 * t7 * theta_d * t12 - t14 * t15 * t16 * t48 * t7 * t12;
-    let t51 = (t24 + t25 + t26 - t15 * phi_d * t47 * t10 - t15 * t48 * t7 * theta_d
-        - t14 * t11 * t16 * t47 * t7) * t48 * t7;
-    let t52 = t47 * t7 * t49 + t10 * t50 + t51;
-    let t53 = -(t15 * t52);
-    let t54 = t18 + t15 * t48 * t7;
-    let t55 = -(t15 * t47 * t7) - t11 * t10 * t12;
-    let t56 = t11 * t48 * t7 * t12 - t11 * t47 * t7 * t9;
-    let t57 = t20 * t54 + t55 * t17 - t14 * t11 * t16 * t56;
-    let t58 = t10 * t57;
-    let t59 = phi_d * t10 * t48 - t47 * t7 * theta_d;
-    let t60 = phi_d * t47 * t10 + t48 * t7 * theta_d;
-    let t61 = t11 * t59 * t9 + t22 + t60 * t11 * t12;
-    let t62 = t61 * t56;
-    let t63 = t11 * t52 * t12;
-    let t64 = t47 * t57 * t7;
-    let t65 = t61 * t54;
-    let t66 = t48 * t57 * t7;
-    let t67 = t11 * t52 * t9;
-    let t68 = t61 * t55;
-    let t69 = t11 * t12 * (t63 + t64 + t65 - (t40 + t41 + t42))
-        + (t66 + t67 + t68 - (t37 + t38 + t39)) * t11 * t9
-        - t15 * (t53 + t58 + t62 - (t33 + t35));
-    let t70 = 1.0 / (t69.powi(2) + t3).sqrt();
-    let t71 = (lg[27].powi(2) + lg[26].powi(2) + lg[28].powi(2)).sqrt();
-    let t72 = (t10 * t48 * theta_d - phi_d * t47 * t7) * t48
-        - (-(phi_d * t48 * t7) - t47 * t10 * theta_d) * t47;
-    let t73 = t72 * t48 * t7;
-    let t74 = t13 * phi_d + t60 * t47 * t10 + t10 * t48 * t59;
-    let t75 = -(t47 * t74);
-    let t76 = -(t10 * t48 * t7 * theta_d);
-    let t77 = t48 * t74;
-    let t78 = -(t47 * t10 * t7 * theta_d);
-    let t79 = t72 * t47 * t7;
-    let t80 = t48 * t7 * (t73 + t75 + t76 - (t66 + t67 + t68))
-        + t10 * (t13 * theta_d + t72 * t10 - (t53 + t58 + t62))
-        + t47 * t7 * (t77 + t78 + t79 - (t63 + t64 + t65));
-    let t81 = 1.0 / (t3 + t80.powi(2)).sqrt();
-    let w_barrel = (t77 + t78 + t79) * t48 - t47 * (t73 + t75 + t76);
-    let t82 = 1.0 / (t3 + w_barrel.powi(2)).sqrt();
-    let t83 = (lg[31] * t10 - lg[32] * t7).powi(2)
-        + (lg[31] * t47 * t7 + lg[32] * t47 * t10).powi(2)
-        + (lg[31] * t48 * t7 + lg[32] * t10 * t48).powi(2);
-    let t84 = 9549296.58551372 * p.nu_oil * w_barrel.abs();
-    let t85 = if t84 >= 2000.0 { 1e-7 * t84.powf(0.6666666666666666) } else { 1.6e-5 };
-    let t86 = 5250000.0 * t85 * p.dm_needle.powi(3);
-    let t87 = 0.0005 * p.dm_needle * t83.sqrt() + t86;
-    let t88 = (t10 * lg[33] - t7 * lg[34]).powi(2)
-        + (t47 * lg[33] * t7 + t47 * t10 * lg[34]).powi(2)
-        + (t48 * lg[33] * t7 + t10 * t48 * lg[34]).powi(2);
-    let t89 = 0.0005 * t88.sqrt() * p.dm_needle + t86;
-    let t90 = lg[35].powi(2).sqrt();
-    let t91 = 1500000.0 * t85 * p.dm_bthrust.powi(3)
-        + 0.0012 * (t90 / p.C0_bthrust).powf(0.33) * p.dm_bthrust * t90;
-    let t92 = 1.0 / (t3 + theta_d.powi(2)).sqrt();
+    let cos_theta = theta.cos();
+    let w_slip_sq = p.w_slip.powi(2);
+    let sin_phi = phi.sin();
+    let sin_theta = theta.sin();
+    let cos_phi = phi.cos();
+    let half_theta = 0.5 * theta;
+    let sin_half_theta = half_theta.sin();
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_half_theta = half_theta.cos();
+    let t_c6d1d = 9549296.58551372 * phi_d.abs() * p.nu_oil;
+    let t_dd5e9 = lg[35].powi(2).sqrt();
+    let t_e50d8 = -(theta_d * sin_phi * sin_theta * cos_phi);
+    let t_ec794 = -(theta_d * cos_theta * sin_phi * cos_phi);
+    let t_22533 = (lg[27].powi(2) + lg[28].powi(2) + lg[26].powi(2)).sqrt();
+    let t_540d0 = phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi;
+    let t_5b1b9 = 1.0 / (theta_d.powi(2) + w_slip_sq).sqrt();
+    let t_61016 = (lg[1].powi(2) + lg[0].powi(2)).sqrt();
+    let t_6d2b0 = (lg[22].powi(2) + lg[21].powi(2) + lg[23].powi(2)).sqrt();
+    let t_bdc41 = (lg[13].powi(2) + lg[11].powi(2) + lg[12].powi(2)).sqrt();
+    let t_c62c4 = (lg[8].powi(2) + lg[7].powi(2) + lg[6].powi(2)).sqrt();
+    let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
+    let t_e010c = 1.0 / (phi_d.powi(2) + w_slip_sq).sqrt();
+    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let sin_delta = delta.sin();
+    let t_28fda = phi_d * sin_phi_sq + cos_theta * cos_phi * t_df862 + t_540d0 * sin_theta * cos_phi;
+    let cos_delta = delta.cos();
+    let t_a2991 = if t_c6d1d >= 2000.0 { 1e-7 * t_c6d1d.powf(0.6666666666666666) } else { 1.6e-5 };
+    let t_d59e2 = (lg[31] * cos_phi - lg[32] * sin_phi).powi(2)
+        + (cos_theta * sin_phi * lg[31] + lg[32] * cos_theta * cos_phi).powi(2)
+        + (sin_phi * sin_theta * lg[31] + lg[32] * sin_theta * cos_phi).powi(2);
+    let t_e0bb1 = (cos_theta * sin_phi * lg[33] + cos_theta * cos_phi * lg[34]).powi(2)
+        + (cos_phi * lg[33] - sin_phi * lg[34]).powi(2)
+        + (sin_theta * cos_phi * lg[34] + sin_phi * sin_theta * lg[33]).powi(2);
+    let t_ff068 = (theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta) * cos_theta
+        - sin_theta * (-(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi);
+    let t_1875e = cos_delta * phi_d * sin_half_theta * sin_phi;
+    let t_24330 = t_28fda * cos_theta;
+    let t_28c0f = sin_phi * sin_theta * t_ff068;
+    let t_2c25c = -(t_28fda * sin_theta);
+    let sin_delta_sq = sin_delta.powi(2);
+    let t_5571a = cos_theta * sin_phi * t_ff068;
+    let t_6b4ab = sin_delta * phi_d * sin_phi;
+    let t_8b1c8 = 1.0 / (cos_half_theta.powi(2) * sin_phi_sq + cos_phi.powi(2));
+    let t_a0d3b = cos_delta * cos_half_theta * cos_phi;
+    let t_b623a = phi_d * sin_phi_sq * cos_half_theta
+        + (phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi) * cos_phi;
+    let t_e7735 = -(0.5 * theta_d * cos_delta * cos_half_theta * cos_phi);
+    let t_028c7 = -(cos_delta * sin_half_theta * cos_phi) - sin_delta * sin_phi * sin_theta;
+    let t_0bd43 = t_6b4ab + cos_delta * t_540d0 * sin_half_theta + cos_delta * cos_half_theta * t_df862;
+    let t_5b3c8 = sin_delta * sin_phi + t_a0d3b;
+    let t_84a84 = t_a0d3b + sin_delta * cos_theta * sin_phi;
+    let t_b4223 = -(9e-6 * lg[4].abs() * p.dm_taper)
+        - 0.0004 * p.dm_taper * (lg[3].powi(2) + lg[2].powi(2) + lg[4].powi(2)).sqrt()
+        - 4500000.0 * p.dm_taper.powi(3) * t_a2991;
+    let t_c862c = sin_delta * sin_half_theta * t_8b1c8 * cos_phi * t_b623a;
+    let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi - cos_delta * cos_half_theta * sin_phi * sin_theta;
+    let t_f6561 = cos_delta * phi_d * cos_half_theta * cos_phi + t_6b4ab;
+    let t_4c83f = sin_delta * phi_d * cos_theta * cos_phi
+        + cos_delta * cos_theta * t_8b1c8 * sin_phi * t_b623a
+        - sin_delta * t_8b1c8 * cos_half_theta * cos_phi * t_b623a
+        - 0.5 * theta_d * cos_delta * sin_half_theta * cos_phi
+        - cos_delta * phi_d * cos_half_theta * sin_phi
+        - theta_d * sin_delta * sin_phi * sin_theta;
+    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta - sin_delta * sin_half_theta * t_8b1c8 * t_b623a;
+    let t_d4f50 = cos_delta * phi_d * sin_half_theta * cos_theta * cos_phi
+        + sin_delta * t_8b1c8 * cos_half_theta * sin_phi * sin_theta * t_b623a
+        - 0.5 * theta_d * cos_delta * sin_half_theta * sin_phi * sin_theta
+        - cos_delta * phi_d * cos_half_theta * sin_theta * cos_phi
+        - 0.5 * theta_d * cos_delta * cos_theta * cos_half_theta * sin_phi
+        - sin_delta * sin_half_theta * cos_theta * t_8b1c8 * sin_phi * t_b623a;
+    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
+        - sin_delta * t_8b1c8 * cos_half_theta * t_b623a;
+    let t_33c10 = (t_1875e
+            + t_c862c
+            + t_e7735
+            - cos_delta * t_8b1c8 * sin_phi * sin_theta * t_b623a
+            - sin_delta * phi_d * sin_theta * cos_phi
+            - theta_d * sin_delta * cos_theta * sin_phi)
+        * cos_theta
+        * sin_phi;
+    let w_barrel = cos_theta * (t_24330 + t_28c0f + t_e50d8)
+        - sin_theta * (t_2c25c + t_5571a + t_ec794);
+    let t_2678c = t_4fb23 * cos_half_theta - sin_half_theta * t_f4f01;
+    let t_4bfd1 = t_4fb23 * t_5b3c8
+        - sin_half_theta * t_8b1c8 * sin_phi * cos_delta.powi(2) * t_b623a
+        - cos_delta * sin_half_theta * cos_phi * t_f4f01;
+    let t_62735 = cos_delta * (cos_delta * t_8b1c8 * cos_half_theta * t_b623a - 0.5 * theta_d * sin_delta * sin_half_theta) * cos_half_theta
+        + cos_delta * (0.5 * theta_d * sin_delta * cos_half_theta + cos_delta * sin_half_theta * t_8b1c8 * t_b623a) * sin_half_theta
+        + sin_delta_sq * t_8b1c8 * t_b623a;
+    let t_7db4b = t_028c7 * t_f4f01 + t_4fb23 * t_84a84 - cos_delta * t_8b1c8 * t_b623a * t_f4047;
+    let t_aed4a = t_33c10 + t_4c83f * sin_phi * sin_theta + cos_phi * t_d4f50;
+    let t_df0cf = cos_phi
+            * (cos_delta * phi_d * sin_half_theta * cos_phi
+                + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi
+                - sin_delta * sin_half_theta * t_8b1c8 * sin_phi * t_b623a)
+        + (t_1875e + t_c862c + t_e7735) * sin_phi;
+    let t_e0329 = 9549296.58551372 * p.nu_oil * w_barrel.abs();
+    let t_4d640 = t_62735 * sin_half_theta
+        + 0.5 * theta_d * sin_delta * cos_delta * cos_half_theta
+        + cos_delta * cos_half_theta * t_aed4a
+        + t_028c7 * t_0bd43
+        + cos_theta * t_7db4b * sin_phi
+        - sin_delta * t_2678c * cos_half_theta;
+    let t_a282d = t_0bd43 * t_84a84
+        + 0.5 * theta_d * sin_delta * cos_delta * sin_half_theta
+        + cos_delta * sin_half_theta * t_aed4a
+        + t_7db4b * sin_phi * sin_theta
+        - sin_delta * t_2678c * sin_half_theta
+        - t_62735 * cos_half_theta;
+    let t_c1e2a = 1.0 / (w_slip_sq + w_barrel.powi(2)).sqrt();
+    let t_e4577 = cos_delta * sin_half_theta * cos_phi * t_f6561
+        + sin_delta * t_2678c * cos_half_theta
+        - t_4bfd1 * sin_phi
+        - t_62735 * sin_half_theta
+        - cos_delta * cos_half_theta * t_df0cf
+        - 0.5 * theta_d * sin_delta * cos_delta * cos_half_theta;
+    let t_bed10 = cos_delta
+        * sin_half_theta
+        * (t_62735 * cos_half_theta
+            + sin_delta * t_2678c * sin_half_theta
+            - cos_delta * sin_half_theta * t_df0cf
+            - 0.5 * theta_d * sin_delta * cos_delta * sin_half_theta
+            - t_5b3c8 * t_f6561);
+    let t_5c042 = cos_theta
+            * sin_phi
+            * (t_2c25c
+                + t_5571a
+                + t_ec794
+                - cos_delta * cos_half_theta * t_aed4a
+                - cos_theta * t_7db4b * sin_phi
+                - t_028c7 * t_0bd43)
+        + (t_24330
+                + t_28c0f
+                + t_e50d8
+                - cos_delta * sin_half_theta * t_aed4a
+                - t_7db4b * sin_phi * sin_theta
+                - t_0bd43 * t_84a84)
+            * sin_phi
+            * sin_theta
+        + cos_phi * (cos_phi * t_ff068 + theta_d * sin_phi_sq + sin_delta * t_aed4a - t_0bd43 * t_f4047 - t_7db4b * cos_phi);
+    let t_73c96 = (t_4bfd1 * sin_phi + cos_delta * cos_half_theta * t_df0cf - cos_delta * sin_half_theta * cos_phi * t_f6561) * sin_phi
+        + (t_4bfd1 * cos_phi + cos_delta * sin_half_theta * sin_phi * t_f6561 - sin_delta * t_df0cf) * cos_phi;
+    let t_9a16b = cos_delta * cos_half_theta * t_e4577
+        + t_bed10
+        - sin_delta
+            * (0.5 * theta_d * sin_delta_sq
+                + t_2678c * cos_delta
+                + sin_delta * t_df0cf
+                - t_4bfd1 * cos_phi
+                - cos_delta * sin_half_theta * sin_phi * t_f6561);
+    let t_a1d5c = if t_e0329 >= 2000.0 { 1e-7 * t_e0329.powf(0.6666666666666666) } else { 1.6e-5 };
+    let t_a94b4 = cos_delta * t_4d640 * cos_half_theta
+        + cos_delta * sin_half_theta * t_a282d
+        - (t_7db4b * cos_phi + t_0bd43 * t_f4047 - 0.5 * theta_d * sin_delta_sq - t_2678c * cos_delta - sin_delta * t_aed4a) * sin_delta;
+    let t_246b7 = -(5250000.0 * t_a1d5c * p.dm_needle.powi(3));
+    let t_9dcc7 = t_246b7 - 0.0005 * t_d59e2.sqrt() * p.dm_needle;
+    let t_be875 = -(0.0012 * (t_dd5e9 / p.C0_bthrust).powf(0.33) * p.dm_bthrust * t_dd5e9)
+        - 1500000.0 * t_a1d5c * p.dm_bthrust.powi(3);
+    let t_fdba5 = t_246b7 - 0.0005 * t_e0bb1.sqrt() * p.dm_needle;
+    let t_2291d = 1.0 / (w_slip_sq + t_a94b4.powi(2)).sqrt();
+    let t_8837d = 1.0 / (t_73c96.powi(2) + w_slip_sq).sqrt();
+    let t_b2991 = 1.0 / (t_5c042.powi(2) + w_slip_sq).sqrt();
+    let t_f4cfd = 1.0 / (w_slip_sq + t_9a16b.powi(2)).sqrt();
     [
         0.0,
         0.0,
         0.0,
         0.0,
         0.0,
-        -(phi_d
-            * (0.0007 * p.dm_ball * t0 * (t0 / p.C0_ball).sqrt()
-                + 2000000.0 * t2 * p.dm_ball.powi(3)) * t4),
+        (-(2000000.0 * p.dm_ball.powi(3) * t_a2991)
+                - 0.0007 * (t_61016 / p.C0_ball).sqrt() * p.dm_ball * t_61016)
+            * phi_d
+            * t_e010c,
         0.0,
         0.0,
         0.0,
         0.0,
         0.0,
-        -(t5 * phi_d * t4),
+        phi_d * t_b4223 * t_e010c,
         0.0,
         0.0,
         0.0,
-        -(t6 * p.r_cross_pin * t30 * t10 * t31 * p.mu_pin),
-        -(t6 * p.r_cross_pin * t30 * t31 * t7 * p.mu_pin),
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        t15 * t44 * p.r_cross_pin * t45 * t43 * p.mu_pin,
-        -(t11 * t44 * p.r_cross_pin * t45 * t43 * p.mu_pin * t9),
-        -(t11 * t44 * p.r_cross_pin * t45 * t43 * t12 * p.mu_pin),
-        0.0,
-        0.0,
-        0.0,
-        t46 * t15 * p.r_cross_pin * t69 * p.mu_pin * t70,
-        -(t46 * t11 * p.r_cross_pin * t69 * p.mu_pin * t70 * t9),
-        -(t46 * t11 * p.r_cross_pin * t69 * t12 * p.mu_pin * t70),
-        0.0,
-        0.0,
-        0.0,
-        -(t71 * t81 * p.r_cross_pin * t80 * t10 * p.mu_pin),
-        -(t71 * t81 * p.r_cross_pin * t80 * t48 * t7 * p.mu_pin),
-        -(t71 * t81 * p.r_cross_pin * t80 * t47 * t7 * p.mu_pin),
+        -(p.mu_pin * p.r_cross_pin * t_73c96 * t_8837d * cos_phi * t_c62c4),
+        -(p.mu_pin * p.r_cross_pin * t_73c96 * t_8837d * sin_phi * t_c62c4),
         0.0,
         0.0,
         0.0,
         0.0,
-        t82 * w_barrel * t47 * t87,
-        -(t82 * w_barrel * t87 * t48),
+        sin_delta * p.mu_pin * p.r_cross_pin * t_9a16b * t_bdc41 * t_f4cfd,
+        -(p.mu_pin * p.r_cross_pin * cos_delta * cos_half_theta * t_9a16b * t_bdc41 * t_f4cfd),
+        -(p.mu_pin * p.r_cross_pin * cos_delta * sin_half_theta * t_9a16b * t_bdc41 * t_f4cfd),
+        0.0,
+        0.0,
+        0.0,
+        sin_delta * t_2291d * p.mu_pin * p.r_cross_pin * t_6d2b0 * t_a94b4,
+        -(t_2291d * p.mu_pin * p.r_cross_pin * cos_delta * t_6d2b0 * cos_half_theta * t_a94b4),
+        -(t_2291d * p.mu_pin * p.r_cross_pin * cos_delta * t_6d2b0 * sin_half_theta * t_a94b4),
+        0.0,
+        0.0,
+        0.0,
+        -(t_22533 * p.mu_pin * p.r_cross_pin * t_5c042 * cos_phi * t_b2991),
+        -(t_22533 * p.mu_pin * p.r_cross_pin * t_5c042 * cos_theta * sin_phi * t_b2991),
+        -(t_22533 * p.mu_pin * p.r_cross_pin * t_5c042 * sin_phi * sin_theta * t_b2991),
         0.0,
         0.0,
         0.0,
         0.0,
-        t82 * w_barrel * t47 * t89,
-        -(t82 * w_barrel * t48 * t89),
+        -(w_barrel * sin_theta * t_9dcc7 * t_c1e2a),
+        w_barrel * cos_theta * t_9dcc7 * t_c1e2a,
         0.0,
         0.0,
         0.0,
         0.0,
-        t82 * w_barrel * t91 * t47,
-        -(t82 * w_barrel * t91 * t48),
-        0.0,
-        0.0,
-        0.0,
-        -(t92 * (lg[38].powi(2) + lg[37].powi(2) + lg[36].powi(2)).sqrt() * p.r_yoke_pin
-            * theta_d * p.mu_pin),
+        -(w_barrel * sin_theta * t_c1e2a * t_fdba5),
+        w_barrel * cos_theta * t_c1e2a * t_fdba5,
         0.0,
         0.0,
         0.0,
         0.0,
+        -(w_barrel * sin_theta * t_be875 * t_c1e2a),
+        w_barrel * cos_theta * t_be875 * t_c1e2a,
         0.0,
-        -(t92 * (lg[39].powi(2) + lg[40].powi(2)).sqrt() * p.r_yoke_pin * theta_d
-            * p.mu_pin),
+        0.0,
+        0.0,
+        -(theta_d * p.mu_pin * t_5b1b9 * (lg[36].powi(2) + lg[38].powi(2) + lg[37].powi(2)).sqrt() * p.r_yoke_pin),
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -(theta_d * (lg[39].powi(2) + lg[40].powi(2)).sqrt() * p.mu_pin * t_5b1b9 * p.r_yoke_pin),
         0.0,
         0.0,
     ]

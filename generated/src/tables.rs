@@ -180,7 +180,7 @@ pub static BODIES: [BodyInfo; 12] = [
     BodyInfo {
         name: "main_shaft",
         family: None,
-        source: "model-dsl/models/pump.bax:98",
+        source: "body main_shaft",
         doc: "",
         motion: |p, q, _| crate::body_main_shaft(p, q),
         mass: |p, q, _| crate::mass_main_shaft(p, q),
@@ -188,7 +188,7 @@ pub static BODIES: [BodyInfo; 12] = [
     BodyInfo {
         name: "cross_1",
         family: None,
-        source: "model-dsl/models/pump.bax:111",
+        source: "body cross_1",
         doc: "",
         motion: |p, q, _| crate::body_cross_1(p, q),
         mass: |p, q, _| crate::mass_cross_1(p, q),
@@ -196,7 +196,7 @@ pub static BODIES: [BodyInfo; 12] = [
     BodyInfo {
         name: "cross_2",
         family: None,
-        source: "model-dsl/models/pump.bax:118",
+        source: "body cross_2",
         doc: "",
         motion: |p, q, _| crate::body_cross_2(p, q),
         mass: |p, q, _| crate::mass_cross_2(p, q),
@@ -204,7 +204,7 @@ pub static BODIES: [BodyInfo; 12] = [
     BodyInfo {
         name: "intermediate_shaft_1",
         family: None,
-        source: "model-dsl/models/pump.bax:132",
+        source: "body intermediate_shaft_1",
         doc: "",
         motion: |p, q, _| crate::body_intermediate_shaft_1(p, q),
         mass: |p, q, _| crate::mass_intermediate_shaft_1(p, q),
@@ -212,7 +212,7 @@ pub static BODIES: [BodyInfo; 12] = [
     BodyInfo {
         name: "intermediate_shaft_2",
         family: None,
-        source: "model-dsl/models/pump.bax:146",
+        source: "body intermediate_shaft_2",
         doc: "",
         motion: |p, q, _| crate::body_intermediate_shaft_2(p, q),
         mass: |p, q, _| crate::mass_intermediate_shaft_2(p, q),
@@ -220,7 +220,7 @@ pub static BODIES: [BodyInfo; 12] = [
     BodyInfo {
         name: "barrel",
         family: None,
-        source: "model-dsl/models/pump.bax:162",
+        source: "body barrel",
         doc: "",
         motion: |p, q, _| crate::body_barrel(p, q),
         mass: |p, q, _| crate::mass_barrel(p, q),
@@ -228,7 +228,7 @@ pub static BODIES: [BodyInfo; 12] = [
     BodyInfo {
         name: "piston",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:197",
+        source: "family i / body piston",
         doc: "turns with the barrel (3.266)",
         motion: |p, q, i| crate::body_piston(p, q, i),
         mass: |p, q, i| crate::mass_piston(p, q, i),
@@ -236,7 +236,7 @@ pub static BODIES: [BodyInfo; 12] = [
     BodyInfo {
         name: "conrod",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:204",
+        source: "family i / body conrod",
         doc: "",
         motion: |p, q, i| crate::body_conrod(p, q, i),
         mass: |p, q, i| crate::mass_conrod(p, q, i),
@@ -244,7 +244,7 @@ pub static BODIES: [BodyInfo; 12] = [
     BodyInfo {
         name: "yoke",
         family: None,
-        source: "model-dsl/models/pump.bax:239",
+        source: "body yoke",
         doc: "",
         motion: |p, q, _| crate::body_yoke(p, q),
         mass: |p, q, _| crate::mass_yoke(p, q),
@@ -252,7 +252,7 @@ pub static BODIES: [BodyInfo; 12] = [
     BodyInfo {
         name: "actuating_link",
         family: None,
-        source: "model-dsl/models/pump.bax:274",
+        source: "body actuating_link",
         doc: "",
         motion: |p, q, _| crate::body_actuating_link(p, q),
         mass: |p, q, _| crate::mass_actuating_link(p, q),
@@ -260,7 +260,7 @@ pub static BODIES: [BodyInfo; 12] = [
     BodyInfo {
         name: "ram",
         family: None,
-        source: "model-dsl/models/pump.bax:281",
+        source: "body ram",
         doc: "translates only, so its inertia tensor plays no part",
         motion: |p, q, _| crate::body_ram(p, q),
         mass: |p, q, _| crate::mass_ram(p, q),
@@ -268,7 +268,7 @@ pub static BODIES: [BodyInfo; 12] = [
     BodyInfo {
         name: "oil",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:681",
+        source: "family i / body oil",
         doc: "the oil in cylinder i: a control volume moving with the barrel (3.197-3.203), a column of the bore's radius",
         motion: |p, q, i| crate::body_oil(p, q, i),
         mass: |p, q, i| crate::mass_oil(p, q, i),
@@ -279,7 +279,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "ball_bearing",
         family: None,
-        source: "model-dsl/models/pump.bax:487",
+        source: "joint ball_bearing",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(0),
@@ -297,7 +297,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "thrust_bearing",
         family: None,
-        source: "model-dsl/models/pump.bax:492",
+        source: "joint thrust_bearing",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(0),
@@ -315,7 +315,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "input_torque",
         family: None,
-        source: "model-dsl/models/pump.bax:497",
+        source: "joint input_torque",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(0),
@@ -333,7 +333,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "input_pins",
         family: None,
-        source: "model-dsl/models/pump.bax:501",
+        source: "joint input_pins",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(0),
         to: Some(1),
@@ -351,7 +351,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "intermediate_pins",
         family: None,
-        source: "model-dsl/models/pump.bax:507",
+        source: "joint intermediate_pins",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(1),
         to: Some(3),
@@ -369,7 +369,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "telescope",
         family: None,
-        source: "model-dsl/models/pump.bax:513",
+        source: "joint telescope",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(3),
         to: Some(4),
@@ -387,7 +387,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "output_pins",
         family: None,
-        source: "model-dsl/models/pump.bax:518",
+        source: "joint output_pins",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(4),
         to: Some(2),
@@ -405,7 +405,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "barrel_pins",
         family: None,
-        source: "model-dsl/models/pump.bax:524",
+        source: "joint barrel_pins",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(2),
         to: Some(5),
@@ -423,7 +423,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "needle_front",
         family: None,
-        source: "model-dsl/models/pump.bax:530",
+        source: "joint needle_front",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(8),
         to: Some(5),
@@ -441,7 +441,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "needle_rear",
         family: None,
-        source: "model-dsl/models/pump.bax:535",
+        source: "joint needle_rear",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(8),
         to: Some(5),
@@ -459,7 +459,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "barrel_thrust",
         family: None,
-        source: "model-dsl/models/pump.bax:540",
+        source: "joint barrel_thrust",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(8),
         to: Some(5),
@@ -477,7 +477,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "yoke_pin_suction",
         family: None,
-        source: "model-dsl/models/pump.bax:545",
+        source: "joint yoke_pin_suction",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(8),
@@ -495,7 +495,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "yoke_pin_discharge",
         family: None,
-        source: "model-dsl/models/pump.bax:550",
+        source: "joint yoke_pin_discharge",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(8),
@@ -513,7 +513,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "link_pin_yoke",
         family: None,
-        source: "model-dsl/models/pump.bax:555",
+        source: "joint link_pin_yoke",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(8),
         to: Some(9),
@@ -531,7 +531,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "link_pin_ram",
         family: None,
-        source: "model-dsl/models/pump.bax:559",
+        source: "joint link_pin_ram",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(10),
         to: Some(9),
@@ -549,7 +549,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "ram_bore",
         family: None,
-        source: "model-dsl/models/pump.bax:563",
+        source: "joint ram_bore",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(10),
@@ -567,7 +567,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "ram_force",
         family: None,
-        source: "model-dsl/models/pump.bax:568",
+        source: "joint ram_force",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: None,
         to: Some(10),
@@ -585,7 +585,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "rod_cup",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:579",
+        source: "family i / joint rod_cup",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(0),
         to: Some(7),
@@ -603,7 +603,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "rod_ball",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:585",
+        source: "family i / joint rod_ball",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(6),
         to: Some(7),
@@ -621,7 +621,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "bore",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:590",
+        source: "family i / joint bore",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(5),
         to: Some(6),
@@ -639,7 +639,7 @@ pub static JOINTS: [JointInfo; 21] = [
     JointInfo {
         name: "walls",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:688",
+        source: "family i / joint walls",
         doc: "The joint's point, and the directions of its force and moment components, in A",
         from: Some(5),
         to: Some(11),
@@ -660,7 +660,7 @@ pub static LOADS: [LoadInfo; 11] = [
     LoadInfo {
         name: "pressure",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:596",
+        source: "family i / load pressure",
         doc: "The load's point, force and moment, in A",
         body: Some(6),
         eval: |p, q, v, i| {
@@ -681,7 +681,7 @@ pub static LOADS: [LoadInfo; 11] = [
     LoadInfo {
         name: "film_on_barrel",
         family: None,
-        source: "model-dsl/models/pump.bax:653",
+        source: "load film_on_barrel",
         doc: "The load's point, force and moment, in A",
         body: Some(5),
         eval: |p, q, v, _| {
@@ -701,7 +701,7 @@ pub static LOADS: [LoadInfo; 11] = [
     LoadInfo {
         name: "film_on_plate",
         family: None,
-        source: "model-dsl/models/pump.bax:658",
+        source: "load film_on_plate",
         doc: "The load's point, force and moment, in A",
         body: Some(8),
         eval: |p, q, v, _| {
@@ -721,7 +721,7 @@ pub static LOADS: [LoadInfo; 11] = [
     LoadInfo {
         name: "hose_suction",
         family: None,
-        source: "model-dsl/models/pump.bax:663",
+        source: "load hose_suction",
         doc: "The load's point, force and moment, in A",
         body: Some(8),
         eval: |p, q, v, _| {
@@ -741,7 +741,7 @@ pub static LOADS: [LoadInfo; 11] = [
     LoadInfo {
         name: "hose_discharge",
         family: None,
-        source: "model-dsl/models/pump.bax:667",
+        source: "load hose_discharge",
         doc: "The load's point, force and moment, in A",
         body: Some(8),
         eval: |p, q, v, _| {
@@ -761,7 +761,7 @@ pub static LOADS: [LoadInfo; 11] = [
     LoadInfo {
         name: "piston_on_oil",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:693",
+        source: "family i / load piston_on_oil",
         doc: "The load's point, force and moment, in A",
         body: Some(11),
         eval: |p, q, v, i| {
@@ -782,7 +782,7 @@ pub static LOADS: [LoadInfo; 11] = [
     LoadInfo {
         name: "port_on_oil",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:697",
+        source: "family i / load port_on_oil",
         doc: "The load's point, force and moment, in A",
         body: Some(11),
         eval: |p, q, v, i| {
@@ -803,7 +803,7 @@ pub static LOADS: [LoadInfo; 11] = [
     LoadInfo {
         name: "jet",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:701",
+        source: "family i / load jet",
         doc: "The load's point, force and moment, in A",
         body: Some(11),
         eval: |p, q, v, i| {
@@ -824,7 +824,7 @@ pub static LOADS: [LoadInfo; 11] = [
     LoadInfo {
         name: "oil_on_plate",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:705",
+        source: "family i / load oil_on_plate",
         doc: "The load's point, force and moment, in A",
         body: Some(8),
         eval: |p, q, v, i| {
@@ -845,7 +845,7 @@ pub static LOADS: [LoadInfo; 11] = [
     LoadInfo {
         name: "web_on_plate",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:709",
+        source: "family i / load web_on_plate",
         doc: "The load's point, force and moment, in A",
         body: Some(8),
         eval: |p, q, v, i| {
@@ -866,7 +866,7 @@ pub static LOADS: [LoadInfo; 11] = [
     LoadInfo {
         name: "web_on_barrel",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:713",
+        source: "family i / load web_on_barrel",
         doc: "The load's point, force and moment, in A",
         body: Some(5),
         eval: |p, q, v, i| {
@@ -891,47 +891,47 @@ pub const N_SOURCES: usize = 9;
 pub static SOURCES: [SourceInfo; N_SOURCES] = [
     SourceInfo {
         name: "pressure",
-        source: "model-dsl/models/pump.bax:765",
+        source: "source pressure",
         doc: "the cylinders' and the kidneys' pressure on pistons, oil, valve plate, barrel and hoses",
     },
     SourceInfo {
         name: "film",
-        source: "model-dsl/models/pump.bax:766",
+        source: "source film",
         doc: "the valve plate's oil film: the lands' force and the drag",
     },
     SourceInfo {
         name: "pistons_and_rods",
-        source: "model-dsl/models/pump.bax:767",
+        source: "source pistons_and_rods",
         doc: "the inertia of the pistons and the connecting rods",
     },
     SourceInfo {
         name: "cv_joint",
-        source: "model-dsl/models/pump.bax:768",
+        source: "source cv_joint",
         doc: "the inertia of the main shaft and the CV joint",
     },
     SourceInfo {
         name: "barrel",
-        source: "model-dsl/models/pump.bax:769",
+        source: "source barrel",
         doc: "the inertia of the barrel and output shaft",
     },
     SourceInfo {
         name: "oil",
-        source: "model-dsl/models/pump.bax:770",
+        source: "source oil",
         doc: "the momentum of the cylinders' oil",
     },
     SourceInfo {
         name: "displacement",
-        source: "model-dsl/models/pump.bax:771",
+        source: "source displacement",
         doc: "the inertia of the yoke, the actuating link and the ram",
     },
     SourceInfo {
         name: "weight",
-        source: "model-dsl/models/pump.bax:772",
+        source: "source weight",
         doc: "the weights of every part",
     },
     SourceInfo {
         name: "friction",
-        source: "model-dsl/models/pump.bax:773",
+        source: "source friction",
         doc: "the friction of every joint",
     },
 ];
@@ -940,7 +940,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "stroke",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:211",
+        source: "family i / output stroke",
         doc: "",
         unit: "m",
         dynamic: false,
@@ -949,7 +949,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "stroke_rate",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:212",
+        source: "family i / output stroke_rate",
         doc: "",
         unit: "m/s",
         dynamic: false,
@@ -958,7 +958,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "stroke_accel",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:213",
+        source: "family i / output stroke_accel",
         doc: "",
         unit: "m/s^2",
         dynamic: false,
@@ -967,7 +967,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "v_rel",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:214",
+        source: "family i / output v_rel",
         doc: "velocity of piston i relative to its cylinder, in A (3.265)",
         unit: "m/s",
         dynamic: false,
@@ -976,7 +976,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "x_ram",
         family: None,
-        source: "model-dsl/models/pump.bax:288",
+        source: "output x_ram",
         doc: "",
         unit: "m",
         dynamic: false,
@@ -985,7 +985,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "ram_speed",
         family: None,
-        source: "model-dsl/models/pump.bax:289",
+        source: "output ram_speed",
         doc: "",
         unit: "m/s",
         dynamic: false,
@@ -994,7 +994,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "v_cyl",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:407",
+        source: "family i / output v_cyl",
         doc: "",
         unit: "m^3",
         dynamic: false,
@@ -1003,7 +1003,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "p_cyl",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:408",
+        source: "family i / output p_cyl",
         doc: "",
         unit: "Pa",
         dynamic: true,
@@ -1024,7 +1024,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "q_cyl",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:409",
+        source: "family i / output q_cyl",
         doc: "",
         unit: "m^3/s",
         dynamic: true,
@@ -1045,7 +1045,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "w_cyl",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:410",
+        source: "family i / output w_cyl",
         doc: "",
         unit: "m^3",
         dynamic: true,
@@ -1066,7 +1066,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "q_discharge",
         family: None,
-        source: "model-dsl/models/pump.bax:413",
+        source: "output q_discharge",
         doc: "flow delivered into the HPA",
         unit: "m^3/s",
         dynamic: true,
@@ -1086,7 +1086,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "q_suction",
         family: None,
-        source: "model-dsl/models/pump.bax:414",
+        source: "output q_suction",
         doc: "flow drawn from the LPA",
         unit: "m^3/s",
         dynamic: true,
@@ -1106,7 +1106,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "q_leak",
         family: None,
-        source: "model-dsl/models/pump.bax:415",
+        source: "output q_leak",
         doc: "leakage returned to the LPA",
         unit: "m^3/s",
         dynamic: true,
@@ -1126,7 +1126,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "p_hpa",
         family: None,
-        source: "model-dsl/models/pump.bax:416",
+        source: "output p_hpa",
         doc: "",
         unit: "Pa",
         dynamic: true,
@@ -1146,7 +1146,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "v_gas_hpa",
         family: None,
-        source: "model-dsl/models/pump.bax:417",
+        source: "output v_gas_hpa",
         doc: "",
         unit: "m^3",
         dynamic: true,
@@ -1166,7 +1166,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "p_lpa",
         family: None,
-        source: "model-dsl/models/pump.bax:418",
+        source: "output p_lpa",
         doc: "",
         unit: "Pa",
         dynamic: true,
@@ -1186,7 +1186,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "v_gas_lpa",
         family: None,
-        source: "model-dsl/models/pump.bax:419",
+        source: "output v_gas_lpa",
         doc: "",
         unit: "m^3",
         dynamic: true,
@@ -1206,7 +1206,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "power_film",
         family: None,
-        source: "model-dsl/models/pump.bax:671",
+        source: "output power_film",
         doc: "power the film's drag takes from the barrel",
         unit: "W",
         dynamic: false,
@@ -1215,7 +1215,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "f_ball_a1",
         family: None,
-        source: "model-dsl/models/pump.bax:718",
+        source: "output f_ball_a1",
         doc: "force of the moving parts on the case at the ball bearing",
         unit: "N",
         dynamic: true,
@@ -1235,7 +1235,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "f_ball_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:719",
+        source: "output f_ball_a2",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1255,7 +1255,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "f_thrust_a1",
         family: None,
-        source: "model-dsl/models/pump.bax:720",
+        source: "output f_thrust_a1",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1275,7 +1275,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "f_thrust_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:721",
+        source: "output f_thrust_a2",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1295,7 +1295,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "f_thrust_a3",
         family: None,
-        source: "model-dsl/models/pump.bax:722",
+        source: "output f_thrust_a3",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1315,7 +1315,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "f_yoke_suction_a1",
         family: None,
-        source: "model-dsl/models/pump.bax:723",
+        source: "output f_yoke_suction_a1",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1335,7 +1335,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "f_yoke_suction_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:724",
+        source: "output f_yoke_suction_a2",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1355,7 +1355,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "f_yoke_suction_a3",
         family: None,
-        source: "model-dsl/models/pump.bax:725",
+        source: "output f_yoke_suction_a3",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1375,7 +1375,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "f_yoke_discharge_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:726",
+        source: "output f_yoke_discharge_a2",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1395,7 +1395,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "f_yoke_discharge_a3",
         family: None,
-        source: "model-dsl/models/pump.bax:727",
+        source: "output f_yoke_discharge_a3",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1415,7 +1415,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "f_ram_a2",
         family: None,
-        source: "model-dsl/models/pump.bax:728",
+        source: "output f_ram_a2",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1435,7 +1435,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "f_ram_a3",
         family: None,
-        source: "model-dsl/models/pump.bax:729",
+        source: "output f_ram_a3",
         doc: "",
         unit: "N",
         dynamic: true,
@@ -1455,7 +1455,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "t_input",
         family: None,
-        source: "model-dsl/models/pump.bax:730",
+        source: "output t_input",
         doc: "torque that drives the main shaft",
         unit: "N·m",
         dynamic: true,
@@ -1475,7 +1475,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "p_ram",
         family: None,
-        source: "model-dsl/models/pump.bax:731",
+        source: "output p_ram",
         doc: "pressure on the ram that holds the yoke on its path",
         unit: "Pa",
         dynamic: true,
@@ -1495,7 +1495,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "power_shaft",
         family: None,
-        source: "model-dsl/models/pump.bax:742",
+        source: "output power_shaft",
         doc: "power the drive supplies to the shaft",
         unit: "W",
         dynamic: true,
@@ -1515,7 +1515,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "power_ram",
         family: None,
-        source: "model-dsl/models/pump.bax:743",
+        source: "output power_ram",
         doc: "power the ram supplies to the yoke",
         unit: "W",
         dynamic: true,
@@ -1535,7 +1535,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "power_pistons",
         family: None,
-        source: "model-dsl/models/pump.bax:751",
+        source: "output power_pistons",
         doc: "power the pistons do on the oil",
         unit: "W",
         dynamic: true,
@@ -1555,7 +1555,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "power_compression",
         family: None,
-        source: "model-dsl/models/pump.bax:752",
+        source: "output power_compression",
         doc: "power that compresses the oil in the cylinders",
         unit: "W",
         dynamic: true,
@@ -1575,7 +1575,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "power_throttling",
         family: None,
-        source: "model-dsl/models/pump.bax:753",
+        source: "output power_throttling",
         doc: "power lost across the ports and notches",
         unit: "W",
         dynamic: true,
@@ -1595,7 +1595,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "power_leakage",
         family: None,
-        source: "model-dsl/models/pump.bax:754",
+        source: "output power_leakage",
         doc: "power lost by leakage, from cylinder pressure to the suction kidney",
         unit: "W",
         dynamic: true,
@@ -1615,7 +1615,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     OutputInfo {
         name: "power_delivered",
         family: None,
-        source: "model-dsl/models/pump.bax:755",
+        source: "output power_delivered",
         doc: "hydraulic power delivered: into the discharge kidney, less what the suction kidney gives",
         unit: "W",
         dynamic: true,
@@ -1638,49 +1638,49 @@ pub static CLOSURES: [ClosureInfo; 7] = [
     ClosureInfo {
         name: "first_cross_pins_orthogonal",
         family: None,
-        source: "model-dsl/models/pump.bax:53",
+        source: "closure first_cross_pins_orthogonal",
         doc: "the cardan condition that defines delta",
         residual: |p, q, _| crate::closure_first_cross_pins_orthogonal(p, q),
     },
     ClosureInfo {
         name: "second_cross_pins_orthogonal",
         family: None,
-        source: "model-dsl/models/pump.bax:54",
+        source: "closure second_cross_pins_orthogonal",
         doc: "the second joint closes with the same delta",
         residual: |p, q, _| crate::closure_second_cross_pins_orthogonal(p, q),
     },
     ClosureInfo {
         name: "intermediate_shafts_reach",
         family: None,
-        source: "model-dsl/models/pump.bax:59",
+        source: "closure intermediate_shafts_reach",
         doc: "the telescoping intermediate shafts join J to I along c3",
         residual: |p, q, _| crate::closure_intermediate_shafts_reach(p, q),
     },
     ClosureInfo {
         name: "tdc_closed_form",
         family: None,
-        source: "model-dsl/models/pump.bax:70",
+        source: "closure tdc_closed_form",
         doc: "the seed's closed form of IH (3.262) agrees with IF(theta, 0)",
         residual: |p, q, _| crate::closure_tdc_closed_form(p, q),
     },
     ClosureInfo {
         name: "rod_length",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:189",
+        source: "family i / closure rod_length",
         doc: "IF is the closed form of |E - B| = LCR",
         residual: |p, q, i| crate::closure_rod_length(p, q, i),
     },
     ClosureInfo {
         name: "ram_on_its_line",
         family: None,
-        source: "model-dsl/models/pump.bax:269",
+        source: "closure ram_on_its_line",
         doc: "pin 90 stays on the ram's line",
         residual: |p, q, _| crate::closure_ram_on_its_line(p, q),
     },
     ClosureInfo {
         name: "ram_travel",
         family: None,
-        source: "model-dsl/models/pump.bax:270",
+        source: "closure ram_travel",
         doc: "the closed form of x moves pin 90 along the ram",
         residual: |p, q, _| crate::closure_ram_travel(p, q),
     },
@@ -1690,7 +1690,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "barrel_clears_flange",
         family: None,
-        source: "model-dsl/models/pump.bax:84",
+        source: "requirement barrel_clears_flange",
         doc: "the rear rim of the barrel stays in front of the drive flange",
         unit: "m",
         blame: &["Lbar"],
@@ -1699,7 +1699,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "rod_reach",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:216",
+        source: "family i / requirement rod_reach",
         doc: "the rod reaches from the flange to the piston",
         unit: "m^2",
         blame: &["LCR"],
@@ -1708,7 +1708,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "rod_angle",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:217",
+        source: "family i / requirement rod_angle",
         doc: "the rod stays within the piston skirt's relief",
         unit: "1",
         blame: &["LCR", "Lis"],
@@ -1717,7 +1717,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "bore_engagement",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:218",
+        source: "family i / requirement bore_engagement",
         doc: "enough of the piston stays in its bore at BDC",
         unit: "m",
         blame: &["Lbar", "Lp1"],
@@ -1726,7 +1726,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "port_clearance",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:219",
+        source: "family i / requirement port_clearance",
         doc: "the piston's face stops short of the cylinder's end at TDC",
         unit: "m",
         blame: &["LYtoVP", "Lp1"],
@@ -1735,7 +1735,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "cv_clearance",
         family: Some(0),
-        source: "model-dsl/models/pump.bax:224",
+        source: "family i / requirement cv_clearance",
         doc: "the rod clears the CV joint",
         unit: "m",
         blame: &["R"],
@@ -1744,7 +1744,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "link_reach",
         family: None,
-        source: "model-dsl/models/pump.bax:272",
+        source: "requirement link_reach",
         doc: "the link reaches from the yoke pin to the ram's line",
         unit: "m",
         blame: &["Lac"],
@@ -1753,7 +1753,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "kidney_width",
         family: None,
-        source: "model-dsl/models/pump.bax:336",
+        source: "requirement kidney_width",
         doc: "the kidneys have a positive width",
         unit: "m",
         blame: &["R2", "R3"],
@@ -1762,7 +1762,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "outer_land",
         family: None,
-        source: "model-dsl/models/pump.bax:337",
+        source: "requirement outer_land",
         doc: "the outer sealing land lies outside the kidneys",
         unit: "m",
         blame: &["R1"],
@@ -1771,7 +1771,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "inner_land",
         family: None,
-        source: "model-dsl/models/pump.bax:338",
+        source: "requirement inner_land",
         doc: "the inner sealing land lies inside the kidneys",
         unit: "m",
         blame: &["R4"],
@@ -1780,7 +1780,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "lands_seal",
         family: None,
-        source: "model-dsl/models/pump.bax:339",
+        source: "requirement lands_seal",
         doc: "a port at TDC or BDC does not yet touch the next kidney or its notch",
         unit: "1",
         blame: &["zeta_1", "zeta_c"],
@@ -1789,7 +1789,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "no_cross_porting",
         family: None,
-        source: "model-dsl/models/pump.bax:340",
+        source: "requirement no_cross_porting",
         doc: "no port ever touches both kidneys",
         unit: "1",
         blame: &["zeta_1", "zeta_2"],
@@ -1798,7 +1798,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "hpa_bladder",
         family: None,
-        source: "model-dsl/models/pump.bax:375",
+        source: "requirement hpa_bladder",
         doc: "the HPA's highest pressure is at most 4 times its pre-charge (3.235)",
         unit: "Pa",
         blame: &["PmaxH", "PminH"],
@@ -1807,7 +1807,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "lpa_bladder",
         family: None,
-        source: "model-dsl/models/pump.bax:376",
+        source: "requirement lpa_bladder",
         doc: "the LPA's highest pressure is at most 4 times its pre-charge (3.236)",
         unit: "Pa",
         blame: &["PmaxL", "PminL"],
@@ -1816,7 +1816,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "hpa_range",
         family: None,
-        source: "model-dsl/models/pump.bax:377",
+        source: "requirement hpa_range",
         doc: "the HPA works over a pressure range",
         unit: "Pa",
         blame: &["PmaxH"],
@@ -1825,7 +1825,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "lpa_range",
         family: None,
-        source: "model-dsl/models/pump.bax:378",
+        source: "requirement lpa_range",
         doc: "the LPA works over a pressure range",
         unit: "Pa",
         blame: &["PmaxL"],
@@ -1834,7 +1834,7 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
     RequireInfo {
         name: "lpa_below_hpa",
         family: None,
-        source: "model-dsl/models/pump.bax:379",
+        source: "requirement lpa_below_hpa",
         doc: "the LPA stays below the HPA",
         unit: "Pa",
         blame: &["PminH", "PmaxL"],
@@ -1945,28 +1945,28 @@ pub static STATES: [StateInfo; 4] = [
         family: None,
         unit: "m^3",
         doc: "gas volume in the HPA: it starts at its lowest pressure (3.239), and grows as oil leaves into the cylinders",
-        source: "model-dsl/models/pump.bax:381",
+        source: "state V_H",
     },
     StateInfo {
         name: "V_L",
         family: None,
         unit: "m^3",
         doc: "gas volume in the LPA: it starts full, grows as oil leaves into the cylinders and shrinks as leakage returns",
-        source: "model-dsl/models/pump.bax:382",
+        source: "state V_L",
     },
     StateInfo {
         name: "p",
         family: Some(0),
         unit: "Pa",
         doc: "pressure in cylinder i (3.218): the suction side starts at PmaxL, the discharge side at PminH",
-        source: "model-dsl/models/pump.bax:395",
+        source: "family i / state p",
     },
     StateInfo {
         name: "W",
         family: Some(0),
         unit: "m^3",
         doc: "oil that has entered cylinder i since t = 0: with the gas volumes it makes oil conservation a checkable invariant",
-        source: "model-dsl/models/pump.bax:405",
+        source: "family i / state W",
     },
 ];
 /// Every runtime function of the model.
@@ -1976,28 +1976,28 @@ pub static EXTERNS: [ExternInfo; 4] = [
         args: &["ph"],
         unit: "m^2",
         doc: "flow area between the port of a cylinder at phase ph and the suction kidney, with its notch and half the land leakage",
-        source: "model-dsl/models/pump.bax:342",
+        source: "extern A_S",
     },
     ExternInfo {
         name: "A_D",
         args: &["ph"],
         unit: "m^2",
         doc: "flow area between the port of a cylinder at phase ph and the discharge kidney, with its notch and half the land leakage",
-        source: "model-dsl/models/pump.bax:343",
+        source: "extern A_D",
     },
     ExternInfo {
         name: "A_webS",
         args: &["ph", "sp"],
         unit: "m^2",
         doc: "the barrel's solid land over the suction kidney between the ports at phases ph and ph + sp",
-        source: "model-dsl/models/pump.bax:634",
+        source: "extern A_webS",
     },
     ExternInfo {
         name: "A_webD",
         args: &["ph", "sp"],
         unit: "m^2",
         doc: "the barrel's solid land over the discharge kidney between the ports at phases ph and ph + sp",
-        source: "model-dsl/models/pump.bax:635",
+        source: "extern A_webD",
     },
 ];
 /// The hydraulics of each family that has any.
@@ -2196,7 +2196,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e1",
         from: None,
         to: Some(0),
-        source: "model-dsl/models/pump.bax:487",
+        source: "joint ball_bearing",
     },
     ReactionInfo {
         joint: "ball_bearing",
@@ -2205,7 +2205,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e2",
         from: None,
         to: Some(0),
-        source: "model-dsl/models/pump.bax:487",
+        source: "joint ball_bearing",
     },
     ReactionInfo {
         joint: "thrust_bearing",
@@ -2214,7 +2214,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e1",
         from: None,
         to: Some(0),
-        source: "model-dsl/models/pump.bax:492",
+        source: "joint thrust_bearing",
     },
     ReactionInfo {
         joint: "thrust_bearing",
@@ -2223,7 +2223,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e2",
         from: None,
         to: Some(0),
-        source: "model-dsl/models/pump.bax:492",
+        source: "joint thrust_bearing",
     },
     ReactionInfo {
         joint: "thrust_bearing",
@@ -2232,7 +2232,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e3",
         from: None,
         to: Some(0),
-        source: "model-dsl/models/pump.bax:492",
+        source: "joint thrust_bearing",
     },
     ReactionInfo {
         joint: "input_torque",
@@ -2241,7 +2241,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e3",
         from: None,
         to: Some(0),
-        source: "model-dsl/models/pump.bax:497",
+        source: "joint input_torque",
     },
     ReactionInfo {
         joint: "input_pins",
@@ -2250,7 +2250,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e1",
         from: Some(0),
         to: Some(1),
-        source: "model-dsl/models/pump.bax:501",
+        source: "joint input_pins",
     },
     ReactionInfo {
         joint: "input_pins",
@@ -2259,7 +2259,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e2",
         from: Some(0),
         to: Some(1),
-        source: "model-dsl/models/pump.bax:501",
+        source: "joint input_pins",
     },
     ReactionInfo {
         joint: "input_pins",
@@ -2268,7 +2268,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e3",
         from: Some(0),
         to: Some(1),
-        source: "model-dsl/models/pump.bax:501",
+        source: "joint input_pins",
     },
     ReactionInfo {
         joint: "input_pins",
@@ -2277,7 +2277,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "F.e2",
         from: Some(0),
         to: Some(1),
-        source: "model-dsl/models/pump.bax:501",
+        source: "joint input_pins",
     },
     ReactionInfo {
         joint: "input_pins",
@@ -2286,7 +2286,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "F.e3",
         from: Some(0),
         to: Some(1),
-        source: "model-dsl/models/pump.bax:501",
+        source: "joint input_pins",
     },
     ReactionInfo {
         joint: "intermediate_pins",
@@ -2295,7 +2295,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e1",
         from: Some(1),
         to: Some(3),
-        source: "model-dsl/models/pump.bax:507",
+        source: "joint intermediate_pins",
     },
     ReactionInfo {
         joint: "intermediate_pins",
@@ -2304,7 +2304,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e2",
         from: Some(1),
         to: Some(3),
-        source: "model-dsl/models/pump.bax:507",
+        source: "joint intermediate_pins",
     },
     ReactionInfo {
         joint: "intermediate_pins",
@@ -2313,7 +2313,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e3",
         from: Some(1),
         to: Some(3),
-        source: "model-dsl/models/pump.bax:507",
+        source: "joint intermediate_pins",
     },
     ReactionInfo {
         joint: "intermediate_pins",
@@ -2322,7 +2322,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "F.e1",
         from: Some(1),
         to: Some(3),
-        source: "model-dsl/models/pump.bax:507",
+        source: "joint intermediate_pins",
     },
     ReactionInfo {
         joint: "intermediate_pins",
@@ -2331,7 +2331,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "F.e3",
         from: Some(1),
         to: Some(3),
-        source: "model-dsl/models/pump.bax:507",
+        source: "joint intermediate_pins",
     },
     ReactionInfo {
         joint: "telescope",
@@ -2340,7 +2340,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "C.e1",
         from: Some(3),
         to: Some(4),
-        source: "model-dsl/models/pump.bax:513",
+        source: "joint telescope",
     },
     ReactionInfo {
         joint: "telescope",
@@ -2349,7 +2349,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "C.e2",
         from: Some(3),
         to: Some(4),
-        source: "model-dsl/models/pump.bax:513",
+        source: "joint telescope",
     },
     ReactionInfo {
         joint: "telescope",
@@ -2358,7 +2358,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "C.e1",
         from: Some(3),
         to: Some(4),
-        source: "model-dsl/models/pump.bax:513",
+        source: "joint telescope",
     },
     ReactionInfo {
         joint: "telescope",
@@ -2367,7 +2367,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "C.e2",
         from: Some(3),
         to: Some(4),
-        source: "model-dsl/models/pump.bax:513",
+        source: "joint telescope",
     },
     ReactionInfo {
         joint: "telescope",
@@ -2376,7 +2376,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "C.e3",
         from: Some(3),
         to: Some(4),
-        source: "model-dsl/models/pump.bax:513",
+        source: "joint telescope",
     },
     ReactionInfo {
         joint: "output_pins",
@@ -2385,7 +2385,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e1",
         from: Some(4),
         to: Some(2),
-        source: "model-dsl/models/pump.bax:518",
+        source: "joint output_pins",
     },
     ReactionInfo {
         joint: "output_pins",
@@ -2394,7 +2394,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e2",
         from: Some(4),
         to: Some(2),
-        source: "model-dsl/models/pump.bax:518",
+        source: "joint output_pins",
     },
     ReactionInfo {
         joint: "output_pins",
@@ -2403,7 +2403,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e3",
         from: Some(4),
         to: Some(2),
-        source: "model-dsl/models/pump.bax:518",
+        source: "joint output_pins",
     },
     ReactionInfo {
         joint: "output_pins",
@@ -2412,7 +2412,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "X2.e1",
         from: Some(4),
         to: Some(2),
-        source: "model-dsl/models/pump.bax:518",
+        source: "joint output_pins",
     },
     ReactionInfo {
         joint: "output_pins",
@@ -2421,7 +2421,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "X2.e3",
         from: Some(4),
         to: Some(2),
-        source: "model-dsl/models/pump.bax:518",
+        source: "joint output_pins",
     },
     ReactionInfo {
         joint: "barrel_pins",
@@ -2430,7 +2430,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e1",
         from: Some(2),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:524",
+        source: "joint barrel_pins",
     },
     ReactionInfo {
         joint: "barrel_pins",
@@ -2439,7 +2439,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e2",
         from: Some(2),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:524",
+        source: "joint barrel_pins",
     },
     ReactionInfo {
         joint: "barrel_pins",
@@ -2448,7 +2448,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e3",
         from: Some(2),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:524",
+        source: "joint barrel_pins",
     },
     ReactionInfo {
         joint: "barrel_pins",
@@ -2457,7 +2457,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "X2.e2",
         from: Some(2),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:524",
+        source: "joint barrel_pins",
     },
     ReactionInfo {
         joint: "barrel_pins",
@@ -2466,7 +2466,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "X2.e3",
         from: Some(2),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:524",
+        source: "joint barrel_pins",
     },
     ReactionInfo {
         joint: "needle_front",
@@ -2475,7 +2475,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "D.e1",
         from: Some(8),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:530",
+        source: "joint needle_front",
     },
     ReactionInfo {
         joint: "needle_front",
@@ -2484,7 +2484,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "D.e2",
         from: Some(8),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:530",
+        source: "joint needle_front",
     },
     ReactionInfo {
         joint: "needle_rear",
@@ -2493,7 +2493,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "D.e1",
         from: Some(8),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:535",
+        source: "joint needle_rear",
     },
     ReactionInfo {
         joint: "needle_rear",
@@ -2502,7 +2502,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "D.e2",
         from: Some(8),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:535",
+        source: "joint needle_rear",
     },
     ReactionInfo {
         joint: "barrel_thrust",
@@ -2511,7 +2511,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "D.e3",
         from: Some(8),
         to: Some(5),
-        source: "model-dsl/models/pump.bax:540",
+        source: "joint barrel_thrust",
     },
     ReactionInfo {
         joint: "yoke_pin_suction",
@@ -2520,7 +2520,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e1",
         from: None,
         to: Some(8),
-        source: "model-dsl/models/pump.bax:545",
+        source: "joint yoke_pin_suction",
     },
     ReactionInfo {
         joint: "yoke_pin_suction",
@@ -2529,7 +2529,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e2",
         from: None,
         to: Some(8),
-        source: "model-dsl/models/pump.bax:545",
+        source: "joint yoke_pin_suction",
     },
     ReactionInfo {
         joint: "yoke_pin_suction",
@@ -2538,7 +2538,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e3",
         from: None,
         to: Some(8),
-        source: "model-dsl/models/pump.bax:545",
+        source: "joint yoke_pin_suction",
     },
     ReactionInfo {
         joint: "yoke_pin_discharge",
@@ -2547,7 +2547,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e2",
         from: None,
         to: Some(8),
-        source: "model-dsl/models/pump.bax:550",
+        source: "joint yoke_pin_discharge",
     },
     ReactionInfo {
         joint: "yoke_pin_discharge",
@@ -2556,7 +2556,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e3",
         from: None,
         to: Some(8),
-        source: "model-dsl/models/pump.bax:550",
+        source: "joint yoke_pin_discharge",
     },
     ReactionInfo {
         joint: "link_pin_yoke",
@@ -2565,7 +2565,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e2",
         from: Some(8),
         to: Some(9),
-        source: "model-dsl/models/pump.bax:555",
+        source: "joint link_pin_yoke",
     },
     ReactionInfo {
         joint: "link_pin_yoke",
@@ -2574,7 +2574,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e3",
         from: Some(8),
         to: Some(9),
-        source: "model-dsl/models/pump.bax:555",
+        source: "joint link_pin_yoke",
     },
     ReactionInfo {
         joint: "link_pin_ram",
@@ -2583,7 +2583,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e2",
         from: Some(10),
         to: Some(9),
-        source: "model-dsl/models/pump.bax:559",
+        source: "joint link_pin_ram",
     },
     ReactionInfo {
         joint: "link_pin_ram",
@@ -2592,7 +2592,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e3",
         from: Some(10),
         to: Some(9),
-        source: "model-dsl/models/pump.bax:559",
+        source: "joint link_pin_ram",
     },
     ReactionInfo {
         joint: "ram_bore",
@@ -2601,7 +2601,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "[0, cos(eps), -sin(eps)]",
         from: None,
         to: Some(10),
-        source: "model-dsl/models/pump.bax:563",
+        source: "joint ram_bore",
     },
     ReactionInfo {
         joint: "ram_bore",
@@ -2610,7 +2610,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e1",
         from: None,
         to: Some(10),
-        source: "model-dsl/models/pump.bax:563",
+        source: "joint ram_bore",
     },
     ReactionInfo {
         joint: "ram_force",
@@ -2619,7 +2619,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "u_ram",
         from: None,
         to: Some(10),
-        source: "model-dsl/models/pump.bax:568",
+        source: "joint ram_force",
     },
     ReactionInfo {
         joint: "rod_cup",
@@ -2628,7 +2628,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e1",
         from: Some(0),
         to: Some(7),
-        source: "model-dsl/models/pump.bax:579",
+        source: "family i / joint rod_cup",
     },
     ReactionInfo {
         joint: "rod_cup",
@@ -2637,7 +2637,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e2",
         from: Some(0),
         to: Some(7),
-        source: "model-dsl/models/pump.bax:579",
+        source: "family i / joint rod_cup",
     },
     ReactionInfo {
         joint: "rod_cup",
@@ -2646,7 +2646,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e3",
         from: Some(0),
         to: Some(7),
-        source: "model-dsl/models/pump.bax:579",
+        source: "family i / joint rod_cup",
     },
     ReactionInfo {
         joint: "rod_cup",
@@ -2655,7 +2655,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "u_rod",
         from: Some(0),
         to: Some(7),
-        source: "model-dsl/models/pump.bax:579",
+        source: "family i / joint rod_cup",
     },
     ReactionInfo {
         joint: "rod_ball",
@@ -2664,7 +2664,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e1",
         from: Some(6),
         to: Some(7),
-        source: "model-dsl/models/pump.bax:585",
+        source: "family i / joint rod_ball",
     },
     ReactionInfo {
         joint: "rod_ball",
@@ -2673,7 +2673,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e2",
         from: Some(6),
         to: Some(7),
-        source: "model-dsl/models/pump.bax:585",
+        source: "family i / joint rod_ball",
     },
     ReactionInfo {
         joint: "rod_ball",
@@ -2682,7 +2682,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "A.e3",
         from: Some(6),
         to: Some(7),
-        source: "model-dsl/models/pump.bax:585",
+        source: "family i / joint rod_ball",
     },
     ReactionInfo {
         joint: "bore",
@@ -2691,7 +2691,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "Dp.e1",
         from: Some(5),
         to: Some(6),
-        source: "model-dsl/models/pump.bax:590",
+        source: "family i / joint bore",
     },
     ReactionInfo {
         joint: "bore",
@@ -2700,7 +2700,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "Dp.e2",
         from: Some(5),
         to: Some(6),
-        source: "model-dsl/models/pump.bax:590",
+        source: "family i / joint bore",
     },
     ReactionInfo {
         joint: "bore",
@@ -2709,7 +2709,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "Dp.e1",
         from: Some(5),
         to: Some(6),
-        source: "model-dsl/models/pump.bax:590",
+        source: "family i / joint bore",
     },
     ReactionInfo {
         joint: "bore",
@@ -2718,7 +2718,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "Dp.e2",
         from: Some(5),
         to: Some(6),
-        source: "model-dsl/models/pump.bax:590",
+        source: "family i / joint bore",
     },
     ReactionInfo {
         joint: "bore",
@@ -2727,7 +2727,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "Dp.e3",
         from: Some(5),
         to: Some(6),
-        source: "model-dsl/models/pump.bax:590",
+        source: "family i / joint bore",
     },
     ReactionInfo {
         joint: "walls",
@@ -2736,7 +2736,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "Dp.e1",
         from: Some(5),
         to: Some(11),
-        source: "model-dsl/models/pump.bax:688",
+        source: "family i / joint walls",
     },
     ReactionInfo {
         joint: "walls",
@@ -2745,7 +2745,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "Dp.e2",
         from: Some(5),
         to: Some(11),
-        source: "model-dsl/models/pump.bax:688",
+        source: "family i / joint walls",
     },
     ReactionInfo {
         joint: "walls",
@@ -2754,7 +2754,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "Dp.e3",
         from: Some(5),
         to: Some(11),
-        source: "model-dsl/models/pump.bax:688",
+        source: "family i / joint walls",
     },
     ReactionInfo {
         joint: "walls",
@@ -2763,7 +2763,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "Dp.e1",
         from: Some(5),
         to: Some(11),
-        source: "model-dsl/models/pump.bax:688",
+        source: "family i / joint walls",
     },
     ReactionInfo {
         joint: "walls",
@@ -2772,7 +2772,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "Dp.e2",
         from: Some(5),
         to: Some(11),
-        source: "model-dsl/models/pump.bax:688",
+        source: "family i / joint walls",
     },
     ReactionInfo {
         joint: "walls",
@@ -2781,7 +2781,7 @@ pub static REACTIONS: [ReactionInfo; 66] = [
         along: "Dp.e3",
         from: Some(5),
         to: Some(11),
-        source: "model-dsl/models/pump.bax:688",
+        source: "family i / joint walls",
     },
 ];
 /// The reaction solve of each family that has one.

@@ -40,6 +40,9 @@ pub enum Code {
     /// Sources that do not partition the reaction solve's terms: a term in none, or
     /// in two.
     Sources,
+    /// A number, or a constant the generator folds, that overflows to infinity or
+    /// is not a number.
+    NonFinite,
 }
 
 impl Code {
@@ -59,6 +62,7 @@ impl Code {
             Code::Bound => "E0012",
             Code::Reactions => "E0013",
             Code::Sources => "E0014",
+            Code::NonFinite => "E0015",
         }
     }
 }

@@ -125,6 +125,14 @@ pub fn lex(text: &str) -> Result<Vec<Token>, Diagnostic> {
                     Diagnostic::new(Code::Syntax, format!("malformed number `{lit}`"))
                         .primary(Span::new(start, i), "not a number")
                 })?;
+                if !value.is_finite() {
+                    return Err(Diagnostic::new(
+                        Code::NonFinite,
+                        format!("the number `{lit}` is too large for a 64-bit float"),
+                    )
+                    .primary(Span::new(start, i), "overflows to infinity")
+                    .note("the largest is about 1.8e308"));
+                }
                 out.push(Token {
                     tok: Tok::Num(value),
                     span: Span::new(start, i),

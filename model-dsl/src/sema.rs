@@ -1382,6 +1382,8 @@ impl<'a> Checker<'a> {
                 let term = match (m.name.name.as_str(), &m.arg) {
                     ("inertia", Some(b)) => match bodies.iter().position(|x| x.name == b.name) {
                         Some(k) => Term::Inertia(k),
+                        // A body whose declaration has errors is reported there.
+                        None if self.declared_as(&b.name, DeclKind::Body) => continue,
                         None => {
                             self.diags.push(
                                 Diagnostic::new(
@@ -1415,6 +1417,7 @@ impl<'a> Checker<'a> {
                     (n, None) if loads.iter().any(|l| l.name == n) => {
                         Term::Load(loads.iter().position(|l| l.name == n).expect("found"))
                     }
+                    (n, None) if self.declared_as(n, DeclKind::Load) => continue,
                     _ => {
                         self.diags.push(
                             Diagnostic::new(
@@ -1549,6 +1552,13 @@ impl<'a> Checker<'a> {
             return Err(());
         }
         match ir_const(&v) {
+            Some(x) if !x.is_finite() => {
+                self.diags.push(
+                    Diagnostic::new(Code::NonFinite, format!("{what} is not finite"))
+                        .primary(e.span, "this overflows to infinity or is not a number"),
+                );
+                Err(())
+            }
             Some(x) => Ok(x),
             None => {
                 self.diags.push(
@@ -1604,6 +1614,12 @@ impl<'a> Checker<'a> {
             }
         }
         ok.then_some(map)
+    }
+
+    /// Whether `name` is declared as a `kind`, whether or not its declaration
+    /// checked: a use of a declaration with errors adds no error of its own.
+    fn declared_as(&self, name: &str, kind: DeclKind) -> bool {
+        matches!(self.by_name.get(name), Some(&d) if d != usize::MAX && self.decls[d].kind == kind)
     }
 
     fn lookup_decl(&self, id: &ast::Ident, scope: Scope) -> CResult<Decl<'a>> {

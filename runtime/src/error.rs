@@ -50,9 +50,10 @@ pub enum Error {
 /// The geometry fails one of the model's feasibility requirements.
 #[derive(Debug, thiserror::Error)]
 #[error(
-    "infeasible geometry: requirement `{requirement}` fails ({doc})\n  at {state}: margin {margin:.4e}{}\n  change {}\n  the requirement is declared at {source_location}",
+    "infeasible geometry: requirement `{requirement}` fails ({doc})\n  at {state}: margin {margin:.4e}{}\n  change {}\n  the requirement is declared in {}: `{source_location}`",
     if unit == "1" { String::new() } else { format!(" {unit}") },
-    blame.iter().map(|b| format!("`{b}`")).collect::<Vec<_>>().join(" or ")
+    blame.iter().map(|b| format!("`{b}`")).collect::<Vec<_>>().join(" or "),
+    generated::MODEL_SOURCE
 )]
 pub struct Infeasible {
     pub requirement: String,
@@ -77,7 +78,8 @@ pub struct FamilyBounds {
 /// A closure condition of the model does not hold for these parameters.
 #[derive(Debug, thiserror::Error)]
 #[error(
-    "closure `{closure}` does not hold for these parameters at {state}: |lhs - rhs| = {error:.3e} against {scale:.3e} (declared at {source_location})"
+    "closure `{closure}` does not hold for these parameters at {state}: |lhs - rhs| = {error:.3e} against {scale:.3e} (declared in {}: `{source_location}`)",
+    generated::MODEL_SOURCE
 )]
 pub struct ClosureFails {
     pub closure: String,
@@ -89,7 +91,10 @@ pub struct ClosureFails {
 
 /// An evaluation produced NaN or infinity; nothing is written.
 #[derive(Debug, thiserror::Error)]
-#[error("{entity} (declared at {source_location}) is not finite at t = {time} s, {state}")]
+#[error(
+    "{entity} (declared in {}: `{source_location}`) is not finite at t = {time} s, {state}",
+    generated::MODEL_SOURCE
+)]
 pub struct NonFinite {
     pub entity: String,
     pub source_location: String,

@@ -92,7 +92,8 @@ impl Externs {
                 other => {
                     return Err(Error::Argument {
                         message: format!(
-                            "the model's runtime function `{other}` (declared at {}) has no implementation in this runtime",
+                            "the model's runtime function `{other}` (declared in {}: `{}`) has no implementation in this runtime",
+                            generated::MODEL_SOURCE,
                             info.source
                         ),
                     });

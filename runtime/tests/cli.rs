@@ -315,7 +315,7 @@ fn bad_parameter_files_are_refused() {
             "infeasible geometry",
             "requirement `rod_reach`",
             "change `LCR`",
-            "pump.bax:",
+            "declared in model-dsl/models/pump.bax: `family i / requirement rod_reach`",
         ],
     );
     let tilted = reference_with("LCR = \"92 mm\"", "LCR = \"60 mm\"", "tilted.toml");

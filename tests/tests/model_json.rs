@@ -8,6 +8,7 @@ use generated::{
     BODIES, Coords, FAMILY_SYSTEMS, FamilyJacobian, OUTPUTS, OutputValue, Params, Vars,
 };
 use serde_json::Value;
+use std::collections::HashMap;
 
 struct Dag {
     doc: Value,
@@ -31,7 +32,7 @@ impl Dag {
     fn load() -> Dag {
         let text = std::fs::read_to_string(root().join("generated/model.json")).unwrap();
         let doc: Value = serde_json::from_str(&text).unwrap();
-        assert_eq!(doc["format"], "bentaxis-dag/1");
+        assert_eq!(doc["format"], "bentaxis-dag/2");
         Dag { doc }
     }
 
@@ -74,26 +75,25 @@ impl Dag {
         }
     }
 
-    /// Every node's value, in order.
-    fn eval(&self, x: &Inputs) -> Vec<f64> {
-        let symbols = self.doc["symbols"].as_array().unwrap();
-        let mut v: Vec<f64> = Vec::new();
+    /// Every node's value, by id, evaluated in the file's order.
+    fn eval(&self, x: &Inputs) -> HashMap<String, f64> {
+        let mut v: HashMap<String, f64> = HashMap::new();
         for node in self.doc["nodes"].as_array().unwrap() {
             let n = node.as_array().unwrap();
-            let arg = |k: usize| v[n[k].as_u64().unwrap() as usize];
+            let arg = |k: usize| v[n[k].as_str().unwrap()];
             let list = |k: usize| {
                 n[k].as_array()
                     .unwrap()
                     .iter()
-                    .map(|i| v[i.as_u64().unwrap() as usize])
+                    .map(|i| v[i.as_str().unwrap()])
             };
-            let value = match n[0].as_str().unwrap() {
-                "const" => n[1].as_f64().unwrap(),
-                "sym" => self.symbol(&symbols[n[1].as_u64().unwrap() as usize], x),
-                "add" => list(1).sum(),
-                "mul" => list(1).product(),
+            let value = match n[1].as_str().unwrap() {
+                "const" => n[2].as_f64().unwrap(),
+                "sym" => self.symbol(&n[2], x),
+                "add" => list(2).sum(),
+                "mul" => list(2).product(),
                 "pow" => {
-                    let (b, e) = (arg(1), arg(2));
+                    let (b, e) = (arg(2), arg(3));
                     if e.fract() == 0.0 {
                         b.powi(e as i32)
                     } else if e == 0.5 {
@@ -102,17 +102,17 @@ impl Dag {
                         b.powf(e)
                     }
                 }
-                "sin" => arg(1).sin(),
-                "cos" => arg(1).cos(),
-                "tan" => arg(1).tan(),
-                "asin" => arg(1).asin(),
-                "acos" => arg(1).acos(),
-                "atan" => arg(1).atan(),
-                "exp" => arg(1).exp(),
-                "ln" => arg(1).ln(),
-                "abs" => arg(1).abs(),
+                "sin" => arg(2).sin(),
+                "cos" => arg(2).cos(),
+                "tan" => arg(2).tan(),
+                "asin" => arg(2).asin(),
+                "acos" => arg(2).acos(),
+                "atan" => arg(2).atan(),
+                "exp" => arg(2).exp(),
+                "ln" => arg(2).ln(),
+                "abs" => arg(2).abs(),
                 "sign" => {
-                    let a = arg(1);
+                    let a = arg(2);
                     if a > 0.0 {
                         1.0
                     } else if a < 0.0 {
@@ -121,28 +121,29 @@ impl Dag {
                         0.0
                     }
                 }
-                "atan2" => arg(1).atan2(arg(2)),
-                "min" => arg(1).min(arg(2)),
-                "max" => arg(1).max(arg(2)),
+                "atan2" => arg(2).atan2(arg(3)),
+                "min" => arg(2).min(arg(3)),
+                "max" => arg(2).max(arg(3)),
                 "select" => {
-                    let (a, b) = (arg(2), arg(3));
-                    let holds = match n[1].as_str().unwrap() {
+                    let (a, b) = (arg(3), arg(4));
+                    let holds = match n[2].as_str().unwrap() {
                         "<" => a < b,
                         "<=" => a <= b,
                         ">" => a > b,
                         _ => a >= b,
                     };
-                    if holds { arg(4) } else { arg(5) }
+                    if holds { arg(5) } else { arg(6) }
                 }
                 other => panic!("unknown operation `{other}`"),
             };
-            v.push(value);
+            let id = n[0].as_str().unwrap().to_string();
+            assert!(v.insert(id, value).is_none(), "a node id repeats");
         }
         v
     }
 
     /// A function's outputs, flattened, from the node values.
-    fn function(&self, name: &str, values: &[f64]) -> Vec<f64> {
+    fn function(&self, name: &str, values: &HashMap<String, f64>) -> Vec<f64> {
         let f = self.doc["functions"]
             .as_array()
             .unwrap()
@@ -158,7 +159,7 @@ impl Dag {
                     .as_array()
                     .unwrap()
                     .iter()
-                    .map(|n| values[n.as_u64().unwrap() as usize])
+                    .map(|n| values[n.as_str().unwrap()])
             })
             .collect()
     }

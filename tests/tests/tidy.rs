@@ -37,7 +37,7 @@ fn top_level_is_the_agreed_layout() {
         .filter(|n| {
             !matches!(
                 n.as_str(),
-                ".git" | "target" | ".gitignore" | ".cargo" | "Cargo.lock"
+                ".git" | "target" | ".gitignore" | ".gitattributes" | ".cargo" | "Cargo.lock"
             )
         })
         .collect();

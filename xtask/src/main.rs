@@ -39,21 +39,33 @@ fn run_regen(mode: Mode) -> ExitCode {
         }
     };
     let elapsed = start.elapsed();
-    let total: usize = report.generated.functions.iter().map(|(_, s)| s.ops).sum();
-    for (name, stats) in &report.generated.functions {
-        println!(
-            "{name:<40} {:>7} ops {:>5} lets",
-            stats.ops, stats.statements
-        );
+    let generated = &report.generated;
+    let total: usize = generated.functions.iter().map(|(_, s)| s.ops).sum();
+    if mode == Mode::Write {
+        for c in &report.functions {
+            let delta = match (c.before, c.after) {
+                (Some(b), Some(a)) => format!("{b} -> {a} ops ({:+})", a as i64 - b as i64),
+                (None, Some(a)) => format!("{a} ops"),
+                (Some(b), None) => format!("{b} ops"),
+                (None, None) => String::new(),
+            };
+            println!("{:<8} {:<40} {delta}", c.word(), c.name);
+        }
     }
-    println!(
-        "{} functions, {total} operations, {} DAG nodes, in {:.2} s",
-        report.generated.functions.len(),
-        report.generated.nodes,
-        elapsed.as_secs_f64()
-    );
+    let delta: i64 = report
+        .functions
+        .iter()
+        .map(|c| c.after.unwrap_or(0) as i64 - c.before.unwrap_or(0) as i64)
+        .sum();
     match mode {
         Mode::Write => {
+            println!(
+                "{} of {} functions differ; {total} operations ({delta:+}), {} DAG nodes, in {:.2} s",
+                report.functions.len(),
+                generated.functions.len(),
+                generated.nodes,
+                elapsed.as_secs_f64()
+            );
             for f in &report.changed {
                 println!("updated {f}");
             }

@@ -1,12 +1,12 @@
-//! Renders DAG nodes as syn expressions. Parentheses are inserted from operator
-//! precedence, so the printed code cannot mean anything other than the tree.
+//! Renders DAG nodes as Rust expressions, laid out by [`Doc`]. Parentheses are
+//! inserted from operator precedence, so the printed code cannot mean anything other
+//! than the tree.
 
+use super::layout::Doc;
 use super::schedule::coord_binding;
 use crate::sym::{Cmp, F1, F2, Graph, Node, NodeId, Sym};
-use proc_macro2::Span;
-use quote::format_ident;
 use std::collections::HashMap;
-use syn::{Expr, parse_quote};
+use syn::Expr;
 
 /// Binding strength of a rendered expression.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -33,16 +33,8 @@ pub struct RustRenderer<'a> {
     pub layout: &'a crate::plan::Layout,
 }
 
-fn paren(e: Expr) -> Expr {
-    Expr::Paren(syn::ExprParen {
-        attrs: Vec::new(),
-        paren_token: Default::default(),
-        expr: Box::new(e),
-    })
-}
-
-fn at_least((e, p): (Expr, Prec), min: Prec) -> Expr {
-    if p < min { paren(e) } else { e }
+fn at_least((d, p): (Doc, Prec), min: Prec) -> Doc {
+    if p < min { Doc::paren(d) } else { d }
 }
 
 /// The constants clippy knows by name; emitting them as literals would be flagged,
@@ -70,80 +62,76 @@ const NAMED: &[(&str, f64)] = &[
 ];
 
 /// An `f64` literal in shortest round-trip form, or a named constant.
-pub fn literal(v: f64) -> (Expr, Prec) {
+pub fn literal_doc(v: f64) -> (Doc, Prec) {
     if v < 0.0 {
-        let inner = at_least(literal(-v), Prec::Unary);
-        return (parse_quote!(-#inner), Prec::Unary);
+        let inner = at_least(literal_doc(-v), Prec::Unary);
+        return (Doc::cat(vec![Doc::atom("-"), inner]), Prec::Unary);
     }
     if let Some((name, _)) = NAMED.iter().find(|(_, c)| *c == v) {
-        let id = format_ident!("{}", name);
-        return (parse_quote!(std::f64::consts::#id), Prec::Postfix);
+        return (
+            Doc::atom(format!("std::f64::consts::{name}")),
+            Prec::Postfix,
+        );
     }
-    let text = format!("{v:?}");
-    let lit = syn::LitFloat::new(&text, Span::call_site());
-    (
-        Expr::Lit(syn::ExprLit {
-            attrs: Vec::new(),
-            lit: syn::Lit::Float(lit),
-        }),
-        Prec::Postfix,
-    )
+    (Doc::atom(format!("{v:?}")), Prec::Postfix)
+}
+
+/// [`literal_doc`] as a syn expression, for tokens built with `quote!`.
+pub fn literal(v: f64) -> (Expr, Prec) {
+    let (d, p) = literal_doc(v);
+    (syn::parse_str(&d.flat()).expect("a literal parses"), p)
 }
 
 impl RustRenderer<'_> {
     /// The expression for a node: its binding's name if it has one, else the node
     /// rendered in place.
-    pub fn operand(&self, n: NodeId) -> (Expr, Prec) {
+    pub fn operand(&self, n: NodeId) -> (Doc, Prec) {
         if let Some(name) = self.names.get(&n) {
-            let id = format_ident!("{}", name);
-            return (parse_quote!(#id), Prec::Postfix);
+            return (Doc::atom(name.clone()), Prec::Postfix);
         }
         self.inline(n)
     }
 
     /// An operand in method-receiver position: a literal there needs its type.
-    fn receiver(&self, n: NodeId) -> Expr {
+    fn receiver(&self, n: NodeId) -> Doc {
         if !self.names.contains_key(&n)
             && let Some(v) = self.g.as_const(n)
             && v >= 0.0
             && !NAMED.iter().any(|(_, c)| *c == v)
         {
-            let lit = syn::LitFloat::new(&format!("{v:?}_f64"), Span::call_site());
-            return Expr::Lit(syn::ExprLit {
-                attrs: Vec::new(),
-                lit: syn::Lit::Float(lit),
-            });
+            return Doc::atom(format!("{v:?}_f64"));
         }
         at_least(self.operand(n), Prec::Postfix)
     }
 
+    /// `recv.method(args)`.
+    fn method(&self, recv: Doc, method: &str, args: Vec<Doc>) -> (Doc, Prec) {
+        let call = if args.is_empty() {
+            Doc::atom(format!(".{method}()"))
+        } else {
+            Doc::List {
+                open: format!(".{method}("),
+                items: args,
+                close: ")".into(),
+                pad: false,
+            }
+        };
+        (Doc::cat(vec![recv, call]), Prec::Postfix)
+    }
+
     /// The node rendered in place, its operands by [`Self::operand`].
-    pub fn inline(&self, n: NodeId) -> (Expr, Prec) {
+    pub fn inline(&self, n: NodeId) -> (Doc, Prec) {
         let g = self.g;
         match g.node(n) {
-            Node::Const(b) => literal(f64::from_bits(*b)),
+            Node::Const(b) => literal_doc(f64::from_bits(*b)),
             Node::Sym(s) => {
-                let e: Expr = match s {
-                    Sym::Param(k) => {
-                        let base = format_ident!("{}", self.params_expr);
-                        let f = format_ident!("{}", self.params[*k as usize]);
-                        parse_quote!(#base.#f)
-                    }
+                let text = match s {
+                    Sym::Param(k) => format!("{}.{}", self.params_expr, self.params[*k as usize]),
                     Sym::Coord { coord, order } => {
-                        let id = format_ident!(
-                            "{}",
-                            coord_binding(&self.coords[*coord as usize], *order)
-                        );
-                        parse_quote!(#id)
+                        coord_binding(&self.coords[*coord as usize], *order)
                     }
-                    Sym::Index(k) => {
-                        let id = format_ident!("{}", self.index[*k as usize]);
-                        parse_quote!(#id)
-                    }
-                    Sym::Var(k) => {
-                        let id = format_ident!("x{}", k);
-                        parse_quote!(#id)
-                    }
+                    Sym::Index(k) => self.index[*k as usize].clone(),
+                    Sym::Var(k) => format!("x{k}"),
                     Sym::State(_)
                     | Sym::Extern(_)
                     | Sym::Sum(_)
@@ -155,63 +143,71 @@ impl RustRenderer<'_> {
                             .layout
                             .access(s)
                             .expect("every state, slot and sum has a place");
-                        let id = format_ident!("{}", slice);
-                        let j = proc_macro2::Literal::usize_unsuffixed(j);
-                        parse_quote!(#id[#j])
+                        format!("{slice}[{j}]")
                     }
                 };
-                (e, Prec::Postfix)
+                (Doc::atom(text), Prec::Postfix)
             }
             Node::Add(terms) => self.sum(terms),
             Node::Mul(factors) => self.product(factors, false),
             Node::Pow(b, e) => self.power(*b, *e),
             Node::F1(f, x) => {
                 let recv = self.receiver(*x);
-                let e: Expr = match f {
-                    F1::Sin => parse_quote!(#recv.sin()),
-                    F1::Cos => parse_quote!(#recv.cos()),
-                    F1::Tan => parse_quote!(#recv.tan()),
-                    F1::Asin => parse_quote!(#recv.asin()),
-                    F1::Acos => parse_quote!(#recv.acos()),
-                    F1::Atan => parse_quote!(#recv.atan()),
-                    F1::Exp => parse_quote!(#recv.exp()),
-                    F1::Ln => parse_quote!(#recv.ln()),
-                    F1::Abs => parse_quote!(#recv.abs()),
+                let name = match f {
+                    F1::Sin => "sin",
+                    F1::Cos => "cos",
+                    F1::Tan => "tan",
+                    F1::Asin => "asin",
+                    F1::Acos => "acos",
+                    F1::Atan => "atan",
+                    F1::Exp => "exp",
+                    F1::Ln => "ln",
+                    F1::Abs => "abs",
                     F1::Sign => {
                         let arg = self.operand(*x).0;
-                        parse_quote!(crate::sign(#arg))
+                        return (
+                            Doc::List {
+                                open: "crate::sign(".into(),
+                                items: vec![arg],
+                                close: ")".into(),
+                                pad: false,
+                            },
+                            Prec::Postfix,
+                        );
                     }
                 };
-                (e, Prec::Postfix)
+                self.method(recv, name, Vec::new())
             }
             Node::F2(F2::Min, x, hi) if self.clamp_of(*x, *hi).is_some() => {
                 let (inner, lo) = self.clamp_of(*x, *hi).expect("checked");
                 let recv = self.receiver(inner);
-                let (lo, hi) = (literal(lo).0, self.operand(*hi).0);
-                (parse_quote!(#recv.clamp(#lo, #hi)), Prec::Postfix)
+                let (lo, hi) = (literal_doc(lo).0, self.operand(*hi).0);
+                self.method(recv, "clamp", vec![lo, hi])
             }
             Node::F2(f, x, y) => {
                 let recv = self.receiver(*x);
                 let arg = self.operand(*y).0;
-                let e: Expr = match f {
-                    F2::Atan2 => parse_quote!(#recv.atan2(#arg)),
-                    F2::Min => parse_quote!(#recv.min(#arg)),
-                    F2::Max => parse_quote!(#recv.max(#arg)),
+                let name = match f {
+                    F2::Atan2 => "atan2",
+                    F2::Min => "min",
+                    F2::Max => "max",
                 };
-                (e, Prec::Postfix)
+                self.method(recv, name, vec![arg])
             }
             Node::Select(c, [a, b, t, e]) => {
                 let a = at_least(self.operand(*a), Prec::Add);
                 let b = at_least(self.operand(*b), Prec::Add);
                 let t = self.operand(*t).0;
                 let e = self.operand(*e).0;
-                let cond: Expr = match c {
-                    Cmp::Lt => parse_quote!(#a < #b),
-                    Cmp::Le => parse_quote!(#a <= #b),
-                    Cmp::Gt => parse_quote!(#a > #b),
-                    Cmp::Ge => parse_quote!(#a >= #b),
+                let cond = Doc::Chain {
+                    first: Box::new(a),
+                    rest: vec![(op_text(*c), b)],
+                    product: false,
                 };
-                (parse_quote!(if #cond { #t } else { #e }), Prec::Lowest)
+                (
+                    Doc::If(Box::new(cond), Box::new(t), Box::new(e)),
+                    Prec::Lowest,
+                )
             }
         }
     }
@@ -232,7 +228,7 @@ impl RustRenderer<'_> {
     }
 
     /// Positive terms first, then `- term` for each negative one.
-    fn sum(&self, terms: &[NodeId]) -> (Expr, Prec) {
+    fn sum(&self, terms: &[NodeId]) -> (Doc, Prec) {
         let mut pos = Vec::new();
         let mut neg = Vec::new();
         for &t in terms {
@@ -241,31 +237,34 @@ impl RustRenderer<'_> {
                 None => pos.push(t),
             }
         }
-        let mut acc: Option<Expr> = None;
+        let mut first: Option<Doc> = None;
+        let mut rest = Vec::new();
         for t in pos {
             let term = self.operand(t);
-            acc = Some(match acc {
-                None => at_least(term, Prec::Add),
-                Some(a) => {
-                    let e = at_least(term, Prec::Mul);
-                    parse_quote!(#a + #e)
-                }
-            });
+            match first {
+                None => first = Some(at_least(term, Prec::Add)),
+                Some(_) => rest.push((" + ", at_least(term, Prec::Mul))),
+            }
         }
         for factors in neg {
             let term = self.product(&factors, true);
-            acc = Some(match acc {
+            match first {
                 None => {
                     let e = at_least(term, Prec::Unary);
-                    parse_quote!(-#e)
+                    first = Some(Doc::cat(vec![Doc::atom("-"), e]));
                 }
-                Some(a) => {
-                    let e = at_least(term, Prec::Mul);
-                    parse_quote!(#a - #e)
-                }
-            });
+                Some(_) => rest.push((" - ", at_least(term, Prec::Mul))),
+            }
         }
-        (acc.expect("a sum has terms"), Prec::Add)
+        let first = first.expect("a sum has terms");
+        (
+            Doc::Chain {
+                first: Box::new(first),
+                rest,
+                product: false,
+            },
+            Prec::Add,
+        )
     }
 
     /// For a term `c·rest` with `c < 0` that is not bound to a name, its factors
@@ -285,11 +284,11 @@ impl RustRenderer<'_> {
 
     /// A product: coefficient, numerator factors, then `/` the denominator.
     /// `flip` renders the product with the opposite sign of its coefficient.
-    fn product(&self, factors: &[NodeId], flip: bool) -> (Expr, Prec) {
+    fn product(&self, factors: &[NodeId], flip: bool) -> (Doc, Prec) {
         let g = self.g;
         let mut coef = 1.0;
-        let mut num: Vec<(Expr, Prec)> = Vec::new();
-        let mut den: Vec<(Expr, Prec)> = Vec::new();
+        let mut num: Vec<(Doc, Prec)> = Vec::new();
+        let mut den: Vec<(Doc, Prec)> = Vec::new();
         for &f in factors {
             if let Some(c) = g.as_const(f) {
                 coef *= c;
@@ -311,76 +310,114 @@ impl RustRenderer<'_> {
         let negative = coef < 0.0;
         let mag = coef.abs();
         if mag != 1.0 || num.is_empty() {
-            num.insert(0, literal(mag));
+            num.insert(0, literal_doc(mag));
         }
-        let mut out = num[0].clone();
-        for e in &num[1..] {
-            let a = at_least(out, Prec::Mul);
-            let e = at_least(e.clone(), Prec::Unary);
-            out = (parse_quote!(#a * #e), Prec::Mul);
-        }
+        let single = (num.len() == 1 && den.is_empty()).then(|| num[0].clone());
+        let mut num = num.into_iter();
+        let first = at_least(num.next().expect("a factor"), Prec::Mul);
+        let mut rest: Vec<(&'static str, Doc)> =
+            num.map(|e| (" * ", at_least(e, Prec::Unary))).collect();
         if !den.is_empty() {
             let d = if den.len() == 1 {
                 at_least(den.pop().expect("one"), Prec::Unary)
             } else {
                 let mut it = den.into_iter();
-                let mut d = at_least(it.next().expect("two"), Prec::Mul);
-                for x in it {
-                    let x = at_least(x, Prec::Unary);
-                    d = parse_quote!(#d * #x);
-                }
-                paren(d)
+                let first = at_least(it.next().expect("two"), Prec::Mul);
+                let others = it.map(|x| (" * ", at_least(x, Prec::Unary))).collect();
+                Doc::paren(Doc::Chain {
+                    first: Box::new(first),
+                    rest: others,
+                    product: true,
+                })
             };
-            let a = at_least(out, Prec::Mul);
-            out = (parse_quote!(#a / #d), Prec::Mul);
+            rest.push((" / ", d));
         }
+        let mut out = if let Some(single) = single {
+            single
+        } else if rest.is_empty() {
+            (first, Prec::Mul)
+        } else {
+            (
+                Doc::Chain {
+                    first: Box::new(first),
+                    rest,
+                    product: true,
+                },
+                Prec::Mul,
+            )
+        };
         if negative {
             let e = at_least(out, Prec::Unary);
-            out = (parse_quote!(-#e), Prec::Unary);
+            out = (Doc::cat(vec![Doc::atom("-"), e]), Prec::Unary);
         }
         out
     }
 
-    fn power(&self, b: NodeId, e: NodeId) -> (Expr, Prec) {
+    fn power(&self, b: NodeId, e: NodeId) -> (Doc, Prec) {
         match self.g.as_const(e) {
             Some(ev) if ev < 0.0 => {
                 let d = at_least(self.power_value(b, -ev), Prec::Unary);
-                (parse_quote!(1.0 / #d), Prec::Mul)
+                (
+                    Doc::Chain {
+                        first: Box::new(Doc::atom("1.0")),
+                        rest: vec![(" / ", d)],
+                        product: true,
+                    },
+                    Prec::Mul,
+                )
             }
             Some(ev) => self.power_value(b, ev),
             None => {
                 let recv = self.receiver(b);
                 let arg = self.operand(e).0;
-                (parse_quote!(#recv.powf(#arg)), Prec::Postfix)
+                self.method(recv, "powf", vec![arg])
             }
         }
     }
 
     /// `b^e` for a positive constant `e`.
-    fn power_value(&self, b: NodeId, e: f64) -> (Expr, Prec) {
+    fn power_value(&self, b: NodeId, e: f64) -> (Doc, Prec) {
         let recv = self.receiver(b);
         if e == 1.0 {
             return self.operand(b);
         }
         if e == 0.5 {
-            return (parse_quote!(#recv.sqrt()), Prec::Postfix);
+            return self.method(recv, "sqrt", Vec::new());
         }
         if e.fract() == 0.0 && e <= 64.0 {
-            let n = syn::LitInt::new(&format!("{}", e as i32), Span::call_site());
-            return (parse_quote!(#recv.powi(#n)), Prec::Postfix);
+            return self.method(recv, "powi", vec![Doc::atom(format!("{}", e as i32))]);
         }
         if (e * 2.0).fract() == 0.0 && e < 64.0 {
             // x^(k + 1/2) = x^k · sqrt(x)
-            let n = syn::LitInt::new(&format!("{}", e.floor() as i32), Span::call_site());
-            let r2 = recv.clone();
-            let whole: Expr = if e.floor() == 1.0 {
-                r2
+            let whole = if e.floor() == 1.0 {
+                recv.clone()
             } else {
-                parse_quote!(#r2.powi(#n))
+                self.method(
+                    recv.clone(),
+                    "powi",
+                    vec![Doc::atom(format!("{}", e.floor() as i32))],
+                )
+                .0
             };
-            return (parse_quote!(#whole * #recv.sqrt()), Prec::Mul);
+            let root = self.method(recv, "sqrt", Vec::new()).0;
+            return (
+                Doc::Chain {
+                    first: Box::new(whole),
+                    rest: vec![(" * ", root)],
+                    product: true,
+                },
+                Prec::Mul,
+            );
         }
-        let lit = literal(e).0;
-        (parse_quote!(#recv.powf(#lit)), Prec::Postfix)
+        self.method(recv, "powf", vec![literal_doc(e).0])
+    }
+}
+
+fn op_text(c: Cmp) -> &'static str {
+    match c {
+        Cmp::Lt => " < ",
+        Cmp::Le => " <= ",
+        Cmp::Gt => " > ",
+        Cmp::Ge => " >= ",
     }
 }

@@ -1,9 +1,10 @@
 //! `EQUATIONS.md`: every emitted function as a list of equations in plain notation,
 //! so that a reviewer reads a model change as a diff of equations.
 
+use super::layout::Doc;
 use super::schedule::Schedule;
 use crate::plan::{Plan, Ret};
-use crate::sym::{Cmp, F1, F2, Graph, Node, NodeId, Sym};
+use crate::sym::{F1, F2, Graph, Node, NodeId, Sym};
 use std::collections::{BTreeSet, HashMap};
 use std::fmt::Write;
 
@@ -19,68 +20,101 @@ const NEG: u8 = 3;
 const POW: u8 = 4;
 const ATOM: u8 = 5;
 
-fn wrap((s, p): (String, u8), min: u8) -> String {
-    if p < min { format!("({s})") } else { s }
+fn wrap((d, p): (Doc, u8), min: u8) -> Doc {
+    if p < min { Doc::paren(d) } else { d }
 }
 
-fn number(v: f64) -> (String, u8) {
-    let s = if v == std::f64::consts::PI {
+/// A number as a reader writes it: whole numbers without a fraction (`2`, `rp^2`),
+/// π by name.
+fn number_text(v: f64) -> String {
+    if v == std::f64::consts::PI {
         "π".to_string()
+    } else if v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{}", v as i64)
     } else {
         format!("{v:?}")
-    };
-    if v < 0.0 { (s, NEG) } else { (s, ATOM) }
+    }
+}
+
+fn number(v: f64) -> (Doc, u8) {
+    let d = Doc::atom(number_text(v));
+    if v < 0.0 { (d, NEG) } else { (d, ATOM) }
+}
+
+fn call(name: &str, args: Vec<Doc>) -> (Doc, u8) {
+    (
+        Doc::List {
+            open: format!("{name}("),
+            items: args,
+            close: ")".into(),
+            pad: false,
+        },
+        ATOM,
+    )
 }
 
 impl Text<'_> {
-    fn operand(&self, n: NodeId) -> (String, u8) {
+    fn operand(&self, n: NodeId) -> (Doc, u8) {
         match self.names.get(&n) {
-            Some(name) => (name.clone(), ATOM),
+            Some(name) => (Doc::atom(name.clone()), ATOM),
             None => self.inline(n),
         }
     }
 
-    fn inline(&self, n: NodeId) -> (String, u8) {
+    fn inline(&self, n: NodeId) -> (Doc, u8) {
         let g = self.g;
         match g.node(n) {
             Node::Const(b) => number(f64::from_bits(*b)),
             Node::Sym(s) => (
-                match s {
+                Doc::atom(match s {
                     Sym::Var(k) => format!("x{k}"),
                     other => g.sym_name(other),
-                },
+                }),
                 ATOM,
             ),
             Node::Add(terms) => {
-                let mut out = String::new();
-                for (k, &t) in terms.iter().enumerate() {
+                let mut first = None;
+                let mut rest = Vec::new();
+                for &t in terms {
                     let (neg, body) = self.signed(t);
-                    match (k, neg) {
-                        (0, false) => out.push_str(&wrap(body, ADD)),
-                        (0, true) => write!(out, "-{}", wrap(body, MUL)).unwrap(),
-                        (_, false) => write!(out, " + {}", wrap(body, MUL)).unwrap(),
-                        (_, true) => write!(out, " - {}", wrap(body, MUL)).unwrap(),
+                    match (&first, neg) {
+                        (None, false) => first = Some(wrap(body, ADD)),
+                        (None, true) => {
+                            first = Some(Doc::cat(vec![Doc::atom("-"), wrap(body, MUL)]))
+                        }
+                        (Some(_), false) => rest.push((" + ", wrap(body, MUL))),
+                        (Some(_), true) => rest.push((" - ", wrap(body, MUL))),
                     }
                 }
-                (out, ADD)
+                (
+                    Doc::Chain {
+                        first: Box::new(first.expect("a sum has terms")),
+                        rest,
+                        product: false,
+                    },
+                    ADD,
+                )
             }
             Node::Mul(factors) => {
                 let (neg, body) = self.product(factors);
                 if neg {
-                    (format!("-{}", wrap(body, POW)), NEG)
+                    (Doc::cat(vec![Doc::atom("-"), wrap(body, MUL)]), NEG)
                 } else {
                     body
                 }
             }
             Node::Pow(b, e) => match g.as_const(*e) {
-                Some(0.5) => (format!("sqrt({})", self.operand(*b).0), ATOM),
-                Some(-1.0) => (format!("1/{}", wrap(self.operand(*b), POW)), MUL),
+                Some(0.5) => call("sqrt", vec![self.operand(*b).0]),
+                Some(-1.0) => (
+                    Doc::cat(vec![Doc::atom("1/"), wrap(self.operand(*b), POW)]),
+                    MUL,
+                ),
                 _ => (
-                    format!(
-                        "{}^{}",
+                    Doc::cat(vec![
                         wrap(self.operand(*b), ATOM),
-                        wrap(self.operand(*e), ATOM)
-                    ),
+                        Doc::atom("^"),
+                        wrap(self.operand(*e), ATOM),
+                    ]),
                     POW,
                 ),
             },
@@ -97,7 +131,7 @@ impl Text<'_> {
                     F1::Abs => "abs",
                     F1::Sign => "sign",
                 };
-                (format!("{name}({})", self.operand(*x).0), ATOM)
+                call(name, vec![self.operand(*x).0])
             }
             Node::F2(f, x, y) => {
                 let name = match f {
@@ -105,38 +139,29 @@ impl Text<'_> {
                     F2::Min => "min",
                     F2::Max => "max",
                 };
-                (
-                    format!("{name}({}, {})", self.operand(*x).0, self.operand(*y).0),
-                    ATOM,
-                )
+                call(name, vec![self.operand(*x).0, self.operand(*y).0])
             }
-            Node::Select(c, [a, b, t, e]) => {
-                let op = match c {
-                    Cmp::Lt => "<",
-                    Cmp::Le => "<=",
-                    Cmp::Gt => ">",
-                    Cmp::Ge => ">=",
-                };
-                (
-                    format!(
-                        "if {} {op} {} then {} else {}",
-                        self.operand(*a).0,
-                        self.operand(*b).0,
-                        self.operand(*t).0,
-                        self.operand(*e).0
-                    ),
-                    0,
-                )
-            }
+            Node::Select(c, [a, b, t, e]) => (
+                Doc::cat(vec![
+                    Doc::atom("if "),
+                    self.operand(*a).0,
+                    Doc::atom(format!(" {} ", c.symbol())),
+                    self.operand(*b).0,
+                    Doc::atom(" then "),
+                    self.operand(*t).0,
+                    Doc::atom(" else "),
+                    self.operand(*e).0,
+                ]),
+                0,
+            ),
         }
     }
 
     /// A sum's term as a sign and a magnitude.
-    fn signed(&self, t: NodeId) -> (bool, (String, u8)) {
+    fn signed(&self, t: NodeId) -> (bool, (Doc, u8)) {
         if !self.names.contains_key(&t) {
             if let Node::Mul(fs) = self.g.node(t) {
-                let (neg, body) = self.product(fs);
-                return (neg, body);
+                return self.product(fs);
             }
             if let Some(c) = self.g.as_const(t)
                 && c < 0.0
@@ -147,7 +172,7 @@ impl Text<'_> {
         (false, self.operand(t))
     }
 
-    fn product(&self, factors: &[NodeId]) -> (bool, (String, u8)) {
+    fn product(&self, factors: &[NodeId]) -> (bool, (Doc, u8)) {
         let mut coef = 1.0;
         let mut num = Vec::new();
         let mut den = Vec::new();
@@ -163,10 +188,13 @@ impl Text<'_> {
                 let d = if ev == -1.0 {
                     self.operand(*b)
                 } else if ev == -0.5 {
-                    (format!("sqrt({})", self.operand(*b).0), ATOM)
+                    call("sqrt", vec![self.operand(*b).0])
                 } else {
                     (
-                        format!("{}^{}", wrap(self.operand(*b), ATOM), number(-ev).0),
+                        Doc::cat(vec![
+                            wrap(self.operand(*b), ATOM),
+                            Doc::atom(format!("^{}", number_text(-ev))),
+                        ]),
                         POW,
                     )
                 };
@@ -178,57 +206,86 @@ impl Text<'_> {
         if coef.abs() != 1.0 || num.is_empty() {
             num.insert(0, number(coef.abs()).0);
         }
-        let mut s = num.join("*");
+        let several = num.len() > 1 || !den.is_empty();
+        let mut num = num.into_iter();
+        let first = num.next().expect("a factor");
+        let mut rest: Vec<(&'static str, Doc)> = num.map(|d| ("*", d)).collect();
         if !den.is_empty() {
-            if den.len() == 1 {
-                write!(s, "/{}", den[0]).unwrap();
+            let d = if den.len() == 1 {
+                den.pop().expect("one")
             } else {
-                write!(s, "/({})", den.join("*")).unwrap();
-            }
+                let mut it = den.into_iter();
+                let first = it.next().expect("two");
+                Doc::paren(Doc::Chain {
+                    first: Box::new(first),
+                    rest: it.map(|d| ("*", d)).collect(),
+                    product: true,
+                })
+            };
+            rest.push(("/", d));
         }
-        let prec = if num.len() > 1 || !den.is_empty() {
-            MUL
+        let body = if rest.is_empty() {
+            first
         } else {
-            ATOM
+            Doc::Chain {
+                first: Box::new(first),
+                rest,
+                product: true,
+            }
         };
-        (coef < 0.0, (s, prec))
+        (coef < 0.0, (body, if several { MUL } else { ATOM }))
     }
 
+    /// Writes a function's result: each value on a line of its own, named for
+    /// what it is.
     fn ret(&self, r: &Ret, name: &str, out: &mut String) {
         let op = |n: &NodeId| self.operand(*n).0;
+        let line = |out: &mut String, label: &str, d: Doc| {
+            writeln!(out, "{label} = {}", d.render(0)).unwrap();
+        };
         match r {
-            Ret::Scalar(n) => writeln!(out, "{name} = {}", op(n)).unwrap(),
-            Ret::Vector(v) => writeln!(
+            Ret::Scalar(n) => line(out, name, op(n)),
+            Ret::Vector(v) => line(out, name, Doc::array(v.iter().map(op).collect())),
+            Ret::Matrix(m) => line(
                 out,
-                "{name} = [{}]",
-                v.iter().map(op).collect::<Vec<_>>().join(", ")
-            )
-            .unwrap(),
-            Ret::Matrix(m) => {
-                let rows: Vec<String> = m
-                    .iter()
-                    .map(|row| format!("[{}]", row.iter().map(op).collect::<Vec<_>>().join(", ")))
-                    .collect();
-                writeln!(out, "{name} = [{}]", rows.join(", ")).unwrap();
-            }
+                name,
+                Doc::array(
+                    m.iter()
+                        .map(|row| Doc::array(row.iter().map(op).collect()))
+                        .collect(),
+                ),
+            ),
             Ret::Struct(_, fields) => {
                 for (f, v) in fields {
                     self.ret(v, f, out);
                 }
             }
             Ret::Array(v) => {
-                let items: Vec<String> = v.iter().map(op).collect();
-                writeln!(out, "{name} = [{}]", items.join(", ")).unwrap();
+                writeln!(out, "# {name}").unwrap();
+                for (label, n) in v {
+                    line(out, label, op(n));
+                }
             }
-            Ret::Rows(rows, _) => {
-                for (k, row) in rows.iter().enumerate() {
-                    let items: Vec<String> = row.iter().map(op).collect();
-                    writeln!(out, "{name}[{k}] = [{}]", items.join(", ")).unwrap();
+            Ret::Rows { rows, columns } => {
+                if *columns == crate::plan::axes() {
+                    for (label, row) in rows {
+                        let d = Doc::array(row.iter().map(op).collect());
+                        line(out, &format!("{name}({label})"), d);
+                    }
+                } else {
+                    writeln!(out, "# {name}: d(row)/d(column), where not 0").unwrap();
+                    for (label, row) in rows {
+                        for (c, n) in columns.iter().zip(row) {
+                            if self.g.as_const(*n) != Some(0.0) {
+                                line(out, &format!("d({label})/d({c})"), op(n));
+                            }
+                        }
+                    }
                 }
             }
             Ret::Tuple(parts) => {
-                for (k, part) in parts.iter().enumerate() {
-                    self.ret(part, &format!("{name}.{k}"), out);
+                for (part, r) in parts {
+                    self.ret(r, part, out);
                 }
             }
         }
@@ -245,8 +302,9 @@ pub fn listing(plan: &Plan, names: &HashMap<NodeId, String>, model_path: &str) -
     writeln!(
         out,
         "Generated by `cargo xtask regen` from `{model_path}`. Do not edit by hand.\n\
-         Each section is one generated function. Names are the model's; `tN` are shared\n\
-         subexpressions; `x'` and `x''` are time derivatives. Units are SI."
+         Each section is one generated function. Names are the model's; `t_…` are shared\n\
+         subexpressions, named by a hash of what they compute; `x'` and `x''` are time\n\
+         derivatives. Units are SI."
     )
     .unwrap();
     writeln!(out).unwrap();
@@ -272,7 +330,13 @@ pub fn listing(plan: &Plan, names: &HashMap<NodeId, String>, model_path: &str) -
     let empty = HashMap::new();
     let text = Text { g, names: &empty };
     for (k, n) in &plan.derived {
-        writeln!(out, "{} = {}", model.params[*k].name, text.operand(*n).0).unwrap();
+        writeln!(
+            out,
+            "{} = {}",
+            model.params[*k].name,
+            text.operand(*n).0.render(0)
+        )
+        .unwrap();
     }
     writeln!(out, "```").unwrap();
     for f in &plan.functions {
@@ -303,14 +367,14 @@ pub fn listing(plan: &Plan, names: &HashMap<NodeId, String>, model_path: &str) -
             out,
             "`{}` · `{}` · {} operations",
             f.name,
-            model.source.location(f.span),
+            super::provenance::of_function(model, f),
             g.op_count(&roots)
         )
         .unwrap();
         writeln!(out).unwrap();
         writeln!(out, "```text").unwrap();
         for (n, name) in &sched.stmts {
-            writeln!(out, "{name} = {}", text.inline(*n).0).unwrap();
+            writeln!(out, "{name} = {}", text.inline(*n).0.render(0)).unwrap();
         }
         text.ret(&f.ret, "result", &mut out);
         writeln!(out, "```").unwrap();

@@ -1,8 +1,10 @@
 //! The emitters: Rust source for the generated crate, and the equation listing.
 
 mod expr;
+mod layout;
 mod listing;
 mod model_json;
+pub mod provenance;
 mod rust;
 mod schedule;
 mod solve;
@@ -26,7 +28,9 @@ pub struct Emitted {
 /// Per-function figures that regen reports.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Stats {
+    /// Arithmetic operations, sharing every common subexpression.
     pub ops: usize,
+    /// `let` statements of the body.
     pub statements: usize,
 }
 
@@ -59,6 +63,8 @@ pub fn emit(plan: &Plan, model_path: &str) -> Output {
         &["Dynamics: each coordinate's generalized force and the generalized inertia by virtual power, and the drives' partial velocities, for coordinates that move freely under given drive forces.".to_string()],
     );
     functions.extend(more);
+    let stats: std::collections::HashMap<&str, Stats> =
+        functions.iter().map(|(n, s)| (n.as_str(), *s)).collect();
     let files = vec![
         rust::emitted("generated/src/lib.rs", files_rs.lib_module(model_path)),
         rust::emitted("generated/src/tables.rs", files_rs.tables_module()),
@@ -74,7 +80,7 @@ pub fn emit(plan: &Plan, model_path: &str) -> Output {
         ),
         rust::emitted(
             "generated/model.json",
-            model_json::model_json(plan, model_path),
+            model_json::model_json(plan, model_path, &stats),
         ),
     ];
     Output { files, functions }

@@ -1,17 +1,27 @@
 //! `generated/model.json`: every generated function as a serialized expression DAG,
 //! so that other tools can evaluate exactly the equations the Rust code evaluates.
 //!
-//! # Format `bentaxis-dag/1`
+//! # Format `bentaxis-dag/2`
 //!
 //! ```text
 //! {
-//!   "format": "bentaxis-dag/1",
+//!   "format": "bentaxis-dag/2",
 //!   "model": "model-dsl/models/pump.bax",
-//!   "symbols": [ SYMBOL, ... ],
 //!   "nodes": [ NODE, ... ],
 //!   "functions": [ FUNCTION, ... ]
 //! }
 //! ```
+//!
+//! A NODE is an array `[id, op, ...]`: `id` names the node by a hash of what it
+//! computes (`"n_1a2b3c4d"`), so a node keeps its id and its line when the model
+//! changes elsewhere. The operands that follow `op` are numbers or the ids of
+//! other nodes:
+//! `["const", v]`, `["sym", SYMBOL]`, `["add", [a, b, ...]]`, `["mul", [a, b, ...]]`,
+//! `["pow", base, exponent]`, `[f, x]` for `f` in `sin cos tan asin acos atan exp ln
+//! abs sign` (`sign(0) = 0`), `["atan2", y, x]`, `["min", a, b]`, `["max", a, b]`,
+//! and `["select", op, a, b, then, else]` with `op` in `< <= > >=`, meaning
+//! `if a op b then then else else`. Nodes are listed by height, each after its
+//! operands, so one pass in order evaluates them all.
 //!
 //! A SYMBOL is one of
 //! - `{"kind": "param", "name": "R", "param": 6}`: parameter 6 of the parameter
@@ -21,117 +31,164 @@
 //! - `{"kind": "index", "name": "i", "family": 0}`: the member index of a family;
 //! - `{"kind": "state", "name": "p", "slice": "xf", "position": 0}`: a state, read
 //!   from a member's own states (`xf`) or from the global ones (`xg`);
-//! - `{"kind": "extern", "name": "A_S", "slice": "uf", "position": 0}`: the value of a
-//!   runtime-function call, from the member's (`uf`) or the global (`ug`) slots;
-//! - `{"kind": "sum", "position": 0}`: a sum over a family's members (`sums`);
-//! - `{"kind": "reaction", "name": "bore", "slice": "lf", "position": 0}`: a reaction
-//!   component, from the member's (`lf`) or the global (`lg`) slice; `"friction"`
-//!   is a friction slot, read the same way;
-//! - `{"kind": "reaction_sum", "position": 0}`: a family's reactions and loads on a
-//!   global body, summed over its members (`rs`);
+//! - `{"kind": "extern", "name": "A_S(phi_i)", "slice": "uf", "position": 0}`: the
+//!   value of a runtime-function call, from the member's (`uf`) or the global (`ug`)
+//!   slots;
+//! - `{"kind": "sum", "name": "sum(Q_D)", "position": 0}`: a sum over a family's
+//!   members (`sums`);
+//! - `{"kind": "reaction", "name": "bore.force(Dp.e1)", "slice": "lf", "position": 0}`:
+//!   a reaction component, from the member's (`lf`) or the global (`lg`) slice;
+//!   `"friction"` is a friction slot, read the same way;
+//! - `{"kind": "reaction_sum", "name": …, "position": 0}`: a family's reactions and
+//!   loads on a global body, summed over its members (`rs`);
 //! - `{"kind": "source", "name": "film", "slice": "w", "position": 1}`: the weight
 //!   of a source's terms in the reaction solve (`w`): 1 in the whole solve.
 //!
-//! A NODE is an array whose first element names the operation; the others are
-//! numbers or indices of earlier nodes:
-//! `["const", v]`, `["sym", s]` (index into `symbols`), `["add", [a, b, ...]]`,
-//! `["mul", [a, b, ...]]`, `["pow", base, exponent]`, `[f, x]` for `f` in `sin cos tan
-//! asin acos atan exp ln abs sign` (`sign(0) = 0`), `["atan2", y, x]`,
-//! `["min", a, b]`, `["max", a, b]`, and `["select", op, a, b, then, else]` with `op`
-//! in `< <= > >=`, meaning `if a op b then then else else`.
-//! Every node's operands come before it, so one pass in order evaluates them all.
-//!
-//! A FUNCTION is `{"name", "kind", "family", "source", "signature", "outputs"}` where
-//! `outputs` is a list of `{"name", "shape", "nodes"}`: `shape` is `[]` for a scalar,
-//! `[3]` for a vector, `[r, c]` for a matrix, and `nodes` lists its entries row by row.
+//! A FUNCTION is `{"name", "kind", "family", "entity", "signature", "ops", "outputs"}`
+//! (`ops` its operation count), one
+//! output a line: `outputs` is a list of `{"name", "shape", "nodes"}` where `shape`
+//! is `[]` for a scalar, `[3]` for a vector, `[r, c]` for a matrix, and `nodes`
+//! lists its entries' ids row by row; an array's output has `"labels"` (what each
+//! entry is), a table's `"rows"` and `"columns"`. `entity` names the model entity the
+//! function comes from (`family i / body piston`). A reaction block's function also
+//! has `"block"`: its equations, unknowns and the positions they are solved into.
 
 use crate::plan::{Plan, Ret, Signature};
-use crate::sym::{Cmp, F1, F2, Node, NodeId, Sym};
+use crate::sym::{Cmp, F1, F2, Graph, Node, NodeId, Sym};
 use serde_json::{Value, json};
-use std::collections::HashMap;
+use std::collections::{BTreeSet, HashMap};
 
-fn flatten(ret: &Ret, name: &str, out: &mut Vec<(String, Vec<usize>, Vec<NodeId>)>) {
+/// One output of a function: its name, shape, entries, and the labels of an
+/// array's entries or of a table's rows and columns.
+struct Output {
+    name: String,
+    shape: Vec<usize>,
+    nodes: Vec<NodeId>,
+    labels: Option<(Vec<String>, Option<Vec<String>>)>,
+}
+
+fn flatten(ret: &Ret, name: &str, out: &mut Vec<Output>) {
+    let plain = |name: &str, shape: Vec<usize>, nodes: Vec<NodeId>| Output {
+        name: name.to_string(),
+        shape,
+        nodes,
+        labels: None,
+    };
     match ret {
-        Ret::Scalar(n) => out.push((name.to_string(), vec![], vec![*n])),
-        Ret::Vector(v) => out.push((name.to_string(), vec![3], v.to_vec())),
-        Ret::Matrix(m) => out.push((
-            name.to_string(),
+        Ret::Scalar(n) => out.push(plain(name, vec![], vec![*n])),
+        Ret::Vector(v) => out.push(plain(name, vec![3], v.to_vec())),
+        Ret::Matrix(m) => out.push(plain(
+            name,
             vec![3, 3],
             m.iter().flatten().copied().collect(),
         )),
-        Ret::Array(v) => out.push((name.to_string(), vec![v.len()], v.clone())),
-        Ret::Rows(rows, width) => out.push((
-            name.to_string(),
-            vec![rows.len(), *width],
-            rows.iter().flatten().copied().collect(),
-        )),
+        Ret::Array(v) => out.push(Output {
+            name: name.to_string(),
+            shape: vec![v.len()],
+            nodes: v.iter().map(|(_, n)| *n).collect(),
+            labels: Some((v.iter().map(|(l, _)| l.clone()).collect(), None)),
+        }),
+        Ret::Rows { rows, columns } => out.push(Output {
+            name: name.to_string(),
+            shape: vec![rows.len(), columns.len()],
+            nodes: rows.iter().flat_map(|(_, r)| r.iter().copied()).collect(),
+            labels: Some((
+                rows.iter().map(|(l, _)| l.clone()).collect(),
+                Some(columns.clone()),
+            )),
+        }),
         Ret::Struct(_, fields) => {
             for (f, r) in fields {
-                let n = if name.is_empty() {
-                    f.to_string()
-                } else {
-                    format!("{name}.{f}")
-                };
-                flatten(r, &n, out);
+                flatten(r, &join(name, f), out);
             }
         }
         Ret::Tuple(parts) => {
-            for (k, r) in parts.iter().enumerate() {
-                let n = if name.is_empty() {
-                    k.to_string()
-                } else {
-                    format!("{name}.{k}")
-                };
-                flatten(r, &n, out);
+            for (part, r) in parts {
+                flatten(r, &join(name, part), out);
             }
         }
     }
 }
 
-pub fn model_json(plan: &Plan, model_path: &str) -> String {
+fn join(name: &str, part: &str) -> String {
+    if name.is_empty() {
+        part.to_string()
+    } else {
+        format!("{name}.{part}")
+    }
+}
+
+/// Stable ids for every node reachable from `roots`, in evaluation order: by height,
+/// then in canonical order; each id is a hash of the node's content, with a suffix
+/// in the rare case two nodes share one.
+fn node_ids(g: &Graph, roots: &[NodeId]) -> Vec<(NodeId, String)> {
+    let order = g.topo(roots);
+    let mut height: HashMap<NodeId, usize> = HashMap::new();
+    for &n in &order {
+        let h = g
+            .children(n)
+            .iter()
+            .map(|c| height[c] + 1)
+            .max()
+            .unwrap_or(0);
+        height.insert(n, h);
+    }
+    let mut sorted = order;
+    sorted.sort_by(|a, b| height[a].cmp(&height[b]).then_with(|| g.cmp(*a, *b)));
+    let mut taken = BTreeSet::new();
+    sorted
+        .into_iter()
+        .map(|n| {
+            let base = format!("n_{:08x}", g.key(n) >> 32);
+            let mut id = base.clone();
+            let mut k = 2;
+            while taken.contains(&id) {
+                id = format!("{base}_{k}");
+                k += 1;
+            }
+            taken.insert(id.clone());
+            (n, id)
+        })
+        .collect()
+}
+
+pub fn model_json(plan: &Plan, model_path: &str, stats: &HashMap<&str, super::Stats>) -> String {
     let g = &plan.low.g;
     let model = plan.low.model;
-    let mut functions = Vec::new();
-    let mut roots = Vec::new();
     let mut flat = Vec::new();
+    let mut roots = Vec::new();
     for f in &plan.functions {
         let mut outs = Vec::new();
         flatten(&f.ret, "", &mut outs);
-        for (_, _, nodes) in &outs {
-            roots.extend(nodes.iter().copied());
+        for o in &outs {
+            roots.extend(o.nodes.iter().copied());
         }
         flat.push(outs);
     }
-    let order = g.topo(&roots);
-    let mut number: HashMap<NodeId, usize> = HashMap::new();
-    let mut symbols: Vec<Value> = Vec::new();
-    let mut symbol_number: HashMap<Sym, usize> = HashMap::new();
+    let ids = node_ids(g, &roots);
+    let id: HashMap<NodeId, &str> = ids.iter().map(|(n, s)| (*n, s.as_str())).collect();
     let mut nodes = Vec::new();
-    for &n in &order {
-        let id = |m: &NodeId| number[m];
-        let v = match g.node(n) {
-            Node::Const(b) => json!(["const", f64::from_bits(*b)]),
-            Node::Sym(s) => {
-                let k = *symbol_number.entry(s.clone()).or_insert_with(|| {
-                    symbols.push(symbol(plan, s));
-                    symbols.len() - 1
-                });
-                json!(["sym", k])
-            }
-            Node::Add(t) => json!(["add", t.iter().map(id).collect::<Vec<_>>()]),
-            Node::Mul(t) => json!(["mul", t.iter().map(id).collect::<Vec<_>>()]),
-            Node::Pow(b, e) => json!(["pow", id(b), id(e)]),
-            Node::F1(f, x) => json!([f1_name(*f), id(x)]),
+    for (n, name) in &ids {
+        let refs = |t: &[NodeId]| t.iter().map(|m| id[m]).collect::<Vec<_>>();
+        let v = match g.node(*n) {
+            Node::Const(b) => json!([name, "const", f64::from_bits(*b)]),
+            Node::Sym(s) => json!([name, "sym", symbol(plan, s)]),
+            Node::Add(t) => json!([name, "add", refs(t)]),
+            Node::Mul(t) => json!([name, "mul", refs(t)]),
+            Node::Pow(b, e) => json!([name, "pow", id[b], id[e]]),
+            Node::F1(f, x) => json!([name, f1_name(*f), id[x]]),
             Node::F2(f, x, y) => json!([
+                name,
                 match f {
                     F2::Atan2 => "atan2",
                     F2::Min => "min",
                     F2::Max => "max",
                 },
-                id(x),
-                id(y)
+                id[x],
+                id[y]
             ]),
             Node::Select(c, [a, b, t, e]) => json!([
+                name,
                 "select",
                 match c {
                     Cmp::Lt => "<",
@@ -139,27 +196,24 @@ pub fn model_json(plan: &Plan, model_path: &str) -> String {
                     Cmp::Gt => ">",
                     Cmp::Ge => ">=",
                 },
-                id(a),
-                id(b),
-                id(t),
-                id(e)
+                id[a],
+                id[b],
+                id[t],
+                id[e]
             ]),
         };
-        number.insert(n, nodes.len());
         nodes.push(v);
     }
+    let line = |v: &Value| serde_json::to_string(v).expect("a JSON value serialises");
+    let mut functions = Vec::new();
     for (f, outs) in plan.functions.iter().zip(flat) {
-        let outputs: Vec<Value> = outs
-            .into_iter()
-            .map(|(name, shape, ns)| json!({"name": name, "shape": shape, "nodes": ns.iter().map(|n| number[n]).collect::<Vec<_>>()}))
-            .collect();
-        let mut entry = json!({
+        let mut head = json!({
             "name": f.name,
             "kind": f.kind.word(),
             "family": f.family,
-            "source": model.source.location(f.span),
+            "entity": super::provenance::of_function(model, f),
             "signature": match f.signature { Signature::Kinematic(_) => "kinematic", Signature::Family(_) => "family", Signature::Global => "global" },
-            "outputs": outputs,
+            "ops": stats[f.name.as_str()].ops,
         });
         // A reaction block's outputs are its coefficients, then its right-hand
         // sides; the linear system they form is solved for the unknowns.
@@ -171,7 +225,7 @@ pub fn model_json(plan: &Plan, model_path: &str) -> String {
             .find(|b| b.system == f.name)
         {
             let e = &b.elimination;
-            entry["block"] = json!({
+            head["block"] = json!({
                 "n": e.n,
                 "positions": b.positions,
                 "entries": e.entries,
@@ -179,31 +233,43 @@ pub fn model_json(plan: &Plan, model_path: &str) -> String {
                 "unknowns": e.unknowns,
             });
         }
-        functions.push(entry);
-    }
-    // One symbol, node and function a line, so that a model change reads as a diff.
-    let list = |items: &[Value]| {
-        items
-            .iter()
-            .map(|v| {
-                format!(
-                    "  {}",
-                    serde_json::to_string(v).expect("a JSON value serialises")
-                )
+        let outputs: Vec<String> = outs
+            .into_iter()
+            .map(|o| {
+                let mut v = json!({
+                    "name": o.name,
+                    "shape": o.shape,
+                    "nodes": o.nodes.iter().map(|n| id[n]).collect::<Vec<_>>(),
+                });
+                match o.labels {
+                    Some((labels, None)) => v["labels"] = json!(labels),
+                    Some((rows, Some(columns))) => {
+                        v["rows"] = json!(rows);
+                        v["columns"] = json!(columns);
+                    }
+                    None => {}
+                }
+                format!("    {}", line(&v))
             })
-            .collect::<Vec<_>>()
-            .join(",\n")
-    };
+            .collect();
+        // The head's fields, then the outputs, one a line.
+        let head = line(&head);
+        let head = head.strip_suffix('}').expect("an object");
+        functions.push(format!(
+            "  {head},\"outputs\":[\n{}\n  ]}}",
+            outputs.join(",\n")
+        ));
+    }
     let header = |v: &str| serde_json::to_string(v).expect("a string serialises");
+    let nodes: Vec<String> = nodes.iter().map(|v| format!("  {}", line(v))).collect();
     format!(
-        "{{\n\"format\": \"bentaxis-dag/1\",\n\"model\": {},\n\"about\": {},\n\"symbols\": [\n{}\n],\n\"nodes\": [\n{}\n],\n\"functions\": [\n{}\n]\n}}\n",
+        "{{\n\"format\": \"bentaxis-dag/2\",\n\"model\": {},\n\"about\": {},\n\"nodes\": [\n{}\n],\n\"functions\": [\n{}\n]\n}}\n",
         header(model_path),
         header(
             "Generated by `cargo xtask regen`; the format is documented in codegen/src/emit/model_json.rs and the README."
         ),
-        list(&symbols),
-        list(&nodes),
-        list(&functions)
+        nodes.join(",\n"),
+        functions.join(",\n")
     )
 }
 
@@ -224,6 +290,7 @@ fn f1_name(f: F1) -> &'static str {
 
 fn symbol(plan: &Plan, s: &Sym) -> Value {
     let model = plan.low.model;
+    let g = &plan.low.g;
     match s {
         Sym::Param(k) => {
             json!({"kind": "param", "name": model.params[*k as usize].name, "param": k})
@@ -238,22 +305,21 @@ fn symbol(plan: &Plan, s: &Sym) -> Value {
             let (slice, position) = plan.layout.access(s).expect("a state has a place");
             json!({"kind": "state", "name": model.states[*k as usize].name, "slice": slice, "position": position})
         }
-        Sym::Extern(k) => {
+        Sym::Extern(_) => {
             let (slice, position) = plan.layout.access(s).expect("a slot has a place");
-            let func = plan.low.externs[*k as usize].func;
-            json!({"kind": "extern", "name": model.externs[func].name, "slice": slice, "position": position})
+            json!({"kind": "extern", "name": g.sym_name(s), "slice": slice, "position": position})
         }
-        Sym::Sum(k) => json!({"kind": "sum", "position": k}),
-        Sym::Reaction(k) => {
+        Sym::Sum(k) => json!({"kind": "sum", "name": g.sym_name(s), "position": k}),
+        Sym::Reaction(_) => {
             let (slice, position) = plan.layout.access(s).expect("a reaction has a place");
-            let joint = &model.joints[plan.low.reaction_joint(*k as usize)];
-            json!({"kind": "reaction", "name": joint.name, "slice": slice, "position": position})
+            json!({"kind": "reaction", "name": g.sym_name(s), "slice": slice, "position": position})
         }
-        Sym::ReactionSum(k) => json!({"kind": "reaction_sum", "position": k}),
-        Sym::Friction(k) => {
+        Sym::ReactionSum(k) => {
+            json!({"kind": "reaction_sum", "name": g.sym_name(s), "position": k})
+        }
+        Sym::Friction(_) => {
             let (slice, position) = plan.layout.access(s).expect("a friction slot has a place");
-            let joint = &model.joints[plan.low.friction_joints()[*k as usize / 6]];
-            json!({"kind": "friction", "name": joint.name, "slice": slice, "position": position})
+            json!({"kind": "friction", "name": g.sym_name(s), "slice": slice, "position": position})
         }
         Sym::Source(k) => {
             json!({"kind": "source", "name": model.sources[*k as usize].name, "slice": "w", "position": k})

@@ -2,6 +2,7 @@
 //! prettyplease.
 
 use super::expr::{RustRenderer, literal};
+use super::layout::Doc;
 use super::schedule::{Schedule, coord_binding};
 use super::{Emitted, HEADER_RS, Stats};
 use crate::plan::{Function, Kind, Plan, Ret, Signature};
@@ -86,54 +87,38 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         r
     }
 
-    fn ret_expr(&self, r: &RustRenderer, ret: &Ret) -> TokenStream {
-        let op = |n: &NodeId| {
-            let e = r.operand(*n).0;
-            quote!(#e)
-        };
+    fn ret_doc(&self, r: &RustRenderer, ret: &Ret) -> Doc {
+        let op = |n: &NodeId| r.operand(*n).0;
+        let array = |v: &[NodeId]| Doc::array(v.iter().map(op).collect());
         match ret {
             Ret::Scalar(n) => op(n),
-            Ret::Vector(v) => {
-                let c = v.iter().map(op);
-                quote!([#(#c),*])
-            }
-            Ret::Matrix(m) => {
-                let rows = m.iter().map(|row| {
-                    let c = row.iter().map(op);
-                    quote!([#(#c),*])
-                });
-                quote!([#(#rows),*])
-            }
-            Ret::Struct(name, fields) => {
-                let ty = format_ident!("{}", name);
-                let fs = fields.iter().map(|(f, v)| {
-                    let f = format_ident!("{}", f);
-                    let v = self.ret_expr(r, v);
-                    quote!(#f: #v)
-                });
-                quote!(crate::#ty { #(#fs),* })
-            }
-            Ret::Array(v) => {
-                let c = v.iter().map(op);
-                quote!([#(#c),*])
-            }
-            Ret::Rows(rows, _) => {
-                let rows = rows.iter().map(|row| {
-                    let c = row.iter().map(op);
-                    quote!([#(#c),*])
-                });
-                quote!([#(#rows),*])
-            }
-            Ret::Tuple(parts) => {
-                let p = parts.iter().map(|x| self.ret_expr(r, x));
-                quote!((#(#p),*))
-            }
+            Ret::Vector(v) => array(v),
+            Ret::Matrix(m) => Doc::array(m.iter().map(|row| array(row)).collect()),
+            Ret::Struct(name, fields) => Doc::List {
+                open: format!("crate::{name} {{"),
+                items: fields
+                    .iter()
+                    .map(|(f, v)| Doc::cat(vec![Doc::atom(format!("{f}: ")), self.ret_doc(r, v)]))
+                    .collect(),
+                close: "}".into(),
+                pad: true,
+            },
+            Ret::Array(v) => Doc::array(v.iter().map(|(_, n)| op(n)).collect()),
+            Ret::Rows { rows, .. } => Doc::array(rows.iter().map(|(_, row)| array(row)).collect()),
+            Ret::Tuple(parts) => Doc::List {
+                open: "(".into(),
+                items: parts.iter().map(|(_, x)| self.ret_doc(r, x)).collect(),
+                close: ")".into(),
+                pad: false,
+            },
         }
     }
 
     /// One model entity's function: the coordinate bindings, the shared
-    /// subexpressions as `let`s, and the result.
-    pub fn function(&self, f: &Function) -> (TokenStream, Stats) {
+    /// subexpressions as `let`s, and the result. The item holds the placeholder
+    /// `__body_{slot}` for its body, which [`splice`] replaces with the returned
+    /// text: the body is laid out by [`Doc`], from its structure alone.
+    pub fn function(&self, f: &Function, slot: usize) -> (TokenStream, String, Stats) {
         let model = self.plan.low.model;
         let g = &self.plan.low.g;
         let mut roots = Vec::new();
@@ -141,23 +126,21 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         let single = matches!(f.ret, Ret::Scalar(_));
         let sched = Schedule::new(g, &roots, &self.names, &self.reserved(), single);
         let r = self.renderer(&sched.names, "p");
-        let mut stmts = Vec::new();
+        let mut body = String::new();
         for &(c, k) in &sched.coords {
-            let id = format_ident!("{}", coord_binding(&self.coords[c as usize], k));
-            let field = format_ident!("{}", self.coords[c as usize]);
-            let k = proc_macro2::Literal::usize_unsuffixed(k as usize);
-            stmts.push(quote!(let #id = q.#field[#k];));
+            let id = coord_binding(&self.coords[c as usize], k);
+            let field = &self.coords[c as usize];
+            body.push_str(&format!("let {id} = q.{field}[{k}];\n"));
         }
         if let (true, Some(fam)) = (sched.uses_index, f.family) {
-            let id = format_ident!("{}", self.index[fam]);
-            stmts.push(quote!(let #id = #id as f64;));
+            let id = &self.index[fam];
+            body.push_str(&format!("let {id} = {id} as f64;\n"));
         }
         for (n, name) in &sched.stmts {
-            let id = format_ident!("{}", name);
             let e = r.inline(*n).0;
-            stmts.push(quote!(let #id = #e;));
+            body.push_str(&format!("let {name} = {};\n", e.render(0)));
         }
-        let tail = self.ret_expr(&r, &f.ret);
+        body.push_str(&self.ret_doc(&r, &f.ret).render(0));
         let ops = g.op_count(&roots);
         let fname = format_ident!("{}", f.name);
         let p = if sched.uses_params {
@@ -225,7 +208,7 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             }
         };
         let ret_ty: syn::Type = syn::parse_str(&f.ret.rust_type()).expect("a Rust type");
-        let location = model.source.location(f.span);
+        let location = super::provenance::of_function(model, f);
         let mut doc = vec![format!(
             "{} `{}`{}.",
             capitalise(f.kind.word()),
@@ -244,22 +227,23 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             }
         }
         doc.push(String::new());
-        doc.push(format!("Source: `{location}`. Operations: {ops}."));
+        doc.push(format!("From `{location}`. Operations: {ops}."));
         let doc = docs(&doc);
         // A Jacobian's blocks are a tuple of matrices whose shape the model fixes.
-        let allow = matches!(f.ret, Ret::Tuple(ref parts) if parts.iter().all(|p| matches!(p, Ret::Rows(..))))
+        let allow = matches!(f.ret, Ret::Tuple(ref parts) if parts.iter().all(|(_, p)| matches!(p, Ret::Rows { .. })))
             .then(|| quote!(#[allow(clippy::type_complexity)]));
+        let placeholder = format_ident!("__body_{}", slot);
         let item = quote! {
             #doc
             #allow
             #[must_use]
             pub fn #fname(#args) -> #ret_ty {
-                #(#stmts)*
-                #tail
+                #placeholder
             }
         };
         (
             item,
+            body,
             Stats {
                 ops,
                 statements: sched.stmts.len(),
@@ -267,27 +251,40 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         )
     }
 
+    /// The items of `functions`, their bodies, and their figures.
+    fn functions<'f>(
+        &self,
+        functions: impl Iterator<Item = &'f Function>,
+        items: &mut Vec<TokenStream>,
+        bodies: &mut Vec<String>,
+        stats: &mut Vec<(String, Stats)>,
+    ) {
+        for f in functions {
+            let (item, body, st) = self.function(f, bodies.len());
+            items.push(item);
+            bodies.push(body);
+            stats.push((f.name.clone(), st));
+        }
+    }
+
     pub fn module(&self, kinds: &[Kind], module_doc: &[String]) -> (String, Vec<(String, Stats)>) {
-        let mut items = Vec::new();
-        let mut stats = Vec::new();
-        for f in self
+        let (mut items, mut bodies, mut stats) = (Vec::new(), Vec::new(), Vec::new());
+        let fs = self
             .plan
             .functions
             .iter()
-            .filter(|f| kinds.contains(&f.kind))
-        {
-            let (item, st) = self.function(f);
-            items.push(item);
-            stats.push((f.name.clone(), st));
-        }
-        (unparse(quote!(#(#items)*), module_doc), stats)
+            .filter(|f| kinds.contains(&f.kind));
+        self.functions(fs, &mut items, &mut bodies, &mut stats);
+        (
+            splice(&unparse(quote!(#(#items)*), module_doc), &bodies),
+            stats,
+        )
     }
 
     /// `reactions.rs`: every block of the reaction solve, each family's reaction
     /// sums, and the functions that chain the blocks of each scope.
     pub fn reactions_module(&self) -> (String, Vec<(String, Stats)>) {
-        let mut items = Vec::new();
-        let mut stats = Vec::new();
+        let (mut items, mut bodies, mut stats) = (Vec::new(), Vec::new(), Vec::new());
         let kinds = [
             Kind::Mass,
             Kind::Joint,
@@ -296,11 +293,8 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             Kind::Friction,
         ];
         for kind in kinds {
-            for f in self.plan.functions.iter().filter(|f| f.kind == kind) {
-                let (item, st) = self.function(f);
-                items.push(item);
-                stats.push((f.name.clone(), st));
-            }
+            let fs = self.plan.functions.iter().filter(|f| f.kind == kind);
+            self.functions(fs, &mut items, &mut bodies, &mut stats);
         }
         let model = self.plan.low.model;
         for s in &self.plan.reactions.scopes {
@@ -310,13 +304,11 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             items.push(super::solve::driver(model, s));
         }
         items.push(super::solve::tolerance());
-        (
-            unparse(
-                quote!(#(#items)*),
-                &["Reactions: each body's mass properties, each joint's geometry and each load; the Newton–Euler equations of every body, solved block by block for the joints' reaction components.".to_string()],
-            ),
-            stats,
-        )
+        let text = unparse(
+            quote!(#(#items)*),
+            &["Reactions: each body's mass properties, each joint's geometry and each load; the Newton–Euler equations of every body, solved block by block for the joints' reaction components.".to_string()],
+        );
+        (splice(&text, &bodies), stats)
     }
 
     /// `params.rs`: the parameter struct, its table and the derived parameters;
@@ -346,7 +338,7 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         let r = self.renderer(&empty, "p");
         let derive = self.plan.derived.iter().map(|(k, node)| {
             let id = format_ident!("{}", model.params[*k].name);
-            let e = r.operand(*node).0;
+            let e = expr(&r.operand(*node).0);
             quote!(p.#id = #e;)
         });
         let getters = model.params.iter().map(|p| {
@@ -363,7 +355,7 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                 _ => p.dim.to_string(),
             };
             let doc = p.doc.clone().unwrap_or_default();
-            let location = model.source.location(p.span);
+            let location = super::provenance::of(model, None, "param", &p.name);
             let default = match p.default {
                 Some(v) => {
                     let l = literal(v).0;
@@ -412,8 +404,8 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                     } else {
                         quote!(_p)
                     };
-                    let lo = r.operand(*lo).0;
-                    let hi = r.operand(*hi).0;
+                    let lo = expr(&r.operand(*lo).0);
+                    let hi = expr(&r.operand(*hi).0);
                     let range = if *periodic {
                         quote!(|#arg| crate::CoordRange::Periodic(#hi))
                     } else {
@@ -436,9 +428,9 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                 .collect();
             let uses_p = self.uses_params(&[*lo, *hi]);
             let arg = if uses_p { quote!(p) } else { quote!(_p) };
-            let lo = r.operand(*lo).0;
-            let hi = r.operand(*hi).0;
-            let location = model.source.location(f.span);
+            let lo = expr(&r.operand(*lo).0);
+            let hi = expr(&r.operand(*hi).0);
+            let location = format!("family {index}");
             quote!(crate::FamilyInfo { index: #index, source: #location, params: &[#(#read),*], bounds: |#arg| (#lo, #hi) })
         });
         let n_coords = proc_macro2::Literal::usize_unsuffixed(model.coords.len());
@@ -526,6 +518,39 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             .iter()
             .any(|&n| matches!(g.node(n), crate::sym::Node::Sym(crate::sym::Sym::Param(_))))
     }
+}
+
+/// A laid-out expression as a syn expression, for tokens built with `quote!`.
+fn expr(d: &Doc) -> syn::Expr {
+    syn::parse_str(&d.flat()).expect("the renderer builds valid Rust")
+}
+
+/// Replaces each function's placeholder line `__body_{k}` with its body, indented
+/// one level.
+fn splice(text: &str, bodies: &[String]) -> String {
+    let mut out = String::with_capacity(text.len() + bodies.iter().map(String::len).sum::<usize>());
+    for line in text.lines() {
+        let slot = line
+            .trim()
+            .strip_prefix("__body_")
+            .and_then(|k| k.parse::<usize>().ok());
+        match slot {
+            Some(k) => {
+                for l in bodies[k].lines() {
+                    if !l.is_empty() {
+                        out.push_str("    ");
+                    }
+                    out.push_str(l);
+                    out.push('\n');
+                }
+            }
+            None => {
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+    }
+    out
 }
 
 fn capitalise(s: &str) -> String {

@@ -132,7 +132,7 @@ impl RustFiles<'_, '_> {
                 (true, &joint.moment[c - joint.force.len()])
             };
             let along = model.source.text.get(dir.span.range()).unwrap_or("?").to_string();
-            let (name, source) = (&joint.name, model.source.location(joint.span));
+            let (name, source) = (&joint.name, super::provenance::of(model, joint.family, "joint", &joint.name));
             let family = match joint.family {
                 Some(f) => {
                     let f = count(f);
@@ -367,7 +367,7 @@ impl RustFiles<'_, '_> {
         };
         let states = model.states.iter().map(|st| {
             let (name, unit, doc) = (&st.name, st.dim.to_string(), st.doc.clone().unwrap_or_default());
-            let source = model.source.location(st.span);
+            let source = super::provenance::of(model, st.family, "state", &st.name);
             let family = match st.family {
                 Some(f) => {
                     let f = count(f);
@@ -379,7 +379,7 @@ impl RustFiles<'_, '_> {
         });
         let externs = model.externs.iter().map(|e| {
             let (name, unit, doc) = (&e.name, e.dim.to_string(), e.doc.clone().unwrap_or_default());
-            let source = model.source.location(e.span);
+            let source = super::provenance::of(model, None, "extern", &e.name);
             let args = e.args.iter().map(|(a, _)| a);
             quote!(ExternInfo { name: #name, args: &[#(#args),*], unit: #unit, doc: #doc, source: #source })
         });
@@ -632,7 +632,7 @@ impl RustFiles<'_, '_> {
                 .filter(move |f| f.kind == kind)
                 .map(move |f| {
                     let name = &f.entity;
-                    let source = model.source.location(f.span);
+                    let source = super::provenance::of_function(model, f);
                     let doc = f.doc.clone().unwrap_or_default();
                     let family = match f.family {
                         Some(k) => {
@@ -780,7 +780,7 @@ impl RustFiles<'_, '_> {
             .iter()
             .map(|g| {
                 let (name, doc) = (&g.name, g.doc.clone().unwrap_or_default());
-                let source = model.source.location(g.span);
+                let source = super::provenance::of(model, None, "source", &g.name);
                 quote!(SourceInfo { name: #name, source: #source, doc: #doc })
             })
             .collect();

@@ -41,7 +41,8 @@ impl Graph {
                     let base = self.sym_name(&s);
                     let base = base.trim_end_matches('\'').to_string();
                     let name = format!("{base}{}", "'".repeat(*order as usize + 1));
-                    self.sym(next, &name)
+                    let identity = self.sym_identity(&s).with(&["der"]);
+                    self.sym(next, &name, identity)
                 }
                 // Parameters and indices are constant. States, runtime functions and
                 // sums have no closed-form rate here; the lowering refuses to

@@ -6,6 +6,12 @@
 //! same [`NodeId`]. The canonical order compares a structural hash computed from the
 //! node's content, never from its id or address, so it does not depend on the order
 //! in which the model was lowered.
+//!
+//! A symbol enters that hash by its [`Identity`]: what the symbol is (its kind,
+//! dimension, bounds and description, or for a slot the expression it stands for),
+//! never its name or its position in the model. Renaming a parameter or declaring
+//! another one therefore moves no term of any sum; two symbols of one identity are
+//! told apart by their order of declaration, which an insertion elsewhere keeps.
 
 mod diff;
 mod eval;
@@ -119,6 +125,33 @@ pub enum Node {
     Select(Cmp, [NodeId; 4]),
 }
 
+/// What a symbol is, as a hash of its meaning: the canonical order and the names of
+/// temporaries depend on it, so it must not include the symbol's name or position.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Identity(u64);
+
+impl Identity {
+    /// The identity made of `words`, in order.
+    pub fn of(words: &[&str]) -> Identity {
+        Identity(words.iter().fold(SEED, |h, w| mix(h, hash_str(w))))
+    }
+
+    /// This identity refined by more words.
+    pub fn with(self, words: &[&str]) -> Identity {
+        Identity(words.iter().fold(self.0, |h, w| mix(h, hash_str(w))))
+    }
+
+    /// This identity refined by the content keys of nodes.
+    pub fn with_nodes(self, g: &Graph, nodes: &[NodeId]) -> Identity {
+        Identity(nodes.iter().fold(self.0, |h, n| mix(h, g.key(*n))))
+    }
+
+    /// This identity refined by a number.
+    pub fn with_number(self, k: u64) -> Identity {
+        Identity(mix(self.0, k))
+    }
+}
+
 /// The DAG. Nodes are never removed; ids stay valid for the graph's life.
 #[derive(Default)]
 pub struct Graph {
@@ -126,6 +159,7 @@ pub struct Graph {
     keys: Vec<u64>,
     intern: HashMap<Node, NodeId>,
     sym_names: HashMap<Sym, String>,
+    sym_ids: HashMap<Sym, Identity>,
     memo: HashMap<(NodeId, Wrt), NodeId>,
 }
 
@@ -141,6 +175,12 @@ fn mix(h: u64, word: u64) -> u64 {
 }
 
 const SEED: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// The sum of `xs` added in order of value: the same bits whatever order they came in.
+fn ordered_sum(mut xs: Vec<f64>) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    xs.iter().sum()
+}
 
 fn hash_str(s: &str) -> u64 {
     s.bytes().fold(SEED, |h, b| mix(h, b as u64))
@@ -176,8 +216,13 @@ impl Graph {
             .unwrap_or_else(|| format!("{s:?}"))
     }
 
-    /// Canonical comparison: by structural hash, then by structure for the (never yet
-    /// seen) case of two different nodes with one hash.
+    /// The identity a symbol was created with.
+    pub fn sym_identity(&self, s: &Sym) -> Identity {
+        self.sym_ids[s]
+    }
+
+    /// Canonical comparison: by structural hash, then by structure for two different
+    /// nodes with one hash (symbols of one identity, in declaration order).
     pub fn cmp(&self, a: NodeId, b: NodeId) -> std::cmp::Ordering {
         if a == b {
             return std::cmp::Ordering::Equal;
@@ -211,7 +256,7 @@ impl Graph {
         };
         rank(na).cmp(&rank(nb)).then_with(|| match (na, nb) {
             (Node::Const(x), Node::Const(y)) => f64::from_bits(*x).total_cmp(&f64::from_bits(*y)),
-            (Node::Sym(x), Node::Sym(y)) => self.sym_name(x).cmp(&self.sym_name(y)).then(x.cmp(y)),
+            (Node::Sym(x), Node::Sym(y)) => x.cmp(y),
             (Node::Add(x), Node::Add(y)) | (Node::Mul(x), Node::Mul(y)) => by_list(x, y),
             (Node::Pow(x1, x2), Node::Pow(y1, y2)) => by_list(&[*x1, *x2], &[*y1, *y2]),
             (Node::F1(f, x), Node::F1(g, y)) => f.cmp(g).then_with(|| self.cmp(*x, *y)),
@@ -230,7 +275,7 @@ impl Graph {
         };
         match n {
             Node::Const(bits) => mix(mix(SEED, 1), *bits),
-            Node::Sym(s) => mix(mix(SEED, 2), hash_str(&self.sym_name(s))),
+            Node::Sym(s) => mix(mix(SEED, 2), self.sym_ids[s].0),
             Node::Add(t) => kids(3, t),
             Node::Mul(f) => kids(4, f),
             Node::Pow(b, e) => kids(5, &[*b, *e]),
@@ -259,10 +304,13 @@ impl Graph {
         self.intern(Node::Const(v.to_bits()))
     }
 
-    pub fn sym(&mut self, s: Sym, name: &str) -> NodeId {
+    /// The symbol `s`, shown as `name`, ordered by `identity`; the first name and
+    /// identity given to a symbol stay.
+    pub fn sym(&mut self, s: Sym, name: &str, identity: Identity) -> NodeId {
         self.sym_names
             .entry(s.clone())
             .or_insert_with(|| name.to_string());
+        self.sym_ids.entry(s.clone()).or_insert(identity);
         self.intern(Node::Sym(s))
     }
 
@@ -291,16 +339,18 @@ impl Graph {
                 _ => flat.push(t),
             }
         }
-        let mut constant = 0.0;
+        let mut constants = Vec::new();
         let mut parts: Vec<(f64, NodeId)> = Vec::new();
         for t in flat {
             if let Some(c) = self.as_const(t) {
-                constant += c;
+                constants.push(c);
                 continue;
             }
             parts.push(self.split_coefficient(t));
         }
-        parts.sort_by(|a, b| self.cmp(a.1, b.1));
+        // Like terms are merged with their coefficients in order of value, so the
+        // rounding does not depend on the order the terms came in.
+        parts.sort_by(|a, b| self.cmp(a.1, b.1).then(a.0.total_cmp(&b.0)));
         let mut merged: Vec<(f64, NodeId)> = Vec::new();
         for (c, base) in parts {
             match merged.last_mut() {
@@ -310,14 +360,15 @@ impl Graph {
         }
         merged.retain(|(c, _)| *c != 0.0);
         self.pythagoras(&mut merged);
-        let mut out: Vec<NodeId> = Vec::new();
         let mut rest = Vec::new();
         for (c, base) in merged {
             match self.as_const(base) {
-                Some(k) => constant += c * k,
+                Some(k) => constants.push(c * k),
                 None => rest.push((c, base)),
             }
         }
+        let constant = ordered_sum(constants);
+        let mut out: Vec<NodeId> = Vec::new();
         if constant != 0.0 {
             out.push(self.constant(constant));
         }
@@ -450,6 +501,9 @@ impl Graph {
 
     // ------------------------------------------------------------ products
 
+    /// A product in canonical form. A number times a sum is distributed over the
+    /// sum's terms (`-(a + b)` is `-a - b`), so that sums that cancel term by term
+    /// are seen to cancel.
     pub fn mul(&mut self, factors: &[NodeId]) -> NodeId {
         let mut flat = Vec::new();
         for &f in factors {
@@ -458,11 +512,11 @@ impl Graph {
                 _ => flat.push(f),
             }
         }
-        let mut coef = 1.0;
+        let mut numbers = Vec::new();
         let mut parts: Vec<(NodeId, NodeId)> = Vec::new();
         for f in flat {
             if let Some(c) = self.as_const(f) {
-                coef *= c;
+                numbers.push(c);
                 continue;
             }
             let (base, exp) = match self.node(f) {
@@ -471,6 +525,8 @@ impl Graph {
             };
             parts.push((base, exp));
         }
+        numbers.sort_by(f64::total_cmp);
+        let mut coef: f64 = numbers.iter().product();
         if coef == 0.0 {
             return self.zero();
         }
@@ -512,6 +568,15 @@ impl Graph {
         }
         if coef == 0.0 {
             return self.zero();
+        }
+        if coef != 1.0
+            && let [single] = out[..]
+            && let Node::Add(terms) = self.node(single)
+        {
+            let terms = terms.clone();
+            let k = self.constant(coef);
+            let scaled: Vec<NodeId> = terms.iter().map(|&t| self.mul(&[k, t])).collect();
+            return self.add(&scaled);
         }
         out.sort_by(|a, b| self.cmp(*a, *b));
         if coef != 1.0 || out.is_empty() {

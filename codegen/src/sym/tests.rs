@@ -2,9 +2,9 @@ use super::*;
 
 fn vars(g: &mut Graph) -> (NodeId, NodeId, NodeId) {
     (
-        g.sym(Sym::Var(0), "x"),
-        g.sym(Sym::Var(1), "y"),
-        g.sym(Sym::Var(2), "z"),
+        g.sym(Sym::Var(0), "x", Identity::of(&["x"])),
+        g.sym(Sym::Var(1), "y", Identity::of(&["y"])),
+        g.sym(Sym::Var(2), "z", Identity::of(&["z"])),
     )
 }
 
@@ -34,8 +34,8 @@ fn canonical_order_ignores_ids() {
     let (x1, y1, _) = vars(&mut g1);
     let s1 = g1.add(&[x1, y1]);
     let mut g2 = Graph::new();
-    let y2 = g2.sym(Sym::Var(1), "y");
-    let x2 = g2.sym(Sym::Var(0), "x");
+    let y2 = g2.sym(Sym::Var(1), "y", Identity::of(&["y"]));
+    let x2 = g2.sym(Sym::Var(0), "x", Identity::of(&["x"]));
     let s2 = g2.add(&[y2, x2]);
     let names = |g: &Graph, s: NodeId| -> Vec<String> {
         g.children(s)
@@ -215,7 +215,11 @@ fn simplification_preserves_value() {
 #[test]
 fn time_derivative_follows_coordinates() {
     let mut g = Graph::new();
-    let phi = g.sym(Sym::Coord { coord: 0, order: 0 }, "phi");
+    let phi = g.sym(
+        Sym::Coord { coord: 0, order: 0 },
+        "phi",
+        Identity::of(&["phi"]),
+    );
     let s = g.f1(F1::Sin, phi);
     let d = g.der(s, 2);
     // d²/dt² sin(phi) = cos(phi) phi'' - sin(phi) phi'^2

@@ -1,0 +1,257 @@
+//! Line breaking for emitted expressions, shared by the Rust and the listing.
+//!
+//! An expression is laid out from its structure alone: a sum, a product or a list
+//! breaks when it holds more than a set number of atoms (names and numbers), one
+//! operand per line, never because a name grew longer. A rename therefore changes
+//! exactly the lines that hold the name, and a changed term of a long sum is one
+//! changed line.
+
+/// A sum, or a chain of any other operator, breaks when it holds more atoms than
+/// this: about 100 characters of temporaries and operators.
+const CHAIN_ATOMS: usize = 10;
+
+/// A product breaks only when longer: its factors read best on one line.
+const PRODUCT_ATOMS: usize = 14;
+
+/// A list (an array, arguments, a struct's fields) breaks when it holds more atoms
+/// than this.
+const LIST_ATOMS: usize = 10;
+
+/// The indent of each level of a broken expression.
+const INDENT: &str = "    ";
+
+/// An expression as a tree of breakable pieces.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Doc {
+    /// Text that never breaks: a name, a number, an operator.
+    Atom(String),
+    /// Pieces printed one after another (`-x`, `x.sin()`, `(…)`); each piece may
+    /// break inside.
+    Cat(Vec<Doc>),
+    /// `first op operand op operand …`: when broken, each `op operand` starts a
+    /// line of its own, one level in.
+    Chain {
+        first: Box<Doc>,
+        rest: Vec<(&'static str, Doc)>,
+        product: bool,
+    },
+    /// `open item, item close`: when broken, one item per line, one level in, each
+    /// followed by a comma. `pad` puts spaces inside the delimiters on one line
+    /// (`S { a: x }`).
+    List {
+        open: String,
+        items: Vec<Doc>,
+        close: String,
+        pad: bool,
+    },
+    /// `if cond { then } else { els }`, Rust's conditional expression.
+    If(Box<Doc>, Box<Doc>, Box<Doc>),
+}
+
+impl Doc {
+    pub fn atom(s: impl Into<String>) -> Doc {
+        Doc::Atom(s.into())
+    }
+
+    pub fn cat(parts: Vec<Doc>) -> Doc {
+        Doc::Cat(parts)
+    }
+
+    /// `(doc)`.
+    pub fn paren(doc: Doc) -> Doc {
+        Doc::Cat(vec![Doc::atom("("), doc, Doc::atom(")")])
+    }
+
+    /// A list in square brackets.
+    pub fn array(items: Vec<Doc>) -> Doc {
+        Doc::List {
+            open: "[".into(),
+            items,
+            close: "]".into(),
+            pad: false,
+        }
+    }
+
+    /// The number of names and numbers in the expression: its size for breaking.
+    pub fn atoms(&self) -> usize {
+        match self {
+            Doc::Atom(_) => 1,
+            Doc::Cat(parts) => parts.iter().map(Doc::atoms).sum(),
+            Doc::Chain { first, rest, .. } => {
+                first.atoms() + rest.iter().map(|(_, d)| d.atoms()).sum::<usize>()
+            }
+            Doc::List { items, .. } => items.iter().map(Doc::atoms).sum::<usize>().max(1),
+            Doc::If(c, t, e) => c.atoms() + t.atoms() + e.atoms(),
+        }
+    }
+
+    /// The expression on one line.
+    pub fn flat(&self) -> String {
+        let mut out = String::new();
+        self.write_flat(&mut out);
+        out
+    }
+
+    fn write_flat(&self, out: &mut String) {
+        match self {
+            Doc::Atom(s) => out.push_str(s),
+            Doc::Cat(parts) => parts.iter().for_each(|p| p.write_flat(out)),
+            Doc::Chain { first, rest, .. } => {
+                first.write_flat(out);
+                for (op, d) in rest {
+                    out.push_str(op);
+                    d.write_flat(out);
+                }
+            }
+            Doc::List {
+                open,
+                items,
+                close,
+                pad,
+            } => {
+                out.push_str(open);
+                if *pad && !items.is_empty() {
+                    out.push(' ');
+                }
+                for (k, item) in items.iter().enumerate() {
+                    if k > 0 {
+                        out.push_str(", ");
+                    }
+                    item.write_flat(out);
+                }
+                if *pad && !items.is_empty() {
+                    out.push(' ');
+                }
+                out.push_str(close);
+            }
+            Doc::If(c, t, e) => {
+                out.push_str("if ");
+                c.write_flat(out);
+                out.push_str(" { ");
+                t.write_flat(out);
+                out.push_str(" } else { ");
+                e.write_flat(out);
+                out.push_str(" }");
+            }
+        }
+    }
+
+    /// The expression laid out, its continuation lines indented by `level` levels
+    /// and more; the first line carries no indent (it follows `let x = `).
+    pub fn render(&self, level: usize) -> String {
+        let mut out = String::new();
+        self.write(level, &mut out);
+        out
+    }
+
+    fn breaks(&self) -> bool {
+        match self {
+            Doc::Atom(_) => false,
+            Doc::Cat(_) => false,
+            Doc::Chain { product, .. } => {
+                self.atoms() > if *product { PRODUCT_ATOMS } else { CHAIN_ATOMS }
+            }
+            Doc::List { .. } => self.atoms() > LIST_ATOMS,
+            Doc::If(..) => self.atoms() > LIST_ATOMS,
+        }
+    }
+
+    fn write(&self, level: usize, out: &mut String) {
+        if !self.breaks() {
+            if let Doc::Cat(parts) = self {
+                return parts.iter().for_each(|p| p.write(level, out));
+            }
+            return self.write_flat(out);
+        }
+        let newline = |out: &mut String, level: usize| {
+            out.push('\n');
+            for _ in 0..level {
+                out.push_str(INDENT);
+            }
+        };
+        match self {
+            Doc::Chain { first, rest, .. } => {
+                first.write(level + 1, out);
+                for (op, d) in rest {
+                    newline(out, level + 1);
+                    out.push_str(op.trim_start());
+                    d.write(level + 1, out);
+                }
+            }
+            Doc::List {
+                open, items, close, ..
+            } => {
+                out.push_str(open);
+                for item in items {
+                    newline(out, level + 1);
+                    item.write(level + 1, out);
+                    out.push(',');
+                }
+                newline(out, level);
+                out.push_str(close);
+            }
+            Doc::If(c, t, e) => {
+                out.push_str("if ");
+                c.write(level + 1, out);
+                out.push_str(" {");
+                newline(out, level + 1);
+                t.write(level + 1, out);
+                newline(out, level);
+                out.push_str("} else {");
+                newline(out, level + 1);
+                e.write(level + 1, out);
+                newline(out, level);
+                out.push('}');
+            }
+            Doc::Atom(_) | Doc::Cat(_) => unreachable!("atoms and concatenations never break"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sum(names: &[&str]) -> Doc {
+        Doc::Chain {
+            first: Box::new(Doc::atom(names[0])),
+            rest: names[1..].iter().map(|n| (" + ", Doc::atom(*n))).collect(),
+            product: false,
+        }
+    }
+
+    #[test]
+    fn a_short_sum_stays_on_its_line() {
+        assert_eq!(sum(&["a", "b", "c"]).render(0), "a + b + c");
+    }
+
+    #[test]
+    fn a_long_sum_breaks_one_term_per_line() {
+        let names: Vec<String> = (0..12).map(|k| format!("x{k}")).collect();
+        let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+        let text = sum(&refs).render(1);
+        assert_eq!(text.lines().count(), 12);
+        assert!(text.lines().skip(1).all(|l| l.starts_with("        + x")));
+    }
+
+    #[test]
+    fn breaking_ignores_the_length_of_names() {
+        let short: Vec<String> = (0..12).map(|k| format!("x{k}")).collect();
+        let long: Vec<String> = (0..12).map(|k| format!("a_very_long_name_{k}")).collect();
+        let lines = |v: &[String]| {
+            let r: Vec<&str> = v.iter().map(String::as_str).collect();
+            sum(&r).render(0).lines().count()
+        };
+        assert_eq!(lines(&short), lines(&long));
+        let few = ["a_very_long_name_that_is_long", "another_very_long_name"];
+        assert_eq!(sum(&few).render(0).lines().count(), 1);
+    }
+
+    #[test]
+    fn a_long_list_breaks_one_item_per_line() {
+        let items = (0..11).map(|k| Doc::atom(format!("x{k}"))).collect();
+        let text = Doc::array(items).render(0);
+        assert!(text.starts_with("[\n    x0,\n"), "{text}");
+        assert!(text.ends_with("x10,\n]"), "{text}");
+    }
+}

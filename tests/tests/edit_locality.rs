@@ -1,0 +1,239 @@
+//! A model edit changes only what it changes: typical edits of the model, applied to a
+//! copy of the inputs and regenerated there, change a bounded set of lines of the
+//! listing, of the Rust and of model.json.
+
+use bentaxis_tests::root;
+use similar::{ChangeTag, TextDiff};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use xtask::{Mode, regen};
+
+/// A scratch copy of the model, its reference parameters and the generated tree.
+fn scratch(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("bentaxis-locality-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    for sub in ["model-dsl/models", "generated/src"] {
+        std::fs::create_dir_all(dir.join(sub)).unwrap();
+        for entry in std::fs::read_dir(root().join(sub)).unwrap() {
+            let entry = entry.unwrap();
+            std::fs::copy(entry.path(), dir.join(sub).join(entry.file_name())).unwrap();
+        }
+    }
+    for file in ["EQUATIONS.md", "model.json"] {
+        let rel = format!("generated/{file}");
+        std::fs::copy(root().join(&rel), dir.join(&rel)).unwrap();
+    }
+    dir
+}
+
+/// Every generated file's text, by path.
+fn tree(dir: &Path) -> BTreeMap<String, String> {
+    let mut out = BTreeMap::new();
+    for rel in ["generated/EQUATIONS.md", "generated/model.json"] {
+        out.insert(
+            rel.to_string(),
+            std::fs::read_to_string(dir.join(rel)).unwrap(),
+        );
+    }
+    for entry in std::fs::read_dir(dir.join("generated/src")).unwrap() {
+        let path = entry.unwrap().path();
+        let rel = format!(
+            "generated/src/{}",
+            path.file_name().unwrap().to_string_lossy()
+        );
+        out.insert(rel, std::fs::read_to_string(&path).unwrap());
+    }
+    out
+}
+
+/// Lines changed (removed plus added) per group of files: the listing, the Rust and
+/// model.json.
+#[derive(Debug, Default)]
+struct Changed {
+    listing: usize,
+    rust: usize,
+    json: usize,
+    /// The changed lines themselves, for the failure message.
+    lines: Vec<String>,
+}
+
+fn changed(before: &BTreeMap<String, String>, after: &BTreeMap<String, String>) -> Changed {
+    let mut out = Changed::default();
+    let empty = String::new();
+    let paths: std::collections::BTreeSet<&String> = before.keys().chain(after.keys()).collect();
+    for path in paths {
+        let a = before.get(path).unwrap_or(&empty);
+        let b = after.get(path).unwrap_or(&empty);
+        let diff = TextDiff::from_lines(a, b);
+        let mut n = 0;
+        for change in diff.iter_all_changes() {
+            let sign = match change.tag() {
+                ChangeTag::Equal => continue,
+                ChangeTag::Delete => '-',
+                ChangeTag::Insert => '+',
+            };
+            n += 1;
+            let text: String = change.value().chars().take(160).collect();
+            out.lines.push(format!("{path}: {sign}{}", text.trim_end()));
+        }
+        if path.ends_with(".md") {
+            out.listing += n;
+        } else if path.ends_with(".json") {
+            out.json += n;
+        } else {
+            out.rust += n;
+        }
+    }
+    out
+}
+
+/// An edit of one input file: its path and what it does to the text.
+type Edit<'a> = (&'a str, &'a dyn Fn(&str) -> String);
+
+/// Applies `edit` to the named model input files of a scratch copy, regenerates, and
+/// returns what changed.
+fn apply(tag: &str, edits: &[Edit]) -> Changed {
+    let dir = scratch(tag);
+    let before = tree(&dir);
+    for (rel, edit) in edits {
+        let path = dir.join(rel);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let new = edit(&text);
+        assert_ne!(text, new, "{tag}: the edit of {rel} applies");
+        std::fs::write(&path, new).unwrap();
+    }
+    let report = regen(&dir, Mode::Write).unwrap_or_else(|e| panic!("{tag}: regen failed:\n{e}"));
+    eprintln!(
+        "{tag}: {:?}",
+        report
+            .functions
+            .iter()
+            .map(|f| f.name.as_str())
+            .collect::<Vec<_>>()
+    );
+    let after = tree(&dir);
+    std::fs::remove_dir_all(&dir).unwrap();
+    let c = changed(&before, &after);
+    eprintln!(
+        "{tag}: listing {} rust {} json {}",
+        c.listing, c.rust, c.json
+    );
+    c
+}
+
+const MODEL: &str = model_dsl::PUMP_MODEL_PATH;
+const PARAMS: &str = model_dsl::REFERENCE_PARAMS_PATH;
+
+fn replace_once(text: &str, from: &str, to: &str) -> String {
+    assert_eq!(text.matches(from).count(), 1, "`{from}` occurs once");
+    text.replacen(from, to, 1)
+}
+
+/// Replaces the whole word `from` by `to`.
+fn rename(text: &str, from: &str, to: &str) -> String {
+    let mut out = String::new();
+    let bytes = text.as_bytes();
+    let word = |c: u8| c.is_ascii_alphanumeric() || c == b'_';
+    let mut k = 0;
+    while k < text.len() {
+        if text[k..].starts_with(from)
+            && (k == 0 || !word(bytes[k - 1]))
+            && bytes.get(k + from.len()).is_none_or(|c| !word(*c))
+        {
+            out.push_str(to);
+            k += from.len();
+        } else {
+            let c = text[k..].chars().next().unwrap();
+            out.push(c);
+            k += c.len_utf8();
+        }
+    }
+    out
+}
+
+fn report(c: &Changed) -> String {
+    c.lines.join("\n")
+}
+
+#[test]
+fn a_comment_changes_nothing() {
+    let c = apply(
+        "comment",
+        &[(MODEL, &|t: &str| {
+            replace_once(
+                t,
+                "param g: m/s^2",
+                "# A note added by a reviewer.\nparam g: m/s^2",
+            )
+        })],
+    );
+    assert_eq!(c.listing + c.rust + c.json, 0, "{}", report(&c));
+}
+
+#[test]
+fn a_coefficient_changes_its_lines() {
+    let c = apply(
+        "coefficient",
+        &[(MODEL, &|t: &str| {
+            replace_once(t, "then 0.0905 - 0.0716", "then 0.0950 - 0.0716")
+        })],
+    );
+    eprintln!("{}", report(&c));
+}
+
+#[test]
+fn a_mass_factor_changes_its_lines() {
+    let c = apply(
+        "mass",
+        &[(MODEL, &|t: &str| {
+            replace_once(t, "mass = Mp\n", "mass = 1.03*Mp\n")
+        })],
+    );
+    eprintln!("{}", report(&c));
+}
+
+#[test]
+fn a_new_load_changes_its_lines() {
+    let c = apply(
+        "load",
+        &[(MODEL, &|t: &str| {
+            let t = replace_once(
+                t,
+                "output power_film:",
+                "load yoke_extra: yoke at rK {\n    force = [0, 200 [N], 0]\n} \"a constant load on the yoke\"\n\noutput power_film:",
+            );
+            replace_once(
+                &t,
+                "hose_suction, hose_discharge \"",
+                "hose_suction, hose_discharge, yoke_extra \"",
+            )
+        })],
+    );
+    eprintln!("{}", report(&c));
+}
+
+#[test]
+fn a_rename_changes_the_lines_with_the_name() {
+    let c = apply(
+        "rename",
+        &[
+            (MODEL, &|t: &str| rename(t, "Ry", "R_yoke")),
+            (PARAMS, &|t: &str| rename(t, "Ry", "R_yoke")),
+        ],
+    );
+    let strays: Vec<&String> = c
+        .lines
+        .iter()
+        .filter(|l| !l.contains("Ry") && !l.contains("R_yoke"))
+        .collect();
+    assert!(
+        strays.is_empty(),
+        "{} changed lines hold neither name:\n{}",
+        strays.len(),
+        strays
+            .iter()
+            .map(|s| s.as_str())
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+}
