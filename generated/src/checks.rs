@@ -127,10 +127,20 @@ pub fn closure_rod_length(
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
-    let rE_3 = p.Ry * cos_theta + p.Ry + p.Lis + cos_theta * t_d40af - cos_phi_i * sin_theta * p.r;
+    let t_d40af = cos_phi_i * p.R * sin_theta
+        + t_b2ff6.sqrt()
+        - cos_theta * rK_3
+        - p.Ry;
+    let rE_3 = p.Ry * cos_theta
+        + p.Ry
+        + p.Lis
+        + cos_theta * t_d40af
+        - cos_phi_i * sin_theta * p.r;
     let t_35286 = rE_3.powi(2)
-        + (cos_phi_i * p.R + rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * t_d40af).powi(2)
+        + (cos_phi_i * p.R
+            + rI_2
+            - cos_phi_i * cos_theta * p.r
+            - sin_theta * t_d40af).powi(2)
         + (rE_1 - sin_phi_i * p.R).powi(2);
     let sqrt_t_35286 = t_35286.sqrt();
     crate::Residual {
@@ -153,9 +163,14 @@ pub fn closure_ram_on_its_line(p: &crate::Params, q: &crate::Coords) -> crate::R
     let sin_gamma5 = p.gamma5.sin();
     let gamma8 = -((p.L4 - alpha_y.sin() * p.L3) / p.Lac).asin();
     let t_9ec79 = gamma8 - p.eps;
-    let r90_2 = t_9ec79.sin() * p.Lac - sin_theta * p.L3 * cos_gamma5 - cos_theta * p.L3 * sin_gamma5;
+    let r90_2 = t_9ec79.sin() * p.Lac
+        - sin_theta * p.L3 * cos_gamma5
+        - cos_theta * p.L3 * sin_gamma5;
     let t_328df = r90_2 * p.eps.cos();
-    let t_ce31f = -((cos_theta * p.L3 * cos_gamma5 - p.Lac * t_9ec79.cos() - sin_theta * p.L3 * sin_gamma5) * p.eps.sin());
+    let t_ce31f = -((cos_theta * p.L3 * cos_gamma5
+            - p.Lac * t_9ec79.cos()
+            - sin_theta * p.L3 * sin_gamma5)
+        * p.eps.sin());
     crate::Residual {
         error: (t_328df + p.L4 + t_ce31f).abs(),
         scale: (t_328df + t_ce31f).abs().max(p.L4.abs()),
@@ -226,7 +241,10 @@ pub fn require_rod_reach(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let cos_phi_i = phi_i.cos();
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * theta.cos())
+    cos_phi_i
+            * (2.0 * p.Lis + 2.0 * p.Ry)
+            * sin_theta
+            * (p.r - p.R * theta.cos())
         + p.LCR.powi(2)
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
@@ -259,11 +277,26 @@ pub fn require_rod_angle(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
-    let rE_3 = p.Ry * cos_theta + p.Ry + p.Lis + cos_theta * t_d40af - cos_phi_i * sin_theta * p.r;
-    let t_ffd61 = cos_phi_i * p.R + rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * t_d40af;
-    let t_e04d0 = 1.0 / (rE_3.powi(2) + t_ffd61.powi(2) + (rE_1 - sin_phi_i * p.R).powi(2)).sqrt();
-    cos_theta * t_e04d0 * rE_3 - sin_theta * t_e04d0 * t_ffd61 - p.rod_max_angle.cos()
+    let t_d40af = cos_phi_i * p.R * sin_theta
+        + t_b2ff6.sqrt()
+        - cos_theta * rK_3
+        - p.Ry;
+    let rE_3 = p.Ry * cos_theta
+        + p.Ry
+        + p.Lis
+        + cos_theta * t_d40af
+        - cos_phi_i * sin_theta * p.r;
+    let t_ffd61 = cos_phi_i * p.R
+        + rI_2
+        - cos_phi_i * cos_theta * p.r
+        - sin_theta * t_d40af;
+    let t_e04d0 = 1.0
+        / (rE_3.powi(2)
+            + t_ffd61.powi(2)
+            + (rE_1 - sin_phi_i * p.R).powi(2)).sqrt();
+    cos_theta * t_e04d0 * rE_3
+        - sin_theta * t_e04d0 * t_ffd61
+        - p.rod_max_angle.cos()
 }
 /// Requirement `bore_engagement`, one of the family over `i`.
 ///
@@ -319,7 +352,12 @@ pub fn require_port_clearance(p: &crate::Params, q: &crate::Coords, i: usize) ->
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    p.LYtoVP + cos_theta * rK_3 - t_b2ff6.sqrt() - p.LC2 - p.Lp1 - cos_phi_i * p.R * sin_theta
+    p.LYtoVP
+        + cos_theta * rK_3
+        - t_b2ff6.sqrt()
+        - p.LC2
+        - p.Lp1
+        - cos_phi_i * p.R * sin_theta
 }
 /// Requirement `cv_clearance`, one of the family over `i`.
 ///
@@ -356,9 +394,20 @@ pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta.powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
-    let rE_3 = p.Ry * cos_theta + p.Ry + p.Lis + cos_theta * t_d40af - cos_phi_i * sin_theta * p.r;
-    let w1_1 = cos_half_theta * (cos_phi_i * p.R + rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * t_d40af)
+    let t_d40af = cos_phi_i * p.R * sin_theta
+        + t_b2ff6.sqrt()
+        - cos_theta * rK_3
+        - p.Ry;
+    let rE_3 = p.Ry * cos_theta
+        + p.Ry
+        + p.Lis
+        + cos_theta * t_d40af
+        - cos_phi_i * sin_theta * p.r;
+    let w1_1 = cos_half_theta
+            * (cos_phi_i * p.R
+                + rI_2
+                - cos_phi_i * cos_theta * p.r
+                - sin_theta * t_d40af)
         + sin_half_theta * rE_3;
     let s_near = ((-(sin_phi_i * p.R * t_ba1fb) - w1_1 * w0_1)
         / (w1_1.powi(2) + t_ba1fb.powi(2))).clamp(0.0, 1.0);

@@ -14,7 +14,11 @@ pub fn body_main_shaft(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotio
     let cos_phi = phi.cos();
     let t_a2bfe = p.rwmsz - p.r5z;
     crate::BodyMotion {
-        rotation: [[cos_phi, sin_phi, 0.0], [-sin_phi, cos_phi, 0.0], [0.0, 0.0, 1.0]],
+        rotation: [
+            [cos_phi, sin_phi, 0.0],
+            [-sin_phi, cos_phi, 0.0],
+            [0.0, 0.0, 1.0],
+        ],
         omega: [0.0, 0.0, phi_d],
         omega_body: [0.0, 0.0, phi_d],
         alpha: [0.0, 0.0, phi_dd],
@@ -79,7 +83,8 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         - phi_d_sq * cos_delta * cos_half_theta * sin_phi
         - 0.5 * theta_d * cos_delta * phi_d * sin_half_theta * cos_phi
         - sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
-    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
     let t_5a06a = cos_delta * phi_d * sin_half_theta * sin_phi
         + sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
         - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi;
@@ -129,7 +134,10 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_b623a
         - cos_delta * sin_half_theta * cos_phi * t_f4f01;
     let t_df0cf = cos_phi * t_dd24b + t_5a06a * sin_phi;
-    let t_495ac = sin_phi * t_96a8b + phi_d * t_5a06a * cos_phi + t_68151 * cos_phi - phi_d * sin_phi * t_dd24b;
+    let t_495ac = sin_phi * t_96a8b
+        + phi_d * t_5a06a * cos_phi
+        + t_68151 * cos_phi
+        - phi_d * sin_phi * t_dd24b;
     let t_9dab2 = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f4f01
         + 2.0 * sin_delta * cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
         + cos_delta * phi_d * sin_half_theta * sin_phi * t_f4f01
@@ -167,19 +175,31 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         rotation: [
             [cos_phi, sin_phi, 0.0],
             [-sin_delta, cos_delta * cos_half_theta, cos_delta * sin_half_theta],
-            [cos_delta * sin_half_theta * sin_phi, -(cos_delta * sin_half_theta * cos_phi), t_5b3c8],
+            [
+                cos_delta * sin_half_theta * sin_phi,
+                -(cos_delta * sin_half_theta * cos_phi),
+                t_5b3c8,
+            ],
         ],
         omega: [
-            t_4bfd1 * cos_phi + cos_delta * sin_half_theta * sin_phi * t_f6561 - sin_delta * t_df0cf,
-            t_4bfd1 * sin_phi + cos_delta * cos_half_theta * t_df0cf - cos_delta * sin_half_theta * cos_phi * t_f6561,
+            t_4bfd1 * cos_phi
+                + cos_delta * sin_half_theta * sin_phi * t_f6561
+                - sin_delta * t_df0cf,
+            t_4bfd1 * sin_phi
+                + cos_delta * cos_half_theta * t_df0cf
+                - cos_delta * sin_half_theta * cos_phi * t_f6561,
             cos_delta * sin_half_theta * t_df0cf + t_5b3c8 * t_f6561,
         ],
         omega_body: [t_4bfd1, t_df0cf, t_f6561],
         alpha: [t_71c8e, t_67662, t_21b28],
         alpha_body: [
             t_67662 * sin_phi + t_71c8e * cos_phi,
-            cos_delta * t_67662 * cos_half_theta + t_21b28 * cos_delta * sin_half_theta - sin_delta * t_71c8e,
-            cos_delta * sin_half_theta * t_71c8e * sin_phi + t_21b28 * t_5b3c8 - cos_delta * t_67662 * sin_half_theta * cos_phi,
+            cos_delta * t_67662 * cos_half_theta
+                + t_21b28 * cos_delta * sin_half_theta
+                - sin_delta * t_71c8e,
+            cos_delta * sin_half_theta * t_71c8e * sin_phi
+                + t_21b28 * t_5b3c8
+                - cos_delta * t_67662 * sin_half_theta * cos_phi,
         ],
         r_cg: [0.0, 0.0, p.Lis],
         v_cg: [0.0, 0.0, 0.0],
@@ -249,10 +269,13 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
     let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
     let t_028c7 = -(cos_delta * sin_half_theta * cos_phi) - sin_delta * sin_phi * sin_theta;
-    let t_0bd43 = sin_delta * phi_d * sin_phi + cos_delta * t_540d0 * sin_half_theta + cos_delta * cos_half_theta * t_df862;
+    let t_0bd43 = sin_delta * phi_d * sin_phi
+        + cos_delta * t_540d0 * sin_half_theta
+        + cos_delta * cos_half_theta * t_df862;
     let t_84a84 = cos_delta * cos_half_theta * cos_phi + sin_delta * cos_theta * sin_phi;
     let t_b623a_sq = t_b623a.powi(2);
-    let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi - cos_delta * cos_half_theta * sin_phi * sin_theta;
+    let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi
+        - cos_delta * cos_half_theta * sin_phi * sin_theta;
     let t_4c83f = sin_delta * phi_d * cos_theta * cos_phi
         + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
         - sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a
@@ -265,7 +288,8 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         - sin_delta * phi_d * sin_theta * cos_phi
         - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi
         - theta_d * sin_delta * cos_theta * sin_phi;
-    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
     let t_85b8e = cos_delta * sin_half_theta * t_8e30f
         + sin_delta * phi_dd * sin_phi
         + cos_delta * phi_d * inv_t_d7e41 * sin_phi * t_b623a
@@ -355,8 +379,12 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         - 2.0 * theta_d * cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
         - 2.0 * theta_d * sin_delta * phi_d * cos_theta * cos_phi
         - sin_delta * cos_theta * sin_phi * theta_dd;
-    let t_7db4b = t_028c7 * t_f4f01 + t_4fb23 * t_84a84 - cos_delta * inv_t_d7e41 * t_b623a * t_f4047;
-    let t_aed4a = t_4e000 * cos_theta * sin_phi + t_4c83f * sin_phi * sin_theta + cos_phi * t_d4f50;
+    let t_7db4b = t_028c7 * t_f4f01
+        + t_4fb23 * t_84a84
+        - cos_delta * inv_t_d7e41 * t_b623a * t_f4047;
+    let t_aed4a = t_4e000 * cos_theta * sin_phi
+        + t_4c83f * sin_phi * sin_theta
+        + cos_phi * t_d4f50;
     let t_0906f = t_390c2 * sin_phi * sin_theta
         + theta_d * t_4c83f * cos_theta * sin_phi
         + phi_d * t_4e000 * cos_theta * cos_phi
@@ -403,26 +431,32 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         ],
         omega: [
             t_7db4b * cos_phi + t_0bd43 * t_f4047 - sin_delta * t_aed4a,
-            cos_delta * cos_half_theta * t_aed4a + t_028c7 * t_0bd43 + cos_theta * t_7db4b * sin_phi,
-            t_0bd43 * t_84a84 + cos_delta * sin_half_theta * t_aed4a + t_7db4b * sin_phi * sin_theta,
+            cos_delta * cos_half_theta * t_aed4a
+                + t_028c7 * t_0bd43
+                + cos_theta * t_7db4b * sin_phi,
+            t_0bd43 * t_84a84
+                + cos_delta * sin_half_theta * t_aed4a
+                + t_7db4b * sin_phi * sin_theta,
         ],
         omega_body: [t_7db4b, t_aed4a, t_0bd43],
         alpha: [t_5d918, t_69c6d, t_dbbca],
         alpha_body: [
-            t_5d918 * cos_phi + sin_phi * sin_theta * t_dbbca + t_69c6d * cos_theta * sin_phi,
-            cos_delta * t_69c6d * cos_half_theta + cos_delta * sin_half_theta * t_dbbca - sin_delta * t_5d918,
+            t_5d918 * cos_phi
+                + sin_phi * sin_theta * t_dbbca
+                + t_69c6d * cos_theta * sin_phi,
+            cos_delta * t_69c6d * cos_half_theta
+                + cos_delta * sin_half_theta * t_dbbca
+                - sin_delta * t_5d918,
             t_028c7 * t_69c6d + t_84a84 * t_dbbca + t_5d918 * t_f4047,
         ],
         r_cg: [0.0, rI_2, rI_3],
-        v_cg: [
-            0.0,
-            -(theta_d * p.Ry * cos_theta),
-            -(theta_d * p.Ry * sin_theta),
-        ],
+        v_cg: [0.0, -(theta_d * p.Ry * cos_theta), -(theta_d * p.Ry * sin_theta)],
         a_cg: [0.0, t_db24c, t_ce72b],
         r_cg_body: [
-            sin_phi * sin_theta * rI_3 - p.Ry * cos_theta * sin_phi * sin_theta,
-            cos_delta * sin_half_theta * rI_3 - cos_delta * p.Ry * cos_half_theta * sin_theta,
+            sin_phi * sin_theta * rI_3
+                - p.Ry * cos_theta * sin_phi * sin_theta,
+            cos_delta * sin_half_theta * rI_3
+                - cos_delta * p.Ry * cos_half_theta * sin_theta,
             t_84a84 * rI_3 - t_028c7 * p.Ry * sin_theta,
         ],
         v_cg_body: [
@@ -490,9 +524,12 @@ pub fn body_intermediate_shaft_1(
     let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
     let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
     let t_b623a_sq = t_b623a.powi(2);
-    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
-    let t_570c6 = cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a - 0.5 * theta_d * sin_delta * sin_half_theta;
-    let t_61f4c = 0.5 * theta_d * sin_delta * cos_half_theta + cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_570c6 = cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        - 0.5 * theta_d * sin_delta * sin_half_theta;
+    let t_61f4c = 0.5 * theta_d * sin_delta * cos_half_theta
+        + cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
     let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
         - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
     let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
@@ -520,7 +557,9 @@ pub fn body_intermediate_shaft_1(
         - 0.25 * theta_d_sq * cos_delta * cos_half_theta
         - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
     let t_2678c = t_4fb23 * cos_half_theta - sin_half_theta * t_f4f01;
-    let t_62735 = cos_delta * t_570c6 * cos_half_theta + cos_delta * t_61f4c * sin_half_theta + sin_delta_sq * inv_t_d7e41 * t_b623a;
+    let t_62735 = cos_delta * t_570c6 * cos_half_theta
+        + cos_delta * t_61f4c * sin_half_theta
+        + sin_delta_sq * inv_t_d7e41 * t_b623a;
     let t_141ff = t_2d11d * cos_delta * cos_half_theta
         + 2.0 * sin_delta * cos_delta * t_b623a_sq * inv_t_d7e41_sq
         + sin_delta_sq * inv_t_d7e41 * t_a7c07
@@ -564,14 +603,22 @@ pub fn body_intermediate_shaft_1(
         ],
         omega: [
             0.5 * theta_d * sin_delta_sq + t_2678c * cos_delta,
-            sin_delta * t_2678c * cos_half_theta - t_62735 * sin_half_theta - 0.5 * theta_d * sin_delta * cos_delta * cos_half_theta,
-            t_62735 * cos_half_theta + sin_delta * t_2678c * sin_half_theta - 0.5 * theta_d * sin_delta * cos_delta * sin_half_theta,
+            sin_delta * t_2678c * cos_half_theta
+                - t_62735 * sin_half_theta
+                - 0.5 * theta_d * sin_delta * cos_delta * cos_half_theta,
+            t_62735 * cos_half_theta
+                + sin_delta * t_2678c * sin_half_theta
+                - 0.5 * theta_d * sin_delta * cos_delta * sin_half_theta,
         ],
         omega_body: [t_2678c, -(0.5 * theta_d * sin_delta), t_62735],
         alpha: [t_a2dde, t_5e1cb, t_40089],
         alpha_body: [
-            cos_delta * t_a2dde + sin_delta * t_5e1cb * cos_half_theta + sin_delta * t_40089 * sin_half_theta,
-            cos_delta * t_40089 * sin_half_theta + cos_delta * t_5e1cb * cos_half_theta - sin_delta * t_a2dde,
+            cos_delta * t_a2dde
+                + sin_delta * t_5e1cb * cos_half_theta
+                + sin_delta * t_40089 * sin_half_theta,
+            cos_delta * t_40089 * sin_half_theta
+                + cos_delta * t_5e1cb * cos_half_theta
+                - sin_delta * t_a2dde,
             t_40089 * cos_half_theta - t_5e1cb * sin_half_theta,
         ],
         r_cg: [0.0, -(p.rim1z * sin_half_theta), t_9f918],
@@ -582,8 +629,10 @@ pub fn body_intermediate_shaft_1(
         ],
         a_cg: [0.0, t_21e0a, t_1be69],
         r_cg_body: [
-            sin_delta * sin_half_theta * t_9f918 - sin_delta * p.rim1z * sin_half_theta * cos_half_theta,
-            cos_delta * sin_half_theta * t_9f918 - cos_delta * p.rim1z * sin_half_theta * cos_half_theta,
+            sin_delta * sin_half_theta * t_9f918
+                - sin_delta * p.rim1z * sin_half_theta * cos_half_theta,
+            cos_delta * sin_half_theta * t_9f918
+                - cos_delta * p.rim1z * sin_half_theta * cos_half_theta,
             p.rim1z * sin_half_theta.powi(2) + cos_half_theta * t_9f918,
         ],
         v_cg_body: [
@@ -661,9 +710,12 @@ pub fn body_intermediate_shaft_2(
         - 0.5 * theta_d * t_65773 * sin_half_theta;
     let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
     let t_b623a_sq = t_b623a.powi(2);
-    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
-    let t_570c6 = cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a - 0.5 * theta_d * sin_delta * sin_half_theta;
-    let t_61f4c = 0.5 * theta_d * sin_delta * cos_half_theta + cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta
+        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
+    let t_570c6 = cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
+        - 0.5 * theta_d * sin_delta * sin_half_theta;
+    let t_61f4c = 0.5 * theta_d * sin_delta * cos_half_theta
+        + cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
     let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
         - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
     let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
@@ -691,7 +743,9 @@ pub fn body_intermediate_shaft_2(
         - 0.25 * theta_d_sq * cos_delta * cos_half_theta
         - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
     let t_2678c = t_4fb23 * cos_half_theta - sin_half_theta * t_f4f01;
-    let t_62735 = cos_delta * t_570c6 * cos_half_theta + cos_delta * t_61f4c * sin_half_theta + sin_delta_sq * inv_t_d7e41 * t_b623a;
+    let t_62735 = cos_delta * t_570c6 * cos_half_theta
+        + cos_delta * t_61f4c * sin_half_theta
+        + sin_delta_sq * inv_t_d7e41 * t_b623a;
     let t_141ff = t_2d11d * cos_delta * cos_half_theta
         + 2.0 * sin_delta * cos_delta * t_b623a_sq * inv_t_d7e41_sq
         + sin_delta_sq * inv_t_d7e41 * t_a7c07
@@ -735,22 +789,32 @@ pub fn body_intermediate_shaft_2(
         ],
         omega: [
             0.5 * theta_d * sin_delta_sq + t_2678c * cos_delta,
-            sin_delta * t_2678c * cos_half_theta - t_62735 * sin_half_theta - 0.5 * theta_d * sin_delta * cos_delta * cos_half_theta,
-            t_62735 * cos_half_theta + sin_delta * t_2678c * sin_half_theta - 0.5 * theta_d * sin_delta * cos_delta * sin_half_theta,
+            sin_delta * t_2678c * cos_half_theta
+                - t_62735 * sin_half_theta
+                - 0.5 * theta_d * sin_delta * cos_delta * cos_half_theta,
+            t_62735 * cos_half_theta
+                + sin_delta * t_2678c * sin_half_theta
+                - 0.5 * theta_d * sin_delta * cos_delta * sin_half_theta,
         ],
         omega_body: [t_2678c, -(0.5 * theta_d * sin_delta), t_62735],
         alpha: [t_a2dde, t_5e1cb, t_40089],
         alpha_body: [
-            cos_delta * t_a2dde + sin_delta * t_5e1cb * cos_half_theta + sin_delta * t_40089 * sin_half_theta,
-            cos_delta * t_40089 * sin_half_theta + cos_delta * t_5e1cb * cos_half_theta - sin_delta * t_a2dde,
+            cos_delta * t_a2dde
+                + sin_delta * t_5e1cb * cos_half_theta
+                + sin_delta * t_40089 * sin_half_theta,
+            cos_delta * t_40089 * sin_half_theta
+                + cos_delta * t_5e1cb * cos_half_theta
+                - sin_delta * t_a2dde,
             t_40089 * cos_half_theta - t_5e1cb * sin_half_theta,
         ],
         r_cg: [0.0, -(t_65773 * sin_half_theta), t_6450b],
         v_cg: [0.0, t_0261b, t_bb519],
         a_cg: [0.0, t_0e413, t_8fe8f],
         r_cg_body: [
-            sin_delta * t_6450b * sin_half_theta - sin_delta * t_65773 * sin_half_theta * cos_half_theta,
-            cos_delta * t_6450b * sin_half_theta - cos_delta * t_65773 * sin_half_theta * cos_half_theta,
+            sin_delta * t_6450b * sin_half_theta
+                - sin_delta * t_65773 * sin_half_theta * cos_half_theta,
+            cos_delta * t_6450b * sin_half_theta
+                - cos_delta * t_65773 * sin_half_theta * cos_half_theta,
             t_65773 * sin_half_theta_sq + t_6450b * cos_half_theta,
         ],
         v_cg_body: [
@@ -811,8 +875,13 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let t_9aa77 = -(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi;
     let t_b640c = -(p.rOSz * sin_theta * theta_dd) - theta_d_sq * p.rOSz * cos_theta;
     let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
-    let t_16da2 = cos_theta * t_73dcb - t_081f6 * theta_d * sin_theta - theta_d * cos_theta * t_9aa77 - t_83cfe * sin_theta;
-    let t_28fda = phi_d * sin_phi_sq + cos_theta * cos_phi * t_df862 + t_540d0 * sin_theta * cos_phi;
+    let t_16da2 = cos_theta * t_73dcb
+        - t_081f6 * theta_d * sin_theta
+        - theta_d * cos_theta * t_9aa77
+        - t_83cfe * sin_theta;
+    let t_28fda = phi_d * sin_phi_sq
+        + cos_theta * cos_phi * t_df862
+        + t_540d0 * sin_theta * cos_phi;
     let t_66929 = t_3ccdd * cos_theta * cos_phi
         + phi_dd * sin_phi_sq
         + theta_d * t_540d0 * cos_theta * cos_phi
@@ -852,33 +921,35 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         ],
         omega: [
             cos_phi * t_ff068 + theta_d * sin_phi_sq,
-            cos_theta * sin_phi * t_ff068 - t_28fda * sin_theta - theta_d * cos_theta * sin_phi * cos_phi,
-            t_28fda * cos_theta + sin_phi * sin_theta * t_ff068 - theta_d * sin_phi * sin_theta * cos_phi,
+            cos_theta * sin_phi * t_ff068
+                - t_28fda * sin_theta
+                - theta_d * cos_theta * sin_phi * cos_phi,
+            t_28fda * cos_theta
+                + sin_phi * sin_theta * t_ff068
+                - theta_d * sin_phi * sin_theta * cos_phi,
         ],
         omega_body: [t_ff068, -(theta_d * sin_phi), t_28fda],
         alpha: [t_b99c8, t_268f6, t_34bd7],
         alpha_body: [
-            t_34bd7 * sin_phi * sin_theta + t_268f6 * cos_theta * sin_phi + cos_phi * t_b99c8,
-            t_34bd7 * sin_theta * cos_phi + t_268f6 * cos_theta * cos_phi - sin_phi * t_b99c8,
+            t_34bd7 * sin_phi * sin_theta
+                + t_268f6 * cos_theta * sin_phi
+                + cos_phi * t_b99c8,
+            t_34bd7 * sin_theta * cos_phi
+                + t_268f6 * cos_theta * cos_phi
+                - sin_phi * t_b99c8,
             t_34bd7 * cos_theta - t_268f6 * sin_theta,
         ],
         r_cg: [0.0, -(p.rOSz * sin_theta), t_1add7],
-        v_cg: [
-            0.0,
-            -(theta_d * p.rOSz * cos_theta),
-            -(theta_d * p.rOSz * sin_theta),
-        ],
+        v_cg: [0.0, -(theta_d * p.rOSz * cos_theta), -(theta_d * p.rOSz * sin_theta)],
         a_cg: [0.0, t_2410b, t_b640c],
         r_cg_body: [
-            t_1add7 * sin_phi * sin_theta - p.rOSz * cos_theta * sin_phi * sin_theta,
-            t_1add7 * sin_theta * cos_phi - p.rOSz * cos_theta * sin_theta * cos_phi,
+            t_1add7 * sin_phi * sin_theta
+                - p.rOSz * cos_theta * sin_phi * sin_theta,
+            t_1add7 * sin_theta * cos_phi
+                - p.rOSz * cos_theta * sin_theta * cos_phi,
             t_1add7 * cos_theta + p.rOSz * sin_theta.powi(2),
         ],
-        v_cg_body: [
-            -(theta_d * p.rOSz * sin_phi),
-            -(theta_d * p.rOSz * cos_phi),
-            0.0,
-        ],
+        v_cg_body: [-(theta_d * p.rOSz * sin_phi), -(theta_d * p.rOSz * cos_phi), 0.0],
         a_cg_body: [
             t_2410b * cos_theta * sin_phi + sin_phi * sin_theta * t_b640c,
             t_2410b * cos_theta * cos_phi + sin_theta * cos_phi * t_b640c,
@@ -961,8 +1032,13 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
         - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
         - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
-    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta + cos_phi_i * t_60be2 * cos_theta + phi_d * sin_phi_i_sq;
-    let t_63638 = t_11ad0 * cos_theta - theta_d * t_653ed * cos_theta - sin_theta * t_bbbde - theta_d * sin_theta * t_cf9bd;
+    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta
+        + cos_phi_i * t_60be2 * cos_theta
+        + phi_d * sin_phi_i_sq;
+    let t_63638 = t_11ad0 * cos_theta
+        - theta_d * t_653ed * cos_theta
+        - sin_theta * t_bbbde
+        - theta_d * sin_theta * t_cf9bd;
     let t_86e4a = phi_dd * sin_phi_i_sq
         + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
         + theta_d * cos_phi_i * cos_theta * t_7d5f5
@@ -975,10 +1051,13 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let t_81a0f = 2.0
             * p.R
             * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
+                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
         + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
         + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
+                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
+            * R_sq
         - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
         - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
     let t_8beeb = t_97796 * R_sq
@@ -1023,7 +1102,10 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - theta_d * cos_phi_i_sq * phi_d * cos_theta
         - theta_d * sin_phi_i * sin_theta * t_a255d;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
+    let t_d40af = cos_phi_i * p.R * sin_theta
+        + t_b2ff6.sqrt()
+        - cos_theta * rK_3
+        - p.Ry;
     let t_379da = theta_d * sin_theta * rK_3
         + theta_d * cos_phi_i * p.R * cos_theta
         + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
@@ -1043,7 +1125,10 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         + p.Lis
         + cos_theta * t_d40af
         - cos_phi_i * sin_theta * p.r;
-    let t_dc369 = rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * p.rWP - sin_theta * t_d40af;
+    let t_dc369 = rI_2
+        - cos_phi_i * cos_theta * p.r
+        - sin_theta * p.rWP
+        - sin_theta * t_d40af;
     let t_44835 = t_379da * cos_theta
         + sin_phi_i * phi_d * sin_theta * p.r
         - theta_d * cos_phi_i * cos_theta * p.r
@@ -1090,32 +1175,52 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         ],
         omega: [
             theta_d * sin_phi_i_sq + cos_phi_i * t_a255d,
-            sin_phi_i * cos_theta * t_a255d - theta_d * cos_phi_i * sin_phi_i * cos_theta - t_56045 * sin_theta,
-            t_56045 * cos_theta + sin_phi_i * sin_theta * t_a255d - theta_d * cos_phi_i * sin_phi_i * sin_theta,
+            sin_phi_i * cos_theta * t_a255d
+                - theta_d * cos_phi_i * sin_phi_i * cos_theta
+                - t_56045 * sin_theta,
+            t_56045 * cos_theta
+                + sin_phi_i * sin_theta * t_a255d
+                - theta_d * cos_phi_i * sin_phi_i * sin_theta,
         ],
         omega_body: [t_a255d, -(theta_d * sin_phi_i), t_56045],
         alpha: [t_6701a, t_842a1, t_66a34],
         alpha_body: [
-            sin_phi_i * t_66a34 * sin_theta + cos_phi_i * t_6701a + sin_phi_i * cos_theta * t_842a1,
-            cos_phi_i * t_66a34 * sin_theta + cos_phi_i * cos_theta * t_842a1 - sin_phi_i * t_6701a,
+            sin_phi_i * t_66a34 * sin_theta
+                + cos_phi_i * t_6701a
+                + sin_phi_i * cos_theta * t_842a1,
+            cos_phi_i * t_66a34 * sin_theta
+                + cos_phi_i * cos_theta * t_842a1
+                - sin_phi_i * t_6701a,
             t_66a34 * cos_theta - t_842a1 * sin_theta,
         ],
         r_cg: [rE_1, t_dc369, t_685da],
         v_cg: [cos_phi_i * phi_d * p.r, t_a4d20, t_44835],
         a_cg: [t_f819c, t_fe2f1, t_ee3ee],
         r_cg_body: [
-            sin_phi_i * cos_theta * t_dc369 + cos_phi_i * sin_phi_i * p.r + sin_phi_i * t_685da * sin_theta,
-            cos_phi_i * cos_theta * t_dc369 + cos_phi_i * t_685da * sin_theta - p.r * sin_phi_i_sq,
+            sin_phi_i * cos_theta * t_dc369
+                + cos_phi_i * sin_phi_i * p.r
+                + sin_phi_i * t_685da * sin_theta,
+            cos_phi_i * cos_theta * t_dc369
+                + cos_phi_i * t_685da * sin_theta
+                - p.r * sin_phi_i_sq,
             t_685da * cos_theta - sin_theta * t_dc369,
         ],
         v_cg_body: [
-            sin_phi_i * t_44835 * sin_theta + cos_phi_i_sq * phi_d * p.r + sin_phi_i * cos_theta * t_a4d20,
-            cos_phi_i * t_44835 * sin_theta + cos_phi_i * cos_theta * t_a4d20 - cos_phi_i * sin_phi_i * phi_d * p.r,
+            sin_phi_i * t_44835 * sin_theta
+                + cos_phi_i_sq * phi_d * p.r
+                + sin_phi_i * cos_theta * t_a4d20,
+            cos_phi_i * t_44835 * sin_theta
+                + cos_phi_i * cos_theta * t_a4d20
+                - cos_phi_i * sin_phi_i * phi_d * p.r,
             t_44835 * cos_theta - sin_theta * t_a4d20,
         ],
         a_cg_body: [
-            cos_phi_i * t_f819c + sin_phi_i * cos_theta * t_fe2f1 + sin_phi_i * sin_theta * t_ee3ee,
-            cos_phi_i * sin_theta * t_ee3ee + cos_phi_i * cos_theta * t_fe2f1 - sin_phi_i * t_f819c,
+            cos_phi_i * t_f819c
+                + sin_phi_i * cos_theta * t_fe2f1
+                + sin_phi_i * sin_theta * t_ee3ee,
+            cos_phi_i * sin_theta * t_ee3ee
+                + cos_phi_i * cos_theta * t_fe2f1
+                - sin_phi_i * t_f819c,
             cos_theta * t_ee3ee - sin_theta * t_fe2f1,
         ],
     }
@@ -1179,10 +1284,13 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let t_81a0f = 2.0
             * p.R
             * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
+                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
         + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
         + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
+                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
+            * R_sq
         - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
         - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
     let t_8beeb = t_97796 * R_sq
@@ -1205,7 +1313,10 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - rK_3_sq * sin_theta_sq
         - p.r.powi(2);
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_d40af = cos_phi_i * p.R * sin_theta + t_b2ff6.sqrt() - cos_theta * rK_3 - p.Ry;
+    let t_d40af = cos_phi_i * p.R * sin_theta
+        + t_b2ff6.sqrt()
+        - cos_theta * rK_3
+        - p.Ry;
     let t_379da = theta_d * sin_theta * rK_3
         + theta_d * cos_phi_i * p.R * cos_theta
         + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
@@ -1219,8 +1330,15 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - cos_phi_i * phi_d_sq * p.R * sin_theta
         - sin_phi_i * p.R * phi_dd * sin_theta
         - cos_phi_i * theta_d_sq * p.R * sin_theta;
-    let rE_3 = p.Ry * cos_theta + p.Ry + p.Lis + cos_theta * t_d40af - cos_phi_i * sin_theta * p.r;
-    let t_ffd61 = cos_phi_i * p.R + rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * t_d40af;
+    let rE_3 = p.Ry * cos_theta
+        + p.Ry
+        + p.Lis
+        + cos_theta * t_d40af
+        - cos_phi_i * sin_theta * p.r;
+    let t_ffd61 = cos_phi_i * p.R
+        + rI_2
+        - cos_phi_i * cos_theta * p.r
+        - sin_theta * t_d40af;
     let t_56896 = t_379da * cos_theta
         + sin_phi_i * phi_d * sin_theta * p.r
         - theta_d * cos_phi_i * cos_theta * p.r
@@ -1259,7 +1377,9 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - p.Ry * sin_theta * theta_dd;
     let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
     let t_56896_sq = t_56896.powi(2);
-    let t_04f86 = 2.0 * t_4283f * t_ba1fb + 2.0 * t_a522c * t_ffd61 + 2.0 * t_56896 * rE_3;
+    let t_04f86 = 2.0 * t_4283f * t_ba1fb
+        + 2.0 * t_a522c * t_ffd61
+        + 2.0 * t_56896 * rE_3;
     let t_1026a = 1.0 / t_35286.powi(3);
     let t_62df6 = 1.0 / (t_35286 * t_35286.sqrt());
     let t_b6559 = 1.0 / (t_35286.powi(2) * t_35286.sqrt());
@@ -1280,7 +1400,8 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let t_575d3 = p.rCR * t_a522c * inv_sqrt_t_35286
         + sin_phi_i * phi_d * p.R
         - 0.5 * t_04f86 * t_62df6 * p.rCR * t_ffd61;
-    let t_6a247 = t_56896 * p.rCR * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * p.rCR * rE_3;
+    let t_6a247 = t_56896 * p.rCR * inv_sqrt_t_35286
+        - 0.5 * t_04f86 * t_62df6 * p.rCR * rE_3;
     let t_6d760 = t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61;
     let t_88192 = t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3;
     let t_c2d0c = p.rCR * t_ba1fb * inv_sqrt_t_35286 + rB_1;
@@ -1328,7 +1449,9 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - t_04f86 * cos_phi_i * phi_d * t_62df6 * t_ba1fb
         - phi_d_sq * sin_phi_i * t_ba1fb * inv_sqrt_t_35286;
     let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
-    let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286 + 2.0 * t_1cbc9 * t_e4c1d - t_04f86 * rE_3_sq * inv_t_35286_sq;
+    let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286
+        + 2.0 * t_1cbc9 * t_e4c1d
+        - t_04f86 * rE_3_sq * inv_t_35286_sq;
     let t_117c8 = 2.0 * t_1026a * t_04f86_sq * rE_3_sq
         + 2.0 * t_1cbc9 * t_d66ea
         + 2.0 * t_dd80b * rE_3 * inv_t_35286
@@ -1369,7 +1492,8 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - 2.0 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
         - cos_phi_i * phi_d_sq * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
         - cos_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
-    let t_099d4 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286 - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
+    let t_099d4 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
     let t_3a644 = 0.5 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * rE_3 * inv_t_35286
         + t_04f86 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
         + sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
@@ -1482,7 +1606,8 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286
         - 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
         - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286;
-    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
+    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
+        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
     let t_ce904 = cos_phi_i * t_2e782 * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
         + t_04f86 * sin_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
         + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_sqrt_t_35286
@@ -1496,7 +1621,9 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
         - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
         - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3;
-    let t_49222 = t_4befa * inv_sqrt_t_35286 * rE_3 + t_7edc1 * inv_sqrt_t_35286 * t_ffd61 + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
+    let t_49222 = t_4befa * inv_sqrt_t_35286 * rE_3
+        + t_7edc1 * inv_sqrt_t_35286 * t_ffd61
+        + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
     let t_7e440 = t_1cbc9 * t_3a644 * inv_sqrt_t_50166
         + cos_phi_i * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
         - sin_phi_i * t_42576 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
@@ -1574,11 +1701,25 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - cos_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
         - sin_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
         - sin_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let w_cup_1 = t_099d4 * t_49222 + t_7e440 * t_ba1fb * inv_sqrt_t_35286 - sin_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
-    let w_cup_2 = t_49222 * t_bd2fe + t_7e440 * inv_sqrt_t_35286 * t_ffd61 + cos_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
+    let w_cup_1 = t_099d4 * t_49222
+        + t_7e440 * t_ba1fb * inv_sqrt_t_35286
+        - sin_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
+    let w_cup_2 = t_49222 * t_bd2fe
+        + t_7e440 * inv_sqrt_t_35286 * t_ffd61
+        + cos_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
     crate::BodyMotion {
-        rotation: [[t_099d4, t_bd2fe, t_720c1], [n_rod_1, n_rod_2, n_rod_3], [u_rod_1, u_rod_2, u_rod_3]],
-        omega: [w_cup_1, w_cup_2, t_7e440 * inv_sqrt_t_35286 * rE_3 + t_1cbc9 * inv_sqrt_t_50166 * t_cc5e4 + t_49222 * t_720c1],
+        rotation: [
+            [t_099d4, t_bd2fe, t_720c1],
+            [n_rod_1, n_rod_2, n_rod_3],
+            [u_rod_1, u_rod_2, u_rod_3],
+        ],
+        omega: [
+            w_cup_1,
+            w_cup_2,
+            t_7e440 * inv_sqrt_t_35286 * rE_3
+                + t_1cbc9 * inv_sqrt_t_50166 * t_cc5e4
+                + t_49222 * t_720c1,
+        ],
         omega_body: [t_49222, t_cc5e4, t_7e440],
         alpha: [t_7e8c7, t_4753e, t_60e71],
         alpha_body: [
@@ -1586,31 +1727,41 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
             t_1cbc9 * t_60e71 * inv_sqrt_t_50166
                 + cos_phi_i * t_4753e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
                 - sin_phi_i * t_7e8c7 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3,
-            t_7e8c7 * t_ba1fb * inv_sqrt_t_35286 + t_60e71 * inv_sqrt_t_35286 * rE_3 + t_4753e * inv_sqrt_t_35286 * t_ffd61,
+            t_7e8c7 * t_ba1fb * inv_sqrt_t_35286
+                + t_60e71 * inv_sqrt_t_35286 * rE_3
+                + t_4753e * inv_sqrt_t_35286 * t_ffd61,
         ],
         r_cg: [t_c2d0c, t_f6aef, p.rCR * inv_sqrt_t_35286 * rE_3],
         v_cg: [t_f86e5, t_575d3, t_6a247],
         a_cg: [t_d528c, t_7f890, t_80bdc],
         r_cg_body: [
-            t_bd2fe * t_f6aef + t_099d4 * t_c2d0c + p.rCR * t_720c1 * inv_sqrt_t_35286 * rE_3,
+            t_bd2fe * t_f6aef
+                + t_099d4 * t_c2d0c
+                + p.rCR * t_720c1 * inv_sqrt_t_35286 * rE_3,
             cos_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3 * t_f6aef
                 + t_1cbc9 * p.rCR * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
                 - sin_phi_i * inv_sqrt_t_50166 * t_c2d0c * inv_sqrt_t_35286 * rE_3,
-            inv_sqrt_t_35286 * t_f6aef * t_ffd61 + t_ba1fb * t_c2d0c * inv_sqrt_t_35286 + rE_3_sq * p.rCR * inv_t_35286,
+            inv_sqrt_t_35286 * t_f6aef * t_ffd61
+                + t_ba1fb * t_c2d0c * inv_sqrt_t_35286
+                + rE_3_sq * p.rCR * inv_t_35286,
         ],
         v_cg_body: [
             t_099d4 * t_f86e5 + t_575d3 * t_bd2fe + t_6a247 * t_720c1,
             cos_phi_i * t_575d3 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
                 + t_1cbc9 * t_6a247 * inv_sqrt_t_50166
                 - sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3 * t_f86e5,
-            t_575d3 * inv_sqrt_t_35286 * t_ffd61 + t_6a247 * inv_sqrt_t_35286 * rE_3 + t_ba1fb * inv_sqrt_t_35286 * t_f86e5,
+            t_575d3 * inv_sqrt_t_35286 * t_ffd61
+                + t_6a247 * inv_sqrt_t_35286 * rE_3
+                + t_ba1fb * inv_sqrt_t_35286 * t_f86e5,
         ],
         a_cg_body: [
             t_7f890 * t_bd2fe + t_720c1 * t_80bdc + t_099d4 * t_d528c,
             cos_phi_i * t_7f890 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
                 + t_1cbc9 * t_80bdc * inv_sqrt_t_50166
                 - sin_phi_i * inv_sqrt_t_50166 * t_d528c * inv_sqrt_t_35286 * rE_3,
-            t_80bdc * inv_sqrt_t_35286 * rE_3 + t_7f890 * inv_sqrt_t_35286 * t_ffd61 + t_ba1fb * t_d528c * inv_sqrt_t_35286,
+            t_80bdc * inv_sqrt_t_35286 * rE_3
+                + t_7f890 * inv_sqrt_t_35286 * t_ffd61
+                + t_ba1fb * t_d528c * inv_sqrt_t_35286,
         ],
     }
 }
@@ -1629,17 +1780,17 @@ pub fn body_yoke(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let t_6c80a = p.Ry + p.Lis + cos_theta * p.rvpz;
     let t_d6323 = theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz;
     crate::BodyMotion {
-        rotation: [[1.0, 0.0, 0.0], [0.0, cos_theta, sin_theta], [0.0, -sin_theta, cos_theta]],
+        rotation: [
+            [1.0, 0.0, 0.0],
+            [0.0, cos_theta, sin_theta],
+            [0.0, -sin_theta, cos_theta],
+        ],
         omega: [theta_d, 0.0, 0.0],
         omega_body: [theta_d, 0.0, 0.0],
         alpha: [theta_dd, 0.0, 0.0],
         alpha_body: [theta_dd, 0.0, 0.0],
         r_cg: [p.rvpx, -(sin_theta * p.rvpz), t_6c80a],
-        v_cg: [
-            0.0,
-            -(theta_d * cos_theta * p.rvpz),
-            -(theta_d * sin_theta * p.rvpz),
-        ],
+        v_cg: [0.0, -(theta_d * cos_theta * p.rvpz), -(theta_d * sin_theta * p.rvpz)],
         a_cg: [0.0, t_d6323, t_58762],
         r_cg_body: [
             p.rvpx,
@@ -1647,7 +1798,11 @@ pub fn body_yoke(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
             sin_theta.powi(2) * p.rvpz + t_6c80a * cos_theta,
         ],
         v_cg_body: [0.0, -(theta_d * p.rvpz), 0.0],
-        a_cg_body: [0.0, cos_theta * t_d6323 + t_58762 * sin_theta, t_58762 * cos_theta - sin_theta * t_d6323],
+        a_cg_body: [
+            0.0,
+            cos_theta * t_d6323 + t_58762 * sin_theta,
+            t_58762 * cos_theta - sin_theta * t_d6323,
+        ],
     }
 }
 /// Body `actuating_link`.
@@ -1694,10 +1849,23 @@ pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyM
         + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79 * theta_dd
         - cos_theta * p.L3 * cos_gamma5 * theta_dd
         - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
-        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * t_a4d04 * t_b41f1 * cos_t_9ec79 * t_f360f
+        - theta_d_sq
+            * L3_sq
+            * t_75ba8
+            * cos_alpha_y_sq
+            * t_a4d04
+            * t_b41f1
+            * cos_t_9ec79
+            * t_f360f
         - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq;
-    let t_5b9e8 = t_75ba8 * sin_t_9ec79 - sin_theta * p.L3 * cos_gamma5 - cos_theta * p.L3 * sin_gamma5;
-    let t_a19de = p.Ry + p.Lis + cos_theta * p.L3 * cos_gamma5 - t_75ba8 * cos_t_9ec79 - sin_theta * p.L3 * sin_gamma5;
+    let t_5b9e8 = t_75ba8 * sin_t_9ec79
+        - sin_theta * p.L3 * cos_gamma5
+        - cos_theta * p.L3 * sin_gamma5;
+    let t_a19de = p.Ry
+        + p.Lis
+        + cos_theta * p.L3 * cos_gamma5
+        - t_75ba8 * cos_t_9ec79
+        - sin_theta * p.L3 * sin_gamma5;
     let t_aafcf = theta_d * inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
         + theta_d * sin_theta * p.L3 * sin_gamma5
         - theta_d * cos_theta * p.L3 * cos_gamma5;
@@ -1707,10 +1875,21 @@ pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyM
         - cos_theta * p.L3 * sin_gamma5 * theta_dd
         - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
         - sin_theta * p.L3 * cos_gamma5 * theta_dd
-        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * t_a4d04 * t_b41f1 * sin_t_9ec79 * t_f360f
+        - theta_d_sq
+            * L3_sq
+            * t_75ba8
+            * cos_alpha_y_sq
+            * t_a4d04
+            * t_b41f1
+            * sin_t_9ec79
+            * t_f360f
         - theta_d_sq * cos_theta * p.L3 * cos_gamma5;
     crate::BodyMotion {
-        rotation: [[1.0, 0.0, 0.0], [0.0, cos_t_9ec79, sin_t_9ec79], [0.0, -sin_t_9ec79, cos_t_9ec79]],
+        rotation: [
+            [1.0, 0.0, 0.0],
+            [0.0, cos_t_9ec79, sin_t_9ec79],
+            [0.0, -sin_t_9ec79, cos_t_9ec79],
+        ],
         omega: [t_6d653, 0.0, 0.0],
         omega_body: [t_6d653, 0.0, 0.0],
         alpha: [t_ce2c3, 0.0, 0.0],
@@ -1718,9 +1897,21 @@ pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyM
         r_cg: [0.0, t_5b9e8, t_a19de],
         v_cg: [0.0, t_aafcf, t_0186c],
         a_cg: [0.0, t_46017, t_f7b79],
-        r_cg_body: [0.0, t_a19de * sin_t_9ec79 + t_5b9e8 * cos_t_9ec79, t_a19de * cos_t_9ec79 - t_5b9e8 * sin_t_9ec79],
-        v_cg_body: [0.0, t_aafcf * cos_t_9ec79 + t_0186c * sin_t_9ec79, t_0186c * cos_t_9ec79 - t_aafcf * sin_t_9ec79],
-        a_cg_body: [0.0, sin_t_9ec79 * t_f7b79 + t_46017 * cos_t_9ec79, cos_t_9ec79 * t_f7b79 - t_46017 * sin_t_9ec79],
+        r_cg_body: [
+            0.0,
+            t_a19de * sin_t_9ec79 + t_5b9e8 * cos_t_9ec79,
+            t_a19de * cos_t_9ec79 - t_5b9e8 * sin_t_9ec79,
+        ],
+        v_cg_body: [
+            0.0,
+            t_aafcf * cos_t_9ec79 + t_0186c * sin_t_9ec79,
+            t_0186c * cos_t_9ec79 - t_aafcf * sin_t_9ec79,
+        ],
+        a_cg_body: [
+            0.0,
+            sin_t_9ec79 * t_f7b79 + t_46017 * cos_t_9ec79,
+            cos_t_9ec79 * t_f7b79 - t_46017 * sin_t_9ec79,
+        ],
     }
 }
 /// Body `ram`.
@@ -1802,7 +1993,8 @@ pub fn body_ram(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 }
 /// Body `oil`, one of the family over `i`.
 ///
-/// the oil in cylinder i: a control volume moving with the barrel (3.197-3.203), a column of the bore's radius.
+/// the oil in cylinder i: a control volume moving with the barrel (3.197-3.203), a column of the
+/// bore's radius.
 ///
 /// From `family i / body oil`. Operations: 486.
 #[must_use]
@@ -1825,7 +2017,11 @@ pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMo
     let cos_phi_i_sq = cos_phi_i.powi(2);
     let rE_1 = sin_phi_i * p.r;
     let sin_phi_i_sq = sin_phi_i.powi(2);
-    let oil_cg_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_theta * p.LC2 - cos_phi_i * sin_theta * p.r;
+    let oil_cg_3 = p.Ry
+        + p.Lis
+        + cos_theta * p.LYtoVP
+        - cos_theta * p.LC2
+        - cos_phi_i * sin_theta * p.r;
     let t_0e56e = cos_phi_i * phi_dd * cos_theta
         - sin_phi_i * sin_theta * theta_dd
         - theta_d_sq * sin_phi_i * cos_theta
@@ -1878,8 +2074,13 @@ pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMo
         + theta_d * p.LC2 * sin_theta
         - theta_d * cos_phi_i * cos_theta * p.r
         - theta_d * sin_theta * p.LYtoVP;
-    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta + cos_phi_i * t_60be2 * cos_theta + phi_d * sin_phi_i_sq;
-    let t_63638 = t_11ad0 * cos_theta - theta_d * t_653ed * cos_theta - sin_theta * t_bbbde - theta_d * sin_theta * t_cf9bd;
+    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta
+        + cos_phi_i * t_60be2 * cos_theta
+        + phi_d * sin_phi_i_sq;
+    let t_63638 = t_11ad0 * cos_theta
+        - theta_d * t_653ed * cos_theta
+        - sin_theta * t_bbbde
+        - theta_d * sin_theta * t_cf9bd;
     let t_86e4a = phi_dd * sin_phi_i_sq
         + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
         + theta_d * cos_phi_i * cos_theta * t_7d5f5
@@ -1919,32 +2120,52 @@ pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMo
         ],
         omega: [
             theta_d * sin_phi_i_sq + cos_phi_i * t_a255d,
-            sin_phi_i * cos_theta * t_a255d - theta_d * cos_phi_i * sin_phi_i * cos_theta - t_56045 * sin_theta,
-            t_56045 * cos_theta + sin_phi_i * sin_theta * t_a255d - theta_d * cos_phi_i * sin_phi_i * sin_theta,
+            sin_phi_i * cos_theta * t_a255d
+                - theta_d * cos_phi_i * sin_phi_i * cos_theta
+                - t_56045 * sin_theta,
+            t_56045 * cos_theta
+                + sin_phi_i * sin_theta * t_a255d
+                - theta_d * cos_phi_i * sin_phi_i * sin_theta,
         ],
         omega_body: [t_a255d, -(theta_d * sin_phi_i), t_56045],
         alpha: [t_6701a, t_842a1, t_66a34],
         alpha_body: [
-            sin_phi_i * t_66a34 * sin_theta + cos_phi_i * t_6701a + sin_phi_i * cos_theta * t_842a1,
-            cos_phi_i * t_66a34 * sin_theta + cos_phi_i * cos_theta * t_842a1 - sin_phi_i * t_6701a,
+            sin_phi_i * t_66a34 * sin_theta
+                + cos_phi_i * t_6701a
+                + sin_phi_i * cos_theta * t_842a1,
+            cos_phi_i * t_66a34 * sin_theta
+                + cos_phi_i * cos_theta * t_842a1
+                - sin_phi_i * t_6701a,
             t_66a34 * cos_theta - t_842a1 * sin_theta,
         ],
         r_cg: [rE_1, oil_cg_2, oil_cg_3],
         v_cg: [cos_phi_i * phi_d * p.r, t_8b346, t_fa890],
         a_cg: [t_f819c, t_cbce5, t_d76a4],
         r_cg_body: [
-            oil_cg_3 * sin_phi_i * sin_theta + cos_phi_i * sin_phi_i * p.r + sin_phi_i * oil_cg_2 * cos_theta,
-            oil_cg_3 * cos_phi_i * sin_theta + cos_phi_i * oil_cg_2 * cos_theta - p.r * sin_phi_i_sq,
+            oil_cg_3 * sin_phi_i * sin_theta
+                + cos_phi_i * sin_phi_i * p.r
+                + sin_phi_i * oil_cg_2 * cos_theta,
+            oil_cg_3 * cos_phi_i * sin_theta
+                + cos_phi_i * oil_cg_2 * cos_theta
+                - p.r * sin_phi_i_sq,
             oil_cg_3 * cos_theta - oil_cg_2 * sin_theta,
         ],
         v_cg_body: [
-            sin_phi_i * cos_theta * t_8b346 + cos_phi_i_sq * phi_d * p.r + sin_phi_i * sin_theta * t_fa890,
-            cos_phi_i * cos_theta * t_8b346 + cos_phi_i * sin_theta * t_fa890 - cos_phi_i * sin_phi_i * phi_d * p.r,
+            sin_phi_i * cos_theta * t_8b346
+                + cos_phi_i_sq * phi_d * p.r
+                + sin_phi_i * sin_theta * t_fa890,
+            cos_phi_i * cos_theta * t_8b346
+                + cos_phi_i * sin_theta * t_fa890
+                - cos_phi_i * sin_phi_i * phi_d * p.r,
             cos_theta * t_fa890 - t_8b346 * sin_theta,
         ],
         a_cg_body: [
-            sin_phi_i * cos_theta * t_cbce5 + cos_phi_i * t_f819c + sin_phi_i * sin_theta * t_d76a4,
-            cos_phi_i * sin_theta * t_d76a4 + cos_phi_i * cos_theta * t_cbce5 - sin_phi_i * t_f819c,
+            sin_phi_i * cos_theta * t_cbce5
+                + cos_phi_i * t_f819c
+                + sin_phi_i * sin_theta * t_d76a4,
+            cos_phi_i * sin_theta * t_d76a4
+                + cos_phi_i * cos_theta * t_cbce5
+                - sin_phi_i * t_f819c,
             cos_theta * t_d76a4 - sin_theta * t_cbce5,
         ],
     }
@@ -2032,10 +2253,13 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
     let t_81a0f = 2.0
             * p.R
             * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
+                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
         + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
         + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
+                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
+            * R_sq
         + t_e69ad
         - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
     let t_b2ff6 = t_365b2
@@ -2131,10 +2355,13 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
     let t_81a0f = 2.0
             * p.R
             * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
+                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
         + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
         + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
+                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
+            * R_sq
         + t_e69ad
         - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
     let t_8beeb = t_97796 * R_sq
@@ -2216,10 +2443,13 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
     let t_81a0f = 2.0
             * p.R
             * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
+                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
         + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
         + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq) * R_sq
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
+                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
+            * R_sq
         + t_e69ad
         - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
     let t_b2ff6 = t_365b2
@@ -2259,7 +2489,11 @@ pub fn output_ram_speed(p: &crate::Params, q: &crate::Coords) -> f64 {
     let sin_alpha_y = alpha_y.sin();
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
     theta_d * sin_alpha_y * p.L3
-        + theta_d * alpha_y.cos() * p.L3 * t_f360f / (p.Lac.powi(2) - t_f360f.powi(2)).sqrt()
+        + theta_d
+            * alpha_y.cos()
+            * p.L3
+            * t_f360f
+            / (p.Lac.powi(2) - t_f360f.powi(2)).sqrt()
 }
 /// Output `v_cyl`, one of the family over `i`.
 ///
@@ -2289,14 +2523,22 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let LC1 = p.LYtoVP + cos_theta * rK_3 - p.LC2 - p.Lp1 - t_bee27 - p.R * sin_theta;
+    let LC1 = p.LYtoVP
+        + cos_theta * rK_3
+        - p.LC2
+        - p.Lp1
+        - t_bee27
+        - p.R * sin_theta;
     let t_b2ff6 = t_365b2
         + cos_phi_i * t_3ae81 * sin_theta * t_a8240
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let z = t_bee27 + p.R * sin_theta - t_b2ff6.sqrt() - cos_phi_i * p.R * sin_theta;
+    let z = t_bee27
+        + p.R * sin_theta
+        - t_b2ff6.sqrt()
+        - cos_phi_i * p.R * sin_theta;
     p.Ac * z + p.Vfixed + p.Ac * LC1
 }
 /// Output `p_cyl`, one of the family over `i`.
@@ -2343,7 +2585,11 @@ pub fn output_q_cyl(
     let PD = P_H + p.PlossH;
     let t_ae446 = minus_PlossL + P_L + t_d4677;
     let t_e0493 = P_H + p.PlossH + t_d4677;
-    let P_port = if A_port > 0.0 { (PD * uf[1] + PS * uf[0]) / A_port } else { xf[0] };
+    let P_port = if A_port > 0.0 {
+        (PD * uf[1] + PS * uf[0]) / A_port
+    } else {
+        xf[0]
+    };
     let Q_S = (if p.p_lam > 0.0 {
             t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
         } else {
@@ -2520,12 +2766,22 @@ pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
     let cos_phi = phi.cos();
     let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
     let t_28fda = phi_d * sin_phi.powi(2)
-        + cos_theta * cos_phi * (phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta)
-        + (phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi) * sin_theta * cos_phi;
+        + cos_theta
+            * cos_phi
+            * (phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta)
+        + (phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi)
+            * sin_theta
+            * cos_phi;
     let t_ff068 = (theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta) * cos_theta
         - sin_theta * (-(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi);
-    let w_barrel = cos_theta * (t_28fda * cos_theta + sin_phi * sin_theta * t_ff068 - theta_d * sin_phi * sin_theta * cos_phi)
-        - sin_theta * (cos_theta * sin_phi * t_ff068 - t_28fda * sin_theta - theta_d * cos_theta * sin_phi * cos_phi);
+    let w_barrel = cos_theta
+            * (t_28fda * cos_theta
+                + sin_phi * sin_theta * t_ff068
+                - theta_d * sin_phi * sin_theta * cos_phi)
+        - sin_theta
+            * (cos_theta * sin_phi * t_ff068
+                - t_28fda * sin_theta
+                - theta_d * cos_theta * sin_phi * cos_phi);
     0.5
         * (p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4))
         * p.nu_oil

@@ -79,7 +79,8 @@ pub struct Params {
     pub Ic13: f64,
     /// mass of the first intermediate shaft [kg]
     pub Mim1: f64,
-    /// distance from the centre of the first cross to the CG of the first intermediate shaft along c3 [m]
+    /// distance from the centre of the first cross to the CG of the first intermediate shaft along
+    /// c3 [m]
     pub rim1z: f64,
     /// inertia of the first intermediate shaft about c1 [kg·m^2]
     pub Iim111: f64,
@@ -205,9 +206,11 @@ pub struct Params {
     pub R4: f64,
     /// angle between the centres of the round ends of a cylinder's port [1]
     pub zeta_c: f64,
-    /// angle from TDC to the centre of the suction kidney's first round end (from BDC to the discharge kidney's) [1]
+    /// angle from TDC to the centre of the suction kidney's first round end (from BDC to the
+    /// discharge kidney's) [1]
     pub zeta_1: f64,
-    /// angle from the centre of the suction kidney's last round end to BDC (from the discharge kidney's to TDC) [1]
+    /// angle from the centre of the suction kidney's last round end to BDC (from the discharge
+    /// kidney's to TDC) [1]
     pub zeta_2: f64,
     /// length of each relief notch (V-groove) along the mean radius [m]
     pub L45: f64,
@@ -217,7 +220,8 @@ pub struct Params {
     pub h_leak: f64,
     /// area of a cylinder's port on the barrel face [m^2], derived
     pub Ace: f64,
-    /// oil in the convergent end of a cylinder, a frustum from bore to port (Figure 3-14) [m^3], derived
+    /// oil in the convergent end of a cylinder, a frustum from bore to port (Figure 3-14) [m^3],
+    /// derived
     pub Vfixed: f64,
     /// mass of nitrogen in the HPA [kg]
     pub MH: f64,

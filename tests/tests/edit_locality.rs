@@ -47,7 +47,7 @@ fn tree(dir: &Path) -> BTreeMap<String, String> {
 }
 
 /// Lines changed (removed plus added) per group of files: the listing, the Rust and
-/// model.json.
+/// model.json; and the functions regen reports changed.
 #[derive(Debug, Default)]
 struct Changed {
     listing: usize,
@@ -55,6 +55,7 @@ struct Changed {
     json: usize,
     /// The changed lines themselves, for the failure message.
     lines: Vec<String>,
+    functions: Vec<String>,
 }
 
 fn changed(before: &BTreeMap<String, String>, after: &BTreeMap<String, String>) -> Changed {
@@ -103,22 +104,30 @@ fn apply(tag: &str, edits: &[Edit]) -> Changed {
         std::fs::write(&path, new).unwrap();
     }
     let report = regen(&dir, Mode::Write).unwrap_or_else(|e| panic!("{tag}: regen failed:\n{e}"));
-    eprintln!(
-        "{tag}: {:?}",
-        report
-            .functions
-            .iter()
-            .map(|f| f.name.as_str())
-            .collect::<Vec<_>>()
-    );
     let after = tree(&dir);
     std::fs::remove_dir_all(&dir).unwrap();
-    let c = changed(&before, &after);
+    let mut c = changed(&before, &after);
+    c.functions = report.functions.into_iter().map(|f| f.name).collect();
     eprintln!(
-        "{tag}: listing {} rust {} json {}",
-        c.listing, c.rust, c.json
+        "{tag}: listing {} rust {} json {}, functions {:?}",
+        c.listing, c.rust, c.json, c.functions
     );
     c
+}
+
+/// Holds the lines changed to bounds: about one and a half times what the edit
+/// changed when this test was written, so that a generator change that spreads a
+/// diff fails here.
+#[track_caller]
+fn within(c: &Changed, listing: usize, rust: usize, json: usize) {
+    assert!(
+        c.listing <= listing && c.rust <= rust && c.json <= json,
+        "listing {} (at most {listing}), rust {} (at most {rust}), json {} (at most {json}):\n{}",
+        c.listing,
+        c.rust,
+        c.json,
+        report(c)
+    );
 }
 
 const MODEL: &str = model_dsl::PUMP_MODEL_PATH;
@@ -168,32 +177,53 @@ fn a_comment_changes_nothing() {
         })],
     );
     assert_eq!(c.listing + c.rust + c.json, 0, "{}", report(&c));
+    assert!(c.functions.is_empty(), "{:?}", c.functions);
 }
 
 #[test]
-fn a_coefficient_changes_its_lines() {
+fn a_coefficient_changes_the_friction_it_enters() {
     let c = apply(
         "coefficient",
         &[(MODEL, &|t: &str| {
             replace_once(t, "then 0.0905 - 0.0716", "then 0.0950 - 0.0716")
         })],
     );
-    eprintln!("{}", report(&c));
+    assert_eq!(c.functions, ["friction_i"]);
+    within(&c, 24, 30, 36);
+    assert!(
+        c.lines.iter().any(|l| l.contains("0.095")),
+        "{}",
+        report(&c)
+    );
 }
 
 #[test]
-fn a_mass_factor_changes_its_lines() {
+fn a_mass_factor_changes_what_the_mass_enters() {
     let c = apply(
         "mass",
         &[(MODEL, &|t: &str| {
             replace_once(t, "mass = Mp\n", "mass = 1.03*Mp\n")
         })],
     );
-    eprintln!("{}", report(&c));
+    // The piston's mass enters its mass properties, its force balances (the
+    // members' block of pistons and rods, and the two along the bore's sides) and
+    // the generalized forces and inertia; no motion, no hydraulics, no global body.
+    assert_eq!(
+        c.functions,
+        [
+            "mass_piston",
+            "reactions_i_0_system",
+            "reactions_i_1_system",
+            "reactions_i_2_system",
+            "generalized_i",
+            "generalized_inertia_i"
+        ]
+    );
+    within(&c, 370, 360, 180);
 }
 
 #[test]
-fn a_new_load_changes_its_lines() {
+fn a_new_load_changes_its_function_and_its_body_block() {
     let c = apply(
         "load",
         &[(MODEL, &|t: &str| {
@@ -209,7 +239,28 @@ fn a_new_load_changes_its_lines() {
             )
         })],
     );
-    eprintln!("{}", report(&c));
+    // At the yoke's axis it does no virtual work: only the yoke's block changes.
+    assert_eq!(
+        c.functions,
+        ["load_yoke_extra", "reactions_global_9_system"]
+    );
+    within(&c, 115, 135, 30);
+    // The new terms stand on lines of their own.
+    let new_terms: Vec<&String> = c
+        .lines
+        .iter()
+        .filter(|l| l.contains(": +") && l.contains("200"))
+        .collect();
+    assert!(!new_terms.is_empty(), "{}", report(&c));
+    assert!(
+        new_terms.iter().all(|l| l.len() < 120),
+        "{}",
+        new_terms
+            .iter()
+            .map(|s| s.as_str())
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
 }
 
 #[test]
@@ -236,4 +287,10 @@ fn a_rename_changes_the_lines_with_the_name() {
             .collect::<Vec<_>>()
             .join("\n")
     );
+    // Each changed line is the same line with the other name: nothing moved.
+    let removed = c.lines.iter().filter(|l| l.contains(": -")).count();
+    let added = c.lines.iter().filter(|l| l.contains(": +")).count();
+    assert_eq!(removed, added, "{}", report(&c));
+    // model.json names a symbol once: its one node.
+    assert_eq!(c.json, 2, "{}", report(&c));
 }

@@ -115,3 +115,74 @@ fn a_broken_model_leaves_the_tree_alone() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_checkout_with_crlf_line_endings_is_fresh() {
+    let dir = scratch("crlf");
+    let files = [
+        "generated/EQUATIONS.md",
+        "generated/model.json",
+        "generated/src/kinematics.rs",
+    ];
+    for rel in files {
+        let path = dir.join(rel);
+        let text = std::fs::read_to_string(&path).unwrap();
+        std::fs::write(&path, text.replace('\n', "\r\n")).unwrap();
+    }
+    let check = regen(&dir, Mode::Check).unwrap_or_else(|e| panic!("{e}"));
+    assert!(check.changed.is_empty(), "{:?}", check.changed);
+    assert!(check.functions.is_empty(), "{:?}", check.functions);
+    // A write leaves LF, as .gitattributes asks of a checkout.
+    regen(&dir, Mode::Write).unwrap();
+    for rel in files {
+        let text = std::fs::read_to_string(dir.join(rel)).unwrap();
+        assert!(!text.contains('\r'), "{rel} keeps CR");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn regen_names_the_functions_an_edit_changes() {
+    let dir = scratch("report");
+    let model = dir.join(model_dsl::PUMP_MODEL_PATH);
+    let text = std::fs::read_to_string(&model).unwrap();
+    std::fs::write(
+        &model,
+        text.replacen("        mass = Mp\n", "        mass = 1.03*Mp\n", 1),
+    )
+    .unwrap();
+    let report = regen(&dir, Mode::Write).unwrap_or_else(|e| panic!("{e}"));
+    let mass = report
+        .functions
+        .iter()
+        .find(|f| f.name == "mass_piston")
+        .expect("the piston's mass properties change");
+    // `mass = 1.03*Mp` and the weight 1.03*g*Mp: one product more each.
+    assert_eq!((mass.before, mass.after), (Some(1), Some(3)));
+    assert_eq!(mass.word(), "changed");
+    assert!(
+        report
+            .functions
+            .iter()
+            .all(|f| !f.name.starts_with("body_") && !f.name.starts_with("family_i_")),
+        "the piston's mass changes no motion and no hydraulics: {:?}",
+        report.functions
+    );
+    // Regenerating again finds nothing to report.
+    let again = regen(&dir, Mode::Write).unwrap();
+    assert!(again.functions.is_empty(), "{:?}", again.functions);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn generated_files_are_marked_for_review_tools() {
+    let attributes = std::fs::read_to_string(bentaxis_tests::root().join(".gitattributes"))
+        .expect("a .gitattributes at the root");
+    let line = attributes
+        .lines()
+        .find(|l| l.starts_with("generated/**"))
+        .expect("a line for generated/**");
+    for attr in ["linguist-generated=true", "eol=lf"] {
+        assert!(line.contains(attr), "{line} lacks {attr}");
+    }
+}

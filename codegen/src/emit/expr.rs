@@ -87,7 +87,10 @@ impl RustRenderer<'_> {
     /// rendered in place.
     pub fn operand(&self, n: NodeId) -> (Doc, Prec) {
         if let Some(name) = self.names.get(&n) {
-            return (Doc::atom(name.clone()), Prec::Postfix);
+            return (
+                Doc::name(name.clone(), super::layout::NOMINAL_TEMPORARY),
+                Prec::Postfix,
+            );
         }
         self.inline(n)
     }
@@ -146,7 +149,10 @@ impl RustRenderer<'_> {
                         format!("{slice}[{j}]")
                     }
                 };
-                (Doc::atom(text), Prec::Postfix)
+                (
+                    Doc::name(text, super::layout::NOMINAL_SYMBOL),
+                    Prec::Postfix,
+                )
             }
             Node::Add(terms) => self.sum(terms),
             Node::Mul(factors) => self.product(factors, false),

@@ -1,21 +1,30 @@
 //! Line breaking for emitted expressions, shared by the Rust and the listing.
 //!
 //! An expression is laid out from its structure alone: a sum, a product or a list
-//! breaks when it holds more than a set number of atoms (names and numbers), one
-//! operand per line, never because a name grew longer. A rename therefore changes
-//! exactly the lines that hold the name, and a changed term of a long sum is one
-//! changed line.
+//! breaks, one operand per line, when its *nominal* width passes a limit. A name
+//! counts with the width of its kind (a parameter, a temporary, a reaction slot),
+//! not its own, so that no expression breaks differently because a name grew
+//! longer: a rename changes exactly the lines that hold the name, and a changed
+//! term of a long sum is one changed line.
 
-/// A sum, or a chain of any other operator, breaks when it holds more atoms than
-/// this: about 100 characters of temporaries and operators.
-const CHAIN_ATOMS: usize = 10;
+/// A sum, or a chain of any other operator, breaks when its nominal width passes
+/// this: with the statement's head and indent, lines stay near 120 characters.
+const CHAIN_WIDTH: usize = 84;
 
 /// A product breaks only when longer: its factors read best on one line.
-const PRODUCT_ATOMS: usize = 14;
+const PRODUCT_WIDTH: usize = 96;
 
-/// A list (an array, arguments, a struct's fields) breaks when it holds more atoms
-/// than this.
-const LIST_ATOMS: usize = 10;
+/// A list (an array, arguments, a struct's fields) breaks past this width.
+const LIST_WIDTH: usize = 84;
+
+/// The width a temporary's name counts for.
+pub const NOMINAL_TEMPORARY: usize = 10;
+
+/// The width a model name (a parameter, a coordinate) counts for.
+pub const NOMINAL_SYMBOL: usize = 8;
+
+/// The width a slot's label counts for in the listing (`friction(bore).force.a1`).
+pub const NOMINAL_SLOT: usize = 20;
 
 /// The indent of each level of a broken expression.
 const INDENT: &str = "    ";
@@ -23,8 +32,9 @@ const INDENT: &str = "    ";
 /// An expression as a tree of breakable pieces.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Doc {
-    /// Text that never breaks: a name, a number, an operator.
-    Atom(String),
+    /// Text that never breaks (a name, a number, an operator), with the width it
+    /// counts for when breaking is decided.
+    Atom(String, usize),
     /// Pieces printed one after another (`-x`, `x.sin()`, `(…)`); each piece may
     /// break inside.
     Cat(Vec<Doc>),
@@ -49,8 +59,16 @@ pub enum Doc {
 }
 
 impl Doc {
+    /// Text that counts with its own width: numbers, operators, fixed words.
     pub fn atom(s: impl Into<String>) -> Doc {
-        Doc::Atom(s.into())
+        let s = s.into();
+        let w = s.chars().count();
+        Doc::Atom(s, w)
+    }
+
+    /// A name that counts with the nominal width of its kind, whatever its length.
+    pub fn name(s: impl Into<String>, nominal: usize) -> Doc {
+        Doc::Atom(s.into(), nominal)
     }
 
     pub fn cat(parts: Vec<Doc>) -> Doc {
@@ -72,16 +90,22 @@ impl Doc {
         }
     }
 
-    /// The number of names and numbers in the expression: its size for breaking.
-    pub fn atoms(&self) -> usize {
+    /// The expression's nominal width on one line: what breaking is decided on.
+    pub fn width(&self) -> usize {
         match self {
-            Doc::Atom(_) => 1,
-            Doc::Cat(parts) => parts.iter().map(Doc::atoms).sum(),
+            Doc::Atom(_, w) => *w,
+            Doc::Cat(parts) => parts.iter().map(Doc::width).sum(),
             Doc::Chain { first, rest, .. } => {
-                first.atoms() + rest.iter().map(|(_, d)| d.atoms()).sum::<usize>()
+                first.width()
+                    + rest
+                        .iter()
+                        .map(|(op, d)| op.len() + d.width())
+                        .sum::<usize>()
             }
-            Doc::List { items, .. } => items.iter().map(Doc::atoms).sum::<usize>().max(1),
-            Doc::If(c, t, e) => c.atoms() + t.atoms() + e.atoms(),
+            Doc::List {
+                open, items, close, ..
+            } => open.len() + close.len() + items.iter().map(|d| d.width() + 2).sum::<usize>(),
+            Doc::If(c, t, e) => 16 + c.width() + t.width() + e.width(),
         }
     }
 
@@ -94,7 +118,7 @@ impl Doc {
 
     fn write_flat(&self, out: &mut String) {
         match self {
-            Doc::Atom(s) => out.push_str(s),
+            Doc::Atom(s, _) => out.push_str(s),
             Doc::Cat(parts) => parts.iter().for_each(|p| p.write_flat(out)),
             Doc::Chain { first, rest, .. } => {
                 first.write_flat(out);
@@ -146,13 +170,11 @@ impl Doc {
 
     fn breaks(&self) -> bool {
         match self {
-            Doc::Atom(_) => false,
-            Doc::Cat(_) => false,
+            Doc::Atom(..) | Doc::Cat(_) => false,
             Doc::Chain { product, .. } => {
-                self.atoms() > if *product { PRODUCT_ATOMS } else { CHAIN_ATOMS }
+                self.width() > if *product { PRODUCT_WIDTH } else { CHAIN_WIDTH }
             }
-            Doc::List { .. } => self.atoms() > LIST_ATOMS,
-            Doc::If(..) => self.atoms() > LIST_ATOMS,
+            Doc::List { .. } | Doc::If(..) => self.width() > LIST_WIDTH,
         }
     }
 
@@ -203,7 +225,7 @@ impl Doc {
                 newline(out, level);
                 out.push('}');
             }
-            Doc::Atom(_) | Doc::Cat(_) => unreachable!("atoms and concatenations never break"),
+            Doc::Atom(..) | Doc::Cat(_) => unreachable!("atoms and concatenations never break"),
         }
     }
 }
@@ -214,8 +236,11 @@ mod tests {
 
     fn sum(names: &[&str]) -> Doc {
         Doc::Chain {
-            first: Box::new(Doc::atom(names[0])),
-            rest: names[1..].iter().map(|n| (" + ", Doc::atom(*n))).collect(),
+            first: Box::new(Doc::name(names[0], 8)),
+            rest: names[1..]
+                .iter()
+                .map(|n| (" + ", Doc::name(*n, 8)))
+                .collect(),
             product: false,
         }
     }
@@ -249,7 +274,7 @@ mod tests {
 
     #[test]
     fn a_long_list_breaks_one_item_per_line() {
-        let items = (0..11).map(|k| Doc::atom(format!("x{k}"))).collect();
+        let items = (0..11).map(|k| Doc::name(format!("x{k}"), 8)).collect();
         let text = Doc::array(items).render(0);
         assert!(text.starts_with("[\n    x0,\n"), "{text}");
         assert!(text.ends_with("x10,\n]"), "{text}");

@@ -1,7 +1,7 @@
 //! `EQUATIONS.md`: every emitted function as a list of equations in plain notation,
 //! so that a reviewer reads a model change as a diff of equations.
 
-use super::layout::Doc;
+use super::layout::{self, Doc};
 use super::schedule::Schedule;
 use crate::plan::{Plan, Ret};
 use crate::sym::{F1, F2, Graph, Node, NodeId, Sym};
@@ -56,7 +56,7 @@ fn call(name: &str, args: Vec<Doc>) -> (Doc, u8) {
 impl Text<'_> {
     fn operand(&self, n: NodeId) -> (Doc, u8) {
         match self.names.get(&n) {
-            Some(name) => (Doc::atom(name.clone()), ATOM),
+            Some(name) => (Doc::name(name.clone(), layout::NOMINAL_TEMPORARY), ATOM),
             None => self.inline(n),
         }
     }
@@ -65,13 +65,21 @@ impl Text<'_> {
         let g = self.g;
         match g.node(n) {
             Node::Const(b) => number(f64::from_bits(*b)),
-            Node::Sym(s) => (
-                Doc::atom(match s {
+            Node::Sym(s) => {
+                // Slots are shown by long labels (`friction(bore).force.a1`); the
+                // model's own names are short.
+                let nominal = match s {
+                    Sym::Param(_) | Sym::Coord { .. } | Sym::Index(_) | Sym::Var(_) => {
+                        layout::NOMINAL_SYMBOL
+                    }
+                    _ => layout::NOMINAL_SLOT,
+                };
+                let text = match s {
                     Sym::Var(k) => format!("x{k}"),
                     other => g.sym_name(other),
-                }),
-                ATOM,
-            ),
+                };
+                (Doc::name(text, nominal), ATOM)
+            }
             Node::Add(terms) => {
                 let mut first = None;
                 let mut rest = Vec::new();
@@ -142,16 +150,19 @@ impl Text<'_> {
                 call(name, vec![self.operand(*x).0, self.operand(*y).0])
             }
             Node::Select(c, [a, b, t, e]) => (
-                Doc::cat(vec![
-                    Doc::atom("if "),
-                    self.operand(*a).0,
-                    Doc::atom(format!(" {} ", c.symbol())),
-                    self.operand(*b).0,
-                    Doc::atom(" then "),
-                    self.operand(*t).0,
-                    Doc::atom(" else "),
-                    self.operand(*e).0,
-                ]),
+                Doc::Chain {
+                    first: Box::new(Doc::cat(vec![
+                        Doc::atom("if "),
+                        self.operand(*a).0,
+                        Doc::atom(format!(" {} ", c.symbol())),
+                        self.operand(*b).0,
+                    ])),
+                    rest: vec![
+                        (" then ", self.operand(*t).0),
+                        (" else ", self.operand(*e).0),
+                    ],
+                    product: false,
+                },
                 0,
             ),
         }

@@ -38,7 +38,48 @@ pub fn unparse_with_attrs(items: TokenStream, module_doc: &[String], attrs: Toke
     });
     let tokens = quote!(#(#inner)* #attrs #items);
     let file: syn::File = syn::parse2(tokens).expect("the emitter builds valid Rust");
-    format!("{HEADER_RS}{}", prettyplease::unparse(&file))
+    let text = prettyplease::unparse(&file);
+    let mut out = String::with_capacity(text.len() + HEADER_RS.len());
+    out.push_str(HEADER_RS);
+    for line in text.lines() {
+        wrap_doc_line(line, &mut out);
+    }
+    out
+}
+
+/// The width doc comments are wrapped at.
+const DOC_WIDTH: usize = 100;
+
+/// Writes `line`, and a doc comment longer than [`DOC_WIDTH`] as several, broken
+/// between words.
+fn wrap_doc_line(line: &str, out: &mut String) {
+    let trimmed = line.trim_start();
+    let prefix_len = line.len() - trimmed.len();
+    let marker = ["/// ", "//! "]
+        .into_iter()
+        .find(|m| trimmed.starts_with(m));
+    let Some(marker) = marker.filter(|_| line.chars().count() > DOC_WIDTH) else {
+        out.push_str(line);
+        out.push('\n');
+        return;
+    };
+    let head = format!("{}{marker}", &line[..prefix_len]);
+    let mut current = head.clone();
+    for word in trimmed[marker.len()..].split(' ') {
+        if current.len() > head.len()
+            && current.chars().count() + 1 + word.chars().count() > DOC_WIDTH
+        {
+            out.push_str(&current);
+            out.push('\n');
+            current = head.clone();
+        }
+        if current.len() > head.len() {
+            current.push(' ');
+        }
+        current.push_str(word);
+    }
+    out.push_str(&current);
+    out.push('\n');
 }
 
 impl<'p, 'm> RustFiles<'p, 'm> {

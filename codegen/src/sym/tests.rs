@@ -77,6 +77,61 @@ fn folding_and_like_terms() {
 }
 
 #[test]
+fn negation_distributes_and_equal_terms_cancel() {
+    // z = a - (a + sqrt(y) + x) + sqrt(y): the sum cancels to -x, and no sqrt is
+    // left for the emitter to write.
+    let mut g = Graph::new();
+    let (x, y, z) = vars(&mut g);
+    let a = g.mul(&[y, z]);
+    let r = g.sqrt(y);
+    let inner = g.add(&[a, r, x]);
+    let diff = g.sub(a, inner);
+    let total = g.add(&[diff, r]);
+    let minus_x = g.neg(x);
+    assert_eq!(total, minus_x);
+    assert!(!g.topo(&[total]).contains(&r));
+    // A number times a sum is the sum of the scaled terms.
+    let s = g.add(&[x, y]);
+    let three = g.constant(3.0);
+    let scaled = g.mul(&[three, s]);
+    let (tx, ty) = (g.mul(&[three, x]), g.mul(&[three, y]));
+    assert_eq!(scaled, g.add(&[tx, ty]));
+}
+
+#[test]
+fn order_ignores_names_and_keeps_declaration_order() {
+    // Two symbols of one identity sort by declaration, whatever their names; a
+    // symbol's name does not move it.
+    let order = |names: [&str; 2]| {
+        let mut g = Graph::new();
+        let same = Identity::of(&["length"]);
+        let a = g.sym(Sym::Param(0), names[0], same);
+        let b = g.sym(Sym::Param(1), names[1], same);
+        let s = g.add(&[b, a]);
+        g.children(s)
+            .iter()
+            .map(|c| match g.node(*c) {
+                Node::Sym(s) => s.clone(),
+                _ => unreachable!(),
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(order(["a", "b"]), order(["zz", "b"]));
+    assert_eq!(order(["a", "b"]), vec![Sym::Param(0), Sym::Param(1)]);
+}
+
+#[test]
+fn folding_does_not_depend_on_the_order_of_terms() {
+    // 0.1 + 0.2 + 0.3 rounds differently in different orders; the sum folds the
+    // same whatever order the terms come in.
+    let mut g = Graph::new();
+    let c: Vec<NodeId> = [0.1, 0.2, 0.3].iter().map(|&v| g.constant(v)).collect();
+    let a = g.add(&[c[0], c[1], c[2]]);
+    let b = g.add(&[c[2], c[1], c[0]]);
+    assert_eq!(a, b);
+}
+
+#[test]
 fn pythagorean_identity() {
     let mut g = Graph::new();
     let (x, y, _) = vars(&mut g);
