@@ -13,8 +13,10 @@
 pub mod dynamics;
 pub mod emit;
 pub mod lower;
+pub mod naming;
 pub mod plan;
 pub mod reactions;
+pub mod stages;
 pub mod sym;
 pub mod verify;
 
@@ -91,6 +93,7 @@ pub fn generate(model_source: Source, params_source: Source) -> Result<Generated
         .map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
     dynamics::build(&mut plan, &values)
         .map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
+    stages::build(&mut plan);
     plan.check_finite()
         .map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
     let out = emit::emit(&plan, &model_source.name);

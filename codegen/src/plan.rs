@@ -17,8 +17,8 @@ pub enum Ret {
     Scalar(NodeId),
     Vector([NodeId; 3]),
     Matrix(Mat),
-    /// A struct of the generated support module, with named fields.
-    Struct(&'static str, Vec<(&'static str, Ret)>),
+    /// A struct of the generated crate, with named fields.
+    Struct(String, Vec<(String, Ret)>),
     /// An array of scalars, each with what it is (`p'`, `sum(Q_D)`).
     Array(Vec<(String, NodeId)>),
     /// An array of arrays of scalars: each row with what it is, and what each column
@@ -103,6 +103,8 @@ pub enum Kind {
     Friction,
     /// Free coordinates: generalized forces, generalized inertia, drive factors.
     Dynamics,
+    /// What a group of functions shares, computed once ([`crate::stages`]).
+    Stage,
 }
 
 /// What a generated function takes, beyond the parameters and coordinates.
@@ -116,6 +118,12 @@ pub enum Signature {
     /// `(p, q, xg, ug, sums, lg, rs)`: with the hydraulic sums, the global reactions
     /// and the reaction sums.
     Global,
+    /// `(p, q, xg, ug)`: a family's prelude, what its members share at an instant.
+    Prelude(usize),
+    /// `(p, q, xf, xg, uf, ug, pre, i)`: a member's stage of its reaction blocks.
+    Member(usize),
+    /// `(p, q, xg, ug, sums)`: the global reaction blocks' stage.
+    GlobalStage,
 }
 
 impl Kind {
@@ -132,6 +140,7 @@ impl Kind {
             Kind::Load => "load",
             Kind::Friction => "friction",
             Kind::Dynamics => "dynamics",
+            Kind::Stage => "stage",
         }
     }
 }
@@ -228,6 +237,9 @@ pub struct Plan<'m> {
     pub reactions: crate::reactions::Reactions,
     /// The free coordinates' functions; filled by [`crate::dynamics::build`].
     pub dynamics: crate::dynamics::Dynamics,
+    /// What groups of functions share, computed once; filled by
+    /// [`crate::stages::build`].
+    pub stages: crate::stages::Stages,
     /// Derived parameters in dependency order, with their definitions.
     pub derived: Vec<(usize, NodeId)>,
     /// Family bounds `(lo, hi)`, as functions of parameters.
@@ -268,11 +280,11 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
             span: body.span,
             doc: Some("Mass, inertia about the CG in the body frame, and weight in A".into()),
             ret: Ret::Struct(
-                "MassProperties",
+                "MassProperties".into(),
                 vec![
-                    ("mass", Ret::Scalar(mass)),
-                    ("inertia", Ret::Matrix(inertia)),
-                    ("weight", Ret::Vector(weight)),
+                    ("mass".into(), Ret::Scalar(mass)),
+                    ("inertia".into(), Ret::Matrix(inertia)),
+                    ("weight".into(), Ret::Vector(weight)),
                 ],
             ),
         });
@@ -368,8 +380,11 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
             span: c.span,
             doc: c.doc.clone(),
             ret: Ret::Struct(
-                "Residual",
-                vec![("error", Ret::Scalar(error)), ("scale", Ret::Scalar(scale))],
+                "Residual".into(),
+                vec![
+                    ("error".into(), Ret::Scalar(error)),
+                    ("scale".into(), Ret::Scalar(scale)),
+                ],
             ),
         });
     }
@@ -434,6 +449,7 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
         layout,
         reactions: Default::default(),
         dynamics: Default::default(),
+        stages: Default::default(),
         derived,
         family_bounds,
         coord_ranges,
@@ -504,21 +520,25 @@ fn body_motion(low: &mut Lowerer, frame: FrameRef, cg: &model_dsl::ir::Expr) -> 
     let r_body = low.mat_vec(&t, m.r_cg);
     let v_body = low.mat_vec(&t, m.v_cg);
     let a_body = low.mat_vec(&t, m.a_cg);
+    let fields = [
+        ("rotation", Ret::Matrix(t)),
+        ("omega", Ret::Vector(m.omega)),
+        ("omega_body", Ret::Vector(m.omega_body)),
+        ("alpha", Ret::Vector(m.alpha)),
+        ("alpha_body", Ret::Vector(m.alpha_body)),
+        ("r_cg", Ret::Vector(m.r_cg)),
+        ("v_cg", Ret::Vector(m.v_cg)),
+        ("a_cg", Ret::Vector(m.a_cg)),
+        ("r_cg_body", Ret::Vector(r_body)),
+        ("v_cg_body", Ret::Vector(v_body)),
+        ("a_cg_body", Ret::Vector(a_body)),
+    ];
     Ret::Struct(
-        "BodyMotion",
-        vec![
-            ("rotation", Ret::Matrix(t)),
-            ("omega", Ret::Vector(m.omega)),
-            ("omega_body", Ret::Vector(m.omega_body)),
-            ("alpha", Ret::Vector(m.alpha)),
-            ("alpha_body", Ret::Vector(m.alpha_body)),
-            ("r_cg", Ret::Vector(m.r_cg)),
-            ("v_cg", Ret::Vector(m.v_cg)),
-            ("a_cg", Ret::Vector(m.a_cg)),
-            ("r_cg_body", Ret::Vector(r_body)),
-            ("v_cg_body", Ret::Vector(v_body)),
-            ("a_cg_body", Ret::Vector(a_body)),
-        ],
+        "BodyMotion".into(),
+        fields
+            .into_iter()
+            .map(|(f, r)| (f.to_string(), r))
+            .collect(),
     )
 }
 

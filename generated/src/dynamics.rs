@@ -9,360 +9,296 @@
 /// over `i`: minus the virtual power of its inertia, weight, loads, friction and non-ideal
 /// constraints. Constraints whose direction moves: `rod_cup` component 3.
 ///
-/// From `family i / dynamics generalized forces over i`. Operations: 3823.
+/// From `family i / dynamics generalized forces over i`. Operations: 3633.
 #[must_use]
 pub fn generalized_i(
     p: &crate::Params,
     q: &crate::Coords,
     xf: &[f64],
-    xg: &[f64],
+    _xg: &[f64],
     uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
+    pre: &crate::PreludeIDynamics,
     i: usize,
 ) -> [f64; 2] {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
-    let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let inv_N = 1.0 / p.N;
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
     let A_port = uf[0] + uf[1];
-    let minus_PlossL = -p.PlossL;
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let R_sq = p.R.powi(2);
     let t_d4677 = -xf[0];
-    let p_lam_sq = p.p_lam.powi(2);
-    let rp_sq = p.rp.powi(2);
-    let minus_p_case = -p.p_case;
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
-    let t_04d43 = -(p.Ry * cos_theta * theta_dd);
-    let t_0c759 = p.Ry * cos_theta;
-    let t_1a4ff = -(p.rOSz * cos_theta);
-    let cos_theta_sq = cos_theta.powi(2);
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
-    let t_425c4 = -(cos_theta * p.rvpz);
-    let t_438eb = p.rOSz * sin_theta;
-    let t_516af = -(theta_d_sq * p.Ry * cos_theta);
-    let rK_3_sq = rK_3.powi(2);
     let t_5894a = p.p_case + t_d4677;
-    let t_68dc4 = -(p.Lp1 * sin_theta);
-    let sin_half_theta = half_theta.sin();
-    let t_6fa51 = xf[0] + minus_p_case;
-    let t_761dc = -(p.Ry * cos_theta);
-    let t_80e05 = sin_theta * p.rvpz;
-    let t_89882 = -(p.Ry * sin_theta * theta_dd);
-    let cos_half_theta = half_theta.cos();
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_92304 = cos_theta * p.LYtoVP;
-    let t_9dcc0 = -(sin_theta * p.rWP);
-    let t_b20ab = -(cos_theta * p.rWP);
-    let t_c40a0 = -p.r.powi(2);
-    let t_dac2e = -(cos_theta * p.LYtoVP);
-    let t_df3ce = cos_theta * p.LC2;
-    let t_dfafa = p.Lp1 * cos_theta;
-    let rI_2 = -(p.Ry * sin_theta);
-    let plate_2 = -(sin_theta * p.LYtoVP);
-    let t_f62db = theta_d_sq * p.Ry * sin_theta;
-    let t_365b2 = -(rK_3_sq * sin_theta_sq);
-    let t_45daf = (2.0 / p.rho).sqrt();
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let t_bf276 = inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let t_6fa51 = xf[0] + pre.minus_p_case;
+    let t_ae446 = pre.minus_PlossL + pre.P_L + t_d4677;
+    let t_bfe72 = uf[2] * pre.PSg + uf[3] * pre.PDg;
+    let t_e0493 = pre.P_H + p.PlossH + t_d4677;
+    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let t_db4eb = 1.0 / A_port.max(1e-6);
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let phi_i = phi + t_bf276;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let cos_phi_i = phi_i.cos();
-    let PS = minus_PlossL + P_L;
-    let sin_phi_i = phi_i.sin();
-    let PD = P_H + p.PlossH;
-    let t_61d46 = (phi + t_bf276 + std::f64::consts::PI * inv_N).cos();
-    let PSg = minus_PlossL + P_L + minus_p_case;
-    let t_ae446 = minus_PlossL + P_L + t_d4677;
-    let t_e0493 = P_H + p.PlossH + t_d4677;
-    let PDg = P_H + p.PlossH + minus_p_case;
-    let t_068af = sin_phi_i * phi_dd * sin_theta * p.r;
-    let rB_2 = -(cos_phi_i * p.R);
-    let t_17061 = -(sin_phi_i * p.R);
-    let t_21acb = -(rm_port * t_61d46 * cos_theta);
-    let t_23c36 = cos_phi_i * theta_d_sq * cos_theta * p.r;
-    let t_30fc2 = -(cos_phi_i * cos_theta * p.r * theta_dd);
-    let t_423ff = cos_phi_i * theta_d_sq * sin_theta * p.r;
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rB_1 = sin_phi_i * p.R;
-    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
-    let t_6c567 = 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r;
-    let t_7ecf0 = cos_phi_i * p.R;
-    let t_7f64d = cos_phi_i * phi_d_sq * sin_theta * p.r;
-    let t_875f7 = cos_phi_i * sin_theta * p.r;
-    let t_882ec = -(cos_phi_i * sin_theta * p.r);
-    let t_8d65b = cos_phi_i * phi_dd * p.r;
-    let t_8f273 = sin_phi_i * phi_dd * cos_theta * p.r;
-    let t_906ec = -(2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r);
-    let t_912ac = cos_phi_i * sin_theta * p.r * theta_dd;
-    let rE_1 = sin_phi_i * p.r;
-    let t_9fb65 = cos_phi_i * p.r;
-    let t_a0d60 = cos_phi_i * phi_d_sq * cos_theta * p.r;
-    let t_c058f = -(rm_port * t_61d46 * sin_theta);
-    let t_de786 = sin_phi_i * cos_theta * p.r;
-    let t_ec9f7 = -(phi_d_sq * sin_phi_i * p.r);
-    let sin_phi_i_sq = sin_phi_i.powi(2);
-    let t_0e56e = cos_phi_i * phi_dd * cos_theta
-        - sin_phi_i * sin_theta * theta_dd
-        - theta_d_sq * sin_phi_i * cos_theta
-        - phi_d_sq * sin_phi_i * cos_theta
-        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
-    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
-        - cos_phi_i * phi_d_sq * sin_theta
-        - cos_phi_i * theta_d_sq * sin_theta
-        - sin_phi_i * phi_dd * sin_theta;
-    let t_4283f = cos_phi_i * phi_d * p.r - cos_phi_i * phi_d * p.R;
-    let oil_cg_2 = p.LC2 * sin_theta + t_5e0fe + plate_2;
-    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
-    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
-    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
-        + cos_phi_i * phi_dd * sin_theta
-        + sin_phi_i * cos_theta * theta_dd
-        - theta_d_sq * sin_phi_i * sin_theta
-        - phi_d_sq * sin_phi_i * sin_theta;
-    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
-    let t_b3215 = t_8d65b
-        + t_ec9f7
-        + phi_d_sq * sin_phi_i * p.R
-        - cos_phi_i * p.R * phi_dd;
-    let t_ba1fb = t_17061 + rE_1;
-    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
-        - cos_phi_i * phi_d_sq * cos_theta
-        - sin_phi_i * phi_dd * cos_theta
-        - cos_phi_i * theta_d_sq * cos_theta
-        - cos_phi_i * sin_theta * theta_dd;
-    let t_bda9f = rB_2 + t_9fb65;
-    let t_bfe72 = uf[2] * PSg + uf[3] * PDg;
-    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
-    let t_d76a4 = t_068af
-        + t_30fc2
-        + t_423ff
-        + t_6c567
-        + t_7f64d
-        + theta_d_sq * cos_theta * p.LC2
-        + p.LC2 * sin_theta * theta_dd
-        - sin_theta * p.LYtoVP * theta_dd
-        - theta_d_sq * cos_theta * p.LYtoVP;
-    let t_f6b19 = t_875f7 + t_dac2e + t_df3ce;
-    let t_f819c = t_8d65b + t_ec9f7;
-    let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
-        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
-        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
-        + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
-        - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
-        - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
-        - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
-    let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
-        + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
-        + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
-        - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
-        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
-        - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
-        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
-    let t_a769c = 2.0 * cos_phi_i_sq * cos_theta * sin_theta * R_sq
-        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        - 2.0 * rK_3_sq * cos_theta * sin_theta
-        - 4.0 * cos_phi_i_sq * p.R * sin_half_theta * cos_half_theta * p.r;
-    let t_bee27 = (t_365b2
-        + LCR_sq
-        + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
     let P_port = if A_port > 0.0 {
-        (PD * uf[1] + PS * uf[0]) / A_port
+        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
     } else {
         xf[0]
     };
-    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta
-        + cos_phi_i * t_60be2 * cos_theta
+    let phi_i = phi + t_bf276;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let t_61d46 = (phi + t_bf276 + pre.t_cbddb).cos();
+    let t_bac01 = P_port + pre.minus_p_case;
+    let t_068af = sin_phi_i * phi_dd * pre.sin_theta * p.r;
+    let rB_2 = -(cos_phi_i * p.R);
+    let t_17061 = -(sin_phi_i * p.R);
+    let t_21acb = -(pre.rm_port * t_61d46 * pre.cos_theta);
+    let t_23c36 = cos_phi_i * pre.theta_d_sq * pre.cos_theta * p.r;
+    let t_30fc2 = -(cos_phi_i * pre.cos_theta * p.r * theta_dd);
+    let t_423ff = cos_phi_i * pre.theta_d_sq * pre.sin_theta * p.r;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rB_1 = sin_phi_i * p.R;
+    let t_5e0fe = -(cos_phi_i * pre.cos_theta * p.r);
+    let t_6c567 = 2.0 * theta_d * sin_phi_i * phi_d * pre.cos_theta * p.r;
+    let t_7ecf0 = cos_phi_i * p.R;
+    let t_7f64d = cos_phi_i * pre.phi_d_sq * pre.sin_theta * p.r;
+    let t_875f7 = cos_phi_i * pre.sin_theta * p.r;
+    let t_882ec = -(cos_phi_i * pre.sin_theta * p.r);
+    let t_8d65b = cos_phi_i * phi_dd * p.r;
+    let t_8f273 = sin_phi_i * phi_dd * pre.cos_theta * p.r;
+    let t_906ec = -(2.0 * theta_d * sin_phi_i * phi_d * pre.sin_theta * p.r);
+    let t_912ac = cos_phi_i * pre.sin_theta * p.r * theta_dd;
+    let rE_1 = sin_phi_i * p.r;
+    let t_9fb65 = cos_phi_i * p.r;
+    let t_a0d60 = cos_phi_i * pre.phi_d_sq * pre.cos_theta * p.r;
+    let t_a45b6 = p.p_case - P_port;
+    let t_c058f = -(pre.rm_port * t_61d46 * pre.sin_theta);
+    let t_de786 = sin_phi_i * pre.cos_theta * p.r;
+    let t_ec9f7 = -(pre.phi_d_sq * sin_phi_i * p.r);
+    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_0e56e = cos_phi_i * phi_dd * pre.cos_theta
+        - sin_phi_i * pre.sin_theta * theta_dd
+        - pre.theta_d_sq * sin_phi_i * pre.cos_theta
+        - pre.phi_d_sq * sin_phi_i * pre.cos_theta
+        - 2.0 * theta_d * cos_phi_i * phi_d * pre.sin_theta;
+    let t_11ad0 = cos_phi_i * pre.cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * pre.cos_theta
+        - cos_phi_i * pre.phi_d_sq * pre.sin_theta
+        - cos_phi_i * pre.theta_d_sq * pre.sin_theta
+        - sin_phi_i * phi_dd * pre.sin_theta;
+    let t_4283f = cos_phi_i * phi_d * p.r - cos_phi_i * phi_d * p.R;
+    let oil_cg_2 = pre.t_06523 + t_5e0fe + pre.plate_2;
+    let t_60be2 = cos_phi_i * phi_d * pre.cos_theta - theta_d * sin_phi_i * pre.sin_theta;
+    let t_653ed = -(sin_phi_i * phi_d * pre.cos_theta) - theta_d * cos_phi_i * pre.sin_theta;
+    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * pre.cos_theta
+        + cos_phi_i * phi_dd * pre.sin_theta
+        + sin_phi_i * pre.cos_theta * theta_dd
+        - pre.theta_d_sq * sin_phi_i * pre.sin_theta
+        - pre.phi_d_sq * sin_phi_i * pre.sin_theta;
+    let t_7d5f5 = cos_phi_i * phi_d * pre.sin_theta + theta_d * sin_phi_i * pre.cos_theta;
+    let t_b3215 = t_8d65b
+        + t_ec9f7
+        + pre.phi_d_sq * sin_phi_i * p.R
+        - cos_phi_i * p.R * phi_dd;
+    let t_ba1fb = t_17061 + rE_1;
+    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * pre.sin_theta
+        - cos_phi_i * pre.phi_d_sq * pre.cos_theta
+        - sin_phi_i * phi_dd * pre.cos_theta
+        - cos_phi_i * pre.theta_d_sq * pre.cos_theta
+        - cos_phi_i * pre.sin_theta * theta_dd;
+    let t_bda9f = rB_2 + t_9fb65;
+    let t_cf9bd = theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta;
+    let t_d76a4 = t_068af
+        + t_30fc2
+        + t_423ff
+        + pre.t_5aae9
+        + t_6c567
+        + t_7f64d
+        + pre.t_8339c
+        + pre.t_a59ba
+        + pre.t_a5b1c;
+    let t_f6b19 = t_875f7 + pre.t_dac2e + pre.t_df3ce;
+    let t_f819c = t_8d65b + t_ec9f7;
+    let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
+        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
+        + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+        - 2.0 * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd
+        - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
+        - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
+    let Q_S = (if p.p_lam > 0.0 {
+            t_ae446 / (pre.p_lam_sq + t_ae446.powi(2)).powf(0.25)
+        } else {
+            crate::sign(t_ae446) * t_ae446.abs().sqrt()
+        })
+        * pre.t_45daf
+        * uf[0]
+        * p.Cd;
+    let t_97796 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
+        + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * theta_dd
+        + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
+        - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
+        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
+        - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq
+        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * pre.sin_theta_sq;
+    let t_a769c = pre.t_29fdc
+        + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
+        + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+        + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+        - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
+    let Q_D = (if p.p_lam > 0.0 {
+            t_e0493 / (pre.p_lam_sq + t_e0493.powi(2)).powf(0.25)
+        } else {
+            t_e0493.abs().sqrt() * crate::sign(t_e0493)
+        })
+        * pre.t_45daf
+        * uf[1]
+        * p.Cd;
+    let t_56045 = cos_phi_i * t_7d5f5 * pre.sin_theta
+        + cos_phi_i * t_60be2 * pre.cos_theta
         + phi_d * sin_phi_i_sq;
-    let t_63638 = t_11ad0 * cos_theta
-        - theta_d * t_653ed * cos_theta
-        - sin_theta * t_bbbde
-        - theta_d * sin_theta * t_cf9bd;
+    let t_63638 = t_11ad0 * pre.cos_theta
+        - theta_d * t_653ed * pre.cos_theta
+        - pre.sin_theta * t_bbbde
+        - theta_d * pre.sin_theta * t_cf9bd;
     let t_86e4a = phi_dd * sin_phi_i_sq
-        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
-        + theta_d * cos_phi_i * cos_theta * t_7d5f5
-        + t_0e56e * cos_phi_i * cos_theta
-        + cos_phi_i * t_75788 * sin_theta
-        - theta_d * cos_phi_i * t_60be2 * sin_theta
-        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
-        - sin_phi_i * phi_d * t_60be2 * cos_theta;
-    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
-    let LC1 = p.LYtoVP
-        + cos_theta * rK_3
-        - p.LC2
-        - p.Lp1
-        - t_bee27
-        - p.R * sin_theta;
+        + 2.0 * cos_phi_i * pre.phi_d_sq * sin_phi_i
+        + theta_d * cos_phi_i * pre.cos_theta * t_7d5f5
+        + t_0e56e * cos_phi_i * pre.cos_theta
+        + cos_phi_i * t_75788 * pre.sin_theta
+        - theta_d * cos_phi_i * t_60be2 * pre.sin_theta
+        - sin_phi_i * phi_d * t_7d5f5 * pre.sin_theta
+        - sin_phi_i * phi_d * t_60be2 * pre.cos_theta;
+    let t_a255d = pre.cos_theta * t_cf9bd - t_653ed * pre.sin_theta;
+    let Q_port = Q_S + Q_D;
+    let Q_port_sq = Q_port.powi(2);
     let t_81a0f = 2.0
             * p.R
             * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
-                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
-            * R_sq
-        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
-        - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
-    let t_8beeb = t_97796 * R_sq
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
+                - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
+        + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+        + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
+                - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
+            * pre.R_sq
+        + pre.t_e69ad
+        - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
+    let t_8beeb = t_97796 * pre.R_sq
+        + pre.t_45584
         + 2.0 * p.R * t_90fb9 * p.r
-        + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
-        + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
-        + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
-        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
-        - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
-        - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
-        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
-        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
-        - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
-        - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
-        - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
-    let t_bac01 = P_port + minus_p_case;
-    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
-        + cos_theta * t_86e4a
-        + sin_phi_i * t_63638 * sin_theta
-        + cos_phi_i * phi_d * sin_theta * t_a255d
-        + theta_d * phi_d * sin_theta * sin_phi_i_sq
-        - theta_d * t_56045 * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * sin_theta
-        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
-        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
+        + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
+        + pre.t_d35e1
+        + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
+        + pre.t_e4e39
+        + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
+        - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+        - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
+        - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
+        - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+        - sin_phi_i * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
+    let t_b2ff6 = pre.t_365b2
+        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+        + pre.LCR_sq
+        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + pre.minus_r_sq
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
+    let t_66a34 = theta_d * sin_phi_i * pre.cos_theta * t_a255d
+        + pre.cos_theta * t_86e4a
+        + sin_phi_i * t_63638 * pre.sin_theta
+        + cos_phi_i * phi_d * pre.sin_theta * t_a255d
+        + theta_d * phi_d * pre.sin_theta * sin_phi_i_sq
+        - theta_d * t_56045 * pre.sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * pre.sin_theta
+        - cos_phi_i * sin_phi_i * pre.sin_theta * theta_dd
+        - cos_phi_i * pre.theta_d_sq * sin_phi_i * pre.cos_theta;
     let t_6701a = cos_phi_i * t_63638
         + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
         + sin_phi_i_sq * theta_dd
         - sin_phi_i * phi_d * t_a255d;
-    let t_842a1 = sin_phi_i * t_63638 * cos_theta
-        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
-        + theta_d * phi_d * cos_theta * sin_phi_i_sq
-        + cos_phi_i * phi_d * cos_theta * t_a255d
-        - theta_d * t_56045 * cos_theta
-        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
-        - t_86e4a * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * cos_theta
-        - theta_d * sin_phi_i * sin_theta * t_a255d;
-    let Q_S = (if p.p_lam > 0.0 {
-            t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
-        } else {
-            crate::sign(t_ae446) * t_ae446.abs().sqrt()
-        })
-        * t_45daf
-        * uf[0]
-        * p.Cd;
-    let t_a45b6 = p.p_case - P_port;
-    let Q_D = (if p.p_lam > 0.0 {
-            t_e0493 / (p_lam_sq + t_e0493.powi(2)).powf(0.25)
-        } else {
-            t_e0493.abs().sqrt() * crate::sign(t_e0493)
-        })
-        * t_45daf
-        * uf[1]
-        * p.Cd;
+    let t_842a1 = sin_phi_i * t_63638 * pre.cos_theta
+        + cos_phi_i * pre.theta_d_sq * sin_phi_i * pre.sin_theta
+        + theta_d * phi_d * pre.cos_theta * sin_phi_i_sq
+        + cos_phi_i * phi_d * pre.cos_theta * t_a255d
+        - theta_d * t_56045 * pre.cos_theta
+        - cos_phi_i * sin_phi_i * pre.cos_theta * theta_dd
+        - t_86e4a * pre.sin_theta
+        - theta_d * cos_phi_i_sq * phi_d * pre.cos_theta
+        - theta_d * sin_phi_i * pre.sin_theta * t_a255d;
     let sqrt_t_b2ff6 = t_b2ff6.sqrt();
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let Q_port = Q_S + Q_D;
-    let t_d40af = cos_phi_i * p.R * sin_theta + sqrt_t_b2ff6 - cos_theta * rK_3 - p.Ry;
-    let Q_port_sq = Q_port.powi(2);
-    let t_1215e = theta_d_sq * sin_theta * t_d40af;
-    let t_379da = theta_d * sin_theta * rK_3
-        + theta_d * cos_phi_i * p.R * cos_theta
+    let t_d40af = pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + sqrt_t_b2ff6;
+    let t_1215e = pre.theta_d_sq * pre.sin_theta * t_d40af;
+    let t_379da = pre.t_3ae9a
+        + theta_d * cos_phi_i * p.R * pre.cos_theta
         + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-        - sin_phi_i * phi_d * p.R * sin_theta;
-    let t_458d4 = -(cos_theta * t_d40af * theta_dd);
-    let t_4b8d6 = -(theta_d_sq * cos_theta * t_d40af);
-    let t_68647 = sin_theta * rK_3
-        + 0.5 * t_a769c * inv_sqrt_t_b2ff6
-        + cos_phi_i * p.R * cos_theta;
-    let z = t_bee27 + p.R * sin_theta - sqrt_t_b2ff6 - cos_phi_i * p.R * sin_theta;
+        - sin_phi_i * phi_d * p.R * pre.sin_theta;
+    let t_458d4 = -(pre.cos_theta * t_d40af * theta_dd);
+    let t_4b8d6 = -(pre.theta_d_sq * pre.cos_theta * t_d40af);
+    let t_68647 = pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta;
+    let z = pre.t_bee27 + pre.t_db498 - sqrt_t_b2ff6 - cos_phi_i * p.R * pre.sin_theta;
     let t_6a1c0 = 0.5
-            * (8.0 * cos_phi_i * sin_phi_i * p.R * sin_half_theta_sq * p.r
-                - 2.0 * cos_phi_i * sin_phi_i * sin_theta_sq * R_sq
-                - sin_phi_i * t_3ae81 * sin_theta * t_a8240)
+            * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
+                - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
+                - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
             * inv_sqrt_t_b2ff6
-        - sin_phi_i * p.R * sin_theta;
+        - sin_phi_i * p.R * pre.sin_theta;
     let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
-        + theta_d_sq * cos_theta * rK_3
-        + sin_theta * rK_3 * theta_dd
-        + cos_phi_i * p.R * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
+        + pre.t_75c8b
+        + pre.t_c183b
+        + cos_phi_i * p.R * pre.cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
         - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-        - cos_phi_i * phi_d_sq * p.R * sin_theta
-        - sin_phi_i * p.R * phi_dd * sin_theta
-        - cos_phi_i * theta_d_sq * p.R * sin_theta;
-    let t_82804 = -(sin_theta * t_d40af * theta_dd);
-    let t_98ce9 = -(cos_theta * t_d40af);
-    let t_a5ead = cos_theta * t_d40af;
-    let t_b55c4 = sin_phi_i * t_66a34 * sin_theta
+        - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
+        - sin_phi_i * p.R * phi_dd * pre.sin_theta
+        - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta;
+    let t_82804 = -(pre.sin_theta * t_d40af * theta_dd);
+    let t_98ce9 = -(pre.cos_theta * t_d40af);
+    let t_a5ead = pre.cos_theta * t_d40af;
+    let t_b55c4 = sin_phi_i * t_66a34 * pre.sin_theta
         + cos_phi_i * t_6701a
-        + sin_phi_i * cos_theta * t_842a1;
-    let t_c2fa7 = t_66a34 * cos_theta - t_842a1 * sin_theta;
-    let t_e37ed = cos_phi_i * t_66a34 * sin_theta
-        + cos_phi_i * cos_theta * t_842a1
+        + sin_phi_i * pre.cos_theta * t_842a1;
+    let t_c2fa7 = t_66a34 * pre.cos_theta - t_842a1 * pre.sin_theta;
+    let t_e37ed = cos_phi_i * t_66a34 * pre.sin_theta
+        + cos_phi_i * pre.cos_theta * t_842a1
         - sin_phi_i * t_6701a;
-    let t_f5c5d = -(sin_theta * t_d40af);
-    let t_03c3d = -(2.0 * theta_d * t_379da * cos_theta);
-    let t_1b136 = -(t_6a1c0 * sin_theta);
-    let t_2d90d = -(2.0 * theta_d * t_379da * sin_theta);
-    let t_3615f = t_68647 * cos_theta;
-    let t_5592b = -(t_739f6 * sin_theta);
-    let t_5fbef = cos_theta * t_739f6;
-    let t_c1473 = -(t_68647 * sin_theta);
-    let rE_3 = t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
-    let t_ffd61 = t_5e0fe + t_7ecf0 + rI_2 + t_f5c5d;
-    let t_0a8de = sin_phi_i * sin_theta * p.r + t_6a1c0 * cos_theta;
+    let t_f5c5d = -(pre.sin_theta * t_d40af);
+    let t_03c3d = -(2.0 * theta_d * t_379da * pre.cos_theta);
+    let t_1b136 = -(t_6a1c0 * pre.sin_theta);
+    let t_2d90d = -(2.0 * theta_d * t_379da * pre.sin_theta);
+    let t_3615f = t_68647 * pre.cos_theta;
+    let t_5592b = -(t_739f6 * pre.sin_theta);
+    let t_5fbef = pre.cos_theta * t_739f6;
+    let t_c1473 = -(t_68647 * pre.sin_theta);
+    let rE_3 = pre.t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
+    let t_ffd61 = t_5e0fe + t_7ecf0 + pre.rI_2 + t_f5c5d;
+    let t_0a8de = sin_phi_i * pre.sin_theta * p.r + t_6a1c0 * pre.cos_theta;
     let t_107a0 = t_1b136 + t_de786;
-    let t_13479 = t_3615f + t_5e0fe + t_9dcc0 + rI_2 + t_f5c5d;
-    let t_23687 = t_761dc + t_875f7 + t_98ce9 + t_c1473;
+    let t_13479 = t_3615f + t_5e0fe + pre.t_9dcc0 + pre.rI_2 + t_f5c5d;
+    let t_23687 = pre.t_761dc + t_875f7 + t_98ce9 + t_c1473;
     let t_3020d = p.Ip11 * t_e37ed
         + t_56045 * t_a255d * p.Ip11
         - t_56045 * t_a255d * p.Ip33;
-    let t_40b3f = t_761dc + t_875f7 + t_98ce9 + t_b20ab + t_c1473;
-    let t_4eaae = t_3615f + t_5e0fe + rI_2 + t_f5c5d;
-    let t_56896 = t_379da * cos_theta
-        + sin_phi_i * phi_d * sin_theta * p.r
-        - theta_d * cos_phi_i * cos_theta * p.r
-        - theta_d * p.Ry * sin_theta
-        - theta_d * sin_theta * t_d40af;
+    let t_40b3f = pre.t_761dc + t_875f7 + t_98ce9 + pre.t_b20ab + t_c1473;
+    let t_4eaae = t_3615f + t_5e0fe + pre.rI_2 + t_f5c5d;
+    let t_56896 = pre.t_25b08
+        + t_379da * pre.cos_theta
+        + sin_phi_i * phi_d * pre.sin_theta * p.r
+        - theta_d * cos_phi_i * pre.cos_theta * p.r
+        - theta_d * pre.sin_theta * t_d40af;
     let rE_3_sq = rE_3.powi(2);
-    let t_a522c = sin_phi_i * phi_d * cos_theta * p.r
-        + theta_d * cos_phi_i * sin_theta * p.r
+    let t_a522c = sin_phi_i * phi_d * pre.cos_theta * p.r
+        + theta_d * cos_phi_i * pre.sin_theta * p.r
+        + pre.t_fda9e
         - sin_phi_i * phi_d * p.R
-        - t_379da * sin_theta
-        - theta_d * cos_theta * t_d40af
-        - theta_d * p.Ry * cos_theta;
+        - t_379da * pre.sin_theta
+        - theta_d * pre.cos_theta * t_d40af;
     let t_b6c9d = t_17061 + t_1b136 + t_de786;
     let t_b70fa = t_b55c4 * p.Ip11
         + theta_d * sin_phi_i * t_56045 * p.Ip11
         - theta_d * sin_phi_i * t_56045 * p.Ip33;
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let V = p.Ac * z + p.Vfixed + pre.t_60343;
     let t_cb264 = t_03c3d
-        + t_04d43
+        + pre.t_04d43
         + t_1215e
         + t_23c36
         + t_458d4
@@ -371,91 +307,83 @@ pub fn generalized_i(
         + t_906ec
         + t_912ac
         + t_a0d60
-        + t_f62db
+        + pre.t_f62db
         - sin_phi_i * p.R * phi_dd
-        - cos_phi_i * phi_d_sq * p.R;
+        - cos_phi_i * pre.phi_d_sq * p.R;
     let t_dd80b = t_068af
         + t_2d90d
         + t_30fc2
         + t_423ff
         + t_4b8d6
-        + t_516af
+        + pre.t_516af
         + t_5fbef
         + t_6c567
         + t_7f64d
         + t_82804
-        + t_89882;
+        + pre.t_89882;
     let t_ee3ee = t_068af
         + t_2d90d
         + t_30fc2
         + t_423ff
         + t_4b8d6
-        + t_516af
+        + pre.t_516af
         + t_5fbef
+        + pre.t_65bd2
         + t_6c567
         + t_7f64d
         + t_82804
-        + t_89882
-        - theta_d_sq * cos_theta * p.rWP
-        - sin_theta * p.rWP * theta_dd;
-    let t_1dbc5 = -(p.rho
-        * w[5]
-        * V
-        * (cos_theta * p.LC2 * theta_dd
-            + t_23c36
-            + t_8f273
-            + t_906ec
-            + t_912ac
-            + t_a0d60
-            + theta_d_sq * sin_theta * p.LYtoVP
-            - cos_theta * p.LYtoVP * theta_dd
-            - theta_d_sq * p.LC2 * sin_theta));
-    let t_30c2e = p.Ac
-            * (t_0c759 + t_a5ead + t_dac2e + t_df3ce + t_dfafa)
-            * t_6fa51
-            * sin_theta
-        + p.Ac
-            * t_6fa51
-            * cos_theta
-            * (sin_theta * p.LYtoVP + t_68dc4 + rI_2 + t_f5c5d - p.LC2 * sin_theta);
+        + pre.t_89882
+        + pre.t_eeaca;
     let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
-    let t_5c234 = -(w[2]
-        * p.Mp
-        * (t_03c3d
-            + t_04d43
-            + t_1215e
-            + t_23c36
-            + t_458d4
-            + t_5592b
-            + theta_d_sq * sin_theta * p.rWP
-            + t_8f273
-            + t_906ec
-            + t_912ac
-            + t_a0d60
-            + t_f62db
-            - cos_theta * p.rWP * theta_dd));
     let t_56896_sq = t_56896.powi(2);
     let t_04f86 = 2.0 * t_4283f * t_ba1fb
         + 2.0 * t_a522c * t_ffd61
         + 2.0 * t_56896 * rE_3;
-    let t_0554f = t_1dbc5 + w[7] * p.g * p.rho * V;
+    let t_0554f = w[7] * p.g * p.rho * V
+        - p.rho
+            * w[5]
+            * V
+            * (pre.t_1b855
+                + t_23c36
+                + pre.t_61c5e
+                + pre.t_8b067
+                + t_8f273
+                + t_906ec
+                + t_912ac
+                + t_a0d60
+                + pre.t_c8dbd);
     let t_1026a = 1.0 / t_35286.powi(3);
     let t_18455 = 2.0 * t_b6c9d * t_ffd61
         + 2.0 * t_0a8de * rE_3
         + 2.0 * t_ba1fb * t_bda9f;
-    let t_211aa = t_5c234 + w[7] * p.g * p.Mp;
+    let t_211aa = w[7] * p.g * p.Mp
+        - w[2]
+            * p.Mp
+            * (t_03c3d
+                + pre.t_04d43
+                + pre.t_0b571
+                + t_1215e
+                + t_23c36
+                + t_458d4
+                + t_5592b
+                + pre.t_6e161
+                + t_8f273
+                + t_906ec
+                + t_912ac
+                + t_a0d60
+                + pre.t_f62db);
     let t_62df6 = 1.0 / (t_35286 * t_35286.sqrt());
     let t_8ba7e = 2.0 * t_4eaae * rE_3 + 2.0 * t_23687 * t_ffd61;
     let t_b6559 = 1.0 / (t_35286.powi(2) * t_35286.sqrt());
     let inv_t_35286_sq = 1.0 / t_35286.powi(2);
     let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
     let inv_t_35286 = 1.0 / t_35286;
-    let t_07597 = lf[32] * t_6a1c0 * cos_theta
+    let t_07597 = lf[32] * t_6a1c0 * pre.cos_theta
         + lf[30]
             * (t_9fb65
-                + sin_theta * (t_0c759 + t_1a4ff + cos_theta * p.rWP + t_882ec + t_a5ead)
-                + cos_theta * (t_438eb + t_5e0fe + t_9dcc0 + rI_2 + t_f5c5d))
-        - t_6a1c0 * sin_theta * lf[31];
+                + pre.sin_theta * (pre.t_0c759 + pre.t_1a4ff + pre.t_6495a + t_882ec + t_a5ead)
+                + pre.cos_theta * (pre.t_438eb + t_5e0fe + pre.t_9dcc0 + pre.rI_2 + t_f5c5d))
+        - t_6a1c0 * pre.sin_theta * lf[31];
     let t_16699 = p.rCR * t_b6c9d * inv_sqrt_t_35286;
     let t_1d6a9 = p.rCR * t_bda9f * inv_sqrt_t_35286;
     let t_2e219 = -(0.5 * t_18455 * t_62df6 * p.rCR * t_ffd61);
@@ -470,7 +398,7 @@ pub fn generalized_i(
     let t_7d7a9 = t_0a8de * p.rCR * inv_sqrt_t_35286;
     let t_a3379 = -(0.5 * t_18455 * t_62df6 * p.rCR * rE_3);
     let t_a4081 = -(0.5 * t_62df6 * p.rCR * t_8ba7e * rE_3);
-    let t_cc756 = 0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2);
+    let t_cc756 = pre.t_69faa + 0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq;
     let t_d27fd = -(0.5 * t_62df6 * p.rCR * t_8ba7e * t_ffd61);
     let t_d5bbc = -(0.5 * t_62df6 * p.rCR * t_8ba7e * t_ba1fb);
     let t_d65b7 = t_23687 * p.rCR * inv_sqrt_t_35286;
@@ -483,7 +411,7 @@ pub fn generalized_i(
         + cos_phi_i * t_ba1fb * inv_sqrt_t_35286
         - 0.5 * t_18455 * sin_phi_i * t_62df6 * t_ba1fb
         - cos_phi_i * t_b6c9d * inv_sqrt_t_35286;
-    let t_43ff2 = t_0c759
+    let t_43ff2 = pre.t_0c759
         + p.Ry
         + p.Lis
         + t_882ec
@@ -502,17 +430,17 @@ pub fn generalized_i(
         - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
     let t_e76e8 = t_5e0fe
         + t_7ecf0
-        + rI_2
+        + pre.rI_2
         + t_f5c5d
         - p.rCR * inv_sqrt_t_35286 * t_ffd61;
     let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
     let t_7eda6 = theta_d * sin_phi_i * t_56045 * p.rho * V * t_cc756
         + p.rho * t_b55c4 * V * t_cc756
-        - 0.5 * theta_d * sin_phi_i * t_56045 * p.rho * V * rp_sq;
+        - 0.5 * theta_d * sin_phi_i * t_56045 * p.rho * V * pre.rp_sq;
     let t_7f890 = 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ffd61
         + sin_phi_i * p.R * phi_dd
         + p.rCR * t_cb264 * inv_sqrt_t_35286
-        + cos_phi_i * phi_d_sq * p.R
+        + cos_phi_i * pre.phi_d_sq * p.R
         - t_04f86 * t_62df6 * p.rCR * t_a522c
         - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ffd61;
     let t_80bdc = 0.75 * t_04f86_sq * p.rCR * t_b6559 * rE_3
@@ -521,20 +449,20 @@ pub fn generalized_i(
         - 0.5 * t_5e21e * t_62df6 * p.rCR * rE_3;
     let t_88645 = p.rho * V * t_cc756 * t_e37ed
         + t_56045 * p.rho * t_a255d * V * t_cc756
-        - 0.5 * t_56045 * p.rho * t_a255d * V * rp_sq;
+        - 0.5 * t_56045 * p.rho * t_a255d * V * pre.rp_sq;
     let t_d528c = p.rCR * t_b3215 * inv_sqrt_t_35286
         + cos_phi_i * p.R * phi_dd
         + 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ba1fb
         - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ba1fb
         - t_04f86 * t_4283f * t_62df6 * p.rCR
-        - phi_d_sq * sin_phi_i * p.R;
+        - pre.phi_d_sq * sin_phi_i * p.R;
     let t_d66ea = t_04f86 * cos_phi_i * t_62df6 * t_a522c
         + 0.75 * sin_phi_i * t_04f86_sq * t_b6559 * t_ba1fb
         + 2.0 * cos_phi_i * t_4283f * phi_d * inv_sqrt_t_35286
         + 0.5 * cos_phi_i * t_5e21e * t_62df6 * t_ffd61
         + 2.0 * sin_phi_i * phi_d * t_a522c * inv_sqrt_t_35286
         + sin_phi_i * t_b3215 * inv_sqrt_t_35286
-        + cos_phi_i * phi_d_sq * inv_sqrt_t_35286 * t_ffd61
+        + cos_phi_i * pre.phi_d_sq * inv_sqrt_t_35286 * t_ffd61
         + cos_phi_i * phi_dd * t_ba1fb * inv_sqrt_t_35286
         + sin_phi_i * phi_dd * inv_sqrt_t_35286 * t_ffd61
         - 0.5 * sin_phi_i * t_5e21e * t_62df6 * t_ba1fb
@@ -543,7 +471,7 @@ pub fn generalized_i(
         - 0.75 * cos_phi_i * t_04f86_sq * t_b6559 * t_ffd61
         - cos_phi_i * t_cb264 * inv_sqrt_t_35286
         - t_04f86 * cos_phi_i * phi_d * t_62df6 * t_ba1fb
-        - phi_d_sq * sin_phi_i * t_ba1fb * inv_sqrt_t_35286;
+        - pre.phi_d_sq * sin_phi_i * t_ba1fb * inv_sqrt_t_35286;
     let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
     let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286
         + 2.0 * t_1cbc9 * t_e4c1d
@@ -592,7 +520,7 @@ pub fn generalized_i(
         - 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ffd61
         - 4.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
         - 2.0 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
-        - cos_phi_i * phi_d_sq * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - cos_phi_i * pre.phi_d_sq * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
         - cos_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
     let t_099d4 = t_939c3 - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
     let t_1854b = t_1cbc9 * inv_sqrt_t_50166 * t_bda9f * inv_sqrt_t_35286
@@ -646,7 +574,7 @@ pub fn generalized_i(
         - 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3_sq * inv_t_35286
         - 0.5 * t_117c8 * t_1cbc9 * t_2e782 * t_ba1fb * inv_sqrt_t_35286
         - 4.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        - phi_d_sq * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - pre.phi_d_sq * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
         - t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
         - 2.0 * t_2e782 * sin_phi_i * t_53871 * t_56896 * rE_3 * inv_t_35286
         - 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
@@ -678,7 +606,7 @@ pub fn generalized_i(
         - t_0a8de * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286;
     let t_60ab0 = 2.0 * sin_phi_i * t_4283f * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286
         + t_2e782 * sin_phi_i * t_53871 * t_a522c * rE_3 * inv_t_35286
-        + cos_phi_i * phi_d_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
+        + cos_phi_i * pre.phi_d_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
         + 2.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq
         + 2.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * t_ffd61
         + 2.0 * t_04f86 * cos_phi_i * t_4283f * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
@@ -689,7 +617,7 @@ pub fn generalized_i(
         + 2.0 * t_04f86 * sin_phi_i * t_a522c * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
         + sin_phi_i * t_5e21e * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
         + 0.5 * t_117c8 * cos_phi_i * t_2e782 * t_ba1fb * rE_3 * inv_t_35286
-        + phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
+        + pre.phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
         + 2.0 * t_04f86 * cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
         + sin_phi_i * phi_dd * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
         + cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3 * inv_t_35286 * t_ffd61
@@ -718,7 +646,7 @@ pub fn generalized_i(
         + 0.5 * t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_62df6 * rE_3
         + t_04f86 * sin_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
         + 0.75 * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
-        - cos_phi_i * phi_d_sq * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
         - 0.5 * cos_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
         - sin_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
         - 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
@@ -757,7 +685,7 @@ pub fn generalized_i(
         + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_sqrt_t_35286
         + t_04f86 * cos_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
         + 0.5 * t_117c8 * t_2e782 * sin_phi_i * inv_sqrt_t_35286 * rE_3
-        + phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        + pre.phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
         + 0.5 * sin_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
         - cos_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
         - 0.75 * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
@@ -908,24 +836,23 @@ pub fn generalized_i(
     let t_f436e = t_7e8c7 * t_ba1fb * inv_sqrt_t_35286
         + t_60e71 * inv_sqrt_t_35286 * rE_3
         + t_4753e * inv_sqrt_t_35286 * t_ffd61;
-    let t_1ebcd = lf[26]
-        * (cos_phi_i * cos_theta * p.r
-            + sin_theta * t_d40af
-            + t_6eade * t_e76e8
-            + p.Ry * sin_theta
-            + t_a4081
-            + t_e9968
-            - t_204c8 * t_c69a3
-            - t_68647 * cos_theta);
-    let t_14036 = t_1ebcd
+    let t_14036 = lf[26]
+            * (cos_phi_i * pre.cos_theta * p.r
+                + pre.sin_theta * t_d40af
+                + t_6eade * t_e76e8
+                + pre.t_a35d5
+                + t_a4081
+                + t_e9968
+                - t_204c8 * t_c69a3
+                - t_68647 * pre.cos_theta)
         + (t_d5bbc + t_43ff2 * t_c69a3 - t_75a08 * t_e76e8) * lf[24]
         + lf[29] * t_75a08
         + lf[25]
-            * (t_0c759
+            * (pre.t_0c759
                 + t_882ec
                 + t_a5ead
                 + t_204c8 * t_75a08
-                + t_68647 * sin_theta
+                + t_68647 * pre.sin_theta
                 + t_d27fd
                 + t_d65b7
                 - t_43ff2 * t_6eade)
@@ -979,18 +906,18 @@ pub fn generalized_i(
         + (t_7d7a9
                 + t_a3379
                 + t_59ab7 * t_e76e8
-                - t_6a1c0 * cos_theta
+                - t_6a1c0 * pre.cos_theta
                 - t_204c8 * t_6c151
-                - sin_phi_i * sin_theta * p.r)
+                - sin_phi_i * pre.sin_theta * p.r)
             * lf[26]
-        + lf[28] * (t_52921 + t_8bcd7 + t_8e1d9 + sin_theta)
+        + lf[28] * (t_52921 + t_8bcd7 + t_8e1d9 + pre.sin_theta)
         + lf[25]
             * (t_16699
                 + t_2e219
                 + t_204c8 * t_a6726
                 + rB_1
-                + t_6a1c0 * sin_theta
-                - sin_phi_i * cos_theta * p.r
+                + t_6a1c0 * pre.sin_theta
+                - sin_phi_i * pre.cos_theta * p.r
                 - t_43ff2 * t_59ab7)
         + lf[24]
             * (t_1d6a9
@@ -999,7 +926,7 @@ pub fn generalized_i(
                 + t_43ff2 * t_6c151
                 - t_a6726 * t_e76e8
                 - cos_phi_i * p.r)
-        + lf[29] * (t_1a3e2 + t_48649 + t_a6ab8 - cos_theta);
+        + lf[29] * (t_1a3e2 + t_48649 + pre.minus_cos_theta + t_a6ab8);
     let t_9c40f = -(t_48d4e * t_720c1)
         - p.ICR33 * inv_sqrt_t_35286 * rE_3 * t_f436e
         - t_1cbc9 * t_72b9b * inv_sqrt_t_50166;
@@ -1010,64 +937,72 @@ pub fn generalized_i(
         - t_48d4e * t_bd2fe
         - cos_phi_i * t_72b9b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
     let t_029cb = t_13479 * w[2] * p.Mp * t_ee3ee
-        + Q_port_sq * oil_cg_2 * cos_theta * p.rho * w[5] * t_db4eb
+        + Q_port_sq * oil_cg_2 * pre.cos_theta * p.rho * w[5] * t_db4eb
         + w[2] * (t_a4081 + t_e9968) * t_80bdc * p.MCR
-        + w[0] * A_port * sin_theta * t_a45b6 * t_f6b19
-        + w[0] * p.Ac * t_6fa51 * sin_theta * t_f6b19
-        + w[0] * p.Ac * t_40b3f * t_5894a * sin_theta
+        + w[0] * A_port * pre.sin_theta * t_a45b6 * t_f6b19
+        + w[0] * p.Ac * t_6fa51 * pre.sin_theta * t_f6b19
+        + w[0] * p.Ac * t_40b3f * t_5894a * pre.sin_theta
         + oil_cg_2 * p.rho * w[5] * V * t_d76a4
-        - w[0] * A_port * oil_cg_2 * cos_theta * t_a45b6
+        - w[0] * A_port * oil_cg_2 * pre.cos_theta * t_a45b6
         - w[0]
-            * (-(sin_theta * (t_1a4ff + t_92304 + t_c058f) * t_bfe72)
-                - (t_21acb + t_438eb + plate_2) * cos_theta * t_bfe72)
-        - w[0] * t_13479 * p.Ac * t_5894a * cos_theta
+            * (-(pre.sin_theta * (pre.t_1a4ff + pre.t_92304 + t_c058f) * t_bfe72)
+                - (t_21acb + pre.t_438eb + pre.plate_2) * pre.cos_theta * t_bfe72)
+        - w[0] * t_13479 * p.Ac * t_5894a * pre.cos_theta
         - t_773c9 * (t_d27fd + t_d65b7)
         - 0.5 * w[2] * t_62df6 * p.rCR * t_8ba7e * p.MCR * t_ba1fb * t_d528c
-        - w[8] * (lf[32] * t_68647 * cos_theta - t_68647 * sin_theta * lf[31])
+        - w[8] * (lf[32] * t_68647 * pre.cos_theta - t_68647 * pre.sin_theta * lf[31])
         - (t_6eade * t_ba1fb * inv_sqrt_t_35286
                 + t_c69a3 * inv_sqrt_t_35286 * t_ffd61
                 + t_75a08 * inv_sqrt_t_35286 * rE_3)
             * lf[3]
         - t_211aa * t_40b3f
-        - w[0] * p.Ac * oil_cg_2 * t_6fa51 * cos_theta
+        - w[0] * p.Ac * oil_cg_2 * t_6fa51 * pre.cos_theta
         - w[0]
-            * (p.Ac * (t_68dc4 + sin_theta * p.rWP) * t_5894a * cos_theta
-                + p.Ac * t_5894a * (t_b20ab + t_dfafa) * sin_theta)
+            * (p.Ac * pre.t_467e2 * t_5894a * pre.cos_theta
+                + p.Ac * t_5894a * pre.t_803d9 * pre.sin_theta)
         - w[2] * t_6eade * t_ae257
         - w[2] * (t_3020d * sin_phi_i - cos_phi_i * t_b70fa)
         - w[8] * t_8f466
         - t_0554f * t_f6b19
         - w[2] * t_c69a3 * t_f9729
-        - Q_port_sq * sin_theta * p.rho * w[5] * t_db4eb * t_f6b19
+        - Q_port_sq * pre.sin_theta * p.rho * w[5] * t_db4eb * t_f6b19
         - (sin_phi_i * t_88645 - cos_phi_i * t_7eda6) * w[5]
         - w[0]
-            * ((t_425c4 + t_92304 + t_c058f) * sin_theta * t_bfe72
-                + cos_theta * t_bfe72 * (t_21acb + t_80e05 + plate_2))
+            * ((pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta * t_bfe72
+                + pre.cos_theta * t_bfe72 * (t_21acb + pre.t_80e05 + pre.plate_2))
         - t_14036 * w[8]
         - w[0]
-            * (A_port * cos_theta * (t_5e0fe + t_80e05 + plate_2) * t_bac01
-                + A_port * sin_theta * t_bac01 * (t_425c4 + t_882ec + t_92304))
+            * (A_port * pre.cos_theta * (t_5e0fe + pre.t_80e05 + pre.plate_2) * t_bac01
+                + A_port * pre.sin_theta * t_bac01 * (pre.t_425c4 + t_882ec + pre.t_92304))
         - w[2] * t_75a08 * t_9c40f
-        - w[0] * t_30c2e;
+        - w[0]
+            * (p.Ac
+                    * (pre.t_0c759 + t_a5ead + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
+                    * t_6fa51
+                    * pre.sin_theta
+                + p.Ac
+                    * t_6fa51
+                    * pre.cos_theta
+                    * (pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_f5c5d));
     let t_50749 = cos_phi_i * p.rho * w[5] * p.r * V * t_f819c
         + w[2] * t_80bdc * p.MCR * (t_7d7a9 + t_a3379)
-        + sin_phi_i * sin_theta * p.rho * w[5] * p.r * V * t_d76a4
+        + sin_phi_i * pre.sin_theta * p.rho * w[5] * p.r * V * t_d76a4
         + t_0a8de * w[2] * p.Mp * t_ee3ee
         + w[2] * cos_phi_i * p.Mp * p.r * t_f819c
-        + w[0] * t_107a0 * p.Ac * t_5894a * sin_theta
+        + w[0] * t_107a0 * p.Ac * t_5894a * pre.sin_theta
         + w[2] * p.MCR * (t_1d6a9 + t_689dc + t_7ecf0) * t_d528c
         + w[2]
-            * (sin_theta * p.Ip33 * t_c2fa7
-                - sin_phi_i * cos_theta * t_b70fa
-                - cos_phi_i * t_3020d * cos_theta)
-            * sin_theta
-        + sin_theta
-            * (0.5 * sin_theta * p.rho * t_c2fa7 * V * rp_sq
-                - cos_phi_i * cos_theta * t_88645
-                - sin_phi_i * cos_theta * t_7eda6)
+            * (pre.sin_theta * p.Ip33 * t_c2fa7
+                - sin_phi_i * pre.cos_theta * t_b70fa
+                - cos_phi_i * t_3020d * pre.cos_theta)
+            * pre.sin_theta
+        + pre.sin_theta
+            * (0.5 * pre.sin_theta * p.rho * t_c2fa7 * V * pre.rp_sq
+                - cos_phi_i * pre.cos_theta * t_88645
+                - sin_phi_i * pre.cos_theta * t_7eda6)
             * w[5]
-        - t_0554f * sin_phi_i * cos_theta * p.r
-        - w[0] * t_0a8de * p.Ac * t_5894a * cos_theta
+        - t_0554f * sin_phi_i * pre.cos_theta * p.r
+        - w[0] * t_0a8de * p.Ac * t_5894a * pre.cos_theta
         - w[8] * t_fff3e
         - t_07597 * w[8]
         - (t_71640 * inv_sqrt_t_35286 * rE_3
@@ -1077,16 +1012,16 @@ pub fn generalized_i(
         - (t_16699 + t_2e219 + rB_1) * t_773c9
         - w[2] * t_9c40f * t_a6726
         - w[2]
-            * (-(cos_phi_i * t_3020d * sin_theta)
-                - cos_theta * p.Ip33 * t_c2fa7
-                - sin_phi_i * sin_theta * t_b70fa)
-            * cos_theta
+            * (-(cos_phi_i * t_3020d * pre.sin_theta)
+                - pre.cos_theta * p.Ip33 * t_c2fa7
+                - sin_phi_i * pre.sin_theta * t_b70fa)
+            * pre.cos_theta
         - w[2] * t_59ab7 * t_ae257
         - w[8] * t_e83ed
-        - (-(0.5 * cos_theta * p.rho * t_c2fa7 * V * rp_sq)
-                - cos_phi_i * t_88645 * sin_theta
-                - sin_phi_i * t_7eda6 * sin_theta)
-            * cos_theta
+        - (-(0.5 * pre.cos_theta * p.rho * t_c2fa7 * V * pre.rp_sq)
+                - cos_phi_i * t_88645 * pre.sin_theta
+                - sin_phi_i * t_7eda6 * pre.sin_theta)
+            * pre.cos_theta
             * w[5]
         - t_107a0 * t_211aa
         - w[2] * t_6c151 * t_f9729;
@@ -1097,7 +1032,7 @@ pub fn generalized_i(
 /// The generalized inertia of a member of the family over `i`, row-major: the derivative of its
 /// generalized forces with respect to the coordinates' accelerations.
 ///
-/// From `family i / dynamics generalized inertia over i`. Operations: 1152.
+/// From `family i / dynamics generalized inertia over i`. Operations: 1076.
 #[must_use]
 pub fn generalized_inertia_i(
     p: &crate::Params,
@@ -1108,108 +1043,75 @@ pub fn generalized_inertia_i(
     _ug: &[f64],
     _lf: &[f64],
     w: &[f64],
+    pre: &crate::PreludeIDynamics,
     i: usize,
 ) -> [f64; 4] {
     let phi = q.phi[0];
-    let theta = q.theta[0];
     let i = i as f64;
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let R_sq = p.R.powi(2);
-    let rp_sq = p.rp.powi(2);
-    let r_sq = p.r.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let rK_3_sq = rK_3.powi(2);
-    let sin_half_theta = half_theta.sin();
-    let t_761dc = -(p.Ry * cos_theta);
-    let sin_theta_sq = sin_theta.powi(2);
-    let minus_r_sq = -r_sq;
-    let rI_2 = -(p.Ry * sin_theta);
-    let plate_2 = -(sin_theta * p.LYtoVP);
-    let t_365b2 = -(rK_3_sq * sin_theta_sq);
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
     let rB_2 = -(cos_phi_i * p.R);
     let t_17061 = -(sin_phi_i * p.R);
     let cos_phi_i_sq = cos_phi_i.powi(2);
     let rB_1 = sin_phi_i * p.R;
-    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_5e0fe = -(cos_phi_i * pre.cos_theta * p.r);
     let t_7ecf0 = cos_phi_i * p.R;
-    let t_875f7 = cos_phi_i * sin_theta * p.r;
+    let t_875f7 = cos_phi_i * pre.sin_theta * p.r;
     let rE_1 = sin_phi_i * p.r;
-    let t_de786 = sin_phi_i * cos_theta * p.r;
-    let oil_cg_2 = p.LC2 * sin_theta + t_5e0fe + plate_2;
+    let t_de786 = sin_phi_i * pre.cos_theta * p.r;
+    let oil_cg_2 = pre.t_06523 + t_5e0fe + pre.plate_2;
     let t_ba1fb = t_17061 + rE_1;
     let t_bda9f = rB_2 + cos_phi_i * p.r;
-    let t_f6b19 = t_875f7 + cos_theta * p.LC2 - cos_theta * p.LYtoVP;
-    let t_a769c = 2.0 * cos_phi_i_sq * cos_theta * sin_theta * R_sq
-        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        - 2.0 * rK_3_sq * cos_theta * sin_theta
-        - 4.0 * cos_phi_i_sq * p.R * sin_half_theta * half_theta.cos() * p.r;
-    let t_bee27 = (t_365b2
-        + LCR_sq
-        + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + minus_r_sq
-        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_f6b19 = t_875f7 + pre.t_dac2e + pre.t_df3ce;
+    let t_a769c = pre.t_29fdc
+        + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
+        + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+        + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+        - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
     let t_ba1fb_sq = t_ba1fb.powi(2);
-    let LC1 = p.LYtoVP
-        + cos_theta * rK_3
-        - p.LC2
-        - p.Lp1
-        - t_bee27
-        - p.R * sin_theta;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + minus_r_sq
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+    let t_b2ff6 = pre.t_365b2
+        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+        + pre.LCR_sq
+        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + pre.minus_r_sq
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
     let sqrt_t_b2ff6 = t_b2ff6.sqrt();
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_d40af = cos_phi_i * p.R * sin_theta + sqrt_t_b2ff6 - cos_theta * rK_3 - p.Ry;
-    let t_68647 = sin_theta * rK_3
-        + 0.5 * t_a769c * inv_sqrt_t_b2ff6
-        + cos_phi_i * p.R * cos_theta;
-    let z = t_bee27 + p.R * sin_theta - sqrt_t_b2ff6 - cos_phi_i * p.R * sin_theta;
+    let t_d40af = pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + sqrt_t_b2ff6;
+    let t_68647 = pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta;
+    let z = pre.t_bee27 + pre.t_db498 - sqrt_t_b2ff6 - cos_phi_i * p.R * pre.sin_theta;
     let t_6a1c0 = 0.5
-            * (8.0 * cos_phi_i * sin_phi_i * p.R * sin_half_theta_sq * p.r
-                - 2.0 * cos_phi_i * sin_phi_i * sin_theta_sq * R_sq
-                - sin_phi_i * t_3ae81 * sin_theta * t_a8240)
+            * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
+                - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
+                - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
             * inv_sqrt_t_b2ff6
-        - sin_phi_i * p.R * sin_theta;
-    let t_98ce9 = -(cos_theta * t_d40af);
-    let t_f5c5d = -(sin_theta * t_d40af);
-    let t_1b136 = -(t_6a1c0 * sin_theta);
-    let t_3615f = t_68647 * cos_theta;
-    let t_c1473 = -(t_68647 * sin_theta);
-    let rE_3 = p.Ry * cos_theta
+        - sin_phi_i * p.R * pre.sin_theta;
+    let t_98ce9 = -(pre.cos_theta * t_d40af);
+    let t_f5c5d = -(pre.sin_theta * t_d40af);
+    let t_1b136 = -(t_6a1c0 * pre.sin_theta);
+    let t_3615f = t_68647 * pre.cos_theta;
+    let t_c1473 = -(t_68647 * pre.sin_theta);
+    let rE_3 = pre.t_0c759
         + p.Ry
         + p.Lis
-        + cos_theta * t_d40af
-        - cos_phi_i * sin_theta * p.r;
-    let t_ffd61 = t_5e0fe + t_7ecf0 + rI_2 + t_f5c5d;
-    let t_0a8de = sin_phi_i * sin_theta * p.r + t_6a1c0 * cos_theta;
+        + pre.cos_theta * t_d40af
+        - cos_phi_i * pre.sin_theta * p.r;
+    let t_ffd61 = t_5e0fe + t_7ecf0 + pre.rI_2 + t_f5c5d;
+    let t_0a8de = sin_phi_i * pre.sin_theta * p.r + t_6a1c0 * pre.cos_theta;
     let t_107a0 = t_1b136 + t_de786;
-    let t_13479 = t_3615f + t_5e0fe + rI_2 + t_f5c5d - sin_theta * p.rWP;
-    let t_23687 = t_761dc + t_875f7 + t_98ce9 + t_c1473;
-    let t_40b3f = t_761dc + t_875f7 + t_98ce9 + t_c1473 - cos_theta * p.rWP;
-    let t_4eaae = t_3615f + t_5e0fe + rI_2 + t_f5c5d;
+    let t_13479 = t_3615f + t_5e0fe + pre.t_9dcc0 + pre.rI_2 + t_f5c5d;
+    let t_23687 = pre.t_761dc + t_875f7 + t_98ce9 + t_c1473;
+    let t_40b3f = pre.t_761dc + t_875f7 + t_98ce9 + pre.t_b20ab + t_c1473;
+    let t_4eaae = t_3615f + t_5e0fe + pre.rI_2 + t_f5c5d;
     let rE_3_sq = rE_3.powi(2);
     let t_b6c9d = t_17061 + t_1b136 + t_de786;
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
-    let t_233e5 = sin_phi_i * cos_theta * p.rho * w[5] * p.r * V * t_f6b19;
+    let V = p.Ac * z + p.Vfixed + pre.t_60343;
+    let t_233e5 = sin_phi_i * pre.cos_theta * p.rho * w[5] * p.r * V * t_f6b19;
     let t_23abd = t_0a8de * t_13479 * w[2] * p.Mp;
     let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb_sq;
     let t_6455a = t_107a0 * w[2] * t_40b3f * p.Mp;
-    let t_f4d2b = sin_phi_i * oil_cg_2 * sin_theta * p.rho * w[5] * p.r * V;
+    let t_f4d2b = sin_phi_i * oil_cg_2 * pre.sin_theta * p.rho * w[5] * p.r * V;
     let t_18455 = 2.0 * t_b6c9d * t_ffd61
         + 2.0 * t_0a8de * rE_3
         + 2.0 * t_ba1fb * t_bda9f;
@@ -1390,15 +1292,15 @@ pub fn generalized_inertia_i(
     let t_bc9ab = sin_phi_i * p.ICR11 * inv_sqrt_t_50166 * t_b5fee * inv_sqrt_t_35286 * rE_3
         - t_2ed49 * t_ba1fb * p.ICR33 * inv_sqrt_t_35286
         - t_099d4 * p.ICR11 * t_a851e;
-    let t_30687 = 0.5 * p.rho * w[5] * V * rp_sq
+    let t_30687 = 0.5 * p.rho * w[5] * V * pre.rp_sq
         + w[2] * t_0a8de.powi(2) * p.Mp
         + w[2] * p.Ip33
         + w[2] * t_107a0.powi(2) * p.Mp
         + w[2] * t_a27ef.powi(2) * p.MCR
         + w[2] * p.MCR * t_39e48.powi(2)
         + w[2] * t_a47c3.powi(2) * p.MCR
-        + p.rho * w[5] * V * r_sq
-        + w[2] * cos_phi_i_sq * p.Mp * r_sq
+        + p.rho * w[5] * V * pre.r_sq
+        + w[2] * cos_phi_i_sq * p.Mp * pre.r_sq
         - w[2] * t_3832e * t_6c151
         - w[2] * t_59ab7 * t_9db83
         - w[2] * t_9e722 * t_a6726;
@@ -1411,7 +1313,7 @@ pub fn generalized_inertia_i(
         + w[2] * p.Mp * t_40b3f.powi(2)
         + 0.25
             * w[2]
-            * p.rCR.powi(2)
+            * pre.rCR_sq
             * p.MCR
             * t_8ba7e.powi(2)
             * t_ba1fb_sq
@@ -1419,7 +1321,7 @@ pub fn generalized_inertia_i(
         + p.rho
             * w[5]
             * V
-            * (0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2))
+            * (pre.t_69faa + 0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq)
         - w[2] * t_6eade * t_bc9ab
         - w[2] * t_7a92c * t_c69a3
         - w[2] * t_59a73 * t_75a08;

@@ -7,138 +7,85 @@
 ///
 /// The rates of a member's states, and its terms of the family sums.
 ///
-/// From `family i / hydraulics rates over i`. Operations: 292.
+/// From `family i / hydraulics rates over i`. Operations: 172.
 #[must_use]
 pub fn family_i_rates(
     p: &crate::Params,
     q: &crate::Coords,
     xf: &[f64],
-    xg: &[f64],
+    _xg: &[f64],
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
+    pre: &crate::PreludeIRates,
     i: usize,
 ) -> ([f64; 2], [f64; 7]) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
-    let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
     let A_port = uf[0] + uf[1];
-    let minus_PlossL = -p.PlossL;
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let R_sq = p.R.powi(2);
     let t_d4677 = -xf[0];
-    let p_lam_sq = p.p_lam.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let rK_3_sq = rK_3.powi(2);
-    let sin_half_theta = half_theta.sin();
-    let cos_half_theta = half_theta.cos();
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_c40a0 = -p.r.powi(2);
-    let t_365b2 = -(rK_3_sq * sin_theta_sq);
-    let t_45daf = (2.0 / p.rho).sqrt();
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_9e3f0 = (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
-    let P_L = p.PminL * t_9e3f0;
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let t_ae446 = pre.minus_PlossL + pre.P_L + t_d4677;
+    let t_e0493 = pre.P_H + p.PlossH + t_d4677;
+    let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let cos_phi_i = phi_i.cos();
-    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * t_3ae81 * cos_theta * t_a8240
-        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
-        + t_e69ad
-        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
-    let PS = minus_PlossL + P_L;
     let sin_phi_i = phi_i.sin();
-    let PD = P_H + p.PlossH;
-    let t_ae446 = minus_PlossL + P_L + t_d4677;
-    let t_e0493 = P_H + p.PlossH + t_d4677;
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_e6b40 = t_365b2
-        + LCR_sq
-        + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq;
-    let inv_sqrt_t_e6b40 = 1.0 / t_e6b40.sqrt();
-    let sqrt_t_e6b40 = t_e6b40.sqrt();
     let P_port = if A_port > 0.0 {
-        (PD * uf[1] + PS * uf[0]) / A_port
+        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
     } else {
         xf[0]
     };
+    let cos_phi_i_sq = cos_phi_i.powi(2);
     let t_1268f = if p.p_lam > 0.0 {
-        t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
+        t_ae446 / (pre.p_lam_sq + t_ae446.powi(2)).powf(0.25)
     } else {
         crate::sign(t_ae446) * t_ae446.abs().sqrt()
     };
     let t_34bdb = if p.p_lam > 0.0 {
-        t_e0493 / (p_lam_sq + t_e0493.powi(2)).powf(0.25)
+        t_e0493 / (pre.p_lam_sq + t_e0493.powi(2)).powf(0.25)
     } else {
         t_e0493.abs().sqrt() * crate::sign(t_e0493)
     };
-    let t_4449f = -(theta_d * sin_theta * rK_3)
-        - 0.5 * t_18fd7 * inv_sqrt_t_e6b40
-        - theta_d * p.R * cos_theta;
-    let LC1 = p.LYtoVP
-        + cos_theta * rK_3
-        - p.LC2
-        - p.Lp1
-        - sqrt_t_e6b40
-        - p.R * sin_theta;
+    let Q_S = t_1268f * pre.t_45daf * uf[0] * p.Cd;
+    let Q_D = t_34bdb * pre.t_45daf * uf[1] * p.Cd;
+    let Q_port = Q_S + Q_D;
+    let P_throttling = t_34bdb * pre.t_45daf * uf[1] * p.Cd * t_e0493
+        + t_1268f * pre.t_45daf * uf[0] * p.Cd * t_ae446;
     let t_81a0f = 2.0
             * p.R
             * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
-                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
-            * R_sq
-        + t_e69ad
-        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
-    let Q_S = t_1268f * t_45daf * uf[0] * p.Cd;
-    let Q_D = t_34bdb * t_45daf * uf[1] * p.Cd;
-    let Q_port = Q_S + Q_D;
-    let P_throttling = t_34bdb * t_45daf * uf[1] * p.Cd * t_e0493
-        + t_1268f * t_45daf * uf[0] * p.Cd * t_ae446;
-    let t_625e9 = 0.5 * t_18fd7 * inv_sqrt_t_e6b40
-        + theta_d * p.R * cos_theta
-        + sin_phi_i * phi_d * p.R * sin_theta
-        - 0.5 * t_81a0f / t_b2ff6.sqrt()
-        - theta_d * cos_phi_i * p.R * cos_theta;
-    let z = sqrt_t_e6b40
-        + p.R * sin_theta
-        - t_b2ff6.sqrt()
-        - cos_phi_i * p.R * sin_theta;
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
+                - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
+        + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+        + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
+                - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
+            * pre.R_sq
+        + pre.t_e69ad
+        - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
+    let t_b2ff6 = pre.t_365b2
+        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+        + pre.LCR_sq
+        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + pre.t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
     let abs_Q_port = Q_port.abs();
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
-    let t_e2422 = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
-            + 0.01 * p.eta_a0
-            + 0.01 * p.eta_a1 * phi_d / p.n_rated)
-        * (-(p.eta_b0 * (xf[0] - P_port).abs())).exp();
-    let eta_v = 1.0_f64.min(t_e2422);
-    let P_piston = -(xf[0] * (p.Ac * t_4449f + p.Ac * t_625e9));
+    let eta_v = 1.0_f64.min(pre.t_2fef1 * (-(p.eta_b0 * (xf[0] - P_port).abs())).exp());
+    let t_625e9 = pre.t_1c046
+        + pre.t_904ed
+        + sin_phi_i * phi_d * p.R * pre.sin_theta
+        - 0.5 * t_81a0f / t_b2ff6.sqrt()
+        - theta_d * cos_phi_i * p.R * pre.cos_theta;
+    let z = pre.t_bee27 + pre.t_db498 - t_b2ff6.sqrt() - cos_phi_i * p.R * pre.sin_theta;
     let t_aedbf = 1.0 - eta_v;
-    let P_leakage = (xf[0] + p.PlossL - p.PminL * t_9e3f0) * t_aedbf * abs_Q_port;
+    let V = p.Ac * z + p.Vfixed + pre.t_60343;
+    let P_leakage = (xf[0] + pre.t_7c555 + p.PlossL) * t_aedbf * abs_Q_port;
     let Q_leak = t_aedbf * abs_Q_port;
     let t_a2b64 = -(t_aedbf * abs_Q_port);
-    let t_b1637 = Q_S + t_a2b64 + Q_D - p.Ac * t_625e9 - p.Ac * t_4449f;
+    let P_piston = -(xf[0] * (pre.t_15f82 + p.Ac * t_625e9));
+    let t_b1637 = Q_S + t_a2b64 + Q_D + pre.t_e8e37 - p.Ac * t_625e9;
     let Q = Q_S + t_a2b64 + Q_D;
     let P_compression = xf[0] * t_b1637;
     (
@@ -159,193 +106,129 @@ pub fn family_i_rates(
 /// The derivatives of a member's rates and sum terms with respect to its own states and to the
 /// global states.
 ///
-/// From `family i / hydraulics jacobian over i`. Operations: 536.
+/// From `family i / hydraulics jacobian over i`. Operations: 411.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn family_i_jacobian(
     p: &crate::Params,
     q: &crate::Coords,
     xf: &[f64],
-    xg: &[f64],
+    _xg: &[f64],
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
+    pre: &crate::PreludeIJacobian,
     i: usize,
 ) -> ([[f64; 2]; 2], [[f64; 2]; 2], [[f64; 2]; 7], [[f64; 2]; 7]) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
-    let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
     let A_port = uf[0] + uf[1];
-    let minus_PlossL = -p.PlossL;
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let t_8806f = 1.0 / xg[1];
-    let sin_theta = theta.sin();
     let t_b261e = 2.0 * xf[0];
-    let t_bf766 = 1.0 / xg[0];
-    let R_sq = p.R.powi(2);
     let t_d4677 = -xf[0];
-    let p_lam_sq = p.p_lam.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
     let inv_A_port = 1.0 / A_port;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let rK_3_sq = rK_3.powi(2);
-    let sin_half_theta = half_theta.sin();
-    let cos_half_theta = half_theta.cos();
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_c40a0 = -p.r.powi(2);
-    let t_2fef1 = 0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
-        + 0.01 * p.eta_a0
-        + 0.01 * p.eta_a1 * phi_d / p.n_rated;
-    let t_365b2 = -(rK_3_sq * sin_theta_sq);
-    let t_45daf = (2.0 / p.rho).sqrt();
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_9e3f0 = (p.VmaxL * t_8806f).powf(p.n_poly);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
-    let t_ed4f4 = (p.VmaxH * t_bf766).powf(p.n_poly);
-    let P_L = p.PminL * t_9e3f0;
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let P_H = p.PminH * t_ed4f4;
-    let cos_phi_i = phi_i.cos();
-    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * t_3ae81 * cos_theta * t_a8240
-        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
-        + t_e69ad
-        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
-    let PS = minus_PlossL + P_L;
-    let sin_phi_i = phi_i.sin();
-    let PD = P_H + p.PlossH;
-    let t_a6656 = xf[0] + p.PlossL - p.PminL * t_9e3f0;
-    let t_ae446 = minus_PlossL + P_L + t_d4677;
-    let t_e0493 = P_H + p.PlossH + t_d4677;
+    let t_ae446 = pre.minus_PlossL + pre.P_L + t_d4677;
+    let t_e0493 = pre.P_H + p.PlossH + t_d4677;
     let sign_t_ae446 = crate::sign(t_ae446);
-    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_a6656 = xf[0] + pre.t_7c555 + p.PlossL;
     let sign_t_e0493 = crate::sign(t_e0493);
     let t_ae446_sq = t_ae446.powi(2);
     let abs_t_ae446 = t_ae446.abs();
     let t_e0493_sq = t_e0493.powi(2);
     let abs_t_e0493 = t_e0493.abs();
-    let t_1a180 = p_lam_sq + t_e0493_sq;
+    let t_1a180 = pre.p_lam_sq + t_e0493_sq;
     let inv_sqrt_abs_t_ae446 = 1.0 / abs_t_ae446.sqrt();
     let sign_t_e0493_sq = sign_t_e0493.powi(2);
     let inv_sqrt_abs_t_e0493 = 1.0 / abs_t_e0493.sqrt();
+    let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let sign_t_ae446_sq = sign_t_ae446.powi(2);
-    let t_e6b40 = t_365b2
-        + LCR_sq
-        + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq;
-    let t_ee706 = p_lam_sq + t_ae446_sq;
-    let inv_sqrt_t_e6b40 = 1.0 / t_e6b40.sqrt();
+    let t_ee706 = pre.p_lam_sq + t_ae446_sq;
+    let cos_phi_i = phi_i.cos();
     let t_31bf4 = 1.0 / t_ee706.powf(0.25);
+    let sin_phi_i = phi_i.sin();
     let t_57f46 = 1.0 / t_ee706.powf(1.25);
-    let sqrt_t_e6b40 = t_e6b40.sqrt();
     let t_dfb2a = 1.0 / t_1a180.powf(1.25);
     let t_f18f7 = 1.0 / t_1a180.powf(0.25);
     let P_port = if A_port > 0.0 {
-        inv_A_port * (PD * uf[1] + PS * uf[0])
+        inv_A_port * (pre.PD * uf[1] + pre.PS * uf[0])
     } else {
         xf[0]
     };
+    let cos_phi_i_sq = cos_phi_i.powi(2);
     let t_1268f = if p.p_lam > 0.0 { t_31bf4 * t_ae446 } else { sign_t_ae446 * abs_t_ae446.sqrt() };
     let t_34bdb = if p.p_lam > 0.0 { t_e0493 * t_f18f7 } else { abs_t_e0493.sqrt() * sign_t_e0493 };
-    let LC1 = p.LYtoVP
-        + cos_theta * rK_3
-        - p.LC2
-        - p.Lp1
-        - sqrt_t_e6b40
-        - p.R * sin_theta;
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
-                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
-            * R_sq
-        + t_e69ad
-        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
     let t_10379 = if p.p_lam > 0.0 {
-        0.5 * p.n_poly * p.PminH * t_bf766 * t_dfb2a * t_ed4f4 * t_e0493_sq
-            - p.n_poly * p.PminH * t_bf766 * t_ed4f4 * t_f18f7
+        0.5 * p.n_poly * p.PminH * pre.t_bf766 * t_dfb2a * pre.t_ed4f4 * t_e0493_sq
+            - p.n_poly * p.PminH * pre.t_bf766 * pre.t_ed4f4 * t_f18f7
     } else {
-        -(0.5 * p.n_poly * sign_t_e0493_sq * inv_sqrt_abs_t_e0493 * p.PminH * t_bf766 * t_ed4f4)
+        -(0.5 * p.n_poly * sign_t_e0493_sq * inv_sqrt_abs_t_e0493 * p.PminH * pre.t_bf766 * pre.t_ed4f4)
     };
     let t_138cc = if p.p_lam > 0.0 {
-        -(0.25 * t_57f46 * t_ae446 * (t_b261e + 2.0 * p.PlossL - 2.0 * p.PminL * t_9e3f0))
+        -(0.25 * t_57f46 * t_ae446 * (pre.t_02efc + t_b261e + pre.twice_PlossL))
             - t_31bf4
     } else {
         -(0.5 * inv_sqrt_abs_t_ae446 * sign_t_ae446_sq)
     };
     let t_27b78 = xf[0] - P_port;
     let t_465dd = if p.p_lam > 0.0 {
-        0.5 * p.PminL * p.n_poly * t_57f46 * t_8806f * t_9e3f0 * t_ae446_sq
-            - p.PminL * t_31bf4 * p.n_poly * t_8806f * t_9e3f0
+        0.5 * p.PminL * p.n_poly * t_57f46 * pre.t_8806f * pre.t_9e3f0 * t_ae446_sq
+            - p.PminL * t_31bf4 * p.n_poly * pre.t_8806f * pre.t_9e3f0
     } else {
-        -(0.5 * p.PminL * inv_sqrt_abs_t_ae446 * p.n_poly * t_8806f * t_9e3f0 * sign_t_ae446_sq)
+        -(0.5 * p.PminL * inv_sqrt_abs_t_ae446 * p.n_poly * pre.t_8806f * pre.t_9e3f0 * sign_t_ae446_sq)
     };
     let t_77f65 = if p.p_lam > 0.0 {
         -t_f18f7
-            - 0.25 * (t_b261e - 2.0 * p.PminH * t_ed4f4 - 2.0 * p.PlossH) * t_dfb2a * t_e0493
+            - 0.25 * (pre.t_41b76 + t_b261e + pre.t_b8bbf) * t_dfb2a * t_e0493
     } else {
         -(0.5 * sign_t_e0493_sq * inv_sqrt_abs_t_e0493)
     };
-    let Q_S = t_1268f * t_45daf * uf[0] * p.Cd;
-    let Q_D = t_34bdb * t_45daf * uf[1] * p.Cd;
-    let t_e8e37 = -(p.Ac
-        * (-(theta_d * sin_theta * rK_3)
-            - 0.5 * t_18fd7 * inv_sqrt_t_e6b40
-            - theta_d * p.R * cos_theta));
-    let t_2a1a5 = t_138cc * t_45daf * uf[0] * p.Cd;
-    let t_490de = t_45daf * t_465dd * uf[0] * p.Cd;
+    let Q_S = t_1268f * pre.t_45daf * uf[0] * p.Cd;
+    let Q_D = t_34bdb * pre.t_45daf * uf[1] * p.Cd;
+    let t_2a1a5 = t_138cc * pre.t_45daf * uf[0] * p.Cd;
+    let t_490de = pre.t_45daf * t_465dd * uf[0] * p.Cd;
     let sign_t_27b78 = crate::sign(t_27b78);
     let Q_port = Q_S + Q_D;
-    let t_f2afc = t_10379 * t_45daf * uf[1] * p.Cd;
-    let t_f5c48 = t_45daf * uf[1] * t_77f65 * p.Cd;
-    let t_1dcc8 = t_45daf * uf[1] * t_77f65 * p.Cd * t_e0493
-        + t_138cc * t_45daf * uf[0] * p.Cd * t_ae446
-        - t_34bdb * t_45daf * uf[1] * p.Cd
-        - t_1268f * t_45daf * uf[0] * p.Cd;
-    let t_625e9 = 0.5 * t_18fd7 * inv_sqrt_t_e6b40
-        + theta_d * p.R * cos_theta
-        + sin_phi_i * phi_d * p.R * sin_theta
-        - 0.5 * t_81a0f / t_b2ff6.sqrt()
-        - theta_d * cos_phi_i * p.R * cos_theta;
-    let z = sqrt_t_e6b40
-        + p.R * sin_theta
-        - t_b2ff6.sqrt()
-        - cos_phi_i * p.R * sin_theta;
+    let t_f2afc = t_10379 * pre.t_45daf * uf[1] * p.Cd;
+    let t_f5c48 = pre.t_45daf * uf[1] * t_77f65 * p.Cd;
+    let t_1dcc8 = pre.t_45daf * uf[1] * t_77f65 * p.Cd * t_e0493
+        + t_138cc * pre.t_45daf * uf[0] * p.Cd * t_ae446
+        - t_34bdb * pre.t_45daf * uf[1] * p.Cd
+        - t_1268f * pre.t_45daf * uf[0] * p.Cd;
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
+                - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
+        + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+        + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
+                - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
+            * pre.R_sq
+        + pre.t_e69ad
+        - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
     let t_86f6d = t_2a1a5 + t_f5c48;
     let sign_Q_port = crate::sign(Q_port);
+    let t_b2ff6 = pre.t_365b2
+        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+        + pre.LCR_sq
+        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + pre.t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
     let abs_Q_port = Q_port.abs();
     let t_31748 = (-(p.eta_b0 * t_27b78.abs())).exp();
-    let t_69ae7 = -(p.Ac * t_625e9);
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
-    let t_e2422 = t_2fef1 * t_31748;
-    let inv_V = 1.0 / V;
+    let t_e2422 = pre.t_2fef1 * t_31748;
     let eta_v = 1.0_f64.min(t_e2422);
+    let z = pre.t_bee27 + pre.t_db498 - t_b2ff6.sqrt() - cos_phi_i * p.R * pre.sin_theta;
     let t_c510a = if 1.0 <= t_e2422 {
         0.0
     } else {
         p.eta_b0
-            * t_2fef1
+            * pre.t_2fef1
             * t_31748
             * (if A_port > 0.0 {
-                -(p.PminL * inv_A_port * p.n_poly * uf[0] * t_8806f * t_9e3f0)
+                -(p.PminL * inv_A_port * p.n_poly * uf[0] * pre.t_8806f * pre.t_9e3f0)
             } else {
                 0.0
             })
@@ -355,7 +238,7 @@ pub fn family_i_jacobian(
         0.0
     } else {
         -(p.eta_b0
-            * t_2fef1
+            * pre.t_2fef1
             * t_31748
             * sign_t_27b78
             * (1.0 - (if A_port > 0.0 { 0.0 } else { 1.0 })))
@@ -364,16 +247,24 @@ pub fn family_i_jacobian(
         0.0
     } else {
         (if A_port > 0.0 {
-                -(inv_A_port * p.n_poly * uf[1] * p.PminH * t_bf766 * t_ed4f4)
+                -(inv_A_port * p.n_poly * uf[1] * p.PminH * pre.t_bf766 * pre.t_ed4f4)
             } else {
                 0.0
             })
             * p.eta_b0
-            * t_2fef1
+            * pre.t_2fef1
             * t_31748
             * sign_t_27b78
     };
+    let t_69ae7 = -(p.Ac
+        * (pre.t_1c046
+            + pre.t_904ed
+            + sin_phi_i * phi_d * p.R * pre.sin_theta
+            - 0.5 * t_81a0f / t_b2ff6.sqrt()
+            - theta_d * cos_phi_i * p.R * pre.cos_theta));
     let t_aedbf = 1.0 - eta_v;
+    let V = p.Ac * z + p.Vfixed + pre.t_60343;
+    let inv_V = 1.0 / V;
     let Q_leak = t_aedbf * abs_Q_port;
     let t_78299 = t_2a1a5
         + abs_Q_port * t_c8504
@@ -381,10 +272,10 @@ pub fn family_i_jacobian(
         - t_86f6d * sign_Q_port * t_aedbf;
     let t_a95c1 = t_490de
         + t_c510a * abs_Q_port
-        - t_45daf * t_465dd * uf[0] * p.Cd * sign_Q_port * t_aedbf;
+        - pre.t_45daf * t_465dd * uf[0] * p.Cd * sign_Q_port * t_aedbf;
     let t_ba712 = abs_Q_port * t_c8af8
         + t_f2afc
-        - t_10379 * t_45daf * uf[1] * p.Cd * sign_Q_port * t_aedbf;
+        - t_10379 * pre.t_45daf * uf[1] * p.Cd * sign_Q_port * t_aedbf;
     (
         [[inv_V * t_78299 * p.B, 0.0], [t_78299, 0.0]],
         [
@@ -395,13 +286,13 @@ pub fn family_i_jacobian(
             [t_f5c48, 0.0],
             [t_2a1a5, 0.0],
             [t_86f6d * sign_Q_port * t_aedbf - abs_Q_port * t_c8504, 0.0],
-            [t_69ae7 + t_e8e37, 0.0],
+            [t_69ae7 + pre.t_e8e37, 0.0],
             [
                 t_69ae7
                     + xf[0] * t_78299
                     + Q_S
                     + Q_D
-                    + t_e8e37
+                    + pre.t_e8e37
                     - t_aedbf * abs_Q_port,
                 0.0,
             ],
@@ -417,24 +308,24 @@ pub fn family_i_jacobian(
             [t_f2afc, 0.0],
             [0.0, t_490de],
             [
-                t_10379 * t_45daf * uf[1] * p.Cd * sign_Q_port * t_aedbf
+                t_10379 * pre.t_45daf * uf[1] * p.Cd * sign_Q_port * t_aedbf
                     - abs_Q_port * t_c8af8,
-                t_45daf * t_465dd * uf[0] * p.Cd * sign_Q_port * t_aedbf
+                pre.t_45daf * t_465dd * uf[0] * p.Cd * sign_Q_port * t_aedbf
                     - t_c510a * abs_Q_port,
             ],
             [0.0, 0.0],
             [xf[0] * t_ba712, xf[0] * t_a95c1],
             [
-                t_10379 * t_45daf * uf[1] * p.Cd * t_e0493
-                    - t_34bdb * p.n_poly * t_45daf * uf[1] * p.PminH * p.Cd * t_bf766 * t_ed4f4,
-                t_45daf * t_465dd * uf[0] * p.Cd * t_ae446
-                    - p.PminL * t_1268f * p.n_poly * t_45daf * uf[0] * t_8806f * p.Cd * t_9e3f0,
+                t_10379 * pre.t_45daf * uf[1] * p.Cd * t_e0493
+                    - t_34bdb * p.n_poly * pre.t_45daf * uf[1] * p.PminH * p.Cd * pre.t_bf766 * pre.t_ed4f4,
+                pre.t_45daf * t_465dd * uf[0] * p.Cd * t_ae446
+                    - p.PminL * t_1268f * p.n_poly * pre.t_45daf * uf[0] * pre.t_8806f * p.Cd * pre.t_9e3f0,
             ],
             [
-                t_10379 * t_45daf * uf[1] * p.Cd * t_a6656 * sign_Q_port * t_aedbf
+                t_10379 * pre.t_45daf * uf[1] * p.Cd * t_a6656 * sign_Q_port * t_aedbf
                     - t_a6656 * abs_Q_port * t_c8af8,
-                p.PminL * p.n_poly * t_8806f * t_9e3f0 * t_aedbf * abs_Q_port
-                    + t_45daf * t_465dd * uf[0] * p.Cd * t_a6656 * sign_Q_port * t_aedbf
+                p.PminL * p.n_poly * pre.t_8806f * pre.t_9e3f0 * t_aedbf * abs_Q_port
+                    + pre.t_45daf * t_465dd * uf[0] * p.Cd * t_a6656 * sign_Q_port * t_aedbf
                     - t_a6656 * t_c510a * abs_Q_port,
             ],
         ],

@@ -23,6 +23,8 @@ mod params;
 #[rustfmt::skip]
 mod reactions;
 #[rustfmt::skip]
+mod stages;
+#[rustfmt::skip]
 mod tables;
 pub use checks::*;
 pub use dynamics::*;
@@ -30,6 +32,7 @@ pub use hydraulics::*;
 pub use kinematics::*;
 pub use params::*;
 pub use reactions::*;
+pub use stages::*;
 pub use tables::*;
 /// The model file this crate was generated from.
 pub const MODEL_SOURCE: &str = "model-dsl/models/pump.bax";

@@ -1613,644 +1613,92 @@ pub fn load_web_on_barrel(
 /// - `rod_cup`: force along A.e3
 /// - `rod_cup`: force along A.e1.
 ///
-/// From `family i / reactions reactions_i_0`. Operations: 2276.
+/// From `family i / reactions reactions_i_0`. Operations: 146.
 #[must_use]
 pub fn reactions_i_0_system(
     p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
+    _q: &crate::Coords,
+    _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIReactions,
+    mem: &crate::MemberIReactions,
+    _i: usize,
 ) -> ([f64; 23], [f64; 7]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let minus_Ry = -p.Ry;
-    let R_sq = p.R.powi(2);
     let t_d83dd = -(w[8] * lf[25]);
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
     let t_ff726 = -(lf[26] * w[8]);
-    let t_04d43 = -(p.Ry * cos_theta * theta_dd);
-    let t_0c759 = p.Ry * cos_theta;
-    let cos_theta_sq = cos_theta.powi(2);
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let t_516af = -(theta_d_sq * p.Ry * cos_theta);
-    let rK_3_sq = rK_3.powi(2);
-    let t_5894a = p.p_case - xf[0];
-    let sin_half_theta = half_theta.sin();
-    let t_89882 = -(p.Ry * sin_theta * theta_dd);
-    let cos_half_theta = half_theta.cos();
-    let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
-    let t_f62db = theta_d_sq * p.Ry * sin_theta;
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let t_068af = sin_phi_i * phi_dd * sin_theta * p.r;
-    let rB_2 = -(cos_phi_i * p.R);
-    let t_17061 = -(sin_phi_i * p.R);
-    let t_23c36 = cos_phi_i * theta_d_sq * cos_theta * p.r;
-    let t_30fc2 = -(cos_phi_i * cos_theta * p.r * theta_dd);
-    let t_423ff = cos_phi_i * theta_d_sq * sin_theta * p.r;
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rB_1 = sin_phi_i * p.R;
-    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
-    let t_6c567 = 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r;
-    let t_7ecf0 = cos_phi_i * p.R;
-    let t_7f64d = cos_phi_i * phi_d_sq * sin_theta * p.r;
-    let t_882ec = -(cos_phi_i * sin_theta * p.r);
-    let t_8f273 = sin_phi_i * phi_dd * cos_theta * p.r;
-    let t_906ec = -(2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r);
-    let t_912ac = cos_phi_i * sin_theta * p.r * theta_dd;
-    let rE_1 = sin_phi_i * p.r;
-    let t_a0d60 = cos_phi_i * phi_d_sq * cos_theta * p.r;
-    let sin_phi_i_sq = sin_phi_i.powi(2);
-    let t_4283f = cos_phi_i * phi_d * p.r - cos_phi_i * phi_d * p.R;
-    let t_b3215 = cos_phi_i * phi_dd * p.r
-        + phi_d_sq * sin_phi_i * p.R
-        - cos_phi_i * p.R * phi_dd
-        - phi_d_sq * sin_phi_i * p.r;
-    let t_ba1fb = t_17061 + rE_1;
-    let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
-        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
-        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
-        + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
-        - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
-        - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
-        - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
-    let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
-        + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
-        + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
-        - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
-        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
-        - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
-        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
-                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
-            * R_sq
-        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
-        - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
-    let t_8beeb = t_97796 * R_sq
-        + 2.0 * p.R * t_90fb9 * p.r
-        + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
-        + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
-        + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
-        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
-        - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
-        - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
-        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
-        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
-        - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
-        - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
-        - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
-    let t_b2ff6 = cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + p.LCR.powi(2)
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
-        - rK_3_sq * sin_theta_sq
-        - p.r.powi(2);
-    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + minus_Ry
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3;
-    let t_1215e = theta_d_sq * sin_theta * t_d40af;
-    let t_379da = theta_d * sin_theta * rK_3
-        + theta_d * cos_phi_i * p.R * cos_theta
-        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-        - sin_phi_i * phi_d * p.R * sin_theta;
-    let t_458d4 = -(cos_theta * t_d40af * theta_dd);
-    let t_4b8d6 = -(theta_d_sq * cos_theta * t_d40af);
-    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
-        + theta_d_sq * cos_theta * rK_3
-        + sin_theta * rK_3 * theta_dd
-        + cos_phi_i * p.R * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
-        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-        - cos_phi_i * phi_d_sq * p.R * sin_theta
-        - sin_phi_i * p.R * phi_dd * sin_theta
-        - cos_phi_i * theta_d_sq * p.R * sin_theta;
-    let t_82804 = -(sin_theta * t_d40af * theta_dd);
-    let t_a5ead = cos_theta * t_d40af;
-    let t_f5c5d = -(sin_theta * t_d40af);
-    let t_03c3d = -(2.0 * theta_d * t_379da * cos_theta);
-    let t_2d90d = -(2.0 * theta_d * t_379da * sin_theta);
-    let t_5592b = -(t_739f6 * sin_theta);
-    let t_5fbef = cos_theta * t_739f6;
-    let rE_3 = t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
-    let t_ffd61 = t_5e0fe + t_7ecf0 + rI_2 + t_f5c5d;
-    let t_56896 = t_379da * cos_theta
-        + sin_phi_i * phi_d * sin_theta * p.r
-        - theta_d * cos_phi_i * cos_theta * p.r
-        - theta_d * p.Ry * sin_theta
-        - theta_d * sin_theta * t_d40af;
-    let rE_3_sq = rE_3.powi(2);
-    let t_a522c = sin_phi_i * phi_d * cos_theta * p.r
-        + theta_d * cos_phi_i * sin_theta * p.r
-        - sin_phi_i * phi_d * p.R
-        - t_379da * sin_theta
-        - theta_d * cos_theta * t_d40af
-        - theta_d * p.Ry * cos_theta;
-    let t_cb264 = t_03c3d
-        + t_04d43
-        + t_1215e
-        + t_23c36
-        + t_458d4
-        + t_5592b
-        + t_8f273
-        + t_906ec
-        + t_912ac
-        + t_a0d60
-        + t_f62db
-        - sin_phi_i * p.R * phi_dd
-        - cos_phi_i * phi_d_sq * p.R;
-    let t_dd80b = t_068af
-        + t_2d90d
-        + t_30fc2
-        + t_423ff
-        + t_4b8d6
-        + t_516af
-        + t_5fbef
-        + t_6c567
-        + t_7f64d
-        + t_82804
-        + t_89882;
-    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
-    let t_5c234 = -(w[2]
-        * p.Mp
-        * (t_03c3d
-            + t_04d43
-            + t_1215e
-            + t_23c36
-            + t_458d4
-            + t_5592b
-            + theta_d_sq * sin_theta * p.rWP
-            + t_8f273
-            + t_906ec
-            + t_912ac
-            + t_a0d60
-            + t_f62db
-            - cos_theta * p.rWP * theta_dd));
-    let t_cde5f = -(w[2]
-        * p.Mp
-        * (t_068af
-            + t_2d90d
-            + t_30fc2
-            + t_423ff
-            + t_4b8d6
-            + t_516af
-            + t_5fbef
-            + t_6c567
-            + t_7f64d
-            + t_82804
-            + t_89882
-            - theta_d_sq * cos_theta * p.rWP
-            - sin_theta * p.rWP * theta_dd));
-    let t_56896_sq = t_56896.powi(2);
-    let t_04f86 = 2.0 * t_4283f * t_ba1fb
-        + 2.0 * t_a522c * t_ffd61
-        + 2.0 * t_56896 * rE_3;
-    let t_1026a = 1.0 / t_35286.powi(3);
-    let t_62df6 = 1.0 / (t_35286 * t_35286.sqrt());
-    let t_b6559 = 1.0 / (t_35286.powi(2) * t_35286.sqrt());
-    let inv_t_35286_sq = 1.0 / t_35286.powi(2);
-    let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
-    let inv_t_35286 = 1.0 / t_35286;
-    let t_04e38 = -(p.rCR * inv_sqrt_t_35286 * rE_3);
-    let u_rod_1 = t_ba1fb * inv_sqrt_t_35286;
-    let t_1e9c5 = -(p.rCR * t_ba1fb * inv_sqrt_t_35286);
-    let t_2545b = p.rCR * t_ba1fb * inv_sqrt_t_35286;
-    let t_04f86_sq = t_04f86.powi(2);
-    let t_58a47 = p.rCR * inv_sqrt_t_35286 * rE_3;
-    let t_5e21e = 2.0 * t_dd80b * rE_3
-        + 2.0 * t_4283f.powi(2)
-        + 2.0 * t_a522c.powi(2)
-        + 2.0 * t_56896_sq
-        + 2.0 * t_cb264 * t_ffd61
-        + 2.0 * t_b3215 * t_ba1fb;
-    let u_rod_2 = inv_sqrt_t_35286 * t_ffd61;
-    let u_rod_3 = inv_sqrt_t_35286 * rE_3;
-    let t_a855b = sin_theta
-        * (w[8] * lf[31]
-            + sin_phi_i * cos_theta * lf[7]
-            + t_5c234
-            + cos_phi_i * cos_theta * lf[8]
-            + w[7] * p.g * p.Mp
-            + t_d83dd
-            - w[0] * p.Ac * t_5894a * sin_theta);
-    let t_b875a = -(p.rCR * inv_sqrt_t_35286 * t_ffd61);
-    let t_e0c20 = p.rCR * inv_sqrt_t_35286 * t_ffd61;
-    let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
-    let t_204c8 = t_17061 + t_1e9c5 + rE_1;
-    let t_43ff2 = t_04e38 + t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
-    let t_6d760 = t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61;
-    let t_88192 = t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3;
-    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
-        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
-        + sin_phi_i * t_4283f * inv_sqrt_t_35286
-        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
-        - cos_phi_i * t_a522c * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
-    let t_e76e8 = t_5e0fe + t_7ecf0 + t_b875a + rI_2 + t_f5c5d;
-    let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
-    let t_7f890 = 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ffd61
-        + sin_phi_i * p.R * phi_dd
-        + p.rCR * t_cb264 * inv_sqrt_t_35286
-        + cos_phi_i * phi_d_sq * p.R
-        - t_04f86 * t_62df6 * p.rCR * t_a522c
-        - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ffd61;
-    let t_d528c = p.rCR * t_b3215 * inv_sqrt_t_35286
-        + cos_phi_i * p.R * phi_dd
-        + 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ba1fb
-        - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ba1fb
-        - t_04f86 * t_4283f * t_62df6 * p.rCR
-        - phi_d_sq * sin_phi_i * p.R;
-    let t_d66ea = t_04f86 * cos_phi_i * t_62df6 * t_a522c
-        + 0.75 * sin_phi_i * t_04f86_sq * t_b6559 * t_ba1fb
-        + 2.0 * cos_phi_i * t_4283f * phi_d * inv_sqrt_t_35286
-        + 0.5 * cos_phi_i * t_5e21e * t_62df6 * t_ffd61
-        + 2.0 * sin_phi_i * phi_d * t_a522c * inv_sqrt_t_35286
-        + sin_phi_i * t_b3215 * inv_sqrt_t_35286
-        + cos_phi_i * phi_d_sq * inv_sqrt_t_35286 * t_ffd61
-        + cos_phi_i * phi_dd * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * phi_dd * inv_sqrt_t_35286 * t_ffd61
-        - 0.5 * sin_phi_i * t_5e21e * t_62df6 * t_ba1fb
-        - t_04f86 * sin_phi_i * phi_d * t_62df6 * t_ffd61
-        - t_04f86 * sin_phi_i * t_4283f * t_62df6
-        - 0.75 * cos_phi_i * t_04f86_sq * t_b6559 * t_ffd61
-        - cos_phi_i * t_cb264 * inv_sqrt_t_35286
-        - t_04f86 * cos_phi_i * phi_d * t_62df6 * t_ba1fb
-        - phi_d_sq * sin_phi_i * t_ba1fb * inv_sqrt_t_35286;
-    let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
-    let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286
-        + 2.0 * t_1cbc9 * t_e4c1d
-        - t_04f86 * rE_3_sq * inv_t_35286_sq;
-    let t_ed166 = w[2]
-        * (0.75 * t_04f86_sq * p.rCR * t_b6559 * rE_3
-            + p.rCR * t_dd80b * inv_sqrt_t_35286
-            - t_04f86 * t_56896 * t_62df6 * p.rCR
-            - 0.5 * t_5e21e * t_62df6 * p.rCR * rE_3)
-        * p.MCR;
-    let t_117c8 = 2.0 * t_1026a * t_04f86_sq * rE_3_sq
-        + 2.0 * t_1cbc9 * t_d66ea
-        + 2.0 * t_dd80b * rE_3 * inv_t_35286
-        + 2.0 * t_56896_sq * inv_t_35286
-        + 2.0 * t_e4c1d.powi(2)
-        - 4.0 * t_04f86 * t_56896 * inv_t_35286_sq * rE_3
-        - t_5e21e * rE_3_sq * inv_t_35286_sq;
-    let t_2e782 = 1.0 / (t_50166 * t_50166.sqrt());
-    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
-    let t_53871_sq = t_53871.powi(2);
-    let t_b2edd = 1.0 / (t_50166.powi(2) * t_50166.sqrt());
-    let t_01d91 = t_04f86 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286_sq
-        + 2.0 * t_04f86 * sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        + 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ffd61
-        + t_04f86 * t_62df6 * inv_sqrt_t_50166 * t_e4c1d * t_ffd61
-        + 0.75 * cos_phi_i * rE_3_sq * t_53871_sq * t_b2edd * inv_t_35286
-        + 2.0 * cos_phi_i * inv_sqrt_t_50166 * t_56896_sq * inv_t_35286
-        + 0.5 * t_117c8 * t_1cbc9 * t_2e782 * inv_sqrt_t_35286 * t_ffd61
-        + 2.0 * cos_phi_i * inv_sqrt_t_50166 * t_dd80b * rE_3 * inv_t_35286
-        + t_1cbc9 * t_2e782 * t_53871 * t_a522c * inv_sqrt_t_35286
-        + 2.0 * t_1026a * cos_phi_i * t_04f86_sq * rE_3_sq * inv_sqrt_t_50166
-        + t_04f86 * t_1cbc9 * t_62df6 * t_a522c * inv_sqrt_t_50166
-        + t_2e782 * sin_phi_i * phi_d * t_53871 * rE_3_sq * inv_t_35286
-        + t_2e782 * t_53871 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
-        - 0.75 * t_1cbc9 * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * t_ffd61
-        - sin_phi_i * phi_dd * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - 4.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        - 0.75 * t_1cbc9 * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * t_ffd61
-        - 0.5 * t_117c8 * cos_phi_i * t_2e782 * rE_3_sq * inv_t_35286
-        - 2.0 * cos_phi_i * t_2e782 * t_53871 * t_56896 * rE_3 * inv_t_35286
-        - inv_sqrt_t_50166 * t_d66ea * inv_sqrt_t_35286 * t_ffd61
-        - t_1cbc9 * inv_sqrt_t_50166 * t_cb264 * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ffd61
-        - 4.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - 2.0 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
-        - cos_phi_i * phi_d_sq * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - cos_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
-    let t_099d4 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
-    let t_3a644 = 0.5 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * rE_3 * inv_t_35286
-        + t_04f86 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        + t_04f86 * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        + 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3 * inv_t_35286 * t_ffd61
-        - cos_phi_i * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        - cos_phi_i * t_4283f * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
-        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
-        - sin_phi_i * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286;
-    let t_42576 = 2.0 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + 0.5 * t_1cbc9 * t_2e782 * t_53871 * inv_sqrt_t_35286 * t_ffd61
-        + 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ffd61
-        - t_04f86 * cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_1cbc9 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286;
-    let t_44996 = t_04f86 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286_sq
-        + 0.75 * t_1cbc9 * t_53871_sq * t_b2edd * t_ba1fb * inv_sqrt_t_35286
-        + 0.75 * t_1cbc9 * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * t_ba1fb
-        + cos_phi_i * phi_dd * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        + 2.0 * sin_phi_i * inv_sqrt_t_50166 * t_dd80b * rE_3 * inv_t_35286
-        + inv_sqrt_t_50166 * t_ba1fb * t_d66ea * inv_sqrt_t_35286
-        + 0.75 * sin_phi_i * rE_3_sq * t_53871_sq * t_b2edd * inv_t_35286
-        + t_1cbc9 * inv_sqrt_t_50166 * t_b3215 * inv_sqrt_t_35286
-        + 2.0 * sin_phi_i * inv_sqrt_t_50166 * t_56896_sq * inv_t_35286
-        + 4.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + 2.0 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
-        + 2.0 * t_1026a * sin_phi_i * t_04f86_sq * rE_3_sq * inv_sqrt_t_50166
-        + 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ba1fb
-        - t_04f86 * t_1cbc9 * t_4283f * t_62df6 * inv_sqrt_t_50166
-        - t_04f86 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb * t_e4c1d
-        - sin_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - t_1cbc9 * t_2e782 * t_4283f * t_53871 * inv_sqrt_t_35286
-        - cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3_sq * inv_t_35286
-        - 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3_sq * inv_t_35286
-        - 0.5 * t_117c8 * t_1cbc9 * t_2e782 * t_ba1fb * inv_sqrt_t_35286
-        - 4.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        - phi_d_sq * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
-        - 2.0 * t_2e782 * sin_phi_i * t_53871 * t_56896 * rE_3 * inv_t_35286
-        - 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
-        - 2.0 * t_04f86 * cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
-    let t_4befa = inv_sqrt_t_50166 * t_e4c1d - 0.5 * t_1cbc9 * t_2e782 * t_53871;
-    let t_60ab0 = 2.0 * sin_phi_i * t_4283f * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + t_2e782 * sin_phi_i * t_53871 * t_a522c * rE_3 * inv_t_35286
-        + cos_phi_i * phi_d_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        + 2.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq
-        + 2.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * t_ffd61
-        + 2.0 * t_04f86 * cos_phi_i * t_4283f * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        + cos_phi_i * t_5e21e * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_t_35286 * t_ffd61
-        + cos_phi_i * t_2e782 * t_4283f * t_53871 * rE_3 * inv_t_35286
-        + cos_phi_i * t_2e782 * t_53871 * t_56896 * t_ba1fb * inv_t_35286
-        + 2.0 * t_04f86 * sin_phi_i * t_a522c * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        + sin_phi_i * t_5e21e * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + 0.5 * t_117c8 * cos_phi_i * t_2e782 * t_ba1fb * rE_3 * inv_t_35286
-        + phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        + 2.0 * t_04f86 * cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + sin_phi_i * phi_dd * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        + cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3 * inv_t_35286 * t_ffd61
-        + 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
-        + 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3 * inv_t_35286 * t_ffd61
-        - cos_phi_i * inv_sqrt_t_50166 * t_b3215 * rE_3 * inv_t_35286
-        - 2.0 * t_1026a * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3
-        - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * rE_3 * inv_t_35286 * t_ffd61
-        - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_t_35286 * t_ffd61
-        - 2.0 * t_04f86 * sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        - sin_phi_i * inv_sqrt_t_50166 * t_cb264 * rE_3 * inv_t_35286
-        - t_04f86 * t_2e782 * sin_phi_i * t_53871 * inv_t_35286_sq * rE_3 * t_ffd61
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * t_dd80b * inv_t_35286
-        - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
-        - 0.75 * cos_phi_i * t_53871_sq * t_b2edd * t_ba1fb * rE_3 * inv_t_35286
-        - 2.0 * cos_phi_i * phi_d * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - t_2e782 * sin_phi_i * phi_d * t_53871 * t_ba1fb * rE_3 * inv_t_35286
-        - cos_phi_i * phi_dd * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        - 2.0 * sin_phi_i * t_56896 * t_a522c * inv_sqrt_t_50166 * inv_t_35286
-        - 2.0 * t_1026a * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * rE_3 * t_ffd61
-        - 2.0 * cos_phi_i * t_4283f * t_56896 * inv_sqrt_t_50166 * inv_t_35286
-        - t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * inv_t_35286_sq * rE_3;
-    let t_67f21 = 0.75 * cos_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3
-        + t_2e782 * sin_phi_i * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
-        + cos_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
-        + 0.5 * t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_62df6 * rE_3
-        + t_04f86 * sin_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
-        + 0.75 * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
-        - cos_phi_i * phi_d_sq * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * cos_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - sin_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - t_04f86 * cos_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
-        - 0.5 * t_117c8 * cos_phi_i * t_2e782 * inv_sqrt_t_35286 * rE_3
-        - cos_phi_i * t_2e782 * t_53871 * t_56896 * inv_sqrt_t_35286;
-    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
-    let t_7c3f1 = 0.5 * t_2e782 * sin_phi_i * t_53871 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
-    let t_7edc1 = cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3;
-    let t_8b44b = cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        + 2.0 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + t_1cbc9 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        + inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
-        - t_04f86 * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286
-        - 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
-        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286;
-    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
-    let t_ce904 = cos_phi_i * t_2e782 * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
-        + t_04f86 * sin_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
-        + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_sqrt_t_35286
-        + t_04f86 * cos_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
-        + 0.5 * t_117c8 * t_2e782 * sin_phi_i * inv_sqrt_t_35286 * rE_3
-        + phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * sin_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - cos_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.75 * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
-        - 0.5 * t_04f86 * t_2e782 * sin_phi_i * t_53871 * t_62df6 * rE_3
-        - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
-        - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3;
-    let t_49222 = t_4befa * inv_sqrt_t_35286 * rE_3
-        + t_7edc1 * inv_sqrt_t_35286 * t_ffd61
-        + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
-    let t_7e440 = t_1cbc9 * t_3a644 * inv_sqrt_t_50166
-        + cos_phi_i * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_42576 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_865fe = t_ba1fb * t_ce904 * inv_sqrt_t_35286
-        + t_4befa * t_56896 * inv_sqrt_t_35286
-        + t_67f21 * inv_sqrt_t_35286 * t_ffd61
-        + t_7edc1 * t_a522c * inv_sqrt_t_35286
-        + t_4283f * t_7c3f1 * inv_sqrt_t_35286
-        + inv_sqrt_t_35286
-            * rE_3
-            * (inv_sqrt_t_50166 * t_d66ea
-                + 0.75 * t_1cbc9 * t_53871_sq * t_b2edd
-                - t_2e782 * t_53871 * t_e4c1d
-                - 0.5 * t_117c8 * t_1cbc9 * t_2e782)
-        - 0.5 * t_04f86 * t_62df6 * t_7edc1 * t_ffd61
-        - 0.5 * t_04f86 * t_62df6 * t_7c3f1 * t_ba1fb
-        - 0.5 * t_04f86 * t_4befa * t_62df6 * rE_3;
-    let t_8aaec = t_6d760 * t_8b44b
-        + t_720c1
-            * (t_dd80b * inv_sqrt_t_35286
-                + 0.75 * t_04f86_sq * t_b6559 * rE_3
-                - 0.5 * t_5e21e * t_62df6 * rE_3
-                - t_04f86 * t_56896 * t_62df6)
-        + t_099d4
-            * (t_b3215 * inv_sqrt_t_35286
-                + 0.75 * t_04f86_sq * t_b6559 * t_ba1fb
-                - t_04f86 * t_4283f * t_62df6
-                - 0.5 * t_5e21e * t_62df6 * t_ba1fb)
-        + t_3a644 * t_88192
-        + (t_cb264 * inv_sqrt_t_35286
-                + 0.75 * t_04f86_sq * t_b6559 * t_ffd61
-                - t_04f86 * t_62df6 * t_a522c
-                - 0.5 * t_5e21e * t_62df6 * t_ffd61)
-            * t_bd2fe
-        + t_42576 * t_ead61;
-    let t_cc5e4 = t_720c1 * t_88192 + t_6d760 * t_bd2fe + t_099d4 * t_ead61;
-    let t_db5fa = cos_phi_i * t_44996 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * t_04f86 * sin_phi_i * t_42576 * t_62df6 * inv_sqrt_t_50166 * rE_3
-        + t_3a644 * inv_sqrt_t_50166 * t_e4c1d
-        + t_1cbc9 * t_60ab0 * inv_sqrt_t_50166
-        + cos_phi_i * t_56896 * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        + 0.5 * t_2e782 * sin_phi_i * t_42576 * t_53871 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * phi_d * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * t_8b44b * inv_sqrt_t_35286 * rE_3
-        - t_01d91 * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_42576 * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - cos_phi_i * t_42576 * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_8b44b * inv_sqrt_t_50166 * rE_3
-        - 0.5 * t_1cbc9 * t_2e782 * t_3a644 * t_53871;
-    let t_4753e = t_865fe * t_bd2fe
-        + cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
-        + t_49222 * t_8b44b
-        + t_7e440 * t_a522c * inv_sqrt_t_35286
-        + t_db5fa * inv_sqrt_t_35286 * t_ffd61
-        + cos_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * t_cc5e4 * rE_3
-        - sin_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * t_62df6 * t_7e440 * t_ffd61
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
-    let t_60e71 = t_56896 * t_7e440 * inv_sqrt_t_35286
-        + t_1cbc9 * t_8aaec * inv_sqrt_t_50166
-        + t_db5fa * inv_sqrt_t_35286 * rE_3
-        + t_720c1 * t_865fe
-        + t_3a644 * t_49222
-        + inv_sqrt_t_50166 * t_cc5e4 * t_e4c1d
-        - 0.5 * t_04f86 * t_62df6 * t_7e440 * rE_3
-        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_cc5e4;
-    let t_7e8c7 = t_ba1fb * t_db5fa * inv_sqrt_t_35286
-        + t_4283f * t_7e440 * inv_sqrt_t_35286
-        + t_099d4 * t_865fe
-        + 0.5 * t_2e782 * sin_phi_i * t_53871 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
-        + t_42576 * t_49222
-        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * t_cc5e4 * rE_3
-        - 0.5 * t_04f86 * t_62df6 * t_7e440 * t_ba1fb
-        - cos_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
-        - sin_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_f436e = t_7e8c7 * t_ba1fb * inv_sqrt_t_35286
-        + t_60e71 * inv_sqrt_t_35286 * rE_3
-        + t_4753e * inv_sqrt_t_35286 * t_ffd61;
-    let t_48d4e = t_7e440 * t_cc5e4 * p.ICR33
-        + p.ICR11 * (t_60e71 * t_720c1 + t_099d4 * t_7e8c7 + t_4753e * t_bd2fe)
-        - t_7e440 * p.ICR11 * t_cc5e4;
-    let t_72b9b = (t_1cbc9 * t_60e71 * inv_sqrt_t_50166
-                + cos_phi_i * t_4753e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-                - sin_phi_i * t_7e8c7 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3)
-            * p.ICR11
-        + t_49222 * t_7e440 * p.ICR11
-        - t_49222 * t_7e440 * p.ICR33;
-    let t_0703b = w[8] * lf[18] * p.rCR * inv_sqrt_t_35286 * rE_3
-        + t_204c8 * lf[26] * w[8]
+    let t_0703b = w[8] * lf[18] * p.rCR * mem.t_e04d0 * mem.rE_3
+        + mem.t_204c8 * lf[26] * w[8]
         - w[8] * lf[22]
-        - lf[24] * t_43ff2 * w[8]
-        - lf[20] * w[8] * p.rCR * t_ba1fb * inv_sqrt_t_35286
-        - w[2]
-            * (-(p.ICR33 * inv_sqrt_t_35286 * t_f436e * t_ffd61)
-                - t_48d4e * t_bd2fe
-                - cos_phi_i * t_72b9b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3)
+        - lf[24] * mem.t_43ff2 * w[8]
+        - lf[20] * w[8] * p.rCR * mem.t_ba1fb * mem.t_e04d0
+        - w[2] * mem.t_f9729
         - w[8] * lf[28];
-    let t_34072 = lf[20] * w[8] * p.rCR * inv_sqrt_t_35286 * t_ffd61
-        + t_43ff2 * w[8] * lf[25]
-        - w[2]
-            * (sin_phi_i * t_72b9b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-                - t_ba1fb * p.ICR33 * inv_sqrt_t_35286 * t_f436e
-                - t_099d4 * t_48d4e)
+    let t_34072 = lf[20] * w[8] * p.rCR * mem.t_e04d0 * mem.t_ffd61
+        + mem.t_43ff2 * w[8] * lf[25]
+        - w[2] * mem.t_ae257
         - w[8] * lf[27]
-        - lf[26] * w[8] * t_e76e8
+        - lf[26] * w[8] * mem.t_e76e8
         - lf[21] * w[8]
-        - w[8] * p.rCR * inv_sqrt_t_35286 * lf[19] * rE_3;
-    let t_6c9c2 = w[8] * p.rCR * t_ba1fb * inv_sqrt_t_35286 * lf[19]
-        + lf[24] * w[8] * t_e76e8
+        - w[8] * p.rCR * mem.t_e04d0 * lf[19] * mem.rE_3;
+    let t_6c9c2 = w[8] * p.rCR * mem.t_ba1fb * mem.t_e04d0 * lf[19]
+        + lf[24] * w[8] * mem.t_e76e8
         - w[8] * lf[23]
-        - w[8] * lf[18] * p.rCR * inv_sqrt_t_35286 * t_ffd61
-        - w[2]
-            * (-(t_48d4e * t_720c1)
-                - p.ICR33 * inv_sqrt_t_35286 * rE_3 * t_f436e
-                - t_1cbc9 * t_72b9b * inv_sqrt_t_50166)
+        - w[8] * lf[18] * p.rCR * mem.t_e04d0 * mem.t_ffd61
+        - w[2] * mem.t_9c40f
         - w[8] * lf[29]
-        - t_204c8 * w[8] * lf[25];
+        - mem.t_204c8 * w[8] * lf[25];
+    let t_af609 = w[8] * lf[31]
+        + mem.t_3678c * pre.cos_theta * lf[7]
+        + mem.t_177df * pre.cos_theta * lf[8]
+        + w[7] * p.g * p.Mp
+        + t_d83dd
+        - w[0] * p.Ac * mem.t_5894a * pre.sin_theta
+        - w[2] * p.Mp * mem.t_fe2f1;
+    let t_e1953 = -((mem.t_3678c * pre.sin_theta * lf[7]
+            + lf[32] * w[8]
+            + mem.t_177df * lf[8] * pre.sin_theta
+            + w[0] * p.Ac * mem.t_5894a * pre.cos_theta
+            + t_ff726
+            - w[2] * p.Mp * mem.t_ee3ee)
+        * pre.cos_theta);
     (
         [
-            sin_theta,
-            -cos_theta,
+            pre.sin_theta,
+            pre.minus_cos_theta,
             1.0,
             1.0,
             1.0,
             1.0,
             1.0,
             1.0,
-            t_58a47
-                + cos_phi_i * sin_theta * p.r
-                + minus_Ry
-                - p.Lis
-                - p.Ry * cos_theta
-                - cos_theta * t_d40af,
-            t_58a47,
-            t_e76e8,
-            u_rod_1,
-            t_b875a,
-            t_43ff2,
-            t_2545b + rB_1 - sin_phi_i * p.r,
-            u_rod_2,
-            t_2545b,
-            t_04e38,
-            t_204c8,
-            rB_2
-                + cos_phi_i * cos_theta * p.r
-                + sin_theta * t_d40af
-                + p.Ry * sin_theta
-                + t_e0c20,
-            t_1e9c5,
-            u_rod_3,
-            t_e0c20,
+            mem.t_d6be0,
+            mem.t_58a47,
+            mem.t_e76e8,
+            mem.u_rod_1,
+            mem.t_b875a,
+            mem.t_43ff2,
+            mem.t_1e3e5,
+            mem.u_rod_2,
+            mem.t_2545b,
+            mem.t_04e38,
+            mem.t_204c8,
+            mem.t_3be70,
+            mem.t_1e9c5,
+            mem.u_rod_3,
+            mem.t_e0c20,
         ],
         [
-            t_a855b
-                - (sin_phi_i * sin_theta * lf[7]
-                        + lf[32] * w[8]
-                        + cos_phi_i * lf[8] * sin_theta
-                        + t_cde5f
-                        + w[0] * p.Ac * t_5894a * cos_theta
-                        + t_ff726)
-                    * cos_theta,
-            w[2] * p.MCR * t_d528c - lf[24] * w[8] - w[8] * lf[18],
-            w[2] * t_7f890 * p.MCR
+            pre.sin_theta * t_af609 + t_e1953,
+            w[2] * p.MCR * mem.t_d528c - lf[24] * w[8] - w[8] * lf[18],
+            w[2] * mem.t_7f890 * p.MCR
                 + t_d83dd
                 - w[7] * p.g * p.MCR
                 - w[8] * lf[19],
-            t_ed166 + t_ff726 - lf[20] * w[8],
+            w[2] * mem.t_80bdc * p.MCR + t_ff726 - lf[20] * w[8],
             t_34072,
             t_0703b,
             t_6c9c2,
@@ -2265,162 +1713,43 @@ pub fn reactions_i_0_system(
 /// columns are
 /// - `bore`: force along Dp.e1.
 ///
-/// From `family i / reactions reactions_i_1`. Operations: 457.
+/// From `family i / reactions reactions_i_1`. Operations: 61.
 #[must_use]
 pub fn reactions_i_1_system(
     p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
+    _q: &crate::Coords,
+    _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIReactions,
+    mem: &crate::MemberIReactions,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let R_sq = p.R.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
-    let cos_theta_sq = cos_theta.powi(2);
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let rK_3_sq = rK_3.powi(2);
-    let t_5894a = p.p_case - xf[0];
-    let sin_half_theta = half_theta.sin();
-    let cos_half_theta = half_theta.cos();
-    let sin_theta_sq = sin_theta.powi(2);
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let sin_phi_i_sq = sin_phi_i.powi(2);
-    let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
-        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
-        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
-        + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
-        - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
-        - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
-        - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
-    let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
-        + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
-        + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
-        - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
-        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
-        - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
-        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
-    let t_5693d = w[8] * lf[30]
-        - sin_phi_i * lf[8]
-        - lf[4]
-        - lf[24] * w[8]
-        - w[2] * p.Mp * (cos_phi_i * phi_dd * p.r - phi_d_sq * sin_phi_i * p.r);
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
-                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
-            * R_sq
-        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
-        - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
-    let t_8beeb = t_97796 * R_sq
-        + 2.0 * p.R * t_90fb9 * p.r
-        + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
-        + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
-        + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
-        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
-        - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
-        - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
-        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
-        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
-        - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
-        - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
-        - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
-    let t_b2ff6 = cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + p.LCR.powi(2)
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
-        - rK_3_sq * sin_theta_sq
-        - p.r.powi(2);
-    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3
-        - p.Ry;
-    let t_379da = theta_d * sin_theta * rK_3
-        + theta_d * cos_phi_i * p.R * cos_theta
-        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-        - sin_phi_i * phi_d * p.R * sin_theta;
-    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
-        + theta_d_sq * cos_theta * rK_3
-        + sin_theta * rK_3 * theta_dd
-        + cos_phi_i * p.R * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
-        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-        - cos_phi_i * phi_d_sq * p.R * sin_theta
-        - sin_phi_i * p.R * phi_dd * sin_theta
-        - cos_phi_i * theta_d_sq * p.R * sin_theta;
-    let t_ee3ee = sin_phi_i * phi_dd * sin_theta * p.r
-        + cos_phi_i * theta_d_sq * sin_theta * p.r
-        + cos_theta * t_739f6
-        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
-        + cos_phi_i * phi_d_sq * sin_theta * p.r
-        - 2.0 * theta_d * t_379da * sin_theta
-        - cos_phi_i * cos_theta * p.r * theta_dd
-        - theta_d_sq * cos_theta * t_d40af
-        - theta_d_sq * p.Ry * cos_theta
-        - theta_d_sq * cos_theta * p.rWP
-        - sin_theta * t_d40af * theta_dd
-        - p.Ry * sin_theta * theta_dd
-        - sin_theta * p.rWP * theta_dd;
-    let t_fe2f1 = theta_d_sq * sin_theta * t_d40af
-        + cos_phi_i * theta_d_sq * cos_theta * p.r
-        + theta_d_sq * sin_theta * p.rWP
-        + sin_phi_i * phi_dd * cos_theta * p.r
-        + cos_phi_i * sin_theta * p.r * theta_dd
-        + cos_phi_i * phi_d_sq * cos_theta * p.r
-        + theta_d_sq * p.Ry * sin_theta
-        - 2.0 * theta_d * t_379da * cos_theta
-        - p.Ry * cos_theta * theta_dd
-        - cos_theta * p.rWP * theta_dd
-        - cos_theta * t_d40af * theta_dd
-        - t_739f6 * sin_theta
-        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r;
     let t_80bbc = lf[32] * w[8]
-        + cos_phi_i * lf[8] * sin_theta
-        + w[0] * p.Ac * t_5894a * cos_theta
+        + mem.t_177df * lf[8] * pre.sin_theta
+        + w[0] * p.Ac * mem.t_5894a * pre.cos_theta
         - lf[6]
-        - w[2] * p.Mp * t_ee3ee
+        - w[2] * p.Mp * mem.t_ee3ee
         - lf[26] * w[8];
     let t_c349e = w[8] * lf[31]
-        + cos_phi_i * cos_theta * lf[8]
+        + mem.t_177df * pre.cos_theta * lf[8]
         + w[7] * p.g * p.Mp
-        - w[0] * p.Ac * t_5894a * sin_theta
+        - w[0] * p.Ac * mem.t_5894a * pre.sin_theta
         - lf[5]
-        - w[2] * p.Mp * t_fe2f1
+        - w[2] * p.Mp * mem.t_fe2f1
         - w[8] * lf[25];
-    (
-        [1.0],
-        [
-            -(sin_phi_i * t_80bbc * sin_theta)
-                - sin_phi_i * cos_theta * t_c349e
-                - cos_phi_i * t_5693d,
-        ],
-    )
+    let t_86bf5 = -(mem.t_3678c * t_80bbc * pre.sin_theta)
+        - mem.t_3678c * pre.cos_theta * t_c349e
+        - mem.t_177df
+            * (w[8] * lf[30]
+                - mem.t_3678c * lf[8]
+                - lf[4]
+                - lf[24] * w[8]
+                - w[2] * p.Mp * mem.t_f819c);
+    ([1.0], [t_86bf5])
 }
 /// Reactions `reactions_i_2`, one of the family over `i`.
 ///
@@ -2430,162 +1759,43 @@ pub fn reactions_i_1_system(
 /// columns are
 /// - `bore`: force along Dp.e2.
 ///
-/// From `family i / reactions reactions_i_2`. Operations: 455.
+/// From `family i / reactions reactions_i_2`. Operations: 59.
 #[must_use]
 pub fn reactions_i_2_system(
     p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
+    _q: &crate::Coords,
+    _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIReactions,
+    mem: &crate::MemberIReactions,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let R_sq = p.R.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
-    let cos_theta_sq = cos_theta.powi(2);
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let rK_3_sq = rK_3.powi(2);
-    let t_5894a = p.p_case - xf[0];
-    let sin_half_theta = half_theta.sin();
-    let cos_half_theta = half_theta.cos();
-    let sin_theta_sq = sin_theta.powi(2);
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let sin_phi_i_sq = sin_phi_i.powi(2);
-    let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
-        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
-        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
-        + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
-        - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
-        - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
-        - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
-    let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
-        + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
-        + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
-        - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
-        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
-        - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
-        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
-    let t_9a3c5 = w[8] * lf[30]
-        + cos_phi_i * lf[7]
-        - lf[4]
-        - lf[24] * w[8]
-        - w[2] * p.Mp * (cos_phi_i * phi_dd * p.r - phi_d_sq * sin_phi_i * p.r);
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
-                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
-            * R_sq
-        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
-        - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
-    let t_8beeb = t_97796 * R_sq
-        + 2.0 * p.R * t_90fb9 * p.r
-        + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
-        + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
-        + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
-        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
-        - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
-        - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
-        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
-        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
-        - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
-        - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
-        - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
-    let t_b2ff6 = cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + p.LCR.powi(2)
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
-        - rK_3_sq * sin_theta_sq
-        - p.r.powi(2);
-    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3
-        - p.Ry;
-    let t_379da = theta_d * sin_theta * rK_3
-        + theta_d * cos_phi_i * p.R * cos_theta
-        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-        - sin_phi_i * phi_d * p.R * sin_theta;
-    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
-        + theta_d_sq * cos_theta * rK_3
-        + sin_theta * rK_3 * theta_dd
-        + cos_phi_i * p.R * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
-        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-        - cos_phi_i * phi_d_sq * p.R * sin_theta
-        - sin_phi_i * p.R * phi_dd * sin_theta
-        - cos_phi_i * theta_d_sq * p.R * sin_theta;
-    let t_ee3ee = sin_phi_i * phi_dd * sin_theta * p.r
-        + cos_phi_i * theta_d_sq * sin_theta * p.r
-        + cos_theta * t_739f6
-        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
-        + cos_phi_i * phi_d_sq * sin_theta * p.r
-        - 2.0 * theta_d * t_379da * sin_theta
-        - cos_phi_i * cos_theta * p.r * theta_dd
-        - theta_d_sq * cos_theta * t_d40af
-        - theta_d_sq * p.Ry * cos_theta
-        - theta_d_sq * cos_theta * p.rWP
-        - sin_theta * t_d40af * theta_dd
-        - p.Ry * sin_theta * theta_dd
-        - sin_theta * p.rWP * theta_dd;
-    let t_fe2f1 = theta_d_sq * sin_theta * t_d40af
-        + cos_phi_i * theta_d_sq * cos_theta * p.r
-        + theta_d_sq * sin_theta * p.rWP
-        + sin_phi_i * phi_dd * cos_theta * p.r
-        + cos_phi_i * sin_theta * p.r * theta_dd
-        + cos_phi_i * phi_d_sq * cos_theta * p.r
-        + theta_d_sq * p.Ry * sin_theta
-        - 2.0 * theta_d * t_379da * cos_theta
-        - p.Ry * cos_theta * theta_dd
-        - cos_theta * p.rWP * theta_dd
-        - cos_theta * t_d40af * theta_dd
-        - t_739f6 * sin_theta
-        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r;
-    let t_355f7 = sin_phi_i * sin_theta * lf[7]
+    let t_355f7 = mem.t_3678c * pre.sin_theta * lf[7]
         + lf[32] * w[8]
-        + w[0] * p.Ac * t_5894a * cos_theta
+        + w[0] * p.Ac * mem.t_5894a * pre.cos_theta
         - lf[6]
-        - w[2] * p.Mp * t_ee3ee
+        - w[2] * p.Mp * mem.t_ee3ee
         - lf[26] * w[8];
     let t_e1d40 = w[8] * lf[31]
-        + sin_phi_i * cos_theta * lf[7]
+        + mem.t_3678c * pre.cos_theta * lf[7]
         + w[7] * p.g * p.Mp
-        - w[0] * p.Ac * t_5894a * sin_theta
+        - w[0] * p.Ac * mem.t_5894a * pre.sin_theta
         - lf[5]
-        - w[2] * p.Mp * t_fe2f1
+        - w[2] * p.Mp * mem.t_fe2f1
         - w[8] * lf[25];
-    (
-        [1.0],
-        [
-            sin_phi_i * t_9a3c5
-                - cos_phi_i * cos_theta * t_e1d40
-                - cos_phi_i * t_355f7 * sin_theta,
-        ],
-    )
+    let t_ba931 = mem.t_3678c
+            * (w[8] * lf[30]
+                + mem.t_177df * lf[7]
+                - lf[4]
+                - lf[24] * w[8]
+                - w[2] * p.Mp * mem.t_f819c)
+        - mem.t_177df * pre.cos_theta * t_e1d40
+        - mem.t_177df * t_355f7 * pre.sin_theta;
+    ([1.0], [t_ba931])
 }
 /// Reactions `reactions_i_3`, one of the family over `i`.
 ///
@@ -2595,147 +1805,46 @@ pub fn reactions_i_2_system(
 /// columns are
 /// - `bore`: moment along Dp.e1.
 ///
-/// From `family i / reactions reactions_i_3`. Operations: 398.
+/// From `family i / reactions reactions_i_3`. Operations: 70.
 #[must_use]
 pub fn reactions_i_3_system(
     p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
+    _q: &crate::Coords,
+    _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIReactions,
+    mem: &crate::MemberIReactions,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let t_5894a = p.p_case - xf[0];
     let t_9c8d6 = -lf[4] - lf[24] * w[8];
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let t_51a5c = p.Ac * (sin_theta * p.rWP - p.Lp1 * sin_theta) * t_5894a * cos_theta
-        + p.Ac * t_5894a * (p.Lp1 * cos_theta - cos_theta * p.rWP) * sin_theta;
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let sin_phi_i_sq = sin_phi_i.powi(2);
-    let t_0e56e = cos_phi_i * phi_dd * cos_theta
-        - sin_phi_i * sin_theta * theta_dd
-        - theta_d_sq * sin_phi_i * cos_theta
-        - phi_d_sq * sin_phi_i * cos_theta
-        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
-    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
-        - cos_phi_i * phi_d_sq * sin_theta
-        - cos_phi_i * theta_d_sq * sin_theta
-        - sin_phi_i * phi_dd * sin_theta;
-    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
-    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
-    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
-        + cos_phi_i * phi_dd * sin_theta
-        + sin_phi_i * cos_theta * theta_dd
-        - theta_d_sq * sin_phi_i * sin_theta
-        - phi_d_sq * sin_phi_i * sin_theta;
-    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
-    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
-        - cos_phi_i * phi_d_sq * cos_theta
-        - sin_phi_i * phi_dd * cos_theta
-        - cos_phi_i * theta_d_sq * cos_theta
-        - cos_phi_i * sin_theta * theta_dd;
-    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
-    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta
-        + cos_phi_i * t_60be2 * cos_theta
-        + phi_d * sin_phi_i_sq;
-    let t_63638 = t_11ad0 * cos_theta
-        - theta_d * t_653ed * cos_theta
-        - sin_theta * t_bbbde
-        - theta_d * sin_theta * t_cf9bd;
-    let t_86e4a = phi_dd * sin_phi_i_sq
-        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
-        + theta_d * cos_phi_i * cos_theta * t_7d5f5
-        + t_0e56e * cos_phi_i * cos_theta
-        + cos_phi_i * t_75788 * sin_theta
-        - theta_d * cos_phi_i * t_60be2 * sin_theta
-        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
-        - sin_phi_i * phi_d * t_60be2 * cos_theta;
-    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
-    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
-        + cos_theta * t_86e4a
-        + sin_phi_i * t_63638 * sin_theta
-        + cos_phi_i * phi_d * sin_theta * t_a255d
-        + theta_d * phi_d * sin_theta * sin_phi_i_sq
-        - theta_d * t_56045 * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * sin_theta
-        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
-        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
-    let t_6701a = cos_phi_i * t_63638
-        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
-        + sin_phi_i_sq * theta_dd
-        - sin_phi_i * phi_d * t_a255d;
-    let t_842a1 = sin_phi_i * t_63638 * cos_theta
-        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
-        + theta_d * phi_d * cos_theta * sin_phi_i_sq
-        + cos_phi_i * phi_d * cos_theta * t_a255d
-        - theta_d * t_56045 * cos_theta
-        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
-        - t_86e4a * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * cos_theta
-        - theta_d * sin_phi_i * sin_theta * t_a255d;
-    let t_c2fa7 = t_66a34 * cos_theta - t_842a1 * sin_theta;
-    let t_3020d = p.Ip11
-            * (cos_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * cos_theta * t_842a1
-                - sin_phi_i * t_6701a)
-        + t_56045 * t_a255d * p.Ip11
-        - t_56045 * t_a255d * p.Ip33;
-    let t_b70fa = (sin_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * t_6701a
-                + sin_phi_i * cos_theta * t_842a1)
-            * p.Ip11
-        + theta_d * sin_phi_i * t_56045 * p.Ip11
-        - theta_d * sin_phi_i * t_56045 * p.Ip33;
-    let t_2df50 = w[2]
-            * (-(cos_phi_i * t_3020d * sin_theta)
-                - cos_theta * p.Ip33 * t_c2fa7
-                - sin_phi_i * sin_theta * t_b70fa)
-        + lf[11] * cos_theta
-        + w[8] * lf[35]
-        + cos_phi_i * lf[10] * sin_theta
-        - sin_theta * t_9c8d6 * p.rWP
-        - w[8] * lf[29];
-    let t_e2ffa = sin_theta * (-lf[6] - lf[26] * w[8]) * p.rWP
-        + w[2] * (t_3020d * sin_phi_i - cos_phi_i * t_b70fa)
+    let t_e2ffa = pre.sin_theta * (-lf[6] - lf[26] * w[8]) * p.rWP
+        + w[2] * mem.t_d1c00
         + lf[33] * w[8]
-        + cos_theta * (-lf[5] - w[8] * lf[25]) * p.rWP
-        + w[0] * t_51a5c
+        + pre.cos_theta * (-lf[5] - w[8] * lf[25]) * p.rWP
+        + w[0] * mem.t_51a5c
         - w[8] * lf[27]
-        - sin_phi_i * lf[10];
-    let t_ee9b5 = w[2]
-            * (sin_theta * p.Ip33 * t_c2fa7
-                - sin_phi_i * cos_theta * t_b70fa
-                - cos_phi_i * t_3020d * cos_theta)
-        + cos_phi_i * cos_theta * lf[10]
-        + w[8] * lf[34]
-        - lf[11] * sin_theta
-        - cos_theta * t_9c8d6 * p.rWP
-        - w[8] * lf[28];
-    (
-        [1.0],
-        [
-            -(sin_phi_i * cos_theta * t_ee9b5)
-                - t_2df50 * sin_phi_i * sin_theta
-                - cos_phi_i * t_e2ffa,
-        ],
-    )
+        - mem.t_3678c * lf[10];
+    let t_2dca2 = -(mem.t_3678c
+        * pre.cos_theta
+        * (w[2] * mem.t_80b19
+            + mem.t_177df * pre.cos_theta * lf[10]
+            + w[8] * lf[34]
+            - lf[11] * pre.sin_theta
+            - pre.cos_theta * t_9c8d6 * p.rWP
+            - w[8] * lf[28]));
+    let t_adc21 = -((w[2] * mem.t_3d04f
+            + lf[11] * pre.cos_theta
+            + w[8] * lf[35]
+            + mem.t_177df * lf[10] * pre.sin_theta
+            - pre.sin_theta * t_9c8d6 * p.rWP
+            - w[8] * lf[29])
+        * mem.t_3678c
+        * pre.sin_theta);
+    ([1.0], [t_2dca2 + t_adc21 - mem.t_177df * t_e2ffa])
 }
 /// Reactions `reactions_i_4`, one of the family over `i`.
 ///
@@ -2745,147 +1854,46 @@ pub fn reactions_i_3_system(
 /// columns are
 /// - `bore`: moment along Dp.e2.
 ///
-/// From `family i / reactions reactions_i_4`. Operations: 396.
+/// From `family i / reactions reactions_i_4`. Operations: 68.
 #[must_use]
 pub fn reactions_i_4_system(
     p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
+    _q: &crate::Coords,
+    _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIReactions,
+    mem: &crate::MemberIReactions,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let t_5894a = p.p_case - xf[0];
     let t_9c8d6 = -lf[4] - lf[24] * w[8];
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let t_51a5c = p.Ac * (sin_theta * p.rWP - p.Lp1 * sin_theta) * t_5894a * cos_theta
-        + p.Ac * t_5894a * (p.Lp1 * cos_theta - cos_theta * p.rWP) * sin_theta;
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let sin_phi_i_sq = sin_phi_i.powi(2);
-    let t_0e56e = cos_phi_i * phi_dd * cos_theta
-        - sin_phi_i * sin_theta * theta_dd
-        - theta_d_sq * sin_phi_i * cos_theta
-        - phi_d_sq * sin_phi_i * cos_theta
-        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
-    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
-        - cos_phi_i * phi_d_sq * sin_theta
-        - cos_phi_i * theta_d_sq * sin_theta
-        - sin_phi_i * phi_dd * sin_theta;
-    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
-    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
-    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
-        + cos_phi_i * phi_dd * sin_theta
-        + sin_phi_i * cos_theta * theta_dd
-        - theta_d_sq * sin_phi_i * sin_theta
-        - phi_d_sq * sin_phi_i * sin_theta;
-    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
-    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
-        - cos_phi_i * phi_d_sq * cos_theta
-        - sin_phi_i * phi_dd * cos_theta
-        - cos_phi_i * theta_d_sq * cos_theta
-        - cos_phi_i * sin_theta * theta_dd;
-    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
-    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta
-        + cos_phi_i * t_60be2 * cos_theta
-        + phi_d * sin_phi_i_sq;
-    let t_63638 = t_11ad0 * cos_theta
-        - theta_d * t_653ed * cos_theta
-        - sin_theta * t_bbbde
-        - theta_d * sin_theta * t_cf9bd;
-    let t_86e4a = phi_dd * sin_phi_i_sq
-        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
-        + theta_d * cos_phi_i * cos_theta * t_7d5f5
-        + t_0e56e * cos_phi_i * cos_theta
-        + cos_phi_i * t_75788 * sin_theta
-        - theta_d * cos_phi_i * t_60be2 * sin_theta
-        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
-        - sin_phi_i * phi_d * t_60be2 * cos_theta;
-    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
-    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
-        + cos_theta * t_86e4a
-        + sin_phi_i * t_63638 * sin_theta
-        + cos_phi_i * phi_d * sin_theta * t_a255d
-        + theta_d * phi_d * sin_theta * sin_phi_i_sq
-        - theta_d * t_56045 * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * sin_theta
-        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
-        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
-    let t_6701a = cos_phi_i * t_63638
-        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
-        + sin_phi_i_sq * theta_dd
-        - sin_phi_i * phi_d * t_a255d;
-    let t_842a1 = sin_phi_i * t_63638 * cos_theta
-        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
-        + theta_d * phi_d * cos_theta * sin_phi_i_sq
-        + cos_phi_i * phi_d * cos_theta * t_a255d
-        - theta_d * t_56045 * cos_theta
-        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
-        - t_86e4a * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * cos_theta
-        - theta_d * sin_phi_i * sin_theta * t_a255d;
-    let t_c2fa7 = t_66a34 * cos_theta - t_842a1 * sin_theta;
-    let t_3020d = p.Ip11
-            * (cos_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * cos_theta * t_842a1
-                - sin_phi_i * t_6701a)
-        + t_56045 * t_a255d * p.Ip11
-        - t_56045 * t_a255d * p.Ip33;
-    let t_b70fa = (sin_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * t_6701a
-                + sin_phi_i * cos_theta * t_842a1)
-            * p.Ip11
-        + theta_d * sin_phi_i * t_56045 * p.Ip11
-        - theta_d * sin_phi_i * t_56045 * p.Ip33;
-    let t_6c2df = sin_theta * (-lf[6] - lf[26] * w[8]) * p.rWP
-        + w[2] * (t_3020d * sin_phi_i - cos_phi_i * t_b70fa)
+    let t_6c2df = pre.sin_theta * (-lf[6] - lf[26] * w[8]) * p.rWP
+        + w[2] * mem.t_d1c00
         + lf[33] * w[8]
-        + cos_phi_i * lf[9]
-        + cos_theta * (-lf[5] - w[8] * lf[25]) * p.rWP
-        + w[0] * t_51a5c
+        + mem.t_177df * lf[9]
+        + pre.cos_theta * (-lf[5] - w[8] * lf[25]) * p.rWP
+        + w[0] * mem.t_51a5c
         - w[8] * lf[27];
-    let t_cc1b8 = w[2]
-            * (sin_theta * p.Ip33 * t_c2fa7
-                - sin_phi_i * cos_theta * t_b70fa
-                - cos_phi_i * t_3020d * cos_theta)
-        + w[8] * lf[34]
-        + sin_phi_i * lf[9] * cos_theta
-        - lf[11] * sin_theta
-        - cos_theta * t_9c8d6 * p.rWP
-        - w[8] * lf[28];
-    let t_e9f2f = w[2]
-            * (-(cos_phi_i * t_3020d * sin_theta)
-                - cos_theta * p.Ip33 * t_c2fa7
-                - sin_phi_i * sin_theta * t_b70fa)
-        + lf[11] * cos_theta
-        + w[8] * lf[35]
-        + sin_phi_i * lf[9] * sin_theta
-        - sin_theta * t_9c8d6 * p.rWP
-        - w[8] * lf[29];
-    (
-        [1.0],
-        [
-            sin_phi_i * t_6c2df
-                - cos_phi_i * sin_theta * t_e9f2f
-                - cos_phi_i * cos_theta * t_cc1b8,
-        ],
-    )
+    let t_0252b = -(mem.t_177df
+        * pre.sin_theta
+        * (w[2] * mem.t_3d04f
+            + lf[11] * pre.cos_theta
+            + w[8] * lf[35]
+            + mem.t_3678c * lf[9] * pre.sin_theta
+            - pre.sin_theta * t_9c8d6 * p.rWP
+            - w[8] * lf[29]));
+    let t_23e0c = -(mem.t_177df
+        * pre.cos_theta
+        * (w[2] * mem.t_80b19
+            + w[8] * lf[34]
+            + mem.t_3678c * lf[9] * pre.cos_theta
+            - lf[11] * pre.sin_theta
+            - pre.cos_theta * t_9c8d6 * p.rWP
+            - w[8] * lf[28]));
+    ([1.0], [t_0252b + t_23e0c + mem.t_3678c * t_6c2df])
 }
 /// Reactions `reactions_i_5`, one of the family over `i`.
 ///
@@ -2895,130 +1903,37 @@ pub fn reactions_i_4_system(
 /// columns are
 /// - `bore`: moment along Dp.e3.
 ///
-/// From `family i / reactions reactions_i_5`. Operations: 347.
+/// From `family i / reactions reactions_i_5`. Operations: 40.
 #[must_use]
 pub fn reactions_i_5_system(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIReactions,
+    mem: &crate::MemberIReactions,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
     let t_9c8d6 = -lf[4] - lf[24] * w[8];
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let sin_phi_i_sq = sin_phi_i.powi(2);
-    let t_0e56e = cos_phi_i * phi_dd * cos_theta
-        - sin_phi_i * sin_theta * theta_dd
-        - theta_d_sq * sin_phi_i * cos_theta
-        - phi_d_sq * sin_phi_i * cos_theta
-        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
-    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
-        - cos_phi_i * phi_d_sq * sin_theta
-        - cos_phi_i * theta_d_sq * sin_theta
-        - sin_phi_i * phi_dd * sin_theta;
-    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
-    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
-    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
-        + cos_phi_i * phi_dd * sin_theta
-        + sin_phi_i * cos_theta * theta_dd
-        - theta_d_sq * sin_phi_i * sin_theta
-        - phi_d_sq * sin_phi_i * sin_theta;
-    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
-    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
-        - cos_phi_i * phi_d_sq * cos_theta
-        - sin_phi_i * phi_dd * cos_theta
-        - cos_phi_i * theta_d_sq * cos_theta
-        - cos_phi_i * sin_theta * theta_dd;
-    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
-    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta
-        + cos_phi_i * t_60be2 * cos_theta
-        + phi_d * sin_phi_i_sq;
-    let t_63638 = t_11ad0 * cos_theta
-        - theta_d * t_653ed * cos_theta
-        - sin_theta * t_bbbde
-        - theta_d * sin_theta * t_cf9bd;
-    let t_86e4a = phi_dd * sin_phi_i_sq
-        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
-        + theta_d * cos_phi_i * cos_theta * t_7d5f5
-        + t_0e56e * cos_phi_i * cos_theta
-        + cos_phi_i * t_75788 * sin_theta
-        - theta_d * cos_phi_i * t_60be2 * sin_theta
-        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
-        - sin_phi_i * phi_d * t_60be2 * cos_theta;
-    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
-    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
-        + cos_theta * t_86e4a
-        + sin_phi_i * t_63638 * sin_theta
-        + cos_phi_i * phi_d * sin_theta * t_a255d
-        + theta_d * phi_d * sin_theta * sin_phi_i_sq
-        - theta_d * t_56045 * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * sin_theta
-        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
-        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
-    let t_6701a = cos_phi_i * t_63638
-        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
-        + sin_phi_i_sq * theta_dd
-        - sin_phi_i * phi_d * t_a255d;
-    let t_842a1 = sin_phi_i * t_63638 * cos_theta
-        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
-        + theta_d * phi_d * cos_theta * sin_phi_i_sq
-        + cos_phi_i * phi_d * cos_theta * t_a255d
-        - theta_d * t_56045 * cos_theta
-        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
-        - t_86e4a * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * cos_theta
-        - theta_d * sin_phi_i * sin_theta * t_a255d;
-    let t_c2fa7 = t_66a34 * cos_theta - t_842a1 * sin_theta;
-    let t_3020d = p.Ip11
-            * (cos_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * cos_theta * t_842a1
-                - sin_phi_i * t_6701a)
-        + t_56045 * t_a255d * p.Ip11
-        - t_56045 * t_a255d * p.Ip33;
-    let t_b70fa = (sin_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * t_6701a
-                + sin_phi_i * cos_theta * t_842a1)
-            * p.Ip11
-        + theta_d * sin_phi_i * t_56045 * p.Ip11
-        - theta_d * sin_phi_i * t_56045 * p.Ip33;
-    let t_bd8e1 = w[2]
-            * (-(cos_phi_i * t_3020d * sin_theta)
-                - cos_theta * p.Ip33 * t_c2fa7
-                - sin_phi_i * sin_theta * t_b70fa)
-        + w[8] * lf[35]
-        + cos_phi_i * lf[10] * sin_theta
-        + sin_phi_i * lf[9] * sin_theta
-        - sin_theta * t_9c8d6 * p.rWP
-        - w[8] * lf[29];
-    let t_d4279 = w[2]
-            * (sin_theta * p.Ip33 * t_c2fa7
-                - sin_phi_i * cos_theta * t_b70fa
-                - cos_phi_i * t_3020d * cos_theta)
-        + cos_phi_i * cos_theta * lf[10]
-        + w[8] * lf[34]
-        + sin_phi_i * lf[9] * cos_theta
-        - cos_theta * t_9c8d6 * p.rWP
-        - w[8] * lf[28];
-    ([1.0], [sin_theta * t_d4279 - cos_theta * t_bd8e1])
+    let t_a47e2 = pre.sin_theta
+        * (w[2] * mem.t_80b19
+            + mem.t_177df * pre.cos_theta * lf[10]
+            + w[8] * lf[34]
+            + mem.t_3678c * lf[9] * pre.cos_theta
+            - pre.cos_theta * t_9c8d6 * p.rWP
+            - w[8] * lf[28]);
+    let t_b9df5 = -(pre.cos_theta
+        * (w[2] * mem.t_3d04f
+            + w[8] * lf[35]
+            + mem.t_177df * lf[10] * pre.sin_theta
+            + mem.t_3678c * lf[9] * pre.sin_theta
+            - pre.sin_theta * t_9c8d6 * p.rWP
+            - w[8] * lf[29]));
+    ([1.0], [t_a47e2 + t_b9df5])
 }
 /// Reactions `reactions_i_6`, one of the family over `i`.
 ///
@@ -3028,142 +1943,37 @@ pub fn reactions_i_5_system(
 /// columns are
 /// - `walls`: force along Dp.e1.
 ///
-/// From `family i / reactions reactions_i_6`. Operations: 294.
+/// From `family i / reactions reactions_i_6`. Operations: 69.
 #[must_use]
 pub fn reactions_i_6_system(
     p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
-    xg: &[f64],
-    uf: &[f64],
+    _q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIReactions,
+    mem: &crate::MemberIReactions,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let A_port = uf[0] + uf[1];
-    let minus_PlossL = -p.PlossL;
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let R_sq = p.R.powi(2);
-    let t_d4677 = -xf[0];
-    let p_lam_sq = p.p_lam.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let t_6fa51 = xf[0] - p.p_case;
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_c40a0 = -p.r.powi(2);
-    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
-    let t_45daf = (2.0 / p.rho).sqrt();
-    let t_750c9 = (0.5 * theta).sin().powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let t_db4eb = 1.0 / A_port.max(1e-6);
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let cos_phi_i = phi_i.cos();
-    let PS = minus_PlossL + P_L;
-    let sin_phi_i = phi_i.sin();
-    let PD = P_H + p.PlossH;
-    let t_ae446 = minus_PlossL + P_L + t_d4677;
-    let t_e0493 = P_H + p.PlossH + t_d4677;
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_cbce5 = cos_theta * p.LC2 * theta_dd
-        + cos_phi_i * theta_d_sq * cos_theta * p.r
-        + sin_phi_i * phi_dd * cos_theta * p.r
-        + cos_phi_i * sin_theta * p.r * theta_dd
-        + cos_phi_i * phi_d_sq * cos_theta * p.r
-        + theta_d_sq * sin_theta * p.LYtoVP
-        - cos_theta * p.LYtoVP * theta_dd
-        - theta_d_sq * p.LC2 * sin_theta
-        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r;
-    let t_d76a4 = sin_phi_i * phi_dd * sin_theta * p.r
-        + cos_phi_i * theta_d_sq * sin_theta * p.r
-        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
-        + cos_phi_i * phi_d_sq * sin_theta * p.r
-        + theta_d_sq * cos_theta * p.LC2
-        + p.LC2 * sin_theta * theta_dd
-        - cos_phi_i * cos_theta * p.r * theta_dd
-        - sin_theta * p.LYtoVP * theta_dd
-        - theta_d_sq * cos_theta * p.LYtoVP;
-    let t_bee27 = (t_365b2
-        + LCR_sq
-        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let P_port = if A_port > 0.0 {
-        (PD * uf[1] + PS * uf[0]) / A_port
-    } else {
-        xf[0]
-    };
-    let LC1 = p.LYtoVP
-        + cos_theta * rK_3
-        - p.LC2
-        - p.Lp1
-        - t_bee27
-        - p.R * sin_theta;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let Q_S = (if p.p_lam > 0.0 {
-            t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
-        } else {
-            crate::sign(t_ae446) * t_ae446.abs().sqrt()
-        })
-        * t_45daf
-        * uf[0]
-        * p.Cd;
-    let t_a45b6 = p.p_case - P_port;
-    let Q_D = (if p.p_lam > 0.0 {
-            t_e0493 / (p_lam_sq + t_e0493.powi(2)).powf(0.25)
-        } else {
-            t_e0493.abs().sqrt() * crate::sign(t_e0493)
-        })
-        * t_45daf
-        * uf[1]
-        * p.Cd;
-    let Q_port = Q_S + Q_D;
-    let Q_port_sq = Q_port.powi(2);
-    let z = t_bee27
-        + p.R * sin_theta
-        - t_b2ff6.sqrt()
-        - cos_phi_i * p.R * sin_theta;
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
-    let t_74d44 = Q_port_sq * sin_theta * p.rho * w[5] * t_db4eb
-        + cos_phi_i * cos_theta * lf[13]
-        + w[7] * p.g * p.rho * V
-        - p.rho * w[5] * V * t_cbce5
-        - lf[14] * sin_theta
-        - w[0] * A_port * sin_theta * t_a45b6
-        - w[0] * p.Ac * t_6fa51 * sin_theta;
-    let t_c5f9c = cos_phi_i * lf[13] * sin_theta
-        + lf[14] * cos_theta
-        + w[0] * p.Ac * t_6fa51 * cos_theta
-        + w[0] * A_port * cos_theta * t_a45b6
-        - Q_port_sq * cos_theta * p.rho * w[5] * t_db4eb
-        - p.rho * w[5] * V * t_d76a4;
-    let t_93ef0 = -(sin_phi_i * sin_theta * t_c5f9c)
-        - sin_phi_i * cos_theta * t_74d44
-        - (-(sin_phi_i * lf[13])
-                - p.rho
-                    * w[5]
-                    * V
-                    * (cos_phi_i * phi_dd * p.r - phi_d_sq * sin_phi_i * p.r))
-            * cos_phi_i;
+    let t_74d44 = mem.t_0e179 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
+        + mem.t_177df * pre.cos_theta * lf[13]
+        + w[7] * p.g * p.rho * mem.V
+        - p.rho * w[5] * mem.V * mem.t_cbce5
+        - lf[14] * pre.sin_theta
+        - w[0] * mem.A_port * pre.sin_theta * mem.t_a45b6
+        - w[0] * p.Ac * mem.t_6fa51 * pre.sin_theta;
+    let t_c5f9c = mem.t_177df * lf[13] * pre.sin_theta
+        + lf[14] * pre.cos_theta
+        + w[0] * p.Ac * mem.t_6fa51 * pre.cos_theta
+        + w[0] * mem.A_port * pre.cos_theta * mem.t_a45b6
+        - mem.t_0e179 * pre.cos_theta * p.rho * w[5] * mem.t_db4eb
+        - p.rho * w[5] * mem.V * mem.t_d76a4;
+    let t_93ef0 = -(mem.t_3678c * pre.sin_theta * t_c5f9c)
+        - mem.t_3678c * pre.cos_theta * t_74d44
+        - (-(mem.t_3678c * lf[13]) - p.rho * w[5] * mem.V * mem.t_f819c) * mem.t_177df;
     ([1.0], [t_93ef0])
 }
 /// Reactions `reactions_i_7`, one of the family over `i`.
@@ -3174,143 +1984,42 @@ pub fn reactions_i_6_system(
 /// columns are
 /// - `walls`: force along Dp.e2.
 ///
-/// From `family i / reactions reactions_i_7`. Operations: 292.
+/// From `family i / reactions reactions_i_7`. Operations: 67.
 #[must_use]
 pub fn reactions_i_7_system(
     p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
-    xg: &[f64],
-    uf: &[f64],
+    _q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIReactions,
+    mem: &crate::MemberIReactions,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let A_port = uf[0] + uf[1];
-    let minus_PlossL = -p.PlossL;
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let R_sq = p.R.powi(2);
-    let t_d4677 = -xf[0];
-    let p_lam_sq = p.p_lam.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let t_6fa51 = xf[0] - p.p_case;
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_c40a0 = -p.r.powi(2);
-    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
-    let t_45daf = (2.0 / p.rho).sqrt();
-    let t_750c9 = (0.5 * theta).sin().powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let t_db4eb = 1.0 / A_port.max(1e-6);
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let cos_phi_i = phi_i.cos();
-    let PS = minus_PlossL + P_L;
-    let sin_phi_i = phi_i.sin();
-    let PD = P_H + p.PlossH;
-    let t_ae446 = minus_PlossL + P_L + t_d4677;
-    let t_e0493 = P_H + p.PlossH + t_d4677;
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_cbce5 = cos_theta * p.LC2 * theta_dd
-        + cos_phi_i * theta_d_sq * cos_theta * p.r
-        + sin_phi_i * phi_dd * cos_theta * p.r
-        + cos_phi_i * sin_theta * p.r * theta_dd
-        + cos_phi_i * phi_d_sq * cos_theta * p.r
-        + theta_d_sq * sin_theta * p.LYtoVP
-        - cos_theta * p.LYtoVP * theta_dd
-        - theta_d_sq * p.LC2 * sin_theta
-        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r;
-    let t_d76a4 = sin_phi_i * phi_dd * sin_theta * p.r
-        + cos_phi_i * theta_d_sq * sin_theta * p.r
-        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
-        + cos_phi_i * phi_d_sq * sin_theta * p.r
-        + theta_d_sq * cos_theta * p.LC2
-        + p.LC2 * sin_theta * theta_dd
-        - cos_phi_i * cos_theta * p.r * theta_dd
-        - sin_theta * p.LYtoVP * theta_dd
-        - theta_d_sq * cos_theta * p.LYtoVP;
-    let t_bee27 = (t_365b2
-        + LCR_sq
-        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let P_port = if A_port > 0.0 {
-        (PD * uf[1] + PS * uf[0]) / A_port
-    } else {
-        xf[0]
-    };
-    let LC1 = p.LYtoVP
-        + cos_theta * rK_3
-        - p.LC2
-        - p.Lp1
-        - t_bee27
-        - p.R * sin_theta;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let Q_S = (if p.p_lam > 0.0 {
-            t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
-        } else {
-            crate::sign(t_ae446) * t_ae446.abs().sqrt()
-        })
-        * t_45daf
-        * uf[0]
-        * p.Cd;
-    let t_a45b6 = p.p_case - P_port;
-    let Q_D = (if p.p_lam > 0.0 {
-            t_e0493 / (p_lam_sq + t_e0493.powi(2)).powf(0.25)
-        } else {
-            t_e0493.abs().sqrt() * crate::sign(t_e0493)
-        })
-        * t_45daf
-        * uf[1]
-        * p.Cd;
-    let Q_port = Q_S + Q_D;
-    let Q_port_sq = Q_port.powi(2);
-    let z = t_bee27
-        + p.R * sin_theta
-        - t_b2ff6.sqrt()
-        - cos_phi_i * p.R * sin_theta;
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
-    let t_10f8a = Q_port_sq * sin_theta * p.rho * w[5] * t_db4eb
-        + sin_phi_i * lf[12] * cos_theta
-        + w[7] * p.g * p.rho * V
-        - p.rho * w[5] * V * t_cbce5
-        - lf[14] * sin_theta
-        - w[0] * A_port * sin_theta * t_a45b6
-        - w[0] * p.Ac * t_6fa51 * sin_theta;
-    let t_22238 = sin_phi_i * lf[12] * sin_theta
-        + lf[14] * cos_theta
-        + w[0] * p.Ac * t_6fa51 * cos_theta
-        + w[0] * A_port * cos_theta * t_a45b6
-        - Q_port_sq * cos_theta * p.rho * w[5] * t_db4eb
-        - p.rho * w[5] * V * t_d76a4;
-    let t_b4d9b = sin_phi_i
-            * (cos_phi_i * lf[12]
-                - p.rho
-                    * w[5]
-                    * V
-                    * (cos_phi_i * phi_dd * p.r - phi_d_sq * sin_phi_i * p.r))
-        - cos_phi_i * t_22238 * sin_theta
-        - t_10f8a * cos_phi_i * cos_theta;
-    ([1.0], [t_b4d9b])
+    let t_10f8a = mem.t_0e179 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
+        + mem.t_3678c * lf[12] * pre.cos_theta
+        + w[7] * p.g * p.rho * mem.V
+        - p.rho * w[5] * mem.V * mem.t_cbce5
+        - lf[14] * pre.sin_theta
+        - w[0] * mem.A_port * pre.sin_theta * mem.t_a45b6
+        - w[0] * p.Ac * mem.t_6fa51 * pre.sin_theta;
+    let t_22238 = mem.t_3678c * lf[12] * pre.sin_theta
+        + lf[14] * pre.cos_theta
+        + w[0] * p.Ac * mem.t_6fa51 * pre.cos_theta
+        + w[0] * mem.A_port * pre.cos_theta * mem.t_a45b6
+        - mem.t_0e179 * pre.cos_theta * p.rho * w[5] * mem.t_db4eb
+        - p.rho * w[5] * mem.V * mem.t_d76a4;
+    (
+        [1.0],
+        [
+            mem.t_3678c * (mem.t_177df * lf[12] - p.rho * w[5] * mem.V * mem.t_f819c)
+                - mem.t_177df * t_22238 * pre.sin_theta
+                - t_10f8a * mem.t_177df * pre.cos_theta,
+        ],
+    )
 }
 /// Reactions `reactions_i_8`, one of the family over `i`.
 ///
@@ -3320,135 +2029,35 @@ pub fn reactions_i_7_system(
 /// columns are
 /// - `walls`: force along Dp.e3.
 ///
-/// From `family i / reactions reactions_i_8`. Operations: 276.
+/// From `family i / reactions reactions_i_8`. Operations: 57.
 #[must_use]
 pub fn reactions_i_8_system(
     p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
-    xg: &[f64],
-    uf: &[f64],
+    _q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIReactions,
+    mem: &crate::MemberIReactions,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let A_port = uf[0] + uf[1];
-    let minus_PlossL = -p.PlossL;
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let R_sq = p.R.powi(2);
-    let t_d4677 = -xf[0];
-    let p_lam_sq = p.p_lam.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let t_6fa51 = xf[0] - p.p_case;
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_c40a0 = -p.r.powi(2);
-    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
-    let t_45daf = (2.0 / p.rho).sqrt();
-    let t_750c9 = (0.5 * theta).sin().powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let t_db4eb = 1.0 / A_port.max(1e-6);
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let cos_phi_i = phi_i.cos();
-    let PS = minus_PlossL + P_L;
-    let sin_phi_i = phi_i.sin();
-    let PD = P_H + p.PlossH;
-    let t_ae446 = minus_PlossL + P_L + t_d4677;
-    let t_e0493 = P_H + p.PlossH + t_d4677;
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_cbce5 = cos_theta * p.LC2 * theta_dd
-        + cos_phi_i * theta_d_sq * cos_theta * p.r
-        + sin_phi_i * phi_dd * cos_theta * p.r
-        + cos_phi_i * sin_theta * p.r * theta_dd
-        + cos_phi_i * phi_d_sq * cos_theta * p.r
-        + theta_d_sq * sin_theta * p.LYtoVP
-        - cos_theta * p.LYtoVP * theta_dd
-        - theta_d_sq * p.LC2 * sin_theta
-        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r;
-    let t_d76a4 = sin_phi_i * phi_dd * sin_theta * p.r
-        + cos_phi_i * theta_d_sq * sin_theta * p.r
-        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
-        + cos_phi_i * phi_d_sq * sin_theta * p.r
-        + theta_d_sq * cos_theta * p.LC2
-        + p.LC2 * sin_theta * theta_dd
-        - cos_phi_i * cos_theta * p.r * theta_dd
-        - sin_theta * p.LYtoVP * theta_dd
-        - theta_d_sq * cos_theta * p.LYtoVP;
-    let t_bee27 = (t_365b2
-        + LCR_sq
-        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let P_port = if A_port > 0.0 {
-        (PD * uf[1] + PS * uf[0]) / A_port
-    } else {
-        xf[0]
-    };
-    let LC1 = p.LYtoVP
-        + cos_theta * rK_3
-        - p.LC2
-        - p.Lp1
-        - t_bee27
-        - p.R * sin_theta;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let Q_S = (if p.p_lam > 0.0 {
-            t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
-        } else {
-            crate::sign(t_ae446) * t_ae446.abs().sqrt()
-        })
-        * t_45daf
-        * uf[0]
-        * p.Cd;
-    let t_a45b6 = p.p_case - P_port;
-    let Q_D = (if p.p_lam > 0.0 {
-            t_e0493 / (p_lam_sq + t_e0493.powi(2)).powf(0.25)
-        } else {
-            t_e0493.abs().sqrt() * crate::sign(t_e0493)
-        })
-        * t_45daf
-        * uf[1]
-        * p.Cd;
-    let Q_port = Q_S + Q_D;
-    let Q_port_sq = Q_port.powi(2);
-    let z = t_bee27
-        + p.R * sin_theta
-        - t_b2ff6.sqrt()
-        - cos_phi_i * p.R * sin_theta;
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
-    let t_2399e = sin_phi_i * lf[12] * sin_theta
-        + cos_phi_i * lf[13] * sin_theta
-        + w[0] * p.Ac * t_6fa51 * cos_theta
-        + w[0] * A_port * cos_theta * t_a45b6
-        - Q_port_sq * cos_theta * p.rho * w[5] * t_db4eb
-        - p.rho * w[5] * V * t_d76a4;
-    let t_5df08 = Q_port_sq * sin_theta * p.rho * w[5] * t_db4eb
-        + sin_phi_i * lf[12] * cos_theta
-        + cos_phi_i * cos_theta * lf[13]
-        + w[7] * p.g * p.rho * V
-        - p.rho * w[5] * V * t_cbce5
-        - w[0] * A_port * sin_theta * t_a45b6
-        - w[0] * p.Ac * t_6fa51 * sin_theta;
-    ([1.0], [t_5df08 * sin_theta - t_2399e * cos_theta])
+    let t_2399e = mem.t_3678c * lf[12] * pre.sin_theta
+        + mem.t_177df * lf[13] * pre.sin_theta
+        + w[0] * p.Ac * mem.t_6fa51 * pre.cos_theta
+        + w[0] * mem.A_port * pre.cos_theta * mem.t_a45b6
+        - mem.t_0e179 * pre.cos_theta * p.rho * w[5] * mem.t_db4eb
+        - p.rho * w[5] * mem.V * mem.t_d76a4;
+    let t_5df08 = mem.t_0e179 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
+        + mem.t_3678c * lf[12] * pre.cos_theta
+        + mem.t_177df * pre.cos_theta * lf[13]
+        + w[7] * p.g * p.rho * mem.V
+        - p.rho * w[5] * mem.V * mem.t_cbce5
+        - w[0] * mem.A_port * pre.sin_theta * mem.t_a45b6
+        - w[0] * p.Ac * mem.t_6fa51 * pre.sin_theta;
+    ([1.0], [t_5df08 * pre.sin_theta - t_2399e * pre.cos_theta])
 }
 /// Reactions `reactions_i_9`, one of the family over `i`.
 ///
@@ -3458,183 +2067,28 @@ pub fn reactions_i_8_system(
 /// columns are
 /// - `walls`: moment along Dp.e1.
 ///
-/// From `family i / reactions reactions_i_9`. Operations: 478.
+/// From `family i / reactions reactions_i_9`. Operations: 29.
 #[must_use]
 pub fn reactions_i_9_system(
-    p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIReactions,
+    mem: &crate::MemberIReactions,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let R_sq = p.R.powi(2);
-    let rp_sq = p.rp.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let t_6fa51 = xf[0] - p.p_case;
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
-    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
-    let t_750c9 = (0.5 * theta).sin().powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let sin_phi_i_sq = sin_phi_i.powi(2);
-    let t_0e56e = cos_phi_i * phi_dd * cos_theta
-        - sin_phi_i * sin_theta * theta_dd
-        - theta_d_sq * sin_phi_i * cos_theta
-        - phi_d_sq * sin_phi_i * cos_theta
-        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
-    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
-        - cos_phi_i * phi_d_sq * sin_theta
-        - cos_phi_i * theta_d_sq * sin_theta
-        - sin_phi_i * phi_dd * sin_theta;
-    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
-    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
-    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
-        + cos_phi_i * phi_dd * sin_theta
-        + sin_phi_i * cos_theta * theta_dd
-        - theta_d_sq * sin_phi_i * sin_theta
-        - phi_d_sq * sin_phi_i * sin_theta;
-    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
-    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
-        - cos_phi_i * phi_d_sq * cos_theta
-        - sin_phi_i * phi_dd * cos_theta
-        - cos_phi_i * theta_d_sq * cos_theta
-        - cos_phi_i * sin_theta * theta_dd;
-    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
-    let t_bee27 = (t_365b2
-        + LCR_sq
-        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta
-        + cos_phi_i * t_60be2 * cos_theta
-        + phi_d * sin_phi_i_sq;
-    let t_63638 = t_11ad0 * cos_theta
-        - theta_d * t_653ed * cos_theta
-        - sin_theta * t_bbbde
-        - theta_d * sin_theta * t_cf9bd;
-    let t_86e4a = phi_dd * sin_phi_i_sq
-        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
-        + theta_d * cos_phi_i * cos_theta * t_7d5f5
-        + t_0e56e * cos_phi_i * cos_theta
-        + cos_phi_i * t_75788 * sin_theta
-        - theta_d * cos_phi_i * t_60be2 * sin_theta
-        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
-        - sin_phi_i * phi_d * t_60be2 * cos_theta;
-    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
-    let LC1 = p.LYtoVP
-        + cos_theta * rK_3
-        - p.LC2
-        - p.Lp1
-        - t_bee27
-        - p.R * sin_theta;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
-        + cos_theta * t_86e4a
-        + sin_phi_i * t_63638 * sin_theta
-        + cos_phi_i * phi_d * sin_theta * t_a255d
-        + theta_d * phi_d * sin_theta * sin_phi_i_sq
-        - theta_d * t_56045 * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * sin_theta
-        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
-        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
-    let t_6701a = cos_phi_i * t_63638
-        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
-        + sin_phi_i_sq * theta_dd
-        - sin_phi_i * phi_d * t_a255d;
-    let t_842a1 = sin_phi_i * t_63638 * cos_theta
-        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
-        + theta_d * phi_d * cos_theta * sin_phi_i_sq
-        + cos_phi_i * phi_d * cos_theta * t_a255d
-        - theta_d * t_56045 * cos_theta
-        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
-        - t_86e4a * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * cos_theta
-        - theta_d * sin_phi_i * sin_theta * t_a255d;
-    let sqrt_t_b2ff6 = t_b2ff6.sqrt();
-    let t_d40af = cos_phi_i * p.R * sin_theta + sqrt_t_b2ff6 - cos_theta * rK_3 - p.Ry;
-    let z = t_bee27 + p.R * sin_theta - sqrt_t_b2ff6 - cos_phi_i * p.R * sin_theta;
-    let t_c2fa7 = t_66a34 * cos_theta - t_842a1 * sin_theta;
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
-    let t_30c2e = p.Ac
-            * (p.Ry * cos_theta
-                + cos_theta * t_d40af
-                + cos_theta * p.LC2
-                + p.Lp1 * cos_theta
-                - cos_theta * p.LYtoVP)
-            * t_6fa51
-            * sin_theta
-        + p.Ac
-            * t_6fa51
-            * cos_theta
-            * (sin_theta * p.LYtoVP
-                + rI_2
-                - p.Lp1 * sin_theta
-                - p.LC2 * sin_theta
-                - sin_theta * t_d40af);
-    let t_cc756 = 0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2);
-    let t_7eda6 = theta_d * sin_phi_i * t_56045 * p.rho * V * t_cc756
-        + p.rho
-            * (sin_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * t_6701a
-                + sin_phi_i * cos_theta * t_842a1)
-            * V
-            * t_cc756
-        - 0.5 * theta_d * sin_phi_i * t_56045 * p.rho * V * rp_sq;
-    let t_88645 = p.rho
-            * V
-            * t_cc756
-            * (cos_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * cos_theta * t_842a1
-                - sin_phi_i * t_6701a)
-        + t_56045 * p.rho * t_a255d * V * t_cc756
-        - 0.5 * t_56045 * p.rho * t_a255d * V * rp_sq;
-    let t_ab301 = cos_phi_i * cos_theta * lf[16]
-        + (0.5 * sin_theta * p.rho * t_c2fa7 * V * rp_sq
-                - cos_phi_i * cos_theta * t_88645
-                - sin_phi_i * cos_theta * t_7eda6)
-            * w[5]
-        - sin_theta * lf[17];
-    let t_d967b = cos_phi_i * lf[16] * sin_theta
-        + cos_theta * lf[17]
-        + (-(0.5 * cos_theta * p.rho * t_c2fa7 * V * rp_sq)
-                - cos_phi_i * t_88645 * sin_theta
-                - sin_phi_i * t_7eda6 * sin_theta)
-            * w[5];
-    let t_0d289 = -(sin_phi_i * sin_theta * t_d967b)
-        - cos_phi_i
-            * ((sin_phi_i * t_88645 - cos_phi_i * t_7eda6) * w[5]
-                + w[0] * t_30c2e
-                - sin_phi_i * lf[16])
-        - sin_phi_i * cos_theta * t_ab301;
+    let t_0d289 = -(mem.t_3678c
+            * pre.sin_theta
+            * (mem.t_177df * lf[16] * pre.sin_theta + pre.cos_theta * lf[17] + mem.t_4b66c * w[5]))
+        - mem.t_177df * (mem.t_481b3 * w[5] + w[0] * mem.t_30c2e - mem.t_3678c * lf[16])
+        - mem.t_3678c
+            * pre.cos_theta
+            * (mem.t_177df * pre.cos_theta * lf[16] + mem.t_ad09c * w[5] - pre.sin_theta * lf[17]);
     ([1.0], [t_0d289])
 }
 /// Reactions `reactions_i_10`, one of the family over `i`.
@@ -3645,183 +2099,28 @@ pub fn reactions_i_9_system(
 /// columns are
 /// - `walls`: moment along Dp.e2.
 ///
-/// From `family i / reactions reactions_i_10`. Operations: 476.
+/// From `family i / reactions reactions_i_10`. Operations: 27.
 #[must_use]
 pub fn reactions_i_10_system(
-    p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIReactions,
+    mem: &crate::MemberIReactions,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let R_sq = p.R.powi(2);
-    let rp_sq = p.rp.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let t_6fa51 = xf[0] - p.p_case;
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
-    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
-    let t_750c9 = (0.5 * theta).sin().powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let sin_phi_i_sq = sin_phi_i.powi(2);
-    let t_0e56e = cos_phi_i * phi_dd * cos_theta
-        - sin_phi_i * sin_theta * theta_dd
-        - theta_d_sq * sin_phi_i * cos_theta
-        - phi_d_sq * sin_phi_i * cos_theta
-        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
-    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
-        - cos_phi_i * phi_d_sq * sin_theta
-        - cos_phi_i * theta_d_sq * sin_theta
-        - sin_phi_i * phi_dd * sin_theta;
-    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
-    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
-    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
-        + cos_phi_i * phi_dd * sin_theta
-        + sin_phi_i * cos_theta * theta_dd
-        - theta_d_sq * sin_phi_i * sin_theta
-        - phi_d_sq * sin_phi_i * sin_theta;
-    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
-    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
-        - cos_phi_i * phi_d_sq * cos_theta
-        - sin_phi_i * phi_dd * cos_theta
-        - cos_phi_i * theta_d_sq * cos_theta
-        - cos_phi_i * sin_theta * theta_dd;
-    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
-    let t_bee27 = (t_365b2
-        + LCR_sq
-        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta
-        + cos_phi_i * t_60be2 * cos_theta
-        + phi_d * sin_phi_i_sq;
-    let t_63638 = t_11ad0 * cos_theta
-        - theta_d * t_653ed * cos_theta
-        - sin_theta * t_bbbde
-        - theta_d * sin_theta * t_cf9bd;
-    let t_86e4a = phi_dd * sin_phi_i_sq
-        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
-        + theta_d * cos_phi_i * cos_theta * t_7d5f5
-        + t_0e56e * cos_phi_i * cos_theta
-        + cos_phi_i * t_75788 * sin_theta
-        - theta_d * cos_phi_i * t_60be2 * sin_theta
-        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
-        - sin_phi_i * phi_d * t_60be2 * cos_theta;
-    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
-    let LC1 = p.LYtoVP
-        + cos_theta * rK_3
-        - p.LC2
-        - p.Lp1
-        - t_bee27
-        - p.R * sin_theta;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
-        + cos_theta * t_86e4a
-        + sin_phi_i * t_63638 * sin_theta
-        + cos_phi_i * phi_d * sin_theta * t_a255d
-        + theta_d * phi_d * sin_theta * sin_phi_i_sq
-        - theta_d * t_56045 * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * sin_theta
-        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
-        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
-    let t_6701a = cos_phi_i * t_63638
-        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
-        + sin_phi_i_sq * theta_dd
-        - sin_phi_i * phi_d * t_a255d;
-    let t_842a1 = sin_phi_i * t_63638 * cos_theta
-        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
-        + theta_d * phi_d * cos_theta * sin_phi_i_sq
-        + cos_phi_i * phi_d * cos_theta * t_a255d
-        - theta_d * t_56045 * cos_theta
-        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
-        - t_86e4a * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * cos_theta
-        - theta_d * sin_phi_i * sin_theta * t_a255d;
-    let sqrt_t_b2ff6 = t_b2ff6.sqrt();
-    let t_d40af = cos_phi_i * p.R * sin_theta + sqrt_t_b2ff6 - cos_theta * rK_3 - p.Ry;
-    let z = t_bee27 + p.R * sin_theta - sqrt_t_b2ff6 - cos_phi_i * p.R * sin_theta;
-    let t_c2fa7 = t_66a34 * cos_theta - t_842a1 * sin_theta;
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
-    let t_30c2e = p.Ac
-            * (p.Ry * cos_theta
-                + cos_theta * t_d40af
-                + cos_theta * p.LC2
-                + p.Lp1 * cos_theta
-                - cos_theta * p.LYtoVP)
-            * t_6fa51
-            * sin_theta
-        + p.Ac
-            * t_6fa51
-            * cos_theta
-            * (sin_theta * p.LYtoVP
-                + rI_2
-                - p.Lp1 * sin_theta
-                - p.LC2 * sin_theta
-                - sin_theta * t_d40af);
-    let t_cc756 = 0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2);
-    let t_7eda6 = theta_d * sin_phi_i * t_56045 * p.rho * V * t_cc756
-        + p.rho
-            * (sin_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * t_6701a
-                + sin_phi_i * cos_theta * t_842a1)
-            * V
-            * t_cc756
-        - 0.5 * theta_d * sin_phi_i * t_56045 * p.rho * V * rp_sq;
-    let t_88645 = p.rho
-            * V
-            * t_cc756
-            * (cos_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * cos_theta * t_842a1
-                - sin_phi_i * t_6701a)
-        + t_56045 * p.rho * t_a255d * V * t_cc756
-        - 0.5 * t_56045 * p.rho * t_a255d * V * rp_sq;
-    let t_9e4fa = sin_phi_i * cos_theta * lf[15]
-        + (0.5 * sin_theta * p.rho * t_c2fa7 * V * rp_sq
-                - cos_phi_i * cos_theta * t_88645
-                - sin_phi_i * cos_theta * t_7eda6)
-            * w[5]
-        - sin_theta * lf[17];
-    let t_9ebcb = sin_phi_i * sin_theta * lf[15]
-        + cos_theta * lf[17]
-        + (-(0.5 * cos_theta * p.rho * t_c2fa7 * V * rp_sq)
-                - cos_phi_i * t_88645 * sin_theta
-                - sin_phi_i * t_7eda6 * sin_theta)
-            * w[5];
-    let t_c268d = sin_phi_i
-            * ((sin_phi_i * t_88645 - cos_phi_i * t_7eda6) * w[5]
-                + w[0] * t_30c2e
-                + cos_phi_i * lf[15])
-        - cos_phi_i * sin_theta * t_9ebcb
-        - cos_phi_i * cos_theta * t_9e4fa;
+    let t_c268d = mem.t_3678c * (mem.t_481b3 * w[5] + w[0] * mem.t_30c2e + mem.t_177df * lf[15])
+        - mem.t_177df
+            * pre.sin_theta
+            * (mem.t_3678c * pre.sin_theta * lf[15] + pre.cos_theta * lf[17] + mem.t_4b66c * w[5])
+        - mem.t_177df
+            * pre.cos_theta
+            * (mem.t_3678c * pre.cos_theta * lf[15] + mem.t_ad09c * w[5] - pre.sin_theta * lf[17]);
     ([1.0], [t_c268d])
 }
 /// Reactions `reactions_i_11`, one of the family over `i`.
@@ -3832,291 +2131,133 @@ pub fn reactions_i_10_system(
 /// columns are
 /// - `walls`: moment along Dp.e3.
 ///
-/// From `family i / reactions reactions_i_11`. Operations: 423.
+/// From `family i / reactions reactions_i_11`. Operations: 18.
 #[must_use]
 pub fn reactions_i_11_system(
-    p: &crate::Params,
-    q: &crate::Coords,
+    _p: &crate::Params,
+    _q: &crate::Coords,
     _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIReactions,
+    mem: &crate::MemberIReactions,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let R_sq = p.R.powi(2);
-    let rp_sq = p.rp.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_c40a0 = -p.r.powi(2);
-    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
-    let t_750c9 = (0.5 * theta).sin().powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let sin_phi_i_sq = sin_phi_i.powi(2);
-    let t_0e56e = cos_phi_i * phi_dd * cos_theta
-        - sin_phi_i * sin_theta * theta_dd
-        - theta_d_sq * sin_phi_i * cos_theta
-        - phi_d_sq * sin_phi_i * cos_theta
-        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
-    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
-        - cos_phi_i * phi_d_sq * sin_theta
-        - cos_phi_i * theta_d_sq * sin_theta
-        - sin_phi_i * phi_dd * sin_theta;
-    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
-    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
-    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
-        + cos_phi_i * phi_dd * sin_theta
-        + sin_phi_i * cos_theta * theta_dd
-        - theta_d_sq * sin_phi_i * sin_theta
-        - phi_d_sq * sin_phi_i * sin_theta;
-    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
-    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
-        - cos_phi_i * phi_d_sq * cos_theta
-        - sin_phi_i * phi_dd * cos_theta
-        - cos_phi_i * theta_d_sq * cos_theta
-        - cos_phi_i * sin_theta * theta_dd;
-    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
-    let t_bee27 = (t_365b2
-        + LCR_sq
-        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + t_c40a0
-        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta
-        + cos_phi_i * t_60be2 * cos_theta
-        + phi_d * sin_phi_i_sq;
-    let t_63638 = t_11ad0 * cos_theta
-        - theta_d * t_653ed * cos_theta
-        - sin_theta * t_bbbde
-        - theta_d * sin_theta * t_cf9bd;
-    let t_86e4a = phi_dd * sin_phi_i_sq
-        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
-        + theta_d * cos_phi_i * cos_theta * t_7d5f5
-        + t_0e56e * cos_phi_i * cos_theta
-        + cos_phi_i * t_75788 * sin_theta
-        - theta_d * cos_phi_i * t_60be2 * sin_theta
-        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
-        - sin_phi_i * phi_d * t_60be2 * cos_theta;
-    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
-    let LC1 = p.LYtoVP
-        + cos_theta * rK_3
-        - p.LC2
-        - p.Lp1
-        - t_bee27
-        - p.R * sin_theta;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
-        + cos_theta * t_86e4a
-        + sin_phi_i * t_63638 * sin_theta
-        + cos_phi_i * phi_d * sin_theta * t_a255d
-        + theta_d * phi_d * sin_theta * sin_phi_i_sq
-        - theta_d * t_56045 * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * sin_theta
-        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
-        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
-    let t_6701a = cos_phi_i * t_63638
-        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
-        + sin_phi_i_sq * theta_dd
-        - sin_phi_i * phi_d * t_a255d;
-    let t_842a1 = sin_phi_i * t_63638 * cos_theta
-        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
-        + theta_d * phi_d * cos_theta * sin_phi_i_sq
-        + cos_phi_i * phi_d * cos_theta * t_a255d
-        - theta_d * t_56045 * cos_theta
-        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
-        - t_86e4a * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * cos_theta
-        - theta_d * sin_phi_i * sin_theta * t_a255d;
-    let z = t_bee27
-        + p.R * sin_theta
-        - t_b2ff6.sqrt()
-        - cos_phi_i * p.R * sin_theta;
-    let t_c2fa7 = t_66a34 * cos_theta - t_842a1 * sin_theta;
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
-    let t_cc756 = 0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2);
-    let t_7eda6 = theta_d * sin_phi_i * t_56045 * p.rho * V * t_cc756
-        + p.rho
-            * (sin_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * t_6701a
-                + sin_phi_i * cos_theta * t_842a1)
-            * V
-            * t_cc756
-        - 0.5 * theta_d * sin_phi_i * t_56045 * p.rho * V * rp_sq;
-    let t_88645 = p.rho
-            * V
-            * t_cc756
-            * (cos_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * cos_theta * t_842a1
-                - sin_phi_i * t_6701a)
-        + t_56045 * p.rho * t_a255d * V * t_cc756
-        - 0.5 * t_56045 * p.rho * t_a255d * V * rp_sq;
-    let t_54464 = cos_phi_i * lf[16] * sin_theta
-        + sin_phi_i * sin_theta * lf[15]
-        + (-(0.5 * cos_theta * p.rho * t_c2fa7 * V * rp_sq)
-                - cos_phi_i * t_88645 * sin_theta
-                - sin_phi_i * t_7eda6 * sin_theta)
-            * w[5];
-    let t_f29dc = sin_phi_i * cos_theta * lf[15]
-        + cos_phi_i * cos_theta * lf[16]
-        + (0.5 * sin_theta * p.rho * t_c2fa7 * V * rp_sq
-                - cos_phi_i * cos_theta * t_88645
-                - sin_phi_i * cos_theta * t_7eda6)
-            * w[5];
-    ([1.0], [sin_theta * t_f29dc - t_54464 * cos_theta])
+    let t_ac3f4 = pre.sin_theta
+            * (mem.t_3678c * pre.cos_theta * lf[15]
+                + mem.t_177df * pre.cos_theta * lf[16]
+                + mem.t_ad09c * w[5])
+        - (mem.t_177df * lf[16] * pre.sin_theta
+                + mem.t_3678c * pre.sin_theta * lf[15]
+                + mem.t_4b66c * w[5])
+            * pre.cos_theta;
+    ([1.0], [t_ac3f4])
 }
 /// Reactions `reaction sums over i`, one of the family over `i`.
 ///
 /// A member's joint reactions and loads on `main_shaft`, `barrel`, `yoke`: force, then moment about
 /// the CG, in A, each summed over the members.
 ///
-/// From `family i / reactions reaction sums over i`. Operations: 453.
+/// From `family i / reactions reaction sums over i`. Operations: 388.
 #[must_use]
 pub fn reaction_sums_i(
     p: &crate::Params,
     q: &crate::Coords,
     xf: &[f64],
-    xg: &[f64],
+    _xg: &[f64],
     uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
+    pre: &crate::PreludeIReactions,
     i: usize,
 ) -> [f64; 18] {
     let phi = q.phi[0];
-    let theta = q.theta[0];
     let i = i as f64;
-    let inv_N = 1.0 / p.N;
     let t_34a67 = -(lf[32] * w[8]);
     let A_port = uf[0] + uf[1];
-    let minus_PlossL = -p.PlossL;
-    let cos_theta = theta.cos();
     let t_793b5 = -(w[8] * lf[30]);
-    let minus_rvpx = -p.rvpx;
-    let sin_theta = theta.sin();
     let t_d8e29 = -(w[8] * lf[31]);
-    let minus_p_case = -p.p_case;
-    let rK_3 = p.Ry + p.Lis;
-    let t_0c759 = p.Ry * cos_theta;
-    let t_1a4ff = -(p.rOSz * cos_theta);
-    let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
-    let t_425c4 = -(cos_theta * p.rvpz);
-    let t_438eb = p.rOSz * sin_theta;
+    let t_e7be5 = -(lf[14] * pre.cos_theta);
+    let t_ec468 = lf[14] * pre.sin_theta;
     let t_51cc8 = -lf[0] - w[8] * lf[18];
-    let t_56237 = p.r5z - p.rwmsz;
-    let t_80e05 = sin_theta * p.rvpz;
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_92304 = cos_theta * p.LYtoVP;
-    let rI_2 = -(p.Ry * sin_theta);
-    let plate_2 = -(sin_theta * p.LYtoVP);
-    let t_e7be5 = -(lf[14] * cos_theta);
+    let t_bfe72 = uf[2] * pre.PSg + uf[3] * pre.PDg;
     let t_e932a = -lf[1] - w[8] * lf[19];
-    let t_ec468 = lf[14] * sin_theta;
     let t_fd3b2 = -lf[2] - lf[20] * w[8];
-    let t_bf276 = inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let P_port = if A_port > 0.0 {
+        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
+    } else {
+        xf[0]
+    };
     let phi_i = phi + t_bf276;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
-    let t_d72ce = phi + t_bf276 + std::f64::consts::PI * inv_N;
+    let t_d72ce = phi + t_bf276 + pre.t_cbddb;
     let cos_phi_i = phi_i.cos();
-    let PS = minus_PlossL + P_L;
     let sin_phi_i = phi_i.sin();
-    let PD = P_H + p.PlossH;
     let cos_t_d72ce = t_d72ce.cos();
     let sin_t_d72ce = t_d72ce.sin();
-    let PSg = minus_PlossL + P_L + minus_p_case;
-    let PDg = P_H + p.PlossH + minus_p_case;
-    let web_1 = rm_port * sin_t_d72ce;
-    let t_18f21 = -(sin_phi_i * sin_theta * lf[7]);
-    let t_21acb = -(rm_port * cos_t_d72ce * cos_theta);
-    let t_23268 = -(sin_phi_i * lf[12] * sin_theta);
-    let t_31bde = -(sin_phi_i * cos_theta * lf[7]);
-    let t_3a322 = -(cos_phi_i * cos_theta * lf[13]);
-    let t_3e4f7 = -(cos_phi_i * lf[13] * sin_theta);
+    let t_bac01 = P_port + pre.minus_p_case;
+    let web_1 = pre.rm_port * sin_t_d72ce;
+    let t_18f21 = -(sin_phi_i * pre.sin_theta * lf[7]);
+    let t_21acb = -(pre.rm_port * cos_t_d72ce * pre.cos_theta);
+    let t_23268 = -(sin_phi_i * lf[12] * pre.sin_theta);
+    let t_31bde = -(sin_phi_i * pre.cos_theta * lf[7]);
+    let t_3a322 = -(cos_phi_i * pre.cos_theta * lf[13]);
+    let t_3e4f7 = -(cos_phi_i * lf[13] * pre.sin_theta);
     let t_4069b = -(cos_phi_i * lf[7]);
-    let t_4a4ba = -(cos_phi_i * cos_theta * lf[8]);
+    let t_4a4ba = -(cos_phi_i * pre.cos_theta * lf[8]);
     let cos_phi_i_sq = cos_phi_i.powi(2);
     let t_51ce4 = -(cos_phi_i * lf[12]);
-    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_5e0fe = -(cos_phi_i * pre.cos_theta * p.r);
     let t_7edc9 = sin_phi_i * lf[13];
     let t_81414 = sin_phi_i * lf[8];
-    let t_882ec = -(cos_phi_i * sin_theta * p.r);
-    let t_914f2 = -(sin_phi_i * lf[12] * cos_theta);
-    let t_96077 = -(cos_phi_i * lf[8] * sin_theta);
+    let t_882ec = -(cos_phi_i * pre.sin_theta * p.r);
+    let t_914f2 = -(sin_phi_i * lf[12] * pre.cos_theta);
+    let t_96077 = -(cos_phi_i * lf[8] * pre.sin_theta);
     let rE_1 = sin_phi_i * p.r;
-    let t_c058f = -(rm_port * cos_t_d72ce * sin_theta);
-    let t_310f8 = t_1a4ff + t_882ec + t_92304 - cos_theta * p.LC2;
-    let t_49949 = p.LC2 * sin_theta + t_438eb + t_5e0fe + plate_2;
-    let t_74e14 = minus_rvpx + rE_1;
+    let t_c058f = -(pre.rm_port * cos_t_d72ce * pre.sin_theta);
+    let t_310f8 = pre.t_18d72 + pre.t_1a4ff + t_882ec + pre.t_92304;
+    let t_49949 = pre.t_06523 + pre.t_438eb + t_5e0fe + pre.plate_2;
+    let t_74e14 = pre.minus_rvpx + rE_1;
     let t_9376a = t_3a322 + t_914f2 + t_ec468;
     let t_979bf = t_4069b + t_793b5 + t_81414;
     let t_99be9 = t_31bde + t_4a4ba + t_d8e29;
     let t_a2d21 = t_18f21 + t_34a67 + t_96077;
     let t_af197 = t_51ce4 + t_7edc9;
     let t_ba1fb = rE_1 - sin_phi_i * p.R;
-    let t_bfe72 = uf[2] * PSg + uf[3] * PDg;
-    let t_e3559 = web_1 + minus_rvpx;
+    let t_e3559 = web_1 + pre.minus_rvpx;
     let t_ef369 = t_23268 + t_3e4f7 + t_e7be5;
-    let P_port = if A_port > 0.0 {
-        (PD * uf[1] + PS * uf[0]) / A_port
-    } else {
-        xf[0]
-    };
-    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + p.LCR.powi(2)
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
-        - rK_3.powi(2) * sin_theta_sq
-        - p.r.powi(2);
-    let t_bac01 = P_port + minus_p_case;
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3
-        - p.Ry;
-    let t_a5ead = cos_theta * t_d40af;
-    let t_f5c5d = -(sin_theta * t_d40af);
+    let t_b2ff6 = pre.t_365b2
+        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+        + pre.LCR_sq
+        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + pre.t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
     let t_332dd = w[0]
-            * ((t_425c4 + t_92304 + t_c058f) * sin_theta * t_bfe72
-                + cos_theta * t_bfe72 * (t_21acb + t_80e05 + plate_2))
+            * ((pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta * t_bfe72
+                + pre.cos_theta * t_bfe72 * (t_21acb + pre.t_80e05 + pre.plate_2))
         + w[0]
-            * (A_port * cos_theta * (t_5e0fe + t_80e05 + plate_2) * t_bac01
-                + A_port * sin_theta * t_bac01 * (t_425c4 + t_882ec + t_92304));
-    let t_cc98d = t_438eb + t_5e0fe + rI_2 + t_f5c5d - sin_theta * p.rWP;
-    let rE_3 = t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
-    let t_f6e3d = t_0c759 + t_1a4ff + cos_theta * p.rWP + t_882ec + t_a5ead;
-    let t_ffd61 = t_5e0fe + cos_phi_i * p.R + rI_2 + t_f5c5d;
-    let t_26572 = sin_theta * lf[17]
+            * (A_port * pre.cos_theta * (t_5e0fe + pre.t_80e05 + pre.plate_2) * t_bac01
+                + A_port * pre.sin_theta * t_bac01 * (pre.t_425c4 + t_882ec + pre.t_92304));
+    let t_d40af = pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt();
+    let t_a5ead = pre.cos_theta * t_d40af;
+    let t_f5c5d = -(pre.sin_theta * t_d40af);
+    let t_cc98d = pre.t_438eb + t_5e0fe + pre.t_9dcc0 + pre.rI_2 + t_f5c5d;
+    let rE_3 = pre.t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
+    let t_f6e3d = pre.t_0c759 + pre.t_1a4ff + pre.t_6495a + t_882ec + t_a5ead;
+    let t_ffd61 = t_5e0fe + cos_phi_i * p.R + pre.rI_2 + t_f5c5d;
+    let t_26572 = pre.sin_theta * lf[17]
         + t_979bf * t_f6e3d
-        + w[0] * rm_port * cos_theta * sin_t_d72ce * t_bfe72
-        + lf[11] * sin_theta
+        + w[0] * pre.rm_port * pre.cos_theta * sin_t_d72ce * t_bfe72
+        + lf[11] * pre.sin_theta
         + t_310f8 * t_af197
-        - cos_phi_i * cos_theta * lf[16]
-        - cos_phi_i * cos_theta * lf[10]
-        - sin_phi_i * cos_theta * lf[15]
-        - sin_phi_i * lf[9] * cos_theta
+        - cos_phi_i * pre.cos_theta * lf[16]
+        - cos_phi_i * pre.cos_theta * lf[10]
+        - sin_phi_i * pre.cos_theta * lf[15]
+        - sin_phi_i * lf[9] * pre.cos_theta
         - w[8] * lf[34]
         - sin_phi_i * p.r * t_ef369
         - sin_phi_i * t_a2d21 * p.r;
@@ -4125,8 +2266,8 @@ pub fn reaction_sums_i(
         + t_49949 * t_ef369
         + sin_phi_i * lf[10]
         + w[0]
-            * (-(sin_theta * (t_1a4ff + t_92304 + t_c058f) * t_bfe72)
-                - (t_21acb + t_438eb + plate_2) * cos_theta * t_bfe72)
+            * (-(pre.sin_theta * (pre.t_1a4ff + pre.t_92304 + t_c058f) * t_bfe72)
+                - (t_21acb + pre.t_438eb + pre.plate_2) * pre.cos_theta * t_bfe72)
         - cos_phi_i * lf[9]
         - lf[33] * w[8]
         - cos_phi_i * lf[15]
@@ -4134,15 +2275,15 @@ pub fn reaction_sums_i(
         - t_310f8 * t_9376a;
     let t_c138d = sin_phi_i * t_9376a * p.r
         + sin_phi_i * t_99be9 * p.r
-        + w[0] * rm_port * sin_t_d72ce * sin_theta * t_bfe72
-        - cos_phi_i * lf[16] * sin_theta
-        - sin_phi_i * lf[9] * sin_theta
-        - cos_theta * lf[17]
+        + w[0] * pre.rm_port * sin_t_d72ce * pre.sin_theta * t_bfe72
+        - cos_phi_i * lf[16] * pre.sin_theta
+        - sin_phi_i * lf[9] * pre.sin_theta
+        - pre.cos_theta * lf[17]
         - t_49949 * t_af197
         - t_979bf * t_cc98d
-        - lf[11] * cos_theta
-        - cos_phi_i * lf[10] * sin_theta
-        - sin_phi_i * sin_theta * lf[15]
+        - lf[11] * pre.cos_theta
+        - cos_phi_i * lf[10] * pre.sin_theta
+        - sin_phi_i * pre.sin_theta * lf[15]
         - w[8] * lf[35];
     let t_e04d0 = 1.0 / (rE_3.powi(2) + t_ffd61.powi(2) + t_ba1fb.powi(2)).sqrt();
     [
@@ -4150,10 +2291,10 @@ pub fn reaction_sums_i(
         t_e932a,
         t_fd3b2,
         -(lf[21] * w[8])
-            - t_56237 * t_e932a
+            - pre.t_56237 * t_e932a
             - cos_phi_i * p.R * t_fd3b2
             - lf[3] * t_ba1fb * t_e04d0,
-        t_51cc8 * t_56237
+        t_51cc8 * pre.t_56237
             - w[8] * lf[22]
             - sin_phi_i * p.R * t_fd3b2
             - lf[3] * t_e04d0 * t_ffd61,
@@ -4166,7 +2307,7 @@ pub fn reaction_sums_i(
             + t_3a322
             + t_4a4ba
             + t_914f2
-            + w[0] * sin_theta * t_bfe72
+            + w[0] * pre.sin_theta * t_bfe72
             + t_d8e29
             + t_ec468,
         t_18f21
@@ -4175,19 +2316,19 @@ pub fn reaction_sums_i(
             + t_3e4f7
             + t_96077
             + t_e7be5
-            - w[0] * cos_theta * t_bfe72,
+            - w[0] * pre.cos_theta * t_bfe72,
         t_6741b,
         t_26572,
         t_c138d,
         0.0,
-        -(w[0] * A_port * sin_theta * t_bac01)
-            - w[0] * sin_theta * t_bfe72,
-        w[0] * cos_theta * t_bfe72 + w[0] * A_port * cos_theta * t_bac01,
+        -(w[0] * A_port * pre.sin_theta * t_bac01)
+            - w[0] * pre.sin_theta * t_bfe72,
+        w[0] * pre.cos_theta * t_bfe72 + w[0] * A_port * pre.cos_theta * t_bac01,
         t_332dd,
-        -(w[0] * A_port * cos_theta * t_74e14 * t_bac01)
-            - w[0] * cos_theta * t_bfe72 * t_e3559,
-        -(w[0] * sin_theta * t_bfe72 * t_e3559)
-            - w[0] * A_port * t_74e14 * sin_theta * t_bac01,
+        -(w[0] * A_port * pre.cos_theta * t_74e14 * t_bac01)
+            - w[0] * pre.cos_theta * t_bfe72 * t_e3559,
+        -(w[0] * pre.sin_theta * t_bfe72 * t_e3559)
+            - w[0] * A_port * t_74e14 * pre.sin_theta * t_bac01,
     ]
 }
 /// Reactions `reactions_global_0`.
@@ -4250,964 +2391,246 @@ pub fn reaction_sums_i(
 /// - `needle_front`: force along D.e1
 /// - `barrel_pins`: force along A.e1.
 ///
-/// From `reactions reactions_global_0`. Operations: 2793.
+/// From `reactions reactions_global_0`. Operations: 321.
 #[must_use]
 pub fn reactions_global_0_system(
     p: &crate::Params,
-    q: &crate::Coords,
-    xg: &[f64],
+    _q: &crate::Coords,
+    _xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    stg: &crate::StageGlobalReactions,
 ) -> ([f64; 133], [f64; 27]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let theta_d_sq = theta_d.powi(2);
-    let t_27a15 = p.R2 + p.R1;
-    let t_293cc = -(2.0 * p.p_case);
-    let phi_d_sq = phi_d.powi(2);
-    let R1_sq = p.R1.powi(2);
-    let t_4bd5c = -(6.0 * p.p_case);
-    let t_4ed3d = -(0.5 * p.zeta_2);
-    let cos_theta = theta.cos();
-    let t_79d69 = -(5.0 * p.p_case);
-    let inv_h_leak = 1.0 / p.h_leak;
-    let t_859d9 = p.R3 + p.R4;
-    let sin_phi = phi.sin();
-    let t_91afd = -(90.0 * p.p_case);
-    let sin_theta = theta.sin();
-    let cos_phi = phi.cos();
-    let t_d9946 = -(30.0 * p.p_case);
-    let half_theta = 0.5 * theta;
-    let t_0c759 = p.Ry * cos_theta;
-    let t_1a4ff = -(p.rOSz * cos_theta);
-    let t_438eb = p.rOSz * sin_theta;
-    let minus_cos_phi = -cos_phi;
-    let t_56497 = 2.0 * p.R3 + p.R4;
-    let t_59644 = cos_theta * cos_phi;
-    let minus_sin_phi = -sin_phi;
-    let sin_half_theta = half_theta.sin();
-    let cos_phi_sq = cos_phi.powi(2);
-    let t_761dc = -(p.Ry * cos_theta);
-    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
-    let sin_phi_sq = sin_phi.powi(2);
-    let t_87f39 = cos_theta * sin_phi;
-    let cos_half_theta = half_theta.cos();
-    let t_8d92d = sin_phi * sin_theta;
-    let t_9d81d = p.R1 - p.R2;
-    let t_a036d = sin_theta * cos_phi;
-    let t_a080d = 3.0 * p.R2.powi(2);
-    let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
-    let t_a35d5 = p.Ry * sin_theta;
-    let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
-    let t_e02a1 = p.R3 - p.R4;
-    let rI_2 = -(p.Ry * sin_theta);
-    let plate_2 = -(sin_theta * p.LYtoVP);
-    let t_e8342 = 2.0 * p.R2 + p.R1;
-    let t_081f6 = theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta;
-    let t_0ebd7 = p.rim1z * sin_half_theta;
-    let t_9d81d_sq = t_9d81d.powi(2);
-    let t_e02a1_sq = t_e02a1.powi(2);
-    let t_20be6 = t_0c759 + t_1a4ff;
-    let t_22ada = -(2.0 * p.Ry * sin_half_theta * cos_half_theta);
-    let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
-    let t_3a3f3 = t_1a4ff + cos_theta * p.rB4toBz;
-    let t_3ccdd = phi_dd * cos_theta * cos_phi
-        - 2.0 * theta_d * phi_d * sin_theta * cos_phi
-        - sin_phi * sin_theta * theta_dd
-        - phi_d_sq * cos_theta * sin_phi
-        - theta_d_sq * cos_theta * sin_phi;
-    let t_540d0 = phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi;
-    let t_5af53 = t_1a4ff + cos_theta * p.rB3FtoBz;
-    let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
-    let cos_half_theta_sq = cos_half_theta.powi(2);
-    let t_73dcb = cos_theta * cos_phi * theta_dd
-        - 2.0 * theta_d * phi_d * cos_theta * sin_phi
-        - phi_dd * sin_phi * sin_theta
-        - phi_d_sq * sin_theta * cos_phi
-        - theta_d_sq * sin_theta * cos_phi;
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_7a806 = -(p.rim1z * cos_half_theta);
-    let t_83cfe = 2.0 * theta_d * phi_d * sin_phi * sin_theta
-        - sin_theta * cos_phi * theta_dd
-        - theta_d_sq * cos_theta * cos_phi
-        - phi_dd * cos_theta * sin_phi
-        - phi_d_sq * cos_theta * cos_phi;
-    let inv_t_a11d5 = 1.0 / t_a11d5;
-    let t_8e30f = 2.0 * theta_d * phi_d * cos_theta * cos_phi
-        + phi_dd * sin_theta * cos_phi
-        + cos_theta * sin_phi * theta_dd
-        - phi_d_sq * sin_phi * sin_theta
-        - theta_d_sq * sin_phi * sin_theta;
-    let t_9aa77 = -(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi;
-    let t_9e3f0 = (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t_a84ef = t_1a4ff + p.rB3StoBz * cos_theta;
-    let t_bad32 = t_438eb - sin_theta * p.rB3FtoBz;
-    let sin_t_a11d5 = t_a11d5.sin();
-    let t_cb507 = t_438eb - p.rB4toBz * sin_theta;
-    let Lim = 2.0 * p.Ry * cos_half_theta;
-    let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
-    let t_ed4f4 = (p.VmaxH / xg[0]).powf(p.n_poly);
-    let u_S_1 = a_S.sin();
-    let t_f5a09 = t_438eb + rI_2;
-    let t_f8edc = t_438eb - p.rB3StoBz * sin_theta;
-    let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
-    let t_043f8 = phi_dd * cos_half_theta * cos_phi
-        - theta_d * phi_d * sin_half_theta * cos_phi
-        - 0.5 * sin_half_theta * sin_phi * theta_dd
-        - phi_d_sq * cos_half_theta * sin_phi
-        - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
-    let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_2f107 = 2.0 * p.Ry * cos_half_theta_sq;
-    let t_3edf8 = -(2.0
-        * (4.0 * p.R4.powi(2) + 4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4)
-        * t_e02a1_sq
-        * phi_d_sq
-        * p.rho);
-    let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
-    let t_65773 = Lim - p.IP;
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
-    let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let t_d7514 = t_0ebd7 + t_22ada;
-    let t_00862 = t_65773 * sin_half_theta;
-    let t_0ad7e = 2.0 * p.PlossH + t_293cc + 2.0 * p.PminH * t_ed4f4;
-    let t_16da2 = cos_theta * t_73dcb
-        - t_081f6 * theta_d * sin_theta
-        - theta_d * cos_theta * t_9aa77
-        - t_83cfe * sin_theta;
-    let sin_delta = delta.sin();
-    let t_28fda = phi_d * sin_phi_sq
-        + cos_theta * cos_phi * t_df862
-        + t_540d0 * sin_theta * cos_phi;
-    let t_30d25 = 2.0 * phi_d * cos_half_theta_sq * sin_phi * cos_phi
-        - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
-        - 2.0 * phi_d * sin_phi * cos_phi;
-    let cos_delta = delta.cos();
-    let t_3c55c = -(t_65773 * cos_half_theta);
-    let t_66929 = t_3ccdd * cos_theta * cos_phi
-        + phi_dd * sin_phi_sq
-        + theta_d * t_540d0 * cos_theta * cos_phi
-        + t_8e30f * sin_theta * cos_phi
-        + 2.0 * phi_d_sq * sin_phi * cos_phi
-        - phi_d * cos_theta * sin_phi * t_df862
-        - phi_d * t_540d0 * sin_phi * sin_theta
-        - theta_d * sin_theta * cos_phi * t_df862;
-    let t_6def0 = lg[79] * w[8]
-        + p.Mc2 * w[3] * (theta_d_sq * p.Ry * sin_theta - p.Ry * cos_theta * theta_dd)
-        - w[7] * p.Mc2 * p.g
-        - w[8] * lg[73];
-    let t_8fa94 = t_293cc + 2.0 * p.PminL * t_9e3f0 - 2.0 * p.PlossL;
-    let t_aba28 = t_2f107 + t_7a806;
-    let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi_sq;
-    let t_ff068 = t_081f6 * cos_theta - sin_theta * t_9aa77;
-    let t_15444 = sin_delta * sin_half_theta;
-    let t_1875e = cos_delta * phi_d * sin_half_theta * sin_phi;
-    let t_1fcb1 = t_2f107 + t_3c55c;
-    let t_2357a = theta_d * cos_delta * phi_d * cos_half_theta * sin_phi;
-    let t_31dad = -(cos_delta * cos_half_theta * cos_phi);
-    let t_3be22 = t_00862 + rI_2;
-    let t_3c5c7 = 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_phi;
-    let t_4d4f4 = -(0.5 * cos_delta * cos_half_theta * cos_phi * theta_dd);
-    let sin_delta_sq = sin_delta.powi(2);
-    let t_5667e = cos_delta * sin_half_theta;
-    let t_673e4 = sin_delta * phi_dd * sin_phi;
-    let t_68484 = -(sin_delta * sin_half_theta);
-    let t_6b4ab = sin_delta * phi_d * sin_phi;
-    let t_71aba = sin_delta * cos_half_theta;
-    let t_791ac = t_00862 + t_22ada;
-    let t_83603 = -(cos_delta * sin_half_theta * cos_phi);
-    let t_889d3 = -(0.5 * theta_d * cos_delta * sin_half_theta * cos_phi);
-    let inv_t_d7e41 = 1.0 / t_d7e41;
-    let t_8eeec = t_0c759 + t_3c55c + p.Ry;
-    let t_8fe8f = theta_d_sq * p.Ry * sin_half_theta_sq
-        - 0.5 * theta_d_sq * p.Ry * cos_half_theta_sq
-        - 0.5 * t_65773 * sin_half_theta * theta_dd
-        - p.Ry * sin_half_theta * cos_half_theta * theta_dd
-        - 0.25 * theta_d_sq * t_65773 * cos_half_theta;
-    let cos_delta_sq = cos_delta.powi(2);
-    let t_949ad = cos_delta * cos_half_theta;
-    let t_9c9a3 = -(cos_delta * phi_d * cos_half_theta * sin_phi);
-    let t_a0d3b = cos_delta * cos_half_theta * cos_phi;
-    let t_a7c07 = t_043f8 * cos_phi
-        + 2.0 * phi_d_sq * cos_half_theta * sin_phi * cos_phi
-        + phi_dd * sin_phi_sq * cos_half_theta
-        - t_01733 * phi_d * sin_phi
-        - 0.5 * theta_d * phi_d * sin_half_theta * sin_phi_sq;
-    let t_b073c = cos_delta * sin_half_theta * sin_phi;
-    let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
-    let t_bb087 = cos_delta * sin_half_theta * cos_phi;
-    let t_bc319 = phi_d_sq * cos_delta * sin_half_theta * cos_phi;
-    let t_bfbc8 = -(cos_delta * sin_half_theta);
-    let minus_sin_delta = -sin_delta;
-    let t_c8bc0 = sin_delta * phi_d_sq * cos_phi;
-    let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
-    let minus_cos_delta = -cos_delta;
-    let t_de762 = cos_delta * phi_dd * sin_half_theta * sin_phi;
-    let t_e2b3c = -(cos_delta * cos_half_theta);
-    let t_e7735 = -(0.5 * theta_d * cos_delta * cos_half_theta * cos_phi);
-    let t_ec1c3 = -(sin_delta * cos_half_theta);
-    let t_028c7 = t_83603 - sin_delta * sin_phi * sin_theta;
-    let t_0bd43 = t_6b4ab
-        + cos_delta * t_540d0 * sin_half_theta
-        + cos_delta * cos_half_theta * t_df862;
-    let t_171ba = -(2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a);
-    let t_268f6 = theta_d_sq * sin_phi * sin_theta * cos_phi
-        + phi_d * cos_theta * cos_phi * t_ff068
-        + t_16da2 * cos_theta * sin_phi
-        + theta_d * phi_d * cos_theta * sin_phi_sq
-        - theta_d * t_28fda * cos_theta
-        - cos_theta * sin_phi * cos_phi * theta_dd
-        - theta_d * sin_phi * sin_theta * t_ff068
-        - theta_d * phi_d * cos_phi_sq * cos_theta
-        - t_66929 * sin_theta;
-    let t_28b59 = t_8fa94 * t_e8342 + t_8ff4b;
-    let t_2adf6 = p.Ios13 * t_ff068 + t_28fda * p.Ios33 - p.Ios23 * theta_d * sin_phi;
-    let t_34bd7 = theta_d * cos_theta * sin_phi * t_ff068
-        + phi_d * sin_theta * cos_phi * t_ff068
-        + theta_d * phi_d * sin_phi_sq * sin_theta
-        + t_16da2 * sin_phi * sin_theta
-        + t_66929 * cos_theta
-        - theta_d * phi_d * cos_phi_sq * sin_theta
-        - sin_phi * sin_theta * cos_phi * theta_dd
-        - theta_d * t_28fda * sin_theta
-        - theta_d_sq * cos_theta * sin_phi * cos_phi;
-    let t_56939 = -(sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a);
-    let t_5b3c8 = sin_delta * sin_phi + t_a0d3b;
-    let t_675c5 = (t_4bd5c + 6.0 * p.PminL * t_9e3f0 - 6.0 * p.PlossL) * p.R3 + t_46f6d;
-    let t_68aa1 = theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
-    let t_7074b = sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07 * cos_phi;
-    let t_7455b = t_0ad7e * t_e8342 + t_8ff4b;
-    let t_84a84 = t_a0d3b + sin_delta * cos_theta * sin_phi;
-    let t_b623a_sq = t_b623a.powi(2);
-    let t_8e180 = -(sin_delta * t_30d25 * sin_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq);
-    let t_8ee12 = cos_delta * phi_d * inv_t_d7e41 * sin_phi * t_b623a;
-    let t_93a74 = cos_delta * cos_half_theta * sin_phi * sin_theta
-        - cos_delta * sin_half_theta * cos_theta * sin_phi;
-    let t_992ec = p.Ios11 * t_ff068 + t_28fda * p.Ios13 - theta_d * sin_phi * p.Ios12;
-    let t_b99c8 = t_16da2 * cos_phi
-        + sin_phi_sq * theta_dd
-        + 2.0 * theta_d * phi_d * sin_phi * cos_phi
-        - phi_d * sin_phi * t_ff068;
-    let t_c2e4b = t_31dad - sin_delta * cos_theta * sin_phi;
-    let t_c862c = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a;
-    let t_d4b12 = p.R3 * (6.0 * p.PlossH + t_4bd5c + 6.0 * p.PminH * t_ed4f4) + t_46f6d;
-    let t_ed561 = p.Ios23 * t_28fda + p.Ios12 * t_ff068 - theta_d * p.Ios22 * sin_phi;
-    let t_f1058 = sin_delta * sin_phi * sin_theta + t_bb087;
-    let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi
-        - cos_delta * cos_half_theta * sin_phi * sin_theta;
-    let t_f6561 = cos_delta * phi_d * cos_half_theta * cos_phi + t_6b4ab;
-    let t_35a26 = t_673e4
-        + cos_delta * phi_dd * cos_half_theta * cos_phi
-        + t_8ee12
-        + t_c8bc0
-        - phi_d_sq * cos_delta * cos_half_theta * sin_phi
-        - 0.5 * theta_d * cos_delta * phi_d * sin_half_theta * cos_phi
-        - sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
-    let t_410a9 = w[8] * lg[73]
-        + (0.25 * theta_d_sq * t_65773 * sin_half_theta
-                + 1.5 * theta_d_sq * p.Ry * sin_half_theta * cos_half_theta
-                + p.Ry * sin_half_theta_sq * theta_dd
-                - 0.5 * t_65773 * cos_half_theta * theta_dd)
-            * p.Mim2
-            * w[3]
-        - w[7] * p.g * p.Mim2;
-    let t_4c83f = sin_delta * phi_d * cos_theta * cos_phi
-        + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
-        + t_56939
-        + t_889d3
-        + t_9c9a3
-        - theta_d * sin_delta * sin_phi * sin_theta;
-    let t_4e000 = t_1875e
-        + t_c862c
-        + t_e7735
-        - cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
-        - sin_delta * phi_d * sin_theta * cos_phi
-        - theta_d * sin_delta * cos_theta * sin_phi;
-    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
-    let t_570c6 = cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        - 0.5 * theta_d * sin_delta * sin_half_theta;
-    let t_5a06a = t_1875e + t_c862c + t_e7735;
-    let t_61f4c = 0.5 * theta_d * sin_delta * cos_half_theta
-        + cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
-    let t_65145 = cos_delta * sin_half_theta * t_b623a_sq * cos_phi * inv_t_d7e41_sq;
-    let t_85b8e = cos_delta * sin_half_theta * t_8e30f
-        + t_673e4
-        + t_8ee12
-        + cos_delta * t_3ccdd * cos_half_theta
-        + t_c8bc0
-        + 0.5 * theta_d * cos_delta * t_540d0 * cos_half_theta
-        - sin_delta * t_540d0 * sin_half_theta * inv_t_d7e41 * t_b623a
-        - 0.5 * theta_d * cos_delta * sin_half_theta * t_df862
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a * t_df862;
-    let t_91c56 = sin_delta * phi_d * cos_phi
-        + t_56939
-        + t_889d3
-        + t_9c9a3
-        + cos_delta * inv_t_d7e41 * sin_phi * t_b623a;
-    let t_d4f50 = cos_delta * phi_d * sin_half_theta * cos_theta * cos_phi
-        + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_b623a
-        - 0.5 * theta_d * cos_delta * sin_half_theta * sin_phi * sin_theta
-        - cos_delta * phi_d * cos_half_theta * sin_theta * cos_phi
-        - 0.5 * theta_d * cos_delta * cos_theta * cos_half_theta * sin_phi
-        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a;
-    let t_dd24b = cos_delta * phi_d * sin_half_theta * cos_phi
-        + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi
-        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a;
-    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
-    let t_0018f = cos_delta * t_b623a_sq * cos_half_theta * sin_phi * sin_theta * inv_t_d7e41_sq
-        + theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
-        + theta_d * sin_delta * cos_theta * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
-        + sin_delta * t_30d25 * sin_half_theta * cos_theta * sin_phi * t_b623a * inv_t_d7e41_sq
-        + cos_delta * phi_dd * sin_half_theta * cos_theta * cos_phi
-        + phi_d_sq * cos_delta * cos_half_theta * sin_phi * sin_theta
-        + 0.25 * theta_d_sq * cos_delta * cos_half_theta * sin_phi * sin_theta
-        + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_a7c07
-        + 2.0 * sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * sin_theta * cos_phi * t_b623a
-        - sin_delta * t_30d25 * cos_half_theta * sin_phi * sin_theta * t_b623a * inv_t_d7e41_sq
-        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * sin_phi * t_a7c07
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_theta * sin_phi
-        - phi_d_sq * cos_delta * sin_half_theta * cos_theta * sin_phi
-        - cos_delta * phi_dd * cos_half_theta * sin_theta * cos_phi
-        - theta_d * cos_delta * phi_d * cos_theta * cos_half_theta * cos_phi
-        - 0.5 * cos_delta * sin_half_theta * sin_phi * sin_theta * theta_dd
-        - theta_d * cos_delta * phi_d * sin_half_theta * sin_theta * cos_phi
-        - cos_delta * sin_half_theta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        - 0.5 * cos_delta * cos_theta * cos_half_theta * sin_phi * theta_dd
-        - 2.0 * sin_delta * phi_d * sin_half_theta * cos_theta * inv_t_d7e41 * cos_phi * t_b623a;
-    let t_0a5eb = -(0.08333333333333333 * t_28b59 * zeta_k * t_9d81d)
-        - 0.08333333333333333 * t_675c5 * zeta_k * t_e02a1
-        - 0.08333333333333333 * zeta_k * t_d4b12 * t_e02a1
-        - 0.08333333333333333 * t_7455b * zeta_k * t_9d81d;
-    let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
-        + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta
-        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
-        - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
-    let t_29c4e = -(0.08333333333333333
-        * (t_5fedb
-            + t_66ed7 * (t_79d69 + 5.0 * p.PminH * t_ed4f4 + 5.0 * p.PlossH))
-        * t_7455b
-        * zeta_k
-        * t_9d81d
-        / (t_b072f + 5.0 * t_0ad7e * t_e8342));
-    let t_2d11d = cos_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
-        - sin_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq
-        - 0.25 * sin_delta * theta_d_sq * cos_half_theta
-        - theta_d * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        - t_30d25 * cos_delta * cos_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.5 * sin_delta * sin_half_theta * theta_dd;
-    let t_390c2 = 2.0 * cos_delta * phi_d * cos_theta * inv_t_d7e41 * cos_phi * t_b623a
-        + theta_d * cos_delta * phi_d * sin_half_theta * sin_phi
-        + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_a7c07
-        + sin_delta * phi_dd * cos_theta * cos_phi
-        + 2.0 * sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
-        + theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
-        + sin_delta * t_30d25 * cos_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq
-        - 2.0 * theta_d * cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
-        - sin_delta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        - 0.5 * cos_delta * sin_half_theta * cos_phi * theta_dd
-        - sin_delta * theta_d_sq * cos_theta * sin_phi
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07 * cos_phi
-        - cos_delta * t_b623a_sq * cos_half_theta * cos_phi * inv_t_d7e41_sq
-        - sin_delta * sin_phi * sin_theta * theta_dd
-        - 2.0 * theta_d * sin_delta * phi_d * sin_theta * cos_phi
-        - t_30d25 * cos_delta * cos_theta * sin_phi * t_b623a * inv_t_d7e41_sq
-        - cos_delta * phi_dd * cos_half_theta * sin_phi
-        - phi_d_sq * cos_delta * cos_half_theta * cos_phi
-        - sin_delta * phi_d_sq * cos_theta * sin_phi
-        - 0.25 * theta_d_sq * cos_delta * cos_half_theta * cos_phi;
-    let t_3985b = 0.5 * sin_delta * cos_half_theta * theta_dd
-        + theta_d * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        + cos_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
-        - 0.25 * sin_delta * theta_d_sq * sin_half_theta
-        - sin_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq
-        - t_30d25 * cos_delta * sin_half_theta * t_b623a * inv_t_d7e41_sq;
-    let t_4115d = 0.08333333333333333
-        * t_675c5
-        * (t_3edf8
-            + t_56497 * p.R3 * (t_d9946 + 30.0 * p.PminL * t_9e3f0 - 30.0 * p.PlossL))
-        * zeta_k
-        * t_e02a1
-        / (t_154c0
-            + p.R3 * (t_91afd + 90.0 * p.PminL * t_9e3f0 - 90.0 * p.PlossL));
-    let t_4257e = -(0.08333333333333333
-        * zeta_k
-        * ((30.0 * p.PlossH + 30.0 * p.PminH * t_ed4f4 + t_d9946) * t_56497 * p.R3
-            + t_3edf8)
-        * t_d4b12
-        * t_e02a1
-        / (t_154c0
-            + (t_91afd + 90.0 * p.PlossH + 90.0 * p.PminH * t_ed4f4) * p.R3));
-    let w_barrel = cos_theta
-            * (t_28fda * cos_theta
-                + sin_phi * sin_theta * t_ff068
-                - theta_d * sin_phi * sin_theta * cos_phi)
-        - sin_theta
-            * (cos_theta * sin_phi * t_ff068
-                - t_28fda * sin_theta
-                - theta_d * cos_theta * sin_phi * cos_phi);
-    let t_5ff3b = 0.08333333333333333
-        * t_28b59
-        * zeta_k
-        * t_9d81d
-        * (t_66ed7 * (t_79d69 + 5.0 * p.PminL * t_9e3f0 - 5.0 * p.PlossL)
-            + t_5fedb)
-        / (5.0 * t_8fa94 * t_e8342 + t_b072f);
-    let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.5 * cos_delta * sin_half_theta * theta_dd
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
-        - 0.25 * theta_d_sq * cos_delta * cos_half_theta
-        - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
-    let t_68151 = 0.5 * cos_delta * cos_half_theta * sin_phi * theta_dd
-        + sin_delta * t_30d25 * sin_half_theta * sin_phi * t_b623a * inv_t_d7e41_sq
-        + theta_d * cos_delta * phi_d * cos_half_theta * cos_phi
-        + cos_delta * phi_dd * sin_half_theta * cos_phi
-        - cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
-        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_a7c07
-        - 2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta * sin_phi
-        - phi_d_sq * cos_delta * sin_half_theta * sin_phi;
-    let t_8bed0 = t_34bd7 * sin_phi * sin_theta
-        + t_268f6 * cos_theta * sin_phi
-        + cos_phi * t_b99c8;
-    let t_a88ef = t_34bd7 * sin_theta * cos_phi
-        + t_268f6 * cos_theta * cos_phi
-        - sin_phi * t_b99c8;
-    let t_cce98 = t_34bd7 * cos_theta - t_268f6 * sin_theta;
-    let t_ce854 = t_171ba
-        + t_2357a
-        + sin_delta * phi_d_sq * sin_phi * sin_theta
-        + t_3c5c7
-        + t_4d4f4
-        + t_30d25 * cos_delta * sin_phi * sin_theta * t_b623a * inv_t_d7e41_sq
-        + t_65145
-        + t_68aa1
-        + t_7074b
-        + t_8e180
-        + sin_delta * theta_d_sq * sin_phi * sin_theta
-        + t_bc319
-        + t_de762
-        + sin_delta * t_b623a_sq * sin_phi * sin_theta * inv_t_d7e41_sq
-        - 2.0 * cos_delta * phi_d * inv_t_d7e41 * sin_theta * cos_phi * t_b623a
-        - sin_delta * phi_dd * sin_theta * cos_phi
-        - cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_a7c07
-        - 2.0 * theta_d * cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
-        - 2.0 * theta_d * sin_delta * phi_d * cos_theta * cos_phi
-        - sin_delta * cos_theta * sin_phi * theta_dd;
-    let t_2678c = t_4fb23 * cos_half_theta - sin_half_theta * t_f4f01;
-    let t_4bfd1 = t_4fb23 * t_5b3c8
-        - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_b623a
-        - cos_delta * sin_half_theta * cos_phi * t_f4f01;
-    let t_62735 = cos_delta * t_570c6 * cos_half_theta
-        + cos_delta * t_61f4c * sin_half_theta
-        + sin_delta_sq * inv_t_d7e41 * t_b623a;
-    let t_7db4b = t_028c7 * t_f4f01
-        + t_4fb23 * t_84a84
-        - cos_delta * inv_t_d7e41 * t_b623a * t_f4047;
-    let t_aed4a = t_4e000 * cos_theta * sin_phi
-        + t_4c83f * sin_phi * sin_theta
-        + cos_phi * t_d4f50;
-    let t_d78ae = t_29c4e + t_4115d + t_4257e + t_5ff3b;
-    let t_df0cf = cos_phi * t_dd24b + t_5a06a * sin_phi;
-    let t_0906f = t_390c2 * sin_phi * sin_theta
-        + theta_d * t_4c83f * cos_theta * sin_phi
-        + phi_d * t_4e000 * cos_theta * cos_phi
-        + cos_theta * sin_phi * t_ce854
-        + t_4c83f * phi_d * sin_theta * cos_phi
-        + t_0018f * cos_phi
-        - theta_d * t_4e000 * sin_phi * sin_theta
-        - phi_d * sin_phi * t_d4f50;
-    let t_141ff = t_2d11d * cos_delta * cos_half_theta
-        + 2.0 * sin_delta * cos_delta * t_b623a_sq * inv_t_d7e41_sq
-        + sin_delta_sq * inv_t_d7e41 * t_a7c07
-        + 0.5 * theta_d * cos_delta * t_61f4c * cos_half_theta
-        + cos_delta * t_3985b * sin_half_theta
-        - 0.5 * theta_d * cos_delta * t_570c6 * sin_half_theta
-        - t_30d25 * sin_delta_sq * t_b623a * inv_t_d7e41_sq
-        - sin_delta * t_61f4c * sin_half_theta * inv_t_d7e41 * t_b623a
-        - sin_delta * t_570c6 * inv_t_d7e41 * cos_half_theta * t_b623a;
-    let t_3096a = t_0a5eb * w[1] * sin_theta
-        + w[4] * (theta_d_sq * p.rOSz * sin_theta - p.rOSz * cos_theta * theta_dd) * p.Mos
+    let t_3096a = stg.t_0a5eb * w[1] * stg.sin_theta
+        + w[4] * stg.t_2410b * p.Mos
         - w[8] * lg[85]
         - lg[97] * w[8]
         - w[8] * lg[91]
         - lg[79] * w[8]
         - w[7] * p.g * p.Mos
         - rs[7];
-    let t_3a238 = t_1fef3 * t_84a84
-        + t_30d25 * cos_delta * t_b623a * inv_t_d7e41_sq * t_f4047
-        + t_028c7 * t_67b52
-        + sin_delta * t_b623a_sq * inv_t_d7e41_sq * t_f4047
-        + t_4e000 * t_f4f01
-        + t_4c83f * t_4fb23
-        - cos_delta * inv_t_d7e41 * t_b623a * t_d4f50
-        - cos_delta * inv_t_d7e41 * t_a7c07 * t_f4047;
-    let t_495ac = sin_phi
-            * (t_171ba
-                + t_2357a
-                + t_3c5c7
-                + t_4d4f4
-                + t_65145
-                + t_68aa1
-                + t_7074b
-                + t_8e180
-                + t_bc319
-                + t_de762)
-        + phi_d * t_5a06a * cos_phi
-        + t_68151 * cos_phi
-        - phi_d * sin_phi * t_dd24b;
-    let t_5c945 = t_1fef3 * cos_half_theta
-        - 0.5 * theta_d * t_4fb23 * sin_half_theta
-        - 0.5 * theta_d * cos_half_theta * t_f4f01
-        - t_67b52 * sin_half_theta;
-    let t_8ddc6 = p.Ios22 * t_a88ef
-        + p.Ios23 * t_cce98
-        + t_8bed0 * p.Ios12
-        + t_28fda * t_992ec
-        - t_2adf6 * t_ff068;
-    let t_9dab2 = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f4f01
-        + 2.0 * sin_delta * cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        + cos_delta * phi_d * sin_half_theta * sin_phi * t_f4f01
-        + t_30d25 * sin_half_theta * sin_phi * cos_delta_sq * t_b623a * inv_t_d7e41_sq
-        + t_1fef3 * t_5b3c8
-        + t_4fb23 * t_91c56
-        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi * t_f4f01
-        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * sin_phi * cos_delta_sq * t_b623a
-        - cos_delta * t_67b52 * sin_half_theta * cos_phi
-        - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_a7c07
-        - phi_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * cos_phi * t_b623a;
-    let t_a93a7 = t_ed561 * t_ff068
-        + p.Ios23 * t_a88ef
-        + p.Ios33 * t_cce98
-        + t_8bed0 * p.Ios13
-        + theta_d * sin_phi * t_992ec;
-    let t_be50f = w[4] * p.Mos * (-(p.rOSz * sin_theta * theta_dd) - theta_d_sq * p.rOSz * cos_theta)
+    let t_45fad = w[8] * stg.t_5af53 * lg[85]
+        + lg[79] * stg.t_20be6 * w[8]
+        + stg.t_3a3f3 * lg[97] * w[8]
+        + w[8] * stg.t_a84ef * lg[91]
+        - w[8] * lg[80] * stg.t_f5a09
+        - w[8] * lg[86] * stg.t_bad32
+        - rs[9]
+        - w[8] * lg[87]
+        - w[4] * stg.t_55bcc
+        - w[8] * lg[99]
+        - w[8] * lg[92] * stg.t_f8edc
+        - w[8] * stg.t_cb507 * lg[98]
+        - w[8] * lg[93]
+        - lg[81] * w[8]
+        - w[1] * stg.t_f77bf;
+    let t_7ee2d = -(w[8] * lg[94])
+        - stg.t_20be6 * w[8] * lg[78]
+        - rs[10]
+        - w[8] * stg.t_a84ef * lg[90]
+        - lg[100] * w[8]
+        - w[8] * lg[82]
+        - w[1] * stg.t_bbe1f
+        - stg.t_3a3f3 * w[8] * lg[96]
+        - w[4] * stg.t_30e24
+        - w[8] * stg.t_5af53 * lg[84]
+        - w[8] * lg[88];
+    let t_be50f = w[4] * p.Mos * stg.t_b640c
         - w[8] * lg[92]
         - w[8] * lg[86]
         - rs[8]
         - w[8] * lg[98]
-        - t_0a5eb * w[1] * cos_theta
+        - stg.t_0a5eb * w[1] * stg.cos_theta
         - w[8] * lg[80];
-    let t_e521a = t_a88ef * p.Ios12
-        + t_8bed0 * p.Ios11
-        + p.Ios13 * t_cce98
-        - theta_d * t_2adf6 * sin_phi
-        - t_28fda * t_ed561;
-    let t_14cb2 = t_62735 * p.Iim233 + t_2678c * p.Iim213;
-    let t_457c8 = p.Iim211 * t_2678c + t_62735 * p.Iim213;
-    let t_94941 = t_2678c * p.Iim111 + t_62735 * p.Iim113;
-    let t_96369 = t_2678c * p.Iim113 + t_62735 * p.Iim133;
-    let t_21b28 = cos_delta * t_495ac * sin_half_theta
-        + t_35a26 * t_5b3c8
-        + t_91c56 * t_f6561
-        + 0.5 * theta_d * cos_delta * cos_half_theta * t_df0cf
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a * t_df0cf;
-    let t_40089 = 0.5 * theta_d * sin_delta_sq * sin_half_theta * inv_t_d7e41 * t_b623a
-        + t_2678c * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        + t_141ff * cos_half_theta
-        + 0.5 * theta_d * sin_delta * t_2678c * cos_half_theta
-        + sin_delta * t_5c945 * sin_half_theta
-        - 0.5 * sin_delta * cos_delta * sin_half_theta * theta_dd
-        - 0.5 * theta_d * t_62735 * sin_half_theta
-        - 0.25 * sin_delta * theta_d_sq * cos_delta * cos_half_theta
-        - 0.5 * theta_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * t_b623a;
-    let t_5d918 = t_0bd43 * t_d4f50
-        + t_3a238 * cos_phi
-        + t_85b8e * t_f4047
-        - cos_delta * inv_t_d7e41 * t_aed4a * t_b623a
-        - phi_d * t_7db4b * sin_phi
-        - t_0906f * sin_delta;
-    let t_5e1cb = sin_delta * t_5c945 * cos_half_theta
-        + t_2678c * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        + 0.25 * sin_delta * theta_d_sq * cos_delta * sin_half_theta
-        + 0.5 * theta_d * sin_delta_sq * inv_t_d7e41 * cos_half_theta * t_b623a
-        - 0.5 * sin_delta * cos_delta * cos_half_theta * theta_dd
-        - 0.5 * theta_d * sin_delta * t_2678c * sin_half_theta
-        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * cos_delta_sq * t_b623a
-        - t_141ff * sin_half_theta
-        - 0.5 * theta_d * t_62735 * cos_half_theta;
-    let t_67662 = t_4bfd1 * phi_d * cos_phi
-        + cos_delta * phi_d * sin_half_theta * sin_phi * t_f6561
-        + cos_delta * t_495ac * cos_half_theta
-        + sin_phi * t_9dab2
-        + sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f6561
-        - 0.5 * theta_d * cos_delta * sin_half_theta * t_df0cf
-        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi * t_f6561
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a * t_df0cf
-        - t_35a26 * cos_delta * sin_half_theta * cos_phi;
-    let t_69c6d = phi_d * cos_theta * t_7db4b * cos_phi
-        + t_028c7 * t_85b8e
-        + t_3a238 * cos_theta * sin_phi
-        + t_0bd43 * t_4e000
-        + t_0906f * cos_delta * cos_half_theta
-        - 0.5 * theta_d * cos_delta * sin_half_theta * t_aed4a
-        - theta_d * t_7db4b * sin_phi * sin_theta
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_aed4a * t_b623a;
-    let t_71c8e = t_9dab2 * cos_phi
-        + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi * t_f6561
-        + cos_delta * phi_d * sin_half_theta * cos_phi * t_f6561
-        + t_35a26 * cos_delta * sin_half_theta * sin_phi
-        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a * t_f6561
-        - sin_delta * t_495ac
-        - t_4bfd1 * phi_d * sin_phi
-        - cos_delta * inv_t_d7e41 * t_b623a * t_df0cf;
-    let t_a2dde = theta_d * sin_delta * cos_delta * inv_t_d7e41 * t_b623a
-        + 0.5 * sin_delta_sq * theta_dd
-        + cos_delta * t_5c945
-        - sin_delta * t_2678c * inv_t_d7e41 * t_b623a;
-    let t_dbbca = t_0bd43 * t_4c83f
-        + 0.5 * theta_d * cos_delta * cos_half_theta * t_aed4a
-        + t_84a84 * t_85b8e
-        + phi_d * t_7db4b * sin_theta * cos_phi
-        + t_0906f * cos_delta * sin_half_theta
-        + theta_d * cos_theta * t_7db4b * sin_phi
-        + t_3a238 * sin_phi * sin_theta
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_aed4a * t_b623a;
-    let t_15674 = t_40089 * cos_half_theta - t_5e1cb * sin_half_theta;
-    let t_22f3b = cos_delta * t_a2dde
-        + sin_delta * t_5e1cb * cos_half_theta
-        + sin_delta * t_40089 * sin_half_theta;
-    let t_45fad = w[8] * t_5af53 * lg[85]
-        + lg[79] * t_20be6 * w[8]
-        + t_3a3f3 * lg[97] * w[8]
-        + w[8] * t_a84ef * lg[91]
-        - w[8] * lg[80] * t_f5a09
-        - w[8] * lg[86] * t_bad32
-        - rs[9]
-        - w[8] * lg[87]
-        - w[4] * (t_8ddc6 * sin_phi - cos_phi * t_e521a)
-        - w[8] * lg[99]
-        - w[8] * lg[92] * t_f8edc
-        - w[8] * t_cb507 * lg[98]
-        - w[8] * lg[93]
-        - lg[81] * w[8]
-        - w[1]
-            * (t_0a5eb * sin_theta * (t_1a4ff + cos_theta * p.LYtoVP)
-                + t_0a5eb * cos_theta * (t_438eb + plate_2)
-                + a_S.cos() * inv_t_a11d5 * sin_t_a11d5 * t_d78ae);
-    let t_7ee2d = -(w[8] * lg[94])
-        - t_20be6 * w[8] * lg[78]
-        - rs[10]
-        - w[8] * t_a84ef * lg[90]
-        - lg[100] * w[8]
-        - w[8] * lg[82]
-        - w[1]
-            * (0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
-                + cos_theta * inv_t_a11d5 * sin_t_a11d5 * t_d78ae * u_S_1)
-        - t_3a3f3 * w[8] * lg[96]
-        - w[4]
-            * (sin_theta * t_a93a7
-                - cos_theta * sin_phi * t_e521a
-                - cos_theta * t_8ddc6 * cos_phi)
-        - w[8] * t_5af53 * lg[84]
-        - w[8] * lg[88];
-    let t_8e8c3 = cos_delta * t_40089 * sin_half_theta
-        + cos_delta * t_5e1cb * cos_half_theta
-        - sin_delta * t_a2dde;
-    let t_d41ff = w[8] * lg[96] * t_cb507
-        + w[8] * lg[84] * t_bad32
-        + w[8] * lg[78] * t_f5a09
-        + w[8] * lg[90] * t_f8edc
-        - w[4]
-            * (-(sin_phi * sin_theta * t_e521a)
-                - cos_theta * t_a93a7
-                - t_8ddc6 * sin_theta * cos_phi)
+    let t_d41ff = w[8] * lg[96] * stg.t_cb507
+        + w[8] * lg[84] * stg.t_bad32
+        + w[8] * lg[78] * stg.t_f5a09
+        + w[8] * lg[90] * stg.t_f8edc
+        - w[4] * stg.t_b971f
         - lg[95] * w[8]
         - w[8] * lg[83]
-        - w[1]
-            * (inv_t_a11d5 * sin_theta * sin_t_a11d5 * t_d78ae * u_S_1
-                - 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho)
+        - w[1] * stg.t_98152
         - lg[101] * w[8]
         - w[8] * lg[89]
         - rs[11];
-    let t_0ba36 = p.Ic11
-            * (t_5d918 * cos_phi
-                + sin_phi * sin_theta * t_dbbca
-                + t_69c6d * cos_theta * sin_phi)
-        + t_0bd43 * p.Ic13 * t_aed4a
-        - t_0bd43 * p.Ic12 * t_aed4a;
-    let t_3575b = t_4bfd1 * p.Ic12 * t_df0cf
-        + p.Ic13
-            * (cos_delta * sin_half_theta * t_71c8e * sin_phi
-                + t_21b28 * t_5b3c8
-                - cos_delta * t_67662 * sin_half_theta * cos_phi)
-        - p.Ic11 * t_4bfd1 * t_df0cf;
-    let t_36e14 = t_457c8 * t_62735 + p.Iim222 * t_8e8c3 - t_14cb2 * t_2678c;
-    let t_47f49 = p.Ic11 * (t_67662 * sin_phi + t_71c8e * cos_phi)
-        + p.Ic13 * t_df0cf * t_f6561
-        - p.Ic12 * t_df0cf * t_f6561;
-    let t_627db = 0.5 * theta_d * sin_delta * t_62735 * p.Iim222
-        + t_15674 * p.Iim213
-        + p.Iim211 * t_22f3b
-        - 0.5 * t_14cb2 * theta_d * sin_delta;
-    let t_6add2 = t_22f3b * p.Iim111
-        + t_15674 * p.Iim113
-        + 0.5 * theta_d * sin_delta * p.Iim122 * t_62735
-        - 0.5 * theta_d * sin_delta * t_96369;
-    let t_8eba4 = t_15674 * p.Iim133
-        + 0.5 * theta_d * sin_delta * t_94941
-        + t_22f3b * p.Iim113
-        - 0.5 * theta_d * sin_delta * t_2678c * p.Iim122;
-    let t_936f1 = p.Ic11 * t_4bfd1 * t_f6561
-        + p.Ic12
-            * (cos_delta * t_67662 * cos_half_theta
-                + t_21b28 * cos_delta * sin_half_theta
-                - sin_delta * t_71c8e)
-        - p.Ic13 * t_4bfd1 * t_f6561;
-    let t_9faae = p.Iim122 * t_8e8c3 + t_62735 * t_94941 - t_2678c * t_96369;
-    let t_ca814 = 0.5 * theta_d * sin_delta * t_457c8
-        + t_22f3b * p.Iim213
-        + t_15674 * p.Iim233
-        - 0.5 * theta_d * sin_delta * t_2678c * p.Iim222;
-    let t_e37de = p.Ic12 * t_7db4b * t_aed4a
-        + p.Ic13 * (t_028c7 * t_69c6d + t_84a84 * t_dbbca + t_5d918 * t_f4047)
-        - p.Ic11 * t_7db4b * t_aed4a;
-    let t_fe2c1 = p.Ic12
-            * (cos_delta * t_69c6d * cos_half_theta
-                + cos_delta * sin_half_theta * t_dbbca
-                - sin_delta * t_5d918)
-        + p.Ic11 * t_0bd43 * t_7db4b
-        - t_0bd43 * p.Ic13 * t_7db4b;
-    let t_0384c = w[8] * lg[83]
-        - w[8] * lg[77]
-        - (-(cos_delta * sin_half_theta * t_fe2c1)
-                - t_0ba36 * sin_phi * sin_theta
-                - t_84a84 * t_e37de)
-            * w[3];
-    let t_43455 = lg[69] * w[8]
-        - lg[63] * w[8]
-        - (sin_delta * t_936f1
-                - t_3575b * cos_delta * sin_half_theta * sin_phi
-                - t_47f49 * cos_phi)
-            * w[3];
-    let t_4b97b = w[8] * t_8eeec * lg[72]
-        + w[8] * lg[76]
-        - (sin_half_theta * t_ca814
-                - sin_delta * t_627db * cos_half_theta
-                - cos_delta * t_36e14 * cos_half_theta)
-            * w[3];
-    let t_6588f = -(lg[69] * w[8])
-        - w[8] * p.rim1z * sin_half_theta * lg[68]
-        - w[3] * (sin_delta * t_9faae - cos_delta * t_6add2)
-        - w[8] * p.rim1z * lg[67] * cos_half_theta;
-    let t_6ddc5 = w[8] * lg[77]
-        - (-(cos_delta * t_36e14 * sin_half_theta)
-                - sin_delta * t_627db * sin_half_theta
-                - cos_half_theta * t_ca814)
-            * w[3]
-        - t_3be22 * w[8] * lg[72];
-    let t_8ffc2 = w[8] * p.rim1z * sin_half_theta * lg[66]
-        - (-(cos_delta * sin_half_theta * t_9faae)
-                - sin_delta * t_6add2 * sin_half_theta
-                - cos_half_theta * t_8eba4)
-            * w[3]
-        - w[8] * lg[71];
-    let t_91f2d = w[8] * lg[70]
-        - (t_3575b * cos_delta * sin_half_theta * cos_phi
-                - cos_delta * cos_half_theta * t_936f1
-                - t_47f49 * sin_phi)
-            * w[3]
-        - w[8] * lg[64];
-    let t_9adc2 = w[8] * p.rim1z * cos_half_theta * lg[66]
-        - (sin_half_theta * t_8eba4
-                - cos_delta * cos_half_theta * t_9faae
-                - sin_delta * t_6add2 * cos_half_theta)
-            * w[3]
-        - w[8] * lg[70];
-    let t_ec031 = w[8] * lg[82]
-        - w[3]
-            * (-(cos_delta * cos_half_theta * t_fe2c1)
-                - t_0ba36 * cos_theta * sin_phi
-                - t_028c7 * t_e37de)
-        - w[8] * lg[76];
     (
         [
-            t_b073c,
-            minus_cos_phi,
-            minus_sin_delta,
-            -(cos_delta * sin_half_theta * sin_phi),
-            t_83603,
-            minus_sin_phi,
-            t_949ad,
-            t_bb087,
-            t_5b3c8,
-            t_5667e,
-            t_31dad - sin_delta * sin_phi,
+            stg.t_b073c,
+            stg.minus_cos_phi,
+            stg.minus_t_17cb7,
+            stg.t_d7ed1,
+            stg.t_83603,
+            stg.minus_sin_phi,
+            stg.t_949ad,
+            stg.t_bb087,
+            stg.t_5b3c8,
+            stg.t_5667e,
+            stg.t_57729,
             1.0,
             -1.0,
             -1.0,
             1.0,
             -1.0,
             1.0,
-            t_93a74,
-            sin_delta,
-            t_f4047,
-            cos_phi,
-            t_f1058,
-            t_e2b3c,
-            t_028c7,
-            t_87f39,
-            t_c2e4b,
-            t_bfbc8,
-            t_84a84,
-            t_8d92d,
+            stg.t_93a74,
+            stg.t_17cb7,
+            stg.t_f4047,
+            stg.cos_phi,
+            stg.t_f1058,
+            stg.t_e2b3c,
+            stg.t_028c7,
+            stg.t_87f39,
+            stg.t_c2e4b,
+            stg.t_bfbc8,
+            stg.t_84a84,
+            stg.t_8d92d,
             1.0,
-            minus_cos_delta,
-            sin_delta,
+            stg.minus_t_36c63,
+            stg.t_17cb7,
             1.0,
-            t_ec1c3,
-            t_e2b3c,
+            stg.t_ec1c3,
+            stg.t_e2b3c,
             1.0,
-            t_68484,
-            t_bfbc8,
-            cos_phi,
-            p.rim1z * cos_half_theta,
-            t_0ebd7,
-            sin_delta,
-            t_b073c,
-            sin_delta * cos_half_theta * t_aba28 - sin_delta * sin_half_theta * t_d7514,
-            cos_delta * cos_half_theta * t_aba28 - cos_delta * sin_half_theta * t_d7514,
-            minus_cos_delta,
-            sin_phi,
-            t_7a806,
-            t_e2b3c,
-            sin_half_theta,
-            t_83603,
-            -(cos_delta * t_aba28),
-            sin_delta * t_aba28,
-            t_ec1c3,
-            -(p.rim1z * sin_half_theta),
-            t_bfbc8,
-            -cos_half_theta,
-            t_5b3c8,
-            cos_delta * t_d7514,
-            -(sin_delta * t_d7514),
-            t_68484,
+            stg.t_68484,
+            stg.t_bfbc8,
+            stg.cos_phi,
+            stg.t_5fff8,
+            stg.t_0ebd7,
+            stg.t_17cb7,
+            stg.t_b073c,
+            stg.t_ee573,
+            stg.t_51440,
+            stg.minus_t_36c63,
+            stg.sin_phi,
+            stg.t_7a806,
+            stg.t_e2b3c,
+            stg.t_6e500,
+            stg.t_83603,
+            stg.t_b8963,
+            stg.t_73862,
+            stg.t_ec1c3,
+            stg.t_bf662,
+            stg.t_bfbc8,
+            stg.minus_t_8d4ad,
+            stg.t_5b3c8,
+            stg.t_efbdb,
+            stg.t_37654,
+            stg.t_68484,
             -1.0,
-            cos_delta,
-            minus_sin_delta,
-            t_71aba,
+            stg.t_36c63,
+            stg.minus_t_17cb7,
+            stg.t_71aba,
             -1.0,
-            t_949ad,
-            t_15444,
+            stg.t_949ad,
+            stg.t_15444,
             -1.0,
-            t_5667e,
-            t_93a74,
-            minus_sin_delta,
-            sin_delta * sin_half_theta * t_791ac - sin_delta * t_1fcb1 * cos_half_theta,
-            t_8eeec,
-            t_a35d5 - t_65773 * sin_half_theta,
-            cos_delta * sin_half_theta * t_791ac - t_1fcb1 * cos_delta * cos_half_theta,
-            cos_delta,
-            minus_cos_phi,
-            t_761dc + t_65773 * cos_half_theta - p.Ry,
-            t_f1058,
-            t_949ad,
-            -sin_half_theta,
-            t_1fcb1 * cos_delta,
-            -(sin_delta * t_1fcb1),
-            t_71aba,
-            -(cos_theta * sin_phi),
-            t_3be22,
-            t_c2e4b,
-            t_5667e,
-            cos_half_theta,
-            -(cos_delta * t_791ac),
-            sin_delta * t_791ac,
-            t_15444,
-            -(sin_phi * sin_theta),
-            minus_sin_phi,
-            cos_phi,
-            minus_sin_phi,
-            cos_phi,
+            stg.t_5667e,
+            stg.t_93a74,
+            stg.minus_t_17cb7,
+            stg.t_76776,
+            stg.t_8eeec,
+            stg.t_4a91e,
+            stg.t_c8849,
+            stg.t_36c63,
+            stg.minus_cos_phi,
+            stg.t_7084f,
+            stg.t_f1058,
+            stg.t_949ad,
+            stg.minus_t_6e500,
+            stg.t_3d122,
+            stg.t_e563c,
+            stg.t_71aba,
+            stg.t_8f6fb,
+            stg.t_3be22,
+            stg.t_c2e4b,
+            stg.t_5667e,
+            stg.t_8d4ad,
+            stg.t_42b97,
+            stg.t_551e8,
+            stg.t_15444,
+            stg.t_d9d0d,
+            stg.minus_sin_phi,
+            stg.cos_phi,
+            stg.minus_sin_phi,
+            stg.cos_phi,
             1.0,
             1.0,
-            t_59644,
-            -sin_theta,
-            t_87f39,
-            t_59644,
-            t_87f39,
+            stg.t_59644,
+            stg.minus_sin_theta,
+            stg.t_87f39,
+            stg.t_59644,
+            stg.t_87f39,
             1.0,
-            t_a036d,
-            cos_theta,
-            t_8d92d,
-            t_a036d,
-            t_8d92d,
-            t_761dc + p.rOSz * cos_theta,
-            t_f5a09,
-            t_f4047,
-            minus_sin_delta,
-            sin_theta * cos_phi * t_f8edc - cos_theta * t_a84ef * cos_phi,
-            sin_phi * sin_theta * t_f8edc - cos_theta * sin_phi * t_a84ef,
-            sin_theta * cos_phi * t_bad32 - t_5af53 * cos_theta * cos_phi,
-            sin_phi * sin_theta * t_bad32 - t_5af53 * cos_theta * sin_phi,
-            t_028c7,
-            t_949ad,
-            -(sin_phi * t_a84ef),
-            t_a84ef * cos_phi,
-            -(t_5af53 * sin_phi),
-            t_5af53 * cos_phi,
-            t_20be6,
-            t_84a84,
-            t_5667e,
-            sin_phi * t_f8edc,
-            -(cos_phi * t_f8edc),
-            sin_phi * t_bad32,
-            -(cos_phi * t_bad32),
-            t_a35d5 - p.rOSz * sin_theta,
+            stg.t_a036d,
+            stg.cos_theta,
+            stg.t_8d92d,
+            stg.t_a036d,
+            stg.t_8d92d,
+            stg.t_73efc,
+            stg.t_f5a09,
+            stg.t_f4047,
+            stg.minus_t_17cb7,
+            stg.t_ac6ad,
+            stg.t_9e7f5,
+            stg.t_e95bb,
+            stg.t_ebc48,
+            stg.t_028c7,
+            stg.t_949ad,
+            stg.t_a19b1,
+            stg.t_b9a72,
+            stg.t_a364a,
+            stg.t_7df33,
+            stg.t_20be6,
+            stg.t_84a84,
+            stg.t_5667e,
+            stg.t_80ede,
+            stg.t_d91fd,
+            stg.t_7a6d1,
+            stg.t_9ef81,
+            stg.t_106fe,
         ],
         [
-            t_43455,
-            t_91f2d,
-            w[8] * lg[71]
-                - (-(t_3575b * t_5b3c8) - cos_delta * sin_half_theta * t_936f1) * w[3]
-                - w[8] * lg[65],
+            lg[69] * w[8] - lg[63] * w[8] - stg.t_af70a * w[3],
+            w[8] * lg[70] - stg.t_4c4e2 * w[3] - w[8] * lg[64],
+            w[8] * lg[71] - stg.t_9b341 * w[3] - w[8] * lg[65],
             w[8] * lg[78] - w[8] * lg[72],
-            t_6def0,
-            w[8] * lg[80]
-                + p.Mc2 * (-(theta_d_sq * p.Ry * cos_theta) - p.Ry * sin_theta * theta_dd) * w[3]
-                - w[8] * lg[74],
-            lg[81] * w[8]
-                - w[8] * lg[75]
-                - (sin_delta * t_fe2c1 - t_0ba36 * cos_phi - t_e37de * t_f4047) * w[3],
-            t_ec031,
-            t_0384c,
+            lg[79] * w[8]
+                + p.Mc2 * w[3] * stg.t_db24c
+                - w[7] * p.Mc2 * p.g
+                - w[8] * lg[73],
+            w[8] * lg[80] + p.Mc2 * stg.t_ce72b * w[3] - w[8] * lg[74],
+            lg[81] * w[8] - w[8] * lg[75] - stg.t_a4223 * w[3],
+            w[8] * lg[82] - w[3] * stg.t_f2586 - w[8] * lg[76],
+            w[8] * lg[83] - w[8] * lg[77] - stg.t_cafa0 * w[3],
             -(w[8] * lg[66]),
-            p.Mim1
-                    * (0.25 * theta_d_sq * p.rim1z * sin_half_theta - 0.5 * p.rim1z * cos_half_theta * theta_dd)
-                    * w[3]
+            p.Mim1 * stg.t_21e0a * w[3]
                 - w[8] * lg[67]
                 - w[7] * p.Mim1 * p.g,
-            (-(0.25 * theta_d_sq * p.rim1z * cos_half_theta)
-                        - 0.5 * p.rim1z * sin_half_theta * theta_dd)
-                    * p.Mim1
-                    * w[3]
-                - w[8] * lg[68],
-            t_6588f,
-            t_9adc2,
-            t_8ffc2,
+            stg.t_1be69 * p.Mim1 * w[3] - w[8] * lg[68],
+            -(lg[69] * w[8])
+                - w[8] * p.rim1z * stg.t_6e500 * lg[68]
+                - w[3] * stg.t_f676d
+                - w[8] * p.rim1z * lg[67] * stg.t_8d4ad,
+            w[8] * p.rim1z * stg.t_8d4ad * lg[66]
+                - stg.t_9f382 * w[3]
+                - w[8] * lg[70],
+            w[8] * p.rim1z * stg.t_6e500 * lg[66]
+                - stg.t_825b0 * w[3]
+                - w[8] * lg[71],
             w[8] * lg[72],
-            t_410a9,
-            w[8] * lg[74] + t_8fe8f * p.Mim2 * w[3],
-            t_3be22 * w[8] * lg[74]
+            w[8] * lg[73]
+                + stg.t_0e413 * p.Mim2 * w[3]
+                - w[7] * p.g * p.Mim2,
+            w[8] * lg[74] + stg.t_8fe8f * p.Mim2 * w[3],
+            stg.t_3be22 * w[8] * lg[74]
                 + w[8] * lg[75]
-                - (sin_delta * t_36e14 - cos_delta * t_627db) * w[3]
-                - w[8] * t_8eeec * lg[73],
-            t_4b97b,
-            t_6ddc5,
+                - stg.t_7e1dc * w[3]
+                - w[8] * stg.t_8eeec * lg[73],
+            w[8] * stg.t_8eeec * lg[72] + w[8] * lg[76] - stg.t_cd43c * w[3],
+            w[8] * lg[77] - stg.t_79c78 * w[3] - stg.t_3be22 * w[8] * lg[72],
             -(w[8] * lg[78])
                 - w[8] * lg[84]
                 - w[8] * lg[90]
@@ -5240,6 +2663,7 @@ pub fn reactions_global_1_system(
     lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    _stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     ([1.0], [lg[11] + w[8] * lg[66] - lg[60] * w[8]])
 }
@@ -5253,47 +2677,31 @@ pub fn reactions_global_1_system(
 /// - `thrust_bearing`: force along A.e1
 /// - `ball_bearing`: force along A.e1.
 ///
-/// From `reactions reactions_global_2`. Operations: 71.
+/// From `reactions reactions_global_2`. Operations: 45.
 #[must_use]
 pub fn reactions_global_2_system(
-    p: &crate::Params,
-    q: &crate::Coords,
+    _p: &crate::Params,
+    _q: &crate::Coords,
     _xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    stg: &crate::StageGlobalReactions,
 ) -> ([f64; 4], [f64; 2]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let phi_d_sq = phi_d.powi(2);
-    let minus_rwmsz = -p.rwmsz;
-    let sin_phi = phi.sin();
-    let cos_phi = phi.cos();
-    let half_theta = 0.5 * theta;
-    let t_3a00f = p.r2z + minus_rwmsz;
-    let t_846e5 = p.r1z + minus_rwmsz;
-    let cos_half_theta = half_theta.cos();
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
-    let cos_delta = delta.cos();
-    let t_b43e0 = -((-(cos_phi * (phi_dd * p.Ims23 + p.Ims13 * phi_d_sq))
-            - sin_phi * (p.Ims13 * phi_dd - phi_d_sq * p.Ims23))
-        * w[3]);
     let t_1ca34 = w[8] * lg[64]
-        + cos_delta * cos_half_theta * lg[9]
-        + t_b43e0
+        + stg.t_36c63 * stg.t_8d4ad * lg[9]
         - rs[4]
-        - lg[48] * w[8] * t_846e5
-        - lg[54] * t_3a00f * w[8]
-        - (p.r5z + minus_rwmsz + p.Lis) * (-(lg[60] * w[8]) - lg[6])
+        - lg[48] * w[8] * stg.t_846e5
+        - lg[54] * stg.t_3a00f * w[8]
+        - stg.t_07740 * (-(lg[60] * w[8]) - lg[6])
         - w[8] * lg[58]
-        - cos_delta * half_theta.sin() * cos_phi * lg[10]
+        - stg.t_29e1f * w[3]
+        - stg.t_36c63 * stg.t_6e500 * stg.cos_phi * lg[10]
         - w[8] * lg[52];
     (
-        [1.0, 1.0, t_3a00f, t_846e5],
+        [1.0, 1.0, stg.t_3a00f, stg.t_846e5],
         [
             lg[6]
                 + lg[60] * w[8]
@@ -5323,6 +2731,7 @@ pub fn reactions_global_3_system(
     lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    _stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     (
         [1.0],
@@ -5344,42 +2753,31 @@ pub fn reactions_global_3_system(
 /// - `thrust_bearing`: force along A.e2
 /// - `ball_bearing`: force along A.e2.
 ///
-/// From `reactions reactions_global_4`. Operations: 75.
+/// From `reactions reactions_global_4`. Operations: 45.
 #[must_use]
 pub fn reactions_global_4_system(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     _xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    stg: &crate::StageGlobalReactions,
 ) -> ([f64; 4], [f64; 2]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let phi_d_sq = phi_d.powi(2);
-    let minus_rwmsz = -p.rwmsz;
-    let sin_phi = phi.sin();
-    let cos_phi = phi.cos();
-    let half_theta = 0.5 * theta;
-    let delta = (half_theta.cos() * sin_phi).atan2(cos_phi);
-    let t_d5b99 = delta.cos() * half_theta.sin() * sin_phi * lg[10]
-        + (p.r2z + minus_rwmsz) * w[8] * lg[55]
-        + w[8] * lg[49] * (p.r1z + minus_rwmsz)
-        + (p.r5z + minus_rwmsz + p.Lis) * (-(w[8] * lg[61]) - lg[7])
+    let t_d5b99 = stg.t_36c63 * stg.t_6e500 * stg.sin_phi * lg[10]
+        + stg.t_3a00f * w[8] * lg[55]
+        + w[8] * lg[49] * stg.t_846e5
+        + stg.t_07740 * (-(w[8] * lg[61]) - lg[7])
         + lg[63] * w[8]
-        - delta.sin() * lg[9]
+        - stg.t_17cb7 * lg[9]
         - w[8] * lg[57]
         - w[8] * lg[51]
         - rs[3]
-        - (sin_phi * (phi_dd * p.Ims23 + p.Ims13 * phi_d_sq)
-                - (p.Ims13 * phi_dd - phi_d_sq * p.Ims23) * cos_phi)
-            * w[3];
+        - stg.t_4362b * w[3];
     (
-        [1.0, 1.0, p.rwmsz - p.r2z, p.rwmsz - p.r1z],
+        [1.0, 1.0, stg.t_a8508, stg.t_bafb6],
         [
             lg[7]
                 + w[8] * lg[61]
@@ -5410,6 +2808,7 @@ pub fn reactions_global_5_system(
     lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    _stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     ([1.0], [w[8] * lg[68] + lg[13] - lg[62] * w[8]])
 }
@@ -5432,6 +2831,7 @@ pub fn reactions_global_6_system(
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    _stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     (
         [1.0],
@@ -5452,7 +2852,7 @@ pub fn reactions_global_6_system(
 /// columns are
 /// - `input_torque`: moment along A.e3.
 ///
-/// From `reactions reactions_global_7`. Operations: 30.
+/// From `reactions reactions_global_7`. Operations: 17.
 #[must_use]
 pub fn reactions_global_7_system(
     p: &crate::Params,
@@ -5463,20 +2863,13 @@ pub fn reactions_global_7_system(
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
     let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let sin_phi = phi.sin();
-    let cos_phi = phi.cos();
-    let half_theta = 0.5 * theta;
-    let cos_half_theta = half_theta.cos();
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
-    let cos_delta = delta.cos();
-    let t_727d4 = cos_delta * half_theta.sin() * lg[9]
+    let t_727d4 = stg.t_36c63 * stg.t_6e500 * lg[9]
         + phi_dd * w[3] * p.Ims33
         + w[8] * lg[65]
-        + (delta.sin() * sin_phi + cos_delta * cos_half_theta * cos_phi) * lg[10]
+        + stg.t_5b3c8 * lg[10]
         - w[8] * lg[53]
         - rs[5]
         - lg[59] * w[8];
@@ -5490,30 +2883,28 @@ pub fn reactions_global_7_system(
 /// columns are
 /// - `yoke_pin_suction`: force along A.e1.
 ///
-/// From `reactions reactions_global_8`. Operations: 25.
+/// From `reactions reactions_global_8`. Operations: 23.
 #[must_use]
 pub fn reactions_global_8_system(
     _p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     _xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
-    let phi = q.phi[0];
-    let sin_phi = phi.sin();
-    let cos_phi = phi.cos();
     let t_c1c30 = w[8] * lg[84]
         + w[8] * lg[90]
         + w[8] * lg[96]
-        + lg[31] * cos_phi
-        + cos_phi * lg[33]
-        - lg[32] * sin_phi
+        + lg[31] * stg.cos_phi
+        + stg.cos_phi * lg[33]
+        - lg[32] * stg.sin_phi
         - w[8] * lg[102]
         - rs[12]
-        - sin_phi * lg[34]
+        - stg.sin_phi * lg[34]
         - w[8] * lg[108];
     ([1.0], [t_c1c30])
 }
@@ -5539,329 +2930,128 @@ pub fn reactions_global_8_system(
 /// - `link_pin_ram`: force along A.e3
 /// - `link_pin_yoke`: force along A.e2.
 ///
-/// From `reactions reactions_global_9`. Operations: 920.
+/// From `reactions reactions_global_9`. Operations: 343.
 #[must_use]
 pub fn reactions_global_9_system(
     p: &crate::Params,
     q: &crate::Coords,
-    xg: &[f64],
+    _xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    stg: &crate::StageGlobalReactions,
 ) -> ([f64; 24], [f64; 8]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let theta_d_sq = theta_d.powi(2);
-    let t_27a15 = p.R2 + p.R1;
-    let t_293cc = -(2.0 * p.p_case);
-    let phi_d_sq = phi_d.powi(2);
-    let R1_sq = p.R1.powi(2);
-    let t_4bd5c = -(6.0 * p.p_case);
-    let L3_sq = p.L3.powi(2);
-    let t_4ed3d = -(0.5 * p.zeta_2);
-    let cos_theta = theta.cos();
-    let t_79d69 = -(5.0 * p.p_case);
-    let inv_h_leak = 1.0 / p.h_leak;
-    let minus_rvpx = -p.rvpx;
-    let t_859d9 = p.R3 + p.R4;
-    let alpha_y = theta + p.eps + p.gamma5;
-    let sin_phi = phi.sin();
-    let t_91afd = -(90.0 * p.p_case);
-    let sin_theta = theta.sin();
-    let sin_theta_L = p.theta_L.sin();
-    let cos_phi = phi.cos();
-    let inv_Lac = 1.0 / p.Lac;
-    let t_b41f1 = 1.0 / p.Lac.powi(3);
-    let cos_theta_L = p.theta_L.cos();
-    let cos_gamma5 = p.gamma5.cos();
-    let t_d9946 = -(30.0 * p.p_case);
-    let minus_p_case = -p.p_case;
-    let sin_gamma5 = p.gamma5.sin();
-    let inv_Lac_sq = 1.0 / p.Lac.powi(2);
-    let t_23d80 = minus_rvpx + p.rCtoY68x;
-    let t_425c4 = -(cos_theta * p.rvpz);
-    let t_4387b = minus_rvpx - p.r_hose;
-    let t_56497 = 2.0 * p.R3 + p.R4;
-    let t_75ba8 = p.Lac - p.DG;
-    let t_80e05 = sin_theta * p.rvpz;
-    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
-    let t_8b9b4 = p.r_hose + minus_rvpx;
-    let sin_alpha_y = alpha_y.sin();
-    let t_9d81d = p.R1 - p.R2;
-    let t_a080d = 3.0 * p.R2.powi(2);
-    let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
-    let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
-    let cos_alpha_y = alpha_y.cos();
-    let t_afb5e = cos_theta * p.rvpz;
-    let t_b11f1 = lg[36] + w[8] * lg[102];
-    let t_e02a1 = p.R3 - p.R4;
-    let t_e19eb = minus_rvpx + p.rCtoY67x;
-    let plate_2 = -(sin_theta * p.LYtoVP);
-    let t_e8342 = 2.0 * p.R2 + p.R1;
-    let t_024df = t_425c4 + p.rB3StoBz * cos_theta;
-    let t_9d81d_sq = t_9d81d.powi(2);
-    let t_e02a1_sq = t_e02a1.powi(2);
     let t_22034 = -(w[8] * lg[92])
-        - sin_theta * cos_phi * lg[34]
-        - sin_phi * sin_theta * lg[33];
-    let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
-    let t_40578 = sin_phi * lg[34] - cos_phi * lg[33] - w[8] * lg[90];
-    let t_52b10 = -(cos_theta * cos_phi * lg[34])
-        - w[8] * lg[91]
-        - cos_theta * sin_phi * lg[33];
-    let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
-    let t_7ab9b = t_425c4 + cos_theta * p.rB3FtoBz;
-    let cos_alpha_y_sq = cos_alpha_y.powi(2);
-    let inv_t_a11d5 = 1.0 / t_a11d5;
-    let t_96c4d = lg[35] * sin_theta - lg[97] * w[8];
-    let t_97edb = t_80e05 - sin_theta * p.rB3FtoBz;
-    let t_97f71 = -(lg[32] * cos_theta * cos_phi)
-        - w[8] * lg[85]
-        - cos_theta * sin_phi * lg[31];
-    let t_9e3f0 = (p.VmaxL / xg[1]).powf(p.n_poly);
-    let t_ac0e8 = -(w[8] * lg[86])
-        - lg[32] * sin_theta * cos_phi
-        - sin_phi * sin_theta * lg[31];
-    let t_b55f7 = theta_d_sq * p.Ivp12 + p.Ivp13 * theta_dd;
-    let t_b82b0 = t_80e05 - p.rB4toBz * sin_theta;
-    let sin_t_a11d5 = t_a11d5.sin();
-    let t_e8f94 = t_80e05 - p.rB3StoBz * sin_theta;
-    let t_eb177 = lg[32] * sin_phi - w[8] * lg[84] - lg[31] * cos_phi;
-    let t_ed4f4 = (p.VmaxH / xg[0]).powf(p.n_poly);
-    let t_edc98 = t_425c4 + cos_theta * p.rB4toBz;
-    let t_f41d9 = p.Ivp12 * theta_dd - theta_d_sq * p.Ivp13;
-    let u_S_1 = a_S.sin();
-    let t_fdc6f = -(lg[35] * cos_theta) - w[8] * lg[98];
-    let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_3edf8 = -(2.0
-        * (4.0 * p.R4.powi(2) + 4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4)
-        * t_e02a1_sq
-        * phi_d_sq
-        * p.rho);
-    let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
-    let P_L = p.PminL * t_9e3f0;
-    let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let P_H = p.PminH * t_ed4f4;
-    let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let t_f360f = p.L4 - sin_alpha_y * p.L3;
-    let t_0ad7e = 2.0 * p.PlossH + t_293cc + 2.0 * p.PminH * t_ed4f4;
-    let t_28fda = phi_d * sin_phi.powi(2)
-        + cos_theta
-            * cos_phi
-            * (phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta)
-        + (phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi)
-            * sin_theta
-            * cos_phi;
-    let t_8fa94 = t_293cc + 2.0 * p.PminL * t_9e3f0 - 2.0 * p.PlossL;
-    let PSg = P_L + minus_p_case - p.PlossL;
-    let PDg = P_H + p.PlossH + minus_p_case;
-    let t_ff068 = (theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta) * cos_theta
-        - sin_theta * (-(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi);
-    let t_28b59 = t_8fa94 * t_e8342 + t_8ff4b;
-    let t_675c5 = (t_4bd5c + 6.0 * p.PminL * t_9e3f0 - 6.0 * p.PlossL) * p.R3 + t_46f6d;
-    let t_7455b = t_0ad7e * t_e8342 + t_8ff4b;
-    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
-    let gamma8 = -(inv_Lac * t_f360f).asin();
-    let t_d4b12 = p.R3 * (6.0 * p.PlossH + t_4bd5c + 6.0 * p.PminH * t_ed4f4) + t_46f6d;
-    let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
-    let t_9ec79 = gamma8 - p.eps;
-    let inv_t_7bcf5 = 1.0 / t_7bcf5;
-    let t_a4d04 = 1.0 / (t_7bcf5 * t_7bcf5.sqrt());
-    let t_29c4e = -(0.08333333333333333
-        * (t_5fedb
-            + t_66ed7 * (t_79d69 + 5.0 * p.PminH * t_ed4f4 + 5.0 * p.PlossH))
-        * t_7455b
-        * zeta_k
-        * t_9d81d
-        / (t_b072f + 5.0 * t_0ad7e * t_e8342));
-    let t_4115d = 0.08333333333333333
-        * t_675c5
-        * (t_3edf8
-            + t_56497 * p.R3 * (t_d9946 + 30.0 * p.PminL * t_9e3f0 - 30.0 * p.PlossL))
-        * zeta_k
-        * t_e02a1
-        / (t_154c0
-            + p.R3 * (t_91afd + 90.0 * p.PminL * t_9e3f0 - 90.0 * p.PlossL));
-    let t_4257e = -(0.08333333333333333
-        * zeta_k
-        * ((30.0 * p.PlossH + 30.0 * p.PminH * t_ed4f4 + t_d9946) * t_56497 * p.R3
-            + t_3edf8)
-        * t_d4b12
-        * t_e02a1
-        / (t_154c0
-            + (t_91afd + 90.0 * p.PlossH + 90.0 * p.PminH * t_ed4f4) * p.R3));
-    let w_barrel = cos_theta
-            * (t_28fda * cos_theta
-                + sin_phi * sin_theta * t_ff068
-                - theta_d * sin_phi * sin_theta * cos_phi)
-        - sin_theta
-            * (cos_theta * sin_phi * t_ff068
-                - t_28fda * sin_theta
-                - theta_d * cos_theta * sin_phi * cos_phi);
-    let t_5ff3b = 0.08333333333333333
-        * t_28b59
-        * zeta_k
-        * t_9d81d
-        * (t_66ed7 * (t_79d69 + 5.0 * p.PminL * t_9e3f0 - 5.0 * p.PlossL)
-            + t_5fedb)
-        / (5.0 * t_8fa94 * t_e8342 + t_b072f);
-    let F_film = 0.08333333333333333 * zeta_k * t_d4b12 * t_e02a1
-        + 0.08333333333333333 * t_7455b * zeta_k * t_9d81d
-        + 0.08333333333333333 * t_675c5 * zeta_k * t_e02a1
-        + 0.08333333333333333 * t_28b59 * zeta_k * t_9d81d;
-    let sin_t_9ec79 = t_9ec79.sin();
-    let cos_t_9ec79 = t_9ec79.cos();
-    let t_4da41 = -(t_75ba8 * cos_t_9ec79);
-    let t_59495 = -(t_75ba8 * sin_t_9ec79);
-    let t_d78ae = t_29c4e + t_4115d + t_4257e + t_5ff3b;
+        - stg.sin_theta * stg.cos_phi * lg[34]
+        - stg.sin_phi * stg.sin_theta * lg[33];
     let t_287e3 = w[8] * lg[91]
-        + p.Mvp * w[6] * (theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz)
+        + p.Mvp * w[6] * stg.t_d6323
         + w[8] * lg[85]
-        + w[0] * p.A_hose * sin_theta_L * PDg
-        + cos_theta * sin_phi * lg[31]
+        + w[0] * p.A_hose * stg.sin_theta_L * stg.PDg
+        + stg.cos_theta * stg.sin_phi * lg[31]
         + lg[97] * w[8]
-        + lg[32] * cos_theta * cos_phi
-        + w[0] * p.A_hose * sin_theta_L * PSg
-        + cos_theta * sin_phi * lg[33]
-        + cos_theta * cos_phi * lg[34]
-        + w[1] * F_film * sin_theta
+        + lg[32] * stg.cos_theta * stg.cos_phi
+        + w[0] * p.A_hose * stg.sin_theta_L * stg.PSg
+        + stg.cos_theta * stg.sin_phi * lg[33]
+        + stg.cos_theta * stg.cos_phi * lg[34]
+        + w[1] * stg.F_film * stg.sin_theta
         - w[8] * lg[109]
         - w[7] * p.g * p.Mvp
-        - lg[35] * sin_theta
+        - lg[35] * stg.sin_theta
         - w[8] * lg[103]
         - rs[13];
-    let t_46017 = sin_theta * p.L3 * sin_gamma5 * theta_dd
-        + theta_d_sq * sin_theta * p.L3 * cos_gamma5
-        + theta_d_sq * cos_theta * p.L3 * sin_gamma5
-        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79 * theta_dd
-        - cos_theta * p.L3 * cos_gamma5 * theta_dd
-        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
-        - theta_d_sq
-            * L3_sq
-            * t_75ba8
-            * cos_alpha_y_sq
-            * t_a4d04
-            * t_b41f1
-            * cos_t_9ec79
-            * t_f360f
-        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq;
-    let t_65db5 = p.IAC11
-        * w[6]
-        * (inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
-            - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
-            - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f);
-    let t_68f12 = sin_theta * cos_phi * lg[34]
-        + lg[35] * cos_theta
+    let t_40578 = stg.sin_phi * lg[34] - stg.cos_phi * lg[33] - w[8] * lg[90];
+    let t_52b10 = -(stg.cos_theta * stg.cos_phi * lg[34])
+        - w[8] * lg[91]
+        - stg.cos_theta * stg.sin_phi * lg[33];
+    let t_68f12 = stg.sin_theta * stg.cos_phi * lg[34]
+        + lg[35] * stg.cos_theta
         + w[8] * lg[86]
         + w[8] * lg[98]
-        + sin_phi * sin_theta * lg[33]
-        + sin_phi * sin_theta * lg[31]
-        + lg[32] * sin_theta * cos_phi
+        + stg.sin_phi * stg.sin_theta * lg[33]
+        + stg.sin_phi * stg.sin_theta * lg[31]
+        + lg[32] * stg.sin_theta * stg.cos_phi
         + w[8] * lg[92]
-        + (-(sin_theta * theta_dd * p.rvpz) - theta_d_sq * cos_theta * p.rvpz) * p.Mvp * w[6]
+        + stg.t_58762 * p.Mvp * w[6]
         - w[8] * lg[110]
-        - w[0] * p.A_hose * cos_theta_L * PDg
+        - w[0] * p.A_hose * stg.cos_theta_L * stg.PDg
         - rs[14]
-        - w[1] * F_film * cos_theta
-        - w[0] * p.A_hose * PSg * cos_theta_L
+        - w[1] * stg.F_film * stg.cos_theta
+        - w[0] * p.A_hose * stg.PSg * stg.cos_theta_L
         - w[8] * lg[104];
-    let M_film_1 = -(a_S.cos() * inv_t_a11d5 * sin_t_a11d5 * t_d78ae);
-    let M_film_2 = -(cos_theta * inv_t_a11d5 * sin_t_a11d5 * t_d78ae * u_S_1);
-    let M_film_3 = -(inv_t_a11d5 * sin_theta * sin_t_a11d5 * t_d78ae * u_S_1);
-    let t_f7b79 = theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq
-        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3 * theta_dd
-        + theta_d_sq * sin_theta * p.L3 * sin_gamma5
-        - cos_theta * p.L3 * sin_gamma5 * theta_dd
-        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
-        - sin_theta * p.L3 * cos_gamma5 * theta_dd
-        - theta_d_sq
-            * L3_sq
-            * t_75ba8
-            * cos_alpha_y_sq
-            * t_a4d04
-            * t_b41f1
-            * sin_t_9ec79
-            * t_f360f
-        - theta_d_sq * cos_theta * p.L3 * cos_gamma5;
-    let t_07ed6 = t_024df * t_52b10
+    let t_96c4d = lg[35] * stg.sin_theta - lg[97] * w[8];
+    let t_97f71 = -(lg[32] * stg.cos_theta * stg.cos_phi)
+        - w[8] * lg[85]
+        - stg.cos_theta * stg.sin_phi * lg[31];
+    let t_ac0e8 = -(w[8] * lg[86])
+        - lg[32] * stg.sin_theta * stg.cos_phi
+        - stg.sin_phi * stg.sin_theta * lg[31];
+    let t_b11f1 = lg[36] + w[8] * lg[102];
+    let t_eb177 = lg[32] * stg.sin_phi - w[8] * lg[84] - lg[31] * stg.cos_phi;
+    let t_fdc6f = -(lg[35] * stg.cos_theta) - w[8] * lg[98];
+    let t_07ed6 = stg.t_024df * t_52b10
         + w[8] * lg[93]
         + p.Ivp11 * w[6] * theta_dd
-        + t_96c4d * t_edc98
+        + t_96c4d * stg.t_edc98
         + w[8] * lg[99]
-        + t_7ab9b * t_97f71
+        + stg.t_7ab9b * t_97f71
         + w[8] * lg[87]
-        - w[0]
-            * (p.A_hose * sin_theta * PSg * cos_theta_L * p.rvpz
-                - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz)
-        - w[8] * lg[110] * sin_theta * p.rvpz
-        - w[8] * cos_theta * lg[109] * p.rvpz
-        - t_97edb * t_ac0e8
+        - w[0] * stg.t_df96a
+        - w[8] * lg[110] * stg.sin_theta * p.rvpz
+        - w[8] * stg.cos_theta * lg[109] * p.rvpz
+        - stg.t_97edb * t_ac0e8
         - w[8] * lg[105]
         - rs[15]
-        - w[8] * sin_theta * lg[104] * p.rvpz
-        - t_22034 * t_e8f94
-        - w[8] * lg[103] * cos_theta * p.rvpz
+        - w[8] * stg.sin_theta * lg[104] * p.rvpz
+        - t_22034 * stg.t_e8f94
+        - w[8] * lg[103] * stg.cos_theta * p.rvpz
         - w[8] * lg[111]
-        - w[0]
-            * (p.A_hose * sin_theta * cos_theta_L * PDg * p.rvpz
-                - cos_theta * p.A_hose * sin_theta_L * PDg * p.rvpz)
-        - t_b82b0 * t_fdc6f
-        - w[1]
-            * (F_film * cos_theta * (t_80e05 + plate_2)
-                + M_film_1
-                + F_film * sin_theta * (t_425c4 + cos_theta * p.LYtoVP));
-    let t_7a7fd = w[0] * t_8b9b4 * p.A_hose * sin_theta_L * PSg
-        + sin_theta * t_b11f1 * p.rvpz
+        - w[0] * stg.t_8eb51
+        - stg.t_b82b0 * t_fdc6f
+        - w[1] * stg.t_d4343;
+    let t_7a7fd = w[0] * stg.t_8b9b4 * p.A_hose * stg.sin_theta_L * stg.PSg
+        + stg.sin_theta * t_b11f1 * p.rvpz
         + p.rvpx * t_96c4d
         + t_52b10 * p.rvpx
         + p.rvpx * t_97f71
         + lg[101] * w[8]
-        + t_97edb * t_eb177
-        + w[0] * t_4387b * p.A_hose * sin_theta_L * PDg
-        + t_40578 * t_e8f94
+        + stg.t_97edb * t_eb177
+        + w[0] * stg.t_4387b * p.A_hose * stg.sin_theta_L * stg.PDg
+        + t_40578 * stg.t_e8f94
         + w[8] * lg[89]
-        + w[8] * lg[108] * sin_theta * p.rvpz
+        + w[8] * lg[108] * stg.sin_theta * p.rvpz
         + lg[95] * w[8]
         - rs[17]
-        - (-(cos_theta * t_b55f7) - sin_theta * t_f41d9) * w[6]
-        - w[8] * lg[103] * t_e19eb
+        - stg.t_4f4ef * w[6]
+        - w[8] * lg[103] * stg.t_e19eb
         - w[8] * lg[113]
-        - w[1]
-            * (F_film * p.rvpx * sin_theta
-                + M_film_3
-                + 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho)
-        - w[8] * lg[96] * t_b82b0
+        - w[1] * stg.t_9a6df
+        - w[8] * lg[96] * stg.t_b82b0
         - w[8] * lg[107]
-        - t_23d80 * w[8] * lg[109];
+        - stg.t_23d80 * w[8] * lg[109];
     let t_9ade6 = w[8] * lg[94]
-        + w[8] * lg[96] * t_edc98
-        + cos_theta * t_b11f1 * p.rvpz
+        + w[8] * lg[96] * stg.t_edc98
+        + stg.cos_theta * t_b11f1 * p.rvpz
         + lg[100] * w[8]
-        + t_23d80 * w[8] * lg[110]
-        + w[8] * lg[108] * cos_theta * p.rvpz
+        + stg.t_23d80 * w[8] * lg[110]
+        + w[8] * lg[108] * stg.cos_theta * p.rvpz
         + w[8] * lg[88]
-        + w[8] * lg[104] * t_e19eb
-        + w[0] * t_4387b * p.A_hose * cos_theta_L * PDg
-        + w[0] * t_8b9b4 * p.A_hose * PSg * cos_theta_L
+        + w[8] * lg[104] * stg.t_e19eb
+        + w[0] * stg.t_4387b * p.A_hose * stg.cos_theta_L * stg.PDg
+        + w[0] * stg.t_8b9b4 * p.A_hose * stg.PSg * stg.cos_theta_L
         - t_22034 * p.rvpx
         - rs[16]
         - w[8] * lg[112]
-        - (sin_theta * t_b55f7 - cos_theta * t_f41d9) * w[6]
-        - t_7ab9b * t_eb177
+        - stg.t_8119b * w[6]
+        - stg.t_7ab9b * t_eb177
         - p.rvpx * t_ac0e8
         - lg[106] * w[8]
-        - t_024df * t_40578
+        - stg.t_024df * t_40578
         - p.rvpx * t_fdc6f
-        - w[1]
-            * (M_film_2
-                + F_film * cos_theta * p.rvpx
-                - 0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho);
+        - w[1] * stg.t_86949;
     (
         [
             1.0,
@@ -5870,26 +3060,24 @@ pub fn reactions_global_9_system(
             -1.0,
             1.0,
             1.0,
-            t_afb5e,
-            sin_theta * p.L3 * cos_gamma5
-                + cos_theta * p.L3 * sin_gamma5
-                - sin_theta * p.rvpz,
-            t_80e05,
-            t_80e05,
-            t_afb5e,
-            t_425c4 + cos_theta * p.L3 * cos_gamma5 - sin_theta * p.L3 * sin_gamma5,
-            p.rvpx - p.rCtoY67x,
-            p.rvpx - p.rCtoY68x,
-            t_e19eb,
-            t_23d80,
+            stg.t_afb5e,
+            stg.t_a1d95,
+            stg.t_80e05,
+            stg.t_80e05,
+            stg.t_afb5e,
+            stg.t_896cc,
+            stg.t_783bf,
+            stg.t_3007b,
+            stg.t_e19eb,
+            stg.t_23d80,
             1.0,
             1.0,
             1.0,
             1.0,
-            t_59495,
-            p.Lac * cos_t_9ec79 + t_4da41,
-            t_59495 + sin_t_9ec79 * p.Lac,
-            t_4da41,
+            stg.t_59495,
+            stg.t_a6e8d,
+            stg.t_08e42,
+            stg.t_4da41,
         ],
         [
             t_287e3,
@@ -5897,9 +3085,9 @@ pub fn reactions_global_9_system(
             t_07ed6,
             t_9ade6,
             t_7a7fd,
-            t_46017 * w[6] * p.MAC - w[7] * p.g * p.MAC,
-            w[6] * p.MAC * t_f7b79,
-            t_65db5,
+            stg.t_46017 * w[6] * p.MAC - w[7] * p.g * p.MAC,
+            w[6] * p.MAC * stg.t_f7b79,
+            p.IAC11 * w[6] * stg.t_ce2c3,
         ],
     )
 }
@@ -5913,66 +3101,24 @@ pub fn reactions_global_9_system(
 /// - `ram_force`: force along u_ram
 /// - `ram_bore`: force along [0, cos(eps), -sin(eps)].
 ///
-/// From `reactions reactions_global_10`. Operations: 129.
+/// From `reactions reactions_global_10`. Operations: 10.
 #[must_use]
 pub fn reactions_global_10_system(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     _xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
     lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    stg: &crate::StageGlobalReactions,
 ) -> ([f64; 4], [f64; 2]) {
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let theta_d_sq = theta_d.powi(2);
-    let L3_sq = p.L3.powi(2);
-    let cos_theta = theta.cos();
-    let alpha_y = theta + p.eps + p.gamma5;
-    let sin_theta = theta.sin();
-    let inv_Lac = 1.0 / p.Lac;
-    let cos_gamma5 = p.gamma5.cos();
-    let cos_eps = p.eps.cos();
-    let sin_gamma5 = p.gamma5.sin();
-    let inv_Lac_sq = 1.0 / p.Lac.powi(2);
-    let u_ram_3 = -cos_eps;
-    let sin_alpha_y = alpha_y.sin();
-    let cos_alpha_y = alpha_y.cos();
-    let u_ram_2 = -p.eps.sin();
-    let cos_alpha_y_sq = cos_alpha_y.powi(2);
-    let t_f360f = p.L4 - sin_alpha_y * p.L3;
-    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
-    let gamma8 = -(inv_Lac * t_f360f).asin();
-    let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
-    let t_9ec79 = gamma8 - p.eps;
-    let inv_t_7bcf5 = 1.0 / t_7bcf5;
-    let t_a4d04 = 1.0 / (t_7bcf5 * t_7bcf5.sqrt());
-    let sin_t_9ec79 = t_9ec79.sin();
-    let cos_t_9ec79 = t_9ec79.cos();
-    let t_2ba35 = sin_theta * p.L3 * sin_gamma5 * theta_dd
-        + theta_d_sq * sin_theta * p.L3 * cos_gamma5
-        + theta_d_sq * cos_theta * p.L3 * sin_gamma5
-        + inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 * theta_dd
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * sin_t_9ec79
-        - cos_theta * p.L3 * cos_gamma5 * theta_dd
-        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3 * cos_t_9ec79
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq;
-    let t_824ef = inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 * theta_dd
-        + theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * cos_t_9ec79
-        + theta_d_sq * sin_theta * p.L3 * sin_gamma5
-        - cos_theta * p.L3 * sin_gamma5 * theta_dd
-        - sin_theta * p.L3 * cos_gamma5 * theta_dd
-        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79 * p.L3
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq
-        - theta_d_sq * cos_theta * p.L3 * cos_gamma5;
     (
-        [u_ram_2, cos_eps, u_ram_3, u_ram_2],
+        [stg.u_ram_2, stg.cos_eps, stg.u_ram_3, stg.u_ram_2],
         [
-            lg[43] + p.MRAM * t_2ba35 * w[6] - w[7] * p.MRAM * p.g,
-            p.MRAM * t_824ef * w[6] + lg[44],
+            lg[43] + p.MRAM * stg.t_2ba35 * w[6] - w[7] * p.MRAM * p.g,
+            p.MRAM * stg.t_824ef * w[6] + lg[44],
         ],
     )
 }
@@ -5984,7 +3130,7 @@ pub fn reactions_global_10_system(
 /// columns are
 /// - `ram_bore`: moment along A.e1.
 ///
-/// From `reactions reactions_global_11`. Operations: 8.
+/// From `reactions reactions_global_11`. Operations: 6.
 #[must_use]
 pub fn reactions_global_11_system(
     p: &crate::Params,
@@ -5995,18 +3141,16 @@ pub fn reactions_global_11_system(
     lg: &[f64],
     _rs: &[f64],
     _w: &[f64],
+    stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
-    (
-        [1.0],
-        [lg[44] * p.rRAMz * p.eps.sin() - lg[43] * p.rRAMz * p.eps.cos()],
-    )
+    ([1.0], [lg[44] * p.rRAMz * stg.sin_eps - lg[43] * p.rRAMz * stg.cos_eps])
 }
 /// Friction `friction_i`, one of the family over `i`.
 ///
 /// The friction force and moment (in A, on the second body) of `rod_cup`, `rod_ball`, `bore`, from
 /// the reactions in the slice.
 ///
-/// From `family i / friction friction_i`. Operations: 748.
+/// From `family i / friction friction_i`. Operations: 667.
 #[must_use]
 pub fn friction_i(
     p: &crate::Params,
@@ -6017,117 +3161,82 @@ pub fn friction_i(
     _ug: &[f64],
     lf: &[f64],
     _w: &[f64],
+    pre: &crate::PreludeIReactions,
     i: usize,
 ) -> [f64; 18] {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
-    let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
-    let inv_h_bore = 1.0 / p.h_bore;
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let w_slip_sq = p.w_slip.powi(2);
-    let sin_theta = theta.sin();
-    let R_sq = p.R.powi(2);
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let rK_3_sq = rK_3.powi(2);
-    let sin_half_theta = half_theta.sin();
-    let cos_half_theta = half_theta.cos();
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
     let t_28aa8 = (lf[0].powi(2) + lf[1].powi(2) + lf[2].powi(2)).sqrt();
     let t_29ff6 = (lf[6].powi(2) + lf[4].powi(2) + lf[5].powi(2)).sqrt();
-    let t_365b2 = -(rK_3_sq * sin_theta_sq);
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let cos_phi_i = phi_i.cos();
-    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * t_3ae81 * cos_theta * t_a8240
-        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
-        + t_e69ad
-        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
     let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
     let rE_1 = sin_phi_i * p.r;
     let sin_phi_i_sq = sin_phi_i.powi(2);
     let t_4283f = cos_phi_i * phi_d * p.r - cos_phi_i * phi_d * p.R;
     let t_ba1fb = rE_1 - sin_phi_i * p.R;
-    let t_1c046 = 0.5
-        * t_18fd7
-        / (t_365b2
-            + LCR_sq
-            + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
-            + t_3ae81 * sin_theta * t_a8240
-            + t_c40a0
-            + (-1.0 + sin_theta_sq) * R_sq).sqrt();
     let t_56045 = cos_phi_i
-            * (cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta)
-            * sin_theta
+            * (cos_phi_i * phi_d * pre.sin_theta + theta_d * sin_phi_i * pre.cos_theta)
+            * pre.sin_theta
         + cos_phi_i
-            * (cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta)
-            * cos_theta
+            * (cos_phi_i * phi_d * pre.cos_theta - theta_d * sin_phi_i * pre.sin_theta)
+            * pre.cos_theta
         + phi_d * sin_phi_i_sq;
-    let t_a255d = cos_theta * (theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta)
-        - (-(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta) * sin_theta;
+    let t_a255d = pre.cos_theta * (theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta)
+        - (-(sin_phi_i * phi_d * pre.cos_theta) - theta_d * cos_phi_i * pre.sin_theta) * pre.sin_theta;
     let t_81a0f = 2.0
             * p.R
             * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
-                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
-            * R_sq
-        + t_e69ad
-        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
+                - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
+        + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+        + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
+                - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
+            * pre.R_sq
+        + pre.t_e69ad
+        - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
+    let t_b2ff6 = pre.t_365b2
+        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+        + pre.LCR_sq
+        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + pre.t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3
-        - p.Ry;
-    let t_379da = theta_d * sin_theta * rK_3
-        + theta_d * cos_phi_i * p.R * cos_theta
+    let t_d40af = pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt();
+    let t_379da = pre.t_3ae9a
+        + theta_d * cos_phi_i * p.R * pre.cos_theta
         + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-        - sin_phi_i * phi_d * p.R * sin_theta;
-    let t_625e9 = t_1c046
-        + theta_d * p.R * cos_theta
-        + sin_phi_i * phi_d * p.R * sin_theta
+        - sin_phi_i * phi_d * p.R * pre.sin_theta;
+    let t_625e9 = pre.t_1c046
+        + pre.t_904ed
+        + sin_phi_i * phi_d * p.R * pre.sin_theta
         - 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-        - theta_d * cos_phi_i * p.R * cos_theta;
-    let rE_3 = p.Ry * cos_theta
+        - theta_d * cos_phi_i * p.R * pre.cos_theta;
+    let rE_3 = pre.t_0c759
         + p.Ry
         + p.Lis
-        + cos_theta * t_d40af
-        - cos_phi_i * sin_theta * p.r;
+        + pre.cos_theta * t_d40af
+        - cos_phi_i * pre.sin_theta * p.r;
     let t_ffd61 = cos_phi_i * p.R
-        + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - sin_theta * t_d40af;
-    let t_56896 = t_379da * cos_theta
-        + sin_phi_i * phi_d * sin_theta * p.r
-        - theta_d * cos_phi_i * cos_theta * p.r
-        - theta_d * p.Ry * sin_theta
-        - theta_d * sin_theta * t_d40af;
+        + pre.rI_2
+        - cos_phi_i * pre.cos_theta * p.r
+        - pre.sin_theta * t_d40af;
+    let t_56896 = pre.t_25b08
+        + t_379da * pre.cos_theta
+        + sin_phi_i * phi_d * pre.sin_theta * p.r
+        - theta_d * cos_phi_i * pre.cos_theta * p.r
+        - theta_d * pre.sin_theta * t_d40af;
     let rE_3_sq = rE_3.powi(2);
-    let t_a522c = sin_phi_i * phi_d * cos_theta * p.r
-        + theta_d * cos_phi_i * sin_theta * p.r
+    let t_a522c = sin_phi_i * phi_d * pre.cos_theta * p.r
+        + theta_d * cos_phi_i * pre.sin_theta * p.r
+        + pre.t_fda9e
         - sin_phi_i * phi_d * p.R
-        - t_379da * sin_theta
-        - theta_d * cos_theta * t_d40af
-        - theta_d * p.Ry * cos_theta;
+        - t_379da * pre.sin_theta
+        - theta_d * pre.cos_theta * t_d40af;
     let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
     let t_04f86 = 2.0 * t_4283f * t_ba1fb
         + 2.0 * t_a522c * t_ffd61
@@ -6210,9 +3319,9 @@ pub fn friction_i(
     let w_ball_3 = t_26983
         + t_cccd8
         + t_dd176
-        + theta_d * cos_phi_i * sin_phi_i * sin_theta
-        - sin_phi_i * sin_theta * t_a255d
-        - t_56045 * cos_theta;
+        + theta_d * cos_phi_i * sin_phi_i * pre.sin_theta
+        - sin_phi_i * pre.sin_theta * t_a255d
+        - t_56045 * pre.cos_theta;
     let w_ball_1 = t_84244
         + t_b8179
         + t_bd385
@@ -6223,10 +3332,10 @@ pub fn friction_i(
     let w_ball_2 = t_0ab70
         + t_8d225
         + t_c8a38
-        + t_56045 * sin_theta
-        + theta_d * cos_phi_i * sin_phi_i * cos_theta
-        - sin_phi_i * cos_theta * t_a255d;
-    let w_cup_3 = t_26983 + t_cccd8 + t_dd176 - phi_d;
+        + t_56045 * pre.sin_theta
+        + theta_d * cos_phi_i * sin_phi_i * pre.cos_theta
+        - sin_phi_i * pre.cos_theta * t_a255d;
+    let w_cup_3 = t_26983 + pre.minus_phi_d + t_cccd8 + t_dd176;
     let w_cup_2_sq = w_cup_2.powi(2);
     let w_ball_3_sq = w_ball_3.powi(2);
     let w_cup_1_sq = w_cup_1.powi(2);
@@ -6234,8 +3343,8 @@ pub fn friction_i(
     let w_ball_1_sq = w_ball_1.powi(2);
     let w_ball_2_sq = w_ball_2.powi(2);
     let t_20a81 = (w_ball_3_sq + w_ball_1_sq + w_ball_2_sq).sqrt();
-    let t_6c669 = 1.0 / (w_ball_3_sq + w_slip_sq + w_ball_1_sq + w_ball_2_sq).sqrt();
-    let t_9b16f = 1.0 / (w_cup_2_sq + w_cup_1_sq + w_slip_sq + w_cup_3_sq).sqrt();
+    let t_6c669 = 1.0 / (w_ball_3_sq + pre.w_slip_sq + w_ball_1_sq + w_ball_2_sq).sqrt();
+    let t_9b16f = 1.0 / (w_cup_2_sq + w_cup_1_sq + pre.w_slip_sq + w_cup_3_sq).sqrt();
     let t_ced4b = (w_cup_2_sq + w_cup_1_sq + w_cup_3_sq).sqrt();
     let t_1528e = if t_20a81 * p.R_CR2 < 0.7 {
         0.0905 - 0.0716 * t_20a81 * p.R_CR2
@@ -6262,20 +3371,20 @@ pub fn friction_i(
         -(t_1528e * t_29ff6 * w_ball_3 * t_6c669 * p.R_CR2),
         0.0,
         -(std::f64::consts::TAU
-            * inv_h_bore
+            * pre.inv_h_bore
             * p.rp
             * p.nu_oil
             * t_625e9
             * p.L_bore
-            * sin_theta
+            * pre.sin_theta
             * p.rho),
         std::f64::consts::TAU
-            * inv_h_bore
+            * pre.inv_h_bore
             * p.rp
             * p.nu_oil
             * t_625e9
             * p.L_bore
-            * cos_theta
+            * pre.cos_theta
             * p.rho,
         0.0,
         0.0,
@@ -6956,6 +4065,16 @@ pub fn reactions_i(
     i: usize,
     lam: &mut [f64; 36],
 ) -> Result<(), crate::Singular> {
+    let mem = crate::member_i_reactions(
+        p,
+        q,
+        v.own,
+        v.global,
+        v.ext_own,
+        v.ext_global,
+        &v.prelude.i_reactions,
+        i,
+    );
     let (e, rhs) = crate::reactions_i_0_system(
         p,
         q,
@@ -6965,6 +4084,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
+        &v.prelude.i_reactions,
+        &mem,
         i,
     );
     let x = crate::reactions_i_0(&e, &rhs)?;
@@ -6984,6 +4105,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
+        &v.prelude.i_reactions,
+        &mem,
         i,
     );
     let x = crate::reactions_i_1(&e, &rhs)?;
@@ -6997,6 +4120,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
+        &v.prelude.i_reactions,
+        &mem,
         i,
     );
     let x = crate::reactions_i_2(&e, &rhs)?;
@@ -7010,6 +4135,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
+        &v.prelude.i_reactions,
+        &mem,
         i,
     );
     let x = crate::reactions_i_3(&e, &rhs)?;
@@ -7023,6 +4150,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
+        &v.prelude.i_reactions,
+        &mem,
         i,
     );
     let x = crate::reactions_i_4(&e, &rhs)?;
@@ -7036,6 +4165,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
+        &v.prelude.i_reactions,
+        &mem,
         i,
     );
     let x = crate::reactions_i_5(&e, &rhs)?;
@@ -7049,6 +4180,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
+        &v.prelude.i_reactions,
+        &mem,
         i,
     );
     let x = crate::reactions_i_6(&e, &rhs)?;
@@ -7062,6 +4195,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
+        &v.prelude.i_reactions,
+        &mem,
         i,
     );
     let x = crate::reactions_i_7(&e, &rhs)?;
@@ -7075,6 +4210,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
+        &v.prelude.i_reactions,
+        &mem,
         i,
     );
     let x = crate::reactions_i_8(&e, &rhs)?;
@@ -7088,6 +4225,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
+        &v.prelude.i_reactions,
+        &mem,
         i,
     );
     let x = crate::reactions_i_9(&e, &rhs)?;
@@ -7101,6 +4240,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
+        &v.prelude.i_reactions,
+        &mem,
         i,
     );
     let x = crate::reactions_i_10(&e, &rhs)?;
@@ -7114,6 +4255,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
+        &v.prelude.i_reactions,
+        &mem,
         i,
     );
     let x = crate::reactions_i_11(&e, &rhs)?;
@@ -8418,6 +5561,7 @@ pub fn reactions_global(
     v: &crate::Vars,
     lam: &mut [f64; 114],
 ) -> Result<(), crate::Singular> {
+    let stg = crate::stage_global_reactions(p, q, v.global, v.ext_global, v.sums);
     let (e, rhs) = crate::reactions_global_0_system(
         p,
         q,
@@ -8427,6 +5571,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &stg,
     );
     let x = crate::reactions_global_0(&e, &rhs)?;
     lam[10] = x[0];
@@ -8465,6 +5610,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &stg,
     );
     let x = crate::reactions_global_1(&e, &rhs)?;
     lam[6] = x[0];
@@ -8477,6 +5623,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &stg,
     );
     let x = crate::reactions_global_2(&e, &rhs)?;
     lam[2] = x[0];
@@ -8490,6 +5637,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &stg,
     );
     let x = crate::reactions_global_3(&e, &rhs)?;
     lam[7] = x[0];
@@ -8502,6 +5650,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &stg,
     );
     let x = crate::reactions_global_4(&e, &rhs)?;
     lam[3] = x[0];
@@ -8515,6 +5664,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &stg,
     );
     let x = crate::reactions_global_5(&e, &rhs)?;
     lam[8] = x[0];
@@ -8527,6 +5677,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &stg,
     );
     let x = crate::reactions_global_6(&e, &rhs)?;
     lam[4] = x[0];
@@ -8539,6 +5690,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &stg,
     );
     let x = crate::reactions_global_7(&e, &rhs)?;
     lam[5] = x[0];
@@ -8551,6 +5703,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &stg,
     );
     let x = crate::reactions_global_8(&e, &rhs)?;
     lam[36] = x[0];
@@ -8563,6 +5716,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &stg,
     );
     let x = crate::reactions_global_9(&e, &rhs)?;
     lam[37] = x[0];
@@ -8582,6 +5736,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &stg,
     );
     let x = crate::reactions_global_10(&e, &rhs)?;
     lam[47] = x[0];
@@ -8595,6 +5750,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &stg,
     );
     let x = crate::reactions_global_11(&e, &rhs)?;
     lam[46] = x[0];

@@ -79,3 +79,10 @@ fn every_output_with_reactions_and_balance(bencher: divan::Bencher) {
         bencher.bench_local(|| sys.outputs(divan::black_box(T), x).expect("evaluates"));
     });
 }
+
+#[divan::bench]
+fn hydraulic_jacobian(bencher: divan::Bencher) {
+    with_system(|sys, x| {
+        bencher.bench_local(|| sys.jacobian(divan::black_box(T), x));
+    });
+}

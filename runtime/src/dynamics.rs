@@ -9,7 +9,7 @@
 
 use crate::drive::Drive;
 use crate::reactions::{Failure, Snapshot, Solved};
-use generated::{Coords, DRIVE_FACTORS, DRIVES, GENERALIZED, N_COORDS, NON_IDEAL, Vars};
+use generated::{Coords, DRIVE_FACTORS, DRIVES, GENERALIZED, N_COORDS, NON_IDEAL, Prelude, Vars};
 
 /// How a coordinate moves.
 pub enum Coordinate<'a> {
@@ -281,9 +281,17 @@ impl Snapshot<'_> {
         for scope in &GENERALIZED {
             match scope.family {
                 Some(fam) => {
+                    let mut prelude = Prelude::UNSET;
+                    let global = Vars {
+                        global: self.global,
+                        ext_global: self.ext_global,
+                        ..Vars::EMPTY
+                    };
+                    (scope.prelude)(self.p, &self.q, &global, &mut prelude);
                     for m in self.members.iter().filter(|m| m.family == fam) {
                         let v = Vars {
                             lam_own: lam.slice(Some(fam), m.index),
+                            prelude: &prelude,
                             ..self.member_vars(m)
                         };
                         f(scope, &v, m.index);

@@ -20,7 +20,7 @@ use crate::reactions::{self, Snapshot, Solved};
 use crate::valve_plate::{Geometry, Kidney};
 use generated::{
     Coords, EXTERNS, FAMILY_REACTIONS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM,
-    GlobalSystem, N_COORDS, Params, Vars,
+    GlobalSystem, N_COORDS, Params, Prelude, PreludeFn, Vars,
 };
 use std::cell::RefCell;
 
@@ -523,12 +523,34 @@ impl<'a> System<'a> {
         x
     }
 
+    /// Every family's prelude of one group (`pick` chooses it from the family's
+    /// table): what the members share at this instant, computed once for all.
+    fn prelude(
+        &self,
+        q: &Coords,
+        xg: &[f64],
+        ug: &[f64],
+        pick: impl Fn(&FamilySystem) -> PreludeFn,
+    ) -> Prelude {
+        let v = Vars {
+            global: xg,
+            ext_global: ug,
+            ..Vars::EMPTY
+        };
+        let mut prelude = Prelude::UNSET;
+        for fs in &FAMILY_SYSTEMS {
+            pick(fs)(self.p, q, &v, &mut prelude);
+        }
+        prelude
+    }
+
     /// Evaluates every member at `(t, x)`: the callback receives each member with its
     /// coordinates and variables, and the sums are returned.
     fn sums(&self, at: &AtTime, x: &[f64], mut each: impl FnMut(&Member, &[f64])) -> Vec<f64> {
         let (q, ug) = (&at.q, at.global.as_slice());
         let xg = &x[self.global_offset..self.free_offset];
         let mut sums = vec![0.0; self.global.n_sums];
+        let prelude = self.prelude(q, xg, ug, |fs| fs.prelude_rates);
         for (mi, m) in self.members.iter().enumerate() {
             let fs = self.family(m);
             let uf = &at.members[mi];
@@ -538,6 +560,7 @@ impl<'a> System<'a> {
                 global: xg,
                 ext_own: uf,
                 ext_global: ug,
+                prelude: &prelude,
                 ..Vars::EMPTY
             };
             let mut rates = vec![0.0; fs.states.len()];
@@ -646,6 +669,7 @@ impl<'a> System<'a> {
                 .copy_from_slice(&d_global[r * ng..(r + 1) * ng]);
         }
         let xg = &x[g0..g0 + ng];
+        let prelude = self.prelude(&q, xg, &ug, |fs| fs.prelude_jacobian);
         for (mi, m) in self.members.iter().enumerate() {
             let fs = self.family(m);
             let (no, nt) = (fs.states.len(), fs.sums.len());
@@ -656,6 +680,7 @@ impl<'a> System<'a> {
                 global: xg,
                 ext_own: uf,
                 ext_global: &ug,
+                prelude: &prelude,
                 ..Vars::EMPTY
             };
             let (mut ro, mut rg, mut so, mut sg) = (

@@ -9,7 +9,7 @@
 //! solved components, so they check the solve rather than repeat it.
 
 use generated::{
-    BODIES, Coords, FAMILY_REACTIONS, GLOBAL_REACTIONS, JOINTS, LOADS, N_SOURCES, Params,
+    BODIES, Coords, FAMILY_REACTIONS, GLOBAL_REACTIONS, JOINTS, LOADS, N_SOURCES, Params, Prelude,
     REACTIONS, Singular, Vars,
 };
 
@@ -240,6 +240,21 @@ struct Term {
 }
 
 impl<'a> Snapshot<'a> {
+    /// Every family's prelude of the reaction solve: what the members' blocks,
+    /// sums and friction share at this instant.
+    fn prelude(&self) -> Prelude {
+        let v = Vars {
+            global: self.global,
+            ext_global: self.ext_global,
+            ..Vars::EMPTY
+        };
+        let mut prelude = Prelude::UNSET;
+        for fr in &FAMILY_REACTIONS {
+            (fr.prelude)(self.p, &self.q, &v, &mut prelude);
+        }
+        prelude
+    }
+
     pub(crate) fn member_vars(&self, m: &Member<'a>) -> Vars<'a> {
         Vars {
             own: m.own,
@@ -385,9 +400,11 @@ impl<'a> Snapshot<'a> {
     fn solve_weighted(&self, s: &mut Solved, weights: &[f64]) -> Result<(), Singular> {
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
         s.sums.iter_mut().for_each(|x| *x = 0.0);
+        let prelude = self.prelude();
         for ((fr, m), (_, _, lam)) in self.family_members().zip(&mut s.family) {
             let v = Vars {
                 sources: weights,
+                prelude: &prelude,
                 ..self.member_vars(m)
             };
             (fr.solve)(self.p, &self.q, &v, m.index, lam)?;
@@ -412,12 +429,14 @@ impl<'a> Snapshot<'a> {
     /// The friction the solved reactions produce: each member's, and the global.
     fn friction_of(&self, s: &Solved) -> (Vec<Vec<f64>>, Vec<f64>) {
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
+        let prelude = self.prelude();
         let family = self
             .family_members()
             .zip(&s.family)
             .map(|((fr, m), (_, _, lam))| {
                 let v = Vars {
                     lam_own: lam,
+                    prelude: &prelude,
                     ..self.member_vars(m)
                 };
                 let mut out = vec![0.0; fr.n_friction];

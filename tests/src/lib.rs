@@ -8,6 +8,29 @@ use std::path::PathBuf;
 
 pub use codegen::verify::Rng;
 
+/// Every family's preludes of every group at one instant, from the global states
+/// and runtime values: what a caller of the tables' member functions computes
+/// first, as the runtime does.
+pub fn preludes(p: &Params, q: &Coords, xg: &[f64], ug: &[f64]) -> generated::Prelude {
+    let v = generated::Vars {
+        global: xg,
+        ext_global: ug,
+        ..generated::Vars::EMPTY
+    };
+    let mut out = generated::Prelude::UNSET;
+    for fs in &FAMILY_SYSTEMS {
+        (fs.prelude_rates)(p, q, &v, &mut out);
+        (fs.prelude_jacobian)(p, q, &v, &mut out);
+    }
+    for fr in &generated::FAMILY_REACTIONS {
+        (fr.prelude)(p, q, &v, &mut out);
+    }
+    for scope in &generated::GENERALIZED {
+        (scope.prelude)(p, q, &v, &mut out);
+    }
+    out
+}
+
 /// The workspace root.
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -11,7 +11,8 @@ use generated::{
     LOADS, OUTPUTS, OutputValue, Params, REQUIREMENTS, Vars,
 };
 
-/// Random values for what the hydraulic functions read.
+/// Random values for what the hydraulic functions read, and the preludes they
+/// give.
 struct Dynamic {
     xf: Vec<f64>,
     xg: Vec<f64>,
@@ -21,6 +22,7 @@ struct Dynamic {
     lf: Vec<f64>,
     lg: Vec<f64>,
     rs: Vec<f64>,
+    prelude: generated::Prelude,
 }
 
 impl Dynamic {
@@ -31,6 +33,7 @@ impl Dynamic {
             ext_own: &self.uf,
             ext_global: &self.ug,
             lam_own: &self.lf,
+            prelude: &self.prelude,
             ..Vars::EMPTY
         }
     }
@@ -190,8 +193,8 @@ fn compiled(
             let l = (info.eval)(p, q, &vars, i);
             [l.at, l.force, l.moment].concat()
         }
-        Kind::Reaction | Kind::Friction | Kind::Dynamics => {
-            unreachable!("plan() alone adds no reaction blocks, friction or dynamics")
+        Kind::Reaction | Kind::Friction | Kind::Dynamics | Kind::Stage => {
+            unreachable!("plan() alone adds no reaction blocks, friction, dynamics or stages")
         }
     }
 }
@@ -227,7 +230,7 @@ fn compiled_functions_match_the_interpreter() {
         // Plausible hydraulic values: pressures of a few MPa, gas volumes of litres,
         // port areas of mm², sums of litres per second.
         let layout = &plan.layout;
-        let d = Dynamic {
+        let mut d = Dynamic {
             xf: layout.family_states[0]
                 .iter()
                 .map(|_| rng.between(1e6, 3e7))
@@ -260,7 +263,10 @@ fn compiled_functions_match_the_interpreter() {
                 .map(|_| rng.between(-2e4, 2e4))
                 .collect(),
             rs: Vec::new(),
+            prelude: generated::Prelude::UNSET,
         };
+        d.prelude = preludes(&p, &q, &d.xg, &d.ug);
+        let d = d;
         let dynamic = |s: &Sym| -> f64 {
             let (slice, j) = layout.access(s).expect("a place for every symbol");
             match slice {

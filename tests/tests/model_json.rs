@@ -251,11 +251,13 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
         );
 
         let fs = &FAMILY_SYSTEMS[0];
+        let prelude = bentaxis_tests::preludes(&p, &q, &xg, &[]);
         let v = Vars {
             own: &xf,
             global: &xg,
             ext_own: &uf,
             ext_global: &[],
+            prelude: &prelude,
             ..Vars::EMPTY
         };
         let (mut r, mut t) = (vec![0.0; 2], vec![0.0; fs.sums.len()]);

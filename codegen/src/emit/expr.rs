@@ -3,7 +3,7 @@
 //! than the tree.
 
 use super::layout::Doc;
-use super::schedule::coord_binding;
+use crate::naming::coord_binding;
 use crate::sym::{Cmp, F1, F2, Graph, Node, NodeId, Sym};
 use std::collections::HashMap;
 use syn::Expr;

@@ -353,12 +353,14 @@ pub fn listing(plan: &Plan, names: &HashMap<NodeId, String>, model_path: &str) -
     for f in &plan.functions {
         let mut roots = Vec::new();
         f.ret.roots(&mut roots);
+        let given = plan.stages.given(&f.name);
         let sched = Schedule::new(
             g,
             &roots,
             names,
             &BTreeSet::new(),
             matches!(f.ret, Ret::Scalar(_)),
+            &given,
         );
         let text = Text {
             g,
@@ -379,7 +381,7 @@ pub fn listing(plan: &Plan, names: &HashMap<NodeId, String>, model_path: &str) -
             "`{}` · `{}` · {} operations",
             f.name,
             super::provenance::of_function(model, f),
-            g.op_count(&roots)
+            sched.ops
         )
         .unwrap();
         writeln!(out).unwrap();

@@ -58,6 +58,11 @@ pub fn emit(plan: &Plan, model_path: &str) -> Output {
     functions.extend(more);
     let (reactions, more) = files_rs.reactions_module();
     functions.extend(more);
+    let (stages, more) = files_rs.module(
+        &[Kind::Stage],
+        &["Stages: what a group of functions shares, computed once and read by name: each family's preludes (what its members share at an instant) and the reaction blocks' stages (what a member's or the global blocks share).".to_string()],
+    );
+    functions.extend(more);
     let (dynamics, more) = files_rs.module(
         &[Kind::Dynamics],
         &["Dynamics: each coordinate's generalized force and the generalized inertia by virtual power, and the drives' partial velocities, for coordinates that move freely under given drive forces.".to_string()],
@@ -74,6 +79,7 @@ pub fn emit(plan: &Plan, model_path: &str) -> Output {
         rust::emitted("generated/src/hydraulics.rs", hydraulics),
         rust::emitted("generated/src/reactions.rs", reactions),
         rust::emitted("generated/src/dynamics.rs", dynamics),
+        rust::emitted("generated/src/stages.rs", stages),
         rust::emitted(
             "generated/EQUATIONS.md",
             listing::listing(plan, &files_rs.names, model_path),

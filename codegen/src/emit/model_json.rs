@@ -212,7 +212,7 @@ pub fn model_json(plan: &Plan, model_path: &str, stats: &HashMap<&str, super::St
             "kind": f.kind.word(),
             "family": f.family,
             "entity": super::provenance::of_function(model, f),
-            "signature": match f.signature { Signature::Kinematic(_) => "kinematic", Signature::Family(_) => "family", Signature::Global => "global" },
+            "signature": match f.signature { Signature::Kinematic(_) => "kinematic", Signature::Family(_) => "family", Signature::Global => "global", Signature::Prelude(_) => "prelude", Signature::Member(_) => "member", Signature::GlobalStage => "global stage" },
             "ops": stats[f.name.as_str()].ops,
         });
         // A reaction block's outputs are its coefficients, then its right-hand

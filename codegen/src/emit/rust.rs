@@ -3,8 +3,9 @@
 
 use super::expr::{RustRenderer, literal};
 use super::layout::Doc;
-use super::schedule::{Schedule, coord_binding};
+use super::schedule::Schedule;
 use super::{Emitted, HEADER_RS, Stats};
+use crate::naming::coord_binding;
 use crate::plan::{Function, Kind, Plan, Ret, Signature};
 use crate::sym::NodeId;
 use proc_macro2::TokenStream;
@@ -139,7 +140,15 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                 open: format!("crate::{name} {{"),
                 items: fields
                     .iter()
-                    .map(|(f, v)| Doc::cat(vec![Doc::atom(format!("{f}: ")), self.ret_doc(r, v)]))
+                    .map(|(f, v)| {
+                        let value = self.ret_doc(r, v);
+                        // `S { x }` for a field whose value is the binding of its name.
+                        if value.flat() == *f {
+                            value
+                        } else {
+                            Doc::cat(vec![Doc::atom(format!("{f}: ")), value])
+                        }
+                    })
                     .collect(),
                 close: "}".into(),
                 pad: true,
@@ -165,7 +174,8 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         let mut roots = Vec::new();
         f.ret.roots(&mut roots);
         let single = matches!(f.ret, Ret::Scalar(_));
-        let sched = Schedule::new(g, &roots, &self.names, &self.reserved(), single);
+        let given = self.plan.stages.given(&f.name);
+        let sched = Schedule::new(g, &roots, &self.names, &self.reserved(), single, &given);
         let r = self.renderer(&sched.names, "p");
         let mut body = String::new();
         for &(c, k) in &sched.coords {
@@ -173,7 +183,7 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             let field = &self.coords[c as usize];
             body.push_str(&format!("let {id} = q.{field}[{k}];\n"));
         }
-        if let (true, Some(fam)) = (sched.uses_index, f.family) {
+        if let (true, Some(fam)) = (sched.uses_index(), f.family) {
             let id = &self.index[fam];
             body.push_str(&format!("let {id} = {id} as f64;\n"));
         }
@@ -182,9 +192,9 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             body.push_str(&format!("let {name} = {};\n", e.render(0)));
         }
         body.push_str(&self.ret_doc(&r, &f.ret).render(0));
-        let ops = g.op_count(&roots);
+        let ops = sched.ops;
         let fname = format_ident!("{}", f.name);
-        let p = if sched.uses_params {
+        let p = if sched.uses_params() {
             quote!(p)
         } else {
             quote!(_p)
@@ -194,13 +204,10 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         } else {
             quote!(q)
         };
-        let used: BTreeSet<&str> = g
-            .topo(&roots)
+        let used: BTreeSet<&str> = sched
+            .syms
             .iter()
-            .filter_map(|&n| match g.node(n) {
-                crate::sym::Node::Sym(s) => self.plan.layout.access(s).map(|(slice, _)| slice),
-                _ => None,
-            })
+            .filter_map(|s| self.plan.layout.access(s).map(|(slice, _)| slice))
             .collect();
         let slice = |name: &str| {
             let id = if used.contains(name) {
@@ -212,13 +219,32 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         };
         let index_arg: Option<TokenStream> = f.family.map(|fam| {
             let name = &self.index[fam];
-            let id = if sched.uses_index {
+            let id = if sched.uses_index() {
                 format_ident!("{}", name)
             } else {
                 format_ident!("_{}", name)
             };
             quote!(#id: usize)
         });
+        // The stages the function reads, each by its binding.
+        let stage_args: Vec<TokenStream> = self
+            .plan
+            .stages
+            .reads
+            .get(&f.name)
+            .into_iter()
+            .flatten()
+            .map(|rd| {
+                let stage = &self.plan.stages.stages[rd.stage];
+                let ty = format_ident!("{}", stage.type_name);
+                let binding = if sched.bindings.contains(rd.binding) {
+                    format_ident!("{}", rd.binding)
+                } else {
+                    format_ident!("_{}", rd.binding)
+                };
+                quote!(#binding: &crate::#ty)
+            })
+            .collect();
         let args = match f.signature {
             Signature::Kinematic(_) => {
                 let i = index_arg.iter();
@@ -234,7 +260,7 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                     slice("w"),
                 );
                 let i = index_arg.iter();
-                quote!(#p: &crate::Params, #q: &crate::Coords, #xf, #xg, #uf, #ug, #lf, #w #(, #i)*)
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xf, #xg, #uf, #ug, #lf, #w #(, #stage_args)* #(, #i)*)
             }
             Signature::Global => {
                 let (xg, ug, sums, lg, rs, w) = (
@@ -245,7 +271,20 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                     slice("rs"),
                     slice("w"),
                 );
-                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug, #sums, #lg, #rs, #w)
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug, #sums, #lg, #rs, #w #(, #stage_args)*)
+            }
+            Signature::Prelude(_) => {
+                let (xg, ug) = (slice("xg"), slice("ug"));
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug)
+            }
+            Signature::Member(_) => {
+                let (xf, xg, uf, ug) = (slice("xf"), slice("xg"), slice("uf"), slice("ug"));
+                let i = index_arg.iter();
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xf, #xg, #uf, #ug #(, #stage_args)* #(, #i)*)
+            }
+            Signature::GlobalStage => {
+                let (xg, ug, sums) = (slice("xg"), slice("ug"), slice("sums"));
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug, #sums)
             }
         };
         let ret_ty: syn::Type = syn::parse_str(&f.ret.rust_type()).expect("a Rust type");
@@ -290,6 +329,59 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                 statements: sched.stmts.len(),
             },
         )
+    }
+
+    /// A call of generated function `name` from code that holds its inputs in
+    /// `p`, `q`, `v: &Vars` and `i`: the arguments its signature takes, in order.
+    /// `lam` replaces the scope's reaction slice (a driver passes the slice it
+    /// fills); a prelude is read from `v.prelude`, a member's or the global stage
+    /// from the local `mem` or `stg`.
+    pub fn call(&self, name: &str, lam: Option<&TokenStream>) -> TokenStream {
+        let f = self
+            .plan
+            .functions
+            .iter()
+            .find(|f| f.name == name)
+            .unwrap_or_else(|| panic!("no generated function `{name}`"));
+        let id = format_ident!("{}", name);
+        let stages: Vec<TokenStream> = self
+            .plan
+            .stages
+            .reads
+            .get(name)
+            .into_iter()
+            .flatten()
+            .map(
+                |rd| match (&self.plan.stages.stages[rd.stage].field, rd.binding) {
+                    (Some(field), _) => {
+                        let field = format_ident!("{}", field);
+                        quote!(&v.prelude.#field)
+                    }
+                    (None, b) => {
+                        let b = format_ident!("{}", b);
+                        quote!(&#b)
+                    }
+                },
+            )
+            .collect();
+        let lf = lam.cloned().unwrap_or(quote!(v.lam_own));
+        let lg = lam.cloned().unwrap_or(quote!(v.lam_global));
+        let index = f.family.map(|fam| format_ident!("{}", self.index[fam]));
+        let i = index.iter();
+        match f.signature {
+            Signature::Kinematic(_) => quote!(crate::#id(p, q #(, #i)*)),
+            Signature::Family(_) => {
+                quote!(crate::#id(p, q, v.own, v.global, v.ext_own, v.ext_global, #lf, v.sources #(, #stages)* #(, #i)*))
+            }
+            Signature::Global => {
+                quote!(crate::#id(p, q, v.global, v.ext_global, v.sums, #lg, v.lam_sums, v.sources #(, #stages)*))
+            }
+            Signature::Prelude(_) => quote!(crate::#id(p, q, v.global, v.ext_global)),
+            Signature::Member(_) => {
+                quote!(crate::#id(p, q, v.own, v.global, v.ext_own, v.ext_global #(, #stages)* #(, #i)*))
+            }
+            Signature::GlobalStage => quote!(crate::#id(p, q, v.global, v.ext_global, v.sums)),
+        }
     }
 
     /// The items of `functions`, their bodies, and their figures.
@@ -337,12 +429,11 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             let fs = self.plan.functions.iter().filter(|f| f.kind == kind);
             self.functions(fs, &mut items, &mut bodies, &mut stats);
         }
-        let model = self.plan.low.model;
         for s in &self.plan.reactions.scopes {
             for b in &s.blocks {
                 items.push(super::solve::elimination(b));
             }
-            items.push(super::solve::driver(model, s));
+            items.push(super::solve::driver(self, s));
         }
         items.push(super::solve::tolerance());
         let text = unparse(

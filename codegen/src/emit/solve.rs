@@ -155,20 +155,41 @@ pub fn elimination(block: &Block) -> TokenStream {
     }
 }
 
-/// The function that solves a scope's blocks in order into its reaction slice.
-pub fn driver(model: &model_dsl::ir::Model, s: &ScopeSolve) -> TokenStream {
-    let index_id = s
-        .family
-        .map(|f| format_ident!("{}", model.families[f].index));
+/// The function that solves a scope's blocks in order into its reaction slice. It
+/// computes the scope's stage (what its blocks share) once, first.
+pub fn driver(files: &super::RustFiles, s: &ScopeSolve) -> TokenStream {
+    let model = files.plan.low.model;
+    let lam = quote!(lam);
+    let stage = files
+        .plan
+        .stages
+        .stages
+        .iter()
+        .find(|st| {
+            st.family == s.family
+                && st.field.is_none()
+                && s.blocks.iter().any(|b| {
+                    files.plan.stages.reads.get(&b.system).is_some_and(|r| {
+                        r.iter()
+                            .any(|x| files.plan.stages.stages[x.stage].function == st.function)
+                    })
+                })
+        })
+        .map(|st| {
+            let binding = format_ident!(
+                "{}",
+                if s.family.is_some() {
+                    crate::stages::MEMBER
+                } else {
+                    crate::stages::GLOBAL
+                }
+            );
+            let call = files.call(&st.function, None);
+            quote!(let #binding = #call;)
+        });
     let calls = s.blocks.iter().map(|block| {
         let f = format_ident!("{}", block.name);
-        let system = format_ident!("{}", block.system);
-        let call = match &index_id {
-            Some(i) => {
-                quote!(crate::#system(p, q, v.own, v.global, v.ext_own, v.ext_global, lam, v.sources, #i))
-            }
-            None => quote!(crate::#system(p, q, v.global, v.ext_global, v.sums, lam, v.lam_sums, v.sources)),
-        };
+        let call = files.call(&block.system, Some(&lam));
         let stores = block.positions.iter().enumerate().map(|(k, &pos)| {
             let k = proc_macro2::Literal::usize_unsuffixed(k);
             let pos = proc_macro2::Literal::usize_unsuffixed(pos);
@@ -223,6 +244,7 @@ pub fn driver(model: &model_dsl::ir::Model, s: &ScopeSolve) -> TokenStream {
         /// # Errors
         /// A block whose pivot vanishes, with where.
         pub fn #name(p: &crate::Params, q: &crate::Coords, v: &crate::Vars, #index lam: &mut [f64; #n]) -> Result<(), crate::Singular> {
+            #stage
             #(#calls)*
             Ok(())
         }

@@ -32,6 +32,81 @@ impl RustFiles<'_, '_> {
         slots.iter().map(|k| read.contains(k)).collect()
     }
 
+    /// A closure that fills the prelude `field` of a `Prelude`, or does nothing when
+    /// the group has none.
+    fn prelude_filler(&self, field: &str) -> TokenStream {
+        match self
+            .plan
+            .stages
+            .stages
+            .iter()
+            .find(|s| s.field.as_deref() == Some(field))
+        {
+            Some(stage) => {
+                let call = self.call(&stage.function, None);
+                let field = format_ident!("{}", field);
+                quote!(|p, q, v, out| out.#field = #call)
+            }
+            None => quote!(|_, _, _, _| {}),
+        }
+    }
+
+    /// The stages' structs, and the `Prelude` that holds every prelude the runtime
+    /// computes.
+    fn stage_types(&self) -> TokenStream {
+        let stages = &self.plan.stages.stages;
+        let structs = stages.iter().map(|s| {
+            let ty = format_ident!("{}", s.type_name);
+            let doc = format!(
+                " The fields [`{}`] computes, named for what they compute.",
+                s.function
+            );
+            let fields: Vec<_> = s.names.iter().map(|n| format_ident!("{}", n)).collect();
+            quote! {
+                #[doc = #doc]
+                #[derive(Clone, Copy, Debug, PartialEq)]
+                pub struct #ty {
+                    #(pub #fields: f64,)*
+                }
+
+                impl #ty {
+                    /// Not yet computed: every field NaN, so that a read before the
+                    /// stage is computed shows.
+                    pub const UNSET: #ty = #ty { #(#fields: f64::NAN,)* };
+                }
+            }
+        });
+        let preludes: Vec<_> = stages.iter().filter(|s| s.field.is_some()).collect();
+        let fields: Vec<_> = preludes
+            .iter()
+            .map(|s| format_ident!("{}", s.field.as_deref().expect("a prelude")))
+            .collect();
+        let types: Vec<_> = preludes
+            .iter()
+            .map(|s| format_ident!("{}", s.type_name))
+            .collect();
+        quote! {
+            #(#structs)*
+
+            /// What each family's members share at one instant, per group of
+            /// functions the runtime calls together: it computes a group's prelude
+            /// with the table's `prelude` function, once, before the members' calls.
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            pub struct Prelude {
+                #(pub #fields: #types,)*
+            }
+
+            impl Prelude {
+                /// Nothing computed yet.
+                pub const UNSET: Prelude = Prelude { #(#fields: #types::UNSET,)* };
+            }
+
+            /// Computes one group's prelude into a `Prelude`, from the global
+            /// variables of the `Vars`.
+            pub type PreludeFn = fn(&Params, &Coords, &Vars, &mut Prelude);
+        }
+    }
+
     /// The free coordinates' scopes, the drives and the non-ideal components.
     fn dynamics_tables(&self) -> TokenStream {
         let plan = self.plan;
@@ -43,14 +118,19 @@ impl RustFiles<'_, '_> {
             match s.family {
                 Some(f) => {
                     let f = count(f);
+                    let index = format_ident!("{}", model.families[s.family.expect("a family")].index);
+                    let (force, inertia) = (self.call(&s.force, None), self.call(&s.inertia, None));
+                    let prelude = self.prelude_filler(&format!("{index}_dynamics"));
                     quote!(GeneralizedScope {
                         family: Some(#f),
-                        force: |p, q, v, i| crate::#force(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i),
-                        inertia: |p, q, v, i| crate::#inertia(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i),
+                        prelude: #prelude,
+                        force: |p, q, v, #index| #force,
+                        inertia: |p, q, v, #index| #inertia,
                     })
                 }
                 None => quote!(GeneralizedScope {
                     family: None,
+                    prelude: |_, _, _, _| {},
                     force: |p, q, v, _| crate::#force(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources),
                     inertia: |p, q, v, _| crate::#inertia(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources),
                 }),
@@ -81,6 +161,9 @@ impl RustFiles<'_, '_> {
             #[derive(Clone, Copy, Debug)]
             pub struct GeneralizedScope {
                 pub family: Option<usize>,
+                /// Fills the scope's prelude from the global variables of `v`, for
+                /// `force` and `inertia` to read; does nothing for the global scope.
+                pub prelude: PreludeFn,
                 /// The generalized force, per coordinate, that the drives must supply;
                 /// reads the friction and the non-ideal components from the reaction
                 /// slices of `v`.
@@ -147,21 +230,23 @@ impl RustFiles<'_, '_> {
             let f = s.family?;
             let index = &model.families[f].index;
             let solve = format_ident!("reactions_{}", index);
+            let i = format_ident!("{}", index);
             let (sums, first, n_sums) = match &s.sums {
                 Some((name, first, n)) => {
-                    let name = format_ident!("{}", name);
-                    (quote!(|p, q, v, i, out| out.copy_from_slice(&crate::#name(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i))), *first, *n)
+                    let call = self.call(name, None);
+                    (quote!(|p, q, v, #i, out| out.copy_from_slice(&#call)), *first, *n)
                 }
                 None => (quote!(|_, _, _, _, _| {}), 0, 0),
             };
             let nfr = s.friction.as_ref().map_or(0, |f| f.1);
             let friction = match &s.friction {
                 Some((name, _)) => {
-                    let name = format_ident!("{}", name);
-                    quote!(|p, q, v, i, out| out.copy_from_slice(&crate::#name(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i)))
+                    let call = self.call(name, None);
+                    quote!(|p, q, v, #i, out| out.copy_from_slice(&#call))
                 }
                 None => quote!(|_, _, _, _, _| {}),
             };
+            let prelude = self.prelude_filler(&format!("{index}_reactions"));
             let (f, nr, first, n_sums, n_friction) = (count(f), count(s.n + nfr), count(first), count(n_sums), count(nfr));
             let ids = plan.layout.family_reactions[s.family?].iter().map(|&k| count(k));
             Some(quote!(FamilyReactions {
@@ -170,6 +255,7 @@ impl RustFiles<'_, '_> {
                 first_sum: #first,
                 n_sums: #n_sums,
                 n_friction: #n_friction,
+                prelude: #prelude,
                 friction: #friction,
                 solve: |p, q, v, i, lam| {
                     let lam: &mut [f64; #nr] = lam.try_into().expect("a slice of the family's reaction count");
@@ -256,6 +342,9 @@ impl RustFiles<'_, '_> {
                 /// The reaction-sum slots its members add to.
                 pub first_sum: usize,
                 pub n_sums: usize,
+                /// Fills the family's prelude of the reaction solve from the global
+                /// variables of `v`, for `solve`, `sums` and `friction` to read.
+                pub prelude: PreludeFn,
                 /// Fills the member's reaction slice.
                 pub solve: MemberSolve,
                 /// The member's terms of the reaction sums; reads `v.lam_own`.
@@ -399,9 +488,25 @@ impl RustFiles<'_, '_> {
             let jacobian = format_ident!("family_{}_jacobian", index);
             let init = format_ident!("family_{}_init", index);
             let args = format_ident!("family_{}_extern_args", index);
-            let (states, externs, sums) =
-                (ids(&layout.family_states[f]), slot_funcs(&layout.family_externs[f]), ids(&layout.family_sums[f]));
-            let for_rates = self.read_by(&[rates.to_string(), jacobian.to_string(), init.to_string()], &layout.family_externs[f]);
+            let (states, externs, sums) = (
+                ids(&layout.family_states[f]),
+                slot_funcs(&layout.family_externs[f]),
+                ids(&layout.family_sums[f]),
+            );
+            let for_rates = self.read_by(
+                &[rates.to_string(), jacobian.to_string(), init.to_string()],
+                &layout.family_externs[f],
+            );
+            let i = format_ident!("{}", index);
+            let (init_call, rates_call, jacobian_call) = (
+                self.call(&init.to_string(), None),
+                self.call(&rates.to_string(), None),
+                self.call(&jacobian.to_string(), None),
+            );
+            let (prelude_rates, prelude_jacobian) = (
+                self.prelude_filler(&format!("{index}_rates")),
+                self.prelude_filler(&format!("{index}_jacobian")),
+            );
             let f = count(f);
             Some(quote!(FamilySystem {
                 family: #f,
@@ -410,14 +515,16 @@ impl RustFiles<'_, '_> {
                 for_rates: &[#(#for_rates),*],
                 sums: #sums,
                 extern_args: |p, q, i, out| out.copy_from_slice(&crate::#args(p, q, i)),
-                init: |p, q, v, i, out| out.copy_from_slice(&crate::#init(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i)),
-                rates: |p, q, v, i, rates, sums| {
-                    let (r, s) = crate::#rates(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i);
+                prelude_rates: #prelude_rates,
+                prelude_jacobian: #prelude_jacobian,
+                init: |p, q, v, #i, out| out.copy_from_slice(&#init_call),
+                rates: |p, q, v, #i, rates, sums| {
+                    let (r, s) = #rates_call;
                     rates.copy_from_slice(&r);
                     sums.copy_from_slice(&s);
                 },
-                jacobian: |p, q, v, i, out| {
-                    let (a, b, c, d) = crate::#jacobian(p, q, v.own, v.global, v.ext_own, v.ext_global, v.lam_own, v.sources, i);
+                jacobian: |p, q, v, #i, out| {
+                    let (a, b, c, d) = #jacobian_call;
                     copy_rows(&a, out.rates_own);
                     copy_rows(&b, out.rates_global);
                     copy_rows(&c, out.sums_own);
@@ -466,7 +573,7 @@ impl RustFiles<'_, '_> {
             /// Where a generated function reads the hydraulics and the reactions: a
             /// family member's own states, runtime values and reactions, the global
             /// ones, the family sums and the reaction sums.
-            #[derive(Clone, Copy, Debug, Default)]
+            #[derive(Clone, Copy, Debug)]
             pub struct Vars<'a> {
                 pub own: &'a [f64],
                 pub global: &'a [f64],
@@ -479,11 +586,20 @@ impl RustFiles<'_, '_> {
                 /// The weight of each source's terms in the reaction solve: all ones
                 /// for the whole solve, one 1 for a source's contribution.
                 pub sources: &'a [f64],
+                /// What the members share at this instant: a table's `prelude`
+                /// function fills its group before the members' calls read it.
+                pub prelude: &'a Prelude,
+            }
+
+            impl Default for Vars<'_> {
+                fn default() -> Self {
+                    Vars::EMPTY
+                }
             }
 
             impl Vars<'_> {
                 /// No hydraulics: what kinematic functions read.
-                pub const EMPTY: Vars<'static> = Vars { own: &[], global: &[], ext_own: &[], ext_global: &[], sums: &[], lam_own: &[], lam_global: &[], lam_sums: &[], sources: &[1.0; N_SOURCES] };
+                pub const EMPTY: Vars<'static> = Vars { own: &[], global: &[], ext_own: &[], ext_global: &[], sums: &[], lam_own: &[], lam_global: &[], lam_sums: &[], sources: &[1.0; N_SOURCES], prelude: &Prelude::UNSET };
             }
 
             #[derive(Clone, Copy, Debug)]
@@ -536,6 +652,11 @@ impl RustFiles<'_, '_> {
                 pub sums: &'static [usize],
                 /// The arguments of the member's runtime-function calls, slot by slot.
                 pub extern_args: fn(&Params, &Coords, usize, &mut [f64]),
+                /// Fills the family's prelude of `rates` from the global variables of
+                /// `v`.
+                pub prelude_rates: PreludeFn,
+                /// Fills the family's prelude of `jacobian`.
+                pub prelude_jacobian: PreludeFn,
                 pub init: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
                 /// The rates of the member's states and its sum terms.
                 pub rates: fn(&Params, &Coords, &Vars, usize, &mut [f64], &mut [f64]),
@@ -600,6 +721,7 @@ impl RustFiles<'_, '_> {
             "kinematics",
             "params",
             "reactions",
+            "stages",
             "tables",
         ]
         .map(|m| format_ident!("{}", m));
@@ -685,6 +807,9 @@ impl RustFiles<'_, '_> {
                     quote!(crate::#fname(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources)),
                     quote!(_),
                 ),
+                Signature::Prelude(_) | Signature::Member(_) | Signature::GlobalStage => {
+                    unreachable!("stages are not entities of the tables")
+                }
             };
             let v = if matches!(f.signature, Signature::Kinematic(_)) {
                 quote!(_)
@@ -768,6 +893,7 @@ impl RustFiles<'_, '_> {
         let system = self.system_tables();
         let reactions = self.reaction_tables();
         let dynamics = self.dynamics_tables();
+        let stage_types = self.stage_types();
         let (nb, no, nc, nr) = (
             count(bodies.len()),
             count(outputs.len()),
@@ -995,6 +1121,8 @@ impl RustFiles<'_, '_> {
             pub static REQUIREMENTS: [RequireInfo; #nr] = [#(#requires),*];
 
             #system
+
+            #stage_types
 
             #reactions
             #dynamics

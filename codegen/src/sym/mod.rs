@@ -722,6 +722,12 @@ impl Graph {
     /// Every node reachable from `roots`, children before parents, in a deterministic
     /// order (depth first, operands in order).
     pub fn topo(&self, roots: &[NodeId]) -> Vec<NodeId> {
+        self.topo_until(roots, &|_| false)
+    }
+
+    /// As [`Graph::topo`], but the nodes `stop` holds are leaves: they are listed,
+    /// their operands are not.
+    pub fn topo_until(&self, roots: &[NodeId], stop: &dyn Fn(NodeId) -> bool) -> Vec<NodeId> {
         let mut seen = vec![false; self.len()];
         let mut out = Vec::new();
         let mut stack: Vec<(NodeId, bool)> = roots.iter().rev().map(|&r| (r, false)).collect();
@@ -735,6 +741,9 @@ impl Graph {
             }
             seen[n.index()] = true;
             stack.push((n, true));
+            if stop(n) {
+                continue;
+            }
             for c in self.children(n).into_iter().rev() {
                 if !seen[c.index()] {
                     stack.push((c, false));
@@ -744,18 +753,20 @@ impl Graph {
         out
     }
 
+    /// The arithmetic operations of node `n` itself.
+    pub fn ops_of(&self, n: NodeId) -> usize {
+        match self.node(n) {
+            Node::Const(_) | Node::Sym(_) => 0,
+            Node::Add(t) | Node::Mul(t) => t.len() - 1,
+            Node::Pow(..) | Node::F1(..) | Node::F2(..) => 1,
+            Node::Select(..) => 2,
+        }
+    }
+
     /// The arithmetic operations needed to evaluate `roots` once, sharing every
     /// common subexpression.
     pub fn op_count(&self, roots: &[NodeId]) -> usize {
-        self.topo(roots)
-            .iter()
-            .map(|&n| match self.node(n) {
-                Node::Const(_) | Node::Sym(_) => 0,
-                Node::Add(t) | Node::Mul(t) => t.len() - 1,
-                Node::Pow(..) | Node::F1(..) | Node::F2(..) => 1,
-                Node::Select(..) => 2,
-            })
-            .sum()
+        self.topo(roots).iter().map(|&n| self.ops_of(n)).sum()
     }
 }
 

@@ -1,0 +1,410 @@
+//! Work done once: the parts of a group of functions that do not change between the
+//! calls that share them are hoisted into *stages*, computed once and read by name.
+//!
+//! - A family's **prelude** holds what its members' functions compute that does not
+//!   depend on the member (the yoke angle's trigonometry, the accumulators'
+//!   pressures): the runtime computes it once per instant for each group of
+//!   functions it calls together (the rates, the Jacobian, the reaction solve, the
+//!   generalized forces) and passes it to every member.
+//! - A family's **member stage** holds what a member's reaction blocks share that
+//!   does not depend on the reactions solved so far (the member's kinematics): the
+//!   generated driver computes it once per member and passes it to every block.
+//! - The **global stage** does the same for the global reaction blocks.
+//!
+//! Each node of a group's functions gets a level: 0 if it reads only parameters,
+//! coordinates and global states and runtime values; 1 if it also reads the member
+//! (its index, states, runtime values); 2 if it reads reactions, friction or source
+//! weights, which change between the calls. A function computes its nodes at or
+//! above its level and reads the largest ones below it from the stages. Hoisting
+//! changes where a value is computed, never the value.
+
+use crate::naming::{Namer, model_names};
+use crate::plan::{Function, Kind, Plan, Ret, Signature};
+use crate::sym::{Graph, Node, NodeId, Sym};
+use std::collections::{BTreeSet, HashMap};
+
+/// One stage: the struct it fills and the nodes it holds, in evaluation order
+/// (by height, then canonical order).
+#[derive(Clone, Debug)]
+pub struct Stage {
+    /// The generated function that computes it.
+    pub function: String,
+    /// The generated struct that holds it.
+    pub type_name: String,
+    /// Its field in the generated `Prelude`, for a prelude the runtime computes.
+    pub field: Option<String>,
+    pub family: Option<usize>,
+    pub fields: Vec<NodeId>,
+    /// Each field's name, for what it computes.
+    pub names: Vec<String>,
+}
+
+/// How a function reads a stage: through an argument named `binding`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StageRead {
+    pub stage: usize,
+    pub binding: &'static str,
+}
+
+/// Every stage, and what each function reads.
+#[derive(Clone, Debug, Default)]
+pub struct Stages {
+    pub stages: Vec<Stage>,
+    /// The stages each function reads, by function name, inner stage first.
+    pub reads: HashMap<String, Vec<StageRead>>,
+}
+
+/// The binding a function reads a prelude by.
+pub const PRELUDE: &str = "pre";
+/// The binding a reaction block reads its member's stage by.
+pub const MEMBER: &str = "mem";
+/// The binding a global reaction block reads the global stage by.
+pub const GLOBAL: &str = "stg";
+
+/// The level of a symbol in a family's group (global states and runtime values
+/// are the same for every member).
+fn family_level(plan: &Plan, s: &Sym) -> u8 {
+    match s {
+        Sym::Param(_) | Sym::Coord { .. } | Sym::Var(_) => 0,
+        Sym::State(_) | Sym::Extern(_) => match plan.layout.access(s) {
+            Some(("xg" | "ug", _)) => 0,
+            _ => 1,
+        },
+        Sym::Index(_) => 1,
+        Sym::Sum(_) => 1,
+        Sym::Reaction(_) | Sym::ReactionSum(_) | Sym::Friction(_) | Sym::Source(_) => 2,
+    }
+}
+
+/// The level of a symbol in the global reaction solve: the hydraulic sums are
+/// fixed during a solve.
+fn global_level(_: &Plan, s: &Sym) -> u8 {
+    match s {
+        Sym::Reaction(_) | Sym::ReactionSum(_) | Sym::Friction(_) | Sym::Source(_) => 2,
+        _ => 0,
+    }
+}
+
+/// Every node's level, by the levels of the symbols it reads.
+fn levels(plan: &Plan, roots: &[NodeId], of: fn(&Plan, &Sym) -> u8) -> HashMap<NodeId, u8> {
+    let g = &plan.low.g;
+    let mut level = HashMap::new();
+    for n in g.topo(roots) {
+        let l = match g.node(n) {
+            Node::Sym(s) => of(plan, s),
+            _ => g.children(n).iter().map(|c| level[c]).max().unwrap_or(0),
+        };
+        level.insert(n, l);
+    }
+    level
+}
+
+fn atomic(g: &Graph, n: NodeId) -> bool {
+    matches!(g.node(n), Node::Const(_) | Node::Sym(_))
+}
+
+/// A function that computes its nodes of level `threshold` and above from `roots`:
+/// the nodes below it that it reads, by level.
+fn reads(
+    g: &Graph,
+    roots: &[NodeId],
+    level: &HashMap<NodeId, u8>,
+    threshold: u8,
+    out: &mut [BTreeSet<NodeId>],
+) {
+    let mut seen = std::collections::HashSet::new();
+    let mut stack: Vec<NodeId> = Vec::new();
+    for &r in roots {
+        if level[&r] < threshold {
+            if !atomic(g, r) {
+                out[level[&r] as usize].insert(r);
+            }
+        } else {
+            stack.push(r);
+        }
+    }
+    while let Some(n) = stack.pop() {
+        if !seen.insert(n) {
+            continue;
+        }
+        for c in g.children(n) {
+            if level[&c] < threshold {
+                if !atomic(g, c) {
+                    out[level[&c] as usize].insert(c);
+                }
+            } else {
+                stack.push(c);
+            }
+        }
+    }
+}
+
+fn roots_of(f: &Function) -> Vec<NodeId> {
+    let mut r = Vec::new();
+    f.ret.roots(&mut r);
+    r
+}
+
+/// Sorted by height, then in canonical order: the order the stage computes them.
+fn ordered(g: &Graph, set: &BTreeSet<NodeId>) -> Vec<NodeId> {
+    let all: Vec<NodeId> = set.iter().copied().collect();
+    let mut height: HashMap<NodeId, usize> = HashMap::new();
+    for n in g.topo(&all) {
+        let h = g
+            .children(n)
+            .iter()
+            .map(|c| height[c] + 1)
+            .max()
+            .unwrap_or(0);
+        height.insert(n, h);
+    }
+    let mut v = all;
+    v.sort_by(|a, b| height[a].cmp(&height[b]).then_with(|| g.cmp(*a, *b)));
+    v
+}
+
+fn camel(s: &str) -> String {
+    s.split('_')
+        .map(|w| {
+            let mut c = w.chars();
+            match c.next() {
+                Some(f) => f.to_uppercase().collect::<String>() + c.as_str(),
+                None => String::new(),
+            }
+        })
+        .collect()
+}
+
+/// The functions of family `f` that the runtime calls together, by group name.
+fn family_groups<'p>(plan: &'p Plan, f: usize) -> Vec<(&'static str, Vec<&'p Function>)> {
+    let index = &plan.low.model.families[f].index;
+    let named = |names: &[String]| -> Vec<&Function> {
+        plan.functions
+            .iter()
+            .filter(|x| names.contains(&x.name))
+            .collect()
+    };
+    let reactions: Vec<&Function> = plan
+        .functions
+        .iter()
+        .filter(|x| x.family == Some(f) && matches!(x.kind, Kind::Reaction | Kind::Friction))
+        .collect();
+    let dynamics: Vec<&Function> = plan
+        .functions
+        .iter()
+        .filter(|x| x.family == Some(f) && x.kind == Kind::Dynamics)
+        .collect();
+    vec![
+        // The initial values are computed once, before any state exists: they
+        // share nothing worth a prelude.
+        ("rates", named(&[format!("family_{index}_rates")])),
+        ("jacobian", named(&[format!("family_{index}_jacobian")])),
+        ("reactions", reactions),
+        ("dynamics", dynamics),
+    ]
+}
+
+/// Finds the stages and adds their functions to the plan.
+pub fn build(plan: &mut Plan) {
+    let mut stages = Stages::default();
+    let mut new_functions = Vec::new();
+    let block_systems: BTreeSet<String> = plan
+        .reactions
+        .scopes
+        .iter()
+        .flat_map(|s| s.blocks.iter().map(|b| b.system.clone()))
+        .collect();
+    for f in 0..plan.low.model.families.len() {
+        let index = plan.low.model.families[f].index.clone();
+        for (group, funcs) in family_groups(plan, f) {
+            if funcs.is_empty() {
+                continue;
+            }
+            let all: Vec<NodeId> = funcs.iter().flat_map(|x| roots_of(x)).collect();
+            let level = levels(plan, &all, family_level);
+            let g = &plan.low.g;
+            let mut by_level = vec![BTreeSet::new(), BTreeSet::new(), BTreeSet::new()];
+            let blocks: Vec<&&Function> = funcs
+                .iter()
+                .filter(|x| block_systems.contains(&x.name))
+                .collect();
+            for x in &funcs {
+                let threshold = if block_systems.contains(&x.name) {
+                    2
+                } else {
+                    1
+                };
+                reads(g, &roots_of(x), &level, threshold, &mut by_level);
+            }
+            // The member stage computes its fields from the prelude.
+            let member: Vec<NodeId> = ordered(g, &by_level[1]);
+            let mut prelude_reads = vec![by_level[0].clone(), BTreeSet::new(), BTreeSet::new()];
+            reads(g, &member, &level, 1, &mut prelude_reads);
+            let prelude: Vec<NodeId> = ordered(g, &prelude_reads[0]);
+            if prelude.is_empty() && member.is_empty() {
+                continue;
+            }
+            let pre_stage = stages.stages.len();
+            let pre_names = field_names(plan, &prelude, None);
+            stages.stages.push(Stage {
+                function: format!("prelude_{index}_{group}"),
+                type_name: format!("Prelude{}{}", camel(&index), camel(group)),
+                field: Some(format!("{index}_{group}")),
+                family: Some(f),
+                fields: prelude.clone(),
+                names: pre_names,
+            });
+            new_functions.push(stage_function(
+                plan,
+                &stages.stages[pre_stage],
+                Signature::Prelude(f),
+                format!(
+                    "What the members' {group} share at one instant: computed once, read by every member"
+                ),
+            ));
+            let mut member_stage = None;
+            if !member.is_empty() && !blocks.is_empty() {
+                let k = stages.stages.len();
+                let names = field_names(plan, &member, Some((&stages.stages[pre_stage], PRELUDE)));
+                stages.stages.push(Stage {
+                    function: format!("member_{index}_{group}"),
+                    type_name: format!("Member{}{}", camel(&index), camel(group)),
+                    field: None,
+                    family: Some(f),
+                    fields: member,
+                    names,
+                });
+                new_functions.push(stage_function(
+                    plan,
+                    &stages.stages[k],
+                    Signature::Member(f),
+                    "What one member's reaction blocks share: computed once per member, read by every block".into(),
+                ));
+                stages.reads.insert(
+                    stages.stages[k].function.clone(),
+                    vec![StageRead {
+                        stage: pre_stage,
+                        binding: PRELUDE,
+                    }],
+                );
+                member_stage = Some(k);
+            }
+            for x in &funcs {
+                let mut r = vec![StageRead {
+                    stage: pre_stage,
+                    binding: PRELUDE,
+                }];
+                if let (Some(k), true) = (member_stage, block_systems.contains(&x.name)) {
+                    r.push(StageRead {
+                        stage: k,
+                        binding: MEMBER,
+                    });
+                }
+                stages.reads.insert(x.name.clone(), r);
+            }
+        }
+    }
+    // The global reaction blocks share the global bodies' kinematics.
+    let globals: Vec<&Function> = plan
+        .functions
+        .iter()
+        .filter(|x| x.family.is_none() && block_systems.contains(&x.name))
+        .collect();
+    if !globals.is_empty() {
+        let all: Vec<NodeId> = globals.iter().flat_map(|x| roots_of(x)).collect();
+        let level = levels(plan, &all, global_level);
+        let mut by_level = vec![BTreeSet::new(), BTreeSet::new(), BTreeSet::new()];
+        for x in &globals {
+            reads(&plan.low.g, &roots_of(x), &level, 2, &mut by_level);
+        }
+        let fields = ordered(&plan.low.g, &by_level[0]);
+        if !fields.is_empty() {
+            let k = stages.stages.len();
+            let names = field_names(plan, &fields, None);
+            stages.stages.push(Stage {
+                function: "stage_global_reactions".into(),
+                type_name: "StageGlobalReactions".into(),
+                field: None,
+                family: None,
+                fields,
+                names,
+            });
+            new_functions.push(stage_function(
+                plan,
+                &stages.stages[k],
+                Signature::GlobalStage,
+                "What the global reaction blocks share: computed once per solve, read by every block".into(),
+            ));
+            for x in &globals {
+                stages.reads.insert(
+                    x.name.clone(),
+                    vec![StageRead {
+                        stage: k,
+                        binding: GLOBAL,
+                    }],
+                );
+            }
+        }
+    }
+    plan.functions.extend(new_functions);
+    plan.stages = stages;
+}
+
+/// The function that computes a stage: its fields, as a struct. Field names are
+/// given by the emitter's schedule of this function.
+fn stage_function(plan: &Plan, stage: &Stage, signature: Signature, doc: String) -> Function {
+    let span = match stage.family {
+        Some(f) => plan.low.model.families[f].span,
+        None => plan
+            .functions
+            .iter()
+            .find(|x| x.kind == Kind::Reaction && x.family.is_none())
+            .map_or(model_dsl::Span::default(), |x| x.span),
+    };
+    Function {
+        kind: Kind::Stage,
+        entity: stage.function.clone(),
+        name: stage.function.clone(),
+        family: stage.family,
+        signature,
+        span,
+        doc: Some(doc),
+        ret: Ret::Struct(
+            stage.type_name.clone(),
+            stage
+                .names
+                .iter()
+                .zip(&stage.fields)
+                .map(|(name, n)| (name.clone(), Ret::Scalar(*n)))
+                .collect(),
+        ),
+    }
+}
+
+/// Names for a stage's fields, in order; an inner stage's fields are read by its
+/// binding.
+fn field_names(plan: &Plan, fields: &[NodeId], inner: Option<(&Stage, &str)>) -> Vec<String> {
+    let model = model_names(&plan.low);
+    let mut namer = Namer::new(&plan.low.g, &model, &BTreeSet::new());
+    if let Some((stage, binding)) = inner {
+        for (n, name) in stage.fields.iter().zip(&stage.names) {
+            namer.given(*n, format!("{binding}.{name}"));
+        }
+    }
+    fields.iter().map(|n| namer.name(*n)).collect()
+}
+
+impl Stages {
+    /// The nodes function `name` reads from stages, with the text it reads them by
+    /// (`pre.cos_theta`).
+    pub fn given(&self, name: &str) -> HashMap<NodeId, String> {
+        let mut out = HashMap::new();
+        for r in self.reads.get(name).into_iter().flatten() {
+            let s = &self.stages[r.stage];
+            for (n, field) in s.fields.iter().zip(&s.names) {
+                out.insert(*n, format!("{}.{field}", r.binding));
+            }
+        }
+        out
+    }
+}
