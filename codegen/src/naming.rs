@@ -75,7 +75,9 @@ pub fn model_names(low: &crate::lower::Lowerer) -> HashMap<NodeId, String> {
 }
 
 /// Each node's height in the DAG: a function of its content alone, and always
-/// more than its children's. `order` lists children before parents.
+/// more than its children's. `order` lists children before parents. A power
+/// with a whole and a fractional part counts one more, so that it comes after the
+/// power of its fraction, from which the emitter may compute it.
 pub fn heights(g: &Graph, order: &[NodeId]) -> HashMap<NodeId, usize> {
     let mut height: HashMap<NodeId, usize> = HashMap::new();
     for &n in order {
@@ -85,7 +87,13 @@ pub fn heights(g: &Graph, order: &[NodeId]) -> HashMap<NodeId, usize> {
             .filter_map(|c| height.get(c).map(|h| h + 1))
             .max()
             .unwrap_or(0);
-        height.insert(n, h);
+        let mixed = match g.node(n) {
+            Node::Pow(_, e) => g
+                .as_const(*e)
+                .is_some_and(|v| v.fract() != 0.0 && v.trunc() != 0.0),
+            _ => false,
+        };
+        height.insert(n, h + usize::from(mixed));
     }
     height
 }

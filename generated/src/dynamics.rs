@@ -242,15 +242,6 @@ pub fn generalized_i(
                 - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
             * inv_sqrt_t_b2ff6
         - sin_phi_i * p.R * pre.sin_theta;
-    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
-        + pre.t_75c8b
-        + pre.t_c183b
-        + cos_phi_i * p.R * pre.cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
-        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-        - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
-        - sin_phi_i * p.R * phi_dd * pre.sin_theta
-        - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta;
     let t_82804 = -(pre.sin_theta * t_d40af * theta_dd);
     let t_98ce9 = -(pre.cos_theta * t_d40af);
     let t_a5ead = pre.cos_theta * t_d40af;
@@ -266,8 +257,15 @@ pub fn generalized_i(
     let t_1b136 = -(t_6a1c0 * pre.sin_theta);
     let t_2d90d = -(2.0 * theta_d * t_379da * pre.sin_theta);
     let t_3615f = t_68647 * pre.cos_theta;
-    let t_5592b = -(t_739f6 * pre.sin_theta);
-    let t_5fbef = pre.cos_theta * t_739f6;
+    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
+        + pre.t_75c8b
+        + pre.t_c183b
+        + cos_phi_i * p.R * pre.cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
+        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+        - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
+        - sin_phi_i * p.R * phi_dd * pre.sin_theta
+        - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta;
     let t_c1473 = -(t_68647 * pre.sin_theta);
     let rE_3 = pre.t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
     let t_ffd61 = t_5e0fe + t_7ecf0 + pre.rI_2 + t_f5c5d;
@@ -280,11 +278,13 @@ pub fn generalized_i(
         - t_56045 * t_a255d * p.Ip33;
     let t_40b3f = pre.t_761dc + t_875f7 + t_98ce9 + pre.t_b20ab + t_c1473;
     let t_4eaae = t_3615f + t_5e0fe + pre.rI_2 + t_f5c5d;
+    let t_5592b = -(t_739f6 * pre.sin_theta);
     let t_56896 = pre.t_25b08
         + t_379da * pre.cos_theta
         + sin_phi_i * phi_d * pre.sin_theta * p.r
         - theta_d * cos_phi_i * pre.cos_theta * p.r
         - theta_d * pre.sin_theta * t_d40af;
+    let t_5fbef = pre.cos_theta * t_739f6;
     let rE_3_sq = rE_3.powi(2);
     let t_a522c = sin_phi_i * phi_d * pre.cos_theta * p.r
         + theta_d * cos_phi_i * pre.sin_theta * p.r
@@ -297,6 +297,7 @@ pub fn generalized_i(
         + theta_d * sin_phi_i * t_56045 * p.Ip11
         - theta_d * sin_phi_i * t_56045 * p.Ip33;
     let V = p.Ac * z + p.Vfixed + pre.t_60343;
+    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
     let t_cb264 = t_03c3d
         + pre.t_04d43
         + t_1215e
@@ -310,6 +311,7 @@ pub fn generalized_i(
         + pre.t_f62db
         - sin_phi_i * p.R * phi_dd
         - cos_phi_i * pre.phi_d_sq * p.R;
+    let t_56896_sq = t_56896.powi(2);
     let t_dd80b = t_068af
         + t_2d90d
         + t_30fc2
@@ -334,8 +336,6 @@ pub fn generalized_i(
         + t_82804
         + pre.t_89882
         + pre.t_eeaca;
-    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
-    let t_56896_sq = t_56896.powi(2);
     let t_04f86 = 2.0 * t_4283f * t_ba1fb
         + 2.0 * t_a522c * t_ffd61
         + 2.0 * t_56896 * rE_3;
@@ -356,6 +356,18 @@ pub fn generalized_i(
     let t_18455 = 2.0 * t_b6c9d * t_ffd61
         + 2.0 * t_0a8de * rE_3
         + 2.0 * t_ba1fb * t_bda9f;
+    let t_8ba7e = 2.0 * t_4eaae * rE_3 + 2.0 * t_23687 * t_ffd61;
+    let inv_t_35286_sq = 1.0 / t_35286.powi(2);
+    let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
+    let inv_t_35286 = 1.0 / t_35286;
+    let t_07597 = lf[32] * t_6a1c0 * pre.cos_theta
+        + lf[30]
+            * (t_9fb65
+                + pre.sin_theta * (pre.t_0c759 + pre.t_1a4ff + pre.t_6495a + t_882ec + t_a5ead)
+                + pre.cos_theta * (pre.t_438eb + t_5e0fe + pre.t_9dcc0 + pre.rI_2 + t_f5c5d))
+        - t_6a1c0 * pre.sin_theta * lf[31];
+    let t_16699 = p.rCR * t_b6c9d * inv_sqrt_t_35286;
+    let t_1d6a9 = p.rCR * t_bda9f * inv_sqrt_t_35286;
     let t_211aa = w[7] * p.g * p.Mp
         - w[2]
             * p.Mp
@@ -372,21 +384,6 @@ pub fn generalized_i(
                 + t_912ac
                 + t_a0d60
                 + pre.t_f62db);
-    let t_62df6 = 1.0 / (t_35286 * t_35286.sqrt());
-    let t_8ba7e = 2.0 * t_4eaae * rE_3 + 2.0 * t_23687 * t_ffd61;
-    let t_b6559 = 1.0 / (t_35286.powi(2) * t_35286.sqrt());
-    let inv_t_35286_sq = 1.0 / t_35286.powi(2);
-    let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
-    let inv_t_35286 = 1.0 / t_35286;
-    let t_07597 = lf[32] * t_6a1c0 * pre.cos_theta
-        + lf[30]
-            * (t_9fb65
-                + pre.sin_theta * (pre.t_0c759 + pre.t_1a4ff + pre.t_6495a + t_882ec + t_a5ead)
-                + pre.cos_theta * (pre.t_438eb + t_5e0fe + pre.t_9dcc0 + pre.rI_2 + t_f5c5d))
-        - t_6a1c0 * pre.sin_theta * lf[31];
-    let t_16699 = p.rCR * t_b6c9d * inv_sqrt_t_35286;
-    let t_1d6a9 = p.rCR * t_bda9f * inv_sqrt_t_35286;
-    let t_2e219 = -(0.5 * t_18455 * t_62df6 * p.rCR * t_ffd61);
     let t_04f86_sq = t_04f86.powi(2);
     let t_5e21e = 2.0 * t_dd80b * rE_3
         + 2.0 * t_4283f.powi(2)
@@ -394,46 +391,38 @@ pub fn generalized_i(
         + 2.0 * t_56896_sq
         + 2.0 * t_cb264 * t_ffd61
         + 2.0 * t_b3215 * t_ba1fb;
-    let t_689dc = -(0.5 * t_18455 * t_62df6 * p.rCR * t_ba1fb);
+    let t_62df6 = inv_sqrt_t_35286 / t_35286;
     let t_7d7a9 = t_0a8de * p.rCR * inv_sqrt_t_35286;
-    let t_a3379 = -(0.5 * t_18455 * t_62df6 * p.rCR * rE_3);
-    let t_a4081 = -(0.5 * t_62df6 * p.rCR * t_8ba7e * rE_3);
+    let t_b6559 = inv_sqrt_t_35286 / t_35286.powi(2);
     let t_cc756 = pre.t_69faa + 0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq;
-    let t_d27fd = -(0.5 * t_62df6 * p.rCR * t_8ba7e * t_ffd61);
-    let t_d5bbc = -(0.5 * t_62df6 * p.rCR * t_8ba7e * t_ba1fb);
     let t_d65b7 = t_23687 * p.rCR * inv_sqrt_t_35286;
     let t_e9968 = t_4eaae * p.rCR * inv_sqrt_t_35286;
     let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
     let t_204c8 = t_17061 + rE_1 - p.rCR * t_ba1fb * inv_sqrt_t_35286;
-    let t_3ad51 = sin_phi_i * inv_sqrt_t_35286 * t_ffd61
-        + sin_phi_i * t_bda9f * inv_sqrt_t_35286
-        + 0.5 * cos_phi_i * t_18455 * t_62df6 * t_ffd61
-        + cos_phi_i * t_ba1fb * inv_sqrt_t_35286
-        - 0.5 * t_18455 * sin_phi_i * t_62df6 * t_ba1fb
-        - cos_phi_i * t_b6c9d * inv_sqrt_t_35286;
+    let t_2e219 = -(0.5 * t_18455 * t_62df6 * p.rCR * t_ffd61);
     let t_43ff2 = pre.t_0c759
         + p.Ry
         + p.Lis
         + t_882ec
         + t_a5ead
         - p.rCR * inv_sqrt_t_35286 * rE_3;
-    let t_6d760 = t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61;
-    let t_88192 = t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3;
-    let t_e3466 = 0.5 * cos_phi_i * t_62df6 * t_8ba7e * t_ffd61
-        - 0.5 * sin_phi_i * t_62df6 * t_8ba7e * t_ba1fb
-        - cos_phi_i * t_23687 * inv_sqrt_t_35286;
-    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
-        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
-        + sin_phi_i * t_4283f * inv_sqrt_t_35286
-        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
-        - cos_phi_i * t_a522c * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
+    let t_689dc = -(0.5 * t_18455 * t_62df6 * p.rCR * t_ba1fb);
+    let t_a3379 = -(0.5 * t_18455 * t_62df6 * p.rCR * rE_3);
+    let t_a4081 = -(0.5 * t_62df6 * p.rCR * t_8ba7e * rE_3);
+    let t_d27fd = -(0.5 * t_62df6 * p.rCR * t_8ba7e * t_ffd61);
+    let t_d5bbc = -(0.5 * t_62df6 * p.rCR * t_8ba7e * t_ba1fb);
     let t_e76e8 = t_5e0fe
         + t_7ecf0
         + pre.rI_2
         + t_f5c5d
         - p.rCR * inv_sqrt_t_35286 * t_ffd61;
-    let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
+    let t_3ad51 = sin_phi_i * inv_sqrt_t_35286 * t_ffd61
+        + sin_phi_i * t_bda9f * inv_sqrt_t_35286
+        + 0.5 * cos_phi_i * t_18455 * t_62df6 * t_ffd61
+        + cos_phi_i * t_ba1fb * inv_sqrt_t_35286
+        - 0.5 * t_18455 * sin_phi_i * t_62df6 * t_ba1fb
+        - cos_phi_i * t_b6c9d * inv_sqrt_t_35286;
+    let t_6d760 = t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61;
     let t_7eda6 = theta_d * sin_phi_i * t_56045 * p.rho * V * t_cc756
         + p.rho * t_b55c4 * V * t_cc756
         - 0.5 * theta_d * sin_phi_i * t_56045 * p.rho * V * pre.rp_sq;
@@ -447,6 +436,7 @@ pub fn generalized_i(
         + p.rCR * t_dd80b * inv_sqrt_t_35286
         - t_04f86 * t_56896 * t_62df6 * p.rCR
         - 0.5 * t_5e21e * t_62df6 * p.rCR * rE_3;
+    let t_88192 = t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3;
     let t_88645 = p.rho * V * t_cc756 * t_e37ed
         + t_56045 * p.rho * t_a255d * V * t_cc756
         - 0.5 * t_56045 * p.rho * t_a255d * V * pre.rp_sq;
@@ -472,6 +462,16 @@ pub fn generalized_i(
         - cos_phi_i * t_cb264 * inv_sqrt_t_35286
         - t_04f86 * cos_phi_i * phi_d * t_62df6 * t_ba1fb
         - pre.phi_d_sq * sin_phi_i * t_ba1fb * inv_sqrt_t_35286;
+    let t_e3466 = 0.5 * cos_phi_i * t_62df6 * t_8ba7e * t_ffd61
+        - 0.5 * sin_phi_i * t_62df6 * t_8ba7e * t_ba1fb
+        - cos_phi_i * t_23687 * inv_sqrt_t_35286;
+    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
+        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
+        + sin_phi_i * t_4283f * inv_sqrt_t_35286
+        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
+        - cos_phi_i * t_a522c * inv_sqrt_t_35286
+        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
+    let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
     let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
     let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286
         + 2.0 * t_1cbc9 * t_e4c1d
@@ -479,9 +479,11 @@ pub fn generalized_i(
     let t_70df6 = 2.0 * t_4eaae * rE_3 * inv_t_35286
         + 2.0 * t_1cbc9 * t_e3466
         - rE_3_sq * t_8ba7e * inv_t_35286_sq;
+    let t_773c9 = w[7] * p.g * p.MCR - w[2] * t_7f890 * p.MCR;
     let t_9ca41 = 2.0 * t_0a8de * rE_3 * inv_t_35286
         + 2.0 * t_1cbc9 * t_3ad51
         - t_18455 * rE_3_sq * inv_t_35286_sq;
+    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
     let t_117c8 = 2.0 * t_1026a * t_04f86_sq * rE_3_sq
         + 2.0 * t_1cbc9 * t_d66ea
         + 2.0 * t_dd80b * rE_3 * inv_t_35286
@@ -489,13 +491,16 @@ pub fn generalized_i(
         + 2.0 * t_e4c1d.powi(2)
         - 4.0 * t_04f86 * t_56896 * inv_t_35286_sq * rE_3
         - t_5e21e * rE_3_sq * inv_t_35286_sq;
-    let t_2e782 = 1.0 / (t_50166 * t_50166.sqrt());
-    let t_773c9 = w[7] * p.g * p.MCR - w[2] * t_7f890 * p.MCR;
-    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
-    let t_53871_sq = t_53871.powi(2);
-    let t_b2edd = 1.0 / (t_50166.powi(2) * t_50166.sqrt());
+    let t_2e782 = inv_sqrt_t_50166 / t_50166;
     let n_rod_1 = -(sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3);
     let t_939c3 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
+    let t_53871_sq = t_53871.powi(2);
+    let t_b2edd = inv_sqrt_t_50166 / t_50166.powi(2);
+    let t_099d4 = t_939c3 - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
+    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
+        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
+    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
+        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
     let t_01d91 = t_04f86 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286_sq
         + 2.0 * t_04f86 * sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
         + 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ffd61
@@ -522,7 +527,6 @@ pub fn generalized_i(
         - 2.0 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
         - cos_phi_i * pre.phi_d_sq * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
         - cos_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
-    let t_099d4 = t_939c3 - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
     let t_1854b = t_1cbc9 * inv_sqrt_t_50166 * t_bda9f * inv_sqrt_t_35286
         + 2.0 * t_0a8de * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286
         + t_3ad51 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
@@ -653,8 +657,6 @@ pub fn generalized_i(
         - t_04f86 * cos_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
         - 0.5 * t_117c8 * cos_phi_i * t_2e782 * inv_sqrt_t_35286 * rE_3
         - cos_phi_i * t_2e782 * t_53871 * t_56896 * inv_sqrt_t_35286;
-    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
     let t_7c3f1 = 0.5 * t_2e782 * sin_phi_i * t_53871 * inv_sqrt_t_35286 * rE_3
         + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
         - cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
@@ -671,8 +673,6 @@ pub fn generalized_i(
         - 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286
         - 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
         - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286;
-    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
     let t_bf607 = 0.5 * t_2e782 * sin_phi_i * t_70df6 * rE_3 * inv_t_35286 * t_ffd61
         + sin_phi_i * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
         + 0.5 * cos_phi_i * t_2e782 * t_70df6 * t_ba1fb * rE_3 * inv_t_35286
@@ -700,15 +700,16 @@ pub fn generalized_i(
         - 0.5 * cos_phi_i * t_2e782 * rE_3_sq * t_70df6 * inv_t_35286
         - cos_phi_i * rE_3_sq * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq
         - t_1cbc9 * t_23687 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
-    let t_191ab = t_1cbc9 * inv_sqrt_t_50166 * t_bf607
-        + cos_phi_i * t_4548e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * inv_sqrt_t_50166 * t_d10c5 * inv_sqrt_t_35286 * rE_3;
     let t_21469 = t_720c1 * (t_4eaae * inv_sqrt_t_35286 - 0.5 * t_62df6 * t_8ba7e * rE_3)
         + t_bd2fe * (t_23687 * inv_sqrt_t_35286 - 0.5 * t_62df6 * t_8ba7e * t_ffd61)
         - 0.5 * t_099d4 * t_62df6 * t_8ba7e * t_ba1fb;
     let t_43abb = (t_b6c9d * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * t_ffd61) * t_bd2fe
         + t_720c1 * (t_0a8de * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * rE_3)
         + t_099d4 * (t_bda9f * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * t_ba1fb);
+    let t_cc5e4 = t_720c1 * t_88192 + t_6d760 * t_bd2fe + t_099d4 * t_ead61;
+    let t_191ab = t_1cbc9 * inv_sqrt_t_50166 * t_bf607
+        + cos_phi_i * t_4548e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * inv_sqrt_t_50166 * t_d10c5 * inv_sqrt_t_35286 * rE_3;
     let t_49222 = t_4befa * inv_sqrt_t_35286 * rE_3
         + t_7edc1 * inv_sqrt_t_35286 * t_ffd61
         + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
@@ -750,6 +751,7 @@ pub fn generalized_i(
                 - 0.5 * t_5e21e * t_62df6 * t_ffd61)
             * t_bd2fe
         + t_42576 * t_ead61;
+    let t_8bcd7 = cos_phi_i * t_43abb * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
     let t_95069 = t_18b9f * t_ba1fb * inv_sqrt_t_35286
         + (t_3ad51 * inv_sqrt_t_50166 - 0.5 * t_1cbc9 * t_2e782 * t_9ca41) * inv_sqrt_t_35286 * rE_3
         + (n_rod_1
@@ -758,6 +760,8 @@ pub fn generalized_i(
                 - 0.5 * cos_phi_i * t_2e782 * t_9ca41 * inv_sqrt_t_35286 * rE_3)
             * inv_sqrt_t_35286
             * t_ffd61;
+    let t_98d7e = -(t_21469 * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3);
+    let t_a6ab8 = t_1cbc9 * t_43abb * inv_sqrt_t_50166;
     let t_c5cce = (inv_sqrt_t_50166 * t_e3466 - 0.5 * t_1cbc9 * t_2e782 * t_70df6) * inv_sqrt_t_35286 * rE_3
         + (0.5 * t_2e782 * sin_phi_i * t_70df6 * inv_sqrt_t_35286 * rE_3
                 + 0.5 * sin_phi_i * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * rE_3
@@ -769,7 +773,6 @@ pub fn generalized_i(
                 - 0.5 * cos_phi_i * t_2e782 * t_70df6 * inv_sqrt_t_35286 * rE_3)
             * inv_sqrt_t_35286
             * t_ffd61;
-    let t_cc5e4 = t_720c1 * t_88192 + t_6d760 * t_bd2fe + t_099d4 * t_ead61;
     let t_db5fa = cos_phi_i * t_44996 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
         + 0.5 * t_04f86 * sin_phi_i * t_42576 * t_62df6 * inv_sqrt_t_50166 * rE_3
         + t_3a644 * inv_sqrt_t_50166 * t_e4c1d
@@ -788,10 +791,7 @@ pub fn generalized_i(
     let t_48649 = t_5645d * inv_sqrt_t_35286 * rE_3;
     let t_52921 = t_95069 * t_bd2fe;
     let t_76a29 = t_099d4 * t_c5cce;
-    let t_8bcd7 = cos_phi_i * t_43abb * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
     let t_8e1d9 = t_5645d * inv_sqrt_t_35286 * t_ffd61;
-    let t_98d7e = -(t_21469 * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3);
-    let t_a6ab8 = t_1cbc9 * t_43abb * inv_sqrt_t_50166;
     let t_4753e = t_865fe * t_bd2fe
         + cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
         + t_49222 * t_8b44b
@@ -1115,11 +1115,11 @@ pub fn generalized_inertia_i(
     let t_18455 = 2.0 * t_b6c9d * t_ffd61
         + 2.0 * t_0a8de * rE_3
         + 2.0 * t_ba1fb * t_bda9f;
-    let t_62df6 = 1.0 / (t_35286 * t_35286.sqrt());
     let t_8ba7e = 2.0 * t_4eaae * rE_3 + 2.0 * t_23687 * t_ffd61;
     let inv_t_35286_sq = 1.0 / t_35286.powi(2);
     let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
     let inv_t_35286 = 1.0 / t_35286;
+    let t_62df6 = inv_sqrt_t_35286 / t_35286;
     let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
     let t_39e48 = p.rCR * t_b6c9d * inv_sqrt_t_35286
         + rB_1
@@ -1144,19 +1144,23 @@ pub fn generalized_inertia_i(
         - cos_phi_i * t_23687 * inv_sqrt_t_35286;
     let t_2b452 = w[2] * t_39e48 * p.MCR * t_b8bec;
     let t_33108 = -(0.5 * w[2] * t_62df6 * p.rCR * t_8ba7e * p.MCR * t_a47c3 * t_ba1fb);
-    let t_9bfbc = w[2] * t_7678c * p.MCR * t_a27ef;
     let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
+    let t_9bfbc = w[2] * t_7678c * p.MCR * t_a27ef;
     let t_70df6 = 2.0 * t_4eaae * rE_3 * inv_t_35286
         + 2.0 * t_1cbc9 * t_e3466
         - rE_3_sq * t_8ba7e * inv_t_35286_sq;
     let t_9ca41 = 2.0 * t_0a8de * rE_3 * inv_t_35286
         + 2.0 * t_1cbc9 * t_3ad51
         - t_18455 * rE_3_sq * inv_t_35286_sq;
-    let t_2e782 = 1.0 / (t_50166 * t_50166.sqrt());
     let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
+    let t_2e782 = inv_sqrt_t_50166 / t_50166;
     let n_rod_1 = -(sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3);
     let t_939c3 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
     let t_099d4 = t_939c3 - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
+    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
+        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
+    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
+        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
     let t_1854b = t_1cbc9 * inv_sqrt_t_50166 * t_bda9f * inv_sqrt_t_35286
         + 2.0 * t_0a8de * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286
         + t_3ad51 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
@@ -1193,10 +1197,6 @@ pub fn generalized_inertia_i(
         - cos_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
         - sin_phi_i * inv_sqrt_t_50166 * t_b6c9d * rE_3 * inv_t_35286
         - t_0a8de * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286;
-    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
-    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
     let t_bf607 = 0.5 * t_2e782 * sin_phi_i * t_70df6 * rE_3 * inv_t_35286 * t_ffd61
         + sin_phi_i * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
         + 0.5 * cos_phi_i * t_2e782 * t_70df6 * t_ba1fb * rE_3 * inv_t_35286
@@ -1211,15 +1211,15 @@ pub fn generalized_inertia_i(
         - 0.5 * cos_phi_i * t_2e782 * rE_3_sq * t_70df6 * inv_t_35286
         - cos_phi_i * rE_3_sq * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq
         - t_1cbc9 * t_23687 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
-    let t_191ab = t_1cbc9 * inv_sqrt_t_50166 * t_bf607
-        + cos_phi_i * t_4548e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * inv_sqrt_t_50166 * t_d10c5 * inv_sqrt_t_35286 * rE_3;
     let t_21469 = t_720c1 * (t_4eaae * inv_sqrt_t_35286 - 0.5 * t_62df6 * t_8ba7e * rE_3)
         + t_bd2fe * (t_23687 * inv_sqrt_t_35286 - 0.5 * t_62df6 * t_8ba7e * t_ffd61)
         - 0.5 * t_099d4 * t_62df6 * t_8ba7e * t_ba1fb;
     let t_43abb = (t_b6c9d * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * t_ffd61) * t_bd2fe
         + t_720c1 * (t_0a8de * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * rE_3)
         + t_099d4 * (t_bda9f * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * t_ba1fb);
+    let t_191ab = t_1cbc9 * inv_sqrt_t_50166 * t_bf607
+        + cos_phi_i * t_4548e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
+        - sin_phi_i * inv_sqrt_t_50166 * t_d10c5 * inv_sqrt_t_35286 * rE_3;
     let t_5645d = t_1cbc9 * t_52414 * inv_sqrt_t_50166
         + cos_phi_i * t_1854b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
         - sin_phi_i * t_45168 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
@@ -1688,7 +1688,6 @@ pub fn generalized_global(
         - 0.5 * cos_delta * sin_half_theta * sin_phi * sin_theta
         - 0.5 * cos_delta * cos_theta * cos_half_theta * sin_phi
         - 0.5 * sin_delta * sin_half_theta * sin_phi_sq * inv_t_d7e41 * cos_half_theta * sin_theta * cos_phi;
-    let t_a4d04 = 1.0 / (t_7bcf5 * t_7bcf5.sqrt());
     let t_f4047_sq = t_f4047.powi(2);
     let t_bcb01 = t_84a84 * t_e929e;
     let t_d4f50 = cos_delta * phi_d * sin_half_theta * cos_theta * cos_phi
@@ -1839,6 +1838,7 @@ pub fn generalized_global(
     let t_8bed0 = t_34bd7 * sin_phi * sin_theta
         + t_268f6 * cos_theta * sin_phi
         + cos_phi * t_b99c8;
+    let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
     let t_a88ef = t_34bd7 * sin_theta * cos_phi
         + t_268f6 * cos_theta * cos_phi
         - sin_phi * t_b99c8;
@@ -2018,15 +2018,6 @@ pub fn generalized_global(
         + t_8bed0 * p.Ios12
         + t_28fda * t_992ec
         - t_2adf6 * t_ff068;
-    let t_95cc0 = p.IAC11
-        * inv_sqrt_t_7bcf5
-        * w[6]
-        * cos_alpha_y
-        * inv_Lac
-        * p.L3
-        * (inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
-            - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
-            - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f);
     let t_95ef5 = sin_delta * cos_half_theta * t_acc31;
     let t_9dab2 = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f4f01
         + 2.0 * sin_delta * cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
@@ -2081,6 +2072,15 @@ pub fn generalized_global(
         - cos_delta * t_5b3c8 * sin_half_theta * cos_phi;
     let t_68630 = t_81746 * cos_phi - sin_delta * t_ba18d;
     let t_94941 = t_2678c * p.Iim111 + t_62735 * p.Iim113;
+    let t_95cc0 = p.IAC11
+        * inv_sqrt_t_7bcf5
+        * w[6]
+        * cos_alpha_y
+        * inv_Lac
+        * p.L3
+        * (inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
+            - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
+            - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f);
     let t_96369 = t_2678c * p.Iim113 + t_62735 * p.Iim133;
     let t_99998 = t_81746 * sin_phi + cos_delta * cos_half_theta * t_ba18d;
     let t_c5a94 = t_5c07a + half_sin_delta_sq;

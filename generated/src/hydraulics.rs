@@ -148,8 +148,6 @@ pub fn family_i_jacobian(
     let cos_phi_i = phi_i.cos();
     let t_31bf4 = 1.0 / t_ee706.powf(0.25);
     let sin_phi_i = phi_i.sin();
-    let t_57f46 = 1.0 / t_ee706.powf(1.25);
-    let t_dfb2a = 1.0 / t_1a180.powf(1.25);
     let t_f18f7 = 1.0 / t_1a180.powf(0.25);
     let P_port = if A_port > 0.0 {
         inv_A_port * (pre.PD * uf[1] + pre.PS * uf[0])
@@ -157,8 +155,13 @@ pub fn family_i_jacobian(
         xf[0]
     };
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_57f46 = t_31bf4 / t_ee706;
+    let t_dfb2a = t_f18f7 / t_1a180;
     let t_1268f = if p.p_lam > 0.0 { t_31bf4 * t_ae446 } else { sign_t_ae446 * abs_t_ae446.sqrt() };
     let t_34bdb = if p.p_lam > 0.0 { t_e0493 * t_f18f7 } else { abs_t_e0493.sqrt() * sign_t_e0493 };
+    let t_27b78 = xf[0] - P_port;
+    let Q_S = t_1268f * pre.t_45daf * uf[0] * p.Cd;
+    let Q_D = t_34bdb * pre.t_45daf * uf[1] * p.Cd;
     let t_10379 = if p.p_lam > 0.0 {
         0.5 * p.n_poly * p.PminH * pre.t_bf766 * t_dfb2a * pre.t_ed4f4 * t_e0493_sq
             - p.n_poly * p.PminH * pre.t_bf766 * pre.t_ed4f4 * t_f18f7
@@ -171,7 +174,6 @@ pub fn family_i_jacobian(
     } else {
         -(0.5 * inv_sqrt_abs_t_ae446 * sign_t_ae446_sq)
     };
-    let t_27b78 = xf[0] - P_port;
     let t_465dd = if p.p_lam > 0.0 {
         0.5 * p.PminL * p.n_poly * t_57f46 * pre.t_8806f * pre.t_9e3f0 * t_ae446_sq
             - p.PminL * t_31bf4 * p.n_poly * pre.t_8806f * pre.t_9e3f0
@@ -184,18 +186,10 @@ pub fn family_i_jacobian(
     } else {
         -(0.5 * sign_t_e0493_sq * inv_sqrt_abs_t_e0493)
     };
-    let Q_S = t_1268f * pre.t_45daf * uf[0] * p.Cd;
-    let Q_D = t_34bdb * pre.t_45daf * uf[1] * p.Cd;
-    let t_2a1a5 = t_138cc * pre.t_45daf * uf[0] * p.Cd;
-    let t_490de = pre.t_45daf * t_465dd * uf[0] * p.Cd;
     let sign_t_27b78 = crate::sign(t_27b78);
     let Q_port = Q_S + Q_D;
-    let t_f2afc = t_10379 * pre.t_45daf * uf[1] * p.Cd;
-    let t_f5c48 = pre.t_45daf * uf[1] * t_77f65 * p.Cd;
-    let t_1dcc8 = pre.t_45daf * uf[1] * t_77f65 * p.Cd * t_e0493
-        + t_138cc * pre.t_45daf * uf[0] * p.Cd * t_ae446
-        - t_34bdb * pre.t_45daf * uf[1] * p.Cd
-        - t_1268f * pre.t_45daf * uf[0] * p.Cd;
+    let t_2a1a5 = t_138cc * pre.t_45daf * uf[0] * p.Cd;
+    let t_490de = pre.t_45daf * t_465dd * uf[0] * p.Cd;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -208,7 +202,6 @@ pub fn family_i_jacobian(
             * pre.R_sq
         + pre.t_e69ad
         - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
-    let t_86f6d = t_2a1a5 + t_f5c48;
     let sign_Q_port = crate::sign(Q_port);
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
@@ -217,7 +210,14 @@ pub fn family_i_jacobian(
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
     let abs_Q_port = Q_port.abs();
+    let t_f2afc = t_10379 * pre.t_45daf * uf[1] * p.Cd;
+    let t_f5c48 = pre.t_45daf * uf[1] * t_77f65 * p.Cd;
+    let t_1dcc8 = pre.t_45daf * uf[1] * t_77f65 * p.Cd * t_e0493
+        + t_138cc * pre.t_45daf * uf[0] * p.Cd * t_ae446
+        - t_34bdb * pre.t_45daf * uf[1] * p.Cd
+        - t_1268f * pre.t_45daf * uf[0] * p.Cd;
     let t_31748 = (-(p.eta_b0 * t_27b78.abs())).exp();
+    let t_86f6d = t_2a1a5 + t_f5c48;
     let t_e2422 = pre.t_2fef1 * t_31748;
     let eta_v = 1.0_f64.min(t_e2422);
     let z = pre.t_bee27 + pre.t_db498 - t_b2ff6.sqrt() - cos_phi_i * p.R * pre.sin_theta;

@@ -1110,6 +1110,12 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         + theta_d * cos_phi_i * p.R * cos_theta
         + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
         - sin_phi_i * phi_d * p.R * sin_theta;
+    let t_685da = p.Ry * cos_theta
+        + p.Ry
+        + cos_theta * p.rWP
+        + p.Lis
+        + cos_theta * t_d40af
+        - cos_phi_i * sin_theta * p.r;
     let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
         + theta_d_sq * cos_theta * rK_3
         + sin_theta * rK_3 * theta_dd
@@ -1119,12 +1125,6 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - cos_phi_i * phi_d_sq * p.R * sin_theta
         - sin_phi_i * p.R * phi_dd * sin_theta
         - cos_phi_i * theta_d_sq * p.R * sin_theta;
-    let t_685da = p.Ry * cos_theta
-        + p.Ry
-        + cos_theta * p.rWP
-        + p.Lis
-        + cos_theta * t_d40af
-        - cos_phi_i * sin_theta * p.r;
     let t_dc369 = rI_2
         - cos_phi_i * cos_theta * p.r
         - sin_theta * p.rWP
@@ -1351,6 +1351,7 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - t_379da * sin_theta
         - theta_d * cos_theta * t_d40af
         - theta_d * p.Ry * cos_theta;
+    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
     let t_cb264 = theta_d_sq * sin_theta * t_d40af
         + cos_phi_i * theta_d_sq * cos_theta * p.r
         + sin_phi_i * phi_dd * cos_theta * p.r
@@ -1364,6 +1365,7 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r
         - sin_phi_i * p.R * phi_dd
         - cos_phi_i * phi_d_sq * p.R;
+    let t_56896_sq = t_56896.powi(2);
     let t_dd80b = sin_phi_i * phi_dd * sin_theta * p.r
         + cos_phi_i * theta_d_sq * sin_theta * p.r
         + cos_theta * t_739f6
@@ -1375,14 +1377,10 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - theta_d_sq * p.Ry * cos_theta
         - sin_theta * t_d40af * theta_dd
         - p.Ry * sin_theta * theta_dd;
-    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
-    let t_56896_sq = t_56896.powi(2);
     let t_04f86 = 2.0 * t_4283f * t_ba1fb
         + 2.0 * t_a522c * t_ffd61
         + 2.0 * t_56896 * rE_3;
     let t_1026a = 1.0 / t_35286.powi(3);
-    let t_62df6 = 1.0 / (t_35286 * t_35286.sqrt());
-    let t_b6559 = 1.0 / (t_35286.powi(2) * t_35286.sqrt());
     let inv_t_35286_sq = 1.0 / t_35286.powi(2);
     let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
     let inv_t_35286 = 1.0 / t_35286;
@@ -1394,28 +1392,19 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         + 2.0 * t_56896_sq
         + 2.0 * t_cb264 * t_ffd61
         + 2.0 * t_b3215 * t_ba1fb;
+    let t_62df6 = inv_sqrt_t_35286 / t_35286;
     let u_rod_2 = inv_sqrt_t_35286 * t_ffd61;
     let u_rod_3 = inv_sqrt_t_35286 * rE_3;
+    let t_b6559 = inv_sqrt_t_35286 / t_35286.powi(2);
     let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
+    let t_c2d0c = p.rCR * t_ba1fb * inv_sqrt_t_35286 + rB_1;
+    let t_f6aef = rB_2 + p.rCR * inv_sqrt_t_35286 * t_ffd61;
     let t_575d3 = p.rCR * t_a522c * inv_sqrt_t_35286
         + sin_phi_i * phi_d * p.R
         - 0.5 * t_04f86 * t_62df6 * p.rCR * t_ffd61;
     let t_6a247 = t_56896 * p.rCR * inv_sqrt_t_35286
         - 0.5 * t_04f86 * t_62df6 * p.rCR * rE_3;
     let t_6d760 = t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61;
-    let t_88192 = t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3;
-    let t_c2d0c = p.rCR * t_ba1fb * inv_sqrt_t_35286 + rB_1;
-    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
-        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
-        + sin_phi_i * t_4283f * inv_sqrt_t_35286
-        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
-        - cos_phi_i * t_a522c * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
-    let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
-    let t_f6aef = rB_2 + p.rCR * inv_sqrt_t_35286 * t_ffd61;
-    let t_f86e5 = cos_phi_i * phi_d * p.R
-        + t_4283f * p.rCR * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * t_62df6 * p.rCR * t_ba1fb;
     let t_7f890 = 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ffd61
         + sin_phi_i * p.R * phi_dd
         + p.rCR * t_cb264 * inv_sqrt_t_35286
@@ -1426,6 +1415,7 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         + p.rCR * t_dd80b * inv_sqrt_t_35286
         - t_04f86 * t_56896 * t_62df6 * p.rCR
         - 0.5 * t_5e21e * t_62df6 * p.rCR * rE_3;
+    let t_88192 = t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3;
     let t_d528c = p.rCR * t_b3215 * inv_sqrt_t_35286
         + cos_phi_i * p.R * phi_dd
         + 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ba1fb
@@ -1448,10 +1438,21 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - cos_phi_i * t_cb264 * inv_sqrt_t_35286
         - t_04f86 * cos_phi_i * phi_d * t_62df6 * t_ba1fb
         - phi_d_sq * sin_phi_i * t_ba1fb * inv_sqrt_t_35286;
+    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
+        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
+        + sin_phi_i * t_4283f * inv_sqrt_t_35286
+        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
+        - cos_phi_i * t_a522c * inv_sqrt_t_35286
+        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
+    let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
+    let t_f86e5 = cos_phi_i * phi_d * p.R
+        + t_4283f * p.rCR * inv_sqrt_t_35286
+        - 0.5 * t_04f86 * t_62df6 * p.rCR * t_ba1fb;
     let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
     let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286
         + 2.0 * t_1cbc9 * t_e4c1d
         - t_04f86 * rE_3_sq * inv_t_35286_sq;
+    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
     let t_117c8 = 2.0 * t_1026a * t_04f86_sq * rE_3_sq
         + 2.0 * t_1cbc9 * t_d66ea
         + 2.0 * t_dd80b * rE_3 * inv_t_35286
@@ -1459,13 +1460,18 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         + 2.0 * t_e4c1d.powi(2)
         - 4.0 * t_04f86 * t_56896 * inv_t_35286_sq * rE_3
         - t_5e21e * rE_3_sq * inv_t_35286_sq;
-    let t_2e782 = 1.0 / (t_50166 * t_50166.sqrt());
-    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
-    let t_53871_sq = t_53871.powi(2);
-    let t_b2edd = 1.0 / (t_50166.powi(2) * t_50166.sqrt());
+    let t_2e782 = inv_sqrt_t_50166 / t_50166;
     let n_rod_1 = -(sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3);
+    let t_53871_sq = t_53871.powi(2);
+    let t_b2edd = inv_sqrt_t_50166 / t_50166.powi(2);
     let n_rod_3 = t_1cbc9 * inv_sqrt_t_50166;
     let n_rod_2 = cos_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
+    let t_099d4 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
+    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
+        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
+    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
+        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
     let t_01d91 = t_04f86 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286_sq
         + 2.0 * t_04f86 * sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
         + 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ffd61
@@ -1492,8 +1498,6 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - 2.0 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
         - cos_phi_i * phi_d_sq * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
         - cos_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
-    let t_099d4 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
     let t_3a644 = 0.5 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * rE_3 * inv_t_35286
         + t_04f86 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
         + sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
@@ -1588,8 +1592,6 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - t_04f86 * cos_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
         - 0.5 * t_117c8 * cos_phi_i * t_2e782 * inv_sqrt_t_35286 * rE_3
         - cos_phi_i * t_2e782 * t_53871 * t_56896 * inv_sqrt_t_35286;
-    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
     let t_7c3f1 = 0.5 * t_2e782 * sin_phi_i * t_53871 * inv_sqrt_t_35286 * rE_3
         + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
         - cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
@@ -1606,8 +1608,6 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286
         - 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
         - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286;
-    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
     let t_ce904 = cos_phi_i * t_2e782 * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
         + t_04f86 * sin_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
         + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_sqrt_t_35286
@@ -1621,6 +1621,7 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
         - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
         - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3;
+    let t_cc5e4 = t_720c1 * t_88192 + t_6d760 * t_bd2fe + t_099d4 * t_ead61;
     let t_49222 = t_4befa * inv_sqrt_t_35286 * rE_3
         + t_7edc1 * inv_sqrt_t_35286 * t_ffd61
         + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
@@ -1659,7 +1660,6 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
                 - 0.5 * t_5e21e * t_62df6 * t_ffd61)
             * t_bd2fe
         + t_42576 * t_ead61;
-    let t_cc5e4 = t_720c1 * t_88192 + t_6d760 * t_bd2fe + t_099d4 * t_ead61;
     let t_db5fa = cos_phi_i * t_44996 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
         + 0.5 * t_04f86 * sin_phi_i * t_42576 * t_62df6 * inv_sqrt_t_50166 * rE_3
         + t_3a644 * inv_sqrt_t_50166 * t_e4c1d
@@ -1833,13 +1833,10 @@ pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyM
     let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
     let t_9ec79 = gamma8 - p.eps;
     let inv_t_7bcf5 = 1.0 / t_7bcf5;
-    let t_a4d04 = 1.0 / (t_7bcf5 * t_7bcf5.sqrt());
     let t_6d653 = theta_d * inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3;
+    let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
     let sin_t_9ec79 = t_9ec79.sin();
     let cos_t_9ec79 = t_9ec79.cos();
-    let t_ce2c3 = inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
-        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f;
     let t_0186c = theta_d * inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
         - theta_d * cos_theta * p.L3 * sin_gamma5
         - theta_d * sin_theta * p.L3 * cos_gamma5;
@@ -1869,6 +1866,9 @@ pub fn body_actuating_link(p: &crate::Params, q: &crate::Coords) -> crate::BodyM
     let t_aafcf = theta_d * inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
         + theta_d * sin_theta * p.L3 * sin_gamma5
         - theta_d * cos_theta * p.L3 * cos_gamma5;
+    let t_ce2c3 = inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
+        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
+        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f;
     let t_f7b79 = theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq
         + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3 * theta_dd
         + theta_d_sq * sin_theta * p.L3 * sin_gamma5
@@ -1942,7 +1942,7 @@ pub fn body_ram(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
     let t_9ec79 = gamma8 - p.eps;
     let inv_t_7bcf5 = 1.0 / t_7bcf5;
-    let t_a4d04 = 1.0 / (t_7bcf5 * t_7bcf5.sqrt());
+    let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
     let sin_t_9ec79 = t_9ec79.sin();
     let cos_t_9ec79 = t_9ec79.cos();
     let t_2ba35 = sin_theta * p.L3 * sin_gamma5 * theta_dd

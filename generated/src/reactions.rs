@@ -3241,10 +3241,10 @@ pub fn friction_i(
     let t_04f86 = 2.0 * t_4283f * t_ba1fb
         + 2.0 * t_a522c * t_ffd61
         + 2.0 * t_56896 * rE_3;
-    let t_62df6 = 1.0 / (t_35286 * t_35286.sqrt());
     let inv_t_35286_sq = 1.0 / t_35286.powi(2);
     let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
     let inv_t_35286 = 1.0 / t_35286;
+    let t_62df6 = inv_sqrt_t_35286 / t_35286;
     let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
     let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
         + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
@@ -3256,10 +3256,14 @@ pub fn friction_i(
     let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286
         + 2.0 * t_1cbc9 * t_e4c1d
         - t_04f86 * rE_3_sq * inv_t_35286_sq;
-    let t_2e782 = 1.0 / (t_50166 * t_50166.sqrt());
     let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
+    let t_2e782 = inv_sqrt_t_50166 / t_50166;
     let t_099d4 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
         - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
+    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
+        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
+    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
+        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
     let t_3a644 = 0.5 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * rE_3 * inv_t_35286
         + t_04f86 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
         + sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
@@ -3278,8 +3282,6 @@ pub fn friction_i(
         - t_1cbc9 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286
         - inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
         - 0.5 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286;
-    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
     let t_7c3f1 = 0.5 * t_2e782 * sin_phi_i * t_53871 * inv_sqrt_t_35286 * rE_3
         + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
         - cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
@@ -3296,25 +3298,23 @@ pub fn friction_i(
         - 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286
         - 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
         - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286;
-    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
+    let t_cc5e4 = t_720c1 * (t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3)
+        + (t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61) * t_bd2fe
+        + t_099d4 * (t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb);
     let t_49222 = (inv_sqrt_t_50166 * t_e4c1d - 0.5 * t_1cbc9 * t_2e782 * t_53871) * inv_sqrt_t_35286 * rE_3
         + t_7edc1 * inv_sqrt_t_35286 * t_ffd61
         + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
     let t_7e440 = t_1cbc9 * t_3a644 * inv_sqrt_t_50166
         + cos_phi_i * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
         - sin_phi_i * t_42576 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_cc5e4 = t_720c1 * (t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3)
-        + (t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61) * t_bd2fe
-        + t_099d4 * (t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb);
+    let t_84244 = -(sin_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3);
+    let t_c8a38 = cos_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
+    let t_cccd8 = t_1cbc9 * inv_sqrt_t_50166 * t_cc5e4;
     let t_0ab70 = t_49222 * t_bd2fe;
     let t_26983 = t_7e440 * inv_sqrt_t_35286 * rE_3;
-    let t_84244 = -(sin_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3);
     let t_8d225 = t_7e440 * inv_sqrt_t_35286 * t_ffd61;
     let t_b8179 = t_099d4 * t_49222;
     let t_bd385 = t_7e440 * t_ba1fb * inv_sqrt_t_35286;
-    let t_c8a38 = cos_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
-    let t_cccd8 = t_1cbc9 * inv_sqrt_t_50166 * t_cc5e4;
     let t_dd176 = t_49222 * t_720c1;
     let w_ball_3 = t_26983
         + t_cccd8

@@ -563,15 +563,6 @@ pub fn member_i_reactions(
     let t_458d4 = -(pre.cos_theta * t_d40af * theta_dd);
     let t_4b8d6 = -(pre.theta_d_sq * pre.cos_theta * t_d40af);
     let z = pre.t_bee27 + pre.t_db498 - sqrt_t_b2ff6 - cos_phi_i * p.R * pre.sin_theta;
-    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
-        + pre.t_75c8b
-        + pre.t_c183b
-        + cos_phi_i * p.R * pre.cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
-        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-        - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
-        - sin_phi_i * p.R * phi_dd * pre.sin_theta
-        - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta;
     let t_82804 = -(pre.sin_theta * t_d40af * theta_dd);
     let t_a5ead = pre.cos_theta * t_d40af;
     let t_b55c4 = sin_phi_i * t_66a34 * pre.sin_theta
@@ -584,18 +575,27 @@ pub fn member_i_reactions(
     let t_f5c5d = -(pre.sin_theta * t_d40af);
     let t_03c3d = -(2.0 * theta_d * t_379da * pre.cos_theta);
     let t_2d90d = -(2.0 * theta_d * t_379da * pre.sin_theta);
-    let t_5592b = -(t_739f6 * pre.sin_theta);
-    let t_5fbef = pre.cos_theta * t_739f6;
+    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
+        + pre.t_75c8b
+        + pre.t_c183b
+        + cos_phi_i * p.R * pre.cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
+        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+        - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
+        - sin_phi_i * p.R * phi_dd * pre.sin_theta
+        - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta;
     let rE_3 = pre.t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
     let t_ffd61 = t_5e0fe + t_7ecf0 + pre.rI_2 + t_f5c5d;
     let t_3020d = p.Ip11 * t_e37ed
         + t_56045 * t_a255d * p.Ip11
         - t_56045 * t_a255d * p.Ip33;
+    let t_5592b = -(t_739f6 * pre.sin_theta);
     let t_56896 = pre.t_25b08
         + t_379da * pre.cos_theta
         + sin_phi_i * phi_d * pre.sin_theta * p.r
         - theta_d * cos_phi_i * pre.cos_theta * p.r
         - theta_d * pre.sin_theta * t_d40af;
+    let t_5fbef = pre.cos_theta * t_739f6;
     let rE_3_sq = rE_3.powi(2);
     let t_a522c = sin_phi_i * phi_d * pre.cos_theta * p.r
         + theta_d * cos_phi_i * pre.sin_theta * p.r
@@ -607,6 +607,7 @@ pub fn member_i_reactions(
         + theta_d * sin_phi_i * t_56045 * p.Ip11
         - theta_d * sin_phi_i * t_56045 * p.Ip33;
     let V = p.Ac * z + p.Vfixed + pre.t_60343;
+    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
     let t_cb264 = t_03c3d
         + pre.t_04d43
         + t_1215e
@@ -620,6 +621,7 @@ pub fn member_i_reactions(
         + pre.t_f62db
         - sin_phi_i * p.R * phi_dd
         - cos_phi_i * pre.phi_d_sq * p.R;
+    let t_56896_sq = t_56896.powi(2);
     let t_dd80b = t_068af
         + t_2d90d
         + t_30fc2
@@ -631,14 +633,10 @@ pub fn member_i_reactions(
         + t_7f64d
         + t_82804
         + pre.t_89882;
-    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
-    let t_56896_sq = t_56896.powi(2);
     let t_04f86 = 2.0 * t_4283f * t_ba1fb
         + 2.0 * t_a522c * t_ffd61
         + 2.0 * t_56896 * rE_3;
     let t_1026a = 1.0 / t_35286.powi(3);
-    let t_62df6 = 1.0 / (t_35286 * t_35286.sqrt());
-    let t_b6559 = 1.0 / (t_35286.powi(2) * t_35286.sqrt());
     let inv_t_35286_sq = 1.0 / t_35286.powi(2);
     let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
     let inv_t_35286 = 1.0 / t_35286;
@@ -654,21 +652,15 @@ pub fn member_i_reactions(
         + 2.0 * t_56896_sq
         + 2.0 * t_cb264 * t_ffd61
         + 2.0 * t_b3215 * t_ba1fb;
+    let t_62df6 = inv_sqrt_t_35286 / t_35286;
     let u_rod_2 = inv_sqrt_t_35286 * t_ffd61;
     let u_rod_3 = inv_sqrt_t_35286 * rE_3;
+    let t_b6559 = inv_sqrt_t_35286 / t_35286.powi(2);
     let t_b875a = -(p.rCR * inv_sqrt_t_35286 * t_ffd61);
     let t_cc756 = pre.t_69faa + 0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq;
     let t_e0c20 = p.rCR * inv_sqrt_t_35286 * t_ffd61;
     let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
     let t_6d760 = t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61;
-    let t_88192 = t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3;
-    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
-        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
-        + sin_phi_i * t_4283f * inv_sqrt_t_35286
-        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
-        - cos_phi_i * t_a522c * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
-    let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
     let t_7eda6 = theta_d * sin_phi_i * t_56045 * p.rho * V * t_cc756
         + p.rho * t_b55c4 * V * t_cc756
         - 0.5 * theta_d * sin_phi_i * t_56045 * p.rho * V * pre.rp_sq;
@@ -678,6 +670,7 @@ pub fn member_i_reactions(
         + cos_phi_i * pre.phi_d_sq * p.R
         - t_04f86 * t_62df6 * p.rCR * t_a522c
         - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ffd61;
+    let t_88192 = t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3;
     let t_88645 = p.rho * V * t_cc756 * t_e37ed
         + t_56045 * p.rho * t_a255d * V * t_cc756
         - 0.5 * t_56045 * p.rho * t_a255d * V * pre.rp_sq;
@@ -703,10 +696,18 @@ pub fn member_i_reactions(
         - cos_phi_i * t_cb264 * inv_sqrt_t_35286
         - t_04f86 * cos_phi_i * phi_d * t_62df6 * t_ba1fb
         - pre.phi_d_sq * sin_phi_i * t_ba1fb * inv_sqrt_t_35286;
+    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
+        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
+        + sin_phi_i * t_4283f * inv_sqrt_t_35286
+        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
+        - cos_phi_i * t_a522c * inv_sqrt_t_35286
+        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
+    let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
     let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
     let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286
         + 2.0 * t_1cbc9 * t_e4c1d
         - t_04f86 * rE_3_sq * inv_t_35286_sq;
+    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
     let t_117c8 = 2.0 * t_1026a * t_04f86_sq * rE_3_sq
         + 2.0 * t_1cbc9 * t_d66ea
         + 2.0 * t_dd80b * rE_3 * inv_t_35286
@@ -714,10 +715,15 @@ pub fn member_i_reactions(
         + 2.0 * t_e4c1d.powi(2)
         - 4.0 * t_04f86 * t_56896 * inv_t_35286_sq * rE_3
         - t_5e21e * rE_3_sq * inv_t_35286_sq;
-    let t_2e782 = 1.0 / (t_50166 * t_50166.sqrt());
-    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
+    let t_2e782 = inv_sqrt_t_50166 / t_50166;
     let t_53871_sq = t_53871.powi(2);
-    let t_b2edd = 1.0 / (t_50166.powi(2) * t_50166.sqrt());
+    let t_b2edd = inv_sqrt_t_50166 / t_50166.powi(2);
+    let t_099d4 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
+        - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
+    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
+        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
+    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
+        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
     let t_01d91 = t_04f86 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286_sq
         + 2.0 * t_04f86 * sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
         + 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ffd61
@@ -744,8 +750,6 @@ pub fn member_i_reactions(
         - 2.0 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
         - cos_phi_i * pre.phi_d_sq * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
         - cos_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
-    let t_099d4 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
     let t_3a644 = 0.5 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * rE_3 * inv_t_35286
         + t_04f86 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
         + sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
@@ -840,8 +844,6 @@ pub fn member_i_reactions(
         - t_04f86 * cos_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
         - 0.5 * t_117c8 * cos_phi_i * t_2e782 * inv_sqrt_t_35286 * rE_3
         - cos_phi_i * t_2e782 * t_53871 * t_56896 * inv_sqrt_t_35286;
-    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
     let t_7c3f1 = 0.5 * t_2e782 * sin_phi_i * t_53871 * inv_sqrt_t_35286 * rE_3
         + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
         - cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
@@ -858,8 +860,6 @@ pub fn member_i_reactions(
         - 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286
         - 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
         - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286;
-    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
     let t_ce904 = cos_phi_i * t_2e782 * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
         + t_04f86 * sin_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
         + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_sqrt_t_35286
@@ -873,6 +873,7 @@ pub fn member_i_reactions(
         - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
         - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
         - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3;
+    let t_cc5e4 = t_720c1 * t_88192 + t_6d760 * t_bd2fe + t_099d4 * t_ead61;
     let t_49222 = t_4befa * inv_sqrt_t_35286 * rE_3
         + t_7edc1 * inv_sqrt_t_35286 * t_ffd61
         + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
@@ -911,7 +912,6 @@ pub fn member_i_reactions(
                 - 0.5 * t_5e21e * t_62df6 * t_ffd61)
             * t_bd2fe
         + t_42576 * t_ead61;
-    let t_cc5e4 = t_720c1 * t_88192 + t_6d760 * t_bd2fe + t_099d4 * t_ead61;
     let t_db5fa = cos_phi_i * t_44996 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
         + 0.5 * t_04f86 * sin_phi_i * t_42576 * t_62df6 * inv_sqrt_t_50166 * rE_3
         + t_3a644 * inv_sqrt_t_50166 * t_e4c1d
@@ -1560,7 +1560,6 @@ pub fn stage_global_reactions(
         + cos_delta * inv_t_d7e41 * sin_phi * t_b623a;
     let t_9ec79 = gamma8 - p.eps;
     let inv_t_7bcf5 = 1.0 / t_7bcf5;
-    let t_a4d04 = 1.0 / (t_7bcf5 * t_7bcf5.sqrt());
     let t_d4f50 = cos_delta * phi_d * sin_half_theta * cos_theta * cos_phi
         + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_b623a
         - 0.5 * theta_d * cos_delta * sin_half_theta * sin_phi * sin_theta
@@ -1695,6 +1694,7 @@ pub fn stage_global_reactions(
     let t_8bed0 = t_34bd7 * sin_phi * sin_theta
         + t_268f6 * cos_theta * sin_phi
         + cos_phi * t_b99c8;
+    let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
     let t_a88ef = t_34bd7 * sin_theta * cos_phi
         + t_268f6 * cos_theta * cos_phi
         - sin_phi * t_b99c8;

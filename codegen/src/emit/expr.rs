@@ -359,7 +359,43 @@ impl RustRenderer<'_> {
         out
     }
 
+    /// `b^e` as `b^f · b^n` when `b^f`, with `f` the fraction of `e`, is already a
+    /// named value: `x^-1.25` beside `x^-0.25` costs a division, not a `powf`.
+    fn power_from_fraction(&self, b: NodeId, ev: f64) -> Option<(Doc, Prec)> {
+        let whole = ev.trunc();
+        let frac = ev - whole;
+        if frac == 0.0 || whole == 0.0 || whole.abs() > 64.0 {
+            return None;
+        }
+        let f = self.g.find_constant(frac)?;
+        let known = self.g.find(&Node::Pow(b, f))?;
+        let name = self.names.get(&known)?;
+        let named = Doc::name(name.clone(), super::layout::NOMINAL_TEMPORARY);
+        let recv = self.receiver(b);
+        let n = whole.abs();
+        let rest = if n == 1.0 {
+            at_least(self.operand(b), Prec::Unary)
+        } else {
+            self.method(recv, "powi", vec![Doc::atom(format!("{}", n as i32))])
+                .0
+        };
+        let op = if whole > 0.0 { " * " } else { " / " };
+        Some((
+            Doc::Chain {
+                first: Box::new(named),
+                rest: vec![(op, rest)],
+                product: true,
+            },
+            Prec::Mul,
+        ))
+    }
+
     fn power(&self, b: NodeId, e: NodeId) -> (Doc, Prec) {
+        if let Some(ev) = self.g.as_const(e)
+            && let Some(d) = self.power_from_fraction(b, ev)
+        {
+            return d;
+        }
         match self.g.as_const(e) {
             Some(ev) if ev < 0.0 => {
                 let d = at_least(self.power_value(b, -ev), Prec::Unary);

@@ -123,16 +123,7 @@ fn join(name: &str, part: &str) -> String {
 /// in the rare case two nodes share one.
 fn node_ids(g: &Graph, roots: &[NodeId]) -> Vec<(NodeId, String)> {
     let order = g.topo(roots);
-    let mut height: HashMap<NodeId, usize> = HashMap::new();
-    for &n in &order {
-        let h = g
-            .children(n)
-            .iter()
-            .map(|c| height[c] + 1)
-            .max()
-            .unwrap_or(0);
-        height.insert(n, h);
-    }
+    let height = crate::naming::heights(g, &order);
     let mut sorted = order;
     sorted.sort_by(|a, b| height[a].cmp(&height[b]).then_with(|| g.cmp(*a, *b)));
     let mut taken = BTreeSet::new();

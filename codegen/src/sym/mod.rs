@@ -297,6 +297,17 @@ impl Graph {
         id
     }
 
+    /// The node `n`, if the graph holds it: a lookup that creates nothing.
+    pub fn find(&self, n: &Node) -> Option<NodeId> {
+        self.intern.get(n).copied()
+    }
+
+    /// The constant `v`, if the graph holds it.
+    pub fn find_constant(&self, v: f64) -> Option<NodeId> {
+        let v = if v == 0.0 { 0.0 } else { v };
+        self.find(&Node::Const(v.to_bits()))
+    }
+
     // ------------------------------------------------------------ leaves
 
     pub fn constant(&mut self, v: f64) -> NodeId {
