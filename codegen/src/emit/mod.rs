@@ -30,8 +30,6 @@ pub struct Emitted {
 pub struct Stats {
     /// Arithmetic operations, sharing every common subexpression.
     pub ops: usize,
-    /// `let` statements of the body.
-    pub statements: usize,
 }
 
 /// Everything regen writes, and the figures for its report.

@@ -321,14 +321,7 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                 #placeholder
             }
         };
-        (
-            item,
-            body,
-            Stats {
-                ops,
-                statements: sched.stmts.len(),
-            },
-        )
+        (item, body, Stats { ops })
     }
 
     /// A call of generated function `name` from code that holds its inputs in
