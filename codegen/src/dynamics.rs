@@ -22,10 +22,10 @@
 //! slices, which depend on q̈ too: the runtime iterates them with the reaction solve.
 
 use crate::lower::Lowerer;
-use crate::plan::{Function, Kind, Plan, Ret, Signature, motion};
-use crate::reactions::{Term, add3, inertia_and_weight, load_wrench, source_weight, sub3};
-use crate::sym::{NodeId, Sym, Wrt};
-use crate::verify::{Rng, eval_with, family_members, random_coords};
+use crate::mechanics::{Term, add3, inertia_and_weight, load_wrench, source_weight, sub3};
+use crate::plan::{Function, Kind, Plan, Ret, Signature};
+use crate::probe::{Rng, eval_with, family_members, random_coords};
+use crate::sym::{Graph, NodeId, Sym, Wrt};
 use model_dsl::ir::BodyRef;
 use model_dsl::{Diagnostic, diag::Code};
 
@@ -53,9 +53,11 @@ pub struct Drive {
     pub component: usize,
 }
 
-/// What [`build`] adds to the plan besides its functions.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// What the free coordinates' pass adds: its functions, its scopes and drives.
+#[derive(Clone, Debug, Default)]
 pub struct Dynamics {
+    /// Each scope's generalized forces and inertia, and the drive factors.
+    pub functions: Vec<Function>,
     pub scopes: Vec<Scope>,
     pub drives: Vec<Drive>,
     /// The function returning every drive's factors, `N_DRIVES × N_COORDS`.
@@ -76,7 +78,7 @@ fn partials(low: &mut Lowerer, b: BodyRef) -> Option<Partials> {
         return None;
     };
     let body = &low.model.bodies[b];
-    let mo = motion(low, body.frame, &body.cg);
+    let mo = low.motion(body.frame, &body.cg);
     let n = low.model.coords.len();
     let (mut v, mut w) = (Vec::new(), Vec::new());
     for k in 0..n {
@@ -152,29 +154,30 @@ fn component_partials(low: &mut Lowerer, j: usize) -> Vec<(usize, Vec<NodeId>)> 
 
 /// Whether a component's partial velocities vanish at every sample state.
 fn is_ideal(
+    graph: &Graph,
     plan: &Plan,
     family: Option<usize>,
     g: &[NodeId],
     params: &[f64],
     rng: &mut Rng,
 ) -> bool {
-    let members = family.map(|f| family_members(plan, f, params));
+    let members = family.map(|f| family_members(graph, plan, f, params));
     (0..SAMPLES).all(|_| {
-        let coords = random_coords(plan, params, rng);
+        let coords = random_coords(graph, plan, params, rng);
         let index = members
             .as_ref()
             .map(|m| m[((rng.uniform() * m.len() as f64) as usize).min(m.len() - 1)]);
-        let v = eval_with(plan, g, params, &coords, index, &|_| f64::NAN);
+        let v = eval_with(graph, g, params, &coords, index, &|_| f64::NAN);
         // Against a partial velocity of order one per unit rate: the model is in SI,
         // its lengths of order 0.1 m.
         v.iter().all(|x| x.abs() <= IDEAL)
     })
 }
 
-/// Builds every scope's generalized forces and inertia and the drive factors, and
-/// pushes their functions into the plan.
-pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
-    let model = plan.low.model;
+/// Builds every scope's generalized forces and inertia and the drive factors: the
+/// pass after the reaction solve, from the same bodies, loads and joints.
+pub fn build(plan: &Plan, low: &mut Lowerer, params: &[f64]) -> Result<Dynamics, Vec<Diagnostic>> {
+    let model = low.model;
     let n = model.coords.len();
     let coord_names: Vec<String> = model.coords.iter().map(|c| c.name.clone()).collect();
     let mut diags = Vec::new();
@@ -199,11 +202,15 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
         drives.push(Drive {
             joint: j,
             coord,
-            component: plan.low.reaction_base(j),
+            component: low.reaction_base(j),
         });
     }
     if drives.is_empty() || !diags.is_empty() {
-        return if diags.is_empty() { Ok(()) } else { Err(diags) };
+        return if diags.is_empty() {
+            Ok(Dynamics::default())
+        } else {
+            Err(diags)
+        };
     }
     let mut rng = Rng::new(0x00d1_4a31_c500);
     let mut out = Dynamics {
@@ -213,7 +220,7 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
     let mut factors = vec![Vec::new(); out.drives.len()];
     let scopes: Vec<Option<usize>> = (0..model.families.len()).map(Some).chain([None]).collect();
     for scope in scopes {
-        let mut g = vec![plan.low.g.zero(); n];
+        let mut g = vec![low.g.zero(); n];
         let subtract = |low: &mut Lowerer, g: &mut Vec<NodeId>, p: Vec<NodeId>| {
             for (gk, pk) in g.iter_mut().zip(p) {
                 *gk = low.g.sub(*gk, pk);
@@ -221,11 +228,11 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
         };
         for b in (0..model.bodies.len()).filter(|&b| model.bodies[b].family == scope) {
             let body = &model.bodies[b];
-            let mo = motion(&mut plan.low, body.frame, &body.cg);
-            let [f, m] = inertia_and_weight(&mut plan.low, b, &mo);
-            let pb = partials(&mut plan.low, BodyRef::Body(b)).expect("a body");
-            let p = power(&mut plan.low, &pb, f, m);
-            subtract(&mut plan.low, &mut g, p);
+            let mo = low.motion(body.frame, &body.cg);
+            let [f, m] = inertia_and_weight(low, b, &mo);
+            let pb = partials(low, BodyRef::Body(b)).expect("a body");
+            let p = power(low, &pb, f, m);
+            subtract(low, &mut g, p);
         }
         for (l, load) in model
             .loads
@@ -233,12 +240,12 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
             .enumerate()
             .filter(|(_, l)| l.family == scope)
         {
-            let Some(pb) = partials(&mut plan.low, load.body) else {
+            let Some(pb) = partials(low, load.body) else {
                 continue;
             };
-            let [f, m] = load_wrench(&mut plan.low, l, pb.cg);
-            let p = power(&mut plan.low, &pb, f, m);
-            subtract(&mut plan.low, &mut g, p);
+            let [f, m] = load_wrench(low, l, pb.cg);
+            let p = power(low, &pb, f, m);
+            subtract(low, &mut g, p);
         }
         for (j, joint) in model
             .joints
@@ -248,37 +255,34 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
         {
             // Friction: its force on the second body at the joint's point, its moment;
             // the first body takes the opposite.
-            if let Some(slots) = plan.low.friction_slots(j) {
-                let w = source_weight(&mut plan.low, Term::Friction);
-                let p = plan.low.expr(&joint.at, &[]).vector();
-                let (to, from) = (
-                    partials(&mut plan.low, joint.to),
-                    partials(&mut plan.low, joint.from),
-                );
-                let vt = point_partials(&mut plan.low, &to, p, n);
-                let vf = point_partials(&mut plan.low, &from, p, n);
+            if let Some(slots) = low.friction_slots(j) {
+                let w = source_weight(low, Term::Friction);
+                let p = low.expr(&joint.at, &[]).vector();
+                let (to, from) = (partials(low, joint.to), partials(low, joint.from));
+                let vt = point_partials(low, &to, p, n);
+                let vf = point_partials(low, &from, p, n);
                 for k in 0..n {
-                    let dv = sub3(&mut plan.low, vt[k], vf[k]);
-                    let zero = [plan.low.g.zero(); 3];
+                    let dv = sub3(low, vt[k], vf[k]);
+                    let zero = [low.g.zero(); 3];
                     let wt = to.as_ref().map_or(zero, |b| b.w[k]);
                     let wf = from.as_ref().map_or(zero, |b| b.w[k]);
-                    let dw = sub3(&mut plan.low, wt, wf);
-                    let pf = plan.low.dot([slots[0], slots[1], slots[2]], dv);
-                    let pm = plan.low.dot([slots[3], slots[4], slots[5]], dw);
-                    let pw = plan.low.g.add(&[pf, pm]);
-                    let pw = plan.low.g.mul(&[w, pw]);
-                    g[k] = plan.low.g.sub(g[k], pw);
+                    let dw = sub3(low, wt, wf);
+                    let pf = low.dot([slots[0], slots[1], slots[2]], dv);
+                    let pm = low.dot([slots[3], slots[4], slots[5]], dw);
+                    let pw = low.g.add(&[pf, pm]);
+                    let pw = low.g.mul(&[w, pw]);
+                    g[k] = low.g.sub(g[k], pw);
                 }
             }
-            for (c, gc) in component_partials(&mut plan.low, j) {
+            for (c, gc) in component_partials(low, j) {
                 if let Some(d) = out.drives.iter().position(|d| d.component == c) {
                     factors[d] = gc;
-                } else if !is_ideal(plan, scope, &gc, params, &mut rng) {
+                } else if !is_ideal(&low.g, plan, scope, &gc, params, &mut rng) {
                     out.non_ideal.push(c);
-                    let lam = plan.low.reaction(j, c - plan.low.reaction_base(j));
+                    let lam = low.reaction(j, c - low.reaction_base(j));
                     for k in 0..n {
-                        let t = plan.low.g.mul(&[lam, gc[k]]);
-                        g[k] = plan.low.g.sub(g[k], t);
+                        let t = low.g.mul(&[lam, gc[k]]);
+                        g[k] = low.g.sub(g[k], t);
                     }
                 }
             }
@@ -289,7 +293,7 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
                     coord: (kl % n) as u32,
                     order: 2,
                 });
-                plan.low.g.diff(g[kl / n], &wrt)
+                low.g.diff(g[kl / n], &wrt)
             })
             .collect();
         let (suffix, signature, span) = match scope {
@@ -320,13 +324,13 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
         let moving: Vec<String> = out
             .non_ideal
             .iter()
-            .filter(|&&c| model.joints[plan.low.reaction_joint(c)].family == scope)
+            .filter(|&&c| model.joints[low.reaction_joint(c)].family == scope)
             .map(|&c| {
-                let j = plan.low.reaction_joint(c);
+                let j = low.reaction_joint(c);
                 format!(
                     "`{}` component {}",
                     model.joints[j].name,
-                    c - plan.low.reaction_base(j)
+                    c - low.reaction_base(j)
                 )
             })
             .collect();
@@ -339,7 +343,7 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
             format!("generalized_{suffix}"),
             format!("generalized_inertia_{suffix}"),
         );
-        plan.functions.push(Function {
+        out.functions.push(Function {
             kind: Kind::Dynamics,
             entity: format!("generalized forces {entity}"),
             name: force.clone(),
@@ -356,7 +360,7 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
                     .collect(),
             ),
         });
-        plan.functions.push(Function {
+        out.functions.push(Function {
             kind: Kind::Dynamics,
             entity: format!("generalized inertia {entity}"),
             name: inertia_name.clone(),
@@ -390,7 +394,7 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
         .iter()
         .map(|d| format!("`{}`", model.joints[d.joint].name))
         .collect();
-    plan.functions.push(Function {
+    out.functions.push(Function {
         kind: Kind::Dynamics,
         entity: "drive factors".to_string(),
         name: "drive_factors".to_string(),
@@ -405,13 +409,12 @@ pub fn build(plan: &mut Plan, params: &[f64]) -> Result<(), Vec<Diagnostic>> {
             rows: factors
                 .into_iter()
                 .zip(&out.drives)
-                .map(|(row, d)| (plan.low.component_label(d.joint, d.component - plan.low.reaction_base(d.joint)), row))
+                .map(|(row, d)| (low.component_label(d.joint, d.component - low.reaction_base(d.joint)), row))
                 .collect(),
             columns: coord_names.clone(),
         },
     });
     out.factors = Some("drive_factors".to_string());
     out.non_ideal.sort_unstable();
-    plan.dynamics = out;
-    Ok(())
+    Ok(out)
 }

@@ -13,8 +13,10 @@
 pub mod dynamics;
 pub mod emit;
 pub mod lower;
+pub mod mechanics;
 pub mod naming;
 pub mod plan;
+pub mod probe;
 pub mod reactions;
 pub mod stages;
 pub mod sym;
@@ -77,29 +79,24 @@ pub fn generate(model_source: Source, params_source: Source) -> Result<Generated
     };
     let file = ParamFile::parse(params_source.clone()).map_err(|d| params_err(d.into()))?;
     let base = file.resolve(&param_specs(&model)).map_err(params_err)?;
-    let mut plan =
-        plan::plan(&model).map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
-    let values = verify::param_values(&plan, &base);
-    let closure_errors = verify::verify_closures(&plan, &values);
+    let err =
+        |d: Vec<model_dsl::Diagnostic>| model_err(Diagnostics { diagnostics: d }, &model_source);
+    let (mut low, plan) = plan::plan(&model).map_err(err)?;
+    let values = probe::param_values(&low.g, &plan, &base);
+    let closure_errors = verify::verify_closures(&low, &plan, &values);
     if !closure_errors.is_empty() {
-        return Err(model_err(
-            Diagnostics {
-                diagnostics: closure_errors,
-            },
-            &model_source,
-        ));
+        return Err(err(closure_errors));
     }
-    reactions::build(&mut plan, &values)
-        .map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
-    dynamics::build(&mut plan, &values)
-        .map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
-    stages::build(&mut plan);
-    plan.check_finite()
-        .map_err(|d| model_err(Diagnostics { diagnostics: d }, &model_source))?;
-    let out = emit::emit(&plan, &model_source.name);
+    let reactions = reactions::build(&plan, &mut low, &values).map_err(err)?;
+    let dynamics = dynamics::build(&plan, &mut low, &values).map_err(err)?;
+    plan::check_finite(&low, &reactions.functions, &[]).map_err(err)?;
+    plan::check_finite(&low, &dynamics.functions, &[]).map_err(err)?;
+    let stages = stages::build(&low, &plan, &reactions, &dynamics);
+    let input = emit::Input::new(&low, &plan, &reactions, &dynamics, &stages);
+    let out = emit::emit(&input, &model_source.name);
     Ok(Generated {
         files: out.files,
         functions: out.functions,
-        nodes: plan.low.g.len(),
+        nodes: low.g.len(),
     })
 }

@@ -330,7 +330,7 @@ impl<'m> Lowerer<'m> {
                 model_dsl::ir::BodyRef::Case => [self.g.zero(); 3],
                 model_dsl::ir::BodyRef::Body(k) => {
                     let body = &self.model.bodies[*k];
-                    crate::plan::motion(self, body.frame, &body.cg).omega
+                    self.motion(body.frame, &body.cg).omega
                 }
             }),
             ExprKind::JointForce(j) => V(self.joint_force(*j)),
@@ -765,6 +765,51 @@ impl<'m> Lowerer<'m> {
                 Val::M([0, 1, 2].map(|r| [0, 1, 2].map(|c| m[c][r])))
             }
             _ => unreachable!("scalar functions are handled above"),
+        }
+    }
+}
+
+/// A body's motion as nodes: rotation, angular velocity (skew(ω) = T·dTᵀ/dt) and
+/// acceleration, and the CG's position, velocity and acceleration, in A and in the
+/// body frame.
+pub struct Motion {
+    pub rotation: Mat,
+    pub omega: [NodeId; 3],
+    pub omega_body: [NodeId; 3],
+    pub alpha: [NodeId; 3],
+    pub alpha_body: [NodeId; 3],
+    pub r_cg: [NodeId; 3],
+    pub v_cg: [NodeId; 3],
+    pub a_cg: [NodeId; 3],
+}
+
+impl Lowerer<'_> {
+    /// A body's motion, from its frame and its CG's position.
+    pub fn motion(&mut self, frame: FrameRef, cg: &model_dsl::ir::Expr) -> Motion {
+        let low = self;
+        let t = low.frame(frame);
+        let dt = t.map(|row| row.map(|n| low.g.der(n, 1)));
+        // W = T·dTᵀ; ω_body = (W32, W13, W21).
+        let w = |low: &mut Lowerer, r: usize, c: usize| {
+            let terms: Vec<NodeId> = (0..3).map(|k| low.g.mul(&[t[r][k], dt[c][k]])).collect();
+            low.g.add(&terms)
+        };
+        let omega_body = [w(low, 2, 1), w(low, 0, 2), w(low, 1, 0)];
+        let omega = low.transpose_times(&t, omega_body);
+        let alpha = omega.map(|n| low.g.der(n, 1));
+        let alpha_body = low.mat_vec(&t, alpha);
+        let r_cg = low.expr(cg, &[]).vector();
+        let v_cg = r_cg.map(|n| low.g.der(n, 1));
+        let a_cg = v_cg.map(|n| low.g.der(n, 1));
+        Motion {
+            rotation: t,
+            omega,
+            omega_body,
+            alpha,
+            alpha_body,
+            r_cg,
+            v_cg,
+            a_cg,
         }
     }
 }

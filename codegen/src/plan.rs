@@ -229,17 +229,13 @@ impl Layout {
     }
 }
 
-pub struct Plan<'m> {
-    pub low: Lowerer<'m>,
+/// What the model's entities become: one function each (a body's motion, an
+/// output, a closure residual, a requirement's margin, the hydraulics), where the
+/// generated code finds its inputs, and the derived parameters. The graph the
+/// functions' nodes live in is the [`Lowerer`]'s, which later passes extend.
+pub struct Plan {
     pub functions: Vec<Function>,
     pub layout: Layout,
-    /// How the reaction blocks chain; filled by [`crate::reactions::build`].
-    pub reactions: crate::reactions::Reactions,
-    /// The free coordinates' functions; filled by [`crate::dynamics::build`].
-    pub dynamics: crate::dynamics::Dynamics,
-    /// What groups of functions share, computed once; filled by
-    /// [`crate::stages::build`].
-    pub stages: crate::stages::Stages,
     /// Derived parameters in dependency order, with their definitions.
     pub derived: Vec<(usize, NodeId)>,
     /// Family bounds `(lo, hi)`, as functions of parameters.
@@ -248,7 +244,8 @@ pub struct Plan<'m> {
     pub coord_ranges: Vec<(NodeId, NodeId, bool)>,
 }
 
-pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
+/// Lowers the model and plans its functions: the first pass of the generator.
+pub fn plan(model: &Model) -> Result<(Lowerer<'_>, Plan), Vec<Diagnostic>> {
     let mut low = Lowerer::new(model);
     let mut functions = Vec::new();
     for body in &model.bodies {
@@ -444,20 +441,16 @@ pub fn plan(model: &Model) -> Result<Plan<'_>, Vec<Diagnostic>> {
         })
         .collect();
     let plan = Plan {
-        low,
         functions,
         layout,
-        reactions: Default::default(),
-        dynamics: Default::default(),
-        stages: Default::default(),
         derived,
         family_bounds,
         coord_ranges,
     };
-    plan.check_coordinate_orders()?;
-    plan.check_dynamic_uses()?;
-    plan.check_finite()?;
-    Ok(plan)
+    plan.check_coordinate_orders(&low)?;
+    plan.check_dynamic_uses(&low)?;
+    check_finite(&low, &plan.functions, &plan.derived)?;
+    Ok((low, plan))
 }
 
 /// The labels of A's axes, for the columns of a table of directions.
@@ -473,49 +466,8 @@ fn max_of(g: &mut crate::sym::Graph, xs: &[NodeId]) -> NodeId {
     acc
 }
 
-/// A body's motion as nodes: rotation, angular velocity (skew(ω) = T·dTᵀ/dt) and
-/// acceleration, and the CG's position, velocity and acceleration, in A and in the
-/// body frame.
-pub struct Motion {
-    pub rotation: Mat,
-    pub omega: [NodeId; 3],
-    pub omega_body: [NodeId; 3],
-    pub alpha: [NodeId; 3],
-    pub alpha_body: [NodeId; 3],
-    pub r_cg: [NodeId; 3],
-    pub v_cg: [NodeId; 3],
-    pub a_cg: [NodeId; 3],
-}
-
-pub fn motion(low: &mut Lowerer, frame: FrameRef, cg: &model_dsl::ir::Expr) -> Motion {
-    let t = low.frame(frame);
-    let dt = t.map(|row| row.map(|n| low.g.der(n, 1)));
-    // W = T·dTᵀ; ω_body = (W32, W13, W21).
-    let w = |low: &mut Lowerer, r: usize, c: usize| {
-        let terms: Vec<NodeId> = (0..3).map(|k| low.g.mul(&[t[r][k], dt[c][k]])).collect();
-        low.g.add(&terms)
-    };
-    let omega_body = [w(low, 2, 1), w(low, 0, 2), w(low, 1, 0)];
-    let omega = low.transpose_times(&t, omega_body);
-    let alpha = omega.map(|n| low.g.der(n, 1));
-    let alpha_body = low.mat_vec(&t, alpha);
-    let r_cg = low.expr(cg, &[]).vector();
-    let v_cg = r_cg.map(|n| low.g.der(n, 1));
-    let a_cg = v_cg.map(|n| low.g.der(n, 1));
-    Motion {
-        rotation: t,
-        omega,
-        omega_body,
-        alpha,
-        alpha_body,
-        r_cg,
-        v_cg,
-        a_cg,
-    }
-}
-
 fn body_motion(low: &mut Lowerer, frame: FrameRef, cg: &model_dsl::ir::Expr) -> Ret {
-    let m = motion(low, frame, cg);
+    let m = low.motion(frame, cg);
     let t = m.rotation;
     let r_body = low.mat_vec(&t, m.r_cg);
     let v_body = low.mat_vec(&t, m.v_cg);
@@ -834,64 +786,69 @@ fn derived_in_order(low: &mut Lowerer) -> Vec<(usize, NodeId)> {
     out
 }
 
-impl Plan<'_> {
-    /// A constant that folds to infinity or NaN (`1e200*1e200`) is a model error at
-    /// the entity that holds it, not a literal the emitter cannot write.
-    pub fn check_finite(&self) -> Result<(), Vec<Diagnostic>> {
-        let g = &self.low.g;
-        let bad = |roots: &[NodeId]| {
-            g.topo(roots)
-                .into_iter()
-                .any(|n| g.as_const(n).is_some_and(|v| !v.is_finite()))
-        };
-        let mut diags = Vec::new();
-        for f in &self.functions {
-            let mut roots = Vec::new();
-            f.ret.roots(&mut roots);
-            if bad(&roots) {
-                diags.push(
-                    Diagnostic::new(
-                        Code::NonFinite,
-                        format!(
-                            "{} `{}` holds a constant that folds to infinity or NaN",
-                            f.kind.word(),
-                            f.entity
-                        ),
-                    )
-                    .primary(f.span, "a product or power of numbers here overflows")
-                    .note("write the constant in a range a 64-bit float holds (about 1e-308 to 1e308)"),
-                );
-            }
+/// A constant that folds to infinity or NaN (`1e200*1e200`) is a model error at the
+/// entity that holds it, not a literal the emitter cannot write. Every pass checks
+/// the functions it adds.
+pub fn check_finite(
+    low: &Lowerer,
+    functions: &[Function],
+    derived: &[(usize, NodeId)],
+) -> Result<(), Vec<Diagnostic>> {
+    let g = &low.g;
+    let bad = |roots: &[NodeId]| {
+        g.topo(roots)
+            .into_iter()
+            .any(|n| g.as_const(n).is_some_and(|v| !v.is_finite()))
+    };
+    let mut diags = Vec::new();
+    for f in functions {
+        let mut roots = Vec::new();
+        f.ret.roots(&mut roots);
+        if bad(&roots) {
+            diags.push(
+                Diagnostic::new(
+                    Code::NonFinite,
+                    format!(
+                        "{} `{}` holds a constant that folds to infinity or NaN",
+                        f.kind.word(),
+                        f.entity
+                    ),
+                )
+                .primary(f.span, "a product or power of numbers here overflows")
+                .note("write the constant in a range a 64-bit float holds (about 1e-308 to 1e308)"),
+            );
         }
-        for (k, n) in &self.derived {
-            if bad(&[*n]) {
-                let p = &self.low.model.params[*k];
-                diags.push(
-                    Diagnostic::new(
-                        Code::NonFinite,
-                        format!(
-                            "derived parameter `{}` holds a constant that folds to infinity or NaN",
-                            p.name
-                        ),
-                    )
-                    .primary(p.span, "a product or power of numbers here overflows"),
-                );
-            }
-        }
-        if diags.is_empty() { Ok(()) } else { Err(diags) }
     }
+    for (k, n) in derived {
+        if bad(&[*n]) {
+            let p = &low.model.params[*k];
+            diags.push(
+                Diagnostic::new(
+                    Code::NonFinite,
+                    format!(
+                        "derived parameter `{}` holds a constant that folds to infinity or NaN",
+                        p.name
+                    ),
+                )
+                .primary(p.span, "a product or power of numbers here overflows"),
+            );
+        }
+    }
+    if diags.is_empty() { Ok(()) } else { Err(diags) }
+}
 
+impl Plan {
     /// Bodies, closures and requirements are geometry: they may not read the
     /// hydraulics. Errors the lowering found are reported here too.
-    fn check_dynamic_uses(&self) -> Result<(), Vec<Diagnostic>> {
-        let mut diags = self.low.errors.clone();
+    fn check_dynamic_uses(&self, low: &Lowerer) -> Result<(), Vec<Diagnostic>> {
+        let mut diags = low.errors.clone();
         for f in &self.functions {
             if f.kind == Kind::System {
                 let mut roots = Vec::new();
                 f.ret.roots(&mut roots);
-                let reads = self.low.g.topo(&roots).iter().any(|&n| {
+                let reads = low.g.topo(&roots).iter().any(|&n| {
                     matches!(
-                        self.low.g.node(n),
+                        low.g.node(n),
                         Node::Sym(Sym::Reaction(_) | Sym::ReactionSum(_) | Sym::Friction(_))
                     )
                 });
@@ -917,7 +874,7 @@ impl Plan<'_> {
             }
             let mut roots = Vec::new();
             f.ret.roots(&mut roots);
-            if self.low.reads_dynamic(&roots) {
+            if low.reads_dynamic(&roots) {
                 diags.push(
                     Diagnostic::new(
                         Code::Lowering,
@@ -939,16 +896,16 @@ impl Plan<'_> {
 
     /// A `der` that needs a coordinate derivative beyond what the inputs carry is a
     /// model error at the entity that asks for it.
-    fn check_coordinate_orders(&self) -> Result<(), Vec<Diagnostic>> {
+    fn check_coordinate_orders(&self, low: &Lowerer) -> Result<(), Vec<Diagnostic>> {
         let mut diags = Vec::new();
         for f in &self.functions {
             let mut roots = Vec::new();
             f.ret.roots(&mut roots);
-            for n in self.low.g.topo(&roots) {
-                if let Node::Sym(Sym::Coord { coord, order }) = self.low.g.node(n)
+            for n in low.g.topo(&roots) {
+                if let Node::Sym(Sym::Coord { coord, order }) = low.g.node(n)
                     && *order > MAX_COORD_ORDER
                 {
-                    let name = &self.low.model.coords[*coord as usize].name;
+                    let name = &low.model.coords[*coord as usize].name;
                     diags.push(
                             Diagnostic::new(
                                 Code::Lowering,

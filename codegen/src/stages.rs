@@ -18,8 +18,11 @@
 //! above its level and reads the largest ones below it from the stages. Hoisting
 //! changes where a value is computed, never the value.
 
-use crate::naming::{Namer, model_names};
+use crate::dynamics::Dynamics;
+use crate::lower::Lowerer;
+use crate::naming::{Namer, heights, model_names};
 use crate::plan::{Function, Kind, Plan, Ret, Signature};
+use crate::reactions::Reactions;
 use crate::sym::{Graph, Node, NodeId, Sym};
 use std::collections::{BTreeSet, HashMap};
 
@@ -46,9 +49,11 @@ pub struct StageRead {
     pub binding: &'static str,
 }
 
-/// Every stage, and what each function reads.
+/// Every stage, its functions, and what each function reads.
 #[derive(Clone, Debug, Default)]
 pub struct Stages {
+    /// The functions that compute the stages.
+    pub functions: Vec<Function>,
     pub stages: Vec<Stage>,
     /// The stages each function reads, by function name, inner stage first.
     pub reads: HashMap<String, Vec<StageRead>>,
@@ -86,8 +91,8 @@ fn global_level(_: &Plan, s: &Sym) -> u8 {
 }
 
 /// Every node's level, by the levels of the symbols it reads.
-fn levels(plan: &Plan, roots: &[NodeId], of: fn(&Plan, &Sym) -> u8) -> HashMap<NodeId, u8> {
-    let g = &plan.low.g;
+fn levels(cx: &Cx, roots: &[NodeId], of: fn(&Plan, &Sym) -> u8) -> HashMap<NodeId, u8> {
+    let (g, plan) = (&cx.low.g, cx.plan);
     let mut level = HashMap::new();
     for n in g.topo(roots) {
         let l = match g.node(n) {
@@ -148,16 +153,7 @@ fn roots_of(f: &Function) -> Vec<NodeId> {
 /// Sorted by height, then in canonical order: the order the stage computes them.
 fn ordered(g: &Graph, set: &BTreeSet<NodeId>) -> Vec<NodeId> {
     let all: Vec<NodeId> = set.iter().copied().collect();
-    let mut height: HashMap<NodeId, usize> = HashMap::new();
-    for n in g.topo(&all) {
-        let h = g
-            .children(n)
-            .iter()
-            .map(|c| height[c] + 1)
-            .max()
-            .unwrap_or(0);
-        height.insert(n, h);
-    }
+    let height = heights(g, &g.topo(&all));
     let mut v = all;
     v.sort_by(|a, b| height[a].cmp(&height[b]).then_with(|| g.cmp(*a, *b)));
     v
@@ -176,22 +172,25 @@ fn camel(s: &str) -> String {
 }
 
 /// The functions of family `f` that the runtime calls together, by group name.
-fn family_groups<'p>(plan: &'p Plan, f: usize) -> Vec<(&'static str, Vec<&'p Function>)> {
-    let index = &plan.low.model.families[f].index;
-    let named = |names: &[String]| -> Vec<&Function> {
-        plan.functions
+fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(&'static str, Vec<&'p Function>)> {
+    let index = &cx.low.model.families[f].index;
+    let named = |names: &[String]| -> Vec<&'p Function> {
+        cx.functions
             .iter()
+            .copied()
             .filter(|x| names.contains(&x.name))
             .collect()
     };
-    let reactions: Vec<&Function> = plan
+    let reactions: Vec<&Function> = cx
         .functions
         .iter()
+        .copied()
         .filter(|x| x.family == Some(f) && matches!(x.kind, Kind::Reaction | Kind::Friction))
         .collect();
-    let dynamics: Vec<&Function> = plan
+    let dynamics: Vec<&Function> = cx
         .functions
         .iter()
+        .copied()
         .filter(|x| x.family == Some(f) && x.kind == Kind::Dynamics)
         .collect();
     vec![
@@ -204,25 +203,42 @@ fn family_groups<'p>(plan: &'p Plan, f: usize) -> Vec<(&'static str, Vec<&'p Fun
     ]
 }
 
-/// Finds the stages and adds their functions to the plan.
-pub fn build(plan: &mut Plan) {
+/// What the stages are found from: the graph, the plan and every function.
+struct Cx<'a> {
+    low: &'a Lowerer<'a>,
+    plan: &'a Plan,
+    functions: Vec<&'a Function>,
+}
+
+/// Finds the stages of the functions the earlier passes made: the last pass
+/// before emission.
+pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynamics) -> Stages {
+    let cx = Cx {
+        low,
+        plan,
+        functions: plan
+            .functions
+            .iter()
+            .chain(&reactions.functions)
+            .chain(&dynamics.functions)
+            .collect(),
+    };
     let mut stages = Stages::default();
     let mut new_functions = Vec::new();
-    let block_systems: BTreeSet<String> = plan
-        .reactions
+    let block_systems: BTreeSet<String> = reactions
         .scopes
         .iter()
         .flat_map(|s| s.blocks.iter().map(|b| b.system.clone()))
         .collect();
-    for f in 0..plan.low.model.families.len() {
-        let index = plan.low.model.families[f].index.clone();
-        for (group, funcs) in family_groups(plan, f) {
+    for f in 0..low.model.families.len() {
+        let index = low.model.families[f].index.clone();
+        for (group, funcs) in family_groups(&cx, f) {
             if funcs.is_empty() {
                 continue;
             }
             let all: Vec<NodeId> = funcs.iter().flat_map(|x| roots_of(x)).collect();
-            let level = levels(plan, &all, family_level);
-            let g = &plan.low.g;
+            let level = levels(&cx, &all, family_level);
+            let g = &low.g;
             let mut by_level = vec![BTreeSet::new(), BTreeSet::new(), BTreeSet::new()];
             let blocks: Vec<&&Function> = funcs
                 .iter()
@@ -245,7 +261,7 @@ pub fn build(plan: &mut Plan) {
                 continue;
             }
             let pre_stage = stages.stages.len();
-            let pre_names = field_names(plan, &prelude, None);
+            let pre_names = field_names(&cx, &prelude, None);
             stages.stages.push(Stage {
                 function: format!("prelude_{index}_{group}"),
                 type_name: format!("Prelude{}{}", camel(&index), camel(group)),
@@ -255,7 +271,7 @@ pub fn build(plan: &mut Plan) {
                 names: pre_names,
             });
             new_functions.push(stage_function(
-                plan,
+                &cx,
                 &stages.stages[pre_stage],
                 Signature::Prelude(f),
                 format!(
@@ -265,7 +281,7 @@ pub fn build(plan: &mut Plan) {
             let mut member_stage = None;
             if !member.is_empty() && !blocks.is_empty() {
                 let k = stages.stages.len();
-                let names = field_names(plan, &member, Some((&stages.stages[pre_stage], PRELUDE)));
+                let names = field_names(&cx, &member, Some((&stages.stages[pre_stage], PRELUDE)));
                 stages.stages.push(Stage {
                     function: format!("member_{index}_{group}"),
                     type_name: format!("Member{}{}", camel(&index), camel(group)),
@@ -275,7 +291,7 @@ pub fn build(plan: &mut Plan) {
                     names,
                 });
                 new_functions.push(stage_function(
-                    plan,
+                    &cx,
                     &stages.stages[k],
                     Signature::Member(f),
                     "What one member's reaction blocks share: computed once per member, read by every block".into(),
@@ -305,22 +321,23 @@ pub fn build(plan: &mut Plan) {
         }
     }
     // The global reaction blocks share the global bodies' kinematics.
-    let globals: Vec<&Function> = plan
+    let globals: Vec<&Function> = cx
         .functions
         .iter()
+        .copied()
         .filter(|x| x.family.is_none() && block_systems.contains(&x.name))
         .collect();
     if !globals.is_empty() {
         let all: Vec<NodeId> = globals.iter().flat_map(|x| roots_of(x)).collect();
-        let level = levels(plan, &all, global_level);
+        let level = levels(&cx, &all, global_level);
         let mut by_level = vec![BTreeSet::new(), BTreeSet::new(), BTreeSet::new()];
         for x in &globals {
-            reads(&plan.low.g, &roots_of(x), &level, 2, &mut by_level);
+            reads(&low.g, &roots_of(x), &level, 2, &mut by_level);
         }
-        let fields = ordered(&plan.low.g, &by_level[0]);
+        let fields = ordered(&low.g, &by_level[0]);
         if !fields.is_empty() {
             let k = stages.stages.len();
-            let names = field_names(plan, &fields, None);
+            let names = field_names(&cx, &fields, None);
             stages.stages.push(Stage {
                 function: "stage_global_reactions".into(),
                 type_name: "StageGlobalReactions".into(),
@@ -330,7 +347,7 @@ pub fn build(plan: &mut Plan) {
                 names,
             });
             new_functions.push(stage_function(
-                plan,
+                &cx,
                 &stages.stages[k],
                 Signature::GlobalStage,
                 "What the global reaction blocks share: computed once per solve, read by every block".into(),
@@ -346,16 +363,16 @@ pub fn build(plan: &mut Plan) {
             }
         }
     }
-    plan.functions.extend(new_functions);
-    plan.stages = stages;
+    stages.functions = new_functions;
+    stages
 }
 
 /// The function that computes a stage: its fields, as a struct. Field names are
 /// given by the emitter's schedule of this function.
-fn stage_function(plan: &Plan, stage: &Stage, signature: Signature, doc: String) -> Function {
+fn stage_function(cx: &Cx, stage: &Stage, signature: Signature, doc: String) -> Function {
     let span = match stage.family {
-        Some(f) => plan.low.model.families[f].span,
-        None => plan
+        Some(f) => cx.low.model.families[f].span,
+        None => cx
             .functions
             .iter()
             .find(|x| x.kind == Kind::Reaction && x.family.is_none())
@@ -383,9 +400,9 @@ fn stage_function(plan: &Plan, stage: &Stage, signature: Signature, doc: String)
 
 /// Names for a stage's fields, in order; an inner stage's fields are read by its
 /// binding.
-fn field_names(plan: &Plan, fields: &[NodeId], inner: Option<(&Stage, &str)>) -> Vec<String> {
-    let model = model_names(&plan.low);
-    let mut namer = Namer::new(&plan.low.g, &model, &BTreeSet::new());
+fn field_names(cx: &Cx, fields: &[NodeId], inner: Option<(&Stage, &str)>) -> Vec<String> {
+    let model = model_names(cx.low);
+    let mut namer = Namer::new(&cx.low.g, &model, &BTreeSet::new());
     if let Some((stage, binding)) = inner {
         for (n, name) in stage.fields.iter().zip(&stage.names) {
             namer.given(*n, format!("{binding}.{name}"));

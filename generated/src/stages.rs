@@ -999,6 +999,14 @@ pub fn member_i_reactions(
         rE_3,
         t_ffd61,
         V,
+        t_30c2e: p.Ac
+                * (pre.t_0c759 + t_a5ead + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
+                * t_6fa51
+                * pre.sin_theta
+            + p.Ac
+                * t_6fa51
+                * pre.cos_theta
+                * (pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_f5c5d),
         t_ee3ee: t_068af
             + t_2d90d
             + t_30fc2
@@ -1025,14 +1033,6 @@ pub fn member_i_reactions(
             + t_912ac
             + t_a0d60
             + pre.t_f62db,
-        t_30c2e: p.Ac
-                * (pre.t_0c759 + t_a5ead + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
-                * t_6fa51
-                * pre.sin_theta
-            + p.Ac
-                * t_6fa51
-                * pre.cos_theta
-                * (pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_f5c5d),
         t_3d04f: -(cos_phi_i * t_3020d * pre.sin_theta)
             - pre.cos_theta * p.Ip33 * t_c2fa7
             - sin_phi_i * pre.sin_theta * t_b70fa,
@@ -2123,14 +2123,14 @@ pub fn stage_global_reactions(
         F_film,
         t_4da41,
         t_59495,
-        t_ce2c3: inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
-            - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
-            - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f,
         t_08e42: t_59495 + sin_t_9ec79 * p.Lac,
         t_2ba35,
         t_46017,
         t_824ef,
         t_a6e8d: p.Lac * cos_t_9ec79 + t_4da41,
+        t_ce2c3: inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
+            - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
+            - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f,
         t_f7b79,
         t_86949: M_film_2
             + F_film * cos_theta * p.rvpx

@@ -3,7 +3,7 @@
 
 use bentaxis::kinematics::{body_instances, output_instances};
 use codegen::plan::{Kind, plan};
-use codegen::verify::eval;
+use codegen::probe::eval;
 use generated::{BODIES, Coords, OUTPUTS, OutputValue};
 use model_dsl::{PUMP_MODEL, PUMP_MODEL_PATH, Source};
 
@@ -44,7 +44,7 @@ fn compiled(bencher: divan::Bencher) {
 #[divan::bench]
 fn interpreted(bencher: divan::Bencher) {
     let model = model_dsl::load(Source::new(PUMP_MODEL_PATH, PUMP_MODEL)).unwrap();
-    let plan = plan(&model).unwrap();
+    let (low, plan) = plan(&model).unwrap();
     let p = bentaxis::params::reference().values().to_vec();
     let q = state();
     let work: Vec<(Vec<codegen::sym::NodeId>, Vec<Option<f64>>)> = plan
@@ -66,7 +66,7 @@ fn interpreted(bencher: divan::Bencher) {
         let mut acc = 0.0;
         for (roots, members) in &work {
             for i in members {
-                acc += eval(&plan, roots, &p, &[q.phi, q.theta], *i)[0];
+                acc += eval(&low.g, roots, &p, &[q.phi, q.theta], *i)[0];
             }
         }
         acc

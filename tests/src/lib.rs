@@ -6,7 +6,7 @@ use generated::{
 };
 use std::path::PathBuf;
 
-pub use codegen::verify::Rng;
+pub use codegen::probe::Rng;
 
 /// Every family's preludes of every group at one instant, from the global states
 /// and runtime values: what a caller of the tables' member functions computes

@@ -4,8 +4,8 @@
 
 use bentaxis_tests::*;
 use codegen::plan::{Kind, Signature, plan};
+use codegen::probe::{eval_with, param_values};
 use codegen::sym::Sym;
-use codegen::verify::{eval_with, param_values};
 use generated::{
     BODIES, CLOSURES, Coords, EXTERNS, FAMILY_SYSTEMS, FamilyJacobian, GLOBAL_SYSTEM, JOINTS,
     LOADS, OUTPUTS, OutputValue, Params, REQUIREMENTS, Vars,
@@ -202,9 +202,9 @@ fn compiled(
 #[test]
 fn compiled_functions_match_the_interpreter() {
     let model = model_dsl::load(Source::new(PUMP_MODEL_PATH, PUMP_MODEL)).unwrap();
-    let plan = plan(&model).unwrap();
+    let (low, plan) = plan(&model).unwrap();
     let p = reference();
-    let values = param_values(&plan, &p.values());
+    let values = param_values(&low.g, &plan, &p.values());
     for (k, (a, b)) in values.iter().zip(p.values()).enumerate() {
         assert!(
             (a - b).abs() <= 4.0 * f64::EPSILON * a.abs(),
@@ -249,7 +249,7 @@ fn compiled_functions_match_the_interpreter() {
                 .iter()
                 .map(|_| rng.between(0.0, 1e-4))
                 .collect(),
-            sums: (0..plan.low.sums.len())
+            sums: (0..low.sums.len())
                 .map(|_| rng.between(-2e-3, 2e-3))
                 .collect(),
             // Reactions of kilonewtons and tens of newton-metres.
@@ -287,7 +287,7 @@ fn compiled_functions_match_the_interpreter() {
                 Signature::Global | Signature::Kinematic(None) => None,
                 _ => Some(i as f64),
             };
-            let want = eval_with(&plan, &roots, &values, &[q.phi, q.theta], index, &dynamic);
+            let want = eval_with(&low.g, &roots, &values, &[q.phi, q.theta], index, &dynamic);
             let got = compiled(f.kind, &f.entity, &f.name, &p, &q, &d, i);
             // Closures report only their residual's size, which is round-off.
             if f.kind == Kind::Closure {

@@ -1,9 +1,10 @@
 //! `EQUATIONS.md`: every emitted function as a list of equations in plain notation,
 //! so that a reviewer reads a model change as a diff of equations.
 
+use super::Input;
 use super::layout::{self, Doc};
 use super::schedule::Schedule;
-use crate::plan::{Plan, Ret};
+use crate::plan::Ret;
 use crate::sym::{F1, F2, Graph, Node, NodeId, Sym};
 use std::collections::{BTreeSet, HashMap};
 use std::fmt::Write;
@@ -252,7 +253,10 @@ impl Text<'_> {
     fn ret(&self, r: &Ret, name: &str, out: &mut String) {
         let op = |n: &NodeId| self.operand(*n).0;
         let line = |out: &mut String, label: &str, d: Doc| {
-            writeln!(out, "{label} = {}", d.render(0)).unwrap();
+            // A field that is a statement's binding of its own name was listed there.
+            if d.flat() != label {
+                writeln!(out, "{label} = {}", d.render(0)).unwrap();
+            }
         };
         match r {
             Ret::Scalar(n) => line(out, name, op(n)),
@@ -304,7 +308,7 @@ impl Text<'_> {
 }
 
 /// The listing of every function, with provenance and operation counts.
-pub fn listing(plan: &Plan, names: &HashMap<NodeId, String>, model_path: &str) -> String {
+pub fn listing(plan: &Input, names: &HashMap<NodeId, String>, model_path: &str) -> String {
     let g = &plan.low.g;
     let model = plan.low.model;
     let mut out = String::new();
@@ -340,7 +344,7 @@ pub fn listing(plan: &Plan, names: &HashMap<NodeId, String>, model_path: &str) -
     writeln!(out, "```text").unwrap();
     let empty = HashMap::new();
     let text = Text { g, names: &empty };
-    for (k, n) in &plan.derived {
+    for (k, n) in plan.derived {
         writeln!(
             out,
             "{} = {}",
@@ -399,7 +403,7 @@ pub fn listing(plan: &Plan, names: &HashMap<NodeId, String>, model_path: &str) -
 /// The reaction solve's structure: each scope's blocks in solving order, with their
 /// equations, unknowns and planned pivots, so that a change of a joint shows as a
 /// change of the structure.
-fn reaction_structure(plan: &Plan, out: &mut String) {
+fn reaction_structure(plan: &Input, out: &mut String) {
     let model = plan.low.model;
     for s in &plan.reactions.scopes {
         writeln!(out).unwrap();

@@ -53,7 +53,8 @@
 //! function comes from (`family i / body piston`). A reaction block's function also
 //! has `"block"`: its equations, unknowns and the positions they are solved into.
 
-use crate::plan::{Plan, Ret, Signature};
+use super::Input;
+use crate::plan::{Ret, Signature};
 use crate::sym::{Cmp, F1, F2, Graph, Node, NodeId, Sym};
 use serde_json::{Value, json};
 use std::collections::{BTreeSet, HashMap};
@@ -143,7 +144,7 @@ fn node_ids(g: &Graph, roots: &[NodeId]) -> Vec<(NodeId, String)> {
         .collect()
 }
 
-pub fn model_json(plan: &Plan, model_path: &str, stats: &HashMap<&str, super::Stats>) -> String {
+pub fn model_json(plan: &Input, model_path: &str, stats: &HashMap<&str, super::Stats>) -> String {
     let g = &plan.low.g;
     let model = plan.low.model;
     let mut flat = Vec::new();
@@ -279,7 +280,7 @@ fn f1_name(f: F1) -> &'static str {
     }
 }
 
-fn symbol(plan: &Plan, s: &Sym) -> Value {
+fn symbol(plan: &Input, s: &Sym) -> Value {
     let model = plan.low.model;
     let g = &plan.low.g;
     match s {

@@ -1,19 +1,20 @@
 //! Builds the generated crate's source files as syn trees and prints them with
 //! prettyplease.
 
+use super::Input;
 use super::expr::{RustRenderer, literal};
 use super::layout::Doc;
 use super::schedule::Schedule;
 use super::{Emitted, HEADER_RS, Stats};
 use crate::naming::coord_binding;
-use crate::plan::{Function, Kind, Plan, Ret, Signature};
+use crate::plan::{Function, Kind, Ret, Signature};
 use crate::sym::NodeId;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 use std::collections::{BTreeSet, HashMap};
 
-pub struct RustFiles<'p, 'm> {
-    pub plan: &'p Plan<'m>,
+pub struct RustFiles<'p> {
+    pub plan: &'p Input<'p>,
     pub names: HashMap<NodeId, String>,
     params: Vec<String>,
     coords: Vec<String>,
@@ -83,8 +84,8 @@ fn wrap_doc_line(line: &str, out: &mut String) {
     out.push('\n');
 }
 
-impl<'p, 'm> RustFiles<'p, 'm> {
-    pub fn new(plan: &'p Plan<'m>) -> RustFiles<'p, 'm> {
+impl<'p> RustFiles<'p> {
+    pub fn new(plan: &'p Input<'p>) -> RustFiles<'p> {
         let mut names = HashMap::new();
         for (n, name) in &plan.low.names {
             names.entry(*n).or_insert_with(|| name.clone());
@@ -111,7 +112,7 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             coords: &self.coords,
             index: &self.index,
             params_expr,
-            layout: &self.plan.layout,
+            layout: self.plan.layout,
         }
     }
 
@@ -324,63 +325,15 @@ impl<'p, 'm> RustFiles<'p, 'm> {
         (item, body, Stats { ops })
     }
 
-    /// A call of generated function `name` from code that holds its inputs in
-    /// `p`, `q`, `v: &Vars` and `i`: the arguments its signature takes, in order.
-    /// `lam` replaces the scope's reaction slice (a driver passes the slice it
-    /// fills); a prelude is read from `v.prelude`, a member's or the global stage
-    /// from the local `mem` or `stg`.
+    /// A call of generated function `name`: [`super::calls::call`].
     pub fn call(&self, name: &str, lam: Option<&TokenStream>) -> TokenStream {
-        let f = self
-            .plan
-            .functions
-            .iter()
-            .find(|f| f.name == name)
-            .unwrap_or_else(|| panic!("no generated function `{name}`"));
-        let id = format_ident!("{}", name);
-        let stages: Vec<TokenStream> = self
-            .plan
-            .stages
-            .reads
-            .get(name)
-            .into_iter()
-            .flatten()
-            .map(
-                |rd| match (&self.plan.stages.stages[rd.stage].field, rd.binding) {
-                    (Some(field), _) => {
-                        let field = format_ident!("{}", field);
-                        quote!(&v.prelude.#field)
-                    }
-                    (None, b) => {
-                        let b = format_ident!("{}", b);
-                        quote!(&#b)
-                    }
-                },
-            )
-            .collect();
-        let lf = lam.cloned().unwrap_or(quote!(v.lam_own));
-        let lg = lam.cloned().unwrap_or(quote!(v.lam_global));
-        let index = f.family.map(|fam| format_ident!("{}", self.index[fam]));
-        let i = index.iter();
-        match f.signature {
-            Signature::Kinematic(_) => quote!(crate::#id(p, q #(, #i)*)),
-            Signature::Family(_) => {
-                quote!(crate::#id(p, q, v.own, v.global, v.ext_own, v.ext_global, #lf, v.sources #(, #stages)* #(, #i)*))
-            }
-            Signature::Global => {
-                quote!(crate::#id(p, q, v.global, v.ext_global, v.sums, #lg, v.lam_sums, v.sources #(, #stages)*))
-            }
-            Signature::Prelude(_) => quote!(crate::#id(p, q, v.global, v.ext_global)),
-            Signature::Member(_) => {
-                quote!(crate::#id(p, q, v.own, v.global, v.ext_own, v.ext_global #(, #stages)* #(, #i)*))
-            }
-            Signature::GlobalStage => quote!(crate::#id(p, q, v.global, v.ext_global, v.sums)),
-        }
+        super::calls::call(self.plan, name, lam)
     }
 
     /// The items of `functions`, their bodies, and their figures.
     fn functions<'f>(
         &self,
-        functions: impl Iterator<Item = &'f Function>,
+        functions: impl Iterator<Item = &'f &'f Function>,
         items: &mut Vec<TokenStream>,
         bodies: &mut Vec<String>,
         stats: &mut Vec<(String, Stats)>,
@@ -426,7 +379,7 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             for b in &s.blocks {
                 items.push(super::solve::elimination(b));
             }
-            items.push(super::solve::driver(self, s));
+            items.push(super::solve::driver(self.plan, s));
         }
         items.push(super::solve::tolerance());
         let text = unparse(
@@ -520,7 +473,7 @@ impl<'p, 'm> RustFiles<'p, 'm> {
             model
                 .coords
                 .iter()
-                .zip(&self.plan.coord_ranges)
+                .zip(self.plan.coord_ranges)
                 .map(|(c, (lo, hi, periodic))| {
                     let name = &c.name;
                     let doc = c.doc.clone().unwrap_or_default();
@@ -538,7 +491,7 @@ impl<'p, 'm> RustFiles<'p, 'm> {
                     };
                     quote!(crate::CoordInfo { name: #name, doc: #doc, range: #range })
                 });
-        let families = model.families.iter().zip(&self.plan.family_bounds).map(|(f, (lo, hi))| {
+        let families = model.families.iter().zip(self.plan.family_bounds).map(|(f, (lo, hi))| {
             let index = &f.index;
             let read: Vec<String> = self
                 .plan

@@ -157,11 +157,10 @@ pub fn elimination(block: &Block) -> TokenStream {
 
 /// The function that solves a scope's blocks in order into its reaction slice. It
 /// computes the scope's stage (what its blocks share) once, first.
-pub fn driver(files: &super::RustFiles, s: &ScopeSolve) -> TokenStream {
-    let model = files.plan.low.model;
+pub fn driver(input: &super::Input, s: &ScopeSolve) -> TokenStream {
+    let model = input.low.model;
     let lam = quote!(lam);
-    let stage = files
-        .plan
+    let stage = input
         .stages
         .stages
         .iter()
@@ -169,9 +168,9 @@ pub fn driver(files: &super::RustFiles, s: &ScopeSolve) -> TokenStream {
             st.family == s.family
                 && st.field.is_none()
                 && s.blocks.iter().any(|b| {
-                    files.plan.stages.reads.get(&b.system).is_some_and(|r| {
+                    input.stages.reads.get(&b.system).is_some_and(|r| {
                         r.iter()
-                            .any(|x| files.plan.stages.stages[x.stage].function == st.function)
+                            .any(|x| input.stages.stages[x.stage].function == st.function)
                     })
                 })
         })
@@ -184,12 +183,12 @@ pub fn driver(files: &super::RustFiles, s: &ScopeSolve) -> TokenStream {
                     crate::stages::GLOBAL
                 }
             );
-            let call = files.call(&st.function, None);
+            let call = super::calls::call(input, &st.function, None);
             quote!(let #binding = #call;)
         });
     let calls = s.blocks.iter().map(|block| {
         let f = format_ident!("{}", block.name);
-        let call = files.call(&block.system, Some(&lam));
+        let call = super::calls::call(input, &block.system, Some(&lam));
         let stores = block.positions.iter().enumerate().map(|(k, &pos)| {
             let k = proc_macro2::Literal::usize_unsuffixed(k);
             let pos = proc_macro2::Literal::usize_unsuffixed(pos);

@@ -7,7 +7,7 @@ use model_dsl::ir::Model;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
-impl RustFiles<'_, '_> {
+impl RustFiles<'_> {
     /// For each runtime-function slot, whether any of these functions reads it.
     fn read_by(&self, functions: &[String], slots: &[usize]) -> Vec<bool> {
         let plan = self.plan;

@@ -1,0 +1,61 @@
+//! How generated code calls a generated function: the arguments its signature takes,
+//! from the inputs a caller holds (`p`, `q`, `v: &Vars`, `i`, and the stages it has
+//! computed). The tables and the reaction drivers call through it.
+
+use super::Input;
+use crate::plan::Signature;
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+
+/// A call of generated function `name` from code that holds its inputs in
+/// `p`, `q`, `v: &Vars` and `i`: the arguments its signature takes, in order.
+/// `lam` replaces the scope's reaction slice (a driver passes the slice it
+/// fills); a prelude is read from `v.prelude`, a member's or the global stage
+/// from the local `mem` or `stg`.
+pub fn call(input: &Input, name: &str, lam: Option<&TokenStream>) -> TokenStream {
+    let f = input
+        .functions
+        .iter()
+        .find(|f| f.name == name)
+        .unwrap_or_else(|| panic!("no generated function `{name}`"));
+    let id = format_ident!("{}", name);
+    let stages: Vec<TokenStream> = input
+        .stages
+        .reads
+        .get(name)
+        .into_iter()
+        .flatten()
+        .map(
+            |rd| match (&input.stages.stages[rd.stage].field, rd.binding) {
+                (Some(field), _) => {
+                    let field = format_ident!("{}", field);
+                    quote!(&v.prelude.#field)
+                }
+                (None, b) => {
+                    let b = format_ident!("{}", b);
+                    quote!(&#b)
+                }
+            },
+        )
+        .collect();
+    let lf = lam.cloned().unwrap_or(quote!(v.lam_own));
+    let lg = lam.cloned().unwrap_or(quote!(v.lam_global));
+    let index = f
+        .family
+        .map(|fam| format_ident!("{}", input.low.model.families[fam].index));
+    let i = index.iter();
+    match f.signature {
+        Signature::Kinematic(_) => quote!(crate::#id(p, q #(, #i)*)),
+        Signature::Family(_) => {
+            quote!(crate::#id(p, q, v.own, v.global, v.ext_own, v.ext_global, #lf, v.sources #(, #stages)* #(, #i)*))
+        }
+        Signature::Global => {
+            quote!(crate::#id(p, q, v.global, v.ext_global, v.sums, #lg, v.lam_sums, v.sources #(, #stages)*))
+        }
+        Signature::Prelude(_) => quote!(crate::#id(p, q, v.global, v.ext_global)),
+        Signature::Member(_) => {
+            quote!(crate::#id(p, q, v.own, v.global, v.ext_own, v.ext_global #(, #stages)* #(, #i)*))
+        }
+        Signature::GlobalStage => quote!(crate::#id(p, q, v.global, v.ext_global, v.sums)),
+    }
+}
