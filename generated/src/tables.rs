@@ -152,6 +152,8 @@ pub struct OutputInfo {
     pub unit: &'static str,
     /// Whether it reads the hydraulics (states, runtime functions, sums).
     pub dynamic: bool,
+    /// Whether it is a force or moment on the case (`output case`).
+    pub case: bool,
     pub eval: fn(&Params, &Coords, &Vars, usize) -> OutputValue,
 }
 #[derive(Clone, Copy, Debug)]
@@ -944,6 +946,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "m",
         dynamic: false,
+        case: false,
         eval: |p, q, _, i| OutputValue::Scalar(crate::output_stroke(p, q, i)),
     },
     OutputInfo {
@@ -953,6 +956,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "m/s",
         dynamic: false,
+        case: false,
         eval: |p, q, _, i| OutputValue::Scalar(crate::output_stroke_rate(p, q, i)),
     },
     OutputInfo {
@@ -962,6 +966,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "m/s^2",
         dynamic: false,
+        case: false,
         eval: |p, q, _, i| OutputValue::Scalar(crate::output_stroke_accel(p, q, i)),
     },
     OutputInfo {
@@ -971,6 +976,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "velocity of piston i relative to its cylinder, in A (3.265)",
         unit: "m/s",
         dynamic: false,
+        case: false,
         eval: |p, q, _, i| OutputValue::Vector(crate::output_v_rel(p, q, i)),
     },
     OutputInfo {
@@ -980,6 +986,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "m",
         dynamic: false,
+        case: false,
         eval: |p, q, _, _| OutputValue::Scalar(crate::output_x_ram(p, q)),
     },
     OutputInfo {
@@ -989,6 +996,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "m/s",
         dynamic: false,
+        case: false,
         eval: |p, q, _, _| OutputValue::Scalar(crate::output_ram_speed(p, q)),
     },
     OutputInfo {
@@ -998,6 +1006,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "m^3",
         dynamic: false,
+        case: false,
         eval: |p, q, _, i| OutputValue::Scalar(crate::output_v_cyl(p, q, i)),
     },
     OutputInfo {
@@ -1007,6 +1016,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "Pa",
         dynamic: true,
+        case: false,
         eval: |p, q, v, i| OutputValue::Scalar(
             crate::output_p_cyl(
                 p,
@@ -1028,6 +1038,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "m^3/s",
         dynamic: true,
+        case: false,
         eval: |p, q, v, i| OutputValue::Scalar(
             crate::output_q_cyl(
                 p,
@@ -1049,6 +1060,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "m^3",
         dynamic: true,
+        case: false,
         eval: |p, q, v, i| OutputValue::Scalar(
             crate::output_w_cyl(
                 p,
@@ -1070,6 +1082,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "flow delivered into the HPA",
         unit: "m^3/s",
         dynamic: true,
+        case: false,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_q_discharge(
                 p,
@@ -1090,6 +1103,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "flow drawn from the LPA",
         unit: "m^3/s",
         dynamic: true,
+        case: false,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_q_suction(
                 p,
@@ -1110,6 +1124,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "leakage returned to the LPA",
         unit: "m^3/s",
         dynamic: true,
+        case: false,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_q_leak(
                 p,
@@ -1130,6 +1145,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "Pa",
         dynamic: true,
+        case: false,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_p_hpa(
                 p,
@@ -1150,6 +1166,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "m^3",
         dynamic: true,
+        case: false,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_v_gas_hpa(
                 p,
@@ -1170,6 +1187,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "Pa",
         dynamic: true,
+        case: false,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_p_lpa(
                 p,
@@ -1190,6 +1208,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "m^3",
         dynamic: true,
+        case: false,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_v_gas_lpa(
                 p,
@@ -1210,6 +1229,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "power the film's drag takes from the barrel",
         unit: "W",
         dynamic: false,
+        case: false,
         eval: |p, q, _, _| OutputValue::Scalar(crate::output_power_film(p, q)),
     },
     OutputInfo {
@@ -1219,6 +1239,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "force of the moving parts on the case at the ball bearing",
         unit: "N",
         dynamic: true,
+        case: true,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_f_ball_a1(
                 p,
@@ -1239,6 +1260,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "N",
         dynamic: true,
+        case: true,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_f_ball_a2(
                 p,
@@ -1259,6 +1281,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "N",
         dynamic: true,
+        case: true,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_f_thrust_a1(
                 p,
@@ -1279,6 +1302,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "N",
         dynamic: true,
+        case: true,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_f_thrust_a2(
                 p,
@@ -1299,6 +1323,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "N",
         dynamic: true,
+        case: true,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_f_thrust_a3(
                 p,
@@ -1319,6 +1344,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "N",
         dynamic: true,
+        case: true,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_f_yoke_suction_a1(
                 p,
@@ -1339,6 +1365,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "N",
         dynamic: true,
+        case: true,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_f_yoke_suction_a2(
                 p,
@@ -1359,6 +1386,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "N",
         dynamic: true,
+        case: true,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_f_yoke_suction_a3(
                 p,
@@ -1379,6 +1407,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "N",
         dynamic: true,
+        case: true,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_f_yoke_discharge_a2(
                 p,
@@ -1399,6 +1428,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "N",
         dynamic: true,
+        case: true,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_f_yoke_discharge_a3(
                 p,
@@ -1419,6 +1449,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "N",
         dynamic: true,
+        case: true,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_f_ram_a2(
                 p,
@@ -1439,6 +1470,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "",
         unit: "N",
         dynamic: true,
+        case: true,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_f_ram_a3(
                 p,
@@ -1459,6 +1491,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "torque that drives the main shaft",
         unit: "N·m",
         dynamic: true,
+        case: true,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_t_input(
                 p,
@@ -1479,6 +1512,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "pressure on the ram that holds the yoke on its path",
         unit: "Pa",
         dynamic: true,
+        case: true,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_p_ram(
                 p,
@@ -1499,6 +1533,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "power the drive supplies to the shaft",
         unit: "W",
         dynamic: true,
+        case: false,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_power_shaft(
                 p,
@@ -1519,6 +1554,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "power the ram supplies to the yoke",
         unit: "W",
         dynamic: true,
+        case: false,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_power_ram(
                 p,
@@ -1539,6 +1575,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "power the pistons do on the oil",
         unit: "W",
         dynamic: true,
+        case: false,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_power_pistons(
                 p,
@@ -1559,6 +1596,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "power that compresses the oil in the cylinders",
         unit: "W",
         dynamic: true,
+        case: false,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_power_compression(
                 p,
@@ -1579,6 +1617,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "power lost across the ports and notches",
         unit: "W",
         dynamic: true,
+        case: false,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_power_throttling(
                 p,
@@ -1599,6 +1638,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "power lost by leakage, from cylinder pressure to the suction kidney",
         unit: "W",
         dynamic: true,
+        case: false,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_power_leakage(
                 p,
@@ -1619,6 +1659,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         doc: "hydraulic power delivered: into the discharge kidney, less what the suction kidney gives",
         unit: "W",
         dynamic: true,
+        case: false,
         eval: |p, q, v, _| OutputValue::Scalar(
             crate::output_power_delivered(
                 p,
@@ -1633,6 +1674,214 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         ),
     },
 ];
+/// Every output's name, in the order of [`OUTPUTS`].
+pub const OUTPUT_NAMES: [&str; 39] = [
+    "stroke",
+    "stroke_rate",
+    "stroke_accel",
+    "v_rel",
+    "x_ram",
+    "ram_speed",
+    "v_cyl",
+    "p_cyl",
+    "q_cyl",
+    "w_cyl",
+    "q_discharge",
+    "q_suction",
+    "q_leak",
+    "p_hpa",
+    "v_gas_hpa",
+    "p_lpa",
+    "v_gas_lpa",
+    "power_film",
+    "f_ball_a1",
+    "f_ball_a2",
+    "f_thrust_a1",
+    "f_thrust_a2",
+    "f_thrust_a3",
+    "f_yoke_suction_a1",
+    "f_yoke_suction_a2",
+    "f_yoke_suction_a3",
+    "f_yoke_discharge_a2",
+    "f_yoke_discharge_a3",
+    "f_ram_a2",
+    "f_ram_a3",
+    "t_input",
+    "p_ram",
+    "power_shaft",
+    "power_ram",
+    "power_pistons",
+    "power_compression",
+    "power_throttling",
+    "power_leakage",
+    "power_delivered",
+];
+/// An output of the model: an index into [`OUTPUTS`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct OutputId(pub usize);
+impl OutputId {
+    /// The output named `name`; a name the model does not declare fails
+    /// to compile where it is a constant.
+    #[must_use]
+    pub const fn named(name: &str) -> OutputId {
+        let mut k = 0;
+        while k < OUTPUT_NAMES.len() {
+            if str_eq(OUTPUT_NAMES[k], name) {
+                return OutputId(k);
+            }
+            k += 1;
+        }
+        panic!("the model declares no output of this name")
+    }
+    /// What the model declares about it.
+    #[must_use]
+    pub fn info(self) -> &'static OutputInfo {
+        &OUTPUTS[self.0]
+    }
+}
+const fn str_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut k = 0;
+    while k < a.len() {
+        if a[k] != b[k] {
+            return false;
+        }
+        k += 1;
+    }
+    true
+}
+/// Each output of the model, by name.
+#[allow(non_upper_case_globals)]
+pub mod output {
+    use super::OutputId;
+    /// `stroke`:
+    pub const STROKE: OutputId = OutputId::named("stroke");
+    /// `stroke_rate`:
+    pub const STROKE_RATE: OutputId = OutputId::named("stroke_rate");
+    /// `stroke_accel`:
+    pub const STROKE_ACCEL: OutputId = OutputId::named("stroke_accel");
+    /// `v_rel`: velocity of piston i relative to its cylinder, in A (3.265)
+    pub const V_REL: OutputId = OutputId::named("v_rel");
+    /// `x_ram`:
+    pub const X_RAM: OutputId = OutputId::named("x_ram");
+    /// `ram_speed`:
+    pub const RAM_SPEED: OutputId = OutputId::named("ram_speed");
+    /// `v_cyl`:
+    pub const V_CYL: OutputId = OutputId::named("v_cyl");
+    /// `p_cyl`:
+    pub const P_CYL: OutputId = OutputId::named("p_cyl");
+    /// `q_cyl`:
+    pub const Q_CYL: OutputId = OutputId::named("q_cyl");
+    /// `w_cyl`:
+    pub const W_CYL: OutputId = OutputId::named("w_cyl");
+    /// `q_discharge`: flow delivered into the HPA
+    pub const Q_DISCHARGE: OutputId = OutputId::named("q_discharge");
+    /// `q_suction`: flow drawn from the LPA
+    pub const Q_SUCTION: OutputId = OutputId::named("q_suction");
+    /// `q_leak`: leakage returned to the LPA
+    pub const Q_LEAK: OutputId = OutputId::named("q_leak");
+    /// `p_hpa`:
+    pub const P_HPA: OutputId = OutputId::named("p_hpa");
+    /// `v_gas_hpa`:
+    pub const V_GAS_HPA: OutputId = OutputId::named("v_gas_hpa");
+    /// `p_lpa`:
+    pub const P_LPA: OutputId = OutputId::named("p_lpa");
+    /// `v_gas_lpa`:
+    pub const V_GAS_LPA: OutputId = OutputId::named("v_gas_lpa");
+    /// `power_film`: power the film's drag takes from the barrel
+    pub const POWER_FILM: OutputId = OutputId::named("power_film");
+    /// `f_ball_a1`: force of the moving parts on the case at the ball bearing
+    pub const F_BALL_A1: OutputId = OutputId::named("f_ball_a1");
+    /// `f_ball_a2`:
+    pub const F_BALL_A2: OutputId = OutputId::named("f_ball_a2");
+    /// `f_thrust_a1`:
+    pub const F_THRUST_A1: OutputId = OutputId::named("f_thrust_a1");
+    /// `f_thrust_a2`:
+    pub const F_THRUST_A2: OutputId = OutputId::named("f_thrust_a2");
+    /// `f_thrust_a3`:
+    pub const F_THRUST_A3: OutputId = OutputId::named("f_thrust_a3");
+    /// `f_yoke_suction_a1`:
+    pub const F_YOKE_SUCTION_A1: OutputId = OutputId::named("f_yoke_suction_a1");
+    /// `f_yoke_suction_a2`:
+    pub const F_YOKE_SUCTION_A2: OutputId = OutputId::named("f_yoke_suction_a2");
+    /// `f_yoke_suction_a3`:
+    pub const F_YOKE_SUCTION_A3: OutputId = OutputId::named("f_yoke_suction_a3");
+    /// `f_yoke_discharge_a2`:
+    pub const F_YOKE_DISCHARGE_A2: OutputId = OutputId::named("f_yoke_discharge_a2");
+    /// `f_yoke_discharge_a3`:
+    pub const F_YOKE_DISCHARGE_A3: OutputId = OutputId::named("f_yoke_discharge_a3");
+    /// `f_ram_a2`:
+    pub const F_RAM_A2: OutputId = OutputId::named("f_ram_a2");
+    /// `f_ram_a3`:
+    pub const F_RAM_A3: OutputId = OutputId::named("f_ram_a3");
+    /// `t_input`: torque that drives the main shaft
+    pub const T_INPUT: OutputId = OutputId::named("t_input");
+    /// `p_ram`: pressure on the ram that holds the yoke on its path
+    pub const P_RAM: OutputId = OutputId::named("p_ram");
+    /// `power_shaft`: power the drive supplies to the shaft
+    pub const POWER_SHAFT: OutputId = OutputId::named("power_shaft");
+    /// `power_ram`: power the ram supplies to the yoke
+    pub const POWER_RAM: OutputId = OutputId::named("power_ram");
+    /// `power_pistons`: power the pistons do on the oil
+    pub const POWER_PISTONS: OutputId = OutputId::named("power_pistons");
+    /// `power_compression`: power that compresses the oil in the cylinders
+    pub const POWER_COMPRESSION: OutputId = OutputId::named("power_compression");
+    /// `power_throttling`: power lost across the ports and notches
+    pub const POWER_THROTTLING: OutputId = OutputId::named("power_throttling");
+    /// `power_leakage`: power lost by leakage, from cylinder pressure to the suction kidney
+    pub const POWER_LEAKAGE: OutputId = OutputId::named("power_leakage");
+    /// `power_delivered`: hydraulic power delivered: into the discharge kidney, less what the
+    /// suction kidney gives
+    pub const POWER_DELIVERED: OutputId = OutputId::named("power_delivered");
+}
+/// The forces and moments on the case (`output case`), in declaration
+/// order: the channels the runtime analyses.
+pub const CASE_CHANNELS: [OutputId; 14] = [
+    output::F_BALL_A1,
+    output::F_BALL_A2,
+    output::F_THRUST_A1,
+    output::F_THRUST_A2,
+    output::F_THRUST_A3,
+    output::F_YOKE_SUCTION_A1,
+    output::F_YOKE_SUCTION_A2,
+    output::F_YOKE_SUCTION_A3,
+    output::F_YOKE_DISCHARGE_A2,
+    output::F_YOKE_DISCHARGE_A3,
+    output::F_RAM_A2,
+    output::F_RAM_A3,
+    output::T_INPUT,
+    output::P_RAM,
+];
+/// The runtime functions the model declares (`extern`), which the runtime
+/// implements: a renamed or removed one fails to compile there.
+#[allow(non_snake_case)]
+pub trait RuntimeFunctions {
+    /// `A_S`: flow area between the port of a cylinder at phase ph and the suction kidney, with its
+    /// notch and half the land leakage [m^2].
+    fn a_s(&self, ph: f64) -> f64;
+    /// `A_D`: flow area between the port of a cylinder at phase ph and the discharge kidney, with
+    /// its notch and half the land leakage [m^2].
+    fn a_d(&self, ph: f64) -> f64;
+    /// `A_webS`: the barrel's solid land over the suction kidney between the ports at phases ph and
+    /// ph + sp [m^2].
+    fn a_web_s(&self, ph: f64, sp: f64) -> f64;
+    /// `A_webD`: the barrel's solid land over the discharge kidney between the ports at phases ph
+    /// and ph + sp [m^2].
+    fn a_web_d(&self, ph: f64, sp: f64) -> f64;
+    /// Runtime function `func` (an index into [`EXTERNS`]) at `args`.
+    fn call(&self, func: usize, args: &[f64]) -> f64 {
+        match func {
+            0 => self.a_s(args[0]),
+            1 => self.a_d(args[0]),
+            2 => self.a_web_s(args[0], args[1]),
+            3 => self.a_web_d(args[0], args[1]),
+            _ => f64::NAN,
+        }
+    }
+}
 /// Every closure condition of the model.
 pub static CLOSURES: [ClosureInfo; 7] = [
     ClosureInfo {

@@ -120,9 +120,11 @@ pub enum ItemKind {
         name: Ident,
         members: Vec<SourceMember>,
     },
-    /// `output NAME[: UNIT] = EXPR`
+    /// `output [case] NAME[: UNIT] = EXPR`; `case` marks a force or moment on the
+    /// case, which the runtime analyses (statistics, harmonics, sources).
     Output {
         name: Ident,
+        case: bool,
         unit: Option<UnitExpr>,
         value: Expr,
     },

@@ -228,6 +228,9 @@ pub struct Load {
 pub struct Output {
     pub name: String,
     pub family: Option<FamilyId>,
+    /// A force or moment on the case (`output case`): the runtime reports its
+    /// statistics, harmonics and sources.
+    pub case: bool,
     pub value: Expr,
     pub doc: Option<String>,
     pub span: Span,

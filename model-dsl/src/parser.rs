@@ -338,7 +338,12 @@ impl Parser {
             }
             "output" => {
                 self.bump();
-                let name = self.ident("an output name")?;
+                let mut name = self.ident("an output name")?;
+                // `case` is a built-in name, never an output's: here it marks one.
+                let case = name.name == "case" && matches!(self.peek(), Tok::Ident(_));
+                if case {
+                    name = self.ident("an output name")?;
+                }
                 let unit = if self.eat(&Tok::Colon) {
                     Some(self.unit()?)
                 } else {
@@ -346,7 +351,12 @@ impl Parser {
                 };
                 self.expect(Tok::Eq, "`=` and the output's expression")?;
                 let value = self.expr()?;
-                ItemKind::Output { name, unit, value }
+                ItemKind::Output {
+                    name,
+                    case,
+                    unit,
+                    value,
+                }
             }
             "closure" => {
                 self.bump();

@@ -191,8 +191,14 @@ fn print_item(out: &mut String, item: &Item, indent: usize) {
                 .collect();
             write!(out, "source {}: {}", name.name, members.join(", ")).unwrap();
         }
-        ItemKind::Output { name, unit, value } => {
-            write!(out, "output {}", name.name).unwrap();
+        ItemKind::Output {
+            name,
+            case,
+            unit,
+            value,
+        } => {
+            let case = if *case { "case " } else { "" };
+            write!(out, "output {case}{}", name.name).unwrap();
             if let Some(u) = unit {
                 write!(out, ": {}", unit_text(u)).unwrap();
             }

@@ -55,7 +55,7 @@ fn case(mode: Mode, friction: bool) -> Stats {
         friction,
         ..Options::default()
     };
-    let externs = Externs::for_model(&p).expect("the reference pump's runtime functions");
+    let externs = Externs::for_model(&p);
     simulate_coordinates(&p, coordinates, 0.04, 10_000.0, &opts, externs, &|_| {})
         .expect("the case runs")
         .stats

@@ -17,13 +17,8 @@ const T: f64 = 0.0123;
 fn with_system(f: impl FnOnce(&System, &[f64])) {
     let p = reference();
     let drives = Drives::parse("1500", "30").expect("constant drives");
-    let sys = System::new(
-        &p,
-        &drives.speed,
-        &drives.yoke,
-        Externs::for_model(&p).expect("the reference pump's ports"),
-    )
-    .expect("the reference pump has hydraulics");
+    let sys = System::new(&p, &drives.speed, &drives.yoke, Externs::for_model(&p))
+        .expect("the reference pump has hydraulics");
     let x = sys.initial();
     f(&sys, &x);
 }

@@ -25,7 +25,7 @@ fn case(p: &Params, method: Method, duration: f64) -> Result<bentaxis::simulate:
         method,
         ..Options::default()
     };
-    let externs = Externs::for_model(p).map_err(|e| e.to_string())?;
+    let externs = Externs::for_model(p);
     simulate(p, &drives, duration, 10_000.0, &opts, externs, &|_| {})
         .map(|r| r.stats)
         .map_err(|e| e.to_string())

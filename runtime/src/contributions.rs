@@ -13,16 +13,17 @@
 
 use crate::simulate::Run;
 use crate::spectrum::{Harmonic, Revolutions};
-use crate::summary::{Analysis, Harmonics, REACTION_CHANNELS};
+use crate::summary::{Analysis, Harmonics};
+use crate::summary_file;
 use crate::table::{Table, Values};
 use generated::SOURCES;
-use serde_json::{Value, json};
+use std::collections::BTreeMap;
 
 /// Every case channel's harmonics, in total and per source.
 #[derive(Clone, Debug)]
 pub struct Contributions {
     pub revolutions: Revolutions,
-    /// The column of each case channel, in the order of [`REACTION_CHANNELS`].
+    /// The column of each case channel, in the order of [`generated::CASE_CHANNELS`].
     pub columns: Vec<usize>,
     /// `total[channel][order]`
     pub total: Vec<Vec<Harmonic>>,
@@ -60,13 +61,9 @@ impl Contributions {
         let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
         let lines =
             |x: &[f64]| crate::spectrum::harmonics(&run.time, &phi, x, rev, a.max_order, a.window);
-        let columns: Vec<usize> = REACTION_CHANNELS
+        let columns: Vec<usize> = generated::CASE_CHANNELS
             .iter()
-            .filter_map(|name| {
-                run.columns
-                    .iter()
-                    .position(|c| generated::OUTPUTS[c.output].name == *name)
-            })
+            .filter_map(|id| run.columns.iter().position(|c| c.output == id.0))
             .collect();
         let total = columns.iter().map(|&c| table[c].clone()).collect();
         let shares = (0..columns.len())
@@ -125,21 +122,31 @@ impl Contributions {
     /// For `summary.json`: the method, the sources, and for each case channel its
     /// mean and its five strongest orders, each with every source's amplitude and
     /// fraction (no channels for a run too short to split).
-    pub fn json(split: Option<&Contributions>, run: &Run, friction: bool) -> Value {
-        let channels = split.map_or_else(serde_json::Map::new, |s| s.channels(run));
-        json!({
-            "method": if friction {
+    pub fn json(
+        split: Option<&Contributions>,
+        run: &Run,
+        friction: bool,
+    ) -> summary_file::Contributions {
+        summary_file::Contributions {
+            method: if friction {
                 "the friction of the converged fixed point held as a given load: `friction` is the response to it, every other source the response to its own terms"
             } else {
                 "exact: the reaction solve is linear in its terms"
-            },
-            "sources": SOURCES.iter().map(|s| json!({"name": s.name, "doc": s.doc})).collect::<Vec<_>>(),
-            "channels": channels,
-        })
+            }
+            .to_string(),
+            sources: SOURCES
+                .iter()
+                .map(|s| summary_file::SourceDoc {
+                    name: s.name.to_string(),
+                    doc: s.doc.to_string(),
+                })
+                .collect(),
+            channels: split.map(|s| s.channels(run)).unwrap_or_default(),
+        }
     }
 
-    fn channels(&self, run: &Run) -> serde_json::Map<String, Value> {
-        let mut channels = serde_json::Map::new();
+    fn channels(&self, run: &Run) -> BTreeMap<String, Vec<summary_file::SplitLine>> {
+        let mut channels = BTreeMap::new();
         for (k, &c) in self.columns.iter().enumerate() {
             let mut orders: Vec<usize> = (1..self.total[k].len()).collect();
             orders.sort_by(|&x, &y| {
@@ -149,25 +156,33 @@ impl Contributions {
             });
             orders.truncate(5);
             orders.insert(0, 0);
-            let lines: Vec<Value> = orders
+            let lines = orders
                 .iter()
                 .map(|&o| {
                     let total = &self.total[k][o];
-                    let sources: serde_json::Map<String, Value> = SOURCES
+                    let sources = SOURCES
                         .iter()
                         .enumerate()
                         .map(|(s, info)| {
                             let h = &self.shares[k][s][o];
                             (
                                 info.name.to_string(),
-                                json!({"amplitude": h.amplitude, "fraction": fraction(h, total)}),
+                                summary_file::Share {
+                                    amplitude: h.amplitude,
+                                    fraction: fraction(h, total),
+                                },
                             )
                         })
                         .collect();
-                    json!({"order": o, "hz": total.hz, "amplitude": total.amplitude, "sources": sources})
+                    summary_file::SplitLine {
+                        order: o,
+                        hz: total.hz,
+                        amplitude: total.amplitude,
+                        sources,
+                    }
                 })
                 .collect();
-            channels.insert(run.columns[c].name.clone(), Value::Array(lines));
+            channels.insert(run.columns[c].name.clone(), lines);
         }
         channels
     }

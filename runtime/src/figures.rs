@@ -81,11 +81,7 @@ pub fn contributions(run: &Run, split: &Contributions, k: usize) -> Figure {
 
 /// `f_thrust_a3_n [N]`: a sweep's channel `channel` of [`crate::sweep::channels`].
 fn sweep_label(results: &[PointResult], channel: usize) -> String {
-    let output = crate::sweep::channels()[channel];
-    let unit = OUTPUTS
-        .iter()
-        .find(|o| o.name == output)
-        .map_or("", |o| o.unit);
+    let unit = crate::sweep::channels()[channel].info().unit;
     format!("{} [{unit}]", results[0].columns[channel])
 }
 
@@ -208,12 +204,8 @@ pub fn write_run(
         path: dir.to_path_buf(),
         source,
     })?;
-    for name in crate::summary::REACTION_CHANNELS {
-        let Some(c) = run
-            .columns
-            .iter()
-            .position(|col| OUTPUTS[col.output].name == name)
-        else {
+    for id in generated::CASE_CHANNELS {
+        let Some(c) = run.columns.iter().position(|col| col.output == id.0) else {
             continue;
         };
         let base = &run.columns[c].name;
@@ -311,7 +303,7 @@ pub fn transient(run: &Run) -> Vec<(String, Figure)> {
     if let Some(c) = run
         .columns
         .iter()
-        .position(|c| OUTPUTS[c.output].name == "p_hpa")
+        .position(|c| c.output == generated::output::P_HPA.0)
     {
         out.push((
             "time_p_hpa".to_string(),

@@ -20,7 +20,7 @@ use crate::reactions::{self, Snapshot, Solved};
 use crate::valve_plate::{Geometry, Kidney};
 use generated::{
     Coords, EXTERNS, FAMILY_REACTIONS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM,
-    GlobalSystem, N_COORDS, Params, Prelude, PreludeFn, Vars,
+    GlobalSystem, N_COORDS, Params, Prelude, PreludeFn, RuntimeFunctions, Vars,
 };
 use std::cell::RefCell;
 
@@ -49,19 +49,16 @@ pub struct Outputs {
     pub kinetic: f64,
 }
 
-/// A runtime function's implementation: its value at the given arguments.
-pub type ExternFn = Box<dyn Fn(&[f64]) -> f64 + Send + Sync>;
-
-/// Implementations of the model's runtime functions, indexed like [`EXTERNS`].
-pub struct Externs {
-    pub funcs: Vec<ExternFn>,
-}
+/// Implementations of the model's runtime functions: the generated
+/// [`RuntimeFunctions`] trait, so that a function the model renames or adds fails to
+/// compile here rather than at a run.
+pub struct Externs(Box<dyn RuntimeFunctions + Send + Sync>);
 
 impl Externs {
     /// The runtime's own implementations: the port areas and the solid lands
     /// between ports, from the valve plate.
-    pub fn for_model(p: &Params) -> Result<Externs, Error> {
-        let g = Geometry {
+    pub fn for_model(p: &Params) -> Externs {
+        Externs::new(Ports::new(Geometry {
             r2: p.R2,
             r3: p.R3,
             zeta_c: p.zeta_c,
@@ -70,38 +67,55 @@ impl Externs {
             l45: p.L45,
             a45: p.A45,
             h_leak: p.h_leak,
-        };
-        // The model asks for both areas at each phase in turn; they share their
-        // overlaps, so the pair is computed once and remembered.
-        let pair = std::sync::Arc::new(std::sync::Mutex::new((f64::NAN, [0.0; 2])));
-        let area = move |phase: f64, k: usize| {
-            let mut memo = pair.lock().unwrap_or_else(|e| e.into_inner());
-            if memo.0 != phase {
-                *memo = (phase, g.areas(phase));
-            }
-            memo.1[k]
-        };
-        let mut funcs: Vec<ExternFn> = Vec::new();
-        for info in &EXTERNS {
-            let area = area.clone();
-            let f: ExternFn = match info.name {
-                "A_S" => Box::new(move |a: &[f64]| area(a[0], 0)),
-                "A_D" => Box::new(move |a: &[f64]| area(a[0], 1)),
-                "A_webS" => Box::new(move |a: &[f64]| g.solid_area(a[0], a[1], Kidney::Suction)),
-                "A_webD" => Box::new(move |a: &[f64]| g.solid_area(a[0], a[1], Kidney::Discharge)),
-                other => {
-                    return Err(Error::Argument {
-                        message: format!(
-                            "the model's runtime function `{other}` (declared in {}: `{}`) has no implementation in this runtime",
-                            generated::MODEL_SOURCE,
-                            info.source
-                        ),
-                    });
-                }
-            };
-            funcs.push(f);
+        }))
+    }
+
+    /// Other implementations (a test's port areas, say).
+    pub fn new(f: impl RuntimeFunctions + Send + Sync + 'static) -> Externs {
+        Externs(Box::new(f))
+    }
+}
+
+/// The valve plate's areas as the model's runtime functions.
+struct Ports {
+    g: Geometry,
+    /// The model asks for both areas at each phase in turn; they share their
+    /// overlaps, so the pair is computed once and remembered.
+    pair: std::sync::Mutex<(f64, [f64; 2])>,
+}
+
+impl Ports {
+    fn new(g: Geometry) -> Ports {
+        Ports {
+            g,
+            pair: std::sync::Mutex::new((f64::NAN, [0.0; 2])),
         }
-        Ok(Externs { funcs })
+    }
+
+    fn area(&self, phase: f64, k: usize) -> f64 {
+        let mut memo = self.pair.lock().unwrap_or_else(|e| e.into_inner());
+        if memo.0 != phase {
+            *memo = (phase, self.g.areas(phase));
+        }
+        memo.1[k]
+    }
+}
+
+impl RuntimeFunctions for Ports {
+    fn a_s(&self, ph: f64) -> f64 {
+        self.area(ph, 0)
+    }
+
+    fn a_d(&self, ph: f64) -> f64 {
+        self.area(ph, 1)
+    }
+
+    fn a_web_s(&self, ph: f64, sp: f64) -> f64 {
+        self.g.solid_area(ph, sp, Kidney::Suction)
+    }
+
+    fn a_web_d(&self, ph: f64, sp: f64) -> f64 {
+        self.g.solid_area(ph, sp, Kidney::Discharge)
     }
 }
 
@@ -228,20 +242,6 @@ impl<'a> System<'a> {
         let global = GLOBAL_SYSTEM.ok_or_else(|| Error::Argument {
             message: "the model declares no hydraulics (no `state`)".to_string(),
         })?;
-        if externs.funcs.len() != EXTERNS.len() {
-            return Err(Error::Argument {
-                message: format!(
-                    "{} runtime functions are given, but the model declares {} ({})",
-                    externs.funcs.len(),
-                    EXTERNS.len(),
-                    EXTERNS
-                        .iter()
-                        .map(|e| e.name)
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            });
-        }
         let mut members = Vec::new();
         let mut offset = 0;
         for (k, fs) in FAMILY_SYSTEMS.iter().enumerate() {
@@ -411,7 +411,7 @@ impl<'a> System<'a> {
         for (k, &f) in funcs.iter().enumerate() {
             let n = EXTERNS[f].args.len();
             out.push(if wanted.is_none_or(|w| w[k]) {
-                (self.externs.funcs[f])(&args[at..at + n])
+                self.externs.0.call(f, &args[at..at + n])
             } else {
                 f64::NAN
             });

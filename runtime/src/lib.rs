@@ -50,6 +50,7 @@ pub mod scenario;
 pub mod simulate;
 pub mod spectrum;
 pub mod summary;
+pub mod summary_file;
 pub mod sweep;
 pub mod table;
 pub mod valve_plate;

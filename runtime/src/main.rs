@@ -255,7 +255,7 @@ fn simulate_command(study: &Study, out: &Path) -> Result<(), Error> {
         )
         .expect("a valid template"),
     );
-    let externs = hydraulics::Externs::for_model(&p)?;
+    let externs = hydraulics::Externs::for_model(&p);
     let progress = |f: f64| bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
     let run = if study.is_free() {
         let coordinates = study.coordinates(&p, &drives, torque.as_ref());
@@ -265,12 +265,20 @@ fn simulate_command(study: &Study, out: &Path) -> Result<(), Error> {
     };
     bar.finish_and_clear();
     let run = run?;
-    let mut summary = summary::summarize(&run, &p, opts, duration, rate)?;
+    let harmonics = summary::column_harmonics(&run, analysis);
+    let mut summary = summary::summarize(
+        &run,
+        &p,
+        opts,
+        (duration, rate),
+        analysis,
+        harmonics.as_ref(),
+    )?;
     if let Some(d) = &study.description {
-        summary["description"] = serde_json::json!(d);
+        summary.description = Some(d.clone());
     }
     if let Some(e) = summary::energy(&run, &p)? {
-        summary["energy"] = e;
+        summary.energy = Some(e);
     }
     // A transient's lines move: its short-time spectra show them through the run.
     if run.free {
@@ -280,8 +288,6 @@ fn simulate_command(study: &Study, out: &Path) -> Result<(), Error> {
             figures::write_transient(&run, &sgs, &out.join("plots"))?;
         }
     }
-    let harmonics = summary::column_harmonics(&run, analysis);
-    summary["harmonics"] = summary::harmonics_json(&run, analysis, harmonics.as_ref())?;
     let split = contributions::Contributions::of(&run, analysis, harmonics.as_ref());
     if study.plots
         && let Some((rev, table)) = &harmonics
@@ -291,14 +297,14 @@ fn simulate_command(study: &Study, out: &Path) -> Result<(), Error> {
     let format = study.format;
     if opts.contributions {
         use contributions::Contributions;
-        summary["contributions"] = Contributions::json(split.as_ref(), &run, opts.friction);
+        summary.contributions = Some(Contributions::json(split.as_ref(), &run, opts.friction));
         Contributions::table(split.as_ref(), &run).write(out, "contributions", format)?;
     }
     summary::timeseries(&run).write(out, "timeseries", format)?;
     summary::harmonics_table(&run, harmonics.as_ref()).write(out, "harmonics", format)?;
     summary::spectra_table(&run, analysis).write(out, "spectra", format)?;
     output::write_to(Some(&out.join("summary.json")), |w| {
-        serde_json::to_writer_pretty(&mut *w, &summary)?;
+        serde_json::to_writer_pretty(&mut *w, &summary.to_json())?;
         writeln!(w)
     })?;
     if study.report {
@@ -438,7 +444,7 @@ fn sweep_command(study: &Study, out: &Path) -> Result<(), Error> {
             serde_json::json!({"speed_rpm": point.speed_rpm, "yoke_deg": point.yoke_deg});
         match r {
             Ok(r) => {
-                entry["summary"] = r.summary.clone();
+                entry["summary"] = r.summary.to_json();
                 ok.push(r);
             }
             Err(e) => {

@@ -5,6 +5,7 @@
 //! errors, and the sweep's plots.
 
 use crate::error::Error;
+use crate::summary_file::Summary;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -21,10 +22,21 @@ fn escape(s: &str) -> String {
 }
 
 /// A number as a table shows it: four significant digits.
+fn number(x: f64) -> String {
+    if !x.is_finite() {
+        return "null".to_string();
+    }
+    if x != 0.0 && (x.abs() >= 1e5 || x.abs() < 1e-2) {
+        format!("{x:.4e}")
+    } else {
+        format!("{x:.4}")
+    }
+}
+
+/// A JSON value as a table shows it: a number as [`number`] does.
 fn cell(v: &serde_json::Value) -> String {
     match v.as_f64() {
-        Some(x) if x != 0.0 && (x.abs() >= 1e5 || x.abs() < 1e-2) => format!("{x:.4e}"),
-        Some(x) => format!("{x:.4}"),
+        Some(x) => number(x),
         None => escape(&v.to_string()),
     }
 }
@@ -60,6 +72,22 @@ fn object_table(page: &mut String, title: &str, value: &serde_json::Value) {
     }
 }
 
+/// The summary in `dir`, read as the type `simulate` writes: a file that does not
+/// hold it is refused with the key that is wrong.
+fn summary(dir: &Path) -> Result<Summary, Error> {
+    let path = dir.join("summary.json");
+    let text = read(dir, "summary.json")?;
+    let de = &mut serde_json::Deserializer::from_str(&text);
+    serde_path_to_error::deserialize(de).map_err(|e| Error::Argument {
+        message: format!(
+            "{}: not the summary.json bentaxis writes: at `{}`: {}",
+            path.display(),
+            e.path(),
+            e.inner()
+        ),
+    })
+}
+
 /// The page for the run in `dir`: a `simulate --out` directory, or a `sweep --out`
 /// one (with `sweep.json` and no `summary.json`).
 ///
@@ -69,11 +97,12 @@ pub fn html(dir: &Path) -> Result<String, Error> {
     if !dir.join("summary.json").exists() && dir.join("sweep.json").exists() {
         return sweep_html(dir);
     }
-    let summary = json(dir, "summary.json")?;
+    let summary = summary(dir)?;
+    let value = summary.to_json();
     let mut page = head("bentaxis run");
     let _ = writeln!(page, "<p>{}</p>", escape(&dir.display().to_string()));
     page.push_str("<h2>Summary</h2>\n<table>\n");
-    if let Some(map) = summary.as_object() {
+    if let Some(map) = value.as_object() {
         for (k, v) in map {
             if v.is_number() || v.is_boolean() || v.is_string() {
                 let _ = writeln!(page, "<tr><th>{}</th><td>{}</td></tr>", escape(k), cell(v));
@@ -81,43 +110,41 @@ pub fn html(dir: &Path) -> Result<String, Error> {
         }
     }
     page.push_str("</table>\n");
-    object_table(&mut page, "Power balance", &summary["power_balance"]);
-    object_table(&mut page, "Energy of the transient", &summary["energy"]);
-    if let Some(channels) = summary["harmonics"]["channels"].as_object() {
+    object_table(&mut page, "Power balance", &value["power_balance"]);
+    object_table(&mut page, "Energy of the transient", &value["energy"]);
+    if let Some(channels) = &summary.harmonics.channels {
         page.push_str("<h2>Harmonics of the case forces</h2>\n<table>\n<tr><th>channel</th><th>mean</th><th colspan=\"5\">strongest orders: order (Hz) amplitude</th></tr>\n");
         for (name, c) in channels {
             let _ = write!(
                 page,
                 "<tr><th>{}</th><td>{}</td>",
                 escape(name),
-                cell(&c["mean"])
+                number(c.mean.unwrap_or(f64::NAN))
             );
-            for h in c["strongest"].as_array().into_iter().flatten() {
+            for h in &c.strongest {
                 let _ = write!(
                     page,
                     "<td>{} ({:.1} Hz) {}</td>",
-                    h["order"],
-                    h["hz"].as_f64().unwrap_or(f64::NAN),
-                    cell(&h["amplitude"])
+                    h.order,
+                    h.hz,
+                    number(h.amplitude)
                 );
             }
             page.push_str("</tr>\n");
         }
         page.push_str("</table>\n");
     }
-    if let Some(channels) = summary["contributions"]["channels"].as_object() {
+    if let Some(contributions) = &summary.contributions
+        && !contributions.channels.is_empty()
+    {
         let _ = writeln!(
             page,
             "<h2>Source contributions</h2>\n<p>{}</p>",
-            escape(summary["contributions"]["method"].as_str().unwrap_or(""))
+            escape(&contributions.method)
         );
-        for (name, lines) in channels {
-            let lines = lines.as_array().cloned().unwrap_or_default();
+        for (name, lines) in &contributions.channels {
             let Some(first) = lines.first() else { continue };
-            let sources: Vec<String> = first["sources"]
-                .as_object()
-                .map(|m| m.keys().cloned().collect())
-                .unwrap_or_default();
+            let sources: Vec<&String> = first.sources.keys().collect();
             let _ = write!(
                 page,
                 "<h3>{}</h3>\n<table>\n<tr><th>order</th><th>amplitude</th>",
@@ -127,15 +154,15 @@ pub fn html(dir: &Path) -> Result<String, Error> {
                 let _ = write!(page, "<th>{}</th>", escape(s));
             }
             page.push_str("</tr>\n");
-            for l in &lines {
+            for l in lines {
                 let _ = write!(
                     page,
                     "<tr><th>{}</th><td>{}</td>",
-                    l["order"],
-                    cell(&l["amplitude"])
+                    l.order,
+                    number(l.amplitude)
                 );
                 for s in &sources {
-                    let f = l["sources"][s]["fraction"].as_f64().unwrap_or(f64::NAN);
+                    let f = l.sources.get(*s).map_or(f64::NAN, |x| x.fraction);
                     let _ = write!(page, "<td>{:.2} %</td>", 100.0 * f);
                 }
                 page.push_str("</tr>\n");

@@ -57,7 +57,7 @@ pub struct Options {
     /// Whether the joints' friction acts (off: the seed's simplification, 4.3).
     pub friction: bool,
     /// Whether each source's share of the case channels
-    /// ([`crate::summary::REACTION_CHANNELS`]) is recorded at every sample
+    /// ([`generated::CASE_CHANNELS`]) is recorded at every sample
     /// ([`crate::hydraulics::System::outputs_with_shares`]).
     pub contributions: bool,
 }
@@ -117,7 +117,7 @@ pub struct Run {
     /// The solves the friction's fixed point took at each sample.
     pub friction_iterations: Vec<usize>,
     /// `shares[sample][source][k]`: each source's share of case channel `k`
-    /// ([`crate::summary::REACTION_CHANNELS`]), in the order of
+    /// ([`generated::CASE_CHANNELS`]), in the order of
     /// [`generated::SOURCES`]; empty unless [`Options::contributions`].
     pub shares: Vec<Vec<Vec<f64>>>,
     /// The moving parts' kinetic energy at each sample, with the free coordinates'
@@ -542,10 +542,7 @@ pub fn simulate_coordinates(
     let mut shares = Vec::new();
     let mut kinetic = Vec::new();
     let share_outputs: Vec<usize> = if opts.contributions {
-        crate::summary::REACTION_CHANNELS
-            .iter()
-            .filter_map(|name| OUTPUTS.iter().position(|o| o.name == *name))
-            .collect()
+        generated::CASE_CHANNELS.iter().map(|id| id.0).collect()
     } else {
         Vec::new()
     };

@@ -4,18 +4,25 @@
 
 use crate::error::Error;
 use crate::simulate::{Options, Run};
+use crate::summary_file::{
+    ChannelHarmonics, Energy, FrictionIterations, Harmonics as HarmonicsSummary, Line,
+    PowerBalance, Stat, Summary,
+};
 use crate::table::{Table, Values};
-use generated::{OUTPUTS, Params};
-use serde_json::{Value, json};
+use generated::{CASE_CHANNELS, OutputId, Params, output};
+use std::collections::BTreeMap;
 
 /// The columns of an output (one per member for a family output).
-fn columns_of(run: &Run, name: &str) -> Result<Vec<usize>, Error> {
+fn columns_of(run: &Run, id: OutputId) -> Result<Vec<usize>, Error> {
     let cols: Vec<usize> = (0..run.columns.len())
-        .filter(|&c| OUTPUTS[run.columns[c].output].name == name)
+        .filter(|&c| run.columns[c].output == id.0)
         .collect();
     if cols.is_empty() {
         return Err(Error::Argument {
-            message: format!("the model has no output `{name}`, which `simulate` reports"),
+            message: format!(
+                "the run has no column of output `{}`, which `simulate` reports",
+                id.info().name
+            ),
         });
     }
     Ok(cols)
@@ -67,29 +74,14 @@ fn series_mean(time: &[f64], x: &[f64], window: &std::ops::Range<usize>) -> f64 
     sum / (time[b - 1] - time[a])
 }
 
-/// The channels of the reaction solve `simulate` reports.
-pub const REACTION_CHANNELS: [&str; 14] = [
-    "f_ball_a1",
-    "f_ball_a2",
-    "f_thrust_a1",
-    "f_thrust_a2",
-    "f_thrust_a3",
-    "f_yoke_suction_a1",
-    "f_yoke_suction_a2",
-    "f_yoke_suction_a3",
-    "f_yoke_discharge_a2",
-    "f_yoke_discharge_a3",
-    "f_ram_a2",
-    "f_ram_a3",
-    "t_input",
-    "p_ram",
-];
-
 /// Mean and rms of each reaction channel over whole revolutions.
-fn reaction_stats(run: &Run, window: &std::ops::Range<usize>) -> Result<Value, Error> {
-    let mut out = serde_json::Map::new();
-    for name in REACTION_CHANNELS {
-        let c = columns_of(run, name)?[0];
+fn reaction_stats(
+    run: &Run,
+    window: &std::ops::Range<usize>,
+) -> Result<BTreeMap<String, Stat>, Error> {
+    let mut out = BTreeMap::new();
+    for id in CASE_CHANNELS {
+        let c = columns_of(run, id)?[0];
         let mean = mean_over(run, window, c);
         let n = window.len().max(1) as f64;
         let rms = (window
@@ -98,46 +90,47 @@ fn reaction_stats(run: &Run, window: &std::ops::Range<usize>) -> Result<Value, E
             .sum::<f64>()
             / n)
             .sqrt();
-        out.insert(
-            run.columns[c].name.clone(),
-            json!({"mean": mean, "rms": rms}),
-        );
+        out.insert(run.columns[c].name.clone(), Stat { mean, rms });
     }
-    Ok(Value::Object(out))
+    Ok(out)
 }
 
 /// Where the drive's power goes, as means over whole revolutions.
-fn power_balance(run: &Run, window: &std::ops::Range<usize>, turns: usize) -> Result<Value, Error> {
-    let mean = |name: &str| -> Result<f64, Error> {
-        Ok(mean_over(run, window, columns_of(run, name)?[0]))
+fn power_balance(
+    run: &Run,
+    window: &std::ops::Range<usize>,
+    turns: usize,
+) -> Result<PowerBalance, Error> {
+    let mean = |id: OutputId| -> Result<f64, Error> {
+        Ok(mean_over(run, window, columns_of(run, id)?[0]))
     };
-    let shaft = mean("power_shaft")? + mean("power_ram")?;
-    let pistons = mean("power_pistons")?;
-    let delivered = mean("power_delivered")?;
-    let throttling = mean("power_throttling")?;
-    let compression = mean("power_compression")?;
-    let leakage = mean("power_leakage")?;
-    let film = mean("power_film")?;
+    let shaft = mean(output::POWER_SHAFT)? + mean(output::POWER_RAM)?;
+    let pistons = mean(output::POWER_PISTONS)?;
+    let delivered = mean(output::POWER_DELIVERED)?;
+    let throttling = mean(output::POWER_THROTTLING)?;
+    let compression = mean(output::POWER_COMPRESSION)?;
+    let leakage = mean(output::POWER_LEAKAGE)?;
+    let film = mean(output::POWER_FILM)?;
     let friction = -series_mean(&run.time, &run.friction_power, window);
     let constraint = -series_mean(&run.time, &run.constraint_power, window);
     // The rods' prescribed spin is not exactly the shaft's (frame CR), so once the
     // ball friction loads it, the cup's spin constraint does work: it is listed as
     // constraint_w rather than hidden in the residual.
     let accounted = delivered + throttling + compression + leakage + film + friction + constraint;
-    Ok(json!({
-        "shaft_w": shaft,
-        "pistons_w": pistons,
-        "delivered_w": delivered,
-        "throttling_w": throttling,
-        "compression_w": compression,
-        "leakage_w": leakage,
-        "film_w": film,
-        "friction_w": friction,
-        "constraint_w": constraint,
-        "residual_pct": 100.0 * (shaft - accounted) / shaft.abs(),
-        "revolutions": turns,
-        "note": "losses are positive; constraint_w is the work of joints whose constrained direction moves (the rods' prescribed spin); the residual is the mean rate of the bodies' kinetic and potential energy, zero over whole revolutions",
-    }))
+    Ok(PowerBalance {
+        shaft_w: shaft,
+        pistons_w: pistons,
+        delivered_w: delivered,
+        throttling_w: throttling,
+        compression_w: compression,
+        leakage_w: leakage,
+        film_w: film,
+        friction_w: friction,
+        constraint_w: constraint,
+        residual_pct: 100.0 * (shaft - accounted) / shaft.abs(),
+        revolutions: turns,
+        note: "losses are positive; constraint_w is the work of joints whose constrained direction moves (the rods' prescribed spin); the residual is the mean rate of the bodies' kinetic and potential energy, zero over whole revolutions".into(),
+    })
 }
 
 /// The trapezoidal integral of a column over all samples.
@@ -149,21 +142,25 @@ fn integral(run: &Run, col: usize, f: impl Fn(f64) -> f64) -> f64 {
         .sum()
 }
 
+/// The summary of a run: its flow, pressures, oil balance, integrator figures,
+/// case channels' statistics, harmonics (from `harmonics`, taken with `analysis`)
+/// and power balance; the energy and contributions are added where they apply.
 pub fn summarize(
     run: &Run,
     p: &Params,
     opts: &Options,
-    duration: f64,
-    rate: f64,
-) -> Result<Value, Error> {
-    let discharge = columns_of(run, "q_discharge")?[0];
-    let suction = columns_of(run, "q_suction")?[0];
-    let pressures = columns_of(run, "p_cyl")?;
+    (duration, rate): (f64, f64),
+    analysis: &Analysis,
+    harmonics: Option<&Harmonics>,
+) -> Result<Summary, Error> {
+    let discharge = columns_of(run, output::Q_DISCHARGE)?[0];
+    let suction = columns_of(run, output::Q_SUCTION)?[0];
+    let pressures = columns_of(run, output::P_CYL)?;
     let (hpa, lpa) = (
-        columns_of(run, "v_gas_hpa")?[0],
-        columns_of(run, "v_gas_lpa")?[0],
+        columns_of(run, output::V_GAS_HPA)?[0],
+        columns_of(run, output::V_GAS_LPA)?[0],
     );
-    let intake = columns_of(run, "w_cyl")?;
+    let intake = columns_of(run, output::W_CYL)?;
     let (window, full) = last_revolution(run);
     let q: Vec<f64> = window.clone().map(|k| run.values[k][discharge]).collect();
     let mean = q.iter().sum::<f64>() / q.len().max(1) as f64;
@@ -197,41 +194,54 @@ pub fn summarize(
     let (whole, turns) = whole_revolutions(run);
     let reactions = reaction_stats(run, &whole)?;
     let power = power_balance(run, &whole, turns)?;
-    Ok(json!({
-        "mean_flow_lpm": mean * 60_000.0,
-        "flow_ripple_pct": ripple,
-        "ripple_window_s": [t_window.0, t_window.1],
-        "full_revolution": full,
-        "min_cylinder_pressure_pa": pmin,
-        "max_cylinder_pressure_pa": pmax,
-        "cavitation": pmin < p.p_vap,
-        "vapour_pressure_pa": p.p_vap,
-        "oil_volume_balance_m3": balance,
-        "oil_volume_moved_m3": moved,
-        "oil_volume_balance_relative": if moved > 0.0 { balance.abs() / moved } else { 0.0 },
-        "steps": s.steps,
-        "rhs_evals": s.rhs_evals,
-        "jacobian_evals": s.jacobian_evals,
-        "error_test_failures": s.error_test_failures,
-        "nonlinear_iterations": s.nonlinear_iterations,
-        "wall_time_s": s.wall_time_s,
-        "method": opts.method.name(),
-        "rtol": opts.rtol,
-        "start": match opts.start { crate::simulate::Start::Seed => "seed", crate::simulate::Start::Periodic => "periodic" },
-        "start_revolutions": s.start_revolutions,
-        "duration_s": duration,
-        "rate_hz": rate,
-        "samples": run.time.len(),
-        "reactions": reactions,
-        "reactions_window_s": [run.time.get(whole.start), run.time.last()],
-        "global_balance_residual": run.global_balance,
-        "friction": opts.friction,
-        "friction_iterations": {
-            "max": run.friction_iterations.iter().max(),
-            "mean": run.friction_iterations.iter().sum::<usize>() as f64 / run.friction_iterations.len().max(1) as f64,
+    Ok(Summary {
+        mean_flow_lpm: mean * 60_000.0,
+        flow_ripple_pct: ripple,
+        ripple_window_s: [t_window.0, t_window.1],
+        full_revolution: full,
+        min_cylinder_pressure_pa: pmin,
+        max_cylinder_pressure_pa: pmax,
+        cavitation: pmin < p.p_vap,
+        vapour_pressure_pa: p.p_vap,
+        oil_volume_balance_m3: balance,
+        oil_volume_moved_m3: moved,
+        oil_volume_balance_relative: if moved > 0.0 {
+            balance.abs() / moved
+        } else {
+            0.0
         },
-        "power_balance": power,
-    }))
+        steps: s.steps,
+        rhs_evals: s.rhs_evals,
+        jacobian_evals: s.jacobian_evals,
+        error_test_failures: s.error_test_failures,
+        nonlinear_iterations: s.nonlinear_iterations,
+        wall_time_s: s.wall_time_s,
+        method: opts.method.name().to_string(),
+        rtol: opts.rtol,
+        start: match opts.start {
+            crate::simulate::Start::Seed => "seed",
+            crate::simulate::Start::Periodic => "periodic",
+        }
+        .to_string(),
+        start_revolutions: s.start_revolutions,
+        duration_s: duration,
+        rate_hz: rate,
+        samples: run.time.len(),
+        reactions,
+        reactions_window_s: [run.time.get(whole.start).copied(), run.time.last().copied()],
+        global_balance_residual: run.global_balance,
+        friction: opts.friction,
+        friction_iterations: FrictionIterations {
+            max: run.friction_iterations.iter().max().copied(),
+            mean: run.friction_iterations.iter().sum::<usize>() as f64
+                / run.friction_iterations.len().max(1) as f64,
+        },
+        power_balance: power,
+        description: None,
+        energy: None,
+        harmonics: harmonics_json(run, analysis, harmonics)?,
+        contributions: None,
+    })
 }
 
 /// For a run with free coordinates: the kinetic energy the moving parts and their
@@ -242,15 +252,15 @@ pub fn summarize(
 ///
 /// # Errors
 /// A channel the model does not have.
-pub fn energy(run: &Run, p: &Params) -> Result<Option<Value>, Error> {
+pub fn energy(run: &Run, p: &Params) -> Result<Option<Energy>, Error> {
     if !run.free || run.time.len() < 2 {
         return Ok(None);
     }
-    let column = |name: &str| -> Result<Vec<f64>, Error> {
-        let c = columns_of(run, name)?[0];
+    let column = |id: OutputId| -> Result<Vec<f64>, Error> {
+        let c = columns_of(run, id)?[0];
         Ok(run.values.iter().map(|row| row[c]).collect())
     };
-    let gas = |pressure: &str, volume: &str| -> Result<f64, Error> {
+    let gas = |pressure: OutputId, volume: OutputId| -> Result<f64, Error> {
         let (pr, v) = (column(pressure)?, column(volume)?);
         let last = pr.len() - 1;
         Ok((pr[last] * v[last] - pr[0] * v[0]) / (p.n_poly - 1.0))
@@ -261,25 +271,29 @@ pub fn energy(run: &Run, p: &Params) -> Result<Option<Value>, Error> {
             .sum()
     };
     let (k0, k1) = (run.kinetic[0], run.kinetic[run.kinetic.len() - 1]);
-    let hpa = gas("p_hpa", "v_gas_hpa")?;
-    let lpa = gas("p_lpa", "v_gas_lpa")?;
+    let hpa = gas(output::P_HPA, output::V_GAS_HPA)?;
+    let lpa = gas(output::P_LPA, output::V_GAS_LPA)?;
     let mut losses = 0.0;
-    for name in ["power_throttling", "power_leakage", "power_film"] {
-        losses += integral(&column(name)?);
+    for id in [
+        output::POWER_THROTTLING,
+        output::POWER_LEAKAGE,
+        output::POWER_FILM,
+    ] {
+        losses += integral(&column(id)?);
     }
     losses -= integral(&run.friction_power);
     let lost = k0 - k1;
-    Ok(Some(json!({
-        "kinetic_start_j": k0,
-        "kinetic_end_j": k1,
-        "kinetic_lost_j": lost,
-        "hpa_stored_j": hpa,
-        "lpa_stored_j": lpa,
-        "stored_j": hpa + lpa,
-        "stored_fraction_of_kinetic_lost": if lost != 0.0 { (hpa + lpa) / lost } else { f64::NAN },
-        "losses_j": losses,
-        "note": "kinetic: the moving parts' ½q̇ᵀMq̇ from the generated generalized inertia, with the drive lines; stored: the accumulators' polytropic gas work (the LPA's is negative as it gives oil); losses: throttling, leakage, the valve plate's film and the joints' friction; the drive line's own torque supplies or takes the rest",
-    })))
+    Ok(Some(Energy {
+        kinetic_start_j: k0,
+        kinetic_end_j: k1,
+        kinetic_lost_j: lost,
+        hpa_stored_j: hpa,
+        lpa_stored_j: lpa,
+        stored_j: hpa + lpa,
+        stored_fraction_of_kinetic_lost: if lost != 0.0 { (hpa + lpa) / lost } else { f64::NAN },
+        losses_j: losses,
+        note: "kinetic: the moving parts' ½q̇ᵀMq̇ from the generated generalized inertia, with the drive lines; stored: the accumulators' polytropic gas work (the LPA's is negative as it gives oil); losses: throttling, leakage, the valve plate's film and the joints' friction; the drive line's own torque supplies or takes the rest".into(),
+    }))
 }
 
 /// The time series: `time_s, phi_rad, theta_rad, omega_shaft_rad_s`, then every
@@ -414,37 +428,54 @@ pub fn spectra_table(run: &Run, a: &Analysis) -> Table {
 
 /// For `summary.json`: the window, and for each case channel its mean and its five
 /// strongest shaft orders.
-pub fn harmonics_json(
+fn harmonics_json(
     run: &Run,
     a: &Analysis,
     harmonics: Option<&Harmonics>,
-) -> Result<Value, Error> {
+) -> Result<HarmonicsSummary, Error> {
     let Some((rev, table)) = harmonics else {
-        return Ok(json!({"note": "the run is shorter than one revolution"}));
+        return Ok(HarmonicsSummary {
+            note: Some("the run is shorter than one revolution".into()),
+            window: None,
+            revolutions: None,
+            from_s: None,
+            to_s: None,
+            resampled_in_angle: None,
+            channels: None,
+        });
     };
-    let mut channels = serde_json::Map::new();
-    for name in REACTION_CHANNELS {
-        let c = columns_of(run, name)?[0];
+    let mut channels = BTreeMap::new();
+    for id in CASE_CHANNELS {
+        let c = columns_of(run, id)?[0];
         let lines = &table[c];
         let mut strongest: Vec<&crate::spectrum::Harmonic> =
             lines.iter().filter(|h| h.order > 0).collect();
         strongest.sort_by(|x, y| y.amplitude.total_cmp(&x.amplitude));
         channels.insert(
             run.columns[c].name.clone(),
-            json!({
-                "mean": lines.first().map(|h| h.amplitude),
-                "strongest": strongest.iter().take(5).map(|h| json!({"order": h.order, "hz": h.hz, "amplitude": h.amplitude})).collect::<Vec<_>>(),
-            }),
+            ChannelHarmonics {
+                mean: lines.first().map(|h| h.amplitude).filter(|m| m.is_finite()),
+                strongest: strongest
+                    .iter()
+                    .take(5)
+                    .map(|h| Line {
+                        order: h.order,
+                        hz: h.hz,
+                        amplitude: h.amplitude,
+                    })
+                    .collect(),
+            },
         );
     }
-    Ok(json!({
-        "window": a.window.name(),
-        "revolutions": rev.turns,
-        "from_s": run.time[rev.start],
-        "to_s": run.time[rev.start + rev.len],
-        "resampled_in_angle": !rev.uniform,
-        "channels": channels,
-    }))
+    Ok(HarmonicsSummary {
+        note: None,
+        window: Some(a.window.name().to_string()),
+        revolutions: Some(rev.turns),
+        from_s: Some(run.time[rev.start]),
+        to_s: Some(run.time[rev.start + rev.len]),
+        resampled_in_angle: Some(!rev.uniform),
+        channels: Some(channels),
+    })
 }
 
 /// Segment length, hop (s) and highest frequency (Hz) of the case channels'
@@ -464,13 +495,10 @@ pub fn spectrograms(run: &Run) -> Vec<(usize, crate::spectrum::Spectrogram)> {
         (segment / dt).round() as usize,
         ((hop / dt).round() as usize).max(1),
     );
-    REACTION_CHANNELS
+    CASE_CHANNELS
         .iter()
-        .filter_map(|name| {
-            let c = run
-                .columns
-                .iter()
-                .position(|col| OUTPUTS[col.output].name == *name)?;
+        .filter_map(|id| {
+            let c = run.columns.iter().position(|col| col.output == id.0)?;
             let x: Vec<f64> = run.values.iter().map(|row| row[c]).collect();
             let mut sg =
                 crate::spectrum::spectrogram(&x, dt, length, step, crate::spectrum::Window::Hann);

@@ -8,15 +8,15 @@ use crate::hydraulics::Externs;
 use crate::kinematics::Drives;
 use crate::simulate::{Options, Run, simulate};
 use crate::spectrum::Harmonic;
-use crate::summary::{Analysis, REACTION_CHANNELS, column_harmonics};
+use crate::summary::{Analysis, column_harmonics};
 use crate::table::{Table, Values};
-use generated::Params;
+use generated::{CASE_CHANNELS, OutputId, Params, output};
 use rayon::prelude::*;
 
 /// The channels a sweep tabulates: the forces on the case, then the pump's flows.
-pub fn channels() -> Vec<&'static str> {
-    let mut c: Vec<&str> = REACTION_CHANNELS.to_vec();
-    c.extend(["q_discharge", "q_suction"]);
+pub fn channels() -> Vec<OutputId> {
+    let mut c = CASE_CHANNELS.to_vec();
+    c.extend([output::Q_DISCHARGE, output::Q_SUCTION]);
     c
 }
 
@@ -36,7 +36,7 @@ pub struct PointResult {
     /// `harmonics[channel][order]`, order 0 the mean.
     pub harmonics: Vec<Vec<Harmonic>>,
     /// The run's `summary.json`.
-    pub summary: serde_json::Value,
+    pub summary: crate::summary_file::Summary,
 }
 
 /// A list of numbers such as `5,10,20,30,40`.
@@ -99,7 +99,7 @@ pub fn run_point(
         duration,
         rate,
         opts,
-        Externs::for_model(p)?,
+        Externs::for_model(p),
         &|_| {},
     )
 }
@@ -128,19 +128,21 @@ pub fn reduce(
     };
     let mut columns = Vec::new();
     let mut lines = Vec::new();
-    for name in channels() {
+    for id in channels() {
         let c = run
             .columns
             .iter()
-            .position(|c| generated::OUTPUTS[c.output].name == name)
+            .position(|c| c.output == id.0)
             .ok_or_else(|| Error::Argument {
-                message: format!("the model has no output `{name}`, which `sweep` tabulates"),
+                message: format!(
+                    "the run has no column of output `{}`, which `sweep` tabulates",
+                    id.info().name
+                ),
             })?;
         columns.push(run.columns[c].name.clone());
         lines.push(table[c].clone());
     }
-    let mut summary = crate::summary::summarize(run, p, opts, duration, rate)?;
-    summary["harmonics"] = crate::summary::harmonics_json(run, a, harmonics.as_ref())?;
+    let summary = crate::summary::summarize(run, p, opts, (duration, rate), a, harmonics.as_ref())?;
     Ok(PointResult {
         point,
         columns,

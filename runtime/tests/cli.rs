@@ -589,6 +589,20 @@ fn report_assembles_a_run_into_one_page() {
         &["report", dir.join("missing").to_str().unwrap()],
         &["summary.json"],
     );
+    // A summary that is not what `simulate` writes is refused at the key that is
+    // wrong, not shown with a blank.
+    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let bad = summary.replacen(
+        "\"mean_flow_lpm\": ",
+        "\"mean_flow_lpm\": \"abc\", \"was\": ",
+        1,
+    );
+    assert_ne!(summary, bad);
+    std::fs::write(dir.join("summary.json"), bad).unwrap();
+    refused(
+        &["report", dir.to_str().unwrap()],
+        &["not the summary.json bentaxis writes", "mean_flow_lpm"],
+    );
 }
 
 const SCENARIO: &str = "\

@@ -31,6 +31,14 @@ pub fn preludes(p: &Params, q: &Coords, xg: &[f64], ug: &[f64]) -> generated::Pr
     out
 }
 
+/// The names of the case channels (`output case` in the model), in order.
+pub fn case_channel_names() -> Vec<&'static str> {
+    generated::CASE_CHANNELS
+        .iter()
+        .map(|id| id.info().name)
+        .collect()
+}
+
 /// The workspace root.
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -4,7 +4,8 @@
 use bentaxis::hydraulics::Externs;
 use bentaxis::kinematics::Drives;
 use bentaxis::simulate::{Options, Run, simulate};
-use bentaxis::summary::{REACTION_CHANNELS, summarize, whole_revolutions};
+use bentaxis::summary::{summarize, whole_revolutions};
+use bentaxis_tests::case_channel_names;
 use bentaxis_tests::reference;
 
 fn run(yoke_deg: f64, duration: f64) -> Run {
@@ -17,7 +18,7 @@ fn run(yoke_deg: f64, duration: f64) -> Run {
         duration,
         10_000.0,
         &opts,
-        Externs::for_model(&p).unwrap(),
+        Externs::for_model(&p),
         &|_| {},
     )
     .unwrap_or_else(|e| panic!("{e}"))
@@ -60,7 +61,16 @@ fn order(samples: &[f64], turns: usize, k: usize) -> f64 {
 #[test]
 fn the_drives_power_goes_into_the_oil() {
     let r = run(30.0, 0.2);
-    let s = summarize(&r, &reference(), &Options::default(), 0.2, 10_000.0).unwrap();
+    let s = summarize(
+        &r,
+        &reference(),
+        &Options::default(),
+        (0.2, 10_000.0),
+        &Default::default(),
+        None,
+    )
+    .unwrap()
+    .to_json();
     let pb = &s["power_balance"];
     let residual = pb["residual_pct"].as_f64().unwrap();
     assert!(residual.abs() < 0.1, "{pb}");
@@ -93,7 +103,7 @@ fn the_case_forces_have_lines_at_the_piston_orders() {
             .map(|k| format!("{:>9}", format!("{} Hz", 25 * k)))
             .collect::<String>()
     );
-    for name in REACTION_CHANNELS {
+    for name in case_channel_names() {
         let col = r
             .columns
             .iter()

@@ -7,7 +7,8 @@ use bentaxis::contributions::{Contributions, fraction, phasor};
 use bentaxis::hydraulics::Externs;
 use bentaxis::kinematics::Drives;
 use bentaxis::simulate::{Options, Run, simulate};
-use bentaxis::summary::{Analysis, REACTION_CHANNELS, column_harmonics};
+use bentaxis::summary::{Analysis, column_harmonics};
+use bentaxis_tests::case_channel_names;
 use bentaxis_tests::reference;
 use generated::{BODIES, SOURCES};
 
@@ -25,7 +26,7 @@ fn run(friction: bool, speed_rpm: &str, yoke_deg: &str) -> Run {
         0.1,
         10_000.0,
         &opts,
-        Externs::for_model(&p).unwrap(),
+        Externs::for_model(&p),
         &|_| {},
     )
     .unwrap_or_else(|e| panic!("{e}"))
@@ -49,7 +50,7 @@ fn channel(run: &Run, name: &str) -> usize {
 /// largest value, over every sample and case channel.
 fn worst_sample_gap(run: &Run) -> f64 {
     let mut worst = 0.0_f64;
-    for (k, name) in REACTION_CHANNELS.iter().enumerate() {
+    for (k, name) in case_channel_names().iter().enumerate() {
         let c = channel(run, name);
         let scale = run.values.iter().map(|r| r[c].abs()).fold(1.0, f64::max);
         for (row, shares) in run.values.iter().zip(&run.shares) {
@@ -74,7 +75,7 @@ fn without_friction_the_shares_add_up_to_every_sample_and_every_harmonic() {
         column_harmonics(&run, &Analysis::default()).as_ref(),
     )
     .expect("two revolutions");
-    assert_eq!(split.total.len(), REACTION_CHANNELS.len());
+    assert_eq!(split.total.len(), case_channel_names().len());
     let mut worst = 0.0_f64;
     for (k, total) in split.total.iter().enumerate() {
         let scale = total
@@ -100,7 +101,7 @@ fn without_friction_the_shares_add_up_to_every_sample_and_every_harmonic() {
     // The split is not trivial: the pressure carries the thrust bearing's mean, and
     // friction (off here) has no share.
     let source = |name: &str| SOURCES.iter().position(|s| s.name == name).unwrap();
-    let thrust = REACTION_CHANNELS
+    let thrust = case_channel_names()
         .iter()
         .position(|&c| c == "f_thrust_a3")
         .unwrap();
@@ -153,7 +154,7 @@ fn the_weights_share_of_the_case_forces_is_the_weight_of_the_moving_parts() {
     let sum_of = |names: &[&str], s: &[Vec<f64>]| -> f64 {
         names
             .iter()
-            .map(|n| s[w][REACTION_CHANNELS.iter().position(|c| c == n).unwrap()])
+            .map(|n| s[w][case_channel_names().iter().position(|c| c == n).unwrap()])
             .sum()
     };
     for (q, shares) in run.coords.iter().zip(&run.shares) {
@@ -204,7 +205,7 @@ fn with_friction_the_shares_still_add_up_and_friction_has_one() {
     let gap = worst_sample_gap(&run);
     assert!(gap < 1e-9, "the shares miss the samples by {gap:.3e}");
     let fr = SOURCES.iter().position(|s| s.name == "friction").unwrap();
-    let torque = REACTION_CHANNELS
+    let torque = case_channel_names()
         .iter()
         .position(|&c| c == "t_input")
         .unwrap();

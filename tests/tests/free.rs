@@ -53,7 +53,7 @@ fn run(p: &Params, coordinates: Vec<Coordinate>, duration: f64, rate: f64, opts:
         duration,
         rate,
         opts,
-        Externs::for_model(p).unwrap(),
+        Externs::for_model(p),
         &|_| {},
     )
     .unwrap_or_else(|e| panic!("the run fails: {e}"))

@@ -170,11 +170,13 @@ fn friction_takes_what_the_drive_adds() {
             0.12,
             10_000.0,
             &opts,
-            Externs::for_model(&p).unwrap(),
+            Externs::for_model(&p),
             &|_| {},
         )
         .unwrap();
-        summarize(&r, &p, &opts, 0.12, 10_000.0).unwrap()
+        summarize(&r, &p, &opts, (0.12, 10_000.0), &Default::default(), None)
+            .unwrap()
+            .to_json()
     };
     let (on, off) = std::thread::scope(|s| {
         let a = s.spawn(|| run(true));

@@ -36,20 +36,33 @@ fn run(
     simulate(p, &drives, duration, rate, &opts, externs, &|_| {}).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Both port areas from a function of the phase.
+/// Both port areas as functions of the phase; the lands between ports serve only
+/// the reactions, and these tests leave them bare.
+struct Ports<S, D>(S, D);
+
+impl<S: Fn(f64) -> f64, D: Fn(f64) -> f64> generated::RuntimeFunctions for Ports<S, D> {
+    fn a_s(&self, ph: f64) -> f64 {
+        (self.0)(ph)
+    }
+
+    fn a_d(&self, ph: f64) -> f64 {
+        (self.1)(ph)
+    }
+
+    fn a_web_s(&self, _: f64, _: f64) -> f64 {
+        0.0
+    }
+
+    fn a_web_d(&self, _: f64, _: f64) -> f64 {
+        0.0
+    }
+}
+
 fn ports(
     suction: impl Fn(f64) -> f64 + Send + Sync + 'static,
     discharge: impl Fn(f64) -> f64 + Send + Sync + 'static,
 ) -> Externs {
-    // The lands between ports serve only the reactions; these tests leave them bare.
-    Externs {
-        funcs: vec![
-            Box::new(move |a: &[f64]| suction(a[0])),
-            Box::new(move |a: &[f64]| discharge(a[0])),
-            Box::new(|_: &[f64]| 0.0),
-            Box::new(|_: &[f64]| 0.0),
-        ],
-    }
+    Externs::new(Ports(suction, discharge))
 }
 
 fn kinematic(p: &Params, name: &str, q: &Coords, i: usize) -> f64 {
@@ -64,13 +77,7 @@ fn kinematic(p: &Params, name: &str, q: &Coords, i: usize) -> f64 {
 fn jacobian_matches_finite_differences() {
     let p = reference();
     let drives = Drives::parse("1500 + 300*t", "30 + 5*sin(2*pi*3*t)").unwrap();
-    let sys = System::new(
-        &p,
-        &drives.speed,
-        &drives.yoke,
-        Externs::for_model(&p).unwrap(),
-    )
-    .unwrap();
+    let sys = System::new(&p, &drives.speed, &drives.yoke, Externs::for_model(&p)).unwrap();
     let x0 = sys.initial();
     let mut rng = Rng::new(5);
     for _ in 0..20 {
@@ -211,9 +218,18 @@ fn oil_is_conserved() {
         0.08,
         10_000.0,
         1e-8,
-        Externs::for_model(&p).unwrap(),
+        Externs::for_model(&p),
     );
-    let s = bentaxis::summary::summarize(&r, &p, &Options::default(), 0.08, 10_000.0).unwrap();
+    let s = bentaxis::summary::summarize(
+        &r,
+        &p,
+        &Options::default(),
+        (0.08, 10_000.0),
+        &Default::default(),
+        None,
+    )
+    .unwrap()
+    .to_json();
     let balance = s["oil_volume_balance_m3"].as_f64().unwrap();
     let moved = s["oil_volume_moved_m3"].as_f64().unwrap();
     assert!(moved > 1e-4, "two revolutions move {moved} m^3");
@@ -312,7 +328,7 @@ fn the_seeds_behaviour_across_yoke_angles() {
                         0.08,
                         10_000.0,
                         1e-7,
-                        Externs::for_model(p).unwrap(),
+                        Externs::for_model(p),
                     )
                 })
             })
@@ -381,15 +397,7 @@ fn the_seeds_behaviour_across_yoke_angles() {
 fn zero_and_full_yoke_angles_converge() {
     let p = reference();
     for yoke in ["0", "45"] {
-        let r = run(
-            &p,
-            "1500",
-            yoke,
-            0.04,
-            2000.0,
-            1e-8,
-            Externs::for_model(&p).unwrap(),
-        );
+        let r = run(&p, "1500", yoke, 0.04, 2000.0, 1e-8, Externs::for_model(&p));
         assert_eq!(r.time.len(), 81);
         let q = r.series("q_discharge_m3s").unwrap();
         let mean = q.iter().sum::<f64>() / q.len() as f64;
@@ -431,7 +439,7 @@ fn an_integrator_that_cannot_finish_says_when_and_where() {
         0.04,
         1000.0,
         &opts,
-        Externs::for_model(&p).unwrap(),
+        Externs::for_model(&p),
         &|_| {},
     )
     .err()
@@ -452,7 +460,7 @@ fn an_integrator_that_cannot_finish_says_when_and_where() {
         0.01,
         1000.0,
         &periodic,
-        Externs::for_model(&p).unwrap(),
+        Externs::for_model(&p),
         &|_| {},
     )
     .unwrap();

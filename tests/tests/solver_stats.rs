@@ -23,7 +23,7 @@ fn solver_statistics_match_the_snapshot() {
             0.02,
             10_000.0,
             &opts,
-            Externs::for_model(&p).unwrap(),
+            Externs::for_model(&p),
             &|_| {},
         )
         .unwrap();

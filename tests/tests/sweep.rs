@@ -38,7 +38,7 @@ fn a_sweep_gives_what_the_single_runs_give() {
             duration,
             rate,
             &opts,
-            Externs::for_model(&p).unwrap(),
+            Externs::for_model(&p),
             &|_| {},
         )
         .unwrap();

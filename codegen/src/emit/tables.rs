@@ -32,6 +32,120 @@ impl RustFiles<'_> {
         slots.iter().map(|k| read.contains(k)).collect()
     }
 
+    /// What the runtime may name of the model, typed, so that renaming or removing it
+    /// in the model fails to compile where the runtime uses it: an id per output
+    /// (found by name at compile time, so that an added output changes one line), the
+    /// case channels, and a trait of the runtime functions the model declares.
+    fn contract(&self) -> TokenStream {
+        let model = self.plan.low.model;
+        let names = model.outputs.iter().map(|o| o.name.as_str());
+        let ids = model.outputs.iter().map(|o| {
+            let id = format_ident!("{}", o.name.to_uppercase());
+            let name = &o.name;
+            let doc = format!(" `{}`: {}", o.name, o.doc.clone().unwrap_or_default());
+            quote!(#[doc = #doc] pub const #id: OutputId = OutputId::named(#name);)
+        });
+        let case = model.outputs.iter().filter(|o| o.case).map(|o| {
+            let id = format_ident!("{}", o.name.to_uppercase());
+            quote!(output::#id)
+        });
+        let n_case =
+            proc_macro2::Literal::usize_unsuffixed(model.outputs.iter().filter(|o| o.case).count());
+        let n_outputs = proc_macro2::Literal::usize_unsuffixed(model.outputs.len());
+        let methods: Vec<_> = model
+            .externs
+            .iter()
+            .map(|e| {
+                let m = format_ident!("{}", snake(&e.name));
+                let args: Vec<_> = e.args.iter().map(|(a, _)| format_ident!("{}", a)).collect();
+                let doc = format!(
+                    " `{}`: {} [{}].",
+                    e.name,
+                    e.doc.clone().unwrap_or_default(),
+                    e.dim
+                );
+                quote!(#[doc = #doc] fn #m(&self, #(#args: f64),*) -> f64;)
+            })
+            .collect();
+        let arms = model.externs.iter().enumerate().map(|(k, e)| {
+            let m = format_ident!("{}", snake(&e.name));
+            let args = (0..e.args.len()).map(proc_macro2::Literal::usize_unsuffixed);
+            let k = proc_macro2::Literal::usize_unsuffixed(k);
+            quote!(#k => self.#m(#(args[#args]),*),)
+        });
+        quote! {
+            /// Every output's name, in the order of [`OUTPUTS`].
+            pub const OUTPUT_NAMES: [&str; #n_outputs] = [#(#names),*];
+
+            /// An output of the model: an index into [`OUTPUTS`].
+            #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+            pub struct OutputId(pub usize);
+
+            impl OutputId {
+                /// The output named `name`; a name the model does not declare fails
+                /// to compile where it is a constant.
+                #[must_use]
+                pub const fn named(name: &str) -> OutputId {
+                    let mut k = 0;
+                    while k < OUTPUT_NAMES.len() {
+                        if str_eq(OUTPUT_NAMES[k], name) {
+                            return OutputId(k);
+                        }
+                        k += 1;
+                    }
+                    panic!("the model declares no output of this name")
+                }
+
+                /// What the model declares about it.
+                #[must_use]
+                pub fn info(self) -> &'static OutputInfo {
+                    &OUTPUTS[self.0]
+                }
+            }
+
+            const fn str_eq(a: &str, b: &str) -> bool {
+                let (a, b) = (a.as_bytes(), b.as_bytes());
+                if a.len() != b.len() {
+                    return false;
+                }
+                let mut k = 0;
+                while k < a.len() {
+                    if a[k] != b[k] {
+                        return false;
+                    }
+                    k += 1;
+                }
+                true
+            }
+
+            /// Each output of the model, by name.
+            #[allow(non_upper_case_globals)]
+            pub mod output {
+                use super::OutputId;
+                #(#ids)*
+            }
+
+            /// The forces and moments on the case (`output case`), in declaration
+            /// order: the channels the runtime analyses.
+            pub const CASE_CHANNELS: [OutputId; #n_case] = [#(#case),*];
+
+            /// The runtime functions the model declares (`extern`), which the runtime
+            /// implements: a renamed or removed one fails to compile there.
+            #[allow(non_snake_case)]
+            pub trait RuntimeFunctions {
+                #(#methods)*
+
+                /// Runtime function `func` (an index into [`EXTERNS`]) at `args`.
+                fn call(&self, func: usize, args: &[f64]) -> f64 {
+                    match func {
+                        #(#arms)*
+                        _ => f64::NAN,
+                    }
+                }
+            }
+        }
+    }
+
     /// A closure that fills the prelude `field` of a `Prelude`, or does nothing when
     /// the group has none.
     fn prelude_filler(&self, field: &str) -> TokenStream {
@@ -875,7 +989,8 @@ impl RustFiles<'_> {
                     .expect("an output");
                 let unit = o.value.ty.dim().to_string();
                 let dynamic = !matches!(f.signature, Signature::Kinematic(_));
-                quote!(OutputInfo { #common unit: #unit, dynamic: #dynamic, eval: |p, q, #v, #i| #wrap })
+                let case = o.case;
+                quote!(OutputInfo { #common unit: #unit, dynamic: #dynamic, case: #case, eval: |p, q, #v, #i| #wrap })
             })
             .collect();
         let closures: Vec<_> = entry(Kind::Closure)
@@ -894,6 +1009,7 @@ impl RustFiles<'_> {
         let reactions = self.reaction_tables();
         let dynamics = self.dynamics_tables();
         let stage_types = self.stage_types();
+        let contract = self.contract();
         let (nb, no, nc, nr) = (
             count(bodies.len()),
             count(outputs.len()),
@@ -1077,6 +1193,8 @@ impl RustFiles<'_> {
                 pub unit: &'static str,
                 /// Whether it reads the hydraulics (states, runtime functions, sums).
                 pub dynamic: bool,
+                /// Whether it is a force or moment on the case (`output case`).
+                pub case: bool,
                 pub eval: fn(&Params, &Coords, &Vars, usize) -> OutputValue,
             }
 
@@ -1115,6 +1233,8 @@ impl RustFiles<'_> {
             pub static SOURCES: [SourceInfo; N_SOURCES] = [#(#sources),*];
             /// Every output of the model.
             pub static OUTPUTS: [OutputInfo; #no] = [#(#outputs),*];
+
+            #contract
             /// Every closure condition of the model.
             pub static CLOSURES: [ClosureInfo; #nc] = [#(#closures),*];
             /// Every feasibility requirement of the model.
@@ -1145,6 +1265,22 @@ impl RustFiles<'_> {
             quote!(),
         )
     }
+}
+
+/// `A_webS` as a method name: `a_web_s`.
+fn snake(name: &str) -> String {
+    let mut out = String::new();
+    for (k, c) in name.chars().enumerate() {
+        if c.is_uppercase() {
+            if k > 0 && !out.ends_with('_') {
+                out.push('_');
+            }
+            out.extend(c.to_lowercase());
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }
 
 fn body_index(b: model_dsl::ir::BodyRef) -> TokenStream {

@@ -343,7 +343,13 @@ impl<'a> Checker<'a> {
 
     /// One `output` declaration, checked into `items`.
     fn check_output(&mut self, decl: Decl<'a>, items: &mut Items) {
-        let ItemKind::Output { name, unit, value } = &decl.item.kind else {
+        let ItemKind::Output {
+            name,
+            case,
+            unit,
+            value,
+        } = &decl.item.kind
+        else {
             return;
         };
         let scope = Scope {
@@ -365,9 +371,24 @@ impl<'a> Checker<'a> {
             {
                 return;
             }
+            if *case && (decl.family.is_some() || !matches!(value.ty, Ty::Scalar(_))) {
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::Misplaced,
+                        format!(
+                            "the case channel `{}` must be one scalar of the whole pump",
+                            name.name
+                        ),
+                    )
+                    .primary(span, "a case channel is a scalar output outside any family")
+                    .note("write one output per component, outside the `for` block"),
+                );
+                return;
+            }
             items.outputs.push(Output {
                 name: name.name.clone(),
                 family: decl.family,
+                case: *case,
                 value,
                 doc,
                 span,
