@@ -1837,6 +1837,13 @@ pub mod output {
     /// suction kidney gives
     pub const POWER_DELIVERED: OutputId = OutputId::named("power_delivered");
 }
+/// Each coordinate of the model, as an index into [`COORDS`].
+pub mod coord {
+    /// `phi`: main-shaft angle; piston 1 is at TDC at phi = 0
+    pub const PHI: usize = 0;
+    /// `theta`: yoke angle
+    pub const THETA: usize = 1;
+}
 /// The forces and moments on the case (`output case`), in declaration
 /// order: the channels the runtime analyses.
 pub const CASE_CHANNELS: [OutputId; 14] = [

@@ -4,13 +4,13 @@
 //! controller as well; friction off and on. Each case runs once first and prints its
 //! integrator figures.
 
-use bentaxis::drive::{Drive, Law};
-use bentaxis::dynamics::{Controller, Coordinate, Forcing, Free};
-use bentaxis::hydraulics::Externs;
-use bentaxis::kinematics::{DEG, RPM};
-use bentaxis::params::reference;
-use bentaxis::scenario::Control;
-use bentaxis::simulate::{Options, Stats, simulate_coordinates};
+use bentaxis::model::drive::{DEG, RPM};
+use bentaxis::model::drive::{Drive, Law};
+use bentaxis::model::params::reference;
+use bentaxis::physics::dynamics::{Controller, Coordinate, Forcing, Free};
+use bentaxis::physics::hydraulics::Externs;
+use bentaxis::run::simulate::{Options, Stats, simulate_coordinates};
+use bentaxis::study::scenario::Control;
 
 #[derive(Clone, Copy, Debug)]
 enum Mode {

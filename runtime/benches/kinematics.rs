@@ -1,7 +1,7 @@
 //! Time of one body's motion at one state. The whole pump, against a baseline, is
 //! `cargo bench -p bentaxis-tests --bench compiled_vs_interpreted`.
 
-use bentaxis::params::reference;
+use bentaxis::model::params::reference;
 use generated::{BODIES, Coords};
 
 fn main() {

@@ -4,9 +4,9 @@
 //! integrator calls thousands of times a second). The last case is everything
 //! `simulate` does per sample: outputs, reactions, balance check, friction power.
 
-use bentaxis::hydraulics::{Externs, System};
-use bentaxis::kinematics::Drives;
-use bentaxis::params::reference;
+use bentaxis::model::drive::Drives;
+use bentaxis::model::params::reference;
+use bentaxis::physics::hydraulics::{Externs, System};
 
 fn main() {
     divan::main();

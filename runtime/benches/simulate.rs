@@ -2,10 +2,10 @@
 //! at 10 kHz. Before divan times the cases, each is run once and its integrator
 //! figures (steps, right-hand sides, Jacobians) are printed.
 
-use bentaxis::hydraulics::Externs;
-use bentaxis::kinematics::Drives;
-use bentaxis::params::reference;
-use bentaxis::simulate::{Method, Options, simulate};
+use bentaxis::model::drive::Drives;
+use bentaxis::model::params::reference;
+use bentaxis::physics::hydraulics::Externs;
+use bentaxis::run::simulate::{Method, Options, simulate};
 use generated::{N_PARAMS, PARAMS, Params};
 
 fn with_p_lam(p_lam: f64) -> Params {
@@ -19,7 +19,11 @@ fn with_p_lam(p_lam: f64) -> Params {
 }
 
 /// One case: its parameters, integrator and simulated time.
-fn case(p: &Params, method: Method, duration: f64) -> Result<bentaxis::simulate::Stats, String> {
+fn case(
+    p: &Params,
+    method: Method,
+    duration: f64,
+) -> Result<bentaxis::run::simulate::Stats, String> {
     let drives = Drives::parse("1500", "30").expect("constant drives");
     let opts = Options {
         method,

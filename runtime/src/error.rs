@@ -119,5 +119,5 @@ pub struct SolverFailed {
 pub struct ReactionsFailed {
     pub time: f64,
     pub state: String,
-    pub source: crate::reactions::Failure,
+    pub source: crate::physics::reactions::Failure,
 }

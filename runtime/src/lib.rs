@@ -1,58 +1,39 @@
 //! The bentaxis runtime: evaluates the generated pump model ([`generated`]) along
-//! driven trajectories and writes the results.
+//! driven trajectories and writes the results. Its rooms follow the layers a study
+//! passes through:
 //!
-//! Entry points:
-//! - [`params::load`]: read and check a parameter file ([`params::reference`] is the
-//!   shipped reference pump), including the geometry's feasibility over the yoke
-//!   range ([`params::check_feasible`]).
-//! - [`kinematics::Drives::parse`] and [`kinematics::trajectory`]: the shaft speed
-//!   and yoke angle as expressions in time, with exact derivatives ([`drive`]).
-//! - [`kinematics::evaluate`]: every body's motion and every output at every sample.
-//! - [`output::write_json`], [`output::write_csv`], [`report`]: results on disk,
-//!   written atomically ([`output::write_to`]).
-//! - [`simulate::simulate`]: the hydraulics integrated with a stiff method and the
-//!   generated Jacobian ([`hydraulics::System`]), port areas from the valve plate's
-//!   geometry ([`valve_plate`]); [`summary`] writes `summary.json` and the time series.
-//! - [`reactions::Snapshot`]: the generated reaction solve at one instant, and every
-//!   body's balance and the whole assembly's rebuilt from the tables to check it;
-//!   [`hydraulics::System::reactions`] along a run.
-//! - [`spectrum`]: calibrated spectra and shaft-order harmonics over whole
-//!   revolutions; [`contributions::Contributions`]: each case channel's harmonics
-//!   split into the model's sources.
-//! - [`sweep::sweep`]: a study at every combination of speed and yoke angle, in
-//!   parallel, reduced to tables of each channel's orders.
-//! - [`plot::Figure`]: SVG and PNG plots with an embedded font; [`figures`] draws
-//!   a run's and a sweep's.
-//! - [`review::html`]: one self-contained HTML page of a run, for a review.
-//! - [`scenario::Settings`]: a study stated in a scenario file, merged with the
-//!   command line's flags into a [`scenario::Study`].
-//! - [`simulate::simulate_coordinates`]: a run with each coordinate prescribed or
-//!   free ([`dynamics::Coordinate`]): a free shaft under a drive-line torque law
-//!   ([`drive::Law`]), a yoke held by its controller ([`dynamics::Controller`]);
-//!   [`dynamics::accelerations`] solves the generated equations of motion, and
-//!   [`summary::energy`] and [`summary::spectrograms`] describe a transient.
+//! - [`model`]: what a study is given — the pump's parameters
+//!   ([`model::params::load`], with the geometry's feasibility over the yoke range),
+//!   drive expressions and laws in time ([`model::drive`]), and a study stated in a
+//!   scenario file merged with the flags ([`study::scenario::Study`]).
+//! - [`physics`]: the pump's motion along a trajectory
+//!   ([`physics::kinematics::evaluate`]), the valve plate's port areas
+//!   ([`physics::valve_plate`]), the hydraulics as a system of states
+//!   ([`physics::hydraulics::System`]), the reaction solve and the balances that
+//!   check it ([`physics::reactions::Snapshot`]), and free coordinates with the
+//!   yoke's controller ([`physics::dynamics`]).
+//! - [`run`]: one operating point or transient integrated with a stiff method and
+//!   the generated Jacobian ([`run::simulate::simulate`]), and a grid of them in
+//!   parallel ([`study::sweep::sweep`]).
+//! - [`analysis`]: calibrated spectra and shaft-order harmonics
+//!   ([`analysis::spectrum`]), a run's summary and tables ([`analysis::summary`],
+//!   the file's type [`analysis::summary_file::Summary`]), and each case channel
+//!   split into the model's sources ([`analysis::contributions`]).
+//! - [`io`]: atomic writes and the kinematics' files ([`io::output`]), tables as CSV
+//!   or Parquet ([`io::table`]), the parameter set as text ([`io::params_text`]).
+//! - [`render`]: SVG and PNG plots ([`render::plot`], [`render::figures`]) and a
+//!   run's HTML page ([`render::report`]).
+//! - [`study`]: the one entry that runs a study into a directory, which the command
+//!   line, the benches and other programs call.
 //! - [`error::Error`]: what can go wrong, with where and at which state.
 
-pub mod contributions;
-pub mod drive;
-pub mod dynamics;
+pub mod analysis;
 pub mod error;
-pub mod figures;
-pub mod hydraulics;
-pub mod kinematics;
-pub mod output;
-pub mod params;
-pub mod plot;
-pub mod reactions;
-pub mod report;
-pub mod review;
-pub mod scenario;
-pub mod simulate;
-pub mod spectrum;
-pub mod summary;
-pub mod summary_file;
-pub mod sweep;
-pub mod table;
-pub mod valve_plate;
+pub mod io;
+pub mod model;
+pub mod physics;
+pub mod render;
+pub mod run;
+pub mod study;
 
 pub use error::Error;

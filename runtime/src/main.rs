@@ -1,12 +1,9 @@
 //! The `bentaxis` command line.
 
-use bentaxis::scenario::{Given, Setting, Settings, Study};
-use bentaxis::simulate::{Method, Start};
-use bentaxis::spectrum::Window;
-use bentaxis::{
-    Error, contributions, figures, hydraulics, kinematics, output, params, report, review,
-    simulate, summary, sweep,
-};
+use bentaxis::analysis::spectrum::Window;
+use bentaxis::run::simulate::{Method, Start};
+use bentaxis::study::scenario::{Given, Setting, Settings, Study};
+use bentaxis::{Error, io::output, io::params_text, model::params, study, study::sweep};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -228,26 +225,8 @@ enum DataFormat {
     Csv,
 }
 
-/// Creates the output directory and writes the study into it as `scenario.toml`.
-fn prepare(out: &Path, study: &Study, command: &str) -> Result<(), Error> {
-    std::fs::create_dir_all(out).map_err(|source| Error::Io {
-        path: out.to_path_buf(),
-        source,
-    })?;
-    output::write_to(Some(&out.join("scenario.toml")), |w| {
-        w.write_all(study.to_toml(command).as_bytes())
-    })
-}
-
+/// Runs a `simulate` study with a progress bar on a terminal.
 fn simulate_command(study: &Study, out: &Path) -> Result<(), Error> {
-    study.format.available()?;
-    let drives = study.drives()?;
-    let torque = study.torque()?;
-    let p = study.pump()?;
-    let (duration, rate, opts, analysis) =
-        (study.duration, study.rate, &study.options, &study.analysis);
-    drives.check_yoke_range(&p, duration)?;
-    prepare(out, study, "simulate")?;
     let bar = indicatif::ProgressBar::new(1000);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -255,68 +234,25 @@ fn simulate_command(study: &Study, out: &Path) -> Result<(), Error> {
         )
         .expect("a valid template"),
     );
-    let externs = hydraulics::Externs::for_model(&p);
     let progress = |f: f64| bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
-    let run = if study.is_free() {
-        let coordinates = study.coordinates(&p, &drives, torque.as_ref());
-        simulate::simulate_coordinates(&p, coordinates, duration, rate, opts, externs, &progress)
-    } else {
-        simulate::simulate(&p, &drives, duration, rate, opts, externs, &progress)
-    };
+    let done = study::simulate(study, out, &progress);
     bar.finish_and_clear();
-    let run = run?;
-    let harmonics = summary::column_harmonics(&run, analysis);
-    let mut summary = summary::summarize(
-        &run,
-        &p,
-        opts,
-        (duration, rate),
-        analysis,
-        harmonics.as_ref(),
-    )?;
-    if let Some(d) = &study.description {
-        summary.description = Some(d.clone());
-    }
-    if let Some(e) = summary::energy(&run, &p)? {
-        summary.energy = Some(e);
-    }
-    // A transient's lines move: its short-time spectra show them through the run.
-    if run.free {
-        let sgs = summary::spectrograms(&run);
-        summary::spectrogram_table(&run, &sgs).write(out, "spectrogram", study.format)?;
-        if study.plots {
-            figures::write_transient(&run, &sgs, &out.join("plots"))?;
-        }
-    }
-    let split = contributions::Contributions::of(&run, analysis, harmonics.as_ref());
-    if study.plots
-        && let Some((rev, table)) = &harmonics
-    {
-        figures::write_run(&run, rev, table, split.as_ref(), &out.join("plots"))?;
-    }
-    let format = study.format;
-    if opts.contributions {
-        use contributions::Contributions;
-        summary.contributions = Some(Contributions::json(split.as_ref(), &run, opts.friction));
-        Contributions::table(split.as_ref(), &run).write(out, "contributions", format)?;
-    }
-    summary::timeseries(&run).write(out, "timeseries", format)?;
-    summary::harmonics_table(&run, harmonics.as_ref()).write(out, "harmonics", format)?;
-    summary::spectra_table(&run, analysis).write(out, "spectra", format)?;
-    output::write_to(Some(&out.join("summary.json")), |w| {
-        serde_json::to_writer_pretty(&mut *w, &summary.to_json())?;
-        writeln!(w)
-    })?;
-    if study.report {
-        write_report(out, None)?;
-    }
-    Ok(())
+    done.map(|_| ())
 }
 
-fn write_report(dir: &Path, out: Option<PathBuf>) -> Result<(), Error> {
-    let page = review::html(dir)?;
-    let path = out.unwrap_or_else(|| dir.join("report.html"));
-    output::write_to(Some(&path), |w| w.write_all(page.as_bytes()))
+/// Runs a `sweep` study with a progress bar on a terminal.
+fn sweep_command(study: &Study, out: &Path) -> Result<(), Error> {
+    let points = study.points()?.len();
+    let bar = indicatif::ProgressBar::new(points as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} operating points, {elapsed} elapsed, {eta} left",
+        )
+        .expect("a valid template"),
+    );
+    let done = study::sweep(study, out, &|| bar.inc(1));
+    bar.finish_and_clear();
+    done
 }
 
 fn run(cli: Cli) -> Result<(), Error> {
@@ -324,8 +260,8 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Params { params, format } => {
             let p = params::load(params.as_deref())?;
             output::write_to(None, |out| match format {
-                ParamsFormat::Json => report::params_json(&p, out),
-                ParamsFormat::Toml => report::params_toml(&p, out),
+                ParamsFormat::Json => params_text::params_json(&p, out),
+                ParamsFormat::Toml => params_text::params_toml(&p, out),
             })
         }
         Command::Kinematics {
@@ -342,20 +278,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     ..Settings::default()
                 })?
                 .study()?;
-            if study.is_free() {
-                return Err(Error::Argument {
-                    message: "kinematics samples prescribed motion; a free shaft (`torque_nm`) or a controlled yoke (`[control]`) moves as `bentaxis simulate` integrates it".into(),
-                });
-            }
-            let drives = study.drives()?;
-            let p = study.pump()?;
-            drives.check_yoke_range(&p, study.duration)?;
-            let traj = kinematics::trajectory(&drives, study.duration, study.rate)?;
-            let rec = kinematics::evaluate(&p, &traj)?;
-            output::write_to(out.as_deref(), |w| match format {
-                DataFormat::Json => output::write_json(&rec, w),
-                DataFormat::Csv => output::write_csv(&rec, w),
-            })
+            study::kinematics(&study, out.as_deref(), matches!(format, DataFormat::Csv))
         }
         Command::Simulate {
             speed_rpm,
@@ -379,14 +302,14 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .study()?;
             match yoke_control {
                 Some(Switch::On) if study.control.is_none() => {
-                    study.control = Some(bentaxis::scenario::Control::reference());
+                    study.control = Some(bentaxis::study::scenario::Control::reference());
                 }
                 Some(Switch::Off) => study.control = None,
                 _ => {}
             }
             simulate_command(&study, &out)
         }
-        Command::Report { dir, out } => write_report(&dir, out),
+        Command::Report { dir, out } => study::report(&dir, out.as_deref()),
         Command::Sweep {
             speed_rpm,
             yoke_deg,
@@ -411,75 +334,6 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .study()?;
             sweep_command(&study, &out)
         }
-    }
-}
-
-fn sweep_command(study: &Study, out: &Path) -> Result<(), Error> {
-    study.format.available()?;
-    let points = study.points()?;
-    let p = study.pump()?;
-    prepare(out, study, "sweep")?;
-    let bar = indicatif::ProgressBar::new(points.len() as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} operating points, {elapsed} elapsed, {eta} left",
-        )
-        .expect("a valid template"),
-    );
-    let results = sweep::sweep(
-        &p,
-        &points,
-        study.duration,
-        study.rate,
-        &study.options,
-        &study.analysis,
-        &|| bar.inc(1),
-    );
-    bar.finish_and_clear();
-    let mut ok = Vec::new();
-    let mut listing = Vec::new();
-    let mut failed = Vec::new();
-    for (point, r) in points.iter().zip(results) {
-        let mut entry =
-            serde_json::json!({"speed_rpm": point.speed_rpm, "yoke_deg": point.yoke_deg});
-        match r {
-            Ok(r) => {
-                entry["summary"] = r.summary.to_json();
-                ok.push(r);
-            }
-            Err(e) => {
-                entry["error"] = serde_json::json!(e.to_string());
-                failed.push(format!("{} rpm, {}°: {e}", point.speed_rpm, point.yoke_deg));
-            }
-        }
-        listing.push(entry);
-    }
-    if let Some(first) = ok.first() {
-        for (c, column) in first.columns.iter().enumerate() {
-            sweep::table(&ok, c).write(out, column, study.format)?;
-        }
-    }
-    if study.plots && !ok.is_empty() {
-        figures::write_sweep(&ok, &out.join("plots"))?;
-    }
-    output::write_to(Some(&out.join("sweep.json")), |w| {
-        serde_json::to_writer_pretty(&mut *w, &serde_json::json!({"points": listing}))?;
-        writeln!(w)
-    })?;
-    if study.report {
-        write_report(out, None)?;
-    }
-    if failed.is_empty() {
-        Ok(())
-    } else {
-        Err(Error::Argument {
-            message: format!(
-                "{} of {} operating points failed (the others are written):\n  {}",
-                failed.len(),
-                points.len(),
-                failed.join("\n  ")
-            ),
-        })
     }
 }
 

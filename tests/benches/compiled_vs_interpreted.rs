@@ -1,7 +1,7 @@
 //! The whole pump's kinematics at one state, compiled (the generated crate) against the
 //! baseline of the symbolic engine's interpreter evaluating the same DAG.
 
-use bentaxis::kinematics::{body_instances, output_instances};
+use bentaxis::physics::kinematics::{body_instances, output_instances};
 use codegen::plan::{Kind, plan};
 use codegen::probe::eval;
 use generated::{BODIES, Coords, OUTPUTS, OutputValue};
@@ -20,7 +20,7 @@ fn state() -> Coords {
 
 #[divan::bench]
 fn compiled(bencher: divan::Bencher) {
-    let p = bentaxis::params::reference();
+    let p = bentaxis::model::params::reference();
     let bodies = body_instances(&p).unwrap();
     let outputs = output_instances(&p).unwrap();
     let q = state();
@@ -45,7 +45,7 @@ fn compiled(bencher: divan::Bencher) {
 fn interpreted(bencher: divan::Bencher) {
     let model = model_dsl::load(Source::new(PUMP_MODEL_PATH, PUMP_MODEL)).unwrap();
     let (low, plan) = plan(&model).unwrap();
-    let p = bentaxis::params::reference().values().to_vec();
+    let p = bentaxis::model::params::reference().values().to_vec();
     let q = state();
     let work: Vec<(Vec<codegen::sym::NodeId>, Vec<Option<f64>>)> = plan
         .functions

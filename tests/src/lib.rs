@@ -1,6 +1,6 @@
 //! Shared helpers of the acceptance tests.
 
-use bentaxis::reactions::{Member, Snapshot};
+use bentaxis::physics::reactions::{Member, Snapshot};
 use generated::{
     BODIES, BodyMotion, Coords, FAMILY_SYSTEMS, GLOBAL_SYSTEM, OUTPUTS, OutputValue, Params,
 };
@@ -48,7 +48,7 @@ pub fn root() -> PathBuf {
 }
 
 pub fn reference() -> Params {
-    bentaxis::params::reference()
+    bentaxis::model::params::reference()
 }
 
 /// Holds `rendered` (the diagnostics of corpus file `name`) to the `.stderr` file at

@@ -1,10 +1,10 @@
 //! The forces on the case over simulated revolutions (issue 4): where the drive's
 //! power goes, the spectrum at 1500 rpm and 30°, and the trends against yoke angle.
 
-use bentaxis::hydraulics::Externs;
-use bentaxis::kinematics::Drives;
-use bentaxis::simulate::{Options, Run, simulate};
-use bentaxis::summary::{summarize, whole_revolutions};
+use bentaxis::analysis::summary::{summarize, whole_revolutions};
+use bentaxis::model::drive::Drives;
+use bentaxis::physics::hydraulics::Externs;
+use bentaxis::run::simulate::{Options, Run, simulate};
 use bentaxis_tests::case_channel_names;
 use bentaxis_tests::reference;
 
@@ -146,11 +146,11 @@ fn the_case_forces_have_lines_at_the_piston_orders() {
     );
     // The harmonic tables `simulate` writes: the same lines as the DFT here, over the
     // same revolutions, without the detrending.
-    let analysis = bentaxis::summary::Analysis {
+    let analysis = bentaxis::analysis::summary::Analysis {
         skip: 0,
         ..Default::default()
     };
-    let (rev, table) = bentaxis::summary::column_harmonics(&r, &analysis).unwrap();
+    let (rev, table) = bentaxis::analysis::summary::column_harmonics(&r, &analysis).unwrap();
     assert_eq!((rev.start, rev.len), (window.start, window.len()));
     let raw: Vec<f64> = window.clone().map(|k| r.values[k][col]).collect();
     for k in [0, 1, 2, 9, 18] {

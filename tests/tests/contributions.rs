@@ -3,11 +3,11 @@
 //! sample by sample and harmonic by harmonic; the weights' share is the weight of
 //! the moving parts.
 
-use bentaxis::contributions::{Contributions, fraction, phasor};
-use bentaxis::hydraulics::Externs;
-use bentaxis::kinematics::Drives;
-use bentaxis::simulate::{Options, Run, simulate};
-use bentaxis::summary::{Analysis, column_harmonics};
+use bentaxis::analysis::contributions::{Contributions, fraction, phasor};
+use bentaxis::analysis::summary::{Analysis, column_harmonics};
+use bentaxis::model::drive::Drives;
+use bentaxis::physics::hydraulics::Externs;
+use bentaxis::run::simulate::{Options, Run, simulate};
 use bentaxis_tests::case_channel_names;
 use bentaxis_tests::reference;
 use generated::{BODIES, SOURCES};
@@ -161,7 +161,7 @@ fn the_weights_share_of_the_case_forces_is_the_weight_of_the_moving_parts() {
         let mut weight = 0.0;
         for b in &BODIES {
             let members = match b.family {
-                Some(f) => bentaxis::params::members(&p, f).unwrap(),
+                Some(f) => bentaxis::model::params::members(&p, f).unwrap(),
                 None => 0..=0,
             };
             for i in members {

@@ -2,11 +2,11 @@
 //! the reaction solve's drive reactions, the bodies' kinetic energy rebuilt from the
 //! tables, and the exactness of their derivative in the accelerations.
 
-use bentaxis::reactions::Snapshot;
+use bentaxis::physics::reactions::Snapshot;
 use bentaxis_tests::*;
 use generated::{BODIES, Coords, DRIVES, JOINTS, N_COORDS, NON_IDEAL, REACTIONS};
 
-fn solve(s: &Snapshot) -> bentaxis::reactions::Solved {
+fn solve(s: &Snapshot) -> bentaxis::physics::reactions::Solved {
     s.solve()
         .unwrap_or_else(|e| panic!("the solve fails at {:?}: {e}", s.q))
 }

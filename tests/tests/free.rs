@@ -1,11 +1,11 @@
 //! Free coordinates (issue 6) end to end: the motion that a prescribed run's drive
 //! forces produce, fed back to a free run, is the prescribed motion.
 
-use bentaxis::drive::Drive;
-use bentaxis::dynamics::{Controller, Coordinate, Forcing, Free};
-use bentaxis::hydraulics::Externs;
-use bentaxis::kinematics::{DEG, RPM};
-use bentaxis::simulate::{Options, Run, simulate_coordinates};
+use bentaxis::model::drive::Drive;
+use bentaxis::model::drive::{DEG, RPM};
+use bentaxis::physics::dynamics::{Controller, Coordinate, Forcing, Free};
+use bentaxis::physics::hydraulics::Externs;
+use bentaxis::run::simulate::{Options, Run, simulate_coordinates};
 use bentaxis_tests::*;
 use generated::{OUTPUTS, Params};
 
@@ -266,7 +266,7 @@ fn a_free_shaft_on_sealed_cylinders_keeps_its_energy() {
             .position(|p| p.name == name)
             .unwrap()
     };
-    let p = bentaxis::params::load_with(
+    let p = bentaxis::model::params::load_with(
         None,
         &[
             (index("Cd"), 1e-12),

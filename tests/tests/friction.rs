@@ -1,11 +1,11 @@
 //! Friction (issue 4, section 4): the fixed point converges, the declared laws are
 //! the notebook's, and the power the friction takes is what the drive adds.
 
-use bentaxis::hydraulics::Externs;
-use bentaxis::kinematics::Drives;
-use bentaxis::reactions::{FRICTION_TOLERANCE, Member, Snapshot};
-use bentaxis::simulate::{Options, simulate};
-use bentaxis::summary::summarize;
+use bentaxis::analysis::summary::summarize;
+use bentaxis::model::drive::Drives;
+use bentaxis::physics::hydraulics::Externs;
+use bentaxis::physics::reactions::{FRICTION_TOLERANCE, Member, Snapshot};
+use bentaxis::run::simulate::{Options, simulate};
 use bentaxis_tests::*;
 use generated::{Coords, FAMILY_SYSTEMS, JOINTS, Params, REACTIONS};
 
@@ -70,14 +70,14 @@ fn the_fixed_point_converges_in_a_few_solves() {
     assert!(off.global[pos..pos + 6].iter().all(|x| *x == 0.0));
 }
 
-fn friction_slots(lam: &bentaxis::reactions::Solved, joint: &str, i: usize) -> [f64; 6] {
+fn friction_slots(lam: &bentaxis::physics::reactions::Solved, joint: &str, i: usize) -> [f64; 6] {
     let j = JOINTS.iter().find(|j| j.name == joint).unwrap();
     let pos = j.friction.unwrap();
     let sl = lam.slice(j.family, i);
     std::array::from_fn(|k| sl[pos + k])
 }
 
-fn force_of(lam: &bentaxis::reactions::Solved, joint: &str, i: usize) -> f64 {
+fn force_of(lam: &bentaxis::physics::reactions::Solved, joint: &str, i: usize) -> f64 {
     let j = JOINTS.iter().find(|j| j.name == joint).unwrap();
     let g = (j.geometry)(&reference(), &working().0, i);
     let first = REACTIONS.iter().position(|r| r.joint == joint).unwrap();

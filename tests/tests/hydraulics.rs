@@ -1,8 +1,8 @@
 //! The hydraulics against closed forms and conservation, and the seed's behaviour.
 
-use bentaxis::hydraulics::{Externs, System};
-use bentaxis::kinematics::Drives;
-use bentaxis::simulate::{Method, Options, Run, Start, simulate};
+use bentaxis::model::drive::Drives;
+use bentaxis::physics::hydraulics::{Externs, System};
+use bentaxis::run::simulate::{Method, Options, Run, Start, simulate};
 use bentaxis_tests::{Rng, reference};
 use generated::{Coords, N_PARAMS, OUTPUTS, OutputValue, PARAMS, Params, Vars};
 
@@ -220,7 +220,7 @@ fn oil_is_conserved() {
         1e-8,
         Externs::for_model(&p),
     );
-    let s = bentaxis::summary::summarize(
+    let s = bentaxis::analysis::summary::summarize(
         &r,
         &p,
         &Options::default(),

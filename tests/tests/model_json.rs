@@ -2,7 +2,7 @@
 //! written here from the format's documentation alone reproduces the compiled
 //! functions.
 
-use bentaxis::reactions::{Member, Snapshot};
+use bentaxis::physics::reactions::{Member, Snapshot};
 use bentaxis_tests::{Rng, reference, root};
 use generated::{
     BODIES, Coords, FAMILY_SYSTEMS, FamilyJacobian, OUTPUTS, OutputValue, Params, Vars,

@@ -1,12 +1,12 @@
 //! Plots (issue 5): every figure type renders to a valid, non-empty SVG and PNG
 //! that carry its axis labels.
 
-use bentaxis::contributions::Contributions;
-use bentaxis::figures;
-use bentaxis::plot::{Figure, SIZE};
-use bentaxis::simulate::{Options, Run};
-use bentaxis::summary::{Analysis, column_harmonics};
-use bentaxis::sweep::{grid, sweep};
+use bentaxis::analysis::contributions::Contributions;
+use bentaxis::analysis::summary::{Analysis, column_harmonics};
+use bentaxis::render::figures;
+use bentaxis::render::plot::{Figure, SIZE};
+use bentaxis::run::simulate::{Options, Run};
+use bentaxis::study::sweep::{grid, sweep};
 use bentaxis_tests::reference;
 
 fn run() -> Run {
@@ -16,7 +16,7 @@ fn run() -> Run {
         ..Options::default()
     };
     let point = grid(&[1500.0], &[30.0])[0];
-    bentaxis::sweep::run_point(&p, point, 0.1, 10_000.0, &opts).unwrap()
+    bentaxis::study::sweep::run_point(&p, point, 0.1, 10_000.0, &opts).unwrap()
 }
 
 /// The figure as both formats, checked: an SVG document with the labels as text,
@@ -70,7 +70,7 @@ fn a_runs_figures_render() {
     for (_, f) in figures::transient(&run) {
         check(&f);
     }
-    let sgs = bentaxis::summary::spectrograms(&run);
+    let sgs = bentaxis::analysis::summary::spectrograms(&run);
     let (column, sg) = sgs.iter().find(|(x, _)| *x == c).unwrap();
     assert!(!sg.time.is_empty(), "the run is longer than a segment");
     let map = figures::spectrogram(&run, *column, sg);

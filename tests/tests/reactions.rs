@@ -2,7 +2,7 @@
 //! Newton–Euler balance rebuilt from the tables, the balance of the whole moving
 //! assembly, and virtual work at rest.
 
-use bentaxis::reactions::{Snapshot, Solved};
+use bentaxis::physics::reactions::{Snapshot, Solved};
 use bentaxis_tests::*;
 use generated::{BODIES, Coords, JOINTS, LOADS, OUTPUTS, Params, REACTIONS, Vars};
 

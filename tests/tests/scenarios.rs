@@ -5,7 +5,7 @@
 //! rewrites the `.stderr` files. The scenarios shipped in `runtime/scenarios` are
 //! checked the same way.
 
-use bentaxis::scenario::{Settings, Study};
+use bentaxis::study::scenario::{Settings, Study};
 use bentaxis_tests::{check_expected, root};
 use model_dsl::Source;
 use std::path::Path;

@@ -2,9 +2,9 @@
 //! that makes the hydraulics cost more steps shows up in review.
 //! `BLESS=1 cargo test -p bentaxis-tests --test solver_stats` rewrites the snapshot.
 
-use bentaxis::hydraulics::Externs;
-use bentaxis::kinematics::Drives;
-use bentaxis::simulate::{Method, Options, simulate};
+use bentaxis::model::drive::Drives;
+use bentaxis::physics::hydraulics::Externs;
+use bentaxis::run::simulate::{Method, Options, simulate};
 use bentaxis_tests::{reference, root};
 
 #[test]

@@ -1,10 +1,11 @@
 //! Sweeps (issue 5): a sweep's tables hold what the equivalent single runs give.
 
-use bentaxis::hydraulics::Externs;
-use bentaxis::kinematics::Drives;
-use bentaxis::simulate::{Options, simulate};
-use bentaxis::summary::{Analysis, column_harmonics};
-use bentaxis::sweep::{Point, channels, grid, sweep, table};
+use bentaxis::analysis::summary::{Analysis, column_harmonics};
+use bentaxis::analysis::sweep::{Point, channels, table};
+use bentaxis::model::drive::Drives;
+use bentaxis::physics::hydraulics::Externs;
+use bentaxis::run::simulate::{Options, simulate};
+use bentaxis::study::sweep::{grid, sweep};
 use bentaxis_tests::reference;
 
 #[test]

@@ -52,6 +52,12 @@ impl RustFiles<'_> {
         let n_case =
             proc_macro2::Literal::usize_unsuffixed(model.outputs.iter().filter(|o| o.case).count());
         let n_outputs = proc_macro2::Literal::usize_unsuffixed(model.outputs.len());
+        let coord_ids = model.coords.iter().enumerate().map(|(k, c)| {
+            let id = format_ident!("{}", c.name.to_uppercase());
+            let k = proc_macro2::Literal::usize_unsuffixed(k);
+            let doc = format!(" `{}`: {}", c.name, c.doc.clone().unwrap_or_default());
+            quote!(#[doc = #doc] pub const #id: usize = #k;)
+        });
         let methods: Vec<_> = model
             .externs
             .iter()
@@ -123,6 +129,11 @@ impl RustFiles<'_> {
             pub mod output {
                 use super::OutputId;
                 #(#ids)*
+            }
+
+            /// Each coordinate of the model, as an index into [`COORDS`].
+            pub mod coord {
+                #(#coord_ids)*
             }
 
             /// The forces and moments on the case (`output case`), in declaration

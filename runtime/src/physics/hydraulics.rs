@@ -9,15 +9,15 @@
 //!
 //! A free coordinate ([`Coordinate::Free`]) adds its position and rate after the
 //! global states; its acceleration solves the generated equations of motion
-//! ([`crate::dynamics`]) at every evaluation, and its Jacobian entries are finite
+//! ([`crate::physics::dynamics`]) at every evaluation, and its Jacobian entries are finite
 //! differences.
 
-use crate::drive::Drive;
-use crate::dynamics::{Controller, Coordinate, Forcing, accelerations};
 use crate::error::{Error, ReactionsFailed};
-use crate::params::members;
-use crate::reactions::{self, Snapshot, Solved};
-use crate::valve_plate::{Geometry, Kidney};
+use crate::model::drive::Drive;
+use crate::model::params::members;
+use crate::physics::dynamics::{Controller, Coordinate, Forcing, accelerations};
+use crate::physics::reactions::{self, Snapshot, Solved};
+use crate::physics::valve_plate::{Geometry, Kidney};
 use generated::{
     Coords, EXTERNS, FAMILY_REACTIONS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM,
     GlobalSystem, N_COORDS, Params, Prelude, PreludeFn, RuntimeFunctions, Vars,
@@ -230,7 +230,7 @@ impl<'a> System<'a> {
             });
         }
         for (k, c) in coordinates.iter().enumerate() {
-            if matches!(c, Coordinate::Free(_)) && crate::dynamics::drive_of(k).is_none() {
+            if matches!(c, Coordinate::Free(_)) && crate::physics::dynamics::drive_of(k).is_none() {
                 return Err(Error::Argument {
                     message: format!(
                         "`{}` cannot move freely: no joint of the model `drives` it, so nothing applies its force",
@@ -303,7 +303,8 @@ impl<'a> System<'a> {
         let g = s.generalized(&lam).force;
         let factors = generated::DRIVE_FACTORS.map(|f| f(self.p, &at.q));
         for (k, _, c) in self.controllers() {
-            let d = crate::dynamics::drive_of(k).expect("checked: a free coordinate has a drive");
+            let d = crate::physics::dynamics::drive_of(k)
+                .expect("checked: a free coordinate has a drive");
             let gk = factors.map_or(0.0, |f| f[d][k]);
             out[k] = g[k] / (gk * c.area);
             if !out[k].is_finite() {
@@ -334,7 +335,7 @@ impl<'a> System<'a> {
     fn drive_forces(&self, t: f64, x: &[f64], q: &Coords) -> [f64; N_COORDS] {
         let mut out = [0.0; N_COORDS];
         for (k, c) in self.coordinates.iter().enumerate() {
-            if let Coordinate::Free(crate::dynamics::Free {
+            if let Coordinate::Free(crate::physics::dynamics::Free {
                 force: Forcing::Law(law),
                 ..
             }) = c
@@ -961,7 +962,7 @@ impl<'a> System<'a> {
 fn reactions_failed(at: &AtTime, source: reactions::Failure) -> Error {
     Error::Reactions(Box::new(ReactionsFailed {
         time: at.t,
-        state: crate::params::describe(&at.q, None),
+        state: crate::model::params::describe(&at.q, None),
         source,
     }))
 }

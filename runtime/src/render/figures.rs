@@ -1,13 +1,13 @@
-//! The figures `simulate` and `sweep` draw beside their data ([`crate::plot`]): a
+//! The figures `simulate` and `sweep` draw beside their data ([`crate::render::plot`]): a
 //! case channel's time history, its harmonics, its sources' shares, and across a
 //! sweep its strongest orders against yoke angle and its Campbell diagram.
 
-use crate::contributions::Contributions;
+use crate::analysis::contributions::Contributions;
+use crate::analysis::spectrum::{Harmonic, Revolutions};
+use crate::analysis::sweep::PointResult;
 use crate::error::Error;
-use crate::plot::{Figure, Mark, Series};
-use crate::simulate::Run;
-use crate::spectrum::{Harmonic, Revolutions};
-use crate::sweep::PointResult;
+use crate::render::plot::{Figure, Mark, Series};
+use crate::run::simulate::Run;
 use generated::{OUTPUTS, SOURCES};
 use std::path::Path;
 
@@ -79,9 +79,9 @@ pub fn contributions(run: &Run, split: &Contributions, k: usize) -> Figure {
     }
 }
 
-/// `f_thrust_a3_n [N]`: a sweep's channel `channel` of [`crate::sweep::channels`].
+/// `f_thrust_a3_n [N]`: a sweep's channel `channel` of [`crate::analysis::sweep::channels`].
 fn sweep_label(results: &[PointResult], channel: usize) -> String {
-    let unit = crate::sweep::channels()[channel].info().unit;
+    let unit = crate::analysis::sweep::channels()[channel].info().unit;
     format!("{} [{unit}]", results[0].columns[channel])
 }
 
@@ -222,7 +222,11 @@ pub fn write_run(
 
 /// A channel's short-time spectrum: time against frequency, each cell's colour its
 /// amplitude on a 60 dB scale below the largest line (the mean left out).
-pub fn spectrogram(run: &Run, column: usize, sg: &crate::spectrum::Spectrogram) -> Figure {
+pub fn spectrogram(
+    run: &Run,
+    column: usize,
+    sg: &crate::analysis::spectrum::Spectrogram,
+) -> Figure {
     let largest = sg
         .amplitude
         .iter()
@@ -324,7 +328,7 @@ pub fn transient(run: &Run) -> Vec<(String, Figure)> {
 /// A figure that cannot be drawn or written.
 pub fn write_transient(
     run: &Run,
-    sgs: &[(usize, crate::spectrum::Spectrogram)],
+    sgs: &[(usize, crate::analysis::spectrum::Spectrogram)],
     dir: &Path,
 ) -> Result<(), Error> {
     std::fs::create_dir_all(dir).map_err(|source| Error::Io {

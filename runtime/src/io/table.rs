@@ -6,7 +6,7 @@
 //! as UTF-8 BYTE_ARRAY and counts as INT64, in one row group, Snappy-compressed.
 
 use crate::error::Error;
-use crate::output::{Format, write_to};
+use crate::io::output::{Format, write_to};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 

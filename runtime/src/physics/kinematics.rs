@@ -1,70 +1,10 @@
 //! Sampling the driven coordinates and evaluating every body and output of the
 //! generated model along the way.
 
-use crate::drive::Drive;
 use crate::error::{Error, NonFinite};
-use crate::params::{describe, members};
+use crate::model::drive::Drives;
+use crate::model::params::{describe, members};
 use generated::{BODIES, BodyMotion, Coords, FAMILIES, OUTPUTS, OutputValue, Params};
-
-/// The shaft speed (rpm) and the yoke angle (degrees) as drive expressions.
-pub struct Drives {
-    pub speed: Drive,
-    pub yoke: Drive,
-}
-
-/// One rpm in rad/s: the shaft speed's unit in drives.
-pub const RPM: f64 = std::f64::consts::TAU / 60.0;
-/// One degree in rad: the yoke angle's unit in drives.
-pub const DEG: f64 = std::f64::consts::PI / 180.0;
-
-impl Drives {
-    pub fn parse(speed_rpm: &str, yoke_deg: &str) -> Result<Drives, Error> {
-        Ok(Drives {
-            speed: Drive::parse(speed_rpm, "--speed-rpm", RPM)?,
-            yoke: Drive::parse(yoke_deg, "--yoke-deg", DEG)?,
-        })
-    }
-
-    /// A constant speed and yoke angle.
-    pub fn constant(speed_rpm: f64, yoke_deg: f64) -> Drives {
-        Drives {
-            speed: Drive::constant(speed_rpm, RPM),
-            yoke: Drive::constant(yoke_deg, DEG),
-        }
-    }
-
-    /// Checks that the yoke angle stays in the model's range for `theta` (the range
-    /// the geometry's feasibility is checked over) at every `duration/1000` over the
-    /// run, and at its ends.
-    ///
-    /// # Errors
-    /// The first time it leaves the range, with the angle and the range.
-    pub fn check_yoke_range(&self, p: &Params, duration: f64) -> Result<(), Error> {
-        let Some(info) = generated::COORDS.iter().find(|c| c.name == "theta") else {
-            return Ok(());
-        };
-        let generated::CoordRange::Interval(lo, hi) = (info.range)(p) else {
-            return Ok(());
-        };
-        let steps = 1000;
-        for k in 0..=steps {
-            let t = duration * k as f64 / steps as f64;
-            let th = self.yoke.at(t).v;
-            if !(lo - 1e-12..=hi + 1e-12).contains(&th) {
-                let deg = 180.0 / std::f64::consts::PI;
-                return Err(Error::Argument {
-                    message: format!(
-                        "--yoke-deg gives {:.4}° at t = {t} s, outside the yoke's range {:.4}° to {:.4}° (theta_min, theta_max in the parameters)",
-                        th * deg,
-                        lo * deg,
-                        hi * deg
-                    ),
-                });
-            }
-        }
-        Ok(())
-    }
-}
 
 /// The sample times and the coordinates at each.
 pub struct Trajectory {

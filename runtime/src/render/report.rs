@@ -4,8 +4,8 @@
 //! no other file). For a `sweep` directory: every operating point's figures, its
 //! errors, and the sweep's plots.
 
+use crate::analysis::summary_file::Summary;
 use crate::error::Error;
-use crate::summary_file::Summary;
 use std::fmt::Write as _;
 use std::path::Path;
 

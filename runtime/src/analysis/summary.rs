@@ -2,13 +2,13 @@
 //! balance, the integrator's figures, the reactions on the case, the balance of the
 //! moving assembly and where the drive's power goes.
 
-use crate::error::Error;
-use crate::simulate::{Options, Run};
-use crate::summary_file::{
+use crate::analysis::summary_file::{
     ChannelHarmonics, Energy, FrictionIterations, Harmonics as HarmonicsSummary, Line,
     PowerBalance, Stat, Summary,
 };
-use crate::table::{Table, Values};
+use crate::error::Error;
+use crate::io::table::{Table, Values};
+use crate::run::simulate::{Options, Run};
 use generated::{CASE_CHANNELS, OutputId, Params, output};
 use std::collections::BTreeMap;
 
@@ -50,7 +50,7 @@ pub fn last_revolution(run: &Run) -> (std::ops::Range<usize>, bool) {
 /// shorter than a revolution.
 pub fn whole_revolutions(run: &Run) -> (std::ops::Range<usize>, usize) {
     let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
-    match crate::spectrum::revolutions(&phi, 0) {
+    match crate::analysis::spectrum::revolutions(&phi, 0) {
         Some(r) => (r.start..r.start + r.len + 1, r.turns),
         None => (0..run.time.len(), 0),
     }
@@ -219,8 +219,8 @@ pub fn summarize(
         method: opts.method.name().to_string(),
         rtol: opts.rtol,
         start: match opts.start {
-            crate::simulate::Start::Seed => "seed",
-            crate::simulate::Start::Periodic => "periodic",
+            crate::run::simulate::Start::Seed => "seed",
+            crate::run::simulate::Start::Periodic => "periodic",
         }
         .to_string(),
         start_revolutions: s.start_revolutions,
@@ -316,7 +316,7 @@ pub fn timeseries(run: &Run) -> Table {
 /// How the spectra of a run are taken.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Analysis {
-    pub window: crate::spectrum::Window,
+    pub window: crate::analysis::spectrum::Window,
     /// Revolutions left out at the start, for the start-up transient.
     pub skip: usize,
     /// The highest shaft order in the harmonic tables.
@@ -326,7 +326,7 @@ pub struct Analysis {
 impl Default for Analysis {
     fn default() -> Analysis {
         Analysis {
-            window: crate::spectrum::Window::Rectangular,
+            window: crate::analysis::spectrum::Window::Rectangular,
             skip: 1,
             max_order: 40,
         }
@@ -335,16 +335,20 @@ impl Default for Analysis {
 
 /// The whole revolutions the spectra are taken over: after `skip` of them, or after
 /// none when the run is too short for that.
-pub fn analysis_revolutions(run: &Run, a: &Analysis) -> Option<crate::spectrum::Revolutions> {
+pub fn analysis_revolutions(
+    run: &Run,
+    a: &Analysis,
+) -> Option<crate::analysis::spectrum::Revolutions> {
     let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
-    crate::spectrum::revolutions(&phi, a.skip).or_else(|| crate::spectrum::revolutions(&phi, 0))
+    crate::analysis::spectrum::revolutions(&phi, a.skip)
+        .or_else(|| crate::analysis::spectrum::revolutions(&phi, 0))
 }
 
 /// The revolutions the harmonics are taken over, and each column's harmonics
 /// (`[column][order]`).
 pub type Harmonics = (
-    crate::spectrum::Revolutions,
-    Vec<Vec<crate::spectrum::Harmonic>>,
+    crate::analysis::spectrum::Revolutions,
+    Vec<Vec<crate::analysis::spectrum::Harmonic>>,
 );
 
 /// Each column's harmonics over whole revolutions, with the window they were taken
@@ -356,7 +360,7 @@ pub fn column_harmonics(run: &Run, a: &Analysis) -> Option<Harmonics> {
     let table = (0..run.columns.len())
         .map(|c| {
             let x: Vec<f64> = run.values.iter().map(|r| r[c]).collect();
-            crate::spectrum::harmonics(&run.time, &phi, &x, &rev, a.max_order, a.window)
+            crate::analysis::spectrum::harmonics(&run.time, &phi, &x, &rev, a.max_order, a.window)
         })
         .collect();
     Some((rev, table))
@@ -365,7 +369,7 @@ pub fn column_harmonics(run: &Run, a: &Analysis) -> Option<Harmonics> {
 /// `harmonics.csv`: one row per column and shaft order, the amplitude calibrated
 /// (order 0 is the mean).
 pub fn harmonics_table(run: &Run, harmonics: Option<&Harmonics>) -> Table {
-    let lines: Vec<(usize, &crate::spectrum::Harmonic)> = harmonics
+    let lines: Vec<(usize, &crate::analysis::spectrum::Harmonic)> = harmonics
         .map(|(_, table)| {
             table
                 .iter()
@@ -374,7 +378,7 @@ pub fn harmonics_table(run: &Run, harmonics: Option<&Harmonics>) -> Table {
                 .collect()
         })
         .unwrap_or_default();
-    let float = |f: fn(&crate::spectrum::Harmonic) -> f64| {
+    let float = |f: fn(&crate::analysis::spectrum::Harmonic) -> f64| {
         Values::Float(lines.iter().map(|(_, h)| f(h)).collect())
     };
     Table::default()
@@ -399,7 +403,7 @@ pub fn harmonics_table(run: &Run, harmonics: Option<&Harmonics>) -> Table {
 /// `spectra`: every column's amplitude spectrum over the analysis window, one row
 /// per frequency (no rows for a run shorter than the window).
 pub fn spectra_table(run: &Run, a: &Analysis) -> Table {
-    let spectra: Vec<crate::spectrum::Spectrum> = match analysis_revolutions(run, a) {
+    let spectra: Vec<crate::analysis::spectrum::Spectrum> = match analysis_revolutions(run, a) {
         None => Vec::new(),
         Some(rev) => {
             let dt = (run.time[rev.start + rev.len] - run.time[rev.start]) / rev.len as f64;
@@ -408,7 +412,7 @@ pub fn spectra_table(run: &Run, a: &Analysis) -> Table {
                     let x: Vec<f64> = (rev.start..rev.start + rev.len)
                         .map(|k| run.values[k][c])
                         .collect();
-                    crate::spectrum::spectrum(&x, dt, a.window)
+                    crate::analysis::spectrum::spectrum(&x, dt, a.window)
                 })
                 .collect()
         }
@@ -448,7 +452,7 @@ fn harmonics_json(
     for id in CASE_CHANNELS {
         let c = columns_of(run, id)?[0];
         let lines = &table[c];
-        let mut strongest: Vec<&crate::spectrum::Harmonic> =
+        let mut strongest: Vec<&crate::analysis::spectrum::Harmonic> =
             lines.iter().filter(|h| h.order > 0).collect();
         strongest.sort_by(|x, y| y.amplitude.total_cmp(&x.amplitude));
         channels.insert(
@@ -485,7 +489,7 @@ pub const SPECTROGRAM: (f64, f64, f64) = (0.05, 0.0125, 2000.0);
 
 /// Each case channel's short-time spectrum through the run, bins up to
 /// [`SPECTROGRAM`]'s highest frequency: (column, spectrogram).
-pub fn spectrograms(run: &Run) -> Vec<(usize, crate::spectrum::Spectrogram)> {
+pub fn spectrograms(run: &Run) -> Vec<(usize, crate::analysis::spectrum::Spectrogram)> {
     if run.time.len() < 2 {
         return Vec::new();
     }
@@ -500,8 +504,13 @@ pub fn spectrograms(run: &Run) -> Vec<(usize, crate::spectrum::Spectrogram)> {
         .filter_map(|id| {
             let c = run.columns.iter().position(|col| col.output == id.0)?;
             let x: Vec<f64> = run.values.iter().map(|row| row[c]).collect();
-            let mut sg =
-                crate::spectrum::spectrogram(&x, dt, length, step, crate::spectrum::Window::Hann);
+            let mut sg = crate::analysis::spectrum::spectrogram(
+                &x,
+                dt,
+                length,
+                step,
+                crate::analysis::spectrum::Window::Hann,
+            );
             let bins = sg.frequency.iter().take_while(|&&f| f <= max_hz).count();
             sg.frequency.truncate(bins);
             for a in &mut sg.amplitude {
@@ -513,7 +522,10 @@ pub fn spectrograms(run: &Run) -> Vec<(usize, crate::spectrum::Spectrogram)> {
 }
 
 /// `spectrogram`: one row per case channel, segment and bin.
-pub fn spectrogram_table(run: &Run, sgs: &[(usize, crate::spectrum::Spectrogram)]) -> Table {
+pub fn spectrogram_table(
+    run: &Run,
+    sgs: &[(usize, crate::analysis::spectrum::Spectrogram)],
+) -> Table {
     let (mut channel, mut time, mut frequency, mut amplitude) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (c, sg) in sgs {

@@ -2,10 +2,10 @@
 //! stiff, error-controlled method (diffsol) and the generated analytic Jacobian, and
 //! samples every dynamic output at `k/rate`.
 
-use crate::dynamics::Coordinate;
 use crate::error::{Error, SolverFailed};
-use crate::hydraulics::{Counters, Externs, System};
-use crate::kinematics::Drives;
+use crate::model::drive::Drives;
+use crate::physics::dynamics::Coordinate;
+use crate::physics::hydraulics::{Counters, Externs, System};
 use diffsol::{
     NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations, OdeSolverConfig, OdeSolverMethod,
     OdeSolverStopReason, VectorCommon,
@@ -58,7 +58,7 @@ pub struct Options {
     pub friction: bool,
     /// Whether each source's share of the case channels
     /// ([`generated::CASE_CHANNELS`]) is recorded at every sample
-    /// ([`crate::hydraulics::System::outputs_with_shares`]).
+    /// ([`crate::physics::hydraulics::System::outputs_with_shares`]).
     pub contributions: bool,
 }
 
@@ -121,7 +121,7 @@ pub struct Run {
     /// [`generated::SOURCES`]; empty unless [`Options::contributions`].
     pub shares: Vec<Vec<Vec<f64>>>,
     /// The moving parts' kinetic energy at each sample, with the free coordinates'
-    /// drive lines ([`crate::hydraulics::Outputs::kinetic`]), J.
+    /// drive lines ([`crate::physics::hydraulics::Outputs::kinetic`]), J.
     pub kinetic: Vec<f64>,
     /// Whether any coordinate moved freely.
     pub free: bool,
@@ -172,7 +172,7 @@ fn atol(x0: &[f64], sys: &System, rtol: f64) -> Vec<f64> {
 fn state_units(sys: &System) -> Vec<&'static str> {
     let mut units = Vec::with_capacity(sys.len);
     for fs in &generated::FAMILY_SYSTEMS {
-        let n = crate::params::members(sys.p, fs.family)
+        let n = crate::model::params::members(sys.p, fs.family)
             .map(|r| r.count())
             .unwrap_or(0);
         for _ in 0..n {
@@ -195,7 +195,7 @@ fn state_units(sys: &System) -> Vec<&'static str> {
 fn describe_state(sys: &System, x: &[f64]) -> String {
     let mut names = Vec::new();
     for fs in &generated::FAMILY_SYSTEMS {
-        for i in crate::params::members(sys.p, fs.family)
+        for i in crate::model::params::members(sys.p, fs.family)
             .into_iter()
             .flatten()
         {
@@ -505,7 +505,7 @@ pub fn simulate(
 }
 
 /// As [`simulate`], with each coordinate prescribed or free
-/// ([`crate::dynamics::Coordinate`]). A free yoke that leaves the model's range
+/// ([`crate::physics::dynamics::Coordinate`]). A free yoke that leaves the model's range
 /// stops the run with the time and the state.
 ///
 /// # Errors

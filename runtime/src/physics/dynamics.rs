@@ -7,8 +7,8 @@
 //! one the drive's force is given, and `M q̈ = Q − G(q̈ = 0)` gives the acceleration
 //! ([`accelerations`]).
 
-use crate::drive::Drive;
-use crate::reactions::{Failure, Snapshot, Solved};
+use crate::model::drive::Drive;
+use crate::physics::reactions::{Failure, Snapshot, Solved};
 use generated::{Coords, DRIVE_FACTORS, DRIVES, GENERALIZED, N_COORDS, NON_IDEAL, Prelude, Vars};
 
 /// How a coordinate moves.

@@ -34,15 +34,15 @@
 //! [`Study::to_toml`] writes the study a run ran, flags and file merged, so that
 //! `DIR/scenario.toml` repeats it.
 
-use crate::drive::{Drive, Law};
-use crate::dynamics::{Controller, Coordinate, Forcing, Free};
+use crate::analysis::spectrum::Window;
+use crate::analysis::summary::Analysis;
+use crate::analysis::sweep::Point;
 use crate::error::Error;
-use crate::kinematics::{DEG, Drives, RPM};
-use crate::output::Format;
-use crate::simulate::{Method, Options, Start};
-use crate::spectrum::Window;
-use crate::summary::Analysis;
-use crate::sweep::Point;
+use crate::io::output::Format;
+use crate::model::drive::{DEG, Drives, RPM};
+use crate::model::drive::{Drive, Law};
+use crate::physics::dynamics::{Controller, Coordinate, Forcing, Free};
+use crate::run::simulate::{Method, Options, Start};
 use clap::ValueEnum;
 use model_dsl::diag::{Code, Diagnostic, Diagnostics, closest};
 use model_dsl::params::ParamFile;
@@ -97,7 +97,7 @@ pub struct Settings {
     pub control: Option<Control>,
 }
 
-/// The gains of the yoke's position controller ([`crate::dynamics::Controller`]).
+/// The gains of the yoke's position controller ([`crate::physics::dynamics::Controller`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Control {
     /// Pa per rad of error.
@@ -698,7 +698,7 @@ impl Reader<'_> {
     }
 
     fn overrides(&mut self, t: &DeTable<'_>) -> Vec<(usize, f64)> {
-        let specs = crate::params::specs();
+        let specs = crate::model::params::specs();
         let checked = ParamFile::from_table(self.source.clone(), t)
             .map_err(Diagnostics::from)
             .and_then(|f| f.overrides(&specs));
@@ -717,9 +717,9 @@ impl Study {
     /// then checked for feasibility.
     ///
     /// # Errors
-    /// As [`crate::params::load_with`].
+    /// As [`crate::model::params::load_with`].
     pub fn pump(&self) -> Result<generated::Params, Error> {
-        crate::params::load_with(self.params.as_deref(), &self.overrides)
+        crate::model::params::load_with(self.params.as_deref(), &self.overrides)
     }
 
     /// The drives of one operating point.
@@ -827,7 +827,7 @@ impl Study {
                 ),
             }),
         };
-        Ok(crate::sweep::grid(
+        Ok(crate::study::sweep::grid(
             &values(&self.speed_rpm, "--speed-rpm")?,
             &values(&self.yoke_deg, "--yoke-deg")?,
         ))

@@ -11,11 +11,11 @@
 //! others are the responses to their own terms with that friction in place (the
 //! friction's own dependence on the other terms is not split further).
 
-use crate::simulate::Run;
-use crate::spectrum::{Harmonic, Revolutions};
-use crate::summary::{Analysis, Harmonics};
-use crate::summary_file;
-use crate::table::{Table, Values};
+use crate::analysis::spectrum::{Harmonic, Revolutions};
+use crate::analysis::summary::{Analysis, Harmonics};
+use crate::analysis::summary_file;
+use crate::io::table::{Table, Values};
+use crate::run::simulate::Run;
 use generated::SOURCES;
 use std::collections::BTreeMap;
 
@@ -59,8 +59,9 @@ impl Contributions {
             return None;
         }
         let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
-        let lines =
-            |x: &[f64]| crate::spectrum::harmonics(&run.time, &phi, x, rev, a.max_order, a.window);
+        let lines = |x: &[f64]| {
+            crate::analysis::spectrum::harmonics(&run.time, &phi, x, rev, a.max_order, a.window)
+        };
         let columns: Vec<usize> = generated::CASE_CHANNELS
             .iter()
             .filter_map(|id| run.columns.iter().position(|c| c.output == id.0))

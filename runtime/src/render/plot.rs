@@ -294,10 +294,10 @@ impl Figure {
     pub fn write(&self, dir: &Path, name: &str) -> Result<(), Error> {
         let svg = self.svg()?;
         let png = self.png()?;
-        crate::output::write_to(Some(&dir.join(format!("{name}.svg"))), |w| {
+        crate::io::output::write_to(Some(&dir.join(format!("{name}.svg"))), |w| {
             w.write_all(svg.as_bytes())
         })?;
-        crate::output::write_to(Some(&dir.join(format!("{name}.png"))), |w| {
+        crate::io::output::write_to(Some(&dir.join(format!("{name}.png"))), |w| {
             w.write_all(&png)
         })
     }

@@ -1,0 +1,6 @@
+//! What a person looks at: SVG and PNG plots ([`plot`]), a run's and a sweep's
+//! figures ([`figures`]), and one self-contained HTML page of a run ([`report`]).
+
+pub mod figures;
+pub mod plot;
+pub mod report;

@@ -1,0 +1,3 @@
+//! A run: one operating point or transient integrated in time ([`simulate`]).
+
+pub mod simulate;

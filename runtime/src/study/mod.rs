@@ -1,0 +1,214 @@
+//! Running a study: the one entry the command line, the benches and other programs
+//! call. A study ([`Study`], from a scenario file and flags: [`scenario`]) is run
+//! into an output directory: [`simulate()`] one operating point or transient,
+//! [`sweep()`] a grid of them (reduced by [`mod@sweep`]), [`kinematics()`] the
+//! motion alone (its files: [`kinematics_file`]), and [`report`] a run's page.
+
+pub mod kinematics_file;
+pub mod scenario;
+pub mod sweep;
+
+use crate::Error;
+use crate::analysis::contributions::Contributions;
+use crate::analysis::summary;
+use crate::analysis::summary_file::Summary;
+use crate::io::output;
+use crate::physics::{hydraulics, kinematics};
+use crate::render::{figures, report as page};
+use crate::run::simulate::{self, Run};
+use scenario::Study;
+use std::path::Path;
+
+/// Creates the output directory and writes the study into it as `scenario.toml`.
+fn prepare(out: &Path, study: &Study, command: &str) -> Result<(), Error> {
+    std::fs::create_dir_all(out).map_err(|source| Error::Io {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    output::write_to(Some(&out.join("scenario.toml")), |w| {
+        w.write_all(study.to_toml(command).as_bytes())
+    })
+}
+
+/// What a `simulate` study produced: the run and its summary, as written.
+pub struct Simulation {
+    pub run: Run,
+    pub summary: Summary,
+}
+
+/// Runs a `simulate` study into `out`: `timeseries`, `harmonics`, `spectra`,
+/// `contributions` and a transient's `spectrogram` tables, `summary.json`, the
+/// plots and the page the study asks for. `progress` hears the fraction of the
+/// simulated time done.
+///
+/// # Errors
+/// A study that cannot run (its drives leave the yoke's range, its format is not
+/// built in), an integration that fails, or a file that cannot be written.
+pub fn simulate(
+    study: &Study,
+    out: &Path,
+    progress: &(dyn Fn(f64) + Sync),
+) -> Result<Simulation, Error> {
+    study.format.available()?;
+    let drives = study.drives()?;
+    let torque = study.torque()?;
+    let p = study.pump()?;
+    let (duration, rate, opts, analysis) =
+        (study.duration, study.rate, &study.options, &study.analysis);
+    drives.check_yoke_range(&p, duration)?;
+    prepare(out, study, "simulate")?;
+    let externs = hydraulics::Externs::for_model(&p);
+    let run = if study.is_free() {
+        let coordinates = study.coordinates(&p, &drives, torque.as_ref());
+        simulate::simulate_coordinates(&p, coordinates, duration, rate, opts, externs, progress)
+    } else {
+        simulate::simulate(&p, &drives, duration, rate, opts, externs, progress)
+    }?;
+    let harmonics = summary::column_harmonics(&run, analysis);
+    let mut summary = summary::summarize(
+        &run,
+        &p,
+        opts,
+        (duration, rate),
+        analysis,
+        harmonics.as_ref(),
+    )?;
+    summary.description = study.description.clone();
+    summary.energy = summary::energy(&run, &p)?;
+    // A transient's lines move: its short-time spectra show them through the run.
+    if run.free {
+        let sgs = summary::spectrograms(&run);
+        summary::spectrogram_table(&run, &sgs).write(out, "spectrogram", study.format)?;
+        if study.plots {
+            figures::write_transient(&run, &sgs, &out.join("plots"))?;
+        }
+    }
+    let split = Contributions::of(&run, analysis, harmonics.as_ref());
+    if study.plots
+        && let Some((rev, table)) = &harmonics
+    {
+        figures::write_run(&run, rev, table, split.as_ref(), &out.join("plots"))?;
+    }
+    let format = study.format;
+    if opts.contributions {
+        summary.contributions = Some(Contributions::json(split.as_ref(), &run, opts.friction));
+        Contributions::table(split.as_ref(), &run).write(out, "contributions", format)?;
+    }
+    summary::timeseries(&run).write(out, "timeseries", format)?;
+    summary::harmonics_table(&run, harmonics.as_ref()).write(out, "harmonics", format)?;
+    summary::spectra_table(&run, analysis).write(out, "spectra", format)?;
+    output::write_to(Some(&out.join("summary.json")), |w| {
+        serde_json::to_writer_pretty(&mut *w, &summary.to_json())?;
+        writeln!(w)
+    })?;
+    if study.report {
+        report(out, None)?;
+    }
+    Ok(Simulation { run, summary })
+}
+
+/// Writes the page of the run in `dir` to `out`, or to `dir/report.html`.
+///
+/// # Errors
+/// A run directory that is not what `simulate` or `sweep` writes, or a page that
+/// cannot be written.
+pub fn report(dir: &Path, out: Option<&Path>) -> Result<(), Error> {
+    let html = page::html(dir)?;
+    let path = out.map_or_else(|| dir.join("report.html"), Path::to_path_buf);
+    output::write_to(Some(&path), |w| w.write_all(html.as_bytes()))
+}
+
+/// Samples a study's prescribed motion and writes it to `out` (standard output if
+/// `None`) as JSON or CSV.
+///
+/// # Errors
+/// A study with free coordinates, drives that leave the yoke's range, or a file
+/// that cannot be written.
+pub fn kinematics(study: &Study, out: Option<&Path>, csv: bool) -> Result<(), Error> {
+    if study.is_free() {
+        return Err(Error::Argument {
+            message: "kinematics samples prescribed motion; a free shaft (`torque_nm`) or a controlled yoke (`[control]`) moves as `bentaxis simulate` integrates it".into(),
+        });
+    }
+    let drives = study.drives()?;
+    let p = study.pump()?;
+    drives.check_yoke_range(&p, study.duration)?;
+    let traj = kinematics::trajectory(&drives, study.duration, study.rate)?;
+    let rec = kinematics::evaluate(&p, &traj)?;
+    output::write_to(out, |w| {
+        if csv {
+            kinematics_file::write_csv(&rec, w)
+        } else {
+            kinematics_file::write_json(&rec, w)
+        }
+    })
+}
+
+/// Runs a `sweep` study into `out`: a table per channel, `sweep.json` with every
+/// point's summary or error, the plots and the page the study asks for. `done`
+/// hears each operating point as it finishes. The points that run are written
+/// even when others fail.
+///
+/// # Errors
+/// A study that cannot run, a file that cannot be written, or operating points that
+/// failed (named, with their errors).
+pub fn sweep(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result<(), Error> {
+    study.format.available()?;
+    let points = study.points()?;
+    let p = study.pump()?;
+    prepare(out, study, "sweep")?;
+    let results = sweep::sweep(
+        &p,
+        &points,
+        study.duration,
+        study.rate,
+        &study.options,
+        &study.analysis,
+        done,
+    );
+    let mut ok = Vec::new();
+    let mut listing = Vec::new();
+    let mut failed = Vec::new();
+    for (point, r) in points.iter().zip(results) {
+        let mut entry =
+            serde_json::json!({"speed_rpm": point.speed_rpm, "yoke_deg": point.yoke_deg});
+        match r {
+            Ok(r) => {
+                entry["summary"] = r.summary.to_json();
+                ok.push(r);
+            }
+            Err(e) => {
+                entry["error"] = serde_json::json!(e.to_string());
+                failed.push(format!("{} rpm, {}°: {e}", point.speed_rpm, point.yoke_deg));
+            }
+        }
+        listing.push(entry);
+    }
+    if let Some(first) = ok.first() {
+        for (c, column) in first.columns.iter().enumerate() {
+            crate::analysis::sweep::table(&ok, c).write(out, column, study.format)?;
+        }
+    }
+    if study.plots && !ok.is_empty() {
+        figures::write_sweep(&ok, &out.join("plots"))?;
+    }
+    output::write_to(Some(&out.join("sweep.json")), |w| {
+        serde_json::to_writer_pretty(&mut *w, &serde_json::json!({"points": listing}))?;
+        writeln!(w)
+    })?;
+    if study.report {
+        report(out, None)?;
+    }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::Argument {
+            message: format!(
+                "{} of {} operating points failed (the others are written):\n  {}",
+                failed.len(),
+                points.len(),
+                failed.join("\n  ")
+            ),
+        })
+    }
+}
