@@ -18,7 +18,7 @@ fn columns_of(run: &Run, id: OutputId) -> Result<Vec<usize>, Error> {
         .filter(|&c| run.columns[c].output == id.0)
         .collect();
     if cols.is_empty() {
-        return Err(Error::Argument {
+        return Err(Error::Model {
             message: format!(
                 "the run has no column of output `{}`, which `simulate` reports",
                 id.info().name

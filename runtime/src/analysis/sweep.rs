@@ -50,7 +50,7 @@ pub fn reduce(
 ) -> Result<PointResult, Error> {
     let harmonics = column_harmonics(run, a);
     let Some((_, table)) = &harmonics else {
-        return Err(Error::Argument {
+        return Err(Error::Setting {
             message: format!(
                 "--duration {duration} s is shorter than one revolution at {} rpm",
                 point.speed_rpm
@@ -64,7 +64,7 @@ pub fn reduce(
             .columns
             .iter()
             .position(|c| c.output == id.0)
-            .ok_or_else(|| Error::Argument {
+            .ok_or_else(|| Error::Model {
                 message: format!(
                     "the run has no column of output `{}`, which `sweep` tabulates",
                     id.info().name

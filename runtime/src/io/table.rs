@@ -120,7 +120,7 @@ impl Format {
     /// Parquet in a build without the `parquet` feature.
     pub fn available(self) -> Result<(), Error> {
         if self == Format::Parquet && !cfg!(feature = "parquet") {
-            return Err(Error::Argument {
+            return Err(Error::Unavailable {
                 message: "this bentaxis was built without Parquet; build it with \
                           `cargo build --release -p bentaxis --features parquet`, or write CSV"
                     .into(),

@@ -119,6 +119,7 @@ impl Drive {
         Drive::checked(text, scale).map_err(|d| Error::Drive {
             what: format!("bad expression for {what}"),
             rendered: format!("\n{}", d.render(&Source::new(what, text))),
+            diagnostic: Box::new(d),
         })
     }
 
@@ -199,6 +200,7 @@ impl Law {
     /// Parses `text`; `what` names it in errors.
     pub fn parse(text: &str, what: &str, scale: f64) -> Result<Law, Error> {
         Law::checked(text, scale).map_err(|d| Error::Drive {
+            diagnostic: Box::new(d.clone()),
             what: format!("bad expression for {what}"),
             rendered: format!("\n{}", d.render(&Source::new(what, text))),
         })
@@ -459,7 +461,7 @@ impl Drives {
             let th = self.yoke.at(t).v;
             if !(lo - 1e-12..=hi + 1e-12).contains(&th) {
                 let deg = 180.0 / std::f64::consts::PI;
-                return Err(Error::Argument {
+                return Err(Error::Setting {
                     message: format!(
                         "--yoke-deg gives {:.4}° at t = {t} s, outside the yoke's range {:.4}° to {:.4}° (theta_min, theta_max in the parameters)",
                         th * deg,

@@ -74,6 +74,7 @@ pub fn load_source(source: Source) -> Result<Params, Error> {
 fn resolve(source: Source) -> Result<[f64; N_PARAMS], Error> {
     let rendered = |d: Diagnostics, s: &Source| Error::Params {
         rendered: d.render(s),
+        diagnostics: d,
     };
     let file = ParamFile::parse(source.clone()).map_err(|d| rendered(d.into(), &source))?;
     let values = file.resolve(&specs()).map_err(|d| rendered(d, &source))?;

@@ -212,7 +212,7 @@ impl<'a> System<'a> {
         externs: Externs,
     ) -> Result<System<'a>, Error> {
         if coordinates.len() != N_COORDS {
-            return Err(Error::Argument {
+            return Err(Error::Setting {
                 message: format!(
                     "{} coordinates are given, but the model has {N_COORDS}",
                     coordinates.len()
@@ -225,13 +225,13 @@ impl<'a> System<'a> {
             .count()
             > 1
         {
-            return Err(Error::Argument {
+            return Err(Error::Setting {
                 message: "one coordinate at most is driven by its rate (the shaft, whose angle integrates its speed)".into(),
             });
         }
         for (k, c) in coordinates.iter().enumerate() {
             if matches!(c, Coordinate::Free(_)) && crate::physics::dynamics::drive_of(k).is_none() {
-                return Err(Error::Argument {
+                return Err(Error::Setting {
                     message: format!(
                         "`{}` cannot move freely: no joint of the model `drives` it, so nothing applies its force",
                         generated::COORDS[k].name
@@ -239,7 +239,7 @@ impl<'a> System<'a> {
                 });
             }
         }
-        let global = GLOBAL_SYSTEM.ok_or_else(|| Error::Argument {
+        let global = GLOBAL_SYSTEM.ok_or_else(|| Error::Model {
             message: "the model declares no hydraulics (no `state`)".to_string(),
         })?;
         let mut members = Vec::new();
@@ -308,7 +308,7 @@ impl<'a> System<'a> {
             let gk = factors.map_or(0.0, |f| f[d][k]);
             out[k] = g[k] / (gk * c.area);
             if !out[k].is_finite() {
-                return Err(Error::Argument {
+                return Err(Error::Setting {
                     message: format!(
                         "the controller of `{}` cannot hold it at the start: its drive does not move it there",
                         generated::COORDS[k].name

@@ -16,18 +16,18 @@ pub struct Trajectory {
 /// starts at 0 (piston 1 at TDC) and integrates the speed.
 pub fn trajectory(drives: &Drives, duration: f64, rate: f64) -> Result<Trajectory, Error> {
     if !(duration.is_finite() && duration >= 0.0) {
-        return Err(Error::Argument {
+        return Err(Error::Setting {
             message: format!("--duration must be a non-negative number of seconds, not {duration}"),
         });
     }
     if !(rate.is_finite() && rate > 0.0) {
-        return Err(Error::Argument {
+        return Err(Error::Setting {
             message: format!("--rate must be a positive number of samples per second, not {rate}"),
         });
     }
     let n = (duration * rate + 1e-9).floor();
     if n > 5e7 {
-        return Err(Error::Argument {
+        return Err(Error::Setting {
             message: format!("{n} samples is more than this command writes (at most 50 million)"),
         });
     }

@@ -282,8 +282,9 @@ impl Figure {
     }
 
     fn failed(&self, message: String) -> Error {
-        Error::Argument {
-            message: format!("the plot `{}` could not be drawn: {message}", self.title),
+        Error::Plot {
+            title: self.title.clone(),
+            message,
         }
     }
 

@@ -42,11 +42,10 @@ fn cell(v: &serde_json::Value) -> String {
 }
 
 fn json(dir: &Path, name: &str) -> Result<serde_json::Value, Error> {
-    serde_json::from_str(&read(dir, name)?).map_err(|e| Error::Argument {
-        message: format!(
-            "{}: not the {name} bentaxis writes: {e}",
-            dir.join(name).display()
-        ),
+    serde_json::from_str(&read(dir, name)?).map_err(|e| Error::Unreadable {
+        path: dir.join(name),
+        what: "sweep.json",
+        detail: e.to_string(),
     })
 }
 
@@ -78,13 +77,10 @@ fn summary(dir: &Path) -> Result<Summary, Error> {
     let path = dir.join("summary.json");
     let text = read(dir, "summary.json")?;
     let de = &mut serde_json::Deserializer::from_str(&text);
-    serde_path_to_error::deserialize(de).map_err(|e| Error::Argument {
-        message: format!(
-            "{}: not the summary.json bentaxis writes: at `{}`: {}",
-            path.display(),
-            e.path(),
-            e.inner()
-        ),
+    serde_path_to_error::deserialize(de).map_err(|e| Error::Unreadable {
+        path,
+        what: "summary.json",
+        detail: format!("at `{}`: {}", e.path(), e.inner()),
     })
 }
 

@@ -2,7 +2,7 @@
 //! stiff, error-controlled method (diffsol) and the generated analytic Jacobian, and
 //! samples every dynamic output at `k/rate`.
 
-use crate::error::{Error, SolverFailed};
+use crate::error::{Error, LeftRange, SolverCause, SolverFailed};
 use crate::model::drive::Drives;
 use crate::physics::dynamics::Coordinate;
 use crate::physics::hydraulics::{Counters, Externs, System};
@@ -258,12 +258,12 @@ fn integrate(
     let n = sys.len;
     let atol = atol(x0, sys, opts.rtol);
     let init = x0.to_vec();
-    let fail = |t: f64, x: &[f64], message: String| {
+    let fail = |t: f64, x: &[f64], cause: SolverCause| {
         Error::Solver(Box::new(SolverFailed {
             method: opts.method.name().to_string(),
             time: t,
             state: describe_state(sys, x),
-            message,
+            cause,
         }))
     };
     let problem = OdeBuilder::<NalgebraMat<f64>>::new()
@@ -280,10 +280,10 @@ fn integrate(
             n,
         )
         .build()
-        .map_err(|e| fail(0.0, x0, e.to_string()))?;
+        .map_err(|e| fail(0.0, x0, e.into()))?;
     macro_rules! run {
         ($solver:expr) => {{
-            let mut solver = $solver.map_err(|e| fail(0.0, x0, e.to_string()))?;
+            let mut solver = $solver.map_err(|e| fail(0.0, x0, e.into()))?;
             drive(
                 &mut solver,
                 sys,
@@ -315,7 +315,7 @@ fn drive<'a, Eqn, S>(
     opts: &Options,
     progress: &dyn Fn(f64),
     sample: &mut impl FnMut(f64, &[f64]) -> Result<(), Error>,
-    fail: &dyn Fn(f64, &[f64], String) -> Error,
+    fail: &dyn Fn(f64, &[f64], SolverCause) -> Error,
 ) -> Result<(Vec<f64>, Stats), Error>
 where
     Eqn: OdeEquations<T = f64, V = diffsol::NalgebraVec<f64>> + 'a,
@@ -330,7 +330,7 @@ where
     }
     solver
         .set_stop_time(duration)
-        .map_err(|e| fail(0.0, x0, e.to_string()))?;
+        .map_err(|e| fail(0.0, x0, e.into()))?;
     let mut k = 1;
     let mut steps = 0;
     let mut last = x0.to_vec();
@@ -339,7 +339,7 @@ where
             Ok(r) => r,
             Err(e) => {
                 let st = solver.state();
-                return Err(fail(st.t, st.y.inner().as_slice(), e.to_string()));
+                return Err(fail(st.t, st.y.inner().as_slice(), e.into()));
             }
         };
         steps += 1;
@@ -349,16 +349,16 @@ where
             return Err(fail(
                 t_now,
                 &y_now,
-                "the state is no longer finite".to_string(),
+                SolverCause::Stopped("the state is no longer finite".to_string()),
             ));
         }
         if steps > opts.max_steps {
             return Err(fail(
                 t_now,
                 &y_now,
-                format!(
+                SolverCause::Stopped(format!(
                     "no convergence: {steps} steps reached only t = {t_now:.6e} s of {duration} s"
-                ),
+                )),
             ));
         }
         // Samples up to the solver's time are interpolated; one at that time (to
@@ -370,7 +370,7 @@ where
             } else {
                 solver
                     .interpolate(tk)
-                    .map_err(|e| fail(tk, &y_now, e.to_string()))?
+                    .map_err(|e| fail(tk, &y_now, e.into()))?
                     .inner()
                     .as_slice()
                     .to_vec()
@@ -408,13 +408,13 @@ where
 /// of a revolution repeat those at its start to 1e-6.
 fn periodic_start(sys: &System, x0: &[f64], opts: &Options) -> Result<(Vec<f64>, usize), Error> {
     if sys.free_offset != sys.len {
-        return Err(Error::Argument {
+        return Err(Error::Setting {
             message: "a periodic start holds the operating point, so it needs every coordinate prescribed; start free coordinates with `--start seed`".to_string(),
         });
     }
     let w = sys.coords(0.0, x0).phi[1];
     if w == 0.0 || !w.is_finite() {
-        return Err(Error::Argument {
+        return Err(Error::Setting {
             message: "a periodic start needs a turning shaft at t = 0".to_string(),
         });
     }
@@ -448,27 +448,26 @@ fn periodic_start(sys: &System, x0: &[f64], opts: &Options) -> Result<(Vec<f64>,
             return Ok((x, rev));
         }
     }
-    Err(Error::Argument {
-        message: format!(
-            "the periodic start did not settle within 40 revolutions (to {settled:e} of the states)"
-        ),
+    Err(Error::Unsettled {
+        revolutions: 40,
+        tolerance: settled,
     })
 }
 
 /// The run's length, sampling and tolerance, checked.
 fn check_sampling(duration: f64, rate: f64, opts: &Options) -> Result<(), Error> {
     if !(duration.is_finite() && duration >= 0.0) {
-        return Err(Error::Argument {
+        return Err(Error::Setting {
             message: format!("--duration must be a non-negative number of seconds, not {duration}"),
         });
     }
     if !(rate.is_finite() && rate > 0.0) {
-        return Err(Error::Argument {
+        return Err(Error::Setting {
             message: format!("--rate must be a positive number of samples per second, not {rate}"),
         });
     }
     if !(opts.rtol > 0.0 && opts.rtol < 1e-2) {
-        return Err(Error::Argument {
+        return Err(Error::Setting {
             message: format!(
                 "the relative tolerance must lie between 0 and 1e-2, not {}",
                 opts.rtol
@@ -563,13 +562,14 @@ pub fn simulate_coordinates(
         for &(k, lo, hi) in &ranges {
             let v = q_values[k][0];
             if !(lo..=hi).contains(&v) {
-                return Err(Error::Argument {
-                    message: format!(
-                        "the free coordinate `{}` left its range {lo:.6} to {hi:.6} at t = {t:.9} s: it is {v:.6}\n  state: {}",
-                        generated::COORDS[k].name,
-                        describe_state(&sys, x)
-                    ),
-                });
+                return Err(Error::LeftRange(Box::new(LeftRange {
+                    coordinate: generated::COORDS[k].name.to_string(),
+                    lo,
+                    hi,
+                    value: v,
+                    time: t,
+                    state: describe_state(&sys, x),
+                })));
             }
         }
         let (q, outs) = (o.q, o.samples);

@@ -126,7 +126,7 @@ pub fn report(dir: &Path, out: Option<&Path>) -> Result<(), Error> {
 /// that cannot be written.
 pub fn kinematics(study: &Study, out: Option<&Path>, csv: bool) -> Result<(), Error> {
     if study.is_free() {
-        return Err(Error::Argument {
+        return Err(Error::Setting {
             message: "kinematics samples prescribed motion; a free shaft (`torque_nm`) or a controlled yoke (`[control]`) moves as `bentaxis simulate` integrates it".into(),
         });
     }
@@ -202,13 +202,9 @@ pub fn sweep(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result<(), 
     if failed.is_empty() {
         Ok(())
     } else {
-        Err(Error::Argument {
-            message: format!(
-                "{} of {} operating points failed (the others are written):\n  {}",
-                failed.len(),
-                points.len(),
-                failed.join("\n  ")
-            ),
+        Err(Error::Sweep {
+            failed,
+            total: points.len(),
         })
     }
 }

@@ -189,11 +189,12 @@ impl Settings {
             Ok(settings)
         } else {
             r.diags.sort_by_key(|d| d.primary_span().map(|s| s.start));
+            let diagnostics = Diagnostics {
+                diagnostics: r.diags,
+            };
             Err(Error::Scenario {
-                rendered: Diagnostics {
-                    diagnostics: r.diags,
-                }
-                .render(source),
+                rendered: diagnostics.render(source),
+                diagnostics,
             })
         }
     }
@@ -231,11 +232,11 @@ impl Settings {
     /// # Errors
     /// A setting with no default that nothing gave.
     pub fn study(self) -> Result<Study, Error> {
-        let required = |flag: &str, key: &str| Error::Argument {
+        let required = |flag: &str, key: &str| Error::Setting {
             message: format!("no {flag}: give it, or `{key}` in a --scenario file"),
         };
         if self.drive_inertia.is_some() && self.torque_nm.is_none() {
-            return Err(Error::Argument {
+            return Err(Error::Setting {
                 message: "a drive line's inertia needs its torque: the shaft is free only under a given torque (--torque-nm, or `drive.torque_nm`; 0 for a coasting drive line)".into(),
             });
         }
@@ -730,7 +731,7 @@ impl Study {
         let one = |g: &Given, flag: &str, scale: f64| match &g.setting {
             Setting::Number(v) => Ok(Drive::constant(*v, scale)),
             Setting::Expr(text) => Drive::parse(text, flag, scale),
-            Setting::List(v) => Err(Error::Argument {
+            Setting::List(v) => Err(Error::Setting {
                 message: format!(
                     "{} lists {} values, which is a sweep: run `bentaxis sweep`, or give {flag} with one value",
                     g.at.as_deref().unwrap_or(flag),
@@ -754,7 +755,7 @@ impl Study {
             .map(|g| match &g.setting {
                 Setting::Number(v) => Ok(Law::constant(*v, 1.0)),
                 Setting::Expr(text) => Law::parse(text, "--torque-nm", 1.0),
-                Setting::List(_) => Err(Error::Argument {
+                Setting::List(_) => Err(Error::Setting {
                     message: "the drive line's torque is one expression, not a list".into(),
                 }),
             })
@@ -813,14 +814,14 @@ impl Study {
     /// An expression in t, which a sweep cannot take.
     pub fn points(&self) -> Result<Vec<Point>, Error> {
         if self.is_free() {
-            return Err(Error::Argument {
+            return Err(Error::Setting {
                 message: "a sweep runs prescribed operating points; a free shaft (`torque_nm`) or a controlled yoke (`[control]`) is for `bentaxis simulate`".into(),
             });
         }
         let values = |g: &Given, flag: &str| match &g.setting {
             Setting::Number(v) => Ok(vec![*v]),
             Setting::List(v) => Ok(v.clone()),
-            Setting::Expr(text) => Err(Error::Argument {
+            Setting::Expr(text) => Err(Error::Setting {
                 message: format!(
                     "{} is the expression `{text}`; a sweep takes numbers (`bentaxis simulate` takes expressions in t)",
                     g.at.as_deref().unwrap_or(flag)

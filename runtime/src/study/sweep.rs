@@ -24,7 +24,7 @@ pub fn parse_list(flag: &str, text: &str) -> Result<Vec<f64>, Error> {
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| Error::Argument {
+                .ok_or_else(|| Error::Setting {
                     message: format!(
                         "{flag} takes a comma-separated list of numbers, such as `5,10,20`; `{}` is not one",
                         s.trim()
@@ -34,7 +34,7 @@ pub fn parse_list(flag: &str, text: &str) -> Result<Vec<f64>, Error> {
         .collect();
     let values = values?;
     if values.is_empty() {
-        return Err(Error::Argument {
+        return Err(Error::Setting {
             message: format!("{flag} lists no values"),
         });
     }
