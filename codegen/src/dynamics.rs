@@ -39,15 +39,20 @@ const SAMPLES: usize = 6;
 /// One scope's functions: a member's (or the global bodies') terms of G, and of M.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scope {
+    /// The family whose members it covers, `None` for the global bodies.
     pub family: Option<usize>,
+    /// The function of its terms of G, the generalized forces.
     pub force: String,
+    /// The function of its terms of M, the generalized inertia.
     pub inertia: String,
 }
 
 /// A `drives` joint: its one component and the coordinate it drives.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Drive {
+    /// The joint, an index into the model's joints.
     pub joint: usize,
+    /// The coordinate it drives, an index into the model's coordinates.
     pub coord: usize,
     /// Index into the model's reaction components.
     pub component: usize,
@@ -58,7 +63,9 @@ pub struct Drive {
 pub struct Dynamics {
     /// Each scope's generalized forces and inertia, and the drive factors.
     pub functions: Vec<Function>,
+    /// One scope per family, then the global one.
     pub scopes: Vec<Scope>,
+    /// Every `drives` joint, in declaration order.
     pub drives: Vec<Drive>,
     /// The function returning every drive's factors, `N_DRIVES × N_COORDS`.
     pub factors: Option<String>,

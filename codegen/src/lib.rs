@@ -10,6 +10,8 @@
 //!
 //! Entry point: [`generate`].
 
+#![warn(missing_docs)]
+
 pub mod dynamics;
 pub mod emit;
 pub mod lower;
@@ -27,6 +29,7 @@ use model_dsl::{Diagnostics, Source};
 
 /// What regen produces.
 pub struct Generated {
+    /// Every generated file, with its path.
     pub files: Vec<emit::Emitted>,
     /// Each emitted function with its operation count.
     pub functions: Vec<(String, emit::Stats)>,
@@ -34,18 +37,23 @@ pub struct Generated {
     pub nodes: usize,
 }
 
+/// Why regen could not produce the generated tree.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// The model file has errors; `rendered` shows them with their source excerpts.
     #[error("{rendered}")]
     Model {
+        /// The diagnostics with their source excerpts.
         rendered: String,
+        /// The diagnostics themselves, with their spans.
         diagnostics: Diagnostics,
     },
     /// The reference parameter file has errors.
     #[error("{rendered}")]
     Params {
+        /// The diagnostics with their source excerpts.
         rendered: String,
+        /// The diagnostics themselves, with their spans.
         diagnostics: Diagnostics,
     },
 }

@@ -9,12 +9,16 @@ use std::collections::HashMap;
 /// A lowered value.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Val {
+    /// A scalar.
     S(NodeId),
+    /// A vector, in the frame its expression is written in.
     V([NodeId; 3]),
+    /// A 3×3 matrix, row-major.
     M([[NodeId; 3]; 3]),
 }
 
 impl Val {
+    /// The scalar; the checker has made sure the value is one.
     pub fn scalar(&self) -> NodeId {
         match self {
             Val::S(n) => *n,
@@ -22,6 +26,7 @@ impl Val {
         }
     }
 
+    /// The vector; the checker has made sure the value is one.
     pub fn vector(&self) -> [NodeId; 3] {
         match self {
             Val::V(v) => *v,
@@ -29,6 +34,7 @@ impl Val {
         }
     }
 
+    /// The matrix; the checker has made sure the value is one.
     pub fn matrix(&self) -> [[NodeId; 3]; 3] {
         match self {
             Val::M(m) => *m,
@@ -46,6 +52,7 @@ impl Val {
     }
 }
 
+/// A 3×3 matrix of nodes, row-major.
 pub type Mat = [[NodeId; 3]; 3];
 
 /// A joint's components: each one's magnitude and unit direction in A.
@@ -55,9 +62,11 @@ pub type Components = Vec<(NodeId, [NodeId; 3])>;
 /// and the generated code reads its value.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ExternSlot {
+    /// The runtime function called, an index into the model's externs.
     pub func: usize,
     /// The family whose index the arguments use, if any.
     pub family: Option<usize>,
+    /// The arguments, as nodes.
     pub args: Vec<NodeId>,
     /// The call as the model writes it: `A_S(phi_i)`.
     pub label: String,
@@ -66,7 +75,9 @@ pub struct ExternSlot {
 /// One scalar summed over the members of a family.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SumSlot {
+    /// The family summed over.
     pub family: usize,
+    /// The summand, in terms of the member's index and states.
     pub summand: NodeId,
     /// The sum as the model writes it, with the component of a vector's:
     /// `sum(Q_D)`, `sum(F)[2]`.
@@ -82,10 +93,16 @@ fn dim_word(d: model_dsl::units::Dim) -> String {
     format!("{:?}", d.raw())
 }
 
+/// Turns the checked model into nodes of one expression graph, remembering the runtime-function
+/// calls and family sums it meets; later passes extend the same graph.
 pub struct Lowerer<'m> {
+    /// The checked model.
     pub model: &'m Model,
+    /// The expression graph.
     pub g: Graph,
+    /// Every distinct runtime-function call, by slot.
     pub externs: Vec<ExternSlot>,
+    /// Every distinct family sum, by slot.
     pub sums: Vec<SumSlot>,
     /// Errors found while lowering, with the span of the expression.
     pub errors: Vec<model_dsl::Diagnostic>,
@@ -97,6 +114,7 @@ pub struct Lowerer<'m> {
 }
 
 impl<'m> Lowerer<'m> {
+    /// A lowerer with an empty graph for `model`.
     pub fn new(model: &'m Model) -> Lowerer<'m> {
         Lowerer {
             model,
@@ -128,6 +146,8 @@ impl<'m> Lowerer<'m> {
         self.g.sym(Sym::Param(id as u32), &name, identity)
     }
 
+    /// The `order`-th time derivative of coordinate `id`, identified by its dimension, range kind
+    /// and description (not its name).
     pub fn coord(&mut self, id: usize, order: u32) -> NodeId {
         let c = &self.model.coords[id];
         let range = match c.range {
@@ -164,6 +184,8 @@ impl<'m> Lowerer<'m> {
         &self.model.source.text[e.span.range()]
     }
 
+    /// The value of model expression `e`, with `args` bound to the parameters of the function it is
+    /// the body of.
     pub fn expr(&mut self, e: &model_dsl::ir::Expr, args: &[NodeId]) -> Val {
         use Val::*;
         match &e.kind {
@@ -620,6 +642,7 @@ impl<'m> Lowerer<'m> {
         }
     }
 
+    /// The product `a·b`.
     pub fn matmul(&mut self, a: &Mat, b: &Mat) -> Mat {
         let mut out = *a;
         for (r, row) in out.iter_mut().enumerate() {
@@ -631,6 +654,7 @@ impl<'m> Lowerer<'m> {
         out
     }
 
+    /// The product `m·v`.
     pub fn mat_vec(&mut self, m: &Mat, v: [NodeId; 3]) -> [NodeId; 3] {
         let mut out = v;
         for (r, cell) in out.iter_mut().enumerate() {
@@ -640,6 +664,7 @@ impl<'m> Lowerer<'m> {
         out
     }
 
+    /// The product `mᵀ·v`.
     pub fn transpose_times(&mut self, m: &Mat, v: [NodeId; 3]) -> [NodeId; 3] {
         let mut out = v;
         for (c, cell) in out.iter_mut().enumerate() {
@@ -649,11 +674,13 @@ impl<'m> Lowerer<'m> {
         out
     }
 
+    /// The dot product `a·b`.
     pub fn dot(&mut self, a: [NodeId; 3], b: [NodeId; 3]) -> NodeId {
         let terms: Vec<NodeId> = (0..3).map(|k| self.g.mul(&[a[k], b[k]])).collect();
         self.g.add(&terms)
     }
 
+    /// The cross product `a×b`.
     pub fn cross(&mut self, a: [NodeId; 3], b: [NodeId; 3]) -> [NodeId; 3] {
         let mut out = a;
         for (k, cell) in out.iter_mut().enumerate() {
@@ -773,13 +800,21 @@ impl<'m> Lowerer<'m> {
 /// acceleration, and the CG's position, velocity and acceleration, in A and in the
 /// body frame.
 pub struct Motion {
+    /// The matrix from A to the body frame.
     pub rotation: Mat,
+    /// Angular velocity, in A.
     pub omega: [NodeId; 3],
+    /// Angular velocity, in the body frame.
     pub omega_body: [NodeId; 3],
+    /// Angular acceleration, in A.
     pub alpha: [NodeId; 3],
+    /// Angular acceleration, in the body frame.
     pub alpha_body: [NodeId; 3],
+    /// Position of the CG from O, in A.
     pub r_cg: [NodeId; 3],
+    /// Velocity of the CG, in A.
     pub v_cg: [NodeId; 3],
+    /// Acceleration of the CG, in A.
     pub a_cg: [NodeId; 3],
 }
 

@@ -174,6 +174,7 @@ fn temporary_name(key: u64) -> String {
     format!("t_{:05x}", key >> 44)
 }
 
+/// Whether `s` is a Rust keyword, which a generated name must not be.
 pub fn is_keyword(s: &str) -> bool {
     matches!(
         s,

@@ -14,8 +14,11 @@ pub const MAX_COORD_ORDER: u32 = 2;
 /// What a function returns, as trees of DAG roots.
 #[derive(Clone, Debug)]
 pub enum Ret {
+    /// One scalar.
     Scalar(NodeId),
+    /// A vector.
     Vector([NodeId; 3]),
+    /// A matrix, row-major.
     Matrix(Mat),
     /// A struct of the generated crate, with named fields.
     Struct(String, Vec<(String, Ret)>),
@@ -24,7 +27,9 @@ pub enum Ret {
     /// An array of arrays of scalars: each row with what it is, and what each column
     /// is (a Jacobian's rows are rates, its columns states).
     Rows {
+        /// Each row's label and scalars.
         rows: Vec<(String, Vec<NodeId>)>,
+        /// Each column's label.
         columns: Vec<String>,
     },
     /// Parts, each with its name.
@@ -32,6 +37,7 @@ pub enum Ret {
 }
 
 impl Ret {
+    /// Appends every root of the value, in order.
     pub fn roots(&self, out: &mut Vec<NodeId>) {
         match self {
             Ret::Scalar(n) => out.push(*n),
@@ -81,11 +87,16 @@ impl Ret {
     }
 }
 
+/// What kind of entity a generated function computes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kind {
+    /// A body's motion.
     Body,
+    /// An output.
     Output,
+    /// A closure condition's residual.
     Closure,
+    /// A feasibility requirement's margin.
     Require,
     /// The hydraulics: rates, their Jacobian, initial values and runtime-function
     /// arguments.
@@ -127,6 +138,7 @@ pub enum Signature {
 }
 
 impl Kind {
+    /// The word a listing and an error use for the kind.
     pub fn word(self) -> &'static str {
         match self {
             Kind::Body => "body",
@@ -148,16 +160,21 @@ impl Kind {
 /// One emitted function.
 #[derive(Clone, Debug)]
 pub struct Function {
+    /// What the function computes.
     pub kind: Kind,
     /// The model's name for the entity.
     pub entity: String,
     /// The Rust function name.
     pub name: String,
+    /// The family it is a member function of, if any.
     pub family: Option<usize>,
+    /// What it takes beyond the parameters and coordinates.
     pub signature: Signature,
     /// The declaration it comes from.
     pub span: Span,
+    /// The model's description of the entity.
     pub doc: Option<String>,
+    /// What it returns.
     pub ret: Ret,
 }
 
@@ -166,17 +183,21 @@ pub struct Function {
 pub struct Layout {
     /// State ids of each family, in declaration order.
     pub family_states: Vec<Vec<usize>>,
+    /// State ids at global scope.
     pub global_states: Vec<usize>,
     /// Runtime-function slots read by each family, and at global scope.
     pub family_externs: Vec<Vec<usize>>,
+    /// Runtime-function slots read at global scope.
     pub global_externs: Vec<usize>,
     /// Sum slots of each family; a global function reads them all, in slot order.
     pub family_sums: Vec<Vec<usize>>,
     /// Reaction components of each family's joints, and of the global joints.
     pub family_reactions: Vec<Vec<usize>>,
+    /// Reaction components of the global joints.
     pub global_reactions: Vec<usize>,
     /// Friction slots of each family's joints, and of the global joints.
     pub family_friction: Vec<Vec<usize>>,
+    /// Friction slots of the global joints.
     pub global_friction: Vec<usize>,
 }
 
@@ -234,7 +255,9 @@ impl Layout {
 /// generated code finds its inputs, and the derived parameters. The graph the
 /// functions' nodes live in is the [`Lowerer`]'s, which later passes extend.
 pub struct Plan {
+    /// One function per entity.
     pub functions: Vec<Function>,
+    /// Where the generated code finds its inputs.
     pub layout: Layout,
     /// Derived parameters in dependency order, with their definitions.
     pub derived: Vec<(usize, NodeId)>,

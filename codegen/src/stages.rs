@@ -36,7 +36,9 @@ pub struct Stage {
     pub type_name: String,
     /// Its field in the generated `Prelude`, for a prelude the runtime computes.
     pub field: Option<String>,
+    /// The family whose members share it, `None` for the global stage.
     pub family: Option<usize>,
+    /// The node each field holds.
     pub fields: Vec<NodeId>,
     /// Each field's name, for what it computes.
     pub names: Vec<String>,
@@ -45,7 +47,9 @@ pub struct Stage {
 /// How a function reads a stage: through an argument named `binding`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct StageRead {
+    /// The stage read, an index into [`Stages::stages`].
     pub stage: usize,
+    /// The argument the function reads it by.
     pub binding: &'static str,
 }
 
@@ -54,6 +58,7 @@ pub struct StageRead {
 pub struct Stages {
     /// The functions that compute the stages.
     pub functions: Vec<Function>,
+    /// Every stage, preludes first.
     pub stages: Vec<Stage>,
     /// The stages each function reads, by function name, inner stage first.
     pub reads: HashMap<String, Vec<StageRead>>,

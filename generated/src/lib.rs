@@ -9,6 +9,7 @@
 //! The tables [`BODIES`], [`OUTPUTS`], [`CLOSURES`] and [`REQUIREMENTS`] list them.
 //!
 //! `EQUATIONS.md` beside this crate lists the same equations for review.
+#![warn(missing_docs)]
 #![allow(non_snake_case, clippy::too_many_arguments)]
 #[rustfmt::skip]
 mod checks;

@@ -9,311 +9,312 @@ pub const N_PARAMS: usize = 151;
 #[allow(non_snake_case)]
 #[derive(Clone, Debug, PartialEq)]
 pub struct Params {
-    /// standard gravity [m/s^2]
+    /// standard gravity \[m/s^2\]
     pub g: f64,
-    /// smallest yoke angle of the design [1]
+    /// smallest yoke angle of the design \[1\]
     pub theta_min: f64,
-    /// largest yoke angle of the design [1]
+    /// largest yoke angle of the design \[1\]
     pub theta_max: f64,
-    /// number of pistons and connecting rods [1]
+    /// number of pistons and connecting rods \[1\]
     pub N: f64,
-    /// length of the CV joint's input shaft: from O to the centre J of the first cross [m]
+    /// length of the CV joint's input shaft: from O to the centre J of the first cross \[m\]
     pub Lis: f64,
-    /// distance from the yoke axis K to the centre of either cross [m]
+    /// distance from the yoke axis K to the centre of either cross \[m\]
     pub Ry: f64,
-    /// pitch radius of the rod balls on the drive flange (main-shaft side) [m]
+    /// pitch radius of the rod balls on the drive flange (main-shaft side) \[m\]
     pub R: f64,
-    /// pitch radius of the rod balls in the pistons (barrel side) [m]
+    /// pitch radius of the rod balls in the pistons (barrel side) \[m\]
     pub r: f64,
-    /// length of a connecting rod, ball centre to ball centre [m]
+    /// length of a connecting rod, ball centre to ball centre \[m\]
     pub LCR: f64,
-    /// piston radius [m]
+    /// piston radius \[m\]
     pub rp: f64,
-    /// piston cross-sectional area [m^2], derived
+    /// piston cross-sectional area \[m^2\], derived
     pub Ac: f64,
-    /// distance from the piston's ball centre to its face [m]
+    /// distance from the piston's ball centre to its face \[m\]
     pub Lp1: f64,
-    /// distance along d3 from the yoke axis to the barrel/valve-plate interface [m]
+    /// distance along d3 from the yoke axis to the barrel/valve-plate interface \[m\]
     pub LYtoVP: f64,
-    /// length of the convergent end of each cylinder (Figure 3-14) [m]
+    /// length of the convergent end of each cylinder (Figure 3-14) \[m\]
     pub LC2: f64,
-    /// length of the barrel along d3 [m]
+    /// length of the barrel along d3 \[m\]
     pub Lbar: f64,
-    /// outer radius of the barrel [m]
+    /// outer radius of the barrel \[m\]
     pub Rbar: f64,
-    /// shortest length of piston that must stay in its bore [m]
+    /// shortest length of piston that must stay in its bore \[m\]
     pub Lp_min: f64,
-    /// largest angle between a rod and its cylinder that the piston skirt allows [1]
+    /// largest angle between a rod and its cylinder that the piston skirt allows \[1\]
     pub rod_max_angle: f64,
-    /// radius of a rod's neck, with running clearance [m]
+    /// radius of a rod's neck, with running clearance \[m\]
     pub r_rod: f64,
-    /// radius of the envelope of the CV joint around the intermediate shafts [m]
+    /// radius of the envelope of the CV joint around the intermediate shafts \[m\]
     pub r_im: f64,
-    /// mass of the main shaft [kg]
+    /// mass of the main shaft \[kg\]
     pub MMS: f64,
-    /// distance from the left end of the main shaft to its CG along a3 [m]
+    /// distance from the left end of the main shaft to its CG along a3 \[m\]
     pub rwmsz: f64,
-    /// distance from the left end of the main shaft to the rod balls' plane (O) [m]
+    /// distance from the left end of the main shaft to the rod balls' plane (O) \[m\]
     pub r5z: f64,
-    /// inertia of the main shaft about b1 at its CG [kg·m^2]
+    /// inertia of the main shaft about b1 at its CG \[kg·m^2\]
     pub Ims11: f64,
-    /// product of inertia of the main shaft (b1, b2) [kg·m^2]
+    /// product of inertia of the main shaft (b1, b2) \[kg·m^2\]
     pub Ims12: f64,
-    /// product of inertia of the main shaft (b1, b3) [kg·m^2]
+    /// product of inertia of the main shaft (b1, b3) \[kg·m^2\]
     pub Ims13: f64,
-    /// inertia of the main shaft about b2 at its CG [kg·m^2]
+    /// inertia of the main shaft about b2 at its CG \[kg·m^2\]
     pub Ims22: f64,
-    /// product of inertia of the main shaft (b2, b3) [kg·m^2]
+    /// product of inertia of the main shaft (b2, b3) \[kg·m^2\]
     pub Ims23: f64,
-    /// inertia of the main shaft about b3 at its CG [kg·m^2]
+    /// inertia of the main shaft about b3 at its CG \[kg·m^2\]
     pub Ims33: f64,
-    /// mass of the first cross [kg]
+    /// mass of the first cross \[kg\]
     pub Mc1: f64,
-    /// mass of the second cross [kg]
+    /// mass of the second cross \[kg\]
     pub Mc2: f64,
-    /// inertia of a cross about its first pin axis [kg·m^2]
+    /// inertia of a cross about its first pin axis \[kg·m^2\]
     pub Ic11: f64,
-    /// inertia of a cross about its second pin axis [kg·m^2]
+    /// inertia of a cross about its second pin axis \[kg·m^2\]
     pub Ic12: f64,
-    /// inertia of a cross about the axis normal to both pins [kg·m^2]
+    /// inertia of a cross about the axis normal to both pins \[kg·m^2\]
     pub Ic13: f64,
-    /// mass of the first intermediate shaft [kg]
+    /// mass of the first intermediate shaft \[kg\]
     pub Mim1: f64,
     /// distance from the centre of the first cross to the CG of the first intermediate shaft along
-    /// c3 [m]
+    /// c3 \[m\]
     pub rim1z: f64,
-    /// inertia of the first intermediate shaft about c1 [kg·m^2]
+    /// inertia of the first intermediate shaft about c1 \[kg·m^2\]
     pub Iim111: f64,
-    /// product of inertia of the first intermediate shaft (c1, c3) [kg·m^2]
+    /// product of inertia of the first intermediate shaft (c1, c3) \[kg·m^2\]
     pub Iim113: f64,
-    /// inertia of the first intermediate shaft about c2 [kg·m^2]
+    /// inertia of the first intermediate shaft about c2 \[kg·m^2\]
     pub Iim122: f64,
-    /// inertia of the first intermediate shaft about c3 [kg·m^2]
+    /// inertia of the first intermediate shaft about c3 \[kg·m^2\]
     pub Iim133: f64,
-    /// mass of the second intermediate shaft [kg]
+    /// mass of the second intermediate shaft \[kg\]
     pub Mim2: f64,
-    /// distance from the CG of the second intermediate shaft to the centre of the second cross [m]
+    /// distance from the CG of the second intermediate shaft to the centre of the second cross
+    /// \[m\]
     pub IP: f64,
-    /// inertia of the second intermediate shaft about c1 [kg·m^2]
+    /// inertia of the second intermediate shaft about c1 \[kg·m^2\]
     pub Iim211: f64,
-    /// product of inertia of the second intermediate shaft (c1, c3) [kg·m^2]
+    /// product of inertia of the second intermediate shaft (c1, c3) \[kg·m^2\]
     pub Iim213: f64,
-    /// inertia of the second intermediate shaft about c2 [kg·m^2]
+    /// inertia of the second intermediate shaft about c2 \[kg·m^2\]
     pub Iim222: f64,
-    /// inertia of the second intermediate shaft about c3 [kg·m^2]
+    /// inertia of the second intermediate shaft about c3 \[kg·m^2\]
     pub Iim233: f64,
-    /// mass of the barrel and output shaft [kg]
+    /// mass of the barrel and output shaft \[kg\]
     pub Mos: f64,
-    /// distance from the yoke axis to the CG of the barrel along d3 [m]
+    /// distance from the yoke axis to the CG of the barrel along d3 \[m\]
     pub rOSz: f64,
-    /// inertia of the barrel about d1 [kg·m^2]
+    /// inertia of the barrel about d1 \[kg·m^2\]
     pub Ios11: f64,
-    /// product of inertia of the barrel (d1, d2) [kg·m^2]
+    /// product of inertia of the barrel (d1, d2) \[kg·m^2\]
     pub Ios12: f64,
-    /// product of inertia of the barrel (d1, d3) [kg·m^2]
+    /// product of inertia of the barrel (d1, d3) \[kg·m^2\]
     pub Ios13: f64,
-    /// inertia of the barrel about d2 [kg·m^2]
+    /// inertia of the barrel about d2 \[kg·m^2\]
     pub Ios22: f64,
-    /// product of inertia of the barrel (d2, d3) [kg·m^2]
+    /// product of inertia of the barrel (d2, d3) \[kg·m^2\]
     pub Ios23: f64,
-    /// inertia of the barrel about d3 [kg·m^2]
+    /// inertia of the barrel about d3 \[kg·m^2\]
     pub Ios33: f64,
-    /// mass of a piston [kg]
+    /// mass of a piston \[kg\]
     pub Mp: f64,
-    /// distance from the ball centre to the piston's CG along d3 [m]
+    /// distance from the ball centre to the piston's CG along d3 \[m\]
     pub rWP: f64,
-    /// inertia of a piston about a transverse axis at its CG [kg·m^2]
+    /// inertia of a piston about a transverse axis at its CG \[kg·m^2\]
     pub Ip11: f64,
-    /// inertia of a piston about its own axis [kg·m^2]
+    /// inertia of a piston about its own axis \[kg·m^2\]
     pub Ip33: f64,
-    /// mass of a connecting rod [kg]
+    /// mass of a connecting rod \[kg\]
     pub MCR: f64,
-    /// distance from the rod's flange-side ball to its CG [m]
+    /// distance from the rod's flange-side ball to its CG \[m\]
     pub rCR: f64,
-    /// inertia of a rod about a transverse axis at its CG [kg·m^2]
+    /// inertia of a rod about a transverse axis at its CG \[kg·m^2\]
     pub ICR11: f64,
-    /// inertia of a rod about its own axis [kg·m^2]
+    /// inertia of a rod about its own axis \[kg·m^2\]
     pub ICR33: f64,
-    /// mass of the valve plate and yoke [kg]
+    /// mass of the valve plate and yoke \[kg\]
     pub Mvp: f64,
-    /// offset of the yoke's CG along h1 [m]
+    /// offset of the yoke's CG along h1 \[m\]
     pub rvpx: f64,
-    /// offset of the yoke's CG along h3 [m]
+    /// offset of the yoke's CG along h3 \[m\]
     pub rvpz: f64,
-    /// inertia of the yoke about h1 at its CG [kg·m^2]
+    /// inertia of the yoke about h1 at its CG \[kg·m^2\]
     pub Ivp11: f64,
-    /// product of inertia of the yoke (h1, h2) [kg·m^2]
+    /// product of inertia of the yoke (h1, h2) \[kg·m^2\]
     pub Ivp12: f64,
-    /// product of inertia of the yoke (h1, h3) [kg·m^2]
+    /// product of inertia of the yoke (h1, h3) \[kg·m^2\]
     pub Ivp13: f64,
-    /// inertia of the yoke about h2 at its CG [kg·m^2]
+    /// inertia of the yoke about h2 at its CG \[kg·m^2\]
     pub Ivp22: f64,
-    /// product of inertia of the yoke (h2, h3) [kg·m^2]
+    /// product of inertia of the yoke (h2, h3) \[kg·m^2\]
     pub Ivp23: f64,
-    /// inertia of the yoke about h3 at its CG [kg·m^2]
+    /// inertia of the yoke about h3 at its CG \[kg·m^2\]
     pub Ivp33: f64,
-    /// radius of the yoke pin 66 about the yoke axis (the notebook's L3) [m]
+    /// radius of the yoke pin 66 about the yoke axis (the notebook's L3) \[m\]
     pub L3: f64,
-    /// offset of the ram's line from the yoke axis (the notebook's L4) [m]
+    /// offset of the ram's line from the yoke axis (the notebook's L4) \[m\]
     pub L4: f64,
-    /// length of the actuating link, pin 66 to pin 90 [m]
+    /// length of the actuating link, pin 66 to pin 90 \[m\]
     pub Lac: f64,
-    /// distance from the ram end of the link (pin 90) to its CG [m]
+    /// distance from the ram end of the link (pin 90) to its CG \[m\]
     pub DG: f64,
-    /// angle of pin 66 on the yoke at theta = 0 [1]
+    /// angle of pin 66 on the yoke at theta = 0 \[1\]
     pub gamma5: f64,
-    /// inclination of the ram cylinder [1]
+    /// inclination of the ram cylinder \[1\]
     pub eps: f64,
-    /// mass of the actuating link [kg]
+    /// mass of the actuating link \[kg\]
     pub MAC: f64,
-    /// inertia of the link about its pin axis (a1) at its CG [kg·m^2]
+    /// inertia of the link about its pin axis (a1) at its CG \[kg·m^2\]
     pub IAC11: f64,
-    /// inertia of the link about its second axis at its CG [kg·m^2]
+    /// inertia of the link about its second axis at its CG \[kg·m^2\]
     pub IAC22: f64,
-    /// inertia of the link about its own axis [kg·m^2]
+    /// inertia of the link about its own axis \[kg·m^2\]
     pub IAC33: f64,
-    /// mass of the ram [kg]
+    /// mass of the ram \[kg\]
     pub MRAM: f64,
-    /// distance from pin 90 to the ram's CG along the ram's motion [m]
+    /// distance from pin 90 to the ram's CG along the ram's motion \[m\]
     pub rRAMz: f64,
-    /// bulk modulus of the oil [Pa]
+    /// bulk modulus of the oil \[Pa\]
     pub B: f64,
-    /// density of the oil [kg/m^3]
+    /// density of the oil \[kg/m^3\]
     pub rho: f64,
-    /// discharge coefficient of the port orifice (3.221) [1]
+    /// discharge coefficient of the port orifice (3.221) \[1\]
     pub Cd: f64,
-    /// rated speed of the pump [1/s]
+    /// rated speed of the pump \[1/s\]
     pub n_rated: f64,
-    /// volumetric efficiency map, constant term in per cent (3.222, Appendix D) [1]
+    /// volumetric efficiency map, constant term in per cent (3.222, Appendix D) \[1\]
     pub eta_a0: f64,
-    /// volumetric efficiency map, linear speed term in per cent [1]
+    /// volumetric efficiency map, linear speed term in per cent \[1\]
     pub eta_a1: f64,
-    /// volumetric efficiency map, quadratic speed term in per cent [1]
+    /// volumetric efficiency map, quadratic speed term in per cent \[1\]
     pub eta_a2: f64,
-    /// volumetric efficiency map, pressure decay (0.003403 per MPa) [m·s^2/kg]
+    /// volumetric efficiency map, pressure decay (0.003403 per MPa) \[m·s^2/kg\]
     pub eta_b0: f64,
-    /// laminar transition pressure of the orifice law; 0 gives the pure square-root law [Pa]
+    /// laminar transition pressure of the orifice law; 0 gives the pure square-root law \[Pa\]
     pub p_lam: f64,
-    /// vapour pressure of the oil: a cylinder below it cavitates [Pa]
+    /// vapour pressure of the oil: a cylinder below it cavitates \[Pa\]
     pub p_vap: f64,
-    /// radius of the outer land of the valve plate (Figure 2-5) [m]
+    /// radius of the outer land of the valve plate (Figure 2-5) \[m\]
     pub R1: f64,
-    /// outer radius of the kidneys of the valve plate and of the cylinder ports (Figure 2-5) [m]
+    /// outer radius of the kidneys of the valve plate and of the cylinder ports (Figure 2-5) \[m\]
     pub R2: f64,
-    /// inner radius of the kidneys and ports [m]
+    /// inner radius of the kidneys and ports \[m\]
     pub R3: f64,
-    /// radius of the inner land of the valve plate (Figure 2-5) [m]
+    /// radius of the inner land of the valve plate (Figure 2-5) \[m\]
     pub R4: f64,
-    /// angle between the centres of the round ends of a cylinder's port [1]
+    /// angle between the centres of the round ends of a cylinder's port \[1\]
     pub zeta_c: f64,
     /// angle from TDC to the centre of the suction kidney's first round end (from BDC to the
-    /// discharge kidney's) [1]
+    /// discharge kidney's) \[1\]
     pub zeta_1: f64,
     /// angle from the centre of the suction kidney's last round end to BDC (from the discharge
-    /// kidney's to TDC) [1]
+    /// kidney's to TDC) \[1\]
     pub zeta_2: f64,
-    /// length of each relief notch (V-groove) along the mean radius [m]
+    /// length of each relief notch (V-groove) along the mean radius \[m\]
     pub L45: f64,
-    /// cross-section of a relief notch at its full length [m^2]
+    /// cross-section of a relief notch at its full length \[m^2\]
     pub A45: f64,
-    /// running gap between barrel and valve plate, for leakage over the lands [m]
+    /// running gap between barrel and valve plate, for leakage over the lands \[m\]
     pub h_leak: f64,
-    /// area of a cylinder's port on the barrel face [m^2], derived
+    /// area of a cylinder's port on the barrel face \[m^2\], derived
     pub Ace: f64,
-    /// oil in the convergent end of a cylinder, a frustum from bore to port (Figure 3-14) [m^3],
+    /// oil in the convergent end of a cylinder, a frustum from bore to port (Figure 3-14) \[m^3\],
     /// derived
     pub Vfixed: f64,
-    /// mass of nitrogen in the HPA [kg]
+    /// mass of nitrogen in the HPA \[kg\]
     pub MH: f64,
-    /// mass of nitrogen in the LPA [kg]
+    /// mass of nitrogen in the LPA \[kg\]
     pub ML: f64,
-    /// gas constant of nitrogen [m^2/(s^2·K)]
+    /// gas constant of nitrogen \[m^2/(s^2·K)\]
     pub RN: f64,
-    /// gas temperature at pre-charge [K]
+    /// gas temperature at pre-charge \[K\]
     pub Tg: f64,
-    /// lowest working pressure of the HPA [Pa]
+    /// lowest working pressure of the HPA \[Pa\]
     pub PminH: f64,
-    /// highest working pressure of the HPA [Pa]
+    /// highest working pressure of the HPA \[Pa\]
     pub PmaxH: f64,
-    /// lowest working pressure of the LPA [Pa]
+    /// lowest working pressure of the LPA \[Pa\]
     pub PminL: f64,
-    /// highest working pressure of the LPA [Pa]
+    /// highest working pressure of the LPA \[Pa\]
     pub PmaxL: f64,
-    /// polytropic exponent of the gas (3.230) [1]
+    /// polytropic exponent of the gas (3.230) \[1\]
     pub n_poly: f64,
-    /// pressure loss from the discharge port to the HPA [Pa]
+    /// pressure loss from the discharge port to the HPA \[Pa\]
     pub PlossH: f64,
-    /// pressure loss from the LPA to the suction port [Pa]
+    /// pressure loss from the LPA to the suction port \[Pa\]
     pub PlossL: f64,
-    /// pre-charge pressure of the HPA (3.228) [Pa], derived
+    /// pre-charge pressure of the HPA (3.228) \[Pa\], derived
     pub PPH: f64,
-    /// pre-charge pressure of the LPA (3.229) [Pa], derived
+    /// pre-charge pressure of the LPA (3.229) \[Pa\], derived
     pub PPL: f64,
-    /// gas volume of the HPA at pre-charge (3.226) [m^3], derived
+    /// gas volume of the HPA at pre-charge (3.226) \[m^3\], derived
     pub VPH: f64,
-    /// gas volume of the LPA at pre-charge (3.227) [m^3], derived
+    /// gas volume of the LPA at pre-charge (3.227) \[m^3\], derived
     pub VPL: f64,
-    /// gas volume of the HPA at its lowest working pressure (3.233) [m^3], derived
+    /// gas volume of the HPA at its lowest working pressure (3.233) \[m^3\], derived
     pub VmaxH: f64,
-    /// gas volume of the HPA at its highest working pressure [m^3], derived
+    /// gas volume of the HPA at its highest working pressure \[m^3\], derived
     pub VminH: f64,
-    /// gas volume of the LPA at its lowest working pressure (3.234) [m^3], derived
+    /// gas volume of the LPA at its lowest working pressure (3.234) \[m^3\], derived
     pub VmaxL: f64,
-    /// gas volume of the LPA at its highest working pressure [m^3], derived
+    /// gas volume of the LPA at its highest working pressure \[m^3\], derived
     pub VminL: f64,
-    /// distance from the left end of the main shaft to its ball bearing [m]
+    /// distance from the left end of the main shaft to its ball bearing \[m\]
     pub r1z: f64,
-    /// distance from the left end of the main shaft to its thrust bearing [m]
+    /// distance from the left end of the main shaft to its thrust bearing \[m\]
     pub r2z: f64,
-    /// distance from the yoke axis to the barrel's first needle bearing along d3 [m]
+    /// distance from the yoke axis to the barrel's first needle bearing along d3 \[m\]
     pub rB3FtoBz: f64,
-    /// distance from the yoke axis to the barrel's second needle bearing along d3 [m]
+    /// distance from the yoke axis to the barrel's second needle bearing along d3 \[m\]
     pub rB3StoBz: f64,
-    /// distance from the yoke axis to the barrel's thrust bearing along d3 [m]
+    /// distance from the yoke axis to the barrel's thrust bearing along d3 \[m\]
     pub rB4toBz: f64,
-    /// position along a1 of the yoke pin on the suction side (67), from K [m]
+    /// position along a1 of the yoke pin on the suction side (67), from K \[m\]
     pub rCtoY67x: f64,
-    /// position along a1 of the yoke pin on the discharge side (68), from K [m]
+    /// position along a1 of the yoke pin on the discharge side (68), from K \[m\]
     pub rCtoY68x: f64,
-    /// area of the ram [m^2]
+    /// area of the ram \[m^2\]
     pub ARAM: f64,
-    /// kinematic viscosity of the oil at working temperature [m^2/s]
+    /// kinematic viscosity of the oil at working temperature \[m^2/s\]
     pub nu_oil: f64,
-    /// relative angular speed below which friction fades to zero [1/s]
+    /// relative angular speed below which friction fades to zero \[1/s\]
     pub w_slip: f64,
-    /// mean diameter of the main shaft's ball bearing (point 1) [m]
+    /// mean diameter of the main shaft's ball bearing (point 1) \[m\]
     pub dm_ball: f64,
-    /// static load rating of the main shaft's ball bearing [N]
+    /// static load rating of the main shaft's ball bearing \[N\]
     pub C0_ball: f64,
-    /// mean diameter of the main shaft's tapered-roller bearing (point 2) [m]
+    /// mean diameter of the main shaft's tapered-roller bearing (point 2) \[m\]
     pub dm_taper: f64,
-    /// mean diameter of the barrel's needle bearings (point 58) [m]
+    /// mean diameter of the barrel's needle bearings (point 58) \[m\]
     pub dm_needle: f64,
-    /// mean diameter of the barrel's thrust ball bearing [m]
+    /// mean diameter of the barrel's thrust ball bearing \[m\]
     pub dm_bthrust: f64,
-    /// static load rating of the barrel's thrust ball bearing [N]
+    /// static load rating of the barrel's thrust ball bearing \[N\]
     pub C0_bthrust: f64,
-    /// radius of a cross pin [m]
+    /// radius of a cross pin \[m\]
     pub r_cross_pin: f64,
-    /// Coulomb coefficient of the cross pins and the yoke pins [1]
+    /// Coulomb coefficient of the cross pins and the yoke pins \[1\]
     pub mu_pin: f64,
-    /// radius of a yoke pin [m]
+    /// radius of a yoke pin \[m\]
     pub r_yoke_pin: f64,
-    /// radius of a rod's ball in the drive flange (3.289) [m]
+    /// radius of a rod's ball in the drive flange (3.289) \[m\]
     pub R_CR1: f64,
-    /// radius of a rod's ball in its piston [m]
+    /// radius of a rod's ball in its piston \[m\]
     pub R_CR2: f64,
-    /// length of a piston in its bore, taken as constant (3.275) [m]
+    /// length of a piston in its bore, taken as constant (3.275) \[m\]
     pub L_bore: f64,
-    /// radial clearance between a piston and its bore [m]
+    /// radial clearance between a piston and its bore \[m\]
     pub h_bore: f64,
-    /// pressure in the pump case, around the moving parts [Pa]
+    /// pressure in the pump case, around the moving parts \[Pa\]
     pub p_case: f64,
-    /// area of the suction and discharge exits at the yoke's trunnions (the seed's A78) [m^2]
+    /// area of the suction and discharge exits at the yoke's trunnions (the seed's A78) \[m^2\]
     pub A_hose: f64,
-    /// angle of the hoses' line of action from -a3 [1]
+    /// angle of the hoses' line of action from -a3 \[1\]
     pub theta_L: f64,
-    /// distance along a1 from K to each trunnion exit (points 78, 79) [m]
+    /// distance along a1 from K to each trunnion exit (points 78, 79) \[m\]
     pub r_hose: f64,
 }
 impl Params {
@@ -2163,9 +2164,9 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
 /// second time derivatives.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Coords {
-    /// main-shaft angle; piston 1 is at TDC at phi = 0: value [1], rate and acceleration
+    /// main-shaft angle; piston 1 is at TDC at phi = 0: value \[1\], rate and acceleration
     pub phi: [f64; 3],
-    /// yoke angle: value [1], rate and acceleration
+    /// yoke angle: value \[1\], rate and acceleration
     pub theta: [f64; 3],
 }
 /// The number of coordinates.

@@ -11,57 +11,78 @@ pub struct BodyMotion {
     pub rotation: [[f64; 3]; 3],
     /// Angular velocity, from skew(ω) = T·dTᵀ/dt.
     pub omega: [f64; 3],
+    /// `omega` in the body frame.
     pub omega_body: [f64; 3],
     /// Angular acceleration: the time derivative of `omega`.
     pub alpha: [f64; 3],
+    /// `alpha` in the body frame.
     pub alpha_body: [f64; 3],
     /// Position of the CG from O.
     pub r_cg: [f64; 3],
+    /// Velocity of the CG.
     pub v_cg: [f64; 3],
+    /// Acceleration of the CG.
     pub a_cg: [f64; 3],
+    /// `r_cg` in the body frame.
     pub r_cg_body: [f64; 3],
+    /// `v_cg` in the body frame.
     pub v_cg_body: [f64; 3],
+    /// `a_cg` in the body frame.
     pub a_cg_body: [f64; 3],
 }
 /// How far a closure condition is from holding: the largest component of
 /// |lhs − rhs|, and the largest of |lhs| and |rhs| to judge it against.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Residual {
+    /// The largest component of |lhs − rhs|.
     pub error: f64,
+    /// The largest of |lhs| and |rhs|, to judge `error` against.
     pub scale: f64,
 }
 /// A parameter's declaration.
 #[derive(Clone, Copy, Debug)]
 pub struct ParamInfo {
+    /// Its name in the model.
     pub name: &'static str,
     /// Doubled exponents of m, kg, s and K.
     pub dim: [i8; 4],
     /// The SI unit.
     pub unit: &'static str,
+    /// The model's doc comment on it.
     pub doc: &'static str,
     /// In SI.
     pub default: Option<f64>,
     /// A lower bound in SI, and whether it is strict.
     pub lower: Option<(f64, bool)>,
+    /// Whether the model computes it from other parameters (a file may not set it).
     pub derived: bool,
+    /// The model entity that declares it, as `file: item`.
     pub source: &'static str,
 }
 /// The range of a coordinate that feasibility checks sweep.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CoordRange {
+    /// `[lo, hi]`.
     Interval(f64, f64),
     /// `[0, period)`.
     Periodic(f64),
 }
+/// A generalized coordinate of the model.
 #[derive(Clone, Copy, Debug)]
 pub struct CoordInfo {
+    /// Its name in the model.
     pub name: &'static str,
+    /// The model's doc comment on it.
     pub doc: &'static str,
+    /// The range feasibility checks sweep, from the parameters.
     pub range: fn(&Params) -> CoordRange,
 }
+/// A family: the members one declaration repeats over an index.
 #[derive(Clone, Copy, Debug)]
 pub struct FamilyInfo {
+    /// The name of its index (`i`).
     pub index: &'static str,
+    /// The model entity that declares it, as `file: item`.
     pub source: &'static str,
     /// The parameters the bounds read.
     pub params: &'static [&'static str],
@@ -71,82 +92,122 @@ pub struct FamilyInfo {
 /// A rigid body; a family member's motion takes its index.
 #[derive(Clone, Copy, Debug)]
 pub struct BodyInfo {
+    /// Its name in the model.
     pub name: &'static str,
+    /// The family it belongs to (an index into [`crate::FAMILIES`]), if any.
     pub family: Option<usize>,
+    /// The model entity that declares it, as `file: item`.
     pub source: &'static str,
+    /// The model's doc comment on it.
     pub doc: &'static str,
+    /// Its motion at one instant; takes the member index (0 outside a family).
     pub motion: fn(&Params, &Coords, usize) -> BodyMotion,
+    /// Its mass properties; takes the member index.
     pub mass: fn(&Params, &Coords, usize) -> MassProperties,
 }
 /// A body's mass, its inertia about the CG in the body frame, and its
 /// weight in A.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MassProperties {
+    /// Mass, kg.
     pub mass: f64,
+    /// Inertia about the CG in the body frame, kg·m².
     pub inertia: [[f64; 3]; 3],
+    /// Weight in A, N.
     pub weight: [f64; 3],
 }
 /// A joint: the bodies it acts between (indices into [`BODIES`], `None`
 /// for the case), with +λ on `to` and −λ on `from`, and its geometry.
 #[derive(Clone, Copy, Debug)]
 pub struct JointInfo {
+    /// Its name in the model.
     pub name: &'static str,
+    /// The family it belongs to (an index into [`crate::FAMILIES`]), if any.
     pub family: Option<usize>,
+    /// The model entity that declares it, as `file: item`.
     pub source: &'static str,
+    /// The model's doc comment on it.
     pub doc: &'static str,
+    /// The body −λ acts on (an index into [`BODIES`]), `None` for the case.
     pub from: Option<usize>,
+    /// The body +λ acts on, `None` for the case.
     pub to: Option<usize>,
     /// Whether its component is a coordinate's generalized force.
     pub drives: bool,
     /// Where its friction force and moment (six slots) are in its scope's
     /// reaction slice, if it has friction.
     pub friction: Option<usize>,
+    /// Its point and component directions; takes the member index.
     pub geometry: fn(&Params, &Coords, usize) -> JointGeometry,
 }
 /// A joint's point and the unit directions of its force and moment
 /// components, in A, in the order of [`REACTIONS`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointGeometry {
+    /// The point the joint acts at.
     pub at: [f64; 3],
+    /// The unit direction of each force component.
     pub force: Vec<[f64; 3]>,
+    /// The unit direction of each moment component.
     pub moment: Vec<[f64; 3]>,
 }
 /// A load on a body: its point, force and moment in A.
 #[derive(Clone, Copy, Debug)]
 pub struct LoadInfo {
+    /// Its name in the model.
     pub name: &'static str,
+    /// The family it belongs to (an index into [`crate::FAMILIES`]), if any.
     pub family: Option<usize>,
+    /// The model entity that declares it, as `file: item`.
     pub source: &'static str,
+    /// The model's doc comment on it.
     pub doc: &'static str,
+    /// The body it acts on (an index into [`BODIES`]), `None` for the case.
     pub body: Option<usize>,
+    /// Its value; takes the member index.
     pub eval: fn(&Params, &Coords, &Vars, usize) -> LoadValue,
 }
 /// A load's point, force and moment, in A.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LoadValue {
+    /// The point it acts at.
     pub at: [f64; 3],
+    /// Its force.
     pub force: [f64; 3],
+    /// Its moment about `at`.
     pub moment: [f64; 3],
 }
 /// A group of the reaction solve's terms (`source` in the model), whose
 /// share of every reaction is the solve with only its terms.
 #[derive(Clone, Copy, Debug)]
 pub struct SourceInfo {
+    /// Its name in the model.
     pub name: &'static str,
+    /// The model entity that declares it, as `file: item`.
     pub source: &'static str,
+    /// The model's doc comment on it.
     pub doc: &'static str,
 }
+/// An output's value, by its type in the model.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum OutputValue {
+    /// A scalar.
     Scalar(f64),
+    /// A vector, in A.
     Vector([f64; 3]),
+    /// A matrix, row-major.
     Matrix([[f64; 3]; 3]),
 }
+/// An output of the model: what a run records.
 #[derive(Clone, Copy, Debug)]
 pub struct OutputInfo {
+    /// Its name in the model.
     pub name: &'static str,
+    /// The family it belongs to (an index into [`crate::FAMILIES`]), if any.
     pub family: Option<usize>,
+    /// The model entity that declares it, as `file: item`.
     pub source: &'static str,
+    /// The model's doc comment on it.
     pub doc: &'static str,
     /// The SI unit.
     pub unit: &'static str,
@@ -154,27 +215,39 @@ pub struct OutputInfo {
     pub dynamic: bool,
     /// Whether it is a force or moment on the case (`output case`).
     pub case: bool,
+    /// Its value; takes the member index.
     pub eval: fn(&Params, &Coords, &Vars, usize) -> OutputValue,
 }
+/// A closure condition: an identity the kinematics must satisfy.
 #[derive(Clone, Copy, Debug)]
 pub struct ClosureInfo {
+    /// Its name in the model.
     pub name: &'static str,
+    /// The family it belongs to (an index into [`crate::FAMILIES`]), if any.
     pub family: Option<usize>,
+    /// The model entity that declares it, as `file: item`.
     pub source: &'static str,
+    /// The model's doc comment on it.
     pub doc: &'static str,
+    /// How far it is from holding; takes the member index.
     pub residual: fn(&Params, &Coords, usize) -> Residual,
 }
 /// A feasibility condition: it holds where the margin is not negative.
 #[derive(Clone, Copy, Debug)]
 pub struct RequireInfo {
+    /// Its name in the model.
     pub name: &'static str,
+    /// The family it belongs to (an index into [`crate::FAMILIES`]), if any.
     pub family: Option<usize>,
+    /// The model entity that declares it, as `file: item`.
     pub source: &'static str,
+    /// The model's doc comment on it.
     pub doc: &'static str,
     /// The SI unit of the margin.
     pub unit: &'static str,
     /// The parameters to change when it fails.
     pub blame: &'static [&'static str],
+    /// Its margin, not negative where it holds; takes the member index.
     pub margin: fn(&Params, &Coords, usize) -> f64,
 }
 /// Every body of the model.
@@ -1837,7 +1910,7 @@ pub mod output {
     /// suction kidney gives
     pub const POWER_DELIVERED: OutputId = OutputId::named("power_delivered");
 }
-/// Each coordinate of the model, as an index into [`COORDS`].
+/// Each coordinate of the model, as an index into [`crate::COORDS`].
 pub mod coord {
     /// `phi`: main-shaft angle; piston 1 is at TDC at phi = 0
     pub const PHI: usize = 0;
@@ -2102,13 +2175,21 @@ pub static REQUIREMENTS: [RequireInfo; 17] = [
 /// ones, the family sums and the reaction sums.
 #[derive(Clone, Copy, Debug)]
 pub struct Vars<'a> {
+    /// The member's hydraulic states.
     pub own: &'a [f64],
+    /// The global hydraulic states.
     pub global: &'a [f64],
+    /// The member's runtime-function values, slot by slot.
     pub ext_own: &'a [f64],
+    /// The global runtime-function values.
     pub ext_global: &'a [f64],
+    /// The family sums of the hydraulics.
     pub sums: &'a [f64],
+    /// The member's reactions (and friction slots).
     pub lam_own: &'a [f64],
+    /// The global reactions (and friction slots).
     pub lam_global: &'a [f64],
+    /// The reaction sums over family members.
     pub lam_sums: &'a [f64],
     /// The weight of each source's terms in the reaction solve: all ones
     /// for the whole solve, one 1 for a source's contribution.
@@ -2137,23 +2218,32 @@ impl Vars<'_> {
         prelude: &Prelude::UNSET,
     };
 }
+/// A hydraulic state of the model (a chamber pressure, an accumulator volume).
 #[derive(Clone, Copy, Debug)]
 pub struct StateInfo {
+    /// Its name in the model.
     pub name: &'static str,
+    /// The family it belongs to (an index into [`crate::FAMILIES`]), if any.
     pub family: Option<usize>,
     /// The SI unit.
     pub unit: &'static str,
+    /// The model's doc comment on it.
     pub doc: &'static str,
+    /// The model entity that declares it, as `file: item`.
     pub source: &'static str,
 }
 /// A function of the model that the runtime computes.
 #[derive(Clone, Copy, Debug)]
 pub struct ExternInfo {
+    /// Its name in the model.
     pub name: &'static str,
+    /// The names of its arguments.
     pub args: &'static [&'static str],
     /// The SI unit of its value.
     pub unit: &'static str,
+    /// The model's doc comment on it.
     pub doc: &'static str,
+    /// The model entity that declares it, as `file: item`.
     pub source: &'static str,
 }
 /// A member's Jacobian blocks, each row-major.
@@ -2174,6 +2264,7 @@ pub struct FamilySystem {
     /// For each of `externs`, whether the rates, their Jacobian or the
     /// initial values read it (the others serve outputs and loads).
     pub for_rates: &'static [bool],
+    /// Its family, an index into [`crate::FAMILIES`].
     pub family: usize,
     /// The member's states, as indices into [`STATES`].
     pub states: &'static [usize],
@@ -2189,9 +2280,11 @@ pub struct FamilySystem {
     pub prelude_rates: PreludeFn,
     /// Fills the family's prelude of `jacobian`.
     pub prelude_jacobian: PreludeFn,
+    /// The member's initial states.
     pub init: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
     /// The rates of the member's states and its sum terms.
     pub rates: fn(&Params, &Coords, &Vars, usize, &mut [f64], &mut [f64]),
+    /// The Jacobian blocks of the member's rates and sum terms.
     pub jacobian: fn(&Params, &Coords, &Vars, usize, &mut FamilyJacobian),
 }
 /// The hydraulics at global scope.
@@ -2199,11 +2292,17 @@ pub struct FamilySystem {
 pub struct GlobalSystem {
     /// As [`FamilySystem::for_rates`].
     pub for_rates: &'static [bool],
+    /// The global states, as indices into [`STATES`].
     pub states: &'static [usize],
+    /// The runtime function of each global slot, as indices into [`EXTERNS`].
     pub externs: &'static [usize],
+    /// How many family sums the global rates read.
     pub n_sums: usize,
+    /// The arguments of the global runtime-function calls, slot by slot.
     pub extern_args: fn(&Params, &Coords, &mut [f64]),
+    /// The initial global states.
     pub init: fn(&Params, &Coords, &Vars, &mut [f64]),
+    /// The rates of the global states.
     pub rates: fn(&Params, &Coords, &Vars, &mut [f64]),
     /// d(rates)/d(global states) and d(rates)/d(sums), row-major.
     pub jacobian: fn(&Params, &Coords, &Vars, &mut [f64], &mut [f64]),
@@ -2397,39 +2496,39 @@ fn copy_rows<const N: usize>(rows: &[[f64; N]], out: &mut [f64]) {
         out[k * N..(k + 1) * N].copy_from_slice(row);
     }
 }
-/// The fields [`prelude_i_rates`] computes, named for what they compute.
+/// The fields [`crate::prelude_i_rates`] computes, named for what they compute.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PreludeIRates {
-    pub inv_N: f64,
-    pub minus_PlossL: f64,
-    pub LCR_sq: f64,
-    pub cos_theta: f64,
-    pub sin_theta: f64,
-    pub R_sq: f64,
-    pub p_lam_sq: f64,
-    pub t_3ae81: f64,
-    pub t_6e500: f64,
-    pub t_8d4ad: f64,
-    pub sin_theta_sq: f64,
-    pub t_904ed: f64,
-    pub t_c40a0: f64,
-    pub t_db498: f64,
-    pub t_2fef1: f64,
-    pub t_365b2: f64,
-    pub t_45daf: f64,
-    pub t_6e500_sq: f64,
-    pub t_a8240: f64,
-    pub t_e69ad: f64,
-    pub P_L: f64,
-    pub t_7c555: f64,
-    pub P_H: f64,
-    pub PS: f64,
-    pub PD: f64,
-    pub t_bee27: f64,
-    pub t_1c046: f64,
-    pub t_15f82: f64,
-    pub t_60343: f64,
-    pub t_e8e37: f64,
+    pub(crate) inv_N: f64,
+    pub(crate) minus_PlossL: f64,
+    pub(crate) LCR_sq: f64,
+    pub(crate) cos_theta: f64,
+    pub(crate) sin_theta: f64,
+    pub(crate) R_sq: f64,
+    pub(crate) p_lam_sq: f64,
+    pub(crate) t_3ae81: f64,
+    pub(crate) t_6e500: f64,
+    pub(crate) t_8d4ad: f64,
+    pub(crate) sin_theta_sq: f64,
+    pub(crate) t_904ed: f64,
+    pub(crate) t_c40a0: f64,
+    pub(crate) t_db498: f64,
+    pub(crate) t_2fef1: f64,
+    pub(crate) t_365b2: f64,
+    pub(crate) t_45daf: f64,
+    pub(crate) t_6e500_sq: f64,
+    pub(crate) t_a8240: f64,
+    pub(crate) t_e69ad: f64,
+    pub(crate) P_L: f64,
+    pub(crate) t_7c555: f64,
+    pub(crate) P_H: f64,
+    pub(crate) PS: f64,
+    pub(crate) PD: f64,
+    pub(crate) t_bee27: f64,
+    pub(crate) t_1c046: f64,
+    pub(crate) t_15f82: f64,
+    pub(crate) t_60343: f64,
+    pub(crate) t_e8e37: f64,
 }
 impl PreludeIRates {
     /// Not yet computed: every field NaN, so that a read before the
@@ -2467,46 +2566,46 @@ impl PreludeIRates {
         t_e8e37: f64::NAN,
     };
 }
-/// The fields [`prelude_i_jacobian`] computes, named for what they compute.
+/// The fields [`crate::prelude_i_jacobian`] computes, named for what they compute.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PreludeIJacobian {
-    pub inv_N: f64,
-    pub minus_PlossL: f64,
-    pub LCR_sq: f64,
-    pub cos_theta: f64,
-    pub t_8806f: f64,
-    pub sin_theta: f64,
-    pub t_b8bbf: f64,
-    pub t_bf766: f64,
-    pub R_sq: f64,
-    pub p_lam_sq: f64,
-    pub twice_PlossL: f64,
-    pub t_3ae81: f64,
-    pub t_6e500: f64,
-    pub t_8d4ad: f64,
-    pub sin_theta_sq: f64,
-    pub t_904ed: f64,
-    pub t_c40a0: f64,
-    pub t_db498: f64,
-    pub t_2fef1: f64,
-    pub t_365b2: f64,
-    pub t_45daf: f64,
-    pub t_6e500_sq: f64,
-    pub t_9e3f0: f64,
-    pub t_a8240: f64,
-    pub t_e69ad: f64,
-    pub t_ed4f4: f64,
-    pub t_02efc: f64,
-    pub t_41b76: f64,
-    pub P_L: f64,
-    pub t_7c555: f64,
-    pub P_H: f64,
-    pub PS: f64,
-    pub PD: f64,
-    pub t_bee27: f64,
-    pub t_1c046: f64,
-    pub t_60343: f64,
-    pub t_e8e37: f64,
+    pub(crate) inv_N: f64,
+    pub(crate) minus_PlossL: f64,
+    pub(crate) LCR_sq: f64,
+    pub(crate) cos_theta: f64,
+    pub(crate) t_8806f: f64,
+    pub(crate) sin_theta: f64,
+    pub(crate) t_b8bbf: f64,
+    pub(crate) t_bf766: f64,
+    pub(crate) R_sq: f64,
+    pub(crate) p_lam_sq: f64,
+    pub(crate) twice_PlossL: f64,
+    pub(crate) t_3ae81: f64,
+    pub(crate) t_6e500: f64,
+    pub(crate) t_8d4ad: f64,
+    pub(crate) sin_theta_sq: f64,
+    pub(crate) t_904ed: f64,
+    pub(crate) t_c40a0: f64,
+    pub(crate) t_db498: f64,
+    pub(crate) t_2fef1: f64,
+    pub(crate) t_365b2: f64,
+    pub(crate) t_45daf: f64,
+    pub(crate) t_6e500_sq: f64,
+    pub(crate) t_9e3f0: f64,
+    pub(crate) t_a8240: f64,
+    pub(crate) t_e69ad: f64,
+    pub(crate) t_ed4f4: f64,
+    pub(crate) t_02efc: f64,
+    pub(crate) t_41b76: f64,
+    pub(crate) P_L: f64,
+    pub(crate) t_7c555: f64,
+    pub(crate) P_H: f64,
+    pub(crate) PS: f64,
+    pub(crate) PD: f64,
+    pub(crate) t_bee27: f64,
+    pub(crate) t_1c046: f64,
+    pub(crate) t_60343: f64,
+    pub(crate) t_e8e37: f64,
 }
 impl PreludeIJacobian {
     /// Not yet computed: every field NaN, so that a read before the
@@ -2551,102 +2650,102 @@ impl PreludeIJacobian {
         t_e8e37: f64::NAN,
     };
 }
-/// The fields [`prelude_i_reactions`] computes, named for what they compute.
+/// The fields [`crate::prelude_i_reactions`] computes, named for what they compute.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PreludeIReactions {
-    pub minus_Lis: f64,
-    pub inv_N: f64,
-    pub inv_h_bore: f64,
-    pub theta_d_sq: f64,
-    pub phi_d_sq: f64,
-    pub inv_Ac_sq: f64,
-    pub minus_PlossL: f64,
-    pub LCR_sq: f64,
-    pub cos_theta: f64,
-    pub w_slip_sq: f64,
-    pub minus_rvpx: f64,
-    pub sin_theta: f64,
-    pub minus_Ry: f64,
-    pub minus_phi_d: f64,
-    pub R_sq: f64,
-    pub p_lam_sq: f64,
-    pub rp_sq: f64,
-    pub minus_p_case: f64,
-    pub t_04d43: f64,
-    pub t_06523: f64,
-    pub t_0b571: f64,
-    pub t_0c759: f64,
-    pub t_18d72: f64,
-    pub t_1a298: f64,
-    pub t_1a4ff: f64,
-    pub t_1b855: f64,
-    pub t_25b08: f64,
-    pub cos_theta_sq: f64,
-    pub t_3ae81: f64,
-    pub t_3ae9a: f64,
-    pub rm_port: f64,
-    pub t_425c4: f64,
-    pub t_438eb: f64,
-    pub t_46dc1: f64,
-    pub minus_cos_theta: f64,
-    pub t_516af: f64,
-    pub t_56237: f64,
-    pub t_5aae9: f64,
-    pub t_61c5e: f64,
-    pub t_6495a: f64,
-    pub t_65bd2: f64,
-    pub t_68dc4: f64,
-    pub t_69faa: f64,
-    pub t_6e161: f64,
-    pub t_6e500: f64,
-    pub t_75c8b: f64,
-    pub t_761dc: f64,
-    pub t_80e05: f64,
-    pub t_8339c: f64,
-    pub t_89882: f64,
-    pub t_8b067: f64,
-    pub t_8d4ad: f64,
-    pub sin_theta_sq: f64,
-    pub t_904ed: f64,
-    pub t_92304: f64,
-    pub t_9d879: f64,
-    pub t_9dcc0: f64,
-    pub t_a35d5: f64,
-    pub t_a59ba: f64,
-    pub t_a5b1c: f64,
-    pub t_c183b: f64,
-    pub t_c40a0: f64,
-    pub t_c8dbd: f64,
-    pub t_cbddb: f64,
-    pub t_dac2e: f64,
-    pub t_db498: f64,
-    pub t_df3ce: f64,
-    pub t_dfafa: f64,
-    pub rI_2: f64,
-    pub plate_2: f64,
-    pub t_eeaca: f64,
-    pub t_f62db: f64,
-    pub t_fda9e: f64,
-    pub t_365b2: f64,
-    pub t_45584: f64,
-    pub t_45daf: f64,
-    pub t_467e2: f64,
-    pub t_8d4ad_sq: f64,
-    pub t_6e500_sq: f64,
-    pub t_803d9: f64,
-    pub t_a8240: f64,
-    pub t_d35e1: f64,
-    pub t_e4e39: f64,
-    pub t_e69ad: f64,
-    pub P_L: f64,
-    pub P_H: f64,
-    pub PS: f64,
-    pub PD: f64,
-    pub PSg: f64,
-    pub PDg: f64,
-    pub t_bee27: f64,
-    pub t_1c046: f64,
-    pub t_60343: f64,
+    pub(crate) minus_Lis: f64,
+    pub(crate) inv_N: f64,
+    pub(crate) inv_h_bore: f64,
+    pub(crate) theta_d_sq: f64,
+    pub(crate) phi_d_sq: f64,
+    pub(crate) inv_Ac_sq: f64,
+    pub(crate) minus_PlossL: f64,
+    pub(crate) LCR_sq: f64,
+    pub(crate) cos_theta: f64,
+    pub(crate) w_slip_sq: f64,
+    pub(crate) minus_rvpx: f64,
+    pub(crate) sin_theta: f64,
+    pub(crate) minus_Ry: f64,
+    pub(crate) minus_phi_d: f64,
+    pub(crate) R_sq: f64,
+    pub(crate) p_lam_sq: f64,
+    pub(crate) rp_sq: f64,
+    pub(crate) minus_p_case: f64,
+    pub(crate) t_04d43: f64,
+    pub(crate) t_06523: f64,
+    pub(crate) t_0b571: f64,
+    pub(crate) t_0c759: f64,
+    pub(crate) t_18d72: f64,
+    pub(crate) t_1a298: f64,
+    pub(crate) t_1a4ff: f64,
+    pub(crate) t_1b855: f64,
+    pub(crate) t_25b08: f64,
+    pub(crate) cos_theta_sq: f64,
+    pub(crate) t_3ae81: f64,
+    pub(crate) t_3ae9a: f64,
+    pub(crate) rm_port: f64,
+    pub(crate) t_425c4: f64,
+    pub(crate) t_438eb: f64,
+    pub(crate) t_46dc1: f64,
+    pub(crate) minus_cos_theta: f64,
+    pub(crate) t_516af: f64,
+    pub(crate) t_56237: f64,
+    pub(crate) t_5aae9: f64,
+    pub(crate) t_61c5e: f64,
+    pub(crate) t_6495a: f64,
+    pub(crate) t_65bd2: f64,
+    pub(crate) t_68dc4: f64,
+    pub(crate) t_69faa: f64,
+    pub(crate) t_6e161: f64,
+    pub(crate) t_6e500: f64,
+    pub(crate) t_75c8b: f64,
+    pub(crate) t_761dc: f64,
+    pub(crate) t_80e05: f64,
+    pub(crate) t_8339c: f64,
+    pub(crate) t_89882: f64,
+    pub(crate) t_8b067: f64,
+    pub(crate) t_8d4ad: f64,
+    pub(crate) sin_theta_sq: f64,
+    pub(crate) t_904ed: f64,
+    pub(crate) t_92304: f64,
+    pub(crate) t_9d879: f64,
+    pub(crate) t_9dcc0: f64,
+    pub(crate) t_a35d5: f64,
+    pub(crate) t_a59ba: f64,
+    pub(crate) t_a5b1c: f64,
+    pub(crate) t_c183b: f64,
+    pub(crate) t_c40a0: f64,
+    pub(crate) t_c8dbd: f64,
+    pub(crate) t_cbddb: f64,
+    pub(crate) t_dac2e: f64,
+    pub(crate) t_db498: f64,
+    pub(crate) t_df3ce: f64,
+    pub(crate) t_dfafa: f64,
+    pub(crate) rI_2: f64,
+    pub(crate) plate_2: f64,
+    pub(crate) t_eeaca: f64,
+    pub(crate) t_f62db: f64,
+    pub(crate) t_fda9e: f64,
+    pub(crate) t_365b2: f64,
+    pub(crate) t_45584: f64,
+    pub(crate) t_45daf: f64,
+    pub(crate) t_467e2: f64,
+    pub(crate) t_8d4ad_sq: f64,
+    pub(crate) t_6e500_sq: f64,
+    pub(crate) t_803d9: f64,
+    pub(crate) t_a8240: f64,
+    pub(crate) t_d35e1: f64,
+    pub(crate) t_e4e39: f64,
+    pub(crate) t_e69ad: f64,
+    pub(crate) P_L: f64,
+    pub(crate) P_H: f64,
+    pub(crate) PS: f64,
+    pub(crate) PD: f64,
+    pub(crate) PSg: f64,
+    pub(crate) PDg: f64,
+    pub(crate) t_bee27: f64,
+    pub(crate) t_1c046: f64,
+    pub(crate) t_60343: f64,
 }
 impl PreludeIReactions {
     /// Not yet computed: every field NaN, so that a read before the
@@ -2747,56 +2846,56 @@ impl PreludeIReactions {
         t_60343: f64::NAN,
     };
 }
-/// The fields [`member_i_reactions`] computes, named for what they compute.
+/// The fields [`crate::member_i_reactions`] computes, named for what they compute.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MemberIReactions {
-    pub A_port: f64,
-    pub t_5894a: f64,
-    pub t_6fa51: f64,
-    pub t_db4eb: f64,
-    pub t_177df: f64,
-    pub t_3678c: f64,
-    pub t_51a5c: f64,
-    pub t_ba1fb: f64,
-    pub t_cbce5: f64,
-    pub t_d76a4: f64,
-    pub t_f819c: f64,
-    pub t_a45b6: f64,
-    pub t_0e179: f64,
-    pub rE_3: f64,
-    pub t_ffd61: f64,
-    pub V: f64,
-    pub t_30c2e: f64,
-    pub t_ee3ee: f64,
-    pub t_fe2f1: f64,
-    pub t_3d04f: f64,
-    pub t_80b19: f64,
-    pub t_d1c00: f64,
-    pub t_e04d0: f64,
-    pub t_04e38: f64,
-    pub u_rod_1: f64,
-    pub t_1e9c5: f64,
-    pub t_2545b: f64,
-    pub t_58a47: f64,
-    pub u_rod_2: f64,
-    pub u_rod_3: f64,
-    pub t_b875a: f64,
-    pub t_e0c20: f64,
-    pub t_1e3e5: f64,
-    pub t_204c8: f64,
-    pub t_3be70: f64,
-    pub t_43ff2: f64,
-    pub t_d6be0: f64,
-    pub t_e76e8: f64,
-    pub t_7f890: f64,
-    pub t_80bdc: f64,
-    pub t_d528c: f64,
-    pub t_481b3: f64,
-    pub t_4b66c: f64,
-    pub t_ad09c: f64,
-    pub t_9c40f: f64,
-    pub t_ae257: f64,
-    pub t_f9729: f64,
+    pub(crate) A_port: f64,
+    pub(crate) t_5894a: f64,
+    pub(crate) t_6fa51: f64,
+    pub(crate) t_db4eb: f64,
+    pub(crate) t_177df: f64,
+    pub(crate) t_3678c: f64,
+    pub(crate) t_51a5c: f64,
+    pub(crate) t_ba1fb: f64,
+    pub(crate) t_cbce5: f64,
+    pub(crate) t_d76a4: f64,
+    pub(crate) t_f819c: f64,
+    pub(crate) t_a45b6: f64,
+    pub(crate) t_0e179: f64,
+    pub(crate) rE_3: f64,
+    pub(crate) t_ffd61: f64,
+    pub(crate) V: f64,
+    pub(crate) t_30c2e: f64,
+    pub(crate) t_ee3ee: f64,
+    pub(crate) t_fe2f1: f64,
+    pub(crate) t_3d04f: f64,
+    pub(crate) t_80b19: f64,
+    pub(crate) t_d1c00: f64,
+    pub(crate) t_e04d0: f64,
+    pub(crate) t_04e38: f64,
+    pub(crate) u_rod_1: f64,
+    pub(crate) t_1e9c5: f64,
+    pub(crate) t_2545b: f64,
+    pub(crate) t_58a47: f64,
+    pub(crate) u_rod_2: f64,
+    pub(crate) u_rod_3: f64,
+    pub(crate) t_b875a: f64,
+    pub(crate) t_e0c20: f64,
+    pub(crate) t_1e3e5: f64,
+    pub(crate) t_204c8: f64,
+    pub(crate) t_3be70: f64,
+    pub(crate) t_43ff2: f64,
+    pub(crate) t_d6be0: f64,
+    pub(crate) t_e76e8: f64,
+    pub(crate) t_7f890: f64,
+    pub(crate) t_80bdc: f64,
+    pub(crate) t_d528c: f64,
+    pub(crate) t_481b3: f64,
+    pub(crate) t_4b66c: f64,
+    pub(crate) t_ad09c: f64,
+    pub(crate) t_9c40f: f64,
+    pub(crate) t_ae257: f64,
+    pub(crate) t_f9729: f64,
 }
 impl MemberIReactions {
     /// Not yet computed: every field NaN, so that a read before the
@@ -2851,98 +2950,98 @@ impl MemberIReactions {
         t_f9729: f64::NAN,
     };
 }
-/// The fields [`prelude_i_dynamics`] computes, named for what they compute.
+/// The fields [`crate::prelude_i_dynamics`] computes, named for what they compute.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PreludeIDynamics {
-    pub inv_N: f64,
-    pub theta_d_sq: f64,
-    pub phi_d_sq: f64,
-    pub inv_Ac_sq: f64,
-    pub minus_PlossL: f64,
-    pub rCR_sq: f64,
-    pub LCR_sq: f64,
-    pub cos_theta: f64,
-    pub sin_theta: f64,
-    pub minus_Ry: f64,
-    pub R_sq: f64,
-    pub p_lam_sq: f64,
-    pub rp_sq: f64,
-    pub minus_p_case: f64,
-    pub r_sq: f64,
-    pub t_04d43: f64,
-    pub t_06523: f64,
-    pub t_0b571: f64,
-    pub t_0c759: f64,
-    pub t_1a298: f64,
-    pub t_1a4ff: f64,
-    pub t_1b855: f64,
-    pub t_25b08: f64,
-    pub cos_theta_sq: f64,
-    pub t_3ae81: f64,
-    pub t_3ae9a: f64,
-    pub rm_port: f64,
-    pub t_425c4: f64,
-    pub t_438eb: f64,
-    pub t_46dc1: f64,
-    pub minus_cos_theta: f64,
-    pub t_516af: f64,
-    pub t_5aae9: f64,
-    pub t_61c5e: f64,
-    pub t_6495a: f64,
-    pub t_65bd2: f64,
-    pub t_68dc4: f64,
-    pub t_69faa: f64,
-    pub t_6e161: f64,
-    pub t_6e500: f64,
-    pub t_75c8b: f64,
-    pub t_761dc: f64,
-    pub t_80e05: f64,
-    pub t_8339c: f64,
-    pub t_89882: f64,
-    pub t_8b067: f64,
-    pub t_8d4ad: f64,
-    pub sin_theta_sq: f64,
-    pub t_92304: f64,
-    pub t_9d879: f64,
-    pub t_9dcc0: f64,
-    pub t_a35d5: f64,
-    pub t_a59ba: f64,
-    pub t_a5b1c: f64,
-    pub t_b20ab: f64,
-    pub t_b28ff: f64,
-    pub t_c183b: f64,
-    pub minus_r_sq: f64,
-    pub t_c8dbd: f64,
-    pub t_cbddb: f64,
-    pub t_dac2e: f64,
-    pub t_db498: f64,
-    pub t_df3ce: f64,
-    pub t_dfafa: f64,
-    pub rI_2: f64,
-    pub plate_2: f64,
-    pub t_eeaca: f64,
-    pub t_f62db: f64,
-    pub t_fda9e: f64,
-    pub t_29fdc: f64,
-    pub t_365b2: f64,
-    pub t_45584: f64,
-    pub t_45daf: f64,
-    pub t_467e2: f64,
-    pub t_8d4ad_sq: f64,
-    pub t_6e500_sq: f64,
-    pub t_803d9: f64,
-    pub t_a8240: f64,
-    pub t_d35e1: f64,
-    pub t_e4e39: f64,
-    pub t_e69ad: f64,
-    pub P_L: f64,
-    pub P_H: f64,
-    pub PS: f64,
-    pub PD: f64,
-    pub PSg: f64,
-    pub PDg: f64,
-    pub t_bee27: f64,
-    pub t_60343: f64,
+    pub(crate) inv_N: f64,
+    pub(crate) theta_d_sq: f64,
+    pub(crate) phi_d_sq: f64,
+    pub(crate) inv_Ac_sq: f64,
+    pub(crate) minus_PlossL: f64,
+    pub(crate) rCR_sq: f64,
+    pub(crate) LCR_sq: f64,
+    pub(crate) cos_theta: f64,
+    pub(crate) sin_theta: f64,
+    pub(crate) minus_Ry: f64,
+    pub(crate) R_sq: f64,
+    pub(crate) p_lam_sq: f64,
+    pub(crate) rp_sq: f64,
+    pub(crate) minus_p_case: f64,
+    pub(crate) r_sq: f64,
+    pub(crate) t_04d43: f64,
+    pub(crate) t_06523: f64,
+    pub(crate) t_0b571: f64,
+    pub(crate) t_0c759: f64,
+    pub(crate) t_1a298: f64,
+    pub(crate) t_1a4ff: f64,
+    pub(crate) t_1b855: f64,
+    pub(crate) t_25b08: f64,
+    pub(crate) cos_theta_sq: f64,
+    pub(crate) t_3ae81: f64,
+    pub(crate) t_3ae9a: f64,
+    pub(crate) rm_port: f64,
+    pub(crate) t_425c4: f64,
+    pub(crate) t_438eb: f64,
+    pub(crate) t_46dc1: f64,
+    pub(crate) minus_cos_theta: f64,
+    pub(crate) t_516af: f64,
+    pub(crate) t_5aae9: f64,
+    pub(crate) t_61c5e: f64,
+    pub(crate) t_6495a: f64,
+    pub(crate) t_65bd2: f64,
+    pub(crate) t_68dc4: f64,
+    pub(crate) t_69faa: f64,
+    pub(crate) t_6e161: f64,
+    pub(crate) t_6e500: f64,
+    pub(crate) t_75c8b: f64,
+    pub(crate) t_761dc: f64,
+    pub(crate) t_80e05: f64,
+    pub(crate) t_8339c: f64,
+    pub(crate) t_89882: f64,
+    pub(crate) t_8b067: f64,
+    pub(crate) t_8d4ad: f64,
+    pub(crate) sin_theta_sq: f64,
+    pub(crate) t_92304: f64,
+    pub(crate) t_9d879: f64,
+    pub(crate) t_9dcc0: f64,
+    pub(crate) t_a35d5: f64,
+    pub(crate) t_a59ba: f64,
+    pub(crate) t_a5b1c: f64,
+    pub(crate) t_b20ab: f64,
+    pub(crate) t_b28ff: f64,
+    pub(crate) t_c183b: f64,
+    pub(crate) minus_r_sq: f64,
+    pub(crate) t_c8dbd: f64,
+    pub(crate) t_cbddb: f64,
+    pub(crate) t_dac2e: f64,
+    pub(crate) t_db498: f64,
+    pub(crate) t_df3ce: f64,
+    pub(crate) t_dfafa: f64,
+    pub(crate) rI_2: f64,
+    pub(crate) plate_2: f64,
+    pub(crate) t_eeaca: f64,
+    pub(crate) t_f62db: f64,
+    pub(crate) t_fda9e: f64,
+    pub(crate) t_29fdc: f64,
+    pub(crate) t_365b2: f64,
+    pub(crate) t_45584: f64,
+    pub(crate) t_45daf: f64,
+    pub(crate) t_467e2: f64,
+    pub(crate) t_8d4ad_sq: f64,
+    pub(crate) t_6e500_sq: f64,
+    pub(crate) t_803d9: f64,
+    pub(crate) t_a8240: f64,
+    pub(crate) t_d35e1: f64,
+    pub(crate) t_e4e39: f64,
+    pub(crate) t_e69ad: f64,
+    pub(crate) P_L: f64,
+    pub(crate) P_H: f64,
+    pub(crate) PS: f64,
+    pub(crate) PD: f64,
+    pub(crate) PSg: f64,
+    pub(crate) PDg: f64,
+    pub(crate) t_bee27: f64,
+    pub(crate) t_60343: f64,
 }
 impl PreludeIDynamics {
     /// Not yet computed: every field NaN, so that a read before the
@@ -3039,169 +3138,169 @@ impl PreludeIDynamics {
         t_60343: f64::NAN,
     };
 }
-/// The fields [`stage_global_reactions`] computes, named for what they compute.
+/// The fields [`crate::stage_global_reactions`] computes, named for what they compute.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StageGlobalReactions {
-    pub cos_theta: f64,
-    pub sin_phi: f64,
-    pub sin_theta: f64,
-    pub sin_theta_L: f64,
-    pub cos_phi: f64,
-    pub cos_theta_L: f64,
-    pub sin_eps: f64,
-    pub cos_eps: f64,
-    pub t_07740: f64,
-    pub t_23d80: f64,
-    pub u_ram_3: f64,
-    pub t_3007b: f64,
-    pub t_3a00f: f64,
-    pub t_4387b: f64,
-    pub minus_cos_phi: f64,
-    pub t_59644: f64,
-    pub minus_sin_phi: f64,
-    pub t_6e500: f64,
-    pub t_783bf: f64,
-    pub t_80e05: f64,
-    pub t_846e5: f64,
-    pub t_87f39: f64,
-    pub t_8b9b4: f64,
-    pub t_8d4ad: f64,
-    pub t_8d92d: f64,
-    pub t_8f6fb: f64,
-    pub t_a036d: f64,
-    pub t_a8508: f64,
-    pub t_afb5e: f64,
-    pub t_bafb6: f64,
-    pub minus_sin_theta: f64,
-    pub u_ram_2: f64,
-    pub t_d9d0d: f64,
-    pub t_e19eb: f64,
-    pub t_024df: f64,
-    pub t_0ebd7: f64,
-    pub t_106fe: f64,
-    pub t_20be6: f64,
-    pub t_2410b: f64,
-    pub t_3a3f3: f64,
-    pub t_58762: f64,
-    pub t_5af53: f64,
-    pub t_5fff8: f64,
-    pub t_73efc: f64,
-    pub minus_t_8d4ad: f64,
-    pub t_7a806: f64,
-    pub t_7ab9b: f64,
-    pub t_896cc: f64,
-    pub t_97edb: f64,
-    pub minus_t_6e500: f64,
-    pub t_a1d95: f64,
-    pub t_a84ef: f64,
-    pub t_b640c: f64,
-    pub t_b82b0: f64,
-    pub t_bad32: f64,
-    pub t_bf662: f64,
-    pub t_cb507: f64,
-    pub t_ce72b: f64,
-    pub t_d6323: f64,
-    pub t_db24c: f64,
-    pub t_e8f94: f64,
-    pub t_edc98: f64,
-    pub t_f5a09: f64,
-    pub t_f8edc: f64,
-    pub t_1be69: f64,
-    pub t_21e0a: f64,
-    pub t_7a6d1: f64,
-    pub t_7df33: f64,
-    pub t_80ede: f64,
-    pub t_9ef81: f64,
-    pub t_a19b1: f64,
-    pub t_a364a: f64,
-    pub t_b9a72: f64,
-    pub t_d91fd: f64,
-    pub t_17cb7: f64,
-    pub t_29e1f: f64,
-    pub t_36c63: f64,
-    pub t_4362b: f64,
-    pub t_4f4ef: f64,
-    pub t_8119b: f64,
-    pub t_9e7f5: f64,
-    pub PSg: f64,
-    pub t_ac6ad: f64,
-    pub t_e95bb: f64,
-    pub t_ebc48: f64,
-    pub PDg: f64,
-    pub t_0e413: f64,
-    pub t_15444: f64,
-    pub t_37654: f64,
-    pub t_3be22: f64,
-    pub t_4a91e: f64,
-    pub t_5667e: f64,
-    pub t_68484: f64,
-    pub t_7084f: f64,
-    pub t_71aba: f64,
-    pub t_73862: f64,
-    pub t_83603: f64,
-    pub t_8eeec: f64,
-    pub t_8fe8f: f64,
-    pub t_949ad: f64,
-    pub t_b073c: f64,
-    pub t_b8963: f64,
-    pub t_bb087: f64,
-    pub t_bfbc8: f64,
-    pub minus_t_17cb7: f64,
-    pub t_d7ed1: f64,
-    pub minus_t_36c63: f64,
-    pub t_e2b3c: f64,
-    pub t_ec1c3: f64,
-    pub t_efbdb: f64,
-    pub t_028c7: f64,
-    pub t_3d122: f64,
-    pub t_42b97: f64,
-    pub t_51440: f64,
-    pub t_551e8: f64,
-    pub t_57729: f64,
-    pub t_5b3c8: f64,
-    pub t_84a84: f64,
-    pub t_8eb51: f64,
-    pub t_93a74: f64,
-    pub t_c2e4b: f64,
-    pub t_df96a: f64,
-    pub t_e563c: f64,
-    pub t_ee573: f64,
-    pub t_f1058: f64,
-    pub t_f4047: f64,
-    pub t_76776: f64,
-    pub t_c8849: f64,
-    pub t_0a5eb: f64,
-    pub F_film: f64,
-    pub t_4da41: f64,
-    pub t_59495: f64,
-    pub t_08e42: f64,
-    pub t_2ba35: f64,
-    pub t_46017: f64,
-    pub t_824ef: f64,
-    pub t_a6e8d: f64,
-    pub t_ce2c3: f64,
-    pub t_f7b79: f64,
-    pub t_86949: f64,
-    pub t_98152: f64,
-    pub t_9a6df: f64,
-    pub t_bbe1f: f64,
-    pub t_d4343: f64,
-    pub t_f77bf: f64,
-    pub t_30e24: f64,
-    pub t_55bcc: f64,
-    pub t_b971f: f64,
-    pub t_4c4e2: f64,
-    pub t_79c78: f64,
-    pub t_7e1dc: f64,
-    pub t_825b0: f64,
-    pub t_9b341: f64,
-    pub t_9f382: f64,
-    pub t_a4223: f64,
-    pub t_af70a: f64,
-    pub t_cafa0: f64,
-    pub t_cd43c: f64,
-    pub t_f2586: f64,
-    pub t_f676d: f64,
+    pub(crate) cos_theta: f64,
+    pub(crate) sin_phi: f64,
+    pub(crate) sin_theta: f64,
+    pub(crate) sin_theta_L: f64,
+    pub(crate) cos_phi: f64,
+    pub(crate) cos_theta_L: f64,
+    pub(crate) sin_eps: f64,
+    pub(crate) cos_eps: f64,
+    pub(crate) t_07740: f64,
+    pub(crate) t_23d80: f64,
+    pub(crate) u_ram_3: f64,
+    pub(crate) t_3007b: f64,
+    pub(crate) t_3a00f: f64,
+    pub(crate) t_4387b: f64,
+    pub(crate) minus_cos_phi: f64,
+    pub(crate) t_59644: f64,
+    pub(crate) minus_sin_phi: f64,
+    pub(crate) t_6e500: f64,
+    pub(crate) t_783bf: f64,
+    pub(crate) t_80e05: f64,
+    pub(crate) t_846e5: f64,
+    pub(crate) t_87f39: f64,
+    pub(crate) t_8b9b4: f64,
+    pub(crate) t_8d4ad: f64,
+    pub(crate) t_8d92d: f64,
+    pub(crate) t_8f6fb: f64,
+    pub(crate) t_a036d: f64,
+    pub(crate) t_a8508: f64,
+    pub(crate) t_afb5e: f64,
+    pub(crate) t_bafb6: f64,
+    pub(crate) minus_sin_theta: f64,
+    pub(crate) u_ram_2: f64,
+    pub(crate) t_d9d0d: f64,
+    pub(crate) t_e19eb: f64,
+    pub(crate) t_024df: f64,
+    pub(crate) t_0ebd7: f64,
+    pub(crate) t_106fe: f64,
+    pub(crate) t_20be6: f64,
+    pub(crate) t_2410b: f64,
+    pub(crate) t_3a3f3: f64,
+    pub(crate) t_58762: f64,
+    pub(crate) t_5af53: f64,
+    pub(crate) t_5fff8: f64,
+    pub(crate) t_73efc: f64,
+    pub(crate) minus_t_8d4ad: f64,
+    pub(crate) t_7a806: f64,
+    pub(crate) t_7ab9b: f64,
+    pub(crate) t_896cc: f64,
+    pub(crate) t_97edb: f64,
+    pub(crate) minus_t_6e500: f64,
+    pub(crate) t_a1d95: f64,
+    pub(crate) t_a84ef: f64,
+    pub(crate) t_b640c: f64,
+    pub(crate) t_b82b0: f64,
+    pub(crate) t_bad32: f64,
+    pub(crate) t_bf662: f64,
+    pub(crate) t_cb507: f64,
+    pub(crate) t_ce72b: f64,
+    pub(crate) t_d6323: f64,
+    pub(crate) t_db24c: f64,
+    pub(crate) t_e8f94: f64,
+    pub(crate) t_edc98: f64,
+    pub(crate) t_f5a09: f64,
+    pub(crate) t_f8edc: f64,
+    pub(crate) t_1be69: f64,
+    pub(crate) t_21e0a: f64,
+    pub(crate) t_7a6d1: f64,
+    pub(crate) t_7df33: f64,
+    pub(crate) t_80ede: f64,
+    pub(crate) t_9ef81: f64,
+    pub(crate) t_a19b1: f64,
+    pub(crate) t_a364a: f64,
+    pub(crate) t_b9a72: f64,
+    pub(crate) t_d91fd: f64,
+    pub(crate) t_17cb7: f64,
+    pub(crate) t_29e1f: f64,
+    pub(crate) t_36c63: f64,
+    pub(crate) t_4362b: f64,
+    pub(crate) t_4f4ef: f64,
+    pub(crate) t_8119b: f64,
+    pub(crate) t_9e7f5: f64,
+    pub(crate) PSg: f64,
+    pub(crate) t_ac6ad: f64,
+    pub(crate) t_e95bb: f64,
+    pub(crate) t_ebc48: f64,
+    pub(crate) PDg: f64,
+    pub(crate) t_0e413: f64,
+    pub(crate) t_15444: f64,
+    pub(crate) t_37654: f64,
+    pub(crate) t_3be22: f64,
+    pub(crate) t_4a91e: f64,
+    pub(crate) t_5667e: f64,
+    pub(crate) t_68484: f64,
+    pub(crate) t_7084f: f64,
+    pub(crate) t_71aba: f64,
+    pub(crate) t_73862: f64,
+    pub(crate) t_83603: f64,
+    pub(crate) t_8eeec: f64,
+    pub(crate) t_8fe8f: f64,
+    pub(crate) t_949ad: f64,
+    pub(crate) t_b073c: f64,
+    pub(crate) t_b8963: f64,
+    pub(crate) t_bb087: f64,
+    pub(crate) t_bfbc8: f64,
+    pub(crate) minus_t_17cb7: f64,
+    pub(crate) t_d7ed1: f64,
+    pub(crate) minus_t_36c63: f64,
+    pub(crate) t_e2b3c: f64,
+    pub(crate) t_ec1c3: f64,
+    pub(crate) t_efbdb: f64,
+    pub(crate) t_028c7: f64,
+    pub(crate) t_3d122: f64,
+    pub(crate) t_42b97: f64,
+    pub(crate) t_51440: f64,
+    pub(crate) t_551e8: f64,
+    pub(crate) t_57729: f64,
+    pub(crate) t_5b3c8: f64,
+    pub(crate) t_84a84: f64,
+    pub(crate) t_8eb51: f64,
+    pub(crate) t_93a74: f64,
+    pub(crate) t_c2e4b: f64,
+    pub(crate) t_df96a: f64,
+    pub(crate) t_e563c: f64,
+    pub(crate) t_ee573: f64,
+    pub(crate) t_f1058: f64,
+    pub(crate) t_f4047: f64,
+    pub(crate) t_76776: f64,
+    pub(crate) t_c8849: f64,
+    pub(crate) t_0a5eb: f64,
+    pub(crate) F_film: f64,
+    pub(crate) t_4da41: f64,
+    pub(crate) t_59495: f64,
+    pub(crate) t_08e42: f64,
+    pub(crate) t_2ba35: f64,
+    pub(crate) t_46017: f64,
+    pub(crate) t_824ef: f64,
+    pub(crate) t_a6e8d: f64,
+    pub(crate) t_ce2c3: f64,
+    pub(crate) t_f7b79: f64,
+    pub(crate) t_86949: f64,
+    pub(crate) t_98152: f64,
+    pub(crate) t_9a6df: f64,
+    pub(crate) t_bbe1f: f64,
+    pub(crate) t_d4343: f64,
+    pub(crate) t_f77bf: f64,
+    pub(crate) t_30e24: f64,
+    pub(crate) t_55bcc: f64,
+    pub(crate) t_b971f: f64,
+    pub(crate) t_4c4e2: f64,
+    pub(crate) t_79c78: f64,
+    pub(crate) t_7e1dc: f64,
+    pub(crate) t_825b0: f64,
+    pub(crate) t_9b341: f64,
+    pub(crate) t_9f382: f64,
+    pub(crate) t_a4223: f64,
+    pub(crate) t_af70a: f64,
+    pub(crate) t_cafa0: f64,
+    pub(crate) t_cd43c: f64,
+    pub(crate) t_f2586: f64,
+    pub(crate) t_f676d: f64,
 }
 impl StageGlobalReactions {
     /// Not yet computed: every field NaN, so that a read before the
@@ -3374,10 +3473,10 @@ impl StageGlobalReactions {
 /// with the table's `prelude` function, once, before the members' calls.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Prelude {
-    pub i_rates: PreludeIRates,
-    pub i_jacobian: PreludeIJacobian,
-    pub i_reactions: PreludeIReactions,
-    pub i_dynamics: PreludeIDynamics,
+    pub(crate) i_rates: PreludeIRates,
+    pub(crate) i_jacobian: PreludeIJacobian,
+    pub(crate) i_reactions: PreludeIReactions,
+    pub(crate) i_dynamics: PreludeIDynamics,
 }
 impl Prelude {
     /// Nothing computed yet.
@@ -3396,21 +3495,33 @@ pub type PreludeFn = fn(&Params, &Coords, &Vars, &mut Prelude);
 /// for the case) it acts between, with +λ on `to` and −λ on `from`.
 #[derive(Clone, Copy, Debug)]
 pub struct ReactionInfo {
+    /// The joint it belongs to.
     pub joint: &'static str,
+    /// The family it belongs to (an index into [`crate::FAMILIES`]), if any.
     pub family: Option<usize>,
+    /// Whether it is a moment (else a force).
     pub moment: bool,
+    /// Its direction, as the model writes it.
     pub along: &'static str,
+    /// The body −λ acts on (an index into [`BODIES`]), `None` for the case.
     pub from: Option<usize>,
+    /// The body +λ acts on, `None` for the case.
     pub to: Option<usize>,
+    /// The model entity that declares it, as `file: item`.
     pub source: &'static str,
 }
 /// A pivot of a reaction block that vanished at run time.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Singular {
+    /// The block that is singular.
     pub block: &'static str,
+    /// The equation whose pivot vanished.
     pub equation: &'static str,
+    /// The unknown it pivots on.
     pub unknown: &'static str,
+    /// The pivot.
     pub pivot: f64,
+    /// The largest coefficient of the block, to judge the pivot against.
     pub scale: f64,
 }
 impl std::fmt::Display for Singular {
@@ -3434,11 +3545,13 @@ pub type MemberSolve = fn(
 /// A family's reaction solve, member by member.
 #[derive(Clone, Copy, Debug)]
 pub struct FamilyReactions {
+    /// Its family, an index into [`crate::FAMILIES`].
     pub family: usize,
     /// Its components, as indices into [`REACTIONS`], in slice order.
     pub reactions: &'static [usize],
     /// The reaction-sum slots its members add to.
     pub first_sum: usize,
+    /// How many reaction-sum slots its members add to.
     pub n_sums: usize,
     /// Fills the family's prelude of the reaction solve from the global
     /// variables of `v`, for `solve`, `sums` and `friction` to read.
@@ -3450,16 +3563,21 @@ pub struct FamilyReactions {
     /// The friction slots, which follow the reactions in the member's
     /// slice, and the function that evaluates them from `v.lam_own`.
     pub n_friction: usize,
+    /// Evaluates the friction slots.
     pub friction: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
 }
 /// The global reaction solve; reads the reaction sums from `v.lam_sums`.
 #[derive(Clone, Copy, Debug)]
 pub struct GlobalReactions {
+    /// Its components, as indices into [`REACTIONS`], in slice order.
     pub reactions: &'static [usize],
+    /// How many reaction-sum slots it reads.
     pub n_sums: usize,
     /// The friction slots after the reactions, evaluated from `v.lam_global`.
     pub n_friction: usize,
+    /// Evaluates the friction slots.
     pub friction: fn(&Params, &Coords, &Vars, &mut [f64]),
+    /// Fills the global reaction slice.
     pub solve: fn(&Params, &Coords, &Vars, &mut [f64]) -> Result<(), Singular>,
 }
 /// Every reaction component of the model.
@@ -4159,10 +4277,15 @@ pub fn usable(pivot: f64, scale: f64, tolerance: f64) -> bool {
 /// and columns (unknowns) are.
 #[derive(Clone, Copy, Debug)]
 pub struct BlockInfo {
+    /// Its name, as the generated solve and its errors call it.
     pub name: &'static str,
+    /// Its size: as many equations as unknowns.
     pub n: usize,
+    /// The (row, column) of each coefficient that is not structurally zero.
     pub entries: &'static [(usize, usize)],
+    /// What each row is, by entity and component.
     pub equations: &'static [&'static str],
+    /// Which reaction each column is.
     pub unknowns: &'static [&'static str],
 }
 /// Solves a reaction block by Gaussian elimination with partial pivoting:
@@ -4223,6 +4346,7 @@ pub fn dense_solve<const N: usize>(
 /// family, `i`) or the global bodies', loads' and joints'.
 #[derive(Clone, Copy, Debug)]
 pub struct GeneralizedScope {
+    /// The family it belongs to (an index into [`crate::FAMILIES`]), if any.
     pub family: Option<usize>,
     /// Fills the scope's prelude from the global variables of `v`, for
     /// `force` and `inertia` to read; does nothing for the global scope.
@@ -4237,10 +4361,11 @@ pub struct GeneralizedScope {
 /// A joint whose one component is a coordinate's generalized force.
 #[derive(Clone, Copy, Debug)]
 pub struct DriveInfo {
+    /// Its name in the model.
     pub name: &'static str,
     /// Index into [`JOINTS`].
     pub joint: usize,
-    /// Index into [`COORDS`].
+    /// Index into [`crate::COORDS`].
     pub coord: usize,
     /// Index into [`REACTIONS`].
     pub component: usize,

@@ -46,6 +46,7 @@ pub enum Code {
 }
 
 impl Code {
+    /// The code as a diagnostic shows it, `E0001` to `E0015`.
     pub fn as_str(self) -> &'static str {
         match self {
             Code::Syntax => "E0001",
@@ -70,21 +71,29 @@ impl Code {
 /// One labelled span of a diagnostic.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Label {
+    /// The source text the label points at.
     pub span: Span,
+    /// What the label says there.
     pub message: String,
+    /// Whether it marks the error itself, rather than a place that explains it.
     pub primary: bool,
 }
 
 /// One model error.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Diagnostic {
+    /// The kind of error.
     pub code: Code,
+    /// The headline, after `error[CODE]:`.
     pub message: String,
+    /// The spans it points at, in the order they were added.
     pub labels: Vec<Label>,
+    /// Lines printed after the excerpt, such as "did you mean" hints.
     pub notes: Vec<String>,
 }
 
 impl Diagnostic {
+    /// A diagnostic with no labels or notes yet.
     pub fn new(code: Code, message: impl Into<String>) -> Diagnostic {
         Diagnostic {
             code,
@@ -94,6 +103,7 @@ impl Diagnostic {
         }
     }
 
+    /// Adds a primary label: where the error is.
     pub fn primary(mut self, span: Span, message: impl Into<String>) -> Diagnostic {
         self.labels.push(Label {
             span,
@@ -103,6 +113,8 @@ impl Diagnostic {
         self
     }
 
+    /// Adds a secondary label: a place that explains the error, such as a first
+    /// declaration.
     pub fn secondary(mut self, span: Span, message: impl Into<String>) -> Diagnostic {
         self.labels.push(Label {
             span,
@@ -112,6 +124,7 @@ impl Diagnostic {
         self
     }
 
+    /// Adds a note.
     pub fn note(mut self, note: impl Into<String>) -> Diagnostic {
         self.notes.push(note.into());
         self
@@ -165,10 +178,12 @@ impl Diagnostic {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("{} error(s) in the model", .diagnostics.len())]
 pub struct Diagnostics {
+    /// The errors, one diagnostic each.
     pub diagnostics: Vec<Diagnostic>,
 }
 
 impl Diagnostics {
+    /// Renders each diagnostic as [`Diagnostic::render`] does, one after another.
     pub fn render(&self, source: &Source) -> String {
         self.diagnostics
             .iter()

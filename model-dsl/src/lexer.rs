@@ -4,33 +4,60 @@
 use crate::diag::{Code, Diagnostic};
 use crate::span::Span;
 
+/// A token of model text.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Tok {
+    /// A name or a keyword: an ASCII letter or `_`, then letters, digits and `_`.
     Ident(String),
+    /// A number without its sign, such as `9`, `0.5` or `2.5e-3`; always finite.
     Num(f64),
+    /// A doc string: the text between two `"` on one line, without the quotes.
     Str(String),
+    /// `(`
     LParen,
+    /// `)`
     RParen,
+    /// `[`
     LBracket,
+    /// `]`
     RBracket,
+    /// `{`
     LBrace,
+    /// `}`
     RBrace,
+    /// `,`
     Comma,
+    /// `:`
     Colon,
+    /// `=`
     Eq,
+    /// `==`
     EqEq,
+    /// `<`
     Lt,
+    /// `<=`
     Le,
+    /// `>`
     Gt,
+    /// `>=`
     Ge,
+    /// `+`
     Plus,
+    /// `-`
     Minus,
+    /// `*`
     Star,
+    /// `/`
     Slash,
+    /// `^`
     Caret,
+    /// `.`
     Dot,
+    /// `..`
     DotDot,
+    /// `->`
     Arrow,
+    /// The end of the text: the last token of every lexed source.
     Eof,
 }
 
@@ -75,12 +102,17 @@ impl Tok {
     }
 }
 
+/// A token and where it stands.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Token {
+    /// The token.
     pub tok: Tok,
+    /// Its bytes in the source; empty for [`Tok::Eof`].
     pub span: Span,
 }
 
+/// Splits model text into tokens, ending with [`Tok::Eof`]; reports the first
+/// unterminated string, malformed or overflowing number, or unexpected character.
 pub fn lex(text: &str) -> Result<Vec<Token>, Diagnostic> {
     let bytes = text.as_bytes();
     let mut out = Vec::new();

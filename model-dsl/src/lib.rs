@@ -13,6 +13,8 @@
 //! - [`PUMP_MODEL`] and [`REFERENCE_PARAMS`]: the pump model and its reference
 //!   parameter set, as shipped.
 
+#![warn(missing_docs)]
+
 pub mod ast;
 pub mod diag;
 pub mod ir;

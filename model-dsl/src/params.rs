@@ -15,15 +15,20 @@ pub struct ParamValue {
     pub value: f64,
     /// The dimension of the unit written, or `None` for a bare number (taken as SI).
     pub dim: Option<Dim>,
+    /// The key in the file.
     pub key_span: Span,
+    /// The value in the file.
     pub value_span: Span,
 }
 
 /// What a parameter file is checked against: one declared parameter.
 #[derive(Clone, Debug)]
 pub struct ParamSpec<'a> {
+    /// The parameter's name, which is its key in the file.
     pub name: &'a str,
+    /// The dimension of its unit, which a value written with a unit must have.
     pub dim: Dim,
+    /// The model's default in SI, if it gives one.
     pub default: Option<f64>,
     /// A lower bound in SI, and whether it is strict.
     pub lower: Option<(f64, bool)>,
@@ -31,13 +36,18 @@ pub struct ParamSpec<'a> {
     pub derived: bool,
 }
 
+/// A parsed parameter file: the values it gives, not yet checked against a model.
 #[derive(Clone, Debug)]
 pub struct ParamFile {
+    /// The file it was read from; every span is into its text.
     pub source: Source,
+    /// Each value by parameter name, from every table.
     pub values: BTreeMap<String, ParamValue>,
 }
 
 impl ParamFile {
+    /// Parses a parameter file; reports invalid TOML, a value that is not a number or a
+    /// quantity with a known unit, and a name given twice.
     pub fn parse(source: Source) -> Result<ParamFile, Diagnostic> {
         let table = DeTable::parse(&source.text).map_err(|e| {
             let span = e

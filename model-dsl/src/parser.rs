@@ -6,6 +6,7 @@ use crate::diag::{Code, Diagnostic};
 use crate::lexer::{Tok, Token, lex};
 use crate::span::Span;
 
+/// Parses a model file into its syntax tree; reports the first syntax error.
 pub fn parse(text: &str) -> Result<File, Diagnostic> {
     let tokens = lex(text)?;
     let mut p = Parser { tokens, pos: 0 };

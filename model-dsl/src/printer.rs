@@ -4,6 +4,8 @@
 use crate::ast::*;
 use std::fmt::Write;
 
+/// Prints a file as model text, each declaration with its doc string and the contents
+/// of its braces indented by four spaces. Comments are not kept.
 pub fn print_file(file: &File) -> String {
     let mut out = String::new();
     for item in &file.items {
@@ -265,6 +267,7 @@ fn print_fields(out: &mut String, fields: &[Field], pad: &str) {
     write!(out, "{pad}}}").unwrap();
 }
 
+/// A unit as model text, such as `kg*m^2`, `m/s^2` or `1/s`.
 pub fn unit_text(u: &UnitExpr) -> String {
     let mut s = String::new();
     for (k, (name, exp)) in u.factors.iter().enumerate() {
@@ -305,6 +308,7 @@ fn wrap(e: &Expr, min_level: u8) -> String {
     }
 }
 
+/// An expression as model text, with the fewest parentheses that keep its shape.
 pub fn expr_text(e: &Expr) -> String {
     match &e.kind {
         ExprKind::Num { value, unit } => match unit {

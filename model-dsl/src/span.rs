@@ -3,11 +3,14 @@
 /// A half-open byte range `start..end` in the source of a [`crate::Source`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
 pub struct Span {
+    /// The offset of the first byte.
     pub start: u32,
+    /// The offset just past the last byte.
     pub end: u32,
 }
 
 impl Span {
+    /// The span `start..end`, from byte offsets.
     pub fn new(start: usize, end: usize) -> Span {
         Span {
             start: start as u32,
@@ -23,6 +26,7 @@ impl Span {
         }
     }
 
+    /// The span as a range of byte offsets, for slicing the source text.
     pub fn range(self) -> std::ops::Range<usize> {
         self.start as usize..self.end as usize
     }
@@ -32,11 +36,14 @@ impl Span {
 /// generated provenance are the same on every machine) and its text.
 #[derive(Clone, Debug)]
 pub struct Source {
+    /// The display name, always a relative path.
     pub name: String,
+    /// The model text.
     pub text: String,
 }
 
 impl Source {
+    /// A source with this display name and text.
     pub fn new(name: impl Into<String>, text: impl Into<String>) -> Source {
         Source {
             name: name.into(),

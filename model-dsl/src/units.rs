@@ -12,16 +12,23 @@ pub struct Dim([i8; 4]);
 const BASE_NAMES: [&str; 4] = ["m", "kg", "s", "K"];
 
 impl Dim {
+    /// Dimensionless, written `1`: ratios, counts and angles.
     pub const NONE: Dim = Dim([0; 4]);
+    /// Length, in m.
     pub const LENGTH: Dim = Dim([2, 0, 0, 0]);
+    /// Mass, in kg.
     pub const MASS: Dim = Dim([0, 2, 0, 0]);
+    /// Time, in s.
     pub const TIME: Dim = Dim([0, 0, 2, 0]);
+    /// Temperature, in K.
     pub const TEMPERATURE: Dim = Dim([0, 0, 0, 2]);
 
+    /// Whether the dimension is [`Dim::NONE`].
     pub fn is_none(self) -> bool {
         self == Dim::NONE
     }
 
+    /// The dimension raised to a whole power.
     pub fn powi(self, n: i32) -> Dim {
         let mut r = [0i8; 4];
         for (k, slot) in r.iter_mut().enumerate() {
@@ -138,11 +145,14 @@ impl fmt::Display for Dim {
 /// A named unit: its SI scale and dimension.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Unit {
+    /// The value of one of this unit in SI: 1e-3 for `mm`.
     pub scale: f64,
+    /// The unit's dimension.
     pub dim: Dim,
 }
 
 impl Unit {
+    /// The unit `1`: dimensionless, with scale 1.
     pub const ONE: Unit = Unit {
         scale: 1.0,
         dim: Dim::NONE,
@@ -159,6 +169,7 @@ impl Unit {
         }
     }
 
+    /// The unit raised to a whole power: `mm^2` from `mm`.
     pub fn powi(self, n: i32) -> Unit {
         Unit {
             scale: self.scale.powi(n),
@@ -226,12 +237,28 @@ pub const UNIT_NAMES: &[&str] = &[
 /// Errors from [`parse_unit`] and [`parse_quantity`].
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum UnitError {
+    /// A unit symbol that [`lookup`] does not know.
     #[error("unknown unit `{name}`{}", hint.as_ref().map(|h| format!("; did you mean `{h}`?")).unwrap_or_default())]
-    Unknown { name: String, hint: Option<String> },
+    Unknown {
+        /// The symbol as written.
+        name: String,
+        /// The closest known symbol, if one is close enough.
+        hint: Option<String>,
+    },
+    /// A unit expression that does not parse.
     #[error("malformed unit `{text}`: {reason}")]
-    Malformed { text: String, reason: String },
+    Malformed {
+        /// The unit expression as written.
+        text: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A quantity that is not a number followed by a unit.
     #[error("malformed quantity `{text}`: expected a number followed by a unit, as in `38 mm`")]
-    Quantity { text: String },
+    Quantity {
+        /// The quantity as written.
+        text: String,
+    },
 }
 
 /// Parses a unit expression written as text, such as `kg*m^2`, `m/s^2` or `N.m`.
@@ -313,6 +340,7 @@ impl Dim {
         self.0
     }
 
+    /// The dimension of doubled exponents, as [`Dim::raw`] gives them.
     pub fn from_raw(raw: [i8; 4]) -> Dim {
         Dim(raw)
     }

@@ -11,7 +11,9 @@ pub enum Error {
     /// shows the diagnostics with their source excerpts.
     #[error("{rendered}")]
     Params {
+        /// The diagnostics rendered with excerpts of the file: the message.
         rendered: String,
+        /// The diagnostics themselves, each with its code and spans into the file.
         diagnostics: model_dsl::Diagnostics,
     },
 
@@ -30,15 +32,20 @@ pub enum Error {
     /// The scenario file does not parse or has keys or values it cannot have.
     #[error("{rendered}")]
     Scenario {
+        /// The diagnostics rendered with excerpts of the file: the message.
         rendered: String,
+        /// The diagnostics themselves, each with its code and spans into the file.
         diagnostics: model_dsl::Diagnostics,
     },
 
     /// A drive expression does not parse or uses something it cannot.
     #[error("{what}: {rendered}")]
     Drive {
+        /// `bad expression for` and the flag or key that gave it (`--speed-rpm`).
         what: String,
+        /// The diagnostic rendered against the expression's text, from a new line.
         rendered: String,
+        /// The diagnostic itself, its spans into the expression's text.
         diagnostic: Box<model_dsl::Diagnostic>,
     },
 
@@ -46,12 +53,18 @@ pub enum Error {
     /// duration or rate out of range, a missing drive, a free coordinate where
     /// the study needs prescribed ones.
     #[error("{message}")]
-    Setting { message: String },
+    Setting {
+        /// What is wrong, naming the flag or key and what it takes.
+        message: String,
+    },
 
     /// The model lacks what the runtime needs of it (hydraulics, an output a
     /// table reports).
     #[error("{message}")]
-    Model { message: String },
+    Model {
+        /// What the model lacks, and what needs it.
+        message: String,
+    },
 
     /// A free coordinate left the range the geometry is checked over.
     #[error(transparent)]
@@ -61,27 +74,50 @@ pub enum Error {
     #[error(
         "the periodic start did not settle within {revolutions} revolutions (to {tolerance:e} of the states)"
     )]
-    Unsettled { revolutions: usize, tolerance: f64 },
+    Unsettled {
+        /// The revolutions run without settling.
+        revolutions: usize,
+        /// The largest change of a member's state over a revolution that counts as
+        /// settled, relative to the state (to 1e5 at least): ten times the run's
+        /// relative tolerance.
+        tolerance: f64,
+    },
 
     /// A file is not what bentaxis writes.
     #[error("{}: not the {what} bentaxis writes: {detail}", path.display())]
     Unreadable {
+        /// The file.
         path: PathBuf,
+        /// What it should be: `summary.json`, `sweep.json`.
         what: &'static str,
+        /// The parser's message; for `summary.json`, with the key it failed at.
         detail: String,
     },
 
     /// This build lacks what the study asks for.
     #[error("{message}")]
-    Unavailable { message: String },
+    Unavailable {
+        /// What is missing, and how to build it in.
+        message: String,
+    },
 
     /// A plot could not be drawn.
     #[error("the plot `{title}` could not be drawn: {message}")]
-    Plot { title: String, message: String },
+    Plot {
+        /// The plot's title.
+        title: String,
+        /// The drawing backend's or the PNG encoder's error.
+        message: String,
+    },
 
     /// Operating points of a sweep failed; the others are written.
     #[error("{} of {total} operating points failed (the others are written):\n  {}", failed.len(), failed.join("\n  "))]
-    Sweep { failed: Vec<String>, total: usize },
+    Sweep {
+        /// Each failed point with its error: `1500 rpm, 20°: …`.
+        failed: Vec<String>,
+        /// The number of operating points in the sweep.
+        total: usize,
+    },
 
     /// An evaluation produced NaN or infinity.
     #[error(transparent)]
@@ -98,7 +134,9 @@ pub enum Error {
     /// A file could not be read or written.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file or directory; `<stdout>` for standard output.
         path: PathBuf,
+        /// The error of the read or write.
         #[source]
         source: std::io::Error,
     },
@@ -110,11 +148,17 @@ pub enum Error {
     "the free coordinate `{coordinate}` left its range {lo:.6} to {hi:.6} at t = {time:.9} s: it is {value:.6}\n  state: {state}"
 )]
 pub struct LeftRange {
+    /// The coordinate's name in the model (`theta`).
     pub coordinate: String,
+    /// The low end of its range, in its SI unit (rad for an angle).
     pub lo: f64,
+    /// The high end of its range, in the same unit.
     pub hi: f64,
+    /// Its value at that sample, in the same unit.
     pub value: f64,
+    /// The time of the sample it was found outside at, s.
     pub time: f64,
+    /// The state vector there as text: each state's name and value.
     pub state: String,
 }
 
@@ -127,12 +171,20 @@ pub struct LeftRange {
     generated::MODEL_SOURCE
 )]
 pub struct Infeasible {
+    /// The requirement's name in the model.
     pub requirement: String,
+    /// The model's doc comment on it.
     pub doc: String,
+    /// Its margin at the worst state of the grid, in `unit`: negative, or NaN.
     pub margin: f64,
+    /// The SI unit of the margin; `1` for a pure number.
     pub unit: String,
+    /// The worst state as text: the coordinates, and a family requirement's member.
     pub state: String,
+    /// The parameters to change for it to hold.
     pub blame: Vec<String>,
+    /// Its declaration in the model file: `requirement NAME`, or
+    /// `family i / requirement NAME`.
     pub source_location: String,
 }
 
@@ -140,9 +192,13 @@ pub struct Infeasible {
 #[derive(Debug, thiserror::Error)]
 #[error("parameter {} gives the family over `{index}` the bounds {lo}..{hi}; they must be whole numbers with {lo} <= {hi}", params.iter().map(|p| format!("`{p}`")).collect::<Vec<_>>().join(", "))]
 pub struct FamilyBounds {
+    /// The name of the family's index (`i`).
     pub index: String,
+    /// The parameters the bounds read.
     pub params: Vec<String>,
+    /// The lower bound the parameters give.
     pub lo: f64,
+    /// The upper bound the parameters give.
     pub hi: f64,
 }
 
@@ -153,10 +209,16 @@ pub struct FamilyBounds {
     generated::MODEL_SOURCE
 )]
 pub struct ClosureFails {
+    /// The closure's name in the model.
     pub closure: String,
+    /// The worst state as text: the coordinates, and a family closure's member.
     pub state: String,
+    /// The largest component of |lhs − rhs| there.
     pub error: f64,
+    /// The largest of |lhs| and |rhs| there, which `error` is judged against: the
+    /// closure holds to 1e-9 of it (plus 1e-14).
     pub scale: f64,
+    /// Its declaration in the model file (`closure NAME`).
     pub source_location: String,
 }
 
@@ -167,9 +229,14 @@ pub struct ClosureFails {
     generated::MODEL_SOURCE
 )]
 pub struct NonFinite {
+    /// What was not finite, by name: a body's motion, an output, a time-series column.
     pub entity: String,
+    /// Its declaration in the model file (`body NAME`, `family i / output NAME`).
     pub source_location: String,
+    /// The time of the sample, s.
     pub time: f64,
+    /// The state there as text: the coordinates (and member) along a trajectory, the
+    /// state vector in a simulation.
     pub state: String,
 }
 
@@ -177,9 +244,13 @@ pub struct NonFinite {
 #[derive(Debug, thiserror::Error)]
 #[error("the integrator ({method}) failed at t = {time:.9} s: {cause}\n  state: {state}")]
 pub struct SolverFailed {
+    /// The integrator's name (`bdf`).
     pub method: String,
+    /// The integrator's time when it stopped, s.
     pub time: f64,
+    /// The state vector then as text: each state's name and value.
     pub state: String,
+    /// Why it stopped.
     #[source]
     pub cause: SolverCause,
 }
@@ -200,8 +271,11 @@ pub enum SolverCause {
 #[derive(Debug, thiserror::Error)]
 #[error("the reaction solve failed at t = {time:.9} s, {state}: {source}")]
 pub struct ReactionsFailed {
+    /// The time of the evaluation, s.
     pub time: f64,
+    /// The coordinates there as text; a moving one's rate and acceleration too.
     pub state: String,
+    /// Why the solve failed.
     #[source]
     pub source: crate::physics::reactions::Failure,
 }

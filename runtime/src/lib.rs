@@ -27,6 +27,8 @@
 //!   line, the benches and other programs call.
 //! - [`error::Error`]: what can go wrong, with where and at which state.
 
+#![warn(missing_docs)]
+
 pub mod analysis;
 pub mod error;
 pub mod io;

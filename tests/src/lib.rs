@@ -1,5 +1,7 @@
 //! Shared helpers of the acceptance tests.
 
+#![warn(missing_docs)]
+
 use bentaxis::physics::reactions::{Member, Snapshot};
 use generated::{
     BODIES, BodyMotion, Coords, FAMILY_SYSTEMS, GLOBAL_SYSTEM, OUTPUTS, OutputValue, Params,
@@ -47,6 +49,7 @@ pub fn root() -> PathBuf {
         .to_path_buf()
 }
 
+/// The reference parameters of the shipped model.
 pub fn reference() -> Params {
     bentaxis::model::params::reference()
 }
@@ -79,6 +82,7 @@ pub fn motion(p: &Params, name: &str, q: &Coords, i: usize) -> BodyMotion {
     (info.motion)(p, q, i)
 }
 
+/// The value of output `name` (member `i` of its family), outside the hydraulics.
 pub fn output(p: &Params, name: &str, q: &Coords, i: usize) -> OutputValue {
     let info = OUTPUTS
         .iter()
@@ -87,6 +91,7 @@ pub fn output(p: &Params, name: &str, q: &Coords, i: usize) -> OutputValue {
     (info.eval)(p, q, &generated::Vars::EMPTY, i)
 }
 
+/// The scalar of `v`; panics on another shape.
 pub fn scalar(v: OutputValue) -> f64 {
     match v {
         OutputValue::Scalar(x) => x,
@@ -94,6 +99,7 @@ pub fn scalar(v: OutputValue) -> f64 {
     }
 }
 
+/// The vector of `v`; panics on another shape.
 pub fn vector(v: OutputValue) -> [f64; 3] {
     match v {
         OutputValue::Vector(x) => x,
@@ -101,14 +107,17 @@ pub fn vector(v: OutputValue) -> [f64; 3] {
     }
 }
 
+/// The Euclidean norm of `v`.
 pub fn norm(v: [f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
+/// `a − b`.
 pub fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
+/// `a × b`.
 pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
@@ -122,6 +131,7 @@ pub fn transpose_times(t: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
     [0, 1, 2].map(|c| (0..3).map(|k| t[k][c] * v[k]).sum())
 }
 
+/// `T v`: a vector given in A, in the body frame.
 pub fn times(t: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
     [0, 1, 2].map(|r| (0..3).map(|k| t[r][k] * v[k]).sum())
 }
@@ -138,17 +148,23 @@ pub fn assert_close(got: [f64; 3], want: [f64; 3], tol: f64, floor: f64, what: &
     );
 }
 
+/// One revolution per minute, in rad/s.
 pub const RPM: f64 = std::f64::consts::TAU / 60.0;
 
 /// Hydraulic variables of a state: cylinder pressures of up to 35 MPa.
 pub struct Hydraulics {
+    /// Each member's states: a cylinder pressure, then small flows.
     pub own: Vec<Vec<f64>>,
+    /// Each member's runtime-function values (port areas up to 1.5 cm²).
     pub ext_own: Vec<Vec<f64>>,
+    /// The global states.
     pub global: Vec<f64>,
+    /// The family sums, zero.
     pub sums: Vec<f64>,
 }
 
 impl Hydraulics {
+    /// Random pressures and port areas for the nine members.
     pub fn random(rng: &mut Rng) -> Hydraulics {
         let fs = &FAMILY_SYSTEMS[0];
         let gs = GLOBAL_SYSTEM.unwrap();
@@ -178,10 +194,12 @@ impl Hydraulics {
         }
     }
 
+    /// A snapshot of these variables at `(p, q)`, with friction.
     pub fn snapshot<'a>(&'a self, p: &'a Params, q: Coords) -> Snapshot<'a> {
         self.snapshot_with(p, q, true)
     }
 
+    /// A snapshot of these variables at `(p, q)`, with or without friction.
     pub fn snapshot_with<'a>(&'a self, p: &'a Params, q: Coords, friction: bool) -> Snapshot<'a> {
         Snapshot {
             p,

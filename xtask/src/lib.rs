@@ -4,15 +4,20 @@
 //!   ([`Mode::Write`]) or report what is stale ([`Mode::Check`]).
 //! - [`ensure_file_contents`]: the one helper every generated file goes through.
 
+#![warn(missing_docs)]
+
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// The command that rebuilds the generated tree; every stale-tree message names it.
 pub const REGEN_COMMAND: &str = "cargo xtask regen";
 
+/// Whether regen writes the generated tree or only checks it is fresh.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
+    /// Write every file that differs.
     Write,
+    /// Write nothing; report the files that differ.
     Check,
 }
 
@@ -27,8 +32,11 @@ pub fn project_root() -> PathBuf {
 /// The outcome of writing or checking one file.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum FileState {
+    /// It already holds the contents.
     Fresh,
+    /// It was written.
     Updated,
+    /// It differs, and was not written ([`Mode::Check`]).
     Stale,
 }
 
@@ -68,6 +76,7 @@ fn normalise(text: &str) -> std::borrow::Cow<'_, str> {
 
 /// The result of a regen.
 pub struct Report {
+    /// What the generator produced.
     pub generated: codegen::Generated,
     /// Files that were (or would be) changed, relative to the root.
     pub changed: Vec<String>,
@@ -81,6 +90,7 @@ pub struct Report {
 /// How one generated function differs from the tree before the regen.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct FunctionChange {
+    /// The generated function's name.
     pub name: String,
     /// Its operation count before, if it existed.
     pub before: Option<usize>,
@@ -108,7 +118,9 @@ pub enum RegenError {
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {
+        /// The file, relative to the workspace root.
         path: String,
+        /// What the file system said.
         #[source]
         source: std::io::Error,
     },

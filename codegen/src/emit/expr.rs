@@ -76,7 +76,7 @@ pub fn literal_doc(v: f64) -> (Doc, Prec) {
     (Doc::atom(format!("{v:?}")), Prec::Postfix)
 }
 
-/// [`literal_doc`] as a syn expression, for tokens built with `quote!`.
+/// `literal_doc` as a syn expression, for tokens built with `quote!`.
 pub fn literal(v: f64) -> (Expr, Prec) {
     let (d, p) = literal_doc(v);
     (syn::parse_str(&d.flat()).expect("a literal parses"), p)

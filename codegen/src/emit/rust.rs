@@ -13,8 +13,11 @@ use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 use std::collections::{BTreeSet, HashMap};
 
+/// The emitter of the generated crate's Rust files.
 pub struct RustFiles<'p> {
+    /// What the passes produced.
     pub plan: &'p Input<'p>,
+    /// The name each named node's temporary takes.
     pub names: HashMap<NodeId, String>,
     params: Vec<String>,
     coords: Vec<String>,
@@ -85,6 +88,7 @@ fn wrap_doc_line(line: &str, out: &mut String) {
 }
 
 impl<'p> RustFiles<'p> {
+    /// An emitter that names the model's quantities after their declarations.
     pub fn new(plan: &'p Input<'p>) -> RustFiles<'p> {
         let mut names = HashMap::new();
         for (n, name) in &plan.low.names {
@@ -167,8 +171,8 @@ impl<'p> RustFiles<'p> {
 
     /// One model entity's function: the coordinate bindings, the shared
     /// subexpressions as `let`s, and the result. The item holds the placeholder
-    /// `__body_{slot}` for its body, which [`splice`] replaces with the returned
-    /// text: the body is laid out by [`Doc`], from its structure alone.
+    /// `__body_{slot}` for its body, which `splice` replaces with the returned
+    /// text: the layout engine (`layout::Doc`) lays the body out from its structure alone.
     pub fn function(&self, f: &Function, slot: usize) -> (TokenStream, String, Stats) {
         let model = self.plan.low.model;
         let g = &self.plan.low.g;
@@ -325,7 +329,7 @@ impl<'p> RustFiles<'p> {
         (item, body, Stats { ops })
     }
 
-    /// A call of generated function `name`: [`super::calls::call`].
+    /// A call of generated function `name`: `calls::call`.
     pub fn call(&self, name: &str, lam: Option<&TokenStream>) -> TokenStream {
         super::calls::call(self.plan, name, lam)
     }
@@ -346,6 +350,8 @@ impl<'p> RustFiles<'p> {
         }
     }
 
+    /// One module of the functions of `kinds`, under the doc lines `module_doc`, with each
+    /// function's figures.
     pub fn module(&self, kinds: &[Kind], module_doc: &[String]) -> (String, Vec<(String, Stats)>) {
         let (mut items, mut bodies, mut stats) = (Vec::new(), Vec::new(), Vec::new());
         let fs = self
@@ -397,7 +403,7 @@ impl<'p> RustFiles<'p> {
         let fields = model.params.iter().map(|p| {
             let id = format_ident!("{}", p.name);
             let d = docs(&[format!(
-                "{} [{}]{}",
+                "{} \\[{}\\]{}",
                 p.doc.clone().unwrap_or_default(),
                 p.dim,
                 if p.derived.is_some() { ", derived" } else { "" }
@@ -463,7 +469,7 @@ impl<'p> RustFiles<'p> {
         let coord_fields = model.coords.iter().map(|c| {
             let id = format_ident!("{}", c.name);
             let d = docs(&[format!(
-                "{}: value [{}], rate and acceleration",
+                "{}: value \\[{}\\], rate and acceleration",
                 c.doc.clone().unwrap_or_default(),
                 c.dim
             )]);

@@ -55,21 +55,27 @@ const ZERO: f64 = 1e-12;
 /// rows it is eliminated from, and the pivot row's other live columns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Step {
+    /// The pivot's row.
     pub row: usize,
+    /// The pivot's column.
     pub col: usize,
+    /// The rows the pivot row is eliminated from.
     pub targets: Vec<usize>,
+    /// The pivot row's other live columns.
     pub cols: Vec<usize>,
 }
 
 /// How a block's function turns its coefficients into its unknowns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Elimination {
+    /// The block's size.
     pub n: usize,
     /// The nonzero coefficients (row, column), in the order the system function
     /// returns them.
     pub entries: Vec<(usize, usize)>,
     /// Each entry's value, where it is a constant.
     pub constants: Vec<Option<f64>>,
+    /// The elimination's steps, pivot by pivot.
     pub steps: Vec<Step>,
     /// What the block is, for the error a singular pivot reports.
     pub block: String,
@@ -83,16 +89,22 @@ pub struct Elimination {
 /// elimination that solves them, and where its unknowns go in the scope's slice.
 #[derive(Clone, Debug)]
 pub struct Block {
+    /// The block's name in the generated code.
     pub name: String,
+    /// The function that returns its coefficients and right-hand sides.
     pub system: String,
+    /// Where each unknown goes in the scope's reaction slice.
     pub positions: Vec<usize>,
+    /// How it is solved.
     pub elimination: Elimination,
 }
 
 /// One scope's solve: its blocks in order.
 #[derive(Clone, Debug)]
 pub struct ScopeSolve {
+    /// The family whose member it solves, `None` for the global scope.
     pub family: Option<usize>,
+    /// Its blocks, in the order they are solved.
     pub blocks: Vec<Block>,
     /// The number of reaction components of the scope.
     pub n: usize,

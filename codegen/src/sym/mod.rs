@@ -20,10 +20,12 @@ pub use diff::Wrt;
 
 use std::collections::HashMap;
 
+/// A node of a [`Graph`], by its position; equal ids are equal expressions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct NodeId(u32);
 
 impl NodeId {
+    /// Its position in the graph.
     pub fn index(self) -> usize {
         self.0 as usize
     }
@@ -35,7 +37,12 @@ pub enum Sym {
     /// Parameter `k` of the model.
     Param(u32),
     /// The `order`-th time derivative of coordinate `coord`.
-    Coord { coord: u32, order: u32 },
+    Coord {
+        /// The coordinate, an index into the model's coordinates.
+        coord: u32,
+        /// How many times it is differentiated in time.
+        order: u32,
+    },
     /// The index of family `k`.
     Index(u32),
     /// The value of state `k` (for a family state, the current member's).
@@ -59,37 +66,57 @@ pub enum Sym {
     Var(u32),
 }
 
+/// A function of one argument.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum F1 {
+    /// `sin`.
     Sin,
+    /// `cos`.
     Cos,
+    /// `tan`.
     Tan,
+    /// `asin`.
     Asin,
+    /// `acos`.
     Acos,
+    /// `atan`.
     Atan,
+    /// `exp`.
     Exp,
+    /// The natural logarithm.
     Ln,
+    /// `|x|`.
     Abs,
+    /// The sign: −1, 0 or 1.
     Sign,
 }
 
+/// A function of two arguments.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum F2 {
+    /// `atan2(y, x)`.
     Atan2,
+    /// The smaller argument.
     Min,
+    /// The larger argument.
     Max,
 }
 
 /// `a < b`, `a <= b`, … as the condition of a [`Node::Select`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Cmp {
+    /// `a < b`.
     Lt,
+    /// `a <= b`.
     Le,
+    /// `a > b`.
     Gt,
+    /// `a >= b`.
     Ge,
 }
 
 impl Cmp {
+    /// Whether the comparison holds for `a` and `b`.
     pub fn holds(self, a: f64, b: f64) -> bool {
         match self {
             Cmp::Lt => a < b,
@@ -99,6 +126,7 @@ impl Cmp {
         }
     }
 
+    /// The comparison as Rust writes it.
     pub fn symbol(self) -> &'static str {
         match self {
             Cmp::Lt => "<",
@@ -109,17 +137,22 @@ impl Cmp {
     }
 }
 
+/// A node of the expression graph; its children are earlier nodes.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub enum Node {
     /// The bits of an `f64`; `-0.0` is stored as `0.0`.
     Const(u64),
+    /// A symbol.
     Sym(Sym),
     /// At least two terms, in canonical order; a constant term comes first.
     Add(Vec<NodeId>),
     /// At least two factors, in canonical order; a constant coefficient comes first.
     Mul(Vec<NodeId>),
+    /// `base^exponent`.
     Pow(NodeId, NodeId),
+    /// A function of one argument.
     F1(F1, NodeId),
+    /// A function of two arguments.
     F2(F2, NodeId, NodeId),
     /// `if a cmp b { x } else { y }`
     Select(Cmp, [NodeId; 4]),
@@ -187,18 +220,22 @@ fn hash_str(s: &str) -> u64 {
 }
 
 impl Graph {
+    /// An empty graph.
     pub fn new() -> Graph {
         Graph::default()
     }
 
+    /// The node `id` stands for.
     pub fn node(&self, id: NodeId) -> &Node {
         &self.nodes[id.index()]
     }
 
+    /// How many nodes the graph holds.
     pub fn len(&self) -> usize {
         self.nodes.len()
     }
 
+    /// Whether the graph holds no node.
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()
     }
@@ -310,6 +347,7 @@ impl Graph {
 
     // ------------------------------------------------------------ leaves
 
+    /// The constant `v`; `-0.0` is `0.0`.
     pub fn constant(&mut self, v: f64) -> NodeId {
         let v = if v == 0.0 { 0.0 } else { v };
         self.intern(Node::Const(v.to_bits()))
@@ -325,6 +363,7 @@ impl Graph {
         self.intern(Node::Sym(s))
     }
 
+    /// The value of `id`, if it is a constant.
     pub fn as_const(&self, id: NodeId) -> Option<f64> {
         match self.node(id) {
             Node::Const(b) => Some(f64::from_bits(*b)),
@@ -332,16 +371,20 @@ impl Graph {
         }
     }
 
+    /// The constant 0.
     pub fn zero(&mut self) -> NodeId {
         self.constant(0.0)
     }
 
+    /// The constant 1.
     pub fn one(&mut self) -> NodeId {
         self.constant(1.0)
     }
 
     // ------------------------------------------------------------ sums
 
+    /// The sum of `terms`, flattened, with like terms collected, constants folded and in canonical
+    /// order.
     pub fn add(&mut self, terms: &[NodeId]) -> NodeId {
         let mut flat = Vec::new();
         for &t in terms {
@@ -500,11 +543,13 @@ impl Graph {
         None
     }
 
+    /// `a − b`.
     pub fn sub(&mut self, a: NodeId, b: NodeId) -> NodeId {
         let nb = self.neg(b);
         self.add(&[a, nb])
     }
 
+    /// `−a`.
     pub fn neg(&mut self, a: NodeId) -> NodeId {
         let m = self.constant(-1.0);
         self.mul(&[m, a])
@@ -600,12 +645,15 @@ impl Graph {
         }
     }
 
+    /// `a / b`, as `a · b^−1`.
     pub fn div(&mut self, a: NodeId, b: NodeId) -> NodeId {
         let m = self.constant(-1.0);
         let inv = self.pow(b, m);
         self.mul(&[a, inv])
     }
 
+    /// `base^exp`, with constants folded; a whole power of a power or of a product, and
+    /// a power of a square root, merge into one.
     pub fn pow(&mut self, base: NodeId, exp: NodeId) -> NodeId {
         let e = self.as_const(exp);
         if let (Some(b), Some(e)) = (self.as_const(base), e) {
@@ -649,11 +697,13 @@ impl Graph {
         self.intern(Node::Pow(base, exp))
     }
 
+    /// `base^n` for an integer `n`.
     pub fn powi(&mut self, base: NodeId, n: i32) -> NodeId {
         let e = self.constant(n as f64);
         self.pow(base, e)
     }
 
+    /// `√x`, as `x^0.5`.
     pub fn sqrt(&mut self, x: NodeId) -> NodeId {
         let h = self.constant(0.5);
         self.pow(x, h)
@@ -661,6 +711,8 @@ impl Graph {
 
     // ------------------------------------------------------------ functions
 
+    /// `f(x)`, folded when `x` is a constant; an odd or even `f` of a negated argument
+    /// takes the sign out, and `abs(abs(x))` is `abs(x)`.
     pub fn f1(&mut self, f: F1, x: NodeId) -> NodeId {
         if let Some(v) = self.as_const(x) {
             let r = eval::apply_f1(f, v);
@@ -696,6 +748,7 @@ impl Graph {
         self.intern(Node::F1(f, x))
     }
 
+    /// `f(x, y)`, folded when both are constants; the min or max of one node is it.
     pub fn f2(&mut self, f: F2, x: NodeId, y: NodeId) -> NodeId {
         if let (Some(a), Some(b)) = (self.as_const(x), self.as_const(y)) {
             let r = eval::apply_f2(f, a, b);
@@ -709,6 +762,8 @@ impl Graph {
         self.intern(Node::F2(f, x, y))
     }
 
+    /// `if a c b { then } else { els }`, folded when both branches are one node or the
+    /// condition compares constants.
     pub fn select(&mut self, c: Cmp, a: NodeId, b: NodeId, then: NodeId, els: NodeId) -> NodeId {
         if then == els {
             return then;

@@ -1,7 +1,7 @@
-//! Semantic analysis, in passes: [`names`] collects every declaration (pass 1),
-//! [`order`] orders the definitions and reports cycles (pass 2), and [`check`] checks
-//! every declaration's types and dimensions (pass 3: [`items`], [`sources`],
-//! [`exprs`], [`calls`], [`constants`]). Produces [`crate::ir::Model`].
+//! Semantic analysis, in passes: `names` collects every declaration (pass 1),
+//! `order` orders the definitions and reports cycles (pass 2), and `check` checks
+//! every declaration's types and dimensions (pass 3: `items`, `sources`,
+//! `exprs`, `calls`, `constants`). Produces [`crate::ir::Model`].
 
 mod calls;
 mod check;

@@ -22,6 +22,7 @@ use std::collections::BTreeMap;
 /// Every case channel's harmonics, in total and per source.
 #[derive(Clone, Debug)]
 pub struct Contributions {
+    /// The whole revolutions the harmonics are taken over: those of the run's totals.
     pub revolutions: Revolutions,
     /// The column of each case channel, in the order of [`generated::CASE_CHANNELS`].
     pub columns: Vec<usize>,

@@ -16,6 +16,7 @@ use realfft::RealFftPlanner;
 pub enum Window {
     /// No window: exact for lines on bins, which whole revolutions give.
     Rectangular,
+    /// Hann (raised cosine): less leakage than none, over a wider main lobe.
     Hann,
     /// Flat top (HFT-like five-term): amplitude within 0.01 dB between bins.
     #[value(name = "flattop")]
@@ -23,6 +24,8 @@ pub enum Window {
 }
 
 impl Window {
+    /// The window's name, as `--window`, a scenario's `analysis.window` and
+    /// `summary.json` write it.
     pub fn name(self) -> &'static str {
         match self {
             Window::Rectangular => "rectangular",
@@ -156,9 +159,13 @@ pub fn spectrum(x: &[f64], dt: f64, window: Window) -> Spectrum {
 /// A line fitted to the samples: `mean + amplitude·cos(2π·frequency·t + phase)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Line {
+    /// Frequency, Hz.
     pub frequency: f64,
+    /// Amplitude, in the samples' unit.
     pub amplitude: f64,
+    /// Phase at the first sample, rad.
     pub phase: f64,
+    /// The mean, in the samples' unit.
     pub mean: f64,
 }
 
@@ -254,28 +261,33 @@ fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> [f64; 3] {
 /// One shaft-order line.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Harmonic {
+    /// The shaft order: cycles per revolution.
     pub order: usize,
     /// Its frequency at the window's mean shaft speed.
     pub hz: f64,
+    /// Calibrated amplitude, in the channel's unit; order 0 is the mean, with its sign.
     pub amplitude: f64,
+    /// Phase of the order's cosine in shaft angle from the window's first sample, rad.
     pub phase: f64,
 }
 
 /// Where the harmonics are taken: the samples of whole revolutions.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Revolutions {
-    /// The first sample, and the number of samples (the last revolution's end is
-    /// not included: it repeats the first angle).
+    /// The first sample.
     pub start: usize,
+    /// The number of samples (the last revolution's end, at `start + len`, is not
+    /// included: it repeats the first angle).
     pub len: usize,
+    /// The number of whole revolutions.
     pub turns: usize,
     /// Whether the samples are uniform in shaft angle, so that no resampling is
     /// needed.
     pub uniform: bool,
 }
 
-/// The most whole revolutions after the first `skip`, from shaft angles `phi`
-/// sampled every `dt`. `None` if fewer than one revolution remains.
+/// The most whole revolutions after the first `skip`, from the shaft angles `phi`
+/// of the samples. `None` if fewer than one revolution remains.
 pub fn revolutions(phi: &[f64], skip: usize) -> Option<Revolutions> {
     let (&first, &last) = (phi.first()?, phi.last()?);
     let tau = std::f64::consts::TAU;

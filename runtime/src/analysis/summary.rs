@@ -316,6 +316,7 @@ pub fn timeseries(run: &Run) -> Table {
 /// How the spectra of a run are taken.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Analysis {
+    /// The spectral window (default: rectangular, exact over whole revolutions).
     pub window: crate::analysis::spectrum::Window,
     /// Revolutions left out at the start, for the start-up transient.
     pub skip: usize,

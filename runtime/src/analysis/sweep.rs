@@ -19,13 +19,16 @@ pub fn channels() -> Vec<OutputId> {
 /// One operating point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Point {
+    /// Shaft speed, rpm.
     pub speed_rpm: f64,
+    /// Yoke angle, degrees.
     pub yoke_deg: f64,
 }
 
 /// What a sweep keeps of one operating point's run.
 #[derive(Clone, Debug)]
 pub struct PointResult {
+    /// The operating point.
     pub point: Point,
     /// The time-series column name of each channel of [`channels`].
     pub columns: Vec<String>,
@@ -35,7 +38,7 @@ pub struct PointResult {
     pub summary: crate::analysis::summary_file::Summary,
 }
 
-/// What [`sweep`] keeps of a run.
+/// What a sweep ([`crate::study::sweep()`]) keeps of a run.
 ///
 /// # Errors
 /// A channel the model does not have, or a run shorter than a revolution.

@@ -8,6 +8,7 @@ use std::path::Path;
 /// The format of the tables a run writes; summaries are always JSON.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
+    /// Comma-separated text, with a header line of the column names.
     Csv,
     /// Needs the `parquet` feature.
     Parquet,

@@ -13,8 +13,11 @@ use std::path::{Path, PathBuf};
 /// One column's values.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Values {
+    /// Numbers, in CSV in their shortest round-trip form.
     Float(Vec<f64>),
+    /// Whole numbers: orders, counts.
     Int(Vec<i64>),
+    /// Text: the model's identifiers (channel and source names), unquoted in CSV.
     Text(Vec<String>),
 }
 
@@ -39,7 +42,9 @@ impl Values {
 /// Named columns of equal length.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Table {
+    /// The column names, in order.
     pub names: Vec<String>,
+    /// Each column's values, in the order of `names`, all of one length.
     pub columns: Vec<Values>,
 }
 
@@ -60,6 +65,7 @@ impl Table {
         self
     }
 
+    /// The number of rows: every column's length (0 for a table without columns).
     pub fn rows(&self) -> usize {
         self.columns.first().map_or(0, Values::len)
     }
@@ -107,6 +113,7 @@ impl Table {
 }
 
 impl Format {
+    /// The extension of a table's file in this format, without the dot.
     pub fn extension(self) -> &'static str {
         match self {
             Format::Csv => "csv",

@@ -15,12 +15,16 @@ use model_dsl::{Source, parser::parse_expression};
 /// A value with its first and second derivatives in time.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Jet {
+    /// The value.
     pub v: f64,
+    /// Its first derivative in time.
     pub d1: f64,
+    /// Its second derivative in time.
     pub d2: f64,
 }
 
 impl Jet {
+    /// A value that does not change in time: both derivatives zero.
     pub fn constant(v: f64) -> Jet {
         Jet {
             v,
@@ -415,7 +419,9 @@ fn eval(e: &Expr, env: Env) -> Jet {
 
 /// The shaft speed (rpm) and the yoke angle (degrees) as drive expressions.
 pub struct Drives {
+    /// The shaft speed, written in rpm; [`Drive::at`] gives it in rad/s.
     pub speed: Drive,
+    /// The yoke angle, written in degrees; [`Drive::at`] gives it in rad.
     pub yoke: Drive,
 }
 

@@ -50,6 +50,8 @@ pub fn load_with(
     Ok(params)
 }
 
+/// Every parameter's declaration, in the order of [`PARAMS`], as the parameter-file
+/// reader checks a file against it.
 pub fn specs() -> Vec<ParamSpec<'static>> {
     PARAMS
         .iter()

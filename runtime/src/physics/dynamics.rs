@@ -56,9 +56,11 @@ pub enum Forcing<'a> {
 pub struct Controller<'a> {
     /// The commanded position (rad, by the drive's scale).
     pub command: &'a Drive,
-    /// Pa per rad of error, Pa per rad·s of its integral, Pa·s per rad of its rate.
+    /// Proportional gain, Pa per rad of error.
     pub kp: f64,
+    /// Integral gain, Pa per rad·s of the error's integral.
     pub ki: f64,
+    /// Derivative gain, Pa·s per rad of the error's rate.
     pub kd: f64,
     /// The valve's time constant, s.
     pub lag: f64,
@@ -90,6 +92,7 @@ impl Controller<'_> {
 
 /// A free coordinate's drive and start.
 pub struct Free<'a> {
+    /// What drives it: a force law or a position controller.
     pub force: Forcing<'a>,
     /// An inertia that moves with the coordinate besides the pump's own, added to
     /// the generalized inertia's diagonal: for the shaft, the drive line reflected to
@@ -266,7 +269,9 @@ fn solve(
 /// generalized inertia `∂G/∂q̈`, at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Generalized {
+    /// `G` of each coordinate in the order of [`generated::COORDS`], N·m for an angle.
     pub force: [f64; N_COORDS],
+    /// `∂G/∂q̈`: `inertia[k][l]` is ∂G_k/∂q̈_l (kg·m² for angles).
     pub inertia: [[f64; N_COORDS]; N_COORDS],
 }
 

@@ -30,7 +30,10 @@ pub type Sample = (usize, usize, generated::OutputValue);
 
 /// Every dynamic output at one instant.
 pub struct Outputs {
+    /// The coordinates, with every free coordinate's acceleration solved.
     pub q: Coords,
+    /// Every dynamic output and every global scalar output, in the order of the outputs
+    /// table (a family output once per member).
     pub samples: Vec<Sample>,
     /// The relative residual of the moving assembly's balance against the case
     /// ([`reactions::Balance::relative`]).
@@ -156,11 +159,17 @@ pub struct AtTime {
 /// Counts of what the integrator asked for.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Counters {
+    /// Evaluations of the rates ([`System::rhs`]), the finite differences of the free
+    /// coordinates' Jacobian columns included.
     pub rhs_evals: usize,
+    /// Jacobians assembled ([`System::jacobian`]), not the products with a cached one.
     pub jacobian_evals: usize,
 }
 
+/// The hydraulics and the free coordinates as one ODE system: the state vector's
+/// layout, each coordinate's motion, and the caches the integrator's calls share.
 pub struct System<'a> {
+    /// The pump's parameters.
     pub p: &'a Params,
     /// Each coordinate, in the order of [`generated::COORDS`].
     pub coordinates: Vec<Coordinate<'a>>,
@@ -172,6 +181,8 @@ pub struct System<'a> {
     /// Where the free coordinates' positions and rates start, after the global
     /// states: the hydraulic states are `..free_offset`.
     pub free_offset: usize,
+    /// The length of the state vector: the hydraulic states, then each free coordinate's
+    /// position and rate, then each controller's error integral and pressure.
     pub len: usize,
     angle: RefCell<ShaftAngle>,
     counters: RefCell<Counters>,
@@ -349,6 +360,7 @@ impl<'a> System<'a> {
         out
     }
 
+    /// What the integrator has asked for so far, over every run on this system.
     pub fn counters(&self) -> Counters {
         *self.counters.borrow()
     }

@@ -8,7 +8,9 @@ use generated::{BODIES, BodyMotion, Coords, FAMILIES, OUTPUTS, OutputValue, Para
 
 /// The sample times and the coordinates at each.
 pub struct Trajectory {
+    /// The sample times, `k/rate` from t = 0, s.
     pub time: Vec<f64>,
+    /// The driven coordinates at each sample.
     pub coords: Vec<Coords>,
 }
 
@@ -58,7 +60,9 @@ pub struct Instance {
     pub name: String,
     /// Index into [`BODIES`] or [`OUTPUTS`].
     pub entity: usize,
+    /// The member index; 0 outside a family.
     pub index: usize,
+    /// The family, an index into [`FAMILIES`], if any.
     pub family: Option<usize>,
 }
 
@@ -117,12 +121,15 @@ pub fn output_instances(p: &Params) -> Result<Vec<Instance>, Error> {
 /// The motion of every body instance and the value of every output instance at
 /// every sample.
 pub struct Record {
+    /// The sample times, s.
     pub time: Vec<f64>,
     /// The driven coordinates at each sample.
     pub coords: Vec<Coords>,
+    /// Every body instance, in the order of [`BODIES`].
     pub bodies: Vec<Instance>,
     /// `motion[sample][body instance]`
     pub motion: Vec<Vec<BodyMotion>>,
+    /// Every kinematic output instance, in the order of [`OUTPUTS`].
     pub outputs: Vec<Instance>,
     /// `values[sample][output instance]`
     pub values: Vec<Vec<OutputValue>>,
@@ -141,6 +148,12 @@ fn motion_finite(m: &BodyMotion) -> bool {
     vs.iter().flatten().all(|c| c.is_finite()) && m.rotation.iter().flatten().all(|c| c.is_finite())
 }
 
+/// The motion of every body instance and the value of every kinematic output instance
+/// at each sample of `traj`.
+///
+/// # Errors
+/// A family's bounds that are not whole numbers in order, or a motion or value that is
+/// not finite, with the time and the state.
 pub fn evaluate(p: &Params, traj: &Trajectory) -> Result<Record, Error> {
     let bodies = body_instances(p)?;
     let outputs = output_instances(p)?;

@@ -16,19 +16,30 @@ use generated::{
 /// One family member's hydraulic variables.
 #[derive(Clone, Copy, Debug)]
 pub struct Member<'a> {
+    /// Its family, an index into [`generated::FAMILIES`].
     pub family: usize,
+    /// Its member index.
     pub index: usize,
+    /// Its hydraulic states; empty for a family without hydraulics.
     pub own: &'a [f64],
+    /// Its runtime-function values, by slot of its family's
+    /// [`generated::FamilySystem::externs`]; empty for a family without hydraulics.
     pub ext_own: &'a [f64],
 }
 
 /// Everything the reaction solve reads at one instant.
 #[derive(Clone, Debug)]
 pub struct Snapshot<'a> {
+    /// The pump's parameters.
     pub p: &'a Params,
+    /// The coordinates, with their rates and accelerations.
     pub q: Coords,
+    /// Every member of a family with hydraulics or reactions.
     pub members: Vec<Member<'a>>,
+    /// The global hydraulic states (the accumulators').
     pub global: &'a [f64],
+    /// The global runtime-function values, by slot of
+    /// [`generated::GlobalSystem::externs`].
     pub ext_global: &'a [f64],
     /// The hydraulic family sums.
     pub sums: &'a [f64],
@@ -45,6 +56,7 @@ pub struct Solved {
     /// The global components, in the order of [`generated::GlobalReactions::reactions`],
     /// then the global friction slots.
     pub global: Vec<f64>,
+    /// The reaction sums, by slot: the members' terms added up, for the global solve.
     pub sums: Vec<f64>,
     /// The solves the friction's fixed point took (1 without friction).
     pub iterations: usize,
@@ -60,24 +72,39 @@ pub const FRICTION_ITERATIONS: usize = 50;
 /// Why the reaction solve failed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum Failure {
+    /// A block's pivot vanished: the joints cannot hold the bodies in this state.
     #[error(transparent)]
     Singular(#[from] Singular),
+    /// The friction's fixed point did not converge.
     #[error(
         "the friction does not converge: after {iterations} solves an iterate still changes it by {change:.3e} against {scale:.3e}"
     )]
     Friction {
+        /// The solves it took ([`FRICTION_ITERATIONS`]).
         iterations: usize,
+        /// The largest change of a friction term in the last iterate, N or N·m.
         change: f64,
+        /// The largest friction term, which the change is judged against.
         scale: f64,
     },
+    /// The free coordinates' equations of motion are singular.
     #[error(
         "the free coordinates' equations of motion are singular: a pivot of {pivot:e} (a free coordinate without inertia, or a drive that cannot move its coordinate)"
     )]
-    Motion { pivot: f64 },
+    Motion {
+        /// The pivot, at most 1e-14 of the matrix's largest entry, or NaN.
+        pivot: f64,
+    },
+    /// The free coordinates' accelerations did not converge.
     #[error(
         "the free coordinates' accelerations do not converge: after {iterations} solves an iterate still changes them by {change:.3e} rad/s^2"
     )]
-    Accelerations { iterations: usize, change: f64 },
+    Accelerations {
+        /// The solves taken ([`crate::physics::dynamics::ACCELERATION_ITERATIONS`]).
+        iterations: usize,
+        /// The largest change of an acceleration in the last iterate, rad/s².
+        change: f64,
+    },
 }
 
 impl Solved {
@@ -120,12 +147,17 @@ impl Solved {
 /// − dH/dt, in A, and the largest force and moment term it sums.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Residual {
+    /// The body, an index into [`BODIES`].
     pub body: usize,
     /// The member index, for a family body.
     pub index: Option<usize>,
+    /// What is left of Σ forces − m·a, N.
     pub force: [f64; 3],
+    /// What is left of Σ moments about the CG − dH/dt, N·m.
     pub moment: [f64; 3],
+    /// The largest force term summed (the weight, m·a, a joint's or a load's force), N.
     pub force_scale: f64,
+    /// The largest moment term summed (dH/dt, a force's moment, a free moment), N·m.
     pub moment_scale: f64,
 }
 
@@ -157,10 +189,13 @@ impl Residual {
 /// change of momentum, forces and moments about O.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Balance {
+    /// What is left of the forces, N.
     pub force: [f64; 3],
+    /// What is left of the moments about O, N·m.
     pub moment: [f64; 3],
-    /// The largest force of a case reaction or a load.
+    /// The largest force term: a body's weight − m·a, a case reaction's, a load's, N.
     pub force_scale: f64,
+    /// The largest moment term about O: a body's, a case reaction's or a load's.
     pub moment_scale: f64,
 }
 

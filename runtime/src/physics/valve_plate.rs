@@ -34,8 +34,9 @@ use std::f64::consts::{PI, TAU};
 /// The dimensions that define the ports. Angles are in radians, lengths in metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Geometry {
-    /// Outer and inner radius of every kidney (plate and barrel).
+    /// Outer radius of every kidney (plate and barrel).
     pub r2: f64,
+    /// Inner radius of every kidney.
     pub r3: f64,
     /// Angle between the centres of the round ends of a cylinder's port on the barrel.
     pub zeta_c: f64,
@@ -46,8 +47,9 @@ pub struct Geometry {
     /// the discharge kidney's to TDC): the suction kidney spans `[ζ1, π − ζ2]` and the
     /// discharge kidney `[π + ζ1, 2π − ζ2]` between the centres of their round ends.
     pub zeta_2: f64,
-    /// Length of each relief notch along the mean radius, and its cross-section there.
+    /// Length of each relief notch along the mean radius.
     pub l45: f64,
+    /// Cross-section of each relief notch at its full length, its largest.
     pub a45: f64,
     /// Running gap between barrel and plate, for leakage over the lands.
     pub h_leak: f64,
@@ -56,7 +58,9 @@ pub struct Geometry {
 /// Which kidney of the plate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kidney {
+    /// The suction kidney, between TDC and BDC.
     Suction,
+    /// The discharge kidney, between BDC and TDC.
     Discharge,
 }
 
@@ -77,10 +81,12 @@ const GL: [(f64, f64); 8] = [
 ];
 
 impl Geometry {
+    /// The mean radius of the kidneys' arcs, `Rm = (R2 + R3)/2`.
     pub fn rm(&self) -> f64 {
         (self.r2 + self.r3) / 2.0
     }
 
+    /// The radius of the kidneys' round ends, `Rk = (R2 − R3)/2`.
     pub fn rk(&self) -> f64 {
         (self.r2 - self.r3) / 2.0
     }

@@ -28,6 +28,7 @@ fn register_font() {
 /// How a series is drawn.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Mark {
+    /// A line through the points in order.
     Line,
     /// A vertical stem from zero to each point (a spectrum's lines).
     Stem,
@@ -36,7 +37,9 @@ pub enum Mark {
     /// A filled cell of this width and height centred on each point, coloured by
     /// the third value from 0 (dark) to 1 (bright): a spectrogram's.
     Cell {
+        /// The cell's width, in the x axis's unit.
         width: f64,
+        /// The cell's height, in the y axis's unit.
         height: f64,
     },
 }
@@ -69,13 +72,17 @@ fn heat(v: f64) -> RGBColor {
 /// A named set of points.
 #[derive(Clone, Debug)]
 pub struct Series {
+    /// Its label in the legend; a [`Mark::Cell`] series has none.
     pub name: String,
-    /// `(x, y)`, or `(x, y, radius)` for [`Mark::Bubble`].
+    /// `(x, y, z)`: `z` is the radius for [`Mark::Bubble`], the colour from 0 to 1 for
+    /// [`Mark::Cell`], unused otherwise.
     pub points: Vec<(f64, f64, f64)>,
+    /// How it is drawn.
     pub mark: Mark,
 }
 
 impl Series {
+    /// A series of `(x, y)` points, their third value 0.
     pub fn new(name: impl Into<String>, mark: Mark, points: Vec<(f64, f64)>) -> Series {
         Series {
             name: name.into(),
@@ -88,9 +95,13 @@ impl Series {
 /// One chart: a title, labelled axes with units, and its series with a legend.
 #[derive(Clone, Debug)]
 pub struct Figure {
+    /// The title above the chart; it also names the plot in an error.
     pub title: String,
+    /// The x axis's label, with its unit.
     pub x_label: String,
+    /// The y axis's label, with its unit.
     pub y_label: String,
+    /// The series, drawn in order, each in its own colour.
     pub series: Vec<Series>,
     /// A logarithmic y axis over this many decades below the largest value, for
     /// lines whose sizes differ by orders (the sources' shares); linear if `None`.

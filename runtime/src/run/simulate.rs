@@ -27,6 +27,8 @@ pub enum Method {
 }
 
 impl Method {
+    /// The method's name, as `--method`, a scenario's `solver.method` and
+    /// `summary.json` write it.
     pub fn name(self) -> &'static str {
         match self {
             Method::Bdf => "bdf",
@@ -47,10 +49,15 @@ pub enum Start {
     Periodic,
 }
 
+/// How a run is integrated, and what each sample records besides the outputs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Options {
+    /// The integrator (default: BDF).
     pub method: Method,
+    /// The relative tolerance, above 0 and below 1e-2 (default: 1e-6); each absolute
+    /// tolerance is it times its state's scale.
     pub rtol: f64,
+    /// How the cylinders start (default: the seed's rule).
     pub start: Start,
     /// The integrator gives up after this many steps.
     pub max_steps: usize,
@@ -78,11 +85,19 @@ impl Default for Options {
 /// The integrator's figures for a run.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Stats {
+    /// Steps taken over the recorded run, a periodic start's not counted.
     pub steps: usize,
+    /// Evaluations of the rates, from the system's [`Counters`]: a periodic start's and
+    /// the free coordinates' finite differences included.
     pub rhs_evals: usize,
+    /// Jacobians assembled, from the system's [`Counters`], a periodic start's included.
     pub jacobian_evals: usize,
+    /// Steps the error test rejected over the recorded run.
     pub error_test_failures: usize,
+    /// Iterations of the nonlinear solver over the recorded run.
     pub nonlinear_iterations: usize,
+    /// Wall-clock time, from building the system through a periodic start to the last
+    /// sample, s.
     pub wall_time_s: f64,
     /// Revolutions run before recording, for a periodic start.
     pub start_revolutions: usize,
@@ -91,21 +106,33 @@ pub struct Stats {
 /// A column of the time series: an output, and the member for a family output.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Column {
+    /// The output, an index into [`OUTPUTS`].
     pub output: usize,
+    /// The family member; 0 for a global output.
     pub member: usize,
+    /// The output's name, the member's index for a family output, and the unit's suffix
+    /// ([`unit_suffix`]): `p_cyl_3_pa`, `q_discharge_m3s`.
     pub name: String,
 }
 
 /// The sampled run.
 pub struct Run {
+    /// The sample times, `k/rate` from t = 0, s.
     pub time: Vec<f64>,
+    /// The coordinates at each sample, with a free coordinate's solved acceleration.
     pub coords: Vec<Coords>,
+    /// The time series' columns, in the order of the outputs table (a family output
+    /// once per member).
     pub columns: Vec<Column>,
     /// `values[sample][column]`
     pub values: Vec<Vec<f64>>,
-    /// The state vector at the first and the last sample.
+    /// The state vector at the first sample, t = 0 (after a periodic start's
+    /// revolutions).
     pub first_state: Vec<f64>,
+    /// The state vector at the integrator's last step: at the last sample, or past it
+    /// by less than a step.
     pub last_state: Vec<f64>,
+    /// The integrator's figures.
     pub stats: Stats,
     /// The largest relative residual, over the samples, of the moving assembly's
     /// balance against the case.

@@ -32,7 +32,9 @@ fn prepare(out: &Path, study: &Study, command: &str) -> Result<(), Error> {
 
 /// What a `simulate` study produced: the run and its summary, as written.
 pub struct Simulation {
+    /// The sampled run.
     pub run: Run,
+    /// Its summary, as written to `summary.json`.
     pub summary: Summary,
 }
 

@@ -54,6 +54,7 @@ use toml::de::{DeTable, DeValue};
 /// A shaft speed (rpm) or a yoke angle (degrees).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Setting {
+    /// One value, in the setting's unit (rpm, degrees).
     Number(f64),
     /// An expression in `t`, for one operating point.
     Expr(String),
@@ -61,33 +62,58 @@ pub enum Setting {
     List(Vec<f64>),
 }
 
-/// A setting and where it was given: `None` for a flag, else `file:line`.
+/// A setting and where it was given: `None` for a flag, else the key and its place
+/// (`` `drive.speed_rpm` at FILE:LINE ``).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Given {
+    /// The setting.
     pub setting: Setting,
+    /// `None` for a flag; for a file's key, the key and its line:
+    /// `` `drive.speed_rpm` at study.toml:8 ``.
     pub at: Option<String>,
 }
 
 /// Everything a study can state, each `None` where neither file nor flag says.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Settings {
+    /// The shaft speed in rpm (`--speed-rpm`, `drive.speed_rpm`).
     pub speed_rpm: Option<Given>,
+    /// The yoke angle in degrees (`--yoke-deg`, `drive.yoke_deg`).
     pub yoke_deg: Option<Given>,
+    /// Length of the run, s (`--duration`, `sampling.duration`).
     pub duration: Option<f64>,
+    /// Output samples per second (`--rate`, `sampling.rate`).
     pub rate: Option<f64>,
+    /// The parameter file (`--params`, or `pump.params` taken from the scenario file's
+    /// directory); the reference pump if `None`.
     pub params: Option<PathBuf>,
     /// Parameters set over the parameter file's: (index into `generated::PARAMS`, SI).
     pub overrides: Vec<(usize, f64)>,
+    /// The integrator (`--method`, `solver.method`); BDF if `None`.
     pub method: Option<Method>,
+    /// The integrator's relative tolerance (`--rtol`, `solver.rtol`); 1e-6 if `None`.
     pub rtol: Option<f64>,
+    /// How the cylinders start (`--start`, `solver.start`); the seed's rule if `None`.
     pub start: Option<Start>,
+    /// Whether the joints' friction acts (`--friction`, `solver.friction`); on if `None`.
     pub friction: Option<bool>,
+    /// The spectra's window (`--window`, `analysis.window`); rectangular if `None`.
     pub window: Option<Window>,
+    /// Revolutions left out of the spectra at the start (`--skip-revolutions`,
+    /// `analysis.skip_revolutions`); 1 if `None`.
     pub skip_revolutions: Option<usize>,
+    /// Whether each case channel's harmonics are split into the model's sources
+    /// (`--contributions`, `outputs.contributions`); on if `None`.
     pub contributions: Option<bool>,
+    /// Whether SVG and PNG plots are written under `DIR/plots` (`--plots`,
+    /// `outputs.plots`); on if `None`.
     pub plots: Option<bool>,
+    /// Whether to write `DIR/report.html` (`--report`, `outputs.report`); off if `None`.
     pub report: Option<bool>,
+    /// The tables' format (`--format`, `outputs.format`); CSV if `None`.
     pub format: Option<Format>,
+    /// What the study is about, in words (a file's `description`; no flag sets it),
+    /// kept in `scenario.toml` and a simulation's `summary.json`.
     pub description: Option<String>,
     /// The shaft's drive-line torque (N·m, in t and w): the shaft is free.
     pub torque_nm: Option<Given>,
@@ -131,20 +157,37 @@ impl Control {
 /// A study with every setting decided.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Study {
+    /// The shaft speed in rpm, and where it was given.
     pub speed_rpm: Given,
+    /// The yoke angle in degrees, and where it was given.
     pub yoke_deg: Given,
+    /// Length of the run, s.
     pub duration: f64,
+    /// Output samples per second.
     pub rate: f64,
+    /// The parameter file; the reference pump if `None`.
     pub params: Option<PathBuf>,
+    /// Parameters set over the parameter file's: (index into `generated::PARAMS`, SI),
+    /// applied in order.
     pub overrides: Vec<(usize, f64)>,
+    /// How each run is integrated, and whether it records the sources' shares.
     pub options: Options,
+    /// How the spectra and harmonics are taken.
     pub analysis: Analysis,
+    /// Whether SVG and PNG plots are written under `DIR/plots`.
     pub plots: bool,
+    /// Whether `DIR/report.html` is written.
     pub report: bool,
+    /// The tables' format.
     pub format: Format,
+    /// What the study is about, in words, kept in `scenario.toml` and a simulation's
+    /// `summary.json`.
     pub description: Option<String>,
+    /// The shaft's drive-line torque (N·m, in t and w), if the shaft is free.
     pub torque_nm: Option<Given>,
+    /// The drive line's inertia on a free shaft, kg·m²; 0 if none was given.
     pub drive_inertia: f64,
+    /// The yoke's controller, if the yoke is free.
     pub control: Option<Control>,
 }
 

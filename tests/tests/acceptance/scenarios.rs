@@ -1,7 +1,7 @@
 //! The scenario corpus: every file under `scenarios/pass` states a whole study, and
 //! the study written back as a scenario ([`Study::to_toml`]) reads as the same study;
 //! every file under `scenarios/fail` fails with exactly the diagnostics in the
-//! `.stderr` file beside it. `BLESS=1 cargo test -p bentaxis-tests --test scenarios`
+//! `.stderr` file beside it. `BLESS=1 cargo test -p bentaxis-tests --test acceptance scenarios::`
 //! rewrites the `.stderr` files. The scenarios shipped in `runtime/scenarios` are
 //! checked the same way.
 

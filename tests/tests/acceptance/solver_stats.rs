@@ -1,6 +1,6 @@
 //! The integrator's figures for a fixed case, against a snapshot, so that a change
 //! that makes the hydraulics cost more steps shows up in review.
-//! `BLESS=1 cargo test -p bentaxis-tests --test solver_stats` rewrites the snapshot.
+//! `BLESS=1 cargo test -p bentaxis-tests --test acceptance solver_stats::` rewrites the snapshot.
 
 use bentaxis::model::drive::Drives;
 use bentaxis::physics::hydraulics::Externs;

@@ -89,9 +89,19 @@ fn sources_are_tidy() {
         if !text.is_empty() && !text.ends_with('\n') {
             problems.push(format!("{name}: no newline at the end"));
         }
+        let lines = text.lines().count();
+        if ext == "rs" && !name.starts_with("generated/") && lines > MAX_LINES {
+            problems.push(format!(
+                "{name}: {lines} lines, over {MAX_LINES}: split it into rooms"
+            ));
+        }
     }
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
+
+/// The most lines a hand-written Rust file may have: past this a file holds more
+/// than one subject, and a reader cannot keep it in view.
+const MAX_LINES: usize = 1200;
 
 #[test]
 fn generated_files_say_so() {
@@ -127,6 +137,11 @@ fn every_crate_has_docs() {
         assert!(
             first.starts_with("//!"),
             "{krate}/src/lib.rs starts without crate docs"
+        );
+        // With clippy's `-D warnings` in CI, an undocumented public item fails it.
+        assert!(
+            text.lines().any(|l| l.trim() == "#![warn(missing_docs)]"),
+            "{krate}/src/lib.rs does not warn of missing docs"
         );
     }
 }

@@ -1,6 +1,6 @@
 //! The model corpus: every file under `corpus/pass` generates, and round-trips through
 //! the printer; every file under `corpus/fail` fails with exactly the diagnostics in
-//! the `.stderr` file beside it. `BLESS=1 cargo test -p bentaxis-tests --test corpus`
+//! the `.stderr` file beside it. `BLESS=1 cargo test -p bentaxis-tests --test acceptance corpus::`
 //! rewrites the `.stderr` files.
 
 use bentaxis_tests::{check_expected, root};

@@ -1,0 +1,101 @@
+//! The free coordinates' tables: scopes, drives and non-ideal components.
+
+use super::super::rust::RustFiles;
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+
+impl RustFiles<'_> {
+    /// The free coordinates' scopes, the drives and the non-ideal components.
+    pub(super) fn dynamics_tables(&self) -> TokenStream {
+        let plan = self.plan;
+        let model = plan.low.model;
+        let d = &plan.dynamics;
+        let count = proc_macro2::Literal::usize_unsuffixed;
+        let scopes = d.scopes.iter().map(|s| {
+            let (force, inertia) = (format_ident!("{}", s.force), format_ident!("{}", s.inertia));
+            match s.family {
+                Some(f) => {
+                    let f = count(f);
+                    let index = format_ident!("{}", model.families[s.family.expect("a family")].index);
+                    let (force, inertia) = (self.call(&s.force, None), self.call(&s.inertia, None));
+                    let prelude = self.prelude_filler(&format!("{index}_dynamics"));
+                    quote!(GeneralizedScope {
+                        family: Some(#f),
+                        prelude: #prelude,
+                        force: |p, q, v, #index| #force,
+                        inertia: |p, q, v, #index| #inertia,
+                    })
+                }
+                None => quote!(GeneralizedScope {
+                    family: None,
+                    prelude: |_, _, _, _| {},
+                    force: |p, q, v, _| crate::#force(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources),
+                    inertia: |p, q, v, _| crate::#inertia(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources),
+                }),
+            }
+        });
+        let drives = d.drives.iter().map(|x| {
+            let name = &model.joints[x.joint].name;
+            let (j, c, k) = (count(x.joint), count(x.coord), count(x.component));
+            quote!(DriveInfo { name: #name, joint: #j, coord: #c, component: #k })
+        });
+        let non_ideal = d.non_ideal.iter().map(|&k| count(k));
+        let (ns, nd, nn) = (
+            count(d.scopes.len()),
+            count(d.drives.len()),
+            count(d.non_ideal.len()),
+        );
+        let factors = match &d.factors {
+            Some(f) => {
+                let f = format_ident!("{}", f);
+                quote!(Some(crate::#f))
+            }
+            None => quote!(None),
+        };
+        let n2 = count(model.coords.len() * model.coords.len());
+        quote! {
+            /// One scope's share of the free coordinates' equations: a member's (for a
+            /// family, `i`) or the global bodies', loads' and joints'.
+            #[derive(Clone, Copy, Debug)]
+            pub struct GeneralizedScope {
+                /// The family it belongs to (an index into [`crate::FAMILIES`]), if any.
+                pub family: Option<usize>,
+                /// Fills the scope's prelude from the global variables of `v`, for
+                /// `force` and `inertia` to read; does nothing for the global scope.
+                pub prelude: PreludeFn,
+                /// The generalized force, per coordinate, that the drives must supply;
+                /// reads the friction and the non-ideal components from the reaction
+                /// slices of `v`.
+                pub force: fn(&Params, &Coords, &Vars, usize) -> [f64; crate::N_COORDS],
+                /// The generalized inertia, row-major: `∂force/∂q̈`.
+                pub inertia: fn(&Params, &Coords, &Vars, usize) -> [f64; #n2],
+            }
+
+            /// A joint whose one component is a coordinate's generalized force.
+            #[derive(Clone, Copy, Debug)]
+            pub struct DriveInfo {
+                /// Its name in the model.
+                pub name: &'static str,
+                /// Index into [`JOINTS`].
+                pub joint: usize,
+                /// Index into [`crate::COORDS`].
+                pub coord: usize,
+                /// Index into [`REACTIONS`].
+                pub component: usize,
+            }
+
+            /// Every scope's generalized forces and inertia: their sums over the
+            /// scopes (and a family's members) are the free coordinates' equations.
+            pub static GENERALIZED: [GeneralizedScope; #ns] = [#(#scopes),*];
+            /// The joints that drive the coordinates.
+            pub static DRIVES: [DriveInfo; #nd] = [#(#drives),*];
+            /// Each drive's partial velocity along its component, per coordinate.
+            pub type DriveFactors = fn(&Params, &Coords) -> [[f64; crate::N_COORDS]; #nd];
+            /// The drives' partial velocities, if the model has drives.
+            pub static DRIVE_FACTORS: Option<DriveFactors> = #factors;
+            /// Reaction components (into [`REACTIONS`]) whose constrained direction
+            /// moves, so that they enter the generalized forces.
+            pub static NON_IDEAL: [usize; #nn] = [#(#non_ideal),*];
+        }
+    }
+}
