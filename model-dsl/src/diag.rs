@@ -43,10 +43,13 @@ pub enum Code {
     /// A number, or a constant the generator folds, that overflows to infinity or
     /// is not a number.
     NonFinite,
+    /// An input past a limit that keeps every later pass bounded: an expression
+    /// nested too deep, a file too large.
+    Limit,
 }
 
 impl Code {
-    /// The code as a diagnostic shows it, `E0001` to `E0015`.
+    /// The code as a diagnostic shows it, `E0001` to `E0016`.
     pub fn as_str(self) -> &'static str {
         match self {
             Code::Syntax => "E0001",
@@ -64,6 +67,7 @@ impl Code {
             Code::Reactions => "E0013",
             Code::Sources => "E0014",
             Code::NonFinite => "E0015",
+            Code::Limit => "E0016",
         }
     }
 }
@@ -150,7 +154,11 @@ impl Diagnostic {
     /// Renders the diagnostic without colour: a header, `┌─ file:line:col`, the excerpt
     /// with its labels, and the notes.
     pub fn render(&self, source: &Source) -> String {
-        let file = SimpleFile::new(source.name.as_str(), source.text.as_str());
+        self.render_in(&SimpleFile::new(source.name.as_str(), source.text.as_str()))
+    }
+
+    /// As [`Diagnostic::render`], in a file whose line index is built already.
+    fn render_in(&self, file: &SimpleFile<&str, &str>) -> String {
         let labels = self
             .labels
             .iter()
@@ -169,7 +177,7 @@ impl Diagnostic {
             .with_labels(labels)
             .with_notes(self.notes.clone());
         let config = term::Config::default();
-        term::emit_into_string(&config, &file, &diagnostic)
+        term::emit_into_string(&config, file, &diagnostic)
             .unwrap_or_else(|e| format!("error[{}]: {} ({e})\n", self.code.as_str(), self.message))
     }
 }
@@ -183,15 +191,31 @@ pub struct Diagnostics {
 }
 
 impl Diagnostics {
-    /// Renders each diagnostic as [`Diagnostic::render`] does, one after another.
+    /// Renders each diagnostic as [`Diagnostic::render`] does, one after another, the
+    /// first [`MAX_RENDERED`] of them, then how many more there are. The file's line
+    /// index is built once, so that rendering is linear in the file and the count.
     pub fn render(&self, source: &Source) -> String {
-        self.diagnostics
+        let file = SimpleFile::new(source.name.as_str(), source.text.as_str());
+        let mut parts: Vec<String> = self
+            .diagnostics
             .iter()
-            .map(|d| d.render(source))
-            .collect::<Vec<_>>()
-            .join("\n")
+            .take(MAX_RENDERED)
+            .map(|d| d.render_in(&file))
+            .collect();
+        let more = self.diagnostics.len().saturating_sub(MAX_RENDERED);
+        if more > 0 {
+            parts.push(format!(
+                "and {more} more error(s) in {}, not shown\n",
+                source.name
+            ));
+        }
+        parts.join("\n")
     }
 }
+
+/// The most diagnostics [`Diagnostics::render`] shows: past this, more of them help
+/// nobody, and the rest are counted.
+pub const MAX_RENDERED: usize = 100;
 
 impl From<Diagnostic> for Diagnostics {
     fn from(d: Diagnostic) -> Diagnostics {

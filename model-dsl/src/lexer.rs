@@ -111,9 +111,25 @@ pub struct Token {
     pub span: Span,
 }
 
+/// The longest text the lexer takes: a hundred times the pump model, and far inside
+/// the 4 GiB that spans can address.
+pub const MAX_SOURCE_BYTES: usize = 4 << 20;
+
 /// Splits model text into tokens, ending with [`Tok::Eof`]; reports the first
-/// unterminated string, malformed or overflowing number, or unexpected character.
+/// unterminated string, malformed or overflowing number, or unexpected character,
+/// and a text longer than [`MAX_SOURCE_BYTES`].
 pub fn lex(text: &str) -> Result<Vec<Token>, Diagnostic> {
+    if text.len() > MAX_SOURCE_BYTES {
+        return Err(Diagnostic::new(
+            Code::Limit,
+            format!(
+                "the text is {} bytes long; a model or an expression may be at most {} MiB",
+                text.len(),
+                MAX_SOURCE_BYTES >> 20
+            ),
+        )
+        .primary(Span::new(0, 0), "the text starts here"));
+    }
     let bytes = text.as_bytes();
     let mut out = Vec::new();
     let mut i = 0;

@@ -9,7 +9,7 @@ use crate::span::Span;
 /// Parses a model file into its syntax tree; reports the first syntax error.
 pub fn parse(text: &str) -> Result<File, Diagnostic> {
     let tokens = lex(text)?;
-    let mut p = Parser { tokens, pos: 0 };
+    let mut p = Parser::new(tokens);
     let mut items = Vec::new();
     while p.peek() != &Tok::Eof {
         items.push(p.item(false)?);
@@ -20,7 +20,7 @@ pub fn parse(text: &str) -> Result<File, Diagnostic> {
 /// Parses one expression, such as a drive expression given on the command line.
 pub fn parse_expression(text: &str) -> Result<Expr, Diagnostic> {
     let tokens = lex(text)?;
-    let mut p = Parser { tokens, pos: 0 };
+    let mut p = Parser::new(tokens);
     let e = p.expr()?;
     if p.peek() != &Tok::Eof {
         return Err(p.error("an operator or the end of the expression"));
@@ -31,14 +31,55 @@ pub fn parse_expression(text: &str) -> Result<Expr, Diagnostic> {
 /// The declaration keywords, for error messages.
 const ITEM_KEYWORDS: &str = "`param`, `derived`, `coord`, `state`, `extern`, `let`, `frame`, `body`, `joint`, `assume`, `load`, `gravity`, `source`, `output`, `closure`, `require` or `for`";
 
+/// The deepest an expression's tree may be, counting a level for each operator,
+/// call, vector and `if` between its root and a leaf (a sum of n terms is n − 1
+/// levels deep). Every pass after the parser recurses over the tree; this bound
+/// keeps them within the stack of any thread, however the input was made.
+pub const MAX_DEPTH: u32 = 128;
+
 struct Parser {
     tokens: Vec<Token>,
     pos: usize,
+    /// How many expressions the parser is inside now: parentheses nest without
+    /// adding to the tree's depth, so they are counted apart.
+    nesting: u32,
 }
 
 type PResult<T> = Result<T, Diagnostic>;
 
+/// An expression and the depth of its tree (a leaf is 0).
+struct Parsed {
+    expr: Expr,
+    depth: u32,
+}
+
+impl Parsed {
+    fn leaf(expr: Expr) -> Parsed {
+        Parsed { expr, depth: 0 }
+    }
+}
+
 impl Parser {
+    fn new(tokens: Vec<Token>) -> Parser {
+        Parser {
+            tokens,
+            pos: 0,
+            nesting: 0,
+        }
+    }
+
+    /// A node over children of depth `below`, or the error that it is too deep.
+    fn node(&self, kind: ExprKind, span: Span, below: u32) -> PResult<Parsed> {
+        let depth = below + 1;
+        if depth > MAX_DEPTH {
+            return Err(too_deep(span));
+        }
+        Ok(Parsed {
+            expr: Expr { kind, span },
+            depth,
+        })
+    }
+
     fn peek(&self) -> &Tok {
         &self.tokens[self.pos].tok
     }
@@ -133,7 +174,7 @@ impl Parser {
                 let bound = match self.peek() {
                     Tok::Gt | Tok::Ge => {
                         let op = self.cmp_op()?;
-                        Some((op, self.additive()?))
+                        Some((op, self.additive()?.expr))
                     }
                     _ => None,
                 };
@@ -611,32 +652,41 @@ impl Parser {
         })
     }
 
-    pub fn expr(&mut self) -> PResult<Expr> {
+    /// One expression.
+    fn expr(&mut self) -> PResult<Expr> {
+        Ok(self.expression()?.expr)
+    }
+
+    /// One expression with its depth.
+    fn expression(&mut self) -> PResult<Parsed> {
+        self.nested(Parser::conditional)
+    }
+
+    fn conditional(&mut self) -> PResult<Parsed> {
         if self.is_keyword("if") {
             let start = self.bump().span;
             let lhs = self.additive()?;
             let op = self.cmp_op()?;
             let rhs = self.additive()?;
             self.expect_keyword("then")?;
-            let then = self.expr()?;
+            let then = self.expression()?;
             self.expect_keyword("else")?;
-            let els = self.expr()?;
-            let span = start.to(els.span);
-            return Ok(Expr {
-                kind: ExprKind::If {
-                    lhs: Box::new(lhs),
-                    op,
-                    rhs: Box::new(rhs),
-                    then: Box::new(then),
-                    els: Box::new(els),
-                },
-                span,
-            });
+            let els = self.expression()?;
+            let span = start.to(els.expr.span);
+            let below = lhs.depth.max(rhs.depth).max(then.depth).max(els.depth);
+            let kind = ExprKind::If {
+                lhs: Box::new(lhs.expr),
+                op,
+                rhs: Box::new(rhs.expr),
+                then: Box::new(then.expr),
+                els: Box::new(els.expr),
+            };
+            return self.node(kind, span, below);
         }
         self.additive()
     }
 
-    fn additive(&mut self) -> PResult<Expr> {
+    fn additive(&mut self) -> PResult<Parsed> {
         let mut lhs = self.multiplicative()?;
         loop {
             let op = match self.peek() {
@@ -646,11 +696,11 @@ impl Parser {
             };
             self.bump();
             let rhs = self.multiplicative()?;
-            lhs = bin(op, lhs, rhs);
+            lhs = self.bin(op, lhs, rhs)?;
         }
     }
 
-    fn multiplicative(&mut self) -> PResult<Expr> {
+    fn multiplicative(&mut self) -> PResult<Parsed> {
         let mut lhs = self.unary()?;
         loop {
             let op = match self.peek() {
@@ -660,64 +710,70 @@ impl Parser {
             };
             self.bump();
             let rhs = self.unary()?;
-            lhs = bin(op, lhs, rhs);
+            lhs = self.bin(op, lhs, rhs)?;
         }
     }
 
-    fn unary(&mut self) -> PResult<Expr> {
+    fn unary(&mut self) -> PResult<Parsed> {
         if self.peek() == &Tok::Minus {
             let start = self.bump().span;
-            let inner = self.unary()?;
-            let span = start.to(inner.span);
-            return Ok(Expr {
-                kind: ExprKind::Neg(Box::new(inner)),
-                span,
-            });
+            let inner = self.nested(Parser::unary)?;
+            let span = start.to(inner.expr.span);
+            return self.node(ExprKind::Neg(Box::new(inner.expr)), span, inner.depth);
         }
         self.power()
     }
 
-    fn power(&mut self) -> PResult<Expr> {
+    fn power(&mut self) -> PResult<Parsed> {
         let base = self.postfix()?;
         if self.eat(&Tok::Caret) {
-            let exp = self.unary()?;
-            return Ok(bin(BinOp::Pow, base, exp));
+            let exp = self.nested(Parser::unary)?;
+            return self.bin(BinOp::Pow, base, exp);
         }
         Ok(base)
     }
 
-    fn postfix(&mut self) -> PResult<Expr> {
+    /// `parse` one level further into the parser's recursion, refused past
+    /// [`MAX_DEPTH`] levels: parentheses, signs and powers recurse before their tree
+    /// node is built, so the tree's depth cannot bound them.
+    fn nested(&mut self, parse: fn(&mut Parser) -> PResult<Parsed>) -> PResult<Parsed> {
+        self.nesting += 1;
+        if self.nesting > MAX_DEPTH {
+            return Err(too_deep(self.span()));
+        }
+        let e = parse(self);
+        self.nesting -= 1;
+        e
+    }
+
+    fn postfix(&mut self) -> PResult<Parsed> {
         let mut e = self.primary()?;
         loop {
             if self.peek() == &Tok::Dot {
                 self.bump();
                 let field = self.ident("an axis name such as `e1`")?;
-                let span = e.span.to(field.span);
-                e = Expr {
-                    kind: ExprKind::Member {
-                        base: Box::new(e),
-                        field,
-                    },
-                    span,
+                let span = e.expr.span.to(field.span);
+                let kind = ExprKind::Member {
+                    base: Box::new(e.expr),
+                    field,
                 };
+                e = self.node(kind, span, e.depth)?;
             } else if self.is_keyword("in") && matches!(self.peek_at(1), Tok::Ident(_)) {
                 self.bump();
                 let frame = self.ident("a frame name")?;
-                let span = e.span.to(frame.span);
-                e = Expr {
-                    kind: ExprKind::In {
-                        value: Box::new(e),
-                        frame,
-                    },
-                    span,
+                let span = e.expr.span.to(frame.span);
+                let kind = ExprKind::In {
+                    value: Box::new(e.expr),
+                    frame,
                 };
+                e = self.node(kind, span, e.depth)?;
             } else {
                 return Ok(e);
             }
         }
     }
 
-    fn primary(&mut self) -> PResult<Expr> {
+    fn primary(&mut self) -> PResult<Parsed> {
         let start = self.span();
         match self.peek().clone() {
             Tok::Num(value) => {
@@ -730,10 +786,10 @@ impl Parser {
                 } else {
                     None
                 };
-                Ok(Expr {
+                Ok(Parsed::leaf(Expr {
                     kind: ExprKind::Num { value, unit },
                     span: start.to(self.prev_span()),
-                })
+                }))
             }
             Tok::Ident(name) => {
                 if is_reserved(&name) {
@@ -745,63 +801,73 @@ impl Parser {
                 };
                 if self.peek() == &Tok::LParen {
                     self.bump();
-                    let mut args = Vec::new();
-                    if self.peek() != &Tok::RParen {
-                        loop {
-                            args.push(self.expr()?);
-                            if !self.eat(&Tok::Comma) {
-                                break;
-                            }
-                        }
-                    }
+                    let (args, below) = self.list(&Tok::RParen)?;
                     self.expect(Tok::RParen, "`,` or `)`")?;
-                    return Ok(Expr {
-                        kind: ExprKind::Call { func: ident, args },
-                        span: start.to(self.prev_span()),
-                    });
+                    let kind = ExprKind::Call { func: ident, args };
+                    return self.node(kind, start.to(self.prev_span()), below);
                 }
-                Ok(Expr {
+                Ok(Parsed::leaf(Expr {
                     span: ident.span,
                     kind: ExprKind::Name(ident),
-                })
+                }))
             }
             Tok::LParen => {
                 self.bump();
-                let mut e = self.expr()?;
+                let mut e = self.expression()?;
                 self.expect(Tok::RParen, "`)`")?;
-                e.span = start.to(self.prev_span());
+                e.expr.span = start.to(self.prev_span());
                 Ok(e)
             }
             Tok::LBracket => {
                 self.bump();
-                let mut elems = Vec::new();
-                loop {
-                    elems.push(self.expr()?);
-                    if !self.eat(&Tok::Comma) {
-                        break;
-                    }
-                }
+                let (elems, below) = self.list(&Tok::Eof)?;
                 self.expect(Tok::RBracket, "`,` or `]`")?;
-                Ok(Expr {
-                    kind: ExprKind::Vector(elems),
-                    span: start.to(self.prev_span()),
-                })
+                self.node(ExprKind::Vector(elems), start.to(self.prev_span()), below)
             }
             _ => Err(self.error("an expression")),
         }
     }
+
+    /// Expressions separated by commas, up to `close` (which may come first, for an
+    /// empty list), and the greatest of their depths.
+    fn list(&mut self, close: &Tok) -> PResult<(Vec<Expr>, u32)> {
+        let (mut items, mut below) = (Vec::new(), 0);
+        if self.peek() == close {
+            return Ok((items, below));
+        }
+        loop {
+            let e = self.expression()?;
+            below = below.max(e.depth);
+            items.push(e.expr);
+            if !self.eat(&Tok::Comma) {
+                return Ok((items, below));
+            }
+        }
+    }
+
+    /// `lhs op rhs`.
+    fn bin(&self, op: BinOp, lhs: Parsed, rhs: Parsed) -> PResult<Parsed> {
+        let span = lhs.expr.span.to(rhs.expr.span);
+        let below = lhs.depth.max(rhs.depth);
+        let kind = ExprKind::Bin {
+            op,
+            lhs: Box::new(lhs.expr),
+            rhs: Box::new(rhs.expr),
+        };
+        self.node(kind, span, below)
+    }
 }
 
-fn bin(op: BinOp, lhs: Expr, rhs: Expr) -> Expr {
-    let span = lhs.span.to(rhs.span);
-    Expr {
-        kind: ExprKind::Bin {
-            op,
-            lhs: Box::new(lhs),
-            rhs: Box::new(rhs),
-        },
-        span,
-    }
+/// The error for an expression past [`MAX_DEPTH`], at the token where it went past.
+fn too_deep(at: Span) -> Diagnostic {
+    Diagnostic::new(
+        Code::Limit,
+        format!("the expression is nested more than {MAX_DEPTH} levels deep"),
+    )
+    .primary(at, "this goes past the limit")
+    .note(format!(
+        "each operator, call and parenthesis counts a level (a sum of n terms is n − 1 levels): split it into named `let`s of at most {MAX_DEPTH} levels"
+    ))
 }
 
 /// Words that end an expression rather than name something.

@@ -94,6 +94,52 @@ pub enum Error {
         detail: String,
     },
 
+    /// An input file that is not one bentaxis reads: not a regular file, too large,
+    /// not text.
+    #[error("{}: the {what} {reason}", path.display())]
+    Input {
+        /// The file.
+        path: PathBuf,
+        /// What it was given as: `parameter file`, `scenario file`.
+        what: &'static str,
+        /// Why it is refused: `is a character device, not a regular file`.
+        reason: String,
+    },
+
+    /// Another run holds the output directory.
+    #[error("{}: another bentaxis run is writing this directory ({holder}); wait for it, or choose another --out", path.display())]
+    Busy {
+        /// The run directory.
+        path: PathBuf,
+        /// Who holds it, as it wrote itself into the lock: command, process, start.
+        holder: String,
+    },
+
+    /// The output directory holds files that no bentaxis run wrote, which a run
+    /// will not remove.
+    #[error(
+        "{}: it holds {} that no bentaxis run wrote ({}{}); choose an empty or new directory for --out",
+        path.display(),
+        if files.len() == 1 { "a file" } else { "files" },
+        files.iter().take(5).map(String::as_str).collect::<Vec<_>>().join(", "),
+        if files.len() > 5 { format!(" and {} more", files.len() - 5) } else { String::new() }
+    )]
+    Foreign {
+        /// The run directory.
+        path: PathBuf,
+        /// The files, relative to it.
+        files: Vec<String>,
+    },
+
+    /// A directory that does not hold a complete run.
+    #[error("{}: not a complete bentaxis run: {reason}", path.display())]
+    Incomplete {
+        /// The directory.
+        path: PathBuf,
+        /// Why: no manifest, a file missing or changed since the run.
+        reason: String,
+    },
+
     /// This build lacks what the study asks for.
     #[error("{message}")]
     Unavailable {

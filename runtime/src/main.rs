@@ -38,7 +38,8 @@ enum Command {
         sampling: SamplingArgs,
         #[arg(long, value_enum, default_value_t = DataFormat::Json)]
         format: DataFormat,
-        /// Where to write; standard output if omitted.
+        /// Where to write: a file (a symlink is followed; a device or a FIFO is
+        /// written as it is), or `-` or nothing for standard output.
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -95,7 +96,8 @@ enum Command {
     Report {
         /// The directory `simulate --out` or `sweep --out` wrote.
         dir: PathBuf,
-        /// Where to write the page; DIR/report.html if omitted.
+        /// Where to write the page: a file, or `-` for standard output;
+        /// DIR/report.html (listed in the run's manifest) if omitted.
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -225,6 +227,18 @@ enum DataFormat {
     Csv,
 }
 
+/// Refuses `--out -` for a command that writes a directory of files.
+fn directory(command: &str, out: &Path) -> Result<(), Error> {
+    if out.as_os_str() == "-" {
+        return Err(Error::Setting {
+            message: format!(
+                "`{command}` writes a directory of files; `--out -` (standard output) is for `kinematics` and `report`"
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Runs a `simulate` study with a progress bar on a terminal.
 fn simulate_command(study: &Study, out: &Path) -> Result<(), Error> {
     let bar = indicatif::ProgressBar::new(1000);
@@ -278,6 +292,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     ..Settings::default()
                 })?
                 .study()?;
+            let out = out.filter(|p| p.as_os_str() != "-");
             study::kinematics(&study, out.as_deref(), matches!(format, DataFormat::Csv))
         }
         Command::Simulate {
@@ -290,6 +305,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             drive_inertia,
             yoke_control,
         } => {
+            directory("simulate", &out)?;
             let mut study = study
                 .settings(Settings {
                     speed_rpm: expression(speed_rpm),
@@ -309,13 +325,21 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             simulate_command(&study, &out)
         }
-        Command::Report { dir, out } => study::report(&dir, out.as_deref()),
+        Command::Report { dir, out } => {
+            let to = match out {
+                None => study::PageTo::Run,
+                Some(p) if p.as_os_str() == "-" => study::PageTo::Stdout,
+                Some(p) => study::PageTo::File(p),
+            };
+            study::report(&dir, &to)
+        }
         Command::Sweep {
             speed_rpm,
             yoke_deg,
             out,
             study,
         } => {
+            directory("sweep", &out)?;
             let list = |flag: &str, text: Option<String>| -> Result<Option<Given>, Error> {
                 text.map(|t| {
                     Ok(Given {

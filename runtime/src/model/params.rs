@@ -3,6 +3,7 @@
 //! coordinates' whole ranges.
 
 use crate::error::{ClosureFails, Error, FamilyBounds, Infeasible};
+use crate::io::input::MAX_INPUT_BYTES;
 use generated::{
     CLOSURES, COORDS, CoordRange, Coords, FAMILIES, N_COORDS, N_PARAMS, PARAMS, Params,
     REQUIREMENTS,
@@ -35,10 +36,7 @@ pub fn load_with(
     let mut values = match path {
         None => reference().values(),
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|source| Error::Io {
-                path: p.to_path_buf(),
-                source,
-            })?;
+            let text = crate::io::input::read_text(p, "parameter file", MAX_INPUT_BYTES)?;
             resolve(Source::new(p.display().to_string(), text))?
         }
     };

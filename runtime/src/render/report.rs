@@ -84,19 +84,36 @@ fn summary(dir: &Path) -> Result<Summary, Error> {
     })
 }
 
-/// The page for the run in `dir`: a `simulate --out` directory, or a `sweep --out`
-/// one (with `sweep.json` and no `summary.json`).
+/// A run's files as the page reads them.
+pub struct RunFiles<'a> {
+    /// Where the files are.
+    pub dir: &'a Path,
+    /// The run directory the page names (the files may be staged elsewhere).
+    pub shown: &'a Path,
+    /// The run's files, relative to `dir`, in path order: only these are read.
+    pub files: &'a [String],
+}
+
+impl RunFiles<'_> {
+    fn has(&self, name: &str) -> bool {
+        self.files.iter().any(|f| f == name)
+    }
+}
+
+/// The page for a run: a `simulate` run, or a `sweep` (with `sweep.json` and no
+/// `summary.json`).
 ///
 /// # Errors
 /// A file of the run that is missing or not what `simulate` or `sweep` writes.
-pub fn html(dir: &Path) -> Result<String, Error> {
-    if !dir.join("summary.json").exists() && dir.join("sweep.json").exists() {
-        return sweep_html(dir);
+pub fn html(run: &RunFiles) -> Result<String, Error> {
+    if !run.has("summary.json") && run.has("sweep.json") {
+        return sweep_html(run);
     }
+    let dir = run.dir;
     let summary = summary(dir)?;
     let value = summary.to_json();
     let mut page = head("bentaxis run");
-    let _ = writeln!(page, "<p>{}</p>", escape(&dir.display().to_string()));
+    let _ = writeln!(page, "<p>{}</p>", escape(&run.shown.display().to_string()));
     page.push_str("<h2>Summary</h2>\n<table>\n");
     if let Some(map) = value.as_object() {
         for (k, v) in map {
@@ -166,16 +183,16 @@ pub fn html(dir: &Path) -> Result<String, Error> {
             page.push_str("</table>\n");
         }
     }
-    plots(&mut page, dir)?;
+    plots(&mut page, run)?;
     page.push_str("</body></html>\n");
     Ok(page)
 }
 
 /// A sweep's page: a row per operating point with its figures or its error.
-fn sweep_html(dir: &Path) -> Result<String, Error> {
-    let sweep = json(dir, "sweep.json")?;
+fn sweep_html(run: &RunFiles) -> Result<String, Error> {
+    let sweep = json(run.dir, "sweep.json")?;
     let mut page = head("bentaxis sweep");
-    let _ = writeln!(page, "<p>{}</p>", escape(&dir.display().to_string()));
+    let _ = writeln!(page, "<p>{}</p>", escape(&run.shown.display().to_string()));
     const KEYS: [&str; 5] = [
         "mean_flow_lpm",
         "flow_ripple_pct",
@@ -220,33 +237,25 @@ fn sweep_html(dir: &Path) -> Result<String, Error> {
         page.push_str("</tr>\n");
     }
     page.push_str("</table>\n");
-    plots(&mut page, dir)?;
+    plots(&mut page, run)?;
     page.push_str("</body></html>\n");
     Ok(page)
 }
 
-/// Every SVG under `dir/plots`, inline, in name order.
-fn plots(page: &mut String, dir: &Path) -> Result<(), Error> {
-    let plots = dir.join("plots");
-    if let Ok(entries) = std::fs::read_dir(&plots) {
-        let mut svgs: Vec<_> = entries
-            .filter_map(Result::ok)
-            .map(|e| e.path())
-            .filter(|p| p.extension().is_some_and(|x| x == "svg"))
-            .collect();
-        svgs.sort();
-        if !svgs.is_empty() {
-            page.push_str("<h2>Plots</h2>\n");
-        }
-        for path in svgs {
-            let svg = std::fs::read_to_string(&path).map_err(|source| Error::Io {
-                path: path.clone(),
-                source,
-            })?;
-            page.push_str("<figure>\n");
-            page.push_str(&svg);
-            page.push_str("\n</figure>\n");
-        }
+/// Every SVG of the run under `plots/`, inline, in name order.
+fn plots(page: &mut String, run: &RunFiles) -> Result<(), Error> {
+    let svgs: Vec<&String> = run
+        .files
+        .iter()
+        .filter(|f| f.starts_with("plots/") && f.ends_with(".svg"))
+        .collect();
+    if !svgs.is_empty() {
+        page.push_str("<h2>Plots</h2>\n");
+    }
+    for name in svgs {
+        page.push_str("<figure>\n");
+        page.push_str(&read(run.dir, name)?);
+        page.push_str("\n</figure>\n");
     }
     Ok(())
 }

@@ -13,20 +13,34 @@ use crate::analysis::contributions::Contributions;
 use crate::analysis::summary;
 use crate::analysis::summary_file::Summary;
 use crate::io::output;
+use crate::io::run_dir::{self, RunDir};
 use crate::physics::{hydraulics, kinematics};
 use crate::render::{figures, report as page};
 use crate::run::simulate::{self, Run};
 use scenario::Study;
 use std::path::Path;
 
-/// Creates the output directory and writes the study into it as `scenario.toml`.
-fn prepare(out: &Path, study: &Study, command: &str) -> Result<(), Error> {
-    std::fs::create_dir_all(out).map_err(|source| Error::Io {
-        path: out.to_path_buf(),
-        source,
-    })?;
-    output::write_to(Some(&out.join("scenario.toml")), |w| {
+/// Takes the run directory `out` for `command` and writes the study into it as
+/// `scenario.toml`.
+fn prepare(out: &Path, study: &Study, command: &str) -> Result<RunDir, Error> {
+    let dir = RunDir::create(out, command)?;
+    output::write_to(Some(&dir.staging().join("scenario.toml")), |w| {
         w.write_all(study.to_toml(command).as_bytes())
+    })?;
+    Ok(dir)
+}
+
+/// Writes the page of the run staged in `dir` into it, as `report.html`.
+fn staged_report(dir: &RunDir) -> Result<(), Error> {
+    let staging = dir.staging();
+    let files = dir.staged()?;
+    let html = page::html(&page::RunFiles {
+        dir: &staging,
+        shown: dir.root(),
+        files: &files,
+    })?;
+    output::write_to(Some(&staging.join("report.html")), |w| {
+        w.write_all(html.as_bytes())
     })
 }
 
@@ -58,7 +72,9 @@ pub fn simulate(
     let (duration, rate, opts, analysis) =
         (study.duration, study.rate, &study.options, &study.analysis);
     drives.check_yoke_range(&p, duration)?;
-    prepare(out, study, "simulate")?;
+    let dir = prepare(out, study, "simulate")?;
+    let staging = dir.staging();
+    let out = staging.as_path();
     let externs = hydraulics::Externs::for_model(&p);
     let run = if study.is_free() {
         let coordinates = study.coordinates(&p, &drives, torque.as_ref());
@@ -104,20 +120,65 @@ pub fn simulate(
         writeln!(w)
     })?;
     if study.report {
-        report(out, None)?;
+        staged_report(&dir)?;
     }
+    dir.finish()?;
     Ok(Simulation { run, summary })
 }
 
-/// Writes the page of the run in `dir` to `out`, or to `dir/report.html`.
+/// Where `bentaxis report` writes the page.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PageTo {
+    /// `report.html` in the run directory, which its manifest then lists.
+    Run,
+    /// A file (a symlink is followed; a device or a FIFO is written as it is).
+    File(std::path::PathBuf),
+    /// Standard output.
+    Stdout,
+}
+
+/// Writes the page of the complete run in `dir`.
 ///
 /// # Errors
-/// A run directory that is not what `simulate` or `sweep` writes, or a page that
-/// cannot be written.
-pub fn report(dir: &Path, out: Option<&Path>) -> Result<(), Error> {
-    let html = page::html(dir)?;
-    let path = out.map_or_else(|| dir.join("report.html"), Path::to_path_buf);
-    output::write_to(Some(&path), |w| w.write_all(html.as_bytes()))
+/// A directory that holds no complete run ([`Error::Incomplete`]), or whose files
+/// are not what `simulate` or `sweep` writes, or a page that cannot be written.
+pub fn report(dir: &Path, to: &PageTo) -> Result<(), Error> {
+    let manifest = run_dir::complete(dir)?;
+    // A page written before is not part of what it shows.
+    let files: Vec<String> = manifest
+        .files
+        .into_iter()
+        .map(|f| f.path)
+        .filter(|f| f != "report.html")
+        .collect();
+    let html = page::html(&page::RunFiles {
+        dir,
+        shown: dir,
+        files: &files,
+    })?;
+    let write = |w: &mut dyn std::io::Write| w.write_all(html.as_bytes());
+    match to {
+        PageTo::Run => run_dir::amend(dir, "report.html", write),
+        // A page written into the run directory becomes one of its files.
+        PageTo::File(path) if in_dir(dir, path) => {
+            let name = path.file_name().map(|n| n.to_string_lossy().to_string());
+            run_dir::amend(dir, name.as_deref().unwrap_or("report.html"), write)
+        }
+        PageTo::File(path) => output::write_to(Some(path), write),
+        PageTo::Stdout => output::write_to(None, write),
+    }
+}
+
+/// Whether `file` would be written directly into the directory `dir`.
+fn in_dir(dir: &Path, file: &Path) -> bool {
+    let parent = match file.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    matches!(
+        (parent.canonicalize(), dir.canonicalize()),
+        (Ok(a), Ok(b)) if a == b
+    )
 }
 
 /// Samples a study's prescribed motion and writes it to `out` (standard output if
@@ -158,7 +219,9 @@ pub fn sweep(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result<(), 
     study.format.available()?;
     let points = study.points()?;
     let p = study.pump()?;
-    prepare(out, study, "sweep")?;
+    let dir = prepare(out, study, "sweep")?;
+    let staging = dir.staging();
+    let out = staging.as_path();
     let results = sweep::sweep(
         &p,
         &points,
@@ -199,8 +262,11 @@ pub fn sweep(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result<(), 
         writeln!(w)
     })?;
     if study.report {
-        report(out, None)?;
+        staged_report(&dir)?;
     }
+    // Points that failed are the sweep's result too (sweep.json says why): the
+    // directory is complete either way.
+    dir.finish()?;
     if failed.is_empty() {
         Ok(())
     } else {

@@ -38,6 +38,7 @@ use crate::analysis::spectrum::Window;
 use crate::analysis::summary::Analysis;
 use crate::analysis::sweep::Point;
 use crate::error::Error;
+use crate::io::input::MAX_INPUT_BYTES;
 use crate::io::output::Format;
 use crate::model::drive::{DEG, Drives, RPM};
 use crate::model::drive::{Drive, Law};
@@ -198,10 +199,7 @@ impl Settings {
     /// [`Error::Io`] if it cannot be read; [`Error::Scenario`] with every error in it,
     /// each at its key's line.
     pub fn load(path: &Path) -> Result<Settings, Error> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::io::input::read_text(path, "scenario file", MAX_INPUT_BYTES)?;
         let dir = path.parent().unwrap_or(Path::new(""));
         Settings::parse(&Source::new(path.display().to_string(), text), dir)
     }

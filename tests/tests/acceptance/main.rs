@@ -15,6 +15,7 @@ mod force_terms;
 mod free;
 mod friction;
 mod hydraulics;
+mod limits;
 mod model_json;
 mod plots;
 mod reactions;

@@ -1,0 +1,78 @@
+//! The `bentaxis` command line, end to end: what it prints, what it writes, and how it
+//! refuses bad input.
+
+mod kinematics;
+mod params;
+mod run_dir;
+mod scenarios;
+mod simulate;
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn bentaxis(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bentaxis"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = bentaxis(args);
+    assert!(
+        out.status.success(),
+        "{args:?} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// Fails with a non-zero exit, writes nothing to stdout, and says `needles` on stderr.
+#[track_caller]
+fn refused(args: &[&str], needles: &[&str]) -> String {
+    let out = bentaxis(args);
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!out.status.success(), "{args:?} should fail");
+    assert!(
+        out.stdout.is_empty(),
+        "{args:?} printed output as well as failing"
+    );
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: expected {n:?} in:\n{err}");
+    }
+    err
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("bentaxis-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn reference_with(from: &str, to: &str, name: &str) -> PathBuf {
+    let text = model_dsl::REFERENCE_PARAMS;
+    assert!(text.contains(from), "the reference file has `{from}`");
+    let path = scratch(name);
+    std::fs::write(&path, text.replace(from, to)).unwrap();
+    path
+}
+
+fn json(text: &str) -> serde_json::Value {
+    serde_json::from_str(text).unwrap()
+}
+
+/// A scenario of a short run without friction, contributions or plots.
+const SCENARIO: &str = "\
+description = \"cli test\"
+[drive]
+speed_rpm = 1500
+yoke_deg = \"30\"
+[sampling]
+duration = \"60 ms\"
+rate = \"5 kHz\"
+[solver]
+friction = false
+[outputs]
+contributions = false
+plots = false
+";
