@@ -2191,12 +2191,16 @@ impl Coords {
 pub static COORDS: [crate::CoordInfo; N_COORDS] = [
     crate::CoordInfo {
         name: "phi",
+        source: "coord phi",
         doc: "main-shaft angle; piston 1 is at TDC at phi = 0",
+        params: &[],
         range: |_p| crate::CoordRange::Periodic(std::f64::consts::TAU),
     },
     crate::CoordInfo {
         name: "theta",
+        source: "coord theta",
         doc: "yoke angle",
+        params: &["theta_min", "theta_max"],
         range: |p| crate::CoordRange::Interval(p.theta_min, p.theta_max),
     },
 ];

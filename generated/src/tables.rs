@@ -72,8 +72,12 @@ pub enum CoordRange {
 pub struct CoordInfo {
     /// Its name in the model.
     pub name: &'static str,
+    /// The model entity that declares it, as `file: item`.
+    pub source: &'static str,
     /// The model's doc comment on it.
     pub doc: &'static str,
+    /// The parameters its range reads.
+    pub params: &'static [&'static str],
     /// The range feasibility checks sweep, from the parameters.
     pub range: fn(&Params) -> CoordRange,
 }

@@ -237,8 +237,11 @@ pub fn closest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) ->
                 .take_while(|(a, b)| a == b)
                 .count()
     };
+    let len = name.chars().count();
     candidates
         .into_iter()
+        // A length that differs by more than the limit is farther than it.
+        .filter(|c| c.chars().count().abs_diff(len) <= limit)
         .map(|c| (edit_distance(name, c), prefix(c), c))
         .filter(|(d, _, _)| *d <= limit)
         .min()

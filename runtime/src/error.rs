@@ -25,6 +25,24 @@ pub enum Error {
     #[error(transparent)]
     FamilyBounds(Box<FamilyBounds>),
 
+    /// A coordinate's range, from the parameters, is empty.
+    #[error(
+        "the range of the coordinate `{coordinate}` is empty: it runs from {lo} to {hi} (declared in model-dsl/models/pump.bax: `{source_location}`); change {}",
+        params.join(", ")
+    )]
+    EmptyRange {
+        /// The coordinate.
+        coordinate: String,
+        /// The lower end the parameters give, SI.
+        lo: f64,
+        /// The upper end, SI: below `lo`.
+        hi: f64,
+        /// The parameters the range reads.
+        params: Vec<String>,
+        /// The model entity that declares the coordinate.
+        source_location: String,
+    },
+
     /// A closure condition of the model does not hold for these parameters.
     #[error(transparent)]
     Closure(Box<ClosureFails>),

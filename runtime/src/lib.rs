@@ -19,19 +19,24 @@
 //!   ([`analysis::spectrum`]), a run's summary and tables ([`analysis::summary`],
 //!   the file's type [`analysis::summary_file::Summary`]), and each case channel
 //!   split into the model's sources ([`analysis::contributions`]).
-//! - [`io`]: atomic writes and the kinematics' files ([`io::output`]), tables as CSV
-//!   or Parquet ([`io::table`]), the parameter set as text ([`io::params_text`]).
+//! - [`io`]: input files that are regular and of a sane size ([`io::input`]), run
+//!   directories that hold one complete run each ([`io::run_dir`]), single files
+//!   written atomically or into a device, a FIFO or standard output
+//!   ([`io::output`]), tables as CSV or Parquet ([`io::table`]), the parameter set
+//!   as text ([`io::params_text`]).
 //! - [`render`]: SVG and PNG plots ([`render::plot`], [`render::figures`]) and a
 //!   run's HTML page ([`render::report`]).
 //! - [`study`]: the one entry that runs a study into a directory, which the command
 //!   line, the benches and other programs call.
-//! - [`error::Error`]: what can go wrong, with where and at which state.
+//! - [`error::Error`]: what can go wrong, with where and at which state; [`limits`]:
+//!   the bounds on the work a study may ask for.
 
 #![warn(missing_docs)]
 
 pub mod analysis;
 pub mod error;
 pub mod io;
+pub mod limits;
 pub mod model;
 pub mod physics;
 pub mod render;

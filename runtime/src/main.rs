@@ -153,6 +153,14 @@ struct StudyArgs {
     /// [default: seed].
     #[arg(long, value_enum)]
     start: Option<Start>,
+    /// The most steps the integrator may take before the run stops [default:
+    /// 2000000].
+    #[arg(long)]
+    max_steps: Option<usize>,
+    /// The most wall-clock seconds a run may take before it stops with the time
+    /// and the state reached [default: no limit].
+    #[arg(long)]
+    max_wall_time: Option<f64>,
     /// Friction at the joints: `off` reproduces the seed's simplification (4.3)
     /// [default: on].
     #[arg(long, value_enum)]
@@ -184,6 +192,8 @@ impl StudyArgs {
             method: self.method,
             rtol: self.rtol,
             start: self.start,
+            max_steps: self.max_steps,
+            max_wall_time: self.max_wall_time,
             friction: self.friction.map(Switch::on),
             window: self.window,
             skip_revolutions: self.skip_revolutions,

@@ -483,6 +483,8 @@ impl<'p> RustFiles<'p> {
                 .map(|(c, (lo, hi, periodic))| {
                     let name = &c.name;
                     let doc = c.doc.clone().unwrap_or_default();
+                    let read = self.params_read(&[*lo, *hi]);
+                    let source = super::provenance::of(model, None, "coord", &c.name);
                     let arg = if self.uses_params(&[*lo, *hi]) {
                         quote!(p)
                     } else {
@@ -495,21 +497,11 @@ impl<'p> RustFiles<'p> {
                     } else {
                         quote!(|#arg| crate::CoordRange::Interval(#lo, #hi))
                     };
-                    quote!(crate::CoordInfo { name: #name, doc: #doc, range: #range })
+                    quote!(crate::CoordInfo { name: #name, source: #source, doc: #doc, params: &[#(#read),*], range: #range })
                 });
         let families = model.families.iter().zip(self.plan.family_bounds).map(|(f, (lo, hi))| {
             let index = &f.index;
-            let read: Vec<String> = self
-                .plan
-                .low
-                .g
-                .topo(&[*lo, *hi])
-                .iter()
-                .filter_map(|&n| match self.plan.low.g.node(n) {
-                    crate::sym::Node::Sym(crate::sym::Sym::Param(k)) => Some(self.params[*k as usize].clone()),
-                    _ => None,
-                })
-                .collect();
+            let read = self.params_read(&[*lo, *hi]);
             let uses_p = self.uses_params(&[*lo, *hi]);
             let arg = if uses_p { quote!(p) } else { quote!(_p) };
             let lo = expr(&r.operand(*lo).0);
@@ -594,6 +586,20 @@ impl<'p> RustFiles<'p> {
             items,
             &["Parameters, coordinates and families of the model.".to_string()],
         )
+    }
+
+    /// The parameters the expressions `roots` read, in the graph's order.
+    fn params_read(&self, roots: &[NodeId]) -> Vec<String> {
+        let g = &self.plan.low.g;
+        g.topo(roots)
+            .iter()
+            .filter_map(|&n| match g.node(n) {
+                crate::sym::Node::Sym(crate::sym::Sym::Param(k)) => {
+                    Some(self.params[*k as usize].clone())
+                }
+                _ => None,
+            })
+            .collect()
     }
 
     fn uses_params(&self, roots: &[NodeId]) -> bool {

@@ -6,10 +6,6 @@ use crate::error::Error;
 use std::io::Read;
 use std::path::Path;
 
-/// The largest parameter or scenario file bentaxis reads: such a file is a few
-/// kilobytes, and a thousand times that is not one.
-pub const MAX_INPUT_BYTES: u64 = 4 << 20;
-
 /// The text of `path`, the `what` of a study (a parameter file, a scenario file, a
 /// run's summary), if it is a regular file (a symlink to one is followed) of at most
 /// `limit` bytes in UTF-8.

@@ -453,7 +453,7 @@ fn read_json<T: serde::de::DeserializeOwned>(
     if !path.exists() {
         return Ok(None);
     }
-    let text = super::input::read_text(path, what, super::input::MAX_INPUT_BYTES)?;
+    let text = super::input::read_text(path, what, crate::limits::MAX_INPUT_BYTES)?;
     serde_json::from_str(&text)
         .map(Some)
         .map_err(|e| Error::Unreadable {

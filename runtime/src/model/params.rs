@@ -3,7 +3,7 @@
 //! coordinates' whole ranges.
 
 use crate::error::{ClosureFails, Error, FamilyBounds, Infeasible};
-use crate::io::input::MAX_INPUT_BYTES;
+use crate::limits::MAX_INPUT_BYTES;
 use generated::{
     CLOSURES, COORDS, CoordRange, Coords, FAMILIES, N_COORDS, N_PARAMS, PARAMS, Params,
     REQUIREMENTS,
@@ -161,9 +161,26 @@ pub fn describe(q: &Coords, index: Option<(&str, usize)>) -> String {
     parts.join(", ")
 }
 
-/// Checks every requirement, then every closure, over the whole grid. The first
-/// failure, at its worst state, is the error.
+/// Checks that every coordinate's range holds a value, then every requirement and
+/// every closure over the whole grid. The first failure, at its worst state, is the
+/// error.
 pub fn check_feasible(p: &Params) -> Result<(), Error> {
+    for c in &COORDS {
+        if let CoordRange::Interval(lo, hi) = (c.range)(p)
+            && matches!(
+                lo.partial_cmp(&hi),
+                None | Some(std::cmp::Ordering::Greater)
+            )
+        {
+            return Err(Error::EmptyRange {
+                coordinate: c.name.to_string(),
+                lo,
+                hi,
+                params: c.params.iter().map(|s| s.to_string()).collect(),
+                source_location: c.source.to_string(),
+            });
+        }
+    }
     for f in 0..FAMILIES.len() {
         members(p, f)?;
     }

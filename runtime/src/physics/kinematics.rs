@@ -2,6 +2,7 @@
 //! generated model along the way.
 
 use crate::error::{Error, NonFinite};
+use crate::limits::{MAX_MEMORY, MAX_SAMPLES};
 use crate::model::drive::Drives;
 use crate::model::params::{describe, members};
 use generated::{BODIES, BodyMotion, Coords, FAMILIES, OUTPUTS, OutputValue, Params};
@@ -28,9 +29,12 @@ pub fn trajectory(drives: &Drives, duration: f64, rate: f64) -> Result<Trajector
         });
     }
     let n = (duration * rate + 1e-9).floor();
-    if n > 5e7 {
+    if n + 1.0 > MAX_SAMPLES as f64 {
         return Err(Error::Setting {
-            message: format!("{n} samples is more than this command writes (at most 50 million)"),
+            message: format!(
+                "{duration} s at {rate} samples per second is {:.0} samples; a study may record at most {MAX_SAMPLES}: lower --rate or --duration",
+                n + 1.0
+            ),
         });
     }
     let n = n as usize;
@@ -157,6 +161,22 @@ fn motion_finite(m: &BodyMotion) -> bool {
 pub fn evaluate(p: &Params, traj: &Trajectory) -> Result<Record, Error> {
     let bodies = body_instances(p)?;
     let outputs = output_instances(p)?;
+    let per_sample = bodies.len() * std::mem::size_of::<BodyMotion>()
+        + outputs.len() * std::mem::size_of::<OutputValue>()
+        + std::mem::size_of::<Coords>()
+        + 96;
+    let bytes = (traj.time.len() * per_sample) as u64;
+    if bytes > MAX_MEMORY {
+        return Err(Error::Setting {
+            message: format!(
+                "{} samples of {} bodies' motion take about {:.1} GiB; a study may take at most {} GiB: lower --rate or --duration",
+                traj.time.len(),
+                bodies.len(),
+                crate::limits::gib(bytes),
+                MAX_MEMORY >> 30
+            ),
+        });
+    }
     let mut motion = Vec::with_capacity(traj.time.len());
     let mut values = Vec::with_capacity(traj.time.len());
     for (t, q) in traj.time.iter().zip(&traj.coords) {

@@ -3,6 +3,7 @@
 //! samples every dynamic output at `k/rate`.
 
 use crate::error::{Error, LeftRange, SolverCause, SolverFailed};
+use crate::limits::{MAX_MEMORY, MAX_SAMPLES};
 use crate::model::drive::Drives;
 use crate::physics::dynamics::Coordinate;
 use crate::physics::hydraulics::{Counters, Externs, System};
@@ -61,6 +62,13 @@ pub struct Options {
     pub start: Start,
     /// The integrator gives up after this many steps.
     pub max_steps: usize,
+    /// The run stops once it has taken this long (`--max-wall-time`), if set.
+    pub max_wall: Option<std::time::Duration>,
+    /// The fastest a free shaft may turn, rad/s, if set: the study sets the fastest
+    /// whose analysed orders the sampling rate resolves, and a shaft past it stops
+    /// the run at once (a torque far beyond the pump's would otherwise drive it
+    /// through ever shorter steps).
+    pub max_speed: Option<f64>,
     /// Whether the joints' friction acts (off: the seed's simplification, 4.3).
     pub friction: bool,
     /// Whether each source's share of the case channels
@@ -76,6 +84,8 @@ impl Default for Options {
             rtol: 1e-6,
             start: Start::Seed,
             max_steps: 2_000_000,
+            max_wall: None,
+            max_speed: None,
             friction: true,
             contributions: false,
         }
@@ -361,6 +371,15 @@ where
     let mut k = 1;
     let mut steps = 0;
     let mut last = x0.to_vec();
+    let started = Instant::now();
+    let shaft = sys
+        .free()
+        .find(|&(c, _)| c == generated::coord::PHI)
+        .map(|(_, at)| at + 1);
+    // Steps this short make no progress a run can use: a run that takes a thousand
+    // of them in a row is stuck.
+    let (tiny, mut tiny_run) = (duration * 1e-13, 0);
+    let mut t_last = 0.0;
     while k <= n_out {
         let reason = match solver.step() {
             Ok(r) => r,
@@ -385,6 +404,50 @@ where
                 &y_now,
                 SolverCause::Stopped(format!(
                     "no convergence: {steps} steps reached only t = {t_now:.6e} s of {duration} s"
+                )),
+            ));
+        }
+        tiny_run = if t_now - t_last < tiny {
+            tiny_run + 1
+        } else {
+            0
+        };
+        t_last = t_now;
+        if tiny_run >= 1000 {
+            return Err(fail(
+                t_now,
+                &y_now,
+                SolverCause::Stopped(format!(
+                    "no progress: {tiny_run} steps in a row each shorter than {tiny:.1e} s"
+                )),
+            ));
+        }
+        if let Some(budget) = opts.max_wall
+            && started.elapsed() > budget
+        {
+            return Err(fail(
+                t_now,
+                &y_now,
+                SolverCause::Stopped(format!(
+                    "the wall-clock budget of {} s ran out at t = {t_now:.6e} s of {duration} s",
+                    budget.as_secs_f64()
+                )),
+            ));
+        }
+        if let (Some(at), Some(most)) = (shaft, opts.max_speed)
+            && matches!(
+                y_now[at].abs().partial_cmp(&most),
+                None | Some(std::cmp::Ordering::Greater)
+            )
+        {
+            let rpm = |w: f64| w * 60.0 / std::f64::consts::TAU;
+            return Err(fail(
+                t_now,
+                &y_now,
+                SolverCause::Stopped(format!(
+                    "the free shaft turns at {:.0} rpm, past the {:.0} rpm up to which the sampling rate resolves the analysed orders: raise --rate, or lower the torque",
+                    rpm(y_now[at]),
+                    rpm(most)
                 )),
             ));
         }
@@ -482,7 +545,10 @@ fn periodic_start(sys: &System, x0: &[f64], opts: &Options) -> Result<(Vec<f64>,
 }
 
 /// The run's length, sampling and tolerance, checked.
-fn check_sampling(duration: f64, rate: f64, opts: &Options) -> Result<(), Error> {
+///
+/// # Errors
+/// [`Error::Setting`] naming the value that is out of range.
+pub fn check_sampling(duration: f64, rate: f64, opts: &Options) -> Result<(), Error> {
     if !(duration.is_finite() && duration >= 0.0) {
         return Err(Error::Setting {
             message: format!("--duration must be a non-negative number of seconds, not {duration}"),
@@ -501,7 +567,33 @@ fn check_sampling(duration: f64, rate: f64, opts: &Options) -> Result<(), Error>
             ),
         });
     }
+    let samples = (duration * rate).floor() + 1.0;
+    if samples > MAX_SAMPLES as f64 {
+        return Err(Error::Setting {
+            message: format!(
+                "{duration} s at {rate} samples per second is {samples:.0} samples; a run may hold at most {MAX_SAMPLES}: lower --rate or --duration"
+            ),
+        });
+    }
     Ok(())
+}
+
+/// What the record of a run of `samples` samples of `columns` columns takes, about,
+/// bytes: each sample's row, coordinates and energies, the sources' shares with
+/// contributions, and the time-series table built from them.
+fn footprint(samples: usize, columns: usize, contributions: bool) -> u64 {
+    // A vector's header and the allocator's own share of its block.
+    const VEC: usize = 40;
+    let f = std::mem::size_of::<f64>();
+    let row = VEC + columns * f;
+    let shares = if contributions {
+        VEC + generated::SOURCES.len() * (VEC + generated::CASE_CHANNELS.len() * f)
+    } else {
+        0
+    };
+    let scalars = 6 * f + std::mem::size_of::<Coords>();
+    let table = columns * f;
+    (samples as u64) * (row + shares + scalars + table) as u64
 }
 
 /// Simulates the hydraulics and samples every dynamic output.
@@ -550,13 +642,36 @@ pub fn simulate_coordinates(
     let mut sys = System::with_coordinates(p, coordinates, externs)?;
     sys.friction = opts.friction;
     let mut x0 = sys.initial();
+    // The record's size is known before any integration, a periodic start's too.
+    let columns = columns(&sys, &x0)?;
+    let samples = (duration * rate + 1e-9).floor() as usize + 1;
+    let bytes = footprint(samples, columns.len(), opts.contributions);
+    if bytes > MAX_MEMORY {
+        return Err(Error::Setting {
+            message: format!(
+                "the run would record {samples} samples of {} columns{}, about {:.1} GiB; a run may take at most {} GiB: lower --rate or --duration{}",
+                columns.len(),
+                if opts.contributions {
+                    " and their sources' shares"
+                } else {
+                    ""
+                },
+                crate::limits::gib(bytes),
+                MAX_MEMORY >> 30,
+                if opts.contributions {
+                    ", or turn --contributions off"
+                } else {
+                    ""
+                }
+            ),
+        });
+    }
     let mut start_revolutions = 0;
     if opts.start == Start::Periodic {
         let (x, revs) = periodic_start(&sys, &x0, opts)?;
         x0 = x;
         start_revolutions = revs;
     }
-    let columns = columns(&sys, &x0)?;
     let mut time = Vec::new();
     let mut coords = Vec::new();
     let mut values = Vec::new();

@@ -10,7 +10,7 @@ pub mod sweep;
 
 use crate::Error;
 use crate::analysis::contributions::Contributions;
-use crate::analysis::summary;
+use crate::analysis::summary::{self, Analysis};
 use crate::analysis::summary_file::Summary;
 use crate::io::output;
 use crate::io::run_dir::{self, RunDir};
@@ -69,9 +69,19 @@ pub fn simulate(
     let drives = study.drives()?;
     let torque = study.torque()?;
     let p = study.pump()?;
-    let (duration, rate, opts, analysis) =
-        (study.duration, study.rate, &study.options, &study.analysis);
+    let (duration, rate, analysis) = (study.duration, study.rate, &study.analysis);
+    let mut options = study.options;
+    simulate::check_sampling(duration, rate, &options)?;
     drives.check_yoke_range(&p, duration)?;
+    if torque.is_some() {
+        // A free shaft's speed is known only as it runs: past the fastest the rate
+        // resolves, the run stops.
+        options.max_speed = Some(resolved_speed(rate, analysis));
+        check_resolution(drives.speed.at(0.0).v.abs(), rate, analysis)?;
+    } else {
+        check_resolution(fastest(&drives, duration), rate, analysis)?;
+    }
+    let opts = &options;
     let dir = prepare(out, study, "simulate")?;
     let staging = dir.staging();
     let out = staging.as_path();
@@ -124,6 +134,52 @@ pub fn simulate(
     }
     dir.finish()?;
     Ok(Simulation { run, summary })
+}
+
+/// The fastest shaft speed, rad/s, whose harmonics up to the analysed order the
+/// sampling rate resolves: that order's frequency at most half the rate.
+pub fn resolved_speed(rate: f64, analysis: &Analysis) -> f64 {
+    std::f64::consts::PI * rate / analysis.max_order.max(1) as f64
+}
+
+/// Refuses a shaft speed `fastest` (rad/s) whose analysed orders `rate` does not
+/// resolve, naming the rate that would.
+fn check_resolution(fastest: f64, rate: f64, analysis: &Analysis) -> Result<(), Error> {
+    if !fastest.is_finite() {
+        return Err(Error::Setting {
+            message: format!("the shaft speed is not a finite number over the run ({fastest})"),
+        });
+    }
+    // The highest order at exactly half the rate is the spectrum's last bin; the
+    // slack is the round-off of a speed given in rpm.
+    if fastest <= resolved_speed(rate, analysis) * (1.0 + 1e-9) {
+        return Ok(());
+    }
+    let order = analysis.max_order.max(1) as f64;
+    let hz = order * fastest / std::f64::consts::TAU;
+    Err(Error::Setting {
+        message: format!(
+            "the shaft reaches {:.0} rpm, where shaft order {order} (the highest analysed) is at {hz:.0} Hz: a rate of {rate} samples per second resolves up to {:.0} Hz; use --rate {:.0} or more",
+            fastest * 60.0 / std::f64::consts::TAU,
+            rate / 2.0,
+            (2.0 * hz * (1.0 - 1e-9)).ceil()
+        ),
+    })
+}
+
+/// The fastest the drives turn the shaft over `[0, duration]`, rad/s, from the
+/// speed at up to 100,001 instants.
+fn fastest(drives: &crate::model::drive::Drives, duration: f64) -> f64 {
+    let n = 100_000;
+    (0..=n)
+        .map(|k| drives.speed.at(duration * k as f64 / n as f64).v.abs())
+        .fold(0.0, |m: f64, w| {
+            if m.is_nan() || w.is_nan() {
+                f64::NAN
+            } else {
+                m.max(w)
+            }
+        })
 }
 
 /// Where `bentaxis report` writes the page.
@@ -219,6 +275,10 @@ pub fn sweep(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result<(), 
     study.format.available()?;
     let points = study.points()?;
     let p = study.pump()?;
+    simulate::check_sampling(study.duration, study.rate, &study.options)?;
+    let rpm = std::f64::consts::TAU / 60.0;
+    let top = points.iter().map(|x| x.speed_rpm.abs()).fold(0.0, f64::max);
+    check_resolution(top * rpm, study.rate, &study.analysis)?;
     let dir = prepare(out, study, "sweep")?;
     let staging = dir.staging();
     let out = staging.as_path();

@@ -18,7 +18,7 @@
 //! duration = "0.24 s"                 # seconds, or a quantity with a unit
 //! rate = "10 kHz"
 //!
-//! [solver]                            # method, rtol, start, friction
+//! [solver]                            # method, rtol, start, friction, max_steps, max_wall_time
 //! [analysis]                          # window, skip_revolutions
 //! [outputs]                           # contributions, plots, report, format
 //!
@@ -38,8 +38,8 @@ use crate::analysis::spectrum::Window;
 use crate::analysis::summary::Analysis;
 use crate::analysis::sweep::Point;
 use crate::error::Error;
-use crate::io::input::MAX_INPUT_BYTES;
 use crate::io::output::Format;
+use crate::limits::MAX_INPUT_BYTES;
 use crate::model::drive::{DEG, Drives, RPM};
 use crate::model::drive::{Drive, Law};
 use crate::physics::dynamics::{Controller, Coordinate, Forcing, Free};
@@ -96,6 +96,12 @@ pub struct Settings {
     pub rtol: Option<f64>,
     /// How the cylinders start (`--start`, `solver.start`); the seed's rule if `None`.
     pub start: Option<Start>,
+    /// The most steps the integrator may take (`--max-steps`, `solver.max_steps`);
+    /// two million if `None`.
+    pub max_steps: Option<usize>,
+    /// The most wall-clock time a run may take, s (`--max-wall-time`,
+    /// `solver.max_wall_time`); no limit if `None`.
+    pub max_wall_time: Option<f64>,
     /// Whether the joints' friction acts (`--friction`, `solver.friction`); on if `None`.
     pub friction: Option<bool>,
     /// The spectra's window (`--window`, `analysis.window`); rectangular if `None`.
@@ -253,6 +259,8 @@ impl Settings {
             overrides: [under.overrides, self.overrides].concat(),
             method: self.method.or(under.method),
             rtol: self.rtol.or(under.rtol),
+            max_steps: self.max_steps.or(under.max_steps),
+            max_wall_time: self.max_wall_time.or(under.max_wall_time),
             start: self.start.or(under.start),
             friction: self.friction.or(under.friction),
             window: self.window.or(under.window),
@@ -276,6 +284,38 @@ impl Settings {
         let required = |flag: &str, key: &str| Error::Setting {
             message: format!("no {flag}: give it, or `{key}` in a --scenario file"),
         };
+        if let Some(w) = self.max_wall_time
+            && !(w.is_finite() && w > 0.0 && w < 1e9)
+        {
+            return Err(Error::Setting {
+                message: format!(
+                    "the wall-clock budget (--max-wall-time, `solver.max_wall_time`) must be a positive number of seconds, not {w}"
+                ),
+            });
+        }
+        if self.start == Some(Start::Periodic)
+            && (self.torque_nm.is_some() || self.control.is_some())
+        {
+            return Err(Error::Setting {
+                message: "a periodic start holds the operating point, so it needs every coordinate prescribed; start free coordinates with `--start seed`".into(),
+            });
+        }
+        if self.max_steps == Some(0) {
+            return Err(Error::Setting {
+                message:
+                    "the step budget (--max-steps, `solver.max_steps`) must be at least one step"
+                        .into(),
+            });
+        }
+        if let Some(j) = self.drive_inertia
+            && !(j.is_finite() && j >= 0.0)
+        {
+            return Err(Error::Setting {
+                message: format!(
+                    "the drive line's inertia (--drive-inertia, `drive.inertia`) must be a finite, non-negative number of kg·m², not {j}"
+                ),
+            });
+        }
         if self.drive_inertia.is_some() && self.torque_nm.is_none() {
             return Err(Error::Setting {
                 message: "a drive line's inertia needs its torque: the shaft is free only under a given torque (--torque-nm, or `drive.torque_nm`; 0 for a coasting drive line)".into(),
@@ -302,6 +342,8 @@ impl Settings {
                 method: self.method.unwrap_or(defaults.method),
                 rtol: self.rtol.unwrap_or(defaults.rtol),
                 start: self.start.unwrap_or(defaults.start),
+                max_steps: self.max_steps.unwrap_or(defaults.max_steps),
+                max_wall: self.max_wall_time.map(std::time::Duration::from_secs_f64),
                 friction: self.friction.unwrap_or(defaults.friction),
                 contributions: self.contributions.unwrap_or(true),
                 ..defaults
@@ -411,10 +453,19 @@ impl Reader<'_> {
             s.duration = self.quantity(t, "sampling", "duration", Dim::TIME, 0.0, false);
             s.rate = self.quantity(t, "sampling", "rate", Dim::TIME.powi(-1), 0.0, true);
         }
-        let solver = ["method", "rtol", "start", "friction"];
+        let solver = [
+            "method",
+            "rtol",
+            "start",
+            "friction",
+            "max_steps",
+            "max_wall_time",
+        ];
         if let Some(t) = self.section(doc, "solver", &solver) {
             s.method = self.choice(t, "solver", "method");
             s.rtol = self.quantity(t, "solver", "rtol", Dim::NONE, 0.0, true);
+            s.max_steps = self.whole(t, "solver", "max_steps");
+            s.max_wall_time = self.quantity(t, "solver", "max_wall_time", Dim::TIME, 0.0, true);
             s.start = self.choice(t, "solver", "start");
             s.friction = self.flag(t, "solver", "friction");
         }
@@ -791,16 +842,31 @@ impl Study {
     /// # Errors
     /// An expression that does not parse (a flag's; a file's is checked on reading).
     pub fn torque(&self) -> Result<Option<Law>, Error> {
-        self.torque_nm
-            .as_ref()
-            .map(|g| match &g.setting {
-                Setting::Number(v) => Ok(Law::constant(*v, 1.0)),
-                Setting::Expr(text) => Law::parse(text, "--torque-nm", 1.0),
-                Setting::List(_) => Err(Error::Setting {
+        let Some(g) = &self.torque_nm else {
+            return Ok(None);
+        };
+        let law = match &g.setting {
+            Setting::Number(v) => Law::constant(*v, 1.0),
+            Setting::Expr(text) => Law::parse(text, "--torque-nm", 1.0)?,
+            Setting::List(_) => {
+                return Err(Error::Setting {
                     message: "the drive line's torque is one expression, not a list".into(),
-                }),
-            })
-            .transpose()
+                });
+            }
+        };
+        // A law that is not a number where the run starts (`0/0`, `1/w` from rest)
+        // would stop the integrator at its first step with less to say.
+        let w0 = self.drives()?.speed.at(0.0).v;
+        let t0 = law.at(0.0, w0);
+        if !t0.is_finite() {
+            return Err(Error::Setting {
+                message: format!(
+                    "{} is {t0} at the start (t = 0, w = {w0} rad/s): a torque must be a finite number of N·m",
+                    g.at.as_deref().unwrap_or("--torque-nm")
+                ),
+            });
+        }
+        Ok(Some(law))
     }
 
     /// Whether a coordinate moves freely (the shaft under a torque, the yoke under
@@ -931,12 +997,21 @@ impl Study {
         );
         doc.insert(
             "solver".into(),
-            table(vec![
-                ("method", value_name(&o.method)),
-                ("rtol", Value::Float(o.rtol)),
-                ("start", value_name(&o.start)),
-                ("friction", Value::Boolean(o.friction)),
-            ]),
+            table(
+                vec![
+                    ("method", value_name(&o.method)),
+                    ("rtol", Value::Float(o.rtol)),
+                    ("start", value_name(&o.start)),
+                    ("friction", Value::Boolean(o.friction)),
+                    ("max_steps", Value::Integer(o.max_steps as i64)),
+                ]
+                .into_iter()
+                .chain(
+                    o.max_wall
+                        .map(|d| ("max_wall_time", Value::Float(d.as_secs_f64()))),
+                )
+                .collect(),
+            ),
         );
         doc.insert(
             "analysis".into(),

@@ -1,6 +1,7 @@
 //! The `bentaxis` command line, end to end: what it prints, what it writes, and how it
 //! refuses bad input.
 
+mod bounds;
 mod kinematics;
 mod params;
 mod run_dir;

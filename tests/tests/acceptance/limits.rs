@@ -121,3 +121,32 @@ fn toml_nested_ten_thousand_deep_is_an_error() {
     let params = format!("Mp = {deep}\n");
     assert!(model_dsl::params::ParamFile::parse(Source::new("deep.toml", params)).is_err());
 }
+
+#[test]
+fn a_text_past_the_size_limit_is_a_diagnostic() {
+    let big = format!("{}\n", "# padding\n".repeat(500_000));
+    let rendered = generate(big).expect("refused");
+    assert!(
+        rendered.contains("E0016") && rendered.contains("may be at most 4 MiB"),
+        "{rendered}"
+    );
+}
+
+#[test]
+fn thousands_of_errors_render_the_first_hundred_and_count_the_rest() {
+    let text: String = (0..16_000).map(|i| format!("unknown_{i} = 1\n")).collect();
+    let path = std::env::temp_dir().join(format!("bentaxis-many-{}.toml", std::process::id()));
+    std::fs::write(&path, &text).unwrap();
+    let result = bentaxis::model::params::load(Some(&path));
+    let _ = std::fs::remove_file(&path);
+    let rendered = result.expect_err("unknown keys are errors").to_string();
+    let tail: String = rendered
+        .lines()
+        .rev()
+        .take(3)
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert_eq!(rendered.matches("error[E").count(), 100, "{tail}");
+    // The 16,000 unknown keys and the parameters they leave without a value.
+    assert!(rendered.contains("and 15901 more error(s)"), "{tail}");
+}
