@@ -351,6 +351,29 @@ pub fn expr_text(e: &Expr) -> String {
     }
 }
 
+/// A number in the shorter of its plain and its scientific forms, both the shortest
+/// text that reads back as the same `f64`: `1500`, `1e-4`, `1e200` (whose plain
+/// form has 201 digits).
 fn num_text(v: f64) -> String {
-    format!("{v}")
+    let (plain, sci) = (format!("{v}"), format!("{v:e}"));
+    if sci.len() < plain.len() { sci } else { plain }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::num_text;
+
+    #[test]
+    fn numbers_print_short_and_read_back() {
+        for (v, text) in [
+            (1500.0, "1500"),
+            (1e-4, "1e-4"),
+            (1e200, "1e200"),
+            (0.5, "0.5"),
+            (1.25e-7, "1.25e-7"),
+        ] {
+            assert_eq!(num_text(v), text);
+            assert_eq!(text.parse::<f64>().unwrap(), v);
+        }
+    }
 }

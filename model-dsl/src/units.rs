@@ -23,16 +23,28 @@ impl Dim {
     /// Temperature, in K.
     pub const TEMPERATURE: Dim = Dim([0, 0, 0, 2]);
 
+    /// The largest exponent of a base unit a dimension may carry: past it the
+    /// arithmetic saturates, and the checker refuses what is out of range.
+    pub const MAX_EXPONENT: i8 = 32;
+
     /// Whether the dimension is [`Dim::NONE`].
     pub fn is_none(self) -> bool {
         self == Dim::NONE
     }
 
-    /// The dimension raised to a whole power.
+    /// Whether every exponent is within ±[`Dim::MAX_EXPONENT`].
+    pub fn in_range(self) -> bool {
+        self.0
+            .iter()
+            .all(|e| e.unsigned_abs() <= 2 * Self::MAX_EXPONENT as u8)
+    }
+
+    /// The dimension raised to a whole power; an exponent past the range saturates
+    /// (see [`Dim::in_range`]).
     pub fn powi(self, n: i32) -> Dim {
         let mut r = [0i8; 4];
         for (k, slot) in r.iter_mut().enumerate() {
-            *slot = (self.0[k] as i32 * n) as i8;
+            *slot = saturate(i64::from(self.0[k]) * i64::from(n));
         }
         Dim(r)
     }
@@ -43,7 +55,7 @@ impl Dim {
         let mut r = [0i8; 4];
         for (k, slot) in r.iter_mut().enumerate() {
             let e = self.0[k] as f64 * p;
-            if (e - e.round()).abs() > 1e-12 || e.abs() > 100.0 {
+            if (e - e.round()).abs() > 1e-12 || e.abs() > f64::from(2 * Self::MAX_EXPONENT) {
                 return None;
             }
             *slot = e.round() as i8;
@@ -60,10 +72,16 @@ impl Mul for Dim {
     fn mul(self, o: Dim) -> Dim {
         let mut r = [0i8; 4];
         for (k, slot) in r.iter_mut().enumerate() {
-            *slot = self.0[k] + o.0[k];
+            *slot = saturate(i64::from(self.0[k]) + i64::from(o.0[k]));
         }
         Dim(r)
     }
+}
+
+/// A doubled exponent held in range of its storage: anything past ±127 is past
+/// [`Dim::MAX_EXPONENT`] anyway, and stays so.
+fn saturate(e: i64) -> i8 {
+    e.clamp(i64::from(i8::MIN + 1), i64::from(i8::MAX)) as i8
 }
 
 impl Div for Dim {

@@ -1,4 +1,4 @@
-//! `cargo xtask regen [--check]`.
+//! `cargo xtask regen [--check]` and `cargo xtask fuzz [--release] [ARGS]`.
 
 use std::process::ExitCode;
 use std::time::Instant;
@@ -19,13 +19,40 @@ fn main() -> ExitCode {
             };
             run_regen(mode)
         }
+        "fuzz" => run_fuzz(rest),
         _ => usage(),
     }
 }
 
 fn usage() -> ExitCode {
-    eprintln!("usage: cargo xtask regen [--check]");
+    eprintln!(
+        "usage: cargo xtask regen [--check]\n       cargo xtask fuzz [--release] [--seconds S] [--inputs N] [--seed K] [--workers W] [--replay TARGET:SEED:INDEX]"
+    );
     ExitCode::from(2)
+}
+
+/// Builds and runs the fuzzer (`tests/fuzz`), passing the arguments on. Without
+/// `--release` it builds with the test profile, so that after `cargo test` little
+/// is left to build; a long run wants `--release`.
+fn run_fuzz(args: &[String]) -> ExitCode {
+    let release = args.iter().any(|a| a == "--release");
+    let rest: Vec<&String> = args.iter().filter(|a| *a != "--release").collect();
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let status = std::process::Command::new(cargo)
+        .current_dir(project_root())
+        .args(["run", "--quiet", "-p", "bentaxis-fuzz", "--profile"])
+        .arg(if release { "release" } else { "test" })
+        .arg("--")
+        .args(rest)
+        .status();
+    match status {
+        Ok(s) if s.success() => ExitCode::SUCCESS,
+        Ok(s) => ExitCode::from(s.code().map_or(1, |c| c.clamp(1, 255) as u8)),
+        Err(e) => {
+            eprintln!("cannot run cargo: {e}");
+            ExitCode::FAILURE
+        }
+    }
 }
 
 fn run_regen(mode: Mode) -> ExitCode {

@@ -30,6 +30,10 @@ impl Checker<'_> {
                 }
             }
         }
+        if !out.dim.in_range() {
+            self.diags.push(super::exprs::out_of_range(out.dim, u.span));
+            return Err(());
+        }
         Ok(out)
     }
 

@@ -571,6 +571,9 @@ impl<'a> Checker<'a> {
                 }
             }
         };
+        if !ty.dim().in_range() {
+            return Err(Some(out_of_range(ty.dim(), span)));
+        }
         let (l, r) = (Box::new(l), Box::new(r));
         let kind = match op {
             Add => ExprKind::Add(l, r),
@@ -581,4 +584,22 @@ impl<'a> Checker<'a> {
         };
         Ok(Expr { kind, ty, span })
     }
+}
+
+/// The error for a dimension past the exponents the language carries (shown unless
+/// its exponents saturated, where it would show the wrong one).
+pub(super) fn out_of_range(dim: Dim, span: crate::span::Span) -> Diagnostic {
+    let shown = if dim.raw().iter().any(|e| e.unsigned_abs() >= 127) {
+        String::new()
+    } else {
+        format!(" ({dim})")
+    };
+    Diagnostic::new(
+        Code::Dimension,
+        format!(
+            "this quantity's dimension{shown} has an exponent past ±{}",
+            Dim::MAX_EXPONENT
+        ),
+    )
+    .primary(span, "no physical quantity has such a dimension")
 }

@@ -61,7 +61,7 @@ pub(super) fn unit_dim_quiet(u: &ast::UnitExpr) -> Option<Dim> {
     for (name, exp) in &u.factors {
         out = out.mul(units::lookup(&name.name)?.powi(*exp));
     }
-    Some(out.dim)
+    Some(out.dim).filter(|d| d.in_range())
 }
 
 pub(super) fn const_expr(v: f64, span: Span) -> Expr {

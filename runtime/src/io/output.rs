@@ -38,15 +38,22 @@ pub fn write_to(
                 source,
             });
     };
-    let target = follow(path)?;
-    match std::fs::metadata(&target) {
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    // The OS follows the links (`/dev/stdout`'s to a pipe too, which no path names).
+    match std::fs::metadata(path) {
         Ok(meta) if meta.is_dir() => Err(Error::Input {
             path: path.to_path_buf(),
             what: "output file",
             reason: "is a directory".into(),
         }),
-        Ok(meta) if !meta.is_file() => directly(&target, write),
-        _ => atomically(&target, write),
+        Ok(meta) if !meta.is_file() => directly(path, write),
+        Ok(_) => atomically(&std::fs::canonicalize(path).map_err(io)?, write),
+        // Nothing there, or a link to nothing yet: the file it names is made.
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => atomically(&follow(path)?, write),
+        Err(e) => Err(io(e)),
     }
 }
 

@@ -71,6 +71,16 @@ pub fn load_source(source: Source) -> Result<Params, Error> {
 }
 
 /// A parameter file's value of every parameter (NaN for the derived ones).
+/// The parameters a parameter file's text gives, checked as [`load`] checks a file.
+///
+/// # Errors
+/// As [`load`], but for reading the file.
+pub fn parse(source: Source) -> Result<Params, Error> {
+    let params = Params::from_values(&resolve(source)?);
+    check_feasible(&params)?;
+    Ok(params)
+}
+
 fn resolve(source: Source) -> Result<[f64; N_PARAMS], Error> {
     let rendered = |d: Diagnostics, s: &Source| Error::Params {
         rendered: d.render(s),

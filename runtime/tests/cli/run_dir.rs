@@ -220,10 +220,15 @@ fn a_sweep_replaces_a_simulate() {
 #[test]
 fn a_failed_run_writes_nothing_and_leaves_the_run_before_complete() {
     let fail = ["--start", "periodic", "--speed-rpm", "0"];
-    let dir = run_dir("failed_new");
-    let out = simulate(&dir, &fail);
-    assert!(!out.status.success());
-    assert!(!dir.exists(), "the failed run left the directory it made");
+    for bad in [&fail[..], &["--rtol", "10"]] {
+        let dir = run_dir("failed_new");
+        let out = simulate(&dir, bad);
+        assert!(!out.status.success());
+        assert!(
+            !dir.exists(),
+            "{bad:?}: the failed run left the directory it made"
+        );
+    }
     let dir = run_dir("failed_over");
     succeeds(simulate(&dir, &[]));
     let before = std::fs::read_to_string(dir.join("manifest.json")).unwrap();
@@ -306,6 +311,10 @@ fn a_single_file_goes_to_standard_output_through_a_symlink_or_into_a_device() {
     }
     #[cfg(target_os = "linux")]
     {
+        // `/dev/stdout` is a symlink to the process's own standard output.
+        let through = kinematics_to("/dev/stdout");
+        assert!(through.status.success());
+        assert_eq!(json(&String::from_utf8(through.stdout).unwrap()), printed);
         let full = kinematics_to("/dev/full");
         assert!(!full.status.success(), "a full device took the output");
         assert!(String::from_utf8_lossy(&full.stderr).contains("/dev/full"));

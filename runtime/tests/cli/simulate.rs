@@ -242,9 +242,7 @@ fn report_assembles_a_run_into_one_page() {
         &["report", dir.join("missing").to_str().unwrap()],
         &["not a complete bentaxis run"],
     );
-    // A file changed since the run is refused by its checksum (a summary that is
-    // not what `simulate` writes is refused at its key even so: the report's unit
-    // tests).
+    // A file changed since the run is refused by its checksum.
     let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     let bad = summary.replacen(
         "\"mean_flow_lpm\": ",
@@ -259,6 +257,28 @@ fn report_assembles_a_run_into_one_page() {
             "not a complete bentaxis run",
             "summary.json` changed since the run",
         ],
+    );
+    // Listed in the manifest as it now is, the summary is read, and refused at the
+    // key that is wrong, not shown with a blank.
+    let bytes = std::fs::read(dir.join("summary.json")).unwrap();
+    let sha: String = {
+        use sha2::Digest;
+        sha2::Sha256::digest(&bytes)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
+    };
+    let mut manifest = json(&std::fs::read_to_string(dir.join("manifest.json")).unwrap());
+    for f in manifest["files"].as_array_mut().unwrap() {
+        if f["path"] == "summary.json" {
+            f["bytes"] = bytes.len().into();
+            f["sha256"] = sha.clone().into();
+        }
+    }
+    std::fs::write(dir.join("manifest.json"), manifest.to_string()).unwrap();
+    refused(
+        &["report", dir.to_str().unwrap()],
+        &["not the summary.json bentaxis writes", "mean_flow_lpm"],
     );
 }
 
