@@ -322,9 +322,10 @@ pub struct SolverFailed {
 /// Why the integrator stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum SolverCause {
-    /// diffsol's own error: a failed step, a singular Newton system.
+    /// The integrator's own error: a failed step, a singular Newton system (diffsol's
+    /// error is its source).
     #[error(transparent)]
-    Diffsol(#[from] diffsol::error::DiffsolError),
+    Integrator(#[from] integrate::Error),
     /// The run's own check: a state that is not finite, no progress.
     #[error("{0}")]
     Stopped(String),

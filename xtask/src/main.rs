@@ -1,4 +1,5 @@
-//! `cargo xtask regen [--check]` and `cargo xtask fuzz [--release] [ARGS]`.
+//! `cargo xtask regen [--check]`, `cargo xtask fuzz [--release] [ARGS]` and
+//! `cargo xtask reference [--bin PATH]`.
 
 use std::process::ExitCode;
 use std::time::Instant;
@@ -20,13 +21,14 @@ fn main() -> ExitCode {
             run_regen(mode)
         }
         "fuzz" => run_fuzz(rest),
+        "reference" => run_reference(rest),
         _ => usage(),
     }
 }
 
 fn usage() -> ExitCode {
     eprintln!(
-        "usage: cargo xtask regen [--check]\n       cargo xtask fuzz [--release] [--seconds S] [--inputs N] [--seed K] [--workers W] [--replay TARGET:SEED:INDEX]"
+        "usage: cargo xtask regen [--check]\n       cargo xtask fuzz [--release] [--seconds S] [--inputs N] [--seed K] [--workers W] [--replay TARGET:SEED:INDEX]\n       cargo xtask reference [--bin PATH]"
     );
     ExitCode::from(2)
 }
@@ -50,6 +52,50 @@ fn run_fuzz(args: &[String]) -> ExitCode {
         Ok(s) => ExitCode::from(s.code().map_or(1, |c| c.clamp(1, 255) as u8)),
         Err(e) => {
             eprintln!("cannot run cargo: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Records the reference runs (`tests/reference/`) with a release build of the
+/// runtime, or with the binary `--bin` names (an older commit's, to record the
+/// references before a change of the numerics).
+fn run_reference(args: &[String]) -> ExitCode {
+    let root = project_root();
+    let bin = match args {
+        [] => {
+            let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+            let built = std::process::Command::new(cargo)
+                .current_dir(&root)
+                .args([
+                    "build",
+                    "--quiet",
+                    "--release",
+                    "-p",
+                    "bentaxis",
+                    "--bin",
+                    "bentaxis",
+                ])
+                .status();
+            if !matches!(built, Ok(s) if s.success()) {
+                eprintln!("cannot build the runtime");
+                return ExitCode::FAILURE;
+            }
+            root.join("target/release/bentaxis")
+        }
+        [flag, path] if flag == "--bin" => path.into(),
+        _ => return usage(),
+    };
+    match xtask::reference::record(&root, &bin) {
+        Ok(()) => {
+            println!(
+                "recorded {} reference runs in tests/reference",
+                xtask::reference::CASES.len()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("{e}");
             ExitCode::FAILURE
         }
     }

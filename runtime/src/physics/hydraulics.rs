@@ -22,7 +22,7 @@ use generated::{
     Coords, EXTERNS, FAMILY_REACTIONS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM,
     GlobalSystem, N_COORDS, Params, Prelude, PreludeFn, RuntimeFunctions, Vars,
 };
-use std::cell::RefCell;
+use std::cell::{Ref, RefCell};
 
 /// One output's value: its index in the outputs table, the member (0 for a global
 /// output) and the value.
@@ -457,38 +457,39 @@ impl<'a> System<'a> {
 
     /// The coordinates and the runtime-function values the hydraulics read at
     /// `(t, x)`, from the cache when the coordinates are the last ones asked for.
-    fn at(&self, t: f64, x: &[f64]) -> AtTime {
+    fn at(&self, t: f64, x: &[f64]) -> Ref<'_, AtTime> {
         self.at_with(t, x, false)
     }
 
     /// As [`System::at`], with every runtime function: outputs and loads read the
     /// ones the hydraulics do not (the lands between ports).
-    fn at_full(&self, t: f64, x: &[f64]) -> AtTime {
+    fn at_full(&self, t: f64, x: &[f64]) -> Ref<'_, AtTime> {
         self.at_with(t, x, true)
     }
 
-    fn at_with(&self, t: f64, x: &[f64], full: bool) -> AtTime {
+    /// The cached values, borrowed: a caller that evaluates the rates again (the
+    /// free coordinates' differences) lets go of them first.
+    fn at_with(&self, t: f64, x: &[f64], full: bool) -> Ref<'_, AtTime> {
         let q = self.coords(t, x);
-        if let Some(a) = &*self.at_time.borrow()
-            && a.t == t
-            && a.q == q
-            && (a.full || !full)
-        {
-            return a.clone();
+        let hit = matches!(
+            &*self.at_time.borrow(),
+            Some(a) if a.t == t && a.q == q && (a.full || !full)
+        );
+        if !hit {
+            let a = AtTime {
+                t,
+                q,
+                full,
+                global: self.global_externs(&q, full),
+                members: self
+                    .members
+                    .iter()
+                    .map(|m| self.member_externs(&q, m, full))
+                    .collect(),
+            };
+            *self.at_time.borrow_mut() = Some(a);
         }
-        let a = AtTime {
-            t,
-            q,
-            full,
-            global: self.global_externs(&q, full),
-            members: self
-                .members
-                .iter()
-                .map(|m| self.member_externs(&q, m, full))
-                .collect(),
-        };
-        *self.at_time.borrow_mut() = Some(a.clone());
-        a
+        Ref::map(self.at_time.borrow(), |a| a.as_ref().expect("just filled"))
     }
 
     /// The states at t = 0: the free coordinates' from their start, a controller's
@@ -564,6 +565,7 @@ impl<'a> System<'a> {
         let xg = &x[self.global_offset..self.free_offset];
         let mut sums = vec![0.0; self.global.n_sums];
         let prelude = self.prelude(q, xg, ug, |fs| fs.prelude_rates);
+        let (mut rates, mut terms) = (Vec::new(), Vec::new());
         for (mi, m) in self.members.iter().enumerate() {
             let fs = self.family(m);
             let uf = &at.members[mi];
@@ -576,8 +578,8 @@ impl<'a> System<'a> {
                 prelude: &prelude,
                 ..Vars::EMPTY
             };
-            let mut rates = vec![0.0; fs.states.len()];
-            let mut terms = vec![0.0; fs.sums.len()];
+            rates.resize(fs.states.len(), 0.0);
+            terms.resize(fs.sums.len(), 0.0);
             (fs.rates)(self.p, q, &v, m.index, &mut rates, &mut terms);
             for (k, &s) in fs.sums.iter().enumerate() {
                 sums[s] += terms[k];
@@ -595,13 +597,13 @@ impl<'a> System<'a> {
         // Free coordinates' accelerations read the loads, which read every runtime
         // function.
         let at = self.at_with(t, x, self.free_offset < self.len);
-        let (q, ug) = (at.q, at.global.clone());
         let sums = self.sums(&at, x, |m, rates| {
             dx[m.offset..m.offset + rates.len()].copy_from_slice(rates);
         });
+        let q = at.q;
         let v = Vars {
             global: &x[self.global_offset..self.free_offset],
-            ext_global: &ug,
+            ext_global: &at.global,
             sums: &sums,
             ..Vars::EMPTY
         };
@@ -732,6 +734,8 @@ impl<'a> System<'a> {
             }
         }
         if self.free_offset < n {
+            // The differences evaluate the rates, which refill the cache.
+            drop(at);
             self.free_columns(t, x, &mut j);
         }
         j
@@ -826,7 +830,7 @@ impl<'a> System<'a> {
 
     /// The coordinates, every runtime value and the sums at `(t, x)`.
     pub fn instant(&self, t: f64, x: &[f64]) -> Result<(AtTime, Vec<f64>), Error> {
-        let mut at = self.at_full(t, x);
+        let mut at = self.at_full(t, x).clone();
         let sums = self.sums(&at, x, |_, _| {});
         at.q = self.accelerated(&at, x, &sums)?;
         Ok((at, sums))
@@ -914,9 +918,7 @@ impl<'a> System<'a> {
                 kinetic += 0.5 * f.inertia * values[k][1] * values[k][1];
             }
         }
-        let balance = snapshot.global_balance(&lam).relative();
-        let friction_power = snapshot.friction_power(&lam);
-        let constraint_power = snapshot.constraint_power(&lam);
+        let checks = snapshot.checks(&lam);
         let mut out = Vec::new();
         let externs = &at.members;
         for (k, info) in generated::OUTPUTS
@@ -961,9 +963,9 @@ impl<'a> System<'a> {
         Ok(Outputs {
             q,
             samples: out,
-            balance,
-            friction_power,
-            constraint_power,
+            balance: checks.balance.relative(),
+            friction_power: checks.friction_power,
+            constraint_power: checks.constraint_power,
             iterations: lam.iterations,
             shares,
             kinetic,

@@ -626,14 +626,60 @@ impl<'a> Snapshot<'a> {
         out
     }
 
+    /// Every body's motion and every joint's geometry at this instant, each family
+    /// entity once per member: what [`Snapshot::checks`] reads many times over.
+    fn frame(&self) -> Frame {
+        let each = |family: Option<usize>| -> Vec<usize> {
+            self.instances(family)
+                .iter()
+                .map(|m| m.map_or(0, |m| m.index))
+                .collect()
+        };
+        Frame {
+            motions: BODIES
+                .iter()
+                .map(|body| {
+                    each(body.family)
+                        .into_iter()
+                        .map(|i| (i, (body.motion)(self.p, &self.q, i)))
+                        .collect()
+                })
+                .collect(),
+            geometry: JOINTS
+                .iter()
+                .map(|joint| {
+                    each(joint.family)
+                        .into_iter()
+                        .map(|i| (i, (joint.geometry)(self.p, &self.q, i)))
+                        .collect()
+                })
+                .collect(),
+        }
+    }
+
+    /// The balance of the moving assembly against the case, the friction's power and
+    /// the constraints' power, from one [`Frame`] of motions and geometries.
+    pub fn checks(&self, lam: &Solved) -> Checks {
+        let frame = self.frame();
+        Checks {
+            balance: self.global_balance_in(&frame, lam),
+            friction_power: self.friction_power_in(&frame, lam),
+            constraint_power: self.constraint_power_in(&frame, lam),
+        }
+    }
+
     /// The power of the reactions of every joint that does not drive a coordinate:
     /// zero for ideal joints, whose components act only along directions the
     /// kinematics keeps still. A joint whose constrained direction moves (the rods'
     /// prescribed spin, say) shows here.
     pub fn constraint_power(&self, lam: &Solved) -> f64 {
+        self.constraint_power_in(&self.frame(), lam)
+    }
+
+    fn constraint_power_in(&self, frame: &Frame, lam: &Solved) -> f64 {
         let mut total = 0.0;
         let mut component = 0;
-        for joint in &JOINTS {
+        for (j, joint) in JOINTS.iter().enumerate() {
             let first = component;
             let n = REACTIONS[first..]
                 .iter()
@@ -643,13 +689,11 @@ impl<'a> Snapshot<'a> {
             if joint.drives {
                 continue;
             }
-            for inst in self.instances(joint.family) {
-                let i = inst.map_or(0, |m| m.index);
-                let g = (joint.geometry)(self.p, &self.q, i);
-                let (dv, dw) = self.relative_motion(joint.from, joint.to, g.at, i);
+            for (i, g) in &frame.geometry[j] {
+                let (dv, dw) = self.relative_motion(frame, joint.from, joint.to, g.at, *i);
                 let nf = g.force.len();
                 for c in 0..n {
-                    let l = lam.component(first + c, i);
+                    let l = lam.component(first + c, *i);
                     let (d, rel) = if c < nf {
                         (g.force[c], dv)
                     } else {
@@ -662,9 +706,11 @@ impl<'a> Snapshot<'a> {
         total
     }
 
-    /// The velocity at `at` and the angular velocity of body `to` relative to `from`.
+    /// The velocity at `at` and the angular velocity of body `to` relative to `from`,
+    /// member `i`'s.
     fn relative_motion(
         &self,
+        frame: &Frame,
         from: Option<usize>,
         to: Option<usize>,
         at: [f64; 3],
@@ -673,7 +719,12 @@ impl<'a> Snapshot<'a> {
         let motion = |b: Option<usize>| match b {
             None => ([0.0; 3], [0.0; 3]),
             Some(b) => {
-                let mo = (BODIES[b].motion)(self.p, &self.q, i);
+                // A member the frame does not hold (a family body seen from a global
+                // joint) is computed here.
+                let mo = frame
+                    .motion(b, i)
+                    .copied()
+                    .unwrap_or_else(|| (BODIES[b].motion)(self.p, &self.q, i));
                 (add(mo.v_cg, cross(mo.omega, sub(at, mo.r_cg))), mo.omega)
             }
         };
@@ -686,16 +737,20 @@ impl<'a> Snapshot<'a> {
     /// second body's point relative to the first's, its moment against their relative
     /// angular velocity. Negative: friction takes power out.
     pub fn friction_power(&self, lam: &Solved) -> f64 {
+        self.friction_power_in(&self.frame(), lam)
+    }
+
+    fn friction_power_in(&self, frame: &Frame, lam: &Solved) -> f64 {
         let mut total = 0.0;
-        for joint in JOINTS.iter().filter(|j| j.friction.is_some()) {
-            let pos = joint.friction.expect("filtered");
-            for inst in self.instances(joint.family) {
-                let i = inst.map_or(0, |m| m.index);
-                let g = (joint.geometry)(self.p, &self.q, i);
-                let slice = lam.slice(joint.family, i);
+        for (j, joint) in JOINTS.iter().enumerate() {
+            let Some(pos) = joint.friction else {
+                continue;
+            };
+            for (i, g) in &frame.geometry[j] {
+                let slice = lam.slice(joint.family, *i);
                 let f = [slice[pos], slice[pos + 1], slice[pos + 2]];
                 let m = [slice[pos + 3], slice[pos + 4], slice[pos + 5]];
-                let (dv, dw) = self.relative_motion(joint.from, joint.to, g.at, i);
+                let (dv, dw) = self.relative_motion(frame, joint.from, joint.to, g.at, *i);
                 total += (0..3).map(|k| f[k] * dv[k] + m[k] * dw[k]).sum::<f64>();
             }
         }
@@ -704,6 +759,10 @@ impl<'a> Snapshot<'a> {
 
     /// The case reactions and all loads against the momentum of every body, about O.
     pub fn global_balance(&self, lam: &Solved) -> Balance {
+        self.global_balance_in(&self.frame(), lam)
+    }
+
+    fn global_balance_in(&self, frame: &Frame, lam: &Solved) -> Balance {
         let mut force = [0.0; 3];
         let mut moment = [0.0; 3];
         let (mut fs, mut ms) = (0.0_f64, 0.0_f64);
@@ -714,10 +773,8 @@ impl<'a> Snapshot<'a> {
             *ms = ms.max(norm(m));
         };
         // Rate of change of momentum, with weights moved to this side.
-        for body in &BODIES {
-            for inst in self.instances(body.family) {
-                let i = inst.map_or(0, |m| m.index);
-                let m = (body.motion)(self.p, &self.q, i);
+        for (body, motions) in BODIES.iter().zip(&frame.motions) {
+            for &(i, m) in motions {
                 let mp = (body.mass)(self.p, &self.q, i);
                 let net = sub(mp.weight, scale(mp.mass, m.a_cg));
                 let i_omega = mat_vec(&mp.inertia, m.omega_body);
@@ -732,7 +789,7 @@ impl<'a> Snapshot<'a> {
             }
         }
         let mut component = 0;
-        for joint in &JOINTS {
+        for (j, joint) in JOINTS.iter().enumerate() {
             let first = component;
             let n = REACTIONS[first..]
                 .iter()
@@ -748,9 +805,7 @@ impl<'a> Snapshot<'a> {
             }
             // On the moving parts: +λ if the case is the first body.
             let sign = if joint.from.is_none() { 1.0 } else { -1.0 };
-            for inst in self.instances(joint.family) {
-                let i = inst.map_or(0, |m| m.index);
-                let g = (joint.geometry)(self.p, &self.q, i);
+            for &(i, ref g) in &frame.geometry[j] {
                 if let Some(pos) = joint.friction {
                     let slice = lam.slice(joint.family, i);
                     let f = scale(sign, [slice[pos], slice[pos + 1], slice[pos + 2]]);
@@ -795,4 +850,35 @@ impl<'a> Snapshot<'a> {
             moment_scale: ms,
         }
     }
+}
+
+/// Every body's motion and every joint's geometry at one instant, by member index
+/// (0 for a global entity).
+struct Frame {
+    /// `[body]`: each instance's member index and motion.
+    motions: Vec<Vec<(usize, generated::BodyMotion)>>,
+    /// `[joint]`: each instance's member index and geometry.
+    geometry: Vec<Vec<(usize, generated::JointGeometry)>>,
+}
+
+impl Frame {
+    /// The motion of body `b` for member `i`; a global body's whatever `i`.
+    fn motion(&self, b: usize, i: usize) -> Option<&generated::BodyMotion> {
+        let all = &self.motions[b];
+        match all.as_slice() {
+            [(0, m)] => Some(m),
+            _ => all.iter().find(|(k, _)| *k == i).map(|(_, m)| m),
+        }
+    }
+}
+
+/// The checks of a solve at one instant ([`Snapshot::checks`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Checks {
+    /// The moving assembly's balance against the case ([`Snapshot::global_balance`]).
+    pub balance: Balance,
+    /// The friction's power ([`Snapshot::friction_power`]).
+    pub friction_power: f64,
+    /// The non-driving reactions' power ([`Snapshot::constraint_power`]).
+    pub constraint_power: f64,
 }

@@ -68,18 +68,6 @@ fn wrap(a: f64) -> f64 {
     a.rem_euclid(TAU)
 }
 
-/// Gauss–Legendre nodes and weights on [-1, 1], 16 points.
-const GL: [(f64, f64); 8] = [
-    (0.095_012_509_837_637_44, 0.189_450_610_455_068_5),
-    (0.281_603_550_779_258_9, 0.182_603_415_044_923_6),
-    (0.458_016_777_657_227_4, 0.169_156_519_395_002_5),
-    (0.617_876_244_402_643_8, 0.149_595_988_816_576_7),
-    (0.755_404_408_355_003, 0.124_628_971_255_533_9),
-    (0.865_631_202_387_831_8, 0.095_158_511_682_492_78),
-    (0.944_575_023_073_232_6, 0.062_253_523_938_647_89),
-    (0.989_400_934_991_649_9, 0.027_152_459_411_754_09),
-];
-
 impl Geometry {
     /// The mean radius of the kidneys' arcs, `Rm = (R2 + R3)/2`.
     pub fn rm(&self) -> f64 {
@@ -99,18 +87,17 @@ impl Geometry {
             .acos()
     }
 
-    /// The radii in `[R3, R2]` where `w(ρ) = c`, for `0 <= c`.
-    fn radii_where_w_is(&self, c: f64) -> Vec<f64> {
+    /// The two radii in `[R3, R2]` where `w(ρ) = c`, for `0 <= c`; none where `w`
+    /// never reaches `c`. They are clamped to the kidney's radii, so that a `c` near 0
+    /// gives its ends, not nothing.
+    fn radii_where_w_is(&self, c: f64) -> Option<[f64; 2]> {
         let (rm, rk) = (self.rm(), self.rk());
         let disc = rk * rk - rm * rm * c.sin().powi(2);
         if disc < 0.0 || c >= PI / 2.0 {
-            return Vec::new();
+            return None;
         }
         let b = rm * c.cos();
-        [b - disc.sqrt(), b + disc.sqrt()]
-            .into_iter()
-            .filter(|r| *r > self.r3 && *r < self.r2)
-            .collect()
+        Some([b - disc.sqrt(), b + disc.sqrt()].map(|r| r.clamp(self.r3, self.r2)))
     }
 
     /// Area of a port: an annular sector of angle `span` with round ends.
@@ -128,33 +115,41 @@ impl Geometry {
         self.h_leak * (TAU * self.rk() + (self.r2 + self.r3) * self.zeta_c)
     }
 
+    /// `∫ 2 w(ρ) ρ dρ` over `[R3, r]`: the part of a round end (a disc of radius `Rk`
+    /// centred on the mean circle) that lies within radius `r` of the plate's centre,
+    /// the lens of the two circles. The angles come from the half-angle forms of the
+    /// triangle with sides `r`, `Rm`, `Rk`, which stay exact where the law of
+    /// cosines' `acos` loses half its digits (at both ends, where the lens starts
+    /// and where it is the whole disc).
+    fn disc_within(&self, r: f64) -> f64 {
+        let r = r.clamp(self.r3, self.r2);
+        let (inner, outer) = (r - self.r3, self.r2 - r);
+        let (p, q) = (r + self.r3, r + self.r2);
+        // w(r) at the plate's centre, and the angle at the disc's centre.
+        let w = 2.0 * (inner * outer).sqrt().atan2((p * q).sqrt());
+        let beta = 2.0 * (inner * p).sqrt().atan2((q * outer).sqrt());
+        let rk = self.rk();
+        r * r * w + rk * rk * beta - 0.5 * (inner * p * outer * q).sqrt()
+    }
+
+    /// `∫ (a + b·w(ρ)) ρ dρ` over `[r0, r1]`, exactly: the annulus's share of `a`
+    /// and the round end's of `b`.
+    fn annulus_and_disc(&self, r0: f64, r1: f64, a: f64, b: f64) -> f64 {
+        0.5 * a * (r1 * r1 - r0 * r0) + 0.5 * b * (self.disc_within(r1) - self.disc_within(r0))
+    }
+
     /// `∫ max(0, d + 2 w(ρ)) ρ dρ` over `[R3, R2]`: the overlap of two arc-shaped
-    /// ports whose arcs' spans overlap by `d` (negative when they are apart).
+    /// ports whose arcs' spans overlap by `d` (negative when they are apart). Where
+    /// the spans overlap, it is the annular sector and a whole round end; apart, the
+    /// integrand is positive between the two radii where `w = −d/2`.
     fn overlap_integral(&self, d: f64) -> f64 {
-        // Where d + 2w changes sign, w = -d/2.
-        let mut cuts = vec![self.r3, self.r2];
-        if d < 0.0 {
-            cuts.extend(self.radii_where_w_is(-d / 2.0));
+        if d >= 0.0 {
+            return self.annulus_and_disc(self.r3, self.r2, d, 2.0);
         }
-        cuts.sort_by(f64::total_cmp);
-        let (rm, rk) = (self.rm(), self.rk());
-        let mut total = 0.0;
-        for pair in cuts.windows(2) {
-            // ρ = Rm + Rk sin s smooths the square-root ends of w.
-            let (s0, s1) = (
-                ((pair[0] - rm) / rk).clamp(-1.0, 1.0).asin(),
-                ((pair[1] - rm) / rk).clamp(-1.0, 1.0).asin(),
-            );
-            let (mid, half) = ((s0 + s1) / 2.0, (s1 - s0) / 2.0);
-            for &(x, wt) in &GL {
-                for s in [mid - half * x, mid + half * x] {
-                    let rho = rm + rk * s.sin();
-                    let l = (d + 2.0 * self.w(rho)).max(0.0);
-                    total += wt * half * l * rho * rk * s.cos();
-                }
-            }
+        match self.radii_where_w_is(-d / 2.0) {
+            Some([r0, r1]) => self.annulus_and_disc(r0, r1, d, 2.0).max(0.0),
+            None => 0.0,
         }
-        total
     }
 
     /// The overlap of a port whose arc spans `[a1, b1]` with one spanning `[a2, b2]`
@@ -248,31 +243,38 @@ impl Geometry {
     fn land_integral(&self, g0: f64, g1: f64, k0: f64, k1: f64) -> f64 {
         let shift = TAU * ((0.5 * (g0 + g1) - 0.5 * (k0 + k1)) / TAU).round();
         let (g0, g1) = (g0 - shift, g1 - shift);
-        let (rm, rk) = (self.rm(), self.rk());
-        // The integrand has kinks where an end of one interval meets an end of the
-        // other: where w equals half the differences of those ends.
-        let mut cuts = vec![self.r3, self.r2];
-        for c in [(g1 - g0) / 2.0, (k0 - g0) / 2.0, (g1 - k1) / 2.0] {
-            if c > 0.0 {
-                cuts.extend(self.radii_where_w_is(c));
+        // The integrand changes form where an end of one interval meets an end of
+        // the other: where w equals half the differences of those ends. Between
+        // those radii each end is one of its two, so the integrand is `a + b·w` or
+        // nothing, and integrates exactly.
+        let mut cuts = [self.r3; 8];
+        cuts[1] = self.r2;
+        for (k, c) in [(g1 - g0) / 2.0, (k0 - g0) / 2.0, (g1 - k1) / 2.0]
+            .into_iter()
+            .enumerate()
+        {
+            if let Some(radii) = self.radii_where_w_is(c).filter(|_| c > 0.0) {
+                cuts[2 + 2 * k..4 + 2 * k].copy_from_slice(&radii);
             }
         }
         cuts.sort_by(f64::total_cmp);
         let mut total = 0.0;
         for pair in cuts.windows(2) {
-            let (s0, s1) = (
-                ((pair[0] - rm) / rk).clamp(-1.0, 1.0).asin(),
-                ((pair[1] - rm) / rk).clamp(-1.0, 1.0).asin(),
-            );
-            let (mid, half) = ((s0 + s1) / 2.0, (s1 - s0) / 2.0);
-            for &(x, wt) in &GL {
-                for s in [mid - half * x, mid + half * x] {
-                    let rho = rm + rk * s.sin();
-                    let w = self.w(rho);
-                    let lo = (g0 + w).max(k0 - w);
-                    let hi = (g1 - w).min(k1 + w);
-                    total += wt * half * (hi - lo).max(0.0) * rho * rk * s.cos();
-                }
+            let w = self.w(0.5 * (pair[0] + pair[1]));
+            // Each end as (constant, coefficient of w).
+            let lo = if g0 + w >= k0 - w {
+                (g0, 1.0)
+            } else {
+                (k0, -1.0)
+            };
+            let hi = if g1 - w <= k1 + w {
+                (g1, -1.0)
+            } else {
+                (k1, 1.0)
+            };
+            let (a, b) = (hi.0 - lo.0, hi.1 - lo.1);
+            if a + b * w > 0.0 {
+                total += self.annulus_and_disc(pair[0], pair[1], a, b);
             }
         }
         total
@@ -282,6 +284,112 @@ impl Geometry {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Gauss–Legendre nodes and weights on [-1, 1], 16 points: the reference quadrature
+    /// the closed forms are checked against.
+    const GL: [(f64, f64); 8] = [
+        (0.095_012_509_837_637_44, 0.189_450_610_455_068_5),
+        (0.281_603_550_779_258_9, 0.182_603_415_044_923_6),
+        (0.458_016_777_657_227_4, 0.169_156_519_395_002_5),
+        (0.617_876_244_402_643_8, 0.149_595_988_816_576_7),
+        (0.755_404_408_355_003, 0.124_628_971_255_533_9),
+        (0.865_631_202_387_831_8, 0.095_158_511_682_492_78),
+        (0.944_575_023_073_232_6, 0.062_253_523_938_647_89),
+        (0.989_400_934_991_649_9, 0.027_152_459_411_754_09),
+    ];
+
+    /// `∫ f(ρ) ρ dρ` over `[r0, r1]` by 16-point Gauss–Legendre on 64 pieces, in
+    /// `ρ = Rm + Rk sin s`, which smooths the square-root ends of `w`: a reference
+    /// that shares nothing with the closed forms but the integrand.
+    fn quadrature(g: &Geometry, r0: f64, r1: f64, f: impl Fn(f64) -> f64) -> f64 {
+        let (rm, rk) = (g.rm(), g.rk());
+        let s = |r: f64| ((r - rm) / rk).clamp(-1.0, 1.0).asin();
+        let (s0, s1) = (s(r0), s(r1));
+        let pieces = 64;
+        let mut total = 0.0;
+        for k in 0..pieces {
+            let a = s0 + (s1 - s0) * k as f64 / pieces as f64;
+            let b = s0 + (s1 - s0) * (k + 1) as f64 / pieces as f64;
+            let (mid, half) = ((a + b) / 2.0, (b - a) / 2.0);
+            for &(x, wt) in &GL {
+                for t in [mid - half * x, mid + half * x] {
+                    let rho = rm + rk * t.sin();
+                    total += wt * half * f(rho) * rho * rk * t.cos();
+                }
+            }
+        }
+        total
+    }
+
+    /// The closed forms against the quadrature of their integrands, cut where the
+    /// integrands change form, over every overlap from apart to fully open: within
+    /// 1e-12 of the port's area.
+    #[test]
+    fn closed_forms_match_quadrature() {
+        let g = plate();
+        let full = g.port_area();
+        let reach = 2.0 * (g.rk() / g.rm()).asin();
+        let mut worst: f64 = 0.0;
+        for k in 0..=2000 {
+            let d = -reach * 1.02 + (reach * 1.02 + 0.3) * k as f64 / 2000.0;
+            let mut cuts = vec![g.r3, g.r2];
+            if d < 0.0 {
+                cuts.extend(g.radii_where_w_is(-d / 2.0).into_iter().flatten());
+            }
+            cuts.sort_by(f64::total_cmp);
+            let reference: f64 = cuts
+                .windows(2)
+                .map(|c| quadrature(&g, c[0], c[1], |r| (d + 2.0 * g.w(r)).max(0.0)))
+                .sum();
+            worst = worst.max((g.overlap_integral(d) - reference).abs());
+        }
+        assert!(
+            worst <= 1e-12 * full,
+            "overlap: {:.3e} of the port",
+            worst / full
+        );
+        // The lens at every radius, against its own integral.
+        for k in 0..=200 {
+            let r = g.r3 + (g.r2 - g.r3) * k as f64 / 200.0;
+            let reference = quadrature(&g, g.r3, r, |rho| 2.0 * g.w(rho));
+            let got = g.disc_within(r);
+            assert!(
+                (got - reference).abs() <= 1e-12 * full,
+                "lens at {r}: {got} vs {reference}"
+            );
+        }
+        // The lands, at shaft angles over a whole revolution.
+        let (k0, k1) = g.kidney_span(Kidney::Suction);
+        let spacing = TAU / 9.0;
+        for k in 0..720 {
+            let phase = TAU * k as f64 / 720.0;
+            let g0 = wrap(phase) + g.zeta_c / 2.0;
+            let g1 = g0 + spacing - g.zeta_c;
+            let shift = TAU * ((0.5 * (g0 + g1) - 0.5 * (k0 + k1)) / TAU).round();
+            let (g0, g1) = (g0 - shift, g1 - shift);
+            let mut cuts = vec![g.r3, g.r2];
+            for c in [(g1 - g0) / 2.0, (k0 - g0) / 2.0, (g1 - k1) / 2.0] {
+                if c > 0.0 {
+                    cuts.extend(g.radii_where_w_is(c).into_iter().flatten());
+                }
+            }
+            cuts.sort_by(f64::total_cmp);
+            let reference: f64 = cuts
+                .windows(2)
+                .map(|c| {
+                    quadrature(&g, c[0], c[1], |r| {
+                        let w = g.w(r);
+                        ((g1 - w).min(k1 + w) - (g0 + w).max(k0 - w)).max(0.0)
+                    })
+                })
+                .sum();
+            let got = g.solid_area(phase, spacing, Kidney::Suction);
+            assert!(
+                (got - reference).abs() <= 1e-12 * full,
+                "land at {phase}: {got} vs {reference}"
+            );
+        }
+    }
 
     /// Lands wide enough that a port at TDC or BDC touches neither kidney nor notch:
     /// port half-extent 6° + 6.2° (round end) < notch tip at 30° − 6.2° − 6.2°.

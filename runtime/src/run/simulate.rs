@@ -7,38 +7,13 @@ use crate::limits::{MAX_MEMORY, MAX_SAMPLES};
 use crate::model::drive::Drives;
 use crate::physics::dynamics::Coordinate;
 use crate::physics::hydraulics::{Counters, Externs, System};
-use diffsol::{
-    NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations, OdeSolverConfig, OdeSolverMethod,
-    OdeSolverStopReason, VectorCommon,
-};
 use generated::{Coords, OUTPUTS, OutputValue, Params, STATES};
+use integrate::{Ode, Settings, Stepper};
 use std::time::Instant;
 
-/// The integration method.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Method {
-    /// Variable-order backward differentiation (stiff).
-    Bdf,
-    /// Fourth-order ESDIRK with an embedded third-order estimate (stiff).
-    Esdirk34,
-    /// TR-BDF2 (stiff).
-    TrBdf2,
-    /// Tsitouras 5(4), explicit: for comparison only, the hydraulics are stiff.
-    Tsit45,
-}
-
-impl Method {
-    /// The method's name, as `--method`, a scenario's `solver.method` and
-    /// `summary.json` write it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Bdf => "bdf",
-            Method::Esdirk34 => "esdirk34",
-            Method::TrBdf2 => "tr-bdf2",
-            Method::Tsit45 => "tsit45",
-        }
-    }
-}
+/// The integration method (`--method`, a scenario's `solver.method`; `summary.json`
+/// writes its [`Method::name`]).
+pub use integrate::Method;
 
 /// How the cylinders start.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -281,8 +256,21 @@ fn columns(sys: &System, x0: &[f64]) -> Result<Vec<Column>, Error> {
         .collect())
 }
 
+impl Ode for System<'_> {
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        System::rhs(self, t, x, dx);
+    }
+
+    fn jacobian_times(&self, t: f64, x: &[f64], v: &[f64], out: &mut [f64]) {
+        System::jacobian_times(self, t, x, v, out);
+    }
+}
+
 /// Integrates from `x0` over `[0, duration]`, calling `sample` at every `k/rate`.
-#[allow(clippy::too_many_arguments)]
 fn integrate(
     sys: &System,
     x0: &[f64],
@@ -292,9 +280,6 @@ fn integrate(
     progress: &dyn Fn(f64),
     mut sample: impl FnMut(f64, &[f64]) -> Result<(), Error>,
 ) -> Result<(Vec<f64>, Stats), Error> {
-    let n = sys.len;
-    let atol = atol(x0, sys, opts.rtol);
-    let init = x0.to_vec();
     let fail = |t: f64, x: &[f64], cause: SolverCause| {
         Error::Solver(Box::new(SolverFailed {
             method: opts.method.name().to_string(),
@@ -303,48 +288,32 @@ fn integrate(
             cause,
         }))
     };
-    let problem = OdeBuilder::<NalgebraMat<f64>>::new()
-        .rtol(opts.rtol)
-        .atol(atol)
-        .rhs_implicit(
-            |x: &[f64], _p: &[f64], t: f64, y: &mut [f64]| sys.rhs(t, x, y),
-            |x: &[f64], _p: &[f64], t: f64, v: &[f64], y: &mut [f64]| {
-                sys.jacobian_times(t, x, v, y)
-            },
+    let settings = Settings {
+        method: opts.method,
+        rtol: opts.rtol,
+        atol: atol(x0, sys, opts.rtol),
+        // The runtime keeps its own step limit, with a message that says what it means.
+        max_steps: opts.max_steps.saturating_add(1),
+    };
+    integrate::with_stepper(sys, x0, &settings, |solver| {
+        drive(
+            solver,
+            sys,
+            x0,
+            duration,
+            rate,
+            opts,
+            progress,
+            &mut sample,
+            &fail,
         )
-        .init(
-            move |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&init),
-            n,
-        )
-        .build()
-        .map_err(|e| fail(0.0, x0, e.into()))?;
-    macro_rules! run {
-        ($solver:expr) => {{
-            let mut solver = $solver.map_err(|e| fail(0.0, x0, e.into()))?;
-            drive(
-                &mut solver,
-                sys,
-                x0,
-                duration,
-                rate,
-                opts,
-                progress,
-                &mut sample,
-                &fail,
-            )
-        }};
-    }
-    match opts.method {
-        Method::Bdf => run!(problem.bdf::<NalgebraLU<f64>>()),
-        Method::Esdirk34 => run!(problem.esdirk34::<NalgebraLU<f64>>()),
-        Method::TrBdf2 => run!(problem.tr_bdf2::<NalgebraLU<f64>>()),
-        Method::Tsit45 => run!(problem.tsit45()),
-    }
+    })
+    .map_err(|e| fail(0.0, x0, e.into()))?
 }
 
 #[allow(clippy::too_many_arguments)]
-fn drive<'a, Eqn, S>(
-    solver: &mut S,
+fn drive(
+    solver: &mut dyn Stepper,
     sys: &System,
     x0: &[f64],
     duration: f64,
@@ -353,14 +322,8 @@ fn drive<'a, Eqn, S>(
     progress: &dyn Fn(f64),
     sample: &mut impl FnMut(f64, &[f64]) -> Result<(), Error>,
     fail: &dyn Fn(f64, &[f64], SolverCause) -> Error,
-) -> Result<(Vec<f64>, Stats), Error>
-where
-    Eqn: OdeEquations<T = f64, V = diffsol::NalgebraVec<f64>> + 'a,
-    S: OdeSolverMethod<'a, Eqn>,
-{
+) -> Result<(Vec<f64>, Stats), Error> {
     let n_out = (duration * rate + 1e-9).floor() as usize;
-    // The runtime keeps its own step limit, with a message that says what it means.
-    *solver.config_mut().as_base_mut().maximum_number_timesteps = opts.max_steps.saturating_add(1);
     sample(0.0, x0)?;
     if n_out == 0 || duration <= 0.0 {
         return Ok((x0.to_vec(), Stats::default()));
@@ -371,6 +334,7 @@ where
     let mut k = 1;
     let mut steps = 0;
     let mut last = x0.to_vec();
+    let mut y = vec![0.0; x0.len()];
     let started = Instant::now();
     let shaft = sys
         .free()
@@ -381,27 +345,28 @@ where
     let (tiny, mut tiny_run) = (duration * 1e-13, 0);
     let mut t_last = 0.0;
     while k <= n_out {
-        let reason = match solver.step() {
+        let stepped = match solver.step() {
             Ok(r) => r,
             Err(e) => {
-                let st = solver.state();
-                return Err(fail(st.t, st.y.inner().as_slice(), e.into()));
+                let (t, x) = solver.state();
+                return Err(fail(t, x, e.into()));
             }
         };
         steps += 1;
-        let t_now = solver.state().t;
-        let y_now = solver.state().y.inner().as_slice().to_vec();
+        let t_now = stepped.t;
+        last.copy_from_slice(solver.state().1);
+        let y_now = last.as_slice();
         if y_now.iter().any(|v| !v.is_finite()) {
             return Err(fail(
                 t_now,
-                &y_now,
+                y_now,
                 SolverCause::Stopped("the state is no longer finite".to_string()),
             ));
         }
         if steps > opts.max_steps {
             return Err(fail(
                 t_now,
-                &y_now,
+                y_now,
                 SolverCause::Stopped(format!(
                     "no convergence: {steps} steps reached only t = {t_now:.6e} s of {duration} s"
                 )),
@@ -416,7 +381,7 @@ where
         if tiny_run >= 1000 {
             return Err(fail(
                 t_now,
-                &y_now,
+                y_now,
                 SolverCause::Stopped(format!(
                     "no progress: {tiny_run} steps in a row each shorter than {tiny:.1e} s"
                 )),
@@ -427,7 +392,7 @@ where
         {
             return Err(fail(
                 t_now,
-                &y_now,
+                y_now,
                 SolverCause::Stopped(format!(
                     "the wall-clock budget of {} s ran out at t = {t_now:.6e} s of {duration} s",
                     budget.as_secs_f64()
@@ -443,7 +408,7 @@ where
             let rpm = |w: f64| w * 60.0 / std::f64::consts::TAU;
             return Err(fail(
                 t_now,
-                &y_now,
+                y_now,
                 SolverCause::Stopped(format!(
                     "the free shaft turns at {:.0} rpm, past the {:.0} rpm up to which the sampling rate resolves the analysed orders: raise --rate, or lower the torque",
                     rpm(y_now[at]),
@@ -455,26 +420,22 @@ where
         // round-off) is the step's own state.
         while k <= n_out && (k as f64) / rate <= t_now * (1.0 + 1e-12) {
             let tk = (k as f64) / rate;
-            let y = if tk >= t_now {
-                y_now.clone()
+            if tk >= t_now {
+                sample(tk, y_now)?;
             } else {
                 solver
-                    .interpolate(tk)
-                    .map_err(|e| fail(tk, &y_now, e.into()))?
-                    .inner()
-                    .as_slice()
-                    .to_vec()
-            };
-            sample(tk, &y)?;
+                    .interpolate(tk, &mut y)
+                    .map_err(|e| fail(tk, y_now, e.into()))?;
+                sample(tk, &y)?;
+            }
             k += 1;
         }
-        last = y_now;
         progress(t_now / duration);
-        if matches!(reason, OdeSolverStopReason::TstopReached) {
+        if stepped.at_stop {
             break;
         }
     }
-    let st = solver.get_statistics();
+    let st = solver.statistics();
     let Counters {
         rhs_evals,
         jacobian_evals,
@@ -482,11 +443,11 @@ where
     Ok((
         last,
         Stats {
-            steps: st.number_of_steps.max(steps),
+            steps: st.steps.max(steps),
             rhs_evals,
             jacobian_evals,
-            error_test_failures: st.number_of_error_test_failures,
-            nonlinear_iterations: st.number_of_nonlinear_solver_iterations,
+            error_test_failures: st.error_test_failures,
+            nonlinear_iterations: st.nonlinear_iterations,
             wall_time_s: 0.0,
             start_revolutions: 0,
         },

@@ -19,6 +19,7 @@ mod limits;
 mod model_json;
 mod plots;
 mod reactions;
+mod reference;
 mod regen;
 mod robustness;
 mod scenarios;
