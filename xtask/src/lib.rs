@@ -3,7 +3,7 @@
 //! - [`regen`]: generate the crate in `generated/` from the model, and write it
 //!   ([`Mode::Write`]) or report what is stale ([`Mode::Check`]).
 //! - [`ensure_file_contents`]: the one helper every generated file goes through.
-//! - [`reference`]: the reference runs the runtime's numerics are held to.
+//! - [`mod@reference`]: the reference runs the runtime's numerics are held to.
 
 #![warn(missing_docs)]
 
