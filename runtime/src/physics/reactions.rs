@@ -658,7 +658,7 @@ impl<'a> Snapshot<'a> {
     }
 
     /// The balance of the moving assembly against the case, the friction's power and
-    /// the constraints' power, from one [`Frame`] of motions and geometries.
+    /// the constraints' power, from one frame of the bodies' motions and the joints' geometry.
     pub fn checks(&self, lam: &Solved) -> Checks {
         let frame = self.frame();
         Checks {
