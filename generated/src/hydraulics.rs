@@ -39,12 +39,12 @@ pub fn family_i_rates(
     };
     let cos_phi_i_sq = cos_phi_i.powi(2);
     let t_1268f = if p.p_lam > 0.0 {
-        t_ae446 / (pre.p_lam_sq + t_ae446.powi(2)).powf(0.25)
+        t_ae446 / (pre.p_lam_sq + t_ae446.powi(2)).sqrt().sqrt()
     } else {
         crate::sign(t_ae446) * t_ae446.abs().sqrt()
     };
     let t_34bdb = if p.p_lam > 0.0 {
-        t_e0493 / (pre.p_lam_sq + t_e0493.powi(2)).powf(0.25)
+        t_e0493 / (pre.p_lam_sq + t_e0493.powi(2)).sqrt().sqrt()
     } else {
         t_e0493.abs().sqrt() * crate::sign(t_e0493)
     };
@@ -146,9 +146,9 @@ pub fn family_i_jacobian(
     let sign_t_ae446_sq = sign_t_ae446.powi(2);
     let t_ee706 = pre.p_lam_sq + t_ae446_sq;
     let cos_phi_i = phi_i.cos();
-    let t_31bf4 = 1.0 / t_ee706.powf(0.25);
+    let t_31bf4 = 1.0 / t_ee706.sqrt().sqrt();
     let sin_phi_i = phi_i.sin();
-    let t_f18f7 = 1.0 / t_1a180.powf(0.25);
+    let t_f18f7 = 1.0 / t_1a180.sqrt().sqrt();
     let P_port = if A_port > 0.0 {
         inv_A_port * (pre.PD * uf[1] + pre.PS * uf[0])
     } else {

@@ -2591,7 +2591,7 @@ pub fn output_q_cyl(
         xf[0]
     };
     let Q_S = (if p.p_lam > 0.0 {
-            t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
+            t_ae446 / (p_lam_sq + t_ae446.powi(2)).sqrt().sqrt()
         } else {
             crate::sign(t_ae446) * t_ae446.abs().sqrt()
         })
@@ -2599,7 +2599,7 @@ pub fn output_q_cyl(
         * uf[0]
         * p.Cd;
     let Q_D = (if p.p_lam > 0.0 {
-            t_e0493 / (p_lam_sq + t_e0493.powi(2)).powf(0.25)
+            t_e0493 / (p_lam_sq + t_e0493.powi(2)).sqrt().sqrt()
         } else {
             t_e0493.abs().sqrt() * crate::sign(t_e0493)
         })

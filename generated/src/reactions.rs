@@ -1427,7 +1427,7 @@ pub fn load_jet(
     let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
     let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
     let Q_S = (if p.p_lam > 0.0 {
-            t_ae446 / (p_lam_sq + t_ae446.powi(2)).powf(0.25)
+            t_ae446 / (p_lam_sq + t_ae446.powi(2)).sqrt().sqrt()
         } else {
             crate::sign(t_ae446) * t_ae446.abs().sqrt()
         })
@@ -1435,7 +1435,7 @@ pub fn load_jet(
         * uf[0]
         * p.Cd;
     let Q_D = (if p.p_lam > 0.0 {
-            t_e0493 / (p_lam_sq + t_e0493.powi(2)).powf(0.25)
+            t_e0493 / (p_lam_sq + t_e0493.powi(2)).sqrt().sqrt()
         } else {
             t_e0493.abs().sqrt() * crate::sign(t_e0493)
         })

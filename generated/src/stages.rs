@@ -460,7 +460,7 @@ pub fn member_i_reactions(
         - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
         - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
     let Q_S = (if p.p_lam > 0.0 {
-            t_ae446 / (pre.p_lam_sq + t_ae446.powi(2)).powf(0.25)
+            t_ae446 / (pre.p_lam_sq + t_ae446.powi(2)).sqrt().sqrt()
         } else {
             crate::sign(t_ae446) * t_ae446.abs().sqrt()
         })
@@ -475,7 +475,7 @@ pub fn member_i_reactions(
         - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq
         - 2.0 * cos_phi_i * sin_phi_i * phi_dd * pre.sin_theta_sq;
     let Q_D = (if p.p_lam > 0.0 {
-            t_e0493 / (pre.p_lam_sq + t_e0493.powi(2)).powf(0.25)
+            t_e0493 / (pre.p_lam_sq + t_e0493.powi(2)).sqrt().sqrt()
         } else {
             t_e0493.abs().sqrt() * crate::sign(t_e0493)
         })

@@ -426,6 +426,12 @@ impl RustRenderer<'_> {
         if e == 0.5 {
             return self.method(recv, "sqrt", Vec::new());
         }
+        if e == 0.25 {
+            // The orifice law's regularised root: two square roots cost a tenth of
+            // a `powf`, and each is correctly rounded.
+            let root = self.method(recv, "sqrt", Vec::new()).0;
+            return self.method(root, "sqrt", Vec::new());
+        }
         if e.fract() == 0.0 && e <= 64.0 {
             return self.method(recv, "powi", vec![Doc::atom(format!("{}", e as i32))]);
         }

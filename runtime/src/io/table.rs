@@ -1,8 +1,8 @@
 //! Tables of results, built whole and then written as CSV or, with the `parquet`
 //! feature, as Parquet: one builder per table, whatever the format.
 //!
-//! CSV writes numbers with Rust's shortest round-trip form (`{:?}`), so reading a
-//! CSV back gives the computed `f64`s exactly; Parquet stores them as DOUBLE, text
+//! CSV writes numbers in their shortest round-trip form (Ryū, a tenth of the cost
+//! of `format!`'s), so reading a CSV back gives the computed `f64`s exactly; Parquet stores them as DOUBLE, text
 //! as UTF-8 BYTE_ARRAY and counts as INT64, in one row group, Snappy-compressed.
 
 use crate::error::Error;
@@ -30,11 +30,11 @@ impl Values {
         }
     }
 
-    fn write_cell(&self, row: usize, out: &mut dyn Write) -> std::io::Result<()> {
+    fn write_cell(&self, row: usize, numbers: &mut ryu::Buffer, line: &mut String) {
         match self {
-            Values::Float(v) => write!(out, "{:?}", v[row]),
-            Values::Int(v) => write!(out, "{}", v[row]),
-            Values::Text(v) => write!(out, "{}", v[row]),
+            Values::Float(v) => line.push_str(numbers.format(v[row])),
+            Values::Int(v) => line.push_str(&v[row].to_string()),
+            Values::Text(v) => line.push_str(&v[row]),
         }
     }
 }
@@ -74,14 +74,18 @@ impl Table {
     /// commas or quotes (they are the model's identifiers), so nothing is quoted.
     pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
         writeln!(out, "{}", self.names.join(","))?;
+        // A row is built in one buffer and written at once.
+        let (mut numbers, mut line) = (ryu::Buffer::new(), String::new());
         for row in 0..self.rows() {
+            line.clear();
             for (c, column) in self.columns.iter().enumerate() {
                 if c > 0 {
-                    out.write_all(b",")?;
+                    line.push(',');
                 }
-                column.write_cell(row, out)?;
+                column.write_cell(row, &mut numbers, &mut line);
             }
-            writeln!(out)?;
+            line.push('\n');
+            out.write_all(line.as_bytes())?;
         }
         Ok(())
     }

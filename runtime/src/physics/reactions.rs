@@ -352,13 +352,15 @@ impl<'a> Snapshot<'a> {
             }
         }
         let (mut change, mut scale) = (0.0, 0.0);
+        // What the members share at this instant, once for every iterate.
+        let prelude = self.prelude();
         while s.iterations < FRICTION_ITERATIONS {
             s.iterations += 1;
-            self.solve_once(&mut s)?;
+            self.solve_weighted(&mut s, Vars::EMPTY.sources, &prelude)?;
             if !self.friction {
                 return Ok(s);
             }
-            let (family, global) = self.friction_of(&s);
+            let (family, global) = self.friction_of(&s, &prelude);
             (change, scale) = difference(&s, &family, &global);
             if change <= FRICTION_TOLERANCE * scale.max(1.0) {
                 return Ok(s);
@@ -380,7 +382,7 @@ impl<'a> Snapshot<'a> {
     /// How far the friction in the slices is from the friction the solved
     /// reactions produce: the largest difference, and the largest friction term.
     pub fn friction_residual(&self, s: &Solved) -> (f64, f64) {
-        let (family, global) = self.friction_of(s);
+        let (family, global) = self.friction_of(s, &self.prelude());
         difference(s, &family, &global)
     }
 
@@ -405,6 +407,7 @@ impl<'a> Snapshot<'a> {
     /// # Errors
     /// A block whose pivot vanishes (it would have in `total`'s solve too).
     pub fn shares(&self, total: &Solved) -> Result<Vec<Solved>, Singular> {
+        let prelude = self.prelude();
         (0..N_SOURCES)
             .map(|k| {
                 let mut weights = [0.0; N_SOURCES];
@@ -420,30 +423,32 @@ impl<'a> Snapshot<'a> {
                 s.global[..gr.reactions.len()]
                     .iter_mut()
                     .for_each(|x| *x = 0.0);
-                self.solve_weighted(&mut s, &weights)?;
+                self.solve_weighted(&mut s, &weights, &prelude)?;
                 Ok(s)
             })
             .collect()
     }
 
-    /// One pass of the blocks, with the friction in the slices.
-    fn solve_once(&self, s: &mut Solved) -> Result<(), Singular> {
-        self.solve_weighted(s, Vars::EMPTY.sources)
-    }
-
-    /// One pass of the blocks with each source's terms scaled by its weight.
-    fn solve_weighted(&self, s: &mut Solved, weights: &[f64]) -> Result<(), Singular> {
+    /// One pass of the blocks, with the friction in the slices and each source's
+    /// terms scaled by its weight.
+    fn solve_weighted(
+        &self,
+        s: &mut Solved,
+        weights: &[f64],
+        prelude: &Prelude,
+    ) -> Result<(), Singular> {
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
         s.sums.iter_mut().for_each(|x| *x = 0.0);
-        let prelude = self.prelude();
+        let mut terms = Vec::new();
         for ((fr, m), (_, _, lam)) in self.family_members().zip(&mut s.family) {
             let v = Vars {
                 sources: weights,
-                prelude: &prelude,
+                prelude,
                 ..self.member_vars(m)
             };
             (fr.solve)(self.p, &self.q, &v, m.index, lam)?;
-            let mut terms = vec![0.0; fr.n_sums];
+            terms.clear();
+            terms.resize(fr.n_sums, 0.0);
             let v = Vars { lam_own: lam, ..v };
             (fr.sums)(self.p, &self.q, &v, m.index, &mut terms);
             for (k, t) in terms.iter().enumerate() {
@@ -462,16 +467,15 @@ impl<'a> Snapshot<'a> {
     }
 
     /// The friction the solved reactions produce: each member's, and the global.
-    fn friction_of(&self, s: &Solved) -> (Vec<Vec<f64>>, Vec<f64>) {
+    fn friction_of(&self, s: &Solved, prelude: &Prelude) -> (Vec<Vec<f64>>, Vec<f64>) {
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
-        let prelude = self.prelude();
         let family = self
             .family_members()
             .zip(&s.family)
             .map(|((fr, m), (_, _, lam))| {
                 let v = Vars {
                     lam_own: lam,
-                    prelude: &prelude,
+                    prelude,
                     ..self.member_vars(m)
                 };
                 let mut out = vec![0.0; fr.n_friction];

@@ -204,9 +204,12 @@ pub fn write_run(
         path: dir.to_path_buf(),
         source,
     })?;
-    for id in generated::CASE_CHANNELS {
+    // Each channel's figures are drawn and encoded on their own core: every file
+    // is its own, so the order they are written in changes nothing.
+    use rayon::prelude::*;
+    generated::CASE_CHANNELS.par_iter().try_for_each(|id| {
         let Some(c) = run.columns.iter().position(|col| col.output == id.0) else {
-            continue;
+            return Ok(());
         };
         let base = &run.columns[c].name;
         time_history(run, c, rev).write(dir, &format!("time_{base}"))?;
@@ -216,8 +219,8 @@ pub fn write_run(
         {
             contributions(run, split, k).write(dir, &format!("sources_{base}"))?;
         }
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 /// A channel's short-time spectrum: time against frequency, each cell's colour its

@@ -284,6 +284,9 @@ impl Figure {
             // Plots are large flat areas and thin lines: the Paeth filter makes
             // them a twentieth of the default's size (27 kB instead of 540 kB).
             enc.set_filter(png::FilterType::Paeth);
+            // The fast deflate level: the 42 PNGs of a run take about a tenth more
+            // room (6.9 MB against 6.2 MB) and much less time to encode.
+            enc.set_compression(png::Compression::Fast);
             let mut writer = enc.write_header().map_err(|e| self.failed(e.to_string()))?;
             writer
                 .write_image_data(&rgb)
