@@ -282,12 +282,18 @@ pub fn sweep(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result<(), 
     let dir = prepare(out, study, "sweep")?;
     let staging = dir.staging();
     let out = staging.as_path();
+    // A sweep reduces each point to its summary and harmonics; the sources' shares
+    // at every sample would cost nine more reaction solves each and be thrown away.
+    let options = simulate::Options {
+        contributions: false,
+        ..study.options
+    };
     let results = sweep::sweep(
         &p,
         &points,
         study.duration,
         study.rate,
-        &study.options,
+        &options,
         &study.analysis,
         done,
     );
