@@ -8,7 +8,7 @@
 //! ([`accelerations`]).
 
 use crate::model::drive::Drive;
-use crate::physics::reactions::{Failure, Snapshot, Solved};
+use crate::physics::reactions::{FRICTION_TOLERANCE, Failure, Snapshot, Solved};
 use generated::{Coords, DRIVE_FACTORS, DRIVES, GENERALIZED, N_COORDS, NON_IDEAL, Prelude, Vars};
 
 /// How a coordinate moves.
@@ -221,8 +221,18 @@ pub fn accelerations(
             q: Coords::from_values(&values),
             ..s.clone()
         };
-        lam = moved.solve_from(Some(&lam))?;
-        if change <= ACCELERATION_TOLERANCE * scale {
+        // With friction, one iterate of its fixed point per iterate of the
+        // accelerations: both converge together, where solving the friction to its
+        // tolerance at every guess of the accelerations took four solves each.
+        let settled = if s.friction {
+            lam.iterations = 0;
+            let (f_change, f_scale) = moved.friction_step(&mut lam)?;
+            f_change <= FRICTION_TOLERANCE * f_scale.max(1.0)
+        } else {
+            lam = moved.solve_from(Some(&lam))?;
+            true
+        };
+        if settled && change <= ACCELERATION_TOLERANCE * scale {
             return Ok((moved.q, lam));
         }
     }

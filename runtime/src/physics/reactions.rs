@@ -355,16 +355,42 @@ impl<'a> Snapshot<'a> {
         // What the members share at this instant, once for every iterate.
         let prelude = self.prelude();
         while s.iterations < FRICTION_ITERATIONS {
-            s.iterations += 1;
-            self.solve_weighted(&mut s, Vars::EMPTY.sources, &prelude)?;
             if !self.friction {
+                s.iterations += 1;
+                self.solve_weighted(&mut s, Vars::EMPTY.sources, &prelude)?;
                 return Ok(s);
             }
-            let (family, global) = self.friction_of(&s, &prelude);
-            (change, scale) = difference(&s, &family, &global);
+            (change, scale) = self.friction_iterate(&mut s, &prelude)?;
             if change <= FRICTION_TOLERANCE * scale.max(1.0) {
                 return Ok(s);
             }
+        }
+        Err(Failure::Friction {
+            iterations: s.iterations,
+            change,
+            scale,
+        })
+    }
+
+    /// One iterate of the friction's fixed point: the blocks solved with the friction
+    /// in `s`'s slices, then, unless that friction already is what the solved
+    /// reactions produce (to [`FRICTION_TOLERANCE`]), the slices set to it. Returns
+    /// the friction's change and its scale, as [`Snapshot::solve_from`] judges them.
+    /// A caller that moves the snapshot between iterates (the free coordinates'
+    /// accelerations) converges both at once.
+    ///
+    /// # Errors
+    /// A block whose pivot vanishes.
+    pub fn friction_step(&self, s: &mut Solved) -> Result<(f64, f64), Singular> {
+        self.friction_iterate(s, &self.prelude())
+    }
+
+    fn friction_iterate(&self, s: &mut Solved, prelude: &Prelude) -> Result<(f64, f64), Singular> {
+        s.iterations += 1;
+        self.solve_weighted(s, Vars::EMPTY.sources, prelude)?;
+        let (family, global) = self.friction_of(s, prelude);
+        let (change, scale) = difference(s, &family, &global);
+        if change > FRICTION_TOLERANCE * scale.max(1.0) {
             for ((_, _, lam), new) in s.family.iter_mut().zip(&family) {
                 let n = lam.len() - new.len();
                 lam[n..].copy_from_slice(new);
@@ -372,11 +398,7 @@ impl<'a> Snapshot<'a> {
             let n = s.global.len() - global.len();
             s.global[n..].copy_from_slice(&global);
         }
-        Err(Failure::Friction {
-            iterations: s.iterations,
-            change,
-            scale,
-        })
+        Ok((change, scale))
     }
 
     /// How far the friction in the slices is from the friction the solved
