@@ -2,7 +2,8 @@
 //! sweep` do from their flags to their files: the 1 s design point (1500 rpm, 30°,
 //! 10 kHz) with the defaults (friction, contributions and plots on) and with all
 //! three off, a sweep of 40 points (5 speeds × 8 yoke angles, 0.2 s each, defaults)
-//! and the braking event. Each writes into a scratch directory.
+//! and the braking event, its first 0.4 s and whole. Each writes into a scratch
+//! directory.
 
 use bentaxis::study::scenario::{Given, Setting, Settings, Study};
 use std::path::PathBuf;
@@ -69,14 +70,27 @@ fn sweep_of_forty_points() {
     std::fs::remove_dir_all(&out).expect("scratch removed");
 }
 
-/// `bentaxis simulate --scenario runtime/scenarios/braking_event.toml`.
-#[divan::bench(sample_count = 3, sample_size = 1)]
-fn braking_event() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/braking_event.toml");
+fn scenario(path: PathBuf) {
     let study = Settings::load(&path)
         .and_then(Settings::study)
-        .expect("the shipped scenario reads");
+        .expect("the scenario reads");
     let out = scratch("braking");
     bentaxis::study::simulate(&study, &out, &|_| {}).expect("runs");
     std::fs::remove_dir_all(&out).expect("scratch removed");
+}
+
+/// The braking event's first 0.4 s, as the reference run records it:
+/// `bentaxis simulate --scenario tests/reference/braking_event.toml`.
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn braking_event_first_0_4_s() {
+    scenario(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tests/reference/braking_event.toml"),
+    );
+}
+
+/// The whole braking event, 5 s:
+/// `bentaxis simulate --scenario runtime/scenarios/braking_event.toml`.
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn braking_event_whole() {
+    scenario(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/braking_event.toml"));
 }

@@ -246,9 +246,11 @@ pub fn summarize(
 
 /// For a run with free coordinates: the kinetic energy the moving parts and their
 /// drive lines lost, against what the accumulators' gas stored (polytropic work,
-/// (pV − p₀V₀)/(n − 1)) and what the run's losses took (the time integrals of the
-/// throttling, leakage, film and friction powers). `None` for a prescribed run,
-/// whose drive supplies whatever the motion needs.
+/// (pV − p₀V₀)/(n − 1)), what the run's losses took (the time integrals of the
+/// throttling, leakage, film, friction, compression and moving constraints' powers)
+/// and what the free coordinates' drives took (the shaft's torque law, the yoke's
+/// controller). `None` for a prescribed run, whose drive supplies whatever the
+/// motion needs.
 ///
 /// # Errors
 /// A channel the model does not have.
@@ -278,11 +280,14 @@ pub fn energy(run: &Run, p: &Params) -> Result<Option<Energy>, Error> {
         output::POWER_THROTTLING,
         output::POWER_LEAKAGE,
         output::POWER_FILM,
+        output::POWER_COMPRESSION,
     ] {
         losses += integral(&column(id)?);
     }
-    losses -= integral(&run.friction_power);
+    losses -= integral(&run.friction_power) + integral(&run.constraint_power);
     let lost = k0 - k1;
+    let (drive, control) = (-integral(&run.drive_power), -integral(&run.control_power));
+    let accounted = hpa + lpa + losses + drive + control;
     Ok(Some(Energy {
         kinetic_start_j: k0,
         kinetic_end_j: k1,
@@ -292,7 +297,11 @@ pub fn energy(run: &Run, p: &Params) -> Result<Option<Energy>, Error> {
         stored_j: hpa + lpa,
         stored_fraction_of_kinetic_lost: if lost != 0.0 { (hpa + lpa) / lost } else { f64::NAN },
         losses_j: losses,
-        note: "kinetic: the moving parts' ½q̇ᵀMq̇ from the generated generalized inertia, with the drive lines; stored: the accumulators' polytropic gas work (the LPA's is negative as it gives oil); losses: throttling, leakage, the valve plate's film and the joints' friction; the drive line's own torque supplies or takes the rest".into(),
+        drive_j: drive,
+        control_j: control,
+        residual_j: lost - accounted,
+        residual_relative: if lost != 0.0 { (lost - accounted) / lost.abs() } else { f64::NAN },
+        note: "kinetic: the moving parts' ½q̇ᵀMq̇ from the generated generalized inertia, with the drive lines; stored: the accumulators' polytropic gas work (the LPA's is negative as it gives oil); losses: throttling, leakage, the valve plate's film, the joints' friction, the work that compresses the cylinders' oil (the flows carry it into the kidneys, whose accumulators take volumes, not that energy) and the moving constraints' work (the rods' prescribed spin); drive: the work the drive line's torque law takes from the shaft (−∫τω dt, positive when it takes); control: the same for the yoke's controller (the ram); the residual is what none of these accounts for (the oil's own compression, the constraints' work, the time integrals' error)".into(),
     }))
 }
 

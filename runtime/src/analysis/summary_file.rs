@@ -205,10 +205,25 @@ pub struct Energy {
     #[serde(with = "real")]
     pub stored_fraction_of_kinetic_lost: f64,
     /// The time integrals over the run of the throttling, leakage, film and friction
-    /// losses, J.
+    /// losses, of the work that compresses the cylinders' oil (which the flows carry
+    /// into the kidneys) and of the moving constraints' work, J.
     #[serde(with = "real")]
     pub losses_j: f64,
-    /// What each figure counts; the drive line's own torque supplies or takes the rest.
+    /// The work the drive line's torque law takes from the shaft, −∫τω dt: positive
+    /// when it takes (a road load), negative when it drives, J.
+    #[serde(with = "real")]
+    pub drive_j: f64,
+    /// The same for the position controllers' drives (the ram on the yoke), J.
+    #[serde(with = "real")]
+    pub control_j: f64,
+    /// `kinetic_lost_j − (stored_j + losses_j + drive_j + control_j)`: what the
+    /// figures leave unaccounted, J.
+    #[serde(with = "real")]
+    pub residual_j: f64,
+    /// `residual_j` over `|kinetic_lost_j|`; `null` when no kinetic energy was lost.
+    #[serde(with = "real")]
+    pub residual_relative: f64,
+    /// What each figure counts.
     pub note: String,
 }
 

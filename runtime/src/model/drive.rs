@@ -135,6 +135,49 @@ impl Drive {
         Ok(Drive { expr, scale })
     }
 
+    /// As [`Drive::parse`], for a controller's command, which may also read the shaft
+    /// speed `w` (rad/s): the controller evaluates it where the speed is known
+    /// ([`Drive::at_speed`]).
+    ///
+    /// # Errors
+    /// As [`Drive::parse`].
+    pub fn parse_command(text: &str, what: &str, scale: f64) -> Result<Drive, Error> {
+        Drive::checked_command(text, scale).map_err(|d| Error::Drive {
+            what: format!("bad expression for {what}"),
+            rendered: format!("\n{}", d.render(&Source::new(what, text))),
+            diagnostic: Box::new(d),
+        })
+    }
+
+    /// As [`Drive::parse_command`], with the error's spans into `text`.
+    pub fn checked_command(text: &str, scale: f64) -> Result<Drive, Diagnostic> {
+        let expr = parse_expression(text)?;
+        check(&expr, LAW_NAMES)?;
+        Ok(Drive { expr, scale })
+    }
+
+    /// Whether the expression reads the shaft speed `w` (only a command can).
+    pub fn reads_speed(&self) -> bool {
+        fn reads(e: &Expr) -> bool {
+            match &e.kind {
+                ExprKind::Name(id) => id.name == "w",
+                ExprKind::Num { .. } => false,
+                ExprKind::Neg(a) => reads(a),
+                ExprKind::Bin { lhs, rhs, .. } => reads(lhs) || reads(rhs),
+                ExprKind::If {
+                    lhs,
+                    rhs,
+                    then,
+                    els,
+                    ..
+                } => [lhs, rhs, then, els].into_iter().any(|x| reads(x)),
+                ExprKind::Call { args, .. } => args.iter().any(reads),
+                ExprKind::Vector(_) | ExprKind::Member { .. } | ExprKind::In { .. } => false,
+            }
+        }
+        reads(&self.expr)
+    }
+
     /// A constant, in the unit `scale` converts to SI.
     pub fn constant(value: f64, scale: f64) -> Drive {
         Drive {
@@ -148,6 +191,14 @@ impl Drive {
 
     /// The value and its two derivatives at time `t`, in SI.
     pub fn at(&self, t: f64) -> Jet {
+        // A drive expression cannot name the speed (`check` refuses it).
+        self.at_speed(t, f64::NAN)
+    }
+
+    /// As [`Drive::at`] for a command that reads the shaft speed, at speed `w`
+    /// (rad/s). The derivatives are those in `t` at that speed: the speed's own rate
+    /// is the acceleration the command's controller is part of solving.
+    pub fn at_speed(&self, t: f64, w: f64) -> Jet {
         let j = eval(
             &self.expr,
             Env {
@@ -156,8 +207,7 @@ impl Drive {
                     d1: 1.0,
                     d2: 0.0,
                 },
-                // A drive expression cannot name the speed (`check` refuses it).
-                w: f64::NAN,
+                w,
             },
         );
         Jet {
@@ -461,6 +511,11 @@ impl Drives {
         let generated::CoordRange::Interval(lo, hi) = (info.range)(p) else {
             return Ok(());
         };
+        // A command that follows the shaft's speed has no angle before the run: the
+        // run checks the controlled yoke's range as it goes.
+        if self.yoke.reads_speed() {
+            return Ok(());
+        }
         let steps = 1000;
         for k in 0..=steps {
             let t = duration * k as f64 / steps as f64;
@@ -519,6 +574,32 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A controller's command may read the shaft speed; its derivatives are those in
+    /// t at that speed. A drive may not, and says what it knows.
+    #[test]
+    fn a_command_reads_the_shaft_speed() {
+        let c =
+            Drive::parse_command("max(2, min(2 + 140*t, 2 + 28*(w - 114)/6))", "c", 1.0).unwrap();
+        assert!(c.reads_speed());
+        let fast = c.at_speed(0.1, 150.0);
+        assert_eq!((fast.v, fast.d1), (16.0, 140.0));
+        let slow = c.at_speed(0.1, 116.0);
+        assert!(
+            (slow.v - 2.0 - 28.0 / 3.0).abs() < 1e-12 && slow.d1 == 0.0,
+            "{slow:?}"
+        );
+        assert_eq!(c.at_speed(0.1, 100.0).v, 2.0);
+        assert!(
+            !Drive::parse_command("2 + 140*t", "c", 1.0)
+                .unwrap()
+                .reads_speed()
+        );
+        let e = Drive::parse("30 - w", "--yoke-deg", 1.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown name `w`"), "{e}");
     }
 
     #[test]

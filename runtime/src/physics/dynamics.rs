@@ -72,13 +72,13 @@ pub struct Controller<'a> {
 }
 
 impl Controller<'_> {
-    /// The pressure the valve is commanded at `t` with the coordinate at `(q, q̇)`
-    /// and the error's integral `integral`, from `bias` (the pressure that holds the
-    /// start), within the valve's range; and the error's rate of integration, zero
-    /// while the command is held at a limit the error pushes it beyond (so that the
-    /// integral does not wind up).
-    pub fn command(&self, t: f64, q: [f64; 3], integral: f64, bias: f64) -> (f64, f64) {
-        let c = self.command.at(t);
+    /// The pressure the valve is commanded at `t` and shaft speed `w` with the
+    /// coordinate at `(q, q̇)` and the error's integral `integral`, from `bias` (the
+    /// pressure that holds the start), within the valve's range; and the error's rate
+    /// of integration, zero while the command is held at a limit the error pushes it
+    /// beyond (so that the integral does not wind up).
+    pub fn command(&self, t: f64, w: f64, q: [f64; 3], integral: f64, bias: f64) -> (f64, f64) {
+        let c = self.command.at_speed(t, w);
         let error = c.v - q[0];
         let wanted = bias + self.kp * error + self.ki * integral + self.kd * (c.d1 - q[1]);
         let held = (wanted > self.p_max && error * self.ki > 0.0)

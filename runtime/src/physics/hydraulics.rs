@@ -50,6 +50,12 @@ pub struct Outputs {
     /// The kinetic energy of the moving parts, ½q̇ᵀMq̇ from the generated
     /// generalized inertia, with the free coordinates' drive lines; J.
     pub kinetic: f64,
+    /// The power the drive lines' force laws put into the moving parts (the free
+    /// shaft's torque times its speed), W; zero for prescribed coordinates, whose
+    /// drives supply whatever the motion needs.
+    pub drive_power: f64,
+    /// The power the position controllers' drives (the ram) put in, W.
+    pub control_power: f64,
 }
 
 /// Implementations of the model's runtime functions: the generated
@@ -631,7 +637,7 @@ impl<'a> System<'a> {
             dx[at + 1] = values[k][2];
         }
         for (k, at, c) in self.controllers() {
-            let (target, error) = c.command(t, values[k], x[at], self.biases[k]);
+            let (target, error) = c.command(t, q.phi[1], values[k], x[at], self.biases[k]);
             dx[at] = error;
             dx[at + 1] = (target - x[at + 1]) / c.lag;
         }
@@ -918,6 +924,7 @@ impl<'a> System<'a> {
                 kinetic += 0.5 * f.inertia * values[k][1] * values[k][1];
             }
         }
+        let (drive_power, control_power) = self.drive_powers(t, x, &q);
         let checks = snapshot.checks(&lam);
         let mut out = Vec::new();
         let externs = &at.members;
@@ -969,7 +976,33 @@ impl<'a> System<'a> {
             iterations: lam.iterations,
             shares,
             kinetic,
+            drive_power,
+            control_power,
         })
+    }
+
+    /// The power the free coordinates' force laws and, apart, their controllers put
+    /// into the moving parts at `(t, x)` with the coordinates `q`: each drive's force
+    /// times its partial velocities against the rates.
+    fn drive_powers(&self, t: f64, x: &[f64], q: &Coords) -> (f64, f64) {
+        let Some(factors) = generated::DRIVE_FACTORS.map(|f| f(self.p, q)) else {
+            return (0.0, 0.0);
+        };
+        let forces = self.drive_forces(t, x, q);
+        let values = q.values();
+        let (mut laws, mut controllers) = (0.0, 0.0);
+        for (l, c) in self.coordinates.iter().enumerate() {
+            let (Coordinate::Free(free), Some(d)) = (c, crate::physics::dynamics::drive_of(l))
+            else {
+                continue;
+            };
+            let rate: f64 = (0..N_COORDS).map(|k| factors[d][k] * values[k][1]).sum();
+            match free.force {
+                Forcing::Law(_) => laws += forces[l] * rate,
+                Forcing::Controller(_) => controllers += forces[l] * rate,
+            }
+        }
+        (laws, controllers)
     }
 }
 

@@ -135,6 +135,11 @@ pub struct Run {
     /// The moving parts' kinetic energy at each sample, with the free coordinates'
     /// drive lines ([`crate::physics::hydraulics::Outputs::kinetic`]), J.
     pub kinetic: Vec<f64>,
+    /// The power the drive lines' force laws put in at each sample
+    /// ([`crate::physics::hydraulics::Outputs::drive_power`]), W.
+    pub drive_power: Vec<f64>,
+    /// The power the position controllers put in at each sample, W.
+    pub control_power: Vec<f64>,
     /// Whether any coordinate moved freely.
     pub free: bool,
 }
@@ -643,6 +648,7 @@ pub fn simulate_coordinates(
     let mut friction_iterations = Vec::new();
     let mut shares = Vec::new();
     let mut kinetic = Vec::new();
+    let (mut drive_power, mut control_power) = (Vec::new(), Vec::new());
     let share_outputs: Vec<usize> = if opts.contributions {
         generated::CASE_CHANNELS.iter().map(|id| id.0).collect()
     } else {
@@ -681,6 +687,8 @@ pub fn simulate_coordinates(
         constraint_power.push(o.constraint_power);
         friction_iterations.push(o.iterations);
         kinetic.push(o.kinetic);
+        drive_power.push(o.drive_power);
+        control_power.push(o.control_power);
         if opts.contributions {
             shares.push(o.shares);
         }
@@ -716,6 +724,8 @@ pub fn simulate_coordinates(
         friction_iterations,
         shares,
         kinetic,
+        drive_power,
+        control_power,
         free: sys.free_offset < sys.len,
     })
 }

@@ -380,6 +380,8 @@ const SECTIONS: &[&str] = &[
 enum Takes {
     /// A drive expression in t, in a unit `scale` converts to SI, or a sweep's list.
     Drive(f64),
+    /// As `Drive`, for the yoke, whose controller's command may read the shaft speed w.
+    Command(f64),
     /// A drive law in t and w.
     Law,
 }
@@ -407,9 +409,18 @@ impl Reader<'_> {
             s.description = self.string(v, "description");
         }
         let drive = ["speed_rpm", "yoke_deg", "torque_nm", "inertia"];
+        let mut yoke_reads_speed = None;
         if let Some(t) = self.section(doc, "drive", &drive) {
+            yoke_reads_speed = self
+                .entry(t, "yoke_deg")
+                .and_then(|(_, v)| match v.get_ref() {
+                    DeValue::String(text) => Drive::checked_command(text, DEG)
+                        .is_ok_and(|d| d.reads_speed())
+                        .then(|| span_of(v)),
+                    _ => None,
+                });
             s.speed_rpm = self.setting(t, "drive", "speed_rpm", Takes::Drive(RPM));
-            s.yoke_deg = self.setting(t, "drive", "yoke_deg", Takes::Drive(DEG));
+            s.yoke_deg = self.setting(t, "drive", "yoke_deg", Takes::Command(DEG));
             s.torque_nm = self.setting(t, "drive", "torque_nm", Takes::Law);
             let inertia = Dim::MASS * Dim::LENGTH.powi(2);
             s.drive_inertia = self.quantity(t, "drive", "inertia", inertia, 0.0, false);
@@ -448,6 +459,15 @@ impl Reader<'_> {
                     p_max,
                 });
             }
+        }
+        if let (Some(span), None) = (yoke_reads_speed, doc.get("control")) {
+            let d = Diagnostic::new(
+                Code::Misplaced,
+                "the yoke's command reads the shaft speed `w`, which only the yoke's controller can follow",
+            )
+            .primary(span, "reads `w`")
+            .note("add a [control] table (the yoke is then free, held by its controller), or write the angle in t alone");
+            self.push(d);
         }
         if let Some(t) = self.section(doc, "sampling", &["duration", "rate"]) {
             s.duration = self.quantity(t, "sampling", "duration", Dim::TIME, 0.0, false);
@@ -755,6 +775,7 @@ impl Reader<'_> {
             DeValue::String(s) => {
                 let checked = match takes {
                     Takes::Drive(scale) => Drive::checked(s, scale).map(drop),
+                    Takes::Command(scale) => Drive::checked_command(s, scale).map(drop),
                     Takes::Law => Law::checked(s, 1.0).map(drop),
                 };
                 if let Err(d) = checked {
@@ -763,7 +784,7 @@ impl Reader<'_> {
                 }
                 Setting::Expr(s.to_string())
             }
-            DeValue::Array(items) if matches!(takes, Takes::Drive(_)) => {
+            DeValue::Array(items) if matches!(takes, Takes::Drive(_) | Takes::Command(_)) => {
                 let values: Option<Vec<f64>> =
                     items.iter().map(|x| self.number(x, &name)).collect();
                 let values = values?;
@@ -778,6 +799,9 @@ impl Reader<'_> {
             _ => {
                 let wanted = match takes {
                     Takes::Drive(_) => "a number, an expression in t or a list of numbers",
+                    Takes::Command(_) => {
+                        "a number, an expression in t (and w, under [control]) or a list of numbers"
+                    }
                     Takes::Law => "a number or an expression in t and w",
                 };
                 self.wrong(v, &name, wanted);
@@ -820,8 +844,9 @@ impl Study {
     /// # Errors
     /// A list of values (a sweep), or an expression that does not parse.
     pub fn drives(&self) -> Result<Drives, Error> {
-        let one = |g: &Given, flag: &str, scale: f64| match &g.setting {
+        let one = |g: &Given, flag: &str, scale: f64, command: bool| match &g.setting {
             Setting::Number(v) => Ok(Drive::constant(*v, scale)),
+            Setting::Expr(text) if command => Drive::parse_command(text, flag, scale),
             Setting::Expr(text) => Drive::parse(text, flag, scale),
             Setting::List(v) => Err(Error::Setting {
                 message: format!(
@@ -831,10 +856,17 @@ impl Study {
                 ),
             }),
         };
-        Ok(Drives {
-            speed: one(&self.speed_rpm, "--speed-rpm", RPM)?,
-            yoke: one(&self.yoke_deg, "--yoke-deg", DEG)?,
-        })
+        let speed = one(&self.speed_rpm, "--speed-rpm", RPM, false)?;
+        let yoke = one(&self.yoke_deg, "--yoke-deg", DEG, true)?;
+        if yoke.reads_speed() && self.control.is_none() {
+            return Err(Error::Setting {
+                message: format!(
+                    "{} reads the shaft speed `w`, which only the yoke's controller can follow: add a [control] table, or write the angle in t alone",
+                    self.yoke_deg.at.as_deref().unwrap_or("--yoke-deg")
+                ),
+            });
+        }
+        Ok(Drives { speed, yoke })
     }
 
     /// The drive line's torque, if the shaft is free.
@@ -895,7 +927,7 @@ impl Study {
         };
         let yoke = match &self.control {
             Some(c) => {
-                let start = drives.yoke.at(0.0);
+                let start = drives.yoke.at_speed(0.0, drives.speed.at(0.0).v);
                 Coordinate::Free(Free {
                     force: Forcing::Controller(Controller {
                         command: &drives.yoke,

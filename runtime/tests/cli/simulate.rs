@@ -424,9 +424,10 @@ fn the_braking_event_runs_free_and_weighs_its_energy() {
     let series = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
     assert!(header.contains(&"omega_shaft_rad_s") && header.contains(&"theta_rad"));
-    // The energy closes: what the vehicle lost is what the road load took (44 N·m
-    // over the shaft's turn), the accumulators stored and the losses took, less the
-    // ram's work on the yoke and what the oil in the cylinders holds compressed.
+    // The energy closes: what the vehicle lost is what the drive line's road load
+    // took (44 N·m over the shaft's turn, which `drive_j` must be), the accumulators
+    // stored, the losses took and the ram's controller took; what is left is the oil
+    // held compressed in the cylinders and the time integrals' error.
     let phi = header.iter().position(|h| *h == "phi_rad").unwrap();
     let rows: Vec<Vec<f64>> = series
         .lines()
@@ -434,11 +435,20 @@ fn the_braking_event_runs_free_and_weighs_its_energy() {
         .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
         .collect();
     let turned = rows[rows.len() - 1][phi] - rows[0][phi];
-    let accounted = 44.0 * turned + number("stored_j") + number("losses_j");
-    let lost = number("kinetic_lost_j");
-    eprintln!("kinetic lost {lost} J, accounted {accounted} J");
     assert!(
-        (lost - accounted).abs() < 0.02 * lost,
+        (number("drive_j") - 44.0 * turned).abs() < 1e-3 * 44.0 * turned,
+        "the road load takes 44 N·m over {turned} rad: {e}"
+    );
+    let accounted =
+        number("drive_j") + number("stored_j") + number("losses_j") + number("control_j");
+    let lost = number("kinetic_lost_j");
+    assert!(
+        (number("residual_j") - (lost - accounted)).abs() < 1e-9 * lost,
+        "{e}"
+    );
+    // 4.6e-4 here (the bar is 1 %).
+    assert!(
+        number("residual_relative").abs() < 2e-3,
         "lost {lost} J, accounted {accounted} J: {e}"
     );
     let spectrogram = std::fs::read_to_string(out.join("spectrogram.csv")).unwrap();

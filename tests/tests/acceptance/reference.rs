@@ -25,7 +25,8 @@ fn tolerance(column: &str) -> f64 {
     }
 }
 
-fn check(case: &str) {
+/// Runs `case` and holds its time series to the reference; returns its summary.
+fn check(case: &str) -> serde_json::Value {
     let dir = folder(&root());
     let scenario = dir.join(format!("{case}.toml"));
     let text = std::fs::read_to_string(&scenario).unwrap();
@@ -36,6 +37,7 @@ fn check(case: &str) {
         std::env::temp_dir().join(format!("bentaxis-reference-{case}-{}", std::process::id()));
     bentaxis::study::simulate(&study, &out, &|_| {}).unwrap();
     let series = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     std::fs::remove_dir_all(&out).unwrap();
     let (names, got) = table(&decimate(&series).unwrap());
     let (header, want) = table(&std::fs::read_to_string(dir.join(format!("{case}.csv"))).unwrap());
@@ -63,6 +65,7 @@ fn check(case: &str) {
         "{case}: {name} is {worst:.3e} of its peak from the reference, past its bound of {:.0e}",
         tolerance(name)
     );
+    serde_json::from_str(&summary).unwrap()
 }
 
 /// A CSV's header and rows.
@@ -100,7 +103,16 @@ fn shaft_at_3000_rpm() {
     check(CASES[3]);
 }
 
+/// The event's energy closes: the kinetic energy the vehicle lost is what the
+/// accumulators stored, the losses took and the drives took (the bar is 1 %;
+/// this 0.4 s of the event, friction on, closes to 3.9e-4).
 #[test]
 fn braking_event() {
-    check(CASES[4]);
+    let summary = check(CASES[4]);
+    let e = &summary["energy"];
+    let residual = e["residual_relative"]
+        .as_f64()
+        .expect("a free run weighs its energy");
+    assert!(residual.abs() < 1e-3, "the energy does not close: {e}");
+    assert!(e["kinetic_lost_j"].as_f64().unwrap() > 1e4, "{e}");
 }
