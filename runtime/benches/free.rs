@@ -25,7 +25,7 @@ fn case(mode: Mode, friction: bool) -> Stats {
     let torque = Law::constant(0.0, 1.0);
     let shaft = || {
         Coordinate::Free(Free {
-            force: Forcing::Law(Box::new(|t, q| torque.at(t, q.phi[1]))),
+            force: Forcing::Law(std::sync::Arc::new(|t, q| torque.at(t, q.phi[1]))),
             inertia: 40.5,
             start: [0.0, 1500.0 * RPM],
         })

@@ -12,6 +12,7 @@ use crate::physics::reactions::{FRICTION_TOLERANCE, Failure, Snapshot, Solved};
 use generated::{Coords, DRIVE_FACTORS, DRIVES, GENERALIZED, N_COORDS, NON_IDEAL, Prelude, Vars};
 
 /// How a coordinate moves.
+#[derive(Clone)]
 pub enum Coordinate<'a> {
     /// Its position is given in time (the yoke angle); its drive's force is a
     /// reaction.
@@ -36,9 +37,11 @@ impl<'a> Coordinate<'a> {
 }
 
 /// A drive force as a function of time and the coordinates.
-pub type ForceLaw<'a> = Box<dyn Fn(f64, &Coords) -> f64 + Sync + 'a>;
+/// Shared, so that a run's sampler, on its own thread, holds the same law.
+pub type ForceLaw<'a> = std::sync::Arc<dyn Fn(f64, &Coords) -> f64 + Send + Sync + 'a>;
 
 /// What moves a free coordinate's drive.
+#[derive(Clone)]
 pub enum Forcing<'a> {
     /// The force of the coordinate's drive (its joint in [`DRIVES`]: N·m for the
     /// shaft's torque, N for the ram's force) at `t` and the coordinates.
@@ -53,6 +56,7 @@ pub enum Forcing<'a> {
 ///
 /// The rate term is needed: on the yoke's inertia a pressure is a force on a double
 /// integrator, and a PI alone leaves the loop without damping.
+#[derive(Clone)]
 pub struct Controller<'a> {
     /// The commanded position (rad, by the drive's scale).
     pub command: &'a Drive,
@@ -91,6 +95,7 @@ impl Controller<'_> {
 }
 
 /// A free coordinate's drive and start.
+#[derive(Clone)]
 pub struct Free<'a> {
     /// What drives it: a force law or a position controller.
     pub force: Forcing<'a>,

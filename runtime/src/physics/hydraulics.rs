@@ -22,7 +22,9 @@ use generated::{
     Coords, EXTERNS, FAMILY_REACTIONS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM,
     GlobalSystem, N_COORDS, Params, Prelude, PreludeFn, RuntimeFunctions, Vars,
 };
-use std::cell::{Ref, RefCell};
+use std::cell::{Cell, Ref, RefCell};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// One output's value: its index in the outputs table, the member (0 for a global
 /// output) and the value.
@@ -60,8 +62,10 @@ pub struct Outputs {
 
 /// Implementations of the model's runtime functions: the generated
 /// [`RuntimeFunctions`] trait, so that a function the model renames or adds fails to
-/// compile here rather than at a run.
-pub struct Externs(Box<dyn RuntimeFunctions + Send + Sync>);
+/// compile here rather than at a run. A clone shares the implementations (a run's
+/// sampler evaluates them on its own thread).
+#[derive(Clone)]
+pub struct Externs(Arc<dyn RuntimeFunctions + Send + Sync>);
 
 impl Externs {
     /// The runtime's own implementations: the port areas and the solid lands
@@ -81,32 +85,46 @@ impl Externs {
 
     /// Other implementations (a test's port areas, say).
     pub fn new(f: impl RuntimeFunctions + Send + Sync + 'static) -> Externs {
-        Externs(Box::new(f))
+        Externs(Arc::new(f))
     }
 }
 
 /// The valve plate's areas as the model's runtime functions.
 struct Ports {
     g: Geometry,
-    /// The model asks for both areas at each phase in turn; they share their
-    /// overlaps, so the pair is computed once and remembered.
-    pair: std::sync::Mutex<(f64, [f64; 2])>,
+    /// Which valve plate this is, for [`PAIR`]: unique over the process, unlike an
+    /// address, which a later valve plate may reuse.
+    id: u64,
+}
+
+static PORTS: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    /// The model asks for both areas at each phase in turn; they share their overlaps,
+    /// so the pair is computed once and remembered: per thread, so that a run's
+    /// integrator and its sampler, on two threads, do not undo each other's memo.
+    /// `(valve plate, phase, areas)`.
+    static PAIR: Cell<(u64, f64, [f64; 2])> = const { Cell::new((u64::MAX, f64::NAN, [0.0; 2])) };
 }
 
 impl Ports {
     fn new(g: Geometry) -> Ports {
         Ports {
             g,
-            pair: std::sync::Mutex::new((f64::NAN, [0.0; 2])),
+            id: PORTS.fetch_add(1, Ordering::Relaxed),
         }
     }
 
     fn area(&self, phase: f64, k: usize) -> f64 {
-        let mut memo = self.pair.lock().unwrap_or_else(|e| e.into_inner());
-        if memo.0 != phase {
-            *memo = (phase, self.g.areas(phase));
-        }
-        memo.1[k]
+        PAIR.with(|memo| {
+            let (id, at, areas) = memo.get();
+            if id == self.id && at == phase {
+                return areas[k];
+            }
+            let areas = self.g.areas(phase);
+            memo.set((self.id, phase, areas));
+            areas[k]
+        })
     }
 }
 
@@ -364,6 +382,17 @@ impl<'a> System<'a> {
             out[k] = x[at + 1] * c.area;
         }
         out
+    }
+
+    /// Forgets the last reaction solution, so that the next solve's friction starts
+    /// afresh: a sampler does at each batch, whichever batch it took before.
+    pub fn forget_reactions(&self) {
+        self.last_reactions.borrow_mut().take();
+    }
+
+    /// The runtime functions this system evaluates.
+    pub fn externs(&self) -> &Externs {
+        &self.externs
     }
 
     /// What the integrator has asked for so far, over every run on this system.

@@ -2,11 +2,12 @@
 //! stiff, error-controlled method (diffsol) and the generated analytic Jacobian, and
 //! samples every dynamic output at `k/rate`.
 
-use crate::error::{Error, LeftRange, SolverCause, SolverFailed};
+use crate::error::{Error, SolverCause, SolverFailed};
 use crate::limits::{MAX_MEMORY, MAX_SAMPLES};
 use crate::model::drive::Drives;
 use crate::physics::dynamics::Coordinate;
 use crate::physics::hydraulics::{Counters, Externs, System};
+use crate::run::sampler::{self, Plan, Twin};
 use generated::{Coords, OUTPUTS, OutputValue, Params, STATES};
 use integrate::{Ode, Settings, Stepper};
 use std::time::Instant;
@@ -162,7 +163,7 @@ pub fn unit_suffix(unit: &str) -> String {
     unit.to_lowercase().replace(['^', '/', '·'], "")
 }
 
-fn scalar(v: &OutputValue) -> f64 {
+pub(super) fn scalar(v: &OutputValue) -> f64 {
     match v {
         OutputValue::Scalar(x) => *x,
         OutputValue::Vector(x) => x[0],
@@ -209,7 +210,7 @@ fn state_units(sys: &System) -> Vec<&'static str> {
 }
 
 /// Describes a state vector for a message: each state's name and value.
-fn describe_state(sys: &System, x: &[f64]) -> String {
+pub(super) fn describe_state(sys: &System, x: &[f64]) -> String {
     let mut names = Vec::new();
     for fs in &generated::FAMILY_SYSTEMS {
         for i in crate::model::params::members(sys.p, fs.family)
@@ -603,6 +604,31 @@ pub fn simulate_coordinates(
     externs: Externs,
     progress: &dyn Fn(f64),
 ) -> Result<Run, Error> {
+    let run = Sampling {
+        duration,
+        rate,
+        samplers: sampler::cores(),
+    };
+    sampled(p, coordinates, &run, opts, externs, progress)
+}
+
+/// How long a run is, how often it is sampled and by how many samplers.
+struct Sampling {
+    duration: f64,
+    rate: f64,
+    samplers: usize,
+}
+
+/// As [`simulate_coordinates`], with the samples taken by `run.samplers` samplers.
+fn sampled(
+    p: &Params,
+    coordinates: Vec<Coordinate>,
+    run: &Sampling,
+    opts: &Options,
+    externs: Externs,
+    progress: &dyn Fn(f64),
+) -> Result<Run, Error> {
+    let (duration, rate) = (run.duration, run.rate);
     check_sampling(duration, rate, opts)?;
     let start = Instant::now();
     let mut sys = System::with_coordinates(p, coordinates, externs)?;
@@ -638,17 +664,6 @@ pub fn simulate_coordinates(
         x0 = x;
         start_revolutions = revs;
     }
-    let mut time = Vec::new();
-    let mut coords = Vec::new();
-    let mut values = Vec::new();
-    let mut first_state = Vec::new();
-    let mut global_balance = 0.0_f64;
-    let mut friction_power = Vec::new();
-    let mut constraint_power = Vec::new();
-    let mut friction_iterations = Vec::new();
-    let mut shares = Vec::new();
-    let mut kinetic = Vec::new();
-    let (mut drive_power, mut control_power) = (Vec::new(), Vec::new());
     let share_outputs: Vec<usize> = if opts.contributions {
         generated::CASE_CHANNELS.iter().map(|id| id.0).collect()
     } else {
@@ -662,70 +677,90 @@ pub fn simulate_coordinates(
             generated::CoordRange::Periodic(_) => None,
         })
         .collect();
-    let result = integrate(&sys, &x0, duration, rate, opts, progress, |t, x| {
-        if first_state.is_empty() {
-            first_state = x.to_vec();
-        }
-        let o = sys.outputs_with_shares(t, x, &share_outputs)?;
-        let q_values = o.q.values();
-        for &(k, lo, hi) in &ranges {
-            let v = q_values[k][0];
-            if !(lo..=hi).contains(&v) {
-                return Err(Error::LeftRange(Box::new(LeftRange {
-                    coordinate: generated::COORDS[k].name.to_string(),
-                    lo,
-                    hi,
-                    value: v,
-                    time: t,
-                    state: describe_state(&sys, x),
-                })));
-            }
-        }
-        let (q, outs) = (o.q, o.samples);
-        global_balance = global_balance.max(o.balance);
-        friction_power.push(o.friction_power);
-        constraint_power.push(o.constraint_power);
-        friction_iterations.push(o.iterations);
-        kinetic.push(o.kinetic);
-        drive_power.push(o.drive_power);
-        control_power.push(o.control_power);
-        if opts.contributions {
-            shares.push(o.shares);
-        }
-        let row: Vec<f64> = outs.iter().map(|(_, _, v)| scalar(v)).collect();
-        if let Some(bad) = row.iter().position(|v| !v.is_finite()) {
-            return Err(Error::NonFinite(Box::new(crate::error::NonFinite {
-                entity: format!("column `{}`", columns[bad].name),
-                source_location: OUTPUTS[columns[bad].output].source.to_string(),
-                time: t,
-                state: describe_state(&sys, x),
-            })));
-        }
-        time.push(t);
-        coords.push(q);
-        values.push(row);
-        Ok(())
-    });
-    // A failed evaluation of the rates says why the integrator stopped.
-    let (last_state, mut stats) = result.map_err(|e| sys.take_failure().unwrap_or(e))?;
+    let plan = Plan {
+        share_outputs: &share_outputs,
+        ranges: &ranges,
+        columns: &columns,
+        contributions: opts.contributions,
+    };
+    let twin = Twin {
+        p,
+        coordinates: sys.coordinates.clone(),
+        externs: sys.externs().clone(),
+        friction: sys.friction,
+    };
+    let ((last_state, mut stats), record) =
+        sampler::alongside(twin, &plan, run.samplers, |sample| {
+            // A failed evaluation of the rates says why the integrator stopped.
+            integrate(&sys, &x0, duration, rate, opts, progress, sample)
+                .map_err(|e| sys.take_failure().unwrap_or(e))
+        })?;
     stats.wall_time_s = start.elapsed().as_secs_f64();
     stats.start_revolutions = start_revolutions;
     Ok(Run {
-        time,
-        coords,
+        time: record.time,
+        coords: record.coords,
         columns,
-        values,
-        first_state,
+        values: record.values,
+        first_state: record.first_state,
         last_state,
         stats,
-        global_balance,
-        friction_power,
-        constraint_power,
-        friction_iterations,
-        shares,
-        kinetic,
-        drive_power,
-        control_power,
+        global_balance: record.global_balance,
+        friction_power: record.friction_power,
+        constraint_power: record.constraint_power,
+        friction_iterations: record.friction_iterations,
+        shares: record.shares,
+        kinetic: record.kinetic,
+        drive_power: record.drive_power,
+        control_power: record.control_power,
         free: sys.free_offset < sys.len,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::drive::Drives;
+
+    /// The record does not depend on how many samplers took the samples: three
+    /// samplers give what one gives, bit for bit, over batches and a partial last one.
+    #[test]
+    fn the_samplers_change_nothing() {
+        let p = crate::model::params::reference();
+        let drives = Drives::constant(1500.0, 30.0);
+        let record = |samplers: usize| {
+            let coordinates = vec![
+                Coordinate::Rate(&drives.speed),
+                Coordinate::Position(&drives.yoke),
+            ];
+            let run = Sampling {
+                duration: 0.06,
+                rate: 10_000.0,
+                samplers,
+            };
+            let opts = Options {
+                contributions: true,
+                ..Options::default()
+            };
+            sampled(
+                &p,
+                coordinates,
+                &run,
+                &opts,
+                Externs::for_model(&p),
+                &|_| {},
+            )
+            .unwrap()
+        };
+        let (one, three) = (record(1), record(3));
+        assert_eq!(one.time.len(), 601);
+        assert!(one.time.windows(2).all(|w| w[0] < w[1]), "in sample order");
+        assert_eq!(one.time, three.time);
+        assert_eq!(one.values, three.values);
+        assert_eq!(one.shares, three.shares);
+        assert_eq!(one.friction_power, three.friction_power);
+        assert_eq!(one.friction_iterations, three.friction_iterations);
+        assert_eq!(one.first_state, three.first_state);
+        assert_eq!(one.last_state, three.last_state);
+    }
 }

@@ -919,7 +919,7 @@ impl Study {
     ) -> Vec<Coordinate<'a>> {
         let shaft = match torque {
             Some(law) => Coordinate::Free(Free {
-                force: Forcing::Law(Box::new(move |t, q| law.at(t, q.phi[1]))),
+                force: Forcing::Law(std::sync::Arc::new(move |t, q| law.at(t, q.phi[1]))),
                 inertia: self.drive_inertia,
                 start: [0.0, drives.speed.at(0.0).v],
             }),

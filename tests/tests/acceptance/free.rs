@@ -86,12 +86,12 @@ fn the_drive_forces_of_a_prescribed_run_reproduce_its_motion() {
         &p,
         vec![
             Coordinate::Free(Free {
-                force: Forcing::Law(Box::new(|t, _| torque.at(t))),
+                force: Forcing::Law(std::sync::Arc::new(|t, _| torque.at(t))),
                 inertia: 0.0,
                 start: [0.0, 1500.0 * RPM],
             }),
             Coordinate::Free(Free {
-                force: Forcing::Law(Box::new(|t, _| ram.at(t))),
+                force: Forcing::Law(std::sync::Arc::new(|t, _| ram.at(t))),
                 inertia: 0.0,
                 start: [30.0 * DEG, 0.0],
             }),
@@ -286,7 +286,7 @@ fn a_free_shaft_on_sealed_cylinders_keeps_its_energy() {
         &p,
         vec![
             Coordinate::Free(Free {
-                force: Forcing::Law(Box::new(|_, _| 0.0)),
+                force: Forcing::Law(std::sync::Arc::new(|_, _| 0.0)),
                 inertia: 0.0,
                 start: [0.3, 2.0],
             }),
