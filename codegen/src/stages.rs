@@ -8,8 +8,11 @@
 //!   generalized forces) and passes it to every member.
 //! - A family's **member stage** holds what a member's reaction blocks share that
 //!   does not depend on the reactions solved so far (the member's kinematics): the
-//!   generated driver computes it once per member and passes it to every block.
-//! - The **global stage** does the same for the global reaction blocks.
+//!   runtime computes it once per member and instant, with the table's
+//!   `member_stage`, and every solve at that instant (each friction iterate, each
+//!   source's share) passes it to every block through `v.member`.
+//! - The **global stage** does the same for the global reaction blocks, through
+//!   `v.stage`.
 //!
 //! Each node of a group's functions gets a level: 0 if it reads only parameters,
 //! coordinates and global states and runtime values; 1 if it also reads the member
@@ -34,14 +37,48 @@ pub struct Stage {
     pub function: String,
     /// The generated struct that holds it.
     pub type_name: String,
-    /// Its field in the generated `Prelude`, for a prelude the runtime computes.
-    pub field: Option<String>,
+    /// The generated struct the runtime keeps it in between calls.
+    pub holder: Holder,
+    /// Its field in that struct.
+    pub field: String,
     /// The family whose members share it, `None` for the global stage.
     pub family: Option<usize>,
     /// The node each field holds.
     pub fields: Vec<NodeId>,
     /// Each field's name, for what it computes.
     pub names: Vec<String>,
+}
+
+/// Where the runtime keeps a stage between the calls that read it: the generated
+/// struct, and the field of `Vars` that a call reads it through.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Holder {
+    /// `Prelude`, read through `v.prelude`: one per instant for every member.
+    Prelude,
+    /// `MemberStage`, read through `v.member`: one per member and instant.
+    Member,
+    /// `GlobalStage`, read through `v.stage`: one per instant.
+    Global,
+}
+
+impl Holder {
+    /// The generated struct.
+    pub fn type_name(self) -> &'static str {
+        match self {
+            Holder::Prelude => "Prelude",
+            Holder::Member => "MemberStage",
+            Holder::Global => "GlobalStage",
+        }
+    }
+
+    /// The field of `Vars` that holds it.
+    pub fn var(self) -> &'static str {
+        match self {
+            Holder::Prelude => "prelude",
+            Holder::Member => "member",
+            Holder::Global => "stage",
+        }
+    }
 }
 
 /// How a function reads a stage: through an argument named `binding`.
@@ -270,7 +307,8 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             stages.stages.push(Stage {
                 function: format!("prelude_{index}_{group}"),
                 type_name: format!("Prelude{}{}", camel(&index), camel(group)),
-                field: Some(format!("{index}_{group}")),
+                holder: Holder::Prelude,
+                field: format!("{index}_{group}"),
                 family: Some(f),
                 fields: prelude.clone(),
                 names: pre_names,
@@ -290,7 +328,8 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                 stages.stages.push(Stage {
                     function: format!("member_{index}_{group}"),
                     type_name: format!("Member{}{}", camel(&index), camel(group)),
-                    field: None,
+                    holder: Holder::Member,
+                    field: format!("{index}_{group}"),
                     family: Some(f),
                     fields: member,
                     names,
@@ -299,7 +338,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                     &cx,
                     &stages.stages[k],
                     Signature::Member(f),
-                    "What one member's reaction blocks share: computed once per member, read by every block".into(),
+                    "What one member's reaction blocks share: computed once per member and instant, read by every block of every solve".into(),
                 ));
                 stages.reads.insert(
                     stages.stages[k].function.clone(),
@@ -346,7 +385,8 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             stages.stages.push(Stage {
                 function: "stage_global_reactions".into(),
                 type_name: "StageGlobalReactions".into(),
-                field: None,
+                holder: Holder::Global,
+                field: "reactions".into(),
                 family: None,
                 fields,
                 names,
@@ -355,7 +395,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                 &cx,
                 &stages.stages[k],
                 Signature::GlobalStage,
-                "What the global reaction blocks share: computed once per solve, read by every block".into(),
+                "What the global reaction blocks share: computed once per instant, read by every block of every solve".into(),
             ));
             for x in &globals {
                 stages.reads.insert(

@@ -4065,16 +4065,6 @@ pub fn reactions_i(
     i: usize,
     lam: &mut [f64; 36],
 ) -> Result<(), crate::Singular> {
-    let mem = crate::member_i_reactions(
-        p,
-        q,
-        v.own,
-        v.global,
-        v.ext_own,
-        v.ext_global,
-        &v.prelude.i_reactions,
-        i,
-    );
     let (e, rhs) = crate::reactions_i_0_system(
         p,
         q,
@@ -4085,7 +4075,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.prelude.i_reactions,
-        &mem,
+        &v.member.i_reactions,
         i,
     );
     let x = crate::reactions_i_0(&e, &rhs)?;
@@ -4106,7 +4096,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.prelude.i_reactions,
-        &mem,
+        &v.member.i_reactions,
         i,
     );
     let x = crate::reactions_i_1(&e, &rhs)?;
@@ -4121,7 +4111,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.prelude.i_reactions,
-        &mem,
+        &v.member.i_reactions,
         i,
     );
     let x = crate::reactions_i_2(&e, &rhs)?;
@@ -4136,7 +4126,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.prelude.i_reactions,
-        &mem,
+        &v.member.i_reactions,
         i,
     );
     let x = crate::reactions_i_3(&e, &rhs)?;
@@ -4151,7 +4141,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.prelude.i_reactions,
-        &mem,
+        &v.member.i_reactions,
         i,
     );
     let x = crate::reactions_i_4(&e, &rhs)?;
@@ -4166,7 +4156,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.prelude.i_reactions,
-        &mem,
+        &v.member.i_reactions,
         i,
     );
     let x = crate::reactions_i_5(&e, &rhs)?;
@@ -4181,7 +4171,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.prelude.i_reactions,
-        &mem,
+        &v.member.i_reactions,
         i,
     );
     let x = crate::reactions_i_6(&e, &rhs)?;
@@ -4196,7 +4186,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.prelude.i_reactions,
-        &mem,
+        &v.member.i_reactions,
         i,
     );
     let x = crate::reactions_i_7(&e, &rhs)?;
@@ -4211,7 +4201,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.prelude.i_reactions,
-        &mem,
+        &v.member.i_reactions,
         i,
     );
     let x = crate::reactions_i_8(&e, &rhs)?;
@@ -4226,7 +4216,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.prelude.i_reactions,
-        &mem,
+        &v.member.i_reactions,
         i,
     );
     let x = crate::reactions_i_9(&e, &rhs)?;
@@ -4241,7 +4231,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.prelude.i_reactions,
-        &mem,
+        &v.member.i_reactions,
         i,
     );
     let x = crate::reactions_i_10(&e, &rhs)?;
@@ -4256,7 +4246,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.prelude.i_reactions,
-        &mem,
+        &v.member.i_reactions,
         i,
     );
     let x = crate::reactions_i_11(&e, &rhs)?;
@@ -5561,7 +5551,6 @@ pub fn reactions_global(
     v: &crate::Vars,
     lam: &mut [f64; 114],
 ) -> Result<(), crate::Singular> {
-    let stg = crate::stage_global_reactions(p, q, v.global, v.ext_global, v.sums);
     let (e, rhs) = crate::reactions_global_0_system(
         p,
         q,
@@ -5571,7 +5560,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
-        &stg,
+        &v.stage.reactions,
     );
     let x = crate::reactions_global_0(&e, &rhs)?;
     lam[10] = x[0];
@@ -5610,7 +5599,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
-        &stg,
+        &v.stage.reactions,
     );
     let x = crate::reactions_global_1(&e, &rhs)?;
     lam[6] = x[0];
@@ -5623,7 +5612,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
-        &stg,
+        &v.stage.reactions,
     );
     let x = crate::reactions_global_2(&e, &rhs)?;
     lam[2] = x[0];
@@ -5637,7 +5626,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
-        &stg,
+        &v.stage.reactions,
     );
     let x = crate::reactions_global_3(&e, &rhs)?;
     lam[7] = x[0];
@@ -5650,7 +5639,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
-        &stg,
+        &v.stage.reactions,
     );
     let x = crate::reactions_global_4(&e, &rhs)?;
     lam[3] = x[0];
@@ -5664,7 +5653,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
-        &stg,
+        &v.stage.reactions,
     );
     let x = crate::reactions_global_5(&e, &rhs)?;
     lam[8] = x[0];
@@ -5677,7 +5666,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
-        &stg,
+        &v.stage.reactions,
     );
     let x = crate::reactions_global_6(&e, &rhs)?;
     lam[4] = x[0];
@@ -5690,7 +5679,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
-        &stg,
+        &v.stage.reactions,
     );
     let x = crate::reactions_global_7(&e, &rhs)?;
     lam[5] = x[0];
@@ -5703,7 +5692,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
-        &stg,
+        &v.stage.reactions,
     );
     let x = crate::reactions_global_8(&e, &rhs)?;
     lam[36] = x[0];
@@ -5716,7 +5705,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
-        &stg,
+        &v.stage.reactions,
     );
     let x = crate::reactions_global_9(&e, &rhs)?;
     lam[37] = x[0];
@@ -5736,7 +5725,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
-        &stg,
+        &v.stage.reactions,
     );
     let x = crate::reactions_global_10(&e, &rhs)?;
     lam[47] = x[0];
@@ -5750,7 +5739,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
-        &stg,
+        &v.stage.reactions,
     );
     let x = crate::reactions_global_11(&e, &rhs)?;
     lam[46] = x[0];

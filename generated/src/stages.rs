@@ -367,7 +367,8 @@ pub fn prelude_i_reactions(
 }
 /// Stage `member_i_reactions`, one of the family over `i`.
 ///
-/// What one member's reaction blocks share: computed once per member, read by every block.
+/// What one member's reaction blocks share: computed once per member and instant, read by every
+/// block of every solve.
 ///
 /// From `family i / stage member_i_reactions`. Operations: 2501.
 #[must_use]
@@ -1245,7 +1246,8 @@ pub fn prelude_i_dynamics(
 }
 /// Stage `stage_global_reactions`.
 ///
-/// What the global reaction blocks share: computed once per solve, read by every block.
+/// What the global reaction blocks share: computed once per instant, read by every block of every
+/// solve.
 ///
 /// From `stage stage_global_reactions`. Operations: 2863.
 #[must_use]

@@ -2201,6 +2201,12 @@ pub struct Vars<'a> {
     /// What the members share at this instant: a table's `prelude`
     /// function fills its group before the members' calls read it.
     pub prelude: &'a Prelude,
+    /// What the member's reaction blocks share at this instant: the
+    /// family's `member_stage` fills it before the member's solves.
+    pub member: &'a MemberStage,
+    /// What the global reaction blocks share at this instant: the global
+    /// solve's `stage` fills it before the solves.
+    pub stage: &'a GlobalStage,
 }
 impl Default for Vars<'_> {
     fn default() -> Self {
@@ -2220,6 +2226,8 @@ impl Vars<'_> {
         lam_sums: &[],
         sources: &[1.0; N_SOURCES],
         prelude: &Prelude::UNSET,
+        member: &MemberStage::UNSET,
+        stage: &GlobalStage::UNSET,
     };
 }
 /// A hydraulic state of the model (a chamber pressure, an accumulator volume).
@@ -3472,9 +3480,9 @@ impl StageGlobalReactions {
         t_f676d: f64::NAN,
     };
 }
-/// What each family's members share at one instant, per group of
-/// functions the runtime calls together: it computes a group's prelude
-/// with the table's `prelude` function, once, before the members' calls.
+/// What each family's members share at one instant, per group of functions the runtime calls
+/// together: it computes a group's prelude with the table's `prelude` function, once, before the
+/// members' calls.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Prelude {
     pub(crate) i_rates: PreludeIRates,
@@ -3491,9 +3499,39 @@ impl Prelude {
         i_dynamics: PreludeIDynamics::UNSET,
     };
 }
+/// What one member's reaction blocks share at one instant: the runtime computes it with the
+/// family's `member_stage`, once per member, for every solve at that instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MemberStage {
+    pub(crate) i_reactions: MemberIReactions,
+}
+impl MemberStage {
+    /// Nothing computed yet.
+    pub const UNSET: MemberStage = MemberStage {
+        i_reactions: MemberIReactions::UNSET,
+    };
+}
+/// What the global reaction blocks share at one instant: the runtime computes it with the global
+/// solve's `stage`, once, for every solve at that instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GlobalStage {
+    pub(crate) reactions: StageGlobalReactions,
+}
+impl GlobalStage {
+    /// Nothing computed yet.
+    pub const UNSET: GlobalStage = GlobalStage {
+        reactions: StageGlobalReactions::UNSET,
+    };
+}
 /// Computes one group's prelude into a `Prelude`, from the global
 /// variables of the `Vars`.
 pub type PreludeFn = fn(&Params, &Coords, &Vars, &mut Prelude);
+/// Computes one member's stage into a `MemberStage`, from the member's
+/// variables of the `Vars` and its family's prelude.
+pub type MemberStageFn = fn(&Params, &Coords, &Vars, usize, &mut MemberStage);
+/// Computes the global stage into a `GlobalStage`, from the global
+/// variables and the sums of the `Vars`.
+pub type GlobalStageFn = fn(&Params, &Coords, &Vars, &mut GlobalStage);
 /// One reaction component: the joint, whether it is a moment, its direction
 /// as the model writes it, and the bodies (index into [`BODIES`], `None`
 /// for the case) it acts between, with +λ on `to` and −λ on `from`.
@@ -3560,7 +3598,11 @@ pub struct FamilyReactions {
     /// Fills the family's prelude of the reaction solve from the global
     /// variables of `v`, for `solve`, `sums` and `friction` to read.
     pub prelude: PreludeFn,
-    /// Fills the member's reaction slice.
+    /// Fills a member's stage of the reaction solve from the member's
+    /// variables of `v` and the prelude, for `solve` to read through
+    /// `v.member`: what the member's blocks share at this instant.
+    pub member_stage: MemberStageFn,
+    /// Fills the member's reaction slice; reads `v.member`.
     pub solve: MemberSolve,
     /// The member's terms of the reaction sums; reads `v.lam_own`.
     pub sums: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
@@ -3581,7 +3623,11 @@ pub struct GlobalReactions {
     pub n_friction: usize,
     /// Evaluates the friction slots.
     pub friction: fn(&Params, &Coords, &Vars, &mut [f64]),
-    /// Fills the global reaction slice.
+    /// Fills the global stage of the reaction solve from the global
+    /// variables and the sums of `v`, for `solve` to read through
+    /// `v.stage`: what the global blocks share at this instant.
+    pub stage: GlobalStageFn,
+    /// Fills the global reaction slice; reads `v.stage`.
     pub solve: fn(&Params, &Coords, &Vars, &mut [f64]) -> Result<(), Singular>,
 }
 /// Every reaction component of the model.
@@ -4194,6 +4240,18 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
         prelude: |p, q, v, out| {
             out.i_reactions = crate::prelude_i_reactions(p, q, v.global, v.ext_global);
         },
+        member_stage: |p, q, v, i, out| {
+            out.i_reactions = crate::member_i_reactions(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                &v.prelude.i_reactions,
+                i,
+            );
+        },
         friction: |p, q, v, i, out| {
             out
                 .copy_from_slice(
@@ -4245,6 +4303,15 @@ pub static GLOBAL_REACTIONS: Option<GlobalReactions> = Some(GlobalReactions {
     ],
     n_sums: 18,
     n_friction: 66,
+    stage: |p, q, v, out| {
+        out.reactions = crate::stage_global_reactions(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+        );
+    },
     friction: |p, q, v, out| {
         out
             .copy_from_slice(

@@ -10,8 +10,8 @@ use quote::{format_ident, quote};
 /// A call of generated function `name` from code that holds its inputs in
 /// `p`, `q`, `v: &Vars` and `i`: the arguments its signature takes, in order.
 /// `lam` replaces the scope's reaction slice (a driver passes the slice it
-/// fills); a prelude is read from `v.prelude`, a member's or the global stage
-/// from the local `mem` or `stg`.
+/// fills); a stage is read from where the runtime keeps it (`v.prelude`,
+/// `v.member`, `v.stage`).
 pub fn call(input: &Input, name: &str, lam: Option<&TokenStream>) -> TokenStream {
     let f = input
         .functions
@@ -25,18 +25,12 @@ pub fn call(input: &Input, name: &str, lam: Option<&TokenStream>) -> TokenStream
         .get(name)
         .into_iter()
         .flatten()
-        .map(
-            |rd| match (&input.stages.stages[rd.stage].field, rd.binding) {
-                (Some(field), _) => {
-                    let field = format_ident!("{}", field);
-                    quote!(&v.prelude.#field)
-                }
-                (None, b) => {
-                    let b = format_ident!("{}", b);
-                    quote!(&#b)
-                }
-            },
-        )
+        .map(|rd| {
+            let stage = &input.stages.stages[rd.stage];
+            let holder = format_ident!("{}", stage.holder.var());
+            let field = format_ident!("{}", stage.field);
+            quote!(&v.#holder.#field)
+        })
         .collect();
     let lf = lam.cloned().unwrap_or(quote!(v.lam_own));
     let lg = lam.cloned().unwrap_or(quote!(v.lam_global));

@@ -155,37 +155,12 @@ pub fn elimination(block: &Block) -> TokenStream {
     }
 }
 
-/// The function that solves a scope's blocks in order into its reaction slice. It
-/// computes the scope's stage (what its blocks share) once, first.
+/// The function that solves a scope's blocks in order into its reaction slice. The
+/// scope's stage (what its blocks share) is the runtime's to compute, once per
+/// instant for every solve; the blocks read it from `v`.
 pub fn driver(input: &super::Input, s: &ScopeSolve) -> TokenStream {
     let model = input.low.model;
     let lam = quote!(lam);
-    let stage = input
-        .stages
-        .stages
-        .iter()
-        .find(|st| {
-            st.family == s.family
-                && st.field.is_none()
-                && s.blocks.iter().any(|b| {
-                    input.stages.reads.get(&b.system).is_some_and(|r| {
-                        r.iter()
-                            .any(|x| input.stages.stages[x.stage].function == st.function)
-                    })
-                })
-        })
-        .map(|st| {
-            let binding = format_ident!(
-                "{}",
-                if s.family.is_some() {
-                    crate::stages::MEMBER
-                } else {
-                    crate::stages::GLOBAL
-                }
-            );
-            let call = super::calls::call(input, &st.function, None);
-            quote!(let #binding = #call;)
-        });
     let calls = s.blocks.iter().map(|block| {
         let f = format_ident!("{}", block.name);
         let call = super::calls::call(input, &block.system, Some(&lam));
@@ -243,7 +218,6 @@ pub fn driver(input: &super::Input, s: &ScopeSolve) -> TokenStream {
         /// # Errors
         /// A block whose pivot vanishes, with where.
         pub fn #name(p: &crate::Params, q: &crate::Coords, v: &crate::Vars, #index lam: &mut [f64; #n]) -> Result<(), crate::Singular> {
-            #stage
             #(#calls)*
             Ok(())
         }

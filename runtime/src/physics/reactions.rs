@@ -9,8 +9,8 @@
 //! solved components, so they check the solve rather than repeat it.
 
 use generated::{
-    BODIES, Coords, FAMILY_REACTIONS, GLOBAL_REACTIONS, JOINTS, LOADS, N_SOURCES, Params, Prelude,
-    REACTIONS, Singular, Vars,
+    BODIES, Coords, FAMILY_REACTIONS, GLOBAL_REACTIONS, GlobalStage, JOINTS, LOADS, MemberStage,
+    N_SOURCES, Params, Prelude, REACTIONS, Singular, Vars,
 };
 
 /// One family member's hydraulic variables.
@@ -274,7 +274,49 @@ struct Term {
     moment: [f64; 3],
 }
 
+/// What every solve at one instant shares: the families' prelude, each member's
+/// stage (in the order of [`Snapshot::family_members`]) and the global stage. The
+/// friction's iterates and the sources' shares solve many times at one instant;
+/// these are computed once for all of them.
+struct Stages {
+    prelude: Prelude,
+    members: Vec<MemberStage>,
+    global: GlobalStage,
+}
+
 impl<'a> Snapshot<'a> {
+    /// Every stage of the reaction solve at this instant.
+    fn stages(&self) -> Stages {
+        let prelude = self.prelude();
+        let members = self
+            .family_members()
+            .map(|(fr, m)| {
+                let v = Vars {
+                    prelude: &prelude,
+                    ..self.member_vars(m)
+                };
+                let mut stage = MemberStage::UNSET;
+                (fr.member_stage)(self.p, &self.q, &v, m.index, &mut stage);
+                stage
+            })
+            .collect();
+        let mut global = GlobalStage::UNSET;
+        if let Some(gr) = GLOBAL_REACTIONS {
+            let v = Vars {
+                global: self.global,
+                ext_global: self.ext_global,
+                sums: self.sums,
+                ..Vars::EMPTY
+            };
+            (gr.stage)(self.p, &self.q, &v, &mut global);
+        }
+        Stages {
+            prelude,
+            members,
+            global,
+        }
+    }
+
     /// Every family's prelude of the reaction solve: what the members' blocks,
     /// sums and friction share at this instant.
     fn prelude(&self) -> Prelude {
@@ -352,15 +394,15 @@ impl<'a> Snapshot<'a> {
             }
         }
         let (mut change, mut scale) = (0.0, 0.0);
-        // What the members share at this instant, once for every iterate.
-        let prelude = self.prelude();
+        // What the solves share at this instant, once for every iterate.
+        let stages = self.stages();
         while s.iterations < FRICTION_ITERATIONS {
             if !self.friction {
                 s.iterations += 1;
-                self.solve_weighted(&mut s, Vars::EMPTY.sources, &prelude)?;
+                self.solve_weighted(&mut s, Vars::EMPTY.sources, &stages)?;
                 return Ok(s);
             }
-            (change, scale) = self.friction_iterate(&mut s, &prelude)?;
+            (change, scale) = self.friction_iterate(&mut s, &stages)?;
             if change <= FRICTION_TOLERANCE * scale.max(1.0) {
                 return Ok(s);
             }
@@ -382,13 +424,13 @@ impl<'a> Snapshot<'a> {
     /// # Errors
     /// A block whose pivot vanishes.
     pub fn friction_step(&self, s: &mut Solved) -> Result<(f64, f64), Singular> {
-        self.friction_iterate(s, &self.prelude())
+        self.friction_iterate(s, &self.stages())
     }
 
-    fn friction_iterate(&self, s: &mut Solved, prelude: &Prelude) -> Result<(f64, f64), Singular> {
+    fn friction_iterate(&self, s: &mut Solved, stages: &Stages) -> Result<(f64, f64), Singular> {
         s.iterations += 1;
-        self.solve_weighted(s, Vars::EMPTY.sources, prelude)?;
-        let (family, global) = self.friction_of(s, prelude);
+        self.solve_weighted(s, Vars::EMPTY.sources, stages)?;
+        let (family, global) = self.friction_of(s, &stages.prelude);
         let (change, scale) = difference(s, &family, &global);
         if change > FRICTION_TOLERANCE * scale.max(1.0) {
             for ((_, _, lam), new) in s.family.iter_mut().zip(&family) {
@@ -429,7 +471,7 @@ impl<'a> Snapshot<'a> {
     /// # Errors
     /// A block whose pivot vanishes (it would have in `total`'s solve too).
     pub fn shares(&self, total: &Solved) -> Result<Vec<Solved>, Singular> {
-        let prelude = self.prelude();
+        let stages = self.stages();
         (0..N_SOURCES)
             .map(|k| {
                 let mut weights = [0.0; N_SOURCES];
@@ -445,7 +487,7 @@ impl<'a> Snapshot<'a> {
                 s.global[..gr.reactions.len()]
                     .iter_mut()
                     .for_each(|x| *x = 0.0);
-                self.solve_weighted(&mut s, &weights, &prelude)?;
+                self.solve_weighted(&mut s, &weights, &stages)?;
                 Ok(s)
             })
             .collect()
@@ -457,15 +499,17 @@ impl<'a> Snapshot<'a> {
         &self,
         s: &mut Solved,
         weights: &[f64],
-        prelude: &Prelude,
+        stages: &Stages,
     ) -> Result<(), Singular> {
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
         s.sums.iter_mut().for_each(|x| *x = 0.0);
         let mut terms = Vec::new();
-        for ((fr, m), (_, _, lam)) in self.family_members().zip(&mut s.family) {
+        let each = self.family_members().zip(&stages.members);
+        for (((fr, m), member), (_, _, lam)) in each.zip(&mut s.family) {
             let v = Vars {
                 sources: weights,
-                prelude,
+                prelude: &stages.prelude,
+                member,
                 ..self.member_vars(m)
             };
             (fr.solve)(self.p, &self.q, &v, m.index, lam)?;
@@ -483,6 +527,7 @@ impl<'a> Snapshot<'a> {
             sums: self.sums,
             lam_sums: &s.sums,
             sources: weights,
+            stage: &stages.global,
             ..Vars::EMPTY
         };
         (gr.solve)(self.p, &self.q, &v, &mut s.global)

@@ -54,6 +54,7 @@ impl RustFiles<'_> {
                 None => quote!(|_, _, _, _, _| {}),
             };
             let prelude = self.prelude_filler(&format!("{index}_reactions"));
+            let member_stage = self.member_filler(s.family?, &format!("{index}_reactions"));
             let (f, nr, first, n_sums, n_friction) = (count(f), count(s.n + nfr), count(first), count(n_sums), count(nfr));
             let ids = plan.layout.family_reactions[s.family?].iter().map(|&k| count(k));
             Some(quote!(FamilyReactions {
@@ -63,6 +64,7 @@ impl RustFiles<'_> {
                 n_sums: #n_sums,
                 n_friction: #n_friction,
                 prelude: #prelude,
+                member_stage: #member_stage,
                 friction: #friction,
                 solve: |p, q, v, i, lam| {
                     let lam: &mut [f64; #nr] = lam.try_into().expect("a slice of the family's reaction count");
@@ -86,10 +88,12 @@ impl RustFiles<'_> {
                     None => quote!(|_, _, _, _| {}),
                 };
                 let nfr = count(nfr);
+                let stage = self.global_filler();
                 quote!(Some(GlobalReactions {
                     reactions: &[#(#ids),*],
                     n_sums: #ns,
                     n_friction: #nfr,
+                    stage: #stage,
                     friction: #friction,
                     solve: |p, q, v, lam| {
                         let lam: &mut [f64; #nr] = lam.try_into().expect("a slice of the global reaction count");
@@ -166,7 +170,11 @@ impl RustFiles<'_> {
                 /// Fills the family's prelude of the reaction solve from the global
                 /// variables of `v`, for `solve`, `sums` and `friction` to read.
                 pub prelude: PreludeFn,
-                /// Fills the member's reaction slice.
+                /// Fills a member's stage of the reaction solve from the member's
+                /// variables of `v` and the prelude, for `solve` to read through
+                /// `v.member`: what the member's blocks share at this instant.
+                pub member_stage: MemberStageFn,
+                /// Fills the member's reaction slice; reads `v.member`.
                 pub solve: MemberSolve,
                 /// The member's terms of the reaction sums; reads `v.lam_own`.
                 pub sums: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
@@ -188,7 +196,11 @@ impl RustFiles<'_> {
                 pub n_friction: usize,
                 /// Evaluates the friction slots.
                 pub friction: fn(&Params, &Coords, &Vars, &mut [f64]),
-                /// Fills the global reaction slice.
+                /// Fills the global stage of the reaction solve from the global
+                /// variables and the sums of `v`, for `solve` to read through
+                /// `v.stage`: what the global blocks share at this instant.
+                pub stage: GlobalStageFn,
+                /// Fills the global reaction slice; reads `v.stage`.
                 pub solve: fn(&Params, &Coords, &Vars, &mut [f64]) -> Result<(), Singular>,
             }
 

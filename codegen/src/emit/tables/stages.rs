@@ -1,6 +1,8 @@
-//! The stages' structs and the `Prelude` the runtime computes once per instant.
+//! The stages' structs, and the structs the runtime keeps them in once per instant:
+//! `Prelude`, `MemberStage`, `GlobalStage`.
 
 use super::super::rust::RustFiles;
+use crate::stages::{Holder, Stage};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
@@ -8,13 +10,7 @@ impl RustFiles<'_> {
     /// A closure that fills the prelude `field` of a `Prelude`, or does nothing when
     /// the group has none.
     pub(super) fn prelude_filler(&self, field: &str) -> TokenStream {
-        match self
-            .plan
-            .stages
-            .stages
-            .iter()
-            .find(|s| s.field.as_deref() == Some(field))
-        {
+        match self.held(Holder::Prelude, field) {
             Some(stage) => {
                 let call = self.call(&stage.function, None);
                 let field = format_ident!("{}", field);
@@ -24,8 +20,41 @@ impl RustFiles<'_> {
         }
     }
 
-    /// The stages' structs, and the `Prelude` that holds every prelude the runtime
-    /// computes.
+    /// A closure that fills family `family`'s member stage `field` of a
+    /// `MemberStage` for its member `index`, or does nothing when it has none.
+    pub(super) fn member_filler(&self, family: usize, field: &str) -> TokenStream {
+        let index = format_ident!("{}", self.plan.low.model.families[family].index);
+        match self.held(Holder::Member, field) {
+            Some(stage) => {
+                let call = self.call(&stage.function, None);
+                let field = format_ident!("{}", field);
+                quote!(|p, q, v, #index, out| out.#field = #call)
+            }
+            None => quote!(|_, _, _, _, _| {}),
+        }
+    }
+
+    /// A closure that fills the global stage of a `GlobalStage`, or does nothing when
+    /// the model has none.
+    pub(super) fn global_filler(&self) -> TokenStream {
+        match self.held(Holder::Global, "reactions") {
+            Some(stage) => {
+                let call = self.call(&stage.function, None);
+                quote!(|p, q, v, out| out.reactions = #call)
+            }
+            None => quote!(|_, _, _, _| {}),
+        }
+    }
+
+    fn held(&self, holder: Holder, field: &str) -> Option<&Stage> {
+        self.plan
+            .stages
+            .stages
+            .iter()
+            .find(|s| s.holder == holder && s.field == field)
+    }
+
+    /// The stages' structs, and the structs that hold them for the runtime.
     pub(super) fn stage_types(&self) -> TokenStream {
         let stages = &self.plan.stages.stages;
         let structs = stages.iter().map(|s| {
@@ -49,34 +78,45 @@ impl RustFiles<'_> {
                 }
             }
         });
-        let preludes: Vec<_> = stages.iter().filter(|s| s.field.is_some()).collect();
-        let fields: Vec<_> = preludes
-            .iter()
-            .map(|s| format_ident!("{}", s.field.as_deref().expect("a prelude")))
-            .collect();
-        let types: Vec<_> = preludes
-            .iter()
-            .map(|s| format_ident!("{}", s.type_name))
-            .collect();
+        let holders = [Holder::Prelude, Holder::Member, Holder::Global].map(|h| {
+            let held: Vec<&Stage> = stages.iter().filter(|s| s.holder == h).collect();
+            let name = format_ident!("{}", h.type_name());
+            let fields: Vec<_> = held.iter().map(|s| format_ident!("{}", s.field)).collect();
+            let types: Vec<_> = held.iter().map(|s| format_ident!("{}", s.type_name)).collect();
+            let doc = match h {
+                Holder::Prelude => " What each family's members share at one instant, per group of functions the runtime calls together: it computes a group's prelude with the table's `prelude` function, once, before the members' calls.",
+                Holder::Member => " What one member's reaction blocks share at one instant: the runtime computes it with the family's `member_stage`, once per member, for every solve at that instant.",
+                Holder::Global => " What the global reaction blocks share at one instant: the runtime computes it with the global solve's `stage`, once, for every solve at that instant.",
+            };
+            quote! {
+                #[doc = #doc]
+                #[derive(Clone, Copy, Debug, PartialEq)]
+                pub struct #name {
+                    #(pub(crate) #fields: #types,)*
+                }
+
+                impl #name {
+                    /// Nothing computed yet.
+                    pub const UNSET: #name = #name { #(#fields: #types::UNSET,)* };
+                }
+            }
+        });
         quote! {
             #(#structs)*
 
-            /// What each family's members share at one instant, per group of
-            /// functions the runtime calls together: it computes a group's prelude
-            /// with the table's `prelude` function, once, before the members' calls.
-            #[derive(Clone, Copy, Debug, PartialEq)]
-            pub struct Prelude {
-                #(pub(crate) #fields: #types,)*
-            }
-
-            impl Prelude {
-                /// Nothing computed yet.
-                pub const UNSET: Prelude = Prelude { #(#fields: #types::UNSET,)* };
-            }
+            #(#holders)*
 
             /// Computes one group's prelude into a `Prelude`, from the global
             /// variables of the `Vars`.
             pub type PreludeFn = fn(&Params, &Coords, &Vars, &mut Prelude);
+
+            /// Computes one member's stage into a `MemberStage`, from the member's
+            /// variables of the `Vars` and its family's prelude.
+            pub type MemberStageFn = fn(&Params, &Coords, &Vars, usize, &mut MemberStage);
+
+            /// Computes the global stage into a `GlobalStage`, from the global
+            /// variables and the sums of the `Vars`.
+            pub type GlobalStageFn = fn(&Params, &Coords, &Vars, &mut GlobalStage);
         }
     }
 }

@@ -183,6 +183,12 @@ impl RustFiles<'_> {
                 /// What the members share at this instant: a table's `prelude`
                 /// function fills its group before the members' calls read it.
                 pub prelude: &'a Prelude,
+                /// What the member's reaction blocks share at this instant: the
+                /// family's `member_stage` fills it before the member's solves.
+                pub member: &'a MemberStage,
+                /// What the global reaction blocks share at this instant: the global
+                /// solve's `stage` fills it before the solves.
+                pub stage: &'a GlobalStage,
             }
 
             impl Default for Vars<'_> {
@@ -193,7 +199,7 @@ impl RustFiles<'_> {
 
             impl Vars<'_> {
                 /// No hydraulics: what kinematic functions read.
-                pub const EMPTY: Vars<'static> = Vars { own: &[], global: &[], ext_own: &[], ext_global: &[], sums: &[], lam_own: &[], lam_global: &[], lam_sums: &[], sources: &[1.0; N_SOURCES], prelude: &Prelude::UNSET };
+                pub const EMPTY: Vars<'static> = Vars { own: &[], global: &[], ext_own: &[], ext_global: &[], sums: &[], lam_own: &[], lam_global: &[], lam_sums: &[], sources: &[1.0; N_SOURCES], prelude: &Prelude::UNSET, member: &MemberStage::UNSET, stage: &GlobalStage::UNSET };
             }
 
             /// A hydraulic state of the model (a chamber pressure, an accumulator volume).
