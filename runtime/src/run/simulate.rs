@@ -51,6 +51,10 @@ pub struct Options {
     /// ([`generated::CASE_CHANNELS`]) is recorded at every sample
     /// ([`crate::physics::hydraulics::System::outputs_with_shares`]).
     pub contributions: bool,
+    /// The threads that take the samples beside the integrator's
+    /// ([`crate::run::sampler`]); `None`: one per core. A sweep, which runs its
+    /// points on every core already, takes one.
+    pub samplers: Option<usize>,
 }
 
 impl Default for Options {
@@ -64,6 +68,7 @@ impl Default for Options {
             max_speed: None,
             friction: true,
             contributions: false,
+            samplers: None,
         }
     }
 }
@@ -604,31 +609,6 @@ pub fn simulate_coordinates(
     externs: Externs,
     progress: &dyn Fn(f64),
 ) -> Result<Run, Error> {
-    let run = Sampling {
-        duration,
-        rate,
-        samplers: sampler::cores(),
-    };
-    sampled(p, coordinates, &run, opts, externs, progress)
-}
-
-/// How long a run is, how often it is sampled and by how many samplers.
-struct Sampling {
-    duration: f64,
-    rate: f64,
-    samplers: usize,
-}
-
-/// As [`simulate_coordinates`], with the samples taken by `run.samplers` samplers.
-fn sampled(
-    p: &Params,
-    coordinates: Vec<Coordinate>,
-    run: &Sampling,
-    opts: &Options,
-    externs: Externs,
-    progress: &dyn Fn(f64),
-) -> Result<Run, Error> {
-    let (duration, rate) = (run.duration, run.rate);
     check_sampling(duration, rate, opts)?;
     let start = Instant::now();
     let mut sys = System::with_coordinates(p, coordinates, externs)?;
@@ -689,12 +669,12 @@ fn sampled(
         externs: sys.externs().clone(),
         friction: sys.friction,
     };
-    let ((last_state, mut stats), record) =
-        sampler::alongside(twin, &plan, run.samplers, |sample| {
-            // A failed evaluation of the rates says why the integrator stopped.
-            integrate(&sys, &x0, duration, rate, opts, progress, sample)
-                .map_err(|e| sys.take_failure().unwrap_or(e))
-        })?;
+    let samplers = opts.samplers.unwrap_or_else(sampler::cores).max(1);
+    let ((last_state, mut stats), record) = sampler::alongside(twin, &plan, samplers, |sample| {
+        // A failed evaluation of the rates says why the integrator stopped.
+        integrate(&sys, &x0, duration, rate, opts, progress, sample)
+            .map_err(|e| sys.take_failure().unwrap_or(e))
+    })?;
     stats.wall_time_s = start.elapsed().as_secs_f64();
     stats.start_revolutions = start_revolutions;
     Ok(Run {
@@ -733,24 +713,13 @@ mod tests {
                 Coordinate::Rate(&drives.speed),
                 Coordinate::Position(&drives.yoke),
             ];
-            let run = Sampling {
-                duration: 0.06,
-                rate: 10_000.0,
-                samplers,
-            };
             let opts = Options {
                 contributions: true,
+                samplers: Some(samplers),
                 ..Options::default()
             };
-            sampled(
-                &p,
-                coordinates,
-                &run,
-                &opts,
-                Externs::for_model(&p),
-                &|_| {},
-            )
-            .unwrap()
+            let externs = Externs::for_model(&p);
+            simulate_coordinates(&p, coordinates, 0.06, 10_000.0, &opts, externs, &|_| {}).unwrap()
         };
         let (one, three) = (record(1), record(3));
         assert_eq!(one.time.len(), 601);

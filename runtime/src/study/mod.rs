@@ -284,8 +284,10 @@ pub fn sweep(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result<(), 
     let out = staging.as_path();
     // A sweep reduces each point to its summary and harmonics; the sources' shares
     // at every sample would cost nine more reaction solves each and be thrown away.
+    // Its points run on every core, each with one sampler beside its integrator.
     let options = simulate::Options {
         contributions: false,
+        samplers: Some(1),
         ..study.options
     };
     let results = sweep::sweep(
