@@ -52,7 +52,7 @@ pub struct Options {
     /// ([`crate::physics::hydraulics::System::outputs_with_shares`]).
     pub contributions: bool,
     /// The threads that take the samples beside the integrator's
-    /// ([`crate::run::sampler`]); `None`: one per core. A sweep, which runs its
+    /// (the batches of samples they take do not change the record); `None`: one per core. A sweep, which runs its
     /// points on every core already, takes one.
     pub samplers: Option<usize>,
 }
