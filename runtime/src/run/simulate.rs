@@ -51,9 +51,9 @@ pub struct Options {
     /// ([`generated::CASE_CHANNELS`]) is recorded at every sample
     /// ([`crate::physics::hydraulics::System::outputs_with_shares`]).
     pub contributions: bool,
-    /// The threads that take the samples beside the integrator's
-    /// (the batches of samples they take do not change the record); `None`: one per core. A sweep, which runs its
-    /// points on every core already, takes one.
+    /// The threads that take the samples beside the integrator's (which of them
+    /// takes which batch of samples does not change the record); `None`: one per
+    /// core. A sweep, which runs its points on every core already, takes one.
     pub samplers: Option<usize>,
 }
 
