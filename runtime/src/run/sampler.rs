@@ -14,7 +14,7 @@ use crate::physics::hydraulics::{Externs, System};
 use crate::run::simulate::{Column, describe_state, scalar};
 use generated::{Coords, OUTPUTS, Params};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Mutex, mpsc};
+use std::sync::{Arc, Mutex, mpsc};
 
 /// Samples in a batch: enough that handing one over costs nothing beside its
 /// reaction solves, few enough that a 1 s run at 10 kHz has work for every core.
@@ -175,11 +175,13 @@ pub fn alongside<T>(
 ) -> Result<(T, Record), Error> {
     let failed = AtomicBool::new(false);
     let (tx, rx) = mpsc::sync_channel::<Batch>(QUEUE);
-    let rx = Mutex::new(rx);
+    // Only the samplers hold the queue's end: once every one has stopped (a panic
+    // included), a send fails instead of waiting for a sampler that is gone.
+    let rx = Arc::new(Mutex::new(rx));
     let (done_tx, done_rx) = mpsc::channel::<Done>();
     std::thread::scope(|scope| {
         for _ in 0..samplers {
-            let (twin, rx, done_tx, failed) = (twin.clone(), &rx, done_tx.clone(), &failed);
+            let (twin, rx, done_tx, failed) = (twin.clone(), rx.clone(), done_tx.clone(), &failed);
             scope.spawn(move || {
                 let sys = match System::with_coordinates(twin.p, twin.coordinates, twin.externs) {
                     Ok(mut sys) => {
@@ -213,7 +215,7 @@ pub fn alongside<T>(
                 }
             });
         }
-        drop(done_tx);
+        drop((done_tx, rx));
         let stopped = || Error::Setting {
             message: "a sample failed".into(),
         };
