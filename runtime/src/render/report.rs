@@ -53,7 +53,7 @@ fn head(title: &str) -> String {
     format!(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{title}</title>\n\
          <style>body{{font-family:sans-serif;max-width:1100px;margin:auto}}table{{border-collapse:collapse;margin:1em 0}}\
-         td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}}th{{background:#eee}}svg{{max-width:100%;height:auto}}</style>\n\
+         td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}}th{{background:#eee}}svg,img{{max-width:100%;height:auto}}</style>\n\
          </head><body>\n<h1>{title}</h1>\n"
     )
 }
@@ -242,7 +242,13 @@ fn sweep_html(run: &RunFiles) -> Result<String, Error> {
     Ok(page)
 }
 
-/// Every SVG of the run under `plots/`, inline, in name order.
+/// An SVG larger than this is shown by its PNG instead: a long transient's
+/// spectrogram draws a rectangle per cell (3.4 MB for the 5 s braking event, 48 MB of
+/// page for its fourteen), where its PNG is 140 kB.
+const INLINE_SVG_MAX: u64 = 512 * 1024;
+
+/// Every SVG of the run under `plots/`, inline, in name order; one past
+/// [`INLINE_SVG_MAX`] with a PNG beside it as that PNG, inline as a data URI.
 fn plots(page: &mut String, run: &RunFiles) -> Result<(), Error> {
     let svgs: Vec<&String> = run
         .files
@@ -254,8 +260,107 @@ fn plots(page: &mut String, run: &RunFiles) -> Result<(), Error> {
     }
     for name in svgs {
         page.push_str("<figure>\n");
-        page.push_str(&read(run.dir, name)?);
+        let path = run.dir.join(name);
+        let size = std::fs::metadata(&path)
+            .map_err(|source| Error::Io {
+                path: path.clone(),
+                source,
+            })?
+            .len();
+        let png = name.replace(".svg", ".png");
+        if size > INLINE_SVG_MAX && run.has(&png) {
+            let path = run.dir.join(&png);
+            let bytes = std::fs::read(&path).map_err(|source| Error::Io { path, source })?;
+            let _ = write!(
+                page,
+                "<img alt=\"{}\" src=\"data:image/png;base64,{}\">",
+                escape(&png),
+                base64(&bytes)
+            );
+        } else {
+            page.push_str(&read(run.dir, name)?);
+        }
         page.push_str("\n</figure>\n");
     }
     Ok(())
+}
+
+/// `bytes` in base64 (RFC 4648, with padding).
+fn base64(bytes: &[u8]) -> String {
+    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            *chunk.get(1).unwrap_or(&0),
+            *chunk.get(2).unwrap_or(&0),
+        ];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for k in 0..4 {
+            if k <= chunk.len() {
+                out.push(ALPHABET[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_is_rfc_4648() {
+        for (text, want) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foob", "Zm9vYg=="),
+            ("fooba", "Zm9vYmE="),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(base64(text.as_bytes()), want, "{text:?}");
+        }
+        assert_eq!(base64(&[0xff, 0xfe, 0x00]), "//4A");
+    }
+
+    /// A small SVG is inlined; one past the limit is shown by its PNG; one past the
+    /// limit with no PNG beside it is still inlined.
+    #[test]
+    fn a_large_svg_is_shown_by_its_png() {
+        let dir = std::env::temp_dir().join(format!("bentaxis-report-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("plots")).unwrap();
+        let big = format!("<svg>{}</svg>", "x".repeat(INLINE_SVG_MAX as usize));
+        std::fs::write(dir.join("plots/big.svg"), &big).unwrap();
+        std::fs::write(dir.join("plots/big.png"), b"PNG").unwrap();
+        std::fs::write(dir.join("plots/lone.svg"), &big).unwrap();
+        std::fs::write(dir.join("plots/small.svg"), "<svg>small</svg>").unwrap();
+        std::fs::write(dir.join("plots/small.png"), b"PNG").unwrap();
+        let files: Vec<String> = ["big.png", "big.svg", "lone.svg", "small.png", "small.svg"]
+            .iter()
+            .map(|f| format!("plots/{f}"))
+            .collect();
+        let run = RunFiles {
+            dir: &dir,
+            shown: &dir,
+            files: &files,
+        };
+        let mut page = String::new();
+        plots(&mut page, &run).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(
+            page.contains("src=\"data:image/png;base64,UE5H\""),
+            "{}",
+            &page[..200]
+        );
+        assert_eq!(
+            page.matches(&big).count(),
+            1,
+            "only the SVG without a PNG is inlined"
+        );
+        assert!(page.contains("<svg>small</svg>"));
+    }
 }
