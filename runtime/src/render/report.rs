@@ -1,7 +1,7 @@
 //! `bentaxis report DIR`: one self-contained HTML page of a `simulate` run for a
 //! review: its summary, the harmonic and contribution tables of the case forces, a
-//! transient's energy, and the plots inline (the SVGs themselves, so the page needs
-//! no other file). For a `sweep` directory: every operating point's figures, its
+//! transient's energy, and the plots inline (the SVGs themselves, or a large one's
+//! PNG as a data URI, so the page needs no other file). For a `sweep` directory: every operating point's figures, its
 //! errors, and the sweep's plots.
 
 use crate::analysis::summary_file::Summary;
