@@ -2276,6 +2276,10 @@ pub struct FamilySystem {
     /// For each of `externs`, whether the rates, their Jacobian or the
     /// initial values read it (the others serve outputs and loads).
     pub for_rates: &'static [bool],
+    /// For each of `states`, whether the mechanics (the reaction solve,
+    /// loads, bodies, generalized forces and inertia) read it: one they do
+    /// not read moves no free coordinate's acceleration.
+    pub read_by_mechanics: &'static [bool],
     /// Its family, an index into [`crate::FAMILIES`].
     pub family: usize,
     /// The member's states, as indices into [`STATES`].
@@ -2304,6 +2308,8 @@ pub struct FamilySystem {
 pub struct GlobalSystem {
     /// As [`FamilySystem::for_rates`].
     pub for_rates: &'static [bool],
+    /// As [`FamilySystem::read_by_mechanics`], for `states`.
+    pub read_by_mechanics: &'static [bool],
     /// The global states, as indices into [`STATES`].
     pub states: &'static [usize],
     /// The runtime function of each global slot, as indices into [`EXTERNS`].
@@ -2388,6 +2394,7 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
         states: &[2, 3],
         externs: &[0, 1, 2, 3],
         for_rates: &[true, true, false, false],
+        read_by_mechanics: &[true, false],
         sums: &[0, 1, 2, 3, 4, 5, 6],
         extern_args: |p, q, i, out| {
             out.copy_from_slice(&crate::family_i_extern_args(p, q, i))
@@ -2455,6 +2462,7 @@ pub static GLOBAL_SYSTEM: Option<GlobalSystem> = Some(GlobalSystem {
     states: &[0, 1],
     externs: &[],
     for_rates: &[],
+    read_by_mechanics: &[true, true],
     n_sums: 7,
     extern_args: |p, q, out| out.copy_from_slice(&crate::global_extern_args(p, q)),
     init: |p, q, v, out| {

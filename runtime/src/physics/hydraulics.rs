@@ -223,6 +223,10 @@ pub struct System<'a> {
     failure: RefCell<Option<Error>>,
     /// Each controlled coordinate's holding pressure at the start.
     biases: Vec<f64>,
+    /// For each hydraulic state, whether the mechanics read it
+    /// ([`FamilySystem::read_by_mechanics`]): the free coordinates' accelerations
+    /// depend on no other.
+    mechanical: Vec<bool>,
 }
 
 impl<'a> System<'a> {
@@ -298,8 +302,14 @@ impl<'a> System<'a> {
             .iter()
             .filter(|c| c.controller().is_some())
             .count();
+        let mut mechanical = Vec::with_capacity(free_offset);
+        for m in &members {
+            mechanical.extend_from_slice(FAMILY_SYSTEMS[m.system].read_by_mechanics);
+        }
+        mechanical.extend_from_slice(global.read_by_mechanics);
         let mut sys = System {
             p,
+            mechanical,
             coordinates,
             externs,
             members,
@@ -388,6 +398,12 @@ impl<'a> System<'a> {
     /// afresh: a sampler does at each batch, whichever batch it took before.
     pub fn forget_reactions(&self) {
         self.last_reactions.borrow_mut().take();
+    }
+
+    /// For each hydraulic state, in state-vector order, whether the mechanics read it
+    /// ([`FamilySystem::read_by_mechanics`]).
+    pub fn mechanical(&self) -> &[bool] {
+        &self.mechanical
     }
 
     /// The runtime functions this system evaluates.
@@ -778,7 +794,8 @@ impl<'a> System<'a> {
 
     /// The Jacobian's entries that the free coordinates bring, by forward
     /// differences of the rates: every row of a free coordinate's column, and the
-    /// free coordinates' rows of every hydraulic column.
+    /// free coordinates' rows of every hydraulic column the mechanics read (the
+    /// others' are exactly zero: no acceleration reads them).
     fn free_columns(&self, t: f64, x: &[f64], j: &mut [f64]) {
         let (n, f0) = (self.len, self.free_offset);
         let mut base = vec![0.0; n];
@@ -786,6 +803,9 @@ impl<'a> System<'a> {
         let mut moved = x.to_vec();
         let mut rates = vec![0.0; n];
         for c in 0..n {
+            if c < f0 && !self.mechanical[c] {
+                continue;
+            }
             let floor = if c < f0 { 1e-6 } else { 1.0 };
             let h = 1e-7 * x[c].abs().max(floor);
             moved[c] = x[c] + h;

@@ -352,3 +352,68 @@ fn a_free_shaft_on_sealed_cylinders_keeps_its_energy() {
         "the energy drifts by {drift:e} J of {swing:e} J exchanged"
     );
 }
+
+/// The generator's `read_by_mechanics` holds: moving a hydraulic state the mechanics do
+/// not read (a cylinder's oil volume W) leaves every free coordinate's acceleration as
+/// it was, to the friction's tolerance, while moving one they read (a cylinder's
+/// pressure) changes it. The free coordinates' difference Jacobian skips the first kind.
+#[test]
+fn a_state_the_mechanics_do_not_read_moves_no_acceleration() {
+    let p = bentaxis::model::params::reference();
+    let speed = Drive::constant(1500.0, RPM);
+    let yoke = Drive::constant(30.0, DEG);
+    let torque = |_: f64, _: &generated::Coords| -100.0;
+    let mut sys = bentaxis::physics::hydraulics::System::with_coordinates(
+        &p,
+        vec![
+            Coordinate::Free(Free {
+                force: Forcing::Law(std::sync::Arc::new(torque)),
+                inertia: 1.0,
+                start: [0.0, speed.at(0.0).v],
+            }),
+            Coordinate::Position(&yoke),
+        ],
+        Externs::for_model(&p),
+    )
+    .unwrap();
+    sys.friction = true;
+    let x = sys.initial();
+    let (n, f0) = (sys.len, sys.free_offset);
+    let accelerations = |x: &[f64]| {
+        let mut dx = vec![0.0; n];
+        sys.rhs(1e-3, x, &mut dx);
+        dx[f0..].to_vec()
+    };
+    let base = accelerations(&x);
+    let scale = base.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let mut read = 0;
+    for (c, &mechanical) in sys.mechanical().iter().enumerate() {
+        // A tenth of the state, or of a cylinder's volume for a state at zero (W).
+        let mut moved = x.clone();
+        moved[c] = x[c] + if x[c] == 0.0 { 1e-5 } else { 0.1 * x[c].abs() };
+        let change = accelerations(&moved)
+            .iter()
+            .zip(&base)
+            .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+        if mechanical {
+            read += 1;
+        } else {
+            assert!(
+                change <= 1e-9 * scale,
+                "state {c}, which the mechanics do not read, moves the accelerations by {change:e} (of {scale:e})"
+            );
+        }
+    }
+    assert!(read > 0 && read < f0, "{read} of {f0} states read");
+    // A cylinder's pressure (the first state of the first member) is read, and moves them.
+    let mut moved = x.clone();
+    moved[0] *= 1.5;
+    let change = accelerations(&moved)
+        .iter()
+        .zip(&base)
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(
+        change > 1e-6 * scale,
+        "a pressure moves the accelerations: {change:e}"
+    );
+}

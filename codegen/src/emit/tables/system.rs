@@ -29,6 +29,41 @@ impl RustFiles<'_> {
         slots.iter().map(|k| read.contains(k)).collect()
     }
 
+    /// For each of `states` (state ids), whether the mechanics read it: the reaction
+    /// solve, the friction, the loads, the bodies' motion, mass and joints, and the free
+    /// coordinates' generalized forces and inertia. A state they do not read (an oil
+    /// volume kept for its balance) moves no free coordinate's acceleration.
+    fn read_by_mechanics(&self, states: &[usize]) -> Vec<bool> {
+        use crate::plan::Kind;
+        let plan = self.plan;
+        let mut roots = Vec::new();
+        for f in plan.functions.iter().filter(|f| {
+            matches!(
+                f.kind,
+                Kind::Reaction
+                    | Kind::Friction
+                    | Kind::Load
+                    | Kind::Body
+                    | Kind::Mass
+                    | Kind::Joint
+                    | Kind::Dynamics
+            )
+        }) {
+            f.ret.roots(&mut roots);
+        }
+        let read: std::collections::BTreeSet<usize> = plan
+            .low
+            .g
+            .topo(&roots)
+            .into_iter()
+            .filter_map(|n| match plan.low.g.node(n) {
+                crate::sym::Node::Sym(crate::sym::Sym::State(k)) => Some(*k as usize),
+                _ => None,
+            })
+            .collect();
+        states.iter().map(|k| read.contains(k)).collect()
+    }
+
     /// The states, runtime functions and the family and global systems of the
     /// hydraulics, as tables.
     pub(super) fn system_tables(&self) -> TokenStream {
@@ -83,6 +118,7 @@ impl RustFiles<'_> {
                 &[rates.to_string(), jacobian.to_string(), init.to_string()],
                 &layout.family_externs[f],
             );
+            let mechanics = self.read_by_mechanics(&layout.family_states[f]);
             let i = format_ident!("{}", index);
             let (init_call, rates_call, jacobian_call) = (
                 self.call(&init.to_string(), None),
@@ -99,6 +135,7 @@ impl RustFiles<'_> {
                 states: #states,
                 externs: #externs,
                 for_rates: &[#(#for_rates),*],
+                read_by_mechanics: &[#(#mechanics),*],
                 sums: #sums,
                 extern_args: |p, q, i, out| out.copy_from_slice(&crate::#args(p, q, i)),
                 prelude_rates: #prelude_rates,
@@ -133,10 +170,12 @@ impl RustFiles<'_> {
                 ],
                 &layout.global_externs,
             );
+            let mechanics = self.read_by_mechanics(&layout.global_states);
             quote!(Some(GlobalSystem {
                 states: #states,
                 externs: #externs,
                 for_rates: &[#(#for_rates),*],
+                read_by_mechanics: &[#(#mechanics),*],
                 n_sums: #n_sums,
                 extern_args: |p, q, out| out.copy_from_slice(&crate::global_extern_args(p, q)),
                 init: |p, q, v, out| out.copy_from_slice(&crate::global_init(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources)),
@@ -251,6 +290,10 @@ impl RustFiles<'_> {
                 /// For each of `externs`, whether the rates, their Jacobian or the
                 /// initial values read it (the others serve outputs and loads).
                 pub for_rates: &'static [bool],
+                /// For each of `states`, whether the mechanics (the reaction solve,
+                /// loads, bodies, generalized forces and inertia) read it: one they do
+                /// not read moves no free coordinate's acceleration.
+                pub read_by_mechanics: &'static [bool],
                 /// Its family, an index into [`crate::FAMILIES`].
                 pub family: usize,
                 /// The member's states, as indices into [`STATES`].
@@ -280,6 +323,8 @@ impl RustFiles<'_> {
             pub struct GlobalSystem {
                 /// As [`FamilySystem::for_rates`].
                 pub for_rates: &'static [bool],
+                /// As [`FamilySystem::read_by_mechanics`], for `states`.
+                pub read_by_mechanics: &'static [bool],
                 /// The global states, as indices into [`STATES`].
                 pub states: &'static [usize],
                 /// The runtime function of each global slot, as indices into [`EXTERNS`].
