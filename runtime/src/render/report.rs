@@ -33,8 +33,15 @@ fn number(x: f64) -> String {
     }
 }
 
-/// A JSON value as a table shows it: a number as [`number`] does.
+/// A JSON value as a table shows it: a whole number (a count: steps, samples) as
+/// it is, another number as [`number`] does.
 fn cell(v: &serde_json::Value) -> String {
+    if let Some(n) = v.as_u64() {
+        return n.to_string();
+    }
+    if let Some(n) = v.as_i64() {
+        return n.to_string();
+    }
     match v.as_f64() {
         Some(x) => number(x),
         None => escape(&v.to_string()),
@@ -310,6 +317,15 @@ fn base64(bytes: &[u8]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Counts show as counts; measured values keep four figures.
+    #[test]
+    fn a_count_shows_whole() {
+        let v: serde_json::Value =
+            serde_json::from_str(r#"[25001, -3, 2.5, 1.0, 240489.0]"#).unwrap();
+        let shown: Vec<String> = v.as_array().unwrap().iter().map(cell).collect();
+        assert_eq!(shown, ["25001", "-3", "2.5000", "1.0000", "2.4049e5"]);
+    }
 
     #[test]
     fn base64_is_rfc_4648() {
