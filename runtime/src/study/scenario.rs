@@ -6,7 +6,7 @@
 //!
 //! [drive]
 //! speed_rpm = 1500                    # a number, an expression in t, or a list (a sweep)
-//! yoke_deg = "20 + 10*sin(2*pi*5*t)"
+//! yoke_deg = "20 + 10*sin(2*pi*5*t)"  # under [control], the command may also read w
 //! torque_nm = "-0.3*w"                # makes the shaft free: a law in t and w (rad/s)
 //! inertia = "40 kg*m^2"               # the drive line's, with torque_nm
 //!
