@@ -120,19 +120,13 @@ impl Drive {
     /// Parses `text`; `what` names it in errors (`--speed-rpm`), `scale` converts its
     /// unit to SI.
     pub fn parse(text: &str, what: &str, scale: f64) -> Result<Drive, Error> {
-        Drive::checked(text, scale).map_err(|d| Error::Drive {
-            what: format!("bad expression for {what}"),
-            rendered: format!("\n{}", d.render(&Source::new(what, text))),
-            diagnostic: Box::new(d),
-        })
+        Drive::checked(text, scale).map_err(|d| bad_expression(d, text, what))
     }
 
     /// As [`Drive::parse`], with the error's spans into `text`, for a caller that
     /// reports it where `text` stands (a scenario file).
     pub fn checked(text: &str, scale: f64) -> Result<Drive, Diagnostic> {
-        let expr = parse_expression(text)?;
-        check(&expr, DRIVE_NAMES)?;
-        Ok(Drive { expr, scale })
+        Drive::checked_with(text, scale, DRIVE_NAMES)
     }
 
     /// As [`Drive::parse`], for a controller's command, which may also read the shaft
@@ -142,17 +136,17 @@ impl Drive {
     /// # Errors
     /// As [`Drive::parse`].
     pub fn parse_command(text: &str, what: &str, scale: f64) -> Result<Drive, Error> {
-        Drive::checked_command(text, scale).map_err(|d| Error::Drive {
-            what: format!("bad expression for {what}"),
-            rendered: format!("\n{}", d.render(&Source::new(what, text))),
-            diagnostic: Box::new(d),
-        })
+        Drive::checked_command(text, scale).map_err(|d| bad_expression(d, text, what))
     }
 
     /// As [`Drive::parse_command`], with the error's spans into `text`.
     pub fn checked_command(text: &str, scale: f64) -> Result<Drive, Diagnostic> {
+        Drive::checked_with(text, scale, LAW_NAMES)
+    }
+
+    fn checked_with(text: &str, scale: f64, names: &[(&str, &str)]) -> Result<Drive, Diagnostic> {
         let expr = parse_expression(text)?;
-        check(&expr, LAW_NAMES)?;
+        check(&expr, names)?;
         Ok(Drive { expr, scale })
     }
 
@@ -253,11 +247,7 @@ pub struct Law {
 impl Law {
     /// Parses `text`; `what` names it in errors.
     pub fn parse(text: &str, what: &str, scale: f64) -> Result<Law, Error> {
-        Law::checked(text, scale).map_err(|d| Error::Drive {
-            diagnostic: Box::new(d.clone()),
-            what: format!("bad expression for {what}"),
-            rendered: format!("\n{}", d.render(&Source::new(what, text))),
-        })
+        Law::checked(text, scale).map_err(|d| bad_expression(d, text, what))
     }
 
     /// As [`Law::parse`], with the error's spans into `text`.
@@ -286,6 +276,16 @@ impl Law {
                 },
             )
             .v
+    }
+}
+
+/// A drive expression's diagnostic as an error naming `what` (`--speed-rpm`), rendered
+/// against its `text`.
+fn bad_expression(d: Diagnostic, text: &str, what: &str) -> Error {
+    Error::Drive {
+        what: format!("bad expression for {what}"),
+        rendered: format!("\n{}", d.render(&Source::new(what, text))),
+        diagnostic: Box::new(d),
     }
 }
 

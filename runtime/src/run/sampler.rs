@@ -64,8 +64,6 @@ pub struct Plan<'p> {
     pub ranges: &'p [(usize, f64, f64)],
     /// The time series' columns.
     pub columns: &'p [Column],
-    /// Whether the sources' shares are recorded.
-    pub contributions: bool,
 }
 
 impl Record {
@@ -123,7 +121,7 @@ impl Record {
         self.kinetic.push(o.kinetic);
         self.drive_power.push(o.drive_power);
         self.control_power.push(o.control_power);
-        if plan.contributions {
+        if !plan.share_outputs.is_empty() {
             self.shares.push(o.shares);
         }
         self.time.push(t);

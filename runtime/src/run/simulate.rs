@@ -661,7 +661,6 @@ pub fn simulate_coordinates(
         share_outputs: &share_outputs,
         ranges: &ranges,
         columns: &columns,
-        contributions: opts.contributions,
     };
     let twin = Twin {
         p,

@@ -1,6 +1,7 @@
 //! The free coordinates' tables: scopes, drives and non-ideal components.
 
 use super::super::rust::RustFiles;
+use crate::stages::Holder;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
@@ -18,7 +19,7 @@ impl RustFiles<'_> {
                     let f = count(f);
                     let index = format_ident!("{}", model.families[s.family.expect("a family")].index);
                     let (force, inertia) = (self.call(&s.force, None), self.call(&s.inertia, None));
-                    let prelude = self.prelude_filler(&format!("{index}_dynamics"));
+                    let prelude = self.filler(Holder::Prelude, &format!("{index}_dynamics"), None);
                     quote!(GeneralizedScope {
                         family: Some(#f),
                         prelude: #prelude,

@@ -2,6 +2,7 @@
 
 use super::super::rust::RustFiles;
 use super::body_index;
+use crate::stages::Holder;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
@@ -53,8 +54,8 @@ impl RustFiles<'_> {
                 }
                 None => quote!(|_, _, _, _, _| {}),
             };
-            let prelude = self.prelude_filler(&format!("{index}_reactions"));
-            let member_stage = self.member_filler(s.family?, &format!("{index}_reactions"));
+            let prelude = self.filler(Holder::Prelude, &format!("{index}_reactions"), None);
+            let member_stage = self.filler(Holder::Member, &format!("{index}_reactions"), s.family);
             let (f, nr, first, n_sums, n_friction) = (count(f), count(s.n + nfr), count(first), count(n_sums), count(nfr));
             let ids = plan.layout.family_reactions[s.family?].iter().map(|&k| count(k));
             Some(quote!(FamilyReactions {
@@ -88,7 +89,7 @@ impl RustFiles<'_> {
                     None => quote!(|_, _, _, _| {}),
                 };
                 let nfr = count(nfr);
-                let stage = self.global_filler();
+                let stage = self.filler(Holder::Global, "reactions", None);
                 quote!(Some(GlobalReactions {
                     reactions: &[#(#ids),*],
                     n_sums: #ns,

@@ -7,51 +7,31 @@ use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 impl RustFiles<'_> {
-    /// A closure that fills the prelude `field` of a `Prelude`, or does nothing when
-    /// the group has none.
-    pub(super) fn prelude_filler(&self, field: &str) -> TokenStream {
-        match self.held(Holder::Prelude, field) {
-            Some(stage) => {
-                let call = self.call(&stage.function, None);
-                let field = format_ident!("{}", field);
-                quote!(|p, q, v, out| out.#field = #call)
-            }
-            None => quote!(|_, _, _, _| {}),
-        }
-    }
-
-    /// A closure that fills family `family`'s member stage `field` of a
-    /// `MemberStage` for its member `index`, or does nothing when it has none.
-    pub(super) fn member_filler(&self, family: usize, field: &str) -> TokenStream {
-        let index = format_ident!("{}", self.plan.low.model.families[family].index);
-        match self.held(Holder::Member, field) {
-            Some(stage) => {
-                let call = self.call(&stage.function, None);
-                let field = format_ident!("{}", field);
-                quote!(|p, q, v, #index, out| out.#field = #call)
-            }
-            None => quote!(|_, _, _, _, _| {}),
-        }
-    }
-
-    /// A closure that fills the global stage of a `GlobalStage`, or does nothing when
-    /// the model has none.
-    pub(super) fn global_filler(&self) -> TokenStream {
-        match self.held(Holder::Global, "reactions") {
-            Some(stage) => {
-                let call = self.call(&stage.function, None);
-                quote!(|p, q, v, out| out.reactions = #call)
-            }
-            None => quote!(|_, _, _, _| {}),
-        }
-    }
-
-    fn held(&self, holder: Holder, field: &str) -> Option<&Stage> {
-        self.plan
+    /// A closure that fills `field` of the struct `holder` names (for a member stage,
+    /// family `member`'s, whose index is among the closure's arguments), or does
+    /// nothing when no stage is held there.
+    pub(super) fn filler(&self, holder: Holder, field: &str, member: Option<usize>) -> TokenStream {
+        let index: Vec<_> = member
+            .map(|f| format_ident!("{}", self.plan.low.model.families[f].index))
+            .into_iter()
+            .collect();
+        let stage = self
+            .plan
             .stages
             .stages
             .iter()
-            .find(|s| s.holder == holder && s.field == field)
+            .find(|s| s.holder == holder && s.field == field);
+        match stage {
+            Some(stage) => {
+                let call = self.call(&stage.function, None);
+                let field = format_ident!("{}", field);
+                quote!(|p, q, v, #(#index,)* out| out.#field = #call)
+            }
+            None => {
+                let skip = index.iter().map(|_| quote!(_,));
+                quote!(|_, _, _, #(#skip)* _| {})
+            }
+        }
     }
 
     /// The stages' structs, and the structs that hold them for the runtime.

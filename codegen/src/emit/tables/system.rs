@@ -1,31 +1,42 @@
 //! The hydraulics' tables: states, runtime functions and each scope's system.
 
 use super::super::rust::RustFiles;
+use crate::stages::Holder;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 impl RustFiles<'_> {
-    /// For each runtime-function slot, whether any of these functions reads it.
-    pub(super) fn read_by(&self, functions: &[String], slots: &[usize]) -> Vec<bool> {
+    /// The symbols that the functions `keep` admits read, as `pick` numbers them.
+    fn symbols_read(
+        &self,
+        keep: impl Fn(&crate::plan::Function) -> bool,
+        pick: impl Fn(&crate::sym::Sym) -> Option<usize>,
+    ) -> std::collections::BTreeSet<usize> {
         let plan = self.plan;
         let mut roots = Vec::new();
-        for f in plan
-            .functions
-            .iter()
-            .filter(|f| functions.contains(&f.name))
-        {
+        for f in plan.functions.iter().filter(|f| keep(f)) {
             f.ret.roots(&mut roots);
         }
-        let read: std::collections::BTreeSet<usize> = plan
-            .low
+        plan.low
             .g
             .topo(&roots)
             .into_iter()
             .filter_map(|n| match plan.low.g.node(n) {
-                crate::sym::Node::Sym(crate::sym::Sym::Extern(k)) => Some(*k as usize),
+                crate::sym::Node::Sym(s) => pick(s),
                 _ => None,
             })
-            .collect();
+            .collect()
+    }
+
+    /// For each runtime-function slot, whether any of these functions reads it.
+    pub(super) fn read_by(&self, functions: &[String], slots: &[usize]) -> Vec<bool> {
+        let read = self.symbols_read(
+            |f| functions.contains(&f.name),
+            |s| match s {
+                crate::sym::Sym::Extern(k) => Some(*k as usize),
+                _ => None,
+            },
+        );
         slots.iter().map(|k| read.contains(k)).collect()
     }
 
@@ -35,32 +46,24 @@ impl RustFiles<'_> {
     /// volume kept for its balance) moves no free coordinate's acceleration.
     fn read_by_mechanics(&self, states: &[usize]) -> Vec<bool> {
         use crate::plan::Kind;
-        let plan = self.plan;
-        let mut roots = Vec::new();
-        for f in plan.functions.iter().filter(|f| {
-            matches!(
-                f.kind,
-                Kind::Reaction
-                    | Kind::Friction
-                    | Kind::Load
-                    | Kind::Body
-                    | Kind::Mass
-                    | Kind::Joint
-                    | Kind::Dynamics
-            )
-        }) {
-            f.ret.roots(&mut roots);
-        }
-        let read: std::collections::BTreeSet<usize> = plan
-            .low
-            .g
-            .topo(&roots)
-            .into_iter()
-            .filter_map(|n| match plan.low.g.node(n) {
-                crate::sym::Node::Sym(crate::sym::Sym::State(k)) => Some(*k as usize),
+        let read = self.symbols_read(
+            |f| {
+                matches!(
+                    f.kind,
+                    Kind::Reaction
+                        | Kind::Friction
+                        | Kind::Load
+                        | Kind::Body
+                        | Kind::Mass
+                        | Kind::Joint
+                        | Kind::Dynamics
+                )
+            },
+            |s| match s {
+                crate::sym::Sym::State(k) => Some(*k as usize),
                 _ => None,
-            })
-            .collect();
+            },
+        );
         states.iter().map(|k| read.contains(k)).collect()
     }
 
@@ -126,8 +129,8 @@ impl RustFiles<'_> {
                 self.call(&jacobian.to_string(), None),
             );
             let (prelude_rates, prelude_jacobian) = (
-                self.prelude_filler(&format!("{index}_rates")),
-                self.prelude_filler(&format!("{index}_jacobian")),
+                self.filler(Holder::Prelude, &format!("{index}_rates"), None),
+                self.filler(Holder::Prelude, &format!("{index}_jacobian"), None),
             );
             let f = count(f);
             Some(quote!(FamilySystem {
