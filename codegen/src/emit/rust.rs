@@ -410,12 +410,12 @@ impl<'p> RustFiles<'p> {
             )]);
             quote!(#d pub #id: f64)
         });
-        let inits = model.params.iter().enumerate().map(|(k, p)| {
+        let inits = model.params.iter().map(|p| {
             let id = format_ident!("{}", p.name);
             if p.derived.is_some() {
-                quote!(#id: f64::NAN)
+                quote!(#id: derived(next()))
             } else {
-                quote!(#id: values[#k])
+                quote!(#id: next())
             }
         });
         let empty = HashMap::new();
@@ -533,9 +533,15 @@ impl<'p> RustFiles<'p> {
 
             impl Params {
                 /// Builds the parameter set from values in the order of [`PARAMS`];
-                /// the values of derived parameters are ignored and computed.
+                /// the values of derived parameters are ignored and computed. The values
+                /// are taken in turn (fields are evaluated in the order written), not by
+                /// index, so that a parameter added to the model adds its own lines and
+                /// renumbers no other.
                 #[must_use]
                 pub fn from_values(values: &[f64; N_PARAMS]) -> Params {
+                    let mut values = values.iter().copied();
+                    let mut next = || values.next().unwrap_or(f64::NAN);
+                    let derived = |_given: f64| f64::NAN;
                     let mut p = Params { #(#inits,)* };
                     #(#derive)*
                     p
