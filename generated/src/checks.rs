@@ -478,6 +478,24 @@ pub fn require_no_cross_porting(p: &crate::Params, _q: &crate::Coords) -> f64 {
     let reach_port = (1.0 - 0.5 * (half_R2 - 0.5 * p.R3).powi(2) / rm_port.powi(2)).acos();
     p.zeta_2 + p.zeta_1 - p.L45 / rm_port - 4.0 * reach_port - p.zeta_c
 }
+/// Requirement `vapour_below_suction`.
+///
+/// the suction side starts above the oil's vapour pressure.
+///
+/// From `requirement vapour_below_suction`. Operations: 2.
+#[must_use]
+pub fn require_vapour_below_suction(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    p.PL0 - p.p_vap
+}
+/// Requirement `suction_below_discharge`.
+///
+/// the suction side starts below the discharge side.
+///
+/// From `requirement suction_below_discharge`. Operations: 2.
+#[must_use]
+pub fn require_suction_below_discharge(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    p.PH0 - p.PL0
+}
 /// Requirement `hpa_bladder`.
 ///
 /// the HPA's highest pressure is at most 4 times its pre-charge (3.235).

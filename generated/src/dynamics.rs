@@ -31,15 +31,15 @@ pub fn generalized_i(
     let i = i as f64;
     let A_port = uf[0] + uf[1];
     let t_d4677 = -xf[0];
+    let t_0f138 = pre.minus_PlossL + pre.P_L + t_d4677;
+    let t_25736 = uf[3] * pre.PDg + uf[2] * pre.PSg;
     let t_5894a = p.p_case + t_d4677;
     let t_6fa51 = xf[0] + pre.minus_p_case;
-    let t_ae446 = pre.minus_PlossL + pre.P_L + t_d4677;
-    let t_bfe72 = uf[2] * pre.PSg + uf[3] * pre.PDg;
-    let t_e0493 = pre.P_H + p.PlossH + t_d4677;
+    let t_b4fe9 = pre.P_H + p.PlossH + t_d4677;
     let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let t_db4eb = 1.0 / A_port.max(1e-6);
     let P_port = if A_port > 0.0 {
-        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
+        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
         xf[0]
     };
@@ -47,7 +47,7 @@ pub fn generalized_i(
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
     let t_61d46 = (phi + t_bf276 + pre.t_cbddb).cos();
-    let t_bac01 = P_port + pre.minus_p_case;
+    let t_84257 = P_port + pre.minus_p_case;
     let t_068af = sin_phi_i * phi_dd * pre.sin_theta * p.r;
     let rB_2 = -(cos_phi_i * p.R);
     let t_17061 = -(sin_phi_i * p.R);
@@ -70,8 +70,8 @@ pub fn generalized_i(
     let rE_1 = sin_phi_i * p.r;
     let t_9fb65 = cos_phi_i * p.r;
     let t_a0d60 = cos_phi_i * pre.phi_d_sq * pre.cos_theta * p.r;
-    let t_a45b6 = p.p_case - P_port;
     let t_c058f = -(pre.rm_port * t_61d46 * pre.sin_theta);
+    let t_d609c = p.p_case - P_port;
     let t_de786 = sin_phi_i * pre.cos_theta * p.r;
     let t_ec9f7 = -(pre.phi_d_sq * sin_phi_i * p.r);
     let sin_phi_i_sq = sin_phi_i.powi(2);
@@ -118,6 +118,22 @@ pub fn generalized_i(
         + pre.t_a5b1c;
     let t_f6b19 = t_875f7 + pre.t_dac2e + pre.t_df3ce;
     let t_f819c = t_8d65b + t_ec9f7;
+    let Q_S = (if p.p_lam > 0.0 {
+            t_0f138 / (t_0f138.powi(2) + pre.p_lam_sq).sqrt().sqrt()
+        } else {
+            crate::sign(t_0f138) * t_0f138.abs().sqrt()
+        })
+        * pre.t_45daf
+        * uf[0]
+        * p.Cd;
+    let Q_D = pre.t_45daf
+        * uf[1]
+        * (if p.p_lam > 0.0 {
+            t_b4fe9 / (t_b4fe9.powi(2) + pre.p_lam_sq).sqrt().sqrt()
+        } else {
+            crate::sign(t_b4fe9) * t_b4fe9.abs().sqrt()
+        })
+        * p.Cd;
     let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
         + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
         + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
@@ -125,14 +141,6 @@ pub fn generalized_i(
         - 2.0 * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd
         - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
         - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
-    let Q_S = (if p.p_lam > 0.0 {
-            t_ae446 / (pre.p_lam_sq + t_ae446.powi(2)).sqrt().sqrt()
-        } else {
-            crate::sign(t_ae446) * t_ae446.abs().sqrt()
-        })
-        * pre.t_45daf
-        * uf[0]
-        * p.Cd;
     let t_97796 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
         + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * theta_dd
         + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
@@ -145,14 +153,6 @@ pub fn generalized_i(
         + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
         + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
         - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
-    let Q_D = (if p.p_lam > 0.0 {
-            t_e0493 / (pre.p_lam_sq + t_e0493.powi(2)).sqrt().sqrt()
-        } else {
-            t_e0493.abs().sqrt() * crate::sign(t_e0493)
-        })
-        * pre.t_45daf
-        * uf[1]
-        * p.Cd;
     let t_56045 = cos_phi_i * t_7d5f5 * pre.sin_theta
         + cos_phi_i * t_60be2 * pre.cos_theta
         + phi_d * sin_phi_i_sq;
@@ -936,54 +936,6 @@ pub fn generalized_i(
     let t_f9729 = -(p.ICR33 * inv_sqrt_t_35286 * t_f436e * t_ffd61)
         - t_48d4e * t_bd2fe
         - cos_phi_i * t_72b9b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_029cb = t_13479 * w[2] * p.Mp * t_ee3ee
-        + Q_port_sq * oil_cg_2 * pre.cos_theta * p.rho * w[5] * t_db4eb
-        + w[2] * (t_a4081 + t_e9968) * t_80bdc * p.MCR
-        + w[0] * A_port * pre.sin_theta * t_a45b6 * t_f6b19
-        + w[0] * p.Ac * t_6fa51 * pre.sin_theta * t_f6b19
-        + w[0] * p.Ac * t_40b3f * t_5894a * pre.sin_theta
-        + oil_cg_2 * p.rho * w[5] * V * t_d76a4
-        - w[0] * A_port * oil_cg_2 * pre.cos_theta * t_a45b6
-        - w[0]
-            * (-(pre.sin_theta * (pre.t_1a4ff + pre.t_92304 + t_c058f) * t_bfe72)
-                - (t_21acb + pre.t_438eb + pre.plate_2) * pre.cos_theta * t_bfe72)
-        - w[0] * t_13479 * p.Ac * t_5894a * pre.cos_theta
-        - t_773c9 * (t_d27fd + t_d65b7)
-        - 0.5 * w[2] * t_62df6 * p.rCR * t_8ba7e * p.MCR * t_ba1fb * t_d528c
-        - w[8] * (lf[32] * t_68647 * pre.cos_theta - t_68647 * pre.sin_theta * lf[31])
-        - (t_6eade * t_ba1fb * inv_sqrt_t_35286
-                + t_c69a3 * inv_sqrt_t_35286 * t_ffd61
-                + t_75a08 * inv_sqrt_t_35286 * rE_3)
-            * lf[3]
-        - t_211aa * t_40b3f
-        - w[0] * p.Ac * oil_cg_2 * t_6fa51 * pre.cos_theta
-        - w[0]
-            * (p.Ac * pre.t_467e2 * t_5894a * pre.cos_theta
-                + p.Ac * t_5894a * pre.t_803d9 * pre.sin_theta)
-        - w[2] * t_6eade * t_ae257
-        - w[2] * (t_3020d * sin_phi_i - cos_phi_i * t_b70fa)
-        - w[8] * t_8f466
-        - t_0554f * t_f6b19
-        - w[2] * t_c69a3 * t_f9729
-        - Q_port_sq * pre.sin_theta * p.rho * w[5] * t_db4eb * t_f6b19
-        - (sin_phi_i * t_88645 - cos_phi_i * t_7eda6) * w[5]
-        - w[0]
-            * ((pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta * t_bfe72
-                + pre.cos_theta * t_bfe72 * (t_21acb + pre.t_80e05 + pre.plate_2))
-        - t_14036 * w[8]
-        - w[0]
-            * (A_port * pre.cos_theta * (t_5e0fe + pre.t_80e05 + pre.plate_2) * t_bac01
-                + A_port * pre.sin_theta * t_bac01 * (pre.t_425c4 + t_882ec + pre.t_92304))
-        - w[2] * t_75a08 * t_9c40f
-        - w[0]
-            * (p.Ac
-                    * (pre.t_0c759 + t_a5ead + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
-                    * t_6fa51
-                    * pre.sin_theta
-                + p.Ac
-                    * t_6fa51
-                    * pre.cos_theta
-                    * (pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_f5c5d));
     let t_50749 = cos_phi_i * p.rho * w[5] * p.r * V * t_f819c
         + w[2] * t_80bdc * p.MCR * (t_7d7a9 + t_a3379)
         + sin_phi_i * pre.sin_theta * p.rho * w[5] * p.r * V * t_d76a4
@@ -1025,7 +977,55 @@ pub fn generalized_i(
             * w[5]
         - t_107a0 * t_211aa
         - w[2] * t_6c151 * t_f9729;
-    [t_50749, t_029cb]
+    let t_c2bbe = t_13479 * w[2] * p.Mp * t_ee3ee
+        + w[2] * (t_a4081 + t_e9968) * t_80bdc * p.MCR
+        + w[0] * p.Ac * t_6fa51 * pre.sin_theta * t_f6b19
+        + w[0] * p.Ac * t_40b3f * t_5894a * pre.sin_theta
+        + Q_port_sq * oil_cg_2 * pre.cos_theta * p.rho * w[5] * t_db4eb
+        + oil_cg_2 * p.rho * w[5] * V * t_d76a4
+        + w[0] * A_port * pre.sin_theta * t_d609c * t_f6b19
+        - w[0] * t_13479 * p.Ac * t_5894a * pre.cos_theta
+        - w[0]
+            * (t_25736 * pre.cos_theta * (t_21acb + pre.t_80e05 + pre.plate_2)
+                + t_25736 * (pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta)
+        - t_773c9 * (t_d27fd + t_d65b7)
+        - 0.5 * w[2] * t_62df6 * p.rCR * t_8ba7e * p.MCR * t_ba1fb * t_d528c
+        - w[8] * (lf[32] * t_68647 * pre.cos_theta - t_68647 * pre.sin_theta * lf[31])
+        - (t_6eade * t_ba1fb * inv_sqrt_t_35286
+                + t_c69a3 * inv_sqrt_t_35286 * t_ffd61
+                + t_75a08 * inv_sqrt_t_35286 * rE_3)
+            * lf[3]
+        - t_211aa * t_40b3f
+        - w[0] * A_port * oil_cg_2 * pre.cos_theta * t_d609c
+        - w[0] * p.Ac * oil_cg_2 * t_6fa51 * pre.cos_theta
+        - w[0]
+            * (p.Ac * pre.t_467e2 * t_5894a * pre.cos_theta
+                + p.Ac * t_5894a * pre.t_803d9 * pre.sin_theta)
+        - w[2] * t_6eade * t_ae257
+        - w[0]
+            * (A_port * pre.cos_theta * t_84257 * (t_5e0fe + pre.t_80e05 + pre.plate_2)
+                + A_port * t_84257 * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304))
+        - w[2] * (t_3020d * sin_phi_i - cos_phi_i * t_b70fa)
+        - w[8] * t_8f466
+        - t_0554f * t_f6b19
+        - w[2] * t_c69a3 * t_f9729
+        - Q_port_sq * pre.sin_theta * p.rho * w[5] * t_db4eb * t_f6b19
+        - (sin_phi_i * t_88645 - cos_phi_i * t_7eda6) * w[5]
+        - t_14036 * w[8]
+        - w[2] * t_75a08 * t_9c40f
+        - w[0]
+            * (-(t_25736 * (t_21acb + pre.t_438eb + pre.plate_2) * pre.cos_theta)
+                - t_25736 * pre.sin_theta * (pre.t_1a4ff + pre.t_92304 + t_c058f))
+        - w[0]
+            * (p.Ac
+                    * (pre.t_0c759 + t_a5ead + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
+                    * t_6fa51
+                    * pre.sin_theta
+                + p.Ac
+                    * t_6fa51
+                    * pre.cos_theta
+                    * (pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_f5c5d));
+    [t_50749, t_c2bbe]
 }
 /// Dynamics `generalized inertia over i`, one of the family over `i`.
 ///
@@ -1356,7 +1356,7 @@ pub fn generalized_inertia_i(
 /// and joints: minus the virtual power of its inertia, weight, loads, friction and non-ideal
 /// constraints.
 ///
-/// From `dynamics generalized forces global`. Operations: 3592.
+/// From `dynamics generalized forces global`. Operations: 3586.
 #[must_use]
 pub fn generalized_global(
     p: &crate::Params,
@@ -1466,11 +1466,9 @@ pub fn generalized_global(
         - phi_d_sq * sin_phi * sin_theta
         - theta_d_sq * sin_phi * sin_theta;
     let t_9aa77 = -(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi;
-    let t_9e3f0 = (p.VmaxL / xg[1]).powf(p.n_poly);
     let sin_t_a11d5 = t_a11d5.sin();
     let Lim = 2.0 * p.Ry * cos_half_theta;
     let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
-    let t_ed4f4 = (p.VmaxH / xg[0]).powf(p.n_poly);
     let u_S_1 = a_S.sin();
     let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
     let t_043f8 = phi_dd * cos_half_theta * cos_phi
@@ -1487,13 +1485,10 @@ pub fn generalized_global(
     let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
     let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
     let t_65773 = Lim - p.IP;
-    let P_L = p.PminL * t_9e3f0;
     let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
     let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let P_H = p.PminH * t_ed4f4;
     let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
-    let t_0ad7e = 2.0 * p.PlossH + t_293cc + 2.0 * p.PminH * t_ed4f4;
     let t_16da2 = cos_theta * t_73dcb
         - t_081f6 * theta_d * sin_theta
         - theta_d * cos_theta * t_9aa77
@@ -1506,6 +1501,11 @@ pub fn generalized_global(
         - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
         - 2.0 * phi_d * sin_phi * cos_phi;
     let cos_delta = delta.cos();
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
     let t_66929 = t_3ccdd * cos_theta * cos_phi
         + phi_dd * sin_phi_sq
         + theta_d * t_540d0 * cos_theta * cos_phi
@@ -1514,10 +1514,12 @@ pub fn generalized_global(
         - phi_d * cos_theta * sin_phi * t_df862
         - phi_d * t_540d0 * sin_phi * sin_theta
         - theta_d * sin_theta * cos_phi * t_df862;
-    let t_8fa94 = t_293cc + 2.0 * p.PminL * t_9e3f0 - 2.0 * p.PlossL;
-    let PSg = P_L + minus_p_case - p.PlossL;
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
     let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi_sq;
-    let PDg = P_H + p.PlossH + minus_p_case;
     let t_ff068 = t_081f6 * cos_theta - sin_theta * t_9aa77;
     let t_1875e = cos_delta * phi_d * sin_half_theta * sin_phi;
     let t_18ce7 = -(0.5 * sin_delta * cos_delta * cos_half_theta);
@@ -1532,6 +1534,7 @@ pub fn generalized_global(
     let t_6b4ab = sin_delta * phi_d * sin_phi;
     let t_73208 = -(0.5 * sin_delta * cos_delta * sin_half_theta);
     let t_889d3 = -(0.5 * theta_d * cos_delta * sin_half_theta * cos_phi);
+    let PDg = P_H + p.PlossH + minus_p_case;
     let inv_t_d7e41 = 1.0 / t_d7e41;
     let t_8eeec = t_0c759 + p.Ry - t_65773 * cos_half_theta;
     let t_8fe8f = theta_d_sq * p.Ry * sin_half_theta_sq
@@ -1552,6 +1555,7 @@ pub fn generalized_global(
     let t_bc319 = phi_d_sq * cos_delta * sin_half_theta * cos_phi;
     let t_c8bc0 = sin_delta * phi_d_sq * cos_phi;
     let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
+    let PSg = P_L + minus_p_case - p.PlossL;
     let t_de762 = cos_delta * phi_dd * sin_half_theta * sin_phi;
     let t_e351a = -(sin_delta * sin_phi * sin_theta);
     let t_e7735 = -(0.5 * theta_d * cos_delta * cos_half_theta * cos_phi);
@@ -1570,7 +1574,6 @@ pub fn generalized_global(
         - theta_d * sin_phi * sin_theta * t_ff068
         - theta_d * phi_d * cos_phi_sq * cos_theta
         - t_66929 * sin_theta;
-    let t_28b59 = t_8fa94 * t_e8342 + t_8ff4b;
     let t_2adf6 = p.Ios13 * t_ff068 + t_28fda * p.Ios33 - p.Ios23 * theta_d * sin_phi;
     let t_34bd7 = theta_d * cos_theta * sin_phi * t_ff068
         + phi_d * sin_theta * cos_phi * t_ff068
@@ -1583,16 +1586,15 @@ pub fn generalized_global(
         - theta_d_sq * cos_theta * sin_phi * cos_phi;
     let t_56939 = -(sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a);
     let t_5b3c8 = t_39f0d + t_a0d3b;
-    let t_675c5 = (t_4bd5c + 6.0 * p.PminL * t_9e3f0 - 6.0 * p.PlossL) * p.R3 + t_46f6d;
     let t_68aa1 = theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
     let t_7074b = sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07 * cos_phi;
-    let t_7455b = t_0ad7e * t_e8342 + t_8ff4b;
     let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
     let t_84a84 = t_a0d3b + sin_delta * cos_theta * sin_phi;
     let t_b623a_sq = t_b623a.powi(2);
     let t_8e180 = -(sin_delta * t_30d25 * sin_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq);
     let t_8ee12 = cos_delta * phi_d * inv_t_d7e41 * sin_phi * t_b623a;
     let half_sin_delta_sq = 0.5 * sin_delta_sq;
+    let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
     let t_992ec = p.Ios11 * t_ff068 + t_28fda * p.Ios13 - theta_d * sin_phi * p.Ios12;
     let t_aaf5c = cos_theta * lg[89]
         + (-((t_1a4ff + cos_theta * p.rB3FtoBz) * sin_theta)
@@ -1617,7 +1619,7 @@ pub fn generalized_global(
                 - (t_1a4ff + cos_theta * p.rB4toBz) * sin_theta)
             * lg[96]
         - lg[100] * sin_theta;
-    let t_d4b12 = p.R3 * (6.0 * p.PlossH + t_4bd5c + 6.0 * p.PminH * t_ed4f4) + t_46f6d;
+    let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
     let t_e8d33 = lg[95] * cos_theta
         + (-(sin_theta * (t_1a4ff + p.rB3StoBz * cos_theta))
                 - cos_theta * (t_438eb - p.rB3StoBz * sin_theta))
@@ -1726,23 +1728,13 @@ pub fn generalized_global(
         - cos_delta * sin_half_theta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
         - 0.5 * cos_delta * cos_theta * cos_half_theta * sin_phi * theta_dd
         - 2.0 * sin_delta * phi_d * sin_half_theta * cos_theta * inv_t_d7e41 * cos_phi * t_b623a;
-    let t_0a5eb = -(0.08333333333333333 * t_28b59 * zeta_k * t_9d81d)
-        - 0.08333333333333333 * t_675c5 * zeta_k * t_e02a1
-        - 0.08333333333333333 * zeta_k * t_d4b12 * t_e02a1
-        - 0.08333333333333333 * t_7455b * zeta_k * t_9d81d;
+    let t_0972d = t_9899c * t_e8342 + t_8ff4b;
     let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
         + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
         - 0.25 * theta_d_sq * cos_delta * sin_half_theta
         - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
         - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
         - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
-    let t_29c4e = -(0.08333333333333333
-        * (t_5fedb
-            + t_66ed7 * (t_79d69 + 5.0 * p.PminH * t_ed4f4 + 5.0 * p.PlossH))
-        * t_7455b
-        * zeta_k
-        * t_9d81d
-        / (t_b072f + 5.0 * t_0ad7e * t_e8342));
     let t_2d11d = cos_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
         - sin_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq
         - 0.25 * sin_delta * theta_d_sq * cos_half_theta
@@ -1775,22 +1767,6 @@ pub fn generalized_global(
         - 0.25 * sin_delta * theta_d_sq * sin_half_theta
         - sin_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq
         - t_30d25 * cos_delta * sin_half_theta * t_b623a * inv_t_d7e41_sq;
-    let t_4115d = 0.08333333333333333
-        * t_675c5
-        * (t_3edf8
-            + t_56497 * p.R3 * (t_d9946 + 30.0 * p.PminL * t_9e3f0 - 30.0 * p.PlossL))
-        * zeta_k
-        * t_e02a1
-        / (t_154c0
-            + p.R3 * (t_91afd + 90.0 * p.PminL * t_9e3f0 - 90.0 * p.PlossL));
-    let t_4257e = -(0.08333333333333333
-        * zeta_k
-        * ((30.0 * p.PlossH + 30.0 * p.PminH * t_ed4f4 + t_d9946) * t_56497 * p.R3
-            + t_3edf8)
-        * t_d4b12
-        * t_e02a1
-        / (t_154c0
-            + (t_91afd + 90.0 * p.PlossH + 90.0 * p.PminH * t_ed4f4) * p.R3));
     let t_48be5 = sin_delta * cos_delta * sin_half_theta * cos_half_theta_sq * inv_t_d7e41 * cos_phi
         - sin_delta * t_5b3c8 * sin_half_theta * inv_t_d7e41 * cos_half_theta
         - sin_half_theta * inv_t_d7e41 * cos_half_theta * sin_phi * cos_delta_sq;
@@ -1802,17 +1778,7 @@ pub fn generalized_global(
             * (cos_theta * sin_phi * t_ff068
                 - t_28fda * sin_theta
                 - theta_d * cos_theta * sin_phi * cos_phi);
-    let t_5ff3b = 0.08333333333333333
-        * t_28b59
-        * zeta_k
-        * t_9d81d
-        * (t_66ed7 * (t_79d69 + 5.0 * p.PminL * t_9e3f0 - 5.0 * p.PlossL)
-            + t_5fedb)
-        / (5.0 * t_8fa94 * t_e8342 + t_b072f);
-    let F_film = 0.08333333333333333 * zeta_k * t_d4b12 * t_e02a1
-        + 0.08333333333333333 * t_7455b * zeta_k * t_9d81d
-        + 0.08333333333333333 * t_675c5 * zeta_k * t_e02a1
-        + 0.08333333333333333 * t_28b59 * zeta_k * t_9d81d;
+    let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
     let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
         + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
         - 0.5 * cos_delta * sin_half_theta * theta_dd
@@ -1835,9 +1801,11 @@ pub fn generalized_global(
             - sin_delta * cos_half_theta_sq * inv_t_d7e41 * cos_phi)
         * sin_phi
         * sin_theta;
+    let t_88bc6 = t_46f6d + p.R3 * (6.0 * P_L + t_4bd5c - 6.0 * p.PlossL);
     let t_8bed0 = t_34bd7 * sin_phi * sin_theta
         + t_268f6 * cos_theta * sin_phi
         + cos_phi * t_b99c8;
+    let t_93963 = t_8ff4b + t_d3356 * t_e8342;
     let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
     let t_a88ef = t_34bd7 * sin_theta * cos_phi
         + t_268f6 * cos_theta * cos_phi
@@ -1920,7 +1888,6 @@ pub fn generalized_global(
         + (cos_delta * sin_half_theta * cos_phi
                 - sin_delta * sin_half_theta * inv_t_d7e41 * cos_half_theta * sin_phi)
             * cos_phi;
-    let t_d78ae = t_29c4e + t_4115d + t_4257e + t_5ff3b;
     let t_d9f63 = cos_delta
             * cos_half_theta
             * (-(0.5 * sin_delta * sin_half_theta)
@@ -1998,12 +1965,21 @@ pub fn generalized_global(
         + phi_d * t_5a06a * cos_phi
         + t_68151 * cos_phi
         - phi_d * sin_phi * t_dd24b;
+    let t_52e94 = 0.08333333333333333
+        * t_0972d
+        * zeta_k
+        * t_9d81d
+        * (t_5fedb + (5.0 * P_L + t_79d69 - 5.0 * p.PlossL) * t_66ed7)
+        / (t_b072f + 5.0 * t_9899c * t_e8342);
+    let F_film = 0.08333333333333333 * zeta_k * t_93963 * t_9d81d
+        + 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
+        + 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
+        + 0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1;
     let t_5c07a = cos_delta * t_acc31;
     let t_5c945 = t_1fef3 * cos_half_theta
         - 0.5 * theta_d * t_4fb23 * sin_half_theta
         - 0.5 * theta_d * cos_half_theta * t_f4f01
         - t_67b52 * sin_half_theta;
-    let M_film_1 = -(cos_a_S * inv_t_a11d5 * sin_t_a11d5 * t_d78ae);
     let t_7c903 = sin_delta * sin_half_theta * t_acc31;
     let t_824ef = t_13958
         + t_447e0
@@ -2013,11 +1989,35 @@ pub fn generalized_global(
         + t_ff658
         - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79 * p.L3
         - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq;
+    let t_8333a = -(0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1)
+        - 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
+        - 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
+        - 0.08333333333333333 * zeta_k * t_93963 * t_9d81d;
+    let t_83e5f = -(0.08333333333333333
+        * t_6382c
+        * zeta_k
+        * (t_3edf8
+            + t_56497 * (30.0 * p.PlossH + 30.0 * P_H + t_d9946) * p.R3)
+        * t_e02a1
+        / (t_154c0 + (90.0 * P_H + t_91afd + 90.0 * p.PlossH) * p.R3));
+    let t_84296 = 0.08333333333333333
+        * (t_3edf8
+            + (30.0 * P_L + t_d9946 - 30.0 * p.PlossL) * t_56497 * p.R3)
+        * zeta_k
+        * t_88bc6
+        * t_e02a1
+        / (t_154c0 + p.R3 * (90.0 * P_L + t_91afd - 90.0 * p.PlossL));
     let t_8ddc6 = p.Ios22 * t_a88ef
         + p.Ios23 * t_cce98
         + t_8bed0 * p.Ios12
         + t_28fda * t_992ec
         - t_2adf6 * t_ff068;
+    let t_9586e = -(0.08333333333333333
+        * zeta_k
+        * t_93963
+        * t_9d81d
+        * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
+        / (5.0 * t_d3356 * t_e8342 + t_b072f));
     let t_95ef5 = sin_delta * cos_half_theta * t_acc31;
     let t_9dab2 = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f4f01
         + 2.0 * sin_delta * cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
@@ -2083,9 +2083,11 @@ pub fn generalized_global(
             - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f);
     let t_96369 = t_2678c * p.Iim113 + t_62735 * p.Iim133;
     let t_99998 = t_81746 * sin_phi + cos_delta * cos_half_theta * t_ba18d;
+    let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
     let t_c5a94 = t_5c07a + half_sin_delta_sq;
     let t_cda17 = t_18ce7 + t_95ef5 + t_c0404;
     let t_e906e = cos_phi * t_be064 + t_e929e * t_f4047 - sin_delta * t_3ebde;
+    let M_film_1 = -(cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
     let t_21b28 = cos_delta * t_495ac * sin_half_theta
         + t_35a26 * t_5b3c8
         + t_91c56 * t_f6561
@@ -2305,8 +2307,48 @@ pub fn generalized_global(
     let t_f2586 = -(cos_delta * cos_half_theta * t_fe2c1)
         - t_0ba36 * cos_theta * sin_phi
         - t_028c7 * t_e37de;
-    let t_147aa = w[0] * p.A_hose * sin_theta * PSg * cos_theta_L * p.rvpz
-        + cos_theta
+    let t_7c534 = phi_dd * w[3] * p.Ims33
+        + t_0288b * sin_half_theta * t_cd43c * w[3]
+        + w[1]
+            * (0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
+                + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1)
+            * sin_theta
+        + w[4]
+            * (sin_theta * t_a93a7
+                - cos_theta * sin_phi * t_e521a
+                - cos_theta * t_8ddc6 * cos_phi)
+            * sin_theta
+        + t_0288b * sin_half_theta * t_9f382 * w[3]
+        - w[8] * t_5ee5a
+        - w[8]
+            * (t_6497c * lg[64]
+                + t_00270 * lg[63]
+                + (-1.0 + t_5b3c8_sq + t_f6a6e) * lg[65])
+        - t_2c9d4 * w[8]
+        - w[8] * lg[53]
+        - (t_08c2c + t_42c2b + t_bcb01) * t_cafa0 * w[3]
+        - t_0288b * t_825b0 * cos_half_theta * w[3]
+        - lg[59] * w[8]
+        - t_0288b * t_79c78 * cos_half_theta * w[3]
+        - w[4]
+            * cos_theta
+            * (-(sin_phi * sin_theta * t_e521a)
+                - cos_theta * t_a93a7
+                - t_8ddc6 * sin_theta * cos_phi)
+        - w[8] * t_8e007
+        - w[8] * t_aaf5c
+        - t_9b341 * w[3] * (t_5b3c8_sq + t_f6a6e)
+        - w[8] * t_e8d33
+        - w[8] * t_d331e
+        - t_4c4e2 * t_6497c * w[3]
+        - t_00270 * t_af70a * w[3]
+        - (t_0b1ab + t_1fe54 + t_af8fb) * w[3] * t_f2586
+        - t_a4223 * w[3] * t_e906e
+        - w[1]
+            * cos_theta
+            * (inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
+                - 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho);
+    let t_c1096 = cos_theta
             * (w[7] * p.g * p.Mvp
                 - p.Mvp * w[6] * (theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz))
             * p.rvpz
@@ -2315,7 +2357,6 @@ pub fn generalized_global(
             * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 + t_a6e0f + t_db46b)
             * w[6]
         + p.Ivp11 * w[6] * theta_dd
-        + w[0] * p.A_hose * sin_theta * cos_theta_L * PDg * p.rvpz
         + 0.5
             * (w[7] * p.Mim1 * p.g
                 - p.Mim1
@@ -2323,6 +2364,8 @@ pub fn generalized_global(
                     * w[3])
             * p.rim1z
             * cos_half_theta
+        + w[0] * PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
+        + w[0] * p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
         + t_95cc0
         + w[6]
             * (t_a6e0f
@@ -2343,9 +2386,9 @@ pub fn generalized_global(
             * p.Ry
             * cos_theta
         - w[0]
-            * (p.A_hose * sin_theta * PSg * cos_theta_L * p.rvpz
-                - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz)
-        - w[0] * cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz
+            * (PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
+                - cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz)
+        - w[0] * cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz
         - (-(sin_theta * theta_dd * p.rvpz) - theta_d_sq * cos_theta * p.rvpz)
             * p.Mvp
             * sin_theta
@@ -2360,8 +2403,15 @@ pub fn generalized_global(
                 + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
                 + t_e1760)
         - w[8] * t_609ba
+        - w[0]
+            * (p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
+                - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz)
         - t_cafa0 * w[3] * (t_02eec + t_0732c + t_15b56)
         - w[4] * (t_8ddc6 * sin_phi - cos_phi * t_e521a)
+        - w[1]
+            * (t_8333a * sin_theta * (t_1a4ff + t_92304)
+                + cos_theta * t_8333a * (t_438eb + plate_2)
+                + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5)
         - (inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 + t_8c8ed + t_e1760)
             * (w[7] * p.MRAM * p.g - p.MRAM * t_2ba35 * w[6])
         - t_4c4e2 * t_99998 * w[3]
@@ -2375,7 +2425,6 @@ pub fn generalized_global(
         - t_2378b * w[8]
         - w[8] * lg[105]
         - t_9f382 * t_cda17 * w[3]
-        - w[0] * cos_theta * p.A_hose * sin_theta_L * PDg * p.rvpz
         - w[4]
             * p.Mos
             * p.rOSz
@@ -2386,23 +2435,17 @@ pub fn generalized_global(
         - t_a4223 * w[3] * (t_03c43 + t_1a39c + t_f4047_sq)
         - (sin_delta * t_36e14 - cos_delta * t_627db) * t_c5a94 * w[3]
         - w[8] * lg[111]
-        - w[0]
-            * (p.A_hose * sin_theta * cos_theta_L * PDg * p.rvpz
-                - cos_theta * p.A_hose * sin_theta_L * PDg * p.rvpz)
         - t_c5a94 * w[3] * (sin_delta * t_9faae - cos_delta * t_6add2)
         - cos_delta * sin_half_theta * t_9b341 * t_ba18d * w[3]
-        - w[8] * t_a4fe3
         - w[1]
-            * (F_film * cos_theta * (sin_theta * p.rvpz + plate_2)
+            * (F_film * sin_theta * (t_92304 - cos_theta * p.rvpz)
                 + M_film_1
-                + F_film * sin_theta * (t_92304 - cos_theta * p.rvpz))
+                + F_film * cos_theta * (sin_theta * p.rvpz + plate_2))
+        - w[8] * t_a4fe3
         - (p.Ry * sin_half_theta_sq - 0.5 * t_65773 * cos_half_theta)
             * (w[7] * p.g * p.Mim2 + t_b53d7)
         - t_68630 * t_af70a * w[3]
-        - w[1]
-            * (t_0a5eb * sin_theta * (t_1a4ff + t_92304)
-                + t_0a5eb * cos_theta * (t_438eb + plate_2)
-                + cos_a_S * inv_t_a11d5 * sin_t_a11d5 * t_d78ae)
+        - w[0] * cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz
         - t_63781 * t_825b0 * w[3]
         - (t_bc751 + t_ec5ad + t_efbee) * w[3] * t_f2586
         - p.Mc2
@@ -2410,48 +2453,7 @@ pub fn generalized_global(
             * sin_theta
             * (-(theta_d_sq * p.Ry * cos_theta) - p.Ry * sin_theta * theta_dd)
             * w[3];
-    let t_8e2b1 = phi_dd * w[3] * p.Ims33
-        + t_0288b * sin_half_theta * t_cd43c * w[3]
-        + w[4]
-            * (sin_theta * t_a93a7
-                - cos_theta * sin_phi * t_e521a
-                - cos_theta * t_8ddc6 * cos_phi)
-            * sin_theta
-        + t_0288b * sin_half_theta * t_9f382 * w[3]
-        + w[1]
-            * sin_theta
-            * (0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
-                + cos_theta * inv_t_a11d5 * sin_t_a11d5 * t_d78ae * u_S_1)
-        - w[8] * t_5ee5a
-        - w[8]
-            * (t_6497c * lg[64]
-                + t_00270 * lg[63]
-                + (-1.0 + t_5b3c8_sq + t_f6a6e) * lg[65])
-        - t_2c9d4 * w[8]
-        - w[8] * lg[53]
-        - (t_08c2c + t_42c2b + t_bcb01) * t_cafa0 * w[3]
-        - t_0288b * t_825b0 * cos_half_theta * w[3]
-        - lg[59] * w[8]
-        - t_0288b * t_79c78 * cos_half_theta * w[3]
-        - w[4]
-            * cos_theta
-            * (-(sin_phi * sin_theta * t_e521a)
-                - cos_theta * t_a93a7
-                - t_8ddc6 * sin_theta * cos_phi)
-        - w[8] * t_8e007
-        - w[8] * t_aaf5c
-        - w[1]
-            * cos_theta
-            * (inv_t_a11d5 * sin_theta * sin_t_a11d5 * t_d78ae * u_S_1
-                - 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho)
-        - t_9b341 * w[3] * (t_5b3c8_sq + t_f6a6e)
-        - w[8] * t_e8d33
-        - w[8] * t_d331e
-        - t_4c4e2 * t_6497c * w[3]
-        - t_00270 * t_af70a * w[3]
-        - (t_0b1ab + t_1fe54 + t_af8fb) * w[3] * t_f2586
-        - t_a4223 * w[3] * t_e906e;
-    [t_8e2b1, t_147aa]
+    [t_7c534, t_c1096]
 }
 /// Dynamics `generalized inertia global`.
 ///

@@ -27,32 +27,33 @@ pub fn family_i_rates(
     let i = i as f64;
     let A_port = uf[0] + uf[1];
     let t_d4677 = -xf[0];
-    let t_ae446 = pre.minus_PlossL + pre.P_L + t_d4677;
-    let t_e0493 = pre.P_H + p.PlossH + t_d4677;
+    let t_0f138 = pre.minus_PlossL + pre.P_L + t_d4677;
+    let t_b4fe9 = pre.P_H + p.PlossH + t_d4677;
     let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
     let P_port = if A_port > 0.0 {
-        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
+        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
         xf[0]
     };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_1268f = if p.p_lam > 0.0 {
-        t_ae446 / (pre.p_lam_sq + t_ae446.powi(2)).sqrt().sqrt()
+    let t_32230 = if p.p_lam > 0.0 {
+        t_0f138 / (t_0f138.powi(2) + pre.p_lam_sq).sqrt().sqrt()
     } else {
-        crate::sign(t_ae446) * t_ae446.abs().sqrt()
+        crate::sign(t_0f138) * t_0f138.abs().sqrt()
     };
-    let t_34bdb = if p.p_lam > 0.0 {
-        t_e0493 / (pre.p_lam_sq + t_e0493.powi(2)).sqrt().sqrt()
+    let t_83569 = if p.p_lam > 0.0 {
+        t_b4fe9 / (t_b4fe9.powi(2) + pre.p_lam_sq).sqrt().sqrt()
     } else {
-        t_e0493.abs().sqrt() * crate::sign(t_e0493)
+        crate::sign(t_b4fe9) * t_b4fe9.abs().sqrt()
     };
-    let Q_S = t_1268f * pre.t_45daf * uf[0] * p.Cd;
-    let Q_D = t_34bdb * pre.t_45daf * uf[1] * p.Cd;
+    let Q_S = t_32230 * pre.t_45daf * uf[0] * p.Cd;
+    let Q_D = pre.t_45daf * uf[1] * t_83569 * p.Cd;
+    let P_throttling = t_0f138 * t_32230 * pre.t_45daf * uf[0] * p.Cd
+        + pre.t_45daf * uf[1] * t_83569 * p.Cd * t_b4fe9;
     let Q_port = Q_S + Q_D;
-    let P_throttling = t_34bdb * pre.t_45daf * uf[1] * p.Cd * t_e0493
-        + t_1268f * pre.t_45daf * uf[0] * p.Cd * t_ae446;
+    let abs_Q_port = Q_port.abs();
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -71,7 +72,6 @@ pub fn family_i_rates(
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let abs_Q_port = Q_port.abs();
     let eta_v = 1.0_f64.min(pre.t_2fef1 * (-(p.eta_b0 * (xf[0] - P_port).abs())).exp());
     let t_625e9 = pre.t_1c046
         + pre.t_904ed
@@ -79,17 +79,17 @@ pub fn family_i_rates(
         - 0.5 * t_81a0f / t_b2ff6.sqrt()
         - theta_d * cos_phi_i * p.R * pre.cos_theta;
     let z = pre.t_bee27 + pre.t_db498 - t_b2ff6.sqrt() - cos_phi_i * p.R * pre.sin_theta;
-    let t_aedbf = 1.0 - eta_v;
     let V = p.Ac * z + p.Vfixed + pre.t_60343;
-    let P_leakage = (xf[0] + pre.t_7c555 + p.PlossL) * t_aedbf * abs_Q_port;
-    let Q_leak = t_aedbf * abs_Q_port;
-    let t_a2b64 = -(t_aedbf * abs_Q_port);
+    let t_fbd84 = 1.0 - eta_v;
+    let t_1f83f = -(abs_Q_port * t_fbd84);
+    let Q_leak = abs_Q_port * t_fbd84;
+    let P_leakage = (xf[0] + p.PlossL + pre.minus_P_L) * abs_Q_port * t_fbd84;
     let P_piston = -(xf[0] * (pre.t_15f82 + p.Ac * t_625e9));
-    let t_b1637 = Q_S + t_a2b64 + Q_D + pre.t_e8e37 - p.Ac * t_625e9;
-    let Q = Q_S + t_a2b64 + Q_D;
-    let P_compression = xf[0] * t_b1637;
+    let Q = t_1f83f + Q_S + Q_D;
+    let t_6fb62 = t_1f83f + Q_S + Q_D + pre.t_e8e37 - p.Ac * t_625e9;
+    let P_compression = xf[0] * t_6fb62;
     (
-        [p.B * t_b1637 / V, Q],
+        [t_6fb62 * p.B / V, Q],
         [
             Q_D,
             Q_S,
@@ -106,7 +106,7 @@ pub fn family_i_rates(
 /// The derivatives of a member's rates and sum terms with respect to its own states and to the
 /// global states.
 ///
-/// From `family i / hydraulics jacobian over i`. Operations: 411.
+/// From `family i / hydraulics jacobian over i`. Operations: 373.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn family_i_jacobian(
@@ -128,68 +128,68 @@ pub fn family_i_jacobian(
     let A_port = uf[0] + uf[1];
     let t_b261e = 2.0 * xf[0];
     let t_d4677 = -xf[0];
+    let t_0f138 = pre.minus_PlossL + pre.P_L + t_d4677;
     let inv_A_port = 1.0 / A_port;
-    let t_ae446 = pre.minus_PlossL + pre.P_L + t_d4677;
-    let t_e0493 = pre.P_H + p.PlossH + t_d4677;
-    let sign_t_ae446 = crate::sign(t_ae446);
-    let t_a6656 = xf[0] + pre.t_7c555 + p.PlossL;
-    let sign_t_e0493 = crate::sign(t_e0493);
-    let t_ae446_sq = t_ae446.powi(2);
-    let abs_t_ae446 = t_ae446.abs();
-    let t_e0493_sq = t_e0493.powi(2);
-    let abs_t_e0493 = t_e0493.abs();
-    let t_1a180 = pre.p_lam_sq + t_e0493_sq;
-    let inv_sqrt_abs_t_ae446 = 1.0 / abs_t_ae446.sqrt();
-    let sign_t_e0493_sq = sign_t_e0493.powi(2);
-    let inv_sqrt_abs_t_e0493 = 1.0 / abs_t_e0493.sqrt();
-    let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let sign_t_ae446_sq = sign_t_ae446.powi(2);
-    let t_ee706 = pre.p_lam_sq + t_ae446_sq;
-    let cos_phi_i = phi_i.cos();
-    let t_31bf4 = 1.0 / t_ee706.sqrt().sqrt();
-    let sin_phi_i = phi_i.sin();
-    let t_f18f7 = 1.0 / t_1a180.sqrt().sqrt();
+    let t_b4fe9 = pre.P_H + p.PlossH + t_d4677;
+    let sign_t_b4fe9 = crate::sign(t_b4fe9);
+    let t_17680 = xf[0] + p.PlossL + pre.minus_P_L;
+    let abs_t_b4fe9 = t_b4fe9.abs();
+    let t_b4fe9_sq = t_b4fe9.powi(2);
+    let sign_t_0f138 = crate::sign(t_0f138);
+    let abs_t_0f138 = t_0f138.abs();
+    let t_0f138_sq = t_0f138.powi(2);
+    let t_1b883 = t_b4fe9_sq + pre.p_lam_sq;
+    let inv_sqrt_abs_t_b4fe9 = 1.0 / abs_t_b4fe9.sqrt();
+    let sign_t_b4fe9_sq = sign_t_b4fe9.powi(2);
     let P_port = if A_port > 0.0 {
-        inv_A_port * (pre.PD * uf[1] + pre.PS * uf[0])
+        inv_A_port * (uf[1] * pre.PD + uf[0] * pre.PS)
     } else {
         xf[0]
     };
+    let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let inv_sqrt_abs_t_0f138 = 1.0 / abs_t_0f138.sqrt();
+    let sign_t_0f138_sq = sign_t_0f138.powi(2);
+    let t_cca3f = t_0f138_sq + pre.p_lam_sq;
+    let cos_phi_i = phi_i.cos();
+    let t_29d93 = 1.0 / t_cca3f.sqrt().sqrt();
+    let sin_phi_i = phi_i.sin();
+    let t_9fb43 = 1.0 / t_1b883.sqrt().sqrt();
+    let t_110cf = t_9fb43 / t_1b883;
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_57f46 = t_31bf4 / t_ee706;
-    let t_dfb2a = t_f18f7 / t_1a180;
-    let t_1268f = if p.p_lam > 0.0 { t_31bf4 * t_ae446 } else { sign_t_ae446 * abs_t_ae446.sqrt() };
-    let t_34bdb = if p.p_lam > 0.0 { t_e0493 * t_f18f7 } else { abs_t_e0493.sqrt() * sign_t_e0493 };
-    let t_27b78 = xf[0] - P_port;
-    let Q_S = t_1268f * pre.t_45daf * uf[0] * p.Cd;
-    let Q_D = t_34bdb * pre.t_45daf * uf[1] * p.Cd;
-    let t_10379 = if p.p_lam > 0.0 {
-        0.5 * p.n_poly * p.PminH * pre.t_bf766 * t_dfb2a * pre.t_ed4f4 * t_e0493_sq
-            - p.n_poly * p.PminH * pre.t_bf766 * pre.t_ed4f4 * t_f18f7
+    let t_6a8f1 = t_29d93 / t_cca3f;
+    let t_91475 = xf[0] - P_port;
+    let t_32230 = if p.p_lam > 0.0 { t_0f138 * t_29d93 } else { sign_t_0f138 * abs_t_0f138.sqrt() };
+    let sign_t_91475 = crate::sign(t_91475);
+    let t_83569 = if p.p_lam > 0.0 { t_9fb43 * t_b4fe9 } else { sign_t_b4fe9 * abs_t_b4fe9.sqrt() };
+    let Q_S = t_32230 * pre.t_45daf * uf[0] * p.Cd;
+    let Q_D = pre.t_45daf * uf[1] * t_83569 * p.Cd;
+    let t_28cce = if p.p_lam > 0.0 {
+        -(0.25 * t_0f138 * t_6a8f1 * (pre.t_8c839 + t_b261e + pre.twice_PlossL))
+            - t_29d93
     } else {
-        -(0.5 * p.n_poly * sign_t_e0493_sq * inv_sqrt_abs_t_e0493 * p.PminH * pre.t_bf766 * pre.t_ed4f4)
+        -(0.5 * inv_sqrt_abs_t_0f138 * sign_t_0f138_sq)
     };
-    let t_138cc = if p.p_lam > 0.0 {
-        -(0.25 * t_57f46 * t_ae446 * (pre.t_02efc + t_b261e + pre.twice_PlossL))
-            - t_31bf4
+    let t_5123c = if p.p_lam > 0.0 {
+        -t_9fb43
+            - 0.25 * t_110cf * t_b4fe9 * (pre.t_53012 + t_b261e + pre.t_b8bbf)
     } else {
-        -(0.5 * inv_sqrt_abs_t_ae446 * sign_t_ae446_sq)
+        -(0.5 * inv_sqrt_abs_t_b4fe9 * sign_t_b4fe9_sq)
     };
-    let t_465dd = if p.p_lam > 0.0 {
-        0.5 * p.PminL * p.n_poly * t_57f46 * pre.t_8806f * pre.t_9e3f0 * t_ae446_sq
-            - p.PminL * t_31bf4 * p.n_poly * pre.t_8806f * pre.t_9e3f0
+    let t_adf5b = if p.p_lam > 0.0 {
+        pre.t_733f7 * t_9fb43 - 0.5 * t_110cf * t_b4fe9_sq * pre.t_733f7
     } else {
-        -(0.5 * p.PminL * inv_sqrt_abs_t_ae446 * p.n_poly * pre.t_8806f * pre.t_9e3f0 * sign_t_ae446_sq)
+        0.5 * inv_sqrt_abs_t_b4fe9 * sign_t_b4fe9_sq * pre.t_733f7
     };
-    let t_77f65 = if p.p_lam > 0.0 {
-        -t_f18f7
-            - 0.25 * (pre.t_41b76 + t_b261e + pre.t_b8bbf) * t_dfb2a * t_e0493
-    } else {
-        -(0.5 * sign_t_e0493_sq * inv_sqrt_abs_t_e0493)
-    };
-    let sign_t_27b78 = crate::sign(t_27b78);
     let Q_port = Q_S + Q_D;
-    let t_2a1a5 = t_138cc * pre.t_45daf * uf[0] * p.Cd;
-    let t_490de = pre.t_45daf * t_465dd * uf[0] * p.Cd;
+    let t_d8414 = (-(p.eta_b0 * t_91475.abs())).exp();
+    let t_dc90c = if p.p_lam > 0.0 {
+        t_29d93 * pre.t_a96a6 - 0.5 * t_6a8f1 * pre.t_a96a6 * t_0f138_sq
+    } else {
+        0.5 * inv_sqrt_abs_t_0f138 * sign_t_0f138_sq * pre.t_a96a6
+    };
+    let t_2ab79 = pre.t_45daf * uf[0] * p.Cd * t_dc90c;
+    let t_621bb = pre.t_2fef1 * t_d8414;
+    let abs_Q_port = Q_port.abs();
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -209,124 +209,114 @@ pub fn family_i_jacobian(
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let abs_Q_port = Q_port.abs();
-    let t_f2afc = t_10379 * pre.t_45daf * uf[1] * p.Cd;
-    let t_f5c48 = pre.t_45daf * uf[1] * t_77f65 * p.Cd;
-    let t_1dcc8 = pre.t_45daf * uf[1] * t_77f65 * p.Cd * t_e0493
-        + t_138cc * pre.t_45daf * uf[0] * p.Cd * t_ae446
-        - t_34bdb * pre.t_45daf * uf[1] * p.Cd
-        - t_1268f * pre.t_45daf * uf[0] * p.Cd;
-    let t_31748 = (-(p.eta_b0 * t_27b78.abs())).exp();
-    let t_86f6d = t_2a1a5 + t_f5c48;
-    let t_e2422 = pre.t_2fef1 * t_31748;
-    let eta_v = 1.0_f64.min(t_e2422);
-    let z = pre.t_bee27 + pre.t_db498 - t_b2ff6.sqrt() - cos_phi_i * p.R * pre.sin_theta;
-    let t_c510a = if 1.0 <= t_e2422 {
+    let t_b3263 = pre.t_45daf * t_5123c * uf[1] * p.Cd;
+    let t_b409b = t_28cce * pre.t_45daf * uf[0] * p.Cd;
+    let t_db8cf = pre.t_45daf * uf[1] * p.Cd * t_adf5b;
+    let eta_v = 1.0_f64.min(t_621bb);
+    let t_384cc = if 1.0 <= t_621bb {
         0.0
     } else {
         p.eta_b0
             * pre.t_2fef1
-            * t_31748
-            * (if A_port > 0.0 {
-                -(p.PminL * inv_A_port * p.n_poly * uf[0] * pre.t_8806f * pre.t_9e3f0)
-            } else {
-                0.0
-            })
-            * sign_t_27b78
+            * sign_t_91475
+            * (if A_port > 0.0 { inv_A_port * uf[1] * pre.t_733f7 } else { 0.0 })
+            * t_d8414
     };
-    let t_c8504 = if 1.0 <= t_e2422 {
+    let t_55621 = if 1.0 <= t_621bb {
         0.0
     } else {
         -(p.eta_b0
             * pre.t_2fef1
-            * t_31748
-            * sign_t_27b78
-            * (1.0 - (if A_port > 0.0 { 0.0 } else { 1.0 })))
+            * sign_t_91475
+            * (1.0 - (if A_port > 0.0 { 0.0 } else { 1.0 }))
+            * t_d8414)
     };
-    let t_c8af8 = if 1.0 <= t_e2422 {
+    let t_61601 = if 1.0 <= t_621bb {
         0.0
     } else {
-        (if A_port > 0.0 {
-                -(inv_A_port * p.n_poly * uf[1] * p.PminH * pre.t_bf766 * pre.t_ed4f4)
-            } else {
-                0.0
-            })
-            * p.eta_b0
+        p.eta_b0
             * pre.t_2fef1
-            * t_31748
-            * sign_t_27b78
+            * (if A_port > 0.0 { inv_A_port * uf[0] * pre.t_a96a6 } else { 0.0 })
+            * sign_t_91475
+            * t_d8414
     };
+    let t_80840 = t_b3263 + t_b409b;
+    let t_908b4 = t_0f138 * t_28cce * pre.t_45daf * uf[0] * p.Cd
+        + pre.t_45daf * t_5123c * uf[1] * p.Cd * t_b4fe9
+        - pre.t_45daf * uf[1] * t_83569 * p.Cd
+        - t_32230 * pre.t_45daf * uf[0] * p.Cd;
+    let z = pre.t_bee27 + pre.t_db498 - t_b2ff6.sqrt() - cos_phi_i * p.R * pre.sin_theta;
+    let t_fbd84 = 1.0 - eta_v;
+    let Q_leak = abs_Q_port * t_fbd84;
     let t_69ae7 = -(p.Ac
         * (pre.t_1c046
             + pre.t_904ed
             + sin_phi_i * phi_d * p.R * pre.sin_theta
             - 0.5 * t_81a0f / t_b2ff6.sqrt()
             - theta_d * cos_phi_i * p.R * pre.cos_theta));
-    let t_aedbf = 1.0 - eta_v;
+    let t_3a902 = t_55621 * abs_Q_port
+        + t_b3263
+        + t_b409b
+        - t_80840 * sign_Q_port * t_fbd84;
     let V = p.Ac * z + p.Vfixed + pre.t_60343;
+    let t_c6043 = t_384cc * abs_Q_port
+        + t_db8cf
+        - pre.t_45daf * uf[1] * sign_Q_port * p.Cd * t_adf5b * t_fbd84;
+    let t_fb9de = t_2ab79
+        + t_61601 * abs_Q_port
+        - pre.t_45daf * uf[0] * sign_Q_port * p.Cd * t_dc90c * t_fbd84;
     let inv_V = 1.0 / V;
-    let Q_leak = t_aedbf * abs_Q_port;
-    let t_78299 = t_2a1a5
-        + abs_Q_port * t_c8504
-        + t_f5c48
-        - t_86f6d * sign_Q_port * t_aedbf;
-    let t_a95c1 = t_490de
-        + t_c510a * abs_Q_port
-        - pre.t_45daf * t_465dd * uf[0] * p.Cd * sign_Q_port * t_aedbf;
-    let t_ba712 = abs_Q_port * t_c8af8
-        + t_f2afc
-        - t_10379 * pre.t_45daf * uf[1] * p.Cd * sign_Q_port * t_aedbf;
     (
-        [[inv_V * t_78299 * p.B, 0.0], [t_78299, 0.0]],
+        [[inv_V * t_3a902 * p.B, 0.0], [t_3a902, 0.0]],
         [
-            [inv_V * p.B * t_ba712, inv_V * p.B * t_a95c1],
-            [t_ba712, t_a95c1],
+            [inv_V * p.B * t_c6043, inv_V * p.B * t_fb9de],
+            [t_c6043, t_fb9de],
         ],
         [
-            [t_f5c48, 0.0],
-            [t_2a1a5, 0.0],
-            [t_86f6d * sign_Q_port * t_aedbf - abs_Q_port * t_c8504, 0.0],
+            [t_b3263, 0.0],
+            [t_b409b, 0.0],
+            [t_80840 * sign_Q_port * t_fbd84 - t_55621 * abs_Q_port, 0.0],
             [t_69ae7 + pre.t_e8e37, 0.0],
             [
-                t_69ae7
-                    + xf[0] * t_78299
-                    + Q_S
+                Q_S
+                    + t_3a902 * xf[0]
+                    + t_69ae7
                     + Q_D
                     + pre.t_e8e37
-                    - t_aedbf * abs_Q_port,
+                    - abs_Q_port * t_fbd84,
                 0.0,
             ],
-            [t_1dcc8, 0.0],
+            [t_908b4, 0.0],
             [
-                t_86f6d * t_a6656 * sign_Q_port * t_aedbf
-                    + Q_leak
-                    - t_a6656 * abs_Q_port * t_c8504,
+                Q_leak
+                    + t_17680 * t_80840 * sign_Q_port * t_fbd84
+                    - t_17680 * t_55621 * abs_Q_port,
                 0.0,
             ],
         ],
         [
-            [t_f2afc, 0.0],
-            [0.0, t_490de],
+            [t_db8cf, 0.0],
+            [0.0, t_2ab79],
             [
-                t_10379 * pre.t_45daf * uf[1] * p.Cd * sign_Q_port * t_aedbf
-                    - abs_Q_port * t_c8af8,
-                pre.t_45daf * t_465dd * uf[0] * p.Cd * sign_Q_port * t_aedbf
-                    - t_c510a * abs_Q_port,
+                pre.t_45daf * uf[1] * sign_Q_port * p.Cd * t_adf5b * t_fbd84
+                    - t_384cc * abs_Q_port,
+                pre.t_45daf * uf[0] * sign_Q_port * p.Cd * t_dc90c * t_fbd84
+                    - t_61601 * abs_Q_port,
             ],
             [0.0, 0.0],
-            [xf[0] * t_ba712, xf[0] * t_a95c1],
+            [xf[0] * t_c6043, xf[0] * t_fb9de],
             [
-                t_10379 * pre.t_45daf * uf[1] * p.Cd * t_e0493
-                    - t_34bdb * p.n_poly * pre.t_45daf * uf[1] * p.PminH * p.Cd * pre.t_bf766 * pre.t_ed4f4,
-                pre.t_45daf * t_465dd * uf[0] * p.Cd * t_ae446
-                    - p.PminL * t_1268f * p.n_poly * pre.t_45daf * uf[0] * pre.t_8806f * p.Cd * pre.t_9e3f0,
+                pre.t_45daf * uf[1] * pre.t_733f7 * t_83569 * p.Cd
+                    + pre.t_45daf * uf[1] * p.Cd * t_adf5b * t_b4fe9,
+                t_32230 * pre.t_45daf * uf[0] * p.Cd * pre.t_a96a6
+                    + t_0f138 * pre.t_45daf * uf[0] * p.Cd * t_dc90c,
             ],
             [
-                t_10379 * pre.t_45daf * uf[1] * p.Cd * t_a6656 * sign_Q_port * t_aedbf
-                    - t_a6656 * abs_Q_port * t_c8af8,
-                p.PminL * p.n_poly * pre.t_8806f * pre.t_9e3f0 * t_aedbf * abs_Q_port
-                    + pre.t_45daf * t_465dd * uf[0] * p.Cd * t_a6656 * sign_Q_port * t_aedbf
-                    - t_a6656 * t_c510a * abs_Q_port,
+                t_17680 * pre.t_45daf * uf[1] * sign_Q_port * p.Cd * t_adf5b * t_fbd84
+                    - t_17680 * t_384cc * abs_Q_port,
+                t_17680 * pre.t_45daf * uf[0] * sign_Q_port * p.Cd * t_dc90c * t_fbd84
+                    - abs_Q_port * pre.t_a96a6 * t_fbd84
+                    - t_17680 * t_61601 * abs_Q_port,
             ],
         ],
     )
@@ -351,7 +341,7 @@ pub fn family_i_init(
     let phi = q.phi[0];
     let i = i as f64;
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    [if phi_i.sin() >= 0.0 { p.PmaxL } else { p.PminH }, 0.0]
+    [if phi_i.sin() >= 0.0 { p.PL0 } else { p.PH0 }, 0.0]
 }
 /// Hydraulics `runtime-function arguments over i`, one of the family over `i`.
 ///

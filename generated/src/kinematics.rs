@@ -2560,7 +2560,7 @@ pub fn output_p_cyl(
 }
 /// Output `q_cyl`, one of the family over `i`.
 ///
-/// From `family i / output q_cyl`. Operations: 82.
+/// From `family i / output q_cyl`. Operations: 86.
 #[must_use]
 pub fn output_q_cyl(
     p: &crate::Params,
@@ -2579,40 +2579,48 @@ pub fn output_q_cyl(
     let t_d4677 = -xf[0];
     let p_lam_sq = p.p_lam.powi(2);
     let t_45daf = (2.0 / p.rho).sqrt();
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
+    let t_0f138 = minus_PlossL + P_L + t_d4677;
     let PS = minus_PlossL + P_L;
     let PD = P_H + p.PlossH;
-    let t_ae446 = minus_PlossL + P_L + t_d4677;
-    let t_e0493 = P_H + p.PlossH + t_d4677;
+    let t_b4fe9 = P_H + p.PlossH + t_d4677;
     let P_port = if A_port > 0.0 {
-        (PD * uf[1] + PS * uf[0]) / A_port
+        (uf[1] * PD + uf[0] * PS) / A_port
     } else {
         xf[0]
     };
     let Q_S = (if p.p_lam > 0.0 {
-            t_ae446 / (p_lam_sq + t_ae446.powi(2)).sqrt().sqrt()
+            t_0f138 / (t_0f138.powi(2) + p_lam_sq).sqrt().sqrt()
         } else {
-            crate::sign(t_ae446) * t_ae446.abs().sqrt()
+            crate::sign(t_0f138) * t_0f138.abs().sqrt()
         })
         * t_45daf
         * uf[0]
         * p.Cd;
-    let Q_D = (if p.p_lam > 0.0 {
-            t_e0493 / (p_lam_sq + t_e0493.powi(2)).sqrt().sqrt()
-        } else {
-            t_e0493.abs().sqrt() * crate::sign(t_e0493)
-        })
-        * t_45daf
+    let Q_D = t_45daf
         * uf[1]
+        * (if p.p_lam > 0.0 {
+            t_b4fe9 / (t_b4fe9.powi(2) + p_lam_sq).sqrt().sqrt()
+        } else {
+            crate::sign(t_b4fe9) * t_b4fe9.abs().sqrt()
+        })
         * p.Cd;
     let Q_port = Q_S + Q_D;
-    let t_e2422 = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
+    let t_621bb = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
             + 0.01 * p.eta_a0
             + 0.01 * p.eta_a1 * phi_d / p.n_rated)
         * (-(p.eta_b0 * (xf[0] - P_port).abs())).exp();
-    let eta_v = 1.0_f64.min(t_e2422);
-    Q_S + Q_D - (1.0 - eta_v) * Q_port.abs()
+    let eta_v = 1.0_f64.min(t_621bb);
+    Q_S + Q_D - Q_port.abs() * (1.0 - eta_v)
 }
 /// Output `w_cyl`, one of the family over `i`.
 ///
@@ -2687,7 +2695,7 @@ pub fn output_q_leak(
 }
 /// Output `p_hpa`.
 ///
-/// From `output p_hpa`. Operations: 4.
+/// From `output p_hpa`. Operations: 6.
 #[must_use]
 pub fn output_p_hpa(
     p: &crate::Params,
@@ -2699,7 +2707,11 @@ pub fn output_p_hpa(
     _rs: &[f64],
     _w: &[f64],
 ) -> f64 {
-    p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    }
 }
 /// Output `v_gas_hpa`.
 ///
@@ -2719,7 +2731,7 @@ pub fn output_v_gas_hpa(
 }
 /// Output `p_lpa`.
 ///
-/// From `output p_lpa`. Operations: 4.
+/// From `output p_lpa`. Operations: 6.
 #[must_use]
 pub fn output_p_lpa(
     p: &crate::Params,
@@ -2731,7 +2743,11 @@ pub fn output_p_lpa(
     _rs: &[f64],
     _w: &[f64],
 ) -> f64 {
-    p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    }
 }
 /// Output `v_gas_lpa`.
 ///
@@ -3155,7 +3171,7 @@ pub fn output_power_leakage(
 ///
 /// hydraulic power delivered: into the discharge kidney, less what the suction kidney gives.
 ///
-/// From `output power_delivered`. Operations: 19.
+/// From `output power_delivered`. Operations: 23.
 #[must_use]
 pub fn output_power_delivered(
     p: &crate::Params,
@@ -3167,8 +3183,16 @@ pub fn output_power_delivered(
     _rs: &[f64],
     _w: &[f64],
 ) -> f64 {
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
     let PS = P_L - p.PlossL;
-    (-(p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)) - p.PlossH) * sums[0]
-        - PS * (sums[1] - sums[2])
+    (-P_H - p.PlossH) * sums[0] - PS * (sums[1] - sums[2])
 }

@@ -3,7 +3,7 @@
 
 //! Parameters, coordinates and families of the model.
 /// The number of parameters, base and derived.
-pub const N_PARAMS: usize = 151;
+pub const N_PARAMS: usize = 155;
 /// Every parameter of the model, in SI. Names are the seed's wherever the
 /// seed names the quantity.
 #[allow(non_snake_case)]
@@ -246,6 +246,18 @@ pub struct Params {
     pub PlossH: f64,
     /// pressure loss from the LPA to the suction port \[Pa\]
     pub PlossL: f64,
+    /// absolute pressure at which the discharge side is held in place of the HPA's gas; 0 keeps the
+    /// HPA \[Pa\]
+    pub p_discharge: f64,
+    /// absolute pressure at which the suction side is held in place of the LPA's gas; 0 keeps the
+    /// LPA \[Pa\]
+    pub p_suction: f64,
+    /// pressure of the discharge side at t = 0, and of the cylinders that start on it: the HPA's
+    /// lowest, PminH, or the boundary's \[Pa\], derived
+    pub PH0: f64,
+    /// pressure of the suction side at t = 0, and of the cylinders that start on it: the LPA's
+    /// highest, PmaxL, or the boundary's \[Pa\], derived
+    pub PL0: f64,
     /// pre-charge pressure of the HPA (3.228) \[Pa\], derived
     pub PPH: f64,
     /// pre-charge pressure of the LPA (3.229) \[Pa\], derived
@@ -445,6 +457,10 @@ impl Params {
             n_poly: next(),
             PlossH: next(),
             PlossL: next(),
+            p_discharge: next(),
+            p_suction: next(),
+            PH0: derived(next()),
+            PL0: derived(next()),
             PPH: derived(next()),
             PPL: derived(next()),
             VPH: derived(next()),
@@ -485,6 +501,8 @@ impl Params {
         p.Ace = std::f64::consts::PI * (0.5 * p.R2 - 0.5 * p.R3).powi(2)
             + p.zeta_c * (0.5 * p.R2.powi(2) - 0.5 * p.R3.powi(2));
         p.Vfixed = 0.3333333333333333 * (p.Ac + (p.Ac * p.Ace).sqrt() + p.Ace) * p.LC2;
+        p.PH0 = if p.p_discharge > 0.0 { p.p_discharge } else { p.PminH };
+        p.PL0 = if p.p_suction > 0.0 { p.p_suction } else { p.PmaxL };
         p.PPH = 0.9 * p.PminH;
         p.PPL = 0.9 * p.PminL;
         p.VPH = p.RN * p.MH * p.Tg / p.PPH;
@@ -615,6 +633,10 @@ impl Params {
             self.n_poly,
             self.PlossH,
             self.PlossL,
+            self.p_discharge,
+            self.p_suction,
+            self.PH0,
+            self.PL0,
             self.PPH,
             self.PPL,
             self.VPH,
@@ -1814,6 +1836,46 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         lower: Some((0.0, false)),
         derived: false,
         source: "param PlossL",
+    },
+    crate::ParamInfo {
+        name: "p_discharge",
+        dim: [-2i8, 2i8, -4i8, 0i8],
+        unit: "Pa",
+        doc: "absolute pressure at which the discharge side is held in place of the HPA's gas; 0 keeps the HPA",
+        default: Some(0.0),
+        lower: Some((0.0, false)),
+        derived: false,
+        source: "param p_discharge",
+    },
+    crate::ParamInfo {
+        name: "p_suction",
+        dim: [-2i8, 2i8, -4i8, 0i8],
+        unit: "Pa",
+        doc: "absolute pressure at which the suction side is held in place of the LPA's gas; 0 keeps the LPA",
+        default: Some(0.0),
+        lower: Some((0.0, false)),
+        derived: false,
+        source: "param p_suction",
+    },
+    crate::ParamInfo {
+        name: "PH0",
+        dim: [-2i8, 2i8, -4i8, 0i8],
+        unit: "Pa",
+        doc: "pressure of the discharge side at t = 0, and of the cylinders that start on it: the HPA's lowest, PminH, or the boundary's",
+        default: None,
+        lower: None,
+        derived: true,
+        source: "param PH0",
+    },
+    crate::ParamInfo {
+        name: "PL0",
+        dim: [-2i8, 2i8, -4i8, 0i8],
+        unit: "Pa",
+        doc: "pressure of the suction side at t = 0, and of the cylinders that start on it: the LPA's highest, PmaxL, or the boundary's",
+        default: None,
+        lower: None,
+        derived: true,
+        source: "param PL0",
     },
     crate::ParamInfo {
         name: "PPH",

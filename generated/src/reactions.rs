@@ -957,7 +957,7 @@ pub fn load_pressure(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `load film_on_barrel`. Operations: 309.
+/// From `load film_on_barrel`. Operations: 305.
 #[must_use]
 pub fn load_film_on_barrel(
     p: &crate::Params,
@@ -1003,9 +1003,7 @@ pub fn load_film_on_barrel(
     let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
     let plate_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP;
     let inv_t_a11d5 = 1.0 / t_a11d5;
-    let t_9e3f0 = (p.VmaxL / xg[1]).powf(p.n_poly);
     let sin_t_a11d5 = t_a11d5.sin();
-    let t_ed4f4 = (p.VmaxH / xg[0]).powf(p.n_poly);
     let u_S_1 = a_S.sin();
     let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
     let t_3edf8 = -(2.0
@@ -1017,7 +1015,6 @@ pub fn load_film_on_barrel(
     let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
     let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
     let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let t_0ad7e = 2.0 * p.PlossH + t_293cc + 2.0 * p.PminH * t_ed4f4;
     let t_28fda = phi_d * sin_phi.powi(2)
         + cos_theta
             * cos_phi
@@ -1025,40 +1022,21 @@ pub fn load_film_on_barrel(
         + (phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi)
             * sin_theta
             * cos_phi;
-    let t_8fa94 = t_293cc + 2.0 * p.PminL * t_9e3f0 - 2.0 * p.PlossL;
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
     let t_ff068 = (theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta) * cos_theta
         - sin_theta * (-(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi);
-    let t_28b59 = t_8fa94 * t_e8342 + t_8ff4b;
-    let t_675c5 = (t_4bd5c + 6.0 * p.PminL * t_9e3f0 - 6.0 * p.PlossL) * p.R3 + t_46f6d;
-    let t_7455b = t_0ad7e * t_e8342 + t_8ff4b;
-    let t_d4b12 = p.R3 * (6.0 * p.PlossH + t_4bd5c + 6.0 * p.PminH * t_ed4f4) + t_46f6d;
-    let t_0a5eb = -(0.08333333333333333 * t_28b59 * zeta_k * t_9d81d)
-        - 0.08333333333333333 * t_675c5 * zeta_k * t_e02a1
-        - 0.08333333333333333 * zeta_k * t_d4b12 * t_e02a1
-        - 0.08333333333333333 * t_7455b * zeta_k * t_9d81d;
-    let t_29c4e = -(0.08333333333333333
-        * (t_5fedb
-            + t_66ed7 * (t_79d69 + 5.0 * p.PminH * t_ed4f4 + 5.0 * p.PlossH))
-        * t_7455b
-        * zeta_k
-        * t_9d81d
-        / (t_b072f + 5.0 * t_0ad7e * t_e8342));
-    let t_4115d = 0.08333333333333333
-        * t_675c5
-        * (t_3edf8
-            + t_56497 * p.R3 * (t_d9946 + 30.0 * p.PminL * t_9e3f0 - 30.0 * p.PlossL))
-        * zeta_k
-        * t_e02a1
-        / (t_154c0
-            + p.R3 * (t_91afd + 90.0 * p.PminL * t_9e3f0 - 90.0 * p.PlossL));
-    let t_4257e = -(0.08333333333333333
-        * zeta_k
-        * ((30.0 * p.PlossH + 30.0 * p.PminH * t_ed4f4 + t_d9946) * t_56497 * p.R3
-            + t_3edf8)
-        * t_d4b12
-        * t_e02a1
-        / (t_154c0
-            + (t_91afd + 90.0 * p.PlossH + 90.0 * p.PminH * t_ed4f4) * p.R3));
+    let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
+    let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
+    let t_0972d = t_9899c * t_e8342 + t_8ff4b;
     let w_barrel = cos_theta
             * (t_28fda * cos_theta
                 + sin_phi * sin_theta * t_ff068
@@ -1067,22 +1045,48 @@ pub fn load_film_on_barrel(
             * (cos_theta * sin_phi * t_ff068
                 - t_28fda * sin_theta
                 - theta_d * cos_theta * sin_phi * cos_phi);
-    let t_5ff3b = 0.08333333333333333
-        * t_28b59
+    let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
+    let t_88bc6 = t_46f6d + p.R3 * (6.0 * P_L + t_4bd5c - 6.0 * p.PlossL);
+    let t_93963 = t_8ff4b + t_d3356 * t_e8342;
+    let t_52e94 = 0.08333333333333333
+        * t_0972d
         * zeta_k
         * t_9d81d
-        * (t_66ed7 * (t_79d69 + 5.0 * p.PminL * t_9e3f0 - 5.0 * p.PlossL)
-            + t_5fedb)
-        / (5.0 * t_8fa94 * t_e8342 + t_b072f);
-    let t_d78ae = t_29c4e + t_4115d + t_4257e + t_5ff3b;
+        * (t_5fedb + (5.0 * P_L + t_79d69 - 5.0 * p.PlossL) * t_66ed7)
+        / (t_b072f + 5.0 * t_9899c * t_e8342);
+    let t_8333a = -(0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1)
+        - 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
+        - 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
+        - 0.08333333333333333 * zeta_k * t_93963 * t_9d81d;
+    let t_83e5f = -(0.08333333333333333
+        * t_6382c
+        * zeta_k
+        * (t_3edf8
+            + t_56497 * (30.0 * p.PlossH + 30.0 * P_H + t_d9946) * p.R3)
+        * t_e02a1
+        / (t_154c0 + (90.0 * P_H + t_91afd + 90.0 * p.PlossH) * p.R3));
+    let t_84296 = 0.08333333333333333
+        * (t_3edf8
+            + (30.0 * P_L + t_d9946 - 30.0 * p.PlossL) * t_56497 * p.R3)
+        * zeta_k
+        * t_88bc6
+        * t_e02a1
+        / (t_154c0 + p.R3 * (90.0 * P_L + t_91afd - 90.0 * p.PlossL));
+    let t_9586e = -(0.08333333333333333
+        * zeta_k
+        * t_93963
+        * t_9d81d
+        * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
+        / (5.0 * t_d3356 * t_e8342 + t_b072f));
+    let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
     (
         [0.0, plate_2, plate_3],
-        [0.0, -(t_0a5eb * sin_theta), t_0a5eb * cos_theta],
+        [0.0, -(t_8333a * sin_theta), cos_theta * t_8333a],
         [
-            a_S.cos() * inv_t_a11d5 * sin_t_a11d5 * t_d78ae,
+            a_S.cos() * inv_t_a11d5 * t_a6e83 * sin_t_a11d5,
             0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
-                + cos_theta * inv_t_a11d5 * sin_t_a11d5 * t_d78ae * u_S_1,
-            inv_t_a11d5 * sin_theta * sin_t_a11d5 * t_d78ae * u_S_1
+                + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1,
+            inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
                 - 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
         ],
     )
@@ -1091,7 +1095,7 @@ pub fn load_film_on_barrel(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `load film_on_plate`. Operations: 312.
+/// From `load film_on_plate`. Operations: 308.
 #[must_use]
 pub fn load_film_on_plate(
     p: &crate::Params,
@@ -1137,9 +1141,7 @@ pub fn load_film_on_plate(
     let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
     let plate_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP;
     let inv_t_a11d5 = 1.0 / t_a11d5;
-    let t_9e3f0 = (p.VmaxL / xg[1]).powf(p.n_poly);
     let sin_t_a11d5 = t_a11d5.sin();
-    let t_ed4f4 = (p.VmaxH / xg[0]).powf(p.n_poly);
     let u_S_1 = a_S.sin();
     let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
     let t_3edf8 = -(2.0
@@ -1151,7 +1153,6 @@ pub fn load_film_on_plate(
     let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
     let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
     let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let t_0ad7e = 2.0 * p.PlossH + t_293cc + 2.0 * p.PminH * t_ed4f4;
     let t_28fda = phi_d * sin_phi.powi(2)
         + cos_theta
             * cos_phi
@@ -1159,36 +1160,21 @@ pub fn load_film_on_plate(
         + (phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi)
             * sin_theta
             * cos_phi;
-    let t_8fa94 = t_293cc + 2.0 * p.PminL * t_9e3f0 - 2.0 * p.PlossL;
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
     let t_ff068 = (theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta) * cos_theta
         - sin_theta * (-(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi);
-    let t_28b59 = t_8fa94 * t_e8342 + t_8ff4b;
-    let t_675c5 = (t_4bd5c + 6.0 * p.PminL * t_9e3f0 - 6.0 * p.PlossL) * p.R3 + t_46f6d;
-    let t_7455b = t_0ad7e * t_e8342 + t_8ff4b;
-    let t_d4b12 = p.R3 * (6.0 * p.PlossH + t_4bd5c + 6.0 * p.PminH * t_ed4f4) + t_46f6d;
-    let t_29c4e = -(0.08333333333333333
-        * (t_5fedb
-            + t_66ed7 * (t_79d69 + 5.0 * p.PminH * t_ed4f4 + 5.0 * p.PlossH))
-        * t_7455b
-        * zeta_k
-        * t_9d81d
-        / (t_b072f + 5.0 * t_0ad7e * t_e8342));
-    let t_4115d = 0.08333333333333333
-        * t_675c5
-        * (t_3edf8
-            + t_56497 * p.R3 * (t_d9946 + 30.0 * p.PminL * t_9e3f0 - 30.0 * p.PlossL))
-        * zeta_k
-        * t_e02a1
-        / (t_154c0
-            + p.R3 * (t_91afd + 90.0 * p.PminL * t_9e3f0 - 90.0 * p.PlossL));
-    let t_4257e = -(0.08333333333333333
-        * zeta_k
-        * ((30.0 * p.PlossH + 30.0 * p.PminH * t_ed4f4 + t_d9946) * t_56497 * p.R3
-            + t_3edf8)
-        * t_d4b12
-        * t_e02a1
-        / (t_154c0
-            + (t_91afd + 90.0 * p.PlossH + 90.0 * p.PminH * t_ed4f4) * p.R3));
+    let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
+    let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
+    let t_0972d = t_9899c * t_e8342 + t_8ff4b;
     let w_barrel = cos_theta
             * (t_28fda * cos_theta
                 + sin_phi * sin_theta * t_ff068
@@ -1197,21 +1183,43 @@ pub fn load_film_on_plate(
             * (cos_theta * sin_phi * t_ff068
                 - t_28fda * sin_theta
                 - theta_d * cos_theta * sin_phi * cos_phi);
-    let t_5ff3b = 0.08333333333333333
-        * t_28b59
+    let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
+    let t_88bc6 = t_46f6d + p.R3 * (6.0 * P_L + t_4bd5c - 6.0 * p.PlossL);
+    let t_93963 = t_8ff4b + t_d3356 * t_e8342;
+    let t_52e94 = 0.08333333333333333
+        * t_0972d
         * zeta_k
         * t_9d81d
-        * (t_66ed7 * (t_79d69 + 5.0 * p.PminL * t_9e3f0 - 5.0 * p.PlossL)
-            + t_5fedb)
-        / (5.0 * t_8fa94 * t_e8342 + t_b072f);
-    let F_film = 0.08333333333333333 * zeta_k * t_d4b12 * t_e02a1
-        + 0.08333333333333333 * t_7455b * zeta_k * t_9d81d
-        + 0.08333333333333333 * t_675c5 * zeta_k * t_e02a1
-        + 0.08333333333333333 * t_28b59 * zeta_k * t_9d81d;
-    let t_d78ae = t_29c4e + t_4115d + t_4257e + t_5ff3b;
-    let M_film_1 = -(a_S.cos() * inv_t_a11d5 * sin_t_a11d5 * t_d78ae);
-    let M_film_2 = -(cos_theta * inv_t_a11d5 * sin_t_a11d5 * t_d78ae * u_S_1);
-    let M_film_3 = -(inv_t_a11d5 * sin_theta * sin_t_a11d5 * t_d78ae * u_S_1);
+        * (t_5fedb + (5.0 * P_L + t_79d69 - 5.0 * p.PlossL) * t_66ed7)
+        / (t_b072f + 5.0 * t_9899c * t_e8342);
+    let F_film = 0.08333333333333333 * zeta_k * t_93963 * t_9d81d
+        + 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
+        + 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
+        + 0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1;
+    let t_83e5f = -(0.08333333333333333
+        * t_6382c
+        * zeta_k
+        * (t_3edf8
+            + t_56497 * (30.0 * p.PlossH + 30.0 * P_H + t_d9946) * p.R3)
+        * t_e02a1
+        / (t_154c0 + (90.0 * P_H + t_91afd + 90.0 * p.PlossH) * p.R3));
+    let t_84296 = 0.08333333333333333
+        * (t_3edf8
+            + (30.0 * P_L + t_d9946 - 30.0 * p.PlossL) * t_56497 * p.R3)
+        * zeta_k
+        * t_88bc6
+        * t_e02a1
+        / (t_154c0 + p.R3 * (90.0 * P_L + t_91afd - 90.0 * p.PlossL));
+    let t_9586e = -(0.08333333333333333
+        * zeta_k
+        * t_93963
+        * t_9d81d
+        * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
+        / (5.0 * t_d3356 * t_e8342 + t_b072f));
+    let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
+    let M_film_1 = -(a_S.cos() * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
+    let M_film_3 = -(inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1);
+    let M_film_2 = -(cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1);
     (
         [0.0, plate_2, plate_3],
         [0.0, -(F_film * sin_theta), F_film * cos_theta],
@@ -1228,7 +1236,7 @@ pub fn load_film_on_plate(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `load hose_suction`. Operations: 16.
+/// From `load hose_suction`. Operations: 18.
 #[must_use]
 pub fn load_hose_suction(
     p: &crate::Params,
@@ -1241,14 +1249,18 @@ pub fn load_hose_suction(
     _w: &[f64],
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let rK_3 = p.Ry + p.Lis;
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
     let PSg = P_L - p.PlossL - p.p_case;
     (
         [p.r_hose, 0.0, rK_3],
         [
             0.0,
             -(p.A_hose * p.theta_L.sin() * PSg),
-            p.A_hose * PSg * p.theta_L.cos(),
+            p.A_hose * p.theta_L.cos() * PSg,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1257,7 +1269,7 @@ pub fn load_hose_suction(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `load hose_discharge`. Operations: 16.
+/// From `load hose_discharge`. Operations: 18.
 #[must_use]
 pub fn load_hose_discharge(
     p: &crate::Params,
@@ -1270,14 +1282,18 @@ pub fn load_hose_discharge(
     _w: &[f64],
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let rK_3 = p.Ry + p.Lis;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
     let PDg = P_H + p.PlossH - p.p_case;
     (
         [-p.r_hose, 0.0, rK_3],
         [
             0.0,
-            -(p.A_hose * p.theta_L.sin() * PDg),
-            p.A_hose * p.theta_L.cos() * PDg,
+            -(PDg * p.A_hose * p.theta_L.sin()),
+            PDg * p.A_hose * p.theta_L.cos(),
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1344,7 +1360,7 @@ pub fn load_piston_on_oil(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load port_on_oil`. Operations: 49.
+/// From `family i / load port_on_oil`. Operations: 53.
 #[must_use]
 pub fn load_port_on_oil(
     p: &crate::Params,
@@ -1364,27 +1380,35 @@ pub fn load_port_on_oil(
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
     let plate_2 = -(sin_theta * p.LYtoVP);
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let cos_phi_i = phi_i.cos();
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
     let PS = P_L - p.PlossL;
-    let PD = P_H + p.PlossH;
     let rE_1 = phi_i.sin() * p.r;
+    let PD = P_H + p.PlossH;
     let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
     let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
     let P_port = if A_port > 0.0 {
-        (PD * uf[1] + PS * uf[0]) / A_port
+        (uf[1] * PD + uf[0] * PS) / A_port
     } else {
         xf[0]
     };
-    let t_a45b6 = p.p_case - P_port;
+    let t_d609c = p.p_case - P_port;
     (
         [rE_1, port_2, port_3],
         [
             0.0,
-            -(A_port * sin_theta * t_a45b6),
-            A_port * cos_theta * t_a45b6,
+            -(A_port * sin_theta * t_d609c),
+            A_port * cos_theta * t_d609c,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1393,7 +1417,7 @@ pub fn load_port_on_oil(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load jet`. Operations: 79.
+/// From `family i / load jet`. Operations: 83.
 #[must_use]
 pub fn load_jet(
     p: &crate::Params,
@@ -1417,30 +1441,38 @@ pub fn load_jet(
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_45daf = (2.0 / p.rho).sqrt();
     let t_db4eb = 1.0 / A_port.max(1e-6);
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let cos_phi_i = phi_i.cos();
-    let t_ae446 = P_L + t_d4677 - p.PlossL;
-    let t_e0493 = P_H + p.PlossH + t_d4677;
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
+    let t_0f138 = P_L + t_d4677 - p.PlossL;
     let rE_1 = phi_i.sin() * p.r;
+    let t_b4fe9 = P_H + p.PlossH + t_d4677;
     let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
     let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
     let Q_S = (if p.p_lam > 0.0 {
-            t_ae446 / (p_lam_sq + t_ae446.powi(2)).sqrt().sqrt()
+            t_0f138 / (t_0f138.powi(2) + p_lam_sq).sqrt().sqrt()
         } else {
-            crate::sign(t_ae446) * t_ae446.abs().sqrt()
+            crate::sign(t_0f138) * t_0f138.abs().sqrt()
         })
         * t_45daf
         * uf[0]
         * p.Cd;
-    let Q_D = (if p.p_lam > 0.0 {
-            t_e0493 / (p_lam_sq + t_e0493.powi(2)).sqrt().sqrt()
-        } else {
-            t_e0493.abs().sqrt() * crate::sign(t_e0493)
-        })
-        * t_45daf
+    let Q_D = t_45daf
         * uf[1]
+        * (if p.p_lam > 0.0 {
+            t_b4fe9 / (t_b4fe9.powi(2) + p_lam_sq).sqrt().sqrt()
+        } else {
+            crate::sign(t_b4fe9) * t_b4fe9.abs().sqrt()
+        })
         * p.Cd;
     let Q_port = Q_S + Q_D;
     let Q_port_sq = Q_port.powi(2);
@@ -1458,7 +1490,7 @@ pub fn load_jet(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load oil_on_plate`. Operations: 49.
+/// From `family i / load oil_on_plate`. Operations: 53.
 #[must_use]
 pub fn load_oil_on_plate(
     p: &crate::Params,
@@ -1478,27 +1510,35 @@ pub fn load_oil_on_plate(
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
     let plate_2 = -(sin_theta * p.LYtoVP);
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let cos_phi_i = phi_i.cos();
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
     let PS = P_L - p.PlossL;
-    let PD = P_H + p.PlossH;
     let rE_1 = phi_i.sin() * p.r;
+    let PD = P_H + p.PlossH;
     let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
     let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
     let P_port = if A_port > 0.0 {
-        (PD * uf[1] + PS * uf[0]) / A_port
+        (uf[1] * PD + uf[0] * PS) / A_port
     } else {
         xf[0]
     };
-    let t_bac01 = P_port - p.p_case;
+    let t_84257 = P_port - p.p_case;
     (
         [rE_1, port_2, port_3],
         [
             0.0,
-            -(A_port * sin_theta * t_bac01),
-            A_port * cos_theta * t_bac01,
+            -(A_port * t_84257 * sin_theta),
+            A_port * cos_theta * t_84257,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1507,7 +1547,7 @@ pub fn load_oil_on_plate(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load web_on_plate`. Operations: 48.
+/// From `family i / load web_on_plate`. Operations: 52.
 #[must_use]
 pub fn load_web_on_plate(
     p: &crate::Params,
@@ -1529,20 +1569,28 @@ pub fn load_web_on_plate(
     let minus_p_case = -p.p_case;
     let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let plate_2 = -(sin_theta * p.LYtoVP);
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let t_d72ce = phi
         + inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i)
         + std::f64::consts::PI * inv_N;
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
     let cos_t_d72ce = t_d72ce.cos();
-    let PSg = P_L + minus_p_case - p.PlossL;
-    let PDg = P_H + p.PlossH + minus_p_case;
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
     let web_1 = rm_port * t_d72ce.sin();
+    let PDg = P_H + p.PlossH + minus_p_case;
+    let PSg = P_L + minus_p_case - p.PlossL;
     let web_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - rm_port * cos_t_d72ce * sin_theta;
-    let t_bfe72 = uf[2] * PSg + uf[3] * PDg;
     let web_2 = plate_2 - rm_port * cos_t_d72ce * cos_theta;
-    let F_web_2 = -(sin_theta * t_bfe72);
-    let F_web_3 = cos_theta * t_bfe72;
+    let t_25736 = uf[3] * PDg + uf[2] * PSg;
+    let F_web_3 = t_25736 * cos_theta;
+    let F_web_2 = -(t_25736 * sin_theta);
     (
         [web_1, web_2, web_3],
         [0.0, F_web_2, F_web_3],
@@ -1553,7 +1601,7 @@ pub fn load_web_on_plate(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load web_on_barrel`. Operations: 48.
+/// From `family i / load web_on_barrel`. Operations: 52.
 #[must_use]
 pub fn load_web_on_barrel(
     p: &crate::Params,
@@ -1575,21 +1623,29 @@ pub fn load_web_on_barrel(
     let minus_p_case = -p.p_case;
     let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let plate_2 = -(sin_theta * p.LYtoVP);
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let t_d72ce = phi
         + inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i)
         + std::f64::consts::PI * inv_N;
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
     let cos_t_d72ce = t_d72ce.cos();
-    let PSg = P_L + minus_p_case - p.PlossL;
-    let PDg = P_H + p.PlossH + minus_p_case;
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
     let web_1 = rm_port * t_d72ce.sin();
+    let PDg = P_H + p.PlossH + minus_p_case;
+    let PSg = P_L + minus_p_case - p.PlossL;
     let web_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - rm_port * cos_t_d72ce * sin_theta;
-    let t_bfe72 = uf[2] * PSg + uf[3] * PDg;
     let web_2 = plate_2 - rm_port * cos_t_d72ce * cos_theta;
+    let t_25736 = uf[3] * PDg + uf[2] * PSg;
     (
         [web_1, web_2, web_3],
-        [0.0, sin_theta * t_bfe72, -(cos_theta * t_bfe72)],
+        [0.0, t_25736 * sin_theta, -(t_25736 * cos_theta)],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1958,23 +2014,23 @@ pub fn reactions_i_6_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_74d44 = mem.t_0e179 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
+    let t_1dea4 = mem.t_22ea6 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
         + mem.t_177df * pre.cos_theta * lf[13]
         + w[7] * p.g * p.rho * mem.V
         - p.rho * w[5] * mem.V * mem.t_cbce5
+        - w[0] * mem.A_port * pre.sin_theta * mem.t_d609c
         - lf[14] * pre.sin_theta
-        - w[0] * mem.A_port * pre.sin_theta * mem.t_a45b6
         - w[0] * p.Ac * mem.t_6fa51 * pre.sin_theta;
-    let t_c5f9c = mem.t_177df * lf[13] * pre.sin_theta
+    let t_a7c98 = mem.t_177df * lf[13] * pre.sin_theta
         + lf[14] * pre.cos_theta
         + w[0] * p.Ac * mem.t_6fa51 * pre.cos_theta
-        + w[0] * mem.A_port * pre.cos_theta * mem.t_a45b6
-        - mem.t_0e179 * pre.cos_theta * p.rho * w[5] * mem.t_db4eb
+        + w[0] * mem.A_port * pre.cos_theta * mem.t_d609c
+        - mem.t_22ea6 * pre.cos_theta * p.rho * w[5] * mem.t_db4eb
         - p.rho * w[5] * mem.V * mem.t_d76a4;
-    let t_93ef0 = -(mem.t_3678c * pre.sin_theta * t_c5f9c)
-        - mem.t_3678c * pre.cos_theta * t_74d44
+    let t_da78b = -(t_1dea4 * mem.t_3678c * pre.cos_theta)
+        - mem.t_3678c * pre.sin_theta * t_a7c98
         - (-(mem.t_3678c * lf[13]) - p.rho * w[5] * mem.V * mem.t_f819c) * mem.t_177df;
-    ([1.0], [t_93ef0])
+    ([1.0], [t_da78b])
 }
 /// Reactions `reactions_i_7`, one of the family over `i`.
 ///
@@ -1999,25 +2055,25 @@ pub fn reactions_i_7_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_10f8a = mem.t_0e179 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
+    let t_1a4b9 = mem.t_22ea6 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
         + mem.t_3678c * lf[12] * pre.cos_theta
         + w[7] * p.g * p.rho * mem.V
         - p.rho * w[5] * mem.V * mem.t_cbce5
+        - w[0] * mem.A_port * pre.sin_theta * mem.t_d609c
         - lf[14] * pre.sin_theta
-        - w[0] * mem.A_port * pre.sin_theta * mem.t_a45b6
         - w[0] * p.Ac * mem.t_6fa51 * pre.sin_theta;
-    let t_22238 = mem.t_3678c * lf[12] * pre.sin_theta
+    let t_9767d = mem.t_3678c * lf[12] * pre.sin_theta
         + lf[14] * pre.cos_theta
         + w[0] * p.Ac * mem.t_6fa51 * pre.cos_theta
-        + w[0] * mem.A_port * pre.cos_theta * mem.t_a45b6
-        - mem.t_0e179 * pre.cos_theta * p.rho * w[5] * mem.t_db4eb
+        + w[0] * mem.A_port * pre.cos_theta * mem.t_d609c
+        - mem.t_22ea6 * pre.cos_theta * p.rho * w[5] * mem.t_db4eb
         - p.rho * w[5] * mem.V * mem.t_d76a4;
     (
         [1.0],
         [
             mem.t_3678c * (mem.t_177df * lf[12] - p.rho * w[5] * mem.V * mem.t_f819c)
-                - mem.t_177df * t_22238 * pre.sin_theta
-                - t_10f8a * mem.t_177df * pre.cos_theta,
+                - mem.t_177df * pre.sin_theta * t_9767d
+                - mem.t_177df * t_1a4b9 * pre.cos_theta,
         ],
     )
 }
@@ -2044,20 +2100,20 @@ pub fn reactions_i_8_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_2399e = mem.t_3678c * lf[12] * pre.sin_theta
+    let t_047b2 = mem.t_3678c * lf[12] * pre.sin_theta
         + mem.t_177df * lf[13] * pre.sin_theta
         + w[0] * p.Ac * mem.t_6fa51 * pre.cos_theta
-        + w[0] * mem.A_port * pre.cos_theta * mem.t_a45b6
-        - mem.t_0e179 * pre.cos_theta * p.rho * w[5] * mem.t_db4eb
+        + w[0] * mem.A_port * pre.cos_theta * mem.t_d609c
+        - mem.t_22ea6 * pre.cos_theta * p.rho * w[5] * mem.t_db4eb
         - p.rho * w[5] * mem.V * mem.t_d76a4;
-    let t_5df08 = mem.t_0e179 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
+    let t_5c0d0 = mem.t_22ea6 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
         + mem.t_3678c * lf[12] * pre.cos_theta
         + mem.t_177df * pre.cos_theta * lf[13]
         + w[7] * p.g * p.rho * mem.V
         - p.rho * w[5] * mem.V * mem.t_cbce5
-        - w[0] * mem.A_port * pre.sin_theta * mem.t_a45b6
+        - w[0] * mem.A_port * pre.sin_theta * mem.t_d609c
         - w[0] * p.Ac * mem.t_6fa51 * pre.sin_theta;
-    ([1.0], [t_5df08 * pre.sin_theta - t_2399e * pre.cos_theta])
+    ([1.0], [t_5c0d0 * pre.sin_theta - t_047b2 * pre.cos_theta])
 }
 /// Reactions `reactions_i_9`, one of the family over `i`.
 ///
@@ -2183,13 +2239,13 @@ pub fn reaction_sums_i(
     let t_d8e29 = -(w[8] * lf[31]);
     let t_e7be5 = -(lf[14] * pre.cos_theta);
     let t_ec468 = lf[14] * pre.sin_theta;
+    let t_25736 = uf[3] * pre.PDg + uf[2] * pre.PSg;
     let t_51cc8 = -lf[0] - w[8] * lf[18];
-    let t_bfe72 = uf[2] * pre.PSg + uf[3] * pre.PDg;
     let t_e932a = -lf[1] - w[8] * lf[19];
     let t_fd3b2 = -lf[2] - lf[20] * w[8];
     let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let P_port = if A_port > 0.0 {
-        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
+        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
         xf[0]
     };
@@ -2199,7 +2255,7 @@ pub fn reaction_sums_i(
     let sin_phi_i = phi_i.sin();
     let cos_t_d72ce = t_d72ce.cos();
     let sin_t_d72ce = t_d72ce.sin();
-    let t_bac01 = P_port + pre.minus_p_case;
+    let t_84257 = P_port + pre.minus_p_case;
     let web_1 = pre.rm_port * sin_t_d72ce;
     let t_18f21 = -(sin_phi_i * pre.sin_theta * lf[7]);
     let t_21acb = -(pre.rm_port * cos_t_d72ce * pre.cos_theta);
@@ -2236,12 +2292,12 @@ pub fn reaction_sums_i(
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_332dd = w[0]
-            * ((pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta * t_bfe72
-                + pre.cos_theta * t_bfe72 * (t_21acb + pre.t_80e05 + pre.plate_2))
+    let t_e0329 = w[0]
+            * (A_port * pre.cos_theta * t_84257 * (t_5e0fe + pre.t_80e05 + pre.plate_2)
+                + A_port * t_84257 * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304))
         + w[0]
-            * (A_port * pre.cos_theta * (t_5e0fe + pre.t_80e05 + pre.plate_2) * t_bac01
-                + A_port * pre.sin_theta * t_bac01 * (pre.t_425c4 + t_882ec + pre.t_92304));
+            * (t_25736 * pre.cos_theta * (t_21acb + pre.t_80e05 + pre.plate_2)
+                + t_25736 * (pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta);
     let t_d40af = pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt();
     let t_a5ead = pre.cos_theta * t_d40af;
     let t_f5c5d = -(pre.sin_theta * t_d40af);
@@ -2249,33 +2305,21 @@ pub fn reaction_sums_i(
     let rE_3 = pre.t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
     let t_f6e3d = pre.t_0c759 + pre.t_1a4ff + pre.t_6495a + t_882ec + t_a5ead;
     let t_ffd61 = t_5e0fe + cos_phi_i * p.R + pre.rI_2 + t_f5c5d;
-    let t_26572 = pre.sin_theta * lf[17]
-        + t_979bf * t_f6e3d
-        + w[0] * pre.rm_port * pre.cos_theta * sin_t_d72ce * t_bfe72
-        + lf[11] * pre.sin_theta
-        + t_310f8 * t_af197
-        - cos_phi_i * pre.cos_theta * lf[16]
-        - cos_phi_i * pre.cos_theta * lf[10]
-        - sin_phi_i * pre.cos_theta * lf[15]
-        - sin_phi_i * lf[9] * pre.cos_theta
-        - w[8] * lf[34]
-        - sin_phi_i * p.r * t_ef369
-        - sin_phi_i * t_a2d21 * p.r;
-    let t_6741b = t_a2d21 * t_cc98d
+    let t_42316 = t_a2d21 * t_cc98d
         + sin_phi_i * lf[16]
+        + w[0]
+            * (-(t_25736 * (t_21acb + pre.t_438eb + pre.plate_2) * pre.cos_theta)
+                - t_25736 * pre.sin_theta * (pre.t_1a4ff + pre.t_92304 + t_c058f))
         + t_49949 * t_ef369
         + sin_phi_i * lf[10]
-        + w[0]
-            * (-(pre.sin_theta * (pre.t_1a4ff + pre.t_92304 + t_c058f) * t_bfe72)
-                - (t_21acb + pre.t_438eb + pre.plate_2) * pre.cos_theta * t_bfe72)
         - cos_phi_i * lf[9]
         - lf[33] * w[8]
         - cos_phi_i * lf[15]
         - t_99be9 * t_f6e3d
         - t_310f8 * t_9376a;
-    let t_c138d = sin_phi_i * t_9376a * p.r
+    let t_69f46 = sin_phi_i * t_9376a * p.r
         + sin_phi_i * t_99be9 * p.r
-        + w[0] * pre.rm_port * sin_t_d72ce * pre.sin_theta * t_bfe72
+        + w[0] * t_25736 * pre.rm_port * sin_t_d72ce * pre.sin_theta
         - cos_phi_i * lf[16] * pre.sin_theta
         - sin_phi_i * lf[9] * pre.sin_theta
         - pre.cos_theta * lf[17]
@@ -2285,6 +2329,18 @@ pub fn reaction_sums_i(
         - cos_phi_i * lf[10] * pre.sin_theta
         - sin_phi_i * pre.sin_theta * lf[15]
         - w[8] * lf[35];
+    let t_e9207 = w[0] * t_25736 * pre.rm_port * pre.cos_theta * sin_t_d72ce
+        + pre.sin_theta * lf[17]
+        + t_979bf * t_f6e3d
+        + lf[11] * pre.sin_theta
+        + t_310f8 * t_af197
+        - cos_phi_i * pre.cos_theta * lf[16]
+        - cos_phi_i * pre.cos_theta * lf[10]
+        - sin_phi_i * pre.cos_theta * lf[15]
+        - sin_phi_i * lf[9] * pre.cos_theta
+        - w[8] * lf[34]
+        - sin_phi_i * p.r * t_ef369
+        - sin_phi_i * t_a2d21 * p.r;
     let t_e04d0 = 1.0 / (rE_3.powi(2) + t_ffd61.powi(2) + t_ba1fb.powi(2)).sqrt();
     [
         t_51cc8,
@@ -2307,28 +2363,28 @@ pub fn reaction_sums_i(
             + t_3a322
             + t_4a4ba
             + t_914f2
-            + w[0] * pre.sin_theta * t_bfe72
             + t_d8e29
-            + t_ec468,
+            + t_ec468
+            + w[0] * t_25736 * pre.sin_theta,
         t_18f21
             + t_23268
             + t_34a67
             + t_3e4f7
             + t_96077
             + t_e7be5
-            - w[0] * pre.cos_theta * t_bfe72,
-        t_6741b,
-        t_26572,
-        t_c138d,
+            - w[0] * t_25736 * pre.cos_theta,
+        t_42316,
+        t_e9207,
+        t_69f46,
         0.0,
-        -(w[0] * A_port * pre.sin_theta * t_bac01)
-            - w[0] * pre.sin_theta * t_bfe72,
-        w[0] * pre.cos_theta * t_bfe72 + w[0] * A_port * pre.cos_theta * t_bac01,
-        t_332dd,
-        -(w[0] * A_port * pre.cos_theta * t_74e14 * t_bac01)
-            - w[0] * pre.cos_theta * t_bfe72 * t_e3559,
-        -(w[0] * pre.sin_theta * t_bfe72 * t_e3559)
-            - w[0] * A_port * t_74e14 * pre.sin_theta * t_bac01,
+        -(w[0] * A_port * t_84257 * pre.sin_theta)
+            - w[0] * t_25736 * pre.sin_theta,
+        w[0] * A_port * pre.cos_theta * t_84257 + w[0] * t_25736 * pre.cos_theta,
+        t_e0329,
+        -(w[0] * A_port * pre.cos_theta * t_74e14 * t_84257)
+            - w[0] * t_25736 * pre.cos_theta * t_e3559,
+        -(w[0] * A_port * t_74e14 * t_84257 * pre.sin_theta)
+            - w[0] * t_25736 * pre.sin_theta * t_e3559,
     ]
 }
 /// Reactions `reactions_global_0`.
@@ -2404,7 +2460,51 @@ pub fn reactions_global_0_system(
     w: &[f64],
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 133], [f64; 27]) {
-    let t_3096a = stg.t_0a5eb * w[1] * stg.sin_theta
+    let t_27424 = w[8] * stg.t_5af53 * lg[85]
+        + lg[79] * stg.t_20be6 * w[8]
+        + stg.t_3a3f3 * lg[97] * w[8]
+        + w[8] * stg.t_a84ef * lg[91]
+        - w[8] * lg[80] * stg.t_f5a09
+        - w[8] * lg[86] * stg.t_bad32
+        - w[8] * lg[87]
+        - w[4] * stg.t_55bcc
+        - w[1] * stg.t_55a54
+        - w[8] * lg[99]
+        - w[8] * lg[92] * stg.t_f8edc
+        - w[8] * stg.t_cb507 * lg[98]
+        - rs[9]
+        - w[8] * lg[93]
+        - lg[81] * w[8];
+    let t_40aba = -(w[8] * lg[94])
+        - stg.t_20be6 * w[8] * lg[78]
+        - w[8] * stg.t_a84ef * lg[90]
+        - rs[10]
+        - lg[100] * w[8]
+        - w[8] * lg[82]
+        - stg.t_3a3f3 * w[8] * lg[96]
+        - w[4] * stg.t_30e24
+        - w[8] * stg.t_5af53 * lg[84]
+        - w[1] * stg.t_36059
+        - w[8] * lg[88];
+    let t_be42b = w[4] * p.Mos * stg.t_b640c
+        - rs[8]
+        - w[8] * lg[92]
+        - w[8] * lg[86]
+        - w[1] * stg.cos_theta * stg.t_8333a
+        - w[8] * lg[98]
+        - w[8] * lg[80];
+    let t_d7e5b = w[8] * lg[96] * stg.t_cb507
+        + w[8] * lg[84] * stg.t_bad32
+        + w[8] * lg[78] * stg.t_f5a09
+        + w[8] * lg[90] * stg.t_f8edc
+        - w[4] * stg.t_b971f
+        - rs[11]
+        - lg[95] * w[8]
+        - w[8] * lg[83]
+        - w[1] * stg.t_9ee55
+        - lg[101] * w[8]
+        - w[8] * lg[89];
+    let t_db5c9 = w[1] * stg.t_8333a * stg.sin_theta
         + w[4] * stg.t_2410b * p.Mos
         - w[8] * lg[85]
         - lg[97] * w[8]
@@ -2412,50 +2512,6 @@ pub fn reactions_global_0_system(
         - lg[79] * w[8]
         - w[7] * p.g * p.Mos
         - rs[7];
-    let t_45fad = w[8] * stg.t_5af53 * lg[85]
-        + lg[79] * stg.t_20be6 * w[8]
-        + stg.t_3a3f3 * lg[97] * w[8]
-        + w[8] * stg.t_a84ef * lg[91]
-        - w[8] * lg[80] * stg.t_f5a09
-        - w[8] * lg[86] * stg.t_bad32
-        - rs[9]
-        - w[8] * lg[87]
-        - w[4] * stg.t_55bcc
-        - w[8] * lg[99]
-        - w[8] * lg[92] * stg.t_f8edc
-        - w[8] * stg.t_cb507 * lg[98]
-        - w[8] * lg[93]
-        - lg[81] * w[8]
-        - w[1] * stg.t_f77bf;
-    let t_7ee2d = -(w[8] * lg[94])
-        - stg.t_20be6 * w[8] * lg[78]
-        - rs[10]
-        - w[8] * stg.t_a84ef * lg[90]
-        - lg[100] * w[8]
-        - w[8] * lg[82]
-        - w[1] * stg.t_bbe1f
-        - stg.t_3a3f3 * w[8] * lg[96]
-        - w[4] * stg.t_30e24
-        - w[8] * stg.t_5af53 * lg[84]
-        - w[8] * lg[88];
-    let t_be50f = w[4] * p.Mos * stg.t_b640c
-        - w[8] * lg[92]
-        - w[8] * lg[86]
-        - rs[8]
-        - w[8] * lg[98]
-        - stg.t_0a5eb * w[1] * stg.cos_theta
-        - w[8] * lg[80];
-    let t_d41ff = w[8] * lg[96] * stg.t_cb507
-        + w[8] * lg[84] * stg.t_bad32
-        + w[8] * lg[78] * stg.t_f5a09
-        + w[8] * lg[90] * stg.t_f8edc
-        - w[4] * stg.t_b971f
-        - lg[95] * w[8]
-        - w[8] * lg[83]
-        - w[1] * stg.t_98152
-        - lg[101] * w[8]
-        - w[8] * lg[89]
-        - rs[11];
     (
         [
             stg.t_b073c,
@@ -2636,11 +2692,11 @@ pub fn reactions_global_0_system(
                 - w[8] * lg[90]
                 - w[8] * lg[96]
                 - rs[6],
-            t_3096a,
-            t_be50f,
-            t_45fad,
-            t_7ee2d,
-            t_d41ff,
+            t_db5c9,
+            t_be42b,
+            t_27424,
+            t_40aba,
+            t_d7e5b,
         ],
     )
 }
@@ -2947,27 +3003,36 @@ pub fn reactions_global_9_system(
     let t_22034 = -(w[8] * lg[92])
         - stg.sin_theta * stg.cos_phi * lg[34]
         - stg.sin_phi * stg.sin_theta * lg[33];
-    let t_287e3 = w[8] * lg[91]
-        + p.Mvp * w[6] * stg.t_d6323
-        + w[8] * lg[85]
-        + w[0] * p.A_hose * stg.sin_theta_L * stg.PDg
-        + stg.cos_theta * stg.sin_phi * lg[31]
-        + lg[97] * w[8]
-        + lg[32] * stg.cos_theta * stg.cos_phi
-        + w[0] * p.A_hose * stg.sin_theta_L * stg.PSg
-        + stg.cos_theta * stg.sin_phi * lg[33]
-        + stg.cos_theta * stg.cos_phi * lg[34]
-        + w[1] * stg.F_film * stg.sin_theta
-        - w[8] * lg[109]
-        - w[7] * p.g * p.Mvp
-        - lg[35] * stg.sin_theta
-        - w[8] * lg[103]
-        - rs[13];
     let t_40578 = stg.sin_phi * lg[34] - stg.cos_phi * lg[33] - w[8] * lg[90];
     let t_52b10 = -(stg.cos_theta * stg.cos_phi * lg[34])
         - w[8] * lg[91]
         - stg.cos_theta * stg.sin_phi * lg[33];
-    let t_68f12 = stg.sin_theta * stg.cos_phi * lg[34]
+    let t_96c4d = lg[35] * stg.sin_theta - lg[97] * w[8];
+    let t_97f71 = -(lg[32] * stg.cos_theta * stg.cos_phi)
+        - w[8] * lg[85]
+        - stg.cos_theta * stg.sin_phi * lg[31];
+    let t_ac0e8 = -(w[8] * lg[86])
+        - lg[32] * stg.sin_theta * stg.cos_phi
+        - stg.sin_phi * stg.sin_theta * lg[31];
+    let t_b11f1 = lg[36] + w[8] * lg[102];
+    let t_c40b4 = w[8] * lg[91]
+        + p.Mvp * w[6] * stg.t_d6323
+        + w[8] * lg[85]
+        + stg.cos_theta * stg.sin_phi * lg[31]
+        + lg[97] * w[8]
+        + lg[32] * stg.cos_theta * stg.cos_phi
+        + w[0] * stg.PDg * p.A_hose * stg.sin_theta_L
+        + w[1] * stg.F_film * stg.sin_theta
+        + stg.cos_theta * stg.sin_phi * lg[33]
+        + stg.cos_theta * stg.cos_phi * lg[34]
+        + w[0] * p.A_hose * stg.sin_theta_L * stg.PSg
+        - rs[13]
+        - w[8] * lg[109]
+        - w[7] * p.g * p.Mvp
+        - lg[35] * stg.sin_theta
+        - w[8] * lg[103];
+    let t_eb177 = lg[32] * stg.sin_phi - w[8] * lg[84] - lg[31] * stg.cos_phi;
+    let t_eb922 = stg.sin_theta * stg.cos_phi * lg[34]
         + lg[35] * stg.cos_theta
         + w[8] * lg[86]
         + w[8] * lg[98]
@@ -2977,81 +3042,72 @@ pub fn reactions_global_9_system(
         + w[8] * lg[92]
         + stg.t_58762 * p.Mvp * w[6]
         - w[8] * lg[110]
-        - w[0] * p.A_hose * stg.cos_theta_L * stg.PDg
+        - w[0] * p.A_hose * stg.cos_theta_L * stg.PSg
         - rs[14]
+        - w[0] * stg.PDg * p.A_hose * stg.cos_theta_L
         - w[1] * stg.F_film * stg.cos_theta
-        - w[0] * p.A_hose * stg.PSg * stg.cos_theta_L
         - w[8] * lg[104];
-    let t_96c4d = lg[35] * stg.sin_theta - lg[97] * w[8];
-    let t_97f71 = -(lg[32] * stg.cos_theta * stg.cos_phi)
-        - w[8] * lg[85]
-        - stg.cos_theta * stg.sin_phi * lg[31];
-    let t_ac0e8 = -(w[8] * lg[86])
-        - lg[32] * stg.sin_theta * stg.cos_phi
-        - stg.sin_phi * stg.sin_theta * lg[31];
-    let t_b11f1 = lg[36] + w[8] * lg[102];
-    let t_eb177 = lg[32] * stg.sin_phi - w[8] * lg[84] - lg[31] * stg.cos_phi;
     let t_fdc6f = -(lg[35] * stg.cos_theta) - w[8] * lg[98];
-    let t_07ed6 = stg.t_024df * t_52b10
-        + w[8] * lg[93]
-        + p.Ivp11 * w[6] * theta_dd
-        + t_96c4d * stg.t_edc98
-        + w[8] * lg[99]
-        + stg.t_7ab9b * t_97f71
-        + w[8] * lg[87]
-        - w[0] * stg.t_df96a
-        - w[8] * lg[110] * stg.sin_theta * p.rvpz
-        - w[8] * stg.cos_theta * lg[109] * p.rvpz
-        - stg.t_97edb * t_ac0e8
-        - w[8] * lg[105]
-        - rs[15]
-        - w[8] * stg.sin_theta * lg[104] * p.rvpz
-        - t_22034 * stg.t_e8f94
-        - w[8] * lg[103] * stg.cos_theta * p.rvpz
-        - w[8] * lg[111]
-        - w[0] * stg.t_8eb51
-        - stg.t_b82b0 * t_fdc6f
-        - w[1] * stg.t_d4343;
-    let t_7a7fd = w[0] * stg.t_8b9b4 * p.A_hose * stg.sin_theta_L * stg.PSg
-        + stg.sin_theta * t_b11f1 * p.rvpz
-        + p.rvpx * t_96c4d
-        + t_52b10 * p.rvpx
-        + p.rvpx * t_97f71
-        + lg[101] * w[8]
-        + stg.t_97edb * t_eb177
-        + w[0] * stg.t_4387b * p.A_hose * stg.sin_theta_L * stg.PDg
-        + t_40578 * stg.t_e8f94
-        + w[8] * lg[89]
-        + w[8] * lg[108] * stg.sin_theta * p.rvpz
-        + lg[95] * w[8]
-        - rs[17]
-        - stg.t_4f4ef * w[6]
-        - w[8] * lg[103] * stg.t_e19eb
-        - w[8] * lg[113]
-        - w[1] * stg.t_9a6df
-        - w[8] * lg[96] * stg.t_b82b0
-        - w[8] * lg[107]
-        - stg.t_23d80 * w[8] * lg[109];
-    let t_9ade6 = w[8] * lg[94]
+    let t_293de = w[8] * lg[94]
         + w[8] * lg[96] * stg.t_edc98
+        + w[0] * stg.t_8b9b4 * p.A_hose * stg.cos_theta_L * stg.PSg
         + stg.cos_theta * t_b11f1 * p.rvpz
         + lg[100] * w[8]
         + stg.t_23d80 * w[8] * lg[110]
         + w[8] * lg[108] * stg.cos_theta * p.rvpz
         + w[8] * lg[88]
         + w[8] * lg[104] * stg.t_e19eb
-        + w[0] * stg.t_4387b * p.A_hose * stg.cos_theta_L * stg.PDg
-        + w[0] * stg.t_8b9b4 * p.A_hose * stg.PSg * stg.cos_theta_L
+        + w[0] * stg.t_4387b * stg.PDg * p.A_hose * stg.cos_theta_L
         - t_22034 * p.rvpx
-        - rs[16]
         - w[8] * lg[112]
         - stg.t_8119b * w[6]
+        - rs[16]
         - stg.t_7ab9b * t_eb177
         - p.rvpx * t_ac0e8
         - lg[106] * w[8]
         - stg.t_024df * t_40578
         - p.rvpx * t_fdc6f
-        - w[1] * stg.t_86949;
+        - w[1] * stg.t_8b93d;
+    let t_4914e = stg.sin_theta * t_b11f1 * p.rvpz
+        + p.rvpx * t_96c4d
+        + t_52b10 * p.rvpx
+        + p.rvpx * t_97f71
+        + lg[101] * w[8]
+        + w[0] * stg.t_4387b * stg.PDg * p.A_hose * stg.sin_theta_L
+        + w[0] * stg.t_8b9b4 * p.A_hose * stg.sin_theta_L * stg.PSg
+        + stg.t_97edb * t_eb177
+        + t_40578 * stg.t_e8f94
+        + w[8] * lg[89]
+        + w[8] * lg[108] * stg.sin_theta * p.rvpz
+        + lg[95] * w[8]
+        - rs[17]
+        - stg.t_4f4ef * w[6]
+        - w[1] * stg.t_99ef0
+        - w[8] * lg[103] * stg.t_e19eb
+        - w[8] * lg[113]
+        - w[8] * lg[96] * stg.t_b82b0
+        - w[8] * lg[107]
+        - stg.t_23d80 * w[8] * lg[109];
+    let t_d35da = stg.t_024df * t_52b10
+        + w[8] * lg[93]
+        + p.Ivp11 * w[6] * theta_dd
+        + t_96c4d * stg.t_edc98
+        + w[8] * lg[99]
+        + stg.t_7ab9b * t_97f71
+        + w[8] * lg[87]
+        - w[0] * stg.t_9a137
+        - w[8] * lg[110] * stg.sin_theta * p.rvpz
+        - w[0] * stg.t_7ba66
+        - w[8] * stg.cos_theta * lg[109] * p.rvpz
+        - stg.t_97edb * t_ac0e8
+        - w[8] * lg[105]
+        - w[8] * stg.sin_theta * lg[104] * p.rvpz
+        - t_22034 * stg.t_e8f94
+        - w[8] * lg[103] * stg.cos_theta * p.rvpz
+        - w[8] * lg[111]
+        - stg.t_b82b0 * t_fdc6f
+        - rs[15]
+        - w[1] * stg.t_a9cc2;
     (
         [
             1.0,
@@ -3080,11 +3136,11 @@ pub fn reactions_global_9_system(
             stg.t_4da41,
         ],
         [
-            t_287e3,
-            t_68f12,
-            t_07ed6,
-            t_9ade6,
-            t_7a7fd,
+            t_c40b4,
+            t_eb922,
+            t_d35da,
+            t_293de,
+            t_4914e,
             stg.t_46017 * w[6] * p.MAC - w[7] * p.g * p.MAC,
             w[6] * p.MAC * stg.t_f7b79,
             p.IAC11 * w[6] * stg.t_ce2c3,

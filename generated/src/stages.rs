@@ -8,7 +8,7 @@
 ///
 /// What the members' rates share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_rates`. Operations: 120.
+/// From `family i / stage prelude_i_rates`. Operations: 123.
 #[must_use]
 pub fn prelude_i_rates(
     p: &crate::Params,
@@ -34,16 +34,23 @@ pub fn prelude_i_rates(
     let t_c40a0 = -p.r.powi(2);
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_9e3f0 = (p.VmaxL / xg[1]).powf(p.n_poly);
     let t_a8240 = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
-    let P_L = p.PminL * t_9e3f0;
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
         + 2.0 * theta_d * cos_theta * sin_theta * R_sq
         + t_e69ad
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
     let PS = minus_PlossL + P_L;
     let PD = P_H + p.PlossH;
     let t_e6b40 = t_365b2
@@ -87,10 +94,10 @@ pub fn prelude_i_rates(
         t_a8240,
         t_e69ad,
         P_L,
-        t_7c555: -(p.PminL * t_9e3f0),
         P_H,
         PS,
         PD,
+        minus_P_L: -P_L,
         t_bee27: sqrt_t_e6b40,
         t_1c046: 0.5 * t_18fd7 * inv_sqrt_t_e6b40,
         t_15f82: p.Ac * t_4449f,
@@ -102,7 +109,7 @@ pub fn prelude_i_rates(
 ///
 /// What the members' jacobian share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_jacobian`. Operations: 125.
+/// From `family i / stage prelude_i_jacobian`. Operations: 138.
 #[must_use]
 pub fn prelude_i_jacobian(
     p: &crate::Params,
@@ -134,13 +141,13 @@ pub fn prelude_i_jacobian(
     let t_a8240 = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
     let t_ed4f4 = (p.VmaxH * t_bf766).powf(p.n_poly);
-    let P_L = p.PminL * t_9e3f0;
-    let P_H = p.PminH * t_ed4f4;
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
         + 2.0 * theta_d * cos_theta * sin_theta * R_sq
         + t_e69ad
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let P_L = if p.p_suction > 0.0 { p.p_suction } else { p.PminL * t_9e3f0 };
+    let P_H = if p.p_discharge > 0.0 { p.p_discharge } else { p.PminH * t_ed4f4 };
     let PS = minus_PlossL + P_L;
     let PD = P_H + p.PlossH;
     let t_e6b40 = t_365b2
@@ -162,10 +169,8 @@ pub fn prelude_i_jacobian(
         minus_PlossL,
         LCR_sq,
         cos_theta,
-        t_8806f,
         sin_theta,
         t_b8bbf: -(2.0 * p.PlossH),
-        t_bf766,
         R_sq,
         p_lam_sq: p.p_lam.powi(2),
         twice_PlossL: 2.0 * p.PlossL,
@@ -182,17 +187,17 @@ pub fn prelude_i_jacobian(
         t_365b2,
         t_45daf: (2.0 / p.rho).sqrt(),
         t_6e500_sq: sin_half_theta_sq,
-        t_9e3f0,
         t_a8240,
         t_e69ad,
-        t_ed4f4,
-        t_02efc: -(2.0 * p.PminL * t_9e3f0),
-        t_41b76: -(2.0 * p.PminH * t_ed4f4),
         P_L,
-        t_7c555: -(p.PminL * t_9e3f0),
+        t_733f7: if p.p_discharge > 0.0 { 0.0 } else { -(p.n_poly * p.PminH * t_bf766 * t_ed4f4) },
         P_H,
+        t_a96a6: if p.p_suction > 0.0 { 0.0 } else { -(p.PminL * p.n_poly * t_8806f * t_9e3f0) },
+        t_53012: -(2.0 * P_H),
         PS,
+        t_8c839: -(2.0 * P_L),
         PD,
+        minus_P_L: -P_L,
         t_bee27: sqrt_t_e6b40,
         t_1c046: 0.5 * t_18fd7 * inv_sqrt_t_e6b40,
         t_60343: p.Ac * LC1,
@@ -206,7 +211,7 @@ pub fn prelude_i_jacobian(
 ///
 /// What the members' reactions share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_reactions`. Operations: 219.
+/// From `family i / stage prelude_i_reactions`. Operations: 223.
 #[must_use]
 pub fn prelude_i_reactions(
     p: &crate::Params,
@@ -245,17 +250,25 @@ pub fn prelude_i_reactions(
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
         + 2.0 * theta_d * cos_theta * sin_theta * R_sq
         + t_e69ad
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
     let PS = minus_PlossL + P_L;
+    let PDg = P_H + p.PlossH + minus_p_case;
     let PD = P_H + p.PlossH;
     let PSg = minus_PlossL + P_L + minus_p_case;
-    let PDg = P_H + p.PlossH + minus_p_case;
     let t_e6b40 = t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
@@ -357,9 +370,9 @@ pub fn prelude_i_reactions(
         P_L,
         P_H,
         PS,
+        PDg,
         PD,
         PSg,
-        PDg,
         t_bee27: sqrt_t_e6b40,
         t_1c046: 0.5 * t_18fd7 / t_e6b40.sqrt(),
         t_60343: p.Ac * LC1,
@@ -390,12 +403,12 @@ pub fn member_i_reactions(
     let i = i as f64;
     let A_port = uf[0] + uf[1];
     let t_d4677 = -xf[0];
+    let t_0f138 = pre.minus_PlossL + pre.P_L + t_d4677;
     let t_5894a = p.p_case + t_d4677;
     let t_6fa51 = xf[0] + pre.minus_p_case;
-    let t_ae446 = pre.minus_PlossL + pre.P_L + t_d4677;
-    let t_e0493 = pre.P_H + p.PlossH + t_d4677;
+    let t_b4fe9 = pre.P_H + p.PlossH + t_d4677;
     let P_port = if A_port > 0.0 {
-        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
+        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
         xf[0]
     };
@@ -453,6 +466,22 @@ pub fn member_i_reactions(
         - cos_phi_i * pre.theta_d_sq * pre.cos_theta
         - cos_phi_i * pre.sin_theta * theta_dd;
     let t_cf9bd = theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta;
+    let Q_S = (if p.p_lam > 0.0 {
+            t_0f138 / (t_0f138.powi(2) + pre.p_lam_sq).sqrt().sqrt()
+        } else {
+            crate::sign(t_0f138) * t_0f138.abs().sqrt()
+        })
+        * pre.t_45daf
+        * uf[0]
+        * p.Cd;
+    let Q_D = pre.t_45daf
+        * uf[1]
+        * (if p.p_lam > 0.0 {
+            t_b4fe9 / (t_b4fe9.powi(2) + pre.p_lam_sq).sqrt().sqrt()
+        } else {
+            crate::sign(t_b4fe9) * t_b4fe9.abs().sqrt()
+        })
+        * p.Cd;
     let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
         + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
         + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
@@ -460,14 +489,6 @@ pub fn member_i_reactions(
         - 2.0 * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd
         - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
         - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
-    let Q_S = (if p.p_lam > 0.0 {
-            t_ae446 / (pre.p_lam_sq + t_ae446.powi(2)).sqrt().sqrt()
-        } else {
-            crate::sign(t_ae446) * t_ae446.abs().sqrt()
-        })
-        * pre.t_45daf
-        * uf[0]
-        * p.Cd;
     let t_97796 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
         + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * theta_dd
         + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
@@ -475,14 +496,6 @@ pub fn member_i_reactions(
         - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
         - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq
         - 2.0 * cos_phi_i * sin_phi_i * phi_dd * pre.sin_theta_sq;
-    let Q_D = (if p.p_lam > 0.0 {
-            t_e0493 / (pre.p_lam_sq + t_e0493.powi(2)).sqrt().sqrt()
-        } else {
-            t_e0493.abs().sqrt() * crate::sign(t_e0493)
-        })
-        * pre.t_45daf
-        * uf[1]
-        * p.Cd;
     let t_56045 = cos_phi_i * t_7d5f5 * pre.sin_theta
         + cos_phi_i * t_60be2 * pre.cos_theta
         + phi_d * sin_phi_i_sq;
@@ -995,8 +1008,8 @@ pub fn member_i_reactions(
             + pre.t_a59ba
             + pre.t_a5b1c,
         t_f819c: t_8d65b + t_ec9f7,
-        t_a45b6: p.p_case - P_port,
-        t_0e179: Q_port.powi(2),
+        t_d609c: p.p_case - P_port,
+        t_22ea6: Q_port.powi(2),
         rE_3,
         t_ffd61,
         V,
@@ -1094,7 +1107,7 @@ pub fn member_i_reactions(
 ///
 /// What the members' dynamics share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_dynamics`. Operations: 191.
+/// From `family i / stage prelude_i_dynamics`. Operations: 195.
 #[must_use]
 pub fn prelude_i_dynamics(
     p: &crate::Params,
@@ -1134,12 +1147,20 @@ pub fn prelude_i_dynamics(
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
-    let P_L = p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly);
-    let P_H = p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly);
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
     let PS = minus_PlossL + P_L;
+    let PDg = P_H + p.PlossH + minus_p_case;
     let PD = P_H + p.PlossH;
     let PSg = minus_PlossL + P_L + minus_p_case;
-    let PDg = P_H + p.PlossH + minus_p_case;
     let t_bee27 = (t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
@@ -1237,9 +1258,9 @@ pub fn prelude_i_dynamics(
         P_L,
         P_H,
         PS,
+        PDg,
         PD,
         PSg,
-        PDg,
         t_bee27,
         t_60343: p.Ac * LC1,
     }
@@ -1249,7 +1270,7 @@ pub fn prelude_i_dynamics(
 /// What the global reaction blocks share: computed once per instant, read by every block of every
 /// solve.
 ///
-/// From `stage stage_global_reactions`. Operations: 2863.
+/// From `stage stage_global_reactions`. Operations: 2857.
 #[must_use]
 pub fn stage_global_reactions(
     p: &crate::Params,
@@ -1372,7 +1393,6 @@ pub fn stage_global_reactions(
         - phi_d_sq * sin_phi * sin_theta
         - theta_d_sq * sin_phi * sin_theta;
     let t_9aa77 = -(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi;
-    let t_9e3f0 = (p.VmaxL / xg[1]).powf(p.n_poly);
     let t_a84ef = t_1a4ff + t_d8c76;
     let t_ae8a4 = p.Ims13 * phi_dd - phi_d_sq * p.Ims23;
     let t_b55f7 = theta_d_sq * p.Ivp12 + p.Ivp13 * theta_dd;
@@ -1381,7 +1401,6 @@ pub fn stage_global_reactions(
     let sin_t_a11d5 = t_a11d5.sin();
     let Lim = 2.0 * p.Ry * cos_half_theta;
     let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
-    let t_ed4f4 = (p.VmaxH / xg[0]).powf(p.n_poly);
     let t_f41d9 = p.Ivp12 * theta_dd - theta_d_sq * p.Ivp13;
     let u_S_1 = a_S.sin();
     let t_f8edc = t_066cc + t_438eb;
@@ -1401,15 +1420,12 @@ pub fn stage_global_reactions(
     let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
     let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
     let t_65773 = Lim - p.IP;
-    let P_L = p.PminL * t_9e3f0;
     let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
     let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let P_H = p.PminH * t_ed4f4;
     let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
     let t_d7514 = t_0ebd7 + t_22ada;
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
     let t_00862 = t_65773 * sin_half_theta;
-    let t_0ad7e = 2.0 * p.PlossH + t_293cc + 2.0 * p.PminH * t_ed4f4;
     let t_16da2 = cos_theta * t_73dcb
         - t_081f6 * theta_d * sin_theta
         - theta_d * cos_theta * t_9aa77
@@ -1423,6 +1439,11 @@ pub fn stage_global_reactions(
         - 2.0 * phi_d * sin_phi * cos_phi;
     let cos_delta = delta.cos();
     let t_3c55c = -(t_65773 * cos_half_theta);
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
     let t_66929 = t_3ccdd * cos_theta * cos_phi
         + phi_dd * sin_phi_sq
         + theta_d * t_540d0 * cos_theta * cos_phi
@@ -1431,11 +1452,13 @@ pub fn stage_global_reactions(
         - phi_d * cos_theta * sin_phi * t_df862
         - phi_d * t_540d0 * sin_phi * sin_theta
         - theta_d * sin_theta * cos_phi * t_df862;
-    let t_8fa94 = t_293cc + 2.0 * p.PminL * t_9e3f0 - 2.0 * p.PlossL;
-    let PSg = P_L + minus_p_case - p.PlossL;
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
     let t_aba28 = t_2f107 + t_7a806;
     let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi_sq;
-    let PDg = P_H + p.PlossH + minus_p_case;
     let t_ff068 = t_081f6 * cos_theta - sin_theta * t_9aa77;
     let t_1875e = cos_delta * phi_d * sin_half_theta * sin_phi;
     let t_1fcb1 = t_2f107 + t_3c55c;
@@ -1449,6 +1472,7 @@ pub fn stage_global_reactions(
     let t_791ac = t_00862 + t_22ada;
     let t_83603 = -(cos_delta * sin_half_theta * cos_phi);
     let t_889d3 = -(0.5 * theta_d * cos_delta * sin_half_theta * cos_phi);
+    let PDg = P_H + p.PlossH + minus_p_case;
     let inv_t_d7e41 = 1.0 / t_d7e41;
     let t_8fe8f = theta_d_sq * p.Ry * sin_half_theta_sq
         - 0.5 * theta_d_sq * p.Ry * cos_half_theta_sq
@@ -1468,6 +1492,7 @@ pub fn stage_global_reactions(
     let t_bc319 = phi_d_sq * cos_delta * sin_half_theta * cos_phi;
     let t_c8bc0 = sin_delta * phi_d_sq * cos_phi;
     let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
+    let PSg = P_L + minus_p_case - p.PlossL;
     let t_de762 = cos_delta * phi_dd * sin_half_theta * sin_phi;
     let t_e7735 = -(0.5 * theta_d * cos_delta * cos_half_theta * cos_phi);
     let t_028c7 = t_83603 - sin_delta * sin_phi * sin_theta;
@@ -1484,7 +1509,6 @@ pub fn stage_global_reactions(
         - theta_d * sin_phi * sin_theta * t_ff068
         - theta_d * phi_d * cos_phi_sq * cos_theta
         - t_66929 * sin_theta;
-    let t_28b59 = t_8fa94 * t_e8342 + t_8ff4b;
     let t_2adf6 = p.Ios13 * t_ff068 + t_28fda * p.Ios33 - p.Ios23 * theta_d * sin_phi;
     let t_34bd7 = theta_d * cos_theta * sin_phi * t_ff068
         + phi_d * sin_theta * cos_phi * t_ff068
@@ -1497,15 +1521,14 @@ pub fn stage_global_reactions(
         - theta_d_sq * cos_theta * sin_phi * cos_phi;
     let t_56939 = -(sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a);
     let t_5b3c8 = sin_delta * sin_phi + t_a0d3b;
-    let t_675c5 = (t_4bd5c + 6.0 * p.PminL * t_9e3f0 - 6.0 * p.PlossL) * p.R3 + t_46f6d;
     let t_68aa1 = theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
     let t_7074b = sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07 * cos_phi;
-    let t_7455b = t_0ad7e * t_e8342 + t_8ff4b;
     let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
     let t_84a84 = t_a0d3b + sin_delta * cos_theta * sin_phi;
     let t_b623a_sq = t_b623a.powi(2);
     let t_8e180 = -(sin_delta * t_30d25 * sin_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq);
     let t_8ee12 = cos_delta * phi_d * inv_t_d7e41 * sin_phi * t_b623a;
+    let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
     let t_992ec = p.Ios11 * t_ff068 + t_28fda * p.Ios13 - theta_d * sin_phi * p.Ios12;
     let t_b99c8 = t_16da2 * cos_phi
         + sin_phi_sq * theta_dd
@@ -1513,7 +1536,7 @@ pub fn stage_global_reactions(
         - phi_d * sin_phi * t_ff068;
     let t_c862c = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a;
     let gamma8 = -(inv_Lac * t_f360f).asin();
-    let t_d4b12 = p.R3 * (6.0 * p.PlossH + t_4bd5c + 6.0 * p.PminH * t_ed4f4) + t_46f6d;
+    let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
     let t_ed561 = p.Ios23 * t_28fda + p.Ios12 * t_ff068 - theta_d * p.Ios22 * sin_phi;
     let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi
         - cos_delta * cos_half_theta * sin_phi * sin_theta;
@@ -1593,23 +1616,13 @@ pub fn stage_global_reactions(
         - cos_delta * sin_half_theta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
         - 0.5 * cos_delta * cos_theta * cos_half_theta * sin_phi * theta_dd
         - 2.0 * sin_delta * phi_d * sin_half_theta * cos_theta * inv_t_d7e41 * cos_phi * t_b623a;
-    let t_0a5eb = -(0.08333333333333333 * t_28b59 * zeta_k * t_9d81d)
-        - 0.08333333333333333 * t_675c5 * zeta_k * t_e02a1
-        - 0.08333333333333333 * zeta_k * t_d4b12 * t_e02a1
-        - 0.08333333333333333 * t_7455b * zeta_k * t_9d81d;
+    let t_0972d = t_9899c * t_e8342 + t_8ff4b;
     let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
         + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
         - 0.25 * theta_d_sq * cos_delta * sin_half_theta
         - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
         - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
         - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
-    let t_29c4e = -(0.08333333333333333
-        * (t_5fedb
-            + t_66ed7 * (t_79d69 + 5.0 * p.PminH * t_ed4f4 + 5.0 * p.PlossH))
-        * t_7455b
-        * zeta_k
-        * t_9d81d
-        / (t_b072f + 5.0 * t_0ad7e * t_e8342));
     let t_2d11d = cos_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
         - sin_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq
         - 0.25 * sin_delta * theta_d_sq * cos_half_theta
@@ -1642,22 +1655,6 @@ pub fn stage_global_reactions(
         - 0.25 * sin_delta * theta_d_sq * sin_half_theta
         - sin_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq
         - t_30d25 * cos_delta * sin_half_theta * t_b623a * inv_t_d7e41_sq;
-    let t_4115d = 0.08333333333333333
-        * t_675c5
-        * (t_3edf8
-            + t_56497 * p.R3 * (t_d9946 + 30.0 * p.PminL * t_9e3f0 - 30.0 * p.PlossL))
-        * zeta_k
-        * t_e02a1
-        / (t_154c0
-            + p.R3 * (t_91afd + 90.0 * p.PminL * t_9e3f0 - 90.0 * p.PlossL));
-    let t_4257e = -(0.08333333333333333
-        * zeta_k
-        * ((30.0 * p.PlossH + 30.0 * p.PminH * t_ed4f4 + t_d9946) * t_56497 * p.R3
-            + t_3edf8)
-        * t_d4b12
-        * t_e02a1
-        / (t_154c0
-            + (t_91afd + 90.0 * p.PlossH + 90.0 * p.PminH * t_ed4f4) * p.R3));
     let w_barrel = cos_theta
             * (t_28fda * cos_theta
                 + sin_phi * sin_theta * t_ff068
@@ -1666,17 +1663,7 @@ pub fn stage_global_reactions(
             * (cos_theta * sin_phi * t_ff068
                 - t_28fda * sin_theta
                 - theta_d * cos_theta * sin_phi * cos_phi);
-    let t_5ff3b = 0.08333333333333333
-        * t_28b59
-        * zeta_k
-        * t_9d81d
-        * (t_66ed7 * (t_79d69 + 5.0 * p.PminL * t_9e3f0 - 5.0 * p.PlossL)
-            + t_5fedb)
-        / (5.0 * t_8fa94 * t_e8342 + t_b072f);
-    let F_film = 0.08333333333333333 * zeta_k * t_d4b12 * t_e02a1
-        + 0.08333333333333333 * t_7455b * zeta_k * t_9d81d
-        + 0.08333333333333333 * t_675c5 * zeta_k * t_e02a1
-        + 0.08333333333333333 * t_28b59 * zeta_k * t_9d81d;
+    let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
     let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
         + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
         - 0.5 * cos_delta * sin_half_theta * theta_dd
@@ -1693,9 +1680,11 @@ pub fn stage_global_reactions(
         - 2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
         - 0.25 * theta_d_sq * cos_delta * sin_half_theta * sin_phi
         - phi_d_sq * cos_delta * sin_half_theta * sin_phi;
+    let t_88bc6 = t_46f6d + p.R3 * (6.0 * P_L + t_4bd5c - 6.0 * p.PlossL);
     let t_8bed0 = t_34bd7 * sin_phi * sin_theta
         + t_268f6 * cos_theta * sin_phi
         + cos_phi * t_b99c8;
+    let t_93963 = t_8ff4b + t_d3356 * t_e8342;
     let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
     let t_a88ef = t_34bd7 * sin_theta * cos_phi
         + t_268f6 * cos_theta * cos_phi
@@ -1738,7 +1727,6 @@ pub fn stage_global_reactions(
     let t_aed4a = t_4e000 * cos_theta * sin_phi
         + t_4c83f * sin_phi * sin_theta
         + cos_phi * t_d4f50;
-    let t_d78ae = t_29c4e + t_4115d + t_4257e + t_5ff3b;
     let t_df0cf = cos_phi * t_dd24b + t_5a06a * sin_phi;
     let t_0906f = t_390c2 * sin_phi * sin_theta
         + theta_d * t_4c83f * cos_theta * sin_phi
@@ -1802,11 +1790,20 @@ pub fn stage_global_reactions(
         + phi_d * t_5a06a * cos_phi
         + t_68151 * cos_phi
         - phi_d * sin_phi * t_dd24b;
+    let t_52e94 = 0.08333333333333333
+        * t_0972d
+        * zeta_k
+        * t_9d81d
+        * (t_5fedb + (5.0 * P_L + t_79d69 - 5.0 * p.PlossL) * t_66ed7)
+        / (t_b072f + 5.0 * t_9899c * t_e8342);
+    let F_film = 0.08333333333333333 * zeta_k * t_93963 * t_9d81d
+        + 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
+        + 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
+        + 0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1;
     let t_5c945 = t_1fef3 * cos_half_theta
         - 0.5 * theta_d * t_4fb23 * sin_half_theta
         - 0.5 * theta_d * cos_half_theta * t_f4f01
         - t_67b52 * sin_half_theta;
-    let M_film_1 = -(cos_a_S * inv_t_a11d5 * sin_t_a11d5 * t_d78ae);
     let t_824ef = t_13958
         + t_447e0
         + t_96388
@@ -1815,12 +1812,35 @@ pub fn stage_global_reactions(
         + t_ff658
         - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79 * p.L3
         - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq;
-    let M_film_2 = -(cos_theta * inv_t_a11d5 * sin_t_a11d5 * t_d78ae * u_S_1);
+    let t_8333a = -(0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1)
+        - 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
+        - 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
+        - 0.08333333333333333 * zeta_k * t_93963 * t_9d81d;
+    let t_83e5f = -(0.08333333333333333
+        * t_6382c
+        * zeta_k
+        * (t_3edf8
+            + t_56497 * (30.0 * p.PlossH + 30.0 * P_H + t_d9946) * p.R3)
+        * t_e02a1
+        / (t_154c0 + (90.0 * P_H + t_91afd + 90.0 * p.PlossH) * p.R3));
+    let t_84296 = 0.08333333333333333
+        * (t_3edf8
+            + (30.0 * P_L + t_d9946 - 30.0 * p.PlossL) * t_56497 * p.R3)
+        * zeta_k
+        * t_88bc6
+        * t_e02a1
+        / (t_154c0 + p.R3 * (90.0 * P_L + t_91afd - 90.0 * p.PlossL));
     let t_8ddc6 = p.Ios22 * t_a88ef
         + p.Ios23 * t_cce98
         + t_8bed0 * p.Ios12
         + t_28fda * t_992ec
         - t_2adf6 * t_ff068;
+    let t_9586e = -(0.08333333333333333
+        * zeta_k
+        * t_93963
+        * t_9d81d
+        * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
+        / (5.0 * t_d3356 * t_e8342 + t_b072f));
     let t_9dab2 = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f4f01
         + 2.0 * sin_delta * cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
         + cos_delta * phi_d * sin_half_theta * sin_phi * t_f4f01
@@ -1837,7 +1857,6 @@ pub fn stage_global_reactions(
         + p.Ios33 * t_cce98
         + t_8bed0 * p.Ios13
         + theta_d * sin_phi * t_992ec;
-    let M_film_3 = -(inv_t_a11d5 * sin_theta * sin_t_a11d5 * t_d78ae * u_S_1);
     let t_e521a = t_a88ef * p.Ios12
         + t_8bed0 * p.Ios11
         + p.Ios13 * t_cce98
@@ -1862,11 +1881,14 @@ pub fn stage_global_reactions(
     let t_457c8 = p.Iim211 * t_2678c + t_62735 * p.Iim213;
     let t_94941 = t_2678c * p.Iim111 + t_62735 * p.Iim113;
     let t_96369 = t_2678c * p.Iim113 + t_62735 * p.Iim133;
+    let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
+    let M_film_1 = -(cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
     let t_21b28 = cos_delta * t_495ac * sin_half_theta
         + t_35a26 * t_5b3c8
         + t_91c56 * t_f6561
         + 0.5 * theta_d * cos_delta * cos_half_theta * t_df0cf
         - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a * t_df0cf;
+    let M_film_3 = -(inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1);
     let t_40089 = 0.5 * theta_d * sin_delta_sq * sin_half_theta * inv_t_d7e41 * t_b623a
         + t_2678c * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
         + t_141ff * cos_half_theta
@@ -1920,6 +1942,7 @@ pub fn stage_global_reactions(
         + 0.5 * sin_delta_sq * theta_dd
         + cos_delta * t_5c945
         - sin_delta * t_2678c * inv_t_d7e41 * t_b623a;
+    let M_film_2 = -(cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1);
     let t_dbbca = t_0bd43 * t_4c83f
         + 0.5 * theta_d * cos_delta * cos_half_theta * t_aed4a
         + t_84a84 * t_85b8e
@@ -2068,11 +2091,9 @@ pub fn stage_global_reactions(
         t_4f4ef: -(cos_theta * t_b55f7) - sin_theta * t_f41d9,
         t_8119b: sin_theta * t_b55f7 - cos_theta * t_f41d9,
         t_9e7f5: sin_phi * sin_theta * t_f8edc - cos_theta * sin_phi * t_a84ef,
-        PSg,
         t_ac6ad: sin_theta * cos_phi * t_f8edc - cos_theta * t_a84ef * cos_phi,
         t_e95bb: sin_theta * cos_phi * t_bad32 - t_5af53 * cos_theta * cos_phi,
         t_ebc48: sin_phi * sin_theta * t_bad32 - t_5af53 * cos_theta * sin_phi,
-        PDg,
         t_0e413: 0.25 * theta_d_sq * t_65773 * sin_half_theta
             + 1.5 * theta_d_sq * p.Ry * sin_half_theta * cos_half_theta
             + p.Ry * sin_half_theta_sq * theta_dd
@@ -2087,6 +2108,7 @@ pub fn stage_global_reactions(
         t_71aba: sin_delta * cos_half_theta,
         t_73862: sin_delta * t_aba28,
         t_83603,
+        PDg,
         t_8eeec: t_0c759 + t_3c55c + p.Ry,
         t_8fe8f,
         t_949ad: cos_delta * cos_half_theta,
@@ -2097,6 +2119,7 @@ pub fn stage_global_reactions(
         minus_t_17cb7: -sin_delta,
         t_d7ed1: -(cos_delta * sin_half_theta * sin_phi),
         minus_t_36c63: -cos_delta,
+        PSg,
         t_e2b3c: -(cos_delta * cos_half_theta),
         t_ec1c3: -(sin_delta * cos_half_theta),
         t_efbdb: cos_delta * t_d7514,
@@ -2108,48 +2131,32 @@ pub fn stage_global_reactions(
         t_57729: t_31dad - sin_delta * sin_phi,
         t_5b3c8,
         t_84a84,
-        t_8eb51: p.A_hose * sin_theta * cos_theta_L * PDg * p.rvpz
-            - cos_theta * p.A_hose * sin_theta_L * PDg * p.rvpz,
         t_93a74: cos_delta * cos_half_theta * sin_phi * sin_theta
             - cos_delta * sin_half_theta * cos_theta * sin_phi,
         t_c2e4b: t_31dad - sin_delta * cos_theta * sin_phi,
-        t_df96a: p.A_hose * sin_theta * PSg * cos_theta_L * p.rvpz
-            - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz,
         t_e563c: -(sin_delta * t_1fcb1),
         t_ee573: sin_delta * cos_half_theta * t_aba28 - sin_delta * sin_half_theta * t_d7514,
         t_f1058: sin_delta * sin_phi * sin_theta + t_bb087,
         t_f4047,
         t_76776: sin_delta * sin_half_theta * t_791ac - sin_delta * t_1fcb1 * cos_half_theta,
+        t_7ba66: p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
+            - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz,
+        t_9a137: PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
+            - cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz,
         t_c8849: cos_delta * sin_half_theta * t_791ac - t_1fcb1 * cos_delta * cos_half_theta,
-        t_0a5eb,
-        F_film,
         t_4da41,
         t_59495,
         t_08e42: t_59495 + sin_t_9ec79 * p.Lac,
         t_2ba35,
         t_46017,
+        F_film,
         t_824ef,
+        t_8333a,
         t_a6e8d: p.Lac * cos_t_9ec79 + t_4da41,
         t_ce2c3: inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
             - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
             - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f,
         t_f7b79,
-        t_86949: M_film_2
-            + F_film * cos_theta * p.rvpx
-            - 0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho,
-        t_98152: inv_t_a11d5 * sin_theta * sin_t_a11d5 * t_d78ae * u_S_1
-            - 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
-        t_9a6df: F_film * p.rvpx * sin_theta
-            + M_film_3
-            + 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
-        t_bbe1f: 0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
-            + cos_theta * inv_t_a11d5 * sin_t_a11d5 * t_d78ae * u_S_1,
-        t_d4343: F_film * cos_theta * (t_80e05 + plate_2)
-            + M_film_1
-            + F_film * sin_theta * (t_425c4 + t_92304),
-        t_f77bf: t_0a5eb * sin_theta * (t_1a4ff + t_92304)
-            + t_0a5eb * cos_theta * (t_438eb + plate_2)
-            + cos_a_S * inv_t_a11d5 * sin_t_a11d5 * t_d78ae,
         t_30e24: sin_theta * t_a93a7
             - cos_theta * sin_phi * t_e521a
             - cos_theta * t_8ddc6 * cos_phi,
@@ -2157,6 +2164,22 @@ pub fn stage_global_reactions(
         t_b971f: -(sin_phi * sin_theta * t_e521a)
             - cos_theta * t_a93a7
             - t_8ddc6 * sin_theta * cos_phi,
+        t_36059: 0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
+            + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1,
+        t_55a54: t_8333a * sin_theta * (t_1a4ff + t_92304)
+            + cos_theta * t_8333a * (t_438eb + plate_2)
+            + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5,
+        t_8b93d: M_film_2
+            + F_film * cos_theta * p.rvpx
+            - 0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho,
+        t_99ef0: M_film_3
+            + 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho
+            + F_film * p.rvpx * sin_theta,
+        t_9ee55: inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
+            - 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
+        t_a9cc2: F_film * sin_theta * (t_425c4 + t_92304)
+            + M_film_1
+            + F_film * cos_theta * (t_80e05 + plate_2),
         t_4c4e2: t_3575b * cos_delta * sin_half_theta * cos_phi
             - cos_delta * cos_half_theta * t_936f1
             - t_47f49 * sin_phi,

@@ -2,6 +2,7 @@
 
 use bentaxis::analysis::spectrum::Window;
 use bentaxis::run::simulate::{Method, Start};
+use bentaxis::study::boundary::Boundary;
 use bentaxis::study::scenario::{Given, Setting, Settings, Study};
 use bentaxis::{Error, io::output, io::params_text, model::params, study, study::sweep};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -183,6 +184,14 @@ struct StudyArgs {
     /// `--features parquet` [default: csv].
     #[arg(long, value_enum)]
     format: Option<output::Format>,
+    /// Hold the discharge side at this absolute pressure, Pa, in place of the HPA's
+    /// gas: with `--start periodic`, a steady operating point [default: the HPA].
+    #[arg(long)]
+    discharge_pa: Option<f64>,
+    /// Hold the suction side at this absolute pressure, Pa, in place of the LPA's gas
+    /// [default: the LPA].
+    #[arg(long)]
+    suction_pa: Option<f64>,
 }
 
 impl StudyArgs {
@@ -200,6 +209,10 @@ impl StudyArgs {
             plots: self.plots.map(Switch::on),
             report: self.report.map(Switch::on),
             format: self.format,
+            boundary: Boundary {
+                discharge_pa: self.discharge_pa,
+                suction_pa: self.suction_pa,
+            },
             ..flags
         })
     }

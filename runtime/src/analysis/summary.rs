@@ -262,10 +262,16 @@ pub fn energy(run: &Run, p: &Params) -> Result<Option<Energy>, Error> {
         let c = columns_of(run, id)?[0];
         Ok(run.values.iter().map(|row| row[c]).collect())
     };
-    let gas = |pressure: OutputId, volume: OutputId| -> Result<f64, Error> {
+    // −∫P dV of a side: the polytropic gas's (pV − p₀V₀)/(n − 1), or a held side's
+    // −P ΔV (its accumulator's state then counts the oil the boundary took).
+    let gas = |pressure: OutputId, volume: OutputId, held: f64| -> Result<f64, Error> {
         let (pr, v) = (column(pressure)?, column(volume)?);
         let last = pr.len() - 1;
-        Ok((pr[last] * v[last] - pr[0] * v[0]) / (p.n_poly - 1.0))
+        Ok(if held > 0.0 {
+            -held * (v[last] - v[0])
+        } else {
+            (pr[last] * v[last] - pr[0] * v[0]) / (p.n_poly - 1.0)
+        })
     };
     let integral = |values: &[f64]| -> f64 {
         (1..values.len())
@@ -273,8 +279,8 @@ pub fn energy(run: &Run, p: &Params) -> Result<Option<Energy>, Error> {
             .sum()
     };
     let (k0, k1) = (run.kinetic[0], run.kinetic[run.kinetic.len() - 1]);
-    let hpa = gas(output::P_HPA, output::V_GAS_HPA)?;
-    let lpa = gas(output::P_LPA, output::V_GAS_LPA)?;
+    let hpa = gas(output::P_HPA, output::V_GAS_HPA, p.p_discharge)?;
+    let lpa = gas(output::P_LPA, output::V_GAS_LPA, p.p_suction)?;
     let mut losses = 0.0;
     for id in [
         output::POWER_THROTTLING,
@@ -301,7 +307,7 @@ pub fn energy(run: &Run, p: &Params) -> Result<Option<Energy>, Error> {
         control_j: control,
         residual_j: lost - accounted,
         residual_relative: if lost != 0.0 { (lost - accounted) / lost.abs() } else { f64::NAN },
-        note: "kinetic: the moving parts' ½q̇ᵀMq̇ from the generated generalized inertia, with the drive lines; stored: the accumulators' polytropic gas work (the LPA's is negative as it gives oil); losses: throttling, leakage, the valve plate's film, the joints' friction, the work that compresses the cylinders' oil (the flows carry it into the kidneys, whose accumulators take volumes, not that energy) and the moving constraints' work (the rods' prescribed spin); drive: the work the drive line's torque law takes from the shaft (−∫τω dt, positive when it takes); control: the same for the yoke's controller (the ram); the residual is what none of these accounts for (the oil's own compression, the constraints' work, the time integrals' error)".into(),
+        note: "kinetic: the moving parts' ½q̇ᵀMq̇ from the generated generalized inertia, with the drive lines; stored: the accumulators' polytropic gas work (the LPA's is negative as it gives oil), or a held side's −PΔV; losses: throttling, leakage, the valve plate's film, the joints' friction, the work that compresses the cylinders' oil (the flows carry it into the kidneys, whose accumulators take volumes, not that energy) and the moving constraints' work (the rods' prescribed spin); drive: the work the drive line's torque law takes from the shaft (−∫τω dt, positive when it takes); control: the same for the yoke's controller (the ram); the residual is what none of these accounts for (the oil's own compression, the constraints' work, the time integrals' error)".into(),
     }))
 }
 

@@ -23,15 +23,20 @@ pub fn reference() -> Params {
 
 /// Reads a parameter file, or the reference pump when `path` is `None`.
 pub fn load(path: Option<&std::path::Path>) -> Result<Params, Error> {
-    load_with(path, &[])
+    load_with(path, &[], |_| {})
 }
 
 /// As [`load`], with some parameters set over the file's: `(index into
 /// [`PARAMS`], SI value)`, checked against their declarations already (a scenario's
-/// overrides). Feasibility is checked once, of the result.
+/// overrides); then `set` changes the parameters (a study's boundary) before the
+/// derived ones are computed. Feasibility is checked once, of the result.
+///
+/// # Errors
+/// As [`load`].
 pub fn load_with(
     path: Option<&std::path::Path>,
     overrides: &[(usize, f64)],
+    set: impl FnOnce(&mut Params),
 ) -> Result<Params, Error> {
     let mut values = match path {
         None => reference().values(),
@@ -43,7 +48,9 @@ pub fn load_with(
     for &(i, v) in overrides {
         values[i] = v;
     }
-    let params = Params::from_values(&values);
+    let mut params = Params::from_values(&values);
+    set(&mut params);
+    let params = Params::from_values(&params.values());
     check_feasible(&params)?;
     Ok(params)
 }

@@ -4,6 +4,7 @@
 //! [`sweep()`] a grid of them (reduced by [`mod@sweep`]), [`kinematics()`] the
 //! motion alone (its files: [`kinematics_file`]), and [`report`] a run's page.
 
+pub mod boundary;
 pub mod kinematics_file;
 pub mod scenario;
 pub mod sweep;

@@ -10,6 +10,10 @@
 //! torque_nm = "-0.3*w"                # makes the shaft free: a law in t and w (rad/s)
 //! inertia = "40 kg*m^2"               # the drive line's, with torque_nm
 //!
+//! [boundary]                          # a steady operating point: either side held at a
+//! discharge_pa = "25 MPa"             # fixed absolute pressure in place of its
+//! suction_pa = "1.5 MPa"              # accumulator's gas
+//!
 //! [control]                           # makes the yoke free, held by its controller
 //! kp = 2.0e8                          # (kp, ki, kd, lag: the reference gains if omitted)
 //! p_max = "35 MPa"                    # the valve's supply (the HPA's PmaxH if omitted)
@@ -44,6 +48,7 @@ use crate::model::drive::{DEG, Drives, RPM};
 use crate::model::drive::{Drive, Law};
 use crate::physics::dynamics::{Controller, Coordinate, Forcing, Free};
 use crate::run::simulate::{Method, Options, Start};
+use crate::study::boundary::Boundary;
 use clap::ValueEnum;
 use model_dsl::diag::{Code, Diagnostic, Diagnostics, closest};
 use model_dsl::params::ParamFile;
@@ -128,6 +133,9 @@ pub struct Settings {
     pub drive_inertia: Option<f64>,
     /// The yoke's controller: the yoke is free, `yoke_deg` its command.
     pub control: Option<Control>,
+    /// The sides held at fixed pressures (`--discharge-pa`, `--suction-pa`,
+    /// `[boundary]`).
+    pub boundary: Boundary,
 }
 
 /// The gains of the yoke's position controller ([`crate::physics::dynamics::Controller`]).
@@ -196,6 +204,8 @@ pub struct Study {
     pub drive_inertia: f64,
     /// The yoke's controller, if the yoke is free.
     pub control: Option<Control>,
+    /// The sides held at fixed pressures.
+    pub boundary: Boundary,
 }
 
 impl Settings {
@@ -273,6 +283,7 @@ impl Settings {
             torque_nm: self.torque_nm.or(under.torque_nm),
             drive_inertia: self.drive_inertia.or(under.drive_inertia),
             control: self.control.or(under.control),
+            boundary: self.boundary.or(under.boundary),
         }
     }
 
@@ -360,6 +371,7 @@ impl Settings {
             torque_nm: self.torque_nm,
             drive_inertia: self.drive_inertia.unwrap_or(0.0),
             control: self.control,
+            boundary: self.boundary.checked()?,
         })
     }
 }
@@ -368,6 +380,7 @@ const SECTIONS: &[&str] = &[
     "description",
     "drive",
     "control",
+    "boundary",
     "sampling",
     "solver",
     "analysis",
@@ -468,6 +481,13 @@ impl Reader<'_> {
             .primary(span, "reads `w`")
             .note("add a [control] table (the yoke is then free, held by its controller), or write the angle in t alone");
             self.push(d);
+        }
+        if let Some(t) = self.section(doc, "boundary", &["discharge_pa", "suction_pa"]) {
+            let pressure = Dim::MASS / (Dim::LENGTH * Dim::TIME.powi(2));
+            s.boundary = Boundary {
+                discharge_pa: self.quantity(t, "boundary", "discharge_pa", pressure, 0.0, true),
+                suction_pa: self.quantity(t, "boundary", "suction_pa", pressure, 0.0, true),
+            };
         }
         if let Some(t) = self.section(doc, "sampling", &["duration", "rate"]) {
             s.duration = self.quantity(t, "sampling", "duration", Dim::TIME, 0.0, false);
@@ -830,13 +850,15 @@ impl Reader<'_> {
 }
 
 impl Study {
-    /// The pump: the parameter file (or the reference pump) with the overrides set,
-    /// then checked for feasibility.
+    /// The pump: the parameter file (or the reference pump) with the overrides and the
+    /// boundary set, then checked for feasibility.
     ///
     /// # Errors
     /// As [`crate::model::params::load_with`].
     pub fn pump(&self) -> Result<generated::Params, Error> {
-        crate::model::params::load_with(self.params.as_deref(), &self.overrides)
+        crate::model::params::load_with(self.params.as_deref(), &self.overrides, |p| {
+            self.boundary.set(p);
+        })
     }
 
     /// The drives of one operating point.
@@ -1019,6 +1041,16 @@ impl Study {
                     .collect(),
                 ),
             );
+        }
+        let boundary: Vec<_> = [
+            ("discharge_pa", self.boundary.discharge_pa),
+            ("suction_pa", self.boundary.suction_pa),
+        ]
+        .into_iter()
+        .filter_map(|(k, v)| v.map(|v| (k, Value::Float(v))))
+        .collect();
+        if !boundary.is_empty() {
+            doc.insert("boundary".into(), table(boundary));
         }
         doc.insert(
             "sampling".into(),

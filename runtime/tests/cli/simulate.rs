@@ -552,3 +552,97 @@ fn a_diverging_controller_is_reported_with_the_time_and_the_state() {
         &["periodic start", "--start seed"],
     );
 }
+
+#[test]
+fn held_sides_keep_their_pressures_weigh_their_work_and_are_checked() {
+    // A coasting shaft (40 kg·m²) at 30° against held sides: the discharge side at
+    // 25 MPa takes the energy as −P ΔV of the oil it receives, and the energy closes.
+    let out = scratch("held");
+    ok(&[
+        "simulate",
+        "--speed-rpm",
+        "1500",
+        "--yoke-deg",
+        "30",
+        "--torque-nm",
+        "0",
+        "--drive-inertia",
+        "40",
+        "--duration",
+        "0.04",
+        "--rate",
+        "5000",
+        "--friction",
+        "off",
+        "--plots",
+        "off",
+        "--discharge-pa",
+        "25e6",
+        "--suction-pa",
+        "1.5e6",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let series = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = series
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    for row in &rows {
+        assert_eq!(row[col("p_hpa_pa")], 25e6);
+        assert_eq!(row[col("p_lpa_pa")], 1.5e6);
+    }
+    let summary = json(&std::fs::read_to_string(out.join("summary.json")).unwrap());
+    let e = &summary["energy"];
+    let number = |key: &str| e[key].as_f64().unwrap();
+    let (v0, v1) = (
+        rows[0][col("v_gas_hpa_m3")],
+        rows[rows.len() - 1][col("v_gas_hpa_m3")],
+    );
+    assert!(v1 < v0, "the discharge side receives oil");
+    assert!((number("hpa_stored_j") - 25e6 * (v0 - v1)).abs() < 1e-9 * number("hpa_stored_j"));
+    // 2.7e-3: the same 5 J as with the accumulators, of the oil the start leaves
+    // compressed in the cylinders, against 2.2 kJ lost over one revolution.
+    assert!(number("residual_relative").abs() < 5e-3, "{e}");
+    let again = std::fs::read_to_string(out.join("scenario.toml")).unwrap();
+    assert!(
+        again.contains("[boundary]\ndischarge_pa = 25000000.0\nsuction_pa = 1500000.0"),
+        "{again}"
+    );
+    let dir = scratch("held_refused");
+    let out_dir = dir.to_str().unwrap();
+    for (extra, needles) in [
+        (
+            &["--discharge-pa=-5"][..],
+            &["--discharge-pa", "absolute", "-5"][..],
+        ),
+        (
+            &["--suction-pa", "1000"],
+            &["vapour_below_suction", "`p_vap` or `p_suction`"],
+        ),
+        (
+            &["--discharge-pa", "1e6", "--suction-pa", "2e6"],
+            &["suction_below_discharge"],
+        ),
+    ] {
+        let mut a = vec![
+            "simulate",
+            "--speed-rpm",
+            "1500",
+            "--yoke-deg",
+            "30",
+            "--duration",
+            "0.01",
+            "--rate",
+            "1000",
+            "--out",
+            out_dir,
+        ];
+        a.extend_from_slice(extra);
+        refused(&a, needles);
+        assert!(!dir.join("summary.json").exists());
+    }
+}

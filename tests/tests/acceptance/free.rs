@@ -274,6 +274,7 @@ fn a_free_shaft_on_sealed_cylinders_keeps_its_energy() {
             (index("nu_oil"), 1e-14),
             (index("g"), 0.0),
         ],
+        |_| {},
     )
     .unwrap();
     let yoke = Drive::constant(30.0, DEG);

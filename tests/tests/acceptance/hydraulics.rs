@@ -469,3 +469,68 @@ fn an_integrator_that_cannot_finish_says_when_and_where() {
         "a periodic start runs revolutions first"
     );
 }
+
+/// Both sides held at fixed pressures, started periodic: a limit cycle. After each
+/// revolution every cylinder's pressure is back at its start to the integrator's own
+/// error, and the thrust bearing carries no shaft order 1. With the accumulators, which
+/// charge during the run, neither holds.
+#[test]
+fn held_sides_make_a_limit_cycle() {
+    let drives = Drives::parse("1500", "30").unwrap();
+    // Three revolutions at 1500 rpm, 400 samples each.
+    let (duration, rate, per_rev) = (0.12, 10_000.0, 400);
+    let cycle = |p: &Params, rtol: f64| {
+        let opts = Options {
+            rtol,
+            start: Start::Periodic,
+            ..Options::default()
+        };
+        let r = simulate(
+            p,
+            &drives,
+            duration,
+            rate,
+            &opts,
+            Externs::for_model(p),
+            &|_| {},
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let columns: Vec<usize> = (1..=9)
+            .map(|i| r.column(&format!("p_cyl_{i}_pa")).unwrap())
+            .collect();
+        let mismatch = (1..=3)
+            .map(|rev| {
+                columns
+                    .iter()
+                    .map(|&c| (r.values[rev * per_rev][c] - r.values[0][c]).abs())
+                    .fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max);
+        (r, mismatch)
+    };
+    let held = with(&[("p_discharge", 25e6), ("p_suction", 1.5e6)]);
+    let (r, mismatch) = cycle(&held, 1e-7);
+    assert!(
+        mismatch <= 1e-5 * 25e6,
+        "a revolution moves a held cylinder's pressure by {mismatch} Pa"
+    );
+    let analysis = bentaxis::analysis::summary::Analysis {
+        skip: 0,
+        ..Default::default()
+    };
+    let (_, table) = bentaxis::analysis::summary::column_harmonics(&r, &analysis).unwrap();
+    let thrust = &table[r.column("f_thrust_a3_n").unwrap()];
+    let (l1, l9) = (thrust[1].amplitude, thrust[9].amplitude);
+    assert!(l9 > 1e3, "order 9 of the thrust: {l9} N");
+    assert!(l1 <= 1e-4 * l9, "order 1 {l1} N against order 9 {l9} N");
+    // The reference pump's accumulators: the HPA charges, and every revolution starts
+    // higher than the last.
+    let (r, mismatch) = cycle(&reference(), 1e-7);
+    assert!(
+        mismatch > 1e-3 * 25e6,
+        "accumulators moved only {mismatch} Pa"
+    );
+    let (_, table) = bentaxis::analysis::summary::column_harmonics(&r, &analysis).unwrap();
+    let thrust = &table[r.column("f_thrust_a3_n").unwrap()];
+    assert!(thrust[1].amplitude > 1e-3 * thrust[9].amplitude);
+}
