@@ -478,6 +478,16 @@ pub fn require_no_cross_porting(p: &crate::Params, _q: &crate::Coords) -> f64 {
     let reach_port = (1.0 - 0.5 * (half_R2 - 0.5 * p.R3).powi(2) / rm_port.powi(2)).acos();
     p.zeta_2 + p.zeta_1 - p.L45 / rm_port - 4.0 * reach_port - p.zeta_c
 }
+/// Requirement `vapour_width`.
+///
+/// the vapour floor is rounded over less than half the vapour pressure, so that no pressure reaches
+/// 0.
+///
+/// From `requirement vapour_width`. Operations: 2.
+#[must_use]
+pub fn require_vapour_width(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    p.p_vap - 2.0 * p.dp_vap
+}
 /// Requirement `vapour_below_suction`.
 ///
 /// the suction side starts above the oil's vapour pressure.

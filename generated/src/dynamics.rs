@@ -9,7 +9,7 @@
 /// over `i`: minus the virtual power of its inertia, weight, loads, friction and non-ideal
 /// constraints. Constraints whose direction moves: `rod_cup` component 3.
 ///
-/// From `family i / dynamics generalized forces over i`. Operations: 3633.
+/// From `family i / dynamics generalized forces over i`. Operations: 3653.
 #[must_use]
 pub fn generalized_i(
     p: &crate::Params,
@@ -30,24 +30,14 @@ pub fn generalized_i(
     let theta_dd = q.theta[2];
     let i = i as f64;
     let A_port = uf[0] + uf[1];
-    let t_d4677 = -xf[0];
-    let t_0f138 = pre.minus_PlossL + pre.P_L + t_d4677;
     let t_25736 = uf[3] * pre.PDg + uf[2] * pre.PSg;
-    let t_5894a = p.p_case + t_d4677;
-    let t_6fa51 = xf[0] + pre.minus_p_case;
-    let t_b4fe9 = pre.P_H + p.PlossH + t_d4677;
+    let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
     let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let t_db4eb = 1.0 / A_port.max(1e-6);
-    let P_port = if A_port > 0.0 {
-        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
-    } else {
-        xf[0]
-    };
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
     let t_61d46 = (phi + t_bf276 + pre.t_cbddb).cos();
-    let t_84257 = P_port + pre.minus_p_case;
     let t_068af = sin_phi_i * phi_dd * pre.sin_theta * p.r;
     let rB_2 = -(cos_phi_i * p.R);
     let t_17061 = -(sin_phi_i * p.R);
@@ -71,7 +61,6 @@ pub fn generalized_i(
     let t_9fb65 = cos_phi_i * p.r;
     let t_a0d60 = cos_phi_i * pre.phi_d_sq * pre.cos_theta * p.r;
     let t_c058f = -(pre.rm_port * t_61d46 * pre.sin_theta);
-    let t_d609c = p.p_case - P_port;
     let t_de786 = sin_phi_i * pre.cos_theta * p.r;
     let t_ec9f7 = -(pre.phi_d_sq * sin_phi_i * p.r);
     let sin_phi_i_sq = sin_phi_i.powi(2);
@@ -118,22 +107,6 @@ pub fn generalized_i(
         + pre.t_a5b1c;
     let t_f6b19 = t_875f7 + pre.t_dac2e + pre.t_df3ce;
     let t_f819c = t_8d65b + t_ec9f7;
-    let Q_S = (if p.p_lam > 0.0 {
-            t_0f138 / (t_0f138.powi(2) + pre.p_lam_sq).sqrt().sqrt()
-        } else {
-            crate::sign(t_0f138) * t_0f138.abs().sqrt()
-        })
-        * pre.t_45daf
-        * uf[0]
-        * p.Cd;
-    let Q_D = pre.t_45daf
-        * uf[1]
-        * (if p.p_lam > 0.0 {
-            t_b4fe9 / (t_b4fe9.powi(2) + pre.p_lam_sq).sqrt().sqrt()
-        } else {
-            crate::sign(t_b4fe9) * t_b4fe9.abs().sqrt()
-        })
-        * p.Cd;
     let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
         + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
         + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
@@ -169,8 +142,6 @@ pub fn generalized_i(
         - sin_phi_i * phi_d * t_7d5f5 * pre.sin_theta
         - sin_phi_i * phi_d * t_60be2 * pre.cos_theta;
     let t_a255d = pre.cos_theta * t_cf9bd - t_653ed * pre.sin_theta;
-    let Q_port = Q_S + Q_D;
-    let Q_port_sq = Q_port.powi(2);
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -224,10 +195,23 @@ pub fn generalized_i(
         - t_86e4a * pre.sin_theta
         - theta_d * cos_phi_i_sq * phi_d * pre.cos_theta
         - theta_d * sin_phi_i * pre.sin_theta * t_a255d;
+    let t_ac751 = if t_a6fb9 > 40.0 {
+        t_a6fb9
+    } else {
+        if t_a6fb9 < -40.0 {
+            0.0
+        } else {
+            (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+        }
+    };
     let sqrt_t_b2ff6 = t_b2ff6.sqrt();
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let t_66964 = -(p.dp_vap * t_ac751);
+    let t_6cf15 = p.dp_vap * t_ac751;
     let t_d40af = pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + sqrt_t_b2ff6;
+    let t_08e7a = t_6cf15 + p.p_vap + pre.minus_p_case;
     let t_1215e = pre.theta_d_sq * pre.sin_theta * t_d40af;
+    let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
     let t_379da = pre.t_3ae9a
         + theta_d * cos_phi_i * p.R * pre.cos_theta
         + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
@@ -243,18 +227,26 @@ pub fn generalized_i(
             * inv_sqrt_t_b2ff6
         - sin_phi_i * p.R * pre.sin_theta;
     let t_82804 = -(pre.sin_theta * t_d40af * theta_dd);
+    let p_ = t_6cf15 + p.p_vap;
     let t_98ce9 = -(pre.cos_theta * t_d40af);
+    let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
     let t_a5ead = pre.cos_theta * t_d40af;
     let t_b55c4 = sin_phi_i * t_66a34 * pre.sin_theta
         + cos_phi_i * t_6701a
         + sin_phi_i * pre.cos_theta * t_842a1;
     let t_c2fa7 = t_66a34 * pre.cos_theta - t_842a1 * pre.sin_theta;
+    let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
     let t_e37ed = cos_phi_i * t_66a34 * pre.sin_theta
         + cos_phi_i * pre.cos_theta * t_842a1
         - sin_phi_i * t_6701a;
     let t_f5c5d = -(pre.sin_theta * t_d40af);
     let t_03c3d = -(2.0 * theta_d * t_379da * pre.cos_theta);
     let t_1b136 = -(t_6a1c0 * pre.sin_theta);
+    let P_port = if A_port > 0.0 {
+        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
+    } else {
+        p_
+    };
     let t_2d90d = -(2.0 * theta_d * t_379da * pre.sin_theta);
     let t_3615f = t_68647 * pre.cos_theta;
     let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
@@ -286,6 +278,7 @@ pub fn generalized_i(
         - theta_d * pre.sin_theta * t_d40af;
     let t_5fbef = pre.cos_theta * t_739f6;
     let rE_3_sq = rE_3.powi(2);
+    let t_81de1 = P_port + pre.minus_p_case;
     let t_a522c = sin_phi_i * phi_d * pre.cos_theta * p.r
         + theta_d * cos_phi_i * pre.sin_theta * p.r
         + pre.t_fda9e
@@ -297,6 +290,7 @@ pub fn generalized_i(
         + theta_d * sin_phi_i * t_56045 * p.Ip11
         - theta_d * sin_phi_i * t_56045 * p.Ip33;
     let V = p.Ac * z + p.Vfixed + pre.t_60343;
+    let t_12594 = p.p_case - P_port;
     let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
     let t_cb264 = t_03c3d
         + pre.t_04d43
@@ -411,6 +405,22 @@ pub fn generalized_i(
     let t_a4081 = -(0.5 * t_62df6 * p.rCR * t_8ba7e * rE_3);
     let t_d27fd = -(0.5 * t_62df6 * p.rCR * t_8ba7e * t_ffd61);
     let t_d5bbc = -(0.5 * t_62df6 * p.rCR * t_8ba7e * t_ba1fb);
+    let Q_D = pre.t_45daf
+        * (if p.p_lam > 0.0 {
+            t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
+        } else {
+            t_1f790.abs().sqrt() * crate::sign(t_1f790)
+        })
+        * uf[1]
+        * p.Cd;
+    let Q_S = (if p.p_lam > 0.0 {
+            t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
+        } else {
+            t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
+        })
+        * pre.t_45daf
+        * uf[0]
+        * p.Cd;
     let t_e76e8 = t_5e0fe
         + t_7ecf0
         + pre.rI_2
@@ -422,6 +432,7 @@ pub fn generalized_i(
         + cos_phi_i * t_ba1fb * inv_sqrt_t_35286
         - 0.5 * t_18455 * sin_phi_i * t_62df6 * t_ba1fb
         - cos_phi_i * t_b6c9d * inv_sqrt_t_35286;
+    let Q_port = Q_D + Q_S;
     let t_6d760 = t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61;
     let t_7eda6 = theta_d * sin_phi_i * t_56045 * p.rho * V * t_cc756
         + p.rho * t_b55c4 * V * t_cc756
@@ -473,6 +484,7 @@ pub fn generalized_i(
         - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
     let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
     let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
+    let Q_port_sq = Q_port.powi(2);
     let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286
         + 2.0 * t_1cbc9 * t_e4c1d
         - t_04f86 * rE_3_sq * inv_t_35286_sq;
@@ -936,12 +948,12 @@ pub fn generalized_i(
     let t_f9729 = -(p.ICR33 * inv_sqrt_t_35286 * t_f436e * t_ffd61)
         - t_48d4e * t_bd2fe
         - cos_phi_i * t_72b9b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_50749 = cos_phi_i * p.rho * w[5] * p.r * V * t_f819c
+    let t_b68e9 = cos_phi_i * p.rho * w[5] * p.r * V * t_f819c
+        + w[0] * t_107a0 * p.Ac * pre.sin_theta * t_a1fa9
         + w[2] * t_80bdc * p.MCR * (t_7d7a9 + t_a3379)
         + sin_phi_i * pre.sin_theta * p.rho * w[5] * p.r * V * t_d76a4
         + t_0a8de * w[2] * p.Mp * t_ee3ee
         + w[2] * cos_phi_i * p.Mp * p.r * t_f819c
-        + w[0] * t_107a0 * p.Ac * t_5894a * pre.sin_theta
         + w[2] * p.MCR * (t_1d6a9 + t_689dc + t_7ecf0) * t_d528c
         + w[2]
             * (pre.sin_theta * p.Ip33 * t_c2fa7
@@ -954,7 +966,6 @@ pub fn generalized_i(
                 - sin_phi_i * pre.cos_theta * t_7eda6)
             * w[5]
         - t_0554f * sin_phi_i * pre.cos_theta * p.r
-        - w[0] * t_0a8de * p.Ac * t_5894a * pre.cos_theta
         - w[8] * t_fff3e
         - t_07597 * w[8]
         - (t_71640 * inv_sqrt_t_35286 * rE_3
@@ -963,6 +974,7 @@ pub fn generalized_i(
             * lf[3]
         - (t_16699 + t_2e219 + rB_1) * t_773c9
         - w[2] * t_9c40f * t_a6726
+        - w[0] * t_0a8de * p.Ac * pre.cos_theta * t_a1fa9
         - w[2]
             * (-(cos_phi_i * t_3020d * pre.sin_theta)
                 - pre.cos_theta * p.Ip33 * t_c2fa7
@@ -977,55 +989,55 @@ pub fn generalized_i(
             * w[5]
         - t_107a0 * t_211aa
         - w[2] * t_6c151 * t_f9729;
-    let t_c2bbe = t_13479 * w[2] * p.Mp * t_ee3ee
+    let t_f1c9c = oil_cg_2 * pre.cos_theta * Q_port_sq * p.rho * w[5] * t_db4eb
+        + t_13479 * w[2] * p.Mp * t_ee3ee
+        + w[0] * p.Ac * t_40b3f * pre.sin_theta * t_a1fa9
         + w[2] * (t_a4081 + t_e9968) * t_80bdc * p.MCR
-        + w[0] * p.Ac * t_6fa51 * pre.sin_theta * t_f6b19
-        + w[0] * p.Ac * t_40b3f * t_5894a * pre.sin_theta
-        + Q_port_sq * oil_cg_2 * pre.cos_theta * p.rho * w[5] * t_db4eb
+        + t_08e7a * w[0] * p.Ac * pre.sin_theta * t_f6b19
         + oil_cg_2 * p.rho * w[5] * V * t_d76a4
-        + w[0] * A_port * pre.sin_theta * t_d609c * t_f6b19
-        - w[0] * t_13479 * p.Ac * t_5894a * pre.cos_theta
+        + w[0] * t_12594 * A_port * pre.sin_theta * t_f6b19
         - w[0]
             * (t_25736 * pre.cos_theta * (t_21acb + pre.t_80e05 + pre.plate_2)
                 + t_25736 * (pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta)
         - t_773c9 * (t_d27fd + t_d65b7)
         - 0.5 * w[2] * t_62df6 * p.rCR * t_8ba7e * p.MCR * t_ba1fb * t_d528c
         - w[8] * (lf[32] * t_68647 * pre.cos_theta - t_68647 * pre.sin_theta * lf[31])
+        - t_08e7a * w[0] * p.Ac * oil_cg_2 * pre.cos_theta
         - (t_6eade * t_ba1fb * inv_sqrt_t_35286
                 + t_c69a3 * inv_sqrt_t_35286 * t_ffd61
                 + t_75a08 * inv_sqrt_t_35286 * rE_3)
             * lf[3]
         - t_211aa * t_40b3f
-        - w[0] * A_port * oil_cg_2 * pre.cos_theta * t_d609c
-        - w[0] * p.Ac * oil_cg_2 * t_6fa51 * pre.cos_theta
         - w[0]
-            * (p.Ac * pre.t_467e2 * t_5894a * pre.cos_theta
-                + p.Ac * t_5894a * pre.t_803d9 * pre.sin_theta)
+            * (p.Ac * pre.t_467e2 * pre.cos_theta * t_a1fa9
+                + p.Ac * pre.t_803d9 * pre.sin_theta * t_a1fa9)
         - w[2] * t_6eade * t_ae257
+        - Q_port_sq * pre.sin_theta * p.rho * w[5] * t_db4eb * t_f6b19
         - w[0]
-            * (A_port * pre.cos_theta * t_84257 * (t_5e0fe + pre.t_80e05 + pre.plate_2)
-                + A_port * t_84257 * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304))
+            * (t_08e7a
+                    * p.Ac
+                    * pre.cos_theta
+                    * (pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_f5c5d)
+                + t_08e7a
+                    * p.Ac
+                    * (pre.t_0c759 + t_a5ead + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
+                    * pre.sin_theta)
         - w[2] * (t_3020d * sin_phi_i - cos_phi_i * t_b70fa)
         - w[8] * t_8f466
         - t_0554f * t_f6b19
         - w[2] * t_c69a3 * t_f9729
-        - Q_port_sq * pre.sin_theta * p.rho * w[5] * t_db4eb * t_f6b19
+        - w[0] * t_13479 * p.Ac * pre.cos_theta * t_a1fa9
         - (sin_phi_i * t_88645 - cos_phi_i * t_7eda6) * w[5]
         - t_14036 * w[8]
+        - w[0]
+            * (A_port * t_81de1 * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304)
+                + A_port * pre.cos_theta * t_81de1 * (t_5e0fe + pre.t_80e05 + pre.plate_2))
+        - w[0] * t_12594 * A_port * oil_cg_2 * pre.cos_theta
         - w[2] * t_75a08 * t_9c40f
         - w[0]
             * (-(t_25736 * (t_21acb + pre.t_438eb + pre.plate_2) * pre.cos_theta)
-                - t_25736 * pre.sin_theta * (pre.t_1a4ff + pre.t_92304 + t_c058f))
-        - w[0]
-            * (p.Ac
-                    * (pre.t_0c759 + t_a5ead + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
-                    * t_6fa51
-                    * pre.sin_theta
-                + p.Ac
-                    * t_6fa51
-                    * pre.cos_theta
-                    * (pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_f5c5d));
-    [t_50749, t_c2bbe]
+                - t_25736 * pre.sin_theta * (pre.t_1a4ff + pre.t_92304 + t_c058f));
+    [t_b68e9, t_f1c9c]
 }
 /// Dynamics `generalized inertia over i`, one of the family over `i`.
 ///

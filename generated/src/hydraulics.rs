@@ -7,7 +7,7 @@
 ///
 /// The rates of a member's states, and its terms of the family sums.
 ///
-/// From `family i / hydraulics rates over i`. Operations: 172.
+/// From `family i / hydraulics rates over i`. Operations: 345.
 #[must_use]
 pub fn family_i_rates(
     p: &crate::Params,
@@ -20,40 +20,20 @@ pub fn family_i_rates(
     _w: &[f64],
     pre: &crate::PreludeIRates,
     i: usize,
-) -> ([f64; 2], [f64; 7]) {
+) -> ([f64; 2], [f64; 10]) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta_d = q.theta[1];
     let i = i as f64;
     let A_port = uf[0] + uf[1];
-    let t_d4677 = -xf[0];
-    let t_0f138 = pre.minus_PlossL + pre.P_L + t_d4677;
-    let t_b4fe9 = pre.P_H + p.PlossH + t_d4677;
+    let t_c754e = pre.minus_p_vap + xf[0];
+    let t_a6fb9 = pre.inv_dp_vap * t_c754e;
     let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let t_afc0b = ((pre.minus_p_atm + xf[0]) * pre.inv_B).exp();
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
+    let inv_t_afc0b = 1.0 / t_afc0b;
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let P_port = if A_port > 0.0 {
-        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
-    } else {
-        xf[0]
-    };
-    let t_32230 = if p.p_lam > 0.0 {
-        t_0f138 / (t_0f138.powi(2) + pre.p_lam_sq).sqrt().sqrt()
-    } else {
-        crate::sign(t_0f138) * t_0f138.abs().sqrt()
-    };
-    let t_83569 = if p.p_lam > 0.0 {
-        t_b4fe9 / (t_b4fe9.powi(2) + pre.p_lam_sq).sqrt().sqrt()
-    } else {
-        crate::sign(t_b4fe9) * t_b4fe9.abs().sqrt()
-    };
-    let Q_S = t_32230 * pre.t_45daf * uf[0] * p.Cd;
-    let Q_D = pre.t_45daf * uf[1] * t_83569 * p.Cd;
-    let P_throttling = t_0f138 * t_32230 * pre.t_45daf * uf[0] * p.Cd
-        + pre.t_45daf * uf[1] * t_83569 * p.Cd * t_b4fe9;
-    let Q_port = Q_S + Q_D;
-    let abs_Q_port = Q_port.abs();
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -72,24 +52,183 @@ pub fn family_i_rates(
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let eta_v = 1.0_f64.min(pre.t_2fef1 * (-(p.eta_b0 * (xf[0] - P_port).abs())).exp());
+    let t_ac751 = if t_a6fb9 > 40.0 {
+        t_a6fb9
+    } else {
+        if t_a6fb9 < -40.0 {
+            0.0
+        } else {
+            (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+        }
+    };
+    let t_66964 = -(p.dp_vap * t_ac751);
+    let t_6cf15 = p.dp_vap * t_ac751;
+    let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
     let t_625e9 = pre.t_1c046
         + pre.t_904ed
         + sin_phi_i * phi_d * p.R * pre.sin_theta
         - 0.5 * t_81a0f / t_b2ff6.sqrt()
         - theta_d * cos_phi_i * p.R * pre.cos_theta;
     let z = pre.t_bee27 + pre.t_db498 - t_b2ff6.sqrt() - cos_phi_i * p.R * pre.sin_theta;
+    let p_ = t_6cf15 + p.p_vap;
+    let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
+    let P_port = if A_port > 0.0 {
+        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
+    } else {
+        p_
+    };
+    let t_69ae7 = -(p.Ac * t_625e9);
+    let inv_p_ = 1.0 / p_;
+    let t_9af89 = p_.max(pre.PS);
+    let t_f3716 = p_.max(pre.PD);
+    let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
     let V = p.Ac * z + p.Vfixed + pre.t_60343;
-    let t_fbd84 = 1.0 - eta_v;
-    let t_1f83f = -(abs_Q_port * t_fbd84);
-    let Q_leak = abs_Q_port * t_fbd84;
-    let P_leakage = (xf[0] + p.PlossL + pre.minus_P_L) * abs_Q_port * t_fbd84;
-    let P_piston = -(xf[0] * (pre.t_15f82 + p.Ac * t_625e9));
-    let Q = t_1f83f + Q_S + Q_D;
-    let t_6fb62 = t_1f83f + Q_S + Q_D + pre.t_e8e37 - p.Ac * t_625e9;
-    let P_compression = xf[0] * t_6fb62;
+    let P_piston = (t_66964 + pre.minus_p_vap) * (pre.t_15f82 + p.Ac * t_625e9);
+    let t_80ad2 = t_1539b * pre.inv_dX_air;
+    let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * pre.inv_p_atm) * pre.inv_dX_air;
+    let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
+    let t_3c2f9 = if p.p_lam > 0.0 {
+        t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
+    } else {
+        t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
+    };
+    let t_679bd = if p.p_lam > 0.0 {
+        t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
+    } else {
+        t_1f790.abs().sqrt() * crate::sign(t_1f790)
+    };
+    let Q_D = pre.t_45daf * t_679bd * uf[1] * p.Cd;
+    let Q_S = t_3c2f9 * pre.t_45daf * uf[0] * p.Cd;
+    let P_throttling = t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * t_c94f0
+        + t_1f790 * pre.t_45daf * t_679bd * uf[1] * p.Cd;
+    let eta_v = 1.0_f64.min(
+        pre.t_2fef1 * (-(p.eta_b0 * (t_6cf15 + p.p_vap - P_port).abs())).exp(),
+    );
+    let t_14209 = 1.0 - eta_v;
+    let t_43dd2 = if p.air_content > 0.0 {
+        (if t_80ad2 > 40.0 {
+                t_80ad2
+            } else {
+                if t_80ad2 < -40.0 {
+                    0.0
+                } else {
+                    t_80ad2.max(0.0) + (1.0 + (-t_80ad2.abs()).exp()).ln()
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let t_dd1e8 = if p.air_content > 0.0 {
+        (if t_3a736 > 40.0 {
+                t_3a736
+            } else {
+                if t_3a736 < -40.0 {
+                    0.0
+                } else {
+                    (1.0 + (-t_3a736.abs()).exp()).ln() + t_3a736.max(0.0)
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let t_dd758 = if p.air_content > 0.0 {
+        (if t_7cd43 > 40.0 {
+                t_7cd43
+            } else {
+                if t_7cd43 < -40.0 {
+                    0.0
+                } else {
+                    (1.0 + (-t_7cd43.abs()).exp()).ln() + t_7cd43.max(0.0)
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let gas_c = if t_43dd2 > 0.0 {
+        t_43dd2 * (inv_p_ * p.p_atm).powf(pre.inv_n_air)
+    } else {
+        0.0
+    };
+    let t_5d56f = -((if t_80ad2 > 40.0 {
+                1.0
+            } else {
+                if t_80ad2 < -40.0 {
+                    0.0
+                } else {
+                    1.0 / (1.0 + (-(t_1539b * pre.inv_dX_air)).exp())
+                }
+            })
+            * p.air_solubility
+            * pre.inv_p_atm
+            / t_43dd2)
+        - pre.inv_n_air * inv_p_;
+    let t_c1258 = 1.0 + gas_c;
+    let inv_t_c1258 = 1.0 / t_c1258;
+    let m_S = t_3c2f9
+        * pre.t_45daf
+        * uf[0]
+        * p.Cd
+        * p.rho
+        * t_afc0b
+        / (1.0
+            + (if t_dd758 > 0.0 {
+                (p.p_atm / t_9af89).powf(pre.inv_n_air) * t_dd758
+            } else {
+                0.0
+            }));
+    let m_D = pre.t_45daf
+        * t_679bd
+        * uf[1]
+        * p.Cd
+        * p.rho
+        * t_afc0b
+        / (1.0
+            + (if t_dd1e8 > 0.0 {
+                t_dd1e8 * (p.p_atm / t_f3716).powf(pre.inv_n_air)
+            } else {
+                0.0
+            }));
+    let t_d2258 = -((if t_a6fb9 > 40.0 {
+            1.0
+        } else {
+            if t_a6fb9 < -40.0 {
+                0.0
+            } else {
+                1.0 / (1.0 + (-(pre.inv_dp_vap * t_c754e)).exp())
+            }
+        })
+        * (if t_43dd2 > 0.0 { gas_c * t_5d56f } else { 0.0 })
+        * inv_t_c1258);
+    let m_port = m_S + m_D;
+    let compressibility = pre.inv_B + t_d2258;
+    let abs_m_port = m_port.abs();
+    let Q_leak = t_14209 * abs_m_port * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let m_leak = t_14209 * abs_m_port;
+    let P_leakage = t_14209
+        * abs_m_port
+        * (t_6cf15 + p.PlossL + pre.minus_P_L + p.p_vap)
+        * pre.inv_rho
+        * t_c1258
+        * inv_t_afc0b;
+    let t_889d4 = m_S + m_D - t_14209 * abs_m_port;
+    let Q = t_889d4 * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let P_compression = (Q + t_69ae7 + pre.t_e8e37) * p_;
     (
-        [t_6fb62 * p.B / V, Q],
+        [
+            (Q
+                    + t_69ae7
+                    + pre.t_e8e37
+                    + pre.inv_tau_mass
+                        * pre.inv_rho
+                        * t_c1258
+                        * (xf[1] - p.rho * t_afc0b * V * inv_t_c1258)
+                        * inv_t_afc0b)
+                / (V * compressibility),
+            t_889d4,
+        ],
         [
             Q_D,
             Q_S,
@@ -98,6 +237,9 @@ pub fn family_i_rates(
             P_compression,
             P_throttling,
             P_leakage,
+            m_D,
+            m_S,
+            m_leak,
         ],
     )
 }
@@ -106,7 +248,7 @@ pub fn family_i_rates(
 /// The derivatives of a member's rates and sum terms with respect to its own states and to the
 /// global states.
 ///
-/// From `family i / hydraulics jacobian over i`. Operations: 373.
+/// From `family i / hydraulics jacobian over i`. Operations: 997.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn family_i_jacobian(
@@ -120,76 +262,30 @@ pub fn family_i_jacobian(
     _w: &[f64],
     pre: &crate::PreludeIJacobian,
     i: usize,
-) -> ([[f64; 2]; 2], [[f64; 2]; 2], [[f64; 2]; 7], [[f64; 2]; 7]) {
+) -> ([[f64; 2]; 2], [[f64; 2]; 2], [[f64; 2]; 10], [[f64; 2]; 10]) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta_d = q.theta[1];
     let i = i as f64;
     let A_port = uf[0] + uf[1];
-    let t_b261e = 2.0 * xf[0];
-    let t_d4677 = -xf[0];
-    let t_0f138 = pre.minus_PlossL + pre.P_L + t_d4677;
     let inv_A_port = 1.0 / A_port;
-    let t_b4fe9 = pre.P_H + p.PlossH + t_d4677;
-    let sign_t_b4fe9 = crate::sign(t_b4fe9);
-    let t_17680 = xf[0] + p.PlossL + pre.minus_P_L;
-    let abs_t_b4fe9 = t_b4fe9.abs();
-    let t_b4fe9_sq = t_b4fe9.powi(2);
-    let sign_t_0f138 = crate::sign(t_0f138);
-    let abs_t_0f138 = t_0f138.abs();
-    let t_0f138_sq = t_0f138.powi(2);
-    let t_1b883 = t_b4fe9_sq + pre.p_lam_sq;
-    let inv_sqrt_abs_t_b4fe9 = 1.0 / abs_t_b4fe9.sqrt();
-    let sign_t_b4fe9_sq = sign_t_b4fe9.powi(2);
-    let P_port = if A_port > 0.0 {
-        inv_A_port * (uf[1] * pre.PD + uf[0] * pre.PS)
-    } else {
-        xf[0]
-    };
+    let t_c754e = pre.minus_p_vap + xf[0];
+    let t_a6fb9 = pre.inv_dp_vap * t_c754e;
+    let t_29aa2 = (-(pre.inv_dp_vap * t_c754e)).exp();
     let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let inv_sqrt_abs_t_0f138 = 1.0 / abs_t_0f138.sqrt();
-    let sign_t_0f138_sq = sign_t_0f138.powi(2);
-    let t_cca3f = t_0f138_sq + pre.p_lam_sq;
+    let t_afc0b = ((pre.minus_p_atm + xf[0]) * pre.inv_B).exp();
     let cos_phi_i = phi_i.cos();
-    let t_29d93 = 1.0 / t_cca3f.sqrt().sqrt();
     let sin_phi_i = phi_i.sin();
-    let t_9fb43 = 1.0 / t_1b883.sqrt().sqrt();
-    let t_110cf = t_9fb43 / t_1b883;
+    let t_a04dd = 1.0 + t_29aa2;
+    let inv_t_afc0b = 1.0 / t_afc0b;
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_6a8f1 = t_29d93 / t_cca3f;
-    let t_91475 = xf[0] - P_port;
-    let t_32230 = if p.p_lam > 0.0 { t_0f138 * t_29d93 } else { sign_t_0f138 * abs_t_0f138.sqrt() };
-    let sign_t_91475 = crate::sign(t_91475);
-    let t_83569 = if p.p_lam > 0.0 { t_9fb43 * t_b4fe9 } else { sign_t_b4fe9 * abs_t_b4fe9.sqrt() };
-    let Q_S = t_32230 * pre.t_45daf * uf[0] * p.Cd;
-    let Q_D = pre.t_45daf * uf[1] * t_83569 * p.Cd;
-    let t_28cce = if p.p_lam > 0.0 {
-        -(0.25 * t_0f138 * t_6a8f1 * (pre.t_8c839 + t_b261e + pre.twice_PlossL))
-            - t_29d93
+    let t_ba0e5 = (-t_a6fb9.abs()).exp();
+    let t_b6c90 = 1.0 + t_ba0e5;
+    let t_3c0d9 = if t_a6fb9 > 40.0 {
+        1.0
     } else {
-        -(0.5 * inv_sqrt_abs_t_0f138 * sign_t_0f138_sq)
+        if t_a6fb9 < -40.0 { 0.0 } else { 1.0 / t_a04dd }
     };
-    let t_5123c = if p.p_lam > 0.0 {
-        -t_9fb43
-            - 0.25 * t_110cf * t_b4fe9 * (pre.t_53012 + t_b261e + pre.t_b8bbf)
-    } else {
-        -(0.5 * inv_sqrt_abs_t_b4fe9 * sign_t_b4fe9_sq)
-    };
-    let t_adf5b = if p.p_lam > 0.0 {
-        pre.t_733f7 * t_9fb43 - 0.5 * t_110cf * t_b4fe9_sq * pre.t_733f7
-    } else {
-        0.5 * inv_sqrt_abs_t_b4fe9 * sign_t_b4fe9_sq * pre.t_733f7
-    };
-    let Q_port = Q_S + Q_D;
-    let t_d8414 = (-(p.eta_b0 * t_91475.abs())).exp();
-    let t_dc90c = if p.p_lam > 0.0 {
-        t_29d93 * pre.t_a96a6 - 0.5 * t_6a8f1 * pre.t_a96a6 * t_0f138_sq
-    } else {
-        0.5 * inv_sqrt_abs_t_0f138 * sign_t_0f138_sq * pre.t_a96a6
-    };
-    let t_2ab79 = pre.t_45daf * uf[0] * p.Cd * t_dc90c;
-    let t_621bb = pre.t_2fef1 * t_d8414;
-    let abs_Q_port = Q_port.abs();
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -202,121 +298,496 @@ pub fn family_i_jacobian(
             * pre.R_sq
         + pre.t_e69ad
         - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
-    let sign_Q_port = crate::sign(Q_port);
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         + pre.LCR_sq
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_b3263 = pre.t_45daf * t_5123c * uf[1] * p.Cd;
-    let t_b409b = t_28cce * pre.t_45daf * uf[0] * p.Cd;
-    let t_db8cf = pre.t_45daf * uf[1] * p.Cd * t_adf5b;
-    let eta_v = 1.0_f64.min(t_621bb);
-    let t_384cc = if 1.0 <= t_621bb {
-        0.0
+    let t_ac751 = if t_a6fb9 > 40.0 {
+        t_a6fb9
     } else {
-        p.eta_b0
-            * pre.t_2fef1
-            * sign_t_91475
-            * (if A_port > 0.0 { inv_A_port * uf[1] * pre.t_733f7 } else { 0.0 })
-            * t_d8414
+        if t_a6fb9 < -40.0 { 0.0 } else { t_b6c90.ln() + t_a6fb9.max(0.0) }
     };
-    let t_55621 = if 1.0 <= t_621bb {
+    let t_2b16f = if t_a6fb9 > 40.0 {
+        pre.inv_dp_vap
+    } else {
+        if t_a6fb9 < -40.0 {
+            0.0
+        } else {
+            (if t_a6fb9 >= 0.0 { pre.inv_dp_vap } else { 0.0 })
+                - crate::sign(t_a6fb9) * t_ba0e5 * pre.inv_dp_vap / t_b6c90
+        }
+    };
+    let t_66964 = -(p.dp_vap * t_ac751);
+    let t_6cf15 = p.dp_vap * t_ac751;
+    let t_130be = -(t_2b16f * p.dp_vap * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+    let t_1abd9 = t_6cf15 + p.PlossL + pre.minus_P_L + p.p_vap;
+    let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
+    let t_625e9 = pre.t_1c046
+        + pre.t_904ed
+        + sin_phi_i * phi_d * p.R * pre.sin_theta
+        - 0.5 * t_81a0f / t_b2ff6.sqrt()
+        - theta_d * cos_phi_i * p.R * pre.cos_theta;
+    let z = pre.t_bee27 + pre.t_db498 - t_b2ff6.sqrt() - cos_phi_i * p.R * pre.sin_theta;
+    let p_ = t_6cf15 + p.p_vap;
+    let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
+    let t_d014e = t_2b16f * p.dp_vap;
+    let P_port = if A_port > 0.0 {
+        inv_A_port * (uf[1] * pre.PD + uf[0] * pre.PS)
+    } else {
+        p_
+    };
+    let t_3bf6b = if p_ >= pre.PS { t_d014e } else { 0.0 };
+    let abs_t_c94f0 = t_c94f0.abs();
+    let t_61d65 = if p_ >= pre.PS { 0.0 } else { pre.t_a96a6 };
+    let t_69ae7 = -(p.Ac * t_625e9);
+    let t_6cc44 = if p_ >= pre.PD { 0.0 } else { pre.t_733f7 };
+    let sign_t_c94f0 = crate::sign(t_c94f0);
+    let inv_p_ = 1.0 / p_;
+    let t_9af89 = p_.max(pre.PS);
+    let t_c94f0_sq = t_c94f0.powi(2);
+    let t_c86d6 = if p_ >= pre.PD { t_d014e } else { 0.0 };
+    let abs_t_1f790 = t_1f790.abs();
+    let t_1f790_sq = t_1f790.powi(2);
+    let t_f3716 = p_.max(pre.PD);
+    let sign_t_1f790 = crate::sign(t_1f790);
+    let sign_t_1f790_sq = sign_t_1f790.powi(2);
+    let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
+    let t_3edfa = -(t_c86d6 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+    let t_41f44 = -(t_61d65 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+    let inv_sqrt_abs_t_c94f0 = 1.0 / abs_t_c94f0.sqrt();
+    let inv_t_9af89 = 1.0 / t_9af89;
+    let inv_sqrt_abs_t_1f790 = 1.0 / abs_t_1f790.sqrt();
+    let t_8ce25 = -(t_3bf6b * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+    let t_9a322 = t_c94f0_sq + pre.p_lam_sq;
+    let inv_t_f3716 = 1.0 / t_f3716;
+    let V = p.Ac * z + p.Vfixed + pre.t_60343;
+    let t_c6ba0 = pre.p_lam_sq + t_1f790_sq;
+    let sign_t_c94f0_sq = sign_t_c94f0.powi(2);
+    let t_e3f73 = -(t_6cc44 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+    let inv_V = 1.0 / V;
+    let t_80ad2 = t_1539b * pre.inv_dX_air;
+    let t_83c84 = t_6cf15 + p.p_vap - P_port;
+    let t_92486 = 1.0 / t_c6ba0.sqrt().sqrt();
+    let t_b641f = (inv_p_ * p.p_atm).powf(pre.inv_n_air);
+    let t_c42de = 1.0 / t_9a322.sqrt().sqrt();
+    let t_0a9e5 = (inv_t_9af89 * p.p_atm).powf(pre.inv_n_air);
+    let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * pre.inv_p_atm) * pre.inv_dX_air;
+    let t_4fb37 = (-(t_1539b * pre.inv_dX_air)).exp();
+    let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
+    let sign_t_83c84 = crate::sign(t_83c84);
+    let t_a8cdf = t_c42de / t_9a322;
+    let t_e7641 = t_92486 / t_c6ba0;
+    let t_f5146 = (inv_t_f3716 * p.p_atm).powf(pre.inv_n_air);
+    let t_3c2f9 = if p.p_lam > 0.0 { t_c42de * t_c94f0 } else { abs_t_c94f0.sqrt() * sign_t_c94f0 };
+    let t_679bd = if p.p_lam > 0.0 { t_1f790 * t_92486 } else { abs_t_1f790.sqrt() * sign_t_1f790 };
+    let t_7ccfd = 1.0 + t_4fb37;
+    let sign_t_7cd43 = crate::sign(t_7cd43);
+    let sign_t_3a736 = crate::sign(t_3a736);
+    let t_4cf21 = (-(p.eta_b0 * t_83c84.abs())).exp();
+    let t_f7b5c = (-t_80ad2.abs()).exp();
+    let t_0449a = (-t_7cd43.abs()).exp();
+    let t_340b9 = if p.p_lam > 0.0 {
+        0.5 * t_2b16f * p.dp_vap * t_c94f0_sq * t_a8cdf
+            - t_2b16f * p.dp_vap * t_c42de
+    } else {
+        -(0.5 * t_2b16f * inv_sqrt_abs_t_c94f0 * p.dp_vap * sign_t_c94f0_sq)
+    };
+    let t_4b71e = if p.p_lam > 0.0 {
+        pre.t_733f7 * t_92486 - 0.5 * pre.t_733f7 * t_1f790_sq * t_e7641
+    } else {
+        0.5 * sign_t_1f790_sq * pre.t_733f7 * inv_sqrt_abs_t_1f790
+    };
+    let t_82966 = 1.0 + t_f7b5c;
+    let t_8e46f = (-t_3a736.abs()).exp();
+    let t_90f61 = if p.p_lam > 0.0 {
+        pre.t_a96a6 * t_c42de - 0.5 * t_c94f0_sq * t_a8cdf * pre.t_a96a6
+    } else {
+        0.5 * inv_sqrt_abs_t_c94f0 * pre.t_a96a6 * sign_t_c94f0_sq
+    };
+    let t_bea0f = if p.p_lam > 0.0 {
+        0.5 * t_2b16f * p.dp_vap * t_1f790_sq * t_e7641
+            - t_2b16f * t_92486 * p.dp_vap
+    } else {
+        -(0.5 * sign_t_1f790_sq * t_2b16f * inv_sqrt_abs_t_1f790 * p.dp_vap)
+    };
+    let t_f01d9 = pre.t_2fef1 * t_4cf21;
+    let t_0dff7 = if 1.0 <= t_f01d9 {
         0.0
     } else {
         -(p.eta_b0
             * pre.t_2fef1
-            * sign_t_91475
-            * (1.0 - (if A_port > 0.0 { 0.0 } else { 1.0 }))
-            * t_d8414)
+            * t_4cf21
+            * sign_t_83c84
+            * (t_d014e - (if A_port > 0.0 { 0.0 } else { t_d014e })))
     };
-    let t_61601 = if 1.0 <= t_621bb {
+    let eta_v = 1.0_f64.min(t_f01d9);
+    let t_86ea0 = if t_80ad2 > 40.0 {
+        1.0
+    } else {
+        if t_80ad2 < -40.0 { 0.0 } else { 1.0 / t_7ccfd }
+    };
+    let t_a3878 = if 1.0 <= t_f01d9 {
         0.0
     } else {
         p.eta_b0
             * pre.t_2fef1
+            * t_4cf21
             * (if A_port > 0.0 { inv_A_port * uf[0] * pre.t_a96a6 } else { 0.0 })
-            * sign_t_91475
-            * t_d8414
+            * sign_t_83c84
     };
-    let t_80840 = t_b3263 + t_b409b;
-    let t_908b4 = t_0f138 * t_28cce * pre.t_45daf * uf[0] * p.Cd
-        + pre.t_45daf * t_5123c * uf[1] * p.Cd * t_b4fe9
-        - pre.t_45daf * uf[1] * t_83569 * p.Cd
-        - t_32230 * pre.t_45daf * uf[0] * p.Cd;
-    let z = pre.t_bee27 + pre.t_db498 - t_b2ff6.sqrt() - cos_phi_i * p.R * pre.sin_theta;
-    let t_fbd84 = 1.0 - eta_v;
-    let Q_leak = abs_Q_port * t_fbd84;
-    let t_69ae7 = -(p.Ac
-        * (pre.t_1c046
-            + pre.t_904ed
-            + sin_phi_i * phi_d * p.R * pre.sin_theta
-            - 0.5 * t_81a0f / t_b2ff6.sqrt()
-            - theta_d * cos_phi_i * p.R * pre.cos_theta));
-    let t_3a902 = t_55621 * abs_Q_port
-        + t_b3263
-        + t_b409b
-        - t_80840 * sign_Q_port * t_fbd84;
-    let V = p.Ac * z + p.Vfixed + pre.t_60343;
-    let t_c6043 = t_384cc * abs_Q_port
-        + t_db8cf
-        - pre.t_45daf * uf[1] * sign_Q_port * p.Cd * t_adf5b * t_fbd84;
-    let t_fb9de = t_2ab79
-        + t_61601 * abs_Q_port
-        - pre.t_45daf * uf[0] * sign_Q_port * p.Cd * t_dc90c * t_fbd84;
-    let inv_V = 1.0 / V;
+    let t_c2b9b = 1.0 + t_0449a;
+    let t_e7c45 = 1.0 + t_8e46f;
+    let t_eb6b2 = if 1.0 <= t_f01d9 {
+        0.0
+    } else {
+        p.eta_b0
+            * pre.t_2fef1
+            * t_4cf21
+            * sign_t_83c84
+            * (if A_port > 0.0 { inv_A_port * uf[1] * pre.t_733f7 } else { 0.0 })
+    };
+    let inv_t_c2b9b = 1.0 / t_c2b9b;
+    let inv_t_e7c45 = 1.0 / t_e7c45;
+    let t_54d3b = t_1f790 * pre.t_45daf * uf[1] * p.Cd * t_bea0f
+        + t_340b9 * pre.t_45daf * uf[0] * p.Cd * t_c94f0
+        - t_2b16f * pre.t_45daf * t_679bd * uf[1] * p.Cd * p.dp_vap
+        - t_2b16f * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.dp_vap;
+    let t_14209 = 1.0 - eta_v;
+    let t_3a039 = if t_80ad2 > 40.0 {
+        t_130be
+    } else {
+        if t_80ad2 < -40.0 {
+            0.0
+        } else {
+            t_2b16f
+                    * crate::sign(t_80ad2)
+                    * p.dp_vap
+                    * p.air_solubility
+                    * pre.inv_dX_air
+                    * t_f7b5c
+                    * pre.inv_p_atm
+                    / t_82966
+                + (if t_80ad2 >= 0.0 { t_130be } else { 0.0 })
+        }
+    };
+    let t_43dd2 = if p.air_content > 0.0 {
+        (if t_80ad2 > 40.0 {
+                t_80ad2
+            } else {
+                if t_80ad2 < -40.0 { 0.0 } else { t_80ad2.max(0.0) + t_82966.ln() }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let inv_t_43dd2 = 1.0 / t_43dd2;
+    let t_7a918 = if p.air_content > 0.0 { t_3a039 * p.dX_air } else { 0.0 };
+    let t_dd1e8 = if p.air_content > 0.0 {
+        (if t_3a736 > 40.0 {
+                t_3a736
+            } else {
+                if t_3a736 < -40.0 { 0.0 } else { t_e7c45.ln() + t_3a736.max(0.0) }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let t_dd758 = if p.air_content > 0.0 {
+        (if t_7cd43 > 40.0 {
+                t_7cd43
+            } else {
+                if t_7cd43 < -40.0 { 0.0 } else { t_c2b9b.ln() + t_7cd43.max(0.0) }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let t_1e3dc = if p.air_content > 0.0 {
+        p.dX_air
+            * (if t_3a736 > 40.0 {
+                t_3edfa
+            } else {
+                if t_3a736 < -40.0 {
+                    0.0
+                } else {
+                    (if t_3a736 >= 0.0 { t_3edfa } else { 0.0 })
+                        + inv_t_e7c45 * t_8e46f * sign_t_3a736 * t_c86d6 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
+                }
+            })
+    } else {
+        0.0
+    };
+    let t_1e518 = if p.air_content > 0.0 {
+        (if t_7cd43 > 40.0 {
+                t_41f44
+            } else {
+                if t_7cd43 < -40.0 {
+                    0.0
+                } else {
+                    t_0449a * inv_t_c2b9b * t_61d65 * sign_t_7cd43 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
+                        + (if t_7cd43 >= 0.0 { t_41f44 } else { 0.0 })
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let gas_c = if t_43dd2 > 0.0 { t_43dd2 * t_b641f } else { 0.0 };
+    let t_5305e = if p.air_content > 0.0 {
+        (if t_3a736 > 40.0 {
+                t_e3f73
+            } else {
+                if t_3a736 < -40.0 {
+                    0.0
+                } else {
+                    (if t_3a736 >= 0.0 { t_e3f73 } else { 0.0 })
+                        + inv_t_e7c45 * t_6cc44 * t_8e46f * sign_t_3a736 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let t_56bf5 = if p.air_content > 0.0 {
+        (if t_7cd43 > 40.0 {
+                t_8ce25
+            } else {
+                if t_7cd43 < -40.0 {
+                    0.0
+                } else {
+                    t_0449a * inv_t_c2b9b * t_3bf6b * sign_t_7cd43 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
+                        + (if t_7cd43 >= 0.0 { t_8ce25 } else { 0.0 })
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let t_49b14 = t_2b16f * pre.inv_n_air * p.dp_vap / p_.powi(2)
+        + t_7a918 * t_86ea0 * p.air_solubility * pre.inv_p_atm / t_43dd2.powi(2)
+        - (if t_80ad2 > 40.0 {
+                0.0
+            } else {
+                if t_80ad2 < -40.0 {
+                    0.0
+                } else {
+                    -(t_2b16f * t_4fb37 * p.dp_vap * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm / t_7ccfd.powi(2))
+                }
+            })
+            * inv_t_43dd2
+            * p.air_solubility
+            * pre.inv_p_atm;
+    let t_5d56f = -(inv_t_43dd2 * t_86ea0 * p.air_solubility * pre.inv_p_atm) - pre.inv_n_air * inv_p_;
+    let t_c1258 = 1.0 + gas_c;
+    let t_10e2f = 1.0 + (if t_dd1e8 > 0.0 { t_dd1e8 * t_f5146 } else { 0.0 });
+    let inv_t_c1258_sq = 1.0 / t_c1258.powi(2);
+    let t_5eecd = if t_43dd2 > 0.0 {
+        t_7a918 * t_b641f
+            - t_2b16f * t_43dd2 * pre.inv_n_air * inv_p_ * p.dp_vap * t_b641f
+    } else {
+        0.0
+    };
+    let t_82d32 = 1.0 + (if t_dd758 > 0.0 { t_0a9e5 * t_dd758 } else { 0.0 });
+    let inv_t_c1258 = 1.0 / t_c1258;
+    let inv_t_82d32 = 1.0 / t_82d32;
+    let inv_t_82d32_sq = 1.0 / t_82d32.powi(2);
+    let inv_t_10e2f_sq = 1.0 / t_10e2f.powi(2);
+    let t_c0985 = if t_43dd2 > 0.0 { gas_c * t_5d56f } else { 0.0 };
+    let inv_t_10e2f = 1.0 / t_10e2f;
+    let t_0a421 = pre.t_45daf * t_4b71e * uf[1] * p.Cd * p.rho * t_afc0b * inv_t_10e2f;
+    let t_23ec3 = -(t_3c2f9
+        * pre.t_45daf
+        * inv_t_82d32_sq
+        * uf[0]
+        * p.Cd
+        * p.rho
+        * (if t_dd758 > 0.0 {
+            t_0a9e5 * t_56bf5
+                - t_0a9e5 * t_3bf6b * pre.inv_n_air * inv_t_9af89 * t_dd758
+        } else {
+            0.0
+        })
+        * t_afc0b);
+    let t_2cd8e = -(t_3c2f9
+        * (if t_dd758 > 0.0 {
+            t_0a9e5 * t_1e518
+                - t_0a9e5 * t_61d65 * pre.inv_n_air * inv_t_9af89 * t_dd758
+        } else {
+            0.0
+        })
+        * pre.t_45daf
+        * inv_t_82d32_sq
+        * uf[0]
+        * p.Cd
+        * p.rho
+        * t_afc0b);
+    let t_4c2df = inv_t_82d32 * pre.t_45daf * uf[0] * t_90f61 * p.Cd * p.rho * t_afc0b;
+    let t_7cf1d = pre.t_45daf * t_679bd * uf[1] * p.Cd * p.rho * t_afc0b * pre.inv_B * inv_t_10e2f;
+    let t_8439d = inv_t_82d32 * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b * pre.inv_B;
+    let t_84953 = -(pre.t_45daf
+        * (if t_dd1e8 > 0.0 {
+            t_1e3dc * t_f5146
+                - pre.inv_n_air * inv_t_f3716 * t_c86d6 * t_dd1e8 * t_f5146
+        } else {
+            0.0
+        })
+        * t_679bd
+        * uf[1]
+        * p.Cd
+        * p.rho
+        * t_afc0b
+        * inv_t_10e2f_sq);
+    let t_95c7f = -(pre.t_45daf
+        * t_679bd
+        * uf[1]
+        * p.Cd
+        * p.rho
+        * (if t_dd1e8 > 0.0 {
+            t_5305e * t_f5146
+                - pre.inv_n_air * t_6cc44 * inv_t_f3716 * t_dd1e8 * t_f5146
+        } else {
+            0.0
+        })
+        * t_afc0b
+        * inv_t_10e2f_sq);
+    let m_S = inv_t_82d32 * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b;
+    let t_c20b0 = pre.t_45daf * uf[1] * p.Cd * p.rho * t_afc0b * t_bea0f * inv_t_10e2f;
+    let m_D = pre.t_45daf * t_679bd * uf[1] * p.Cd * p.rho * t_afc0b * inv_t_10e2f;
+    let t_c7362 = xf[1] - p.rho * t_afc0b * V * inv_t_c1258;
+    let t_f93c4 = inv_t_82d32 * t_340b9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b;
+    let t_0a435 = t_23ec3 + t_7cf1d + t_8439d + t_84953 + t_c20b0 + t_f93c4;
+    let m_port = m_S + m_D;
+    let t_b49c6 = t_0a421 + t_95c7f;
+    let compressibility = pre.inv_B - t_3c0d9 * t_c0985 * inv_t_c1258;
+    let t_f5fa8 = t_2cd8e + t_4c2df;
+    let abs_m_port = m_port.abs();
+    let inv_compressibility = 1.0 / compressibility;
+    let sign_m_port = crate::sign(m_port);
+    let t_fb71f = t_3c0d9 * inv_t_c1258_sq * t_5eecd * t_c0985
+        - t_3c0d9
+            * inv_t_c1258
+            * (if t_43dd2 > 0.0 { gas_c * t_49b14 + t_5d56f * t_5eecd } else { 0.0 })
+        - (if t_a6fb9 > 40.0 {
+                0.0
+            } else {
+                if t_a6fb9 < -40.0 { 0.0 } else { t_29aa2 * pre.inv_dp_vap / t_a04dd.powi(2) }
+            })
+            * t_c0985
+            * inv_t_c1258;
+    let t_3d719 = t_23ec3
+        + t_7cf1d
+        + t_8439d
+        + t_84953
+        + t_c20b0
+        + t_0dff7 * abs_m_port
+        + t_f93c4
+        - t_0a435 * t_14209 * sign_m_port;
+    let t_42843 = t_2cd8e
+        + t_4c2df
+        + abs_m_port * t_a3878
+        - t_14209 * t_f5fa8 * sign_m_port;
+    let t_4d8d0 = t_0a421
+        + abs_m_port * t_eb6b2
+        + t_95c7f
+        - t_14209 * t_b49c6 * sign_m_port;
+    let t_889d4 = m_S + m_D - t_14209 * abs_m_port;
+    let t_901c4 = t_14209 * t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b * t_f5fa8 * sign_m_port
+        - t_14209 * abs_m_port * pre.t_a96a6 * pre.inv_rho * t_c1258 * inv_t_afc0b
+        - abs_m_port * t_1abd9 * t_a3878 * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let t_a6025 = t_0a435 * t_14209 * t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b * sign_m_port
+        + t_14209 * abs_m_port * t_1abd9 * t_5eecd * pre.inv_rho * inv_t_afc0b
+        + t_14209 * abs_m_port * t_2b16f * p.dp_vap * pre.inv_rho * t_c1258 * inv_t_afc0b
+        - t_0dff7 * abs_m_port * t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b
+        - t_14209 * abs_m_port * t_1abd9 * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let t_fdb44 = t_14209 * abs_m_port * t_5eecd * pre.inv_rho * inv_t_afc0b
+        + t_0a435 * t_14209 * pre.inv_rho * t_c1258 * inv_t_afc0b * sign_m_port
+        - t_0dff7 * abs_m_port * pre.inv_rho * t_c1258 * inv_t_afc0b
+        - t_14209 * abs_m_port * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let Q = t_889d4 * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let t_11b30 = t_3d719 * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let t_3c9ad = t_5eecd * t_889d4 * pre.inv_rho * inv_t_afc0b;
+    let t_8134d = -(t_889d4 * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b);
+    let t_2b481 = t_11b30
+        + t_5eecd * pre.inv_tau_mass * pre.inv_rho * t_c7362 * inv_t_afc0b
+        + t_3c9ad
+        + pre.inv_tau_mass
+            * (inv_t_c1258_sq * t_5eecd * p.rho * t_afc0b * V
+                - p.rho * t_afc0b * pre.inv_B * V * inv_t_c1258)
+            * pre.inv_rho
+            * t_c1258
+            * inv_t_afc0b
+        + t_8134d
+        - pre.inv_tau_mass * pre.inv_B * pre.inv_rho * t_c1258 * t_c7362 * inv_t_afc0b;
     (
-        [[inv_V * t_3a902 * p.B, 0.0], [t_3a902, 0.0]],
         [
-            [inv_V * p.B * t_c6043, inv_V * p.B * t_fb9de],
-            [t_c6043, t_fb9de],
+            [
+                inv_V * inv_compressibility * t_2b481
+                    - inv_V
+                        * (Q
+                            + t_69ae7
+                            + pre.t_e8e37
+                            + pre.inv_tau_mass * pre.inv_rho * t_c1258 * t_c7362 * inv_t_afc0b)
+                        * t_fb71f
+                        / compressibility.powi(2),
+                inv_V * inv_compressibility * pre.inv_tau_mass * pre.inv_rho * t_c1258 * inv_t_afc0b,
+            ],
+            [t_3d719, 0.0],
         ],
         [
-            [t_b3263, 0.0],
-            [t_b409b, 0.0],
-            [t_80840 * sign_Q_port * t_fbd84 - t_55621 * abs_Q_port, 0.0],
-            [t_69ae7 + pre.t_e8e37, 0.0],
             [
-                Q_S
-                    + t_3a902 * xf[0]
-                    + t_69ae7
-                    + Q_D
-                    + pre.t_e8e37
-                    - abs_Q_port * t_fbd84,
-                0.0,
+                inv_V * inv_compressibility * t_4d8d0 * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                inv_V * inv_compressibility * t_42843 * pre.inv_rho * t_c1258 * inv_t_afc0b,
             ],
-            [t_908b4, 0.0],
-            [
-                Q_leak
-                    + t_17680 * t_80840 * sign_Q_port * t_fbd84
-                    - t_17680 * t_55621 * abs_Q_port,
-                0.0,
-            ],
+            [t_4d8d0, t_42843],
         ],
         [
-            [t_db8cf, 0.0],
-            [0.0, t_2ab79],
+            [pre.t_45daf * uf[1] * p.Cd * t_bea0f, 0.0],
+            [t_340b9 * pre.t_45daf * uf[0] * p.Cd, 0.0],
+            [t_fdb44, 0.0],
+            [-(t_2b16f * p.dp_vap * (pre.t_15f82 + p.Ac * t_625e9)), 0.0],
             [
-                pre.t_45daf * uf[1] * sign_Q_port * p.Cd * t_adf5b * t_fbd84
-                    - t_384cc * abs_Q_port,
-                pre.t_45daf * uf[0] * sign_Q_port * p.Cd * t_dc90c * t_fbd84
-                    - t_61601 * abs_Q_port,
+                (t_11b30 + t_3c9ad + t_8134d) * p_
+                    + t_2b16f * (Q + t_69ae7 + pre.t_e8e37) * p.dp_vap,
+                0.0,
+            ],
+            [t_54d3b, 0.0],
+            [t_a6025, 0.0],
+            [t_7cf1d + t_84953 + t_c20b0, 0.0],
+            [t_23ec3 + t_8439d + t_f93c4, 0.0],
+            [t_0a435 * t_14209 * sign_m_port - t_0dff7 * abs_m_port, 0.0],
+        ],
+        [
+            [pre.t_45daf * t_4b71e * uf[1] * p.Cd, 0.0],
+            [0.0, pre.t_45daf * uf[0] * t_90f61 * p.Cd],
+            [
+                t_14209 * t_b49c6 * pre.inv_rho * t_c1258 * inv_t_afc0b * sign_m_port
+                    - abs_m_port * pre.inv_rho * t_c1258 * inv_t_afc0b * t_eb6b2,
+                t_14209 * pre.inv_rho * t_c1258 * inv_t_afc0b * t_f5fa8 * sign_m_port
+                    - abs_m_port * t_a3878 * pre.inv_rho * t_c1258 * inv_t_afc0b,
             ],
             [0.0, 0.0],
-            [xf[0] * t_c6043, xf[0] * t_fb9de],
             [
-                pre.t_45daf * uf[1] * pre.t_733f7 * t_83569 * p.Cd
-                    + pre.t_45daf * uf[1] * p.Cd * t_adf5b * t_b4fe9,
-                t_32230 * pre.t_45daf * uf[0] * p.Cd * pre.t_a96a6
-                    + t_0f138 * pre.t_45daf * uf[0] * p.Cd * t_dc90c,
+                t_4d8d0 * p_ * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                t_42843 * p_ * pre.inv_rho * t_c1258 * inv_t_afc0b,
             ],
             [
-                t_17680 * pre.t_45daf * uf[1] * sign_Q_port * p.Cd * t_adf5b * t_fbd84
-                    - t_17680 * t_384cc * abs_Q_port,
-                t_17680 * pre.t_45daf * uf[0] * sign_Q_port * p.Cd * t_dc90c * t_fbd84
-                    - abs_Q_port * pre.t_a96a6 * t_fbd84
-                    - t_17680 * t_61601 * abs_Q_port,
+                pre.t_45daf * t_679bd * uf[1] * pre.t_733f7 * p.Cd
+                    + t_1f790 * pre.t_45daf * t_4b71e * uf[1] * p.Cd,
+                pre.t_45daf * uf[0] * t_90f61 * p.Cd * t_c94f0
+                    + t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * pre.t_a96a6,
+            ],
+            [
+                t_14209 * t_1abd9 * t_b49c6 * pre.inv_rho * t_c1258 * inv_t_afc0b * sign_m_port
+                    - abs_m_port * t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b * t_eb6b2,
+                t_901c4,
+            ],
+            [t_b49c6, 0.0],
+            [0.0, t_f5fa8],
+            [
+                t_14209 * t_b49c6 * sign_m_port - abs_m_port * t_eb6b2,
+                t_14209 * t_f5fa8 * sign_m_port - abs_m_port * t_a3878,
             ],
         ],
     )
@@ -325,7 +796,7 @@ pub fn family_i_jacobian(
 ///
 /// A member's states at t = 0.
 ///
-/// From `family i / hydraulics initial values over i`. Operations: 8.
+/// From `family i / hydraulics initial values over i`. Operations: 124.
 #[must_use]
 pub fn family_i_init(
     p: &crate::Params,
@@ -339,9 +810,71 @@ pub fn family_i_init(
     i: usize,
 ) -> [f64; 2] {
     let phi = q.phi[0];
+    let theta = q.theta[0];
     let i = i as f64;
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_a8240 = p.r - p.R * cos_theta;
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    [if phi_i.sin() >= 0.0 { p.PL0 } else { p.PH0 }, 0.0]
+    let cos_phi_i = phi_i.cos();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_e34f1 = if phi_i.sin() >= 0.0 { p.PL0 } else { p.PH0 };
+    let t_bee27 = (t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + t_c40a0
+        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_3bd43 = (p.air_content - p.air_solubility * t_e34f1 / p.p_atm) / p.dX_air;
+    let LC1 = p.LYtoVP
+        + cos_theta * rK_3
+        - p.LC2
+        - p.Lp1
+        - t_bee27
+        - p.R * sin_theta;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
+    let z = t_bee27
+        + p.R * sin_theta
+        - t_b2ff6.sqrt()
+        - cos_phi_i * p.R * sin_theta;
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let t_13fd0 = if p.air_content > 0.0 {
+        p.dX_air
+            * (if t_3bd43 > 40.0 {
+                t_3bd43
+            } else {
+                if t_3bd43 < -40.0 {
+                    0.0
+                } else {
+                    (1.0 + (-t_3bd43.abs()).exp()).ln() + t_3bd43.max(0.0)
+                }
+            })
+    } else {
+        0.0
+    };
+    let t_95f9e = p.rho
+        * V
+        * ((t_e34f1 - p.p_atm) / p.B).exp()
+        / (1.0
+            + (if t_13fd0 > 0.0 {
+                t_13fd0 * (p.p_atm / t_e34f1).powf(1.0 / p.n_air)
+            } else {
+                0.0
+            }));
+    [t_e34f1, t_95f9e]
 }
 /// Hydraulics `runtime-function arguments over i`, one of the family over `i`.
 ///
@@ -361,40 +894,241 @@ pub fn family_i_extern_args(p: &crate::Params, q: &crate::Coords, i: usize) -> [
 ///
 /// The rates of the global states.
 ///
-/// From `hydraulics global rates`. Operations: 2.
+/// From `hydraulics global rates`. Operations: 86.
 #[must_use]
 pub fn global_rates(
-    _p: &crate::Params,
+    p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
+    xg: &[f64],
     _ug: &[f64],
     sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
     _w: &[f64],
 ) -> [f64; 2] {
-    [sums[0], sums[1] - sums[2]]
+    let inv_n_air = 1.0 / p.n_air;
+    let minus_p_atm = -p.p_atm;
+    let inv_B = 1.0 / p.B;
+    let inv_rho = 1.0 / p.rho;
+    let inv_dX_air = 1.0 / p.dX_air;
+    let inv_p_atm = 1.0 / p.p_atm;
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
+    let t_a093d = (p.air_content - P_H * p.air_solubility * inv_p_atm) * inv_dX_air;
+    let t_cb904 = (p.air_content - P_L * p.air_solubility * inv_p_atm) * inv_dX_air;
+    let t_2b7b8 = if p.air_content > 0.0 {
+        (if t_a093d > 40.0 {
+                t_a093d
+            } else {
+                if t_a093d < -40.0 {
+                    0.0
+                } else {
+                    (1.0 + (-t_a093d.abs()).exp()).ln() + t_a093d.max(0.0)
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let t_76515 = if p.air_content > 0.0 {
+        (if t_cb904 > 40.0 {
+                t_cb904
+            } else {
+                if t_cb904 < -40.0 {
+                    0.0
+                } else {
+                    t_cb904.max(0.0) + (1.0 + (-t_cb904.abs()).exp()).ln()
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let t_96ec8 = sums[7]
+        * (1.0
+            + (if t_2b7b8 > 0.0 {
+                (p.p_atm / P_H).powf(inv_n_air) * t_2b7b8
+            } else {
+                0.0
+            }))
+        * inv_rho
+        / ((minus_p_atm + P_H) * inv_B).exp();
+    let t_bfae4 = (sums[8] - sums[9])
+        * (1.0
+            + (if t_76515 > 0.0 {
+                (p.p_atm / P_L).powf(inv_n_air) * t_76515
+            } else {
+                0.0
+            }))
+        * inv_rho
+        / (inv_B * (P_L + minus_p_atm)).exp();
+    [t_96ec8, t_bfae4]
 }
 /// Hydraulics `global jacobian`.
 ///
 /// The derivatives of the global rates with respect to the global states and to the family sums.
 ///
-/// From `hydraulics global jacobian`. Operations: 0.
+/// From `hydraulics global jacobian`. Operations: 181.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn global_jacobian(
-    _p: &crate::Params,
+    p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
+    xg: &[f64],
     _ug: &[f64],
-    _sums: &[f64],
+    sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
     _w: &[f64],
-) -> ([[f64; 2]; 2], [[f64; 7]; 2]) {
+) -> ([[f64; 2]; 2], [[f64; 10]; 2]) {
+    let inv_n_air = 1.0 / p.n_air;
+    let minus_p_atm = -p.p_atm;
+    let t_8806f = 1.0 / xg[1];
+    let inv_B = 1.0 / p.B;
+    let t_bf766 = 1.0 / xg[0];
+    let inv_rho = 1.0 / p.rho;
+    let inv_dX_air = 1.0 / p.dX_air;
+    let inv_p_atm = 1.0 / p.p_atm;
+    let t_034ac = sums[8] - sums[9];
+    let t_9e3f0 = (p.VmaxL * t_8806f).powf(p.n_poly);
+    let t_ed4f4 = (p.VmaxH * t_bf766).powf(p.n_poly);
+    let P_L = if p.p_suction > 0.0 { p.p_suction } else { p.PminL * t_9e3f0 };
+    let t_733f7 = if p.p_discharge > 0.0 { 0.0 } else { -(p.n_poly * p.PminH * t_bf766 * t_ed4f4) };
+    let P_H = if p.p_discharge > 0.0 { p.p_discharge } else { p.PminH * t_ed4f4 };
+    let t_a96a6 = if p.p_suction > 0.0 { 0.0 } else { -(p.PminL * p.n_poly * t_8806f * t_9e3f0) };
+    let inv_P_H = 1.0 / P_H;
+    let inv_P_L = 1.0 / P_L;
+    let t_b3602 = -(t_a96a6 * p.air_solubility * inv_dX_air * inv_p_atm);
+    let t_e987c = -(t_733f7 * p.air_solubility * inv_dX_air * inv_p_atm);
+    let t_1334f = (inv_P_L * p.p_atm).powf(inv_n_air);
+    let t_169a8 = (inv_P_H * p.p_atm).powf(inv_n_air);
+    let t_a093d = (p.air_content - P_H * p.air_solubility * inv_p_atm) * inv_dX_air;
+    let t_cb904 = (p.air_content - P_L * p.air_solubility * inv_p_atm) * inv_dX_air;
+    let t_224b6 = 1.0 / ((minus_p_atm + P_H) * inv_B).exp();
+    let t_6d12c = 1.0 / (inv_B * (P_L + minus_p_atm)).exp();
+    let t_9d258 = (-t_a093d.abs()).exp();
+    let t_c3e86 = (-t_cb904.abs()).exp();
+    let t_13e9c = 1.0 + t_9d258;
+    let t_26531 = 1.0 + t_c3e86;
+    let t_bbc02 = if t_a093d > 40.0 {
+        t_e987c
+    } else {
+        if t_a093d < -40.0 {
+            0.0
+        } else {
+            crate::sign(t_a093d)
+                    * t_733f7
+                    * t_9d258
+                    * p.air_solubility
+                    * inv_dX_air
+                    * inv_p_atm
+                    / t_13e9c
+                + (if t_a093d >= 0.0 { t_e987c } else { 0.0 })
+        }
+    };
+    let t_d02c6 = if t_cb904 > 40.0 {
+        t_b3602
+    } else {
+        if t_cb904 < -40.0 {
+            0.0
+        } else {
+            crate::sign(t_cb904)
+                    * t_a96a6
+                    * t_c3e86
+                    * p.air_solubility
+                    * inv_dX_air
+                    * inv_p_atm
+                    / t_26531
+                + (if t_cb904 >= 0.0 { t_b3602 } else { 0.0 })
+        }
+    };
+    let t_2b7b8 = if p.air_content > 0.0 {
+        (if t_a093d > 40.0 {
+                t_a093d
+            } else {
+                if t_a093d < -40.0 { 0.0 } else { t_13e9c.ln() + t_a093d.max(0.0) }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let t_76515 = if p.air_content > 0.0 {
+        (if t_cb904 > 40.0 {
+                t_cb904
+            } else {
+                if t_cb904 < -40.0 { 0.0 } else { t_cb904.max(0.0) + t_26531.ln() }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let t_846bc = 1.0 + (if t_2b7b8 > 0.0 { t_169a8 * t_2b7b8 } else { 0.0 });
+    let t_b4036 = 1.0 + (if t_76515 > 0.0 { t_1334f * t_76515 } else { 0.0 });
+    let t_099a3 = t_034ac
+        * t_6d12c
+        * (if t_76515 > 0.0 {
+            t_1334f * (if p.air_content > 0.0 { p.dX_air * t_d02c6 } else { 0.0 })
+                - t_1334f * inv_n_air * t_76515 * inv_P_L * t_a96a6
+        } else {
+            0.0
+        })
+        * inv_rho;
+    let t_f9c29 = t_224b6
+        * sums[7]
+        * inv_rho
+        * (if t_2b7b8 > 0.0 {
+            t_169a8 * (if p.air_content > 0.0 { t_bbc02 * p.dX_air } else { 0.0 })
+                - t_169a8 * t_2b7b8 * inv_P_H * inv_n_air * t_733f7
+        } else {
+            0.0
+        });
     (
-        [[0.0, 0.0], [0.0, 0.0]],
-        [[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 1.0, -1.0, 0.0, 0.0, 0.0, 0.0]],
+        [
+            [
+                t_f9c29
+                    - t_224b6 * sums[7] * t_733f7 * t_846bc * inv_B * inv_rho,
+                0.0,
+            ],
+            [
+                0.0,
+                t_099a3
+                    - t_034ac * t_6d12c * t_a96a6 * t_b4036 * inv_B * inv_rho,
+            ],
+        ],
+        [
+            [
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                t_224b6 * t_846bc * inv_rho,
+                0.0,
+                0.0,
+            ],
+            [
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                t_6d12c * t_b4036 * inv_rho,
+                -(t_6d12c * t_b4036 * inv_rho),
+            ],
+        ],
     )
 }
 /// Hydraulics `global initial values`.

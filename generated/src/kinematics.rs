@@ -2543,10 +2543,10 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
 }
 /// Output `p_cyl`, one of the family over `i`.
 ///
-/// From `family i / output p_cyl`. Operations: 0.
+/// From `family i / output p_cyl`. Operations: 17.
 #[must_use]
 pub fn output_p_cyl(
-    _p: &crate::Params,
+    p: &crate::Params,
     _q: &crate::Coords,
     xf: &[f64],
     _xg: &[f64],
@@ -2556,11 +2556,22 @@ pub fn output_p_cyl(
     _w: &[f64],
     _i: usize,
 ) -> f64 {
-    xf[0]
+    let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
+    p.dp_vap
+            * (if t_a6fb9 > 40.0 {
+                t_a6fb9
+            } else {
+                if t_a6fb9 < -40.0 {
+                    0.0
+                } else {
+                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+                }
+            })
+        + p.p_vap
 }
 /// Output `q_cyl`, one of the family over `i`.
 ///
-/// From `family i / output q_cyl`. Operations: 86.
+/// From `family i / output q_cyl`. Operations: 207.
 #[must_use]
 pub fn output_q_cyl(
     p: &crate::Params,
@@ -2576,9 +2587,15 @@ pub fn output_q_cyl(
     let phi_d = q.phi[1];
     let A_port = uf[0] + uf[1];
     let minus_PlossL = -p.PlossL;
-    let t_d4677 = -xf[0];
+    let inv_n_air = 1.0 / p.n_air;
+    let minus_p_vap = -p.p_vap;
+    let inv_rho = 1.0 / p.rho;
     let p_lam_sq = p.p_lam.powi(2);
-    let t_45daf = (2.0 / p.rho).sqrt();
+    let inv_dX_air = 1.0 / p.dX_air;
+    let inv_p_atm = 1.0 / p.p_atm;
+    let t_45daf = (2.0 * inv_rho).sqrt();
+    let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
+    let t_afc0b = ((xf[0] - p.p_atm) / p.B).exp();
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -2589,44 +2606,129 @@ pub fn output_q_cyl(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let t_0f138 = minus_PlossL + P_L + t_d4677;
     let PS = minus_PlossL + P_L;
     let PD = P_H + p.PlossH;
-    let t_b4fe9 = P_H + p.PlossH + t_d4677;
+    let t_ac751 = if t_a6fb9 > 40.0 {
+        t_a6fb9
+    } else {
+        if t_a6fb9 < -40.0 {
+            0.0
+        } else {
+            (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+        }
+    };
+    let t_66964 = -(p.dp_vap * t_ac751);
+    let t_6cf15 = p.dp_vap * t_ac751;
+    let t_1f790 = t_66964 + P_H + minus_p_vap + p.PlossH;
+    let p_ = t_6cf15 + p.p_vap;
+    let t_c94f0 = minus_PlossL + P_L + t_66964 + minus_p_vap;
     let P_port = if A_port > 0.0 {
         (uf[1] * PD + uf[0] * PS) / A_port
     } else {
-        xf[0]
+        p_
     };
-    let Q_S = (if p.p_lam > 0.0 {
-            t_0f138 / (t_0f138.powi(2) + p_lam_sq).sqrt().sqrt()
+    let t_9af89 = p_.max(PS);
+    let t_f3716 = p_.max(PD);
+    let t_80ad2 = (p.air_content - p_ * p.air_solubility * inv_p_atm) * inv_dX_air;
+    let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * inv_p_atm) * inv_dX_air;
+    let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * inv_p_atm) * inv_dX_air;
+    let t_f01d9 = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
+            + 0.01 * p.eta_a0
+            + 0.01 * p.eta_a1 * phi_d / p.n_rated)
+        * (-(p.eta_b0 * (t_6cf15 + p.p_vap - P_port).abs())).exp();
+    let eta_v = 1.0_f64.min(t_f01d9);
+    let t_43dd2 = if p.air_content > 0.0 {
+        (if t_80ad2 > 40.0 {
+                t_80ad2
+            } else {
+                if t_80ad2 < -40.0 {
+                    0.0
+                } else {
+                    t_80ad2.max(0.0) + (1.0 + (-t_80ad2.abs()).exp()).ln()
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let t_dd1e8 = if p.air_content > 0.0 {
+        (if t_3a736 > 40.0 {
+                t_3a736
+            } else {
+                if t_3a736 < -40.0 {
+                    0.0
+                } else {
+                    (1.0 + (-t_3a736.abs()).exp()).ln() + t_3a736.max(0.0)
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let t_dd758 = if p.air_content > 0.0 {
+        (if t_7cd43 > 40.0 {
+                t_7cd43
+            } else {
+                if t_7cd43 < -40.0 {
+                    0.0
+                } else {
+                    (1.0 + (-t_7cd43.abs()).exp()).ln() + t_7cd43.max(0.0)
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let gas_c = if t_43dd2 > 0.0 {
+        t_43dd2 * (p.p_atm / p_).powf(inv_n_air)
+    } else {
+        0.0
+    };
+    let m_S = (if p.p_lam > 0.0 {
+            t_c94f0 / (t_c94f0.powi(2) + p_lam_sq).sqrt().sqrt()
         } else {
-            crate::sign(t_0f138) * t_0f138.abs().sqrt()
+            t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
         })
         * t_45daf
         * uf[0]
-        * p.Cd;
-    let Q_D = t_45daf
-        * uf[1]
+        * p.Cd
+        * p.rho
+        * t_afc0b
+        / (1.0
+            + (if t_dd758 > 0.0 {
+                (p.p_atm / t_9af89).powf(inv_n_air) * t_dd758
+            } else {
+                0.0
+            }));
+    let m_D = t_45daf
         * (if p.p_lam > 0.0 {
-            t_b4fe9 / (t_b4fe9.powi(2) + p_lam_sq).sqrt().sqrt()
+            t_1f790 / (p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
         } else {
-            crate::sign(t_b4fe9) * t_b4fe9.abs().sqrt()
+            t_1f790.abs().sqrt() * crate::sign(t_1f790)
         })
-        * p.Cd;
-    let Q_port = Q_S + Q_D;
-    let t_621bb = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
-            + 0.01 * p.eta_a0
-            + 0.01 * p.eta_a1 * phi_d / p.n_rated)
-        * (-(p.eta_b0 * (xf[0] - P_port).abs())).exp();
-    let eta_v = 1.0_f64.min(t_621bb);
-    Q_S + Q_D - Q_port.abs() * (1.0 - eta_v)
+        * uf[1]
+        * p.Cd
+        * p.rho
+        * t_afc0b
+        / (1.0
+            + (if t_dd1e8 > 0.0 {
+                t_dd1e8 * (p.p_atm / t_f3716).powf(inv_n_air)
+            } else {
+                0.0
+            }));
+    let m_port = m_S + m_D;
+    (m_S + m_D - (1.0 - eta_v) * m_port.abs())
+        * inv_rho
+        * (1.0 + gas_c)
+        / t_afc0b
 }
-/// Output `w_cyl`, one of the family over `i`.
+/// Output `m_cyl`, one of the family over `i`.
 ///
-/// From `family i / output w_cyl`. Operations: 0.
+/// oil in cylinder i, with its air.
+///
+/// From `family i / output m_cyl`. Operations: 0.
 #[must_use]
-pub fn output_w_cyl(
+pub fn output_m_cyl(
     _p: &crate::Params,
     _q: &crate::Coords,
     xf: &[f64],
@@ -2638,6 +2740,201 @@ pub fn output_w_cyl(
     _i: usize,
 ) -> f64 {
     xf[1]
+}
+/// Output `m_drift_cyl`, one of the family over `i`.
+///
+/// the oil cylinder i holds less the oil its pressure stands for: the integrator's error, pulled
+/// back over tau_mass.
+///
+/// From `family i / output m_drift_cyl`. Operations: 140.
+#[must_use]
+pub fn output_m_drift_cyl(
+    p: &crate::Params,
+    q: &crate::Coords,
+    xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    _w: &[f64],
+    i: usize,
+) -> f64 {
+    let phi = q.phi[0];
+    let theta = q.theta[0];
+    let i = i as f64;
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let R_sq = p.R.powi(2);
+    let rK_3 = p.Ry + p.Lis;
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
+    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
+    let t_a8240 = p.r - p.R * cos_theta;
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let cos_phi_i = phi_i.cos();
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let t_bee27 = (t_365b2
+        + LCR_sq
+        + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
+        + t_3ae81 * sin_theta * t_a8240
+        + t_c40a0
+        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let LC1 = p.LYtoVP
+        + cos_theta * rK_3
+        - p.LC2
+        - p.Lp1
+        - t_bee27
+        - p.R * sin_theta;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
+    let z = t_bee27
+        + p.R * sin_theta
+        - t_b2ff6.sqrt()
+        - cos_phi_i * p.R * sin_theta;
+    let p_ = p.dp_vap
+            * (if t_a6fb9 > 40.0 {
+                t_a6fb9
+            } else {
+                if t_a6fb9 < -40.0 {
+                    0.0
+                } else {
+                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+                }
+            })
+        + p.p_vap;
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
+    let t_43dd2 = if p.air_content > 0.0 {
+        (if t_80ad2 > 40.0 {
+                t_80ad2
+            } else {
+                if t_80ad2 < -40.0 {
+                    0.0
+                } else {
+                    t_80ad2.max(0.0) + (1.0 + (-t_80ad2.abs()).exp()).ln()
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let gas_c = if t_43dd2 > 0.0 {
+        t_43dd2 * (p.p_atm / p_).powf(1.0 / p.n_air)
+    } else {
+        0.0
+    };
+    xf[1]
+        - p.rho * ((xf[0] - p.p_atm) / p.B).exp() * V / (1.0 + gas_c)
+}
+/// Output `gas_cyl`, one of the family over `i`.
+///
+/// share of cylinder i's volume that is free air.
+///
+/// From `family i / output gas_cyl`. Operations: 48.
+#[must_use]
+pub fn output_gas_cyl(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    _w: &[f64],
+    _i: usize,
+) -> f64 {
+    let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
+    let p_ = p.dp_vap
+            * (if t_a6fb9 > 40.0 {
+                t_a6fb9
+            } else {
+                if t_a6fb9 < -40.0 {
+                    0.0
+                } else {
+                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+                }
+            })
+        + p.p_vap;
+    let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
+    let t_43dd2 = if p.air_content > 0.0 {
+        (if t_80ad2 > 40.0 {
+                t_80ad2
+            } else {
+                if t_80ad2 < -40.0 {
+                    0.0
+                } else {
+                    t_80ad2.max(0.0) + (1.0 + (-t_80ad2.abs()).exp()).ln()
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let gas_c = if t_43dd2 > 0.0 {
+        t_43dd2 * (p.p_atm / p_).powf(1.0 / p.n_air)
+    } else {
+        0.0
+    };
+    gas_c / (1.0 + gas_c)
+}
+/// Output `vapour_cyl`, one of the family over `i`.
+///
+/// share of cylinder i's volume that is vapour.
+///
+/// From `family i / output vapour_cyl`. Operations: 57.
+#[must_use]
+pub fn output_vapour_cyl(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    _w: &[f64],
+    _i: usize,
+) -> f64 {
+    let minus_p_vap = -p.p_vap;
+    let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
+    let t_ac751 = if t_a6fb9 > 40.0 {
+        t_a6fb9
+    } else {
+        if t_a6fb9 < -40.0 {
+            0.0
+        } else {
+            (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+        }
+    };
+    let p_ = p.dp_vap * t_ac751 + p.p_vap;
+    let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
+    let t_43dd2 = if p.air_content > 0.0 {
+        (if t_80ad2 > 40.0 {
+                t_80ad2
+            } else {
+                if t_80ad2 < -40.0 {
+                    0.0
+                } else {
+                    t_80ad2.max(0.0) + (1.0 + (-t_80ad2.abs()).exp()).ln()
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let gas_c = if t_43dd2 > 0.0 {
+        t_43dd2 * (p.p_atm / p_).powf(1.0 / p.n_air)
+    } else {
+        0.0
+    };
+    (1.0 - ((minus_p_vap + xf[0] - p.dp_vap * t_ac751) / p.B).exp()) / (1.0 + gas_c)
 }
 /// Output `q_discharge`.
 ///
@@ -3194,5 +3491,5 @@ pub fn output_power_delivered(
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
     let PS = P_L - p.PlossL;
-    (-P_H - p.PlossH) * sums[0] - PS * (sums[1] - sums[2])
+    sums[0] * (-P_H - p.PlossH) - PS * (sums[1] - sums[2])
 }

@@ -3,7 +3,7 @@
 
 //! Parameters, coordinates and families of the model.
 /// The number of parameters, base and derived.
-pub const N_PARAMS: usize = 155;
+pub const N_PARAMS: usize = 162;
 /// Every parameter of the model, in SI. Names are the seed's wherever the
 /// seed names the quantity.
 #[allow(non_snake_case)]
@@ -195,7 +195,7 @@ pub struct Params {
     pub eta_b0: f64,
     /// laminar transition pressure of the orifice law; 0 gives the pure square-root law \[Pa\]
     pub p_lam: f64,
-    /// vapour pressure of the oil: a cylinder below it cavitates \[Pa\]
+    /// vapour pressure of the oil: no cylinder's pressure goes below it \[Pa\]
     pub p_vap: f64,
     /// radius of the outer land of the valve plate (Figure 2-5) \[m\]
     pub R1: f64,
@@ -224,6 +224,24 @@ pub struct Params {
     /// oil in the convergent end of a cylinder, a frustum from bore to port (Figure 3-14) \[m^3\],
     /// derived
     pub Vfixed: f64,
+    /// air in the oil, free and dissolved, as its volume at p_atm per volume of oil; 0 is the pure
+    /// liquid \[1\]
+    pub air_content: f64,
+    /// Bunsen coefficient of air in the oil: the volume at p_atm it dissolves per volume of oil and
+    /// per p_atm of pressure (Henry's law) \[1\]
+    pub air_solubility: f64,
+    /// polytropic exponent of the free air's bubbles \[1\]
+    pub n_air: f64,
+    /// atmospheric pressure: the air's reference, and the pressure at which the oil has density rho
+    /// \[Pa\]
+    pub p_atm: f64,
+    /// width over which the vapour floor's corner is rounded \[Pa\]
+    pub dp_vap: f64,
+    /// width over which the onset of free air is rounded, as a volume fraction \[1\]
+    pub dX_air: f64,
+    /// time over which a cylinder's pressure is pulled back to the pressure of the oil it holds
+    /// \[s\]
+    pub tau_mass: f64,
     /// mass of nitrogen in the HPA \[kg\]
     pub MH: f64,
     /// mass of nitrogen in the LPA \[kg\]
@@ -446,6 +464,13 @@ impl Params {
             h_leak: next(),
             Ace: derived(next()),
             Vfixed: derived(next()),
+            air_content: next(),
+            air_solubility: next(),
+            n_air: next(),
+            p_atm: next(),
+            dp_vap: next(),
+            dX_air: next(),
+            tau_mass: next(),
             MH: next(),
             ML: next(),
             RN: next(),
@@ -622,6 +647,13 @@ impl Params {
             self.h_leak,
             self.Ace,
             self.Vfixed,
+            self.air_content,
+            self.air_solubility,
+            self.n_air,
+            self.p_atm,
+            self.dp_vap,
+            self.dX_air,
+            self.tau_mass,
             self.MH,
             self.ML,
             self.RN,
@@ -1601,9 +1633,9 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         name: "p_vap",
         dim: [-2i8, 2i8, -4i8, 0i8],
         unit: "Pa",
-        doc: "vapour pressure of the oil: a cylinder below it cavitates",
+        doc: "vapour pressure of the oil: no cylinder's pressure goes below it",
         default: None,
-        lower: Some((0.0, false)),
+        lower: Some((0.0, true)),
         derived: false,
         source: "param p_vap",
     },
@@ -1726,6 +1758,76 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         lower: None,
         derived: true,
         source: "param Vfixed",
+    },
+    crate::ParamInfo {
+        name: "air_content",
+        dim: [0i8, 0i8, 0i8, 0i8],
+        unit: "1",
+        doc: "air in the oil, free and dissolved, as its volume at p_atm per volume of oil; 0 is the pure liquid",
+        default: None,
+        lower: Some((0.0, false)),
+        derived: false,
+        source: "param air_content",
+    },
+    crate::ParamInfo {
+        name: "air_solubility",
+        dim: [0i8, 0i8, 0i8, 0i8],
+        unit: "1",
+        doc: "Bunsen coefficient of air in the oil: the volume at p_atm it dissolves per volume of oil and per p_atm of pressure (Henry's law)",
+        default: Some(0.09),
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "param air_solubility",
+    },
+    crate::ParamInfo {
+        name: "n_air",
+        dim: [0i8, 0i8, 0i8, 0i8],
+        unit: "1",
+        doc: "polytropic exponent of the free air's bubbles",
+        default: Some(1.4),
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "param n_air",
+    },
+    crate::ParamInfo {
+        name: "p_atm",
+        dim: [-2i8, 2i8, -4i8, 0i8],
+        unit: "Pa",
+        doc: "atmospheric pressure: the air's reference, and the pressure at which the oil has density rho",
+        default: Some(101325.0),
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "param p_atm",
+    },
+    crate::ParamInfo {
+        name: "dp_vap",
+        dim: [-2i8, 2i8, -4i8, 0i8],
+        unit: "Pa",
+        doc: "width over which the vapour floor's corner is rounded",
+        default: Some(500.0),
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "param dp_vap",
+    },
+    crate::ParamInfo {
+        name: "dX_air",
+        dim: [0i8, 0i8, 0i8, 0i8],
+        unit: "1",
+        doc: "width over which the onset of free air is rounded, as a volume fraction",
+        default: Some(0.0001),
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "param dX_air",
+    },
+    crate::ParamInfo {
+        name: "tau_mass",
+        dim: [0i8, 0i8, 2i8, 0i8],
+        unit: "s",
+        doc: "time over which a cylinder's pressure is pulled back to the pressure of the oil it holds",
+        default: Some(1e-5),
+        lower: Some((0.0, true)),
+        derived: false,
+        source: "param tau_mass",
     },
     crate::ParamInfo {
         name: "MH",

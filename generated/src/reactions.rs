@@ -899,7 +899,7 @@ pub fn joint_walls(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load pressure`. Operations: 85.
+/// From `family i / load pressure`. Operations: 102.
 #[must_use]
 pub fn load_pressure(
     p: &crate::Params,
@@ -916,11 +916,12 @@ pub fn load_pressure(
     let theta = q.theta[0];
     let i = i as f64;
     let cos_theta = theta.cos();
+    let minus_p_vap = -p.p_vap;
     let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
-    let t_5894a = p.p_case - xf[0];
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(p.Ry * sin_theta);
+    let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let cos_phi_i = phi_i.cos();
     let cos_phi_i_sq = cos_phi_i.powi(2);
@@ -935,6 +936,18 @@ pub fn load_pressure(
         + t_b2ff6.sqrt()
         - cos_theta * rK_3
         - p.Ry;
+    let t_a1fa9 = p.p_case
+        + minus_p_vap
+        - p.dp_vap
+            * (if t_a6fb9 > 40.0 {
+                t_a6fb9
+            } else {
+                if t_a6fb9 < -40.0 {
+                    0.0
+                } else {
+                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+                }
+            });
     (
         [
             rE_1,
@@ -949,7 +962,7 @@ pub fn load_pressure(
                 + p.Lp1 * cos_theta
                 - cos_phi_i * sin_theta * p.r,
         ],
-        [0.0, -(p.Ac * t_5894a * sin_theta), p.Ac * t_5894a * cos_theta],
+        [0.0, -(p.Ac * sin_theta * t_a1fa9), p.Ac * cos_theta * t_a1fa9],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1302,7 +1315,7 @@ pub fn load_hose_discharge(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load piston_on_oil`. Operations: 85.
+/// From `family i / load piston_on_oil`. Operations: 102.
 #[must_use]
 pub fn load_piston_on_oil(
     p: &crate::Params,
@@ -1321,9 +1334,9 @@ pub fn load_piston_on_oil(
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
     let rK_3 = p.Ry + p.Lis;
-    let t_6fa51 = xf[0] - p.p_case;
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(p.Ry * sin_theta);
+    let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let cos_phi_i = phi_i.cos();
     let cos_phi_i_sq = cos_phi_i.powi(2);
@@ -1338,6 +1351,18 @@ pub fn load_piston_on_oil(
         + t_b2ff6.sqrt()
         - cos_theta * rK_3
         - p.Ry;
+    let t_08e7a = p.dp_vap
+            * (if t_a6fb9 > 40.0 {
+                t_a6fb9
+            } else {
+                if t_a6fb9 < -40.0 {
+                    0.0
+                } else {
+                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+                }
+            })
+        + p.p_vap
+        - p.p_case;
     (
         [
             rE_1,
@@ -1352,7 +1377,7 @@ pub fn load_piston_on_oil(
                 + p.Lp1 * cos_theta
                 - cos_phi_i * sin_theta * p.r,
         ],
-        [0.0, -(p.Ac * t_6fa51 * sin_theta), p.Ac * t_6fa51 * cos_theta],
+        [0.0, -(t_08e7a * p.Ac * sin_theta), t_08e7a * p.Ac * cos_theta],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1360,7 +1385,7 @@ pub fn load_piston_on_oil(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load port_on_oil`. Operations: 53.
+/// From `family i / load port_on_oil`. Operations: 70.
 #[must_use]
 pub fn load_port_on_oil(
     p: &crate::Params,
@@ -1380,6 +1405,7 @@ pub fn load_port_on_oil(
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
     let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let cos_phi_i = phi_i.cos();
     let P_L = if p.p_suction > 0.0 {
@@ -1397,18 +1423,29 @@ pub fn load_port_on_oil(
     let PD = P_H + p.PlossH;
     let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
     let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
+    let p_ = p.dp_vap
+            * (if t_a6fb9 > 40.0 {
+                t_a6fb9
+            } else {
+                if t_a6fb9 < -40.0 {
+                    0.0
+                } else {
+                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+                }
+            })
+        + p.p_vap;
     let P_port = if A_port > 0.0 {
         (uf[1] * PD + uf[0] * PS) / A_port
     } else {
-        xf[0]
+        p_
     };
-    let t_d609c = p.p_case - P_port;
+    let t_12594 = p.p_case - P_port;
     (
         [rE_1, port_2, port_3],
         [
             0.0,
-            -(A_port * sin_theta * t_d609c),
-            A_port * cos_theta * t_d609c,
+            -(t_12594 * A_port * sin_theta),
+            t_12594 * A_port * cos_theta,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1417,7 +1454,7 @@ pub fn load_port_on_oil(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load jet`. Operations: 83.
+/// From `family i / load jet`. Operations: 101.
 #[must_use]
 pub fn load_jet(
     p: &crate::Params,
@@ -1435,11 +1472,12 @@ pub fn load_jet(
     let i = i as f64;
     let A_port = uf[0] + uf[1];
     let cos_theta = theta.cos();
+    let minus_p_vap = -p.p_vap;
     let sin_theta = theta.sin();
-    let t_d4677 = -xf[0];
     let p_lam_sq = p.p_lam.powi(2);
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_45daf = (2.0 / p.rho).sqrt();
+    let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
     let t_db4eb = 1.0 / A_port.max(1e-6);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let cos_phi_i = phi_i.cos();
@@ -1453,35 +1491,45 @@ pub fn load_jet(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let t_0f138 = P_L + t_d4677 - p.PlossL;
     let rE_1 = phi_i.sin() * p.r;
-    let t_b4fe9 = P_H + p.PlossH + t_d4677;
     let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
     let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
-    let Q_S = (if p.p_lam > 0.0 {
-            t_0f138 / (t_0f138.powi(2) + p_lam_sq).sqrt().sqrt()
+    let t_66964 = -(p.dp_vap
+        * (if t_a6fb9 > 40.0 {
+            t_a6fb9
         } else {
-            crate::sign(t_0f138) * t_0f138.abs().sqrt()
+            if t_a6fb9 < -40.0 {
+                0.0
+            } else {
+                (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+            }
+        }));
+    let t_1f790 = t_66964 + P_H + minus_p_vap + p.PlossH;
+    let t_c94f0 = P_L + t_66964 + minus_p_vap - p.PlossL;
+    let Q_D = t_45daf
+        * (if p.p_lam > 0.0 {
+            t_1f790 / (p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
+        } else {
+            t_1f790.abs().sqrt() * crate::sign(t_1f790)
+        })
+        * uf[1]
+        * p.Cd;
+    let Q_S = (if p.p_lam > 0.0 {
+            t_c94f0 / (t_c94f0.powi(2) + p_lam_sq).sqrt().sqrt()
+        } else {
+            t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
         })
         * t_45daf
         * uf[0]
         * p.Cd;
-    let Q_D = t_45daf
-        * uf[1]
-        * (if p.p_lam > 0.0 {
-            t_b4fe9 / (t_b4fe9.powi(2) + p_lam_sq).sqrt().sqrt()
-        } else {
-            crate::sign(t_b4fe9) * t_b4fe9.abs().sqrt()
-        })
-        * p.Cd;
-    let Q_port = Q_S + Q_D;
+    let Q_port = Q_D + Q_S;
     let Q_port_sq = Q_port.powi(2);
     (
         [rE_1, port_2, port_3],
         [
             0.0,
             Q_port_sq * sin_theta * p.rho * t_db4eb,
-            -(Q_port_sq * cos_theta * p.rho * t_db4eb),
+            -(cos_theta * Q_port_sq * p.rho * t_db4eb),
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1490,7 +1538,7 @@ pub fn load_jet(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load oil_on_plate`. Operations: 53.
+/// From `family i / load oil_on_plate`. Operations: 70.
 #[must_use]
 pub fn load_oil_on_plate(
     p: &crate::Params,
@@ -1510,6 +1558,7 @@ pub fn load_oil_on_plate(
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
     let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let cos_phi_i = phi_i.cos();
     let P_L = if p.p_suction > 0.0 {
@@ -1527,18 +1576,29 @@ pub fn load_oil_on_plate(
     let PD = P_H + p.PlossH;
     let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
     let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
+    let p_ = p.dp_vap
+            * (if t_a6fb9 > 40.0 {
+                t_a6fb9
+            } else {
+                if t_a6fb9 < -40.0 {
+                    0.0
+                } else {
+                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+                }
+            })
+        + p.p_vap;
     let P_port = if A_port > 0.0 {
         (uf[1] * PD + uf[0] * PS) / A_port
     } else {
-        xf[0]
+        p_
     };
-    let t_84257 = P_port - p.p_case;
+    let t_81de1 = P_port - p.p_case;
     (
         [rE_1, port_2, port_3],
         [
             0.0,
-            -(A_port * t_84257 * sin_theta),
-            A_port * cos_theta * t_84257,
+            -(A_port * t_81de1 * sin_theta),
+            A_port * cos_theta * t_81de1,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1700,6 +1760,13 @@ pub fn reactions_i_0_system(
         - lf[26] * w[8] * mem.t_e76e8
         - lf[21] * w[8]
         - w[8] * p.rCR * mem.t_e04d0 * lf[19] * mem.rE_3;
+    let t_63091 = w[8] * lf[31]
+        + mem.t_3678c * pre.cos_theta * lf[7]
+        + mem.t_177df * pre.cos_theta * lf[8]
+        + w[7] * p.g * p.Mp
+        + t_d83dd
+        - w[2] * p.Mp * mem.t_fe2f1
+        - w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9;
     let t_6c9c2 = w[8] * p.rCR * mem.t_ba1fb * mem.t_e04d0 * lf[19]
         + lf[24] * w[8] * mem.t_e76e8
         - w[8] * lf[23]
@@ -1707,17 +1774,10 @@ pub fn reactions_i_0_system(
         - w[2] * mem.t_9c40f
         - w[8] * lf[29]
         - mem.t_204c8 * w[8] * lf[25];
-    let t_af609 = w[8] * lf[31]
-        + mem.t_3678c * pre.cos_theta * lf[7]
-        + mem.t_177df * pre.cos_theta * lf[8]
-        + w[7] * p.g * p.Mp
-        + t_d83dd
-        - w[0] * p.Ac * mem.t_5894a * pre.sin_theta
-        - w[2] * p.Mp * mem.t_fe2f1;
-    let t_e1953 = -((mem.t_3678c * pre.sin_theta * lf[7]
+    let t_9801e = -((mem.t_3678c * pre.sin_theta * lf[7]
+            + w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9
             + lf[32] * w[8]
             + mem.t_177df * lf[8] * pre.sin_theta
-            + w[0] * p.Ac * mem.t_5894a * pre.cos_theta
             + t_ff726
             - w[2] * p.Mp * mem.t_ee3ee)
         * pre.cos_theta);
@@ -1748,7 +1808,7 @@ pub fn reactions_i_0_system(
             mem.t_e0c20,
         ],
         [
-            pre.sin_theta * t_af609 + t_e1953,
+            t_63091 * pre.sin_theta + t_9801e,
             w[2] * p.MCR * mem.t_d528c - lf[24] * w[8] - w[8] * lf[18],
             w[2] * mem.t_7f890 * p.MCR
                 + t_d83dd
@@ -1784,28 +1844,28 @@ pub fn reactions_i_1_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_80bbc = lf[32] * w[8]
+    let t_2a49d = w[8] * lf[31]
+        + mem.t_177df * pre.cos_theta * lf[8]
+        + w[7] * p.g * p.Mp
+        - lf[5]
+        - w[2] * p.Mp * mem.t_fe2f1
+        - w[8] * lf[25]
+        - w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9;
+    let t_36bbd = w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9
+        + lf[32] * w[8]
         + mem.t_177df * lf[8] * pre.sin_theta
-        + w[0] * p.Ac * mem.t_5894a * pre.cos_theta
         - lf[6]
         - w[2] * p.Mp * mem.t_ee3ee
         - lf[26] * w[8];
-    let t_c349e = w[8] * lf[31]
-        + mem.t_177df * pre.cos_theta * lf[8]
-        + w[7] * p.g * p.Mp
-        - w[0] * p.Ac * mem.t_5894a * pre.sin_theta
-        - lf[5]
-        - w[2] * p.Mp * mem.t_fe2f1
-        - w[8] * lf[25];
-    let t_86bf5 = -(mem.t_3678c * t_80bbc * pre.sin_theta)
-        - mem.t_3678c * pre.cos_theta * t_c349e
+    let t_8c7e3 = -(mem.t_3678c * t_36bbd * pre.sin_theta)
+        - t_2a49d * mem.t_3678c * pre.cos_theta
         - mem.t_177df
             * (w[8] * lf[30]
                 - mem.t_3678c * lf[8]
                 - lf[4]
                 - lf[24] * w[8]
                 - w[2] * p.Mp * mem.t_f819c);
-    ([1.0], [t_86bf5])
+    ([1.0], [t_8c7e3])
 }
 /// Reactions `reactions_i_2`, one of the family over `i`.
 ///
@@ -1830,28 +1890,28 @@ pub fn reactions_i_2_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_355f7 = mem.t_3678c * pre.sin_theta * lf[7]
+    let t_7c8c1 = w[8] * lf[31]
+        + mem.t_3678c * pre.cos_theta * lf[7]
+        + w[7] * p.g * p.Mp
+        - lf[5]
+        - w[2] * p.Mp * mem.t_fe2f1
+        - w[8] * lf[25]
+        - w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9;
+    let t_da784 = mem.t_3678c * pre.sin_theta * lf[7]
+        + w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9
         + lf[32] * w[8]
-        + w[0] * p.Ac * mem.t_5894a * pre.cos_theta
         - lf[6]
         - w[2] * p.Mp * mem.t_ee3ee
         - lf[26] * w[8];
-    let t_e1d40 = w[8] * lf[31]
-        + mem.t_3678c * pre.cos_theta * lf[7]
-        + w[7] * p.g * p.Mp
-        - w[0] * p.Ac * mem.t_5894a * pre.sin_theta
-        - lf[5]
-        - w[2] * p.Mp * mem.t_fe2f1
-        - w[8] * lf[25];
-    let t_ba931 = mem.t_3678c
+    let t_820a5 = mem.t_3678c
             * (w[8] * lf[30]
                 + mem.t_177df * lf[7]
                 - lf[4]
                 - lf[24] * w[8]
                 - w[2] * p.Mp * mem.t_f819c)
-        - mem.t_177df * pre.cos_theta * t_e1d40
-        - mem.t_177df * t_355f7 * pre.sin_theta;
-    ([1.0], [t_ba931])
+        - mem.t_177df * pre.cos_theta * t_7c8c1
+        - mem.t_177df * pre.sin_theta * t_da784;
+    ([1.0], [t_820a5])
 }
 /// Reactions `reactions_i_3`, one of the family over `i`.
 ///
@@ -1877,11 +1937,11 @@ pub fn reactions_i_3_system(
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
     let t_9c8d6 = -lf[4] - lf[24] * w[8];
-    let t_e2ffa = pre.sin_theta * (-lf[6] - lf[26] * w[8]) * p.rWP
+    let t_44a62 = pre.sin_theta * (-lf[6] - lf[26] * w[8]) * p.rWP
         + w[2] * mem.t_d1c00
         + lf[33] * w[8]
+        + w[0] * mem.t_a5559
         + pre.cos_theta * (-lf[5] - w[8] * lf[25]) * p.rWP
-        + w[0] * mem.t_51a5c
         - w[8] * lf[27]
         - mem.t_3678c * lf[10];
     let t_2dca2 = -(mem.t_3678c
@@ -1900,7 +1960,7 @@ pub fn reactions_i_3_system(
             - w[8] * lf[29])
         * mem.t_3678c
         * pre.sin_theta);
-    ([1.0], [t_2dca2 + t_adc21 - mem.t_177df * t_e2ffa])
+    ([1.0], [t_2dca2 + t_adc21 - mem.t_177df * t_44a62])
 }
 /// Reactions `reactions_i_4`, one of the family over `i`.
 ///
@@ -1926,12 +1986,12 @@ pub fn reactions_i_4_system(
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
     let t_9c8d6 = -lf[4] - lf[24] * w[8];
-    let t_6c2df = pre.sin_theta * (-lf[6] - lf[26] * w[8]) * p.rWP
+    let t_e9ded = pre.sin_theta * (-lf[6] - lf[26] * w[8]) * p.rWP
         + w[2] * mem.t_d1c00
         + lf[33] * w[8]
         + mem.t_177df * lf[9]
+        + w[0] * mem.t_a5559
         + pre.cos_theta * (-lf[5] - w[8] * lf[25]) * p.rWP
-        + w[0] * mem.t_51a5c
         - w[8] * lf[27];
     let t_0252b = -(mem.t_177df
         * pre.sin_theta
@@ -1949,7 +2009,7 @@ pub fn reactions_i_4_system(
             - lf[11] * pre.sin_theta
             - pre.cos_theta * t_9c8d6 * p.rWP
             - w[8] * lf[28]));
-    ([1.0], [t_0252b + t_23e0c + mem.t_3678c * t_6c2df])
+    ([1.0], [t_0252b + t_23e0c + mem.t_3678c * t_e9ded])
 }
 /// Reactions `reactions_i_5`, one of the family over `i`.
 ///
@@ -2014,23 +2074,23 @@ pub fn reactions_i_6_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_1dea4 = mem.t_22ea6 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
+    let t_807f8 = mem.t_74ad3 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
         + mem.t_177df * pre.cos_theta * lf[13]
         + w[7] * p.g * p.rho * mem.V
         - p.rho * w[5] * mem.V * mem.t_cbce5
-        - w[0] * mem.A_port * pre.sin_theta * mem.t_d609c
-        - lf[14] * pre.sin_theta
-        - w[0] * p.Ac * mem.t_6fa51 * pre.sin_theta;
-    let t_a7c98 = mem.t_177df * lf[13] * pre.sin_theta
+        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
+        - w[0] * mem.t_12594 * mem.A_port * pre.sin_theta
+        - lf[14] * pre.sin_theta;
+    let t_a3411 = w[0] * mem.t_12594 * mem.A_port * pre.cos_theta
+        + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
+        + mem.t_177df * lf[13] * pre.sin_theta
         + lf[14] * pre.cos_theta
-        + w[0] * p.Ac * mem.t_6fa51 * pre.cos_theta
-        + w[0] * mem.A_port * pre.cos_theta * mem.t_d609c
-        - mem.t_22ea6 * pre.cos_theta * p.rho * w[5] * mem.t_db4eb
+        - pre.cos_theta * mem.t_74ad3 * p.rho * w[5] * mem.t_db4eb
         - p.rho * w[5] * mem.V * mem.t_d76a4;
-    let t_da78b = -(t_1dea4 * mem.t_3678c * pre.cos_theta)
-        - mem.t_3678c * pre.sin_theta * t_a7c98
+    let t_621fc = -(mem.t_3678c * pre.cos_theta * t_807f8)
+        - mem.t_3678c * pre.sin_theta * t_a3411
         - (-(mem.t_3678c * lf[13]) - p.rho * w[5] * mem.V * mem.t_f819c) * mem.t_177df;
-    ([1.0], [t_da78b])
+    ([1.0], [t_621fc])
 }
 /// Reactions `reactions_i_7`, one of the family over `i`.
 ///
@@ -2055,25 +2115,25 @@ pub fn reactions_i_7_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_1a4b9 = mem.t_22ea6 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
+    let t_69835 = mem.t_74ad3 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
         + mem.t_3678c * lf[12] * pre.cos_theta
         + w[7] * p.g * p.rho * mem.V
         - p.rho * w[5] * mem.V * mem.t_cbce5
-        - w[0] * mem.A_port * pre.sin_theta * mem.t_d609c
-        - lf[14] * pre.sin_theta
-        - w[0] * p.Ac * mem.t_6fa51 * pre.sin_theta;
-    let t_9767d = mem.t_3678c * lf[12] * pre.sin_theta
+        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
+        - w[0] * mem.t_12594 * mem.A_port * pre.sin_theta
+        - lf[14] * pre.sin_theta;
+    let t_c0ca9 = w[0] * mem.t_12594 * mem.A_port * pre.cos_theta
+        + mem.t_3678c * lf[12] * pre.sin_theta
+        + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
         + lf[14] * pre.cos_theta
-        + w[0] * p.Ac * mem.t_6fa51 * pre.cos_theta
-        + w[0] * mem.A_port * pre.cos_theta * mem.t_d609c
-        - mem.t_22ea6 * pre.cos_theta * p.rho * w[5] * mem.t_db4eb
+        - pre.cos_theta * mem.t_74ad3 * p.rho * w[5] * mem.t_db4eb
         - p.rho * w[5] * mem.V * mem.t_d76a4;
     (
         [1.0],
         [
             mem.t_3678c * (mem.t_177df * lf[12] - p.rho * w[5] * mem.V * mem.t_f819c)
-                - mem.t_177df * pre.sin_theta * t_9767d
-                - mem.t_177df * t_1a4b9 * pre.cos_theta,
+                - mem.t_177df * t_69835 * pre.cos_theta
+                - mem.t_177df * pre.sin_theta * t_c0ca9,
         ],
     )
 }
@@ -2100,20 +2160,20 @@ pub fn reactions_i_8_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_047b2 = mem.t_3678c * lf[12] * pre.sin_theta
-        + mem.t_177df * lf[13] * pre.sin_theta
-        + w[0] * p.Ac * mem.t_6fa51 * pre.cos_theta
-        + w[0] * mem.A_port * pre.cos_theta * mem.t_d609c
-        - mem.t_22ea6 * pre.cos_theta * p.rho * w[5] * mem.t_db4eb
-        - p.rho * w[5] * mem.V * mem.t_d76a4;
-    let t_5c0d0 = mem.t_22ea6 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
+    let t_19a90 = mem.t_74ad3 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
         + mem.t_3678c * lf[12] * pre.cos_theta
         + mem.t_177df * pre.cos_theta * lf[13]
         + w[7] * p.g * p.rho * mem.V
         - p.rho * w[5] * mem.V * mem.t_cbce5
-        - w[0] * mem.A_port * pre.sin_theta * mem.t_d609c
-        - w[0] * p.Ac * mem.t_6fa51 * pre.sin_theta;
-    ([1.0], [t_5c0d0 * pre.sin_theta - t_047b2 * pre.cos_theta])
+        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
+        - w[0] * mem.t_12594 * mem.A_port * pre.sin_theta;
+    let t_95004 = w[0] * mem.t_12594 * mem.A_port * pre.cos_theta
+        + mem.t_3678c * lf[12] * pre.sin_theta
+        + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
+        + mem.t_177df * lf[13] * pre.sin_theta
+        - pre.cos_theta * mem.t_74ad3 * p.rho * w[5] * mem.t_db4eb
+        - p.rho * w[5] * mem.V * mem.t_d76a4;
+    ([1.0], [t_19a90 * pre.sin_theta - pre.cos_theta * t_95004])
 }
 /// Reactions `reactions_i_9`, one of the family over `i`.
 ///
@@ -2138,14 +2198,14 @@ pub fn reactions_i_9_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_0d289 = -(mem.t_3678c
+    let t_41c76 = -(mem.t_3678c
             * pre.sin_theta
             * (mem.t_177df * lf[16] * pre.sin_theta + pre.cos_theta * lf[17] + mem.t_4b66c * w[5]))
-        - mem.t_177df * (mem.t_481b3 * w[5] + w[0] * mem.t_30c2e - mem.t_3678c * lf[16])
+        - mem.t_177df * (mem.t_481b3 * w[5] + w[0] * mem.t_7577a - mem.t_3678c * lf[16])
         - mem.t_3678c
             * pre.cos_theta
             * (mem.t_177df * pre.cos_theta * lf[16] + mem.t_ad09c * w[5] - pre.sin_theta * lf[17]);
-    ([1.0], [t_0d289])
+    ([1.0], [t_41c76])
 }
 /// Reactions `reactions_i_10`, one of the family over `i`.
 ///
@@ -2170,14 +2230,14 @@ pub fn reactions_i_10_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_c268d = mem.t_3678c * (mem.t_481b3 * w[5] + w[0] * mem.t_30c2e + mem.t_177df * lf[15])
+    let t_37b0e = mem.t_3678c * (mem.t_481b3 * w[5] + mem.t_177df * lf[15] + w[0] * mem.t_7577a)
         - mem.t_177df
             * pre.sin_theta
             * (mem.t_3678c * pre.sin_theta * lf[15] + pre.cos_theta * lf[17] + mem.t_4b66c * w[5])
         - mem.t_177df
             * pre.cos_theta
             * (mem.t_3678c * pre.cos_theta * lf[15] + mem.t_ad09c * w[5] - pre.sin_theta * lf[17]);
-    ([1.0], [t_c268d])
+    ([1.0], [t_37b0e])
 }
 /// Reactions `reactions_i_11`, one of the family over `i`.
 ///
@@ -2217,7 +2277,7 @@ pub fn reactions_i_11_system(
 /// A member's joint reactions and loads on `main_shaft`, `barrel`, `yoke`: force, then moment about
 /// the CG, in A, each summed over the members.
 ///
-/// From `family i / reactions reaction sums over i`. Operations: 388.
+/// From `family i / reactions reaction sums over i`. Operations: 403.
 #[must_use]
 pub fn reaction_sums_i(
     p: &crate::Params,
@@ -2243,19 +2303,14 @@ pub fn reaction_sums_i(
     let t_51cc8 = -lf[0] - w[8] * lf[18];
     let t_e932a = -lf[1] - w[8] * lf[19];
     let t_fd3b2 = -lf[2] - lf[20] * w[8];
+    let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
     let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let P_port = if A_port > 0.0 {
-        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
-    } else {
-        xf[0]
-    };
     let phi_i = phi + t_bf276;
     let t_d72ce = phi + t_bf276 + pre.t_cbddb;
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
     let cos_t_d72ce = t_d72ce.cos();
     let sin_t_d72ce = t_d72ce.sin();
-    let t_84257 = P_port + pre.minus_p_case;
     let web_1 = pre.rm_port * sin_t_d72ce;
     let t_18f21 = -(sin_phi_i * pre.sin_theta * lf[7]);
     let t_21acb = -(pre.rm_port * cos_t_d72ce * pre.cos_theta);
@@ -2292,19 +2347,30 @@ pub fn reaction_sums_i(
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_e0329 = w[0]
-            * (A_port * pre.cos_theta * t_84257 * (t_5e0fe + pre.t_80e05 + pre.plate_2)
-                + A_port * t_84257 * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304))
-        + w[0]
-            * (t_25736 * pre.cos_theta * (t_21acb + pre.t_80e05 + pre.plate_2)
-                + t_25736 * (pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta);
     let t_d40af = pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt();
+    let p_ = p.dp_vap
+            * (if t_a6fb9 > 40.0 {
+                t_a6fb9
+            } else {
+                if t_a6fb9 < -40.0 {
+                    0.0
+                } else {
+                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+                }
+            })
+        + p.p_vap;
     let t_a5ead = pre.cos_theta * t_d40af;
     let t_f5c5d = -(pre.sin_theta * t_d40af);
+    let P_port = if A_port > 0.0 {
+        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
+    } else {
+        p_
+    };
     let t_cc98d = pre.t_438eb + t_5e0fe + pre.t_9dcc0 + pre.rI_2 + t_f5c5d;
     let rE_3 = pre.t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
     let t_f6e3d = pre.t_0c759 + pre.t_1a4ff + pre.t_6495a + t_882ec + t_a5ead;
     let t_ffd61 = t_5e0fe + cos_phi_i * p.R + pre.rI_2 + t_f5c5d;
+    let t_81de1 = P_port + pre.minus_p_case;
     let t_42316 = t_a2d21 * t_cc98d
         + sin_phi_i * lf[16]
         + w[0]
@@ -2342,6 +2408,12 @@ pub fn reaction_sums_i(
         - sin_phi_i * p.r * t_ef369
         - sin_phi_i * t_a2d21 * p.r;
     let t_e04d0 = 1.0 / (rE_3.powi(2) + t_ffd61.powi(2) + t_ba1fb.powi(2)).sqrt();
+    let t_01136 = w[0]
+            * (A_port * t_81de1 * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304)
+                + A_port * pre.cos_theta * t_81de1 * (t_5e0fe + pre.t_80e05 + pre.plate_2))
+        + w[0]
+            * (t_25736 * pre.cos_theta * (t_21acb + pre.t_80e05 + pre.plate_2)
+                + t_25736 * (pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta);
     [
         t_51cc8,
         t_e932a,
@@ -2377,13 +2449,13 @@ pub fn reaction_sums_i(
         t_e9207,
         t_69f46,
         0.0,
-        -(w[0] * A_port * t_84257 * pre.sin_theta)
+        -(w[0] * A_port * t_81de1 * pre.sin_theta)
             - w[0] * t_25736 * pre.sin_theta,
-        w[0] * A_port * pre.cos_theta * t_84257 + w[0] * t_25736 * pre.cos_theta,
-        t_e0329,
-        -(w[0] * A_port * pre.cos_theta * t_74e14 * t_84257)
+        w[0] * A_port * pre.cos_theta * t_81de1 + w[0] * t_25736 * pre.cos_theta,
+        t_01136,
+        -(w[0] * A_port * pre.cos_theta * t_74e14 * t_81de1)
             - w[0] * t_25736 * pre.cos_theta * t_e3559,
-        -(w[0] * A_port * t_74e14 * t_84257 * pre.sin_theta)
+        -(w[0] * A_port * t_74e14 * t_81de1 * pre.sin_theta)
             - w[0] * t_25736 * pre.sin_theta * t_e3559,
     ]
 }
@@ -3015,7 +3087,23 @@ pub fn reactions_global_9_system(
         - lg[32] * stg.sin_theta * stg.cos_phi
         - stg.sin_phi * stg.sin_theta * lg[31];
     let t_b11f1 = lg[36] + w[8] * lg[102];
-    let t_c40b4 = w[8] * lg[91]
+    let t_b7218 = stg.sin_theta * stg.cos_phi * lg[34]
+        + lg[35] * stg.cos_theta
+        + w[8] * lg[86]
+        + w[8] * lg[98]
+        + stg.sin_phi * stg.sin_theta * lg[33]
+        + stg.sin_phi * stg.sin_theta * lg[31]
+        + lg[32] * stg.sin_theta * stg.cos_phi
+        + w[8] * lg[92]
+        + stg.t_58762 * p.Mvp * w[6]
+        - w[8] * lg[110]
+        - w[0] * p.A_hose * stg.cos_theta_L * stg.PSg
+        - rs[14]
+        - w[0] * stg.PDg * p.A_hose * stg.cos_theta_L
+        - w[1] * stg.F_film * stg.cos_theta
+        - w[8] * lg[104];
+    let t_eb177 = lg[32] * stg.sin_phi - w[8] * lg[84] - lg[31] * stg.cos_phi;
+    let t_f9cbd = w[8] * lg[91]
         + p.Mvp * w[6] * stg.t_d6323
         + w[8] * lg[85]
         + stg.cos_theta * stg.sin_phi * lg[31]
@@ -3031,24 +3119,8 @@ pub fn reactions_global_9_system(
         - w[7] * p.g * p.Mvp
         - lg[35] * stg.sin_theta
         - w[8] * lg[103];
-    let t_eb177 = lg[32] * stg.sin_phi - w[8] * lg[84] - lg[31] * stg.cos_phi;
-    let t_eb922 = stg.sin_theta * stg.cos_phi * lg[34]
-        + lg[35] * stg.cos_theta
-        + w[8] * lg[86]
-        + w[8] * lg[98]
-        + stg.sin_phi * stg.sin_theta * lg[33]
-        + stg.sin_phi * stg.sin_theta * lg[31]
-        + lg[32] * stg.sin_theta * stg.cos_phi
-        + w[8] * lg[92]
-        + stg.t_58762 * p.Mvp * w[6]
-        - w[8] * lg[110]
-        - w[0] * p.A_hose * stg.cos_theta_L * stg.PSg
-        - rs[14]
-        - w[0] * stg.PDg * p.A_hose * stg.cos_theta_L
-        - w[1] * stg.F_film * stg.cos_theta
-        - w[8] * lg[104];
     let t_fdc6f = -(lg[35] * stg.cos_theta) - w[8] * lg[98];
-    let t_293de = w[8] * lg[94]
+    let t_15432 = w[8] * lg[94]
         + w[8] * lg[96] * stg.t_edc98
         + w[0] * stg.t_8b9b4 * p.A_hose * stg.cos_theta_L * stg.PSg
         + stg.cos_theta * t_b11f1 * p.rvpz
@@ -3061,14 +3133,14 @@ pub fn reactions_global_9_system(
         - t_22034 * p.rvpx
         - w[8] * lg[112]
         - stg.t_8119b * w[6]
-        - rs[16]
         - stg.t_7ab9b * t_eb177
         - p.rvpx * t_ac0e8
         - lg[106] * w[8]
+        - rs[16]
         - stg.t_024df * t_40578
         - p.rvpx * t_fdc6f
         - w[1] * stg.t_8b93d;
-    let t_4914e = stg.sin_theta * t_b11f1 * p.rvpz
+    let t_539fc = stg.sin_theta * t_b11f1 * p.rvpz
         + p.rvpx * t_96c4d
         + t_52b10 * p.rvpx
         + p.rvpx * t_97f71
@@ -3080,21 +3152,22 @@ pub fn reactions_global_9_system(
         + w[8] * lg[89]
         + w[8] * lg[108] * stg.sin_theta * p.rvpz
         + lg[95] * w[8]
-        - rs[17]
         - stg.t_4f4ef * w[6]
         - w[1] * stg.t_99ef0
         - w[8] * lg[103] * stg.t_e19eb
         - w[8] * lg[113]
+        - rs[17]
         - w[8] * lg[96] * stg.t_b82b0
         - w[8] * lg[107]
         - stg.t_23d80 * w[8] * lg[109];
-    let t_d35da = stg.t_024df * t_52b10
+    let t_a7682 = stg.t_024df * t_52b10
         + w[8] * lg[93]
         + p.Ivp11 * w[6] * theta_dd
         + t_96c4d * stg.t_edc98
         + w[8] * lg[99]
         + stg.t_7ab9b * t_97f71
         + w[8] * lg[87]
+        - rs[15]
         - w[0] * stg.t_9a137
         - w[8] * lg[110] * stg.sin_theta * p.rvpz
         - w[0] * stg.t_7ba66
@@ -3106,7 +3179,6 @@ pub fn reactions_global_9_system(
         - w[8] * lg[103] * stg.cos_theta * p.rvpz
         - w[8] * lg[111]
         - stg.t_b82b0 * t_fdc6f
-        - rs[15]
         - w[1] * stg.t_a9cc2;
     (
         [
@@ -3136,11 +3208,11 @@ pub fn reactions_global_9_system(
             stg.t_4da41,
         ],
         [
-            t_c40b4,
-            t_eb922,
-            t_d35da,
-            t_293de,
-            t_4914e,
+            t_f9cbd,
+            t_b7218,
+            t_a7682,
+            t_15432,
+            t_539fc,
             stg.t_46017 * w[6] * p.MAC - w[7] * p.g * p.MAC,
             w[6] * p.MAC * stg.t_f7b79,
             p.IAC11 * w[6] * stg.t_ce2c3,

@@ -8,7 +8,7 @@
 ///
 /// What the members' rates share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_rates`. Operations: 123.
+/// From `family i / stage prelude_i_rates`. Operations: 131.
 #[must_use]
 pub fn prelude_i_rates(
     p: &crate::Params,
@@ -23,6 +23,7 @@ pub fn prelude_i_rates(
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
     let sin_theta = theta.sin();
+    let inv_rho = 1.0 / p.rho;
     let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
@@ -73,11 +74,20 @@ pub fn prelude_i_rates(
     crate::PreludeIRates {
         inv_N: 1.0 / p.N,
         minus_PlossL,
+        inv_n_air: 1.0 / p.n_air,
+        inv_tau_mass: 1.0 / p.tau_mass,
         LCR_sq,
         cos_theta,
+        minus_p_atm: -p.p_atm,
+        minus_p_vap: -p.p_vap,
         sin_theta,
+        inv_B: 1.0 / p.B,
+        inv_dp_vap: 1.0 / p.dp_vap,
+        inv_rho,
         R_sq,
         p_lam_sq: p.p_lam.powi(2),
+        inv_dX_air: 1.0 / p.dX_air,
+        inv_p_atm: 1.0 / p.p_atm,
         t_3ae81,
         t_6e500: sin_half_theta,
         t_8d4ad: cos_half_theta,
@@ -89,7 +99,7 @@ pub fn prelude_i_rates(
             + 0.01 * p.eta_a0
             + 0.01 * p.eta_a1 * phi_d / p.n_rated,
         t_365b2,
-        t_45daf: (2.0 / p.rho).sqrt(),
+        t_45daf: (2.0 * inv_rho).sqrt(),
         t_6e500_sq: sin_half_theta_sq,
         t_a8240,
         t_e69ad,
@@ -109,7 +119,7 @@ pub fn prelude_i_rates(
 ///
 /// What the members' jacobian share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_jacobian`. Operations: 138.
+/// From `family i / stage prelude_i_jacobian`. Operations: 143.
 #[must_use]
 pub fn prelude_i_jacobian(
     p: &crate::Params,
@@ -126,6 +136,7 @@ pub fn prelude_i_jacobian(
     let t_8806f = 1.0 / xg[1];
     let sin_theta = theta.sin();
     let t_bf766 = 1.0 / xg[0];
+    let inv_rho = 1.0 / p.rho;
     let R_sq = p.R.powi(2);
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
@@ -158,6 +169,9 @@ pub fn prelude_i_jacobian(
         + (-1.0 + sin_theta_sq) * R_sq;
     let inv_sqrt_t_e6b40 = 1.0 / t_e6b40.sqrt();
     let sqrt_t_e6b40 = t_e6b40.sqrt();
+    let t_4449f = -(theta_d * sin_theta * rK_3)
+        - 0.5 * t_18fd7 * inv_sqrt_t_e6b40
+        - theta_d * p.R * cos_theta;
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
@@ -167,13 +181,20 @@ pub fn prelude_i_jacobian(
     crate::PreludeIJacobian {
         inv_N: 1.0 / p.N,
         minus_PlossL,
+        inv_n_air: 1.0 / p.n_air,
+        inv_tau_mass: 1.0 / p.tau_mass,
         LCR_sq,
         cos_theta,
+        minus_p_atm: -p.p_atm,
+        minus_p_vap: -p.p_vap,
         sin_theta,
-        t_b8bbf: -(2.0 * p.PlossH),
+        inv_B: 1.0 / p.B,
+        inv_dp_vap: 1.0 / p.dp_vap,
+        inv_rho,
         R_sq,
         p_lam_sq: p.p_lam.powi(2),
-        twice_PlossL: 2.0 * p.PlossL,
+        inv_dX_air: 1.0 / p.dX_air,
+        inv_p_atm: 1.0 / p.p_atm,
         t_3ae81,
         t_6e500: sin_half_theta,
         t_8d4ad: cos_half_theta,
@@ -185,7 +206,7 @@ pub fn prelude_i_jacobian(
             + 0.01 * p.eta_a0
             + 0.01 * p.eta_a1 * phi_d / p.n_rated,
         t_365b2,
-        t_45daf: (2.0 / p.rho).sqrt(),
+        t_45daf: (2.0 * inv_rho).sqrt(),
         t_6e500_sq: sin_half_theta_sq,
         t_a8240,
         t_e69ad,
@@ -193,25 +214,21 @@ pub fn prelude_i_jacobian(
         t_733f7: if p.p_discharge > 0.0 { 0.0 } else { -(p.n_poly * p.PminH * t_bf766 * t_ed4f4) },
         P_H,
         t_a96a6: if p.p_suction > 0.0 { 0.0 } else { -(p.PminL * p.n_poly * t_8806f * t_9e3f0) },
-        t_53012: -(2.0 * P_H),
         PS,
-        t_8c839: -(2.0 * P_L),
         PD,
         minus_P_L: -P_L,
         t_bee27: sqrt_t_e6b40,
         t_1c046: 0.5 * t_18fd7 * inv_sqrt_t_e6b40,
+        t_15f82: p.Ac * t_4449f,
         t_60343: p.Ac * LC1,
-        t_e8e37: -(p.Ac
-            * (-(theta_d * sin_theta * rK_3)
-                - 0.5 * t_18fd7 * inv_sqrt_t_e6b40
-                - theta_d * p.R * cos_theta)),
+        t_e8e37: -(p.Ac * t_4449f),
     }
 }
 /// Stage `prelude_i_reactions`, one of the family over `i`.
 ///
 /// What the members' reactions share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_reactions`. Operations: 223.
+/// From `family i / stage prelude_i_reactions`. Operations: 225.
 #[must_use]
 pub fn prelude_i_reactions(
     p: &crate::Params,
@@ -294,7 +311,9 @@ pub fn prelude_i_reactions(
         cos_theta,
         w_slip_sq: p.w_slip.powi(2),
         minus_rvpx: -p.rvpx,
+        minus_p_vap: -p.p_vap,
         sin_theta,
+        inv_dp_vap: 1.0 / p.dp_vap,
         minus_Ry: -p.Ry,
         minus_phi_d: -phi_d,
         R_sq,
@@ -383,7 +402,7 @@ pub fn prelude_i_reactions(
 /// What one member's reaction blocks share: computed once per member and instant, read by every
 /// block of every solve.
 ///
-/// From `family i / stage member_i_reactions`. Operations: 2501.
+/// From `family i / stage member_i_reactions`. Operations: 2521.
 #[must_use]
 pub fn member_i_reactions(
     p: &crate::Params,
@@ -402,16 +421,7 @@ pub fn member_i_reactions(
     let theta_dd = q.theta[2];
     let i = i as f64;
     let A_port = uf[0] + uf[1];
-    let t_d4677 = -xf[0];
-    let t_0f138 = pre.minus_PlossL + pre.P_L + t_d4677;
-    let t_5894a = p.p_case + t_d4677;
-    let t_6fa51 = xf[0] + pre.minus_p_case;
-    let t_b4fe9 = pre.P_H + p.PlossH + t_d4677;
-    let P_port = if A_port > 0.0 {
-        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
-    } else {
-        xf[0]
-    };
+    let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
     let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
@@ -466,22 +476,6 @@ pub fn member_i_reactions(
         - cos_phi_i * pre.theta_d_sq * pre.cos_theta
         - cos_phi_i * pre.sin_theta * theta_dd;
     let t_cf9bd = theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta;
-    let Q_S = (if p.p_lam > 0.0 {
-            t_0f138 / (t_0f138.powi(2) + pre.p_lam_sq).sqrt().sqrt()
-        } else {
-            crate::sign(t_0f138) * t_0f138.abs().sqrt()
-        })
-        * pre.t_45daf
-        * uf[0]
-        * p.Cd;
-    let Q_D = pre.t_45daf
-        * uf[1]
-        * (if p.p_lam > 0.0 {
-            t_b4fe9 / (t_b4fe9.powi(2) + pre.p_lam_sq).sqrt().sqrt()
-        } else {
-            crate::sign(t_b4fe9) * t_b4fe9.abs().sqrt()
-        })
-        * p.Cd;
     let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
         + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
         + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
@@ -512,7 +506,6 @@ pub fn member_i_reactions(
         - sin_phi_i * phi_d * t_7d5f5 * pre.sin_theta
         - sin_phi_i * phi_d * t_60be2 * pre.cos_theta;
     let t_a255d = pre.cos_theta * t_cf9bd - t_653ed * pre.sin_theta;
-    let Q_port = Q_S + Q_D;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -566,10 +559,23 @@ pub fn member_i_reactions(
         - t_86e4a * pre.sin_theta
         - theta_d * cos_phi_i_sq * phi_d * pre.cos_theta
         - theta_d * sin_phi_i * pre.sin_theta * t_a255d;
+    let t_ac751 = if t_a6fb9 > 40.0 {
+        t_a6fb9
+    } else {
+        if t_a6fb9 < -40.0 {
+            0.0
+        } else {
+            (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+        }
+    };
     let sqrt_t_b2ff6 = t_b2ff6.sqrt();
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let t_66964 = -(p.dp_vap * t_ac751);
+    let t_6cf15 = p.dp_vap * t_ac751;
     let t_d40af = pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + sqrt_t_b2ff6;
+    let t_08e7a = t_6cf15 + p.p_vap + pre.minus_p_case;
     let t_1215e = pre.theta_d_sq * pre.sin_theta * t_d40af;
+    let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
     let t_379da = pre.t_3ae9a
         + theta_d * cos_phi_i * p.R * pre.cos_theta
         + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
@@ -578,16 +584,24 @@ pub fn member_i_reactions(
     let t_4b8d6 = -(pre.theta_d_sq * pre.cos_theta * t_d40af);
     let z = pre.t_bee27 + pre.t_db498 - sqrt_t_b2ff6 - cos_phi_i * p.R * pre.sin_theta;
     let t_82804 = -(pre.sin_theta * t_d40af * theta_dd);
+    let p_ = t_6cf15 + p.p_vap;
+    let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
     let t_a5ead = pre.cos_theta * t_d40af;
     let t_b55c4 = sin_phi_i * t_66a34 * pre.sin_theta
         + cos_phi_i * t_6701a
         + sin_phi_i * pre.cos_theta * t_842a1;
     let t_c2fa7 = t_66a34 * pre.cos_theta - t_842a1 * pre.sin_theta;
+    let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
     let t_e37ed = cos_phi_i * t_66a34 * pre.sin_theta
         + cos_phi_i * pre.cos_theta * t_842a1
         - sin_phi_i * t_6701a;
     let t_f5c5d = -(pre.sin_theta * t_d40af);
     let t_03c3d = -(2.0 * theta_d * t_379da * pre.cos_theta);
+    let P_port = if A_port > 0.0 {
+        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
+    } else {
+        p_
+    };
     let t_2d90d = -(2.0 * theta_d * t_379da * pre.sin_theta);
     let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
         + pre.t_75c8b
@@ -674,6 +688,23 @@ pub fn member_i_reactions(
     let t_cc756 = pre.t_69faa + 0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq;
     let t_e0c20 = p.rCR * inv_sqrt_t_35286 * t_ffd61;
     let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
+    let Q_D = pre.t_45daf
+        * (if p.p_lam > 0.0 {
+            t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
+        } else {
+            t_1f790.abs().sqrt() * crate::sign(t_1f790)
+        })
+        * uf[1]
+        * p.Cd;
+    let Q_S = (if p.p_lam > 0.0 {
+            t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
+        } else {
+            t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
+        })
+        * pre.t_45daf
+        * uf[0]
+        * p.Cd;
+    let Q_port = Q_D + Q_S;
     let t_6d760 = t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61;
     let t_7eda6 = theta_d * sin_phi_i * t_56045 * p.rho * V * t_cc756
         + p.rho * t_b55c4 * V * t_cc756
@@ -981,13 +1012,9 @@ pub fn member_i_reactions(
         - t_49222 * t_7e440 * p.ICR33;
     crate::MemberIReactions {
         A_port,
-        t_5894a,
-        t_6fa51,
         t_db4eb: 1.0 / A_port.max(1e-6),
         t_177df: cos_phi_i,
         t_3678c: sin_phi_i,
-        t_51a5c: p.Ac * pre.t_467e2 * t_5894a * pre.cos_theta
-            + p.Ac * t_5894a * pre.t_803d9 * pre.sin_theta,
         t_ba1fb,
         t_cbce5: pre.t_1b855
             + t_23c36
@@ -1008,19 +1035,22 @@ pub fn member_i_reactions(
             + pre.t_a59ba
             + pre.t_a5b1c,
         t_f819c: t_8d65b + t_ec9f7,
-        t_d609c: p.p_case - P_port,
-        t_22ea6: Q_port.powi(2),
+        t_08e7a,
+        t_a1fa9,
         rE_3,
         t_ffd61,
+        t_a5559: p.Ac * pre.t_467e2 * pre.cos_theta * t_a1fa9
+            + p.Ac * pre.t_803d9 * pre.sin_theta * t_a1fa9,
         V,
-        t_30c2e: p.Ac
-                * (pre.t_0c759 + t_a5ead + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
-                * t_6fa51
-                * pre.sin_theta
-            + p.Ac
-                * t_6fa51
+        t_12594: p.p_case - P_port,
+        t_7577a: t_08e7a
+                * p.Ac
                 * pre.cos_theta
-                * (pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_f5c5d),
+                * (pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_f5c5d)
+            + t_08e7a
+                * p.Ac
+                * (pre.t_0c759 + t_a5ead + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
+                * pre.sin_theta,
         t_ee3ee: t_068af
             + t_2d90d
             + t_30fc2
@@ -1085,6 +1115,7 @@ pub fn member_i_reactions(
             - t_04f86 * t_56896 * t_62df6 * p.rCR
             - 0.5 * t_5e21e * t_62df6 * p.rCR * rE_3,
         t_d528c,
+        t_74ad3: Q_port.powi(2),
         t_481b3: sin_phi_i * t_88645 - cos_phi_i * t_7eda6,
         t_4b66c: -(0.5 * pre.cos_theta * p.rho * t_c2fa7 * V * pre.rp_sq)
             - cos_phi_i * t_88645 * pre.sin_theta
@@ -1107,7 +1138,7 @@ pub fn member_i_reactions(
 ///
 /// What the members' dynamics share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_dynamics`. Operations: 195.
+/// From `family i / stage prelude_i_dynamics`. Operations: 197.
 #[must_use]
 pub fn prelude_i_dynamics(
     p: &crate::Params,
@@ -1182,7 +1213,9 @@ pub fn prelude_i_dynamics(
         rCR_sq: p.rCR.powi(2),
         LCR_sq,
         cos_theta,
+        minus_p_vap: -p.p_vap,
         sin_theta,
+        inv_dp_vap: 1.0 / p.dp_vap,
         minus_Ry: -p.Ry,
         R_sq,
         p_lam_sq: p.p_lam.powi(2),

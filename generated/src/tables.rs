@@ -1015,7 +1015,7 @@ pub static SOURCES: [SourceInfo; N_SOURCES] = [
     },
 ];
 /// Every output of the model.
-pub static OUTPUTS: [OutputInfo; 39] = [
+pub static OUTPUTS: [OutputInfo; 42] = [
     OutputInfo {
         name: "stroke",
         family: Some(0),
@@ -1131,15 +1131,81 @@ pub static OUTPUTS: [OutputInfo; 39] = [
         ),
     },
     OutputInfo {
-        name: "w_cyl",
+        name: "m_cyl",
         family: Some(0),
-        source: "family i / output w_cyl",
-        doc: "",
-        unit: "m^3",
+        source: "family i / output m_cyl",
+        doc: "oil in cylinder i, with its air",
+        unit: "kg",
         dynamic: true,
         case: false,
         eval: |p, q, v, i| OutputValue::Scalar(
-            crate::output_w_cyl(
+            crate::output_m_cyl(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                v.sources,
+                i,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "m_drift_cyl",
+        family: Some(0),
+        source: "family i / output m_drift_cyl",
+        doc: "the oil cylinder i holds less the oil its pressure stands for: the integrator's error, pulled back over tau_mass",
+        unit: "kg",
+        dynamic: true,
+        case: false,
+        eval: |p, q, v, i| OutputValue::Scalar(
+            crate::output_m_drift_cyl(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                v.sources,
+                i,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "gas_cyl",
+        family: Some(0),
+        source: "family i / output gas_cyl",
+        doc: "share of cylinder i's volume that is free air",
+        unit: "1",
+        dynamic: true,
+        case: false,
+        eval: |p, q, v, i| OutputValue::Scalar(
+            crate::output_gas_cyl(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                v.sources,
+                i,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "vapour_cyl",
+        family: Some(0),
+        source: "family i / output vapour_cyl",
+        doc: "share of cylinder i's volume that is vapour",
+        unit: "1",
+        dynamic: true,
+        case: false,
+        eval: |p, q, v, i| OutputValue::Scalar(
+            crate::output_vapour_cyl(
                 p,
                 q,
                 v.own,
@@ -1752,7 +1818,7 @@ pub static OUTPUTS: [OutputInfo; 39] = [
     },
 ];
 /// Every output's name, in the order of [`OUTPUTS`].
-pub const OUTPUT_NAMES: [&str; 39] = [
+pub const OUTPUT_NAMES: [&str; 42] = [
     "stroke",
     "stroke_rate",
     "stroke_accel",
@@ -1762,7 +1828,10 @@ pub const OUTPUT_NAMES: [&str; 39] = [
     "v_cyl",
     "p_cyl",
     "q_cyl",
-    "w_cyl",
+    "m_cyl",
+    "m_drift_cyl",
+    "gas_cyl",
+    "vapour_cyl",
     "q_discharge",
     "q_suction",
     "q_leak",
@@ -1852,8 +1921,15 @@ pub mod output {
     pub const P_CYL: OutputId = OutputId::named("p_cyl");
     /// `q_cyl`:
     pub const Q_CYL: OutputId = OutputId::named("q_cyl");
-    /// `w_cyl`:
-    pub const W_CYL: OutputId = OutputId::named("w_cyl");
+    /// `m_cyl`: oil in cylinder i, with its air
+    pub const M_CYL: OutputId = OutputId::named("m_cyl");
+    /// `m_drift_cyl`: the oil cylinder i holds less the oil its pressure stands for: the
+    /// integrator's error, pulled back over tau_mass
+    pub const M_DRIFT_CYL: OutputId = OutputId::named("m_drift_cyl");
+    /// `gas_cyl`: share of cylinder i's volume that is free air
+    pub const GAS_CYL: OutputId = OutputId::named("gas_cyl");
+    /// `vapour_cyl`: share of cylinder i's volume that is vapour
+    pub const VAPOUR_CYL: OutputId = OutputId::named("vapour_cyl");
     /// `q_discharge`: flow delivered into the HPA
     pub const Q_DISCHARGE: OutputId = OutputId::named("q_discharge");
     /// `q_suction`: flow drawn from the LPA
@@ -2019,7 +2095,7 @@ pub static CLOSURES: [ClosureInfo; 7] = [
     },
 ];
 /// Every feasibility requirement of the model.
-pub static REQUIREMENTS: [RequireInfo; 19] = [
+pub static REQUIREMENTS: [RequireInfo; 20] = [
     RequireInfo {
         name: "barrel_clears_flange",
         family: None,
@@ -2127,6 +2203,15 @@ pub static REQUIREMENTS: [RequireInfo; 19] = [
         unit: "1",
         blame: &["zeta_1", "zeta_2"],
         margin: |p, q, _| crate::require_no_cross_porting(p, q),
+    },
+    RequireInfo {
+        name: "vapour_width",
+        family: None,
+        source: "requirement vapour_width",
+        doc: "the vapour floor is rounded over less than half the vapour pressure, so that no pressure reaches 0",
+        unit: "Pa",
+        blame: &["dp_vap"],
+        margin: |p, q, _| crate::require_vapour_width(p, q),
     },
     RequireInfo {
         name: "vapour_below_suction",
@@ -2360,18 +2445,18 @@ pub static STATES: [StateInfo; 4] = [
         source: "state V_L",
     },
     StateInfo {
-        name: "p",
+        name: "p_liq",
         family: Some(0),
         unit: "Pa",
-        doc: "pressure in cylinder i (3.218): the suction side starts at PmaxL, the discharge side at PminH",
-        source: "family i / state p",
+        doc: "the pressure of cylinder i's liquid if it could take tension, B ln(rho/rho0) + p_atm of its density (3.218): the suction side starts at PmaxL, the discharge side at PminH",
+        source: "family i / state p_liq",
     },
     StateInfo {
-        name: "W",
+        name: "m",
         family: Some(0),
-        unit: "m^3",
-        doc: "oil that has entered cylinder i since t = 0: with the gas volumes it makes oil conservation a checkable invariant",
-        source: "family i / state W",
+        unit: "kg",
+        doc: "oil in cylinder i, with its air, by mass",
+        source: "family i / state m",
     },
 ];
 /// Every runtime function of the model.
@@ -2413,7 +2498,7 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
         externs: &[0, 1, 2, 3],
         for_rates: &[true, true, false, false],
         read_by_mechanics: &[true, false],
-        sums: &[0, 1, 2, 3, 4, 5, 6],
+        sums: &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9],
         extern_args: |p, q, i, out| {
             out.copy_from_slice(&crate::family_i_extern_args(p, q, i))
         },
@@ -2481,7 +2566,7 @@ pub static GLOBAL_SYSTEM: Option<GlobalSystem> = Some(GlobalSystem {
     externs: &[],
     for_rates: &[],
     read_by_mechanics: &[true, true],
-    n_sums: 7,
+    n_sums: 10,
     extern_args: |p, q, out| out.copy_from_slice(&crate::global_extern_args(p, q)),
     init: |p, q, v, out| {
         out
@@ -2539,11 +2624,20 @@ fn copy_rows<const N: usize>(rows: &[[f64; N]], out: &mut [f64]) {
 pub struct PreludeIRates {
     pub(crate) inv_N: f64,
     pub(crate) minus_PlossL: f64,
+    pub(crate) inv_n_air: f64,
+    pub(crate) inv_tau_mass: f64,
     pub(crate) LCR_sq: f64,
     pub(crate) cos_theta: f64,
+    pub(crate) minus_p_atm: f64,
+    pub(crate) minus_p_vap: f64,
     pub(crate) sin_theta: f64,
+    pub(crate) inv_B: f64,
+    pub(crate) inv_dp_vap: f64,
+    pub(crate) inv_rho: f64,
     pub(crate) R_sq: f64,
     pub(crate) p_lam_sq: f64,
+    pub(crate) inv_dX_air: f64,
+    pub(crate) inv_p_atm: f64,
     pub(crate) t_3ae81: f64,
     pub(crate) t_6e500: f64,
     pub(crate) t_8d4ad: f64,
@@ -2574,11 +2668,20 @@ impl PreludeIRates {
     pub const UNSET: PreludeIRates = PreludeIRates {
         inv_N: f64::NAN,
         minus_PlossL: f64::NAN,
+        inv_n_air: f64::NAN,
+        inv_tau_mass: f64::NAN,
         LCR_sq: f64::NAN,
         cos_theta: f64::NAN,
+        minus_p_atm: f64::NAN,
+        minus_p_vap: f64::NAN,
         sin_theta: f64::NAN,
+        inv_B: f64::NAN,
+        inv_dp_vap: f64::NAN,
+        inv_rho: f64::NAN,
         R_sq: f64::NAN,
         p_lam_sq: f64::NAN,
+        inv_dX_air: f64::NAN,
+        inv_p_atm: f64::NAN,
         t_3ae81: f64::NAN,
         t_6e500: f64::NAN,
         t_8d4ad: f64::NAN,
@@ -2609,13 +2712,20 @@ impl PreludeIRates {
 pub struct PreludeIJacobian {
     pub(crate) inv_N: f64,
     pub(crate) minus_PlossL: f64,
+    pub(crate) inv_n_air: f64,
+    pub(crate) inv_tau_mass: f64,
     pub(crate) LCR_sq: f64,
     pub(crate) cos_theta: f64,
+    pub(crate) minus_p_atm: f64,
+    pub(crate) minus_p_vap: f64,
     pub(crate) sin_theta: f64,
-    pub(crate) t_b8bbf: f64,
+    pub(crate) inv_B: f64,
+    pub(crate) inv_dp_vap: f64,
+    pub(crate) inv_rho: f64,
     pub(crate) R_sq: f64,
     pub(crate) p_lam_sq: f64,
-    pub(crate) twice_PlossL: f64,
+    pub(crate) inv_dX_air: f64,
+    pub(crate) inv_p_atm: f64,
     pub(crate) t_3ae81: f64,
     pub(crate) t_6e500: f64,
     pub(crate) t_8d4ad: f64,
@@ -2633,13 +2743,12 @@ pub struct PreludeIJacobian {
     pub(crate) t_733f7: f64,
     pub(crate) P_H: f64,
     pub(crate) t_a96a6: f64,
-    pub(crate) t_53012: f64,
     pub(crate) PS: f64,
-    pub(crate) t_8c839: f64,
     pub(crate) PD: f64,
     pub(crate) minus_P_L: f64,
     pub(crate) t_bee27: f64,
     pub(crate) t_1c046: f64,
+    pub(crate) t_15f82: f64,
     pub(crate) t_60343: f64,
     pub(crate) t_e8e37: f64,
 }
@@ -2649,13 +2758,20 @@ impl PreludeIJacobian {
     pub const UNSET: PreludeIJacobian = PreludeIJacobian {
         inv_N: f64::NAN,
         minus_PlossL: f64::NAN,
+        inv_n_air: f64::NAN,
+        inv_tau_mass: f64::NAN,
         LCR_sq: f64::NAN,
         cos_theta: f64::NAN,
+        minus_p_atm: f64::NAN,
+        minus_p_vap: f64::NAN,
         sin_theta: f64::NAN,
-        t_b8bbf: f64::NAN,
+        inv_B: f64::NAN,
+        inv_dp_vap: f64::NAN,
+        inv_rho: f64::NAN,
         R_sq: f64::NAN,
         p_lam_sq: f64::NAN,
-        twice_PlossL: f64::NAN,
+        inv_dX_air: f64::NAN,
+        inv_p_atm: f64::NAN,
         t_3ae81: f64::NAN,
         t_6e500: f64::NAN,
         t_8d4ad: f64::NAN,
@@ -2673,13 +2789,12 @@ impl PreludeIJacobian {
         t_733f7: f64::NAN,
         P_H: f64::NAN,
         t_a96a6: f64::NAN,
-        t_53012: f64::NAN,
         PS: f64::NAN,
-        t_8c839: f64::NAN,
         PD: f64::NAN,
         minus_P_L: f64::NAN,
         t_bee27: f64::NAN,
         t_1c046: f64::NAN,
+        t_15f82: f64::NAN,
         t_60343: f64::NAN,
         t_e8e37: f64::NAN,
     };
@@ -2698,7 +2813,9 @@ pub struct PreludeIReactions {
     pub(crate) cos_theta: f64,
     pub(crate) w_slip_sq: f64,
     pub(crate) minus_rvpx: f64,
+    pub(crate) minus_p_vap: f64,
     pub(crate) sin_theta: f64,
+    pub(crate) inv_dp_vap: f64,
     pub(crate) minus_Ry: f64,
     pub(crate) minus_phi_d: f64,
     pub(crate) R_sq: f64,
@@ -2796,7 +2913,9 @@ impl PreludeIReactions {
         cos_theta: f64::NAN,
         w_slip_sq: f64::NAN,
         minus_rvpx: f64::NAN,
+        minus_p_vap: f64::NAN,
         sin_theta: f64::NAN,
+        inv_dp_vap: f64::NAN,
         minus_Ry: f64::NAN,
         minus_phi_d: f64::NAN,
         R_sq: f64::NAN,
@@ -2884,22 +3003,21 @@ impl PreludeIReactions {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MemberIReactions {
     pub(crate) A_port: f64,
-    pub(crate) t_5894a: f64,
-    pub(crate) t_6fa51: f64,
     pub(crate) t_db4eb: f64,
     pub(crate) t_177df: f64,
     pub(crate) t_3678c: f64,
-    pub(crate) t_51a5c: f64,
     pub(crate) t_ba1fb: f64,
     pub(crate) t_cbce5: f64,
     pub(crate) t_d76a4: f64,
     pub(crate) t_f819c: f64,
-    pub(crate) t_d609c: f64,
-    pub(crate) t_22ea6: f64,
+    pub(crate) t_08e7a: f64,
+    pub(crate) t_a1fa9: f64,
     pub(crate) rE_3: f64,
     pub(crate) t_ffd61: f64,
+    pub(crate) t_a5559: f64,
     pub(crate) V: f64,
-    pub(crate) t_30c2e: f64,
+    pub(crate) t_12594: f64,
+    pub(crate) t_7577a: f64,
     pub(crate) t_ee3ee: f64,
     pub(crate) t_fe2f1: f64,
     pub(crate) t_3d04f: f64,
@@ -2924,6 +3042,7 @@ pub struct MemberIReactions {
     pub(crate) t_7f890: f64,
     pub(crate) t_80bdc: f64,
     pub(crate) t_d528c: f64,
+    pub(crate) t_74ad3: f64,
     pub(crate) t_481b3: f64,
     pub(crate) t_4b66c: f64,
     pub(crate) t_ad09c: f64,
@@ -2936,22 +3055,21 @@ impl MemberIReactions {
     /// stage is computed shows.
     pub const UNSET: MemberIReactions = MemberIReactions {
         A_port: f64::NAN,
-        t_5894a: f64::NAN,
-        t_6fa51: f64::NAN,
         t_db4eb: f64::NAN,
         t_177df: f64::NAN,
         t_3678c: f64::NAN,
-        t_51a5c: f64::NAN,
         t_ba1fb: f64::NAN,
         t_cbce5: f64::NAN,
         t_d76a4: f64::NAN,
         t_f819c: f64::NAN,
-        t_d609c: f64::NAN,
-        t_22ea6: f64::NAN,
+        t_08e7a: f64::NAN,
+        t_a1fa9: f64::NAN,
         rE_3: f64::NAN,
         t_ffd61: f64::NAN,
+        t_a5559: f64::NAN,
         V: f64::NAN,
-        t_30c2e: f64::NAN,
+        t_12594: f64::NAN,
+        t_7577a: f64::NAN,
         t_ee3ee: f64::NAN,
         t_fe2f1: f64::NAN,
         t_3d04f: f64::NAN,
@@ -2976,6 +3094,7 @@ impl MemberIReactions {
         t_7f890: f64::NAN,
         t_80bdc: f64::NAN,
         t_d528c: f64::NAN,
+        t_74ad3: f64::NAN,
         t_481b3: f64::NAN,
         t_4b66c: f64::NAN,
         t_ad09c: f64::NAN,
@@ -2995,7 +3114,9 @@ pub struct PreludeIDynamics {
     pub(crate) rCR_sq: f64,
     pub(crate) LCR_sq: f64,
     pub(crate) cos_theta: f64,
+    pub(crate) minus_p_vap: f64,
     pub(crate) sin_theta: f64,
+    pub(crate) inv_dp_vap: f64,
     pub(crate) minus_Ry: f64,
     pub(crate) R_sq: f64,
     pub(crate) p_lam_sq: f64,
@@ -3089,7 +3210,9 @@ impl PreludeIDynamics {
         rCR_sq: f64::NAN,
         LCR_sq: f64::NAN,
         cos_theta: f64::NAN,
+        minus_p_vap: f64::NAN,
         sin_theta: f64::NAN,
+        inv_dp_vap: f64::NAN,
         minus_Ry: f64::NAN,
         R_sq: f64::NAN,
         p_lam_sq: f64::NAN,

@@ -1,5 +1,5 @@
 //! `cargo xtask regen [--check]`, `cargo xtask fuzz [--release] [ARGS]` and
-//! `cargo xtask reference [--bin PATH]`.
+//! `cargo xtask reference [--bin PATH] [--case NAME]...`.
 
 use std::process::ExitCode;
 use std::time::Instant;
@@ -28,7 +28,7 @@ fn main() -> ExitCode {
 
 fn usage() -> ExitCode {
     eprintln!(
-        "usage: cargo xtask regen [--check]\n       cargo xtask fuzz [--release] [--seconds S] [--inputs N] [--seed K] [--workers W] [--replay TARGET:SEED:INDEX]\n       cargo xtask reference [--bin PATH]"
+        "usage: cargo xtask regen [--check]\n       cargo xtask fuzz [--release] [--seconds S] [--inputs N] [--seed K] [--workers W] [--replay TARGET:SEED:INDEX]\n       cargo xtask reference [--bin PATH] [--case NAME]..."
     );
     ExitCode::from(2)
 }
@@ -59,11 +59,35 @@ fn run_fuzz(args: &[String]) -> ExitCode {
 
 /// Records the reference runs (`tests/reference/`) with a release build of the
 /// runtime, or with the binary `--bin` names (an older commit's, to record the
-/// references before a change of the numerics).
+/// references before a change of the numerics); `--case NAME`, given once or more,
+/// records only those cases (the ones a change of the model's physics moves, so that
+/// the others go on holding the new code to the old record).
 fn run_reference(args: &[String]) -> ExitCode {
     let root = project_root();
-    let bin = match args {
-        [] => {
+    let mut bin = None;
+    let mut cases = Vec::new();
+    let mut rest = args.iter();
+    while let Some(flag) = rest.next() {
+        match (flag.as_str(), rest.next()) {
+            ("--bin", Some(path)) => bin = Some(std::path::PathBuf::from(path)),
+            ("--case", Some(case)) if xtask::reference::CASES.contains(&case.as_str()) => {
+                cases.push(case.as_str());
+            }
+            ("--case", Some(case)) => {
+                eprintln!(
+                    "no reference case `{case}`; the cases are {}",
+                    xtask::reference::CASES.join(", ")
+                );
+                return ExitCode::FAILURE;
+            }
+            _ => return usage(),
+        }
+    }
+    if cases.is_empty() {
+        cases = xtask::reference::CASES.to_vec();
+    }
+    let bin = match bin {
+        None => {
             let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
             let built = std::process::Command::new(cargo)
                 .current_dir(&root)
@@ -83,15 +107,11 @@ fn run_reference(args: &[String]) -> ExitCode {
             }
             root.join("target/release/bentaxis")
         }
-        [flag, path] if flag == "--bin" => path.into(),
-        _ => return usage(),
+        Some(path) => path,
     };
-    match xtask::reference::record(&root, &bin) {
+    match xtask::reference::record(&root, &bin, &cases) {
         Ok(()) => {
-            println!(
-                "recorded {} reference runs in tests/reference",
-                xtask::reference::CASES.len()
-            );
+            println!("recorded {} reference runs in tests/reference", cases.len());
             ExitCode::SUCCESS
         }
         Err(e) => {

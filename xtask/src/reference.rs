@@ -43,14 +43,14 @@ pub fn folder(root: &Path) -> PathBuf {
     root.join("tests/reference")
 }
 
-/// Integrates every case with the `bentaxis` binary `bin` and writes its record.
+/// Integrates each of `cases` with the `bentaxis` binary `bin` and writes its record.
 ///
 /// # Errors
 /// The binary cannot run or fails, or a file cannot be read or written; the message
 /// names the case.
-pub fn record(root: &Path, bin: &Path) -> Result<(), String> {
+pub fn record(root: &Path, bin: &Path, cases: &[&str]) -> Result<(), String> {
     let dir = folder(root);
-    for case in CASES {
+    for &case in cases {
         let out =
             std::env::temp_dir().join(format!("bentaxis-reference-{case}-{}", std::process::id()));
         let status = Command::new(bin)

@@ -133,15 +133,6 @@ fn power_balance(
     })
 }
 
-/// The trapezoidal integral of a column over all samples.
-fn integral(run: &Run, col: usize, f: impl Fn(f64) -> f64) -> f64 {
-    run.time
-        .windows(2)
-        .enumerate()
-        .map(|(k, w)| 0.5 * (w[1] - w[0]) * (f(run.values[k][col]) + f(run.values[k + 1][col])))
-        .sum()
-}
-
 /// The summary of a run: its flow, pressures, oil balance, integrator figures,
 /// case channels' statistics, harmonics (from `harmonics`, taken with `analysis`)
 /// and power balance; the energy and contributions are added where they apply.
@@ -154,13 +145,9 @@ pub fn summarize(
     harmonics: Option<&Harmonics>,
 ) -> Result<Summary, Error> {
     let discharge = columns_of(run, output::Q_DISCHARGE)?[0];
-    let suction = columns_of(run, output::Q_SUCTION)?[0];
     let pressures = columns_of(run, output::P_CYL)?;
-    let (hpa, lpa) = (
-        columns_of(run, output::V_GAS_HPA)?[0],
-        columns_of(run, output::V_GAS_LPA)?[0],
-    );
-    let intake = columns_of(run, output::W_CYL)?;
+    let held = columns_of(run, output::M_CYL)?;
+    let drift = columns_of(run, output::M_DRIFT_CYL)?;
     let (window, full) = last_revolution(run);
     let q: Vec<f64> = window.clone().map(|k| run.values[k][discharge]).collect();
     let mean = q.iter().sum::<f64>() / q.len().max(1) as f64;
@@ -182,10 +169,32 @@ pub fn summarize(
             pmax = pmax.max(row[c]);
         }
     }
-    let (first, last) = (&run.values[0], &run.values[run.values.len() - 1]);
-    let delta = |c: usize| last[c] - first[c];
-    let balance = delta(hpa) + delta(lpa) - intake.iter().map(|&c| delta(c)).sum::<f64>();
-    let moved = integral(run, discharge, f64::abs) + integral(run, suction, f64::abs);
+    let drift_at = |row: &Vec<f64>| drift.iter().map(|&c| row[c].abs()).sum::<f64>();
+    let balance = run.values.last().map_or(0.0, drift_at);
+    let drift_max = run.values.iter().map(drift_at).fold(0.0, f64::max);
+    let moved: f64 = held
+        .iter()
+        .map(|&m| {
+            run.values
+                .windows(2)
+                .map(|pair| (pair[1][m] - pair[0][m]).abs())
+                .sum::<f64>()
+        })
+        .sum();
+    let series = |c: &usize| run.values.iter().map(|row| row[*c]).collect::<Vec<f64>>();
+    let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
+    let cavitation = crate::analysis::cavitation::of(
+        &run.time,
+        &phi,
+        &columns_of(run, output::GAS_CYL)?
+            .iter()
+            .map(series)
+            .collect::<Vec<_>>(),
+        &columns_of(run, output::VAPOUR_CYL)?
+            .iter()
+            .map(series)
+            .collect::<Vec<_>>(),
+    );
     let t_window = (
         run.time[window.start],
         run.time[window.end.saturating_sub(1)],
@@ -201,15 +210,12 @@ pub fn summarize(
         full_revolution: full,
         min_cylinder_pressure_pa: pmin,
         max_cylinder_pressure_pa: pmax,
-        cavitation: pmin < p.p_vap,
+        cavitation,
         vapour_pressure_pa: p.p_vap,
-        oil_volume_balance_m3: balance,
-        oil_volume_moved_m3: moved,
-        oil_volume_balance_relative: if moved > 0.0 {
-            balance.abs() / moved
-        } else {
-            0.0
-        },
+        oil_mass_balance_kg: balance,
+        oil_mass_drift_max_kg: drift_max,
+        oil_mass_moved_kg: moved,
+        oil_mass_balance_relative: if moved > 0.0 { balance / moved } else { 0.0 },
         steps: s.steps,
         rhs_evals: s.rhs_evals,
         jacobian_evals: s.jacobian_evals,

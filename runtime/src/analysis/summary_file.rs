@@ -44,21 +44,30 @@ pub struct Summary {
     /// The highest pressure in any cylinder over every sample of the run, Pa.
     #[serde(with = "real")]
     pub max_cylinder_pressure_pa: f64,
-    /// Whether a cylinder went below the vapour pressure.
-    pub cavitation: bool,
-    /// The parameter `p_vap`, the oil's vapour pressure: `cavitation`'s threshold, Pa.
+    /// The cylinders' free air and vapour, per cylinder and revolution.
+    pub cavitation: crate::analysis::cavitation::Cavitation,
+    /// The parameter `p_vap`, the oil's vapour pressure, below which no cylinder goes, Pa.
     pub vapour_pressure_pa: f64,
-    /// The residual of the oil's conservation over the run: the change of the
-    /// accumulators' gas volumes less the oil that entered the cylinders, m³.
+    /// The residual of the oil's mass at the end of the run: the sum over the
+    /// cylinders of the oil each holds (its mass state, which only the flows change)
+    /// less the oil its pressure stands for (`m_drift_cyl`), kg.
     #[serde(with = "real")]
-    pub oil_volume_balance_m3: f64,
-    /// The oil moved over the run: the time integrals of the absolute discharge and
-    /// suction flows, m³.
+    pub oil_mass_balance_kg: f64,
+    /// The largest of that sum over the samples, kg. A sample between two steps of the
+    /// integrator is interpolated, each state on its own, and where free air is
+    /// released or taken back the mass moves 1300 times more per pascal than the
+    /// liquid's, so there the interpolants can stand for different oil by far more than
+    /// the integrator's steps do.
     #[serde(with = "real")]
-    pub oil_volume_moved_m3: f64,
-    /// `|oil_volume_balance_m3|` over `oil_volume_moved_m3` (0 when no oil moved).
+    pub oil_mass_drift_max_kg: f64,
+    /// The oil moved over the run: the mass that passed each cylinder's port, in or
+    /// out (the total variation of its mass, at the output rate), summed over the
+    /// cylinders, kg.
     #[serde(with = "real")]
-    pub oil_volume_balance_relative: f64,
+    pub oil_mass_moved_kg: f64,
+    /// `oil_mass_balance_kg` over `oil_mass_moved_kg` (0 when no oil moved).
+    #[serde(with = "real")]
+    pub oil_mass_balance_relative: f64,
     /// Steps the integrator took over the recorded run, a periodic start's not counted.
     pub steps: usize,
     /// Evaluations of the rates, with a periodic start's and those of the free

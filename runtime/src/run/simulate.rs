@@ -163,9 +163,13 @@ impl Run {
     }
 }
 
-/// `Pa` → `pa`, `m^3/s` → `m3s`: the unit part of a time-series column name.
+/// `Pa` → `_pa`, `m^3/s` → `_m3s`, a share (`1`) → nothing: the unit part of a
+/// time-series column name.
 pub fn unit_suffix(unit: &str) -> String {
-    unit.to_lowercase().replace(['^', '/', '·'], "")
+    match unit {
+        "1" => String::new(),
+        u => format!("_{}", u.to_lowercase().replace(['^', '/', '·'], "")),
+    }
 }
 
 pub(super) fn scalar(v: &OutputValue) -> f64 {
@@ -177,7 +181,7 @@ pub(super) fn scalar(v: &OutputValue) -> f64 {
 }
 
 /// Absolute tolerances: the relative tolerance times each state's own scale (a
-/// pressure is measured in MPa, a gas volume in litres, an intake volume in cm³).
+/// pressure is measured in 0.1 MPa, a volume in cm³, a cylinder's oil in grams).
 fn atol(x0: &[f64], sys: &System, rtol: f64) -> Vec<f64> {
     let mut out = Vec::with_capacity(x0.len());
     let units: Vec<&str> = state_units(sys);
@@ -185,6 +189,7 @@ fn atol(x0: &[f64], sys: &System, rtol: f64) -> Vec<f64> {
         let typical = match unit {
             "Pa" => 1e5,
             "m^3" => 1e-6,
+            "kg" => 1e-3,
             _ => 1.0,
         };
         out.push(rtol * x.abs().max(typical));
@@ -255,8 +260,8 @@ fn columns(sys: &System, x0: &[f64]) -> Result<Vec<Column>, Error> {
             let info = &OUTPUTS[*k];
             let unit = unit_suffix(info.unit);
             let name = match info.family {
-                Some(_) => format!("{}_{member}_{unit}", info.name),
-                None => format!("{}_{unit}", info.name),
+                Some(_) => format!("{}_{member}{unit}", info.name),
+                None => format!("{}{unit}", info.name),
             };
             Column {
                 output: *k,

@@ -107,7 +107,7 @@ fn budgets_stop_a_run_with_the_time_and_the_state() {
     let args = simulate_with("steps", &["--max-steps", "5"]);
     refuses(
         args,
-        &["no convergence: 6 steps reached only", "state: p_1 = "],
+        &["no convergence: 6 steps reached only", "state: p_liq_1 = "],
     );
     let args = with(
         simulate_with("wall", &["--max-wall-time", "0.001"]),

@@ -69,7 +69,8 @@ fn simulate_writes_the_time_series_and_the_summary() {
         "min_cylinder_pressure_pa",
         "max_cylinder_pressure_pa",
         "cavitation",
-        "oil_volume_balance_m3",
+        "oil_mass_balance_kg",
+        "oil_mass_balance_relative",
         "steps",
         "rhs_evals",
         "jacobian_evals",
@@ -77,7 +78,10 @@ fn simulate_writes_the_time_series_and_the_summary() {
     ] {
         assert!(summary.get(key).is_some(), "summary has `{key}`");
     }
-    assert_eq!(summary["cavitation"], false);
+    let cavitation = &summary["cavitation"];
+    assert_eq!(cavitation["free_air"], false, "{cavitation}");
+    assert_eq!(cavitation["vapour"], false, "{cavitation}");
+    assert_eq!(cavitation["cylinders"].as_array().unwrap().len(), 9);
     assert!(summary["steps"].as_u64().unwrap() > 0);
     let harmonics = std::fs::read_to_string(dir.join("harmonics.csv")).unwrap();
     assert_eq!(

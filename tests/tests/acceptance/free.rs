@@ -255,7 +255,7 @@ fn a_saturated_valve_does_not_wind_up() {
 }
 
 /// A free shaft with the ports closed (a discharge coefficient of 1e-12, a leakage
-/// gap of 0.1 µm, an oil of negligible viscosity), no friction and no gravity is a
+/// gap of 0.1 µm, an oil of negligible viscosity and no air), no friction and no gravity is a
 /// conservative system: its kinetic energy and the oil's compression energy trade
 /// against each other and their sum stays.
 #[test]
@@ -273,6 +273,11 @@ fn a_free_shaft_on_sealed_cylinders_keeps_its_energy() {
             (index("h_leak"), 1e-7),
             (index("nu_oil"), 1e-14),
             (index("g"), 0.0),
+            // The pure liquid, started high enough (the suction side at 10 MPa, not
+            // 1.4) that no cylinder's swing reaches the vapour pressure: the law below
+            // is the liquid's.
+            (index("air_content"), 0.0),
+            (index("p_suction"), 10e6),
         ],
         |_| {},
     )

@@ -73,19 +73,16 @@ fn kinematic(p: &Params, name: &str, q: &Coords, i: usize) -> f64 {
     }
 }
 
-#[test]
-fn jacobian_matches_finite_differences() {
-    let p = reference();
+/// The generated Jacobian against central differences at 20 random states that
+/// `pick` makes from the initial state.
+fn jacobian_matches_at(p: &Params, pick: impl Fn(&mut Rng, &[f64], &System) -> Vec<f64>) {
     let drives = Drives::parse("1500 + 300*t", "30 + 5*sin(2*pi*3*t)").unwrap();
-    let sys = System::new(&p, &drives.speed, &drives.yoke, Externs::for_model(&p)).unwrap();
+    let sys = System::new(p, &drives.speed, &drives.yoke, Externs::for_model(p)).unwrap();
     let x0 = sys.initial();
     let mut rng = Rng::new(5);
     for _ in 0..20 {
         let t = rng.between(0.0, 0.05);
-        let x: Vec<f64> = x0
-            .iter()
-            .map(|v| v * rng.between(0.8, 1.2) + rng.between(0.0, 1e-7))
-            .collect();
+        let x = pick(&mut rng, &x0, &sys);
         let j = sys.jacobian(t, &x);
         let n = sys.len;
         let mut f0 = vec![0.0; n];
@@ -106,7 +103,7 @@ fn jacobian_matches_finite_differences() {
                 let err = (j[r * n + c] - fd).abs() * x[c].abs().max(1e-9);
                 assert!(
                     err <= 1e-5 * scale,
-                    "J[{r}][{c}] = {} but differences give {fd}",
+                    "J[{r}][{c}] = {} but differences give {fd} at {x:?}",
                     j[r * n + c]
                 );
             }
@@ -115,11 +112,36 @@ fn jacobian_matches_finite_differences() {
 }
 
 #[test]
-fn sealed_chamber_follows_the_bulk_modulus() {
-    // No flow anywhere: each cylinder's pressure is p0 + B ln(V0/V).
-    let p = reference();
+fn jacobian_matches_finite_differences() {
+    jacobian_matches_at(&reference(), |rng, x0, _| {
+        x0.iter()
+            .map(|v| v * rng.between(0.8, 1.2) + rng.between(0.0, 1e-7))
+            .collect()
+    });
+}
+
+/// Where the oil releases its air (below about 1.06 bar) and, without air, where it
+/// boils (below p_vap, 2 kPa): the cylinders' pressure states drawn from 0.1 bar of
+/// tension to 2 bar, their masses as they were.
+#[test]
+fn jacobian_matches_finite_differences_where_air_and_vapour_form() {
+    let low = |rng: &mut Rng, x0: &[f64], sys: &System| -> Vec<f64> {
+        let mut x = x0.to_vec();
+        for m in 0..9 {
+            let at = m * (sys.global_offset / 9);
+            x[at] = rng.between(-1e4, 2e5);
+        }
+        x
+    };
+    jacobian_matches_at(&reference(), low);
+    jacobian_matches_at(&with(&[("air_content", 0.0)]), low);
+}
+
+/// Sealed cylinders (no flow anywhere) over one revolution at 30°: each one's volume
+/// `V` at every sample, with its pressure and the run.
+fn sealed(p: &Params) -> (Run, Vec<Vec<f64>>) {
     let r = run(
-        &p,
+        p,
         "1500",
         "30",
         0.04,
@@ -127,25 +149,98 @@ fn sealed_chamber_follows_the_bulk_modulus() {
         1e-10,
         ports(|_| 0.0, |_| 0.0),
     );
-    for i in 1..=9 {
+    let v = (1..=9)
+        .map(|i| {
+            r.coords
+                .iter()
+                .map(|q| kinematic(p, "v_cyl", q, i))
+                .collect()
+        })
+        .collect();
+    (r, v)
+}
+
+#[test]
+fn a_sealed_chamber_of_pure_liquid_follows_the_bulk_modulus_down_to_the_vapour_floor() {
+    // The liquid's pressure is p0 + B ln(V0/V); below the vapour pressure the
+    // cylinder holds p_vap and vapour fills the volume the liquid cannot, a share
+    // 1 − (V_liquid / V) with V_liquid = V0 exp((p0 − p_vap)/B).
+    let p = with(&[("air_content", 0.0)]);
+    let (r, volumes) = sealed(&p);
+    let mut boiled = 0;
+    for (i, v) in (1..=9).zip(&volumes) {
         let pc = r.series(&format!("p_cyl_{i}_pa")).unwrap();
-        let v0 = kinematic(&p, "v_cyl", &r.coords[0], i);
-        let v: Vec<f64> = r
-            .coords
-            .iter()
-            .map(|q| kinematic(&p, "v_cyl", q, i))
-            .collect();
-        // Relative to the range the pressure sweeps over the run.
-        let scale = pc[0].abs() + p.B * v.iter().map(|v| (v0 / v).ln().abs()).fold(0.0, f64::max);
-        for (k, v) in v.iter().enumerate() {
-            let exact = pc[0] + p.B * (v0 / v).ln();
-            assert!(
-                (pc[k] - exact).abs() <= 1e-6 * scale,
-                "cylinder {i} at sample {k}: {} vs {exact}",
-                pc[k]
-            );
+        let vapour = r.series(&format!("vapour_cyl_{i}")).unwrap();
+        let gas = r.series(&format!("gas_cyl_{i}")).unwrap();
+        let scale = pc[0] + p.B * v.iter().map(|x| (v[0] / x).ln().abs()).fold(0.0, f64::max);
+        for k in 0..v.len() {
+            let liquid = pc[0] + p.B * (v[0] / v[k]).ln();
+            assert!(pc[k] >= p.p_vap, "cylinder {i} at sample {k}: {} Pa", pc[k]);
+            assert_eq!(gas[k], 0.0, "the pure liquid holds no air");
+            if liquid > p.p_vap + 20.0 * p.dp_vap {
+                assert!(
+                    (pc[k] - liquid).abs() <= 1e-6 * scale,
+                    "cylinder {i} at sample {k}: {} vs {liquid}",
+                    pc[k]
+                );
+                assert!(vapour[k] < 1e-12);
+            } else if liquid < p.p_vap - 20.0 * p.dp_vap {
+                boiled += 1;
+                assert!((pc[k] - p.p_vap).abs() <= 1e-9 * p.p_vap, "{}", pc[k]);
+                let share = 1.0 - v[0] * ((pc[0] - p.p_vap) / p.B).exp() / v[k];
+                assert!(
+                    (vapour[k] - share).abs() <= 1e-6 * share,
+                    "cylinder {i} at sample {k}: vapour {} vs {share}",
+                    vapour[k]
+                );
+            }
         }
     }
+    assert!(
+        boiled > 100,
+        "the expanding cylinders boil: {boiled} samples"
+    );
+}
+
+#[test]
+fn a_sealed_chamber_with_air_keeps_its_mass_by_henrys_law() {
+    // The oil's mass is constant: rho(p) V = rho(p0) V0, with the mixture's density
+    // rho(p) = rho_liq(p) / (1 + g(p)), the free air g(p) = max(0, X − S p/p_atm)
+    // (p_atm/p)^(1/n) that Henry's law leaves undissolved, written here afresh.
+    // Expanded far enough, the air cannot fill the volume and the oil boils as well.
+    let p = reference();
+    let (r, volumes) = sealed(&p);
+    let free = |pr: f64| (p.air_content - p.air_solubility * pr / p.p_atm).max(0.0);
+    let g = |pr: f64| free(pr) * (p.p_atm / pr).powf(1.0 / p.n_air);
+    let rho = |pr: f64| p.rho * ((pr - p.p_atm) / p.B).exp() / (1.0 + g(pr));
+    let mut released = 0;
+    for (i, v) in (1..=9).zip(&volumes) {
+        let pc = r.series(&format!("p_cyl_{i}_pa")).unwrap();
+        let gas = r.series(&format!("gas_cyl_{i}")).unwrap();
+        let mass = rho(pc[0]) * v[0];
+        for k in 0..v.len() {
+            assert!(pc[k] >= p.p_vap, "cylinder {i} at sample {k}: {} Pa", pc[k]);
+            // Away from the onset of free air, which the model rounds over dX_air, and
+            // from the vapour floor, which it rounds over dp_vap.
+            let onset = (p.air_content - p.air_solubility * pc[k] / p.p_atm).abs();
+            if onset < 20.0 * p.dX_air || pc[k] < p.p_vap + 20.0 * p.dp_vap {
+                continue;
+            }
+            assert!(
+                (rho(pc[k]) * v[k] - mass).abs() <= 1e-7 * mass,
+                "cylinder {i} at sample {k}: {} Pa holds {} kg, not {mass}",
+                pc[k],
+                rho(pc[k]) * v[k]
+            );
+            let share = g(pc[k]) / (1.0 + g(pc[k]));
+            assert!((gas[k] - share).abs() <= 1e-6 * share.max(1e-6));
+            released += usize::from(share > 0.01);
+        }
+    }
+    assert!(
+        released > 100,
+        "air is released: {released} samples above 1 %"
+    );
 }
 
 #[test]
@@ -209,15 +304,19 @@ fn last_rev(series: &[f64]) -> &[f64] {
 }
 
 #[test]
-fn oil_is_conserved() {
+fn oil_is_conserved_by_mass_through_the_release_of_air() {
+    // At 40° the cylinders that leave the discharge kidney release air at every
+    // revolution; at the integrator's default tolerance the oil each holds (its mass
+    // state) and the oil its pressure stands for agree at the end to 1e-9 of the oil
+    // moved.
     let p = reference();
     let r = run(
         &p,
         "1500",
-        "30",
+        "40",
         0.08,
         10_000.0,
-        1e-8,
+        1e-6,
         Externs::for_model(&p),
     );
     let s = bentaxis::analysis::summary::summarize(
@@ -230,14 +329,63 @@ fn oil_is_conserved() {
     )
     .unwrap()
     .to_json();
-    let balance = s["oil_volume_balance_m3"].as_f64().unwrap();
-    let moved = s["oil_volume_moved_m3"].as_f64().unwrap();
-    assert!(moved > 1e-4, "two revolutions move {moved} m^3");
-    assert!(
-        balance.abs() <= 1e-9 * moved,
-        "residual {balance} of {moved}"
+    let balance = s["oil_mass_balance_kg"].as_f64().unwrap();
+    let moved = s["oil_mass_moved_kg"].as_f64().unwrap();
+    // Two revolutions of nine strokes of 27 g each way.
+    assert!(moved > 0.3, "two revolutions move {moved} kg");
+    assert!(balance <= 1e-9 * moved, "residual {balance} of {moved}");
+    assert_eq!(
+        s["oil_mass_balance_relative"].as_f64().unwrap(),
+        balance / moved
     );
-    assert_eq!(s["cavitation"], false);
+    let c = &s["cavitation"];
+    assert_eq!(c["free_air"], true, "{c}");
+    assert!(c["gas_max"].as_f64().unwrap() > 1e-3);
+    // Each revolution of each cylinder that released air says how long and how much.
+    let first = &c["cylinders"][0];
+    assert_eq!(first["gas_s"].as_array().unwrap().len(), 3);
+    assert!(c["cylinders"].as_array().unwrap().iter().any(|cyl| {
+        cyl["gas_s"][1].as_f64().unwrap() > 1e-5 && cyl["gas_max"][1].as_f64().unwrap() > 1e-3
+    }));
+    let min = s["min_cylinder_pressure_pa"].as_f64().unwrap();
+    assert!(min >= p.p_vap && min < 1.2e5, "{min}");
+}
+
+/// The corners of the operating range, with the reference oil and with the pure
+/// liquid: no cylinder goes below the vapour pressure. At 4000 rpm and 45° the pure
+/// liquid went to −7 MPa before the oil could boil; now it boils.
+#[test]
+fn no_cylinder_goes_below_the_vapour_pressure_over_the_operating_range() {
+    let pure = with(&[("air_content", 0.0)]);
+    for (oil, p) in [("reference", reference()), ("pure", pure)] {
+        for (rpm, yoke, duration) in [
+            ("4000", "45", 0.03),
+            ("4000", "0", 0.015),
+            ("300", "45", 0.05),
+        ] {
+            let r = run(
+                &p,
+                rpm,
+                yoke,
+                duration,
+                20_000.0,
+                1e-6,
+                Externs::for_model(&p),
+            );
+            let mut min = f64::INFINITY;
+            let mut boiled = 0.0_f64;
+            for i in 1..=9 {
+                let pc = r.series(&format!("p_cyl_{i}_pa")).unwrap();
+                min = pc.iter().copied().fold(min, f64::min);
+                let v = r.series(&format!("vapour_cyl_{i}")).unwrap();
+                boiled = v.iter().copied().fold(boiled, f64::max);
+            }
+            assert!(min >= p.p_vap, "{oil} oil at {rpm} rpm, {yoke}°: {min} Pa");
+            if (oil, rpm, yoke) == ("pure", "4000", "45") {
+                assert!(boiled > 0.01, "the pure liquid boils: {boiled}");
+            }
+        }
+    }
 }
 
 #[test]
@@ -446,7 +594,7 @@ fn an_integrator_that_cannot_finish_says_when_and_where() {
     .unwrap()
     .to_string();
     assert!(
-        err.contains("no convergence") && err.contains("t = ") && err.contains("p_1 = "),
+        err.contains("no convergence") && err.contains("t = ") && err.contains("p_liq_1 = "),
         "{err}"
     );
     let periodic = Options {
