@@ -488,6 +488,43 @@ pub fn require_no_cross_porting(p: &crate::Params, _q: &crate::Coords) -> f64 {
 pub fn require_vapour_width(p: &crate::Params, _q: &crate::Coords) -> f64 {
     p.p_vap - 2.0 * p.dp_vap
 }
+/// Requirement `leakage_choice`.
+///
+/// leakage_gaps is 0 (the map) or 1 (the gaps).
+///
+/// From `requirement leakage_choice`. Operations: 5.
+#[must_use]
+pub fn require_leakage_choice(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    -(p.leakage_gaps * (1.0 - p.leakage_gaps)).abs()
+}
+/// Requirement `piston_in_bore`.
+///
+/// a piston's eccentricity stays inside its clearance.
+///
+/// From `requirement piston_in_bore`. Operations: 2.
+#[must_use]
+pub fn require_piston_in_bore(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    1.0 - p.ecc_bore
+}
+/// Requirement `thin_annulus`.
+///
+/// a piston's clearance is at most a tenth of its radius, as the thin annulus's law assumes.
+///
+/// From `requirement thin_annulus`. Operations: 3.
+#[must_use]
+pub fn require_thin_annulus(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    0.1 * p.rp - p.h_bore
+}
+/// Requirement `thin_film`.
+///
+/// the running gap is at most a tenth of the outer land's width, as the film's and the lands' laws
+/// assume.
+///
+/// From `requirement thin_film`. Operations: 5.
+#[must_use]
+pub fn require_thin_film(p: &crate::Params, _q: &crate::Coords) -> f64 {
+    0.1 * p.R1 - p.h_leak - 0.1 * p.R2
+}
 /// Requirement `vapour_below_suction`.
 ///
 /// the suction side starts above the oil's vapour pressure.

@@ -2319,19 +2319,23 @@ pub fn generalized_global(
     let t_f2586 = -(cos_delta * cos_half_theta * t_fe2c1)
         - t_0ba36 * cos_theta * sin_phi
         - t_028c7 * t_e37de;
-    let t_7c534 = phi_dd * w[3] * p.Ims33
+    let t_bc594 = phi_dd * w[3] * p.Ims33
         + t_0288b * sin_half_theta * t_cd43c * w[3]
-        + w[1]
-            * (0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
-                + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1)
-            * sin_theta
         + w[4]
             * (sin_theta * t_a93a7
                 - cos_theta * sin_phi * t_e521a
                 - cos_theta * t_8ddc6 * cos_phi)
             * sin_theta
+        + w[1]
+            * (0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
+                + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1)
+            * sin_theta
         + t_0288b * sin_half_theta * t_9f382 * w[3]
         - w[8] * t_5ee5a
+        - w[1]
+            * cos_theta
+            * (inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
+                - 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho)
         - w[8]
             * (t_6497c * lg[64]
                 + t_00270 * lg[63]
@@ -2355,11 +2359,7 @@ pub fn generalized_global(
         - t_4c4e2 * t_6497c * w[3]
         - t_00270 * t_af70a * w[3]
         - (t_0b1ab + t_1fe54 + t_af8fb) * w[3] * t_f2586
-        - t_a4223 * w[3] * t_e906e
-        - w[1]
-            * cos_theta
-            * (inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
-                - 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho);
+        - t_a4223 * w[3] * t_e906e;
     let t_c1096 = cos_theta
             * (w[7] * p.g * p.Mvp
                 - p.Mvp * w[6] * (theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz))
@@ -2465,7 +2465,7 @@ pub fn generalized_global(
             * sin_theta
             * (-(theta_d_sq * p.Ry * cos_theta) - p.Ry * sin_theta * theta_dd)
             * w[3];
-    [t_7c534, t_c1096]
+    [t_bc594, t_c1096]
 }
 /// Dynamics `generalized inertia global`.
 ///

@@ -7,7 +7,7 @@
 ///
 /// The rates of a member's states, and its terms of the family sums.
 ///
-/// From `family i / hydraulics rates over i`. Operations: 345.
+/// From `family i / hydraulics rates over i`. Operations: 388.
 #[must_use]
 pub fn family_i_rates(
     p: &crate::Params,
@@ -80,13 +80,24 @@ pub fn family_i_rates(
     let t_69ae7 = -(p.Ac * t_625e9);
     let inv_p_ = 1.0 / p_;
     let t_9af89 = p_.max(pre.PS);
+    let t_c87ed = p_.max(p.p_case);
     let t_f3716 = p_.max(pre.PD);
     let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
+    let Q_bore = std::f64::consts::PI * p.rp * p.h_bore * t_625e9
+        + 0.5235987755982988
+            * (t_6cf15 + p.p_vap + pre.minus_p_case)
+            * p.rp
+            * pre.inv_L_bore
+            * pre.inv_nu_oil
+            * pre.t_b9144
+            * pre.inv_rho
+            * pre.h_bore_cube;
     let V = p.Ac * z + p.Vfixed + pre.t_60343;
     let P_piston = (t_66964 + pre.minus_p_vap) * (pre.t_15f82 + p.Ac * t_625e9);
     let t_80ad2 = t_1539b * pre.inv_dX_air;
     let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * pre.inv_p_atm) * pre.inv_dX_air;
     let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
+    let t_bd965 = pre.inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * pre.inv_p_atm);
     let t_3c2f9 = if p.p_lam > 0.0 {
         t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
     } else {
@@ -104,7 +115,6 @@ pub fn family_i_rates(
     let eta_v = 1.0_f64.min(
         pre.t_2fef1 * (-(p.eta_b0 * (t_6cf15 + p.p_vap - P_port).abs())).exp(),
     );
-    let t_14209 = 1.0 - eta_v;
     let t_43dd2 = if p.air_content > 0.0 {
         (if t_80ad2 > 40.0 {
                 t_80ad2
@@ -144,6 +154,20 @@ pub fn family_i_rates(
                 }
             })
             * p.dX_air
+    } else {
+        0.0
+    };
+    let t_f948e = if p.air_content > 0.0 {
+        p.dX_air
+            * (if t_bd965 > 40.0 {
+                t_bd965
+            } else {
+                if t_bd965 < -40.0 {
+                    0.0
+                } else {
+                    t_bd965.max(0.0) + (1.0 + (-t_bd965.abs()).exp()).ln()
+                }
+            })
     } else {
         0.0
     };
@@ -204,18 +228,28 @@ pub fn family_i_rates(
         * inv_t_c1258);
     let m_port = m_S + m_D;
     let compressibility = pre.inv_B + t_d2258;
-    let abs_m_port = m_port.abs();
-    let Q_leak = t_14209 * abs_m_port * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let m_leak = t_14209 * abs_m_port;
-    let P_leakage = t_14209
-        * abs_m_port
+    let m_leak = if p.leakage_gaps > 0.0 {
+        Q_bore
+            * p.rho
+            * t_afc0b
+            / (1.0
+                + (if t_f948e > 0.0 {
+                    (p.p_atm / t_c87ed).powf(pre.inv_n_air) * t_f948e
+                } else {
+                    0.0
+                }))
+    } else {
+        (1.0 - eta_v) * m_port.abs()
+    };
+    let Q_leak = m_leak * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let P_leakage = m_leak
         * (t_6cf15 + p.PlossL + pre.minus_P_L + p.p_vap)
         * pre.inv_rho
         * t_c1258
         * inv_t_afc0b;
-    let t_889d4 = m_S + m_D - t_14209 * abs_m_port;
-    let Q = t_889d4 * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let P_compression = (Q + t_69ae7 + pre.t_e8e37) * p_;
+    let t_e9700 = m_S + m_D - m_leak;
+    let Q = pre.inv_rho * t_c1258 * inv_t_afc0b * t_e9700;
+    let P_compression = p_ * (Q + t_69ae7 + pre.t_e8e37);
     (
         [
             (Q
@@ -227,7 +261,7 @@ pub fn family_i_rates(
                         * (xf[1] - p.rho * t_afc0b * V * inv_t_c1258)
                         * inv_t_afc0b)
                 / (V * compressibility),
-            t_889d4,
+            t_e9700,
         ],
         [
             Q_D,
@@ -248,7 +282,7 @@ pub fn family_i_rates(
 /// The derivatives of a member's rates and sum terms with respect to its own states and to the
 /// global states.
 ///
-/// From `family i / hydraulics jacobian over i`. Operations: 997.
+/// From `family i / hydraulics jacobian over i`. Operations: 1034.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn family_i_jacobian(
@@ -338,6 +372,7 @@ pub fn family_i_jacobian(
     } else {
         p_
     };
+    let t_32da9 = if p_ >= p.p_case { t_d014e } else { 0.0 };
     let t_3bf6b = if p_ >= pre.PS { t_d014e } else { 0.0 };
     let abs_t_c94f0 = t_c94f0.abs();
     let t_61d65 = if p_ >= pre.PS { 0.0 } else { pre.t_a96a6 };
@@ -348,14 +383,26 @@ pub fn family_i_jacobian(
     let t_9af89 = p_.max(pre.PS);
     let t_c94f0_sq = t_c94f0.powi(2);
     let t_c86d6 = if p_ >= pre.PD { t_d014e } else { 0.0 };
+    let t_c87ed = p_.max(p.p_case);
     let abs_t_1f790 = t_1f790.abs();
     let t_1f790_sq = t_1f790.powi(2);
     let t_f3716 = p_.max(pre.PD);
     let sign_t_1f790 = crate::sign(t_1f790);
     let sign_t_1f790_sq = sign_t_1f790.powi(2);
+    let t_12e49 = -(t_32da9 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
     let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
     let t_3edfa = -(t_c86d6 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
     let t_41f44 = -(t_61d65 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+    let inv_t_c87ed = 1.0 / t_c87ed;
+    let Q_bore = std::f64::consts::PI * p.rp * p.h_bore * t_625e9
+        + 0.5235987755982988
+            * (t_6cf15 + p.p_vap + pre.minus_p_case)
+            * p.rp
+            * pre.inv_L_bore
+            * pre.inv_nu_oil
+            * pre.t_b9144
+            * pre.inv_rho
+            * pre.h_bore_cube;
     let inv_sqrt_abs_t_c94f0 = 1.0 / abs_t_c94f0.sqrt();
     let inv_t_9af89 = 1.0 / t_9af89;
     let inv_sqrt_abs_t_1f790 = 1.0 / abs_t_1f790.sqrt();
@@ -374,10 +421,12 @@ pub fn family_i_jacobian(
     let t_c42de = 1.0 / t_9a322.sqrt().sqrt();
     let t_0a9e5 = (inv_t_9af89 * p.p_atm).powf(pre.inv_n_air);
     let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * pre.inv_p_atm) * pre.inv_dX_air;
+    let t_3e76a = (inv_t_c87ed * p.p_atm).powf(pre.inv_n_air);
     let t_4fb37 = (-(t_1539b * pre.inv_dX_air)).exp();
     let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
     let sign_t_83c84 = crate::sign(t_83c84);
     let t_a8cdf = t_c42de / t_9a322;
+    let t_bd965 = pre.inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * pre.inv_p_atm);
     let t_e7641 = t_92486 / t_c6ba0;
     let t_f5146 = (inv_t_f3716 * p.p_atm).powf(pre.inv_n_air);
     let t_3c2f9 = if p.p_lam > 0.0 { t_c42de * t_c94f0 } else { abs_t_c94f0.sqrt() * sign_t_c94f0 };
@@ -406,6 +455,7 @@ pub fn family_i_jacobian(
     } else {
         0.5 * inv_sqrt_abs_t_c94f0 * pre.t_a96a6 * sign_t_c94f0_sq
     };
+    let t_97efe = (-t_bd965.abs()).exp();
     let t_bea0f = if p.p_lam > 0.0 {
         0.5 * t_2b16f * p.dp_vap * t_1f790_sq * t_e7641
             - t_2b16f * t_92486 * p.dp_vap
@@ -413,41 +463,15 @@ pub fn family_i_jacobian(
         -(0.5 * sign_t_1f790_sq * t_2b16f * inv_sqrt_abs_t_1f790 * p.dp_vap)
     };
     let t_f01d9 = pre.t_2fef1 * t_4cf21;
-    let t_0dff7 = if 1.0 <= t_f01d9 {
-        0.0
-    } else {
-        -(p.eta_b0
-            * pre.t_2fef1
-            * t_4cf21
-            * sign_t_83c84
-            * (t_d014e - (if A_port > 0.0 { 0.0 } else { t_d014e })))
-    };
     let eta_v = 1.0_f64.min(t_f01d9);
     let t_86ea0 = if t_80ad2 > 40.0 {
         1.0
     } else {
         if t_80ad2 < -40.0 { 0.0 } else { 1.0 / t_7ccfd }
     };
-    let t_a3878 = if 1.0 <= t_f01d9 {
-        0.0
-    } else {
-        p.eta_b0
-            * pre.t_2fef1
-            * t_4cf21
-            * (if A_port > 0.0 { inv_A_port * uf[0] * pre.t_a96a6 } else { 0.0 })
-            * sign_t_83c84
-    };
     let t_c2b9b = 1.0 + t_0449a;
     let t_e7c45 = 1.0 + t_8e46f;
-    let t_eb6b2 = if 1.0 <= t_f01d9 {
-        0.0
-    } else {
-        p.eta_b0
-            * pre.t_2fef1
-            * t_4cf21
-            * sign_t_83c84
-            * (if A_port > 0.0 { inv_A_port * uf[1] * pre.t_733f7 } else { 0.0 })
-    };
+    let t_ff41f = 1.0 + t_97efe;
     let inv_t_c2b9b = 1.0 / t_c2b9b;
     let inv_t_e7c45 = 1.0 / t_e7c45;
     let t_54d3b = t_1f790 * pre.t_45daf * uf[1] * p.Cd * t_bea0f
@@ -482,6 +506,22 @@ pub fn family_i_jacobian(
     } else {
         0.0
     };
+    let t_652cf = if t_bd965 > 40.0 {
+        t_12e49
+    } else {
+        if t_bd965 < -40.0 {
+            0.0
+        } else {
+            (if t_bd965 >= 0.0 { t_12e49 } else { 0.0 })
+                + t_32da9
+                    * crate::sign(t_bd965)
+                    * t_97efe
+                    * p.air_solubility
+                    * pre.inv_dX_air
+                    * pre.inv_p_atm
+                    / t_ff41f
+        }
+    };
     let inv_t_43dd2 = 1.0 / t_43dd2;
     let t_7a918 = if p.air_content > 0.0 { t_3a039 * p.dX_air } else { 0.0 };
     let t_dd1e8 = if p.air_content > 0.0 {
@@ -501,6 +541,16 @@ pub fn family_i_jacobian(
                 if t_7cd43 < -40.0 { 0.0 } else { t_c2b9b.ln() + t_7cd43.max(0.0) }
             })
             * p.dX_air
+    } else {
+        0.0
+    };
+    let t_f948e = if p.air_content > 0.0 {
+        p.dX_air
+            * (if t_bd965 > 40.0 {
+                t_bd965
+            } else {
+                if t_bd965 < -40.0 { 0.0 } else { t_bd965.max(0.0) + t_ff41f.ln() }
+            })
     } else {
         0.0
     };
@@ -590,9 +640,11 @@ pub fn family_i_jacobian(
         0.0
     };
     let t_82d32 = 1.0 + (if t_dd758 > 0.0 { t_0a9e5 * t_dd758 } else { 0.0 });
+    let t_a5bce = 1.0 + (if t_f948e > 0.0 { t_3e76a * t_f948e } else { 0.0 });
     let inv_t_c1258 = 1.0 / t_c1258;
     let inv_t_82d32 = 1.0 / t_82d32;
     let inv_t_82d32_sq = 1.0 / t_82d32.powi(2);
+    let inv_t_a5bce = 1.0 / t_a5bce;
     let inv_t_10e2f_sq = 1.0 / t_10e2f.powi(2);
     let t_c0985 = if t_43dd2 > 0.0 { gas_c * t_5d56f } else { 0.0 };
     let inv_t_10e2f = 1.0 / t_10e2f;
@@ -652,12 +704,21 @@ pub fn family_i_jacobian(
         })
         * t_afc0b
         * inv_t_10e2f_sq);
+    let t_97948 = -(Q_bore
+        * p.rho
+        * t_afc0b
+        * (if t_f948e > 0.0 {
+            t_3e76a * (if p.air_content > 0.0 { t_652cf * p.dX_air } else { 0.0 })
+                - t_32da9 * t_3e76a * inv_t_c87ed * pre.inv_n_air * t_f948e
+        } else {
+            0.0
+        })
+        / t_a5bce.powi(2));
     let m_S = inv_t_82d32 * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b;
     let t_c20b0 = pre.t_45daf * uf[1] * p.Cd * p.rho * t_afc0b * t_bea0f * inv_t_10e2f;
     let m_D = pre.t_45daf * t_679bd * uf[1] * p.Cd * p.rho * t_afc0b * inv_t_10e2f;
     let t_c7362 = xf[1] - p.rho * t_afc0b * V * inv_t_c1258;
     let t_f93c4 = inv_t_82d32 * t_340b9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b;
-    let t_0a435 = t_23ec3 + t_7cf1d + t_8439d + t_84953 + t_c20b0 + t_f93c4;
     let m_port = m_S + m_D;
     let t_b49c6 = t_0a421 + t_95c7f;
     let compressibility = pre.inv_B - t_3c0d9 * t_c0985 * inv_t_c1258;
@@ -676,54 +737,97 @@ pub fn family_i_jacobian(
             })
             * t_c0985
             * inv_t_c1258;
-    let t_3d719 = t_23ec3
+    let m_leak = if p.leakage_gaps > 0.0 {
+        inv_t_a5bce * Q_bore * p.rho * t_afc0b
+    } else {
+        t_14209 * abs_m_port
+    };
+    let t_377f6 = (t_23ec3 + t_7cf1d + t_8439d + t_84953 + t_c20b0 + t_f93c4)
+            * t_14209
+            * sign_m_port
+        - (if 1.0 <= t_f01d9 {
+                0.0
+            } else {
+                -(p.eta_b0
+                    * pre.t_2fef1
+                    * t_4cf21
+                    * sign_t_83c84
+                    * (t_d014e - (if A_port > 0.0 { 0.0 } else { t_d014e })))
+            })
+            * abs_m_port;
+    let t_5f45e = t_14209 * t_b49c6 * sign_m_port
+        - abs_m_port
+            * (if 1.0 <= t_f01d9 {
+                0.0
+            } else {
+                p.eta_b0
+                    * pre.t_2fef1
+                    * t_4cf21
+                    * sign_t_83c84
+                    * (if A_port > 0.0 { inv_A_port * uf[1] * pre.t_733f7 } else { 0.0 })
+            });
+    let t_6d25e = t_14209 * t_f5fa8 * sign_m_port
+        - abs_m_port
+            * (if 1.0 <= t_f01d9 {
+                0.0
+            } else {
+                p.eta_b0
+                    * pre.t_2fef1
+                    * t_4cf21
+                    * (if A_port > 0.0 { inv_A_port * uf[0] * pre.t_a96a6 } else { 0.0 })
+                    * sign_t_83c84
+            });
+    let t_0f112 = if p.leakage_gaps > 0.0 { 0.0 } else { t_5f45e };
+    let t_52243 = if p.leakage_gaps > 0.0 {
+        inv_t_a5bce * Q_bore * p.rho * t_afc0b * pre.inv_B
+            + t_97948
+            + 0.5235987755982988
+                * p.rp
+                * t_2b16f
+                * pre.inv_L_bore
+                * inv_t_a5bce
+                * p.dp_vap
+                * pre.inv_nu_oil
+                * t_afc0b
+                * pre.t_b9144
+                * pre.h_bore_cube
+    } else {
+        t_377f6
+    };
+    let t_b6afb = if p.leakage_gaps > 0.0 { 0.0 } else { t_6d25e };
+    let t_e9700 = m_S + m_D - m_leak;
+    let Q = pre.inv_rho * t_c1258 * inv_t_afc0b * t_e9700;
+    let t_7363e = -(pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b * t_e9700);
+    let t_79755 = t_23ec3
         + t_7cf1d
         + t_8439d
         + t_84953
         + t_c20b0
-        + t_0dff7 * abs_m_port
         + t_f93c4
-        - t_0a435 * t_14209 * sign_m_port;
-    let t_42843 = t_2cd8e
-        + t_4c2df
-        + abs_m_port * t_a3878
-        - t_14209 * t_f5fa8 * sign_m_port;
-    let t_4d8d0 = t_0a421
-        + abs_m_port * t_eb6b2
-        + t_95c7f
-        - t_14209 * t_b49c6 * sign_m_port;
-    let t_889d4 = m_S + m_D - t_14209 * abs_m_port;
-    let t_901c4 = t_14209 * t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b * t_f5fa8 * sign_m_port
-        - t_14209 * abs_m_port * pre.t_a96a6 * pre.inv_rho * t_c1258 * inv_t_afc0b
-        - abs_m_port * t_1abd9 * t_a3878 * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let t_a6025 = t_0a435 * t_14209 * t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b * sign_m_port
-        + t_14209 * abs_m_port * t_1abd9 * t_5eecd * pre.inv_rho * inv_t_afc0b
-        + t_14209 * abs_m_port * t_2b16f * p.dp_vap * pre.inv_rho * t_c1258 * inv_t_afc0b
-        - t_0dff7 * abs_m_port * t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b
-        - t_14209 * abs_m_port * t_1abd9 * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let t_fdb44 = t_14209 * abs_m_port * t_5eecd * pre.inv_rho * inv_t_afc0b
-        + t_0a435 * t_14209 * pre.inv_rho * t_c1258 * inv_t_afc0b * sign_m_port
-        - t_0dff7 * abs_m_port * pre.inv_rho * t_c1258 * inv_t_afc0b
-        - t_14209 * abs_m_port * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let Q = t_889d4 * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let t_11b30 = t_3d719 * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let t_3c9ad = t_5eecd * t_889d4 * pre.inv_rho * inv_t_afc0b;
-    let t_8134d = -(t_889d4 * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b);
-    let t_2b481 = t_11b30
-        + t_5eecd * pre.inv_tau_mass * pre.inv_rho * t_c7362 * inv_t_afc0b
-        + t_3c9ad
+        - t_52243;
+    let t_7b2d2 = t_0a421 + t_95c7f - t_0f112;
+    let t_8a5b3 = t_1abd9 * t_52243 * pre.inv_rho * t_c1258 * inv_t_afc0b
+        + m_leak * t_2b16f * p.dp_vap * pre.inv_rho * t_c1258 * inv_t_afc0b
+        + m_leak * t_1abd9 * t_5eecd * pre.inv_rho * inv_t_afc0b
+        - m_leak * t_1abd9 * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let t_c9709 = t_5eecd * pre.inv_rho * inv_t_afc0b * t_e9700;
+    let t_fb09d = t_2cd8e + t_4c2df - t_b6afb;
+    let t_3934d = t_79755 * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let t_6bb73 = t_5eecd * pre.inv_tau_mass * pre.inv_rho * t_c7362 * inv_t_afc0b
+        + t_3934d
         + pre.inv_tau_mass
             * (inv_t_c1258_sq * t_5eecd * p.rho * t_afc0b * V
                 - p.rho * t_afc0b * pre.inv_B * V * inv_t_c1258)
             * pre.inv_rho
             * t_c1258
             * inv_t_afc0b
-        + t_8134d
+        + t_7363e
+        + t_c9709
         - pre.inv_tau_mass * pre.inv_B * pre.inv_rho * t_c1258 * t_c7362 * inv_t_afc0b;
     (
         [
             [
-                inv_V * inv_compressibility * t_2b481
+                inv_V * inv_compressibility * t_6bb73
                     - inv_V
                         * (Q
                             + t_69ae7
@@ -733,44 +837,47 @@ pub fn family_i_jacobian(
                         / compressibility.powi(2),
                 inv_V * inv_compressibility * pre.inv_tau_mass * pre.inv_rho * t_c1258 * inv_t_afc0b,
             ],
-            [t_3d719, 0.0],
+            [t_79755, 0.0],
         ],
         [
             [
-                inv_V * inv_compressibility * t_4d8d0 * pre.inv_rho * t_c1258 * inv_t_afc0b,
-                inv_V * inv_compressibility * t_42843 * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                inv_V * inv_compressibility * t_7b2d2 * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                inv_V * inv_compressibility * pre.inv_rho * t_c1258 * inv_t_afc0b * t_fb09d,
             ],
-            [t_4d8d0, t_42843],
+            [t_7b2d2, t_fb09d],
         ],
         [
             [pre.t_45daf * uf[1] * p.Cd * t_bea0f, 0.0],
             [t_340b9 * pre.t_45daf * uf[0] * p.Cd, 0.0],
-            [t_fdb44, 0.0],
+            [
+                t_52243 * pre.inv_rho * t_c1258 * inv_t_afc0b
+                    + m_leak * t_5eecd * pre.inv_rho * inv_t_afc0b
+                    - m_leak * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                0.0,
+            ],
             [-(t_2b16f * p.dp_vap * (pre.t_15f82 + p.Ac * t_625e9)), 0.0],
             [
-                (t_11b30 + t_3c9ad + t_8134d) * p_
-                    + t_2b16f * (Q + t_69ae7 + pre.t_e8e37) * p.dp_vap,
+                t_2b16f * p.dp_vap * (Q + t_69ae7 + pre.t_e8e37)
+                    + p_ * (t_3934d + t_7363e + t_c9709),
                 0.0,
             ],
             [t_54d3b, 0.0],
-            [t_a6025, 0.0],
+            [t_8a5b3, 0.0],
             [t_7cf1d + t_84953 + t_c20b0, 0.0],
             [t_23ec3 + t_8439d + t_f93c4, 0.0],
-            [t_0a435 * t_14209 * sign_m_port - t_0dff7 * abs_m_port, 0.0],
+            [t_52243, 0.0],
         ],
         [
             [pre.t_45daf * t_4b71e * uf[1] * p.Cd, 0.0],
             [0.0, pre.t_45daf * uf[0] * t_90f61 * p.Cd],
             [
-                t_14209 * t_b49c6 * pre.inv_rho * t_c1258 * inv_t_afc0b * sign_m_port
-                    - abs_m_port * pre.inv_rho * t_c1258 * inv_t_afc0b * t_eb6b2,
-                t_14209 * pre.inv_rho * t_c1258 * inv_t_afc0b * t_f5fa8 * sign_m_port
-                    - abs_m_port * t_a3878 * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                t_0f112 * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                t_b6afb * pre.inv_rho * t_c1258 * inv_t_afc0b,
             ],
             [0.0, 0.0],
             [
-                t_4d8d0 * p_ * pre.inv_rho * t_c1258 * inv_t_afc0b,
-                t_42843 * p_ * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                t_7b2d2 * p_ * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                p_ * pre.inv_rho * t_c1258 * inv_t_afc0b * t_fb09d,
             ],
             [
                 pre.t_45daf * t_679bd * uf[1] * pre.t_733f7 * p.Cd
@@ -779,16 +886,13 @@ pub fn family_i_jacobian(
                     + t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * pre.t_a96a6,
             ],
             [
-                t_14209 * t_1abd9 * t_b49c6 * pre.inv_rho * t_c1258 * inv_t_afc0b * sign_m_port
-                    - abs_m_port * t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b * t_eb6b2,
-                t_901c4,
+                t_0f112 * t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                t_1abd9 * t_b6afb * pre.inv_rho * t_c1258 * inv_t_afc0b
+                    - m_leak * pre.t_a96a6 * pre.inv_rho * t_c1258 * inv_t_afc0b,
             ],
             [t_b49c6, 0.0],
             [0.0, t_f5fa8],
-            [
-                t_14209 * t_b49c6 * sign_m_port - abs_m_port * t_eb6b2,
-                t_14209 * t_f5fa8 * sign_m_port - abs_m_port * t_a3878,
-            ],
+            [t_0f112, t_b6afb],
         ],
     )
 }
@@ -894,7 +998,7 @@ pub fn family_i_extern_args(p: &crate::Params, q: &crate::Coords, i: usize) -> [
 ///
 /// The rates of the global states.
 ///
-/// From `hydraulics global rates`. Operations: 86.
+/// From `hydraulics global rates`. Operations: 154.
 #[must_use]
 pub fn global_rates(
     p: &crate::Params,
@@ -908,10 +1012,13 @@ pub fn global_rates(
 ) -> [f64; 2] {
     let inv_n_air = 1.0 / p.n_air;
     let minus_p_atm = -p.p_atm;
+    let inv_nu_oil = 1.0 / p.nu_oil;
     let inv_B = 1.0 / p.B;
     let inv_rho = 1.0 / p.rho;
     let inv_dX_air = 1.0 / p.dX_air;
+    let h_leak_cube = p.h_leak.powi(3);
     let inv_p_atm = 1.0 / p.p_atm;
+    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -922,8 +1029,13 @@ pub fn global_rates(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
+    let t_a1a00 = 1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln();
+    let PDg = P_H + p.PlossH - p.p_case;
+    let PD = P_H + p.PlossH;
+    let t_65d4f = ((minus_p_atm + P_H + p.PlossH) * inv_B).exp();
     let t_a093d = (p.air_content - P_H * p.air_solubility * inv_p_atm) * inv_dX_air;
     let t_cb904 = (p.air_content - P_L * p.air_solubility * inv_p_atm) * inv_dX_air;
+    let t_23636 = (p.air_content - PD * p.air_solubility * inv_p_atm) * inv_dX_air;
     let t_2b7b8 = if p.air_content > 0.0 {
         (if t_a093d > 40.0 {
                 t_a093d
@@ -952,16 +1064,56 @@ pub fn global_rates(
     } else {
         0.0
     };
-    let t_96ec8 = sums[7]
-        * (1.0
+    let t_aa596 = if p.air_content > 0.0 {
+        (if t_23636 > 40.0 {
+                t_23636
+            } else {
+                if t_23636 < -40.0 {
+                    0.0
+                } else {
+                    t_23636.max(0.0) + (1.0 + (-t_23636.abs()).exp()).ln()
+                }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
+    let t_3157e = 1.0
+        / (1.0
+            + (if t_aa596 > 0.0 {
+                (p.p_atm / PD).powf(inv_n_air) * t_aa596
+            } else {
+                0.0
+            }));
+    let t_3212a = (1.0
             + (if t_2b7b8 > 0.0 {
                 (p.p_atm / P_H).powf(inv_n_air) * t_2b7b8
             } else {
                 0.0
             }))
+        * (0.08333333333333333
+                * t_3157e
+                * p.leakage_gaps
+                * t_65d4f
+                * zeta_k
+                * PDg
+                * t_a1a00
+                * inv_nu_oil
+                * h_leak_cube
+            + sums[7])
         * inv_rho
         / ((minus_p_atm + P_H) * inv_B).exp();
-    let t_bfae4 = (sums[8] - sums[9])
+    let t_d48d4 = (sums[8]
+            - 0.08333333333333333
+                * t_3157e
+                * p.leakage_gaps
+                * t_65d4f
+                * zeta_k
+                * PDg
+                * t_a1a00
+                * inv_nu_oil
+                * h_leak_cube
+            - sums[9])
         * (1.0
             + (if t_76515 > 0.0 {
                 (p.p_atm / P_L).powf(inv_n_air) * t_76515
@@ -970,13 +1122,13 @@ pub fn global_rates(
             }))
         * inv_rho
         / (inv_B * (P_L + minus_p_atm)).exp();
-    [t_96ec8, t_bfae4]
+    [t_3212a, t_d48d4]
 }
 /// Hydraulics `global jacobian`.
 ///
 /// The derivatives of the global rates with respect to the global states and to the family sums.
 ///
-/// From `hydraulics global jacobian`. Operations: 181.
+/// From `hydraulics global jacobian`. Operations: 342.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn global_jacobian(
@@ -992,32 +1144,43 @@ pub fn global_jacobian(
     let inv_n_air = 1.0 / p.n_air;
     let minus_p_atm = -p.p_atm;
     let t_8806f = 1.0 / xg[1];
+    let inv_nu_oil = 1.0 / p.nu_oil;
     let inv_B = 1.0 / p.B;
     let t_bf766 = 1.0 / xg[0];
     let inv_rho = 1.0 / p.rho;
     let inv_dX_air = 1.0 / p.dX_air;
+    let h_leak_cube = p.h_leak.powi(3);
     let inv_p_atm = 1.0 / p.p_atm;
-    let t_034ac = sums[8] - sums[9];
+    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
     let t_9e3f0 = (p.VmaxL * t_8806f).powf(p.n_poly);
     let t_ed4f4 = (p.VmaxH * t_bf766).powf(p.n_poly);
     let P_L = if p.p_suction > 0.0 { p.p_suction } else { p.PminL * t_9e3f0 };
     let t_733f7 = if p.p_discharge > 0.0 { 0.0 } else { -(p.n_poly * p.PminH * t_bf766 * t_ed4f4) };
     let P_H = if p.p_discharge > 0.0 { p.p_discharge } else { p.PminH * t_ed4f4 };
+    let t_a1a00 = 1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln();
     let t_a96a6 = if p.p_suction > 0.0 { 0.0 } else { -(p.PminL * p.n_poly * t_8806f * t_9e3f0) };
     let inv_P_H = 1.0 / P_H;
+    let PDg = P_H + p.PlossH - p.p_case;
     let inv_P_L = 1.0 / P_L;
+    let PD = P_H + p.PlossH;
     let t_b3602 = -(t_a96a6 * p.air_solubility * inv_dX_air * inv_p_atm);
     let t_e987c = -(t_733f7 * p.air_solubility * inv_dX_air * inv_p_atm);
+    let inv_PD = 1.0 / PD;
     let t_1334f = (inv_P_L * p.p_atm).powf(inv_n_air);
     let t_169a8 = (inv_P_H * p.p_atm).powf(inv_n_air);
+    let t_65d4f = ((minus_p_atm + P_H + p.PlossH) * inv_B).exp();
     let t_a093d = (p.air_content - P_H * p.air_solubility * inv_p_atm) * inv_dX_air;
     let t_cb904 = (p.air_content - P_L * p.air_solubility * inv_p_atm) * inv_dX_air;
     let t_224b6 = 1.0 / ((minus_p_atm + P_H) * inv_B).exp();
+    let t_23636 = (p.air_content - PD * p.air_solubility * inv_p_atm) * inv_dX_air;
+    let t_3882d = (p.p_atm * inv_PD).powf(inv_n_air);
     let t_6d12c = 1.0 / (inv_B * (P_L + minus_p_atm)).exp();
     let t_9d258 = (-t_a093d.abs()).exp();
     let t_c3e86 = (-t_cb904.abs()).exp();
     let t_13e9c = 1.0 + t_9d258;
     let t_26531 = 1.0 + t_c3e86;
+    let t_d7181 = (-t_23636.abs()).exp();
+    let t_27b9d = 1.0 + t_d7181;
     let t_bbc02 = if t_a093d > 40.0 {
         t_e987c
     } else {
@@ -1070,9 +1233,134 @@ pub fn global_jacobian(
     } else {
         0.0
     };
+    let t_cc258 = if t_23636 > 40.0 {
+        t_e987c
+    } else {
+        if t_23636 < -40.0 {
+            0.0
+        } else {
+            (if t_23636 >= 0.0 { t_e987c } else { 0.0 })
+                + t_733f7
+                    * crate::sign(t_23636)
+                    * t_d7181
+                    * p.air_solubility
+                    * inv_dX_air
+                    * inv_p_atm
+                    / t_27b9d
+        }
+    };
+    let t_aa596 = if p.air_content > 0.0 {
+        (if t_23636 > 40.0 {
+                t_23636
+            } else {
+                if t_23636 < -40.0 { 0.0 } else { t_23636.max(0.0) + t_27b9d.ln() }
+            })
+            * p.dX_air
+    } else {
+        0.0
+    };
     let t_846bc = 1.0 + (if t_2b7b8 > 0.0 { t_169a8 * t_2b7b8 } else { 0.0 });
     let t_b4036 = 1.0 + (if t_76515 > 0.0 { t_1334f * t_76515 } else { 0.0 });
-    let t_099a3 = t_034ac
+    let t_568fa = 1.0 + (if t_aa596 > 0.0 { t_3882d * t_aa596 } else { 0.0 });
+    let inv_t_568fa = 1.0 / t_568fa;
+    let t_75e3c = if t_aa596 > 0.0 {
+        t_3882d * (if p.air_content > 0.0 { p.dX_air * t_cc258 } else { 0.0 })
+            - t_3882d * inv_n_air * t_733f7 * t_aa596 * inv_PD
+    } else {
+        0.0
+    };
+    let inv_t_568fa_sq = 1.0 / t_568fa.powi(2);
+    let t_27327 = sums[8]
+        - 0.08333333333333333
+            * inv_t_568fa
+            * p.leakage_gaps
+            * t_65d4f
+            * zeta_k
+            * PDg
+            * t_a1a00
+            * inv_nu_oil
+            * h_leak_cube
+        - sums[9];
+    let t_5418a = 0.08333333333333333
+            * inv_t_568fa
+            * p.leakage_gaps
+            * t_65d4f
+            * t_733f7
+            * zeta_k
+            * t_a1a00
+            * inv_nu_oil
+            * h_leak_cube
+        + 0.08333333333333333
+            * inv_t_568fa
+            * p.leakage_gaps
+            * t_65d4f
+            * t_733f7
+            * zeta_k
+            * PDg
+            * t_a1a00
+            * inv_nu_oil
+            * inv_B
+            * h_leak_cube
+        - 0.08333333333333333
+            * p.leakage_gaps
+            * t_65d4f
+            * t_75e3c
+            * inv_t_568fa_sq
+            * zeta_k
+            * PDg
+            * t_a1a00
+            * inv_nu_oil
+            * h_leak_cube;
+    let t_7a860 = 0.08333333333333333
+            * p.leakage_gaps
+            * t_65d4f
+            * t_75e3c
+            * inv_t_568fa_sq
+            * zeta_k
+            * PDg
+            * t_a1a00
+            * inv_nu_oil
+            * h_leak_cube
+        - 0.08333333333333333
+            * inv_t_568fa
+            * p.leakage_gaps
+            * t_65d4f
+            * t_733f7
+            * zeta_k
+            * PDg
+            * t_a1a00
+            * inv_nu_oil
+            * inv_B
+            * h_leak_cube
+        - 0.08333333333333333
+            * inv_t_568fa
+            * p.leakage_gaps
+            * t_65d4f
+            * t_733f7
+            * zeta_k
+            * t_a1a00
+            * inv_nu_oil
+            * h_leak_cube;
+    let t_869bc = 0.08333333333333333
+            * inv_t_568fa
+            * p.leakage_gaps
+            * t_65d4f
+            * zeta_k
+            * PDg
+            * t_a1a00
+            * inv_nu_oil
+            * h_leak_cube
+        + sums[7];
+    let t_0967b = t_224b6
+        * t_869bc
+        * inv_rho
+        * (if t_2b7b8 > 0.0 {
+            t_169a8 * (if p.air_content > 0.0 { t_bbc02 * p.dX_air } else { 0.0 })
+                - t_169a8 * t_2b7b8 * inv_P_H * inv_n_air * t_733f7
+        } else {
+            0.0
+        });
+    let t_52ab4 = t_27327
         * t_6d12c
         * (if t_76515 > 0.0 {
             t_1334f * (if p.air_content > 0.0 { p.dX_air * t_d02c6 } else { 0.0 })
@@ -1081,26 +1369,18 @@ pub fn global_jacobian(
             0.0
         })
         * inv_rho;
-    let t_f9c29 = t_224b6
-        * sums[7]
-        * inv_rho
-        * (if t_2b7b8 > 0.0 {
-            t_169a8 * (if p.air_content > 0.0 { t_bbc02 * p.dX_air } else { 0.0 })
-                - t_169a8 * t_2b7b8 * inv_P_H * inv_n_air * t_733f7
-        } else {
-            0.0
-        });
     (
         [
             [
-                t_f9c29
-                    - t_224b6 * sums[7] * t_733f7 * t_846bc * inv_B * inv_rho,
+                t_0967b
+                    + t_224b6 * t_5418a * t_846bc * inv_rho
+                    - t_224b6 * t_733f7 * t_846bc * t_869bc * inv_B * inv_rho,
                 0.0,
             ],
             [
-                0.0,
-                t_099a3
-                    - t_034ac * t_6d12c * t_a96a6 * t_b4036 * inv_B * inv_rho,
+                t_6d12c * t_7a860 * t_b4036 * inv_rho,
+                t_52ab4
+                    - t_27327 * t_6d12c * t_a96a6 * t_b4036 * inv_B * inv_rho,
             ],
         ],
         [

@@ -2571,7 +2571,7 @@ pub fn output_p_cyl(
 }
 /// Output `q_cyl`, one of the family over `i`.
 ///
-/// From `family i / output q_cyl`. Operations: 207.
+/// From `family i / output q_cyl`. Operations: 402.
 #[must_use]
 pub fn output_q_cyl(
     p: &crate::Params,
@@ -2582,20 +2582,48 @@ pub fn output_q_cyl(
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
-    _i: usize,
+    i: usize,
 ) -> f64 {
+    let phi = q.phi[0];
     let phi_d = q.phi[1];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let i = i as f64;
     let A_port = uf[0] + uf[1];
     let minus_PlossL = -p.PlossL;
     let inv_n_air = 1.0 / p.n_air;
+    let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
     let minus_p_vap = -p.p_vap;
+    let sin_theta = theta.sin();
     let inv_rho = 1.0 / p.rho;
+    let R_sq = p.R.powi(2);
     let p_lam_sq = p.p_lam.powi(2);
     let inv_dX_air = 1.0 / p.dX_air;
+    let rK_3 = p.Ry + p.Lis;
+    let half_theta = 0.5 * theta;
     let inv_p_atm = 1.0 / p.p_atm;
+    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let rK_3_sq = rK_3.powi(2);
+    let sin_half_theta = half_theta.sin();
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_c40a0 = -p.r.powi(2);
+    let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let t_45daf = (2.0 * inv_rho).sqrt();
+    let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
+    let t_a8240 = p.r - p.R * cos_theta;
+    let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let t_afc0b = ((xf[0] - p.p_atm) / p.B).exp();
+    let cos_phi_i = phi_i.cos();
+    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * t_3ae81 * cos_theta * t_a8240
+        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
+        + t_e69ad
+        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let sin_phi_i = phi_i.sin();
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -2606,8 +2634,35 @@ pub fn output_q_cyl(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
+    let cos_phi_i_sq = cos_phi_i.powi(2);
     let PS = minus_PlossL + P_L;
     let PD = P_H + p.PlossH;
+    let t_1c046 = 0.5
+        * t_18fd7
+        / (t_365b2
+            + LCR_sq
+            + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
+            + t_3ae81 * sin_theta * t_a8240
+            + t_c40a0
+            + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
+                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
+                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
+            * R_sq
+        + t_e69ad
+        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+    let t_b2ff6 = t_365b2
+        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+        + LCR_sq
+        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+        + t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
@@ -2622,16 +2677,34 @@ pub fn output_q_cyl(
     let t_1f790 = t_66964 + P_H + minus_p_vap + p.PlossH;
     let p_ = t_6cf15 + p.p_vap;
     let t_c94f0 = minus_PlossL + P_L + t_66964 + minus_p_vap;
+    let t_0cea2 = std::f64::consts::PI
+        * p.rp
+        * p.h_bore
+        * (t_1c046
+            + theta_d * p.R * cos_theta
+            + sin_phi_i * phi_d * p.R * sin_theta
+            - 0.5 * t_81a0f / t_b2ff6.sqrt()
+            - theta_d * cos_phi_i * p.R * cos_theta);
     let P_port = if A_port > 0.0 {
         (uf[1] * PD + uf[0] * PS) / A_port
     } else {
         p_
     };
+    let t_63b5f = 0.5235987755982988
+        * (t_6cf15 + p.p_vap - p.p_case)
+        * p.rp
+        * (1.0 + 1.5 * p.ecc_bore.powi(2))
+        * inv_rho
+        * p.h_bore.powi(3)
+        / (p.L_bore * p.nu_oil);
     let t_9af89 = p_.max(PS);
+    let t_c87ed = p_.max(p.p_case);
     let t_f3716 = p_.max(PD);
+    let Q_bore = t_0cea2 + t_63b5f;
     let t_80ad2 = (p.air_content - p_ * p.air_solubility * inv_p_atm) * inv_dX_air;
     let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * inv_p_atm) * inv_dX_air;
     let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * inv_p_atm) * inv_dX_air;
+    let t_bd965 = inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * inv_p_atm);
     let t_f01d9 = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
             + 0.01 * p.eta_a0
             + 0.01 * p.eta_a1 * phi_d / p.n_rated)
@@ -2679,6 +2752,20 @@ pub fn output_q_cyl(
     } else {
         0.0
     };
+    let t_f948e = if p.air_content > 0.0 {
+        p.dX_air
+            * (if t_bd965 > 40.0 {
+                t_bd965
+            } else {
+                if t_bd965 < -40.0 {
+                    0.0
+                } else {
+                    t_bd965.max(0.0) + (1.0 + (-t_bd965.abs()).exp()).ln()
+                }
+            })
+    } else {
+        0.0
+    };
     let gas_c = if t_43dd2 > 0.0 {
         t_43dd2 * (p.p_atm / p_).powf(inv_n_air)
     } else {
@@ -2717,10 +2804,20 @@ pub fn output_q_cyl(
                 0.0
             }));
     let m_port = m_S + m_D;
-    (m_S + m_D - (1.0 - eta_v) * m_port.abs())
-        * inv_rho
-        * (1.0 + gas_c)
-        / t_afc0b
+    let m_leak = if p.leakage_gaps > 0.0 {
+        Q_bore
+            * p.rho
+            * t_afc0b
+            / (1.0
+                + (if t_f948e > 0.0 {
+                    (p.p_atm / t_c87ed).powf(inv_n_air) * t_f948e
+                } else {
+                    0.0
+                }))
+    } else {
+        (1.0 - eta_v) * m_port.abs()
+    };
+    inv_rho * (1.0 + gas_c) * (m_S + m_D - m_leak) / t_afc0b
 }
 /// Output `m_cyl`, one of the family over `i`.
 ///
@@ -2976,19 +3073,53 @@ pub fn output_q_suction(
 ///
 /// leakage returned to the LPA.
 ///
-/// From `output q_leak`. Operations: 0.
+/// From `output q_leak`. Operations: 50.
 #[must_use]
 pub fn output_q_leak(
-    _p: &crate::Params,
+    p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
+    xg: &[f64],
     _ug: &[f64],
     sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
     _w: &[f64],
 ) -> f64 {
-    sums[2]
+    let inv_nu_oil = 1.0 / p.nu_oil;
+    let inv_rho = 1.0 / p.rho;
+    let minus_p_case = -p.p_case;
+    let h_leak_cube = p.h_leak.powi(3);
+    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
+    let t_a1a00 = 1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln();
+    let PDg = P_H + p.PlossH + minus_p_case;
+    let PSg = P_L + minus_p_case - p.PlossL;
+    let Q_land_D = 0.08333333333333333
+        * p.leakage_gaps
+        * zeta_k
+        * PDg
+        * t_a1a00
+        * inv_nu_oil
+        * inv_rho
+        * h_leak_cube;
+    let Q_land_S = 0.08333333333333333
+        * p.leakage_gaps
+        * zeta_k
+        * t_a1a00
+        * inv_nu_oil
+        * inv_rho
+        * PSg
+        * h_leak_cube;
+    Q_land_D + Q_land_S + sums[2]
 }
 /// Output `p_hpa`.
 ///
@@ -3096,8 +3227,8 @@ pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
                 - t_28fda * sin_theta
                 - theta_d * cos_theta * sin_phi * cos_phi);
     0.5
-        * (p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4))
         * p.nu_oil
+        * (p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4))
         * w_barrel.powi(2)
         * zeta_k
         * p.rho
@@ -3448,27 +3579,49 @@ pub fn output_power_throttling(
 }
 /// Output `power_leakage`.
 ///
-/// power lost by leakage, from cylinder pressure to the suction kidney.
+/// power lost by leakage, from cylinder pressure and across the discharge kidney's lands to the
+/// suction kidney.
 ///
-/// From `output power_leakage`. Operations: 0.
+/// From `output power_leakage`. Operations: 44.
 #[must_use]
 pub fn output_power_leakage(
-    _p: &crate::Params,
+    p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
+    xg: &[f64],
     _ug: &[f64],
     sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
     _w: &[f64],
 ) -> f64 {
-    sums[6]
+    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
+    let PDg = P_H + p.PlossH - p.p_case;
+    let t_2ea81 = 0.08333333333333333
+        * p.leakage_gaps
+        * zeta_k
+        * PDg
+        * (P_H + p.PlossL + p.PlossH - P_L)
+        * (1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln())
+        * p.h_leak.powi(3)
+        / (p.nu_oil * p.rho);
+    t_2ea81 + sums[6]
 }
 /// Output `power_delivered`.
 ///
-/// hydraulic power delivered: into the discharge kidney, less what the suction kidney gives.
+/// hydraulic power delivered: into the discharge kidney, less what the suction kidney gives and
+/// what the lands return.
 ///
-/// From `output power_delivered`. Operations: 23.
+/// From `output power_delivered`. Operations: 55.
 #[must_use]
 pub fn output_power_delivered(
     p: &crate::Params,
@@ -3480,6 +3633,7 @@ pub fn output_power_delivered(
     _rs: &[f64],
     _w: &[f64],
 ) -> f64 {
+    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -3491,5 +3645,16 @@ pub fn output_power_delivered(
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
     let PS = P_L - p.PlossL;
-    sums[0] * (-P_H - p.PlossH) - PS * (sums[1] - sums[2])
+    let PDg = P_H + p.PlossH - p.p_case;
+    let t_d7708 = -(0.08333333333333333
+        * p.leakage_gaps
+        * zeta_k
+        * PDg
+        * (P_H + p.PlossL + p.PlossH - P_L)
+        * (1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln())
+        * p.h_leak.powi(3)
+        / (p.nu_oil * p.rho));
+    sums[0] * (-P_H - p.PlossH)
+        + t_d7708
+        - PS * (sums[1] - sums[2])
 }

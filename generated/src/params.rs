@@ -3,7 +3,7 @@
 
 //! Parameters, coordinates and families of the model.
 /// The number of parameters, base and derived.
-pub const N_PARAMS: usize = 162;
+pub const N_PARAMS: usize = 165;
 /// Every parameter of the model, in SI. Names are the seed's wherever the
 /// seed names the quantity.
 #[allow(non_snake_case)]
@@ -242,6 +242,11 @@ pub struct Params {
     /// time over which a cylinder's pressure is pulled back to the pressure of the oil it holds
     /// \[s\]
     pub tau_mass: f64,
+    /// how the oil leaks: 0 by the seed's efficiency map and port orifices, 1 through the gaps,
+    /// laminar \[1\]
+    pub leakage_gaps: f64,
+    /// relative eccentricity of a piston in its bore: 0 centred, 1 touching \[1\]
+    pub ecc_bore: f64,
     /// mass of nitrogen in the HPA \[kg\]
     pub MH: f64,
     /// mass of nitrogen in the LPA \[kg\]
@@ -308,7 +313,10 @@ pub struct Params {
     pub rCtoY68x: f64,
     /// area of the ram \[m^2\]
     pub ARAM: f64,
-    /// kinematic viscosity of the oil at working temperature \[m^2/s\]
+    /// temperature of the oil \[K\]
+    pub T_oil: f64,
+    /// kinematic viscosity of the oil at T_oil: the seed's law for its ATF (3.4), 34 mm^2/s at 40
+    /// degC \[m^2/s\], derived
     pub nu_oil: f64,
     /// relative angular speed below which friction fades to zero \[1/s\]
     pub w_slip: f64,
@@ -471,6 +479,8 @@ impl Params {
             dp_vap: next(),
             dX_air: next(),
             tau_mass: next(),
+            leakage_gaps: next(),
+            ecc_bore: next(),
             MH: next(),
             ML: next(),
             RN: next(),
@@ -502,7 +512,8 @@ impl Params {
             rCtoY67x: next(),
             rCtoY68x: next(),
             ARAM: next(),
-            nu_oil: next(),
+            T_oil: next(),
+            nu_oil: derived(next()),
             w_slip: next(),
             dm_ball: next(),
             C0_ball: next(),
@@ -536,6 +547,7 @@ impl Params {
         p.VminH = (p.PPH / p.PmaxH).powf(1.0 / p.n_poly) * p.VPH;
         p.VmaxL = p.VPL * (p.PPL / p.PminL).powf(1.0 / p.n_poly);
         p.VminL = p.VPL * (p.PPL / p.PmaxL).powf(1.0 / p.n_poly);
+        p.nu_oil = 9.231e-5 * (6.828749999999999 - 0.025 * p.T_oil).exp();
         p
     }
     /// The values in the order of [`PARAMS`].
@@ -654,6 +666,8 @@ impl Params {
             self.dp_vap,
             self.dX_air,
             self.tau_mass,
+            self.leakage_gaps,
+            self.ecc_bore,
             self.MH,
             self.ML,
             self.RN,
@@ -685,6 +699,7 @@ impl Params {
             self.rCtoY67x,
             self.rCtoY68x,
             self.ARAM,
+            self.T_oil,
             self.nu_oil,
             self.w_slip,
             self.dm_ball,
@@ -1830,6 +1845,26 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         source: "param tau_mass",
     },
     crate::ParamInfo {
+        name: "leakage_gaps",
+        dim: [0i8, 0i8, 0i8, 0i8],
+        unit: "1",
+        doc: "how the oil leaks: 0 by the seed's efficiency map and port orifices, 1 through the gaps, laminar",
+        default: Some(0.0),
+        lower: Some((0.0, false)),
+        derived: false,
+        source: "param leakage_gaps",
+    },
+    crate::ParamInfo {
+        name: "ecc_bore",
+        dim: [0i8, 0i8, 0i8, 0i8],
+        unit: "1",
+        doc: "relative eccentricity of a piston in its bore: 0 centred, 1 touching",
+        default: Some(0.5),
+        lower: Some((0.0, false)),
+        derived: false,
+        source: "param ecc_bore",
+    },
+    crate::ParamInfo {
         name: "MH",
         dim: [0i8, 2i8, 0i8, 0i8],
         unit: "kg",
@@ -2140,13 +2175,23 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         source: "param ARAM",
     },
     crate::ParamInfo {
-        name: "nu_oil",
-        dim: [4i8, 0i8, -2i8, 0i8],
-        unit: "m^2/s",
-        doc: "kinematic viscosity of the oil at working temperature",
+        name: "T_oil",
+        dim: [0i8, 0i8, 0i8, 2i8],
+        unit: "K",
+        doc: "temperature of the oil",
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        source: "param T_oil",
+    },
+    crate::ParamInfo {
+        name: "nu_oil",
+        dim: [4i8, 0i8, -2i8, 0i8],
+        unit: "m^2/s",
+        doc: "kinematic viscosity of the oil at T_oil: the seed's law for its ATF (3.4), 34 mm^2/s at 40 degC",
+        default: None,
+        lower: None,
+        derived: true,
         source: "param nu_oil",
     },
     crate::ParamInfo {

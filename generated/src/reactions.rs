@@ -1097,10 +1097,10 @@ pub fn load_film_on_barrel(
         [0.0, -(t_8333a * sin_theta), cos_theta * t_8333a],
         [
             a_S.cos() * inv_t_a11d5 * t_a6e83 * sin_t_a11d5,
-            0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
+            0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
                 + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1,
             inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
-                - 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
+                - 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
         ],
     )
 }
@@ -1239,9 +1239,9 @@ pub fn load_film_on_plate(
         [
             M_film_1,
             M_film_2
-                - 0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho,
+                - 0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho,
             M_film_3
-                + 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
+                + 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
         ],
     )
 }
@@ -2532,6 +2532,17 @@ pub fn reactions_global_0_system(
     w: &[f64],
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 133], [f64; 27]) {
+    let t_236ea = w[8] * lg[96] * stg.t_cb507
+        + w[8] * lg[84] * stg.t_bad32
+        + w[8] * lg[78] * stg.t_f5a09
+        + w[8] * lg[90] * stg.t_f8edc
+        - w[4] * stg.t_b971f
+        - rs[11]
+        - lg[95] * w[8]
+        - w[8] * lg[83]
+        - w[1] * stg.t_86faa
+        - lg[101] * w[8]
+        - w[8] * lg[89];
     let t_27424 = w[8] * stg.t_5af53 * lg[85]
         + lg[79] * stg.t_20be6 * w[8]
         + stg.t_3a3f3 * lg[97] * w[8]
@@ -2547,17 +2558,6 @@ pub fn reactions_global_0_system(
         - rs[9]
         - w[8] * lg[93]
         - lg[81] * w[8];
-    let t_40aba = -(w[8] * lg[94])
-        - stg.t_20be6 * w[8] * lg[78]
-        - w[8] * stg.t_a84ef * lg[90]
-        - rs[10]
-        - lg[100] * w[8]
-        - w[8] * lg[82]
-        - stg.t_3a3f3 * w[8] * lg[96]
-        - w[4] * stg.t_30e24
-        - w[8] * stg.t_5af53 * lg[84]
-        - w[1] * stg.t_36059
-        - w[8] * lg[88];
     let t_be42b = w[4] * p.Mos * stg.t_b640c
         - rs[8]
         - w[8] * lg[92]
@@ -2565,17 +2565,6 @@ pub fn reactions_global_0_system(
         - w[1] * stg.cos_theta * stg.t_8333a
         - w[8] * lg[98]
         - w[8] * lg[80];
-    let t_d7e5b = w[8] * lg[96] * stg.t_cb507
-        + w[8] * lg[84] * stg.t_bad32
-        + w[8] * lg[78] * stg.t_f5a09
-        + w[8] * lg[90] * stg.t_f8edc
-        - w[4] * stg.t_b971f
-        - rs[11]
-        - lg[95] * w[8]
-        - w[8] * lg[83]
-        - w[1] * stg.t_9ee55
-        - lg[101] * w[8]
-        - w[8] * lg[89];
     let t_db5c9 = w[1] * stg.t_8333a * stg.sin_theta
         + w[4] * stg.t_2410b * p.Mos
         - w[8] * lg[85]
@@ -2584,6 +2573,17 @@ pub fn reactions_global_0_system(
         - lg[79] * w[8]
         - w[7] * p.g * p.Mos
         - rs[7];
+    let t_f4a09 = -(w[8] * lg[94])
+        - stg.t_20be6 * w[8] * lg[78]
+        - w[8] * stg.t_a84ef * lg[90]
+        - rs[10]
+        - lg[100] * w[8]
+        - w[8] * lg[82]
+        - w[1] * stg.t_70efb
+        - stg.t_3a3f3 * w[8] * lg[96]
+        - w[4] * stg.t_30e24
+        - w[8] * stg.t_5af53 * lg[84]
+        - w[8] * lg[88];
     (
         [
             stg.t_b073c,
@@ -2767,8 +2767,8 @@ pub fn reactions_global_0_system(
             t_db5c9,
             t_be42b,
             t_27424,
-            t_40aba,
-            t_d7e5b,
+            t_f4a09,
+            t_236ea,
         ],
     )
 }
@@ -3120,27 +3120,7 @@ pub fn reactions_global_9_system(
         - lg[35] * stg.sin_theta
         - w[8] * lg[103];
     let t_fdc6f = -(lg[35] * stg.cos_theta) - w[8] * lg[98];
-    let t_15432 = w[8] * lg[94]
-        + w[8] * lg[96] * stg.t_edc98
-        + w[0] * stg.t_8b9b4 * p.A_hose * stg.cos_theta_L * stg.PSg
-        + stg.cos_theta * t_b11f1 * p.rvpz
-        + lg[100] * w[8]
-        + stg.t_23d80 * w[8] * lg[110]
-        + w[8] * lg[108] * stg.cos_theta * p.rvpz
-        + w[8] * lg[88]
-        + w[8] * lg[104] * stg.t_e19eb
-        + w[0] * stg.t_4387b * stg.PDg * p.A_hose * stg.cos_theta_L
-        - t_22034 * p.rvpx
-        - w[8] * lg[112]
-        - stg.t_8119b * w[6]
-        - stg.t_7ab9b * t_eb177
-        - p.rvpx * t_ac0e8
-        - lg[106] * w[8]
-        - rs[16]
-        - stg.t_024df * t_40578
-        - p.rvpx * t_fdc6f
-        - w[1] * stg.t_8b93d;
-    let t_539fc = stg.sin_theta * t_b11f1 * p.rvpz
+    let t_014a3 = stg.sin_theta * t_b11f1 * p.rvpz
         + p.rvpx * t_96c4d
         + t_52b10 * p.rvpx
         + p.rvpx * t_97f71
@@ -3153,12 +3133,12 @@ pub fn reactions_global_9_system(
         + w[8] * lg[108] * stg.sin_theta * p.rvpz
         + lg[95] * w[8]
         - stg.t_4f4ef * w[6]
-        - w[1] * stg.t_99ef0
         - w[8] * lg[103] * stg.t_e19eb
         - w[8] * lg[113]
         - rs[17]
         - w[8] * lg[96] * stg.t_b82b0
         - w[8] * lg[107]
+        - w[1] * stg.t_c9889
         - stg.t_23d80 * w[8] * lg[109];
     let t_a7682 = stg.t_024df * t_52b10
         + w[8] * lg[93]
@@ -3180,6 +3160,26 @@ pub fn reactions_global_9_system(
         - w[8] * lg[111]
         - stg.t_b82b0 * t_fdc6f
         - w[1] * stg.t_a9cc2;
+    let t_ef6fb = w[8] * lg[94]
+        + w[8] * lg[96] * stg.t_edc98
+        + w[0] * stg.t_8b9b4 * p.A_hose * stg.cos_theta_L * stg.PSg
+        + stg.cos_theta * t_b11f1 * p.rvpz
+        + lg[100] * w[8]
+        + stg.t_23d80 * w[8] * lg[110]
+        + w[8] * lg[108] * stg.cos_theta * p.rvpz
+        + w[8] * lg[88]
+        + w[8] * lg[104] * stg.t_e19eb
+        + w[0] * stg.t_4387b * stg.PDg * p.A_hose * stg.cos_theta_L
+        - t_22034 * p.rvpx
+        - w[8] * lg[112]
+        - stg.t_8119b * w[6]
+        - stg.t_7ab9b * t_eb177
+        - w[1] * stg.t_42d09
+        - p.rvpx * t_ac0e8
+        - lg[106] * w[8]
+        - rs[16]
+        - stg.t_024df * t_40578
+        - p.rvpx * t_fdc6f;
     (
         [
             1.0,
@@ -3211,8 +3211,8 @@ pub fn reactions_global_9_system(
             t_f9cbd,
             t_b7218,
             t_a7682,
-            t_15432,
-            t_539fc,
+            t_ef6fb,
+            t_014a3,
             stg.t_46017 * w[6] * p.MAC - w[7] * p.g * p.MAC,
             w[6] * p.MAC * stg.t_f7b79,
             p.IAC11 * w[6] * stg.t_ce2c3,
@@ -3500,16 +3500,16 @@ pub fn friction_i(
         0.0,
         -(std::f64::consts::TAU
             * pre.inv_h_bore
-            * p.rp
             * p.nu_oil
+            * p.rp
             * t_625e9
             * p.L_bore
             * pre.sin_theta
             * p.rho),
         std::f64::consts::TAU
             * pre.inv_h_bore
-            * p.rp
             * p.nu_oil
+            * p.rp
             * t_625e9
             * p.L_bore
             * pre.cos_theta
@@ -3547,10 +3547,10 @@ pub fn friction_global(
     let sin_theta = theta.sin();
     let cos_phi = phi.cos();
     let half_theta = 0.5 * theta;
+    let t_27cd4 = 9549296.58551372 * phi_d.abs() * p.nu_oil;
     let sin_half_theta = half_theta.sin();
     let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
-    let t_c6d1d = 9549296.58551372 * phi_d.abs() * p.nu_oil;
     let t_dd5e9 = lg[35].powi(2).sqrt();
     let t_e50d8 = -(theta_d * sin_phi * sin_theta * cos_phi);
     let t_ec794 = -(theta_d * cos_theta * sin_phi * cos_phi);
@@ -3569,8 +3569,8 @@ pub fn friction_global(
         + cos_theta * cos_phi * t_df862
         + t_540d0 * sin_theta * cos_phi;
     let cos_delta = delta.cos();
-    let t_a2991 = if t_c6d1d >= 2000.0 {
-        1e-7 * t_c6d1d.powf(0.6666666666666666)
+    let t_483f0 = if t_27cd4 >= 2000.0 {
+        1e-7 * t_27cd4.powf(0.6666666666666666)
     } else {
         1.6e-5
     };
@@ -3600,9 +3600,9 @@ pub fn friction_global(
         + cos_delta * cos_half_theta * t_df862;
     let t_5b3c8 = sin_delta * sin_phi + t_a0d3b;
     let t_84a84 = t_a0d3b + sin_delta * cos_theta * sin_phi;
-    let t_b4223 = -(9e-6 * lg[4].abs() * p.dm_taper)
-        - 0.0004 * p.dm_taper * (lg[3].powi(2) + lg[2].powi(2) + lg[4].powi(2)).sqrt()
-        - 4500000.0 * p.dm_taper.powi(3) * t_a2991;
+    let t_b4647 = -(4500000.0 * p.dm_taper.powi(3) * t_483f0)
+        - 9e-6 * lg[4].abs() * p.dm_taper
+        - 0.0004 * p.dm_taper * (lg[3].powi(2) + lg[2].powi(2) + lg[4].powi(2)).sqrt();
     let t_c862c = sin_delta * sin_half_theta * t_8b1c8 * cos_phi * t_b623a;
     let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi
         - cos_delta * cos_half_theta * sin_phi * sin_theta;
@@ -3655,7 +3655,7 @@ pub fn friction_global(
                 + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi
                 - sin_delta * sin_half_theta * t_8b1c8 * sin_phi * t_b623a)
         + (t_1875e + t_c862c + t_e7735) * sin_phi;
-    let t_e0329 = 9549296.58551372 * p.nu_oil * w_barrel.abs();
+    let t_945d5 = 9549296.58551372 * p.nu_oil * w_barrel.abs();
     let t_4d640 = t_62735 * sin_half_theta
         + 0.5 * theta_d * sin_delta * cos_delta * cos_half_theta
         + cos_delta * cos_half_theta * t_aed4a
@@ -3682,6 +3682,11 @@ pub fn friction_global(
             - cos_delta * sin_half_theta * t_df0cf
             - 0.5 * theta_d * sin_delta * cos_delta * sin_half_theta
             - t_5b3c8 * t_f6561);
+    let t_135ca = if t_945d5 >= 2000.0 {
+        1e-7 * t_945d5.powf(0.6666666666666666)
+    } else {
+        1.6e-5
+    };
     let t_5c042 = cos_theta
             * sin_phi
             * (t_2c25c
@@ -3720,11 +3725,6 @@ pub fn friction_global(
                 + sin_delta * t_df0cf
                 - t_4bfd1 * cos_phi
                 - cos_delta * sin_half_theta * sin_phi * t_f6561);
-    let t_a1d5c = if t_e0329 >= 2000.0 {
-        1e-7 * t_e0329.powf(0.6666666666666666)
-    } else {
-        1.6e-5
-    };
     let t_a94b4 = cos_delta * t_4d640 * cos_half_theta
         + cos_delta * sin_half_theta * t_a282d
         - (t_7db4b * cos_phi
@@ -3733,11 +3733,11 @@ pub fn friction_global(
                 - t_2678c * cos_delta
                 - sin_delta * t_aed4a)
             * sin_delta;
-    let t_246b7 = -(5250000.0 * t_a1d5c * p.dm_needle.powi(3));
-    let t_9dcc7 = t_246b7 - 0.0005 * t_d59e2.sqrt() * p.dm_needle;
-    let t_be875 = -(0.0012 * (t_dd5e9 / p.C0_bthrust).powf(0.33) * p.dm_bthrust * t_dd5e9)
-        - 1500000.0 * t_a1d5c * p.dm_bthrust.powi(3);
-    let t_fdba5 = t_246b7 - 0.0005 * t_e0bb1.sqrt() * p.dm_needle;
+    let t_5077b = -(5250000.0 * t_135ca * p.dm_needle.powi(3));
+    let t_1c0ce = t_5077b - 0.0005 * t_e0bb1.sqrt() * p.dm_needle;
+    let t_c052e = t_5077b - 0.0005 * t_d59e2.sqrt() * p.dm_needle;
+    let t_e395f = -(1500000.0 * t_135ca * p.dm_bthrust.powi(3))
+        - 0.0012 * (t_dd5e9 / p.C0_bthrust).powf(0.33) * p.dm_bthrust * t_dd5e9;
     let t_2291d = 1.0 / (w_slip_sq + t_a94b4.powi(2)).sqrt();
     let t_8837d = 1.0 / (t_73c96.powi(2) + w_slip_sq).sqrt();
     let t_b2991 = 1.0 / (t_5c042.powi(2) + w_slip_sq).sqrt();
@@ -3748,16 +3748,16 @@ pub fn friction_global(
         0.0,
         0.0,
         0.0,
-        (-(2000000.0 * p.dm_ball.powi(3) * t_a2991)
-                - 0.0007 * (t_61016 / p.C0_ball).sqrt() * p.dm_ball * t_61016)
-            * phi_d
+        phi_d
+            * (-(0.0007 * (t_61016 / p.C0_ball).sqrt() * p.dm_ball * t_61016)
+                - 2000000.0 * p.dm_ball.powi(3) * t_483f0)
             * t_e010c,
         0.0,
         0.0,
         0.0,
         0.0,
         0.0,
-        phi_d * t_b4223 * t_e010c,
+        phi_d * t_b4647 * t_e010c,
         0.0,
         0.0,
         0.0,
@@ -3786,20 +3786,20 @@ pub fn friction_global(
         0.0,
         0.0,
         0.0,
-        -(w_barrel * sin_theta * t_9dcc7 * t_c1e2a),
-        w_barrel * cos_theta * t_9dcc7 * t_c1e2a,
+        -(w_barrel * sin_theta * t_c052e * t_c1e2a),
+        w_barrel * cos_theta * t_c052e * t_c1e2a,
         0.0,
         0.0,
         0.0,
         0.0,
-        -(w_barrel * sin_theta * t_c1e2a * t_fdba5),
-        w_barrel * cos_theta * t_c1e2a * t_fdba5,
+        -(t_1c0ce * w_barrel * sin_theta * t_c1e2a),
+        t_1c0ce * w_barrel * cos_theta * t_c1e2a,
         0.0,
         0.0,
         0.0,
         0.0,
-        -(w_barrel * sin_theta * t_be875 * t_c1e2a),
-        w_barrel * cos_theta * t_be875 * t_c1e2a,
+        -(w_barrel * sin_theta * t_c1e2a * t_e395f),
+        w_barrel * cos_theta * t_c1e2a * t_e395f,
         0.0,
         0.0,
         0.0,

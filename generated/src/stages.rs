@@ -8,7 +8,7 @@
 ///
 /// What the members' rates share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_rates`. Operations: 131.
+/// From `family i / stage prelude_i_rates`. Operations: 138.
 #[must_use]
 pub fn prelude_i_rates(
     p: &crate::Params,
@@ -73,6 +73,7 @@ pub fn prelude_i_rates(
         - p.R * sin_theta;
     crate::PreludeIRates {
         inv_N: 1.0 / p.N,
+        inv_L_bore: 1.0 / p.L_bore,
         minus_PlossL,
         inv_n_air: 1.0 / p.n_air,
         inv_tau_mass: 1.0 / p.tau_mass,
@@ -81,12 +82,15 @@ pub fn prelude_i_rates(
         minus_p_atm: -p.p_atm,
         minus_p_vap: -p.p_vap,
         sin_theta,
+        inv_nu_oil: 1.0 / p.nu_oil,
         inv_B: 1.0 / p.B,
         inv_dp_vap: 1.0 / p.dp_vap,
         inv_rho,
         R_sq,
+        h_bore_cube: p.h_bore.powi(3),
         p_lam_sq: p.p_lam.powi(2),
         inv_dX_air: 1.0 / p.dX_air,
+        minus_p_case: -p.p_case,
         inv_p_atm: 1.0 / p.p_atm,
         t_3ae81,
         t_6e500: sin_half_theta,
@@ -102,6 +106,7 @@ pub fn prelude_i_rates(
         t_45daf: (2.0 * inv_rho).sqrt(),
         t_6e500_sq: sin_half_theta_sq,
         t_a8240,
+        t_b9144: 1.0 + 1.5 * p.ecc_bore.powi(2),
         t_e69ad,
         P_L,
         P_H,
@@ -119,7 +124,7 @@ pub fn prelude_i_rates(
 ///
 /// What the members' jacobian share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_jacobian`. Operations: 143.
+/// From `family i / stage prelude_i_jacobian`. Operations: 150.
 #[must_use]
 pub fn prelude_i_jacobian(
     p: &crate::Params,
@@ -180,6 +185,7 @@ pub fn prelude_i_jacobian(
         - p.R * sin_theta;
     crate::PreludeIJacobian {
         inv_N: 1.0 / p.N,
+        inv_L_bore: 1.0 / p.L_bore,
         minus_PlossL,
         inv_n_air: 1.0 / p.n_air,
         inv_tau_mass: 1.0 / p.tau_mass,
@@ -188,12 +194,15 @@ pub fn prelude_i_jacobian(
         minus_p_atm: -p.p_atm,
         minus_p_vap: -p.p_vap,
         sin_theta,
+        inv_nu_oil: 1.0 / p.nu_oil,
         inv_B: 1.0 / p.B,
         inv_dp_vap: 1.0 / p.dp_vap,
         inv_rho,
         R_sq,
+        h_bore_cube: p.h_bore.powi(3),
         p_lam_sq: p.p_lam.powi(2),
         inv_dX_air: 1.0 / p.dX_air,
+        minus_p_case: -p.p_case,
         inv_p_atm: 1.0 / p.p_atm,
         t_3ae81,
         t_6e500: sin_half_theta,
@@ -209,6 +218,7 @@ pub fn prelude_i_jacobian(
         t_45daf: (2.0 * inv_rho).sqrt(),
         t_6e500_sq: sin_half_theta_sq,
         t_a8240,
+        t_b9144: 1.0 + 1.5 * p.ecc_bore.powi(2),
         t_e69ad,
         P_L,
         t_733f7: if p.p_discharge > 0.0 { 0.0 } else { -(p.n_poly * p.PminH * t_bf766 * t_ed4f4) },
@@ -2197,22 +2207,22 @@ pub fn stage_global_reactions(
         t_b971f: -(sin_phi * sin_theta * t_e521a)
             - cos_theta * t_a93a7
             - t_8ddc6 * sin_theta * cos_phi,
-        t_36059: 0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
-            + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1,
+        t_42d09: M_film_2
+            + F_film * cos_theta * p.rvpx
+            - 0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho,
         t_55a54: t_8333a * sin_theta * (t_1a4ff + t_92304)
             + cos_theta * t_8333a * (t_438eb + plate_2)
             + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5,
-        t_8b93d: M_film_2
-            + F_film * cos_theta * p.rvpx
-            - 0.5 * t_2e02c * p.nu_oil * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho,
-        t_99ef0: M_film_3
-            + 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho
-            + F_film * p.rvpx * sin_theta,
-        t_9ee55: inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
-            - 0.5 * t_2e02c * p.nu_oil * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
+        t_70efb: 0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
+            + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1,
+        t_86faa: inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
+            - 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
         t_a9cc2: F_film * sin_theta * (t_425c4 + t_92304)
             + M_film_1
             + F_film * cos_theta * (t_80e05 + plate_2),
+        t_c9889: M_film_3
+            + 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho
+            + F_film * p.rvpx * sin_theta,
         t_4c4e2: t_3575b * cos_delta * sin_half_theta * cos_phi
             - cos_delta * cos_half_theta * t_936f1
             - t_47f49 * sin_phi,

@@ -1778,7 +1778,7 @@ pub static OUTPUTS: [OutputInfo; 42] = [
         name: "power_leakage",
         family: None,
         source: "output power_leakage",
-        doc: "power lost by leakage, from cylinder pressure to the suction kidney",
+        doc: "power lost by leakage, from cylinder pressure and across the discharge kidney's lands to the suction kidney",
         unit: "W",
         dynamic: true,
         case: false,
@@ -1799,7 +1799,7 @@ pub static OUTPUTS: [OutputInfo; 42] = [
         name: "power_delivered",
         family: None,
         source: "output power_delivered",
-        doc: "hydraulic power delivered: into the discharge kidney, less what the suction kidney gives",
+        doc: "hydraulic power delivered: into the discharge kidney, less what the suction kidney gives and what the lands return",
         unit: "W",
         dynamic: true,
         case: false,
@@ -1984,10 +1984,11 @@ pub mod output {
     pub const POWER_COMPRESSION: OutputId = OutputId::named("power_compression");
     /// `power_throttling`: power lost across the ports and notches
     pub const POWER_THROTTLING: OutputId = OutputId::named("power_throttling");
-    /// `power_leakage`: power lost by leakage, from cylinder pressure to the suction kidney
+    /// `power_leakage`: power lost by leakage, from cylinder pressure and across the discharge
+    /// kidney's lands to the suction kidney
     pub const POWER_LEAKAGE: OutputId = OutputId::named("power_leakage");
     /// `power_delivered`: hydraulic power delivered: into the discharge kidney, less what the
-    /// suction kidney gives
+    /// suction kidney gives and what the lands return
     pub const POWER_DELIVERED: OutputId = OutputId::named("power_delivered");
 }
 /// Each coordinate of the model, as an index into [`crate::COORDS`].
@@ -2095,7 +2096,7 @@ pub static CLOSURES: [ClosureInfo; 7] = [
     },
 ];
 /// Every feasibility requirement of the model.
-pub static REQUIREMENTS: [RequireInfo; 20] = [
+pub static REQUIREMENTS: [RequireInfo; 24] = [
     RequireInfo {
         name: "barrel_clears_flange",
         family: None,
@@ -2212,6 +2213,42 @@ pub static REQUIREMENTS: [RequireInfo; 20] = [
         unit: "Pa",
         blame: &["dp_vap"],
         margin: |p, q, _| crate::require_vapour_width(p, q),
+    },
+    RequireInfo {
+        name: "leakage_choice",
+        family: None,
+        source: "requirement leakage_choice",
+        doc: "leakage_gaps is 0 (the map) or 1 (the gaps)",
+        unit: "1",
+        blame: &["leakage_gaps"],
+        margin: |p, q, _| crate::require_leakage_choice(p, q),
+    },
+    RequireInfo {
+        name: "piston_in_bore",
+        family: None,
+        source: "requirement piston_in_bore",
+        doc: "a piston's eccentricity stays inside its clearance",
+        unit: "1",
+        blame: &["ecc_bore"],
+        margin: |p, q, _| crate::require_piston_in_bore(p, q),
+    },
+    RequireInfo {
+        name: "thin_annulus",
+        family: None,
+        source: "requirement thin_annulus",
+        doc: "a piston's clearance is at most a tenth of its radius, as the thin annulus's law assumes",
+        unit: "m",
+        blame: &["h_bore", "rp"],
+        margin: |p, q, _| crate::require_thin_annulus(p, q),
+    },
+    RequireInfo {
+        name: "thin_film",
+        family: None,
+        source: "requirement thin_film",
+        doc: "the running gap is at most a tenth of the outer land's width, as the film's and the lands' laws assume",
+        unit: "m",
+        blame: &["h_leak"],
+        margin: |p, q, _| crate::require_thin_film(p, q),
     },
     RequireInfo {
         name: "vapour_below_suction",
@@ -2623,6 +2660,7 @@ fn copy_rows<const N: usize>(rows: &[[f64; N]], out: &mut [f64]) {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PreludeIRates {
     pub(crate) inv_N: f64,
+    pub(crate) inv_L_bore: f64,
     pub(crate) minus_PlossL: f64,
     pub(crate) inv_n_air: f64,
     pub(crate) inv_tau_mass: f64,
@@ -2631,12 +2669,15 @@ pub struct PreludeIRates {
     pub(crate) minus_p_atm: f64,
     pub(crate) minus_p_vap: f64,
     pub(crate) sin_theta: f64,
+    pub(crate) inv_nu_oil: f64,
     pub(crate) inv_B: f64,
     pub(crate) inv_dp_vap: f64,
     pub(crate) inv_rho: f64,
     pub(crate) R_sq: f64,
+    pub(crate) h_bore_cube: f64,
     pub(crate) p_lam_sq: f64,
     pub(crate) inv_dX_air: f64,
+    pub(crate) minus_p_case: f64,
     pub(crate) inv_p_atm: f64,
     pub(crate) t_3ae81: f64,
     pub(crate) t_6e500: f64,
@@ -2650,6 +2691,7 @@ pub struct PreludeIRates {
     pub(crate) t_45daf: f64,
     pub(crate) t_6e500_sq: f64,
     pub(crate) t_a8240: f64,
+    pub(crate) t_b9144: f64,
     pub(crate) t_e69ad: f64,
     pub(crate) P_L: f64,
     pub(crate) P_H: f64,
@@ -2667,6 +2709,7 @@ impl PreludeIRates {
     /// stage is computed shows.
     pub const UNSET: PreludeIRates = PreludeIRates {
         inv_N: f64::NAN,
+        inv_L_bore: f64::NAN,
         minus_PlossL: f64::NAN,
         inv_n_air: f64::NAN,
         inv_tau_mass: f64::NAN,
@@ -2675,12 +2718,15 @@ impl PreludeIRates {
         minus_p_atm: f64::NAN,
         minus_p_vap: f64::NAN,
         sin_theta: f64::NAN,
+        inv_nu_oil: f64::NAN,
         inv_B: f64::NAN,
         inv_dp_vap: f64::NAN,
         inv_rho: f64::NAN,
         R_sq: f64::NAN,
+        h_bore_cube: f64::NAN,
         p_lam_sq: f64::NAN,
         inv_dX_air: f64::NAN,
+        minus_p_case: f64::NAN,
         inv_p_atm: f64::NAN,
         t_3ae81: f64::NAN,
         t_6e500: f64::NAN,
@@ -2694,6 +2740,7 @@ impl PreludeIRates {
         t_45daf: f64::NAN,
         t_6e500_sq: f64::NAN,
         t_a8240: f64::NAN,
+        t_b9144: f64::NAN,
         t_e69ad: f64::NAN,
         P_L: f64::NAN,
         P_H: f64::NAN,
@@ -2711,6 +2758,7 @@ impl PreludeIRates {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PreludeIJacobian {
     pub(crate) inv_N: f64,
+    pub(crate) inv_L_bore: f64,
     pub(crate) minus_PlossL: f64,
     pub(crate) inv_n_air: f64,
     pub(crate) inv_tau_mass: f64,
@@ -2719,12 +2767,15 @@ pub struct PreludeIJacobian {
     pub(crate) minus_p_atm: f64,
     pub(crate) minus_p_vap: f64,
     pub(crate) sin_theta: f64,
+    pub(crate) inv_nu_oil: f64,
     pub(crate) inv_B: f64,
     pub(crate) inv_dp_vap: f64,
     pub(crate) inv_rho: f64,
     pub(crate) R_sq: f64,
+    pub(crate) h_bore_cube: f64,
     pub(crate) p_lam_sq: f64,
     pub(crate) inv_dX_air: f64,
+    pub(crate) minus_p_case: f64,
     pub(crate) inv_p_atm: f64,
     pub(crate) t_3ae81: f64,
     pub(crate) t_6e500: f64,
@@ -2738,6 +2789,7 @@ pub struct PreludeIJacobian {
     pub(crate) t_45daf: f64,
     pub(crate) t_6e500_sq: f64,
     pub(crate) t_a8240: f64,
+    pub(crate) t_b9144: f64,
     pub(crate) t_e69ad: f64,
     pub(crate) P_L: f64,
     pub(crate) t_733f7: f64,
@@ -2757,6 +2809,7 @@ impl PreludeIJacobian {
     /// stage is computed shows.
     pub const UNSET: PreludeIJacobian = PreludeIJacobian {
         inv_N: f64::NAN,
+        inv_L_bore: f64::NAN,
         minus_PlossL: f64::NAN,
         inv_n_air: f64::NAN,
         inv_tau_mass: f64::NAN,
@@ -2765,12 +2818,15 @@ impl PreludeIJacobian {
         minus_p_atm: f64::NAN,
         minus_p_vap: f64::NAN,
         sin_theta: f64::NAN,
+        inv_nu_oil: f64::NAN,
         inv_B: f64::NAN,
         inv_dp_vap: f64::NAN,
         inv_rho: f64::NAN,
         R_sq: f64::NAN,
+        h_bore_cube: f64::NAN,
         p_lam_sq: f64::NAN,
         inv_dX_air: f64::NAN,
+        minus_p_case: f64::NAN,
         inv_p_atm: f64::NAN,
         t_3ae81: f64::NAN,
         t_6e500: f64::NAN,
@@ -2784,6 +2840,7 @@ impl PreludeIJacobian {
         t_45daf: f64::NAN,
         t_6e500_sq: f64::NAN,
         t_a8240: f64::NAN,
+        t_b9144: f64::NAN,
         t_e69ad: f64::NAN,
         P_L: f64::NAN,
         t_733f7: f64::NAN,
@@ -3440,12 +3497,12 @@ pub struct StageGlobalReactions {
     pub(crate) t_30e24: f64,
     pub(crate) t_55bcc: f64,
     pub(crate) t_b971f: f64,
-    pub(crate) t_36059: f64,
+    pub(crate) t_42d09: f64,
     pub(crate) t_55a54: f64,
-    pub(crate) t_8b93d: f64,
-    pub(crate) t_99ef0: f64,
-    pub(crate) t_9ee55: f64,
+    pub(crate) t_70efb: f64,
+    pub(crate) t_86faa: f64,
     pub(crate) t_a9cc2: f64,
+    pub(crate) t_c9889: f64,
     pub(crate) t_4c4e2: f64,
     pub(crate) t_79c78: f64,
     pub(crate) t_7e1dc: f64,
@@ -3605,12 +3662,12 @@ impl StageGlobalReactions {
         t_30e24: f64::NAN,
         t_55bcc: f64::NAN,
         t_b971f: f64::NAN,
-        t_36059: f64::NAN,
+        t_42d09: f64::NAN,
         t_55a54: f64::NAN,
-        t_8b93d: f64::NAN,
-        t_99ef0: f64::NAN,
-        t_9ee55: f64::NAN,
+        t_70efb: f64::NAN,
+        t_86faa: f64::NAN,
         t_a9cc2: f64::NAN,
+        t_c9889: f64::NAN,
         t_4c4e2: f64::NAN,
         t_79c78: f64::NAN,
         t_7e1dc: f64::NAN,

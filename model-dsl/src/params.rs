@@ -177,10 +177,15 @@ impl ParamFile {
                         && (v.value < lo || (strict && v.value == lo))
                     {
                         let op = if strict { ">" } else { ">=" };
+                        // A pure number is written without its unit, 1.
+                        let unit = match s.dim.to_string().as_str() {
+                            "1" => String::new(),
+                            d => format!(" {d}"),
+                        };
                         diags.push(
                                 Diagnostic::new(
                                     Code::Bound,
-                                    format!("non-physical value: `{key}` must be {op} {lo} {}, but it is {} {}", s.dim, v.value, s.dim),
+                                    format!("non-physical value: `{key}` must be {op} {lo}{unit}, but it is {}{unit}", v.value),
                                 )
                                 .primary(v.value_span, format!("must be {op} {lo}")),
                             );

@@ -3,6 +3,7 @@
 use bentaxis::analysis::spectrum::Window;
 use bentaxis::run::simulate::{Method, Start};
 use bentaxis::study::boundary::Boundary;
+use bentaxis::study::leakage::Leakage;
 use bentaxis::study::scenario::{Given, Setting, Settings, Study};
 use bentaxis::{Error, io::output, io::params_text, model::params, study, study::sweep};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -192,6 +193,11 @@ struct StudyArgs {
     /// [default: the LPA].
     #[arg(long)]
     suction_pa: Option<f64>,
+    /// How the oil leaks: the seed's efficiency map, or laminar flow through the
+    /// pistons' annuli and the valve plate's lands [default: the parameter file's
+    /// `leakage_gaps`, the map for the reference pump].
+    #[arg(long, value_enum)]
+    leakage: Option<Leakage>,
 }
 
 impl StudyArgs {
@@ -213,6 +219,7 @@ impl StudyArgs {
                 discharge_pa: self.discharge_pa,
                 suction_pa: self.suction_pa,
             },
+            leakage: self.leakage,
             ..flags
         })
     }

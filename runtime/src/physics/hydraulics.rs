@@ -79,7 +79,9 @@ impl Externs {
             zeta_2: p.zeta_2,
             l45: p.L45,
             a45: p.A45,
-            h_leak: p.h_leak,
+            // The ports' orifice over the lands is the seed's leakage; with the
+            // model's laminar gaps (`leakage_gaps`) a port over a land is sealed.
+            h_leak: if p.leakage_gaps > 0.0 { 0.0 } else { p.h_leak },
         }))
     }
 
@@ -453,8 +455,16 @@ impl<'a> System<'a> {
     /// The integral of `rate` from 0 to `t` (one coordinate at most is driven by
     /// its rate: the shaft).
     fn angle(&self, rate: &Drive, t: f64) -> f64 {
+        // A time far past the table's end, such as an integrator's first trial step
+        // on a system nearly at rest, is integrated from that end rather than
+        // tabulated: the table would take the memory of every step up to it.
+        const AHEAD: usize = 1 << 16;
         let mut a = self.angle.borrow_mut();
         let k = (t / a.step).floor().max(0.0) as usize;
+        let end = a.table.len() - 1;
+        if k > end + AHEAD {
+            return a.table[end] + rate.integral(end as f64 * a.step, t);
+        }
         while a.table.len() <= k {
             let j = a.table.len();
             let next = a.table[j - 1] + rate.integral((j - 1) as f64 * a.step, j as f64 * a.step);

@@ -6,6 +6,7 @@
 
 pub mod boundary;
 pub mod kinematics_file;
+pub mod leakage;
 pub mod scenario;
 pub mod sweep;
 

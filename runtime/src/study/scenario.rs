@@ -28,6 +28,7 @@
 //!
 //! [pump]
 //! params = "big_pump.toml"            # relative to this file; the reference pump if omitted
+//! leakage = "gaps"                    # or "map", the seed's (the parameter file's if omitted)
 //! [pump.overrides]
 //! R = "40 mm"
 //! ```
@@ -49,6 +50,7 @@ use crate::model::drive::{Drive, Law};
 use crate::physics::dynamics::{Controller, Coordinate, Forcing, Free};
 use crate::run::simulate::{Method, Options, Start};
 use crate::study::boundary::Boundary;
+use crate::study::leakage::Leakage;
 use clap::ValueEnum;
 use model_dsl::diag::{Code, Diagnostic, Diagnostics, closest};
 use model_dsl::params::ParamFile;
@@ -136,6 +138,8 @@ pub struct Settings {
     /// The sides held at fixed pressures (`--discharge-pa`, `--suction-pa`,
     /// `[boundary]`).
     pub boundary: Boundary,
+    /// How the oil leaks (`--leakage`, `pump.leakage`); the parameter file's if `None`.
+    pub leakage: Option<Leakage>,
 }
 
 /// The gains of the yoke's position controller ([`crate::physics::dynamics::Controller`]).
@@ -206,6 +210,8 @@ pub struct Study {
     pub control: Option<Control>,
     /// The sides held at fixed pressures.
     pub boundary: Boundary,
+    /// How the oil leaks; the parameter file's if `None`.
+    pub leakage: Option<Leakage>,
 }
 
 impl Settings {
@@ -284,6 +290,7 @@ impl Settings {
             drive_inertia: self.drive_inertia.or(under.drive_inertia),
             control: self.control.or(under.control),
             boundary: self.boundary.or(under.boundary),
+            leakage: self.leakage.or(under.leakage),
         }
     }
 
@@ -372,6 +379,7 @@ impl Settings {
             drive_inertia: self.drive_inertia.unwrap_or(0.0),
             control: self.control,
             boundary: self.boundary.checked()?,
+            leakage: self.leakage,
         })
     }
 }
@@ -520,7 +528,8 @@ impl Reader<'_> {
             s.report = self.flag(t, "outputs", "report");
             s.format = self.choice(t, "outputs", "format");
         }
-        if let Some(t) = self.section(doc, "pump", &["params", "overrides"]) {
+        if let Some(t) = self.section(doc, "pump", &["params", "leakage", "overrides"]) {
+            s.leakage = self.choice(t, "pump", "leakage");
             if let Some((_, v)) = self.entry(t, "params") {
                 s.params = self.string(v, "pump.params").map(|p| dir.join(p));
             }
@@ -850,14 +859,17 @@ impl Reader<'_> {
 }
 
 impl Study {
-    /// The pump: the parameter file (or the reference pump) with the overrides and the
-    /// boundary set, then checked for feasibility.
+    /// The pump: the parameter file (or the reference pump) with the overrides, the
+    /// boundary and the leakage set, then checked for feasibility.
     ///
     /// # Errors
     /// As [`crate::model::params::load_with`].
     pub fn pump(&self) -> Result<generated::Params, Error> {
         crate::model::params::load_with(self.params.as_deref(), &self.overrides, |p| {
             self.boundary.set(p);
+            if let Some(l) = self.leakage {
+                l.set(p);
+            }
         })
     }
 
@@ -1100,6 +1112,9 @@ impl Study {
         if let Some(p) = &self.params {
             let p = std::path::absolute(p).unwrap_or_else(|_| p.clone());
             pump.insert("params".into(), Value::String(p.display().to_string()));
+        }
+        if let Some(l) = &self.leakage {
+            pump.insert("leakage".into(), value_name(l));
         }
         let overrides: Table = self
             .overrides

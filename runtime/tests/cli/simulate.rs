@@ -650,3 +650,85 @@ fn held_sides_keep_their_pressures_weigh_their_work_and_are_checked() {
         assert!(!dir.join("summary.json").exists());
     }
 }
+
+#[test]
+fn leakage_is_chosen_by_flag_and_kept_in_the_scenario() {
+    let run = |leakage: &str| {
+        let out = scratch(&format!("leakage_{leakage}"));
+        ok(&[
+            "simulate",
+            "--speed-rpm",
+            "1500",
+            "--yoke-deg",
+            "30",
+            "--duration",
+            "0.04",
+            "--rate",
+            "5000",
+            "--plots",
+            "off",
+            "--contributions",
+            "off",
+            "--leakage",
+            leakage,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let series = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+        let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+        let c = header.iter().position(|h| *h == "q_leak_m3s").unwrap();
+        let rows: Vec<f64> = series
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(c).unwrap().parse().unwrap())
+            .collect();
+        let scenario = std::fs::read_to_string(out.join("scenario.toml")).unwrap();
+        (rows.iter().sum::<f64>() / rows.len() as f64, scenario)
+    };
+    let (map, _) = run("map");
+    let (gaps, scenario) = run("gaps");
+    assert!(scenario.contains("leakage = \"gaps\""), "{scenario}");
+    // The lands' laminar flow under the 20 µm running gap is about 1 L/min at 20 MPa;
+    // at half its rated speed the seed's map leaks almost nothing.
+    assert!(
+        gaps > 1e-5 && gaps > 10.0 * map,
+        "gaps {gaps} m^3/s, map {map} m^3/s"
+    );
+    refused(
+        &[
+            "simulate",
+            "--speed-rpm",
+            "1500",
+            "--yoke-deg",
+            "30",
+            "--duration",
+            "0.01",
+            "--rate",
+            "1000",
+            "--leakage",
+            "gap",
+            "--out",
+            "x",
+        ],
+        &["--leakage", "gaps"],
+    );
+    // A clearance the thin annulus's law cannot hold is refused with its key.
+    let scenario = scratch("wide_bore.toml");
+    std::fs::write(
+        &scenario,
+        "[drive]\nspeed_rpm = 1500\nyoke_deg = 30\n[sampling]\nduration = 0.01\nrate = 1000\n[pump.overrides]\nh_bore = \"2 mm\"\n",
+    )
+    .unwrap();
+    let out = scratch("wide_bore");
+    refused(
+        &[
+            "simulate",
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &["thin_annulus", "`h_bore` or `rp`"],
+    );
+    assert!(!out.exists(), "nothing is written");
+}

@@ -271,7 +271,8 @@ fn a_free_shaft_on_sealed_cylinders_keeps_its_energy() {
         &[
             (index("Cd"), 1e-12),
             (index("h_leak"), 1e-7),
-            (index("nu_oil"), 1e-14),
+            // Oil at 1200 K: by the seed's law 8e-15 m^2/s.
+            (index("T_oil"), 1200.0),
             (index("g"), 0.0),
             // The pure liquid, started high enough (the suction side at 10 MPa, not
             // 1.4) that no cylinder's swing reaches the vapour pressure: the law below

@@ -682,3 +682,125 @@ fn held_sides_make_a_limit_cycle() {
     let thrust = &table[r.column("f_thrust_a3_n").unwrap()];
     assert!(thrust[1].amplitude > 1e-3 * thrust[9].amplitude);
 }
+
+/// The laminar gaps (`leakage_gaps = 1`) on sealed ports and the pure liquid, so that
+/// every flow is a gap's.
+fn gaps(changes: &[(&str, f64)]) -> Params {
+    let mut all = vec![("leakage_gaps", 1.0), ("air_content", 0.0)];
+    all.extend_from_slice(changes);
+    with(&all)
+}
+
+#[test]
+fn a_pistons_annulus_leaks_by_hagen_poiseuille_and_drags_its_oil() {
+    // At 30° each sealed cylinder's only flow is its annulus': out by
+    // pi rp h^3 (1 + 1.5 eps^2)/(6 mu L) (p - p_case), dragged out by pi rp h dz/dt.
+    let p = gaps(&[("h_bore", 5e-5)]);
+    let r = run(
+        &p,
+        "1500",
+        "30",
+        0.01,
+        20_000.0,
+        1e-8,
+        ports(|_| 0.0, |_| 0.0),
+    );
+    let mu = p.rho * 92.31e-6 * (-0.025 * (p.T_oil - 273.15)).exp();
+    let pi = std::f64::consts::PI;
+    let k = pi * p.rp * p.h_bore.powi(3) * (1.0 + 1.5 * p.ecc_bore.powi(2)) / (6.0 * mu * p.L_bore);
+    let mut dragged = 0.0_f64;
+    for i in 1..=9 {
+        let pc = r.series(&format!("p_cyl_{i}_pa")).unwrap();
+        let q = r.series(&format!("q_cyl_{i}_m3s")).unwrap();
+        for (s, coords) in r.coords.iter().enumerate() {
+            let drag = pi * p.rp * p.h_bore * kinematic(&p, "stroke_rate", coords, i);
+            let out = k * (pc[s] - p.p_case) + drag;
+            assert!(
+                (q[s] + out).abs() <= 1e-9 * out.abs().max(k * 1e6),
+                "cylinder {i} at sample {s}: {} into it, the annulus takes {out}",
+                q[s]
+            );
+            dragged = dragged.max(drag.abs() / out.abs());
+        }
+    }
+    assert!(dragged > 0.01, "the drag is a part of the flow: {dragged}");
+    // At 0° the volumes are fixed and the annulus empties each cylinder towards the
+    // case: p − p_case = (p0 − p_case) exp(−B k t / V).
+    let r = run(
+        &p,
+        "1500",
+        "0",
+        0.04,
+        2000.0,
+        1e-10,
+        ports(|_| 0.0, |_| 0.0),
+    );
+    for i in 6..=9 {
+        let pc = r.series(&format!("p_cyl_{i}_pa")).unwrap();
+        let v = kinematic(&p, "v_cyl", &r.coords[0], i);
+        for (s, t) in r.time.iter().enumerate() {
+            let exact = p.p_case + (pc[0] - p.p_case) * (-p.B * k * t / v).exp();
+            assert!(
+                (pc[s] - exact).abs() <= 1e-6 * pc[0],
+                "cylinder {i} at {t} s: {} vs {exact}",
+                pc[s]
+            );
+        }
+        assert!(
+            pc[pc.len() - 1] < 0.9 * pc[0],
+            "it leaked down: {}",
+            pc[pc.len() - 1]
+        );
+    }
+}
+
+#[test]
+fn the_valve_plates_lands_leak_radially_from_the_kidneys() {
+    // With the ports sealed only the discharge kidney's lands take oil from the HPA:
+    // zeta_k h^3/(12 mu) (1/ln(R1/R2) + 1/ln(R3/R4)) (P_H − p_case), two sectors of
+    // radial Hagen–Poiseuille flow. Over 0.04 s the HPA's pressure falls by 6e-5 of
+    // itself, so its gas volume grows at that rate to 1e-4.
+    let p = gaps(&[]);
+    let r = run(
+        &p,
+        "1500",
+        "0",
+        0.04,
+        1000.0,
+        1e-10,
+        ports(|_| 0.0, |_| 0.0),
+    );
+    let mu = p.rho * 92.31e-6 * (-0.025 * (p.T_oil - 273.15)).exp();
+    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let c = zeta_k * p.h_leak.powi(3) / (12.0 * mu)
+        * (1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln());
+    let (v, ph) = (
+        r.series("v_gas_hpa_m3").unwrap(),
+        r.series("p_hpa_pa").unwrap(),
+    );
+    let last = v.len() - 1;
+    let drained = v[last] - v[0];
+    let rate = drained / r.time[last];
+    let exact = c * (ph[0] - p.p_case);
+    assert!(
+        (rate - exact).abs() <= 1e-4 * exact,
+        "{rate} vs {exact} m^3/s"
+    );
+    // The same oil is in the leakage the summary's flow reports, with the pistons'.
+    let leak = r.series("q_leak_m3s").unwrap();
+    assert!(leak[0] > exact);
+    // The seed's map leaks over the lands through the ports' orifices instead: with
+    // those ports sealed here, its HPA keeps its oil.
+    let map = with(&[("air_content", 0.0)]);
+    let r = run(
+        &map,
+        "1500",
+        "0",
+        0.04,
+        1000.0,
+        1e-10,
+        ports(|_| 0.0, |_| 0.0),
+    );
+    let v = r.series("v_gas_hpa_m3").unwrap();
+    assert!((v[v.len() - 1] - v[0]).abs() <= 1e-9 * drained, "{drained}");
+}
