@@ -9,7 +9,7 @@
 /// over `i`: minus the virtual power of its inertia, weight, loads, friction and non-ideal
 /// constraints. Constraints whose direction moves: `rod_cup` component 3.
 ///
-/// From `family i / dynamics generalized forces over i`. Operations: 3653.
+/// From `family i / dynamics generalized forces over i`. Operations: 3690.
 #[must_use]
 pub fn generalized_i(
     p: &crate::Params,
@@ -60,6 +60,7 @@ pub fn generalized_i(
     let rE_1 = sin_phi_i * p.r;
     let t_9fb65 = cos_phi_i * p.r;
     let t_a0d60 = cos_phi_i * pre.phi_d_sq * pre.cos_theta * p.r;
+    let t_ab9ff = sin_phi_i * pre.sin_theta * p.r;
     let t_c058f = -(pre.rm_port * t_61d46 * pre.sin_theta);
     let t_de786 = sin_phi_i * pre.cos_theta * p.r;
     let t_ec9f7 = -(pre.phi_d_sq * sin_phi_i * p.r);
@@ -107,6 +108,7 @@ pub fn generalized_i(
         + pre.t_a5b1c;
     let t_f6b19 = t_875f7 + pre.t_dac2e + pre.t_df3ce;
     let t_f819c = t_8d65b + t_ec9f7;
+    let t_fb5ee = rE_1 + pre.t_d6104;
     let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
         + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
         + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
@@ -258,10 +260,11 @@ pub fn generalized_i(
         - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
         - sin_phi_i * p.R * phi_dd * pre.sin_theta
         - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta;
+    let t_ac63f = t_6a1c0 * pre.cos_theta;
     let t_c1473 = -(t_68647 * pre.sin_theta);
     let rE_3 = pre.t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
     let t_ffd61 = t_5e0fe + t_7ecf0 + pre.rI_2 + t_f5c5d;
-    let t_0a8de = sin_phi_i * pre.sin_theta * p.r + t_6a1c0 * pre.cos_theta;
+    let t_0a8de = t_ab9ff + t_ac63f;
     let t_107a0 = t_1b136 + t_de786;
     let t_13479 = t_3615f + t_5e0fe + pre.t_9dcc0 + pre.rI_2 + t_f5c5d;
     let t_23687 = pre.t_761dc + t_875f7 + t_98ce9 + t_c1473;
@@ -354,12 +357,6 @@ pub fn generalized_i(
     let inv_t_35286_sq = 1.0 / t_35286.powi(2);
     let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
     let inv_t_35286 = 1.0 / t_35286;
-    let t_07597 = lf[32] * t_6a1c0 * pre.cos_theta
-        + lf[30]
-            * (t_9fb65
-                + pre.sin_theta * (pre.t_0c759 + pre.t_1a4ff + pre.t_6495a + t_882ec + t_a5ead)
-                + pre.cos_theta * (pre.t_438eb + t_5e0fe + pre.t_9dcc0 + pre.rI_2 + t_f5c5d))
-        - t_6a1c0 * pre.sin_theta * lf[31];
     let t_16699 = p.rCR * t_b6c9d * inv_sqrt_t_35286;
     let t_1d6a9 = p.rCR * t_bda9f * inv_sqrt_t_35286;
     let t_211aa = w[7] * p.g * p.Mp
@@ -387,6 +384,13 @@ pub fn generalized_i(
         + 2.0 * t_b3215 * t_ba1fb;
     let t_62df6 = inv_sqrt_t_35286 / t_35286;
     let t_7d7a9 = t_0a8de * p.rCR * inv_sqrt_t_35286;
+    let t_a4d94 = (pre.t_67500 + t_ab9ff + t_ac63f - pre.sin_theta * t_fb5ee) * lf[32]
+        + (pre.cos_theta * (pre.t_438eb + t_5e0fe + pre.t_9a937 + pre.t_9dcc0 + pre.rI_2 + t_f5c5d)
+                + (pre.t_0b61e + pre.t_0c759 + pre.t_1a4ff + pre.t_6495a + t_882ec + t_a5ead) * pre.sin_theta
+                + t_9fb65
+                + pre.t_a90c1)
+            * lf[30]
+        + (t_1b136 + pre.t_7e8ef + t_de786 - pre.cos_theta * t_fb5ee) * lf[31];
     let t_b6559 = inv_sqrt_t_35286 / t_35286.powi(2);
     let t_cc756 = pre.t_69faa + 0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq;
     let t_d65b7 = t_23687 * p.rCR * inv_sqrt_t_35286;
@@ -870,6 +874,26 @@ pub fn generalized_i(
                 - t_43ff2 * t_6eade)
         + (-1.0 + t_45e77 + t_76a29 + t_98d7e) * lf[27]
         + lf[28] * t_c69a3;
+    let t_248ae = lf[21] * t_59ab7
+        + lf[20]
+            * (t_6c151 * p.rCR * t_ba1fb * inv_sqrt_t_35286
+                + t_7d7a9
+                + t_a3379
+                - t_59ab7 * p.rCR * inv_sqrt_t_35286 * t_ffd61)
+        + t_6c151 * lf[22]
+        + (pre.t_178d2
+                + t_1d6a9
+                + pre.t_2f70a
+                + t_689dc
+                + p.rCR * t_a6726 * inv_sqrt_t_35286 * t_ffd61
+                - t_6c151 * p.rCR * inv_sqrt_t_35286 * rE_3)
+            * lf[18]
+        + t_71640 * lf[23]
+        + lf[19]
+            * (t_16699
+                + t_2e219
+                + t_59ab7 * p.rCR * inv_sqrt_t_35286 * rE_3
+                - p.rCR * t_a6726 * t_ba1fb * inv_sqrt_t_35286);
     let t_48d4e = t_7e440 * t_cc5e4 * p.ICR33
         + p.ICR11 * (t_60e71 * t_720c1 + t_099d4 * t_7e8c7 + t_4753e * t_bd2fe)
         - t_7e440 * p.ICR11 * t_cc5e4;
@@ -896,24 +920,6 @@ pub fn generalized_i(
                 + t_d5bbc
                 - p.rCR * t_c69a3 * inv_sqrt_t_35286 * rE_3)
         + lf[21] * t_6eade;
-    let t_e83ed = lf[21] * t_59ab7
-        + lf[20]
-            * (t_6c151 * p.rCR * t_ba1fb * inv_sqrt_t_35286
-                + t_7d7a9
-                + t_a3379
-                - t_59ab7 * p.rCR * inv_sqrt_t_35286 * t_ffd61)
-        + t_6c151 * lf[22]
-        + t_71640 * lf[23]
-        + lf[19]
-            * (t_16699
-                + t_2e219
-                + t_59ab7 * p.rCR * inv_sqrt_t_35286 * rE_3
-                - p.rCR * t_a6726 * t_ba1fb * inv_sqrt_t_35286)
-        + lf[18]
-            * (t_1d6a9
-                + t_689dc
-                + p.rCR * t_a6726 * inv_sqrt_t_35286 * t_ffd61
-                - t_6c151 * p.rCR * inv_sqrt_t_35286 * rE_3);
     let t_fff3e = t_59ab7 * lf[27]
         + (t_7d7a9
                 + t_a3379
@@ -948,66 +954,28 @@ pub fn generalized_i(
     let t_f9729 = -(p.ICR33 * inv_sqrt_t_35286 * t_f436e * t_ffd61)
         - t_48d4e * t_bd2fe
         - cos_phi_i * t_72b9b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_b68e9 = cos_phi_i * p.rho * w[5] * p.r * V * t_f819c
-        + w[0] * t_107a0 * p.Ac * pre.sin_theta * t_a1fa9
-        + w[2] * t_80bdc * p.MCR * (t_7d7a9 + t_a3379)
-        + sin_phi_i * pre.sin_theta * p.rho * w[5] * p.r * V * t_d76a4
-        + t_0a8de * w[2] * p.Mp * t_ee3ee
-        + w[2] * cos_phi_i * p.Mp * p.r * t_f819c
-        + w[2] * p.MCR * (t_1d6a9 + t_689dc + t_7ecf0) * t_d528c
-        + w[2]
-            * (pre.sin_theta * p.Ip33 * t_c2fa7
-                - sin_phi_i * pre.cos_theta * t_b70fa
-                - cos_phi_i * t_3020d * pre.cos_theta)
-            * pre.sin_theta
-        + pre.sin_theta
-            * (0.5 * pre.sin_theta * p.rho * t_c2fa7 * V * pre.rp_sq
-                - cos_phi_i * pre.cos_theta * t_88645
-                - sin_phi_i * pre.cos_theta * t_7eda6)
-            * w[5]
-        - t_0554f * sin_phi_i * pre.cos_theta * p.r
-        - w[8] * t_fff3e
-        - t_07597 * w[8]
-        - (t_71640 * inv_sqrt_t_35286 * rE_3
-                + t_6c151 * inv_sqrt_t_35286 * t_ffd61
-                + t_59ab7 * t_ba1fb * inv_sqrt_t_35286)
-            * lf[3]
-        - (t_16699 + t_2e219 + rB_1) * t_773c9
-        - w[2] * t_9c40f * t_a6726
-        - w[0] * t_0a8de * p.Ac * pre.cos_theta * t_a1fa9
-        - w[2]
-            * (-(cos_phi_i * t_3020d * pre.sin_theta)
-                - pre.cos_theta * p.Ip33 * t_c2fa7
-                - sin_phi_i * pre.sin_theta * t_b70fa)
-            * pre.cos_theta
-        - w[2] * t_59ab7 * t_ae257
-        - w[8] * t_e83ed
-        - (-(0.5 * pre.cos_theta * p.rho * t_c2fa7 * V * pre.rp_sq)
-                - cos_phi_i * t_88645 * pre.sin_theta
-                - sin_phi_i * t_7eda6 * pre.sin_theta)
-            * pre.cos_theta
-            * w[5]
-        - t_107a0 * t_211aa
-        - w[2] * t_6c151 * t_f9729;
-    let t_f1c9c = oil_cg_2 * pre.cos_theta * Q_port_sq * p.rho * w[5] * t_db4eb
+    let t_e6680 = oil_cg_2 * pre.cos_theta * Q_port_sq * p.rho * w[5] * t_db4eb
         + t_13479 * w[2] * p.Mp * t_ee3ee
         + w[0] * p.Ac * t_40b3f * pre.sin_theta * t_a1fa9
         + w[2] * (t_a4081 + t_e9968) * t_80bdc * p.MCR
         + t_08e7a * w[0] * p.Ac * pre.sin_theta * t_f6b19
         + oil_cg_2 * p.rho * w[5] * V * t_d76a4
+        + w[0] * t_25736 * pre.t_3d10e * pre.cos_theta
         + w[0] * t_12594 * A_port * pre.sin_theta * t_f6b19
         - w[0]
             * (t_25736 * pre.cos_theta * (t_21acb + pre.t_80e05 + pre.plate_2)
                 + t_25736 * (pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta)
         - t_773c9 * (t_d27fd + t_d65b7)
         - 0.5 * w[2] * t_62df6 * p.rCR * t_8ba7e * p.MCR * t_ba1fb * t_d528c
-        - w[8] * (lf[32] * t_68647 * pre.cos_theta - t_68647 * pre.sin_theta * lf[31])
         - t_08e7a * w[0] * p.Ac * oil_cg_2 * pre.cos_theta
         - (t_6eade * t_ba1fb * inv_sqrt_t_35286
                 + t_c69a3 * inv_sqrt_t_35286 * t_ffd61
                 + t_75a08 * inv_sqrt_t_35286 * rE_3)
             * lf[3]
         - t_211aa * t_40b3f
+        - w[0]
+            * (-(t_25736 * pre.cos_theta * (t_21acb + pre.t_438eb + pre.t_9a937 + pre.plate_2))
+                - t_25736 * pre.sin_theta * (pre.t_0b61e + pre.t_1a4ff + pre.t_92304 + t_c058f))
         - w[0]
             * (p.Ac * pre.t_467e2 * pre.cos_theta * t_a1fa9
                 + p.Ac * pre.t_803d9 * pre.sin_theta * t_a1fa9)
@@ -1027,6 +995,7 @@ pub fn generalized_i(
         - t_0554f * t_f6b19
         - w[2] * t_c69a3 * t_f9729
         - w[0] * t_13479 * p.Ac * pre.cos_theta * t_a1fa9
+        - w[0] * t_25736 * pre.sin_theta * pre.t_cc591
         - (sin_phi_i * t_88645 - cos_phi_i * t_7eda6) * w[5]
         - t_14036 * w[8]
         - w[0]
@@ -1034,10 +1003,53 @@ pub fn generalized_i(
                 + A_port * pre.cos_theta * t_81de1 * (t_5e0fe + pre.t_80e05 + pre.plate_2))
         - w[0] * t_12594 * A_port * oil_cg_2 * pre.cos_theta
         - w[2] * t_75a08 * t_9c40f
-        - w[0]
-            * (-(t_25736 * (t_21acb + pre.t_438eb + pre.plate_2) * pre.cos_theta)
-                - t_25736 * pre.sin_theta * (pre.t_1a4ff + pre.t_92304 + t_c058f));
-    [t_b68e9, t_f1c9c]
+        - w[8]
+            * (lf[31] * (pre.t_0b61e + t_c1473 + pre.t_f7486)
+                + lf[32] * t_68647 * pre.cos_theta);
+    let t_f30b7 = cos_phi_i * p.rho * w[5] * p.r * V * t_f819c
+        + w[0] * t_25736 * pre.inv_Mos * pre.cos_theta * p.barrel_unbalance * pre.t_cd1ca
+        + w[0] * t_107a0 * p.Ac * pre.sin_theta * t_a1fa9
+        + w[2] * t_80bdc * p.MCR * (t_7d7a9 + t_a3379)
+        + sin_phi_i * pre.sin_theta * p.rho * w[5] * p.r * V * t_d76a4
+        + t_0a8de * w[2] * p.Mp * t_ee3ee
+        + w[2] * cos_phi_i * p.Mp * p.r * t_f819c
+        + w[2] * p.MCR * (t_1d6a9 + t_689dc + t_7ecf0) * t_d528c
+        + w[2]
+            * (pre.sin_theta * p.Ip33 * t_c2fa7
+                - sin_phi_i * pre.cos_theta * t_b70fa
+                - cos_phi_i * t_3020d * pre.cos_theta)
+            * pre.sin_theta
+        + pre.sin_theta
+            * (0.5 * pre.sin_theta * p.rho * t_c2fa7 * V * pre.rp_sq
+                - cos_phi_i * pre.cos_theta * t_88645
+                - sin_phi_i * pre.cos_theta * t_7eda6)
+            * w[5]
+        - t_0554f * sin_phi_i * pre.cos_theta * p.r
+        - w[8] * t_fff3e
+        - t_248ae * w[8]
+        - (t_71640 * inv_sqrt_t_35286 * rE_3
+                + t_6c151 * inv_sqrt_t_35286 * t_ffd61
+                + t_59ab7 * t_ba1fb * inv_sqrt_t_35286)
+            * lf[3]
+        - (t_16699 + t_2e219 + rB_1) * t_773c9
+        - w[2] * t_9c40f * t_a6726
+        - w[0] * t_0a8de * p.Ac * pre.cos_theta * t_a1fa9
+        - w[2]
+            * (-(cos_phi_i * t_3020d * pre.sin_theta)
+                - pre.cos_theta * p.Ip33 * t_c2fa7
+                - sin_phi_i * pre.sin_theta * t_b70fa)
+            * pre.cos_theta
+        - w[8] * t_a4d94
+        - w[2] * t_59ab7 * t_ae257
+        - (-(0.5 * pre.cos_theta * p.rho * t_c2fa7 * V * pre.rp_sq)
+                - cos_phi_i * t_88645 * pre.sin_theta
+                - sin_phi_i * t_7eda6 * pre.sin_theta)
+            * pre.cos_theta
+            * w[5]
+        - w[0] * pre.t_1c73e * t_25736 * pre.inv_Mos * pre.sin_theta * p.barrel_unbalance
+        - t_107a0 * t_211aa
+        - w[2] * t_6c151 * t_f9729;
+    [t_f30b7, t_e6680]
 }
 /// Dynamics `generalized inertia over i`, one of the family over `i`.
 ///
@@ -1368,7 +1380,7 @@ pub fn generalized_inertia_i(
 /// and joints: minus the virtual power of its inertia, weight, loads, friction and non-ideal
 /// constraints.
 ///
-/// From `dynamics generalized forces global`. Operations: 3586.
+/// From `dynamics generalized forces global`. Operations: 3945.
 #[must_use]
 pub fn generalized_global(
     p: &crate::Params,
@@ -1391,10 +1403,12 @@ pub fn generalized_global(
     let t_293cc = -(2.0 * p.p_case);
     let phi_d_sq = phi_d.powi(2);
     let R1_sq = p.R1.powi(2);
+    let inv_Mos = 1.0 / p.Mos;
     let t_4bd5c = -(6.0 * p.p_case);
     let L3_sq = p.L3.powi(2);
     let t_4ed3d = -(0.5 * p.zeta_2);
     let cos_theta = theta.cos();
+    let t_78ff9 = p.shaft_unbalance_phase.cos();
     let t_79d69 = -(5.0 * p.p_case);
     let inv_h_leak = 1.0 / p.h_leak;
     let t_859d9 = p.R3 + p.R4;
@@ -1402,13 +1416,17 @@ pub fn generalized_global(
     let sin_phi = phi.sin();
     let t_91afd = -(90.0 * p.p_case);
     let sin_theta = theta.sin();
+    let t_97fa5 = p.shaft_unbalance_phase.sin();
     let sin_theta_L = p.theta_L.sin();
+    let inv_MMS = 1.0 / p.MMS;
     let cos_phi = phi.cos();
     let inv_Lac = 1.0 / p.Lac;
     let t_b41f1 = 1.0 / p.Lac.powi(3);
     let cos_theta_L = p.theta_L.cos();
+    let t_c3f30 = p.barrel_unbalance_phase.cos();
     let cos_gamma5 = p.gamma5.cos();
     let t_d9946 = -(30.0 * p.p_case);
+    let t_e2edd = p.barrel_unbalance_phase.sin();
     let minus_p_case = -p.p_case;
     let sin_gamma5 = p.gamma5.sin();
     let inv_Lac_sq = 1.0 / p.Lac.powi(2);
@@ -1449,13 +1467,16 @@ pub fn generalized_global(
     let t_081f6 = theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta;
     let cos_a_S = a_S.cos();
     let t_9d81d_sq = t_9d81d.powi(2);
+    let t_1c73e = cos_theta * cos_phi * t_c3f30 - cos_theta * sin_phi * t_e2edd;
     let t_e02a1_sq = t_e02a1.powi(2);
+    let t_218a8 = cos_theta * sin_phi * t_c3f30 + cos_theta * cos_phi * t_e2edd;
     let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
     let t_3ccdd = phi_dd * cos_theta * cos_phi
         - 2.0 * theta_d * phi_d * sin_theta * cos_phi
         - sin_phi * sin_theta * theta_dd
         - phi_d_sq * cos_theta * sin_phi
         - theta_d_sq * cos_theta * sin_phi;
+    let t_45d2d = cos_phi * t_c3f30 - sin_phi * t_e2edd;
     let t_540d0 = phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi;
     let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
     let cos_half_theta_sq = cos_half_theta.powi(2);
@@ -1465,6 +1486,7 @@ pub fn generalized_global(
         - phi_d_sq * sin_theta * cos_phi
         - theta_d_sq * sin_theta * cos_phi;
     let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_78e47 = sin_phi * sin_theta * t_c3f30 + sin_theta * cos_phi * t_e2edd;
     let cos_alpha_y_sq = cos_alpha_y.powi(2);
     let t_83cfe = 2.0 * theta_d * phi_d * sin_phi * sin_theta
         - sin_theta * cos_phi * theta_dd
@@ -1478,8 +1500,32 @@ pub fn generalized_global(
         - phi_d_sq * sin_phi * sin_theta
         - theta_d_sq * sin_phi * sin_theta;
     let t_9aa77 = -(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi;
+    let t_a8c0b = t_78ff9 * sin_phi + t_97fa5 * cos_phi;
+    let t_c3c8c = -(t_97fa5 * cos_phi) - t_78ff9 * sin_phi;
     let sin_t_a11d5 = t_a11d5.sin();
     let Lim = 2.0 * p.Ry * cos_half_theta;
+    let t_cd1ca = sin_theta * cos_phi * t_c3f30 - sin_phi * sin_theta * t_e2edd;
+    let t_d0773 = phi_dd * cos_theta * cos_phi * t_c3f30
+        + 2.0 * theta_d * phi_d * sin_phi * sin_theta * t_e2edd
+        - phi_dd * cos_theta * sin_phi * t_e2edd
+        - phi_d_sq * cos_theta * cos_phi * t_e2edd
+        - phi_d_sq * cos_theta * sin_phi * t_c3f30
+        - sin_theta * cos_phi * t_e2edd * theta_dd
+        - theta_d_sq * cos_theta * cos_phi * t_e2edd
+        - sin_phi * sin_theta * t_c3f30 * theta_dd
+        - theta_d_sq * cos_theta * sin_phi * t_c3f30
+        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * t_c3f30;
+    let t_d6a23 = -(cos_phi * t_e2edd) - sin_phi * t_c3f30;
+    let t_d6d92 = phi_dd * sin_theta * cos_phi * t_c3f30
+        + 2.0 * theta_d * phi_d * cos_theta * cos_phi * t_c3f30
+        + cos_theta * sin_phi * t_c3f30 * theta_dd
+        + cos_theta * cos_phi * t_e2edd * theta_dd
+        - phi_d_sq * sin_phi * sin_theta * t_c3f30
+        - 2.0 * theta_d * phi_d * cos_theta * sin_phi * t_e2edd
+        - theta_d_sq * sin_phi * sin_theta * t_c3f30
+        - theta_d_sq * sin_theta * cos_phi * t_e2edd
+        - phi_dd * sin_phi * sin_theta * t_e2edd
+        - phi_d_sq * sin_theta * cos_phi * t_e2edd;
     let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
     let u_S_1 = a_S.sin();
     let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
@@ -1488,7 +1534,16 @@ pub fn generalized_global(
         - 0.5 * sin_half_theta * sin_phi * theta_dd
         - phi_d_sq * cos_half_theta * sin_phi
         - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
+    let t_0b61e = -(inv_Mos * t_78e47 * p.barrel_unbalance);
     let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
+    let t_1bd2c = inv_MMS
+        * t_c3c8c
+        * w[3]
+        * (phi_d_sq * sin_phi * t_97fa5
+            - phi_d_sq * t_78ff9 * cos_phi
+            - phi_dd * t_78ff9 * sin_phi
+            - phi_dd * t_97fa5 * cos_phi)
+        * p.shaft_unbalance.powi(2);
     let t_3edf8 = -(2.0
         * (4.0 * p.R4.powi(2) + 4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4)
         * t_e02a1_sq
@@ -1497,10 +1552,23 @@ pub fn generalized_global(
     let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
     let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
     let t_65773 = Lim - p.IP;
+    let t_75eb3 = w[4]
+        * inv_Mos
+        * (phi_d_sq * sin_phi * t_e2edd
+            - phi_dd * cos_phi * t_e2edd
+            - phi_dd * sin_phi * t_c3f30
+            - phi_d_sq * cos_phi * t_c3f30)
+        * p.barrel_unbalance.powi(2)
+        * t_d6a23;
     let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
     let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_9a937 = -(t_218a8 * inv_Mos * p.barrel_unbalance);
     let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_cd9bd = inv_Mos
+        * (-(sin_theta * cos_phi * t_e2edd) - sin_phi * sin_theta * t_c3f30)
+        * p.barrel_unbalance;
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
+    let t_fc873 = inv_Mos * p.barrel_unbalance * t_d6a23;
     let t_16da2 = cos_theta * t_73dcb
         - t_081f6 * theta_d * sin_theta
         - theta_d * cos_theta * t_9aa77
@@ -1513,6 +1581,9 @@ pub fn generalized_global(
         - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
         - 2.0 * phi_d * sin_phi * cos_phi;
     let cos_delta = delta.cos();
+    let t_3924e = inv_Mos * t_78e47 * p.barrel_unbalance + t_cd9bd;
+    let t_3d10e = t_218a8 * inv_Mos * p.barrel_unbalance - p.rOSz * sin_theta;
+    let t_4e46a = inv_Mos * p.barrel_unbalance * t_cd1ca - t_45d2d * inv_Mos * sin_theta * p.barrel_unbalance;
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -1531,7 +1602,20 @@ pub fn generalized_global(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
+    let t_a2e89 = p.shaft_unbalance * inv_MMS * t_a8c0b + p.shaft_unbalance * inv_MMS * t_c3c8c;
+    let t_cc591 = t_1a4ff + t_cd9bd;
+    let t_d3494 = t_1c73e * inv_Mos * p.barrel_unbalance - t_45d2d * inv_Mos * cos_theta * p.barrel_unbalance;
+    let t_d5853 = w[7] * p.g * p.MMS
+        - p.shaft_unbalance
+            * (phi_dd * t_78ff9 * cos_phi
+                - phi_d_sq * t_78ff9 * sin_phi
+                - phi_d_sq * t_97fa5 * cos_phi
+                - phi_dd * sin_phi * t_97fa5)
+            * w[3];
     let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi_sq;
+    let t_fb225 = inv_Mos * p.barrel_unbalance * t_d6d92
+        - p.rOSz * sin_theta * theta_dd
+        - theta_d_sq * p.rOSz * cos_theta;
     let t_ff068 = t_081f6 * cos_theta - sin_theta * t_9aa77;
     let t_1875e = cos_delta * phi_d * sin_half_theta * sin_phi;
     let t_18ce7 = -(0.5 * sin_delta * cos_delta * cos_half_theta);
@@ -1573,6 +1657,12 @@ pub fn generalized_global(
     let t_e7735 = -(0.5 * theta_d * cos_delta * cos_half_theta * cos_phi);
     let t_028c7 = t_e351a - cos_delta * sin_half_theta * cos_phi;
     let t_07798 = sin_delta * sin_half_theta * inv_t_d7e41 * cos_half_theta * cos_phi;
+    let t_08a4d = w[7] * p.g * p.Mos
+        - w[4]
+            * (inv_Mos * p.barrel_unbalance * t_d0773
+                + theta_d_sq * p.rOSz * sin_theta
+                - p.rOSz * cos_theta * theta_dd)
+            * p.Mos;
     let t_0bd43 = t_6b4ab
         + cos_delta * t_540d0 * sin_half_theta
         + cos_delta * cos_half_theta * t_df862;
@@ -1608,11 +1698,6 @@ pub fn generalized_global(
     let half_sin_delta_sq = 0.5 * sin_delta_sq;
     let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
     let t_992ec = p.Ios11 * t_ff068 + t_28fda * p.Ios13 - theta_d * sin_phi * p.Ios12;
-    let t_aaf5c = cos_theta * lg[89]
-        + (-((t_1a4ff + cos_theta * p.rB3FtoBz) * sin_theta)
-                - cos_theta * (t_438eb - sin_theta * p.rB3FtoBz))
-            * lg[84]
-        - lg[88] * sin_theta;
     let t_ae68c = -(0.5 * sin_delta * cos_phi_sq * sin_half_theta_sq * inv_t_d7e41 * sin_phi);
     let t_b53d7 = -((0.25 * theta_d_sq * t_65773 * sin_half_theta
             + 1.5 * theta_d_sq * p.Ry * sin_half_theta * cos_half_theta
@@ -1626,17 +1711,7 @@ pub fn generalized_global(
         - phi_d * sin_phi * t_ff068;
     let t_c862c = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a;
     let gamma8 = -(inv_Lac * t_f360f).asin();
-    let t_d331e = lg[101] * cos_theta
-        + (-(cos_theta * (t_438eb - p.rB4toBz * sin_theta))
-                - (t_1a4ff + cos_theta * p.rB4toBz) * sin_theta)
-            * lg[96]
-        - lg[100] * sin_theta;
     let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
-    let t_e8d33 = lg[95] * cos_theta
-        + (-(sin_theta * (t_1a4ff + p.rB3StoBz * cos_theta))
-                - cos_theta * (t_438eb - p.rB3StoBz * sin_theta))
-            * lg[90]
-        - lg[94] * sin_theta;
     let t_e929e = t_39f0d
         + cos_delta * cos_theta * cos_half_theta * cos_phi
         + cos_delta * sin_half_theta * sin_theta * cos_phi;
@@ -1779,6 +1854,14 @@ pub fn generalized_global(
         - 0.25 * sin_delta * theta_d_sq * sin_half_theta
         - sin_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq
         - t_30d25 * cos_delta * sin_half_theta * t_b623a * inv_t_d7e41_sq;
+    let t_47685 = lg[91] * t_d3494
+        + (t_fc873
+                - (t_0b61e + t_1a4ff + p.rB3StoBz * cos_theta) * sin_theta
+                - cos_theta * (t_438eb + t_9a937 - p.rB3StoBz * sin_theta))
+            * lg[90]
+        + lg[95] * cos_theta
+        + t_4e46a * lg[92]
+        - lg[94] * sin_theta;
     let t_48be5 = sin_delta * cos_delta * sin_half_theta * cos_half_theta_sq * inv_t_d7e41 * cos_phi
         - sin_delta * t_5b3c8 * sin_half_theta * inv_t_d7e41 * cos_half_theta
         - sin_half_theta * inv_t_d7e41 * cos_half_theta * sin_phi * cos_delta_sq;
@@ -1790,6 +1873,22 @@ pub fn generalized_global(
             * (cos_theta * sin_phi * t_ff068
                 - t_28fda * sin_theta
                 - theta_d * cos_theta * sin_phi * cos_phi);
+    let t_5e299 = cos_theta * lg[89]
+        + t_4e46a * lg[86]
+        + (t_fc873
+                - cos_theta * (t_438eb + t_9a937 - sin_theta * p.rB3FtoBz)
+                - sin_theta * (t_0b61e + t_1a4ff + cos_theta * p.rB3FtoBz))
+            * lg[84]
+        + lg[85] * t_d3494
+        - lg[88] * sin_theta;
+    let t_62982 = lg[101] * cos_theta
+        + t_4e46a * lg[98]
+        + lg[97] * t_d3494
+        + (t_fc873
+                - sin_theta * (t_0b61e + t_1a4ff + cos_theta * p.rB4toBz)
+                - (t_438eb + t_9a937 - p.rB4toBz * sin_theta) * cos_theta)
+            * lg[96]
+        - lg[100] * sin_theta;
     let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
     let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
         + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
@@ -2170,6 +2269,16 @@ pub fn generalized_global(
         + (t_0b1ab + t_0288b * sin_half_theta + t_1fe54 + t_af8fb) * lg[76]
         + lg[75] * t_e906e
         + lg[77] * (t_08c2c + t_42c2b + t_bcb01 - t_0288b * cos_half_theta);
+    let t_545c0 = lg[79] * t_3924e
+        + lg[81] * (1.0 + sin_delta * t_b59d3 - t_f4047_sq - t_775ba * cos_phi)
+        + lg[82]
+            * (-(t_028c7 * t_f4047)
+                - cos_delta * cos_half_theta * t_b59d3
+                - cos_theta * t_775ba * sin_phi)
+        + (-(t_775ba * sin_phi * sin_theta)
+                - t_84a84 * t_f4047
+                - cos_delta * sin_half_theta * t_b59d3)
+            * lg[83];
     let t_5ee5a = (t_0288b * cos_half_theta - t_5b3c8_sq - cos_delta * sin_half_theta * t_bf01a) * lg[71]
         + lg[70]
             * (cos_delta * t_5b3c8 * sin_half_theta * cos_phi
@@ -2180,7 +2289,11 @@ pub fn generalized_global(
             * (sin_delta * t_bf01a
                 - t_48be5 * cos_phi
                 - cos_delta * t_5b3c8 * sin_half_theta * sin_phi);
-    let t_8e007 = lg[81] * (sin_delta * t_3ebde - cos_phi * t_be064 - t_e929e * t_f4047)
+    let t_918bd = lg[60] * (-(p.shaft_unbalance * inv_MMS * t_c3c8c) - p.shaft_unbalance * inv_MMS * t_a8c0b)
+        + t_6497c * lg[64]
+        + t_00270 * lg[63]
+        + (-1.0 + t_5b3c8_sq + t_f6a6e) * lg[65];
+    let t_b9d6e = lg[81] * (sin_delta * t_3ebde - cos_phi * t_be064 - t_e929e * t_f4047)
         + (cos_theta
                 - t_84a84 * t_e929e
                 - cos_delta * t_3ebde * sin_half_theta
@@ -2191,20 +2304,26 @@ pub fn generalized_global(
                 - sin_theta
                 - cos_delta * t_3ebde * cos_half_theta)
             * lg[82]
-        + lg[78] * (-(cos_theta * (t_438eb + rI_2)) - (t_0c759 + t_1a4ff) * sin_theta);
-    let t_a4fe3 = lg[81] * (1.0 + sin_delta * t_b59d3 - t_f4047_sq - t_775ba * cos_phi)
-        + lg[82]
-            * (-(t_028c7 * t_f4047)
-                - cos_delta * cos_half_theta * t_b59d3
-                - cos_theta * t_775ba * sin_phi)
-        + (-(t_775ba * sin_phi * sin_theta)
-                - t_84a84 * t_f4047
-                - cos_delta * sin_half_theta * t_b59d3)
-            * lg[83];
+        + lg[79] * t_d3494
+        + lg[78]
+            * (t_fc873
+                - (t_438eb + t_9a937 + rI_2) * cos_theta
+                - sin_theta * (t_0b61e + t_0c759 + t_1a4ff))
+        + t_4e46a * lg[80];
     let t_15674 = t_40089 * cos_half_theta - t_5e1cb * sin_half_theta;
     let t_22f3b = cos_delta * t_a2dde
         + sin_delta * t_5e1cb * cos_half_theta
         + sin_delta * t_40089 * sin_half_theta;
+    let t_4fef5 = w[1]
+        * (t_45d2d * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance
+            + 0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
+            + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1)
+        * sin_theta;
+    let t_679f6 = -(w[1]
+        * cos_theta
+        * (inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
+            + t_45d2d * inv_Mos * t_8333a * sin_theta * p.barrel_unbalance
+            - 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho));
     let t_8e8c3 = cos_delta * t_40089 * sin_half_theta
         + cos_delta * t_5e1cb * cos_half_theta
         - sin_delta * t_a2dde;
@@ -2319,48 +2438,8 @@ pub fn generalized_global(
     let t_f2586 = -(cos_delta * cos_half_theta * t_fe2c1)
         - t_0ba36 * cos_theta * sin_phi
         - t_028c7 * t_e37de;
-    let t_bc594 = phi_dd * w[3] * p.Ims33
-        + t_0288b * sin_half_theta * t_cd43c * w[3]
-        + w[4]
-            * (sin_theta * t_a93a7
-                - cos_theta * sin_phi * t_e521a
-                - cos_theta * t_8ddc6 * cos_phi)
-            * sin_theta
-        + w[1]
-            * (0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
-                + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1)
-            * sin_theta
-        + t_0288b * sin_half_theta * t_9f382 * w[3]
-        - w[8] * t_5ee5a
-        - w[1]
-            * cos_theta
-            * (inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
-                - 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho)
-        - w[8]
-            * (t_6497c * lg[64]
-                + t_00270 * lg[63]
-                + (-1.0 + t_5b3c8_sq + t_f6a6e) * lg[65])
-        - t_2c9d4 * w[8]
-        - w[8] * lg[53]
-        - (t_08c2c + t_42c2b + t_bcb01) * t_cafa0 * w[3]
-        - t_0288b * t_825b0 * cos_half_theta * w[3]
-        - lg[59] * w[8]
-        - t_0288b * t_79c78 * cos_half_theta * w[3]
-        - w[4]
-            * cos_theta
-            * (-(sin_phi * sin_theta * t_e521a)
-                - cos_theta * t_a93a7
-                - t_8ddc6 * sin_theta * cos_phi)
-        - w[8] * t_8e007
-        - w[8] * t_aaf5c
-        - t_9b341 * w[3] * (t_5b3c8_sq + t_f6a6e)
-        - w[8] * t_e8d33
-        - w[8] * t_d331e
-        - t_4c4e2 * t_6497c * w[3]
-        - t_00270 * t_af70a * w[3]
-        - (t_0b1ab + t_1fe54 + t_af8fb) * w[3] * t_f2586
-        - t_a4223 * w[3] * t_e906e;
-    let t_c1096 = cos_theta
+    let t_383f8 = w[4] * t_3d10e * p.Mos * t_fb225
+        + cos_theta
             * (w[7] * p.g * p.Mvp
                 - p.Mvp * w[6] * (theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz))
             * p.rvpz
@@ -2389,10 +2468,7 @@ pub fn generalized_global(
             * t_8fe8f
             * p.Mim2
             * w[3]
-        + p.rOSz
-            * cos_theta
-            * (w[7] * p.g * p.Mos
-                - w[4] * (theta_d_sq * p.rOSz * sin_theta - p.rOSz * cos_theta * theta_dd) * p.Mos)
+        + w[1] * t_8333a * sin_theta * t_cc591
         + (w[7] * p.Mc2 * p.g
                 - p.Mc2 * w[3] * (theta_d_sq * p.Ry * sin_theta - p.Ry * cos_theta * theta_dd))
             * p.Ry
@@ -2401,6 +2477,7 @@ pub fn generalized_global(
             * (PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
                 - cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz)
         - w[0] * cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz
+        - t_3924e * lg[97] * w[8]
         - (-(sin_theta * theta_dd * p.rvpz) - theta_d_sq * cos_theta * p.rvpz)
             * p.Mvp
             * sin_theta
@@ -2420,13 +2497,15 @@ pub fn generalized_global(
                 - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz)
         - t_cafa0 * w[3] * (t_02eec + t_0732c + t_15b56)
         - w[4] * (t_8ddc6 * sin_phi - cos_phi * t_e521a)
-        - w[1]
-            * (t_8333a * sin_theta * (t_1a4ff + t_92304)
-                + cos_theta * t_8333a * (t_438eb + plate_2)
-                + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5)
+        - w[8] * t_545c0
         - (inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 + t_8c8ed + t_e1760)
             * (w[7] * p.MRAM * p.g - p.MRAM * t_2ba35 * w[6])
+        - w[1]
+            * (t_8333a * sin_theta * (t_0b61e + t_1a4ff + t_92304)
+                + cos_theta * t_8333a * (t_438eb + t_9a937 + plate_2)
+                + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5)
         - t_4c4e2 * t_99998 * w[3]
+        - t_08a4d * t_cc591
         - 0.5
             * (-(0.25 * theta_d_sq * p.rim1z * cos_half_theta)
                 - 0.5 * p.rim1z * sin_half_theta * theta_dd)
@@ -2437,23 +2516,20 @@ pub fn generalized_global(
         - t_2378b * w[8]
         - w[8] * lg[105]
         - t_9f382 * t_cda17 * w[3]
-        - w[4]
-            * p.Mos
-            * p.rOSz
-            * sin_theta
-            * (-(p.rOSz * sin_theta * theta_dd) - theta_d_sq * p.rOSz * cos_theta)
         - t_63781 * t_79c78 * w[3]
+        - w[1] * t_3d10e * cos_theta * t_8333a
         - t_cd43c * t_cda17 * w[3]
         - t_a4223 * w[3] * (t_03c43 + t_1a39c + t_f4047_sq)
         - (sin_delta * t_36e14 - cos_delta * t_627db) * t_c5a94 * w[3]
         - w[8] * lg[111]
+        - t_3924e * w[8] * lg[91]
         - t_c5a94 * w[3] * (sin_delta * t_9faae - cos_delta * t_6add2)
         - cos_delta * sin_half_theta * t_9b341 * t_ba18d * w[3]
+        - t_3924e * w[8] * lg[85]
         - w[1]
             * (F_film * sin_theta * (t_92304 - cos_theta * p.rvpz)
                 + M_film_1
                 + F_film * cos_theta * (sin_theta * p.rvpz + plate_2))
-        - w[8] * t_a4fe3
         - (p.Ry * sin_half_theta_sq - 0.5 * t_65773 * cos_half_theta)
             * (w[7] * p.g * p.Mim2 + t_b53d7)
         - t_68630 * t_af70a * w[3]
@@ -2465,14 +2541,53 @@ pub fn generalized_global(
             * sin_theta
             * (-(theta_d_sq * p.Ry * cos_theta) - p.Ry * sin_theta * theta_dd)
             * w[3];
-    [t_bc594, t_c1096]
+    let t_b1e9f = t_1bd2c
+        + w[1] * t_1c73e * inv_Mos * t_8333a * sin_theta * p.barrel_unbalance
+        + t_4fef5
+        + phi_dd * w[3] * p.Ims33
+        + t_679f6
+        + t_75eb3
+        + t_0288b * sin_half_theta * t_cd43c * w[3]
+        + w[4] * p.barrel_unbalance * t_cd1ca * t_fb225
+        + w[4]
+            * (sin_theta * t_a93a7
+                - cos_theta * sin_phi * t_e521a
+                - cos_theta * t_8ddc6 * cos_phi)
+            * sin_theta
+        + t_0288b * sin_half_theta * t_9f382 * w[3]
+        - w[8] * t_5ee5a
+        - p.shaft_unbalance * inv_MMS * (t_78ff9 * cos_phi - sin_phi * t_97fa5) * t_d5853
+        - t_2c9d4 * w[8]
+        - w[1] * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance * t_cd1ca
+        - w[8] * t_5e299
+        - (t_08c2c + t_42c2b + t_bcb01) * t_cafa0 * w[3]
+        - t_47685 * w[8]
+        - w[8] * (lg[53] + lg[48] * t_a2e89)
+        - t_0288b * t_825b0 * cos_half_theta * w[3]
+        - t_0288b * t_79c78 * cos_half_theta * w[3]
+        - w[4]
+            * cos_theta
+            * (-(sin_phi * sin_theta * t_e521a)
+                - cos_theta * t_a93a7
+                - t_8ddc6 * sin_theta * cos_phi)
+        - w[8] * (lg[59] + lg[54] * t_a2e89)
+        - w[8] * t_62982
+        - w[8] * t_918bd
+        - t_9b341 * w[3] * (t_5b3c8_sq + t_f6a6e)
+        - w[8] * t_b9d6e
+        - t_4c4e2 * t_6497c * w[3]
+        - t_00270 * t_af70a * w[3]
+        - (t_0b1ab + t_1fe54 + t_af8fb) * w[3] * t_f2586
+        - t_08a4d * t_1c73e * inv_Mos * p.barrel_unbalance
+        - t_a4223 * w[3] * t_e906e;
+    [t_b1e9f, t_383f8]
 }
 /// Dynamics `generalized inertia global`.
 ///
 /// The generalized inertia of the global bodies, loads and joints, row-major: the derivative of its
 /// generalized forces with respect to the coordinates' accelerations.
 ///
-/// From `dynamics generalized inertia global`. Operations: 1129.
+/// From `dynamics generalized inertia global`. Operations: 1224.
 #[must_use]
 pub fn generalized_inertia_global(
     p: &crate::Params,
@@ -2486,13 +2601,21 @@ pub fn generalized_inertia_global(
 ) -> [f64; 4] {
     let phi = q.phi[0];
     let theta = q.theta[0];
+    let inv_Mos = 1.0 / p.Mos;
     let cos_theta = theta.cos();
+    let t_78ff9 = p.shaft_unbalance_phase.cos();
     let alpha_y = theta + p.eps + p.gamma5;
     let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let t_97fa5 = p.shaft_unbalance_phase.sin();
+    let inv_MMS = 1.0 / p.MMS;
     let cos_phi = phi.cos();
     let inv_Lac = 1.0 / p.Lac;
+    let barrel_unbalance_sq = p.barrel_unbalance.powi(2);
+    let t_c3f30 = p.barrel_unbalance_phase.cos();
     let cos_gamma5 = p.gamma5.cos();
+    let t_e2edd = p.barrel_unbalance_phase.sin();
+    let shaft_unbalance_sq = p.shaft_unbalance.powi(2);
     let sin_gamma5 = p.gamma5.sin();
     let inv_Lac_sq = 1.0 / p.Lac.powi(2);
     let half_theta = 0.5 * theta;
@@ -2506,17 +2629,27 @@ pub fn generalized_inertia_global(
     let cos_alpha_y = alpha_y.cos();
     let t_db46b = -(cos_theta * p.L3 * sin_gamma5);
     let t_e1760 = sin_theta * p.L3 * sin_gamma5;
+    let t_1c73e = cos_theta * cos_phi * t_c3f30 - cos_theta * sin_phi * t_e2edd;
     let t_519c9 = p.Ios13 * cos_phi - p.Ios23 * sin_phi;
     let cos_half_theta_sq = cos_half_theta.powi(2);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_8b334 = cos_phi * p.Ios11 - sin_phi * p.Ios12;
     let t_a7667 = cos_phi * p.Ios12 - p.Ios22 * sin_phi;
     let Lim = 2.0 * p.Ry * cos_half_theta;
+    let t_cd1ca = sin_theta * cos_phi * t_c3f30 - sin_phi * sin_theta * t_e2edd;
     let t_65773 = Lim - p.IP;
     let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
     let t_f360f = p.L4 - alpha_y.sin() * p.L3;
     let sin_delta = delta.sin();
     let cos_delta = delta.cos();
+    let t_3d10e = (cos_theta * sin_phi * t_c3f30 + cos_theta * cos_phi * t_e2edd)
+            * inv_Mos
+            * p.barrel_unbalance
+        - p.rOSz * sin_theta;
+    let t_cc591 = inv_Mos
+            * (-(sin_theta * cos_phi * t_e2edd) - sin_phi * sin_theta * t_c3f30)
+            * p.barrel_unbalance
+        - p.rOSz * cos_theta;
     let t_20613 = -(0.5 * cos_delta * cos_half_theta * cos_phi);
     let t_39f0d = sin_delta * sin_phi;
     let sin_delta_sq = sin_delta.powi(2);
@@ -2524,7 +2657,9 @@ pub fn generalized_inertia_global(
     let cos_delta_sq = cos_delta.powi(2);
     let t_a0d3b = cos_delta * cos_half_theta * cos_phi;
     let t_b073c = cos_delta * sin_half_theta * sin_phi;
+    let t_dba31 = w[4] * t_3d10e * p.barrel_unbalance * t_cd1ca;
     let t_e351a = -(sin_delta * sin_phi * sin_theta);
+    let t_ee148 = w[4] * t_1c73e * p.barrel_unbalance * t_cc591;
     let t_028c7 = t_e351a - cos_delta * sin_half_theta * cos_phi;
     let t_07798 = sin_delta * sin_half_theta * t_8b1c8 * cos_half_theta * cos_phi;
     let t_5b3c8 = t_39f0d + t_a0d3b;
@@ -2723,8 +2858,13 @@ pub fn generalized_inertia_global(
         - p.Ic11 * cos_phi * t_fdfc1
         - p.Ic13 * t_f4047 * t_f425d;
     let t_f8a74 = t_00f5b * p.Iim133 + p.Iim113 * t_df1da;
-    let t_0e34f = t_0288b * cos_delta * p.Iim213 * t_c5a94 * w[3]
+    let t_1d922 = sin_half_theta * t_f8a74
+        - cos_delta * p.Iim122 * cos_half_theta * t_dfcfb
+        - sin_delta * t_3a3ed * cos_half_theta;
+    let t_555e8 = t_0288b * cos_delta * p.Iim213 * t_c5a94 * w[3]
+        + t_dba31
         + t_0288b * cos_delta * p.Iim113 * t_c5a94 * w[3]
+        + t_ee148
         - t_68630 * t_99cb2 * w[3]
         - w[4] * (p.Ios23 * sin_phi - p.Ios13 * cos_phi)
         - t_37be3 * w[3] * t_d1ff3
@@ -2736,17 +2876,28 @@ pub fn generalized_inertia_global(
         - t_add9e * w[3] * t_fa80d
         - t_22de2 * t_cda17 * w[3]
         - t_63781 * w[3] * t_eb202;
-    let t_1d922 = sin_half_theta * t_f8a74
-        - cos_delta * p.Iim122 * cos_half_theta * t_dfcfb
-        - sin_delta * t_3a3ed * cos_half_theta;
-    let t_3f415 = w[4]
+    let t_5d55b = w[4] * inv_Mos * t_cd1ca.powi(2) * barrel_unbalance_sq
+        + w[4]
             * (sin_theta * p.Ios33
                 - cos_theta * sin_phi * p.Ios13
                 - p.Ios23 * cos_theta * cos_phi)
             * sin_theta
         + t_0288b * t_22de2 * sin_half_theta * w[3]
+        + (t_78ff9 * cos_phi - sin_phi * t_97fa5).powi(2)
+            * inv_MMS
+            * w[3]
+            * shaft_unbalance_sq
+        + w[4] * inv_Mos * t_1c73e.powi(2) * barrel_unbalance_sq
         + w[3] * p.Ims33
         + t_0288b * t_113ea * sin_half_theta * w[3]
+        + w[4]
+            * inv_Mos
+            * (-(cos_phi * t_e2edd) - sin_phi * t_c3f30).powi(2)
+            * barrel_unbalance_sq
+        + inv_MMS
+            * w[3]
+            * shaft_unbalance_sq
+            * (-(t_97fa5 * cos_phi) - t_78ff9 * sin_phi).powi(2)
         - t_13e07 * t_add9e * w[3]
         - t_0288b * cos_half_theta * w[3] * t_eb202
         - t_0288b * t_32f97 * cos_half_theta * w[3]
@@ -2769,27 +2920,7 @@ pub fn generalized_inertia_global(
     let t_ee399 = sin_half_theta * t_c4fbe
         - sin_delta * t_6be00 * cos_half_theta
         - cos_delta * cos_half_theta * p.Iim222 * t_dfcfb;
-    let t_409a3 = w[4]
-            * (t_519c9 * sin_theta
-                - cos_theta * t_a7667 * cos_phi
-                - cos_theta * t_8b334 * sin_phi)
-            * sin_theta
-        + t_0288b * sin_half_theta * w[3] * t_ee399
-        + t_0288b * t_1d922 * sin_half_theta * w[3]
-        - t_0288b * cos_half_theta * w[3] * t_d126e
-        - t_0744f * t_13e07 * w[3]
-        - t_00270 * t_6a2a0 * w[3]
-        - t_bf964 * w[3] * t_e906e
-        - w[4]
-            * cos_theta
-            * (-(sin_theta * t_a7667 * cos_phi)
-                - t_8b334 * sin_phi * sin_theta
-                - t_519c9 * cos_theta)
-        - t_84dae * t_976a0 * w[3]
-        - t_6497c * t_968f5 * w[3]
-        - t_0288b * cos_half_theta * w[3] * t_e0baa
-        - t_0d78e * w[3] * t_e6104;
-    let t_709c9 = w[6]
+    let t_7fc7d = w[6]
             * p.MAC
             * (t_8c8ed
                 + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
@@ -2797,7 +2928,6 @@ pub fn generalized_inertia_global(
         + p.MRAM
             * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 + t_a6e0f + t_db46b).powi(2)
             * w[6]
-        + w[4] * p.Mos * p.rOSz.powi(2)
         + p.Mvp * w[6] * p.rvpz.powi(2)
         + p.Ivp11 * w[6]
         + (t_a6e0f
@@ -2811,10 +2941,12 @@ pub fn generalized_inertia_global(
             * (inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 + t_8c8ed + t_e1760).powi(2)
         + 0.25 * p.Mim1 * p.rim1z.powi(2) * w[3]
         + p.IAC11 * p.L3.powi(2) * cos_alpha_y.powi(2) * w[6] * inv_Lac_sq / t_7bcf5
+        + w[4] * p.Mos * t_cc591.powi(2)
         + (-(0.5 * t_65773 * sin_half_theta) - p.Ry * sin_half_theta * cos_half_theta).powi(2)
             * p.Mim2
             * w[3]
         + (p.Ry * sin_half_theta_sq - 0.5 * t_65773 * cos_half_theta).powi(2) * p.Mim2 * w[3]
+        + w[4] * p.Mos * t_3d10e.powi(2)
         - t_63781 * w[3] * t_d126e
         - w[4] * (sin_phi * t_a7667 - t_8b334 * cos_phi)
         - t_68630 * t_6a2a0 * w[3]
@@ -2828,7 +2960,29 @@ pub fn generalized_inertia_global(
         - t_0744f * w[3] * t_fa80d
         - t_968f5 * t_99998 * w[3]
         - t_37be3 * t_976a0 * w[3];
-    [t_3f415, t_409a3, t_0e34f, t_709c9]
+    let t_9e0fb = w[4]
+            * (t_519c9 * sin_theta
+                - cos_theta * t_a7667 * cos_phi
+                - cos_theta * t_8b334 * sin_phi)
+            * sin_theta
+        + t_0288b * sin_half_theta * w[3] * t_ee399
+        + t_0288b * t_1d922 * sin_half_theta * w[3]
+        + t_dba31
+        + t_ee148
+        - t_0288b * cos_half_theta * w[3] * t_d126e
+        - t_0744f * t_13e07 * w[3]
+        - t_00270 * t_6a2a0 * w[3]
+        - t_bf964 * w[3] * t_e906e
+        - w[4]
+            * cos_theta
+            * (-(sin_theta * t_a7667 * cos_phi)
+                - t_8b334 * sin_phi * sin_theta
+                - t_519c9 * cos_theta)
+        - t_84dae * t_976a0 * w[3]
+        - t_6497c * t_968f5 * w[3]
+        - t_0288b * cos_half_theta * w[3] * t_e0baa
+        - t_0d78e * w[3] * t_e6104;
+    [t_5d55b, t_9e0fb, t_555e8, t_7fc7d]
 }
 /// Dynamics `drive factors`.
 ///

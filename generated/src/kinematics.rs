@@ -4,15 +4,31 @@
 //! Kinematics: the motion of every body and the model's outputs.
 /// Body `main_shaft`.
 ///
-/// From `body main_shaft`. Operations: 5.
+/// From `body main_shaft`. Operations: 114.
 #[must_use]
 pub fn body_main_shaft(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
+    let phi_d_sq = phi_d.powi(2);
+    let t_78ff9 = p.shaft_unbalance_phase.cos();
     let sin_phi = phi.sin();
+    let t_97fa5 = p.shaft_unbalance_phase.sin();
+    let inv_MMS = 1.0 / p.MMS;
     let cos_phi = phi.cos();
     let t_a2bfe = p.rwmsz - p.r5z;
+    let t_87946 = phi_d * t_78ff9 * cos_phi - phi_d * sin_phi * t_97fa5;
+    let t_a2171 = phi_dd * t_78ff9 * cos_phi
+        - phi_d_sq * t_78ff9 * sin_phi
+        - phi_d_sq * t_97fa5 * cos_phi
+        - phi_dd * sin_phi * t_97fa5;
+    let t_a8c0b = t_78ff9 * sin_phi + t_97fa5 * cos_phi;
+    let t_b5017 = t_78ff9 * cos_phi - sin_phi * t_97fa5;
+    let t_b7a19 = -(phi_d * t_97fa5 * cos_phi) - phi_d * t_78ff9 * sin_phi;
+    let t_d5304 = phi_d_sq * sin_phi * t_97fa5
+        - phi_d_sq * t_78ff9 * cos_phi
+        - phi_dd * t_78ff9 * sin_phi
+        - phi_dd * t_97fa5 * cos_phi;
     crate::BodyMotion {
         rotation: [
             [cos_phi, sin_phi, 0.0],
@@ -23,12 +39,34 @@ pub fn body_main_shaft(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotio
         omega_body: [0.0, 0.0, phi_d],
         alpha: [0.0, 0.0, phi_dd],
         alpha_body: [0.0, 0.0, phi_dd],
-        r_cg: [0.0, 0.0, t_a2bfe],
-        v_cg: [0.0, 0.0, 0.0],
-        a_cg: [0.0, 0.0, 0.0],
-        r_cg_body: [0.0, 0.0, t_a2bfe],
-        v_cg_body: [0.0, 0.0, 0.0],
-        a_cg_body: [0.0, 0.0, 0.0],
+        r_cg: [
+            p.shaft_unbalance * inv_MMS * t_b5017,
+            p.shaft_unbalance * inv_MMS * t_a8c0b,
+            t_a2bfe,
+        ],
+        v_cg: [p.shaft_unbalance * inv_MMS * t_b7a19, p.shaft_unbalance * t_87946 * inv_MMS, 0.0],
+        a_cg: [p.shaft_unbalance * inv_MMS * t_d5304, p.shaft_unbalance * inv_MMS * t_a2171, 0.0],
+        r_cg_body: [
+            p.shaft_unbalance * sin_phi * inv_MMS * t_a8c0b
+                + p.shaft_unbalance * inv_MMS * cos_phi * t_b5017,
+            p.shaft_unbalance * inv_MMS * t_a8c0b * cos_phi
+                - p.shaft_unbalance * sin_phi * inv_MMS * t_b5017,
+            t_a2bfe,
+        ],
+        v_cg_body: [
+            p.shaft_unbalance * t_87946 * sin_phi * inv_MMS
+                + p.shaft_unbalance * inv_MMS * cos_phi * t_b7a19,
+            p.shaft_unbalance * t_87946 * inv_MMS * cos_phi
+                - p.shaft_unbalance * sin_phi * inv_MMS * t_b7a19,
+            0.0,
+        ],
+        a_cg_body: [
+            p.shaft_unbalance * inv_MMS * cos_phi * t_d5304
+                + p.shaft_unbalance * sin_phi * inv_MMS * t_a2171,
+            p.shaft_unbalance * inv_MMS * t_a2171 * cos_phi
+                - p.shaft_unbalance * sin_phi * inv_MMS * t_d5304,
+            0.0,
+        ],
     }
 }
 /// Body `cross_1`.
@@ -831,7 +869,7 @@ pub fn body_intermediate_shaft_2(
 }
 /// Body `barrel`.
 ///
-/// From `body barrel`. Operations: 355.
+/// From `body barrel`. Operations: 580.
 #[must_use]
 pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -842,20 +880,22 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta_dd = q.theta[2];
     let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
+    let inv_Mos = 1.0 / p.Mos;
     let cos_theta = theta.cos();
     let sin_phi = phi.sin();
     let sin_theta = theta.sin();
     let cos_phi = phi.cos();
+    let t_c3f30 = p.barrel_unbalance_phase.cos();
+    let t_e2edd = p.barrel_unbalance_phase.sin();
     let cos_phi_sq = cos_phi.powi(2);
     let sin_phi_sq = sin_phi.powi(2);
     let t_081f6 = theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta;
-    let t_1add7 = p.Ry + p.Lis + p.rOSz * cos_theta;
-    let t_2410b = theta_d_sq * p.rOSz * sin_theta - p.rOSz * cos_theta * theta_dd;
     let t_3ccdd = phi_dd * cos_theta * cos_phi
         - 2.0 * theta_d * phi_d * sin_theta * cos_phi
         - sin_phi * sin_theta * theta_dd
         - phi_d_sq * cos_theta * sin_phi
         - theta_d_sq * cos_theta * sin_phi;
+    let t_45d2d = cos_phi * t_c3f30 - sin_phi * t_e2edd;
     let t_540d0 = phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi;
     let t_73dcb = cos_theta * cos_phi * theta_dd
         - 2.0 * theta_d * phi_d * cos_theta * sin_phi
@@ -873,15 +913,58 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         - phi_d_sq * sin_phi * sin_theta
         - theta_d_sq * sin_phi * sin_theta;
     let t_9aa77 = -(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi;
-    let t_b640c = -(p.rOSz * sin_theta * theta_dd) - theta_d_sq * p.rOSz * cos_theta;
+    let t_a6f79 = phi_d_sq * sin_phi * t_e2edd
+        - phi_dd * cos_phi * t_e2edd
+        - phi_dd * sin_phi * t_c3f30
+        - phi_d_sq * cos_phi * t_c3f30;
+    let t_cf62c = -(phi_d * cos_phi * t_e2edd) - phi_d * sin_phi * t_c3f30;
+    let t_d0773 = phi_dd * cos_theta * cos_phi * t_c3f30
+        + 2.0 * theta_d * phi_d * sin_phi * sin_theta * t_e2edd
+        - phi_dd * cos_theta * sin_phi * t_e2edd
+        - phi_d_sq * cos_theta * cos_phi * t_e2edd
+        - phi_d_sq * cos_theta * sin_phi * t_c3f30
+        - sin_theta * cos_phi * t_e2edd * theta_dd
+        - theta_d_sq * cos_theta * cos_phi * t_e2edd
+        - sin_phi * sin_theta * t_c3f30 * theta_dd
+        - theta_d_sq * cos_theta * sin_phi * t_c3f30
+        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * t_c3f30;
+    let t_d6d92 = phi_dd * sin_theta * cos_phi * t_c3f30
+        + 2.0 * theta_d * phi_d * cos_theta * cos_phi * t_c3f30
+        + cos_theta * sin_phi * t_c3f30 * theta_dd
+        + cos_theta * cos_phi * t_e2edd * theta_dd
+        - phi_d_sq * sin_phi * sin_theta * t_c3f30
+        - 2.0 * theta_d * phi_d * cos_theta * sin_phi * t_e2edd
+        - theta_d_sq * sin_phi * sin_theta * t_c3f30
+        - theta_d_sq * sin_theta * cos_phi * t_e2edd
+        - phi_dd * sin_phi * sin_theta * t_e2edd
+        - phi_d_sq * sin_theta * cos_phi * t_e2edd;
     let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
+    let t_008f8 = inv_Mos
+        * p.barrel_unbalance
+        * (theta_d * cos_theta * sin_phi * t_c3f30
+            + theta_d * cos_theta * cos_phi * t_e2edd
+            + phi_d * sin_theta * cos_phi * t_c3f30
+            - phi_d * sin_phi * sin_theta * t_e2edd);
+    let t_38bee = (phi_d * cos_theta * cos_phi * t_c3f30
+            - theta_d * sin_phi * sin_theta * t_c3f30
+            - phi_d * cos_theta * sin_phi * t_e2edd
+            - theta_d * sin_theta * cos_phi * t_e2edd)
+        * inv_Mos
+        * p.barrel_unbalance;
     let t_16da2 = cos_theta * t_73dcb
         - t_081f6 * theta_d * sin_theta
         - theta_d * cos_theta * t_9aa77
         - t_83cfe * sin_theta;
+    let t_24aa3 = inv_Mos * p.barrel_unbalance * t_d0773
+        + theta_d_sq * p.rOSz * sin_theta
+        - p.rOSz * cos_theta * theta_dd;
     let t_28fda = phi_d * sin_phi_sq
         + cos_theta * cos_phi * t_df862
         + t_540d0 * sin_theta * cos_phi;
+    let t_3d10e = (cos_theta * sin_phi * t_c3f30 + cos_theta * cos_phi * t_e2edd)
+            * inv_Mos
+            * p.barrel_unbalance
+        - p.rOSz * sin_theta;
     let t_66929 = t_3ccdd * cos_theta * cos_phi
         + phi_dd * sin_phi_sq
         + theta_d * t_540d0 * cos_theta * cos_phi
@@ -890,6 +973,17 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         - phi_d * cos_theta * sin_phi * t_df862
         - phi_d * t_540d0 * sin_phi * sin_theta
         - theta_d * sin_theta * cos_phi * t_df862;
+    let t_b5e53 = p.Ry
+        + p.Lis
+        + p.rOSz * cos_theta
+        + inv_Mos
+            * (sin_phi * sin_theta * t_c3f30 + sin_theta * cos_phi * t_e2edd)
+            * p.barrel_unbalance;
+    let t_d7c4f = t_008f8 - theta_d * p.rOSz * sin_theta;
+    let t_df150 = t_38bee - theta_d * p.rOSz * cos_theta;
+    let t_fb225 = inv_Mos * p.barrel_unbalance * t_d6d92
+        - p.rOSz * sin_theta * theta_dd
+        - theta_d_sq * p.rOSz * cos_theta;
     let t_ff068 = t_081f6 * cos_theta - sin_theta * t_9aa77;
     let t_268f6 = theta_d_sq * sin_phi * sin_theta * cos_phi
         + phi_d * cos_theta * cos_phi * t_ff068
@@ -939,21 +1033,35 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
                 - sin_phi * t_b99c8,
             t_34bd7 * cos_theta - t_268f6 * sin_theta,
         ],
-        r_cg: [0.0, -(p.rOSz * sin_theta), t_1add7],
-        v_cg: [0.0, -(theta_d * p.rOSz * cos_theta), -(theta_d * p.rOSz * sin_theta)],
-        a_cg: [0.0, t_2410b, t_b640c],
+        r_cg: [t_45d2d * inv_Mos * p.barrel_unbalance, t_3d10e, t_b5e53],
+        v_cg: [inv_Mos * p.barrel_unbalance * t_cf62c, t_df150, t_d7c4f],
+        a_cg: [inv_Mos * p.barrel_unbalance * t_a6f79, t_24aa3, t_fb225],
         r_cg_body: [
-            t_1add7 * sin_phi * sin_theta
-                - p.rOSz * cos_theta * sin_phi * sin_theta,
-            t_1add7 * sin_theta * cos_phi
-                - p.rOSz * cos_theta * sin_theta * cos_phi,
-            t_1add7 * cos_theta + p.rOSz * sin_theta.powi(2),
+            t_3d10e * cos_theta * sin_phi
+                + t_45d2d * inv_Mos * p.barrel_unbalance * cos_phi
+                + sin_phi * sin_theta * t_b5e53,
+            t_3d10e * cos_theta * cos_phi
+                + sin_theta * cos_phi * t_b5e53
+                - t_45d2d * inv_Mos * sin_phi * p.barrel_unbalance,
+            cos_theta * t_b5e53 - t_3d10e * sin_theta,
         ],
-        v_cg_body: [-(theta_d * p.rOSz * sin_phi), -(theta_d * p.rOSz * cos_phi), 0.0],
+        v_cg_body: [
+            sin_phi * sin_theta * t_d7c4f
+                + inv_Mos * p.barrel_unbalance * cos_phi * t_cf62c
+                + cos_theta * sin_phi * t_df150,
+            cos_theta * cos_phi * t_df150
+                + sin_theta * cos_phi * t_d7c4f
+                - inv_Mos * sin_phi * p.barrel_unbalance * t_cf62c,
+            cos_theta * t_d7c4f - sin_theta * t_df150,
+        ],
         a_cg_body: [
-            t_2410b * cos_theta * sin_phi + sin_phi * sin_theta * t_b640c,
-            t_2410b * cos_theta * cos_phi + sin_theta * cos_phi * t_b640c,
-            cos_theta * t_b640c - t_2410b * sin_theta,
+            inv_Mos * p.barrel_unbalance * t_a6f79 * cos_phi
+                + t_24aa3 * cos_theta * sin_phi
+                + sin_phi * sin_theta * t_fb225,
+            sin_theta * cos_phi * t_fb225
+                + t_24aa3 * cos_theta * cos_phi
+                - inv_Mos * sin_phi * p.barrel_unbalance * t_a6f79,
+            cos_theta * t_fb225 - t_24aa3 * sin_theta,
         ],
     }
 }

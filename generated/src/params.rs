@@ -3,7 +3,7 @@
 
 //! Parameters, coordinates and families of the model.
 /// The number of parameters, base and derived.
-pub const N_PARAMS: usize = 165;
+pub const N_PARAMS: usize = 169;
 /// Every parameter of the model, in SI. Names are the seed's wherever the
 /// seed names the quantity.
 #[allow(non_snake_case)]
@@ -67,6 +67,10 @@ pub struct Params {
     pub Ims23: f64,
     /// inertia of the main shaft about b3 at its CG \[kg·m^2\]
     pub Ims33: f64,
+    /// static unbalance of the main shaft, m e \[m·kg\]
+    pub shaft_unbalance: f64,
+    /// angle of the main shaft's unbalance from b1, about b3 \[1\]
+    pub shaft_unbalance_phase: f64,
     /// mass of the first cross \[kg\]
     pub Mc1: f64,
     /// mass of the second cross \[kg\]
@@ -119,6 +123,10 @@ pub struct Params {
     pub Ios23: f64,
     /// inertia of the barrel about d3 \[kg·m^2\]
     pub Ios33: f64,
+    /// static unbalance of the barrel, m e \[m·kg\]
+    pub barrel_unbalance: f64,
+    /// angle of the barrel's unbalance from d1, about d3 \[1\]
+    pub barrel_unbalance_phase: f64,
     /// mass of a piston \[kg\]
     pub Mp: f64,
     /// distance from the ball centre to the piston's CG along d3 \[m\]
@@ -396,6 +404,8 @@ impl Params {
             Ims22: next(),
             Ims23: next(),
             Ims33: next(),
+            shaft_unbalance: next(),
+            shaft_unbalance_phase: next(),
             Mc1: next(),
             Mc2: next(),
             Ic11: next(),
@@ -421,6 +431,8 @@ impl Params {
             Ios22: next(),
             Ios23: next(),
             Ios33: next(),
+            barrel_unbalance: next(),
+            barrel_unbalance_phase: next(),
             Mp: next(),
             rWP: next(),
             Ip11: next(),
@@ -583,6 +595,8 @@ impl Params {
             self.Ims22,
             self.Ims23,
             self.Ims33,
+            self.shaft_unbalance,
+            self.shaft_unbalance_phase,
             self.Mc1,
             self.Mc2,
             self.Ic11,
@@ -608,6 +622,8 @@ impl Params {
             self.Ios22,
             self.Ios23,
             self.Ios33,
+            self.barrel_unbalance,
+            self.barrel_unbalance_phase,
             self.Mp,
             self.rWP,
             self.Ip11,
@@ -1015,6 +1031,26 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         source: "param Ims33",
     },
     crate::ParamInfo {
+        name: "shaft_unbalance",
+        dim: [2i8, 2i8, 0i8, 0i8],
+        unit: "kg*m",
+        doc: "static unbalance of the main shaft, m e",
+        default: Some(0.0),
+        lower: Some((0.0, false)),
+        derived: false,
+        source: "param shaft_unbalance",
+    },
+    crate::ParamInfo {
+        name: "shaft_unbalance_phase",
+        dim: [0i8, 0i8, 0i8, 0i8],
+        unit: "rad",
+        doc: "angle of the main shaft's unbalance from b1, about b3",
+        default: Some(0.0),
+        lower: None,
+        derived: false,
+        source: "param shaft_unbalance_phase",
+    },
+    crate::ParamInfo {
         name: "Mc1",
         dim: [0i8, 2i8, 0i8, 0i8],
         unit: "kg",
@@ -1263,6 +1299,26 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         lower: Some((0.0, false)),
         derived: false,
         source: "param Ios33",
+    },
+    crate::ParamInfo {
+        name: "barrel_unbalance",
+        dim: [2i8, 2i8, 0i8, 0i8],
+        unit: "kg*m",
+        doc: "static unbalance of the barrel, m e",
+        default: Some(0.0),
+        lower: Some((0.0, false)),
+        derived: false,
+        source: "param barrel_unbalance",
+    },
+    crate::ParamInfo {
+        name: "barrel_unbalance_phase",
+        dim: [0i8, 0i8, 0i8, 0i8],
+        unit: "rad",
+        doc: "angle of the barrel's unbalance from d1, about d3",
+        default: Some(0.0),
+        lower: None,
+        derived: false,
+        source: "param barrel_unbalance_phase",
     },
     crate::ParamInfo {
         name: "Mp",

@@ -2277,7 +2277,7 @@ pub fn reactions_i_11_system(
 /// A member's joint reactions and loads on `main_shaft`, `barrel`, `yoke`: force, then moment about
 /// the CG, in A, each summed over the members.
 ///
-/// From `family i / reactions reaction sums over i`. Operations: 403.
+/// From `family i / reactions reaction sums over i`. Operations: 406.
 #[must_use]
 pub fn reaction_sums_i(
     p: &crate::Params,
@@ -2310,8 +2310,8 @@ pub fn reaction_sums_i(
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
     let cos_t_d72ce = t_d72ce.cos();
-    let sin_t_d72ce = t_d72ce.sin();
-    let web_1 = pre.rm_port * sin_t_d72ce;
+    let web_1 = pre.rm_port * t_d72ce.sin();
+    let rB_2 = -(cos_phi_i * p.R);
     let t_18f21 = -(sin_phi_i * pre.sin_theta * lf[7]);
     let t_21acb = -(pre.rm_port * cos_t_d72ce * pre.cos_theta);
     let t_23268 = -(sin_phi_i * lf[12] * pre.sin_theta);
@@ -2321,6 +2321,7 @@ pub fn reaction_sums_i(
     let t_4069b = -(cos_phi_i * lf[7]);
     let t_4a4ba = -(cos_phi_i * pre.cos_theta * lf[8]);
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let rB_1 = sin_phi_i * p.R;
     let t_51ce4 = -(cos_phi_i * lf[12]);
     let t_5e0fe = -(cos_phi_i * pre.cos_theta * p.r);
     let t_7edc9 = sin_phi_i * lf[13];
@@ -2330,17 +2331,21 @@ pub fn reaction_sums_i(
     let t_96077 = -(cos_phi_i * lf[8] * pre.sin_theta);
     let rE_1 = sin_phi_i * p.r;
     let t_c058f = -(pre.rm_port * cos_t_d72ce * pre.sin_theta);
-    let t_310f8 = pre.t_18d72 + pre.t_1a4ff + t_882ec + pre.t_92304;
-    let t_49949 = pre.t_06523 + pre.t_438eb + t_5e0fe + pre.plate_2;
+    let t_5348b = rB_2 + pre.t_2f70a;
+    let t_63bdc = pre.t_0f737 + rB_1;
     let t_74e14 = pre.minus_rvpx + rE_1;
     let t_9376a = t_3a322 + t_914f2 + t_ec468;
+    let t_97841 = web_1 + pre.t_d6104;
     let t_979bf = t_4069b + t_793b5 + t_81414;
+    let t_98579 = pre.t_06523 + pre.t_438eb + t_5e0fe + pre.t_9a937 + pre.plate_2;
     let t_99be9 = t_31bde + t_4a4ba + t_d8e29;
     let t_a2d21 = t_18f21 + t_34a67 + t_96077;
+    let t_a8d1b = pre.t_0b61e + pre.t_18d72 + pre.t_1a4ff + t_882ec + pre.t_92304;
     let t_af197 = t_51ce4 + t_7edc9;
     let t_ba1fb = rE_1 - sin_phi_i * p.R;
     let t_e3559 = web_1 + pre.minus_rvpx;
     let t_ef369 = t_23268 + t_3e4f7 + t_e7be5;
+    let t_fb5ee = rE_1 + pre.t_d6104;
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         + pre.LCR_sq
@@ -2366,47 +2371,47 @@ pub fn reaction_sums_i(
     } else {
         p_
     };
-    let t_cc98d = pre.t_438eb + t_5e0fe + pre.t_9dcc0 + pre.rI_2 + t_f5c5d;
+    let t_6bc5b = pre.t_0b61e + pre.t_0c759 + pre.t_1a4ff + pre.t_6495a + t_882ec + t_a5ead;
+    let t_bd009 = pre.t_438eb + t_5e0fe + pre.t_9a937 + pre.t_9dcc0 + pre.rI_2 + t_f5c5d;
     let rE_3 = pre.t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
-    let t_f6e3d = pre.t_0c759 + pre.t_1a4ff + pre.t_6495a + t_882ec + t_a5ead;
     let t_ffd61 = t_5e0fe + cos_phi_i * p.R + pre.rI_2 + t_f5c5d;
     let t_81de1 = P_port + pre.minus_p_case;
-    let t_42316 = t_a2d21 * t_cc98d
-        + sin_phi_i * lf[16]
-        + w[0]
-            * (-(t_25736 * (t_21acb + pre.t_438eb + pre.plate_2) * pre.cos_theta)
-                - t_25736 * pre.sin_theta * (pre.t_1a4ff + pre.t_92304 + t_c058f))
-        + t_49949 * t_ef369
-        + sin_phi_i * lf[10]
-        - cos_phi_i * lf[9]
-        - lf[33] * w[8]
-        - cos_phi_i * lf[15]
-        - t_99be9 * t_f6e3d
-        - t_310f8 * t_9376a;
-    let t_69f46 = sin_phi_i * t_9376a * p.r
-        + sin_phi_i * t_99be9 * p.r
-        + w[0] * t_25736 * pre.rm_port * sin_t_d72ce * pre.sin_theta
-        - cos_phi_i * lf[16] * pre.sin_theta
-        - sin_phi_i * lf[9] * pre.sin_theta
-        - pre.cos_theta * lf[17]
-        - t_49949 * t_af197
-        - t_979bf * t_cc98d
-        - lf[11] * pre.cos_theta
-        - cos_phi_i * lf[10] * pre.sin_theta
-        - sin_phi_i * pre.sin_theta * lf[15]
-        - w[8] * lf[35];
-    let t_e9207 = w[0] * t_25736 * pre.rm_port * pre.cos_theta * sin_t_d72ce
-        + pre.sin_theta * lf[17]
-        + t_979bf * t_f6e3d
+    let t_a50f2 = pre.sin_theta * lf[17]
+        + t_a8d1b * t_af197
+        + t_6bc5b * t_979bf
         + lf[11] * pre.sin_theta
-        + t_310f8 * t_af197
+        + w[0] * t_25736 * pre.cos_theta * t_97841
         - cos_phi_i * pre.cos_theta * lf[16]
         - cos_phi_i * pre.cos_theta * lf[10]
         - sin_phi_i * pre.cos_theta * lf[15]
         - sin_phi_i * lf[9] * pre.cos_theta
         - w[8] * lf[34]
-        - sin_phi_i * p.r * t_ef369
-        - sin_phi_i * t_a2d21 * p.r;
+        - t_a2d21 * t_fb5ee
+        - t_ef369 * t_fb5ee;
+    let t_c693e = w[0] * t_25736 * pre.sin_theta * t_97841
+        + t_99be9 * t_fb5ee
+        + t_9376a * t_fb5ee
+        - cos_phi_i * lf[16] * pre.sin_theta
+        - t_979bf * t_bd009
+        - sin_phi_i * lf[9] * pre.sin_theta
+        - t_98579 * t_af197
+        - pre.cos_theta * lf[17]
+        - lf[11] * pre.cos_theta
+        - cos_phi_i * lf[10] * pre.sin_theta
+        - sin_phi_i * pre.sin_theta * lf[15]
+        - w[8] * lf[35];
+    let t_f8429 = sin_phi_i * lf[16]
+        + t_98579 * t_ef369
+        + w[0]
+            * (-(t_25736 * pre.cos_theta * (t_21acb + pre.t_438eb + pre.t_9a937 + pre.plate_2))
+                - t_25736 * pre.sin_theta * (pre.t_0b61e + pre.t_1a4ff + pre.t_92304 + t_c058f))
+        + t_a2d21 * t_bd009
+        + sin_phi_i * lf[10]
+        - cos_phi_i * lf[9]
+        - lf[33] * w[8]
+        - cos_phi_i * lf[15]
+        - t_9376a * t_a8d1b
+        - t_6bc5b * t_99be9;
     let t_e04d0 = 1.0 / (rE_3.powi(2) + t_ffd61.powi(2) + t_ba1fb.powi(2)).sqrt();
     let t_01136 = w[0]
             * (A_port * t_81de1 * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304)
@@ -2418,18 +2423,18 @@ pub fn reaction_sums_i(
         t_51cc8,
         t_e932a,
         t_fd3b2,
-        -(lf[21] * w[8])
+        t_5348b * t_fd3b2
+            - lf[21] * w[8]
             - pre.t_56237 * t_e932a
-            - cos_phi_i * p.R * t_fd3b2
             - lf[3] * t_ba1fb * t_e04d0,
         t_51cc8 * pre.t_56237
             - w[8] * lf[22]
-            - sin_phi_i * p.R * t_fd3b2
-            - lf[3] * t_e04d0 * t_ffd61,
-        sin_phi_i * p.R * t_e932a
-            + cos_phi_i * p.R * t_51cc8
+            - lf[3] * t_e04d0 * t_ffd61
+            - t_63bdc * t_fd3b2,
+        t_63bdc * t_e932a
             - w[8] * lf[23]
-            - lf[3] * t_e04d0 * rE_3,
+            - lf[3] * t_e04d0 * rE_3
+            - t_51cc8 * t_5348b,
         t_4069b + t_51ce4 + t_793b5 + t_7edc9 + t_81414,
         t_31bde
             + t_3a322
@@ -2445,9 +2450,9 @@ pub fn reaction_sums_i(
             + t_96077
             + t_e7be5
             - w[0] * t_25736 * pre.cos_theta,
-        t_42316,
-        t_e9207,
-        t_69f46,
+        t_f8429,
+        t_a50f2,
+        t_c693e,
         0.0,
         -(w[0] * A_port * t_81de1 * pre.sin_theta)
             - w[0] * t_25736 * pre.sin_theta,
@@ -2519,7 +2524,7 @@ pub fn reaction_sums_i(
 /// - `needle_front`: force along D.e1
 /// - `barrel_pins`: force along A.e1.
 ///
-/// From `reactions reactions_global_0`. Operations: 321.
+/// From `reactions reactions_global_0`. Operations: 368.
 #[must_use]
 pub fn reactions_global_0_system(
     p: &crate::Params,
@@ -2532,58 +2537,66 @@ pub fn reactions_global_0_system(
     w: &[f64],
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 133], [f64; 27]) {
-    let t_236ea = w[8] * lg[96] * stg.t_cb507
-        + w[8] * lg[84] * stg.t_bad32
-        + w[8] * lg[78] * stg.t_f5a09
-        + w[8] * lg[90] * stg.t_f8edc
-        - w[4] * stg.t_b971f
-        - rs[11]
-        - lg[95] * w[8]
-        - w[8] * lg[83]
-        - w[1] * stg.t_86faa
-        - lg[101] * w[8]
-        - w[8] * lg[89];
-    let t_27424 = w[8] * stg.t_5af53 * lg[85]
-        + lg[79] * stg.t_20be6 * w[8]
-        + stg.t_3a3f3 * lg[97] * w[8]
-        + w[8] * stg.t_a84ef * lg[91]
-        - w[8] * lg[80] * stg.t_f5a09
-        - w[8] * lg[86] * stg.t_bad32
-        - w[8] * lg[87]
-        - w[4] * stg.t_55bcc
-        - w[1] * stg.t_55a54
-        - w[8] * lg[99]
-        - w[8] * lg[92] * stg.t_f8edc
-        - w[8] * stg.t_cb507 * lg[98]
-        - rs[9]
-        - w[8] * lg[93]
-        - lg[81] * w[8];
-    let t_be42b = w[4] * p.Mos * stg.t_b640c
-        - rs[8]
-        - w[8] * lg[92]
-        - w[8] * lg[86]
-        - w[1] * stg.cos_theta * stg.t_8333a
-        - w[8] * lg[98]
-        - w[8] * lg[80];
-    let t_db5c9 = w[1] * stg.t_8333a * stg.sin_theta
-        + w[4] * stg.t_2410b * p.Mos
+    let t_7b9f6 = w[4] * stg.t_24aa3 * p.Mos
+        + w[1] * stg.t_8333a * stg.sin_theta
         - w[8] * lg[85]
         - lg[97] * w[8]
         - w[8] * lg[91]
         - lg[79] * w[8]
         - w[7] * p.g * p.Mos
         - rs[7];
-    let t_f4a09 = -(w[8] * lg[94])
-        - stg.t_20be6 * w[8] * lg[78]
-        - w[8] * stg.t_a84ef * lg[90]
-        - rs[10]
+    let t_cc7c8 = lg[97] * w[8] * stg.t_f69fc
+        + w[8] * stg.t_78cda * lg[91]
+        + w[8] * lg[85] * stg.t_fbcac
+        + lg[79] * w[8] * stg.t_a3c89
+        - stg.t_24401 * w[8] * lg[80]
+        - w[8] * stg.t_cf359 * lg[92]
+        - w[8] * lg[87]
+        - w[4] * stg.t_55bcc
+        - w[1] * stg.t_b8d7e
+        - w[8] * stg.t_55d7d * lg[98]
+        - w[8] * lg[99]
+        - w[8] * lg[86] * stg.t_e6d4d
+        - w[8] * lg[93]
+        - lg[81] * w[8]
+        - rs[9];
+    let t_d753e = w[4] * p.Mos * stg.t_fb225
+        - rs[8]
+        - w[8] * lg[92]
+        - w[8] * lg[86]
+        - w[1] * stg.cos_theta * stg.t_8333a
+        - w[8] * lg[98]
+        - w[8] * lg[80];
+    let t_96cf5 = w[8] * stg.t_55d7d * lg[96]
+        + stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance * lg[91]
+        + lg[79] * stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance
+        + stg.t_45d2d * stg.inv_Mos * w[8] * lg[85] * p.barrel_unbalance
+        + w[8] * stg.t_cf359 * lg[90]
+        + lg[97] * stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance
+        + stg.t_24401 * w[8] * lg[78]
+        + w[8] * lg[84] * stg.t_e6d4d
+        - w[4] * stg.t_b971f
+        - lg[95] * w[8]
+        - w[8] * lg[83]
+        - w[1] * stg.t_e36cb
+        - lg[101] * w[8]
+        - w[8] * lg[89]
+        - rs[11];
+    let t_b4dbe = -(w[8] * lg[94])
+        - stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance * lg[80]
+        - stg.t_45d2d * stg.inv_Mos * w[8] * lg[86] * p.barrel_unbalance
         - lg[100] * w[8]
         - w[8] * lg[82]
-        - w[1] * stg.t_70efb
-        - stg.t_3a3f3 * w[8] * lg[96]
+        - stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance * lg[92]
+        - rs[10]
         - w[4] * stg.t_30e24
-        - w[8] * stg.t_5af53 * lg[84]
-        - w[8] * lg[88];
+        - w[8] * lg[84] * stg.t_fbcac
+        - w[8] * lg[78] * stg.t_a3c89
+        - w[8] * lg[96] * stg.t_f69fc
+        - w[8] * lg[88]
+        - stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance * lg[98]
+        - w[1] * stg.t_7eae9
+        - w[8] * stg.t_78cda * lg[90];
     (
         [
             stg.t_b073c,
@@ -2697,28 +2710,28 @@ pub fn reactions_global_0_system(
             stg.t_8d92d,
             stg.t_a036d,
             stg.t_8d92d,
-            stg.t_73efc,
-            stg.t_f5a09,
+            stg.t_645ea,
+            stg.t_24401,
             stg.t_f4047,
             stg.minus_t_17cb7,
-            stg.t_ac6ad,
-            stg.t_9e7f5,
-            stg.t_e95bb,
-            stg.t_ebc48,
+            stg.t_db844,
+            stg.t_59ea5,
+            stg.t_ac1e3,
+            stg.t_2f583,
             stg.t_028c7,
             stg.t_949ad,
-            stg.t_a19b1,
-            stg.t_b9a72,
-            stg.t_a364a,
-            stg.t_7df33,
-            stg.t_20be6,
+            stg.t_d048a,
+            stg.t_4ed2d,
+            stg.t_99af7,
+            stg.t_89415,
+            stg.t_a3c89,
             stg.t_84a84,
             stg.t_5667e,
-            stg.t_80ede,
-            stg.t_d91fd,
-            stg.t_7a6d1,
-            stg.t_9ef81,
-            stg.t_106fe,
+            stg.t_f6625,
+            stg.t_837d0,
+            stg.t_bade7,
+            stg.t_b9c2a,
+            stg.t_20a1f,
         ],
         [
             lg[69] * w[8] - lg[63] * w[8] - stg.t_af70a * w[3],
@@ -2759,16 +2772,17 @@ pub fn reactions_global_0_system(
                 - w[8] * stg.t_8eeec * lg[73],
             w[8] * stg.t_8eeec * lg[72] + w[8] * lg[76] - stg.t_cd43c * w[3],
             w[8] * lg[77] - stg.t_79c78 * w[3] - stg.t_3be22 * w[8] * lg[72],
-            -(w[8] * lg[78])
+            w[4] * p.barrel_unbalance * stg.t_a6f79
+                - w[8] * lg[78]
                 - w[8] * lg[84]
                 - w[8] * lg[90]
                 - w[8] * lg[96]
                 - rs[6],
-            t_db5c9,
-            t_be42b,
-            t_27424,
-            t_f4a09,
-            t_236ea,
+            t_7b9f6,
+            t_d753e,
+            t_cc7c8,
+            t_b4dbe,
+            t_96cf5,
         ],
     )
 }
@@ -2805,10 +2819,10 @@ pub fn reactions_global_1_system(
 /// - `thrust_bearing`: force along A.e1
 /// - `ball_bearing`: force along A.e1.
 ///
-/// From `reactions reactions_global_2`. Operations: 45.
+/// From `reactions reactions_global_2`. Operations: 70.
 #[must_use]
 pub fn reactions_global_2_system(
-    _p: &crate::Params,
+    p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
     _ug: &[f64],
@@ -2818,25 +2832,29 @@ pub fn reactions_global_2_system(
     w: &[f64],
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 4], [f64; 2]) {
-    let t_1ca34 = w[8] * lg[64]
+    let t_51038 = w[8] * lg[64]
         + stg.t_36c63 * stg.t_8d4ad * lg[9]
-        - rs[4]
+        - p.shaft_unbalance * stg.inv_MMS * stg.t_b5017 * (lg[4] + w[8] * lg[56])
         - lg[48] * w[8] * stg.t_846e5
         - lg[54] * stg.t_3a00f * w[8]
         - stg.t_07740 * (-(lg[60] * w[8]) - lg[6])
+        - lg[50] * w[8] * p.shaft_unbalance * stg.inv_MMS * stg.t_b5017
         - w[8] * lg[58]
         - stg.t_29e1f * w[3]
         - stg.t_36c63 * stg.t_6e500 * stg.cos_phi * lg[10]
-        - w[8] * lg[52];
+        - (-lg[8] - lg[62] * w[8]) * p.shaft_unbalance * stg.inv_MMS * stg.t_b5017
+        - w[8] * lg[52]
+        - rs[4];
     (
         [1.0, 1.0, stg.t_3a00f, stg.t_846e5],
         [
             lg[6]
+                + p.shaft_unbalance * w[3] * stg.t_d5304
                 + lg[60] * w[8]
                 - rs[0]
                 - lg[48] * w[8]
                 - lg[54] * w[8],
-            t_1ca34,
+            t_51038,
         ],
     )
 }
@@ -2881,7 +2899,7 @@ pub fn reactions_global_3_system(
 /// - `thrust_bearing`: force along A.e2
 /// - `ball_bearing`: force along A.e2.
 ///
-/// From `reactions reactions_global_4`. Operations: 45.
+/// From `reactions reactions_global_4`. Operations: 67.
 #[must_use]
 pub fn reactions_global_4_system(
     p: &crate::Params,
@@ -2894,28 +2912,27 @@ pub fn reactions_global_4_system(
     w: &[f64],
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 4], [f64; 2]) {
-    let t_d5b99 = stg.t_36c63 * stg.t_6e500 * stg.sin_phi * lg[10]
+    let t_e2e4e = p.shaft_unbalance * stg.t_a2171 * w[3]
+        + lg[7]
+        + w[8] * lg[61]
+        - w[8] * lg[55]
+        - w[8] * lg[49]
+        - rs[1]
+        - w[7] * p.g * p.MMS;
+    let t_3f691 = stg.t_36c63 * stg.t_6e500 * stg.sin_phi * lg[10]
+        + (-lg[8] - lg[62] * w[8]) * p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b
         + stg.t_3a00f * w[8] * lg[55]
         + w[8] * lg[49] * stg.t_846e5
         + stg.t_07740 * (-(w[8] * lg[61]) - lg[7])
+        + p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b * (lg[4] + w[8] * lg[56])
+        + lg[50] * w[8] * p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b
         + lg[63] * w[8]
+        - rs[3]
         - stg.t_17cb7 * lg[9]
         - w[8] * lg[57]
         - w[8] * lg[51]
-        - rs[3]
         - stg.t_4362b * w[3];
-    (
-        [1.0, 1.0, stg.t_a8508, stg.t_bafb6],
-        [
-            lg[7]
-                + w[8] * lg[61]
-                - w[8] * lg[55]
-                - w[8] * lg[49]
-                - rs[1]
-                - w[7] * p.g * p.MMS,
-            t_d5b99,
-        ],
-    )
+    ([1.0, 1.0, stg.t_a8508, stg.t_bafb6], [t_e2e4e, t_3f691])
 }
 /// Reactions `reactions_global_5`.
 ///
@@ -2980,7 +2997,7 @@ pub fn reactions_global_6_system(
 /// columns are
 /// - `input_torque`: moment along A.e3.
 ///
-/// From `reactions reactions_global_7`. Operations: 17.
+/// From `reactions reactions_global_7`. Operations: 60.
 #[must_use]
 pub fn reactions_global_7_system(
     p: &crate::Params,
@@ -2994,14 +3011,20 @@ pub fn reactions_global_7_system(
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     let phi_dd = q.phi[2];
-    let t_727d4 = stg.t_36c63 * stg.t_6e500 * lg[9]
+    let t_9a681 = stg.t_36c63 * stg.t_6e500 * lg[9]
         + phi_dd * w[3] * p.Ims33
         + w[8] * lg[65]
         + stg.t_5b3c8 * lg[10]
+        + p.shaft_unbalance * stg.inv_MMS * stg.t_b5017 * (w[8] * lg[49] + lg[1])
+        + p.shaft_unbalance * (-(w[8] * lg[61]) - lg[7]) * stg.inv_MMS * stg.t_b5017
+        + (w[8] * lg[55] + lg[3]) * p.shaft_unbalance * stg.inv_MMS * stg.t_b5017
+        - p.shaft_unbalance * (lg[2] + lg[54] * w[8]) * stg.inv_MMS * stg.t_a8c0b
         - w[8] * lg[53]
+        - p.shaft_unbalance * (lg[0] + lg[48] * w[8]) * stg.inv_MMS * stg.t_a8c0b
         - rs[5]
-        - lg[59] * w[8];
-    ([1.0], [t_727d4])
+        - lg[59] * w[8]
+        - p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b * (-(lg[60] * w[8]) - lg[6]);
+    ([1.0], [t_9a681])
 }
 /// Reactions `reactions_global_8`.
 ///

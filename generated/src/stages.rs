@@ -238,7 +238,7 @@ pub fn prelude_i_jacobian(
 ///
 /// What the members' reactions share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_reactions`. Operations: 225.
+/// From `family i / stage prelude_i_reactions`. Operations: 269.
 #[must_use]
 pub fn prelude_i_reactions(
     p: &crate::Params,
@@ -246,17 +246,26 @@ pub fn prelude_i_reactions(
     xg: &[f64],
     _ug: &[f64],
 ) -> crate::PreludeIReactions {
+    let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let inv_N = 1.0 / p.N;
     let theta_d_sq = theta_d.powi(2);
+    let inv_Mos = 1.0 / p.Mos;
     let minus_PlossL = -p.PlossL;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let t_78ff9 = p.shaft_unbalance_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let t_97fa5 = p.shaft_unbalance_phase.sin();
+    let inv_MMS = 1.0 / p.MMS;
+    let cos_phi = phi.cos();
+    let t_c3f30 = p.barrel_unbalance_phase.cos();
     let R_sq = p.R.powi(2);
+    let t_e2edd = p.barrel_unbalance_phase.sin();
     let rp_sq = p.rp.powi(2);
     let minus_p_case = -p.p_case;
     let rK_3 = p.Ry + p.Lis;
@@ -396,6 +405,15 @@ pub fn prelude_i_reactions(
         t_d35e1: -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq),
         t_e4e39: 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq,
         t_e69ad,
+        t_0b61e: -(inv_Mos
+            * (sin_phi * sin_theta * t_c3f30 + sin_theta * cos_phi * t_e2edd)
+            * p.barrel_unbalance),
+        t_0f737: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * cos_phi - sin_phi * t_97fa5)),
+        t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
+        t_9a937: -((cos_theta * sin_phi * t_c3f30 + cos_theta * cos_phi * t_e2edd)
+            * inv_Mos
+            * p.barrel_unbalance),
+        t_d6104: -((cos_phi * t_c3f30 - sin_phi * t_e2edd) * inv_Mos * p.barrel_unbalance),
         P_L,
         P_H,
         PS,
@@ -1148,7 +1166,7 @@ pub fn member_i_reactions(
 ///
 /// What the members' dynamics share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_dynamics`. Operations: 197.
+/// From `family i / stage prelude_i_dynamics`. Operations: 286.
 #[must_use]
 pub fn prelude_i_dynamics(
     p: &crate::Params,
@@ -1156,22 +1174,32 @@ pub fn prelude_i_dynamics(
     xg: &[f64],
     _ug: &[f64],
 ) -> crate::PreludeIDynamics {
+    let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let inv_N = 1.0 / p.N;
     let theta_d_sq = theta_d.powi(2);
+    let inv_Mos = 1.0 / p.Mos;
     let minus_PlossL = -p.PlossL;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let t_78ff9 = p.shaft_unbalance_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let t_97fa5 = p.shaft_unbalance_phase.sin();
+    let inv_MMS = 1.0 / p.MMS;
+    let cos_phi = phi.cos();
+    let t_c3f30 = p.barrel_unbalance_phase.cos();
     let R_sq = p.R.powi(2);
+    let t_e2edd = p.barrel_unbalance_phase.sin();
     let rp_sq = p.rp.powi(2);
     let minus_p_case = -p.p_case;
     let r_sq = p.r.powi(2);
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
+    let t_1a4ff = -(p.rOSz * cos_theta);
     let cos_theta_sq = cos_theta.powi(2);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
@@ -1185,9 +1213,13 @@ pub fn prelude_i_dynamics(
     let t_dfafa = p.Lp1 * cos_theta;
     let rI_2 = -(p.Ry * sin_theta);
     let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_1c73e = cos_theta * cos_phi * t_c3f30 - cos_theta * sin_phi * t_e2edd;
+    let t_218a8 = cos_theta * sin_phi * t_c3f30 + cos_theta * cos_phi * t_e2edd;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_828e6 = -(sin_theta * cos_phi * t_e2edd) - sin_phi * sin_theta * t_c3f30;
     let t_a8240 = p.r - p.R * cos_theta;
+    let t_cd1ca = sin_theta * cos_phi * t_c3f30 - sin_phi * sin_theta * t_e2edd;
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -1218,6 +1250,7 @@ pub fn prelude_i_dynamics(
         inv_N,
         theta_d_sq,
         phi_d_sq: phi_d.powi(2),
+        inv_Mos,
         inv_Ac_sq: 1.0 / p.Ac.powi(2),
         minus_PlossL,
         rCR_sq: p.rCR.powi(2),
@@ -1237,7 +1270,7 @@ pub fn prelude_i_dynamics(
         t_0b571: -(cos_theta * p.rWP * theta_dd),
         t_0c759: p.Ry * cos_theta,
         t_1a298: -(cos_theta * rK_3),
-        t_1a4ff: -(p.rOSz * cos_theta),
+        t_1a4ff,
         t_1b855: cos_theta * p.LC2 * theta_dd,
         t_25b08: -(theta_d * p.Ry * sin_theta),
         cos_theta_sq,
@@ -1286,6 +1319,7 @@ pub fn prelude_i_dynamics(
         t_eeaca: -(sin_theta * p.rWP * theta_dd),
         t_f62db: theta_d_sq * p.Ry * sin_theta,
         t_fda9e: -(theta_d * p.Ry * cos_theta),
+        t_1c73e,
         t_29fdc: -(2.0 * rK_3_sq * cos_theta * sin_theta),
         t_365b2,
         t_45584: -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd),
@@ -1295,11 +1329,25 @@ pub fn prelude_i_dynamics(
         t_6e500_sq: sin_half_theta_sq,
         t_803d9: t_b20ab + t_dfafa,
         t_a8240,
+        t_cd1ca,
         t_d35e1: -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq),
         t_e4e39: 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq,
         t_e69ad: -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta),
+        t_0b61e: -(inv_Mos
+            * (sin_phi * sin_theta * t_c3f30 + sin_theta * cos_phi * t_e2edd)
+            * p.barrel_unbalance),
+        t_178d2: -(p.shaft_unbalance * inv_MMS * (-(t_97fa5 * cos_phi) - t_78ff9 * sin_phi)),
+        t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
+        t_67500: -(inv_Mos * p.barrel_unbalance * t_cd1ca),
+        t_7e8ef: -(t_1c73e * inv_Mos * p.barrel_unbalance),
+        t_9a937: -(t_218a8 * inv_Mos * p.barrel_unbalance),
+        t_a90c1: -(inv_Mos * p.barrel_unbalance * (-(cos_phi * t_e2edd) - sin_phi * t_c3f30)),
+        t_d6104: -((cos_phi * t_c3f30 - sin_phi * t_e2edd) * inv_Mos * p.barrel_unbalance),
+        t_f7486: -(inv_Mos * t_828e6 * p.barrel_unbalance),
+        t_3d10e: t_218a8 * inv_Mos * p.barrel_unbalance - p.rOSz * sin_theta,
         P_L,
         P_H,
+        t_cc591: t_1a4ff + inv_Mos * t_828e6 * p.barrel_unbalance,
         PS,
         PDg,
         PD,
@@ -1313,7 +1361,7 @@ pub fn prelude_i_dynamics(
 /// What the global reaction blocks share: computed once per instant, read by every block of every
 /// solve.
 ///
-/// From `stage stage_global_reactions`. Operations: 2857.
+/// From `stage stage_global_reactions`. Operations: 3088.
 #[must_use]
 pub fn stage_global_reactions(
     p: &crate::Params,
@@ -1333,11 +1381,13 @@ pub fn stage_global_reactions(
     let t_293cc = -(2.0 * p.p_case);
     let phi_d_sq = phi_d.powi(2);
     let R1_sq = p.R1.powi(2);
+    let inv_Mos = 1.0 / p.Mos;
     let t_4bd5c = -(6.0 * p.p_case);
     let L3_sq = p.L3.powi(2);
     let t_4ed3d = -(0.5 * p.zeta_2);
     let cos_theta = theta.cos();
     let minus_rwmsz = -p.rwmsz;
+    let t_78ff9 = p.shaft_unbalance_phase.cos();
     let t_79d69 = -(5.0 * p.p_case);
     let inv_h_leak = 1.0 / p.h_leak;
     let minus_rvpx = -p.rvpx;
@@ -1346,14 +1396,17 @@ pub fn stage_global_reactions(
     let sin_phi = phi.sin();
     let t_91afd = -(90.0 * p.p_case);
     let sin_theta = theta.sin();
+    let t_97fa5 = p.shaft_unbalance_phase.sin();
     let sin_theta_L = p.theta_L.sin();
     let cos_phi = phi.cos();
     let inv_Lac = 1.0 / p.Lac;
     let t_b41f1 = 1.0 / p.Lac.powi(3);
     let cos_theta_L = p.theta_L.cos();
+    let t_c3f30 = p.barrel_unbalance_phase.cos();
     let sin_eps = p.eps.sin();
     let cos_gamma5 = p.gamma5.cos();
     let t_d9946 = -(30.0 * p.p_case);
+    let t_e2edd = p.barrel_unbalance_phase.sin();
     let cos_eps = p.eps.cos();
     let minus_p_case = -p.p_case;
     let sin_gamma5 = p.gamma5.sin();
@@ -1405,6 +1458,7 @@ pub fn stage_global_reactions(
     let cos_a_S = a_S.cos();
     let t_9d81d_sq = t_9d81d.powi(2);
     let t_e02a1_sq = t_e02a1.powi(2);
+    let t_218a8 = cos_theta * sin_phi * t_c3f30 + cos_theta * cos_phi * t_e2edd;
     let t_22ada = -(2.0 * p.Ry * sin_half_theta * cos_half_theta);
     let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
     let t_3ccdd = phi_dd * cos_theta * cos_phi
@@ -1412,8 +1466,8 @@ pub fn stage_global_reactions(
         - sin_phi * sin_theta * theta_dd
         - phi_d_sq * cos_theta * sin_phi
         - theta_d_sq * cos_theta * sin_phi;
+    let t_45d2d = cos_phi * t_c3f30 - sin_phi * t_e2edd;
     let t_540d0 = phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi;
-    let t_5af53 = t_1a4ff + t_b3e99;
     let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
     let cos_half_theta_sq = cos_half_theta.powi(2);
     let t_73dcb = cos_theta * cos_phi * theta_dd
@@ -1422,6 +1476,7 @@ pub fn stage_global_reactions(
         - phi_d_sq * sin_theta * cos_phi
         - theta_d_sq * sin_theta * cos_phi;
     let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_78e47 = sin_phi * sin_theta * t_c3f30 + sin_theta * cos_phi * t_e2edd;
     let t_7a806 = -(p.rim1z * cos_half_theta);
     let cos_alpha_y_sq = cos_alpha_y.powi(2);
     let t_83cfe = 2.0 * theta_d * phi_d * sin_phi * sin_theta
@@ -1436,23 +1491,41 @@ pub fn stage_global_reactions(
         - phi_d_sq * sin_phi * sin_theta
         - theta_d_sq * sin_phi * sin_theta;
     let t_9aa77 = -(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi;
-    let t_a84ef = t_1a4ff + t_d8c76;
     let t_ae8a4 = p.Ims13 * phi_dd - phi_d_sq * p.Ims23;
     let t_b55f7 = theta_d_sq * p.Ivp12 + p.Ivp13 * theta_dd;
     let t_b6bd6 = phi_dd * p.Ims23 + p.Ims13 * phi_d_sq;
-    let t_bad32 = t_438eb + t_bdc7d;
     let sin_t_a11d5 = t_a11d5.sin();
     let Lim = 2.0 * p.Ry * cos_half_theta;
+    let t_d0773 = phi_dd * cos_theta * cos_phi * t_c3f30
+        + 2.0 * theta_d * phi_d * sin_phi * sin_theta * t_e2edd
+        - phi_dd * cos_theta * sin_phi * t_e2edd
+        - phi_d_sq * cos_theta * cos_phi * t_e2edd
+        - phi_d_sq * cos_theta * sin_phi * t_c3f30
+        - sin_theta * cos_phi * t_e2edd * theta_dd
+        - theta_d_sq * cos_theta * cos_phi * t_e2edd
+        - sin_phi * sin_theta * t_c3f30 * theta_dd
+        - theta_d_sq * cos_theta * sin_phi * t_c3f30
+        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * t_c3f30;
+    let t_d6d92 = phi_dd * sin_theta * cos_phi * t_c3f30
+        + 2.0 * theta_d * phi_d * cos_theta * cos_phi * t_c3f30
+        + cos_theta * sin_phi * t_c3f30 * theta_dd
+        + cos_theta * cos_phi * t_e2edd * theta_dd
+        - phi_d_sq * sin_phi * sin_theta * t_c3f30
+        - 2.0 * theta_d * phi_d * cos_theta * sin_phi * t_e2edd
+        - theta_d_sq * sin_phi * sin_theta * t_c3f30
+        - theta_d_sq * sin_theta * cos_phi * t_e2edd
+        - phi_dd * sin_phi * sin_theta * t_e2edd
+        - phi_d_sq * sin_theta * cos_phi * t_e2edd;
     let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
     let t_f41d9 = p.Ivp12 * theta_dd - theta_d_sq * p.Ivp13;
     let u_S_1 = a_S.sin();
-    let t_f8edc = t_066cc + t_438eb;
     let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
     let t_043f8 = phi_dd * cos_half_theta * cos_phi
         - theta_d * phi_d * sin_half_theta * cos_phi
         - 0.5 * sin_half_theta * sin_phi * theta_dd
         - phi_d_sq * cos_half_theta * sin_phi
         - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
+    let t_0b61e = -(inv_Mos * t_78e47 * p.barrel_unbalance);
     let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
     let t_2f107 = 2.0 * p.Ry * cos_half_theta_sq;
     let t_3edf8 = -(2.0
@@ -1461,11 +1534,16 @@ pub fn stage_global_reactions(
         * phi_d_sq
         * p.rho);
     let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
+    let t_58a66 = -(t_45d2d * inv_Mos * cos_theta * p.barrel_unbalance * cos_phi);
     let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
     let t_65773 = Lim - p.IP;
+    let t_7d8c1 = t_45d2d * inv_Mos * sin_theta * p.barrel_unbalance * cos_phi;
     let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
     let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_9a937 = -(t_218a8 * inv_Mos * p.barrel_unbalance);
     let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
+    let t_b7757 = t_45d2d * inv_Mos * sin_phi * sin_theta * p.barrel_unbalance;
+    let t_beae1 = -(t_45d2d * inv_Mos * cos_theta * sin_phi * p.barrel_unbalance);
     let t_d7514 = t_0ebd7 + t_22ada;
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
     let t_00862 = t_65773 * sin_half_theta;
@@ -1495,13 +1573,17 @@ pub fn stage_global_reactions(
         - phi_d * cos_theta * sin_phi * t_df862
         - phi_d * t_540d0 * sin_phi * sin_theta
         - theta_d * sin_theta * cos_phi * t_df862;
+    let t_78cda = t_0b61e + t_1a4ff + t_d8c76;
     let P_H = if p.p_discharge > 0.0 {
         p.p_discharge
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
     let t_aba28 = t_2f107 + t_7a806;
+    let t_cf359 = t_066cc + t_438eb + t_9a937;
     let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi_sq;
+    let t_e6d4d = t_438eb + t_9a937 + t_bdc7d;
+    let t_fbcac = t_0b61e + t_1a4ff + t_b3e99;
     let t_ff068 = t_081f6 * cos_theta - sin_theta * t_9aa77;
     let t_1875e = cos_delta * phi_d * sin_half_theta * sin_phi;
     let t_1fcb1 = t_2f107 + t_3c55c;
@@ -2050,10 +2132,12 @@ pub fn stage_global_reactions(
         + p.Ic11 * t_0bd43 * t_7db4b
         - t_0bd43 * p.Ic13 * t_7db4b;
     crate::StageGlobalReactions {
+        inv_Mos,
         cos_theta,
         sin_phi,
         sin_theta,
         sin_theta_L,
+        inv_MMS: 1.0 / p.MMS,
         cos_phi,
         cos_theta_L,
         sin_eps,
@@ -2086,14 +2170,9 @@ pub fn stage_global_reactions(
         t_e19eb: minus_rvpx + p.rCtoY67x,
         t_024df: t_425c4 + t_d8c76,
         t_0ebd7,
-        t_106fe: t_a35d5 - p.rOSz * sin_theta,
-        t_20be6: t_0c759 + t_1a4ff,
-        t_2410b: theta_d_sq * p.rOSz * sin_theta - p.rOSz * cos_theta * theta_dd,
-        t_3a3f3: t_1a4ff + t_993cb,
+        t_45d2d,
         t_58762: -(sin_theta * theta_dd * p.rvpz) - theta_d_sq * cos_theta * p.rvpz,
-        t_5af53,
         t_5fff8: p.rim1z * cos_half_theta,
-        t_73efc: t_761dc + p.rOSz * cos_theta,
         minus_t_8d4ad: -cos_half_theta,
         t_7a806,
         t_7ab9b: t_425c4 + t_b3e99,
@@ -2103,40 +2182,52 @@ pub fn stage_global_reactions(
         t_a1d95: sin_theta * p.L3 * cos_gamma5
             + cos_theta * p.L3 * sin_gamma5
             - sin_theta * p.rvpz,
-        t_a84ef,
-        t_b640c: -(p.rOSz * sin_theta * theta_dd) - theta_d_sq * p.rOSz * cos_theta,
+        t_a2171: phi_dd * t_78ff9 * cos_phi
+            - phi_d_sq * t_78ff9 * sin_phi
+            - phi_d_sq * t_97fa5 * cos_phi
+            - phi_dd * sin_phi * t_97fa5,
+        t_a6f79: phi_d_sq * sin_phi * t_e2edd
+            - phi_dd * cos_phi * t_e2edd
+            - phi_dd * sin_phi * t_c3f30
+            - phi_d_sq * cos_phi * t_c3f30,
+        t_a8c0b: t_78ff9 * sin_phi + t_97fa5 * cos_phi,
+        t_b5017: t_78ff9 * cos_phi - sin_phi * t_97fa5,
         t_b82b0: t_80e05 + t_93a58,
-        t_bad32,
         t_bf662: -(p.rim1z * sin_half_theta),
-        t_cb507: t_438eb + t_93a58,
         t_ce72b: -(theta_d_sq * p.Ry * cos_theta) - p.Ry * sin_theta * theta_dd,
+        t_d5304: phi_d_sq * sin_phi * t_97fa5
+            - phi_d_sq * t_78ff9 * cos_phi
+            - phi_dd * t_78ff9 * sin_phi
+            - phi_dd * t_97fa5 * cos_phi,
         t_d6323: theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz,
         t_db24c: theta_d_sq * p.Ry * sin_theta - p.Ry * cos_theta * theta_dd,
         t_e8f94: t_066cc + t_80e05,
         t_edc98: t_425c4 + t_993cb,
-        t_f5a09: t_438eb + rI_2,
-        t_f8edc,
         t_1be69: -(0.25 * theta_d_sq * p.rim1z * cos_half_theta)
             - 0.5 * p.rim1z * sin_half_theta * theta_dd,
         t_21e0a: 0.25 * theta_d_sq * p.rim1z * sin_half_theta - 0.5 * p.rim1z * cos_half_theta * theta_dd,
-        t_7a6d1: sin_phi * t_bad32,
-        t_7df33: t_5af53 * cos_phi,
-        t_80ede: sin_phi * t_f8edc,
-        t_9ef81: -(cos_phi * t_bad32),
-        t_a19b1: -(sin_phi * t_a84ef),
-        t_a364a: -(t_5af53 * sin_phi),
-        t_b9a72: t_a84ef * cos_phi,
-        t_d91fd: -(cos_phi * t_f8edc),
         t_17cb7: sin_delta,
+        t_20a1f: t_218a8 * inv_Mos * p.barrel_unbalance + t_a35d5 - p.rOSz * sin_theta,
+        t_24401: t_438eb + t_9a937 + rI_2,
+        t_24aa3: inv_Mos * p.barrel_unbalance * t_d0773
+            + theta_d_sq * p.rOSz * sin_theta
+            - p.rOSz * cos_theta * theta_dd,
         t_29e1f: -(cos_phi * t_b6bd6) - sin_phi * t_ae8a4,
         t_36c63: cos_delta,
         t_4362b: sin_phi * t_b6bd6 - t_ae8a4 * cos_phi,
         t_4f4ef: -(cos_theta * t_b55f7) - sin_theta * t_f41d9,
+        t_55d7d: t_438eb + t_93a58 + t_9a937,
+        t_645ea: t_761dc + p.rOSz * cos_theta + inv_Mos * t_78e47 * p.barrel_unbalance,
+        t_78cda,
         t_8119b: sin_theta * t_b55f7 - cos_theta * t_f41d9,
-        t_9e7f5: sin_phi * sin_theta * t_f8edc - cos_theta * sin_phi * t_a84ef,
-        t_ac6ad: sin_theta * cos_phi * t_f8edc - cos_theta * t_a84ef * cos_phi,
-        t_e95bb: sin_theta * cos_phi * t_bad32 - t_5af53 * cos_theta * cos_phi,
-        t_ebc48: sin_phi * sin_theta * t_bad32 - t_5af53 * cos_theta * sin_phi,
+        t_a3c89: t_0b61e + t_0c759 + t_1a4ff,
+        t_cf359,
+        t_e6d4d,
+        t_f69fc: t_0b61e + t_1a4ff + t_993cb,
+        t_fb225: inv_Mos * p.barrel_unbalance * t_d6d92
+            - p.rOSz * sin_theta * theta_dd
+            - theta_d_sq * p.rOSz * cos_theta,
+        t_fbcac,
         t_0e413: 0.25 * theta_d_sq * t_65773 * sin_half_theta
             + 1.5 * theta_d_sq * p.Ry * sin_half_theta * cos_half_theta
             + p.Ry * sin_half_theta_sq * theta_dd
@@ -2167,20 +2258,32 @@ pub fn stage_global_reactions(
         t_ec1c3: -(sin_delta * cos_half_theta),
         t_efbdb: cos_delta * t_d7514,
         t_028c7,
+        t_2f583: sin_phi * sin_theta * t_e6d4d - cos_theta * sin_phi * t_fbcac,
         t_3d122: t_1fcb1 * cos_delta,
         t_42b97: -(cos_delta * t_791ac),
+        t_4ed2d: t_b7757 + t_78cda * cos_phi,
         t_51440: cos_delta * cos_half_theta * t_aba28 - cos_delta * sin_half_theta * t_d7514,
         t_551e8: sin_delta * t_791ac,
         t_57729: t_31dad - sin_delta * sin_phi,
+        t_59ea5: sin_phi * sin_theta * t_cf359 - cos_theta * t_78cda * sin_phi,
         t_5b3c8,
+        t_837d0: t_beae1 - cos_phi * t_cf359,
         t_84a84,
+        t_89415: t_b7757 + cos_phi * t_fbcac,
         t_93a74: cos_delta * cos_half_theta * sin_phi * sin_theta
             - cos_delta * sin_half_theta * cos_theta * sin_phi,
+        t_99af7: t_7d8c1 - sin_phi * t_fbcac,
+        t_ac1e3: sin_theta * cos_phi * t_e6d4d - cos_theta * cos_phi * t_fbcac,
+        t_b9c2a: t_beae1 - cos_phi * t_e6d4d,
+        t_bade7: t_58a66 + sin_phi * t_e6d4d,
         t_c2e4b: t_31dad - sin_delta * cos_theta * sin_phi,
+        t_d048a: t_7d8c1 - t_78cda * sin_phi,
+        t_db844: sin_theta * cos_phi * t_cf359 - cos_theta * t_78cda * cos_phi,
         t_e563c: -(sin_delta * t_1fcb1),
         t_ee573: sin_delta * cos_half_theta * t_aba28 - sin_delta * sin_half_theta * t_d7514,
         t_f1058: sin_delta * sin_phi * sin_theta + t_bb087,
         t_f4047,
+        t_f6625: sin_phi * t_cf359 + t_58a66,
         t_76776: sin_delta * sin_half_theta * t_791ac - sin_delta * t_1fcb1 * cos_half_theta,
         t_7ba66: p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
             - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz,
@@ -2210,19 +2313,21 @@ pub fn stage_global_reactions(
         t_42d09: M_film_2
             + F_film * cos_theta * p.rvpx
             - 0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho,
-        t_55a54: t_8333a * sin_theta * (t_1a4ff + t_92304)
-            + cos_theta * t_8333a * (t_438eb + plate_2)
-            + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5,
-        t_70efb: 0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
+        t_7eae9: t_45d2d * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance
+            + 0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
             + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1,
-        t_86faa: inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
-            - 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
         t_a9cc2: F_film * sin_theta * (t_425c4 + t_92304)
             + M_film_1
             + F_film * cos_theta * (t_80e05 + plate_2),
+        t_b8d7e: t_8333a * sin_theta * (t_0b61e + t_1a4ff + t_92304)
+            + cos_theta * t_8333a * (t_438eb + t_9a937 + plate_2)
+            + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5,
         t_c9889: M_film_3
             + 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho
             + F_film * p.rvpx * sin_theta,
+        t_e36cb: inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
+            + t_45d2d * inv_Mos * t_8333a * sin_theta * p.barrel_unbalance
+            - 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
         t_4c4e2: t_3575b * cos_delta * sin_half_theta * cos_phi
             - cos_delta * cos_half_theta * t_936f1
             - t_47f49 * sin_phi,

@@ -206,3 +206,76 @@ fn the_means_follow_the_yoke_angle() {
         );
     }
 }
+
+/// The sum of the forces on the case, in A, at every sample of a run without
+/// friction (so that the reactions are linear in the loads) of the pump `p`.
+fn case_force(p: &generated::Params, yoke_deg: f64) -> (Run, Vec<[f64; 3]>) {
+    let drives = Drives::parse("1500", &format!("{yoke_deg}")).unwrap();
+    let opts = Options {
+        friction: false,
+        ..Options::default()
+    };
+    let r = simulate(
+        p,
+        &drives,
+        0.02,
+        10_000.0,
+        &opts,
+        Externs::for_model(p),
+        &|_| {},
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let sum = |axis: &str| -> Vec<f64> {
+        let cols: Vec<usize> = (0..r.columns.len())
+            .filter(|&c| {
+                let n = &r.columns[c].name;
+                n.starts_with("f_") && n.ends_with(&format!("_{axis}_n"))
+            })
+            .collect();
+        assert!(!cols.is_empty());
+        r.values
+            .iter()
+            .map(|row| cols.iter().map(|&c| row[c]).sum())
+            .collect()
+    };
+    let (a1, a2, a3) = (sum("a1"), sum("a2"), sum("a3"));
+    let f = (0..r.time.len()).map(|k| [a1[k], a2[k], a3[k]]).collect();
+    (r, f)
+}
+
+/// A rotor's static unbalance m e adds m e w^2 to the forces on the case, turning
+/// with it: for the main shaft in the plane of a1 and a2 at the unbalance's angle
+/// from b1, for the barrel in the barrel's tilted plane at its angle from d1.
+#[test]
+fn a_static_unbalance_adds_m_e_w2_turning_with_its_rotor() {
+    let reference = reference();
+    let w = 1500.0 * std::f64::consts::TAU / 60.0;
+    let (me, phase) = (1e-3, 0.7);
+    let mut shaft = reference.clone();
+    shaft.shaft_unbalance = me;
+    shaft.shaft_unbalance_phase = phase;
+    let mut barrel = reference.clone();
+    barrel.barrel_unbalance = me;
+    barrel.barrel_unbalance_phase = phase;
+    let yoke = 30.0_f64.to_radians();
+    let (_, balanced) = case_force(&reference, 30.0);
+    for (which, p) in [("shaft", shaft), ("barrel", barrel)] {
+        let (r, f) = case_force(&p, 30.0);
+        let want = me * w * w;
+        for (k, (f, g)) in f.iter().zip(&balanced).enumerate() {
+            let d = [f[0] - g[0], f[1] - g[1], f[2] - g[2]];
+            let a = r.coords[k].phi[0] + phase;
+            // The unbalance's direction: b1 turned by the phase, or d1 likewise.
+            let u = match which {
+                "shaft" => [a.cos(), a.sin(), 0.0],
+                _ => [a.cos(), a.sin() * yoke.cos(), a.sin() * yoke.sin()],
+            };
+            for j in 0..3 {
+                assert!(
+                    (d[j] - want * u[j]).abs() <= 1e-6 * want,
+                    "{which} at sample {k}: {d:?} against {want} N along {u:?}"
+                );
+            }
+        }
+    }
+}
