@@ -130,6 +130,7 @@ pub fn html(run: &RunFiles) -> Result<String, Error> {
         }
     }
     page.push_str("</table>\n");
+    cavitation(&mut page, &summary.cavitation);
     object_table(&mut page, "Power balance", &value["power_balance"]);
     object_table(&mut page, "Energy of the transient", &value["energy"]);
     if let Some(channels) = &summary.harmonics.channels {
@@ -196,6 +197,30 @@ pub fn html(run: &RunFiles) -> Result<String, Error> {
 }
 
 /// A sweep's page: a row per operating point with its figures or its error.
+/// Each cylinder's free air and vapour over the run: their largest shares of its
+/// volume, and how long it held more than the threshold of each (the summary has them
+/// revolution by revolution).
+fn cavitation(page: &mut String, c: &crate::analysis::cavitation::Cavitation) {
+    let _ = writeln!(
+        page,
+        "<h3>Free air and vapour</h3>\n<p>Time with more than {} of a cylinder's volume, over the run; per revolution in <code>summary.json</code>.</p>\n<table>\n<tr><th>cylinder</th><th>largest share of free air</th><th>time with free air [s]</th><th>largest share of vapour</th><th>time with vapour [s]</th></tr>",
+        number(c.threshold)
+    );
+    let most = |x: &[f64]| x.iter().copied().fold(0.0, f64::max);
+    for cyl in &c.cylinders {
+        let _ = writeln!(
+            page,
+            "<tr><th>{}</th><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            cyl.cylinder,
+            number(most(&cyl.gas_max)),
+            number(cyl.gas_s.iter().sum()),
+            number(most(&cyl.vapour_max)),
+            number(cyl.vapour_s.iter().sum())
+        );
+    }
+    page.push_str("</table>\n");
+}
+
 fn sweep_html(run: &RunFiles) -> Result<String, Error> {
     let sweep = json(run.dir, "sweep.json")?;
     let mut page = head("bentaxis sweep");

@@ -407,6 +407,11 @@ fn the_braking_event_runs_free_and_weighs_its_energy() {
         page.contains("<h3>Energy of the transient</h3>"),
         "the report weighs the energy"
     );
+    assert!(
+        page.contains("<h3>Free air and vapour</h3>")
+            && page.matches("<tr><th>9</th>").count() == 1,
+        "the report has a row per cylinder of free air and vapour"
+    );
     let summary = json(&std::fs::read_to_string(out.join("summary.json")).unwrap());
     let e = &summary["energy"];
     let number = |key: &str| {
