@@ -998,7 +998,7 @@ pub fn family_i_extern_args(p: &crate::Params, q: &crate::Coords, i: usize) -> [
 ///
 /// The rates of the global states.
 ///
-/// From `hydraulics global rates`. Operations: 154.
+/// From `hydraulics global rates`. Operations: 173.
 #[must_use]
 pub fn global_rates(
     p: &crate::Params,
@@ -1012,11 +1012,9 @@ pub fn global_rates(
 ) -> [f64; 2] {
     let inv_n_air = 1.0 / p.n_air;
     let minus_p_atm = -p.p_atm;
-    let inv_nu_oil = 1.0 / p.nu_oil;
     let inv_B = 1.0 / p.B;
     let inv_rho = 1.0 / p.rho;
     let inv_dX_air = 1.0 / p.dX_air;
-    let h_leak_cube = p.h_leak.powi(3);
     let inv_p_atm = 1.0 / p.p_atm;
     let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
     let P_L = if p.p_suction > 0.0 {
@@ -1029,13 +1027,30 @@ pub fn global_rates(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let t_a1a00 = 1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln();
     let PDg = P_H + p.PlossH - p.p_case;
     let PD = P_H + p.PlossH;
+    let Q_land_D = 0.08333333333333333
+        * p.leakage_gaps
+        * zeta_k
+        * PDg
+        * (1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln())
+        * inv_rho
+        * p.h_leak.powi(3)
+        / p.nu_oil;
+    let t_94fe6 = P_H + p.PlossL + p.PlossH - P_L;
     let t_65d4f = ((minus_p_atm + P_H + p.PlossH) * inv_B).exp();
     let t_a093d = (p.air_content - P_H * p.air_solubility * inv_p_atm) * inv_dX_air;
     let t_cb904 = (p.air_content - P_L * p.air_solubility * inv_p_atm) * inv_dX_air;
     let t_23636 = (p.air_content - PD * p.air_solubility * inv_p_atm) * inv_dX_air;
+    let Q_load = p.A_load
+        * (2.0 * inv_rho).sqrt()
+        * p.Cd
+        * (if p.p_lam > 0.0 {
+            t_94fe6 / (t_94fe6.powi(2) + p.p_lam.powi(2)).sqrt().sqrt()
+        } else {
+            crate::sign(t_94fe6) * t_94fe6.abs().sqrt()
+        });
+    let t_f7d33 = Q_load + Q_land_D;
     let t_2b7b8 = if p.air_content > 0.0 {
         (if t_a093d > 40.0 {
                 t_a093d
@@ -1085,50 +1100,31 @@ pub fn global_rates(
             } else {
                 0.0
             }));
-    let t_3212a = (1.0
-            + (if t_2b7b8 > 0.0 {
-                (p.p_atm / P_H).powf(inv_n_air) * t_2b7b8
-            } else {
-                0.0
-            }))
-        * (0.08333333333333333
-                * t_3157e
-                * p.leakage_gaps
-                * t_65d4f
-                * zeta_k
-                * PDg
-                * t_a1a00
-                * inv_nu_oil
-                * h_leak_cube
-            + sums[7])
-        * inv_rho
-        / ((minus_p_atm + P_H) * inv_B).exp();
-    let t_d48d4 = (sums[8]
-            - 0.08333333333333333
-                * t_3157e
-                * p.leakage_gaps
-                * t_65d4f
-                * zeta_k
-                * PDg
-                * t_a1a00
-                * inv_nu_oil
-                * h_leak_cube
-            - sums[9])
-        * (1.0
+    let t_70e60 = (1.0
             + (if t_76515 > 0.0 {
                 (p.p_atm / P_L).powf(inv_n_air) * t_76515
             } else {
                 0.0
             }))
         * inv_rho
+        * (sums[8] - t_3157e * t_65d4f * p.rho * t_f7d33 - sums[9])
         / (inv_B * (P_L + minus_p_atm)).exp();
-    [t_3212a, t_d48d4]
+    let t_f1691 = (sums[7] + t_3157e * t_65d4f * p.rho * t_f7d33)
+        * (1.0
+            + (if t_2b7b8 > 0.0 {
+                (p.p_atm / P_H).powf(inv_n_air) * t_2b7b8
+            } else {
+                0.0
+            }))
+        * inv_rho
+        / ((minus_p_atm + P_H) * inv_B).exp();
+    [t_f1691, t_70e60]
 }
 /// Hydraulics `global jacobian`.
 ///
 /// The derivatives of the global rates with respect to the global states and to the family sums.
 ///
-/// From `hydraulics global jacobian`. Operations: 342.
+/// From `hydraulics global jacobian`. Operations: 385.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn global_jacobian(
@@ -1152,6 +1148,7 @@ pub fn global_jacobian(
     let h_leak_cube = p.h_leak.powi(3);
     let inv_p_atm = 1.0 / p.p_atm;
     let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let t_45daf = (2.0 * inv_rho).sqrt();
     let t_9e3f0 = (p.VmaxL * t_8806f).powf(p.n_poly);
     let t_ed4f4 = (p.VmaxH * t_bf766).powf(p.n_poly);
     let P_L = if p.p_suction > 0.0 { p.p_suction } else { p.PminL * t_9e3f0 };
@@ -1165,22 +1162,65 @@ pub fn global_jacobian(
     let PD = P_H + p.PlossH;
     let t_b3602 = -(t_a96a6 * p.air_solubility * inv_dX_air * inv_p_atm);
     let t_e987c = -(t_733f7 * p.air_solubility * inv_dX_air * inv_p_atm);
+    let Q_land_D = 0.08333333333333333
+        * p.leakage_gaps
+        * zeta_k
+        * PDg
+        * t_a1a00
+        * inv_nu_oil
+        * inv_rho
+        * h_leak_cube;
+    let t_94fe6 = P_H + p.PlossL + p.PlossH - P_L;
     let inv_PD = 1.0 / PD;
+    let t_94fe6_sq = t_94fe6.powi(2);
     let t_1334f = (inv_P_L * p.p_atm).powf(inv_n_air);
     let t_169a8 = (inv_P_H * p.p_atm).powf(inv_n_air);
+    let sign_t_94fe6 = crate::sign(t_94fe6);
     let t_65d4f = ((minus_p_atm + P_H + p.PlossH) * inv_B).exp();
+    let abs_t_94fe6 = t_94fe6.abs();
     let t_a093d = (p.air_content - P_H * p.air_solubility * inv_p_atm) * inv_dX_air;
     let t_cb904 = (p.air_content - P_L * p.air_solubility * inv_p_atm) * inv_dX_air;
+    let inv_sqrt_abs_t_94fe6 = 1.0 / abs_t_94fe6.sqrt();
     let t_224b6 = 1.0 / ((minus_p_atm + P_H) * inv_B).exp();
     let t_23636 = (p.air_content - PD * p.air_solubility * inv_p_atm) * inv_dX_air;
     let t_3882d = (p.p_atm * inv_PD).powf(inv_n_air);
     let t_6d12c = 1.0 / (inv_B * (P_L + minus_p_atm)).exp();
+    let sign_t_94fe6_sq = sign_t_94fe6.powi(2);
+    let t_eca80 = t_94fe6_sq + p.p_lam.powi(2);
+    let t_7f3af = 1.0 / t_eca80.sqrt().sqrt();
+    let t_1f600 = t_7f3af / t_eca80;
     let t_9d258 = (-t_a093d.abs()).exp();
     let t_c3e86 = (-t_cb904.abs()).exp();
     let t_13e9c = 1.0 + t_9d258;
     let t_26531 = 1.0 + t_c3e86;
     let t_d7181 = (-t_23636.abs()).exp();
+    let Q_load = p.A_load
+        * t_45daf
+        * p.Cd
+        * (if p.p_lam > 0.0 { t_7f3af * t_94fe6 } else { sign_t_94fe6 * abs_t_94fe6.sqrt() });
     let t_27b9d = 1.0 + t_d7181;
+    let t_85299 = if p.p_lam > 0.0 {
+        0.5 * t_94fe6_sq * t_1f600 * t_a96a6 - t_7f3af * t_a96a6
+    } else {
+        -(0.5 * inv_sqrt_abs_t_94fe6 * t_a96a6 * sign_t_94fe6_sq)
+    };
+    let t_f7d33 = Q_load + Q_land_D;
+    let t_8fa75 = 0.08333333333333333
+            * p.leakage_gaps
+            * t_733f7
+            * zeta_k
+            * t_a1a00
+            * inv_nu_oil
+            * inv_rho
+            * h_leak_cube
+        + p.A_load
+            * t_45daf
+            * p.Cd
+            * (if p.p_lam > 0.0 {
+                t_733f7 * t_7f3af - 0.5 * t_94fe6_sq * t_1f600 * t_733f7
+            } else {
+                0.5 * inv_sqrt_abs_t_94fe6 * t_733f7 * sign_t_94fe6_sq
+            });
     let t_bbc02 = if t_a093d > 40.0 {
         t_e987c
     } else {
@@ -1270,89 +1310,25 @@ pub fn global_jacobian(
         0.0
     };
     let inv_t_568fa_sq = 1.0 / t_568fa.powi(2);
-    let t_27327 = sums[8]
-        - 0.08333333333333333
-            * inv_t_568fa
-            * p.leakage_gaps
-            * t_65d4f
-            * zeta_k
-            * PDg
-            * t_a1a00
-            * inv_nu_oil
-            * h_leak_cube
-        - sums[9];
-    let t_5418a = 0.08333333333333333
-            * inv_t_568fa
-            * p.leakage_gaps
-            * t_65d4f
-            * t_733f7
-            * zeta_k
-            * t_a1a00
-            * inv_nu_oil
-            * h_leak_cube
-        + 0.08333333333333333
-            * inv_t_568fa
-            * p.leakage_gaps
-            * t_65d4f
-            * t_733f7
-            * zeta_k
-            * PDg
-            * t_a1a00
-            * inv_nu_oil
-            * inv_B
-            * h_leak_cube
-        - 0.08333333333333333
-            * p.leakage_gaps
-            * t_65d4f
-            * t_75e3c
-            * inv_t_568fa_sq
-            * zeta_k
-            * PDg
-            * t_a1a00
-            * inv_nu_oil
-            * h_leak_cube;
-    let t_7a860 = 0.08333333333333333
-            * p.leakage_gaps
-            * t_65d4f
-            * t_75e3c
-            * inv_t_568fa_sq
-            * zeta_k
-            * PDg
-            * t_a1a00
-            * inv_nu_oil
-            * h_leak_cube
-        - 0.08333333333333333
-            * inv_t_568fa
-            * p.leakage_gaps
-            * t_65d4f
-            * t_733f7
-            * zeta_k
-            * PDg
-            * t_a1a00
-            * inv_nu_oil
-            * inv_B
-            * h_leak_cube
-        - 0.08333333333333333
-            * inv_t_568fa
-            * p.leakage_gaps
-            * t_65d4f
-            * t_733f7
-            * zeta_k
-            * t_a1a00
-            * inv_nu_oil
-            * h_leak_cube;
-    let t_869bc = 0.08333333333333333
-            * inv_t_568fa
-            * p.leakage_gaps
-            * t_65d4f
-            * zeta_k
-            * PDg
-            * t_a1a00
-            * inv_nu_oil
-            * h_leak_cube
-        + sums[7];
-    let t_0967b = t_224b6
-        * t_869bc
+    let t_41a1e = sums[7] + inv_t_568fa * t_65d4f * p.rho * t_f7d33;
+    let t_f7d59 = sums[8] - inv_t_568fa * t_65d4f * p.rho * t_f7d33 - sums[9];
+    let t_0fd2c = t_6d12c
+        * (if t_76515 > 0.0 {
+            t_1334f * (if p.air_content > 0.0 { p.dX_air * t_d02c6 } else { 0.0 })
+                - t_1334f * inv_n_air * t_76515 * inv_P_L * t_a96a6
+        } else {
+            0.0
+        })
+        * inv_rho
+        * t_f7d59;
+    let t_42035 = (t_65d4f * t_75e3c * inv_t_568fa_sq * p.rho * t_f7d33
+            - inv_t_568fa * t_65d4f * t_8fa75 * p.rho
+            - inv_t_568fa * t_65d4f * t_733f7 * p.rho * inv_B * t_f7d33)
+        * t_6d12c
+        * t_b4036
+        * inv_rho;
+    let t_585b3 = t_224b6
+        * t_41a1e
         * inv_rho
         * (if t_2b7b8 > 0.0 {
             t_169a8 * (if p.air_content > 0.0 { t_bbc02 * p.dX_air } else { 0.0 })
@@ -1360,27 +1336,39 @@ pub fn global_jacobian(
         } else {
             0.0
         });
-    let t_52ab4 = t_27327
-        * t_6d12c
-        * (if t_76515 > 0.0 {
-            t_1334f * (if p.air_content > 0.0 { p.dX_air * t_d02c6 } else { 0.0 })
-                - t_1334f * inv_n_air * t_76515 * inv_P_L * t_a96a6
-        } else {
-            0.0
-        })
-        * inv_rho;
+    let t_5c0d4 = t_585b3
+        + t_224b6
+            * (inv_t_568fa * t_65d4f * t_8fa75 * p.rho
+                + inv_t_568fa * t_65d4f * t_733f7 * p.rho * inv_B * t_f7d33
+                - t_65d4f * t_75e3c * inv_t_568fa_sq * p.rho * t_f7d33)
+            * t_846bc
+            * inv_rho
+        - t_224b6 * t_41a1e * t_733f7 * t_846bc * inv_B * inv_rho;
     (
         [
             [
-                t_0967b
-                    + t_224b6 * t_5418a * t_846bc * inv_rho
-                    - t_224b6 * t_733f7 * t_846bc * t_869bc * inv_B * inv_rho,
-                0.0,
+                t_5c0d4,
+                p.A_load
+                    * t_224b6
+                    * inv_t_568fa
+                    * t_45daf
+                    * t_65d4f
+                    * t_846bc
+                    * t_85299
+                    * p.Cd,
             ],
             [
-                t_6d12c * t_7a860 * t_b4036 * inv_rho,
-                t_52ab4
-                    - t_27327 * t_6d12c * t_a96a6 * t_b4036 * inv_B * inv_rho,
+                t_42035,
+                t_0fd2c
+                    - p.A_load
+                        * inv_t_568fa
+                        * t_45daf
+                        * t_65d4f
+                        * t_6d12c
+                        * t_85299
+                        * p.Cd
+                        * t_b4036
+                    - t_6d12c * t_a96a6 * t_b4036 * inv_B * inv_rho * t_f7d59,
             ],
         ],
         [

@@ -3724,6 +3724,79 @@ pub fn output_power_leakage(
         / (p.nu_oil * p.rho);
     t_2ea81 + sums[6]
 }
+/// Output `q_load`.
+///
+/// flow through the load orifice.
+///
+/// From `output q_load`. Operations: 33.
+#[must_use]
+pub fn output_q_load(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+) -> f64 {
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
+    let t_94fe6 = P_H + p.PlossL + p.PlossH - P_L;
+    p.A_load
+        * (2.0 / p.rho).sqrt()
+        * p.Cd
+        * (if p.p_lam > 0.0 {
+            t_94fe6 / (t_94fe6.powi(2) + p.p_lam.powi(2)).sqrt().sqrt()
+        } else {
+            crate::sign(t_94fe6) * t_94fe6.abs().sqrt()
+        })
+}
+/// Output `power_load`.
+///
+/// power the load orifice takes from the oil.
+///
+/// From `output power_load`. Operations: 34.
+#[must_use]
+pub fn output_power_load(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+) -> f64 {
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
+    let t_94fe6 = P_H + p.PlossL + p.PlossH - P_L;
+    p.A_load
+        * (2.0 / p.rho).sqrt()
+        * p.Cd
+        * t_94fe6
+        * (if p.p_lam > 0.0 {
+            t_94fe6 / (t_94fe6.powi(2) + p.p_lam.powi(2)).sqrt().sqrt()
+        } else {
+            crate::sign(t_94fe6) * t_94fe6.abs().sqrt()
+        })
+}
 /// Output `power_delivered`.
 ///
 /// hydraulic power delivered: into the discharge kidney, less what the suction kidney gives and

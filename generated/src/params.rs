@@ -3,7 +3,7 @@
 
 //! Parameters, coordinates and families of the model.
 /// The number of parameters, base and derived.
-pub const N_PARAMS: usize = 169;
+pub const N_PARAMS: usize = 170;
 /// Every parameter of the model, in SI. Names are the seed's wherever the
 /// seed names the quantity.
 #[allow(non_snake_case)]
@@ -283,6 +283,8 @@ pub struct Params {
     /// absolute pressure at which the suction side is held in place of the LPA's gas; 0 keeps the
     /// LPA \[Pa\]
     pub p_suction: f64,
+    /// area of a load orifice from the discharge kidney to the suction kidney; 0 for none \[m^2\]
+    pub A_load: f64,
     /// pressure of the discharge side at t = 0, and of the cylinders that start on it: the HPA's
     /// lowest, PminH, or the boundary's \[Pa\], derived
     pub PH0: f64,
@@ -506,6 +508,7 @@ impl Params {
             PlossL: next(),
             p_discharge: next(),
             p_suction: next(),
+            A_load: next(),
             PH0: derived(next()),
             PL0: derived(next()),
             PPH: derived(next()),
@@ -697,6 +700,7 @@ impl Params {
             self.PlossL,
             self.p_discharge,
             self.p_suction,
+            self.A_load,
             self.PH0,
             self.PL0,
             self.PPH,
@@ -2049,6 +2053,16 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         lower: Some((0.0, false)),
         derived: false,
         source: "param p_suction",
+    },
+    crate::ParamInfo {
+        name: "A_load",
+        dim: [4i8, 0i8, 0i8, 0i8],
+        unit: "m^2",
+        doc: "area of a load orifice from the discharge kidney to the suction kidney; 0 for none",
+        default: Some(0.0),
+        lower: Some((0.0, false)),
+        derived: false,
+        source: "param A_load",
     },
     crate::ParamInfo {
         name: "PH0",

@@ -1015,7 +1015,7 @@ pub static SOURCES: [SourceInfo; N_SOURCES] = [
     },
 ];
 /// Every output of the model.
-pub static OUTPUTS: [OutputInfo; 42] = [
+pub static OUTPUTS: [OutputInfo; 44] = [
     OutputInfo {
         name: "stroke",
         family: Some(0),
@@ -1796,6 +1796,48 @@ pub static OUTPUTS: [OutputInfo; 42] = [
         ),
     },
     OutputInfo {
+        name: "q_load",
+        family: None,
+        source: "output q_load",
+        doc: "flow through the load orifice",
+        unit: "m^3/s",
+        dynamic: true,
+        case: false,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_q_load(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+            ),
+        ),
+    },
+    OutputInfo {
+        name: "power_load",
+        family: None,
+        source: "output power_load",
+        doc: "power the load orifice takes from the oil",
+        unit: "W",
+        dynamic: true,
+        case: false,
+        eval: |p, q, v, _| OutputValue::Scalar(
+            crate::output_power_load(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+            ),
+        ),
+    },
+    OutputInfo {
         name: "power_delivered",
         family: None,
         source: "output power_delivered",
@@ -1818,7 +1860,7 @@ pub static OUTPUTS: [OutputInfo; 42] = [
     },
 ];
 /// Every output's name, in the order of [`OUTPUTS`].
-pub const OUTPUT_NAMES: [&str; 42] = [
+pub const OUTPUT_NAMES: [&str; 44] = [
     "stroke",
     "stroke_rate",
     "stroke_accel",
@@ -1860,6 +1902,8 @@ pub const OUTPUT_NAMES: [&str; 42] = [
     "power_compression",
     "power_throttling",
     "power_leakage",
+    "q_load",
+    "power_load",
     "power_delivered",
 ];
 /// An output of the model: an index into [`OUTPUTS`].
@@ -1987,6 +2031,10 @@ pub mod output {
     /// `power_leakage`: power lost by leakage, from cylinder pressure and across the discharge
     /// kidney's lands to the suction kidney
     pub const POWER_LEAKAGE: OutputId = OutputId::named("power_leakage");
+    /// `q_load`: flow through the load orifice
+    pub const Q_LOAD: OutputId = OutputId::named("q_load");
+    /// `power_load`: power the load orifice takes from the oil
+    pub const POWER_LOAD: OutputId = OutputId::named("power_load");
     /// `power_delivered`: hydraulic power delivered: into the discharge kidney, less what the
     /// suction kidney gives and what the lands return
     pub const POWER_DELIVERED: OutputId = OutputId::named("power_delivered");

@@ -291,6 +291,7 @@ pub fn energy(run: &Run, p: &Params) -> Result<Option<Energy>, Error> {
     for id in [
         output::POWER_THROTTLING,
         output::POWER_LEAKAGE,
+        output::POWER_LOAD,
         output::POWER_FILM,
         output::POWER_COMPRESSION,
     ] {
@@ -313,7 +314,7 @@ pub fn energy(run: &Run, p: &Params) -> Result<Option<Energy>, Error> {
         control_j: control,
         residual_j: lost - accounted,
         residual_relative: if lost != 0.0 { (lost - accounted) / lost.abs() } else { f64::NAN },
-        note: "kinetic: the moving parts' ½q̇ᵀMq̇ from the generated generalized inertia, with the drive lines; stored: the accumulators' polytropic gas work (the LPA's is negative as it gives oil), or a held side's −PΔV; losses: throttling, leakage, the valve plate's film, the joints' friction, the work that compresses the cylinders' oil (the flows carry it into the kidneys, whose accumulators take volumes, not that energy) and the moving constraints' work (the rods' prescribed spin); drive: the work the drive line's torque law takes from the shaft (−∫τω dt, positive when it takes); control: the same for the yoke's controller (the ram); the residual is what none of these accounts for (the oil's own compression, the constraints' work, the time integrals' error)".into(),
+        note: "kinetic: the moving parts' ½q̇ᵀMq̇ from the generated generalized inertia, with the drive lines; stored: the accumulators' polytropic gas work (the LPA's is negative as it gives oil), or a held side's −PΔV; losses: throttling, leakage, the load orifice, the valve plate's film, the joints' friction, the work that compresses the cylinders' oil (the flows carry it into the kidneys, whose accumulators take volumes, not that energy) and the moving constraints' work (the rods' prescribed spin); drive: the work the drive line's torque law takes from the shaft (−∫τω dt, positive when it takes); control: the same for the yoke's controller (the ram); the residual is what none of these accounts for (the oil's own compression, the constraints' work, the time integrals' error)".into(),
     }))
 }
 

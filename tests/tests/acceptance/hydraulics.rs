@@ -804,3 +804,36 @@ fn the_valve_plates_lands_leak_radially_from_the_kidneys() {
     let v = r.series("v_gas_hpa_m3").unwrap();
     assert!((v[v.len() - 1] - v[0]).abs() <= 1e-9 * drained, "{drained}");
 }
+
+#[test]
+fn a_load_orifice_passes_the_discharge_sides_oil_to_the_suction_side() {
+    // Sealed ports at 0°: only the load orifice moves oil, Cd A sqrt(2/rho) dp /
+    // (dp^2 + p_lam^2)^(1/4) from the HPA to the LPA. Over 0.01 s the HPA's pressure
+    // falls by 1e-4 of itself, so its gas volume grows at that rate to 1e-4.
+    let area = 1e-6;
+    let p = with(&[("A_load", area)]);
+    let r = run(
+        &p,
+        "1500",
+        "0",
+        0.01,
+        1000.0,
+        1e-10,
+        ports(|_| 0.0, |_| 0.0),
+    );
+    let (ph, pl) = (r.series("p_hpa_pa").unwrap(), r.series("p_lpa_pa").unwrap());
+    let dp = ph[0] - pl[0];
+    let exact = p.Cd * area * (2.0 / p.rho).sqrt() * dp / (dp * dp + p.p_lam * p.p_lam).powf(0.25);
+    let q = r.series("q_load_m3s").unwrap();
+    assert!((q[0] - exact).abs() <= 1e-12 * exact, "{} vs {exact}", q[0]);
+    let (vh, vl) = (
+        r.series("v_gas_hpa_m3").unwrap(),
+        r.series("v_gas_lpa_m3").unwrap(),
+    );
+    let last = vh.len() - 1;
+    let rate = (vh[last] - vh[0]) / r.time[last];
+    assert!((rate - exact).abs() <= 1e-4 * exact, "{rate} vs {exact}");
+    assert!(vl[last] < vl[0], "the LPA takes the oil back");
+    let power = r.series("power_load_w").unwrap();
+    assert!((power[0] - dp * exact).abs() <= 1e-12 * dp * exact);
+}

@@ -41,7 +41,17 @@ fn check(case: &str) -> serde_json::Value {
     std::fs::remove_dir_all(&out).unwrap();
     let (names, got) = table(&decimate(&series).unwrap());
     let (header, want) = table(&std::fs::read_to_string(dir.join(format!("{case}.csv"))).unwrap());
-    assert_eq!(names, header, "{case}: columns");
+    // Every recorded column is in the run; a column the model gained since the record
+    // was made (the load orifice's flow) has nothing to be held to.
+    let at: Vec<usize> = header
+        .iter()
+        .map(|h| {
+            names
+                .iter()
+                .position(|n| n == h)
+                .unwrap_or_else(|| panic!("{case}: the run has no column {h}"))
+        })
+        .collect();
     assert_eq!(got.len(), want.len(), "{case}: samples");
     let mut report = Vec::new();
     for (c, name) in header.iter().enumerate().skip(1) {
@@ -49,7 +59,7 @@ fn check(case: &str) -> serde_json::Value {
         let error = got
             .iter()
             .zip(&want)
-            .map(|(g, w)| (g[c] - w[c]).abs())
+            .map(|(g, w)| (g[at[c]] - w[c]).abs())
             .fold(0.0, f64::max);
         let relative = error / peak.max(f64::MIN_POSITIVE);
         report.push((relative / tolerance(name), relative, name.clone()));
