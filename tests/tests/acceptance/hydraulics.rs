@@ -837,3 +837,23 @@ fn a_load_orifice_passes_the_discharge_sides_oil_to_the_suction_side() {
     let power = r.series("power_load_w").unwrap();
     assert!((power[0] - dp * exact).abs() <= 1e-12 * dp * exact);
 }
+
+/// A time far past any run (BDF's trial of its first step on a system nearly at rest
+/// reached one) gives the shaft's angle from its drive without a table of every
+/// millisecond up to it, which at 1e7 s would take 80 GB.
+#[test]
+fn a_far_time_gives_the_shaft_angle_without_tabulating_up_to_it() {
+    let p = reference();
+    let drives = Drives::parse("1500", "30").unwrap();
+    let sys = System::new(&p, &drives.speed, &drives.yoke, Externs::for_model(&p)).unwrap();
+    let x = sys.initial();
+    let w = 1500.0 * std::f64::consts::TAU / 60.0;
+    for t in [0.5, 1e7, 0.25] {
+        let phi = sys.coords(t, &x).phi[0];
+        assert!(
+            (phi - w * t).abs() <= 1e-9 * w * t,
+            "at {t} s: {phi} rad, not {}",
+            w * t
+        );
+    }
+}
