@@ -99,9 +99,9 @@ pub fn closure_tdc_closed_form(p: &crate::Params, q: &crate::Coords) -> crate::R
 }
 /// Closure `rod_length`, one of the family over `i`.
 ///
-/// IF is the closed form of |E - B| = LCR.
+/// s_E solves |E - B| = LCR.
 ///
-/// From `family i / closure rod_length`. Operations: 90.
+/// From `family i / closure rod_length`. Operations: 160.
 #[must_use]
 pub fn closure_rod_length(
     p: &crate::Params,
@@ -111,41 +111,69 @@ pub fn closure_rod_length(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let t_0c759 = p.Ry * cos_theta;
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(p.Ry * sin_theta);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_c999f = -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rE_1 = sin_phi_i * p.r;
+    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_7ecf0 = cos_phi_i * p.R;
+    let t_882ec = -(cos_phi_i * sin_theta * p.r);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
+    let w_E_2 = e_barrel_2 + t_5e0fe + t_7ecf0 + t_c999f + rI_2;
+    let w_E_1_sq = w_E_1.powi(2);
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + p.LCR.powi(2)
+        + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3
-        - p.Ry;
-    let rE_3 = p.Ry * cos_theta
-        + p.Ry
-        + p.Lis
-        + cos_theta * t_d40af
-        - cos_phi_i * sin_theta * p.r;
-    let t_35286 = rE_3.powi(2)
-        + (cos_phi_i * p.R
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1_sq;
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        cos_phi_i * p.R * sin_theta
+            + t_b2ff6.sqrt()
+            - cos_theta * rK_3
+            - p.Ry
+    };
+    let rE_3 = t_0c759 + e_barrel_3 + p.Ry + cos_theta * s_E + p.Lis + t_882ec;
+    let t_9b749 = (rE_3.powi(2)
+        + (e_barrel_2
+            + t_5e0fe
+            + t_7ecf0
+            + t_c999f
             + rI_2
-            - cos_phi_i * cos_theta * p.r
-            - sin_theta * t_d40af).powi(2)
-        + (rE_1 - sin_phi_i * p.R).powi(2);
-    let sqrt_t_35286 = t_35286.sqrt();
+            - s_E * sin_theta).powi(2)
+        + w_E_1_sq).sqrt();
     crate::Residual {
-        error: (sqrt_t_35286 - p.LCR).abs(),
-        scale: sqrt_t_35286.abs().max(p.LCR.abs()),
+        error: (t_9b749 - p.LCR).abs(),
+        scale: t_9b749.abs().max(p.LCR.abs()),
     }
 }
 /// Closure `ram_on_its_line`.
@@ -255,166 +283,292 @@ pub fn require_rod_reach(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
 ///
 /// the rod stays within the piston skirt's relief.
 ///
-/// From `family i / requirement rod_angle`. Operations: 93.
+/// From `family i / requirement rod_angle`. Operations: 163.
 #[must_use]
 pub fn require_rod_angle(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let t_0c759 = p.Ry * cos_theta;
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(p.Ry * sin_theta);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_c999f = -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rE_1 = sin_phi_i * p.r;
+    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_7ecf0 = cos_phi_i * p.R;
+    let t_882ec = -(cos_phi_i * sin_theta * p.r);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
+    let w_E_2 = e_barrel_2 + t_5e0fe + t_7ecf0 + t_c999f + rI_2;
+    let w_E_1_sq = w_E_1.powi(2);
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + p.LCR.powi(2)
+        + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3
-        - p.Ry;
-    let rE_3 = p.Ry * cos_theta
-        + p.Ry
-        + p.Lis
-        + cos_theta * t_d40af
-        - cos_phi_i * sin_theta * p.r;
-    let t_ffd61 = cos_phi_i * p.R
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1_sq;
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        cos_phi_i * p.R * sin_theta
+            + t_b2ff6.sqrt()
+            - cos_theta * rK_3
+            - p.Ry
+    };
+    let t_5d310 = e_barrel_2
+        + t_5e0fe
+        + t_7ecf0
+        + t_c999f
         + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - sin_theta * t_d40af;
-    let t_e04d0 = 1.0
-        / (rE_3.powi(2)
-            + t_ffd61.powi(2)
-            + (rE_1 - sin_phi_i * p.R).powi(2)).sqrt();
-    cos_theta * t_e04d0 * rE_3
-        - sin_theta * t_e04d0 * t_ffd61
+        - s_E * sin_theta;
+    let rE_3 = t_0c759 + e_barrel_3 + p.Ry + cos_theta * s_E + p.Lis + t_882ec;
+    let t_72557 = 1.0 / (rE_3.powi(2) + t_5d310.powi(2) + w_E_1_sq).sqrt();
+    t_72557 * cos_theta * rE_3
+        - t_5d310 * t_72557 * sin_theta
         - p.rod_max_angle.cos()
 }
 /// Requirement `bore_engagement`, one of the family over `i`.
 ///
 /// enough of the piston stays in its bore at BDC.
 ///
-/// From `family i / requirement bore_engagement`. Operations: 57.
+/// From `family i / requirement bore_engagement`. Operations: 143.
 #[must_use]
 pub fn require_bore_engagement(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_3 = p.Ry * cos_theta
+        + e_barrel_3
+        + p.Ry
+        + p.Lis
+        - cos_phi_i * sin_theta * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_phi_i * cos_theta * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + p.LCR.powi(2)
+        + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    cos_phi_i * p.R * sin_theta
-        + p.Lp1
-        + p.Lbar
-        + t_b2ff6.sqrt()
-        - p.Lp_min
-        - cos_theta * rK_3
-        - p.LYtoVP
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        cos_phi_i * p.R * sin_theta
+            + t_b2ff6.sqrt()
+            - cos_theta * rK_3
+            - p.Ry
+    };
+    p.Ry + p.Lp1 + s_E + p.Lbar - p.Lp_min - p.LYtoVP
 }
 /// Requirement `port_clearance`, one of the family over `i`.
 ///
 /// the piston's face stops short of the cylinder's end at TDC.
 ///
-/// From `family i / requirement port_clearance`. Operations: 57.
+/// From `family i / requirement port_clearance`. Operations: 143.
 #[must_use]
 pub fn require_port_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let minus_Ry = -p.Ry;
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_3 = p.Ry * cos_theta
+        + e_barrel_3
+        + p.Ry
+        + p.Lis
+        - cos_phi_i * sin_theta * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_phi_i * cos_theta * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + p.LCR.powi(2)
+        + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    p.LYtoVP
-        + cos_theta * rK_3
-        - t_b2ff6.sqrt()
-        - p.LC2
-        - p.Lp1
-        - cos_phi_i * p.R * sin_theta
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        cos_phi_i * p.R * sin_theta
+            + minus_Ry
+            + t_b2ff6.sqrt()
+            - cos_theta * rK_3
+    };
+    minus_Ry + p.LYtoVP - p.LC2 - p.Lp1 - s_E
 }
 /// Requirement `cv_clearance`, one of the family over `i`.
 ///
 /// the rod clears the CV joint.
 ///
-/// From `family i / requirement cv_clearance`. Operations: 128.
+/// From `family i / requirement cv_clearance`. Operations: 200.
 #[must_use]
 pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
+    let t_0c759 = p.Ry * cos_theta;
     let sin_half_theta = half_theta.sin();
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(p.Ry * sin_theta);
+    let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
     let t_c865f = -(sin_half_theta * p.Lis);
+    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
+    let e_flange_2 = p.ecc_flange * t_e24f0;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
+    let e_flange_1 = t_32e8f * p.ecc_flange;
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_c999f = -(p.ecc_flange * t_e24f0);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
-    let w0_3 = -(sin_phi_i * p.R * sin_half_theta);
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_794b3 = -(cos_phi_i * p.R * cos_half_theta);
-    let rE_1 = sin_phi_i * p.r;
-    let w0_2 = -(sin_phi_i * p.R * cos_half_theta);
-    let w0_1 = t_794b3 + t_c865f;
-    let t_ba1fb = rE_1 - sin_phi_i * p.R;
+    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_7ecf0 = cos_phi_i * p.R;
+    let t_882ec = -(cos_phi_i * sin_theta * p.r);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
+    let rB_2 = e_flange_2 - cos_phi_i * p.R;
+    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
+    let w_E_2 = e_barrel_2 + t_5e0fe + t_7ecf0 + t_c999f + rI_2;
+    let rB_1 = e_flange_1 + sin_phi_i * p.R;
+    let t_560af = rB_2 * cos_half_theta;
+    let w0_3 = -(sin_half_theta * rB_1);
+    let w_E_1_sq = w_E_1.powi(2);
+    let w0_2 = -(cos_half_theta * rB_1);
+    let w0_1 = t_560af + t_c865f;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + p.LCR.powi(2)
+        + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta.powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3
-        - p.Ry;
-    let rE_3 = p.Ry * cos_theta
-        + p.Ry
-        + p.Lis
-        + cos_theta * t_d40af
-        - cos_phi_i * sin_theta * p.r;
-    let w1_1 = cos_half_theta
-            * (cos_phi_i * p.R
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1_sq;
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        cos_phi_i * p.R * sin_theta
+            + t_b2ff6.sqrt()
+            - cos_theta * rK_3
+            - p.Ry
+    };
+    let rE_3 = t_0c759 + e_barrel_3 + p.Ry + cos_theta * s_E + p.Lis + t_882ec;
+    let w1_1 = (e_barrel_2
+                + t_5e0fe
+                + t_7ecf0
+                + t_c999f
                 + rI_2
-                - cos_phi_i * cos_theta * p.r
-                - sin_theta * t_d40af)
+                - s_E * sin_theta)
+            * cos_half_theta
         + sin_half_theta * rE_3;
-    let s_near = ((-(sin_phi_i * p.R * t_ba1fb) - w1_1 * w0_1)
-        / (w1_1.powi(2) + t_ba1fb.powi(2))).clamp(0.0, 1.0);
-    let t_ad888 = (t_794b3 + t_c865f + w1_1 * s_near).powi(2)
-        + (w0_3 - sin_half_theta * t_ba1fb * s_near).powi(2)
-        + (w0_2 - cos_half_theta * t_ba1fb * s_near).powi(2);
-    t_ad888.sqrt() - p.r_rod - p.r_im
+    let s_near = ((-(w0_1 * w1_1) - w_E_1 * rB_1) / (w_E_1_sq + w1_1.powi(2))).clamp(0.0, 1.0);
+    let t_dd63f = (w0_2 - w_E_1 * cos_half_theta * s_near).powi(2)
+        + (w0_3 - w_E_1 * sin_half_theta * s_near).powi(2)
+        + (s_near * w1_1 + t_560af + t_c865f).powi(2);
+    t_dd63f.sqrt() - p.r_rod - p.r_im
 }
 /// Requirement `link_reach`.
 ///

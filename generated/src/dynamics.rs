@@ -9,7 +9,7 @@
 /// over `i`: minus the virtual power of its inertia, weight, loads, friction and non-ideal
 /// constraints. Constraints whose direction moves: `rod_cup` component 3.
 ///
-/// From `family i / dynamics generalized forces over i`. Operations: 3690.
+/// From `family i / dynamics generalized forces over i`. Operations: 3986.
 #[must_use]
 pub fn generalized_i(
     p: &crate::Params,
@@ -38,15 +38,16 @@ pub fn generalized_i(
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
     let t_61d46 = (phi + t_bf276 + pre.t_cbddb).cos();
+    let t_067ee = -(theta_d * cos_phi_i * pre.cos_theta * p.r);
     let t_068af = sin_phi_i * phi_dd * pre.sin_theta * p.r;
-    let rB_2 = -(cos_phi_i * p.R);
+    let t_10d79 = -(sin_phi_i * phi_d * p.R);
     let t_17061 = -(sin_phi_i * p.R);
     let t_21acb = -(pre.rm_port * t_61d46 * pre.cos_theta);
     let t_23c36 = cos_phi_i * pre.theta_d_sq * pre.cos_theta * p.r;
     let t_30fc2 = -(cos_phi_i * pre.cos_theta * p.r * theta_dd);
     let t_423ff = cos_phi_i * pre.theta_d_sq * pre.sin_theta * p.r;
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rB_1 = sin_phi_i * p.R;
+    let t_50621 = sin_phi_i * p.R;
     let t_5e0fe = -(cos_phi_i * pre.cos_theta * p.r);
     let t_6c567 = 2.0 * theta_d * sin_phi_i * phi_d * pre.cos_theta * p.r;
     let t_7ecf0 = cos_phi_i * p.R;
@@ -57,14 +58,20 @@ pub fn generalized_i(
     let t_8f273 = sin_phi_i * phi_dd * pre.cos_theta * p.r;
     let t_906ec = -(2.0 * theta_d * sin_phi_i * phi_d * pre.sin_theta * p.r);
     let t_912ac = cos_phi_i * pre.sin_theta * p.r * theta_dd;
-    let rE_1 = sin_phi_i * p.r;
+    let port_1 = sin_phi_i * p.r;
     let t_9fb65 = cos_phi_i * p.r;
     let t_a0d60 = cos_phi_i * pre.phi_d_sq * pre.cos_theta * p.r;
     let t_ab9ff = sin_phi_i * pre.sin_theta * p.r;
+    let t_afb70 = sin_phi_i * phi_d * pre.sin_theta * p.r;
+    let t_b1e62 = sin_phi_i * phi_d * pre.cos_theta * p.r;
     let t_c058f = -(pre.rm_port * t_61d46 * pre.sin_theta);
+    let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
+    let t_d2a91 = theta_d * cos_phi_i * pre.sin_theta * p.r;
     let t_de786 = sin_phi_i * pre.cos_theta * p.r;
     let t_ec9f7 = -(pre.phi_d_sq * sin_phi_i * p.r);
+    let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
     let sin_phi_i_sq = sin_phi_i.powi(2);
+    let w_E_1 = t_17061 + pre.t_84dc6 + port_1 + pre.e_barrel_1;
     let t_0e56e = cos_phi_i * phi_dd * pre.cos_theta
         - sin_phi_i * pre.sin_theta * theta_dd
         - pre.theta_d_sq * sin_phi_i * pre.cos_theta
@@ -75,27 +82,57 @@ pub fn generalized_i(
         - cos_phi_i * pre.phi_d_sq * pre.sin_theta
         - cos_phi_i * pre.theta_d_sq * pre.sin_theta
         - sin_phi_i * phi_dd * pre.sin_theta;
-    let t_4283f = cos_phi_i * phi_d * p.r - cos_phi_i * phi_d * p.R;
+    let t_204fb = pre.e_barrel_2 + t_5e0fe + pre.rI_2;
+    let t_22894 = pre.t_761dc + t_875f7 + pre.t_9f9b9;
+    let t_40f00 = t_067ee + pre.t_25b08 + pre.t_39c92 + t_afb70;
     let oil_cg_2 = pre.t_06523 + t_5e0fe + pre.plate_2;
+    let t_5061a = pre.t_04d43
+        + t_23c36
+        + pre.t_59925
+        + pre.t_64963
+        + t_8f273
+        + t_906ec
+        + t_912ac
+        + t_a0d60
+        + t_c9f9e
+        + t_f252b
+        + pre.t_f62db;
+    let t_5d45b = t_8d65b
+        + pre.t_918ca
+        + t_ec9f7
+        + pre.phi_d_sq * sin_phi_i * p.R
+        + pre.t_f7dbb
+        - cos_phi_i * p.R * phi_dd;
     let t_60be2 = cos_phi_i * phi_d * pre.cos_theta - theta_d * sin_phi_i * pre.sin_theta;
+    let w_E_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + p.Lis + t_882ec;
     let t_653ed = -(sin_phi_i * phi_d * pre.cos_theta) - theta_d * cos_phi_i * pre.sin_theta;
+    let t_6726c = port_1 + pre.e_barrel_1 + pre.t_d6104;
     let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * pre.cos_theta
         + cos_phi_i * phi_dd * pre.sin_theta
         + sin_phi_i * pre.cos_theta * theta_dd
         - pre.theta_d_sq * sin_phi_i * pre.sin_theta
         - pre.phi_d_sq * sin_phi_i * pre.sin_theta;
+    let w_E_2 = pre.e_barrel_2 + t_5e0fe + t_7ecf0 + pre.t_c999f + pre.rI_2;
     let t_7d5f5 = cos_phi_i * phi_d * pre.sin_theta + theta_d * sin_phi_i * pre.cos_theta;
-    let t_b3215 = t_8d65b
-        + t_ec9f7
-        + pre.phi_d_sq * sin_phi_i * p.R
-        - cos_phi_i * p.R * phi_dd;
-    let t_ba1fb = t_17061 + rE_1;
+    let t_82ca1 = pre.t_9a248 + t_ab9ff;
+    let t_8b1f3 = t_17061 + pre.t_84dc6 + t_de786 + pre.t_fa4d0;
+    let t_90ae1 = t_068af
+        + t_30fc2
+        + t_423ff
+        + pre.t_516af
+        + t_6c567
+        + t_7f64d
+        + pre.t_89882
+        + pre.t_b8851;
+    let t_a6128 = cos_phi_i * phi_d * p.r
+        + pre.t_940ce
+        + pre.t_fcc64
+        - cos_phi_i * phi_d * p.R;
     let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * pre.sin_theta
         - cos_phi_i * pre.phi_d_sq * pre.cos_theta
         - sin_phi_i * phi_dd * pre.cos_theta
         - cos_phi_i * pre.theta_d_sq * pre.cos_theta
         - cos_phi_i * pre.sin_theta * theta_dd;
-    let t_bda9f = rB_2 + t_9fb65;
     let t_cf9bd = theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta;
     let t_d76a4 = t_068af
         + t_30fc2
@@ -106,9 +143,11 @@ pub fn generalized_i(
         + pre.t_8339c
         + pre.t_a59ba
         + pre.t_a5b1c;
+    let t_d979c = t_10d79 + pre.t_3c8eb + t_b1e62 + pre.t_bc2f0 + t_d2a91 + pre.t_fda9e;
+    let t_f48c3 = pre.t_6d8a5 + t_9fb65 + pre.t_c5e6b - cos_phi_i * p.R;
     let t_f6b19 = t_875f7 + pre.t_dac2e + pre.t_df3ce;
-    let t_f819c = t_8d65b + t_ec9f7;
-    let t_fb5ee = rE_1 + pre.t_d6104;
+    let t_a6128_sq = t_a6128.powi(2);
+    let w_E_1_sq = w_E_1.powi(2);
     let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
         + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
         + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
@@ -144,6 +183,19 @@ pub fn generalized_i(
         - sin_phi_i * phi_d * t_7d5f5 * pre.sin_theta
         - sin_phi_i * phi_d * t_60be2 * pre.cos_theta;
     let t_a255d = pre.cos_theta * t_cf9bd - t_653ed * pre.sin_theta;
+    let t_bb116 = w_E_3 * pre.cos_theta - w_E_2 * pre.sin_theta;
+    let t_be5e3 = pre.cos_theta * t_90ae1
+        + pre.theta_d_sq * w_E_2 * pre.sin_theta
+        - 2.0 * theta_d * t_40f00 * pre.sin_theta
+        - pre.theta_d_sq * w_E_3 * pre.cos_theta
+        - w_E_3 * pre.sin_theta * theta_dd
+        - pre.cos_theta * w_E_2 * theta_dd
+        - 2.0 * theta_d * pre.cos_theta * t_d979c
+        - t_5061a * pre.sin_theta;
+    let t_c7cad = t_40f00 * pre.cos_theta
+        - theta_d * pre.cos_theta * w_E_2
+        - pre.sin_theta * t_d979c
+        - theta_d * w_E_3 * pre.sin_theta;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -188,6 +240,14 @@ pub fn generalized_i(
         + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
         + sin_phi_i_sq * theta_dd
         - sin_phi_i * phi_d * t_a255d;
+    let t_6db5f = 2.0
+            * t_bb116
+            * (t_204fb * pre.cos_theta
+                - w_E_3 * pre.sin_theta
+                - pre.cos_theta * w_E_2
+                - t_22894 * pre.sin_theta)
+        - 2.0 * t_204fb * w_E_3
+        - 2.0 * t_22894 * w_E_2;
     let t_842a1 = sin_phi_i * t_63638 * pre.cos_theta
         + cos_phi_i * pre.theta_d_sq * sin_phi_i * pre.sin_theta
         + theta_d * phi_d * pre.cos_theta * sin_phi_i_sq
@@ -197,6 +257,11 @@ pub fn generalized_i(
         - t_86e4a * pre.sin_theta
         - theta_d * cos_phi_i_sq * phi_d * pre.cos_theta
         - theta_d * sin_phi_i * pre.sin_theta * t_a255d;
+    let t_8b244 = pre.LCR_sq
+        + t_bb116.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1_sq;
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
@@ -206,33 +271,38 @@ pub fn generalized_i(
             (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
         }
     };
-    let sqrt_t_b2ff6 = t_b2ff6.sqrt();
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let t_f941e = 2.0 * t_bb116 * t_c7cad
+        - 2.0 * w_E_2 * t_d979c
+        - 2.0 * t_40f00 * w_E_3
+        - 2.0 * w_E_1 * t_a6128;
+    let inv_sqrt_t_8b244 = 1.0 / t_8b244.sqrt();
+    let t_50825 = 2.0 * t_bb116 * t_be5e3
+        + 2.0 * t_c7cad.powi(2)
+        - 2.0 * t_40f00.powi(2)
+        - 2.0 * t_a6128_sq
+        - 2.0 * w_E_1 * t_5d45b
+        - 2.0 * t_5061a * w_E_2
+        - 2.0 * t_d979c.powi(2)
+        - 2.0 * w_E_3 * t_90ae1;
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
-    let t_d40af = pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + sqrt_t_b2ff6;
     let t_08e7a = t_6cf15 + p.p_vap + pre.minus_p_case;
-    let t_1215e = pre.theta_d_sq * pre.sin_theta * t_d40af;
     let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
-    let t_379da = pre.t_3ae9a
-        + theta_d * cos_phi_i * p.R * pre.cos_theta
-        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-        - sin_phi_i * phi_d * p.R * pre.sin_theta;
-    let t_458d4 = -(pre.cos_theta * t_d40af * theta_dd);
-    let t_4b8d6 = -(pre.theta_d_sq * pre.cos_theta * t_d40af);
-    let t_68647 = pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta;
-    let z = pre.t_bee27 + pre.t_db498 - sqrt_t_b2ff6 - cos_phi_i * p.R * pre.sin_theta;
+    let t_2c267 = 0.5
+        * inv_sqrt_t_8b244
+        * (2.0 * (pre.cos_theta * t_82ca1 - t_8b1f3 * pre.sin_theta) * t_bb116
+            - 2.0 * w_E_1 * t_f48c3
+            - 2.0 * w_E_2 * t_8b1f3
+            - 2.0 * w_E_3 * t_82ca1);
     let t_6a1c0 = 0.5
             * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
                 - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
                 - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
             * inv_sqrt_t_b2ff6
         - sin_phi_i * p.R * pre.sin_theta;
-    let t_82804 = -(pre.sin_theta * t_d40af * theta_dd);
     let p_ = t_6cf15 + p.p_vap;
-    let t_98ce9 = -(pre.cos_theta * t_d40af);
     let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
-    let t_a5ead = pre.cos_theta * t_d40af;
     let t_b55c4 = sin_phi_i * t_66a34 * pre.sin_theta
         + cos_phi_i * t_6701a
         + sin_phi_i * pre.cos_theta * t_842a1;
@@ -241,16 +311,11 @@ pub fn generalized_i(
     let t_e37ed = cos_phi_i * t_66a34 * pre.sin_theta
         + cos_phi_i * pre.cos_theta * t_842a1
         - sin_phi_i * t_6701a;
-    let t_f5c5d = -(pre.sin_theta * t_d40af);
-    let t_03c3d = -(2.0 * theta_d * t_379da * pre.cos_theta);
-    let t_1b136 = -(t_6a1c0 * pre.sin_theta);
     let P_port = if A_port > 0.0 {
         (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
         p_
     };
-    let t_2d90d = -(2.0 * theta_d * t_379da * pre.sin_theta);
-    let t_3615f = t_68647 * pre.cos_theta;
     let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
         + pre.t_75c8b
         + pre.t_c183b
@@ -260,155 +325,171 @@ pub fn generalized_i(
         - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
         - sin_phi_i * p.R * phi_dd * pre.sin_theta
         - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta;
-    let t_ac63f = t_6a1c0 * pre.cos_theta;
-    let t_c1473 = -(t_68647 * pre.sin_theta);
-    let rE_3 = pre.t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
-    let t_ffd61 = t_5e0fe + t_7ecf0 + pre.rI_2 + t_f5c5d;
-    let t_0a8de = t_ab9ff + t_ac63f;
-    let t_107a0 = t_1b136 + t_de786;
-    let t_13479 = t_3615f + t_5e0fe + pre.t_9dcc0 + pre.rI_2 + t_f5c5d;
-    let t_23687 = pre.t_761dc + t_875f7 + t_98ce9 + t_c1473;
+    let s_E = if pre.t_b58f3 > 0.0 {
+        w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
+    let t_02db1 = if pre.t_b58f3 > 0.0 {
+        t_2c267 + t_8b1f3 * pre.sin_theta - pre.cos_theta * t_82ca1
+    } else {
+        t_6a1c0
+    };
+    let t_28919 = -(pre.theta_d_sq * pre.cos_theta * s_E);
     let t_3020d = p.Ip11 * t_e37ed
         + t_56045 * t_a255d * p.Ip11
         - t_56045 * t_a255d * p.Ip33;
-    let t_40b3f = pre.t_761dc + t_875f7 + t_98ce9 + pre.t_b20ab + t_c1473;
-    let t_4eaae = t_3615f + t_5e0fe + pre.rI_2 + t_f5c5d;
-    let t_5592b = -(t_739f6 * pre.sin_theta);
-    let t_56896 = pre.t_25b08
-        + t_379da * pre.cos_theta
-        + sin_phi_i * phi_d * pre.sin_theta * p.r
-        - theta_d * cos_phi_i * pre.cos_theta * p.r
-        - theta_d * pre.sin_theta * t_d40af;
-    let t_5fbef = pre.cos_theta * t_739f6;
-    let rE_3_sq = rE_3.powi(2);
+    let t_46856 = -(s_E * pre.sin_theta * theta_dd);
+    let t_49984 = if pre.t_b58f3 > 0.0 {
+        0.5 * inv_sqrt_t_8b244 * t_f941e
+            + pre.sin_theta * t_d979c
+            + theta_d * w_E_3 * pre.sin_theta
+            + theta_d * pre.cos_theta * w_E_2
+            - t_40f00 * pre.cos_theta
+    } else {
+        pre.t_3ae9a
+            + theta_d * cos_phi_i * p.R * pre.cos_theta
+            + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+            - sin_phi_i * phi_d * p.R * pre.sin_theta
+    };
+    let t_4c03e = -(pre.cos_theta * s_E * theta_dd);
+    let t_5a81c = if pre.t_b58f3 > 0.0 {
+        t_22894 * pre.sin_theta
+            + 0.5 * inv_sqrt_t_8b244 * t_6db5f
+            + pre.cos_theta * w_E_2
+            + w_E_3 * pre.sin_theta
+            - t_204fb * pre.cos_theta
+    } else {
+        pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
+    };
+    let t_61c10 = pre.cos_theta * s_E;
+    let t_75186 = -(s_E * pre.sin_theta);
     let t_81de1 = P_port + pre.minus_p_case;
-    let t_a522c = sin_phi_i * phi_d * pre.cos_theta * p.r
-        + theta_d * cos_phi_i * pre.sin_theta * p.r
-        + pre.t_fda9e
-        - sin_phi_i * phi_d * p.R
-        - t_379da * pre.sin_theta
-        - theta_d * pre.cos_theta * t_d40af;
-    let t_b6c9d = t_17061 + t_1b136 + t_de786;
+    let t_8762b = pre.theta_d_sq * s_E * pre.sin_theta;
     let t_b70fa = t_b55c4 * p.Ip11
         + theta_d * sin_phi_i * t_56045 * p.Ip11
         - theta_d * sin_phi_i * t_56045 * p.Ip33;
-    let V = p.Ac * z + p.Vfixed + pre.t_60343;
+    let t_baf41 = -(pre.cos_theta * s_E);
+    let t_fcf02 = 0.5 * inv_sqrt_t_8b244 * t_50825
+        + pre.cos_theta * w_E_2 * theta_dd
+        + 2.0 * theta_d * t_40f00 * pre.sin_theta
+        + pre.theta_d_sq * w_E_3 * pre.cos_theta
+        + t_5061a * pre.sin_theta
+        + w_E_3 * pre.sin_theta * theta_dd
+        + 2.0 * theta_d * pre.cos_theta * t_d979c
+        - pre.theta_d_sq * w_E_2 * pre.sin_theta
+        - 0.25 * t_f941e.powi(2) / (t_8b244 * t_8b244.sqrt())
+        - pre.cos_theta * t_90ae1;
+    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
     let t_12594 = p.p_case - P_port;
-    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
-    let t_cb264 = t_03c3d
-        + pre.t_04d43
-        + t_1215e
+    let t_47493 = t_02db1 * pre.cos_theta;
+    let t_4fc49 = -(t_02db1 * pre.sin_theta);
+    let t_59e24 = -(t_5a81c * pre.sin_theta);
+    let t_5d310 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_7ecf0 + pre.t_c999f + pre.rI_2;
+    let t_8db9a = -(2.0 * theta_d * t_49984 * pre.sin_theta);
+    let t_935be = t_5a81c * pre.cos_theta;
+    let rE_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + t_61c10 + p.Lis + t_882ec;
+    let t_a5ad2 = -(2.0 * theta_d * t_49984 * pre.cos_theta);
+    let t_a8875 = if pre.t_b58f3 > 0.0 { t_fcf02 } else { t_739f6 };
+    let rE_3_sq = rE_3.powi(2);
+    let t_18f95 = -(pre.sin_theta * t_a8875);
+    let t_3c04b = t_4fc49 + t_de786 + pre.t_fa4d0;
+    let t_5a940 = t_47493 + pre.t_9a248 + t_ab9ff;
+    let t_68fd2 = t_59e24 + pre.t_761dc + t_875f7 + pre.t_9f9b9 + pre.t_b20ab + t_baf41;
+    let t_8839f = t_10d79
+        + pre.t_3c8eb
+        + t_b1e62
+        + pre.t_bc2f0
+        + t_d2a91
+        + pre.t_fda9e
+        - theta_d * pre.cos_theta * s_E
+        - t_49984 * pre.sin_theta;
+    let t_9dae4 = t_17061 + t_4fc49 + pre.t_84dc6 + t_de786 + pre.t_fa4d0;
+    let t_b3b41 = t_59e24 + pre.t_761dc + t_875f7 + pre.t_9f9b9 + t_baf41;
+    let t_bc8c4 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_935be + pre.t_9dcc0 + pre.rI_2;
+    let t_e640d = pre.e_barrel_2 + t_5e0fe + t_75186 + t_935be + pre.rI_2;
+    let t_ee294 = t_067ee
+        + t_49984 * pre.cos_theta
+        + pre.t_25b08
+        + pre.t_39c92
+        + t_afb70
+        - theta_d * s_E * pre.sin_theta;
+    let t_fa082 = pre.cos_theta * t_a8875;
+    let V = p.Vfixed + pre.t_60343 + z * p.Ac;
+    let t_97cc8 = t_068af
+        + t_28919
+        + t_30fc2
+        + t_423ff
+        + t_46856
+        + pre.t_516af
+        + pre.t_65bd2
+        + t_6c567
+        + t_7f64d
+        + pre.t_89882
+        + t_8db9a
+        + pre.t_b8851
+        + pre.t_eeaca
+        + t_fa082;
+    let t_ee294_sq = t_ee294.powi(2);
+    let t_c1ee5 = pre.t_04d43
+        + t_18f95
         + t_23c36
-        + t_458d4
-        + t_5592b
+        + t_4c03e
+        + pre.t_59925
+        + pre.t_64963
+        + t_8762b
         + t_8f273
         + t_906ec
         + t_912ac
         + t_a0d60
-        + pre.t_f62db
-        - sin_phi_i * p.R * phi_dd
-        - cos_phi_i * pre.phi_d_sq * p.R;
-    let t_56896_sq = t_56896.powi(2);
-    let t_dd80b = t_068af
-        + t_2d90d
+        + t_a5ad2
+        + t_c9f9e
+        + t_f252b
+        + pre.t_f62db;
+    let t_d907c = t_068af
+        + t_28919
         + t_30fc2
         + t_423ff
-        + t_4b8d6
+        + t_46856
         + pre.t_516af
-        + t_5fbef
         + t_6c567
         + t_7f64d
-        + t_82804
-        + pre.t_89882;
-    let t_ee3ee = t_068af
-        + t_2d90d
-        + t_30fc2
-        + t_423ff
-        + t_4b8d6
-        + pre.t_516af
-        + t_5fbef
-        + pre.t_65bd2
-        + t_6c567
-        + t_7f64d
-        + t_82804
         + pre.t_89882
-        + pre.t_eeaca;
-    let t_04f86 = 2.0 * t_4283f * t_ba1fb
-        + 2.0 * t_a522c * t_ffd61
-        + 2.0 * t_56896 * rE_3;
-    let t_0554f = w[7] * p.g * p.rho * V
-        - p.rho
-            * w[5]
-            * V
-            * (pre.t_1b855
-                + t_23c36
-                + pre.t_61c5e
-                + pre.t_8b067
-                + t_8f273
-                + t_906ec
-                + t_912ac
-                + t_a0d60
-                + pre.t_c8dbd);
-    let t_1026a = 1.0 / t_35286.powi(3);
-    let t_18455 = 2.0 * t_b6c9d * t_ffd61
-        + 2.0 * t_0a8de * rE_3
-        + 2.0 * t_ba1fb * t_bda9f;
-    let t_8ba7e = 2.0 * t_4eaae * rE_3 + 2.0 * t_23687 * t_ffd61;
-    let inv_t_35286_sq = 1.0 / t_35286.powi(2);
-    let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
-    let inv_t_35286 = 1.0 / t_35286;
-    let t_16699 = p.rCR * t_b6c9d * inv_sqrt_t_35286;
-    let t_1d6a9 = p.rCR * t_bda9f * inv_sqrt_t_35286;
-    let t_211aa = w[7] * p.g * p.Mp
-        - w[2]
-            * p.Mp
-            * (t_03c3d
-                + pre.t_04d43
-                + pre.t_0b571
-                + t_1215e
-                + t_23c36
-                + t_458d4
-                + t_5592b
-                + pre.t_6e161
-                + t_8f273
-                + t_906ec
-                + t_912ac
-                + t_a0d60
-                + pre.t_f62db);
-    let t_04f86_sq = t_04f86.powi(2);
-    let t_5e21e = 2.0 * t_dd80b * rE_3
-        + 2.0 * t_4283f.powi(2)
-        + 2.0 * t_a522c.powi(2)
-        + 2.0 * t_56896_sq
-        + 2.0 * t_cb264 * t_ffd61
-        + 2.0 * t_b3215 * t_ba1fb;
-    let t_62df6 = inv_sqrt_t_35286 / t_35286;
-    let t_7d7a9 = t_0a8de * p.rCR * inv_sqrt_t_35286;
-    let t_a4d94 = (pre.t_67500 + t_ab9ff + t_ac63f - pre.sin_theta * t_fb5ee) * lf[32]
-        + (pre.cos_theta * (pre.t_438eb + t_5e0fe + pre.t_9a937 + pre.t_9dcc0 + pre.rI_2 + t_f5c5d)
-                + (pre.t_0b61e + pre.t_0c759 + pre.t_1a4ff + pre.t_6495a + t_882ec + t_a5ead) * pre.sin_theta
-                + t_9fb65
-                + pre.t_a90c1)
-            * lf[30]
-        + (t_1b136 + pre.t_7e8ef + t_de786 - pre.cos_theta * t_fb5ee) * lf[31];
-    let t_b6559 = inv_sqrt_t_35286 / t_35286.powi(2);
-    let t_cc756 = pre.t_69faa + 0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq;
-    let t_d65b7 = t_23687 * p.rCR * inv_sqrt_t_35286;
-    let t_e9968 = t_4eaae * p.rCR * inv_sqrt_t_35286;
-    let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
-    let t_204c8 = t_17061 + rE_1 - p.rCR * t_ba1fb * inv_sqrt_t_35286;
-    let t_2e219 = -(0.5 * t_18455 * t_62df6 * p.rCR * t_ffd61);
-    let t_43ff2 = pre.t_0c759
-        + p.Ry
-        + p.Lis
-        + t_882ec
-        + t_a5ead
-        - p.rCR * inv_sqrt_t_35286 * rE_3;
-    let t_689dc = -(0.5 * t_18455 * t_62df6 * p.rCR * t_ba1fb);
-    let t_a3379 = -(0.5 * t_18455 * t_62df6 * p.rCR * rE_3);
-    let t_a4081 = -(0.5 * t_62df6 * p.rCR * t_8ba7e * rE_3);
-    let t_d27fd = -(0.5 * t_62df6 * p.rCR * t_8ba7e * t_ffd61);
-    let t_d5bbc = -(0.5 * t_62df6 * p.rCR * t_8ba7e * t_ba1fb);
+        + t_8db9a
+        + pre.t_b8851
+        + t_fa082;
+    let t_f4f0c = rE_3_sq + t_5d310.powi(2) + w_E_1_sq;
+    let t_14cb3 = 2.0 * rE_3 * t_ee294
+        + 2.0 * t_5d310 * t_8839f
+        + 2.0 * w_E_1 * t_a6128;
+    let inv_t_f4f0c = 1.0 / t_f4f0c;
+    let t_4c409 = 2.0 * rE_3 * t_e640d + 2.0 * t_5d310 * t_b3b41;
+    let t_4cb2c = 2.0 * t_5a940 * rE_3
+        + 2.0 * w_E_1 * t_f48c3
+        + 2.0 * t_5d310 * t_9dae4;
+    let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
+    let t_aa443 = (pre.t_6d8a5
+            + pre.sin_theta
+                * (pre.t_0b61e
+                    + pre.t_0c759
+                    + pre.t_1a4ff
+                    + pre.e_barrel_3
+                    + t_61c10
+                    + pre.t_6495a
+                    + t_882ec)
+            + pre.cos_theta
+                * (pre.e_barrel_2
+                    + pre.t_438eb
+                    + t_5e0fe
+                    + t_75186
+                    + pre.t_9a937
+                    + pre.t_9dcc0
+                    + pre.rI_2)
+            + t_9fb65
+            + pre.t_a90c1)
+        * lf[30];
+    let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
+    let t_c1dc4 = 1.0 / t_f4f0c.powi(3);
     let Q_D = pre.t_45daf
         * (if p.p_lam > 0.0 {
             t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
@@ -425,638 +506,721 @@ pub fn generalized_i(
         * pre.t_45daf
         * uf[0]
         * p.Cd;
-    let t_e76e8 = t_5e0fe
-        + t_7ecf0
-        + pre.rI_2
-        + t_f5c5d
-        - p.rCR * inv_sqrt_t_35286 * t_ffd61;
-    let t_3ad51 = sin_phi_i * inv_sqrt_t_35286 * t_ffd61
-        + sin_phi_i * t_bda9f * inv_sqrt_t_35286
-        + 0.5 * cos_phi_i * t_18455 * t_62df6 * t_ffd61
-        + cos_phi_i * t_ba1fb * inv_sqrt_t_35286
-        - 0.5 * t_18455 * sin_phi_i * t_62df6 * t_ba1fb
-        - cos_phi_i * t_b6c9d * inv_sqrt_t_35286;
+    let t_f4168 = -(w[0]
+        * (t_08e7a
+                * p.Ac
+                * (pre.t_0c759 + pre.e_barrel_3 + t_61c10 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
+                * pre.sin_theta
+            + t_08e7a
+                * p.Ac
+                * pre.cos_theta
+                * (pre.e_barrel_2 + pre.t_46dc1 + pre.t_68dc4 + t_75186 + pre.t_9d879 + pre.rI_2)));
+    let t_0ce15 = p.rCR * inv_sqrt_t_f4f0c * t_e640d;
+    let t_1f5c9 = p.rCR * inv_sqrt_t_f4f0c * t_9dae4;
     let Q_port = Q_D + Q_S;
-    let t_6d760 = t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61;
-    let t_7eda6 = theta_d * sin_phi_i * t_56045 * p.rho * V * t_cc756
-        + p.rho * t_b55c4 * V * t_cc756
-        - 0.5 * theta_d * sin_phi_i * t_56045 * p.rho * V * pre.rp_sq;
-    let t_7f890 = 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ffd61
-        + sin_phi_i * p.R * phi_dd
-        + p.rCR * t_cb264 * inv_sqrt_t_35286
-        + cos_phi_i * pre.phi_d_sq * p.R
-        - t_04f86 * t_62df6 * p.rCR * t_a522c
-        - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ffd61;
-    let t_80bdc = 0.75 * t_04f86_sq * p.rCR * t_b6559 * rE_3
-        + p.rCR * t_dd80b * inv_sqrt_t_35286
-        - t_04f86 * t_56896 * t_62df6 * p.rCR
-        - 0.5 * t_5e21e * t_62df6 * p.rCR * rE_3;
-    let t_88192 = t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3;
-    let t_88645 = p.rho * V * t_cc756 * t_e37ed
-        + t_56045 * p.rho * t_a255d * V * t_cc756
-        - 0.5 * t_56045 * p.rho * t_a255d * V * pre.rp_sq;
-    let t_d528c = p.rCR * t_b3215 * inv_sqrt_t_35286
-        + cos_phi_i * p.R * phi_dd
-        + 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ba1fb
-        - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ba1fb
-        - t_04f86 * t_4283f * t_62df6 * p.rCR
-        - pre.phi_d_sq * sin_phi_i * p.R;
-    let t_d66ea = t_04f86 * cos_phi_i * t_62df6 * t_a522c
-        + 0.75 * sin_phi_i * t_04f86_sq * t_b6559 * t_ba1fb
-        + 2.0 * cos_phi_i * t_4283f * phi_d * inv_sqrt_t_35286
-        + 0.5 * cos_phi_i * t_5e21e * t_62df6 * t_ffd61
-        + 2.0 * sin_phi_i * phi_d * t_a522c * inv_sqrt_t_35286
-        + sin_phi_i * t_b3215 * inv_sqrt_t_35286
-        + cos_phi_i * pre.phi_d_sq * inv_sqrt_t_35286 * t_ffd61
-        + cos_phi_i * phi_dd * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * phi_dd * inv_sqrt_t_35286 * t_ffd61
-        - 0.5 * sin_phi_i * t_5e21e * t_62df6 * t_ba1fb
-        - t_04f86 * sin_phi_i * phi_d * t_62df6 * t_ffd61
-        - t_04f86 * sin_phi_i * t_4283f * t_62df6
-        - 0.75 * cos_phi_i * t_04f86_sq * t_b6559 * t_ffd61
-        - cos_phi_i * t_cb264 * inv_sqrt_t_35286
-        - t_04f86 * cos_phi_i * phi_d * t_62df6 * t_ba1fb
-        - pre.phi_d_sq * sin_phi_i * t_ba1fb * inv_sqrt_t_35286;
-    let t_e3466 = 0.5 * cos_phi_i * t_62df6 * t_8ba7e * t_ffd61
-        - 0.5 * sin_phi_i * t_62df6 * t_8ba7e * t_ba1fb
-        - cos_phi_i * t_23687 * inv_sqrt_t_35286;
-    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
-        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
-        + sin_phi_i * t_4283f * inv_sqrt_t_35286
-        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
-        - cos_phi_i * t_a522c * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
-    let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
-    let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
+    let t_4d6d4 = w[7] * p.g * p.Mp
+        - w[2]
+            * (pre.t_04d43
+                + pre.t_0b571
+                + t_18f95
+                + t_23c36
+                + t_4c03e
+                + pre.t_59925
+                + pre.t_6e161
+                + t_8762b
+                + t_8f273
+                + t_906ec
+                + t_912ac
+                + t_a0d60
+                + t_a5ad2
+                + pre.t_f62db)
+            * p.Mp;
+    let t_51325 = 2.0 * w_E_1 * t_5d45b
+        + 2.0 * t_5d310 * t_c1ee5
+        + 2.0 * t_a6128_sq
+        + 2.0 * t_ee294_sq
+        + 2.0 * t_8839f.powi(2)
+        + 2.0 * rE_3 * t_d907c;
+    let t_14cb3_sq = t_14cb3.powi(2);
+    let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
+    let t_80944 = inv_sqrt_t_f4f0c / t_f4f0c.powi(2);
+    let t_977c5 = p.rCR * inv_sqrt_t_f4f0c * t_b3b41;
+    let t_c2dd5 = p.rCR * inv_sqrt_t_f4f0c * t_f48c3;
+    let t_c5926 = t_5a940 * p.rCR * inv_sqrt_t_f4f0c;
+    let t_cb855 = w[7] * V * p.g * p.rho
+        - V
+            * p.rho
+            * w[5]
+            * (pre.t_1b855
+                + t_23c36
+                + pre.t_61c5e
+                + pre.t_8b067
+                + t_8f273
+                + t_906ec
+                + t_912ac
+                + t_a0d60
+                + pre.t_c8dbd);
+    let t_32f74 = t_17061
+        + pre.t_84dc6
+        + port_1
+        + pre.e_barrel_1
+        - w_E_1 * p.rCR * inv_sqrt_t_f4f0c;
+    let t_4254b = 0.08333333333333333 * pre.inv_Ac_sq * V.powi(2) + pre.t_69faa;
+    let t_567de = -(0.5 * t_4c409 * p.rCR * t_7f866 * rE_3);
     let Q_port_sq = Q_port.powi(2);
-    let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286
-        + 2.0 * t_1cbc9 * t_e4c1d
-        - t_04f86 * rE_3_sq * inv_t_35286_sq;
-    let t_70df6 = 2.0 * t_4eaae * rE_3 * inv_t_35286
-        + 2.0 * t_1cbc9 * t_e3466
-        - rE_3_sq * t_8ba7e * inv_t_35286_sq;
-    let t_773c9 = w[7] * p.g * p.MCR - w[2] * t_7f890 * p.MCR;
-    let t_9ca41 = 2.0 * t_0a8de * rE_3 * inv_t_35286
-        + 2.0 * t_1cbc9 * t_3ad51
-        - t_18455 * rE_3_sq * inv_t_35286_sq;
-    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
-    let t_117c8 = 2.0 * t_1026a * t_04f86_sq * rE_3_sq
-        + 2.0 * t_1cbc9 * t_d66ea
-        + 2.0 * t_dd80b * rE_3 * inv_t_35286
-        + 2.0 * t_56896_sq * inv_t_35286
-        + 2.0 * t_e4c1d.powi(2)
-        - 4.0 * t_04f86 * t_56896 * inv_t_35286_sq * rE_3
-        - t_5e21e * rE_3_sq * inv_t_35286_sq;
-    let t_2e782 = inv_sqrt_t_50166 / t_50166;
-    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3);
-    let t_939c3 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
-    let t_53871_sq = t_53871.powi(2);
-    let t_b2edd = inv_sqrt_t_50166 / t_50166.powi(2);
-    let t_099d4 = t_939c3 - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
-    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
-    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
-    let t_01d91 = t_04f86 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286_sq
-        + 2.0 * t_04f86 * sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        + 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ffd61
-        + t_04f86 * t_62df6 * inv_sqrt_t_50166 * t_e4c1d * t_ffd61
-        + 0.75 * cos_phi_i * rE_3_sq * t_53871_sq * t_b2edd * inv_t_35286
-        + 2.0 * cos_phi_i * inv_sqrt_t_50166 * t_56896_sq * inv_t_35286
-        + 0.5 * t_117c8 * t_1cbc9 * t_2e782 * inv_sqrt_t_35286 * t_ffd61
-        + 2.0 * cos_phi_i * inv_sqrt_t_50166 * t_dd80b * rE_3 * inv_t_35286
-        + t_1cbc9 * t_2e782 * t_53871 * t_a522c * inv_sqrt_t_35286
-        + 2.0 * t_1026a * cos_phi_i * t_04f86_sq * rE_3_sq * inv_sqrt_t_50166
-        + t_04f86 * t_1cbc9 * t_62df6 * t_a522c * inv_sqrt_t_50166
-        + t_2e782 * sin_phi_i * phi_d * t_53871 * rE_3_sq * inv_t_35286
-        + t_2e782 * t_53871 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
-        - 0.75 * t_1cbc9 * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * t_ffd61
-        - sin_phi_i * phi_dd * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - 4.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        - 0.75 * t_1cbc9 * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * t_ffd61
-        - 0.5 * t_117c8 * cos_phi_i * t_2e782 * rE_3_sq * inv_t_35286
-        - 2.0 * cos_phi_i * t_2e782 * t_53871 * t_56896 * rE_3 * inv_t_35286
-        - inv_sqrt_t_50166 * t_d66ea * inv_sqrt_t_35286 * t_ffd61
-        - t_1cbc9 * inv_sqrt_t_50166 * t_cb264 * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ffd61
-        - 4.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - 2.0 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
-        - cos_phi_i * pre.phi_d_sq * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - cos_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
-    let t_1854b = t_1cbc9 * inv_sqrt_t_50166 * t_bda9f * inv_sqrt_t_35286
-        + 2.0 * t_0a8de * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + t_3ad51 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
-        + t_939c3
-        - 0.5 * t_2e782 * sin_phi_i * rE_3_sq * t_9ca41 * inv_t_35286
-        - t_18455 * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - 0.5 * t_1cbc9 * t_2e782 * t_9ca41 * t_ba1fb * inv_sqrt_t_35286
-        - 0.5 * t_18455 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb;
-    let t_18b9f = 0.5 * t_2e782 * sin_phi_i * t_9ca41 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * t_18455 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - t_0a8de * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - cos_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_3a644 = 0.5 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * rE_3 * inv_t_35286
-        + t_04f86 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        + t_04f86 * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        + 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3 * inv_t_35286 * t_ffd61
-        - cos_phi_i * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        - cos_phi_i * t_4283f * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
-        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
-        - sin_phi_i * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286;
-    let t_42576 = 2.0 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + 0.5 * t_1cbc9 * t_2e782 * t_53871 * inv_sqrt_t_35286 * t_ffd61
-        + 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ffd61
-        - t_04f86 * cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_1cbc9 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286;
-    let t_44996 = t_04f86 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286_sq
-        + 0.75 * t_1cbc9 * t_53871_sq * t_b2edd * t_ba1fb * inv_sqrt_t_35286
-        + 0.75 * t_1cbc9 * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * t_ba1fb
-        + cos_phi_i * phi_dd * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        + 2.0 * sin_phi_i * inv_sqrt_t_50166 * t_dd80b * rE_3 * inv_t_35286
-        + inv_sqrt_t_50166 * t_ba1fb * t_d66ea * inv_sqrt_t_35286
-        + 0.75 * sin_phi_i * rE_3_sq * t_53871_sq * t_b2edd * inv_t_35286
-        + t_1cbc9 * inv_sqrt_t_50166 * t_b3215 * inv_sqrt_t_35286
-        + 2.0 * sin_phi_i * inv_sqrt_t_50166 * t_56896_sq * inv_t_35286
-        + 4.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + 2.0 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
-        + 2.0 * t_1026a * sin_phi_i * t_04f86_sq * rE_3_sq * inv_sqrt_t_50166
-        + 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ba1fb
-        - t_04f86 * t_1cbc9 * t_4283f * t_62df6 * inv_sqrt_t_50166
-        - t_04f86 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb * t_e4c1d
-        - sin_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - t_1cbc9 * t_2e782 * t_4283f * t_53871 * inv_sqrt_t_35286
-        - cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3_sq * inv_t_35286
-        - 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3_sq * inv_t_35286
-        - 0.5 * t_117c8 * t_1cbc9 * t_2e782 * t_ba1fb * inv_sqrt_t_35286
-        - 4.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        - pre.phi_d_sq * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
-        - 2.0 * t_2e782 * sin_phi_i * t_53871 * t_56896 * rE_3 * inv_t_35286
-        - 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
-        - 2.0 * t_04f86 * cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
-    let t_45168 = 2.0 * t_0a8de * cos_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + 0.5 * t_18455 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ffd61
-        + 0.5 * t_1cbc9 * t_2e782 * t_9ca41 * inv_sqrt_t_35286 * t_ffd61
-        - sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - 0.5 * cos_phi_i * t_2e782 * rE_3_sq * t_9ca41 * inv_t_35286
-        - t_3ad51 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61
-        - cos_phi_i * t_18455 * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - t_1cbc9 * inv_sqrt_t_50166 * t_b6c9d * inv_sqrt_t_35286;
-    let t_4548e = 2.0 * sin_phi_i * t_4eaae * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 * t_e3466
-        - 0.5 * t_2e782 * sin_phi_i * rE_3_sq * t_70df6 * inv_t_35286
-        - 0.5 * t_1cbc9 * t_2e782 * t_70df6 * t_ba1fb * inv_sqrt_t_35286
-        - sin_phi_i * rE_3_sq * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq
-        - 0.5 * t_1cbc9 * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * t_ba1fb;
-    let t_4befa = inv_sqrt_t_50166 * t_e4c1d - 0.5 * t_1cbc9 * t_2e782 * t_53871;
-    let t_52414 = 0.5 * t_2e782 * sin_phi_i * t_9ca41 * rE_3 * inv_t_35286 * t_ffd61
-        + 0.5 * cos_phi_i * t_2e782 * t_9ca41 * t_ba1fb * rE_3 * inv_t_35286
-        + t_18455 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + cos_phi_i * t_18455 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        + sin_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        - t_0a8de * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
-        - cos_phi_i * inv_sqrt_t_50166 * t_bda9f * rE_3 * inv_t_35286
-        - cos_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        - sin_phi_i * inv_sqrt_t_50166 * t_b6c9d * rE_3 * inv_t_35286
-        - t_0a8de * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286;
-    let t_60ab0 = 2.0 * sin_phi_i * t_4283f * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + t_2e782 * sin_phi_i * t_53871 * t_a522c * rE_3 * inv_t_35286
-        + cos_phi_i * pre.phi_d_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        + 2.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq
-        + 2.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * t_ffd61
-        + 2.0 * t_04f86 * cos_phi_i * t_4283f * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        + cos_phi_i * t_5e21e * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_t_35286 * t_ffd61
-        + cos_phi_i * t_2e782 * t_4283f * t_53871 * rE_3 * inv_t_35286
-        + cos_phi_i * t_2e782 * t_53871 * t_56896 * t_ba1fb * inv_t_35286
-        + 2.0 * t_04f86 * sin_phi_i * t_a522c * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        + sin_phi_i * t_5e21e * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + 0.5 * t_117c8 * cos_phi_i * t_2e782 * t_ba1fb * rE_3 * inv_t_35286
-        + pre.phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        + 2.0 * t_04f86 * cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + sin_phi_i * phi_dd * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        + cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3 * inv_t_35286 * t_ffd61
-        + 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
-        + 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3 * inv_t_35286 * t_ffd61
-        - cos_phi_i * inv_sqrt_t_50166 * t_b3215 * rE_3 * inv_t_35286
-        - 2.0 * t_1026a * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3
-        - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * rE_3 * inv_t_35286 * t_ffd61
-        - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_t_35286 * t_ffd61
-        - 2.0 * t_04f86 * sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        - sin_phi_i * inv_sqrt_t_50166 * t_cb264 * rE_3 * inv_t_35286
-        - t_04f86 * t_2e782 * sin_phi_i * t_53871 * inv_t_35286_sq * rE_3 * t_ffd61
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * t_dd80b * inv_t_35286
-        - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
-        - 0.75 * cos_phi_i * t_53871_sq * t_b2edd * t_ba1fb * rE_3 * inv_t_35286
-        - 2.0 * cos_phi_i * phi_d * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - t_2e782 * sin_phi_i * phi_d * t_53871 * t_ba1fb * rE_3 * inv_t_35286
-        - cos_phi_i * phi_dd * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        - 2.0 * sin_phi_i * t_56896 * t_a522c * inv_sqrt_t_50166 * inv_t_35286
-        - 2.0 * t_1026a * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * rE_3 * t_ffd61
-        - 2.0 * cos_phi_i * t_4283f * t_56896 * inv_sqrt_t_50166 * inv_t_35286
-        - t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * inv_t_35286_sq * rE_3;
-    let t_67f21 = 0.75 * cos_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3
-        + t_2e782 * sin_phi_i * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
-        + cos_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
-        + 0.5 * t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_62df6 * rE_3
-        + t_04f86 * sin_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
-        + 0.75 * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
-        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * cos_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - sin_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - t_04f86 * cos_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
-        - 0.5 * t_117c8 * cos_phi_i * t_2e782 * inv_sqrt_t_35286 * rE_3
-        - cos_phi_i * t_2e782 * t_53871 * t_56896 * inv_sqrt_t_35286;
-    let t_7c3f1 = 0.5 * t_2e782 * sin_phi_i * t_53871 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
-    let t_7edc1 = cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3;
-    let t_8b44b = cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        + 2.0 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + t_1cbc9 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        + inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
-        - t_04f86 * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286
-        - 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
-        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286;
-    let t_bf607 = 0.5 * t_2e782 * sin_phi_i * t_70df6 * rE_3 * inv_t_35286 * t_ffd61
-        + sin_phi_i * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + 0.5 * cos_phi_i * t_2e782 * t_70df6 * t_ba1fb * rE_3 * inv_t_35286
-        + cos_phi_i * t_8ba7e * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        - t_23687 * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - cos_phi_i * t_4eaae * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
-        - sin_phi_i * t_4eaae * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61;
-    let t_ce904 = cos_phi_i * t_2e782 * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
-        + t_04f86 * sin_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
-        + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_sqrt_t_35286
-        + t_04f86 * cos_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
-        + 0.5 * t_117c8 * t_2e782 * sin_phi_i * inv_sqrt_t_35286 * rE_3
-        + pre.phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * sin_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - cos_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.75 * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
-        - 0.5 * t_04f86 * t_2e782 * sin_phi_i * t_53871 * t_62df6 * rE_3
-        - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
-        - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3;
-    let t_d10c5 = 2.0 * cos_phi_i * t_4eaae * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + 0.5 * t_1cbc9 * t_2e782 * t_70df6 * inv_sqrt_t_35286 * t_ffd61
-        + 0.5 * t_1cbc9 * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * t_ffd61
-        - inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e3466 * t_ffd61
-        - 0.5 * cos_phi_i * t_2e782 * rE_3_sq * t_70df6 * inv_t_35286
-        - cos_phi_i * rE_3_sq * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq
-        - t_1cbc9 * t_23687 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
-    let t_21469 = t_720c1 * (t_4eaae * inv_sqrt_t_35286 - 0.5 * t_62df6 * t_8ba7e * rE_3)
-        + t_bd2fe * (t_23687 * inv_sqrt_t_35286 - 0.5 * t_62df6 * t_8ba7e * t_ffd61)
-        - 0.5 * t_099d4 * t_62df6 * t_8ba7e * t_ba1fb;
-    let t_43abb = (t_b6c9d * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * t_ffd61) * t_bd2fe
-        + t_720c1 * (t_0a8de * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * rE_3)
-        + t_099d4 * (t_bda9f * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * t_ba1fb);
-    let t_cc5e4 = t_720c1 * t_88192 + t_6d760 * t_bd2fe + t_099d4 * t_ead61;
-    let t_191ab = t_1cbc9 * inv_sqrt_t_50166 * t_bf607
-        + cos_phi_i * t_4548e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * inv_sqrt_t_50166 * t_d10c5 * inv_sqrt_t_35286 * rE_3;
-    let t_49222 = t_4befa * inv_sqrt_t_35286 * rE_3
-        + t_7edc1 * inv_sqrt_t_35286 * t_ffd61
-        + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
-    let t_5645d = t_1cbc9 * t_52414 * inv_sqrt_t_50166
-        + cos_phi_i * t_1854b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_45168 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_7e440 = t_1cbc9 * t_3a644 * inv_sqrt_t_50166
-        + cos_phi_i * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_42576 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_865fe = t_ba1fb * t_ce904 * inv_sqrt_t_35286
-        + t_4befa * t_56896 * inv_sqrt_t_35286
-        + t_67f21 * inv_sqrt_t_35286 * t_ffd61
-        + t_7edc1 * t_a522c * inv_sqrt_t_35286
-        + t_4283f * t_7c3f1 * inv_sqrt_t_35286
-        + inv_sqrt_t_35286
+    let t_7d92b = pre.t_0c759
+        + pre.e_barrel_3
+        + p.Ry
+        + t_61c10
+        + p.Lis
+        + t_882ec
+        - p.rCR * inv_sqrt_t_f4f0c * rE_3;
+    let t_902c8 = -(w[8]
+        * ((t_47493 + pre.t_67500 + pre.t_9a248 + t_ab9ff - t_6726c * pre.sin_theta) * lf[32]
+            + lf[31] * (t_4fc49 + pre.t_7e8ef + t_de786 + pre.t_fa4d0 - t_6726c * pre.cos_theta)
+            + t_aa443));
+    let t_9cec0 = pre.e_barrel_2
+        + t_5e0fe
+        + t_75186
+        + t_7ecf0
+        + pre.t_c999f
+        + pre.rI_2
+        - t_5d310 * p.rCR * inv_sqrt_t_f4f0c;
+    let t_bfc73 = -(0.5 * t_4c409 * t_5d310 * p.rCR * t_7f866);
+    let t_dd969 = -(0.5 * w_E_1 * t_4c409 * p.rCR * t_7f866);
+    let t_def4d = w_E_1 * sin_phi_i * inv_sqrt_t_f4f0c - cos_phi_i * t_5d310 * inv_sqrt_t_f4f0c;
+    let t_f6ec8 = -(0.5 * w_E_1 * t_4cb2c * p.rCR * t_7f866);
+    let t_fa856 = -(0.5 * t_4cb2c * p.rCR * t_7f866 * rE_3);
+    let t_fb9b9 = -(0.5 * t_4cb2c * t_5d310 * p.rCR * t_7f866);
+    let t_07ef0 = inv_sqrt_t_f4f0c * t_ee294 - 0.5 * t_14cb3 * t_7f866 * rE_3;
+    let t_1fa30 = 0.75 * t_14cb3_sq * p.rCR * t_80944 * rE_3
+        + p.rCR * inv_sqrt_t_f4f0c * t_d907c
+        - 0.5 * t_51325 * p.rCR * t_7f866 * rE_3
+        - t_14cb3 * p.rCR * t_7f866 * t_ee294;
+    let t_404d2 = 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_8839f
+        + 2.0 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_a6128
+        + sin_phi_i * phi_dd * t_5d310 * inv_sqrt_t_f4f0c
+        + t_14cb3 * cos_phi_i * t_7f866 * t_8839f
+        + w_E_1 * cos_phi_i * phi_dd * inv_sqrt_t_f4f0c
+        + 0.75 * w_E_1 * sin_phi_i * t_14cb3_sq * t_80944
+        + sin_phi_i * t_5d45b * inv_sqrt_t_f4f0c
+        + 0.5 * cos_phi_i * t_51325 * t_5d310 * t_7f866
+        + cos_phi_i * pre.phi_d_sq * t_5d310 * inv_sqrt_t_f4f0c
+        - 0.75 * cos_phi_i * t_14cb3_sq * t_5d310 * t_80944
+        - t_14cb3 * sin_phi_i * t_7f866 * t_a6128
+        - w_E_1 * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_f4f0c
+        - t_14cb3 * sin_phi_i * phi_d * t_5d310 * t_7f866
+        - cos_phi_i * inv_sqrt_t_f4f0c * t_c1ee5
+        - 0.5 * w_E_1 * sin_phi_i * t_51325 * t_7f866
+        - w_E_1 * t_14cb3 * cos_phi_i * phi_d * t_7f866;
+    let t_82901 = pre.t_35f1c
+        + sin_phi_i * p.R * phi_dd
+        + cos_phi_i * pre.phi_d_sq * p.R
+        + p.rCR * inv_sqrt_t_f4f0c * t_c1ee5
+        + 0.75 * t_14cb3_sq * t_5d310 * p.rCR * t_80944
+        - 0.5 * t_51325 * t_5d310 * p.rCR * t_7f866
+        - t_14cb3 * p.rCR * t_7f866 * t_8839f;
+    let t_c3255 = inv_sqrt_t_f4f0c * t_8839f - 0.5 * t_14cb3 * t_5d310 * t_7f866;
+    let t_c8bc0 = 0.75 * w_E_1 * t_14cb3_sq * p.rCR * t_80944
+        + cos_phi_i * p.R * phi_dd
+        + pre.t_8e7bc
+        + t_5d45b * p.rCR * inv_sqrt_t_f4f0c
+        - t_14cb3 * p.rCR * t_7f866 * t_a6128
+        - 0.5 * w_E_1 * t_51325 * p.rCR * t_7f866
+        - pre.phi_d_sq * sin_phi_i * p.R;
+    let t_cd1c0 = w_E_1 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c
+        + sin_phi_i * phi_d * t_5d310 * inv_sqrt_t_f4f0c
+        + 0.5 * t_14cb3 * cos_phi_i * t_5d310 * t_7f866
+        + sin_phi_i * inv_sqrt_t_f4f0c * t_a6128
+        - 0.5 * w_E_1 * t_14cb3 * sin_phi_i * t_7f866
+        - cos_phi_i * inv_sqrt_t_f4f0c * t_8839f;
+    let t_d5ee7 = w_E_1 * cos_phi_i * inv_sqrt_t_f4f0c
+        + 0.5 * cos_phi_i * t_4cb2c * t_5d310 * t_7f866
+        + sin_phi_i * inv_sqrt_t_f4f0c * t_f48c3
+        + sin_phi_i * t_5d310 * inv_sqrt_t_f4f0c
+        - cos_phi_i * inv_sqrt_t_f4f0c * t_9dae4
+        - 0.5 * w_E_1 * sin_phi_i * t_4cb2c * t_7f866;
+    let t_f0898 = inv_sqrt_t_f4f0c * t_a6128 - 0.5 * w_E_1 * t_14cb3 * t_7f866;
+    let t_f8e0f = 0.5 * cos_phi_i * t_4c409 * t_5d310 * t_7f866
+        - 0.5 * w_E_1 * sin_phi_i * t_4c409 * t_7f866
+        - cos_phi_i * inv_sqrt_t_f4f0c * t_b3b41;
+    let t_0a5d2 = t_4254b * V * p.rho * t_b55c4
+        + theta_d * sin_phi_i * t_4254b * V * t_56045 * p.rho
+        - 0.5 * theta_d * sin_phi_i * V * t_56045 * p.rho * pre.rp_sq;
+    let t_87d8e = t_def4d.powi(2) + rE_3_sq * inv_t_f4f0c;
+    let t_d6da5 = t_4254b * V * t_56045 * p.rho * t_a255d
+        + t_4254b * V * p.rho * t_e37ed
+        - 0.5 * V * t_56045 * p.rho * t_a255d * pre.rp_sq;
+    let t_406fe = 2.0 * t_cd1c0 * t_def4d
+        + 2.0 * inv_t_f4f0c * rE_3 * t_ee294
+        - t_14cb3 * rE_3_sq * inv_t_f4f0c_sq;
+    let t_6fafc = 2.0 * inv_t_f4f0c * rE_3 * t_e640d
+        + 2.0 * t_def4d * t_f8e0f
+        - rE_3_sq * t_4c409 * inv_t_f4f0c_sq;
+    let t_9188d = w[7] * p.g * p.MCR - w[2] * t_82901 * p.MCR;
+    let t_ad415 = 2.0 * inv_t_f4f0c * t_5a940 * rE_3
+        + 2.0 * t_d5ee7 * t_def4d
+        - rE_3_sq * t_4cb2c * inv_t_f4f0c_sq;
+    let inv_sqrt_t_87d8e = 1.0 / t_87d8e.sqrt();
+    let t_1e8bf = cos_phi_i * rE_3_sq * inv_t_f4f0c * inv_sqrt_t_87d8e;
+    let t_290f0 = 2.0 * inv_t_f4f0c * rE_3 * t_d907c
+        + 2.0 * rE_3_sq * t_14cb3_sq * t_c1dc4
+        + 2.0 * inv_t_f4f0c * t_ee294_sq
+        + 2.0 * t_404d2 * t_def4d
+        + 2.0 * t_cd1c0.powi(2)
+        - 4.0 * t_14cb3 * rE_3 * inv_t_f4f0c_sq * t_ee294
+        - rE_3_sq * t_51325 * inv_t_f4f0c_sq;
+    let t_406fe_sq = t_406fe.powi(2);
+    let t_a50ba = inv_sqrt_t_87d8e / t_87d8e;
+    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e);
+    let t_b4cb1 = inv_sqrt_t_87d8e / t_87d8e.powi(2);
+    let t_2682e = t_1e8bf - t_5d310 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e;
+    let t_533b3 = -(sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e)
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_a2b13 = w_E_1 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
+        + rE_3_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e;
+    let t_0f093 = 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_e640d * inv_sqrt_t_87d8e
+        + 0.5 * t_4c409 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        + 0.5 * t_5d310 * t_6fafc * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
+        - cos_phi_i * rE_3_sq * t_4c409 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * rE_3_sq * inv_t_f4f0c * t_6fafc * t_a50ba
+        - t_5d310 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e * t_f8e0f
+        - inv_sqrt_t_f4f0c * t_b3b41 * t_def4d * inv_sqrt_t_87d8e;
+    let t_0fdf0 = 0.5 * w_E_1 * t_14cb3 * t_406fe * t_7f866 * t_a50ba * t_def4d
+        + 0.75 * rE_3_sq * sin_phi_i * t_406fe_sq * inv_t_f4f0c * t_b4cb1
+        + w_E_1 * t_404d2 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
+        + t_5d45b * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
+        + t_14cb3 * rE_3_sq * sin_phi_i * t_406fe * t_a50ba * inv_t_f4f0c_sq
+        + 0.75 * w_E_1 * t_14cb3_sq * t_80944 * t_def4d * inv_sqrt_t_87d8e
+        + 2.0 * rE_3_sq * sin_phi_i * t_14cb3_sq * t_c1dc4 * inv_sqrt_t_87d8e
+        + 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_d907c * inv_sqrt_t_87d8e
+        + cos_phi_i * rE_3_sq * inv_t_f4f0c * phi_dd * inv_sqrt_t_87d8e
+        + 0.75 * w_E_1 * t_406fe_sq * inv_sqrt_t_f4f0c * t_b4cb1 * t_def4d
+        + 2.0 * sin_phi_i * inv_t_f4f0c * t_ee294_sq * inv_sqrt_t_87d8e
+        + 2.0 * inv_sqrt_t_f4f0c * t_a6128 * t_cd1c0 * inv_sqrt_t_87d8e
+        + 4.0 * cos_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_ee294 * inv_sqrt_t_87d8e
+        - w_E_1 * t_14cb3 * t_7f866 * t_cd1c0 * inv_sqrt_t_87d8e
+        - t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_a6128 * t_def4d
+        - 0.5 * w_E_1 * t_51325 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_290f0 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
+        - 4.0 * t_14cb3 * sin_phi_i * rE_3 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
+        - rE_3_sq * sin_phi_i * t_51325 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 0.5 * rE_3_sq * t_290f0 * sin_phi_i * inv_t_f4f0c * t_a50ba
+        - 2.0 * t_14cb3 * cos_phi_i * rE_3_sq * phi_d * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - rE_3_sq * pre.phi_d_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e
+        - w_E_1 * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_cd1c0
+        - t_14cb3 * t_7f866 * t_a6128 * t_def4d * inv_sqrt_t_87d8e
+        - 2.0 * sin_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_ee294
+        - cos_phi_i * rE_3_sq * t_406fe * inv_t_f4f0c * phi_d * t_a50ba;
+    let t_114a8 = 0.5 * t_4cb2c * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        + 2.0 * cos_phi_i * inv_t_f4f0c * t_5a940 * rE_3 * inv_sqrt_t_87d8e
+        + 0.5 * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_ad415 * t_def4d
+        - cos_phi_i * rE_3_sq * t_4cb2c * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - inv_sqrt_t_f4f0c * t_9dae4 * t_def4d * inv_sqrt_t_87d8e
+        - rE_3_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e
+        - t_5d310 * inv_sqrt_t_f4f0c * t_d5ee7 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * rE_3_sq * inv_t_f4f0c * t_a50ba * t_ad415;
+    let t_1b571 = 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_26dcd = cos_phi_i * inv_sqrt_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
+        + 0.75 * cos_phi_i * t_406fe_sq * inv_sqrt_t_f4f0c * rE_3 * t_b4cb1
+        + 0.5 * t_14cb3 * cos_phi_i * t_406fe * t_7f866 * rE_3 * t_a50ba
+        + t_14cb3 * sin_phi_i * phi_d * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        + sin_phi_i * t_406fe * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        + 0.75 * cos_phi_i * t_14cb3_sq * t_80944 * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * t_51325 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * t_290f0 * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        - sin_phi_i * phi_dd * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - t_14cb3 * cos_phi_i * t_7f866 * t_ee294 * inv_sqrt_t_87d8e
+        - cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_ee294
+        - 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_35d38 = 0.5 * w_E_1 * cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba
+        + 0.5 * sin_phi_i * t_406fe * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba
+        + w_E_1 * t_14cb3 * cos_phi_i * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + t_14cb3 * sin_phi_i * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + w_E_1 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * inv_sqrt_t_87d8e
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_t_f4f0c * phi_d * t_5d310 * rE_3 * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_t_f4f0c * rE_3 * t_a6128 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_8839f * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_ee294 * inv_sqrt_t_87d8e;
+    let t_4fde6 = 0.5 * t_290f0 * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
+        + 0.75 * cos_phi_i * rE_3_sq * t_406fe_sq * inv_t_f4f0c * t_b4cb1
+        + t_406fe * inv_sqrt_t_f4f0c * t_8839f * t_a50ba * t_def4d
+        + 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_d907c * inv_sqrt_t_87d8e
+        + 0.5 * t_51325 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        + t_14cb3 * t_7f866 * t_8839f * t_def4d * inv_sqrt_t_87d8e
+        + t_406fe * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_cd1c0
+        + 2.0 * cos_phi_i * rE_3_sq * t_14cb3_sq * t_c1dc4 * inv_sqrt_t_87d8e
+        + 2.0 * cos_phi_i * inv_t_f4f0c * t_ee294_sq * inv_sqrt_t_87d8e
+        + t_14cb3 * t_5d310 * t_7f866 * t_cd1c0 * inv_sqrt_t_87d8e
+        + t_14cb3 * cos_phi_i * rE_3_sq * t_406fe * t_a50ba * inv_t_f4f0c_sq
+        + rE_3_sq * sin_phi_i * t_406fe * inv_t_f4f0c * phi_d * t_a50ba
+        + 2.0 * t_14cb3 * rE_3_sq * sin_phi_i * phi_d * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 0.75 * t_406fe_sq * t_5d310 * inv_sqrt_t_f4f0c * t_b4cb1 * t_def4d
+        - inv_sqrt_t_f4f0c * t_c1ee5 * t_def4d * inv_sqrt_t_87d8e
+        - 2.0 * cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_ee294
+        - 0.5 * t_14cb3 * t_406fe * t_5d310 * t_7f866 * t_a50ba * t_def4d
+        - 0.75 * t_14cb3_sq * t_5d310 * t_80944 * t_def4d * inv_sqrt_t_87d8e
+        - cos_phi_i * rE_3_sq * t_51325 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 4.0 * t_14cb3 * cos_phi_i * rE_3 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
+        - 4.0 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_ee294 * inv_sqrt_t_87d8e
+        - t_404d2 * t_5d310 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
+        - cos_phi_i * rE_3_sq * pre.phi_d_sq * inv_t_f4f0c * inv_sqrt_t_87d8e
+        - rE_3_sq * sin_phi_i * inv_t_f4f0c * phi_dd * inv_sqrt_t_87d8e
+        - 2.0 * inv_sqrt_t_f4f0c * t_8839f * t_cd1c0 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * rE_3_sq * t_290f0 * inv_t_f4f0c * t_a50ba;
+    let t_5216a = 2.0 * w_E_1 * t_14cb3 * cos_phi_i * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
+        + cos_phi_i * t_406fe * inv_t_f4f0c * phi_d * t_5d310 * rE_3 * t_a50ba
+        + pre.phi_d_sq * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e
+        + w_E_1 * cos_phi_i * t_406fe * inv_t_f4f0c * t_a50ba * t_ee294
+        + 0.5 * w_E_1 * cos_phi_i * t_290f0 * inv_t_f4f0c * rE_3 * t_a50ba
+        + cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_a6128
+        + w_E_1 * sin_phi_i * inv_t_f4f0c * phi_dd * rE_3 * inv_sqrt_t_87d8e
+        + 0.5 * t_290f0 * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba
+        + w_E_1 * cos_phi_i * pre.phi_d_sq * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        + sin_phi_i * t_406fe * inv_t_f4f0c * t_5d310 * t_a50ba * t_ee294
+        + 2.0 * t_14cb3 * cos_phi_i * rE_3 * t_a6128 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + sin_phi_i * t_51325 * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + 2.0 * w_E_1 * sin_phi_i * inv_t_f4f0c * phi_d * t_ee294 * inv_sqrt_t_87d8e
+        + 2.0 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_a6128 * inv_sqrt_t_87d8e
+        + 2.0 * t_14cb3 * cos_phi_i * phi_d * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + sin_phi_i * t_406fe * inv_t_f4f0c * t_8839f * rE_3 * t_a50ba
+        + 2.0 * t_14cb3 * sin_phi_i * t_8839f * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + w_E_1 * cos_phi_i * t_51325 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + 2.0 * t_14cb3 * sin_phi_i * t_5d310 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
+        - 0.75 * sin_phi_i * t_406fe_sq * inv_t_f4f0c * t_5d310 * rE_3 * t_b4cb1
+        - t_14cb3 * sin_phi_i * t_406fe * t_5d310 * rE_3 * t_a50ba * inv_t_f4f0c_sq
+        - 2.0 * cos_phi_i * inv_t_f4f0c * t_a6128 * t_ee294 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_d907c * inv_sqrt_t_87d8e
+        - 2.0 * cos_phi_i * inv_t_f4f0c * phi_d * t_5d310 * t_ee294 * inv_sqrt_t_87d8e
+        - 2.0 * cos_phi_i * inv_t_f4f0c * phi_d * t_8839f * rE_3 * inv_sqrt_t_87d8e
+        - 2.0 * sin_phi_i * t_14cb3_sq * t_5d310 * rE_3 * t_c1dc4 * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_t_f4f0c * phi_dd * t_5d310 * rE_3 * inv_sqrt_t_87d8e
+        - 2.0 * w_E_1 * cos_phi_i * t_14cb3_sq * rE_3 * t_c1dc4 * inv_sqrt_t_87d8e
+        - 2.0 * sin_phi_i * inv_t_f4f0c * t_8839f * t_ee294 * inv_sqrt_t_87d8e
+        - w_E_1 * sin_phi_i * t_406fe * inv_t_f4f0c * phi_d * rE_3 * t_a50ba
+        - 2.0 * w_E_1 * t_14cb3 * sin_phi_i * phi_d * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - w_E_1 * t_14cb3 * cos_phi_i * t_406fe * rE_3 * t_a50ba * inv_t_f4f0c_sq
+        - sin_phi_i * inv_t_f4f0c * rE_3 * t_c1ee5 * inv_sqrt_t_87d8e
+        - 0.75 * w_E_1 * cos_phi_i * t_406fe_sq * inv_t_f4f0c * rE_3 * t_b4cb1
+        - cos_phi_i * inv_t_f4f0c * t_5d45b * rE_3 * inv_sqrt_t_87d8e;
+    let t_6a8d3 = t_1e8bf
+        + 2.0 * sin_phi_i * inv_t_f4f0c * t_5a940 * rE_3 * inv_sqrt_t_87d8e
+        + inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e * t_f48c3
+        + w_E_1 * inv_sqrt_t_f4f0c * t_d5ee7 * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * inv_sqrt_t_f4f0c * t_a50ba * t_ad415 * t_def4d
+        - 0.5 * w_E_1 * t_4cb2c * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * rE_3_sq * sin_phi_i * inv_t_f4f0c * t_a50ba * t_ad415
+        - rE_3_sq * sin_phi_i * t_4cb2c * inv_t_f4f0c_sq * inv_sqrt_t_87d8e;
+    let t_6ab77 = 0.5 * w_E_1 * cos_phi_i * inv_t_f4f0c * rE_3 * t_a50ba * t_ad415
+        + w_E_1 * cos_phi_i * t_4cb2c * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + 0.5 * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba * t_ad415
+        + w_E_1 * sin_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        + sin_phi_i * t_4cb2c * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e * t_f48c3
+        - cos_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_5a940 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * rE_3 * t_9dae4 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_5a940 * t_5d310 * inv_sqrt_t_87d8e;
+    let t_6b718 = 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_e640d * inv_sqrt_t_87d8e
+        + w_E_1 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e * t_f8e0f
+        - 0.5 * w_E_1 * t_4c409 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_6fafc * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
+        - rE_3_sq * sin_phi_i * t_4c409 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 0.5 * rE_3_sq * sin_phi_i * inv_t_f4f0c * t_6fafc * t_a50ba;
+    let t_6fb00 = t_14cb3 * cos_phi_i * phi_d * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        + pre.phi_d_sq * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        + t_14cb3 * sin_phi_i * t_7f866 * t_ee294 * inv_sqrt_t_87d8e
+        + 0.5 * t_290f0 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        + sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_ee294
+        + 0.5 * sin_phi_i * t_51325 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        + cos_phi_i * t_406fe * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        - 0.5 * t_14cb3 * sin_phi_i * t_406fe * t_7f866 * rE_3 * t_a50ba
+        - 0.75 * sin_phi_i * t_406fe_sq * inv_sqrt_t_f4f0c * rE_3 * t_b4cb1
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
+        - cos_phi_i * phi_dd * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - 2.0 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - 0.75 * sin_phi_i * t_14cb3_sq * t_80944 * rE_3 * inv_sqrt_t_87d8e;
+    let t_762bd = 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
+        + w_E_1 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
+        + inv_sqrt_t_f4f0c * t_a6128 * t_def4d * inv_sqrt_t_87d8e
+        + cos_phi_i * rE_3_sq * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
+        - 0.5 * rE_3_sq * sin_phi_i * t_406fe * inv_t_f4f0c * t_a50ba
+        - t_14cb3 * rE_3_sq * sin_phi_i * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_14cb3 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_def4d;
+    let t_83fb9 = t_cd1c0 * inv_sqrt_t_87d8e - 0.5 * t_406fe * t_a50ba * t_def4d;
+    let t_85a57 = 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
+        + 0.5 * t_406fe * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
+        + 0.5 * t_14cb3 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - t_5d310 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
+        - rE_3_sq * sin_phi_i * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
+        - t_14cb3 * cos_phi_i * rE_3_sq * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - inv_sqrt_t_f4f0c * t_8839f * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * rE_3_sq * t_406fe * inv_t_f4f0c * t_a50ba;
+    let t_c25a8 = 0.5 * sin_phi_i * t_4cb2c * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        + 0.5 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_ad415
+        - sin_phi_i * t_5a940 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_db098 = 0.5 * w_E_1 * cos_phi_i * inv_t_f4f0c * t_6fafc * rE_3 * t_a50ba
+        + 0.5 * sin_phi_i * inv_t_f4f0c * t_5d310 * t_6fafc * rE_3 * t_a50ba
+        + sin_phi_i * t_4c409 * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + w_E_1 * cos_phi_i * t_4c409 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_e640d * inv_sqrt_t_87d8e
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_e640d * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * rE_3 * t_b3b41 * inv_sqrt_t_87d8e;
+    let t_e9ca4 = cos_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - 0.5 * t_14cb3 * cos_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba;
+    let t_7daa2 = t_533b3 * (inv_sqrt_t_f4f0c * t_e640d - 0.5 * t_4c409 * t_7f866 * rE_3)
+        + (inv_sqrt_t_f4f0c * t_b3b41 - 0.5 * t_4c409 * t_5d310 * t_7f866) * t_a2b13
+        - 0.5 * w_E_1 * t_2682e * t_4c409 * t_7f866;
+    let t_a75f5 = t_2682e * (inv_sqrt_t_f4f0c * t_f48c3 - 0.5 * w_E_1 * t_4cb2c * t_7f866)
+        + (inv_sqrt_t_f4f0c * t_9dae4 - 0.5 * t_4cb2c * t_5d310 * t_7f866) * t_a2b13
+        + t_533b3 * (t_5a940 * inv_sqrt_t_f4f0c - 0.5 * t_4cb2c * t_7f866 * rE_3);
+    let t_adb4f = t_a2b13 * t_c3255 + t_2682e * t_f0898 + t_07ef0 * t_533b3;
+    let t_1c2b8 = cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a75f5 * inv_sqrt_t_87d8e;
+    let t_25845 = t_533b3
+            * (0.75 * t_14cb3_sq * t_80944 * rE_3
+                + inv_sqrt_t_f4f0c * t_d907c
+                - 0.5 * t_51325 * t_7f866 * rE_3
+                - t_14cb3 * t_7f866 * t_ee294)
+        + t_85a57 * t_f0898
+        + t_2682e
+            * (0.75 * w_E_1 * t_14cb3_sq * t_80944
+                + t_5d45b * inv_sqrt_t_f4f0c
+                - 0.5 * w_E_1 * t_51325 * t_7f866
+                - t_14cb3 * t_7f866 * t_a6128)
+        + t_762bd * t_c3255
+        + t_07ef0 * t_35d38
+        + (inv_sqrt_t_f4f0c * t_c1ee5
+                + 0.75 * t_14cb3_sq * t_5d310 * t_80944
+                - 0.5 * t_51325 * t_5d310 * t_7f866
+                - t_14cb3 * t_7f866 * t_8839f)
+            * t_a2b13;
+    let t_5d472 = cos_phi_i * inv_sqrt_t_f4f0c * t_762bd * rE_3 * inv_sqrt_t_87d8e
+        + t_35d38 * t_def4d * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * inv_sqrt_t_87d8e;
+    let t_74d3f = inv_sqrt_t_f4f0c * t_8839f * t_e9ca4
+        + inv_sqrt_t_f4f0c
             * rE_3
-            * (inv_sqrt_t_50166 * t_d66ea
-                + 0.75 * t_1cbc9 * t_53871_sq * t_b2edd
-                - t_2e782 * t_53871 * t_e4c1d
-                - 0.5 * t_117c8 * t_1cbc9 * t_2e782)
-        - 0.5 * t_04f86 * t_62df6 * t_7edc1 * t_ffd61
-        - 0.5 * t_04f86 * t_62df6 * t_7c3f1 * t_ba1fb
-        - 0.5 * t_04f86 * t_4befa * t_62df6 * rE_3;
-    let t_8aaec = t_6d760 * t_8b44b
-        + t_720c1
-            * (t_dd80b * inv_sqrt_t_35286
-                + 0.75 * t_04f86_sq * t_b6559 * rE_3
-                - 0.5 * t_5e21e * t_62df6 * rE_3
-                - t_04f86 * t_56896 * t_62df6)
-        + t_099d4
-            * (t_b3215 * inv_sqrt_t_35286
-                + 0.75 * t_04f86_sq * t_b6559 * t_ba1fb
-                - t_04f86 * t_4283f * t_62df6
-                - 0.5 * t_5e21e * t_62df6 * t_ba1fb)
-        + t_3a644 * t_88192
-        + (t_cb264 * inv_sqrt_t_35286
-                + 0.75 * t_04f86_sq * t_b6559 * t_ffd61
-                - t_04f86 * t_62df6 * t_a522c
-                - 0.5 * t_5e21e * t_62df6 * t_ffd61)
-            * t_bd2fe
-        + t_42576 * t_ead61;
-    let t_8bcd7 = cos_phi_i * t_43abb * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_95069 = t_18b9f * t_ba1fb * inv_sqrt_t_35286
-        + (t_3ad51 * inv_sqrt_t_50166 - 0.5 * t_1cbc9 * t_2e782 * t_9ca41) * inv_sqrt_t_35286 * rE_3
-        + (n_rod_1
-                + t_0a8de * cos_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286
-                - 0.5 * cos_phi_i * t_18455 * t_62df6 * inv_sqrt_t_50166 * rE_3
-                - 0.5 * cos_phi_i * t_2e782 * t_9ca41 * inv_sqrt_t_35286 * rE_3)
-            * inv_sqrt_t_35286
-            * t_ffd61;
-    let t_98d7e = -(t_21469 * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3);
-    let t_a6ab8 = t_1cbc9 * t_43abb * inv_sqrt_t_50166;
-    let t_c5cce = (inv_sqrt_t_50166 * t_e3466 - 0.5 * t_1cbc9 * t_2e782 * t_70df6) * inv_sqrt_t_35286 * rE_3
-        + (0.5 * t_2e782 * sin_phi_i * t_70df6 * inv_sqrt_t_35286 * rE_3
-                + 0.5 * sin_phi_i * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * rE_3
-                - sin_phi_i * t_4eaae * inv_sqrt_t_50166 * inv_sqrt_t_35286)
-            * t_ba1fb
-            * inv_sqrt_t_35286
-        + (cos_phi_i * t_4eaae * inv_sqrt_t_50166 * inv_sqrt_t_35286
-                - 0.5 * cos_phi_i * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * rE_3
-                - 0.5 * cos_phi_i * t_2e782 * t_70df6 * inv_sqrt_t_35286 * rE_3)
-            * inv_sqrt_t_35286
-            * t_ffd61;
-    let t_db5fa = cos_phi_i * t_44996 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * t_04f86 * sin_phi_i * t_42576 * t_62df6 * inv_sqrt_t_50166 * rE_3
-        + t_3a644 * inv_sqrt_t_50166 * t_e4c1d
-        + t_1cbc9 * t_60ab0 * inv_sqrt_t_50166
-        + cos_phi_i * t_56896 * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        + 0.5 * t_2e782 * sin_phi_i * t_42576 * t_53871 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * phi_d * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * t_8b44b * inv_sqrt_t_35286 * rE_3
-        - t_01d91 * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_42576 * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - cos_phi_i * t_42576 * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_8b44b * inv_sqrt_t_50166 * rE_3
-        - 0.5 * t_1cbc9 * t_2e782 * t_3a644 * t_53871;
-    let t_1a3e2 = t_720c1 * t_95069;
-    let t_45e77 = t_191ab * t_ba1fb * inv_sqrt_t_35286;
-    let t_48649 = t_5645d * inv_sqrt_t_35286 * rE_3;
-    let t_52921 = t_95069 * t_bd2fe;
-    let t_76a29 = t_099d4 * t_c5cce;
-    let t_8e1d9 = t_5645d * inv_sqrt_t_35286 * t_ffd61;
-    let t_4753e = t_865fe * t_bd2fe
-        + cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
-        + t_49222 * t_8b44b
-        + t_7e440 * t_a522c * inv_sqrt_t_35286
-        + t_db5fa * inv_sqrt_t_35286 * t_ffd61
-        + cos_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * t_cc5e4 * rE_3
-        - sin_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * t_62df6 * t_7e440 * t_ffd61
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
-    let t_59ab7 = t_099d4 * t_95069
-        + t_5645d * t_ba1fb * inv_sqrt_t_35286
-        - sin_phi_i * t_43abb * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_60e71 = t_56896 * t_7e440 * inv_sqrt_t_35286
-        + t_1cbc9 * t_8aaec * inv_sqrt_t_50166
-        + t_db5fa * inv_sqrt_t_35286 * rE_3
-        + t_720c1 * t_865fe
-        + t_3a644 * t_49222
-        + inv_sqrt_t_50166 * t_cc5e4 * t_e4c1d
-        - 0.5 * t_04f86 * t_62df6 * t_7e440 * rE_3
-        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_cc5e4;
-    let t_6c151 = t_52921 + t_8bcd7 + t_8e1d9;
-    let t_6eade = t_45e77 + t_76a29 + t_98d7e;
-    let t_71640 = -1.0 + t_1a3e2 + t_48649 + t_a6ab8;
-    let t_75a08 = t_720c1 * t_c5cce
-        + t_1cbc9 * t_21469 * inv_sqrt_t_50166
-        + t_191ab * inv_sqrt_t_35286 * rE_3;
-    let t_7e8c7 = t_ba1fb * t_db5fa * inv_sqrt_t_35286
-        + t_4283f * t_7e440 * inv_sqrt_t_35286
-        + t_099d4 * t_865fe
-        + 0.5 * t_2e782 * sin_phi_i * t_53871 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
-        + t_42576 * t_49222
-        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * t_cc5e4 * rE_3
-        - 0.5 * t_04f86 * t_62df6 * t_7e440 * t_ba1fb
-        - cos_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
-        - sin_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_a6726 = t_1a3e2 + t_48649 + t_a6ab8;
-    let t_c69a3 = cos_phi_i * t_21469 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        + t_191ab * inv_sqrt_t_35286 * t_ffd61
-        + t_bd2fe * t_c5cce;
-    let t_f436e = t_7e8c7 * t_ba1fb * inv_sqrt_t_35286
-        + t_60e71 * inv_sqrt_t_35286 * rE_3
-        + t_4753e * inv_sqrt_t_35286 * t_ffd61;
-    let t_14036 = lf[26]
-            * (cos_phi_i * pre.cos_theta * p.r
-                + pre.sin_theta * t_d40af
-                + t_6eade * t_e76e8
-                + pre.t_a35d5
-                + t_a4081
-                + t_e9968
-                - t_204c8 * t_c69a3
-                - t_68647 * pre.cos_theta)
-        + (t_d5bbc + t_43ff2 * t_c69a3 - t_75a08 * t_e76e8) * lf[24]
-        + lf[29] * t_75a08
+            * (t_404d2 * inv_sqrt_t_87d8e
+                + 0.75 * t_406fe_sq * t_b4cb1 * t_def4d
+                - t_406fe * t_a50ba * t_cd1c0
+                - 0.5 * t_290f0 * t_a50ba * t_def4d)
+        + t_26dcd * t_5d310 * inv_sqrt_t_f4f0c
+        + t_1b571 * inv_sqrt_t_f4f0c * t_a6128
+        + inv_sqrt_t_f4f0c * t_83fb9 * t_ee294
+        + w_E_1 * t_6fb00 * inv_sqrt_t_f4f0c
+        - 0.5 * t_14cb3 * t_7f866 * t_83fb9 * rE_3
+        - 0.5 * w_E_1 * t_14cb3 * t_1b571 * t_7f866
+        - 0.5 * t_14cb3 * t_5d310 * t_7f866 * t_e9ca4;
+    let t_92224 = (t_d5ee7 * inv_sqrt_t_87d8e - 0.5 * t_a50ba * t_ad415 * t_def4d) * inv_sqrt_t_f4f0c * rE_3
+        + t_5d310
+            * inv_sqrt_t_f4f0c
+            * (cos_phi_i * t_5a940 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
+                + n_rod_1
+                - 0.5 * cos_phi_i * t_4cb2c * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+                - 0.5 * cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_ad415)
+        + w_E_1 * inv_sqrt_t_f4f0c * t_c25a8;
+    let t_c7063 = -(sin_phi_i * inv_sqrt_t_f4f0c * t_7daa2 * rE_3 * inv_sqrt_t_87d8e);
+    let t_d22ef = t_35d38 * t_cd1c0 * inv_sqrt_t_87d8e
+        + t_5216a * t_def4d * inv_sqrt_t_87d8e
+        + cos_phi_i * inv_sqrt_t_f4f0c * t_762bd * t_ee294 * inv_sqrt_t_87d8e
+        + t_0fdf0 * cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * t_85a57 * rE_3 * inv_sqrt_t_87d8e
+        + 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * t_a50ba
+        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_762bd * rE_3 * t_a50ba
+        - 0.5 * t_14cb3 * cos_phi_i * t_762bd * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_85a57 * t_ee294 * inv_sqrt_t_87d8e
+        - sin_phi_i * t_4fde6 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * t_35d38 * t_406fe * t_a50ba * t_def4d
+        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_762bd * rE_3 * inv_sqrt_t_87d8e;
+    let t_d4443 = cos_phi_i * t_6b718 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        + t_db098 * t_def4d * inv_sqrt_t_87d8e
+        - t_0f093 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_da4aa = t_6ab77 * t_def4d * inv_sqrt_t_87d8e
+        + cos_phi_i * t_6a8d3 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - t_114a8 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_f03f0 = t_5d310
+            * inv_sqrt_t_f4f0c
+            * (cos_phi_i * inv_sqrt_t_f4f0c * t_e640d * inv_sqrt_t_87d8e
+                - 0.5 * cos_phi_i * t_4c409 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+                - 0.5 * cos_phi_i * t_6fafc * inv_sqrt_t_f4f0c * rE_3 * t_a50ba)
+        + w_E_1
+            * inv_sqrt_t_f4f0c
+            * (0.5 * sin_phi_i * t_4c409 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+                + 0.5 * sin_phi_i * t_6fafc * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+                - sin_phi_i * inv_sqrt_t_f4f0c * t_e640d * inv_sqrt_t_87d8e)
+        + inv_sqrt_t_f4f0c * rE_3 * (inv_sqrt_t_87d8e * t_f8e0f - 0.5 * t_6fafc * t_a50ba * t_def4d);
+    let t_f37af = inv_sqrt_t_f4f0c * t_83fb9 * rE_3
+        + t_5d310 * inv_sqrt_t_f4f0c * t_e9ca4
+        + w_E_1 * t_1b571 * inv_sqrt_t_f4f0c;
+    let t_faf27 = t_a75f5 * t_def4d * inv_sqrt_t_87d8e;
+    let t_14d66 = inv_sqrt_t_f4f0c * rE_3 * t_da4aa;
+    let t_19421 = t_533b3 * t_92224;
+    let t_5a622 = t_5d310 * inv_sqrt_t_f4f0c * t_da4aa;
+    let t_a7747 = w_E_1 * inv_sqrt_t_f4f0c * t_d4443;
+    let t_b14a2 = t_92224 * t_a2b13;
+    let t_c3b09 = t_2682e * t_f03f0;
+    let t_02815 = t_5d472 * inv_sqrt_t_f4f0c * t_a6128
+        + t_85a57 * t_f37af
+        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * rE_3 * t_adb4f * inv_sqrt_t_87d8e
+        + w_E_1 * inv_sqrt_t_f4f0c * t_d22ef
+        + t_2682e * t_74d3f
+        + 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_adb4f
+        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_14cb3 * t_5d472 * t_7f866
+        - t_25845 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_adb4f * t_ee294 * inv_sqrt_t_87d8e;
+    let t_17491 = -1.0 + t_14d66 + t_19421 + t_faf27;
+    let t_216d4 = t_a7747 + t_c3b09 + t_c7063;
+    let t_2cc68 = t_14d66 + t_19421 + t_faf27;
+    let t_3f8a2 = inv_sqrt_t_f4f0c * rE_3 * t_d4443
+        + t_7daa2 * t_def4d * inv_sqrt_t_87d8e
+        + t_533b3 * t_f03f0;
+    let t_5f544 = t_1c2b8 + t_5a622 + t_b14a2;
+    let t_c96f6 = t_a2b13 * t_f03f0
+        + t_5d310 * inv_sqrt_t_f4f0c * t_d4443
+        + cos_phi_i * inv_sqrt_t_f4f0c * t_7daa2 * rE_3 * inv_sqrt_t_87d8e;
+    let t_ed866 = w_E_1 * inv_sqrt_t_f4f0c * t_da4aa
+        + t_2682e * t_92224
+        - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a75f5 * inv_sqrt_t_87d8e;
+    let t_f45f7 = t_762bd * t_f37af
+        + t_5d310 * inv_sqrt_t_f4f0c * t_d22ef
+        + cos_phi_i * inv_sqrt_t_f4f0c * t_adb4f * t_ee294 * inv_sqrt_t_87d8e
+        + t_5d472 * inv_sqrt_t_f4f0c * t_8839f
+        + t_74d3f * t_a2b13
+        + cos_phi_i * t_25845 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_adb4f
+        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e
+        - 0.5 * t_14cb3 * cos_phi_i * t_7f866 * rE_3 * t_adb4f * inv_sqrt_t_87d8e
+        - 0.5 * t_14cb3 * t_5d310 * t_5d472 * t_7f866;
+    let t_f89cd = t_35d38 * t_f37af
+        + t_533b3 * t_74d3f
+        + t_adb4f * t_cd1c0 * inv_sqrt_t_87d8e
+        + inv_sqrt_t_f4f0c * rE_3 * t_d22ef
+        + t_25845 * t_def4d * inv_sqrt_t_87d8e
+        + t_5d472 * inv_sqrt_t_f4f0c * t_ee294
+        - 0.5 * t_406fe * t_a50ba * t_adb4f * t_def4d
+        - 0.5 * t_14cb3 * t_5d472 * t_7f866 * rE_3;
+    let t_06ee7 = t_5d310 * inv_sqrt_t_f4f0c * t_f45f7
+        + t_02815 * w_E_1 * inv_sqrt_t_f4f0c
+        + inv_sqrt_t_f4f0c * rE_3 * t_f89cd;
+    let t_8e038 = lf[26]
+        * (t_0ce15
+            + s_E * pre.sin_theta
+            + cos_phi_i * pre.cos_theta * p.r
+            + t_567de
+            + t_216d4 * t_9cec0
+            + pre.t_953fd
+            + pre.t_a35d5
+            - t_32f74 * t_c96f6
+            - t_5a81c * pre.cos_theta);
+    let t_4bd9c = (t_dd969 + t_7d92b * t_c96f6 - t_3f8a2 * t_9cec0) * lf[24]
+        + t_8e038
+        + t_3f8a2 * lf[29]
         + lf[25]
             * (pre.t_0c759
+                + pre.t_2e69a
+                + t_5a81c * pre.sin_theta
+                + t_32f74 * t_3f8a2
+                + t_61c10
                 + t_882ec
-                + t_a5ead
-                + t_204c8 * t_75a08
-                + t_68647 * pre.sin_theta
-                + t_d27fd
-                + t_d65b7
-                - t_43ff2 * t_6eade)
-        + (-1.0 + t_45e77 + t_76a29 + t_98d7e) * lf[27]
-        + lf[28] * t_c69a3;
-    let t_248ae = lf[21] * t_59ab7
-        + lf[20]
-            * (t_6c151 * p.rCR * t_ba1fb * inv_sqrt_t_35286
-                + t_7d7a9
-                + t_a3379
-                - t_59ab7 * p.rCR * inv_sqrt_t_35286 * t_ffd61)
-        + t_6c151 * lf[22]
-        + (pre.t_178d2
-                + t_1d6a9
-                + pre.t_2f70a
-                + t_689dc
-                + p.rCR * t_a6726 * inv_sqrt_t_35286 * t_ffd61
-                - t_6c151 * p.rCR * inv_sqrt_t_35286 * rE_3)
-            * lf[18]
-        + t_71640 * lf[23]
-        + lf[19]
-            * (t_16699
-                + t_2e219
-                + t_59ab7 * p.rCR * inv_sqrt_t_35286 * rE_3
-                - p.rCR * t_a6726 * t_ba1fb * inv_sqrt_t_35286);
-    let t_48d4e = t_7e440 * t_cc5e4 * p.ICR33
-        + p.ICR11 * (t_60e71 * t_720c1 + t_099d4 * t_7e8c7 + t_4753e * t_bd2fe)
-        - t_7e440 * p.ICR11 * t_cc5e4;
-    let t_72b9b = (t_1cbc9 * t_60e71 * inv_sqrt_t_50166
-                + cos_phi_i * t_4753e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-                - sin_phi_i * t_7e8c7 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3)
-            * p.ICR11
-        + t_49222 * t_7e440 * p.ICR11
-        - t_49222 * t_7e440 * p.ICR33;
-    let t_8f466 = lf[20]
-            * (p.rCR * t_ba1fb * t_c69a3 * inv_sqrt_t_35286
-                + t_a4081
-                + t_e9968
-                - t_6eade * p.rCR * inv_sqrt_t_35286 * t_ffd61)
-        + (t_6eade * p.rCR * inv_sqrt_t_35286 * rE_3
-                + t_d27fd
-                + t_d65b7
-                - p.rCR * t_75a08 * t_ba1fb * inv_sqrt_t_35286)
+                + t_977c5
+                + t_bfc73
+                - t_216d4 * t_7d92b)
+        + (-1.0 + t_a7747 + t_c3b09 + t_c7063) * lf[27]
+        + lf[28] * t_c96f6;
+    let t_4c047 = (t_977c5
+                + t_bfc73
+                + t_216d4 * p.rCR * inv_sqrt_t_f4f0c * rE_3
+                - w_E_1 * t_3f8a2 * p.rCR * inv_sqrt_t_f4f0c)
             * lf[19]
-        + t_75a08 * lf[23]
-        + t_c69a3 * lf[22]
-        + lf[18]
-            * (p.rCR * t_75a08 * inv_sqrt_t_35286 * t_ffd61
-                + t_d5bbc
-                - p.rCR * t_c69a3 * inv_sqrt_t_35286 * rE_3)
-        + lf[21] * t_6eade;
-    let t_fff3e = t_59ab7 * lf[27]
-        + (t_7d7a9
-                + t_a3379
-                + t_59ab7 * t_e76e8
-                - t_6a1c0 * pre.cos_theta
-                - t_204c8 * t_6c151
+        + lf[22] * t_c96f6
+        + (t_3f8a2 * t_5d310 * p.rCR * inv_sqrt_t_f4f0c
+                + t_dd969
+                - p.rCR * inv_sqrt_t_f4f0c * rE_3 * t_c96f6)
+            * lf[18]
+        + t_3f8a2 * lf[23]
+        + t_216d4 * lf[21]
+        + (t_0ce15
+                + t_567de
+                + w_E_1 * p.rCR * inv_sqrt_t_f4f0c * t_c96f6
+                - t_216d4 * t_5d310 * p.rCR * inv_sqrt_t_f4f0c)
+            * lf[20];
+    let t_5885b = lf[28] * (t_1c2b8 + t_5a622 + pre.sin_theta + t_b14a2)
+        + t_ed866 * lf[27]
+        + lf[24]
+            * (t_5f544 * t_7d92b
+                + t_7ecf0
+                + pre.t_a5a31
+                + pre.t_af328
+                + t_c2dd5
+                + t_f6ec8
+                - cos_phi_i * p.r
+                - t_2cc68 * t_9cec0)
+        + (t_14d66 + t_19421 + pre.minus_cos_theta + t_faf27) * lf[29]
+        + (t_9cec0 * t_ed866
+                + t_c5926
+                + pre.t_d9276
+                + t_fa856
+                - t_02db1 * pre.cos_theta
+                - t_32f74 * t_5f544
                 - sin_phi_i * pre.sin_theta * p.r)
             * lf[26]
-        + lf[28] * (t_52921 + t_8bcd7 + t_8e1d9 + pre.sin_theta)
         + lf[25]
-            * (t_16699
-                + t_2e219
-                + t_204c8 * t_a6726
-                + rB_1
-                + t_6a1c0 * pre.sin_theta
+            * (t_2cc68 * t_32f74
+                + t_1f5c9
+                + t_02db1 * pre.sin_theta
+                + pre.e_flange_1
+                + t_50621
+                + pre.t_a7cba
+                + t_fb9b9
                 - sin_phi_i * pre.cos_theta * p.r
-                - t_43ff2 * t_59ab7)
-        + lf[24]
-            * (t_1d6a9
-                + t_689dc
-                + t_7ecf0
-                + t_43ff2 * t_6c151
-                - t_a6726 * t_e76e8
-                - cos_phi_i * p.r)
-        + lf[29] * (t_1a3e2 + t_48649 + pre.minus_cos_theta + t_a6ab8);
-    let t_9c40f = -(t_48d4e * t_720c1)
-        - p.ICR33 * inv_sqrt_t_35286 * rE_3 * t_f436e
-        - t_1cbc9 * t_72b9b * inv_sqrt_t_50166;
-    let t_ae257 = sin_phi_i * t_72b9b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - t_ba1fb * p.ICR33 * inv_sqrt_t_35286 * t_f436e
-        - t_099d4 * t_48d4e;
-    let t_f9729 = -(p.ICR33 * inv_sqrt_t_35286 * t_f436e * t_ffd61)
-        - t_48d4e * t_bd2fe
-        - cos_phi_i * t_72b9b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_e6680 = oil_cg_2 * pre.cos_theta * Q_port_sq * p.rho * w[5] * t_db4eb
-        + t_13479 * w[2] * p.Mp * t_ee3ee
-        + w[0] * p.Ac * t_40b3f * pre.sin_theta * t_a1fa9
-        + w[2] * (t_a4081 + t_e9968) * t_80bdc * p.MCR
+                - t_7d92b * t_ed866);
+    let t_5c177 = t_5d472 * p.ICR11 * t_f37af
+        + (t_def4d * inv_sqrt_t_87d8e * t_f89cd
+                + cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e * t_f45f7
+                - t_02815 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e)
+            * p.ICR11
+        - t_5d472 * p.ICR33 * t_f37af;
+    let t_78695 = lf[21] * t_ed866
+        + (pre.e_flange_2
+                + pre.t_178d2
+                + pre.t_2f70a
+                + pre.t_af328
+                + t_c2dd5
+                + t_2cc68 * t_5d310 * p.rCR * inv_sqrt_t_f4f0c
+                + t_f6ec8
+                - t_5f544 * p.rCR * inv_sqrt_t_f4f0c * rE_3)
+            * lf[18]
+        + (t_1f5c9
+                + p.rCR * inv_sqrt_t_f4f0c * rE_3 * t_ed866
+                + t_fb9b9
+                - w_E_1 * t_2cc68 * p.rCR * inv_sqrt_t_f4f0c)
+            * lf[19]
+        + lf[20]
+            * (w_E_1 * t_5f544 * p.rCR * inv_sqrt_t_f4f0c
+                + t_c5926
+                + t_fa856
+                - t_5d310 * p.rCR * inv_sqrt_t_f4f0c * t_ed866)
+        + t_5f544 * lf[22]
+        + t_17491 * lf[23];
+    let t_99c95 = t_5d472 * t_adb4f * p.ICR33
+        + p.ICR11 * (t_a2b13 * t_f45f7 + t_533b3 * t_f89cd + t_02815 * t_2682e)
+        - t_5d472 * p.ICR11 * t_adb4f;
+    let t_20edc = -(cos_phi_i * t_5c177 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e)
+        - t_99c95 * t_a2b13
+        - t_06ee7 * t_5d310 * inv_sqrt_t_f4f0c * p.ICR33;
+    let t_8ae44 = sin_phi_i * t_5c177 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - t_2682e * t_99c95
+        - w_E_1 * t_06ee7 * inv_sqrt_t_f4f0c * p.ICR33;
+    let t_eed50 = -(t_5c177 * t_def4d * inv_sqrt_t_87d8e)
+        - t_533b3 * t_99c95
+        - t_06ee7 * inv_sqrt_t_f4f0c * rE_3 * p.ICR33;
+    let t_29229 = oil_cg_2 * pre.cos_theta * Q_port_sq * p.rho * w[5] * t_db4eb
+        + V * oil_cg_2 * p.rho * w[5] * t_d76a4
+        + w[0] * p.Ac * t_68fd2 * pre.sin_theta * t_a1fa9
+        + w[2] * t_97cc8 * p.Mp * t_bc8c4
         + t_08e7a * w[0] * p.Ac * pre.sin_theta * t_f6b19
-        + oil_cg_2 * p.rho * w[5] * V * t_d76a4
+        + w[2] * t_1fa30 * (t_0ce15 + t_567de) * p.MCR
         + w[0] * t_25736 * pre.t_3d10e * pre.cos_theta
+        + t_f4168
         + w[0] * t_12594 * A_port * pre.sin_theta * t_f6b19
+        - t_9188d * (t_977c5 + t_bfc73)
         - w[0]
             * (t_25736 * pre.cos_theta * (t_21acb + pre.t_80e05 + pre.plate_2)
                 + t_25736 * (pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta)
-        - t_773c9 * (t_d27fd + t_d65b7)
-        - 0.5 * w[2] * t_62df6 * p.rCR * t_8ba7e * p.MCR * t_ba1fb * t_d528c
+        - t_4d6d4 * t_68fd2
+        - 0.5 * w_E_1 * w[2] * t_4c409 * p.rCR * t_7f866 * p.MCR * t_c8bc0
         - t_08e7a * w[0] * p.Ac * oil_cg_2 * pre.cos_theta
-        - (t_6eade * t_ba1fb * inv_sqrt_t_35286
-                + t_c69a3 * inv_sqrt_t_35286 * t_ffd61
-                + t_75a08 * inv_sqrt_t_35286 * rE_3)
-            * lf[3]
-        - t_211aa * t_40b3f
         - w[0]
             * (-(t_25736 * pre.cos_theta * (t_21acb + pre.t_438eb + pre.t_9a937 + pre.plate_2))
                 - t_25736 * pre.sin_theta * (pre.t_0b61e + pre.t_1a4ff + pre.t_92304 + t_c058f))
         - w[0]
             * (p.Ac * pre.t_467e2 * pre.cos_theta * t_a1fa9
                 + p.Ac * pre.t_803d9 * pre.sin_theta * t_a1fa9)
-        - w[2] * t_6eade * t_ae257
+        - w[2] * t_3f8a2 * t_eed50
         - Q_port_sq * pre.sin_theta * p.rho * w[5] * t_db4eb * t_f6b19
-        - w[0]
-            * (t_08e7a
-                    * p.Ac
-                    * pre.cos_theta
-                    * (pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_f5c5d)
-                + t_08e7a
-                    * p.Ac
-                    * (pre.t_0c759 + t_a5ead + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
-                    * pre.sin_theta)
         - w[2] * (t_3020d * sin_phi_i - cos_phi_i * t_b70fa)
-        - w[8] * t_8f466
-        - t_0554f * t_f6b19
-        - w[2] * t_c69a3 * t_f9729
-        - w[0] * t_13479 * p.Ac * pre.cos_theta * t_a1fa9
+        - w[2] * t_20edc * t_c96f6
+        - w[8] * t_4c047
+        - w[0] * p.Ac * pre.cos_theta * t_a1fa9 * t_bc8c4
+        - lf[3]
+            * (t_5d310 * inv_sqrt_t_f4f0c * t_c96f6
+                + w_E_1 * t_216d4 * inv_sqrt_t_f4f0c
+                + t_3f8a2 * inv_sqrt_t_f4f0c * rE_3)
+        - w[2] * t_216d4 * t_8ae44
+        - t_cb855 * t_f6b19
+        - w[8] * t_4bd9c
+        - w[5] * (sin_phi_i * t_d6da5 - t_0a5d2 * cos_phi_i)
         - w[0] * t_25736 * pre.sin_theta * pre.t_cc591
-        - (sin_phi_i * t_88645 - cos_phi_i * t_7eda6) * w[5]
-        - t_14036 * w[8]
+        - w[8]
+            * (lf[31] * (pre.t_0b61e + pre.e_barrel_3 + t_59e24 + pre.t_9f9b9 + pre.t_f7486)
+                + t_5a81c * pre.cos_theta * lf[32])
         - w[0]
             * (A_port * t_81de1 * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304)
                 + A_port * pre.cos_theta * t_81de1 * (t_5e0fe + pre.t_80e05 + pre.plate_2))
-        - w[0] * t_12594 * A_port * oil_cg_2 * pre.cos_theta
-        - w[2] * t_75a08 * t_9c40f
-        - w[8]
-            * (lf[31] * (pre.t_0b61e + t_c1473 + pre.t_f7486)
-                + lf[32] * t_68647 * pre.cos_theta);
-    let t_f30b7 = cos_phi_i * p.rho * w[5] * p.r * V * t_f819c
+        - w[0] * t_12594 * A_port * oil_cg_2 * pre.cos_theta;
+    let t_824db = pre.sin_theta
+            * w[5]
+            * (0.5 * V * pre.sin_theta * p.rho * t_c2fa7 * pre.rp_sq
+                - t_0a5d2 * sin_phi_i * pre.cos_theta
+                - cos_phi_i * pre.cos_theta * t_d6da5)
+        + w[2] * t_1fa30 * (t_c5926 + t_fa856) * p.MCR
         + w[0] * t_25736 * pre.inv_Mos * pre.cos_theta * p.barrel_unbalance * pre.t_cd1ca
-        + w[0] * t_107a0 * p.Ac * pre.sin_theta * t_a1fa9
-        + w[2] * t_80bdc * p.MCR * (t_7d7a9 + t_a3379)
-        + sin_phi_i * pre.sin_theta * p.rho * w[5] * p.r * V * t_d76a4
-        + t_0a8de * w[2] * p.Mp * t_ee3ee
-        + w[2] * cos_phi_i * p.Mp * p.r * t_f819c
-        + w[2] * p.MCR * (t_1d6a9 + t_689dc + t_7ecf0) * t_d528c
+        + w[0] * p.Ac * t_3c04b * pre.sin_theta * t_a1fa9
+        + w[2] * (t_8d65b + pre.t_918ca + t_ec9f7) * p.Mp * (pre.t_6d8a5 + t_9fb65)
+        + sin_phi_i * V * pre.sin_theta * p.rho * w[5] * p.r * t_d76a4
+        + w[2] * t_5a940 * t_97cc8 * p.Mp
+        + cos_phi_i * V * p.rho * w[5] * p.r * (t_8d65b + t_ec9f7)
+        + t_902c8
         + w[2]
             * (pre.sin_theta * p.Ip33 * t_c2fa7
                 - sin_phi_i * pre.cos_theta * t_b70fa
                 - cos_phi_i * t_3020d * pre.cos_theta)
             * pre.sin_theta
-        + pre.sin_theta
-            * (0.5 * pre.sin_theta * p.rho * t_c2fa7 * V * pre.rp_sq
-                - cos_phi_i * pre.cos_theta * t_88645
-                - sin_phi_i * pre.cos_theta * t_7eda6)
+        + w[2] * p.MCR * (t_7ecf0 + pre.t_af328 + t_c2dd5 + t_f6ec8) * t_c8bc0
+        - lf[3]
+            * (w_E_1 * inv_sqrt_t_f4f0c * t_ed866
+                + t_5d310 * t_5f544 * inv_sqrt_t_f4f0c
+                + t_17491 * inv_sqrt_t_f4f0c * rE_3)
+        - sin_phi_i * pre.cos_theta * p.r * t_cb855
+        - w[8] * t_78695
+        - pre.cos_theta
             * w[5]
-        - t_0554f * sin_phi_i * pre.cos_theta * p.r
-        - w[8] * t_fff3e
-        - t_248ae * w[8]
-        - (t_71640 * inv_sqrt_t_35286 * rE_3
-                + t_6c151 * inv_sqrt_t_35286 * t_ffd61
-                + t_59ab7 * t_ba1fb * inv_sqrt_t_35286)
-            * lf[3]
-        - (t_16699 + t_2e219 + rB_1) * t_773c9
-        - w[2] * t_9c40f * t_a6726
-        - w[0] * t_0a8de * p.Ac * pre.cos_theta * t_a1fa9
+            * (-(0.5 * V * pre.cos_theta * p.rho * t_c2fa7 * pre.rp_sq)
+                - t_0a5d2 * sin_phi_i * pre.sin_theta
+                - cos_phi_i * pre.sin_theta * t_d6da5)
+        - t_9188d * (t_1f5c9 + pre.e_flange_1 + t_50621 + t_fb9b9)
+        - w[0] * p.Ac * t_5a940 * pre.cos_theta * t_a1fa9
+        - t_3c04b * t_4d6d4
         - w[2]
             * (-(cos_phi_i * t_3020d * pre.sin_theta)
                 - pre.cos_theta * p.Ip33 * t_c2fa7
                 - sin_phi_i * pre.sin_theta * t_b70fa)
             * pre.cos_theta
-        - w[8] * t_a4d94
-        - w[2] * t_59ab7 * t_ae257
-        - (-(0.5 * pre.cos_theta * p.rho * t_c2fa7 * V * pre.rp_sq)
-                - cos_phi_i * t_88645 * pre.sin_theta
-                - sin_phi_i * t_7eda6 * pre.sin_theta)
-            * pre.cos_theta
-            * w[5]
+        - w[2] * t_8ae44 * t_ed866
+        - w[8] * t_5885b
+        - w[2] * t_20edc * t_5f544
         - w[0] * pre.t_1c73e * t_25736 * pre.inv_Mos * pre.sin_theta * p.barrel_unbalance
-        - t_107a0 * t_211aa
-        - w[2] * t_6c151 * t_f9729;
-    [t_f30b7, t_e6680]
+        - w[2] * t_2cc68 * t_eed50;
+    [t_824db, t_29229]
 }
 /// Dynamics `generalized inertia over i`, one of the family over `i`.
 ///
 /// The generalized inertia of a member of the family over `i`, row-major: the derivative of its
 /// generalized forces with respect to the coordinates' accelerations.
 ///
-/// From `family i / dynamics generalized inertia over i`. Operations: 1076.
+/// From `family i / dynamics generalized inertia over i`. Operations: 1186.
 #[must_use]
 pub fn generalized_inertia_i(
     p: &crate::Params,
@@ -1075,303 +1239,345 @@ pub fn generalized_inertia_i(
     let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
-    let rB_2 = -(cos_phi_i * p.R);
     let t_17061 = -(sin_phi_i * p.R);
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rB_1 = sin_phi_i * p.R;
     let t_5e0fe = -(cos_phi_i * pre.cos_theta * p.r);
     let t_7ecf0 = cos_phi_i * p.R;
     let t_875f7 = cos_phi_i * pre.sin_theta * p.r;
-    let rE_1 = sin_phi_i * p.r;
+    let t_882ec = -(cos_phi_i * pre.sin_theta * p.r);
+    let port_1 = sin_phi_i * p.r;
+    let t_9fb65 = cos_phi_i * p.r;
+    let t_ab9ff = sin_phi_i * pre.sin_theta * p.r;
     let t_de786 = sin_phi_i * pre.cos_theta * p.r;
+    let w_E_1 = t_17061 + pre.t_84dc6 + port_1 + pre.e_barrel_1;
+    let t_204fb = pre.e_barrel_2 + t_5e0fe + pre.rI_2;
+    let t_22894 = pre.t_761dc + t_875f7 + pre.t_9f9b9;
     let oil_cg_2 = pre.t_06523 + t_5e0fe + pre.plate_2;
-    let t_ba1fb = t_17061 + rE_1;
-    let t_bda9f = rB_2 + cos_phi_i * p.r;
+    let w_E_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + p.Lis + t_882ec;
+    let w_E_2 = pre.e_barrel_2 + t_5e0fe + t_7ecf0 + pre.t_c999f + pre.rI_2;
+    let t_82ca1 = pre.t_9a248 + t_ab9ff;
+    let t_8b1f3 = t_17061 + pre.t_84dc6 + t_de786 + pre.t_fa4d0;
+    let t_f48c3 = pre.t_6d8a5 + t_9fb65 + pre.t_c5e6b - cos_phi_i * p.R;
     let t_f6b19 = t_875f7 + pre.t_dac2e + pre.t_df3ce;
+    let w_E_1_sq = w_E_1.powi(2);
     let t_a769c = pre.t_29fdc
         + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
         + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
         + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
         - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
-    let t_ba1fb_sq = t_ba1fb.powi(2);
+    let t_bb116 = w_E_3 * pre.cos_theta - w_E_2 * pre.sin_theta;
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         + pre.LCR_sq
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.minus_r_sq
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let sqrt_t_b2ff6 = t_b2ff6.sqrt();
+    let t_6db5f = 2.0
+            * t_bb116
+            * (t_204fb * pre.cos_theta
+                - w_E_3 * pre.sin_theta
+                - pre.cos_theta * w_E_2
+                - t_22894 * pre.sin_theta)
+        - 2.0 * t_204fb * w_E_3
+        - 2.0 * t_22894 * w_E_2;
+    let t_8b244 = pre.LCR_sq
+        + t_bb116.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1_sq;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_d40af = pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + sqrt_t_b2ff6;
-    let t_68647 = pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta;
-    let z = pre.t_bee27 + pre.t_db498 - sqrt_t_b2ff6 - cos_phi_i * p.R * pre.sin_theta;
+    let inv_sqrt_t_8b244 = 1.0 / t_8b244.sqrt();
+    let t_2c267 = 0.5
+        * inv_sqrt_t_8b244
+        * (2.0 * (pre.cos_theta * t_82ca1 - t_8b1f3 * pre.sin_theta) * t_bb116
+            - 2.0 * w_E_1 * t_f48c3
+            - 2.0 * w_E_2 * t_8b1f3
+            - 2.0 * w_E_3 * t_82ca1);
     let t_6a1c0 = 0.5
             * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
                 - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
                 - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
             * inv_sqrt_t_b2ff6
         - sin_phi_i * p.R * pre.sin_theta;
-    let t_98ce9 = -(pre.cos_theta * t_d40af);
-    let t_f5c5d = -(pre.sin_theta * t_d40af);
-    let t_1b136 = -(t_6a1c0 * pre.sin_theta);
-    let t_3615f = t_68647 * pre.cos_theta;
-    let t_c1473 = -(t_68647 * pre.sin_theta);
-    let rE_3 = pre.t_0c759
-        + p.Ry
-        + p.Lis
-        + pre.cos_theta * t_d40af
-        - cos_phi_i * pre.sin_theta * p.r;
-    let t_ffd61 = t_5e0fe + t_7ecf0 + pre.rI_2 + t_f5c5d;
-    let t_0a8de = sin_phi_i * pre.sin_theta * p.r + t_6a1c0 * pre.cos_theta;
-    let t_107a0 = t_1b136 + t_de786;
-    let t_13479 = t_3615f + t_5e0fe + pre.t_9dcc0 + pre.rI_2 + t_f5c5d;
-    let t_23687 = pre.t_761dc + t_875f7 + t_98ce9 + t_c1473;
-    let t_40b3f = pre.t_761dc + t_875f7 + t_98ce9 + pre.t_b20ab + t_c1473;
-    let t_4eaae = t_3615f + t_5e0fe + pre.rI_2 + t_f5c5d;
+    let s_E = if pre.t_b58f3 > 0.0 {
+        w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
+    let t_02db1 = if pre.t_b58f3 > 0.0 {
+        t_2c267 + t_8b1f3 * pre.sin_theta - pre.cos_theta * t_82ca1
+    } else {
+        t_6a1c0
+    };
+    let t_5a81c = if pre.t_b58f3 > 0.0 {
+        t_22894 * pre.sin_theta
+            + 0.5 * inv_sqrt_t_8b244 * t_6db5f
+            + pre.cos_theta * w_E_2
+            + w_E_3 * pre.sin_theta
+            - t_204fb * pre.cos_theta
+    } else {
+        pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
+    };
+    let t_75186 = -(s_E * pre.sin_theta);
+    let t_baf41 = -(pre.cos_theta * s_E);
+    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
+    let t_4fc49 = -(t_02db1 * pre.sin_theta);
+    let t_59e24 = -(t_5a81c * pre.sin_theta);
+    let t_5d310 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_7ecf0 + pre.t_c999f + pre.rI_2;
+    let t_935be = t_5a81c * pre.cos_theta;
+    let rE_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + pre.cos_theta * s_E + p.Lis + t_882ec;
     let rE_3_sq = rE_3.powi(2);
-    let t_b6c9d = t_17061 + t_1b136 + t_de786;
-    let V = p.Ac * z + p.Vfixed + pre.t_60343;
-    let t_233e5 = sin_phi_i * pre.cos_theta * p.rho * w[5] * p.r * V * t_f6b19;
-    let t_23abd = t_0a8de * t_13479 * w[2] * p.Mp;
-    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb_sq;
-    let t_6455a = t_107a0 * w[2] * t_40b3f * p.Mp;
-    let t_f4d2b = sin_phi_i * oil_cg_2 * pre.sin_theta * p.rho * w[5] * p.r * V;
-    let t_18455 = 2.0 * t_b6c9d * t_ffd61
-        + 2.0 * t_0a8de * rE_3
-        + 2.0 * t_ba1fb * t_bda9f;
-    let t_8ba7e = 2.0 * t_4eaae * rE_3 + 2.0 * t_23687 * t_ffd61;
-    let inv_t_35286_sq = 1.0 / t_35286.powi(2);
-    let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
-    let inv_t_35286 = 1.0 / t_35286;
-    let t_62df6 = inv_sqrt_t_35286 / t_35286;
-    let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
-    let t_39e48 = p.rCR * t_b6c9d * inv_sqrt_t_35286
-        + rB_1
-        - 0.5 * t_18455 * t_62df6 * p.rCR * t_ffd61;
-    let t_3ad51 = sin_phi_i * inv_sqrt_t_35286 * t_ffd61
-        + sin_phi_i * t_bda9f * inv_sqrt_t_35286
-        + 0.5 * cos_phi_i * t_18455 * t_62df6 * t_ffd61
-        + cos_phi_i * t_ba1fb * inv_sqrt_t_35286
-        - 0.5 * t_18455 * sin_phi_i * t_62df6 * t_ba1fb
-        - cos_phi_i * t_b6c9d * inv_sqrt_t_35286;
-    let t_7678c = t_4eaae * p.rCR * inv_sqrt_t_35286
-        - 0.5 * t_62df6 * p.rCR * t_8ba7e * rE_3;
-    let t_a27ef = t_0a8de * p.rCR * inv_sqrt_t_35286
-        - 0.5 * t_18455 * t_62df6 * p.rCR * rE_3;
-    let t_a47c3 = p.rCR * t_bda9f * inv_sqrt_t_35286
-        + t_7ecf0
-        - 0.5 * t_18455 * t_62df6 * p.rCR * t_ba1fb;
-    let t_b8bec = t_23687 * p.rCR * inv_sqrt_t_35286
-        - 0.5 * t_62df6 * p.rCR * t_8ba7e * t_ffd61;
-    let t_e3466 = 0.5 * cos_phi_i * t_62df6 * t_8ba7e * t_ffd61
-        - 0.5 * sin_phi_i * t_62df6 * t_8ba7e * t_ba1fb
-        - cos_phi_i * t_23687 * inv_sqrt_t_35286;
-    let t_2b452 = w[2] * t_39e48 * p.MCR * t_b8bec;
-    let t_33108 = -(0.5 * w[2] * t_62df6 * p.rCR * t_8ba7e * p.MCR * t_a47c3 * t_ba1fb);
-    let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
-    let t_9bfbc = w[2] * t_7678c * p.MCR * t_a27ef;
-    let t_70df6 = 2.0 * t_4eaae * rE_3 * inv_t_35286
-        + 2.0 * t_1cbc9 * t_e3466
-        - rE_3_sq * t_8ba7e * inv_t_35286_sq;
-    let t_9ca41 = 2.0 * t_0a8de * rE_3 * inv_t_35286
-        + 2.0 * t_1cbc9 * t_3ad51
-        - t_18455 * rE_3_sq * inv_t_35286_sq;
-    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
-    let t_2e782 = inv_sqrt_t_50166 / t_50166;
-    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3);
-    let t_939c3 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
-    let t_099d4 = t_939c3 - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
-    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
-    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
-    let t_1854b = t_1cbc9 * inv_sqrt_t_50166 * t_bda9f * inv_sqrt_t_35286
-        + 2.0 * t_0a8de * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + t_3ad51 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
-        + t_939c3
-        - 0.5 * t_2e782 * sin_phi_i * rE_3_sq * t_9ca41 * inv_t_35286
-        - t_18455 * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - 0.5 * t_1cbc9 * t_2e782 * t_9ca41 * t_ba1fb * inv_sqrt_t_35286
-        - 0.5 * t_18455 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb;
-    let t_18b9f = 0.5 * t_2e782 * sin_phi_i * t_9ca41 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * t_18455 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - t_0a8de * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - cos_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_45168 = 2.0 * t_0a8de * cos_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + 0.5 * t_18455 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ffd61
-        + 0.5 * t_1cbc9 * t_2e782 * t_9ca41 * inv_sqrt_t_35286 * t_ffd61
-        - sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - 0.5 * cos_phi_i * t_2e782 * rE_3_sq * t_9ca41 * inv_t_35286
-        - t_3ad51 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61
-        - cos_phi_i * t_18455 * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - t_1cbc9 * inv_sqrt_t_50166 * t_b6c9d * inv_sqrt_t_35286;
-    let t_4548e = 2.0 * sin_phi_i * t_4eaae * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 * t_e3466
-        - 0.5 * t_2e782 * sin_phi_i * rE_3_sq * t_70df6 * inv_t_35286
-        - 0.5 * t_1cbc9 * t_2e782 * t_70df6 * t_ba1fb * inv_sqrt_t_35286
-        - sin_phi_i * rE_3_sq * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq
-        - 0.5 * t_1cbc9 * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * t_ba1fb;
-    let t_52414 = 0.5 * t_2e782 * sin_phi_i * t_9ca41 * rE_3 * inv_t_35286 * t_ffd61
-        + 0.5 * cos_phi_i * t_2e782 * t_9ca41 * t_ba1fb * rE_3 * inv_t_35286
-        + t_18455 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + cos_phi_i * t_18455 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        + sin_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        - t_0a8de * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
-        - cos_phi_i * inv_sqrt_t_50166 * t_bda9f * rE_3 * inv_t_35286
-        - cos_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        - sin_phi_i * inv_sqrt_t_50166 * t_b6c9d * rE_3 * inv_t_35286
-        - t_0a8de * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286;
-    let t_bf607 = 0.5 * t_2e782 * sin_phi_i * t_70df6 * rE_3 * inv_t_35286 * t_ffd61
-        + sin_phi_i * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + 0.5 * cos_phi_i * t_2e782 * t_70df6 * t_ba1fb * rE_3 * inv_t_35286
-        + cos_phi_i * t_8ba7e * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        - t_23687 * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - cos_phi_i * t_4eaae * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
-        - sin_phi_i * t_4eaae * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61;
-    let t_d10c5 = 2.0 * cos_phi_i * t_4eaae * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + 0.5 * t_1cbc9 * t_2e782 * t_70df6 * inv_sqrt_t_35286 * t_ffd61
-        + 0.5 * t_1cbc9 * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * t_ffd61
-        - inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e3466 * t_ffd61
-        - 0.5 * cos_phi_i * t_2e782 * rE_3_sq * t_70df6 * inv_t_35286
-        - cos_phi_i * rE_3_sq * t_8ba7e * inv_sqrt_t_50166 * inv_t_35286_sq
-        - t_1cbc9 * t_23687 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
-    let t_21469 = t_720c1 * (t_4eaae * inv_sqrt_t_35286 - 0.5 * t_62df6 * t_8ba7e * rE_3)
-        + t_bd2fe * (t_23687 * inv_sqrt_t_35286 - 0.5 * t_62df6 * t_8ba7e * t_ffd61)
-        - 0.5 * t_099d4 * t_62df6 * t_8ba7e * t_ba1fb;
-    let t_43abb = (t_b6c9d * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * t_ffd61) * t_bd2fe
-        + t_720c1 * (t_0a8de * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * rE_3)
-        + t_099d4 * (t_bda9f * inv_sqrt_t_35286 - 0.5 * t_18455 * t_62df6 * t_ba1fb);
-    let t_191ab = t_1cbc9 * inv_sqrt_t_50166 * t_bf607
-        + cos_phi_i * t_4548e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * inv_sqrt_t_50166 * t_d10c5 * inv_sqrt_t_35286 * rE_3;
-    let t_5645d = t_1cbc9 * t_52414 * inv_sqrt_t_50166
-        + cos_phi_i * t_1854b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_45168 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_95069 = t_18b9f * t_ba1fb * inv_sqrt_t_35286
-        + (t_3ad51 * inv_sqrt_t_50166 - 0.5 * t_1cbc9 * t_2e782 * t_9ca41) * inv_sqrt_t_35286 * rE_3
-        + (n_rod_1
-                + t_0a8de * cos_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286
-                - 0.5 * cos_phi_i * t_18455 * t_62df6 * inv_sqrt_t_50166 * rE_3
-                - 0.5 * cos_phi_i * t_2e782 * t_9ca41 * inv_sqrt_t_35286 * rE_3)
-            * inv_sqrt_t_35286
-            * t_ffd61;
-    let t_c5cce = (inv_sqrt_t_50166 * t_e3466 - 0.5 * t_1cbc9 * t_2e782 * t_70df6) * inv_sqrt_t_35286 * rE_3
-        + (0.5 * t_2e782 * sin_phi_i * t_70df6 * inv_sqrt_t_35286 * rE_3
-                + 0.5 * sin_phi_i * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * rE_3
-                - sin_phi_i * t_4eaae * inv_sqrt_t_50166 * inv_sqrt_t_35286)
-            * t_ba1fb
-            * inv_sqrt_t_35286
-        + (cos_phi_i * t_4eaae * inv_sqrt_t_50166 * inv_sqrt_t_35286
-                - 0.5 * cos_phi_i * t_62df6 * t_8ba7e * inv_sqrt_t_50166 * rE_3
-                - 0.5 * cos_phi_i * t_2e782 * t_70df6 * inv_sqrt_t_35286 * rE_3)
-            * inv_sqrt_t_35286
-            * t_ffd61;
-    let t_59ab7 = t_099d4 * t_95069
-        + t_5645d * t_ba1fb * inv_sqrt_t_35286
-        - sin_phi_i * t_43abb * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_6c151 = t_95069 * t_bd2fe
-        + cos_phi_i * t_43abb * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        + t_5645d * inv_sqrt_t_35286 * t_ffd61;
-    let t_6eade = t_191ab * t_ba1fb * inv_sqrt_t_35286
-        + t_099d4 * t_c5cce
-        - t_21469 * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_75a08 = t_720c1 * t_c5cce
-        + t_1cbc9 * t_21469 * inv_sqrt_t_50166
-        + t_191ab * inv_sqrt_t_35286 * rE_3;
-    let t_a6726 = t_720c1 * t_95069
-        + t_5645d * inv_sqrt_t_35286 * rE_3
-        + t_1cbc9 * t_43abb * inv_sqrt_t_50166;
-    let t_c69a3 = cos_phi_i * t_21469 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        + t_191ab * inv_sqrt_t_35286 * t_ffd61
-        + t_bd2fe * t_c5cce;
-    let t_2ed49 = t_6eade * t_ba1fb * inv_sqrt_t_35286
-        + t_c69a3 * inv_sqrt_t_35286 * t_ffd61
-        + t_75a08 * inv_sqrt_t_35286 * rE_3;
-    let t_9fdec = t_6c151 * t_bd2fe + t_099d4 * t_59ab7 + t_720c1 * t_a6726;
-    let t_a851e = t_720c1 * t_75a08 + t_099d4 * t_6eade + t_bd2fe * t_c69a3;
-    let t_ad205 = t_6c151 * inv_sqrt_t_35286 * t_ffd61
-        + t_59ab7 * t_ba1fb * inv_sqrt_t_35286
-        + t_a6726 * inv_sqrt_t_35286 * rE_3;
-    let t_b5fee = t_1cbc9 * t_75a08 * inv_sqrt_t_50166
-        + cos_phi_i * inv_sqrt_t_50166 * t_c69a3 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_6eade * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_ed62f = cos_phi_i * t_6c151 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        + t_1cbc9 * inv_sqrt_t_50166 * t_a6726
-        - sin_phi_i * t_59ab7 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_3832e = -(p.ICR11 * t_9fdec * t_bd2fe)
-        - t_ad205 * p.ICR33 * inv_sqrt_t_35286 * t_ffd61
-        - cos_phi_i * p.ICR11 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ed62f * rE_3;
-    let t_59a73 = -(t_2ed49 * p.ICR33 * inv_sqrt_t_35286 * rE_3)
-        - t_720c1 * p.ICR11 * t_a851e
-        - t_1cbc9 * p.ICR11 * inv_sqrt_t_50166 * t_b5fee;
-    let t_7a92c = -(cos_phi_i * p.ICR11 * inv_sqrt_t_50166 * t_b5fee * inv_sqrt_t_35286 * rE_3)
-        - t_2ed49 * p.ICR33 * inv_sqrt_t_35286 * t_ffd61
-        - p.ICR11 * t_a851e * t_bd2fe;
-    let t_9db83 = sin_phi_i * p.ICR11 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ed62f * rE_3
-        - t_ad205 * t_ba1fb * p.ICR33 * inv_sqrt_t_35286
-        - t_099d4 * p.ICR11 * t_9fdec;
-    let t_9e722 = -(t_1cbc9 * p.ICR11 * inv_sqrt_t_50166 * t_ed62f)
-        - t_720c1 * p.ICR11 * t_9fdec
-        - t_ad205 * p.ICR33 * inv_sqrt_t_35286 * rE_3;
-    let t_bc9ab = sin_phi_i * p.ICR11 * inv_sqrt_t_50166 * t_b5fee * inv_sqrt_t_35286 * rE_3
-        - t_2ed49 * t_ba1fb * p.ICR33 * inv_sqrt_t_35286
-        - t_099d4 * p.ICR11 * t_a851e;
-    let t_30687 = 0.5 * p.rho * w[5] * V * pre.rp_sq
-        + w[2] * t_0a8de.powi(2) * p.Mp
-        + w[2] * p.Ip33
-        + w[2] * t_107a0.powi(2) * p.Mp
-        + w[2] * t_a27ef.powi(2) * p.MCR
-        + w[2] * p.MCR * t_39e48.powi(2)
-        + w[2] * t_a47c3.powi(2) * p.MCR
-        + p.rho * w[5] * V * pre.r_sq
-        + w[2] * cos_phi_i_sq * p.Mp * pre.r_sq
-        - w[2] * t_3832e * t_6c151
-        - w[2] * t_59ab7 * t_9db83
-        - w[2] * t_9e722 * t_a6726;
-    let t_d1121 = t_f6b19.powi(2) * p.rho * w[5] * V
-        + w[2] * p.MCR * t_b8bec.powi(2)
-        + oil_cg_2.powi(2) * p.rho * w[5] * V
-        + w[2] * p.Mp * t_13479.powi(2)
-        + w[2] * t_7678c.powi(2) * p.MCR
+    let t_3c04b = t_4fc49 + t_de786 + pre.t_fa4d0;
+    let t_5a940 = t_02db1 * pre.cos_theta + pre.t_9a248 + t_ab9ff;
+    let t_68fd2 = t_59e24 + pre.t_761dc + t_875f7 + pre.t_9f9b9 + pre.t_b20ab + t_baf41;
+    let t_9dae4 = t_17061 + t_4fc49 + pre.t_84dc6 + t_de786 + pre.t_fa4d0;
+    let t_b3b41 = t_59e24 + pre.t_761dc + t_875f7 + pre.t_9f9b9 + t_baf41;
+    let t_bc8c4 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_935be + pre.t_9dcc0 + pre.rI_2;
+    let t_e640d = pre.e_barrel_2 + t_5e0fe + t_75186 + t_935be + pre.rI_2;
+    let V = p.Vfixed + pre.t_60343 + z * p.Ac;
+    let t_7fbf0 = w[2] * t_5a940 * p.Mp * t_bc8c4;
+    let t_a7d29 = w[2] * t_3c04b * t_68fd2 * p.Mp;
+    let t_f4f0c = rE_3_sq + t_5d310.powi(2) + w_E_1_sq;
+    let t_2b365 = sin_phi_i * V * pre.cos_theta * p.rho * w[5] * p.r * t_f6b19;
+    let t_32575 = sin_phi_i * V * oil_cg_2 * pre.sin_theta * p.rho * w[5] * p.r;
+    let inv_t_f4f0c = 1.0 / t_f4f0c;
+    let t_4c409 = 2.0 * rE_3 * t_e640d + 2.0 * t_5d310 * t_b3b41;
+    let t_4cb2c = 2.0 * t_5a940 * rE_3
+        + 2.0 * w_E_1 * t_f48c3
+        + 2.0 * t_5d310 * t_9dae4;
+    let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
+    let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
+    let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
+    let t_def4d = w_E_1 * sin_phi_i * inv_sqrt_t_f4f0c - cos_phi_i * t_5d310 * inv_sqrt_t_f4f0c;
+    let t_2fbda = t_5a940 * p.rCR * inv_sqrt_t_f4f0c
+        - 0.5 * t_4cb2c * p.rCR * t_7f866 * rE_3;
+    let t_43792 = p.rCR * inv_sqrt_t_f4f0c * t_e640d
+        - 0.5 * t_4c409 * p.rCR * t_7f866 * rE_3;
+    let t_b7f35 = t_7ecf0
+        + pre.t_af328
+        + p.rCR * inv_sqrt_t_f4f0c * t_f48c3
+        - 0.5 * w_E_1 * t_4cb2c * p.rCR * t_7f866;
+    let t_d5ee7 = w_E_1 * cos_phi_i * inv_sqrt_t_f4f0c
+        + 0.5 * cos_phi_i * t_4cb2c * t_5d310 * t_7f866
+        + sin_phi_i * inv_sqrt_t_f4f0c * t_f48c3
+        + sin_phi_i * t_5d310 * inv_sqrt_t_f4f0c
+        - cos_phi_i * inv_sqrt_t_f4f0c * t_9dae4
+        - 0.5 * w_E_1 * sin_phi_i * t_4cb2c * t_7f866;
+    let t_e73c8 = p.rCR * inv_sqrt_t_f4f0c * t_b3b41
+        - 0.5 * t_4c409 * t_5d310 * p.rCR * t_7f866;
+    let t_f8e0f = 0.5 * cos_phi_i * t_4c409 * t_5d310 * t_7f866
+        - 0.5 * w_E_1 * sin_phi_i * t_4c409 * t_7f866
+        - cos_phi_i * inv_sqrt_t_f4f0c * t_b3b41;
+    let t_fb564 = p.rCR * inv_sqrt_t_f4f0c * t_9dae4
+        + pre.e_flange_1
+        + sin_phi_i * p.R
+        - 0.5 * t_4cb2c * t_5d310 * p.rCR * t_7f866;
+    let t_2e937 = w[2] * p.MCR * t_e73c8 * t_fb564;
+    let t_87d8e = t_def4d.powi(2) + rE_3_sq * inv_t_f4f0c;
+    let t_a123e = -(0.5 * w_E_1 * w[2] * t_4c409 * p.rCR * t_7f866 * p.MCR * t_b7f35);
+    let t_c5fc5 = w[2] * t_2fbda * t_43792 * p.MCR;
+    let t_6fafc = 2.0 * inv_t_f4f0c * rE_3 * t_e640d
+        + 2.0 * t_def4d * t_f8e0f
+        - rE_3_sq * t_4c409 * inv_t_f4f0c_sq;
+    let t_ad415 = 2.0 * inv_t_f4f0c * t_5a940 * rE_3
+        + 2.0 * t_d5ee7 * t_def4d
+        - rE_3_sq * t_4cb2c * inv_t_f4f0c_sq;
+    let inv_sqrt_t_87d8e = 1.0 / t_87d8e.sqrt();
+    let t_1e8bf = cos_phi_i * rE_3_sq * inv_t_f4f0c * inv_sqrt_t_87d8e;
+    let t_a50ba = inv_sqrt_t_87d8e / t_87d8e;
+    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e);
+    let t_2682e = t_1e8bf - t_5d310 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e;
+    let t_533b3 = -(sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e)
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_a2b13 = w_E_1 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
+        + rE_3_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e;
+    let t_0f093 = 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_e640d * inv_sqrt_t_87d8e
+        + 0.5 * t_4c409 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        + 0.5 * t_5d310 * t_6fafc * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
+        - cos_phi_i * rE_3_sq * t_4c409 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * rE_3_sq * inv_t_f4f0c * t_6fafc * t_a50ba
+        - t_5d310 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e * t_f8e0f
+        - inv_sqrt_t_f4f0c * t_b3b41 * t_def4d * inv_sqrt_t_87d8e;
+    let t_114a8 = 0.5 * t_4cb2c * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        + 2.0 * cos_phi_i * inv_t_f4f0c * t_5a940 * rE_3 * inv_sqrt_t_87d8e
+        + 0.5 * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_ad415 * t_def4d
+        - cos_phi_i * rE_3_sq * t_4cb2c * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - inv_sqrt_t_f4f0c * t_9dae4 * t_def4d * inv_sqrt_t_87d8e
+        - rE_3_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e
+        - t_5d310 * inv_sqrt_t_f4f0c * t_d5ee7 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * rE_3_sq * inv_t_f4f0c * t_a50ba * t_ad415;
+    let t_6a8d3 = t_1e8bf
+        + 2.0 * sin_phi_i * inv_t_f4f0c * t_5a940 * rE_3 * inv_sqrt_t_87d8e
+        + inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e * t_f48c3
+        + w_E_1 * inv_sqrt_t_f4f0c * t_d5ee7 * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * inv_sqrt_t_f4f0c * t_a50ba * t_ad415 * t_def4d
+        - 0.5 * w_E_1 * t_4cb2c * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * rE_3_sq * sin_phi_i * inv_t_f4f0c * t_a50ba * t_ad415
+        - rE_3_sq * sin_phi_i * t_4cb2c * inv_t_f4f0c_sq * inv_sqrt_t_87d8e;
+    let t_6ab77 = 0.5 * w_E_1 * cos_phi_i * inv_t_f4f0c * rE_3 * t_a50ba * t_ad415
+        + w_E_1 * cos_phi_i * t_4cb2c * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + 0.5 * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba * t_ad415
+        + w_E_1 * sin_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        + sin_phi_i * t_4cb2c * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e * t_f48c3
+        - cos_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_5a940 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * rE_3 * t_9dae4 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_5a940 * t_5d310 * inv_sqrt_t_87d8e;
+    let t_6b718 = 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_e640d * inv_sqrt_t_87d8e
+        + w_E_1 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e * t_f8e0f
+        - 0.5 * w_E_1 * t_4c409 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_6fafc * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
+        - rE_3_sq * sin_phi_i * t_4c409 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 0.5 * rE_3_sq * sin_phi_i * inv_t_f4f0c * t_6fafc * t_a50ba;
+    let t_c25a8 = 0.5 * sin_phi_i * t_4cb2c * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        + 0.5 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_ad415
+        - sin_phi_i * t_5a940 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_db098 = 0.5 * w_E_1 * cos_phi_i * inv_t_f4f0c * t_6fafc * rE_3 * t_a50ba
+        + 0.5 * sin_phi_i * inv_t_f4f0c * t_5d310 * t_6fafc * rE_3 * t_a50ba
+        + sin_phi_i * t_4c409 * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + w_E_1 * cos_phi_i * t_4c409 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_e640d * inv_sqrt_t_87d8e
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_e640d * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * rE_3 * t_b3b41 * inv_sqrt_t_87d8e;
+    let t_7daa2 = t_533b3 * (inv_sqrt_t_f4f0c * t_e640d - 0.5 * t_4c409 * t_7f866 * rE_3)
+        + (inv_sqrt_t_f4f0c * t_b3b41 - 0.5 * t_4c409 * t_5d310 * t_7f866) * t_a2b13
+        - 0.5 * w_E_1 * t_2682e * t_4c409 * t_7f866;
+    let t_a75f5 = t_2682e * (inv_sqrt_t_f4f0c * t_f48c3 - 0.5 * w_E_1 * t_4cb2c * t_7f866)
+        + (inv_sqrt_t_f4f0c * t_9dae4 - 0.5 * t_4cb2c * t_5d310 * t_7f866) * t_a2b13
+        + t_533b3 * (t_5a940 * inv_sqrt_t_f4f0c - 0.5 * t_4cb2c * t_7f866 * rE_3);
+    let t_92224 = (t_d5ee7 * inv_sqrt_t_87d8e - 0.5 * t_a50ba * t_ad415 * t_def4d) * inv_sqrt_t_f4f0c * rE_3
+        + t_5d310
+            * inv_sqrt_t_f4f0c
+            * (cos_phi_i * t_5a940 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
+                + n_rod_1
+                - 0.5 * cos_phi_i * t_4cb2c * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+                - 0.5 * cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_ad415)
+        + w_E_1 * inv_sqrt_t_f4f0c * t_c25a8;
+    let t_d4443 = cos_phi_i * t_6b718 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        + t_db098 * t_def4d * inv_sqrt_t_87d8e
+        - t_0f093 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_da4aa = t_6ab77 * t_def4d * inv_sqrt_t_87d8e
+        + cos_phi_i * t_6a8d3 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - t_114a8 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_f03f0 = t_5d310
+            * inv_sqrt_t_f4f0c
+            * (cos_phi_i * inv_sqrt_t_f4f0c * t_e640d * inv_sqrt_t_87d8e
+                - 0.5 * cos_phi_i * t_4c409 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+                - 0.5 * cos_phi_i * t_6fafc * inv_sqrt_t_f4f0c * rE_3 * t_a50ba)
+        + w_E_1
+            * inv_sqrt_t_f4f0c
+            * (0.5 * sin_phi_i * t_4c409 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+                + 0.5 * sin_phi_i * t_6fafc * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+                - sin_phi_i * inv_sqrt_t_f4f0c * t_e640d * inv_sqrt_t_87d8e)
+        + inv_sqrt_t_f4f0c * rE_3 * (inv_sqrt_t_87d8e * t_f8e0f - 0.5 * t_6fafc * t_a50ba * t_def4d);
+    let t_216d4 = w_E_1 * inv_sqrt_t_f4f0c * t_d4443
+        + t_2682e * t_f03f0
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_7daa2 * rE_3 * inv_sqrt_t_87d8e;
+    let t_2cc68 = inv_sqrt_t_f4f0c * rE_3 * t_da4aa
+        + t_533b3 * t_92224
+        + t_a75f5 * t_def4d * inv_sqrt_t_87d8e;
+    let t_3f8a2 = inv_sqrt_t_f4f0c * rE_3 * t_d4443
+        + t_7daa2 * t_def4d * inv_sqrt_t_87d8e
+        + t_533b3 * t_f03f0;
+    let t_5f544 = cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a75f5 * inv_sqrt_t_87d8e
+        + t_5d310 * inv_sqrt_t_f4f0c * t_da4aa
+        + t_92224 * t_a2b13;
+    let t_c96f6 = t_a2b13 * t_f03f0
+        + t_5d310 * inv_sqrt_t_f4f0c * t_d4443
+        + cos_phi_i * inv_sqrt_t_f4f0c * t_7daa2 * rE_3 * inv_sqrt_t_87d8e;
+    let t_ed866 = w_E_1 * inv_sqrt_t_f4f0c * t_da4aa
+        + t_2682e * t_92224
+        - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a75f5 * inv_sqrt_t_87d8e;
+    let t_1357f = cos_phi_i * t_5f544 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        + t_2cc68 * t_def4d * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_ed866 * inv_sqrt_t_87d8e;
+    let t_29675 = w_E_1 * inv_sqrt_t_f4f0c * t_ed866
+        + t_5d310 * t_5f544 * inv_sqrt_t_f4f0c
+        + t_2cc68 * inv_sqrt_t_f4f0c * rE_3;
+    let t_2a833 = cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_c96f6 * inv_sqrt_t_87d8e
+        + t_3f8a2 * t_def4d * inv_sqrt_t_87d8e
+        - t_216d4 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_431af = t_2cc68 * t_533b3 + t_2682e * t_ed866 + t_5f544 * t_a2b13;
+    let t_50f0b = t_3f8a2 * t_533b3 + t_a2b13 * t_c96f6 + t_216d4 * t_2682e;
+    let t_c7d1d = t_5d310 * inv_sqrt_t_f4f0c * t_c96f6
+        + w_E_1 * t_216d4 * inv_sqrt_t_f4f0c
+        + t_3f8a2 * inv_sqrt_t_f4f0c * rE_3;
+    let t_0119f = t_1357f * sin_phi_i * inv_sqrt_t_f4f0c * p.ICR11 * rE_3 * inv_sqrt_t_87d8e
+        - w_E_1 * t_29675 * inv_sqrt_t_f4f0c * p.ICR33
+        - t_2682e * t_431af * p.ICR11;
+    let t_01fcd = -(t_50f0b * t_533b3 * p.ICR11)
+        - t_2a833 * p.ICR11 * t_def4d * inv_sqrt_t_87d8e
+        - inv_sqrt_t_f4f0c * rE_3 * t_c7d1d * p.ICR33;
+    let t_5369a = -(t_431af * t_533b3 * p.ICR11)
+        - t_29675 * inv_sqrt_t_f4f0c * rE_3 * p.ICR33
+        - t_1357f * p.ICR11 * t_def4d * inv_sqrt_t_87d8e;
+    let t_6258b = t_2a833 * sin_phi_i * inv_sqrt_t_f4f0c * p.ICR11 * rE_3 * inv_sqrt_t_87d8e
+        - t_2682e * t_50f0b * p.ICR11
+        - w_E_1 * inv_sqrt_t_f4f0c * t_c7d1d * p.ICR33;
+    let t_ce53b = -(t_5d310 * inv_sqrt_t_f4f0c * t_c7d1d * p.ICR33)
+        - cos_phi_i * t_2a833 * inv_sqrt_t_f4f0c * p.ICR11 * rE_3 * inv_sqrt_t_87d8e
+        - t_50f0b * p.ICR11 * t_a2b13;
+    let t_f1008 = -(t_1357f * cos_phi_i * inv_sqrt_t_f4f0c * p.ICR11 * rE_3 * inv_sqrt_t_87d8e)
+        - t_29675 * t_5d310 * inv_sqrt_t_f4f0c * p.ICR33
+        - t_431af * p.ICR11 * t_a2b13;
+    let t_0f4fc = w[2] * t_43792.powi(2) * p.MCR
+        + (0.08333333333333333 * pre.inv_Ac_sq * V.powi(2) + pre.t_69faa)
+            * V
+            * p.rho
+            * w[5]
+        + w[2] * t_e73c8.powi(2) * p.MCR
         + w[2] * p.Ip11
-        + w[2] * p.Mp * t_40b3f.powi(2)
         + 0.25
             * w[2]
+            * t_4c409.powi(2)
             * pre.rCR_sq
+            * w_E_1_sq
             * p.MCR
-            * t_8ba7e.powi(2)
-            * t_ba1fb_sq
-            / t_35286.powi(3)
-        + p.rho
-            * w[5]
-            * V
-            * (pre.t_69faa + 0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq)
-        - w[2] * t_6eade * t_bc9ab
-        - w[2] * t_7a92c * t_c69a3
-        - w[2] * t_59a73 * t_75a08;
+            / t_f4f0c.powi(3)
+        + w[2] * t_68fd2.powi(2) * p.Mp
+        + V * t_f6b19.powi(2) * p.rho * w[5]
+        + V * oil_cg_2.powi(2) * p.rho * w[5]
+        + w[2] * p.Mp * t_bc8c4.powi(2)
+        - w[2] * t_c96f6 * t_ce53b
+        - t_01fcd * w[2] * t_3f8a2
+        - w[2] * t_216d4 * t_6258b;
+    let t_10c63 = w[2] * p.MCR * t_b7f35.powi(2)
+        + w[2] * p.MCR * t_fb564.powi(2)
+        + w[2] * p.Ip33
+        + w[2] * p.MCR * t_2fbda.powi(2)
+        + V * p.rho * w[5] * pre.r_sq
+        + (pre.t_6d8a5 + t_9fb65).powi(2) * w[2] * p.Mp
+        + 0.5 * V * p.rho * w[5] * pre.rp_sq
+        + w[2] * p.Mp * t_5a940.powi(2)
+        + w[2] * t_3c04b.powi(2) * p.Mp
+        - t_0119f * w[2] * t_ed866
+        - w[2] * t_2cc68 * t_5369a
+        - w[2] * t_5f544 * t_f1008;
     [
-        t_30687,
-        t_233e5
-            + t_23abd
-            + t_2b452
-            + t_33108
-            + t_6455a
-            + t_9bfbc
-            + t_f4d2b
-            - w[2] * t_6c151 * t_7a92c
-            - w[2] * t_59ab7 * t_bc9ab
-            - w[2] * t_59a73 * t_a6726,
-        t_233e5
-            + t_23abd
-            + t_2b452
-            + t_33108
-            + t_6455a
-            + t_9bfbc
-            + t_f4d2b
-            - w[2] * t_3832e * t_c69a3
-            - w[2] * t_75a08 * t_9e722
-            - w[2] * t_6eade * t_9db83,
-        t_d1121,
+        t_10c63,
+        t_2b365
+            + t_2e937
+            + t_32575
+            + t_7fbf0
+            + t_a123e
+            + t_a7d29
+            + t_c5fc5
+            - w[2] * t_5f544 * t_ce53b
+            - w[2] * t_6258b * t_ed866
+            - t_01fcd * w[2] * t_2cc68,
+        t_2b365
+            + t_2e937
+            + t_32575
+            + t_7fbf0
+            + t_a123e
+            + t_a7d29
+            + t_c5fc5
+            - w[2] * t_c96f6 * t_f1008
+            - t_0119f * w[2] * t_216d4
+            - w[2] * t_3f8a2 * t_5369a,
+        t_0f4fc,
     ]
 }
 /// Dynamics `generalized forces global`.

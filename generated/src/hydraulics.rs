@@ -7,7 +7,7 @@
 ///
 /// The rates of a member's states, and its terms of the family sums.
 ///
-/// From `family i / hydraulics rates over i`. Operations: 388.
+/// From `family i / hydraulics rates over i`. Operations: 509.
 #[must_use]
 pub fn family_i_rates(
     p: &crate::Params,
@@ -34,6 +34,25 @@ pub fn family_i_rates(
     let sin_phi_i = phi_i.sin();
     let inv_t_afc0b = 1.0 / t_afc0b;
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = pre.t_84dc6 + port_1 + pre.e_barrel_1 - sin_phi_i * p.R;
+    let t_40f00 = pre.t_25b08
+        + pre.t_39c92
+        + sin_phi_i * phi_d * pre.sin_theta * p.r
+        - theta_d * cos_phi_i * pre.cos_theta * p.r;
+    let w_E_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + p.Lis - cos_phi_i * pre.sin_theta * p.r;
+    let w_E_2 = pre.e_barrel_2
+        + cos_phi_i * p.R
+        + pre.t_c999f
+        + pre.rI_2
+        - cos_phi_i * pre.cos_theta * p.r;
+    let t_d979c = pre.t_3c8eb
+        + sin_phi_i * phi_d * pre.cos_theta * p.r
+        + pre.t_bc2f0
+        + theta_d * cos_phi_i * pre.sin_theta * p.r
+        + pre.t_fda9e
+        - sin_phi_i * phi_d * p.R;
+    let t_bb116 = w_E_3 * pre.cos_theta - w_E_2 * pre.sin_theta;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -52,6 +71,11 @@ pub fn family_i_rates(
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
+    let t_8b244 = pre.LCR_sq
+        + t_bb116.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
@@ -61,15 +85,23 @@ pub fn family_i_rates(
             (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
         }
     };
+    let t_f941e = 2.0
+            * t_bb116
+            * (t_40f00 * pre.cos_theta
+                - theta_d * pre.cos_theta * w_E_2
+                - pre.sin_theta * t_d979c
+                - theta_d * w_E_3 * pre.sin_theta)
+        - 2.0 * w_E_2 * t_d979c
+        - 2.0 * t_40f00 * w_E_3
+        - 2.0
+            * w_E_1
+            * (cos_phi_i * phi_d * p.r
+                + pre.t_940ce
+                + pre.t_fcc64
+                - cos_phi_i * phi_d * p.R);
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
     let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
-    let t_625e9 = pre.t_1c046
-        + pre.t_904ed
-        + sin_phi_i * phi_d * p.R * pre.sin_theta
-        - 0.5 * t_81a0f / t_b2ff6.sqrt()
-        - theta_d * cos_phi_i * p.R * pre.cos_theta;
-    let z = pre.t_bee27 + pre.t_db498 - t_b2ff6.sqrt() - cos_phi_i * p.R * pre.sin_theta;
     let p_ = t_6cf15 + p.p_vap;
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
     let P_port = if A_port > 0.0 {
@@ -77,39 +109,58 @@ pub fn family_i_rates(
     } else {
         p_
     };
-    let t_69ae7 = -(p.Ac * t_625e9);
     let inv_p_ = 1.0 / p_;
+    let s_E = if pre.t_b58f3 > 0.0 {
+        w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
     let t_9af89 = p_.max(pre.PS);
     let t_c87ed = p_.max(p.p_case);
     let t_f3716 = p_.max(pre.PD);
     let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
-    let Q_bore = std::f64::consts::PI * p.rp * p.h_bore * t_625e9
-        + 0.5235987755982988
+    let t_49984 = if pre.t_b58f3 > 0.0 {
+        0.5 * t_f941e / t_8b244.sqrt()
+            + pre.sin_theta * t_d979c
+            + theta_d * w_E_3 * pre.sin_theta
+            + theta_d * pre.cos_theta * w_E_2
+            - t_40f00 * pre.cos_theta
+    } else {
+        pre.t_3ae9a
+            + theta_d * cos_phi_i * p.R * pre.cos_theta
+            + 0.5 * t_81a0f / t_b2ff6.sqrt()
+            - sin_phi_i * phi_d * p.R * pre.sin_theta
+    };
+    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
+    let t_80ad2 = t_1539b * pre.inv_dX_air;
+    let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * pre.inv_p_atm) * pre.inv_dX_air;
+    let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
+    let t_8d2ea = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_49984;
+    let t_bd965 = pre.inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * pre.inv_p_atm);
+    let t_21a7b = -(p.Ac * t_8d2ea);
+    let t_3c2f9 = if p.p_lam > 0.0 {
+        t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
+    } else {
+        t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
+    };
+    let V = p.Vfixed + pre.t_60343 + z * p.Ac;
+    let t_679bd = if p.p_lam > 0.0 {
+        t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
+    } else {
+        t_1f790.abs().sqrt() * crate::sign(t_1f790)
+    };
+    let Q_bore = 0.5235987755982988
             * (t_6cf15 + p.p_vap + pre.minus_p_case)
             * p.rp
             * pre.inv_L_bore
             * pre.inv_nu_oil
             * pre.t_b9144
             * pre.inv_rho
-            * pre.h_bore_cube;
-    let V = p.Ac * z + p.Vfixed + pre.t_60343;
-    let P_piston = (t_66964 + pre.minus_p_vap) * (pre.t_15f82 + p.Ac * t_625e9);
-    let t_80ad2 = t_1539b * pre.inv_dX_air;
-    let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * pre.inv_p_atm) * pre.inv_dX_air;
-    let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
-    let t_bd965 = pre.inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * pre.inv_p_atm);
-    let t_3c2f9 = if p.p_lam > 0.0 {
-        t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
-    } else {
-        t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
-    };
-    let t_679bd = if p.p_lam > 0.0 {
-        t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
-    } else {
-        t_1f790.abs().sqrt() * crate::sign(t_1f790)
-    };
+            * pre.h_bore_cube
+        + std::f64::consts::PI * p.rp * p.h_bore * t_8d2ea;
     let Q_D = pre.t_45daf * t_679bd * uf[1] * p.Cd;
     let Q_S = t_3c2f9 * pre.t_45daf * uf[0] * p.Cd;
+    let P_piston = (t_66964 + pre.minus_p_vap) * (pre.t_15f82 + p.Ac * t_8d2ea);
     let P_throttling = t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * t_c94f0
         + t_1f790 * pre.t_45daf * t_679bd * uf[1] * p.Cd;
     let eta_v = 1.0_f64.min(
@@ -229,9 +280,9 @@ pub fn family_i_rates(
     let m_port = m_S + m_D;
     let compressibility = pre.inv_B + t_d2258;
     let m_leak = if p.leakage_gaps > 0.0 {
-        Q_bore
-            * p.rho
+        p.rho
             * t_afc0b
+            * Q_bore
             / (1.0
                 + (if t_f948e > 0.0 {
                     (p.p_atm / t_c87ed).powf(pre.inv_n_air) * t_f948e
@@ -241,27 +292,27 @@ pub fn family_i_rates(
     } else {
         (1.0 - eta_v) * m_port.abs()
     };
-    let Q_leak = m_leak * pre.inv_rho * t_c1258 * inv_t_afc0b;
     let P_leakage = m_leak
         * (t_6cf15 + p.PlossL + pre.minus_P_L + p.p_vap)
         * pre.inv_rho
         * t_c1258
         * inv_t_afc0b;
-    let t_e9700 = m_S + m_D - m_leak;
-    let Q = pre.inv_rho * t_c1258 * inv_t_afc0b * t_e9700;
-    let P_compression = p_ * (Q + t_69ae7 + pre.t_e8e37);
+    let Q_leak = m_leak * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let t_fdb09 = m_S + m_D - m_leak;
+    let Q = pre.inv_rho * t_c1258 * inv_t_afc0b * t_fdb09;
+    let P_compression = p_ * (t_21a7b + Q + pre.t_e8e37);
     (
         [
-            (Q
-                    + t_69ae7
-                    + pre.t_e8e37
-                    + pre.inv_tau_mass
+            (t_21a7b
+                    + (xf[1] - V * p.rho * t_afc0b * inv_t_c1258)
+                        * pre.inv_tau_mass
                         * pre.inv_rho
                         * t_c1258
-                        * (xf[1] - p.rho * t_afc0b * V * inv_t_c1258)
-                        * inv_t_afc0b)
-                / (V * compressibility),
-            t_e9700,
+                        * inv_t_afc0b
+                    + Q
+                    + pre.t_e8e37)
+                / (compressibility * V),
+            t_fdb09,
         ],
         [
             Q_D,
@@ -282,7 +333,7 @@ pub fn family_i_rates(
 /// The derivatives of a member's rates and sum terms with respect to its own states and to the
 /// global states.
 ///
-/// From `family i / hydraulics jacobian over i`. Operations: 1034.
+/// From `family i / hydraulics jacobian over i`. Operations: 1155.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn family_i_jacobian(
@@ -313,13 +364,32 @@ pub fn family_i_jacobian(
     let t_a04dd = 1.0 + t_29aa2;
     let inv_t_afc0b = 1.0 / t_afc0b;
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let port_1 = sin_phi_i * p.r;
     let t_ba0e5 = (-t_a6fb9.abs()).exp();
+    let w_E_1 = pre.t_84dc6 + port_1 + pre.e_barrel_1 - sin_phi_i * p.R;
+    let t_40f00 = pre.t_25b08
+        + pre.t_39c92
+        + sin_phi_i * phi_d * pre.sin_theta * p.r
+        - theta_d * cos_phi_i * pre.cos_theta * p.r;
+    let w_E_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + p.Lis - cos_phi_i * pre.sin_theta * p.r;
+    let w_E_2 = pre.e_barrel_2
+        + cos_phi_i * p.R
+        + pre.t_c999f
+        + pre.rI_2
+        - cos_phi_i * pre.cos_theta * p.r;
     let t_b6c90 = 1.0 + t_ba0e5;
+    let t_d979c = pre.t_3c8eb
+        + sin_phi_i * phi_d * pre.cos_theta * p.r
+        + pre.t_bc2f0
+        + theta_d * cos_phi_i * pre.sin_theta * p.r
+        + pre.t_fda9e
+        - sin_phi_i * phi_d * p.R;
     let t_3c0d9 = if t_a6fb9 > 40.0 {
         1.0
     } else {
         if t_a6fb9 < -40.0 { 0.0 } else { 1.0 / t_a04dd }
     };
+    let t_bb116 = w_E_3 * pre.cos_theta - w_E_2 * pre.sin_theta;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -338,11 +408,30 @@ pub fn family_i_jacobian(
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
+    let t_8b244 = pre.LCR_sq
+        + t_bb116.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
         if t_a6fb9 < -40.0 { 0.0 } else { t_b6c90.ln() + t_a6fb9.max(0.0) }
     };
+    let t_f941e = 2.0
+            * t_bb116
+            * (t_40f00 * pre.cos_theta
+                - theta_d * pre.cos_theta * w_E_2
+                - pre.sin_theta * t_d979c
+                - theta_d * w_E_3 * pre.sin_theta)
+        - 2.0 * w_E_2 * t_d979c
+        - 2.0 * t_40f00 * w_E_3
+        - 2.0
+            * w_E_1
+            * (cos_phi_i * phi_d * p.r
+                + pre.t_940ce
+                + pre.t_fcc64
+                - cos_phi_i * phi_d * p.R);
     let t_2b16f = if t_a6fb9 > 40.0 {
         pre.inv_dp_vap
     } else {
@@ -358,12 +447,6 @@ pub fn family_i_jacobian(
     let t_130be = -(t_2b16f * p.dp_vap * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
     let t_1abd9 = t_6cf15 + p.PlossL + pre.minus_P_L + p.p_vap;
     let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
-    let t_625e9 = pre.t_1c046
-        + pre.t_904ed
-        + sin_phi_i * phi_d * p.R * pre.sin_theta
-        - 0.5 * t_81a0f / t_b2ff6.sqrt()
-        - theta_d * cos_phi_i * p.R * pre.cos_theta;
-    let z = pre.t_bee27 + pre.t_db498 - t_b2ff6.sqrt() - cos_phi_i * p.R * pre.sin_theta;
     let p_ = t_6cf15 + p.p_vap;
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
     let t_d014e = t_2b16f * p.dp_vap;
@@ -376,10 +459,14 @@ pub fn family_i_jacobian(
     let t_3bf6b = if p_ >= pre.PS { t_d014e } else { 0.0 };
     let abs_t_c94f0 = t_c94f0.abs();
     let t_61d65 = if p_ >= pre.PS { 0.0 } else { pre.t_a96a6 };
-    let t_69ae7 = -(p.Ac * t_625e9);
     let t_6cc44 = if p_ >= pre.PD { 0.0 } else { pre.t_733f7 };
     let sign_t_c94f0 = crate::sign(t_c94f0);
     let inv_p_ = 1.0 / p_;
+    let s_E = if pre.t_b58f3 > 0.0 {
+        w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
     let t_9af89 = p_.max(pre.PS);
     let t_c94f0_sq = t_c94f0.powi(2);
     let t_c86d6 = if p_ >= pre.PD { t_d014e } else { 0.0 };
@@ -393,27 +480,29 @@ pub fn family_i_jacobian(
     let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
     let t_3edfa = -(t_c86d6 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
     let t_41f44 = -(t_61d65 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+    let t_49984 = if pre.t_b58f3 > 0.0 {
+        0.5 * t_f941e / t_8b244.sqrt()
+            + pre.sin_theta * t_d979c
+            + theta_d * w_E_3 * pre.sin_theta
+            + theta_d * pre.cos_theta * w_E_2
+            - t_40f00 * pre.cos_theta
+    } else {
+        pre.t_3ae9a
+            + theta_d * cos_phi_i * p.R * pre.cos_theta
+            + 0.5 * t_81a0f / t_b2ff6.sqrt()
+            - sin_phi_i * phi_d * p.R * pre.sin_theta
+    };
     let inv_t_c87ed = 1.0 / t_c87ed;
-    let Q_bore = std::f64::consts::PI * p.rp * p.h_bore * t_625e9
-        + 0.5235987755982988
-            * (t_6cf15 + p.p_vap + pre.minus_p_case)
-            * p.rp
-            * pre.inv_L_bore
-            * pre.inv_nu_oil
-            * pre.t_b9144
-            * pre.inv_rho
-            * pre.h_bore_cube;
     let inv_sqrt_abs_t_c94f0 = 1.0 / abs_t_c94f0.sqrt();
     let inv_t_9af89 = 1.0 / t_9af89;
     let inv_sqrt_abs_t_1f790 = 1.0 / abs_t_1f790.sqrt();
     let t_8ce25 = -(t_3bf6b * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
     let t_9a322 = t_c94f0_sq + pre.p_lam_sq;
     let inv_t_f3716 = 1.0 / t_f3716;
-    let V = p.Ac * z + p.Vfixed + pre.t_60343;
     let t_c6ba0 = pre.p_lam_sq + t_1f790_sq;
     let sign_t_c94f0_sq = sign_t_c94f0.powi(2);
     let t_e3f73 = -(t_6cc44 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
-    let inv_V = 1.0 / V;
+    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
     let t_80ad2 = t_1539b * pre.inv_dX_air;
     let t_83c84 = t_6cf15 + p.p_vap - P_port;
     let t_92486 = 1.0 / t_c6ba0.sqrt().sqrt();
@@ -424,17 +513,30 @@ pub fn family_i_jacobian(
     let t_3e76a = (inv_t_c87ed * p.p_atm).powf(pre.inv_n_air);
     let t_4fb37 = (-(t_1539b * pre.inv_dX_air)).exp();
     let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
+    let t_8d2ea = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_49984;
     let sign_t_83c84 = crate::sign(t_83c84);
     let t_a8cdf = t_c42de / t_9a322;
     let t_bd965 = pre.inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * pre.inv_p_atm);
     let t_e7641 = t_92486 / t_c6ba0;
     let t_f5146 = (inv_t_f3716 * p.p_atm).powf(pre.inv_n_air);
+    let t_21a7b = -(p.Ac * t_8d2ea);
     let t_3c2f9 = if p.p_lam > 0.0 { t_c42de * t_c94f0 } else { abs_t_c94f0.sqrt() * sign_t_c94f0 };
+    let V = p.Vfixed + pre.t_60343 + z * p.Ac;
     let t_679bd = if p.p_lam > 0.0 { t_1f790 * t_92486 } else { abs_t_1f790.sqrt() * sign_t_1f790 };
     let t_7ccfd = 1.0 + t_4fb37;
     let sign_t_7cd43 = crate::sign(t_7cd43);
     let sign_t_3a736 = crate::sign(t_3a736);
     let t_4cf21 = (-(p.eta_b0 * t_83c84.abs())).exp();
+    let inv_V = 1.0 / V;
+    let Q_bore = 0.5235987755982988
+            * (t_6cf15 + p.p_vap + pre.minus_p_case)
+            * p.rp
+            * pre.inv_L_bore
+            * pre.inv_nu_oil
+            * pre.t_b9144
+            * pre.inv_rho
+            * pre.h_bore_cube
+        + std::f64::consts::PI * p.rp * p.h_bore * t_8d2ea;
     let t_f7b5c = (-t_80ad2.abs()).exp();
     let t_0449a = (-t_7cd43.abs()).exp();
     let t_340b9 = if p.p_lam > 0.0 {
@@ -675,6 +777,7 @@ pub fn family_i_jacobian(
         * p.Cd
         * p.rho
         * t_afc0b);
+    let t_2f051 = xf[1] - V * p.rho * t_afc0b * inv_t_c1258;
     let t_4c2df = inv_t_82d32 * pre.t_45daf * uf[0] * t_90f61 * p.Cd * p.rho * t_afc0b;
     let t_7cf1d = pre.t_45daf * t_679bd * uf[1] * p.Cd * p.rho * t_afc0b * pre.inv_B * inv_t_10e2f;
     let t_8439d = inv_t_82d32 * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b * pre.inv_B;
@@ -704,9 +807,9 @@ pub fn family_i_jacobian(
         })
         * t_afc0b
         * inv_t_10e2f_sq);
-    let t_97948 = -(Q_bore
-        * p.rho
+    let t_ad863 = -(p.rho
         * t_afc0b
+        * Q_bore
         * (if t_f948e > 0.0 {
             t_3e76a * (if p.air_content > 0.0 { t_652cf * p.dX_air } else { 0.0 })
                 - t_32da9 * t_3e76a * inv_t_c87ed * pre.inv_n_air * t_f948e
@@ -717,7 +820,6 @@ pub fn family_i_jacobian(
     let m_S = inv_t_82d32 * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b;
     let t_c20b0 = pre.t_45daf * uf[1] * p.Cd * p.rho * t_afc0b * t_bea0f * inv_t_10e2f;
     let m_D = pre.t_45daf * t_679bd * uf[1] * p.Cd * p.rho * t_afc0b * inv_t_10e2f;
-    let t_c7362 = xf[1] - p.rho * t_afc0b * V * inv_t_c1258;
     let t_f93c4 = inv_t_82d32 * t_340b9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b;
     let m_port = m_S + m_D;
     let t_b49c6 = t_0a421 + t_95c7f;
@@ -738,7 +840,7 @@ pub fn family_i_jacobian(
             * t_c0985
             * inv_t_c1258;
     let m_leak = if p.leakage_gaps > 0.0 {
-        inv_t_a5bce * Q_bore * p.rho * t_afc0b
+        inv_t_a5bce * p.rho * t_afc0b * Q_bore
     } else {
         t_14209 * abs_m_port
     };
@@ -778,9 +880,9 @@ pub fn family_i_jacobian(
                     * sign_t_83c84
             });
     let t_0f112 = if p.leakage_gaps > 0.0 { 0.0 } else { t_5f45e };
-    let t_52243 = if p.leakage_gaps > 0.0 {
-        inv_t_a5bce * Q_bore * p.rho * t_afc0b * pre.inv_B
-            + t_97948
+    let t_66b62 = if p.leakage_gaps > 0.0 {
+        inv_t_a5bce * p.rho * t_afc0b * Q_bore * pre.inv_B
+            + t_ad863
             + 0.5235987755982988
                 * p.rp
                 * t_2b16f
@@ -795,54 +897,54 @@ pub fn family_i_jacobian(
         t_377f6
     };
     let t_b6afb = if p.leakage_gaps > 0.0 { 0.0 } else { t_6d25e };
-    let t_e9700 = m_S + m_D - m_leak;
-    let Q = pre.inv_rho * t_c1258 * inv_t_afc0b * t_e9700;
-    let t_7363e = -(pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b * t_e9700);
-    let t_79755 = t_23ec3
+    let t_fdb09 = m_S + m_D - m_leak;
+    let t_1cae1 = -(pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b * t_fdb09);
+    let t_25b2a = t_5eecd * pre.inv_rho * inv_t_afc0b * t_fdb09;
+    let t_427ad = t_1abd9 * t_66b62 * pre.inv_rho * t_c1258 * inv_t_afc0b
+        + m_leak * t_1abd9 * t_5eecd * pre.inv_rho * inv_t_afc0b
+        + m_leak * t_2b16f * p.dp_vap * pre.inv_rho * t_c1258 * inv_t_afc0b
+        - m_leak * t_1abd9 * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let t_7b2d2 = t_0a421 + t_95c7f - t_0f112;
+    let t_b4ee7 = t_23ec3
         + t_7cf1d
         + t_8439d
         + t_84953
         + t_c20b0
         + t_f93c4
-        - t_52243;
-    let t_7b2d2 = t_0a421 + t_95c7f - t_0f112;
-    let t_8a5b3 = t_1abd9 * t_52243 * pre.inv_rho * t_c1258 * inv_t_afc0b
-        + m_leak * t_2b16f * p.dp_vap * pre.inv_rho * t_c1258 * inv_t_afc0b
-        + m_leak * t_1abd9 * t_5eecd * pre.inv_rho * inv_t_afc0b
-        - m_leak * t_1abd9 * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let t_c9709 = t_5eecd * pre.inv_rho * inv_t_afc0b * t_e9700;
+        - t_66b62;
+    let Q = pre.inv_rho * t_c1258 * inv_t_afc0b * t_fdb09;
     let t_fb09d = t_2cd8e + t_4c2df - t_b6afb;
-    let t_3934d = t_79755 * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let t_6bb73 = t_5eecd * pre.inv_tau_mass * pre.inv_rho * t_c7362 * inv_t_afc0b
-        + t_3934d
+    let t_77993 = t_b4ee7 * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let t_65781 = t_2f051 * t_5eecd * pre.inv_tau_mass * pre.inv_rho * inv_t_afc0b
+        + t_1cae1
+        + t_25b2a
         + pre.inv_tau_mass
-            * (inv_t_c1258_sq * t_5eecd * p.rho * t_afc0b * V
-                - p.rho * t_afc0b * pre.inv_B * V * inv_t_c1258)
             * pre.inv_rho
             * t_c1258
             * inv_t_afc0b
-        + t_7363e
-        + t_c9709
-        - pre.inv_tau_mass * pre.inv_B * pre.inv_rho * t_c1258 * t_c7362 * inv_t_afc0b;
+            * (V * inv_t_c1258_sq * t_5eecd * p.rho * t_afc0b
+                - V * p.rho * t_afc0b * pre.inv_B * inv_t_c1258)
+        + t_77993
+        - t_2f051 * pre.inv_tau_mass * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b;
     (
         [
             [
-                inv_V * inv_compressibility * t_6bb73
+                inv_compressibility * t_65781 * inv_V
                     - inv_V
-                        * (Q
-                            + t_69ae7
-                            + pre.t_e8e37
-                            + pre.inv_tau_mass * pre.inv_rho * t_c1258 * t_c7362 * inv_t_afc0b)
+                        * (t_21a7b
+                            + t_2f051 * pre.inv_tau_mass * pre.inv_rho * t_c1258 * inv_t_afc0b
+                            + Q
+                            + pre.t_e8e37)
                         * t_fb71f
                         / compressibility.powi(2),
-                inv_V * inv_compressibility * pre.inv_tau_mass * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                inv_compressibility * pre.inv_tau_mass * inv_V * pre.inv_rho * t_c1258 * inv_t_afc0b,
             ],
-            [t_79755, 0.0],
+            [t_b4ee7, 0.0],
         ],
         [
             [
-                inv_V * inv_compressibility * t_7b2d2 * pre.inv_rho * t_c1258 * inv_t_afc0b,
-                inv_V * inv_compressibility * pre.inv_rho * t_c1258 * inv_t_afc0b * t_fb09d,
+                inv_compressibility * inv_V * t_7b2d2 * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                inv_compressibility * inv_V * pre.inv_rho * t_c1258 * inv_t_afc0b * t_fb09d,
             ],
             [t_7b2d2, t_fb09d],
         ],
@@ -850,22 +952,22 @@ pub fn family_i_jacobian(
             [pre.t_45daf * uf[1] * p.Cd * t_bea0f, 0.0],
             [t_340b9 * pre.t_45daf * uf[0] * p.Cd, 0.0],
             [
-                t_52243 * pre.inv_rho * t_c1258 * inv_t_afc0b
+                t_66b62 * pre.inv_rho * t_c1258 * inv_t_afc0b
                     + m_leak * t_5eecd * pre.inv_rho * inv_t_afc0b
                     - m_leak * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b,
                 0.0,
             ],
-            [-(t_2b16f * p.dp_vap * (pre.t_15f82 + p.Ac * t_625e9)), 0.0],
+            [-(t_2b16f * p.dp_vap * (pre.t_15f82 + p.Ac * t_8d2ea)), 0.0],
             [
-                t_2b16f * p.dp_vap * (Q + t_69ae7 + pre.t_e8e37)
-                    + p_ * (t_3934d + t_7363e + t_c9709),
+                p_ * (t_1cae1 + t_25b2a + t_77993)
+                    + t_2b16f * p.dp_vap * (t_21a7b + Q + pre.t_e8e37),
                 0.0,
             ],
             [t_54d3b, 0.0],
-            [t_8a5b3, 0.0],
+            [t_427ad, 0.0],
             [t_7cf1d + t_84953 + t_c20b0, 0.0],
             [t_23ec3 + t_8439d + t_f93c4, 0.0],
-            [t_52243, 0.0],
+            [t_66b62, 0.0],
         ],
         [
             [pre.t_45daf * t_4b71e * uf[1] * p.Cd, 0.0],
@@ -900,7 +1002,7 @@ pub fn family_i_jacobian(
 ///
 /// A member's states at t = 0.
 ///
-/// From `family i / hydraulics initial values over i`. Operations: 124.
+/// From `family i / hydraulics initial values over i`. Operations: 212.
 #[must_use]
 pub fn family_i_init(
     p: &crate::Params,
@@ -916,21 +1018,49 @@ pub fn family_i_init(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let minus_Ry = -p.Ry;
     let R_sq = p.R.powi(2);
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
     let t_750c9 = (0.5 * theta).sin().powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_e34f1 = if phi_i.sin() >= 0.0 { p.PL0 } else { p.PH0 };
+    let port_1 = sin_phi_i * p.r;
+    let t_e34f1 = if sin_phi_i >= 0.0 { p.PL0 } else { p.PH0 };
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_3 = p.Ry * cos_theta
+        + e_barrel_3
+        + p.Ry
+        + p.Lis
+        - cos_phi_i * sin_theta * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_phi_i * cos_theta * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
     let t_bee27 = (t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
@@ -950,11 +1080,18 @@ pub fn family_i_init(
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let z = t_bee27
-        + p.R * sin_theta
-        - t_b2ff6.sqrt()
-        - cos_phi_i * p.R * sin_theta;
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
+    };
+    let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
+    let V = p.Vfixed + p.Ac * LC1 + z * p.Ac;
     let t_13fd0 = if p.air_content > 0.0 {
         p.dX_air
             * (if t_3bd43 > 40.0 {
@@ -969,8 +1106,8 @@ pub fn family_i_init(
     } else {
         0.0
     };
-    let t_95f9e = p.rho
-        * V
+    let t_6c793 = V
+        * p.rho
         * ((t_e34f1 - p.p_atm) / p.B).exp()
         / (1.0
             + (if t_13fd0 > 0.0 {
@@ -978,7 +1115,7 @@ pub fn family_i_init(
             } else {
                 0.0
             }));
-    [t_e34f1, t_95f9e]
+    [t_e34f1, t_6c793]
 }
 /// Hydraulics `runtime-function arguments over i`, one of the family over `i`.
 ///
@@ -1100,15 +1237,6 @@ pub fn global_rates(
             } else {
                 0.0
             }));
-    let t_70e60 = (1.0
-            + (if t_76515 > 0.0 {
-                (p.p_atm / P_L).powf(inv_n_air) * t_76515
-            } else {
-                0.0
-            }))
-        * inv_rho
-        * (sums[8] - t_3157e * t_65d4f * p.rho * t_f7d33 - sums[9])
-        / (inv_B * (P_L + minus_p_atm)).exp();
     let t_f1691 = (sums[7] + t_3157e * t_65d4f * p.rho * t_f7d33)
         * (1.0
             + (if t_2b7b8 > 0.0 {
@@ -1118,7 +1246,16 @@ pub fn global_rates(
             }))
         * inv_rho
         / ((minus_p_atm + P_H) * inv_B).exp();
-    [t_f1691, t_70e60]
+    let t_f7be0 = (sums[8] - sums[9] - t_3157e * t_65d4f * p.rho * t_f7d33)
+        * (1.0
+            + (if t_76515 > 0.0 {
+                (p.p_atm / P_L).powf(inv_n_air) * t_76515
+            } else {
+                0.0
+            }))
+        * inv_rho
+        / (inv_B * (P_L + minus_p_atm)).exp();
+    [t_f1691, t_f7be0]
 }
 /// Hydraulics `global jacobian`.
 ///
@@ -1311,16 +1448,7 @@ pub fn global_jacobian(
     };
     let inv_t_568fa_sq = 1.0 / t_568fa.powi(2);
     let t_41a1e = sums[7] + inv_t_568fa * t_65d4f * p.rho * t_f7d33;
-    let t_f7d59 = sums[8] - inv_t_568fa * t_65d4f * p.rho * t_f7d33 - sums[9];
-    let t_0fd2c = t_6d12c
-        * (if t_76515 > 0.0 {
-            t_1334f * (if p.air_content > 0.0 { p.dX_air * t_d02c6 } else { 0.0 })
-                - t_1334f * inv_n_air * t_76515 * inv_P_L * t_a96a6
-        } else {
-            0.0
-        })
-        * inv_rho
-        * t_f7d59;
+    let t_53b4d = sums[8] - sums[9] - inv_t_568fa * t_65d4f * p.rho * t_f7d33;
     let t_42035 = (t_65d4f * t_75e3c * inv_t_568fa_sq * p.rho * t_f7d33
             - inv_t_568fa * t_65d4f * t_8fa75 * p.rho
             - inv_t_568fa * t_65d4f * t_733f7 * p.rho * inv_B * t_f7d33)
@@ -1336,6 +1464,15 @@ pub fn global_jacobian(
         } else {
             0.0
         });
+    let t_59769 = t_53b4d
+        * t_6d12c
+        * (if t_76515 > 0.0 {
+            t_1334f * (if p.air_content > 0.0 { p.dX_air * t_d02c6 } else { 0.0 })
+                - t_1334f * inv_n_air * t_76515 * inv_P_L * t_a96a6
+        } else {
+            0.0
+        })
+        * inv_rho;
     let t_5c0d4 = t_585b3
         + t_224b6
             * (inv_t_568fa * t_65d4f * t_8fa75 * p.rho
@@ -1359,7 +1496,7 @@ pub fn global_jacobian(
             ],
             [
                 t_42035,
-                t_0fd2c
+                t_59769
                     - p.A_load
                         * inv_t_568fa
                         * t_45daf
@@ -1368,7 +1505,7 @@ pub fn global_jacobian(
                         * t_85299
                         * p.Cd
                         * t_b4036
-                    - t_6d12c * t_a96a6 * t_b4036 * inv_B * inv_rho * t_f7d59,
+                    - t_53b4d * t_6d12c * t_a96a6 * t_b4036 * inv_B * inv_rho,
             ],
         ],
         [

@@ -1069,7 +1069,7 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 ///
 /// turns with the barrel (3.266).
 ///
-/// From `family i / body piston`. Operations: 810.
+/// From `family i / body piston`. Operations: 1269.
 #[must_use]
 pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -1079,28 +1079,107 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
+    let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let t_b58f3 = p.ecc_barrel + p.ecc_flange;
     let R_sq = p.R.powi(2);
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
+    let t_04d43 = -(p.Ry * cos_theta * theta_dd);
+    let t_0c759 = p.Ry * cos_theta;
+    let t_25b08 = -(theta_d * p.Ry * sin_theta);
     let cos_theta_sq = cos_theta.powi(2);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_516af = -(theta_d_sq * p.Ry * cos_theta);
     let rK_3_sq = rK_3.powi(2);
     let sin_half_theta = half_theta.sin();
+    let t_89882 = -(p.Ry * sin_theta * theta_dd);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(p.Ry * sin_theta);
+    let t_f62db = theta_d_sq * p.Ry * sin_theta;
+    let t_fda9e = -(theta_d * p.Ry * cos_theta);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
+    let t_b78b2 = 2.0 * theta_d * phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+        + sin_ecc_barrel_phase * cos_theta * cos_phi * theta_dd
+        + cos_theta * sin_phi * cos_ecc_barrel_phase * theta_dd
+        + phi_dd * sin_theta * cos_phi * cos_ecc_barrel_phase
+        - phi_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi
+        - theta_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * phi_d_sq * sin_theta * cos_phi
+        - 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * cos_theta * sin_phi
+        - sin_ecc_barrel_phase * phi_dd * sin_phi * sin_theta;
+    let t_bc067 = phi_dd * cos_theta * cos_phi * cos_ecc_barrel_phase
+        + 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * sin_phi * sin_theta
+        - sin_ecc_barrel_phase * sin_theta * cos_phi * theta_dd
+        - phi_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi
+        - sin_phi * sin_theta * cos_ecc_barrel_phase * theta_dd
+        - theta_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * phi_dd * cos_theta * sin_phi
+        - sin_ecc_barrel_phase * phi_d_sq * cos_theta * cos_phi
+        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let t_39c92 = p.ecc_barrel
+        * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
+            + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
+            + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
+    let t_59925 = p.ecc_barrel * t_bc067;
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_918ca = p.ecc_barrel
+        * (sin_ecc_barrel_phase * phi_d_sq * sin_phi
+            - phi_dd * sin_phi * cos_ecc_barrel_phase
+            - phi_d_sq * cos_phi * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * phi_dd * cos_phi);
+    let t_b8851 = p.ecc_barrel * t_b78b2;
+    let t_bc2f0 = p.ecc_barrel
+        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
+            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let t_fcc64 = p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
+    let t_067ee = -(theta_d * cos_phi_i * cos_theta * p.r);
+    let t_068af = sin_phi_i * phi_dd * sin_theta * p.r;
+    let t_23c36 = cos_phi_i * theta_d_sq * cos_theta * p.r;
+    let t_30fc2 = -(cos_phi_i * cos_theta * p.r * theta_dd);
+    let t_423ff = cos_phi_i * theta_d_sq * sin_theta * p.r;
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rE_1 = sin_phi_i * p.r;
+    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_6adeb = cos_phi_i * phi_d * p.r;
+    let t_6c567 = 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r;
+    let t_7f64d = cos_phi_i * phi_d_sq * sin_theta * p.r;
+    let t_882ec = -(cos_phi_i * sin_theta * p.r);
+    let t_8d65b = cos_phi_i * phi_dd * p.r;
+    let t_8f273 = sin_phi_i * phi_dd * cos_theta * p.r;
+    let t_906ec = -(2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r);
+    let t_912ac = cos_phi_i * sin_theta * p.r * theta_dd;
+    let port_1 = sin_phi_i * p.r;
+    let t_a0d60 = cos_phi_i * phi_d_sq * cos_theta * p.r;
+    let t_afb70 = sin_phi_i * phi_d * sin_theta * p.r;
+    let t_b1e62 = sin_phi_i * phi_d * cos_theta * p.r;
+    let t_d2a91 = theta_d * cos_phi_i * sin_theta * p.r;
+    let t_ec9f7 = -(phi_d_sq * sin_phi_i * p.r);
     let sin_phi_i_sq = sin_phi_i.powi(2);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
     let t_0e56e = cos_phi_i * phi_dd * cos_theta
         - sin_phi_i * sin_theta * theta_dd
         - theta_d_sq * sin_phi_i * cos_theta
@@ -1111,21 +1190,73 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - cos_phi_i * phi_d_sq * sin_theta
         - cos_phi_i * theta_d_sq * sin_theta
         - sin_phi_i * phi_dd * sin_theta;
+    let t_40f00 = t_067ee + t_25b08 + t_39c92 + t_afb70;
+    let t_41c7c = t_8d65b + t_918ca + t_ec9f7;
+    let t_5061a = t_04d43
+        + t_23c36
+        + t_59925
+        + t_8f273
+        + t_906ec
+        + t_912ac
+        + t_a0d60
+        + t_f62db
+        - (phi_dd * cos_ecc_flange_phase * cos_phi
+                - phi_d_sq * sin_ecc_flange_phase * cos_phi
+                - phi_d_sq * cos_ecc_flange_phase * sin_phi
+                - phi_dd * sin_phi * sin_ecc_flange_phase)
+            * p.ecc_flange
+        - sin_phi_i * p.R * phi_dd
+        - cos_phi_i * phi_d_sq * p.R;
+    let t_5d45b = t_8d65b
+        + t_918ca
+        + t_ec9f7
+        + phi_d_sq * sin_phi_i * p.R
+        - cos_phi_i * p.R * phi_dd
+        - (phi_d_sq * sin_phi * sin_ecc_flange_phase
+                - phi_dd * sin_ecc_flange_phase * cos_phi
+                - phi_d_sq * cos_ecc_flange_phase * cos_phi
+                - phi_dd * cos_ecc_flange_phase * sin_phi)
+            * p.ecc_flange;
     let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
+    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
     let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
     let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
         + cos_phi_i * phi_dd * sin_theta
         + sin_phi_i * cos_theta * theta_dd
         - theta_d_sq * sin_phi_i * sin_theta
         - phi_d_sq * sin_phi_i * sin_theta;
+    let w_E_2 = e_barrel_2
+        + t_5e0fe
+        + cos_phi_i * p.R
+        + rI_2
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
     let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
+    let rE_1 = port_1 + e_barrel_1;
+    let t_90ae1 = t_068af
+        + t_30fc2
+        + t_423ff
+        + t_516af
+        + t_6c567
+        + t_7f64d
+        + t_89882
+        + t_b8851;
+    let t_a6128 = t_6adeb
+        + t_fcc64
+        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+        - cos_phi_i * phi_d * p.R;
     let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
         - cos_phi_i * phi_d_sq * cos_theta
         - sin_phi_i * phi_dd * cos_theta
         - cos_phi_i * theta_d_sq * cos_theta
         - cos_phi_i * sin_theta * theta_dd;
     let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
-    let t_f819c = cos_phi_i * phi_dd * p.r - phi_d_sq * sin_phi_i * p.r;
+    let t_d979c = t_b1e62
+        + t_bc2f0
+        + t_d2a91
+        + t_fda9e
+        - sin_phi_i * phi_d * p.R
+        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_f1512 = t_6adeb + t_fcc64;
     let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
         + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
         + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
@@ -1156,6 +1287,19 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - sin_phi_i * phi_d * t_7d5f5 * sin_theta
         - sin_phi_i * phi_d * t_60be2 * cos_theta;
     let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
+    let t_bb116 = w_E_3 * cos_theta - w_E_2 * sin_theta;
+    let t_be5e3 = cos_theta * t_90ae1
+        + theta_d_sq * w_E_2 * sin_theta
+        - 2.0 * theta_d * t_40f00 * sin_theta
+        - theta_d_sq * w_E_3 * cos_theta
+        - w_E_3 * sin_theta * theta_dd
+        - cos_theta * w_E_2 * theta_dd
+        - 2.0 * theta_d * cos_theta * t_d979c
+        - t_5061a * sin_theta;
+    let t_c7cad = t_40f00 * cos_theta
+        - theta_d * cos_theta * w_E_2
+        - sin_theta * t_d979c
+        - theta_d * w_E_3 * sin_theta;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -1182,7 +1326,7 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
         - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
     let t_b2ff6 = cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + p.LCR.powi(2)
+        + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
         - rK_3_sq * sin_theta_sq
@@ -1209,21 +1353,25 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - t_86e4a * sin_theta
         - theta_d * cos_phi_i_sq * phi_d * cos_theta
         - theta_d * sin_phi_i * sin_theta * t_a255d;
+    let t_8b244 = LCR_sq
+        + t_bb116.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3
-        - p.Ry;
-    let t_379da = theta_d * sin_theta * rK_3
-        + theta_d * cos_phi_i * p.R * cos_theta
-        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-        - sin_phi_i * phi_d * p.R * sin_theta;
-    let t_685da = p.Ry * cos_theta
-        + p.Ry
-        + cos_theta * p.rWP
-        + p.Lis
-        + cos_theta * t_d40af
-        - cos_phi_i * sin_theta * p.r;
+    let t_f941e = 2.0 * t_bb116 * t_c7cad
+        - 2.0 * w_E_2 * t_d979c
+        - 2.0 * t_40f00 * w_E_3
+        - 2.0 * w_E_1 * t_a6128;
+    let inv_sqrt_t_8b244 = 1.0 / t_8b244.sqrt();
+    let t_50825 = 2.0 * t_bb116 * t_be5e3
+        + 2.0 * t_c7cad.powi(2)
+        - 2.0 * t_40f00.powi(2)
+        - 2.0 * t_a6128.powi(2)
+        - 2.0 * w_E_1 * t_5d45b
+        - 2.0 * t_5061a * w_E_2
+        - 2.0 * t_d979c.powi(2)
+        - 2.0 * w_E_3 * t_90ae1;
     let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
         + theta_d_sq * cos_theta * rK_3
         + sin_theta * rK_3 * theta_dd
@@ -1233,48 +1381,91 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - cos_phi_i * phi_d_sq * p.R * sin_theta
         - sin_phi_i * p.R * phi_dd * sin_theta
         - cos_phi_i * theta_d_sq * p.R * sin_theta;
-    let t_dc369 = rI_2
-        - cos_phi_i * cos_theta * p.r
-        - sin_theta * p.rWP
-        - sin_theta * t_d40af;
-    let t_44835 = t_379da * cos_theta
-        + sin_phi_i * phi_d * sin_theta * p.r
-        - theta_d * cos_phi_i * cos_theta * p.r
-        - theta_d * p.Ry * sin_theta
-        - theta_d * sin_theta * t_d40af
+    let s_E = if t_b58f3 > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        cos_phi_i * p.R * sin_theta
+            + t_b2ff6.sqrt()
+            - cos_theta * rK_3
+            - p.Ry
+    };
+    let t_49984 = if t_b58f3 > 0.0 {
+        0.5 * inv_sqrt_t_8b244 * t_f941e
+            + sin_theta * t_d979c
+            + theta_d * w_E_3 * sin_theta
+            + theta_d * cos_theta * w_E_2
+            - t_40f00 * cos_theta
+    } else {
+        theta_d * sin_theta * rK_3
+            + theta_d * cos_phi_i * p.R * cos_theta
+            + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+            - sin_phi_i * phi_d * p.R * sin_theta
+    };
+    let t_fcf02 = 0.5 * inv_sqrt_t_8b244 * t_50825
+        + cos_theta * w_E_2 * theta_dd
+        + 2.0 * theta_d * t_40f00 * sin_theta
+        + theta_d_sq * w_E_3 * cos_theta
+        + t_5061a * sin_theta
+        + w_E_3 * sin_theta * theta_dd
+        + 2.0 * theta_d * cos_theta * t_d979c
+        - theta_d_sq * w_E_2 * sin_theta
+        - 0.25 * t_f941e.powi(2) / (t_8b244 * t_8b244.sqrt())
+        - cos_theta * t_90ae1;
+    let t_a8875 = if t_b58f3 > 0.0 { t_fcf02 } else { t_739f6 };
+    let t_c1e15 = t_0c759
+        + e_barrel_3
+        + p.Ry
+        + cos_theta * s_E
+        + cos_theta * p.rWP
+        + p.Lis
+        + t_882ec;
+    let t_c5a40 = e_barrel_2
+        + t_5e0fe
+        + rI_2
+        - s_E * sin_theta
+        - sin_theta * p.rWP;
+    let t_6b4be = t_067ee
+        + t_49984 * cos_theta
+        + t_25b08
+        + t_39c92
+        + t_afb70
+        - theta_d * s_E * sin_theta
         - theta_d * sin_theta * p.rWP;
-    let t_a4d20 = sin_phi_i * phi_d * cos_theta * p.r
-        + theta_d * cos_phi_i * sin_theta * p.r
-        - t_379da * sin_theta
+    let t_94deb = t_b1e62
+        + t_bc2f0
+        + t_d2a91
+        + t_fda9e
         - theta_d * cos_theta * p.rWP
-        - theta_d * cos_theta * t_d40af
-        - theta_d * p.Ry * cos_theta;
-    let t_ee3ee = sin_phi_i * phi_dd * sin_theta * p.r
-        + cos_phi_i * theta_d_sq * sin_theta * p.r
-        + cos_theta * t_739f6
-        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
-        + cos_phi_i * phi_d_sq * sin_theta * p.r
-        - 2.0 * theta_d * t_379da * sin_theta
-        - cos_phi_i * cos_theta * p.r * theta_dd
-        - theta_d_sq * cos_theta * t_d40af
-        - theta_d_sq * p.Ry * cos_theta
+        - theta_d * cos_theta * s_E
+        - t_49984 * sin_theta;
+    let t_97cc8 = t_068af
+        + t_30fc2
+        + t_423ff
+        + t_516af
+        + t_6c567
+        + t_7f64d
+        + t_89882
+        + t_b8851
+        + cos_theta * t_a8875
+        - theta_d_sq * cos_theta * s_E
+        - s_E * sin_theta * theta_dd
         - theta_d_sq * cos_theta * p.rWP
-        - sin_theta * t_d40af * theta_dd
-        - p.Ry * sin_theta * theta_dd
+        - 2.0 * theta_d * t_49984 * sin_theta
         - sin_theta * p.rWP * theta_dd;
-    let t_fe2f1 = theta_d_sq * sin_theta * t_d40af
-        + cos_phi_i * theta_d_sq * cos_theta * p.r
+    let t_98993 = t_04d43
+        + t_23c36
+        + t_59925
         + theta_d_sq * sin_theta * p.rWP
-        + sin_phi_i * phi_dd * cos_theta * p.r
-        + cos_phi_i * sin_theta * p.r * theta_dd
-        + cos_phi_i * phi_d_sq * cos_theta * p.r
-        + theta_d_sq * p.Ry * sin_theta
-        - 2.0 * theta_d * t_379da * cos_theta
-        - p.Ry * cos_theta * theta_dd
+        + theta_d_sq * s_E * sin_theta
+        + t_8f273
+        + t_906ec
+        + t_912ac
+        + t_a0d60
+        + t_f62db
         - cos_theta * p.rWP * theta_dd
-        - cos_theta * t_d40af * theta_dd
-        - t_739f6 * sin_theta
-        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r;
+        - sin_theta * t_a8875
+        - cos_theta * s_E * theta_dd
+        - 2.0 * theta_d * t_49984 * cos_theta;
     crate::BodyMotion {
         rotation: [
             [cos_phi_i, sin_phi_i * cos_theta, sin_phi_i * sin_theta],
@@ -1301,41 +1492,41 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
                 - sin_phi_i * t_6701a,
             t_66a34 * cos_theta - t_842a1 * sin_theta,
         ],
-        r_cg: [rE_1, t_dc369, t_685da],
-        v_cg: [cos_phi_i * phi_d * p.r, t_a4d20, t_44835],
-        a_cg: [t_f819c, t_fe2f1, t_ee3ee],
+        r_cg: [rE_1, t_c5a40, t_c1e15],
+        v_cg: [t_f1512, t_94deb, t_6b4be],
+        a_cg: [t_41c7c, t_98993, t_97cc8],
         r_cg_body: [
-            sin_phi_i * cos_theta * t_dc369
-                + cos_phi_i * sin_phi_i * p.r
-                + sin_phi_i * t_685da * sin_theta,
-            cos_phi_i * cos_theta * t_dc369
-                + cos_phi_i * t_685da * sin_theta
-                - p.r * sin_phi_i_sq,
-            t_685da * cos_theta - sin_theta * t_dc369,
+            cos_phi_i * rE_1
+                + sin_phi_i * sin_theta * t_c1e15
+                + sin_phi_i * cos_theta * t_c5a40,
+            cos_phi_i * sin_theta * t_c1e15
+                + cos_phi_i * cos_theta * t_c5a40
+                - sin_phi_i * rE_1,
+            cos_theta * t_c1e15 - sin_theta * t_c5a40,
         ],
         v_cg_body: [
-            sin_phi_i * t_44835 * sin_theta
-                + cos_phi_i_sq * phi_d * p.r
-                + sin_phi_i * cos_theta * t_a4d20,
-            cos_phi_i * t_44835 * sin_theta
-                + cos_phi_i * cos_theta * t_a4d20
-                - cos_phi_i * sin_phi_i * phi_d * p.r,
-            t_44835 * cos_theta - sin_theta * t_a4d20,
+            sin_phi_i * cos_theta * t_94deb
+                + cos_phi_i * t_f1512
+                + sin_phi_i * t_6b4be * sin_theta,
+            cos_phi_i * cos_theta * t_94deb
+                + cos_phi_i * t_6b4be * sin_theta
+                - sin_phi_i * t_f1512,
+            t_6b4be * cos_theta - sin_theta * t_94deb,
         ],
         a_cg_body: [
-            cos_phi_i * t_f819c
-                + sin_phi_i * cos_theta * t_fe2f1
-                + sin_phi_i * sin_theta * t_ee3ee,
-            cos_phi_i * sin_theta * t_ee3ee
-                + cos_phi_i * cos_theta * t_fe2f1
-                - sin_phi_i * t_f819c,
-            cos_theta * t_ee3ee - sin_theta * t_fe2f1,
+            sin_phi_i * sin_theta * t_97cc8
+                + sin_phi_i * cos_theta * t_98993
+                + cos_phi_i * t_41c7c,
+            cos_phi_i * cos_theta * t_98993
+                + cos_phi_i * sin_theta * t_97cc8
+                - sin_phi_i * t_41c7c,
+            cos_theta * t_97cc8 - sin_theta * t_98993,
         ],
     }
 }
 /// Body `conrod`, one of the family over `i`.
 ///
-/// From `family i / body conrod`. Operations: 2141.
+/// From `family i / body conrod`. Operations: 2589.
 #[must_use]
 pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -1345,36 +1536,155 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
+    let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let t_b58f3 = p.ecc_barrel + p.ecc_flange;
     let R_sq = p.R.powi(2);
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
+    let t_04d43 = -(p.Ry * cos_theta * theta_dd);
+    let t_0c759 = p.Ry * cos_theta;
+    let t_25b08 = -(theta_d * p.Ry * sin_theta);
     let cos_theta_sq = cos_theta.powi(2);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_516af = -(theta_d_sq * p.Ry * cos_theta);
     let rK_3_sq = rK_3.powi(2);
     let sin_half_theta = half_theta.sin();
+    let t_89882 = -(p.Ry * sin_theta * theta_dd);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(p.Ry * sin_theta);
+    let t_f62db = theta_d_sq * p.Ry * sin_theta;
+    let t_fda9e = -(theta_d * p.Ry * cos_theta);
+    let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
+    let t_42b5e = -(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi;
     let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_909da = phi_dd * cos_ecc_flange_phase * cos_phi
+        - phi_d_sq * sin_ecc_flange_phase * cos_phi
+        - phi_d_sq * cos_ecc_flange_phase * sin_phi
+        - phi_dd * sin_phi * sin_ecc_flange_phase;
+    let t_921d4 = phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase;
     let t_a8240 = p.r - p.R * cos_theta;
+    let t_b78b2 = 2.0 * theta_d * phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+        + sin_ecc_barrel_phase * cos_theta * cos_phi * theta_dd
+        + cos_theta * sin_phi * cos_ecc_barrel_phase * theta_dd
+        + phi_dd * sin_theta * cos_phi * cos_ecc_barrel_phase
+        - phi_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi
+        - theta_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * phi_d_sq * sin_theta * cos_phi
+        - 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * cos_theta * sin_phi
+        - sin_ecc_barrel_phase * phi_dd * sin_phi * sin_theta;
+    let t_bc067 = phi_dd * cos_theta * cos_phi * cos_ecc_barrel_phase
+        + 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * sin_phi * sin_theta
+        - sin_ecc_barrel_phase * sin_theta * cos_phi * theta_dd
+        - phi_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi
+        - sin_phi * sin_theta * cos_ecc_barrel_phase * theta_dd
+        - theta_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * phi_dd * cos_theta * sin_phi
+        - sin_ecc_barrel_phase * phi_d_sq * cos_theta * cos_phi
+        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase;
+    let t_c6d21 = phi_d_sq * sin_phi * sin_ecc_flange_phase
+        - phi_dd * sin_ecc_flange_phase * cos_phi
+        - phi_d_sq * cos_ecc_flange_phase * cos_phi
+        - phi_dd * cos_ecc_flange_phase * sin_phi;
+    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
+    let e_flange_2 = p.ecc_flange * t_e24f0;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let t_39c92 = p.ecc_barrel
+        * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
+            + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
+            + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta);
+    let t_3c8eb = -(t_921d4 * p.ecc_flange);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
+    let e_flange_1 = t_32e8f * p.ecc_flange;
+    let t_59925 = p.ecc_barrel * t_bc067;
+    let t_64963 = -(t_909da * p.ecc_flange);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_b8851 = p.ecc_barrel * t_b78b2;
+    let t_bc2f0 = p.ecc_barrel
+        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
+            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
+    let t_c999f = -(p.ecc_flange * t_e24f0);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
-    let rB_2 = -(cos_phi_i * p.R);
+    let t_067ee = -(theta_d * cos_phi_i * cos_theta * p.r);
+    let t_068af = sin_phi_i * phi_dd * sin_theta * p.r;
+    let t_10d79 = -(sin_phi_i * phi_d * p.R);
+    let t_23c36 = cos_phi_i * theta_d_sq * cos_theta * p.r;
+    let t_30fc2 = -(cos_phi_i * cos_theta * p.r * theta_dd);
+    let t_423ff = cos_phi_i * theta_d_sq * sin_theta * p.r;
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rB_1 = sin_phi_i * p.R;
-    let rE_1 = sin_phi_i * p.r;
+    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_6c567 = 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r;
+    let t_7ecf0 = cos_phi_i * p.R;
+    let t_7f64d = cos_phi_i * phi_d_sq * sin_theta * p.r;
+    let t_882ec = -(cos_phi_i * sin_theta * p.r);
+    let t_8f273 = sin_phi_i * phi_dd * cos_theta * p.r;
+    let t_906ec = -(2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r);
+    let t_912ac = cos_phi_i * sin_theta * p.r * theta_dd;
+    let port_1 = sin_phi_i * p.r;
+    let t_a0d60 = cos_phi_i * phi_d_sq * cos_theta * p.r;
+    let t_afb70 = sin_phi_i * phi_d * sin_theta * p.r;
+    let t_b1e62 = sin_phi_i * phi_d * cos_theta * p.r;
+    let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
+    let t_d2a91 = theta_d * cos_phi_i * sin_theta * p.r;
+    let t_f252b = -(cos_phi_i * phi_d_sq * p.R);
     let sin_phi_i_sq = sin_phi_i.powi(2);
-    let t_4283f = cos_phi_i * phi_d * p.r - cos_phi_i * phi_d * p.R;
-    let t_b3215 = cos_phi_i * phi_dd * p.r
+    let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
+    let t_40f00 = t_067ee + t_25b08 + t_39c92 + t_afb70;
+    let t_5061a = t_04d43
+        + t_23c36
+        + t_59925
+        + t_64963
+        + t_8f273
+        + t_906ec
+        + t_912ac
+        + t_a0d60
+        + t_c9f9e
+        + t_f252b
+        + t_f62db;
+    let t_5d45b = cos_phi_i * phi_dd * p.r
+        + p.ecc_barrel
+            * (sin_ecc_barrel_phase * phi_d_sq * sin_phi
+                - phi_dd * sin_phi * cos_ecc_barrel_phase
+                - phi_d_sq * cos_phi * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * phi_dd * cos_phi)
         + phi_d_sq * sin_phi_i * p.R
         - cos_phi_i * p.R * phi_dd
-        - phi_d_sq * sin_phi_i * p.r;
-    let t_ba1fb = rE_1 - sin_phi_i * p.R;
+        - phi_d_sq * sin_phi_i * p.r
+        - t_c6d21 * p.ecc_flange;
+    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
+    let w_E_2 = e_barrel_2 + t_5e0fe + t_7ecf0 + t_c999f + rI_2;
+    let t_90ae1 = t_068af
+        + t_30fc2
+        + t_423ff
+        + t_516af
+        + t_6c567
+        + t_7f64d
+        + t_89882
+        + t_b8851;
+    let t_a6128 = cos_phi_i * phi_d * p.r
+        + p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase)
+        - t_42b5e * p.ecc_flange
+        - cos_phi_i * phi_d * p.R;
+    let t_d979c = t_10d79 + t_3c8eb + t_b1e62 + t_bc2f0 + t_d2a91 + t_fda9e;
+    let t_a6128_sq = t_a6128.powi(2);
+    let w_E_1_sq = w_E_1.powi(2);
     let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
         + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
         + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
@@ -1389,6 +1699,19 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
         - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
         - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
+    let t_bb116 = w_E_3 * cos_theta - w_E_2 * sin_theta;
+    let t_be5e3 = cos_theta * t_90ae1
+        + theta_d_sq * w_E_2 * sin_theta
+        - 2.0 * theta_d * t_40f00 * sin_theta
+        - theta_d_sq * w_E_3 * cos_theta
+        - w_E_3 * sin_theta * theta_dd
+        - cos_theta * w_E_2 * theta_dd
+        - 2.0 * theta_d * cos_theta * t_d979c
+        - t_5061a * sin_theta;
+    let t_c7cad = t_40f00 * cos_theta
+        - theta_d * cos_theta * w_E_2
+        - sin_theta * t_d979c
+        - theta_d * w_E_3 * sin_theta;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -1415,20 +1738,30 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
         - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
     let t_b2ff6 = cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + p.LCR.powi(2)
+        + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
         - rK_3_sq * sin_theta_sq
         - p.r.powi(2);
+    let t_8b244 = LCR_sq
+        + t_bb116.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1_sq;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3
-        - p.Ry;
-    let t_379da = theta_d * sin_theta * rK_3
-        + theta_d * cos_phi_i * p.R * cos_theta
-        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-        - sin_phi_i * phi_d * p.R * sin_theta;
+    let t_f941e = 2.0 * t_bb116 * t_c7cad
+        - 2.0 * w_E_2 * t_d979c
+        - 2.0 * t_40f00 * w_E_3
+        - 2.0 * w_E_1 * t_a6128;
+    let inv_sqrt_t_8b244 = 1.0 / t_8b244.sqrt();
+    let t_50825 = 2.0 * t_bb116 * t_be5e3
+        + 2.0 * t_c7cad.powi(2)
+        - 2.0 * t_40f00.powi(2)
+        - 2.0 * t_a6128_sq
+        - 2.0 * w_E_1 * t_5d45b
+        - 2.0 * t_5061a * w_E_2
+        - 2.0 * t_d979c.powi(2)
+        - 2.0 * w_E_3 * t_90ae1;
     let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
         + theta_d_sq * cos_theta * rK_3
         + sin_theta * rK_3 * theta_dd
@@ -1438,438 +1771,477 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - cos_phi_i * phi_d_sq * p.R * sin_theta
         - sin_phi_i * p.R * phi_dd * sin_theta
         - cos_phi_i * theta_d_sq * p.R * sin_theta;
-    let rE_3 = p.Ry * cos_theta
-        + p.Ry
-        + p.Lis
-        + cos_theta * t_d40af
-        - cos_phi_i * sin_theta * p.r;
-    let t_ffd61 = cos_phi_i * p.R
+    let s_E = if t_b58f3 > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        cos_phi_i * p.R * sin_theta
+            + t_b2ff6.sqrt()
+            - cos_theta * rK_3
+            - p.Ry
+    };
+    let t_49984 = if t_b58f3 > 0.0 {
+        0.5 * inv_sqrt_t_8b244 * t_f941e
+            + sin_theta * t_d979c
+            + theta_d * w_E_3 * sin_theta
+            + theta_d * cos_theta * w_E_2
+            - t_40f00 * cos_theta
+    } else {
+        theta_d * sin_theta * rK_3
+            + theta_d * cos_phi_i * p.R * cos_theta
+            + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+            - sin_phi_i * phi_d * p.R * sin_theta
+    };
+    let t_fcf02 = 0.5 * inv_sqrt_t_8b244 * t_50825
+        + cos_theta * w_E_2 * theta_dd
+        + 2.0 * theta_d * t_40f00 * sin_theta
+        + theta_d_sq * w_E_3 * cos_theta
+        + t_5061a * sin_theta
+        + w_E_3 * sin_theta * theta_dd
+        + 2.0 * theta_d * cos_theta * t_d979c
+        - theta_d_sq * w_E_2 * sin_theta
+        - 0.25 * t_f941e.powi(2) / (t_8b244 * t_8b244.sqrt())
+        - cos_theta * t_90ae1;
+    let t_5d310 = e_barrel_2
+        + t_5e0fe
+        + t_7ecf0
+        + t_c999f
         + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - sin_theta * t_d40af;
-    let t_56896 = t_379da * cos_theta
-        + sin_phi_i * phi_d * sin_theta * p.r
-        - theta_d * cos_phi_i * cos_theta * p.r
-        - theta_d * p.Ry * sin_theta
-        - theta_d * sin_theta * t_d40af;
+        - s_E * sin_theta;
+    let rE_3 = t_0c759 + e_barrel_3 + p.Ry + cos_theta * s_E + p.Lis + t_882ec;
+    let t_a8875 = if t_b58f3 > 0.0 { t_fcf02 } else { t_739f6 };
     let rE_3_sq = rE_3.powi(2);
-    let t_a522c = sin_phi_i * phi_d * cos_theta * p.r
-        + theta_d * cos_phi_i * sin_theta * p.r
-        - sin_phi_i * phi_d * p.R
-        - t_379da * sin_theta
-        - theta_d * cos_theta * t_d40af
-        - theta_d * p.Ry * cos_theta;
-    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
-    let t_cb264 = theta_d_sq * sin_theta * t_d40af
-        + cos_phi_i * theta_d_sq * cos_theta * p.r
-        + sin_phi_i * phi_dd * cos_theta * p.r
-        + cos_phi_i * sin_theta * p.r * theta_dd
-        + cos_phi_i * phi_d_sq * cos_theta * p.r
-        + theta_d_sq * p.Ry * sin_theta
-        - 2.0 * theta_d * t_379da * cos_theta
-        - p.Ry * cos_theta * theta_dd
-        - cos_theta * t_d40af * theta_dd
-        - t_739f6 * sin_theta
-        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r
-        - sin_phi_i * p.R * phi_dd
-        - cos_phi_i * phi_d_sq * p.R;
-    let t_56896_sq = t_56896.powi(2);
-    let t_dd80b = sin_phi_i * phi_dd * sin_theta * p.r
-        + cos_phi_i * theta_d_sq * sin_theta * p.r
-        + cos_theta * t_739f6
-        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
-        + cos_phi_i * phi_d_sq * sin_theta * p.r
-        - 2.0 * theta_d * t_379da * sin_theta
-        - cos_phi_i * cos_theta * p.r * theta_dd
-        - theta_d_sq * cos_theta * t_d40af
-        - theta_d_sq * p.Ry * cos_theta
-        - sin_theta * t_d40af * theta_dd
-        - p.Ry * sin_theta * theta_dd;
-    let t_04f86 = 2.0 * t_4283f * t_ba1fb
-        + 2.0 * t_a522c * t_ffd61
-        + 2.0 * t_56896 * rE_3;
-    let t_1026a = 1.0 / t_35286.powi(3);
-    let inv_t_35286_sq = 1.0 / t_35286.powi(2);
-    let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
-    let inv_t_35286 = 1.0 / t_35286;
-    let u_rod_1 = t_ba1fb * inv_sqrt_t_35286;
-    let t_04f86_sq = t_04f86.powi(2);
-    let t_5e21e = 2.0 * t_dd80b * rE_3
-        + 2.0 * t_4283f.powi(2)
-        + 2.0 * t_a522c.powi(2)
-        + 2.0 * t_56896_sq
-        + 2.0 * t_cb264 * t_ffd61
-        + 2.0 * t_b3215 * t_ba1fb;
-    let t_62df6 = inv_sqrt_t_35286 / t_35286;
-    let u_rod_2 = inv_sqrt_t_35286 * t_ffd61;
-    let u_rod_3 = inv_sqrt_t_35286 * rE_3;
-    let t_b6559 = inv_sqrt_t_35286 / t_35286.powi(2);
-    let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
-    let t_c2d0c = p.rCR * t_ba1fb * inv_sqrt_t_35286 + rB_1;
-    let t_f6aef = rB_2 + p.rCR * inv_sqrt_t_35286 * t_ffd61;
-    let t_575d3 = p.rCR * t_a522c * inv_sqrt_t_35286
+    let t_8839f = t_10d79
+        + t_3c8eb
+        + t_b1e62
+        + t_bc2f0
+        + t_d2a91
+        + t_fda9e
+        - theta_d * cos_theta * s_E
+        - t_49984 * sin_theta;
+    let t_ee294 = t_067ee
+        + t_49984 * cos_theta
+        + t_25b08
+        + t_39c92
+        + t_afb70
+        - theta_d * s_E * sin_theta;
+    let t_ee294_sq = t_ee294.powi(2);
+    let t_c1ee5 = t_04d43
+        + t_23c36
+        + t_59925
+        + t_64963
+        + theta_d_sq * s_E * sin_theta
+        + t_8f273
+        + t_906ec
+        + t_912ac
+        + t_a0d60
+        + t_c9f9e
+        + t_f252b
+        + t_f62db
+        - sin_theta * t_a8875
+        - cos_theta * s_E * theta_dd
+        - 2.0 * theta_d * t_49984 * cos_theta;
+    let t_d907c = t_068af
+        + t_30fc2
+        + t_423ff
+        + t_516af
+        + t_6c567
+        + t_7f64d
+        + t_89882
+        + t_b8851
+        + cos_theta * t_a8875
+        - theta_d_sq * cos_theta * s_E
+        - s_E * sin_theta * theta_dd
+        - 2.0 * theta_d * t_49984 * sin_theta;
+    let t_f4f0c = rE_3_sq + t_5d310.powi(2) + w_E_1_sq;
+    let t_14cb3 = 2.0 * rE_3 * t_ee294
+        + 2.0 * t_5d310 * t_8839f
+        + 2.0 * w_E_1 * t_a6128;
+    let inv_t_f4f0c = 1.0 / t_f4f0c;
+    let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
+    let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
+    let t_c1dc4 = 1.0 / t_f4f0c.powi(3);
+    let u_rod_3 = inv_sqrt_t_f4f0c * rE_3;
+    let u_rod_1 = w_E_1 * inv_sqrt_t_f4f0c;
+    let t_51325 = 2.0 * w_E_1 * t_5d45b
+        + 2.0 * t_5d310 * t_c1ee5
+        + 2.0 * t_a6128_sq
+        + 2.0 * t_ee294_sq
+        + 2.0 * t_8839f.powi(2)
+        + 2.0 * rE_3 * t_d907c;
+    let t_14cb3_sq = t_14cb3.powi(2);
+    let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
+    let t_80944 = inv_sqrt_t_f4f0c / t_f4f0c.powi(2);
+    let u_rod_2 = t_5d310 * inv_sqrt_t_f4f0c;
+    let t_c6dd8 = e_flange_1 + sin_phi_i * p.R + w_E_1 * p.rCR * inv_sqrt_t_f4f0c;
+    let t_ced05 = e_flange_2 + t_5d310 * p.rCR * inv_sqrt_t_f4f0c - cos_phi_i * p.R;
+    let t_def4d = w_E_1 * sin_phi_i * inv_sqrt_t_f4f0c - cos_phi_i * t_5d310 * inv_sqrt_t_f4f0c;
+    let t_07ef0 = inv_sqrt_t_f4f0c * t_ee294 - 0.5 * t_14cb3 * t_7f866 * rE_3;
+    let t_1fa30 = 0.75 * t_14cb3_sq * p.rCR * t_80944 * rE_3
+        + p.rCR * inv_sqrt_t_f4f0c * t_d907c
+        - 0.5 * t_51325 * p.rCR * t_7f866 * rE_3
+        - t_14cb3 * p.rCR * t_7f866 * t_ee294;
+    let t_404d2 = 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_8839f
+        + 2.0 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_a6128
+        + sin_phi_i * phi_dd * t_5d310 * inv_sqrt_t_f4f0c
+        + t_14cb3 * cos_phi_i * t_7f866 * t_8839f
+        + w_E_1 * cos_phi_i * phi_dd * inv_sqrt_t_f4f0c
+        + 0.75 * w_E_1 * sin_phi_i * t_14cb3_sq * t_80944
+        + sin_phi_i * t_5d45b * inv_sqrt_t_f4f0c
+        + 0.5 * cos_phi_i * t_51325 * t_5d310 * t_7f866
+        + cos_phi_i * phi_d_sq * t_5d310 * inv_sqrt_t_f4f0c
+        - 0.75 * cos_phi_i * t_14cb3_sq * t_5d310 * t_80944
+        - t_14cb3 * sin_phi_i * t_7f866 * t_a6128
+        - w_E_1 * phi_d_sq * sin_phi_i * inv_sqrt_t_f4f0c
+        - t_14cb3 * sin_phi_i * phi_d * t_5d310 * t_7f866
+        - cos_phi_i * inv_sqrt_t_f4f0c * t_c1ee5
+        - 0.5 * w_E_1 * sin_phi_i * t_51325 * t_7f866
+        - w_E_1 * t_14cb3 * cos_phi_i * phi_d * t_7f866;
+    let t_4a72e = p.rCR * inv_sqrt_t_f4f0c * t_8839f
         + sin_phi_i * phi_d * p.R
-        - 0.5 * t_04f86 * t_62df6 * p.rCR * t_ffd61;
-    let t_6a247 = t_56896 * p.rCR * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * t_62df6 * p.rCR * rE_3;
-    let t_6d760 = t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61;
-    let t_7f890 = 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ffd61
+        + t_921d4 * p.ecc_flange
+        - 0.5 * t_14cb3 * t_5d310 * p.rCR * t_7f866;
+    let t_82901 = t_909da * p.ecc_flange
         + sin_phi_i * p.R * phi_dd
-        + p.rCR * t_cb264 * inv_sqrt_t_35286
         + cos_phi_i * phi_d_sq * p.R
-        - t_04f86 * t_62df6 * p.rCR * t_a522c
-        - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ffd61;
-    let t_80bdc = 0.75 * t_04f86_sq * p.rCR * t_b6559 * rE_3
-        + p.rCR * t_dd80b * inv_sqrt_t_35286
-        - t_04f86 * t_56896 * t_62df6 * p.rCR
-        - 0.5 * t_5e21e * t_62df6 * p.rCR * rE_3;
-    let t_88192 = t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3;
-    let t_d528c = p.rCR * t_b3215 * inv_sqrt_t_35286
+        + p.rCR * inv_sqrt_t_f4f0c * t_c1ee5
+        + 0.75 * t_14cb3_sq * t_5d310 * p.rCR * t_80944
+        - 0.5 * t_51325 * t_5d310 * p.rCR * t_7f866
+        - t_14cb3 * p.rCR * t_7f866 * t_8839f;
+    let t_a846e = p.rCR * inv_sqrt_t_f4f0c * t_ee294
+        - 0.5 * t_14cb3 * p.rCR * t_7f866 * rE_3;
+    let t_aebc5 = cos_phi_i * phi_d * p.R
+        + p.rCR * inv_sqrt_t_f4f0c * t_a6128
+        + t_42b5e * p.ecc_flange
+        - 0.5 * w_E_1 * t_14cb3 * p.rCR * t_7f866;
+    let t_c3255 = inv_sqrt_t_f4f0c * t_8839f - 0.5 * t_14cb3 * t_5d310 * t_7f866;
+    let t_c8bc0 = 0.75 * w_E_1 * t_14cb3_sq * p.rCR * t_80944
         + cos_phi_i * p.R * phi_dd
-        + 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ba1fb
-        - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ba1fb
-        - t_04f86 * t_4283f * t_62df6 * p.rCR
+        + t_c6d21 * p.ecc_flange
+        + t_5d45b * p.rCR * inv_sqrt_t_f4f0c
+        - t_14cb3 * p.rCR * t_7f866 * t_a6128
+        - 0.5 * w_E_1 * t_51325 * p.rCR * t_7f866
         - phi_d_sq * sin_phi_i * p.R;
-    let t_d66ea = t_04f86 * cos_phi_i * t_62df6 * t_a522c
-        + 0.75 * sin_phi_i * t_04f86_sq * t_b6559 * t_ba1fb
-        + 2.0 * cos_phi_i * t_4283f * phi_d * inv_sqrt_t_35286
-        + 0.5 * cos_phi_i * t_5e21e * t_62df6 * t_ffd61
-        + 2.0 * sin_phi_i * phi_d * t_a522c * inv_sqrt_t_35286
-        + sin_phi_i * t_b3215 * inv_sqrt_t_35286
-        + cos_phi_i * phi_d_sq * inv_sqrt_t_35286 * t_ffd61
-        + cos_phi_i * phi_dd * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * phi_dd * inv_sqrt_t_35286 * t_ffd61
-        - 0.5 * sin_phi_i * t_5e21e * t_62df6 * t_ba1fb
-        - t_04f86 * sin_phi_i * phi_d * t_62df6 * t_ffd61
-        - t_04f86 * sin_phi_i * t_4283f * t_62df6
-        - 0.75 * cos_phi_i * t_04f86_sq * t_b6559 * t_ffd61
-        - cos_phi_i * t_cb264 * inv_sqrt_t_35286
-        - t_04f86 * cos_phi_i * phi_d * t_62df6 * t_ba1fb
-        - phi_d_sq * sin_phi_i * t_ba1fb * inv_sqrt_t_35286;
-    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
-        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
-        + sin_phi_i * t_4283f * inv_sqrt_t_35286
-        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
-        - cos_phi_i * t_a522c * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
-    let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
-    let t_f86e5 = cos_phi_i * phi_d * p.R
-        + t_4283f * p.rCR * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * t_62df6 * p.rCR * t_ba1fb;
-    let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
-    let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286
-        + 2.0 * t_1cbc9 * t_e4c1d
-        - t_04f86 * rE_3_sq * inv_t_35286_sq;
-    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
-    let t_117c8 = 2.0 * t_1026a * t_04f86_sq * rE_3_sq
-        + 2.0 * t_1cbc9 * t_d66ea
-        + 2.0 * t_dd80b * rE_3 * inv_t_35286
-        + 2.0 * t_56896_sq * inv_t_35286
-        + 2.0 * t_e4c1d.powi(2)
-        - 4.0 * t_04f86 * t_56896 * inv_t_35286_sq * rE_3
-        - t_5e21e * rE_3_sq * inv_t_35286_sq;
-    let t_2e782 = inv_sqrt_t_50166 / t_50166;
-    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3);
-    let t_53871_sq = t_53871.powi(2);
-    let t_b2edd = inv_sqrt_t_50166 / t_50166.powi(2);
-    let n_rod_3 = t_1cbc9 * inv_sqrt_t_50166;
-    let n_rod_2 = cos_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_099d4 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
-    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
-    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
-    let t_01d91 = t_04f86 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286_sq
-        + 2.0 * t_04f86 * sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        + 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ffd61
-        + t_04f86 * t_62df6 * inv_sqrt_t_50166 * t_e4c1d * t_ffd61
-        + 0.75 * cos_phi_i * rE_3_sq * t_53871_sq * t_b2edd * inv_t_35286
-        + 2.0 * cos_phi_i * inv_sqrt_t_50166 * t_56896_sq * inv_t_35286
-        + 0.5 * t_117c8 * t_1cbc9 * t_2e782 * inv_sqrt_t_35286 * t_ffd61
-        + 2.0 * cos_phi_i * inv_sqrt_t_50166 * t_dd80b * rE_3 * inv_t_35286
-        + t_1cbc9 * t_2e782 * t_53871 * t_a522c * inv_sqrt_t_35286
-        + 2.0 * t_1026a * cos_phi_i * t_04f86_sq * rE_3_sq * inv_sqrt_t_50166
-        + t_04f86 * t_1cbc9 * t_62df6 * t_a522c * inv_sqrt_t_50166
-        + t_2e782 * sin_phi_i * phi_d * t_53871 * rE_3_sq * inv_t_35286
-        + t_2e782 * t_53871 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
-        - 0.75 * t_1cbc9 * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * t_ffd61
-        - sin_phi_i * phi_dd * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - 4.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        - 0.75 * t_1cbc9 * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * t_ffd61
-        - 0.5 * t_117c8 * cos_phi_i * t_2e782 * rE_3_sq * inv_t_35286
-        - 2.0 * cos_phi_i * t_2e782 * t_53871 * t_56896 * rE_3 * inv_t_35286
-        - inv_sqrt_t_50166 * t_d66ea * inv_sqrt_t_35286 * t_ffd61
-        - t_1cbc9 * inv_sqrt_t_50166 * t_cb264 * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ffd61
-        - 4.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - 2.0 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
-        - cos_phi_i * phi_d_sq * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - cos_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
-    let t_3a644 = 0.5 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * rE_3 * inv_t_35286
-        + t_04f86 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        + t_04f86 * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        + 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3 * inv_t_35286 * t_ffd61
-        - cos_phi_i * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        - cos_phi_i * t_4283f * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
-        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
-        - sin_phi_i * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286;
-    let t_42576 = 2.0 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + 0.5 * t_1cbc9 * t_2e782 * t_53871 * inv_sqrt_t_35286 * t_ffd61
-        + 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ffd61
-        - t_04f86 * cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_1cbc9 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286;
-    let t_44996 = t_04f86 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286_sq
-        + 0.75 * t_1cbc9 * t_53871_sq * t_b2edd * t_ba1fb * inv_sqrt_t_35286
-        + 0.75 * t_1cbc9 * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * t_ba1fb
-        + cos_phi_i * phi_dd * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        + 2.0 * sin_phi_i * inv_sqrt_t_50166 * t_dd80b * rE_3 * inv_t_35286
-        + inv_sqrt_t_50166 * t_ba1fb * t_d66ea * inv_sqrt_t_35286
-        + 0.75 * sin_phi_i * rE_3_sq * t_53871_sq * t_b2edd * inv_t_35286
-        + t_1cbc9 * inv_sqrt_t_50166 * t_b3215 * inv_sqrt_t_35286
-        + 2.0 * sin_phi_i * inv_sqrt_t_50166 * t_56896_sq * inv_t_35286
-        + 4.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + 2.0 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
-        + 2.0 * t_1026a * sin_phi_i * t_04f86_sq * rE_3_sq * inv_sqrt_t_50166
-        + 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ba1fb
-        - t_04f86 * t_1cbc9 * t_4283f * t_62df6 * inv_sqrt_t_50166
-        - t_04f86 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb * t_e4c1d
-        - sin_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - t_1cbc9 * t_2e782 * t_4283f * t_53871 * inv_sqrt_t_35286
-        - cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3_sq * inv_t_35286
-        - 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3_sq * inv_t_35286
-        - 0.5 * t_117c8 * t_1cbc9 * t_2e782 * t_ba1fb * inv_sqrt_t_35286
-        - 4.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        - phi_d_sq * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
-        - 2.0 * t_2e782 * sin_phi_i * t_53871 * t_56896 * rE_3 * inv_t_35286
-        - 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
-        - 2.0 * t_04f86 * cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
-    let t_4befa = inv_sqrt_t_50166 * t_e4c1d - 0.5 * t_1cbc9 * t_2e782 * t_53871;
-    let t_60ab0 = 2.0 * sin_phi_i * t_4283f * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + t_2e782 * sin_phi_i * t_53871 * t_a522c * rE_3 * inv_t_35286
-        + cos_phi_i * phi_d_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        + 2.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq
-        + 2.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * t_ffd61
-        + 2.0 * t_04f86 * cos_phi_i * t_4283f * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        + cos_phi_i * t_5e21e * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_t_35286 * t_ffd61
-        + cos_phi_i * t_2e782 * t_4283f * t_53871 * rE_3 * inv_t_35286
-        + cos_phi_i * t_2e782 * t_53871 * t_56896 * t_ba1fb * inv_t_35286
-        + 2.0 * t_04f86 * sin_phi_i * t_a522c * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        + sin_phi_i * t_5e21e * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + 0.5 * t_117c8 * cos_phi_i * t_2e782 * t_ba1fb * rE_3 * inv_t_35286
-        + phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        + 2.0 * t_04f86 * cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + sin_phi_i * phi_dd * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        + cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3 * inv_t_35286 * t_ffd61
-        + 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
-        + 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3 * inv_t_35286 * t_ffd61
-        - cos_phi_i * inv_sqrt_t_50166 * t_b3215 * rE_3 * inv_t_35286
-        - 2.0 * t_1026a * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3
-        - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * rE_3 * inv_t_35286 * t_ffd61
-        - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_t_35286 * t_ffd61
-        - 2.0 * t_04f86 * sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        - sin_phi_i * inv_sqrt_t_50166 * t_cb264 * rE_3 * inv_t_35286
-        - t_04f86 * t_2e782 * sin_phi_i * t_53871 * inv_t_35286_sq * rE_3 * t_ffd61
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * t_dd80b * inv_t_35286
-        - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
-        - 0.75 * cos_phi_i * t_53871_sq * t_b2edd * t_ba1fb * rE_3 * inv_t_35286
-        - 2.0 * cos_phi_i * phi_d * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - t_2e782 * sin_phi_i * phi_d * t_53871 * t_ba1fb * rE_3 * inv_t_35286
-        - cos_phi_i * phi_dd * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        - 2.0 * sin_phi_i * t_56896 * t_a522c * inv_sqrt_t_50166 * inv_t_35286
-        - 2.0 * t_1026a * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * rE_3 * t_ffd61
-        - 2.0 * cos_phi_i * t_4283f * t_56896 * inv_sqrt_t_50166 * inv_t_35286
-        - t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * inv_t_35286_sq * rE_3;
-    let t_67f21 = 0.75 * cos_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3
-        + t_2e782 * sin_phi_i * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
-        + cos_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
-        + 0.5 * t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_62df6 * rE_3
-        + t_04f86 * sin_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
-        + 0.75 * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
-        - cos_phi_i * phi_d_sq * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * cos_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - sin_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - t_04f86 * cos_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
-        - 0.5 * t_117c8 * cos_phi_i * t_2e782 * inv_sqrt_t_35286 * rE_3
-        - cos_phi_i * t_2e782 * t_53871 * t_56896 * inv_sqrt_t_35286;
-    let t_7c3f1 = 0.5 * t_2e782 * sin_phi_i * t_53871 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
-    let t_7edc1 = cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3;
-    let t_8b44b = cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        + 2.0 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + t_1cbc9 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        + inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
-        - t_04f86 * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286
-        - 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
-        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286;
-    let t_ce904 = cos_phi_i * t_2e782 * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
-        + t_04f86 * sin_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
-        + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_sqrt_t_35286
-        + t_04f86 * cos_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
-        + 0.5 * t_117c8 * t_2e782 * sin_phi_i * inv_sqrt_t_35286 * rE_3
-        + phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * sin_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - cos_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.75 * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
-        - 0.5 * t_04f86 * t_2e782 * sin_phi_i * t_53871 * t_62df6 * rE_3
-        - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
-        - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3;
-    let t_cc5e4 = t_720c1 * t_88192 + t_6d760 * t_bd2fe + t_099d4 * t_ead61;
-    let t_49222 = t_4befa * inv_sqrt_t_35286 * rE_3
-        + t_7edc1 * inv_sqrt_t_35286 * t_ffd61
-        + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
-    let t_7e440 = t_1cbc9 * t_3a644 * inv_sqrt_t_50166
-        + cos_phi_i * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_42576 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_865fe = t_ba1fb * t_ce904 * inv_sqrt_t_35286
-        + t_4befa * t_56896 * inv_sqrt_t_35286
-        + t_67f21 * inv_sqrt_t_35286 * t_ffd61
-        + t_7edc1 * t_a522c * inv_sqrt_t_35286
-        + t_4283f * t_7c3f1 * inv_sqrt_t_35286
-        + inv_sqrt_t_35286
+    let t_cd1c0 = w_E_1 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c
+        + sin_phi_i * phi_d * t_5d310 * inv_sqrt_t_f4f0c
+        + 0.5 * t_14cb3 * cos_phi_i * t_5d310 * t_7f866
+        + sin_phi_i * inv_sqrt_t_f4f0c * t_a6128
+        - 0.5 * w_E_1 * t_14cb3 * sin_phi_i * t_7f866
+        - cos_phi_i * inv_sqrt_t_f4f0c * t_8839f;
+    let t_f0898 = inv_sqrt_t_f4f0c * t_a6128 - 0.5 * w_E_1 * t_14cb3 * t_7f866;
+    let t_87d8e = t_def4d.powi(2) + rE_3_sq * inv_t_f4f0c;
+    let t_406fe = 2.0 * t_cd1c0 * t_def4d
+        + 2.0 * inv_t_f4f0c * rE_3 * t_ee294
+        - t_14cb3 * rE_3_sq * inv_t_f4f0c_sq;
+    let inv_sqrt_t_87d8e = 1.0 / t_87d8e.sqrt();
+    let n_rod_2 = cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_290f0 = 2.0 * inv_t_f4f0c * rE_3 * t_d907c
+        + 2.0 * rE_3_sq * t_14cb3_sq * t_c1dc4
+        + 2.0 * inv_t_f4f0c * t_ee294_sq
+        + 2.0 * t_404d2 * t_def4d
+        + 2.0 * t_cd1c0.powi(2)
+        - 4.0 * t_14cb3 * rE_3 * inv_t_f4f0c_sq * t_ee294
+        - rE_3_sq * t_51325 * inv_t_f4f0c_sq;
+    let n_rod_3 = t_def4d * inv_sqrt_t_87d8e;
+    let t_406fe_sq = t_406fe.powi(2);
+    let t_a50ba = inv_sqrt_t_87d8e / t_87d8e;
+    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e);
+    let t_b4cb1 = inv_sqrt_t_87d8e / t_87d8e.powi(2);
+    let t_2682e = cos_phi_i * rE_3_sq * inv_t_f4f0c * inv_sqrt_t_87d8e
+        - t_5d310 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e;
+    let t_533b3 = -(sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e)
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_a2b13 = w_E_1 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
+        + rE_3_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e;
+    let t_0fdf0 = 0.5 * w_E_1 * t_14cb3 * t_406fe * t_7f866 * t_a50ba * t_def4d
+        + 0.75 * rE_3_sq * sin_phi_i * t_406fe_sq * inv_t_f4f0c * t_b4cb1
+        + w_E_1 * t_404d2 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
+        + t_5d45b * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
+        + t_14cb3 * rE_3_sq * sin_phi_i * t_406fe * t_a50ba * inv_t_f4f0c_sq
+        + 0.75 * w_E_1 * t_14cb3_sq * t_80944 * t_def4d * inv_sqrt_t_87d8e
+        + 2.0 * rE_3_sq * sin_phi_i * t_14cb3_sq * t_c1dc4 * inv_sqrt_t_87d8e
+        + 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_d907c * inv_sqrt_t_87d8e
+        + cos_phi_i * rE_3_sq * inv_t_f4f0c * phi_dd * inv_sqrt_t_87d8e
+        + 0.75 * w_E_1 * t_406fe_sq * inv_sqrt_t_f4f0c * t_b4cb1 * t_def4d
+        + 2.0 * sin_phi_i * inv_t_f4f0c * t_ee294_sq * inv_sqrt_t_87d8e
+        + 2.0 * inv_sqrt_t_f4f0c * t_a6128 * t_cd1c0 * inv_sqrt_t_87d8e
+        + 4.0 * cos_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_ee294 * inv_sqrt_t_87d8e
+        - w_E_1 * t_14cb3 * t_7f866 * t_cd1c0 * inv_sqrt_t_87d8e
+        - t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_a6128 * t_def4d
+        - 0.5 * w_E_1 * t_51325 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_290f0 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
+        - 4.0 * t_14cb3 * sin_phi_i * rE_3 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
+        - rE_3_sq * sin_phi_i * t_51325 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 0.5 * rE_3_sq * t_290f0 * sin_phi_i * inv_t_f4f0c * t_a50ba
+        - 2.0 * t_14cb3 * cos_phi_i * rE_3_sq * phi_d * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - rE_3_sq * phi_d_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e
+        - w_E_1 * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_cd1c0
+        - t_14cb3 * t_7f866 * t_a6128 * t_def4d * inv_sqrt_t_87d8e
+        - 2.0 * sin_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_ee294
+        - cos_phi_i * rE_3_sq * t_406fe * inv_t_f4f0c * phi_d * t_a50ba;
+    let t_1b571 = 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_26dcd = cos_phi_i * inv_sqrt_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
+        + 0.75 * cos_phi_i * t_406fe_sq * inv_sqrt_t_f4f0c * rE_3 * t_b4cb1
+        + 0.5 * t_14cb3 * cos_phi_i * t_406fe * t_7f866 * rE_3 * t_a50ba
+        + t_14cb3 * sin_phi_i * phi_d * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        + sin_phi_i * t_406fe * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        + 0.75 * cos_phi_i * t_14cb3_sq * t_80944 * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * t_51325 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * t_290f0 * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        - sin_phi_i * phi_dd * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - t_14cb3 * cos_phi_i * t_7f866 * t_ee294 * inv_sqrt_t_87d8e
+        - cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_ee294
+        - 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - cos_phi_i * phi_d_sq * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_35d38 = 0.5 * w_E_1 * cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba
+        + 0.5 * sin_phi_i * t_406fe * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba
+        + w_E_1 * t_14cb3 * cos_phi_i * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + t_14cb3 * sin_phi_i * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + w_E_1 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * inv_sqrt_t_87d8e
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_t_f4f0c * phi_d * t_5d310 * rE_3 * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_t_f4f0c * rE_3 * t_a6128 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_8839f * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_ee294 * inv_sqrt_t_87d8e;
+    let t_4fde6 = 0.5 * t_290f0 * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
+        + 0.75 * cos_phi_i * rE_3_sq * t_406fe_sq * inv_t_f4f0c * t_b4cb1
+        + t_406fe * inv_sqrt_t_f4f0c * t_8839f * t_a50ba * t_def4d
+        + 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_d907c * inv_sqrt_t_87d8e
+        + 0.5 * t_51325 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        + t_14cb3 * t_7f866 * t_8839f * t_def4d * inv_sqrt_t_87d8e
+        + t_406fe * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_cd1c0
+        + 2.0 * cos_phi_i * rE_3_sq * t_14cb3_sq * t_c1dc4 * inv_sqrt_t_87d8e
+        + 2.0 * cos_phi_i * inv_t_f4f0c * t_ee294_sq * inv_sqrt_t_87d8e
+        + t_14cb3 * t_5d310 * t_7f866 * t_cd1c0 * inv_sqrt_t_87d8e
+        + t_14cb3 * cos_phi_i * rE_3_sq * t_406fe * t_a50ba * inv_t_f4f0c_sq
+        + rE_3_sq * sin_phi_i * t_406fe * inv_t_f4f0c * phi_d * t_a50ba
+        + 2.0 * t_14cb3 * rE_3_sq * sin_phi_i * phi_d * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 0.75 * t_406fe_sq * t_5d310 * inv_sqrt_t_f4f0c * t_b4cb1 * t_def4d
+        - inv_sqrt_t_f4f0c * t_c1ee5 * t_def4d * inv_sqrt_t_87d8e
+        - 2.0 * cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_ee294
+        - 0.5 * t_14cb3 * t_406fe * t_5d310 * t_7f866 * t_a50ba * t_def4d
+        - 0.75 * t_14cb3_sq * t_5d310 * t_80944 * t_def4d * inv_sqrt_t_87d8e
+        - cos_phi_i * rE_3_sq * t_51325 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 4.0 * t_14cb3 * cos_phi_i * rE_3 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
+        - 4.0 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_ee294 * inv_sqrt_t_87d8e
+        - t_404d2 * t_5d310 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
+        - cos_phi_i * rE_3_sq * phi_d_sq * inv_t_f4f0c * inv_sqrt_t_87d8e
+        - rE_3_sq * sin_phi_i * inv_t_f4f0c * phi_dd * inv_sqrt_t_87d8e
+        - 2.0 * inv_sqrt_t_f4f0c * t_8839f * t_cd1c0 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * rE_3_sq * t_290f0 * inv_t_f4f0c * t_a50ba;
+    let t_5216a = 2.0 * w_E_1 * t_14cb3 * cos_phi_i * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
+        + cos_phi_i * t_406fe * inv_t_f4f0c * phi_d * t_5d310 * rE_3 * t_a50ba
+        + phi_d_sq * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e
+        + w_E_1 * cos_phi_i * t_406fe * inv_t_f4f0c * t_a50ba * t_ee294
+        + 0.5 * w_E_1 * cos_phi_i * t_290f0 * inv_t_f4f0c * rE_3 * t_a50ba
+        + cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_a6128
+        + w_E_1 * sin_phi_i * inv_t_f4f0c * phi_dd * rE_3 * inv_sqrt_t_87d8e
+        + 0.5 * t_290f0 * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba
+        + w_E_1 * cos_phi_i * phi_d_sq * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        + sin_phi_i * t_406fe * inv_t_f4f0c * t_5d310 * t_a50ba * t_ee294
+        + 2.0 * t_14cb3 * cos_phi_i * rE_3 * t_a6128 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + sin_phi_i * t_51325 * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + 2.0 * w_E_1 * sin_phi_i * inv_t_f4f0c * phi_d * t_ee294 * inv_sqrt_t_87d8e
+        + 2.0 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_a6128 * inv_sqrt_t_87d8e
+        + 2.0 * t_14cb3 * cos_phi_i * phi_d * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + sin_phi_i * t_406fe * inv_t_f4f0c * t_8839f * rE_3 * t_a50ba
+        + 2.0 * t_14cb3 * sin_phi_i * t_8839f * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + w_E_1 * cos_phi_i * t_51325 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + 2.0 * t_14cb3 * sin_phi_i * t_5d310 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
+        - 0.75 * sin_phi_i * t_406fe_sq * inv_t_f4f0c * t_5d310 * rE_3 * t_b4cb1
+        - t_14cb3 * sin_phi_i * t_406fe * t_5d310 * rE_3 * t_a50ba * inv_t_f4f0c_sq
+        - 2.0 * cos_phi_i * inv_t_f4f0c * t_a6128 * t_ee294 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_d907c * inv_sqrt_t_87d8e
+        - 2.0 * cos_phi_i * inv_t_f4f0c * phi_d * t_5d310 * t_ee294 * inv_sqrt_t_87d8e
+        - 2.0 * cos_phi_i * inv_t_f4f0c * phi_d * t_8839f * rE_3 * inv_sqrt_t_87d8e
+        - 2.0 * sin_phi_i * t_14cb3_sq * t_5d310 * rE_3 * t_c1dc4 * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_t_f4f0c * phi_dd * t_5d310 * rE_3 * inv_sqrt_t_87d8e
+        - 2.0 * w_E_1 * cos_phi_i * t_14cb3_sq * rE_3 * t_c1dc4 * inv_sqrt_t_87d8e
+        - 2.0 * sin_phi_i * inv_t_f4f0c * t_8839f * t_ee294 * inv_sqrt_t_87d8e
+        - w_E_1 * sin_phi_i * t_406fe * inv_t_f4f0c * phi_d * rE_3 * t_a50ba
+        - 2.0 * w_E_1 * t_14cb3 * sin_phi_i * phi_d * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - w_E_1 * t_14cb3 * cos_phi_i * t_406fe * rE_3 * t_a50ba * inv_t_f4f0c_sq
+        - sin_phi_i * inv_t_f4f0c * rE_3 * t_c1ee5 * inv_sqrt_t_87d8e
+        - 0.75 * w_E_1 * cos_phi_i * t_406fe_sq * inv_t_f4f0c * rE_3 * t_b4cb1
+        - cos_phi_i * inv_t_f4f0c * t_5d45b * rE_3 * inv_sqrt_t_87d8e;
+    let t_6fb00 = t_14cb3 * cos_phi_i * phi_d * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        + phi_d_sq * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        + t_14cb3 * sin_phi_i * t_7f866 * t_ee294 * inv_sqrt_t_87d8e
+        + 0.5 * t_290f0 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        + sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_ee294
+        + 0.5 * sin_phi_i * t_51325 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        + cos_phi_i * t_406fe * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        - 0.5 * t_14cb3 * sin_phi_i * t_406fe * t_7f866 * rE_3 * t_a50ba
+        - 0.75 * sin_phi_i * t_406fe_sq * inv_sqrt_t_f4f0c * rE_3 * t_b4cb1
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
+        - cos_phi_i * phi_dd * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - 2.0 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - 0.75 * sin_phi_i * t_14cb3_sq * t_80944 * rE_3 * inv_sqrt_t_87d8e;
+    let t_762bd = 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
+        + w_E_1 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
+        + inv_sqrt_t_f4f0c * t_a6128 * t_def4d * inv_sqrt_t_87d8e
+        + cos_phi_i * rE_3_sq * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
+        - 0.5 * rE_3_sq * sin_phi_i * t_406fe * inv_t_f4f0c * t_a50ba
+        - t_14cb3 * rE_3_sq * sin_phi_i * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_14cb3 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_def4d;
+    let t_83fb9 = t_cd1c0 * inv_sqrt_t_87d8e - 0.5 * t_406fe * t_a50ba * t_def4d;
+    let t_85a57 = 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
+        + 0.5 * t_406fe * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
+        + 0.5 * t_14cb3 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - t_5d310 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
+        - rE_3_sq * sin_phi_i * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
+        - t_14cb3 * cos_phi_i * rE_3_sq * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - inv_sqrt_t_f4f0c * t_8839f * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * rE_3_sq * t_406fe * inv_t_f4f0c * t_a50ba;
+    let t_e9ca4 = cos_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - 0.5 * t_14cb3 * cos_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba;
+    let t_adb4f = t_a2b13 * t_c3255 + t_2682e * t_f0898 + t_07ef0 * t_533b3;
+    let t_25845 = t_533b3
+            * (0.75 * t_14cb3_sq * t_80944 * rE_3
+                + inv_sqrt_t_f4f0c * t_d907c
+                - 0.5 * t_51325 * t_7f866 * rE_3
+                - t_14cb3 * t_7f866 * t_ee294)
+        + t_85a57 * t_f0898
+        + t_2682e
+            * (0.75 * w_E_1 * t_14cb3_sq * t_80944
+                + t_5d45b * inv_sqrt_t_f4f0c
+                - 0.5 * w_E_1 * t_51325 * t_7f866
+                - t_14cb3 * t_7f866 * t_a6128)
+        + t_762bd * t_c3255
+        + t_07ef0 * t_35d38
+        + (inv_sqrt_t_f4f0c * t_c1ee5
+                + 0.75 * t_14cb3_sq * t_5d310 * t_80944
+                - 0.5 * t_51325 * t_5d310 * t_7f866
+                - t_14cb3 * t_7f866 * t_8839f)
+            * t_a2b13;
+    let t_5d472 = cos_phi_i * inv_sqrt_t_f4f0c * t_762bd * rE_3 * inv_sqrt_t_87d8e
+        + t_35d38 * t_def4d * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * inv_sqrt_t_87d8e;
+    let t_74d3f = inv_sqrt_t_f4f0c * t_8839f * t_e9ca4
+        + inv_sqrt_t_f4f0c
             * rE_3
-            * (inv_sqrt_t_50166 * t_d66ea
-                + 0.75 * t_1cbc9 * t_53871_sq * t_b2edd
-                - t_2e782 * t_53871 * t_e4c1d
-                - 0.5 * t_117c8 * t_1cbc9 * t_2e782)
-        - 0.5 * t_04f86 * t_62df6 * t_7edc1 * t_ffd61
-        - 0.5 * t_04f86 * t_62df6 * t_7c3f1 * t_ba1fb
-        - 0.5 * t_04f86 * t_4befa * t_62df6 * rE_3;
-    let t_8aaec = t_6d760 * t_8b44b
-        + t_720c1
-            * (t_dd80b * inv_sqrt_t_35286
-                + 0.75 * t_04f86_sq * t_b6559 * rE_3
-                - 0.5 * t_5e21e * t_62df6 * rE_3
-                - t_04f86 * t_56896 * t_62df6)
-        + t_099d4
-            * (t_b3215 * inv_sqrt_t_35286
-                + 0.75 * t_04f86_sq * t_b6559 * t_ba1fb
-                - t_04f86 * t_4283f * t_62df6
-                - 0.5 * t_5e21e * t_62df6 * t_ba1fb)
-        + t_3a644 * t_88192
-        + (t_cb264 * inv_sqrt_t_35286
-                + 0.75 * t_04f86_sq * t_b6559 * t_ffd61
-                - t_04f86 * t_62df6 * t_a522c
-                - 0.5 * t_5e21e * t_62df6 * t_ffd61)
-            * t_bd2fe
-        + t_42576 * t_ead61;
-    let t_db5fa = cos_phi_i * t_44996 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * t_04f86 * sin_phi_i * t_42576 * t_62df6 * inv_sqrt_t_50166 * rE_3
-        + t_3a644 * inv_sqrt_t_50166 * t_e4c1d
-        + t_1cbc9 * t_60ab0 * inv_sqrt_t_50166
-        + cos_phi_i * t_56896 * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        + 0.5 * t_2e782 * sin_phi_i * t_42576 * t_53871 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * phi_d * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * t_8b44b * inv_sqrt_t_35286 * rE_3
-        - t_01d91 * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_42576 * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - cos_phi_i * t_42576 * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_8b44b * inv_sqrt_t_50166 * rE_3
-        - 0.5 * t_1cbc9 * t_2e782 * t_3a644 * t_53871;
-    let t_4753e = t_865fe * t_bd2fe
-        + cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
-        + t_49222 * t_8b44b
-        + t_7e440 * t_a522c * inv_sqrt_t_35286
-        + t_db5fa * inv_sqrt_t_35286 * t_ffd61
-        + cos_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * t_cc5e4 * rE_3
-        - sin_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * t_62df6 * t_7e440 * t_ffd61
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
-    let t_60e71 = t_56896 * t_7e440 * inv_sqrt_t_35286
-        + t_1cbc9 * t_8aaec * inv_sqrt_t_50166
-        + t_db5fa * inv_sqrt_t_35286 * rE_3
-        + t_720c1 * t_865fe
-        + t_3a644 * t_49222
-        + inv_sqrt_t_50166 * t_cc5e4 * t_e4c1d
-        - 0.5 * t_04f86 * t_62df6 * t_7e440 * rE_3
-        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_cc5e4;
-    let t_7e8c7 = t_ba1fb * t_db5fa * inv_sqrt_t_35286
-        + t_4283f * t_7e440 * inv_sqrt_t_35286
-        + t_099d4 * t_865fe
-        + 0.5 * t_2e782 * sin_phi_i * t_53871 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
-        + t_42576 * t_49222
-        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * t_cc5e4 * rE_3
-        - 0.5 * t_04f86 * t_62df6 * t_7e440 * t_ba1fb
-        - cos_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
-        - sin_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let w_cup_1 = t_099d4 * t_49222
-        + t_7e440 * t_ba1fb * inv_sqrt_t_35286
-        - sin_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
-    let w_cup_2 = t_49222 * t_bd2fe
-        + t_7e440 * inv_sqrt_t_35286 * t_ffd61
-        + cos_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
+            * (t_404d2 * inv_sqrt_t_87d8e
+                + 0.75 * t_406fe_sq * t_b4cb1 * t_def4d
+                - t_406fe * t_a50ba * t_cd1c0
+                - 0.5 * t_290f0 * t_a50ba * t_def4d)
+        + t_26dcd * t_5d310 * inv_sqrt_t_f4f0c
+        + t_1b571 * inv_sqrt_t_f4f0c * t_a6128
+        + inv_sqrt_t_f4f0c * t_83fb9 * t_ee294
+        + w_E_1 * t_6fb00 * inv_sqrt_t_f4f0c
+        - 0.5 * t_14cb3 * t_7f866 * t_83fb9 * rE_3
+        - 0.5 * w_E_1 * t_14cb3 * t_1b571 * t_7f866
+        - 0.5 * t_14cb3 * t_5d310 * t_7f866 * t_e9ca4;
+    let t_d22ef = t_35d38 * t_cd1c0 * inv_sqrt_t_87d8e
+        + t_5216a * t_def4d * inv_sqrt_t_87d8e
+        + cos_phi_i * inv_sqrt_t_f4f0c * t_762bd * t_ee294 * inv_sqrt_t_87d8e
+        + t_0fdf0 * cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * t_85a57 * rE_3 * inv_sqrt_t_87d8e
+        + 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * t_a50ba
+        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_762bd * rE_3 * t_a50ba
+        - 0.5 * t_14cb3 * cos_phi_i * t_762bd * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_85a57 * t_ee294 * inv_sqrt_t_87d8e
+        - sin_phi_i * t_4fde6 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * t_35d38 * t_406fe * t_a50ba * t_def4d
+        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_762bd * rE_3 * inv_sqrt_t_87d8e;
+    let t_f37af = inv_sqrt_t_f4f0c * t_83fb9 * rE_3
+        + t_5d310 * inv_sqrt_t_f4f0c * t_e9ca4
+        + w_E_1 * t_1b571 * inv_sqrt_t_f4f0c;
+    let t_02815 = t_5d472 * inv_sqrt_t_f4f0c * t_a6128
+        + t_85a57 * t_f37af
+        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * rE_3 * t_adb4f * inv_sqrt_t_87d8e
+        + w_E_1 * inv_sqrt_t_f4f0c * t_d22ef
+        + t_2682e * t_74d3f
+        + 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_adb4f
+        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_14cb3 * t_5d472 * t_7f866
+        - t_25845 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_adb4f * t_ee294 * inv_sqrt_t_87d8e;
+    let w_cup_2 = t_a2b13 * t_f37af
+        + t_5d310 * t_5d472 * inv_sqrt_t_f4f0c
+        + cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e;
+    let w_cup_1 = w_E_1 * t_5d472 * inv_sqrt_t_f4f0c
+        + t_2682e * t_f37af
+        - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e;
+    let t_f45f7 = t_762bd * t_f37af
+        + t_5d310 * inv_sqrt_t_f4f0c * t_d22ef
+        + cos_phi_i * inv_sqrt_t_f4f0c * t_adb4f * t_ee294 * inv_sqrt_t_87d8e
+        + t_5d472 * inv_sqrt_t_f4f0c * t_8839f
+        + t_74d3f * t_a2b13
+        + cos_phi_i * t_25845 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_adb4f
+        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e
+        - 0.5 * t_14cb3 * cos_phi_i * t_7f866 * rE_3 * t_adb4f * inv_sqrt_t_87d8e
+        - 0.5 * t_14cb3 * t_5d310 * t_5d472 * t_7f866;
+    let t_f89cd = t_35d38 * t_f37af
+        + t_533b3 * t_74d3f
+        + t_adb4f * t_cd1c0 * inv_sqrt_t_87d8e
+        + inv_sqrt_t_f4f0c * rE_3 * t_d22ef
+        + t_25845 * t_def4d * inv_sqrt_t_87d8e
+        + t_5d472 * inv_sqrt_t_f4f0c * t_ee294
+        - 0.5 * t_406fe * t_a50ba * t_adb4f * t_def4d
+        - 0.5 * t_14cb3 * t_5d472 * t_7f866 * rE_3;
     crate::BodyMotion {
         rotation: [
-            [t_099d4, t_bd2fe, t_720c1],
+            [t_2682e, t_a2b13, t_533b3],
             [n_rod_1, n_rod_2, n_rod_3],
             [u_rod_1, u_rod_2, u_rod_3],
         ],
         omega: [
             w_cup_1,
             w_cup_2,
-            t_7e440 * inv_sqrt_t_35286 * rE_3
-                + t_1cbc9 * inv_sqrt_t_50166 * t_cc5e4
-                + t_49222 * t_720c1,
+            t_adb4f * t_def4d * inv_sqrt_t_87d8e
+                + t_5d472 * inv_sqrt_t_f4f0c * rE_3
+                + t_533b3 * t_f37af,
         ],
-        omega_body: [t_49222, t_cc5e4, t_7e440],
-        alpha: [t_7e8c7, t_4753e, t_60e71],
+        omega_body: [t_f37af, t_adb4f, t_5d472],
+        alpha: [t_02815, t_f45f7, t_f89cd],
         alpha_body: [
-            t_60e71 * t_720c1 + t_099d4 * t_7e8c7 + t_4753e * t_bd2fe,
-            t_1cbc9 * t_60e71 * inv_sqrt_t_50166
-                + cos_phi_i * t_4753e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-                - sin_phi_i * t_7e8c7 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3,
-            t_7e8c7 * t_ba1fb * inv_sqrt_t_35286
-                + t_60e71 * inv_sqrt_t_35286 * rE_3
-                + t_4753e * inv_sqrt_t_35286 * t_ffd61,
+            t_a2b13 * t_f45f7 + t_533b3 * t_f89cd + t_02815 * t_2682e,
+            t_def4d * inv_sqrt_t_87d8e * t_f89cd
+                + cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e * t_f45f7
+                - t_02815 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e,
+            t_5d310 * inv_sqrt_t_f4f0c * t_f45f7
+                + t_02815 * w_E_1 * inv_sqrt_t_f4f0c
+                + inv_sqrt_t_f4f0c * rE_3 * t_f89cd,
         ],
-        r_cg: [t_c2d0c, t_f6aef, p.rCR * inv_sqrt_t_35286 * rE_3],
-        v_cg: [t_f86e5, t_575d3, t_6a247],
-        a_cg: [t_d528c, t_7f890, t_80bdc],
+        r_cg: [t_c6dd8, t_ced05, p.rCR * inv_sqrt_t_f4f0c * rE_3],
+        v_cg: [t_aebc5, t_4a72e, t_a846e],
+        a_cg: [t_c8bc0, t_82901, t_1fa30],
         r_cg_body: [
-            t_bd2fe * t_f6aef
-                + t_099d4 * t_c2d0c
-                + p.rCR * t_720c1 * inv_sqrt_t_35286 * rE_3,
-            cos_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3 * t_f6aef
-                + t_1cbc9 * p.rCR * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-                - sin_phi_i * inv_sqrt_t_50166 * t_c2d0c * inv_sqrt_t_35286 * rE_3,
-            inv_sqrt_t_35286 * t_f6aef * t_ffd61
-                + t_ba1fb * t_c2d0c * inv_sqrt_t_35286
-                + rE_3_sq * p.rCR * inv_t_35286,
+            t_a2b13 * t_ced05
+                + t_533b3 * p.rCR * inv_sqrt_t_f4f0c * rE_3
+                + t_2682e * t_c6dd8,
+            cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_ced05 * inv_sqrt_t_87d8e
+                + p.rCR * inv_sqrt_t_f4f0c * rE_3 * t_def4d * inv_sqrt_t_87d8e
+                - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_c6dd8 * inv_sqrt_t_87d8e,
+            w_E_1 * inv_sqrt_t_f4f0c * t_c6dd8
+                + rE_3_sq * inv_t_f4f0c * p.rCR
+                + t_5d310 * inv_sqrt_t_f4f0c * t_ced05,
         ],
         v_cg_body: [
-            t_099d4 * t_f86e5 + t_575d3 * t_bd2fe + t_6a247 * t_720c1,
-            cos_phi_i * t_575d3 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-                + t_1cbc9 * t_6a247 * inv_sqrt_t_50166
-                - sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3 * t_f86e5,
-            t_575d3 * inv_sqrt_t_35286 * t_ffd61
-                + t_6a247 * inv_sqrt_t_35286 * rE_3
-                + t_ba1fb * inv_sqrt_t_35286 * t_f86e5,
+            t_533b3 * t_a846e + t_2682e * t_aebc5 + t_4a72e * t_a2b13,
+            t_a846e * t_def4d * inv_sqrt_t_87d8e
+                + cos_phi_i * t_4a72e * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+                - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_aebc5 * inv_sqrt_t_87d8e,
+            w_E_1 * inv_sqrt_t_f4f0c * t_aebc5
+                + inv_sqrt_t_f4f0c * rE_3 * t_a846e
+                + t_4a72e * t_5d310 * inv_sqrt_t_f4f0c,
         ],
         a_cg_body: [
-            t_7f890 * t_bd2fe + t_720c1 * t_80bdc + t_099d4 * t_d528c,
-            cos_phi_i * t_7f890 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-                + t_1cbc9 * t_80bdc * inv_sqrt_t_50166
-                - sin_phi_i * inv_sqrt_t_50166 * t_d528c * inv_sqrt_t_35286 * rE_3,
-            t_80bdc * inv_sqrt_t_35286 * rE_3
-                + t_7f890 * inv_sqrt_t_35286 * t_ffd61
-                + t_ba1fb * t_d528c * inv_sqrt_t_35286,
+            t_1fa30 * t_533b3 + t_82901 * t_a2b13 + t_2682e * t_c8bc0,
+            cos_phi_i * inv_sqrt_t_f4f0c * t_82901 * rE_3 * inv_sqrt_t_87d8e
+                + t_1fa30 * t_def4d * inv_sqrt_t_87d8e
+                - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_c8bc0 * inv_sqrt_t_87d8e,
+            w_E_1 * inv_sqrt_t_f4f0c * t_c8bc0
+                + t_1fa30 * inv_sqrt_t_f4f0c * rE_3
+                + t_5d310 * inv_sqrt_t_f4f0c * t_82901,
         ],
     }
 }
@@ -2123,7 +2495,7 @@ pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMo
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rE_1 = sin_phi_i * p.r;
+    let port_1 = sin_phi_i * p.r;
     let sin_phi_i_sq = sin_phi_i.powi(2);
     let oil_cg_3 = p.Ry
         + p.Lis
@@ -2246,7 +2618,7 @@ pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMo
                 - sin_phi_i * t_6701a,
             t_66a34 * cos_theta - t_842a1 * sin_theta,
         ],
-        r_cg: [rE_1, oil_cg_2, oil_cg_3],
+        r_cg: [port_1, oil_cg_2, oil_cg_3],
         v_cg: [cos_phi_i * phi_d * p.r, t_8b346, t_fa890],
         a_cg: [t_f819c, t_cbce5, t_d76a4],
         r_cg_body: [
@@ -2280,44 +2652,84 @@ pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMo
 }
 /// Output `stroke`, one of the family over `i`.
 ///
-/// From `family i / output stroke`. Operations: 68.
+/// From `family i / output stroke`. Operations: 157.
 #[must_use]
 pub fn output_stroke(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
+    let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let minus_Ry = -p.Ry;
     let R_sq = p.R.powi(2);
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
     let t_750c9 = (0.5 * theta).sin().powi(2);
-    let t_a8240 = p.r - p.R * theta.cos();
+    let t_a8240 = p.r - p.R * cos_theta;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_3 = p.Ry * cos_theta
+        + e_barrel_3
+        + p.Ry
+        + p.Lis
+        - cos_phi_i * sin_theta * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_phi_i * cos_theta * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
     let t_b2ff6 = t_365b2
         + cos_phi_i * t_3ae81 * sin_theta * t_a8240
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    (t_365b2
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
+    };
+    t_1a298
+        + (t_365b2
             + LCR_sq
             + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
             + t_3ae81 * sin_theta * t_a8240
             + t_c40a0
             + (-1.0 + sin_theta_sq) * R_sq).sqrt()
+        + minus_Ry
         + p.R * sin_theta
-        - t_b2ff6.sqrt()
-        - cos_phi_i * p.R * sin_theta
+        - s_E
 }
 /// Output `stroke_rate`, one of the family over `i`.
 ///
-/// From `family i / output stroke_rate`. Operations: 142.
+/// From `family i / output stroke_rate`. Operations: 359.
 #[must_use]
 pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -2325,23 +2737,39 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
     let R_sq = p.R.powi(2);
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_3ae9a = theta_d * sin_theta * rK_3;
     let rK_3_sq = rK_3.powi(2);
     let sin_half_theta = half_theta.sin();
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bc2f0 = p.ecc_barrel
+        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
+            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
@@ -2350,6 +2778,39 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
     let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_40f00 = p.ecc_barrel
+            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
+                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta)
+        + sin_phi_i * phi_d * sin_theta * p.r
+        - theta_d * cos_phi_i * cos_theta * p.r
+        - theta_d * p.Ry * sin_theta;
+    let w_E_3 = p.Ry * cos_theta
+        + e_barrel_3
+        + p.Ry
+        + p.Lis
+        - cos_phi_i * sin_theta * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_phi_i * cos_theta * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let t_a6128 = cos_phi_i * phi_d * p.r
+        + p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase)
+        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+        - cos_phi_i * phi_d * p.R;
+    let t_d979c = sin_phi_i * phi_d * cos_theta * p.r
+        + t_bc2f0
+        + theta_d * cos_phi_i * sin_theta * p.r
+        - sin_phi_i * phi_d * p.R
+        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+        - theta_d * p.Ry * cos_theta;
     let t_1c046 = 0.5
         * t_18fd7
         / (t_365b2
@@ -2358,6 +2819,7 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
             + t_3ae81 * sin_theta * t_a8240
             + t_c40a0
             + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_bb116 = w_E_3 * cos_theta - w_E_2 * sin_theta;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -2376,15 +2838,39 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
-    t_1c046
-        + theta_d * p.R * cos_theta
-        + sin_phi_i * phi_d * p.R * sin_theta
-        - 0.5 * t_81a0f / t_b2ff6.sqrt()
-        - theta_d * cos_phi_i * p.R * cos_theta
+    let t_f941e = 2.0
+            * t_bb116
+            * (t_40f00 * cos_theta
+                - theta_d * cos_theta * w_E_2
+                - sin_theta * t_d979c
+                - theta_d * w_E_3 * sin_theta)
+        - 2.0 * w_E_2 * t_d979c
+        - 2.0 * t_40f00 * w_E_3
+        - 2.0 * w_E_1 * t_a6128;
+    let t_63c51 = 0.5
+        * t_f941e
+        / (LCR_sq
+            + t_bb116.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2)
+            - w_E_1.powi(2)).sqrt();
+    let t_49984 = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        t_63c51
+            + sin_theta * t_d979c
+            + theta_d * w_E_3 * sin_theta
+            + theta_d * cos_theta * w_E_2
+            - t_40f00 * cos_theta
+    } else {
+        t_3ae9a
+            + theta_d * cos_phi_i * p.R * cos_theta
+            + 0.5 * t_81a0f / t_b2ff6.sqrt()
+            - sin_phi_i * phi_d * p.R * sin_theta
+    };
+    t_1c046 + t_3ae9a + theta_d * p.R * cos_theta - t_49984
 }
 /// Output `stroke_accel`, one of the family over `i`.
 ///
-/// From `family i / output stroke_accel`. Operations: 355.
+/// From `family i / output stroke_accel`. Operations: 879.
 #[must_use]
 pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -2394,30 +2880,67 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
     let R_sq = p.R.powi(2);
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let cos_theta_sq = cos_theta.powi(2);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rK_3_sq = rK_3.powi(2);
     let sin_half_theta = half_theta.sin();
+    let t_75c8b = theta_d_sq * cos_theta * rK_3;
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
+    let t_c183b = sin_theta * rK_3 * theta_dd;
     let t_c40a0 = -p.r.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let t_45584 = -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd);
     let cos_half_theta_sq = cos_half_theta.powi(2);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
+    let t_b78b2 = 2.0 * theta_d * phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+        + sin_ecc_barrel_phase * cos_theta * cos_phi * theta_dd
+        + cos_theta * sin_phi * cos_ecc_barrel_phase * theta_dd
+        + phi_dd * sin_theta * cos_phi * cos_ecc_barrel_phase
+        - phi_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi
+        - theta_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * phi_d_sq * sin_theta * cos_phi
+        - 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * cos_theta * sin_phi
+        - sin_ecc_barrel_phase * phi_dd * sin_phi * sin_theta;
+    let t_bc067 = phi_dd * cos_theta * cos_phi * cos_ecc_barrel_phase
+        + 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * sin_phi * sin_theta
+        - sin_ecc_barrel_phase * sin_theta * cos_phi * theta_dd
+        - phi_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi
+        - sin_phi * sin_theta * cos_ecc_barrel_phase * theta_dd
+        - theta_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * phi_dd * cos_theta * sin_phi
+        - sin_ecc_barrel_phase * phi_d_sq * cos_theta * cos_phi
+        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase;
     let t_d35e1 = -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq);
     let t_e4e39 = 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bc2f0 = p.ecc_barrel
+        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
+            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
@@ -2439,7 +2962,77 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
         - 2.0 * theta_d_sq * sin_theta_sq * R_sq
         - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r * theta_dd;
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let port_1 = sin_phi_i * p.r;
     let sin_phi_i_sq = sin_phi_i.powi(2);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_40f00 = p.ecc_barrel
+            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
+                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta)
+        + sin_phi_i * phi_d * sin_theta * p.r
+        - theta_d * cos_phi_i * cos_theta * p.r
+        - theta_d * p.Ry * sin_theta;
+    let t_5061a = cos_phi_i * theta_d_sq * cos_theta * p.r
+        + p.ecc_barrel * t_bc067
+        + sin_phi_i * phi_dd * cos_theta * p.r
+        + cos_phi_i * sin_theta * p.r * theta_dd
+        + cos_phi_i * phi_d_sq * cos_theta * p.r
+        + theta_d_sq * p.Ry * sin_theta
+        - p.Ry * cos_theta * theta_dd
+        - (phi_dd * cos_ecc_flange_phase * cos_phi
+                - phi_d_sq * sin_ecc_flange_phase * cos_phi
+                - phi_d_sq * cos_ecc_flange_phase * sin_phi
+                - phi_dd * sin_phi * sin_ecc_flange_phase)
+            * p.ecc_flange
+        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r
+        - sin_phi_i * p.R * phi_dd
+        - cos_phi_i * phi_d_sq * p.R;
+    let t_5d45b = cos_phi_i * phi_dd * p.r
+        + p.ecc_barrel
+            * (sin_ecc_barrel_phase * phi_d_sq * sin_phi
+                - phi_dd * sin_phi * cos_ecc_barrel_phase
+                - phi_d_sq * cos_phi * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * phi_dd * cos_phi)
+        + phi_d_sq * sin_phi_i * p.R
+        - cos_phi_i * p.R * phi_dd
+        - phi_d_sq * sin_phi_i * p.r
+        - (phi_d_sq * sin_phi * sin_ecc_flange_phase
+                - phi_dd * sin_ecc_flange_phase * cos_phi
+                - phi_d_sq * cos_ecc_flange_phase * cos_phi
+                - phi_dd * cos_ecc_flange_phase * sin_phi)
+            * p.ecc_flange;
+    let w_E_3 = p.Ry * cos_theta
+        + e_barrel_3
+        + p.Ry
+        + p.Lis
+        - cos_phi_i * sin_theta * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_phi_i * cos_theta * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let t_90ae1 = sin_phi_i * phi_dd * sin_theta * p.r
+        + cos_phi_i * theta_d_sq * sin_theta * p.r
+        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
+        + cos_phi_i * phi_d_sq * sin_theta * p.r
+        + p.ecc_barrel * t_b78b2
+        - cos_phi_i * cos_theta * p.r * theta_dd
+        - theta_d_sq * p.Ry * cos_theta
+        - p.Ry * sin_theta * theta_dd;
+    let t_a6128 = cos_phi_i * phi_d * p.r
+        + p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase)
+        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+        - cos_phi_i * phi_d * p.R;
+    let t_d979c = sin_phi_i * phi_d * cos_theta * p.r
+        + t_bc2f0
+        + theta_d * cos_phi_i * sin_theta * p.r
+        - sin_phi_i * phi_d * p.R
+        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+        - theta_d * p.Ry * cos_theta;
     let t_e6b40 = t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
@@ -2460,6 +3053,19 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
         - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
         - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
         - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
+    let t_bb116 = w_E_3 * cos_theta - w_E_2 * sin_theta;
+    let t_be5e3 = cos_theta * t_90ae1
+        + theta_d_sq * w_E_2 * sin_theta
+        - 2.0 * theta_d * t_40f00 * sin_theta
+        - theta_d_sq * w_E_3 * cos_theta
+        - w_E_3 * sin_theta * theta_dd
+        - cos_theta * w_E_2 * theta_dd
+        - 2.0 * theta_d * cos_theta * t_d979c
+        - t_5061a * sin_theta;
+    let t_c7cad = t_40f00 * cos_theta
+        - theta_d * cos_theta * w_E_2
+        - sin_theta * t_d979c
+        - theta_d * w_E_3 * sin_theta;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -2491,23 +3097,56 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
-    cos_phi_i * phi_d_sq * p.R * sin_theta
-        + 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-        + p.R * cos_theta * theta_dd
-        + cos_phi_i * theta_d_sq * p.R * sin_theta
+    let t_8b244 = LCR_sq
+        + t_bb116.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
+    let t_50825 = 2.0 * t_bb116 * t_be5e3
+        + 2.0 * t_c7cad.powi(2)
+        - 2.0 * t_40f00.powi(2)
+        - 2.0 * t_a6128.powi(2)
+        - 2.0 * w_E_1 * t_5d45b
+        - 2.0 * t_5061a * w_E_2
+        - 2.0 * t_d979c.powi(2)
+        - 2.0 * w_E_3 * t_90ae1;
+    let t_739f6 = 0.5 * t_8beeb / t_b2ff6.sqrt()
+        + t_75c8b
+        + t_c183b
+        + cos_phi_i * p.R * cos_theta * theta_dd
+        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
+        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+        - cos_phi_i * phi_d_sq * p.R * sin_theta
+        - sin_phi_i * p.R * phi_dd * sin_theta
+        - cos_phi_i * theta_d_sq * p.R * sin_theta;
+    let t_fcf02 = 0.5 * t_50825 / t_8b244.sqrt()
+        + cos_theta * w_E_2 * theta_dd
+        + 2.0 * theta_d * t_40f00 * sin_theta
+        + theta_d_sq * w_E_3 * cos_theta
+        + t_5061a * sin_theta
+        + w_E_3 * sin_theta * theta_dd
+        + 2.0 * theta_d * cos_theta * t_d979c
+        - theta_d_sq * w_E_2 * sin_theta
+        - 0.25
+            * (2.0 * t_bb116 * t_c7cad
+                - 2.0 * w_E_2 * t_d979c
+                - 2.0 * t_40f00 * w_E_3
+                - 2.0 * w_E_1 * t_a6128).powi(2)
+            / (t_8b244 * t_8b244.sqrt())
+        - cos_theta * t_90ae1;
+    p.R * cos_theta * theta_dd
         + 0.5 * t_b8607 / t_e6b40.sqrt()
-        + 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
-        + sin_phi_i * p.R * phi_dd * sin_theta
-        - cos_phi_i * p.R * cos_theta * theta_dd
+        + t_75c8b
+        + t_c183b
         - 0.25 * t_18fd7.powi(2) / (t_e6b40 * t_e6b40.sqrt())
+        - (if p.ecc_barrel + p.ecc_flange > 0.0 { t_fcf02 } else { t_739f6 })
         - theta_d_sq * p.R * sin_theta
-        - 0.5 * t_8beeb / t_b2ff6.sqrt()
 }
 /// Output `v_rel`, one of the family over `i`.
 ///
 /// velocity of piston i relative to its cylinder, in A (3.265).
 ///
-/// From `family i / output v_rel`. Operations: 146.
+/// From `family i / output v_rel`. Operations: 365.
 #[must_use]
 pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] {
     let phi = q.phi[0];
@@ -2515,10 +3154,16 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
     let R_sq = p.R.powi(2);
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
@@ -2527,11 +3172,20 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_bc2f0 = p.ecc_barrel
+        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
+            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
@@ -2540,6 +3194,39 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
     let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_40f00 = p.ecc_barrel
+            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
+                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta)
+        + sin_phi_i * phi_d * sin_theta * p.r
+        - theta_d * cos_phi_i * cos_theta * p.r
+        - theta_d * p.Ry * sin_theta;
+    let w_E_3 = p.Ry * cos_theta
+        + e_barrel_3
+        + p.Ry
+        + p.Lis
+        - cos_phi_i * sin_theta * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_phi_i * cos_theta * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let t_a6128 = cos_phi_i * phi_d * p.r
+        + p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase)
+        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+        - cos_phi_i * phi_d * p.R;
+    let t_d979c = sin_phi_i * phi_d * cos_theta * p.r
+        + t_bc2f0
+        + theta_d * cos_phi_i * sin_theta * p.r
+        - sin_phi_i * phi_d * p.R
+        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+        - theta_d * p.Ry * cos_theta;
     let t_8f490 = -(0.5
         * t_18fd7
         / (t_365b2
@@ -2548,6 +3235,7 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
             + t_3ae81 * sin_theta * t_a8240
             + t_c40a0
             + (-1.0 + sin_theta_sq) * R_sq).sqrt());
+    let t_bb116 = w_E_3 * cos_theta - w_E_2 * sin_theta;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -2566,12 +3254,39 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
-    let t_1e22c = theta_d * cos_phi_i * p.R * cos_theta
-        + 0.5 * t_81a0f / t_b2ff6.sqrt()
+    let t_f941e = 2.0
+            * t_bb116
+            * (t_40f00 * cos_theta
+                - theta_d * cos_theta * w_E_2
+                - sin_theta * t_d979c
+                - theta_d * w_E_3 * sin_theta)
+        - 2.0 * w_E_2 * t_d979c
+        - 2.0 * t_40f00 * w_E_3
+        - 2.0 * w_E_1 * t_a6128;
+    let t_63c51 = 0.5
+        * t_f941e
+        / (LCR_sq
+            + t_bb116.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2)
+            - w_E_1.powi(2)).sqrt();
+    let t_49984 = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        t_63c51
+            + sin_theta * t_d979c
+            + theta_d * w_E_3 * sin_theta
+            + theta_d * cos_theta * w_E_2
+            - t_40f00 * cos_theta
+    } else {
+        theta_d * sin_theta * rK_3
+            + theta_d * cos_phi_i * p.R * cos_theta
+            + 0.5 * t_81a0f / t_b2ff6.sqrt()
+            - sin_phi_i * phi_d * p.R * sin_theta
+    };
+    let t_69d3d = t_49984
         + t_8f490
-        - sin_phi_i * phi_d * p.R * sin_theta
+        - theta_d * sin_theta * rK_3
         - theta_d * p.R * cos_theta;
-    [0.0, -(t_1e22c * sin_theta), t_1e22c * cos_theta]
+    [0.0, -(t_69d3d * sin_theta), t_69d3d * cos_theta]
 }
 /// Output `x_ram`.
 ///
@@ -2605,26 +3320,54 @@ pub fn output_ram_speed(p: &crate::Params, q: &crate::Coords) -> f64 {
 }
 /// Output `v_cyl`, one of the family over `i`.
 ///
-/// From `family i / output v_cyl`. Operations: 83.
+/// From `family i / output v_cyl`. Operations: 172.
 #[must_use]
 pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let minus_Ry = -p.Ry;
     let R_sq = p.R.powi(2);
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
     let t_750c9 = (0.5 * theta).sin().powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_3 = p.Ry * cos_theta
+        + e_barrel_3
+        + p.Ry
+        + p.Lis
+        - cos_phi_i * sin_theta * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_phi_i * cos_theta * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
     let t_bee27 = (t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
@@ -2643,11 +3386,18 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let z = t_bee27
-        + p.R * sin_theta
-        - t_b2ff6.sqrt()
-        - cos_phi_i * p.R * sin_theta;
-    p.Ac * z + p.Vfixed + p.Ac * LC1
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
+    };
+    let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
+    p.Vfixed + p.Ac * LC1 + z * p.Ac
 }
 /// Output `p_cyl`, one of the family over `i`.
 ///
@@ -2679,7 +3429,7 @@ pub fn output_p_cyl(
 }
 /// Output `q_cyl`, one of the family over `i`.
 ///
-/// From `family i / output q_cyl`. Operations: 402.
+/// From `family i / output q_cyl`. Operations: 619.
 #[must_use]
 pub fn output_q_cyl(
     p: &crate::Params,
@@ -2697,34 +3447,50 @@ pub fn output_q_cyl(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let A_port = uf[0] + uf[1];
     let minus_PlossL = -p.PlossL;
     let inv_n_air = 1.0 / p.n_air;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let minus_p_vap = -p.p_vap;
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
     let inv_rho = 1.0 / p.rho;
     let R_sq = p.R.powi(2);
     let p_lam_sq = p.p_lam.powi(2);
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let inv_dX_air = 1.0 / p.dX_air;
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let inv_p_atm = 1.0 / p.p_atm;
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_3ae9a = theta_d * sin_theta * rK_3;
     let rK_3_sq = rK_3.powi(2);
     let sin_half_theta = half_theta.sin();
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let t_45daf = (2.0 * inv_rho).sqrt();
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
     let t_a8240 = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let t_afc0b = ((xf[0] - p.p_atm) / p.B).exp();
+    let t_bc2f0 = p.ecc_barrel
+        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
+            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
@@ -2744,7 +3510,40 @@ pub fn output_q_cyl(
     };
     let cos_phi_i_sq = cos_phi_i.powi(2);
     let PS = minus_PlossL + P_L;
+    let port_1 = sin_phi_i * p.r;
     let PD = P_H + p.PlossH;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_40f00 = p.ecc_barrel
+            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
+                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta)
+        + sin_phi_i * phi_d * sin_theta * p.r
+        - theta_d * cos_phi_i * cos_theta * p.r
+        - theta_d * p.Ry * sin_theta;
+    let w_E_3 = p.Ry * cos_theta
+        + e_barrel_3
+        + p.Ry
+        + p.Lis
+        - cos_phi_i * sin_theta * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_phi_i * cos_theta * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let t_a6128 = cos_phi_i * phi_d * p.r
+        + p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase)
+        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+        - cos_phi_i * phi_d * p.R;
+    let t_d979c = sin_phi_i * phi_d * cos_theta * p.r
+        + t_bc2f0
+        + theta_d * cos_phi_i * sin_theta * p.r
+        - sin_phi_i * phi_d * p.R
+        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+        - theta_d * p.Ry * cos_theta;
     let t_1c046 = 0.5
         * t_18fd7
         / (t_365b2
@@ -2753,6 +3552,7 @@ pub fn output_q_cyl(
             + t_3ae81 * sin_theta * t_a8240
             + t_c40a0
             + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_bb116 = w_E_3 * cos_theta - w_E_2 * sin_theta;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -2780,19 +3580,27 @@ pub fn output_q_cyl(
             (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
         }
     };
+    let t_f941e = 2.0
+            * t_bb116
+            * (t_40f00 * cos_theta
+                - theta_d * cos_theta * w_E_2
+                - sin_theta * t_d979c
+                - theta_d * w_E_3 * sin_theta)
+        - 2.0 * w_E_2 * t_d979c
+        - 2.0 * t_40f00 * w_E_3
+        - 2.0 * w_E_1 * t_a6128;
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
     let t_1f790 = t_66964 + P_H + minus_p_vap + p.PlossH;
+    let t_63c51 = 0.5
+        * t_f941e
+        / (LCR_sq
+            + t_bb116.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2)
+            - w_E_1.powi(2)).sqrt();
     let p_ = t_6cf15 + p.p_vap;
     let t_c94f0 = minus_PlossL + P_L + t_66964 + minus_p_vap;
-    let t_0cea2 = std::f64::consts::PI
-        * p.rp
-        * p.h_bore
-        * (t_1c046
-            + theta_d * p.R * cos_theta
-            + sin_phi_i * phi_d * p.R * sin_theta
-            - 0.5 * t_81a0f / t_b2ff6.sqrt()
-            - theta_d * cos_phi_i * p.R * cos_theta);
     let P_port = if A_port > 0.0 {
         (uf[1] * PD + uf[0] * PS) / A_port
     } else {
@@ -2808,11 +3616,27 @@ pub fn output_q_cyl(
     let t_9af89 = p_.max(PS);
     let t_c87ed = p_.max(p.p_case);
     let t_f3716 = p_.max(PD);
-    let Q_bore = t_0cea2 + t_63b5f;
+    let t_49984 = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        t_63c51
+            + sin_theta * t_d979c
+            + theta_d * w_E_3 * sin_theta
+            + theta_d * cos_theta * w_E_2
+            - t_40f00 * cos_theta
+    } else {
+        t_3ae9a
+            + theta_d * cos_phi_i * p.R * cos_theta
+            + 0.5 * t_81a0f / t_b2ff6.sqrt()
+            - sin_phi_i * phi_d * p.R * sin_theta
+    };
     let t_80ad2 = (p.air_content - p_ * p.air_solubility * inv_p_atm) * inv_dX_air;
     let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * inv_p_atm) * inv_dX_air;
     let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * inv_p_atm) * inv_dX_air;
     let t_bd965 = inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * inv_p_atm);
+    let Q_bore = t_63b5f
+        + std::f64::consts::PI
+            * p.rp
+            * p.h_bore
+            * (t_1c046 + t_3ae9a + theta_d * p.R * cos_theta - t_49984);
     let t_f01d9 = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
             + 0.01 * p.eta_a0
             + 0.01 * p.eta_a1 * phi_d / p.n_rated)
@@ -2913,9 +3737,9 @@ pub fn output_q_cyl(
             }));
     let m_port = m_S + m_D;
     let m_leak = if p.leakage_gaps > 0.0 {
-        Q_bore
-            * p.rho
+        p.rho
             * t_afc0b
+            * Q_bore
             / (1.0
                 + (if t_f948e > 0.0 {
                     (p.p_atm / t_c87ed).powf(inv_n_air) * t_f948e
@@ -2951,7 +3775,7 @@ pub fn output_m_cyl(
 /// the oil cylinder i holds less the oil its pressure stands for: the integrator's error, pulled
 /// back over tau_mass.
 ///
-/// From `family i / output m_drift_cyl`. Operations: 140.
+/// From `family i / output m_drift_cyl`. Operations: 229.
 #[must_use]
 pub fn output_m_drift_cyl(
     p: &crate::Params,
@@ -2967,21 +3791,49 @@ pub fn output_m_drift_cyl(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let minus_Ry = -p.Ry;
     let R_sq = p.R.powi(2);
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
     let t_750c9 = (0.5 * theta).sin().powi(2);
     let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
     let t_a8240 = p.r - p.R * cos_theta;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_3 = p.Ry * cos_theta
+        + e_barrel_3
+        + p.Ry
+        + p.Lis
+        - cos_phi_i * sin_theta * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_phi_i * cos_theta * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
     let t_bee27 = (t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
@@ -3000,10 +3852,11 @@ pub fn output_m_drift_cyl(
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let z = t_bee27
-        + p.R * sin_theta
-        - t_b2ff6.sqrt()
-        - cos_phi_i * p.R * sin_theta;
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
     let p_ = p.dp_vap
             * (if t_a6fb9 > 40.0 {
                 t_a6fb9
@@ -3015,8 +3868,14 @@ pub fn output_m_drift_cyl(
                 }
             })
         + p.p_vap;
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
+    };
+    let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
     let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
+    let V = p.Vfixed + p.Ac * LC1 + z * p.Ac;
     let t_43dd2 = if p.air_content > 0.0 {
         (if t_80ad2 > 40.0 {
                 t_80ad2
@@ -3037,7 +3896,7 @@ pub fn output_m_drift_cyl(
         0.0
     };
     xf[1]
-        - p.rho * ((xf[0] - p.p_atm) / p.B).exp() * V / (1.0 + gas_c)
+        - V * p.rho * ((xf[0] - p.p_atm) / p.B).exp() / (1.0 + gas_c)
 }
 /// Output `gas_cyl`, one of the family over `i`.
 ///
@@ -3227,7 +4086,7 @@ pub fn output_q_leak(
         * inv_rho
         * PSg
         * h_leak_cube;
-    Q_land_D + Q_land_S + sums[2]
+    sums[2] + Q_land_D + Q_land_S
 }
 /// Output `p_hpa`.
 ///
@@ -3722,7 +4581,7 @@ pub fn output_power_leakage(
         * (1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln())
         * p.h_leak.powi(3)
         / (p.nu_oil * p.rho);
-    t_2ea81 + sums[6]
+    sums[6] + t_2ea81
 }
 /// Output `q_load`.
 ///

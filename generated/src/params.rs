@@ -3,7 +3,7 @@
 
 //! Parameters, coordinates and families of the model.
 /// The number of parameters, base and derived.
-pub const N_PARAMS: usize = 170;
+pub const N_PARAMS: usize = 174;
 /// Every parameter of the model, in SI. Names are the seed's wherever the
 /// seed names the quantity.
 #[allow(non_snake_case)]
@@ -143,6 +143,14 @@ pub struct Params {
     pub ICR11: f64,
     /// inertia of a rod about its own axis \[kg·m^2\]
     pub ICR33: f64,
+    /// eccentricity of the drive flange's pitch circle \[m\]
+    pub ecc_flange: f64,
+    /// angle of the flange's eccentricity from b1, about b3 \[1\]
+    pub ecc_flange_phase: f64,
+    /// eccentricity of the pistons' pitch circle in the barrel \[m\]
+    pub ecc_barrel: f64,
+    /// angle of the barrel's eccentricity from d1, about d3 \[1\]
+    pub ecc_barrel_phase: f64,
     /// mass of the valve plate and yoke \[kg\]
     pub Mvp: f64,
     /// offset of the yoke's CG along h1 \[m\]
@@ -443,6 +451,10 @@ impl Params {
             rCR: next(),
             ICR11: next(),
             ICR33: next(),
+            ecc_flange: next(),
+            ecc_flange_phase: next(),
+            ecc_barrel: next(),
+            ecc_barrel_phase: next(),
             Mvp: next(),
             rvpx: next(),
             rvpz: next(),
@@ -635,6 +647,10 @@ impl Params {
             self.rCR,
             self.ICR11,
             self.ICR33,
+            self.ecc_flange,
+            self.ecc_flange_phase,
+            self.ecc_barrel,
+            self.ecc_barrel_phase,
             self.Mvp,
             self.rvpx,
             self.rvpz,
@@ -1403,6 +1419,46 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         lower: Some((0.0, false)),
         derived: false,
         source: "param ICR33",
+    },
+    crate::ParamInfo {
+        name: "ecc_flange",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "eccentricity of the drive flange's pitch circle",
+        default: Some(0.0),
+        lower: Some((0.0, false)),
+        derived: false,
+        source: "param ecc_flange",
+    },
+    crate::ParamInfo {
+        name: "ecc_flange_phase",
+        dim: [0i8, 0i8, 0i8, 0i8],
+        unit: "rad",
+        doc: "angle of the flange's eccentricity from b1, about b3",
+        default: Some(0.0),
+        lower: None,
+        derived: false,
+        source: "param ecc_flange_phase",
+    },
+    crate::ParamInfo {
+        name: "ecc_barrel",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "eccentricity of the pistons' pitch circle in the barrel",
+        default: Some(0.0),
+        lower: Some((0.0, false)),
+        derived: false,
+        source: "param ecc_barrel",
+    },
+    crate::ParamInfo {
+        name: "ecc_barrel_phase",
+        dim: [0i8, 0i8, 0i8, 0i8],
+        unit: "rad",
+        doc: "angle of the barrel's eccentricity from d1, about d3",
+        default: Some(0.0),
+        lower: None,
+        derived: false,
+        source: "param ecc_barrel_phase",
     },
     crate::ParamInfo {
         name: "Mvp",

@@ -179,7 +179,7 @@ pub fn mass_ram(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperties 
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// From `family i / body oil`. Operations: 98.
+/// From `family i / body oil`. Operations: 187.
 #[must_use]
 pub fn mass_oil(
     p: &crate::Params,
@@ -189,21 +189,49 @@ pub fn mass_oil(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let minus_Ry = -p.Ry;
     let R_sq = p.R.powi(2);
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rp_sq = p.rp.powi(2);
     let rK_3 = p.Ry + p.Lis;
+    let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
     let t_750c9 = (0.5 * theta).sin().powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_3 = p.Ry * cos_theta
+        + e_barrel_3
+        + p.Ry
+        + p.Lis
+        - cos_phi_i * sin_theta * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_phi_i * cos_theta * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
     let t_bee27 = (t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
@@ -222,22 +250,29 @@ pub fn mass_oil(
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let z = t_bee27
-        + p.R * sin_theta
-        - t_b2ff6.sqrt()
-        - cos_phi_i * p.R * sin_theta;
-    let V = p.Ac * z + p.Vfixed + p.Ac * LC1;
-    let t_0af76 = p.rho
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
+    };
+    let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
+    let V = p.Vfixed + p.Ac * LC1 + z * p.Ac;
+    let t_6834e = (0.08333333333333333 * V.powi(2) / p.Ac.powi(2) + 0.25 * rp_sq)
         * V
-        * (0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2));
+        * p.rho;
     crate::MassProperties {
-        mass: p.rho * V,
+        mass: V * p.rho,
         inertia: [
-            [t_0af76, 0.0, 0.0],
-            [0.0, t_0af76, 0.0],
-            [0.0, 0.0, 0.5 * p.rho * V * rp_sq],
+            [t_6834e, 0.0, 0.0],
+            [0.0, t_6834e, 0.0],
+            [0.0, 0.0, 0.5 * V * p.rho * rp_sq],
         ],
-        weight: [0.0, p.g * p.rho * V, 0.0],
+        weight: [0.0, V * p.g * p.rho, 0.0],
     }
 }
 /// Joint `ball_bearing`.
@@ -690,7 +725,7 @@ pub fn joint_ram_force(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `family i / joint rod_cup`. Operations: 90.
+/// From `family i / joint rod_cup`. Operations: 164.
 #[must_use]
 pub fn joint_rod_cup(
     p: &crate::Params,
@@ -700,42 +735,71 @@ pub fn joint_rod_cup(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let t_0c759 = p.Ry * cos_theta;
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(p.Ry * sin_theta);
+    let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
+    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
+    let e_flange_2 = p.ecc_flange * t_e24f0;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
+    let e_flange_1 = t_32e8f * p.ecc_flange;
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let t_c999f = -(p.ecc_flange * t_e24f0);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
-    let rB_2 = -(cos_phi_i * p.R);
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rB_1 = sin_phi_i * p.R;
-    let rE_1 = sin_phi_i * p.r;
-    let t_ba1fb = rE_1 - sin_phi_i * p.R;
+    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_7ecf0 = cos_phi_i * p.R;
+    let t_882ec = -(cos_phi_i * sin_theta * p.r);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
+    let rB_2 = e_flange_2 - cos_phi_i * p.R;
+    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
+    let w_E_2 = e_barrel_2 + t_5e0fe + t_7ecf0 + t_c999f + rI_2;
+    let rB_1 = e_flange_1 + sin_phi_i * p.R;
+    let w_E_1_sq = w_E_1.powi(2);
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + p.LCR.powi(2)
+        + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3
-        - p.Ry;
-    let rE_3 = p.Ry * cos_theta
-        + p.Ry
-        + p.Lis
-        + cos_theta * t_d40af
-        - cos_phi_i * sin_theta * p.r;
-    let t_ffd61 = cos_phi_i * p.R
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1_sq;
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        cos_phi_i * p.R * sin_theta
+            + t_b2ff6.sqrt()
+            - cos_theta * rK_3
+            - p.Ry
+    };
+    let t_5d310 = e_barrel_2
+        + t_5e0fe
+        + t_7ecf0
+        + t_c999f
         + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - sin_theta * t_d40af;
-    let t_e04d0 = 1.0 / (rE_3.powi(2) + t_ffd61.powi(2) + t_ba1fb.powi(2)).sqrt();
-    let u_rod_1 = t_ba1fb * t_e04d0;
-    let u_rod_2 = t_e04d0 * t_ffd61;
-    let u_rod_3 = t_e04d0 * rE_3;
+        - s_E * sin_theta;
+    let rE_3 = t_0c759 + e_barrel_3 + p.Ry + cos_theta * s_E + p.Lis + t_882ec;
+    let t_72557 = 1.0 / (rE_3.powi(2) + t_5d310.powi(2) + w_E_1_sq).sqrt();
+    let u_rod_3 = t_72557 * rE_3;
+    let u_rod_1 = w_E_1 * t_72557;
+    let u_rod_2 = t_5d310 * t_72557;
     (
         [rB_1, rB_2, 0.0],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
@@ -746,7 +810,7 @@ pub fn joint_rod_cup(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `family i / joint rod_ball`. Operations: 73.
+/// From `family i / joint rod_ball`. Operations: 148.
 #[must_use]
 pub fn joint_rod_ball(
     p: &crate::Params,
@@ -756,31 +820,61 @@ pub fn joint_rod_ball(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let t_0c759 = p.Ry * cos_theta;
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(p.Ry * sin_theta);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rE_1 = phi_i.sin() * p.r;
+    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_882ec = -(cos_phi_i * sin_theta * p.r);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
+    let w_E_2 = e_barrel_2
+        + t_5e0fe
+        + cos_phi_i * p.R
+        + rI_2
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let rE_1 = port_1 + e_barrel_1;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + p.LCR.powi(2)
+        + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3
-        - p.Ry;
-    let rE_2 = rI_2 - cos_phi_i * cos_theta * p.r - sin_theta * t_d40af;
-    let rE_3 = p.Ry * cos_theta
-        + p.Ry
-        + p.Lis
-        + cos_theta * t_d40af
-        - cos_phi_i * sin_theta * p.r;
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        cos_phi_i * p.R * sin_theta
+            + t_b2ff6.sqrt()
+            - cos_theta * rK_3
+            - p.Ry
+    };
+    let rE_2 = e_barrel_2 + t_5e0fe + rI_2 - s_E * sin_theta;
+    let rE_3 = t_0c759 + e_barrel_3 + p.Ry + cos_theta * s_E + p.Lis + t_882ec;
     (
         [rE_1, rE_2, rE_3],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
@@ -791,7 +885,7 @@ pub fn joint_rod_ball(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `family i / joint bore`. Operations: 84.
+/// From `family i / joint bore`. Operations: 159.
 #[must_use]
 pub fn joint_bore(
     p: &crate::Params,
@@ -801,12 +895,23 @@ pub fn joint_bore(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let t_0c759 = p.Ry * cos_theta;
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(p.Ry * sin_theta);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
     let t_352c6 = sin_phi_i * sin_theta;
@@ -814,31 +919,55 @@ pub fn joint_bore(
     let minus_sin_phi_i = -sin_phi_i;
     let cos_phi_i_sq = cos_phi_i.powi(2);
     let t_5b108 = sin_phi_i * cos_theta;
-    let rE_1 = sin_phi_i * p.r;
+    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_882ec = -(cos_phi_i * sin_theta * p.r);
+    let port_1 = sin_phi_i * p.r;
     let t_fb06c = cos_phi_i * sin_theta;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
+    let w_E_2 = e_barrel_2
+        + t_5e0fe
+        + cos_phi_i * p.R
+        + rI_2
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let rE_1 = port_1 + e_barrel_1;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + p.LCR.powi(2)
+        + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3
-        - p.Ry;
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        cos_phi_i * p.R * sin_theta
+            + t_b2ff6.sqrt()
+            - cos_theta * rK_3
+            - p.Ry
+    };
     (
         [
             rE_1,
-            rI_2
-                - cos_phi_i * cos_theta * p.r
-                - sin_theta * p.rWP
-                - sin_theta * t_d40af,
-            p.Ry * cos_theta
+            e_barrel_2
+                + t_5e0fe
+                + rI_2
+                - s_E * sin_theta
+                - sin_theta * p.rWP,
+            t_0c759
+                + e_barrel_3
                 + p.Ry
+                + cos_theta * s_E
                 + cos_theta * p.rWP
                 + p.Lis
-                + cos_theta * t_d40af
-                - cos_phi_i * sin_theta * p.r,
+                + t_882ec,
         ],
         [[cos_phi_i, t_5b108, t_352c6], [minus_sin_phi_i, t_44e30, t_fb06c]],
         [
@@ -873,7 +1002,7 @@ pub fn joint_walls(
     let t_44e30 = cos_phi_i * cos_theta;
     let minus_sin_phi_i = -sin_phi_i;
     let t_5b108 = sin_phi_i * cos_theta;
-    let rE_1 = sin_phi_i * p.r;
+    let port_1 = sin_phi_i * p.r;
     let t_fb06c = cos_phi_i * sin_theta;
     let oil_cg_3 = p.Ry
         + p.Lis
@@ -882,7 +1011,7 @@ pub fn joint_walls(
         - cos_phi_i * sin_theta * p.r;
     let oil_cg_2 = p.LC2 * sin_theta + plate_2 - cos_phi_i * cos_theta * p.r;
     (
-        [rE_1, oil_cg_2, oil_cg_3],
+        [port_1, oil_cg_2, oil_cg_3],
         [
             [cos_phi_i, t_5b108, t_352c6],
             [minus_sin_phi_i, t_44e30, t_fb06c],
@@ -899,7 +1028,7 @@ pub fn joint_walls(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load pressure`. Operations: 102.
+/// From `family i / load pressure`. Operations: 177.
 #[must_use]
 pub fn load_pressure(
     p: &crate::Params,
@@ -915,27 +1044,53 @@ pub fn load_pressure(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let minus_p_vap = -p.p_vap;
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let t_0c759 = p.Ry * cos_theta;
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(p.Ry * sin_theta);
     let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rE_1 = phi_i.sin() * p.r;
+    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_882ec = -(cos_phi_i * sin_theta * p.r);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
+    let w_E_2 = e_barrel_2
+        + t_5e0fe
+        + cos_phi_i * p.R
+        + rI_2
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let rE_1 = port_1 + e_barrel_1;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + p.LCR.powi(2)
+        + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3
-        - p.Ry;
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
     let t_a1fa9 = p.p_case
         + minus_p_vap
         - p.dp_vap
@@ -948,19 +1103,29 @@ pub fn load_pressure(
                     (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
                 }
             });
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        cos_phi_i * p.R * sin_theta
+            + t_b2ff6.sqrt()
+            - cos_theta * rK_3
+            - p.Ry
+    };
     (
         [
             rE_1,
-            rI_2
-                - cos_phi_i * cos_theta * p.r
+            e_barrel_2
+                + t_5e0fe
+                + rI_2
                 - p.Lp1 * sin_theta
-                - sin_theta * t_d40af,
-            p.Ry * cos_theta
+                - s_E * sin_theta,
+            t_0c759
+                + e_barrel_3
                 + p.Ry
+                + cos_theta * s_E
                 + p.Lis
-                + cos_theta * t_d40af
-                + p.Lp1 * cos_theta
-                - cos_phi_i * sin_theta * p.r,
+                + t_882ec
+                + p.Lp1 * cos_theta,
         ],
         [0.0, -(p.Ac * sin_theta * t_a1fa9), p.Ac * cos_theta * t_a1fa9],
         [0.0, 0.0, 0.0],
@@ -1315,7 +1480,7 @@ pub fn load_hose_discharge(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load piston_on_oil`. Operations: 102.
+/// From `family i / load piston_on_oil`. Operations: 177.
 #[must_use]
 pub fn load_piston_on_oil(
     p: &crate::Params,
@@ -1331,26 +1496,52 @@ pub fn load_piston_on_oil(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let t_0c759 = p.Ry * cos_theta;
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(p.Ry * sin_theta);
     let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rE_1 = phi_i.sin() * p.r;
+    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let t_882ec = -(cos_phi_i * sin_theta * p.r);
+    let port_1 = sin_phi_i * p.r;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
+    let w_E_2 = e_barrel_2
+        + t_5e0fe
+        + cos_phi_i * p.R
+        + rI_2
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let rE_1 = port_1 + e_barrel_1;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + p.LCR.powi(2)
+        + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_d40af = cos_phi_i * p.R * sin_theta
-        + t_b2ff6.sqrt()
-        - cos_theta * rK_3
-        - p.Ry;
+    let t_8b244 = LCR_sq
+        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1.powi(2);
     let t_08e7a = p.dp_vap
             * (if t_a6fb9 > 40.0 {
                 t_a6fb9
@@ -1363,19 +1554,29 @@ pub fn load_piston_on_oil(
             })
         + p.p_vap
         - p.p_case;
+    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
+        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    } else {
+        cos_phi_i * p.R * sin_theta
+            + t_b2ff6.sqrt()
+            - cos_theta * rK_3
+            - p.Ry
+    };
     (
         [
             rE_1,
-            rI_2
-                - cos_phi_i * cos_theta * p.r
+            e_barrel_2
+                + t_5e0fe
+                + rI_2
                 - p.Lp1 * sin_theta
-                - sin_theta * t_d40af,
-            p.Ry * cos_theta
+                - s_E * sin_theta,
+            t_0c759
+                + e_barrel_3
                 + p.Ry
+                + cos_theta * s_E
                 + p.Lis
-                + cos_theta * t_d40af
-                + p.Lp1 * cos_theta
-                - cos_phi_i * sin_theta * p.r,
+                + t_882ec
+                + p.Lp1 * cos_theta,
         ],
         [0.0, -(t_08e7a * p.Ac * sin_theta), t_08e7a * p.Ac * cos_theta],
         [0.0, 0.0, 0.0],
@@ -1419,7 +1620,7 @@ pub fn load_port_on_oil(
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
     let PS = P_L - p.PlossL;
-    let rE_1 = phi_i.sin() * p.r;
+    let port_1 = phi_i.sin() * p.r;
     let PD = P_H + p.PlossH;
     let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
     let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
@@ -1441,7 +1642,7 @@ pub fn load_port_on_oil(
     };
     let t_12594 = p.p_case - P_port;
     (
-        [rE_1, port_2, port_3],
+        [port_1, port_2, port_3],
         [
             0.0,
             -(t_12594 * A_port * sin_theta),
@@ -1491,7 +1692,7 @@ pub fn load_jet(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let rE_1 = phi_i.sin() * p.r;
+    let port_1 = phi_i.sin() * p.r;
     let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
     let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
     let t_66964 = -(p.dp_vap
@@ -1525,7 +1726,7 @@ pub fn load_jet(
     let Q_port = Q_D + Q_S;
     let Q_port_sq = Q_port.powi(2);
     (
-        [rE_1, port_2, port_3],
+        [port_1, port_2, port_3],
         [
             0.0,
             Q_port_sq * sin_theta * p.rho * t_db4eb,
@@ -1572,7 +1773,7 @@ pub fn load_oil_on_plate(
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
     let PS = P_L - p.PlossL;
-    let rE_1 = phi_i.sin() * p.r;
+    let port_1 = phi_i.sin() * p.r;
     let PD = P_H + p.PlossH;
     let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
     let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
@@ -1594,7 +1795,7 @@ pub fn load_oil_on_plate(
     };
     let t_81de1 = P_port - p.p_case;
     (
-        [rE_1, port_2, port_3],
+        [port_1, port_2, port_3],
         [
             0.0,
             -(A_port * t_81de1 * sin_theta),
@@ -1744,43 +1945,43 @@ pub fn reactions_i_0_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 23], [f64; 7]) {
-    let t_d83dd = -(w[8] * lf[25]);
-    let t_ff726 = -(lf[26] * w[8]);
-    let t_0703b = w[8] * lf[18] * p.rCR * mem.t_e04d0 * mem.rE_3
-        + mem.t_204c8 * lf[26] * w[8]
-        - w[8] * lf[22]
-        - lf[24] * mem.t_43ff2 * w[8]
-        - lf[20] * w[8] * p.rCR * mem.t_ba1fb * mem.t_e04d0
-        - w[2] * mem.t_f9729
-        - w[8] * lf[28];
-    let t_34072 = lf[20] * w[8] * p.rCR * mem.t_e04d0 * mem.t_ffd61
-        + mem.t_43ff2 * w[8] * lf[25]
-        - w[2] * mem.t_ae257
+    let t_2a176 = -(lf[25] * w[8]);
+    let t_91549 = -(w[8] * lf[26]);
+    let t_871e2 = w[8] * lf[24] * mem.t_9cec0
+        + mem.w_E_1 * w[8] * p.rCR * mem.t_72557 * lf[19]
+        - lf[25] * mem.t_32f74 * w[8]
+        - w[8] * mem.t_5d310 * p.rCR * mem.t_72557 * lf[18]
+        - w[8] * lf[23]
+        - w[8] * lf[29]
+        - w[2] * mem.t_eed50;
+    let t_b0233 = w[8] * lf[20] * mem.t_5d310 * p.rCR * mem.t_72557
+        + lf[25] * w[8] * mem.t_7d92b
+        - w[8] * lf[21]
         - w[8] * lf[27]
-        - lf[26] * w[8] * mem.t_e76e8
-        - lf[21] * w[8]
-        - w[8] * p.rCR * mem.t_e04d0 * lf[19] * mem.rE_3;
-    let t_63091 = w[8] * lf[31]
-        + mem.t_3678c * pre.cos_theta * lf[7]
+        - w[8] * lf[26] * mem.t_9cec0
+        - w[8] * p.rCR * mem.t_72557 * mem.rE_3 * lf[19]
+        - w[2] * mem.t_8ae44;
+    let t_c2172 = mem.t_32f74 * w[8] * lf[26]
+        + w[8] * p.rCR * mem.t_72557 * lf[18] * mem.rE_3
+        - w[2] * mem.t_20edc
+        - w[8] * lf[22]
+        - mem.w_E_1 * w[8] * lf[20] * p.rCR * mem.t_72557
+        - w[8] * mem.t_7d92b * lf[24]
+        - lf[28] * w[8];
+    let t_fef97 = t_2a176
+        + lf[31] * w[8]
         + mem.t_177df * pre.cos_theta * lf[8]
         + w[7] * p.g * p.Mp
-        + t_d83dd
-        - w[2] * p.Mp * mem.t_fe2f1
+        + mem.t_3678c * pre.cos_theta * lf[7]
+        - w[2] * mem.t_98993 * p.Mp
         - w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9;
-    let t_6c9c2 = w[8] * p.rCR * mem.t_ba1fb * mem.t_e04d0 * lf[19]
-        + lf[24] * w[8] * mem.t_e76e8
-        - w[8] * lf[23]
-        - w[8] * lf[18] * p.rCR * mem.t_e04d0 * mem.t_ffd61
-        - w[2] * mem.t_9c40f
-        - w[8] * lf[29]
-        - mem.t_204c8 * w[8] * lf[25];
-    let t_9801e = -((mem.t_3678c * pre.sin_theta * lf[7]
+    let t_48922 = -(pre.cos_theta
+        * (mem.t_177df * pre.sin_theta * lf[8]
             + w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9
-            + lf[32] * w[8]
-            + mem.t_177df * lf[8] * pre.sin_theta
-            + t_ff726
-            - w[2] * p.Mp * mem.t_ee3ee)
-        * pre.cos_theta);
+            + t_91549
+            + w[8] * lf[32]
+            + mem.t_3678c * pre.sin_theta * lf[7]
+            - w[2] * mem.t_97cc8 * p.Mp));
     (
         [
             pre.sin_theta,
@@ -1791,33 +1992,33 @@ pub fn reactions_i_0_system(
             1.0,
             1.0,
             1.0,
-            mem.t_d6be0,
-            mem.t_58a47,
-            mem.t_e76e8,
+            mem.t_936c3,
+            mem.t_88270,
+            mem.t_9cec0,
             mem.u_rod_1,
-            mem.t_b875a,
-            mem.t_43ff2,
-            mem.t_1e3e5,
+            mem.t_c8ca5,
+            mem.t_7d92b,
+            mem.t_35246,
             mem.u_rod_2,
-            mem.t_2545b,
-            mem.t_04e38,
-            mem.t_204c8,
-            mem.t_3be70,
-            mem.t_1e9c5,
+            mem.t_7aef8,
+            mem.t_20af9,
+            mem.t_32f74,
+            mem.t_dc5fe,
+            mem.t_ca1cb,
             mem.u_rod_3,
-            mem.t_e0c20,
+            mem.t_8bb80,
         ],
         [
-            t_63091 * pre.sin_theta + t_9801e,
-            w[2] * p.MCR * mem.t_d528c - lf[24] * w[8] - w[8] * lf[18],
-            w[2] * mem.t_7f890 * p.MCR
-                + t_d83dd
-                - w[7] * p.g * p.MCR
-                - w[8] * lf[19],
-            w[2] * mem.t_80bdc * p.MCR + t_ff726 - lf[20] * w[8],
-            t_34072,
-            t_0703b,
-            t_6c9c2,
+            pre.sin_theta * t_fef97 + t_48922,
+            w[2] * p.MCR * mem.t_c8bc0 - w[8] * lf[18] - w[8] * lf[24],
+            t_2a176
+                + w[2] * mem.t_82901 * p.MCR
+                - w[8] * lf[19]
+                - w[7] * p.g * p.MCR,
+            t_91549 + w[2] * mem.t_1fa30 * p.MCR - w[8] * lf[20],
+            t_b0233,
+            t_c2172,
+            t_871e2,
         ],
     )
 }
@@ -1844,28 +2045,28 @@ pub fn reactions_i_1_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_2a49d = w[8] * lf[31]
+    let t_1e1cf = mem.t_177df * pre.sin_theta * lf[8]
+        + w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9
+        + w[8] * lf[32]
+        - w[2] * mem.t_97cc8 * p.Mp
+        - w[8] * lf[26]
+        - lf[6];
+    let t_78cab = lf[31] * w[8]
         + mem.t_177df * pre.cos_theta * lf[8]
         + w[7] * p.g * p.Mp
-        - lf[5]
-        - w[2] * p.Mp * mem.t_fe2f1
-        - w[8] * lf[25]
-        - w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9;
-    let t_36bbd = w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9
-        + lf[32] * w[8]
-        + mem.t_177df * lf[8] * pre.sin_theta
-        - lf[6]
-        - w[2] * p.Mp * mem.t_ee3ee
-        - lf[26] * w[8];
-    let t_8c7e3 = -(mem.t_3678c * t_36bbd * pre.sin_theta)
-        - t_2a49d * mem.t_3678c * pre.cos_theta
+        - w[2] * mem.t_98993 * p.Mp
+        - lf[25] * w[8]
+        - w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9
+        - lf[5];
+    let t_2f781 = -(mem.t_3678c * pre.cos_theta * t_78cab)
+        - t_1e1cf * mem.t_3678c * pre.sin_theta
         - mem.t_177df
             * (w[8] * lf[30]
-                - mem.t_3678c * lf[8]
+                - w[2] * mem.t_41c7c * p.Mp
+                - w[8] * lf[24]
                 - lf[4]
-                - lf[24] * w[8]
-                - w[2] * p.Mp * mem.t_f819c);
-    ([1.0], [t_8c7e3])
+                - mem.t_3678c * lf[8]);
+    ([1.0], [t_2f781])
 }
 /// Reactions `reactions_i_2`, one of the family over `i`.
 ///
@@ -1890,28 +2091,28 @@ pub fn reactions_i_2_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_7c8c1 = w[8] * lf[31]
-        + mem.t_3678c * pre.cos_theta * lf[7]
+    let t_88d80 = w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9
+        + w[8] * lf[32]
+        + mem.t_3678c * pre.sin_theta * lf[7]
+        - w[2] * mem.t_97cc8 * p.Mp
+        - w[8] * lf[26]
+        - lf[6];
+    let t_d1ece = lf[31] * w[8]
         + w[7] * p.g * p.Mp
-        - lf[5]
-        - w[2] * p.Mp * mem.t_fe2f1
-        - w[8] * lf[25]
-        - w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9;
-    let t_da784 = mem.t_3678c * pre.sin_theta * lf[7]
-        + w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9
-        + lf[32] * w[8]
-        - lf[6]
-        - w[2] * p.Mp * mem.t_ee3ee
-        - lf[26] * w[8];
-    let t_820a5 = mem.t_3678c
+        + mem.t_3678c * pre.cos_theta * lf[7]
+        - w[2] * mem.t_98993 * p.Mp
+        - lf[25] * w[8]
+        - w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9
+        - lf[5];
+    let t_12738 = mem.t_3678c
             * (w[8] * lf[30]
                 + mem.t_177df * lf[7]
-                - lf[4]
-                - lf[24] * w[8]
-                - w[2] * p.Mp * mem.t_f819c)
-        - mem.t_177df * pre.cos_theta * t_7c8c1
-        - mem.t_177df * pre.sin_theta * t_da784;
-    ([1.0], [t_820a5])
+                - w[2] * mem.t_41c7c * p.Mp
+                - w[8] * lf[24]
+                - lf[4])
+        - mem.t_177df * t_88d80 * pre.sin_theta
+        - mem.t_177df * pre.cos_theta * t_d1ece;
+    ([1.0], [t_12738])
 }
 /// Reactions `reactions_i_3`, one of the family over `i`.
 ///
@@ -1936,31 +2137,31 @@ pub fn reactions_i_3_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_9c8d6 = -lf[4] - lf[24] * w[8];
-    let t_44a62 = pre.sin_theta * (-lf[6] - lf[26] * w[8]) * p.rWP
+    let t_280cd = -(w[8] * lf[24]) - lf[4];
+    let t_5ff17 = w[8] * lf[33]
         + w[2] * mem.t_d1c00
-        + lf[33] * w[8]
+        + (-(w[8] * lf[26]) - lf[6]) * pre.sin_theta * p.rWP
+        + pre.cos_theta * (-(lf[25] * w[8]) - lf[5]) * p.rWP
         + w[0] * mem.t_a5559
-        + pre.cos_theta * (-lf[5] - w[8] * lf[25]) * p.rWP
         - w[8] * lf[27]
         - mem.t_3678c * lf[10];
-    let t_2dca2 = -(mem.t_3678c
+    let t_834ff = -(mem.t_3678c
         * pre.cos_theta
         * (w[2] * mem.t_80b19
             + mem.t_177df * pre.cos_theta * lf[10]
             + w[8] * lf[34]
-            - lf[11] * pre.sin_theta
-            - pre.cos_theta * t_9c8d6 * p.rWP
-            - w[8] * lf[28]));
-    let t_adc21 = -((w[2] * mem.t_3d04f
-            + lf[11] * pre.cos_theta
+            - pre.sin_theta * lf[11]
+            - t_280cd * pre.cos_theta * p.rWP
+            - lf[28] * w[8]));
+    let t_8f5c9 = -(mem.t_3678c
+        * (w[2] * mem.t_3d04f
             + w[8] * lf[35]
-            + mem.t_177df * lf[10] * pre.sin_theta
-            - pre.sin_theta * t_9c8d6 * p.rWP
-            - w[8] * lf[29])
-        * mem.t_3678c
+            + pre.cos_theta * lf[11]
+            + mem.t_177df * pre.sin_theta * lf[10]
+            - w[8] * lf[29]
+            - t_280cd * pre.sin_theta * p.rWP)
         * pre.sin_theta);
-    ([1.0], [t_2dca2 + t_adc21 - mem.t_177df * t_44a62])
+    ([1.0], [t_834ff + t_8f5c9 - mem.t_177df * t_5ff17])
 }
 /// Reactions `reactions_i_4`, one of the family over `i`.
 ///
@@ -1985,31 +2186,31 @@ pub fn reactions_i_4_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_9c8d6 = -lf[4] - lf[24] * w[8];
-    let t_e9ded = pre.sin_theta * (-lf[6] - lf[26] * w[8]) * p.rWP
+    let t_280cd = -(w[8] * lf[24]) - lf[4];
+    let t_13f01 = w[8] * lf[33]
         + w[2] * mem.t_d1c00
-        + lf[33] * w[8]
         + mem.t_177df * lf[9]
+        + (-(w[8] * lf[26]) - lf[6]) * pre.sin_theta * p.rWP
+        + pre.cos_theta * (-(lf[25] * w[8]) - lf[5]) * p.rWP
         + w[0] * mem.t_a5559
-        + pre.cos_theta * (-lf[5] - w[8] * lf[25]) * p.rWP
         - w[8] * lf[27];
-    let t_0252b = -(mem.t_177df
+    let t_d6bcc = -(mem.t_177df
+        * (w[2] * mem.t_80b19
+            + mem.t_3678c * pre.cos_theta * lf[9]
+            + w[8] * lf[34]
+            - pre.sin_theta * lf[11]
+            - t_280cd * pre.cos_theta * p.rWP
+            - lf[28] * w[8])
+        * pre.cos_theta);
+    let t_d8d27 = -(mem.t_177df
         * pre.sin_theta
         * (w[2] * mem.t_3d04f
-            + lf[11] * pre.cos_theta
             + w[8] * lf[35]
-            + mem.t_3678c * lf[9] * pre.sin_theta
-            - pre.sin_theta * t_9c8d6 * p.rWP
-            - w[8] * lf[29]));
-    let t_23e0c = -(mem.t_177df
-        * pre.cos_theta
-        * (w[2] * mem.t_80b19
-            + w[8] * lf[34]
-            + mem.t_3678c * lf[9] * pre.cos_theta
-            - lf[11] * pre.sin_theta
-            - pre.cos_theta * t_9c8d6 * p.rWP
-            - w[8] * lf[28]));
-    ([1.0], [t_0252b + t_23e0c + mem.t_3678c * t_e9ded])
+            + mem.t_3678c * pre.sin_theta * lf[9]
+            + pre.cos_theta * lf[11]
+            - w[8] * lf[29]
+            - t_280cd * pre.sin_theta * p.rWP));
+    ([1.0], [t_13f01 * mem.t_3678c + t_d6bcc + t_d8d27])
 }
 /// Reactions `reactions_i_5`, one of the family over `i`.
 ///
@@ -2034,22 +2235,22 @@ pub fn reactions_i_5_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_9c8d6 = -lf[4] - lf[24] * w[8];
-    let t_a47e2 = pre.sin_theta
-        * (w[2] * mem.t_80b19
+    let t_280cd = -(w[8] * lf[24]) - lf[4];
+    let t_68cc8 = (w[2] * mem.t_80b19
+            + mem.t_3678c * pre.cos_theta * lf[9]
             + mem.t_177df * pre.cos_theta * lf[10]
             + w[8] * lf[34]
-            + mem.t_3678c * lf[9] * pre.cos_theta
-            - pre.cos_theta * t_9c8d6 * p.rWP
-            - w[8] * lf[28]);
-    let t_b9df5 = -(pre.cos_theta
+            - t_280cd * pre.cos_theta * p.rWP
+            - lf[28] * w[8])
+        * pre.sin_theta;
+    let t_6c9ba = -(pre.cos_theta
         * (w[2] * mem.t_3d04f
             + w[8] * lf[35]
-            + mem.t_177df * lf[10] * pre.sin_theta
-            + mem.t_3678c * lf[9] * pre.sin_theta
-            - pre.sin_theta * t_9c8d6 * p.rWP
-            - w[8] * lf[29]));
-    ([1.0], [t_a47e2 + t_b9df5])
+            + mem.t_3678c * pre.sin_theta * lf[9]
+            + mem.t_177df * pre.sin_theta * lf[10]
+            - w[8] * lf[29]
+            - t_280cd * pre.sin_theta * p.rWP));
+    ([1.0], [t_68cc8 + t_6c9ba])
 }
 /// Reactions `reactions_i_6`, one of the family over `i`.
 ///
@@ -2074,23 +2275,23 @@ pub fn reactions_i_6_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_807f8 = mem.t_74ad3 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
+    let t_38a01 = mem.t_74ad3 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
         + mem.t_177df * pre.cos_theta * lf[13]
-        + w[7] * p.g * p.rho * mem.V
-        - p.rho * w[5] * mem.V * mem.t_cbce5
+        + w[7] * mem.V * p.g * p.rho
         - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
+        - mem.V * p.rho * w[5] * mem.t_cbce5
         - w[0] * mem.t_12594 * mem.A_port * pre.sin_theta
         - lf[14] * pre.sin_theta;
-    let t_a3411 = w[0] * mem.t_12594 * mem.A_port * pre.cos_theta
+    let t_77789 = w[0] * mem.t_12594 * mem.A_port * pre.cos_theta
         + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
         + mem.t_177df * lf[13] * pre.sin_theta
         + lf[14] * pre.cos_theta
-        - pre.cos_theta * mem.t_74ad3 * p.rho * w[5] * mem.t_db4eb
-        - p.rho * w[5] * mem.V * mem.t_d76a4;
-    let t_621fc = -(mem.t_3678c * pre.cos_theta * t_807f8)
-        - mem.t_3678c * pre.sin_theta * t_a3411
-        - (-(mem.t_3678c * lf[13]) - p.rho * w[5] * mem.V * mem.t_f819c) * mem.t_177df;
-    ([1.0], [t_621fc])
+        - mem.V * p.rho * w[5] * mem.t_d76a4
+        - pre.cos_theta * mem.t_74ad3 * p.rho * w[5] * mem.t_db4eb;
+    let t_84892 = -(mem.t_3678c * t_77789 * pre.sin_theta)
+        - mem.t_3678c * t_38a01 * pre.cos_theta
+        - mem.t_177df * (-(mem.t_3678c * lf[13]) - mem.V * p.rho * w[5] * mem.t_f819c);
+    ([1.0], [t_84892])
 }
 /// Reactions `reactions_i_7`, one of the family over `i`.
 ///
@@ -2115,25 +2316,25 @@ pub fn reactions_i_7_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_69835 = mem.t_74ad3 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
-        + mem.t_3678c * lf[12] * pre.cos_theta
-        + w[7] * p.g * p.rho * mem.V
-        - p.rho * w[5] * mem.V * mem.t_cbce5
-        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
-        - w[0] * mem.t_12594 * mem.A_port * pre.sin_theta
-        - lf[14] * pre.sin_theta;
-    let t_c0ca9 = w[0] * mem.t_12594 * mem.A_port * pre.cos_theta
+    let t_5c908 = w[0] * mem.t_12594 * mem.A_port * pre.cos_theta
         + mem.t_3678c * lf[12] * pre.sin_theta
         + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
         + lf[14] * pre.cos_theta
-        - pre.cos_theta * mem.t_74ad3 * p.rho * w[5] * mem.t_db4eb
-        - p.rho * w[5] * mem.V * mem.t_d76a4;
+        - mem.V * p.rho * w[5] * mem.t_d76a4
+        - pre.cos_theta * mem.t_74ad3 * p.rho * w[5] * mem.t_db4eb;
+    let t_652b0 = mem.t_74ad3 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
+        + mem.t_3678c * lf[12] * pre.cos_theta
+        + w[7] * mem.V * p.g * p.rho
+        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
+        - mem.V * p.rho * w[5] * mem.t_cbce5
+        - w[0] * mem.t_12594 * mem.A_port * pre.sin_theta
+        - lf[14] * pre.sin_theta;
     (
         [1.0],
         [
-            mem.t_3678c * (mem.t_177df * lf[12] - p.rho * w[5] * mem.V * mem.t_f819c)
-                - mem.t_177df * t_69835 * pre.cos_theta
-                - mem.t_177df * pre.sin_theta * t_c0ca9,
+            mem.t_3678c * (mem.t_177df * lf[12] - mem.V * p.rho * w[5] * mem.t_f819c)
+                - mem.t_177df * t_652b0 * pre.cos_theta
+                - mem.t_177df * t_5c908 * pre.sin_theta,
         ],
     )
 }
@@ -2160,20 +2361,20 @@ pub fn reactions_i_8_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_19a90 = mem.t_74ad3 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
-        + mem.t_3678c * lf[12] * pre.cos_theta
-        + mem.t_177df * pre.cos_theta * lf[13]
-        + w[7] * p.g * p.rho * mem.V
-        - p.rho * w[5] * mem.V * mem.t_cbce5
-        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
-        - w[0] * mem.t_12594 * mem.A_port * pre.sin_theta;
-    let t_95004 = w[0] * mem.t_12594 * mem.A_port * pre.cos_theta
+    let t_28075 = w[0] * mem.t_12594 * mem.A_port * pre.cos_theta
         + mem.t_3678c * lf[12] * pre.sin_theta
         + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
         + mem.t_177df * lf[13] * pre.sin_theta
-        - pre.cos_theta * mem.t_74ad3 * p.rho * w[5] * mem.t_db4eb
-        - p.rho * w[5] * mem.V * mem.t_d76a4;
-    ([1.0], [t_19a90 * pre.sin_theta - pre.cos_theta * t_95004])
+        - mem.V * p.rho * w[5] * mem.t_d76a4
+        - pre.cos_theta * mem.t_74ad3 * p.rho * w[5] * mem.t_db4eb;
+    let t_a7bd7 = mem.t_74ad3 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
+        + mem.t_3678c * lf[12] * pre.cos_theta
+        + mem.t_177df * pre.cos_theta * lf[13]
+        + w[7] * mem.V * p.g * p.rho
+        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
+        - mem.V * p.rho * w[5] * mem.t_cbce5
+        - w[0] * mem.t_12594 * mem.A_port * pre.sin_theta;
+    ([1.0], [pre.sin_theta * t_a7bd7 - t_28075 * pre.cos_theta])
 }
 /// Reactions `reactions_i_9`, one of the family over `i`.
 ///
@@ -2183,10 +2384,10 @@ pub fn reactions_i_8_system(
 /// columns are
 /// - `walls`: moment along Dp.e1.
 ///
-/// From `family i / reactions reactions_i_9`. Operations: 29.
+/// From `family i / reactions reactions_i_9`. Operations: 43.
 #[must_use]
 pub fn reactions_i_9_system(
-    _p: &crate::Params,
+    p: &crate::Params,
     _q: &crate::Coords,
     _xf: &[f64],
     _xg: &[f64],
@@ -2198,14 +2399,20 @@ pub fn reactions_i_9_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_41c76 = -(mem.t_3678c
-            * pre.sin_theta
-            * (mem.t_177df * lf[16] * pre.sin_theta + pre.cos_theta * lf[17] + mem.t_4b66c * w[5]))
-        - mem.t_177df * (mem.t_481b3 * w[5] + w[0] * mem.t_7577a - mem.t_3678c * lf[16])
+    let t_9424d = -(mem.t_3678c
+            * (mem.t_177df * pre.cos_theta * lf[16]
+                + w[5] * mem.t_e56c2
+                - pre.sin_theta * lf[17]
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.cos_theta * pre.t_b5ae1)
+            * pre.cos_theta)
+        - mem.t_177df * (w[5] * mem.t_de78f + w[0] * mem.t_6abfc - mem.t_3678c * lf[16])
         - mem.t_3678c
-            * pre.cos_theta
-            * (mem.t_177df * pre.cos_theta * lf[16] + mem.t_ad09c * w[5] - pre.sin_theta * lf[17]);
-    ([1.0], [t_41c76])
+            * (mem.t_177df * lf[16] * pre.sin_theta
+                + pre.cos_theta * lf[17]
+                + w[5] * mem.t_eafdd
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.sin_theta * pre.t_b5ae1)
+            * pre.sin_theta;
+    ([1.0], [t_9424d])
 }
 /// Reactions `reactions_i_10`, one of the family over `i`.
 ///
@@ -2215,10 +2422,10 @@ pub fn reactions_i_9_system(
 /// columns are
 /// - `walls`: moment along Dp.e2.
 ///
-/// From `family i / reactions reactions_i_10`. Operations: 27.
+/// From `family i / reactions reactions_i_10`. Operations: 41.
 #[must_use]
 pub fn reactions_i_10_system(
-    _p: &crate::Params,
+    p: &crate::Params,
     _q: &crate::Coords,
     _xf: &[f64],
     _xg: &[f64],
@@ -2230,14 +2437,20 @@ pub fn reactions_i_10_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_37b0e = mem.t_3678c * (mem.t_481b3 * w[5] + mem.t_177df * lf[15] + w[0] * mem.t_7577a)
+    let t_2652e = (mem.t_177df * lf[15] + w[5] * mem.t_de78f + w[0] * mem.t_6abfc) * mem.t_3678c
         - mem.t_177df
             * pre.sin_theta
-            * (mem.t_3678c * pre.sin_theta * lf[15] + pre.cos_theta * lf[17] + mem.t_4b66c * w[5])
+            * (mem.t_3678c * pre.sin_theta * lf[15]
+                + pre.cos_theta * lf[17]
+                + w[5] * mem.t_eafdd
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.sin_theta * pre.t_b5ae1)
         - mem.t_177df
-            * pre.cos_theta
-            * (mem.t_3678c * pre.cos_theta * lf[15] + mem.t_ad09c * w[5] - pre.sin_theta * lf[17]);
-    ([1.0], [t_37b0e])
+            * (mem.t_3678c * pre.cos_theta * lf[15]
+                + w[5] * mem.t_e56c2
+                - pre.sin_theta * lf[17]
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.cos_theta * pre.t_b5ae1)
+            * pre.cos_theta;
+    ([1.0], [t_2652e])
 }
 /// Reactions `reactions_i_11`, one of the family over `i`.
 ///
@@ -2247,10 +2460,10 @@ pub fn reactions_i_10_system(
 /// columns are
 /// - `walls`: moment along Dp.e3.
 ///
-/// From `family i / reactions reactions_i_11`. Operations: 18.
+/// From `family i / reactions reactions_i_11`. Operations: 32.
 #[must_use]
 pub fn reactions_i_11_system(
-    _p: &crate::Params,
+    p: &crate::Params,
     _q: &crate::Coords,
     _xf: &[f64],
     _xg: &[f64],
@@ -2262,22 +2475,24 @@ pub fn reactions_i_11_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_ac3f4 = pre.sin_theta
-            * (mem.t_3678c * pre.cos_theta * lf[15]
+    let t_8391e = (mem.t_3678c * pre.cos_theta * lf[15]
                 + mem.t_177df * pre.cos_theta * lf[16]
-                + mem.t_ad09c * w[5])
-        - (mem.t_177df * lf[16] * pre.sin_theta
+                + w[5] * mem.t_e56c2
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.cos_theta * pre.t_b5ae1)
+            * pre.sin_theta
+        - pre.cos_theta
+            * (mem.t_177df * lf[16] * pre.sin_theta
                 + mem.t_3678c * pre.sin_theta * lf[15]
-                + mem.t_4b66c * w[5])
-            * pre.cos_theta;
-    ([1.0], [t_ac3f4])
+                + w[5] * mem.t_eafdd
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.sin_theta * pre.t_b5ae1);
+    ([1.0], [t_8391e])
 }
 /// Reactions `reaction sums over i`, one of the family over `i`.
 ///
 /// A member's joint reactions and loads on `main_shaft`, `barrel`, `yoke`: force, then moment about
 /// the CG, in A, each summed over the members.
 ///
-/// From `family i / reactions reaction sums over i`. Operations: 406.
+/// From `family i / reactions reaction sums over i`. Operations: 447.
 #[must_use]
 pub fn reaction_sums_i(
     p: &crate::Params,
@@ -2293,16 +2508,16 @@ pub fn reaction_sums_i(
 ) -> [f64; 18] {
     let phi = q.phi[0];
     let i = i as f64;
-    let t_34a67 = -(lf[32] * w[8]);
     let A_port = uf[0] + uf[1];
-    let t_793b5 = -(w[8] * lf[30]);
-    let t_d8e29 = -(w[8] * lf[31]);
+    let t_53ade = -(w[8] * lf[30]);
+    let t_e2b24 = -(lf[31] * w[8]);
     let t_e7be5 = -(lf[14] * pre.cos_theta);
     let t_ec468 = lf[14] * pre.sin_theta;
+    let t_fdda5 = -(w[8] * lf[32]);
     let t_25736 = uf[3] * pre.PDg + uf[2] * pre.PSg;
-    let t_51cc8 = -lf[0] - w[8] * lf[18];
-    let t_e932a = -lf[1] - w[8] * lf[19];
-    let t_fd3b2 = -lf[2] - lf[20] * w[8];
+    let t_8867d = -(w[8] * lf[20]) - lf[2];
+    let t_ba2eb = -(w[8] * lf[18]) - lf[0];
+    let t_f50c0 = -(w[8] * lf[19]) - lf[1];
     let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
     let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let phi_i = phi + t_bf276;
@@ -2311,48 +2526,55 @@ pub fn reaction_sums_i(
     let sin_phi_i = phi_i.sin();
     let cos_t_d72ce = t_d72ce.cos();
     let web_1 = pre.rm_port * t_d72ce.sin();
-    let rB_2 = -(cos_phi_i * p.R);
-    let t_18f21 = -(sin_phi_i * pre.sin_theta * lf[7]);
+    let t_20a0b = sin_phi_i * lf[8];
     let t_21acb = -(pre.rm_port * cos_t_d72ce * pre.cos_theta);
     let t_23268 = -(sin_phi_i * lf[12] * pre.sin_theta);
-    let t_31bde = -(sin_phi_i * pre.cos_theta * lf[7]);
+    let t_26f3e = -(cos_phi_i * lf[7]);
     let t_3a322 = -(cos_phi_i * pre.cos_theta * lf[13]);
     let t_3e4f7 = -(cos_phi_i * lf[13] * pre.sin_theta);
-    let t_4069b = -(cos_phi_i * lf[7]);
-    let t_4a4ba = -(cos_phi_i * pre.cos_theta * lf[8]);
+    let t_46032 = -(sin_phi_i * pre.sin_theta * lf[7]);
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rB_1 = sin_phi_i * p.R;
     let t_51ce4 = -(cos_phi_i * lf[12]);
     let t_5e0fe = -(cos_phi_i * pre.cos_theta * p.r);
+    let t_77d03 = -(sin_phi_i * pre.cos_theta * lf[7]);
+    let t_7ecf0 = cos_phi_i * p.R;
     let t_7edc9 = sin_phi_i * lf[13];
-    let t_81414 = sin_phi_i * lf[8];
     let t_882ec = -(cos_phi_i * pre.sin_theta * p.r);
     let t_914f2 = -(sin_phi_i * lf[12] * pre.cos_theta);
-    let t_96077 = -(cos_phi_i * lf[8] * pre.sin_theta);
-    let rE_1 = sin_phi_i * p.r;
+    let port_1 = sin_phi_i * p.r;
+    let t_b3fb8 = -(cos_phi_i * pre.sin_theta * lf[8]);
     let t_c058f = -(pre.rm_port * cos_t_d72ce * pre.sin_theta);
-    let t_5348b = rB_2 + pre.t_2f70a;
-    let t_63bdc = pre.t_0f737 + rB_1;
-    let t_74e14 = pre.minus_rvpx + rE_1;
+    let t_cc196 = -(cos_phi_i * pre.cos_theta * lf[8]);
+    let w_E_1 = pre.t_84dc6 + port_1 + pre.e_barrel_1 - sin_phi_i * p.R;
+    let t_19ec6 = pre.t_0f737 + pre.e_flange_1 + sin_phi_i * p.R;
+    let t_546a1 = t_77d03 + t_cc196 + t_e2b24;
+    let w_E_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + p.Lis + t_882ec;
+    let t_66d42 = t_20a0b + t_26f3e + t_53ade;
+    let t_6726c = port_1 + pre.e_barrel_1 + pre.t_d6104;
+    let t_74e14 = pre.minus_rvpx + port_1;
+    let w_E_2 = pre.e_barrel_2 + t_5e0fe + t_7ecf0 + pre.t_c999f + pre.rI_2;
+    let t_814b8 = t_46032 + t_b3fb8 + t_fdda5;
     let t_9376a = t_3a322 + t_914f2 + t_ec468;
     let t_97841 = web_1 + pre.t_d6104;
-    let t_979bf = t_4069b + t_793b5 + t_81414;
     let t_98579 = pre.t_06523 + pre.t_438eb + t_5e0fe + pre.t_9a937 + pre.plate_2;
-    let t_99be9 = t_31bde + t_4a4ba + t_d8e29;
-    let t_a2d21 = t_18f21 + t_34a67 + t_96077;
     let t_a8d1b = pre.t_0b61e + pre.t_18d72 + pre.t_1a4ff + t_882ec + pre.t_92304;
     let t_af197 = t_51ce4 + t_7edc9;
-    let t_ba1fb = rE_1 - sin_phi_i * p.R;
+    let t_c3c99 = pre.e_flange_2 + pre.t_2f70a - cos_phi_i * p.R;
     let t_e3559 = web_1 + pre.minus_rvpx;
     let t_ef369 = t_23268 + t_3e4f7 + t_e7be5;
-    let t_fb5ee = rE_1 + pre.t_d6104;
+    let t_fb5ee = port_1 + pre.t_d6104;
+    let w_E_1_sq = w_E_1.powi(2);
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         + pre.LCR_sq
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_d40af = pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt();
+    let t_8b244 = pre.LCR_sq
+        + (w_E_3 * pre.cos_theta - w_E_2 * pre.sin_theta).powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1_sq;
     let p_ = p.dp_vap
             * (if t_a6fb9 > 40.0 {
                 t_a6fb9
@@ -2364,95 +2586,112 @@ pub fn reaction_sums_i(
                 }
             })
         + p.p_vap;
-    let t_a5ead = pre.cos_theta * t_d40af;
-    let t_f5c5d = -(pre.sin_theta * t_d40af);
     let P_port = if A_port > 0.0 {
         (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
         p_
     };
-    let t_6bc5b = pre.t_0b61e + pre.t_0c759 + pre.t_1a4ff + pre.t_6495a + t_882ec + t_a5ead;
-    let t_bd009 = pre.t_438eb + t_5e0fe + pre.t_9a937 + pre.t_9dcc0 + pre.rI_2 + t_f5c5d;
-    let rE_3 = pre.t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
-    let t_ffd61 = t_5e0fe + cos_phi_i * p.R + pre.rI_2 + t_f5c5d;
+    let s_E = if pre.t_b58f3 > 0.0 {
+        w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
+    let t_61c10 = pre.cos_theta * s_E;
+    let t_75186 = -(s_E * pre.sin_theta);
     let t_81de1 = P_port + pre.minus_p_case;
-    let t_a50f2 = pre.sin_theta * lf[17]
-        + t_a8d1b * t_af197
-        + t_6bc5b * t_979bf
-        + lf[11] * pre.sin_theta
-        + w[0] * t_25736 * pre.cos_theta * t_97841
-        - cos_phi_i * pre.cos_theta * lf[16]
-        - cos_phi_i * pre.cos_theta * lf[10]
-        - sin_phi_i * pre.cos_theta * lf[15]
-        - sin_phi_i * lf[9] * pre.cos_theta
-        - w[8] * lf[34]
-        - t_a2d21 * t_fb5ee
-        - t_ef369 * t_fb5ee;
-    let t_c693e = w[0] * t_25736 * pre.sin_theta * t_97841
-        + t_99be9 * t_fb5ee
-        + t_9376a * t_fb5ee
-        - cos_phi_i * lf[16] * pre.sin_theta
-        - t_979bf * t_bd009
-        - sin_phi_i * lf[9] * pre.sin_theta
-        - t_98579 * t_af197
-        - pre.cos_theta * lf[17]
-        - lf[11] * pre.cos_theta
-        - cos_phi_i * lf[10] * pre.sin_theta
-        - sin_phi_i * pre.sin_theta * lf[15]
-        - w[8] * lf[35];
-    let t_f8429 = sin_phi_i * lf[16]
+    let t_5d310 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_7ecf0 + pre.t_c999f + pre.rI_2;
+    let t_7ee17 = pre.e_barrel_2
+        + pre.t_438eb
+        + t_5e0fe
+        + t_75186
+        + pre.t_9a937
+        + pre.t_9dcc0
+        + pre.rI_2;
+    let rE_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + t_61c10 + p.Lis + t_882ec;
+    let t_ccf39 = pre.t_0b61e
+        + pre.t_0c759
+        + pre.t_1a4ff
+        + pre.e_barrel_3
+        + t_61c10
+        + pre.t_6495a
+        + t_882ec;
+    let t_2b18f = sin_phi_i * lf[16]
         + t_98579 * t_ef369
+        + sin_phi_i * lf[10]
         + w[0]
             * (-(t_25736 * pre.cos_theta * (t_21acb + pre.t_438eb + pre.t_9a937 + pre.plate_2))
                 - t_25736 * pre.sin_theta * (pre.t_0b61e + pre.t_1a4ff + pre.t_92304 + t_c058f))
-        + t_a2d21 * t_bd009
-        + sin_phi_i * lf[10]
+        + t_7ee17 * t_814b8
+        - t_546a1 * t_ccf39
         - cos_phi_i * lf[9]
-        - lf[33] * w[8]
         - cos_phi_i * lf[15]
         - t_9376a * t_a8d1b
-        - t_6bc5b * t_99be9;
-    let t_e04d0 = 1.0 / (rE_3.powi(2) + t_ffd61.powi(2) + t_ba1fb.powi(2)).sqrt();
+        - w[8] * lf[33];
+    let t_3eddc = w[0] * t_25736 * pre.sin_theta * t_97841
+        + t_546a1 * t_6726c
+        + t_9376a * t_fb5ee
+        - cos_phi_i * lf[16] * pre.sin_theta
+        - cos_phi_i * pre.sin_theta * lf[10]
+        - w[8] * lf[35]
+        - t_98579 * t_af197
+        - pre.cos_theta * lf[17]
+        - pre.cos_theta * lf[11]
+        - sin_phi_i * pre.sin_theta * lf[9]
+        - sin_phi_i * pre.sin_theta * lf[15]
+        - t_66d42 * t_7ee17;
+    let t_7ac1e = t_66d42 * t_ccf39
+        + pre.sin_theta * lf[17]
+        + t_a8d1b * t_af197
+        + pre.sin_theta * lf[11]
+        + w[0] * t_25736 * pre.cos_theta * t_97841
+        - cos_phi_i * pre.cos_theta * lf[16]
+        - w[8] * lf[34]
+        - sin_phi_i * pre.cos_theta * lf[15]
+        - t_6726c * t_814b8
+        - sin_phi_i * pre.cos_theta * lf[9]
+        - t_ef369 * t_fb5ee
+        - cos_phi_i * pre.cos_theta * lf[10];
     let t_01136 = w[0]
             * (A_port * t_81de1 * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304)
                 + A_port * pre.cos_theta * t_81de1 * (t_5e0fe + pre.t_80e05 + pre.plate_2))
         + w[0]
             * (t_25736 * pre.cos_theta * (t_21acb + pre.t_80e05 + pre.plate_2)
                 + t_25736 * (pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta);
+    let t_72557 = 1.0 / (rE_3.powi(2) + t_5d310.powi(2) + w_E_1_sq).sqrt();
     [
-        t_51cc8,
-        t_e932a,
-        t_fd3b2,
-        t_5348b * t_fd3b2
-            - lf[21] * w[8]
-            - pre.t_56237 * t_e932a
-            - lf[3] * t_ba1fb * t_e04d0,
-        t_51cc8 * pre.t_56237
-            - w[8] * lf[22]
-            - lf[3] * t_e04d0 * t_ffd61
-            - t_63bdc * t_fd3b2,
-        t_63bdc * t_e932a
-            - w[8] * lf[23]
-            - lf[3] * t_e04d0 * rE_3
-            - t_51cc8 * t_5348b,
-        t_4069b + t_51ce4 + t_793b5 + t_7edc9 + t_81414,
-        t_31bde
-            + t_3a322
-            + t_4a4ba
+        t_ba2eb,
+        t_f50c0,
+        t_8867d,
+        t_8867d * t_c3c99
+            - w[8] * lf[21]
+            - w_E_1 * t_72557 * lf[3]
+            - pre.t_56237 * t_f50c0,
+        pre.t_56237 * t_ba2eb
+            - t_19ec6 * t_8867d
+            - t_5d310 * t_72557 * lf[3]
+            - w[8] * lf[22],
+        t_19ec6 * t_f50c0
+            - t_72557 * lf[3] * rE_3
+            - t_ba2eb * t_c3c99
+            - w[8] * lf[23],
+        t_20a0b + t_26f3e + t_51ce4 + t_53ade + t_7edc9,
+        t_3a322
+            + t_77d03
             + t_914f2
-            + t_d8e29
+            + t_cc196
+            + t_e2b24
             + t_ec468
             + w[0] * t_25736 * pre.sin_theta,
-        t_18f21
-            + t_23268
-            + t_34a67
+        t_23268
             + t_3e4f7
-            + t_96077
+            + t_46032
+            + t_b3fb8
             + t_e7be5
+            + t_fdda5
             - w[0] * t_25736 * pre.cos_theta,
-        t_f8429,
-        t_a50f2,
-        t_c693e,
+        t_2b18f,
+        t_7ac1e,
+        t_3eddc,
         0.0,
         -(w[0] * A_port * t_81de1 * pre.sin_theta)
             - w[0] * t_25736 * pre.sin_theta,
@@ -2537,15 +2776,7 @@ pub fn reactions_global_0_system(
     w: &[f64],
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 133], [f64; 27]) {
-    let t_7b9f6 = w[4] * stg.t_24aa3 * p.Mos
-        + w[1] * stg.t_8333a * stg.sin_theta
-        - w[8] * lg[85]
-        - lg[97] * w[8]
-        - w[8] * lg[91]
-        - lg[79] * w[8]
-        - w[7] * p.g * p.Mos
-        - rs[7];
-    let t_cc7c8 = lg[97] * w[8] * stg.t_f69fc
+    let t_269b0 = lg[97] * w[8] * stg.t_f69fc
         + w[8] * stg.t_78cda * lg[91]
         + w[8] * lg[85] * stg.t_fbcac
         + lg[79] * w[8] * stg.t_a3c89
@@ -2557,17 +2788,25 @@ pub fn reactions_global_0_system(
         - w[8] * stg.t_55d7d * lg[98]
         - w[8] * lg[99]
         - w[8] * lg[86] * stg.t_e6d4d
+        - rs[9]
         - w[8] * lg[93]
-        - lg[81] * w[8]
-        - rs[9];
-    let t_d753e = w[4] * p.Mos * stg.t_fb225
-        - rs[8]
+        - lg[81] * w[8];
+    let t_9042a = w[4] * stg.t_24aa3 * p.Mos
+        + w[1] * stg.t_8333a * stg.sin_theta
+        - rs[7]
+        - w[8] * lg[85]
+        - lg[97] * w[8]
+        - w[8] * lg[91]
+        - lg[79] * w[8]
+        - w[7] * p.g * p.Mos;
+    let t_dd3bc = w[4] * p.Mos * stg.t_fb225
         - w[8] * lg[92]
         - w[8] * lg[86]
         - w[1] * stg.cos_theta * stg.t_8333a
+        - rs[8]
         - w[8] * lg[98]
         - w[8] * lg[80];
-    let t_96cf5 = w[8] * stg.t_55d7d * lg[96]
+    let t_2fd64 = w[8] * stg.t_55d7d * lg[96]
         + stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance * lg[91]
         + lg[79] * stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance
         + stg.t_45d2d * stg.inv_Mos * w[8] * lg[85] * p.barrel_unbalance
@@ -2582,13 +2821,13 @@ pub fn reactions_global_0_system(
         - lg[101] * w[8]
         - w[8] * lg[89]
         - rs[11];
-    let t_b4dbe = -(w[8] * lg[94])
+    let t_ab1da = -rs[10]
+        - w[8] * lg[94]
         - stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance * lg[80]
         - stg.t_45d2d * stg.inv_Mos * w[8] * lg[86] * p.barrel_unbalance
         - lg[100] * w[8]
         - w[8] * lg[82]
         - stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance * lg[92]
-        - rs[10]
         - w[4] * stg.t_30e24
         - w[8] * lg[84] * stg.t_fbcac
         - w[8] * lg[78] * stg.t_a3c89
@@ -2778,11 +3017,11 @@ pub fn reactions_global_0_system(
                 - w[8] * lg[90]
                 - w[8] * lg[96]
                 - rs[6],
-            t_7b9f6,
-            t_d753e,
-            t_cc7c8,
-            t_b4dbe,
-            t_96cf5,
+            t_9042a,
+            t_dd3bc,
+            t_269b0,
+            t_ab1da,
+            t_2fd64,
         ],
     )
 }
@@ -2832,8 +3071,9 @@ pub fn reactions_global_2_system(
     w: &[f64],
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 4], [f64; 2]) {
-    let t_51038 = w[8] * lg[64]
+    let t_e5270 = w[8] * lg[64]
         + stg.t_36c63 * stg.t_8d4ad * lg[9]
+        - rs[4]
         - p.shaft_unbalance * stg.inv_MMS * stg.t_b5017 * (lg[4] + w[8] * lg[56])
         - lg[48] * w[8] * stg.t_846e5
         - lg[54] * stg.t_3a00f * w[8]
@@ -2843,18 +3083,17 @@ pub fn reactions_global_2_system(
         - stg.t_29e1f * w[3]
         - stg.t_36c63 * stg.t_6e500 * stg.cos_phi * lg[10]
         - (-lg[8] - lg[62] * w[8]) * p.shaft_unbalance * stg.inv_MMS * stg.t_b5017
-        - w[8] * lg[52]
-        - rs[4];
+        - w[8] * lg[52];
     (
         [1.0, 1.0, stg.t_3a00f, stg.t_846e5],
         [
             lg[6]
                 + p.shaft_unbalance * w[3] * stg.t_d5304
                 + lg[60] * w[8]
-                - rs[0]
                 - lg[48] * w[8]
+                - rs[0]
                 - lg[54] * w[8],
-            t_51038,
+            t_e5270,
         ],
     )
 }
@@ -2912,14 +3151,14 @@ pub fn reactions_global_4_system(
     w: &[f64],
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 4], [f64; 2]) {
-    let t_e2e4e = p.shaft_unbalance * stg.t_a2171 * w[3]
+    let t_8a32b = p.shaft_unbalance * stg.t_a2171 * w[3]
         + lg[7]
         + w[8] * lg[61]
         - w[8] * lg[55]
         - w[8] * lg[49]
         - rs[1]
         - w[7] * p.g * p.MMS;
-    let t_3f691 = stg.t_36c63 * stg.t_6e500 * stg.sin_phi * lg[10]
+    let t_bab08 = stg.t_36c63 * stg.t_6e500 * stg.sin_phi * lg[10]
         + (-lg[8] - lg[62] * w[8]) * p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b
         + stg.t_3a00f * w[8] * lg[55]
         + w[8] * lg[49] * stg.t_846e5
@@ -2927,12 +3166,12 @@ pub fn reactions_global_4_system(
         + p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b * (lg[4] + w[8] * lg[56])
         + lg[50] * w[8] * p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b
         + lg[63] * w[8]
-        - rs[3]
         - stg.t_17cb7 * lg[9]
         - w[8] * lg[57]
         - w[8] * lg[51]
+        - rs[3]
         - stg.t_4362b * w[3];
-    ([1.0, 1.0, stg.t_a8508, stg.t_bafb6], [t_e2e4e, t_3f691])
+    ([1.0, 1.0, stg.t_a8508, stg.t_bafb6], [t_8a32b, t_bab08])
 }
 /// Reactions `reactions_global_5`.
 ///
@@ -3011,20 +3250,20 @@ pub fn reactions_global_7_system(
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     let phi_dd = q.phi[2];
-    let t_9a681 = stg.t_36c63 * stg.t_6e500 * lg[9]
+    let t_d9dc9 = stg.t_36c63 * stg.t_6e500 * lg[9]
         + phi_dd * w[3] * p.Ims33
         + w[8] * lg[65]
         + stg.t_5b3c8 * lg[10]
         + p.shaft_unbalance * stg.inv_MMS * stg.t_b5017 * (w[8] * lg[49] + lg[1])
         + p.shaft_unbalance * (-(w[8] * lg[61]) - lg[7]) * stg.inv_MMS * stg.t_b5017
         + (w[8] * lg[55] + lg[3]) * p.shaft_unbalance * stg.inv_MMS * stg.t_b5017
+        - rs[5]
         - p.shaft_unbalance * (lg[2] + lg[54] * w[8]) * stg.inv_MMS * stg.t_a8c0b
         - w[8] * lg[53]
         - p.shaft_unbalance * (lg[0] + lg[48] * w[8]) * stg.inv_MMS * stg.t_a8c0b
-        - rs[5]
         - lg[59] * w[8]
         - p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b * (-(lg[60] * w[8]) - lg[6]);
-    ([1.0], [t_9a681])
+    ([1.0], [t_d9dc9])
 }
 /// Reactions `reactions_global_8`.
 ///
@@ -3301,7 +3540,7 @@ pub fn reactions_global_11_system(
 /// The friction force and moment (in A, on the second body) of `rod_cup`, `rod_ball`, `bore`, from
 /// the reactions in the slice.
 ///
-/// From `family i / friction friction_i`. Operations: 667.
+/// From `family i / friction friction_i`. Operations: 745.
 #[must_use]
 pub fn friction_i(
     p: &crate::Params,
@@ -3319,16 +3558,32 @@ pub fn friction_i(
     let phi_d = q.phi[1];
     let theta_d = q.theta[1];
     let i = i as f64;
-    let t_28aa8 = (lf[0].powi(2) + lf[1].powi(2) + lf[2].powi(2)).sqrt();
-    let t_29ff6 = (lf[6].powi(2) + lf[4].powi(2) + lf[5].powi(2)).sqrt();
+    let t_3fbf8 = (lf[0].powi(2) + lf[2].powi(2) + lf[1].powi(2)).sqrt();
+    let t_c1317 = (lf[4].powi(2) + lf[5].powi(2) + lf[6].powi(2)).sqrt();
     let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
+    let t_067ee = -(theta_d * cos_phi_i * pre.cos_theta * p.r);
+    let t_10d79 = -(sin_phi_i * phi_d * p.R);
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rE_1 = sin_phi_i * p.r;
+    let t_5e0fe = -(cos_phi_i * pre.cos_theta * p.r);
+    let t_7ecf0 = cos_phi_i * p.R;
+    let t_882ec = -(cos_phi_i * pre.sin_theta * p.r);
+    let port_1 = sin_phi_i * p.r;
+    let t_afb70 = sin_phi_i * phi_d * pre.sin_theta * p.r;
+    let t_b1e62 = sin_phi_i * phi_d * pre.cos_theta * p.r;
+    let t_d2a91 = theta_d * cos_phi_i * pre.sin_theta * p.r;
     let sin_phi_i_sq = sin_phi_i.powi(2);
-    let t_4283f = cos_phi_i * phi_d * p.r - cos_phi_i * phi_d * p.R;
-    let t_ba1fb = rE_1 - sin_phi_i * p.R;
+    let w_E_1 = pre.t_84dc6 + port_1 + pre.e_barrel_1 - sin_phi_i * p.R;
+    let t_40f00 = t_067ee + pre.t_25b08 + pre.t_39c92 + t_afb70;
+    let w_E_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + p.Lis + t_882ec;
+    let w_E_2 = pre.e_barrel_2 + t_5e0fe + t_7ecf0 + pre.t_c999f + pre.rI_2;
+    let t_a6128 = cos_phi_i * phi_d * p.r
+        + pre.t_940ce
+        + pre.t_fcc64
+        - cos_phi_i * phi_d * p.R;
+    let t_d979c = t_10d79 + pre.t_3c8eb + t_b1e62 + pre.t_bc2f0 + t_d2a91 + pre.t_fda9e;
+    let w_E_1_sq = w_E_1.powi(2);
     let t_56045 = cos_phi_i
             * (cos_phi_i * phi_d * pre.sin_theta + theta_d * sin_phi_i * pre.cos_theta)
             * pre.sin_theta
@@ -3338,6 +3593,7 @@ pub fn friction_i(
         + phi_d * sin_phi_i_sq;
     let t_a255d = pre.cos_theta * (theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta)
         - (-(sin_phi_i * phi_d * pre.cos_theta) - theta_d * cos_phi_i * pre.sin_theta) * pre.sin_theta;
+    let t_bb116 = w_E_3 * pre.cos_theta - w_E_2 * pre.sin_theta;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -3356,154 +3612,176 @@ pub fn friction_i(
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_d40af = pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt();
-    let t_379da = pre.t_3ae9a
-        + theta_d * cos_phi_i * p.R * pre.cos_theta
-        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-        - sin_phi_i * phi_d * p.R * pre.sin_theta;
-    let t_625e9 = pre.t_1c046
-        + pre.t_904ed
-        + sin_phi_i * phi_d * p.R * pre.sin_theta
-        - 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-        - theta_d * cos_phi_i * p.R * pre.cos_theta;
-    let rE_3 = pre.t_0c759
-        + p.Ry
-        + p.Lis
-        + pre.cos_theta * t_d40af
-        - cos_phi_i * pre.sin_theta * p.r;
-    let t_ffd61 = cos_phi_i * p.R
+    let t_8b244 = pre.LCR_sq
+        + t_bb116.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1_sq;
+    let t_f941e = 2.0
+            * t_bb116
+            * (t_40f00 * pre.cos_theta
+                - theta_d * pre.cos_theta * w_E_2
+                - pre.sin_theta * t_d979c
+                - theta_d * w_E_3 * pre.sin_theta)
+        - 2.0 * w_E_2 * t_d979c
+        - 2.0 * t_40f00 * w_E_3
+        - 2.0 * w_E_1 * t_a6128;
+    let s_E = if pre.t_b58f3 > 0.0 {
+        w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
+    let t_49984 = if pre.t_b58f3 > 0.0 {
+        0.5 * t_f941e / t_8b244.sqrt()
+            + pre.sin_theta * t_d979c
+            + theta_d * w_E_3 * pre.sin_theta
+            + theta_d * pre.cos_theta * w_E_2
+            - t_40f00 * pre.cos_theta
+    } else {
+        pre.t_3ae9a
+            + theta_d * cos_phi_i * p.R * pre.cos_theta
+            + 0.5 * t_81a0f / t_b2ff6.sqrt()
+            - sin_phi_i * phi_d * p.R * pre.sin_theta
+    };
+    let t_5d310 = pre.e_barrel_2
+        + t_5e0fe
+        + t_7ecf0
+        + pre.t_c999f
         + pre.rI_2
-        - cos_phi_i * pre.cos_theta * p.r
-        - pre.sin_theta * t_d40af;
-    let t_56896 = pre.t_25b08
-        + t_379da * pre.cos_theta
-        + sin_phi_i * phi_d * pre.sin_theta * p.r
-        - theta_d * cos_phi_i * pre.cos_theta * p.r
-        - theta_d * pre.sin_theta * t_d40af;
+        - s_E * pre.sin_theta;
+    let rE_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + pre.cos_theta * s_E + p.Lis + t_882ec;
     let rE_3_sq = rE_3.powi(2);
-    let t_a522c = sin_phi_i * phi_d * pre.cos_theta * p.r
-        + theta_d * cos_phi_i * pre.sin_theta * p.r
+    let t_8839f = t_10d79
+        + pre.t_3c8eb
+        + t_b1e62
+        + pre.t_bc2f0
+        + t_d2a91
         + pre.t_fda9e
-        - sin_phi_i * phi_d * p.R
-        - t_379da * pre.sin_theta
-        - theta_d * pre.cos_theta * t_d40af;
-    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
-    let t_04f86 = 2.0 * t_4283f * t_ba1fb
-        + 2.0 * t_a522c * t_ffd61
-        + 2.0 * t_56896 * rE_3;
-    let inv_t_35286_sq = 1.0 / t_35286.powi(2);
-    let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
-    let inv_t_35286 = 1.0 / t_35286;
-    let t_62df6 = inv_sqrt_t_35286 / t_35286;
-    let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
-    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
-        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
-        + sin_phi_i * t_4283f * inv_sqrt_t_35286
-        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
-        - cos_phi_i * t_a522c * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
-    let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
-    let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286
-        + 2.0 * t_1cbc9 * t_e4c1d
-        - t_04f86 * rE_3_sq * inv_t_35286_sq;
-    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
-    let t_2e782 = inv_sqrt_t_50166 / t_50166;
-    let t_099d4 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
-    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
-    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
-    let t_3a644 = 0.5 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * rE_3 * inv_t_35286
-        + t_04f86 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        + t_04f86 * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        + 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3 * inv_t_35286 * t_ffd61
-        - cos_phi_i * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        - cos_phi_i * t_4283f * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
-        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
-        - sin_phi_i * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286;
-    let t_42576 = 2.0 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + 0.5 * t_1cbc9 * t_2e782 * t_53871 * inv_sqrt_t_35286 * t_ffd61
-        + 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ffd61
-        - t_04f86 * cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_1cbc9 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286;
-    let t_7c3f1 = 0.5 * t_2e782 * sin_phi_i * t_53871 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
-    let t_7edc1 = cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3;
-    let t_8b44b = cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        + 2.0 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + t_1cbc9 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        + inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
-        - t_04f86 * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286
-        - 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
-        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286;
-    let t_cc5e4 = t_720c1 * (t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3)
-        + (t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61) * t_bd2fe
-        + t_099d4 * (t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb);
-    let t_49222 = (inv_sqrt_t_50166 * t_e4c1d - 0.5 * t_1cbc9 * t_2e782 * t_53871) * inv_sqrt_t_35286 * rE_3
-        + t_7edc1 * inv_sqrt_t_35286 * t_ffd61
-        + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
-    let t_7e440 = t_1cbc9 * t_3a644 * inv_sqrt_t_50166
-        + cos_phi_i * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_42576 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_84244 = -(sin_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3);
-    let t_c8a38 = cos_phi_i * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
-    let t_cccd8 = t_1cbc9 * inv_sqrt_t_50166 * t_cc5e4;
-    let t_0ab70 = t_49222 * t_bd2fe;
-    let t_26983 = t_7e440 * inv_sqrt_t_35286 * rE_3;
-    let t_8d225 = t_7e440 * inv_sqrt_t_35286 * t_ffd61;
-    let t_b8179 = t_099d4 * t_49222;
-    let t_bd385 = t_7e440 * t_ba1fb * inv_sqrt_t_35286;
-    let t_dd176 = t_49222 * t_720c1;
-    let w_ball_3 = t_26983
-        + t_cccd8
-        + t_dd176
+        - theta_d * pre.cos_theta * s_E
+        - t_49984 * pre.sin_theta;
+    let t_8d2ea = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_49984;
+    let t_ee294 = t_067ee
+        + t_49984 * pre.cos_theta
+        + pre.t_25b08
+        + pre.t_39c92
+        + t_afb70
+        - theta_d * s_E * pre.sin_theta;
+    let t_f4f0c = rE_3_sq + t_5d310.powi(2) + w_E_1_sq;
+    let t_14cb3 = 2.0 * rE_3 * t_ee294
+        + 2.0 * t_5d310 * t_8839f
+        + 2.0 * w_E_1 * t_a6128;
+    let inv_t_f4f0c = 1.0 / t_f4f0c;
+    let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
+    let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
+    let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
+    let t_def4d = w_E_1 * sin_phi_i * inv_sqrt_t_f4f0c - cos_phi_i * t_5d310 * inv_sqrt_t_f4f0c;
+    let t_cd1c0 = w_E_1 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c
+        + sin_phi_i * phi_d * t_5d310 * inv_sqrt_t_f4f0c
+        + 0.5 * t_14cb3 * cos_phi_i * t_5d310 * t_7f866
+        + sin_phi_i * inv_sqrt_t_f4f0c * t_a6128
+        - 0.5 * w_E_1 * t_14cb3 * sin_phi_i * t_7f866
+        - cos_phi_i * inv_sqrt_t_f4f0c * t_8839f;
+    let t_87d8e = t_def4d.powi(2) + rE_3_sq * inv_t_f4f0c;
+    let t_406fe = 2.0 * t_cd1c0 * t_def4d
+        + 2.0 * inv_t_f4f0c * rE_3 * t_ee294
+        - t_14cb3 * rE_3_sq * inv_t_f4f0c_sq;
+    let inv_sqrt_t_87d8e = 1.0 / t_87d8e.sqrt();
+    let t_a50ba = inv_sqrt_t_87d8e / t_87d8e;
+    let t_2682e = cos_phi_i * rE_3_sq * inv_t_f4f0c * inv_sqrt_t_87d8e
+        - t_5d310 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e;
+    let t_533b3 = -(sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e)
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_a2b13 = w_E_1 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
+        + rE_3_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e;
+    let t_1b571 = 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_35d38 = 0.5 * w_E_1 * cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba
+        + 0.5 * sin_phi_i * t_406fe * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba
+        + w_E_1 * t_14cb3 * cos_phi_i * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + t_14cb3 * sin_phi_i * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + w_E_1 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * inv_sqrt_t_87d8e
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_t_f4f0c * phi_d * t_5d310 * rE_3 * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_t_f4f0c * rE_3 * t_a6128 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_8839f * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_ee294 * inv_sqrt_t_87d8e;
+    let t_762bd = 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
+        + w_E_1 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
+        + inv_sqrt_t_f4f0c * t_a6128 * t_def4d * inv_sqrt_t_87d8e
+        + cos_phi_i * rE_3_sq * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
+        - 0.5 * rE_3_sq * sin_phi_i * t_406fe * inv_t_f4f0c * t_a50ba
+        - t_14cb3 * rE_3_sq * sin_phi_i * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_14cb3 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_def4d;
+    let t_85a57 = 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
+        + 0.5 * t_406fe * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
+        + 0.5 * t_14cb3 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - t_5d310 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
+        - rE_3_sq * sin_phi_i * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
+        - t_14cb3 * cos_phi_i * rE_3_sq * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - inv_sqrt_t_f4f0c * t_8839f * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * rE_3_sq * t_406fe * inv_t_f4f0c * t_a50ba;
+    let t_e9ca4 = cos_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - 0.5 * t_14cb3 * cos_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba;
+    let t_adb4f = t_a2b13 * (inv_sqrt_t_f4f0c * t_8839f - 0.5 * t_14cb3 * t_5d310 * t_7f866)
+        + t_2682e * (inv_sqrt_t_f4f0c * t_a6128 - 0.5 * w_E_1 * t_14cb3 * t_7f866)
+        + (inv_sqrt_t_f4f0c * t_ee294 - 0.5 * t_14cb3 * t_7f866 * rE_3) * t_533b3;
+    let t_5d472 = cos_phi_i * inv_sqrt_t_f4f0c * t_762bd * rE_3 * inv_sqrt_t_87d8e
+        + t_35d38 * t_def4d * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * inv_sqrt_t_87d8e;
+    let t_681ca = t_adb4f * t_def4d * inv_sqrt_t_87d8e;
+    let t_894ee = cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e;
+    let t_89dea = -(sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e);
+    let t_f37af = inv_sqrt_t_f4f0c * (t_cd1c0 * inv_sqrt_t_87d8e - 0.5 * t_406fe * t_a50ba * t_def4d) * rE_3
+        + t_5d310 * inv_sqrt_t_f4f0c * t_e9ca4
+        + w_E_1 * t_1b571 * inv_sqrt_t_f4f0c;
+    let t_3b841 = t_a2b13 * t_f37af;
+    let t_52529 = t_5d310 * t_5d472 * inv_sqrt_t_f4f0c;
+    let t_8590d = w_E_1 * t_5d472 * inv_sqrt_t_f4f0c;
+    let t_87c1a = t_5d472 * inv_sqrt_t_f4f0c * rE_3;
+    let t_edf16 = t_2682e * t_f37af;
+    let t_f68f4 = t_533b3 * t_f37af;
+    let w_ball_3 = t_681ca
+        + t_87c1a
         + theta_d * cos_phi_i * sin_phi_i * pre.sin_theta
+        + t_f68f4
         - sin_phi_i * pre.sin_theta * t_a255d
         - t_56045 * pre.cos_theta;
-    let w_ball_1 = t_84244
-        + t_b8179
-        + t_bd385
-        - cos_phi_i * t_a255d
-        - theta_d * sin_phi_i_sq;
-    let w_cup_1 = t_84244 + t_b8179 + t_bd385;
-    let w_cup_2 = t_0ab70 + t_8d225 + t_c8a38;
-    let w_ball_2 = t_0ab70
-        + t_8d225
-        + t_c8a38
+    let w_cup_2 = t_3b841 + t_52529 + t_894ee;
+    let w_ball_2 = t_3b841
+        + t_52529
+        + t_894ee
         + t_56045 * pre.sin_theta
         + theta_d * cos_phi_i * sin_phi_i * pre.cos_theta
         - sin_phi_i * pre.cos_theta * t_a255d;
-    let w_cup_3 = t_26983 + pre.minus_phi_d + t_cccd8 + t_dd176;
+    let w_cup_1 = t_8590d + t_89dea + t_edf16;
+    let w_ball_1 = t_8590d
+        + t_89dea
+        + t_edf16
+        - cos_phi_i * t_a255d
+        - theta_d * sin_phi_i_sq;
+    let w_cup_3 = t_681ca + t_87c1a + pre.minus_phi_d + t_f68f4;
+    let w_ball_1_sq = w_ball_1.powi(2);
     let w_cup_2_sq = w_cup_2.powi(2);
     let w_ball_3_sq = w_ball_3.powi(2);
+    let w_ball_2_sq = w_ball_2.powi(2);
     let w_cup_1_sq = w_cup_1.powi(2);
     let w_cup_3_sq = w_cup_3.powi(2);
-    let w_ball_1_sq = w_ball_1.powi(2);
-    let w_ball_2_sq = w_ball_2.powi(2);
-    let t_20a81 = (w_ball_3_sq + w_ball_1_sq + w_ball_2_sq).sqrt();
-    let t_6c669 = 1.0 / (w_ball_3_sq + pre.w_slip_sq + w_ball_1_sq + w_ball_2_sq).sqrt();
-    let t_9b16f = 1.0 / (w_cup_2_sq + w_cup_1_sq + pre.w_slip_sq + w_cup_3_sq).sqrt();
-    let t_ced4b = (w_cup_2_sq + w_cup_1_sq + w_cup_3_sq).sqrt();
-    let t_1528e = if t_20a81 * p.R_CR2 < 0.7 {
-        0.0905 - 0.0716 * t_20a81 * p.R_CR2
+    let t_32072 = (w_cup_2_sq + w_cup_1_sq + w_cup_3_sq).sqrt();
+    let t_58c93 = (w_ball_1_sq + w_ball_3_sq + w_ball_2_sq).sqrt();
+    let t_d80a1 = 1.0 / (w_cup_2_sq + pre.w_slip_sq + w_cup_1_sq + w_cup_3_sq).sqrt();
+    let t_ec6d5 = 1.0 / (w_ball_1_sq + w_ball_3_sq + pre.w_slip_sq + w_ball_2_sq).sqrt();
+    let t_19f9b = if t_58c93 * p.R_CR2 < 0.7 {
+        0.0905 - 0.0716 * t_58c93 * p.R_CR2
     } else {
         0.04038
     };
-    let t_ce15a = if p.R_CR1 * t_ced4b < 0.7 {
-        0.0905 - 0.0716 * p.R_CR1 * t_ced4b
+    let t_f715a = if t_32072 * p.R_CR1 < 0.7 {
+        0.0905 - 0.0716 * t_32072 * p.R_CR1
     } else {
         0.04038
     };
@@ -3511,31 +3789,31 @@ pub fn friction_i(
         0.0,
         0.0,
         0.0,
-        -(t_28aa8 * p.R_CR1 * w_cup_1 * t_9b16f * t_ce15a),
-        -(t_28aa8 * p.R_CR1 * w_cup_2 * t_9b16f * t_ce15a),
-        -(t_28aa8 * p.R_CR1 * t_9b16f * w_cup_3 * t_ce15a),
+        -(t_3fbf8 * p.R_CR1 * w_cup_1 * t_d80a1 * t_f715a),
+        -(w_cup_2 * t_3fbf8 * p.R_CR1 * t_d80a1 * t_f715a),
+        -(t_3fbf8 * p.R_CR1 * w_cup_3 * t_d80a1 * t_f715a),
         0.0,
         0.0,
         0.0,
-        -(t_1528e * t_29ff6 * t_6c669 * p.R_CR2 * w_ball_1),
-        -(t_1528e * t_29ff6 * t_6c669 * p.R_CR2 * w_ball_2),
-        -(t_1528e * t_29ff6 * w_ball_3 * t_6c669 * p.R_CR2),
+        -(t_19f9b * w_ball_1 * p.R_CR2 * t_c1317 * t_ec6d5),
+        -(t_19f9b * w_ball_2 * p.R_CR2 * t_c1317 * t_ec6d5),
+        -(w_ball_3 * t_19f9b * p.R_CR2 * t_c1317 * t_ec6d5),
         0.0,
         -(std::f64::consts::TAU
             * pre.inv_h_bore
             * p.nu_oil
             * p.rp
-            * t_625e9
             * p.L_bore
+            * t_8d2ea
             * pre.sin_theta
             * p.rho),
         std::f64::consts::TAU
             * pre.inv_h_bore
             * p.nu_oil
             * p.rp
-            * t_625e9
             * p.L_bore
             * pre.cos_theta
+            * t_8d2ea
             * p.rho,
         0.0,
         0.0,

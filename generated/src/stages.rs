@@ -8,7 +8,7 @@
 ///
 /// What the members' rates share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_rates`. Operations: 138.
+/// From `family i / stage prelude_i_rates`. Operations: 248.
 #[must_use]
 pub fn prelude_i_rates(
     p: &crate::Params,
@@ -16,15 +16,22 @@ pub fn prelude_i_rates(
     xg: &[f64],
     _ug: &[f64],
 ) -> crate::PreludeIRates {
+    let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let minus_PlossL = -p.PlossL;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
     let inv_rho = 1.0 / p.rho;
     let R_sq = p.R.powi(2);
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
@@ -33,10 +40,19 @@ pub fn prelude_i_rates(
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
+    let t_bc2f0 = p.ecc_barrel
+        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
+            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
         + 2.0 * theta_d * cos_theta * sin_theta * R_sq
@@ -83,22 +99,30 @@ pub fn prelude_i_rates(
         minus_p_vap: -p.p_vap,
         sin_theta,
         inv_nu_oil: 1.0 / p.nu_oil,
+        t_b58f3: p.ecc_barrel + p.ecc_flange,
         inv_B: 1.0 / p.B,
         inv_dp_vap: 1.0 / p.dp_vap,
         inv_rho,
+        minus_Ry: -p.Ry,
         R_sq,
         h_bore_cube: p.h_bore.powi(3),
         p_lam_sq: p.p_lam.powi(2),
         inv_dX_air: 1.0 / p.dX_air,
         minus_p_case: -p.p_case,
         inv_p_atm: 1.0 / p.p_atm,
+        t_0c759: p.Ry * cos_theta,
+        t_1a298: -(cos_theta * rK_3),
+        t_25b08: -(theta_d * p.Ry * sin_theta),
         t_3ae81,
+        t_3ae9a: theta_d * sin_theta * rK_3,
         t_6e500: sin_half_theta,
         t_8d4ad: cos_half_theta,
         sin_theta_sq,
         t_904ed: theta_d * p.R * cos_theta,
         t_c40a0,
         t_db498: p.R * sin_theta,
+        rI_2,
+        t_fda9e: -(theta_d * p.Ry * cos_theta),
         t_2fef1: 0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
             + 0.01 * p.eta_a0
             + 0.01 * p.eta_a1 * phi_d / p.n_rated,
@@ -108,6 +132,20 @@ pub fn prelude_i_rates(
         t_a8240,
         t_b9144: 1.0 + 1.5 * p.ecc_bore.powi(2),
         t_e69ad,
+        e_barrel_2,
+        t_39c92: p.ecc_barrel
+            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
+                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta),
+        t_3c8eb: -((phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
+        e_barrel_3,
+        t_84dc6: -((cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
+        t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
+        t_bc2f0,
+        t_c999f: -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)),
+        e_barrel_1,
+        t_fcc64: p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase),
         P_L,
         P_H,
         PS,
@@ -124,7 +162,7 @@ pub fn prelude_i_rates(
 ///
 /// What the members' jacobian share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_jacobian`. Operations: 150.
+/// From `family i / stage prelude_i_jacobian`. Operations: 260.
 #[must_use]
 pub fn prelude_i_jacobian(
     p: &crate::Params,
@@ -132,17 +170,24 @@ pub fn prelude_i_jacobian(
     xg: &[f64],
     _ug: &[f64],
 ) -> crate::PreludeIJacobian {
+    let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let minus_PlossL = -p.PlossL;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
     let t_8806f = 1.0 / xg[1];
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
     let sin_theta = theta.sin();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
     let t_bf766 = 1.0 / xg[0];
     let inv_rho = 1.0 / p.rho;
     let R_sq = p.R.powi(2);
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
@@ -151,12 +196,21 @@ pub fn prelude_i_jacobian(
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
+    let rI_2 = -(p.Ry * sin_theta);
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_9e3f0 = (p.VmaxL * t_8806f).powf(p.n_poly);
     let t_a8240 = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
     let t_ed4f4 = (p.VmaxH * t_bf766).powf(p.n_poly);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
+    let t_bc2f0 = p.ecc_barrel
+        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
+            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
         + 2.0 * theta_d * cos_theta * sin_theta * R_sq
@@ -195,22 +249,30 @@ pub fn prelude_i_jacobian(
         minus_p_vap: -p.p_vap,
         sin_theta,
         inv_nu_oil: 1.0 / p.nu_oil,
+        t_b58f3: p.ecc_barrel + p.ecc_flange,
         inv_B: 1.0 / p.B,
         inv_dp_vap: 1.0 / p.dp_vap,
         inv_rho,
+        minus_Ry: -p.Ry,
         R_sq,
         h_bore_cube: p.h_bore.powi(3),
         p_lam_sq: p.p_lam.powi(2),
         inv_dX_air: 1.0 / p.dX_air,
         minus_p_case: -p.p_case,
         inv_p_atm: 1.0 / p.p_atm,
+        t_0c759: p.Ry * cos_theta,
+        t_1a298: -(cos_theta * rK_3),
+        t_25b08: -(theta_d * p.Ry * sin_theta),
         t_3ae81,
+        t_3ae9a: theta_d * sin_theta * rK_3,
         t_6e500: sin_half_theta,
         t_8d4ad: cos_half_theta,
         sin_theta_sq,
         t_904ed: theta_d * p.R * cos_theta,
         t_c40a0,
         t_db498: p.R * sin_theta,
+        rI_2,
+        t_fda9e: -(theta_d * p.Ry * cos_theta),
         t_2fef1: 0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
             + 0.01 * p.eta_a0
             + 0.01 * p.eta_a1 * phi_d / p.n_rated,
@@ -220,6 +282,20 @@ pub fn prelude_i_jacobian(
         t_a8240,
         t_b9144: 1.0 + 1.5 * p.ecc_bore.powi(2),
         t_e69ad,
+        e_barrel_2,
+        t_39c92: p.ecc_barrel
+            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
+                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta),
+        t_3c8eb: -((phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
+        e_barrel_3,
+        t_84dc6: -((cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
+        t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
+        t_bc2f0,
+        t_c999f: -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)),
+        e_barrel_1,
+        t_fcc64: p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase),
         P_L,
         t_733f7: if p.p_discharge > 0.0 { 0.0 } else { -(p.n_poly * p.PminH * t_bf766 * t_ed4f4) },
         P_H,
@@ -238,7 +314,7 @@ pub fn prelude_i_jacobian(
 ///
 /// What the members' reactions share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_reactions`. Operations: 269.
+/// From `family i / stage prelude_i_reactions`. Operations: 520.
 #[must_use]
 pub fn prelude_i_reactions(
     p: &crate::Params,
@@ -248,24 +324,30 @@ pub fn prelude_i_reactions(
 ) -> crate::PreludeIReactions {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let inv_N = 1.0 / p.N;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
     let inv_Mos = 1.0 / p.Mos;
     let minus_PlossL = -p.PlossL;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
     let t_78ff9 = p.shaft_unbalance_phase.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
     let sin_theta = theta.sin();
     let t_97fa5 = p.shaft_unbalance_phase.sin();
     let inv_MMS = 1.0 / p.MMS;
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let t_c3f30 = p.barrel_unbalance_phase.cos();
     let R_sq = p.R.powi(2);
     let t_e2edd = p.barrel_unbalance_phase.sin();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rp_sq = p.rp.powi(2);
     let minus_p_case = -p.p_case;
     let rK_3 = p.Ry + p.Lis;
@@ -282,10 +364,53 @@ pub fn prelude_i_reactions(
     let t_dfafa = p.Lp1 * cos_theta;
     let rI_2 = -(p.Ry * sin_theta);
     let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
+    let t_7a1b4 = sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase;
+    let t_909da = phi_dd * cos_ecc_flange_phase * cos_phi
+        - phi_d_sq * sin_ecc_flange_phase * cos_phi
+        - phi_d_sq * cos_ecc_flange_phase * sin_phi
+        - phi_dd * sin_phi * sin_ecc_flange_phase;
     let t_a8240 = p.r - p.R * cos_theta;
+    let t_b0c54 = sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase;
+    let t_b5ae1 = cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi;
+    let t_b78b2 = 2.0 * theta_d * phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+        + sin_ecc_barrel_phase * cos_theta * cos_phi * theta_dd
+        + cos_theta * sin_phi * cos_ecc_barrel_phase * theta_dd
+        + phi_dd * sin_theta * cos_phi * cos_ecc_barrel_phase
+        - phi_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi
+        - theta_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * phi_d_sq * sin_theta * cos_phi
+        - 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * cos_theta * sin_phi
+        - sin_ecc_barrel_phase * phi_dd * sin_phi * sin_theta;
+    let t_bc067 = phi_dd * cos_theta * cos_phi * cos_ecc_barrel_phase
+        + 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * sin_phi * sin_theta
+        - sin_ecc_barrel_phase * sin_theta * cos_phi * theta_dd
+        - phi_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi
+        - sin_phi * sin_theta * cos_ecc_barrel_phase * theta_dd
+        - theta_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * phi_dd * cos_theta * sin_phi
+        - sin_ecc_barrel_phase * phi_d_sq * cos_theta * cos_phi
+        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase;
+    let t_c6d21 = phi_d_sq * sin_phi * sin_ecc_flange_phase
+        - phi_dd * sin_ecc_flange_phase * cos_phi
+        - phi_d_sq * cos_ecc_flange_phase * cos_phi
+        - phi_dd * cos_ecc_flange_phase * sin_phi;
+    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+    let e_flange_2 = p.ecc_flange * t_e24f0;
+    let e_barrel_2 = p.ecc_barrel * t_b0c54;
+    let e_barrel_3 = p.ecc_barrel * t_7a1b4;
+    let e_flange_1 = t_32e8f * p.ecc_flange;
+    let t_bc2f0 = p.ecc_barrel
+        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
+            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
+    let e_barrel_1 = p.ecc_barrel * t_b5ae1;
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
         + 2.0 * theta_d * cos_theta * sin_theta * R_sq
@@ -323,7 +448,7 @@ pub fn prelude_i_reactions(
         inv_N,
         inv_h_bore: 1.0 / p.h_bore,
         theta_d_sq,
-        phi_d_sq: phi_d.powi(2),
+        phi_d_sq,
         inv_Ac_sq: 1.0 / p.Ac.powi(2),
         minus_PlossL,
         LCR_sq,
@@ -332,6 +457,7 @@ pub fn prelude_i_reactions(
         minus_rvpx: -p.rvpx,
         minus_p_vap: -p.p_vap,
         sin_theta,
+        t_b58f3: p.ecc_barrel + p.ecc_flange,
         inv_dp_vap: 1.0 / p.dp_vap,
         minus_Ry: -p.Ry,
         minus_phi_d: -phi_d,
@@ -402,6 +528,7 @@ pub fn prelude_i_reactions(
         t_6e500_sq: sin_half_theta_sq,
         t_803d9: t_dfafa - cos_theta * p.rWP,
         t_a8240,
+        t_b5ae1,
         t_d35e1: -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq),
         t_e4e39: 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq,
         t_e69ad,
@@ -409,11 +536,41 @@ pub fn prelude_i_reactions(
             * (sin_phi * sin_theta * t_c3f30 + sin_theta * cos_phi * t_e2edd)
             * p.barrel_unbalance),
         t_0f737: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * cos_phi - sin_phi * t_97fa5)),
+        e_flange_2,
+        e_barrel_2,
         t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
+        t_35f1c: t_909da * p.ecc_flange,
+        t_39c92: p.ecc_barrel
+            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
+                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta),
+        t_3c8eb: -((phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
+        e_barrel_3,
+        e_flange_1,
+        t_584a1: -(p.ecc_barrel * t_7a1b4),
+        t_59925: p.ecc_barrel * t_bc067,
+        t_64963: -(t_909da * p.ecc_flange),
+        t_6d9e7: -(p.ecc_barrel * t_b5ae1),
+        t_84dc6: -(t_32e8f * p.ecc_flange),
+        t_8e7bc: t_c6d21 * p.ecc_flange,
+        t_918ca: p.ecc_barrel
+            * (sin_ecc_barrel_phase * phi_d_sq * sin_phi
+                - phi_dd * sin_phi * cos_ecc_barrel_phase
+                - phi_d_sq * cos_phi * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * phi_dd * cos_phi),
+        t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
+        t_953fd: -(p.ecc_barrel * t_b0c54),
         t_9a937: -((cos_theta * sin_phi * t_c3f30 + cos_theta * cos_phi * t_e2edd)
             * inv_Mos
             * p.barrel_unbalance),
+        t_b8851: p.ecc_barrel * t_b78b2,
+        t_bc2f0,
+        t_c999f: -(p.ecc_flange * t_e24f0),
+        e_barrel_1,
         t_d6104: -((cos_phi * t_c3f30 - sin_phi * t_e2edd) * inv_Mos * p.barrel_unbalance),
+        t_f7dbb: -(t_c6d21 * p.ecc_flange),
+        t_fcc64: p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase),
         P_L,
         P_H,
         PS,
@@ -430,7 +587,7 @@ pub fn prelude_i_reactions(
 /// What one member's reaction blocks share: computed once per member and instant, read by every
 /// block of every solve.
 ///
-/// From `family i / stage member_i_reactions`. Operations: 2521.
+/// From `family i / stage member_i_reactions`. Operations: 2730.
 #[must_use]
 pub fn member_i_reactions(
     p: &crate::Params,
@@ -453,14 +610,14 @@ pub fn member_i_reactions(
     let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
+    let t_067ee = -(theta_d * cos_phi_i * pre.cos_theta * p.r);
     let t_068af = sin_phi_i * phi_dd * pre.sin_theta * p.r;
-    let rB_2 = -(cos_phi_i * p.R);
+    let t_10d79 = -(sin_phi_i * phi_d * p.R);
     let t_17061 = -(sin_phi_i * p.R);
     let t_23c36 = cos_phi_i * pre.theta_d_sq * pre.cos_theta * p.r;
     let t_30fc2 = -(cos_phi_i * pre.cos_theta * p.r * theta_dd);
     let t_423ff = cos_phi_i * pre.theta_d_sq * pre.sin_theta * p.r;
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let rB_1 = sin_phi_i * p.R;
     let t_5e0fe = -(cos_phi_i * pre.cos_theta * p.r);
     let t_6c567 = 2.0 * theta_d * sin_phi_i * phi_d * pre.cos_theta * p.r;
     let t_7ecf0 = cos_phi_i * p.R;
@@ -470,10 +627,16 @@ pub fn member_i_reactions(
     let t_8f273 = sin_phi_i * phi_dd * pre.cos_theta * p.r;
     let t_906ec = -(2.0 * theta_d * sin_phi_i * phi_d * pre.sin_theta * p.r);
     let t_912ac = cos_phi_i * pre.sin_theta * p.r * theta_dd;
-    let rE_1 = sin_phi_i * p.r;
+    let port_1 = sin_phi_i * p.r;
     let t_a0d60 = cos_phi_i * pre.phi_d_sq * pre.cos_theta * p.r;
+    let t_afb70 = sin_phi_i * phi_d * pre.sin_theta * p.r;
+    let t_b1e62 = sin_phi_i * phi_d * pre.cos_theta * p.r;
+    let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
+    let t_d2a91 = theta_d * cos_phi_i * pre.sin_theta * p.r;
     let t_ec9f7 = -(pre.phi_d_sq * sin_phi_i * p.r);
+    let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
     let sin_phi_i_sq = sin_phi_i.powi(2);
+    let w_E_1 = t_17061 + pre.t_84dc6 + port_1 + pre.e_barrel_1;
     let t_0e56e = cos_phi_i * phi_dd * pre.cos_theta
         - sin_phi_i * pre.sin_theta * theta_dd
         - pre.theta_d_sq * sin_phi_i * pre.cos_theta
@@ -484,26 +647,55 @@ pub fn member_i_reactions(
         - cos_phi_i * pre.phi_d_sq * pre.sin_theta
         - cos_phi_i * pre.theta_d_sq * pre.sin_theta
         - sin_phi_i * phi_dd * pre.sin_theta;
-    let t_4283f = cos_phi_i * phi_d * p.r - cos_phi_i * phi_d * p.R;
+    let t_40f00 = t_067ee + pre.t_25b08 + pre.t_39c92 + t_afb70;
+    let t_5061a = pre.t_04d43
+        + t_23c36
+        + pre.t_59925
+        + pre.t_64963
+        + t_8f273
+        + t_906ec
+        + t_912ac
+        + t_a0d60
+        + t_c9f9e
+        + t_f252b
+        + pre.t_f62db;
+    let t_5d45b = t_8d65b
+        + pre.t_918ca
+        + t_ec9f7
+        + pre.phi_d_sq * sin_phi_i * p.R
+        + pre.t_f7dbb
+        - cos_phi_i * p.R * phi_dd;
     let t_60be2 = cos_phi_i * phi_d * pre.cos_theta - theta_d * sin_phi_i * pre.sin_theta;
+    let w_E_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + p.Lis + t_882ec;
     let t_653ed = -(sin_phi_i * phi_d * pre.cos_theta) - theta_d * cos_phi_i * pre.sin_theta;
     let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * pre.cos_theta
         + cos_phi_i * phi_dd * pre.sin_theta
         + sin_phi_i * pre.cos_theta * theta_dd
         - pre.theta_d_sq * sin_phi_i * pre.sin_theta
         - pre.phi_d_sq * sin_phi_i * pre.sin_theta;
+    let w_E_2 = pre.e_barrel_2 + t_5e0fe + t_7ecf0 + pre.t_c999f + pre.rI_2;
     let t_7d5f5 = cos_phi_i * phi_d * pre.sin_theta + theta_d * sin_phi_i * pre.cos_theta;
-    let t_b3215 = t_8d65b
-        + t_ec9f7
-        + pre.phi_d_sq * sin_phi_i * p.R
-        - cos_phi_i * p.R * phi_dd;
-    let t_ba1fb = t_17061 + rE_1;
+    let t_90ae1 = t_068af
+        + t_30fc2
+        + t_423ff
+        + pre.t_516af
+        + t_6c567
+        + t_7f64d
+        + pre.t_89882
+        + pre.t_b8851;
+    let t_a6128 = cos_phi_i * phi_d * p.r
+        + pre.t_940ce
+        + pre.t_fcc64
+        - cos_phi_i * phi_d * p.R;
     let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * pre.sin_theta
         - cos_phi_i * pre.phi_d_sq * pre.cos_theta
         - sin_phi_i * phi_dd * pre.cos_theta
         - cos_phi_i * pre.theta_d_sq * pre.cos_theta
         - cos_phi_i * pre.sin_theta * theta_dd;
     let t_cf9bd = theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta;
+    let t_d979c = t_10d79 + pre.t_3c8eb + t_b1e62 + pre.t_bc2f0 + t_d2a91 + pre.t_fda9e;
+    let t_a6128_sq = t_a6128.powi(2);
+    let w_E_1_sq = w_E_1.powi(2);
     let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
         + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
         + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
@@ -534,6 +726,19 @@ pub fn member_i_reactions(
         - sin_phi_i * phi_d * t_7d5f5 * pre.sin_theta
         - sin_phi_i * phi_d * t_60be2 * pre.cos_theta;
     let t_a255d = pre.cos_theta * t_cf9bd - t_653ed * pre.sin_theta;
+    let t_bb116 = w_E_3 * pre.cos_theta - w_E_2 * pre.sin_theta;
+    let t_be5e3 = pre.cos_theta * t_90ae1
+        + pre.theta_d_sq * w_E_2 * pre.sin_theta
+        - 2.0 * theta_d * t_40f00 * pre.sin_theta
+        - pre.theta_d_sq * w_E_3 * pre.cos_theta
+        - w_E_3 * pre.sin_theta * theta_dd
+        - pre.cos_theta * w_E_2 * theta_dd
+        - 2.0 * theta_d * pre.cos_theta * t_d979c
+        - t_5061a * pre.sin_theta;
+    let t_c7cad = t_40f00 * pre.cos_theta
+        - theta_d * pre.cos_theta * w_E_2
+        - pre.sin_theta * t_d979c
+        - theta_d * w_E_3 * pre.sin_theta;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -587,6 +792,11 @@ pub fn member_i_reactions(
         - t_86e4a * pre.sin_theta
         - theta_d * cos_phi_i_sq * phi_d * pre.cos_theta
         - theta_d * sin_phi_i * pre.sin_theta * t_a255d;
+    let t_8b244 = pre.LCR_sq
+        + t_bb116.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2)
+        - w_E_1_sq;
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
@@ -596,25 +806,26 @@ pub fn member_i_reactions(
             (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
         }
     };
-    let sqrt_t_b2ff6 = t_b2ff6.sqrt();
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let t_f941e = 2.0 * t_bb116 * t_c7cad
+        - 2.0 * w_E_2 * t_d979c
+        - 2.0 * t_40f00 * w_E_3
+        - 2.0 * w_E_1 * t_a6128;
+    let inv_sqrt_t_8b244 = 1.0 / t_8b244.sqrt();
+    let t_50825 = 2.0 * t_bb116 * t_be5e3
+        + 2.0 * t_c7cad.powi(2)
+        - 2.0 * t_40f00.powi(2)
+        - 2.0 * t_a6128_sq
+        - 2.0 * w_E_1 * t_5d45b
+        - 2.0 * t_5061a * w_E_2
+        - 2.0 * t_d979c.powi(2)
+        - 2.0 * w_E_3 * t_90ae1;
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
-    let t_d40af = pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + sqrt_t_b2ff6;
     let t_08e7a = t_6cf15 + p.p_vap + pre.minus_p_case;
-    let t_1215e = pre.theta_d_sq * pre.sin_theta * t_d40af;
     let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
-    let t_379da = pre.t_3ae9a
-        + theta_d * cos_phi_i * p.R * pre.cos_theta
-        + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-        - sin_phi_i * phi_d * p.R * pre.sin_theta;
-    let t_458d4 = -(pre.cos_theta * t_d40af * theta_dd);
-    let t_4b8d6 = -(pre.theta_d_sq * pre.cos_theta * t_d40af);
-    let z = pre.t_bee27 + pre.t_db498 - sqrt_t_b2ff6 - cos_phi_i * p.R * pre.sin_theta;
-    let t_82804 = -(pre.sin_theta * t_d40af * theta_dd);
     let p_ = t_6cf15 + p.p_vap;
     let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
-    let t_a5ead = pre.cos_theta * t_d40af;
     let t_b55c4 = sin_phi_i * t_66a34 * pre.sin_theta
         + cos_phi_i * t_6701a
         + sin_phi_i * pre.cos_theta * t_842a1;
@@ -623,14 +834,11 @@ pub fn member_i_reactions(
     let t_e37ed = cos_phi_i * t_66a34 * pre.sin_theta
         + cos_phi_i * pre.cos_theta * t_842a1
         - sin_phi_i * t_6701a;
-    let t_f5c5d = -(pre.sin_theta * t_d40af);
-    let t_03c3d = -(2.0 * theta_d * t_379da * pre.cos_theta);
     let P_port = if A_port > 0.0 {
         (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
         p_
     };
-    let t_2d90d = -(2.0 * theta_d * t_379da * pre.sin_theta);
     let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
         + pre.t_75c8b
         + pre.t_c183b
@@ -640,82 +848,105 @@ pub fn member_i_reactions(
         - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
         - sin_phi_i * p.R * phi_dd * pre.sin_theta
         - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta;
-    let rE_3 = pre.t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead;
-    let t_ffd61 = t_5e0fe + t_7ecf0 + pre.rI_2 + t_f5c5d;
+    let s_E = if pre.t_b58f3 > 0.0 {
+        w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
+    let t_28919 = -(pre.theta_d_sq * pre.cos_theta * s_E);
     let t_3020d = p.Ip11 * t_e37ed
         + t_56045 * t_a255d * p.Ip11
         - t_56045 * t_a255d * p.Ip33;
-    let t_5592b = -(t_739f6 * pre.sin_theta);
-    let t_56896 = pre.t_25b08
-        + t_379da * pre.cos_theta
-        + sin_phi_i * phi_d * pre.sin_theta * p.r
-        - theta_d * cos_phi_i * pre.cos_theta * p.r
-        - theta_d * pre.sin_theta * t_d40af;
-    let t_5fbef = pre.cos_theta * t_739f6;
-    let rE_3_sq = rE_3.powi(2);
-    let t_a522c = sin_phi_i * phi_d * pre.cos_theta * p.r
-        + theta_d * cos_phi_i * pre.sin_theta * p.r
-        + pre.t_fda9e
-        - sin_phi_i * phi_d * p.R
-        - t_379da * pre.sin_theta
-        - theta_d * pre.cos_theta * t_d40af;
+    let t_46856 = -(s_E * pre.sin_theta * theta_dd);
+    let t_49984 = if pre.t_b58f3 > 0.0 {
+        0.5 * inv_sqrt_t_8b244 * t_f941e
+            + pre.sin_theta * t_d979c
+            + theta_d * w_E_3 * pre.sin_theta
+            + theta_d * pre.cos_theta * w_E_2
+            - t_40f00 * pre.cos_theta
+    } else {
+        pre.t_3ae9a
+            + theta_d * cos_phi_i * p.R * pre.cos_theta
+            + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+            - sin_phi_i * phi_d * p.R * pre.sin_theta
+    };
+    let t_4c03e = -(pre.cos_theta * s_E * theta_dd);
+    let t_61c10 = pre.cos_theta * s_E;
+    let t_75186 = -(s_E * pre.sin_theta);
+    let t_8762b = pre.theta_d_sq * s_E * pre.sin_theta;
     let t_b70fa = t_b55c4 * p.Ip11
         + theta_d * sin_phi_i * t_56045 * p.Ip11
         - theta_d * sin_phi_i * t_56045 * p.Ip33;
-    let V = p.Ac * z + p.Vfixed + pre.t_60343;
-    let t_35286 = rE_3_sq + t_ffd61.powi(2) + t_ba1fb.powi(2);
-    let t_cb264 = t_03c3d
-        + pre.t_04d43
-        + t_1215e
+    let t_fcf02 = 0.5 * inv_sqrt_t_8b244 * t_50825
+        + pre.cos_theta * w_E_2 * theta_dd
+        + 2.0 * theta_d * t_40f00 * pre.sin_theta
+        + pre.theta_d_sq * w_E_3 * pre.cos_theta
+        + t_5061a * pre.sin_theta
+        + w_E_3 * pre.sin_theta * theta_dd
+        + 2.0 * theta_d * pre.cos_theta * t_d979c
+        - pre.theta_d_sq * w_E_2 * pre.sin_theta
+        - 0.25 * t_f941e.powi(2) / (t_8b244 * t_8b244.sqrt())
+        - pre.cos_theta * t_90ae1;
+    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
+    let t_5d310 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_7ecf0 + pre.t_c999f + pre.rI_2;
+    let t_8db9a = -(2.0 * theta_d * t_49984 * pre.sin_theta);
+    let rE_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + t_61c10 + p.Lis + t_882ec;
+    let t_a5ad2 = -(2.0 * theta_d * t_49984 * pre.cos_theta);
+    let t_a8875 = if pre.t_b58f3 > 0.0 { t_fcf02 } else { t_739f6 };
+    let rE_3_sq = rE_3.powi(2);
+    let t_18f95 = -(pre.sin_theta * t_a8875);
+    let t_8839f = t_10d79
+        + pre.t_3c8eb
+        + t_b1e62
+        + pre.t_bc2f0
+        + t_d2a91
+        + pre.t_fda9e
+        - theta_d * pre.cos_theta * s_E
+        - t_49984 * pre.sin_theta;
+    let t_ee294 = t_067ee
+        + t_49984 * pre.cos_theta
+        + pre.t_25b08
+        + pre.t_39c92
+        + t_afb70
+        - theta_d * s_E * pre.sin_theta;
+    let t_fa082 = pre.cos_theta * t_a8875;
+    let V = p.Vfixed + pre.t_60343 + z * p.Ac;
+    let t_ee294_sq = t_ee294.powi(2);
+    let t_c1ee5 = pre.t_04d43
+        + t_18f95
         + t_23c36
-        + t_458d4
-        + t_5592b
+        + t_4c03e
+        + pre.t_59925
+        + pre.t_64963
+        + t_8762b
         + t_8f273
         + t_906ec
         + t_912ac
         + t_a0d60
-        + pre.t_f62db
-        - sin_phi_i * p.R * phi_dd
-        - cos_phi_i * pre.phi_d_sq * p.R;
-    let t_56896_sq = t_56896.powi(2);
-    let t_dd80b = t_068af
-        + t_2d90d
+        + t_a5ad2
+        + t_c9f9e
+        + t_f252b
+        + pre.t_f62db;
+    let t_d907c = t_068af
+        + t_28919
         + t_30fc2
         + t_423ff
-        + t_4b8d6
+        + t_46856
         + pre.t_516af
-        + t_5fbef
         + t_6c567
         + t_7f64d
-        + t_82804
-        + pre.t_89882;
-    let t_04f86 = 2.0 * t_4283f * t_ba1fb
-        + 2.0 * t_a522c * t_ffd61
-        + 2.0 * t_56896 * rE_3;
-    let t_1026a = 1.0 / t_35286.powi(3);
-    let inv_t_35286_sq = 1.0 / t_35286.powi(2);
-    let inv_sqrt_t_35286 = 1.0 / t_35286.sqrt();
-    let inv_t_35286 = 1.0 / t_35286;
-    let t_04e38 = -(p.rCR * inv_sqrt_t_35286 * rE_3);
-    let u_rod_1 = t_ba1fb * inv_sqrt_t_35286;
-    let t_1e9c5 = -(p.rCR * t_ba1fb * inv_sqrt_t_35286);
-    let t_2545b = p.rCR * t_ba1fb * inv_sqrt_t_35286;
-    let t_04f86_sq = t_04f86.powi(2);
-    let t_58a47 = p.rCR * inv_sqrt_t_35286 * rE_3;
-    let t_5e21e = 2.0 * t_dd80b * rE_3
-        + 2.0 * t_4283f.powi(2)
-        + 2.0 * t_a522c.powi(2)
-        + 2.0 * t_56896_sq
-        + 2.0 * t_cb264 * t_ffd61
-        + 2.0 * t_b3215 * t_ba1fb;
-    let t_62df6 = inv_sqrt_t_35286 / t_35286;
-    let u_rod_2 = inv_sqrt_t_35286 * t_ffd61;
-    let u_rod_3 = inv_sqrt_t_35286 * rE_3;
-    let t_b6559 = inv_sqrt_t_35286 / t_35286.powi(2);
-    let t_b875a = -(p.rCR * inv_sqrt_t_35286 * t_ffd61);
-    let t_cc756 = pre.t_69faa + 0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq;
-    let t_e0c20 = p.rCR * inv_sqrt_t_35286 * t_ffd61;
-    let t_1cbc9 = sin_phi_i * t_ba1fb * inv_sqrt_t_35286 - cos_phi_i * inv_sqrt_t_35286 * t_ffd61;
+        + pre.t_89882
+        + t_8db9a
+        + pre.t_b8851
+        + t_fa082;
+    let t_f4f0c = rE_3_sq + t_5d310.powi(2) + w_E_1_sq;
+    let t_14cb3 = 2.0 * rE_3 * t_ee294
+        + 2.0 * t_5d310 * t_8839f
+        + 2.0 * w_E_1 * t_a6128;
+    let inv_t_f4f0c = 1.0 / t_f4f0c;
+    let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
+    let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
+    let t_c1dc4 = 1.0 / t_f4f0c.powi(3);
     let Q_D = pre.t_45daf
         * (if p.p_lam > 0.0 {
             t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
@@ -732,318 +963,341 @@ pub fn member_i_reactions(
         * pre.t_45daf
         * uf[0]
         * p.Cd;
+    let t_20af9 = -(p.rCR * inv_sqrt_t_f4f0c * rE_3);
+    let u_rod_3 = inv_sqrt_t_f4f0c * rE_3;
+    let u_rod_1 = w_E_1 * inv_sqrt_t_f4f0c;
     let Q_port = Q_D + Q_S;
-    let t_6d760 = t_a522c * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ffd61;
-    let t_7eda6 = theta_d * sin_phi_i * t_56045 * p.rho * V * t_cc756
-        + p.rho * t_b55c4 * V * t_cc756
-        - 0.5 * theta_d * sin_phi_i * t_56045 * p.rho * V * pre.rp_sq;
-    let t_7f890 = 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ffd61
+    let t_51325 = 2.0 * w_E_1 * t_5d45b
+        + 2.0 * t_5d310 * t_c1ee5
+        + 2.0 * t_a6128_sq
+        + 2.0 * t_ee294_sq
+        + 2.0 * t_8839f.powi(2)
+        + 2.0 * rE_3 * t_d907c;
+    let t_14cb3_sq = t_14cb3.powi(2);
+    let t_7aef8 = w_E_1 * p.rCR * inv_sqrt_t_f4f0c;
+    let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
+    let t_80944 = inv_sqrt_t_f4f0c / t_f4f0c.powi(2);
+    let t_88270 = p.rCR * inv_sqrt_t_f4f0c * rE_3;
+    let t_8bb80 = t_5d310 * p.rCR * inv_sqrt_t_f4f0c;
+    let t_c8ca5 = -(t_5d310 * p.rCR * inv_sqrt_t_f4f0c);
+    let t_ca1cb = -(w_E_1 * p.rCR * inv_sqrt_t_f4f0c);
+    let u_rod_2 = t_5d310 * inv_sqrt_t_f4f0c;
+    let t_4254b = 0.08333333333333333 * pre.inv_Ac_sq * V.powi(2) + pre.t_69faa;
+    let t_def4d = w_E_1 * sin_phi_i * inv_sqrt_t_f4f0c - cos_phi_i * t_5d310 * inv_sqrt_t_f4f0c;
+    let t_07ef0 = inv_sqrt_t_f4f0c * t_ee294 - 0.5 * t_14cb3 * t_7f866 * rE_3;
+    let t_404d2 = 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_8839f
+        + 2.0 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_a6128
+        + sin_phi_i * phi_dd * t_5d310 * inv_sqrt_t_f4f0c
+        + t_14cb3 * cos_phi_i * t_7f866 * t_8839f
+        + w_E_1 * cos_phi_i * phi_dd * inv_sqrt_t_f4f0c
+        + 0.75 * w_E_1 * sin_phi_i * t_14cb3_sq * t_80944
+        + sin_phi_i * t_5d45b * inv_sqrt_t_f4f0c
+        + 0.5 * cos_phi_i * t_51325 * t_5d310 * t_7f866
+        + cos_phi_i * pre.phi_d_sq * t_5d310 * inv_sqrt_t_f4f0c
+        - 0.75 * cos_phi_i * t_14cb3_sq * t_5d310 * t_80944
+        - t_14cb3 * sin_phi_i * t_7f866 * t_a6128
+        - w_E_1 * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_f4f0c
+        - t_14cb3 * sin_phi_i * phi_d * t_5d310 * t_7f866
+        - cos_phi_i * inv_sqrt_t_f4f0c * t_c1ee5
+        - 0.5 * w_E_1 * sin_phi_i * t_51325 * t_7f866
+        - w_E_1 * t_14cb3 * cos_phi_i * phi_d * t_7f866;
+    let t_82901 = pre.t_35f1c
         + sin_phi_i * p.R * phi_dd
-        + p.rCR * t_cb264 * inv_sqrt_t_35286
         + cos_phi_i * pre.phi_d_sq * p.R
-        - t_04f86 * t_62df6 * p.rCR * t_a522c
-        - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ffd61;
-    let t_88192 = t_56896 * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * rE_3;
-    let t_88645 = p.rho * V * t_cc756 * t_e37ed
-        + t_56045 * p.rho * t_a255d * V * t_cc756
-        - 0.5 * t_56045 * p.rho * t_a255d * V * pre.rp_sq;
-    let t_d528c = p.rCR * t_b3215 * inv_sqrt_t_35286
+        + p.rCR * inv_sqrt_t_f4f0c * t_c1ee5
+        + 0.75 * t_14cb3_sq * t_5d310 * p.rCR * t_80944
+        - 0.5 * t_51325 * t_5d310 * p.rCR * t_7f866
+        - t_14cb3 * p.rCR * t_7f866 * t_8839f;
+    let t_c3255 = inv_sqrt_t_f4f0c * t_8839f - 0.5 * t_14cb3 * t_5d310 * t_7f866;
+    let t_c8bc0 = 0.75 * w_E_1 * t_14cb3_sq * p.rCR * t_80944
         + cos_phi_i * p.R * phi_dd
-        + 0.75 * t_04f86_sq * p.rCR * t_b6559 * t_ba1fb
-        - 0.5 * t_5e21e * t_62df6 * p.rCR * t_ba1fb
-        - t_04f86 * t_4283f * t_62df6 * p.rCR
+        + pre.t_8e7bc
+        + t_5d45b * p.rCR * inv_sqrt_t_f4f0c
+        - t_14cb3 * p.rCR * t_7f866 * t_a6128
+        - 0.5 * w_E_1 * t_51325 * p.rCR * t_7f866
         - pre.phi_d_sq * sin_phi_i * p.R;
-    let t_d66ea = t_04f86 * cos_phi_i * t_62df6 * t_a522c
-        + 0.75 * sin_phi_i * t_04f86_sq * t_b6559 * t_ba1fb
-        + 2.0 * cos_phi_i * t_4283f * phi_d * inv_sqrt_t_35286
-        + 0.5 * cos_phi_i * t_5e21e * t_62df6 * t_ffd61
-        + 2.0 * sin_phi_i * phi_d * t_a522c * inv_sqrt_t_35286
-        + sin_phi_i * t_b3215 * inv_sqrt_t_35286
-        + cos_phi_i * pre.phi_d_sq * inv_sqrt_t_35286 * t_ffd61
-        + cos_phi_i * phi_dd * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * phi_dd * inv_sqrt_t_35286 * t_ffd61
-        - 0.5 * sin_phi_i * t_5e21e * t_62df6 * t_ba1fb
-        - t_04f86 * sin_phi_i * phi_d * t_62df6 * t_ffd61
-        - t_04f86 * sin_phi_i * t_4283f * t_62df6
-        - 0.75 * cos_phi_i * t_04f86_sq * t_b6559 * t_ffd61
-        - cos_phi_i * t_cb264 * inv_sqrt_t_35286
-        - t_04f86 * cos_phi_i * phi_d * t_62df6 * t_ba1fb
-        - pre.phi_d_sq * sin_phi_i * t_ba1fb * inv_sqrt_t_35286;
-    let t_e4c1d = cos_phi_i * phi_d * t_ba1fb * inv_sqrt_t_35286
-        + 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_ffd61
-        + sin_phi_i * t_4283f * inv_sqrt_t_35286
-        + sin_phi_i * phi_d * inv_sqrt_t_35286 * t_ffd61
-        - cos_phi_i * t_a522c * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * sin_phi_i * t_62df6 * t_ba1fb;
-    let t_ead61 = t_4283f * inv_sqrt_t_35286 - 0.5 * t_04f86 * t_62df6 * t_ba1fb;
-    let t_50166 = rE_3_sq * inv_t_35286 + t_1cbc9.powi(2);
-    let t_53871 = 2.0 * t_56896 * rE_3 * inv_t_35286
-        + 2.0 * t_1cbc9 * t_e4c1d
-        - t_04f86 * rE_3_sq * inv_t_35286_sq;
-    let inv_sqrt_t_50166 = 1.0 / t_50166.sqrt();
-    let t_117c8 = 2.0 * t_1026a * t_04f86_sq * rE_3_sq
-        + 2.0 * t_1cbc9 * t_d66ea
-        + 2.0 * t_dd80b * rE_3 * inv_t_35286
-        + 2.0 * t_56896_sq * inv_t_35286
-        + 2.0 * t_e4c1d.powi(2)
-        - 4.0 * t_04f86 * t_56896 * inv_t_35286_sq * rE_3
-        - t_5e21e * rE_3_sq * inv_t_35286_sq;
-    let t_2e782 = inv_sqrt_t_50166 / t_50166;
-    let t_53871_sq = t_53871.powi(2);
-    let t_b2edd = inv_sqrt_t_50166 / t_50166.powi(2);
-    let t_099d4 = cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_1cbc9 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_ffd61;
-    let t_720c1 = -(sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61)
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286;
-    let t_bd2fe = t_1cbc9 * inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286
-        + sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286;
-    let t_01d91 = t_04f86 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286_sq
-        + 2.0 * t_04f86 * sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        + 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ffd61
-        + t_04f86 * t_62df6 * inv_sqrt_t_50166 * t_e4c1d * t_ffd61
-        + 0.75 * cos_phi_i * rE_3_sq * t_53871_sq * t_b2edd * inv_t_35286
-        + 2.0 * cos_phi_i * inv_sqrt_t_50166 * t_56896_sq * inv_t_35286
-        + 0.5 * t_117c8 * t_1cbc9 * t_2e782 * inv_sqrt_t_35286 * t_ffd61
-        + 2.0 * cos_phi_i * inv_sqrt_t_50166 * t_dd80b * rE_3 * inv_t_35286
-        + t_1cbc9 * t_2e782 * t_53871 * t_a522c * inv_sqrt_t_35286
-        + 2.0 * t_1026a * cos_phi_i * t_04f86_sq * rE_3_sq * inv_sqrt_t_50166
-        + t_04f86 * t_1cbc9 * t_62df6 * t_a522c * inv_sqrt_t_50166
-        + t_2e782 * sin_phi_i * phi_d * t_53871 * rE_3_sq * inv_t_35286
-        + t_2e782 * t_53871 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
-        - 0.75 * t_1cbc9 * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * t_ffd61
-        - sin_phi_i * phi_dd * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - 4.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        - 0.75 * t_1cbc9 * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * t_ffd61
-        - 0.5 * t_117c8 * cos_phi_i * t_2e782 * rE_3_sq * inv_t_35286
-        - 2.0 * cos_phi_i * t_2e782 * t_53871 * t_56896 * rE_3 * inv_t_35286
-        - inv_sqrt_t_50166 * t_d66ea * inv_sqrt_t_35286 * t_ffd61
-        - t_1cbc9 * inv_sqrt_t_50166 * t_cb264 * inv_sqrt_t_35286
-        - 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ffd61
-        - 4.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - 2.0 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
-        - cos_phi_i * pre.phi_d_sq * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - cos_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
-    let t_3a644 = 0.5 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * rE_3 * inv_t_35286
-        + t_04f86 * sin_phi_i * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        + t_04f86 * cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        + 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3 * inv_t_35286 * t_ffd61
-        - cos_phi_i * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        - cos_phi_i * t_4283f * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
-        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
-        - sin_phi_i * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286;
-    let t_42576 = 2.0 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + 0.5 * t_1cbc9 * t_2e782 * t_53871 * inv_sqrt_t_35286 * t_ffd61
-        + 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ffd61
-        - t_04f86 * cos_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - sin_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_1cbc9 * t_a522c * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d * t_ffd61
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * rE_3_sq * inv_t_35286;
-    let t_44996 = t_04f86 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286_sq
-        + 0.75 * t_1cbc9 * t_53871_sq * t_b2edd * t_ba1fb * inv_sqrt_t_35286
-        + 0.75 * t_1cbc9 * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * t_ba1fb
-        + cos_phi_i * phi_dd * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        + 2.0 * sin_phi_i * inv_sqrt_t_50166 * t_dd80b * rE_3 * inv_t_35286
-        + inv_sqrt_t_50166 * t_ba1fb * t_d66ea * inv_sqrt_t_35286
-        + 0.75 * sin_phi_i * rE_3_sq * t_53871_sq * t_b2edd * inv_t_35286
-        + t_1cbc9 * inv_sqrt_t_50166 * t_b3215 * inv_sqrt_t_35286
-        + 2.0 * sin_phi_i * inv_sqrt_t_50166 * t_56896_sq * inv_t_35286
-        + 4.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + 2.0 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286 * t_e4c1d
-        + 2.0 * t_1026a * sin_phi_i * t_04f86_sq * rE_3_sq * inv_sqrt_t_50166
-        + 0.5 * t_04f86 * t_1cbc9 * t_2e782 * t_53871 * t_62df6 * t_ba1fb
-        - t_04f86 * t_1cbc9 * t_4283f * t_62df6 * inv_sqrt_t_50166
-        - t_04f86 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb * t_e4c1d
-        - sin_phi_i * t_5e21e * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - t_1cbc9 * t_2e782 * t_4283f * t_53871 * inv_sqrt_t_35286
-        - cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3_sq * inv_t_35286
-        - 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3_sq * inv_t_35286
-        - 0.5 * t_117c8 * t_1cbc9 * t_2e782 * t_ba1fb * inv_sqrt_t_35286
-        - 4.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        - pre.phi_d_sq * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        - t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
-        - 2.0 * t_2e782 * sin_phi_i * t_53871 * t_56896 * rE_3 * inv_t_35286
-        - 0.5 * t_1cbc9 * t_5e21e * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
-        - 2.0 * t_04f86 * cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq;
-    let t_4befa = inv_sqrt_t_50166 * t_e4c1d - 0.5 * t_1cbc9 * t_2e782 * t_53871;
-    let t_60ab0 = 2.0 * sin_phi_i * t_4283f * phi_d * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + t_2e782 * sin_phi_i * t_53871 * t_a522c * rE_3 * inv_t_35286
-        + cos_phi_i * pre.phi_d_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        + 2.0 * t_04f86 * cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq
-        + 2.0 * t_04f86 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_t_35286_sq * t_ffd61
-        + 2.0 * t_04f86 * cos_phi_i * t_4283f * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        + cos_phi_i * t_5e21e * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_t_35286 * t_ffd61
-        + cos_phi_i * t_2e782 * t_4283f * t_53871 * rE_3 * inv_t_35286
-        + cos_phi_i * t_2e782 * t_53871 * t_56896 * t_ba1fb * inv_t_35286
-        + 2.0 * t_04f86 * sin_phi_i * t_a522c * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3
-        + sin_phi_i * t_5e21e * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + 0.5 * t_117c8 * cos_phi_i * t_2e782 * t_ba1fb * rE_3 * inv_t_35286
-        + pre.phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        + 2.0 * t_04f86 * cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_t_35286_sq * rE_3 * t_ffd61
-        + sin_phi_i * phi_dd * inv_sqrt_t_50166 * t_ba1fb * rE_3 * inv_t_35286
-        + cos_phi_i * t_2e782 * phi_d * t_53871 * rE_3 * inv_t_35286 * t_ffd61
-        + 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286
-        + 0.5 * t_117c8 * t_2e782 * sin_phi_i * rE_3 * inv_t_35286 * t_ffd61
-        - cos_phi_i * inv_sqrt_t_50166 * t_b3215 * rE_3 * inv_t_35286
-        - 2.0 * t_1026a * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_ba1fb * rE_3
-        - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * rE_3 * inv_t_35286 * t_ffd61
-        - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_t_35286 * t_ffd61
-        - 2.0 * t_04f86 * sin_phi_i * phi_d * inv_sqrt_t_50166 * t_ba1fb * inv_t_35286_sq * rE_3
-        - sin_phi_i * inv_sqrt_t_50166 * t_cb264 * rE_3 * inv_t_35286
-        - t_04f86 * t_2e782 * sin_phi_i * t_53871 * inv_t_35286_sq * rE_3 * t_ffd61
-        - cos_phi_i * inv_sqrt_t_50166 * t_ba1fb * t_dd80b * inv_t_35286
-        - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_t_35286 * t_ffd61
-        - 0.75 * cos_phi_i * t_53871_sq * t_b2edd * t_ba1fb * rE_3 * inv_t_35286
-        - 2.0 * cos_phi_i * phi_d * t_a522c * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        - t_2e782 * sin_phi_i * phi_d * t_53871 * t_ba1fb * rE_3 * inv_t_35286
-        - cos_phi_i * phi_dd * inv_sqrt_t_50166 * rE_3 * inv_t_35286 * t_ffd61
-        - 2.0 * sin_phi_i * t_56896 * t_a522c * inv_sqrt_t_50166 * inv_t_35286
-        - 2.0 * t_1026a * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * rE_3 * t_ffd61
-        - 2.0 * cos_phi_i * t_4283f * t_56896 * inv_sqrt_t_50166 * inv_t_35286
-        - t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_ba1fb * inv_t_35286_sq * rE_3;
-    let t_67f21 = 0.75 * cos_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3
-        + t_2e782 * sin_phi_i * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
-        + cos_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
-        + 0.5 * t_04f86 * cos_phi_i * t_2e782 * t_53871 * t_62df6 * rE_3
-        + t_04f86 * sin_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
-        + 0.75 * cos_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
-        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * cos_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - sin_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 2.0 * sin_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - t_04f86 * cos_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
-        - 0.5 * t_117c8 * cos_phi_i * t_2e782 * inv_sqrt_t_35286 * rE_3
-        - cos_phi_i * t_2e782 * t_53871 * t_56896 * inv_sqrt_t_35286;
-    let t_7c3f1 = 0.5 * t_2e782 * sin_phi_i * t_53871 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - cos_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286;
-    let t_7edc1 = cos_phi_i * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * rE_3;
-    let t_8b44b = cos_phi_i * phi_d * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286
-        + 2.0 * sin_phi_i * t_56896 * inv_sqrt_t_50166 * rE_3 * inv_t_35286
-        + t_1cbc9 * t_4283f * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        + inv_sqrt_t_50166 * t_ba1fb * inv_sqrt_t_35286 * t_e4c1d
-        - t_04f86 * sin_phi_i * rE_3_sq * inv_sqrt_t_50166 * inv_t_35286_sq
-        - 0.5 * t_2e782 * sin_phi_i * t_53871 * rE_3_sq * inv_t_35286
-        - 0.5 * t_04f86 * t_1cbc9 * t_62df6 * inv_sqrt_t_50166 * t_ba1fb
-        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_ba1fb * inv_sqrt_t_35286;
-    let t_ce904 = cos_phi_i * t_2e782 * phi_d * t_53871 * inv_sqrt_t_35286 * rE_3
-        + t_04f86 * sin_phi_i * t_56896 * t_62df6 * inv_sqrt_t_50166
-        + t_2e782 * sin_phi_i * t_53871 * t_56896 * inv_sqrt_t_35286
-        + t_04f86 * cos_phi_i * phi_d * t_62df6 * inv_sqrt_t_50166 * rE_3
-        + 0.5 * t_117c8 * t_2e782 * sin_phi_i * inv_sqrt_t_35286 * rE_3
-        + pre.phi_d_sq * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * sin_phi_i * t_5e21e * t_62df6 * inv_sqrt_t_50166 * rE_3
-        - cos_phi_i * phi_dd * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.75 * sin_phi_i * t_04f86_sq * inv_sqrt_t_50166 * t_b6559 * rE_3
-        - 0.5 * t_04f86 * t_2e782 * sin_phi_i * t_53871 * t_62df6 * rE_3
-        - sin_phi_i * inv_sqrt_t_50166 * t_dd80b * inv_sqrt_t_35286
-        - 2.0 * cos_phi_i * phi_d * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - 0.75 * sin_phi_i * t_53871_sq * t_b2edd * inv_sqrt_t_35286 * rE_3;
-    let t_cc5e4 = t_720c1 * t_88192 + t_6d760 * t_bd2fe + t_099d4 * t_ead61;
-    let t_49222 = t_4befa * inv_sqrt_t_35286 * rE_3
-        + t_7edc1 * inv_sqrt_t_35286 * t_ffd61
-        + t_7c3f1 * t_ba1fb * inv_sqrt_t_35286;
-    let t_7e440 = t_1cbc9 * t_3a644 * inv_sqrt_t_50166
-        + cos_phi_i * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_42576 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_865fe = t_ba1fb * t_ce904 * inv_sqrt_t_35286
-        + t_4befa * t_56896 * inv_sqrt_t_35286
-        + t_67f21 * inv_sqrt_t_35286 * t_ffd61
-        + t_7edc1 * t_a522c * inv_sqrt_t_35286
-        + t_4283f * t_7c3f1 * inv_sqrt_t_35286
-        + inv_sqrt_t_35286
+    let t_cd1c0 = w_E_1 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c
+        + sin_phi_i * phi_d * t_5d310 * inv_sqrt_t_f4f0c
+        + 0.5 * t_14cb3 * cos_phi_i * t_5d310 * t_7f866
+        + sin_phi_i * inv_sqrt_t_f4f0c * t_a6128
+        - 0.5 * w_E_1 * t_14cb3 * sin_phi_i * t_7f866
+        - cos_phi_i * inv_sqrt_t_f4f0c * t_8839f;
+    let t_f0898 = inv_sqrt_t_f4f0c * t_a6128 - 0.5 * w_E_1 * t_14cb3 * t_7f866;
+    let t_0a5d2 = t_4254b * V * p.rho * t_b55c4
+        + theta_d * sin_phi_i * t_4254b * V * t_56045 * p.rho
+        - 0.5 * theta_d * sin_phi_i * V * t_56045 * p.rho * pre.rp_sq;
+    let t_87d8e = t_def4d.powi(2) + rE_3_sq * inv_t_f4f0c;
+    let t_d6da5 = t_4254b * V * t_56045 * p.rho * t_a255d
+        + t_4254b * V * p.rho * t_e37ed
+        - 0.5 * V * t_56045 * p.rho * t_a255d * pre.rp_sq;
+    let t_406fe = 2.0 * t_cd1c0 * t_def4d
+        + 2.0 * inv_t_f4f0c * rE_3 * t_ee294
+        - t_14cb3 * rE_3_sq * inv_t_f4f0c_sq;
+    let inv_sqrt_t_87d8e = 1.0 / t_87d8e.sqrt();
+    let t_290f0 = 2.0 * inv_t_f4f0c * rE_3 * t_d907c
+        + 2.0 * rE_3_sq * t_14cb3_sq * t_c1dc4
+        + 2.0 * inv_t_f4f0c * t_ee294_sq
+        + 2.0 * t_404d2 * t_def4d
+        + 2.0 * t_cd1c0.powi(2)
+        - 4.0 * t_14cb3 * rE_3 * inv_t_f4f0c_sq * t_ee294
+        - rE_3_sq * t_51325 * inv_t_f4f0c_sq;
+    let t_406fe_sq = t_406fe.powi(2);
+    let t_a50ba = inv_sqrt_t_87d8e / t_87d8e;
+    let t_b4cb1 = inv_sqrt_t_87d8e / t_87d8e.powi(2);
+    let t_2682e = cos_phi_i * rE_3_sq * inv_t_f4f0c * inv_sqrt_t_87d8e
+        - t_5d310 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e;
+    let t_533b3 = -(sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e)
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_a2b13 = w_E_1 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
+        + rE_3_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e;
+    let t_0fdf0 = 0.5 * w_E_1 * t_14cb3 * t_406fe * t_7f866 * t_a50ba * t_def4d
+        + 0.75 * rE_3_sq * sin_phi_i * t_406fe_sq * inv_t_f4f0c * t_b4cb1
+        + w_E_1 * t_404d2 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
+        + t_5d45b * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
+        + t_14cb3 * rE_3_sq * sin_phi_i * t_406fe * t_a50ba * inv_t_f4f0c_sq
+        + 0.75 * w_E_1 * t_14cb3_sq * t_80944 * t_def4d * inv_sqrt_t_87d8e
+        + 2.0 * rE_3_sq * sin_phi_i * t_14cb3_sq * t_c1dc4 * inv_sqrt_t_87d8e
+        + 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_d907c * inv_sqrt_t_87d8e
+        + cos_phi_i * rE_3_sq * inv_t_f4f0c * phi_dd * inv_sqrt_t_87d8e
+        + 0.75 * w_E_1 * t_406fe_sq * inv_sqrt_t_f4f0c * t_b4cb1 * t_def4d
+        + 2.0 * sin_phi_i * inv_t_f4f0c * t_ee294_sq * inv_sqrt_t_87d8e
+        + 2.0 * inv_sqrt_t_f4f0c * t_a6128 * t_cd1c0 * inv_sqrt_t_87d8e
+        + 4.0 * cos_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_ee294 * inv_sqrt_t_87d8e
+        - w_E_1 * t_14cb3 * t_7f866 * t_cd1c0 * inv_sqrt_t_87d8e
+        - t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_a6128 * t_def4d
+        - 0.5 * w_E_1 * t_51325 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_290f0 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
+        - 4.0 * t_14cb3 * sin_phi_i * rE_3 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
+        - rE_3_sq * sin_phi_i * t_51325 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 0.5 * rE_3_sq * t_290f0 * sin_phi_i * inv_t_f4f0c * t_a50ba
+        - 2.0 * t_14cb3 * cos_phi_i * rE_3_sq * phi_d * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - rE_3_sq * pre.phi_d_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e
+        - w_E_1 * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_cd1c0
+        - t_14cb3 * t_7f866 * t_a6128 * t_def4d * inv_sqrt_t_87d8e
+        - 2.0 * sin_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_ee294
+        - cos_phi_i * rE_3_sq * t_406fe * inv_t_f4f0c * phi_d * t_a50ba;
+    let t_1b571 = 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_26dcd = cos_phi_i * inv_sqrt_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
+        + 0.75 * cos_phi_i * t_406fe_sq * inv_sqrt_t_f4f0c * rE_3 * t_b4cb1
+        + 0.5 * t_14cb3 * cos_phi_i * t_406fe * t_7f866 * rE_3 * t_a50ba
+        + t_14cb3 * sin_phi_i * phi_d * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        + sin_phi_i * t_406fe * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        + 0.75 * cos_phi_i * t_14cb3_sq * t_80944 * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * t_51325 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * t_290f0 * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        - sin_phi_i * phi_dd * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - t_14cb3 * cos_phi_i * t_7f866 * t_ee294 * inv_sqrt_t_87d8e
+        - cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_ee294
+        - 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
+    let t_35d38 = 0.5 * w_E_1 * cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba
+        + 0.5 * sin_phi_i * t_406fe * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba
+        + w_E_1 * t_14cb3 * cos_phi_i * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + t_14cb3 * sin_phi_i * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + w_E_1 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * inv_sqrt_t_87d8e
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_t_f4f0c * phi_d * t_5d310 * rE_3 * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_t_f4f0c * rE_3 * t_a6128 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_8839f * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_ee294 * inv_sqrt_t_87d8e;
+    let t_4fde6 = 0.5 * t_290f0 * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
+        + 0.75 * cos_phi_i * rE_3_sq * t_406fe_sq * inv_t_f4f0c * t_b4cb1
+        + t_406fe * inv_sqrt_t_f4f0c * t_8839f * t_a50ba * t_def4d
+        + 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_d907c * inv_sqrt_t_87d8e
+        + 0.5 * t_51325 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        + t_14cb3 * t_7f866 * t_8839f * t_def4d * inv_sqrt_t_87d8e
+        + t_406fe * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_cd1c0
+        + 2.0 * cos_phi_i * rE_3_sq * t_14cb3_sq * t_c1dc4 * inv_sqrt_t_87d8e
+        + 2.0 * cos_phi_i * inv_t_f4f0c * t_ee294_sq * inv_sqrt_t_87d8e
+        + t_14cb3 * t_5d310 * t_7f866 * t_cd1c0 * inv_sqrt_t_87d8e
+        + t_14cb3 * cos_phi_i * rE_3_sq * t_406fe * t_a50ba * inv_t_f4f0c_sq
+        + rE_3_sq * sin_phi_i * t_406fe * inv_t_f4f0c * phi_d * t_a50ba
+        + 2.0 * t_14cb3 * rE_3_sq * sin_phi_i * phi_d * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 0.75 * t_406fe_sq * t_5d310 * inv_sqrt_t_f4f0c * t_b4cb1 * t_def4d
+        - inv_sqrt_t_f4f0c * t_c1ee5 * t_def4d * inv_sqrt_t_87d8e
+        - 2.0 * cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_ee294
+        - 0.5 * t_14cb3 * t_406fe * t_5d310 * t_7f866 * t_a50ba * t_def4d
+        - 0.75 * t_14cb3_sq * t_5d310 * t_80944 * t_def4d * inv_sqrt_t_87d8e
+        - cos_phi_i * rE_3_sq * t_51325 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 4.0 * t_14cb3 * cos_phi_i * rE_3 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
+        - 4.0 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_ee294 * inv_sqrt_t_87d8e
+        - t_404d2 * t_5d310 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
+        - cos_phi_i * rE_3_sq * pre.phi_d_sq * inv_t_f4f0c * inv_sqrt_t_87d8e
+        - rE_3_sq * sin_phi_i * inv_t_f4f0c * phi_dd * inv_sqrt_t_87d8e
+        - 2.0 * inv_sqrt_t_f4f0c * t_8839f * t_cd1c0 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * rE_3_sq * t_290f0 * inv_t_f4f0c * t_a50ba;
+    let t_5216a = 2.0 * w_E_1 * t_14cb3 * cos_phi_i * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
+        + cos_phi_i * t_406fe * inv_t_f4f0c * phi_d * t_5d310 * rE_3 * t_a50ba
+        + pre.phi_d_sq * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e
+        + w_E_1 * cos_phi_i * t_406fe * inv_t_f4f0c * t_a50ba * t_ee294
+        + 0.5 * w_E_1 * cos_phi_i * t_290f0 * inv_t_f4f0c * rE_3 * t_a50ba
+        + cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_a6128
+        + w_E_1 * sin_phi_i * inv_t_f4f0c * phi_dd * rE_3 * inv_sqrt_t_87d8e
+        + 0.5 * t_290f0 * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba
+        + w_E_1 * cos_phi_i * pre.phi_d_sq * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        + sin_phi_i * t_406fe * inv_t_f4f0c * t_5d310 * t_a50ba * t_ee294
+        + 2.0 * t_14cb3 * cos_phi_i * rE_3 * t_a6128 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + sin_phi_i * t_51325 * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + 2.0 * w_E_1 * sin_phi_i * inv_t_f4f0c * phi_d * t_ee294 * inv_sqrt_t_87d8e
+        + 2.0 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_a6128 * inv_sqrt_t_87d8e
+        + 2.0 * t_14cb3 * cos_phi_i * phi_d * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + sin_phi_i * t_406fe * inv_t_f4f0c * t_8839f * rE_3 * t_a50ba
+        + 2.0 * t_14cb3 * sin_phi_i * t_8839f * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + w_E_1 * cos_phi_i * t_51325 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        + 2.0 * t_14cb3 * sin_phi_i * t_5d310 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
+        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
+        - 0.75 * sin_phi_i * t_406fe_sq * inv_t_f4f0c * t_5d310 * rE_3 * t_b4cb1
+        - t_14cb3 * sin_phi_i * t_406fe * t_5d310 * rE_3 * t_a50ba * inv_t_f4f0c_sq
+        - 2.0 * cos_phi_i * inv_t_f4f0c * t_a6128 * t_ee294 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_d907c * inv_sqrt_t_87d8e
+        - 2.0 * cos_phi_i * inv_t_f4f0c * phi_d * t_5d310 * t_ee294 * inv_sqrt_t_87d8e
+        - 2.0 * cos_phi_i * inv_t_f4f0c * phi_d * t_8839f * rE_3 * inv_sqrt_t_87d8e
+        - 2.0 * sin_phi_i * t_14cb3_sq * t_5d310 * rE_3 * t_c1dc4 * inv_sqrt_t_87d8e
+        - cos_phi_i * inv_t_f4f0c * phi_dd * t_5d310 * rE_3 * inv_sqrt_t_87d8e
+        - 2.0 * w_E_1 * cos_phi_i * t_14cb3_sq * rE_3 * t_c1dc4 * inv_sqrt_t_87d8e
+        - 2.0 * sin_phi_i * inv_t_f4f0c * t_8839f * t_ee294 * inv_sqrt_t_87d8e
+        - w_E_1 * sin_phi_i * t_406fe * inv_t_f4f0c * phi_d * rE_3 * t_a50ba
+        - 2.0 * w_E_1 * t_14cb3 * sin_phi_i * phi_d * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - w_E_1 * t_14cb3 * cos_phi_i * t_406fe * rE_3 * t_a50ba * inv_t_f4f0c_sq
+        - sin_phi_i * inv_t_f4f0c * rE_3 * t_c1ee5 * inv_sqrt_t_87d8e
+        - 0.75 * w_E_1 * cos_phi_i * t_406fe_sq * inv_t_f4f0c * rE_3 * t_b4cb1
+        - cos_phi_i * inv_t_f4f0c * t_5d45b * rE_3 * inv_sqrt_t_87d8e;
+    let t_6fb00 = t_14cb3 * cos_phi_i * phi_d * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        + pre.phi_d_sq * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        + t_14cb3 * sin_phi_i * t_7f866 * t_ee294 * inv_sqrt_t_87d8e
+        + 0.5 * t_290f0 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        + sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_ee294
+        + 0.5 * sin_phi_i * t_51325 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        + cos_phi_i * t_406fe * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
+        - 0.5 * t_14cb3 * sin_phi_i * t_406fe * t_7f866 * rE_3 * t_a50ba
+        - 0.75 * sin_phi_i * t_406fe_sq * inv_sqrt_t_f4f0c * rE_3 * t_b4cb1
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
+        - cos_phi_i * phi_dd * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - 2.0 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - 0.75 * sin_phi_i * t_14cb3_sq * t_80944 * rE_3 * inv_sqrt_t_87d8e;
+    let t_762bd = 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
+        + w_E_1 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
+        + inv_sqrt_t_f4f0c * t_a6128 * t_def4d * inv_sqrt_t_87d8e
+        + cos_phi_i * rE_3_sq * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
+        - 0.5 * rE_3_sq * sin_phi_i * t_406fe * inv_t_f4f0c * t_a50ba
+        - t_14cb3 * rE_3_sq * sin_phi_i * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_14cb3 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_def4d;
+    let t_83fb9 = t_cd1c0 * inv_sqrt_t_87d8e - 0.5 * t_406fe * t_a50ba * t_def4d;
+    let t_85a57 = 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
+        + 0.5 * t_406fe * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
+        + 0.5 * t_14cb3 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
+        - t_5d310 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
+        - rE_3_sq * sin_phi_i * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
+        - t_14cb3 * cos_phi_i * rE_3_sq * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
+        - inv_sqrt_t_f4f0c * t_8839f * t_def4d * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * rE_3_sq * t_406fe * inv_t_f4f0c * t_a50ba;
+    let t_e9ca4 = cos_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
+        - 0.5 * t_14cb3 * cos_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba;
+    let t_adb4f = t_a2b13 * t_c3255 + t_2682e * t_f0898 + t_07ef0 * t_533b3;
+    let t_25845 = t_533b3
+            * (0.75 * t_14cb3_sq * t_80944 * rE_3
+                + inv_sqrt_t_f4f0c * t_d907c
+                - 0.5 * t_51325 * t_7f866 * rE_3
+                - t_14cb3 * t_7f866 * t_ee294)
+        + t_85a57 * t_f0898
+        + t_2682e
+            * (0.75 * w_E_1 * t_14cb3_sq * t_80944
+                + t_5d45b * inv_sqrt_t_f4f0c
+                - 0.5 * w_E_1 * t_51325 * t_7f866
+                - t_14cb3 * t_7f866 * t_a6128)
+        + t_762bd * t_c3255
+        + t_07ef0 * t_35d38
+        + (inv_sqrt_t_f4f0c * t_c1ee5
+                + 0.75 * t_14cb3_sq * t_5d310 * t_80944
+                - 0.5 * t_51325 * t_5d310 * t_7f866
+                - t_14cb3 * t_7f866 * t_8839f)
+            * t_a2b13;
+    let t_5d472 = cos_phi_i * inv_sqrt_t_f4f0c * t_762bd * rE_3 * inv_sqrt_t_87d8e
+        + t_35d38 * t_def4d * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * inv_sqrt_t_87d8e;
+    let t_74d3f = inv_sqrt_t_f4f0c * t_8839f * t_e9ca4
+        + inv_sqrt_t_f4f0c
             * rE_3
-            * (inv_sqrt_t_50166 * t_d66ea
-                + 0.75 * t_1cbc9 * t_53871_sq * t_b2edd
-                - t_2e782 * t_53871 * t_e4c1d
-                - 0.5 * t_117c8 * t_1cbc9 * t_2e782)
-        - 0.5 * t_04f86 * t_62df6 * t_7edc1 * t_ffd61
-        - 0.5 * t_04f86 * t_62df6 * t_7c3f1 * t_ba1fb
-        - 0.5 * t_04f86 * t_4befa * t_62df6 * rE_3;
-    let t_8aaec = t_6d760 * t_8b44b
-        + t_720c1
-            * (t_dd80b * inv_sqrt_t_35286
-                + 0.75 * t_04f86_sq * t_b6559 * rE_3
-                - 0.5 * t_5e21e * t_62df6 * rE_3
-                - t_04f86 * t_56896 * t_62df6)
-        + t_099d4
-            * (t_b3215 * inv_sqrt_t_35286
-                + 0.75 * t_04f86_sq * t_b6559 * t_ba1fb
-                - t_04f86 * t_4283f * t_62df6
-                - 0.5 * t_5e21e * t_62df6 * t_ba1fb)
-        + t_3a644 * t_88192
-        + (t_cb264 * inv_sqrt_t_35286
-                + 0.75 * t_04f86_sq * t_b6559 * t_ffd61
-                - t_04f86 * t_62df6 * t_a522c
-                - 0.5 * t_5e21e * t_62df6 * t_ffd61)
-            * t_bd2fe
-        + t_42576 * t_ead61;
-    let t_db5fa = cos_phi_i * t_44996 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        + 0.5 * t_04f86 * sin_phi_i * t_42576 * t_62df6 * inv_sqrt_t_50166 * rE_3
-        + t_3a644 * inv_sqrt_t_50166 * t_e4c1d
-        + t_1cbc9 * t_60ab0 * inv_sqrt_t_50166
-        + cos_phi_i * t_56896 * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        + 0.5 * t_2e782 * sin_phi_i * t_42576 * t_53871 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * phi_d * t_8b44b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * t_8b44b * inv_sqrt_t_35286 * rE_3
-        - t_01d91 * sin_phi_i * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_42576 * t_56896 * inv_sqrt_t_50166 * inv_sqrt_t_35286
-        - cos_phi_i * t_42576 * phi_d * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * t_8b44b * inv_sqrt_t_50166 * rE_3
-        - 0.5 * t_1cbc9 * t_2e782 * t_3a644 * t_53871;
-    let t_4753e = t_865fe * t_bd2fe
-        + cos_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
-        + t_49222 * t_8b44b
-        + t_7e440 * t_a522c * inv_sqrt_t_35286
-        + t_db5fa * inv_sqrt_t_35286 * t_ffd61
-        + cos_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * cos_phi_i * t_62df6 * inv_sqrt_t_50166 * t_cc5e4 * rE_3
-        - sin_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
-        - 0.5 * t_04f86 * t_62df6 * t_7e440 * t_ffd61
-        - 0.5 * cos_phi_i * t_2e782 * t_53871 * t_cc5e4 * inv_sqrt_t_35286 * rE_3;
-    let t_60e71 = t_56896 * t_7e440 * inv_sqrt_t_35286
-        + t_1cbc9 * t_8aaec * inv_sqrt_t_50166
-        + t_db5fa * inv_sqrt_t_35286 * rE_3
-        + t_720c1 * t_865fe
-        + t_3a644 * t_49222
-        + inv_sqrt_t_50166 * t_cc5e4 * t_e4c1d
-        - 0.5 * t_04f86 * t_62df6 * t_7e440 * rE_3
-        - 0.5 * t_1cbc9 * t_2e782 * t_53871 * t_cc5e4;
-    let t_7e8c7 = t_ba1fb * t_db5fa * inv_sqrt_t_35286
-        + t_4283f * t_7e440 * inv_sqrt_t_35286
-        + t_099d4 * t_865fe
-        + 0.5 * t_2e782 * sin_phi_i * t_53871 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
-        + t_42576 * t_49222
-        + 0.5 * t_04f86 * sin_phi_i * t_62df6 * inv_sqrt_t_50166 * t_cc5e4 * rE_3
-        - 0.5 * t_04f86 * t_62df6 * t_7e440 * t_ba1fb
-        - cos_phi_i * phi_d * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286 * rE_3
-        - sin_phi_i * t_56896 * inv_sqrt_t_50166 * t_cc5e4 * inv_sqrt_t_35286
-        - sin_phi_i * t_8aaec * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3;
-    let t_f436e = t_7e8c7 * t_ba1fb * inv_sqrt_t_35286
-        + t_60e71 * inv_sqrt_t_35286 * rE_3
-        + t_4753e * inv_sqrt_t_35286 * t_ffd61;
-    let t_48d4e = t_7e440 * t_cc5e4 * p.ICR33
-        + p.ICR11 * (t_60e71 * t_720c1 + t_099d4 * t_7e8c7 + t_4753e * t_bd2fe)
-        - t_7e440 * p.ICR11 * t_cc5e4;
-    let t_72b9b = (t_1cbc9 * t_60e71 * inv_sqrt_t_50166
-                + cos_phi_i * t_4753e * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-                - sin_phi_i * t_7e8c7 * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3)
+            * (t_404d2 * inv_sqrt_t_87d8e
+                + 0.75 * t_406fe_sq * t_b4cb1 * t_def4d
+                - t_406fe * t_a50ba * t_cd1c0
+                - 0.5 * t_290f0 * t_a50ba * t_def4d)
+        + t_26dcd * t_5d310 * inv_sqrt_t_f4f0c
+        + t_1b571 * inv_sqrt_t_f4f0c * t_a6128
+        + inv_sqrt_t_f4f0c * t_83fb9 * t_ee294
+        + w_E_1 * t_6fb00 * inv_sqrt_t_f4f0c
+        - 0.5 * t_14cb3 * t_7f866 * t_83fb9 * rE_3
+        - 0.5 * w_E_1 * t_14cb3 * t_1b571 * t_7f866
+        - 0.5 * t_14cb3 * t_5d310 * t_7f866 * t_e9ca4;
+    let t_d22ef = t_35d38 * t_cd1c0 * inv_sqrt_t_87d8e
+        + t_5216a * t_def4d * inv_sqrt_t_87d8e
+        + cos_phi_i * inv_sqrt_t_f4f0c * t_762bd * t_ee294 * inv_sqrt_t_87d8e
+        + t_0fdf0 * cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * t_85a57 * rE_3 * inv_sqrt_t_87d8e
+        + 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * t_a50ba
+        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_762bd * rE_3 * t_a50ba
+        - 0.5 * t_14cb3 * cos_phi_i * t_762bd * t_7f866 * rE_3 * inv_sqrt_t_87d8e
+        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_85a57 * t_ee294 * inv_sqrt_t_87d8e
+        - sin_phi_i * t_4fde6 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * t_35d38 * t_406fe * t_a50ba * t_def4d
+        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_762bd * rE_3 * inv_sqrt_t_87d8e;
+    let t_f37af = inv_sqrt_t_f4f0c * t_83fb9 * rE_3
+        + t_5d310 * inv_sqrt_t_f4f0c * t_e9ca4
+        + w_E_1 * t_1b571 * inv_sqrt_t_f4f0c;
+    let t_02815 = t_5d472 * inv_sqrt_t_f4f0c * t_a6128
+        + t_85a57 * t_f37af
+        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * rE_3 * t_adb4f * inv_sqrt_t_87d8e
+        + w_E_1 * inv_sqrt_t_f4f0c * t_d22ef
+        + t_2682e * t_74d3f
+        + 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_adb4f
+        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e
+        - 0.5 * w_E_1 * t_14cb3 * t_5d472 * t_7f866
+        - t_25845 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - sin_phi_i * inv_sqrt_t_f4f0c * t_adb4f * t_ee294 * inv_sqrt_t_87d8e;
+    let t_f45f7 = t_762bd * t_f37af
+        + t_5d310 * inv_sqrt_t_f4f0c * t_d22ef
+        + cos_phi_i * inv_sqrt_t_f4f0c * t_adb4f * t_ee294 * inv_sqrt_t_87d8e
+        + t_5d472 * inv_sqrt_t_f4f0c * t_8839f
+        + t_74d3f * t_a2b13
+        + cos_phi_i * t_25845 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_adb4f
+        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e
+        - 0.5 * t_14cb3 * cos_phi_i * t_7f866 * rE_3 * t_adb4f * inv_sqrt_t_87d8e
+        - 0.5 * t_14cb3 * t_5d310 * t_5d472 * t_7f866;
+    let t_f89cd = t_35d38 * t_f37af
+        + t_533b3 * t_74d3f
+        + t_adb4f * t_cd1c0 * inv_sqrt_t_87d8e
+        + inv_sqrt_t_f4f0c * rE_3 * t_d22ef
+        + t_25845 * t_def4d * inv_sqrt_t_87d8e
+        + t_5d472 * inv_sqrt_t_f4f0c * t_ee294
+        - 0.5 * t_406fe * t_a50ba * t_adb4f * t_def4d
+        - 0.5 * t_14cb3 * t_5d472 * t_7f866 * rE_3;
+    let t_06ee7 = t_5d310 * inv_sqrt_t_f4f0c * t_f45f7
+        + t_02815 * w_E_1 * inv_sqrt_t_f4f0c
+        + inv_sqrt_t_f4f0c * rE_3 * t_f89cd;
+    let t_5c177 = t_5d472 * p.ICR11 * t_f37af
+        + (t_def4d * inv_sqrt_t_87d8e * t_f89cd
+                + cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e * t_f45f7
+                - t_02815 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e)
             * p.ICR11
-        + t_49222 * t_7e440 * p.ICR11
-        - t_49222 * t_7e440 * p.ICR33;
+        - t_5d472 * p.ICR33 * t_f37af;
+    let t_99c95 = t_5d472 * t_adb4f * p.ICR33
+        + p.ICR11 * (t_a2b13 * t_f45f7 + t_533b3 * t_f89cd + t_02815 * t_2682e)
+        - t_5d472 * p.ICR11 * t_adb4f;
     crate::MemberIReactions {
         A_port,
         t_db4eb: 1.0 / A_port.max(1e-6),
         t_177df: cos_phi_i,
         t_3678c: sin_phi_i,
-        t_ba1fb,
+        w_E_1,
+        t_41c7c: t_8d65b + pre.t_918ca + t_ec9f7,
         t_cbce5: pre.t_1b855
             + t_23c36
             + pre.t_61c5e
@@ -1065,46 +1319,11 @@ pub fn member_i_reactions(
         t_f819c: t_8d65b + t_ec9f7,
         t_08e7a,
         t_a1fa9,
-        rE_3,
-        t_ffd61,
         t_a5559: p.Ac * pre.t_467e2 * pre.cos_theta * t_a1fa9
             + p.Ac * pre.t_803d9 * pre.sin_theta * t_a1fa9,
-        V,
         t_12594: p.p_case - P_port,
-        t_7577a: t_08e7a
-                * p.Ac
-                * pre.cos_theta
-                * (pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_f5c5d)
-            + t_08e7a
-                * p.Ac
-                * (pre.t_0c759 + t_a5ead + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
-                * pre.sin_theta,
-        t_ee3ee: t_068af
-            + t_2d90d
-            + t_30fc2
-            + t_423ff
-            + t_4b8d6
-            + pre.t_516af
-            + t_5fbef
-            + pre.t_65bd2
-            + t_6c567
-            + t_7f64d
-            + t_82804
-            + pre.t_89882
-            + pre.t_eeaca,
-        t_fe2f1: t_03c3d
-            + pre.t_04d43
-            + pre.t_0b571
-            + t_1215e
-            + t_23c36
-            + t_458d4
-            + t_5592b
-            + pre.t_6e161
-            + t_8f273
-            + t_906ec
-            + t_912ac
-            + t_a0d60
-            + pre.t_f62db,
+        t_5d310,
+        rE_3,
         t_3d04f: -(cos_phi_i * t_3020d * pre.sin_theta)
             - pre.cos_theta * p.Ip33 * t_c2fa7
             - sin_phi_i * pre.sin_theta * t_b70fa,
@@ -1112,61 +1331,107 @@ pub fn member_i_reactions(
             - sin_phi_i * pre.cos_theta * t_b70fa
             - cos_phi_i * t_3020d * pre.cos_theta,
         t_d1c00: t_3020d * sin_phi_i - cos_phi_i * t_b70fa,
-        t_e04d0: inv_sqrt_t_35286,
-        t_04e38,
-        u_rod_1,
-        t_1e9c5,
-        t_2545b,
-        t_58a47,
-        u_rod_2,
+        V,
+        t_6abfc: t_08e7a
+                * p.Ac
+                * (pre.t_0c759 + pre.e_barrel_3 + t_61c10 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
+                * pre.sin_theta
+            + t_08e7a
+                * p.Ac
+                * pre.cos_theta
+                * (pre.e_barrel_2 + pre.t_46dc1 + pre.t_68dc4 + t_75186 + pre.t_9d879 + pre.rI_2),
+        t_97cc8: t_068af
+            + t_28919
+            + t_30fc2
+            + t_423ff
+            + t_46856
+            + pre.t_516af
+            + pre.t_65bd2
+            + t_6c567
+            + t_7f64d
+            + pre.t_89882
+            + t_8db9a
+            + pre.t_b8851
+            + pre.t_eeaca
+            + t_fa082,
+        t_98993: pre.t_04d43
+            + pre.t_0b571
+            + t_18f95
+            + t_23c36
+            + t_4c03e
+            + pre.t_59925
+            + pre.t_6e161
+            + t_8762b
+            + t_8f273
+            + t_906ec
+            + t_912ac
+            + t_a0d60
+            + t_a5ad2
+            + pre.t_f62db,
+        t_72557: inv_sqrt_t_f4f0c,
+        t_20af9,
         u_rod_3,
-        t_b875a,
-        t_e0c20,
-        t_1e3e5: t_2545b + rB_1 - sin_phi_i * p.r,
-        t_204c8: t_17061 + t_1e9c5 + rE_1,
-        t_3be70: rB_2
-            + cos_phi_i * pre.cos_theta * p.r
-            + pre.sin_theta * t_d40af
-            + pre.t_a35d5
-            + t_e0c20,
-        t_43ff2: t_04e38 + pre.t_0c759 + p.Ry + p.Lis + t_882ec + t_a5ead,
-        t_d6be0: pre.minus_Lis
-            + t_58a47
+        u_rod_1,
+        t_7aef8,
+        t_88270,
+        t_8bb80,
+        t_c8ca5,
+        t_ca1cb,
+        u_rod_2,
+        t_32f74: t_17061 + pre.t_84dc6 + port_1 + t_ca1cb + pre.e_barrel_1,
+        t_35246: pre.e_flange_1 + sin_phi_i * p.R + pre.t_6d9e7 + t_7aef8 - sin_phi_i * p.r,
+        t_74ad3: Q_port.powi(2),
+        t_7d92b: pre.t_0c759 + t_20af9 + pre.e_barrel_3 + p.Ry + t_61c10 + p.Lis + t_882ec,
+        t_936c3: pre.minus_Lis
+            + pre.t_584a1
             + pre.t_761dc
             + cos_phi_i * pre.sin_theta * p.r
+            + t_88270
             + pre.minus_Ry
-            - pre.cos_theta * t_d40af,
-        t_e76e8: t_5e0fe + t_7ecf0 + t_b875a + pre.rI_2 + t_f5c5d,
-        t_7f890,
-        t_80bdc: 0.75 * t_04f86_sq * p.rCR * t_b6559 * rE_3
-            + p.rCR * t_dd80b * inv_sqrt_t_35286
-            - t_04f86 * t_56896 * t_62df6 * p.rCR
-            - 0.5 * t_5e21e * t_62df6 * p.rCR * rE_3,
-        t_d528c,
-        t_74ad3: Q_port.powi(2),
-        t_481b3: sin_phi_i * t_88645 - cos_phi_i * t_7eda6,
-        t_4b66c: -(0.5 * pre.cos_theta * p.rho * t_c2fa7 * V * pre.rp_sq)
-            - cos_phi_i * t_88645 * pre.sin_theta
-            - sin_phi_i * t_7eda6 * pre.sin_theta,
-        t_ad09c: 0.5 * pre.sin_theta * p.rho * t_c2fa7 * V * pre.rp_sq
-            - cos_phi_i * pre.cos_theta * t_88645
-            - sin_phi_i * pre.cos_theta * t_7eda6,
-        t_9c40f: -(t_48d4e * t_720c1)
-            - p.ICR33 * inv_sqrt_t_35286 * rE_3 * t_f436e
-            - t_1cbc9 * t_72b9b * inv_sqrt_t_50166,
-        t_ae257: sin_phi_i * t_72b9b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3
-            - t_ba1fb * p.ICR33 * inv_sqrt_t_35286 * t_f436e
-            - t_099d4 * t_48d4e,
-        t_f9729: -(p.ICR33 * inv_sqrt_t_35286 * t_f436e * t_ffd61)
-            - t_48d4e * t_bd2fe
-            - cos_phi_i * t_72b9b * inv_sqrt_t_50166 * inv_sqrt_t_35286 * rE_3,
+            - pre.cos_theta * s_E,
+        t_9cec0: pre.e_barrel_2
+            + t_5e0fe
+            + t_75186
+            + t_7ecf0
+            + t_c8ca5
+            + pre.t_c999f
+            + pre.rI_2,
+        t_dc5fe: pre.e_flange_2
+            + s_E * pre.sin_theta
+            + cos_phi_i * pre.cos_theta * p.r
+            + t_8bb80
+            + pre.t_953fd
+            + pre.t_a35d5
+            - cos_phi_i * p.R,
+        t_1fa30: 0.75 * t_14cb3_sq * p.rCR * t_80944 * rE_3
+            + p.rCR * inv_sqrt_t_f4f0c * t_d907c
+            - 0.5 * t_51325 * p.rCR * t_7f866 * rE_3
+            - t_14cb3 * p.rCR * t_7f866 * t_ee294,
+        t_82901,
+        t_c8bc0,
+        t_de78f: sin_phi_i * t_d6da5 - t_0a5d2 * cos_phi_i,
+        t_e56c2: 0.5 * V * pre.sin_theta * p.rho * t_c2fa7 * pre.rp_sq
+            - t_0a5d2 * sin_phi_i * pre.cos_theta
+            - cos_phi_i * pre.cos_theta * t_d6da5,
+        t_eafdd: -(0.5 * V * pre.cos_theta * p.rho * t_c2fa7 * pre.rp_sq)
+            - t_0a5d2 * sin_phi_i * pre.sin_theta
+            - cos_phi_i * pre.sin_theta * t_d6da5,
+        t_20edc: -(cos_phi_i * t_5c177 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e)
+            - t_99c95 * t_a2b13
+            - t_06ee7 * t_5d310 * inv_sqrt_t_f4f0c * p.ICR33,
+        t_8ae44: sin_phi_i * t_5c177 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
+            - t_2682e * t_99c95
+            - w_E_1 * t_06ee7 * inv_sqrt_t_f4f0c * p.ICR33,
+        t_eed50: -(t_5c177 * t_def4d * inv_sqrt_t_87d8e)
+            - t_533b3 * t_99c95
+            - t_06ee7 * inv_sqrt_t_f4f0c * rE_3 * p.ICR33,
     }
 }
 /// Stage `prelude_i_dynamics`, one of the family over `i`.
 ///
 /// What the members' dynamics share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_dynamics`. Operations: 286.
+/// From `family i / stage prelude_i_dynamics`. Operations: 577.
 #[must_use]
 pub fn prelude_i_dynamics(
     p: &crate::Params,
@@ -1176,24 +1441,30 @@ pub fn prelude_i_dynamics(
 ) -> crate::PreludeIDynamics {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let inv_N = 1.0 / p.N;
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
     let inv_Mos = 1.0 / p.Mos;
     let minus_PlossL = -p.PlossL;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
     let t_78ff9 = p.shaft_unbalance_phase.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
     let sin_theta = theta.sin();
     let t_97fa5 = p.shaft_unbalance_phase.sin();
     let inv_MMS = 1.0 / p.MMS;
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let t_c3f30 = p.barrel_unbalance_phase.cos();
     let R_sq = p.R.powi(2);
     let t_e2edd = p.barrel_unbalance_phase.sin();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rp_sq = p.rp.powi(2);
     let minus_p_case = -p.p_case;
     let r_sq = p.r.powi(2);
@@ -1215,11 +1486,57 @@ pub fn prelude_i_dynamics(
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_1c73e = cos_theta * cos_phi * t_c3f30 - cos_theta * sin_phi * t_e2edd;
     let t_218a8 = cos_theta * sin_phi * t_c3f30 + cos_theta * cos_phi * t_e2edd;
+    let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
+    let t_608bd = -(sin_ecc_barrel_phase * sin_theta * cos_phi) - sin_phi * sin_theta * cos_ecc_barrel_phase;
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_828e6 = -(sin_theta * cos_phi * t_e2edd) - sin_phi * sin_theta * t_c3f30;
+    let t_864f6 = sin_theta * cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi * sin_theta;
+    let t_909da = phi_dd * cos_ecc_flange_phase * cos_phi
+        - phi_d_sq * sin_ecc_flange_phase * cos_phi
+        - phi_d_sq * cos_ecc_flange_phase * sin_phi
+        - phi_dd * sin_phi * sin_ecc_flange_phase;
+    let t_a6a83 = -(sin_phi * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * cos_phi;
     let t_a8240 = p.r - p.R * cos_theta;
+    let t_b0940 = -(cos_ecc_flange_phase * sin_phi) - sin_ecc_flange_phase * cos_phi;
+    let t_b0c54 = sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase;
+    let t_b78b2 = 2.0 * theta_d * phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+        + sin_ecc_barrel_phase * cos_theta * cos_phi * theta_dd
+        + cos_theta * sin_phi * cos_ecc_barrel_phase * theta_dd
+        + phi_dd * sin_theta * cos_phi * cos_ecc_barrel_phase
+        - phi_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi
+        - theta_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * phi_d_sq * sin_theta * cos_phi
+        - 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * cos_theta * sin_phi
+        - sin_ecc_barrel_phase * phi_dd * sin_phi * sin_theta;
+    let t_bc067 = phi_dd * cos_theta * cos_phi * cos_ecc_barrel_phase
+        + 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * sin_phi * sin_theta
+        - sin_ecc_barrel_phase * sin_theta * cos_phi * theta_dd
+        - phi_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi
+        - sin_phi * sin_theta * cos_ecc_barrel_phase * theta_dd
+        - theta_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * phi_dd * cos_theta * sin_phi
+        - sin_ecc_barrel_phase * phi_d_sq * cos_theta * cos_phi
+        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase;
+    let t_c6d21 = phi_d_sq * sin_phi * sin_ecc_flange_phase
+        - phi_dd * sin_ecc_flange_phase * cos_phi
+        - phi_d_sq * cos_ecc_flange_phase * cos_phi
+        - phi_dd * cos_ecc_flange_phase * sin_phi;
     let t_cd1ca = sin_theta * cos_phi * t_c3f30 - sin_phi * sin_theta * t_e2edd;
+    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
+    let t_e8855 = cos_theta * cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * cos_theta * sin_phi;
+    let e_flange_2 = p.ecc_flange * t_e24f0;
+    let e_barrel_2 = p.ecc_barrel * t_b0c54;
+    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
+    let e_flange_1 = t_32e8f * p.ecc_flange;
+    let t_bc2f0 = p.ecc_barrel
+        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
+            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -1249,7 +1566,7 @@ pub fn prelude_i_dynamics(
     crate::PreludeIDynamics {
         inv_N,
         theta_d_sq,
-        phi_d_sq: phi_d.powi(2),
+        phi_d_sq,
         inv_Mos,
         inv_Ac_sq: 1.0 / p.Ac.powi(2),
         minus_PlossL,
@@ -1258,6 +1575,7 @@ pub fn prelude_i_dynamics(
         cos_theta,
         minus_p_vap: -p.p_vap,
         sin_theta,
+        t_b58f3: p.ecc_barrel + p.ecc_flange,
         inv_dp_vap: 1.0 / p.dp_vap,
         minus_Ry: -p.Ry,
         R_sq,
@@ -1336,14 +1654,52 @@ pub fn prelude_i_dynamics(
         t_0b61e: -(inv_Mos
             * (sin_phi * sin_theta * t_c3f30 + sin_theta * cos_phi * t_e2edd)
             * p.barrel_unbalance),
+        e_flange_2,
+        e_barrel_2,
         t_178d2: -(p.shaft_unbalance * inv_MMS * (-(t_97fa5 * cos_phi) - t_78ff9 * sin_phi)),
+        t_2e69a: -(p.ecc_barrel * t_608bd),
         t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
+        t_35f1c: t_909da * p.ecc_flange,
+        t_39c92: p.ecc_barrel
+            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
+                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta),
+        t_3c8eb: -((phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
+        e_barrel_3,
+        e_flange_1,
+        t_59925: p.ecc_barrel * t_bc067,
+        t_64963: -(t_909da * p.ecc_flange),
         t_67500: -(inv_Mos * p.barrel_unbalance * t_cd1ca),
+        t_6d8a5: p.ecc_barrel * t_a6a83,
         t_7e8ef: -(t_1c73e * inv_Mos * p.barrel_unbalance),
+        t_84dc6: -(t_32e8f * p.ecc_flange),
+        t_8e7bc: t_c6d21 * p.ecc_flange,
+        t_918ca: p.ecc_barrel
+            * (sin_ecc_barrel_phase * phi_d_sq * sin_phi
+                - phi_dd * sin_phi * cos_ecc_barrel_phase
+                - phi_d_sq * cos_phi * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * phi_dd * cos_phi),
+        t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
+        t_953fd: -(p.ecc_barrel * t_b0c54),
+        t_9a248: p.ecc_barrel * t_864f6,
         t_9a937: -(t_218a8 * inv_Mos * p.barrel_unbalance),
+        t_9f9b9: p.ecc_barrel * t_608bd,
+        t_a5a31: -(p.ecc_barrel * t_a6a83),
+        t_a7cba: -(p.ecc_barrel * t_e8855),
         t_a90c1: -(inv_Mos * p.barrel_unbalance * (-(cos_phi * t_e2edd) - sin_phi * t_c3f30)),
+        t_af328: t_b0940 * p.ecc_flange,
+        t_b8851: p.ecc_barrel * t_b78b2,
+        t_bc2f0,
+        t_c5e6b: -(t_b0940 * p.ecc_flange),
+        t_c999f: -(p.ecc_flange * t_e24f0),
+        e_barrel_1,
         t_d6104: -((cos_phi * t_c3f30 - sin_phi * t_e2edd) * inv_Mos * p.barrel_unbalance),
+        t_d9276: -(p.ecc_barrel * t_864f6),
         t_f7486: -(inv_Mos * t_828e6 * p.barrel_unbalance),
+        t_f7dbb: -(t_c6d21 * p.ecc_flange),
+        t_fa4d0: p.ecc_barrel * t_e8855,
+        t_fcc64: p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase),
         t_3d10e: t_218a8 * inv_Mos * p.barrel_unbalance - p.rOSz * sin_theta,
         P_L,
         P_H,

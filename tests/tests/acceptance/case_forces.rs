@@ -279,3 +279,70 @@ fn a_static_unbalance_adds_m_e_w2_turning_with_its_rotor() {
         }
     }
 }
+
+/// An eccentric pitch circle of the flange's rod balls breaks the pump's symmetry:
+/// every rod keeps its length (the parameter loader checks the model's closures over
+/// the whole range), the pistons' strokes differ from each other's by the shift of
+/// their phase, and the thrust bearing carries shaft order 1 and the sidebands 9 ± 1
+/// that the symmetric pump has not (held sides, started periodic: 3.6e-5 of order 9).
+#[test]
+fn an_eccentric_flange_makes_the_pistons_unequal_and_shaft_order_one() {
+    let p = bentaxis::model::params::load_with(None, &[], |p| {
+        p.ecc_flange = 1e-4;
+        p.ecc_flange_phase = 0.3;
+        p.p_discharge = 25e6;
+        p.p_suction = 1.5e6;
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    let stroke = |i: usize, phi: f64| {
+        let q = generated::Coords::from_values(&[[phi, 157.0, 0.0], [0.5, 0.0, 0.0]]);
+        bentaxis_tests::scalar(bentaxis_tests::output(&p, "stroke", &q, i))
+    };
+    let shift = std::f64::consts::TAU / 9.0;
+    let mut unequal = 0.0_f64;
+    for k in 0..36 {
+        let phi = k as f64 * 0.17;
+        for i in 2..=9 {
+            unequal = unequal.max((stroke(i, phi) - stroke(1, phi + (i - 1) as f64 * shift)).abs());
+        }
+    }
+    assert!(
+        unequal > 1e-6 && unequal < 1e-3,
+        "strokes differ by {unequal} m"
+    );
+    let drives = Drives::parse("1500", "30").unwrap();
+    let opts = Options {
+        start: bentaxis::run::simulate::Start::Periodic,
+        ..Options::default()
+    };
+    let r = simulate(
+        &p,
+        &drives,
+        0.12,
+        10_000.0,
+        &opts,
+        Externs::for_model(&p),
+        &|_| {},
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let analysis = bentaxis::analysis::summary::Analysis {
+        skip: 0,
+        ..Default::default()
+    };
+    let (_, table) = bentaxis::analysis::summary::column_harmonics(&r, &analysis).unwrap();
+    let thrust = &table[r.column("f_thrust_a3_n").unwrap()];
+    let at = |k: usize| thrust[k].amplitude;
+    assert!(
+        at(1) > 1e-3 * at(9),
+        "order 1 {} against order 9 {}",
+        at(1),
+        at(9)
+    );
+    assert!(
+        at(8).min(at(10)) > 3e-4 * at(9),
+        "9 ± 1: {} {} against {}",
+        at(8),
+        at(10),
+        at(9)
+    );
+}
