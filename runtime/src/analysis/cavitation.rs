@@ -47,11 +47,14 @@ pub struct Cylinder {
 /// The figures of the series `gas[i]` and `vapour[i]` of each cylinder `i`, sampled at
 /// `time` with the shaft at `phi`.
 pub fn of(time: &[f64], phi: &[f64], gas: &[Vec<f64>], vapour: &[Vec<f64>]) -> Cavitation {
-    let turn = |k: usize| ((phi[k] - phi[0]).abs() / std::f64::consts::TAU).floor() as usize;
-    let revolutions = time.len().checked_sub(1).map_or(0, |last| turn(last) + 1);
+    // Each sample's revolution, counted once for every cylinder's two series.
+    let turn: Vec<usize> = phi
+        .iter()
+        .map(|a| ((a - phi[0]).abs() / std::f64::consts::TAU).floor() as usize)
+        .collect();
+    let revolutions = turn.last().map_or(0, |last| last + 1);
     let mut from = vec![f64::NAN; revolutions];
-    for k in 0..time.len() {
-        let r = turn(k);
+    for (k, &r) in turn.iter().enumerate() {
         if from[r].is_nan() {
             from[r] = time[k] - time[0];
         }
@@ -59,12 +62,11 @@ pub fn of(time: &[f64], phi: &[f64], gas: &[Vec<f64>], vapour: &[Vec<f64>]) -> C
     let per_revolution = |x: &[f64]| {
         let mut longest = vec![0.0; revolutions];
         let mut most = vec![0.0_f64; revolutions];
-        for (k, &v) in x.iter().enumerate() {
-            let r = turn(k);
+        for (&v, &r) in x.iter().zip(&turn) {
             most[r] = most[r].max(v);
         }
         for k in 1..x.len() {
-            longest[turn(k)] += above(x[k - 1], x[k]) * (time[k] - time[k - 1]);
+            longest[turn[k]] += above(x[k - 1], x[k]) * (time[k] - time[k - 1]);
         }
         (longest, most)
     };

@@ -683,6 +683,12 @@ fn held_sides_make_a_limit_cycle() {
     assert!(thrust[1].amplitude > 1e-3 * thrust[9].amplitude);
 }
 
+/// The oil's dynamic viscosity by the seed's law (3.4), ν = 92.31 e^(−0.025 T[°C])
+/// mm²/s, written here afresh rather than read from the derived `nu_oil`.
+fn viscosity(p: &Params) -> f64 {
+    p.rho * 92.31e-6 * (-0.025 * (p.T_oil - 273.15)).exp()
+}
+
 /// The laminar gaps (`leakage_gaps = 1`) on sealed ports and the pure liquid, so that
 /// every flow is a gap's.
 fn gaps(changes: &[(&str, f64)]) -> Params {
@@ -705,7 +711,7 @@ fn a_pistons_annulus_leaks_by_hagen_poiseuille_and_drags_its_oil() {
         1e-8,
         ports(|_| 0.0, |_| 0.0),
     );
-    let mu = p.rho * 92.31e-6 * (-0.025 * (p.T_oil - 273.15)).exp();
+    let mu = viscosity(&p);
     let pi = std::f64::consts::PI;
     let k = pi * p.rp * p.h_bore.powi(3) * (1.0 + 1.5 * p.ecc_bore.powi(2)) / (6.0 * mu * p.L_bore);
     let mut dragged = 0.0_f64;
@@ -770,7 +776,7 @@ fn the_valve_plates_lands_leak_radially_from_the_kidneys() {
         1e-10,
         ports(|_| 0.0, |_| 0.0),
     );
-    let mu = p.rho * 92.31e-6 * (-0.025 * (p.T_oil - 273.15)).exp();
+    let mu = viscosity(&p);
     let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
     let c = zeta_k * p.h_leak.powi(3) / (12.0 * mu)
         * (1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln());
