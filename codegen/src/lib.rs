@@ -69,6 +69,7 @@ pub fn param_specs(model: &model_dsl::ir::Model) -> Vec<ParamSpec<'_>> {
             default: p.default,
             lower: p.lower,
             derived: p.derived.is_some(),
+            family: p.family,
         })
         .collect()
 }

@@ -16,7 +16,7 @@
 //!
 //! Each node of a group's functions gets a level: 0 if it reads only parameters,
 //! coordinates and global states and runtime values; 1 if it also reads the member
-//! (its index, states, runtime values); 2 if it reads reactions, friction or source
+//! (its index, parameters, states, runtime values); 2 if it reads reactions, friction or source
 //! weights, which change between the calls. A function computes its nodes at or
 //! above its level and reads the largest ones below it from the stages. Hoisting
 //! changes where a value is computed, never the value.
@@ -109,9 +109,11 @@ pub const MEMBER: &str = "mem";
 pub const GLOBAL: &str = "stg";
 
 /// The level of a symbol in a family's group (global states and runtime values
-/// are the same for every member).
-fn family_level(plan: &Plan, s: &Sym) -> u8 {
+/// are the same for every member; a family's parameters may differ member by member).
+fn family_level(cx: &Cx, s: &Sym) -> u8 {
+    let plan = cx.plan;
     match s {
+        Sym::Param(k) if cx.low.model.params[*k as usize].family.is_some() => 1,
         Sym::Param(_) | Sym::Coord { .. } | Sym::Var(_) => 0,
         Sym::State(_) | Sym::Extern(_) => match plan.layout.access(s) {
             Some(("xg" | "ug", _)) => 0,
@@ -125,7 +127,7 @@ fn family_level(plan: &Plan, s: &Sym) -> u8 {
 
 /// The level of a symbol in the global reaction solve: the hydraulic sums are
 /// fixed during a solve.
-fn global_level(_: &Plan, s: &Sym) -> u8 {
+fn global_level(_: &Cx, s: &Sym) -> u8 {
     match s {
         Sym::Reaction(_) | Sym::ReactionSum(_) | Sym::Friction(_) | Sym::Source(_) => 2,
         _ => 0,
@@ -133,12 +135,12 @@ fn global_level(_: &Plan, s: &Sym) -> u8 {
 }
 
 /// Every node's level, by the levels of the symbols it reads.
-fn levels(cx: &Cx, roots: &[NodeId], of: fn(&Plan, &Sym) -> u8) -> HashMap<NodeId, u8> {
-    let (g, plan) = (&cx.low.g, cx.plan);
+fn levels(cx: &Cx, roots: &[NodeId], of: fn(&Cx, &Sym) -> u8) -> HashMap<NodeId, u8> {
+    let g = &cx.low.g;
     let mut level = HashMap::new();
     for n in g.topo(roots) {
         let l = match g.node(n) {
-            Node::Sym(s) => of(plan, s),
+            Node::Sym(s) => of(cx, s),
             _ => g.children(n).iter().map(|c| level[c]).max().unwrap_or(0),
         };
         level.insert(n, l);

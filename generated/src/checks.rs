@@ -660,15 +660,6 @@ pub fn require_leakage_choice(p: &crate::Params, _q: &crate::Coords) -> f64 {
 pub fn require_piston_in_bore(p: &crate::Params, _q: &crate::Coords) -> f64 {
     1.0 - p.ecc_bore
 }
-/// Requirement `thin_annulus`.
-///
-/// a piston's clearance is at most a tenth of its radius, as the thin annulus's law assumes.
-///
-/// From `requirement thin_annulus`. Operations: 3.
-#[must_use]
-pub fn require_thin_annulus(p: &crate::Params, _q: &crate::Coords) -> f64 {
-    0.1 * p.rp - p.h_bore
-}
 /// Requirement `thin_film`.
 ///
 /// the running gap is at most a tenth of the outer land's width, as the film's and the lands' laws
@@ -741,4 +732,41 @@ pub fn require_lpa_range(p: &crate::Params, _q: &crate::Coords) -> f64 {
 #[must_use]
 pub fn require_lpa_below_hpa(p: &crate::Params, _q: &crate::Coords) -> f64 {
     p.PminH - p.PmaxL
+}
+/// Requirement `dead_volume`, one of the family over `i`.
+///
+/// the cylinder holds some oil at TDC.
+///
+/// From `family i / requirement dead_volume`. Operations: 49.
+#[must_use]
+pub fn require_dead_volume(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
+    let theta = q.theta[0];
+    let own = p.member_i(i);
+    let cos_theta = theta.cos();
+    let sin_theta = theta.sin();
+    let rK_3 = p.Ry + p.Lis;
+    let sin_theta_sq = sin_theta.powi(2);
+    let t_e6b40 = p.LCR.powi(2)
+        + 2.0 * (1.0 - 2.0 * (0.5 * theta).sin().powi(2)) * p.R * p.r
+        + (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+        + (-1.0 + sin_theta_sq) * p.R.powi(2)
+        - rK_3.powi(2) * sin_theta_sq
+        - p.r.powi(2);
+    let LC1 = p.LYtoVP
+        + cos_theta * rK_3
+        - p.LC2
+        - p.Lp1
+        - t_e6b40.sqrt()
+        - p.R * sin_theta;
+    p.Vfixed + p.Ac * LC1 + own.V_dead
+}
+/// Requirement `thin_annulus`, one of the family over `i`.
+///
+/// a piston's clearance is at most a tenth of its radius, as the thin annulus's law assumes.
+///
+/// From `family i / requirement thin_annulus`. Operations: 3.
+#[must_use]
+pub fn require_thin_annulus(p: &crate::Params, _q: &crate::Coords, i: usize) -> f64 {
+    let own = p.member_i(i);
+    0.1 * p.rp - own.h_bore
 }

@@ -9,7 +9,7 @@
 /// over `i`: minus the virtual power of its inertia, weight, loads, friction and non-ideal
 /// constraints. Constraints whose direction moves: `rod_cup` component 3.
 ///
-/// From `family i / dynamics generalized forces over i`. Operations: 3986.
+/// From `family i / dynamics generalized forces over i`. Operations: 4006.
 #[must_use]
 pub fn generalized_i(
     p: &crate::Params,
@@ -28,12 +28,15 @@ pub fn generalized_i(
     let phi_dd = q.phi[2];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
+    let own = p.member_i(i);
     let i = i as f64;
     let A_port = uf[0] + uf[1];
+    let t_9dcc0 = -(pre.sin_theta * own.rWP);
+    let t_b20ab = -(pre.cos_theta * own.rWP);
     let t_25736 = uf[3] * pre.PDg + uf[2] * pre.PSg;
     let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
     let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let t_db4eb = 1.0 / A_port.max(1e-6);
+    let t_eeff8 = 1.0 / A_port.max(1e-6);
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
@@ -311,11 +314,6 @@ pub fn generalized_i(
     let t_e37ed = cos_phi_i * t_66a34 * pre.sin_theta
         + cos_phi_i * pre.cos_theta * t_842a1
         - sin_phi_i * t_6701a;
-    let P_port = if A_port > 0.0 {
-        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
-    } else {
-        p_
-    };
     let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
         + pre.t_75c8b
         + pre.t_c183b
@@ -330,15 +328,20 @@ pub fn generalized_i(
     } else {
         pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
     };
+    let P_port = if A_port > 0.0 {
+        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
+    } else {
+        p_
+    };
     let t_02db1 = if pre.t_b58f3 > 0.0 {
         t_2c267 + t_8b1f3 * pre.sin_theta - pre.cos_theta * t_82ca1
     } else {
         t_6a1c0
     };
     let t_28919 = -(pre.theta_d_sq * pre.cos_theta * s_E);
-    let t_3020d = p.Ip11 * t_e37ed
-        + t_56045 * t_a255d * p.Ip11
-        - t_56045 * t_a255d * p.Ip33;
+    let t_3020d = own.Ip11 * t_e37ed
+        + t_56045 * t_a255d * own.Ip11
+        - t_56045 * t_a255d * own.Ip33;
     let t_46856 = -(s_E * pre.sin_theta * theta_dd);
     let t_49984 = if pre.t_b58f3 > 0.0 {
         0.5 * inv_sqrt_t_8b244 * t_f941e
@@ -352,6 +355,7 @@ pub fn generalized_i(
             + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
             - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
+    let t_4a093 = pre.minus_p_case + P_port;
     let t_4c03e = -(pre.cos_theta * s_E * theta_dd);
     let t_5a81c = if pre.t_b58f3 > 0.0 {
         t_22894 * pre.sin_theta
@@ -364,11 +368,10 @@ pub fn generalized_i(
     };
     let t_61c10 = pre.cos_theta * s_E;
     let t_75186 = -(s_E * pre.sin_theta);
-    let t_81de1 = P_port + pre.minus_p_case;
     let t_8762b = pre.theta_d_sq * s_E * pre.sin_theta;
-    let t_b70fa = t_b55c4 * p.Ip11
-        + theta_d * sin_phi_i * t_56045 * p.Ip11
-        - theta_d * sin_phi_i * t_56045 * p.Ip33;
+    let t_b70fa = t_b55c4 * own.Ip11
+        + theta_d * sin_phi_i * t_56045 * own.Ip11
+        - theta_d * sin_phi_i * t_56045 * own.Ip33;
     let t_baf41 = -(pre.cos_theta * s_E);
     let t_fcf02 = 0.5 * inv_sqrt_t_8b244 * t_50825
         + pre.cos_theta * w_E_2 * theta_dd
@@ -381,9 +384,9 @@ pub fn generalized_i(
         - 0.25 * t_f941e.powi(2) / (t_8b244 * t_8b244.sqrt())
         - pre.cos_theta * t_90ae1;
     let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
-    let t_12594 = p.p_case - P_port;
     let t_47493 = t_02db1 * pre.cos_theta;
     let t_4fc49 = -(t_02db1 * pre.sin_theta);
+    let t_5267f = p.p_case - P_port;
     let t_59e24 = -(t_5a81c * pre.sin_theta);
     let t_5d310 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_7ecf0 + pre.t_c999f + pre.rI_2;
     let t_8db9a = -(2.0 * theta_d * t_49984 * pre.sin_theta);
@@ -395,7 +398,7 @@ pub fn generalized_i(
     let t_18f95 = -(pre.sin_theta * t_a8875);
     let t_3c04b = t_4fc49 + t_de786 + pre.t_fa4d0;
     let t_5a940 = t_47493 + pre.t_9a248 + t_ab9ff;
-    let t_68fd2 = t_59e24 + pre.t_761dc + t_875f7 + pre.t_9f9b9 + pre.t_b20ab + t_baf41;
+    let t_68fd2 = t_59e24 + pre.t_761dc + t_875f7 + pre.t_9f9b9 + t_b20ab + t_baf41;
     let t_8839f = t_10d79
         + pre.t_3c8eb
         + t_b1e62
@@ -406,7 +409,7 @@ pub fn generalized_i(
         - t_49984 * pre.sin_theta;
     let t_9dae4 = t_17061 + t_4fc49 + pre.t_84dc6 + t_de786 + pre.t_fa4d0;
     let t_b3b41 = t_59e24 + pre.t_761dc + t_875f7 + pre.t_9f9b9 + t_baf41;
-    let t_bc8c4 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_935be + pre.t_9dcc0 + pre.rI_2;
+    let t_bc8c4 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_935be + t_9dcc0 + pre.rI_2;
     let t_e640d = pre.e_barrel_2 + t_5e0fe + t_75186 + t_935be + pre.rI_2;
     let t_ee294 = t_067ee
         + t_49984 * pre.cos_theta
@@ -415,21 +418,40 @@ pub fn generalized_i(
         + t_afb70
         - theta_d * s_E * pre.sin_theta;
     let t_fa082 = pre.cos_theta * t_a8875;
-    let V = p.Vfixed + pre.t_60343 + z * p.Ac;
+    let V = p.Vfixed + pre.t_60343 + own.V_dead + z * p.Ac;
+    let t_7a6f1 = pre.t_6d8a5
+        + pre.sin_theta
+            * (pre.t_0b61e
+                + pre.t_0c759
+                + pre.t_1a4ff
+                + pre.e_barrel_3
+                + t_61c10
+                + pre.cos_theta * own.rWP
+                + t_882ec)
+        + pre.cos_theta
+            * (pre.e_barrel_2
+                + pre.t_438eb
+                + t_5e0fe
+                + t_75186
+                + pre.t_9a937
+                + t_9dcc0
+                + pre.rI_2)
+        + t_9fb65
+        + pre.t_a90c1;
     let t_97cc8 = t_068af
         + t_28919
         + t_30fc2
         + t_423ff
         + t_46856
         + pre.t_516af
-        + pre.t_65bd2
         + t_6c567
         + t_7f64d
         + pre.t_89882
         + t_8db9a
         + pre.t_b8851
-        + pre.t_eeaca
-        + t_fa082;
+        + t_fa082
+        - pre.theta_d_sq * pre.cos_theta * own.rWP
+        - pre.sin_theta * own.rWP * theta_dd;
     let t_ee294_sq = t_ee294.powi(2);
     let t_c1ee5 = pre.t_04d43
         + t_18f95
@@ -462,50 +484,46 @@ pub fn generalized_i(
     let t_14cb3 = 2.0 * rE_3 * t_ee294
         + 2.0 * t_5d310 * t_8839f
         + 2.0 * w_E_1 * t_a6128;
+    let t_28884 = -(w[2]
+        * (pre.t_04d43
+            + t_18f95
+            + t_23c36
+            + t_4c03e
+            + pre.t_59925
+            + pre.theta_d_sq * pre.sin_theta * own.rWP
+            + t_8762b
+            + t_8f273
+            + t_906ec
+            + t_912ac
+            + t_a0d60
+            + t_a5ad2
+            + pre.t_f62db
+            - pre.cos_theta * own.rWP * theta_dd)
+        * own.Mp);
     let inv_t_f4f0c = 1.0 / t_f4f0c;
     let t_4c409 = 2.0 * rE_3 * t_e640d + 2.0 * t_5d310 * t_b3b41;
     let t_4cb2c = 2.0 * t_5a940 * rE_3
         + 2.0 * w_E_1 * t_f48c3
         + 2.0 * t_5d310 * t_9dae4;
-    let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
-    let t_aa443 = (pre.t_6d8a5
-            + pre.sin_theta
-                * (pre.t_0b61e
-                    + pre.t_0c759
-                    + pre.t_1a4ff
-                    + pre.e_barrel_3
-                    + t_61c10
-                    + pre.t_6495a
-                    + t_882ec)
-            + pre.cos_theta
-                * (pre.e_barrel_2
-                    + pre.t_438eb
-                    + t_5e0fe
-                    + t_75186
-                    + pre.t_9a937
-                    + pre.t_9dcc0
-                    + pre.rI_2)
-            + t_9fb65
-            + pre.t_a90c1)
-        * lf[30];
-    let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
-    let t_c1dc4 = 1.0 / t_f4f0c.powi(3);
     let Q_D = pre.t_45daf
         * (if p.p_lam > 0.0 {
             t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
         } else {
             t_1f790.abs().sqrt() * crate::sign(t_1f790)
         })
-        * uf[1]
-        * p.Cd;
+        * p.Cd
+        * uf[1];
+    let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
+    let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
+    let t_c1dc4 = 1.0 / t_f4f0c.powi(3);
     let Q_S = (if p.p_lam > 0.0 {
             t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
         } else {
             t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
         })
         * pre.t_45daf
-        * uf[0]
-        * p.Cd;
+        * p.Cd
+        * uf[0];
     let t_f4168 = -(w[0]
         * (t_08e7a
                 * p.Ac
@@ -515,39 +533,9 @@ pub fn generalized_i(
                 * p.Ac
                 * pre.cos_theta
                 * (pre.e_barrel_2 + pre.t_46dc1 + pre.t_68dc4 + t_75186 + pre.t_9d879 + pre.rI_2)));
-    let t_0ce15 = p.rCR * inv_sqrt_t_f4f0c * t_e640d;
-    let t_1f5c9 = p.rCR * inv_sqrt_t_f4f0c * t_9dae4;
-    let Q_port = Q_D + Q_S;
-    let t_4d6d4 = w[7] * p.g * p.Mp
-        - w[2]
-            * (pre.t_04d43
-                + pre.t_0b571
-                + t_18f95
-                + t_23c36
-                + t_4c03e
-                + pre.t_59925
-                + pre.t_6e161
-                + t_8762b
-                + t_8f273
-                + t_906ec
-                + t_912ac
-                + t_a0d60
-                + t_a5ad2
-                + pre.t_f62db)
-            * p.Mp;
-    let t_51325 = 2.0 * w_E_1 * t_5d45b
-        + 2.0 * t_5d310 * t_c1ee5
-        + 2.0 * t_a6128_sq
-        + 2.0 * t_ee294_sq
-        + 2.0 * t_8839f.powi(2)
-        + 2.0 * rE_3 * t_d907c;
-    let t_14cb3_sq = t_14cb3.powi(2);
-    let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
-    let t_80944 = inv_sqrt_t_f4f0c / t_f4f0c.powi(2);
-    let t_977c5 = p.rCR * inv_sqrt_t_f4f0c * t_b3b41;
-    let t_c2dd5 = p.rCR * inv_sqrt_t_f4f0c * t_f48c3;
-    let t_c5926 = t_5a940 * p.rCR * inv_sqrt_t_f4f0c;
-    let t_cb855 = w[7] * V * p.g * p.rho
+    let t_0ce15 = own.rCR * inv_sqrt_t_f4f0c * t_e640d;
+    let t_1f5c9 = own.rCR * inv_sqrt_t_f4f0c * t_9dae4;
+    let t_2c9cf = V * w[7] * p.g * p.rho
         - V
             * p.rho
             * w[5]
@@ -560,43 +548,56 @@ pub fn generalized_i(
                 + t_912ac
                 + t_a0d60
                 + pre.t_c8dbd);
+    let Q_port = Q_D + Q_S;
+    let t_4d6d4 = t_28884 + w[7] * p.g * own.Mp;
+    let t_51325 = 2.0 * w_E_1 * t_5d45b
+        + 2.0 * t_5d310 * t_c1ee5
+        + 2.0 * t_a6128_sq
+        + 2.0 * t_ee294_sq
+        + 2.0 * t_8839f.powi(2)
+        + 2.0 * rE_3 * t_d907c;
+    let t_14cb3_sq = t_14cb3.powi(2);
+    let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
+    let t_80944 = inv_sqrt_t_f4f0c / t_f4f0c.powi(2);
+    let t_8f343 = (t_47493 + pre.t_67500 + pre.t_9a248 + t_ab9ff - t_6726c * pre.sin_theta) * lf[32]
+        + lf[31] * (t_4fc49 + pre.t_7e8ef + t_de786 + pre.t_fa4d0 - t_6726c * pre.cos_theta)
+        + t_7a6f1 * lf[30];
+    let t_977c5 = own.rCR * inv_sqrt_t_f4f0c * t_b3b41;
+    let t_c2dd5 = own.rCR * inv_sqrt_t_f4f0c * t_f48c3;
+    let t_c5926 = t_5a940 * own.rCR * inv_sqrt_t_f4f0c;
+    let Q_port_sq = Q_port.powi(2);
     let t_32f74 = t_17061
         + pre.t_84dc6
         + port_1
         + pre.e_barrel_1
-        - w_E_1 * p.rCR * inv_sqrt_t_f4f0c;
-    let t_4254b = 0.08333333333333333 * pre.inv_Ac_sq * V.powi(2) + pre.t_69faa;
-    let t_567de = -(0.5 * t_4c409 * p.rCR * t_7f866 * rE_3);
-    let Q_port_sq = Q_port.powi(2);
+        - w_E_1 * own.rCR * inv_sqrt_t_f4f0c;
+    let t_567de = -(0.5 * t_4c409 * own.rCR * t_7f866 * rE_3);
+    let t_5c809 = 0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq + pre.t_69faa;
     let t_7d92b = pre.t_0c759
         + pre.e_barrel_3
         + p.Ry
         + t_61c10
         + p.Lis
         + t_882ec
-        - p.rCR * inv_sqrt_t_f4f0c * rE_3;
-    let t_902c8 = -(w[8]
-        * ((t_47493 + pre.t_67500 + pre.t_9a248 + t_ab9ff - t_6726c * pre.sin_theta) * lf[32]
-            + lf[31] * (t_4fc49 + pre.t_7e8ef + t_de786 + pre.t_fa4d0 - t_6726c * pre.cos_theta)
-            + t_aa443));
+        - own.rCR * inv_sqrt_t_f4f0c * rE_3;
     let t_9cec0 = pre.e_barrel_2
         + t_5e0fe
         + t_75186
         + t_7ecf0
         + pre.t_c999f
         + pre.rI_2
-        - t_5d310 * p.rCR * inv_sqrt_t_f4f0c;
-    let t_bfc73 = -(0.5 * t_4c409 * t_5d310 * p.rCR * t_7f866);
-    let t_dd969 = -(0.5 * w_E_1 * t_4c409 * p.rCR * t_7f866);
+        - t_5d310 * own.rCR * inv_sqrt_t_f4f0c;
+    let t_bfc73 = -(0.5 * t_4c409 * t_5d310 * own.rCR * t_7f866);
+    let t_dd969 = -(0.5 * w_E_1 * t_4c409 * own.rCR * t_7f866);
     let t_def4d = w_E_1 * sin_phi_i * inv_sqrt_t_f4f0c - cos_phi_i * t_5d310 * inv_sqrt_t_f4f0c;
-    let t_f6ec8 = -(0.5 * w_E_1 * t_4cb2c * p.rCR * t_7f866);
-    let t_fa856 = -(0.5 * t_4cb2c * p.rCR * t_7f866 * rE_3);
-    let t_fb9b9 = -(0.5 * t_4cb2c * t_5d310 * p.rCR * t_7f866);
+    let t_f6ec8 = -(0.5 * w_E_1 * t_4cb2c * own.rCR * t_7f866);
+    let t_fa856 = -(0.5 * t_4cb2c * own.rCR * t_7f866 * rE_3);
+    let t_fb9b9 = -(0.5 * t_4cb2c * t_5d310 * own.rCR * t_7f866);
     let t_07ef0 = inv_sqrt_t_f4f0c * t_ee294 - 0.5 * t_14cb3 * t_7f866 * rE_3;
-    let t_1fa30 = 0.75 * t_14cb3_sq * p.rCR * t_80944 * rE_3
-        + p.rCR * inv_sqrt_t_f4f0c * t_d907c
-        - 0.5 * t_51325 * p.rCR * t_7f866 * rE_3
-        - t_14cb3 * p.rCR * t_7f866 * t_ee294;
+    let t_1fa30 = 0.75 * t_14cb3_sq * own.rCR * t_80944 * rE_3
+        + own.rCR * inv_sqrt_t_f4f0c * t_d907c
+        - 0.5 * t_51325 * own.rCR * t_7f866 * rE_3
+        - t_14cb3 * own.rCR * t_7f866 * t_ee294;
     let t_404d2 = 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_8839f
         + 2.0 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_a6128
         + sin_phi_i * phi_dd * t_5d310 * inv_sqrt_t_f4f0c
@@ -616,17 +617,17 @@ pub fn generalized_i(
     let t_82901 = pre.t_35f1c
         + sin_phi_i * p.R * phi_dd
         + cos_phi_i * pre.phi_d_sq * p.R
-        + p.rCR * inv_sqrt_t_f4f0c * t_c1ee5
-        + 0.75 * t_14cb3_sq * t_5d310 * p.rCR * t_80944
-        - 0.5 * t_51325 * t_5d310 * p.rCR * t_7f866
-        - t_14cb3 * p.rCR * t_7f866 * t_8839f;
+        + own.rCR * inv_sqrt_t_f4f0c * t_c1ee5
+        + 0.75 * t_14cb3_sq * t_5d310 * own.rCR * t_80944
+        - 0.5 * t_51325 * t_5d310 * own.rCR * t_7f866
+        - t_14cb3 * own.rCR * t_7f866 * t_8839f;
     let t_c3255 = inv_sqrt_t_f4f0c * t_8839f - 0.5 * t_14cb3 * t_5d310 * t_7f866;
-    let t_c8bc0 = 0.75 * w_E_1 * t_14cb3_sq * p.rCR * t_80944
+    let t_c8bc0 = 0.75 * w_E_1 * t_14cb3_sq * own.rCR * t_80944
         + cos_phi_i * p.R * phi_dd
         + pre.t_8e7bc
-        + t_5d45b * p.rCR * inv_sqrt_t_f4f0c
-        - t_14cb3 * p.rCR * t_7f866 * t_a6128
-        - 0.5 * w_E_1 * t_51325 * p.rCR * t_7f866
+        + t_5d45b * own.rCR * inv_sqrt_t_f4f0c
+        - t_14cb3 * own.rCR * t_7f866 * t_a6128
+        - 0.5 * w_E_1 * t_51325 * own.rCR * t_7f866
         - pre.phi_d_sq * sin_phi_i * p.R;
     let t_cd1c0 = w_E_1 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c
         + sin_phi_i * phi_d * t_5d310 * inv_sqrt_t_f4f0c
@@ -644,12 +645,12 @@ pub fn generalized_i(
     let t_f8e0f = 0.5 * cos_phi_i * t_4c409 * t_5d310 * t_7f866
         - 0.5 * w_E_1 * sin_phi_i * t_4c409 * t_7f866
         - cos_phi_i * inv_sqrt_t_f4f0c * t_b3b41;
-    let t_0a5d2 = t_4254b * V * p.rho * t_b55c4
-        + theta_d * sin_phi_i * t_4254b * V * t_56045 * p.rho
-        - 0.5 * theta_d * sin_phi_i * V * t_56045 * p.rho * pre.rp_sq;
     let t_87d8e = t_def4d.powi(2) + rE_3_sq * inv_t_f4f0c;
-    let t_d6da5 = t_4254b * V * t_56045 * p.rho * t_a255d
-        + t_4254b * V * p.rho * t_e37ed
+    let t_a40a3 = V * t_5c809 * p.rho * t_b55c4
+        + V * theta_d * sin_phi_i * t_56045 * t_5c809 * p.rho
+        - 0.5 * V * theta_d * sin_phi_i * t_56045 * p.rho * pre.rp_sq;
+    let t_eeda4 = V * t_56045 * t_5c809 * p.rho * t_a255d
+        + V * t_5c809 * p.rho * t_e37ed
         - 0.5 * V * t_56045 * p.rho * t_a255d * pre.rp_sq;
     let t_406fe = 2.0 * t_cd1c0 * t_def4d
         + 2.0 * inv_t_f4f0c * rE_3 * t_ee294
@@ -657,7 +658,7 @@ pub fn generalized_i(
     let t_6fafc = 2.0 * inv_t_f4f0c * rE_3 * t_e640d
         + 2.0 * t_def4d * t_f8e0f
         - rE_3_sq * t_4c409 * inv_t_f4f0c_sq;
-    let t_9188d = w[7] * p.g * p.MCR - w[2] * t_82901 * p.MCR;
+    let t_9188d = w[7] * p.g * own.MCR - w[2] * t_82901 * own.MCR;
     let t_ad415 = 2.0 * inv_t_f4f0c * t_5a940 * rE_3
         + 2.0 * t_d5ee7 * t_def4d
         - rE_3_sq * t_4cb2c * inv_t_f4f0c_sq;
@@ -1041,20 +1042,20 @@ pub fn generalized_i(
         + lf[28] * t_c96f6;
     let t_4c047 = (t_977c5
                 + t_bfc73
-                + t_216d4 * p.rCR * inv_sqrt_t_f4f0c * rE_3
-                - w_E_1 * t_3f8a2 * p.rCR * inv_sqrt_t_f4f0c)
+                + t_216d4 * own.rCR * inv_sqrt_t_f4f0c * rE_3
+                - w_E_1 * t_3f8a2 * own.rCR * inv_sqrt_t_f4f0c)
             * lf[19]
         + lf[22] * t_c96f6
-        + (t_3f8a2 * t_5d310 * p.rCR * inv_sqrt_t_f4f0c
+        + (t_3f8a2 * t_5d310 * own.rCR * inv_sqrt_t_f4f0c
                 + t_dd969
-                - p.rCR * inv_sqrt_t_f4f0c * rE_3 * t_c96f6)
+                - own.rCR * inv_sqrt_t_f4f0c * rE_3 * t_c96f6)
             * lf[18]
         + t_3f8a2 * lf[23]
         + t_216d4 * lf[21]
         + (t_0ce15
                 + t_567de
-                + w_E_1 * p.rCR * inv_sqrt_t_f4f0c * t_c96f6
-                - t_216d4 * t_5d310 * p.rCR * inv_sqrt_t_f4f0c)
+                + w_E_1 * own.rCR * inv_sqrt_t_f4f0c * t_c96f6
+                - t_216d4 * t_5d310 * own.rCR * inv_sqrt_t_f4f0c)
             * lf[20];
     let t_5885b = lf[28] * (t_1c2b8 + t_5a622 + pre.sin_theta + t_b14a2)
         + t_ed866 * lf[27]
@@ -1086,70 +1087,74 @@ pub fn generalized_i(
                 + t_fb9b9
                 - sin_phi_i * pre.cos_theta * p.r
                 - t_7d92b * t_ed866);
-    let t_5c177 = t_5d472 * p.ICR11 * t_f37af
+    let t_5c177 = t_5d472 * own.ICR11 * t_f37af
         + (t_def4d * inv_sqrt_t_87d8e * t_f89cd
                 + cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e * t_f45f7
                 - t_02815 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e)
-            * p.ICR11
-        - t_5d472 * p.ICR33 * t_f37af;
+            * own.ICR11
+        - t_5d472 * own.ICR33 * t_f37af;
     let t_78695 = lf[21] * t_ed866
         + (pre.e_flange_2
                 + pre.t_178d2
                 + pre.t_2f70a
                 + pre.t_af328
                 + t_c2dd5
-                + t_2cc68 * t_5d310 * p.rCR * inv_sqrt_t_f4f0c
+                + t_2cc68 * t_5d310 * own.rCR * inv_sqrt_t_f4f0c
                 + t_f6ec8
-                - t_5f544 * p.rCR * inv_sqrt_t_f4f0c * rE_3)
+                - t_5f544 * own.rCR * inv_sqrt_t_f4f0c * rE_3)
             * lf[18]
         + (t_1f5c9
-                + p.rCR * inv_sqrt_t_f4f0c * rE_3 * t_ed866
+                + own.rCR * inv_sqrt_t_f4f0c * rE_3 * t_ed866
                 + t_fb9b9
-                - w_E_1 * t_2cc68 * p.rCR * inv_sqrt_t_f4f0c)
+                - w_E_1 * t_2cc68 * own.rCR * inv_sqrt_t_f4f0c)
             * lf[19]
         + lf[20]
-            * (w_E_1 * t_5f544 * p.rCR * inv_sqrt_t_f4f0c
+            * (w_E_1 * t_5f544 * own.rCR * inv_sqrt_t_f4f0c
                 + t_c5926
                 + t_fa856
-                - t_5d310 * p.rCR * inv_sqrt_t_f4f0c * t_ed866)
+                - t_5d310 * own.rCR * inv_sqrt_t_f4f0c * t_ed866)
         + t_5f544 * lf[22]
         + t_17491 * lf[23];
-    let t_99c95 = t_5d472 * t_adb4f * p.ICR33
-        + p.ICR11 * (t_a2b13 * t_f45f7 + t_533b3 * t_f89cd + t_02815 * t_2682e)
-        - t_5d472 * p.ICR11 * t_adb4f;
+    let t_99c95 = t_5d472 * t_adb4f * own.ICR33
+        + own.ICR11 * (t_a2b13 * t_f45f7 + t_533b3 * t_f89cd + t_02815 * t_2682e)
+        - t_5d472 * own.ICR11 * t_adb4f;
     let t_20edc = -(cos_phi_i * t_5c177 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e)
         - t_99c95 * t_a2b13
-        - t_06ee7 * t_5d310 * inv_sqrt_t_f4f0c * p.ICR33;
+        - t_06ee7 * t_5d310 * inv_sqrt_t_f4f0c * own.ICR33;
     let t_8ae44 = sin_phi_i * t_5c177 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
         - t_2682e * t_99c95
-        - w_E_1 * t_06ee7 * inv_sqrt_t_f4f0c * p.ICR33;
+        - w_E_1 * t_06ee7 * inv_sqrt_t_f4f0c * own.ICR33;
     let t_eed50 = -(t_5c177 * t_def4d * inv_sqrt_t_87d8e)
         - t_533b3 * t_99c95
-        - t_06ee7 * inv_sqrt_t_f4f0c * rE_3 * p.ICR33;
-    let t_29229 = oil_cg_2 * pre.cos_theta * Q_port_sq * p.rho * w[5] * t_db4eb
-        + V * oil_cg_2 * p.rho * w[5] * t_d76a4
+        - t_06ee7 * inv_sqrt_t_f4f0c * rE_3 * own.ICR33;
+    let t_6c9ff = V * oil_cg_2 * p.rho * w[5] * t_d76a4
+        + w[0] * t_5267f * A_port * pre.sin_theta * t_f6b19
         + w[0] * p.Ac * t_68fd2 * pre.sin_theta * t_a1fa9
-        + w[2] * t_97cc8 * p.Mp * t_bc8c4
+        + w[2] * t_97cc8 * own.Mp * t_bc8c4
         + t_08e7a * w[0] * p.Ac * pre.sin_theta * t_f6b19
-        + w[2] * t_1fa30 * (t_0ce15 + t_567de) * p.MCR
+        + Q_port_sq * oil_cg_2 * pre.cos_theta * p.rho * w[5] * t_eeff8
+        + w[2] * t_1fa30 * (t_0ce15 + t_567de) * own.MCR
         + w[0] * t_25736 * pre.t_3d10e * pre.cos_theta
         + t_f4168
-        + w[0] * t_12594 * A_port * pre.sin_theta * t_f6b19
         - t_9188d * (t_977c5 + t_bfc73)
         - w[0]
             * (t_25736 * pre.cos_theta * (t_21acb + pre.t_80e05 + pre.plate_2)
                 + t_25736 * (pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta)
+        - w[0]
+            * (t_4a093 * A_port * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304)
+                + t_4a093 * pre.cos_theta * A_port * (t_5e0fe + pre.t_80e05 + pre.plate_2))
         - t_4d6d4 * t_68fd2
-        - 0.5 * w_E_1 * w[2] * t_4c409 * p.rCR * t_7f866 * p.MCR * t_c8bc0
+        - 0.5 * w_E_1 * w[2] * t_4c409 * own.rCR * t_7f866 * own.MCR * t_c8bc0
         - t_08e7a * w[0] * p.Ac * oil_cg_2 * pre.cos_theta
         - w[0]
             * (-(t_25736 * pre.cos_theta * (t_21acb + pre.t_438eb + pre.t_9a937 + pre.plate_2))
                 - t_25736 * pre.sin_theta * (pre.t_0b61e + pre.t_1a4ff + pre.t_92304 + t_c058f))
         - w[0]
-            * (p.Ac * pre.t_467e2 * pre.cos_theta * t_a1fa9
-                + p.Ac * pre.t_803d9 * pre.sin_theta * t_a1fa9)
+            * (p.Ac * (pre.t_68dc4 + pre.sin_theta * own.rWP) * pre.cos_theta * t_a1fa9
+                + p.Ac * (t_b20ab + pre.t_dfafa) * pre.sin_theta * t_a1fa9)
         - w[2] * t_3f8a2 * t_eed50
-        - Q_port_sq * pre.sin_theta * p.rho * w[5] * t_db4eb * t_f6b19
+        - (sin_phi_i * t_eeda4 - cos_phi_i * t_a40a3) * w[5]
+        - t_2c9cf * t_f6b19
         - w[2] * (t_3020d * sin_phi_i - cos_phi_i * t_b70fa)
         - w[2] * t_20edc * t_c96f6
         - w[8] * t_4c047
@@ -1159,68 +1164,64 @@ pub fn generalized_i(
                 + w_E_1 * t_216d4 * inv_sqrt_t_f4f0c
                 + t_3f8a2 * inv_sqrt_t_f4f0c * rE_3)
         - w[2] * t_216d4 * t_8ae44
-        - t_cb855 * t_f6b19
         - w[8] * t_4bd9c
-        - w[5] * (sin_phi_i * t_d6da5 - t_0a5d2 * cos_phi_i)
         - w[0] * t_25736 * pre.sin_theta * pre.t_cc591
+        - w[0] * oil_cg_2 * t_5267f * pre.cos_theta * A_port
         - w[8]
             * (lf[31] * (pre.t_0b61e + pre.e_barrel_3 + t_59e24 + pre.t_9f9b9 + pre.t_f7486)
                 + t_5a81c * pre.cos_theta * lf[32])
-        - w[0]
-            * (A_port * t_81de1 * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304)
-                + A_port * pre.cos_theta * t_81de1 * (t_5e0fe + pre.t_80e05 + pre.plate_2))
-        - w[0] * t_12594 * A_port * oil_cg_2 * pre.cos_theta;
-    let t_824db = pre.sin_theta
-            * w[5]
-            * (0.5 * V * pre.sin_theta * p.rho * t_c2fa7 * pre.rp_sq
-                - t_0a5d2 * sin_phi_i * pre.cos_theta
-                - cos_phi_i * pre.cos_theta * t_d6da5)
-        + w[2] * t_1fa30 * (t_c5926 + t_fa856) * p.MCR
+        - Q_port_sq * pre.sin_theta * p.rho * w[5] * t_eeff8 * t_f6b19;
+    let t_c7486 = w[2] * t_1fa30 * (t_c5926 + t_fa856) * own.MCR
         + w[0] * t_25736 * pre.inv_Mos * pre.cos_theta * p.barrel_unbalance * pre.t_cd1ca
         + w[0] * p.Ac * t_3c04b * pre.sin_theta * t_a1fa9
-        + w[2] * (t_8d65b + pre.t_918ca + t_ec9f7) * p.Mp * (pre.t_6d8a5 + t_9fb65)
-        + sin_phi_i * V * pre.sin_theta * p.rho * w[5] * p.r * t_d76a4
-        + w[2] * t_5a940 * t_97cc8 * p.Mp
-        + cos_phi_i * V * p.rho * w[5] * p.r * (t_8d65b + t_ec9f7)
-        + t_902c8
+        + w[2] * (t_8d65b + pre.t_918ca + t_ec9f7) * own.Mp * (pre.t_6d8a5 + t_9fb65)
+        + V * sin_phi_i * pre.sin_theta * p.rho * w[5] * p.r * t_d76a4
+        + V * cos_phi_i * p.rho * w[5] * p.r * (t_8d65b + t_ec9f7)
+        + w[2] * t_5a940 * t_97cc8 * own.Mp
+        + pre.sin_theta
+            * w[5]
+            * (0.5 * V * pre.sin_theta * p.rho * t_c2fa7 * pre.rp_sq
+                - sin_phi_i * pre.cos_theta * t_a40a3
+                - cos_phi_i * pre.cos_theta * t_eeda4)
         + w[2]
-            * (pre.sin_theta * p.Ip33 * t_c2fa7
+            * (pre.sin_theta * own.Ip33 * t_c2fa7
                 - sin_phi_i * pre.cos_theta * t_b70fa
                 - cos_phi_i * t_3020d * pre.cos_theta)
             * pre.sin_theta
-        + w[2] * p.MCR * (t_7ecf0 + pre.t_af328 + t_c2dd5 + t_f6ec8) * t_c8bc0
+        + w[2] * own.MCR * (t_7ecf0 + pre.t_af328 + t_c2dd5 + t_f6ec8) * t_c8bc0
+        - t_2c9cf * sin_phi_i * pre.cos_theta * p.r
         - lf[3]
             * (w_E_1 * inv_sqrt_t_f4f0c * t_ed866
                 + t_5d310 * t_5f544 * inv_sqrt_t_f4f0c
                 + t_17491 * inv_sqrt_t_f4f0c * rE_3)
-        - sin_phi_i * pre.cos_theta * p.r * t_cb855
         - w[8] * t_78695
         - pre.cos_theta
             * w[5]
             * (-(0.5 * V * pre.cos_theta * p.rho * t_c2fa7 * pre.rp_sq)
-                - t_0a5d2 * sin_phi_i * pre.sin_theta
-                - cos_phi_i * pre.sin_theta * t_d6da5)
+                - sin_phi_i * pre.sin_theta * t_a40a3
+                - cos_phi_i * pre.sin_theta * t_eeda4)
         - t_9188d * (t_1f5c9 + pre.e_flange_1 + t_50621 + t_fb9b9)
         - w[0] * p.Ac * t_5a940 * pre.cos_theta * t_a1fa9
         - t_3c04b * t_4d6d4
         - w[2]
             * (-(cos_phi_i * t_3020d * pre.sin_theta)
-                - pre.cos_theta * p.Ip33 * t_c2fa7
+                - pre.cos_theta * own.Ip33 * t_c2fa7
                 - sin_phi_i * pre.sin_theta * t_b70fa)
             * pre.cos_theta
+        - w[8] * t_8f343
         - w[2] * t_8ae44 * t_ed866
         - w[8] * t_5885b
         - w[2] * t_20edc * t_5f544
         - w[0] * pre.t_1c73e * t_25736 * pre.inv_Mos * pre.sin_theta * p.barrel_unbalance
         - w[2] * t_2cc68 * t_eed50;
-    [t_824db, t_29229]
+    [t_c7486, t_6c9ff]
 }
 /// Dynamics `generalized inertia over i`, one of the family over `i`.
 ///
 /// The generalized inertia of a member of the family over `i`, row-major: the derivative of its
 /// generalized forces with respect to the coordinates' accelerations.
 ///
-/// From `family i / dynamics generalized inertia over i`. Operations: 1186.
+/// From `family i / dynamics generalized inertia over i`. Operations: 1192.
 #[must_use]
 pub fn generalized_inertia_i(
     p: &crate::Params,
@@ -1235,6 +1236,7 @@ pub fn generalized_inertia_i(
     i: usize,
 ) -> [f64; 4] {
     let phi = q.phi[0];
+    let own = p.member_i(i);
     let i = i as f64;
     let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let cos_phi_i = phi_i.cos();
@@ -1329,17 +1331,26 @@ pub fn generalized_inertia_i(
     let rE_3_sq = rE_3.powi(2);
     let t_3c04b = t_4fc49 + t_de786 + pre.t_fa4d0;
     let t_5a940 = t_02db1 * pre.cos_theta + pre.t_9a248 + t_ab9ff;
-    let t_68fd2 = t_59e24 + pre.t_761dc + t_875f7 + pre.t_9f9b9 + pre.t_b20ab + t_baf41;
+    let t_68fd2 = t_59e24
+        + pre.t_761dc
+        + t_875f7
+        + pre.t_9f9b9
+        + t_baf41
+        - pre.cos_theta * own.rWP;
     let t_9dae4 = t_17061 + t_4fc49 + pre.t_84dc6 + t_de786 + pre.t_fa4d0;
     let t_b3b41 = t_59e24 + pre.t_761dc + t_875f7 + pre.t_9f9b9 + t_baf41;
-    let t_bc8c4 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_935be + pre.t_9dcc0 + pre.rI_2;
+    let t_bc8c4 = pre.e_barrel_2
+        + t_5e0fe
+        + t_75186
+        + t_935be
+        + pre.rI_2
+        - pre.sin_theta * own.rWP;
     let t_e640d = pre.e_barrel_2 + t_5e0fe + t_75186 + t_935be + pre.rI_2;
-    let V = p.Vfixed + pre.t_60343 + z * p.Ac;
-    let t_7fbf0 = w[2] * t_5a940 * p.Mp * t_bc8c4;
-    let t_a7d29 = w[2] * t_3c04b * t_68fd2 * p.Mp;
+    let V = p.Vfixed + pre.t_60343 + own.V_dead + z * p.Ac;
+    let t_7fbf0 = w[2] * t_5a940 * own.Mp * t_bc8c4;
+    let t_a7d29 = w[2] * t_3c04b * t_68fd2 * own.Mp;
     let t_f4f0c = rE_3_sq + t_5d310.powi(2) + w_E_1_sq;
-    let t_2b365 = sin_phi_i * V * pre.cos_theta * p.rho * w[5] * p.r * t_f6b19;
-    let t_32575 = sin_phi_i * V * oil_cg_2 * pre.sin_theta * p.rho * w[5] * p.r;
+    let t_25ca7 = V * sin_phi_i * oil_cg_2 * pre.sin_theta * p.rho * w[5] * p.r;
     let inv_t_f4f0c = 1.0 / t_f4f0c;
     let t_4c409 = 2.0 * rE_3 * t_e640d + 2.0 * t_5d310 * t_b3b41;
     let t_4cb2c = 2.0 * t_5a940 * rE_3
@@ -1347,35 +1358,36 @@ pub fn generalized_inertia_i(
         + 2.0 * t_5d310 * t_9dae4;
     let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
     let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
+    let t_e61ab = V * sin_phi_i * pre.cos_theta * p.rho * w[5] * p.r * t_f6b19;
     let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
     let t_def4d = w_E_1 * sin_phi_i * inv_sqrt_t_f4f0c - cos_phi_i * t_5d310 * inv_sqrt_t_f4f0c;
-    let t_2fbda = t_5a940 * p.rCR * inv_sqrt_t_f4f0c
-        - 0.5 * t_4cb2c * p.rCR * t_7f866 * rE_3;
-    let t_43792 = p.rCR * inv_sqrt_t_f4f0c * t_e640d
-        - 0.5 * t_4c409 * p.rCR * t_7f866 * rE_3;
+    let t_2fbda = t_5a940 * own.rCR * inv_sqrt_t_f4f0c
+        - 0.5 * t_4cb2c * own.rCR * t_7f866 * rE_3;
+    let t_43792 = own.rCR * inv_sqrt_t_f4f0c * t_e640d
+        - 0.5 * t_4c409 * own.rCR * t_7f866 * rE_3;
     let t_b7f35 = t_7ecf0
         + pre.t_af328
-        + p.rCR * inv_sqrt_t_f4f0c * t_f48c3
-        - 0.5 * w_E_1 * t_4cb2c * p.rCR * t_7f866;
+        + own.rCR * inv_sqrt_t_f4f0c * t_f48c3
+        - 0.5 * w_E_1 * t_4cb2c * own.rCR * t_7f866;
     let t_d5ee7 = w_E_1 * cos_phi_i * inv_sqrt_t_f4f0c
         + 0.5 * cos_phi_i * t_4cb2c * t_5d310 * t_7f866
         + sin_phi_i * inv_sqrt_t_f4f0c * t_f48c3
         + sin_phi_i * t_5d310 * inv_sqrt_t_f4f0c
         - cos_phi_i * inv_sqrt_t_f4f0c * t_9dae4
         - 0.5 * w_E_1 * sin_phi_i * t_4cb2c * t_7f866;
-    let t_e73c8 = p.rCR * inv_sqrt_t_f4f0c * t_b3b41
-        - 0.5 * t_4c409 * t_5d310 * p.rCR * t_7f866;
+    let t_e73c8 = own.rCR * inv_sqrt_t_f4f0c * t_b3b41
+        - 0.5 * t_4c409 * t_5d310 * own.rCR * t_7f866;
     let t_f8e0f = 0.5 * cos_phi_i * t_4c409 * t_5d310 * t_7f866
         - 0.5 * w_E_1 * sin_phi_i * t_4c409 * t_7f866
         - cos_phi_i * inv_sqrt_t_f4f0c * t_b3b41;
-    let t_fb564 = p.rCR * inv_sqrt_t_f4f0c * t_9dae4
+    let t_fb564 = own.rCR * inv_sqrt_t_f4f0c * t_9dae4
         + pre.e_flange_1
         + sin_phi_i * p.R
-        - 0.5 * t_4cb2c * t_5d310 * p.rCR * t_7f866;
-    let t_2e937 = w[2] * p.MCR * t_e73c8 * t_fb564;
+        - 0.5 * t_4cb2c * t_5d310 * own.rCR * t_7f866;
+    let t_2e937 = w[2] * own.MCR * t_e73c8 * t_fb564;
     let t_87d8e = t_def4d.powi(2) + rE_3_sq * inv_t_f4f0c;
-    let t_a123e = -(0.5 * w_E_1 * w[2] * t_4c409 * p.rCR * t_7f866 * p.MCR * t_b7f35);
-    let t_c5fc5 = w[2] * t_2fbda * t_43792 * p.MCR;
+    let t_a123e = -(0.5 * w_E_1 * w[2] * t_4c409 * own.rCR * t_7f866 * own.MCR * t_b7f35);
+    let t_c5fc5 = w[2] * t_2fbda * t_43792 * own.MCR;
     let t_6fafc = 2.0 * inv_t_f4f0c * rE_3 * t_e640d
         + 2.0 * t_def4d * t_f8e0f
         - rE_3_sq * t_4c409 * inv_t_f4f0c_sq;
@@ -1504,80 +1516,80 @@ pub fn generalized_inertia_i(
     let t_c7d1d = t_5d310 * inv_sqrt_t_f4f0c * t_c96f6
         + w_E_1 * t_216d4 * inv_sqrt_t_f4f0c
         + t_3f8a2 * inv_sqrt_t_f4f0c * rE_3;
-    let t_0119f = t_1357f * sin_phi_i * inv_sqrt_t_f4f0c * p.ICR11 * rE_3 * inv_sqrt_t_87d8e
-        - w_E_1 * t_29675 * inv_sqrt_t_f4f0c * p.ICR33
-        - t_2682e * t_431af * p.ICR11;
-    let t_01fcd = -(t_50f0b * t_533b3 * p.ICR11)
-        - t_2a833 * p.ICR11 * t_def4d * inv_sqrt_t_87d8e
-        - inv_sqrt_t_f4f0c * rE_3 * t_c7d1d * p.ICR33;
-    let t_5369a = -(t_431af * t_533b3 * p.ICR11)
-        - t_29675 * inv_sqrt_t_f4f0c * rE_3 * p.ICR33
-        - t_1357f * p.ICR11 * t_def4d * inv_sqrt_t_87d8e;
-    let t_6258b = t_2a833 * sin_phi_i * inv_sqrt_t_f4f0c * p.ICR11 * rE_3 * inv_sqrt_t_87d8e
-        - t_2682e * t_50f0b * p.ICR11
-        - w_E_1 * inv_sqrt_t_f4f0c * t_c7d1d * p.ICR33;
-    let t_ce53b = -(t_5d310 * inv_sqrt_t_f4f0c * t_c7d1d * p.ICR33)
-        - cos_phi_i * t_2a833 * inv_sqrt_t_f4f0c * p.ICR11 * rE_3 * inv_sqrt_t_87d8e
-        - t_50f0b * p.ICR11 * t_a2b13;
-    let t_f1008 = -(t_1357f * cos_phi_i * inv_sqrt_t_f4f0c * p.ICR11 * rE_3 * inv_sqrt_t_87d8e)
-        - t_29675 * t_5d310 * inv_sqrt_t_f4f0c * p.ICR33
-        - t_431af * p.ICR11 * t_a2b13;
-    let t_0f4fc = w[2] * t_43792.powi(2) * p.MCR
-        + (0.08333333333333333 * pre.inv_Ac_sq * V.powi(2) + pre.t_69faa)
-            * V
+    let t_0119f = t_1357f * sin_phi_i * inv_sqrt_t_f4f0c * own.ICR11 * rE_3 * inv_sqrt_t_87d8e
+        - w_E_1 * t_29675 * inv_sqrt_t_f4f0c * own.ICR33
+        - t_2682e * t_431af * own.ICR11;
+    let t_01fcd = -(t_50f0b * t_533b3 * own.ICR11)
+        - t_2a833 * own.ICR11 * t_def4d * inv_sqrt_t_87d8e
+        - inv_sqrt_t_f4f0c * rE_3 * t_c7d1d * own.ICR33;
+    let t_5369a = -(t_431af * t_533b3 * own.ICR11)
+        - t_29675 * inv_sqrt_t_f4f0c * rE_3 * own.ICR33
+        - t_1357f * own.ICR11 * t_def4d * inv_sqrt_t_87d8e;
+    let t_6258b = t_2a833 * sin_phi_i * inv_sqrt_t_f4f0c * own.ICR11 * rE_3 * inv_sqrt_t_87d8e
+        - t_2682e * t_50f0b * own.ICR11
+        - w_E_1 * inv_sqrt_t_f4f0c * t_c7d1d * own.ICR33;
+    let t_ce53b = -(t_5d310 * inv_sqrt_t_f4f0c * t_c7d1d * own.ICR33)
+        - cos_phi_i * t_2a833 * inv_sqrt_t_f4f0c * own.ICR11 * rE_3 * inv_sqrt_t_87d8e
+        - t_50f0b * own.ICR11 * t_a2b13;
+    let t_f1008 = -(t_1357f * cos_phi_i * inv_sqrt_t_f4f0c * own.ICR11 * rE_3 * inv_sqrt_t_87d8e)
+        - t_29675 * t_5d310 * inv_sqrt_t_f4f0c * own.ICR33
+        - t_431af * own.ICR11 * t_a2b13;
+    let t_c9cb3 = w[2] * t_43792.powi(2) * own.MCR
+        + w[2] * t_e73c8.powi(2) * own.MCR
+        + V
+            * (0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq + pre.t_69faa)
             * p.rho
             * w[5]
-        + w[2] * t_e73c8.powi(2) * p.MCR
-        + w[2] * p.Ip11
+        + w[2] * own.Ip11
+        + V * oil_cg_2.powi(2) * p.rho * w[5]
         + 0.25
             * w[2]
             * t_4c409.powi(2)
-            * pre.rCR_sq
+            * own.rCR.powi(2)
             * w_E_1_sq
-            * p.MCR
+            * own.MCR
             / t_f4f0c.powi(3)
-        + w[2] * t_68fd2.powi(2) * p.Mp
         + V * t_f6b19.powi(2) * p.rho * w[5]
-        + V * oil_cg_2.powi(2) * p.rho * w[5]
-        + w[2] * p.Mp * t_bc8c4.powi(2)
+        + w[2] * t_68fd2.powi(2) * own.Mp
+        + w[2] * own.Mp * t_bc8c4.powi(2)
         - w[2] * t_c96f6 * t_ce53b
         - t_01fcd * w[2] * t_3f8a2
         - w[2] * t_216d4 * t_6258b;
-    let t_10c63 = w[2] * p.MCR * t_b7f35.powi(2)
-        + w[2] * p.MCR * t_fb564.powi(2)
-        + w[2] * p.Ip33
-        + w[2] * p.MCR * t_2fbda.powi(2)
+    let t_f637b = w[2] * own.MCR * t_b7f35.powi(2)
         + V * p.rho * w[5] * pre.r_sq
-        + (pre.t_6d8a5 + t_9fb65).powi(2) * w[2] * p.Mp
+        + w[2] * own.MCR * t_fb564.powi(2)
+        + w[2] * own.Ip33
+        + w[2] * own.MCR * t_2fbda.powi(2)
+        + (pre.t_6d8a5 + t_9fb65).powi(2) * w[2] * own.Mp
         + 0.5 * V * p.rho * w[5] * pre.rp_sq
-        + w[2] * p.Mp * t_5a940.powi(2)
-        + w[2] * t_3c04b.powi(2) * p.Mp
+        + w[2] * own.Mp * t_5a940.powi(2)
+        + w[2] * t_3c04b.powi(2) * own.Mp
         - t_0119f * w[2] * t_ed866
         - w[2] * t_2cc68 * t_5369a
         - w[2] * t_5f544 * t_f1008;
     [
-        t_10c63,
-        t_2b365
+        t_f637b,
+        t_25ca7
             + t_2e937
-            + t_32575
             + t_7fbf0
             + t_a123e
             + t_a7d29
             + t_c5fc5
+            + t_e61ab
             - w[2] * t_5f544 * t_ce53b
             - w[2] * t_6258b * t_ed866
             - t_01fcd * w[2] * t_2cc68,
-        t_2b365
+        t_25ca7
             + t_2e937
-            + t_32575
             + t_7fbf0
             + t_a123e
             + t_a7d29
             + t_c5fc5
+            + t_e61ab
             - w[2] * t_c96f6 * t_f1008
             - t_0119f * w[2] * t_216d4
             - w[2] * t_3f8a2 * t_5369a,
-        t_0f4fc,
+        t_c9cb3,
     ]
 }
 /// Dynamics `generalized forces global`.

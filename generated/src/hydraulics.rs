@@ -7,7 +7,7 @@
 ///
 /// The rates of a member's states, and its terms of the family sums.
 ///
-/// From `family i / hydraulics rates over i`. Operations: 509.
+/// From `family i / hydraulics rates over i`. Operations: 511.
 #[must_use]
 pub fn family_i_rates(
     p: &crate::Params,
@@ -24,6 +24,7 @@ pub fn family_i_rates(
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta_d = q.theta[1];
+    let own = p.member_i(i);
     let i = i as f64;
     let A_port = uf[0] + uf[1];
     let t_c754e = pre.minus_p_vap + xf[0];
@@ -104,11 +105,6 @@ pub fn family_i_rates(
     let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
     let p_ = t_6cf15 + p.p_vap;
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
-    let P_port = if A_port > 0.0 {
-        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
-    } else {
-        p_
-    };
     let inv_p_ = 1.0 / p_;
     let s_E = if pre.t_b58f3 > 0.0 {
         w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
@@ -117,6 +113,11 @@ pub fn family_i_rates(
     };
     let t_9af89 = p_.max(pre.PS);
     let t_c87ed = p_.max(p.p_case);
+    let P_port = if A_port > 0.0 {
+        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
+    } else {
+        p_
+    };
     let t_f3716 = p_.max(pre.PD);
     let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
     let t_49984 = if pre.t_b58f3 > 0.0 {
@@ -137,18 +138,19 @@ pub fn family_i_rates(
     let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
     let t_8d2ea = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_49984;
     let t_bd965 = pre.inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * pre.inv_p_atm);
+    let V = p.Vfixed + pre.t_60343 + own.V_dead + z * p.Ac;
     let t_21a7b = -(p.Ac * t_8d2ea);
     let t_3c2f9 = if p.p_lam > 0.0 {
         t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
     } else {
         t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
     };
-    let V = p.Vfixed + pre.t_60343 + z * p.Ac;
     let t_679bd = if p.p_lam > 0.0 {
         t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
     } else {
         t_1f790.abs().sqrt() * crate::sign(t_1f790)
     };
+    let Q_D = pre.t_45daf * t_679bd * p.Cd * uf[1];
     let Q_bore = 0.5235987755982988
             * (t_6cf15 + p.p_vap + pre.minus_p_case)
             * p.rp
@@ -156,13 +158,12 @@ pub fn family_i_rates(
             * pre.inv_nu_oil
             * pre.t_b9144
             * pre.inv_rho
-            * pre.h_bore_cube
-        + std::f64::consts::PI * p.rp * p.h_bore * t_8d2ea;
-    let Q_D = pre.t_45daf * t_679bd * uf[1] * p.Cd;
-    let Q_S = t_3c2f9 * pre.t_45daf * uf[0] * p.Cd;
+            * own.h_bore.powi(3)
+        + std::f64::consts::PI * p.rp * own.h_bore * t_8d2ea;
+    let Q_S = t_3c2f9 * pre.t_45daf * p.Cd * uf[0];
+    let P_throttling = t_1f790 * pre.t_45daf * t_679bd * p.Cd * uf[1]
+        + t_3c2f9 * pre.t_45daf * p.Cd * t_c94f0 * uf[0];
     let P_piston = (t_66964 + pre.minus_p_vap) * (pre.t_15f82 + p.Ac * t_8d2ea);
-    let P_throttling = t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * t_c94f0
-        + t_1f790 * pre.t_45daf * t_679bd * uf[1] * p.Cd;
     let eta_v = 1.0_f64.min(
         pre.t_2fef1 * (-(p.eta_b0 * (t_6cf15 + p.p_vap - P_port).abs())).exp(),
     );
@@ -242,27 +243,27 @@ pub fn family_i_rates(
         - pre.inv_n_air * inv_p_;
     let t_c1258 = 1.0 + gas_c;
     let inv_t_c1258 = 1.0 / t_c1258;
-    let m_S = t_3c2f9
-        * pre.t_45daf
-        * uf[0]
-        * p.Cd
-        * p.rho
-        * t_afc0b
-        / (1.0
-            + (if t_dd758 > 0.0 {
-                (p.p_atm / t_9af89).powf(pre.inv_n_air) * t_dd758
-            } else {
-                0.0
-            }));
     let m_D = pre.t_45daf
         * t_679bd
-        * uf[1]
         * p.Cd
         * p.rho
         * t_afc0b
+        * uf[1]
         / (1.0
             + (if t_dd1e8 > 0.0 {
                 t_dd1e8 * (p.p_atm / t_f3716).powf(pre.inv_n_air)
+            } else {
+                0.0
+            }));
+    let m_S = t_3c2f9
+        * pre.t_45daf
+        * p.Cd
+        * p.rho
+        * t_afc0b
+        * uf[0]
+        / (1.0
+            + (if t_dd758 > 0.0 {
+                (p.p_atm / t_9af89).powf(pre.inv_n_air) * t_dd758
             } else {
                 0.0
             }));
@@ -277,7 +278,7 @@ pub fn family_i_rates(
         })
         * (if t_43dd2 > 0.0 { gas_c * t_5d56f } else { 0.0 })
         * inv_t_c1258);
-    let m_port = m_S + m_D;
+    let m_port = m_D + m_S;
     let compressibility = pre.inv_B + t_d2258;
     let m_leak = if p.leakage_gaps > 0.0 {
         p.rho
@@ -292,27 +293,27 @@ pub fn family_i_rates(
     } else {
         (1.0 - eta_v) * m_port.abs()
     };
-    let P_leakage = m_leak
-        * (t_6cf15 + p.PlossL + pre.minus_P_L + p.p_vap)
+    let P_leakage = (t_6cf15 + p.PlossL + pre.minus_P_L + p.p_vap)
+        * m_leak
         * pre.inv_rho
         * t_c1258
         * inv_t_afc0b;
     let Q_leak = m_leak * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let t_fdb09 = m_S + m_D - m_leak;
-    let Q = pre.inv_rho * t_c1258 * inv_t_afc0b * t_fdb09;
-    let P_compression = p_ * (t_21a7b + Q + pre.t_e8e37);
+    let t_5d41f = m_D + m_S - m_leak;
+    let Q = t_5d41f * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let P_compression = (t_21a7b + Q + pre.t_e8e37) * p_;
     (
         [
             (t_21a7b
-                    + (xf[1] - V * p.rho * t_afc0b * inv_t_c1258)
-                        * pre.inv_tau_mass
+                    + pre.inv_tau_mass
                         * pre.inv_rho
                         * t_c1258
                         * inv_t_afc0b
+                        * (xf[1] - V * p.rho * t_afc0b * inv_t_c1258)
                     + Q
                     + pre.t_e8e37)
-                / (compressibility * V),
-            t_fdb09,
+                / (V * compressibility),
+            t_5d41f,
         ],
         [
             Q_D,
@@ -333,7 +334,7 @@ pub fn family_i_rates(
 /// The derivatives of a member's rates and sum terms with respect to its own states and to the
 /// global states.
 ///
-/// From `family i / hydraulics jacobian over i`. Operations: 1155.
+/// From `family i / hydraulics jacobian over i`. Operations: 1157.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn family_i_jacobian(
@@ -351,10 +352,12 @@ pub fn family_i_jacobian(
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta_d = q.theta[1];
+    let own = p.member_i(i);
     let i = i as f64;
     let A_port = uf[0] + uf[1];
-    let inv_A_port = 1.0 / A_port;
+    let h_bore_cube = own.h_bore.powi(3);
     let t_c754e = pre.minus_p_vap + xf[0];
+    let inv_A_port = 1.0 / A_port;
     let t_a6fb9 = pre.inv_dp_vap * t_c754e;
     let t_29aa2 = (-(pre.inv_dp_vap * t_c754e)).exp();
     let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
@@ -450,11 +453,6 @@ pub fn family_i_jacobian(
     let p_ = t_6cf15 + p.p_vap;
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
     let t_d014e = t_2b16f * p.dp_vap;
-    let P_port = if A_port > 0.0 {
-        inv_A_port * (uf[1] * pre.PD + uf[0] * pre.PS)
-    } else {
-        p_
-    };
     let t_32da9 = if p_ >= p.p_case { t_d014e } else { 0.0 };
     let t_3bf6b = if p_ >= pre.PS { t_d014e } else { 0.0 };
     let abs_t_c94f0 = t_c94f0.abs();
@@ -473,6 +471,11 @@ pub fn family_i_jacobian(
     let t_c87ed = p_.max(p.p_case);
     let abs_t_1f790 = t_1f790.abs();
     let t_1f790_sq = t_1f790.powi(2);
+    let P_port = if A_port > 0.0 {
+        (pre.PD * uf[1] + pre.PS * uf[0]) * inv_A_port
+    } else {
+        p_
+    };
     let t_f3716 = p_.max(pre.PD);
     let sign_t_1f790 = crate::sign(t_1f790);
     let sign_t_1f790_sq = sign_t_1f790.powi(2);
@@ -503,30 +506,29 @@ pub fn family_i_jacobian(
     let sign_t_c94f0_sq = sign_t_c94f0.powi(2);
     let t_e3f73 = -(t_6cc44 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
     let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
+    let t_65f4c = t_6cf15 + p.p_vap - P_port;
     let t_80ad2 = t_1539b * pre.inv_dX_air;
-    let t_83c84 = t_6cf15 + p.p_vap - P_port;
     let t_92486 = 1.0 / t_c6ba0.sqrt().sqrt();
     let t_b641f = (inv_p_ * p.p_atm).powf(pre.inv_n_air);
     let t_c42de = 1.0 / t_9a322.sqrt().sqrt();
     let t_0a9e5 = (inv_t_9af89 * p.p_atm).powf(pre.inv_n_air);
     let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * pre.inv_p_atm) * pre.inv_dX_air;
     let t_3e76a = (inv_t_c87ed * p.p_atm).powf(pre.inv_n_air);
+    let sign_t_65f4c = crate::sign(t_65f4c);
     let t_4fb37 = (-(t_1539b * pre.inv_dX_air)).exp();
     let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
     let t_8d2ea = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_49984;
-    let sign_t_83c84 = crate::sign(t_83c84);
     let t_a8cdf = t_c42de / t_9a322;
     let t_bd965 = pre.inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * pre.inv_p_atm);
     let t_e7641 = t_92486 / t_c6ba0;
     let t_f5146 = (inv_t_f3716 * p.p_atm).powf(pre.inv_n_air);
+    let V = p.Vfixed + pre.t_60343 + own.V_dead + z * p.Ac;
     let t_21a7b = -(p.Ac * t_8d2ea);
     let t_3c2f9 = if p.p_lam > 0.0 { t_c42de * t_c94f0 } else { abs_t_c94f0.sqrt() * sign_t_c94f0 };
-    let V = p.Vfixed + pre.t_60343 + z * p.Ac;
     let t_679bd = if p.p_lam > 0.0 { t_1f790 * t_92486 } else { abs_t_1f790.sqrt() * sign_t_1f790 };
     let t_7ccfd = 1.0 + t_4fb37;
     let sign_t_7cd43 = crate::sign(t_7cd43);
     let sign_t_3a736 = crate::sign(t_3a736);
-    let t_4cf21 = (-(p.eta_b0 * t_83c84.abs())).exp();
     let inv_V = 1.0 / V;
     let Q_bore = 0.5235987755982988
             * (t_6cf15 + p.p_vap + pre.minus_p_case)
@@ -535,8 +537,9 @@ pub fn family_i_jacobian(
             * pre.inv_nu_oil
             * pre.t_b9144
             * pre.inv_rho
-            * pre.h_bore_cube
-        + std::f64::consts::PI * p.rp * p.h_bore * t_8d2ea;
+            * h_bore_cube
+        + std::f64::consts::PI * p.rp * own.h_bore * t_8d2ea;
+    let t_cdb9b = (-(p.eta_b0 * t_65f4c.abs())).exp();
     let t_f7b5c = (-t_80ad2.abs()).exp();
     let t_0449a = (-t_7cd43.abs()).exp();
     let t_340b9 = if p.p_lam > 0.0 {
@@ -550,6 +553,7 @@ pub fn family_i_jacobian(
     } else {
         0.5 * sign_t_1f790_sq * pre.t_733f7 * inv_sqrt_abs_t_1f790
     };
+    let t_7e76d = pre.t_2fef1 * t_cdb9b;
     let t_82966 = 1.0 + t_f7b5c;
     let t_8e46f = (-t_3a736.abs()).exp();
     let t_90f61 = if p.p_lam > 0.0 {
@@ -564,23 +568,22 @@ pub fn family_i_jacobian(
     } else {
         -(0.5 * sign_t_1f790_sq * t_2b16f * inv_sqrt_abs_t_1f790 * p.dp_vap)
     };
-    let t_f01d9 = pre.t_2fef1 * t_4cf21;
-    let eta_v = 1.0_f64.min(t_f01d9);
     let t_86ea0 = if t_80ad2 > 40.0 {
         1.0
     } else {
         if t_80ad2 < -40.0 { 0.0 } else { 1.0 / t_7ccfd }
     };
+    let eta_v = 1.0_f64.min(t_7e76d);
     let t_c2b9b = 1.0 + t_0449a;
     let t_e7c45 = 1.0 + t_8e46f;
     let t_ff41f = 1.0 + t_97efe;
     let inv_t_c2b9b = 1.0 / t_c2b9b;
     let inv_t_e7c45 = 1.0 / t_e7c45;
-    let t_54d3b = t_1f790 * pre.t_45daf * uf[1] * p.Cd * t_bea0f
-        + t_340b9 * pre.t_45daf * uf[0] * p.Cd * t_c94f0
-        - t_2b16f * pre.t_45daf * t_679bd * uf[1] * p.Cd * p.dp_vap
-        - t_2b16f * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.dp_vap;
-    let t_14209 = 1.0 - eta_v;
+    let t_d67ef = t_1f790 * pre.t_45daf * p.Cd * t_bea0f * uf[1]
+        + t_340b9 * pre.t_45daf * p.Cd * t_c94f0 * uf[0]
+        - t_2b16f * pre.t_45daf * t_679bd * p.Cd * p.dp_vap * uf[1]
+        - t_2b16f * t_3c2f9 * pre.t_45daf * p.Cd * p.dp_vap * uf[0];
+    let t_43068 = 1.0 - eta_v;
     let t_3a039 = if t_80ad2 > 40.0 {
         t_130be
     } else {
@@ -750,11 +753,10 @@ pub fn family_i_jacobian(
     let inv_t_10e2f_sq = 1.0 / t_10e2f.powi(2);
     let t_c0985 = if t_43dd2 > 0.0 { gas_c * t_5d56f } else { 0.0 };
     let inv_t_10e2f = 1.0 / t_10e2f;
-    let t_0a421 = pre.t_45daf * t_4b71e * uf[1] * p.Cd * p.rho * t_afc0b * inv_t_10e2f;
-    let t_23ec3 = -(t_3c2f9
+    let t_21f9c = inv_t_82d32 * t_340b9 * pre.t_45daf * p.Cd * p.rho * t_afc0b * uf[0];
+    let t_2b687 = -(t_3c2f9
         * pre.t_45daf
         * inv_t_82d32_sq
-        * uf[0]
         * p.Cd
         * p.rho
         * (if t_dd758 > 0.0 {
@@ -763,50 +765,12 @@ pub fn family_i_jacobian(
         } else {
             0.0
         })
-        * t_afc0b);
-    let t_2cd8e = -(t_3c2f9
-        * (if t_dd758 > 0.0 {
-            t_0a9e5 * t_1e518
-                - t_0a9e5 * t_61d65 * pre.inv_n_air * inv_t_9af89 * t_dd758
-        } else {
-            0.0
-        })
-        * pre.t_45daf
-        * inv_t_82d32_sq
-        * uf[0]
-        * p.Cd
-        * p.rho
-        * t_afc0b);
-    let t_2f051 = xf[1] - V * p.rho * t_afc0b * inv_t_c1258;
-    let t_4c2df = inv_t_82d32 * pre.t_45daf * uf[0] * t_90f61 * p.Cd * p.rho * t_afc0b;
-    let t_7cf1d = pre.t_45daf * t_679bd * uf[1] * p.Cd * p.rho * t_afc0b * pre.inv_B * inv_t_10e2f;
-    let t_8439d = inv_t_82d32 * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b * pre.inv_B;
-    let t_84953 = -(pre.t_45daf
-        * (if t_dd1e8 > 0.0 {
-            t_1e3dc * t_f5146
-                - pre.inv_n_air * inv_t_f3716 * t_c86d6 * t_dd1e8 * t_f5146
-        } else {
-            0.0
-        })
-        * t_679bd
-        * uf[1]
-        * p.Cd
-        * p.rho
         * t_afc0b
-        * inv_t_10e2f_sq);
-    let t_95c7f = -(pre.t_45daf
-        * t_679bd
-        * uf[1]
-        * p.Cd
-        * p.rho
-        * (if t_dd1e8 > 0.0 {
-            t_5305e * t_f5146
-                - pre.inv_n_air * t_6cc44 * inv_t_f3716 * t_dd1e8 * t_f5146
-        } else {
-            0.0
-        })
-        * t_afc0b
-        * inv_t_10e2f_sq);
+        * uf[0]);
+    let t_43971 = inv_t_82d32 * pre.t_45daf * t_90f61 * p.Cd * p.rho * t_afc0b * uf[0];
+    let t_6bdb2 = pre.t_45daf * t_4b71e * p.Cd * p.rho * t_afc0b * inv_t_10e2f * uf[1];
+    let t_98c63 = pre.t_45daf * p.Cd * p.rho * t_afc0b * t_bea0f * inv_t_10e2f * uf[1];
+    let t_9f0f7 = pre.t_45daf * t_679bd * p.Cd * p.rho * t_afc0b * pre.inv_B * inv_t_10e2f * uf[1];
     let t_ad863 = -(p.rho
         * t_afc0b
         * Q_bore
@@ -817,16 +781,55 @@ pub fn family_i_jacobian(
             0.0
         })
         / t_a5bce.powi(2));
-    let m_S = inv_t_82d32 * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b;
-    let t_c20b0 = pre.t_45daf * uf[1] * p.Cd * p.rho * t_afc0b * t_bea0f * inv_t_10e2f;
-    let m_D = pre.t_45daf * t_679bd * uf[1] * p.Cd * p.rho * t_afc0b * inv_t_10e2f;
-    let t_f93c4 = inv_t_82d32 * t_340b9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b;
-    let m_port = m_S + m_D;
-    let t_b49c6 = t_0a421 + t_95c7f;
+    let m_D = pre.t_45daf * t_679bd * p.Cd * p.rho * t_afc0b * inv_t_10e2f * uf[1];
+    let t_be17d = -(t_3c2f9
+        * (if t_dd758 > 0.0 {
+            t_0a9e5 * t_1e518
+                - t_0a9e5 * t_61d65 * pre.inv_n_air * inv_t_9af89 * t_dd758
+        } else {
+            0.0
+        })
+        * pre.t_45daf
+        * inv_t_82d32_sq
+        * p.Cd
+        * p.rho
+        * t_afc0b
+        * uf[0]);
+    let t_c2280 = -(pre.t_45daf
+        * (if t_dd1e8 > 0.0 {
+            t_1e3dc * t_f5146
+                - pre.inv_n_air * inv_t_f3716 * t_c86d6 * t_dd1e8 * t_f5146
+        } else {
+            0.0
+        })
+        * t_679bd
+        * p.Cd
+        * p.rho
+        * t_afc0b
+        * inv_t_10e2f_sq
+        * uf[1]);
+    let m_S = inv_t_82d32 * t_3c2f9 * pre.t_45daf * p.Cd * p.rho * t_afc0b * uf[0];
+    let t_d40ff = -(pre.t_45daf
+        * t_679bd
+        * p.Cd
+        * p.rho
+        * (if t_dd1e8 > 0.0 {
+            t_5305e * t_f5146
+                - pre.inv_n_air * t_6cc44 * inv_t_f3716 * t_dd1e8 * t_f5146
+        } else {
+            0.0
+        })
+        * t_afc0b
+        * inv_t_10e2f_sq
+        * uf[1]);
+    let t_d447c = xf[1] - V * p.rho * t_afc0b * inv_t_c1258;
+    let t_f45a7 = inv_t_82d32 * t_3c2f9 * pre.t_45daf * p.Cd * p.rho * t_afc0b * pre.inv_B * uf[0];
+    let m_port = m_D + m_S;
+    let t_b08bf = t_43971 + t_be17d;
     let compressibility = pre.inv_B - t_3c0d9 * t_c0985 * inv_t_c1258;
-    let t_f5fa8 = t_2cd8e + t_4c2df;
-    let abs_m_port = m_port.abs();
+    let t_f9403 = t_6bdb2 + t_d40ff;
     let inv_compressibility = 1.0 / compressibility;
+    let abs_m_port = m_port.abs();
     let sign_m_port = crate::sign(m_port);
     let t_fb71f = t_3c0d9 * inv_t_c1258_sq * t_5eecd * t_c0985
         - t_3c0d9
@@ -839,48 +842,49 @@ pub fn family_i_jacobian(
             })
             * t_c0985
             * inv_t_c1258;
-    let m_leak = if p.leakage_gaps > 0.0 {
-        inv_t_a5bce * p.rho * t_afc0b * Q_bore
-    } else {
-        t_14209 * abs_m_port
-    };
-    let t_377f6 = (t_23ec3 + t_7cf1d + t_8439d + t_84953 + t_c20b0 + t_f93c4)
-            * t_14209
+    let t_4092e = t_43068
             * sign_m_port
-        - (if 1.0 <= t_f01d9 {
+            * (t_21f9c + t_2b687 + t_98c63 + t_9f0f7 + t_c2280 + t_f45a7)
+        - (if 1.0 <= t_7e76d {
                 0.0
             } else {
                 -(p.eta_b0
                     * pre.t_2fef1
-                    * t_4cf21
-                    * sign_t_83c84
-                    * (t_d014e - (if A_port > 0.0 { 0.0 } else { t_d014e })))
+                    * sign_t_65f4c
+                    * (t_d014e - (if A_port > 0.0 { 0.0 } else { t_d014e }))
+                    * t_cdb9b)
             })
             * abs_m_port;
-    let t_5f45e = t_14209 * t_b49c6 * sign_m_port
-        - abs_m_port
-            * (if 1.0 <= t_f01d9 {
+    let m_leak = if p.leakage_gaps > 0.0 {
+        inv_t_a5bce * p.rho * t_afc0b * Q_bore
+    } else {
+        t_43068 * abs_m_port
+    };
+    let t_6aaec = t_43068 * t_b08bf * sign_m_port
+        - (if 1.0 <= t_7e76d {
                 0.0
             } else {
                 p.eta_b0
                     * pre.t_2fef1
-                    * t_4cf21
-                    * sign_t_83c84
-                    * (if A_port > 0.0 { inv_A_port * uf[1] * pre.t_733f7 } else { 0.0 })
-            });
-    let t_6d25e = t_14209 * t_f5fa8 * sign_m_port
+                    * sign_t_65f4c
+                    * (if A_port > 0.0 { pre.t_a96a6 * inv_A_port * uf[0] } else { 0.0 })
+                    * t_cdb9b
+            })
+            * abs_m_port;
+    let t_6d298 = t_43068 * sign_m_port * t_f9403
         - abs_m_port
-            * (if 1.0 <= t_f01d9 {
+            * (if 1.0 <= t_7e76d {
                 0.0
             } else {
                 p.eta_b0
                     * pre.t_2fef1
-                    * t_4cf21
-                    * (if A_port > 0.0 { inv_A_port * uf[0] * pre.t_a96a6 } else { 0.0 })
-                    * sign_t_83c84
+                    * sign_t_65f4c
+                    * (if A_port > 0.0 { pre.t_733f7 * inv_A_port * uf[1] } else { 0.0 })
+                    * t_cdb9b
             });
-    let t_0f112 = if p.leakage_gaps > 0.0 { 0.0 } else { t_5f45e };
-    let t_66b62 = if p.leakage_gaps > 0.0 {
+    let t_264d5 = if p.leakage_gaps > 0.0 { 0.0 } else { t_6aaec };
+    let t_f196c = if p.leakage_gaps > 0.0 { 0.0 } else { t_6d298 };
+    let t_fc54c = if p.leakage_gaps > 0.0 {
         inv_t_a5bce * p.rho * t_afc0b * Q_bore * pre.inv_B
             + t_ad863
             + 0.5235987755982988
@@ -892,109 +896,108 @@ pub fn family_i_jacobian(
                 * pre.inv_nu_oil
                 * t_afc0b
                 * pre.t_b9144
-                * pre.h_bore_cube
+                * h_bore_cube
     } else {
-        t_377f6
+        t_4092e
     };
-    let t_b6afb = if p.leakage_gaps > 0.0 { 0.0 } else { t_6d25e };
-    let t_fdb09 = m_S + m_D - m_leak;
-    let t_1cae1 = -(pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b * t_fdb09);
-    let t_25b2a = t_5eecd * pre.inv_rho * inv_t_afc0b * t_fdb09;
-    let t_427ad = t_1abd9 * t_66b62 * pre.inv_rho * t_c1258 * inv_t_afc0b
-        + m_leak * t_1abd9 * t_5eecd * pre.inv_rho * inv_t_afc0b
-        + m_leak * t_2b16f * p.dp_vap * pre.inv_rho * t_c1258 * inv_t_afc0b
-        - m_leak * t_1abd9 * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let t_7b2d2 = t_0a421 + t_95c7f - t_0f112;
-    let t_b4ee7 = t_23ec3
-        + t_7cf1d
-        + t_8439d
-        + t_84953
-        + t_c20b0
-        + t_f93c4
-        - t_66b62;
-    let Q = pre.inv_rho * t_c1258 * inv_t_afc0b * t_fdb09;
-    let t_fb09d = t_2cd8e + t_4c2df - t_b6afb;
-    let t_77993 = t_b4ee7 * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let t_65781 = t_2f051 * t_5eecd * pre.inv_tau_mass * pre.inv_rho * inv_t_afc0b
-        + t_1cae1
-        + t_25b2a
-        + pre.inv_tau_mass
+    let t_5d41f = m_D + m_S - m_leak;
+    let t_02400 = -(t_5d41f * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b);
+    let t_10a44 = t_2b16f * m_leak * p.dp_vap * pre.inv_rho * t_c1258 * inv_t_afc0b
+        + t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b * t_fc54c
+        + t_1abd9 * t_5eecd * m_leak * pre.inv_rho * inv_t_afc0b
+        - t_1abd9 * m_leak * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let t_27b46 = t_6bdb2 + t_d40ff - t_f196c;
+    let Q = t_5d41f * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let t_8668c = t_5d41f * t_5eecd * pre.inv_rho * inv_t_afc0b;
+    let t_962b9 = t_43971 + t_be17d - t_264d5;
+    let t_d624f = t_21f9c
+        + t_2b687
+        + t_98c63
+        + t_9f0f7
+        + t_c2280
+        + t_f45a7
+        - t_fc54c;
+    let t_3c32b = pre.inv_rho * t_c1258 * inv_t_afc0b * t_d624f;
+    let t_56d38 = t_02400
+        + t_5eecd * pre.inv_tau_mass * pre.inv_rho * inv_t_afc0b * t_d447c
+        + t_3c32b
+        + t_8668c
+        + (V * inv_t_c1258_sq * t_5eecd * p.rho * t_afc0b
+                - V * p.rho * t_afc0b * pre.inv_B * inv_t_c1258)
+            * pre.inv_tau_mass
             * pre.inv_rho
             * t_c1258
             * inv_t_afc0b
-            * (V * inv_t_c1258_sq * t_5eecd * p.rho * t_afc0b
-                - V * p.rho * t_afc0b * pre.inv_B * inv_t_c1258)
-        + t_77993
-        - t_2f051 * pre.inv_tau_mass * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b;
+        - pre.inv_tau_mass * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b * t_d447c;
     (
         [
             [
-                inv_compressibility * t_65781 * inv_V
+                inv_V * inv_compressibility * t_56d38
                     - inv_V
                         * (t_21a7b
-                            + t_2f051 * pre.inv_tau_mass * pre.inv_rho * t_c1258 * inv_t_afc0b
+                            + pre.inv_tau_mass * pre.inv_rho * t_c1258 * inv_t_afc0b * t_d447c
                             + Q
                             + pre.t_e8e37)
                         * t_fb71f
                         / compressibility.powi(2),
-                inv_compressibility * pre.inv_tau_mass * inv_V * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                inv_V * inv_compressibility * pre.inv_tau_mass * pre.inv_rho * t_c1258 * inv_t_afc0b,
             ],
-            [t_b4ee7, 0.0],
+            [t_d624f, 0.0],
         ],
         [
             [
-                inv_compressibility * inv_V * t_7b2d2 * pre.inv_rho * t_c1258 * inv_t_afc0b,
-                inv_compressibility * inv_V * pre.inv_rho * t_c1258 * inv_t_afc0b * t_fb09d,
+                inv_V * inv_compressibility * t_27b46 * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                inv_V * inv_compressibility * t_962b9 * pre.inv_rho * t_c1258 * inv_t_afc0b,
             ],
-            [t_7b2d2, t_fb09d],
+            [t_27b46, t_962b9],
         ],
         [
-            [pre.t_45daf * uf[1] * p.Cd * t_bea0f, 0.0],
-            [t_340b9 * pre.t_45daf * uf[0] * p.Cd, 0.0],
+            [pre.t_45daf * p.Cd * t_bea0f * uf[1], 0.0],
+            [t_340b9 * pre.t_45daf * p.Cd * uf[0], 0.0],
             [
-                t_66b62 * pre.inv_rho * t_c1258 * inv_t_afc0b
-                    + m_leak * t_5eecd * pre.inv_rho * inv_t_afc0b
+                t_5eecd * m_leak * pre.inv_rho * inv_t_afc0b
+                    + pre.inv_rho * t_c1258 * inv_t_afc0b * t_fc54c
                     - m_leak * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b,
                 0.0,
             ],
             [-(t_2b16f * p.dp_vap * (pre.t_15f82 + p.Ac * t_8d2ea)), 0.0],
             [
-                p_ * (t_1cae1 + t_25b2a + t_77993)
-                    + t_2b16f * p.dp_vap * (t_21a7b + Q + pre.t_e8e37),
+                (t_02400 + t_3c32b + t_8668c) * p_
+                    + (t_21a7b + Q + pre.t_e8e37) * t_2b16f * p.dp_vap,
                 0.0,
             ],
-            [t_54d3b, 0.0],
-            [t_427ad, 0.0],
-            [t_7cf1d + t_84953 + t_c20b0, 0.0],
-            [t_23ec3 + t_8439d + t_f93c4, 0.0],
-            [t_66b62, 0.0],
+            [t_d67ef, 0.0],
+            [t_10a44, 0.0],
+            [t_98c63 + t_9f0f7 + t_c2280, 0.0],
+            [t_21f9c + t_2b687 + t_f45a7, 0.0],
+            [t_fc54c, 0.0],
         ],
         [
-            [pre.t_45daf * t_4b71e * uf[1] * p.Cd, 0.0],
-            [0.0, pre.t_45daf * uf[0] * t_90f61 * p.Cd],
+            [pre.t_45daf * t_4b71e * p.Cd * uf[1], 0.0],
+            [0.0, pre.t_45daf * t_90f61 * p.Cd * uf[0]],
             [
-                t_0f112 * pre.inv_rho * t_c1258 * inv_t_afc0b,
-                t_b6afb * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                pre.inv_rho * t_c1258 * inv_t_afc0b * t_f196c,
+                t_264d5 * pre.inv_rho * t_c1258 * inv_t_afc0b,
             ],
             [0.0, 0.0],
             [
-                t_7b2d2 * p_ * pre.inv_rho * t_c1258 * inv_t_afc0b,
-                p_ * pre.inv_rho * t_c1258 * inv_t_afc0b * t_fb09d,
+                t_27b46 * p_ * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                p_ * t_962b9 * pre.inv_rho * t_c1258 * inv_t_afc0b,
             ],
             [
-                pre.t_45daf * t_679bd * uf[1] * pre.t_733f7 * p.Cd
-                    + t_1f790 * pre.t_45daf * t_4b71e * uf[1] * p.Cd,
-                pre.t_45daf * uf[0] * t_90f61 * p.Cd * t_c94f0
-                    + t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * pre.t_a96a6,
+                pre.t_45daf * t_679bd * pre.t_733f7 * p.Cd * uf[1]
+                    + t_1f790 * pre.t_45daf * t_4b71e * p.Cd * uf[1],
+                t_3c2f9 * pre.t_45daf * p.Cd * pre.t_a96a6 * uf[0]
+                    + pre.t_45daf * t_90f61 * p.Cd * t_c94f0 * uf[0],
             ],
             [
-                t_0f112 * t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b,
-                t_1abd9 * t_b6afb * pre.inv_rho * t_c1258 * inv_t_afc0b
+                t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b * t_f196c,
+                t_1abd9 * t_264d5 * pre.inv_rho * t_c1258 * inv_t_afc0b
                     - m_leak * pre.t_a96a6 * pre.inv_rho * t_c1258 * inv_t_afc0b,
             ],
-            [t_b49c6, 0.0],
-            [0.0, t_f5fa8],
-            [t_0f112, t_b6afb],
+            [t_f9403, 0.0],
+            [0.0, t_b08bf],
+            [t_f196c, t_264d5],
         ],
     )
 }
@@ -1002,7 +1005,7 @@ pub fn family_i_jacobian(
 ///
 /// A member's states at t = 0.
 ///
-/// From `family i / hydraulics initial values over i`. Operations: 212.
+/// From `family i / hydraulics initial values over i`. Operations: 213.
 #[must_use]
 pub fn family_i_init(
     p: &crate::Params,
@@ -1017,6 +1020,7 @@ pub fn family_i_init(
 ) -> [f64; 2] {
     let phi = q.phi[0];
     let theta = q.theta[0];
+    let own = p.member_i(i);
     let i = i as f64;
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
@@ -1091,7 +1095,7 @@ pub fn family_i_init(
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
     let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
-    let V = p.Vfixed + p.Ac * LC1 + z * p.Ac;
+    let V = p.Vfixed + p.Ac * LC1 + own.V_dead + z * p.Ac;
     let t_13fd0 = if p.air_content > 0.0 {
         p.dX_air
             * (if t_3bd43 > 40.0 {
@@ -1106,7 +1110,7 @@ pub fn family_i_init(
     } else {
         0.0
     };
-    let t_6c793 = V
+    let t_02b4b = V
         * p.rho
         * ((t_e34f1 - p.p_atm) / p.B).exp()
         / (1.0
@@ -1115,21 +1119,24 @@ pub fn family_i_init(
             } else {
                 0.0
             }));
-    [t_e34f1, t_6c793]
+    [t_e34f1, t_02b4b]
 }
 /// Hydraulics `runtime-function arguments over i`, one of the family over `i`.
 ///
 /// The arguments of each runtime-function call a member makes, in slot order.
 ///
-/// From `family i / hydraulics runtime-function arguments over i`. Operations: 6.
+/// From `family i / hydraulics runtime-function arguments over i`. Operations: 8.
 #[must_use]
 pub fn family_i_extern_args(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 6] {
     let phi = q.phi[0];
+    let own = p.member_i(i);
     let i = i as f64;
     let inv_N = 1.0 / p.N;
     let t_5b95a = std::f64::consts::TAU * inv_N;
-    let phi_i = phi + inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    [phi_i, phi_i, phi_i, t_5b95a, phi_i, t_5b95a]
+    let t_bf276 = inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let phi_i = phi + t_bf276;
+    let phi_port = own.port_timing + phi + t_bf276;
+    [phi_port, phi_port, phi_i, t_5b95a, phi_i, t_5b95a]
 }
 /// Hydraulics `global rates`.
 ///
@@ -1237,16 +1244,16 @@ pub fn global_rates(
             } else {
                 0.0
             }));
-    let t_f1691 = (sums[7] + t_3157e * t_65d4f * p.rho * t_f7d33)
-        * (1.0
+    let t_76d62 = (1.0
             + (if t_2b7b8 > 0.0 {
                 (p.p_atm / P_H).powf(inv_n_air) * t_2b7b8
             } else {
                 0.0
             }))
         * inv_rho
+        * (sums[7] + t_3157e * t_65d4f * p.rho * t_f7d33)
         / ((minus_p_atm + P_H) * inv_B).exp();
-    let t_f7be0 = (sums[8] - sums[9] - t_3157e * t_65d4f * p.rho * t_f7d33)
+    let t_ac064 = (sums[8] - sums[9] - t_3157e * t_65d4f * p.rho * t_f7d33)
         * (1.0
             + (if t_76515 > 0.0 {
                 (p.p_atm / P_L).powf(inv_n_air) * t_76515
@@ -1255,7 +1262,7 @@ pub fn global_rates(
             }))
         * inv_rho
         / (inv_B * (P_L + minus_p_atm)).exp();
-    [t_f1691, t_f7be0]
+    [t_76d62, t_ac064]
 }
 /// Hydraulics `global jacobian`.
 ///
@@ -1447,44 +1454,44 @@ pub fn global_jacobian(
         0.0
     };
     let inv_t_568fa_sq = 1.0 / t_568fa.powi(2);
-    let t_41a1e = sums[7] + inv_t_568fa * t_65d4f * p.rho * t_f7d33;
-    let t_53b4d = sums[8] - sums[9] - inv_t_568fa * t_65d4f * p.rho * t_f7d33;
-    let t_42035 = (t_65d4f * t_75e3c * inv_t_568fa_sq * p.rho * t_f7d33
-            - inv_t_568fa * t_65d4f * t_8fa75 * p.rho
-            - inv_t_568fa * t_65d4f * t_733f7 * p.rho * inv_B * t_f7d33)
-        * t_6d12c
-        * t_b4036
-        * inv_rho;
-    let t_585b3 = t_224b6
-        * t_41a1e
+    let t_785e4 = sums[8] - sums[9] - inv_t_568fa * t_65d4f * p.rho * t_f7d33;
+    let t_dc962 = sums[7] + inv_t_568fa * t_65d4f * p.rho * t_f7d33;
+    let t_32d0a = t_224b6
         * inv_rho
         * (if t_2b7b8 > 0.0 {
             t_169a8 * (if p.air_content > 0.0 { t_bbc02 * p.dX_air } else { 0.0 })
                 - t_169a8 * t_2b7b8 * inv_P_H * inv_n_air * t_733f7
         } else {
             0.0
-        });
-    let t_59769 = t_53b4d
+        })
+        * t_dc962;
+    let t_42035 = (t_65d4f * t_75e3c * inv_t_568fa_sq * p.rho * t_f7d33
+            - inv_t_568fa * t_65d4f * t_8fa75 * p.rho
+            - inv_t_568fa * t_65d4f * t_733f7 * p.rho * inv_B * t_f7d33)
         * t_6d12c
+        * t_b4036
+        * inv_rho;
+    let t_ad686 = t_6d12c
         * (if t_76515 > 0.0 {
             t_1334f * (if p.air_content > 0.0 { p.dX_air * t_d02c6 } else { 0.0 })
                 - t_1334f * inv_n_air * t_76515 * inv_P_L * t_a96a6
         } else {
             0.0
         })
+        * t_785e4
         * inv_rho;
-    let t_5c0d4 = t_585b3
+    let t_11704 = t_32d0a
         + t_224b6
             * (inv_t_568fa * t_65d4f * t_8fa75 * p.rho
                 + inv_t_568fa * t_65d4f * t_733f7 * p.rho * inv_B * t_f7d33
                 - t_65d4f * t_75e3c * inv_t_568fa_sq * p.rho * t_f7d33)
             * t_846bc
             * inv_rho
-        - t_224b6 * t_41a1e * t_733f7 * t_846bc * inv_B * inv_rho;
+        - t_224b6 * t_733f7 * t_846bc * inv_B * inv_rho * t_dc962;
     (
         [
             [
-                t_5c0d4,
+                t_11704,
                 p.A_load
                     * t_224b6
                     * inv_t_568fa
@@ -1496,7 +1503,7 @@ pub fn global_jacobian(
             ],
             [
                 t_42035,
-                t_59769
+                t_ad686
                     - p.A_load
                         * inv_t_568fa
                         * t_45daf
@@ -1505,7 +1512,7 @@ pub fn global_jacobian(
                         * t_85299
                         * p.Cd
                         * t_b4036
-                    - t_53b4d * t_6d12c * t_a96a6 * t_b4036 * inv_B * inv_rho,
+                    - t_6d12c * t_785e4 * t_a96a6 * t_b4036 * inv_B * inv_rho,
             ],
         ],
         [

@@ -1078,6 +1078,7 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
+    let own = p.member_i(i);
     let i = i as f64;
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let theta_d_sq = theta_d.powi(2);
@@ -1416,26 +1417,26 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         + e_barrel_3
         + p.Ry
         + cos_theta * s_E
-        + cos_theta * p.rWP
+        + cos_theta * own.rWP
         + p.Lis
         + t_882ec;
     let t_c5a40 = e_barrel_2
         + t_5e0fe
         + rI_2
         - s_E * sin_theta
-        - sin_theta * p.rWP;
+        - sin_theta * own.rWP;
     let t_6b4be = t_067ee
         + t_49984 * cos_theta
         + t_25b08
         + t_39c92
         + t_afb70
         - theta_d * s_E * sin_theta
-        - theta_d * sin_theta * p.rWP;
+        - theta_d * sin_theta * own.rWP;
     let t_94deb = t_b1e62
         + t_bc2f0
         + t_d2a91
         + t_fda9e
-        - theta_d * cos_theta * p.rWP
+        - theta_d * cos_theta * own.rWP
         - theta_d * cos_theta * s_E
         - t_49984 * sin_theta;
     let t_97cc8 = t_068af
@@ -1449,20 +1450,20 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         + cos_theta * t_a8875
         - theta_d_sq * cos_theta * s_E
         - s_E * sin_theta * theta_dd
-        - theta_d_sq * cos_theta * p.rWP
+        - theta_d_sq * cos_theta * own.rWP
         - 2.0 * theta_d * t_49984 * sin_theta
-        - sin_theta * p.rWP * theta_dd;
+        - sin_theta * own.rWP * theta_dd;
     let t_98993 = t_04d43
         + t_23c36
         + t_59925
-        + theta_d_sq * sin_theta * p.rWP
+        + theta_d_sq * sin_theta * own.rWP
         + theta_d_sq * s_E * sin_theta
         + t_8f273
         + t_906ec
         + t_912ac
         + t_a0d60
         + t_f62db
-        - cos_theta * p.rWP * theta_dd
+        - cos_theta * own.rWP * theta_dd
         - sin_theta * t_a8875
         - cos_theta * s_E * theta_dd
         - 2.0 * theta_d * t_49984 * cos_theta;
@@ -1535,6 +1536,7 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
+    let own = p.member_i(i);
     let i = i as f64;
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let theta_d_sq = theta_d.powi(2);
@@ -1872,14 +1874,14 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
     let t_80944 = inv_sqrt_t_f4f0c / t_f4f0c.powi(2);
     let u_rod_2 = t_5d310 * inv_sqrt_t_f4f0c;
-    let t_c6dd8 = e_flange_1 + sin_phi_i * p.R + w_E_1 * p.rCR * inv_sqrt_t_f4f0c;
-    let t_ced05 = e_flange_2 + t_5d310 * p.rCR * inv_sqrt_t_f4f0c - cos_phi_i * p.R;
+    let t_c6dd8 = e_flange_1 + sin_phi_i * p.R + w_E_1 * own.rCR * inv_sqrt_t_f4f0c;
+    let t_ced05 = e_flange_2 + t_5d310 * own.rCR * inv_sqrt_t_f4f0c - cos_phi_i * p.R;
     let t_def4d = w_E_1 * sin_phi_i * inv_sqrt_t_f4f0c - cos_phi_i * t_5d310 * inv_sqrt_t_f4f0c;
     let t_07ef0 = inv_sqrt_t_f4f0c * t_ee294 - 0.5 * t_14cb3 * t_7f866 * rE_3;
-    let t_1fa30 = 0.75 * t_14cb3_sq * p.rCR * t_80944 * rE_3
-        + p.rCR * inv_sqrt_t_f4f0c * t_d907c
-        - 0.5 * t_51325 * p.rCR * t_7f866 * rE_3
-        - t_14cb3 * p.rCR * t_7f866 * t_ee294;
+    let t_1fa30 = 0.75 * t_14cb3_sq * own.rCR * t_80944 * rE_3
+        + own.rCR * inv_sqrt_t_f4f0c * t_d907c
+        - 0.5 * t_51325 * own.rCR * t_7f866 * rE_3
+        - t_14cb3 * own.rCR * t_7f866 * t_ee294;
     let t_404d2 = 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_8839f
         + 2.0 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_a6128
         + sin_phi_i * phi_dd * t_5d310 * inv_sqrt_t_f4f0c
@@ -1896,30 +1898,30 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - cos_phi_i * inv_sqrt_t_f4f0c * t_c1ee5
         - 0.5 * w_E_1 * sin_phi_i * t_51325 * t_7f866
         - w_E_1 * t_14cb3 * cos_phi_i * phi_d * t_7f866;
-    let t_4a72e = p.rCR * inv_sqrt_t_f4f0c * t_8839f
+    let t_4a72e = own.rCR * inv_sqrt_t_f4f0c * t_8839f
         + sin_phi_i * phi_d * p.R
         + t_921d4 * p.ecc_flange
-        - 0.5 * t_14cb3 * t_5d310 * p.rCR * t_7f866;
+        - 0.5 * t_14cb3 * t_5d310 * own.rCR * t_7f866;
     let t_82901 = t_909da * p.ecc_flange
         + sin_phi_i * p.R * phi_dd
         + cos_phi_i * phi_d_sq * p.R
-        + p.rCR * inv_sqrt_t_f4f0c * t_c1ee5
-        + 0.75 * t_14cb3_sq * t_5d310 * p.rCR * t_80944
-        - 0.5 * t_51325 * t_5d310 * p.rCR * t_7f866
-        - t_14cb3 * p.rCR * t_7f866 * t_8839f;
-    let t_a846e = p.rCR * inv_sqrt_t_f4f0c * t_ee294
-        - 0.5 * t_14cb3 * p.rCR * t_7f866 * rE_3;
+        + own.rCR * inv_sqrt_t_f4f0c * t_c1ee5
+        + 0.75 * t_14cb3_sq * t_5d310 * own.rCR * t_80944
+        - 0.5 * t_51325 * t_5d310 * own.rCR * t_7f866
+        - t_14cb3 * own.rCR * t_7f866 * t_8839f;
+    let t_a846e = own.rCR * inv_sqrt_t_f4f0c * t_ee294
+        - 0.5 * t_14cb3 * own.rCR * t_7f866 * rE_3;
     let t_aebc5 = cos_phi_i * phi_d * p.R
-        + p.rCR * inv_sqrt_t_f4f0c * t_a6128
+        + own.rCR * inv_sqrt_t_f4f0c * t_a6128
         + t_42b5e * p.ecc_flange
-        - 0.5 * w_E_1 * t_14cb3 * p.rCR * t_7f866;
+        - 0.5 * w_E_1 * t_14cb3 * own.rCR * t_7f866;
     let t_c3255 = inv_sqrt_t_f4f0c * t_8839f - 0.5 * t_14cb3 * t_5d310 * t_7f866;
-    let t_c8bc0 = 0.75 * w_E_1 * t_14cb3_sq * p.rCR * t_80944
+    let t_c8bc0 = 0.75 * w_E_1 * t_14cb3_sq * own.rCR * t_80944
         + cos_phi_i * p.R * phi_dd
         + t_c6d21 * p.ecc_flange
-        + t_5d45b * p.rCR * inv_sqrt_t_f4f0c
-        - t_14cb3 * p.rCR * t_7f866 * t_a6128
-        - 0.5 * w_E_1 * t_51325 * p.rCR * t_7f866
+        + t_5d45b * own.rCR * inv_sqrt_t_f4f0c
+        - t_14cb3 * own.rCR * t_7f866 * t_a6128
+        - 0.5 * w_E_1 * t_51325 * own.rCR * t_7f866
         - phi_d_sq * sin_phi_i * p.R;
     let t_cd1c0 = w_E_1 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c
         + sin_phi_i * phi_d * t_5d310 * inv_sqrt_t_f4f0c
@@ -2211,18 +2213,18 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
                 + t_02815 * w_E_1 * inv_sqrt_t_f4f0c
                 + inv_sqrt_t_f4f0c * rE_3 * t_f89cd,
         ],
-        r_cg: [t_c6dd8, t_ced05, p.rCR * inv_sqrt_t_f4f0c * rE_3],
+        r_cg: [t_c6dd8, t_ced05, own.rCR * inv_sqrt_t_f4f0c * rE_3],
         v_cg: [t_aebc5, t_4a72e, t_a846e],
         a_cg: [t_c8bc0, t_82901, t_1fa30],
         r_cg_body: [
             t_a2b13 * t_ced05
-                + t_533b3 * p.rCR * inv_sqrt_t_f4f0c * rE_3
+                + t_533b3 * own.rCR * inv_sqrt_t_f4f0c * rE_3
                 + t_2682e * t_c6dd8,
             cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_ced05 * inv_sqrt_t_87d8e
-                + p.rCR * inv_sqrt_t_f4f0c * rE_3 * t_def4d * inv_sqrt_t_87d8e
+                + own.rCR * inv_sqrt_t_f4f0c * rE_3 * t_def4d * inv_sqrt_t_87d8e
                 - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_c6dd8 * inv_sqrt_t_87d8e,
             w_E_1 * inv_sqrt_t_f4f0c * t_c6dd8
-                + rE_3_sq * inv_t_f4f0c * p.rCR
+                + rE_3_sq * inv_t_f4f0c * own.rCR
                 + t_5d310 * inv_sqrt_t_f4f0c * t_ced05,
         ],
         v_cg_body: [
@@ -3320,11 +3322,12 @@ pub fn output_ram_speed(p: &crate::Params, q: &crate::Coords) -> f64 {
 }
 /// Output `v_cyl`, one of the family over `i`.
 ///
-/// From `family i / output v_cyl`. Operations: 172.
+/// From `family i / output v_cyl`. Operations: 173.
 #[must_use]
 pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
+    let own = p.member_i(i);
     let i = i as f64;
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
@@ -3397,7 +3400,7 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
     let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
-    p.Vfixed + p.Ac * LC1 + z * p.Ac
+    p.Vfixed + p.Ac * LC1 + own.V_dead + z * p.Ac
 }
 /// Output `p_cyl`, one of the family over `i`.
 ///
@@ -3446,13 +3449,14 @@ pub fn output_q_cyl(
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
+    let own = p.member_i(i);
     let i = i as f64;
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-    let A_port = uf[0] + uf[1];
     let minus_PlossL = -p.PlossL;
     let inv_n_air = 1.0 / p.n_air;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
+    let A_port = uf[0] + uf[1];
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let minus_p_vap = -p.p_vap;
     let sin_phi = phi.sin();
@@ -3601,20 +3605,20 @@ pub fn output_q_cyl(
             - w_E_1.powi(2)).sqrt();
     let p_ = t_6cf15 + p.p_vap;
     let t_c94f0 = minus_PlossL + P_L + t_66964 + minus_p_vap;
-    let P_port = if A_port > 0.0 {
-        (uf[1] * PD + uf[0] * PS) / A_port
-    } else {
-        p_
-    };
     let t_63b5f = 0.5235987755982988
         * (t_6cf15 + p.p_vap - p.p_case)
         * p.rp
         * (1.0 + 1.5 * p.ecc_bore.powi(2))
         * inv_rho
-        * p.h_bore.powi(3)
+        * own.h_bore.powi(3)
         / (p.L_bore * p.nu_oil);
     let t_9af89 = p_.max(PS);
     let t_c87ed = p_.max(p.p_case);
+    let P_port = if A_port > 0.0 {
+        (PD * uf[1] + PS * uf[0]) / A_port
+    } else {
+        p_
+    };
     let t_f3716 = p_.max(PD);
     let t_49984 = if p.ecc_barrel + p.ecc_flange > 0.0 {
         t_63c51
@@ -3635,13 +3639,13 @@ pub fn output_q_cyl(
     let Q_bore = t_63b5f
         + std::f64::consts::PI
             * p.rp
-            * p.h_bore
+            * own.h_bore
             * (t_1c046 + t_3ae9a + theta_d * p.R * cos_theta - t_49984);
-    let t_f01d9 = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
+    let t_7e76d = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
             + 0.01 * p.eta_a0
             + 0.01 * p.eta_a1 * phi_d / p.n_rated)
         * (-(p.eta_b0 * (t_6cf15 + p.p_vap - P_port).abs())).exp();
-    let eta_v = 1.0_f64.min(t_f01d9);
+    let eta_v = 1.0_f64.min(t_7e76d);
     let t_43dd2 = if p.air_content > 0.0 {
         (if t_80ad2 > 40.0 {
                 t_80ad2
@@ -3703,39 +3707,39 @@ pub fn output_q_cyl(
     } else {
         0.0
     };
-    let m_S = (if p.p_lam > 0.0 {
-            t_c94f0 / (t_c94f0.powi(2) + p_lam_sq).sqrt().sqrt()
-        } else {
-            t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
-        })
-        * t_45daf
-        * uf[0]
-        * p.Cd
-        * p.rho
-        * t_afc0b
-        / (1.0
-            + (if t_dd758 > 0.0 {
-                (p.p_atm / t_9af89).powf(inv_n_air) * t_dd758
-            } else {
-                0.0
-            }));
     let m_D = t_45daf
         * (if p.p_lam > 0.0 {
             t_1f790 / (p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
         } else {
             t_1f790.abs().sqrt() * crate::sign(t_1f790)
         })
-        * uf[1]
         * p.Cd
         * p.rho
         * t_afc0b
+        * uf[1]
         / (1.0
             + (if t_dd1e8 > 0.0 {
                 t_dd1e8 * (p.p_atm / t_f3716).powf(inv_n_air)
             } else {
                 0.0
             }));
-    let m_port = m_S + m_D;
+    let m_S = (if p.p_lam > 0.0 {
+            t_c94f0 / (t_c94f0.powi(2) + p_lam_sq).sqrt().sqrt()
+        } else {
+            t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
+        })
+        * t_45daf
+        * p.Cd
+        * p.rho
+        * t_afc0b
+        * uf[0]
+        / (1.0
+            + (if t_dd758 > 0.0 {
+                (p.p_atm / t_9af89).powf(inv_n_air) * t_dd758
+            } else {
+                0.0
+            }));
+    let m_port = m_D + m_S;
     let m_leak = if p.leakage_gaps > 0.0 {
         p.rho
             * t_afc0b
@@ -3749,7 +3753,7 @@ pub fn output_q_cyl(
     } else {
         (1.0 - eta_v) * m_port.abs()
     };
-    inv_rho * (1.0 + gas_c) * (m_S + m_D - m_leak) / t_afc0b
+    (m_D + m_S - m_leak) * inv_rho * (1.0 + gas_c) / t_afc0b
 }
 /// Output `m_cyl`, one of the family over `i`.
 ///
@@ -3775,7 +3779,7 @@ pub fn output_m_cyl(
 /// the oil cylinder i holds less the oil its pressure stands for: the integrator's error, pulled
 /// back over tau_mass.
 ///
-/// From `family i / output m_drift_cyl`. Operations: 229.
+/// From `family i / output m_drift_cyl`. Operations: 230.
 #[must_use]
 pub fn output_m_drift_cyl(
     p: &crate::Params,
@@ -3790,6 +3794,7 @@ pub fn output_m_drift_cyl(
 ) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
+    let own = p.member_i(i);
     let i = i as f64;
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
@@ -3875,7 +3880,7 @@ pub fn output_m_drift_cyl(
     };
     let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
     let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
-    let V = p.Vfixed + p.Ac * LC1 + z * p.Ac;
+    let V = p.Vfixed + p.Ac * LC1 + own.V_dead + z * p.Ac;
     let t_43dd2 = if p.air_content > 0.0 {
         (if t_80ad2 > 40.0 {
                 t_80ad2
@@ -4086,7 +4091,7 @@ pub fn output_q_leak(
         * inv_rho
         * PSg
         * h_leak_cube;
-    sums[2] + Q_land_D + Q_land_S
+    Q_land_D + Q_land_S + sums[2]
 }
 /// Output `p_hpa`.
 ///
@@ -4581,7 +4586,7 @@ pub fn output_power_leakage(
         * (1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln())
         * p.h_leak.powi(3)
         / (p.nu_oil * p.rho);
-    sums[6] + t_2ea81
+    t_2ea81 + sums[6]
 }
 /// Output `q_load`.
 ///
@@ -4694,7 +4699,7 @@ pub fn output_power_delivered(
         * (1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln())
         * p.h_leak.powi(3)
         / (p.nu_oil * p.rho));
-    sums[0] * (-P_H - p.PlossH)
+    (-P_H - p.PlossH) * sums[0]
         + t_d7708
-        - PS * (sums[1] - sums[2])
+        - (sums[1] - sums[2]) * PS
 }

@@ -3,9 +3,10 @@
 
 //! Parameters, coordinates and families of the model.
 /// The number of parameters, base and derived.
-pub const N_PARAMS: usize = 174;
+pub const N_PARAMS: usize = 176;
 /// Every parameter of the model, in SI. Names are the seed's wherever the
-/// seed names the quantity.
+/// seed names the quantity. A family's parameters hold their nominal values
+/// here, and each member's own values, if any, beside them.
 #[allow(non_snake_case)]
 #[derive(Clone, Debug, PartialEq)]
 pub struct Params {
@@ -127,6 +128,14 @@ pub struct Params {
     pub barrel_unbalance: f64,
     /// angle of the barrel's unbalance from d1, about d3 \[1\]
     pub barrel_unbalance_phase: f64,
+    /// eccentricity of the drive flange's pitch circle \[m\]
+    pub ecc_flange: f64,
+    /// angle of the flange's eccentricity from b1, about b3 \[1\]
+    pub ecc_flange_phase: f64,
+    /// eccentricity of the pistons' pitch circle in the barrel \[m\]
+    pub ecc_barrel: f64,
+    /// angle of the barrel's eccentricity from d1, about d3 \[1\]
+    pub ecc_barrel_phase: f64,
     /// mass of a piston \[kg\]
     pub Mp: f64,
     /// distance from the ball centre to the piston's CG along d3 \[m\]
@@ -143,14 +152,6 @@ pub struct Params {
     pub ICR11: f64,
     /// inertia of a rod about its own axis \[kg·m^2\]
     pub ICR33: f64,
-    /// eccentricity of the drive flange's pitch circle \[m\]
-    pub ecc_flange: f64,
-    /// angle of the flange's eccentricity from b1, about b3 \[1\]
-    pub ecc_flange_phase: f64,
-    /// eccentricity of the pistons' pitch circle in the barrel \[m\]
-    pub ecc_barrel: f64,
-    /// angle of the barrel's eccentricity from d1, about d3 \[1\]
-    pub ecc_barrel_phase: f64,
     /// mass of the valve plate and yoke \[kg\]
     pub Mvp: f64,
     /// offset of the yoke's CG along h1 \[m\]
@@ -315,6 +316,12 @@ pub struct Params {
     pub VmaxL: f64,
     /// gas volume of the LPA at its highest working pressure \[m^3\], derived
     pub VminL: f64,
+    /// dead volume of cylinder i beyond the drawing's: positive for more oil, negative for less
+    /// \[m^3\]
+    pub V_dead: f64,
+    /// angle by which cylinder i's port on the barrel's face leads its drawn position, in the
+    /// direction of rotation \[1\]
+    pub port_timing: f64,
     /// distance from the left end of the main shaft to its ball bearing \[m\]
     pub r1z: f64,
     /// distance from the left end of the main shaft to its thrust bearing \[m\]
@@ -372,6 +379,158 @@ pub struct Params {
     pub theta_L: f64,
     /// distance along a1 from K to each trunnion exit (points 78, 79) \[m\]
     pub r_hose: f64,
+    /// The own parameters of the members of the family over `i`, by member                  index
+    /// (`members_i[i]` is member `i`'s); a member past its end                  takes the nominal
+    /// values.
+    pub members_i: Vec<MemberParamsI>,
+}
+/// The parameters that each member of the family over `i` may have                  of its own.
+#[allow(non_snake_case)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MemberParamsI {
+    /// mass of a piston \[kg\]
+    pub Mp: f64,
+    /// distance from the ball centre to the piston's CG along d3 \[m\]
+    pub rWP: f64,
+    /// inertia of a piston about a transverse axis at its CG \[kg·m^2\]
+    pub Ip11: f64,
+    /// inertia of a piston about its own axis \[kg·m^2\]
+    pub Ip33: f64,
+    /// mass of a connecting rod \[kg\]
+    pub MCR: f64,
+    /// distance from the rod's flange-side ball to its CG \[m\]
+    pub rCR: f64,
+    /// inertia of a rod about a transverse axis at its CG \[kg·m^2\]
+    pub ICR11: f64,
+    /// inertia of a rod about its own axis \[kg·m^2\]
+    pub ICR33: f64,
+    /// dead volume of cylinder i beyond the drawing's: positive for more oil, negative for less
+    /// \[m^3\]
+    pub V_dead: f64,
+    /// angle by which cylinder i's port on the barrel's face leads its drawn position, in the
+    /// direction of rotation \[1\]
+    pub port_timing: f64,
+    /// radial clearance between a piston and its bore \[m\]
+    pub h_bore: f64,
+}
+impl MemberParamsI {
+    /// The parameter called `name`, if the family declares it.
+    #[must_use]
+    pub fn get(&self, name: &str) -> Option<f64> {
+        match name {
+            "Mp" => Some(self.Mp),
+            "rWP" => Some(self.rWP),
+            "Ip11" => Some(self.Ip11),
+            "Ip33" => Some(self.Ip33),
+            "MCR" => Some(self.MCR),
+            "rCR" => Some(self.rCR),
+            "ICR11" => Some(self.ICR11),
+            "ICR33" => Some(self.ICR33),
+            "V_dead" => Some(self.V_dead),
+            "port_timing" => Some(self.port_timing),
+            "h_bore" => Some(self.h_bore),
+            _ => None,
+        }
+    }
+    /// Sets the parameter called `name`; false if the family declares no
+    /// such parameter.
+    pub fn set(&mut self, name: &str, value: f64) -> bool {
+        match name {
+            "Mp" => self.Mp = value,
+            "rWP" => self.rWP = value,
+            "Ip11" => self.Ip11 = value,
+            "Ip33" => self.Ip33 = value,
+            "MCR" => self.MCR = value,
+            "rCR" => self.rCR = value,
+            "ICR11" => self.ICR11 = value,
+            "ICR33" => self.ICR33 = value,
+            "V_dead" => self.V_dead = value,
+            "port_timing" => self.port_timing = value,
+            "h_bore" => self.h_bore = value,
+            _ => return false,
+        }
+        true
+    }
+}
+impl Params {
+    /// The family's parameters at their nominal values.
+    #[must_use]
+    pub fn nominal_i(&self) -> MemberParamsI {
+        MemberParamsI {
+            Mp: self.Mp,
+            rWP: self.rWP,
+            Ip11: self.Ip11,
+            Ip33: self.Ip33,
+            MCR: self.MCR,
+            rCR: self.rCR,
+            ICR11: self.ICR11,
+            ICR33: self.ICR33,
+            V_dead: self.V_dead,
+            port_timing: self.port_timing,
+            h_bore: self.h_bore,
+        }
+    }
+    /// Member `i`'s own parameters, or the nominal ones if it has none.
+    #[must_use]
+    #[inline]
+    pub fn member_i(&self, i: usize) -> MemberParamsI {
+        match self.members_i.get(i) {
+            Some(own) => *own,
+            None => self.nominal_i(),
+        }
+    }
+}
+impl Params {
+    /// Gives member `member` of family `family` (an index into [`FAMILIES`])
+    /// its own value of the family's parameter `name`; the members that had
+    /// none take the nominal values. False if the family declares no such
+    /// parameter. Set them after the nominal values, which a member's own
+    /// values copy.
+    pub fn set_member(
+        &mut self,
+        family: usize,
+        member: usize,
+        name: &str,
+        value: f64,
+    ) -> bool {
+        match family {
+            0 => {
+                let nominal = self.nominal_i();
+                if self.members_i.len() <= member {
+                    self.members_i.resize(member + 1, nominal);
+                }
+                self.members_i[member].set(name, value)
+            }
+            _ => false,
+        }
+    }
+    /// The members' own values that differ from the nominal ones:
+    /// `(parameter, member, value)`, by family, member and parameter.
+    #[must_use]
+    pub fn member_values(&self) -> Vec<(&'static str, usize, f64)> {
+        let mut out = Vec::new();
+        let nominal = self.nominal_i();
+        for (member, own) in self.members_i.iter().enumerate() {
+            for (name, value, at) in [
+                ("Mp", own.Mp, nominal.Mp),
+                ("rWP", own.rWP, nominal.rWP),
+                ("Ip11", own.Ip11, nominal.Ip11),
+                ("Ip33", own.Ip33, nominal.Ip33),
+                ("MCR", own.MCR, nominal.MCR),
+                ("rCR", own.rCR, nominal.rCR),
+                ("ICR11", own.ICR11, nominal.ICR11),
+                ("ICR33", own.ICR33, nominal.ICR33),
+                ("V_dead", own.V_dead, nominal.V_dead),
+                ("port_timing", own.port_timing, nominal.port_timing),
+                ("h_bore", own.h_bore, nominal.h_bore),
+            ] {
+                if value.to_bits() != at.to_bits() {
+                    out.push((name, member, value));
+                }
+            }
+        }
+        out
+    }
 }
 impl Params {
     /// Builds the parameter set from values in the order of [`PARAMS`];
@@ -443,6 +602,10 @@ impl Params {
             Ios33: next(),
             barrel_unbalance: next(),
             barrel_unbalance_phase: next(),
+            ecc_flange: next(),
+            ecc_flange_phase: next(),
+            ecc_barrel: next(),
+            ecc_barrel_phase: next(),
             Mp: next(),
             rWP: next(),
             Ip11: next(),
@@ -451,10 +614,6 @@ impl Params {
             rCR: next(),
             ICR11: next(),
             ICR33: next(),
-            ecc_flange: next(),
-            ecc_flange_phase: next(),
-            ecc_barrel: next(),
-            ecc_barrel_phase: next(),
             Mvp: next(),
             rvpx: next(),
             rvpz: next(),
@@ -531,6 +690,8 @@ impl Params {
             VminH: derived(next()),
             VmaxL: derived(next()),
             VminL: derived(next()),
+            V_dead: next(),
+            port_timing: next(),
             r1z: next(),
             r2z: next(),
             rB3FtoBz: next(),
@@ -559,6 +720,7 @@ impl Params {
             A_hose: next(),
             theta_L: next(),
             r_hose: next(),
+            members_i: Vec::new(),
         };
         p.Ac = std::f64::consts::PI * p.rp.powi(2);
         p.Ace = std::f64::consts::PI * (0.5 * p.R2 - 0.5 * p.R3).powi(2)
@@ -639,6 +801,10 @@ impl Params {
             self.Ios33,
             self.barrel_unbalance,
             self.barrel_unbalance_phase,
+            self.ecc_flange,
+            self.ecc_flange_phase,
+            self.ecc_barrel,
+            self.ecc_barrel_phase,
             self.Mp,
             self.rWP,
             self.Ip11,
@@ -647,10 +813,6 @@ impl Params {
             self.rCR,
             self.ICR11,
             self.ICR33,
-            self.ecc_flange,
-            self.ecc_flange_phase,
-            self.ecc_barrel,
-            self.ecc_barrel_phase,
             self.Mvp,
             self.rvpx,
             self.rvpz,
@@ -727,6 +889,8 @@ impl Params {
             self.VminH,
             self.VmaxL,
             self.VminL,
+            self.V_dead,
+            self.port_timing,
             self.r1z,
             self.r2z,
             self.rB3FtoBz,
@@ -768,6 +932,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(9.80665),
         lower: None,
         derived: false,
+        family: None,
         source: "param g",
     },
     crate::ParamInfo {
@@ -778,6 +943,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param theta_min",
     },
     crate::ParamInfo {
@@ -788,6 +954,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param theta_max",
     },
     crate::ParamInfo {
@@ -798,6 +965,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(9.0),
         lower: Some((1.0, false)),
         derived: false,
+        family: None,
         source: "param N",
     },
     crate::ParamInfo {
@@ -808,6 +976,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Lis",
     },
     crate::ParamInfo {
@@ -818,6 +987,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Ry",
     },
     crate::ParamInfo {
@@ -828,6 +998,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param R",
     },
     crate::ParamInfo {
@@ -838,6 +1009,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param r",
     },
     crate::ParamInfo {
@@ -848,6 +1020,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param LCR",
     },
     crate::ParamInfo {
@@ -858,6 +1031,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param rp",
     },
     crate::ParamInfo {
@@ -868,6 +1042,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
+        family: None,
         source: "param Ac",
     },
     crate::ParamInfo {
@@ -878,6 +1053,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Lp1",
     },
     crate::ParamInfo {
@@ -888,6 +1064,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param LYtoVP",
     },
     crate::ParamInfo {
@@ -898,6 +1075,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param LC2",
     },
     crate::ParamInfo {
@@ -908,6 +1086,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Lbar",
     },
     crate::ParamInfo {
@@ -918,6 +1097,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Rbar",
     },
     crate::ParamInfo {
@@ -928,6 +1108,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Lp_min",
     },
     crate::ParamInfo {
@@ -938,6 +1119,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param rod_max_angle",
     },
     crate::ParamInfo {
@@ -948,6 +1130,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param r_rod",
     },
     crate::ParamInfo {
@@ -958,6 +1141,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param r_im",
     },
     crate::ParamInfo {
@@ -968,6 +1152,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param MMS",
     },
     crate::ParamInfo {
@@ -978,6 +1163,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param rwmsz",
     },
     crate::ParamInfo {
@@ -988,6 +1174,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param r5z",
     },
     crate::ParamInfo {
@@ -998,6 +1185,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Ims11",
     },
     crate::ParamInfo {
@@ -1008,6 +1196,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param Ims12",
     },
     crate::ParamInfo {
@@ -1018,6 +1207,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param Ims13",
     },
     crate::ParamInfo {
@@ -1028,6 +1218,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Ims22",
     },
     crate::ParamInfo {
@@ -1038,6 +1229,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param Ims23",
     },
     crate::ParamInfo {
@@ -1048,6 +1240,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Ims33",
     },
     crate::ParamInfo {
@@ -1058,6 +1251,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param shaft_unbalance",
     },
     crate::ParamInfo {
@@ -1068,6 +1262,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: None,
         derived: false,
+        family: None,
         source: "param shaft_unbalance_phase",
     },
     crate::ParamInfo {
@@ -1078,6 +1273,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Mc1",
     },
     crate::ParamInfo {
@@ -1088,6 +1284,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Mc2",
     },
     crate::ParamInfo {
@@ -1098,6 +1295,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Ic11",
     },
     crate::ParamInfo {
@@ -1108,6 +1306,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Ic12",
     },
     crate::ParamInfo {
@@ -1118,6 +1317,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Ic13",
     },
     crate::ParamInfo {
@@ -1128,6 +1328,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Mim1",
     },
     crate::ParamInfo {
@@ -1138,6 +1339,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param rim1z",
     },
     crate::ParamInfo {
@@ -1148,6 +1350,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Iim111",
     },
     crate::ParamInfo {
@@ -1158,6 +1361,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param Iim113",
     },
     crate::ParamInfo {
@@ -1168,6 +1372,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Iim122",
     },
     crate::ParamInfo {
@@ -1178,6 +1383,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Iim133",
     },
     crate::ParamInfo {
@@ -1188,6 +1394,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Mim2",
     },
     crate::ParamInfo {
@@ -1198,6 +1405,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param IP",
     },
     crate::ParamInfo {
@@ -1208,6 +1416,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Iim211",
     },
     crate::ParamInfo {
@@ -1218,6 +1427,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param Iim213",
     },
     crate::ParamInfo {
@@ -1228,6 +1438,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Iim222",
     },
     crate::ParamInfo {
@@ -1238,6 +1449,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Iim233",
     },
     crate::ParamInfo {
@@ -1248,6 +1460,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Mos",
     },
     crate::ParamInfo {
@@ -1258,6 +1471,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param rOSz",
     },
     crate::ParamInfo {
@@ -1268,6 +1482,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Ios11",
     },
     crate::ParamInfo {
@@ -1278,6 +1493,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param Ios12",
     },
     crate::ParamInfo {
@@ -1288,6 +1504,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param Ios13",
     },
     crate::ParamInfo {
@@ -1298,6 +1515,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Ios22",
     },
     crate::ParamInfo {
@@ -1308,6 +1526,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param Ios23",
     },
     crate::ParamInfo {
@@ -1318,6 +1537,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Ios33",
     },
     crate::ParamInfo {
@@ -1328,6 +1548,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param barrel_unbalance",
     },
     crate::ParamInfo {
@@ -1338,87 +1559,8 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: None,
         derived: false,
+        family: None,
         source: "param barrel_unbalance_phase",
-    },
-    crate::ParamInfo {
-        name: "Mp",
-        dim: [0i8, 2i8, 0i8, 0i8],
-        unit: "kg",
-        doc: "mass of a piston",
-        default: None,
-        lower: Some((0.0, true)),
-        derived: false,
-        source: "param Mp",
-    },
-    crate::ParamInfo {
-        name: "rWP",
-        dim: [2i8, 0i8, 0i8, 0i8],
-        unit: "m",
-        doc: "distance from the ball centre to the piston's CG along d3",
-        default: None,
-        lower: None,
-        derived: false,
-        source: "param rWP",
-    },
-    crate::ParamInfo {
-        name: "Ip11",
-        dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "kg*m^2",
-        doc: "inertia of a piston about a transverse axis at its CG",
-        default: None,
-        lower: Some((0.0, false)),
-        derived: false,
-        source: "param Ip11",
-    },
-    crate::ParamInfo {
-        name: "Ip33",
-        dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "kg*m^2",
-        doc: "inertia of a piston about its own axis",
-        default: None,
-        lower: Some((0.0, false)),
-        derived: false,
-        source: "param Ip33",
-    },
-    crate::ParamInfo {
-        name: "MCR",
-        dim: [0i8, 2i8, 0i8, 0i8],
-        unit: "kg",
-        doc: "mass of a connecting rod",
-        default: None,
-        lower: Some((0.0, true)),
-        derived: false,
-        source: "param MCR",
-    },
-    crate::ParamInfo {
-        name: "rCR",
-        dim: [2i8, 0i8, 0i8, 0i8],
-        unit: "m",
-        doc: "distance from the rod's flange-side ball to its CG",
-        default: None,
-        lower: None,
-        derived: false,
-        source: "param rCR",
-    },
-    crate::ParamInfo {
-        name: "ICR11",
-        dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "kg*m^2",
-        doc: "inertia of a rod about a transverse axis at its CG",
-        default: None,
-        lower: Some((0.0, false)),
-        derived: false,
-        source: "param ICR11",
-    },
-    crate::ParamInfo {
-        name: "ICR33",
-        dim: [4i8, 2i8, 0i8, 0i8],
-        unit: "kg*m^2",
-        doc: "inertia of a rod about its own axis",
-        default: None,
-        lower: Some((0.0, false)),
-        derived: false,
-        source: "param ICR33",
     },
     crate::ParamInfo {
         name: "ecc_flange",
@@ -1428,6 +1570,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param ecc_flange",
     },
     crate::ParamInfo {
@@ -1438,6 +1581,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: None,
         derived: false,
+        family: None,
         source: "param ecc_flange_phase",
     },
     crate::ParamInfo {
@@ -1448,6 +1592,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param ecc_barrel",
     },
     crate::ParamInfo {
@@ -1458,7 +1603,96 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: None,
         derived: false,
+        family: None,
         source: "param ecc_barrel_phase",
+    },
+    crate::ParamInfo {
+        name: "Mp",
+        dim: [0i8, 2i8, 0i8, 0i8],
+        unit: "kg",
+        doc: "mass of a piston",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        family: Some(0),
+        source: "param Mp",
+    },
+    crate::ParamInfo {
+        name: "rWP",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "distance from the ball centre to the piston's CG along d3",
+        default: None,
+        lower: None,
+        derived: false,
+        family: Some(0),
+        source: "param rWP",
+    },
+    crate::ParamInfo {
+        name: "Ip11",
+        dim: [4i8, 2i8, 0i8, 0i8],
+        unit: "kg*m^2",
+        doc: "inertia of a piston about a transverse axis at its CG",
+        default: None,
+        lower: Some((0.0, false)),
+        derived: false,
+        family: Some(0),
+        source: "param Ip11",
+    },
+    crate::ParamInfo {
+        name: "Ip33",
+        dim: [4i8, 2i8, 0i8, 0i8],
+        unit: "kg*m^2",
+        doc: "inertia of a piston about its own axis",
+        default: None,
+        lower: Some((0.0, false)),
+        derived: false,
+        family: Some(0),
+        source: "param Ip33",
+    },
+    crate::ParamInfo {
+        name: "MCR",
+        dim: [0i8, 2i8, 0i8, 0i8],
+        unit: "kg",
+        doc: "mass of a connecting rod",
+        default: None,
+        lower: Some((0.0, true)),
+        derived: false,
+        family: Some(0),
+        source: "param MCR",
+    },
+    crate::ParamInfo {
+        name: "rCR",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "distance from the rod's flange-side ball to its CG",
+        default: None,
+        lower: None,
+        derived: false,
+        family: Some(0),
+        source: "param rCR",
+    },
+    crate::ParamInfo {
+        name: "ICR11",
+        dim: [4i8, 2i8, 0i8, 0i8],
+        unit: "kg*m^2",
+        doc: "inertia of a rod about a transverse axis at its CG",
+        default: None,
+        lower: Some((0.0, false)),
+        derived: false,
+        family: Some(0),
+        source: "param ICR11",
+    },
+    crate::ParamInfo {
+        name: "ICR33",
+        dim: [4i8, 2i8, 0i8, 0i8],
+        unit: "kg*m^2",
+        doc: "inertia of a rod about its own axis",
+        default: None,
+        lower: Some((0.0, false)),
+        derived: false,
+        family: Some(0),
+        source: "param ICR33",
     },
     crate::ParamInfo {
         name: "Mvp",
@@ -1468,6 +1702,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Mvp",
     },
     crate::ParamInfo {
@@ -1478,6 +1713,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param rvpx",
     },
     crate::ParamInfo {
@@ -1488,6 +1724,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param rvpz",
     },
     crate::ParamInfo {
@@ -1498,6 +1735,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Ivp11",
     },
     crate::ParamInfo {
@@ -1508,6 +1746,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param Ivp12",
     },
     crate::ParamInfo {
@@ -1518,6 +1757,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param Ivp13",
     },
     crate::ParamInfo {
@@ -1528,6 +1768,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Ivp22",
     },
     crate::ParamInfo {
@@ -1538,6 +1779,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param Ivp23",
     },
     crate::ParamInfo {
@@ -1548,6 +1790,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param Ivp33",
     },
     crate::ParamInfo {
@@ -1558,6 +1801,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param L3",
     },
     crate::ParamInfo {
@@ -1568,6 +1812,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param L4",
     },
     crate::ParamInfo {
@@ -1578,6 +1823,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Lac",
     },
     crate::ParamInfo {
@@ -1588,6 +1834,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param DG",
     },
     crate::ParamInfo {
@@ -1598,6 +1845,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param gamma5",
     },
     crate::ParamInfo {
@@ -1608,6 +1856,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param eps",
     },
     crate::ParamInfo {
@@ -1618,6 +1867,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param MAC",
     },
     crate::ParamInfo {
@@ -1628,6 +1878,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param IAC11",
     },
     crate::ParamInfo {
@@ -1638,6 +1889,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param IAC22",
     },
     crate::ParamInfo {
@@ -1648,6 +1900,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param IAC33",
     },
     crate::ParamInfo {
@@ -1658,6 +1911,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param MRAM",
     },
     crate::ParamInfo {
@@ -1668,6 +1922,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param rRAMz",
     },
     crate::ParamInfo {
@@ -1678,6 +1933,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param B",
     },
     crate::ParamInfo {
@@ -1688,6 +1944,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param rho",
     },
     crate::ParamInfo {
@@ -1698,6 +1955,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.62),
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Cd",
     },
     crate::ParamInfo {
@@ -1708,6 +1966,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param n_rated",
     },
     crate::ParamInfo {
@@ -1718,6 +1977,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(89.1),
         lower: None,
         derived: false,
+        family: None,
         source: "param eta_a0",
     },
     crate::ParamInfo {
@@ -1728,6 +1988,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(39.0242),
         lower: None,
         derived: false,
+        family: None,
         source: "param eta_a1",
     },
     crate::ParamInfo {
@@ -1738,6 +1999,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(-27.725),
         lower: None,
         derived: false,
+        family: None,
         source: "param eta_a2",
     },
     crate::ParamInfo {
@@ -1748,6 +2010,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(3.403e-9),
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param eta_b0",
     },
     crate::ParamInfo {
@@ -1758,6 +2021,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param p_lam",
     },
     crate::ParamInfo {
@@ -1768,6 +2032,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param p_vap",
     },
     crate::ParamInfo {
@@ -1778,6 +2043,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param R1",
     },
     crate::ParamInfo {
@@ -1788,6 +2054,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param R2",
     },
     crate::ParamInfo {
@@ -1798,6 +2065,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param R3",
     },
     crate::ParamInfo {
@@ -1808,6 +2076,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param R4",
     },
     crate::ParamInfo {
@@ -1818,6 +2087,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param zeta_c",
     },
     crate::ParamInfo {
@@ -1828,6 +2098,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param zeta_1",
     },
     crate::ParamInfo {
@@ -1838,6 +2109,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param zeta_2",
     },
     crate::ParamInfo {
@@ -1848,6 +2120,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param L45",
     },
     crate::ParamInfo {
@@ -1858,6 +2131,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param A45",
     },
     crate::ParamInfo {
@@ -1868,6 +2142,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param h_leak",
     },
     crate::ParamInfo {
@@ -1878,6 +2153,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
+        family: None,
         source: "param Ace",
     },
     crate::ParamInfo {
@@ -1888,6 +2164,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
+        family: None,
         source: "param Vfixed",
     },
     crate::ParamInfo {
@@ -1898,6 +2175,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param air_content",
     },
     crate::ParamInfo {
@@ -1908,6 +2186,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.09),
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param air_solubility",
     },
     crate::ParamInfo {
@@ -1918,6 +2197,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(1.4),
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param n_air",
     },
     crate::ParamInfo {
@@ -1928,6 +2208,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(101325.0),
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param p_atm",
     },
     crate::ParamInfo {
@@ -1938,6 +2219,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(500.0),
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param dp_vap",
     },
     crate::ParamInfo {
@@ -1948,6 +2230,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0001),
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param dX_air",
     },
     crate::ParamInfo {
@@ -1958,6 +2241,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(1e-5),
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param tau_mass",
     },
     crate::ParamInfo {
@@ -1968,6 +2252,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param leakage_gaps",
     },
     crate::ParamInfo {
@@ -1978,6 +2263,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.5),
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param ecc_bore",
     },
     crate::ParamInfo {
@@ -1988,6 +2274,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param MH",
     },
     crate::ParamInfo {
@@ -1998,6 +2285,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param ML",
     },
     crate::ParamInfo {
@@ -2008,6 +2296,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(296.8),
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param RN",
     },
     crate::ParamInfo {
@@ -2018,6 +2307,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param Tg",
     },
     crate::ParamInfo {
@@ -2028,6 +2318,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param PminH",
     },
     crate::ParamInfo {
@@ -2038,6 +2329,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param PmaxH",
     },
     crate::ParamInfo {
@@ -2048,6 +2340,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param PminL",
     },
     crate::ParamInfo {
@@ -2058,6 +2351,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param PmaxL",
     },
     crate::ParamInfo {
@@ -2068,6 +2362,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(1.4),
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param n_poly",
     },
     crate::ParamInfo {
@@ -2078,6 +2373,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param PlossH",
     },
     crate::ParamInfo {
@@ -2088,6 +2384,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param PlossL",
     },
     crate::ParamInfo {
@@ -2098,6 +2395,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param p_discharge",
     },
     crate::ParamInfo {
@@ -2108,6 +2406,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param p_suction",
     },
     crate::ParamInfo {
@@ -2118,6 +2417,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: Some(0.0),
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param A_load",
     },
     crate::ParamInfo {
@@ -2128,6 +2428,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
+        family: None,
         source: "param PH0",
     },
     crate::ParamInfo {
@@ -2138,6 +2439,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
+        family: None,
         source: "param PL0",
     },
     crate::ParamInfo {
@@ -2148,6 +2450,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
+        family: None,
         source: "param PPH",
     },
     crate::ParamInfo {
@@ -2158,6 +2461,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
+        family: None,
         source: "param PPL",
     },
     crate::ParamInfo {
@@ -2168,6 +2472,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
+        family: None,
         source: "param VPH",
     },
     crate::ParamInfo {
@@ -2178,6 +2483,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
+        family: None,
         source: "param VPL",
     },
     crate::ParamInfo {
@@ -2188,6 +2494,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
+        family: None,
         source: "param VmaxH",
     },
     crate::ParamInfo {
@@ -2198,6 +2505,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
+        family: None,
         source: "param VminH",
     },
     crate::ParamInfo {
@@ -2208,6 +2516,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
+        family: None,
         source: "param VmaxL",
     },
     crate::ParamInfo {
@@ -2218,7 +2527,30 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
+        family: None,
         source: "param VminL",
+    },
+    crate::ParamInfo {
+        name: "V_dead",
+        dim: [6i8, 0i8, 0i8, 0i8],
+        unit: "m^3",
+        doc: "dead volume of cylinder i beyond the drawing's: positive for more oil, negative for less",
+        default: Some(0.0),
+        lower: None,
+        derived: false,
+        family: Some(0),
+        source: "param V_dead",
+    },
+    crate::ParamInfo {
+        name: "port_timing",
+        dim: [0i8, 0i8, 0i8, 0i8],
+        unit: "rad",
+        doc: "angle by which cylinder i's port on the barrel's face leads its drawn position, in the direction of rotation",
+        default: Some(0.0),
+        lower: None,
+        derived: false,
+        family: Some(0),
+        source: "param port_timing",
     },
     crate::ParamInfo {
         name: "r1z",
@@ -2228,6 +2560,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param r1z",
     },
     crate::ParamInfo {
@@ -2238,6 +2571,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param r2z",
     },
     crate::ParamInfo {
@@ -2248,6 +2582,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param rB3FtoBz",
     },
     crate::ParamInfo {
@@ -2258,6 +2593,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param rB3StoBz",
     },
     crate::ParamInfo {
@@ -2268,6 +2604,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param rB4toBz",
     },
     crate::ParamInfo {
@@ -2278,6 +2615,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param rCtoY67x",
     },
     crate::ParamInfo {
@@ -2288,6 +2626,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param rCtoY68x",
     },
     crate::ParamInfo {
@@ -2298,6 +2637,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param ARAM",
     },
     crate::ParamInfo {
@@ -2308,6 +2648,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param T_oil",
     },
     crate::ParamInfo {
@@ -2318,6 +2659,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: true,
+        family: None,
         source: "param nu_oil",
     },
     crate::ParamInfo {
@@ -2328,6 +2670,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param w_slip",
     },
     crate::ParamInfo {
@@ -2338,6 +2681,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param dm_ball",
     },
     crate::ParamInfo {
@@ -2348,6 +2692,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param C0_ball",
     },
     crate::ParamInfo {
@@ -2358,6 +2703,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param dm_taper",
     },
     crate::ParamInfo {
@@ -2368,6 +2714,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param dm_needle",
     },
     crate::ParamInfo {
@@ -2378,6 +2725,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param dm_bthrust",
     },
     crate::ParamInfo {
@@ -2388,6 +2736,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param C0_bthrust",
     },
     crate::ParamInfo {
@@ -2398,6 +2747,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param r_cross_pin",
     },
     crate::ParamInfo {
@@ -2408,6 +2758,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param mu_pin",
     },
     crate::ParamInfo {
@@ -2418,6 +2769,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param r_yoke_pin",
     },
     crate::ParamInfo {
@@ -2428,6 +2780,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param R_CR1",
     },
     crate::ParamInfo {
@@ -2438,6 +2791,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param R_CR2",
     },
     crate::ParamInfo {
@@ -2448,6 +2802,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param L_bore",
     },
     crate::ParamInfo {
@@ -2458,6 +2813,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: Some(0),
         source: "param h_bore",
     },
     crate::ParamInfo {
@@ -2468,6 +2824,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, false)),
         derived: false,
+        family: None,
         source: "param p_case",
     },
     crate::ParamInfo {
@@ -2478,6 +2835,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param A_hose",
     },
     crate::ParamInfo {
@@ -2488,6 +2846,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: None,
         derived: false,
+        family: None,
         source: "param theta_L",
     },
     crate::ParamInfo {
@@ -2498,6 +2857,7 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         default: None,
         lower: Some((0.0, true)),
         derived: false,
+        family: None,
         source: "param r_hose",
     },
 ];

@@ -104,12 +104,13 @@ pub fn mass_barrel(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperti
 pub fn mass_piston(
     p: &crate::Params,
     _q: &crate::Coords,
-    _i: usize,
+    i: usize,
 ) -> crate::MassProperties {
+    let own = p.member_i(i);
     crate::MassProperties {
-        mass: p.Mp,
-        inertia: [[p.Ip11, 0.0, 0.0], [0.0, p.Ip11, 0.0], [0.0, 0.0, p.Ip33]],
-        weight: [0.0, p.g * p.Mp, 0.0],
+        mass: own.Mp,
+        inertia: [[own.Ip11, 0.0, 0.0], [0.0, own.Ip11, 0.0], [0.0, 0.0, own.Ip33]],
+        weight: [0.0, p.g * own.Mp, 0.0],
     }
 }
 /// Mass properties `conrod`, one of the family over `i`.
@@ -121,12 +122,13 @@ pub fn mass_piston(
 pub fn mass_conrod(
     p: &crate::Params,
     _q: &crate::Coords,
-    _i: usize,
+    i: usize,
 ) -> crate::MassProperties {
+    let own = p.member_i(i);
     crate::MassProperties {
-        mass: p.MCR,
-        inertia: [[p.ICR11, 0.0, 0.0], [0.0, p.ICR11, 0.0], [0.0, 0.0, p.ICR33]],
-        weight: [0.0, p.g * p.MCR, 0.0],
+        mass: own.MCR,
+        inertia: [[own.ICR11, 0.0, 0.0], [0.0, own.ICR11, 0.0], [0.0, 0.0, own.ICR33]],
+        weight: [0.0, p.g * own.MCR, 0.0],
     }
 }
 /// Mass properties `yoke`.
@@ -179,7 +181,7 @@ pub fn mass_ram(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperties 
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// From `family i / body oil`. Operations: 187.
+/// From `family i / body oil`. Operations: 188.
 #[must_use]
 pub fn mass_oil(
     p: &crate::Params,
@@ -188,6 +190,7 @@ pub fn mass_oil(
 ) -> crate::MassProperties {
     let phi = q.phi[0];
     let theta = q.theta[0];
+    let own = p.member_i(i);
     let i = i as f64;
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
@@ -261,15 +264,15 @@ pub fn mass_oil(
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
     let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
-    let V = p.Vfixed + p.Ac * LC1 + z * p.Ac;
-    let t_6834e = (0.08333333333333333 * V.powi(2) / p.Ac.powi(2) + 0.25 * rp_sq)
-        * V
+    let V = p.Vfixed + p.Ac * LC1 + own.V_dead + z * p.Ac;
+    let t_30fad = V
+        * (0.08333333333333333 * V.powi(2) / p.Ac.powi(2) + 0.25 * rp_sq)
         * p.rho;
     crate::MassProperties {
         mass: V * p.rho,
         inertia: [
-            [t_6834e, 0.0, 0.0],
-            [0.0, t_6834e, 0.0],
+            [t_30fad, 0.0, 0.0],
+            [0.0, t_30fad, 0.0],
             [0.0, 0.0, 0.5 * V * p.rho * rp_sq],
         ],
         weight: [0.0, V * p.g * p.rho, 0.0],
@@ -894,6 +897,7 @@ pub fn joint_bore(
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 3]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
+    let own = p.member_i(i);
     let i = i as f64;
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
@@ -960,12 +964,12 @@ pub fn joint_bore(
                 + t_5e0fe
                 + rI_2
                 - s_E * sin_theta
-                - sin_theta * p.rWP,
+                - sin_theta * own.rWP,
             t_0c759
                 + e_barrel_3
                 + p.Ry
                 + cos_theta * s_E
-                + cos_theta * p.rWP
+                + cos_theta * own.rWP
                 + p.Lis
                 + t_882ec,
         ],
@@ -1602,8 +1606,8 @@ pub fn load_port_on_oil(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let A_port = uf[0] + uf[1];
     let cos_theta = theta.cos();
+    let A_port = uf[0] + uf[1];
     let sin_theta = theta.sin();
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
@@ -1636,17 +1640,17 @@ pub fn load_port_on_oil(
             })
         + p.p_vap;
     let P_port = if A_port > 0.0 {
-        (uf[1] * PD + uf[0] * PS) / A_port
+        (PD * uf[1] + PS * uf[0]) / A_port
     } else {
         p_
     };
-    let t_12594 = p.p_case - P_port;
+    let t_5267f = p.p_case - P_port;
     (
         [port_1, port_2, port_3],
         [
             0.0,
-            -(t_12594 * A_port * sin_theta),
-            t_12594 * A_port * cos_theta,
+            -(t_5267f * A_port * sin_theta),
+            t_5267f * cos_theta * A_port,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1671,15 +1675,15 @@ pub fn load_jet(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let A_port = uf[0] + uf[1];
     let cos_theta = theta.cos();
+    let A_port = uf[0] + uf[1];
     let minus_p_vap = -p.p_vap;
     let sin_theta = theta.sin();
     let p_lam_sq = p.p_lam.powi(2);
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_45daf = (2.0 / p.rho).sqrt();
     let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
-    let t_db4eb = 1.0 / A_port.max(1e-6);
+    let t_eeff8 = 1.0 / A_port.max(1e-6);
     let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let cos_phi_i = phi_i.cos();
     let P_L = if p.p_suction > 0.0 {
@@ -1713,24 +1717,24 @@ pub fn load_jet(
         } else {
             t_1f790.abs().sqrt() * crate::sign(t_1f790)
         })
-        * uf[1]
-        * p.Cd;
+        * p.Cd
+        * uf[1];
     let Q_S = (if p.p_lam > 0.0 {
             t_c94f0 / (t_c94f0.powi(2) + p_lam_sq).sqrt().sqrt()
         } else {
             t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
         })
         * t_45daf
-        * uf[0]
-        * p.Cd;
+        * p.Cd
+        * uf[0];
     let Q_port = Q_D + Q_S;
     let Q_port_sq = Q_port.powi(2);
     (
         [port_1, port_2, port_3],
         [
             0.0,
-            Q_port_sq * sin_theta * p.rho * t_db4eb,
-            -(cos_theta * Q_port_sq * p.rho * t_db4eb),
+            Q_port_sq * sin_theta * p.rho * t_eeff8,
+            -(Q_port_sq * cos_theta * p.rho * t_eeff8),
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1755,8 +1759,8 @@ pub fn load_oil_on_plate(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let A_port = uf[0] + uf[1];
     let cos_theta = theta.cos();
+    let A_port = uf[0] + uf[1];
     let sin_theta = theta.sin();
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
@@ -1789,17 +1793,17 @@ pub fn load_oil_on_plate(
             })
         + p.p_vap;
     let P_port = if A_port > 0.0 {
-        (uf[1] * PD + uf[0] * PS) / A_port
+        (PD * uf[1] + PS * uf[0]) / A_port
     } else {
         p_
     };
-    let t_81de1 = P_port - p.p_case;
+    let t_4a093 = P_port - p.p_case;
     (
         [port_1, port_2, port_3],
         [
             0.0,
-            -(A_port * t_81de1 * sin_theta),
-            A_port * cos_theta * t_81de1,
+            -(t_4a093 * A_port * sin_theta),
+            t_4a093 * cos_theta * A_port,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1943,37 +1947,38 @@ pub fn reactions_i_0_system(
     w: &[f64],
     pre: &crate::PreludeIReactions,
     mem: &crate::MemberIReactions,
-    _i: usize,
+    i: usize,
 ) -> ([f64; 23], [f64; 7]) {
+    let own = p.member_i(i);
     let t_2a176 = -(lf[25] * w[8]);
     let t_91549 = -(w[8] * lf[26]);
     let t_871e2 = w[8] * lf[24] * mem.t_9cec0
-        + mem.w_E_1 * w[8] * p.rCR * mem.t_72557 * lf[19]
+        + mem.w_E_1 * w[8] * own.rCR * mem.t_72557 * lf[19]
         - lf[25] * mem.t_32f74 * w[8]
-        - w[8] * mem.t_5d310 * p.rCR * mem.t_72557 * lf[18]
+        - w[8] * mem.t_5d310 * own.rCR * mem.t_72557 * lf[18]
         - w[8] * lf[23]
         - w[8] * lf[29]
         - w[2] * mem.t_eed50;
-    let t_b0233 = w[8] * lf[20] * mem.t_5d310 * p.rCR * mem.t_72557
+    let t_b0233 = w[8] * lf[20] * mem.t_5d310 * own.rCR * mem.t_72557
         + lf[25] * w[8] * mem.t_7d92b
         - w[8] * lf[21]
         - w[8] * lf[27]
         - w[8] * lf[26] * mem.t_9cec0
-        - w[8] * p.rCR * mem.t_72557 * mem.rE_3 * lf[19]
+        - w[8] * own.rCR * mem.t_72557 * mem.rE_3 * lf[19]
         - w[2] * mem.t_8ae44;
     let t_c2172 = mem.t_32f74 * w[8] * lf[26]
-        + w[8] * p.rCR * mem.t_72557 * lf[18] * mem.rE_3
+        + w[8] * own.rCR * mem.t_72557 * lf[18] * mem.rE_3
         - w[2] * mem.t_20edc
         - w[8] * lf[22]
-        - mem.w_E_1 * w[8] * lf[20] * p.rCR * mem.t_72557
+        - mem.w_E_1 * w[8] * lf[20] * own.rCR * mem.t_72557
         - w[8] * mem.t_7d92b * lf[24]
         - lf[28] * w[8];
     let t_fef97 = t_2a176
         + lf[31] * w[8]
         + mem.t_177df * pre.cos_theta * lf[8]
-        + w[7] * p.g * p.Mp
+        + w[7] * p.g * own.Mp
         + mem.t_3678c * pre.cos_theta * lf[7]
-        - w[2] * mem.t_98993 * p.Mp
+        - w[2] * mem.t_98993 * own.Mp
         - w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9;
     let t_48922 = -(pre.cos_theta
         * (mem.t_177df * pre.sin_theta * lf[8]
@@ -1981,7 +1986,7 @@ pub fn reactions_i_0_system(
             + t_91549
             + w[8] * lf[32]
             + mem.t_3678c * pre.sin_theta * lf[7]
-            - w[2] * mem.t_97cc8 * p.Mp));
+            - w[2] * mem.t_97cc8 * own.Mp));
     (
         [
             pre.sin_theta,
@@ -2010,12 +2015,12 @@ pub fn reactions_i_0_system(
         ],
         [
             pre.sin_theta * t_fef97 + t_48922,
-            w[2] * p.MCR * mem.t_c8bc0 - w[8] * lf[18] - w[8] * lf[24],
+            w[2] * own.MCR * mem.t_c8bc0 - w[8] * lf[18] - w[8] * lf[24],
             t_2a176
-                + w[2] * mem.t_82901 * p.MCR
+                + w[2] * mem.t_82901 * own.MCR
                 - w[8] * lf[19]
-                - w[7] * p.g * p.MCR,
-            t_91549 + w[2] * mem.t_1fa30 * p.MCR - w[8] * lf[20],
+                - w[7] * p.g * own.MCR,
+            t_91549 + w[2] * mem.t_1fa30 * own.MCR - w[8] * lf[20],
             t_b0233,
             t_c2172,
             t_871e2,
@@ -2043,18 +2048,19 @@ pub fn reactions_i_1_system(
     w: &[f64],
     pre: &crate::PreludeIReactions,
     mem: &crate::MemberIReactions,
-    _i: usize,
+    i: usize,
 ) -> ([f64; 1], [f64; 1]) {
+    let own = p.member_i(i);
     let t_1e1cf = mem.t_177df * pre.sin_theta * lf[8]
         + w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9
         + w[8] * lf[32]
-        - w[2] * mem.t_97cc8 * p.Mp
+        - w[2] * mem.t_97cc8 * own.Mp
         - w[8] * lf[26]
         - lf[6];
     let t_78cab = lf[31] * w[8]
         + mem.t_177df * pre.cos_theta * lf[8]
-        + w[7] * p.g * p.Mp
-        - w[2] * mem.t_98993 * p.Mp
+        + w[7] * p.g * own.Mp
+        - w[2] * mem.t_98993 * own.Mp
         - lf[25] * w[8]
         - w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9
         - lf[5];
@@ -2062,7 +2068,7 @@ pub fn reactions_i_1_system(
         - t_1e1cf * mem.t_3678c * pre.sin_theta
         - mem.t_177df
             * (w[8] * lf[30]
-                - w[2] * mem.t_41c7c * p.Mp
+                - w[2] * mem.t_41c7c * own.Mp
                 - w[8] * lf[24]
                 - lf[4]
                 - mem.t_3678c * lf[8]);
@@ -2089,25 +2095,26 @@ pub fn reactions_i_2_system(
     w: &[f64],
     pre: &crate::PreludeIReactions,
     mem: &crate::MemberIReactions,
-    _i: usize,
+    i: usize,
 ) -> ([f64; 1], [f64; 1]) {
+    let own = p.member_i(i);
     let t_88d80 = w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9
         + w[8] * lf[32]
         + mem.t_3678c * pre.sin_theta * lf[7]
-        - w[2] * mem.t_97cc8 * p.Mp
+        - w[2] * mem.t_97cc8 * own.Mp
         - w[8] * lf[26]
         - lf[6];
     let t_d1ece = lf[31] * w[8]
-        + w[7] * p.g * p.Mp
+        + w[7] * p.g * own.Mp
         + mem.t_3678c * pre.cos_theta * lf[7]
-        - w[2] * mem.t_98993 * p.Mp
+        - w[2] * mem.t_98993 * own.Mp
         - lf[25] * w[8]
         - w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9
         - lf[5];
     let t_12738 = mem.t_3678c
             * (w[8] * lf[30]
                 + mem.t_177df * lf[7]
-                - w[2] * mem.t_41c7c * p.Mp
+                - w[2] * mem.t_41c7c * own.Mp
                 - w[8] * lf[24]
                 - lf[4])
         - mem.t_177df * t_88d80 * pre.sin_theta
@@ -2135,13 +2142,14 @@ pub fn reactions_i_3_system(
     w: &[f64],
     pre: &crate::PreludeIReactions,
     mem: &crate::MemberIReactions,
-    _i: usize,
+    i: usize,
 ) -> ([f64; 1], [f64; 1]) {
+    let own = p.member_i(i);
     let t_280cd = -(w[8] * lf[24]) - lf[4];
     let t_5ff17 = w[8] * lf[33]
         + w[2] * mem.t_d1c00
-        + (-(w[8] * lf[26]) - lf[6]) * pre.sin_theta * p.rWP
-        + pre.cos_theta * (-(lf[25] * w[8]) - lf[5]) * p.rWP
+        + (-(w[8] * lf[26]) - lf[6]) * pre.sin_theta * own.rWP
+        + pre.cos_theta * (-(lf[25] * w[8]) - lf[5]) * own.rWP
         + w[0] * mem.t_a5559
         - w[8] * lf[27]
         - mem.t_3678c * lf[10];
@@ -2151,7 +2159,7 @@ pub fn reactions_i_3_system(
             + mem.t_177df * pre.cos_theta * lf[10]
             + w[8] * lf[34]
             - pre.sin_theta * lf[11]
-            - t_280cd * pre.cos_theta * p.rWP
+            - t_280cd * pre.cos_theta * own.rWP
             - lf[28] * w[8]));
     let t_8f5c9 = -(mem.t_3678c
         * (w[2] * mem.t_3d04f
@@ -2159,7 +2167,7 @@ pub fn reactions_i_3_system(
             + pre.cos_theta * lf[11]
             + mem.t_177df * pre.sin_theta * lf[10]
             - w[8] * lf[29]
-            - t_280cd * pre.sin_theta * p.rWP)
+            - t_280cd * pre.sin_theta * own.rWP)
         * pre.sin_theta);
     ([1.0], [t_834ff + t_8f5c9 - mem.t_177df * t_5ff17])
 }
@@ -2184,14 +2192,15 @@ pub fn reactions_i_4_system(
     w: &[f64],
     pre: &crate::PreludeIReactions,
     mem: &crate::MemberIReactions,
-    _i: usize,
+    i: usize,
 ) -> ([f64; 1], [f64; 1]) {
+    let own = p.member_i(i);
     let t_280cd = -(w[8] * lf[24]) - lf[4];
     let t_13f01 = w[8] * lf[33]
         + w[2] * mem.t_d1c00
         + mem.t_177df * lf[9]
-        + (-(w[8] * lf[26]) - lf[6]) * pre.sin_theta * p.rWP
-        + pre.cos_theta * (-(lf[25] * w[8]) - lf[5]) * p.rWP
+        + (-(w[8] * lf[26]) - lf[6]) * pre.sin_theta * own.rWP
+        + pre.cos_theta * (-(lf[25] * w[8]) - lf[5]) * own.rWP
         + w[0] * mem.t_a5559
         - w[8] * lf[27];
     let t_d6bcc = -(mem.t_177df
@@ -2199,7 +2208,7 @@ pub fn reactions_i_4_system(
             + mem.t_3678c * pre.cos_theta * lf[9]
             + w[8] * lf[34]
             - pre.sin_theta * lf[11]
-            - t_280cd * pre.cos_theta * p.rWP
+            - t_280cd * pre.cos_theta * own.rWP
             - lf[28] * w[8])
         * pre.cos_theta);
     let t_d8d27 = -(mem.t_177df
@@ -2209,7 +2218,7 @@ pub fn reactions_i_4_system(
             + mem.t_3678c * pre.sin_theta * lf[9]
             + pre.cos_theta * lf[11]
             - w[8] * lf[29]
-            - t_280cd * pre.sin_theta * p.rWP));
+            - t_280cd * pre.sin_theta * own.rWP));
     ([1.0], [t_13f01 * mem.t_3678c + t_d6bcc + t_d8d27])
 }
 /// Reactions `reactions_i_5`, one of the family over `i`.
@@ -2233,14 +2242,15 @@ pub fn reactions_i_5_system(
     w: &[f64],
     pre: &crate::PreludeIReactions,
     mem: &crate::MemberIReactions,
-    _i: usize,
+    i: usize,
 ) -> ([f64; 1], [f64; 1]) {
+    let own = p.member_i(i);
     let t_280cd = -(w[8] * lf[24]) - lf[4];
     let t_68cc8 = (w[2] * mem.t_80b19
             + mem.t_3678c * pre.cos_theta * lf[9]
             + mem.t_177df * pre.cos_theta * lf[10]
             + w[8] * lf[34]
-            - t_280cd * pre.cos_theta * p.rWP
+            - t_280cd * pre.cos_theta * own.rWP
             - lf[28] * w[8])
         * pre.sin_theta;
     let t_6c9ba = -(pre.cos_theta
@@ -2249,7 +2259,7 @@ pub fn reactions_i_5_system(
             + mem.t_3678c * pre.sin_theta * lf[9]
             + mem.t_177df * pre.sin_theta * lf[10]
             - w[8] * lf[29]
-            - t_280cd * pre.sin_theta * p.rWP));
+            - t_280cd * pre.sin_theta * own.rWP));
     ([1.0], [t_68cc8 + t_6c9ba])
 }
 /// Reactions `reactions_i_6`, one of the family over `i`.
@@ -2275,23 +2285,23 @@ pub fn reactions_i_6_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_38a01 = mem.t_74ad3 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
-        + mem.t_177df * pre.cos_theta * lf[13]
-        + w[7] * mem.V * p.g * p.rho
-        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
-        - mem.V * p.rho * w[5] * mem.t_cbce5
-        - w[0] * mem.t_12594 * mem.A_port * pre.sin_theta
-        - lf[14] * pre.sin_theta;
-    let t_77789 = w[0] * mem.t_12594 * mem.A_port * pre.cos_theta
+    let t_73174 = w[0] * mem.t_5267f * pre.cos_theta * mem.A_port
         + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
         + mem.t_177df * lf[13] * pre.sin_theta
         + lf[14] * pre.cos_theta
-        - mem.V * p.rho * w[5] * mem.t_d76a4
-        - pre.cos_theta * mem.t_74ad3 * p.rho * w[5] * mem.t_db4eb;
-    let t_84892 = -(mem.t_3678c * t_77789 * pre.sin_theta)
-        - mem.t_3678c * t_38a01 * pre.cos_theta
-        - mem.t_177df * (-(mem.t_3678c * lf[13]) - mem.V * p.rho * w[5] * mem.t_f819c);
-    ([1.0], [t_84892])
+        - mem.t_1440c * pre.cos_theta * p.rho * w[5] * mem.t_eeff8
+        - mem.V * p.rho * w[5] * mem.t_d76a4;
+    let t_8874b = mem.t_1440c * pre.sin_theta * p.rho * w[5] * mem.t_eeff8
+        + mem.V * w[7] * p.g * p.rho
+        + mem.t_177df * pre.cos_theta * lf[13]
+        - w[0] * mem.t_5267f * mem.A_port * pre.sin_theta
+        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
+        - lf[14] * pre.sin_theta
+        - mem.V * p.rho * w[5] * mem.t_cbce5;
+    let t_703bd = -(mem.t_3678c * pre.cos_theta * t_8874b)
+        - mem.t_177df * (-(mem.t_3678c * lf[13]) - mem.V * p.rho * w[5] * mem.t_f819c)
+        - mem.t_3678c * t_73174 * pre.sin_theta;
+    ([1.0], [t_703bd])
 }
 /// Reactions `reactions_i_7`, one of the family over `i`.
 ///
@@ -2316,25 +2326,25 @@ pub fn reactions_i_7_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_5c908 = w[0] * mem.t_12594 * mem.A_port * pre.cos_theta
+    let t_36476 = w[0] * mem.t_5267f * pre.cos_theta * mem.A_port
         + mem.t_3678c * lf[12] * pre.sin_theta
         + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
         + lf[14] * pre.cos_theta
-        - mem.V * p.rho * w[5] * mem.t_d76a4
-        - pre.cos_theta * mem.t_74ad3 * p.rho * w[5] * mem.t_db4eb;
-    let t_652b0 = mem.t_74ad3 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
+        - mem.t_1440c * pre.cos_theta * p.rho * w[5] * mem.t_eeff8
+        - mem.V * p.rho * w[5] * mem.t_d76a4;
+    let t_4a4c6 = mem.t_1440c * pre.sin_theta * p.rho * w[5] * mem.t_eeff8
+        + mem.V * w[7] * p.g * p.rho
         + mem.t_3678c * lf[12] * pre.cos_theta
-        + w[7] * mem.V * p.g * p.rho
+        - w[0] * mem.t_5267f * mem.A_port * pre.sin_theta
         - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
-        - mem.V * p.rho * w[5] * mem.t_cbce5
-        - w[0] * mem.t_12594 * mem.A_port * pre.sin_theta
-        - lf[14] * pre.sin_theta;
+        - lf[14] * pre.sin_theta
+        - mem.V * p.rho * w[5] * mem.t_cbce5;
     (
         [1.0],
         [
             mem.t_3678c * (mem.t_177df * lf[12] - mem.V * p.rho * w[5] * mem.t_f819c)
-                - mem.t_177df * t_652b0 * pre.cos_theta
-                - mem.t_177df * t_5c908 * pre.sin_theta,
+                - mem.t_177df * t_4a4c6 * pre.cos_theta
+                - mem.t_177df * t_36476 * pre.sin_theta,
         ],
     )
 }
@@ -2361,20 +2371,20 @@ pub fn reactions_i_8_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_28075 = w[0] * mem.t_12594 * mem.A_port * pre.cos_theta
+    let t_a6349 = mem.t_1440c * pre.sin_theta * p.rho * w[5] * mem.t_eeff8
+        + mem.V * w[7] * p.g * p.rho
+        + mem.t_3678c * lf[12] * pre.cos_theta
+        + mem.t_177df * pre.cos_theta * lf[13]
+        - w[0] * mem.t_5267f * mem.A_port * pre.sin_theta
+        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
+        - mem.V * p.rho * w[5] * mem.t_cbce5;
+    let t_f4b74 = w[0] * mem.t_5267f * pre.cos_theta * mem.A_port
         + mem.t_3678c * lf[12] * pre.sin_theta
         + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
         + mem.t_177df * lf[13] * pre.sin_theta
-        - mem.V * p.rho * w[5] * mem.t_d76a4
-        - pre.cos_theta * mem.t_74ad3 * p.rho * w[5] * mem.t_db4eb;
-    let t_a7bd7 = mem.t_74ad3 * pre.sin_theta * p.rho * w[5] * mem.t_db4eb
-        + mem.t_3678c * lf[12] * pre.cos_theta
-        + mem.t_177df * pre.cos_theta * lf[13]
-        + w[7] * mem.V * p.g * p.rho
-        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
-        - mem.V * p.rho * w[5] * mem.t_cbce5
-        - w[0] * mem.t_12594 * mem.A_port * pre.sin_theta;
-    ([1.0], [pre.sin_theta * t_a7bd7 - t_28075 * pre.cos_theta])
+        - mem.t_1440c * pre.cos_theta * p.rho * w[5] * mem.t_eeff8
+        - mem.V * p.rho * w[5] * mem.t_d76a4;
+    ([1.0], [pre.sin_theta * t_a6349 - pre.cos_theta * t_f4b74])
 }
 /// Reactions `reactions_i_9`, one of the family over `i`.
 ///
@@ -2399,20 +2409,20 @@ pub fn reactions_i_9_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_9424d = -(mem.t_3678c
-            * (mem.t_177df * pre.cos_theta * lf[16]
-                + w[5] * mem.t_e56c2
-                - pre.sin_theta * lf[17]
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.cos_theta * pre.t_b5ae1)
-            * pre.cos_theta)
-        - mem.t_177df * (w[5] * mem.t_de78f + w[0] * mem.t_6abfc - mem.t_3678c * lf[16])
+    let t_6b4b4 = -((w[0] * mem.t_6abfc + mem.t_45107 * w[5] - mem.t_3678c * lf[16]) * mem.t_177df)
         - mem.t_3678c
+            * pre.sin_theta
             * (mem.t_177df * lf[16] * pre.sin_theta
                 + pre.cos_theta * lf[17]
-                + w[5] * mem.t_eafdd
+                + w[5] * mem.t_c943e
                 - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.sin_theta * pre.t_b5ae1)
-            * pre.sin_theta;
-    ([1.0], [t_9424d])
+        - mem.t_3678c
+            * pre.cos_theta
+            * (w[5] * mem.t_d433c
+                + mem.t_177df * pre.cos_theta * lf[16]
+                - pre.sin_theta * lf[17]
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.cos_theta * pre.t_b5ae1);
+    ([1.0], [t_6b4b4])
 }
 /// Reactions `reactions_i_10`, one of the family over `i`.
 ///
@@ -2437,20 +2447,20 @@ pub fn reactions_i_10_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_2652e = (mem.t_177df * lf[15] + w[5] * mem.t_de78f + w[0] * mem.t_6abfc) * mem.t_3678c
+    let t_812c1 = mem.t_3678c * (mem.t_177df * lf[15] + w[0] * mem.t_6abfc + mem.t_45107 * w[5])
         - mem.t_177df
-            * pre.sin_theta
-            * (mem.t_3678c * pre.sin_theta * lf[15]
-                + pre.cos_theta * lf[17]
-                + w[5] * mem.t_eafdd
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.sin_theta * pre.t_b5ae1)
-        - mem.t_177df
-            * (mem.t_3678c * pre.cos_theta * lf[15]
-                + w[5] * mem.t_e56c2
+            * pre.cos_theta
+            * (w[5] * mem.t_d433c
+                + mem.t_3678c * pre.cos_theta * lf[15]
                 - pre.sin_theta * lf[17]
                 - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.cos_theta * pre.t_b5ae1)
-            * pre.cos_theta;
-    ([1.0], [t_2652e])
+        - mem.t_177df
+            * (mem.t_3678c * pre.sin_theta * lf[15]
+                + pre.cos_theta * lf[17]
+                + w[5] * mem.t_c943e
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.sin_theta * pre.t_b5ae1)
+            * pre.sin_theta;
+    ([1.0], [t_812c1])
 }
 /// Reactions `reactions_i_11`, one of the family over `i`.
 ///
@@ -2475,24 +2485,24 @@ pub fn reactions_i_11_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_8391e = (mem.t_3678c * pre.cos_theta * lf[15]
+    let t_21547 = (w[5] * mem.t_d433c
+                + mem.t_3678c * pre.cos_theta * lf[15]
                 + mem.t_177df * pre.cos_theta * lf[16]
-                + w[5] * mem.t_e56c2
                 - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.cos_theta * pre.t_b5ae1)
             * pre.sin_theta
-        - pre.cos_theta
-            * (mem.t_177df * lf[16] * pre.sin_theta
+        - (mem.t_177df * lf[16] * pre.sin_theta
                 + mem.t_3678c * pre.sin_theta * lf[15]
-                + w[5] * mem.t_eafdd
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.sin_theta * pre.t_b5ae1);
-    ([1.0], [t_8391e])
+                + w[5] * mem.t_c943e
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.sin_theta * pre.t_b5ae1)
+            * pre.cos_theta;
+    ([1.0], [t_21547])
 }
 /// Reactions `reaction sums over i`, one of the family over `i`.
 ///
 /// A member's joint reactions and loads on `main_shaft`, `barrel`, `yoke`: force, then moment about
 /// the CG, in A, each summed over the members.
 ///
-/// From `family i / reactions reaction sums over i`. Operations: 447.
+/// From `family i / reactions reaction sums over i`. Operations: 450.
 #[must_use]
 pub fn reaction_sums_i(
     p: &crate::Params,
@@ -2507,9 +2517,10 @@ pub fn reaction_sums_i(
     i: usize,
 ) -> [f64; 18] {
     let phi = q.phi[0];
+    let own = p.member_i(i);
     let i = i as f64;
-    let A_port = uf[0] + uf[1];
     let t_53ade = -(w[8] * lf[30]);
+    let A_port = uf[0] + uf[1];
     let t_e2b24 = -(lf[31] * w[8]);
     let t_e7be5 = -(lf[14] * pre.cos_theta);
     let t_ec468 = lf[14] * pre.sin_theta;
@@ -2586,34 +2597,34 @@ pub fn reaction_sums_i(
                 }
             })
         + p.p_vap;
-    let P_port = if A_port > 0.0 {
-        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
-    } else {
-        p_
-    };
     let s_E = if pre.t_b58f3 > 0.0 {
         w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
     } else {
         pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
     };
+    let P_port = if A_port > 0.0 {
+        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
+    } else {
+        p_
+    };
+    let t_4a093 = pre.minus_p_case + P_port;
     let t_61c10 = pre.cos_theta * s_E;
     let t_75186 = -(s_E * pre.sin_theta);
-    let t_81de1 = P_port + pre.minus_p_case;
     let t_5d310 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_7ecf0 + pre.t_c999f + pre.rI_2;
     let t_7ee17 = pre.e_barrel_2
         + pre.t_438eb
         + t_5e0fe
         + t_75186
         + pre.t_9a937
-        + pre.t_9dcc0
-        + pre.rI_2;
+        + pre.rI_2
+        - pre.sin_theta * own.rWP;
     let rE_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + t_61c10 + p.Lis + t_882ec;
     let t_ccf39 = pre.t_0b61e
         + pre.t_0c759
         + pre.t_1a4ff
         + pre.e_barrel_3
         + t_61c10
-        + pre.t_6495a
+        + pre.cos_theta * own.rWP
         + t_882ec;
     let t_2b18f = sin_phi_i * lf[16]
         + t_98579 * t_ef369
@@ -2651,9 +2662,9 @@ pub fn reaction_sums_i(
         - sin_phi_i * pre.cos_theta * lf[9]
         - t_ef369 * t_fb5ee
         - cos_phi_i * pre.cos_theta * lf[10];
-    let t_01136 = w[0]
-            * (A_port * t_81de1 * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304)
-                + A_port * pre.cos_theta * t_81de1 * (t_5e0fe + pre.t_80e05 + pre.plate_2))
+    let t_14360 = w[0]
+            * (t_4a093 * A_port * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304)
+                + t_4a093 * pre.cos_theta * A_port * (t_5e0fe + pre.t_80e05 + pre.plate_2))
         + w[0]
             * (t_25736 * pre.cos_theta * (t_21acb + pre.t_80e05 + pre.plate_2)
                 + t_25736 * (pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta);
@@ -2693,13 +2704,13 @@ pub fn reaction_sums_i(
         t_7ac1e,
         t_3eddc,
         0.0,
-        -(w[0] * A_port * t_81de1 * pre.sin_theta)
+        -(w[0] * t_4a093 * A_port * pre.sin_theta)
             - w[0] * t_25736 * pre.sin_theta,
-        w[0] * A_port * pre.cos_theta * t_81de1 + w[0] * t_25736 * pre.cos_theta,
-        t_01136,
-        -(w[0] * A_port * pre.cos_theta * t_74e14 * t_81de1)
+        w[0] * t_25736 * pre.cos_theta + w[0] * t_4a093 * pre.cos_theta * A_port,
+        t_14360,
+        -(w[0] * t_4a093 * pre.cos_theta * t_74e14 * A_port)
             - w[0] * t_25736 * pre.cos_theta * t_e3559,
-        -(w[0] * A_port * t_74e14 * t_81de1 * pre.sin_theta)
+        -(w[0] * t_4a093 * t_74e14 * A_port * pre.sin_theta)
             - w[0] * t_25736 * pre.sin_theta * t_e3559,
     ]
 }
@@ -3334,22 +3345,7 @@ pub fn reactions_global_9_system(
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 24], [f64; 8]) {
     let theta_dd = q.theta[2];
-    let t_22034 = -(w[8] * lg[92])
-        - stg.sin_theta * stg.cos_phi * lg[34]
-        - stg.sin_phi * stg.sin_theta * lg[33];
-    let t_40578 = stg.sin_phi * lg[34] - stg.cos_phi * lg[33] - w[8] * lg[90];
-    let t_52b10 = -(stg.cos_theta * stg.cos_phi * lg[34])
-        - w[8] * lg[91]
-        - stg.cos_theta * stg.sin_phi * lg[33];
-    let t_96c4d = lg[35] * stg.sin_theta - lg[97] * w[8];
-    let t_97f71 = -(lg[32] * stg.cos_theta * stg.cos_phi)
-        - w[8] * lg[85]
-        - stg.cos_theta * stg.sin_phi * lg[31];
-    let t_ac0e8 = -(w[8] * lg[86])
-        - lg[32] * stg.sin_theta * stg.cos_phi
-        - stg.sin_phi * stg.sin_theta * lg[31];
-    let t_b11f1 = lg[36] + w[8] * lg[102];
-    let t_b7218 = stg.sin_theta * stg.cos_phi * lg[34]
+    let t_181d6 = stg.sin_theta * stg.cos_phi * lg[34]
         + lg[35] * stg.cos_theta
         + w[8] * lg[86]
         + w[8] * lg[98]
@@ -3364,8 +3360,14 @@ pub fn reactions_global_9_system(
         - w[0] * stg.PDg * p.A_hose * stg.cos_theta_L
         - w[1] * stg.F_film * stg.cos_theta
         - w[8] * lg[104];
-    let t_eb177 = lg[32] * stg.sin_phi - w[8] * lg[84] - lg[31] * stg.cos_phi;
-    let t_f9cbd = w[8] * lg[91]
+    let t_22034 = -(w[8] * lg[92])
+        - stg.sin_theta * stg.cos_phi * lg[34]
+        - stg.sin_phi * stg.sin_theta * lg[33];
+    let t_40578 = stg.sin_phi * lg[34] - stg.cos_phi * lg[33] - w[8] * lg[90];
+    let t_52b10 = -(stg.cos_theta * stg.cos_phi * lg[34])
+        - w[8] * lg[91]
+        - stg.cos_theta * stg.sin_phi * lg[33];
+    let t_83075 = w[8] * lg[91]
         + p.Mvp * w[6] * stg.t_d6323
         + w[8] * lg[85]
         + stg.cos_theta * stg.sin_phi * lg[31]
@@ -3376,13 +3378,42 @@ pub fn reactions_global_9_system(
         + stg.cos_theta * stg.sin_phi * lg[33]
         + stg.cos_theta * stg.cos_phi * lg[34]
         + w[0] * p.A_hose * stg.sin_theta_L * stg.PSg
-        - rs[13]
         - w[8] * lg[109]
         - w[7] * p.g * p.Mvp
         - lg[35] * stg.sin_theta
-        - w[8] * lg[103];
+        - w[8] * lg[103]
+        - rs[13];
+    let t_96c4d = lg[35] * stg.sin_theta - lg[97] * w[8];
+    let t_97f71 = -(lg[32] * stg.cos_theta * stg.cos_phi)
+        - w[8] * lg[85]
+        - stg.cos_theta * stg.sin_phi * lg[31];
+    let t_ac0e8 = -(w[8] * lg[86])
+        - lg[32] * stg.sin_theta * stg.cos_phi
+        - stg.sin_phi * stg.sin_theta * lg[31];
+    let t_b11f1 = lg[36] + w[8] * lg[102];
+    let t_eb177 = lg[32] * stg.sin_phi - w[8] * lg[84] - lg[31] * stg.cos_phi;
     let t_fdc6f = -(lg[35] * stg.cos_theta) - w[8] * lg[98];
-    let t_014a3 = stg.sin_theta * t_b11f1 * p.rvpz
+    let t_6ffe7 = stg.t_024df * t_52b10
+        + w[8] * lg[93]
+        + p.Ivp11 * w[6] * theta_dd
+        + t_96c4d * stg.t_edc98
+        + w[8] * lg[99]
+        + stg.t_7ab9b * t_97f71
+        + w[8] * lg[87]
+        - w[0] * stg.t_9a137
+        - w[8] * lg[110] * stg.sin_theta * p.rvpz
+        - w[0] * stg.t_7ba66
+        - w[8] * stg.cos_theta * lg[109] * p.rvpz
+        - rs[15]
+        - stg.t_97edb * t_ac0e8
+        - w[8] * lg[105]
+        - w[8] * stg.sin_theta * lg[104] * p.rvpz
+        - t_22034 * stg.t_e8f94
+        - w[8] * lg[103] * stg.cos_theta * p.rvpz
+        - w[8] * lg[111]
+        - stg.t_b82b0 * t_fdc6f
+        - w[1] * stg.t_a9cc2;
+    let t_c33d2 = stg.sin_theta * t_b11f1 * p.rvpz
         + p.rvpx * t_96c4d
         + t_52b10 * p.rvpx
         + p.rvpx * t_97f71
@@ -3397,32 +3428,12 @@ pub fn reactions_global_9_system(
         - stg.t_4f4ef * w[6]
         - w[8] * lg[103] * stg.t_e19eb
         - w[8] * lg[113]
-        - rs[17]
         - w[8] * lg[96] * stg.t_b82b0
+        - rs[17]
         - w[8] * lg[107]
         - w[1] * stg.t_c9889
         - stg.t_23d80 * w[8] * lg[109];
-    let t_a7682 = stg.t_024df * t_52b10
-        + w[8] * lg[93]
-        + p.Ivp11 * w[6] * theta_dd
-        + t_96c4d * stg.t_edc98
-        + w[8] * lg[99]
-        + stg.t_7ab9b * t_97f71
-        + w[8] * lg[87]
-        - rs[15]
-        - w[0] * stg.t_9a137
-        - w[8] * lg[110] * stg.sin_theta * p.rvpz
-        - w[0] * stg.t_7ba66
-        - w[8] * stg.cos_theta * lg[109] * p.rvpz
-        - stg.t_97edb * t_ac0e8
-        - w[8] * lg[105]
-        - w[8] * stg.sin_theta * lg[104] * p.rvpz
-        - t_22034 * stg.t_e8f94
-        - w[8] * lg[103] * stg.cos_theta * p.rvpz
-        - w[8] * lg[111]
-        - stg.t_b82b0 * t_fdc6f
-        - w[1] * stg.t_a9cc2;
-    let t_ef6fb = w[8] * lg[94]
+    let t_e724a = w[8] * lg[94]
         + w[8] * lg[96] * stg.t_edc98
         + w[0] * stg.t_8b9b4 * p.A_hose * stg.cos_theta_L * stg.PSg
         + stg.cos_theta * t_b11f1 * p.rvpz
@@ -3433,13 +3444,13 @@ pub fn reactions_global_9_system(
         + w[8] * lg[104] * stg.t_e19eb
         + w[0] * stg.t_4387b * stg.PDg * p.A_hose * stg.cos_theta_L
         - t_22034 * p.rvpx
+        - rs[16]
         - w[8] * lg[112]
         - stg.t_8119b * w[6]
         - stg.t_7ab9b * t_eb177
         - w[1] * stg.t_42d09
         - p.rvpx * t_ac0e8
         - lg[106] * w[8]
-        - rs[16]
         - stg.t_024df * t_40578
         - p.rvpx * t_fdc6f;
     (
@@ -3470,11 +3481,11 @@ pub fn reactions_global_9_system(
             stg.t_4da41,
         ],
         [
-            t_f9cbd,
-            t_b7218,
-            t_a7682,
-            t_ef6fb,
-            t_014a3,
+            t_83075,
+            t_181d6,
+            t_6ffe7,
+            t_e724a,
+            t_c33d2,
             stg.t_46017 * w[6] * p.MAC - w[7] * p.g * p.MAC,
             w[6] * p.MAC * stg.t_f7b79,
             p.IAC11 * w[6] * stg.t_ce2c3,
@@ -3540,7 +3551,7 @@ pub fn reactions_global_11_system(
 /// The friction force and moment (in A, on the second body) of `rod_cup`, `rod_ball`, `bore`, from
 /// the reactions in the slice.
 ///
-/// From `family i / friction friction_i`. Operations: 745.
+/// From `family i / friction friction_i`. Operations: 746.
 #[must_use]
 pub fn friction_i(
     p: &crate::Params,
@@ -3557,7 +3568,9 @@ pub fn friction_i(
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta_d = q.theta[1];
+    let own = p.member_i(i);
     let i = i as f64;
+    let inv_h_bore = 1.0 / own.h_bore;
     let t_3fbf8 = (lf[0].powi(2) + lf[2].powi(2) + lf[1].powi(2)).sqrt();
     let t_c1317 = (lf[4].powi(2) + lf[5].powi(2) + lf[6].powi(2)).sqrt();
     let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
@@ -3800,7 +3813,7 @@ pub fn friction_i(
         -(w_ball_3 * t_19f9b * p.R_CR2 * t_c1317 * t_ec6d5),
         0.0,
         -(std::f64::consts::TAU
-            * pre.inv_h_bore
+            * inv_h_bore
             * p.nu_oil
             * p.rp
             * p.L_bore
@@ -3808,7 +3821,7 @@ pub fn friction_i(
             * pre.sin_theta
             * p.rho),
         std::f64::consts::TAU
-            * pre.inv_h_bore
+            * inv_h_bore
             * p.nu_oil
             * p.rp
             * p.L_bore

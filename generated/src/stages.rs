@@ -8,7 +8,7 @@
 ///
 /// What the members' rates share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_rates`. Operations: 248.
+/// From `family i / stage prelude_i_rates`. Operations: 247.
 #[must_use]
 pub fn prelude_i_rates(
     p: &crate::Params,
@@ -105,7 +105,6 @@ pub fn prelude_i_rates(
         inv_rho,
         minus_Ry: -p.Ry,
         R_sq,
-        h_bore_cube: p.h_bore.powi(3),
         p_lam_sq: p.p_lam.powi(2),
         inv_dX_air: 1.0 / p.dX_air,
         minus_p_case: -p.p_case,
@@ -162,7 +161,7 @@ pub fn prelude_i_rates(
 ///
 /// What the members' jacobian share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_jacobian`. Operations: 260.
+/// From `family i / stage prelude_i_jacobian`. Operations: 259.
 #[must_use]
 pub fn prelude_i_jacobian(
     p: &crate::Params,
@@ -255,7 +254,6 @@ pub fn prelude_i_jacobian(
         inv_rho,
         minus_Ry: -p.Ry,
         R_sq,
-        h_bore_cube: p.h_bore.powi(3),
         p_lam_sq: p.p_lam.powi(2),
         inv_dX_air: 1.0 / p.dX_air,
         minus_p_case: -p.p_case,
@@ -314,7 +312,7 @@ pub fn prelude_i_jacobian(
 ///
 /// What the members' reactions share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_reactions`. Operations: 520.
+/// From `family i / stage prelude_i_reactions`. Operations: 500.
 #[must_use]
 pub fn prelude_i_reactions(
     p: &crate::Params,
@@ -356,12 +354,10 @@ pub fn prelude_i_reactions(
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let rK_3_sq = rK_3.powi(2);
-    let t_68dc4 = -(p.Lp1 * sin_theta);
     let sin_half_theta = half_theta.sin();
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let t_c40a0 = -p.r.powi(2);
-    let t_dfafa = p.Lp1 * cos_theta;
     let rI_2 = -(p.Ry * sin_theta);
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
@@ -446,7 +442,6 @@ pub fn prelude_i_reactions(
     crate::PreludeIReactions {
         minus_Lis: -p.Lis,
         inv_N,
-        inv_h_bore: 1.0 / p.h_bore,
         theta_d_sq,
         phi_d_sq,
         inv_Ac_sq: 1.0 / p.Ac.powi(2),
@@ -467,7 +462,6 @@ pub fn prelude_i_reactions(
         minus_p_case,
         t_04d43: -(p.Ry * cos_theta * theta_dd),
         t_06523: p.LC2 * sin_theta,
-        t_0b571: -(cos_theta * p.rWP * theta_dd),
         t_0c759: p.Ry * cos_theta,
         t_18d72: -(cos_theta * p.LC2),
         t_1a298: -(cos_theta * rK_3),
@@ -486,11 +480,8 @@ pub fn prelude_i_reactions(
         t_56237: p.r5z - p.rwmsz,
         t_5aae9: -(sin_theta * p.LYtoVP * theta_dd),
         t_61c5e: -(cos_theta * p.LYtoVP * theta_dd),
-        t_6495a: cos_theta * p.rWP,
-        t_65bd2: -(theta_d_sq * cos_theta * p.rWP),
-        t_68dc4,
+        t_68dc4: -(p.Lp1 * sin_theta),
         t_69faa: 0.25 * rp_sq,
-        t_6e161: theta_d_sq * sin_theta * p.rWP,
         t_6e500: sin_half_theta,
         t_75c8b: theta_d_sq * cos_theta * rK_3,
         t_761dc: -(p.Ry * cos_theta),
@@ -503,7 +494,6 @@ pub fn prelude_i_reactions(
         t_904ed: theta_d * p.R * cos_theta,
         t_92304: cos_theta * p.LYtoVP,
         t_9d879: -(p.LC2 * sin_theta),
-        t_9dcc0: -(sin_theta * p.rWP),
         t_a35d5: p.Ry * sin_theta,
         t_a59ba: theta_d_sq * cos_theta * p.LC2,
         t_a5b1c: p.LC2 * sin_theta * theta_dd,
@@ -514,19 +504,16 @@ pub fn prelude_i_reactions(
         t_dac2e: -(cos_theta * p.LYtoVP),
         t_db498: p.R * sin_theta,
         t_df3ce: cos_theta * p.LC2,
-        t_dfafa,
+        t_dfafa: p.Lp1 * cos_theta,
         rI_2,
         plate_2,
-        t_eeaca: -(sin_theta * p.rWP * theta_dd),
         t_f62db: theta_d_sq * p.Ry * sin_theta,
         t_fda9e: -(theta_d * p.Ry * cos_theta),
         t_365b2,
         t_45584: -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd),
         t_45daf: (2.0 / p.rho).sqrt(),
-        t_467e2: t_68dc4 + sin_theta * p.rWP,
         t_8d4ad_sq: cos_half_theta.powi(2),
         t_6e500_sq: sin_half_theta_sq,
-        t_803d9: t_dfafa - cos_theta * p.rWP,
         t_a8240,
         t_b5ae1,
         t_d35e1: -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq),
@@ -587,7 +574,7 @@ pub fn prelude_i_reactions(
 /// What one member's reaction blocks share: computed once per member and instant, read by every
 /// block of every solve.
 ///
-/// From `family i / stage member_i_reactions`. Operations: 2730.
+/// From `family i / stage member_i_reactions`. Operations: 2747.
 #[must_use]
 pub fn member_i_reactions(
     p: &crate::Params,
@@ -604,6 +591,7 @@ pub fn member_i_reactions(
     let phi_dd = q.phi[2];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
+    let own = p.member_i(i);
     let i = i as f64;
     let A_port = uf[0] + uf[1];
     let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
@@ -834,11 +822,6 @@ pub fn member_i_reactions(
     let t_e37ed = cos_phi_i * t_66a34 * pre.sin_theta
         + cos_phi_i * pre.cos_theta * t_842a1
         - sin_phi_i * t_6701a;
-    let P_port = if A_port > 0.0 {
-        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
-    } else {
-        p_
-    };
     let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
         + pre.t_75c8b
         + pre.t_c183b
@@ -853,10 +836,15 @@ pub fn member_i_reactions(
     } else {
         pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
     };
+    let P_port = if A_port > 0.0 {
+        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
+    } else {
+        p_
+    };
     let t_28919 = -(pre.theta_d_sq * pre.cos_theta * s_E);
-    let t_3020d = p.Ip11 * t_e37ed
-        + t_56045 * t_a255d * p.Ip11
-        - t_56045 * t_a255d * p.Ip33;
+    let t_3020d = own.Ip11 * t_e37ed
+        + t_56045 * t_a255d * own.Ip11
+        - t_56045 * t_a255d * own.Ip33;
     let t_46856 = -(s_E * pre.sin_theta * theta_dd);
     let t_49984 = if pre.t_b58f3 > 0.0 {
         0.5 * inv_sqrt_t_8b244 * t_f941e
@@ -874,9 +862,9 @@ pub fn member_i_reactions(
     let t_61c10 = pre.cos_theta * s_E;
     let t_75186 = -(s_E * pre.sin_theta);
     let t_8762b = pre.theta_d_sq * s_E * pre.sin_theta;
-    let t_b70fa = t_b55c4 * p.Ip11
-        + theta_d * sin_phi_i * t_56045 * p.Ip11
-        - theta_d * sin_phi_i * t_56045 * p.Ip33;
+    let t_b70fa = t_b55c4 * own.Ip11
+        + theta_d * sin_phi_i * t_56045 * own.Ip11
+        - theta_d * sin_phi_i * t_56045 * own.Ip33;
     let t_fcf02 = 0.5 * inv_sqrt_t_8b244 * t_50825
         + pre.cos_theta * w_E_2 * theta_dd
         + 2.0 * theta_d * t_40f00 * pre.sin_theta
@@ -910,7 +898,7 @@ pub fn member_i_reactions(
         + t_afb70
         - theta_d * s_E * pre.sin_theta;
     let t_fa082 = pre.cos_theta * t_a8875;
-    let V = p.Vfixed + pre.t_60343 + z * p.Ac;
+    let V = p.Vfixed + pre.t_60343 + own.V_dead + z * p.Ac;
     let t_ee294_sq = t_ee294.powi(2);
     let t_c1ee5 = pre.t_04d43
         + t_18f95
@@ -944,26 +932,26 @@ pub fn member_i_reactions(
         + 2.0 * t_5d310 * t_8839f
         + 2.0 * w_E_1 * t_a6128;
     let inv_t_f4f0c = 1.0 / t_f4f0c;
-    let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
-    let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
-    let t_c1dc4 = 1.0 / t_f4f0c.powi(3);
     let Q_D = pre.t_45daf
         * (if p.p_lam > 0.0 {
             t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
         } else {
             t_1f790.abs().sqrt() * crate::sign(t_1f790)
         })
-        * uf[1]
-        * p.Cd;
+        * p.Cd
+        * uf[1];
+    let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
+    let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
+    let t_c1dc4 = 1.0 / t_f4f0c.powi(3);
     let Q_S = (if p.p_lam > 0.0 {
             t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
         } else {
             t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
         })
         * pre.t_45daf
-        * uf[0]
-        * p.Cd;
-    let t_20af9 = -(p.rCR * inv_sqrt_t_f4f0c * rE_3);
+        * p.Cd
+        * uf[0];
+    let t_20af9 = -(own.rCR * inv_sqrt_t_f4f0c * rE_3);
     let u_rod_3 = inv_sqrt_t_f4f0c * rE_3;
     let u_rod_1 = w_E_1 * inv_sqrt_t_f4f0c;
     let Q_port = Q_D + Q_S;
@@ -974,15 +962,15 @@ pub fn member_i_reactions(
         + 2.0 * t_8839f.powi(2)
         + 2.0 * rE_3 * t_d907c;
     let t_14cb3_sq = t_14cb3.powi(2);
-    let t_7aef8 = w_E_1 * p.rCR * inv_sqrt_t_f4f0c;
+    let t_7aef8 = w_E_1 * own.rCR * inv_sqrt_t_f4f0c;
     let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
     let t_80944 = inv_sqrt_t_f4f0c / t_f4f0c.powi(2);
-    let t_88270 = p.rCR * inv_sqrt_t_f4f0c * rE_3;
-    let t_8bb80 = t_5d310 * p.rCR * inv_sqrt_t_f4f0c;
-    let t_c8ca5 = -(t_5d310 * p.rCR * inv_sqrt_t_f4f0c);
-    let t_ca1cb = -(w_E_1 * p.rCR * inv_sqrt_t_f4f0c);
+    let t_88270 = own.rCR * inv_sqrt_t_f4f0c * rE_3;
+    let t_8bb80 = t_5d310 * own.rCR * inv_sqrt_t_f4f0c;
+    let t_c8ca5 = -(t_5d310 * own.rCR * inv_sqrt_t_f4f0c);
+    let t_ca1cb = -(w_E_1 * own.rCR * inv_sqrt_t_f4f0c);
     let u_rod_2 = t_5d310 * inv_sqrt_t_f4f0c;
-    let t_4254b = 0.08333333333333333 * pre.inv_Ac_sq * V.powi(2) + pre.t_69faa;
+    let t_5c809 = 0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq + pre.t_69faa;
     let t_def4d = w_E_1 * sin_phi_i * inv_sqrt_t_f4f0c - cos_phi_i * t_5d310 * inv_sqrt_t_f4f0c;
     let t_07ef0 = inv_sqrt_t_f4f0c * t_ee294 - 0.5 * t_14cb3 * t_7f866 * rE_3;
     let t_404d2 = 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_8839f
@@ -1004,17 +992,17 @@ pub fn member_i_reactions(
     let t_82901 = pre.t_35f1c
         + sin_phi_i * p.R * phi_dd
         + cos_phi_i * pre.phi_d_sq * p.R
-        + p.rCR * inv_sqrt_t_f4f0c * t_c1ee5
-        + 0.75 * t_14cb3_sq * t_5d310 * p.rCR * t_80944
-        - 0.5 * t_51325 * t_5d310 * p.rCR * t_7f866
-        - t_14cb3 * p.rCR * t_7f866 * t_8839f;
+        + own.rCR * inv_sqrt_t_f4f0c * t_c1ee5
+        + 0.75 * t_14cb3_sq * t_5d310 * own.rCR * t_80944
+        - 0.5 * t_51325 * t_5d310 * own.rCR * t_7f866
+        - t_14cb3 * own.rCR * t_7f866 * t_8839f;
     let t_c3255 = inv_sqrt_t_f4f0c * t_8839f - 0.5 * t_14cb3 * t_5d310 * t_7f866;
-    let t_c8bc0 = 0.75 * w_E_1 * t_14cb3_sq * p.rCR * t_80944
+    let t_c8bc0 = 0.75 * w_E_1 * t_14cb3_sq * own.rCR * t_80944
         + cos_phi_i * p.R * phi_dd
         + pre.t_8e7bc
-        + t_5d45b * p.rCR * inv_sqrt_t_f4f0c
-        - t_14cb3 * p.rCR * t_7f866 * t_a6128
-        - 0.5 * w_E_1 * t_51325 * p.rCR * t_7f866
+        + t_5d45b * own.rCR * inv_sqrt_t_f4f0c
+        - t_14cb3 * own.rCR * t_7f866 * t_a6128
+        - 0.5 * w_E_1 * t_51325 * own.rCR * t_7f866
         - pre.phi_d_sq * sin_phi_i * p.R;
     let t_cd1c0 = w_E_1 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c
         + sin_phi_i * phi_d * t_5d310 * inv_sqrt_t_f4f0c
@@ -1023,12 +1011,12 @@ pub fn member_i_reactions(
         - 0.5 * w_E_1 * t_14cb3 * sin_phi_i * t_7f866
         - cos_phi_i * inv_sqrt_t_f4f0c * t_8839f;
     let t_f0898 = inv_sqrt_t_f4f0c * t_a6128 - 0.5 * w_E_1 * t_14cb3 * t_7f866;
-    let t_0a5d2 = t_4254b * V * p.rho * t_b55c4
-        + theta_d * sin_phi_i * t_4254b * V * t_56045 * p.rho
-        - 0.5 * theta_d * sin_phi_i * V * t_56045 * p.rho * pre.rp_sq;
     let t_87d8e = t_def4d.powi(2) + rE_3_sq * inv_t_f4f0c;
-    let t_d6da5 = t_4254b * V * t_56045 * p.rho * t_a255d
-        + t_4254b * V * p.rho * t_e37ed
+    let t_a40a3 = V * t_5c809 * p.rho * t_b55c4
+        + V * theta_d * sin_phi_i * t_56045 * t_5c809 * p.rho
+        - 0.5 * V * theta_d * sin_phi_i * t_56045 * p.rho * pre.rp_sq;
+    let t_eeda4 = V * t_56045 * t_5c809 * p.rho * t_a255d
+        + V * t_5c809 * p.rho * t_e37ed
         - 0.5 * V * t_56045 * p.rho * t_a255d * pre.rp_sq;
     let t_406fe = 2.0 * t_cd1c0 * t_def4d
         + 2.0 * inv_t_f4f0c * rE_3 * t_ee294
@@ -1282,18 +1270,18 @@ pub fn member_i_reactions(
     let t_06ee7 = t_5d310 * inv_sqrt_t_f4f0c * t_f45f7
         + t_02815 * w_E_1 * inv_sqrt_t_f4f0c
         + inv_sqrt_t_f4f0c * rE_3 * t_f89cd;
-    let t_5c177 = t_5d472 * p.ICR11 * t_f37af
+    let t_5c177 = t_5d472 * own.ICR11 * t_f37af
         + (t_def4d * inv_sqrt_t_87d8e * t_f89cd
                 + cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e * t_f45f7
                 - t_02815 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e)
-            * p.ICR11
-        - t_5d472 * p.ICR33 * t_f37af;
-    let t_99c95 = t_5d472 * t_adb4f * p.ICR33
-        + p.ICR11 * (t_a2b13 * t_f45f7 + t_533b3 * t_f89cd + t_02815 * t_2682e)
-        - t_5d472 * p.ICR11 * t_adb4f;
+            * own.ICR11
+        - t_5d472 * own.ICR33 * t_f37af;
+    let t_99c95 = t_5d472 * t_adb4f * own.ICR33
+        + own.ICR11 * (t_a2b13 * t_f45f7 + t_533b3 * t_f89cd + t_02815 * t_2682e)
+        - t_5d472 * own.ICR11 * t_adb4f;
     crate::MemberIReactions {
         A_port,
-        t_db4eb: 1.0 / A_port.max(1e-6),
+        t_eeff8: 1.0 / A_port.max(1e-6),
         t_177df: cos_phi_i,
         t_3678c: sin_phi_i,
         w_E_1,
@@ -1319,15 +1307,15 @@ pub fn member_i_reactions(
         t_f819c: t_8d65b + t_ec9f7,
         t_08e7a,
         t_a1fa9,
-        t_a5559: p.Ac * pre.t_467e2 * pre.cos_theta * t_a1fa9
-            + p.Ac * pre.t_803d9 * pre.sin_theta * t_a1fa9,
-        t_12594: p.p_case - P_port,
+        t_a5559: p.Ac * (pre.t_68dc4 + pre.sin_theta * own.rWP) * pre.cos_theta * t_a1fa9
+            + p.Ac * (pre.t_dfafa - pre.cos_theta * own.rWP) * pre.sin_theta * t_a1fa9,
+        t_5267f: p.p_case - P_port,
         t_5d310,
         rE_3,
         t_3d04f: -(cos_phi_i * t_3020d * pre.sin_theta)
-            - pre.cos_theta * p.Ip33 * t_c2fa7
+            - pre.cos_theta * own.Ip33 * t_c2fa7
             - sin_phi_i * pre.sin_theta * t_b70fa,
-        t_80b19: pre.sin_theta * p.Ip33 * t_c2fa7
+        t_80b19: pre.sin_theta * own.Ip33 * t_c2fa7
             - sin_phi_i * pre.cos_theta * t_b70fa
             - cos_phi_i * t_3020d * pre.cos_theta,
         t_d1c00: t_3020d * sin_phi_i - cos_phi_i * t_b70fa,
@@ -1346,28 +1334,28 @@ pub fn member_i_reactions(
             + t_423ff
             + t_46856
             + pre.t_516af
-            + pre.t_65bd2
             + t_6c567
             + t_7f64d
             + pre.t_89882
             + t_8db9a
             + pre.t_b8851
-            + pre.t_eeaca
-            + t_fa082,
+            + t_fa082
+            - pre.theta_d_sq * pre.cos_theta * own.rWP
+            - pre.sin_theta * own.rWP * theta_dd,
         t_98993: pre.t_04d43
-            + pre.t_0b571
             + t_18f95
             + t_23c36
             + t_4c03e
             + pre.t_59925
-            + pre.t_6e161
+            + pre.theta_d_sq * pre.sin_theta * own.rWP
             + t_8762b
             + t_8f273
             + t_906ec
             + t_912ac
             + t_a0d60
             + t_a5ad2
-            + pre.t_f62db,
+            + pre.t_f62db
+            - pre.cos_theta * own.rWP * theta_dd,
         t_72557: inv_sqrt_t_f4f0c,
         t_20af9,
         u_rod_3,
@@ -1378,9 +1366,9 @@ pub fn member_i_reactions(
         t_c8ca5,
         t_ca1cb,
         u_rod_2,
+        t_1440c: Q_port.powi(2),
         t_32f74: t_17061 + pre.t_84dc6 + port_1 + t_ca1cb + pre.e_barrel_1,
         t_35246: pre.e_flange_1 + sin_phi_i * p.R + pre.t_6d9e7 + t_7aef8 - sin_phi_i * p.r,
-        t_74ad3: Q_port.powi(2),
         t_7d92b: pre.t_0c759 + t_20af9 + pre.e_barrel_3 + p.Ry + t_61c10 + p.Lis + t_882ec,
         t_936c3: pre.minus_Lis
             + pre.t_584a1
@@ -1403,35 +1391,35 @@ pub fn member_i_reactions(
             + pre.t_953fd
             + pre.t_a35d5
             - cos_phi_i * p.R,
-        t_1fa30: 0.75 * t_14cb3_sq * p.rCR * t_80944 * rE_3
-            + p.rCR * inv_sqrt_t_f4f0c * t_d907c
-            - 0.5 * t_51325 * p.rCR * t_7f866 * rE_3
-            - t_14cb3 * p.rCR * t_7f866 * t_ee294,
+        t_1fa30: 0.75 * t_14cb3_sq * own.rCR * t_80944 * rE_3
+            + own.rCR * inv_sqrt_t_f4f0c * t_d907c
+            - 0.5 * t_51325 * own.rCR * t_7f866 * rE_3
+            - t_14cb3 * own.rCR * t_7f866 * t_ee294,
         t_82901,
         t_c8bc0,
-        t_de78f: sin_phi_i * t_d6da5 - t_0a5d2 * cos_phi_i,
-        t_e56c2: 0.5 * V * pre.sin_theta * p.rho * t_c2fa7 * pre.rp_sq
-            - t_0a5d2 * sin_phi_i * pre.cos_theta
-            - cos_phi_i * pre.cos_theta * t_d6da5,
-        t_eafdd: -(0.5 * V * pre.cos_theta * p.rho * t_c2fa7 * pre.rp_sq)
-            - t_0a5d2 * sin_phi_i * pre.sin_theta
-            - cos_phi_i * pre.sin_theta * t_d6da5,
+        t_45107: sin_phi_i * t_eeda4 - cos_phi_i * t_a40a3,
+        t_c943e: -(0.5 * V * pre.cos_theta * p.rho * t_c2fa7 * pre.rp_sq)
+            - sin_phi_i * pre.sin_theta * t_a40a3
+            - cos_phi_i * pre.sin_theta * t_eeda4,
+        t_d433c: 0.5 * V * pre.sin_theta * p.rho * t_c2fa7 * pre.rp_sq
+            - sin_phi_i * pre.cos_theta * t_a40a3
+            - cos_phi_i * pre.cos_theta * t_eeda4,
         t_20edc: -(cos_phi_i * t_5c177 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e)
             - t_99c95 * t_a2b13
-            - t_06ee7 * t_5d310 * inv_sqrt_t_f4f0c * p.ICR33,
+            - t_06ee7 * t_5d310 * inv_sqrt_t_f4f0c * own.ICR33,
         t_8ae44: sin_phi_i * t_5c177 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
             - t_2682e * t_99c95
-            - w_E_1 * t_06ee7 * inv_sqrt_t_f4f0c * p.ICR33,
+            - w_E_1 * t_06ee7 * inv_sqrt_t_f4f0c * own.ICR33,
         t_eed50: -(t_5c177 * t_def4d * inv_sqrt_t_87d8e)
             - t_533b3 * t_99c95
-            - t_06ee7 * inv_sqrt_t_f4f0c * rE_3 * p.ICR33,
+            - t_06ee7 * inv_sqrt_t_f4f0c * rE_3 * own.ICR33,
     }
 }
 /// Stage `prelude_i_dynamics`, one of the family over `i`.
 ///
 /// What the members' dynamics share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_dynamics`. Operations: 577.
+/// From `family i / stage prelude_i_dynamics`. Operations: 557.
 #[must_use]
 pub fn prelude_i_dynamics(
     p: &crate::Params,
@@ -1475,13 +1463,10 @@ pub fn prelude_i_dynamics(
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let rK_3_sq = rK_3.powi(2);
-    let t_68dc4 = -(p.Lp1 * sin_theta);
     let sin_half_theta = half_theta.sin();
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
-    let t_b20ab = -(cos_theta * p.rWP);
     let minus_r_sq = -r_sq;
-    let t_dfafa = p.Lp1 * cos_theta;
     let rI_2 = -(p.Ry * sin_theta);
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_1c73e = cos_theta * cos_phi * t_c3f30 - cos_theta * sin_phi * t_e2edd;
@@ -1570,7 +1555,6 @@ pub fn prelude_i_dynamics(
         inv_Mos,
         inv_Ac_sq: 1.0 / p.Ac.powi(2),
         minus_PlossL,
-        rCR_sq: p.rCR.powi(2),
         LCR_sq,
         cos_theta,
         minus_p_vap: -p.p_vap,
@@ -1585,7 +1569,6 @@ pub fn prelude_i_dynamics(
         r_sq,
         t_04d43: -(p.Ry * cos_theta * theta_dd),
         t_06523: p.LC2 * sin_theta,
-        t_0b571: -(cos_theta * p.rWP * theta_dd),
         t_0c759: p.Ry * cos_theta,
         t_1a298: -(cos_theta * rK_3),
         t_1a4ff,
@@ -1602,11 +1585,8 @@ pub fn prelude_i_dynamics(
         t_516af: -(theta_d_sq * p.Ry * cos_theta),
         t_5aae9: -(sin_theta * p.LYtoVP * theta_dd),
         t_61c5e: -(cos_theta * p.LYtoVP * theta_dd),
-        t_6495a: cos_theta * p.rWP,
-        t_65bd2: -(theta_d_sq * cos_theta * p.rWP),
-        t_68dc4,
+        t_68dc4: -(p.Lp1 * sin_theta),
         t_69faa: 0.25 * rp_sq,
-        t_6e161: theta_d_sq * sin_theta * p.rWP,
         t_6e500: sin_half_theta,
         t_75c8b: theta_d_sq * cos_theta * rK_3,
         t_761dc: -(p.Ry * cos_theta),
@@ -1618,11 +1598,9 @@ pub fn prelude_i_dynamics(
         sin_theta_sq,
         t_92304: cos_theta * p.LYtoVP,
         t_9d879: -(p.LC2 * sin_theta),
-        t_9dcc0: -(sin_theta * p.rWP),
         t_a35d5: p.Ry * sin_theta,
         t_a59ba: theta_d_sq * cos_theta * p.LC2,
         t_a5b1c: p.LC2 * sin_theta * theta_dd,
-        t_b20ab,
         t_b28ff: sin_theta * rK_3,
         t_c183b: sin_theta * rK_3 * theta_dd,
         minus_r_sq,
@@ -1631,10 +1609,9 @@ pub fn prelude_i_dynamics(
         t_dac2e: -(cos_theta * p.LYtoVP),
         t_db498: p.R * sin_theta,
         t_df3ce: cos_theta * p.LC2,
-        t_dfafa,
+        t_dfafa: p.Lp1 * cos_theta,
         rI_2,
         plate_2,
-        t_eeaca: -(sin_theta * p.rWP * theta_dd),
         t_f62db: theta_d_sq * p.Ry * sin_theta,
         t_fda9e: -(theta_d * p.Ry * cos_theta),
         t_1c73e,
@@ -1642,10 +1619,8 @@ pub fn prelude_i_dynamics(
         t_365b2,
         t_45584: -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd),
         t_45daf: (2.0 / p.rho).sqrt(),
-        t_467e2: t_68dc4 + sin_theta * p.rWP,
         t_8d4ad_sq: cos_half_theta.powi(2),
         t_6e500_sq: sin_half_theta_sq,
-        t_803d9: t_b20ab + t_dfafa,
         t_a8240,
         t_cd1ca,
         t_d35e1: -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq),

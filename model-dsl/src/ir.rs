@@ -80,6 +80,9 @@ pub struct Param {
     pub lower: Option<(f64, bool)>,
     /// For a derived parameter, its definition in terms of other parameters.
     pub derived: Option<Expr>,
+    /// The family it is declared in: each member may then have its own value (a
+    /// parameter file's `[member.K]` tables), and only the family's declarations read it.
+    pub family: Option<FamilyId>,
     /// The doc string written at the end of the declaration, if any.
     pub doc: Option<String>,
     /// The whole declaration.

@@ -32,7 +32,7 @@ fn run(p: &generated::Params) -> Result<Run, bentaxis::Error> {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| ".".into()));
     let air = reference();
-    let pure = load_with(None, &[], |p| p.air_content = 0.0)?;
+    let pure = load_with(None, &Default::default(), |p| p.air_content = 0.0)?;
     // The pure liquid is drawn first, so that the air's line shows where it differs.
     let runs = [
         ("pure liquid", run(&pure)?),

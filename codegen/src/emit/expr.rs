@@ -20,11 +20,17 @@ pub enum Prec {
     Postfix,
 }
 
+/// The binding a family function reads its member's own parameters by.
+pub const OWN: &str = "own";
+
 pub struct RustRenderer<'a> {
     pub g: &'a Graph,
     pub names: &'a HashMap<NodeId, String>,
     /// How a parameter is read: `p.R`.
     pub params: &'a [String],
+    /// Whether each parameter is a family's, read from the member's own set
+    /// (`own.Mp`, bound by [`OWN`]) rather than from the model's.
+    pub own: &'a [bool],
     pub coords: &'a [String],
     pub index: &'a [String],
     /// The expression that holds the parameters (`p`, or `self`).
@@ -129,6 +135,9 @@ impl RustRenderer<'_> {
             Node::Const(b) => literal_doc(f64::from_bits(*b)),
             Node::Sym(s) => {
                 let text = match s {
+                    Sym::Param(k) if self.own[*k as usize] => {
+                        format!("{OWN}.{}", self.params[*k as usize])
+                    }
                     Sym::Param(k) => format!("{}.{}", self.params_expr, self.params[*k as usize]),
                     Sym::Coord { coord, order } => {
                         coord_binding(&self.coords[*coord as usize], *order)

@@ -25,7 +25,8 @@
 //!
 //! A SYMBOL is one of
 //! - `{"kind": "param", "name": "R", "param": 6}`: parameter 6 of the parameter
-//!   table (`bentaxis params` lists them, in SI);
+//!   table (`bentaxis params` lists them, in SI); a family's parameter, which each
+//!   member may set on its own, adds `"family": 0`, and reads the member's value;
 //! - `{"kind": "coord", "name": "phi", "order": 1}`: a coordinate's value (0), rate
 //!   (1) or acceleration (2);
 //! - `{"kind": "index", "name": "i", "family": 0}`: the member index of a family;
@@ -284,9 +285,12 @@ fn symbol(plan: &Input, s: &Sym) -> Value {
     let model = plan.low.model;
     let g = &plan.low.g;
     match s {
-        Sym::Param(k) => {
-            json!({"kind": "param", "name": model.params[*k as usize].name, "param": k})
-        }
+        Sym::Param(k) => match model.params[*k as usize].family {
+            Some(f) => {
+                json!({"kind": "param", "name": model.params[*k as usize].name, "param": k, "family": f})
+            }
+            None => json!({"kind": "param", "name": model.params[*k as usize].name, "param": k}),
+        },
         Sym::Coord { coord, order } => {
             json!({"kind": "coord", "name": model.coords[*coord as usize].name, "order": order})
         }

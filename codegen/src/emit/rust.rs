@@ -20,6 +20,8 @@ pub struct RustFiles<'p> {
     /// The name each named node's temporary takes.
     pub names: HashMap<NodeId, String>,
     params: Vec<String>,
+    /// Whether each parameter is a family's, which each member may set on its own.
+    own: Vec<bool>,
     coords: Vec<String>,
     index: Vec<String>,
 }
@@ -99,6 +101,7 @@ impl<'p> RustFiles<'p> {
             plan,
             names,
             params: model.params.iter().map(|p| p.name.clone()).collect(),
+            own: model.params.iter().map(|p| p.family.is_some()).collect(),
             coords: model.coords.iter().map(|c| c.name.clone()).collect(),
             index: model.families.iter().map(|f| f.index.clone()).collect(),
         }
@@ -113,6 +116,7 @@ impl<'p> RustFiles<'p> {
             g: &self.plan.low.g,
             names,
             params: &self.params,
+            own: &self.own,
             coords: &self.coords,
             index: &self.index,
             params_expr,
@@ -121,7 +125,7 @@ impl<'p> RustFiles<'p> {
     }
 
     fn reserved(&self) -> BTreeSet<String> {
-        let mut r: BTreeSet<String> = ["p", "q", "crate", "std"]
+        let mut r: BTreeSet<String> = ["p", "q", "crate", "std", super::expr::OWN]
             .iter()
             .map(|s| s.to_string())
             .collect();
@@ -188,6 +192,16 @@ impl<'p> RustFiles<'p> {
             let field = &self.coords[c as usize];
             body.push_str(&format!("let {id} = q.{field}[{k}];\n"));
         }
+        // A member's own parameters are read by its index, before the index is
+        // shadowed by its value as a number.
+        let uses_own = sched.uses_own(&self.own);
+        if let (true, Some(fam)) = (uses_own, f.family) {
+            let id = &self.index[fam];
+            body.push_str(&format!(
+                "let {} = p.member_{id}({id});\n",
+                super::expr::OWN
+            ));
+        }
         if let (true, Some(fam)) = (sched.uses_index(), f.family) {
             let id = &self.index[fam];
             body.push_str(&format!("let {id} = {id} as f64;\n"));
@@ -224,7 +238,7 @@ impl<'p> RustFiles<'p> {
         };
         let index_arg: Option<TokenStream> = f.family.map(|fam| {
             let name = &self.index[fam];
-            let id = if sched.uses_index() {
+            let id = if sched.uses_index() || uses_own {
                 format_ident!("{}", name)
             } else {
                 format_ident!("_{}", name)
@@ -455,6 +469,13 @@ impl<'p> RustFiles<'p> {
                 }
                 None => quote!(None),
             };
+            let family = match p.family {
+                Some(f) => {
+                    let f = proc_macro2::Literal::usize_unsuffixed(f);
+                    quote!(Some(#f))
+                }
+                None => quote!(None),
+            };
             quote!(crate::ParamInfo {
                 name: #name,
                 dim: [#a, #b, #c, #d],
@@ -463,6 +484,7 @@ impl<'p> RustFiles<'p> {
                 default: #default,
                 lower: #lower,
                 derived: #derived,
+                family: #family,
                 source: #location,
             })
         });
@@ -519,17 +541,22 @@ impl<'p> RustFiles<'p> {
             .map(proc_macro2::Literal::usize_unsuffixed)
             .collect();
         let n_families = proc_macro2::Literal::usize_unsuffixed(model.families.len());
+        let (member_fields, member_inits, members) = self.member_params();
         let items = quote! {
             /// The number of parameters, base and derived.
             pub const N_PARAMS: usize = #n;
 
             /// Every parameter of the model, in SI. Names are the seed's wherever the
-            /// seed names the quantity.
+            /// seed names the quantity. A family's parameters hold their nominal values
+            /// here, and each member's own values, if any, beside them.
             #[allow(non_snake_case)]
             #[derive(Clone, Debug, PartialEq)]
             pub struct Params {
                 #(#fields,)*
+                #(#member_fields,)*
             }
+
+            #members
 
             impl Params {
                 /// Builds the parameter set from values in the order of [`PARAMS`];
@@ -542,7 +569,7 @@ impl<'p> RustFiles<'p> {
                     let mut values = values.iter().copied();
                     let mut next = || values.next().unwrap_or(f64::NAN);
                     let derived = |_given: f64| f64::NAN;
-                    let mut p = Params { #(#inits,)* };
+                    let mut p = Params { #(#inits,)* #(#member_inits,)* };
                     #(#derive)*
                     p
                 }
@@ -592,6 +619,137 @@ impl<'p> RustFiles<'p> {
             items,
             &["Parameters, coordinates and families of the model.".to_string()],
         )
+    }
+
+    /// The families' own parameters: for each family that declares parameters, the
+    /// field of [`Params`] that holds its members' own values, its initial value, and
+    /// the struct of a member's parameters with the accessors that read and set it.
+    fn member_params(&self) -> (Vec<TokenStream>, Vec<TokenStream>, TokenStream) {
+        let model = self.plan.low.model;
+        let (mut fields, mut inits, mut items, mut arms) = (vec![], vec![], vec![], vec![]);
+        let mut listed = Vec::new();
+        for (f, family) in model.families.iter().enumerate() {
+            let own: Vec<&model_dsl::ir::Param> = model
+                .params
+                .iter()
+                .filter(|p| p.family == Some(f))
+                .collect();
+            if own.is_empty() {
+                continue;
+            }
+            let index = &family.index;
+            let ty = format_ident!("MemberParams{}", index.to_uppercase());
+            let field = format_ident!("members_{}", index);
+            let get = format_ident!("member_{}", index);
+            let nominal = format_ident!("nominal_{}", index);
+            let field_doc = docs(&[format!(
+                "The own parameters of the members of the family over `{index}`, by member                  index (`{field}[{index}]` is member `{index}`'s); a member past its end                  takes the nominal values."
+            )]);
+            fields.push(quote!(#field_doc pub #field: Vec<#ty>));
+            inits.push(quote!(#field: Vec::new()));
+            let ids: Vec<_> = own.iter().map(|p| format_ident!("{}", p.name)).collect();
+            let names: Vec<&str> = own.iter().map(|p| p.name.as_str()).collect();
+            let field_docs = own.iter().map(|p| {
+                docs(&[format!(
+                    "{} \\[{}\\]",
+                    p.doc.clone().unwrap_or_default(),
+                    p.dim
+                )])
+            });
+            let f_lit = proc_macro2::Literal::usize_unsuffixed(f);
+            listed.push(quote! {
+                let nominal = self.#nominal();
+                for (member, own) in self.#field.iter().enumerate() {
+                    for (name, value, at) in [#((#names, own.#ids, nominal.#ids)),*] {
+                        if value.to_bits() != at.to_bits() {
+                            out.push((name, member, value));
+                        }
+                    }
+                }
+            });
+            arms.push(quote!(#f_lit => {
+                let nominal = self.#nominal();
+                if self.#field.len() <= member {
+                    self.#field.resize(member + 1, nominal);
+                }
+                self.#field[member].set(name, value)
+            }));
+            let struct_doc = format!(
+                " The parameters that each member of the family over `{index}` may have                  of its own."
+            );
+            items.push(quote! {
+                #[doc = #struct_doc]
+                #[allow(non_snake_case)]
+                #[derive(Clone, Copy, Debug, PartialEq)]
+                pub struct #ty {
+                    #(#field_docs pub #ids: f64,)*
+                }
+
+                impl #ty {
+                    /// The parameter called `name`, if the family declares it.
+                    #[must_use]
+                    pub fn get(&self, name: &str) -> Option<f64> {
+                        match name {
+                            #(#names => Some(self.#ids),)*
+                            _ => None,
+                        }
+                    }
+
+                    /// Sets the parameter called `name`; false if the family declares no
+                    /// such parameter.
+                    pub fn set(&mut self, name: &str, value: f64) -> bool {
+                        match name {
+                            #(#names => self.#ids = value,)*
+                            _ => return false,
+                        }
+                        true
+                    }
+                }
+
+                impl Params {
+                    /// The family's parameters at their nominal values.
+                    #[must_use]
+                    pub fn #nominal(&self) -> #ty {
+                        #ty { #(#ids: self.#ids),* }
+                    }
+
+                    /// Member `i`'s own parameters, or the nominal ones if it has none.
+                    #[must_use]
+                    #[inline]
+                    pub fn #get(&self, i: usize) -> #ty {
+                        match self.#field.get(i) {
+                            Some(own) => *own,
+                            None => self.#nominal(),
+                        }
+                    }
+                }
+            });
+        }
+        let set = quote! {
+            impl Params {
+                /// Gives member `member` of family `family` (an index into [`FAMILIES`])
+                /// its own value of the family's parameter `name`; the members that had
+                /// none take the nominal values. False if the family declares no such
+                /// parameter. Set them after the nominal values, which a member's own
+                /// values copy.
+                pub fn set_member(&mut self, family: usize, member: usize, name: &str, value: f64) -> bool {
+                    match family {
+                        #(#arms)*
+                        _ => false,
+                    }
+                }
+
+                /// The members' own values that differ from the nominal ones:
+                /// `(parameter, member, value)`, by family, member and parameter.
+                #[must_use]
+                pub fn member_values(&self) -> Vec<(&'static str, usize, f64)> {
+                    let mut out = Vec::new();
+                    #(#listed)*
+                    out
+                }
+            }
+        };
+        (fields, inits, quote!(#(#items)* #set))
     }
 
     /// The parameters the expressions `roots` read, in the graph's order.

@@ -116,6 +116,14 @@ impl Schedule {
         self.syms.iter().any(|s| matches!(s, Sym::Index(_)))
     }
 
+    /// Whether the function reads a parameter that each member may set on its own
+    /// (`own[k]` for parameter `k`).
+    pub fn uses_own(&self, own: &[bool]) -> bool {
+        self.syms
+            .iter()
+            .any(|s| matches!(s, Sym::Param(k) if own[*k as usize]))
+    }
+
     /// Whether the function reads a parameter itself.
     pub fn uses_params(&self) -> bool {
         self.syms.iter().any(|s| matches!(s, Sym::Param(_)))

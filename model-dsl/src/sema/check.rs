@@ -169,6 +169,7 @@ impl<'a> Checker<'a> {
                     default,
                     lower,
                     derived: None,
+                    family: decl.family,
                     doc: decl.item.doc.clone(),
                     span: decl.item.span,
                 });
@@ -184,6 +185,7 @@ impl<'a> Checker<'a> {
                     default: None,
                     lower: None,
                     derived: None,
+                    family: None,
                     doc: None,
                     span: Span::default(),
                 })
@@ -540,6 +542,7 @@ impl<'a> Checker<'a> {
                     default: None,
                     lower: None,
                     derived: Some(v),
+                    family: None,
                     doc: decl.item.doc.clone(),
                     span: decl.item.span,
                 };

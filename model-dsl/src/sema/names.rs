@@ -183,18 +183,23 @@ impl<'a> Names<'a> {
             return;
         };
         if family.is_some()
-            && matches!(
-                kind,
-                DeclKind::Param | DeclKind::Derived | DeclKind::Coord | DeclKind::Extern
-            )
+            && matches!(kind, DeclKind::Derived | DeclKind::Coord | DeclKind::Extern)
         {
-            self.diags.push(
-                Diagnostic::new(
-                    Code::Misplaced,
-                    format!("a {} cannot be declared inside a family", kind.describe()),
-                )
-                .primary(item.span, "move this declaration out of the `for` block"),
-            );
+            let what = match kind {
+                DeclKind::Derived => "derived parameter",
+                k => k.describe(),
+            };
+            let mut d = Diagnostic::new(
+                Code::Misplaced,
+                format!("a {what} cannot be declared inside a family"),
+            )
+            .primary(item.span, "move this declaration out of the `for` block");
+            if kind == DeclKind::Derived {
+                d = d.note(
+                    "a family's parameters are set member by member; a quantity computed from them is a `let`",
+                );
+            }
+            self.diags.push(d);
             return;
         }
         // Parameters share one id space; derived ones follow the base ones in `params`.

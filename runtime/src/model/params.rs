@@ -23,36 +23,99 @@ pub fn reference() -> Params {
 
 /// Reads a parameter file, or the reference pump when `path` is `None`.
 pub fn load(path: Option<&std::path::Path>) -> Result<Params, Error> {
-    load_with(path, &[], |_| {})
+    load_with(path, &Overrides::default(), |_| {})
 }
 
-/// As [`load`], with some parameters set over the file's: `(index into
-/// [`PARAMS`], SI value)`, checked against their declarations already (a scenario's
-/// overrides); then `set` changes the parameters (a study's boundary) before the
-/// derived ones are computed. Feasibility is checked once, of the result.
+/// Parameters set over a parameter file's, checked against their declarations
+/// already (a scenario's `[pump.overrides]`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Nominal values: `(index into [`PARAMS`], SI value)`, applied in order.
+    pub values: Vec<(usize, f64)>,
+    /// Members' own values: `(member, index into [`PARAMS`], SI value)`, applied in
+    /// order after the file's.
+    pub members: Vec<(u64, usize, f64)>,
+}
+
+impl Overrides {
+    /// These after `under`'s: flags over a file.
+    #[must_use]
+    pub fn then(self, under: Overrides) -> Overrides {
+        Overrides {
+            values: [under.values, self.values].concat(),
+            members: [under.members, self.members].concat(),
+        }
+    }
+
+    /// Whether they set nothing.
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty() && self.members.is_empty()
+    }
+}
+
+/// As [`load`], with some parameters set over the file's (`overrides`); then `set`
+/// changes the parameters (a study's boundary) before the derived ones are
+/// computed. The members' own values, which copy the nominal ones they do not
+/// give, are set last, the file's and then the overrides'. Feasibility is checked
+/// once, of the result.
 ///
 /// # Errors
-/// As [`load`].
+/// As [`load`]; a member's own value for a member its family does not have.
 pub fn load_with(
     path: Option<&std::path::Path>,
-    overrides: &[(usize, f64)],
+    overrides: &Overrides,
     set: impl FnOnce(&mut Params),
 ) -> Result<Params, Error> {
-    let mut values = match path {
-        None => reference().values(),
+    let file = match path {
+        None => None,
         Some(p) => {
             let text = crate::io::input::read_text(p, "parameter file", MAX_INPUT_BYTES)?;
-            resolve(Source::new(p.display().to_string(), text))?
+            Some(Resolved::of(Source::new(p.display().to_string(), text))?)
         }
     };
-    for &(i, v) in overrides {
+    let mut values = match &file {
+        None => reference().values(),
+        Some(f) => f.values,
+    };
+    for &(i, v) in &overrides.values {
         values[i] = v;
     }
     let mut params = Params::from_values(&values);
     set(&mut params);
-    let params = Params::from_values(&params.values());
+    let mut params = Params::from_values(&params.values());
+    if let Some(f) = &file {
+        f.set_members(&mut params)?;
+    }
+    for &(member, k, value) in &overrides.members {
+        set_member(&mut params, member, k, value).map_err(|outside| Error::Setting {
+            message: format!(
+                "`pump.overrides.member.{member}`: {outside}; give its `{}` in a member the family has",
+                PARAMS[k].name
+            ),
+        })?;
+    }
     check_feasible(&params)?;
     Ok(params)
+}
+
+/// Gives member `member` its own value of parameter `k` (a family's); if the family
+/// has no such member, says why.
+fn set_member(params: &mut Params, member: u64, k: usize, value: f64) -> Result<(), String> {
+    let family = PARAMS[k]
+        .family
+        .expect("a file's check keeps only a family's parameters for its members");
+    let range = members(params, family).map_err(|e| e.to_string())?;
+    if !usize::try_from(member).is_ok_and(|m| range.contains(&m)) {
+        return Err(format!(
+            "there is no member {member} of the family over `{}`: its members are {} to {}",
+            FAMILIES[family].index,
+            range.start(),
+            range.end()
+        ));
+    }
+    let set = params.set_member(family, member as usize, PARAMS[k].name, value);
+    debug_assert!(set, "a family's parameter is settable on its members");
+    Ok(())
 }
 
 /// Every parameter's declaration, in the order of [`PARAMS`], as the parameter-file
@@ -66,36 +129,68 @@ pub fn specs() -> Vec<ParamSpec<'static>> {
             default: p.default,
             lower: p.lower,
             derived: p.derived,
+            family: p.family,
         })
         .collect()
 }
 
-/// Parses, resolves and checks a parameter file.
-pub fn load_source(source: Source) -> Result<Params, Error> {
-    let params = Params::from_values(&resolve(source)?);
-    check_feasible(&params)?;
-    Ok(params)
-}
-
-/// A parameter file's value of every parameter (NaN for the derived ones).
-/// The parameters a parameter file's text gives, checked as [`load`] checks a file.
+/// Parses, resolves and checks a parameter file's text.
 ///
 /// # Errors
 /// As [`load`], but for reading the file.
-pub fn parse(source: Source) -> Result<Params, Error> {
-    let params = Params::from_values(&resolve(source)?);
+pub fn load_source(source: Source) -> Result<Params, Error> {
+    let file = Resolved::of(source)?;
+    let mut params = Params::from_values(&file.values);
+    file.set_members(&mut params)?;
     check_feasible(&params)?;
     Ok(params)
 }
 
-fn resolve(source: Source) -> Result<[f64; N_PARAMS], Error> {
-    let rendered = |d: Diagnostics, s: &Source| Error::Params {
+/// A parameter file, checked against the declarations: every parameter's value (NaN
+/// for the derived ones) and the members' own values.
+struct Resolved {
+    source: Source,
+    values: [f64; N_PARAMS],
+    /// `(member, index into PARAMS, SI value, where the file names the member)`.
+    members: Vec<(u64, usize, f64, model_dsl::Span)>,
+}
+
+impl Resolved {
+    fn of(source: Source) -> Result<Resolved, Error> {
+        let file = ParamFile::parse(source.clone()).map_err(|d| rendered(d.into(), &source))?;
+        let specs = specs();
+        let values = file.resolve(&specs).map_err(|d| rendered(d, &source))?;
+        Ok(Resolved {
+            values: values.try_into().expect("one value per parameter"),
+            members: file.member_values(&specs),
+            source,
+        })
+    }
+
+    /// Gives each member its own values, once the family's bounds are known: a
+    /// member outside its family is an error at the table that names it.
+    fn set_members(&self, params: &mut Params) -> Result<(), Error> {
+        for &(member, k, value, span) in &self.members {
+            set_member(params, member, k, value).map_err(|outside| {
+                let info = &FAMILIES[PARAMS[k].family.unwrap_or_default()];
+                let d = model_dsl::Diagnostic::new(model_dsl::diag::Code::Bound, outside)
+                    .primary(span, "not a member of the family")
+                    .note(format!(
+                        "the family's bounds are set by {}",
+                        info.params.join(", ")
+                    ));
+                rendered(d.into(), &self.source)
+            })?;
+        }
+        Ok(())
+    }
+}
+
+fn rendered(d: Diagnostics, s: &Source) -> Error {
+    Error::Params {
         rendered: d.render(s),
         diagnostics: d,
-    };
-    let file = ParamFile::parse(source.clone()).map_err(|d| rendered(d.into(), &source))?;
-    let values = file.resolve(&specs()).map_err(|d| rendered(d, &source))?;
-    Ok(values.try_into().expect("one value per parameter"))
+    }
 }
 
 /// The family members `lo..=hi` of family `f`.

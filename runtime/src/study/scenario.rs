@@ -47,6 +47,7 @@ use crate::io::output::Format;
 use crate::limits::MAX_INPUT_BYTES;
 use crate::model::drive::{DEG, Drives, RPM};
 use crate::model::drive::{Drive, Law};
+use crate::model::params::Overrides;
 use crate::physics::dynamics::{Controller, Coordinate, Forcing, Free};
 use crate::run::simulate::{Method, Options, Start};
 use crate::study::boundary::Boundary;
@@ -95,8 +96,8 @@ pub struct Settings {
     /// The parameter file (`--params`, or `pump.params` taken from the scenario file's
     /// directory); the reference pump if `None`.
     pub params: Option<PathBuf>,
-    /// Parameters set over the parameter file's: (index into `generated::PARAMS`, SI).
-    pub overrides: Vec<(usize, f64)>,
+    /// Parameters set over the parameter file's.
+    pub overrides: Overrides,
     /// The integrator (`--method`, `solver.method`); BDF if `None`.
     pub method: Option<Method>,
     /// The integrator's relative tolerance (`--rtol`, `solver.rtol`); 1e-6 if `None`.
@@ -186,9 +187,8 @@ pub struct Study {
     pub rate: f64,
     /// The parameter file; the reference pump if `None`.
     pub params: Option<PathBuf>,
-    /// Parameters set over the parameter file's: (index into `generated::PARAMS`, SI),
-    /// applied in order.
-    pub overrides: Vec<(usize, f64)>,
+    /// Parameters set over the parameter file's, applied in order.
+    pub overrides: Overrides,
     /// How each run is integrated, and whether it records the sources' shares.
     pub options: Options,
     /// How the spectra and harmonics are taken.
@@ -272,7 +272,7 @@ impl Settings {
             duration: self.duration.or(under.duration),
             rate: self.rate.or(under.rate),
             params: self.params.or(under.params),
-            overrides: [under.overrides, self.overrides].concat(),
+            overrides: self.overrides.then(under.overrides),
             method: self.method.or(under.method),
             rtol: self.rtol.or(under.rtol),
             max_steps: self.max_steps.or(under.max_steps),
@@ -843,16 +843,25 @@ impl Reader<'_> {
         })
     }
 
-    fn overrides(&mut self, t: &DeTable<'_>) -> Vec<(usize, f64)> {
+    fn overrides(&mut self, t: &DeTable<'_>) -> Overrides {
         let specs = crate::model::params::specs();
         let checked = ParamFile::from_table(self.source.clone(), t)
             .map_err(Diagnostics::from)
-            .and_then(|f| f.overrides(&specs));
+            .and_then(|f| {
+                Ok(Overrides {
+                    values: f.overrides(&specs)?,
+                    members: f
+                        .member_values(&specs)
+                        .into_iter()
+                        .map(|(member, k, v, _)| (member, k, v))
+                        .collect(),
+                })
+            });
         match checked {
             Ok(o) => o,
             Err(d) => {
                 self.diags.extend(d.diagnostics);
-                Vec::new()
+                Overrides::default()
             }
         }
     }
@@ -1116,11 +1125,27 @@ impl Study {
         if let Some(l) = &self.leakage {
             pump.insert("leakage".into(), value_name(l));
         }
-        let overrides: Table = self
+        let mut overrides: Table = self
             .overrides
+            .values
             .iter()
             .map(|&(i, v)| (generated::PARAMS[i].name.to_string(), Value::Float(v)))
             .collect();
+        let mut members = Table::new();
+        for &(member, k, v) in &self.overrides.members {
+            let own = members
+                .entry(member.to_string())
+                .or_insert_with(|| Value::Table(Table::new()));
+            if let Value::Table(own) = own {
+                own.insert(generated::PARAMS[k].name.to_string(), Value::Float(v));
+            }
+        }
+        if !members.is_empty() {
+            overrides.insert(
+                model_dsl::params::MEMBER_TABLE.into(),
+                Value::Table(members),
+            );
+        }
         if !overrides.is_empty() {
             pump.insert("overrides".into(), Value::Table(overrides));
         }

@@ -106,7 +106,7 @@ fn model(text: &str, deep: bool) -> Result<Outcome, String> {
 
 /// Resolve against the shipped model and sweep the geometry.
 fn params(text: &str) -> Result<Outcome, String> {
-    match bentaxis::model::params::parse(Source::new("mutant.toml", text)) {
+    match bentaxis::model::params::load_source(Source::new("mutant.toml", text)) {
         Ok(p) => {
             // An accepted parameter set evaluates finitely at the reference state.
             let q = generated::Coords::default();

@@ -287,7 +287,7 @@ fn a_static_unbalance_adds_m_e_w2_turning_with_its_rotor() {
 /// that the symmetric pump has not (held sides, started periodic: 3.6e-5 of order 9).
 #[test]
 fn an_eccentric_flange_makes_the_pistons_unequal_and_shaft_order_one() {
-    let p = bentaxis::model::params::load_with(None, &[], |p| {
+    let p = bentaxis::model::params::load_with(None, &Default::default(), |p| {
         p.ecc_flange = 1e-4;
         p.ecc_flange_phase = 0.3;
         p.p_discharge = 25e6;

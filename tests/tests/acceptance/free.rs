@@ -266,9 +266,8 @@ fn a_free_shaft_on_sealed_cylinders_keeps_its_energy() {
             .position(|p| p.name == name)
             .unwrap()
     };
-    let p = bentaxis::model::params::load_with(
-        None,
-        &[
+    let overrides = bentaxis::model::params::Overrides {
+        values: vec![
             (index("Cd"), 1e-12),
             (index("h_leak"), 1e-7),
             // Oil at 1200 K: by the seed's law 8e-15 m^2/s.
@@ -280,9 +279,9 @@ fn a_free_shaft_on_sealed_cylinders_keeps_its_energy() {
             (index("air_content"), 0.0),
             (index("p_suction"), 10e6),
         ],
-        |_| {},
-    )
-    .unwrap();
+        members: vec![],
+    };
+    let p = bentaxis::model::params::load_with(None, &overrides, |_| {}).unwrap();
     let yoke = Drive::constant(30.0, DEG);
     let opts = Options {
         rtol: 1e-9,

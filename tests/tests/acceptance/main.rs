@@ -16,6 +16,7 @@ mod free;
 mod friction;
 mod hydraulics;
 mod limits;
+mod members;
 mod model_json;
 mod plots;
 mod reactions;

@@ -39,6 +39,12 @@ impl Dag {
     fn symbol(&self, s: &Value, x: &Inputs) -> f64 {
         let pos = |key: &str| s[key].as_u64().unwrap() as usize;
         match s["kind"].as_str().unwrap() {
+            // A family's parameter is the member's own.
+            "param" if s.get("family").is_some() => {
+                x.p.member_i(x.index as usize)
+                    .get(s["name"].as_str().unwrap())
+                    .unwrap()
+            }
             "param" => x.p.values()[pos("param")],
             "coord" => {
                 let c = if s["name"] == "phi" {
@@ -177,10 +183,36 @@ fn close(got: &[f64], want: &[f64], what: &str) {
     }
 }
 
+/// The reference pump with members whose parameters differ from the nominal ones and
+/// from each other, so that a member's function reading the nominal values would not
+/// reproduce the compiled code.
+fn unequal_members() -> generated::Params {
+    let mut p = reference();
+    let f = generated::FAMILIES
+        .iter()
+        .position(|f| f.index == "i")
+        .unwrap();
+    for i in 1..=9 {
+        let k = i as f64;
+        let own = p.nominal_i();
+        for (name, v) in [
+            ("Mp", own.Mp * (1.0 + 0.01 * k)),
+            ("MCR", own.MCR * (1.0 - 0.01 * k)),
+            ("rWP", own.rWP + 1e-4 * k),
+            ("V_dead", 1e-9 * k),
+            ("port_timing", 1e-3 * k),
+            ("h_bore", own.h_bore * (1.0 + 0.02 * k)),
+        ] {
+            assert!(p.set_member(f, i, name, v), "{name}");
+        }
+    }
+    p
+}
+
 #[test]
 fn an_independent_evaluator_reproduces_the_compiled_code() {
     let dag = Dag::load();
-    let p = reference();
+    let p = unequal_members();
     let mut rng = Rng::new(8);
     for _ in 0..10 {
         let q = Coords {
@@ -342,7 +374,7 @@ fn dense_solve(n: usize, entries: &[(usize, usize)], e: &[f64], rhs: &[f64]) -> 
 #[test]
 fn the_reaction_blocks_solve_to_the_compiled_reactions() {
     let dag = Dag::load();
-    let p = reference();
+    let p = unequal_members();
     let mut rng = Rng::new(9);
     let blocks: Vec<&Value> = dag.doc["functions"]
         .as_array()

@@ -88,7 +88,7 @@ fn a_flag_overrides_the_file_and_overrides_stack() {
         &Source::new(
             "s.toml",
             "[drive]\nspeed_rpm = 1500\nyoke_deg = 30\n[sampling]\nduration = 0.1\nrate = 1e4\n\
-             [pump.overrides]\nR = \"40 mm\"\n",
+             [pump.overrides]\nR = \"40 mm\"\n[pump.overrides.member.3]\nMp = \"0.3 kg\"\n",
         ),
         Path::new("."),
     )
@@ -96,7 +96,10 @@ fn a_flag_overrides_the_file_and_overrides_stack() {
     let flags = Settings {
         duration: Some(0.05),
         friction: Some(false),
-        overrides: vec![(file.overrides[0].0, 0.041)],
+        overrides: bentaxis::model::params::Overrides {
+            values: vec![(file.overrides.values[0].0, 0.041)],
+            members: vec![],
+        },
         ..Settings::default()
     };
     let study = flags.or(file).study().unwrap();
@@ -105,6 +108,19 @@ fn a_flag_overrides_the_file_and_overrides_stack() {
     assert!(!study.options.friction);
     let p = study.pump().unwrap();
     assert_eq!(p.R, 0.041, "the later override wins");
+    assert_eq!(p.member_i(3).Mp, 0.3, "a member's own value");
+    assert_eq!(p.member_i(4).Mp, p.Mp);
+    // The study as written repeats it, the member's own value with it.
+    let again = Settings::parse(
+        &Source::new("again.toml", study.to_toml("simulate")),
+        Path::new("."),
+    )
+    .unwrap()
+    .study()
+    .unwrap()
+    .pump()
+    .unwrap();
+    assert_eq!(again, p);
 }
 
 #[test]

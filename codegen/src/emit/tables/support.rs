@@ -62,6 +62,9 @@ pub(super) fn support_types() -> TokenStream {
             pub lower: Option<(f64, bool)>,
             /// Whether the model computes it from other parameters (a file may not set it).
             pub derived: bool,
+            /// The family that declares it (an index into [`crate::FAMILIES`]), whose
+            /// members may each have their own value ([`crate::Params::set_member`]).
+            pub family: Option<usize>,
             /// The model entity that declares it, as `file: item`.
             pub source: &'static str,
         }
