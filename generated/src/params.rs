@@ -504,6 +504,16 @@ impl Params {
             _ => false,
         }
     }
+    /// Member `member`'s own value (the nominal one if it has none) of the
+    /// parameter `name` of family `family`; `None` if the family declares
+    /// no such parameter.
+    #[must_use]
+    pub fn member_value(&self, family: usize, member: usize, name: &str) -> Option<f64> {
+        match family {
+            0 => self.member_i(member).get(name),
+            _ => None,
+        }
+    }
     /// The members' own values that differ from the nominal ones:
     /// `(parameter, member, value)`, by family, member and parameter.
     #[must_use]

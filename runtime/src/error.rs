@@ -183,6 +183,15 @@ pub enum Error {
         total: usize,
     },
 
+    /// Samples of a Monte Carlo study failed; the others are written.
+    #[error("{} of {total} samples failed (the others are written; montecarlo.json has each one's draws):\n  {}", failed.len(), failed.join("\n  "))]
+    Samples {
+        /// Each failed sample with its error: `sample 17: …`.
+        failed: Vec<String>,
+        /// The number of samples drawn.
+        total: usize,
+    },
+
     /// An evaluation produced NaN or infinity.
     #[error(transparent)]
     NonFinite(Box<NonFinite>),

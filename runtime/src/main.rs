@@ -92,6 +92,35 @@ enum Command {
         #[command(flatten)]
         study: StudyArgs,
     },
+    /// Draw the pump again and again within its tolerances and simulate each at one
+    /// operating point: every sample's lines on the case, and per channel and order
+    /// their percentiles beside the nominal pump's.
+    Montecarlo {
+        /// Shaft speed in rpm.
+        #[arg(long)]
+        speed_rpm: Option<f64>,
+        /// Yoke angle in degrees.
+        #[arg(long, allow_hyphen_values = true)]
+        yoke_deg: Option<f64>,
+        /// The tolerances (TOML): each key a parameter, each value
+        /// `{ normal = SIGMA }`, `{ uniform = HALF_WIDTH }` or `{ range = [LO, HI] }`;
+        /// the scenario's [tolerances] if omitted.
+        #[arg(long)]
+        tolerances: Option<PathBuf>,
+        /// The number of pumps drawn, besides the nominal one [default: 100].
+        #[arg(long)]
+        samples: Option<usize>,
+        /// The seed the draws come from: the same seed draws the same pumps
+        /// [default: 1].
+        #[arg(long)]
+        seed: Option<u64>,
+        /// The directory for the tables, montecarlo.json and scenario.toml, the
+        /// study as run.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        study: StudyArgs,
+    },
     /// Write one self-contained HTML page of a `simulate` run (its summary, the
     /// harmonic and contribution tables, a transient's energy and the plots) or of a
     /// `sweep` (every operating point's figures or error, and the plots).
@@ -299,6 +328,21 @@ fn sweep_command(study: &Study, out: &Path) -> Result<(), Error> {
     done
 }
 
+/// Runs a Monte Carlo study with a progress bar on a terminal.
+fn montecarlo_command(study: &Study, out: &Path) -> Result<(), Error> {
+    let samples = study.samples.unwrap_or(study::montecarlo::DEFAULT_SAMPLES);
+    let bar = indicatif::ProgressBar::new(samples as u64 + 1);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} pumps, {elapsed} elapsed, {eta} left",
+        )
+        .expect("a valid template"),
+    );
+    let done = study::montecarlo::montecarlo(study, out, &|| bar.inc(1));
+    bar.finish_and_clear();
+    done
+}
+
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Params { params, format } => {
@@ -387,6 +431,37 @@ fn run(cli: Cli) -> Result<(), Error> {
                 })?
                 .study()?;
             sweep_command(&study, &out)
+        }
+        Command::Montecarlo {
+            speed_rpm,
+            yoke_deg,
+            tolerances,
+            samples,
+            seed,
+            out,
+            study,
+        } => {
+            directory("montecarlo", &out)?;
+            let number = |v: Option<f64>| {
+                v.map(|v| Given {
+                    setting: Setting::Number(v),
+                    at: None,
+                })
+            };
+            let tolerances = tolerances
+                .map(|path| study::tolerances::Tolerances::load(&path))
+                .transpose()?;
+            let study = study
+                .settings(Settings {
+                    speed_rpm: number(speed_rpm),
+                    yoke_deg: number(yoke_deg),
+                    tolerances,
+                    samples,
+                    seed,
+                    ..Settings::default()
+                })?
+                .study()?;
+            montecarlo_command(&study, &out)
         }
     }
 }

@@ -628,6 +628,7 @@ impl<'p> RustFiles<'p> {
         let model = self.plan.low.model;
         let (mut fields, mut inits, mut items, mut arms) = (vec![], vec![], vec![], vec![]);
         let mut listed = Vec::new();
+        let mut reads = Vec::new();
         for (f, family) in model.families.iter().enumerate() {
             let own: Vec<&model_dsl::ir::Param> = model
                 .params
@@ -667,6 +668,7 @@ impl<'p> RustFiles<'p> {
                     }
                 }
             });
+            reads.push(quote!(#f_lit => self.#get(member).get(name),));
             arms.push(quote!(#f_lit => {
                 let nominal = self.#nominal();
                 if self.#field.len() <= member {
@@ -736,6 +738,17 @@ impl<'p> RustFiles<'p> {
                     match family {
                         #(#arms)*
                         _ => false,
+                    }
+                }
+
+                /// Member `member`'s own value (the nominal one if it has none) of the
+                /// parameter `name` of family `family`; `None` if the family declares
+                /// no such parameter.
+                #[must_use]
+                pub fn member_value(&self, family: usize, member: usize, name: &str) -> Option<f64> {
+                    match family {
+                        #(#reads)*
+                        _ => None,
                     }
                 }
 

@@ -6,6 +6,7 @@
 
 pub mod cavitation;
 pub mod contributions;
+pub mod montecarlo;
 pub mod spectrum;
 pub mod summary;
 pub mod summary_file;

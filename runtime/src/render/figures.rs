@@ -376,3 +376,87 @@ pub fn write_sweep(results: &[PointResult], dir: &Path) -> Result<(), Error> {
     }
     Ok(())
 }
+
+/// The highest order a Monte Carlo figure shows: past two piston orders of the
+/// reference pump the lines are too weak to read.
+const MONTECARLO_ORDERS: usize = 20;
+
+/// Each shaft order's spread over a Monte Carlo study's samples, the bar from P5 to
+/// P95 with P50 and P99 on it, beside the nominal pump's line.
+pub fn montecarlo(nominal: &PointResult, samples: &[&PointResult], channel: usize) -> Figure {
+    use crate::analysis::montecarlo::spread;
+    let top = nominal.harmonics[channel]
+        .len()
+        .saturating_sub(1)
+        .min(MONTECARLO_ORDERS);
+    let spreads: Vec<(f64, crate::analysis::montecarlo::Spread)> = (1..=top)
+        .map(|k| (k as f64, spread(nominal, samples, channel, k)))
+        .collect();
+    let points = |f: &dyn Fn(&crate::analysis::montecarlo::Spread) -> (f64, f64)| {
+        spreads
+            .iter()
+            .map(|(k, s)| {
+                let (y, z) = f(s);
+                (*k, y, z)
+            })
+            .collect::<Vec<_>>()
+    };
+    let series = vec![
+        Series {
+            name: format!("P5 to P95 of {} samples", samples.len()),
+            mark: Mark::Band { width: 0.5 },
+            points: points(&|s| (s.at[2], s.at[0])),
+        },
+        Series {
+            name: "P50".into(),
+            mark: Mark::Bubble,
+            points: points(&|s| (s.at[1], 4.0)),
+        },
+        Series {
+            name: "P99".into(),
+            mark: Mark::Bubble,
+            points: points(&|s| (s.at[3], 3.0)),
+        },
+        Series {
+            name: "nominal pump".into(),
+            mark: Mark::Bubble,
+            points: spreads
+                .iter()
+                .map(|(k, s)| (k + 0.35, s.nominal, 4.0))
+                .collect(),
+        },
+    ];
+    Figure {
+        title: format!(
+            "{}: shaft orders over the samples",
+            nominal.columns[channel]
+        ),
+        x_label: "shaft order".into(),
+        y_label: format!(
+            "amplitude, {}",
+            sweep_label(std::slice::from_ref(nominal), channel)
+        ),
+        series,
+        log_y: Some(6),
+    }
+}
+
+/// Writes a Monte Carlo study's figure of every channel under `dir`, as SVG and
+/// PNG: `orders_<column>`.
+///
+/// # Errors
+/// A figure that cannot be drawn or written.
+pub fn write_montecarlo(
+    nominal: &PointResult,
+    samples: &[&PointResult],
+    dir: &Path,
+) -> Result<(), Error> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    for (c, name) in nominal.columns.iter().enumerate() {
+        montecarlo(nominal, samples, c).write(dir, &format!("orders_{name}"))?;
+    }
+    Ok(())
+}

@@ -34,6 +34,12 @@ pub enum Mark {
     Stem,
     /// A circle at each point whose radius is the third value, in pixels.
     Bubble,
+    /// A bar of this width at each point, from its third value up to its second: a
+    /// distribution's spread.
+    Band {
+        /// The bar's width, in the x axis's unit.
+        width: f64,
+    },
     /// A filled cell of this width and height centred on each point, coloured by
     /// the third value from 0 (dark) to 1 (bright): a spectrogram's.
     Cell {
@@ -74,8 +80,8 @@ fn heat(v: f64) -> RGBColor {
 pub struct Series {
     /// Its label in the legend; a [`Mark::Cell`] series has none.
     pub name: String,
-    /// `(x, y, z)`: `z` is the radius for [`Mark::Bubble`], the colour from 0 to 1 for
-    /// [`Mark::Cell`], unused otherwise.
+    /// `(x, y, z)`: `z` is the radius for [`Mark::Bubble`], the bar's lower end for
+    /// [`Mark::Band`], the colour from 0 to 1 for [`Mark::Cell`], unused otherwise.
     pub points: Vec<(f64, f64, f64)>,
     /// How it is drawn.
     pub mark: Mark,
@@ -223,6 +229,15 @@ impl Figure {
                 Mark::Bubble => chart
                     .draw_series(s.points.iter().map(|p| {
                         Circle::new((p.0, visible(p.1)), p.2.max(1.0) as i32, style.filled())
+                    }))
+                    .map_err(err)?,
+                Mark::Band { width } => chart
+                    .draw_series(s.points.iter().map(|p| {
+                        let w = 0.5 * width;
+                        Rectangle::new(
+                            [(p.0 - w, visible(p.2)), (p.0 + w, visible(p.1))],
+                            color.mix(0.6).filled(),
+                        )
                     }))
                     .map_err(err)?,
                 Mark::Cell { width, height } => chart

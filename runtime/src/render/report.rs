@@ -1,8 +1,10 @@
 //! `bentaxis report DIR`: one self-contained HTML page of a `simulate` run for a
 //! review: its summary, the harmonic and contribution tables of the case forces, a
 //! transient's energy, and the plots inline (the SVGs themselves, or a large one's
-//! PNG as a data URI, so the page needs no other file). For a `sweep` directory: every operating point's figures, its
-//! errors, and the sweep's plots.
+//! PNG as a data URI, so the page needs no other file). For a `sweep` directory: every
+//! operating point's figures, its errors, and the sweep's plots; for a `montecarlo`
+//! one, each channel's strongest lines with their percentiles, the samples that
+//! failed, and the plots.
 
 use crate::analysis::summary_file::Summary;
 use crate::error::Error;
@@ -51,7 +53,7 @@ fn cell(v: &serde_json::Value) -> String {
 fn json(dir: &Path, name: &str) -> Result<serde_json::Value, Error> {
     serde_json::from_str(&read(dir, name)?).map_err(|e| Error::Unreadable {
         path: dir.join(name),
-        what: "sweep.json",
+        what: "a run's JSON file",
         detail: e.to_string(),
     })
 }
@@ -115,6 +117,9 @@ impl RunFiles<'_> {
 pub fn html(run: &RunFiles) -> Result<String, Error> {
     if !run.has("summary.json") && run.has("sweep.json") {
         return sweep_html(run);
+    }
+    if !run.has("summary.json") && run.has("montecarlo.json") {
+        return montecarlo_html(run);
     }
     let dir = run.dir;
     let summary = summary(dir)?;
@@ -269,6 +274,71 @@ fn sweep_html(run: &RunFiles) -> Result<String, Error> {
         page.push_str("</tr>\n");
     }
     page.push_str("</table>\n");
+    plots(&mut page, run)?;
+    page.push_str("</body></html>\n");
+    Ok(page)
+}
+
+/// The lines a Monte Carlo page lists per channel: those the tolerances raise most,
+/// by P95 less the nominal pump's amplitude.
+const MONTECARLO_LINES: usize = 6;
+
+fn montecarlo_html(run: &RunFiles) -> Result<String, Error> {
+    let mc = json(run.dir, "montecarlo.json")?;
+    let mut page = head("bentaxis Monte Carlo study");
+    let _ = writeln!(page, "<p>{}</p>", escape(&run.shown.display().to_string()));
+    page.push_str("<table>\n");
+    for k in ["speed_rpm", "yoke_deg", "samples", "failed", "seed"] {
+        let _ = writeln!(page, "<tr><th>{k}</th><td>{}</td></tr>", cell(&mc[k]));
+    }
+    page.push_str("</table>\n<h2>The lines the tolerances raise most</h2>\n");
+    page.push_str(
+        "<p>Per channel, the lines whose P95 over the samples stands furthest above the nominal pump's amplitude; percentiles.csv has every line.</p>\n\
+         <table>\n<tr><th>channel</th><th>order</th><th>nominal</th><th>P5</th><th>P50</th><th>P95</th><th>P99</th><th>P95 / nominal</th></tr>\n",
+    );
+    let lines = mc["lines"].as_array().map_or(&[][..], Vec::as_slice);
+    let mut channels: Vec<&str> = lines.iter().filter_map(|l| l["channel"].as_str()).collect();
+    channels.dedup();
+    for channel in channels {
+        let mut of: Vec<&serde_json::Value> =
+            lines.iter().filter(|l| l["channel"] == channel).collect();
+        let p95 = |l: &serde_json::Value| l["p95"].as_f64().unwrap_or(0.0);
+        let growth = |l: &serde_json::Value| p95(l) - l["nominal"].as_f64().unwrap_or(0.0);
+        of.sort_by(|a, b| growth(b).total_cmp(&growth(a)));
+        of.truncate(MONTECARLO_LINES);
+        of.sort_by_key(|l| l["order"].as_u64());
+        for l in of {
+            let ratio = p95(l) / l["nominal"].as_f64().unwrap_or(f64::NAN);
+            let _ = write!(
+                page,
+                "<tr><td style=\"text-align:left\">{}</td>",
+                escape(channel)
+            );
+            for k in ["order", "nominal", "p5", "p50", "p95", "p99"] {
+                let _ = write!(page, "<td>{}</td>", cell(&l[k]));
+            }
+            let _ = writeln!(page, "<td>{}</td></tr>", number(ratio));
+        }
+    }
+    page.push_str("</table>\n");
+    let failed: Vec<&serde_json::Value> = mc["results"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter(|r| r.get("error").is_some())
+        .collect();
+    if !failed.is_empty() {
+        page.push_str("<h2>Samples that failed</h2>\n<table>\n");
+        for r in failed {
+            let _ = writeln!(
+                page,
+                "<tr><td>{}</td><td style=\"text-align:left\">{}</td></tr>",
+                cell(&r["sample"]),
+                escape(r["error"].as_str().unwrap_or_default())
+            );
+        }
+        page.push_str("</table>\n");
+    }
     plots(&mut page, run)?;
     page.push_str("</body></html>\n");
     Ok(page)

@@ -7,8 +7,10 @@
 pub mod boundary;
 pub mod kinematics_file;
 pub mod leakage;
+pub mod montecarlo;
 pub mod scenario;
 pub mod sweep;
+pub mod tolerances;
 
 use crate::Error;
 use crate::analysis::contributions::Contributions;

@@ -3,6 +3,7 @@
 
 mod bounds;
 mod kinematics;
+mod montecarlo;
 mod params;
 mod run_dir;
 mod scenarios;

@@ -142,3 +142,114 @@ fn barrel_turns_with_the_main_shaft() {
         "{lo} … {hi}"
     );
 }
+
+/// The seed's lines at 25, 200 and 250 Hz (shaft orders 1, 8 and 10 at 1500 rpm) at
+/// the yoke pins and the ram are its notebook's, not the pump's (MODEL_NOTES §8): the
+/// yoke's balance there adds every piston's pressure force at piston 1's moment arm.
+/// Here, from one run of the symmetric pump (sides held, started periodic), the
+/// moment of the nine pressure forces about the yoke's axis K: each at its own piston
+/// it has orders 9k only; every one at piston 1's, as the notebook writes it, it
+/// gains order 1 (the ~23 kN resultant turning with the barrel) and splits order 9
+/// into 8 and 10 (the pistons' ninth-order ripple turning with the barrel).
+#[test]
+fn the_seeds_order_one_and_nine_plus_minus_one_lines_come_from_one_moment_arm() {
+    use bentaxis::model::drive::Drives;
+    use bentaxis::physics::hydraulics::Externs;
+    use bentaxis::run::simulate::{Options, Start, simulate};
+    let p = bentaxis::model::params::load_with(None, &Default::default(), |p| {
+        p.p_discharge = 25e6;
+        p.p_suction = 1.5e6;
+    })
+    .unwrap();
+    let opts = Options {
+        friction: false,
+        start: Start::Periodic,
+        ..Options::default()
+    };
+    let drives = Drives::parse("1500", "30").unwrap();
+    let r = simulate(
+        &p,
+        &drives,
+        0.12,
+        10_000.0,
+        &opts,
+        Externs::for_model(&p),
+        &|_| {},
+    )
+    .unwrap();
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let k = [0.0, 0.0, p.Lis + p.Ry];
+    let pressure: Vec<usize> = (1..=9)
+        .map(|i| r.column(&format!("p_cyl_{i}_pa")).unwrap())
+        .collect();
+    let (mut own, mut first) = (Vec::new(), Vec::new());
+    for (row, q) in r.values.iter().zip(&r.coords) {
+        let (mut m_own, mut m_first) = (0.0, 0.0);
+        let at = |i: usize| {
+            let face = generated::body_piston(&p, q, i);
+            let d3 = face.rotation[2];
+            let r_cg = face.r_cg;
+            ([r_cg[0] - k[0], r_cg[1] - k[1], r_cg[2] - k[2]], d3)
+        };
+        let (arm_1, _) = at(1);
+        for (i, &c) in pressure.iter().enumerate() {
+            let (arm, d3) = at(i + 1);
+            let f = -(row[c] - p.p_case) * p.Ac;
+            let force = [f * d3[0], f * d3[1], f * d3[2]];
+            m_own += cross(arm, force)[0];
+            m_first += cross(arm_1, force)[0];
+        }
+        own.push(m_own);
+        first.push(m_first);
+    }
+    let phi: Vec<f64> = r.coords.iter().map(|q| q.phi[0]).collect();
+    let rev = bentaxis::analysis::spectrum::revolutions(&phi, 1).unwrap();
+    let lines = |x: &[f64]| {
+        bentaxis::analysis::spectrum::harmonics(
+            &r.time,
+            &phi,
+            x,
+            &rev,
+            12,
+            bentaxis::analysis::spectrum::Window::Rectangular,
+        )
+        .iter()
+        .map(|h| h.amplitude)
+        .collect::<Vec<f64>>()
+    };
+    let (own, first) = (lines(&own), lines(&first));
+    // Measured: each at its own piston, mean 62.5 N·m, order 9 31.9, orders 1, 8 and
+    // 10 at most 4.4e-3 (the periodic start's residual); all at piston 1's, order 1
+    // 1097 N·m, orders 8 and 10 62.2 each, and orders 0 and 9 gone, as the seed's
+    // ram, which lacks the 225 Hz line.
+    for k in [1, 8, 10] {
+        assert!(
+            own[k] < 1e-3 * own[9],
+            "own arms, order {k}: {} of {}",
+            own[k],
+            own[9]
+        );
+        assert!(
+            first[k] > 1.5 * own[9],
+            "piston 1's arm, order {k}: {}",
+            first[k]
+        );
+    }
+    assert!(
+        first[1] > 10.0 * own[9],
+        "order 1 {} against 9 {}",
+        first[1],
+        own[9]
+    );
+    assert!(
+        first[9] < 1e-3 * own[9],
+        "piston 1's arm keeps order 9: {}",
+        first[9]
+    );
+}

@@ -31,6 +31,14 @@
 //! leakage = "gaps"                    # or "map", the seed's (the parameter file's if omitted)
 //! [pump.overrides]
 //! R = "40 mm"
+//! [pump.overrides.member.3]           # a member's own value of its family's parameter
+//! Mp = "0.252 kg"
+//!
+//! [tolerances]                        # `bentaxis montecarlo`: how each pump is drawn
+//! Mp = { normal = "0.17 g" }          # (see `crate::study::tolerances`)
+//! [montecarlo]
+//! samples = 200
+//! seed = 1
 //! ```
 //!
 //! Every key has the name and the values of the command-line flag it stands for, so
@@ -52,6 +60,7 @@ use crate::physics::dynamics::{Controller, Coordinate, Forcing, Free};
 use crate::run::simulate::{Method, Options, Start};
 use crate::study::boundary::Boundary;
 use crate::study::leakage::Leakage;
+use crate::study::tolerances::Tolerances;
 use clap::ValueEnum;
 use model_dsl::diag::{Code, Diagnostic, Diagnostics, closest};
 use model_dsl::params::ParamFile;
@@ -146,6 +155,12 @@ pub struct Settings {
     pub boundary: Boundary,
     /// How the oil leaks (`--leakage`, `pump.leakage`); the parameter file's if `None`.
     pub leakage: Option<Leakage>,
+    /// How a Monte Carlo study draws its pumps (`--tolerances`, `[tolerances]`).
+    pub tolerances: Option<Tolerances>,
+    /// A Monte Carlo study's number of drawn pumps (`--samples`, `montecarlo.samples`).
+    pub samples: Option<usize>,
+    /// A Monte Carlo study's seed (`--seed`, `montecarlo.seed`).
+    pub seed: Option<u64>,
 }
 
 /// The gains of the yoke's position controller ([`crate::physics::dynamics::Controller`]).
@@ -217,6 +232,12 @@ pub struct Study {
     pub boundary: Boundary,
     /// How the oil leaks; the parameter file's if `None`.
     pub leakage: Option<Leakage>,
+    /// How a Monte Carlo study draws its pumps (`--tolerances`, `[tolerances]`).
+    pub tolerances: Option<Tolerances>,
+    /// A Monte Carlo study's number of drawn pumps (`--samples`, `montecarlo.samples`).
+    pub samples: Option<usize>,
+    /// A Monte Carlo study's seed (`--seed`, `montecarlo.seed`).
+    pub seed: Option<u64>,
 }
 
 impl Settings {
@@ -296,6 +317,9 @@ impl Settings {
             control: self.control.or(under.control),
             boundary: self.boundary.or(under.boundary),
             leakage: self.leakage.or(under.leakage),
+            tolerances: self.tolerances.or(under.tolerances),
+            samples: self.samples.or(under.samples),
+            seed: self.seed.or(under.seed),
         }
     }
 
@@ -385,6 +409,9 @@ impl Settings {
             control: self.control,
             boundary: self.boundary.checked()?,
             leakage: self.leakage,
+            tolerances: self.tolerances,
+            samples: self.samples,
+            seed: self.seed,
         })
     }
 }

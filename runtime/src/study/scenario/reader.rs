@@ -14,6 +14,8 @@ const SECTIONS: &[&str] = &[
     "analysis",
     "outputs",
     "pump",
+    "tolerances",
+    "montecarlo",
 ];
 
 /// What an expression-valued key takes.
@@ -147,6 +149,16 @@ impl Reader<'_> {
             s.plots = self.flag(t, "outputs", "plots");
             s.report = self.flag(t, "outputs", "report");
             s.format = self.choice(t, "outputs", "format");
+        }
+        if let Some(t) = self.section(doc, "tolerances", &[]) {
+            match Tolerances::from_table(self.source.clone(), t) {
+                Ok(tolerances) => s.tolerances = Some(tolerances),
+                Err(d) => self.diags.extend(d),
+            }
+        }
+        if let Some(t) = self.section(doc, "montecarlo", &["samples", "seed"]) {
+            s.samples = self.whole(t, "montecarlo", "samples");
+            s.seed = self.whole(t, "montecarlo", "seed").map(|s| s as u64);
         }
         if let Some(t) = self.section(doc, "pump", &["params", "leakage", "overrides"]) {
             s.leakage = self.choice(t, "pump", "leakage");

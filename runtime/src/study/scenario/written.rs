@@ -139,6 +139,19 @@ impl Study {
         if !pump.is_empty() {
             doc.insert("pump".into(), Value::Table(pump));
         }
+        if let Some(t) = &self.tolerances {
+            doc.insert("tolerances".into(), Value::Table(t.to_toml()));
+        }
+        let mut montecarlo = Table::new();
+        if let Some(n) = self.samples {
+            montecarlo.insert("samples".into(), Value::Integer(n as i64));
+        }
+        if let Some(seed) = self.seed {
+            montecarlo.insert("seed".into(), Value::Integer(seed as i64));
+        }
+        if !montecarlo.is_empty() {
+            doc.insert("montecarlo".into(), Value::Table(montecarlo));
+        }
         format!(
             "# The study as run, flags and scenario file merged; overrides are in SI.\n\
              # `bentaxis {command} --scenario THIS_FILE --out DIR` repeats it.\n\n{}",
