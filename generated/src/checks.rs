@@ -6,49 +6,70 @@
 ///
 /// the cardan condition that defines delta.
 ///
-/// From `closure first_cross_pins_orthogonal`. Operations: 15.
+/// From `closure first_cross_pins_orthogonal`. Operations: 25.
 #[must_use]
 pub fn closure_first_cross_pins_orthogonal(
-    _p: &crate::Params,
+    p: &crate::Params,
     q: &crate::Coords,
 ) -> crate::Residual {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let cos_phi = phi.cos();
-    let t_8d4ad = (0.5 * theta).cos();
-    let delta = (t_8d4ad * sin_phi).atan2(cos_phi);
-    let t_05ddc = (delta.cos() * t_8d4ad * sin_phi - delta.sin() * cos_phi).abs();
-    crate::Residual { error: t_05ddc, scale: t_05ddc.max(0.0) }
+    let beta1 = if p.cv_offset.abs() > 0.0 {
+        (L_KI * theta.sin()).atan2(p.Ry + theta.cos() * L_KI)
+    } else {
+        0.5 * theta
+    };
+    let cos_beta1 = beta1.cos();
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_e2edf = (cos_beta1 * sin_phi * delta.cos() - delta.sin() * cos_phi).abs();
+    crate::Residual { error: t_e2edf, scale: t_e2edf.max(0.0) }
 }
 /// Closure `second_cross_pins_orthogonal`.
 ///
-/// the second joint closes with the same delta.
+/// the second joint's pins are orthogonal: the condition that defines phi_b.
 ///
-/// From `closure second_cross_pins_orthogonal`. Operations: 23.
+/// From `closure second_cross_pins_orthogonal`. Operations: 45.
 #[must_use]
 pub fn closure_second_cross_pins_orthogonal(
-    _p: &crate::Params,
+    p: &crate::Params,
     q: &crate::Coords,
 ) -> crate::Residual {
     let phi = q.phi[0];
     let theta = q.theta[0];
-    let sin_phi = phi.sin();
-    let cos_phi = phi.cos();
-    let half_theta = 0.5 * theta;
-    let cos_half_theta = half_theta.cos();
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
-    let cos_delta = delta.cos();
-    let t_0b922 = (cos_delta * half_theta.sin() * sin_phi * theta.sin()
-        + cos_delta * theta.cos() * cos_half_theta * sin_phi
-        - delta.sin() * cos_phi).abs();
-    crate::Residual { error: t_0b922, scale: t_0b922.max(0.0) }
+    let cos_theta = theta.cos();
+    let L_KI = p.Ry + p.cv_offset;
+    let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+    } else {
+        0.5 * theta
+    };
+    let cos_beta1 = beta1.cos();
+    let delta = (cos_beta1 * phi.sin()).atan2(phi.cos());
+    let t_24c23 = delta + p.cv_phase_error;
+    let cos_t_24c23 = t_24c23.cos();
+    let sin_t_24c23 = t_24c23.sin();
+    let phi_b = if cv_exact > 0.0 {
+        sin_t_24c23.atan2((theta - beta1).cos() * cos_t_24c23)
+    } else {
+        phi
+    };
+    let sin_phi_b = phi_b.sin();
+    let t_63ff8 = (cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        + beta1.sin() * cos_t_24c23 * sin_phi_b * sin_theta
+        - sin_t_24c23 * phi_b.cos()).abs();
+    crate::Residual { error: t_63ff8, scale: t_63ff8.max(0.0) }
 }
 /// Closure `intermediate_shafts_reach`.
 ///
 /// the telescoping intermediate shafts join J to I along c3.
 ///
-/// From `closure intermediate_shafts_reach`. Operations: 37.
+/// From `closure intermediate_shafts_reach`. Operations: 51.
 #[must_use]
 pub fn closure_intermediate_shafts_reach(
     p: &crate::Params,
@@ -56,15 +77,23 @@ pub fn closure_intermediate_shafts_reach(
 ) -> crate::Residual {
     let theta = q.theta[0];
     let cos_theta = theta.cos();
+    let L_KI = p.Ry + p.cv_offset;
+    let abs_cv_offset = p.cv_offset.abs();
     let half_theta = 0.5 * theta;
-    let sin_half_theta = half_theta.sin();
-    let cos_half_theta = half_theta.cos();
-    let t_a35d5 = p.Ry * theta.sin();
-    let rI_3 = p.Ry * cos_theta + p.Ry + p.Lis;
-    let t_2f107 = 2.0 * p.Ry * cos_half_theta.powi(2);
+    let t_60f7c = cos_theta * L_KI;
+    let t_937ca = L_KI * theta.sin();
+    let rI_3 = p.Ry + t_60f7c + p.Lis;
+    let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(p.Ry + t_60f7c) } else { half_theta };
+    let Lim = if abs_cv_offset > 0.0 {
+        (p.Ry.powi(2) + L_KI.powi(2) + 2.0 * p.Ry * cos_theta * L_KI).sqrt()
+    } else {
+        2.0 * p.Ry * half_theta.cos()
+    };
+    let sin_beta1 = beta1.sin();
+    let t_0c0b2 = beta1.cos() * Lim;
     crate::Residual {
-        error: 0.0_f64.max((t_a35d5 - 2.0 * p.Ry * sin_half_theta * cos_half_theta).abs()).max((t_2f107 - p.Ry * cos_theta - p.Ry).abs()),
-        scale: 0.0_f64.max((2.0 * p.Ry * sin_half_theta * cos_half_theta).abs()).max(t_a35d5.abs()).max((t_2f107 + p.Lis).abs()).max(rI_3.abs()),
+        error: 0.0_f64.max((t_937ca - sin_beta1 * Lim).abs()).max((t_0c0b2 - cos_theta * L_KI - p.Ry).abs()),
+        scale: 0.0_f64.max((sin_beta1 * Lim).abs()).max(t_937ca.abs()).max((t_0c0b2 + p.Lis).abs()).max(rI_3.abs()),
     }
 }
 /// Closure `tdc_closed_form`.
@@ -101,7 +130,7 @@ pub fn closure_tdc_closed_form(p: &crate::Params, q: &crate::Coords) -> crate::R
 ///
 /// s_E solves |E - B| = LCR.
 ///
-/// From `family i / closure rod_length`. Operations: 160.
+/// From `family i / closure rod_length`. Operations: 191.
 #[must_use]
 pub fn closure_rod_length(
     p: &crate::Params,
@@ -116,64 +145,84 @@ pub fn closure_rod_length(
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
-    let t_0c759 = p.Ry * cos_theta;
+    let half_theta = 0.5 * theta;
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let rI_2 = -(L_KI * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let t_c999f = -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
     let t_7ecf0 = cos_phi_i * p.R;
-    let t_882ec = -(cos_phi_i * sin_theta * p.r);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let w_E_2 = e_barrel_2 + t_5e0fe + t_7ecf0 + t_c999f + rI_2;
-    let w_E_1_sq = w_E_1.powi(2);
+    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
+    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+    let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - phi_i.sin() * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_1_sq = w_E_1.powi(2);
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1_sq
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1_sq;
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
             - p.Ry
     };
-    let rE_3 = t_0c759 + e_barrel_3 + p.Ry + cos_theta * s_E + p.Lis + t_882ec;
-    let t_9b749 = (rE_3.powi(2)
+    let rE_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3 + cos_theta * s_E;
+    let t_3185e = (rE_3.powi(2)
         + (e_barrel_2
-            + t_5e0fe
+            + t_58694
             + t_7ecf0
-            + t_c999f
             + rI_2
-            - s_E * sin_theta).powi(2)
+            + t_c999f
+            - sin_theta * s_E).powi(2)
         + w_E_1_sq).sqrt();
     crate::Residual {
-        error: (t_9b749 - p.LCR).abs(),
-        scale: t_9b749.abs().max(p.LCR.abs()),
+        error: (t_3185e - p.LCR).abs(),
+        scale: t_3185e.abs().max(p.LCR.abs()),
     }
 }
 /// Closure `ram_on_its_line`.
@@ -283,7 +332,7 @@ pub fn require_rod_reach(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
 ///
 /// the rod stays within the piston skirt's relief.
 ///
-/// From `family i / requirement rod_angle`. Operations: 163.
+/// From `family i / requirement rod_angle`. Operations: 194.
 #[must_use]
 pub fn require_rod_angle(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -294,69 +343,89 @@ pub fn require_rod_angle(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
-    let t_0c759 = p.Ry * cos_theta;
+    let half_theta = 0.5 * theta;
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let rI_2 = -(L_KI * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let t_c999f = -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
     let t_7ecf0 = cos_phi_i * p.R;
-    let t_882ec = -(cos_phi_i * sin_theta * p.r);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let w_E_2 = e_barrel_2 + t_5e0fe + t_7ecf0 + t_c999f + rI_2;
-    let w_E_1_sq = w_E_1.powi(2);
+    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
+    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+    let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
+    let w_E_1 = port_1
+        + e_barrel_1
+        - phi_i.sin() * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let w_E_1_sq = w_E_1.powi(2);
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1_sq
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1_sq;
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
             - p.Ry
     };
-    let t_5d310 = e_barrel_2
-        + t_5e0fe
+    let t_90b05 = e_barrel_2
+        + t_58694
         + t_7ecf0
-        + t_c999f
         + rI_2
-        - s_E * sin_theta;
-    let rE_3 = t_0c759 + e_barrel_3 + p.Ry + cos_theta * s_E + p.Lis + t_882ec;
-    let t_72557 = 1.0 / (rE_3.powi(2) + t_5d310.powi(2) + w_E_1_sq).sqrt();
-    t_72557 * cos_theta * rE_3
-        - t_5d310 * t_72557 * sin_theta
+        + t_c999f
+        - sin_theta * s_E;
+    let rE_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3 + cos_theta * s_E;
+    let t_3bcce = 1.0 / (rE_3.powi(2) + t_90b05.powi(2) + w_E_1_sq).sqrt();
+    t_3bcce * cos_theta * rE_3
+        - t_3bcce * t_90b05 * sin_theta
         - p.rod_max_angle.cos()
 }
 /// Requirement `bore_engagement`, one of the family over `i`.
 ///
 /// enough of the piston stays in its bore at BDC.
 ///
-/// From `family i / requirement bore_engagement`. Operations: 143.
+/// From `family i / requirement bore_engagement`. Operations: 174.
 #[must_use]
 pub fn require_bore_engagement(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -367,61 +436,78 @@ pub fn require_bore_engagement(p: &crate::Params, q: &crate::Coords, i: usize) -
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let half_theta = 0.5 * theta;
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let rI_2 = -(L_KI * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let w_E_3 = p.Ry * cos_theta
-        + e_barrel_3
-        + p.Ry
-        + p.Lis
-        - cos_phi_i * sin_theta * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_theta * cos_phi_bi * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - phi_i.sin() * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1.powi(2)
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
             - p.Ry
     };
-    p.Ry + p.Lp1 + s_E + p.Lbar - p.Lp_min - p.LYtoVP
+    p.Ry + p.Lp1 + p.Lbar + s_E - p.Lp_min - p.LYtoVP
 }
 /// Requirement `port_clearance`, one of the family over `i`.
 ///
 /// the piston's face stops short of the cylinder's end at TDC.
 ///
-/// From `family i / requirement port_clearance`. Operations: 143.
+/// From `family i / requirement port_clearance`. Operations: 174.
 #[must_use]
 pub fn require_port_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -432,62 +518,79 @@ pub fn require_port_clearance(p: &crate::Params, q: &crate::Coords, i: usize) ->
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let minus_Ry = -p.Ry;
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let half_theta = 0.5 * theta;
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let rI_2 = -(L_KI * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let w_E_3 = p.Ry * cos_theta
-        + e_barrel_3
-        + p.Ry
-        + p.Lis
-        - cos_phi_i * sin_theta * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_theta * cos_phi_bi * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - phi_i.sin() * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1.powi(2)
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         cos_phi_i * p.R * sin_theta
             + minus_Ry
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
     };
-    minus_Ry + p.LYtoVP - p.LC2 - p.Lp1 - s_E
+    minus_Ry + p.LYtoVP - s_E - p.LC2 - p.Lp1
 }
 /// Requirement `cv_clearance`, one of the family over `i`.
 ///
 /// the rod clears the CV joint.
 ///
-/// From `family i / requirement cv_clearance`. Operations: 200.
+/// From `family i / requirement cv_clearance`. Operations: 231.
 #[must_use]
 pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -498,77 +601,97 @@ pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
-    let t_0c759 = p.Ry * cos_theta;
-    let sin_half_theta = half_theta.sin();
-    let cos_half_theta = half_theta.cos();
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let rI_2 = -(L_KI * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
-    let t_c865f = -(sin_half_theta * p.Lis);
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
     let e_flange_2 = p.ecc_flange * t_e24f0;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let e_flange_1 = t_32e8f * p.ecc_flange;
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let t_c999f = -(p.ecc_flange * t_e24f0);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
+    let sin_beta1 = beta1.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
+    let cos_beta1 = beta1.cos();
     let t_7ecf0 = cos_phi_i * p.R;
-    let t_882ec = -(cos_phi_i * sin_theta * p.r);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
     let rB_2 = e_flange_2 - cos_phi_i * p.R;
-    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let w_E_2 = e_barrel_2 + t_5e0fe + t_7ecf0 + t_c999f + rI_2;
+    let t_bc733 = -(sin_beta1 * p.Lis);
     let rB_1 = e_flange_1 + sin_phi_i * p.R;
-    let t_560af = rB_2 * cos_half_theta;
-    let w0_3 = -(sin_half_theta * rB_1);
-    let w_E_1_sq = w_E_1.powi(2);
-    let w0_2 = -(cos_half_theta * rB_1);
-    let w0_1 = t_560af + t_c865f;
+    let w0_2 = -(cos_beta1 * rB_1);
+    let t_3909e = rB_2 * cos_beta1;
+    let w0_3 = -(sin_beta1 * rB_1);
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
+    let w0_1 = t_3909e + t_bc733;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta.powi(2))
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
+    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+    let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
+    let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
+    let w_E_1_sq = w_E_1.powi(2);
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1_sq
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1_sq;
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
             - p.Ry
     };
-    let rE_3 = t_0c759 + e_barrel_3 + p.Ry + cos_theta * s_E + p.Lis + t_882ec;
-    let w1_1 = (e_barrel_2
-                + t_5e0fe
+    let rE_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3 + cos_theta * s_E;
+    let w1_1 = sin_beta1 * rE_3
+        + cos_beta1
+            * (e_barrel_2
+                + t_58694
                 + t_7ecf0
-                + t_c999f
                 + rI_2
-                - s_E * sin_theta)
-            * cos_half_theta
-        + sin_half_theta * rE_3;
-    let s_near = ((-(w0_1 * w1_1) - w_E_1 * rB_1) / (w_E_1_sq + w1_1.powi(2))).clamp(0.0, 1.0);
-    let t_dd63f = (w0_2 - w_E_1 * cos_half_theta * s_near).powi(2)
-        + (w0_3 - w_E_1 * sin_half_theta * s_near).powi(2)
-        + (s_near * w1_1 + t_560af + t_c865f).powi(2);
-    t_dd63f.sqrt() - p.r_rod - p.r_im
+                + t_c999f
+                - sin_theta * s_E);
+    let s_near = ((-(rB_1 * w_E_1) - w1_1 * w0_1) / (w1_1.powi(2) + w_E_1_sq)).clamp(0.0, 1.0);
+    let t_7dc60 = (w0_2 - cos_beta1 * s_near * w_E_1).powi(2)
+        + (w1_1 * s_near + t_3909e + t_bc733).powi(2)
+        + (w0_3 - sin_beta1 * s_near * w_E_1).powi(2);
+    t_7dc60.sqrt() - p.r_rod - p.r_im
 }
 /// Requirement `link_reach`.
 ///

@@ -9,7 +9,7 @@
 /// over `i`: minus the virtual power of its inertia, weight, loads, friction and non-ideal
 /// constraints. Constraints whose direction moves: `rod_cup` component 3.
 ///
-/// From `family i / dynamics generalized forces over i`. Operations: 4006.
+/// From `family i / dynamics generalized forces over i`. Operations: 4285.
 #[must_use]
 pub fn generalized_i(
     p: &crate::Params,
@@ -30,127 +30,144 @@ pub fn generalized_i(
     let theta_dd = q.theta[2];
     let own = p.member_i(i);
     let i = i as f64;
-    let A_port = uf[0] + uf[1];
+    let t_6495a = pre.cos_theta * own.rWP;
+    let t_7e8f9 = pre.sin_theta * own.rWP;
     let t_9dcc0 = -(pre.sin_theta * own.rWP);
     let t_b20ab = -(pre.cos_theta * own.rWP);
-    let t_25736 = uf[3] * pre.PDg + uf[2] * pre.PSg;
+    let A_port = uf[1] + uf[0];
+    let t_b99f9 = uf[2] * pre.PSg + pre.PDg * uf[3];
+    let t_061d1 = 1.0 / A_port.max(1e-6);
     let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
     let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let t_eeff8 = 1.0 / A_port.max(1e-6);
+    let phi_bi = t_bf276 + pre.phi_b;
     let phi_i = phi + t_bf276;
+    let t_91a70 = t_bf276 + pre.t_cbddb + pre.phi_b;
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
-    let t_61d46 = (phi + t_bf276 + pre.t_cbddb).cos();
-    let t_067ee = -(theta_d * cos_phi_i * pre.cos_theta * p.r);
-    let t_068af = sin_phi_i * phi_dd * pre.sin_theta * p.r;
+    let cos_t_91a70 = t_91a70.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
+    let t_103d5 = pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r;
+    let t_10aec = pre.t_1ee57 * cos_phi_bi * p.r;
     let t_10d79 = -(sin_phi_i * phi_d * p.R);
+    let t_148d8 = pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r;
     let t_17061 = -(sin_phi_i * p.R);
-    let t_21acb = -(pre.rm_port * t_61d46 * pre.cos_theta);
-    let t_23c36 = cos_phi_i * pre.theta_d_sq * pre.cos_theta * p.r;
-    let t_30fc2 = -(cos_phi_i * pre.cos_theta * p.r * theta_dd);
-    let t_423ff = cos_phi_i * pre.theta_d_sq * pre.sin_theta * p.r;
+    let t_1daaf = -(pre.cos_theta * cos_phi_bi * p.r * theta_dd);
+    let t_23f6d = -(pre.rm_port * cos_t_91a70 * pre.cos_theta);
+    let t_34bac = pre.sin_theta * cos_phi_bi * p.r * theta_dd;
+    let web_1 = pre.rm_port * t_91a70.sin();
+    let port_1 = p.r * sin_phi_bi;
+    let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
+    let sin_phi_bi_sq = sin_phi_bi.powi(2);
+    let t_43655 = pre.t_34a92_sq * pre.sin_theta * cos_phi_bi * p.r;
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let cos_phi_bi_sq = cos_phi_bi.powi(2);
+    let t_4ca9e = pre.t_1ee57 * pre.sin_theta * p.r * sin_phi_bi;
     let t_50621 = sin_phi_i * p.R;
-    let t_5e0fe = -(cos_phi_i * pre.cos_theta * p.r);
-    let t_6c567 = 2.0 * theta_d * sin_phi_i * phi_d * pre.cos_theta * p.r;
+    let t_54cb7 = pre.sin_theta * cos_phi_bi * p.r;
+    let t_5861a = pre.t_08f12 * cos_phi_bi * p.r;
+    let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
+    let t_5dbd8 = -(pre.t_34a92_sq * p.r * sin_phi_bi);
+    let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi;
+    let t_6924d = theta_d * pre.sin_theta * cos_phi_bi * p.r;
+    let t_78f67 = -(pre.cos_theta * cos_phi_bi * sin_phi_bi);
+    let t_7abb2 = -(pre.sin_theta * cos_phi_bi * sin_phi_bi);
     let t_7ecf0 = cos_phi_i * p.R;
-    let t_7f64d = cos_phi_i * pre.phi_d_sq * pre.sin_theta * p.r;
-    let t_875f7 = cos_phi_i * pre.sin_theta * p.r;
-    let t_882ec = -(cos_phi_i * pre.sin_theta * p.r);
-    let t_8d65b = cos_phi_i * phi_dd * p.r;
-    let t_8f273 = sin_phi_i * phi_dd * pre.cos_theta * p.r;
-    let t_906ec = -(2.0 * theta_d * sin_phi_i * phi_d * pre.sin_theta * p.r);
-    let t_912ac = cos_phi_i * pre.sin_theta * p.r * theta_dd;
-    let port_1 = sin_phi_i * p.r;
-    let t_9fb65 = cos_phi_i * p.r;
-    let t_a0d60 = cos_phi_i * pre.phi_d_sq * pre.cos_theta * p.r;
-    let t_ab9ff = sin_phi_i * pre.sin_theta * p.r;
-    let t_afb70 = sin_phi_i * phi_d * pre.sin_theta * p.r;
-    let t_b1e62 = sin_phi_i * phi_d * pre.cos_theta * p.r;
-    let t_c058f = -(pre.rm_port * t_61d46 * pre.sin_theta);
+    let t_8e8af = pre.t_1ee57 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_90af1 = pre.t_16ab9 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_96b8b = pre.t_08f12 * pre.sin_theta * p.r * sin_phi_bi;
+    let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_a2066 = -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi);
+    let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
+    let t_b4c6f = pre.t_16ab9 * cos_phi_bi * p.r;
+    let t_b6f47 = -(pre.rm_port * cos_t_91a70 * pre.sin_theta);
+    let t_be3d9 = pre.t_16ab9 * pre.sin_theta * p.r * sin_phi_bi;
+    let t_bef76 = pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r;
     let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
-    let t_d2a91 = theta_d * cos_phi_i * pre.sin_theta * p.r;
-    let t_de786 = sin_phi_i * pre.cos_theta * p.r;
-    let t_ec9f7 = -(pre.phi_d_sq * sin_phi_i * p.r);
+    let t_cea7c = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_dc8c1 = pre.t_08f12 * pre.cos_theta * p.r * sin_phi_bi;
     let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
     let sin_phi_i_sq = sin_phi_i.powi(2);
-    let w_E_1 = t_17061 + pre.t_84dc6 + port_1 + pre.e_barrel_1;
-    let t_0e56e = cos_phi_i * phi_dd * pre.cos_theta
-        - sin_phi_i * pre.sin_theta * theta_dd
-        - pre.theta_d_sq * sin_phi_i * pre.cos_theta
-        - pre.phi_d_sq * sin_phi_i * pre.cos_theta
-        - 2.0 * theta_d * cos_phi_i * phi_d * pre.sin_theta;
-    let t_11ad0 = cos_phi_i * pre.cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * pre.cos_theta
-        - cos_phi_i * pre.phi_d_sq * pre.sin_theta
-        - cos_phi_i * pre.theta_d_sq * pre.sin_theta
-        - sin_phi_i * phi_dd * pre.sin_theta;
-    let t_204fb = pre.e_barrel_2 + t_5e0fe + pre.rI_2;
-    let t_22894 = pre.t_761dc + t_875f7 + pre.t_9f9b9;
-    let t_40f00 = t_067ee + pre.t_25b08 + pre.t_39c92 + t_afb70;
-    let oil_cg_2 = pre.t_06523 + t_5e0fe + pre.plate_2;
-    let t_5061a = pre.t_04d43
-        + t_23c36
-        + pre.t_59925
+    let t_0315b = pre.t_19089 + pre.t_36533 + t_54cb7 + t_90af1;
+    let t_15737 = theta_d * pre.cos_theta * sin_phi_bi + pre.t_34a92 * pre.sin_theta * cos_phi_bi;
+    let t_17d3c = pre.t_51e42 + t_5861a + pre.t_c5e6b - cos_phi_i * p.R;
+    let t_1ad8a = pre.cos_theta * cos_phi_bi * theta_dd
+        - pre.t_1ee57 * pre.sin_theta * sin_phi_bi
+        - pre.theta_d_sq * pre.sin_theta * cos_phi_bi
+        - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi
+        - pre.t_34a92_sq * pre.sin_theta * cos_phi_bi;
+    let t_20743 = t_17061 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
+    let t_26672 = t_148d8
+        + pre.t_1f474
+        + t_34bac
+        + pre.t_5f9e5
         + pre.t_64963
-        + t_8f273
-        + t_906ec
-        + t_912ac
-        + t_a0d60
+        + t_8e8af
+        + pre.t_96d0b
+        + t_a2066
+        + t_bef76
         + t_c9f9e
-        + t_f252b
-        + pre.t_f62db;
-    let t_5d45b = t_8d65b
-        + pre.t_918ca
-        + t_ec9f7
+        + t_f252b;
+    let t_2f17c = pre.t_9e130 + t_b4c6f;
+    let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
+    let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * sin_phi_bi) - theta_d * pre.sin_theta * cos_phi_bi;
+    let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
+    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
+    let t_50f1b = t_10aec + t_5dbd8 + pre.t_e9976;
+    let t_52b73 = web_1 + pre.t_c4f3a;
+    let t_5c2bf = theta_d * pre.cos_theta * cos_phi_bi - pre.t_34a92 * pre.sin_theta * sin_phi_bi;
+    let t_61c14 = port_1 + pre.e_barrel_1 + pre.t_c4f3a;
+    let t_796d0 = pre.t_940ce
+        + pre.t_9a51a
+        + pre.t_34a92 * cos_phi_bi * p.r
+        - cos_phi_i * phi_d * p.R;
+    let t_8c3af = t_10aec + t_5dbd8;
+    let t_a2a2d = 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi
+        - pre.t_34a92_sq * pre.cos_theta * cos_phi_bi
+        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi
+        - pre.sin_theta * cos_phi_bi * theta_dd
+        - pre.t_1ee57 * pre.cos_theta * sin_phi_bi;
+    let t_b28ef = t_54cb7 + t_90af1 + pre.t_dac2e + pre.t_df3ce;
+    let t_b80e0 = pre.t_1ee57 * pre.cos_theta * cos_phi_bi
+        - pre.theta_d_sq * pre.cos_theta * sin_phi_bi
+        - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi
+        - pre.t_34a92_sq * pre.cos_theta * sin_phi_bi
+        - pre.sin_theta * sin_phi_bi * theta_dd;
+    let t_bcbd4 = t_103d5
+        + t_1daaf
+        + pre.t_2af67
+        + t_43655
+        + t_4ca9e
+        + pre.t_6c72d
+        + pre.t_89106
+        + t_cea7c;
+    let t_d45b7 = pre.t_3752e + t_96b8b;
+    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
+    let t_e250a = t_103d5
+        + t_1daaf
+        + t_43655
+        + t_4ca9e
+        + pre.t_5aae9
+        + pre.t_8339c
+        + pre.t_a59ba
+        + pre.t_a5b1c
+        + t_cea7c;
+    let t_e72ad = t_10aec
+        + t_5dbd8
+        + pre.t_e9976
         + pre.phi_d_sq * sin_phi_i * p.R
         + pre.t_f7dbb
         - cos_phi_i * p.R * phi_dd;
-    let t_60be2 = cos_phi_i * phi_d * pre.cos_theta - theta_d * sin_phi_i * pre.sin_theta;
-    let w_E_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let t_653ed = -(sin_phi_i * phi_d * pre.cos_theta) - theta_d * cos_phi_i * pre.sin_theta;
-    let t_6726c = port_1 + pre.e_barrel_1 + pre.t_d6104;
-    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * pre.cos_theta
-        + cos_phi_i * phi_dd * pre.sin_theta
-        + sin_phi_i * pre.cos_theta * theta_dd
-        - pre.theta_d_sq * sin_phi_i * pre.sin_theta
-        - pre.phi_d_sq * sin_phi_i * pre.sin_theta;
-    let w_E_2 = pre.e_barrel_2 + t_5e0fe + t_7ecf0 + pre.t_c999f + pre.rI_2;
-    let t_7d5f5 = cos_phi_i * phi_d * pre.sin_theta + theta_d * sin_phi_i * pre.cos_theta;
-    let t_82ca1 = pre.t_9a248 + t_ab9ff;
-    let t_8b1f3 = t_17061 + pre.t_84dc6 + t_de786 + pre.t_fa4d0;
-    let t_90ae1 = t_068af
-        + t_30fc2
-        + t_423ff
-        + pre.t_516af
-        + t_6c567
-        + t_7f64d
-        + pre.t_89882
-        + pre.t_b8851;
-    let t_a6128 = cos_phi_i * phi_d * p.r
-        + pre.t_940ce
-        + pre.t_fcc64
-        - cos_phi_i * phi_d * p.R;
-    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * pre.sin_theta
-        - cos_phi_i * pre.phi_d_sq * pre.cos_theta
-        - sin_phi_i * phi_dd * pre.cos_theta
-        - cos_phi_i * pre.theta_d_sq * pre.cos_theta
-        - cos_phi_i * pre.sin_theta * theta_dd;
-    let t_cf9bd = theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta;
-    let t_d76a4 = t_068af
-        + t_30fc2
-        + t_423ff
-        + pre.t_5aae9
-        + t_6c567
-        + t_7f64d
-        + pre.t_8339c
-        + pre.t_a59ba
-        + pre.t_a5b1c;
-    let t_d979c = t_10d79 + pre.t_3c8eb + t_b1e62 + pre.t_bc2f0 + t_d2a91 + pre.t_fda9e;
-    let t_f48c3 = pre.t_6d8a5 + t_9fb65 + pre.t_c5e6b - cos_phi_i * p.R;
-    let t_f6b19 = t_875f7 + pre.t_dac2e + pre.t_df3ce;
-    let t_a6128_sq = t_a6128.powi(2);
-    let w_E_1_sq = w_E_1.powi(2);
+    let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
+    let t_ec421 = pre.t_34a92 * pre.cos_theta * cos_phi_bi - theta_d * pre.sin_theta * sin_phi_bi;
+    let t_ed66a = pre.t_06523 + t_58694 + t_be3d9 + pre.plate_2;
+    let w_E_1 = t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6;
+    let t_fde8a = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi
+        + pre.cos_theta * sin_phi_bi * theta_dd
+        + pre.t_1ee57 * pre.sin_theta * cos_phi_bi
+        - pre.theta_d_sq * pre.sin_theta * sin_phi_bi
+        - pre.t_34a92_sq * pre.sin_theta * sin_phi_bi;
+    let t_796d0_sq = t_796d0.powi(2);
     let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
         + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
         + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
@@ -170,35 +187,43 @@ pub fn generalized_i(
         + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
         + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
         - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
-    let t_56045 = cos_phi_i * t_7d5f5 * pre.sin_theta
-        + cos_phi_i * t_60be2 * pre.cos_theta
-        + phi_d * sin_phi_i_sq;
-    let t_63638 = t_11ad0 * pre.cos_theta
-        - theta_d * t_653ed * pre.cos_theta
-        - pre.sin_theta * t_bbbde
-        - theta_d * pre.sin_theta * t_cf9bd;
-    let t_86e4a = phi_dd * sin_phi_i_sq
-        + 2.0 * cos_phi_i * pre.phi_d_sq * sin_phi_i
-        + theta_d * cos_phi_i * pre.cos_theta * t_7d5f5
-        + t_0e56e * cos_phi_i * pre.cos_theta
-        + cos_phi_i * t_75788 * pre.sin_theta
-        - theta_d * cos_phi_i * t_60be2 * pre.sin_theta
-        - sin_phi_i * phi_d * t_7d5f5 * pre.sin_theta
-        - sin_phi_i * phi_d * t_60be2 * pre.cos_theta;
-    let t_a255d = pre.cos_theta * t_cf9bd - t_653ed * pre.sin_theta;
-    let t_bb116 = w_E_3 * pre.cos_theta - w_E_2 * pre.sin_theta;
-    let t_be5e3 = pre.cos_theta * t_90ae1
-        + pre.theta_d_sq * w_E_2 * pre.sin_theta
-        - 2.0 * theta_d * t_40f00 * pre.sin_theta
-        - pre.theta_d_sq * w_E_3 * pre.cos_theta
+    let w_E_1_sq = w_E_1.powi(2);
+    let t_2d8b0 = pre.theta_d_sq * pre.sin_theta * w_E_2
+        + pre.cos_theta * t_bcbd4
         - w_E_3 * pre.sin_theta * theta_dd
         - pre.cos_theta * w_E_2 * theta_dd
-        - 2.0 * theta_d * pre.cos_theta * t_d979c
-        - t_5061a * pre.sin_theta;
-    let t_c7cad = t_40f00 * pre.cos_theta
-        - theta_d * pre.cos_theta * w_E_2
-        - pre.sin_theta * t_d979c
-        - theta_d * w_E_3 * pre.sin_theta;
+        - pre.theta_d_sq * w_E_3 * pre.cos_theta
+        - 2.0 * theta_d * t_32537 * pre.sin_theta
+        - t_26672 * pre.sin_theta
+        - 2.0 * theta_d * pre.cos_theta * t_e8005;
+    let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
+    let t_5568b = pre.t_16ab9 * sin_phi_bi_sq
+        + pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * cos_phi_bi - pre.sin_theta * sin_phi_bi) * cos_phi_bi
+        + pre.sin_theta * cos_phi_bi * (pre.cos_theta * sin_phi_bi + pre.t_16ab9 * pre.sin_theta * cos_phi_bi);
+    let t_58209 = t_1ad8a * pre.cos_theta
+        - pre.sin_theta * t_a2a2d
+        - theta_d * t_5c2bf * pre.sin_theta
+        - theta_d * t_3ca1f * pre.cos_theta;
+    let t_5faad = t_32537 * pre.cos_theta
+        - pre.sin_theta * t_e8005
+        - theta_d * w_E_3 * pre.sin_theta
+        - theta_d * pre.cos_theta * w_E_2;
+    let t_7921a = t_15737 * pre.sin_theta * cos_phi_bi
+        + pre.t_34a92 * sin_phi_bi_sq
+        + pre.cos_theta * cos_phi_bi * t_ec421;
+    let t_e4b3e = pre.cos_theta * (pre.cos_theta * cos_phi_bi - pre.t_16ab9 * pre.sin_theta * sin_phi_bi)
+        - (-(pre.sin_theta * cos_phi_bi) - pre.t_16ab9 * pre.cos_theta * sin_phi_bi) * pre.sin_theta;
+    let t_eb6aa = pre.t_1ee57 * sin_phi_bi_sq
+        + pre.cos_theta * cos_phi_bi * t_b80e0
+        + theta_d * t_15737 * pre.cos_theta * cos_phi_bi
+        + 2.0 * pre.t_34a92_sq * cos_phi_bi * sin_phi_bi
+        + pre.sin_theta * cos_phi_bi * t_fde8a
+        - pre.t_34a92 * pre.cos_theta * sin_phi_bi * t_ec421
+        - theta_d * pre.sin_theta * cos_phi_bi * t_ec421
+        - t_15737 * pre.t_34a92 * pre.sin_theta * sin_phi_bi;
+    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
+    let t_151c2 = t_5568b * pre.cos_theta;
+    let t_1e988 = -(t_5568b * pre.sin_theta);
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -224,47 +249,36 @@ pub fn generalized_i(
         - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
         - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         - sin_phi_i * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
+    let t_9e325 = cos_phi_bi * t_e4b3e;
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         + pre.LCR_sq
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.minus_r_sq
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_66a34 = theta_d * sin_phi_i * pre.cos_theta * t_a255d
-        + pre.cos_theta * t_86e4a
-        + sin_phi_i * t_63638 * pre.sin_theta
-        + cos_phi_i * phi_d * pre.sin_theta * t_a255d
-        + theta_d * phi_d * pre.sin_theta * sin_phi_i_sq
-        - theta_d * t_56045 * pre.sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * pre.sin_theta
-        - cos_phi_i * sin_phi_i * pre.sin_theta * theta_dd
-        - cos_phi_i * pre.theta_d_sq * sin_phi_i * pre.cos_theta;
-    let t_6701a = cos_phi_i * t_63638
-        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
-        + sin_phi_i_sq * theta_dd
-        - sin_phi_i * phi_d * t_a255d;
-    let t_6db5f = 2.0
-            * t_bb116
-            * (t_204fb * pre.cos_theta
+    let t_d7075 = pre.sin_theta * sin_phi_bi * t_e4b3e;
+    let t_f9745 = pre.cos_theta * sin_phi_bi * t_e4b3e;
+    let t_2f95b = sin_phi_bi_sq + t_9e325;
+    let t_377d0 = t_1e988 + t_78f67 + t_f9745;
+    let t_4983b = t_f021f.powi(2)
+        + pre.LCR_sq
+        - w_E_1_sq
+        - w_E_2.powi(2)
+        - w_E_3.powi(2);
+    let t_4f3dd = 2.0
+            * t_f021f
+            * (t_4818e * pre.cos_theta
                 - w_E_3 * pre.sin_theta
                 - pre.cos_theta * w_E_2
-                - t_22894 * pre.sin_theta)
-        - 2.0 * t_204fb * w_E_3
-        - 2.0 * t_22894 * w_E_2;
-    let t_842a1 = sin_phi_i * t_63638 * pre.cos_theta
-        + cos_phi_i * pre.theta_d_sq * sin_phi_i * pre.sin_theta
-        + theta_d * phi_d * pre.cos_theta * sin_phi_i_sq
-        + cos_phi_i * phi_d * pre.cos_theta * t_a255d
-        - theta_d * t_56045 * pre.cos_theta
-        - cos_phi_i * sin_phi_i * pre.cos_theta * theta_dd
-        - t_86e4a * pre.sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * pre.cos_theta
-        - theta_d * sin_phi_i * pre.sin_theta * t_a255d;
-    let t_8b244 = pre.LCR_sq
-        + t_bb116.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1_sq;
+                - t_0315b * pre.sin_theta)
+        - 2.0 * t_4818e * w_E_3
+        - 2.0 * t_2f17c * w_E_1
+        - 2.0 * t_0315b * w_E_2;
+    let t_5a72e = t_151c2 + t_7abb2 + t_d7075;
+    let t_5f68a = sin_phi_bi_sq * theta_dd
+        + t_58209 * cos_phi_bi
+        + 2.0 * theta_d * pre.t_34a92 * cos_phi_bi * sin_phi_bi
+        - pre.t_34a92 * t_39ba4 * sin_phi_bi;
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
@@ -274,46 +288,64 @@ pub fn generalized_i(
             (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
         }
     };
+    let t_b6cce = 2.0 * t_5faad * t_f021f
+        - 2.0 * t_32537 * w_E_3
+        - 2.0 * t_796d0 * w_E_1
+        - 2.0 * w_E_2 * t_e8005;
+    let t_bb3e1 = t_58209 * pre.sin_theta * sin_phi_bi
+        + theta_d * t_39ba4 * pre.cos_theta * sin_phi_bi
+        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.sin_theta
+        + pre.cos_theta * t_eb6aa
+        + pre.t_34a92 * t_39ba4 * pre.sin_theta * cos_phi_bi
+        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi * sin_phi_bi
+        - theta_d * t_7921a * pre.sin_theta
+        - pre.sin_theta * cos_phi_bi * sin_phi_bi * theta_dd
+        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.sin_theta;
+    let t_cfb99 = t_58209 * pre.cos_theta * sin_phi_bi
+        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.cos_theta
+        + pre.theta_d_sq * pre.sin_theta * cos_phi_bi * sin_phi_bi
+        + pre.t_34a92 * t_39ba4 * pre.cos_theta * cos_phi_bi
+        - pre.sin_theta * t_eb6aa
+        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.cos_theta
+        - pre.cos_theta * cos_phi_bi * sin_phi_bi * theta_dd
+        - theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi
+        - theta_d * pre.cos_theta * t_7921a;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_f941e = 2.0 * t_bb116 * t_c7cad
-        - 2.0 * w_E_2 * t_d979c
-        - 2.0 * t_40f00 * w_E_3
-        - 2.0 * w_E_1 * t_a6128;
-    let inv_sqrt_t_8b244 = 1.0 / t_8b244.sqrt();
-    let t_50825 = 2.0 * t_bb116 * t_be5e3
-        + 2.0 * t_c7cad.powi(2)
-        - 2.0 * t_40f00.powi(2)
-        - 2.0 * t_a6128_sq
-        - 2.0 * w_E_1 * t_5d45b
-        - 2.0 * t_5061a * w_E_2
-        - 2.0 * t_d979c.powi(2)
-        - 2.0 * w_E_3 * t_90ae1;
+    let t_29d69 = 2.0 * t_5faad.powi(2)
+        + 2.0 * t_2d8b0 * t_f021f
+        - 2.0 * t_e72ad * w_E_1
+        - 2.0 * t_32537.powi(2)
+        - 2.0 * t_26672 * w_E_2
+        - 2.0 * t_e8005.powi(2)
+        - 2.0 * t_796d0_sq
+        - 2.0 * w_E_3 * t_bcbd4;
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
+    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
     let t_08e7a = t_6cf15 + p.p_vap + pre.minus_p_case;
+    let t_0ea6b = pre.cos_theta * t_bb3e1 - pre.sin_theta * t_cfb99;
     let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
-    let t_2c267 = 0.5
-        * inv_sqrt_t_8b244
-        * (2.0 * (pre.cos_theta * t_82ca1 - t_8b1f3 * pre.sin_theta) * t_bb116
-            - 2.0 * w_E_1 * t_f48c3
-            - 2.0 * w_E_2 * t_8b1f3
-            - 2.0 * w_E_3 * t_82ca1);
+    let t_21597 = t_5f68a * cos_phi_bi
+        + pre.cos_theta * t_cfb99 * sin_phi_bi
+        + pre.sin_theta * t_bb3e1 * sin_phi_bi;
+    let t_3f519 = pre.cos_theta * cos_phi_bi * t_cfb99
+        + pre.sin_theta * cos_phi_bi * t_bb3e1
+        - t_5f68a * sin_phi_bi;
     let t_6a1c0 = 0.5
             * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
                 - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
                 - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
             * inv_sqrt_t_b2ff6
         - sin_phi_i * p.R * pre.sin_theta;
+    let t_827b7 = 0.5
+        * inv_sqrt_t_4983b
+        * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * t_f021f
+            - 2.0 * w_E_3 * t_d45b7
+            - 2.0 * t_17d3c * w_E_1
+            - 2.0 * t_20743 * w_E_2);
     let p_ = t_6cf15 + p.p_vap;
     let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
-    let t_b55c4 = sin_phi_i * t_66a34 * pre.sin_theta
-        + cos_phi_i * t_6701a
-        + sin_phi_i * pre.cos_theta * t_842a1;
-    let t_c2fa7 = t_66a34 * pre.cos_theta - t_842a1 * pre.sin_theta;
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
-    let t_e37ed = cos_phi_i * t_66a34 * pre.sin_theta
-        + cos_phi_i * pre.cos_theta * t_842a1
-        - sin_phi_i * t_6701a;
     let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
         + pre.t_75c8b
         + pre.t_c183b
@@ -323,905 +355,1002 @@ pub fn generalized_i(
         - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
         - sin_phi_i * p.R * phi_dd * pre.sin_theta
         - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta;
-    let s_E = if pre.t_b58f3 > 0.0 {
-        w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
-    } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
-    };
     let P_port = if A_port > 0.0 {
-        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
+        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
         p_
     };
-    let t_02db1 = if pre.t_b58f3 > 0.0 {
-        t_2c267 + t_8b1f3 * pre.sin_theta - pre.cos_theta * t_82ca1
+    let s_E = if pre.t_906eb > 0.0 {
+        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
+    let t_040c6 = pre.cos_theta * w_E_2 * theta_dd
+        + pre.theta_d_sq * w_E_3 * pre.cos_theta
+        + w_E_3 * pre.sin_theta * theta_dd
+        + 2.0 * theta_d * t_32537 * pre.sin_theta
+        + t_26672 * pre.sin_theta
+        + 2.0 * theta_d * pre.cos_theta * t_e8005
+        + 0.5 * t_29d69 * inv_sqrt_t_4983b
+        - pre.theta_d_sq * pre.sin_theta * w_E_2
+        - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+        - pre.cos_theta * t_bcbd4;
+    let t_18177 = if pre.t_906eb > 0.0 {
+        0.5 * t_4f3dd * inv_sqrt_t_4983b
+            + pre.cos_theta * w_E_2
+            + w_E_3 * pre.sin_theta
+            + t_0315b * pre.sin_theta
+            - t_4818e * pre.cos_theta
+    } else {
+        pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
+    };
+    let t_23ae9 = P_port + pre.minus_p_case;
+    let t_35016 = if pre.t_906eb > 0.0 {
+        t_20743 * pre.sin_theta + t_827b7 - pre.cos_theta * t_d45b7
     } else {
         t_6a1c0
     };
-    let t_28919 = -(pre.theta_d_sq * pre.cos_theta * s_E);
-    let t_3020d = own.Ip11 * t_e37ed
-        + t_56045 * t_a255d * own.Ip11
-        - t_56045 * t_a255d * own.Ip33;
-    let t_46856 = -(s_E * pre.sin_theta * theta_dd);
-    let t_49984 = if pre.t_b58f3 > 0.0 {
-        0.5 * inv_sqrt_t_8b244 * t_f941e
-            + pre.sin_theta * t_d979c
-            + theta_d * w_E_3 * pre.sin_theta
+    let t_3f4f3 = if pre.t_906eb > 0.0 {
+        theta_d * w_E_3 * pre.sin_theta
+            + 0.5 * inv_sqrt_t_4983b * t_b6cce
+            + pre.sin_theta * t_e8005
             + theta_d * pre.cos_theta * w_E_2
-            - t_40f00 * pre.cos_theta
+            - t_32537 * pre.cos_theta
     } else {
         pre.t_3ae9a
             + theta_d * cos_phi_i * p.R * pre.cos_theta
             + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
             - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
-    let t_4a093 = pre.minus_p_case + P_port;
-    let t_4c03e = -(pre.cos_theta * s_E * theta_dd);
-    let t_5a81c = if pre.t_b58f3 > 0.0 {
-        t_22894 * pre.sin_theta
-            + 0.5 * inv_sqrt_t_8b244 * t_6db5f
-            + pre.cos_theta * w_E_2
-            + w_E_3 * pre.sin_theta
-            - t_204fb * pre.cos_theta
-    } else {
-        pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
-    };
-    let t_61c10 = pre.cos_theta * s_E;
-    let t_75186 = -(s_E * pre.sin_theta);
-    let t_8762b = pre.theta_d_sq * s_E * pre.sin_theta;
-    let t_b70fa = t_b55c4 * own.Ip11
-        + theta_d * sin_phi_i * t_56045 * own.Ip11
-        - theta_d * sin_phi_i * t_56045 * own.Ip33;
-    let t_baf41 = -(pre.cos_theta * s_E);
-    let t_fcf02 = 0.5 * inv_sqrt_t_8b244 * t_50825
-        + pre.cos_theta * w_E_2 * theta_dd
-        + 2.0 * theta_d * t_40f00 * pre.sin_theta
-        + pre.theta_d_sq * w_E_3 * pre.cos_theta
-        + t_5061a * pre.sin_theta
-        + w_E_3 * pre.sin_theta * theta_dd
-        + 2.0 * theta_d * pre.cos_theta * t_d979c
-        - pre.theta_d_sq * w_E_2 * pre.sin_theta
-        - 0.25 * t_f941e.powi(2) / (t_8b244 * t_8b244.sqrt())
-        - pre.cos_theta * t_90ae1;
+    let t_4a45b = -(pre.cos_theta * s_E * theta_dd);
+    let t_525cd = theta_d * t_7921a * own.Ip11 * sin_phi_bi
+        + t_21597 * own.Ip11
+        - theta_d * t_7921a * own.Ip33 * sin_phi_bi;
+    let t_5edac = -(pre.theta_d_sq * pre.cos_theta * s_E);
+    let t_8e9ca = pre.theta_d_sq * pre.sin_theta * s_E;
+    let t_b7267 = -(pre.cos_theta * s_E);
+    let t_bb589 = -(pre.sin_theta * s_E);
+    let t_d10e5 = t_3f519 * own.Ip11
+        + t_39ba4 * t_7921a * own.Ip11
+        - t_39ba4 * t_7921a * own.Ip33;
+    let t_ef027 = pre.cos_theta * s_E;
+    let t_fb0df = -(pre.sin_theta * s_E * theta_dd);
+    let t_02439 = pre.t_1a4ff
+        + pre.t_456da
+        + pre.t_60f7c
+        + t_6495a
+        + t_a93fe
+        + pre.e_barrel_3
+        + t_ef027;
+    let t_340ea = -(t_18177 * pre.sin_theta);
+    let t_43a7c = t_18177 * pre.cos_theta;
+    let t_480f0 = if pre.t_906eb > 0.0 { t_040c6 } else { t_739f6 };
+    let t_74a32 = t_35016 * pre.cos_theta;
+    let t_7622c = p.p_case - P_port;
+    let t_83a46 = -(t_35016 * pre.sin_theta);
+    let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
+    let t_a1565 = -(2.0 * theta_d * t_3f4f3 * pre.sin_theta);
+    let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027;
+    let t_cf5cc = -(2.0 * theta_d * t_3f4f3 * pre.cos_theta);
     let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
-    let t_47493 = t_02db1 * pre.cos_theta;
-    let t_4fc49 = -(t_02db1 * pre.sin_theta);
-    let t_5267f = p.p_case - P_port;
-    let t_59e24 = -(t_5a81c * pre.sin_theta);
-    let t_5d310 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_7ecf0 + pre.t_c999f + pre.rI_2;
-    let t_8db9a = -(2.0 * theta_d * t_49984 * pre.sin_theta);
-    let t_935be = t_5a81c * pre.cos_theta;
-    let rE_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + t_61c10 + p.Lis + t_882ec;
-    let t_a5ad2 = -(2.0 * theta_d * t_49984 * pre.cos_theta);
-    let t_a8875 = if pre.t_b58f3 > 0.0 { t_fcf02 } else { t_739f6 };
+    let t_fea83 = pre.t_03c3c
+        + pre.e_barrel_2
+        + pre.t_438eb
+        + t_58694
+        + t_9dcc0
+        + pre.rI_2
+        + t_bb589;
     let rE_3_sq = rE_3.powi(2);
-    let t_18f95 = -(pre.sin_theta * t_a8875);
-    let t_3c04b = t_4fc49 + t_de786 + pre.t_fa4d0;
-    let t_5a940 = t_47493 + pre.t_9a248 + t_ab9ff;
-    let t_68fd2 = t_59e24 + pre.t_761dc + t_875f7 + pre.t_9f9b9 + t_b20ab + t_baf41;
-    let t_8839f = t_10d79
+    let t_3c038 = -(t_480f0 * pre.sin_theta);
+    let t_4097c = t_43a7c + t_58694 + pre.t_9438f + pre.rI_2 + t_bb589 + t_be3d9;
+    let t_45222 = pre.t_3752e + t_74a32 + t_96b8b;
+    let t_4769d = pre.t_19089
+        + t_340ea
+        + pre.t_36533
+        + t_54cb7
+        + t_90af1
+        + t_b20ab
+        + t_b7267;
+    let t_4b05f = t_10d79
+        + pre.t_269b7
         + pre.t_3c8eb
-        + t_b1e62
-        + pre.t_bc2f0
-        + t_d2a91
-        + pre.t_fda9e
-        - theta_d * pre.cos_theta * s_E
-        - t_49984 * pre.sin_theta;
-    let t_9dae4 = t_17061 + t_4fc49 + pre.t_84dc6 + t_de786 + pre.t_fa4d0;
-    let t_b3b41 = t_59e24 + pre.t_761dc + t_875f7 + pre.t_9f9b9 + t_baf41;
-    let t_bc8c4 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_935be + t_9dcc0 + pre.rI_2;
-    let t_e640d = pre.e_barrel_2 + t_5e0fe + t_75186 + t_935be + pre.rI_2;
-    let t_ee294 = t_067ee
-        + t_49984 * pre.cos_theta
-        + pre.t_25b08
-        + pre.t_39c92
-        + t_afb70
-        - theta_d * s_E * pre.sin_theta;
-    let t_fa082 = pre.cos_theta * t_a8875;
-    let V = p.Vfixed + pre.t_60343 + own.V_dead + z * p.Ac;
-    let t_7a6f1 = pre.t_6d8a5
-        + pre.sin_theta
-            * (pre.t_0b61e
-                + pre.t_0c759
-                + pre.t_1a4ff
-                + pre.e_barrel_3
-                + t_61c10
-                + pre.cos_theta * own.rWP
-                + t_882ec)
-        + pre.cos_theta
-            * (pre.e_barrel_2
-                + pre.t_438eb
-                + t_5e0fe
-                + t_75186
-                + pre.t_9a937
-                + t_9dcc0
-                + pre.rI_2)
-        + t_9fb65
-        + pre.t_a90c1;
-    let t_97cc8 = t_068af
-        + t_28919
-        + t_30fc2
-        + t_423ff
-        + t_46856
-        + pre.t_516af
-        + t_6c567
-        + t_7f64d
-        + pre.t_89882
-        + t_8db9a
-        + pre.t_b8851
-        + t_fa082
+        + t_6924d
+        + t_9abe8
+        + pre.t_a7a95
+        - t_3f4f3 * pre.sin_theta
+        - theta_d * pre.cos_theta * s_E;
+    let t_5d6f8 = t_43a7c
+        + t_58694
+        + pre.t_9438f
+        + t_9dcc0
+        + pre.rI_2
+        + t_bb589
+        + t_be3d9;
+    let t_62f2f = t_480f0 * pre.cos_theta;
+    let t_728e6 = -(t_525cd * pre.sin_theta * sin_phi_bi)
+        - pre.sin_theta * cos_phi_bi * t_d10e5
+        - t_0ea6b * pre.cos_theta * own.Ip33;
+    let t_84c2a = t_17061 + t_83a46 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
+    let t_9bbab = t_83a46 + pre.t_baa6d + t_dc8c1;
+    let t_c4a76 = t_0ea6b * pre.sin_theta * own.Ip33
+        - pre.cos_theta * cos_phi_bi * t_d10e5
+        - t_525cd * pre.cos_theta * sin_phi_bi;
+    let t_cf1d0 = t_3e707
+        + t_619ca
+        + pre.t_aba6c
+        + t_3f4f3 * pre.cos_theta
+        + pre.t_f670a
+        - theta_d * pre.sin_theta * s_E;
+    let t_e0cd2 = pre.t_19089 + t_340ea + pre.t_36533 + t_54cb7 + t_90af1 + t_b7267;
+    let t_793e0 = t_148d8
+        + pre.t_1f474
+        + t_34bac
+        + t_3c038
+        + t_4a45b
+        + pre.t_5f9e5
+        + pre.t_64963
+        + t_8e8af
+        + t_8e9ca
+        + pre.t_96d0b
+        + t_a2066
+        + t_bef76
+        + t_c9f9e
+        + t_cf5cc
+        + t_f252b;
+    let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
+    let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
+    let t_ddc4b = t_103d5
+        + t_1daaf
+        + pre.t_2af67
+        + t_43655
+        + t_4ca9e
+        + t_5edac
+        + t_62f2f
+        + pre.t_6c72d
+        + pre.t_89106
+        + t_a1565
+        + t_cea7c
+        + t_fb0df
         - pre.theta_d_sq * pre.cos_theta * own.rWP
         - pre.sin_theta * own.rWP * theta_dd;
-    let t_ee294_sq = t_ee294.powi(2);
-    let t_c1ee5 = pre.t_04d43
-        + t_18f95
-        + t_23c36
-        + t_4c03e
-        + pre.t_59925
-        + pre.t_64963
-        + t_8762b
-        + t_8f273
-        + t_906ec
-        + t_912ac
-        + t_a0d60
-        + t_a5ad2
-        + t_c9f9e
-        + t_f252b
-        + pre.t_f62db;
-    let t_d907c = t_068af
-        + t_28919
-        + t_30fc2
-        + t_423ff
-        + t_46856
-        + pre.t_516af
-        + t_6c567
-        + t_7f64d
-        + pre.t_89882
-        + t_8db9a
-        + pre.t_b8851
-        + t_fa082;
-    let t_f4f0c = rE_3_sq + t_5d310.powi(2) + w_E_1_sq;
-    let t_14cb3 = 2.0 * rE_3 * t_ee294
-        + 2.0 * t_5d310 * t_8839f
-        + 2.0 * w_E_1 * t_a6128;
-    let t_28884 = -(w[2]
-        * (pre.t_04d43
-            + t_18f95
-            + t_23c36
-            + t_4c03e
-            + pre.t_59925
-            + pre.theta_d_sq * pre.sin_theta * own.rWP
-            + t_8762b
-            + t_8f273
-            + t_906ec
-            + t_912ac
-            + t_a0d60
-            + t_a5ad2
-            + pre.t_f62db
-            - pre.cos_theta * own.rWP * theta_dd)
-        * own.Mp);
-    let inv_t_f4f0c = 1.0 / t_f4f0c;
-    let t_4c409 = 2.0 * rE_3 * t_e640d + 2.0 * t_5d310 * t_b3b41;
-    let t_4cb2c = 2.0 * t_5a940 * rE_3
-        + 2.0 * w_E_1 * t_f48c3
-        + 2.0 * t_5d310 * t_9dae4;
-    let Q_D = pre.t_45daf
-        * (if p.p_lam > 0.0 {
-            t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
-        } else {
-            t_1f790.abs().sqrt() * crate::sign(t_1f790)
-        })
-        * p.Cd
-        * uf[1];
-    let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
-    let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
-    let t_c1dc4 = 1.0 / t_f4f0c.powi(3);
+    let t_cf1d0_sq = t_cf1d0.powi(2);
+    let t_f07e9 = t_103d5
+        + t_1daaf
+        + pre.t_2af67
+        + t_43655
+        + t_4ca9e
+        + t_5edac
+        + t_62f2f
+        + pre.t_6c72d
+        + pre.t_89106
+        + t_a1565
+        + t_cea7c
+        + t_fb0df;
     let Q_S = (if p.p_lam > 0.0 {
             t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
         } else {
             t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
         })
         * pre.t_45daf
-        * p.Cd
-        * uf[0];
-    let t_f4168 = -(w[0]
-        * (t_08e7a
-                * p.Ac
-                * (pre.t_0c759 + pre.e_barrel_3 + t_61c10 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
-                * pre.sin_theta
-            + t_08e7a
+        * uf[0]
+        * p.Cd;
+    let inv_t_92daf_sq = 1.0 / t_92daf.powi(2);
+    let t_2117b = -(w[2]
+        * (t_148d8
+            + pre.t_1f474
+            + t_34bac
+            + t_3c038
+            + t_4a45b
+            + pre.t_5f9e5
+            + pre.theta_d_sq * pre.sin_theta * own.rWP
+            + t_8e8af
+            + t_8e9ca
+            + pre.t_96d0b
+            + t_a2066
+            + t_bef76
+            + t_cf5cc
+            - pre.cos_theta * own.rWP * theta_dd)
+        * own.Mp);
+    let inv_t_92daf = 1.0 / t_92daf;
+    let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
+    let t_45bdf = 1.0 / t_92daf.powi(3);
+    let t_57867 = 2.0 * t_90b05 * t_e0cd2
+        + 2.0 * t_2f17c * w_E_1
+        + 2.0 * t_4097c * rE_3;
+    let Q_D = uf[1]
+        * pre.t_45daf
+        * (if p.p_lam > 0.0 {
+            t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
+        } else {
+            t_1f790.abs().sqrt() * crate::sign(t_1f790)
+        })
+        * p.Cd;
+    let t_6e171 = 2.0 * t_4b05f * t_90b05
+        + 2.0 * t_796d0 * w_E_1
+        + 2.0 * rE_3 * t_cf1d0;
+    let t_74f9a = 2.0 * t_45222 * rE_3
+        + 2.0 * t_84c2a * t_90b05
+        + 2.0 * t_17d3c * w_E_1;
+    let t_ae1f2 = -((t_08e7a
                 * p.Ac
                 * pre.cos_theta
-                * (pre.e_barrel_2 + pre.t_46dc1 + pre.t_68dc4 + t_75186 + pre.t_9d879 + pre.rI_2)));
-    let t_0ce15 = own.rCR * inv_sqrt_t_f4f0c * t_e640d;
-    let t_1f5c9 = own.rCR * inv_sqrt_t_f4f0c * t_9dae4;
-    let t_2c9cf = V * w[7] * p.g * p.rho
-        - V
-            * p.rho
-            * w[5]
-            * (pre.t_1b855
-                + t_23c36
+                * (pre.e_barrel_2 + pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_bb589)
+            + t_08e7a
+                * p.Ac
+                * pre.sin_theta
+                * (pre.t_60f7c + pre.e_barrel_3 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa + t_ef027))
+        * w[0]
+        * t_2f95b);
+    let t_01443 = 2.0 * rE_3 * t_f07e9
+        + 2.0 * t_796d0_sq
+        + 2.0 * t_4b05f.powi(2)
+        + 2.0 * t_793e0 * t_90b05
+        + 2.0 * t_cf1d0_sq
+        + 2.0 * t_e72ad * w_E_1;
+    let t_0bf8a = (t_1e988 + pre.t_22b9d + pre.t_2e831 + t_78f67 + pre.t_ba84b + t_f9745) * lf[34]
+        + lf[32]
+            * (t_61c14 * pre.t_b681d
+                + pre.t_438eb
+                + t_43a7c
+                + t_58694
+                + pre.t_83803
+                + pre.t_9438f
+                + t_9dcc0
+                + pre.rI_2
+                + t_bb589
+                + t_be3d9
+                - pre.t_6614c * t_fea83)
+        + lf[31]
+            * (pre.t_19089
+                + t_340ea
+                + pre.t_36533
+                + t_54cb7
+                + pre.t_88c5a
+                + t_90af1
+                + pre.t_a65b1
+                + t_b20ab
+                + t_b7267
+                + t_02439 * pre.t_6614c
+                - t_61c14 * pre.t_88450)
+        + lf[30]
+            * (pre.t_222cf
+                + pre.t_9e130
+                + t_b4c6f
+                + pre.t_88450 * t_fea83
+                - t_02439 * pre.t_b681d)
+        + lf[33] * (pre.t_0057d + sin_phi_bi_sq + pre.t_85465 + t_9e325)
+        + lf[35] * (t_151c2 + pre.t_27e3c + pre.t_4bf8b + t_7abb2 + t_d7075 + pre.t_e0ffb);
+    let t_23572 = inv_sqrt_t_92daf / t_92daf.powi(2);
+    let t_3290b = t_2f17c * inv_sqrt_t_92daf * own.rCR;
+    let t_5b14a = lf[30]
+            * (pre.t_412e2
+                + pre.t_51e42
+                + t_5861a
+                + t_02439 * pre.t_08f12 * pre.sin_theta
+                + pre.t_08f12 * pre.cos_theta * t_fea83)
+        + lf[32]
+            * (pre.t_3752e
+                + t_74a32
+                + t_96b8b
+                + pre.t_9f6b4
+                - pre.t_08f12 * t_61c14 * pre.sin_theta)
+        + lf[31]
+            * (t_83a46
+                + pre.t_afae0
+                + pre.t_baa6d
+                + t_dc8c1
+                - pre.t_08f12 * t_61c14 * pre.cos_theta);
+    let t_7e7a5 = inv_sqrt_t_92daf * t_45222 * own.rCR;
+    let t_6e171_sq = t_6e171.powi(2);
+    let t_98661 = inv_sqrt_t_92daf * own.rCR * t_84c2a;
+    let t_9f9fd = inv_sqrt_t_92daf / t_92daf;
+    let t_b4f1f = t_17d3c * inv_sqrt_t_92daf * own.rCR;
+    let Q_port = Q_S + Q_D;
+    let t_ba11a = w[7] * p.g * V * p.rho
+        - (t_148d8
+                + pre.t_1b855
+                + t_34bac
                 + pre.t_61c5e
                 + pre.t_8b067
-                + t_8f273
-                + t_906ec
-                + t_912ac
-                + t_a0d60
-                + pre.t_c8dbd);
-    let Q_port = Q_D + Q_S;
-    let t_4d6d4 = t_28884 + w[7] * p.g * own.Mp;
-    let t_51325 = 2.0 * w_E_1 * t_5d45b
-        + 2.0 * t_5d310 * t_c1ee5
-        + 2.0 * t_a6128_sq
-        + 2.0 * t_ee294_sq
-        + 2.0 * t_8839f.powi(2)
-        + 2.0 * rE_3 * t_d907c;
-    let t_14cb3_sq = t_14cb3.powi(2);
-    let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
-    let t_80944 = inv_sqrt_t_f4f0c / t_f4f0c.powi(2);
-    let t_8f343 = (t_47493 + pre.t_67500 + pre.t_9a248 + t_ab9ff - t_6726c * pre.sin_theta) * lf[32]
-        + lf[31] * (t_4fc49 + pre.t_7e8ef + t_de786 + pre.t_fa4d0 - t_6726c * pre.cos_theta)
-        + t_7a6f1 * lf[30];
-    let t_977c5 = own.rCR * inv_sqrt_t_f4f0c * t_b3b41;
-    let t_c2dd5 = own.rCR * inv_sqrt_t_f4f0c * t_f48c3;
-    let t_c5926 = t_5a940 * own.rCR * inv_sqrt_t_f4f0c;
-    let Q_port_sq = Q_port.powi(2);
-    let t_32f74 = t_17061
-        + pre.t_84dc6
+                + t_8e8af
+                + t_a2066
+                + t_bef76
+                + pre.t_c8dbd)
+            * V
+            * p.rho
+            * w[5];
+    let t_ca97a = inv_sqrt_t_92daf * own.rCR * t_e0cd2;
+    let t_effde = t_2117b + w[7] * p.g * own.Mp;
+    let t_f3218 = inv_sqrt_t_92daf * t_4097c * own.rCR;
+    let t_2cc62 = t_17061
         + port_1
         + pre.e_barrel_1
-        - w_E_1 * own.rCR * inv_sqrt_t_f4f0c;
-    let t_567de = -(0.5 * t_4c409 * own.rCR * t_7f866 * rE_3);
-    let t_5c809 = 0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq + pre.t_69faa;
-    let t_7d92b = pre.t_0c759
-        + pre.e_barrel_3
-        + p.Ry
-        + t_61c10
-        + p.Lis
-        + t_882ec
-        - own.rCR * inv_sqrt_t_f4f0c * rE_3;
-    let t_9cec0 = pre.e_barrel_2
-        + t_5e0fe
-        + t_75186
+        + pre.t_84dc6
+        - inv_sqrt_t_92daf * own.rCR * w_E_1;
+    let t_2d4a0 = pre.e_barrel_2
+        + t_58694
         + t_7ecf0
-        + pre.t_c999f
         + pre.rI_2
-        - t_5d310 * own.rCR * inv_sqrt_t_f4f0c;
-    let t_bfc73 = -(0.5 * t_4c409 * t_5d310 * own.rCR * t_7f866);
-    let t_dd969 = -(0.5 * w_E_1 * t_4c409 * own.rCR * t_7f866);
-    let t_def4d = w_E_1 * sin_phi_i * inv_sqrt_t_f4f0c - cos_phi_i * t_5d310 * inv_sqrt_t_f4f0c;
-    let t_f6ec8 = -(0.5 * w_E_1 * t_4cb2c * own.rCR * t_7f866);
-    let t_fa856 = -(0.5 * t_4cb2c * own.rCR * t_7f866 * rE_3);
-    let t_fb9b9 = -(0.5 * t_4cb2c * t_5d310 * own.rCR * t_7f866);
-    let t_07ef0 = inv_sqrt_t_f4f0c * t_ee294 - 0.5 * t_14cb3 * t_7f866 * rE_3;
-    let t_1fa30 = 0.75 * t_14cb3_sq * own.rCR * t_80944 * rE_3
-        + own.rCR * inv_sqrt_t_f4f0c * t_d907c
-        - 0.5 * t_51325 * own.rCR * t_7f866 * rE_3
-        - t_14cb3 * own.rCR * t_7f866 * t_ee294;
-    let t_404d2 = 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_8839f
-        + 2.0 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_a6128
-        + sin_phi_i * phi_dd * t_5d310 * inv_sqrt_t_f4f0c
-        + t_14cb3 * cos_phi_i * t_7f866 * t_8839f
-        + w_E_1 * cos_phi_i * phi_dd * inv_sqrt_t_f4f0c
-        + 0.75 * w_E_1 * sin_phi_i * t_14cb3_sq * t_80944
-        + sin_phi_i * t_5d45b * inv_sqrt_t_f4f0c
-        + 0.5 * cos_phi_i * t_51325 * t_5d310 * t_7f866
-        + cos_phi_i * pre.phi_d_sq * t_5d310 * inv_sqrt_t_f4f0c
-        - 0.75 * cos_phi_i * t_14cb3_sq * t_5d310 * t_80944
-        - t_14cb3 * sin_phi_i * t_7f866 * t_a6128
-        - w_E_1 * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_f4f0c
-        - t_14cb3 * sin_phi_i * phi_d * t_5d310 * t_7f866
-        - cos_phi_i * inv_sqrt_t_f4f0c * t_c1ee5
-        - 0.5 * w_E_1 * sin_phi_i * t_51325 * t_7f866
-        - w_E_1 * t_14cb3 * cos_phi_i * phi_d * t_7f866;
-    let t_82901 = pre.t_35f1c
-        + sin_phi_i * p.R * phi_dd
-        + cos_phi_i * pre.phi_d_sq * p.R
-        + own.rCR * inv_sqrt_t_f4f0c * t_c1ee5
-        + 0.75 * t_14cb3_sq * t_5d310 * own.rCR * t_80944
-        - 0.5 * t_51325 * t_5d310 * own.rCR * t_7f866
-        - t_14cb3 * own.rCR * t_7f866 * t_8839f;
-    let t_c3255 = inv_sqrt_t_f4f0c * t_8839f - 0.5 * t_14cb3 * t_5d310 * t_7f866;
-    let t_c8bc0 = 0.75 * w_E_1 * t_14cb3_sq * own.rCR * t_80944
+        + t_bb589
+        + pre.t_c999f
+        - inv_sqrt_t_92daf * own.rCR * t_90b05;
+    let t_4833d = pre.t_69faa + 0.08333333333333333 * pre.inv_Ac_sq * V.powi(2);
+    let t_497b2 = sin_phi_i * inv_sqrt_t_92daf * w_E_1 - cos_phi_i * inv_sqrt_t_92daf * t_90b05;
+    let t_713ba = p.Ry
+        + pre.t_60f7c
+        + p.Lis
+        + t_a93fe
+        + pre.e_barrel_3
+        + t_ef027
+        - inv_sqrt_t_92daf * own.rCR * rE_3;
+    let t_7572f = -(0.5 * own.rCR * t_74f9a * t_90b05 * t_9f9fd);
+    let t_91e73 = -(0.5 * t_57867 * own.rCR * t_9f9fd * rE_3);
+    let t_baee9 = -(0.5 * t_57867 * own.rCR * t_9f9fd * w_E_1);
+    let Q_port_sq = Q_port.powi(2);
+    let t_ebbab = -(0.5 * own.rCR * t_74f9a * t_9f9fd * w_E_1);
+    let t_f2064 = -(0.5 * t_57867 * own.rCR * t_90b05 * t_9f9fd);
+    let t_f5df6 = -(0.5 * own.rCR * t_74f9a * t_9f9fd * rE_3);
+    let t_0492d = inv_sqrt_t_92daf * own.rCR * t_f07e9
+        + 0.75 * t_23572 * own.rCR * t_6e171_sq * rE_3
+        - t_6e171 * own.rCR * t_9f9fd * t_cf1d0
+        - 0.5 * t_01443 * own.rCR * t_9f9fd * rE_3;
+    let t_09441 = 0.75 * t_23572 * own.rCR * t_6e171_sq * w_E_1
+        + inv_sqrt_t_92daf * own.rCR * t_e72ad
         + cos_phi_i * p.R * phi_dd
         + pre.t_8e7bc
-        + t_5d45b * own.rCR * inv_sqrt_t_f4f0c
-        - t_14cb3 * own.rCR * t_7f866 * t_a6128
-        - 0.5 * w_E_1 * t_51325 * own.rCR * t_7f866
+        - t_6e171 * own.rCR * t_796d0 * t_9f9fd
+        - 0.5 * t_01443 * own.rCR * t_9f9fd * w_E_1
         - pre.phi_d_sq * sin_phi_i * p.R;
-    let t_cd1c0 = w_E_1 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c
-        + sin_phi_i * phi_d * t_5d310 * inv_sqrt_t_f4f0c
-        + 0.5 * t_14cb3 * cos_phi_i * t_5d310 * t_7f866
-        + sin_phi_i * inv_sqrt_t_f4f0c * t_a6128
-        - 0.5 * w_E_1 * t_14cb3 * sin_phi_i * t_7f866
-        - cos_phi_i * inv_sqrt_t_f4f0c * t_8839f;
-    let t_d5ee7 = w_E_1 * cos_phi_i * inv_sqrt_t_f4f0c
-        + 0.5 * cos_phi_i * t_4cb2c * t_5d310 * t_7f866
-        + sin_phi_i * inv_sqrt_t_f4f0c * t_f48c3
-        + sin_phi_i * t_5d310 * inv_sqrt_t_f4f0c
-        - cos_phi_i * inv_sqrt_t_f4f0c * t_9dae4
-        - 0.5 * w_E_1 * sin_phi_i * t_4cb2c * t_7f866;
-    let t_f0898 = inv_sqrt_t_f4f0c * t_a6128 - 0.5 * w_E_1 * t_14cb3 * t_7f866;
-    let t_f8e0f = 0.5 * cos_phi_i * t_4c409 * t_5d310 * t_7f866
-        - 0.5 * w_E_1 * sin_phi_i * t_4c409 * t_7f866
-        - cos_phi_i * inv_sqrt_t_f4f0c * t_b3b41;
-    let t_87d8e = t_def4d.powi(2) + rE_3_sq * inv_t_f4f0c;
-    let t_a40a3 = V * t_5c809 * p.rho * t_b55c4
-        + V * theta_d * sin_phi_i * t_56045 * t_5c809 * p.rho
-        - 0.5 * V * theta_d * sin_phi_i * t_56045 * p.rho * pre.rp_sq;
-    let t_eeda4 = V * t_56045 * t_5c809 * p.rho * t_a255d
-        + V * t_5c809 * p.rho * t_e37ed
-        - 0.5 * V * t_56045 * p.rho * t_a255d * pre.rp_sq;
-    let t_406fe = 2.0 * t_cd1c0 * t_def4d
-        + 2.0 * inv_t_f4f0c * rE_3 * t_ee294
-        - t_14cb3 * rE_3_sq * inv_t_f4f0c_sq;
-    let t_6fafc = 2.0 * inv_t_f4f0c * rE_3 * t_e640d
-        + 2.0 * t_def4d * t_f8e0f
-        - rE_3_sq * t_4c409 * inv_t_f4f0c_sq;
-    let t_9188d = w[7] * p.g * own.MCR - w[2] * t_82901 * own.MCR;
-    let t_ad415 = 2.0 * inv_t_f4f0c * t_5a940 * rE_3
-        + 2.0 * t_d5ee7 * t_def4d
-        - rE_3_sq * t_4cb2c * inv_t_f4f0c_sq;
-    let inv_sqrt_t_87d8e = 1.0 / t_87d8e.sqrt();
-    let t_1e8bf = cos_phi_i * rE_3_sq * inv_t_f4f0c * inv_sqrt_t_87d8e;
-    let t_290f0 = 2.0 * inv_t_f4f0c * rE_3 * t_d907c
-        + 2.0 * rE_3_sq * t_14cb3_sq * t_c1dc4
-        + 2.0 * inv_t_f4f0c * t_ee294_sq
-        + 2.0 * t_404d2 * t_def4d
-        + 2.0 * t_cd1c0.powi(2)
-        - 4.0 * t_14cb3 * rE_3 * inv_t_f4f0c_sq * t_ee294
-        - rE_3_sq * t_51325 * inv_t_f4f0c_sq;
-    let t_406fe_sq = t_406fe.powi(2);
-    let t_a50ba = inv_sqrt_t_87d8e / t_87d8e;
-    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e);
-    let t_b4cb1 = inv_sqrt_t_87d8e / t_87d8e.powi(2);
-    let t_2682e = t_1e8bf - t_5d310 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e;
-    let t_533b3 = -(sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e)
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_a2b13 = w_E_1 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
-        + rE_3_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e;
-    let t_0f093 = 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_e640d * inv_sqrt_t_87d8e
-        + 0.5 * t_4c409 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        + 0.5 * t_5d310 * t_6fafc * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
-        - cos_phi_i * rE_3_sq * t_4c409 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * rE_3_sq * inv_t_f4f0c * t_6fafc * t_a50ba
-        - t_5d310 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e * t_f8e0f
-        - inv_sqrt_t_f4f0c * t_b3b41 * t_def4d * inv_sqrt_t_87d8e;
-    let t_0fdf0 = 0.5 * w_E_1 * t_14cb3 * t_406fe * t_7f866 * t_a50ba * t_def4d
-        + 0.75 * rE_3_sq * sin_phi_i * t_406fe_sq * inv_t_f4f0c * t_b4cb1
-        + w_E_1 * t_404d2 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
-        + t_5d45b * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
-        + t_14cb3 * rE_3_sq * sin_phi_i * t_406fe * t_a50ba * inv_t_f4f0c_sq
-        + 0.75 * w_E_1 * t_14cb3_sq * t_80944 * t_def4d * inv_sqrt_t_87d8e
-        + 2.0 * rE_3_sq * sin_phi_i * t_14cb3_sq * t_c1dc4 * inv_sqrt_t_87d8e
-        + 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_d907c * inv_sqrt_t_87d8e
-        + cos_phi_i * rE_3_sq * inv_t_f4f0c * phi_dd * inv_sqrt_t_87d8e
-        + 0.75 * w_E_1 * t_406fe_sq * inv_sqrt_t_f4f0c * t_b4cb1 * t_def4d
-        + 2.0 * sin_phi_i * inv_t_f4f0c * t_ee294_sq * inv_sqrt_t_87d8e
-        + 2.0 * inv_sqrt_t_f4f0c * t_a6128 * t_cd1c0 * inv_sqrt_t_87d8e
-        + 4.0 * cos_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_ee294 * inv_sqrt_t_87d8e
-        - w_E_1 * t_14cb3 * t_7f866 * t_cd1c0 * inv_sqrt_t_87d8e
-        - t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_a6128 * t_def4d
-        - 0.5 * w_E_1 * t_51325 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_290f0 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
-        - 4.0 * t_14cb3 * sin_phi_i * rE_3 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
-        - rE_3_sq * sin_phi_i * t_51325 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 0.5 * rE_3_sq * t_290f0 * sin_phi_i * inv_t_f4f0c * t_a50ba
-        - 2.0 * t_14cb3 * cos_phi_i * rE_3_sq * phi_d * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - rE_3_sq * pre.phi_d_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e
-        - w_E_1 * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_cd1c0
-        - t_14cb3 * t_7f866 * t_a6128 * t_def4d * inv_sqrt_t_87d8e
-        - 2.0 * sin_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_ee294
-        - cos_phi_i * rE_3_sq * t_406fe * inv_t_f4f0c * phi_d * t_a50ba;
-    let t_114a8 = 0.5 * t_4cb2c * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        + 2.0 * cos_phi_i * inv_t_f4f0c * t_5a940 * rE_3 * inv_sqrt_t_87d8e
-        + 0.5 * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_ad415 * t_def4d
-        - cos_phi_i * rE_3_sq * t_4cb2c * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - inv_sqrt_t_f4f0c * t_9dae4 * t_def4d * inv_sqrt_t_87d8e
-        - rE_3_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e
-        - t_5d310 * inv_sqrt_t_f4f0c * t_d5ee7 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * rE_3_sq * inv_t_f4f0c * t_a50ba * t_ad415;
-    let t_1b571 = 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_26dcd = cos_phi_i * inv_sqrt_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
-        + 0.75 * cos_phi_i * t_406fe_sq * inv_sqrt_t_f4f0c * rE_3 * t_b4cb1
-        + 0.5 * t_14cb3 * cos_phi_i * t_406fe * t_7f866 * rE_3 * t_a50ba
-        + t_14cb3 * sin_phi_i * phi_d * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        + sin_phi_i * t_406fe * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        + 0.75 * cos_phi_i * t_14cb3_sq * t_80944 * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * t_51325 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * t_290f0 * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        - sin_phi_i * phi_dd * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - t_14cb3 * cos_phi_i * t_7f866 * t_ee294 * inv_sqrt_t_87d8e
-        - cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_ee294
-        - 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_35d38 = 0.5 * w_E_1 * cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba
-        + 0.5 * sin_phi_i * t_406fe * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba
-        + w_E_1 * t_14cb3 * cos_phi_i * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + t_14cb3 * sin_phi_i * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + w_E_1 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * inv_sqrt_t_87d8e
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_t_f4f0c * phi_d * t_5d310 * rE_3 * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_t_f4f0c * rE_3 * t_a6128 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_8839f * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_ee294 * inv_sqrt_t_87d8e;
-    let t_4fde6 = 0.5 * t_290f0 * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
-        + 0.75 * cos_phi_i * rE_3_sq * t_406fe_sq * inv_t_f4f0c * t_b4cb1
-        + t_406fe * inv_sqrt_t_f4f0c * t_8839f * t_a50ba * t_def4d
-        + 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_d907c * inv_sqrt_t_87d8e
-        + 0.5 * t_51325 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        + t_14cb3 * t_7f866 * t_8839f * t_def4d * inv_sqrt_t_87d8e
-        + t_406fe * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_cd1c0
-        + 2.0 * cos_phi_i * rE_3_sq * t_14cb3_sq * t_c1dc4 * inv_sqrt_t_87d8e
-        + 2.0 * cos_phi_i * inv_t_f4f0c * t_ee294_sq * inv_sqrt_t_87d8e
-        + t_14cb3 * t_5d310 * t_7f866 * t_cd1c0 * inv_sqrt_t_87d8e
-        + t_14cb3 * cos_phi_i * rE_3_sq * t_406fe * t_a50ba * inv_t_f4f0c_sq
-        + rE_3_sq * sin_phi_i * t_406fe * inv_t_f4f0c * phi_d * t_a50ba
-        + 2.0 * t_14cb3 * rE_3_sq * sin_phi_i * phi_d * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 0.75 * t_406fe_sq * t_5d310 * inv_sqrt_t_f4f0c * t_b4cb1 * t_def4d
-        - inv_sqrt_t_f4f0c * t_c1ee5 * t_def4d * inv_sqrt_t_87d8e
-        - 2.0 * cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_ee294
-        - 0.5 * t_14cb3 * t_406fe * t_5d310 * t_7f866 * t_a50ba * t_def4d
-        - 0.75 * t_14cb3_sq * t_5d310 * t_80944 * t_def4d * inv_sqrt_t_87d8e
-        - cos_phi_i * rE_3_sq * t_51325 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 4.0 * t_14cb3 * cos_phi_i * rE_3 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
-        - 4.0 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_ee294 * inv_sqrt_t_87d8e
-        - t_404d2 * t_5d310 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
-        - cos_phi_i * rE_3_sq * pre.phi_d_sq * inv_t_f4f0c * inv_sqrt_t_87d8e
-        - rE_3_sq * sin_phi_i * inv_t_f4f0c * phi_dd * inv_sqrt_t_87d8e
-        - 2.0 * inv_sqrt_t_f4f0c * t_8839f * t_cd1c0 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * rE_3_sq * t_290f0 * inv_t_f4f0c * t_a50ba;
-    let t_5216a = 2.0 * w_E_1 * t_14cb3 * cos_phi_i * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
-        + cos_phi_i * t_406fe * inv_t_f4f0c * phi_d * t_5d310 * rE_3 * t_a50ba
-        + pre.phi_d_sq * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e
-        + w_E_1 * cos_phi_i * t_406fe * inv_t_f4f0c * t_a50ba * t_ee294
-        + 0.5 * w_E_1 * cos_phi_i * t_290f0 * inv_t_f4f0c * rE_3 * t_a50ba
-        + cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_a6128
-        + w_E_1 * sin_phi_i * inv_t_f4f0c * phi_dd * rE_3 * inv_sqrt_t_87d8e
-        + 0.5 * t_290f0 * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba
-        + w_E_1 * cos_phi_i * pre.phi_d_sq * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        + sin_phi_i * t_406fe * inv_t_f4f0c * t_5d310 * t_a50ba * t_ee294
-        + 2.0 * t_14cb3 * cos_phi_i * rE_3 * t_a6128 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + sin_phi_i * t_51325 * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + 2.0 * w_E_1 * sin_phi_i * inv_t_f4f0c * phi_d * t_ee294 * inv_sqrt_t_87d8e
-        + 2.0 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_a6128 * inv_sqrt_t_87d8e
-        + 2.0 * t_14cb3 * cos_phi_i * phi_d * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + sin_phi_i * t_406fe * inv_t_f4f0c * t_8839f * rE_3 * t_a50ba
-        + 2.0 * t_14cb3 * sin_phi_i * t_8839f * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + w_E_1 * cos_phi_i * t_51325 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + 2.0 * t_14cb3 * sin_phi_i * t_5d310 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
-        - 0.75 * sin_phi_i * t_406fe_sq * inv_t_f4f0c * t_5d310 * rE_3 * t_b4cb1
-        - t_14cb3 * sin_phi_i * t_406fe * t_5d310 * rE_3 * t_a50ba * inv_t_f4f0c_sq
-        - 2.0 * cos_phi_i * inv_t_f4f0c * t_a6128 * t_ee294 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_d907c * inv_sqrt_t_87d8e
-        - 2.0 * cos_phi_i * inv_t_f4f0c * phi_d * t_5d310 * t_ee294 * inv_sqrt_t_87d8e
-        - 2.0 * cos_phi_i * inv_t_f4f0c * phi_d * t_8839f * rE_3 * inv_sqrt_t_87d8e
-        - 2.0 * sin_phi_i * t_14cb3_sq * t_5d310 * rE_3 * t_c1dc4 * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_t_f4f0c * phi_dd * t_5d310 * rE_3 * inv_sqrt_t_87d8e
-        - 2.0 * w_E_1 * cos_phi_i * t_14cb3_sq * rE_3 * t_c1dc4 * inv_sqrt_t_87d8e
-        - 2.0 * sin_phi_i * inv_t_f4f0c * t_8839f * t_ee294 * inv_sqrt_t_87d8e
-        - w_E_1 * sin_phi_i * t_406fe * inv_t_f4f0c * phi_d * rE_3 * t_a50ba
-        - 2.0 * w_E_1 * t_14cb3 * sin_phi_i * phi_d * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - w_E_1 * t_14cb3 * cos_phi_i * t_406fe * rE_3 * t_a50ba * inv_t_f4f0c_sq
-        - sin_phi_i * inv_t_f4f0c * rE_3 * t_c1ee5 * inv_sqrt_t_87d8e
-        - 0.75 * w_E_1 * cos_phi_i * t_406fe_sq * inv_t_f4f0c * rE_3 * t_b4cb1
-        - cos_phi_i * inv_t_f4f0c * t_5d45b * rE_3 * inv_sqrt_t_87d8e;
-    let t_6a8d3 = t_1e8bf
-        + 2.0 * sin_phi_i * inv_t_f4f0c * t_5a940 * rE_3 * inv_sqrt_t_87d8e
-        + inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e * t_f48c3
-        + w_E_1 * inv_sqrt_t_f4f0c * t_d5ee7 * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * inv_sqrt_t_f4f0c * t_a50ba * t_ad415 * t_def4d
-        - 0.5 * w_E_1 * t_4cb2c * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * rE_3_sq * sin_phi_i * inv_t_f4f0c * t_a50ba * t_ad415
-        - rE_3_sq * sin_phi_i * t_4cb2c * inv_t_f4f0c_sq * inv_sqrt_t_87d8e;
-    let t_6ab77 = 0.5 * w_E_1 * cos_phi_i * inv_t_f4f0c * rE_3 * t_a50ba * t_ad415
-        + w_E_1 * cos_phi_i * t_4cb2c * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + 0.5 * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba * t_ad415
-        + w_E_1 * sin_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        + sin_phi_i * t_4cb2c * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e * t_f48c3
-        - cos_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_5a940 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * rE_3 * t_9dae4 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_5a940 * t_5d310 * inv_sqrt_t_87d8e;
-    let t_6b718 = 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_e640d * inv_sqrt_t_87d8e
-        + w_E_1 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e * t_f8e0f
-        - 0.5 * w_E_1 * t_4c409 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_6fafc * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
-        - rE_3_sq * sin_phi_i * t_4c409 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 0.5 * rE_3_sq * sin_phi_i * inv_t_f4f0c * t_6fafc * t_a50ba;
-    let t_6fb00 = t_14cb3 * cos_phi_i * phi_d * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        + pre.phi_d_sq * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        + t_14cb3 * sin_phi_i * t_7f866 * t_ee294 * inv_sqrt_t_87d8e
-        + 0.5 * t_290f0 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        + sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_ee294
-        + 0.5 * sin_phi_i * t_51325 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        + cos_phi_i * t_406fe * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        - 0.5 * t_14cb3 * sin_phi_i * t_406fe * t_7f866 * rE_3 * t_a50ba
-        - 0.75 * sin_phi_i * t_406fe_sq * inv_sqrt_t_f4f0c * rE_3 * t_b4cb1
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
-        - cos_phi_i * phi_dd * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - 2.0 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - 0.75 * sin_phi_i * t_14cb3_sq * t_80944 * rE_3 * inv_sqrt_t_87d8e;
-    let t_762bd = 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
-        + w_E_1 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
-        + inv_sqrt_t_f4f0c * t_a6128 * t_def4d * inv_sqrt_t_87d8e
-        + cos_phi_i * rE_3_sq * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
-        - 0.5 * rE_3_sq * sin_phi_i * t_406fe * inv_t_f4f0c * t_a50ba
-        - t_14cb3 * rE_3_sq * sin_phi_i * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_14cb3 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_def4d;
-    let t_83fb9 = t_cd1c0 * inv_sqrt_t_87d8e - 0.5 * t_406fe * t_a50ba * t_def4d;
-    let t_85a57 = 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
-        + 0.5 * t_406fe * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
-        + 0.5 * t_14cb3 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - t_5d310 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
-        - rE_3_sq * sin_phi_i * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
-        - t_14cb3 * cos_phi_i * rE_3_sq * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - inv_sqrt_t_f4f0c * t_8839f * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * rE_3_sq * t_406fe * inv_t_f4f0c * t_a50ba;
-    let t_c25a8 = 0.5 * sin_phi_i * t_4cb2c * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        + 0.5 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_ad415
-        - sin_phi_i * t_5a940 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_db098 = 0.5 * w_E_1 * cos_phi_i * inv_t_f4f0c * t_6fafc * rE_3 * t_a50ba
-        + 0.5 * sin_phi_i * inv_t_f4f0c * t_5d310 * t_6fafc * rE_3 * t_a50ba
-        + sin_phi_i * t_4c409 * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + w_E_1 * cos_phi_i * t_4c409 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_e640d * inv_sqrt_t_87d8e
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_e640d * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * rE_3 * t_b3b41 * inv_sqrt_t_87d8e;
-    let t_e9ca4 = cos_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - 0.5 * t_14cb3 * cos_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba;
-    let t_7daa2 = t_533b3 * (inv_sqrt_t_f4f0c * t_e640d - 0.5 * t_4c409 * t_7f866 * rE_3)
-        + (inv_sqrt_t_f4f0c * t_b3b41 - 0.5 * t_4c409 * t_5d310 * t_7f866) * t_a2b13
-        - 0.5 * w_E_1 * t_2682e * t_4c409 * t_7f866;
-    let t_a75f5 = t_2682e * (inv_sqrt_t_f4f0c * t_f48c3 - 0.5 * w_E_1 * t_4cb2c * t_7f866)
-        + (inv_sqrt_t_f4f0c * t_9dae4 - 0.5 * t_4cb2c * t_5d310 * t_7f866) * t_a2b13
-        + t_533b3 * (t_5a940 * inv_sqrt_t_f4f0c - 0.5 * t_4cb2c * t_7f866 * rE_3);
-    let t_adb4f = t_a2b13 * t_c3255 + t_2682e * t_f0898 + t_07ef0 * t_533b3;
-    let t_1c2b8 = cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a75f5 * inv_sqrt_t_87d8e;
-    let t_25845 = t_533b3
-            * (0.75 * t_14cb3_sq * t_80944 * rE_3
-                + inv_sqrt_t_f4f0c * t_d907c
-                - 0.5 * t_51325 * t_7f866 * rE_3
-                - t_14cb3 * t_7f866 * t_ee294)
-        + t_85a57 * t_f0898
-        + t_2682e
-            * (0.75 * w_E_1 * t_14cb3_sq * t_80944
-                + t_5d45b * inv_sqrt_t_f4f0c
-                - 0.5 * w_E_1 * t_51325 * t_7f866
-                - t_14cb3 * t_7f866 * t_a6128)
-        + t_762bd * t_c3255
-        + t_07ef0 * t_35d38
-        + (inv_sqrt_t_f4f0c * t_c1ee5
-                + 0.75 * t_14cb3_sq * t_5d310 * t_80944
-                - 0.5 * t_51325 * t_5d310 * t_7f866
-                - t_14cb3 * t_7f866 * t_8839f)
-            * t_a2b13;
-    let t_5d472 = cos_phi_i * inv_sqrt_t_f4f0c * t_762bd * rE_3 * inv_sqrt_t_87d8e
-        + t_35d38 * t_def4d * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * inv_sqrt_t_87d8e;
-    let t_74d3f = inv_sqrt_t_f4f0c * t_8839f * t_e9ca4
-        + inv_sqrt_t_f4f0c
+    let t_18298 = inv_sqrt_t_92daf * t_796d0 - 0.5 * t_6e171 * t_9f9fd * w_E_1;
+    let t_42cc1 = cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * t_90b05
+        + 2.0 * sin_phi_i * inv_sqrt_t_92daf * t_4b05f * phi_d
+        + 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * t_796d0
+        + cos_phi_i * t_4b05f * t_6e171 * t_9f9fd
+        + sin_phi_i * inv_sqrt_t_92daf * t_e72ad
+        + 0.5 * t_01443 * cos_phi_i * t_90b05 * t_9f9fd
+        + cos_phi_i * inv_sqrt_t_92daf * phi_dd * w_E_1
+        + 0.75 * t_23572 * sin_phi_i * t_6e171_sq * w_E_1
+        + sin_phi_i * inv_sqrt_t_92daf * phi_dd * t_90b05
+        - sin_phi_i * t_6e171 * t_796d0 * t_9f9fd
+        - sin_phi_i * phi_d * t_6e171 * t_90b05 * t_9f9fd
+        - pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * w_E_1
+        - cos_phi_i * inv_sqrt_t_92daf * t_793e0
+        - cos_phi_i * phi_d * t_6e171 * t_9f9fd * w_E_1
+        - 0.5 * t_01443 * sin_phi_i * t_9f9fd * w_E_1
+        - 0.75 * cos_phi_i * t_23572 * t_6e171_sq * t_90b05;
+    let t_499a6 = inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * t_90b05 * t_9f9fd;
+    let t_5515e = inv_sqrt_t_92daf * own.rCR * t_793e0
+        + pre.t_35f1c
+        + sin_phi_i * p.R * phi_dd
+        + 0.75 * t_23572 * own.rCR * t_6e171_sq * t_90b05
+        + cos_phi_i * pre.phi_d_sq * p.R
+        - t_4b05f * t_6e171 * own.rCR * t_9f9fd
+        - 0.5 * t_01443 * own.rCR * t_90b05 * t_9f9fd;
+    let t_5dbaf = 0.5 * cos_phi_i * t_57867 * t_90b05 * t_9f9fd
+        + t_2f17c * sin_phi_i * inv_sqrt_t_92daf
+        - 0.5 * sin_phi_i * t_57867 * t_9f9fd * w_E_1
+        - cos_phi_i * inv_sqrt_t_92daf * t_e0cd2;
+    let t_61f90 = inv_sqrt_t_92daf * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * rE_3;
+    let t_651ee = cos_phi_i * inv_sqrt_t_92daf * phi_d * w_E_1
+        + sin_phi_i * inv_sqrt_t_92daf * phi_d * t_90b05
+        + 0.5 * cos_phi_i * t_6e171 * t_90b05 * t_9f9fd
+        + sin_phi_i * inv_sqrt_t_92daf * t_796d0
+        - cos_phi_i * inv_sqrt_t_92daf * t_4b05f
+        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * w_E_1;
+    let t_df730 = cos_phi_i * inv_sqrt_t_92daf * w_E_1
+        + 0.5 * cos_phi_i * t_74f9a * t_90b05 * t_9f9fd
+        + sin_phi_i * inv_sqrt_t_92daf * t_90b05
+        + t_17d3c * sin_phi_i * inv_sqrt_t_92daf
+        - 0.5 * sin_phi_i * t_74f9a * t_9f9fd * w_E_1
+        - cos_phi_i * inv_sqrt_t_92daf * t_84c2a;
+    let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
+    let t_a2c3b = t_21597 * t_4833d * V * p.rho
+        + theta_d * t_4833d * t_7921a * V * p.rho * sin_phi_bi
+        - 0.5 * theta_d * t_7921a * V * p.rho * sin_phi_bi * pre.rp_sq;
+    let t_f5872 = t_3f519 * t_4833d * V * p.rho
+        + t_39ba4 * t_4833d * t_7921a * V * p.rho
+        - 0.5 * t_39ba4 * t_7921a * V * p.rho * pre.rp_sq;
+    let t_11548 = w[7] * p.g * own.MCR - w[2] * t_5515e * own.MCR;
+    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
+    let t_98430 = 2.0 * inv_t_92daf * t_4097c * rE_3
+        + 2.0 * t_497b2 * t_5dbaf
+        - rE_3_sq * inv_t_92daf_sq * t_57867;
+    let t_c52ea = 2.0 * t_497b2 * t_df730
+        + 2.0 * inv_t_92daf * t_45222 * rE_3
+        - rE_3_sq * inv_t_92daf_sq * t_74f9a;
+    let t_d4ea7 = 2.0 * t_497b2 * t_651ee
+        + 2.0 * inv_t_92daf * rE_3 * t_cf1d0
+        - rE_3_sq * inv_t_92daf_sq * t_6e171;
+    let t_12d77 = -(0.5 * t_0ea6b * pre.cos_theta * V * p.rho * pre.rp_sq)
+        - pre.sin_theta * cos_phi_bi * t_f5872
+        - pre.sin_theta * t_a2c3b * sin_phi_bi;
+    let t_5246b = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522;
+    let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
+    let t_d4ea7_sq = t_d4ea7.powi(2);
+    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
+    let t_d7532 = inv_sqrt_t_63522 / t_63522;
+    let t_e3957 = 0.5 * t_0ea6b * V * pre.sin_theta * p.rho * pre.rp_sq
+        - pre.cos_theta * t_a2c3b * sin_phi_bi
+        - pre.cos_theta * cos_phi_bi * t_f5872;
+    let t_fa38f = 2.0 * inv_t_92daf * t_cf1d0_sq
+        + 2.0 * inv_t_92daf * rE_3 * t_f07e9
+        + 2.0 * t_42cc1 * t_497b2
+        + 2.0 * rE_3_sq * t_45bdf * t_6e171_sq
+        + 2.0 * t_651ee.powi(2)
+        - t_01443 * rE_3_sq * inv_t_92daf_sq
+        - 4.0 * inv_t_92daf_sq * t_6e171 * rE_3 * t_cf1d0;
+    let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * w_E_1)
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3;
+    let t_b144c = t_5246b - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
+    let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
+        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * w_E_1;
+    let t_0587a = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3;
+    let t_1497d = t_2f17c * inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522
+        + inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * rE_3
+        - 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_98430 * t_d7532
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_98430 * t_d7532 * w_E_1
+        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522;
+    let t_16b32 = 0.5 * cos_phi_i * inv_t_92daf * t_98430 * rE_3 * t_d7532 * w_E_1
+        + 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * t_98430 * rE_3 * t_d7532
+        + inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_90b05 * rE_3
+        + inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522 * rE_3 * w_E_1
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_e0cd2
+        - cos_phi_i * inv_t_92daf * t_2f17c * inv_sqrt_t_63522 * rE_3
+        - inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * t_90b05
+        - cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * w_E_1;
+    let t_18178 = 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_c52ea * t_d7532
+        + 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * rE_3
+        - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522;
+    let t_22ddc = 2.0 * rE_3_sq * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+        + 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * w_E_1
+        + 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * w_E_1
+        + 2.0 * inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_796d0
+        + 4.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        + 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_f07e9
+        + rE_3_sq * cos_phi_i * inv_t_92daf * phi_dd * inv_sqrt_t_63522
+        + rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_6e171 * t_d4ea7 * t_d7532
+        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_e72ad
+        + 0.75 * rE_3_sq * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq
+        + inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_cf1d0_sq
+        - 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
+        - inv_sqrt_t_92daf * t_497b2 * t_796d0 * t_d4ea7 * t_d7532
+        - rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * t_d4ea7 * t_d7532
+        - t_01443 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522
+        - t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_796d0 * t_9f9fd
+        - t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d7532 * t_fa38f * w_E_1
+        - 4.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
+        - 2.0 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d7532 * t_fa38f
+        - 2.0 * inv_t_92daf * sin_phi_i * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
+        - rE_3_sq * inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522
+        - inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * w_E_1;
+    let t_2beed = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d4ea7 * t_d7532
+        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
+        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
+        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d4ea7 * t_d7532 * w_E_1
+        + inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * w_E_1
+        - cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
+        - inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * rE_3;
+    let t_3a9a9 = 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_796d0 * rE_3
+        + cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + 2.0 * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
+        + cos_phi_i * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
+        + inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
+        + inv_t_92daf * sin_phi_i * phi_dd * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + t_01443 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + cos_phi_i * inv_t_92daf * t_796d0 * rE_3 * t_d4ea7 * t_d7532
+        + 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d7532 * t_fa38f
+        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_796d0 * rE_3
+        + 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * w_E_1
+        + inv_t_92daf * sin_phi_i * t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532
+        + 2.0 * inv_t_92daf_sq * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_6e171 * rE_3
+        + t_01443 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
+        + 2.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_cf1d0
+        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d7532 * t_fa38f * w_E_1
+        + cos_phi_i * inv_t_92daf * phi_d * t_90b05 * rE_3 * t_d4ea7 * t_d7532
+        + inv_t_92daf * sin_phi_i * t_4b05f * rE_3 * t_d4ea7 * t_d7532
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e72ad
+        - 2.0 * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * rE_3 * w_E_1
+        - 2.0 * inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_cf1d0
+        - 0.75 * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq * rE_3 * w_E_1
+        - 2.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
+        - 0.75 * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq * t_90b05 * rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_f07e9 * w_E_1
+        - 2.0 * cos_phi_i * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * rE_3
+        - 2.0 * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_793e0 * rE_3
+        - 2.0 * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * t_90b05 * rE_3
+        - 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * t_cf1d0
+        - inv_t_92daf_sq * sin_phi_i * t_6e171 * t_90b05 * rE_3 * t_d4ea7 * t_d7532
+        - inv_t_92daf_sq * cos_phi_i * t_6e171 * rE_3 * t_d4ea7 * t_d7532 * w_E_1
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_f07e9
+        - cos_phi_i * inv_t_92daf * phi_dd * inv_sqrt_t_63522 * t_90b05 * rE_3
+        - inv_t_92daf * sin_phi_i * phi_d * rE_3 * t_d4ea7 * t_d7532 * w_E_1;
+    let t_41ad2 = rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522
+        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        + inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * w_E_1
+        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_796d0
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d4ea7 * t_d7532
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d4ea7 * t_d7532 * w_E_1
+        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
+        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171;
+    let t_41f7a = 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
+    let t_4bd34 = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_98430 * t_d7532
+        + 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
+        + 2.0 * cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * rE_3
+        - inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * t_90b05
+        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_e0cd2
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_98430 * t_d7532
+        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522;
+    let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
+    let t_5e543 = 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
+        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d7532 * t_fa38f
+        + t_651ee * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
+        + 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
+        + rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * t_d4ea7 * t_d7532
+        + inv_sqrt_t_92daf * t_651ee * t_90b05 * t_d4ea7 * t_d7532
+        + inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532
+        + 2.0 * rE_3_sq * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+        + rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_6e171 * t_d4ea7 * t_d7532
+        + 0.75 * rE_3_sq * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq
+        + t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f07e9
+        + 2.0 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
+        - t_01443 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522
+        - 2.0 * cos_phi_i * inv_t_92daf * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
+        - 4.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        - inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * t_90b05
+        - 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * t_90b05
+        - 0.5 * t_497b2 * t_6e171 * t_90b05 * t_9f9fd * t_d4ea7 * t_d7532
+        - 2.0 * inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d7532 * t_fa38f
+        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_793e0
+        - 4.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
+        - 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * t_90b05
+        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_dd * inv_sqrt_t_63522
+        - rE_3_sq * cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522;
+    let t_6373e = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d4ea7 * t_d7532
+        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
+        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171
+        - inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_90b05
+        - inv_sqrt_t_92daf * t_497b2 * t_4b05f * inv_sqrt_t_63522
+        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d4ea7 * t_d7532;
+    let t_89bc8 = sin_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
+        + 0.75 * cos_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
+        + 0.5 * cos_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
+        + sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + 0.75 * cos_phi_i * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * rE_3
+        - cos_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
+        - 2.0 * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * t_01443 * cos_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
+        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d7532 * t_fa38f
+        - sin_phi_i * inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * rE_3
+        - cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
+        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
+    let t_8b482 = pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        + cos_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
+        + cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d7532 * t_fa38f
+        + sin_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
+        + sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
+        + 0.5 * t_01443 * sin_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
+        - 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
+        - 0.75 * t_23572 * sin_phi_i * inv_sqrt_t_63522 * t_6e171_sq * rE_3
+        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
+        - 0.75 * sin_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
+        - cos_phi_i * inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * rE_3;
+    let t_cdbd0 = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_c52ea * t_d7532
+        + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_90b05 * rE_3
+        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_c52ea * t_d7532 * w_E_1
+        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * rE_3 * w_E_1
+        - cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * w_E_1
+        - inv_t_92daf * sin_phi_i * t_45222 * inv_sqrt_t_63522 * t_90b05
+        - cos_phi_i * t_17d3c * inv_t_92daf * inv_sqrt_t_63522 * rE_3
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_84c2a * rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_90b05 * rE_3;
+    let t_dc73d = 2.0 * cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * rE_3
+        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_c52ea * t_d7532
+        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_90b05 * t_9f9fd
+        - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90b05 * t_df730
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_c52ea * t_d7532
+        - rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
+        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a
+        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_84c2a;
+    let t_e5434 = t_17d3c * inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522
+        + 2.0 * inv_t_92daf * sin_phi_i * t_45222 * inv_sqrt_t_63522 * rE_3
+        + t_5246b
+        + inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_df730 * w_E_1
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_c52ea * t_d7532 * w_E_1
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_c52ea * t_d7532
+        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a
+        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * w_E_1;
+    let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
+    let t_aa384 = (inv_sqrt_t_92daf * t_84c2a - 0.5 * t_74f9a * t_90b05 * t_9f9fd) * t_e9057
+        + t_0270f * (inv_sqrt_t_92daf * t_45222 - 0.5 * t_74f9a * t_9f9fd * rE_3)
+        + t_b144c * (t_17d3c * inv_sqrt_t_92daf - 0.5 * t_74f9a * t_9f9fd * w_E_1);
+    let t_c339d = (inv_sqrt_t_92daf * t_e0cd2 - 0.5 * t_57867 * t_90b05 * t_9f9fd) * t_e9057
+        + t_0270f * (inv_sqrt_t_92daf * t_4097c - 0.5 * t_57867 * t_9f9fd * rE_3)
+        + (t_2f17c * inv_sqrt_t_92daf - 0.5 * t_57867 * t_9f9fd * w_E_1) * t_b144c;
+    let t_36327 = t_16b32 * t_497b2 * inv_sqrt_t_63522
+        + t_1497d * cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_4bd34 * inv_sqrt_t_63522 * rE_3;
+    let t_7477b = t_3a9a9 * t_497b2 * inv_sqrt_t_63522
+        + cos_phi_i * t_22ddc * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0
+        + 0.5 * sin_phi_i * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + t_2beed * t_651ee * inv_sqrt_t_63522
+        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_6373e * rE_3 * t_d4ea7 * t_d7532
+        - sin_phi_i * inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_5e543 * inv_sqrt_t_63522 * rE_3
+        - 0.5 * cos_phi_i * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * rE_3 * t_d4ea7 * t_d7532
+        - cos_phi_i * inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532;
+    let t_797b0 = (0.75 * t_23572 * t_6e171_sq * w_E_1
+                + inv_sqrt_t_92daf * t_e72ad
+                - 0.5 * t_01443 * t_9f9fd * w_E_1
+                - t_6e171 * t_796d0 * t_9f9fd)
+            * t_b144c
+        + t_18298 * t_6373e
+        + t_41ad2 * t_499a6
+        + t_0270f
+            * (inv_sqrt_t_92daf * t_f07e9
+                + 0.75 * t_23572 * t_6e171_sq * rE_3
+                - 0.5 * t_01443 * t_9f9fd * rE_3
+                - t_6e171 * t_9f9fd * t_cf1d0)
+        + (inv_sqrt_t_92daf * t_793e0
+                + 0.75 * t_23572 * t_6e171_sq * t_90b05
+                - 0.5 * t_01443 * t_90b05 * t_9f9fd
+                - t_4b05f * t_6e171 * t_9f9fd)
+            * t_e9057
+        + t_2beed * t_61f90;
+    let t_7e4ef = inv_sqrt_t_92daf
+            * (0.5 * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
+                + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532
+                - sin_phi_i * inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522)
+            * w_E_1
+        + inv_sqrt_t_92daf
+            * (cos_phi_i * inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522
+                - 0.5 * cos_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
+                - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532)
+            * t_90b05
+        + inv_sqrt_t_92daf * rE_3 * (t_5dbaf * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_98430 * t_d7532);
+    let t_90ac4 = t_497b2 * inv_sqrt_t_63522 * t_aa384;
+    let t_953d9 = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e5434
+        + t_497b2 * inv_sqrt_t_63522 * t_cdbd0
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_dc73d;
+    let t_b2a37 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d);
+    let t_b743c = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
+    let t_baaa6 = inv_sqrt_t_92daf * t_4df74 * t_cf1d0
+        + t_0587a * inv_sqrt_t_92daf * t_4b05f
+        + inv_sqrt_t_92daf * t_8b482 * w_E_1
+        + inv_sqrt_t_92daf * t_89bc8 * t_90b05
+        + inv_sqrt_t_92daf * t_41f7a * t_796d0
+        + inv_sqrt_t_92daf
             * rE_3
-            * (t_404d2 * inv_sqrt_t_87d8e
-                + 0.75 * t_406fe_sq * t_b4cb1 * t_def4d
-                - t_406fe * t_a50ba * t_cd1c0
-                - 0.5 * t_290f0 * t_a50ba * t_def4d)
-        + t_26dcd * t_5d310 * inv_sqrt_t_f4f0c
-        + t_1b571 * inv_sqrt_t_f4f0c * t_a6128
-        + inv_sqrt_t_f4f0c * t_83fb9 * t_ee294
-        + w_E_1 * t_6fb00 * inv_sqrt_t_f4f0c
-        - 0.5 * t_14cb3 * t_7f866 * t_83fb9 * rE_3
-        - 0.5 * w_E_1 * t_14cb3 * t_1b571 * t_7f866
-        - 0.5 * t_14cb3 * t_5d310 * t_7f866 * t_e9ca4;
-    let t_92224 = (t_d5ee7 * inv_sqrt_t_87d8e - 0.5 * t_a50ba * t_ad415 * t_def4d) * inv_sqrt_t_f4f0c * rE_3
-        + t_5d310
-            * inv_sqrt_t_f4f0c
-            * (cos_phi_i * t_5a940 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
-                + n_rod_1
-                - 0.5 * cos_phi_i * t_4cb2c * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-                - 0.5 * cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_ad415)
-        + w_E_1 * inv_sqrt_t_f4f0c * t_c25a8;
-    let t_c7063 = -(sin_phi_i * inv_sqrt_t_f4f0c * t_7daa2 * rE_3 * inv_sqrt_t_87d8e);
-    let t_d22ef = t_35d38 * t_cd1c0 * inv_sqrt_t_87d8e
-        + t_5216a * t_def4d * inv_sqrt_t_87d8e
-        + cos_phi_i * inv_sqrt_t_f4f0c * t_762bd * t_ee294 * inv_sqrt_t_87d8e
-        + t_0fdf0 * cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * t_85a57 * rE_3 * inv_sqrt_t_87d8e
-        + 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * t_a50ba
-        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_762bd * rE_3 * t_a50ba
-        - 0.5 * t_14cb3 * cos_phi_i * t_762bd * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_85a57 * t_ee294 * inv_sqrt_t_87d8e
-        - sin_phi_i * t_4fde6 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * t_35d38 * t_406fe * t_a50ba * t_def4d
-        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_762bd * rE_3 * inv_sqrt_t_87d8e;
-    let t_d4443 = cos_phi_i * t_6b718 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        + t_db098 * t_def4d * inv_sqrt_t_87d8e
-        - t_0f093 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_da4aa = t_6ab77 * t_def4d * inv_sqrt_t_87d8e
-        + cos_phi_i * t_6a8d3 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - t_114a8 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_f03f0 = t_5d310
-            * inv_sqrt_t_f4f0c
-            * (cos_phi_i * inv_sqrt_t_f4f0c * t_e640d * inv_sqrt_t_87d8e
-                - 0.5 * cos_phi_i * t_4c409 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-                - 0.5 * cos_phi_i * t_6fafc * inv_sqrt_t_f4f0c * rE_3 * t_a50ba)
-        + w_E_1
-            * inv_sqrt_t_f4f0c
-            * (0.5 * sin_phi_i * t_4c409 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-                + 0.5 * sin_phi_i * t_6fafc * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-                - sin_phi_i * inv_sqrt_t_f4f0c * t_e640d * inv_sqrt_t_87d8e)
-        + inv_sqrt_t_f4f0c * rE_3 * (inv_sqrt_t_87d8e * t_f8e0f - 0.5 * t_6fafc * t_a50ba * t_def4d);
-    let t_f37af = inv_sqrt_t_f4f0c * t_83fb9 * rE_3
-        + t_5d310 * inv_sqrt_t_f4f0c * t_e9ca4
-        + w_E_1 * t_1b571 * inv_sqrt_t_f4f0c;
-    let t_faf27 = t_a75f5 * t_def4d * inv_sqrt_t_87d8e;
-    let t_14d66 = inv_sqrt_t_f4f0c * rE_3 * t_da4aa;
-    let t_19421 = t_533b3 * t_92224;
-    let t_5a622 = t_5d310 * inv_sqrt_t_f4f0c * t_da4aa;
-    let t_a7747 = w_E_1 * inv_sqrt_t_f4f0c * t_d4443;
-    let t_b14a2 = t_92224 * t_a2b13;
-    let t_c3b09 = t_2682e * t_f03f0;
-    let t_02815 = t_5d472 * inv_sqrt_t_f4f0c * t_a6128
-        + t_85a57 * t_f37af
-        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * rE_3 * t_adb4f * inv_sqrt_t_87d8e
-        + w_E_1 * inv_sqrt_t_f4f0c * t_d22ef
-        + t_2682e * t_74d3f
-        + 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_adb4f
-        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_14cb3 * t_5d472 * t_7f866
-        - t_25845 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_adb4f * t_ee294 * inv_sqrt_t_87d8e;
-    let t_17491 = -1.0 + t_14d66 + t_19421 + t_faf27;
-    let t_216d4 = t_a7747 + t_c3b09 + t_c7063;
-    let t_2cc68 = t_14d66 + t_19421 + t_faf27;
-    let t_3f8a2 = inv_sqrt_t_f4f0c * rE_3 * t_d4443
-        + t_7daa2 * t_def4d * inv_sqrt_t_87d8e
-        + t_533b3 * t_f03f0;
-    let t_5f544 = t_1c2b8 + t_5a622 + t_b14a2;
-    let t_c96f6 = t_a2b13 * t_f03f0
-        + t_5d310 * inv_sqrt_t_f4f0c * t_d4443
-        + cos_phi_i * inv_sqrt_t_f4f0c * t_7daa2 * rE_3 * inv_sqrt_t_87d8e;
-    let t_ed866 = w_E_1 * inv_sqrt_t_f4f0c * t_da4aa
-        + t_2682e * t_92224
-        - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a75f5 * inv_sqrt_t_87d8e;
-    let t_f45f7 = t_762bd * t_f37af
-        + t_5d310 * inv_sqrt_t_f4f0c * t_d22ef
-        + cos_phi_i * inv_sqrt_t_f4f0c * t_adb4f * t_ee294 * inv_sqrt_t_87d8e
-        + t_5d472 * inv_sqrt_t_f4f0c * t_8839f
-        + t_74d3f * t_a2b13
-        + cos_phi_i * t_25845 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_adb4f
-        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e
-        - 0.5 * t_14cb3 * cos_phi_i * t_7f866 * rE_3 * t_adb4f * inv_sqrt_t_87d8e
-        - 0.5 * t_14cb3 * t_5d310 * t_5d472 * t_7f866;
-    let t_f89cd = t_35d38 * t_f37af
-        + t_533b3 * t_74d3f
-        + t_adb4f * t_cd1c0 * inv_sqrt_t_87d8e
-        + inv_sqrt_t_f4f0c * rE_3 * t_d22ef
-        + t_25845 * t_def4d * inv_sqrt_t_87d8e
-        + t_5d472 * inv_sqrt_t_f4f0c * t_ee294
-        - 0.5 * t_406fe * t_a50ba * t_adb4f * t_def4d
-        - 0.5 * t_14cb3 * t_5d472 * t_7f866 * rE_3;
-    let t_06ee7 = t_5d310 * inv_sqrt_t_f4f0c * t_f45f7
-        + t_02815 * w_E_1 * inv_sqrt_t_f4f0c
-        + inv_sqrt_t_f4f0c * rE_3 * t_f89cd;
-    let t_8e038 = lf[26]
-        * (t_0ce15
-            + s_E * pre.sin_theta
-            + cos_phi_i * pre.cos_theta * p.r
-            + t_567de
-            + t_216d4 * t_9cec0
-            + pre.t_953fd
-            + pre.t_a35d5
-            - t_32f74 * t_c96f6
-            - t_5a81c * pre.cos_theta);
-    let t_4bd9c = (t_dd969 + t_7d92b * t_c96f6 - t_3f8a2 * t_9cec0) * lf[24]
-        + t_8e038
-        + t_3f8a2 * lf[29]
-        + lf[25]
-            * (pre.t_0c759
-                + pre.t_2e69a
-                + t_5a81c * pre.sin_theta
-                + t_32f74 * t_3f8a2
-                + t_61c10
-                + t_882ec
-                + t_977c5
-                + t_bfc73
-                - t_216d4 * t_7d92b)
-        + (-1.0 + t_a7747 + t_c3b09 + t_c7063) * lf[27]
-        + lf[28] * t_c96f6;
-    let t_4c047 = (t_977c5
-                + t_bfc73
-                + t_216d4 * own.rCR * inv_sqrt_t_f4f0c * rE_3
-                - w_E_1 * t_3f8a2 * own.rCR * inv_sqrt_t_f4f0c)
-            * lf[19]
-        + lf[22] * t_c96f6
-        + (t_3f8a2 * t_5d310 * own.rCR * inv_sqrt_t_f4f0c
-                + t_dd969
-                - own.rCR * inv_sqrt_t_f4f0c * rE_3 * t_c96f6)
-            * lf[18]
-        + t_3f8a2 * lf[23]
-        + t_216d4 * lf[21]
-        + (t_0ce15
-                + t_567de
-                + w_E_1 * own.rCR * inv_sqrt_t_f4f0c * t_c96f6
-                - t_216d4 * t_5d310 * own.rCR * inv_sqrt_t_f4f0c)
-            * lf[20];
-    let t_5885b = lf[28] * (t_1c2b8 + t_5a622 + pre.sin_theta + t_b14a2)
-        + t_ed866 * lf[27]
-        + lf[24]
-            * (t_5f544 * t_7d92b
-                + t_7ecf0
-                + pre.t_a5a31
-                + pre.t_af328
-                + t_c2dd5
-                + t_f6ec8
-                - cos_phi_i * p.r
-                - t_2cc68 * t_9cec0)
-        + (t_14d66 + t_19421 + pre.minus_cos_theta + t_faf27) * lf[29]
-        + (t_9cec0 * t_ed866
-                + t_c5926
-                + pre.t_d9276
-                + t_fa856
-                - t_02db1 * pre.cos_theta
-                - t_32f74 * t_5f544
-                - sin_phi_i * pre.sin_theta * p.r)
-            * lf[26]
-        + lf[25]
-            * (t_2cc68 * t_32f74
-                + t_1f5c9
-                + t_02db1 * pre.sin_theta
-                + pre.e_flange_1
-                + t_50621
-                + pre.t_a7cba
-                + t_fb9b9
-                - sin_phi_i * pre.cos_theta * p.r
-                - t_7d92b * t_ed866);
-    let t_5c177 = t_5d472 * own.ICR11 * t_f37af
-        + (t_def4d * inv_sqrt_t_87d8e * t_f89cd
-                + cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e * t_f45f7
-                - t_02815 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e)
-            * own.ICR11
-        - t_5d472 * own.ICR33 * t_f37af;
-    let t_78695 = lf[21] * t_ed866
-        + (pre.e_flange_2
+            * (0.75 * t_497b2 * t_72554 * t_d4ea7_sq
+                + t_42cc1 * inv_sqrt_t_63522
+                - 0.5 * t_497b2 * t_d7532 * t_fa38f
+                - t_651ee * t_d4ea7 * t_d7532)
+        - 0.5 * t_0587a * t_6e171 * t_90b05 * t_9f9fd
+        - 0.5 * t_41f7a * t_6e171 * t_9f9fd * w_E_1
+        - 0.5 * t_4df74 * t_6e171 * t_9f9fd * rE_3;
+    let t_dc767 = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d;
+    let t_e4ede = inv_sqrt_t_92daf * t_41f7a * w_E_1
+        + t_0587a * inv_sqrt_t_92daf * t_90b05
+        + inv_sqrt_t_92daf * t_4df74 * rE_3;
+    let t_e599a = t_18178 * inv_sqrt_t_92daf * w_E_1
+        + inv_sqrt_t_92daf * rE_3 * (inv_sqrt_t_63522 * t_df730 - 0.5 * t_497b2 * t_c52ea * t_d7532)
+        + (n_rod_1
+                + cos_phi_i * inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522
+                - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * rE_3
+                - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_c52ea * t_d7532)
+            * inv_sqrt_t_92daf
+            * t_90b05;
+    let t_eba81 = t_497b2 * inv_sqrt_t_63522 * t_c339d;
+    let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
+        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * rE_3;
+    let t_014ae = t_e599a * t_e9057;
+    let t_0843e = t_36327 * inv_sqrt_t_92daf * w_E_1;
+    let t_2d715 = t_36327 * inv_sqrt_t_92daf * rE_3;
+    let t_61b65 = inv_sqrt_t_92daf * t_953d9 * rE_3;
+    let t_6de69 = t_36327 * inv_sqrt_t_92daf * t_90b05;
+    let t_760cd = t_0270f * t_7e4ef;
+    let t_83df2 = t_0270f * t_e599a;
+    let t_84147 = t_7e4ef * t_b144c;
+    let t_9a88f = inv_sqrt_t_92daf * t_90b05 * t_953d9;
+    let t_c4b41 = t_7e4ef * t_e9057;
+    let t_0812f = -1.0 + t_61b65 + t_83df2 + t_90ac4;
+    let t_4810f = t_0843e + t_84147 + t_b2a37;
+    let t_5baaa = 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + inv_sqrt_t_92daf * t_7477b * w_E_1
+        + inv_sqrt_t_92daf * t_796d0 * t_fd013
+        + t_6373e * t_e4ede
+        + t_b144c * t_baaa6
+        + 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - 0.5 * t_6e171 * t_9f9fd * w_E_1 * t_fd013
+        - cos_phi_i * t_289bf * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * rE_3;
+    let t_5c555 = inv_sqrt_t_92daf * t_7477b * t_90b05
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * rE_3
+        + t_baaa6 * t_e9057
+        + inv_sqrt_t_92daf * t_4b05f * t_fd013
+        + t_41ad2 * t_e4ede
+        + cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - 0.5 * t_6e171 * t_90b05 * t_9f9fd * t_fd013;
+    let t_733cb = t_014ae + t_9a88f + t_b743c;
+    let t_7ea6a = t_6de69 + t_c4b41 + t_dc767;
+    let t_90ab3 = inv_sqrt_t_92daf * t_953d9 * w_E_1
+        + t_b144c * t_e599a
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
+    let t_a6898 = t_61b65 + t_83df2 + t_90ac4;
+    let t_a7ece = t_0270f * t_baaa6
+        + t_2beed * t_e4ede
+        + inv_sqrt_t_92daf * t_7477b * rE_3
+        + t_497b2 * inv_sqrt_t_63522 * t_797b0
+        + t_289bf * t_651ee * inv_sqrt_t_63522
+        + inv_sqrt_t_92daf * t_cf1d0 * t_fd013
+        - 0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532
+        - 0.5 * t_6e171 * t_9f9fd * rE_3 * t_fd013;
+    let t_af2e9 = t_2d715 + t_760cd + t_eba81;
+    let t_37000 = pre.t_6f08e
+        + t_7e8f9
+        + t_91e73
+        + pre.t_937ca
+        + pre.sin_theta * s_E
+        + t_2d4a0 * t_4810f
+        + pre.cos_theta * cos_phi_bi * p.r
+        + t_f3218
+        - t_2cc62 * t_7ea6a
+        - t_18177 * pre.cos_theta
+        - t_2f95b * pre.sin_theta * own.rWP
+        - pre.t_16ab9 * pre.sin_theta * p.r * sin_phi_bi;
+    let t_39edb = inv_sqrt_t_92daf * t_a7ece * rE_3
+        + inv_sqrt_t_92daf * t_5baaa * w_E_1
+        + inv_sqrt_t_92daf * t_5c555 * t_90b05;
+    let t_868e5 = pre.t_60f7c
+        + t_6495a
+        + t_a93fe
+        + t_2cc62 * t_af2e9
+        + pre.t_c433d
+        + t_ca97a
+        + t_ef027
+        + t_f2064
+        + t_18177 * pre.sin_theta
+        - t_2f95b * pre.cos_theta * own.rWP
+        - pre.t_16ab9 * pre.cos_theta * p.r * sin_phi_bi
+        - t_4810f * t_713ba;
+    let t_ef726 = lf[24]
+        * (t_5a72e * pre.sin_theta * own.rWP
+            + t_713ba * t_7ea6a
+            + t_3290b
+            + t_baee9
+            + t_377d0 * pre.cos_theta * own.rWP
+            + pre.t_e5484
+            - pre.t_16ab9 * cos_phi_bi * p.r
+            - t_2d4a0 * t_af2e9);
+    let t_3eef0 = t_289bf * own.ICR33 * t_fd013
+        + own.ICR11 * (t_5c555 * t_e9057 + t_0270f * t_a7ece + t_5baaa * t_b144c)
+        - t_289bf * own.ICR11 * t_fd013;
+    let t_74eb2 = lf[18]
+            * (inv_sqrt_t_92daf * own.rCR * t_90b05 * t_af2e9
+                + t_3290b
+                + t_baee9
+                - inv_sqrt_t_92daf * own.rCR * t_7ea6a * rE_3)
+        + t_7ea6a * lf[22]
+        + (inv_sqrt_t_92daf * own.rCR * t_7ea6a * w_E_1
+                + t_91e73
+                + t_f3218
+                - inv_sqrt_t_92daf * t_4810f * own.rCR * t_90b05)
+            * lf[20]
+        + lf[23] * t_af2e9
+        + lf[19]
+            * (inv_sqrt_t_92daf * t_4810f * own.rCR * rE_3
+                + t_ca97a
+                + t_f2064
+                - inv_sqrt_t_92daf * own.rCR * t_af2e9 * w_E_1)
+        + t_4810f * lf[21];
+    let t_a313e = lf[25] * t_868e5
+        + t_37000 * lf[26]
+        + lf[27] * (t_0843e + t_84147 + t_b2a37 - sin_phi_bi_sq - cos_phi_bi * t_e4b3e)
+        + (t_2d715
+                + t_760cd
+                + pre.sin_theta * cos_phi_bi * sin_phi_bi
+                + t_eba81
+                - t_5568b * pre.cos_theta
+                - pre.sin_theta * sin_phi_bi * t_e4b3e)
+            * lf[29]
+        + lf[28]
+            * (t_5568b * pre.sin_theta
+                + t_6de69
+                + t_c4b41
+                + t_dc767
+                + pre.cos_theta * cos_phi_bi * sin_phi_bi
+                - pre.cos_theta * sin_phi_bi * t_e4b3e)
+        + t_ef726;
+    let t_b23ea = (t_7e7a5
+                + t_f5df6
+                + inv_sqrt_t_92daf * own.rCR * t_733cb * w_E_1
+                - inv_sqrt_t_92daf * own.rCR * t_90ab3 * t_90b05)
+            * lf[20]
+        + t_733cb * lf[22]
+        + lf[19]
+            * (inv_sqrt_t_92daf * own.rCR * t_90ab3 * rE_3
+                + t_7572f
+                + t_98661
+                - inv_sqrt_t_92daf * own.rCR * t_a6898 * w_E_1)
+        + lf[21] * t_90ab3
+        + lf[18]
+            * (pre.e_flange_2
                 + pre.t_178d2
                 + pre.t_2f70a
+                + inv_sqrt_t_92daf * own.rCR * t_90b05 * t_a6898
                 + pre.t_af328
-                + t_c2dd5
-                + t_2cc68 * t_5d310 * own.rCR * inv_sqrt_t_f4f0c
-                + t_f6ec8
-                - t_5f544 * own.rCR * inv_sqrt_t_f4f0c * rE_3)
-            * lf[18]
-        + (t_1f5c9
-                + own.rCR * inv_sqrt_t_f4f0c * rE_3 * t_ed866
-                + t_fb9b9
-                - w_E_1 * t_2cc68 * own.rCR * inv_sqrt_t_f4f0c)
-            * lf[19]
-        + lf[20]
-            * (w_E_1 * t_5f544 * own.rCR * inv_sqrt_t_f4f0c
-                + t_c5926
-                + t_fa856
-                - t_5d310 * own.rCR * inv_sqrt_t_f4f0c * t_ed866)
-        + t_5f544 * lf[22]
-        + t_17491 * lf[23];
-    let t_99c95 = t_5d472 * t_adb4f * own.ICR33
-        + own.ICR11 * (t_a2b13 * t_f45f7 + t_533b3 * t_f89cd + t_02815 * t_2682e)
-        - t_5d472 * own.ICR11 * t_adb4f;
-    let t_20edc = -(cos_phi_i * t_5c177 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e)
-        - t_99c95 * t_a2b13
-        - t_06ee7 * t_5d310 * inv_sqrt_t_f4f0c * own.ICR33;
-    let t_8ae44 = sin_phi_i * t_5c177 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - t_2682e * t_99c95
-        - w_E_1 * t_06ee7 * inv_sqrt_t_f4f0c * own.ICR33;
-    let t_eed50 = -(t_5c177 * t_def4d * inv_sqrt_t_87d8e)
-        - t_533b3 * t_99c95
-        - t_06ee7 * inv_sqrt_t_f4f0c * rE_3 * own.ICR33;
-    let t_6c9ff = V * oil_cg_2 * p.rho * w[5] * t_d76a4
-        + w[0] * t_5267f * A_port * pre.sin_theta * t_f6b19
-        + w[0] * p.Ac * t_68fd2 * pre.sin_theta * t_a1fa9
-        + w[2] * t_97cc8 * own.Mp * t_bc8c4
-        + t_08e7a * w[0] * p.Ac * pre.sin_theta * t_f6b19
-        + Q_port_sq * oil_cg_2 * pre.cos_theta * p.rho * w[5] * t_eeff8
-        + w[2] * t_1fa30 * (t_0ce15 + t_567de) * own.MCR
-        + w[0] * t_25736 * pre.t_3d10e * pre.cos_theta
-        + t_f4168
-        - t_9188d * (t_977c5 + t_bfc73)
+                + t_b4f1f
+                + t_ebbab
+                - inv_sqrt_t_92daf * own.rCR * t_733cb * rE_3)
+        + lf[23] * t_0812f;
+    let t_b3849 = (pre.t_1885b
+                + t_7ecf0
+                + t_713ba * t_733cb
+                + pre.t_af328
+                + t_b4f1f
+                + t_ebbab
+                - pre.t_08f12 * cos_phi_bi * p.r
+                - t_2d4a0 * t_a6898)
+            * lf[24]
+        + (pre.t_10ab8 + t_61b65 + t_83df2 + t_90ac4) * lf[29]
+        + (pre.e_flange_1
+                + t_50621
+                + t_35016 * pre.sin_theta
+                + t_7572f
+                + t_98661
+                + pre.t_dd4e3
+                + t_2cc62 * t_a6898
+                - t_713ba * t_90ab3
+                - pre.t_08f12 * pre.cos_theta * p.r * sin_phi_bi)
+            * lf[25]
+        + t_90ab3 * lf[27]
+        + (t_2d4a0 * t_90ab3
+                + t_7e7a5
+                + pre.t_d00f2
+                + t_f5df6
+                - t_2cc62 * t_733cb
+                - t_35016 * pre.cos_theta
+                - pre.t_08f12 * pre.sin_theta * p.r * sin_phi_bi)
+            * lf[26]
+        + (t_014ae + pre.t_79c51 + t_9a88f + t_b743c) * lf[28];
+    let t_cb4c4 = (cos_phi_i * inv_sqrt_t_92daf * t_5c555 * inv_sqrt_t_63522 * rE_3
+                + t_497b2 * inv_sqrt_t_63522 * t_a7ece
+                - sin_phi_i * inv_sqrt_t_92daf * t_5baaa * inv_sqrt_t_63522 * rE_3)
+            * own.ICR11
+        + own.ICR11 * t_e4ede * t_fd013
+        - own.ICR33 * t_e4ede * t_fd013;
+    let t_3c1d7 = -(t_0270f * t_3eef0)
+        - t_497b2 * inv_sqrt_t_63522 * t_cb4c4
+        - t_39edb * inv_sqrt_t_92daf * rE_3 * own.ICR33;
+    let t_54bd1 = -(t_39edb * inv_sqrt_t_92daf * t_90b05 * own.ICR33)
+        - t_3eef0 * t_e9057
+        - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cb4c4;
+    let t_b8727 = sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cb4c4
+        - t_39edb * inv_sqrt_t_92daf * own.ICR33 * w_E_1
+        - t_3eef0 * t_b144c;
+    let t_ab173 = t_0492d * w[2] * own.MCR * (t_7e7a5 + t_f5df6)
+        + w[0] * pre.t_4407a * pre.inv_Mos * pre.cos_theta * p.barrel_unbalance * t_b99f9
+        + pre.t_08f12 * w[2] * pre.sin_theta * t_c4a76
+        + w[0] * p.Ac * pre.sin_theta * t_9bbab * t_a1fa9
+        + pre.t_08f12 * V * pre.sin_theta * p.rho * w[5] * p.r * sin_phi_bi * t_e250a
+        + t_09441 * w[2] * (t_7ecf0 + pre.t_af328 + t_b4f1f + t_ebbab) * own.MCR
+        + w[2] * t_45222 * own.Mp * t_ddc4b
+        + w[2] * t_50f1b * own.Mp * (pre.t_51e42 + t_5861a)
+        + pre.t_08f12 * V * t_8c3af * p.rho * cos_phi_bi * w[5] * p.r
+        + pre.t_08f12 * pre.sin_theta * w[5] * t_e3957
+        - pre.t_08f12 * pre.cos_theta * p.r * t_ba11a * sin_phi_bi
+        - w[2] * t_3c1d7 * t_a6898
+        - w[8] * t_b3849
+        - lf[3]
+            * (inv_sqrt_t_92daf * t_90ab3 * w_E_1
+                + inv_sqrt_t_92daf * t_733cb * t_90b05
+                + t_0812f * inv_sqrt_t_92daf * rE_3)
+        - t_9bbab * t_effde
+        - pre.t_08f12 * t_12d77 * pre.cos_theta * w[5]
+        - t_11548 * (pre.e_flange_1 + t_50621 + t_7572f + t_98661)
+        - w[8] * t_5b14a
+        - w[2] * t_54bd1 * t_733cb
+        - w[8] * t_b23ea
+        - w[0] * pre.inv_Mos * pre.sin_theta * pre.t_9fa20 * p.barrel_unbalance * t_b99f9
+        - w[0] * p.Ac * t_45222 * pre.cos_theta * t_a1fa9
+        - w[2] * t_90ab3 * t_b8727
+        - pre.t_08f12 * w[2] * t_728e6 * pre.cos_theta;
+    let t_ca778 = w[0] * pre.cos_theta * t_b99f9 * pre.t_c551c
+        + w[2] * t_2f17c * t_50f1b * own.Mp
+        + t_0492d * w[2] * own.MCR * (t_91e73 + t_f3218)
+        + V * p.rho * w[5] * t_e250a * t_ed66a
+        + w[0] * p.Ac * t_4769d * pre.sin_theta * t_a1fa9
+        + t_061d1 * pre.cos_theta * p.rho * w[5] * Q_port_sq * t_ed66a
+        + t_08e7a * w[0] * p.Ac * pre.sin_theta * t_b28ef
+        + t_08e7a * w[0] * p.ecc_barrel * p.Ac * t_377d0 * pre.t_59546 * pre.cos_theta
+        + w[0] * t_7622c * pre.sin_theta * t_b28ef * A_port
+        + pre.t_16ab9 * V * t_8c3af * p.rho * cos_phi_bi * w[5] * p.r
+        + t_ae1f2
+        + t_09441 * w[2] * own.MCR * (t_3290b + t_baee9)
+        + t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * t_5a72e * pre.sin_theta
+        + w[2] * t_5d6f8 * own.Mp * t_ddc4b
+        - t_4769d * t_effde
+        - w[2] * t_5a72e * t_728e6
+        - w[8] * t_74eb2
+        - (pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_b6f47) * t_b99f9
+                + (t_23f6d + pre.t_80e05 + pre.plate_2) * pre.cos_theta * t_b99f9)
+            * w[0]
+        - w[0] * t_52b73 * pre.t_88450 * pre.sin_theta * t_b99f9
         - w[0]
-            * (t_25736 * pre.cos_theta * (t_21acb + pre.t_80e05 + pre.plate_2)
-                + t_25736 * (pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta)
+            * ((t_58694 + pre.t_80e05 + pre.plate_2) * t_23ae9 * pre.cos_theta * A_port
+                + t_23ae9 * pre.sin_theta * A_port * (pre.t_425c4 + pre.t_92304 + t_a93fe))
+        - w[0] * pre.sin_theta * pre.t_b94d3 * t_b99f9
+        - w[2] * t_3c1d7 * t_af2e9
+        - t_0bf8a * w[8]
+        - w[2] * t_54bd1 * t_7ea6a
+        - w[8] * t_a313e
+        - t_061d1 * pre.sin_theta * p.rho * t_b28ef * w[5] * Q_port_sq
+        - w[2] * t_2f95b * (sin_phi_bi * t_d10e5 - t_525cd * cos_phi_bi)
+        - t_08e7a * w[0] * p.Ac * pre.cos_theta * t_ed66a
+        - w[0] * p.Ac * t_5d6f8 * pre.cos_theta * t_a1fa9
+        - t_377d0 * w[5] * t_e3957
+        - t_12d77 * t_5a72e * w[5]
+        - w[2] * t_377d0 * t_c4a76
+        - lf[3]
+            * (inv_sqrt_t_92daf * t_7ea6a * t_90b05
+                + inv_sqrt_t_92daf * t_4810f * w_E_1
+                + inv_sqrt_t_92daf * t_af2e9 * rE_3)
         - w[0]
-            * (t_4a093 * A_port * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304)
-                + t_4a093 * pre.cos_theta * A_port * (t_5e0fe + pre.t_80e05 + pre.plate_2))
-        - t_4d6d4 * t_68fd2
-        - 0.5 * w_E_1 * w[2] * t_4c409 * own.rCR * t_7f866 * own.MCR * t_c8bc0
-        - t_08e7a * w[0] * p.Ac * oil_cg_2 * pre.cos_theta
-        - w[0]
-            * (-(t_25736 * pre.cos_theta * (t_21acb + pre.t_438eb + pre.t_9a937 + pre.plate_2))
-                - t_25736 * pre.sin_theta * (pre.t_0b61e + pre.t_1a4ff + pre.t_92304 + t_c058f))
-        - w[0]
-            * (p.Ac * (pre.t_68dc4 + pre.sin_theta * own.rWP) * pre.cos_theta * t_a1fa9
+            * t_2f95b
+            * (p.Ac * (pre.t_68dc4 + t_7e8f9) * pre.cos_theta * t_a1fa9
                 + p.Ac * (t_b20ab + pre.t_dfafa) * pre.sin_theta * t_a1fa9)
-        - w[2] * t_3f8a2 * t_eed50
-        - (sin_phi_i * t_eeda4 - cos_phi_i * t_a40a3) * w[5]
-        - t_2c9cf * t_f6b19
-        - w[2] * (t_3020d * sin_phi_i - cos_phi_i * t_b70fa)
-        - w[2] * t_20edc * t_c96f6
-        - w[8] * t_4c047
-        - w[0] * p.Ac * pre.cos_theta * t_a1fa9 * t_bc8c4
-        - lf[3]
-            * (t_5d310 * inv_sqrt_t_f4f0c * t_c96f6
-                + w_E_1 * t_216d4 * inv_sqrt_t_f4f0c
-                + t_3f8a2 * inv_sqrt_t_f4f0c * rE_3)
-        - w[2] * t_216d4 * t_8ae44
-        - w[8] * t_4bd9c
-        - w[0] * t_25736 * pre.sin_theta * pre.t_cc591
-        - w[0] * oil_cg_2 * t_5267f * pre.cos_theta * A_port
-        - w[8]
-            * (lf[31] * (pre.t_0b61e + pre.e_barrel_3 + t_59e24 + pre.t_9f9b9 + pre.t_f7486)
-                + t_5a81c * pre.cos_theta * lf[32])
-        - Q_port_sq * pre.sin_theta * p.rho * w[5] * t_eeff8 * t_f6b19;
-    let t_c7486 = w[2] * t_1fa30 * (t_c5926 + t_fa856) * own.MCR
-        + w[0] * t_25736 * pre.inv_Mos * pre.cos_theta * p.barrel_unbalance * pre.t_cd1ca
-        + w[0] * p.Ac * t_3c04b * pre.sin_theta * t_a1fa9
-        + w[2] * (t_8d65b + pre.t_918ca + t_ec9f7) * own.Mp * (pre.t_6d8a5 + t_9fb65)
-        + V * sin_phi_i * pre.sin_theta * p.rho * w[5] * p.r * t_d76a4
-        + V * cos_phi_i * p.rho * w[5] * p.r * (t_8d65b + t_ec9f7)
-        + w[2] * t_5a940 * t_97cc8 * own.Mp
-        + pre.sin_theta
-            * w[5]
-            * (0.5 * V * pre.sin_theta * p.rho * t_c2fa7 * pre.rp_sq
-                - sin_phi_i * pre.cos_theta * t_a40a3
-                - cos_phi_i * pre.cos_theta * t_eeda4)
-        + w[2]
-            * (pre.sin_theta * own.Ip33 * t_c2fa7
-                - sin_phi_i * pre.cos_theta * t_b70fa
-                - cos_phi_i * t_3020d * pre.cos_theta)
-            * pre.sin_theta
-        + w[2] * own.MCR * (t_7ecf0 + pre.t_af328 + t_c2dd5 + t_f6ec8) * t_c8bc0
-        - t_2c9cf * sin_phi_i * pre.cos_theta * p.r
-        - lf[3]
-            * (w_E_1 * inv_sqrt_t_f4f0c * t_ed866
-                + t_5d310 * t_5f544 * inv_sqrt_t_f4f0c
-                + t_17491 * inv_sqrt_t_f4f0c * rE_3)
-        - w[8] * t_78695
-        - pre.cos_theta
-            * w[5]
-            * (-(0.5 * V * pre.cos_theta * p.rho * t_c2fa7 * pre.rp_sq)
-                - sin_phi_i * pre.sin_theta * t_a40a3
-                - cos_phi_i * pre.sin_theta * t_eeda4)
-        - t_9188d * (t_1f5c9 + pre.e_flange_1 + t_50621 + t_fb9b9)
-        - w[0] * p.Ac * t_5a940 * pre.cos_theta * t_a1fa9
-        - t_3c04b * t_4d6d4
-        - w[2]
-            * (-(cos_phi_i * t_3020d * pre.sin_theta)
-                - pre.cos_theta * own.Ip33 * t_c2fa7
-                - sin_phi_i * pre.sin_theta * t_b70fa)
-            * pre.cos_theta
-        - w[8] * t_8f343
-        - w[2] * t_8ae44 * t_ed866
-        - w[8] * t_5885b
-        - w[2] * t_20edc * t_5f544
-        - w[0] * pre.t_1c73e * t_25736 * pre.inv_Mos * pre.sin_theta * p.barrel_unbalance
-        - w[2] * t_2cc68 * t_eed50;
-    [t_c7486, t_6c9ff]
+        - w[0] * pre.cos_theta * t_7622c * A_port * t_ed66a
+        - w[0]
+            * pre.t_6614c
+            * (-((pre.t_03c3c + t_23f6d + pre.t_438eb + pre.plate_2) * pre.cos_theta * t_b99f9)
+                - (pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_b6f47) * pre.sin_theta * t_b99f9)
+        - t_2f95b * w[5] * (sin_phi_bi * t_f5872 - t_a2c3b * cos_phi_bi)
+        - t_11548 * (t_ca97a + t_f2064)
+        - w[2] * t_4810f * t_b8727
+        - t_b28ef * t_ba11a
+        - w[0] * t_52b73 * pre.cos_theta * pre.t_b681d * t_b99f9;
+    [t_ab173, t_ca778]
 }
 /// Dynamics `generalized inertia over i`, one of the family over `i`.
 ///
 /// The generalized inertia of a member of the family over `i`, row-major: the derivative of its
 /// generalized forces with respect to the coordinates' accelerations.
 ///
-/// From `family i / dynamics generalized inertia over i`. Operations: 1192.
+/// From `family i / dynamics generalized inertia over i`. Operations: 1489.
 #[must_use]
 pub fn generalized_inertia_i(
     p: &crate::Params,
@@ -1238,359 +1367,426 @@ pub fn generalized_inertia_i(
     let phi = q.phi[0];
     let own = p.member_i(i);
     let i = i as f64;
-    let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let phi_bi = t_bf276 + pre.phi_b;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
     let t_17061 = -(sin_phi_i * p.R);
+    let port_1 = p.r * sin_phi_bi;
+    let sin_phi_bi_sq = sin_phi_bi.powi(2);
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_5e0fe = -(cos_phi_i * pre.cos_theta * p.r);
+    let cos_phi_bi_sq = cos_phi_bi.powi(2);
+    let t_54cb7 = pre.sin_theta * cos_phi_bi * p.r;
+    let t_5861a = pre.t_08f12 * cos_phi_bi * p.r;
+    let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
     let t_7ecf0 = cos_phi_i * p.R;
-    let t_875f7 = cos_phi_i * pre.sin_theta * p.r;
-    let t_882ec = -(cos_phi_i * pre.sin_theta * p.r);
-    let port_1 = sin_phi_i * p.r;
-    let t_9fb65 = cos_phi_i * p.r;
-    let t_ab9ff = sin_phi_i * pre.sin_theta * p.r;
-    let t_de786 = sin_phi_i * pre.cos_theta * p.r;
-    let w_E_1 = t_17061 + pre.t_84dc6 + port_1 + pre.e_barrel_1;
-    let t_204fb = pre.e_barrel_2 + t_5e0fe + pre.rI_2;
-    let t_22894 = pre.t_761dc + t_875f7 + pre.t_9f9b9;
-    let oil_cg_2 = pre.t_06523 + t_5e0fe + pre.plate_2;
-    let w_E_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let w_E_2 = pre.e_barrel_2 + t_5e0fe + t_7ecf0 + pre.t_c999f + pre.rI_2;
-    let t_82ca1 = pre.t_9a248 + t_ab9ff;
-    let t_8b1f3 = t_17061 + pre.t_84dc6 + t_de786 + pre.t_fa4d0;
-    let t_f48c3 = pre.t_6d8a5 + t_9fb65 + pre.t_c5e6b - cos_phi_i * p.R;
-    let t_f6b19 = t_875f7 + pre.t_dac2e + pre.t_df3ce;
-    let w_E_1_sq = w_E_1.powi(2);
+    let t_90af1 = pre.t_16ab9 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_96b8b = pre.t_08f12 * pre.sin_theta * p.r * sin_phi_bi;
+    let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
+    let t_be3d9 = pre.t_16ab9 * pre.sin_theta * p.r * sin_phi_bi;
+    let t_dc8c1 = pre.t_08f12 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_0315b = pre.t_19089 + pre.t_36533 + t_54cb7 + t_90af1;
+    let t_17d3c = pre.t_51e42 + t_5861a + pre.t_c5e6b - cos_phi_i * p.R;
+    let t_20743 = t_17061 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
+    let t_2f17c = pre.t_9e130 + pre.t_16ab9 * cos_phi_bi * p.r;
+    let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
+    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
+    let t_b28ef = t_54cb7 + t_90af1 + pre.t_dac2e + pre.t_df3ce;
+    let t_d45b7 = pre.t_3752e + t_96b8b;
+    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
+    let t_ed66a = pre.t_06523 + t_58694 + t_be3d9 + pre.plate_2;
+    let t_f00c0 = pre.t_51e42 + t_5861a;
+    let w_E_1 = t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6;
+    let t_194e6 = w[2] * t_2f17c * own.Mp * t_f00c0;
     let t_a769c = pre.t_29fdc
         + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
         + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
         + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
         - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
-    let t_bb116 = w_E_3 * pre.cos_theta - w_E_2 * pre.sin_theta;
+    let w_E_1_sq = w_E_1.powi(2);
+    let t_5568b = pre.t_16ab9 * sin_phi_bi_sq
+        + pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * cos_phi_bi - pre.sin_theta * sin_phi_bi) * cos_phi_bi
+        + pre.sin_theta * cos_phi_bi * (pre.cos_theta * sin_phi_bi + pre.t_16ab9 * pre.sin_theta * cos_phi_bi);
+    let t_e4b3e = pre.cos_theta * (pre.cos_theta * cos_phi_bi - pre.t_16ab9 * pre.sin_theta * sin_phi_bi)
+        - (-(pre.sin_theta * cos_phi_bi) - pre.t_16ab9 * pre.cos_theta * sin_phi_bi) * pre.sin_theta;
+    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         + pre.LCR_sq
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.minus_r_sq
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_6db5f = 2.0
-            * t_bb116
-            * (t_204fb * pre.cos_theta
+    let t_2f95b = sin_phi_bi_sq + cos_phi_bi * t_e4b3e;
+    let t_377d0 = pre.cos_theta * sin_phi_bi * t_e4b3e
+        - t_5568b * pre.sin_theta
+        - pre.cos_theta * cos_phi_bi * sin_phi_bi;
+    let t_4983b = t_f021f.powi(2)
+        + pre.LCR_sq
+        - w_E_1_sq
+        - w_E_2.powi(2)
+        - w_E_3.powi(2);
+    let t_4f3dd = 2.0
+            * t_f021f
+            * (t_4818e * pre.cos_theta
                 - w_E_3 * pre.sin_theta
                 - pre.cos_theta * w_E_2
-                - t_22894 * pre.sin_theta)
-        - 2.0 * t_204fb * w_E_3
-        - 2.0 * t_22894 * w_E_2;
-    let t_8b244 = pre.LCR_sq
-        + t_bb116.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1_sq;
+                - t_0315b * pre.sin_theta)
+        - 2.0 * t_4818e * w_E_3
+        - 2.0 * t_2f17c * w_E_1
+        - 2.0 * t_0315b * w_E_2;
+    let t_5a72e = t_5568b * pre.cos_theta
+        + pre.sin_theta * sin_phi_bi * t_e4b3e
+        - pre.sin_theta * cos_phi_bi * sin_phi_bi;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let inv_sqrt_t_8b244 = 1.0 / t_8b244.sqrt();
-    let t_2c267 = 0.5
-        * inv_sqrt_t_8b244
-        * (2.0 * (pre.cos_theta * t_82ca1 - t_8b1f3 * pre.sin_theta) * t_bb116
-            - 2.0 * w_E_1 * t_f48c3
-            - 2.0 * w_E_2 * t_8b1f3
-            - 2.0 * w_E_3 * t_82ca1);
+    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
+    let t_28cb2 = t_5a72e * pre.cos_theta - t_377d0 * pre.sin_theta;
+    let t_58b02 = t_5a72e * pre.sin_theta * sin_phi_bi
+        + t_377d0 * pre.cos_theta * sin_phi_bi
+        + t_2f95b * cos_phi_bi;
     let t_6a1c0 = 0.5
             * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
                 - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
                 - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
             * inv_sqrt_t_b2ff6
         - sin_phi_i * p.R * pre.sin_theta;
-    let s_E = if pre.t_b58f3 > 0.0 {
-        w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
+    let t_827b7 = 0.5
+        * inv_sqrt_t_4983b
+        * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * t_f021f
+            - 2.0 * w_E_3 * t_d45b7
+            - 2.0 * t_17d3c * w_E_1
+            - 2.0 * t_20743 * w_E_2);
+    let t_ae4f5 = t_377d0 * pre.cos_theta * cos_phi_bi
+        + t_5a72e * pre.sin_theta * cos_phi_bi
+        - t_2f95b * sin_phi_bi;
+    let s_E = if pre.t_906eb > 0.0 {
+        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
     } else {
         pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
     };
-    let t_02db1 = if pre.t_b58f3 > 0.0 {
-        t_2c267 + t_8b1f3 * pre.sin_theta - pre.cos_theta * t_82ca1
-    } else {
-        t_6a1c0
-    };
-    let t_5a81c = if pre.t_b58f3 > 0.0 {
-        t_22894 * pre.sin_theta
-            + 0.5 * inv_sqrt_t_8b244 * t_6db5f
+    let t_18177 = if pre.t_906eb > 0.0 {
+        0.5 * t_4f3dd * inv_sqrt_t_4983b
             + pre.cos_theta * w_E_2
             + w_E_3 * pre.sin_theta
-            - t_204fb * pre.cos_theta
+            + t_0315b * pre.sin_theta
+            - t_4818e * pre.cos_theta
     } else {
         pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
     };
-    let t_75186 = -(s_E * pre.sin_theta);
-    let t_baf41 = -(pre.cos_theta * s_E);
+    let t_35016 = if pre.t_906eb > 0.0 {
+        t_20743 * pre.sin_theta + t_827b7 - pre.cos_theta * t_d45b7
+    } else {
+        t_6a1c0
+    };
+    let t_3e8ab = -(pre.sin_theta * t_ae4f5 * cos_phi_bi * own.Ip11)
+        - t_58b02 * pre.sin_theta * own.Ip11 * sin_phi_bi
+        - t_28cb2 * pre.cos_theta * own.Ip33;
+    let t_7b345 = t_28cb2 * pre.sin_theta * own.Ip33
+        - t_58b02 * pre.cos_theta * own.Ip11 * sin_phi_bi
+        - pre.cos_theta * t_ae4f5 * cos_phi_bi * own.Ip11;
+    let t_b7267 = -(pre.cos_theta * s_E);
+    let t_bb589 = -(pre.sin_theta * s_E);
+    let t_340ea = -(t_18177 * pre.sin_theta);
+    let t_43a7c = t_18177 * pre.cos_theta;
+    let t_83a46 = -(t_35016 * pre.sin_theta);
+    let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
+    let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + pre.cos_theta * s_E;
     let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
-    let t_4fc49 = -(t_02db1 * pre.sin_theta);
-    let t_59e24 = -(t_5a81c * pre.sin_theta);
-    let t_5d310 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_7ecf0 + pre.t_c999f + pre.rI_2;
-    let t_935be = t_5a81c * pre.cos_theta;
-    let rE_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + pre.cos_theta * s_E + p.Lis + t_882ec;
     let rE_3_sq = rE_3.powi(2);
-    let t_3c04b = t_4fc49 + t_de786 + pre.t_fa4d0;
-    let t_5a940 = t_02db1 * pre.cos_theta + pre.t_9a248 + t_ab9ff;
-    let t_68fd2 = t_59e24
-        + pre.t_761dc
-        + t_875f7
-        + pre.t_9f9b9
-        + t_baf41
+    let t_4097c = t_43a7c + t_58694 + pre.t_9438f + pre.rI_2 + t_bb589 + t_be3d9;
+    let t_45222 = pre.t_3752e + t_35016 * pre.cos_theta + t_96b8b;
+    let t_4769d = pre.t_19089
+        + t_340ea
+        + pre.t_36533
+        + t_54cb7
+        + t_90af1
+        + t_b7267
         - pre.cos_theta * own.rWP;
-    let t_9dae4 = t_17061 + t_4fc49 + pre.t_84dc6 + t_de786 + pre.t_fa4d0;
-    let t_b3b41 = t_59e24 + pre.t_761dc + t_875f7 + pre.t_9f9b9 + t_baf41;
-    let t_bc8c4 = pre.e_barrel_2
-        + t_5e0fe
-        + t_75186
-        + t_935be
+    let t_5d6f8 = t_43a7c
+        + t_58694
+        + pre.t_9438f
         + pre.rI_2
+        + t_bb589
+        + t_be3d9
         - pre.sin_theta * own.rWP;
-    let t_e640d = pre.e_barrel_2 + t_5e0fe + t_75186 + t_935be + pre.rI_2;
-    let V = p.Vfixed + pre.t_60343 + own.V_dead + z * p.Ac;
-    let t_7fbf0 = w[2] * t_5a940 * own.Mp * t_bc8c4;
-    let t_a7d29 = w[2] * t_3c04b * t_68fd2 * own.Mp;
-    let t_f4f0c = rE_3_sq + t_5d310.powi(2) + w_E_1_sq;
-    let t_25ca7 = V * sin_phi_i * oil_cg_2 * pre.sin_theta * p.rho * w[5] * p.r;
-    let inv_t_f4f0c = 1.0 / t_f4f0c;
-    let t_4c409 = 2.0 * rE_3 * t_e640d + 2.0 * t_5d310 * t_b3b41;
-    let t_4cb2c = 2.0 * t_5a940 * rE_3
-        + 2.0 * w_E_1 * t_f48c3
-        + 2.0 * t_5d310 * t_9dae4;
-    let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
-    let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
-    let t_e61ab = V * sin_phi_i * pre.cos_theta * p.rho * w[5] * p.r * t_f6b19;
-    let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
-    let t_def4d = w_E_1 * sin_phi_i * inv_sqrt_t_f4f0c - cos_phi_i * t_5d310 * inv_sqrt_t_f4f0c;
-    let t_2fbda = t_5a940 * own.rCR * inv_sqrt_t_f4f0c
-        - 0.5 * t_4cb2c * own.rCR * t_7f866 * rE_3;
-    let t_43792 = own.rCR * inv_sqrt_t_f4f0c * t_e640d
-        - 0.5 * t_4c409 * own.rCR * t_7f866 * rE_3;
-    let t_b7f35 = t_7ecf0
+    let t_84c2a = t_17061 + t_83a46 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
+    let t_9bbab = t_83a46 + pre.t_baa6d + t_dc8c1;
+    let t_e0cd2 = pre.t_19089 + t_340ea + pre.t_36533 + t_54cb7 + t_90af1 + t_b7267;
+    let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
+    let t_8c966 = w[2] * t_4769d * t_9bbab * own.Mp;
+    let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
+    let t_c50a5 = w[2] * t_45222 * t_5d6f8 * own.Mp;
+    let t_038d9 = pre.t_08f12 * V * pre.sin_theta * p.rho * w[5] * p.r * sin_phi_bi * t_ed66a;
+    let inv_t_92daf_sq = 1.0 / t_92daf.powi(2);
+    let inv_t_92daf = 1.0 / t_92daf;
+    let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
+    let t_4e46b = pre.t_08f12 * pre.t_16ab9 * cos_phi_bi_sq * V * p.rho * w[5] * pre.r_sq;
+    let t_57867 = 2.0 * t_90b05 * t_e0cd2
+        + 2.0 * t_2f17c * w_E_1
+        + 2.0 * t_4097c * rE_3;
+    let t_74f9a = 2.0 * t_45222 * rE_3
+        + 2.0 * t_84c2a * t_90b05
+        + 2.0 * t_17d3c * w_E_1;
+    let t_b6602 = pre.t_08f12 * pre.cos_theta * V * p.rho * t_b28ef * w[5] * p.r * sin_phi_bi;
+    let t_9f9fd = inv_sqrt_t_92daf / t_92daf;
+    let t_4833d = pre.t_69faa + 0.08333333333333333 * pre.inv_Ac_sq * V.powi(2);
+    let t_497b2 = sin_phi_i * inv_sqrt_t_92daf * w_E_1 - cos_phi_i * inv_sqrt_t_92daf * t_90b05;
+    let t_21a0e = t_7ecf0
         + pre.t_af328
-        + own.rCR * inv_sqrt_t_f4f0c * t_f48c3
-        - 0.5 * w_E_1 * t_4cb2c * own.rCR * t_7f866;
-    let t_d5ee7 = w_E_1 * cos_phi_i * inv_sqrt_t_f4f0c
-        + 0.5 * cos_phi_i * t_4cb2c * t_5d310 * t_7f866
-        + sin_phi_i * inv_sqrt_t_f4f0c * t_f48c3
-        + sin_phi_i * t_5d310 * inv_sqrt_t_f4f0c
-        - cos_phi_i * inv_sqrt_t_f4f0c * t_9dae4
-        - 0.5 * w_E_1 * sin_phi_i * t_4cb2c * t_7f866;
-    let t_e73c8 = own.rCR * inv_sqrt_t_f4f0c * t_b3b41
-        - 0.5 * t_4c409 * t_5d310 * own.rCR * t_7f866;
-    let t_f8e0f = 0.5 * cos_phi_i * t_4c409 * t_5d310 * t_7f866
-        - 0.5 * w_E_1 * sin_phi_i * t_4c409 * t_7f866
-        - cos_phi_i * inv_sqrt_t_f4f0c * t_b3b41;
-    let t_fb564 = own.rCR * inv_sqrt_t_f4f0c * t_9dae4
-        + pre.e_flange_1
+        + t_17d3c * inv_sqrt_t_92daf * own.rCR
+        - 0.5 * own.rCR * t_74f9a * t_9f9fd * w_E_1;
+    let t_5dbaf = 0.5 * cos_phi_i * t_57867 * t_90b05 * t_9f9fd
+        + t_2f17c * sin_phi_i * inv_sqrt_t_92daf
+        - 0.5 * sin_phi_i * t_57867 * t_9f9fd * w_E_1
+        - cos_phi_i * inv_sqrt_t_92daf * t_e0cd2;
+    let t_60c66 = pre.e_flange_1
         + sin_phi_i * p.R
-        - 0.5 * t_4cb2c * t_5d310 * own.rCR * t_7f866;
-    let t_2e937 = w[2] * own.MCR * t_e73c8 * t_fb564;
-    let t_87d8e = t_def4d.powi(2) + rE_3_sq * inv_t_f4f0c;
-    let t_a123e = -(0.5 * w_E_1 * w[2] * t_4c409 * own.rCR * t_7f866 * own.MCR * t_b7f35);
-    let t_c5fc5 = w[2] * t_2fbda * t_43792 * own.MCR;
-    let t_6fafc = 2.0 * inv_t_f4f0c * rE_3 * t_e640d
-        + 2.0 * t_def4d * t_f8e0f
-        - rE_3_sq * t_4c409 * inv_t_f4f0c_sq;
-    let t_ad415 = 2.0 * inv_t_f4f0c * t_5a940 * rE_3
-        + 2.0 * t_d5ee7 * t_def4d
-        - rE_3_sq * t_4cb2c * inv_t_f4f0c_sq;
-    let inv_sqrt_t_87d8e = 1.0 / t_87d8e.sqrt();
-    let t_1e8bf = cos_phi_i * rE_3_sq * inv_t_f4f0c * inv_sqrt_t_87d8e;
-    let t_a50ba = inv_sqrt_t_87d8e / t_87d8e;
-    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e);
-    let t_2682e = t_1e8bf - t_5d310 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e;
-    let t_533b3 = -(sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e)
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_a2b13 = w_E_1 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
-        + rE_3_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e;
-    let t_0f093 = 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_e640d * inv_sqrt_t_87d8e
-        + 0.5 * t_4c409 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        + 0.5 * t_5d310 * t_6fafc * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
-        - cos_phi_i * rE_3_sq * t_4c409 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * rE_3_sq * inv_t_f4f0c * t_6fafc * t_a50ba
-        - t_5d310 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e * t_f8e0f
-        - inv_sqrt_t_f4f0c * t_b3b41 * t_def4d * inv_sqrt_t_87d8e;
-    let t_114a8 = 0.5 * t_4cb2c * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        + 2.0 * cos_phi_i * inv_t_f4f0c * t_5a940 * rE_3 * inv_sqrt_t_87d8e
-        + 0.5 * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_ad415 * t_def4d
-        - cos_phi_i * rE_3_sq * t_4cb2c * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - inv_sqrt_t_f4f0c * t_9dae4 * t_def4d * inv_sqrt_t_87d8e
-        - rE_3_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e
-        - t_5d310 * inv_sqrt_t_f4f0c * t_d5ee7 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * rE_3_sq * inv_t_f4f0c * t_a50ba * t_ad415;
-    let t_6a8d3 = t_1e8bf
-        + 2.0 * sin_phi_i * inv_t_f4f0c * t_5a940 * rE_3 * inv_sqrt_t_87d8e
-        + inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e * t_f48c3
-        + w_E_1 * inv_sqrt_t_f4f0c * t_d5ee7 * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * inv_sqrt_t_f4f0c * t_a50ba * t_ad415 * t_def4d
-        - 0.5 * w_E_1 * t_4cb2c * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * rE_3_sq * sin_phi_i * inv_t_f4f0c * t_a50ba * t_ad415
-        - rE_3_sq * sin_phi_i * t_4cb2c * inv_t_f4f0c_sq * inv_sqrt_t_87d8e;
-    let t_6ab77 = 0.5 * w_E_1 * cos_phi_i * inv_t_f4f0c * rE_3 * t_a50ba * t_ad415
-        + w_E_1 * cos_phi_i * t_4cb2c * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + 0.5 * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba * t_ad415
-        + w_E_1 * sin_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        + sin_phi_i * t_4cb2c * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e * t_f48c3
-        - cos_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_5a940 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * rE_3 * t_9dae4 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_5a940 * t_5d310 * inv_sqrt_t_87d8e;
-    let t_6b718 = 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_e640d * inv_sqrt_t_87d8e
-        + w_E_1 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e * t_f8e0f
-        - 0.5 * w_E_1 * t_4c409 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_6fafc * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
-        - rE_3_sq * sin_phi_i * t_4c409 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 0.5 * rE_3_sq * sin_phi_i * inv_t_f4f0c * t_6fafc * t_a50ba;
-    let t_c25a8 = 0.5 * sin_phi_i * t_4cb2c * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        + 0.5 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_ad415
-        - sin_phi_i * t_5a940 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_db098 = 0.5 * w_E_1 * cos_phi_i * inv_t_f4f0c * t_6fafc * rE_3 * t_a50ba
-        + 0.5 * sin_phi_i * inv_t_f4f0c * t_5d310 * t_6fafc * rE_3 * t_a50ba
-        + sin_phi_i * t_4c409 * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + w_E_1 * cos_phi_i * t_4c409 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_e640d * inv_sqrt_t_87d8e
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_e640d * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * rE_3 * t_b3b41 * inv_sqrt_t_87d8e;
-    let t_7daa2 = t_533b3 * (inv_sqrt_t_f4f0c * t_e640d - 0.5 * t_4c409 * t_7f866 * rE_3)
-        + (inv_sqrt_t_f4f0c * t_b3b41 - 0.5 * t_4c409 * t_5d310 * t_7f866) * t_a2b13
-        - 0.5 * w_E_1 * t_2682e * t_4c409 * t_7f866;
-    let t_a75f5 = t_2682e * (inv_sqrt_t_f4f0c * t_f48c3 - 0.5 * w_E_1 * t_4cb2c * t_7f866)
-        + (inv_sqrt_t_f4f0c * t_9dae4 - 0.5 * t_4cb2c * t_5d310 * t_7f866) * t_a2b13
-        + t_533b3 * (t_5a940 * inv_sqrt_t_f4f0c - 0.5 * t_4cb2c * t_7f866 * rE_3);
-    let t_92224 = (t_d5ee7 * inv_sqrt_t_87d8e - 0.5 * t_a50ba * t_ad415 * t_def4d) * inv_sqrt_t_f4f0c * rE_3
-        + t_5d310
-            * inv_sqrt_t_f4f0c
-            * (cos_phi_i * t_5a940 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
-                + n_rod_1
-                - 0.5 * cos_phi_i * t_4cb2c * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-                - 0.5 * cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_ad415)
-        + w_E_1 * inv_sqrt_t_f4f0c * t_c25a8;
-    let t_d4443 = cos_phi_i * t_6b718 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        + t_db098 * t_def4d * inv_sqrt_t_87d8e
-        - t_0f093 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_da4aa = t_6ab77 * t_def4d * inv_sqrt_t_87d8e
-        + cos_phi_i * t_6a8d3 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - t_114a8 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_f03f0 = t_5d310
-            * inv_sqrt_t_f4f0c
-            * (cos_phi_i * inv_sqrt_t_f4f0c * t_e640d * inv_sqrt_t_87d8e
-                - 0.5 * cos_phi_i * t_4c409 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-                - 0.5 * cos_phi_i * t_6fafc * inv_sqrt_t_f4f0c * rE_3 * t_a50ba)
-        + w_E_1
-            * inv_sqrt_t_f4f0c
-            * (0.5 * sin_phi_i * t_4c409 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-                + 0.5 * sin_phi_i * t_6fafc * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-                - sin_phi_i * inv_sqrt_t_f4f0c * t_e640d * inv_sqrt_t_87d8e)
-        + inv_sqrt_t_f4f0c * rE_3 * (inv_sqrt_t_87d8e * t_f8e0f - 0.5 * t_6fafc * t_a50ba * t_def4d);
-    let t_216d4 = w_E_1 * inv_sqrt_t_f4f0c * t_d4443
-        + t_2682e * t_f03f0
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_7daa2 * rE_3 * inv_sqrt_t_87d8e;
-    let t_2cc68 = inv_sqrt_t_f4f0c * rE_3 * t_da4aa
-        + t_533b3 * t_92224
-        + t_a75f5 * t_def4d * inv_sqrt_t_87d8e;
-    let t_3f8a2 = inv_sqrt_t_f4f0c * rE_3 * t_d4443
-        + t_7daa2 * t_def4d * inv_sqrt_t_87d8e
-        + t_533b3 * t_f03f0;
-    let t_5f544 = cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a75f5 * inv_sqrt_t_87d8e
-        + t_5d310 * inv_sqrt_t_f4f0c * t_da4aa
-        + t_92224 * t_a2b13;
-    let t_c96f6 = t_a2b13 * t_f03f0
-        + t_5d310 * inv_sqrt_t_f4f0c * t_d4443
-        + cos_phi_i * inv_sqrt_t_f4f0c * t_7daa2 * rE_3 * inv_sqrt_t_87d8e;
-    let t_ed866 = w_E_1 * inv_sqrt_t_f4f0c * t_da4aa
-        + t_2682e * t_92224
-        - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a75f5 * inv_sqrt_t_87d8e;
-    let t_1357f = cos_phi_i * t_5f544 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        + t_2cc68 * t_def4d * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_ed866 * inv_sqrt_t_87d8e;
-    let t_29675 = w_E_1 * inv_sqrt_t_f4f0c * t_ed866
-        + t_5d310 * t_5f544 * inv_sqrt_t_f4f0c
-        + t_2cc68 * inv_sqrt_t_f4f0c * rE_3;
-    let t_2a833 = cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_c96f6 * inv_sqrt_t_87d8e
-        + t_3f8a2 * t_def4d * inv_sqrt_t_87d8e
-        - t_216d4 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_431af = t_2cc68 * t_533b3 + t_2682e * t_ed866 + t_5f544 * t_a2b13;
-    let t_50f0b = t_3f8a2 * t_533b3 + t_a2b13 * t_c96f6 + t_216d4 * t_2682e;
-    let t_c7d1d = t_5d310 * inv_sqrt_t_f4f0c * t_c96f6
-        + w_E_1 * t_216d4 * inv_sqrt_t_f4f0c
-        + t_3f8a2 * inv_sqrt_t_f4f0c * rE_3;
-    let t_0119f = t_1357f * sin_phi_i * inv_sqrt_t_f4f0c * own.ICR11 * rE_3 * inv_sqrt_t_87d8e
-        - w_E_1 * t_29675 * inv_sqrt_t_f4f0c * own.ICR33
-        - t_2682e * t_431af * own.ICR11;
-    let t_01fcd = -(t_50f0b * t_533b3 * own.ICR11)
-        - t_2a833 * own.ICR11 * t_def4d * inv_sqrt_t_87d8e
-        - inv_sqrt_t_f4f0c * rE_3 * t_c7d1d * own.ICR33;
-    let t_5369a = -(t_431af * t_533b3 * own.ICR11)
-        - t_29675 * inv_sqrt_t_f4f0c * rE_3 * own.ICR33
-        - t_1357f * own.ICR11 * t_def4d * inv_sqrt_t_87d8e;
-    let t_6258b = t_2a833 * sin_phi_i * inv_sqrt_t_f4f0c * own.ICR11 * rE_3 * inv_sqrt_t_87d8e
-        - t_2682e * t_50f0b * own.ICR11
-        - w_E_1 * inv_sqrt_t_f4f0c * t_c7d1d * own.ICR33;
-    let t_ce53b = -(t_5d310 * inv_sqrt_t_f4f0c * t_c7d1d * own.ICR33)
-        - cos_phi_i * t_2a833 * inv_sqrt_t_f4f0c * own.ICR11 * rE_3 * inv_sqrt_t_87d8e
-        - t_50f0b * own.ICR11 * t_a2b13;
-    let t_f1008 = -(t_1357f * cos_phi_i * inv_sqrt_t_f4f0c * own.ICR11 * rE_3 * inv_sqrt_t_87d8e)
-        - t_29675 * t_5d310 * inv_sqrt_t_f4f0c * own.ICR33
-        - t_431af * own.ICR11 * t_a2b13;
-    let t_c9cb3 = w[2] * t_43792.powi(2) * own.MCR
-        + w[2] * t_e73c8.powi(2) * own.MCR
-        + V
-            * (0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq + pre.t_69faa)
-            * p.rho
+        + inv_sqrt_t_92daf * own.rCR * t_84c2a
+        - 0.5 * own.rCR * t_74f9a * t_90b05 * t_9f9fd;
+    let t_7d9ee = inv_sqrt_t_92daf * own.rCR * t_e0cd2
+        - 0.5 * t_57867 * own.rCR * t_90b05 * t_9f9fd;
+    let t_a59d1 = inv_sqrt_t_92daf * t_45222 * own.rCR
+        - 0.5 * own.rCR * t_74f9a * t_9f9fd * rE_3;
+    let t_df730 = cos_phi_i * inv_sqrt_t_92daf * w_E_1
+        + 0.5 * cos_phi_i * t_74f9a * t_90b05 * t_9f9fd
+        + sin_phi_i * inv_sqrt_t_92daf * t_90b05
+        + t_17d3c * sin_phi_i * inv_sqrt_t_92daf
+        - 0.5 * sin_phi_i * t_74f9a * t_9f9fd * w_E_1
+        - cos_phi_i * inv_sqrt_t_92daf * t_84c2a;
+    let t_f02bd = inv_sqrt_t_92daf * t_4097c * own.rCR
+        - 0.5 * t_57867 * own.rCR * t_9f9fd * rE_3;
+    let t_fc233 = t_2f17c * inv_sqrt_t_92daf * own.rCR
+        - 0.5 * t_57867 * own.rCR * t_9f9fd * w_E_1;
+    let t_5ee4c = -(t_4833d * V * pre.sin_theta * p.rho * t_ae4f5 * cos_phi_bi)
+        - t_4833d * t_58b02 * V * pre.sin_theta * p.rho * sin_phi_bi
+        - 0.5 * t_28cb2 * pre.cos_theta * V * p.rho * pre.rp_sq;
+    let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
+    let t_7b5d0 = w[2] * own.MCR * t_a59d1 * t_f02bd;
+    let t_8466d = 0.5 * t_28cb2 * V * pre.sin_theta * p.rho * pre.rp_sq
+        - t_4833d * pre.cos_theta * V * p.rho * t_ae4f5 * cos_phi_bi
+        - t_4833d * t_58b02 * pre.cos_theta * V * p.rho * sin_phi_bi;
+    let t_de3e4 = w[2] * t_21a0e * own.MCR * t_fc233;
+    let t_f9db4 = w[2] * t_60c66 * t_7d9ee * own.MCR;
+    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
+    let t_98430 = 2.0 * inv_t_92daf * t_4097c * rE_3
+        + 2.0 * t_497b2 * t_5dbaf
+        - rE_3_sq * inv_t_92daf_sq * t_57867;
+    let t_c52ea = 2.0 * t_497b2 * t_df730
+        + 2.0 * inv_t_92daf * t_45222 * rE_3
+        - rE_3_sq * inv_t_92daf_sq * t_74f9a;
+    let t_5246b = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522;
+    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
+    let t_d7532 = inv_sqrt_t_63522 / t_63522;
+    let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * w_E_1)
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3;
+    let t_b144c = t_5246b - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
+    let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
+        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * w_E_1;
+    let t_1497d = t_2f17c * inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522
+        + inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * rE_3
+        - 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_98430 * t_d7532
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_98430 * t_d7532 * w_E_1
+        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522;
+    let t_16b32 = 0.5 * cos_phi_i * inv_t_92daf * t_98430 * rE_3 * t_d7532 * w_E_1
+        + 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * t_98430 * rE_3 * t_d7532
+        + inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_90b05 * rE_3
+        + inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522 * rE_3 * w_E_1
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_e0cd2
+        - cos_phi_i * inv_t_92daf * t_2f17c * inv_sqrt_t_63522 * rE_3
+        - inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * t_90b05
+        - cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * w_E_1;
+    let t_18178 = 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_c52ea * t_d7532
+        + 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * rE_3
+        - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522;
+    let t_4bd34 = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_98430 * t_d7532
+        + 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
+        + 2.0 * cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * rE_3
+        - inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * t_90b05
+        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_e0cd2
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_98430 * t_d7532
+        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522;
+    let t_cdbd0 = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_c52ea * t_d7532
+        + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_90b05 * rE_3
+        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_c52ea * t_d7532 * w_E_1
+        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * rE_3 * w_E_1
+        - cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * w_E_1
+        - inv_t_92daf * sin_phi_i * t_45222 * inv_sqrt_t_63522 * t_90b05
+        - cos_phi_i * t_17d3c * inv_t_92daf * inv_sqrt_t_63522 * rE_3
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_84c2a * rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_90b05 * rE_3;
+    let t_dc73d = 2.0 * cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * rE_3
+        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_c52ea * t_d7532
+        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_90b05 * t_9f9fd
+        - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90b05 * t_df730
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_c52ea * t_d7532
+        - rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
+        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a
+        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_84c2a;
+    let t_e5434 = t_17d3c * inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522
+        + 2.0 * inv_t_92daf * sin_phi_i * t_45222 * inv_sqrt_t_63522 * rE_3
+        + t_5246b
+        + inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_df730 * w_E_1
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_c52ea * t_d7532 * w_E_1
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_c52ea * t_d7532
+        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a
+        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * w_E_1;
+    let t_aa384 = (inv_sqrt_t_92daf * t_84c2a - 0.5 * t_74f9a * t_90b05 * t_9f9fd) * t_e9057
+        + t_0270f * (inv_sqrt_t_92daf * t_45222 - 0.5 * t_74f9a * t_9f9fd * rE_3)
+        + t_b144c * (t_17d3c * inv_sqrt_t_92daf - 0.5 * t_74f9a * t_9f9fd * w_E_1);
+    let t_c339d = (inv_sqrt_t_92daf * t_e0cd2 - 0.5 * t_57867 * t_90b05 * t_9f9fd) * t_e9057
+        + t_0270f * (inv_sqrt_t_92daf * t_4097c - 0.5 * t_57867 * t_9f9fd * rE_3)
+        + (t_2f17c * inv_sqrt_t_92daf - 0.5 * t_57867 * t_9f9fd * w_E_1) * t_b144c;
+    let t_36327 = t_16b32 * t_497b2 * inv_sqrt_t_63522
+        + t_1497d * cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_4bd34 * inv_sqrt_t_63522 * rE_3;
+    let t_7e4ef = inv_sqrt_t_92daf
+            * (0.5 * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
+                + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532
+                - sin_phi_i * inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522)
+            * w_E_1
+        + inv_sqrt_t_92daf
+            * (cos_phi_i * inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522
+                - 0.5 * cos_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
+                - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532)
+            * t_90b05
+        + inv_sqrt_t_92daf * rE_3 * (t_5dbaf * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_98430 * t_d7532);
+    let t_953d9 = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e5434
+        + t_497b2 * inv_sqrt_t_63522 * t_cdbd0
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_dc73d;
+    let t_e599a = t_18178 * inv_sqrt_t_92daf * w_E_1
+        + inv_sqrt_t_92daf * rE_3 * (inv_sqrt_t_63522 * t_df730 - 0.5 * t_497b2 * t_c52ea * t_d7532)
+        + (n_rod_1
+                + cos_phi_i * inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522
+                - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * rE_3
+                - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_c52ea * t_d7532)
+            * inv_sqrt_t_92daf
+            * t_90b05;
+    let t_4810f = t_36327 * inv_sqrt_t_92daf * w_E_1
+        + t_7e4ef * t_b144c
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d;
+    let t_733cb = t_e599a * t_e9057
+        + inv_sqrt_t_92daf * t_90b05 * t_953d9
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
+    let t_7ea6a = t_36327 * inv_sqrt_t_92daf * t_90b05
+        + t_7e4ef * t_e9057
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d;
+    let t_90ab3 = inv_sqrt_t_92daf * t_953d9 * w_E_1
+        + t_b144c * t_e599a
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
+    let t_a6898 = inv_sqrt_t_92daf * t_953d9 * rE_3
+        + t_0270f * t_e599a
+        + t_497b2 * inv_sqrt_t_63522 * t_aa384;
+    let t_af2e9 = t_36327 * inv_sqrt_t_92daf * rE_3
+        + t_0270f * t_7e4ef
+        + t_497b2 * inv_sqrt_t_63522 * t_c339d;
+    let t_3bef0 = inv_sqrt_t_92daf * t_90ab3 * w_E_1
+        + inv_sqrt_t_92daf * t_733cb * t_90b05
+        + inv_sqrt_t_92daf * t_a6898 * rE_3;
+    let t_4d826 = inv_sqrt_t_92daf * t_7ea6a * t_90b05
+        + inv_sqrt_t_92daf * t_4810f * w_E_1
+        + inv_sqrt_t_92daf * t_af2e9 * rE_3;
+    let t_65cf7 = t_497b2 * inv_sqrt_t_63522 * t_a6898
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_733cb * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90ab3 * rE_3;
+    let t_6ad97 = t_90ab3 * t_b144c + t_0270f * t_a6898 + t_733cb * t_e9057;
+    let t_733a2 = t_4810f * t_b144c + t_7ea6a * t_e9057 + t_0270f * t_af2e9;
+    let t_f6a0b = t_497b2 * inv_sqrt_t_63522 * t_af2e9
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_7ea6a * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_4810f * inv_sqrt_t_63522 * rE_3;
+    let t_0832a = -(inv_sqrt_t_92daf * t_3bef0 * rE_3 * own.ICR33)
+        - t_0270f * t_6ad97 * own.ICR11
+        - t_497b2 * t_65cf7 * inv_sqrt_t_63522 * own.ICR11;
+    let t_5a31f = sin_phi_i * inv_sqrt_t_92daf * t_65cf7 * inv_sqrt_t_63522 * own.ICR11 * rE_3
+        - t_6ad97 * own.ICR11 * t_b144c
+        - inv_sqrt_t_92daf * t_3bef0 * own.ICR33 * w_E_1;
+    let t_72bac = -(t_497b2 * inv_sqrt_t_63522 * own.ICR11 * t_f6a0b)
+        - inv_sqrt_t_92daf * t_4d826 * rE_3 * own.ICR33
+        - t_0270f * t_733a2 * own.ICR11;
+    let t_9a0d0 = sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * own.ICR11 * rE_3 * t_f6a0b
+        - inv_sqrt_t_92daf * t_4d826 * own.ICR33 * w_E_1
+        - t_733a2 * own.ICR11 * t_b144c;
+    let t_b34cc = -(cos_phi_i * inv_sqrt_t_92daf * t_65cf7 * inv_sqrt_t_63522 * own.ICR11 * rE_3)
+        - t_6ad97 * own.ICR11 * t_e9057
+        - inv_sqrt_t_92daf * t_3bef0 * t_90b05 * own.ICR33;
+    let t_f47d5 = -(t_733a2 * own.ICR11 * t_e9057)
+        - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * own.ICR11 * rE_3 * t_f6a0b
+        - inv_sqrt_t_92daf * t_4d826 * t_90b05 * own.ICR33;
+    let t_3386e = w[2] * t_a59d1.powi(2) * own.MCR
+        + w[2] * own.Ip33 * pre.t_08f12_sq
+        + sin_phi_bi_sq * V * pre.sin_theta_sq * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
+        + w[2] * own.MCR * t_60c66.powi(2)
+        + cos_phi_bi_sq * V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
+        + 0.5 * V * p.rho * w[5] * pre.rp_sq * pre.t_08f12_sq
+        + w[2] * t_21a0e.powi(2) * own.MCR
+        + w[2] * t_f00c0.powi(2) * own.Mp
+        + w[2] * t_45222.powi(2) * own.Mp
+        + w[2] * own.Mp * t_9bbab.powi(2)
+        + pre.cos_theta_sq * sin_phi_bi_sq * V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
+        - w[2] * t_5a31f * t_90ab3
+        - t_0832a * w[2] * t_a6898
+        - w[2] * t_733cb * t_b34cc;
+    let t_53676 = t_038d9
+        + pre.t_08f12 * w[2] * t_7b345 * pre.sin_theta
+        + t_194e6
+        + t_4e46b
+        + t_7b5d0
+        + t_8c966
+        + pre.t_08f12 * t_8466d * pre.sin_theta * w[5]
+        + t_b6602
+        + t_c50a5
+        + t_de3e4
+        + t_f9db4
+        - pre.t_08f12 * t_5ee4c * pre.cos_theta * w[5]
+        - w[2] * t_72bac * t_a6898
+        - w[2] * t_90ab3 * t_9a0d0
+        - w[2] * t_733cb * t_f47d5
+        - pre.t_08f12 * w[2] * t_3e8ab * pre.cos_theta;
+    let t_8e25a = w[2] * own.MCR * t_f02bd.powi(2)
+        + V * p.rho * w[5] * t_b28ef.powi(2)
+        + w[2] * own.Mp * t_2f17c.powi(2)
+        + w[2] * t_5d6f8.powi(2) * own.Mp
+        + t_4769d.powi(2) * w[2] * own.Mp
+        + cos_phi_bi_sq * V * p.rho * pre.t_16ab9_sq * w[5] * pre.r_sq
+        + w[2] * t_7d9ee.powi(2) * own.MCR
+        + t_ed66a.powi(2) * V * p.rho * w[5]
+        + w[2] * t_fc233.powi(2) * own.MCR
+        - t_377d0 * t_8466d * w[5]
+        - w[2] * t_72bac * t_af2e9
+        - w[2] * t_4810f * t_9a0d0
+        - w[2] * t_7ea6a * t_f47d5
+        - w[2] * t_3e8ab * t_5a72e
+        - (t_4833d * V * p.rho * t_ae4f5 * sin_phi_bi
+                - t_4833d * t_58b02 * V * p.rho * cos_phi_bi)
+            * t_2f95b
             * w[5]
-        + w[2] * own.Ip11
-        + V * oil_cg_2.powi(2) * p.rho * w[5]
-        + 0.25
-            * w[2]
-            * t_4c409.powi(2)
-            * own.rCR.powi(2)
-            * w_E_1_sq
-            * own.MCR
-            / t_f4f0c.powi(3)
-        + V * t_f6b19.powi(2) * p.rho * w[5]
-        + w[2] * t_68fd2.powi(2) * own.Mp
-        + w[2] * own.Mp * t_bc8c4.powi(2)
-        - w[2] * t_c96f6 * t_ce53b
-        - t_01fcd * w[2] * t_3f8a2
-        - w[2] * t_216d4 * t_6258b;
-    let t_f637b = w[2] * own.MCR * t_b7f35.powi(2)
-        + V * p.rho * w[5] * pre.r_sq
-        + w[2] * own.MCR * t_fb564.powi(2)
-        + w[2] * own.Ip33
-        + w[2] * own.MCR * t_2fbda.powi(2)
-        + (pre.t_6d8a5 + t_9fb65).powi(2) * w[2] * own.Mp
-        + 0.5 * V * p.rho * w[5] * pre.rp_sq
-        + w[2] * own.Mp * t_5a940.powi(2)
-        + w[2] * t_3c04b.powi(2) * own.Mp
-        - t_0119f * w[2] * t_ed866
-        - w[2] * t_2cc68 * t_5369a
-        - w[2] * t_5f544 * t_f1008;
-    [
-        t_f637b,
-        t_25ca7
-            + t_2e937
-            + t_7fbf0
-            + t_a123e
-            + t_a7d29
-            + t_c5fc5
-            + t_e61ab
-            - w[2] * t_5f544 * t_ce53b
-            - w[2] * t_6258b * t_ed866
-            - t_01fcd * w[2] * t_2cc68,
-        t_25ca7
-            + t_2e937
-            + t_7fbf0
-            + t_a123e
-            + t_a7d29
-            + t_c5fc5
-            + t_e61ab
-            - w[2] * t_c96f6 * t_f1008
-            - t_0119f * w[2] * t_216d4
-            - w[2] * t_3f8a2 * t_5369a,
-        t_c9cb3,
-    ]
+        - t_5a72e * t_5ee4c * w[5]
+        - w[2] * t_377d0 * t_7b345
+        - w[2]
+            * t_2f95b
+            * (t_ae4f5 * own.Ip11 * sin_phi_bi - t_58b02 * cos_phi_bi * own.Ip11);
+    let t_e5b52 = t_038d9
+        + t_194e6
+        + t_4e46b
+        + t_7b5d0
+        + t_8c966
+        + 0.5 * pre.t_08f12 * t_5a72e * pre.cos_theta * V * p.rho * w[5] * pre.rp_sq
+        + t_b6602
+        + t_c50a5
+        + t_de3e4
+        + t_f9db4
+        + pre.t_08f12 * w[2] * t_5a72e * pre.cos_theta * own.Ip33
+        - 0.5 * pre.t_08f12 * t_377d0 * V * pre.sin_theta * p.rho * w[5] * pre.rp_sq
+        - pre.t_08f12 * w[2] * t_377d0 * pre.sin_theta * own.Ip33
+        - t_0832a * w[2] * t_af2e9
+        - w[2] * t_7ea6a * t_b34cc
+        - w[2] * t_4810f * t_5a31f;
+    [t_3386e, t_53676, t_e5b52, t_8e25a]
 }
 /// Dynamics `generalized forces global`.
 ///
@@ -1598,7 +1794,7 @@ pub fn generalized_inertia_i(
 /// and joints: minus the virtual power of its inertia, weight, loads, friction and non-ideal
 /// constraints.
 ///
-/// From `dynamics generalized forces global`. Operations: 3945.
+/// From `dynamics generalized forces global`. Operations: 4784.
 #[must_use]
 pub fn generalized_global(
     p: &crate::Params,
@@ -1632,15 +1828,19 @@ pub fn generalized_global(
     let t_859d9 = p.R3 + p.R4;
     let alpha_y = theta + p.eps + p.gamma5;
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let t_91afd = -(90.0 * p.p_case);
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let t_97fa5 = p.shaft_unbalance_phase.sin();
     let sin_theta_L = p.theta_L.sin();
     let inv_MMS = 1.0 / p.MMS;
+    let Ry_sq = p.Ry.powi(2);
     let cos_phi = phi.cos();
     let inv_Lac = 1.0 / p.Lac;
     let t_b41f1 = 1.0 / p.Lac.powi(3);
     let cos_theta_L = p.theta_L.cos();
+    let barrel_unbalance_sq = p.barrel_unbalance.powi(2);
     let t_c3f30 = p.barrel_unbalance_phase.cos();
     let cos_gamma5 = p.gamma5.cos();
     let t_d9946 = -(30.0 * p.p_case);
@@ -1650,15 +1850,16 @@ pub fn generalized_global(
     let inv_Lac_sq = 1.0 / p.Lac.powi(2);
     let half_theta = 0.5 * theta;
     let t_053f1 = sin_theta * p.L3 * sin_gamma5 * theta_dd;
-    let t_0c759 = p.Ry * cos_theta;
     let t_0eb4d = -(cos_theta * p.L3 * cos_gamma5 * theta_dd);
     let t_13958 = -(cos_theta * p.L3 * sin_gamma5 * theta_dd);
     let t_1a4ff = -(p.rOSz * cos_theta);
     let t_20308 = theta_d_sq * sin_theta * p.L3 * cos_gamma5;
     let t_30c74 = theta_d_sq * cos_theta * p.L3 * sin_gamma5;
+    let t_39cfe = -(p.rOSz * sin_theta);
     let t_438eb = p.rOSz * sin_theta;
     let t_447e0 = -(sin_theta * p.L3 * cos_gamma5 * theta_dd);
     let t_56497 = 2.0 * p.R3 + p.R4;
+    let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
     let cos_phi_sq = cos_phi.powi(2);
     let t_75ba8 = p.Lac - p.DG;
@@ -1667,92 +1868,42 @@ pub fn generalized_global(
     let t_8c8ed = -(cos_theta * p.L3 * cos_gamma5);
     let cos_half_theta = half_theta.cos();
     let sin_alpha_y = alpha_y.sin();
+    let sin_theta_sq = sin_theta.powi(2);
     let t_92304 = cos_theta * p.LYtoVP;
+    let t_937ca = L_KI * sin_theta;
     let t_96388 = -(theta_d_sq * cos_theta * p.L3 * cos_gamma5);
+    let t_993cb = cos_theta * p.rB4toBz;
     let t_9d81d = p.R1 - p.R2;
     let t_a080d = 3.0 * p.R2.powi(2);
     let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
     let t_a6e0f = -(sin_theta * p.L3 * cos_gamma5);
     let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
     let cos_alpha_y = alpha_y.cos();
+    let rI_2 = -(L_KI * sin_theta);
+    let t_b3e99 = cos_theta * p.rB3FtoBz;
+    let L_KI_sq = L_KI.powi(2);
+    let t_d8c76 = p.rB3StoBz * cos_theta;
     let t_db46b = -(cos_theta * p.L3 * sin_gamma5);
     let t_e02a1 = p.R3 - p.R4;
     let t_e1760 = sin_theta * p.L3 * sin_gamma5;
-    let rI_2 = -(p.Ry * sin_theta);
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_e8342 = 2.0 * p.R2 + p.R1;
     let t_ff658 = theta_d_sq * sin_theta * p.L3 * sin_gamma5;
-    let t_081f6 = theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta;
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_131bc = Ry_sq + L_KI_sq + 2.0 * p.Ry * cos_theta * L_KI;
     let cos_a_S = a_S.cos();
     let t_9d81d_sq = t_9d81d.powi(2);
-    let t_1c73e = cos_theta * cos_phi * t_c3f30 - cos_theta * sin_phi * t_e2edd;
     let t_e02a1_sq = t_e02a1.powi(2);
-    let t_218a8 = cos_theta * sin_phi * t_c3f30 + cos_theta * cos_phi * t_e2edd;
     let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
-    let t_3ccdd = phi_dd * cos_theta * cos_phi
-        - 2.0 * theta_d * phi_d * sin_theta * cos_phi
-        - sin_phi * sin_theta * theta_dd
-        - phi_d_sq * cos_theta * sin_phi
-        - theta_d_sq * cos_theta * sin_phi;
-    let t_45d2d = cos_phi * t_c3f30 - sin_phi * t_e2edd;
-    let t_540d0 = phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi;
+    let t_4829c = sin_theta_sq * L_KI_sq;
     let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
-    let cos_half_theta_sq = cos_half_theta.powi(2);
-    let t_73dcb = cos_theta * cos_phi * theta_dd
-        - 2.0 * theta_d * phi_d * cos_theta * sin_phi
-        - phi_dd * sin_phi * sin_theta
-        - phi_d_sq * sin_theta * cos_phi
-        - theta_d_sq * sin_theta * cos_phi;
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_78e47 = sin_phi * sin_theta * t_c3f30 + sin_theta * cos_phi * t_e2edd;
     let cos_alpha_y_sq = cos_alpha_y.powi(2);
-    let t_83cfe = 2.0 * theta_d * phi_d * sin_phi * sin_theta
-        - sin_theta * cos_phi * theta_dd
-        - theta_d_sq * cos_theta * cos_phi
-        - phi_dd * cos_theta * sin_phi
-        - phi_d_sq * cos_theta * cos_phi;
     let inv_t_a11d5 = 1.0 / t_a11d5;
-    let t_8e30f = 2.0 * theta_d * phi_d * cos_theta * cos_phi
-        + phi_dd * sin_theta * cos_phi
-        + cos_theta * sin_phi * theta_dd
-        - phi_d_sq * sin_phi * sin_theta
-        - theta_d_sq * sin_phi * sin_theta;
-    let t_9aa77 = -(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi;
     let t_a8c0b = t_78ff9 * sin_phi + t_97fa5 * cos_phi;
     let t_c3c8c = -(t_97fa5 * cos_phi) - t_78ff9 * sin_phi;
     let sin_t_a11d5 = t_a11d5.sin();
-    let Lim = 2.0 * p.Ry * cos_half_theta;
-    let t_cd1ca = sin_theta * cos_phi * t_c3f30 - sin_phi * sin_theta * t_e2edd;
-    let t_d0773 = phi_dd * cos_theta * cos_phi * t_c3f30
-        + 2.0 * theta_d * phi_d * sin_phi * sin_theta * t_e2edd
-        - phi_dd * cos_theta * sin_phi * t_e2edd
-        - phi_d_sq * cos_theta * cos_phi * t_e2edd
-        - phi_d_sq * cos_theta * sin_phi * t_c3f30
-        - sin_theta * cos_phi * t_e2edd * theta_dd
-        - theta_d_sq * cos_theta * cos_phi * t_e2edd
-        - sin_phi * sin_theta * t_c3f30 * theta_dd
-        - theta_d_sq * cos_theta * sin_phi * t_c3f30
-        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * t_c3f30;
-    let t_d6a23 = -(cos_phi * t_e2edd) - sin_phi * t_c3f30;
-    let t_d6d92 = phi_dd * sin_theta * cos_phi * t_c3f30
-        + 2.0 * theta_d * phi_d * cos_theta * cos_phi * t_c3f30
-        + cos_theta * sin_phi * t_c3f30 * theta_dd
-        + cos_theta * cos_phi * t_e2edd * theta_dd
-        - phi_d_sq * sin_phi * sin_theta * t_c3f30
-        - 2.0 * theta_d * phi_d * cos_theta * sin_phi * t_e2edd
-        - theta_d_sq * sin_phi * sin_theta * t_c3f30
-        - theta_d_sq * sin_theta * cos_phi * t_e2edd
-        - phi_dd * sin_phi * sin_theta * t_e2edd
-        - phi_d_sq * sin_theta * cos_phi * t_e2edd;
-    let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
     let u_S_1 = a_S.sin();
-    let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
-    let t_043f8 = phi_dd * cos_half_theta * cos_phi
-        - theta_d * phi_d * sin_half_theta * cos_phi
-        - 0.5 * sin_half_theta * sin_phi * theta_dd
-        - phi_d_sq * cos_half_theta * sin_phi
-        - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
-    let t_0b61e = -(inv_Mos * t_78e47 * p.barrel_unbalance);
     let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
     let t_1bd2c = inv_MMS
         * t_c3c8c
@@ -1769,60 +1920,25 @@ pub fn generalized_global(
         * p.rho);
     let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
     let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
-    let t_65773 = Lim - p.IP;
-    let t_75eb3 = w[4]
-        * inv_Mos
-        * (phi_d_sq * sin_phi * t_e2edd
-            - phi_dd * cos_phi * t_e2edd
-            - phi_dd * sin_phi * t_c3f30
-            - phi_d_sq * cos_phi * t_c3f30)
-        * p.barrel_unbalance.powi(2)
-        * t_d6a23;
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
     let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let t_9a937 = -(t_218a8 * inv_Mos * p.barrel_unbalance);
     let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let t_cd9bd = inv_Mos
-        * (-(sin_theta * cos_phi * t_e2edd) - sin_phi * sin_theta * t_c3f30)
-        * p.barrel_unbalance;
+    let inv_sqrt_t_131bc = 1.0 / t_131bc.sqrt();
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
-    let t_fc873 = inv_Mos * p.barrel_unbalance * t_d6a23;
-    let t_16da2 = cos_theta * t_73dcb
-        - t_081f6 * theta_d * sin_theta
-        - theta_d * cos_theta * t_9aa77
-        - t_83cfe * sin_theta;
-    let sin_delta = delta.sin();
-    let t_28fda = phi_d * sin_phi_sq
-        + cos_theta * cos_phi * t_df862
-        + t_540d0 * sin_theta * cos_phi;
-    let t_30d25 = 2.0 * phi_d * cos_half_theta_sq * sin_phi * cos_phi
-        - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
-        - 2.0 * phi_d * sin_phi * cos_phi;
-    let cos_delta = delta.cos();
-    let t_3924e = inv_Mos * t_78e47 * p.barrel_unbalance + t_cd9bd;
-    let t_3d10e = t_218a8 * inv_Mos * p.barrel_unbalance - p.rOSz * sin_theta;
-    let t_4e46a = inv_Mos * p.barrel_unbalance * t_cd1ca - t_45d2d * inv_Mos * sin_theta * p.barrel_unbalance;
+    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
         p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
     };
-    let t_66929 = t_3ccdd * cos_theta * cos_phi
-        + phi_dd * sin_phi_sq
-        + theta_d * t_540d0 * cos_theta * cos_phi
-        + t_8e30f * sin_theta * cos_phi
-        + 2.0 * phi_d_sq * sin_phi * cos_phi
-        - phi_d * cos_theta * sin_phi * t_df862
-        - phi_d * t_540d0 * sin_phi * sin_theta
-        - theta_d * sin_theta * cos_phi * t_df862;
+    let Lim = if abs_cv_offset > 0.0 { t_131bc.sqrt() } else { 2.0 * p.Ry * cos_half_theta };
     let P_H = if p.p_discharge > 0.0 {
         p.p_discharge
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
     let t_a2e89 = p.shaft_unbalance * inv_MMS * t_a8c0b + p.shaft_unbalance * inv_MMS * t_c3c8c;
-    let t_cc591 = t_1a4ff + t_cd9bd;
-    let t_d3494 = t_1c73e * inv_Mos * p.barrel_unbalance - t_45d2d * inv_Mos * cos_theta * p.barrel_unbalance;
+    let t_a5265 = t_4829c + t_05160.powi(2);
     let t_d5853 = w[7] * p.g * p.MMS
         - p.shaft_unbalance
             * (phi_dd * t_78ff9 * cos_phi
@@ -1830,425 +1946,87 @@ pub fn generalized_global(
                 - phi_d_sq * t_97fa5 * cos_phi
                 - phi_dd * sin_phi * t_97fa5)
             * w[3];
-    let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi_sq;
-    let t_fb225 = inv_Mos * p.barrel_unbalance * t_d6d92
-        - p.rOSz * sin_theta * theta_dd
-        - theta_d_sq * p.rOSz * cos_theta;
-    let t_ff068 = t_081f6 * cos_theta - sin_theta * t_9aa77;
-    let t_1875e = cos_delta * phi_d * sin_half_theta * sin_phi;
-    let t_18ce7 = -(0.5 * sin_delta * cos_delta * cos_half_theta);
-    let t_20613 = -(0.5 * cos_delta * cos_half_theta * cos_phi);
-    let t_2357a = theta_d * cos_delta * phi_d * cos_half_theta * sin_phi;
-    let t_39f0d = sin_delta * sin_phi;
-    let t_3be22 = t_65773 * sin_half_theta + rI_2;
-    let t_3c5c7 = 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_phi;
-    let t_4d4f4 = -(0.5 * cos_delta * cos_half_theta * cos_phi * theta_dd);
-    let sin_delta_sq = sin_delta.powi(2);
-    let t_673e4 = sin_delta * phi_dd * sin_phi;
-    let t_6b4ab = sin_delta * phi_d * sin_phi;
-    let t_73208 = -(0.5 * sin_delta * cos_delta * sin_half_theta);
-    let t_889d3 = -(0.5 * theta_d * cos_delta * sin_half_theta * cos_phi);
+    let t_17c41 = Lim - p.IP;
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let t_6c905 = if abs_cv_offset > 0.0 {
+        -(theta_d * p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc)
+    } else {
+        -(theta_d * p.Ry * sin_half_theta)
+    };
     let PDg = P_H + p.PlossH + minus_p_case;
-    let inv_t_d7e41 = 1.0 / t_d7e41;
-    let t_8eeec = t_0c759 + p.Ry - t_65773 * cos_half_theta;
-    let t_8fe8f = theta_d_sq * p.Ry * sin_half_theta_sq
-        - 0.5 * theta_d_sq * p.Ry * cos_half_theta_sq
-        - 0.5 * t_65773 * sin_half_theta * theta_dd
-        - p.Ry * sin_half_theta * cos_half_theta * theta_dd
-        - 0.25 * theta_d_sq * t_65773 * cos_half_theta;
-    let cos_delta_sq = cos_delta.powi(2);
-    let t_9c9a3 = -(cos_delta * phi_d * cos_half_theta * sin_phi);
-    let t_a0d3b = cos_delta * cos_half_theta * cos_phi;
-    let t_a7c07 = t_043f8 * cos_phi
-        + 2.0 * phi_d_sq * cos_half_theta * sin_phi * cos_phi
-        + phi_dd * sin_phi_sq * cos_half_theta
-        - t_01733 * phi_d * sin_phi
-        - 0.5 * theta_d * phi_d * sin_half_theta * sin_phi_sq;
-    let t_b073c = cos_delta * sin_half_theta * sin_phi;
-    let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
-    let t_bc319 = phi_d_sq * cos_delta * sin_half_theta * cos_phi;
-    let t_c8bc0 = sin_delta * phi_d_sq * cos_phi;
-    let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
+    let t_8ed64 = if abs_cv_offset > 0.0 {
+        -(p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc)
+    } else {
+        -(p.Ry * sin_half_theta)
+    };
     let PSg = P_L + minus_p_case - p.PlossL;
-    let t_de762 = cos_delta * phi_dd * sin_half_theta * sin_phi;
-    let t_e351a = -(sin_delta * sin_phi * sin_theta);
-    let t_e7735 = -(0.5 * theta_d * cos_delta * cos_half_theta * cos_phi);
-    let t_028c7 = t_e351a - cos_delta * sin_half_theta * cos_phi;
-    let t_07798 = sin_delta * sin_half_theta * inv_t_d7e41 * cos_half_theta * cos_phi;
-    let t_08a4d = w[7] * p.g * p.Mos
-        - w[4]
-            * (inv_Mos * p.barrel_unbalance * t_d0773
-                + theta_d_sq * p.rOSz * sin_theta
-                - p.rOSz * cos_theta * theta_dd)
-            * p.Mos;
-    let t_0bd43 = t_6b4ab
-        + cos_delta * t_540d0 * sin_half_theta
-        + cos_delta * cos_half_theta * t_df862;
-    let t_171ba = -(2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a);
-    let t_268f6 = theta_d_sq * sin_phi * sin_theta * cos_phi
-        + phi_d * cos_theta * cos_phi * t_ff068
-        + t_16da2 * cos_theta * sin_phi
-        + theta_d * phi_d * cos_theta * sin_phi_sq
-        - theta_d * t_28fda * cos_theta
-        - cos_theta * sin_phi * cos_phi * theta_dd
-        - theta_d * sin_phi * sin_theta * t_ff068
-        - theta_d * phi_d * cos_phi_sq * cos_theta
-        - t_66929 * sin_theta;
-    let t_2adf6 = p.Ios13 * t_ff068 + t_28fda * p.Ios33 - p.Ios23 * theta_d * sin_phi;
-    let t_34bd7 = theta_d * cos_theta * sin_phi * t_ff068
-        + phi_d * sin_theta * cos_phi * t_ff068
-        + theta_d * phi_d * sin_phi_sq * sin_theta
-        + t_16da2 * sin_phi * sin_theta
-        + t_66929 * cos_theta
-        - theta_d * phi_d * cos_phi_sq * sin_theta
-        - sin_phi * sin_theta * cos_phi * theta_dd
-        - theta_d * t_28fda * sin_theta
-        - theta_d_sq * cos_theta * sin_phi * cos_phi;
-    let t_56939 = -(sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a);
-    let t_5b3c8 = t_39f0d + t_a0d3b;
-    let t_68aa1 = theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
-    let t_7074b = sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07 * cos_phi;
+    let t_6bfe1 = theta - beta1;
     let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
-    let t_84a84 = t_a0d3b + sin_delta * cos_theta * sin_phi;
-    let t_b623a_sq = t_b623a.powi(2);
-    let t_8e180 = -(sin_delta * t_30d25 * sin_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq);
-    let t_8ee12 = cos_delta * phi_d * inv_t_d7e41 * sin_phi * t_b623a;
-    let half_sin_delta_sq = 0.5 * sin_delta_sq;
+    let sin_beta1_sq = sin_beta1.powi(2);
     let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
-    let t_992ec = p.Ios11 * t_ff068 + t_28fda * p.Ios13 - theta_d * sin_phi * p.Ios12;
-    let t_ae68c = -(0.5 * sin_delta * cos_phi_sq * sin_half_theta_sq * inv_t_d7e41 * sin_phi);
-    let t_b53d7 = -((0.25 * theta_d_sq * t_65773 * sin_half_theta
-            + 1.5 * theta_d_sq * p.Ry * sin_half_theta * cos_half_theta
-            + p.Ry * sin_half_theta_sq * theta_dd
-            - 0.5 * t_65773 * cos_half_theta * theta_dd)
-        * p.Mim2
-        * w[3]);
-    let t_b99c8 = t_16da2 * cos_phi
-        + sin_phi_sq * theta_dd
-        + 2.0 * theta_d * phi_d * sin_phi * cos_phi
-        - phi_d * sin_phi * t_ff068;
-    let t_c862c = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a;
+    let cos_beta1_sq = cos_beta1.powi(2);
     let gamma8 = -(inv_Lac * t_f360f).asin();
     let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
-    let t_e929e = t_39f0d
-        + cos_delta * cos_theta * cos_half_theta * cos_phi
-        + cos_delta * sin_half_theta * sin_theta * cos_phi;
-    let t_ed561 = p.Ios23 * t_28fda + p.Ios12 * t_ff068 - theta_d * p.Ios22 * sin_phi;
-    let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi
-        - cos_delta * cos_half_theta * sin_phi * sin_theta;
-    let t_f6561 = cos_delta * phi_d * cos_half_theta * cos_phi + t_6b4ab;
-    let t_0288b = sin_half_theta_sq * inv_t_d7e41 * cos_half_theta * cos_delta_sq
-        + inv_t_d7e41 * cos_delta_sq * cos_half_theta.powi(3)
-        + sin_delta_sq * inv_t_d7e41 * cos_half_theta;
-    let t_02eec = t_84a84 * t_f4047;
-    let t_0b1ab = t_028c7 * t_e929e;
-    let t_146ff = sin_delta * cos_half_theta_sq * inv_t_d7e41 * sin_phi * sin_theta
-        + cos_delta * sin_half_theta * cos_theta * cos_phi
-        - cos_delta * cos_half_theta * sin_theta * cos_phi
-        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * cos_half_theta * sin_phi;
-    let t_5b3c8_sq = t_5b3c8.powi(2);
-    let t_35a26 = t_673e4
-        + cos_delta * phi_dd * cos_half_theta * cos_phi
-        + t_8ee12
-        + t_c8bc0
-        - phi_d_sq * cos_delta * cos_half_theta * sin_phi
-        - 0.5 * theta_d * cos_delta * phi_d * sin_half_theta * cos_phi
-        - sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
+    let t_1a54e = inv_t_a5265
+            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                + t_05160 * cos_theta * L_KI * theta_dd
+                + sin_theta_sq * L_KI_sq * theta_dd
+                - t_05160 * theta_d_sq * L_KI * sin_theta)
+        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            * t_316c8
+            / t_a5265.powi(2);
+    let t_1e2d9 = t_17c41 * sin_beta1 + rI_2;
+    let sin_t_6bfe1 = t_6bfe1.sin();
     let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
-    let t_4c83f = sin_delta * phi_d * cos_theta * cos_phi
-        + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
-        + t_56939
-        + t_889d3
-        + t_9c9a3
-        - theta_d * sin_delta * sin_phi * sin_theta;
-    let t_4e000 = t_1875e
-        + t_c862c
-        + t_e7735
-        - cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
-        - sin_delta * phi_d * sin_theta * cos_phi
-        - theta_d * sin_delta * cos_theta * sin_phi;
-    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
-    let t_570c6 = cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        - 0.5 * theta_d * sin_delta * sin_half_theta;
-    let t_5a06a = t_1875e + t_c862c + t_e7735;
-    let t_61f4c = 0.5 * theta_d * sin_delta * cos_half_theta
-        + cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
-    let t_65145 = cos_delta * sin_half_theta * t_b623a_sq * cos_phi * inv_t_d7e41_sq;
-    let t_85b8e = cos_delta * sin_half_theta * t_8e30f
-        + t_673e4
-        + t_8ee12
-        + cos_delta * t_3ccdd * cos_half_theta
-        + t_c8bc0
-        + 0.5 * theta_d * cos_delta * t_540d0 * cos_half_theta
-        - sin_delta * t_540d0 * sin_half_theta * inv_t_d7e41 * t_b623a
-        - 0.5 * theta_d * cos_delta * sin_half_theta * t_df862
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a * t_df862;
-    let t_91c56 = sin_delta * phi_d * cos_phi
-        + t_56939
-        + t_889d3
-        + t_9c9a3
-        + cos_delta * inv_t_d7e41 * sin_phi * t_b623a;
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_813cf = if abs_cv_offset > 0.0 {
+        -(theta_d_sq * sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt()))
+            - theta_d_sq * p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc
+            - p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc * theta_dd
+    } else {
+        -(p.Ry * sin_half_theta * theta_dd) - 0.5 * theta_d_sq * p.Ry * cos_half_theta
+    };
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let t_9ec79 = gamma8 - p.eps;
     let inv_t_7bcf5 = 1.0 / t_7bcf5;
-    let t_a3a99 = 0.5 * sin_delta * cos_theta * sin_half_theta_sq * sin_phi_sq * inv_t_d7e41 * cos_phi
-        - 0.5 * cos_delta * sin_half_theta * sin_phi * sin_theta
-        - 0.5 * cos_delta * cos_theta * cos_half_theta * sin_phi
-        - 0.5 * sin_delta * sin_half_theta * sin_phi_sq * inv_t_d7e41 * cos_half_theta * sin_theta * cos_phi;
-    let t_f4047_sq = t_f4047.powi(2);
-    let t_bcb01 = t_84a84 * t_e929e;
-    let t_d4f50 = cos_delta * phi_d * sin_half_theta * cos_theta * cos_phi
-        + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_b623a
-        - 0.5 * theta_d * cos_delta * sin_half_theta * sin_phi * sin_theta
-        - cos_delta * phi_d * cos_half_theta * sin_theta * cos_phi
-        - 0.5 * theta_d * cos_delta * cos_theta * cos_half_theta * sin_phi
-        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a;
-    let t_d67c5 = 0.5 * cos_delta * cos_half_theta
-        + 0.5 * sin_delta * sin_half_theta_sq * inv_t_d7e41 * sin_phi * cos_phi;
-    let t_dd24b = cos_delta * phi_d * sin_half_theta * cos_phi
-        + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi
-        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a;
-    let t_e44d9 = 0.5 * sin_delta * sin_half_theta * inv_t_d7e41 * cos_half_theta * sin_phi * cos_phi
-        - 0.5 * cos_delta * sin_half_theta;
-    let t_ec5ad = t_028c7 * t_f4047;
-    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
-    let t_0018f = cos_delta * t_b623a_sq * cos_half_theta * sin_phi * sin_theta * inv_t_d7e41_sq
-        + theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
-        + theta_d * sin_delta * cos_theta * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
-        + sin_delta * t_30d25 * sin_half_theta * cos_theta * sin_phi * t_b623a * inv_t_d7e41_sq
-        + cos_delta * phi_dd * sin_half_theta * cos_theta * cos_phi
-        + phi_d_sq * cos_delta * cos_half_theta * sin_phi * sin_theta
-        + 0.25 * theta_d_sq * cos_delta * cos_half_theta * sin_phi * sin_theta
-        + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_a7c07
-        + 2.0 * sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * sin_theta * cos_phi * t_b623a
-        - sin_delta * t_30d25 * cos_half_theta * sin_phi * sin_theta * t_b623a * inv_t_d7e41_sq
-        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * sin_phi * t_a7c07
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_theta * sin_phi
-        - phi_d_sq * cos_delta * sin_half_theta * cos_theta * sin_phi
-        - cos_delta * phi_dd * cos_half_theta * sin_theta * cos_phi
-        - theta_d * cos_delta * phi_d * cos_theta * cos_half_theta * cos_phi
-        - 0.5 * cos_delta * sin_half_theta * sin_phi * sin_theta * theta_dd
-        - theta_d * cos_delta * phi_d * sin_half_theta * sin_theta * cos_phi
-        - cos_delta * sin_half_theta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        - 0.5 * cos_delta * cos_theta * cos_half_theta * sin_phi * theta_dd
-        - 2.0 * sin_delta * phi_d * sin_half_theta * cos_theta * inv_t_d7e41 * cos_phi * t_b623a;
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_de4c4 = p.Ry + t_60f7c - t_17c41 * cos_beta1;
+    let t_e6321 = if abs_cv_offset > 0.0 {
+        inv_t_a5265 * (t_4829c + t_05160 * cos_theta * L_KI)
+    } else {
+        0.5
+    };
     let t_0972d = t_9899c * t_e8342 + t_8ff4b;
-    let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
-        + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta
-        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
-        - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
-    let t_2d11d = cos_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
-        - sin_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq
-        - 0.25 * sin_delta * theta_d_sq * cos_half_theta
-        - theta_d * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        - t_30d25 * cos_delta * cos_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.5 * sin_delta * sin_half_theta * theta_dd;
-    let t_390c2 = 2.0 * cos_delta * phi_d * cos_theta * inv_t_d7e41 * cos_phi * t_b623a
-        + theta_d * cos_delta * phi_d * sin_half_theta * sin_phi
-        + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_a7c07
-        + sin_delta * phi_dd * cos_theta * cos_phi
-        + 2.0 * sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
-        + theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
-        + sin_delta * t_30d25 * cos_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq
-        - 2.0 * theta_d * cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
-        - sin_delta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        - 0.5 * cos_delta * sin_half_theta * cos_phi * theta_dd
-        - sin_delta * theta_d_sq * cos_theta * sin_phi
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07 * cos_phi
-        - cos_delta * t_b623a_sq * cos_half_theta * cos_phi * inv_t_d7e41_sq
-        - sin_delta * sin_phi * sin_theta * theta_dd
-        - 2.0 * theta_d * sin_delta * phi_d * sin_theta * cos_phi
-        - t_30d25 * cos_delta * cos_theta * sin_phi * t_b623a * inv_t_d7e41_sq
-        - cos_delta * phi_dd * cos_half_theta * sin_phi
-        - phi_d_sq * cos_delta * cos_half_theta * cos_phi
-        - sin_delta * phi_d_sq * cos_theta * sin_phi
-        - 0.25 * theta_d_sq * cos_delta * cos_half_theta * cos_phi;
-    let t_3985b = 0.5 * sin_delta * cos_half_theta * theta_dd
-        + theta_d * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        + cos_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
-        - 0.25 * sin_delta * theta_d_sq * sin_half_theta
-        - sin_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq
-        - t_30d25 * cos_delta * sin_half_theta * t_b623a * inv_t_d7e41_sq;
-    let t_47685 = lg[91] * t_d3494
-        + (t_fc873
-                - (t_0b61e + t_1a4ff + p.rB3StoBz * cos_theta) * sin_theta
-                - cos_theta * (t_438eb + t_9a937 - p.rB3StoBz * sin_theta))
-            * lg[90]
-        + lg[95] * cos_theta
-        + t_4e46a * lg[92]
-        - lg[94] * sin_theta;
-    let t_48be5 = sin_delta * cos_delta * sin_half_theta * cos_half_theta_sq * inv_t_d7e41 * cos_phi
-        - sin_delta * t_5b3c8 * sin_half_theta * inv_t_d7e41 * cos_half_theta
-        - sin_half_theta * inv_t_d7e41 * cos_half_theta * sin_phi * cos_delta_sq;
-    let w_barrel = cos_theta
-            * (t_28fda * cos_theta
-                + sin_phi * sin_theta * t_ff068
-                - theta_d * sin_phi * sin_theta * cos_phi)
-        - sin_theta
-            * (cos_theta * sin_phi * t_ff068
-                - t_28fda * sin_theta
-                - theta_d * cos_theta * sin_phi * cos_phi);
-    let t_5e299 = cos_theta * lg[89]
-        + t_4e46a * lg[86]
-        + (t_fc873
-                - cos_theta * (t_438eb + t_9a937 - sin_theta * p.rB3FtoBz)
-                - sin_theta * (t_0b61e + t_1a4ff + cos_theta * p.rB3FtoBz))
-            * lg[84]
-        + lg[85] * t_d3494
-        - lg[88] * sin_theta;
-    let t_62982 = lg[101] * cos_theta
-        + t_4e46a * lg[98]
-        + lg[97] * t_d3494
-        + (t_fc873
-                - sin_theta * (t_0b61e + t_1a4ff + cos_theta * p.rB4toBz)
-                - (t_438eb + t_9a937 - p.rB4toBz * sin_theta) * cos_theta)
-            * lg[96]
-        - lg[100] * sin_theta;
+    let t_24c23 = delta + p.cv_phase_error;
+    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
-    let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.5 * cos_delta * sin_half_theta * theta_dd
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
-        - 0.25 * theta_d_sq * cos_delta * cos_half_theta
-        - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
-    let t_68151 = 0.5 * cos_delta * cos_half_theta * sin_phi * theta_dd
-        + sin_delta * t_30d25 * sin_half_theta * sin_phi * t_b623a * inv_t_d7e41_sq
-        + theta_d * cos_delta * phi_d * cos_half_theta * cos_phi
-        + cos_delta * phi_dd * sin_half_theta * cos_phi
-        - cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
-        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_a7c07
-        - 2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta * sin_phi
-        - phi_d_sq * cos_delta * sin_half_theta * sin_phi;
-    let t_71f66 = (sin_delta * cos_theta * cos_phi
-            + cos_delta * cos_theta * inv_t_d7e41 * cos_half_theta * sin_phi
-            - cos_delta * cos_half_theta * sin_phi
-            - sin_delta * cos_half_theta_sq * inv_t_d7e41 * cos_phi)
-        * sin_phi
-        * sin_theta;
+    let sin_delta = delta.sin();
     let t_88bc6 = t_46f6d + p.R3 * (6.0 * P_L + t_4bd5c - 6.0 * p.PlossL);
-    let t_8bed0 = t_34bd7 * sin_phi * sin_theta
-        + t_268f6 * cos_theta * sin_phi
-        + cos_phi * t_b99c8;
+    let cos_delta = delta.cos();
     let t_93963 = t_8ff4b + t_d3356 * t_e8342;
     let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
-    let t_a88ef = t_34bd7 * sin_theta * cos_phi
-        + t_268f6 * cos_theta * cos_phi
-        - sin_phi * t_b99c8;
-    let t_be064 = -(sin_delta * sin_half_theta * t_84a84 * inv_t_d7e41 * cos_half_theta)
-        - cos_delta * inv_t_d7e41 * cos_half_theta * t_f4047
-        - t_028c7 * sin_delta * cos_half_theta_sq * inv_t_d7e41;
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi_sq;
     let sin_t_9ec79 = t_9ec79.sin();
-    let t_cce98 = t_34bd7 * cos_theta - t_268f6 * sin_theta;
-    let t_ce854 = t_171ba
-        + t_2357a
-        + sin_delta * phi_d_sq * sin_phi * sin_theta
-        + t_3c5c7
-        + t_4d4f4
-        + t_30d25 * cos_delta * sin_phi * sin_theta * t_b623a * inv_t_d7e41_sq
-        + t_65145
-        + t_68aa1
-        + t_7074b
-        + t_8e180
-        + sin_delta * theta_d_sq * sin_phi * sin_theta
-        + t_bc319
-        + t_de762
-        + sin_delta * t_b623a_sq * sin_phi * sin_theta * inv_t_d7e41_sq
-        - 2.0 * cos_delta * phi_d * inv_t_d7e41 * sin_theta * cos_phi * t_b623a
-        - sin_delta * phi_dd * sin_theta * cos_phi
-        - cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_a7c07
-        - 2.0 * theta_d * cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
-        - 2.0 * theta_d * sin_delta * phi_d * cos_theta * cos_phi
-        - sin_delta * cos_theta * sin_phi * theta_dd;
-    let t_d26d2 = sin_phi
-        * sin_theta
-        * (0.5 * sin_delta * sin_half_theta * cos_phi_sq * inv_t_d7e41 * cos_half_theta * sin_phi
-            + t_e351a
-            - 0.5 * cos_delta * sin_half_theta * cos_theta * sin_phi_sq * inv_t_d7e41 * cos_phi
-            - 0.5 * cos_delta * sin_half_theta * cos_phi);
+    let t_93f5c_sq = t_93f5c.powi(2);
     let cos_t_9ec79 = t_9ec79.cos();
-    let t_1fe54 = cos_theta * sin_phi * t_be064;
-    let t_2678c = t_4fb23 * cos_half_theta - sin_half_theta * t_f4f01;
-    let t_3ebde = t_146ff * cos_phi
-        + t_71f66
-        + cos_theta
-            * sin_phi
-            * (t_07798
-                + t_b073c
-                - cos_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta
-                - sin_delta * sin_theta * cos_phi);
-    let t_42c2b = sin_phi * sin_theta * t_be064;
-    let t_4bfd1 = t_4fb23 * t_5b3c8
-        - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_b623a
-        - cos_delta * sin_half_theta * cos_phi * t_f4f01;
-    let t_62735 = cos_delta * t_570c6 * cos_half_theta
-        + cos_delta * t_61f4c * sin_half_theta
-        + sin_delta_sq * inv_t_d7e41 * t_b623a;
-    let t_775ba = t_84a84 * t_d67c5
-        + t_028c7 * t_e44d9
-        + 0.5 * cos_delta * sin_half_theta * inv_t_d7e41 * sin_phi * cos_phi * t_f4047;
-    let t_7db4b = t_028c7 * t_f4f01
-        + t_4fb23 * t_84a84
-        - cos_delta * inv_t_d7e41 * t_b623a * t_f4047;
-    let t_81746 = 0.5 * sin_half_theta_sq * sin_phi_sq * inv_t_d7e41 * cos_delta_sq * cos_phi
-        + t_5b3c8 * t_d67c5
-        - cos_delta * sin_half_theta * cos_phi * t_e44d9;
-    let t_acc31 = cos_half_theta * t_d67c5 - sin_half_theta * t_e44d9;
-    let t_aed4a = t_4e000 * cos_theta * sin_phi
-        + t_4c83f * sin_phi * sin_theta
-        + cos_phi * t_d4f50;
-    let t_b59d3 = t_a3a99 * cos_phi
-        + cos_theta
-            * sin_phi
-            * (t_20613
-                + 0.5 * cos_delta * sin_half_theta * sin_phi_sq * inv_t_d7e41 * sin_theta * cos_phi
-                + t_ae68c
-                - sin_delta * cos_theta * sin_phi)
-        + t_d26d2;
-    let t_ba18d = (0.5 * sin_delta * sin_half_theta_sq * sin_phi_sq * inv_t_d7e41 * cos_phi
-                + 0.5 * cos_delta * cos_half_theta * sin_phi)
-            * cos_phi
-        + sin_phi * (t_20613 + t_ae68c);
-    let t_bf01a = (t_07798 + t_b073c) * sin_phi
-        + (cos_delta * sin_half_theta * cos_phi
-                - sin_delta * sin_half_theta * inv_t_d7e41 * cos_half_theta * sin_phi)
-            * cos_phi;
-    let t_d9f63 = cos_delta
-            * cos_half_theta
-            * (-(0.5 * sin_delta * sin_half_theta)
-                - 0.5 * cos_delta * sin_half_theta * inv_t_d7e41 * cos_half_theta * sin_phi * cos_phi)
-        + cos_delta
-            * (0.5 * sin_delta * cos_half_theta
-                - 0.5 * cos_delta * sin_half_theta_sq * inv_t_d7e41 * sin_phi * cos_phi)
-            * sin_half_theta
-        - 0.5 * sin_delta_sq * sin_half_theta * inv_t_d7e41 * sin_phi * cos_phi;
-    let t_df0cf = cos_phi * t_dd24b + t_5a06a * sin_phi;
-    let t_03c43 = t_775ba * cos_phi;
-    let t_0732c = cos_delta * sin_half_theta * t_b59d3;
-    let t_08c2c = cos_delta * t_3ebde * sin_half_theta;
-    let t_0906f = t_390c2 * sin_phi * sin_theta
-        + theta_d * t_4c83f * cos_theta * sin_phi
-        + phi_d * t_4e000 * cos_theta * cos_phi
-        + cos_theta * sin_phi * t_ce854
-        + t_4c83f * phi_d * sin_theta * cos_phi
-        + t_0018f * cos_phi
-        - theta_d * t_4e000 * sin_phi * sin_theta
-        - phi_d * sin_phi * t_d4f50;
-    let t_141ff = t_2d11d * cos_delta * cos_half_theta
-        + 2.0 * sin_delta * cos_delta * t_b623a_sq * inv_t_d7e41_sq
-        + sin_delta_sq * inv_t_d7e41 * t_a7c07
-        + 0.5 * theta_d * cos_delta * t_61f4c * cos_half_theta
-        + cos_delta * t_3985b * sin_half_theta
-        - 0.5 * theta_d * cos_delta * t_570c6 * sin_half_theta
-        - t_30d25 * sin_delta_sq * t_b623a * inv_t_d7e41_sq
-        - sin_delta * t_61f4c * sin_half_theta * inv_t_d7e41 * t_b623a
-        - sin_delta * t_570c6 * inv_t_d7e41 * cos_half_theta * t_b623a;
-    let t_15b56 = t_775ba * sin_phi * sin_theta;
-    let t_1a39c = -(sin_delta * t_b59d3);
+    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+    let cos_t_24c23 = t_24c23.cos();
+    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+        - 2.0 * phi_d * sin_phi * cos_phi
+        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+    let t_73a86 = -(cos_beta1 * sin_delta * cos_delta * t_e6321);
+    let cos_delta_sq = cos_delta.powi(2);
+    let sin_t_24c23 = t_24c23.sin();
+    let sin_delta_sq = sin_delta.powi(2);
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_f8268 = theta_d - t_93f5c;
+    let t_f943a = -(sin_beta1 * sin_delta * cos_delta * t_e6321);
+    let t_09800 = sin_delta_sq * t_e6321;
     let t_2ba35 = t_053f1
         + t_0eb4d
         + t_20308
@@ -2257,14 +2035,6 @@ pub fn generalized_global(
         - theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * sin_t_9ec79
         - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3 * cos_t_9ec79
         - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq;
-    let t_3a238 = t_1fef3 * t_84a84
-        + t_30d25 * cos_delta * t_b623a * inv_t_d7e41_sq * t_f4047
-        + t_028c7 * t_67b52
-        + sin_delta * t_b623a_sq * inv_t_d7e41_sq * t_f4047
-        + t_4e000 * t_f4f01
-        + t_4c83f * t_4fb23
-        - cos_delta * inv_t_d7e41 * t_b623a * t_d4f50
-        - cos_delta * inv_t_d7e41 * t_a7c07 * t_f4047;
     let t_46017 = t_053f1
         + t_0eb4d
         + t_20308
@@ -2280,20 +2050,6 @@ pub fn generalized_global(
             * cos_t_9ec79
             * t_f360f
         - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq;
-    let t_495ac = sin_phi
-            * (t_171ba
-                + t_2357a
-                + t_3c5c7
-                + t_4d4f4
-                + t_65145
-                + t_68aa1
-                + t_7074b
-                + t_8e180
-                + t_bc319
-                + t_de762)
-        + phi_d * t_5a06a * cos_phi
-        + t_68151 * cos_phi
-        - phi_d * sin_phi * t_dd24b;
     let t_52e94 = 0.08333333333333333
         * t_0972d
         * zeta_k
@@ -2304,12 +2060,8 @@ pub fn generalized_global(
         + 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
         + 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
         + 0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1;
-    let t_5c07a = cos_delta * t_acc31;
-    let t_5c945 = t_1fef3 * cos_half_theta
-        - 0.5 * theta_d * t_4fb23 * sin_half_theta
-        - 0.5 * theta_d * cos_half_theta * t_f4f01
-        - t_67b52 * sin_half_theta;
-    let t_7c903 = sin_delta * sin_half_theta * t_acc31;
+    let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
+    let t_726e8 = phi_d * cos_beta1 * cos_delta * cos_phi + phi_d * sin_delta * sin_phi;
     let t_824ef = t_13958
         + t_447e0
         + t_96388
@@ -2336,45 +2088,18 @@ pub fn generalized_global(
         * t_88bc6
         * t_e02a1
         / (t_154c0 + p.R3 * (90.0 * P_L + t_91afd - 90.0 * p.PlossL));
-    let t_8ddc6 = p.Ios22 * t_a88ef
-        + p.Ios23 * t_cce98
-        + t_8bed0 * p.Ios12
-        + t_28fda * t_992ec
-        - t_2adf6 * t_ff068;
     let t_9586e = -(0.08333333333333333
         * zeta_k
         * t_93963
         * t_9d81d
         * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
         / (5.0 * t_d3356 * t_e8342 + t_b072f));
-    let t_95ef5 = sin_delta * cos_half_theta * t_acc31;
-    let t_9dab2 = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f4f01
-        + 2.0 * sin_delta * cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        + cos_delta * phi_d * sin_half_theta * sin_phi * t_f4f01
-        + t_30d25 * sin_half_theta * sin_phi * cos_delta_sq * t_b623a * inv_t_d7e41_sq
-        + t_1fef3 * t_5b3c8
-        + t_4fb23 * t_91c56
-        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi * t_f4f01
-        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * sin_phi * cos_delta_sq * t_b623a
-        - cos_delta * t_67b52 * sin_half_theta * cos_phi
-        - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_a7c07
-        - phi_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * cos_phi * t_b623a;
-    let t_a93a7 = t_ed561 * t_ff068
-        + p.Ios23 * t_a88ef
-        + p.Ios33 * t_cce98
-        + t_8bed0 * p.Ios13
-        + theta_d * sin_phi * t_992ec;
-    let t_af8fb = cos_delta * t_3ebde * cos_half_theta;
-    let t_bc751 = cos_theta * t_775ba * sin_phi;
-    let t_c0404 = -(sin_half_theta * t_d9f63);
-    let t_e0fae = cos_half_theta * t_d9f63;
-    let t_e521a = t_a88ef * p.Ios12
-        + t_8bed0 * p.Ios11
-        + p.Ios13 * t_cce98
-        - theta_d * t_2adf6 * sin_phi
-        - t_28fda * t_ed561;
-    let t_efbee = cos_delta * cos_half_theta * t_b59d3;
-    let t_f6a6e = cos_delta * sin_half_theta * t_bf01a;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+        - cos_beta1 * sin_phi * t_93f5c_sq
+        - sin_beta1 * t_58484 * sin_phi
+        - phi_d_sq * cos_beta1 * sin_phi;
     let t_f7b79 = theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq
         + t_13958
         + t_447e0
@@ -2390,17 +2115,15 @@ pub fn generalized_global(
             * t_b41f1
             * sin_t_9ec79
             * t_f360f;
-    let t_00270 = cos_delta * t_5b3c8 * sin_half_theta * sin_phi
-        + t_48be5 * cos_phi
-        - sin_delta * t_bf01a;
-    let t_14cb2 = t_62735 * p.Iim233 + t_2678c * p.Iim213;
-    let t_457c8 = p.Iim211 * t_2678c + t_62735 * p.Iim213;
-    let t_63781 = t_73208 + t_7c903 + t_e0fae;
-    let t_6497c = t_48be5 * sin_phi
-        + cos_delta * cos_half_theta * t_bf01a
-        - cos_delta * t_5b3c8 * sin_half_theta * cos_phi;
-    let t_68630 = t_81746 * cos_phi - sin_delta * t_ba18d;
-    let t_94941 = t_2678c * p.Iim111 + t_62735 * p.Iim113;
+    let t_148a1 = (cos_beta1 * t_813cf
+            - t_17c41 * sin_beta1 * t_58484
+            - 2.0 * sin_beta1 * t_6c905 * t_93f5c
+            - t_17c41 * cos_beta1 * t_93f5c_sq)
+        * (cos_beta1 * t_8ed64 - t_17c41 * sin_beta1 * t_e6321)
+        * p.Mim2
+        * w[3];
+    let t_69026_sq = t_69026.powi(2);
+    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
     let t_95cc0 = p.IAC11
         * inv_sqrt_t_7bcf5
         * w[6]
@@ -2410,253 +2133,1013 @@ pub fn generalized_global(
         * (inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
             - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
             - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f);
-    let t_96369 = t_2678c * p.Iim113 + t_62735 * p.Iim133;
-    let t_99998 = t_81746 * sin_phi + cos_delta * cos_half_theta * t_ba18d;
     let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
-    let t_c5a94 = t_5c07a + half_sin_delta_sq;
-    let t_cda17 = t_18ce7 + t_95ef5 + t_c0404;
-    let t_e906e = cos_phi * t_be064 + t_e929e * t_f4047 - sin_delta * t_3ebde;
+    let t_b09c8 = cos_beta1.powi(3) * cos_delta_sq * inv_t_b8a82
+        + cos_beta1 * sin_delta_sq * inv_t_b8a82
+        + cos_beta1 * cos_delta_sq * sin_beta1_sq * inv_t_b8a82;
+    let t_c6c2f = sin_beta1 * cos_beta1 * sin_delta * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
+        - sin_beta1 * cos_delta * t_e6321;
+    let t_cf7f9 = cos_beta1 * cos_delta * t_e6321
+        + sin_delta * sin_beta1_sq * sin_phi * cos_phi * inv_t_b8a82 * t_e6321;
+    let t_63466_sq = t_63466.powi(2);
     let M_film_1 = -(cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
-    let t_21b28 = cos_delta * t_495ac * sin_half_theta
-        + t_35a26 * t_5b3c8
-        + t_91c56 * t_f6561
-        + 0.5 * theta_d * cos_delta * cos_half_theta * t_df0cf
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a * t_df0cf;
-    let t_40089 = 0.5 * theta_d * sin_delta_sq * sin_half_theta * inv_t_d7e41 * t_b623a
-        + t_2678c * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        + t_141ff * cos_half_theta
-        + 0.5 * theta_d * sin_delta * t_2678c * cos_half_theta
-        + sin_delta * t_5c945 * sin_half_theta
-        - 0.5 * sin_delta * cos_delta * sin_half_theta * theta_dd
-        - 0.5 * theta_d * t_62735 * sin_half_theta
-        - 0.25 * sin_delta * theta_d_sq * cos_delta * cos_half_theta
-        - 0.5 * theta_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * t_b623a;
-    let t_5d918 = t_0bd43 * t_d4f50
-        + t_3a238 * cos_phi
-        + t_85b8e * t_f4047
-        - cos_delta * inv_t_d7e41 * t_aed4a * t_b623a
-        - phi_d * t_7db4b * sin_phi
-        - t_0906f * sin_delta;
-    let t_5e1cb = sin_delta * t_5c945 * cos_half_theta
-        + t_2678c * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        + 0.25 * sin_delta * theta_d_sq * cos_delta * sin_half_theta
-        + 0.5 * theta_d * sin_delta_sq * inv_t_d7e41 * cos_half_theta * t_b623a
-        - 0.5 * sin_delta * cos_delta * cos_half_theta * theta_dd
-        - 0.5 * theta_d * sin_delta * t_2678c * sin_half_theta
-        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * cos_delta_sq * t_b623a
-        - t_141ff * sin_half_theta
-        - 0.5 * theta_d * t_62735 * cos_half_theta;
-    let t_67662 = t_4bfd1 * phi_d * cos_phi
-        + cos_delta * phi_d * sin_half_theta * sin_phi * t_f6561
-        + cos_delta * t_495ac * cos_half_theta
-        + sin_phi * t_9dab2
-        + sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f6561
-        - 0.5 * theta_d * cos_delta * sin_half_theta * t_df0cf
-        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi * t_f6561
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a * t_df0cf
-        - t_35a26 * cos_delta * sin_half_theta * cos_phi;
-    let t_69c6d = phi_d * cos_theta * t_7db4b * cos_phi
-        + t_028c7 * t_85b8e
-        + t_3a238 * cos_theta * sin_phi
-        + t_0bd43 * t_4e000
-        + t_0906f * cos_delta * cos_half_theta
-        - 0.5 * theta_d * cos_delta * sin_half_theta * t_aed4a
-        - theta_d * t_7db4b * sin_phi * sin_theta
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_aed4a * t_b623a;
-    let t_71c8e = t_9dab2 * cos_phi
-        + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi * t_f6561
-        + cos_delta * phi_d * sin_half_theta * cos_phi * t_f6561
-        + t_35a26 * cos_delta * sin_half_theta * sin_phi
-        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a * t_f6561
-        - sin_delta * t_495ac
-        - t_4bfd1 * phi_d * sin_phi
-        - cos_delta * inv_t_d7e41 * t_b623a * t_df0cf;
-    let t_a2dde = theta_d * sin_delta * cos_delta * inv_t_d7e41 * t_b623a
-        + 0.5 * sin_delta_sq * theta_dd
-        + cos_delta * t_5c945
-        - sin_delta * t_2678c * inv_t_d7e41 * t_b623a;
-    let t_dbbca = t_0bd43 * t_4c83f
-        + 0.5 * theta_d * cos_delta * cos_half_theta * t_aed4a
-        + t_84a84 * t_85b8e
-        + phi_d * t_7db4b * sin_theta * cos_phi
-        + t_0906f * cos_delta * sin_half_theta
-        + theta_d * cos_theta * t_7db4b * sin_phi
-        + t_3a238 * sin_phi * sin_theta
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_aed4a * t_b623a;
-    let t_2c9d4 = (t_0288b * sin_half_theta * t_8eeec + t_0288b * t_3be22 * cos_half_theta) * lg[72]
-        + (t_0b1ab + t_0288b * sin_half_theta + t_1fe54 + t_af8fb) * lg[76]
-        + lg[75] * t_e906e
-        + lg[77] * (t_08c2c + t_42c2b + t_bcb01 - t_0288b * cos_half_theta);
-    let t_545c0 = lg[79] * t_3924e
-        + lg[81] * (1.0 + sin_delta * t_b59d3 - t_f4047_sq - t_775ba * cos_phi)
-        + lg[82]
-            * (-(t_028c7 * t_f4047)
-                - cos_delta * cos_half_theta * t_b59d3
-                - cos_theta * t_775ba * sin_phi)
-        + (-(t_775ba * sin_phi * sin_theta)
-                - t_84a84 * t_f4047
-                - cos_delta * sin_half_theta * t_b59d3)
-            * lg[83];
-    let t_5ee5a = (t_0288b * cos_half_theta - t_5b3c8_sq - cos_delta * sin_half_theta * t_bf01a) * lg[71]
+    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        + cos_phi * t_e54b6
+        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+        - phi_d * sin_phi * t_dd4df
+        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+    let t_aa70e = w[7] * p.g * p.Mim2
+        - p.Mim2
+            * w[3]
+            * (t_17c41 * sin_beta1 * t_93f5c_sq
+                - t_17c41 * t_58484 * cos_beta1
+                - sin_beta1 * t_813cf
+                - 2.0 * cos_beta1 * t_6c905 * t_93f5c);
+    let t_bd5ba = sin_beta1 * sin_delta * cos_delta * cos_phi * inv_t_b8a82 * cos_beta1_sq
+        - sin_beta1 * cos_beta1 * t_69026 * sin_delta * inv_t_b8a82
+        - sin_beta1 * cos_beta1 * cos_delta_sq * sin_phi * inv_t_b8a82;
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let t_01351 = cos_beta1 * cos_t_24c23 * t_93f5c
+        - sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let t_07d6f = t_63466 * sin_phi * cos_delta * inv_t_b8a82
+        + phi_d * sin_delta * cos_phi
+        - t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
+        - phi_d * cos_beta1 * sin_phi * cos_delta
+        - sin_beta1 * cos_delta * t_93f5c * cos_phi;
+    let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
+        + cos_beta1 * sin_delta * t_93f5c;
+    let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
+        - sin_beta1 * cos_delta * t_93f5c;
+    let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321)
+        - sin_t_24c23
+            * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
+                - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23);
+    let t_3c0af = cos_beta1 * t_cf7f9 - sin_beta1 * t_c6c2f;
+    let t_3f00e = sin_phi
+            * (sin_beta1 * sin_phi * cos_delta
+                + sin_beta1 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82)
+        + cos_phi
+            * (sin_beta1 * cos_delta * cos_phi
+                - sin_beta1 * cos_beta1 * sin_delta * sin_phi * inv_t_b8a82);
+    let t_434cb = t_63466 * cos_beta1 * cos_delta * inv_t_b8a82
+        - sin_beta1 * sin_delta * t_93f5c;
+    let t_49f42 = phi_dd * cos_beta1 * cos_delta * cos_phi
+        + phi_d_sq * sin_delta * cos_phi
+        + phi_dd * sin_delta * sin_phi
+        + phi_d * t_63466 * sin_phi * cos_delta * inv_t_b8a82
+        - phi_d * t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
+        - phi_d_sq * cos_beta1 * sin_phi * cos_delta
+        - sin_beta1 * phi_d * cos_delta * t_93f5c * cos_phi;
+    let t_5ab77 = cos_beta1 * sin_phi * cos_delta * t_93f5c
+        + sin_beta1 * phi_d * cos_delta * cos_phi
+        - sin_beta1 * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
+    let t_5e13f = sin_beta1 * phi_d * sin_phi * cos_delta
+        + sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
+        - cos_beta1 * cos_delta * t_93f5c * cos_phi;
+    let t_687c4 = -(t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82)
+        - sin_beta1 * cos_t_24c23 * t_93f5c;
+    let sin_phi_b = phi_b.sin();
+    let t_96d1d = sin_beta1
+            * (cos_beta1 * sin_delta * t_e6321
+                - sin_beta1_sq * sin_phi * cos_delta * cos_phi * inv_t_b8a82 * t_e6321)
+            * cos_delta
+        + (-(sin_beta1 * sin_delta * t_e6321)
+                - sin_beta1 * cos_beta1 * sin_phi * cos_delta * cos_phi * inv_t_b8a82 * t_e6321)
+            * cos_beta1
+            * cos_delta
+        - sin_beta1 * sin_phi * sin_delta_sq * cos_phi * inv_t_b8a82 * t_e6321;
+    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
+        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let cos_phi_b = phi_b.cos();
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_b1141 = cos_beta1 * cos_delta * t_93f5c
+        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
+    let t_b582f = t_69026 * t_cf7f9
+        + cos_delta_sq * sin_beta1_sq * sin_phi_sq * cos_phi * inv_t_b8a82 * t_e6321
+        - sin_beta1 * cos_delta * cos_phi * t_c6c2f;
+    let t_f9f94 = sin_phi
+            * (-(cos_beta1 * cos_delta * cos_phi * t_e6321)
+                - cos_phi_sq * sin_delta * sin_beta1_sq * sin_phi * inv_t_b8a82 * t_e6321)
+        + (cos_beta1 * sin_phi * cos_delta * t_e6321
+                + sin_delta * sin_beta1_sq * sin_phi_sq * cos_phi * inv_t_b8a82 * t_e6321)
+            * cos_phi;
+    let t_0509e = cos_beta1 * t_96d1d;
+    let t_07925 = 2.0 * phi_d * cos_beta1 * cos_delta * t_93f5c * cos_phi
+        + t_58484 * cos_beta1 * sin_phi * cos_delta
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * sin_phi
+        + sin_beta1 * phi_dd * cos_delta * cos_phi
+        - sin_beta1 * sin_delta * sin_phi * t_91ed8 * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_phi * cos_delta
+        - sin_beta1 * sin_phi * cos_delta * t_93f5c_sq
+        - phi_d_sq * sin_beta1 * sin_phi * cos_delta
+        - 2.0 * t_63466 * cos_beta1 * sin_delta * sin_phi * t_93f5c * inv_t_b8a82
+        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * cos_phi * inv_t_b8a82;
+    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+    let t_2d5ea = 2.0 * phi_d * cos_beta1 * sin_phi * cos_delta * t_93f5c
+        + sin_beta1 * phi_dd * sin_phi * cos_delta
+        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta * cos_phi
+        + sin_beta1 * sin_delta * t_91ed8 * cos_phi * inv_t_b8a82
+        + 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * cos_phi * inv_t_b8a82
+        + sin_beta1 * cos_delta * cos_phi * t_93f5c_sq
+        + phi_d_sq * sin_beta1 * cos_delta * cos_phi
+        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * cos_phi
+        - t_58484 * cos_beta1 * cos_delta * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
+    let t_31a56 = t_3c0af * cos_delta;
+    let t_3547f = sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta
+        + t_58484 * cos_beta1 * cos_delta
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta
+        - sin_beta1 * sin_delta * t_91ed8 * inv_t_b8a82
+        - sin_beta1 * cos_delta * t_93f5c_sq
+        - 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82;
+    let t_3d19b = cos_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * cos_delta
+        - sin_beta1 * t_58484 * sin_delta
+        - 2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82
+        - cos_beta1 * sin_delta * t_93f5c_sq
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta;
+    let t_4b348 = t_3c0af * cos_beta1 * sin_delta;
+    let t_52c7a = t_3f00e * sin_beta1 * cos_delta;
+    let t_5bf20 = sin_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
+        + t_58484 * cos_beta1 * sin_delta
+        + 2.0 * t_63466 * cos_beta1 * cos_delta * t_93f5c * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta
+        - sin_beta1 * sin_delta * t_93f5c_sq
+        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta;
+    let t_5cfcf = -(sin_phi_b * sin_theta * cos_phi_b);
+    let t_66693 = -(sin_beta1 * t_96d1d);
+    let t_6dfe9 = t_58484 * cos_beta1 * cos_t_24c23
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        - sin_beta1 * cos_t_24c23 * t_93f5c_sq
+        - sin_beta1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23
+        - 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * inv_t_b8a82;
+    let cos_phi_b_sq = cos_phi_b.powi(2);
+    let t_84368 = t_3c0af * sin_beta1 * sin_delta;
+    let t_87983 = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82
+        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23
+        - cos_beta1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82
+        - cos_beta1 * cos_t_24c23 * t_93f5c_sq
+        - sin_beta1 * t_58484 * cos_t_24c23;
+    let sin_phi_b_sq = sin_phi_b.powi(2);
+    let t_abe37 = cos_theta * sin_phi_b * t_c3f30;
+    let t_b4edf = -(sin_phi_b * sin_t_24c23 * sin_theta);
+    let t_d2f74 = cos_theta * cos_phi_b * t_e2edd;
+    let t_e5230 = -(cos_theta * sin_phi_b * cos_phi_b);
+    let t_f8096 = t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta
+        + 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82
+        - cos_beta1 * cos_delta * t_93f5c_sq
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta
+        - sin_beta1 * t_58484 * cos_delta
+        - cos_beta1 * sin_delta * t_91ed8 * inv_t_b8a82;
+    let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * inv_t_a6fc5 * inv_t_b8a82 } else { 1.0 };
+    let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
+    let t_16ab9 = if cv_exact > 0.0 { t_33558 * inv_t_a6fc5 } else { 0.0 };
+    let t_371af = t_09800 + t_31a56;
+    let t_3b6cd = cos_phi * t_b582f - sin_delta * t_f9f94;
+    let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
+    let t_47912 = t_434cb * cos_beta1 * cos_delta
+        + t_63466 * sin_delta_sq * inv_t_b8a82
+        + t_21661 * sin_beta1 * cos_delta;
+    let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
+    let t_80fe4 = t_0509e + t_84368 + t_f943a;
+    let t_965d8 = t_4b348 + t_66693 + t_73a86;
+    let t_ae1e6 = cos_phi * t_bd5ba
+        + sin_beta1 * t_69026 * sin_phi * cos_delta
+        - t_3f00e * sin_delta;
+    let t_bd797 = t_b4edf - sin_beta1 * cos_t_24c23 * cos_phi_b;
+    let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
+    let t_ceee7 = t_5e13f * sin_phi + t_5ab77 * cos_phi;
+    let t_d1c18 = sin_phi * t_bd5ba
+        + t_3f00e * cos_beta1 * cos_delta
+        - sin_beta1 * t_69026 * cos_delta * cos_phi;
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
+    let t_e38a7 = t_69026 * t_b1141
+        - t_2d953 * sin_beta1 * cos_delta * cos_phi
+        - sin_beta1 * t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82;
+    let t_ea6df = sin_phi * t_b582f + cos_beta1 * cos_delta * t_f9f94;
+    let t_03c3c = -(inv_Mos * p.barrel_unbalance * (t_abe37 + t_d2f74));
+    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+        * t_dc0e1
+        / t_a6fc5.powi(2));
+    let t_3861d = t_21661 * cos_beta1 * cos_delta * t_93f5c
+        + t_91ed8 * sin_delta_sq * inv_t_b8a82
+        + sin_beta1 * t_5bf20 * cos_delta
+        + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta * cos_delta
+        + t_3d19b * cos_beta1 * cos_delta
+        - t_434cb * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta_sq
+        - t_434cb * sin_beta1 * cos_delta * t_93f5c
+        - t_21661 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
+    let t_456da = -(inv_Mos
+        * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
+        * p.barrel_unbalance);
+    let t_7047e = t_07925 * cos_phi
+        + phi_d * t_5e13f * cos_phi
+        + t_2d5ea * sin_phi
+        - phi_d * t_5ab77 * sin_phi;
+    let t_70880 = t_3547f * cos_beta1
+        - t_2d953 * cos_beta1 * t_93f5c
+        - sin_beta1 * t_f8096
+        - sin_beta1 * t_93f5c * t_b1141;
+    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        - t_1d716 * sin_t_24c23
+        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+    let t_d7ef2 = t_07d6f * t_b1141
+        + t_3547f * t_69026
+        + t_2d953 * sin_beta1 * phi_d * sin_phi * cos_delta
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta_sq * sin_phi
+        + t_2d953 * sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
+        + 2.0 * t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta * sin_phi * cos_delta
+        - t_63466 * cos_beta1 * cos_delta_sq * sin_phi * t_93f5c * inv_t_b8a82
+        - sin_beta1 * cos_delta_sq * sin_phi * t_91ed8 * inv_t_b8a82
+        - sin_beta1 * cos_delta * cos_phi * t_f8096
+        - sin_beta1 * phi_d * t_63466 * cos_delta_sq * cos_phi * inv_t_b8a82
+        - t_2d953 * cos_beta1 * cos_delta * t_93f5c * cos_phi;
+    let t_03c80 = t_08f12 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        + sin_beta1 * cos_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        - t_08f12 * sin_t_24c23 * sin_theta * cos_phi_b
+        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82;
+    let t_15efb = t_03c3c + t_438eb + rI_2;
+    let t_19d76 = t_47912 * p.Iim213 + p.Iim211 * t_c0f6a;
+    let t_24e5c = t_16ab9 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        + sin_beta1
+            * cos_t_24c23
+            * sin_phi_b
+            * sin_phi
+            * sin_theta
+            * cos_phi
+            * inv_t_b8a82
+            * t_e6321
+        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_e6321
+        - sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi_b * cos_phi * inv_t_b8a82 * t_e6321
+        - t_16ab9 * sin_t_24c23 * sin_theta * cos_phi_b
+        - cos_theta * sin_phi_b * sin_t_24c23;
+    let t_29ea4 = t_1a4ff + t_456da + t_d8c76;
+    let t_30bfb = t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta;
+    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let t_37bf3 = t_1a4ff + t_456da + t_993cb;
+    let t_4407a = t_08f12 * sin_theta * cos_phi_b * t_c3f30
+        - t_08f12 * sin_phi_b * sin_theta * t_e2edd;
+    let t_48fd9 = -(t_16ab9 * sin_phi_b * t_c3f30) - t_16ab9 * cos_phi_b * t_e2edd;
+    let t_49a87 = -(t_08f12 * sin_phi_b * t_c3f30) - t_08f12 * cos_phi_b * t_e2edd;
+    let t_4cf00 = t_1a4ff + t_456da + t_b3e99;
+    let t_54d06 = lg[65] * (-1.0 + t_69026_sq + t_52c7a)
+        + lg[60] * (-(p.shaft_unbalance * inv_MMS * t_c3c8c) - p.shaft_unbalance * inv_MMS * t_a8c0b)
+        + lg[64] * t_d1c18
+        + lg[63] * t_ae1e6;
+    let t_5662f = -(t_16a23 * sin_beta1 * cos_beta1 * sin_t_24c23 * inv_t_b8a82)
+        - sin_t_24c23 * inv_t_b8a82 * t_bd797 * cos_beta1_sq
+        - t_56769 * cos_beta1 * cos_t_24c23 * inv_t_b8a82;
+    let t_7e429 = t_1a4ff + t_456da + t_60f7c;
+    let t_833e6 = t_03c3c + t_438eb - p.rB4toBz * sin_theta;
+    let t_9fa20 = t_08f12 * cos_theta * cos_phi_b * t_c3f30
+        - t_08f12 * cos_theta * sin_phi_b * t_e2edd;
+    let t_a0bbf = t_16ab9 * cos_theta * sin_t_24c23 * cos_phi_b
+        + sin_beta1
+            * cos_beta1
+            * sin_t_24c23
+            * sin_phi
+            * cos_phi_b
+            * cos_phi
+            * inv_t_b8a82
+            * t_e6321
+        + t_b4edf
+        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_phi_b
+        - sin_beta1
+            * cos_t_24c23
+            * cos_theta
+            * sin_phi_b
+            * sin_phi
+            * cos_phi
+            * inv_t_b8a82
+            * t_e6321
+        - sin_beta1 * cos_t_24c23 * cos_phi_b * t_e6321;
+    let t_b15f3 = t_08f12 * sin_phi_b * sin_t_24c23
+        + t_08f12 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        + t_08f12 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
+    let t_c00f7 = t_16a23
+            * (cos_beta1 * cos_t_24c23 * t_e6321
+                + sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321)
+        + (sin_beta1 * cos_beta1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
+                - sin_beta1 * cos_t_24c23 * t_e6321)
+            * t_bd797
+        + sin_beta1 * t_56769 * cos_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321;
+    let t_d1ed4 = (t_3f00e * sin_delta
+                - cos_phi * t_bd5ba
+                - sin_beta1 * t_69026 * sin_phi * cos_delta)
+            * lg[69]
+        + (cos_beta1 * t_b09c8 - t_69026_sq - t_3f00e * sin_beta1 * cos_delta) * lg[71]
         + lg[70]
-            * (cos_delta * t_5b3c8 * sin_half_theta * cos_phi
-                - t_48be5 * sin_phi
-                - t_0288b * sin_half_theta
-                - cos_delta * cos_half_theta * t_bf01a)
-        + lg[69]
-            * (sin_delta * t_bf01a
-                - t_48be5 * cos_phi
-                - cos_delta * t_5b3c8 * sin_half_theta * sin_phi);
-    let t_918bd = lg[60] * (-(p.shaft_unbalance * inv_MMS * t_c3c8c) - p.shaft_unbalance * inv_MMS * t_a8c0b)
-        + t_6497c * lg[64]
-        + t_00270 * lg[63]
-        + (-1.0 + t_5b3c8_sq + t_f6a6e) * lg[65];
-    let t_b9d6e = lg[81] * (sin_delta * t_3ebde - cos_phi * t_be064 - t_e929e * t_f4047)
-        + (cos_theta
-                - t_84a84 * t_e929e
-                - cos_delta * t_3ebde * sin_half_theta
-                - sin_phi * sin_theta * t_be064)
-            * lg[83]
-        + (-(t_028c7 * t_e929e)
-                - cos_theta * sin_phi * t_be064
-                - sin_theta
-                - cos_delta * t_3ebde * cos_half_theta)
-            * lg[82]
-        + lg[79] * t_d3494
-        + lg[78]
-            * (t_fc873
-                - (t_438eb + t_9a937 + rI_2) * cos_theta
-                - sin_theta * (t_0b61e + t_0c759 + t_1a4ff))
-        + t_4e46a * lg[80];
-    let t_15674 = t_40089 * cos_half_theta - t_5e1cb * sin_half_theta;
-    let t_22f3b = cos_delta * t_a2dde
-        + sin_delta * t_5e1cb * cos_half_theta
-        + sin_delta * t_40089 * sin_half_theta;
-    let t_4fef5 = w[1]
-        * (t_45d2d * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance
-            + 0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
-            + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1)
+            * (sin_beta1 * t_69026 * cos_delta * cos_phi
+                - t_3f00e * cos_beta1 * cos_delta
+                - sin_phi * t_bd5ba
+                - sin_beta1 * t_b09c8);
+    let t_d28ae = cos_theta * sin_phi_b + t_16ab9 * sin_theta * cos_phi_b;
+    let t_d57fe = t_47912 * p.Iim233 + p.Iim213 * t_c0f6a;
+    let t_d6ac3 = sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82 * cos_beta1_sq
+        + t_08f12 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        - sin_beta1 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        - t_08f12 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
+    let t_ddce7 = t_03c3c + t_438eb - p.rB3StoBz * sin_theta;
+    let t_e0cea = t_03c3c + t_438eb - sin_theta * p.rB3FtoBz;
+    let t_ecda2 = p.Iim113 * t_c0f6a + t_47912 * p.Iim133;
+    let t_ef642 = t_687c4 * t_bd797
+        + t_01351 * t_16a23
+        - t_56769 * t_63466 * cos_t_24c23 * inv_t_b8a82;
+    let t_f8aff = t_47912 * p.Iim113 + p.Iim111 * t_c0f6a;
+    let t_ff47e = t_16ab9 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_e6321
+        + cos_theta
+            * sin_phi_b
+            * sin_beta1_sq
+            * sin_t_24c23
+            * sin_phi
+            * cos_phi
+            * inv_t_b8a82
+            * t_e6321
+        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_e6321
+        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - sin_beta1
+            * cos_beta1
+            * sin_phi_b
+            * sin_t_24c23
+            * sin_phi
+            * sin_theta
+            * cos_phi
+            * inv_t_b8a82
+            * t_e6321
+        - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
+    let t_0289f = 2.0 * t_63466 * sin_delta * cos_delta * t_93f5c * inv_t_b8a82
+        + t_58484 * sin_delta_sq
+        + t_70880 * cos_delta
+        - t_63466 * sin_delta * inv_t_b8a82 * t_c0f6a;
+    let t_34a92_sq = t_34a92.powi(2);
+    let t_09fea = t_5662f * sin_phi_b * sin_theta;
+    let t_168cc = t_5662f * cos_theta * sin_phi_b;
+    let t_42da9 = inv_Mos * t_49a87 * p.barrel_unbalance;
+    let t_50ad7 = (t_16ab9 * sin_theta * cos_phi_b * t_c3f30
+            + t_abe37
+            + t_d2f74
+            - t_16ab9 * sin_phi_b * sin_theta * t_e2edd)
+        * inv_Mos
+        * p.barrel_unbalance;
+    let t_542f1 = sin_phi * t_d7ef2
+        + sin_beta1 * t_63466 * t_726e8 * sin_delta * cos_phi * inv_t_b8a82
+        + phi_d * cos_phi * t_e38a7
+        + cos_beta1 * t_7047e * cos_delta
+        + sin_beta1 * phi_d * t_726e8 * sin_phi * cos_delta
+        - t_63466 * cos_beta1 * sin_delta * inv_t_b8a82 * t_ceee7
+        - cos_beta1 * t_726e8 * cos_delta * t_93f5c * cos_phi
+        - sin_beta1 * cos_delta * t_93f5c * t_ceee7
+        - sin_beta1 * t_49f42 * cos_delta * cos_phi;
+    let t_564a5 = t_16a23 * t_b15f3;
+    let t_68ed7 = cos_theta * sin_phi_b * t_c00f7;
+    let t_6cf59 = sin_beta1 * sin_delta * cos_delta * t_93f5c_sq
+        + t_63466 * cos_beta1 * t_93f5c * sin_delta_sq * inv_t_b8a82
+        + cos_beta1 * t_70880 * sin_delta
+        + t_63466 * cos_beta1 * cos_delta * inv_t_b8a82 * t_c0f6a
+        - t_3861d * sin_beta1
+        - t_58484 * cos_beta1 * sin_delta * cos_delta
+        - t_47912 * cos_beta1 * t_93f5c
+        - sin_beta1 * sin_delta * t_93f5c * t_c0f6a
+        - t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82;
+    let t_7470f = inv_Mos
+        * (t_16ab9 * cos_theta * cos_phi_b * t_c3f30
+            - t_16ab9 * cos_theta * sin_phi_b * t_e2edd
+            - sin_theta * cos_phi_b * t_e2edd
+            - sin_phi_b * sin_theta * t_c3f30)
+        * p.barrel_unbalance;
+    let t_83733 = (t_08f12 * cos_theta * sin_t_24c23 * cos_phi_b
+            + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
+            - t_08f12 * cos_beta1 * cos_t_24c23 * sin_phi_b
+            - sin_t_24c23 * cos_phi_b * inv_t_b8a82 * cos_beta1_sq)
+        * sin_phi_b
         * sin_theta;
-    let t_679f6 = -(w[1]
-        * cos_theta
-        * (inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
-            + t_45d2d * inv_Mos * t_8333a * sin_theta * p.barrel_unbalance
-            - 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho));
-    let t_8e8c3 = cos_delta * t_40089 * sin_half_theta
-        + cos_delta * t_5e1cb * cos_half_theta
-        - sin_delta * t_a2dde;
-    let t_2378b = lg[69] * (t_5c07a + half_sin_delta_sq + sin_delta * t_ba18d - t_81746 * cos_phi)
-        + (-(p.rim1z * cos_half_theta * t_cda17) - p.rim1z * t_63781 * sin_half_theta) * lg[66]
-        + (p.rim1z * sin_half_theta * t_c5a94 - 0.5 * p.rim1z * sin_half_theta) * lg[68]
-        + lg[71] * (t_73208 + t_7c903 + t_e0fae - cos_delta * sin_half_theta * t_ba18d)
-        + (p.rim1z * cos_half_theta * t_c5a94 - 0.5 * p.rim1z * cos_half_theta) * lg[67]
+    let t_93b9f = t_b15f3 * t_bd797;
+    let t_a2974 = inv_Mos * t_48fd9 * p.barrel_unbalance;
+    let t_a3e77 = sin_beta1 * t_7047e * cos_delta
+        + t_49f42 * t_69026
+        + cos_beta1 * cos_delta * t_93f5c * t_ceee7
+        + t_07d6f * t_726e8
+        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82 * t_ceee7;
+    let t_b4bf1 = sin_beta1 * phi_d * t_726e8 * cos_delta * cos_phi
+        + sin_beta1 * t_49f42 * sin_phi * cos_delta
+        + cos_phi * t_d7ef2
+        + cos_beta1 * t_726e8 * sin_phi * cos_delta * t_93f5c
+        - sin_beta1 * t_63466 * t_726e8 * sin_delta * sin_phi * inv_t_b8a82
+        - phi_d * sin_phi * t_e38a7
+        - t_63466 * cos_delta * inv_t_b8a82 * t_ceee7
+        - t_7047e * sin_delta;
+    let t_e4543 = t_3861d * cos_beta1
+        + sin_beta1 * t_63466 * cos_delta * inv_t_b8a82 * t_c0f6a
+        + cos_beta1 * sin_delta * t_93f5c * t_c0f6a
+        + sin_beta1 * t_70880 * sin_delta
+        + sin_beta1 * t_63466 * t_93f5c * sin_delta_sq * inv_t_b8a82
+        - cos_beta1 * sin_delta * cos_delta * t_93f5c_sq
+        - sin_beta1 * t_58484 * sin_delta * cos_delta
+        - sin_beta1 * t_63466 * cos_delta_sq * t_93f5c * inv_t_b8a82
+        - t_47912 * sin_beta1 * t_93f5c;
+    let t_e76f5 = sin_phi_b * sin_theta * t_c00f7;
+    let t_eb4d7 = cos_phi_b * t_c00f7;
+    let t_005c6 = t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
+        + t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
+        - theta_d * sin_phi_b * sin_t_24c23 * sin_theta
+        - t_63466 * cos_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b
+        - sin_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b;
+    let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
+    let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
+        - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
+    let t_086b4 = t_03c80 * cos_theta * sin_phi_b + t_83733 + cos_phi_b * t_d6ac3;
+    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_274bc = t_16ab9 * sin_phi_b * sin_t_24c23
+        + t_30bfb * cos_beta1 * cos_t_24c23
+        + sin_beta1 * cos_t_24c23 * t_d28ae;
+    let t_40159 = theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta;
+    let t_5b1a0 = (-(p.rim1z * cos_beta1 * t_965d8) - sin_beta1 * p.rim1z * t_80fe4) * lg[66]
+        + (t_371af * p.rim1z * cos_beta1 - p.rim1z * cos_beta1 * t_e6321) * lg[67]
         + lg[70]
-            * (t_18ce7
-                + t_95ef5
-                + t_c0404
-                - cos_delta * cos_half_theta * t_ba18d
-                - t_81746 * sin_phi);
-    let t_609ba = lg[74]
-            * (p.Ry * sin_half_theta * cos_half_theta
-                + 0.5 * t_65773 * sin_half_theta
-                + rI_2
-                - t_3be22 * t_c5a94)
-        + (t_8eeec * t_c5a94
-                + 0.5 * t_65773 * cos_half_theta
-                - p.Ry * cos_theta
-                - p.Ry * sin_half_theta_sq)
-            * lg[73]
-        + (t_03c43 + t_1a39c + t_f4047_sq - 0.5 * sin_delta_sq - cos_delta * t_acc31) * lg[75]
-        + (sin_half_theta * t_d9f63
-                + t_bc751
-                + 0.5 * sin_delta * cos_delta * cos_half_theta
-                + t_ec5ad
-                + t_efbee
-                - sin_delta * cos_half_theta * t_acc31)
-            * lg[76]
-        + (t_02eec
-                + t_0732c
-                + t_15b56
-                + 0.5 * sin_delta * cos_delta * sin_half_theta
-                - cos_half_theta * t_d9f63
-                - sin_delta * sin_half_theta * t_acc31)
-            * lg[77]
-        + (t_3be22 * t_63781 - t_8eeec * t_cda17) * lg[72];
-    let t_0ba36 = p.Ic11
-            * (t_5d918 * cos_phi
-                + sin_phi * sin_theta * t_dbbca
-                + t_69c6d * cos_theta * sin_phi)
-        + t_0bd43 * p.Ic13 * t_aed4a
-        - t_0bd43 * p.Ic12 * t_aed4a;
-    let t_3575b = t_4bfd1 * p.Ic12 * t_df0cf
+            * (t_4b348
+                + t_66693
+                + t_73a86
+                - sin_phi * t_b582f
+                - cos_beta1 * cos_delta * t_f9f94)
+        + (t_09800 + t_31a56 + sin_delta * t_f9f94 - cos_phi * t_b582f) * lg[69]
+        + lg[71] * (t_0509e + t_84368 + t_f943a - sin_beta1 * cos_delta * t_f9f94)
+        + (t_371af * sin_beta1 * p.rim1z - sin_beta1 * p.rim1z * t_e6321) * lg[68];
+    let t_61e55 = -(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b;
+    let t_76ad6 = sin_beta1 * t_63466 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        + t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        - theta_d * cos_theta * sin_phi_b * sin_t_24c23
+        - t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
+        - cos_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b
+        - t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b;
+    let t_85a1f = t_4407a * inv_Mos * p.barrel_unbalance
+        - t_08f12 * t_3ef71 * inv_Mos * sin_theta * p.barrel_unbalance;
+    let t_97769 = cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
+        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
+        + t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
+        + t_34a92 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        - theta_d * sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - sin_beta1 * t_63466 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        - theta_d * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b;
+    let t_b8966 = t_24e5c * cos_theta * sin_phi_b
+        + sin_phi_b * sin_theta * t_a0bbf
+        + cos_phi_b * t_ff47e;
+    let t_b94d3 = t_1a4ff + t_7470f;
+    let t_c551c = t_39cfe + t_50ad7;
+    let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
+    let t_e3b03 = sin_theta * cos_phi_b * t_d28ae
+        + t_30bfb * cos_theta * cos_phi_b
+        + t_16ab9 * sin_phi_b_sq;
+    let t_fdfe2 = inv_Mos * t_9fa20 * p.barrel_unbalance
+        - t_08f12 * t_3ef71 * inv_Mos * cos_theta * p.barrel_unbalance;
+    let t_008cf = cos_theta * t_e3b03;
+    let t_04ea3 = t_274bc * t_bd797;
+    let t_408c5 = -(sin_t_24c23 * t_b8966);
+    let t_419d4 = t_086b4 * cos_beta1 * cos_t_24c23;
+    let t_57b0e = t_0289f * cos_delta
+        + cos_beta1 * t_6cf59 * sin_delta
+        + sin_beta1 * sin_delta * t_e4543;
+    let t_6911b = cos_beta1 * t_6cf59 * cos_delta
+        + sin_beta1 * cos_delta * t_e4543
+        - t_0289f * sin_delta;
+    let t_7501a = -(sin_theta * t_e3b03);
+    let t_76434 = t_08643 * sin_phi_b * sin_theta;
+    let t_7cc7d = cos_beta1 * cos_t_24c23 * t_b8966;
+    let t_7d345 = t_274bc * t_56769;
+    let t_8c034 = t_08643 * cos_theta * sin_phi_b;
+    let t_9334f = t_086b4 * sin_beta1 * cos_t_24c23;
+    let t_a8044 = sin_beta1 * cos_t_24c23 * t_b8966;
+    let t_ac71d = t_16a23 * t_274bc;
+    let t_e23b9 = cos_beta1 * t_e4543 - sin_beta1 * t_6cf59;
+    let t_ebd81 = t_08643 * cos_phi_b;
+    let t_0856f = t_87983 * t_bd797
+        + t_005c6 * t_01351
+        + t_63466_sq * t_56769 * inv_t_b8a82_sq * sin_t_24c23
+        + t_687c4 * t_76ad6
+        + t_56769 * t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898
+        + t_16a23 * t_6dfe9
+        - t_56769 * cos_t_24c23 * t_91ed8 * inv_t_b8a82
+        - t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82;
+    let t_0c0a4 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b
+        + cos_theta * sin_phi_b * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_b
+        - theta_d_sq * sin_phi_b * sin_theta
+        - t_34a92_sq * sin_phi_b * sin_theta;
+    let t_0ef8c = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
+        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
+        + t_1ee57 * cos_theta * sin_t_24c23 * cos_phi_b
+        + 2.0 * t_34a92 * t_63466 * cos_t_24c23 * cos_theta * cos_phi_b * inv_t_b8a82
+        + cos_t_24c23 * cos_theta * sin_phi_b * t_91ed8 * inv_t_b8a82
+        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23 * cos_phi_b
+        - sin_phi_b * sin_t_24c23 * sin_theta * theta_dd
+        - 2.0 * theta_d * t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b
+        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
+        - 2.0 * theta_d * t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * cos_theta * sin_phi_b
+        - t_63466_sq * inv_t_b8a82_sq * cos_theta * sin_phi_b * sin_t_24c23
+        - t_34a92_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
+        - sin_beta1 * t_58484 * cos_t_24c23 * cos_phi_b
+        - theta_d_sq * cos_theta * sin_phi_b * sin_t_24c23
+        - t_1ee57 * cos_beta1 * cos_t_24c23 * sin_phi_b
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b * sin_t_24c23
+        - cos_beta1 * sin_t_24c23 * t_91ed8 * cos_phi_b * inv_t_b8a82;
+    let t_18fa1 = t_1ee57 * cos_theta * cos_phi_b
+        - theta_d_sq * cos_theta * sin_phi_b
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b
+        - sin_phi_b * sin_theta * theta_dd;
+    let t_26ad9 = cos_theta * cos_phi_b * theta_dd
+        - t_34a92_sq * sin_theta * cos_phi_b
+        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b
+        - theta_d_sq * sin_theta * cos_phi_b
+        - t_1ee57 * sin_phi_b * sin_theta;
+    let t_4dbc1 = t_85a1f * lg[98]
+        + lg[97] * t_fdfe2
+        + lg[96]
+            * (t_42da9
+                - t_08f12 * cos_theta * t_833e6
+                - t_08f12 * t_37bf3 * sin_theta)
+        + t_08f12 * lg[101] * cos_theta
+        - t_08f12 * lg[100] * sin_theta;
+    let t_50e53 = cos_theta * sin_phi_b * t_c3f30 * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_b * t_c3f30
+        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * t_c3f30
+        + cos_theta * cos_phi_b * t_e2edd * theta_dd
+        - theta_d_sq * sin_phi_b * sin_theta * t_c3f30
+        - theta_d_sq * sin_theta * cos_phi_b * t_e2edd
+        - t_1ee57 * sin_phi_b * sin_theta * t_e2edd
+        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b * t_e2edd
+        - t_34a92_sq * sin_phi_b * sin_theta * t_c3f30
+        - t_34a92_sq * sin_theta * cos_phi_b * t_e2edd;
+    let t_5c86e = t_08f12 * cos_theta * lg[89]
+        + lg[85] * t_fdfe2
+        + (t_42da9
+                - t_08f12 * t_4cf00 * sin_theta
+                - t_08f12 * cos_theta * t_e0cea)
+            * lg[84]
+        + t_85a1f * lg[86]
+        - t_08f12 * lg[88] * sin_theta;
+    let t_5d015 = t_40159 * cos_theta - t_61e55 * sin_theta;
+    let t_60c1a = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta
+        - sin_theta * cos_phi_b * theta_dd
+        - t_34a92_sq * cos_theta * cos_phi_b
+        - t_1ee57 * cos_theta * sin_phi_b
+        - theta_d_sq * cos_theta * cos_phi_b;
+    let t_639d0 = t_97769 * cos_phi_b
+        + cos_theta * t_76ad6 * sin_phi_b
+        + t_005c6 * sin_phi_b * sin_theta;
+    let t_65364 = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta * t_e2edd
+        + t_1ee57 * cos_theta * cos_phi_b * t_c3f30
+        - sin_theta * cos_phi_b * t_e2edd * theta_dd
+        - theta_d_sq * cos_theta * sin_phi_b * t_c3f30
+        - t_34a92_sq * cos_theta * sin_phi_b * t_c3f30
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * t_c3f30
+        - t_1ee57 * cos_theta * sin_phi_b * t_e2edd
+        - sin_phi_b * sin_theta * t_c3f30 * theta_dd
+        - t_34a92_sq * cos_theta * cos_phi_b * t_e2edd
+        - theta_d_sq * cos_theta * cos_phi_b * t_e2edd;
+    let t_6614c = sin_phi_b_sq + t_ebd81;
+    let t_6b19f = t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * sin_phi_b * sin_theta
+        + sin_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
+        + t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_phi_b
+        + t_34a92_sq * sin_phi_b * sin_t_24c23 * sin_theta
+        + t_1ee57 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
+        + t_63466_sq * inv_t_b8a82_sq * sin_phi_b * sin_t_24c23 * sin_theta
+        + 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
+        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_phi_b
+        + sin_beta1 * sin_t_24c23 * t_91ed8 * cos_phi_b * inv_t_b8a82
+        + theta_d_sq * sin_phi_b * sin_t_24c23 * sin_theta
+        - 2.0 * theta_d * t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
+        - cos_theta * sin_phi_b * sin_t_24c23 * theta_dd
+        - 2.0 * t_34a92 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23 * cos_phi_b
+        - t_58484 * cos_beta1 * cos_t_24c23 * cos_phi_b
+        - cos_t_24c23 * sin_phi_b * t_91ed8 * sin_theta * inv_t_b8a82
+        - 2.0 * t_34a92 * t_63466 * cos_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
+        - 2.0 * theta_d * t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
+        - t_1ee57 * sin_t_24c23 * sin_theta * cos_phi_b;
+    let t_7dcce = t_34a92 * sin_phi_b_sq
+        + t_04e05 * sin_theta * cos_phi_b
+        + cos_theta * cos_phi_b * t_dce6b;
+    let t_88450 = t_008cf + t_5cfcf + t_76434;
+    let t_89d71 = t_08f12 * cos_theta * lg[95]
+        + lg[91] * t_fdfe2
+        + lg[92] * t_85a1f
+        + lg[90]
+            * (t_42da9
+                - t_08f12 * t_29ea4 * sin_theta
+                - t_08f12 * cos_theta * t_ddce7)
+        - t_08f12 * lg[94] * sin_theta;
+    let t_8a238 = t_56769 * t_b15f3 + t_5662f * cos_phi_b - t_086b4 * sin_t_24c23;
+    let t_96263 = t_34a92_sq * sin_phi_b * t_e2edd
+        - t_34a92_sq * cos_phi_b * t_c3f30
+        - t_1ee57 * cos_phi_b * t_e2edd
+        - t_1ee57 * sin_phi_b * t_c3f30;
+    let t_a2da8 = -1.0 + sin_phi_b_sq + t_ebd81;
+    let t_af908 = t_34a92 * sin_phi_b * sin_t_24c23
+        + cos_beta1 * cos_t_24c23 * t_dce6b
+        + t_04e05 * sin_beta1 * cos_t_24c23;
+    let t_b681d = t_7501a + t_8c034 + t_e5230;
+    let t_daf23 = 2.0 * theta_d * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
+        + 2.0 * theta_d * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        + t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_theta * sin_phi_b * sin_t_24c23
+        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
+        + theta_d_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        + 2.0 * theta_d * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
+        + t_34a92_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        + cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c_sq
+        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * t_93f5c * cos_phi_b
+        + cos_beta1 * sin_phi_b * sin_t_24c23 * t_91ed8 * sin_theta * inv_t_b8a82
+        + t_1ee57 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * t_93f5c * cos_phi_b
+        + sin_beta1 * t_58484 * cos_t_24c23 * sin_phi_b * sin_theta
+        + t_58484 * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c_sq
+        - 2.0 * t_34a92 * sin_beta1 * t_63466 * cos_theta * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        - 2.0 * theta_d * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
+        - theta_d_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_phi_b * sin_t_24c23 * sin_theta
+        - 2.0 * theta_d * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - 2.0 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * t_93f5c * inv_t_b8a82
+        - t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * theta_dd
+        - 2.0 * theta_d * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        - t_1ee57 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * theta_dd
+        - 2.0 * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_93f5c * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_theta * sin_phi_b
+        - sin_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+    let t_03de3 = p.Iim122 * t_6911b + t_47912 * t_f8aff - t_c0f6a * t_ecda2;
+    let t_278bb = t_3ef71 * inv_Mos * p.barrel_unbalance * t_b681d;
+    let t_29ea4_2 = p.Iim122 * t_47912 * sin_delta * t_93f5c
+        + p.Iim111 * t_57b0e
+        + p.Iim113 * t_e23b9
+        - sin_delta * t_93f5c * t_ecda2;
+    let t_3399f = sin_delta * t_93f5c * t_f8aff
+        + p.Iim133 * t_e23b9
+        + t_57b0e * p.Iim113
+        - p.Iim122 * sin_delta * t_93f5c * t_c0f6a;
+    let t_40e42 = p.Ic12 * t_ceee7 * t_e38a7
         + p.Ic13
-            * (cos_delta * sin_half_theta * t_71c8e * sin_phi
-                + t_21b28 * t_5b3c8
-                - cos_delta * t_67662 * sin_half_theta * cos_phi)
-        - p.Ic11 * t_4bfd1 * t_df0cf;
-    let t_36e14 = t_457c8 * t_62735 + p.Iim222 * t_8e8c3 - t_14cb2 * t_2678c;
-    let t_47f49 = p.Ic11 * (t_67662 * sin_phi + t_71c8e * cos_phi)
-        + p.Ic13 * t_df0cf * t_f6561
-        - p.Ic12 * t_df0cf * t_f6561;
-    let t_627db = 0.5 * theta_d * sin_delta * t_62735 * p.Iim222
-        + t_15674 * p.Iim213
-        + p.Iim211 * t_22f3b
-        - 0.5 * t_14cb2 * theta_d * sin_delta;
-    let t_6add2 = t_22f3b * p.Iim111
-        + t_15674 * p.Iim113
-        + 0.5 * theta_d * sin_delta * p.Iim122 * t_62735
-        - 0.5 * theta_d * sin_delta * t_96369;
-    let t_8eba4 = t_15674 * p.Iim133
-        + 0.5 * theta_d * sin_delta * t_94941
-        + t_22f3b * p.Iim113
-        - 0.5 * theta_d * sin_delta * t_2678c * p.Iim122;
-    let t_936f1 = p.Ic11 * t_4bfd1 * t_f6561
+            * (sin_beta1 * sin_phi * cos_delta * t_b4bf1
+                + t_69026 * t_a3e77
+                - sin_beta1 * t_542f1 * cos_delta * cos_phi)
+        - p.Ic11 * t_ceee7 * t_e38a7;
+    let t_4fb9d = p.Ic11 * (cos_phi * t_b4bf1 + t_542f1 * sin_phi)
+        + p.Ic13 * t_726e8 * t_ceee7
+        - p.Ic12 * t_726e8 * t_ceee7;
+    let t_59c6d = t_6911b * p.Iim222 + t_19d76 * t_47912 - t_c0f6a * t_d57fe;
+    let t_71de4 = p.Ic11 * t_726e8 * t_e38a7
         + p.Ic12
-            * (cos_delta * t_67662 * cos_half_theta
-                + t_21b28 * cos_delta * sin_half_theta
-                - sin_delta * t_71c8e)
-        - p.Ic13 * t_4bfd1 * t_f6561;
-    let t_9faae = p.Iim122 * t_8e8c3 + t_62735 * t_94941 - t_2678c * t_96369;
-    let t_ca814 = 0.5 * theta_d * sin_delta * t_457c8
-        + t_22f3b * p.Iim213
-        + t_15674 * p.Iim233
-        - 0.5 * theta_d * sin_delta * t_2678c * p.Iim222;
-    let t_e37de = p.Ic12 * t_7db4b * t_aed4a
-        + p.Ic13 * (t_028c7 * t_69c6d + t_84a84 * t_dbbca + t_5d918 * t_f4047)
-        - p.Ic11 * t_7db4b * t_aed4a;
-    let t_fe2c1 = p.Ic12
-            * (cos_delta * t_69c6d * cos_half_theta
-                + cos_delta * sin_half_theta * t_dbbca
-                - sin_delta * t_5d918)
-        + p.Ic11 * t_0bd43 * t_7db4b
-        - t_0bd43 * p.Ic13 * t_7db4b;
-    let t_4c4e2 = t_3575b * cos_delta * sin_half_theta * cos_phi
-        - cos_delta * cos_half_theta * t_936f1
-        - t_47f49 * sin_phi;
-    let t_79c78 = -(cos_delta * t_36e14 * sin_half_theta)
-        - sin_delta * t_627db * sin_half_theta
-        - cos_half_theta * t_ca814;
-    let t_825b0 = -(cos_delta * sin_half_theta * t_9faae)
-        - sin_delta * t_6add2 * sin_half_theta
-        - cos_half_theta * t_8eba4;
-    let t_9b341 = -(t_3575b * t_5b3c8) - cos_delta * sin_half_theta * t_936f1;
-    let t_9f382 = sin_half_theta * t_8eba4
-        - cos_delta * cos_half_theta * t_9faae
-        - sin_delta * t_6add2 * cos_half_theta;
-    let t_a4223 = sin_delta * t_fe2c1 - t_0ba36 * cos_phi - t_e37de * t_f4047;
-    let t_af70a = sin_delta * t_936f1
-        - t_3575b * cos_delta * sin_half_theta * sin_phi
-        - t_47f49 * cos_phi;
-    let t_cafa0 = -(cos_delta * sin_half_theta * t_fe2c1)
-        - t_0ba36 * sin_phi * sin_theta
-        - t_84a84 * t_e37de;
-    let t_cd43c = sin_half_theta * t_ca814
-        - sin_delta * t_627db * cos_half_theta
-        - cos_delta * t_36e14 * cos_half_theta;
-    let t_f2586 = -(cos_delta * cos_half_theta * t_fe2c1)
-        - t_0ba36 * cos_theta * sin_phi
-        - t_028c7 * t_e37de;
-    let t_383f8 = w[4] * t_3d10e * p.Mos * t_fb225
+            * (t_542f1 * cos_beta1 * cos_delta
+                + sin_beta1 * cos_delta * t_a3e77
+                - sin_delta * t_b4bf1)
+        - p.Ic13 * t_726e8 * t_e38a7;
+    let t_95ddb = t_47912 * sin_delta * p.Iim222 * t_93f5c
+        + p.Iim211 * t_57b0e
+        + p.Iim213 * t_e23b9
+        - sin_delta * t_93f5c * t_d57fe;
+    let t_bccbb = p.Iim233 * t_e23b9
+        + t_57b0e * p.Iim213
+        + t_19d76 * sin_delta * t_93f5c
+        - sin_delta * p.Iim222 * t_93f5c * t_c0f6a;
+    let t_fd433 = -(t_3ef71 * inv_Mos * t_88450 * p.barrel_unbalance);
+    let t_016f8 = lg[80] * t_85a1f
+        + lg[79] * t_fdfe2
+        + (t_08f12 * cos_theta
+                - t_086b4 * sin_beta1 * cos_t_24c23
+                - t_16a23 * t_b15f3
+                - t_5662f * sin_phi_b * sin_theta)
+            * lg[83]
+        + (-(t_5662f * cos_theta * sin_phi_b)
+                - t_08f12 * sin_theta
+                - t_086b4 * cos_beta1 * cos_t_24c23
+                - t_b15f3 * t_bd797)
+            * lg[82]
+        + lg[78]
+            * (t_42da9
+                - t_08f12 * t_7e429 * sin_theta
+                - t_08f12 * t_15efb * cos_theta)
+        + (t_086b4 * sin_t_24c23 - t_5662f * cos_phi_b - t_56769 * t_b15f3) * lg[81];
+    let t_1ee0e = t_04e05 * cos_beta1 * cos_t_24c23 * t_93f5c
+        + t_18fa1 * cos_beta1 * cos_t_24c23
+        + t_34a92_sq * sin_t_24c23 * cos_phi_b
+        + t_0c0a4 * sin_beta1 * cos_t_24c23
+        + t_1ee57 * sin_phi_b * sin_t_24c23
+        + t_34a92 * t_63466 * cos_t_24c23 * sin_phi_b * inv_t_b8a82
+        - t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82 * t_dce6b
+        - sin_beta1 * cos_t_24c23 * t_93f5c * t_dce6b
+        - t_04e05 * sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let t_5990b = t_18fa1 * cos_theta * cos_phi_b
+        + t_1ee57 * sin_phi_b_sq
+        + 2.0 * t_34a92_sq * sin_phi_b * cos_phi_b
+        + t_04e05 * theta_d * cos_theta * cos_phi_b
+        + t_0c0a4 * sin_theta * cos_phi_b
+        - theta_d * sin_theta * cos_phi_b * t_dce6b
+        - t_04e05 * t_34a92 * sin_phi_b * sin_theta
+        - t_34a92 * cos_theta * sin_phi_b * t_dce6b;
+    let t_8f0bc = t_26ad9 * cos_theta
+        - theta_d * t_40159 * sin_theta
+        - t_60c1a * sin_theta
+        - theta_d * t_61e55 * cos_theta;
+    let t_a14b9 = t_7dcce * p.Ios33 + t_5d015 * p.Ios13 - p.Ios23 * theta_d * sin_phi_b;
+    let t_a82dc = lg[77] * (t_09fea + t_564a5 + t_9334f - cos_beta1 * t_b09c8)
+        + lg[75] * t_8a238
+        + lg[72] * (sin_beta1 * t_b09c8 * t_de4c4 + t_1e2d9 * cos_beta1 * t_b09c8)
+        + (t_168cc + t_419d4 + t_93b9f + sin_beta1 * t_b09c8) * lg[76];
+    let t_b137b = t_7dcce * p.Ios13 + t_5d015 * p.Ios11 - theta_d * sin_phi_b * p.Ios12;
+    let t_b3e4b = lg[77]
+            * (sin_beta1 * sin_delta * cos_delta * t_e6321
+                + t_a8044
+                + t_ac71d
+                + t_e76f5
+                - t_3c0af * sin_beta1 * sin_delta
+                - cos_beta1 * t_96d1d)
+        + lg[74]
+            * (t_17c41 * sin_beta1 * t_e6321
+                + rI_2
+                - t_1e2d9 * t_371af
+                - cos_beta1 * t_8ed64)
+        + lg[72] * (t_1e2d9 * t_80fe4 - t_965d8 * t_de4c4)
+        + lg[76]
+            * (t_04ea3
+                + sin_beta1 * t_96d1d
+                + t_68ed7
+                + t_7cc7d
+                + cos_beta1 * sin_delta * cos_delta * t_e6321
+                - t_3c0af * cos_beta1 * sin_delta)
+        + lg[73]
+            * (sin_beta1 * t_8ed64
+                + t_371af * t_de4c4
+                + t_17c41 * cos_beta1 * t_e6321
+                - cos_theta * L_KI)
+        + lg[75]
+            * (t_408c5
+                + t_7d345
+                + t_eb4d7
+                - sin_delta_sq * t_e6321
+                - t_3c0af * cos_delta);
+    let t_c285e = t_5d015 * p.Ios12 + p.Ios23 * t_7dcce - theta_d * p.Ios22 * sin_phi_b;
+    let t_f2d74 = inv_Mos * t_50e53 * p.barrel_unbalance
+        - p.rOSz * sin_theta * theta_dd
+        - theta_d_sq * p.rOSz * cos_theta;
+    let t_faca7 = t_005c6 * t_34a92 * sin_theta * cos_phi_b
+        + cos_phi_b * t_daf23
+        + t_005c6 * theta_d * cos_theta * sin_phi_b
+        + t_0ef8c * sin_phi_b * sin_theta
+        + t_6b19f * cos_theta * sin_phi_b
+        + t_34a92 * cos_theta * t_76ad6 * cos_phi_b
+        - theta_d * t_76ad6 * sin_phi_b * sin_theta
+        - t_34a92 * sin_phi_b * t_97769;
+    let t_61973 = sin_beta1 * t_bccbb
+        - t_59c6d * cos_beta1 * cos_delta
+        - cos_beta1 * sin_delta * t_95ddb;
+    let t_6ca48 = -(sin_beta1 * t_71de4 * cos_delta) - t_40e42 * t_69026;
+    let t_c417d = -(sin_beta1 * sin_delta * t_95ddb)
+        - sin_beta1 * t_59c6d * cos_delta
+        - cos_beta1 * t_bccbb;
+    let t_c82c5 = t_40e42 * sin_beta1 * cos_delta * cos_phi
+        - cos_beta1 * t_71de4 * cos_delta
+        - t_4fb9d * sin_phi;
+    let t_f25bd = t_3399f * sin_beta1
+        - t_29ea4_2 * cos_beta1 * sin_delta
+        - t_03de3 * cos_beta1 * cos_delta;
+    let t_fb846 = -(t_03de3 * sin_beta1 * cos_delta)
+        - t_29ea4_2 * sin_beta1 * sin_delta
+        - t_3399f * cos_beta1;
+    let t_fce44 = t_71de4 * sin_delta
+        - t_40e42 * sin_beta1 * sin_phi * cos_delta
+        - t_4fb9d * cos_phi;
+    let t_0452f = t_34a92 * sin_theta * cos_phi_b * t_ef642
+        + theta_d * cos_theta * sin_phi_b * t_ef642
+        + t_16a23 * t_1ee0e
+        + t_639d0 * cos_beta1 * cos_t_24c23 * t_93f5c
+        + t_0856f * sin_phi_b * sin_theta
+        + t_005c6 * t_af908
+        + sin_beta1 * cos_t_24c23 * t_faca7
+        - sin_beta1 * t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82;
+    let t_0dca1 = t_8f0bc * cos_phi_b
+        + 2.0 * theta_d * t_34a92 * sin_phi_b * cos_phi_b
+        + sin_phi_b_sq * theta_dd
+        - t_34a92 * t_5d015 * sin_phi_b;
+    let t_16c3a = lg[90] * (t_29ea4 * t_b681d + t_a2974 - t_88450 * t_ddce7)
+        + lg[93] * t_a2da8
+        + lg[92]
+            * (p.rB3StoBz * sin_theta
+                + t_278bb
+                + t_39cfe
+                + t_50ad7
+                + t_6614c * t_ddce7)
+        + t_88450 * lg[95]
+        + lg[94] * t_b681d
+        + (t_1a4ff + t_7470f + t_d8c76 + t_fd433 - t_29ea4 * t_6614c) * lg[91];
+    let t_40710 = sin_phi_b * t_8f0bc * sin_theta
+        + theta_d * t_34a92 * sin_theta * sin_phi_b_sq
+        + theta_d * t_5d015 * cos_theta * sin_phi_b
+        + t_5990b * cos_theta
+        + t_34a92 * t_5d015 * sin_theta * cos_phi_b
+        - sin_phi_b * sin_theta * cos_phi_b * theta_dd
+        - theta_d * t_34a92 * cos_phi_b_sq * sin_theta
+        - theta_d_sq * cos_theta * sin_phi_b * cos_phi_b
+        - theta_d * t_7dcce * sin_theta;
+    let t_4e4ed = lg[80] * (t_278bb + t_39cfe + t_50ad7 + t_15efb * t_6614c + t_937ca)
+        + (t_008cf
+                + t_5cfcf
+                + t_76434
+                - t_16a23 * t_274bc
+                - sin_phi_b * sin_theta * t_c00f7
+                - sin_beta1 * cos_t_24c23 * t_b8966)
+            * lg[83]
+        + lg[82]
+            * (t_7501a
+                + t_8c034
+                + t_e5230
+                - cos_theta * sin_phi_b * t_c00f7
+                - cos_beta1 * cos_t_24c23 * t_b8966
+                - t_274bc * t_bd797)
+        + lg[79] * (t_1a4ff + t_60f7c + t_7470f + t_fd433 - t_6614c * t_7e429)
+        + (t_7e429 * t_b681d + t_a2974 - t_15efb * t_88450) * lg[78]
+        + lg[81]
+            * (sin_t_24c23 * t_b8966
+                + sin_phi_b_sq
+                + t_ebd81
+                - cos_phi_b * t_c00f7
+                - t_274bc * t_56769);
+    let w_barrel = cos_theta
+            * (cos_theta * t_7dcce
+                + t_5d015 * sin_phi_b * sin_theta
+                - theta_d * sin_phi_b * sin_theta * cos_phi_b)
+        - (t_5d015 * cos_theta * sin_phi_b
+                - theta_d * cos_theta * sin_phi_b * cos_phi_b
+                - t_7dcce * sin_theta)
+            * sin_theta;
+    let t_a32d4 = w[7] * p.g * p.Mos
+        - w[4]
+            * p.Mos
+            * (inv_Mos * t_65364 * p.barrel_unbalance
+                + theta_d_sq * p.rOSz * sin_theta
+                - p.rOSz * cos_theta * theta_dd);
+    let t_c59c4 = lg[101] * t_88450
+        + lg[100] * t_b681d
+        + (t_278bb
+                + t_39cfe
+                + t_6614c * t_833e6
+                + t_50ad7
+                + p.rB4toBz * sin_theta)
+            * lg[98]
+        + (t_a2974 + t_37bf3 * t_b681d - t_833e6 * t_88450) * lg[96]
+        + t_a2da8 * lg[99]
+        + lg[97] * (t_1a4ff + t_7470f + t_993cb + t_fd433 - t_37bf3 * t_6614c);
+    let t_cf9e4 = theta_d_sq * sin_phi_b * sin_theta * cos_phi_b
+        + theta_d * t_34a92 * cos_theta * sin_phi_b_sq
+        + t_34a92 * t_5d015 * cos_theta * cos_phi_b
+        + cos_theta * sin_phi_b * t_8f0bc
+        - t_5990b * sin_theta
+        - theta_d * t_5d015 * sin_phi_b * sin_theta
+        - theta_d * t_34a92 * cos_theta * cos_phi_b_sq
+        - theta_d * cos_theta * t_7dcce
+        - cos_theta * sin_phi_b * cos_phi_b * theta_dd;
+    let t_d2f61 = (t_1a4ff + t_7470f + t_b3e99 + t_fd433 - t_4cf00 * t_6614c) * lg[85]
+        + (t_278bb
+                + sin_theta * p.rB3FtoBz
+                + t_39cfe
+                + t_50ad7
+                + t_6614c * t_e0cea)
+            * lg[86]
+        + lg[87] * t_a2da8
+        + lg[89] * t_88450
+        + lg[88] * t_b681d
+        + (t_a2974 + t_4cf00 * t_b681d - t_88450 * t_e0cea) * lg[84];
+    let t_f3d8f = t_76ad6 * t_af908
+        + t_34a92 * cos_theta * cos_phi_b * t_ef642
+        + cos_beta1 * cos_t_24c23 * t_faca7
+        + t_1ee0e * t_bd797
+        + t_0856f * cos_theta * sin_phi_b
+        - t_63466 * t_639d0 * cos_beta1 * sin_t_24c23 * inv_t_b8a82
+        - sin_beta1 * t_639d0 * cos_t_24c23 * t_93f5c
+        - theta_d * sin_phi_b * sin_theta * t_ef642;
+    let t_f69dc = t_0856f * cos_phi_b
+        + t_1ee0e * t_56769
+        + t_97769 * t_af908
+        - t_34a92 * sin_phi_b * t_ef642
+        - sin_t_24c23 * t_faca7
+        - t_63466 * t_639d0 * cos_t_24c23 * inv_t_b8a82;
+    let t_0a6e2 = t_3ef71 * inv_Mos * t_8333a * sin_theta * p.barrel_unbalance
+        + inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
+        - 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho;
+    let t_3e5ab = cos_theta * sin_phi_b * t_cf9e4
+        + t_40710 * sin_phi_b * sin_theta
+        + t_0dca1 * cos_phi_b;
+    let t_4562a = cos_theta * cos_phi_b * t_cf9e4
+        + t_40710 * sin_theta * cos_phi_b
+        - t_0dca1 * sin_phi_b;
+    let t_75c28 = t_3ef71 * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance
+        + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1
+        + 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho;
+    let t_e28dc = t_40710 * cos_theta - sin_theta * t_cf9e4;
+    let t_337d9 = t_3e5ab * p.Ios12
+        + p.Ios23 * t_e28dc
+        + t_7dcce * t_b137b
+        + p.Ios22 * t_4562a
+        - t_5d015 * t_a14b9;
+    let t_345bc = p.Ios23 * t_4562a
+        + theta_d * sin_phi_b * t_b137b
+        + p.Ios33 * t_e28dc
+        + t_3e5ab * p.Ios13
+        + t_5d015 * t_c285e;
+    let t_7dff7 = p.Ic13 * (t_56769 * t_f69dc + t_0452f * t_16a23 + t_bd797 * t_f3d8f)
+        + t_639d0 * p.Ic12 * t_ef642
+        - p.Ic11 * t_639d0 * t_ef642;
+    let t_c624a = p.Ic12
+            * (t_0452f * sin_beta1 * cos_t_24c23
+                + cos_beta1 * cos_t_24c23 * t_f3d8f
+                - sin_t_24c23 * t_f69dc)
+        + p.Ic11 * t_af908 * t_ef642
+        - p.Ic13 * t_af908 * t_ef642;
+    let t_de0f4 = t_3e5ab * p.Ios11
+        + p.Ios13 * t_e28dc
+        + t_4562a * p.Ios12
+        - theta_d * sin_phi_b * t_a14b9
+        - t_7dcce * t_c285e;
+    let t_ecd67 = p.Ic13 * t_639d0 * t_af908
+        + p.Ic11
+            * (cos_phi_b * t_f69dc
+                + cos_theta * sin_phi_b * t_f3d8f
+                + t_0452f * sin_phi_b * sin_theta)
+        - t_639d0 * p.Ic12 * t_af908;
+    let t_23876 = -(t_16a23 * t_7dff7)
+        - sin_phi_b * sin_theta * t_ecd67
+        - sin_beta1 * cos_t_24c23 * t_c624a;
+    let t_856dc = t_345bc * sin_theta
+        - t_337d9 * cos_theta * cos_phi_b
+        - cos_theta * sin_phi_b * t_de0f4;
+    let t_92b31 = -(t_337d9 * sin_theta * cos_phi_b)
+        - t_345bc * cos_theta
+        - sin_phi_b * sin_theta * t_de0f4;
+    let t_9681a = -(cos_beta1 * cos_t_24c23 * t_c624a)
+        - t_7dff7 * t_bd797
+        - cos_theta * sin_phi_b * t_ecd67;
+    let t_e81df = sin_t_24c23 * t_c624a - cos_phi_b * t_ecd67 - t_56769 * t_7dff7;
+    let t_781b1 = t_1bd2c
+        + sin_beta1 * t_b09c8 * w[3] * t_f25bd
+        + sin_beta1 * t_61973 * t_b09c8 * w[3]
+        + phi_dd * w[3] * p.Ims33
+        + t_08f12 * w[1] * t_75c28 * sin_theta
+        + w[4] * inv_Mos * t_49a87 * t_96263 * barrel_unbalance_sq
+        + w[4] * t_4407a * p.barrel_unbalance * t_f2d74
+        + w[1] * inv_Mos * t_8333a * sin_theta * t_9fa20 * p.barrel_unbalance
+        + t_08f12 * w[4] * t_856dc * sin_theta
+        - p.shaft_unbalance * inv_MMS * (t_78ff9 * cos_phi - sin_phi * t_97fa5) * t_d5853
+        - cos_beta1 * t_b09c8 * t_c417d * w[3]
+        - t_ae1e6 * w[3] * t_fce44
+        - t_c82c5 * w[3] * t_d1c18
+        - inv_Mos * t_9fa20 * t_a32d4 * p.barrel_unbalance
+        - w[8] * (lg[53] + lg[48] * t_a2e89)
+        - w[8] * t_89d71
+        - w[8] * (lg[59] + lg[54] * t_a2e89)
+        - w[1] * t_4407a * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance
+        - t_23876 * (t_09fea + t_564a5 + t_9334f) * w[3]
+        - (t_168cc + t_419d4 + t_93b9f) * t_9681a * w[3]
+        - w[8] * t_54d06
+        - w[8] * t_a82dc
+        - t_016f8 * w[8]
+        - t_6ca48 * (t_69026_sq + t_52c7a) * w[3]
+        - t_08f12 * w[4] * cos_theta * t_92b31
+        - w[8] * t_5c86e
+        - cos_beta1 * t_b09c8 * w[3] * t_fb846
+        - t_8a238 * w[3] * t_e81df
+        - t_08f12 * t_0a6e2 * w[1] * cos_theta
+        - w[8] * t_4dbc1
+        - w[8] * t_d1ed4;
+    let t_91bca = t_148a1
+        + cos_theta
+            * (w[7] * p.Mc2 * p.g
+                - p.Mc2
+                    * w[3]
+                    * (theta_d_sq * L_KI * sin_theta - cos_theta * L_KI * theta_dd))
+            * L_KI
         + cos_theta
             * (w[7] * p.g * p.Mvp
                 - p.Mvp * w[6] * (theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz))
@@ -2666,146 +3149,102 @@ pub fn generalized_global(
             * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 + t_a6e0f + t_db46b)
             * w[6]
         + p.Ivp11 * w[6] * theta_dd
-        + 0.5
-            * (w[7] * p.Mim1 * p.g
-                - p.Mim1
-                    * (0.25 * theta_d_sq * p.rim1z * sin_half_theta - 0.5 * p.rim1z * cos_half_theta * theta_dd)
-                    * w[3])
-            * p.rim1z
-            * cos_half_theta
+        + w[4] * p.Mos * t_c551c * t_f2d74
         + w[0] * PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
         + w[0] * p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
         + t_95cc0
+        + p.rim1z
+            * cos_beta1
+            * (w[7] * p.Mim1 * p.g
+                - p.Mim1 * (sin_beta1 * p.rim1z * t_93f5c_sq - p.rim1z * t_58484 * cos_beta1) * w[3])
+            * t_e6321
+        + w[1] * t_8333a * sin_theta * t_b94d3
         + w[6]
             * (t_a6e0f
                 + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
                 + t_db46b)
             * p.MAC
             * t_f7b79
-        + (-(0.5 * t_65773 * sin_half_theta) - p.Ry * sin_half_theta * cos_half_theta)
-            * t_8fe8f
-            * p.Mim2
-            * w[3]
-        + w[1] * t_8333a * sin_theta * t_cc591
-        + (w[7] * p.Mc2 * p.g
-                - p.Mc2 * w[3] * (theta_d_sq * p.Ry * sin_theta - p.Ry * cos_theta * theta_dd))
-            * p.Ry
-            * cos_theta
+        + w[4] * inv_Mos * t_48fd9 * t_96263 * barrel_unbalance_sq
         - w[0]
             * (PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
                 - cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz)
+        - t_aa70e * (-(t_17c41 * cos_beta1 * t_e6321) - sin_beta1 * t_8ed64)
         - w[0] * cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz
-        - t_3924e * lg[97] * w[8]
+        - t_965d8 * w[3] * t_f25bd
+        - w[4] * t_88450 * t_92b31
+        - sin_beta1 * t_6ca48 * cos_delta * w[3] * t_f9f94
         - (-(sin_theta * theta_dd * p.rvpz) - theta_d_sq * cos_theta * p.rvpz)
             * p.Mvp
             * sin_theta
             * w[6]
             * p.rvpz
-        - w[8]
-            * (cos_delta * sin_half_theta * t_ba18d * lg[65]
-                + lg[64] * t_99998
-                + lg[63] * t_68630)
         - (w[7] * p.g * p.MAC - t_46017 * w[6] * p.MAC)
             * (t_8c8ed
                 + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
                 + t_e1760)
-        - w[8] * t_609ba
         - w[0]
             * (p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
                 - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz)
-        - t_cafa0 * w[3] * (t_02eec + t_0732c + t_15b56)
-        - w[4] * (t_8ddc6 * sin_phi - cos_phi * t_e521a)
-        - w[8] * t_545c0
+        - w[4] * (t_337d9 * sin_phi_b - cos_phi_b * t_de0f4) * t_6614c
         - (inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 + t_8c8ed + t_e1760)
             * (w[7] * p.MRAM * p.g - p.MRAM * t_2ba35 * w[6])
-        - w[1]
-            * (t_8333a * sin_theta * (t_0b61e + t_1a4ff + t_92304)
-                + cos_theta * t_8333a * (t_438eb + t_9a937 + plate_2)
-                + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5)
-        - t_4c4e2 * t_99998 * w[3]
-        - t_08a4d * t_cc591
-        - 0.5
-            * (-(0.25 * theta_d_sq * p.rim1z * cos_half_theta)
-                - 0.5 * p.rim1z * sin_half_theta * theta_dd)
-            * p.Mim1
-            * p.rim1z
-            * sin_half_theta
-            * w[3]
-        - t_2378b * w[8]
+        - t_80fe4 * w[3] * t_fb846
+        - t_9681a * w[3] * (t_04ea3 + t_68ed7 + t_7cc7d)
+        - t_c82c5 * w[3] * t_ea6df
+        - w[1] * t_75c28 * t_b681d
+        - (t_3b6cd * lg[63]
+                + sin_beta1 * cos_delta * lg[65] * t_f9f94
+                + lg[64] * t_ea6df)
+            * w[8]
+        - t_80fe4 * t_c417d * w[3]
+        - t_61973 * t_965d8 * w[3]
+        - t_0a6e2 * w[1] * t_88450
+        - t_3b6cd * w[3] * t_fce44
         - w[8] * lg[105]
-        - t_9f382 * t_cda17 * w[3]
-        - t_63781 * t_79c78 * w[3]
-        - w[1] * t_3d10e * cos_theta * t_8333a
-        - t_cd43c * t_cda17 * w[3]
-        - t_a4223 * w[3] * (t_03c43 + t_1a39c + t_f4047_sq)
-        - (sin_delta * t_36e14 - cos_delta * t_627db) * t_c5a94 * w[3]
+        - w[4] * t_856dc * t_b681d
+        - (t_408c5 + t_7d345 + t_eb4d7) * w[3] * t_e81df
+        - t_371af * w[3] * (t_03de3 * sin_delta - t_29ea4_2 * cos_delta)
+        - t_a32d4 * t_b94d3
+        - p.Mim1
+            * sin_beta1
+            * p.rim1z
+            * (-(sin_beta1 * p.rim1z * t_58484) - p.rim1z * cos_beta1 * t_93f5c_sq)
+            * w[3]
+            * t_e6321
+        - t_16c3a * w[8]
+        - w[8] * t_c59c4
         - w[8] * lg[111]
-        - t_3924e * w[8] * lg[91]
-        - t_c5a94 * w[3] * (sin_delta * t_9faae - cos_delta * t_6add2)
-        - cos_delta * sin_half_theta * t_9b341 * t_ba18d * w[3]
-        - t_3924e * w[8] * lg[85]
         - w[1]
             * (F_film * sin_theta * (t_92304 - cos_theta * p.rvpz)
                 + M_film_1
                 + F_film * cos_theta * (sin_theta * p.rvpz + plate_2))
-        - (p.Ry * sin_half_theta_sq - 0.5 * t_65773 * cos_half_theta)
-            * (w[7] * p.g * p.Mim2 + t_b53d7)
-        - t_68630 * t_af70a * w[3]
+        - w[8] * t_4e4ed
+        - w[1] * cos_theta * t_8333a * t_c551c
+        - w[8] * t_b3e4b
+        - t_23876 * (t_a8044 + t_ac71d + t_e76f5) * w[3]
+        - w[1]
+            * t_6614c
+            * (cos_theta * t_8333a * (t_03c3c + t_438eb + plate_2)
+                + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5
+                + (t_1a4ff + t_456da + t_92304) * t_8333a * sin_theta)
+        - t_371af * (t_59c6d * sin_delta - cos_delta * t_95ddb) * w[3]
         - w[0] * cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz
-        - t_63781 * t_825b0 * w[3]
-        - (t_bc751 + t_ec5ad + t_efbee) * w[3] * t_f2586
         - p.Mc2
-            * p.Ry
+            * L_KI
             * sin_theta
-            * (-(theta_d_sq * p.Ry * cos_theta) - p.Ry * sin_theta * theta_dd)
-            * w[3];
-    let t_b1e9f = t_1bd2c
-        + w[1] * t_1c73e * inv_Mos * t_8333a * sin_theta * p.barrel_unbalance
-        + t_4fef5
-        + phi_dd * w[3] * p.Ims33
-        + t_679f6
-        + t_75eb3
-        + t_0288b * sin_half_theta * t_cd43c * w[3]
-        + w[4] * p.barrel_unbalance * t_cd1ca * t_fb225
-        + w[4]
-            * (sin_theta * t_a93a7
-                - cos_theta * sin_phi * t_e521a
-                - cos_theta * t_8ddc6 * cos_phi)
-            * sin_theta
-        + t_0288b * sin_half_theta * t_9f382 * w[3]
-        - w[8] * t_5ee5a
-        - p.shaft_unbalance * inv_MMS * (t_78ff9 * cos_phi - sin_phi * t_97fa5) * t_d5853
-        - t_2c9d4 * w[8]
-        - w[1] * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance * t_cd1ca
-        - w[8] * t_5e299
-        - (t_08c2c + t_42c2b + t_bcb01) * t_cafa0 * w[3]
-        - t_47685 * w[8]
-        - w[8] * (lg[53] + lg[48] * t_a2e89)
-        - t_0288b * t_825b0 * cos_half_theta * w[3]
-        - t_0288b * t_79c78 * cos_half_theta * w[3]
-        - w[4]
-            * cos_theta
-            * (-(sin_phi * sin_theta * t_e521a)
-                - cos_theta * t_a93a7
-                - t_8ddc6 * sin_theta * cos_phi)
-        - w[8] * (lg[59] + lg[54] * t_a2e89)
-        - w[8] * t_62982
-        - w[8] * t_918bd
-        - t_9b341 * w[3] * (t_5b3c8_sq + t_f6a6e)
-        - w[8] * t_b9d6e
-        - t_4c4e2 * t_6497c * w[3]
-        - t_00270 * t_af70a * w[3]
-        - (t_0b1ab + t_1fe54 + t_af8fb) * w[3] * t_f2586
-        - t_08a4d * t_1c73e * inv_Mos * p.barrel_unbalance
-        - t_a4223 * w[3] * t_e906e;
-    [t_b1e9f, t_383f8]
+            * w[3]
+            * (-(L_KI * sin_theta * theta_dd) - theta_d_sq * cos_theta * L_KI)
+        - w[8] * t_5b1a0
+        - w[8] * t_d2f61;
+    [t_781b1, t_91bca]
 }
 /// Dynamics `generalized inertia global`.
 ///
 /// The generalized inertia of the global bodies, loads and joints, row-major: the derivative of its
 /// generalized forces with respect to the coordinates' accelerations.
 ///
-/// From `dynamics generalized inertia global`. Operations: 1224.
+/// From `dynamics generalized inertia global`. Operations: 1574.
 #[must_use]
 pub fn generalized_inertia_global(
     p: &crate::Params,
@@ -2824,7 +3263,9 @@ pub fn generalized_inertia_global(
     let t_78ff9 = p.shaft_unbalance_phase.cos();
     let alpha_y = theta + p.eps + p.gamma5;
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let t_97fa5 = p.shaft_unbalance_phase.sin();
     let inv_MMS = 1.0 / p.MMS;
     let cos_phi = phi.cos();
@@ -2837,308 +3278,445 @@ pub fn generalized_inertia_global(
     let sin_gamma5 = p.gamma5.sin();
     let inv_Lac_sq = 1.0 / p.Lac.powi(2);
     let half_theta = 0.5 * theta;
-    let sin_half_theta = half_theta.sin();
     let cos_phi_sq = cos_phi.powi(2);
     let t_75ba8 = p.Lac - p.DG;
     let sin_phi_sq = sin_phi.powi(2);
     let t_8c8ed = -(cos_theta * p.L3 * cos_gamma5);
-    let cos_half_theta = half_theta.cos();
     let t_a6e0f = -(sin_theta * p.L3 * cos_gamma5);
     let cos_alpha_y = alpha_y.cos();
+    let L_KI_sq = L_KI.powi(2);
     let t_db46b = -(cos_theta * p.L3 * sin_gamma5);
     let t_e1760 = sin_theta * p.L3 * sin_gamma5;
-    let t_1c73e = cos_theta * cos_phi * t_c3f30 - cos_theta * sin_phi * t_e2edd;
-    let t_519c9 = p.Ios13 * cos_phi - p.Ios23 * sin_phi;
-    let cos_half_theta_sq = cos_half_theta.powi(2);
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_8b334 = cos_phi * p.Ios11 - sin_phi * p.Ios12;
-    let t_a7667 = cos_phi * p.Ios12 - p.Ios22 * sin_phi;
-    let Lim = 2.0 * p.Ry * cos_half_theta;
-    let t_cd1ca = sin_theta * cos_phi * t_c3f30 - sin_phi * sin_theta * t_e2edd;
-    let t_65773 = Lim - p.IP;
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let t_05160 = p.Ry + cos_theta * L_KI;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_131bc = p.Ry.powi(2) + L_KI_sq + 2.0 * p.Ry * cos_theta * L_KI;
+    let t_4829c = sin_theta.powi(2) * L_KI_sq;
     let t_f360f = p.L4 - alpha_y.sin() * p.L3;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        half_theta
+    };
+    let Lim = if abs_cv_offset > 0.0 { t_131bc.sqrt() } else { 2.0 * p.Ry * half_theta.cos() };
+    let t_17c41 = Lim - p.IP;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let t_8ed64 = if abs_cv_offset > 0.0 {
+        -(p.Ry * L_KI * sin_theta / t_131bc.sqrt())
+    } else {
+        -(p.Ry * half_theta.sin())
+    };
+    let t_6bfe1 = theta - beta1;
+    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
+    let sin_beta1_sq = sin_beta1.powi(2);
+    let cos_beta1_sq = cos_beta1.powi(2);
+    let gamma8 = -(inv_Lac * t_f360f).asin();
+    let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_9ec79 = gamma8 - p.eps;
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_e6321 = if abs_cv_offset > 0.0 {
+        (t_4829c + t_05160 * cos_theta * L_KI) / (t_4829c + t_05160.powi(2))
+    } else {
+        0.5
+    };
+    let t_24c23 = delta + p.cv_phase_error;
     let sin_delta = delta.sin();
     let cos_delta = delta.cos();
-    let t_3d10e = (cos_theta * sin_phi * t_c3f30 + cos_theta * cos_phi * t_e2edd)
+    let sin_t_9ec79 = t_9ec79.sin();
+    let cos_t_9ec79 = t_9ec79.cos();
+    let cos_t_24c23 = t_24c23.cos();
+    let cos_delta_sq = cos_delta.powi(2);
+    let sin_t_24c23 = t_24c23.sin();
+    let sin_delta_sq = sin_delta.powi(2);
+    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1_sq + cos_phi_sq);
+    let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_b09c8 = cos_beta1.powi(3) * cos_delta_sq * t_b785a
+        + cos_beta1 * sin_delta_sq * t_b785a
+        + cos_beta1 * cos_delta_sq * sin_beta1_sq * t_b785a;
+    let t_c6c2f = sin_beta1 * cos_beta1 * sin_delta * sin_phi * cos_phi * t_b785a * t_e6321
+        - sin_beta1 * cos_delta * t_e6321;
+    let t_cf7f9 = cos_beta1 * cos_delta * t_e6321
+        + sin_delta * sin_beta1_sq * sin_phi * cos_phi * t_b785a * t_e6321;
+    let t_bd5ba = sin_beta1 * sin_delta * cos_delta * cos_phi * t_b785a * cos_beta1_sq
+        - sin_beta1 * cos_beta1 * t_69026 * sin_delta * t_b785a
+        - sin_beta1 * cos_beta1 * cos_delta_sq * sin_phi * t_b785a;
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * t_b785a * cos_t_24c23_sq * t_e6321)
+        - sin_t_24c23
+            * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321
+                - t_6bfe1.sin() * (1.0 - t_e6321) * cos_t_24c23);
+    let t_3c0af = cos_beta1 * t_cf7f9 - sin_beta1 * t_c6c2f;
+    let t_3cfb7 = sin_beta1 * p.Iim133 * t_b09c8 - cos_beta1 * sin_delta * t_b09c8 * p.Iim113;
+    let t_3f00e = sin_phi
+            * (sin_beta1 * sin_phi * cos_delta
+                + sin_beta1 * cos_beta1 * sin_delta * cos_phi * t_b785a)
+        + cos_phi
+            * (sin_beta1 * cos_delta * cos_phi
+                - sin_beta1 * cos_beta1 * sin_delta * sin_phi * t_b785a);
+    let t_55695 = -(sin_beta1 * sin_delta * p.Iim213 * t_b09c8)
+        - cos_beta1 * p.Iim233 * t_b09c8;
+    let sin_phi_b = phi_b.sin();
+    let t_8de79 = sin_beta1 * p.Iim233 * t_b09c8 - cos_beta1 * sin_delta * p.Iim213 * t_b09c8;
+    let t_96d1d = sin_beta1
+            * (cos_beta1 * sin_delta * t_e6321
+                - sin_beta1_sq * sin_phi * cos_delta * cos_phi * t_b785a * t_e6321)
+            * cos_delta
+        + (-(sin_beta1 * sin_delta * t_e6321)
+                - sin_beta1 * cos_beta1 * sin_phi * cos_delta * cos_phi * t_b785a * t_e6321)
+            * cos_beta1
+            * cos_delta
+        - sin_beta1 * sin_phi * sin_delta_sq * cos_phi * t_b785a * t_e6321;
+    let cos_phi_b = phi_b.cos();
+    let t_acac4 = 1.0 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2));
+    let t_b582f = t_69026 * t_cf7f9
+        + cos_delta_sq * sin_beta1_sq * sin_phi_sq * cos_phi * t_b785a * t_e6321
+        - sin_beta1 * cos_delta * cos_phi * t_c6c2f;
+    let t_e28f2 = -(cos_beta1 * p.Iim133 * t_b09c8)
+        - sin_beta1 * sin_delta * t_b09c8 * p.Iim113;
+    let t_f9f94 = sin_phi
+            * (-(cos_beta1 * cos_delta * cos_phi * t_e6321)
+                - cos_phi_sq * sin_delta * sin_beta1_sq * sin_phi * t_b785a * t_e6321)
+        + (cos_beta1 * sin_phi * cos_delta * t_e6321
+                + sin_delta * sin_beta1_sq * sin_phi_sq * cos_phi * t_b785a * t_e6321)
+            * cos_phi;
+    let sin_phi_b_sq = sin_phi_b.powi(2);
+    let t_b4edf = -(sin_phi_b * sin_t_24c23 * sin_theta);
+    let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * t_acac4 * t_b785a } else { 1.0 };
+    let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
+    let t_16ab9 = if cv_exact > 0.0 { t_33558 * t_acac4 } else { 0.0 };
+    let t_371af = sin_delta_sq * t_e6321 + t_3c0af * cos_delta;
+    let t_3b6cd = cos_phi * t_b582f - sin_delta * t_f9f94;
+    let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
+    let t_80fe4 = cos_beta1 * t_96d1d
+        + t_3c0af * sin_beta1 * sin_delta
+        - sin_beta1 * sin_delta * cos_delta * t_e6321;
+    let t_821b2 = t_69026.powi(2) + t_3f00e * sin_beta1 * cos_delta;
+    let t_965d8 = t_3c0af * cos_beta1 * sin_delta
+        - sin_beta1 * t_96d1d
+        - cos_beta1 * sin_delta * cos_delta * t_e6321;
+    let t_ae1e6 = cos_phi * t_bd5ba
+        + sin_beta1 * t_69026 * sin_phi * cos_delta
+        - t_3f00e * sin_delta;
+    let t_bd797 = t_b4edf - sin_beta1 * cos_t_24c23 * cos_phi_b;
+    let t_d1c18 = sin_phi * t_bd5ba
+        + t_3f00e * cos_beta1 * cos_delta
+        - sin_beta1 * t_69026 * cos_delta * cos_phi;
+    let t_ea6df = sin_phi * t_b582f + cos_beta1 * cos_delta * t_f9f94;
+    let t_03c80 = t_08f12 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        + sin_beta1 * cos_beta1 * sin_t_24c23 * cos_phi_b * t_b785a
+        - t_08f12 * sin_t_24c23 * sin_theta * cos_phi_b
+        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_b785a;
+    let t_08519 = sin_beta1 * t_69026 * cos_delta * t_f9f94
+        + t_3b6cd * sin_beta1 * sin_phi * cos_delta
+        - sin_beta1 * cos_delta * cos_phi * t_ea6df;
+    let t_09714 = cos_delta_sq * sin_beta1_sq * t_f9f94
+        + cos_beta1 * cos_delta * t_ea6df
+        - t_3b6cd * sin_delta;
+    let t_0a61a = cos_beta1 * sin_delta * t_965d8
+        + sin_beta1 * sin_delta * t_80fe4
+        + t_371af * cos_delta;
+    let t_24e5c = t_16ab9 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        + sin_beta1
+            * cos_t_24c23
+            * sin_phi_b
+            * sin_phi
+            * sin_theta
+            * cos_phi
+            * t_b785a
+            * t_e6321
+        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_e6321
+        - sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi_b * cos_phi * t_b785a * t_e6321
+        - t_16ab9 * sin_t_24c23 * sin_theta * cos_phi_b
+        - cos_theta * sin_phi_b * sin_t_24c23;
+    let t_30bfb = t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta;
+    let t_3fde0 = cos_beta1 * cos_delta * t_d1c18
+        + sin_beta1 * t_821b2 * cos_delta
+        - sin_delta * t_ae1e6;
+    let t_4407a = t_08f12 * sin_theta * cos_phi_b * t_c3f30
+        - t_08f12 * sin_phi_b * sin_theta * t_e2edd;
+    let t_48fd9 = -(t_16ab9 * sin_phi_b * t_c3f30) - t_16ab9 * cos_phi_b * t_e2edd;
+    let t_49a87 = -(t_08f12 * sin_phi_b * t_c3f30) - t_08f12 * cos_phi_b * t_e2edd;
+    let t_533ce = t_3b6cd * cos_phi + sin_phi * t_ea6df;
+    let t_5662f = -(t_16a23 * sin_beta1 * cos_beta1 * sin_t_24c23 * t_b785a)
+        - sin_t_24c23 * t_b785a * t_bd797 * cos_beta1_sq
+        - t_56769 * cos_beta1 * cos_t_24c23 * t_b785a;
+    let t_654d8 = cos_beta1 * t_80fe4 - sin_beta1 * t_965d8;
+    let t_66b63 = sin_beta1 * sin_phi * cos_delta * t_ae1e6
+        + t_69026 * t_821b2
+        - sin_beta1 * cos_delta * cos_phi * t_d1c18;
+    let t_71f44 = sin_beta1 * t_80fe4 * cos_delta
+        + cos_beta1 * cos_delta * t_965d8
+        - t_371af * sin_delta;
+    let t_9fa20 = t_08f12 * cos_theta * cos_phi_b * t_c3f30
+        - t_08f12 * cos_theta * sin_phi_b * t_e2edd;
+    let t_a0bbf = t_16ab9 * cos_theta * sin_t_24c23 * cos_phi_b
+        + sin_beta1
+            * cos_beta1
+            * sin_t_24c23
+            * sin_phi
+            * cos_phi_b
+            * cos_phi
+            * t_b785a
+            * t_e6321
+        + t_b4edf
+        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_phi_b
+        - sin_beta1
+            * cos_t_24c23
+            * cos_theta
+            * sin_phi_b
+            * sin_phi
+            * cos_phi
+            * t_b785a
+            * t_e6321
+        - sin_beta1 * cos_t_24c23 * cos_phi_b * t_e6321;
+    let t_a18b2 = -(t_08f12 * sin_phi_b * p.Ios13 * sin_theta)
+        - t_08f12 * cos_theta * p.Ios33
+        - t_08f12 * p.Ios23 * sin_theta * cos_phi_b;
+    let t_a7e0e = t_08f12 * sin_theta * p.Ios33
+        - t_08f12 * p.Ios23 * cos_theta * cos_phi_b
+        - t_08f12 * cos_theta * sin_phi_b * p.Ios13;
+    let t_b15f3 = t_08f12 * sin_phi_b * sin_t_24c23
+        + t_08f12 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        + t_08f12 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
+    let t_b9ea9 = t_ae1e6 * cos_phi + sin_phi * t_d1c18;
+    let t_c00f7 = t_16a23
+            * (cos_beta1 * cos_t_24c23 * t_e6321
+                + sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321)
+        + (sin_beta1 * cos_beta1 * sin_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321
+                - sin_beta1 * cos_t_24c23 * t_e6321)
+            * t_bd797
+        + sin_beta1 * t_56769 * cos_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321;
+    let t_d28ae = cos_theta * sin_phi_b + t_16ab9 * sin_theta * cos_phi_b;
+    let t_d6ac3 = sin_phi_b * sin_t_24c23 * sin_theta * t_b785a * cos_beta1_sq
+        + t_08f12 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        - sin_beta1 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_b785a
+        - t_08f12 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
+    let t_ff47e = t_16ab9 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_e6321
+        + cos_theta
+            * sin_phi_b
+            * sin_beta1_sq
+            * sin_t_24c23
+            * sin_phi
+            * cos_phi
+            * t_b785a
+            * t_e6321
+        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_e6321
+        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - sin_beta1
+            * cos_beta1
+            * sin_phi_b
+            * sin_t_24c23
+            * sin_phi
+            * sin_theta
+            * cos_phi
+            * t_b785a
+            * t_e6321
+        - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
+    let t_0254e = w[4] * inv_Mos * t_48fd9 * t_49a87 * barrel_unbalance_sq;
+    let t_7470f = inv_Mos
+        * (t_16ab9 * cos_theta * cos_phi_b * t_c3f30
+            - t_16ab9 * cos_theta * sin_phi_b * t_e2edd
+            - sin_theta * cos_phi_b * t_e2edd
+            - sin_phi_b * sin_theta * t_c3f30)
+        * p.barrel_unbalance;
+    let t_83733 = (t_08f12 * cos_theta * sin_t_24c23 * cos_phi_b
+            + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_b785a
+            - t_08f12 * cos_beta1 * cos_t_24c23 * sin_phi_b
+            - sin_t_24c23 * cos_phi_b * t_b785a * cos_beta1_sq)
+        * sin_phi_b
+        * sin_theta;
+    let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
+        - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
+    let t_086b4 = t_03c80 * cos_theta * sin_phi_b + t_83733 + cos_phi_b * t_d6ac3;
+    let t_13065 = t_3fde0 * p.Ic12 * sin_delta
+        - p.Ic13 * sin_beta1 * t_66b63 * sin_phi * cos_delta
+        - p.Ic11 * cos_phi * t_b9ea9;
+    let t_274bc = t_16ab9 * sin_phi_b * sin_t_24c23
+        + t_30bfb * cos_beta1 * cos_t_24c23
+        + sin_beta1 * cos_t_24c23 * t_d28ae;
+    let t_348e5 = p.Ic13 * sin_beta1 * t_66b63 * cos_delta * cos_phi
+        - t_3fde0 * cos_beta1 * p.Ic12 * cos_delta
+        - p.Ic11 * sin_phi * t_b9ea9;
+    let t_54f07 = t_09714 * p.Ic12 * sin_delta
+        - t_08519 * p.Ic13 * sin_beta1 * sin_phi * cos_delta
+        - p.Ic11 * t_533ce * cos_phi;
+    let t_5d3d8 = t_0a61a * p.Iim113 + t_654d8 * p.Iim133;
+    let t_5e060 = t_0a61a * p.Iim213 + t_654d8 * p.Iim233;
+    let t_5e6cd = t_0a61a * p.Iim211 + t_654d8 * p.Iim213;
+    let t_aa088 = -(t_08519 * p.Ic13 * t_69026)
+        - t_09714 * sin_beta1 * p.Ic12 * cos_delta;
+    let t_affdb = t_654d8 * p.Iim113 + t_0a61a * p.Iim111;
+    let t_b8966 = t_24e5c * cos_theta * sin_phi_b
+        + sin_phi_b * sin_theta * t_a0bbf
+        + cos_phi_b * t_ff47e;
+    let t_b94d3 = t_7470f - p.rOSz * cos_theta;
+    let t_c468b = -(t_3fde0 * sin_beta1 * p.Ic12 * cos_delta)
+        - p.Ic13 * t_66b63 * t_69026;
+    let t_c551c = (t_16ab9 * sin_theta * cos_phi_b * t_c3f30
+                + cos_theta * sin_phi_b * t_c3f30
+                + cos_theta * cos_phi_b * t_e2edd
+                - t_16ab9 * sin_phi_b * sin_theta * t_e2edd)
             * inv_Mos
             * p.barrel_unbalance
         - p.rOSz * sin_theta;
-    let t_cc591 = inv_Mos
-            * (-(sin_theta * cos_phi * t_e2edd) - sin_phi * sin_theta * t_c3f30)
-            * p.barrel_unbalance
-        - p.rOSz * cos_theta;
-    let t_20613 = -(0.5 * cos_delta * cos_half_theta * cos_phi);
-    let t_39f0d = sin_delta * sin_phi;
-    let sin_delta_sq = sin_delta.powi(2);
-    let t_8b1c8 = 1.0 / (cos_half_theta_sq * sin_phi_sq + cos_phi_sq);
-    let cos_delta_sq = cos_delta.powi(2);
-    let t_a0d3b = cos_delta * cos_half_theta * cos_phi;
-    let t_b073c = cos_delta * sin_half_theta * sin_phi;
-    let t_dba31 = w[4] * t_3d10e * p.barrel_unbalance * t_cd1ca;
-    let t_e351a = -(sin_delta * sin_phi * sin_theta);
-    let t_ee148 = w[4] * t_1c73e * p.barrel_unbalance * t_cc591;
-    let t_028c7 = t_e351a - cos_delta * sin_half_theta * cos_phi;
-    let t_07798 = sin_delta * sin_half_theta * t_8b1c8 * cos_half_theta * cos_phi;
-    let t_5b3c8 = t_39f0d + t_a0d3b;
-    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
-    let t_84a84 = t_a0d3b + sin_delta * cos_theta * sin_phi;
-    let t_ae68c = -(0.5 * sin_delta * cos_phi_sq * sin_half_theta_sq * t_8b1c8 * sin_phi);
-    let gamma8 = -(inv_Lac * t_f360f).asin();
-    let t_e929e = t_39f0d
-        + cos_delta * cos_theta * cos_half_theta * cos_phi
-        + cos_delta * sin_half_theta * sin_theta * cos_phi;
-    let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi
-        - cos_delta * cos_half_theta * sin_phi * sin_theta;
-    let t_0288b = sin_half_theta_sq * t_8b1c8 * cos_half_theta * cos_delta_sq
-        + t_8b1c8 * cos_delta_sq * cos_half_theta.powi(3)
-        + sin_delta_sq * t_8b1c8 * cos_half_theta;
-    let t_146ff = sin_delta * cos_half_theta_sq * t_8b1c8 * sin_phi * sin_theta
-        + cos_delta * sin_half_theta * cos_theta * cos_phi
-        - cos_delta * cos_half_theta * sin_theta * cos_phi
-        - sin_delta * sin_half_theta * cos_theta * t_8b1c8 * cos_half_theta * sin_phi;
-    let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
-    let t_9ec79 = gamma8 - p.eps;
-    let t_a3a99 = 0.5 * sin_delta * cos_theta * sin_half_theta_sq * sin_phi_sq * t_8b1c8 * cos_phi
-        - 0.5 * cos_delta * sin_half_theta * sin_phi * sin_theta
-        - 0.5 * cos_delta * cos_theta * cos_half_theta * sin_phi
-        - 0.5 * sin_delta * sin_half_theta * sin_phi_sq * t_8b1c8 * cos_half_theta * sin_theta * cos_phi;
-    let t_d67c5 = 0.5 * cos_delta * cos_half_theta
-        + 0.5 * sin_delta * sin_half_theta_sq * t_8b1c8 * sin_phi * cos_phi;
-    let t_e44d9 = 0.5 * sin_delta * sin_half_theta * t_8b1c8 * cos_half_theta * sin_phi * cos_phi
-        - 0.5 * cos_delta * sin_half_theta;
-    let t_48be5 = sin_delta * cos_delta * sin_half_theta * cos_half_theta_sq * t_8b1c8 * cos_phi
-        - sin_delta * t_5b3c8 * sin_half_theta * t_8b1c8 * cos_half_theta
-        - sin_half_theta * t_8b1c8 * cos_half_theta * sin_phi * cos_delta_sq;
-    let t_71f66 = (sin_delta * cos_theta * cos_phi
-            + cos_delta * cos_theta * t_8b1c8 * cos_half_theta * sin_phi
-            - cos_delta * cos_half_theta * sin_phi
-            - sin_delta * cos_half_theta_sq * t_8b1c8 * cos_phi)
-        * sin_phi
-        * sin_theta;
-    let t_be064 = -(sin_delta * sin_half_theta * t_84a84 * t_8b1c8 * cos_half_theta)
-        - cos_delta * t_8b1c8 * cos_half_theta * t_f4047
-        - t_028c7 * sin_delta * cos_half_theta_sq * t_8b1c8;
-    let sin_t_9ec79 = t_9ec79.sin();
-    let t_d26d2 = sin_phi
-        * sin_theta
-        * (0.5 * sin_delta * sin_half_theta * cos_phi_sq * t_8b1c8 * cos_half_theta * sin_phi
-            + t_e351a
-            - 0.5 * cos_delta * sin_half_theta * cos_theta * sin_phi_sq * t_8b1c8 * cos_phi
-            - 0.5 * cos_delta * sin_half_theta * cos_phi);
-    let cos_t_9ec79 = t_9ec79.cos();
-    let t_113ea = t_0288b * sin_half_theta * p.Iim233 - t_0288b * sin_delta * p.Iim213 * cos_half_theta;
-    let t_22de2 = t_0288b * sin_half_theta * p.Iim133 - t_0288b * sin_delta * cos_half_theta * p.Iim113;
-    let t_32f97 = -(t_0288b * cos_half_theta * p.Iim233)
-        - t_0288b * sin_delta * sin_half_theta * p.Iim213;
-    let t_3ebde = t_146ff * cos_phi
-        + t_71f66
-        + cos_theta
-            * sin_phi
-            * (t_07798
-                + t_b073c
-                - cos_delta * t_8b1c8 * cos_half_theta * sin_phi * sin_theta
-                - sin_delta * sin_theta * cos_phi);
-    let t_775ba = t_84a84 * t_d67c5
-        + t_028c7 * t_e44d9
-        + 0.5 * cos_delta * sin_half_theta * t_8b1c8 * sin_phi * cos_phi * t_f4047;
-    let t_81746 = 0.5 * sin_half_theta_sq * sin_phi_sq * t_8b1c8 * cos_delta_sq * cos_phi
-        + t_5b3c8 * t_d67c5
-        - cos_delta * sin_half_theta * cos_phi * t_e44d9;
-    let t_acc31 = cos_half_theta * t_d67c5 - sin_half_theta * t_e44d9;
-    let t_b59d3 = t_a3a99 * cos_phi
-        + cos_theta
-            * sin_phi
-            * (t_20613
-                + 0.5 * cos_delta * sin_half_theta * sin_phi_sq * t_8b1c8 * sin_theta * cos_phi
-                + t_ae68c
-                - sin_delta * cos_theta * sin_phi)
-        + t_d26d2;
-    let t_ba18d = (0.5 * sin_delta * sin_half_theta_sq * sin_phi_sq * t_8b1c8 * cos_phi
-                + 0.5 * cos_delta * cos_half_theta * sin_phi)
-            * cos_phi
-        + sin_phi * (t_20613 + t_ae68c);
-    let t_bf01a = (t_07798 + t_b073c) * sin_phi
-        + (cos_delta * sin_half_theta * cos_phi
-                - sin_delta * sin_half_theta * t_8b1c8 * cos_half_theta * sin_phi)
-            * cos_phi;
-    let t_d9f63 = cos_delta
-            * cos_half_theta
-            * (-(0.5 * sin_delta * sin_half_theta)
-                - 0.5 * cos_delta * sin_half_theta * t_8b1c8 * cos_half_theta * sin_phi * cos_phi)
-        + cos_delta
-            * (0.5 * sin_delta * cos_half_theta
-                - 0.5 * cos_delta * sin_half_theta_sq * t_8b1c8 * sin_phi * cos_phi)
-            * sin_half_theta
-        - 0.5 * sin_delta_sq * sin_half_theta * t_8b1c8 * sin_phi * cos_phi;
-    let t_eb202 = -(t_0288b * p.Iim133 * cos_half_theta)
-        - t_0288b * sin_delta * sin_half_theta * p.Iim113;
-    let t_00270 = cos_delta * t_5b3c8 * sin_half_theta * sin_phi
-        + t_48be5 * cos_phi
-        - sin_delta * t_bf01a;
-    let t_13e07 = cos_delta * t_3ebde * sin_half_theta
-        + sin_phi * sin_theta * t_be064
-        + t_84a84 * t_e929e;
-    let t_37be3 = cos_theta * t_775ba * sin_phi
-        + t_028c7 * t_f4047
-        + cos_delta * cos_half_theta * t_b59d3;
-    let t_63781 = sin_delta * sin_half_theta * t_acc31
-        + cos_half_theta * t_d9f63
-        - 0.5 * sin_delta * cos_delta * sin_half_theta;
-    let t_6497c = t_48be5 * sin_phi
-        + cos_delta * cos_half_theta * t_bf01a
-        - cos_delta * t_5b3c8 * sin_half_theta * cos_phi;
-    let t_68630 = t_81746 * cos_phi - sin_delta * t_ba18d;
-    let t_84dae = t_028c7 * t_e929e
-        + cos_theta * sin_phi * t_be064
-        + cos_delta * t_3ebde * cos_half_theta;
-    let t_99998 = t_81746 * sin_phi + cos_delta * cos_half_theta * t_ba18d;
-    let t_c5a94 = cos_delta * t_acc31 + 0.5 * sin_delta_sq;
-    let t_cda17 = sin_delta * cos_half_theta * t_acc31
-        - 0.5 * sin_delta * cos_delta * cos_half_theta
-        - sin_half_theta * t_d9f63;
-    let t_dfb17 = t_775ba * cos_phi + t_f4047.powi(2) - sin_delta * t_b59d3;
-    let t_e6104 = t_5b3c8.powi(2) + cos_delta * sin_half_theta * t_bf01a;
-    let t_e906e = cos_phi * t_be064 + t_e929e * t_f4047 - sin_delta * t_3ebde;
-    let t_fa80d = t_84a84 * t_f4047
-        + cos_delta * sin_half_theta * t_b59d3
-        + t_775ba * sin_phi * sin_theta;
-    let t_00006 = t_68630 * cos_phi + sin_phi * t_99998;
-    let t_000be = cos_delta * cos_half_theta * t_99998
-        + sin_half_theta_sq * cos_delta_sq * t_ba18d
-        - sin_delta * t_68630;
-    let t_00f5b = t_63781 * cos_half_theta - sin_half_theta * t_cda17;
-    let t_58278 = t_84a84 * t_fa80d + t_028c7 * t_37be3 + t_dfb17 * t_f4047;
-    let t_6aba8 = t_5b3c8 * t_e6104
-        + t_00270 * cos_delta * sin_half_theta * sin_phi
-        - cos_delta * t_6497c * sin_half_theta * cos_phi;
-    let t_77282 = cos_delta * sin_half_theta * t_fa80d
-        + cos_delta * t_37be3 * cos_half_theta
-        - sin_delta * t_dfb17;
-    let t_925fd = cos_phi * t_dfb17
-        + sin_phi * sin_theta * t_fa80d
-        + t_37be3 * cos_theta * sin_phi;
-    let t_92a42 = cos_delta * t_84dae * cos_half_theta
-        + t_13e07 * cos_delta * sin_half_theta
-        - sin_delta * t_e906e;
-    let t_d9a11 = t_6497c * sin_phi + t_00270 * cos_phi;
-    let t_df1da = sin_delta * t_63781 * sin_half_theta
-        + cos_delta * t_c5a94
-        + sin_delta * cos_half_theta * t_cda17;
-    let t_dfcfb = cos_delta * cos_half_theta * t_cda17
-        + cos_delta * t_63781 * sin_half_theta
-        - sin_delta * t_c5a94;
-    let t_edca1 = cos_delta * sin_half_theta * t_e6104
-        + cos_delta * t_6497c * cos_half_theta
-        - t_00270 * sin_delta;
-    let t_f425d = t_13e07 * t_84a84 + t_028c7 * t_84dae + t_e906e * t_f4047;
-    let t_fd33e = cos_delta * t_5b3c8 * sin_half_theta * t_ba18d
-        + cos_delta * t_68630 * sin_half_theta * sin_phi
-        - cos_delta * sin_half_theta * t_99998 * cos_phi;
-    let t_fdfc1 = t_13e07 * sin_phi * sin_theta
-        + cos_theta * t_84dae * sin_phi
-        + cos_phi * t_e906e;
-    let t_0744f = -(cos_delta * p.Ic12 * sin_half_theta * t_77282)
-        - p.Ic13 * t_58278 * t_84a84
-        - p.Ic11 * sin_phi * sin_theta * t_925fd;
-    let t_0d78e = -(p.Ic13 * t_5b3c8 * t_fd33e)
-        - t_000be * cos_delta * p.Ic12 * sin_half_theta;
-    let t_3a3ed = p.Iim111 * t_df1da + t_00f5b * p.Iim113;
-    let t_480fa = -(cos_delta * p.Ic12 * sin_half_theta * t_edca1)
-        - p.Ic13 * t_5b3c8 * t_6aba8;
-    let t_6a2a0 = t_000be * sin_delta * p.Ic12
-        - t_00006 * p.Ic11 * cos_phi
-        - p.Ic13 * cos_delta * sin_half_theta * sin_phi * t_fd33e;
-    let t_6be00 = t_00f5b * p.Iim213 + p.Iim211 * t_df1da;
-    let t_968f5 = p.Ic13 * cos_delta * sin_half_theta * cos_phi * t_fd33e
-        - t_00006 * p.Ic11 * sin_phi
-        - t_000be * cos_delta * p.Ic12 * cos_half_theta;
-    let t_976a0 = -(t_028c7 * p.Ic13 * t_58278)
-        - cos_delta * p.Ic12 * t_77282 * cos_half_theta
-        - p.Ic11 * cos_theta * sin_phi * t_925fd;
-    let t_99cb2 = sin_delta * p.Ic12 * t_edca1
-        - p.Ic11 * cos_phi * t_d9a11
-        - p.Ic13 * cos_delta * t_6aba8 * sin_half_theta * sin_phi;
-    let t_add9e = -(p.Ic11 * sin_phi * sin_theta * t_fdfc1)
-        - cos_delta * p.Ic12 * sin_half_theta * t_92a42
-        - p.Ic13 * t_84a84 * t_f425d;
-    let t_bf964 = sin_delta * p.Ic12 * t_77282
-        - p.Ic11 * t_925fd * cos_phi
-        - p.Ic13 * t_58278 * t_f4047;
-    let t_c4fbe = t_00f5b * p.Iim233 + p.Iim213 * t_df1da;
-    let t_cd0e2 = p.Ic13 * cos_delta * t_6aba8 * sin_half_theta * cos_phi
-        - cos_delta * p.Ic12 * cos_half_theta * t_edca1
-        - p.Ic11 * sin_phi * t_d9a11;
-    let t_d1ff3 = -(t_028c7 * p.Ic13 * t_f425d)
-        - p.Ic11 * cos_theta * sin_phi * t_fdfc1
-        - cos_delta * p.Ic12 * cos_half_theta * t_92a42;
-    let t_df44d = sin_delta * p.Ic12 * t_92a42
-        - p.Ic11 * cos_phi * t_fdfc1
-        - p.Ic13 * t_f4047 * t_f425d;
-    let t_f8a74 = t_00f5b * p.Iim133 + p.Iim113 * t_df1da;
-    let t_1d922 = sin_half_theta * t_f8a74
-        - cos_delta * p.Iim122 * cos_half_theta * t_dfcfb
-        - sin_delta * t_3a3ed * cos_half_theta;
-    let t_555e8 = t_0288b * cos_delta * p.Iim213 * t_c5a94 * w[3]
-        + t_dba31
-        + t_0288b * cos_delta * p.Iim113 * t_c5a94 * w[3]
-        + t_ee148
-        - t_68630 * t_99cb2 * w[3]
-        - w[4] * (p.Ios23 * sin_phi - p.Ios13 * cos_phi)
-        - t_37be3 * w[3] * t_d1ff3
-        - w[3] * t_df44d * t_dfb17
-        - t_32f97 * t_63781 * w[3]
-        - t_113ea * t_cda17 * w[3]
-        - cos_delta * t_480fa * sin_half_theta * t_ba18d * w[3]
-        - t_99998 * t_cd0e2 * w[3]
-        - t_add9e * w[3] * t_fa80d
-        - t_22de2 * t_cda17 * w[3]
-        - t_63781 * w[3] * t_eb202;
-    let t_5d55b = w[4] * inv_Mos * t_cd1ca.powi(2) * barrel_unbalance_sq
-        + w[4]
-            * (sin_theta * p.Ios33
-                - cos_theta * sin_phi * p.Ios13
-                - p.Ios23 * cos_theta * cos_phi)
-            * sin_theta
-        + t_0288b * t_22de2 * sin_half_theta * w[3]
+    let t_ca15d = t_08519 * p.Ic13 * sin_beta1 * cos_delta * cos_phi
+        - t_09714 * cos_beta1 * p.Ic12 * cos_delta
+        - p.Ic11 * t_533ce * sin_phi;
+    let t_e3b03 = sin_theta * cos_phi_b * t_d28ae
+        + t_30bfb * cos_theta * cos_phi_b
+        + t_16ab9 * sin_phi_b_sq;
+    let t_d1f4a = w[4] * t_9fa20 * p.barrel_unbalance * t_b94d3;
+    let t_f4004 = w[4] * t_4407a * p.barrel_unbalance * t_c551c;
+    let t_3c3a5 = t_5662f * cos_theta * sin_phi_b
+        + t_086b4 * cos_beta1 * cos_t_24c23
+        + t_b15f3 * t_bd797;
+    let t_3ddcd = sin_beta1 * t_5e060
+        - t_5e6cd * cos_beta1 * sin_delta
+        - cos_beta1 * t_71f44 * p.Iim222 * cos_delta;
+    let t_475f5 = t_5662f * sin_phi_b * sin_theta
+        + t_16a23 * t_b15f3
+        + t_086b4 * sin_beta1 * cos_t_24c23;
+    let t_5b58a = -(t_5e060 * cos_beta1)
+        - sin_beta1 * t_5e6cd * sin_delta
+        - sin_beta1 * t_71f44 * p.Iim222 * cos_delta;
+    let t_642c9 = t_274bc * t_56769 + cos_phi_b * t_c00f7 - sin_t_24c23 * t_b8966;
+    let t_6614c = sin_phi_b_sq + t_08643 * cos_phi_b;
+    let t_86a5d = sin_beta1 * cos_t_24c23 * t_b8966
+        + t_16a23 * t_274bc
+        + sin_phi_b * sin_theta * t_c00f7;
+    let t_88450 = cos_theta * t_e3b03
+        + t_08643 * sin_phi_b * sin_theta
+        - sin_phi_b * sin_theta * cos_phi_b;
+    let t_8a238 = t_56769 * t_b15f3 + t_5662f * cos_phi_b - t_086b4 * sin_t_24c23;
+    let t_a7c6d = sin_beta1 * t_5d3d8
+        - p.Iim122 * cos_beta1 * t_71f44 * cos_delta
+        - cos_beta1 * sin_delta * t_affdb;
+    let t_b681d = t_08643 * cos_theta * sin_phi_b
+        - sin_theta * t_e3b03
+        - cos_theta * sin_phi_b * cos_phi_b;
+    let t_f4474 = -(t_5d3d8 * cos_beta1)
+        - sin_beta1 * sin_delta * t_affdb
+        - p.Iim122 * sin_beta1 * t_71f44 * cos_delta;
+    let t_feaf0 = t_274bc * t_bd797
+        + cos_theta * sin_phi_b * t_c00f7
+        + cos_beta1 * cos_t_24c23 * t_b8966;
+    let t_11531 = cos_theta * t_88450 - sin_theta * t_b681d;
+    let t_2a5d3 = t_bd797 * t_feaf0 + t_16a23 * t_86a5d + t_56769 * t_642c9;
+    let t_55db1 = sin_beta1 * cos_t_24c23 * t_86a5d
+        + cos_beta1 * cos_t_24c23 * t_feaf0
+        - t_642c9 * sin_t_24c23;
+    let t_612e7 = t_475f5 * sin_phi_b * sin_theta
+        + t_8a238 * cos_phi_b
+        + t_3c3a5 * cos_theta * sin_phi_b;
+    let t_7c043 = t_88450 * sin_theta * cos_phi_b
+        + cos_theta * cos_phi_b * t_b681d
+        - t_6614c * sin_phi_b;
+    let t_8542c = t_16a23 * t_475f5 + t_56769 * t_8a238 + t_3c3a5 * t_bd797;
+    let t_9bffc = t_642c9 * cos_phi_b
+        + sin_phi_b * t_86a5d * sin_theta
+        + cos_theta * sin_phi_b * t_feaf0;
+    let t_b5f8a = cos_theta * sin_phi_b * t_b681d
+        + sin_phi_b * t_88450 * sin_theta
+        + t_6614c * cos_phi_b;
+    let t_c0ef9 = t_3c3a5 * cos_beta1 * cos_t_24c23
+        + t_475f5 * sin_beta1 * cos_t_24c23
+        - t_8a238 * sin_t_24c23;
+    let t_18599 = -(sin_beta1 * p.Ic12 * cos_t_24c23 * t_c0ef9)
+        - p.Ic11 * t_612e7 * sin_phi_b * sin_theta
+        - p.Ic13 * t_16a23 * t_8542c;
+    let t_2da35 = -(p.Ic11 * t_612e7 * cos_theta * sin_phi_b)
+        - cos_beta1 * p.Ic12 * cos_t_24c23 * t_c0ef9
+        - p.Ic13 * t_8542c * t_bd797;
+    let t_3274b = p.Ic12 * sin_t_24c23 * t_c0ef9
+        - p.Ic13 * t_56769 * t_8542c
+        - p.Ic11 * t_612e7 * cos_phi_b;
+    let t_3f092 = t_55db1 * p.Ic12 * sin_t_24c23
+        - p.Ic11 * t_9bffc * cos_phi_b
+        - p.Ic13 * t_2a5d3 * t_56769;
+    let t_6774f = p.Ios23 * t_11531 + t_b5f8a * p.Ios12 + p.Ios22 * t_7c043;
+    let t_722b0 = p.Ios23 * t_7c043 + p.Ios13 * t_b5f8a + t_11531 * p.Ios33;
+    let t_af45b = -(p.Ic11 * sin_phi_b * sin_theta * t_9bffc)
+        - sin_beta1 * t_55db1 * p.Ic12 * cos_t_24c23
+        - p.Ic13 * t_16a23 * t_2a5d3;
+    let t_eccae = t_b5f8a * p.Ios11 + t_7c043 * p.Ios12 + t_11531 * p.Ios13;
+    let t_ed6ce = -(t_55db1 * cos_beta1 * p.Ic12 * cos_t_24c23)
+        - p.Ic13 * t_2a5d3 * t_bd797
+        - p.Ic11 * cos_theta * sin_phi_b * t_9bffc;
+    let t_37ee7 = t_722b0 * sin_theta
+        - cos_theta * sin_phi_b * t_eccae
+        - t_6774f * cos_theta * cos_phi_b;
+    let t_7a577 = t_0254e
+        + t_371af * cos_delta * t_b09c8 * p.Iim113 * w[3]
+        + t_371af * p.Iim213 * cos_delta * t_b09c8 * w[3]
+        + t_d1f4a
+        + t_f4004
+        - w[4] * t_88450 * t_a18b2
+        - w[4]
+            * t_6614c
+            * (t_08f12 * p.Ios23 * sin_phi_b - t_08f12 * p.Ios13 * cos_phi_b)
+        - t_8de79 * t_965d8 * w[3]
+        - t_348e5 * w[3] * t_ea6df
+        - sin_beta1 * cos_delta * t_c468b * w[3] * t_f9f94
+        - t_80fe4 * w[3] * t_e28f2
+        - t_3274b * t_642c9 * w[3]
+        - t_18599 * t_86a5d * w[3]
+        - t_3cfb7 * t_965d8 * w[3]
+        - t_13065 * t_3b6cd * w[3]
+        - t_55695 * t_80fe4 * w[3]
+        - w[4] * t_a7e0e * t_b681d
+        - t_2da35 * w[3] * t_feaf0;
+    let t_bc4fd = -(t_6774f * sin_theta * cos_phi_b)
+        - sin_phi_b * sin_theta * t_eccae
+        - t_722b0 * cos_theta;
+    let t_bc753 = w[4] * inv_Mos * t_4407a.powi(2) * barrel_unbalance_sq
+        + t_3cfb7 * sin_beta1 * t_b09c8 * w[3]
         + (t_78ff9 * cos_phi - sin_phi * t_97fa5).powi(2)
             * inv_MMS
             * w[3]
             * shaft_unbalance_sq
-        + w[4] * inv_Mos * t_1c73e.powi(2) * barrel_unbalance_sq
         + w[3] * p.Ims33
-        + t_0288b * t_113ea * sin_half_theta * w[3]
-        + w[4]
-            * inv_Mos
-            * (-(cos_phi * t_e2edd) - sin_phi * t_c3f30).powi(2)
-            * barrel_unbalance_sq
+        + sin_beta1 * t_8de79 * t_b09c8 * w[3]
+        + w[4] * inv_Mos * t_9fa20.powi(2) * barrel_unbalance_sq
         + inv_MMS
             * w[3]
             * shaft_unbalance_sq
             * (-(t_97fa5 * cos_phi) - t_78ff9 * sin_phi).powi(2)
-        - t_13e07 * t_add9e * w[3]
-        - t_0288b * cos_half_theta * w[3] * t_eb202
-        - t_0288b * t_32f97 * cos_half_theta * w[3]
-        - t_00270 * t_99cb2 * w[3]
-        - t_6497c * t_cd0e2 * w[3]
-        - t_480fa * w[3] * t_e6104
-        - w[4]
-            * cos_theta
-            * (-(p.Ios23 * sin_theta * cos_phi)
-                - cos_theta * p.Ios33
-                - sin_phi * p.Ios13 * sin_theta)
-        - t_84dae * w[3] * t_d1ff3
-        - w[3] * t_df44d * t_e906e;
-    let t_d126e = -(sin_delta * t_3a3ed * sin_half_theta)
-        - cos_delta * p.Iim122 * sin_half_theta * t_dfcfb
-        - cos_half_theta * t_f8a74;
-    let t_e0baa = -(cos_half_theta * t_c4fbe)
-        - cos_delta * sin_half_theta * p.Iim222 * t_dfcfb
-        - sin_delta * t_6be00 * sin_half_theta;
-    let t_ee399 = sin_half_theta * t_c4fbe
-        - sin_delta * t_6be00 * cos_half_theta
-        - cos_delta * cos_half_theta * p.Iim222 * t_dfcfb;
-    let t_7fc7d = w[6]
+        + w[4] * inv_Mos * barrel_unbalance_sq * t_49a87.powi(2)
+        + t_08f12 * w[4] * sin_theta * t_a7e0e
+        - t_348e5 * w[3] * t_d1c18
+        - t_2da35 * t_3c3a5 * w[3]
+        - t_55695 * cos_beta1 * t_b09c8 * w[3]
+        - cos_beta1 * t_b09c8 * w[3] * t_e28f2
+        - t_08f12 * w[4] * cos_theta * t_a18b2
+        - t_821b2 * t_c468b * w[3]
+        - t_3274b * t_8a238 * w[3]
+        - t_18599 * t_475f5 * w[3]
+        - t_13065 * t_ae1e6 * w[3];
+    let t_63d0c = t_0254e
+        + t_08f12 * w[4] * t_37ee7 * sin_theta
+        + sin_beta1 * t_a7c6d * t_b09c8 * w[3]
+        + t_3ddcd * sin_beta1 * t_b09c8 * w[3]
+        + t_d1f4a
+        + t_f4004
+        - cos_beta1 * t_b09c8 * w[3] * t_f4474
+        - t_3c3a5 * w[3] * t_ed6ce
+        - t_ca15d * w[3] * t_d1c18
+        - t_5b58a * cos_beta1 * t_b09c8 * w[3]
+        - t_475f5 * t_af45b * w[3]
+        - t_54f07 * t_ae1e6 * w[3]
+        - t_08f12 * w[4] * cos_theta * t_bc4fd
+        - t_3f092 * t_8a238 * w[3]
+        - t_821b2 * t_aa088 * w[3];
+    let t_d8044 = (-(t_17c41 * cos_beta1 * t_e6321) - sin_beta1 * t_8ed64).powi(2)
+            * p.Mim2
+            * w[3]
+        + (cos_beta1 * t_8ed64 - t_17c41 * sin_beta1 * t_e6321).powi(2) * p.Mim2 * w[3]
+        + w[6]
             * p.MAC
             * (t_8c8ed
                 + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
@@ -3147,60 +3725,37 @@ pub fn generalized_inertia_global(
             * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 + t_a6e0f + t_db46b).powi(2)
             * w[6]
         + p.Mvp * w[6] * p.rvpz.powi(2)
+        + w[4] * p.Mos * t_c551c.powi(2)
+        + w[4] * inv_Mos * t_48fd9.powi(2) * barrel_unbalance_sq
         + p.Ivp11 * w[6]
         + (t_a6e0f
                 + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
                 + t_db46b).powi(2)
             * w[6]
             * p.MAC
-        + p.Mc2 * p.Ry.powi(2) * w[3]
+        + p.Mim1 * t_e6321.powi(2) * p.rim1z.powi(2) * w[3]
         + p.MRAM
             * w[6]
             * (inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 + t_8c8ed + t_e1760).powi(2)
-        + 0.25 * p.Mim1 * p.rim1z.powi(2) * w[3]
         + p.IAC11 * p.L3.powi(2) * cos_alpha_y.powi(2) * w[6] * inv_Lac_sq / t_7bcf5
-        + w[4] * p.Mos * t_cc591.powi(2)
-        + (-(0.5 * t_65773 * sin_half_theta) - p.Ry * sin_half_theta * cos_half_theta).powi(2)
-            * p.Mim2
-            * w[3]
-        + (p.Ry * sin_half_theta_sq - 0.5 * t_65773 * cos_half_theta).powi(2) * p.Mim2 * w[3]
-        + w[4] * p.Mos * t_3d10e.powi(2)
-        - t_63781 * w[3] * t_d126e
-        - w[4] * (sin_phi * t_a7667 - t_8b334 * cos_phi)
-        - t_68630 * t_6a2a0 * w[3]
-        - t_c5a94 * w[3] * (sin_delta * p.Iim222 * t_dfcfb - cos_delta * t_6be00)
-        - t_bf964 * w[3] * t_dfb17
-        - t_63781 * w[3] * t_e0baa
-        - t_cda17 * w[3] * t_ee399
-        - t_0d78e * cos_delta * sin_half_theta * t_ba18d * w[3]
-        - (sin_delta * p.Iim122 * t_dfcfb - cos_delta * t_3a3ed) * t_c5a94 * w[3]
-        - t_1d922 * t_cda17 * w[3]
-        - t_0744f * w[3] * t_fa80d
-        - t_968f5 * t_99998 * w[3]
-        - t_37be3 * t_976a0 * w[3];
-    let t_9e0fb = w[4]
-            * (t_519c9 * sin_theta
-                - cos_theta * t_a7667 * cos_phi
-                - cos_theta * t_8b334 * sin_phi)
-            * sin_theta
-        + t_0288b * sin_half_theta * w[3] * t_ee399
-        + t_0288b * t_1d922 * sin_half_theta * w[3]
-        + t_dba31
-        + t_ee148
-        - t_0288b * cos_half_theta * w[3] * t_d126e
-        - t_0744f * t_13e07 * w[3]
-        - t_00270 * t_6a2a0 * w[3]
-        - t_bf964 * w[3] * t_e906e
-        - w[4]
-            * cos_theta
-            * (-(sin_theta * t_a7667 * cos_phi)
-                - t_8b334 * sin_phi * sin_theta
-                - t_519c9 * cos_theta)
-        - t_84dae * t_976a0 * w[3]
-        - t_6497c * t_968f5 * w[3]
-        - t_0288b * cos_half_theta * w[3] * t_e0baa
-        - t_0d78e * w[3] * t_e6104;
-    [t_5d55b, t_9e0fb, t_555e8, t_7fc7d]
+        + w[4] * t_b94d3.powi(2) * p.Mos
+        + p.Mc2 * L_KI_sq * w[3]
+        - (t_71f44 * sin_delta * p.Iim222 - t_5e6cd * cos_delta) * t_371af * w[3]
+        - w[4] * t_6614c * (t_6774f * sin_phi_b - cos_phi_b * t_eccae)
+        - t_5b58a * t_80fe4 * w[3]
+        - w[4] * t_88450 * t_bc4fd
+        - t_3ddcd * t_965d8 * w[3]
+        - t_371af * w[3] * (p.Iim122 * t_71f44 * sin_delta - cos_delta * t_affdb)
+        - t_965d8 * t_a7c6d * w[3]
+        - sin_beta1 * cos_delta * t_aa088 * w[3] * t_f9f94
+        - t_3f092 * t_642c9 * w[3]
+        - w[3] * t_ed6ce * t_feaf0
+        - t_86a5d * t_af45b * w[3]
+        - t_80fe4 * w[3] * t_f4474
+        - w[4] * t_37ee7 * t_b681d
+        - t_ca15d * w[3] * t_ea6df
+        - t_3b6cd * t_54f07 * w[3];
+    [t_bc753, t_63d0c, t_7a577, t_d8044]
 }
 /// Dynamics `drive factors`.
 ///

@@ -7,7 +7,7 @@
 ///
 /// The rates of a member's states, and its terms of the family sums.
 ///
-/// From `family i / hydraulics rates over i`. Operations: 511.
+/// From `family i / hydraulics rates over i`. Operations: 514.
 #[must_use]
 pub fn family_i_rates(
     p: &crate::Params,
@@ -26,34 +26,38 @@ pub fn family_i_rates(
     let theta_d = q.theta[1];
     let own = p.member_i(i);
     let i = i as f64;
-    let A_port = uf[0] + uf[1];
+    let A_port = uf[1] + uf[0];
     let t_c754e = pre.minus_p_vap + xf[0];
     let t_a6fb9 = pre.inv_dp_vap * t_c754e;
-    let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let phi_bi = t_bf276 + pre.phi_b;
+    let phi_i = phi + t_bf276;
     let t_afc0b = ((pre.minus_p_atm + xf[0]) * pre.inv_B).exp();
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
+    let cos_phi_bi = phi_bi.cos();
     let inv_t_afc0b = 1.0 / t_afc0b;
+    let sin_phi_bi = phi_bi.sin();
+    let port_1 = p.r * sin_phi_bi;
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = pre.t_84dc6 + port_1 + pre.e_barrel_1 - sin_phi_i * p.R;
-    let t_40f00 = pre.t_25b08
-        + pre.t_39c92
-        + sin_phi_i * phi_d * pre.sin_theta * p.r
-        - theta_d * cos_phi_i * pre.cos_theta * p.r;
-    let w_E_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + p.Lis - cos_phi_i * pre.sin_theta * p.r;
+    let t_32537 = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi
+        + pre.t_aba6c
+        + pre.t_f670a
+        - theta_d * pre.cos_theta * cos_phi_bi * p.r;
+    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + pre.e_barrel_3 - pre.sin_theta * cos_phi_bi * p.r;
     let w_E_2 = pre.e_barrel_2
         + cos_phi_i * p.R
-        + pre.t_c999f
         + pre.rI_2
-        - cos_phi_i * pre.cos_theta * p.r;
-    let t_d979c = pre.t_3c8eb
-        + sin_phi_i * phi_d * pre.cos_theta * p.r
-        + pre.t_bc2f0
-        + theta_d * cos_phi_i * pre.sin_theta * p.r
-        + pre.t_fda9e
+        + pre.t_c999f
+        - pre.cos_theta * cos_phi_bi * p.r;
+    let t_e8005 = pre.t_269b7
+        + pre.t_3c8eb
+        + theta_d * pre.sin_theta * cos_phi_bi * p.r
+        + pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi
+        + pre.t_a7a95
         - sin_phi_i * phi_d * p.R;
-    let t_bb116 = w_E_3 * pre.cos_theta - w_E_2 * pre.sin_theta;
+    let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
+    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -72,11 +76,11 @@ pub fn family_i_rates(
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_8b244 = pre.LCR_sq
-        + t_bb116.powi(2)
+    let t_4983b = t_f021f.powi(2)
+        + pre.LCR_sq
+        - w_E_1.powi(2)
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
+        - w_E_3.powi(2);
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
@@ -86,60 +90,59 @@ pub fn family_i_rates(
             (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
         }
     };
-    let t_f941e = 2.0
-            * t_bb116
-            * (t_40f00 * pre.cos_theta
-                - theta_d * pre.cos_theta * w_E_2
-                - pre.sin_theta * t_d979c
-                - theta_d * w_E_3 * pre.sin_theta)
-        - 2.0 * w_E_2 * t_d979c
-        - 2.0 * t_40f00 * w_E_3
+    let t_b6cce = 2.0
+            * (t_32537 * pre.cos_theta
+                - pre.sin_theta * t_e8005
+                - theta_d * w_E_3 * pre.sin_theta
+                - theta_d * pre.cos_theta * w_E_2)
+            * t_f021f
+        - 2.0 * t_32537 * w_E_3
         - 2.0
+            * (pre.t_940ce
+                + pre.t_9a51a
+                + pre.t_34a92 * cos_phi_bi * p.r
+                - cos_phi_i * phi_d * p.R)
             * w_E_1
-            * (cos_phi_i * phi_d * p.r
-                + pre.t_940ce
-                + pre.t_fcc64
-                - cos_phi_i * phi_d * p.R);
+        - 2.0 * w_E_2 * t_e8005;
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
     let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
     let p_ = t_6cf15 + p.p_vap;
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
     let inv_p_ = 1.0 / p_;
-    let s_E = if pre.t_b58f3 > 0.0 {
-        w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
-    } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
-    };
     let t_9af89 = p_.max(pre.PS);
-    let t_c87ed = p_.max(p.p_case);
     let P_port = if A_port > 0.0 {
-        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
+        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
         p_
     };
+    let t_c87ed = p_.max(p.p_case);
+    let s_E = if pre.t_906eb > 0.0 {
+        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
     let t_f3716 = p_.max(pre.PD);
     let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
-    let t_49984 = if pre.t_b58f3 > 0.0 {
-        0.5 * t_f941e / t_8b244.sqrt()
-            + pre.sin_theta * t_d979c
-            + theta_d * w_E_3 * pre.sin_theta
+    let t_3f4f3 = if pre.t_906eb > 0.0 {
+        theta_d * w_E_3 * pre.sin_theta
+            + 0.5 * t_b6cce / t_4983b.sqrt()
+            + pre.sin_theta * t_e8005
             + theta_d * pre.cos_theta * w_E_2
-            - t_40f00 * pre.cos_theta
+            - t_32537 * pre.cos_theta
     } else {
         pre.t_3ae9a
             + theta_d * cos_phi_i * p.R * pre.cos_theta
             + 0.5 * t_81a0f / t_b2ff6.sqrt()
             - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
-    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
     let t_80ad2 = t_1539b * pre.inv_dX_air;
+    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
     let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * pre.inv_p_atm) * pre.inv_dX_air;
     let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
-    let t_8d2ea = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_49984;
     let t_bd965 = pre.inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * pre.inv_p_atm);
-    let V = p.Vfixed + pre.t_60343 + own.V_dead + z * p.Ac;
-    let t_21a7b = -(p.Ac * t_8d2ea);
+    let t_c3293 = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_3f4f3;
+    let t_21b23 = -(p.Ac * t_c3293);
     let t_3c2f9 = if p.p_lam > 0.0 {
         t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
     } else {
@@ -150,20 +153,21 @@ pub fn family_i_rates(
     } else {
         t_1f790.abs().sqrt() * crate::sign(t_1f790)
     };
-    let Q_D = pre.t_45daf * t_679bd * p.Cd * uf[1];
-    let Q_bore = 0.5235987755982988
+    let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
+    let Q_S = t_3c2f9 * pre.t_45daf * uf[0] * p.Cd;
+    let Q_bore = std::f64::consts::PI * p.rp * own.h_bore * t_c3293
+        + 0.5235987755982988
             * (t_6cf15 + p.p_vap + pre.minus_p_case)
             * p.rp
             * pre.inv_L_bore
             * pre.inv_nu_oil
             * pre.t_b9144
             * pre.inv_rho
-            * own.h_bore.powi(3)
-        + std::f64::consts::PI * p.rp * own.h_bore * t_8d2ea;
-    let Q_S = t_3c2f9 * pre.t_45daf * p.Cd * uf[0];
-    let P_throttling = t_1f790 * pre.t_45daf * t_679bd * p.Cd * uf[1]
-        + t_3c2f9 * pre.t_45daf * p.Cd * t_c94f0 * uf[0];
-    let P_piston = (t_66964 + pre.minus_p_vap) * (pre.t_15f82 + p.Ac * t_8d2ea);
+            * own.h_bore.powi(3);
+    let Q_D = uf[1] * pre.t_45daf * t_679bd * p.Cd;
+    let P_throttling = t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * t_c94f0
+        + t_1f790 * uf[1] * pre.t_45daf * t_679bd * p.Cd;
+    let P_piston = (t_66964 + pre.minus_p_vap) * (pre.t_15f82 + p.Ac * t_c3293);
     let eta_v = 1.0_f64.min(
         pre.t_2fef1 * (-(p.eta_b0 * (t_6cf15 + p.p_vap - P_port).abs())).exp(),
     );
@@ -243,27 +247,15 @@ pub fn family_i_rates(
         - pre.inv_n_air * inv_p_;
     let t_c1258 = 1.0 + gas_c;
     let inv_t_c1258 = 1.0 / t_c1258;
-    let m_D = pre.t_45daf
+    let m_D = uf[1]
+        * pre.t_45daf
         * t_679bd
         * p.Cd
         * p.rho
         * t_afc0b
-        * uf[1]
         / (1.0
             + (if t_dd1e8 > 0.0 {
                 t_dd1e8 * (p.p_atm / t_f3716).powf(pre.inv_n_air)
-            } else {
-                0.0
-            }));
-    let m_S = t_3c2f9
-        * pre.t_45daf
-        * p.Cd
-        * p.rho
-        * t_afc0b
-        * uf[0]
-        / (1.0
-            + (if t_dd758 > 0.0 {
-                (p.p_atm / t_9af89).powf(pre.inv_n_air) * t_dd758
             } else {
                 0.0
             }));
@@ -278,12 +270,24 @@ pub fn family_i_rates(
         })
         * (if t_43dd2 > 0.0 { gas_c * t_5d56f } else { 0.0 })
         * inv_t_c1258);
+    let m_S = t_3c2f9
+        * pre.t_45daf
+        * uf[0]
+        * p.Cd
+        * p.rho
+        * t_afc0b
+        / (1.0
+            + (if t_dd758 > 0.0 {
+                (p.p_atm / t_9af89).powf(pre.inv_n_air) * t_dd758
+            } else {
+                0.0
+            }));
     let m_port = m_D + m_S;
     let compressibility = pre.inv_B + t_d2258;
     let m_leak = if p.leakage_gaps > 0.0 {
-        p.rho
+        Q_bore
+            * p.rho
             * t_afc0b
-            * Q_bore
             / (1.0
                 + (if t_f948e > 0.0 {
                     (p.p_atm / t_c87ed).powf(pre.inv_n_air) * t_f948e
@@ -294,26 +298,26 @@ pub fn family_i_rates(
         (1.0 - eta_v) * m_port.abs()
     };
     let P_leakage = (t_6cf15 + p.PlossL + pre.minus_P_L + p.p_vap)
-        * m_leak
         * pre.inv_rho
         * t_c1258
+        * m_leak
         * inv_t_afc0b;
-    let Q_leak = m_leak * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let t_5d41f = m_D + m_S - m_leak;
-    let Q = t_5d41f * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let P_compression = (t_21a7b + Q + pre.t_e8e37) * p_;
+    let Q_leak = pre.inv_rho * t_c1258 * m_leak * inv_t_afc0b;
+    let t_8bbe4 = m_D + m_S - m_leak;
+    let Q = t_8bbe4 * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let P_compression = (t_21b23 + Q + pre.t_e8e37) * p_;
     (
         [
-            (t_21a7b
+            (t_21b23
                     + pre.inv_tau_mass
+                        * (xf[1] - V * p.rho * t_afc0b * inv_t_c1258)
                         * pre.inv_rho
                         * t_c1258
                         * inv_t_afc0b
-                        * (xf[1] - V * p.rho * t_afc0b * inv_t_c1258)
                     + Q
                     + pre.t_e8e37)
-                / (V * compressibility),
-            t_5d41f,
+                / (compressibility * V),
+            t_8bbe4,
         ],
         [
             Q_D,
@@ -334,7 +338,7 @@ pub fn family_i_rates(
 /// The derivatives of a member's rates and sum terms with respect to its own states and to the
 /// global states.
 ///
-/// From `family i / hydraulics jacobian over i`. Operations: 1157.
+/// From `family i / hydraulics jacobian over i`. Operations: 1160.
 #[allow(clippy::type_complexity)]
 #[must_use]
 pub fn family_i_jacobian(
@@ -354,45 +358,49 @@ pub fn family_i_jacobian(
     let theta_d = q.theta[1];
     let own = p.member_i(i);
     let i = i as f64;
-    let A_port = uf[0] + uf[1];
+    let A_port = uf[1] + uf[0];
     let h_bore_cube = own.h_bore.powi(3);
-    let t_c754e = pre.minus_p_vap + xf[0];
     let inv_A_port = 1.0 / A_port;
+    let t_c754e = pre.minus_p_vap + xf[0];
     let t_a6fb9 = pre.inv_dp_vap * t_c754e;
+    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let phi_bi = t_bf276 + pre.phi_b;
     let t_29aa2 = (-(pre.inv_dp_vap * t_c754e)).exp();
-    let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let phi_i = phi + t_bf276;
     let t_afc0b = ((pre.minus_p_atm + xf[0]) * pre.inv_B).exp();
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
     let t_a04dd = 1.0 + t_29aa2;
+    let cos_phi_bi = phi_bi.cos();
     let inv_t_afc0b = 1.0 / t_afc0b;
+    let sin_phi_bi = phi_bi.sin();
+    let port_1 = p.r * sin_phi_bi;
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let port_1 = sin_phi_i * p.r;
     let t_ba0e5 = (-t_a6fb9.abs()).exp();
-    let w_E_1 = pre.t_84dc6 + port_1 + pre.e_barrel_1 - sin_phi_i * p.R;
-    let t_40f00 = pre.t_25b08
-        + pre.t_39c92
-        + sin_phi_i * phi_d * pre.sin_theta * p.r
-        - theta_d * cos_phi_i * pre.cos_theta * p.r;
-    let w_E_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + p.Lis - cos_phi_i * pre.sin_theta * p.r;
+    let t_32537 = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi
+        + pre.t_aba6c
+        + pre.t_f670a
+        - theta_d * pre.cos_theta * cos_phi_bi * p.r;
+    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + pre.e_barrel_3 - pre.sin_theta * cos_phi_bi * p.r;
+    let t_b6c90 = 1.0 + t_ba0e5;
     let w_E_2 = pre.e_barrel_2
         + cos_phi_i * p.R
-        + pre.t_c999f
         + pre.rI_2
-        - cos_phi_i * pre.cos_theta * p.r;
-    let t_b6c90 = 1.0 + t_ba0e5;
-    let t_d979c = pre.t_3c8eb
-        + sin_phi_i * phi_d * pre.cos_theta * p.r
-        + pre.t_bc2f0
-        + theta_d * cos_phi_i * pre.sin_theta * p.r
-        + pre.t_fda9e
+        + pre.t_c999f
+        - pre.cos_theta * cos_phi_bi * p.r;
+    let t_e8005 = pre.t_269b7
+        + pre.t_3c8eb
+        + theta_d * pre.sin_theta * cos_phi_bi * p.r
+        + pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi
+        + pre.t_a7a95
         - sin_phi_i * phi_d * p.R;
+    let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
     let t_3c0d9 = if t_a6fb9 > 40.0 {
         1.0
     } else {
         if t_a6fb9 < -40.0 { 0.0 } else { 1.0 / t_a04dd }
     };
-    let t_bb116 = w_E_3 * pre.cos_theta - w_E_2 * pre.sin_theta;
+    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -411,30 +419,30 @@ pub fn family_i_jacobian(
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_8b244 = pre.LCR_sq
-        + t_bb116.powi(2)
+    let t_4983b = t_f021f.powi(2)
+        + pre.LCR_sq
+        - w_E_1.powi(2)
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
+        - w_E_3.powi(2);
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
         if t_a6fb9 < -40.0 { 0.0 } else { t_b6c90.ln() + t_a6fb9.max(0.0) }
     };
-    let t_f941e = 2.0
-            * t_bb116
-            * (t_40f00 * pre.cos_theta
-                - theta_d * pre.cos_theta * w_E_2
-                - pre.sin_theta * t_d979c
-                - theta_d * w_E_3 * pre.sin_theta)
-        - 2.0 * w_E_2 * t_d979c
-        - 2.0 * t_40f00 * w_E_3
+    let t_b6cce = 2.0
+            * (t_32537 * pre.cos_theta
+                - pre.sin_theta * t_e8005
+                - theta_d * w_E_3 * pre.sin_theta
+                - theta_d * pre.cos_theta * w_E_2)
+            * t_f021f
+        - 2.0 * t_32537 * w_E_3
         - 2.0
+            * (pre.t_940ce
+                + pre.t_9a51a
+                + pre.t_34a92 * cos_phi_bi * p.r
+                - cos_phi_i * phi_d * p.R)
             * w_E_1
-            * (cos_phi_i * phi_d * p.r
-                + pre.t_940ce
-                + pre.t_fcc64
-                - cos_phi_i * phi_d * p.R);
+        - 2.0 * w_E_2 * t_e8005;
     let t_2b16f = if t_a6fb9 > 40.0 {
         pre.inv_dp_vap
     } else {
@@ -460,41 +468,41 @@ pub fn family_i_jacobian(
     let t_6cc44 = if p_ >= pre.PD { 0.0 } else { pre.t_733f7 };
     let sign_t_c94f0 = crate::sign(t_c94f0);
     let inv_p_ = 1.0 / p_;
-    let s_E = if pre.t_b58f3 > 0.0 {
-        w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
-    } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
-    };
     let t_9af89 = p_.max(pre.PS);
     let t_c94f0_sq = t_c94f0.powi(2);
-    let t_c86d6 = if p_ >= pre.PD { t_d014e } else { 0.0 };
-    let t_c87ed = p_.max(p.p_case);
-    let abs_t_1f790 = t_1f790.abs();
-    let t_1f790_sq = t_1f790.powi(2);
     let P_port = if A_port > 0.0 {
-        (pre.PD * uf[1] + pre.PS * uf[0]) * inv_A_port
+        inv_A_port * (uf[1] * pre.PD + uf[0] * pre.PS)
     } else {
         p_
     };
+    let t_c86d6 = if p_ >= pre.PD { t_d014e } else { 0.0 };
+    let t_c87ed = p_.max(p.p_case);
+    let abs_t_1f790 = t_1f790.abs();
+    let s_E = if pre.t_906eb > 0.0 {
+        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
+    let t_1f790_sq = t_1f790.powi(2);
     let t_f3716 = p_.max(pre.PD);
     let sign_t_1f790 = crate::sign(t_1f790);
     let sign_t_1f790_sq = sign_t_1f790.powi(2);
     let t_12e49 = -(t_32da9 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
     let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
     let t_3edfa = -(t_c86d6 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
-    let t_41f44 = -(t_61d65 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
-    let t_49984 = if pre.t_b58f3 > 0.0 {
-        0.5 * t_f941e / t_8b244.sqrt()
-            + pre.sin_theta * t_d979c
-            + theta_d * w_E_3 * pre.sin_theta
+    let t_3f4f3 = if pre.t_906eb > 0.0 {
+        theta_d * w_E_3 * pre.sin_theta
+            + 0.5 * t_b6cce / t_4983b.sqrt()
+            + pre.sin_theta * t_e8005
             + theta_d * pre.cos_theta * w_E_2
-            - t_40f00 * pre.cos_theta
+            - t_32537 * pre.cos_theta
     } else {
         pre.t_3ae9a
             + theta_d * cos_phi_i * p.R * pre.cos_theta
             + 0.5 * t_81a0f / t_b2ff6.sqrt()
             - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
+    let t_41f44 = -(t_61d65 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
     let inv_t_c87ed = 1.0 / t_c87ed;
     let inv_sqrt_abs_t_c94f0 = 1.0 / abs_t_c94f0.sqrt();
     let inv_t_9af89 = 1.0 / t_9af89;
@@ -505,43 +513,44 @@ pub fn family_i_jacobian(
     let t_c6ba0 = pre.p_lam_sq + t_1f790_sq;
     let sign_t_c94f0_sq = sign_t_c94f0.powi(2);
     let t_e3f73 = -(t_6cc44 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
-    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
-    let t_65f4c = t_6cf15 + p.p_vap - P_port;
     let t_80ad2 = t_1539b * pre.inv_dX_air;
     let t_92486 = 1.0 / t_c6ba0.sqrt().sqrt();
+    let t_b290a = t_6cf15 + p.p_vap - P_port;
     let t_b641f = (inv_p_ * p.p_atm).powf(pre.inv_n_air);
     let t_c42de = 1.0 / t_9a322.sqrt().sqrt();
+    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
     let t_0a9e5 = (inv_t_9af89 * p.p_atm).powf(pre.inv_n_air);
     let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * pre.inv_p_atm) * pre.inv_dX_air;
     let t_3e76a = (inv_t_c87ed * p.p_atm).powf(pre.inv_n_air);
-    let sign_t_65f4c = crate::sign(t_65f4c);
     let t_4fb37 = (-(t_1539b * pre.inv_dX_air)).exp();
     let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
-    let t_8d2ea = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_49984;
     let t_a8cdf = t_c42de / t_9a322;
     let t_bd965 = pre.inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * pre.inv_p_atm);
+    let t_c3293 = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_3f4f3;
+    let sign_t_b290a = crate::sign(t_b290a);
     let t_e7641 = t_92486 / t_c6ba0;
     let t_f5146 = (inv_t_f3716 * p.p_atm).powf(pre.inv_n_air);
-    let V = p.Vfixed + pre.t_60343 + own.V_dead + z * p.Ac;
-    let t_21a7b = -(p.Ac * t_8d2ea);
+    let t_21b23 = -(p.Ac * t_c3293);
     let t_3c2f9 = if p.p_lam > 0.0 { t_c42de * t_c94f0 } else { abs_t_c94f0.sqrt() * sign_t_c94f0 };
     let t_679bd = if p.p_lam > 0.0 { t_1f790 * t_92486 } else { abs_t_1f790.sqrt() * sign_t_1f790 };
     let t_7ccfd = 1.0 + t_4fb37;
+    let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
     let sign_t_7cd43 = crate::sign(t_7cd43);
     let sign_t_3a736 = crate::sign(t_3a736);
-    let inv_V = 1.0 / V;
-    let Q_bore = 0.5235987755982988
+    let Q_bore = std::f64::consts::PI * p.rp * own.h_bore * t_c3293
+        + 0.5235987755982988
             * (t_6cf15 + p.p_vap + pre.minus_p_case)
             * p.rp
             * pre.inv_L_bore
             * pre.inv_nu_oil
             * pre.t_b9144
             * pre.inv_rho
-            * h_bore_cube
-        + std::f64::consts::PI * p.rp * own.h_bore * t_8d2ea;
-    let t_cdb9b = (-(p.eta_b0 * t_65f4c.abs())).exp();
+            * h_bore_cube;
+    let t_67b75 = (-(p.eta_b0 * t_b290a.abs())).exp();
+    let inv_V = 1.0 / V;
     let t_f7b5c = (-t_80ad2.abs()).exp();
     let t_0449a = (-t_7cd43.abs()).exp();
+    let t_13f6d = pre.t_2fef1 * t_67b75;
     let t_340b9 = if p.p_lam > 0.0 {
         0.5 * t_2b16f * p.dp_vap * t_c94f0_sq * t_a8cdf
             - t_2b16f * p.dp_vap * t_c42de
@@ -553,7 +562,6 @@ pub fn family_i_jacobian(
     } else {
         0.5 * sign_t_1f790_sq * pre.t_733f7 * inv_sqrt_abs_t_1f790
     };
-    let t_7e76d = pre.t_2fef1 * t_cdb9b;
     let t_82966 = 1.0 + t_f7b5c;
     let t_8e46f = (-t_3a736.abs()).exp();
     let t_90f61 = if p.p_lam > 0.0 {
@@ -568,22 +576,22 @@ pub fn family_i_jacobian(
     } else {
         -(0.5 * sign_t_1f790_sq * t_2b16f * inv_sqrt_abs_t_1f790 * p.dp_vap)
     };
+    let eta_v = 1.0_f64.min(t_13f6d);
     let t_86ea0 = if t_80ad2 > 40.0 {
         1.0
     } else {
         if t_80ad2 < -40.0 { 0.0 } else { 1.0 / t_7ccfd }
     };
-    let eta_v = 1.0_f64.min(t_7e76d);
     let t_c2b9b = 1.0 + t_0449a;
     let t_e7c45 = 1.0 + t_8e46f;
     let t_ff41f = 1.0 + t_97efe;
     let inv_t_c2b9b = 1.0 / t_c2b9b;
     let inv_t_e7c45 = 1.0 / t_e7c45;
-    let t_d67ef = t_1f790 * pre.t_45daf * p.Cd * t_bea0f * uf[1]
-        + t_340b9 * pre.t_45daf * p.Cd * t_c94f0 * uf[0]
-        - t_2b16f * pre.t_45daf * t_679bd * p.Cd * p.dp_vap * uf[1]
-        - t_2b16f * t_3c2f9 * pre.t_45daf * p.Cd * p.dp_vap * uf[0];
-    let t_43068 = 1.0 - eta_v;
+    let t_7e6a0 = t_1f790 * uf[1] * pre.t_45daf * p.Cd * t_bea0f
+        + t_340b9 * pre.t_45daf * uf[0] * p.Cd * t_c94f0
+        - t_2b16f * uf[1] * pre.t_45daf * t_679bd * p.Cd * p.dp_vap
+        - t_2b16f * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.dp_vap;
+    let t_5d596 = 1.0 - eta_v;
     let t_3a039 = if t_80ad2 > 40.0 {
         t_130be
     } else {
@@ -753,49 +761,8 @@ pub fn family_i_jacobian(
     let inv_t_10e2f_sq = 1.0 / t_10e2f.powi(2);
     let t_c0985 = if t_43dd2 > 0.0 { gas_c * t_5d56f } else { 0.0 };
     let inv_t_10e2f = 1.0 / t_10e2f;
-    let t_21f9c = inv_t_82d32 * t_340b9 * pre.t_45daf * p.Cd * p.rho * t_afc0b * uf[0];
-    let t_2b687 = -(t_3c2f9
+    let t_01d3f = -(uf[1]
         * pre.t_45daf
-        * inv_t_82d32_sq
-        * p.Cd
-        * p.rho
-        * (if t_dd758 > 0.0 {
-            t_0a9e5 * t_56bf5
-                - t_0a9e5 * t_3bf6b * pre.inv_n_air * inv_t_9af89 * t_dd758
-        } else {
-            0.0
-        })
-        * t_afc0b
-        * uf[0]);
-    let t_43971 = inv_t_82d32 * pre.t_45daf * t_90f61 * p.Cd * p.rho * t_afc0b * uf[0];
-    let t_6bdb2 = pre.t_45daf * t_4b71e * p.Cd * p.rho * t_afc0b * inv_t_10e2f * uf[1];
-    let t_98c63 = pre.t_45daf * p.Cd * p.rho * t_afc0b * t_bea0f * inv_t_10e2f * uf[1];
-    let t_9f0f7 = pre.t_45daf * t_679bd * p.Cd * p.rho * t_afc0b * pre.inv_B * inv_t_10e2f * uf[1];
-    let t_ad863 = -(p.rho
-        * t_afc0b
-        * Q_bore
-        * (if t_f948e > 0.0 {
-            t_3e76a * (if p.air_content > 0.0 { t_652cf * p.dX_air } else { 0.0 })
-                - t_32da9 * t_3e76a * inv_t_c87ed * pre.inv_n_air * t_f948e
-        } else {
-            0.0
-        })
-        / t_a5bce.powi(2));
-    let m_D = pre.t_45daf * t_679bd * p.Cd * p.rho * t_afc0b * inv_t_10e2f * uf[1];
-    let t_be17d = -(t_3c2f9
-        * (if t_dd758 > 0.0 {
-            t_0a9e5 * t_1e518
-                - t_0a9e5 * t_61d65 * pre.inv_n_air * inv_t_9af89 * t_dd758
-        } else {
-            0.0
-        })
-        * pre.t_45daf
-        * inv_t_82d32_sq
-        * p.Cd
-        * p.rho
-        * t_afc0b
-        * uf[0]);
-    let t_c2280 = -(pre.t_45daf
         * (if t_dd1e8 > 0.0 {
             t_1e3dc * t_f5146
                 - pre.inv_n_air * inv_t_f3716 * t_c86d6 * t_dd1e8 * t_f5146
@@ -806,10 +773,22 @@ pub fn family_i_jacobian(
         * p.Cd
         * p.rho
         * t_afc0b
-        * inv_t_10e2f_sq
-        * uf[1]);
-    let m_S = inv_t_82d32 * t_3c2f9 * pre.t_45daf * p.Cd * p.rho * t_afc0b * uf[0];
-    let t_d40ff = -(pre.t_45daf
+        * inv_t_10e2f_sq);
+    let t_0db24 = -(t_3c2f9
+        * pre.t_45daf
+        * inv_t_82d32_sq
+        * uf[0]
+        * p.Cd
+        * p.rho
+        * (if t_dd758 > 0.0 {
+            t_0a9e5 * t_56bf5
+                - t_0a9e5 * t_3bf6b * pre.inv_n_air * inv_t_9af89 * t_dd758
+        } else {
+            0.0
+        })
+        * t_afc0b);
+    let t_37d8a = -(uf[1]
+        * pre.t_45daf
         * t_679bd
         * p.Cd
         * p.rho
@@ -820,17 +799,46 @@ pub fn family_i_jacobian(
             0.0
         })
         * t_afc0b
-        * inv_t_10e2f_sq
-        * uf[1]);
-    let t_d447c = xf[1] - V * p.rho * t_afc0b * inv_t_c1258;
-    let t_f45a7 = inv_t_82d32 * t_3c2f9 * pre.t_45daf * p.Cd * p.rho * t_afc0b * pre.inv_B * uf[0];
+        * inv_t_10e2f_sq);
+    let t_39157 = uf[1] * pre.t_45daf * t_4b71e * p.Cd * p.rho * t_afc0b * inv_t_10e2f;
+    let m_D = uf[1] * pre.t_45daf * t_679bd * p.Cd * p.rho * t_afc0b * inv_t_10e2f;
+    let t_4fff6 = -(Q_bore
+        * p.rho
+        * t_afc0b
+        * (if t_f948e > 0.0 {
+            t_3e76a * (if p.air_content > 0.0 { t_652cf * p.dX_air } else { 0.0 })
+                - t_32da9 * t_3e76a * inv_t_c87ed * pre.inv_n_air * t_f948e
+        } else {
+            0.0
+        })
+        / t_a5bce.powi(2));
+    let t_52f67 = inv_t_82d32 * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b * pre.inv_B;
+    let t_6e3fd = xf[1] - V * p.rho * t_afc0b * inv_t_c1258;
+    let t_7c316 = -(t_3c2f9
+        * (if t_dd758 > 0.0 {
+            t_0a9e5 * t_1e518
+                - t_0a9e5 * t_61d65 * pre.inv_n_air * inv_t_9af89 * t_dd758
+        } else {
+            0.0
+        })
+        * pre.t_45daf
+        * inv_t_82d32_sq
+        * uf[0]
+        * p.Cd
+        * p.rho
+        * t_afc0b);
+    let t_b3861 = inv_t_82d32 * t_340b9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b;
+    let t_c6021 = inv_t_82d32 * pre.t_45daf * uf[0] * t_90f61 * p.Cd * p.rho * t_afc0b;
+    let m_S = inv_t_82d32 * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b;
+    let t_e3fa3 = uf[1] * pre.t_45daf * p.Cd * p.rho * t_afc0b * t_bea0f * inv_t_10e2f;
+    let t_f7111 = uf[1] * pre.t_45daf * t_679bd * p.Cd * p.rho * t_afc0b * pre.inv_B * inv_t_10e2f;
     let m_port = m_D + m_S;
-    let t_b08bf = t_43971 + t_be17d;
+    let t_87af0 = t_37d8a + t_39157;
+    let t_b7dc2 = t_7c316 + t_c6021;
     let compressibility = pre.inv_B - t_3c0d9 * t_c0985 * inv_t_c1258;
-    let t_f9403 = t_6bdb2 + t_d40ff;
     let inv_compressibility = 1.0 / compressibility;
-    let abs_m_port = m_port.abs();
     let sign_m_port = crate::sign(m_port);
+    let abs_m_port = m_port.abs();
     let t_fb71f = t_3c0d9 * inv_t_c1258_sq * t_5eecd * t_c0985
         - t_3c0d9
             * inv_t_c1258
@@ -842,51 +850,49 @@ pub fn family_i_jacobian(
             })
             * t_c0985
             * inv_t_c1258;
-    let t_4092e = t_43068
+    let t_08287 = (t_01d3f + t_0db24 + t_52f67 + t_b3861 + t_e3fa3 + t_f7111)
+            * t_5d596
             * sign_m_port
-            * (t_21f9c + t_2b687 + t_98c63 + t_9f0f7 + t_c2280 + t_f45a7)
-        - (if 1.0 <= t_7e76d {
+        - (if 1.0 <= t_13f6d {
                 0.0
             } else {
                 -(p.eta_b0
                     * pre.t_2fef1
-                    * sign_t_65f4c
-                    * (t_d014e - (if A_port > 0.0 { 0.0 } else { t_d014e }))
-                    * t_cdb9b)
+                    * t_67b75
+                    * sign_t_b290a
+                    * (t_d014e - (if A_port > 0.0 { 0.0 } else { t_d014e })))
+            })
+            * abs_m_port;
+    let t_7d6d9 = t_5d596 * t_87af0 * sign_m_port
+        - (if 1.0 <= t_13f6d {
+                0.0
+            } else {
+                p.eta_b0
+                    * pre.t_2fef1
+                    * (if A_port > 0.0 { inv_A_port * uf[1] * pre.t_733f7 } else { 0.0 })
+                    * t_67b75
+                    * sign_t_b290a
             })
             * abs_m_port;
     let m_leak = if p.leakage_gaps > 0.0 {
-        inv_t_a5bce * p.rho * t_afc0b * Q_bore
+        Q_bore * inv_t_a5bce * p.rho * t_afc0b
     } else {
-        t_43068 * abs_m_port
+        t_5d596 * abs_m_port
     };
-    let t_6aaec = t_43068 * t_b08bf * sign_m_port
-        - (if 1.0 <= t_7e76d {
+    let t_ffc16 = t_5d596 * t_b7dc2 * sign_m_port
+        - (if 1.0 <= t_13f6d {
                 0.0
             } else {
                 p.eta_b0
                     * pre.t_2fef1
-                    * sign_t_65f4c
-                    * (if A_port > 0.0 { pre.t_a96a6 * inv_A_port * uf[0] } else { 0.0 })
-                    * t_cdb9b
+                    * t_67b75
+                    * (if A_port > 0.0 { inv_A_port * uf[0] * pre.t_a96a6 } else { 0.0 })
+                    * sign_t_b290a
             })
             * abs_m_port;
-    let t_6d298 = t_43068 * sign_m_port * t_f9403
-        - abs_m_port
-            * (if 1.0 <= t_7e76d {
-                0.0
-            } else {
-                p.eta_b0
-                    * pre.t_2fef1
-                    * sign_t_65f4c
-                    * (if A_port > 0.0 { pre.t_733f7 * inv_A_port * uf[1] } else { 0.0 })
-                    * t_cdb9b
-            });
-    let t_264d5 = if p.leakage_gaps > 0.0 { 0.0 } else { t_6aaec };
-    let t_f196c = if p.leakage_gaps > 0.0 { 0.0 } else { t_6d298 };
-    let t_fc54c = if p.leakage_gaps > 0.0 {
-        inv_t_a5bce * p.rho * t_afc0b * Q_bore * pre.inv_B
-            + t_ad863
+    let t_00c2b = if p.leakage_gaps > 0.0 {
+        t_4fff6
+            + Q_bore * inv_t_a5bce * p.rho * t_afc0b * pre.inv_B
             + 0.5235987755982988
                 * p.rp
                 * t_2b16f
@@ -898,106 +904,108 @@ pub fn family_i_jacobian(
                 * pre.t_b9144
                 * h_bore_cube
     } else {
-        t_4092e
+        t_08287
     };
-    let t_5d41f = m_D + m_S - m_leak;
-    let t_02400 = -(t_5d41f * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b);
-    let t_10a44 = t_2b16f * m_leak * p.dp_vap * pre.inv_rho * t_c1258 * inv_t_afc0b
-        + t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b * t_fc54c
-        + t_1abd9 * t_5eecd * m_leak * pre.inv_rho * inv_t_afc0b
-        - t_1abd9 * m_leak * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let t_27b46 = t_6bdb2 + t_d40ff - t_f196c;
-    let Q = t_5d41f * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let t_8668c = t_5d41f * t_5eecd * pre.inv_rho * inv_t_afc0b;
-    let t_962b9 = t_43971 + t_be17d - t_264d5;
-    let t_d624f = t_21f9c
-        + t_2b687
-        + t_98c63
-        + t_9f0f7
-        + t_c2280
-        + t_f45a7
-        - t_fc54c;
-    let t_3c32b = pre.inv_rho * t_c1258 * inv_t_afc0b * t_d624f;
-    let t_56d38 = t_02400
-        + t_5eecd * pre.inv_tau_mass * pre.inv_rho * inv_t_afc0b * t_d447c
-        + t_3c32b
-        + t_8668c
-        + (V * inv_t_c1258_sq * t_5eecd * p.rho * t_afc0b
-                - V * p.rho * t_afc0b * pre.inv_B * inv_t_c1258)
-            * pre.inv_tau_mass
+    let t_8c602 = if p.leakage_gaps > 0.0 { 0.0 } else { t_7d6d9 };
+    let t_e1239 = if p.leakage_gaps > 0.0 { 0.0 } else { t_ffc16 };
+    let t_8bbe4 = m_D + m_S - m_leak;
+    let t_07dce = t_5eecd * t_8bbe4 * pre.inv_rho * inv_t_afc0b;
+    let t_6f1a0 = -(t_8bbe4 * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b);
+    let t_950d0 = t_00c2b * t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b
+        + t_1abd9 * t_5eecd * pre.inv_rho * m_leak * inv_t_afc0b
+        + t_2b16f * p.dp_vap * pre.inv_rho * t_c1258 * m_leak * inv_t_afc0b
+        - t_1abd9 * pre.inv_B * pre.inv_rho * t_c1258 * m_leak * inv_t_afc0b;
+    let Q = t_8bbe4 * pre.inv_rho * t_c1258 * inv_t_afc0b;
+    let t_dfcd3 = t_37d8a + t_39157 - t_8c602;
+    let t_e89d3 = t_7c316 + t_c6021 - t_e1239;
+    let t_efc87 = t_01d3f
+        + t_0db24
+        + t_52f67
+        + t_b3861
+        + t_e3fa3
+        + t_f7111
+        - t_00c2b;
+    let t_0b1fc = pre.inv_rho * t_c1258 * inv_t_afc0b * t_efc87;
+    let t_d6965 = t_07dce
+        + t_0b1fc
+        + t_5eecd * pre.inv_tau_mass * t_6e3fd * pre.inv_rho * inv_t_afc0b
+        + t_6f1a0
+        + pre.inv_tau_mass
             * pre.inv_rho
             * t_c1258
             * inv_t_afc0b
-        - pre.inv_tau_mass * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b * t_d447c;
+            * (inv_t_c1258_sq * t_5eecd * V * p.rho * t_afc0b
+                - V * p.rho * t_afc0b * pre.inv_B * inv_t_c1258)
+        - pre.inv_tau_mass * t_6e3fd * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b;
     (
         [
             [
-                inv_V * inv_compressibility * t_56d38
-                    - inv_V
-                        * (t_21a7b
-                            + pre.inv_tau_mass * pre.inv_rho * t_c1258 * inv_t_afc0b * t_d447c
+                inv_compressibility * t_d6965 * inv_V
+                    - (t_21b23
+                            + pre.inv_tau_mass * t_6e3fd * pre.inv_rho * t_c1258 * inv_t_afc0b
                             + Q
                             + pre.t_e8e37)
+                        * inv_V
                         * t_fb71f
                         / compressibility.powi(2),
-                inv_V * inv_compressibility * pre.inv_tau_mass * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                inv_compressibility * pre.inv_tau_mass * pre.inv_rho * t_c1258 * inv_t_afc0b * inv_V,
             ],
-            [t_d624f, 0.0],
+            [t_efc87, 0.0],
         ],
         [
             [
-                inv_V * inv_compressibility * t_27b46 * pre.inv_rho * t_c1258 * inv_t_afc0b,
-                inv_V * inv_compressibility * t_962b9 * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                inv_compressibility * pre.inv_rho * t_c1258 * inv_t_afc0b * t_dfcd3 * inv_V,
+                inv_compressibility * pre.inv_rho * t_c1258 * inv_t_afc0b * inv_V * t_e89d3,
             ],
-            [t_27b46, t_962b9],
+            [t_dfcd3, t_e89d3],
         ],
         [
-            [pre.t_45daf * p.Cd * t_bea0f * uf[1], 0.0],
-            [t_340b9 * pre.t_45daf * p.Cd * uf[0], 0.0],
+            [uf[1] * pre.t_45daf * p.Cd * t_bea0f, 0.0],
+            [t_340b9 * pre.t_45daf * uf[0] * p.Cd, 0.0],
             [
-                t_5eecd * m_leak * pre.inv_rho * inv_t_afc0b
-                    + pre.inv_rho * t_c1258 * inv_t_afc0b * t_fc54c
-                    - m_leak * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                t_5eecd * pre.inv_rho * m_leak * inv_t_afc0b
+                    + t_00c2b * pre.inv_rho * t_c1258 * inv_t_afc0b
+                    - pre.inv_B * pre.inv_rho * t_c1258 * m_leak * inv_t_afc0b,
                 0.0,
             ],
-            [-(t_2b16f * p.dp_vap * (pre.t_15f82 + p.Ac * t_8d2ea)), 0.0],
+            [-(t_2b16f * (pre.t_15f82 + p.Ac * t_c3293) * p.dp_vap), 0.0],
             [
-                (t_02400 + t_3c32b + t_8668c) * p_
-                    + (t_21a7b + Q + pre.t_e8e37) * t_2b16f * p.dp_vap,
+                (t_07dce + t_0b1fc + t_6f1a0) * p_
+                    + (t_21b23 + Q + pre.t_e8e37) * t_2b16f * p.dp_vap,
                 0.0,
             ],
-            [t_d67ef, 0.0],
-            [t_10a44, 0.0],
-            [t_98c63 + t_9f0f7 + t_c2280, 0.0],
-            [t_21f9c + t_2b687 + t_f45a7, 0.0],
-            [t_fc54c, 0.0],
+            [t_7e6a0, 0.0],
+            [t_950d0, 0.0],
+            [t_01d3f + t_e3fa3 + t_f7111, 0.0],
+            [t_0db24 + t_52f67 + t_b3861, 0.0],
+            [t_00c2b, 0.0],
         ],
         [
-            [pre.t_45daf * t_4b71e * p.Cd * uf[1], 0.0],
-            [0.0, pre.t_45daf * t_90f61 * p.Cd * uf[0]],
+            [uf[1] * pre.t_45daf * t_4b71e * p.Cd, 0.0],
+            [0.0, pre.t_45daf * uf[0] * t_90f61 * p.Cd],
             [
-                pre.inv_rho * t_c1258 * inv_t_afc0b * t_f196c,
-                t_264d5 * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                t_8c602 * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                pre.inv_rho * t_c1258 * inv_t_afc0b * t_e1239,
             ],
             [0.0, 0.0],
             [
-                t_27b46 * p_ * pre.inv_rho * t_c1258 * inv_t_afc0b,
-                p_ * t_962b9 * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                p_ * pre.inv_rho * t_c1258 * inv_t_afc0b * t_dfcd3,
+                p_ * pre.inv_rho * t_c1258 * inv_t_afc0b * t_e89d3,
             ],
             [
-                pre.t_45daf * t_679bd * pre.t_733f7 * p.Cd * uf[1]
-                    + t_1f790 * pre.t_45daf * t_4b71e * p.Cd * uf[1],
-                t_3c2f9 * pre.t_45daf * p.Cd * pre.t_a96a6 * uf[0]
-                    + pre.t_45daf * t_90f61 * p.Cd * t_c94f0 * uf[0],
+                t_1f790 * uf[1] * pre.t_45daf * t_4b71e * p.Cd
+                    + uf[1] * pre.t_45daf * t_679bd * pre.t_733f7 * p.Cd,
+                pre.t_45daf * uf[0] * t_90f61 * p.Cd * t_c94f0
+                    + t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * pre.t_a96a6,
             ],
             [
-                t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b * t_f196c,
-                t_1abd9 * t_264d5 * pre.inv_rho * t_c1258 * inv_t_afc0b
-                    - m_leak * pre.t_a96a6 * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                t_1abd9 * t_8c602 * pre.inv_rho * t_c1258 * inv_t_afc0b,
+                t_1abd9 * pre.inv_rho * t_c1258 * inv_t_afc0b * t_e1239
+                    - pre.t_a96a6 * pre.inv_rho * t_c1258 * m_leak * inv_t_afc0b,
             ],
-            [t_f9403, 0.0],
-            [0.0, t_b08bf],
-            [t_f196c, t_264d5],
+            [t_87af0, 0.0],
+            [0.0, t_b7dc2],
+            [t_8c602, t_e1239],
         ],
     )
 }
@@ -1005,7 +1013,7 @@ pub fn family_i_jacobian(
 ///
 /// A member's states at t = 0.
 ///
-/// From `family i / hydraulics initial values over i`. Operations: 213.
+/// From `family i / hydraulics initial values over i`. Operations: 244.
 #[must_use]
 pub fn family_i_init(
     p: &crate::Params,
@@ -1027,50 +1035,45 @@ pub fn family_i_init(
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let minus_Ry = -p.Ry;
     let R_sq = p.R.powi(2);
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let half_theta = 0.5 * theta;
     let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(L_KI * sin_theta);
     let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
-    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_750c9 = half_theta.sin().powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let port_1 = sin_phi_i * p.r;
     let t_e34f1 = if sin_phi_i >= 0.0 { p.PL0 } else { p.PH0 };
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let w_E_3 = p.Ry * cos_theta
-        + e_barrel_3
-        + p.Ry
-        + p.Lis
-        - cos_phi_i * sin_theta * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
     let t_bee27 = (t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_24c23 = delta + p.cv_phase_error;
     let t_3bd43 = (p.air_content - p.air_solubility * t_e34f1 / p.p_atm) / p.dX_air;
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
@@ -1084,18 +1087,29 @@ pub fn family_i_init(
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
-        t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
+        phi
     };
-    let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
-    let V = p.Vfixed + p.Ac * LC1 + own.V_dead + z * p.Ac;
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_theta * cos_phi_bi * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
     let t_13fd0 = if p.air_content > 0.0 {
         p.dX_air
             * (if t_3bd43 > 40.0 {
@@ -1110,7 +1124,19 @@ pub fn family_i_init(
     } else {
         0.0
     };
-    let t_02b4b = V
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
+    } else {
+        t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
+    };
+    let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1 + own.V_dead;
+    let t_7ceb8 = V
         * p.rho
         * ((t_e34f1 - p.p_atm) / p.B).exp()
         / (1.0
@@ -1119,24 +1145,40 @@ pub fn family_i_init(
             } else {
                 0.0
             }));
-    [t_e34f1, t_02b4b]
+    [t_e34f1, t_7ceb8]
 }
 /// Hydraulics `runtime-function arguments over i`, one of the family over `i`.
 ///
 /// The arguments of each runtime-function call a member makes, in slot order.
 ///
-/// From `family i / hydraulics runtime-function arguments over i`. Operations: 8.
+/// From `family i / hydraulics runtime-function arguments over i`. Operations: 38.
 #[must_use]
 pub fn family_i_extern_args(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 6] {
     let phi = q.phi[0];
+    let theta = q.theta[0];
     let own = p.member_i(i);
     let i = i as f64;
     let inv_N = 1.0 / p.N;
+    let L_KI = p.Ry + p.cv_offset;
+    let abs_cv_offset = p.cv_offset.abs();
     let t_5b95a = std::f64::consts::TAU * inv_N;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let phi_i = phi + t_bf276;
-    let phi_port = own.port_timing + phi + t_bf276;
-    [phi_port, phi_port, phi_i, t_5b95a, phi_i, t_5b95a]
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * theta.sin()).atan2(p.Ry + theta.cos() * L_KI)
+    } else {
+        0.5 * theta
+    };
+    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+    let t_24c23 = delta + p.cv_phase_error;
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let phi_port = own.port_timing + t_bf276 + phi_b;
+    [phi_port, phi_port, phi_bi, t_5b95a, phi_bi, t_5b95a]
 }
 /// Hydraulics `global rates`.
 ///
@@ -1244,25 +1286,25 @@ pub fn global_rates(
             } else {
                 0.0
             }));
-    let t_76d62 = (1.0
+    let t_5140a = (sums[7] + t_3157e * t_65d4f * p.rho * t_f7d33)
+        * (1.0
             + (if t_2b7b8 > 0.0 {
                 (p.p_atm / P_H).powf(inv_n_air) * t_2b7b8
             } else {
                 0.0
             }))
         * inv_rho
-        * (sums[7] + t_3157e * t_65d4f * p.rho * t_f7d33)
         / ((minus_p_atm + P_H) * inv_B).exp();
-    let t_ac064 = (sums[8] - sums[9] - t_3157e * t_65d4f * p.rho * t_f7d33)
-        * (1.0
+    let t_96fee = (1.0
             + (if t_76515 > 0.0 {
                 (p.p_atm / P_L).powf(inv_n_air) * t_76515
             } else {
                 0.0
             }))
+        * (sums[8] - sums[9] - t_3157e * t_65d4f * p.rho * t_f7d33)
         * inv_rho
         / (inv_B * (P_L + minus_p_atm)).exp();
-    [t_76d62, t_ac064]
+    [t_5140a, t_96fee]
 }
 /// Hydraulics `global jacobian`.
 ///
@@ -1454,44 +1496,44 @@ pub fn global_jacobian(
         0.0
     };
     let inv_t_568fa_sq = 1.0 / t_568fa.powi(2);
-    let t_785e4 = sums[8] - sums[9] - inv_t_568fa * t_65d4f * p.rho * t_f7d33;
-    let t_dc962 = sums[7] + inv_t_568fa * t_65d4f * p.rho * t_f7d33;
-    let t_32d0a = t_224b6
-        * inv_rho
-        * (if t_2b7b8 > 0.0 {
-            t_169a8 * (if p.air_content > 0.0 { t_bbc02 * p.dX_air } else { 0.0 })
-                - t_169a8 * t_2b7b8 * inv_P_H * inv_n_air * t_733f7
-        } else {
-            0.0
-        })
-        * t_dc962;
-    let t_42035 = (t_65d4f * t_75e3c * inv_t_568fa_sq * p.rho * t_f7d33
-            - inv_t_568fa * t_65d4f * t_8fa75 * p.rho
-            - inv_t_568fa * t_65d4f * t_733f7 * p.rho * inv_B * t_f7d33)
-        * t_6d12c
-        * t_b4036
-        * inv_rho;
-    let t_ad686 = t_6d12c
+    let t_3e519 = sums[7] + inv_t_568fa * t_65d4f * p.rho * t_f7d33;
+    let t_be767 = sums[8] - sums[9] - inv_t_568fa * t_65d4f * p.rho * t_f7d33;
+    let t_1295b = t_6d12c
         * (if t_76515 > 0.0 {
             t_1334f * (if p.air_content > 0.0 { p.dX_air * t_d02c6 } else { 0.0 })
                 - t_1334f * inv_n_air * t_76515 * inv_P_L * t_a96a6
         } else {
             0.0
         })
-        * t_785e4
+        * t_be767
         * inv_rho;
-    let t_11704 = t_32d0a
+    let t_37378 = t_224b6
+        * t_3e519
+        * inv_rho
+        * (if t_2b7b8 > 0.0 {
+            t_169a8 * (if p.air_content > 0.0 { t_bbc02 * p.dX_air } else { 0.0 })
+                - t_169a8 * t_2b7b8 * inv_P_H * inv_n_air * t_733f7
+        } else {
+            0.0
+        });
+    let t_42035 = (t_65d4f * t_75e3c * inv_t_568fa_sq * p.rho * t_f7d33
+            - inv_t_568fa * t_65d4f * t_8fa75 * p.rho
+            - inv_t_568fa * t_65d4f * t_733f7 * p.rho * inv_B * t_f7d33)
+        * t_6d12c
+        * t_b4036
+        * inv_rho;
+    let t_c2f2b = t_37378
         + t_224b6
             * (inv_t_568fa * t_65d4f * t_8fa75 * p.rho
                 + inv_t_568fa * t_65d4f * t_733f7 * p.rho * inv_B * t_f7d33
                 - t_65d4f * t_75e3c * inv_t_568fa_sq * p.rho * t_f7d33)
             * t_846bc
             * inv_rho
-        - t_224b6 * t_733f7 * t_846bc * inv_B * inv_rho * t_dc962;
+        - t_224b6 * t_3e519 * t_733f7 * t_846bc * inv_B * inv_rho;
     (
         [
             [
-                t_11704,
+                t_c2f2b,
                 p.A_load
                     * t_224b6
                     * inv_t_568fa
@@ -1503,7 +1545,7 @@ pub fn global_jacobian(
             ],
             [
                 t_42035,
-                t_ad686
+                t_1295b
                     - p.A_load
                         * inv_t_568fa
                         * t_45daf
@@ -1512,7 +1554,7 @@ pub fn global_jacobian(
                         * t_85299
                         * p.Cd
                         * t_b4036
-                    - t_6d12c * t_785e4 * t_a96a6 * t_b4036 * inv_B * inv_rho,
+                    - t_6d12c * t_a96a6 * t_b4036 * inv_B * t_be767 * inv_rho,
             ],
         ],
         [

@@ -71,7 +71,7 @@ pub fn body_main_shaft(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotio
 }
 /// Body `cross_1`.
 ///
-/// From `body cross_1`. Operations: 577.
+/// From `body cross_1`. Operations: 634.
 #[must_use]
 pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -82,174 +82,200 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta_dd = q.theta[2];
     let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
+    let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let cos_phi = phi.cos();
-    let half_theta = 0.5 * theta;
-    let sin_half_theta = half_theta.sin();
     let sin_phi_sq = sin_phi.powi(2);
-    let cos_half_theta = half_theta.cos();
-    let cos_half_theta_sq = cos_half_theta.powi(2);
-    let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
-    let t_043f8 = phi_dd * cos_half_theta * cos_phi
-        - theta_d * phi_d * sin_half_theta * cos_phi
-        - 0.5 * sin_half_theta * sin_phi * theta_dd
-        - phi_d_sq * cos_half_theta * sin_phi
-        - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let sin_theta_sq = sin_theta.powi(2);
+    let L_KI_sq = L_KI.powi(2);
+    let t_05160 = p.Ry + cos_theta * L_KI;
+    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        0.5 * theta
+    };
+    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let cos_beta1_sq = cos_beta1.powi(2);
+    let t_1a54e = inv_t_a5265
+            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                + t_05160 * cos_theta * L_KI * theta_dd
+                + sin_theta_sq * L_KI_sq * theta_dd
+                - t_05160 * theta_d_sq * L_KI * sin_theta)
+        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            * t_316c8
+            / t_a5265.powi(2);
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
     let sin_delta = delta.sin();
-    let t_30d25 = 2.0 * phi_d * cos_half_theta_sq * sin_phi * cos_phi
-        - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
-        - 2.0 * phi_d * sin_phi * cos_phi;
     let cos_delta = delta.cos();
-    let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi.powi(2);
-    let inv_t_d7e41 = 1.0 / t_d7e41;
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let t_93f5c_sq = t_93f5c.powi(2);
+    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+        - 2.0 * phi_d * sin_phi * cos_phi
+        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let cos_delta_sq = cos_delta.powi(2);
-    let t_a7c07 = t_043f8 * cos_phi
-        + 2.0 * phi_d_sq * cos_half_theta * sin_phi * cos_phi
-        + phi_dd * sin_phi_sq * cos_half_theta
-        - t_01733 * phi_d * sin_phi
-        - 0.5 * theta_d * phi_d * sin_half_theta * sin_phi_sq;
-    let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
-    let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
-    let t_5b3c8 = sin_delta * sin_phi + cos_delta * cos_half_theta * cos_phi;
-    let t_b623a_sq = t_b623a.powi(2);
-    let t_f6561 = cos_delta * phi_d * cos_half_theta * cos_phi + sin_delta * phi_d * sin_phi;
-    let t_35a26 = sin_delta * phi_dd * sin_phi
-        + cos_delta * phi_dd * cos_half_theta * cos_phi
-        + cos_delta * phi_d * inv_t_d7e41 * sin_phi * t_b623a
-        + sin_delta * phi_d_sq * cos_phi
-        - phi_d_sq * cos_delta * cos_half_theta * sin_phi
-        - 0.5 * theta_d * cos_delta * phi_d * sin_half_theta * cos_phi
-        - sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
-    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
-    let t_5a06a = cos_delta * phi_d * sin_half_theta * sin_phi
-        + sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
-        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi;
-    let t_91c56 = sin_delta * phi_d * cos_phi
-        + cos_delta * inv_t_d7e41 * sin_phi * t_b623a
-        - sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a
-        - 0.5 * theta_d * cos_delta * sin_half_theta * cos_phi
-        - cos_delta * phi_d * cos_half_theta * sin_phi;
-    let t_dd24b = cos_delta * phi_d * sin_half_theta * cos_phi
-        + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi
-        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a;
-    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
-    let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
-        + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta
-        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
-        - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
-    let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.5 * cos_delta * sin_half_theta * theta_dd
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
-        - 0.25 * theta_d_sq * cos_delta * cos_half_theta
-        - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
-    let t_68151 = 0.5 * cos_delta * cos_half_theta * sin_phi * theta_dd
-        + sin_delta * t_30d25 * sin_half_theta * sin_phi * t_b623a * inv_t_d7e41_sq
-        + theta_d * cos_delta * phi_d * cos_half_theta * cos_phi
-        + cos_delta * phi_dd * sin_half_theta * cos_phi
-        - cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
-        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_a7c07
-        - 2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta * sin_phi
-        - phi_d_sq * cos_delta * sin_half_theta * sin_phi;
-    let t_96a8b = theta_d * cos_delta * phi_d * cos_half_theta * sin_phi
-        + 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_phi
-        + cos_delta * sin_half_theta * t_b623a_sq * cos_phi * inv_t_d7e41_sq
-        + theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a
-        + sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07 * cos_phi
-        + phi_d_sq * cos_delta * sin_half_theta * cos_phi
-        + cos_delta * phi_dd * sin_half_theta * sin_phi
-        - 2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a
-        - 0.5 * cos_delta * cos_half_theta * cos_phi * theta_dd
-        - sin_delta * t_30d25 * sin_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq;
-    let t_4bfd1 = t_4fb23 * t_5b3c8
-        - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_b623a
-        - cos_delta * sin_half_theta * cos_phi * t_f4f01;
-    let t_df0cf = cos_phi * t_dd24b + t_5a06a * sin_phi;
-    let t_495ac = sin_phi * t_96a8b
-        + phi_d * t_5a06a * cos_phi
-        + t_68151 * cos_phi
-        - phi_d * sin_phi * t_dd24b;
-    let t_9dab2 = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f4f01
-        + 2.0 * sin_delta * cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        + cos_delta * phi_d * sin_half_theta * sin_phi * t_f4f01
-        + t_30d25 * sin_half_theta * sin_phi * cos_delta_sq * t_b623a * inv_t_d7e41_sq
-        + t_1fef3 * t_5b3c8
-        + t_4fb23 * t_91c56
-        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi * t_f4f01
-        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * sin_phi * cos_delta_sq * t_b623a
-        - cos_delta * t_67b52 * sin_half_theta * cos_phi
-        - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_a7c07
-        - phi_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * cos_phi * t_b623a;
-    let t_21b28 = cos_delta * t_495ac * sin_half_theta
-        + t_35a26 * t_5b3c8
-        + t_91c56 * t_f6561
-        + 0.5 * theta_d * cos_delta * cos_half_theta * t_df0cf
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a * t_df0cf;
-    let t_67662 = t_4bfd1 * phi_d * cos_phi
-        + cos_delta * phi_d * sin_half_theta * sin_phi * t_f6561
-        + cos_delta * t_495ac * cos_half_theta
-        + sin_phi * t_9dab2
-        + sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f6561
-        - 0.5 * theta_d * cos_delta * sin_half_theta * t_df0cf
-        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi * t_f6561
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a * t_df0cf
-        - t_35a26 * cos_delta * sin_half_theta * cos_phi;
-    let t_71c8e = t_9dab2 * cos_phi
-        + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi * t_f6561
-        + cos_delta * phi_d * sin_half_theta * cos_phi * t_f6561
-        + t_35a26 * cos_delta * sin_half_theta * sin_phi
-        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a * t_f6561
-        - sin_delta * t_495ac
-        - t_4bfd1 * phi_d * sin_phi
-        - cos_delta * inv_t_d7e41 * t_b623a * t_df0cf;
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
+    let t_726e8 = phi_d * cos_beta1 * cos_delta * cos_phi + phi_d * sin_delta * sin_phi;
+    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+        - cos_beta1 * sin_phi * t_93f5c_sq
+        - sin_beta1 * t_58484 * sin_phi
+        - phi_d_sq * cos_beta1 * sin_phi;
+    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466_sq = t_63466.powi(2);
+    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        + cos_phi * t_e54b6
+        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+        - phi_d * sin_phi * t_dd4df
+        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_07d6f = t_63466 * sin_phi * cos_delta * inv_t_b8a82
+        + phi_d * sin_delta * cos_phi
+        - t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
+        - phi_d * cos_beta1 * sin_phi * cos_delta
+        - sin_beta1 * cos_delta * t_93f5c * cos_phi;
+    let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
+        - sin_beta1 * cos_delta * t_93f5c;
+    let t_49f42 = phi_dd * cos_beta1 * cos_delta * cos_phi
+        + phi_d_sq * sin_delta * cos_phi
+        + phi_dd * sin_delta * sin_phi
+        + phi_d * t_63466 * sin_phi * cos_delta * inv_t_b8a82
+        - phi_d * t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
+        - phi_d_sq * cos_beta1 * sin_phi * cos_delta
+        - sin_beta1 * phi_d * cos_delta * t_93f5c * cos_phi;
+    let t_5ab77 = cos_beta1 * sin_phi * cos_delta * t_93f5c
+        + sin_beta1 * phi_d * cos_delta * cos_phi
+        - sin_beta1 * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
+    let t_5e13f = sin_beta1 * phi_d * sin_phi * cos_delta
+        + sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
+        - cos_beta1 * cos_delta * t_93f5c * cos_phi;
+    let t_b1141 = cos_beta1 * cos_delta * t_93f5c
+        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
+    let t_07925 = 2.0 * phi_d * cos_beta1 * cos_delta * t_93f5c * cos_phi
+        + t_58484 * cos_beta1 * sin_phi * cos_delta
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * sin_phi
+        + sin_beta1 * phi_dd * cos_delta * cos_phi
+        - sin_beta1 * sin_delta * sin_phi * t_91ed8 * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_phi * cos_delta
+        - sin_beta1 * sin_phi * cos_delta * t_93f5c_sq
+        - phi_d_sq * sin_beta1 * sin_phi * cos_delta
+        - 2.0 * t_63466 * cos_beta1 * sin_delta * sin_phi * t_93f5c * inv_t_b8a82
+        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * cos_phi * inv_t_b8a82;
+    let t_2d5ea = 2.0 * phi_d * cos_beta1 * sin_phi * cos_delta * t_93f5c
+        + sin_beta1 * phi_dd * sin_phi * cos_delta
+        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta * cos_phi
+        + sin_beta1 * sin_delta * t_91ed8 * cos_phi * inv_t_b8a82
+        + 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * cos_phi * inv_t_b8a82
+        + sin_beta1 * cos_delta * cos_phi * t_93f5c_sq
+        + phi_d_sq * sin_beta1 * cos_delta * cos_phi
+        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * cos_phi
+        - t_58484 * cos_beta1 * cos_delta * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
+    let t_3547f = sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta
+        + t_58484 * cos_beta1 * cos_delta
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta
+        - sin_beta1 * sin_delta * t_91ed8 * inv_t_b8a82
+        - sin_beta1 * cos_delta * t_93f5c_sq
+        - 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82;
+    let t_f8096 = t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta
+        + 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82
+        - cos_beta1 * cos_delta * t_93f5c_sq
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta
+        - sin_beta1 * t_58484 * cos_delta
+        - cos_beta1 * sin_delta * t_91ed8 * inv_t_b8a82;
+    let t_ceee7 = t_5e13f * sin_phi + t_5ab77 * cos_phi;
+    let t_e38a7 = t_69026 * t_b1141
+        - t_2d953 * sin_beta1 * cos_delta * cos_phi
+        - sin_beta1 * t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82;
+    let t_7047e = t_07925 * cos_phi
+        + phi_d * t_5e13f * cos_phi
+        + t_2d5ea * sin_phi
+        - phi_d * t_5ab77 * sin_phi;
+    let t_d7ef2 = t_07d6f * t_b1141
+        + t_3547f * t_69026
+        + t_2d953 * sin_beta1 * phi_d * sin_phi * cos_delta
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta_sq * sin_phi
+        + t_2d953 * sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
+        + 2.0 * t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta * sin_phi * cos_delta
+        - t_63466 * cos_beta1 * cos_delta_sq * sin_phi * t_93f5c * inv_t_b8a82
+        - sin_beta1 * cos_delta_sq * sin_phi * t_91ed8 * inv_t_b8a82
+        - sin_beta1 * cos_delta * cos_phi * t_f8096
+        - sin_beta1 * phi_d * t_63466 * cos_delta_sq * cos_phi * inv_t_b8a82
+        - t_2d953 * cos_beta1 * cos_delta * t_93f5c * cos_phi;
+    let t_542f1 = sin_phi * t_d7ef2
+        + sin_beta1 * t_63466 * t_726e8 * sin_delta * cos_phi * inv_t_b8a82
+        + phi_d * cos_phi * t_e38a7
+        + cos_beta1 * t_7047e * cos_delta
+        + sin_beta1 * phi_d * t_726e8 * sin_phi * cos_delta
+        - t_63466 * cos_beta1 * sin_delta * inv_t_b8a82 * t_ceee7
+        - cos_beta1 * t_726e8 * cos_delta * t_93f5c * cos_phi
+        - sin_beta1 * cos_delta * t_93f5c * t_ceee7
+        - sin_beta1 * t_49f42 * cos_delta * cos_phi;
+    let t_a3e77 = sin_beta1 * t_7047e * cos_delta
+        + t_49f42 * t_69026
+        + cos_beta1 * cos_delta * t_93f5c * t_ceee7
+        + t_07d6f * t_726e8
+        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82 * t_ceee7;
+    let t_b4bf1 = sin_beta1 * phi_d * t_726e8 * cos_delta * cos_phi
+        + sin_beta1 * t_49f42 * sin_phi * cos_delta
+        + cos_phi * t_d7ef2
+        + cos_beta1 * t_726e8 * sin_phi * cos_delta * t_93f5c
+        - sin_beta1 * t_63466 * t_726e8 * sin_delta * sin_phi * inv_t_b8a82
+        - phi_d * sin_phi * t_e38a7
+        - t_63466 * cos_delta * inv_t_b8a82 * t_ceee7
+        - t_7047e * sin_delta;
     crate::BodyMotion {
         rotation: [
             [cos_phi, sin_phi, 0.0],
-            [-sin_delta, cos_delta * cos_half_theta, cos_delta * sin_half_theta],
+            [-sin_delta, cos_beta1 * cos_delta, sin_beta1 * cos_delta],
             [
-                cos_delta * sin_half_theta * sin_phi,
-                -(cos_delta * sin_half_theta * cos_phi),
-                t_5b3c8,
+                sin_beta1 * sin_phi * cos_delta,
+                -(sin_beta1 * cos_delta * cos_phi),
+                t_69026,
             ],
         ],
         omega: [
-            t_4bfd1 * cos_phi
-                + cos_delta * sin_half_theta * sin_phi * t_f6561
-                - sin_delta * t_df0cf,
-            t_4bfd1 * sin_phi
-                + cos_delta * cos_half_theta * t_df0cf
-                - cos_delta * sin_half_theta * cos_phi * t_f6561,
-            cos_delta * sin_half_theta * t_df0cf + t_5b3c8 * t_f6561,
+            sin_beta1 * t_726e8 * sin_phi * cos_delta
+                + cos_phi * t_e38a7
+                - sin_delta * t_ceee7,
+            cos_beta1 * cos_delta * t_ceee7
+                + sin_phi * t_e38a7
+                - sin_beta1 * t_726e8 * cos_delta * cos_phi,
+            sin_beta1 * cos_delta * t_ceee7 + t_69026 * t_726e8,
         ],
-        omega_body: [t_4bfd1, t_df0cf, t_f6561],
-        alpha: [t_71c8e, t_67662, t_21b28],
+        omega_body: [t_e38a7, t_ceee7, t_726e8],
+        alpha: [t_b4bf1, t_542f1, t_a3e77],
         alpha_body: [
-            t_67662 * sin_phi + t_71c8e * cos_phi,
-            cos_delta * t_67662 * cos_half_theta
-                + t_21b28 * cos_delta * sin_half_theta
-                - sin_delta * t_71c8e,
-            cos_delta * sin_half_theta * t_71c8e * sin_phi
-                + t_21b28 * t_5b3c8
-                - cos_delta * t_67662 * sin_half_theta * cos_phi,
+            cos_phi * t_b4bf1 + t_542f1 * sin_phi,
+            t_542f1 * cos_beta1 * cos_delta
+                + sin_beta1 * cos_delta * t_a3e77
+                - sin_delta * t_b4bf1,
+            sin_beta1 * sin_phi * cos_delta * t_b4bf1
+                + t_69026 * t_a3e77
+                - sin_beta1 * t_542f1 * cos_delta * cos_phi,
         ],
         r_cg: [0.0, 0.0, p.Lis],
         v_cg: [0.0, 0.0, 0.0],
         a_cg: [0.0, 0.0, 0.0],
-        r_cg_body: [0.0, cos_delta * sin_half_theta * p.Lis, t_5b3c8 * p.Lis],
+        r_cg_body: [0.0, sin_beta1 * p.Lis * cos_delta, t_69026 * p.Lis],
         v_cg_body: [0.0, 0.0, 0.0],
         a_cg_body: [0.0, 0.0, 0.0],
     }
 }
 /// Body `cross_2`.
 ///
-/// From `body cross_2`. Operations: 975.
+/// From `body cross_2`. Operations: 1232.
 #[must_use]
 pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -262,258 +288,335 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi_d_sq = phi_d.powi(2);
     let cos_theta = theta.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let cos_phi = phi.cos();
-    let half_theta = 0.5 * theta;
-    let sin_half_theta = half_theta.sin();
+    let t_60f7c = cos_theta * L_KI;
     let sin_phi_sq = sin_phi.powi(2);
-    let cos_half_theta = half_theta.cos();
-    let rI_2 = -(p.Ry * sin_theta);
-    let t_3ccdd = phi_dd * cos_theta * cos_phi
-        - 2.0 * theta_d * phi_d * sin_theta * cos_phi
-        - sin_phi * sin_theta * theta_dd
-        - phi_d_sq * cos_theta * sin_phi
-        - theta_d_sq * cos_theta * sin_phi;
-    let t_540d0 = phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi;
-    let cos_half_theta_sq = cos_half_theta.powi(2);
-    let t_8e30f = 2.0 * theta_d * phi_d * cos_theta * cos_phi
-        + phi_dd * sin_theta * cos_phi
-        + cos_theta * sin_phi * theta_dd
-        - phi_d_sq * sin_phi * sin_theta
-        - theta_d_sq * sin_phi * sin_theta;
-    let t_ce72b = -(theta_d_sq * p.Ry * cos_theta) - p.Ry * sin_theta * theta_dd;
-    let t_db24c = theta_d_sq * p.Ry * sin_theta - p.Ry * cos_theta * theta_dd;
-    let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
-    let rI_3 = p.Ry * cos_theta + p.Ry + p.Lis;
-    let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
-    let t_043f8 = phi_dd * cos_half_theta * cos_phi
-        - theta_d * phi_d * sin_half_theta * cos_phi
-        - 0.5 * sin_half_theta * sin_phi * theta_dd
-        - phi_d_sq * cos_half_theta * sin_phi
-        - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
-    let sin_delta = delta.sin();
-    let t_30d25 = 2.0 * phi_d * cos_half_theta_sq * sin_phi * cos_phi
-        - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
-        - 2.0 * phi_d * sin_phi * cos_phi;
-    let cos_delta = delta.cos();
-    let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi.powi(2);
-    let inv_t_d7e41 = 1.0 / t_d7e41;
-    let t_a7c07 = t_043f8 * cos_phi
-        + 2.0 * phi_d_sq * cos_half_theta * sin_phi * cos_phi
-        + phi_dd * sin_phi_sq * cos_half_theta
-        - t_01733 * phi_d * sin_phi
-        - 0.5 * theta_d * phi_d * sin_half_theta * sin_phi_sq;
-    let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
-    let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
-    let t_028c7 = -(cos_delta * sin_half_theta * cos_phi) - sin_delta * sin_phi * sin_theta;
-    let t_0bd43 = sin_delta * phi_d * sin_phi
-        + cos_delta * t_540d0 * sin_half_theta
-        + cos_delta * cos_half_theta * t_df862;
-    let t_84a84 = cos_delta * cos_half_theta * cos_phi + sin_delta * cos_theta * sin_phi;
-    let t_b623a_sq = t_b623a.powi(2);
-    let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi
-        - cos_delta * cos_half_theta * sin_phi * sin_theta;
-    let t_4c83f = sin_delta * phi_d * cos_theta * cos_phi
-        + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
-        - sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a
-        - 0.5 * theta_d * cos_delta * sin_half_theta * cos_phi
-        - cos_delta * phi_d * cos_half_theta * sin_phi
-        - theta_d * sin_delta * sin_phi * sin_theta;
-    let t_4e000 = cos_delta * phi_d * sin_half_theta * sin_phi
-        + sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
-        - cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
-        - sin_delta * phi_d * sin_theta * cos_phi
-        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi
-        - theta_d * sin_delta * cos_theta * sin_phi;
-    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
-    let t_85b8e = cos_delta * sin_half_theta * t_8e30f
-        + sin_delta * phi_dd * sin_phi
-        + cos_delta * phi_d * inv_t_d7e41 * sin_phi * t_b623a
-        + cos_delta * t_3ccdd * cos_half_theta
-        + sin_delta * phi_d_sq * cos_phi
-        + 0.5 * theta_d * cos_delta * t_540d0 * cos_half_theta
-        - sin_delta * t_540d0 * sin_half_theta * inv_t_d7e41 * t_b623a
-        - 0.5 * theta_d * cos_delta * sin_half_theta * t_df862
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a * t_df862;
-    let t_d4f50 = cos_delta * phi_d * sin_half_theta * cos_theta * cos_phi
-        + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_b623a
-        - 0.5 * theta_d * cos_delta * sin_half_theta * sin_phi * sin_theta
-        - cos_delta * phi_d * cos_half_theta * sin_theta * cos_phi
-        - 0.5 * theta_d * cos_delta * cos_theta * cos_half_theta * sin_phi
-        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a;
-    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
-    let t_0018f = cos_delta * t_b623a_sq * cos_half_theta * sin_phi * sin_theta * inv_t_d7e41_sq
-        + theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
-        + theta_d * sin_delta * cos_theta * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
-        + sin_delta * t_30d25 * sin_half_theta * cos_theta * sin_phi * t_b623a * inv_t_d7e41_sq
-        + cos_delta * phi_dd * sin_half_theta * cos_theta * cos_phi
-        + phi_d_sq * cos_delta * cos_half_theta * sin_phi * sin_theta
-        + 0.25 * theta_d_sq * cos_delta * cos_half_theta * sin_phi * sin_theta
-        + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_a7c07
-        + 2.0 * sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * sin_theta * cos_phi * t_b623a
-        - sin_delta * t_30d25 * cos_half_theta * sin_phi * sin_theta * t_b623a * inv_t_d7e41_sq
-        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * sin_phi * t_a7c07
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_theta * sin_phi
-        - phi_d_sq * cos_delta * sin_half_theta * cos_theta * sin_phi
-        - cos_delta * phi_dd * cos_half_theta * sin_theta * cos_phi
-        - theta_d * cos_delta * phi_d * cos_theta * cos_half_theta * cos_phi
-        - 0.5 * cos_delta * sin_half_theta * sin_phi * sin_theta * theta_dd
-        - theta_d * cos_delta * phi_d * sin_half_theta * sin_theta * cos_phi
-        - cos_delta * sin_half_theta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        - 0.5 * cos_delta * cos_theta * cos_half_theta * sin_phi * theta_dd
-        - 2.0 * sin_delta * phi_d * sin_half_theta * cos_theta * inv_t_d7e41 * cos_phi * t_b623a;
-    let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
-        + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta
-        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
-        - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
-    let t_390c2 = 2.0 * cos_delta * phi_d * cos_theta * inv_t_d7e41 * cos_phi * t_b623a
-        + theta_d * cos_delta * phi_d * sin_half_theta * sin_phi
-        + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_a7c07
-        + sin_delta * phi_dd * cos_theta * cos_phi
-        + 2.0 * sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
-        + theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
-        + sin_delta * t_30d25 * cos_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq
-        - 2.0 * theta_d * cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
-        - sin_delta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        - 0.5 * cos_delta * sin_half_theta * cos_phi * theta_dd
-        - sin_delta * theta_d_sq * cos_theta * sin_phi
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07 * cos_phi
-        - cos_delta * t_b623a_sq * cos_half_theta * cos_phi * inv_t_d7e41_sq
-        - sin_delta * sin_phi * sin_theta * theta_dd
-        - 2.0 * theta_d * sin_delta * phi_d * sin_theta * cos_phi
-        - t_30d25 * cos_delta * cos_theta * sin_phi * t_b623a * inv_t_d7e41_sq
-        - cos_delta * phi_dd * cos_half_theta * sin_phi
-        - phi_d_sq * cos_delta * cos_half_theta * cos_phi
-        - sin_delta * phi_d_sq * cos_theta * sin_phi
-        - 0.25 * theta_d_sq * cos_delta * cos_half_theta * cos_phi;
-    let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.5 * cos_delta * sin_half_theta * theta_dd
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
-        - 0.25 * theta_d_sq * cos_delta * cos_half_theta
-        - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
-    let t_ce854 = theta_d * cos_delta * phi_d * cos_half_theta * sin_phi
-        + sin_delta * phi_d_sq * sin_phi * sin_theta
-        + 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_phi
-        + t_30d25 * cos_delta * sin_phi * sin_theta * t_b623a * inv_t_d7e41_sq
-        + cos_delta * sin_half_theta * t_b623a_sq * cos_phi * inv_t_d7e41_sq
-        + theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a
-        + sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07 * cos_phi
-        + sin_delta * theta_d_sq * sin_phi * sin_theta
-        + phi_d_sq * cos_delta * sin_half_theta * cos_phi
-        + cos_delta * phi_dd * sin_half_theta * sin_phi
-        + sin_delta * t_b623a_sq * sin_phi * sin_theta * inv_t_d7e41_sq
-        - 2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a
-        - 2.0 * cos_delta * phi_d * inv_t_d7e41 * sin_theta * cos_phi * t_b623a
-        - 0.5 * cos_delta * cos_half_theta * cos_phi * theta_dd
-        - sin_delta * phi_dd * sin_theta * cos_phi
-        - cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_a7c07
-        - sin_delta * t_30d25 * sin_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq
-        - 2.0 * theta_d * cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
-        - 2.0 * theta_d * sin_delta * phi_d * cos_theta * cos_phi
-        - sin_delta * cos_theta * sin_phi * theta_dd;
-    let t_7db4b = t_028c7 * t_f4f01
-        + t_4fb23 * t_84a84
-        - cos_delta * inv_t_d7e41 * t_b623a * t_f4047;
-    let t_aed4a = t_4e000 * cos_theta * sin_phi
-        + t_4c83f * sin_phi * sin_theta
-        + cos_phi * t_d4f50;
-    let t_0906f = t_390c2 * sin_phi * sin_theta
-        + theta_d * t_4c83f * cos_theta * sin_phi
-        + phi_d * t_4e000 * cos_theta * cos_phi
-        + cos_theta * sin_phi * t_ce854
-        + t_4c83f * phi_d * sin_theta * cos_phi
-        + t_0018f * cos_phi
-        - theta_d * t_4e000 * sin_phi * sin_theta
-        - phi_d * sin_phi * t_d4f50;
-    let t_3a238 = t_1fef3 * t_84a84
-        + t_30d25 * cos_delta * t_b623a * inv_t_d7e41_sq * t_f4047
-        + t_028c7 * t_67b52
-        + sin_delta * t_b623a_sq * inv_t_d7e41_sq * t_f4047
-        + t_4e000 * t_f4f01
-        + t_4c83f * t_4fb23
-        - cos_delta * inv_t_d7e41 * t_b623a * t_d4f50
-        - cos_delta * inv_t_d7e41 * t_a7c07 * t_f4047;
-    let t_5d918 = t_0bd43 * t_d4f50
-        + t_3a238 * cos_phi
-        + t_85b8e * t_f4047
-        - cos_delta * inv_t_d7e41 * t_aed4a * t_b623a
-        - phi_d * t_7db4b * sin_phi
-        - t_0906f * sin_delta;
-    let t_69c6d = phi_d * cos_theta * t_7db4b * cos_phi
-        + t_028c7 * t_85b8e
-        + t_3a238 * cos_theta * sin_phi
-        + t_0bd43 * t_4e000
-        + t_0906f * cos_delta * cos_half_theta
-        - 0.5 * theta_d * cos_delta * sin_half_theta * t_aed4a
-        - theta_d * t_7db4b * sin_phi * sin_theta
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_aed4a * t_b623a;
-    let t_dbbca = t_0bd43 * t_4c83f
-        + 0.5 * theta_d * cos_delta * cos_half_theta * t_aed4a
-        + t_84a84 * t_85b8e
-        + phi_d * t_7db4b * sin_theta * cos_phi
-        + t_0906f * cos_delta * sin_half_theta
-        + theta_d * cos_theta * t_7db4b * sin_phi
-        + t_3a238 * sin_phi * sin_theta
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_aed4a * t_b623a;
+    let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(L_KI * sin_theta);
+    let L_KI_sq = L_KI.powi(2);
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let rI_3 = p.Ry + t_60f7c + p.Lis;
+    let t_d0f95 = theta_d_sq * L_KI * sin_theta - cos_theta * L_KI * theta_dd;
+    let t_f7ffc = -(L_KI * sin_theta * theta_dd) - theta_d_sq * cos_theta * L_KI;
+    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        0.5 * theta
+    };
+    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let t_6bfe1 = theta - beta1;
+    let cos_beta1_sq = cos_beta1.powi(2);
+    let t_1a54e = inv_t_a5265
+            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                + t_05160 * cos_theta * L_KI * theta_dd
+                + sin_theta_sq * L_KI_sq * theta_dd
+                - t_05160 * theta_d_sq * L_KI * sin_theta)
+        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            * t_316c8
+            / t_a5265.powi(2);
+    let sin_t_6bfe1 = t_6bfe1.sin();
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
+    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let t_93f5c_sq = t_93f5c.powi(2);
+    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+    let cos_t_24c23 = t_24c23.cos();
+    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+        - 2.0 * phi_d * sin_phi * cos_phi
+        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+    let sin_t_24c23 = t_24c23.sin();
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_f8268 = theta_d - t_93f5c;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+        - cos_beta1 * sin_phi * t_93f5c_sq
+        - sin_beta1 * t_58484 * sin_phi
+        - phi_d_sq * cos_beta1 * sin_phi;
+    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466_sq = t_63466.powi(2);
+    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        + cos_phi * t_e54b6
+        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+        - phi_d * sin_phi * t_dd4df
+        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let t_01351 = cos_beta1 * cos_t_24c23 * t_93f5c
+        - sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let t_687c4 = -(t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82)
+        - sin_beta1 * cos_t_24c23 * t_93f5c;
+    let sin_phi_b = phi_b.sin();
+    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
+        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let cos_phi_b = phi_b.cos();
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+    let t_6dfe9 = t_58484 * cos_beta1 * cos_t_24c23
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        - sin_beta1 * cos_t_24c23 * t_93f5c_sq
+        - sin_beta1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23
+        - 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * inv_t_b8a82;
+    let t_87983 = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82
+        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23
+        - cos_beta1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82
+        - cos_beta1 * cos_t_24c23 * t_93f5c_sq
+        - sin_beta1 * t_58484 * cos_t_24c23;
+    let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
+    let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
+    let t_bd797 = -(sin_beta1 * cos_t_24c23 * cos_phi_b) - sin_phi_b * sin_t_24c23 * sin_theta;
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
+    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+        * t_dc0e1
+        / t_a6fc5.powi(2));
+    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        - t_1d716 * sin_t_24c23
+        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let t_ef642 = t_687c4 * t_bd797
+        + t_01351 * t_16a23
+        - t_56769 * t_63466 * cos_t_24c23 * inv_t_b8a82;
+    let t_34a92_sq = t_34a92.powi(2);
+    let t_005c6 = t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
+        + t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
+        - theta_d * sin_phi_b * sin_t_24c23 * sin_theta
+        - t_63466 * cos_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b
+        - sin_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b;
+    let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
+    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_76ad6 = sin_beta1 * t_63466 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        + t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        - theta_d * cos_theta * sin_phi_b * sin_t_24c23
+        - t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
+        - cos_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b
+        - t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b;
+    let t_97769 = cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
+        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
+        + t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
+        + t_34a92 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        - theta_d * sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - sin_beta1 * t_63466 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        - theta_d * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b;
+    let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
+    let t_0856f = t_87983 * t_bd797
+        + t_005c6 * t_01351
+        + t_63466_sq * t_56769 * inv_t_b8a82_sq * sin_t_24c23
+        + t_687c4 * t_76ad6
+        + t_56769 * t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898
+        + t_16a23 * t_6dfe9
+        - t_56769 * cos_t_24c23 * t_91ed8 * inv_t_b8a82
+        - t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82;
+    let t_0c0a4 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b
+        + cos_theta * sin_phi_b * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_b
+        - theta_d_sq * sin_phi_b * sin_theta
+        - t_34a92_sq * sin_phi_b * sin_theta;
+    let t_0ef8c = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
+        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
+        + t_1ee57 * cos_theta * sin_t_24c23 * cos_phi_b
+        + 2.0 * t_34a92 * t_63466 * cos_t_24c23 * cos_theta * cos_phi_b * inv_t_b8a82
+        + cos_t_24c23 * cos_theta * sin_phi_b * t_91ed8 * inv_t_b8a82
+        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23 * cos_phi_b
+        - sin_phi_b * sin_t_24c23 * sin_theta * theta_dd
+        - 2.0 * theta_d * t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b
+        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
+        - 2.0 * theta_d * t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * cos_theta * sin_phi_b
+        - t_63466_sq * inv_t_b8a82_sq * cos_theta * sin_phi_b * sin_t_24c23
+        - t_34a92_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
+        - sin_beta1 * t_58484 * cos_t_24c23 * cos_phi_b
+        - theta_d_sq * cos_theta * sin_phi_b * sin_t_24c23
+        - t_1ee57 * cos_beta1 * cos_t_24c23 * sin_phi_b
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b * sin_t_24c23
+        - cos_beta1 * sin_t_24c23 * t_91ed8 * cos_phi_b * inv_t_b8a82;
+    let t_18fa1 = t_1ee57 * cos_theta * cos_phi_b
+        - theta_d_sq * cos_theta * sin_phi_b
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b
+        - sin_phi_b * sin_theta * theta_dd;
+    let t_639d0 = t_97769 * cos_phi_b
+        + cos_theta * t_76ad6 * sin_phi_b
+        + t_005c6 * sin_phi_b * sin_theta;
+    let t_6b19f = t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * sin_phi_b * sin_theta
+        + sin_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
+        + t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_phi_b
+        + t_34a92_sq * sin_phi_b * sin_t_24c23 * sin_theta
+        + t_1ee57 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
+        + t_63466_sq * inv_t_b8a82_sq * sin_phi_b * sin_t_24c23 * sin_theta
+        + 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
+        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_phi_b
+        + sin_beta1 * sin_t_24c23 * t_91ed8 * cos_phi_b * inv_t_b8a82
+        + theta_d_sq * sin_phi_b * sin_t_24c23 * sin_theta
+        - 2.0 * theta_d * t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
+        - cos_theta * sin_phi_b * sin_t_24c23 * theta_dd
+        - 2.0 * t_34a92 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23 * cos_phi_b
+        - t_58484 * cos_beta1 * cos_t_24c23 * cos_phi_b
+        - cos_t_24c23 * sin_phi_b * t_91ed8 * sin_theta * inv_t_b8a82
+        - 2.0 * t_34a92 * t_63466 * cos_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
+        - 2.0 * theta_d * t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
+        - t_1ee57 * sin_t_24c23 * sin_theta * cos_phi_b;
+    let t_af908 = t_34a92 * sin_phi_b * sin_t_24c23
+        + cos_beta1 * cos_t_24c23 * t_dce6b
+        + t_04e05 * sin_beta1 * cos_t_24c23;
+    let t_daf23 = 2.0 * theta_d * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
+        + 2.0 * theta_d * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        + t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_theta * sin_phi_b * sin_t_24c23
+        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
+        + theta_d_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        + 2.0 * theta_d * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
+        + t_34a92_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        + cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c_sq
+        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * t_93f5c * cos_phi_b
+        + cos_beta1 * sin_phi_b * sin_t_24c23 * t_91ed8 * sin_theta * inv_t_b8a82
+        + t_1ee57 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * t_93f5c * cos_phi_b
+        + sin_beta1 * t_58484 * cos_t_24c23 * sin_phi_b * sin_theta
+        + t_58484 * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c_sq
+        - 2.0 * t_34a92 * sin_beta1 * t_63466 * cos_theta * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        - 2.0 * theta_d * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
+        - theta_d_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_phi_b * sin_t_24c23 * sin_theta
+        - 2.0 * theta_d * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - 2.0 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * t_93f5c * inv_t_b8a82
+        - t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * theta_dd
+        - 2.0 * theta_d * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        - t_1ee57 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * theta_dd
+        - 2.0 * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_93f5c * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_theta * sin_phi_b
+        - sin_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+    let t_1ee0e = t_04e05 * cos_beta1 * cos_t_24c23 * t_93f5c
+        + t_18fa1 * cos_beta1 * cos_t_24c23
+        + t_34a92_sq * sin_t_24c23 * cos_phi_b
+        + t_0c0a4 * sin_beta1 * cos_t_24c23
+        + t_1ee57 * sin_phi_b * sin_t_24c23
+        + t_34a92 * t_63466 * cos_t_24c23 * sin_phi_b * inv_t_b8a82
+        - t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82 * t_dce6b
+        - sin_beta1 * cos_t_24c23 * t_93f5c * t_dce6b
+        - t_04e05 * sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let t_faca7 = t_005c6 * t_34a92 * sin_theta * cos_phi_b
+        + cos_phi_b * t_daf23
+        + t_005c6 * theta_d * cos_theta * sin_phi_b
+        + t_0ef8c * sin_phi_b * sin_theta
+        + t_6b19f * cos_theta * sin_phi_b
+        + t_34a92 * cos_theta * t_76ad6 * cos_phi_b
+        - theta_d * t_76ad6 * sin_phi_b * sin_theta
+        - t_34a92 * sin_phi_b * t_97769;
+    let t_0452f = t_34a92 * sin_theta * cos_phi_b * t_ef642
+        + theta_d * cos_theta * sin_phi_b * t_ef642
+        + t_16a23 * t_1ee0e
+        + t_639d0 * cos_beta1 * cos_t_24c23 * t_93f5c
+        + t_0856f * sin_phi_b * sin_theta
+        + t_005c6 * t_af908
+        + sin_beta1 * cos_t_24c23 * t_faca7
+        - sin_beta1 * t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82;
+    let t_f3d8f = t_76ad6 * t_af908
+        + t_34a92 * cos_theta * cos_phi_b * t_ef642
+        + cos_beta1 * cos_t_24c23 * t_faca7
+        + t_1ee0e * t_bd797
+        + t_0856f * cos_theta * sin_phi_b
+        - t_63466 * t_639d0 * cos_beta1 * sin_t_24c23 * inv_t_b8a82
+        - sin_beta1 * t_639d0 * cos_t_24c23 * t_93f5c
+        - theta_d * sin_phi_b * sin_theta * t_ef642;
+    let t_f69dc = t_0856f * cos_phi_b
+        + t_1ee0e * t_56769
+        + t_97769 * t_af908
+        - t_34a92 * sin_phi_b * t_ef642
+        - sin_t_24c23 * t_faca7
+        - t_63466 * t_639d0 * cos_t_24c23 * inv_t_b8a82;
     crate::BodyMotion {
         rotation: [
-            [cos_phi, cos_theta * sin_phi, sin_phi * sin_theta],
-            [-sin_delta, cos_delta * cos_half_theta, cos_delta * sin_half_theta],
-            [t_f4047, t_028c7, t_84a84],
+            [cos_phi_b, cos_theta * sin_phi_b, sin_phi_b * sin_theta],
+            [-sin_t_24c23, cos_beta1 * cos_t_24c23, sin_beta1 * cos_t_24c23],
+            [t_56769, t_bd797, t_16a23],
         ],
         omega: [
-            t_7db4b * cos_phi + t_0bd43 * t_f4047 - sin_delta * t_aed4a,
-            cos_delta * cos_half_theta * t_aed4a
-                + t_028c7 * t_0bd43
-                + cos_theta * t_7db4b * sin_phi,
-            t_0bd43 * t_84a84
-                + cos_delta * sin_half_theta * t_aed4a
-                + t_7db4b * sin_phi * sin_theta,
+            t_56769 * t_af908 + cos_phi_b * t_ef642 - t_639d0 * sin_t_24c23,
+            t_af908 * t_bd797
+                + t_639d0 * cos_beta1 * cos_t_24c23
+                + cos_theta * sin_phi_b * t_ef642,
+            sin_beta1 * t_639d0 * cos_t_24c23
+                + t_16a23 * t_af908
+                + sin_phi_b * sin_theta * t_ef642,
         ],
-        omega_body: [t_7db4b, t_aed4a, t_0bd43],
-        alpha: [t_5d918, t_69c6d, t_dbbca],
+        omega_body: [t_ef642, t_639d0, t_af908],
+        alpha: [t_f69dc, t_f3d8f, t_0452f],
         alpha_body: [
-            t_5d918 * cos_phi
-                + sin_phi * sin_theta * t_dbbca
-                + t_69c6d * cos_theta * sin_phi,
-            cos_delta * t_69c6d * cos_half_theta
-                + cos_delta * sin_half_theta * t_dbbca
-                - sin_delta * t_5d918,
-            t_028c7 * t_69c6d + t_84a84 * t_dbbca + t_5d918 * t_f4047,
+            cos_phi_b * t_f69dc
+                + cos_theta * sin_phi_b * t_f3d8f
+                + t_0452f * sin_phi_b * sin_theta,
+            t_0452f * sin_beta1 * cos_t_24c23
+                + cos_beta1 * cos_t_24c23 * t_f3d8f
+                - sin_t_24c23 * t_f69dc,
+            t_56769 * t_f69dc + t_0452f * t_16a23 + t_bd797 * t_f3d8f,
         ],
         r_cg: [0.0, rI_2, rI_3],
-        v_cg: [0.0, -(theta_d * p.Ry * cos_theta), -(theta_d * p.Ry * sin_theta)],
-        a_cg: [0.0, t_db24c, t_ce72b],
+        v_cg: [
+            0.0,
+            -(theta_d * cos_theta * L_KI),
+            -(theta_d * L_KI * sin_theta),
+        ],
+        a_cg: [0.0, t_d0f95, t_f7ffc],
         r_cg_body: [
-            sin_phi * sin_theta * rI_3
-                - p.Ry * cos_theta * sin_phi * sin_theta,
-            cos_delta * sin_half_theta * rI_3
-                - cos_delta * p.Ry * cos_half_theta * sin_theta,
-            t_84a84 * rI_3 - t_028c7 * p.Ry * sin_theta,
+            sin_phi_b * sin_theta * rI_3
+                - cos_theta * sin_phi_b * L_KI * sin_theta,
+            sin_beta1 * cos_t_24c23 * rI_3
+                - cos_beta1 * cos_t_24c23 * L_KI * sin_theta,
+            t_16a23 * rI_3 - L_KI * sin_theta * t_bd797,
         ],
         v_cg_body: [
-            -(theta_d * p.Ry * sin_phi),
-            -(theta_d * cos_delta * p.Ry * cos_theta * cos_half_theta)
-                - theta_d * cos_delta * p.Ry * sin_half_theta * sin_theta,
-            -(t_028c7 * theta_d * p.Ry * cos_theta)
-                - theta_d * p.Ry * t_84a84 * sin_theta,
+            -(theta_d * sin_phi_b * L_KI),
+            -(theta_d * sin_beta1 * cos_t_24c23 * L_KI * sin_theta)
+                - theta_d * cos_beta1 * cos_t_24c23 * cos_theta * L_KI,
+            -(theta_d * t_16a23 * L_KI * sin_theta)
+                - theta_d * cos_theta * L_KI * t_bd797,
         ],
         a_cg_body: [
-            sin_phi * sin_theta * t_ce72b + cos_theta * sin_phi * t_db24c,
-            cos_delta * sin_half_theta * t_ce72b + cos_delta * cos_half_theta * t_db24c,
-            t_84a84 * t_ce72b + t_028c7 * t_db24c,
+            cos_theta * sin_phi_b * t_d0f95 + sin_phi_b * sin_theta * t_f7ffc,
+            cos_beta1 * cos_t_24c23 * t_d0f95 + sin_beta1 * cos_t_24c23 * t_f7ffc,
+            t_bd797 * t_d0f95 + t_16a23 * t_f7ffc,
         ],
     }
 }
 /// Body `intermediate_shaft_1`.
 ///
-/// From `body intermediate_shaft_1`. Operations: 492.
+/// From `body intermediate_shaft_1`. Operations: 543.
 #[must_use]
 pub fn body_intermediate_shaft_1(
     p: &crate::Params,
@@ -527,167 +630,192 @@ pub fn body_intermediate_shaft_1(
     let theta_dd = q.theta[2];
     let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
+    let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let cos_phi = phi.cos();
-    let half_theta = 0.5 * theta;
-    let sin_half_theta = half_theta.sin();
     let sin_phi_sq = sin_phi.powi(2);
-    let cos_half_theta = half_theta.cos();
-    let cos_half_theta_sq = cos_half_theta.powi(2);
-    let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
-    let t_043f8 = phi_dd * cos_half_theta * cos_phi
-        - theta_d * phi_d * sin_half_theta * cos_phi
-        - 0.5 * sin_half_theta * sin_phi * theta_dd
-        - phi_d_sq * cos_half_theta * sin_phi
-        - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
-    let t_1be69 = -(0.25 * theta_d_sq * p.rim1z * cos_half_theta)
-        - 0.5 * p.rim1z * sin_half_theta * theta_dd;
-    let t_21e0a = 0.25 * theta_d_sq * p.rim1z * sin_half_theta - 0.5 * p.rim1z * cos_half_theta * theta_dd;
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
-    let t_9f918 = p.rim1z * cos_half_theta + p.Lis;
+    let sin_theta_sq = sin_theta.powi(2);
+    let L_KI_sq = L_KI.powi(2);
+    let t_05160 = p.Ry + cos_theta * L_KI;
+    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        0.5 * theta
+    };
+    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let cos_beta1_sq = cos_beta1.powi(2);
+    let t_1a54e = inv_t_a5265
+            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                + t_05160 * cos_theta * L_KI * theta_dd
+                + sin_theta_sq * L_KI_sq * theta_dd
+                - t_05160 * theta_d_sq * L_KI * sin_theta)
+        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            * t_316c8
+            / t_a5265.powi(2);
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_fceb2 = p.Lis + p.rim1z * cos_beta1;
+    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
     let sin_delta = delta.sin();
-    let t_30d25 = 2.0 * phi_d * cos_half_theta_sq * sin_phi * cos_phi
-        - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
-        - 2.0 * phi_d * sin_phi * cos_phi;
     let cos_delta = delta.cos();
-    let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi.powi(2);
-    let sin_delta_sq = sin_delta.powi(2);
-    let inv_t_d7e41 = 1.0 / t_d7e41;
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let t_93f5c_sq = t_93f5c.powi(2);
+    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+        - 2.0 * phi_d * sin_phi * cos_phi
+        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let cos_delta_sq = cos_delta.powi(2);
-    let t_a7c07 = t_043f8 * cos_phi
-        + 2.0 * phi_d_sq * cos_half_theta * sin_phi * cos_phi
-        + phi_dd * sin_phi_sq * cos_half_theta
-        - t_01733 * phi_d * sin_phi
-        - 0.5 * theta_d * phi_d * sin_half_theta * sin_phi_sq;
-    let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
-    let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
-    let t_b623a_sq = t_b623a.powi(2);
-    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
-    let t_570c6 = cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        - 0.5 * theta_d * sin_delta * sin_half_theta;
-    let t_61f4c = 0.5 * theta_d * sin_delta * cos_half_theta
-        + cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
-    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
-    let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
-        + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta
-        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
-        - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
-    let t_2d11d = cos_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
-        - sin_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq
-        - 0.25 * sin_delta * theta_d_sq * cos_half_theta
-        - theta_d * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        - t_30d25 * cos_delta * cos_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.5 * sin_delta * sin_half_theta * theta_dd;
-    let t_3985b = 0.5 * sin_delta * cos_half_theta * theta_dd
-        + theta_d * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        + cos_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
-        - 0.25 * sin_delta * theta_d_sq * sin_half_theta
-        - sin_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq
-        - t_30d25 * cos_delta * sin_half_theta * t_b623a * inv_t_d7e41_sq;
-    let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.5 * cos_delta * sin_half_theta * theta_dd
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
-        - 0.25 * theta_d_sq * cos_delta * cos_half_theta
-        - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
-    let t_2678c = t_4fb23 * cos_half_theta - sin_half_theta * t_f4f01;
-    let t_62735 = cos_delta * t_570c6 * cos_half_theta
-        + cos_delta * t_61f4c * sin_half_theta
-        + sin_delta_sq * inv_t_d7e41 * t_b623a;
-    let t_141ff = t_2d11d * cos_delta * cos_half_theta
-        + 2.0 * sin_delta * cos_delta * t_b623a_sq * inv_t_d7e41_sq
-        + sin_delta_sq * inv_t_d7e41 * t_a7c07
-        + 0.5 * theta_d * cos_delta * t_61f4c * cos_half_theta
-        + cos_delta * t_3985b * sin_half_theta
-        - 0.5 * theta_d * cos_delta * t_570c6 * sin_half_theta
-        - t_30d25 * sin_delta_sq * t_b623a * inv_t_d7e41_sq
-        - sin_delta * t_61f4c * sin_half_theta * inv_t_d7e41 * t_b623a
-        - sin_delta * t_570c6 * inv_t_d7e41 * cos_half_theta * t_b623a;
-    let t_5c945 = t_1fef3 * cos_half_theta
-        - 0.5 * theta_d * t_4fb23 * sin_half_theta
-        - 0.5 * theta_d * cos_half_theta * t_f4f01
-        - t_67b52 * sin_half_theta;
-    let t_40089 = 0.5 * theta_d * sin_delta_sq * sin_half_theta * inv_t_d7e41 * t_b623a
-        + t_2678c * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        + t_141ff * cos_half_theta
-        + 0.5 * theta_d * sin_delta * t_2678c * cos_half_theta
-        + sin_delta * t_5c945 * sin_half_theta
-        - 0.5 * sin_delta * cos_delta * sin_half_theta * theta_dd
-        - 0.5 * theta_d * t_62735 * sin_half_theta
-        - 0.25 * sin_delta * theta_d_sq * cos_delta * cos_half_theta
-        - 0.5 * theta_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * t_b623a;
-    let t_5e1cb = sin_delta * t_5c945 * cos_half_theta
-        + t_2678c * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        + 0.25 * sin_delta * theta_d_sq * cos_delta * sin_half_theta
-        + 0.5 * theta_d * sin_delta_sq * inv_t_d7e41 * cos_half_theta * t_b623a
-        - 0.5 * sin_delta * cos_delta * cos_half_theta * theta_dd
-        - 0.5 * theta_d * sin_delta * t_2678c * sin_half_theta
-        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * cos_delta_sq * t_b623a
-        - t_141ff * sin_half_theta
-        - 0.5 * theta_d * t_62735 * cos_half_theta;
-    let t_a2dde = theta_d * sin_delta * cos_delta * inv_t_d7e41 * t_b623a
-        + 0.5 * sin_delta_sq * theta_dd
-        + cos_delta * t_5c945
-        - sin_delta * t_2678c * inv_t_d7e41 * t_b623a;
+    let sin_delta_sq = sin_delta.powi(2);
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_6c7f4 = sin_beta1 * p.rim1z * t_93f5c_sq - p.rim1z * t_58484 * cos_beta1;
+    let t_aff57 = -(sin_beta1 * p.rim1z * t_58484) - p.rim1z * cos_beta1 * t_93f5c_sq;
+    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+        - cos_beta1 * sin_phi * t_93f5c_sq
+        - sin_beta1 * t_58484 * sin_phi
+        - phi_d_sq * cos_beta1 * sin_phi;
+    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466_sq = t_63466.powi(2);
+    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        + cos_phi * t_e54b6
+        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+        - phi_d * sin_phi * t_dd4df
+        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
+        + cos_beta1 * sin_delta * t_93f5c;
+    let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
+        - sin_beta1 * cos_delta * t_93f5c;
+    let t_434cb = t_63466 * cos_beta1 * cos_delta * inv_t_b8a82
+        - sin_beta1 * sin_delta * t_93f5c;
+    let t_b1141 = cos_beta1 * cos_delta * t_93f5c
+        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
+    let t_3547f = sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta
+        + t_58484 * cos_beta1 * cos_delta
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta
+        - sin_beta1 * sin_delta * t_91ed8 * inv_t_b8a82
+        - sin_beta1 * cos_delta * t_93f5c_sq
+        - 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82;
+    let t_3d19b = cos_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * cos_delta
+        - sin_beta1 * t_58484 * sin_delta
+        - 2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82
+        - cos_beta1 * sin_delta * t_93f5c_sq
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta;
+    let t_5bf20 = sin_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
+        + t_58484 * cos_beta1 * sin_delta
+        + 2.0 * t_63466 * cos_beta1 * cos_delta * t_93f5c * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta
+        - sin_beta1 * sin_delta * t_93f5c_sq
+        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta;
+    let t_f8096 = t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta
+        + 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82
+        - cos_beta1 * cos_delta * t_93f5c_sq
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta
+        - sin_beta1 * t_58484 * cos_delta
+        - cos_beta1 * sin_delta * t_91ed8 * inv_t_b8a82;
+    let t_47912 = t_434cb * cos_beta1 * cos_delta
+        + t_63466 * sin_delta_sq * inv_t_b8a82
+        + t_21661 * sin_beta1 * cos_delta;
+    let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
+    let t_3861d = t_21661 * cos_beta1 * cos_delta * t_93f5c
+        + t_91ed8 * sin_delta_sq * inv_t_b8a82
+        + sin_beta1 * t_5bf20 * cos_delta
+        + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta * cos_delta
+        + t_3d19b * cos_beta1 * cos_delta
+        - t_434cb * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta_sq
+        - t_434cb * sin_beta1 * cos_delta * t_93f5c
+        - t_21661 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
+    let t_70880 = t_3547f * cos_beta1
+        - t_2d953 * cos_beta1 * t_93f5c
+        - sin_beta1 * t_f8096
+        - sin_beta1 * t_93f5c * t_b1141;
+    let t_0289f = 2.0 * t_63466 * sin_delta * cos_delta * t_93f5c * inv_t_b8a82
+        + t_58484 * sin_delta_sq
+        + t_70880 * cos_delta
+        - t_63466 * sin_delta * inv_t_b8a82 * t_c0f6a;
+    let t_6cf59 = sin_beta1 * sin_delta * cos_delta * t_93f5c_sq
+        + t_63466 * cos_beta1 * t_93f5c * sin_delta_sq * inv_t_b8a82
+        + cos_beta1 * t_70880 * sin_delta
+        + t_63466 * cos_beta1 * cos_delta * inv_t_b8a82 * t_c0f6a
+        - t_3861d * sin_beta1
+        - t_58484 * cos_beta1 * sin_delta * cos_delta
+        - t_47912 * cos_beta1 * t_93f5c
+        - sin_beta1 * sin_delta * t_93f5c * t_c0f6a
+        - t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82;
+    let t_e4543 = t_3861d * cos_beta1
+        + sin_beta1 * t_63466 * cos_delta * inv_t_b8a82 * t_c0f6a
+        + cos_beta1 * sin_delta * t_93f5c * t_c0f6a
+        + sin_beta1 * t_70880 * sin_delta
+        + sin_beta1 * t_63466 * t_93f5c * sin_delta_sq * inv_t_b8a82
+        - cos_beta1 * sin_delta * cos_delta * t_93f5c_sq
+        - sin_beta1 * t_58484 * sin_delta * cos_delta
+        - sin_beta1 * t_63466 * cos_delta_sq * t_93f5c * inv_t_b8a82
+        - t_47912 * sin_beta1 * t_93f5c;
     crate::BodyMotion {
         rotation: [
-            [cos_delta, sin_delta * cos_half_theta, sin_delta * sin_half_theta],
-            [-sin_delta, cos_delta * cos_half_theta, cos_delta * sin_half_theta],
-            [0.0, -sin_half_theta, cos_half_theta],
+            [cos_delta, cos_beta1 * sin_delta, sin_beta1 * sin_delta],
+            [-sin_delta, cos_beta1 * cos_delta, sin_beta1 * cos_delta],
+            [0.0, -sin_beta1, cos_beta1],
         ],
         omega: [
-            0.5 * theta_d * sin_delta_sq + t_2678c * cos_delta,
-            sin_delta * t_2678c * cos_half_theta
-                - t_62735 * sin_half_theta
-                - 0.5 * theta_d * sin_delta * cos_delta * cos_half_theta,
-            t_62735 * cos_half_theta
-                + sin_delta * t_2678c * sin_half_theta
-                - 0.5 * theta_d * sin_delta * cos_delta * sin_half_theta,
+            t_93f5c * sin_delta_sq + cos_delta * t_c0f6a,
+            cos_beta1 * sin_delta * t_c0f6a
+                - cos_beta1 * sin_delta * cos_delta * t_93f5c
+                - t_47912 * sin_beta1,
+            t_47912 * cos_beta1
+                + sin_beta1 * sin_delta * t_c0f6a
+                - sin_beta1 * sin_delta * cos_delta * t_93f5c,
         ],
-        omega_body: [t_2678c, -(0.5 * theta_d * sin_delta), t_62735],
-        alpha: [t_a2dde, t_5e1cb, t_40089],
+        omega_body: [t_c0f6a, -(sin_delta * t_93f5c), t_47912],
+        alpha: [t_0289f, t_6cf59, t_e4543],
         alpha_body: [
-            cos_delta * t_a2dde
-                + sin_delta * t_5e1cb * cos_half_theta
-                + sin_delta * t_40089 * sin_half_theta,
-            cos_delta * t_40089 * sin_half_theta
-                + cos_delta * t_5e1cb * cos_half_theta
-                - sin_delta * t_a2dde,
-            t_40089 * cos_half_theta - t_5e1cb * sin_half_theta,
+            t_0289f * cos_delta
+                + cos_beta1 * t_6cf59 * sin_delta
+                + sin_beta1 * sin_delta * t_e4543,
+            cos_beta1 * t_6cf59 * cos_delta
+                + sin_beta1 * cos_delta * t_e4543
+                - t_0289f * sin_delta,
+            cos_beta1 * t_e4543 - sin_beta1 * t_6cf59,
         ],
-        r_cg: [0.0, -(p.rim1z * sin_half_theta), t_9f918],
+        r_cg: [0.0, -(sin_beta1 * p.rim1z), t_fceb2],
         v_cg: [
             0.0,
-            -(0.5 * theta_d * p.rim1z * cos_half_theta),
-            -(0.5 * theta_d * p.rim1z * sin_half_theta),
+            -(p.rim1z * cos_beta1 * t_93f5c),
+            -(sin_beta1 * p.rim1z * t_93f5c),
         ],
-        a_cg: [0.0, t_21e0a, t_1be69],
+        a_cg: [0.0, t_6c7f4, t_aff57],
         r_cg_body: [
-            sin_delta * sin_half_theta * t_9f918
-                - sin_delta * p.rim1z * sin_half_theta * cos_half_theta,
-            cos_delta * sin_half_theta * t_9f918
-                - cos_delta * p.rim1z * sin_half_theta * cos_half_theta,
-            p.rim1z * sin_half_theta.powi(2) + cos_half_theta * t_9f918,
+            sin_beta1 * sin_delta * t_fceb2
+                - sin_beta1 * p.rim1z * cos_beta1 * sin_delta,
+            sin_beta1 * cos_delta * t_fceb2
+                - sin_beta1 * p.rim1z * cos_beta1 * cos_delta,
+            cos_beta1 * t_fceb2 + p.rim1z * sin_beta1.powi(2),
         ],
         v_cg_body: [
-            -(0.5 * theta_d * sin_delta * p.rim1z),
-            -(0.5 * theta_d * cos_delta * p.rim1z),
+            -(p.rim1z * sin_delta * t_93f5c),
+            -(p.rim1z * cos_delta * t_93f5c),
             0.0,
         ],
         a_cg_body: [
-            sin_delta * t_21e0a * cos_half_theta + sin_delta * t_1be69 * sin_half_theta,
-            t_1be69 * cos_delta * sin_half_theta + t_21e0a * cos_delta * cos_half_theta,
-            t_1be69 * cos_half_theta - t_21e0a * sin_half_theta,
+            cos_beta1 * t_6c7f4 * sin_delta + sin_beta1 * sin_delta * t_aff57,
+            sin_beta1 * cos_delta * t_aff57 + cos_beta1 * t_6c7f4 * cos_delta,
+            cos_beta1 * t_aff57 - sin_beta1 * t_6c7f4,
         ],
     }
 }
 /// Body `intermediate_shaft_2`.
 ///
-/// From `body intermediate_shaft_2`. Operations: 532.
+/// From `body intermediate_shaft_2`. Operations: 622.
 #[must_use]
 pub fn body_intermediate_shaft_2(
     p: &crate::Params,
@@ -701,175 +829,216 @@ pub fn body_intermediate_shaft_2(
     let theta_dd = q.theta[2];
     let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
+    let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
+    let Ry_sq = p.Ry.powi(2);
     let cos_phi = phi.cos();
     let half_theta = 0.5 * theta;
     let sin_half_theta = half_theta.sin();
     let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
-    let cos_half_theta_sq = cos_half_theta.powi(2);
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let Lim = 2.0 * p.Ry * cos_half_theta;
-    let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
-    let t_043f8 = phi_dd * cos_half_theta * cos_phi
-        - theta_d * phi_d * sin_half_theta * cos_phi
-        - 0.5 * sin_half_theta * sin_phi * theta_dd
-        - phi_d_sq * cos_half_theta * sin_phi
-        - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
-    let t_65773 = Lim - p.IP;
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let sin_theta_sq = sin_theta.powi(2);
+    let L_KI_sq = L_KI.powi(2);
+    let t_05160 = p.Ry + cos_theta * L_KI;
+    let t_131bc = Ry_sq + L_KI_sq + 2.0 * p.Ry * cos_theta * L_KI;
+    let inv_sqrt_t_131bc = 1.0 / t_131bc.sqrt();
+    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        half_theta
+    };
+    let Lim = if abs_cv_offset > 0.0 { t_131bc.sqrt() } else { 2.0 * p.Ry * cos_half_theta };
+    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
+    let t_17c41 = Lim - p.IP;
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let t_6c905 = if abs_cv_offset > 0.0 {
+        -(theta_d * p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc)
+    } else {
+        -(theta_d * p.Ry * sin_half_theta)
+    };
+    let cos_beta1_sq = cos_beta1.powi(2);
+    let t_1a54e = inv_t_a5265
+            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                + t_05160 * cos_theta * L_KI * theta_dd
+                + sin_theta_sq * L_KI_sq * theta_dd
+                - t_05160 * theta_d_sq * L_KI * sin_theta)
+        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            * t_316c8
+            / t_a5265.powi(2);
+    let t_813cf = if abs_cv_offset > 0.0 {
+        -(theta_d_sq * sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt()))
+            - theta_d_sq * p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc
+            - p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc * theta_dd
+    } else {
+        -(p.Ry * sin_half_theta * theta_dd) - 0.5 * theta_d_sq * p.Ry * cos_half_theta
+    };
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
+    let t_983f9 = t_17c41 * cos_beta1 + p.Lis;
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
     let sin_delta = delta.sin();
-    let t_30d25 = 2.0 * phi_d * cos_half_theta_sq * sin_phi * cos_phi
-        - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
-        - 2.0 * phi_d * sin_phi * cos_phi;
     let cos_delta = delta.cos();
-    let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi.powi(2);
-    let t_0261b = theta_d * p.Ry * sin_half_theta_sq - 0.5 * theta_d * t_65773 * cos_half_theta;
-    let t_0e413 = 0.25 * theta_d_sq * t_65773 * sin_half_theta
-        + 1.5 * theta_d_sq * p.Ry * sin_half_theta * cos_half_theta
-        + p.Ry * sin_half_theta_sq * theta_dd
-        - 0.5 * t_65773 * cos_half_theta * theta_dd;
-    let sin_delta_sq = sin_delta.powi(2);
-    let t_6450b = p.Lis + t_65773 * cos_half_theta;
-    let inv_t_d7e41 = 1.0 / t_d7e41;
-    let t_8fe8f = theta_d_sq * p.Ry * sin_half_theta_sq
-        - 0.5 * theta_d_sq * p.Ry * cos_half_theta_sq
-        - 0.5 * t_65773 * sin_half_theta * theta_dd
-        - p.Ry * sin_half_theta * cos_half_theta * theta_dd
-        - 0.25 * theta_d_sq * t_65773 * cos_half_theta;
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let t_93f5c_sq = t_93f5c.powi(2);
+    let t_64289 = cos_beta1 * t_6c905 - t_17c41 * sin_beta1 * t_93f5c;
+    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+    let t_6a0dd = -(sin_beta1 * t_6c905) - t_17c41 * cos_beta1 * t_93f5c;
+    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+        - 2.0 * phi_d * sin_phi * cos_phi
+        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let cos_delta_sq = cos_delta.powi(2);
-    let t_a7c07 = t_043f8 * cos_phi
-        + 2.0 * phi_d_sq * cos_half_theta * sin_phi * cos_phi
-        + phi_dd * sin_phi_sq * cos_half_theta
-        - t_01733 * phi_d * sin_phi
-        - 0.5 * theta_d * phi_d * sin_half_theta * sin_phi_sq;
-    let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
-    let t_bb519 = -(theta_d * p.Ry * sin_half_theta * cos_half_theta)
-        - 0.5 * theta_d * t_65773 * sin_half_theta;
-    let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
-    let t_b623a_sq = t_b623a.powi(2);
-    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
-    let t_570c6 = cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        - 0.5 * theta_d * sin_delta * sin_half_theta;
-    let t_61f4c = 0.5 * theta_d * sin_delta * cos_half_theta
-        + cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
-    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
-    let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
-        + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta
-        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
-        - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
-    let t_2d11d = cos_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
-        - sin_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq
-        - 0.25 * sin_delta * theta_d_sq * cos_half_theta
-        - theta_d * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        - t_30d25 * cos_delta * cos_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.5 * sin_delta * sin_half_theta * theta_dd;
-    let t_3985b = 0.5 * sin_delta * cos_half_theta * theta_dd
-        + theta_d * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        + cos_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
-        - 0.25 * sin_delta * theta_d_sq * sin_half_theta
-        - sin_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq
-        - t_30d25 * cos_delta * sin_half_theta * t_b623a * inv_t_d7e41_sq;
-    let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.5 * cos_delta * sin_half_theta * theta_dd
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
-        - 0.25 * theta_d_sq * cos_delta * cos_half_theta
-        - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
-    let t_2678c = t_4fb23 * cos_half_theta - sin_half_theta * t_f4f01;
-    let t_62735 = cos_delta * t_570c6 * cos_half_theta
-        + cos_delta * t_61f4c * sin_half_theta
-        + sin_delta_sq * inv_t_d7e41 * t_b623a;
-    let t_141ff = t_2d11d * cos_delta * cos_half_theta
-        + 2.0 * sin_delta * cos_delta * t_b623a_sq * inv_t_d7e41_sq
-        + sin_delta_sq * inv_t_d7e41 * t_a7c07
-        + 0.5 * theta_d * cos_delta * t_61f4c * cos_half_theta
-        + cos_delta * t_3985b * sin_half_theta
-        - 0.5 * theta_d * cos_delta * t_570c6 * sin_half_theta
-        - t_30d25 * sin_delta_sq * t_b623a * inv_t_d7e41_sq
-        - sin_delta * t_61f4c * sin_half_theta * inv_t_d7e41 * t_b623a
-        - sin_delta * t_570c6 * inv_t_d7e41 * cos_half_theta * t_b623a;
-    let t_5c945 = t_1fef3 * cos_half_theta
-        - 0.5 * theta_d * t_4fb23 * sin_half_theta
-        - 0.5 * theta_d * cos_half_theta * t_f4f01
-        - t_67b52 * sin_half_theta;
-    let t_40089 = 0.5 * theta_d * sin_delta_sq * sin_half_theta * inv_t_d7e41 * t_b623a
-        + t_2678c * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        + t_141ff * cos_half_theta
-        + 0.5 * theta_d * sin_delta * t_2678c * cos_half_theta
-        + sin_delta * t_5c945 * sin_half_theta
-        - 0.5 * sin_delta * cos_delta * sin_half_theta * theta_dd
-        - 0.5 * theta_d * t_62735 * sin_half_theta
-        - 0.25 * sin_delta * theta_d_sq * cos_delta * cos_half_theta
-        - 0.5 * theta_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * t_b623a;
-    let t_5e1cb = sin_delta * t_5c945 * cos_half_theta
-        + t_2678c * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        + 0.25 * sin_delta * theta_d_sq * cos_delta * sin_half_theta
-        + 0.5 * theta_d * sin_delta_sq * inv_t_d7e41 * cos_half_theta * t_b623a
-        - 0.5 * sin_delta * cos_delta * cos_half_theta * theta_dd
-        - 0.5 * theta_d * sin_delta * t_2678c * sin_half_theta
-        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * cos_delta_sq * t_b623a
-        - t_141ff * sin_half_theta
-        - 0.5 * theta_d * t_62735 * cos_half_theta;
-    let t_a2dde = theta_d * sin_delta * cos_delta * inv_t_d7e41 * t_b623a
-        + 0.5 * sin_delta_sq * theta_dd
-        + cos_delta * t_5c945
-        - sin_delta * t_2678c * inv_t_d7e41 * t_b623a;
+    let sin_delta_sq = sin_delta.powi(2);
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_27f26 = cos_beta1 * t_813cf
+        - t_17c41 * sin_beta1 * t_58484
+        - 2.0 * sin_beta1 * t_6c905 * t_93f5c
+        - t_17c41 * cos_beta1 * t_93f5c_sq;
+    let t_df672 = t_17c41 * sin_beta1 * t_93f5c_sq
+        - t_17c41 * t_58484 * cos_beta1
+        - sin_beta1 * t_813cf
+        - 2.0 * cos_beta1 * t_6c905 * t_93f5c;
+    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+        - cos_beta1 * sin_phi * t_93f5c_sq
+        - sin_beta1 * t_58484 * sin_phi
+        - phi_d_sq * cos_beta1 * sin_phi;
+    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466_sq = t_63466.powi(2);
+    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        + cos_phi * t_e54b6
+        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+        - phi_d * sin_phi * t_dd4df
+        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
+        + cos_beta1 * sin_delta * t_93f5c;
+    let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
+        - sin_beta1 * cos_delta * t_93f5c;
+    let t_434cb = t_63466 * cos_beta1 * cos_delta * inv_t_b8a82
+        - sin_beta1 * sin_delta * t_93f5c;
+    let t_b1141 = cos_beta1 * cos_delta * t_93f5c
+        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
+    let t_3547f = sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta
+        + t_58484 * cos_beta1 * cos_delta
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta
+        - sin_beta1 * sin_delta * t_91ed8 * inv_t_b8a82
+        - sin_beta1 * cos_delta * t_93f5c_sq
+        - 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82;
+    let t_3d19b = cos_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * cos_delta
+        - sin_beta1 * t_58484 * sin_delta
+        - 2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82
+        - cos_beta1 * sin_delta * t_93f5c_sq
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta;
+    let t_5bf20 = sin_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
+        + t_58484 * cos_beta1 * sin_delta
+        + 2.0 * t_63466 * cos_beta1 * cos_delta * t_93f5c * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta
+        - sin_beta1 * sin_delta * t_93f5c_sq
+        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta;
+    let t_f8096 = t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta
+        + 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82
+        - cos_beta1 * cos_delta * t_93f5c_sq
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta
+        - sin_beta1 * t_58484 * cos_delta
+        - cos_beta1 * sin_delta * t_91ed8 * inv_t_b8a82;
+    let t_47912 = t_434cb * cos_beta1 * cos_delta
+        + t_63466 * sin_delta_sq * inv_t_b8a82
+        + t_21661 * sin_beta1 * cos_delta;
+    let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
+    let t_3861d = t_21661 * cos_beta1 * cos_delta * t_93f5c
+        + t_91ed8 * sin_delta_sq * inv_t_b8a82
+        + sin_beta1 * t_5bf20 * cos_delta
+        + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta * cos_delta
+        + t_3d19b * cos_beta1 * cos_delta
+        - t_434cb * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta_sq
+        - t_434cb * sin_beta1 * cos_delta * t_93f5c
+        - t_21661 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
+    let t_70880 = t_3547f * cos_beta1
+        - t_2d953 * cos_beta1 * t_93f5c
+        - sin_beta1 * t_f8096
+        - sin_beta1 * t_93f5c * t_b1141;
+    let t_0289f = 2.0 * t_63466 * sin_delta * cos_delta * t_93f5c * inv_t_b8a82
+        + t_58484 * sin_delta_sq
+        + t_70880 * cos_delta
+        - t_63466 * sin_delta * inv_t_b8a82 * t_c0f6a;
+    let t_6cf59 = sin_beta1 * sin_delta * cos_delta * t_93f5c_sq
+        + t_63466 * cos_beta1 * t_93f5c * sin_delta_sq * inv_t_b8a82
+        + cos_beta1 * t_70880 * sin_delta
+        + t_63466 * cos_beta1 * cos_delta * inv_t_b8a82 * t_c0f6a
+        - t_3861d * sin_beta1
+        - t_58484 * cos_beta1 * sin_delta * cos_delta
+        - t_47912 * cos_beta1 * t_93f5c
+        - sin_beta1 * sin_delta * t_93f5c * t_c0f6a
+        - t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82;
+    let t_e4543 = t_3861d * cos_beta1
+        + sin_beta1 * t_63466 * cos_delta * inv_t_b8a82 * t_c0f6a
+        + cos_beta1 * sin_delta * t_93f5c * t_c0f6a
+        + sin_beta1 * t_70880 * sin_delta
+        + sin_beta1 * t_63466 * t_93f5c * sin_delta_sq * inv_t_b8a82
+        - cos_beta1 * sin_delta * cos_delta * t_93f5c_sq
+        - sin_beta1 * t_58484 * sin_delta * cos_delta
+        - sin_beta1 * t_63466 * cos_delta_sq * t_93f5c * inv_t_b8a82
+        - t_47912 * sin_beta1 * t_93f5c;
     crate::BodyMotion {
         rotation: [
-            [cos_delta, sin_delta * cos_half_theta, sin_delta * sin_half_theta],
-            [-sin_delta, cos_delta * cos_half_theta, cos_delta * sin_half_theta],
-            [0.0, -sin_half_theta, cos_half_theta],
+            [cos_delta, cos_beta1 * sin_delta, sin_beta1 * sin_delta],
+            [-sin_delta, cos_beta1 * cos_delta, sin_beta1 * cos_delta],
+            [0.0, -sin_beta1, cos_beta1],
         ],
         omega: [
-            0.5 * theta_d * sin_delta_sq + t_2678c * cos_delta,
-            sin_delta * t_2678c * cos_half_theta
-                - t_62735 * sin_half_theta
-                - 0.5 * theta_d * sin_delta * cos_delta * cos_half_theta,
-            t_62735 * cos_half_theta
-                + sin_delta * t_2678c * sin_half_theta
-                - 0.5 * theta_d * sin_delta * cos_delta * sin_half_theta,
+            t_93f5c * sin_delta_sq + cos_delta * t_c0f6a,
+            cos_beta1 * sin_delta * t_c0f6a
+                - cos_beta1 * sin_delta * cos_delta * t_93f5c
+                - t_47912 * sin_beta1,
+            t_47912 * cos_beta1
+                + sin_beta1 * sin_delta * t_c0f6a
+                - sin_beta1 * sin_delta * cos_delta * t_93f5c,
         ],
-        omega_body: [t_2678c, -(0.5 * theta_d * sin_delta), t_62735],
-        alpha: [t_a2dde, t_5e1cb, t_40089],
+        omega_body: [t_c0f6a, -(sin_delta * t_93f5c), t_47912],
+        alpha: [t_0289f, t_6cf59, t_e4543],
         alpha_body: [
-            cos_delta * t_a2dde
-                + sin_delta * t_5e1cb * cos_half_theta
-                + sin_delta * t_40089 * sin_half_theta,
-            cos_delta * t_40089 * sin_half_theta
-                + cos_delta * t_5e1cb * cos_half_theta
-                - sin_delta * t_a2dde,
-            t_40089 * cos_half_theta - t_5e1cb * sin_half_theta,
+            t_0289f * cos_delta
+                + cos_beta1 * t_6cf59 * sin_delta
+                + sin_beta1 * sin_delta * t_e4543,
+            cos_beta1 * t_6cf59 * cos_delta
+                + sin_beta1 * cos_delta * t_e4543
+                - t_0289f * sin_delta,
+            cos_beta1 * t_e4543 - sin_beta1 * t_6cf59,
         ],
-        r_cg: [0.0, -(t_65773 * sin_half_theta), t_6450b],
-        v_cg: [0.0, t_0261b, t_bb519],
-        a_cg: [0.0, t_0e413, t_8fe8f],
+        r_cg: [0.0, -(t_17c41 * sin_beta1), t_983f9],
+        v_cg: [0.0, t_6a0dd, t_64289],
+        a_cg: [0.0, t_df672, t_27f26],
         r_cg_body: [
-            sin_delta * t_6450b * sin_half_theta
-                - sin_delta * t_65773 * sin_half_theta * cos_half_theta,
-            cos_delta * t_6450b * sin_half_theta
-                - cos_delta * t_65773 * sin_half_theta * cos_half_theta,
-            t_65773 * sin_half_theta_sq + t_6450b * cos_half_theta,
+            sin_beta1 * sin_delta * t_983f9
+                - t_17c41 * sin_beta1 * cos_beta1 * sin_delta,
+            sin_beta1 * cos_delta * t_983f9
+                - t_17c41 * sin_beta1 * cos_beta1 * cos_delta,
+            t_17c41 * sin_beta1.powi(2) + cos_beta1 * t_983f9,
         ],
         v_cg_body: [
-            sin_delta * sin_half_theta * t_bb519 + t_0261b * sin_delta * cos_half_theta,
-            cos_delta * sin_half_theta * t_bb519 + t_0261b * cos_delta * cos_half_theta,
-            cos_half_theta * t_bb519 - t_0261b * sin_half_theta,
+            sin_beta1 * t_64289 * sin_delta + cos_beta1 * t_6a0dd * sin_delta,
+            sin_beta1 * t_64289 * cos_delta + cos_beta1 * t_6a0dd * cos_delta,
+            t_64289 * cos_beta1 - sin_beta1 * t_6a0dd,
         ],
         a_cg_body: [
-            sin_delta * sin_half_theta * t_8fe8f + t_0e413 * sin_delta * cos_half_theta,
-            cos_delta * sin_half_theta * t_8fe8f + t_0e413 * cos_delta * cos_half_theta,
-            cos_half_theta * t_8fe8f - t_0e413 * sin_half_theta,
+            t_27f26 * sin_beta1 * sin_delta + cos_beta1 * sin_delta * t_df672,
+            cos_beta1 * cos_delta * t_df672 + t_27f26 * sin_beta1 * cos_delta,
+            t_27f26 * cos_beta1 - sin_beta1 * t_df672,
         ],
     }
 }
 /// Body `barrel`.
 ///
-/// From `body barrel`. Operations: 580.
+/// From `body barrel`. Operations: 837.
 #[must_use]
 pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -883,185 +1052,271 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let inv_Mos = 1.0 / p.Mos;
     let cos_theta = theta.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let cos_phi = phi.cos();
     let t_c3f30 = p.barrel_unbalance_phase.cos();
     let t_e2edd = p.barrel_unbalance_phase.sin();
-    let cos_phi_sq = cos_phi.powi(2);
     let sin_phi_sq = sin_phi.powi(2);
-    let t_081f6 = theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta;
-    let t_3ccdd = phi_dd * cos_theta * cos_phi
-        - 2.0 * theta_d * phi_d * sin_theta * cos_phi
-        - sin_phi * sin_theta * theta_dd
-        - phi_d_sq * cos_theta * sin_phi
-        - theta_d_sq * cos_theta * sin_phi;
-    let t_45d2d = cos_phi * t_c3f30 - sin_phi * t_e2edd;
-    let t_540d0 = phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi;
-    let t_73dcb = cos_theta * cos_phi * theta_dd
-        - 2.0 * theta_d * phi_d * cos_theta * sin_phi
-        - phi_dd * sin_phi * sin_theta
-        - phi_d_sq * sin_theta * cos_phi
-        - theta_d_sq * sin_theta * cos_phi;
-    let t_83cfe = 2.0 * theta_d * phi_d * sin_phi * sin_theta
-        - sin_theta * cos_phi * theta_dd
-        - theta_d_sq * cos_theta * cos_phi
-        - phi_dd * cos_theta * sin_phi
-        - phi_d_sq * cos_theta * cos_phi;
-    let t_8e30f = 2.0 * theta_d * phi_d * cos_theta * cos_phi
-        + phi_dd * sin_theta * cos_phi
-        + cos_theta * sin_phi * theta_dd
-        - phi_d_sq * sin_phi * sin_theta
-        - theta_d_sq * sin_phi * sin_theta;
-    let t_9aa77 = -(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi;
-    let t_a6f79 = phi_d_sq * sin_phi * t_e2edd
-        - phi_dd * cos_phi * t_e2edd
-        - phi_dd * sin_phi * t_c3f30
-        - phi_d_sq * cos_phi * t_c3f30;
-    let t_cf62c = -(phi_d * cos_phi * t_e2edd) - phi_d * sin_phi * t_c3f30;
-    let t_d0773 = phi_dd * cos_theta * cos_phi * t_c3f30
-        + 2.0 * theta_d * phi_d * sin_phi * sin_theta * t_e2edd
-        - phi_dd * cos_theta * sin_phi * t_e2edd
-        - phi_d_sq * cos_theta * cos_phi * t_e2edd
-        - phi_d_sq * cos_theta * sin_phi * t_c3f30
-        - sin_theta * cos_phi * t_e2edd * theta_dd
-        - theta_d_sq * cos_theta * cos_phi * t_e2edd
-        - sin_phi * sin_theta * t_c3f30 * theta_dd
-        - theta_d_sq * cos_theta * sin_phi * t_c3f30
-        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * t_c3f30;
-    let t_d6d92 = phi_dd * sin_theta * cos_phi * t_c3f30
-        + 2.0 * theta_d * phi_d * cos_theta * cos_phi * t_c3f30
-        + cos_theta * sin_phi * t_c3f30 * theta_dd
-        + cos_theta * cos_phi * t_e2edd * theta_dd
-        - phi_d_sq * sin_phi * sin_theta * t_c3f30
-        - 2.0 * theta_d * phi_d * cos_theta * sin_phi * t_e2edd
-        - theta_d_sq * sin_phi * sin_theta * t_c3f30
-        - theta_d_sq * sin_theta * cos_phi * t_e2edd
-        - phi_dd * sin_phi * sin_theta * t_e2edd
-        - phi_d_sq * sin_theta * cos_phi * t_e2edd;
-    let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
-    let t_008f8 = inv_Mos
-        * p.barrel_unbalance
-        * (theta_d * cos_theta * sin_phi * t_c3f30
-            + theta_d * cos_theta * cos_phi * t_e2edd
-            + phi_d * sin_theta * cos_phi * t_c3f30
-            - phi_d * sin_phi * sin_theta * t_e2edd);
-    let t_38bee = (phi_d * cos_theta * cos_phi * t_c3f30
-            - theta_d * sin_phi * sin_theta * t_c3f30
-            - phi_d * cos_theta * sin_phi * t_e2edd
-            - theta_d * sin_theta * cos_phi * t_e2edd)
-        * inv_Mos
-        * p.barrel_unbalance;
-    let t_16da2 = cos_theta * t_73dcb
-        - t_081f6 * theta_d * sin_theta
-        - theta_d * cos_theta * t_9aa77
-        - t_83cfe * sin_theta;
-    let t_24aa3 = inv_Mos * p.barrel_unbalance * t_d0773
-        + theta_d_sq * p.rOSz * sin_theta
-        - p.rOSz * cos_theta * theta_dd;
-    let t_28fda = phi_d * sin_phi_sq
-        + cos_theta * cos_phi * t_df862
-        + t_540d0 * sin_theta * cos_phi;
-    let t_3d10e = (cos_theta * sin_phi * t_c3f30 + cos_theta * cos_phi * t_e2edd)
-            * inv_Mos
+    let sin_theta_sq = sin_theta.powi(2);
+    let L_KI_sq = L_KI.powi(2);
+    let t_05160 = p.Ry + cos_theta * L_KI;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        0.5 * theta
+    };
+    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let t_6bfe1 = theta - beta1;
+    let cos_beta1_sq = cos_beta1.powi(2);
+    let t_1a54e = inv_t_a5265
+            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                + t_05160 * cos_theta * L_KI * theta_dd
+                + sin_theta_sq * L_KI_sq * theta_dd
+                - t_05160 * theta_d_sq * L_KI * sin_theta)
+        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            * t_316c8
+            / t_a5265.powi(2);
+    let sin_t_6bfe1 = t_6bfe1.sin();
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
+    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+    let cos_t_24c23 = t_24c23.cos();
+    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+        - 2.0 * phi_d * sin_phi * cos_phi
+        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+    let sin_t_24c23 = t_24c23.sin();
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_f8268 = theta_d - t_93f5c;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+        - cos_beta1 * sin_phi * t_93f5c.powi(2)
+        - sin_beta1 * t_58484 * sin_phi
+        - phi_d_sq * cos_beta1 * sin_phi;
+    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466_sq = t_63466.powi(2);
+    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        + cos_phi * t_e54b6
+        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+        - phi_d * sin_phi * t_dd4df
+        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let sin_phi_b = phi_b.sin();
+    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
+        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let cos_phi_b = phi_b.cos();
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+    let cos_phi_b_sq = cos_phi_b.powi(2);
+    let sin_phi_b_sq = sin_phi_b.powi(2);
+    let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
+    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+        * t_dc0e1
+        / t_a6fc5.powi(2));
+    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        - t_1d716 * sin_t_24c23
+        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let t_6af55 = inv_Mos
             * p.barrel_unbalance
+            * (cos_theta * sin_phi_b * t_c3f30 + cos_theta * cos_phi_b * t_e2edd)
         - p.rOSz * sin_theta;
-    let t_66929 = t_3ccdd * cos_theta * cos_phi
-        + phi_dd * sin_phi_sq
-        + theta_d * t_540d0 * cos_theta * cos_phi
-        + t_8e30f * sin_theta * cos_phi
-        + 2.0 * phi_d_sq * sin_phi * cos_phi
-        - phi_d * cos_theta * sin_phi * t_df862
-        - phi_d * t_540d0 * sin_phi * sin_theta
-        - theta_d * sin_theta * cos_phi * t_df862;
-    let t_b5e53 = p.Ry
+    let t_89f48 = p.Ry
         + p.Lis
         + p.rOSz * cos_theta
         + inv_Mos
-            * (sin_phi * sin_theta * t_c3f30 + sin_theta * cos_phi * t_e2edd)
+            * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
             * p.barrel_unbalance;
-    let t_d7c4f = t_008f8 - theta_d * p.rOSz * sin_theta;
-    let t_df150 = t_38bee - theta_d * p.rOSz * cos_theta;
-    let t_fb225 = inv_Mos * p.barrel_unbalance * t_d6d92
+    let t_34a92_sq = t_34a92.powi(2);
+    let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
+    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_40159 = theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta;
+    let t_61e55 = -(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b;
+    let t_d817b = -(t_34a92 * sin_phi_b * t_c3f30) - t_34a92 * cos_phi_b * t_e2edd;
+    let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
+    let t_01116 = (t_34a92 * cos_theta * cos_phi_b * t_c3f30
+            - theta_d * sin_theta * cos_phi_b * t_e2edd
+            - theta_d * sin_phi_b * sin_theta * t_c3f30
+            - t_34a92 * cos_theta * sin_phi_b * t_e2edd)
+        * inv_Mos
+        * p.barrel_unbalance;
+    let t_ecc96 = (t_34a92 * sin_theta * cos_phi_b * t_c3f30
+            + theta_d * cos_theta * sin_phi_b * t_c3f30
+            + theta_d * cos_theta * cos_phi_b * t_e2edd
+            - t_34a92 * sin_phi_b * sin_theta * t_e2edd)
+        * inv_Mos
+        * p.barrel_unbalance;
+    let t_0c0a4 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b
+        + cos_theta * sin_phi_b * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_b
+        - theta_d_sq * sin_phi_b * sin_theta
+        - t_34a92_sq * sin_phi_b * sin_theta;
+    let t_18fa1 = t_1ee57 * cos_theta * cos_phi_b
+        - theta_d_sq * cos_theta * sin_phi_b
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b
+        - sin_phi_b * sin_theta * theta_dd;
+    let t_24a3c = t_ecc96 - theta_d * p.rOSz * sin_theta;
+    let t_26ad9 = cos_theta * cos_phi_b * theta_dd
+        - t_34a92_sq * sin_theta * cos_phi_b
+        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b
+        - theta_d_sq * sin_theta * cos_phi_b
+        - t_1ee57 * sin_phi_b * sin_theta;
+    let t_50e53 = cos_theta * sin_phi_b * t_c3f30 * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_b * t_c3f30
+        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * t_c3f30
+        + cos_theta * cos_phi_b * t_e2edd * theta_dd
+        - theta_d_sq * sin_phi_b * sin_theta * t_c3f30
+        - theta_d_sq * sin_theta * cos_phi_b * t_e2edd
+        - t_1ee57 * sin_phi_b * sin_theta * t_e2edd
+        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b * t_e2edd
+        - t_34a92_sq * sin_phi_b * sin_theta * t_c3f30
+        - t_34a92_sq * sin_theta * cos_phi_b * t_e2edd;
+    let t_5d015 = t_40159 * cos_theta - t_61e55 * sin_theta;
+    let t_60c1a = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta
+        - sin_theta * cos_phi_b * theta_dd
+        - t_34a92_sq * cos_theta * cos_phi_b
+        - t_1ee57 * cos_theta * sin_phi_b
+        - theta_d_sq * cos_theta * cos_phi_b;
+    let t_65364 = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta * t_e2edd
+        + t_1ee57 * cos_theta * cos_phi_b * t_c3f30
+        - sin_theta * cos_phi_b * t_e2edd * theta_dd
+        - theta_d_sq * cos_theta * sin_phi_b * t_c3f30
+        - t_34a92_sq * cos_theta * sin_phi_b * t_c3f30
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * t_c3f30
+        - t_1ee57 * cos_theta * sin_phi_b * t_e2edd
+        - sin_phi_b * sin_theta * t_c3f30 * theta_dd
+        - t_34a92_sq * cos_theta * cos_phi_b * t_e2edd
+        - theta_d_sq * cos_theta * cos_phi_b * t_e2edd;
+    let t_72307 = t_01116 - theta_d * p.rOSz * cos_theta;
+    let t_7dcce = t_34a92 * sin_phi_b_sq
+        + t_04e05 * sin_theta * cos_phi_b
+        + cos_theta * cos_phi_b * t_dce6b;
+    let t_96263 = t_34a92_sq * sin_phi_b * t_e2edd
+        - t_34a92_sq * cos_phi_b * t_c3f30
+        - t_1ee57 * cos_phi_b * t_e2edd
+        - t_1ee57 * sin_phi_b * t_c3f30;
+    let t_5990b = t_18fa1 * cos_theta * cos_phi_b
+        + t_1ee57 * sin_phi_b_sq
+        + 2.0 * t_34a92_sq * sin_phi_b * cos_phi_b
+        + t_04e05 * theta_d * cos_theta * cos_phi_b
+        + t_0c0a4 * sin_theta * cos_phi_b
+        - theta_d * sin_theta * cos_phi_b * t_dce6b
+        - t_04e05 * t_34a92 * sin_phi_b * sin_theta
+        - t_34a92 * cos_theta * sin_phi_b * t_dce6b;
+    let t_8f0bc = t_26ad9 * cos_theta
+        - theta_d * t_40159 * sin_theta
+        - t_60c1a * sin_theta
+        - theta_d * t_61e55 * cos_theta;
+    let t_f2d74 = inv_Mos * t_50e53 * p.barrel_unbalance
         - p.rOSz * sin_theta * theta_dd
         - theta_d_sq * p.rOSz * cos_theta;
-    let t_ff068 = t_081f6 * cos_theta - sin_theta * t_9aa77;
-    let t_268f6 = theta_d_sq * sin_phi * sin_theta * cos_phi
-        + phi_d * cos_theta * cos_phi * t_ff068
-        + t_16da2 * cos_theta * sin_phi
-        + theta_d * phi_d * cos_theta * sin_phi_sq
-        - theta_d * t_28fda * cos_theta
-        - cos_theta * sin_phi * cos_phi * theta_dd
-        - theta_d * sin_phi * sin_theta * t_ff068
-        - theta_d * phi_d * cos_phi_sq * cos_theta
-        - t_66929 * sin_theta;
-    let t_34bd7 = theta_d * cos_theta * sin_phi * t_ff068
-        + phi_d * sin_theta * cos_phi * t_ff068
-        + theta_d * phi_d * sin_phi_sq * sin_theta
-        + t_16da2 * sin_phi * sin_theta
-        + t_66929 * cos_theta
-        - theta_d * phi_d * cos_phi_sq * sin_theta
-        - sin_phi * sin_theta * cos_phi * theta_dd
-        - theta_d * t_28fda * sin_theta
-        - theta_d_sq * cos_theta * sin_phi * cos_phi;
-    let t_b99c8 = t_16da2 * cos_phi
-        + sin_phi_sq * theta_dd
-        + 2.0 * theta_d * phi_d * sin_phi * cos_phi
-        - phi_d * sin_phi * t_ff068;
+    let t_f877a = inv_Mos * t_65364 * p.barrel_unbalance
+        + theta_d_sq * p.rOSz * sin_theta
+        - p.rOSz * cos_theta * theta_dd;
+    let t_0dca1 = t_8f0bc * cos_phi_b
+        + 2.0 * theta_d * t_34a92 * sin_phi_b * cos_phi_b
+        + sin_phi_b_sq * theta_dd
+        - t_34a92 * t_5d015 * sin_phi_b;
+    let t_40710 = sin_phi_b * t_8f0bc * sin_theta
+        + theta_d * t_34a92 * sin_theta * sin_phi_b_sq
+        + theta_d * t_5d015 * cos_theta * sin_phi_b
+        + t_5990b * cos_theta
+        + t_34a92 * t_5d015 * sin_theta * cos_phi_b
+        - sin_phi_b * sin_theta * cos_phi_b * theta_dd
+        - theta_d * t_34a92 * cos_phi_b_sq * sin_theta
+        - theta_d_sq * cos_theta * sin_phi_b * cos_phi_b
+        - theta_d * t_7dcce * sin_theta;
+    let t_cf9e4 = theta_d_sq * sin_phi_b * sin_theta * cos_phi_b
+        + theta_d * t_34a92 * cos_theta * sin_phi_b_sq
+        + t_34a92 * t_5d015 * cos_theta * cos_phi_b
+        + cos_theta * sin_phi_b * t_8f0bc
+        - t_5990b * sin_theta
+        - theta_d * t_5d015 * sin_phi_b * sin_theta
+        - theta_d * t_34a92 * cos_theta * cos_phi_b_sq
+        - theta_d * cos_theta * t_7dcce
+        - cos_theta * sin_phi_b * cos_phi_b * theta_dd;
     crate::BodyMotion {
         rotation: [
-            [cos_phi, cos_theta * sin_phi, sin_phi * sin_theta],
-            [-sin_phi, cos_theta * cos_phi, sin_theta * cos_phi],
+            [cos_phi_b, cos_theta * sin_phi_b, sin_phi_b * sin_theta],
+            [-sin_phi_b, cos_theta * cos_phi_b, sin_theta * cos_phi_b],
             [0.0, -sin_theta, cos_theta],
         ],
         omega: [
-            cos_phi * t_ff068 + theta_d * sin_phi_sq,
-            cos_theta * sin_phi * t_ff068
-                - t_28fda * sin_theta
-                - theta_d * cos_theta * sin_phi * cos_phi,
-            t_28fda * cos_theta
-                + sin_phi * sin_theta * t_ff068
-                - theta_d * sin_phi * sin_theta * cos_phi,
+            t_5d015 * cos_phi_b + theta_d * sin_phi_b_sq,
+            t_5d015 * cos_theta * sin_phi_b
+                - theta_d * cos_theta * sin_phi_b * cos_phi_b
+                - t_7dcce * sin_theta,
+            cos_theta * t_7dcce
+                + t_5d015 * sin_phi_b * sin_theta
+                - theta_d * sin_phi_b * sin_theta * cos_phi_b,
         ],
-        omega_body: [t_ff068, -(theta_d * sin_phi), t_28fda],
-        alpha: [t_b99c8, t_268f6, t_34bd7],
+        omega_body: [t_5d015, -(theta_d * sin_phi_b), t_7dcce],
+        alpha: [t_0dca1, t_cf9e4, t_40710],
         alpha_body: [
-            t_34bd7 * sin_phi * sin_theta
-                + t_268f6 * cos_theta * sin_phi
-                + cos_phi * t_b99c8,
-            t_34bd7 * sin_theta * cos_phi
-                + t_268f6 * cos_theta * cos_phi
-                - sin_phi * t_b99c8,
-            t_34bd7 * cos_theta - t_268f6 * sin_theta,
+            cos_theta * sin_phi_b * t_cf9e4
+                + t_40710 * sin_phi_b * sin_theta
+                + t_0dca1 * cos_phi_b,
+            cos_theta * cos_phi_b * t_cf9e4
+                + t_40710 * sin_theta * cos_phi_b
+                - t_0dca1 * sin_phi_b,
+            t_40710 * cos_theta - sin_theta * t_cf9e4,
         ],
-        r_cg: [t_45d2d * inv_Mos * p.barrel_unbalance, t_3d10e, t_b5e53],
-        v_cg: [inv_Mos * p.barrel_unbalance * t_cf62c, t_df150, t_d7c4f],
-        a_cg: [inv_Mos * p.barrel_unbalance * t_a6f79, t_24aa3, t_fb225],
+        r_cg: [t_3ef71 * inv_Mos * p.barrel_unbalance, t_6af55, t_89f48],
+        v_cg: [inv_Mos * p.barrel_unbalance * t_d817b, t_72307, t_24a3c],
+        a_cg: [inv_Mos * t_96263 * p.barrel_unbalance, t_f877a, t_f2d74],
         r_cg_body: [
-            t_3d10e * cos_theta * sin_phi
-                + t_45d2d * inv_Mos * p.barrel_unbalance * cos_phi
-                + sin_phi * sin_theta * t_b5e53,
-            t_3d10e * cos_theta * cos_phi
-                + sin_theta * cos_phi * t_b5e53
-                - t_45d2d * inv_Mos * sin_phi * p.barrel_unbalance,
-            cos_theta * t_b5e53 - t_3d10e * sin_theta,
+            t_6af55 * cos_theta * sin_phi_b
+                + t_3ef71 * inv_Mos * cos_phi_b * p.barrel_unbalance
+                + sin_phi_b * t_89f48 * sin_theta,
+            t_6af55 * cos_theta * cos_phi_b
+                + t_89f48 * sin_theta * cos_phi_b
+                - t_3ef71 * inv_Mos * sin_phi_b * p.barrel_unbalance,
+            cos_theta * t_89f48 - t_6af55 * sin_theta,
         ],
         v_cg_body: [
-            sin_phi * sin_theta * t_d7c4f
-                + inv_Mos * p.barrel_unbalance * cos_phi * t_cf62c
-                + cos_theta * sin_phi * t_df150,
-            cos_theta * cos_phi * t_df150
-                + sin_theta * cos_phi * t_d7c4f
-                - inv_Mos * sin_phi * p.barrel_unbalance * t_cf62c,
-            cos_theta * t_d7c4f - sin_theta * t_df150,
+            t_24a3c * sin_phi_b * sin_theta
+                + t_72307 * cos_theta * sin_phi_b
+                + inv_Mos * cos_phi_b * p.barrel_unbalance * t_d817b,
+            t_24a3c * sin_theta * cos_phi_b
+                + t_72307 * cos_theta * cos_phi_b
+                - inv_Mos * sin_phi_b * p.barrel_unbalance * t_d817b,
+            t_24a3c * cos_theta - t_72307 * sin_theta,
         ],
         a_cg_body: [
-            inv_Mos * p.barrel_unbalance * t_a6f79 * cos_phi
-                + t_24aa3 * cos_theta * sin_phi
-                + sin_phi * sin_theta * t_fb225,
-            sin_theta * cos_phi * t_fb225
-                + t_24aa3 * cos_theta * cos_phi
-                - inv_Mos * sin_phi * p.barrel_unbalance * t_a6f79,
-            cos_theta * t_fb225 - t_24aa3 * sin_theta,
+            sin_phi_b * sin_theta * t_f2d74
+                + cos_theta * sin_phi_b * t_f877a
+                + inv_Mos * t_96263 * cos_phi_b * p.barrel_unbalance,
+            sin_theta * cos_phi_b * t_f2d74
+                + cos_theta * cos_phi_b * t_f877a
+                - inv_Mos * sin_phi_b * t_96263 * p.barrel_unbalance,
+            cos_theta * t_f2d74 - sin_theta * t_f877a,
         ],
     }
 }
@@ -1069,7 +1324,7 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 ///
 /// turns with the barrel (3.266).
 ///
-/// From `family i / body piston`. Operations: 1269.
+/// From `family i / body piston`. Operations: 1530.
 #[must_use]
 pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -1087,177 +1342,65 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
-    let t_b58f3 = p.ecc_barrel + p.ecc_flange;
     let R_sq = p.R.powi(2);
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
-    let t_04d43 = -(p.Ry * cos_theta * theta_dd);
-    let t_0c759 = p.Ry * cos_theta;
-    let t_25b08 = -(theta_d * p.Ry * sin_theta);
+    let t_1f474 = -(cos_theta * L_KI * theta_dd);
     let cos_theta_sq = cos_theta.powi(2);
+    let t_2af67 = -(L_KI * sin_theta * theta_dd);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let t_516af = -(theta_d_sq * p.Ry * cos_theta);
     let rK_3_sq = rK_3.powi(2);
+    let t_60f7c = cos_theta * L_KI;
+    let t_6c72d = -(theta_d_sq * cos_theta * L_KI);
     let sin_half_theta = half_theta.sin();
-    let t_89882 = -(p.Ry * sin_theta * theta_dd);
+    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
-    let t_f62db = theta_d_sq * p.Ry * sin_theta;
-    let t_fda9e = -(theta_d * p.Ry * cos_theta);
+    let t_96d0b = theta_d_sq * L_KI * sin_theta;
+    let t_a7a95 = -(theta_d * cos_theta * L_KI);
+    let t_aba6c = -(theta_d * L_KI * sin_theta);
+    let rI_2 = -(L_KI * sin_theta);
+    let L_KI_sq = L_KI.powi(2);
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
-    let t_b78b2 = 2.0 * theta_d * phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-        + sin_ecc_barrel_phase * cos_theta * cos_phi * theta_dd
-        + cos_theta * sin_phi * cos_ecc_barrel_phase * theta_dd
-        + phi_dd * sin_theta * cos_phi * cos_ecc_barrel_phase
-        - phi_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi
-        - theta_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * phi_d_sq * sin_theta * cos_phi
-        - 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * cos_theta * sin_phi
-        - sin_ecc_barrel_phase * phi_dd * sin_phi * sin_theta;
-    let t_bc067 = phi_dd * cos_theta * cos_phi * cos_ecc_barrel_phase
-        + 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * sin_phi * sin_theta
-        - sin_ecc_barrel_phase * sin_theta * cos_phi * theta_dd
-        - phi_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi
-        - sin_phi * sin_theta * cos_ecc_barrel_phase * theta_dd
-        - theta_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * phi_dd * cos_theta * sin_phi
-        - sin_ecc_barrel_phase * phi_d_sq * cos_theta * cos_phi
-        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let t_39c92 = p.ecc_barrel
-        * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
-            + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
-            + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let t_59925 = p.ecc_barrel * t_bc067;
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let t_918ca = p.ecc_barrel
-        * (sin_ecc_barrel_phase * phi_d_sq * sin_phi
-            - phi_dd * sin_phi * cos_ecc_barrel_phase
-            - phi_d_sq * cos_phi * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * phi_dd * cos_phi);
-    let t_b8851 = p.ecc_barrel * t_b78b2;
-    let t_bc2f0 = p.ecc_barrel
-        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
-            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
-    let t_fcc64 = p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase);
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
+    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
     let sin_phi_i = phi_i.sin();
-    let t_067ee = -(theta_d * cos_phi_i * cos_theta * p.r);
-    let t_068af = sin_phi_i * phi_dd * sin_theta * p.r;
-    let t_23c36 = cos_phi_i * theta_d_sq * cos_theta * p.r;
-    let t_30fc2 = -(cos_phi_i * cos_theta * p.r * theta_dd);
-    let t_423ff = cos_phi_i * theta_d_sq * sin_theta * p.r;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        half_theta
+    };
+    let t_906eb = p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry;
+    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let sin_beta1 = beta1.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
-    let t_6adeb = cos_phi_i * phi_d * p.r;
-    let t_6c567 = 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r;
-    let t_7f64d = cos_phi_i * phi_d_sq * sin_theta * p.r;
-    let t_882ec = -(cos_phi_i * sin_theta * p.r);
-    let t_8d65b = cos_phi_i * phi_dd * p.r;
-    let t_8f273 = sin_phi_i * phi_dd * cos_theta * p.r;
-    let t_906ec = -(2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r);
-    let t_912ac = cos_phi_i * sin_theta * p.r * theta_dd;
-    let port_1 = sin_phi_i * p.r;
-    let t_a0d60 = cos_phi_i * phi_d_sq * cos_theta * p.r;
-    let t_afb70 = sin_phi_i * phi_d * sin_theta * p.r;
-    let t_b1e62 = sin_phi_i * phi_d * cos_theta * p.r;
-    let t_d2a91 = theta_d * cos_phi_i * sin_theta * p.r;
-    let t_ec9f7 = -(phi_d_sq * sin_phi_i * p.r);
+    let cos_beta1 = beta1.cos();
     let sin_phi_i_sq = sin_phi_i.powi(2);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_0e56e = cos_phi_i * phi_dd * cos_theta
-        - sin_phi_i * sin_theta * theta_dd
-        - theta_d_sq * sin_phi_i * cos_theta
-        - phi_d_sq * sin_phi_i * cos_theta
-        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
-    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
-        - cos_phi_i * phi_d_sq * sin_theta
-        - cos_phi_i * theta_d_sq * sin_theta
-        - sin_phi_i * phi_dd * sin_theta;
-    let t_40f00 = t_067ee + t_25b08 + t_39c92 + t_afb70;
-    let t_41c7c = t_8d65b + t_918ca + t_ec9f7;
-    let t_5061a = t_04d43
-        + t_23c36
-        + t_59925
-        + t_8f273
-        + t_906ec
-        + t_912ac
-        + t_a0d60
-        + t_f62db
-        - (phi_dd * cos_ecc_flange_phase * cos_phi
-                - phi_d_sq * sin_ecc_flange_phase * cos_phi
-                - phi_d_sq * cos_ecc_flange_phase * sin_phi
-                - phi_dd * sin_phi * sin_ecc_flange_phase)
-            * p.ecc_flange
-        - sin_phi_i * p.R * phi_dd
-        - cos_phi_i * phi_d_sq * p.R;
-    let t_5d45b = t_8d65b
-        + t_918ca
-        + t_ec9f7
-        + phi_d_sq * sin_phi_i * p.R
-        - cos_phi_i * p.R * phi_dd
-        - (phi_d_sq * sin_phi * sin_ecc_flange_phase
-                - phi_dd * sin_ecc_flange_phase * cos_phi
-                - phi_d_sq * cos_ecc_flange_phase * cos_phi
-                - phi_dd * cos_ecc_flange_phase * sin_phi)
-            * p.ecc_flange;
-    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
-    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
-    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
-        + cos_phi_i * phi_dd * sin_theta
-        + sin_phi_i * cos_theta * theta_dd
-        - theta_d_sq * sin_phi_i * sin_theta
-        - phi_d_sq * sin_phi_i * sin_theta;
-    let w_E_2 = e_barrel_2
-        + t_5e0fe
-        + cos_phi_i * p.R
-        + rI_2
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
-    let rE_1 = port_1 + e_barrel_1;
-    let t_90ae1 = t_068af
-        + t_30fc2
-        + t_423ff
-        + t_516af
-        + t_6c567
-        + t_7f64d
-        + t_89882
-        + t_b8851;
-    let t_a6128 = t_6adeb
-        + t_fcc64
-        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
-        - cos_phi_i * phi_d * p.R;
-    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
-        - cos_phi_i * phi_d_sq * cos_theta
-        - sin_phi_i * phi_dd * cos_theta
-        - cos_phi_i * theta_d_sq * cos_theta
-        - cos_phi_i * sin_theta * theta_dd;
-    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
-    let t_d979c = t_b1e62
-        + t_bc2f0
-        + t_d2a91
-        + t_fda9e
-        - sin_phi_i * phi_d * p.R
-        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_f1512 = t_6adeb + t_fcc64;
+    let t_6bfe1 = theta - beta1;
+    let cos_beta1_sq = cos_beta1.powi(2);
+    let t_1a54e = inv_t_a5265
+            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                + t_05160 * cos_theta * L_KI * theta_dd
+                + sin_theta_sq * L_KI_sq * theta_dd
+                - t_05160 * theta_d_sq * L_KI * sin_theta)
+        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            * t_316c8
+            / t_a5265.powi(2);
+    let sin_t_6bfe1 = t_6bfe1.sin();
+    let cos_t_6bfe1 = t_6bfe1.cos();
     let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
         + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
         + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
@@ -1265,6 +1408,7 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
         - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
         - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
         + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
         + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
@@ -1272,35 +1416,16 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
         - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
         - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
-    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta
-        + cos_phi_i * t_60be2 * cos_theta
-        + phi_d * sin_phi_i_sq;
-    let t_63638 = t_11ad0 * cos_theta
-        - theta_d * t_653ed * cos_theta
-        - sin_theta * t_bbbde
-        - theta_d * sin_theta * t_cf9bd;
-    let t_86e4a = phi_dd * sin_phi_i_sq
-        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
-        + theta_d * cos_phi_i * cos_theta * t_7d5f5
-        + t_0e56e * cos_phi_i * cos_theta
-        + cos_phi_i * t_75788 * sin_theta
-        - theta_d * cos_phi_i * t_60be2 * sin_theta
-        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
-        - sin_phi_i * phi_d * t_60be2 * cos_theta;
-    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
-    let t_bb116 = w_E_3 * cos_theta - w_E_2 * sin_theta;
-    let t_be5e3 = cos_theta * t_90ae1
-        + theta_d_sq * w_E_2 * sin_theta
-        - 2.0 * theta_d * t_40f00 * sin_theta
-        - theta_d_sq * w_E_3 * cos_theta
-        - w_E_3 * sin_theta * theta_dd
-        - cos_theta * w_E_2 * theta_dd
-        - 2.0 * theta_d * cos_theta * t_d979c
-        - t_5061a * sin_theta;
-    let t_c7cad = t_40f00 * cos_theta
-        - theta_d * cos_theta * w_E_2
-        - sin_theta * t_d979c
-        - theta_d * w_E_3 * sin_theta;
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
+    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+    let cos_t_24c23 = t_24c23.cos();
+    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+        - 2.0 * phi_d * sin_phi * cos_phi
+        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -1313,6 +1438,7 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
             * R_sq
         - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
         - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
+    let sin_t_24c23 = t_24c23.sin();
     let t_8beeb = t_97796 * R_sq
         + 2.0 * p.R * t_90fb9 * p.r
         + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
@@ -1332,47 +1458,26 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
         - rK_3_sq * sin_theta_sq
         - p.r.powi(2);
-    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
-        + cos_theta * t_86e4a
-        + sin_phi_i * t_63638 * sin_theta
-        + cos_phi_i * phi_d * sin_theta * t_a255d
-        + theta_d * phi_d * sin_theta * sin_phi_i_sq
-        - theta_d * t_56045 * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * sin_theta
-        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
-        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
-    let t_6701a = cos_phi_i * t_63638
-        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
-        + sin_phi_i_sq * theta_dd
-        - sin_phi_i * phi_d * t_a255d;
-    let t_842a1 = sin_phi_i * t_63638 * cos_theta
-        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
-        + theta_d * phi_d * cos_theta * sin_phi_i_sq
-        + cos_phi_i * phi_d * cos_theta * t_a255d
-        - theta_d * t_56045 * cos_theta
-        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
-        - t_86e4a * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * cos_theta
-        - theta_d * sin_phi_i * sin_theta * t_a255d;
-    let t_8b244 = LCR_sq
-        + t_bb116.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_f8268 = theta_d - t_93f5c;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+        - cos_beta1 * sin_phi * t_93f5c.powi(2)
+        - sin_beta1 * t_58484 * sin_phi
+        - phi_d_sq * cos_beta1 * sin_phi;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_f941e = 2.0 * t_bb116 * t_c7cad
-        - 2.0 * w_E_2 * t_d979c
-        - 2.0 * t_40f00 * w_E_3
-        - 2.0 * w_E_1 * t_a6128;
-    let inv_sqrt_t_8b244 = 1.0 / t_8b244.sqrt();
-    let t_50825 = 2.0 * t_bb116 * t_be5e3
-        + 2.0 * t_c7cad.powi(2)
-        - 2.0 * t_40f00.powi(2)
-        - 2.0 * t_a6128.powi(2)
-        - 2.0 * w_E_1 * t_5d45b
-        - 2.0 * t_5061a * w_E_2
-        - 2.0 * t_d979c.powi(2)
-        - 2.0 * w_E_3 * t_90ae1;
+    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466_sq = t_63466.powi(2);
+    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        + cos_phi * t_e54b6
+        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+        - phi_d * sin_phi * t_dd4df
+        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let phi_bi = t_bf276 + phi_b;
     let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
         + theta_d_sq * cos_theta * rK_3
         + sin_theta * rK_3 * theta_dd
@@ -1382,152 +1487,393 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - cos_phi_i * phi_d_sq * p.R * sin_theta
         - sin_phi_i * p.R * phi_dd * sin_theta
         - cos_phi_i * theta_d_sq * p.R * sin_theta;
-    let s_E = if t_b58f3 > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    let sin_phi_b = phi_b.sin();
+    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
+        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let cos_phi_b = phi_b.cos();
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
+    let t_103d5 = theta_d_sq * sin_theta * cos_phi_bi * p.r;
+    let t_1daaf = -(cos_theta * cos_phi_bi * p.r * theta_dd);
+    let t_34bac = sin_theta * cos_phi_bi * p.r * theta_dd;
+    let port_1 = p.r * sin_phi_bi;
+    let t_3e707 = -(theta_d * cos_theta * cos_phi_bi * p.r);
+    let sin_phi_bi_sq = sin_phi_bi.powi(2);
+    let cos_phi_bi_sq = cos_phi_bi.powi(2);
+    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
+    let t_6924d = theta_d * sin_theta * cos_phi_bi * p.r;
+    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
+    let t_bef76 = theta_d_sq * cos_theta * cos_phi_bi * p.r;
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+        * t_dc0e1
+        / t_a6fc5.powi(2));
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        - t_1d716 * sin_t_24c23
+        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+    let rE_1 = port_1 + e_barrel_1;
+    let w_E_2 = e_barrel_2
+        + t_58694
+        + cos_phi_i * p.R
+        + rI_2
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_34a92_sq = t_34a92.powi(2);
+    let t_619ca = t_34a92 * sin_theta * p.r * sin_phi_bi;
+    let t_9abe8 = t_34a92 * cos_theta * p.r * sin_phi_bi;
+    let t_a2066 = -(2.0 * theta_d * t_34a92 * sin_theta * p.r * sin_phi_bi);
+    let t_b90a4 = t_34a92 * cos_phi_bi * p.r;
+    let t_cea7c = 2.0 * theta_d * t_34a92 * cos_theta * p.r * sin_phi_bi;
+    let t_148d8 = t_34a92_sq * cos_theta * cos_phi_bi * p.r;
+    let t_15737 = theta_d * cos_theta * sin_phi_bi + t_34a92 * sin_theta * cos_phi_bi;
+    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_3ca1f = -(t_34a92 * cos_theta * sin_phi_bi) - theta_d * sin_theta * cos_phi_bi;
+    let t_43655 = t_34a92_sq * sin_theta * cos_phi_bi * p.r;
+    let t_5c2bf = theta_d * cos_theta * cos_phi_bi - t_34a92 * sin_theta * sin_phi_bi;
+    let t_5dbd8 = -(t_34a92_sq * p.r * sin_phi_bi);
+    let t_ec421 = t_34a92 * cos_theta * cos_phi_bi - theta_d * sin_theta * sin_phi_bi;
+    let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
+    let t_10aec = t_1ee57 * cos_phi_bi * p.r;
+    let t_269b7 = p.ecc_barrel
+        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+    let t_4ca9e = t_1ee57 * sin_theta * p.r * sin_phi_bi;
+    let t_8e8af = t_1ee57 * cos_theta * p.r * sin_phi_bi;
+    let t_9a51a = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b);
+    let t_f670a = p.ecc_barrel
+        * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+            + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+            + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta);
+    let t_1ad8a = cos_theta * cos_phi_bi * theta_dd
+        - t_1ee57 * sin_theta * sin_phi_bi
+        - theta_d_sq * sin_theta * cos_phi_bi
+        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_bi
+        - t_34a92_sq * sin_theta * cos_phi_bi;
+    let t_32537 = t_3e707 + t_619ca + t_aba6c + t_f670a;
+    let t_39ba4 = t_5c2bf * cos_theta - t_3ca1f * sin_theta;
+    let t_4983b = t_f021f.powi(2)
+        + LCR_sq
+        - w_E_1.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2);
+    let t_67cb6 = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
+        + t_1ee57 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
+        - sin_ecc_barrel_phase * t_1ee57 * cos_theta * sin_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+        - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+        - sin_phi_b * sin_theta * cos_ecc_barrel_phase * theta_dd
+        - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * sin_theta * cos_phi_b * theta_dd;
+    let t_768e2 = t_9a51a + t_b90a4;
+    let t_7921a = t_15737 * sin_theta * cos_phi_bi
+        + t_34a92 * sin_phi_bi_sq
+        + cos_theta * cos_phi_bi * t_ec421;
+    let t_796d0 = t_9a51a
+        + t_b90a4
+        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+        - cos_phi_i * phi_d * p.R;
+    let t_a2a2d = 2.0 * theta_d * t_34a92 * sin_theta * sin_phi_bi
+        - t_34a92_sq * cos_theta * cos_phi_bi
+        - theta_d_sq * cos_theta * cos_phi_bi
+        - sin_theta * cos_phi_bi * theta_dd
+        - t_1ee57 * cos_theta * sin_phi_bi;
+    let t_b80e0 = t_1ee57 * cos_theta * cos_phi_bi
+        - theta_d_sq * cos_theta * sin_phi_bi
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_bi
+        - t_34a92_sq * cos_theta * sin_phi_bi
+        - sin_theta * sin_phi_bi * theta_dd;
+    let t_e3b24 = sin_ecc_barrel_phase * cos_theta * cos_phi_b * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        + cos_theta * sin_phi_b * cos_ecc_barrel_phase * theta_dd
+        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
+        - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
+        - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
+        - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
+    let t_e8005 = t_269b7
+        + t_6924d
+        + t_9abe8
+        + t_a7a95
+        - sin_phi_i * phi_d * p.R
+        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_fde8a = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_bi
+        + cos_theta * sin_phi_bi * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_bi
+        - theta_d_sq * sin_theta * sin_phi_bi
+        - t_34a92_sq * sin_theta * sin_phi_bi;
+    let t_5f9e5 = p.ecc_barrel * t_67cb6;
+    let t_89106 = p.ecc_barrel * t_e3b24;
+    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
+    let t_e9976 = p.ecc_barrel
+        * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
+            - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
+            - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
+            - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase);
+    let t_26672 = t_148d8
+        + t_1f474
+        + t_34bac
+        + t_5f9e5
+        + t_8e8af
+        + t_96d0b
+        + t_a2066
+        + t_bef76
+        - (phi_dd * cos_ecc_flange_phase * cos_phi
+                - phi_d_sq * sin_ecc_flange_phase * cos_phi
+                - phi_d_sq * cos_ecc_flange_phase * sin_phi
+                - phi_dd * sin_phi * sin_ecc_flange_phase)
+            * p.ecc_flange
+        - sin_phi_i * p.R * phi_dd
+        - cos_phi_i * phi_d_sq * p.R;
+    let t_50f1b = t_10aec + t_5dbd8 + t_e9976;
+    let t_58209 = t_1ad8a * cos_theta
+        - sin_theta * t_a2a2d
+        - theta_d * t_5c2bf * sin_theta
+        - theta_d * t_3ca1f * cos_theta;
+    let t_5faad = t_32537 * cos_theta
+        - sin_theta * t_e8005
+        - theta_d * w_E_3 * sin_theta
+        - theta_d * cos_theta * w_E_2;
+    let t_bcbd4 = t_103d5
+        + t_1daaf
+        + t_2af67
+        + t_43655
+        + t_4ca9e
+        + t_6c72d
+        + t_89106
+        + t_cea7c;
+    let t_e72ad = t_10aec
+        + t_5dbd8
+        + t_e9976
+        + phi_d_sq * sin_phi_i * p.R
+        - cos_phi_i * p.R * phi_dd
+        - (phi_d_sq * sin_phi * sin_ecc_flange_phase
+                - phi_dd * sin_ecc_flange_phase * cos_phi
+                - phi_d_sq * cos_ecc_flange_phase * cos_phi
+                - phi_dd * cos_ecc_flange_phase * sin_phi)
+            * p.ecc_flange;
+    let t_eb6aa = t_1ee57 * sin_phi_bi_sq
+        + cos_theta * cos_phi_bi * t_b80e0
+        + theta_d * t_15737 * cos_theta * cos_phi_bi
+        + 2.0 * t_34a92_sq * cos_phi_bi * sin_phi_bi
+        + sin_theta * cos_phi_bi * t_fde8a
+        - t_34a92 * cos_theta * sin_phi_bi * t_ec421
+        - theta_d * sin_theta * cos_phi_bi * t_ec421
+        - t_15737 * t_34a92 * sin_theta * sin_phi_bi;
+    let s_E = if t_906eb > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
             - p.Ry
     };
-    let t_49984 = if t_b58f3 > 0.0 {
-        0.5 * inv_sqrt_t_8b244 * t_f941e
-            + sin_theta * t_d979c
-            + theta_d * w_E_3 * sin_theta
+    let t_2d8b0 = theta_d_sq * sin_theta * w_E_2
+        + cos_theta * t_bcbd4
+        - w_E_3 * sin_theta * theta_dd
+        - cos_theta * w_E_2 * theta_dd
+        - theta_d_sq * w_E_3 * cos_theta
+        - 2.0 * theta_d * t_32537 * sin_theta
+        - t_26672 * sin_theta
+        - 2.0 * theta_d * cos_theta * t_e8005;
+    let t_5f68a = sin_phi_bi_sq * theta_dd
+        + t_58209 * cos_phi_bi
+        + 2.0 * theta_d * t_34a92 * cos_phi_bi * sin_phi_bi
+        - t_34a92 * t_39ba4 * sin_phi_bi;
+    let t_b6cce = 2.0 * t_5faad * t_f021f
+        - 2.0 * t_32537 * w_E_3
+        - 2.0 * t_796d0 * w_E_1
+        - 2.0 * w_E_2 * t_e8005;
+    let t_bb3e1 = t_58209 * sin_theta * sin_phi_bi
+        + theta_d * t_39ba4 * cos_theta * sin_phi_bi
+        + theta_d * t_34a92 * sin_phi_bi_sq * sin_theta
+        + cos_theta * t_eb6aa
+        + t_34a92 * t_39ba4 * sin_theta * cos_phi_bi
+        - theta_d_sq * cos_theta * cos_phi_bi * sin_phi_bi
+        - theta_d * t_7921a * sin_theta
+        - sin_theta * cos_phi_bi * sin_phi_bi * theta_dd
+        - theta_d * t_34a92 * cos_phi_bi_sq * sin_theta;
+    let t_cfb99 = t_58209 * cos_theta * sin_phi_bi
+        + theta_d * t_34a92 * sin_phi_bi_sq * cos_theta
+        + theta_d_sq * sin_theta * cos_phi_bi * sin_phi_bi
+        + t_34a92 * t_39ba4 * cos_theta * cos_phi_bi
+        - sin_theta * t_eb6aa
+        - theta_d * t_34a92 * cos_phi_bi_sq * cos_theta
+        - cos_theta * cos_phi_bi * sin_phi_bi * theta_dd
+        - theta_d * t_39ba4 * sin_theta * sin_phi_bi
+        - theta_d * cos_theta * t_7921a;
+    let t_df2fa = e_barrel_2
+        + t_58694
+        + rI_2
+        - sin_theta * own.rWP
+        - sin_theta * s_E;
+    let t_fe5ae = p.Ry
+        + t_60f7c
+        + cos_theta * own.rWP
+        + p.Lis
+        + t_a93fe
+        + e_barrel_3
+        + cos_theta * s_E;
+    let t_29d69 = 2.0 * t_5faad.powi(2)
+        + 2.0 * t_2d8b0 * t_f021f
+        - 2.0 * t_e72ad * w_E_1
+        - 2.0 * t_32537.powi(2)
+        - 2.0 * t_26672 * w_E_2
+        - 2.0 * t_e8005.powi(2)
+        - 2.0 * t_796d0.powi(2)
+        - 2.0 * w_E_3 * t_bcbd4;
+    let t_3f4f3 = if t_906eb > 0.0 {
+        theta_d * w_E_3 * sin_theta
+            + 0.5 * inv_sqrt_t_4983b * t_b6cce
+            + sin_theta * t_e8005
             + theta_d * cos_theta * w_E_2
-            - t_40f00 * cos_theta
+            - t_32537 * cos_theta
     } else {
         theta_d * sin_theta * rK_3
             + theta_d * cos_phi_i * p.R * cos_theta
             + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
             - sin_phi_i * phi_d * p.R * sin_theta
     };
-    let t_fcf02 = 0.5 * inv_sqrt_t_8b244 * t_50825
-        + cos_theta * w_E_2 * theta_dd
-        + 2.0 * theta_d * t_40f00 * sin_theta
+    let t_040c6 = cos_theta * w_E_2 * theta_dd
         + theta_d_sq * w_E_3 * cos_theta
-        + t_5061a * sin_theta
         + w_E_3 * sin_theta * theta_dd
-        + 2.0 * theta_d * cos_theta * t_d979c
-        - theta_d_sq * w_E_2 * sin_theta
-        - 0.25 * t_f941e.powi(2) / (t_8b244 * t_8b244.sqrt())
-        - cos_theta * t_90ae1;
-    let t_a8875 = if t_b58f3 > 0.0 { t_fcf02 } else { t_739f6 };
-    let t_c1e15 = t_0c759
-        + e_barrel_3
-        + p.Ry
-        + cos_theta * s_E
-        + cos_theta * own.rWP
-        + p.Lis
-        + t_882ec;
-    let t_c5a40 = e_barrel_2
-        + t_5e0fe
-        + rI_2
-        - s_E * sin_theta
-        - sin_theta * own.rWP;
-    let t_6b4be = t_067ee
-        + t_49984 * cos_theta
-        + t_25b08
-        + t_39c92
-        + t_afb70
-        - theta_d * s_E * sin_theta
+        + 2.0 * theta_d * t_32537 * sin_theta
+        + t_26672 * sin_theta
+        + 2.0 * theta_d * cos_theta * t_e8005
+        + 0.5 * t_29d69 * inv_sqrt_t_4983b
+        - theta_d_sq * sin_theta * w_E_2
+        - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+        - cos_theta * t_bcbd4;
+    let t_480f0 = if t_906eb > 0.0 { t_040c6 } else { t_739f6 };
+    let t_5ad08 = t_3e707
+        + t_619ca
+        + t_aba6c
+        + t_3f4f3 * cos_theta
+        + t_f670a
+        - theta_d * sin_theta * s_E
         - theta_d * sin_theta * own.rWP;
-    let t_94deb = t_b1e62
-        + t_bc2f0
-        + t_d2a91
-        + t_fda9e
+    let t_cbb62 = t_269b7
+        + t_6924d
+        + t_9abe8
+        + t_a7a95
+        - t_3f4f3 * sin_theta
         - theta_d * cos_theta * own.rWP
-        - theta_d * cos_theta * s_E
-        - t_49984 * sin_theta;
-    let t_97cc8 = t_068af
-        + t_30fc2
-        + t_423ff
-        + t_516af
-        + t_6c567
-        + t_7f64d
-        + t_89882
-        + t_b8851
-        + cos_theta * t_a8875
-        - theta_d_sq * cos_theta * s_E
-        - s_E * sin_theta * theta_dd
-        - theta_d_sq * cos_theta * own.rWP
-        - 2.0 * theta_d * t_49984 * sin_theta
-        - sin_theta * own.rWP * theta_dd;
-    let t_98993 = t_04d43
-        + t_23c36
-        + t_59925
+        - theta_d * cos_theta * s_E;
+    let t_6537c = t_148d8
+        + t_1f474
+        + t_34bac
+        + t_5f9e5
         + theta_d_sq * sin_theta * own.rWP
-        + theta_d_sq * s_E * sin_theta
-        + t_8f273
-        + t_906ec
-        + t_912ac
-        + t_a0d60
-        + t_f62db
+        + t_8e8af
+        + theta_d_sq * sin_theta * s_E
+        + t_96d0b
+        + t_a2066
+        + t_bef76
         - cos_theta * own.rWP * theta_dd
-        - sin_theta * t_a8875
+        - t_480f0 * sin_theta
         - cos_theta * s_E * theta_dd
-        - 2.0 * theta_d * t_49984 * cos_theta;
+        - 2.0 * theta_d * t_3f4f3 * cos_theta;
+    let t_ddc4b = t_103d5
+        + t_1daaf
+        + t_2af67
+        + t_43655
+        + t_4ca9e
+        + t_480f0 * cos_theta
+        + t_6c72d
+        + t_89106
+        + t_cea7c
+        - theta_d_sq * cos_theta * s_E
+        - theta_d_sq * cos_theta * own.rWP
+        - 2.0 * theta_d * t_3f4f3 * sin_theta
+        - sin_theta * own.rWP * theta_dd
+        - sin_theta * s_E * theta_dd;
     crate::BodyMotion {
         rotation: [
-            [cos_phi_i, sin_phi_i * cos_theta, sin_phi_i * sin_theta],
-            [-sin_phi_i, cos_phi_i * cos_theta, cos_phi_i * sin_theta],
+            [cos_phi_bi, cos_theta * sin_phi_bi, sin_theta * sin_phi_bi],
+            [-sin_phi_bi, cos_theta * cos_phi_bi, sin_theta * cos_phi_bi],
             [0.0, -sin_theta, cos_theta],
         ],
         omega: [
-            theta_d * sin_phi_i_sq + cos_phi_i * t_a255d,
-            sin_phi_i * cos_theta * t_a255d
-                - theta_d * cos_phi_i * sin_phi_i * cos_theta
-                - t_56045 * sin_theta,
-            t_56045 * cos_theta
-                + sin_phi_i * sin_theta * t_a255d
-                - theta_d * cos_phi_i * sin_phi_i * sin_theta,
+            theta_d * sin_phi_bi_sq + t_39ba4 * cos_phi_bi,
+            t_39ba4 * cos_theta * sin_phi_bi
+                - theta_d * cos_theta * cos_phi_bi * sin_phi_bi
+                - t_7921a * sin_theta,
+            t_39ba4 * sin_theta * sin_phi_bi
+                + cos_theta * t_7921a
+                - theta_d * sin_theta * cos_phi_bi * sin_phi_bi,
         ],
-        omega_body: [t_a255d, -(theta_d * sin_phi_i), t_56045],
-        alpha: [t_6701a, t_842a1, t_66a34],
+        omega_body: [t_39ba4, -(theta_d * sin_phi_bi), t_7921a],
+        alpha: [t_5f68a, t_cfb99, t_bb3e1],
         alpha_body: [
-            sin_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * t_6701a
-                + sin_phi_i * cos_theta * t_842a1,
-            cos_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * cos_theta * t_842a1
-                - sin_phi_i * t_6701a,
-            t_66a34 * cos_theta - t_842a1 * sin_theta,
+            t_5f68a * cos_phi_bi
+                + cos_theta * t_cfb99 * sin_phi_bi
+                + sin_theta * t_bb3e1 * sin_phi_bi,
+            cos_theta * cos_phi_bi * t_cfb99
+                + sin_theta * cos_phi_bi * t_bb3e1
+                - t_5f68a * sin_phi_bi,
+            cos_theta * t_bb3e1 - sin_theta * t_cfb99,
         ],
-        r_cg: [rE_1, t_c5a40, t_c1e15],
-        v_cg: [t_f1512, t_94deb, t_6b4be],
-        a_cg: [t_41c7c, t_98993, t_97cc8],
+        r_cg: [rE_1, t_df2fa, t_fe5ae],
+        v_cg: [t_768e2, t_cbb62, t_5ad08],
+        a_cg: [t_50f1b, t_6537c, t_ddc4b],
         r_cg_body: [
-            cos_phi_i * rE_1
-                + sin_phi_i * sin_theta * t_c1e15
-                + sin_phi_i * cos_theta * t_c5a40,
-            cos_phi_i * sin_theta * t_c1e15
-                + cos_phi_i * cos_theta * t_c5a40
-                - sin_phi_i * rE_1,
-            cos_theta * t_c1e15 - sin_theta * t_c5a40,
+            sin_theta * sin_phi_bi * t_fe5ae
+                + cos_theta * sin_phi_bi * t_df2fa
+                + cos_phi_bi * rE_1,
+            cos_theta * cos_phi_bi * t_df2fa
+                + sin_theta * cos_phi_bi * t_fe5ae
+                - rE_1 * sin_phi_bi,
+            cos_theta * t_fe5ae - sin_theta * t_df2fa,
         ],
         v_cg_body: [
-            sin_phi_i * cos_theta * t_94deb
-                + cos_phi_i * t_f1512
-                + sin_phi_i * t_6b4be * sin_theta,
-            cos_phi_i * cos_theta * t_94deb
-                + cos_phi_i * t_6b4be * sin_theta
-                - sin_phi_i * t_f1512,
-            t_6b4be * cos_theta - sin_theta * t_94deb,
+            cos_theta * t_cbb62 * sin_phi_bi
+                + t_5ad08 * sin_theta * sin_phi_bi
+                + t_768e2 * cos_phi_bi,
+            cos_theta * cos_phi_bi * t_cbb62
+                + t_5ad08 * sin_theta * cos_phi_bi
+                - t_768e2 * sin_phi_bi,
+            t_5ad08 * cos_theta - sin_theta * t_cbb62,
         ],
         a_cg_body: [
-            sin_phi_i * sin_theta * t_97cc8
-                + sin_phi_i * cos_theta * t_98993
-                + cos_phi_i * t_41c7c,
-            cos_phi_i * cos_theta * t_98993
-                + cos_phi_i * sin_theta * t_97cc8
-                - sin_phi_i * t_41c7c,
-            cos_theta * t_97cc8 - sin_theta * t_98993,
+            t_50f1b * cos_phi_bi
+                + t_6537c * cos_theta * sin_phi_bi
+                + sin_theta * sin_phi_bi * t_ddc4b,
+            t_6537c * cos_theta * cos_phi_bi
+                + sin_theta * cos_phi_bi * t_ddc4b
+                - t_50f1b * sin_phi_bi,
+            cos_theta * t_ddc4b - t_6537c * sin_theta,
         ],
     }
 }
 /// Body `conrod`, one of the family over `i`.
 ///
-/// From `family i / body conrod`. Operations: 2589.
+/// From `family i / body conrod`. Operations: 2848.
 #[must_use]
 pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -1545,28 +1891,33 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
-    let t_b58f3 = p.ecc_barrel + p.ecc_flange;
     let R_sq = p.R.powi(2);
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
-    let t_04d43 = -(p.Ry * cos_theta * theta_dd);
-    let t_0c759 = p.Ry * cos_theta;
-    let t_25b08 = -(theta_d * p.Ry * sin_theta);
+    let t_1f474 = -(cos_theta * L_KI * theta_dd);
     let cos_theta_sq = cos_theta.powi(2);
+    let t_2af67 = -(L_KI * sin_theta * theta_dd);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let t_516af = -(theta_d_sq * p.Ry * cos_theta);
     let rK_3_sq = rK_3.powi(2);
+    let t_60f7c = cos_theta * L_KI;
+    let t_6c72d = -(theta_d_sq * cos_theta * L_KI);
     let sin_half_theta = half_theta.sin();
-    let t_89882 = -(p.Ry * sin_theta * theta_dd);
+    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
-    let t_f62db = theta_d_sq * p.Ry * sin_theta;
-    let t_fda9e = -(theta_d * p.Ry * cos_theta);
+    let t_96d0b = theta_d_sq * L_KI * sin_theta;
+    let t_a7a95 = -(theta_d * cos_theta * L_KI);
+    let t_aba6c = -(theta_d * L_KI * sin_theta);
+    let rI_2 = -(L_KI * sin_theta);
+    let L_KI_sq = L_KI.powi(2);
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
     let t_42b5e = -(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi;
     let sin_half_theta_sq = sin_half_theta.powi(2);
@@ -1576,117 +1927,50 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - phi_dd * sin_phi * sin_ecc_flange_phase;
     let t_921d4 = phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase;
     let t_a8240 = p.r - p.R * cos_theta;
-    let t_b78b2 = 2.0 * theta_d * phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-        + sin_ecc_barrel_phase * cos_theta * cos_phi * theta_dd
-        + cos_theta * sin_phi * cos_ecc_barrel_phase * theta_dd
-        + phi_dd * sin_theta * cos_phi * cos_ecc_barrel_phase
-        - phi_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi
-        - theta_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * phi_d_sq * sin_theta * cos_phi
-        - 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * cos_theta * sin_phi
-        - sin_ecc_barrel_phase * phi_dd * sin_phi * sin_theta;
-    let t_bc067 = phi_dd * cos_theta * cos_phi * cos_ecc_barrel_phase
-        + 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * sin_phi * sin_theta
-        - sin_ecc_barrel_phase * sin_theta * cos_phi * theta_dd
-        - phi_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi
-        - sin_phi * sin_theta * cos_ecc_barrel_phase * theta_dd
-        - theta_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * phi_dd * cos_theta * sin_phi
-        - sin_ecc_barrel_phase * phi_d_sq * cos_theta * cos_phi
-        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase;
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let t_c6d21 = phi_d_sq * sin_phi * sin_ecc_flange_phase
         - phi_dd * sin_ecc_flange_phase * cos_phi
         - phi_d_sq * cos_ecc_flange_phase * cos_phi
         - phi_dd * cos_ecc_flange_phase * sin_phi;
     let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
     let e_flange_2 = p.ecc_flange * t_e24f0;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let t_39c92 = p.ecc_barrel
-        * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
-            + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
-            + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta);
     let t_3c8eb = -(t_921d4 * p.ecc_flange);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let e_flange_1 = t_32e8f * p.ecc_flange;
-    let t_59925 = p.ecc_barrel * t_bc067;
     let t_64963 = -(t_909da * p.ecc_flange);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let t_b8851 = p.ecc_barrel * t_b78b2;
-    let t_bc2f0 = p.ecc_barrel
-        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
-            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
+    let phi_i = phi + t_bf276;
     let t_c999f = -(p.ecc_flange * t_e24f0);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
+    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
     let sin_phi_i = phi_i.sin();
-    let t_067ee = -(theta_d * cos_phi_i * cos_theta * p.r);
-    let t_068af = sin_phi_i * phi_dd * sin_theta * p.r;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        half_theta
+    };
+    let t_906eb = p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry;
+    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
     let t_10d79 = -(sin_phi_i * phi_d * p.R);
-    let t_23c36 = cos_phi_i * theta_d_sq * cos_theta * p.r;
-    let t_30fc2 = -(cos_phi_i * cos_theta * p.r * theta_dd);
-    let t_423ff = cos_phi_i * theta_d_sq * sin_theta * p.r;
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let sin_beta1 = beta1.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
-    let t_6c567 = 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r;
+    let cos_beta1 = beta1.cos();
     let t_7ecf0 = cos_phi_i * p.R;
-    let t_7f64d = cos_phi_i * phi_d_sq * sin_theta * p.r;
-    let t_882ec = -(cos_phi_i * sin_theta * p.r);
-    let t_8f273 = sin_phi_i * phi_dd * cos_theta * p.r;
-    let t_906ec = -(2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r);
-    let t_912ac = cos_phi_i * sin_theta * p.r * theta_dd;
-    let port_1 = sin_phi_i * p.r;
-    let t_a0d60 = cos_phi_i * phi_d_sq * cos_theta * p.r;
-    let t_afb70 = sin_phi_i * phi_d * sin_theta * p.r;
-    let t_b1e62 = sin_phi_i * phi_d * cos_theta * p.r;
     let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
-    let t_d2a91 = theta_d * cos_phi_i * sin_theta * p.r;
     let t_f252b = -(cos_phi_i * phi_d_sq * p.R);
     let sin_phi_i_sq = sin_phi_i.powi(2);
-    let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
-    let t_40f00 = t_067ee + t_25b08 + t_39c92 + t_afb70;
-    let t_5061a = t_04d43
-        + t_23c36
-        + t_59925
-        + t_64963
-        + t_8f273
-        + t_906ec
-        + t_912ac
-        + t_a0d60
-        + t_c9f9e
-        + t_f252b
-        + t_f62db;
-    let t_5d45b = cos_phi_i * phi_dd * p.r
-        + p.ecc_barrel
-            * (sin_ecc_barrel_phase * phi_d_sq * sin_phi
-                - phi_dd * sin_phi * cos_ecc_barrel_phase
-                - phi_d_sq * cos_phi * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * phi_dd * cos_phi)
-        + phi_d_sq * sin_phi_i * p.R
-        - cos_phi_i * p.R * phi_dd
-        - phi_d_sq * sin_phi_i * p.r
-        - t_c6d21 * p.ecc_flange;
-    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let w_E_2 = e_barrel_2 + t_5e0fe + t_7ecf0 + t_c999f + rI_2;
-    let t_90ae1 = t_068af
-        + t_30fc2
-        + t_423ff
-        + t_516af
-        + t_6c567
-        + t_7f64d
-        + t_89882
-        + t_b8851;
-    let t_a6128 = cos_phi_i * phi_d * p.r
-        + p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase)
-        - t_42b5e * p.ecc_flange
-        - cos_phi_i * phi_d * p.R;
-    let t_d979c = t_10d79 + t_3c8eb + t_b1e62 + t_bc2f0 + t_d2a91 + t_fda9e;
-    let t_a6128_sq = t_a6128.powi(2);
-    let w_E_1_sq = w_E_1.powi(2);
+    let t_6bfe1 = theta - beta1;
+    let cos_beta1_sq = cos_beta1.powi(2);
+    let t_1a54e = inv_t_a5265
+            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                + t_05160 * cos_theta * L_KI * theta_dd
+                + sin_theta_sq * L_KI_sq * theta_dd
+                - t_05160 * theta_d_sq * L_KI * sin_theta)
+        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            * t_316c8
+            / t_a5265.powi(2);
+    let sin_t_6bfe1 = t_6bfe1.sin();
+    let cos_t_6bfe1 = t_6bfe1.cos();
     let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
         + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
         + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
@@ -1694,6 +1978,7 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
         - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
         - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
         + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
         + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
@@ -1701,19 +1986,16 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
         - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
         - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
-    let t_bb116 = w_E_3 * cos_theta - w_E_2 * sin_theta;
-    let t_be5e3 = cos_theta * t_90ae1
-        + theta_d_sq * w_E_2 * sin_theta
-        - 2.0 * theta_d * t_40f00 * sin_theta
-        - theta_d_sq * w_E_3 * cos_theta
-        - w_E_3 * sin_theta * theta_dd
-        - cos_theta * w_E_2 * theta_dd
-        - 2.0 * theta_d * cos_theta * t_d979c
-        - t_5061a * sin_theta;
-    let t_c7cad = t_40f00 * cos_theta
-        - theta_d * cos_theta * w_E_2
-        - sin_theta * t_d979c
-        - theta_d * w_E_3 * sin_theta;
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
+    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+    let cos_t_24c23 = t_24c23.cos();
+    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+        - 2.0 * phi_d * sin_phi * cos_phi
+        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -1726,6 +2008,7 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
             * R_sq
         - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
         - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
+    let sin_t_24c23 = t_24c23.sin();
     let t_8beeb = t_97796 * R_sq
         + 2.0 * p.R * t_90fb9 * p.r
         + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
@@ -1745,25 +2028,26 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
         - rK_3_sq * sin_theta_sq
         - p.r.powi(2);
-    let t_8b244 = LCR_sq
-        + t_bb116.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1_sq;
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_f8268 = theta_d - t_93f5c;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+        - cos_beta1 * sin_phi * t_93f5c.powi(2)
+        - sin_beta1 * t_58484 * sin_phi
+        - phi_d_sq * cos_beta1 * sin_phi;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_f941e = 2.0 * t_bb116 * t_c7cad
-        - 2.0 * w_E_2 * t_d979c
-        - 2.0 * t_40f00 * w_E_3
-        - 2.0 * w_E_1 * t_a6128;
-    let inv_sqrt_t_8b244 = 1.0 / t_8b244.sqrt();
-    let t_50825 = 2.0 * t_bb116 * t_be5e3
-        + 2.0 * t_c7cad.powi(2)
-        - 2.0 * t_40f00.powi(2)
-        - 2.0 * t_a6128_sq
-        - 2.0 * w_E_1 * t_5d45b
-        - 2.0 * t_5061a * w_E_2
-        - 2.0 * t_d979c.powi(2)
-        - 2.0 * w_E_3 * t_90ae1;
+    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466_sq = t_63466.powi(2);
+    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        + cos_phi * t_e54b6
+        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+        - phi_d * sin_phi * t_dd4df
+        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let phi_bi = t_bf276 + phi_b;
     let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
         + theta_d_sq * cos_theta * rK_3
         + sin_theta * rK_3 * theta_dd
@@ -1773,477 +2057,628 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - cos_phi_i * phi_d_sq * p.R * sin_theta
         - sin_phi_i * p.R * phi_dd * sin_theta
         - cos_phi_i * theta_d_sq * p.R * sin_theta;
-    let s_E = if t_b58f3 > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    let sin_phi_b = phi_b.sin();
+    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
+        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let cos_phi_b = phi_b.cos();
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
+    let t_103d5 = theta_d_sq * sin_theta * cos_phi_bi * p.r;
+    let t_1daaf = -(cos_theta * cos_phi_bi * p.r * theta_dd);
+    let t_34bac = sin_theta * cos_phi_bi * p.r * theta_dd;
+    let port_1 = p.r * sin_phi_bi;
+    let t_3e707 = -(theta_d * cos_theta * cos_phi_bi * p.r);
+    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
+    let t_6924d = theta_d * sin_theta * cos_phi_bi * p.r;
+    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
+    let t_bef76 = theta_d_sq * cos_theta * cos_phi_bi * p.r;
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+        * t_dc0e1
+        / t_a6fc5.powi(2));
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        - t_1d716 * sin_t_24c23
+        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+    let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
+    let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
+    let t_34a92_sq = t_34a92.powi(2);
+    let t_619ca = t_34a92 * sin_theta * p.r * sin_phi_bi;
+    let t_9abe8 = t_34a92 * cos_theta * p.r * sin_phi_bi;
+    let t_a2066 = -(2.0 * theta_d * t_34a92 * sin_theta * p.r * sin_phi_bi);
+    let t_cea7c = 2.0 * theta_d * t_34a92 * cos_theta * p.r * sin_phi_bi;
+    let w_E_1_sq = w_E_1.powi(2);
+    let t_148d8 = t_34a92_sq * cos_theta * cos_phi_bi * p.r;
+    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_43655 = t_34a92_sq * sin_theta * cos_phi_bi * p.r;
+    let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
+    let t_269b7 = p.ecc_barrel
+        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+    let t_4ca9e = t_1ee57 * sin_theta * p.r * sin_phi_bi;
+    let t_8e8af = t_1ee57 * cos_theta * p.r * sin_phi_bi;
+    let t_f670a = p.ecc_barrel
+        * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+            + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+            + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta);
+    let t_32537 = t_3e707 + t_619ca + t_aba6c + t_f670a;
+    let t_4983b = t_f021f.powi(2)
+        + LCR_sq
+        - w_E_1_sq
+        - w_E_2.powi(2)
+        - w_E_3.powi(2);
+    let t_67cb6 = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
+        + t_1ee57 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
+        - sin_ecc_barrel_phase * t_1ee57 * cos_theta * sin_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+        - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+        - sin_phi_b * sin_theta * cos_ecc_barrel_phase * theta_dd
+        - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * sin_theta * cos_phi_b * theta_dd;
+    let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
+        + t_34a92 * cos_phi_bi * p.r
+        - t_42b5e * p.ecc_flange
+        - cos_phi_i * phi_d * p.R;
+    let t_e3b24 = sin_ecc_barrel_phase * cos_theta * cos_phi_b * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        + cos_theta * sin_phi_b * cos_ecc_barrel_phase * theta_dd
+        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
+        - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
+        - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
+        - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
+    let t_e8005 = t_10d79 + t_269b7 + t_3c8eb + t_6924d + t_9abe8 + t_a7a95;
+    let t_796d0_sq = t_796d0.powi(2);
+    let t_5f9e5 = p.ecc_barrel * t_67cb6;
+    let t_89106 = p.ecc_barrel * t_e3b24;
+    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
+    let t_26672 = t_148d8
+        + t_1f474
+        + t_34bac
+        + t_5f9e5
+        + t_64963
+        + t_8e8af
+        + t_96d0b
+        + t_a2066
+        + t_bef76
+        + t_c9f9e
+        + t_f252b;
+    let t_5faad = t_32537 * cos_theta
+        - sin_theta * t_e8005
+        - theta_d * w_E_3 * sin_theta
+        - theta_d * cos_theta * w_E_2;
+    let t_bcbd4 = t_103d5
+        + t_1daaf
+        + t_2af67
+        + t_43655
+        + t_4ca9e
+        + t_6c72d
+        + t_89106
+        + t_cea7c;
+    let t_e72ad = t_1ee57 * cos_phi_bi * p.r
+        + p.ecc_barrel
+            * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
+                - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
+                - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
+                - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase)
+        + phi_d_sq * sin_phi_i * p.R
+        - t_34a92_sq * p.r * sin_phi_bi
+        - cos_phi_i * p.R * phi_dd
+        - t_c6d21 * p.ecc_flange;
+    let s_E = if t_906eb > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
             - p.Ry
     };
-    let t_49984 = if t_b58f3 > 0.0 {
-        0.5 * inv_sqrt_t_8b244 * t_f941e
-            + sin_theta * t_d979c
-            + theta_d * w_E_3 * sin_theta
+    let t_2d8b0 = theta_d_sq * sin_theta * w_E_2
+        + cos_theta * t_bcbd4
+        - w_E_3 * sin_theta * theta_dd
+        - cos_theta * w_E_2 * theta_dd
+        - theta_d_sq * w_E_3 * cos_theta
+        - 2.0 * theta_d * t_32537 * sin_theta
+        - t_26672 * sin_theta
+        - 2.0 * theta_d * cos_theta * t_e8005;
+    let t_b6cce = 2.0 * t_5faad * t_f021f
+        - 2.0 * t_32537 * w_E_3
+        - 2.0 * t_796d0 * w_E_1
+        - 2.0 * w_E_2 * t_e8005;
+    let t_90b05 = e_barrel_2
+        + t_58694
+        + t_7ecf0
+        + rI_2
+        + t_c999f
+        - sin_theta * s_E;
+    let rE_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3 + cos_theta * s_E;
+    let rE_3_sq = rE_3.powi(2);
+    let t_29d69 = 2.0 * t_5faad.powi(2)
+        + 2.0 * t_2d8b0 * t_f021f
+        - 2.0 * t_e72ad * w_E_1
+        - 2.0 * t_32537.powi(2)
+        - 2.0 * t_26672 * w_E_2
+        - 2.0 * t_e8005.powi(2)
+        - 2.0 * t_796d0_sq
+        - 2.0 * w_E_3 * t_bcbd4;
+    let t_3f4f3 = if t_906eb > 0.0 {
+        theta_d * w_E_3 * sin_theta
+            + 0.5 * inv_sqrt_t_4983b * t_b6cce
+            + sin_theta * t_e8005
             + theta_d * cos_theta * w_E_2
-            - t_40f00 * cos_theta
+            - t_32537 * cos_theta
     } else {
         theta_d * sin_theta * rK_3
             + theta_d * cos_phi_i * p.R * cos_theta
             + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
             - sin_phi_i * phi_d * p.R * sin_theta
     };
-    let t_fcf02 = 0.5 * inv_sqrt_t_8b244 * t_50825
-        + cos_theta * w_E_2 * theta_dd
-        + 2.0 * theta_d * t_40f00 * sin_theta
+    let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
+    let t_040c6 = cos_theta * w_E_2 * theta_dd
         + theta_d_sq * w_E_3 * cos_theta
-        + t_5061a * sin_theta
         + w_E_3 * sin_theta * theta_dd
-        + 2.0 * theta_d * cos_theta * t_d979c
-        - theta_d_sq * w_E_2 * sin_theta
-        - 0.25 * t_f941e.powi(2) / (t_8b244 * t_8b244.sqrt())
-        - cos_theta * t_90ae1;
-    let t_5d310 = e_barrel_2
-        + t_5e0fe
-        + t_7ecf0
-        + t_c999f
-        + rI_2
-        - s_E * sin_theta;
-    let rE_3 = t_0c759 + e_barrel_3 + p.Ry + cos_theta * s_E + p.Lis + t_882ec;
-    let t_a8875 = if t_b58f3 > 0.0 { t_fcf02 } else { t_739f6 };
-    let rE_3_sq = rE_3.powi(2);
-    let t_8839f = t_10d79
+        + 2.0 * theta_d * t_32537 * sin_theta
+        + t_26672 * sin_theta
+        + 2.0 * theta_d * cos_theta * t_e8005
+        + 0.5 * t_29d69 * inv_sqrt_t_4983b
+        - theta_d_sq * sin_theta * w_E_2
+        - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+        - cos_theta * t_bcbd4;
+    let inv_t_92daf_sq = 1.0 / t_92daf.powi(2);
+    let inv_t_92daf = 1.0 / t_92daf;
+    let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
+    let t_45bdf = 1.0 / t_92daf.powi(3);
+    let u_rod_3 = inv_sqrt_t_92daf * rE_3;
+    let t_23572 = inv_sqrt_t_92daf / t_92daf.powi(2);
+    let t_480f0 = if t_906eb > 0.0 { t_040c6 } else { t_739f6 };
+    let t_4b05f = t_10d79
+        + t_269b7
         + t_3c8eb
-        + t_b1e62
-        + t_bc2f0
-        + t_d2a91
-        + t_fda9e
-        - theta_d * cos_theta * s_E
-        - t_49984 * sin_theta;
-    let t_ee294 = t_067ee
-        + t_49984 * cos_theta
-        + t_25b08
-        + t_39c92
-        + t_afb70
-        - theta_d * s_E * sin_theta;
-    let t_ee294_sq = t_ee294.powi(2);
-    let t_c1ee5 = t_04d43
-        + t_23c36
-        + t_59925
+        + t_6924d
+        + t_9abe8
+        + t_a7a95
+        - t_3f4f3 * sin_theta
+        - theta_d * cos_theta * s_E;
+    let t_9f9fd = inv_sqrt_t_92daf / t_92daf;
+    let t_cf1d0 = t_3e707
+        + t_619ca
+        + t_aba6c
+        + t_3f4f3 * cos_theta
+        + t_f670a
+        - theta_d * sin_theta * s_E;
+    let u_rod_2 = inv_sqrt_t_92daf * t_90b05;
+    let u_rod_1 = inv_sqrt_t_92daf * w_E_1;
+    let t_497b2 = sin_phi_i * inv_sqrt_t_92daf * w_E_1 - cos_phi_i * inv_sqrt_t_92daf * t_90b05;
+    let t_9a642 = e_flange_1 + sin_phi_i * p.R + inv_sqrt_t_92daf * own.rCR * w_E_1;
+    let t_e5477 = e_flange_2 + inv_sqrt_t_92daf * own.rCR * t_90b05 - cos_phi_i * p.R;
+    let t_cf1d0_sq = t_cf1d0.powi(2);
+    let t_6e171 = 2.0 * t_4b05f * t_90b05
+        + 2.0 * t_796d0 * w_E_1
+        + 2.0 * rE_3 * t_cf1d0;
+    let t_793e0 = t_148d8
+        + t_1f474
+        + t_34bac
+        + t_5f9e5
         + t_64963
-        + theta_d_sq * s_E * sin_theta
-        + t_8f273
-        + t_906ec
-        + t_912ac
-        + t_a0d60
+        + t_8e8af
+        + theta_d_sq * sin_theta * s_E
+        + t_96d0b
+        + t_a2066
+        + t_bef76
         + t_c9f9e
         + t_f252b
-        + t_f62db
-        - sin_theta * t_a8875
+        - t_480f0 * sin_theta
         - cos_theta * s_E * theta_dd
-        - 2.0 * theta_d * t_49984 * cos_theta;
-    let t_d907c = t_068af
-        + t_30fc2
-        + t_423ff
-        + t_516af
-        + t_6c567
-        + t_7f64d
-        + t_89882
-        + t_b8851
-        + cos_theta * t_a8875
+        - 2.0 * theta_d * t_3f4f3 * cos_theta;
+    let t_f07e9 = t_103d5
+        + t_1daaf
+        + t_2af67
+        + t_43655
+        + t_4ca9e
+        + t_480f0 * cos_theta
+        + t_6c72d
+        + t_89106
+        + t_cea7c
         - theta_d_sq * cos_theta * s_E
-        - s_E * sin_theta * theta_dd
-        - 2.0 * theta_d * t_49984 * sin_theta;
-    let t_f4f0c = rE_3_sq + t_5d310.powi(2) + w_E_1_sq;
-    let t_14cb3 = 2.0 * rE_3 * t_ee294
-        + 2.0 * t_5d310 * t_8839f
-        + 2.0 * w_E_1 * t_a6128;
-    let inv_t_f4f0c = 1.0 / t_f4f0c;
-    let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
-    let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
-    let t_c1dc4 = 1.0 / t_f4f0c.powi(3);
-    let u_rod_3 = inv_sqrt_t_f4f0c * rE_3;
-    let u_rod_1 = w_E_1 * inv_sqrt_t_f4f0c;
-    let t_51325 = 2.0 * w_E_1 * t_5d45b
-        + 2.0 * t_5d310 * t_c1ee5
-        + 2.0 * t_a6128_sq
-        + 2.0 * t_ee294_sq
-        + 2.0 * t_8839f.powi(2)
-        + 2.0 * rE_3 * t_d907c;
-    let t_14cb3_sq = t_14cb3.powi(2);
-    let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
-    let t_80944 = inv_sqrt_t_f4f0c / t_f4f0c.powi(2);
-    let u_rod_2 = t_5d310 * inv_sqrt_t_f4f0c;
-    let t_c6dd8 = e_flange_1 + sin_phi_i * p.R + w_E_1 * own.rCR * inv_sqrt_t_f4f0c;
-    let t_ced05 = e_flange_2 + t_5d310 * own.rCR * inv_sqrt_t_f4f0c - cos_phi_i * p.R;
-    let t_def4d = w_E_1 * sin_phi_i * inv_sqrt_t_f4f0c - cos_phi_i * t_5d310 * inv_sqrt_t_f4f0c;
-    let t_07ef0 = inv_sqrt_t_f4f0c * t_ee294 - 0.5 * t_14cb3 * t_7f866 * rE_3;
-    let t_1fa30 = 0.75 * t_14cb3_sq * own.rCR * t_80944 * rE_3
-        + own.rCR * inv_sqrt_t_f4f0c * t_d907c
-        - 0.5 * t_51325 * own.rCR * t_7f866 * rE_3
-        - t_14cb3 * own.rCR * t_7f866 * t_ee294;
-    let t_404d2 = 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_8839f
-        + 2.0 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_a6128
-        + sin_phi_i * phi_dd * t_5d310 * inv_sqrt_t_f4f0c
-        + t_14cb3 * cos_phi_i * t_7f866 * t_8839f
-        + w_E_1 * cos_phi_i * phi_dd * inv_sqrt_t_f4f0c
-        + 0.75 * w_E_1 * sin_phi_i * t_14cb3_sq * t_80944
-        + sin_phi_i * t_5d45b * inv_sqrt_t_f4f0c
-        + 0.5 * cos_phi_i * t_51325 * t_5d310 * t_7f866
-        + cos_phi_i * phi_d_sq * t_5d310 * inv_sqrt_t_f4f0c
-        - 0.75 * cos_phi_i * t_14cb3_sq * t_5d310 * t_80944
-        - t_14cb3 * sin_phi_i * t_7f866 * t_a6128
-        - w_E_1 * phi_d_sq * sin_phi_i * inv_sqrt_t_f4f0c
-        - t_14cb3 * sin_phi_i * phi_d * t_5d310 * t_7f866
-        - cos_phi_i * inv_sqrt_t_f4f0c * t_c1ee5
-        - 0.5 * w_E_1 * sin_phi_i * t_51325 * t_7f866
-        - w_E_1 * t_14cb3 * cos_phi_i * phi_d * t_7f866;
-    let t_4a72e = own.rCR * inv_sqrt_t_f4f0c * t_8839f
+        - 2.0 * theta_d * t_3f4f3 * sin_theta
+        - sin_theta * s_E * theta_dd;
+    let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
+    let t_6e171_sq = t_6e171.powi(2);
+    let t_01443 = 2.0 * rE_3 * t_f07e9
+        + 2.0 * t_796d0_sq
+        + 2.0 * t_4b05f.powi(2)
+        + 2.0 * t_793e0 * t_90b05
+        + 2.0 * t_cf1d0_sq
+        + 2.0 * t_e72ad * w_E_1;
+    let t_18298 = inv_sqrt_t_92daf * t_796d0 - 0.5 * t_6e171 * t_9f9fd * w_E_1;
+    let t_3e9ba = cos_phi_i * phi_d * p.R
+        + inv_sqrt_t_92daf * own.rCR * t_796d0
+        + t_42b5e * p.ecc_flange
+        - 0.5 * t_6e171 * own.rCR * t_9f9fd * w_E_1;
+    let t_499a6 = inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * t_90b05 * t_9f9fd;
+    let t_61f90 = inv_sqrt_t_92daf * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * rE_3;
+    let t_651ee = cos_phi_i * inv_sqrt_t_92daf * phi_d * w_E_1
+        + sin_phi_i * inv_sqrt_t_92daf * phi_d * t_90b05
+        + 0.5 * cos_phi_i * t_6e171 * t_90b05 * t_9f9fd
+        + sin_phi_i * inv_sqrt_t_92daf * t_796d0
+        - cos_phi_i * inv_sqrt_t_92daf * t_4b05f
+        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * w_E_1;
+    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
+    let t_80af9 = inv_sqrt_t_92daf * own.rCR * t_cf1d0
+        - 0.5 * t_6e171 * own.rCR * t_9f9fd * rE_3;
+    let t_b9892 = inv_sqrt_t_92daf * t_4b05f * own.rCR
         + sin_phi_i * phi_d * p.R
         + t_921d4 * p.ecc_flange
-        - 0.5 * t_14cb3 * t_5d310 * own.rCR * t_7f866;
-    let t_82901 = t_909da * p.ecc_flange
-        + sin_phi_i * p.R * phi_dd
-        + cos_phi_i * phi_d_sq * p.R
-        + own.rCR * inv_sqrt_t_f4f0c * t_c1ee5
-        + 0.75 * t_14cb3_sq * t_5d310 * own.rCR * t_80944
-        - 0.5 * t_51325 * t_5d310 * own.rCR * t_7f866
-        - t_14cb3 * own.rCR * t_7f866 * t_8839f;
-    let t_a846e = own.rCR * inv_sqrt_t_f4f0c * t_ee294
-        - 0.5 * t_14cb3 * own.rCR * t_7f866 * rE_3;
-    let t_aebc5 = cos_phi_i * phi_d * p.R
-        + own.rCR * inv_sqrt_t_f4f0c * t_a6128
-        + t_42b5e * p.ecc_flange
-        - 0.5 * w_E_1 * t_14cb3 * own.rCR * t_7f866;
-    let t_c3255 = inv_sqrt_t_f4f0c * t_8839f - 0.5 * t_14cb3 * t_5d310 * t_7f866;
-    let t_c8bc0 = 0.75 * w_E_1 * t_14cb3_sq * own.rCR * t_80944
+        - 0.5 * t_6e171 * own.rCR * t_90b05 * t_9f9fd;
+    let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
+    let n_rod_3 = t_497b2 * inv_sqrt_t_63522;
+    let n_rod_2 = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
+    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
+    let t_d7532 = inv_sqrt_t_63522 / t_63522;
+    let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * w_E_1)
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3;
+    let t_0492d = inv_sqrt_t_92daf * own.rCR * t_f07e9
+        + 0.75 * t_23572 * own.rCR * t_6e171_sq * rE_3
+        - t_6e171 * own.rCR * t_9f9fd * t_cf1d0
+        - 0.5 * t_01443 * own.rCR * t_9f9fd * rE_3;
+    let t_09441 = 0.75 * t_23572 * own.rCR * t_6e171_sq * w_E_1
+        + inv_sqrt_t_92daf * own.rCR * t_e72ad
         + cos_phi_i * p.R * phi_dd
         + t_c6d21 * p.ecc_flange
-        + t_5d45b * own.rCR * inv_sqrt_t_f4f0c
-        - t_14cb3 * own.rCR * t_7f866 * t_a6128
-        - 0.5 * w_E_1 * t_51325 * own.rCR * t_7f866
+        - t_6e171 * own.rCR * t_796d0 * t_9f9fd
+        - 0.5 * t_01443 * own.rCR * t_9f9fd * w_E_1
         - phi_d_sq * sin_phi_i * p.R;
-    let t_cd1c0 = w_E_1 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c
-        + sin_phi_i * phi_d * t_5d310 * inv_sqrt_t_f4f0c
-        + 0.5 * t_14cb3 * cos_phi_i * t_5d310 * t_7f866
-        + sin_phi_i * inv_sqrt_t_f4f0c * t_a6128
-        - 0.5 * w_E_1 * t_14cb3 * sin_phi_i * t_7f866
-        - cos_phi_i * inv_sqrt_t_f4f0c * t_8839f;
-    let t_f0898 = inv_sqrt_t_f4f0c * t_a6128 - 0.5 * w_E_1 * t_14cb3 * t_7f866;
-    let t_87d8e = t_def4d.powi(2) + rE_3_sq * inv_t_f4f0c;
-    let t_406fe = 2.0 * t_cd1c0 * t_def4d
-        + 2.0 * inv_t_f4f0c * rE_3 * t_ee294
-        - t_14cb3 * rE_3_sq * inv_t_f4f0c_sq;
-    let inv_sqrt_t_87d8e = 1.0 / t_87d8e.sqrt();
-    let n_rod_2 = cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_290f0 = 2.0 * inv_t_f4f0c * rE_3 * t_d907c
-        + 2.0 * rE_3_sq * t_14cb3_sq * t_c1dc4
-        + 2.0 * inv_t_f4f0c * t_ee294_sq
-        + 2.0 * t_404d2 * t_def4d
-        + 2.0 * t_cd1c0.powi(2)
-        - 4.0 * t_14cb3 * rE_3 * inv_t_f4f0c_sq * t_ee294
-        - rE_3_sq * t_51325 * inv_t_f4f0c_sq;
-    let n_rod_3 = t_def4d * inv_sqrt_t_87d8e;
-    let t_406fe_sq = t_406fe.powi(2);
-    let t_a50ba = inv_sqrt_t_87d8e / t_87d8e;
-    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e);
-    let t_b4cb1 = inv_sqrt_t_87d8e / t_87d8e.powi(2);
-    let t_2682e = cos_phi_i * rE_3_sq * inv_t_f4f0c * inv_sqrt_t_87d8e
-        - t_5d310 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e;
-    let t_533b3 = -(sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e)
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_a2b13 = w_E_1 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
-        + rE_3_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e;
-    let t_0fdf0 = 0.5 * w_E_1 * t_14cb3 * t_406fe * t_7f866 * t_a50ba * t_def4d
-        + 0.75 * rE_3_sq * sin_phi_i * t_406fe_sq * inv_t_f4f0c * t_b4cb1
-        + w_E_1 * t_404d2 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
-        + t_5d45b * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
-        + t_14cb3 * rE_3_sq * sin_phi_i * t_406fe * t_a50ba * inv_t_f4f0c_sq
-        + 0.75 * w_E_1 * t_14cb3_sq * t_80944 * t_def4d * inv_sqrt_t_87d8e
-        + 2.0 * rE_3_sq * sin_phi_i * t_14cb3_sq * t_c1dc4 * inv_sqrt_t_87d8e
-        + 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_d907c * inv_sqrt_t_87d8e
-        + cos_phi_i * rE_3_sq * inv_t_f4f0c * phi_dd * inv_sqrt_t_87d8e
-        + 0.75 * w_E_1 * t_406fe_sq * inv_sqrt_t_f4f0c * t_b4cb1 * t_def4d
-        + 2.0 * sin_phi_i * inv_t_f4f0c * t_ee294_sq * inv_sqrt_t_87d8e
-        + 2.0 * inv_sqrt_t_f4f0c * t_a6128 * t_cd1c0 * inv_sqrt_t_87d8e
-        + 4.0 * cos_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_ee294 * inv_sqrt_t_87d8e
-        - w_E_1 * t_14cb3 * t_7f866 * t_cd1c0 * inv_sqrt_t_87d8e
-        - t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_a6128 * t_def4d
-        - 0.5 * w_E_1 * t_51325 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_290f0 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
-        - 4.0 * t_14cb3 * sin_phi_i * rE_3 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
-        - rE_3_sq * sin_phi_i * t_51325 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 0.5 * rE_3_sq * t_290f0 * sin_phi_i * inv_t_f4f0c * t_a50ba
-        - 2.0 * t_14cb3 * cos_phi_i * rE_3_sq * phi_d * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - rE_3_sq * phi_d_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e
-        - w_E_1 * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_cd1c0
-        - t_14cb3 * t_7f866 * t_a6128 * t_def4d * inv_sqrt_t_87d8e
-        - 2.0 * sin_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_ee294
-        - cos_phi_i * rE_3_sq * t_406fe * inv_t_f4f0c * phi_d * t_a50ba;
-    let t_1b571 = 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_26dcd = cos_phi_i * inv_sqrt_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
-        + 0.75 * cos_phi_i * t_406fe_sq * inv_sqrt_t_f4f0c * rE_3 * t_b4cb1
-        + 0.5 * t_14cb3 * cos_phi_i * t_406fe * t_7f866 * rE_3 * t_a50ba
-        + t_14cb3 * sin_phi_i * phi_d * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        + sin_phi_i * t_406fe * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        + 0.75 * cos_phi_i * t_14cb3_sq * t_80944 * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * t_51325 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * t_290f0 * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        - sin_phi_i * phi_dd * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - t_14cb3 * cos_phi_i * t_7f866 * t_ee294 * inv_sqrt_t_87d8e
-        - cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_ee294
-        - 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - cos_phi_i * phi_d_sq * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_35d38 = 0.5 * w_E_1 * cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba
-        + 0.5 * sin_phi_i * t_406fe * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba
-        + w_E_1 * t_14cb3 * cos_phi_i * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + t_14cb3 * sin_phi_i * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + w_E_1 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * inv_sqrt_t_87d8e
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_t_f4f0c * phi_d * t_5d310 * rE_3 * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_t_f4f0c * rE_3 * t_a6128 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_8839f * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_ee294 * inv_sqrt_t_87d8e;
-    let t_4fde6 = 0.5 * t_290f0 * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
-        + 0.75 * cos_phi_i * rE_3_sq * t_406fe_sq * inv_t_f4f0c * t_b4cb1
-        + t_406fe * inv_sqrt_t_f4f0c * t_8839f * t_a50ba * t_def4d
-        + 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_d907c * inv_sqrt_t_87d8e
-        + 0.5 * t_51325 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        + t_14cb3 * t_7f866 * t_8839f * t_def4d * inv_sqrt_t_87d8e
-        + t_406fe * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_cd1c0
-        + 2.0 * cos_phi_i * rE_3_sq * t_14cb3_sq * t_c1dc4 * inv_sqrt_t_87d8e
-        + 2.0 * cos_phi_i * inv_t_f4f0c * t_ee294_sq * inv_sqrt_t_87d8e
-        + t_14cb3 * t_5d310 * t_7f866 * t_cd1c0 * inv_sqrt_t_87d8e
-        + t_14cb3 * cos_phi_i * rE_3_sq * t_406fe * t_a50ba * inv_t_f4f0c_sq
-        + rE_3_sq * sin_phi_i * t_406fe * inv_t_f4f0c * phi_d * t_a50ba
-        + 2.0 * t_14cb3 * rE_3_sq * sin_phi_i * phi_d * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 0.75 * t_406fe_sq * t_5d310 * inv_sqrt_t_f4f0c * t_b4cb1 * t_def4d
-        - inv_sqrt_t_f4f0c * t_c1ee5 * t_def4d * inv_sqrt_t_87d8e
-        - 2.0 * cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_ee294
-        - 0.5 * t_14cb3 * t_406fe * t_5d310 * t_7f866 * t_a50ba * t_def4d
-        - 0.75 * t_14cb3_sq * t_5d310 * t_80944 * t_def4d * inv_sqrt_t_87d8e
-        - cos_phi_i * rE_3_sq * t_51325 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 4.0 * t_14cb3 * cos_phi_i * rE_3 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
-        - 4.0 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_ee294 * inv_sqrt_t_87d8e
-        - t_404d2 * t_5d310 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
-        - cos_phi_i * rE_3_sq * phi_d_sq * inv_t_f4f0c * inv_sqrt_t_87d8e
-        - rE_3_sq * sin_phi_i * inv_t_f4f0c * phi_dd * inv_sqrt_t_87d8e
-        - 2.0 * inv_sqrt_t_f4f0c * t_8839f * t_cd1c0 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * rE_3_sq * t_290f0 * inv_t_f4f0c * t_a50ba;
-    let t_5216a = 2.0 * w_E_1 * t_14cb3 * cos_phi_i * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
-        + cos_phi_i * t_406fe * inv_t_f4f0c * phi_d * t_5d310 * rE_3 * t_a50ba
-        + phi_d_sq * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e
-        + w_E_1 * cos_phi_i * t_406fe * inv_t_f4f0c * t_a50ba * t_ee294
-        + 0.5 * w_E_1 * cos_phi_i * t_290f0 * inv_t_f4f0c * rE_3 * t_a50ba
-        + cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_a6128
-        + w_E_1 * sin_phi_i * inv_t_f4f0c * phi_dd * rE_3 * inv_sqrt_t_87d8e
-        + 0.5 * t_290f0 * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba
-        + w_E_1 * cos_phi_i * phi_d_sq * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        + sin_phi_i * t_406fe * inv_t_f4f0c * t_5d310 * t_a50ba * t_ee294
-        + 2.0 * t_14cb3 * cos_phi_i * rE_3 * t_a6128 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + sin_phi_i * t_51325 * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + 2.0 * w_E_1 * sin_phi_i * inv_t_f4f0c * phi_d * t_ee294 * inv_sqrt_t_87d8e
-        + 2.0 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_a6128 * inv_sqrt_t_87d8e
-        + 2.0 * t_14cb3 * cos_phi_i * phi_d * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + sin_phi_i * t_406fe * inv_t_f4f0c * t_8839f * rE_3 * t_a50ba
-        + 2.0 * t_14cb3 * sin_phi_i * t_8839f * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + w_E_1 * cos_phi_i * t_51325 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + 2.0 * t_14cb3 * sin_phi_i * t_5d310 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
-        - 0.75 * sin_phi_i * t_406fe_sq * inv_t_f4f0c * t_5d310 * rE_3 * t_b4cb1
-        - t_14cb3 * sin_phi_i * t_406fe * t_5d310 * rE_3 * t_a50ba * inv_t_f4f0c_sq
-        - 2.0 * cos_phi_i * inv_t_f4f0c * t_a6128 * t_ee294 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_d907c * inv_sqrt_t_87d8e
-        - 2.0 * cos_phi_i * inv_t_f4f0c * phi_d * t_5d310 * t_ee294 * inv_sqrt_t_87d8e
-        - 2.0 * cos_phi_i * inv_t_f4f0c * phi_d * t_8839f * rE_3 * inv_sqrt_t_87d8e
-        - 2.0 * sin_phi_i * t_14cb3_sq * t_5d310 * rE_3 * t_c1dc4 * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_t_f4f0c * phi_dd * t_5d310 * rE_3 * inv_sqrt_t_87d8e
-        - 2.0 * w_E_1 * cos_phi_i * t_14cb3_sq * rE_3 * t_c1dc4 * inv_sqrt_t_87d8e
-        - 2.0 * sin_phi_i * inv_t_f4f0c * t_8839f * t_ee294 * inv_sqrt_t_87d8e
-        - w_E_1 * sin_phi_i * t_406fe * inv_t_f4f0c * phi_d * rE_3 * t_a50ba
-        - 2.0 * w_E_1 * t_14cb3 * sin_phi_i * phi_d * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - w_E_1 * t_14cb3 * cos_phi_i * t_406fe * rE_3 * t_a50ba * inv_t_f4f0c_sq
-        - sin_phi_i * inv_t_f4f0c * rE_3 * t_c1ee5 * inv_sqrt_t_87d8e
-        - 0.75 * w_E_1 * cos_phi_i * t_406fe_sq * inv_t_f4f0c * rE_3 * t_b4cb1
-        - cos_phi_i * inv_t_f4f0c * t_5d45b * rE_3 * inv_sqrt_t_87d8e;
-    let t_6fb00 = t_14cb3 * cos_phi_i * phi_d * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        + phi_d_sq * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        + t_14cb3 * sin_phi_i * t_7f866 * t_ee294 * inv_sqrt_t_87d8e
-        + 0.5 * t_290f0 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        + sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_ee294
-        + 0.5 * sin_phi_i * t_51325 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        + cos_phi_i * t_406fe * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        - 0.5 * t_14cb3 * sin_phi_i * t_406fe * t_7f866 * rE_3 * t_a50ba
-        - 0.75 * sin_phi_i * t_406fe_sq * inv_sqrt_t_f4f0c * rE_3 * t_b4cb1
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
-        - cos_phi_i * phi_dd * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - 2.0 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - 0.75 * sin_phi_i * t_14cb3_sq * t_80944 * rE_3 * inv_sqrt_t_87d8e;
-    let t_762bd = 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
-        + w_E_1 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
-        + inv_sqrt_t_f4f0c * t_a6128 * t_def4d * inv_sqrt_t_87d8e
-        + cos_phi_i * rE_3_sq * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
-        - 0.5 * rE_3_sq * sin_phi_i * t_406fe * inv_t_f4f0c * t_a50ba
-        - t_14cb3 * rE_3_sq * sin_phi_i * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_14cb3 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_def4d;
-    let t_83fb9 = t_cd1c0 * inv_sqrt_t_87d8e - 0.5 * t_406fe * t_a50ba * t_def4d;
-    let t_85a57 = 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
-        + 0.5 * t_406fe * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
-        + 0.5 * t_14cb3 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - t_5d310 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
-        - rE_3_sq * sin_phi_i * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
-        - t_14cb3 * cos_phi_i * rE_3_sq * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - inv_sqrt_t_f4f0c * t_8839f * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * rE_3_sq * t_406fe * inv_t_f4f0c * t_a50ba;
-    let t_e9ca4 = cos_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - 0.5 * t_14cb3 * cos_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba;
-    let t_adb4f = t_a2b13 * t_c3255 + t_2682e * t_f0898 + t_07ef0 * t_533b3;
-    let t_25845 = t_533b3
-            * (0.75 * t_14cb3_sq * t_80944 * rE_3
-                + inv_sqrt_t_f4f0c * t_d907c
-                - 0.5 * t_51325 * t_7f866 * rE_3
-                - t_14cb3 * t_7f866 * t_ee294)
-        + t_85a57 * t_f0898
-        + t_2682e
-            * (0.75 * w_E_1 * t_14cb3_sq * t_80944
-                + t_5d45b * inv_sqrt_t_f4f0c
-                - 0.5 * w_E_1 * t_51325 * t_7f866
-                - t_14cb3 * t_7f866 * t_a6128)
-        + t_762bd * t_c3255
-        + t_07ef0 * t_35d38
-        + (inv_sqrt_t_f4f0c * t_c1ee5
-                + 0.75 * t_14cb3_sq * t_5d310 * t_80944
-                - 0.5 * t_51325 * t_5d310 * t_7f866
-                - t_14cb3 * t_7f866 * t_8839f)
-            * t_a2b13;
-    let t_5d472 = cos_phi_i * inv_sqrt_t_f4f0c * t_762bd * rE_3 * inv_sqrt_t_87d8e
-        + t_35d38 * t_def4d * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * inv_sqrt_t_87d8e;
-    let t_74d3f = inv_sqrt_t_f4f0c * t_8839f * t_e9ca4
-        + inv_sqrt_t_f4f0c
+    let t_42cc1 = cos_phi_i * phi_d_sq * inv_sqrt_t_92daf * t_90b05
+        + 2.0 * sin_phi_i * inv_sqrt_t_92daf * t_4b05f * phi_d
+        + 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * t_796d0
+        + cos_phi_i * t_4b05f * t_6e171 * t_9f9fd
+        + sin_phi_i * inv_sqrt_t_92daf * t_e72ad
+        + 0.5 * t_01443 * cos_phi_i * t_90b05 * t_9f9fd
+        + cos_phi_i * inv_sqrt_t_92daf * phi_dd * w_E_1
+        + 0.75 * t_23572 * sin_phi_i * t_6e171_sq * w_E_1
+        + sin_phi_i * inv_sqrt_t_92daf * phi_dd * t_90b05
+        - sin_phi_i * t_6e171 * t_796d0 * t_9f9fd
+        - sin_phi_i * phi_d * t_6e171 * t_90b05 * t_9f9fd
+        - phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * w_E_1
+        - cos_phi_i * inv_sqrt_t_92daf * t_793e0
+        - cos_phi_i * phi_d * t_6e171 * t_9f9fd * w_E_1
+        - 0.5 * t_01443 * sin_phi_i * t_9f9fd * w_E_1
+        - 0.75 * cos_phi_i * t_23572 * t_6e171_sq * t_90b05;
+    let t_5515e = inv_sqrt_t_92daf * own.rCR * t_793e0
+        + t_909da * p.ecc_flange
+        + sin_phi_i * p.R * phi_dd
+        + 0.75 * t_23572 * own.rCR * t_6e171_sq * t_90b05
+        + cos_phi_i * phi_d_sq * p.R
+        - t_4b05f * t_6e171 * own.rCR * t_9f9fd
+        - 0.5 * t_01443 * own.rCR * t_90b05 * t_9f9fd;
+    let t_b144c = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522
+        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
+    let t_d4ea7 = 2.0 * t_497b2 * t_651ee
+        + 2.0 * inv_t_92daf * rE_3 * t_cf1d0
+        - rE_3_sq * inv_t_92daf_sq * t_6e171;
+    let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
+        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * w_E_1;
+    let t_d4ea7_sq = t_d4ea7.powi(2);
+    let t_0587a = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3;
+    let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
+    let t_2beed = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d4ea7 * t_d7532
+        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
+        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
+        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d4ea7 * t_d7532 * w_E_1
+        + inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * w_E_1
+        - cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
+        - inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * rE_3;
+    let t_41ad2 = rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522
+        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        + inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * w_E_1
+        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_796d0
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d4ea7 * t_d7532
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d4ea7 * t_d7532 * w_E_1
+        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
+        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171;
+    let t_41f7a = 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
+    let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
+    let t_6373e = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d4ea7 * t_d7532
+        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
+        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171
+        - inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_90b05
+        - inv_sqrt_t_92daf * t_497b2 * t_4b05f * inv_sqrt_t_63522
+        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d4ea7 * t_d7532;
+    let t_fa38f = 2.0 * inv_t_92daf * t_cf1d0_sq
+        + 2.0 * inv_t_92daf * rE_3 * t_f07e9
+        + 2.0 * t_42cc1 * t_497b2
+        + 2.0 * rE_3_sq * t_45bdf * t_6e171_sq
+        + 2.0 * t_651ee.powi(2)
+        - t_01443 * rE_3_sq * inv_t_92daf_sq
+        - 4.0 * inv_t_92daf_sq * t_6e171 * rE_3 * t_cf1d0;
+    let t_22ddc = 2.0 * rE_3_sq * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+        + 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * w_E_1
+        + 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * w_E_1
+        + 2.0 * inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_796d0
+        + 4.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        + 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_f07e9
+        + rE_3_sq * cos_phi_i * inv_t_92daf * phi_dd * inv_sqrt_t_63522
+        + rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_6e171 * t_d4ea7 * t_d7532
+        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_e72ad
+        + 0.75 * rE_3_sq * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq
+        + inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_cf1d0_sq
+        - 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
+        - inv_sqrt_t_92daf * t_497b2 * t_796d0 * t_d4ea7 * t_d7532
+        - rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * t_d4ea7 * t_d7532
+        - t_01443 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522
+        - t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_796d0 * t_9f9fd
+        - t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d7532 * t_fa38f * w_E_1
+        - 4.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
+        - 2.0 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d7532 * t_fa38f
+        - 2.0 * inv_t_92daf * sin_phi_i * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
+        - rE_3_sq * inv_t_92daf * phi_d_sq * sin_phi_i * inv_sqrt_t_63522
+        - inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * w_E_1;
+    let t_3a9a9 = 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_796d0 * rE_3
+        + cos_phi_i * inv_t_92daf * phi_d_sq * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + 2.0 * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
+        + cos_phi_i * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
+        + inv_t_92daf * phi_d_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
+        + inv_t_92daf * sin_phi_i * phi_dd * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + t_01443 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + cos_phi_i * inv_t_92daf * t_796d0 * rE_3 * t_d4ea7 * t_d7532
+        + 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d7532 * t_fa38f
+        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_796d0 * rE_3
+        + 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * w_E_1
+        + inv_t_92daf * sin_phi_i * t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532
+        + 2.0 * inv_t_92daf_sq * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_6e171 * rE_3
+        + t_01443 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
+        + 2.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_cf1d0
+        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d7532 * t_fa38f * w_E_1
+        + cos_phi_i * inv_t_92daf * phi_d * t_90b05 * rE_3 * t_d4ea7 * t_d7532
+        + inv_t_92daf * sin_phi_i * t_4b05f * rE_3 * t_d4ea7 * t_d7532
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e72ad
+        - 2.0 * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * rE_3 * w_E_1
+        - 2.0 * inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_cf1d0
+        - 0.75 * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq * rE_3 * w_E_1
+        - 2.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
+        - 0.75 * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq * t_90b05 * rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_f07e9 * w_E_1
+        - 2.0 * cos_phi_i * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * rE_3
+        - 2.0 * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_793e0 * rE_3
+        - 2.0 * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * t_90b05 * rE_3
+        - 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * t_cf1d0
+        - inv_t_92daf_sq * sin_phi_i * t_6e171 * t_90b05 * rE_3 * t_d4ea7 * t_d7532
+        - inv_t_92daf_sq * cos_phi_i * t_6e171 * rE_3 * t_d4ea7 * t_d7532 * w_E_1
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_f07e9
+        - cos_phi_i * inv_t_92daf * phi_dd * inv_sqrt_t_63522 * t_90b05 * rE_3
+        - inv_t_92daf * sin_phi_i * phi_d * rE_3 * t_d4ea7 * t_d7532 * w_E_1;
+    let t_5e543 = 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
+        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d7532 * t_fa38f
+        + t_651ee * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
+        + 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
+        + rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * t_d4ea7 * t_d7532
+        + inv_sqrt_t_92daf * t_651ee * t_90b05 * t_d4ea7 * t_d7532
+        + inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532
+        + 2.0 * rE_3_sq * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+        + rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_6e171 * t_d4ea7 * t_d7532
+        + 0.75 * rE_3_sq * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq
+        + t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f07e9
+        + 2.0 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
+        - t_01443 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522
+        - 2.0 * cos_phi_i * inv_t_92daf * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
+        - 4.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        - inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * t_90b05
+        - 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * t_90b05
+        - 0.5 * t_497b2 * t_6e171 * t_90b05 * t_9f9fd * t_d4ea7 * t_d7532
+        - 2.0 * inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d7532 * t_fa38f
+        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_793e0
+        - 4.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
+        - 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * t_90b05
+        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_dd * inv_sqrt_t_63522
+        - rE_3_sq * cos_phi_i * inv_t_92daf * phi_d_sq * inv_sqrt_t_63522;
+    let t_797b0 = (0.75 * t_23572 * t_6e171_sq * w_E_1
+                + inv_sqrt_t_92daf * t_e72ad
+                - 0.5 * t_01443 * t_9f9fd * w_E_1
+                - t_6e171 * t_796d0 * t_9f9fd)
+            * t_b144c
+        + t_18298 * t_6373e
+        + t_41ad2 * t_499a6
+        + t_0270f
+            * (inv_sqrt_t_92daf * t_f07e9
+                + 0.75 * t_23572 * t_6e171_sq * rE_3
+                - 0.5 * t_01443 * t_9f9fd * rE_3
+                - t_6e171 * t_9f9fd * t_cf1d0)
+        + (inv_sqrt_t_92daf * t_793e0
+                + 0.75 * t_23572 * t_6e171_sq * t_90b05
+                - 0.5 * t_01443 * t_90b05 * t_9f9fd
+                - t_4b05f * t_6e171 * t_9f9fd)
+            * t_e9057
+        + t_2beed * t_61f90;
+    let t_89bc8 = sin_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
+        + 0.75 * cos_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
+        + 0.5 * cos_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
+        + sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + 0.75 * cos_phi_i * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * rE_3
+        - cos_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
+        - 2.0 * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * t_01443 * cos_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
+        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d7532 * t_fa38f
+        - sin_phi_i * inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * rE_3
+        - cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
+        - cos_phi_i * phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
+    let t_8b482 = phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        + cos_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
+        + cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d7532 * t_fa38f
+        + sin_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
+        + sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
+        + 0.5 * t_01443 * sin_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
+        - 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
+        - 0.75 * t_23572 * sin_phi_i * inv_sqrt_t_63522 * t_6e171_sq * rE_3
+        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
+        - 0.75 * sin_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
+        - cos_phi_i * inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * rE_3;
+    let t_e4ede = inv_sqrt_t_92daf * t_41f7a * w_E_1
+        + t_0587a * inv_sqrt_t_92daf * t_90b05
+        + inv_sqrt_t_92daf * t_4df74 * rE_3;
+    let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
+        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * rE_3;
+    let w_cup_1 = inv_sqrt_t_92daf * w_E_1 * t_fd013
+        + t_b144c * t_e4ede
+        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
+    let w_cup_2 = t_e4ede * t_e9057
+        + inv_sqrt_t_92daf * t_90b05 * t_fd013
+        + cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
+    let t_7477b = t_3a9a9 * t_497b2 * inv_sqrt_t_63522
+        + cos_phi_i * t_22ddc * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0
+        + 0.5 * sin_phi_i * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + t_2beed * t_651ee * inv_sqrt_t_63522
+        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_6373e * rE_3 * t_d4ea7 * t_d7532
+        - sin_phi_i * inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_5e543 * inv_sqrt_t_63522 * rE_3
+        - 0.5 * cos_phi_i * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * rE_3 * t_d4ea7 * t_d7532
+        - cos_phi_i * inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532;
+    let t_baaa6 = inv_sqrt_t_92daf * t_4df74 * t_cf1d0
+        + t_0587a * inv_sqrt_t_92daf * t_4b05f
+        + inv_sqrt_t_92daf * t_8b482 * w_E_1
+        + inv_sqrt_t_92daf * t_89bc8 * t_90b05
+        + inv_sqrt_t_92daf * t_41f7a * t_796d0
+        + inv_sqrt_t_92daf
             * rE_3
-            * (t_404d2 * inv_sqrt_t_87d8e
-                + 0.75 * t_406fe_sq * t_b4cb1 * t_def4d
-                - t_406fe * t_a50ba * t_cd1c0
-                - 0.5 * t_290f0 * t_a50ba * t_def4d)
-        + t_26dcd * t_5d310 * inv_sqrt_t_f4f0c
-        + t_1b571 * inv_sqrt_t_f4f0c * t_a6128
-        + inv_sqrt_t_f4f0c * t_83fb9 * t_ee294
-        + w_E_1 * t_6fb00 * inv_sqrt_t_f4f0c
-        - 0.5 * t_14cb3 * t_7f866 * t_83fb9 * rE_3
-        - 0.5 * w_E_1 * t_14cb3 * t_1b571 * t_7f866
-        - 0.5 * t_14cb3 * t_5d310 * t_7f866 * t_e9ca4;
-    let t_d22ef = t_35d38 * t_cd1c0 * inv_sqrt_t_87d8e
-        + t_5216a * t_def4d * inv_sqrt_t_87d8e
-        + cos_phi_i * inv_sqrt_t_f4f0c * t_762bd * t_ee294 * inv_sqrt_t_87d8e
-        + t_0fdf0 * cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * t_85a57 * rE_3 * inv_sqrt_t_87d8e
-        + 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * t_a50ba
-        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_762bd * rE_3 * t_a50ba
-        - 0.5 * t_14cb3 * cos_phi_i * t_762bd * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_85a57 * t_ee294 * inv_sqrt_t_87d8e
-        - sin_phi_i * t_4fde6 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * t_35d38 * t_406fe * t_a50ba * t_def4d
-        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_762bd * rE_3 * inv_sqrt_t_87d8e;
-    let t_f37af = inv_sqrt_t_f4f0c * t_83fb9 * rE_3
-        + t_5d310 * inv_sqrt_t_f4f0c * t_e9ca4
-        + w_E_1 * t_1b571 * inv_sqrt_t_f4f0c;
-    let t_02815 = t_5d472 * inv_sqrt_t_f4f0c * t_a6128
-        + t_85a57 * t_f37af
-        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * rE_3 * t_adb4f * inv_sqrt_t_87d8e
-        + w_E_1 * inv_sqrt_t_f4f0c * t_d22ef
-        + t_2682e * t_74d3f
-        + 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_adb4f
-        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_14cb3 * t_5d472 * t_7f866
-        - t_25845 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_adb4f * t_ee294 * inv_sqrt_t_87d8e;
-    let w_cup_2 = t_a2b13 * t_f37af
-        + t_5d310 * t_5d472 * inv_sqrt_t_f4f0c
-        + cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e;
-    let w_cup_1 = w_E_1 * t_5d472 * inv_sqrt_t_f4f0c
-        + t_2682e * t_f37af
-        - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e;
-    let t_f45f7 = t_762bd * t_f37af
-        + t_5d310 * inv_sqrt_t_f4f0c * t_d22ef
-        + cos_phi_i * inv_sqrt_t_f4f0c * t_adb4f * t_ee294 * inv_sqrt_t_87d8e
-        + t_5d472 * inv_sqrt_t_f4f0c * t_8839f
-        + t_74d3f * t_a2b13
-        + cos_phi_i * t_25845 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_adb4f
-        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e
-        - 0.5 * t_14cb3 * cos_phi_i * t_7f866 * rE_3 * t_adb4f * inv_sqrt_t_87d8e
-        - 0.5 * t_14cb3 * t_5d310 * t_5d472 * t_7f866;
-    let t_f89cd = t_35d38 * t_f37af
-        + t_533b3 * t_74d3f
-        + t_adb4f * t_cd1c0 * inv_sqrt_t_87d8e
-        + inv_sqrt_t_f4f0c * rE_3 * t_d22ef
-        + t_25845 * t_def4d * inv_sqrt_t_87d8e
-        + t_5d472 * inv_sqrt_t_f4f0c * t_ee294
-        - 0.5 * t_406fe * t_a50ba * t_adb4f * t_def4d
-        - 0.5 * t_14cb3 * t_5d472 * t_7f866 * rE_3;
+            * (0.75 * t_497b2 * t_72554 * t_d4ea7_sq
+                + t_42cc1 * inv_sqrt_t_63522
+                - 0.5 * t_497b2 * t_d7532 * t_fa38f
+                - t_651ee * t_d4ea7 * t_d7532)
+        - 0.5 * t_0587a * t_6e171 * t_90b05 * t_9f9fd
+        - 0.5 * t_41f7a * t_6e171 * t_9f9fd * w_E_1
+        - 0.5 * t_4df74 * t_6e171 * t_9f9fd * rE_3;
+    let t_5baaa = 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + inv_sqrt_t_92daf * t_7477b * w_E_1
+        + inv_sqrt_t_92daf * t_796d0 * t_fd013
+        + t_6373e * t_e4ede
+        + t_b144c * t_baaa6
+        + 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - 0.5 * t_6e171 * t_9f9fd * w_E_1 * t_fd013
+        - cos_phi_i * t_289bf * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * rE_3;
+    let t_5c555 = inv_sqrt_t_92daf * t_7477b * t_90b05
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * rE_3
+        + t_baaa6 * t_e9057
+        + inv_sqrt_t_92daf * t_4b05f * t_fd013
+        + t_41ad2 * t_e4ede
+        + cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - 0.5 * t_6e171 * t_90b05 * t_9f9fd * t_fd013;
+    let t_a7ece = t_0270f * t_baaa6
+        + t_2beed * t_e4ede
+        + inv_sqrt_t_92daf * t_7477b * rE_3
+        + t_497b2 * inv_sqrt_t_63522 * t_797b0
+        + t_289bf * t_651ee * inv_sqrt_t_63522
+        + inv_sqrt_t_92daf * t_cf1d0 * t_fd013
+        - 0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532
+        - 0.5 * t_6e171 * t_9f9fd * rE_3 * t_fd013;
     crate::BodyMotion {
         rotation: [
-            [t_2682e, t_a2b13, t_533b3],
+            [t_b144c, t_e9057, t_0270f],
             [n_rod_1, n_rod_2, n_rod_3],
             [u_rod_1, u_rod_2, u_rod_3],
         ],
         omega: [
             w_cup_1,
             w_cup_2,
-            t_adb4f * t_def4d * inv_sqrt_t_87d8e
-                + t_5d472 * inv_sqrt_t_f4f0c * rE_3
-                + t_533b3 * t_f37af,
+            t_0270f * t_e4ede
+                + t_289bf * t_497b2 * inv_sqrt_t_63522
+                + inv_sqrt_t_92daf * rE_3 * t_fd013,
         ],
-        omega_body: [t_f37af, t_adb4f, t_5d472],
-        alpha: [t_02815, t_f45f7, t_f89cd],
+        omega_body: [t_e4ede, t_289bf, t_fd013],
+        alpha: [t_5baaa, t_5c555, t_a7ece],
         alpha_body: [
-            t_a2b13 * t_f45f7 + t_533b3 * t_f89cd + t_02815 * t_2682e,
-            t_def4d * inv_sqrt_t_87d8e * t_f89cd
-                + cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e * t_f45f7
-                - t_02815 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e,
-            t_5d310 * inv_sqrt_t_f4f0c * t_f45f7
-                + t_02815 * w_E_1 * inv_sqrt_t_f4f0c
-                + inv_sqrt_t_f4f0c * rE_3 * t_f89cd,
+            t_5c555 * t_e9057 + t_0270f * t_a7ece + t_5baaa * t_b144c,
+            cos_phi_i * inv_sqrt_t_92daf * t_5c555 * inv_sqrt_t_63522 * rE_3
+                + t_497b2 * inv_sqrt_t_63522 * t_a7ece
+                - sin_phi_i * inv_sqrt_t_92daf * t_5baaa * inv_sqrt_t_63522 * rE_3,
+            inv_sqrt_t_92daf * t_a7ece * rE_3
+                + inv_sqrt_t_92daf * t_5baaa * w_E_1
+                + inv_sqrt_t_92daf * t_5c555 * t_90b05,
         ],
-        r_cg: [t_c6dd8, t_ced05, own.rCR * inv_sqrt_t_f4f0c * rE_3],
-        v_cg: [t_aebc5, t_4a72e, t_a846e],
-        a_cg: [t_c8bc0, t_82901, t_1fa30],
+        r_cg: [t_9a642, t_e5477, inv_sqrt_t_92daf * own.rCR * rE_3],
+        v_cg: [t_3e9ba, t_b9892, t_80af9],
+        a_cg: [t_09441, t_5515e, t_0492d],
         r_cg_body: [
-            t_a2b13 * t_ced05
-                + t_533b3 * own.rCR * inv_sqrt_t_f4f0c * rE_3
-                + t_2682e * t_c6dd8,
-            cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_ced05 * inv_sqrt_t_87d8e
-                + own.rCR * inv_sqrt_t_f4f0c * rE_3 * t_def4d * inv_sqrt_t_87d8e
-                - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_c6dd8 * inv_sqrt_t_87d8e,
-            w_E_1 * inv_sqrt_t_f4f0c * t_c6dd8
-                + rE_3_sq * inv_t_f4f0c * own.rCR
-                + t_5d310 * inv_sqrt_t_f4f0c * t_ced05,
+            t_e5477 * t_e9057
+                + t_9a642 * t_b144c
+                + t_0270f * inv_sqrt_t_92daf * own.rCR * rE_3,
+            cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e5477
+                + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * own.rCR * rE_3
+                - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9a642 * rE_3,
+            inv_sqrt_t_92daf * t_9a642 * w_E_1
+                + rE_3_sq * inv_t_92daf * own.rCR
+                + inv_sqrt_t_92daf * t_90b05 * t_e5477,
         ],
         v_cg_body: [
-            t_533b3 * t_a846e + t_2682e * t_aebc5 + t_4a72e * t_a2b13,
-            t_a846e * t_def4d * inv_sqrt_t_87d8e
-                + cos_phi_i * t_4a72e * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-                - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_aebc5 * inv_sqrt_t_87d8e,
-            w_E_1 * inv_sqrt_t_f4f0c * t_aebc5
-                + inv_sqrt_t_f4f0c * rE_3 * t_a846e
-                + t_4a72e * t_5d310 * inv_sqrt_t_f4f0c,
+            t_b9892 * t_e9057 + t_0270f * t_80af9 + t_3e9ba * t_b144c,
+            cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b9892 * rE_3
+                + t_497b2 * inv_sqrt_t_63522 * t_80af9
+                - sin_phi_i * inv_sqrt_t_92daf * t_3e9ba * inv_sqrt_t_63522 * rE_3,
+            inv_sqrt_t_92daf * t_3e9ba * w_E_1
+                + inv_sqrt_t_92daf * t_80af9 * rE_3
+                + inv_sqrt_t_92daf * t_90b05 * t_b9892,
         ],
         a_cg_body: [
-            t_1fa30 * t_533b3 + t_82901 * t_a2b13 + t_2682e * t_c8bc0,
-            cos_phi_i * inv_sqrt_t_f4f0c * t_82901 * rE_3 * inv_sqrt_t_87d8e
-                + t_1fa30 * t_def4d * inv_sqrt_t_87d8e
-                - sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_c8bc0 * inv_sqrt_t_87d8e,
-            w_E_1 * inv_sqrt_t_f4f0c * t_c8bc0
-                + t_1fa30 * inv_sqrt_t_f4f0c * rE_3
-                + t_5d310 * inv_sqrt_t_f4f0c * t_82901,
+            t_5515e * t_e9057 + t_09441 * t_b144c + t_0270f * t_0492d,
+            t_0492d * t_497b2 * inv_sqrt_t_63522
+                + cos_phi_i * inv_sqrt_t_92daf * t_5515e * inv_sqrt_t_63522 * rE_3
+                - t_09441 * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3,
+            t_0492d * inv_sqrt_t_92daf * rE_3
+                + inv_sqrt_t_92daf * t_5515e * t_90b05
+                + t_09441 * inv_sqrt_t_92daf * w_E_1,
         ],
     }
 }
@@ -2478,7 +2913,7 @@ pub fn body_ram(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 /// the oil in cylinder i: a control volume moving with the barrel (3.197-3.203), a column of the
 /// bore's radius.
 ///
-/// From `family i / body oil`. Operations: 486.
+/// From `family i / body oil`. Operations: 743.
 #[must_use]
 pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMotion {
     let phi = q.phi[0];
@@ -2491,170 +2926,256 @@ pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMo
     let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
     let cos_theta = theta.cos();
+    let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
+    let cos_phi = phi.cos();
+    let sin_phi_sq = sin_phi.powi(2);
+    let sin_theta_sq = sin_theta.powi(2);
+    let L_KI_sq = L_KI.powi(2);
     let plate_2 = -(sin_theta * p.LYtoVP);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let port_1 = sin_phi_i * p.r;
-    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_05160 = p.Ry + cos_theta * L_KI;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        0.5 * theta
+    };
+    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let t_6bfe1 = theta - beta1;
+    let cos_beta1_sq = cos_beta1.powi(2);
+    let t_1a54e = inv_t_a5265
+            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                + t_05160 * cos_theta * L_KI * theta_dd
+                + sin_theta_sq * L_KI_sq * theta_dd
+                - t_05160 * theta_d_sq * L_KI * sin_theta)
+        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            * t_316c8
+            / t_a5265.powi(2);
+    let sin_t_6bfe1 = t_6bfe1.sin();
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
+    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+    let cos_t_24c23 = t_24c23.cos();
+    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+        - 2.0 * phi_d * sin_phi * cos_phi
+        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+    let sin_t_24c23 = t_24c23.sin();
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_f8268 = theta_d - t_93f5c;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+        - cos_beta1 * sin_phi * t_93f5c.powi(2)
+        - sin_beta1 * t_58484 * sin_phi
+        - phi_d_sq * cos_beta1 * sin_phi;
+    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466_sq = t_63466.powi(2);
+    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        + cos_phi * t_e54b6
+        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+        - phi_d * sin_phi * t_dd4df
+        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let phi_bi = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N + phi_b;
+    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
+        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
+    let port_1 = p.r * sin_phi_bi;
+    let sin_phi_bi_sq = sin_phi_bi.powi(2);
+    let cos_phi_bi_sq = cos_phi_bi.powi(2);
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
+    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+        * t_dc0e1
+        / t_a6fc5.powi(2));
     let oil_cg_3 = p.Ry
         + p.Lis
         + cos_theta * p.LYtoVP
         - cos_theta * p.LC2
-        - cos_phi_i * sin_theta * p.r;
-    let t_0e56e = cos_phi_i * phi_dd * cos_theta
-        - sin_phi_i * sin_theta * theta_dd
-        - theta_d_sq * sin_phi_i * cos_theta
-        - phi_d_sq * sin_phi_i * cos_theta
-        - 2.0 * theta_d * cos_phi_i * phi_d * sin_theta;
-    let t_11ad0 = cos_phi_i * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * cos_theta
-        - cos_phi_i * phi_d_sq * sin_theta
-        - cos_phi_i * theta_d_sq * sin_theta
-        - sin_phi_i * phi_dd * sin_theta;
-    let oil_cg_2 = p.LC2 * sin_theta + plate_2 - cos_phi_i * cos_theta * p.r;
-    let t_60be2 = cos_phi_i * phi_d * cos_theta - theta_d * sin_phi_i * sin_theta;
-    let t_653ed = -(sin_phi_i * phi_d * cos_theta) - theta_d * cos_phi_i * sin_theta;
-    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * cos_theta
-        + cos_phi_i * phi_dd * sin_theta
-        + sin_phi_i * cos_theta * theta_dd
-        - theta_d_sq * sin_phi_i * sin_theta
-        - phi_d_sq * sin_phi_i * sin_theta;
-    let t_7d5f5 = cos_phi_i * phi_d * sin_theta + theta_d * sin_phi_i * cos_theta;
-    let t_8b346 = theta_d * cos_theta * p.LC2
-        + sin_phi_i * phi_d * cos_theta * p.r
-        + theta_d * cos_phi_i * sin_theta * p.r
+        - sin_theta * cos_phi_bi * p.r;
+    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        - t_1d716 * sin_t_24c23
+        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+    let oil_cg_2 = p.LC2 * sin_theta + plate_2 - cos_theta * cos_phi_bi * p.r;
+    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let t_34a92_sq = t_34a92.powi(2);
+    let t_054b7 = t_34a92 * sin_theta * p.r * sin_phi_bi
+        + theta_d * p.LC2 * sin_theta
+        - theta_d * cos_theta * cos_phi_bi * p.r
+        - theta_d * sin_theta * p.LYtoVP;
+    let t_15737 = theta_d * cos_theta * sin_phi_bi + t_34a92 * sin_theta * cos_phi_bi;
+    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_3ca1f = -(t_34a92 * cos_theta * sin_phi_bi) - theta_d * sin_theta * cos_phi_bi;
+    let t_5c2bf = theta_d * cos_theta * cos_phi_bi - t_34a92 * sin_theta * sin_phi_bi;
+    let t_83a09 = theta_d * sin_theta * cos_phi_bi * p.r
+        + theta_d * cos_theta * p.LC2
+        + t_34a92 * cos_theta * p.r * sin_phi_bi
         - theta_d * cos_theta * p.LYtoVP;
-    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * sin_theta
-        - cos_phi_i * phi_d_sq * cos_theta
-        - sin_phi_i * phi_dd * cos_theta
-        - cos_phi_i * theta_d_sq * cos_theta
-        - cos_phi_i * sin_theta * theta_dd;
-    let t_cbce5 = cos_theta * p.LC2 * theta_dd
-        + cos_phi_i * theta_d_sq * cos_theta * p.r
-        + sin_phi_i * phi_dd * cos_theta * p.r
-        + cos_phi_i * sin_theta * p.r * theta_dd
-        + cos_phi_i * phi_d_sq * cos_theta * p.r
+    let t_ec421 = t_34a92 * cos_theta * cos_phi_bi - theta_d * sin_theta * sin_phi_bi;
+    let t_1ad8a = cos_theta * cos_phi_bi * theta_dd
+        - t_1ee57 * sin_theta * sin_phi_bi
+        - theta_d_sq * sin_theta * cos_phi_bi
+        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_bi
+        - t_34a92_sq * sin_theta * cos_phi_bi;
+    let t_39ba4 = t_5c2bf * cos_theta - t_3ca1f * sin_theta;
+    let t_7921a = t_15737 * sin_theta * cos_phi_bi
+        + t_34a92 * sin_phi_bi_sq
+        + cos_theta * cos_phi_bi * t_ec421;
+    let t_7f899 = t_34a92_sq * cos_theta * cos_phi_bi * p.r
+        + cos_theta * p.LC2 * theta_dd
+        + sin_theta * cos_phi_bi * p.r * theta_dd
+        + t_1ee57 * cos_theta * p.r * sin_phi_bi
+        + theta_d_sq * cos_theta * cos_phi_bi * p.r
         + theta_d_sq * sin_theta * p.LYtoVP
         - cos_theta * p.LYtoVP * theta_dd
         - theta_d_sq * p.LC2 * sin_theta
-        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r;
-    let t_cf9bd = theta_d * cos_phi_i * cos_theta - sin_phi_i * phi_d * sin_theta;
-    let t_d76a4 = sin_phi_i * phi_dd * sin_theta * p.r
-        + cos_phi_i * theta_d_sq * sin_theta * p.r
-        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
-        + cos_phi_i * phi_d_sq * sin_theta * p.r
+        - 2.0 * theta_d * t_34a92 * sin_theta * p.r * sin_phi_bi;
+    let t_8c3af = t_1ee57 * cos_phi_bi * p.r - t_34a92_sq * p.r * sin_phi_bi;
+    let t_a2a2d = 2.0 * theta_d * t_34a92 * sin_theta * sin_phi_bi
+        - t_34a92_sq * cos_theta * cos_phi_bi
+        - theta_d_sq * cos_theta * cos_phi_bi
+        - sin_theta * cos_phi_bi * theta_dd
+        - t_1ee57 * cos_theta * sin_phi_bi;
+    let t_b80e0 = t_1ee57 * cos_theta * cos_phi_bi
+        - theta_d_sq * cos_theta * sin_phi_bi
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_bi
+        - t_34a92_sq * cos_theta * sin_phi_bi
+        - sin_theta * sin_phi_bi * theta_dd;
+    let t_e250a = theta_d_sq * sin_theta * cos_phi_bi * p.r
+        + t_34a92_sq * sin_theta * cos_phi_bi * p.r
+        + t_1ee57 * sin_theta * p.r * sin_phi_bi
         + theta_d_sq * cos_theta * p.LC2
         + p.LC2 * sin_theta * theta_dd
-        - cos_phi_i * cos_theta * p.r * theta_dd
+        + 2.0 * theta_d * t_34a92 * cos_theta * p.r * sin_phi_bi
+        - cos_theta * cos_phi_bi * p.r * theta_dd
         - sin_theta * p.LYtoVP * theta_dd
         - theta_d_sq * cos_theta * p.LYtoVP;
-    let t_f819c = cos_phi_i * phi_dd * p.r - phi_d_sq * sin_phi_i * p.r;
-    let t_fa890 = sin_phi_i * phi_d * sin_theta * p.r
-        + theta_d * p.LC2 * sin_theta
-        - theta_d * cos_phi_i * cos_theta * p.r
-        - theta_d * sin_theta * p.LYtoVP;
-    let t_56045 = cos_phi_i * t_7d5f5 * sin_theta
-        + cos_phi_i * t_60be2 * cos_theta
-        + phi_d * sin_phi_i_sq;
-    let t_63638 = t_11ad0 * cos_theta
-        - theta_d * t_653ed * cos_theta
-        - sin_theta * t_bbbde
-        - theta_d * sin_theta * t_cf9bd;
-    let t_86e4a = phi_dd * sin_phi_i_sq
-        + 2.0 * cos_phi_i * phi_d_sq * sin_phi_i
-        + theta_d * cos_phi_i * cos_theta * t_7d5f5
-        + t_0e56e * cos_phi_i * cos_theta
-        + cos_phi_i * t_75788 * sin_theta
-        - theta_d * cos_phi_i * t_60be2 * sin_theta
-        - sin_phi_i * phi_d * t_7d5f5 * sin_theta
-        - sin_phi_i * phi_d * t_60be2 * cos_theta;
-    let t_a255d = cos_theta * t_cf9bd - t_653ed * sin_theta;
-    let t_66a34 = theta_d * sin_phi_i * cos_theta * t_a255d
-        + cos_theta * t_86e4a
-        + sin_phi_i * t_63638 * sin_theta
-        + cos_phi_i * phi_d * sin_theta * t_a255d
-        + theta_d * phi_d * sin_theta * sin_phi_i_sq
-        - theta_d * t_56045 * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * sin_theta
-        - cos_phi_i * sin_phi_i * sin_theta * theta_dd
-        - cos_phi_i * theta_d_sq * sin_phi_i * cos_theta;
-    let t_6701a = cos_phi_i * t_63638
-        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
-        + sin_phi_i_sq * theta_dd
-        - sin_phi_i * phi_d * t_a255d;
-    let t_842a1 = sin_phi_i * t_63638 * cos_theta
-        + cos_phi_i * theta_d_sq * sin_phi_i * sin_theta
-        + theta_d * phi_d * cos_theta * sin_phi_i_sq
-        + cos_phi_i * phi_d * cos_theta * t_a255d
-        - theta_d * t_56045 * cos_theta
-        - cos_phi_i * sin_phi_i * cos_theta * theta_dd
-        - t_86e4a * sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * cos_theta
-        - theta_d * sin_phi_i * sin_theta * t_a255d;
+    let t_fde8a = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_bi
+        + cos_theta * sin_phi_bi * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_bi
+        - theta_d_sq * sin_theta * sin_phi_bi
+        - t_34a92_sq * sin_theta * sin_phi_bi;
+    let t_58209 = t_1ad8a * cos_theta
+        - sin_theta * t_a2a2d
+        - theta_d * t_5c2bf * sin_theta
+        - theta_d * t_3ca1f * cos_theta;
+    let t_eb6aa = t_1ee57 * sin_phi_bi_sq
+        + cos_theta * cos_phi_bi * t_b80e0
+        + theta_d * t_15737 * cos_theta * cos_phi_bi
+        + 2.0 * t_34a92_sq * cos_phi_bi * sin_phi_bi
+        + sin_theta * cos_phi_bi * t_fde8a
+        - t_34a92 * cos_theta * sin_phi_bi * t_ec421
+        - theta_d * sin_theta * cos_phi_bi * t_ec421
+        - t_15737 * t_34a92 * sin_theta * sin_phi_bi;
+    let t_5f68a = sin_phi_bi_sq * theta_dd
+        + t_58209 * cos_phi_bi
+        + 2.0 * theta_d * t_34a92 * cos_phi_bi * sin_phi_bi
+        - t_34a92 * t_39ba4 * sin_phi_bi;
+    let t_bb3e1 = t_58209 * sin_theta * sin_phi_bi
+        + theta_d * t_39ba4 * cos_theta * sin_phi_bi
+        + theta_d * t_34a92 * sin_phi_bi_sq * sin_theta
+        + cos_theta * t_eb6aa
+        + t_34a92 * t_39ba4 * sin_theta * cos_phi_bi
+        - theta_d_sq * cos_theta * cos_phi_bi * sin_phi_bi
+        - theta_d * t_7921a * sin_theta
+        - sin_theta * cos_phi_bi * sin_phi_bi * theta_dd
+        - theta_d * t_34a92 * cos_phi_bi_sq * sin_theta;
+    let t_cfb99 = t_58209 * cos_theta * sin_phi_bi
+        + theta_d * t_34a92 * sin_phi_bi_sq * cos_theta
+        + theta_d_sq * sin_theta * cos_phi_bi * sin_phi_bi
+        + t_34a92 * t_39ba4 * cos_theta * cos_phi_bi
+        - sin_theta * t_eb6aa
+        - theta_d * t_34a92 * cos_phi_bi_sq * cos_theta
+        - cos_theta * cos_phi_bi * sin_phi_bi * theta_dd
+        - theta_d * t_39ba4 * sin_theta * sin_phi_bi
+        - theta_d * cos_theta * t_7921a;
     crate::BodyMotion {
         rotation: [
-            [cos_phi_i, sin_phi_i * cos_theta, sin_phi_i * sin_theta],
-            [-sin_phi_i, cos_phi_i * cos_theta, cos_phi_i * sin_theta],
+            [cos_phi_bi, cos_theta * sin_phi_bi, sin_theta * sin_phi_bi],
+            [-sin_phi_bi, cos_theta * cos_phi_bi, sin_theta * cos_phi_bi],
             [0.0, -sin_theta, cos_theta],
         ],
         omega: [
-            theta_d * sin_phi_i_sq + cos_phi_i * t_a255d,
-            sin_phi_i * cos_theta * t_a255d
-                - theta_d * cos_phi_i * sin_phi_i * cos_theta
-                - t_56045 * sin_theta,
-            t_56045 * cos_theta
-                + sin_phi_i * sin_theta * t_a255d
-                - theta_d * cos_phi_i * sin_phi_i * sin_theta,
+            theta_d * sin_phi_bi_sq + t_39ba4 * cos_phi_bi,
+            t_39ba4 * cos_theta * sin_phi_bi
+                - theta_d * cos_theta * cos_phi_bi * sin_phi_bi
+                - t_7921a * sin_theta,
+            t_39ba4 * sin_theta * sin_phi_bi
+                + cos_theta * t_7921a
+                - theta_d * sin_theta * cos_phi_bi * sin_phi_bi,
         ],
-        omega_body: [t_a255d, -(theta_d * sin_phi_i), t_56045],
-        alpha: [t_6701a, t_842a1, t_66a34],
+        omega_body: [t_39ba4, -(theta_d * sin_phi_bi), t_7921a],
+        alpha: [t_5f68a, t_cfb99, t_bb3e1],
         alpha_body: [
-            sin_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * t_6701a
-                + sin_phi_i * cos_theta * t_842a1,
-            cos_phi_i * t_66a34 * sin_theta
-                + cos_phi_i * cos_theta * t_842a1
-                - sin_phi_i * t_6701a,
-            t_66a34 * cos_theta - t_842a1 * sin_theta,
+            t_5f68a * cos_phi_bi
+                + cos_theta * t_cfb99 * sin_phi_bi
+                + sin_theta * t_bb3e1 * sin_phi_bi,
+            cos_theta * cos_phi_bi * t_cfb99
+                + sin_theta * cos_phi_bi * t_bb3e1
+                - t_5f68a * sin_phi_bi,
+            cos_theta * t_bb3e1 - sin_theta * t_cfb99,
         ],
         r_cg: [port_1, oil_cg_2, oil_cg_3],
-        v_cg: [cos_phi_i * phi_d * p.r, t_8b346, t_fa890],
-        a_cg: [t_f819c, t_cbce5, t_d76a4],
+        v_cg: [t_34a92 * cos_phi_bi * p.r, t_83a09, t_054b7],
+        a_cg: [t_8c3af, t_7f899, t_e250a],
         r_cg_body: [
-            oil_cg_3 * sin_phi_i * sin_theta
-                + cos_phi_i * sin_phi_i * p.r
-                + sin_phi_i * oil_cg_2 * cos_theta,
-            oil_cg_3 * cos_phi_i * sin_theta
-                + cos_phi_i * oil_cg_2 * cos_theta
-                - p.r * sin_phi_i_sq,
-            oil_cg_3 * cos_theta - oil_cg_2 * sin_theta,
+            cos_phi_bi * p.r * sin_phi_bi
+                + oil_cg_3 * sin_theta * sin_phi_bi
+                + cos_theta * sin_phi_bi * oil_cg_2,
+            cos_theta * cos_phi_bi * oil_cg_2
+                + oil_cg_3 * sin_theta * cos_phi_bi
+                - sin_phi_bi_sq * p.r,
+            oil_cg_3 * cos_theta - sin_theta * oil_cg_2,
         ],
         v_cg_body: [
-            sin_phi_i * cos_theta * t_8b346
-                + cos_phi_i_sq * phi_d * p.r
-                + sin_phi_i * sin_theta * t_fa890,
-            cos_phi_i * cos_theta * t_8b346
-                + cos_phi_i * sin_theta * t_fa890
-                - cos_phi_i * sin_phi_i * phi_d * p.r,
-            cos_theta * t_fa890 - t_8b346 * sin_theta,
+            t_054b7 * sin_theta * sin_phi_bi
+                + cos_theta * t_83a09 * sin_phi_bi
+                + t_34a92 * cos_phi_bi_sq * p.r,
+            t_054b7 * sin_theta * cos_phi_bi
+                + cos_theta * t_83a09 * cos_phi_bi
+                - t_34a92 * cos_phi_bi * p.r * sin_phi_bi,
+            t_054b7 * cos_theta - t_83a09 * sin_theta,
         ],
         a_cg_body: [
-            sin_phi_i * cos_theta * t_cbce5
-                + cos_phi_i * t_f819c
-                + sin_phi_i * sin_theta * t_d76a4,
-            cos_phi_i * sin_theta * t_d76a4
-                + cos_phi_i * cos_theta * t_cbce5
-                - sin_phi_i * t_f819c,
-            cos_theta * t_d76a4 - sin_theta * t_cbce5,
+            sin_theta * sin_phi_bi * t_e250a
+                + t_8c3af * cos_phi_bi
+                + cos_theta * t_7f899 * sin_phi_bi,
+            sin_theta * cos_phi_bi * t_e250a
+                + cos_theta * t_7f899 * cos_phi_bi
+                - t_8c3af * sin_phi_bi,
+            cos_theta * t_e250a - t_7f899 * sin_theta,
         ],
     }
 }
 /// Output `stroke`, one of the family over `i`.
 ///
-/// From `family i / output stroke`. Operations: 157.
+/// From `family i / output stroke`. Operations: 188.
 #[must_use]
 pub fn output_stroke(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -2665,56 +3186,73 @@ pub fn output_stroke(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let minus_Ry = -p.Ry;
     let R_sq = p.R.powi(2);
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let half_theta = 0.5 * theta;
     let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(L_KI * sin_theta);
     let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
-    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_750c9 = half_theta.sin().powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let w_E_3 = p.Ry * cos_theta
-        + e_barrel_3
-        + p.Ry
-        + p.Lis
-        - cos_phi_i * sin_theta * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
     let t_b2ff6 = t_365b2
         + cos_phi_i * t_3ae81 * sin_theta * t_a8240
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_theta * cos_phi_bi * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - phi_i.sin() * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1.powi(2)
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
@@ -2731,7 +3269,7 @@ pub fn output_stroke(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
 }
 /// Output `stroke_rate`, one of the family over `i`.
 ///
-/// From `family i / output stroke_rate`. Operations: 359.
+/// From `family i / output stroke_rate`. Operations: 448.
 #[must_use]
 pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -2744,7 +3282,9 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let R_sq = p.R.powi(2);
@@ -2754,24 +3294,22 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let t_3ae9a = theta_d * sin_theta * rK_3;
     let rK_3_sq = rK_3.powi(2);
+    let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
+    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(L_KI * sin_theta);
+    let L_KI_sq = L_KI.powi(2);
     let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let t_bc2f0 = p.ecc_barrel
-        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
-            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
@@ -2779,40 +3317,22 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
         + t_e69ad
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
     let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_40f00 = p.ecc_barrel
-            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
-                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta)
-        + sin_phi_i * phi_d * sin_theta * p.r
-        - theta_d * cos_phi_i * cos_theta * p.r
-        - theta_d * p.Ry * sin_theta;
-    let w_E_3 = p.Ry * cos_theta
-        + e_barrel_3
-        + p.Ry
-        + p.Lis
-        - cos_phi_i * sin_theta * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let t_a6128 = cos_phi_i * phi_d * p.r
-        + p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase)
-        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
-        - cos_phi_i * phi_d * p.R;
-    let t_d979c = sin_phi_i * phi_d * cos_theta * p.r
-        + t_bc2f0
-        + theta_d * cos_phi_i * sin_theta * p.r
-        - sin_phi_i * phi_d * p.R
-        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
-        - theta_d * p.Ry * cos_theta;
+    let cos_beta1 = beta1.cos();
+    let t_6bfe1 = theta - beta1;
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 {
+        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+    } else {
+        0.5 * theta_d
+    };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_1c046 = 0.5
         * t_18fd7
         / (t_365b2
@@ -2821,7 +3341,8 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
             + t_3ae81 * sin_theta * t_a8240
             + t_c40a0
             + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let t_bb116 = w_E_3 * cos_theta - w_E_2 * sin_theta;
+    let t_24c23 = delta + p.cv_phase_error;
+    let cos_t_24c23 = t_24c23.cos();
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -2834,45 +3355,103 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
             * R_sq
         + t_e69ad
         - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+    let sin_t_24c23 = t_24c23.sin();
     let t_b2ff6 = t_365b2
         + cos_phi_i * t_3ae81 * sin_theta * t_a8240
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
-    let t_f941e = 2.0
-            * t_bb116
-            * (t_40f00 * cos_theta
-                - theta_d * cos_theta * w_E_2
-                - sin_theta * t_d979c
-                - theta_d * w_E_3 * sin_theta)
-        - 2.0 * w_E_2 * t_d979c
-        - 2.0 * t_40f00 * w_E_3
-        - 2.0 * w_E_1 * t_a6128;
-    let t_63c51 = 0.5
-        * t_f941e
-        / (LCR_sq
-            + t_bb116.powi(2)
+    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
+    let port_1 = p.r * sin_phi_bi;
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+        - sin_t_24c23
+            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let t_34a92 = if cv_exact > 0.0 {
+        t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
+    } else {
+        phi_d
+    };
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_theta * cos_phi_bi * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
+    let t_269b7 = p.ecc_barrel
+        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+    let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
+        + p.ecc_barrel
+            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
+        - theta_d * cos_theta * cos_phi_bi * p.r
+        - theta_d * L_KI * sin_theta;
+    let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
+        + t_34a92 * cos_phi_bi * p.r
+        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+        - cos_phi_i * phi_d * p.R;
+    let t_e8005 = t_269b7
+        + theta_d * sin_theta * cos_phi_bi * p.r
+        + t_34a92 * cos_theta * p.r * sin_phi_bi
+        - sin_phi_i * phi_d * p.R
+        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+        - theta_d * cos_theta * L_KI;
+    let t_b6cce = 2.0
+            * (t_32537 * cos_theta
+                - sin_theta * t_e8005
+                - theta_d * w_E_3 * sin_theta
+                - theta_d * cos_theta * w_E_2)
+            * t_f021f
+        - 2.0 * t_32537 * w_E_3
+        - 2.0 * t_796d0 * w_E_1
+        - 2.0 * w_E_2 * t_e8005;
+    let t_27964 = 0.5
+        * t_b6cce
+        / (t_f021f.powi(2)
+            + LCR_sq
+            - w_E_1.powi(2)
             - w_E_2.powi(2)
-            - w_E_3.powi(2)
-            - w_E_1.powi(2)).sqrt();
-    let t_49984 = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        t_63c51
-            + sin_theta * t_d979c
-            + theta_d * w_E_3 * sin_theta
+            - w_E_3.powi(2)).sqrt();
+    let t_3f4f3 = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        theta_d * w_E_3 * sin_theta
+            + t_27964
+            + sin_theta * t_e8005
             + theta_d * cos_theta * w_E_2
-            - t_40f00 * cos_theta
+            - t_32537 * cos_theta
     } else {
         t_3ae9a
             + theta_d * cos_phi_i * p.R * cos_theta
             + 0.5 * t_81a0f / t_b2ff6.sqrt()
             - sin_phi_i * phi_d * p.R * sin_theta
     };
-    t_1c046 + t_3ae9a + theta_d * p.R * cos_theta - t_49984
+    t_1c046 + t_3ae9a + theta_d * p.R * cos_theta - t_3f4f3
 }
 /// Output `stroke_accel`, one of the family over `i`.
 ///
-/// From `family i / output stroke_accel`. Operations: 879.
+/// From `family i / output stroke_accel`. Operations: 1138.
 #[must_use]
 pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -2889,7 +3468,9 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let R_sq = p.R.powi(2);
@@ -2899,57 +3480,42 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
     let cos_theta_sq = cos_theta.powi(2);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rK_3_sq = rK_3.powi(2);
+    let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
     let t_75c8b = theta_d_sq * cos_theta * rK_3;
+    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(L_KI * sin_theta);
+    let L_KI_sq = L_KI.powi(2);
     let t_c183b = sin_theta * rK_3 * theta_dd;
     let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let t_45584 = -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd);
     let cos_half_theta_sq = cos_half_theta.powi(2);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
-    let t_b78b2 = 2.0 * theta_d * phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-        + sin_ecc_barrel_phase * cos_theta * cos_phi * theta_dd
-        + cos_theta * sin_phi * cos_ecc_barrel_phase * theta_dd
-        + phi_dd * sin_theta * cos_phi * cos_ecc_barrel_phase
-        - phi_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi
-        - theta_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * phi_d_sq * sin_theta * cos_phi
-        - 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * cos_theta * sin_phi
-        - sin_ecc_barrel_phase * phi_dd * sin_phi * sin_theta;
-    let t_bc067 = phi_dd * cos_theta * cos_phi * cos_ecc_barrel_phase
-        + 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * sin_phi * sin_theta
-        - sin_ecc_barrel_phase * sin_theta * cos_phi * theta_dd
-        - phi_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi
-        - sin_phi * sin_theta * cos_ecc_barrel_phase * theta_dd
-        - theta_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * phi_dd * cos_theta * sin_phi
-        - sin_ecc_barrel_phase * phi_d_sq * cos_theta * cos_phi
-        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase;
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let t_d35e1 = -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq);
     let t_e4e39 = 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let t_bc2f0 = p.ecc_barrel
-        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
-            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
         + 2.0 * theta_d * cos_theta * sin_theta * R_sq
         + t_e69ad
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
     let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        half_theta
+    };
+    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
     let t_b8607 = t_3ae81 * p.R * sin_theta_sq * theta_dd
         + 3.0 * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
         + t_45584
@@ -2963,84 +3529,30 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
         - theta_d_sq * t_3ae81 * sin_theta * t_a8240
         - 2.0 * theta_d_sq * sin_theta_sq * R_sq
         - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r * theta_dd;
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let sin_beta1 = beta1.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let port_1 = sin_phi_i * p.r;
+    let cos_beta1 = beta1.cos();
     let sin_phi_i_sq = sin_phi_i.powi(2);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_40f00 = p.ecc_barrel
-            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
-                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta)
-        + sin_phi_i * phi_d * sin_theta * p.r
-        - theta_d * cos_phi_i * cos_theta * p.r
-        - theta_d * p.Ry * sin_theta;
-    let t_5061a = cos_phi_i * theta_d_sq * cos_theta * p.r
-        + p.ecc_barrel * t_bc067
-        + sin_phi_i * phi_dd * cos_theta * p.r
-        + cos_phi_i * sin_theta * p.r * theta_dd
-        + cos_phi_i * phi_d_sq * cos_theta * p.r
-        + theta_d_sq * p.Ry * sin_theta
-        - p.Ry * cos_theta * theta_dd
-        - (phi_dd * cos_ecc_flange_phase * cos_phi
-                - phi_d_sq * sin_ecc_flange_phase * cos_phi
-                - phi_d_sq * cos_ecc_flange_phase * sin_phi
-                - phi_dd * sin_phi * sin_ecc_flange_phase)
-            * p.ecc_flange
-        - 2.0 * theta_d * sin_phi_i * phi_d * sin_theta * p.r
-        - sin_phi_i * p.R * phi_dd
-        - cos_phi_i * phi_d_sq * p.R;
-    let t_5d45b = cos_phi_i * phi_dd * p.r
-        + p.ecc_barrel
-            * (sin_ecc_barrel_phase * phi_d_sq * sin_phi
-                - phi_dd * sin_phi * cos_ecc_barrel_phase
-                - phi_d_sq * cos_phi * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * phi_dd * cos_phi)
-        + phi_d_sq * sin_phi_i * p.R
-        - cos_phi_i * p.R * phi_dd
-        - phi_d_sq * sin_phi_i * p.r
-        - (phi_d_sq * sin_phi * sin_ecc_flange_phase
-                - phi_dd * sin_ecc_flange_phase * cos_phi
-                - phi_d_sq * cos_ecc_flange_phase * cos_phi
-                - phi_dd * cos_ecc_flange_phase * sin_phi)
-            * p.ecc_flange;
-    let w_E_3 = p.Ry * cos_theta
-        + e_barrel_3
-        + p.Ry
-        + p.Lis
-        - cos_phi_i * sin_theta * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let t_90ae1 = sin_phi_i * phi_dd * sin_theta * p.r
-        + cos_phi_i * theta_d_sq * sin_theta * p.r
-        + 2.0 * theta_d * sin_phi_i * phi_d * cos_theta * p.r
-        + cos_phi_i * phi_d_sq * sin_theta * p.r
-        + p.ecc_barrel * t_b78b2
-        - cos_phi_i * cos_theta * p.r * theta_dd
-        - theta_d_sq * p.Ry * cos_theta
-        - p.Ry * sin_theta * theta_dd;
-    let t_a6128 = cos_phi_i * phi_d * p.r
-        + p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase)
-        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
-        - cos_phi_i * phi_d * p.R;
-    let t_d979c = sin_phi_i * phi_d * cos_theta * p.r
-        + t_bc2f0
-        + theta_d * cos_phi_i * sin_theta * p.r
-        - sin_phi_i * phi_d * p.R
-        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
-        - theta_d * p.Ry * cos_theta;
+    let t_6bfe1 = theta - beta1;
+    let cos_beta1_sq = cos_beta1.powi(2);
     let t_e6b40 = t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq;
+    let t_1a54e = inv_t_a5265
+            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                + t_05160 * cos_theta * L_KI * theta_dd
+                + sin_theta_sq * L_KI_sq * theta_dd
+                - t_05160 * theta_d_sq * L_KI * sin_theta)
+        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            * t_316c8
+            / t_a5265.powi(2);
+    let sin_t_6bfe1 = t_6bfe1.sin();
+    let cos_t_6bfe1 = t_6bfe1.cos();
     let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
         + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
         + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
@@ -3048,6 +3560,7 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
         - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
         - theta_d_sq * cos_phi_i_sq * cos_half_theta_sq
         - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
         + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
         + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
@@ -3055,19 +3568,16 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
         - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
         - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
         - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
-    let t_bb116 = w_E_3 * cos_theta - w_E_2 * sin_theta;
-    let t_be5e3 = cos_theta * t_90ae1
-        + theta_d_sq * w_E_2 * sin_theta
-        - 2.0 * theta_d * t_40f00 * sin_theta
-        - theta_d_sq * w_E_3 * cos_theta
-        - w_E_3 * sin_theta * theta_dd
-        - cos_theta * w_E_2 * theta_dd
-        - 2.0 * theta_d * cos_theta * t_d979c
-        - t_5061a * sin_theta;
-    let t_c7cad = t_40f00 * cos_theta
-        - theta_d * cos_theta * w_E_2
-        - sin_theta * t_d979c
-        - theta_d * w_E_3 * sin_theta;
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
+    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+    let cos_t_24c23 = t_24c23.cos();
+    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+        - 2.0 * phi_d * sin_phi * cos_phi
+        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -3080,6 +3590,7 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
             * R_sq
         + t_e69ad
         - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+    let sin_t_24c23 = t_24c23.sin();
     let t_8beeb = t_97796 * R_sq
         + t_45584
         + 2.0 * p.R * t_90fb9 * p.r
@@ -3099,19 +3610,25 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
-    let t_8b244 = LCR_sq
-        + t_bb116.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
-    let t_50825 = 2.0 * t_bb116 * t_be5e3
-        + 2.0 * t_c7cad.powi(2)
-        - 2.0 * t_40f00.powi(2)
-        - 2.0 * t_a6128.powi(2)
-        - 2.0 * w_E_1 * t_5d45b
-        - 2.0 * t_5061a * w_E_2
-        - 2.0 * t_d979c.powi(2)
-        - 2.0 * w_E_3 * t_90ae1;
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_f8268 = theta_d - t_93f5c;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+        - cos_beta1 * sin_phi * t_93f5c.powi(2)
+        - sin_beta1 * t_58484 * sin_phi
+        - phi_d_sq * cos_beta1 * sin_phi;
+    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466_sq = t_63466.powi(2);
+    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        + cos_phi * t_e54b6
+        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+        - phi_d * sin_phi * t_dd4df
+        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let phi_bi = t_bf276 + phi_b;
     let t_739f6 = 0.5 * t_8beeb / t_b2ff6.sqrt()
         + t_75c8b
         + t_c183b
@@ -3121,34 +3638,186 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
         - cos_phi_i * phi_d_sq * p.R * sin_theta
         - sin_phi_i * p.R * phi_dd * sin_theta
         - cos_phi_i * theta_d_sq * p.R * sin_theta;
-    let t_fcf02 = 0.5 * t_50825 / t_8b244.sqrt()
-        + cos_theta * w_E_2 * theta_dd
-        + 2.0 * theta_d * t_40f00 * sin_theta
+    let sin_phi_b = phi_b.sin();
+    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
+        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let cos_phi_b = phi_b.cos();
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
+    let port_1 = p.r * sin_phi_bi;
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+        * t_dc0e1
+        / t_a6fc5.powi(2));
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        - t_1d716 * sin_t_24c23
+        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_theta * cos_phi_bi * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_34a92_sq = t_34a92.powi(2);
+    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
+    let t_269b7 = p.ecc_barrel
+        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+    let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
+        + p.ecc_barrel
+            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
+        - theta_d * cos_theta * cos_phi_bi * p.r
+        - theta_d * L_KI * sin_theta;
+    let t_4983b = t_f021f.powi(2)
+        + LCR_sq
+        - w_E_1.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2);
+    let t_67cb6 = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
+        + t_1ee57 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
+        - sin_ecc_barrel_phase * t_1ee57 * cos_theta * sin_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+        - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+        - sin_phi_b * sin_theta * cos_ecc_barrel_phase * theta_dd
+        - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * sin_theta * cos_phi_b * theta_dd;
+    let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
+        + t_34a92 * cos_phi_bi * p.r
+        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+        - cos_phi_i * phi_d * p.R;
+    let t_e3b24 = sin_ecc_barrel_phase * cos_theta * cos_phi_b * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        + cos_theta * sin_phi_b * cos_ecc_barrel_phase * theta_dd
+        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
+        - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
+        - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
+        - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
+    let t_e8005 = t_269b7
+        + theta_d * sin_theta * cos_phi_bi * p.r
+        + t_34a92 * cos_theta * p.r * sin_phi_bi
+        - sin_phi_i * phi_d * p.R
+        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+        - theta_d * cos_theta * L_KI;
+    let t_26672 = t_34a92_sq * cos_theta * cos_phi_bi * p.r
+        + sin_theta * cos_phi_bi * p.r * theta_dd
+        + p.ecc_barrel * t_67cb6
+        + t_1ee57 * cos_theta * p.r * sin_phi_bi
+        + theta_d_sq * L_KI * sin_theta
+        + theta_d_sq * cos_theta * cos_phi_bi * p.r
+        - cos_theta * L_KI * theta_dd
+        - (phi_dd * cos_ecc_flange_phase * cos_phi
+                - phi_d_sq * sin_ecc_flange_phase * cos_phi
+                - phi_d_sq * cos_ecc_flange_phase * sin_phi
+                - phi_dd * sin_phi * sin_ecc_flange_phase)
+            * p.ecc_flange
+        - 2.0 * theta_d * t_34a92 * sin_theta * p.r * sin_phi_bi
+        - sin_phi_i * p.R * phi_dd
+        - cos_phi_i * phi_d_sq * p.R;
+    let t_5faad = t_32537 * cos_theta
+        - sin_theta * t_e8005
+        - theta_d * w_E_3 * sin_theta
+        - theta_d * cos_theta * w_E_2;
+    let t_bcbd4 = theta_d_sq * sin_theta * cos_phi_bi * p.r
+        + t_34a92_sq * sin_theta * cos_phi_bi * p.r
+        + t_1ee57 * sin_theta * p.r * sin_phi_bi
+        + p.ecc_barrel * t_e3b24
+        + 2.0 * theta_d * t_34a92 * cos_theta * p.r * sin_phi_bi
+        - cos_theta * cos_phi_bi * p.r * theta_dd
+        - L_KI * sin_theta * theta_dd
+        - theta_d_sq * cos_theta * L_KI;
+    let t_e72ad = t_1ee57 * cos_phi_bi * p.r
+        + p.ecc_barrel
+            * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
+                - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
+                - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
+                - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase)
+        + phi_d_sq * sin_phi_i * p.R
+        - t_34a92_sq * p.r * sin_phi_bi
+        - cos_phi_i * p.R * phi_dd
+        - (phi_d_sq * sin_phi * sin_ecc_flange_phase
+                - phi_dd * sin_ecc_flange_phase * cos_phi
+                - phi_d_sq * cos_ecc_flange_phase * cos_phi
+                - phi_dd * cos_ecc_flange_phase * sin_phi)
+            * p.ecc_flange;
+    let t_2d8b0 = theta_d_sq * sin_theta * w_E_2
+        + cos_theta * t_bcbd4
+        - w_E_3 * sin_theta * theta_dd
+        - cos_theta * w_E_2 * theta_dd
+        - theta_d_sq * w_E_3 * cos_theta
+        - 2.0 * theta_d * t_32537 * sin_theta
+        - t_26672 * sin_theta
+        - 2.0 * theta_d * cos_theta * t_e8005;
+    let t_29d69 = 2.0 * t_5faad.powi(2)
+        + 2.0 * t_2d8b0 * t_f021f
+        - 2.0 * t_e72ad * w_E_1
+        - 2.0 * t_32537.powi(2)
+        - 2.0 * t_26672 * w_E_2
+        - 2.0 * t_e8005.powi(2)
+        - 2.0 * t_796d0.powi(2)
+        - 2.0 * w_E_3 * t_bcbd4;
+    let t_040c6 = cos_theta * w_E_2 * theta_dd
         + theta_d_sq * w_E_3 * cos_theta
-        + t_5061a * sin_theta
         + w_E_3 * sin_theta * theta_dd
-        + 2.0 * theta_d * cos_theta * t_d979c
-        - theta_d_sq * w_E_2 * sin_theta
+        + 2.0 * theta_d * t_32537 * sin_theta
+        + t_26672 * sin_theta
+        + 2.0 * theta_d * cos_theta * t_e8005
+        + 0.5 * t_29d69 / t_4983b.sqrt()
+        - theta_d_sq * sin_theta * w_E_2
         - 0.25
-            * (2.0 * t_bb116 * t_c7cad
-                - 2.0 * w_E_2 * t_d979c
-                - 2.0 * t_40f00 * w_E_3
-                - 2.0 * w_E_1 * t_a6128).powi(2)
-            / (t_8b244 * t_8b244.sqrt())
-        - cos_theta * t_90ae1;
+            * (2.0 * t_5faad * t_f021f
+                - 2.0 * t_32537 * w_E_3
+                - 2.0 * t_796d0 * w_E_1
+                - 2.0 * w_E_2 * t_e8005).powi(2)
+            / (t_4983b * t_4983b.sqrt())
+        - cos_theta * t_bcbd4;
     p.R * cos_theta * theta_dd
         + 0.5 * t_b8607 / t_e6b40.sqrt()
         + t_75c8b
         + t_c183b
         - 0.25 * t_18fd7.powi(2) / (t_e6b40 * t_e6b40.sqrt())
-        - (if p.ecc_barrel + p.ecc_flange > 0.0 { t_fcf02 } else { t_739f6 })
         - theta_d_sq * p.R * sin_theta
+        - (if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+            t_040c6
+        } else {
+            t_739f6
+        })
 }
 /// Output `v_rel`, one of the family over `i`.
 ///
 /// velocity of piston i relative to its cylinder, in A (3.265).
 ///
-/// From `family i / output v_rel`. Operations: 365.
+/// From `family i / output v_rel`. Operations: 454.
 #[must_use]
 pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] {
     let phi = q.phi[0];
@@ -3161,7 +3830,9 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let R_sq = p.R.powi(2);
@@ -3170,24 +3841,22 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
     let half_theta = 0.5 * theta;
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rK_3_sq = rK_3.powi(2);
+    let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
+    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(L_KI * sin_theta);
+    let L_KI_sq = L_KI.powi(2);
     let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let t_bc2f0 = p.ecc_barrel
-        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
-            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
@@ -3195,40 +3864,23 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
         + t_e69ad
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
     let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_40f00 = p.ecc_barrel
-            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
-                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta)
-        + sin_phi_i * phi_d * sin_theta * p.r
-        - theta_d * cos_phi_i * cos_theta * p.r
-        - theta_d * p.Ry * sin_theta;
-    let w_E_3 = p.Ry * cos_theta
-        + e_barrel_3
-        + p.Ry
-        + p.Lis
-        - cos_phi_i * sin_theta * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let t_a6128 = cos_phi_i * phi_d * p.r
-        + p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase)
-        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
-        - cos_phi_i * phi_d * p.R;
-    let t_d979c = sin_phi_i * phi_d * cos_theta * p.r
-        + t_bc2f0
-        + theta_d * cos_phi_i * sin_theta * p.r
-        - sin_phi_i * phi_d * p.R
-        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
-        - theta_d * p.Ry * cos_theta;
+    let cos_beta1 = beta1.cos();
+    let t_6bfe1 = theta - beta1;
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 {
+        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+    } else {
+        0.5 * theta_d
+    };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
     let t_8f490 = -(0.5
         * t_18fd7
         / (t_365b2
@@ -3237,7 +3889,7 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
             + t_3ae81 * sin_theta * t_a8240
             + t_c40a0
             + (-1.0 + sin_theta_sq) * R_sq).sqrt());
-    let t_bb116 = w_E_3 * cos_theta - w_E_2 * sin_theta;
+    let cos_t_24c23 = t_24c23.cos();
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -3250,45 +3902,103 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
             * R_sq
         + t_e69ad
         - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+    let sin_t_24c23 = t_24c23.sin();
     let t_b2ff6 = t_365b2
         + cos_phi_i * t_3ae81 * sin_theta * t_a8240
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
-    let t_f941e = 2.0
-            * t_bb116
-            * (t_40f00 * cos_theta
-                - theta_d * cos_theta * w_E_2
-                - sin_theta * t_d979c
-                - theta_d * w_E_3 * sin_theta)
-        - 2.0 * w_E_2 * t_d979c
-        - 2.0 * t_40f00 * w_E_3
-        - 2.0 * w_E_1 * t_a6128;
-    let t_63c51 = 0.5
-        * t_f941e
-        / (LCR_sq
-            + t_bb116.powi(2)
+    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
+    let port_1 = p.r * sin_phi_bi;
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+        - sin_t_24c23
+            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let t_34a92 = if cv_exact > 0.0 {
+        t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
+    } else {
+        phi_d
+    };
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_theta * cos_phi_bi * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
+    let t_269b7 = p.ecc_barrel
+        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+    let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
+        + p.ecc_barrel
+            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
+        - theta_d * cos_theta * cos_phi_bi * p.r
+        - theta_d * L_KI * sin_theta;
+    let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
+        + t_34a92 * cos_phi_bi * p.r
+        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+        - cos_phi_i * phi_d * p.R;
+    let t_e8005 = t_269b7
+        + theta_d * sin_theta * cos_phi_bi * p.r
+        + t_34a92 * cos_theta * p.r * sin_phi_bi
+        - sin_phi_i * phi_d * p.R
+        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+        - theta_d * cos_theta * L_KI;
+    let t_b6cce = 2.0
+            * (t_32537 * cos_theta
+                - sin_theta * t_e8005
+                - theta_d * w_E_3 * sin_theta
+                - theta_d * cos_theta * w_E_2)
+            * t_f021f
+        - 2.0 * t_32537 * w_E_3
+        - 2.0 * t_796d0 * w_E_1
+        - 2.0 * w_E_2 * t_e8005;
+    let t_27964 = 0.5
+        * t_b6cce
+        / (t_f021f.powi(2)
+            + LCR_sq
+            - w_E_1.powi(2)
             - w_E_2.powi(2)
-            - w_E_3.powi(2)
-            - w_E_1.powi(2)).sqrt();
-    let t_49984 = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        t_63c51
-            + sin_theta * t_d979c
-            + theta_d * w_E_3 * sin_theta
+            - w_E_3.powi(2)).sqrt();
+    let t_3f4f3 = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        theta_d * w_E_3 * sin_theta
+            + t_27964
+            + sin_theta * t_e8005
             + theta_d * cos_theta * w_E_2
-            - t_40f00 * cos_theta
+            - t_32537 * cos_theta
     } else {
         theta_d * sin_theta * rK_3
             + theta_d * cos_phi_i * p.R * cos_theta
             + 0.5 * t_81a0f / t_b2ff6.sqrt()
             - sin_phi_i * phi_d * p.R * sin_theta
     };
-    let t_69d3d = t_49984
+    let t_b3fca = t_3f4f3
         + t_8f490
         - theta_d * sin_theta * rK_3
         - theta_d * p.R * cos_theta;
-    [0.0, -(t_69d3d * sin_theta), t_69d3d * cos_theta]
+    [0.0, -(sin_theta * t_b3fca), cos_theta * t_b3fca]
 }
 /// Output `x_ram`.
 ///
@@ -3322,7 +4032,7 @@ pub fn output_ram_speed(p: &crate::Params, q: &crate::Coords) -> f64 {
 }
 /// Output `v_cyl`, one of the family over `i`.
 ///
-/// From `family i / output v_cyl`. Operations: 173.
+/// From `family i / output v_cyl`. Operations: 204.
 #[must_use]
 pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
@@ -3334,49 +4044,43 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let minus_Ry = -p.Ry;
     let R_sq = p.R.powi(2);
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let half_theta = 0.5 * theta;
     let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(L_KI * sin_theta);
     let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
-    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_750c9 = half_theta.sin().powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let w_E_3 = p.Ry * cos_theta
-        + e_barrel_3
-        + p.Ry
-        + p.Lis
-        - cos_phi_i * sin_theta * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
     let t_bee27 = (t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_24c23 = delta + p.cv_phase_error;
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
@@ -3389,18 +4093,41 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_theta * cos_phi_bi * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - phi_i.sin() * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1.powi(2)
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
     let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
-    p.Vfixed + p.Ac * LC1 + own.V_dead + z * p.Ac
+    p.Ac * z + p.Vfixed + p.Ac * LC1 + own.V_dead
 }
 /// Output `p_cyl`, one of the family over `i`.
 ///
@@ -3432,7 +4159,7 @@ pub fn output_p_cyl(
 }
 /// Output `q_cyl`, one of the family over `i`.
 ///
-/// From `family i / output q_cyl`. Operations: 619.
+/// From `family i / output q_cyl`. Operations: 708.
 #[must_use]
 pub fn output_q_cyl(
     p: &crate::Params,
@@ -3456,13 +4183,15 @@ pub fn output_q_cyl(
     let inv_n_air = 1.0 / p.n_air;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let A_port = uf[0] + uf[1];
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let minus_p_vap = -p.p_vap;
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
+    let A_port = uf[1] + uf[0];
     let inv_rho = 1.0 / p.rho;
     let R_sq = p.R.powi(2);
     let p_lam_sq = p.p_lam.powi(2);
@@ -3474,27 +4203,25 @@ pub fn output_q_cyl(
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let t_3ae9a = theta_d * sin_theta * rK_3;
     let rK_3_sq = rK_3.powi(2);
+    let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
+    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(L_KI * sin_theta);
+    let L_KI_sq = L_KI.powi(2);
     let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let t_45daf = (2.0 * inv_rho).sqrt();
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
     let t_a8240 = p.r - p.R * cos_theta;
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let t_afc0b = ((xf[0] - p.p_atm) / p.B).exp();
-    let t_bc2f0 = p.ecc_barrel
-        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
-            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
@@ -3502,6 +4229,11 @@ pub fn output_q_cyl(
         + t_e69ad
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
     let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        half_theta
+    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -3513,41 +4245,18 @@ pub fn output_q_cyl(
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
     let cos_phi_i_sq = cos_phi_i.powi(2);
+    let cos_beta1 = beta1.cos();
     let PS = minus_PlossL + P_L;
-    let port_1 = sin_phi_i * p.r;
     let PD = P_H + p.PlossH;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_40f00 = p.ecc_barrel
-            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
-                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta)
-        + sin_phi_i * phi_d * sin_theta * p.r
-        - theta_d * cos_phi_i * cos_theta * p.r
-        - theta_d * p.Ry * sin_theta;
-    let w_E_3 = p.Ry * cos_theta
-        + e_barrel_3
-        + p.Ry
-        + p.Lis
-        - cos_phi_i * sin_theta * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let t_a6128 = cos_phi_i * phi_d * p.r
-        + p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase)
-        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
-        - cos_phi_i * phi_d * p.R;
-    let t_d979c = sin_phi_i * phi_d * cos_theta * p.r
-        + t_bc2f0
-        + theta_d * cos_phi_i * sin_theta * p.r
-        - sin_phi_i * phi_d * p.R
-        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
-        - theta_d * p.Ry * cos_theta;
+    let t_6bfe1 = theta - beta1;
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 {
+        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+    } else {
+        0.5 * theta_d
+    };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_1c046 = 0.5
         * t_18fd7
         / (t_365b2
@@ -3556,7 +4265,8 @@ pub fn output_q_cyl(
             + t_3ae81 * sin_theta * t_a8240
             + t_c40a0
             + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let t_bb116 = w_E_3 * cos_theta - w_E_2 * sin_theta;
+    let t_24c23 = delta + p.cv_phase_error;
+    let cos_t_24c23 = t_24c23.cos();
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -3569,12 +4279,14 @@ pub fn output_q_cyl(
             * R_sq
         + t_e69ad
         - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+    let sin_t_24c23 = t_24c23.sin();
     let t_b2ff6 = t_365b2
         + cos_phi_i * t_3ae81 * sin_theta * t_a8240
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
@@ -3584,27 +4296,16 @@ pub fn output_q_cyl(
             (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
         }
     };
-    let t_f941e = 2.0
-            * t_bb116
-            * (t_40f00 * cos_theta
-                - theta_d * cos_theta * w_E_2
-                - sin_theta * t_d979c
-                - theta_d * w_E_3 * sin_theta)
-        - 2.0 * w_E_2 * t_d979c
-        - 2.0 * t_40f00 * w_E_3
-        - 2.0 * w_E_1 * t_a6128;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
     let t_1f790 = t_66964 + P_H + minus_p_vap + p.PlossH;
-    let t_63c51 = 0.5
-        * t_f941e
-        / (LCR_sq
-            + t_bb116.powi(2)
-            - w_E_2.powi(2)
-            - w_E_3.powi(2)
-            - w_E_1.powi(2)).sqrt();
     let p_ = t_6cf15 + p.p_vap;
     let t_c94f0 = minus_PlossL + P_L + t_66964 + minus_p_vap;
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let phi_bi = t_bf276 + phi_b;
     let t_63b5f = 0.5235987755982988
         * (t_6cf15 + p.p_vap - p.p_case)
         * p.rp
@@ -3612,40 +4313,74 @@ pub fn output_q_cyl(
         * inv_rho
         * own.h_bore.powi(3)
         / (p.L_bore * p.nu_oil);
+    let sin_phi_b = phi_b.sin();
     let t_9af89 = p_.max(PS);
-    let t_c87ed = p_.max(p.p_case);
+    let cos_phi_b = phi_b.cos();
     let P_port = if A_port > 0.0 {
-        (PD * uf[1] + PS * uf[0]) / A_port
+        (uf[1] * PD + uf[0] * PS) / A_port
     } else {
         p_
     };
+    let t_c87ed = p_.max(p.p_case);
     let t_f3716 = p_.max(PD);
-    let t_49984 = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        t_63c51
-            + sin_theta * t_d979c
-            + theta_d * w_E_3 * sin_theta
-            + theta_d * cos_theta * w_E_2
-            - t_40f00 * cos_theta
-    } else {
-        t_3ae9a
-            + theta_d * cos_phi_i * p.R * cos_theta
-            + 0.5 * t_81a0f / t_b2ff6.sqrt()
-            - sin_phi_i * phi_d * p.R * sin_theta
-    };
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
+    let port_1 = p.r * sin_phi_bi;
     let t_80ad2 = (p.air_content - p_ * p.air_solubility * inv_p_atm) * inv_dX_air;
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+        - sin_t_24c23
+            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
     let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * inv_p_atm) * inv_dX_air;
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * inv_p_atm) * inv_dX_air;
     let t_bd965 = inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * inv_p_atm);
-    let Q_bore = t_63b5f
-        + std::f64::consts::PI
-            * p.rp
-            * own.h_bore
-            * (t_1c046 + t_3ae9a + theta_d * p.R * cos_theta - t_49984);
-    let t_7e76d = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let t_34a92 = if cv_exact > 0.0 {
+        t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
+    } else {
+        phi_d
+    };
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_theta * cos_phi_bi * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - sin_phi_i * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_13f6d = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
             + 0.01 * p.eta_a0
             + 0.01 * p.eta_a1 * phi_d / p.n_rated)
         * (-(p.eta_b0 * (t_6cf15 + p.p_vap - P_port).abs())).exp();
-    let eta_v = 1.0_f64.min(t_7e76d);
+    let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
+    let t_269b7 = p.ecc_barrel
+        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+    let eta_v = 1.0_f64.min(t_13f6d);
+    let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
+        + p.ecc_barrel
+            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
+        - theta_d * cos_theta * cos_phi_bi * p.r
+        - theta_d * L_KI * sin_theta;
+    let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
+        + t_34a92 * cos_phi_bi * p.r
+        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+        - cos_phi_i * phi_d * p.R;
+    let t_e8005 = t_269b7
+        + theta_d * sin_theta * cos_phi_bi * p.r
+        + t_34a92 * cos_theta * p.r * sin_phi_bi
+        - sin_phi_i * phi_d * p.R
+        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+        - theta_d * cos_theta * L_KI;
     let t_43dd2 = if p.air_content > 0.0 {
         (if t_80ad2 > 40.0 {
                 t_80ad2
@@ -3660,6 +4395,22 @@ pub fn output_q_cyl(
     } else {
         0.0
     };
+    let t_b6cce = 2.0
+            * (t_32537 * cos_theta
+                - sin_theta * t_e8005
+                - theta_d * w_E_3 * sin_theta
+                - theta_d * cos_theta * w_E_2)
+            * t_f021f
+        - 2.0 * t_32537 * w_E_3
+        - 2.0 * t_796d0 * w_E_1
+        - 2.0 * w_E_2 * t_e8005;
+    let t_27964 = 0.5
+        * t_b6cce
+        / (t_f021f.powi(2)
+            + LCR_sq
+            - w_E_1.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2)).sqrt();
     let t_dd1e8 = if p.air_content > 0.0 {
         (if t_3a736 > 40.0 {
                 t_3a736
@@ -3707,7 +4458,20 @@ pub fn output_q_cyl(
     } else {
         0.0
     };
-    let m_D = t_45daf
+    let t_3f4f3 = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        theta_d * w_E_3 * sin_theta
+            + t_27964
+            + sin_theta * t_e8005
+            + theta_d * cos_theta * w_E_2
+            - t_32537 * cos_theta
+    } else {
+        t_3ae9a
+            + theta_d * cos_phi_i * p.R * cos_theta
+            + 0.5 * t_81a0f / t_b2ff6.sqrt()
+            - sin_phi_i * phi_d * p.R * sin_theta
+    };
+    let m_D = uf[1]
+        * t_45daf
         * (if p.p_lam > 0.0 {
             t_1f790 / (p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
         } else {
@@ -3716,7 +4480,6 @@ pub fn output_q_cyl(
         * p.Cd
         * p.rho
         * t_afc0b
-        * uf[1]
         / (1.0
             + (if t_dd1e8 > 0.0 {
                 t_dd1e8 * (p.p_atm / t_f3716).powf(inv_n_air)
@@ -3729,10 +4492,10 @@ pub fn output_q_cyl(
             t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
         })
         * t_45daf
+        * uf[0]
         * p.Cd
         * p.rho
         * t_afc0b
-        * uf[0]
         / (1.0
             + (if t_dd758 > 0.0 {
                 (p.p_atm / t_9af89).powf(inv_n_air) * t_dd758
@@ -3740,10 +4503,15 @@ pub fn output_q_cyl(
                 0.0
             }));
     let m_port = m_D + m_S;
+    let Q_bore = std::f64::consts::PI
+            * p.rp
+            * own.h_bore
+            * (t_1c046 + t_3ae9a + theta_d * p.R * cos_theta - t_3f4f3)
+        + t_63b5f;
     let m_leak = if p.leakage_gaps > 0.0 {
-        p.rho
+        Q_bore
+            * p.rho
             * t_afc0b
-            * Q_bore
             / (1.0
                 + (if t_f948e > 0.0 {
                     (p.p_atm / t_c87ed).powf(inv_n_air) * t_f948e
@@ -3779,7 +4547,7 @@ pub fn output_m_cyl(
 /// the oil cylinder i holds less the oil its pressure stands for: the integrator's error, pulled
 /// back over tau_mass.
 ///
-/// From `family i / output m_drift_cyl`. Operations: 230.
+/// From `family i / output m_drift_cyl`. Operations: 261.
 #[must_use]
 pub fn output_m_drift_cyl(
     p: &crate::Params,
@@ -3801,50 +4569,44 @@ pub fn output_m_drift_cyl(
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let minus_Ry = -p.Ry;
     let R_sq = p.R.powi(2);
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
+    let half_theta = 0.5 * theta;
     let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(L_KI * sin_theta);
     let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
-    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_750c9 = half_theta.sin().powi(2);
     let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
     let t_a8240 = p.r - p.R * cos_theta;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let w_E_3 = p.Ry * cos_theta
-        + e_barrel_3
-        + p.Ry
-        + p.Lis
-        - cos_phi_i * sin_theta * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
     let t_bee27 = (t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_24c23 = delta + p.cv_phase_error;
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
@@ -3857,11 +4619,6 @@ pub fn output_m_drift_cyl(
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
     let p_ = p.dp_vap
             * (if t_a6fb9 > 40.0 {
                 t_a6fb9
@@ -3873,14 +4630,40 @@ pub fn output_m_drift_cyl(
                 }
             })
         + p.p_vap;
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_theta * cos_phi_bi * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - phi_i.sin() * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
-    let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
-    let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
-    let V = p.Vfixed + p.Ac * LC1 + own.V_dead + z * p.Ac;
     let t_43dd2 = if p.air_content > 0.0 {
         (if t_80ad2 > 40.0 {
                 t_80ad2
@@ -3895,11 +4678,13 @@ pub fn output_m_drift_cyl(
     } else {
         0.0
     };
+    let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
     let gas_c = if t_43dd2 > 0.0 {
         t_43dd2 * (p.p_atm / p_).powf(1.0 / p.n_air)
     } else {
         0.0
     };
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1 + own.V_dead;
     xf[1]
         - V * p.rho * ((xf[0] - p.p_atm) / p.B).exp() / (1.0 + gas_c)
 }
@@ -4169,7 +4954,7 @@ pub fn output_v_gas_lpa(
 ///
 /// power the film's drag takes from the barrel.
 ///
-/// From `output power_film`. Operations: 84.
+/// From `output power_film`. Operations: 171.
 #[must_use]
 pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
     let phi = q.phi[0];
@@ -4178,30 +4963,71 @@ pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
     let theta_d = q.theta[1];
     let cos_theta = theta.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let cos_phi = phi.cos();
     let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
-    let t_28fda = phi_d * sin_phi.powi(2)
-        + cos_theta
-            * cos_phi
-            * (phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta)
-        + (phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi)
+    let sin_phi_sq = sin_phi.powi(2);
+    let sin_theta_sq = sin_theta.powi(2);
+    let L_KI_sq = L_KI.powi(2);
+    let t_05160 = p.Ry + cos_theta * L_KI;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        0.5 * theta
+    };
+    let cos_beta1 = beta1.cos();
+    let t_6bfe1 = theta - beta1;
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 {
+        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+    } else {
+        0.5 * theta_d
+    };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
+    let cos_t_24c23 = t_24c23.cos();
+    let sin_t_24c23 = t_24c23.sin();
+    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+        - sin_t_24c23
+            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
+    let t_34a92 = if cv_exact > 0.0 {
+        t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
+    } else {
+        phi_d
+    };
+    let t_5d015 = (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta) * cos_theta
+        - (-(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b) * sin_theta;
+    let t_7dcce = t_34a92 * sin_phi_b.powi(2)
+        + (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
             * sin_theta
-            * cos_phi;
-    let t_ff068 = (theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta) * cos_theta
-        - sin_theta * (-(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi);
+            * cos_phi_b
+        + cos_theta
+            * cos_phi_b
+            * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta);
     let w_barrel = cos_theta
-            * (t_28fda * cos_theta
-                + sin_phi * sin_theta * t_ff068
-                - theta_d * sin_phi * sin_theta * cos_phi)
-        - sin_theta
-            * (cos_theta * sin_phi * t_ff068
-                - t_28fda * sin_theta
-                - theta_d * cos_theta * sin_phi * cos_phi);
+            * (cos_theta * t_7dcce
+                + t_5d015 * sin_phi_b * sin_theta
+                - theta_d * sin_phi_b * sin_theta * cos_phi_b)
+        - (t_5d015 * cos_theta * sin_phi_b
+                - theta_d * cos_theta * sin_phi_b * cos_phi_b
+                - t_7dcce * sin_theta)
+            * sin_theta;
     0.5
+        * w_barrel.powi(2)
         * p.nu_oil
         * (p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4))
-        * w_barrel.powi(2)
         * zeta_k
         * p.rho
         / p.h_leak
@@ -4586,7 +5412,7 @@ pub fn output_power_leakage(
         * (1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln())
         * p.h_leak.powi(3)
         / (p.nu_oil * p.rho);
-    t_2ea81 + sums[6]
+    sums[6] + t_2ea81
 }
 /// Output `q_load`.
 ///
@@ -4699,7 +5525,7 @@ pub fn output_power_delivered(
         * (1.0 / (p.R1 / p.R2).ln() + 1.0 / (p.R3 / p.R4).ln())
         * p.h_leak.powi(3)
         / (p.nu_oil * p.rho));
-    (-P_H - p.PlossH) * sums[0]
+    sums[0] * (-P_H - p.PlossH)
         + t_d7708
-        - (sums[1] - sums[2]) * PS
+        - PS * (sums[1] - sums[2])
 }

@@ -3,7 +3,7 @@
 
 //! Parameters, coordinates and families of the model.
 /// The number of parameters, base and derived.
-pub const N_PARAMS: usize = 176;
+pub const N_PARAMS: usize = 178;
 /// Every parameter of the model, in SI. Names are the seed's wherever the
 /// seed names the quantity. A family's parameters hold their nominal values
 /// here, and each member's own values, if any, beside them.
@@ -32,6 +32,12 @@ pub struct Params {
     pub rp: f64,
     /// piston cross-sectional area \[m^2\], derived
     pub Ac: f64,
+    /// angle by which the intermediate shafts' second yoke is turned about their axis from the
+    /// first's \[1\]
+    pub cv_phase_error: f64,
+    /// distance by which the second cross's centre lies beyond its drawn place, away from K along
+    /// the barrel's axis \[m\]
+    pub cv_offset: f64,
     /// distance from the piston's ball centre to its face \[m\]
     pub Lp1: f64,
     /// distance along d3 from the yoke axis to the barrel/valve-plate interface \[m\]
@@ -565,6 +571,8 @@ impl Params {
             LCR: next(),
             rp: next(),
             Ac: derived(next()),
+            cv_phase_error: next(),
+            cv_offset: next(),
             Lp1: next(),
             LYtoVP: next(),
             LC2: next(),
@@ -764,6 +772,8 @@ impl Params {
             self.LCR,
             self.rp,
             self.Ac,
+            self.cv_phase_error,
+            self.cv_offset,
             self.Lp1,
             self.LYtoVP,
             self.LC2,
@@ -1054,6 +1064,28 @@ pub static PARAMS: [crate::ParamInfo; N_PARAMS] = [
         derived: true,
         family: None,
         source: "param Ac",
+    },
+    crate::ParamInfo {
+        name: "cv_phase_error",
+        dim: [0i8, 0i8, 0i8, 0i8],
+        unit: "rad",
+        doc: "angle by which the intermediate shafts' second yoke is turned about their axis from the first's",
+        default: Some(0.0),
+        lower: None,
+        derived: false,
+        family: None,
+        source: "param cv_phase_error",
+    },
+    crate::ParamInfo {
+        name: "cv_offset",
+        dim: [2i8, 0i8, 0i8, 0i8],
+        unit: "m",
+        doc: "distance by which the second cross's centre lies beyond its drawn place, away from K along the barrel's axis",
+        default: Some(0.0),
+        lower: None,
+        derived: false,
+        family: None,
+        source: "param cv_offset",
     },
     crate::ParamInfo {
         name: "Lp1",

@@ -181,7 +181,7 @@ pub fn mass_ram(p: &crate::Params, _q: &crate::Coords) -> crate::MassProperties 
 ///
 /// Mass, inertia about the CG in the body frame, and weight in A.
 ///
-/// From `family i / body oil`. Operations: 188.
+/// From `family i / body oil`. Operations: 219.
 #[must_use]
 pub fn mass_oil(
     p: &crate::Params,
@@ -197,7 +197,9 @@ pub fn mass_oil(
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let minus_Ry = -p.Ry;
@@ -205,42 +207,34 @@ pub fn mass_oil(
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rp_sq = p.rp.powi(2);
     let rK_3 = p.Ry + p.Lis;
+    let half_theta = 0.5 * theta;
     let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(L_KI * sin_theta);
     let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
-    let t_750c9 = (0.5 * theta).sin().powi(2);
+    let t_750c9 = half_theta.sin().powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let w_E_3 = p.Ry * cos_theta
-        + e_barrel_3
-        + p.Ry
-        + p.Lis
-        - cos_phi_i * sin_theta * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_phi_i * cos_theta * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
     let t_bee27 = (t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_24c23 = delta + p.cv_phase_error;
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
@@ -253,29 +247,52 @@ pub fn mass_oil(
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
         + t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+    let w_E_2 = e_barrel_2
+        + cos_phi_i * p.R
+        + rI_2
+        - cos_theta * cos_phi_bi * p.r
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - phi_i.sin() * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1.powi(2)
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
     let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
-    let V = p.Vfixed + p.Ac * LC1 + own.V_dead + z * p.Ac;
-    let t_30fad = V
-        * (0.08333333333333333 * V.powi(2) / p.Ac.powi(2) + 0.25 * rp_sq)
+    let V = p.Ac * z + p.Vfixed + p.Ac * LC1 + own.V_dead;
+    let t_15b89 = (0.25 * rp_sq + 0.08333333333333333 * V.powi(2) / p.Ac.powi(2))
+        * V
         * p.rho;
     crate::MassProperties {
         mass: V * p.rho,
         inertia: [
-            [t_30fad, 0.0, 0.0],
-            [0.0, t_30fad, 0.0],
+            [t_15b89, 0.0, 0.0],
+            [0.0, t_15b89, 0.0],
             [0.0, 0.0, 0.5 * V * p.rho * rp_sq],
         ],
-        weight: [0.0, V * p.g * p.rho, 0.0],
+        weight: [0.0, p.g * V * p.rho, 0.0],
     }
 }
 /// Joint `ball_bearing`.
@@ -322,7 +339,7 @@ pub fn joint_input_torque(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `joint input_pins`. Operations: 21.
+/// From `joint input_pins`. Operations: 31.
 #[must_use]
 pub fn joint_input_pins(
     p: &crate::Params,
@@ -331,22 +348,27 @@ pub fn joint_input_pins(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let cos_phi = phi.cos();
-    let half_theta = 0.5 * theta;
-    let sin_half_theta = half_theta.sin();
-    let cos_half_theta = half_theta.cos();
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let beta1 = if p.cv_offset.abs() > 0.0 {
+        (L_KI * theta.sin()).atan2(p.Ry + theta.cos() * L_KI)
+    } else {
+        0.5 * theta
+    };
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let sin_delta = delta.sin();
     let cos_delta = delta.cos();
     (
         [0.0, 0.0, p.Lis],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         [
-            [-sin_delta, cos_delta * cos_half_theta, cos_delta * sin_half_theta],
+            [-sin_delta, cos_beta1 * cos_delta, sin_beta1 * cos_delta],
             [
-                cos_delta * sin_half_theta * sin_phi,
-                -(cos_delta * sin_half_theta * cos_phi),
-                sin_delta * sin_phi + cos_delta * cos_half_theta * cos_phi,
+                sin_beta1 * sin_phi * cos_delta,
+                -(sin_beta1 * cos_delta * cos_phi),
+                cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi,
             ],
         ],
     )
@@ -355,7 +377,7 @@ pub fn joint_input_pins(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `joint intermediate_pins`. Operations: 18.
+/// From `joint intermediate_pins`. Operations: 28.
 #[must_use]
 pub fn joint_intermediate_pins(
     p: &crate::Params,
@@ -364,11 +386,16 @@ pub fn joint_intermediate_pins(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let cos_phi = phi.cos();
-    let half_theta = 0.5 * theta;
-    let sin_half_theta = half_theta.sin();
-    let cos_half_theta = half_theta.cos();
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
+    let beta1 = if p.cv_offset.abs() > 0.0 {
+        (L_KI * theta.sin()).atan2(p.Ry + theta.cos() * L_KI)
+    } else {
+        0.5 * theta
+    };
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let cos_delta = delta.cos();
     (
         [0.0, 0.0, p.Lis],
@@ -376,9 +403,9 @@ pub fn joint_intermediate_pins(
         [
             [cos_phi, sin_phi, 0.0],
             [
-                cos_delta * sin_half_theta * sin_phi,
-                -(cos_delta * sin_half_theta * cos_phi),
-                delta.sin() * sin_phi + cos_delta * cos_half_theta * cos_phi,
+                sin_beta1 * sin_phi * cos_delta,
+                -(sin_beta1 * cos_delta * cos_phi),
+                cos_beta1 * cos_delta * cos_phi + delta.sin() * sin_phi,
             ],
         ],
     )
@@ -387,7 +414,7 @@ pub fn joint_intermediate_pins(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `joint telescope`. Operations: 22.
+/// From `joint telescope`. Operations: 42.
 #[must_use]
 pub fn joint_telescope(
     p: &crate::Params,
@@ -395,28 +422,37 @@ pub fn joint_telescope(
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 3]) {
     let phi = q.phi[0];
     let theta = q.theta[0];
+    let cos_theta = theta.cos();
+    let L_KI = p.Ry + p.cv_offset;
+    let abs_cv_offset = p.cv_offset.abs();
     let half_theta = 0.5 * theta;
-    let sin_half_theta = half_theta.sin();
-    let cos_half_theta = half_theta.cos();
-    let delta = (cos_half_theta * phi.sin()).atan2(phi.cos());
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * theta.sin()).atan2(p.Ry + cos_theta * L_KI)
+    } else {
+        half_theta
+    };
+    let Lim = if abs_cv_offset > 0.0 {
+        (p.Ry.powi(2) + L_KI.powi(2) + 2.0 * p.Ry * cos_theta * L_KI).sqrt()
+    } else {
+        2.0 * p.Ry * half_theta.cos()
+    };
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let delta = (cos_beta1 * phi.sin()).atan2(phi.cos());
     let sin_delta = delta.sin();
     let cos_delta = delta.cos();
-    let t_15444 = sin_delta * sin_half_theta;
-    let t_5667e = cos_delta * sin_half_theta;
-    let t_71aba = sin_delta * cos_half_theta;
-    let t_949ad = cos_delta * cos_half_theta;
+    let t_1dcc0 = cos_beta1 * sin_delta;
     let minus_sin_delta = -sin_delta;
+    let t_6798b = sin_beta1 * cos_delta;
+    let t_beedc = cos_beta1 * cos_delta;
+    let t_d01d6 = sin_beta1 * sin_delta;
     (
+        [0.0, -(sin_beta1 * Lim), cos_beta1 * Lim + p.Lis],
+        [[cos_delta, t_1dcc0, t_d01d6], [minus_sin_delta, t_beedc, t_6798b]],
         [
-            0.0,
-            -(2.0 * p.Ry * sin_half_theta * cos_half_theta),
-            2.0 * p.Ry * cos_half_theta.powi(2) + p.Lis,
-        ],
-        [[cos_delta, t_71aba, t_15444], [minus_sin_delta, t_949ad, t_5667e]],
-        [
-            [cos_delta, t_71aba, t_15444],
-            [minus_sin_delta, t_949ad, t_5667e],
-            [0.0, -sin_half_theta, cos_half_theta],
+            [cos_delta, t_1dcc0, t_d01d6],
+            [minus_sin_delta, t_beedc, t_6798b],
+            [0.0, -sin_beta1, cos_beta1],
         ],
     )
 }
@@ -424,7 +460,7 @@ pub fn joint_telescope(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `joint output_pins`. Operations: 38.
+/// From `joint output_pins`. Operations: 59.
 #[must_use]
 pub fn joint_output_pins(
     p: &crate::Params,
@@ -433,27 +469,41 @@ pub fn joint_output_pins(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let cos_theta = theta.cos();
-    let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
-    let cos_phi = phi.cos();
-    let half_theta = 0.5 * theta;
-    let sin_half_theta = half_theta.sin();
-    let cos_half_theta = half_theta.cos();
-    let rI_2 = -(p.Ry * sin_theta);
-    let rI_3 = p.Ry * cos_theta + p.Ry + p.Lis;
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
-    let sin_delta = delta.sin();
-    let cos_delta = delta.cos();
+    let abs_cv_offset = p.cv_offset.abs();
+    let t_60f7c = cos_theta * L_KI;
+    let rI_2 = -(L_KI * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let rI_3 = p.Ry + t_60f7c + p.Lis;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        0.5 * theta
+    };
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let delta = (cos_beta1 * phi.sin()).atan2(phi.cos());
+    let t_24c23 = delta + p.cv_phase_error;
+    let cos_t_24c23 = t_24c23.cos();
+    let sin_t_24c23 = t_24c23.sin();
+    let phi_b = if cv_exact > 0.0 {
+        sin_t_24c23.atan2((theta - beta1).cos() * cos_t_24c23)
+    } else {
+        phi
+    };
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
     (
         [0.0, rI_2, rI_3],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         [
-            [cos_phi, cos_theta * sin_phi, sin_phi * sin_theta],
+            [cos_phi_b, cos_theta * sin_phi_b, sin_phi_b * sin_theta],
             [
-                cos_delta * sin_half_theta * cos_theta * sin_phi
-                    - cos_delta * cos_half_theta * sin_phi * sin_theta,
-                -(cos_delta * sin_half_theta * cos_phi) - sin_delta * sin_phi * sin_theta,
-                cos_delta * cos_half_theta * cos_phi + sin_delta * cos_theta * sin_phi,
+                sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+                    - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta,
+                -(sin_beta1 * cos_t_24c23 * cos_phi_b) - sin_phi_b * sin_t_24c23 * sin_theta,
+                cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b,
             ],
         ],
     )
@@ -462,7 +512,7 @@ pub fn joint_output_pins(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `joint barrel_pins`. Operations: 39.
+/// From `joint barrel_pins`. Operations: 60.
 #[must_use]
 pub fn joint_barrel_pins(
     p: &crate::Params,
@@ -471,27 +521,41 @@ pub fn joint_barrel_pins(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let cos_theta = theta.cos();
-    let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
-    let cos_phi = phi.cos();
-    let half_theta = 0.5 * theta;
-    let sin_half_theta = half_theta.sin();
-    let cos_half_theta = half_theta.cos();
-    let rI_2 = -(p.Ry * sin_theta);
-    let rI_3 = p.Ry * cos_theta + p.Ry + p.Lis;
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
-    let sin_delta = delta.sin();
-    let cos_delta = delta.cos();
+    let abs_cv_offset = p.cv_offset.abs();
+    let t_60f7c = cos_theta * L_KI;
+    let rI_2 = -(L_KI * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let rI_3 = p.Ry + t_60f7c + p.Lis;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        0.5 * theta
+    };
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let delta = (cos_beta1 * phi.sin()).atan2(phi.cos());
+    let t_24c23 = delta + p.cv_phase_error;
+    let cos_t_24c23 = t_24c23.cos();
+    let sin_t_24c23 = t_24c23.sin();
+    let phi_b = if cv_exact > 0.0 {
+        sin_t_24c23.atan2((theta - beta1).cos() * cos_t_24c23)
+    } else {
+        phi
+    };
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
     (
         [0.0, rI_2, rI_3],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         [
-            [-sin_delta, cos_delta * cos_half_theta, cos_delta * sin_half_theta],
+            [-sin_t_24c23, cos_beta1 * cos_t_24c23, sin_beta1 * cos_t_24c23],
             [
-                cos_delta * sin_half_theta * cos_theta * sin_phi
-                    - cos_delta * cos_half_theta * sin_phi * sin_theta,
-                -(cos_delta * sin_half_theta * cos_phi) - sin_delta * sin_phi * sin_theta,
-                cos_delta * cos_half_theta * cos_phi + sin_delta * cos_theta * sin_phi,
+                sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+                    - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta,
+                -(sin_beta1 * cos_t_24c23 * cos_phi_b) - sin_phi_b * sin_t_24c23 * sin_theta,
+                cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b,
             ],
         ],
     )
@@ -500,7 +564,7 @@ pub fn joint_barrel_pins(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `joint needle_front`. Operations: 14.
+/// From `joint needle_front`. Operations: 42.
 #[must_use]
 pub fn joint_needle_front(
     p: &crate::Params,
@@ -509,14 +573,29 @@ pub fn joint_needle_front(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let cos_theta = theta.cos();
-    let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
-    let cos_phi = phi.cos();
+    let abs_cv_offset = p.cv_offset.abs();
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+    } else {
+        0.5 * theta
+    };
+    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+    let t_24c23 = delta + p.cv_phase_error;
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
     (
         [0.0, -(sin_theta * p.rB3FtoBz), p.Ry + p.Lis + cos_theta * p.rB3FtoBz],
         [
-            [cos_phi, cos_theta * sin_phi, sin_phi * sin_theta],
-            [-sin_phi, cos_theta * cos_phi, sin_theta * cos_phi],
+            [cos_phi_b, cos_theta * sin_phi_b, sin_phi_b * sin_theta],
+            [-sin_phi_b, cos_theta * cos_phi_b, sin_theta * cos_phi_b],
         ],
         [],
     )
@@ -525,7 +604,7 @@ pub fn joint_needle_front(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `joint needle_rear`. Operations: 14.
+/// From `joint needle_rear`. Operations: 42.
 #[must_use]
 pub fn joint_needle_rear(
     p: &crate::Params,
@@ -534,14 +613,29 @@ pub fn joint_needle_rear(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let cos_theta = theta.cos();
-    let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
-    let cos_phi = phi.cos();
+    let abs_cv_offset = p.cv_offset.abs();
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+    } else {
+        0.5 * theta
+    };
+    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+    let t_24c23 = delta + p.cv_phase_error;
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
     (
         [0.0, -(p.rB3StoBz * sin_theta), p.Ry + p.Lis + p.rB3StoBz * cos_theta],
         [
-            [cos_phi, cos_theta * sin_phi, sin_phi * sin_theta],
-            [-sin_phi, cos_theta * cos_phi, sin_theta * cos_phi],
+            [cos_phi_b, cos_theta * sin_phi_b, sin_phi_b * sin_theta],
+            [-sin_phi_b, cos_theta * cos_phi_b, sin_theta * cos_phi_b],
         ],
         [],
     )
@@ -728,7 +822,7 @@ pub fn joint_ram_force(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `family i / joint rod_cup`. Operations: 164.
+/// From `family i / joint rod_cup`. Operations: 195.
 #[must_use]
 pub fn joint_rod_cup(
     p: &crate::Params,
@@ -743,66 +837,87 @@ pub fn joint_rod_cup(
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
-    let t_0c759 = p.Ry * cos_theta;
+    let half_theta = 0.5 * theta;
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let rI_2 = -(L_KI * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
     let e_flange_2 = p.ecc_flange * t_e24f0;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let e_flange_1 = t_32e8f * p.ecc_flange;
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let t_c999f = -(p.ecc_flange * t_e24f0);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
     let t_7ecf0 = cos_phi_i * p.R;
-    let t_882ec = -(cos_phi_i * sin_theta * p.r);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
     let rB_2 = e_flange_2 - cos_phi_i * p.R;
-    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let w_E_2 = e_barrel_2 + t_5e0fe + t_7ecf0 + t_c999f + rI_2;
     let rB_1 = e_flange_1 + sin_phi_i * p.R;
-    let w_E_1_sq = w_E_1.powi(2);
+    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
+    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+    let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
+    let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
+    let w_E_1_sq = w_E_1.powi(2);
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1_sq
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1_sq;
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
             - p.Ry
     };
-    let t_5d310 = e_barrel_2
-        + t_5e0fe
+    let t_90b05 = e_barrel_2
+        + t_58694
         + t_7ecf0
-        + t_c999f
         + rI_2
-        - s_E * sin_theta;
-    let rE_3 = t_0c759 + e_barrel_3 + p.Ry + cos_theta * s_E + p.Lis + t_882ec;
-    let t_72557 = 1.0 / (rE_3.powi(2) + t_5d310.powi(2) + w_E_1_sq).sqrt();
-    let u_rod_3 = t_72557 * rE_3;
-    let u_rod_1 = w_E_1 * t_72557;
-    let u_rod_2 = t_5d310 * t_72557;
+        + t_c999f
+        - sin_theta * s_E;
+    let rE_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3 + cos_theta * s_E;
+    let t_3bcce = 1.0 / (rE_3.powi(2) + t_90b05.powi(2) + w_E_1_sq).sqrt();
+    let u_rod_3 = t_3bcce * rE_3;
+    let u_rod_2 = t_3bcce * t_90b05;
+    let u_rod_1 = t_3bcce * w_E_1;
     (
         [rB_1, rB_2, 0.0],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
@@ -813,7 +928,7 @@ pub fn joint_rod_cup(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `family i / joint rod_ball`. Operations: 148.
+/// From `family i / joint rod_ball`. Operations: 179.
 #[must_use]
 pub fn joint_rod_ball(
     p: &crate::Params,
@@ -828,56 +943,76 @@ pub fn joint_rod_ball(
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
-    let t_0c759 = p.Ry * cos_theta;
+    let half_theta = 0.5 * theta;
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let rI_2 = -(L_KI * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
-    let t_882ec = -(cos_phi_i * sin_theta * p.r);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let w_E_2 = e_barrel_2
-        + t_5e0fe
-        + cos_phi_i * p.R
-        + rI_2
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let rE_1 = port_1 + e_barrel_1;
+    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
+    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+    let rE_1 = port_1 + e_barrel_1;
+    let w_E_2 = e_barrel_2
+        + t_58694
+        + cos_phi_i * p.R
+        + rI_2
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - phi_i.sin() * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1.powi(2)
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
             - p.Ry
     };
-    let rE_2 = e_barrel_2 + t_5e0fe + rI_2 - s_E * sin_theta;
-    let rE_3 = t_0c759 + e_barrel_3 + p.Ry + cos_theta * s_E + p.Lis + t_882ec;
+    let rE_2 = e_barrel_2 + t_58694 + rI_2 - sin_theta * s_E;
+    let rE_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3 + cos_theta * s_E;
     (
         [rE_1, rE_2, rE_3],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
@@ -888,7 +1023,7 @@ pub fn joint_rod_ball(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `family i / joint bore`. Operations: 159.
+/// From `family i / joint bore`. Operations: 190.
 #[must_use]
 pub fn joint_bore(
     p: &crate::Params,
@@ -904,53 +1039,74 @@ pub fn joint_bore(
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
-    let t_0c759 = p.Ry * cos_theta;
+    let half_theta = 0.5 * theta;
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let rI_2 = -(L_KI * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let t_352c6 = sin_phi_i * sin_theta;
-    let t_44e30 = cos_phi_i * cos_theta;
-    let minus_sin_phi_i = -sin_phi_i;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_5b108 = sin_phi_i * cos_theta;
-    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
-    let t_882ec = -(cos_phi_i * sin_theta * p.r);
-    let port_1 = sin_phi_i * p.r;
-    let t_fb06c = cos_phi_i * sin_theta;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let w_E_2 = e_barrel_2
-        + t_5e0fe
-        + cos_phi_i * p.R
-        + rI_2
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let rE_1 = port_1 + e_barrel_1;
+    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
+    let t_0e23b = sin_theta * cos_phi_bi;
+    let port_1 = p.r * sin_phi_bi;
+    let minus_sin_phi_bi = -sin_phi_bi;
+    let t_4defa = cos_theta * sin_phi_bi;
+    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
+    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
+    let t_cc771 = cos_theta * cos_phi_bi;
+    let t_dc3c8 = sin_theta * sin_phi_bi;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+    let rE_1 = port_1 + e_barrel_1;
+    let w_E_2 = e_barrel_2
+        + t_58694
+        + cos_phi_i * p.R
+        + rI_2
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - phi_i.sin() * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1.powi(2)
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
@@ -961,22 +1117,22 @@ pub fn joint_bore(
         [
             rE_1,
             e_barrel_2
-                + t_5e0fe
+                + t_58694
                 + rI_2
-                - s_E * sin_theta
-                - sin_theta * own.rWP,
-            t_0c759
-                + e_barrel_3
-                + p.Ry
-                + cos_theta * s_E
+                - sin_theta * own.rWP
+                - sin_theta * s_E,
+            p.Ry
+                + t_60f7c
                 + cos_theta * own.rWP
                 + p.Lis
-                + t_882ec,
+                + t_a93fe
+                + e_barrel_3
+                + cos_theta * s_E,
         ],
-        [[cos_phi_i, t_5b108, t_352c6], [minus_sin_phi_i, t_44e30, t_fb06c]],
+        [[cos_phi_bi, t_4defa, t_dc3c8], [minus_sin_phi_bi, t_cc771, t_0e23b]],
         [
-            [cos_phi_i, t_5b108, t_352c6],
-            [minus_sin_phi_i, t_44e30, t_fb06c],
+            [cos_phi_bi, t_4defa, t_dc3c8],
+            [minus_sin_phi_bi, t_cc771, t_0e23b],
             [0.0, -sin_theta, cos_theta],
         ],
     )
@@ -985,7 +1141,7 @@ pub fn joint_bore(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `family i / joint walls`. Operations: 34.
+/// From `family i / joint walls`. Operations: 62.
 #[must_use]
 pub fn joint_walls(
     p: &crate::Params,
@@ -996,34 +1152,49 @@ pub fn joint_walls(
     let theta = q.theta[0];
     let i = i as f64;
     let cos_theta = theta.cos();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let minus_sin_theta = -sin_theta;
     let plate_2 = -(sin_theta * p.LYtoVP);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let t_352c6 = sin_phi_i * sin_theta;
-    let t_44e30 = cos_phi_i * cos_theta;
-    let minus_sin_phi_i = -sin_phi_i;
-    let t_5b108 = sin_phi_i * cos_theta;
-    let port_1 = sin_phi_i * p.r;
-    let t_fb06c = cos_phi_i * sin_theta;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+    } else {
+        0.5 * theta
+    };
+    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+    let t_24c23 = delta + p.cv_phase_error;
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N + phi_b;
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
+    let t_0e23b = sin_theta * cos_phi_bi;
+    let port_1 = p.r * sin_phi_bi;
+    let minus_sin_phi_bi = -sin_phi_bi;
+    let t_4defa = cos_theta * sin_phi_bi;
+    let t_cc771 = cos_theta * cos_phi_bi;
+    let t_dc3c8 = sin_theta * sin_phi_bi;
     let oil_cg_3 = p.Ry
         + p.Lis
         + cos_theta * p.LYtoVP
         - cos_theta * p.LC2
-        - cos_phi_i * sin_theta * p.r;
-    let oil_cg_2 = p.LC2 * sin_theta + plate_2 - cos_phi_i * cos_theta * p.r;
+        - sin_theta * cos_phi_bi * p.r;
+    let oil_cg_2 = p.LC2 * sin_theta + plate_2 - cos_theta * cos_phi_bi * p.r;
     (
         [port_1, oil_cg_2, oil_cg_3],
         [
-            [cos_phi_i, t_5b108, t_352c6],
-            [minus_sin_phi_i, t_44e30, t_fb06c],
+            [cos_phi_bi, t_4defa, t_dc3c8],
+            [minus_sin_phi_bi, t_cc771, t_0e23b],
             [0.0, minus_sin_theta, cos_theta],
         ],
         [
-            [cos_phi_i, t_5b108, t_352c6],
-            [minus_sin_phi_i, t_44e30, t_fb06c],
+            [cos_phi_bi, t_4defa, t_dc3c8],
+            [minus_sin_phi_bi, t_cc771, t_0e23b],
             [0.0, minus_sin_theta, cos_theta],
         ],
     )
@@ -1032,7 +1203,7 @@ pub fn joint_walls(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load pressure`. Operations: 177.
+/// From `family i / load pressure`. Operations: 208.
 #[must_use]
 pub fn load_pressure(
     p: &crate::Params,
@@ -1054,47 +1225,36 @@ pub fn load_pressure(
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let minus_p_vap = -p.p_vap;
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
-    let t_0c759 = p.Ry * cos_theta;
+    let half_theta = 0.5 * theta;
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let rI_2 = -(L_KI * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
-    let t_882ec = -(cos_phi_i * sin_theta * p.r);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let w_E_2 = e_barrel_2
-        + t_5e0fe
-        + cos_phi_i * p.R
-        + rI_2
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let rE_1 = port_1 + e_barrel_1;
+    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
     let t_a1fa9 = p.p_case
         + minus_p_vap
         - p.dp_vap
@@ -1107,8 +1267,39 @@ pub fn load_pressure(
                     (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
                 }
             });
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
+    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+    let rE_1 = port_1 + e_barrel_1;
+    let w_E_2 = e_barrel_2
+        + t_58694
+        + cos_phi_i * p.R
+        + rI_2
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - phi_i.sin() * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
@@ -1119,17 +1310,17 @@ pub fn load_pressure(
         [
             rE_1,
             e_barrel_2
-                + t_5e0fe
+                + t_58694
                 + rI_2
                 - p.Lp1 * sin_theta
-                - s_E * sin_theta,
-            t_0c759
-                + e_barrel_3
-                + p.Ry
-                + cos_theta * s_E
+                - sin_theta * s_E,
+            p.Ry
+                + t_60f7c
                 + p.Lis
-                + t_882ec
-                + p.Lp1 * cos_theta,
+                + t_a93fe
+                + e_barrel_3
+                + p.Lp1 * cos_theta
+                + cos_theta * s_E,
         ],
         [0.0, -(p.Ac * sin_theta * t_a1fa9), p.Ac * cos_theta * t_a1fa9],
         [0.0, 0.0, 0.0],
@@ -1139,7 +1330,7 @@ pub fn load_pressure(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `load film_on_barrel`. Operations: 305.
+/// From `load film_on_barrel`. Operations: 392.
 #[must_use]
 pub fn load_film_on_barrel(
     p: &crate::Params,
@@ -1166,19 +1357,26 @@ pub fn load_film_on_barrel(
     let inv_h_leak = 1.0 / p.h_leak;
     let t_859d9 = p.R3 + p.R4;
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let t_91afd = -(90.0 * p.p_case);
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let cos_phi = phi.cos();
     let t_d9946 = -(30.0 * p.p_case);
     let t_56497 = 2.0 * p.R3 + p.R4;
     let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let sin_phi_sq = sin_phi.powi(2);
+    let sin_theta_sq = sin_theta.powi(2);
     let t_9d81d = p.R1 - p.R2;
     let t_a080d = 3.0 * p.R2.powi(2);
     let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
     let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
+    let L_KI_sq = L_KI.powi(2);
     let t_e02a1 = p.R3 - p.R4;
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_e8342 = 2.0 * p.R2 + p.R1;
+    let t_05160 = p.Ry + cos_theta * L_KI;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_9d81d_sq = t_9d81d.powi(2);
     let t_e02a1_sq = t_e02a1.powi(2);
     let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
@@ -1197,13 +1395,11 @@ pub fn load_film_on_barrel(
     let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
     let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
     let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let t_28fda = phi_d * sin_phi.powi(2)
-        + cos_theta
-            * cos_phi
-            * (phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta)
-        + (phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi)
-            * sin_theta
-            * cos_phi;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        0.5 * theta
+    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -1214,22 +1410,26 @@ pub fn load_film_on_barrel(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let t_ff068 = (theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta) * cos_theta
-        - sin_theta * (-(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi);
+    let cos_beta1 = beta1.cos();
+    let t_6bfe1 = theta - beta1;
     let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
     let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 {
+        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+    } else {
+        0.5 * theta_d
+    };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_0972d = t_9899c * t_e8342 + t_8ff4b;
-    let w_barrel = cos_theta
-            * (t_28fda * cos_theta
-                + sin_phi * sin_theta * t_ff068
-                - theta_d * sin_phi * sin_theta * cos_phi)
-        - sin_theta
-            * (cos_theta * sin_phi * t_ff068
-                - t_28fda * sin_theta
-                - theta_d * cos_theta * sin_phi * cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
     let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
     let t_88bc6 = t_46f6d + p.R3 * (6.0 * P_L + t_4bd5c - 6.0 * p.PlossL);
     let t_93963 = t_8ff4b + t_d3356 * t_e8342;
+    let cos_t_24c23 = t_24c23.cos();
+    let sin_t_24c23 = t_24c23.sin();
+    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
     let t_52e94 = 0.08333333333333333
         * t_0972d
         * zeta_k
@@ -1260,16 +1460,48 @@ pub fn load_film_on_barrel(
         * t_9d81d
         * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
         / (5.0 * t_d3356 * t_e8342 + t_b072f));
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
     let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+        - sin_t_24c23
+            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
+    let t_34a92 = if cv_exact > 0.0 {
+        t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
+    } else {
+        phi_d
+    };
+    let t_5d015 = (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta) * cos_theta
+        - (-(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b) * sin_theta;
+    let t_7dcce = t_34a92 * sin_phi_b.powi(2)
+        + (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+            * sin_theta
+            * cos_phi_b
+        + cos_theta
+            * cos_phi_b
+            * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta);
+    let w_barrel = cos_theta
+            * (cos_theta * t_7dcce
+                + t_5d015 * sin_phi_b * sin_theta
+                - theta_d * sin_phi_b * sin_theta * cos_phi_b)
+        - (t_5d015 * cos_theta * sin_phi_b
+                - theta_d * cos_theta * sin_phi_b * cos_phi_b
+                - t_7dcce * sin_theta)
+            * sin_theta;
     (
         [0.0, plate_2, plate_3],
         [0.0, -(t_8333a * sin_theta), cos_theta * t_8333a],
         [
             a_S.cos() * inv_t_a11d5 * t_a6e83 * sin_t_a11d5,
-            0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
-                + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1,
+            cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1
+                + 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho,
             inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
-                - 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
+                - 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho,
         ],
     )
 }
@@ -1277,7 +1509,7 @@ pub fn load_film_on_barrel(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `load film_on_plate`. Operations: 308.
+/// From `load film_on_plate`. Operations: 395.
 #[must_use]
 pub fn load_film_on_plate(
     p: &crate::Params,
@@ -1304,19 +1536,26 @@ pub fn load_film_on_plate(
     let inv_h_leak = 1.0 / p.h_leak;
     let t_859d9 = p.R3 + p.R4;
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let t_91afd = -(90.0 * p.p_case);
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let cos_phi = phi.cos();
     let t_d9946 = -(30.0 * p.p_case);
     let t_56497 = 2.0 * p.R3 + p.R4;
     let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
+    let sin_phi_sq = sin_phi.powi(2);
+    let sin_theta_sq = sin_theta.powi(2);
     let t_9d81d = p.R1 - p.R2;
     let t_a080d = 3.0 * p.R2.powi(2);
     let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
     let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
+    let L_KI_sq = L_KI.powi(2);
     let t_e02a1 = p.R3 - p.R4;
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_e8342 = 2.0 * p.R2 + p.R1;
+    let t_05160 = p.Ry + cos_theta * L_KI;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_9d81d_sq = t_9d81d.powi(2);
     let t_e02a1_sq = t_e02a1.powi(2);
     let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
@@ -1335,13 +1574,11 @@ pub fn load_film_on_plate(
     let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
     let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
     let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let t_28fda = phi_d * sin_phi.powi(2)
-        + cos_theta
-            * cos_phi
-            * (phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta)
-        + (phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi)
-            * sin_theta
-            * cos_phi;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        0.5 * theta
+    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -1352,22 +1589,26 @@ pub fn load_film_on_plate(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let t_ff068 = (theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta) * cos_theta
-        - sin_theta * (-(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi);
+    let cos_beta1 = beta1.cos();
+    let t_6bfe1 = theta - beta1;
     let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
     let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 {
+        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+    } else {
+        0.5 * theta_d
+    };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_0972d = t_9899c * t_e8342 + t_8ff4b;
-    let w_barrel = cos_theta
-            * (t_28fda * cos_theta
-                + sin_phi * sin_theta * t_ff068
-                - theta_d * sin_phi * sin_theta * cos_phi)
-        - sin_theta
-            * (cos_theta * sin_phi * t_ff068
-                - t_28fda * sin_theta
-                - theta_d * cos_theta * sin_phi * cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
     let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
     let t_88bc6 = t_46f6d + p.R3 * (6.0 * P_L + t_4bd5c - 6.0 * p.PlossL);
     let t_93963 = t_8ff4b + t_d3356 * t_e8342;
+    let cos_t_24c23 = t_24c23.cos();
+    let sin_t_24c23 = t_24c23.sin();
+    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
     let t_52e94 = 0.08333333333333333
         * t_0972d
         * zeta_k
@@ -1398,19 +1639,51 @@ pub fn load_film_on_plate(
         * t_9d81d
         * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
         / (5.0 * t_d3356 * t_e8342 + t_b072f));
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
     let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
     let M_film_1 = -(a_S.cos() * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
     let M_film_3 = -(inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1);
     let M_film_2 = -(cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1);
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+        - sin_t_24c23
+            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
+    let t_34a92 = if cv_exact > 0.0 {
+        t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
+    } else {
+        phi_d
+    };
+    let t_5d015 = (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta) * cos_theta
+        - (-(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b) * sin_theta;
+    let t_7dcce = t_34a92 * sin_phi_b.powi(2)
+        + (t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b)
+            * sin_theta
+            * cos_phi_b
+        + cos_theta
+            * cos_phi_b
+            * (t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta);
+    let w_barrel = cos_theta
+            * (cos_theta * t_7dcce
+                + t_5d015 * sin_phi_b * sin_theta
+                - theta_d * sin_phi_b * sin_theta * cos_phi_b)
+        - (t_5d015 * cos_theta * sin_phi_b
+                - theta_d * cos_theta * sin_phi_b * cos_phi_b
+                - t_7dcce * sin_theta)
+            * sin_theta;
     (
         [0.0, plate_2, plate_3],
         [0.0, -(F_film * sin_theta), F_film * cos_theta],
         [
             M_film_1,
             M_film_2
-                - 0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho,
+                - 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho,
             M_film_3
-                + 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
+                + 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho,
         ],
     )
 }
@@ -1484,7 +1757,7 @@ pub fn load_hose_discharge(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load piston_on_oil`. Operations: 177.
+/// From `family i / load piston_on_oil`. Operations: 208.
 #[must_use]
 pub fn load_piston_on_oil(
     p: &crate::Params,
@@ -1505,47 +1778,36 @@ pub fn load_piston_on_oil(
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
-    let t_0c759 = p.Ry * cos_theta;
+    let half_theta = 0.5 * theta;
+    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let rI_2 = -(L_KI * sin_theta);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+    } else {
+        half_theta
+    };
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_5e0fe = -(cos_phi_i * cos_theta * p.r);
-    let t_882ec = -(cos_phi_i * sin_theta * p.r);
-    let port_1 = sin_phi_i * p.r;
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let w_E_3 = t_0c759 + e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let w_E_2 = e_barrel_2
-        + t_5e0fe
-        + cos_phi_i * p.R
-        + rI_2
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let rE_1 = port_1 + e_barrel_1;
+    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
     let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * (0.5 * theta).sin().powi(2))
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
         - rK_3.powi(2) * sin_theta_sq
         - p.r.powi(2);
-    let t_8b244 = LCR_sq
-        + (w_E_3 * cos_theta - w_E_2 * sin_theta).powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1.powi(2);
     let t_08e7a = p.dp_vap
             * (if t_a6fb9 > 40.0 {
                 t_a6fb9
@@ -1558,8 +1820,39 @@ pub fn load_piston_on_oil(
             })
         + p.p_vap
         - p.p_case;
-    let s_E = if p.ecc_barrel + p.ecc_flange > 0.0 {
-        w_E_2 * sin_theta + t_8b244.sqrt() - w_E_3 * cos_theta
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = t_bf276 + phi_b;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
+    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+    let rE_1 = port_1 + e_barrel_1;
+    let w_E_2 = e_barrel_2
+        + t_58694
+        + cos_phi_i * p.R
+        + rI_2
+        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let w_E_1 = port_1
+        + e_barrel_1
+        - phi_i.sin() * p.R
+        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+        + LCR_sq
+        - w_E_1.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2);
+    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
@@ -1570,17 +1863,17 @@ pub fn load_piston_on_oil(
         [
             rE_1,
             e_barrel_2
-                + t_5e0fe
+                + t_58694
                 + rI_2
                 - p.Lp1 * sin_theta
-                - s_E * sin_theta,
-            t_0c759
-                + e_barrel_3
-                + p.Ry
-                + cos_theta * s_E
+                - sin_theta * s_E,
+            p.Ry
+                + t_60f7c
                 + p.Lis
-                + t_882ec
-                + p.Lp1 * cos_theta,
+                + t_a93fe
+                + e_barrel_3
+                + p.Lp1 * cos_theta
+                + cos_theta * s_E,
         ],
         [0.0, -(t_08e7a * p.Ac * sin_theta), t_08e7a * p.Ac * cos_theta],
         [0.0, 0.0, 0.0],
@@ -1590,7 +1883,7 @@ pub fn load_piston_on_oil(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load port_on_oil`. Operations: 70.
+/// From `family i / load port_on_oil`. Operations: 98.
 #[must_use]
 pub fn load_port_on_oil(
     p: &crate::Params,
@@ -1607,12 +1900,18 @@ pub fn load_port_on_oil(
     let theta = q.theta[0];
     let i = i as f64;
     let cos_theta = theta.cos();
-    let A_port = uf[0] + uf[1];
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
+    let A_port = uf[1] + uf[0];
     let plate_2 = -(sin_theta * p.LYtoVP);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let cos_phi_i = phi_i.cos();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+    } else {
+        0.5 * theta
+    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -1624,10 +1923,9 @@ pub fn load_port_on_oil(
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
     let PS = P_L - p.PlossL;
-    let port_1 = phi_i.sin() * p.r;
     let PD = P_H + p.PlossH;
-    let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
-    let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
+    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+    let t_24c23 = delta + p.cv_phase_error;
     let p_ = p.dp_vap
             * (if t_a6fb9 > 40.0 {
                 t_a6fb9
@@ -1639,18 +1937,28 @@ pub fn load_port_on_oil(
                 }
             })
         + p.p_vap;
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N + phi_b;
     let P_port = if A_port > 0.0 {
-        (PD * uf[1] + PS * uf[0]) / A_port
+        (uf[1] * PD + uf[0] * PS) / A_port
     } else {
         p_
     };
-    let t_5267f = p.p_case - P_port;
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let t_7622c = p.p_case - P_port;
+    let port_2 = plate_2 - cos_theta * cos_phi_bi * p.r;
+    let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - sin_theta * cos_phi_bi * p.r;
     (
         [port_1, port_2, port_3],
         [
             0.0,
-            -(t_5267f * A_port * sin_theta),
-            t_5267f * cos_theta * A_port,
+            -(t_7622c * sin_theta * A_port),
+            cos_theta * t_7622c * A_port,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1659,7 +1967,7 @@ pub fn load_port_on_oil(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load jet`. Operations: 101.
+/// From `family i / load jet`. Operations: 129.
 #[must_use]
 pub fn load_jet(
     p: &crate::Params,
@@ -1676,16 +1984,22 @@ pub fn load_jet(
     let theta = q.theta[0];
     let i = i as f64;
     let cos_theta = theta.cos();
-    let A_port = uf[0] + uf[1];
     let minus_p_vap = -p.p_vap;
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
+    let A_port = uf[1] + uf[0];
     let p_lam_sq = p.p_lam.powi(2);
     let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_061d1 = 1.0 / A_port.max(1e-6);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_45daf = (2.0 / p.rho).sqrt();
     let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
-    let t_eeff8 = 1.0 / A_port.max(1e-6);
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let cos_phi_i = phi_i.cos();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+    } else {
+        0.5 * theta
+    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -1696,9 +2010,8 @@ pub fn load_jet(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let port_1 = phi_i.sin() * p.r;
-    let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
-    let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
+    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+    let t_24c23 = delta + p.cv_phase_error;
     let t_66964 = -(p.dp_vap
         * (if t_a6fb9 > 40.0 {
             t_a6fb9
@@ -1711,30 +2024,40 @@ pub fn load_jet(
         }));
     let t_1f790 = t_66964 + P_H + minus_p_vap + p.PlossH;
     let t_c94f0 = P_L + t_66964 + minus_p_vap - p.PlossL;
-    let Q_D = t_45daf
-        * (if p.p_lam > 0.0 {
-            t_1f790 / (p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
-        } else {
-            t_1f790.abs().sqrt() * crate::sign(t_1f790)
-        })
-        * p.Cd
-        * uf[1];
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N + phi_b;
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let port_2 = plate_2 - cos_theta * cos_phi_bi * p.r;
+    let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - sin_theta * cos_phi_bi * p.r;
     let Q_S = (if p.p_lam > 0.0 {
             t_c94f0 / (t_c94f0.powi(2) + p_lam_sq).sqrt().sqrt()
         } else {
             t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
         })
         * t_45daf
-        * p.Cd
-        * uf[0];
-    let Q_port = Q_D + Q_S;
+        * uf[0]
+        * p.Cd;
+    let Q_D = uf[1]
+        * t_45daf
+        * (if p.p_lam > 0.0 {
+            t_1f790 / (p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
+        } else {
+            t_1f790.abs().sqrt() * crate::sign(t_1f790)
+        })
+        * p.Cd;
+    let Q_port = Q_S + Q_D;
     let Q_port_sq = Q_port.powi(2);
     (
         [port_1, port_2, port_3],
         [
             0.0,
-            Q_port_sq * sin_theta * p.rho * t_eeff8,
-            -(Q_port_sq * cos_theta * p.rho * t_eeff8),
+            t_061d1 * sin_theta * p.rho * Q_port_sq,
+            -(t_061d1 * cos_theta * p.rho * Q_port_sq),
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1743,7 +2066,7 @@ pub fn load_jet(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load oil_on_plate`. Operations: 70.
+/// From `family i / load oil_on_plate`. Operations: 98.
 #[must_use]
 pub fn load_oil_on_plate(
     p: &crate::Params,
@@ -1760,12 +2083,18 @@ pub fn load_oil_on_plate(
     let theta = q.theta[0];
     let i = i as f64;
     let cos_theta = theta.cos();
-    let A_port = uf[0] + uf[1];
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
+    let A_port = uf[1] + uf[0];
     let plate_2 = -(sin_theta * p.LYtoVP);
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
-    let phi_i = phi + (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let cos_phi_i = phi_i.cos();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+    } else {
+        0.5 * theta
+    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -1777,10 +2106,9 @@ pub fn load_oil_on_plate(
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
     let PS = P_L - p.PlossL;
-    let port_1 = phi_i.sin() * p.r;
     let PD = P_H + p.PlossH;
-    let port_2 = plate_2 - cos_phi_i * cos_theta * p.r;
-    let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - cos_phi_i * sin_theta * p.r;
+    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+    let t_24c23 = delta + p.cv_phase_error;
     let p_ = p.dp_vap
             * (if t_a6fb9 > 40.0 {
                 t_a6fb9
@@ -1792,18 +2120,28 @@ pub fn load_oil_on_plate(
                 }
             })
         + p.p_vap;
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let phi_bi = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N + phi_b;
     let P_port = if A_port > 0.0 {
-        (PD * uf[1] + PS * uf[0]) / A_port
+        (uf[1] * PD + uf[0] * PS) / A_port
     } else {
         p_
     };
-    let t_4a093 = P_port - p.p_case;
+    let t_23ae9 = P_port - p.p_case;
+    let cos_phi_bi = phi_bi.cos();
+    let port_1 = p.r * phi_bi.sin();
+    let port_2 = plate_2 - cos_theta * cos_phi_bi * p.r;
+    let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - sin_theta * cos_phi_bi * p.r;
     (
         [port_1, port_2, port_3],
         [
             0.0,
-            -(t_4a093 * A_port * sin_theta),
-            t_4a093 * cos_theta * A_port,
+            -(t_23ae9 * sin_theta * A_port),
+            t_23ae9 * cos_theta * A_port,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1812,7 +2150,7 @@ pub fn load_oil_on_plate(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load web_on_plate`. Operations: 52.
+/// From `family i / load web_on_plate`. Operations: 80.
 #[must_use]
 pub fn load_web_on_plate(
     p: &crate::Params,
@@ -1830,32 +2168,47 @@ pub fn load_web_on_plate(
     let i = i as f64;
     let inv_N = 1.0 / p.N;
     let cos_theta = theta.cos();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let minus_p_case = -p.p_case;
     let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let plate_2 = -(sin_theta * p.LYtoVP);
-    let t_d72ce = phi
-        + inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i)
-        + std::f64::consts::PI * inv_N;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+    } else {
+        0.5 * theta
+    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
         p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
     };
-    let cos_t_d72ce = t_d72ce.cos();
     let P_H = if p.p_discharge > 0.0 {
         p.p_discharge
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let web_1 = rm_port * t_d72ce.sin();
     let PDg = P_H + p.PlossH + minus_p_case;
     let PSg = P_L + minus_p_case - p.PlossL;
-    let web_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - rm_port * cos_t_d72ce * sin_theta;
-    let web_2 = plate_2 - rm_port * cos_t_d72ce * cos_theta;
-    let t_25736 = uf[3] * PDg + uf[2] * PSg;
-    let F_web_3 = t_25736 * cos_theta;
-    let F_web_2 = -(t_25736 * sin_theta);
+    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+    let t_b99f9 = uf[2] * PSg + PDg * uf[3];
+    let t_24c23 = delta + p.cv_phase_error;
+    let F_web_3 = cos_theta * t_b99f9;
+    let F_web_2 = -(sin_theta * t_b99f9);
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let t_91a70 = inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i)
+        + std::f64::consts::PI * inv_N
+        + phi_b;
+    let cos_t_91a70 = t_91a70.cos();
+    let web_1 = rm_port * t_91a70.sin();
+    let web_2 = plate_2 - rm_port * cos_t_91a70 * cos_theta;
+    let web_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - rm_port * cos_t_91a70 * sin_theta;
     (
         [web_1, web_2, web_3],
         [0.0, F_web_2, F_web_3],
@@ -1866,7 +2219,7 @@ pub fn load_web_on_plate(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load web_on_barrel`. Operations: 52.
+/// From `family i / load web_on_barrel`. Operations: 80.
 #[must_use]
 pub fn load_web_on_barrel(
     p: &crate::Params,
@@ -1884,40 +2237,57 @@ pub fn load_web_on_barrel(
     let i = i as f64;
     let inv_N = 1.0 / p.N;
     let cos_theta = theta.cos();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let minus_p_case = -p.p_case;
     let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let plate_2 = -(sin_theta * p.LYtoVP);
-    let t_d72ce = phi
-        + inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i)
-        + std::f64::consts::PI * inv_N;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+    } else {
+        0.5 * theta
+    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
         p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
     };
-    let cos_t_d72ce = t_d72ce.cos();
     let P_H = if p.p_discharge > 0.0 {
         p.p_discharge
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let web_1 = rm_port * t_d72ce.sin();
     let PDg = P_H + p.PlossH + minus_p_case;
     let PSg = P_L + minus_p_case - p.PlossL;
-    let web_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - rm_port * cos_t_d72ce * sin_theta;
-    let web_2 = plate_2 - rm_port * cos_t_d72ce * cos_theta;
-    let t_25736 = uf[3] * PDg + uf[2] * PSg;
+    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+    let t_b99f9 = uf[2] * PSg + PDg * uf[3];
+    let t_24c23 = delta + p.cv_phase_error;
+    let phi_b = if cv_exact > 0.0 {
+        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+    } else {
+        phi
+    };
+    let t_91a70 = inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i)
+        + std::f64::consts::PI * inv_N
+        + phi_b;
+    let cos_t_91a70 = t_91a70.cos();
+    let web_1 = rm_port * t_91a70.sin();
+    let web_2 = plate_2 - rm_port * cos_t_91a70 * cos_theta;
+    let web_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - rm_port * cos_t_91a70 * sin_theta;
     (
         [web_1, web_2, web_3],
-        [0.0, t_25736 * sin_theta, -(t_25736 * cos_theta)],
+        [0.0, sin_theta * t_b99f9, -(cos_theta * t_b99f9)],
         [0.0, 0.0, 0.0],
     )
 }
 /// Reactions `reactions_i_0`, one of the family over `i`.
 ///
 /// The coefficients and right-hand sides of block `reactions_i_0`: rows are
-/// - `piston`: force balance along Dp.e3
+/// - `piston`: force balance along A.e1
+/// - `piston`: force balance along A.e2
+/// - `piston`: force balance along A.e3
 /// - `conrod`: force balance along A.e1
 /// - `conrod`: force balance along A.e2
 /// - `conrod`: force balance along A.e3
@@ -1926,7 +2296,9 @@ pub fn load_web_on_barrel(
 /// - `conrod`: moment balance along A.e3
 ///
 /// columns are
+/// - `bore`: force along Dp.e1
 /// - `rod_ball`: force along A.e2
+/// - `bore`: force along Dp.e2
 /// - `rod_ball`: force along A.e1
 /// - `rod_cup`: force along A.e2
 /// - `rod_ball`: force along A.e3
@@ -1934,7 +2306,7 @@ pub fn load_web_on_barrel(
 /// - `rod_cup`: force along A.e3
 /// - `rod_cup`: force along A.e1.
 ///
-/// From `family i / reactions reactions_i_0`. Operations: 146.
+/// From `family i / reactions reactions_i_0`. Operations: 140.
 #[must_use]
 pub fn reactions_i_0_system(
     p: &crate::Params,
@@ -1948,94 +2320,98 @@ pub fn reactions_i_0_system(
     pre: &crate::PreludeIReactions,
     mem: &crate::MemberIReactions,
     i: usize,
-) -> ([f64; 23], [f64; 7]) {
+) -> ([f64; 30], [f64; 9]) {
     let own = p.member_i(i);
-    let t_2a176 = -(lf[25] * w[8]);
-    let t_91549 = -(w[8] * lf[26]);
-    let t_871e2 = w[8] * lf[24] * mem.t_9cec0
-        + mem.w_E_1 * w[8] * own.rCR * mem.t_72557 * lf[19]
-        - lf[25] * mem.t_32f74 * w[8]
-        - w[8] * mem.t_5d310 * own.rCR * mem.t_72557 * lf[18]
-        - w[8] * lf[23]
-        - w[8] * lf[29]
-        - w[2] * mem.t_eed50;
-    let t_b0233 = w[8] * lf[20] * mem.t_5d310 * own.rCR * mem.t_72557
-        + lf[25] * w[8] * mem.t_7d92b
+    let t_2443b = mem.t_2cc62 * w[8] * lf[26]
+        + mem.t_3bcce * w[8] * own.rCR * lf[18] * mem.rE_3
+        - lf[24] * w[8] * mem.t_713ba
+        - w[8] * lf[22]
+        - w[2] * mem.t_54bd1
+        - mem.t_3bcce * w[8] * own.rCR * lf[20] * mem.w_E_1
+        - w[8] * lf[28];
+    let t_64827 = w[8] * lf[25] * mem.t_713ba
+        + mem.t_3bcce * w[8] * own.rCR * mem.t_90b05 * lf[20]
+        - lf[19] * mem.t_3bcce * w[8] * own.rCR * mem.rE_3
+        - mem.t_2d4a0 * w[8] * lf[26]
         - w[8] * lf[21]
         - w[8] * lf[27]
-        - w[8] * lf[26] * mem.t_9cec0
-        - w[8] * own.rCR * mem.t_72557 * mem.rE_3 * lf[19]
-        - w[2] * mem.t_8ae44;
-    let t_c2172 = mem.t_32f74 * w[8] * lf[26]
-        + w[8] * own.rCR * mem.t_72557 * lf[18] * mem.rE_3
-        - w[2] * mem.t_20edc
-        - w[8] * lf[22]
-        - mem.w_E_1 * w[8] * lf[20] * own.rCR * mem.t_72557
-        - w[8] * mem.t_7d92b * lf[24]
-        - lf[28] * w[8];
-    let t_fef97 = t_2a176
-        + lf[31] * w[8]
-        + mem.t_177df * pre.cos_theta * lf[8]
-        + w[7] * p.g * own.Mp
-        + mem.t_3678c * pre.cos_theta * lf[7]
-        - w[2] * mem.t_98993 * own.Mp
-        - w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9;
-    let t_48922 = -(pre.cos_theta
-        * (mem.t_177df * pre.sin_theta * lf[8]
-            + w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9
-            + t_91549
-            + w[8] * lf[32]
-            + mem.t_3678c * pre.sin_theta * lf[7]
-            - w[2] * mem.t_97cc8 * own.Mp));
+        - w[2] * mem.t_b8727;
+    let t_a7f1d = lf[24] * mem.t_2d4a0 * w[8]
+        + lf[19] * mem.t_3bcce * w[8] * own.rCR * mem.w_E_1
+        - lf[23] * w[8]
+        - w[2] * mem.t_3c1d7
+        - mem.t_3bcce * w[8] * own.rCR * lf[18] * mem.t_90b05
+        - w[8] * lf[29]
+        - mem.t_2cc62 * w[8] * lf[25];
     (
         [
-            pre.sin_theta,
-            pre.minus_cos_theta,
+            mem.t_b0c6a,
+            mem.minus_t_cfc17,
+            -1.0,
+            mem.t_4defa,
+            -1.0,
+            mem.t_cc771,
+            mem.t_dc3c8,
+            mem.t_0e23b,
+            -1.0,
             1.0,
             1.0,
             1.0,
             1.0,
             1.0,
             1.0,
-            mem.t_936c3,
-            mem.t_88270,
-            mem.t_9cec0,
+            mem.t_89322,
+            mem.t_dbd14,
+            mem.t_2d4a0,
             mem.u_rod_1,
-            mem.t_c8ca5,
-            mem.t_7d92b,
-            mem.t_35246,
+            mem.t_71bf6,
+            mem.t_713ba,
+            mem.t_c25db,
             mem.u_rod_2,
-            mem.t_7aef8,
-            mem.t_20af9,
-            mem.t_32f74,
-            mem.t_dc5fe,
-            mem.t_ca1cb,
+            mem.t_fadb0,
+            mem.t_4e4d0,
+            mem.t_2cc62,
+            mem.t_e9d67,
+            mem.t_d88d5,
             mem.u_rod_3,
-            mem.t_8bb80,
+            mem.t_9864b,
         ],
         [
-            pre.sin_theta * t_fef97 + t_48922,
-            w[2] * own.MCR * mem.t_c8bc0 - w[8] * lf[18] - w[8] * lf[24],
-            t_2a176
-                + w[2] * mem.t_82901 * own.MCR
-                - w[8] * lf[19]
-                - w[7] * p.g * own.MCR,
-            t_91549 + w[2] * mem.t_1fa30 * own.MCR - w[8] * lf[20],
-            t_b0233,
-            t_c2172,
-            t_871e2,
+            w[2] * mem.t_50f1b * own.Mp + lf[24] * w[8] - lf[30] * w[8],
+            w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9
+                + w[8] * lf[25]
+                + w[2] * mem.t_6537c * own.Mp
+                - lf[31] * w[8]
+                - w[7] * p.g * own.Mp,
+            w[8] * lf[26]
+                + w[2] * own.Mp * mem.t_ddc4b
+                - w[8] * lf[32]
+                - w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9,
+            mem.t_09441 * w[2] * own.MCR - w[8] * lf[18] - lf[24] * w[8],
+            w[2] * mem.t_5515e * own.MCR
+                - w[8] * lf[25]
+                - w[7] * p.g * own.MCR
+                - lf[19] * w[8],
+            mem.t_0492d * w[2] * own.MCR - w[8] * lf[20] - w[8] * lf[26],
+            t_64827,
+            t_2443b,
+            t_a7f1d,
         ],
     )
 }
 /// Reactions `reactions_i_1`, one of the family over `i`.
 ///
 /// The coefficients and right-hand sides of block `reactions_i_1`: rows are
-/// - `piston`: force balance along Dp.e1
+/// - `piston`: moment balance along A.e1
+/// - `piston`: moment balance along A.e2
+/// - `piston`: moment balance along A.e3
 ///
 /// columns are
-/// - `bore`: force along Dp.e1.
+/// - `bore`: moment along Dp.e1
+/// - `bore`: moment along Dp.e3
+/// - `bore`: moment along Dp.e2.
 ///
-/// From `family i / reactions reactions_i_1`. Operations: 61.
+/// From `family i / reactions reactions_i_1`. Operations: 50.
 #[must_use]
 pub fn reactions_i_1_system(
     p: &crate::Params,
@@ -2049,40 +2425,48 @@ pub fn reactions_i_1_system(
     pre: &crate::PreludeIReactions,
     mem: &crate::MemberIReactions,
     i: usize,
-) -> ([f64; 1], [f64; 1]) {
+) -> ([f64; 8], [f64; 3]) {
     let own = p.member_i(i);
-    let t_1e1cf = mem.t_177df * pre.sin_theta * lf[8]
-        + w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9
-        + w[8] * lf[32]
-        - w[2] * mem.t_97cc8 * own.Mp
-        - w[8] * lf[26]
-        - lf[6];
-    let t_78cab = lf[31] * w[8]
-        + mem.t_177df * pre.cos_theta * lf[8]
-        + w[7] * p.g * own.Mp
-        - w[2] * mem.t_98993 * own.Mp
-        - lf[25] * w[8]
-        - w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9
-        - lf[5];
-    let t_2f781 = -(mem.t_3678c * pre.cos_theta * t_78cab)
-        - t_1e1cf * mem.t_3678c * pre.sin_theta
-        - mem.t_177df
-            * (w[8] * lf[30]
-                - w[2] * mem.t_41c7c * own.Mp
-                - w[8] * lf[24]
-                - lf[4]
-                - mem.t_3678c * lf[8]);
-    ([1.0], [t_2f781])
+    let t_2aa5c = -lf[4] - lf[24] * w[8];
+    let t_ea957 = w[8] * lf[27]
+        - w[2] * mem.t_5d6d7
+        - w[0] * mem.t_a5559
+        - pre.sin_theta * (-(w[8] * lf[26]) - lf[6]) * own.rWP
+        - w[8] * lf[33]
+        - (-(w[8] * lf[25]) - lf[5]) * pre.cos_theta * own.rWP;
+    (
+        [
+            mem.t_b0c6a,
+            mem.minus_t_cfc17,
+            mem.t_4defa,
+            pre.minus_sin_theta,
+            mem.t_cc771,
+            mem.t_dc3c8,
+            pre.cos_theta,
+            mem.t_0e23b,
+        ],
+        [
+            t_ea957,
+            t_2aa5c * pre.cos_theta * own.rWP
+                + w[8] * lf[28]
+                - w[2] * mem.t_c4a76
+                - w[8] * lf[34],
+            t_2aa5c * pre.sin_theta * own.rWP
+                + w[8] * lf[29]
+                - w[2] * mem.t_728e6
+                - lf[35] * w[8],
+        ],
+    )
 }
 /// Reactions `reactions_i_2`, one of the family over `i`.
 ///
 /// The coefficients and right-hand sides of block `reactions_i_2`: rows are
-/// - `piston`: force balance along Dp.e2
+/// - `oil`: force balance along Dp.e1
 ///
 /// columns are
-/// - `bore`: force along Dp.e2.
+/// - `walls`: force along Dp.e1.
 ///
-/// From `family i / reactions reactions_i_2`. Operations: 59.
+/// From `family i / reactions reactions_i_2`. Operations: 69.
 #[must_use]
 pub fn reactions_i_2_system(
     p: &crate::Params,
@@ -2095,41 +2479,35 @@ pub fn reactions_i_2_system(
     w: &[f64],
     pre: &crate::PreludeIReactions,
     mem: &crate::MemberIReactions,
-    i: usize,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let own = p.member_i(i);
-    let t_88d80 = w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9
-        + w[8] * lf[32]
-        + mem.t_3678c * pre.sin_theta * lf[7]
-        - w[2] * mem.t_97cc8 * own.Mp
-        - w[8] * lf[26]
-        - lf[6];
-    let t_d1ece = lf[31] * w[8]
-        + w[7] * p.g * own.Mp
-        + mem.t_3678c * pre.cos_theta * lf[7]
-        - w[2] * mem.t_98993 * own.Mp
-        - lf[25] * w[8]
-        - w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9
-        - lf[5];
-    let t_12738 = mem.t_3678c
-            * (w[8] * lf[30]
-                + mem.t_177df * lf[7]
-                - w[2] * mem.t_41c7c * own.Mp
-                - w[8] * lf[24]
-                - lf[4])
-        - mem.t_177df * t_88d80 * pre.sin_theta
-        - mem.t_177df * pre.cos_theta * t_d1ece;
-    ([1.0], [t_12738])
+    let t_463ed = lf[13] * pre.sin_theta * mem.t_b0c6a
+        + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
+        + w[0] * pre.cos_theta * mem.t_7622c * mem.A_port
+        + lf[14] * pre.cos_theta
+        - mem.t_061d1 * pre.cos_theta * p.rho * w[5] * mem.t_d62a9
+        - mem.V * p.rho * w[5] * mem.t_e250a;
+    let t_7565c = lf[13] * pre.cos_theta * mem.t_b0c6a
+        + w[7] * p.g * mem.V * p.rho
+        + mem.t_061d1 * pre.sin_theta * p.rho * w[5] * mem.t_d62a9
+        - lf[14] * pre.sin_theta
+        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
+        - w[0] * mem.t_7622c * pre.sin_theta * mem.A_port
+        - mem.t_7f899 * mem.V * p.rho * w[5];
+    let t_10906 = -(mem.t_b0c6a * (-(mem.V * mem.t_8c3af * p.rho * w[5]) - lf[13] * mem.t_cfc17))
+        - pre.cos_theta * t_7565c * mem.t_cfc17
+        - t_463ed * pre.sin_theta * mem.t_cfc17;
+    ([mem.t_336b4], [t_10906])
 }
 /// Reactions `reactions_i_3`, one of the family over `i`.
 ///
 /// The coefficients and right-hand sides of block `reactions_i_3`: rows are
-/// - `piston`: moment balance along Dp.e1
+/// - `oil`: force balance along Dp.e2
 ///
 /// columns are
-/// - `bore`: moment along Dp.e1.
+/// - `walls`: force along Dp.e2.
 ///
-/// From `family i / reactions reactions_i_3`. Operations: 70.
+/// From `family i / reactions reactions_i_3`. Operations: 67.
 #[must_use]
 pub fn reactions_i_3_system(
     p: &crate::Params,
@@ -2142,44 +2520,39 @@ pub fn reactions_i_3_system(
     w: &[f64],
     pre: &crate::PreludeIReactions,
     mem: &crate::MemberIReactions,
-    i: usize,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let own = p.member_i(i);
-    let t_280cd = -(w[8] * lf[24]) - lf[4];
-    let t_5ff17 = w[8] * lf[33]
-        + w[2] * mem.t_d1c00
-        + (-(w[8] * lf[26]) - lf[6]) * pre.sin_theta * own.rWP
-        + pre.cos_theta * (-(lf[25] * w[8]) - lf[5]) * own.rWP
-        + w[0] * mem.t_a5559
-        - w[8] * lf[27]
-        - mem.t_3678c * lf[10];
-    let t_834ff = -(mem.t_3678c
-        * pre.cos_theta
-        * (w[2] * mem.t_80b19
-            + mem.t_177df * pre.cos_theta * lf[10]
-            + w[8] * lf[34]
-            - pre.sin_theta * lf[11]
-            - t_280cd * pre.cos_theta * own.rWP
-            - lf[28] * w[8]));
-    let t_8f5c9 = -(mem.t_3678c
-        * (w[2] * mem.t_3d04f
-            + w[8] * lf[35]
-            + pre.cos_theta * lf[11]
-            + mem.t_177df * pre.sin_theta * lf[10]
-            - w[8] * lf[29]
-            - t_280cd * pre.sin_theta * own.rWP)
-        * pre.sin_theta);
-    ([1.0], [t_834ff + t_8f5c9 - mem.t_177df * t_5ff17])
+    let t_20615 = mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
+        + w[0] * pre.cos_theta * mem.t_7622c * mem.A_port
+        + lf[14] * pre.cos_theta
+        + lf[12] * pre.sin_theta * mem.t_cfc17
+        - mem.t_061d1 * pre.cos_theta * p.rho * w[5] * mem.t_d62a9
+        - mem.V * p.rho * w[5] * mem.t_e250a;
+    let t_7679b = w[7] * p.g * mem.V * p.rho
+        + mem.t_061d1 * pre.sin_theta * p.rho * w[5] * mem.t_d62a9
+        + lf[12] * pre.cos_theta * mem.t_cfc17
+        - lf[14] * pre.sin_theta
+        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
+        - w[0] * mem.t_7622c * pre.sin_theta * mem.A_port
+        - mem.t_7f899 * mem.V * p.rho * w[5];
+    (
+        [1.0],
+        [
+            (lf[12] * mem.t_b0c6a - mem.V * mem.t_8c3af * p.rho * w[5]) * mem.t_cfc17
+                - t_20615 * pre.sin_theta * mem.t_b0c6a
+                - pre.cos_theta * t_7679b * mem.t_b0c6a,
+        ],
+    )
 }
 /// Reactions `reactions_i_4`, one of the family over `i`.
 ///
 /// The coefficients and right-hand sides of block `reactions_i_4`: rows are
-/// - `piston`: moment balance along Dp.e2
+/// - `oil`: force balance along Dp.e3
 ///
 /// columns are
-/// - `bore`: moment along Dp.e2.
+/// - `walls`: force along Dp.e3.
 ///
-/// From `family i / reactions reactions_i_4`. Operations: 68.
+/// From `family i / reactions reactions_i_4`. Operations: 57.
 #[must_use]
 pub fn reactions_i_4_system(
     p: &crate::Params,
@@ -2192,44 +2565,32 @@ pub fn reactions_i_4_system(
     w: &[f64],
     pre: &crate::PreludeIReactions,
     mem: &crate::MemberIReactions,
-    i: usize,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let own = p.member_i(i);
-    let t_280cd = -(w[8] * lf[24]) - lf[4];
-    let t_13f01 = w[8] * lf[33]
-        + w[2] * mem.t_d1c00
-        + mem.t_177df * lf[9]
-        + (-(w[8] * lf[26]) - lf[6]) * pre.sin_theta * own.rWP
-        + pre.cos_theta * (-(lf[25] * w[8]) - lf[5]) * own.rWP
-        + w[0] * mem.t_a5559
-        - w[8] * lf[27];
-    let t_d6bcc = -(mem.t_177df
-        * (w[2] * mem.t_80b19
-            + mem.t_3678c * pre.cos_theta * lf[9]
-            + w[8] * lf[34]
-            - pre.sin_theta * lf[11]
-            - t_280cd * pre.cos_theta * own.rWP
-            - lf[28] * w[8])
-        * pre.cos_theta);
-    let t_d8d27 = -(mem.t_177df
-        * pre.sin_theta
-        * (w[2] * mem.t_3d04f
-            + w[8] * lf[35]
-            + mem.t_3678c * pre.sin_theta * lf[9]
-            + pre.cos_theta * lf[11]
-            - w[8] * lf[29]
-            - t_280cd * pre.sin_theta * own.rWP));
-    ([1.0], [t_13f01 * mem.t_3678c + t_d6bcc + t_d8d27])
+    let t_59618 = lf[13] * pre.cos_theta * mem.t_b0c6a
+        + w[7] * p.g * mem.V * p.rho
+        + mem.t_061d1 * pre.sin_theta * p.rho * w[5] * mem.t_d62a9
+        + lf[12] * pre.cos_theta * mem.t_cfc17
+        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
+        - w[0] * mem.t_7622c * pre.sin_theta * mem.A_port
+        - mem.t_7f899 * mem.V * p.rho * w[5];
+    let t_eb64f = lf[13] * pre.sin_theta * mem.t_b0c6a
+        + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
+        + w[0] * pre.cos_theta * mem.t_7622c * mem.A_port
+        + lf[12] * pre.sin_theta * mem.t_cfc17
+        - mem.t_061d1 * pre.cos_theta * p.rho * w[5] * mem.t_d62a9
+        - mem.V * p.rho * w[5] * mem.t_e250a;
+    ([1.0], [t_59618 * pre.sin_theta - pre.cos_theta * t_eb64f])
 }
 /// Reactions `reactions_i_5`, one of the family over `i`.
 ///
 /// The coefficients and right-hand sides of block `reactions_i_5`: rows are
-/// - `piston`: moment balance along Dp.e3
+/// - `oil`: moment balance along Dp.e1
 ///
 /// columns are
-/// - `bore`: moment along Dp.e3.
+/// - `walls`: moment along Dp.e1.
 ///
-/// From `family i / reactions reactions_i_5`. Operations: 40.
+/// From `family i / reactions reactions_i_5`. Operations: 43.
 #[must_use]
 pub fn reactions_i_5_system(
     p: &crate::Params,
@@ -2242,35 +2603,32 @@ pub fn reactions_i_5_system(
     w: &[f64],
     pre: &crate::PreludeIReactions,
     mem: &crate::MemberIReactions,
-    i: usize,
+    _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let own = p.member_i(i);
-    let t_280cd = -(w[8] * lf[24]) - lf[4];
-    let t_68cc8 = (w[2] * mem.t_80b19
-            + mem.t_3678c * pre.cos_theta * lf[9]
-            + mem.t_177df * pre.cos_theta * lf[10]
-            + w[8] * lf[34]
-            - t_280cd * pre.cos_theta * own.rWP
-            - lf[28] * w[8])
-        * pre.sin_theta;
-    let t_6c9ba = -(pre.cos_theta
-        * (w[2] * mem.t_3d04f
-            + w[8] * lf[35]
-            + mem.t_3678c * pre.sin_theta * lf[9]
-            + mem.t_177df * pre.sin_theta * lf[10]
-            - w[8] * lf[29]
-            - t_280cd * pre.sin_theta * own.rWP));
-    ([1.0], [t_68cc8 + t_6c9ba])
+    let t_6c837 = -(pre.cos_theta
+            * (w[5] * mem.t_e3957
+                + pre.cos_theta * mem.t_b0c6a * lf[16]
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.cos_theta
+                - lf[17] * pre.sin_theta)
+            * mem.t_cfc17)
+        - (w[5] * mem.t_e654a + mem.t_0718c * w[0] - mem.t_cfc17 * lf[16]) * mem.t_b0c6a
+        - (pre.sin_theta * mem.t_b0c6a * lf[16]
+                + lf[17] * pre.cos_theta
+                + mem.t_12d77 * w[5]
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.sin_theta)
+            * pre.sin_theta
+            * mem.t_cfc17;
+    ([mem.t_336b4], [t_6c837])
 }
 /// Reactions `reactions_i_6`, one of the family over `i`.
 ///
 /// The coefficients and right-hand sides of block `reactions_i_6`: rows are
-/// - `oil`: force balance along Dp.e1
+/// - `oil`: moment balance along Dp.e2
 ///
 /// columns are
-/// - `walls`: force along Dp.e1.
+/// - `walls`: moment along Dp.e2.
 ///
-/// From `family i / reactions reactions_i_6`. Operations: 69.
+/// From `family i / reactions reactions_i_6`. Operations: 41.
 #[must_use]
 pub fn reactions_i_6_system(
     p: &crate::Params,
@@ -2285,33 +2643,30 @@ pub fn reactions_i_6_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_73174 = w[0] * mem.t_5267f * pre.cos_theta * mem.A_port
-        + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
-        + mem.t_177df * lf[13] * pre.sin_theta
-        + lf[14] * pre.cos_theta
-        - mem.t_1440c * pre.cos_theta * p.rho * w[5] * mem.t_eeff8
-        - mem.V * p.rho * w[5] * mem.t_d76a4;
-    let t_8874b = mem.t_1440c * pre.sin_theta * p.rho * w[5] * mem.t_eeff8
-        + mem.V * w[7] * p.g * p.rho
-        + mem.t_177df * pre.cos_theta * lf[13]
-        - w[0] * mem.t_5267f * mem.A_port * pre.sin_theta
-        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
-        - lf[14] * pre.sin_theta
-        - mem.V * p.rho * w[5] * mem.t_cbce5;
-    let t_703bd = -(mem.t_3678c * pre.cos_theta * t_8874b)
-        - mem.t_177df * (-(mem.t_3678c * lf[13]) - mem.V * p.rho * w[5] * mem.t_f819c)
-        - mem.t_3678c * t_73174 * pre.sin_theta;
-    ([1.0], [t_703bd])
+    let t_03be0 = mem.t_cfc17 * (w[5] * mem.t_e654a + lf[15] * mem.t_b0c6a + mem.t_0718c * w[0])
+        - pre.sin_theta
+            * (lf[17] * pre.cos_theta
+                + lf[15] * pre.sin_theta * mem.t_cfc17
+                + mem.t_12d77 * w[5]
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.sin_theta)
+            * mem.t_b0c6a
+        - pre.cos_theta
+            * (lf[15] * pre.cos_theta * mem.t_cfc17
+                + w[5] * mem.t_e3957
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.cos_theta
+                - lf[17] * pre.sin_theta)
+            * mem.t_b0c6a;
+    ([1.0], [t_03be0])
 }
 /// Reactions `reactions_i_7`, one of the family over `i`.
 ///
 /// The coefficients and right-hand sides of block `reactions_i_7`: rows are
-/// - `oil`: force balance along Dp.e2
+/// - `oil`: moment balance along Dp.e3
 ///
 /// columns are
-/// - `walls`: force along Dp.e2.
+/// - `walls`: moment along Dp.e3.
 ///
-/// From `family i / reactions reactions_i_7`. Operations: 67.
+/// From `family i / reactions reactions_i_7`. Operations: 32.
 #[must_use]
 pub fn reactions_i_7_system(
     p: &crate::Params,
@@ -2326,183 +2681,24 @@ pub fn reactions_i_7_system(
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_36476 = w[0] * mem.t_5267f * pre.cos_theta * mem.A_port
-        + mem.t_3678c * lf[12] * pre.sin_theta
-        + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
-        + lf[14] * pre.cos_theta
-        - mem.t_1440c * pre.cos_theta * p.rho * w[5] * mem.t_eeff8
-        - mem.V * p.rho * w[5] * mem.t_d76a4;
-    let t_4a4c6 = mem.t_1440c * pre.sin_theta * p.rho * w[5] * mem.t_eeff8
-        + mem.V * w[7] * p.g * p.rho
-        + mem.t_3678c * lf[12] * pre.cos_theta
-        - w[0] * mem.t_5267f * mem.A_port * pre.sin_theta
-        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
-        - lf[14] * pre.sin_theta
-        - mem.V * p.rho * w[5] * mem.t_cbce5;
-    (
-        [1.0],
-        [
-            mem.t_3678c * (mem.t_177df * lf[12] - mem.V * p.rho * w[5] * mem.t_f819c)
-                - mem.t_177df * t_4a4c6 * pre.cos_theta
-                - mem.t_177df * t_36476 * pre.sin_theta,
-        ],
-    )
-}
-/// Reactions `reactions_i_8`, one of the family over `i`.
-///
-/// The coefficients and right-hand sides of block `reactions_i_8`: rows are
-/// - `oil`: force balance along Dp.e3
-///
-/// columns are
-/// - `walls`: force along Dp.e3.
-///
-/// From `family i / reactions reactions_i_8`. Operations: 57.
-#[must_use]
-pub fn reactions_i_8_system(
-    p: &crate::Params,
-    _q: &crate::Coords,
-    _xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    lf: &[f64],
-    w: &[f64],
-    pre: &crate::PreludeIReactions,
-    mem: &crate::MemberIReactions,
-    _i: usize,
-) -> ([f64; 1], [f64; 1]) {
-    let t_a6349 = mem.t_1440c * pre.sin_theta * p.rho * w[5] * mem.t_eeff8
-        + mem.V * w[7] * p.g * p.rho
-        + mem.t_3678c * lf[12] * pre.cos_theta
-        + mem.t_177df * pre.cos_theta * lf[13]
-        - w[0] * mem.t_5267f * mem.A_port * pre.sin_theta
-        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
-        - mem.V * p.rho * w[5] * mem.t_cbce5;
-    let t_f4b74 = w[0] * mem.t_5267f * pre.cos_theta * mem.A_port
-        + mem.t_3678c * lf[12] * pre.sin_theta
-        + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
-        + mem.t_177df * lf[13] * pre.sin_theta
-        - mem.t_1440c * pre.cos_theta * p.rho * w[5] * mem.t_eeff8
-        - mem.V * p.rho * w[5] * mem.t_d76a4;
-    ([1.0], [pre.sin_theta * t_a6349 - pre.cos_theta * t_f4b74])
-}
-/// Reactions `reactions_i_9`, one of the family over `i`.
-///
-/// The coefficients and right-hand sides of block `reactions_i_9`: rows are
-/// - `oil`: moment balance along Dp.e1
-///
-/// columns are
-/// - `walls`: moment along Dp.e1.
-///
-/// From `family i / reactions reactions_i_9`. Operations: 43.
-#[must_use]
-pub fn reactions_i_9_system(
-    p: &crate::Params,
-    _q: &crate::Coords,
-    _xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    lf: &[f64],
-    w: &[f64],
-    pre: &crate::PreludeIReactions,
-    mem: &crate::MemberIReactions,
-    _i: usize,
-) -> ([f64; 1], [f64; 1]) {
-    let t_6b4b4 = -((w[0] * mem.t_6abfc + mem.t_45107 * w[5] - mem.t_3678c * lf[16]) * mem.t_177df)
-        - mem.t_3678c
+    let t_7313f = (lf[15] * pre.cos_theta * mem.t_cfc17
+                + w[5] * mem.t_e3957
+                + pre.cos_theta * mem.t_b0c6a * lf[16]
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.cos_theta)
             * pre.sin_theta
-            * (mem.t_177df * lf[16] * pre.sin_theta
-                + pre.cos_theta * lf[17]
-                + w[5] * mem.t_c943e
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.sin_theta * pre.t_b5ae1)
-        - mem.t_3678c
-            * pre.cos_theta
-            * (w[5] * mem.t_d433c
-                + mem.t_177df * pre.cos_theta * lf[16]
-                - pre.sin_theta * lf[17]
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.cos_theta * pre.t_b5ae1);
-    ([1.0], [t_6b4b4])
-}
-/// Reactions `reactions_i_10`, one of the family over `i`.
-///
-/// The coefficients and right-hand sides of block `reactions_i_10`: rows are
-/// - `oil`: moment balance along Dp.e2
-///
-/// columns are
-/// - `walls`: moment along Dp.e2.
-///
-/// From `family i / reactions reactions_i_10`. Operations: 41.
-#[must_use]
-pub fn reactions_i_10_system(
-    p: &crate::Params,
-    _q: &crate::Coords,
-    _xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    lf: &[f64],
-    w: &[f64],
-    pre: &crate::PreludeIReactions,
-    mem: &crate::MemberIReactions,
-    _i: usize,
-) -> ([f64; 1], [f64; 1]) {
-    let t_812c1 = mem.t_3678c * (mem.t_177df * lf[15] + w[0] * mem.t_6abfc + mem.t_45107 * w[5])
-        - mem.t_177df
-            * pre.cos_theta
-            * (w[5] * mem.t_d433c
-                + mem.t_3678c * pre.cos_theta * lf[15]
-                - pre.sin_theta * lf[17]
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.cos_theta * pre.t_b5ae1)
-        - mem.t_177df
-            * (mem.t_3678c * pre.sin_theta * lf[15]
-                + pre.cos_theta * lf[17]
-                + w[5] * mem.t_c943e
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.sin_theta * pre.t_b5ae1)
-            * pre.sin_theta;
-    ([1.0], [t_812c1])
-}
-/// Reactions `reactions_i_11`, one of the family over `i`.
-///
-/// The coefficients and right-hand sides of block `reactions_i_11`: rows are
-/// - `oil`: moment balance along Dp.e3
-///
-/// columns are
-/// - `walls`: moment along Dp.e3.
-///
-/// From `family i / reactions reactions_i_11`. Operations: 32.
-#[must_use]
-pub fn reactions_i_11_system(
-    p: &crate::Params,
-    _q: &crate::Coords,
-    _xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    lf: &[f64],
-    w: &[f64],
-    pre: &crate::PreludeIReactions,
-    mem: &crate::MemberIReactions,
-    _i: usize,
-) -> ([f64; 1], [f64; 1]) {
-    let t_21547 = (w[5] * mem.t_d433c
-                + mem.t_3678c * pre.cos_theta * lf[15]
-                + mem.t_177df * pre.cos_theta * lf[16]
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.cos_theta * pre.t_b5ae1)
-            * pre.sin_theta
-        - (mem.t_177df * lf[16] * pre.sin_theta
-                + mem.t_3678c * pre.sin_theta * lf[15]
-                + w[5] * mem.t_c943e
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.sin_theta * pre.t_b5ae1)
+        - (pre.sin_theta * mem.t_b0c6a * lf[16]
+                + lf[15] * pre.sin_theta * mem.t_cfc17
+                + mem.t_12d77 * w[5]
+                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.sin_theta)
             * pre.cos_theta;
-    ([1.0], [t_21547])
+    ([1.0], [t_7313f])
 }
 /// Reactions `reaction sums over i`, one of the family over `i`.
 ///
 /// A member's joint reactions and loads on `main_shaft`, `barrel`, `yoke`: force, then moment about
 /// the CG, in A, each summed over the members.
 ///
-/// From `family i / reactions reaction sums over i`. Operations: 450.
+/// From `family i / reactions reaction sums over i`. Operations: 453.
 #[must_use]
 pub fn reaction_sums_i(
     p: &crate::Params,
@@ -2519,61 +2715,64 @@ pub fn reaction_sums_i(
     let phi = q.phi[0];
     let own = p.member_i(i);
     let i = i as f64;
-    let t_53ade = -(w[8] * lf[30]);
-    let A_port = uf[0] + uf[1];
-    let t_e2b24 = -(lf[31] * w[8]);
-    let t_e7be5 = -(lf[14] * pre.cos_theta);
-    let t_ec468 = lf[14] * pre.sin_theta;
-    let t_fdda5 = -(w[8] * lf[32]);
-    let t_25736 = uf[3] * pre.PDg + uf[2] * pre.PSg;
-    let t_8867d = -(w[8] * lf[20]) - lf[2];
-    let t_ba2eb = -(w[8] * lf[18]) - lf[0];
-    let t_f50c0 = -(w[8] * lf[19]) - lf[1];
+    let t_26d6a = -(lf[14] * pre.cos_theta);
+    let t_4dfb2 = -(w[8] * lf[32]);
+    let t_99f5d = lf[14] * pre.sin_theta;
+    let t_a6a7a = -(lf[31] * w[8]);
+    let A_port = uf[1] + uf[0];
+    let t_ebe2b = -(lf[30] * w[8]);
+    let t_a652d = -lf[0] - w[8] * lf[18];
+    let t_ad62d = -lf[1] - lf[19] * w[8];
+    let t_b99f9 = uf[2] * pre.PSg + pre.PDg * uf[3];
+    let t_f797a = -(w[8] * lf[20]) - lf[2];
     let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
     let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let phi_bi = t_bf276 + pre.phi_b;
     let phi_i = phi + t_bf276;
-    let t_d72ce = phi + t_bf276 + pre.t_cbddb;
+    let t_91a70 = t_bf276 + pre.t_cbddb + pre.phi_b;
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
-    let cos_t_d72ce = t_d72ce.cos();
-    let web_1 = pre.rm_port * t_d72ce.sin();
-    let t_20a0b = sin_phi_i * lf[8];
-    let t_21acb = -(pre.rm_port * cos_t_d72ce * pre.cos_theta);
-    let t_23268 = -(sin_phi_i * lf[12] * pre.sin_theta);
-    let t_26f3e = -(cos_phi_i * lf[7]);
-    let t_3a322 = -(cos_phi_i * pre.cos_theta * lf[13]);
-    let t_3e4f7 = -(cos_phi_i * lf[13] * pre.sin_theta);
-    let t_46032 = -(sin_phi_i * pre.sin_theta * lf[7]);
+    let cos_t_91a70 = t_91a70.cos();
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
+    let t_09df5 = -(lf[12] * pre.cos_theta * sin_phi_bi);
+    let t_14de9 = -(lf[12] * pre.sin_theta * sin_phi_bi);
+    let t_1ace4 = -(lf[13] * pre.cos_theta * cos_phi_bi);
+    let t_1b234 = -(lf[12] * cos_phi_bi);
+    let t_23f6d = -(pre.rm_port * cos_t_91a70 * pre.cos_theta);
+    let web_1 = pre.rm_port * t_91a70.sin();
+    let port_1 = p.r * sin_phi_bi;
+    let t_43fc0 = -(pre.cos_theta * lf[8] * cos_phi_bi);
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_51ce4 = -(cos_phi_i * lf[12]);
-    let t_5e0fe = -(cos_phi_i * pre.cos_theta * p.r);
-    let t_77d03 = -(sin_phi_i * pre.cos_theta * lf[7]);
+    let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
+    let t_77ee1 = -(lf[7] * cos_phi_bi);
+    let t_7b29d = -(pre.sin_theta * lf[7] * sin_phi_bi);
     let t_7ecf0 = cos_phi_i * p.R;
-    let t_7edc9 = sin_phi_i * lf[13];
-    let t_882ec = -(cos_phi_i * pre.sin_theta * p.r);
-    let t_914f2 = -(sin_phi_i * lf[12] * pre.cos_theta);
-    let port_1 = sin_phi_i * p.r;
-    let t_b3fb8 = -(cos_phi_i * pre.sin_theta * lf[8]);
-    let t_c058f = -(pre.rm_port * cos_t_d72ce * pre.sin_theta);
-    let t_cc196 = -(cos_phi_i * pre.cos_theta * lf[8]);
-    let w_E_1 = pre.t_84dc6 + port_1 + pre.e_barrel_1 - sin_phi_i * p.R;
+    let t_a8cfe = -(lf[13] * pre.sin_theta * cos_phi_bi);
+    let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
+    let t_b6f47 = -(pre.rm_port * cos_t_91a70 * pre.sin_theta);
+    let t_be087 = -(pre.cos_theta * lf[7] * sin_phi_bi);
+    let t_cf3b6 = -(lf[8] * pre.sin_theta * cos_phi_bi);
+    let t_e6312 = lf[8] * sin_phi_bi;
+    let t_e6d7e = lf[13] * sin_phi_bi;
+    let t_0119c = t_77ee1 + t_e6312 + t_ebe2b;
     let t_19ec6 = pre.t_0f737 + pre.e_flange_1 + sin_phi_i * p.R;
-    let t_546a1 = t_77d03 + t_cc196 + t_e2b24;
-    let w_E_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let t_66d42 = t_20a0b + t_26f3e + t_53ade;
-    let t_6726c = port_1 + pre.e_barrel_1 + pre.t_d6104;
-    let t_74e14 = pre.minus_rvpx + port_1;
-    let w_E_2 = pre.e_barrel_2 + t_5e0fe + t_7ecf0 + pre.t_c999f + pre.rI_2;
-    let t_814b8 = t_46032 + t_b3fb8 + t_fdda5;
-    let t_9376a = t_3a322 + t_914f2 + t_ec468;
-    let t_97841 = web_1 + pre.t_d6104;
-    let t_98579 = pre.t_06523 + pre.t_438eb + t_5e0fe + pre.t_9a937 + pre.plate_2;
-    let t_a8d1b = pre.t_0b61e + pre.t_18d72 + pre.t_1a4ff + t_882ec + pre.t_92304;
-    let t_af197 = t_51ce4 + t_7edc9;
+    let t_1ea12 = web_1 + pre.minus_rvpx;
+    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
+    let t_51532 = t_4dfb2 + t_7b29d + t_cf3b6;
+    let t_52b73 = web_1 + pre.t_c4f3a;
+    let t_57841 = t_09df5 + t_1ace4 + t_99f5d;
+    let t_5ae2b = t_14de9 + t_26d6a + t_a8cfe;
+    let t_61c14 = port_1 + pre.e_barrel_1 + pre.t_c4f3a;
+    let t_887a2 = pre.t_03c3c + pre.t_06523 + pre.t_438eb + t_58694 + pre.plate_2;
+    let t_93dc9 = port_1 + pre.minus_rvpx;
+    let t_9e992 = t_1b234 + t_e6d7e;
+    let t_a9ec3 = t_43fc0 + t_a6a7a + t_be087;
     let t_c3c99 = pre.e_flange_2 + pre.t_2f70a - cos_phi_i * p.R;
-    let t_e3559 = web_1 + pre.minus_rvpx;
-    let t_ef369 = t_23268 + t_3e4f7 + t_e7be5;
-    let t_fb5ee = port_1 + pre.t_d6104;
+    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
+    let t_d711f = port_1 + pre.t_c4f3a;
+    let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
+    let t_ff8b9 = pre.t_18d72 + pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_a93fe;
     let w_E_1_sq = w_E_1.powi(2);
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
@@ -2581,11 +2780,11 @@ pub fn reaction_sums_i(
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_8b244 = pre.LCR_sq
-        + (w_E_3 * pre.cos_theta - w_E_2 * pre.sin_theta).powi(2)
+    let t_4983b = (w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2).powi(2)
+        + pre.LCR_sq
+        - w_E_1_sq
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1_sq;
+        - w_E_3.powi(2);
     let p_ = p.dp_vap
             * (if t_a6fb9 > 40.0 {
                 t_a6fb9
@@ -2597,135 +2796,236 @@ pub fn reaction_sums_i(
                 }
             })
         + p.p_vap;
-    let s_E = if pre.t_b58f3 > 0.0 {
-        w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
-    } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
-    };
     let P_port = if A_port > 0.0 {
-        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
+        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
         p_
     };
-    let t_4a093 = pre.minus_p_case + P_port;
-    let t_61c10 = pre.cos_theta * s_E;
-    let t_75186 = -(s_E * pre.sin_theta);
-    let t_5d310 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_7ecf0 + pre.t_c999f + pre.rI_2;
-    let t_7ee17 = pre.e_barrel_2
-        + pre.t_438eb
-        + t_5e0fe
-        + t_75186
-        + pre.t_9a937
-        + pre.rI_2
-        - pre.sin_theta * own.rWP;
-    let rE_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + t_61c10 + p.Lis + t_882ec;
-    let t_ccf39 = pre.t_0b61e
-        + pre.t_0c759
-        + pre.t_1a4ff
-        + pre.e_barrel_3
-        + t_61c10
+    let s_E = if pre.t_906eb > 0.0 {
+        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
+    let t_23ae9 = P_port + pre.minus_p_case;
+    let t_bb589 = -(pre.sin_theta * s_E);
+    let t_ef027 = pre.cos_theta * s_E;
+    let t_02439 = pre.t_1a4ff
+        + pre.t_456da
+        + pre.t_60f7c
         + pre.cos_theta * own.rWP
-        + t_882ec;
-    let t_2b18f = sin_phi_i * lf[16]
-        + t_98579 * t_ef369
-        + sin_phi_i * lf[10]
+        + t_a93fe
+        + pre.e_barrel_3
+        + t_ef027;
+    let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
+    let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027;
+    let t_fea83 = pre.t_03c3c
+        + pre.e_barrel_2
+        + pre.t_438eb
+        + t_58694
+        + pre.rI_2
+        + t_bb589
+        - pre.sin_theta * own.rWP;
+    let t_0f6e1 = t_5ae2b * t_887a2
+        + sin_phi_bi * lf[16]
+        + t_51532 * t_fea83
+        + lf[10] * sin_phi_bi
         + w[0]
-            * (-(t_25736 * pre.cos_theta * (t_21acb + pre.t_438eb + pre.t_9a937 + pre.plate_2))
-                - t_25736 * pre.sin_theta * (pre.t_0b61e + pre.t_1a4ff + pre.t_92304 + t_c058f))
-        + t_7ee17 * t_814b8
-        - t_546a1 * t_ccf39
-        - cos_phi_i * lf[9]
-        - cos_phi_i * lf[15]
-        - t_9376a * t_a8d1b
-        - w[8] * lf[33];
-    let t_3eddc = w[0] * t_25736 * pre.sin_theta * t_97841
-        + t_546a1 * t_6726c
-        + t_9376a * t_fb5ee
-        - cos_phi_i * lf[16] * pre.sin_theta
-        - cos_phi_i * pre.sin_theta * lf[10]
-        - w[8] * lf[35]
-        - t_98579 * t_af197
-        - pre.cos_theta * lf[17]
-        - pre.cos_theta * lf[11]
-        - sin_phi_i * pre.sin_theta * lf[9]
-        - sin_phi_i * pre.sin_theta * lf[15]
-        - t_66d42 * t_7ee17;
-    let t_7ac1e = t_66d42 * t_ccf39
-        + pre.sin_theta * lf[17]
-        + t_a8d1b * t_af197
-        + pre.sin_theta * lf[11]
-        + w[0] * t_25736 * pre.cos_theta * t_97841
-        - cos_phi_i * pre.cos_theta * lf[16]
+            * (-((pre.t_03c3c + t_23f6d + pre.t_438eb + pre.plate_2) * pre.cos_theta * t_b99f9)
+                - (pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_b6f47) * pre.sin_theta * t_b99f9)
+        - t_57841 * t_ff8b9
+        - lf[15] * cos_phi_bi
+        - t_02439 * t_a9ec3
+        - w[8] * lf[33]
+        - lf[9] * cos_phi_bi;
+    let t_26cc4 = t_57841 * t_d711f
+        + w[0] * t_52b73 * pre.sin_theta * t_b99f9
+        + t_61c14 * t_a9ec3
+        - lf[9] * pre.sin_theta * sin_phi_bi
+        - lf[11] * pre.cos_theta
+        - t_0119c * t_fea83
+        - lf[10] * pre.sin_theta * cos_phi_bi
+        - lf[15] * pre.sin_theta * sin_phi_bi
+        - lf[17] * pre.cos_theta
+        - t_887a2 * t_9e992
+        - lf[35] * w[8]
+        - pre.sin_theta * cos_phi_bi * lf[16];
+    let t_4d514 = t_0119c * t_02439
+        + t_9e992 * t_ff8b9
+        + w[0] * t_52b73 * pre.cos_theta * t_b99f9
+        + lf[17] * pre.sin_theta
+        + lf[11] * pre.sin_theta
+        - lf[9] * pre.cos_theta * sin_phi_bi
+        - lf[15] * pre.cos_theta * sin_phi_bi
+        - pre.cos_theta * cos_phi_bi * lf[16]
+        - lf[10] * pre.cos_theta * cos_phi_bi
+        - t_5ae2b * t_d711f
         - w[8] * lf[34]
-        - sin_phi_i * pre.cos_theta * lf[15]
-        - t_6726c * t_814b8
-        - sin_phi_i * pre.cos_theta * lf[9]
-        - t_ef369 * t_fb5ee
-        - cos_phi_i * pre.cos_theta * lf[10];
-    let t_14360 = w[0]
-            * (t_4a093 * A_port * pre.sin_theta * (pre.t_425c4 + t_882ec + pre.t_92304)
-                + t_4a093 * pre.cos_theta * A_port * (t_5e0fe + pre.t_80e05 + pre.plate_2))
-        + w[0]
-            * (t_25736 * pre.cos_theta * (t_21acb + pre.t_80e05 + pre.plate_2)
-                + t_25736 * (pre.t_425c4 + pre.t_92304 + t_c058f) * pre.sin_theta);
-    let t_72557 = 1.0 / (rE_3.powi(2) + t_5d310.powi(2) + w_E_1_sq).sqrt();
+        - t_51532 * t_61c14;
+    let t_3bcce = 1.0 / (rE_3.powi(2) + t_90b05.powi(2) + w_E_1_sq).sqrt();
+    let t_7f2b5 = w[0]
+            * ((t_58694 + pre.t_80e05 + pre.plate_2) * t_23ae9 * pre.cos_theta * A_port
+                + t_23ae9 * pre.sin_theta * A_port * (pre.t_425c4 + pre.t_92304 + t_a93fe))
+        + (pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_b6f47) * t_b99f9
+                + (t_23f6d + pre.t_80e05 + pre.plate_2) * pre.cos_theta * t_b99f9)
+            * w[0];
     [
-        t_ba2eb,
-        t_f50c0,
-        t_8867d,
-        t_8867d * t_c3c99
+        t_a652d,
+        t_ad62d,
+        t_f797a,
+        t_c3c99 * t_f797a
+            - lf[3] * t_3bcce * w_E_1
             - w[8] * lf[21]
-            - w_E_1 * t_72557 * lf[3]
-            - pre.t_56237 * t_f50c0,
-        pre.t_56237 * t_ba2eb
-            - t_19ec6 * t_8867d
-            - t_5d310 * t_72557 * lf[3]
-            - w[8] * lf[22],
-        t_19ec6 * t_f50c0
-            - t_72557 * lf[3] * rE_3
-            - t_ba2eb * t_c3c99
-            - w[8] * lf[23],
-        t_20a0b + t_26f3e + t_51ce4 + t_53ade + t_7edc9,
-        t_3a322
-            + t_77d03
-            + t_914f2
-            + t_cc196
-            + t_e2b24
-            + t_ec468
-            + w[0] * t_25736 * pre.sin_theta,
-        t_23268
-            + t_3e4f7
-            + t_46032
-            + t_b3fb8
-            + t_e7be5
-            + t_fdda5
-            - w[0] * t_25736 * pre.cos_theta,
-        t_2b18f,
-        t_7ac1e,
-        t_3eddc,
+            - pre.t_56237 * t_ad62d,
+        pre.t_56237 * t_a652d
+            - t_19ec6 * t_f797a
+            - w[8] * lf[22]
+            - lf[3] * t_3bcce * t_90b05,
+        t_19ec6 * t_ad62d
+            - lf[23] * w[8]
+            - t_a652d * t_c3c99
+            - lf[3] * t_3bcce * rE_3,
+        t_1b234 + t_77ee1 + t_e6312 + t_e6d7e + t_ebe2b,
+        t_09df5
+            + t_1ace4
+            + t_43fc0
+            + t_99f5d
+            + w[0] * pre.sin_theta * t_b99f9
+            + t_a6a7a
+            + t_be087,
+        t_14de9
+            + t_26d6a
+            + t_4dfb2
+            + t_7b29d
+            + t_a8cfe
+            + t_cf3b6
+            - w[0] * pre.cos_theta * t_b99f9,
+        t_0f6e1,
+        t_4d514,
+        t_26cc4,
         0.0,
-        -(w[0] * t_4a093 * A_port * pre.sin_theta)
-            - w[0] * t_25736 * pre.sin_theta,
-        w[0] * t_25736 * pre.cos_theta + w[0] * t_4a093 * pre.cos_theta * A_port,
-        t_14360,
-        -(w[0] * t_4a093 * pre.cos_theta * t_74e14 * A_port)
-            - w[0] * t_25736 * pre.cos_theta * t_e3559,
-        -(w[0] * t_4a093 * t_74e14 * A_port * pre.sin_theta)
-            - w[0] * t_25736 * pre.sin_theta * t_e3559,
+        -(w[0] * pre.sin_theta * t_b99f9)
+            - w[0] * t_23ae9 * pre.sin_theta * A_port,
+        w[0] * pre.cos_theta * t_b99f9 + w[0] * t_23ae9 * pre.cos_theta * A_port,
+        t_7f2b5,
+        -(w[0] * t_23ae9 * pre.cos_theta * t_93dc9 * A_port)
+            - w[0] * t_1ea12 * pre.cos_theta * t_b99f9,
+        -(w[0] * t_1ea12 * pre.sin_theta * t_b99f9)
+            - w[0] * t_23ae9 * pre.sin_theta * t_93dc9 * A_port,
     ]
 }
 /// Reactions `reactions_global_0`.
 ///
 /// The coefficients and right-hand sides of block `reactions_global_0`: rows are
-/// - `cross_1`: moment balance along A.e1
-/// - `cross_1`: moment balance along A.e2
-/// - `cross_1`: moment balance along A.e3
-/// - `cross_2`: force balance along A.e1
-/// - `cross_2`: force balance along A.e2
-/// - `cross_2`: force balance along A.e3
 /// - `cross_2`: moment balance along A.e1
 /// - `cross_2`: moment balance along A.e2
 /// - `cross_2`: moment balance along A.e3
+/// - `barrel`: moment balance along D.e3
+///
+/// columns are
+/// - `barrel_pins`: moment along X2.e3
+/// - `output_pins`: moment along X2.e1
+/// - `output_pins`: moment along X2.e3
+/// - `barrel_pins`: moment along X2.e2.
+///
+/// From `reactions reactions_global_0`. Operations: 158.
+#[must_use]
+pub fn reactions_global_0_system(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    rs: &[f64],
+    w: &[f64],
+    stg: &crate::StageGlobalReactions,
+) -> ([f64; 14], [f64; 4]) {
+    let t_c844f = w[8] * lg[82];
+    let t_eb1ee = w[8] * lg[83];
+    let t_181cc = lg[26] + lg[78] * w[8];
+    let t_3964b = lg[31] * stg.t_a1dec + lg[84] * w[8] - stg.t_82e3f * lg[32];
+    let t_e8504 = lg[33] * stg.t_a1dec + w[8] * lg[90] - lg[34] * stg.t_82e3f;
+    let t_46cdc = t_3964b * stg.t_4cf00
+        + lg[94] * w[8]
+        + lg[100] * w[8]
+        + w[1] * stg.t_75c28
+        + rs[10]
+        + stg.t_3ef71
+            * stg.inv_Mos
+            * p.barrel_unbalance
+            * (stg.t_82e3f * lg[31] * stg.sin_theta
+                + w[8] * lg[86]
+                + stg.sin_theta * lg[32] * stg.t_a1dec)
+        + t_181cc * stg.t_7e429
+        + stg.t_37bf3 * w[8] * lg[96]
+        + stg.t_29ea4 * t_e8504
+        + w[4] * stg.t_856dc
+        + stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * (w[8] * lg[80] + lg[28])
+        + lg[88] * w[8]
+        + t_c844f
+        + stg.t_3ef71 * stg.inv_Mos * (lg[35] * stg.cos_theta + w[8] * lg[98]) * p.barrel_unbalance
+        + stg.t_3ef71
+            * stg.inv_Mos
+            * (w[8] * lg[92]
+                + lg[33] * stg.t_82e3f * stg.sin_theta
+                + lg[34] * stg.sin_theta * stg.t_a1dec)
+            * p.barrel_unbalance;
+    let t_861b2 = lg[101] * w[8]
+        + stg.t_0a6e2 * w[1]
+        + w[8] * lg[95]
+        + w[8] * lg[89]
+        + rs[11]
+        + t_eb1ee
+        + w[4] * stg.t_92b31
+        - w[8] * lg[96] * stg.t_833e6
+        - stg.t_ddce7 * t_e8504
+        - stg.t_15efb * t_181cc
+        - (lg[79] * w[8] + lg[27]) * stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance
+        - stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * (lg[97] * w[8] - lg[35] * stg.sin_theta)
+        - t_3964b * stg.t_e0cea
+        - stg.t_3ef71
+            * stg.inv_Mos
+            * p.barrel_unbalance
+            * (stg.cos_theta * lg[32] * stg.t_a1dec
+                + stg.cos_theta * stg.t_82e3f * lg[31]
+                + w[8] * lg[85])
+        - stg.t_3ef71
+            * stg.inv_Mos
+            * p.barrel_unbalance
+            * (lg[33] * stg.cos_theta * stg.t_82e3f
+                + stg.cos_theta * lg[34] * stg.t_a1dec
+                + w[8] * lg[91]);
+    (
+        [
+            stg.t_41554,
+            stg.t_a1dec,
+            stg.t_56769,
+            stg.t_8b23c,
+            stg.t_fe831,
+            stg.t_ad515,
+            stg.t_bd797,
+            stg.t_a6797,
+            stg.t_f3289,
+            stg.t_ee579,
+            stg.t_16a23,
+            stg.t_4738f,
+            stg.t_3cdb7,
+            stg.t_a691b,
+        ],
+        [
+            w[8] * lg[81] - w[3] * stg.t_e81df - lg[75] * w[8],
+            t_c844f - lg[76] * w[8] - stg.t_9681a * w[3],
+            t_eb1ee - lg[77] * w[8] - stg.t_23876 * w[3],
+            t_46cdc * stg.sin_theta - stg.cos_theta * t_861b2,
+        ],
+    )
+}
+/// Reactions `reactions_global_1`.
+///
+/// The coefficients and right-hand sides of block `reactions_global_1`: rows are
+/// - `cross_1`: moment balance along A.e1
+/// - `cross_1`: moment balance along A.e2
+/// - `cross_1`: moment balance along A.e3
 /// - `intermediate_shaft_1`: force balance along A.e1
 /// - `intermediate_shaft_1`: force balance along A.e2
 /// - `intermediate_shaft_1`: force balance along A.e3
@@ -2738,315 +3038,164 @@ pub fn reaction_sums_i(
 /// - `intermediate_shaft_2`: moment balance along A.e1
 /// - `intermediate_shaft_2`: moment balance along A.e2
 /// - `intermediate_shaft_2`: moment balance along A.e3
-/// - `barrel`: force balance along A.e1
-/// - `barrel`: force balance along A.e2
-/// - `barrel`: force balance along A.e3
-/// - `barrel`: moment balance along A.e1
-/// - `barrel`: moment balance along A.e2
-/// - `barrel`: moment balance along A.e3
 ///
 /// columns are
 /// - `input_pins`: moment along F.e3
 /// - `intermediate_pins`: moment along F.e1
 /// - `input_pins`: moment along F.e2
-/// - `output_pins`: force along A.e1
-/// - `barrel_pins`: force along A.e2
-/// - `barrel_pins`: force along A.e3
-/// - `barrel_pins`: moment along X2.e3
-/// - `barrel_pins`: moment along X2.e2
-/// - `output_pins`: moment along X2.e3
 /// - `intermediate_pins`: force along A.e1
 /// - `intermediate_pins`: force along A.e2
 /// - `intermediate_pins`: force along A.e3
 /// - `telescope`: moment along C.e2
 /// - `telescope`: moment along C.e3
 /// - `intermediate_pins`: moment along F.e3
-/// - `telescope`: force along C.e1
+/// - `output_pins`: force along A.e1
 /// - `output_pins`: force along A.e2
 /// - `output_pins`: force along A.e3
+/// - `telescope`: force along C.e1
 /// - `telescope`: force along C.e2
-/// - `telescope`: moment along C.e1
-/// - `output_pins`: moment along X2.e1
-/// - `needle_rear`: force along D.e2
-/// - `barrel_thrust`: force along D.e3
-/// - `needle_rear`: force along D.e1
-/// - `needle_front`: force along D.e2
-/// - `needle_front`: force along D.e1
-/// - `barrel_pins`: force along A.e1.
+/// - `telescope`: moment along C.e1.
 ///
-/// From `reactions reactions_global_0`. Operations: 368.
+/// From `reactions reactions_global_1`. Operations: 123.
 #[must_use]
-pub fn reactions_global_0_system(
+pub fn reactions_global_1_system(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
     lg: &[f64],
-    rs: &[f64],
+    _rs: &[f64],
     w: &[f64],
     stg: &crate::StageGlobalReactions,
-) -> ([f64; 133], [f64; 27]) {
-    let t_269b0 = lg[97] * w[8] * stg.t_f69fc
-        + w[8] * stg.t_78cda * lg[91]
-        + w[8] * lg[85] * stg.t_fbcac
-        + lg[79] * w[8] * stg.t_a3c89
-        - stg.t_24401 * w[8] * lg[80]
-        - w[8] * stg.t_cf359 * lg[92]
-        - w[8] * lg[87]
-        - w[4] * stg.t_55bcc
-        - w[1] * stg.t_b8d7e
-        - w[8] * stg.t_55d7d * lg[98]
-        - w[8] * lg[99]
-        - w[8] * lg[86] * stg.t_e6d4d
-        - rs[9]
-        - w[8] * lg[93]
-        - lg[81] * w[8];
-    let t_9042a = w[4] * stg.t_24aa3 * p.Mos
-        + w[1] * stg.t_8333a * stg.sin_theta
-        - rs[7]
-        - w[8] * lg[85]
-        - lg[97] * w[8]
-        - w[8] * lg[91]
-        - lg[79] * w[8]
-        - w[7] * p.g * p.Mos;
-    let t_dd3bc = w[4] * p.Mos * stg.t_fb225
-        - w[8] * lg[92]
-        - w[8] * lg[86]
-        - w[1] * stg.cos_theta * stg.t_8333a
-        - rs[8]
-        - w[8] * lg[98]
-        - w[8] * lg[80];
-    let t_2fd64 = w[8] * stg.t_55d7d * lg[96]
-        + stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance * lg[91]
-        + lg[79] * stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance
-        + stg.t_45d2d * stg.inv_Mos * w[8] * lg[85] * p.barrel_unbalance
-        + w[8] * stg.t_cf359 * lg[90]
-        + lg[97] * stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance
-        + stg.t_24401 * w[8] * lg[78]
-        + w[8] * lg[84] * stg.t_e6d4d
-        - w[4] * stg.t_b971f
-        - lg[95] * w[8]
-        - w[8] * lg[83]
-        - w[1] * stg.t_e36cb
-        - lg[101] * w[8]
-        - w[8] * lg[89]
-        - rs[11];
-    let t_ab1da = -rs[10]
-        - w[8] * lg[94]
-        - stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance * lg[80]
-        - stg.t_45d2d * stg.inv_Mos * w[8] * lg[86] * p.barrel_unbalance
-        - lg[100] * w[8]
-        - w[8] * lg[82]
-        - stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance * lg[92]
-        - w[4] * stg.t_30e24
-        - w[8] * lg[84] * stg.t_fbcac
-        - w[8] * lg[78] * stg.t_a3c89
-        - w[8] * lg[96] * stg.t_f69fc
-        - w[8] * lg[88]
-        - stg.t_45d2d * stg.inv_Mos * w[8] * p.barrel_unbalance * lg[98]
-        - w[1] * stg.t_7eae9
-        - w[8] * stg.t_78cda * lg[90];
+) -> ([f64; 70], [f64; 15]) {
     (
         [
-            stg.t_b073c,
+            stg.t_04dab,
             stg.minus_cos_phi,
-            stg.minus_t_17cb7,
-            stg.t_d7ed1,
-            stg.t_83603,
+            stg.minus_t_748d1,
+            stg.t_23edf,
+            stg.t_d74a8,
             stg.minus_sin_phi,
-            stg.t_949ad,
-            stg.t_bb087,
-            stg.t_5b3c8,
-            stg.t_5667e,
-            stg.t_57729,
+            stg.t_beedc,
+            stg.t_f6a6f,
+            stg.t_69026,
+            stg.t_6798b,
+            stg.t_92e9d,
             1.0,
-            -1.0,
-            -1.0,
+            stg.minus_t_9387e,
+            stg.t_748d1,
             1.0,
-            -1.0,
+            stg.t_0eed2,
+            stg.t_76eb2,
             1.0,
-            stg.t_93a74,
-            stg.t_17cb7,
-            stg.t_f4047,
+            stg.t_b94b0,
+            stg.t_63402,
             stg.cos_phi,
-            stg.t_f1058,
-            stg.t_e2b3c,
-            stg.t_028c7,
-            stg.t_87f39,
-            stg.t_c2e4b,
-            stg.t_bfbc8,
-            stg.t_84a84,
-            stg.t_8d92d,
-            1.0,
-            stg.minus_t_36c63,
-            stg.t_17cb7,
-            1.0,
-            stg.t_ec1c3,
-            stg.t_e2b3c,
-            1.0,
-            stg.t_68484,
-            stg.t_bfbc8,
-            stg.cos_phi,
-            stg.t_5fff8,
-            stg.t_0ebd7,
-            stg.t_17cb7,
-            stg.t_b073c,
-            stg.t_ee573,
-            stg.t_51440,
-            stg.minus_t_36c63,
+            stg.t_84273,
+            stg.t_a7eff,
+            stg.t_748d1,
+            stg.t_04dab,
+            stg.t_9f21d,
+            stg.t_87b52,
+            stg.minus_t_9387e,
             stg.sin_phi,
-            stg.t_7a806,
-            stg.t_e2b3c,
-            stg.t_6e500,
-            stg.t_83603,
-            stg.t_b8963,
-            stg.t_73862,
-            stg.t_ec1c3,
-            stg.t_bf662,
-            stg.t_bfbc8,
-            stg.minus_t_8d4ad,
-            stg.t_5b3c8,
-            stg.t_efbdb,
-            stg.t_37654,
-            stg.t_68484,
+            stg.t_c9df7,
+            stg.t_76eb2,
+            stg.t_488ea,
+            stg.t_d74a8,
+            stg.t_c2a1c,
+            stg.t_527a3,
+            stg.t_0eed2,
+            stg.t_ef45b,
+            stg.t_63402,
+            stg.minus_t_67896,
+            stg.t_69026,
+            stg.t_304fa,
+            stg.t_f7ee6,
+            stg.t_b94b0,
             -1.0,
-            stg.t_36c63,
-            stg.minus_t_17cb7,
-            stg.t_71aba,
+            stg.t_9387e,
+            stg.minus_t_748d1,
             -1.0,
-            stg.t_949ad,
-            stg.t_15444,
+            stg.t_1dcc0,
+            stg.t_beedc,
             -1.0,
-            stg.t_5667e,
-            stg.t_93a74,
-            stg.minus_t_17cb7,
-            stg.t_76776,
-            stg.t_8eeec,
-            stg.t_4a91e,
-            stg.t_c8849,
-            stg.t_36c63,
-            stg.minus_cos_phi,
-            stg.t_7084f,
-            stg.t_f1058,
-            stg.t_949ad,
-            stg.minus_t_6e500,
-            stg.t_3d122,
-            stg.t_e563c,
-            stg.t_71aba,
-            stg.t_8f6fb,
-            stg.t_3be22,
-            stg.t_c2e4b,
-            stg.t_5667e,
-            stg.t_8d4ad,
-            stg.t_42b97,
-            stg.t_551e8,
-            stg.t_15444,
-            stg.t_d9d0d,
-            stg.minus_sin_phi,
-            stg.cos_phi,
-            stg.minus_sin_phi,
-            stg.cos_phi,
-            1.0,
-            1.0,
-            stg.t_59644,
-            stg.minus_sin_theta,
-            stg.t_87f39,
-            stg.t_59644,
-            stg.t_87f39,
-            1.0,
-            stg.t_a036d,
-            stg.cos_theta,
-            stg.t_8d92d,
-            stg.t_a036d,
-            stg.t_8d92d,
-            stg.t_645ea,
-            stg.t_24401,
-            stg.t_f4047,
-            stg.minus_t_17cb7,
-            stg.t_db844,
-            stg.t_59ea5,
-            stg.t_ac1e3,
-            stg.t_2f583,
-            stg.t_028c7,
-            stg.t_949ad,
-            stg.t_d048a,
-            stg.t_4ed2d,
-            stg.t_99af7,
-            stg.t_89415,
-            stg.t_a3c89,
-            stg.t_84a84,
-            stg.t_5667e,
-            stg.t_f6625,
-            stg.t_837d0,
-            stg.t_bade7,
-            stg.t_b9c2a,
-            stg.t_20a1f,
+            stg.t_d01d6,
+            stg.t_6798b,
+            stg.minus_t_748d1,
+            stg.t_de4c4,
+            stg.t_37594,
+            stg.t_be849,
+            stg.t_222bf,
+            stg.t_9387e,
+            stg.t_beedc,
+            stg.minus_t_488ea,
+            stg.t_ccf08,
+            stg.t_a185f,
+            stg.t_a4bdb,
+            stg.t_1dcc0,
+            stg.t_6798b,
+            stg.t_67896,
+            stg.t_1e2d9,
+            stg.t_fde78,
+            stg.t_03492,
+            stg.t_d01d6,
         ],
         [
-            lg[69] * w[8] - lg[63] * w[8] - stg.t_af70a * w[3],
-            w[8] * lg[70] - stg.t_4c4e2 * w[3] - w[8] * lg[64],
-            w[8] * lg[71] - stg.t_9b341 * w[3] - w[8] * lg[65],
-            w[8] * lg[78] - w[8] * lg[72],
-            lg[79] * w[8]
-                + p.Mc2 * w[3] * stg.t_db24c
-                - w[7] * p.Mc2 * p.g
-                - w[8] * lg[73],
-            w[8] * lg[80] + p.Mc2 * stg.t_ce72b * w[3] - w[8] * lg[74],
-            lg[81] * w[8] - w[8] * lg[75] - stg.t_a4223 * w[3],
-            w[8] * lg[82] - w[3] * stg.t_f2586 - w[8] * lg[76],
-            w[8] * lg[83] - w[8] * lg[77] - stg.t_cafa0 * w[3],
+            w[8] * lg[69] - w[8] * lg[63] - w[3] * stg.t_fce44,
+            w[8] * lg[70] - w[8] * lg[64] - stg.t_c82c5 * w[3],
+            lg[71] * w[8] - stg.t_6ca48 * w[3] - w[8] * lg[65],
             -(w[8] * lg[66]),
-            p.Mim1 * stg.t_21e0a * w[3]
-                - w[8] * lg[67]
-                - w[7] * p.Mim1 * p.g,
-            stg.t_1be69 * p.Mim1 * w[3] - w[8] * lg[68],
-            -(lg[69] * w[8])
-                - w[8] * p.rim1z * stg.t_6e500 * lg[68]
-                - w[3] * stg.t_f676d
-                - w[8] * p.rim1z * lg[67] * stg.t_8d4ad,
-            w[8] * p.rim1z * stg.t_8d4ad * lg[66]
-                - stg.t_9f382 * w[3]
-                - w[8] * lg[70],
-            w[8] * p.rim1z * stg.t_6e500 * lg[66]
-                - stg.t_825b0 * w[3]
-                - w[8] * lg[71],
-            w[8] * lg[72],
-            w[8] * lg[73]
-                + stg.t_0e413 * p.Mim2 * w[3]
+            p.Mim1 * stg.t_6c7f4 * w[3]
+                - w[7] * p.Mim1 * p.g
+                - w[8] * lg[67],
+            p.Mim1 * stg.t_aff57 * w[3] - w[8] * lg[68],
+            -(w[3] * stg.t_d1ce6)
+                - w[8] * lg[69]
+                - w[8] * p.rim1z * stg.t_67896 * lg[67]
+                - w[8] * stg.t_488ea * p.rim1z * lg[68],
+            w[8] * p.rim1z * stg.t_67896 * lg[66]
+                - w[8] * lg[70]
+                - w[3] * stg.t_f25bd,
+            w[8] * stg.t_488ea * p.rim1z * lg[66]
+                - w[3] * stg.t_fb846
+                - lg[71] * w[8],
+            lg[72] * w[8],
+            p.Mim2 * w[3] * stg.t_df672
+                + w[8] * lg[73]
                 - w[7] * p.g * p.Mim2,
-            w[8] * lg[74] + stg.t_8fe8f * p.Mim2 * w[3],
-            stg.t_3be22 * w[8] * lg[74]
-                + w[8] * lg[75]
-                - stg.t_7e1dc * w[3]
-                - w[8] * stg.t_8eeec * lg[73],
-            w[8] * stg.t_8eeec * lg[72] + w[8] * lg[76] - stg.t_cd43c * w[3],
-            w[8] * lg[77] - stg.t_79c78 * w[3] - stg.t_3be22 * w[8] * lg[72],
-            w[4] * p.barrel_unbalance * stg.t_a6f79
-                - w[8] * lg[78]
-                - w[8] * lg[84]
-                - w[8] * lg[90]
-                - w[8] * lg[96]
-                - rs[6],
-            t_9042a,
-            t_dd3bc,
-            t_269b0,
-            t_ab1da,
-            t_2fd64,
+            w[8] * lg[74] + stg.t_27f26 * p.Mim2 * w[3],
+            stg.t_56769 * lg[25]
+                + stg.t_1e2d9 * w[8] * lg[74]
+                + lg[75] * w[8]
+                + lg[24] * stg.t_a1dec
+                - w[8] * lg[73] * stg.t_de4c4
+                - stg.t_af461 * w[3],
+            lg[24] * stg.cos_theta * stg.t_82e3f
+                + lg[72] * w[8] * stg.t_de4c4
+                + lg[76] * w[8]
+                + lg[25] * stg.t_bd797
+                - stg.t_61973 * w[3],
+            stg.t_16a23 * lg[25]
+                + lg[24] * stg.t_82e3f * stg.sin_theta
+                + lg[77] * w[8]
+                - stg.t_1e2d9 * lg[72] * w[8]
+                - stg.t_c417d * w[3],
         ],
     )
 }
-/// Reactions `reactions_global_1`.
+/// Reactions `reactions_global_2`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_1`: rows are
+/// The coefficients and right-hand sides of block `reactions_global_2`: rows are
 /// - `cross_1`: force balance along A.e1
 ///
 /// columns are
 /// - `input_pins`: force along A.e1.
 ///
-/// From `reactions reactions_global_1`. Operations: 5.
+/// From `reactions reactions_global_2`. Operations: 5.
 #[must_use]
-pub fn reactions_global_1_system(
+pub fn reactions_global_2_system(
     _p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3057,11 +3206,11 @@ pub fn reactions_global_1_system(
     w: &[f64],
     _stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [lg[11] + w[8] * lg[66] - lg[60] * w[8]])
+    ([1.0], [lg[11] + w[8] * lg[66] - w[8] * lg[60]])
 }
-/// Reactions `reactions_global_2`.
+/// Reactions `reactions_global_3`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_2`: rows are
+/// The coefficients and right-hand sides of block `reactions_global_3`: rows are
 /// - `main_shaft`: force balance along A.e1
 /// - `main_shaft`: moment balance along A.e2
 ///
@@ -3069,9 +3218,9 @@ pub fn reactions_global_1_system(
 /// - `thrust_bearing`: force along A.e1
 /// - `ball_bearing`: force along A.e1.
 ///
-/// From `reactions reactions_global_2`. Operations: 70.
+/// From `reactions reactions_global_3`. Operations: 70.
 #[must_use]
-pub fn reactions_global_2_system(
+pub fn reactions_global_3_system(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3082,43 +3231,43 @@ pub fn reactions_global_2_system(
     w: &[f64],
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 4], [f64; 2]) {
-    let t_e5270 = w[8] * lg[64]
-        + stg.t_36c63 * stg.t_8d4ad * lg[9]
-        - rs[4]
+    let t_343e7 = w[8] * lg[64]
+        + lg[9] * stg.t_67896 * stg.t_9387e
+        - stg.t_488ea * lg[10] * stg.t_9387e * stg.cos_phi
         - p.shaft_unbalance * stg.inv_MMS * stg.t_b5017 * (lg[4] + w[8] * lg[56])
+        - (-lg[8] - w[8] * lg[62]) * p.shaft_unbalance * stg.inv_MMS * stg.t_b5017
         - lg[48] * w[8] * stg.t_846e5
         - lg[54] * stg.t_3a00f * w[8]
-        - stg.t_07740 * (-(lg[60] * w[8]) - lg[6])
         - lg[50] * w[8] * p.shaft_unbalance * stg.inv_MMS * stg.t_b5017
+        - stg.t_07740 * (-(w[8] * lg[60]) - lg[6])
         - w[8] * lg[58]
         - stg.t_29e1f * w[3]
-        - stg.t_36c63 * stg.t_6e500 * stg.cos_phi * lg[10]
-        - (-lg[8] - lg[62] * w[8]) * p.shaft_unbalance * stg.inv_MMS * stg.t_b5017
-        - w[8] * lg[52];
+        - w[8] * lg[52]
+        - rs[4];
     (
         [1.0, 1.0, stg.t_3a00f, stg.t_846e5],
         [
-            lg[6]
-                + p.shaft_unbalance * w[3] * stg.t_d5304
-                + lg[60] * w[8]
+            p.shaft_unbalance * w[3] * stg.t_d5304
+                + lg[6]
+                + w[8] * lg[60]
                 - lg[48] * w[8]
                 - rs[0]
                 - lg[54] * w[8],
-            t_e5270,
+            t_343e7,
         ],
     )
 }
-/// Reactions `reactions_global_3`.
+/// Reactions `reactions_global_4`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_3`: rows are
+/// The coefficients and right-hand sides of block `reactions_global_4`: rows are
 /// - `cross_1`: force balance along A.e2
 ///
 /// columns are
 /// - `input_pins`: force along A.e2.
 ///
-/// From `reactions reactions_global_3`. Operations: 9.
+/// From `reactions reactions_global_4`. Operations: 9.
 #[must_use]
-pub fn reactions_global_3_system(
+pub fn reactions_global_4_system(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3139,9 +3288,9 @@ pub fn reactions_global_3_system(
         ],
     )
 }
-/// Reactions `reactions_global_4`.
+/// Reactions `reactions_global_5`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_4`: rows are
+/// The coefficients and right-hand sides of block `reactions_global_5`: rows are
 /// - `main_shaft`: force balance along A.e2
 /// - `main_shaft`: moment balance along A.e1
 ///
@@ -3149,9 +3298,9 @@ pub fn reactions_global_3_system(
 /// - `thrust_bearing`: force along A.e2
 /// - `ball_bearing`: force along A.e2.
 ///
-/// From `reactions reactions_global_4`. Operations: 67.
+/// From `reactions reactions_global_5`. Operations: 67.
 #[must_use]
-pub fn reactions_global_4_system(
+pub fn reactions_global_5_system(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3162,39 +3311,39 @@ pub fn reactions_global_4_system(
     w: &[f64],
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 4], [f64; 2]) {
-    let t_8a32b = p.shaft_unbalance * stg.t_a2171 * w[3]
-        + lg[7]
+    let t_2da50 = lg[7]
+        + p.shaft_unbalance * stg.t_a2171 * w[3]
         + w[8] * lg[61]
+        - rs[1]
         - w[8] * lg[55]
         - w[8] * lg[49]
-        - rs[1]
         - w[7] * p.g * p.MMS;
-    let t_bab08 = stg.t_36c63 * stg.t_6e500 * stg.sin_phi * lg[10]
-        + (-lg[8] - lg[62] * w[8]) * p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b
+    let t_f3d3b = stg.t_07740 * (-lg[7] - w[8] * lg[61])
+        + (-lg[8] - w[8] * lg[62]) * p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b
         + stg.t_3a00f * w[8] * lg[55]
         + w[8] * lg[49] * stg.t_846e5
-        + stg.t_07740 * (-(w[8] * lg[61]) - lg[7])
         + p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b * (lg[4] + w[8] * lg[56])
         + lg[50] * w[8] * p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b
-        + lg[63] * w[8]
-        - stg.t_17cb7 * lg[9]
+        + stg.t_488ea * stg.sin_phi * lg[10] * stg.t_9387e
+        + w[8] * lg[63]
         - w[8] * lg[57]
         - w[8] * lg[51]
-        - rs[3]
-        - stg.t_4362b * w[3];
-    ([1.0, 1.0, stg.t_a8508, stg.t_bafb6], [t_8a32b, t_bab08])
+        - lg[9] * stg.t_748d1
+        - stg.t_4362b * w[3]
+        - rs[3];
+    ([1.0, 1.0, stg.t_a8508, stg.t_bafb6], [t_2da50, t_f3d3b])
 }
-/// Reactions `reactions_global_5`.
+/// Reactions `reactions_global_6`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_5`: rows are
+/// The coefficients and right-hand sides of block `reactions_global_6`: rows are
 /// - `cross_1`: force balance along A.e3
 ///
 /// columns are
 /// - `input_pins`: force along A.e3.
 ///
-/// From `reactions reactions_global_5`. Operations: 5.
+/// From `reactions reactions_global_6`. Operations: 5.
 #[must_use]
-pub fn reactions_global_5_system(
+pub fn reactions_global_6_system(
     _p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3205,19 +3354,19 @@ pub fn reactions_global_5_system(
     w: &[f64],
     _stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [w[8] * lg[68] + lg[13] - lg[62] * w[8]])
+    ([1.0], [lg[13] + w[8] * lg[68] - w[8] * lg[62]])
 }
-/// Reactions `reactions_global_6`.
+/// Reactions `reactions_global_7`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_6`: rows are
+/// The coefficients and right-hand sides of block `reactions_global_7`: rows are
 /// - `main_shaft`: force balance along A.e3
 ///
 /// columns are
 /// - `thrust_bearing`: force along A.e3.
 ///
-/// From `reactions reactions_global_6`. Operations: 10.
+/// From `reactions reactions_global_7`. Operations: 10.
 #[must_use]
-pub fn reactions_global_6_system(
+pub fn reactions_global_7_system(
     _p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3231,25 +3380,25 @@ pub fn reactions_global_6_system(
     (
         [1.0],
         [
-            lg[62] * w[8]
-                + lg[8]
+            lg[8]
+                + w[8] * lg[62]
                 - lg[50] * w[8]
                 - w[8] * lg[56]
                 - rs[2],
         ],
     )
 }
-/// Reactions `reactions_global_7`.
+/// Reactions `reactions_global_8`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_7`: rows are
+/// The coefficients and right-hand sides of block `reactions_global_8`: rows are
 /// - `main_shaft`: moment balance along A.e3
 ///
 /// columns are
 /// - `input_torque`: moment along A.e3.
 ///
-/// From `reactions reactions_global_7`. Operations: 60.
+/// From `reactions reactions_global_8`. Operations: 60.
 #[must_use]
-pub fn reactions_global_7_system(
+pub fn reactions_global_8_system(
     p: &crate::Params,
     q: &crate::Coords,
     _xg: &[f64],
@@ -3261,32 +3410,470 @@ pub fn reactions_global_7_system(
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     let phi_dd = q.phi[2];
-    let t_d9dc9 = stg.t_36c63 * stg.t_6e500 * lg[9]
-        + phi_dd * w[3] * p.Ims33
+    let t_7607d = phi_dd * w[3] * p.Ims33
+        + p.shaft_unbalance * (-lg[7] - w[8] * lg[61]) * stg.inv_MMS * stg.t_b5017
         + w[8] * lg[65]
-        + stg.t_5b3c8 * lg[10]
         + p.shaft_unbalance * stg.inv_MMS * stg.t_b5017 * (w[8] * lg[49] + lg[1])
-        + p.shaft_unbalance * (-(w[8] * lg[61]) - lg[7]) * stg.inv_MMS * stg.t_b5017
         + (w[8] * lg[55] + lg[3]) * p.shaft_unbalance * stg.inv_MMS * stg.t_b5017
-        - rs[5]
+        + stg.t_69026 * lg[10]
+        + stg.t_488ea * lg[9] * stg.t_9387e
         - p.shaft_unbalance * (lg[2] + lg[54] * w[8]) * stg.inv_MMS * stg.t_a8c0b
         - w[8] * lg[53]
         - p.shaft_unbalance * (lg[0] + lg[48] * w[8]) * stg.inv_MMS * stg.t_a8c0b
+        - p.shaft_unbalance * (-(w[8] * lg[60]) - lg[6]) * stg.inv_MMS * stg.t_a8c0b
         - lg[59] * w[8]
-        - p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b * (-(lg[60] * w[8]) - lg[6]);
-    ([1.0], [t_d9dc9])
+        - rs[5];
+    ([1.0], [t_7607d])
 }
-/// Reactions `reactions_global_8`.
+/// Reactions `reactions_global_9`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_8`: rows are
+/// The coefficients and right-hand sides of block `reactions_global_9`: rows are
+/// - `cross_2`: force balance along A.e1
+///
+/// columns are
+/// - `barrel_pins`: force along A.e1.
+///
+/// From `reactions reactions_global_9`. Operations: 6.
+#[must_use]
+pub fn reactions_global_9_system(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+    w: &[f64],
+    _stg: &crate::StageGlobalReactions,
+) -> ([f64; 1], [f64; 1]) {
+    ([-1.0], [lg[78] * w[8] - lg[72] * w[8] - lg[21]])
+}
+/// Reactions `reactions_global_10`.
+///
+/// The coefficients and right-hand sides of block `reactions_global_10`: rows are
+/// - `cross_2`: force balance along A.e2
+///
+/// columns are
+/// - `barrel_pins`: force along A.e2.
+///
+/// From `reactions reactions_global_10`. Operations: 13.
+#[must_use]
+pub fn reactions_global_10_system(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+    w: &[f64],
+    stg: &crate::StageGlobalReactions,
+) -> ([f64; 1], [f64; 1]) {
+    (
+        [-1.0],
+        [
+            lg[79] * w[8]
+                + p.Mc2 * w[3] * stg.t_d0f95
+                - w[7] * p.Mc2 * p.g
+                - lg[22]
+                - w[8] * lg[73],
+        ],
+    )
+}
+/// Reactions `reactions_global_11`.
+///
+/// The coefficients and right-hand sides of block `reactions_global_11`: rows are
+/// - `cross_2`: force balance along A.e3
+///
+/// columns are
+/// - `barrel_pins`: force along A.e3.
+///
+/// From `reactions reactions_global_11`. Operations: 9.
+#[must_use]
+pub fn reactions_global_11_system(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    _rs: &[f64],
+    w: &[f64],
+    stg: &crate::StageGlobalReactions,
+) -> ([f64; 1], [f64; 1]) {
+    (
+        [-1.0],
+        [
+            p.Mc2 * w[3] * stg.t_f7ffc
+                + w[8] * lg[80]
+                - w[8] * lg[74]
+                - lg[23],
+        ],
+    )
+}
+/// Reactions `reactions_global_12`.
+///
+/// The coefficients and right-hand sides of block `reactions_global_12`: rows are
+/// - `barrel`: force balance along D.e1
+/// - `barrel`: moment balance along D.e2
+///
+/// columns are
+/// - `needle_rear`: force along D.e1
+/// - `needle_front`: force along D.e1.
+///
+/// From `reactions reactions_global_12`. Operations: 231.
+#[must_use]
+pub fn reactions_global_12_system(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    rs: &[f64],
+    w: &[f64],
+    stg: &crate::StageGlobalReactions,
+) -> ([f64; 4], [f64; 2]) {
+    let t_143b5 = w[8] * lg[92];
+    let t_32feb = lg[79] * w[8];
+    let t_3572c = lg[35] * stg.cos_theta;
+    let t_4a70b = w[8] * lg[98];
+    let t_68d68 = stg.cos_theta * lg[32] * stg.t_a1dec;
+    let t_751c7 = lg[97] * w[8];
+    let t_ab599 = -(lg[35] * stg.sin_theta);
+    let t_af591 = lg[78] * w[8];
+    let t_b41db = -(stg.t_82e3f * lg[32]);
+    let t_b7e6f = stg.cos_theta * lg[34] * stg.t_a1dec;
+    let t_c3636 = w[8] * lg[80];
+    let t_c67a4 = lg[34] * stg.sin_theta * stg.t_a1dec;
+    let t_d0141 = w[8] * lg[86];
+    let t_d827d = w[8] * lg[85];
+    let t_da3c8 = stg.sin_theta * lg[32] * stg.t_a1dec;
+    let t_ed9e6 = w[8] * lg[90];
+    let t_f1cc6 = -(lg[34] * stg.t_82e3f);
+    let t_f3445 = w[8] * lg[91];
+    let t_f719f = lg[84] * w[8];
+    let t_03233 = t_32feb + lg[27];
+    let t_181cc = lg[26] + t_af591;
+    let t_541b6 = t_d0141 + t_da3c8;
+    let t_67610 = t_68d68 + t_d827d;
+    let t_716ac = t_ed9e6 + t_f1cc6;
+    let t_9c156 = t_3572c + t_4a70b;
+    let t_ba0c8 = t_751c7 + t_ab599;
+    let t_baf04 = t_143b5 + t_c67a4;
+    let t_bd1b8 = t_b41db + t_f719f;
+    let t_c0b81 = t_c3636 + lg[28];
+    let t_eabbe = t_b7e6f + t_f3445;
+    let t_ae588 = -(stg.cos_theta
+        * (t_32feb
+            + lg[27]
+            + rs[7]
+            + t_68d68
+            + t_751c7
+            + t_ab599
+            + t_b7e6f
+            + t_d827d
+            + t_f3445
+            + w[7] * p.g * p.Mos
+            - w[4] * p.Mos * stg.t_f877a
+            - w[1] * stg.t_8333a * stg.sin_theta)
+        * stg.t_82e3f);
+    let t_0a4f4 = lg[94] * w[8]
+        + lg[100] * w[8]
+        + w[1] * stg.t_75c28
+        + lg[30] * stg.t_bd797
+        + rs[10]
+        + stg.t_29ea4 * t_716ac
+        + t_181cc * stg.t_7e429
+        + lg[29] * stg.t_67896 * stg.t_6c290
+        + stg.t_37bf3 * w[8] * lg[96]
+        + w[4] * stg.t_856dc
+        + stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * t_c0b81
+        + stg.t_3ef71 * stg.inv_Mos * t_541b6 * p.barrel_unbalance
+        + lg[88] * w[8]
+        + stg.t_4cf00 * t_bd1b8
+        + w[8] * lg[82]
+        + stg.t_3ef71 * stg.inv_Mos * t_9c156 * p.barrel_unbalance
+        + stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * t_baf04;
+    let t_33724 = lg[29] * stg.t_488ea * stg.t_6c290
+        + lg[101] * w[8]
+        + stg.t_0a6e2 * w[1]
+        + w[8] * lg[95]
+        + stg.t_16a23 * lg[30]
+        + w[8] * lg[89]
+        + rs[11]
+        + w[8] * lg[83]
+        + w[4] * stg.t_92b31
+        - t_716ac * stg.t_ddce7
+        - stg.t_3ef71 * stg.inv_Mos * t_67610 * p.barrel_unbalance
+        - t_bd1b8 * stg.t_e0cea
+        - w[8] * lg[96] * stg.t_833e6
+        - stg.t_15efb * t_181cc
+        - t_03233 * stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance
+        - stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * t_ba0c8
+        - stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * t_eabbe;
+    let t_39f88 = t_ae588
+        - stg.t_82e3f
+            * (t_143b5
+                + t_3572c
+                + w[1] * stg.cos_theta * stg.t_8333a
+                + t_4a70b
+                + rs[8]
+                + t_c3636
+                + lg[28]
+                + t_c67a4
+                + t_d0141
+                + t_da3c8
+                - w[4] * p.Mos * stg.t_f2d74)
+            * stg.sin_theta
+        - (lg[26]
+                + rs[6]
+                + w[8] * lg[96]
+                + t_af591
+                + t_b41db
+                + t_ed9e6
+                + t_f1cc6
+                + t_f719f
+                - w[4] * stg.t_96263 * p.barrel_unbalance)
+            * stg.t_a1dec;
+    let t_e6f35 = lg[87] * w[8]
+        + lg[93] * w[8]
+        + rs[9]
+        + w[8] * lg[99]
+        + w[1] * stg.t_a1553
+        + stg.t_15efb * t_c0b81
+        + w[4] * stg.t_636d9
+        + t_541b6 * stg.t_e0cea
+        + stg.t_56769 * lg[30]
+        + t_baf04 * stg.t_ddce7
+        + stg.t_833e6 * t_9c156
+        + w[8] * lg[81]
+        - stg.t_4cf00 * t_67610
+        - stg.t_37bf3 * t_ba0c8
+        - stg.t_29ea4 * t_eabbe
+        - t_03233 * stg.t_7e429
+        - lg[29] * stg.t_8b23c;
+    (
+        [1.0, 1.0, stg.t_61335, stg.t_9afb9],
+        [
+            t_39f88,
+            stg.t_82e3f * t_e6f35
+                - t_33724 * stg.sin_theta * stg.t_a1dec
+                - t_0a4f4 * stg.cos_theta * stg.t_a1dec,
+        ],
+    )
+}
+/// Reactions `reactions_global_13`.
+///
+/// The coefficients and right-hand sides of block `reactions_global_13`: rows are
+/// - `barrel`: force balance along D.e2
+/// - `barrel`: moment balance along D.e1
+///
+/// columns are
+/// - `needle_rear`: force along D.e2
+/// - `needle_front`: force along D.e2.
+///
+/// From `reactions reactions_global_13`. Operations: 229.
+#[must_use]
+pub fn reactions_global_13_system(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    rs: &[f64],
+    w: &[f64],
+    stg: &crate::StageGlobalReactions,
+) -> ([f64; 4], [f64; 2]) {
+    let t_143b5 = w[8] * lg[92];
+    let t_1b4b5 = stg.t_82e3f * lg[31] * stg.sin_theta;
+    let t_2f5a3 = lg[33] * stg.cos_theta * stg.t_82e3f;
+    let t_32feb = lg[79] * w[8];
+    let t_3572c = lg[35] * stg.cos_theta;
+    let t_4a70b = w[8] * lg[98];
+    let t_751c7 = lg[97] * w[8];
+    let t_908bb = stg.cos_theta * stg.t_82e3f * lg[31];
+    let t_ab599 = -(lg[35] * stg.sin_theta);
+    let t_af591 = lg[78] * w[8];
+    let t_b934a = lg[33] * stg.t_82e3f * stg.sin_theta;
+    let t_c3636 = w[8] * lg[80];
+    let t_c3b29 = lg[33] * stg.t_a1dec;
+    let t_d0141 = w[8] * lg[86];
+    let t_d827d = w[8] * lg[85];
+    let t_e1d1a = lg[31] * stg.t_a1dec;
+    let t_ed9e6 = w[8] * lg[90];
+    let t_f3445 = w[8] * lg[91];
+    let t_f719f = lg[84] * w[8];
+    let t_03233 = t_32feb + lg[27];
+    let t_181cc = lg[26] + t_af591;
+    let t_1b578 = t_1b4b5 + t_d0141;
+    let t_7e035 = t_908bb + t_d827d;
+    let t_971ab = t_2f5a3 + t_f3445;
+    let t_9c156 = t_3572c + t_4a70b;
+    let t_ba0c8 = t_751c7 + t_ab599;
+    let t_c0b81 = t_c3636 + lg[28];
+    let t_e1611 = t_143b5 + t_b934a;
+    let t_f21ef = t_e1d1a + t_f719f;
+    let t_fd905 = t_c3b29 + t_ed9e6;
+    let t_fa912 = -((t_2f5a3
+            + t_32feb
+            + lg[27]
+            + rs[7]
+            + t_751c7
+            + t_908bb
+            + t_ab599
+            + t_d827d
+            + t_f3445
+            + w[7] * p.g * p.Mos
+            - w[4] * p.Mos * stg.t_f877a
+            - w[1] * stg.t_8333a * stg.sin_theta)
+        * stg.cos_theta
+        * stg.t_a1dec);
+    let t_05c91 = lg[94] * w[8]
+        + lg[100] * w[8]
+        + stg.t_29ea4 * t_fd905
+        + w[1] * stg.t_75c28
+        + lg[30] * stg.t_bd797
+        + rs[10]
+        + t_181cc * stg.t_7e429
+        + lg[29] * stg.t_67896 * stg.t_6c290
+        + stg.t_37bf3 * w[8] * lg[96]
+        + w[4] * stg.t_856dc
+        + stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * t_c0b81
+        + stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * t_e1611
+        + lg[88] * w[8]
+        + w[8] * lg[82]
+        + stg.t_3ef71 * stg.inv_Mos * t_9c156 * p.barrel_unbalance
+        + t_1b578 * stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance
+        + stg.t_4cf00 * t_f21ef;
+    let t_91f08 = (lg[26]
+                + rs[6]
+                + w[8] * lg[96]
+                + t_af591
+                + t_c3b29
+                + t_e1d1a
+                + t_ed9e6
+                + t_f719f
+                - w[4] * stg.t_96263 * p.barrel_unbalance)
+            * stg.t_82e3f
+        + t_fa912
+        - (t_143b5
+                + t_1b4b5
+                + t_3572c
+                + w[1] * stg.cos_theta * stg.t_8333a
+                + t_4a70b
+                + rs[8]
+                + t_b934a
+                + t_c3636
+                + lg[28]
+                + t_d0141
+                - w[4] * p.Mos * stg.t_f2d74)
+            * stg.sin_theta
+            * stg.t_a1dec;
+    let t_a97c5 = lg[87] * w[8]
+        + lg[93] * w[8]
+        + rs[9]
+        + w[8] * lg[99]
+        + w[1] * stg.t_a1553
+        + stg.t_15efb * t_c0b81
+        + w[4] * stg.t_636d9
+        + t_1b578 * stg.t_e0cea
+        + stg.t_56769 * lg[30]
+        + stg.t_833e6 * t_9c156
+        + stg.t_ddce7 * t_e1611
+        + w[8] * lg[81]
+        - stg.t_4cf00 * t_7e035
+        - stg.t_29ea4 * t_971ab
+        - stg.t_37bf3 * t_ba0c8
+        - t_03233 * stg.t_7e429
+        - lg[29] * stg.t_8b23c;
+    let t_ad239 = lg[29] * stg.t_488ea * stg.t_6c290
+        + lg[101] * w[8]
+        + stg.t_0a6e2 * w[1]
+        + w[8] * lg[95]
+        + stg.t_16a23 * lg[30]
+        + w[8] * lg[89]
+        + rs[11]
+        + w[8] * lg[83]
+        + w[4] * stg.t_92b31
+        - w[8] * lg[96] * stg.t_833e6
+        - stg.t_15efb * t_181cc
+        - t_03233 * stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance
+        - stg.t_e0cea * t_f21ef
+        - stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * t_ba0c8
+        - stg.t_3ef71 * stg.inv_Mos * t_7e035 * p.barrel_unbalance
+        - stg.t_ddce7 * t_fd905
+        - stg.t_3ef71 * stg.inv_Mos * t_971ab * p.barrel_unbalance;
+    (
+        [1.0, 1.0, stg.t_f646f, stg.t_346c0],
+        [
+            t_91f08,
+            -(stg.t_82e3f * stg.sin_theta * t_ad239)
+                - t_05c91 * stg.cos_theta * stg.t_82e3f
+                - stg.t_a1dec * t_a97c5,
+        ],
+    )
+}
+/// Reactions `reactions_global_14`.
+///
+/// The coefficients and right-hand sides of block `reactions_global_14`: rows are
+/// - `barrel`: force balance along D.e3
+///
+/// columns are
+/// - `barrel_thrust`: force along D.e3.
+///
+/// From `reactions reactions_global_14`. Operations: 64.
+#[must_use]
+pub fn reactions_global_14_system(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    lg: &[f64],
+    rs: &[f64],
+    w: &[f64],
+    stg: &crate::StageGlobalReactions,
+) -> ([f64; 1], [f64; 1]) {
+    let t_1f2a0 = lg[33] * stg.cos_theta * stg.t_82e3f
+        + lg[79] * w[8]
+        + lg[27]
+        + rs[7]
+        + stg.cos_theta * lg[32] * stg.t_a1dec
+        + lg[97] * w[8]
+        + stg.cos_theta * stg.t_82e3f * lg[31]
+        + stg.cos_theta * lg[34] * stg.t_a1dec
+        + w[8] * lg[85]
+        + w[8] * lg[91]
+        + w[7] * p.g * p.Mos
+        - w[4] * p.Mos * stg.t_f877a
+        - w[1] * stg.t_8333a * stg.sin_theta;
+    let t_5f35a = w[8] * lg[92]
+        + stg.t_82e3f * lg[31] * stg.sin_theta
+        + w[1] * stg.cos_theta * stg.t_8333a
+        + w[8] * lg[98]
+        + rs[8]
+        + lg[33] * stg.t_82e3f * stg.sin_theta
+        + w[8] * lg[80]
+        + lg[28]
+        + lg[34] * stg.sin_theta * stg.t_a1dec
+        + w[8] * lg[86]
+        + stg.sin_theta * lg[32] * stg.t_a1dec
+        - w[4] * p.Mos * stg.t_f2d74;
+    ([1.0], [t_1f2a0 * stg.sin_theta - t_5f35a * stg.cos_theta])
+}
+/// Reactions `reactions_global_15`.
+///
+/// The coefficients and right-hand sides of block `reactions_global_15`: rows are
 /// - `yoke`: force balance along A.e1
 ///
 /// columns are
 /// - `yoke_pin_suction`: force along A.e1.
 ///
-/// From `reactions reactions_global_8`. Operations: 23.
+/// From `reactions reactions_global_15`. Operations: 23.
 #[must_use]
-pub fn reactions_global_8_system(
+pub fn reactions_global_15_system(
     _p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3297,21 +3884,21 @@ pub fn reactions_global_8_system(
     w: &[f64],
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_c1c30 = w[8] * lg[84]
+    let t_0919e = w[8] * lg[96]
+        + lg[33] * stg.t_a1dec
+        + lg[31] * stg.t_a1dec
         + w[8] * lg[90]
-        + w[8] * lg[96]
-        + lg[31] * stg.cos_phi
-        + stg.cos_phi * lg[33]
-        - lg[32] * stg.sin_phi
+        + lg[84] * w[8]
         - w[8] * lg[102]
         - rs[12]
-        - stg.sin_phi * lg[34]
-        - w[8] * lg[108];
-    ([1.0], [t_c1c30])
+        - stg.t_82e3f * lg[32]
+        - w[8] * lg[108]
+        - lg[34] * stg.t_82e3f;
+    ([1.0], [t_0919e])
 }
-/// Reactions `reactions_global_9`.
+/// Reactions `reactions_global_16`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_9`: rows are
+/// The coefficients and right-hand sides of block `reactions_global_16`: rows are
 /// - `yoke`: force balance along A.e2
 /// - `yoke`: force balance along A.e3
 /// - `yoke`: moment balance along A.e1
@@ -3331,9 +3918,9 @@ pub fn reactions_global_8_system(
 /// - `link_pin_ram`: force along A.e3
 /// - `link_pin_yoke`: force along A.e2.
 ///
-/// From `reactions reactions_global_9`. Operations: 343.
+/// From `reactions reactions_global_16`. Operations: 343.
 #[must_use]
-pub fn reactions_global_9_system(
+pub fn reactions_global_16_system(
     p: &crate::Params,
     q: &crate::Coords,
     _xg: &[f64],
@@ -3345,114 +3932,114 @@ pub fn reactions_global_9_system(
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 24], [f64; 8]) {
     let theta_dd = q.theta[2];
-    let t_181d6 = stg.sin_theta * stg.cos_phi * lg[34]
+    let t_0e27a = -(lg[34] * stg.sin_theta * stg.t_a1dec)
+        - lg[33] * stg.t_82e3f * stg.sin_theta
+        - w[8] * lg[92];
+    let t_4afc5 = -(stg.cos_theta * lg[32] * stg.t_a1dec)
+        - w[8] * lg[85]
+        - stg.cos_theta * stg.t_82e3f * lg[31];
+    let t_8c67c = lg[34] * stg.t_82e3f - lg[33] * stg.t_a1dec - w[8] * lg[90];
+    let t_8cf3b = w[8] * lg[92]
+        + stg.t_82e3f * lg[31] * stg.sin_theta
         + lg[35] * stg.cos_theta
-        + w[8] * lg[86]
         + w[8] * lg[98]
-        + stg.sin_phi * stg.sin_theta * lg[33]
-        + stg.sin_phi * stg.sin_theta * lg[31]
-        + lg[32] * stg.sin_theta * stg.cos_phi
-        + w[8] * lg[92]
+        + lg[33] * stg.t_82e3f * stg.sin_theta
+        + lg[34] * stg.sin_theta * stg.t_a1dec
+        + w[8] * lg[86]
+        + stg.sin_theta * lg[32] * stg.t_a1dec
         + stg.t_58762 * p.Mvp * w[6]
         - w[8] * lg[110]
         - w[0] * p.A_hose * stg.cos_theta_L * stg.PSg
-        - rs[14]
         - w[0] * stg.PDg * p.A_hose * stg.cos_theta_L
+        - rs[14]
         - w[1] * stg.F_film * stg.cos_theta
         - w[8] * lg[104];
-    let t_22034 = -(w[8] * lg[92])
-        - stg.sin_theta * stg.cos_phi * lg[34]
-        - stg.sin_phi * stg.sin_theta * lg[33];
-    let t_40578 = stg.sin_phi * lg[34] - stg.cos_phi * lg[33] - w[8] * lg[90];
-    let t_52b10 = -(stg.cos_theta * stg.cos_phi * lg[34])
+    let t_96c4d = lg[35] * stg.sin_theta - lg[97] * w[8];
+    let t_a68b5 = -(stg.cos_theta * lg[34] * stg.t_a1dec)
         - w[8] * lg[91]
-        - stg.cos_theta * stg.sin_phi * lg[33];
-    let t_83075 = w[8] * lg[91]
-        + p.Mvp * w[6] * stg.t_d6323
-        + w[8] * lg[85]
-        + stg.cos_theta * stg.sin_phi * lg[31]
+        - lg[33] * stg.cos_theta * stg.t_82e3f;
+    let t_b11f1 = lg[36] + w[8] * lg[102];
+    let t_d0d8d = stg.t_82e3f * lg[32] - lg[84] * w[8] - lg[31] * stg.t_a1dec;
+    let t_d1d74 = p.Mvp * w[6] * stg.t_d6323
+        + lg[33] * stg.cos_theta * stg.t_82e3f
+        + stg.cos_theta * lg[32] * stg.t_a1dec
         + lg[97] * w[8]
-        + lg[32] * stg.cos_theta * stg.cos_phi
         + w[0] * stg.PDg * p.A_hose * stg.sin_theta_L
+        + stg.cos_theta * stg.t_82e3f * lg[31]
         + w[1] * stg.F_film * stg.sin_theta
-        + stg.cos_theta * stg.sin_phi * lg[33]
-        + stg.cos_theta * stg.cos_phi * lg[34]
+        + stg.cos_theta * lg[34] * stg.t_a1dec
+        + w[8] * lg[85]
+        + w[8] * lg[91]
         + w[0] * p.A_hose * stg.sin_theta_L * stg.PSg
+        - rs[13]
         - w[8] * lg[109]
         - w[7] * p.g * p.Mvp
         - lg[35] * stg.sin_theta
-        - w[8] * lg[103]
-        - rs[13];
-    let t_96c4d = lg[35] * stg.sin_theta - lg[97] * w[8];
-    let t_97f71 = -(lg[32] * stg.cos_theta * stg.cos_phi)
-        - w[8] * lg[85]
-        - stg.cos_theta * stg.sin_phi * lg[31];
-    let t_ac0e8 = -(w[8] * lg[86])
-        - lg[32] * stg.sin_theta * stg.cos_phi
-        - stg.sin_phi * stg.sin_theta * lg[31];
-    let t_b11f1 = lg[36] + w[8] * lg[102];
-    let t_eb177 = lg[32] * stg.sin_phi - w[8] * lg[84] - lg[31] * stg.cos_phi;
+        - w[8] * lg[103];
+    let t_e6d24 = -(stg.t_82e3f * lg[31] * stg.sin_theta)
+        - stg.sin_theta * lg[32] * stg.t_a1dec
+        - w[8] * lg[86];
     let t_fdc6f = -(lg[35] * stg.cos_theta) - w[8] * lg[98];
-    let t_6ffe7 = stg.t_024df * t_52b10
-        + w[8] * lg[93]
-        + p.Ivp11 * w[6] * theta_dd
-        + t_96c4d * stg.t_edc98
-        + w[8] * lg[99]
-        + stg.t_7ab9b * t_97f71
-        + w[8] * lg[87]
-        - w[0] * stg.t_9a137
-        - w[8] * lg[110] * stg.sin_theta * p.rvpz
-        - w[0] * stg.t_7ba66
-        - w[8] * stg.cos_theta * lg[109] * p.rvpz
-        - rs[15]
-        - stg.t_97edb * t_ac0e8
-        - w[8] * lg[105]
-        - w[8] * stg.sin_theta * lg[104] * p.rvpz
-        - t_22034 * stg.t_e8f94
-        - w[8] * lg[103] * stg.cos_theta * p.rvpz
-        - w[8] * lg[111]
-        - stg.t_b82b0 * t_fdc6f
-        - w[1] * stg.t_a9cc2;
-    let t_c33d2 = stg.sin_theta * t_b11f1 * p.rvpz
-        + p.rvpx * t_96c4d
-        + t_52b10 * p.rvpx
-        + p.rvpx * t_97f71
-        + lg[101] * w[8]
-        + w[0] * stg.t_4387b * stg.PDg * p.A_hose * stg.sin_theta_L
-        + w[0] * stg.t_8b9b4 * p.A_hose * stg.sin_theta_L * stg.PSg
-        + stg.t_97edb * t_eb177
-        + t_40578 * stg.t_e8f94
-        + w[8] * lg[89]
-        + w[8] * lg[108] * stg.sin_theta * p.rvpz
-        + lg[95] * w[8]
-        - stg.t_4f4ef * w[6]
-        - w[8] * lg[103] * stg.t_e19eb
-        - w[8] * lg[113]
-        - w[8] * lg[96] * stg.t_b82b0
-        - rs[17]
-        - w[8] * lg[107]
-        - w[1] * stg.t_c9889
-        - stg.t_23d80 * w[8] * lg[109];
-    let t_e724a = w[8] * lg[94]
-        + w[8] * lg[96] * stg.t_edc98
+    let t_12acd = w[8] * lg[96] * stg.t_edc98
         + w[0] * stg.t_8b9b4 * p.A_hose * stg.cos_theta_L * stg.PSg
+        + lg[94] * w[8]
         + stg.cos_theta * t_b11f1 * p.rvpz
         + lg[100] * w[8]
         + stg.t_23d80 * w[8] * lg[110]
         + w[8] * lg[108] * stg.cos_theta * p.rvpz
-        + w[8] * lg[88]
         + w[8] * lg[104] * stg.t_e19eb
         + w[0] * stg.t_4387b * stg.PDg * p.A_hose * stg.cos_theta_L
-        - t_22034 * p.rvpx
-        - rs[16]
+        + lg[88] * w[8]
+        - w[1] * stg.t_be6dc
+        - t_0e27a * p.rvpx
         - w[8] * lg[112]
         - stg.t_8119b * w[6]
-        - stg.t_7ab9b * t_eb177
-        - w[1] * stg.t_42d09
-        - p.rvpx * t_ac0e8
+        - rs[16]
         - lg[106] * w[8]
-        - stg.t_024df * t_40578
-        - p.rvpx * t_fdc6f;
+        - p.rvpx * t_fdc6f
+        - p.rvpx * t_e6d24
+        - stg.t_7ab9b * t_d0d8d
+        - stg.t_024df * t_8c67c;
+    let t_72869 = stg.sin_theta * t_b11f1 * p.rvpz
+        + p.rvpx * t_96c4d
+        + lg[101] * w[8]
+        + t_4afc5 * p.rvpx
+        + w[8] * lg[95]
+        + w[0] * stg.t_4387b * stg.PDg * p.A_hose * stg.sin_theta_L
+        + w[0] * stg.t_8b9b4 * p.A_hose * stg.sin_theta_L * stg.PSg
+        + w[8] * lg[89]
+        + p.rvpx * t_a68b5
+        + t_8c67c * stg.t_e8f94
+        + stg.t_97edb * t_d0d8d
+        + w[8] * lg[108] * stg.sin_theta * p.rvpz
+        - stg.t_4f4ef * w[6]
+        - w[8] * lg[103] * stg.t_e19eb
+        - w[8] * lg[113]
+        - w[1] * stg.t_b47f3
+        - w[8] * lg[96] * stg.t_b82b0
+        - w[8] * lg[107]
+        - rs[17]
+        - stg.t_23d80 * w[8] * lg[109];
+    let t_ae428 = lg[87] * w[8]
+        + lg[93] * w[8]
+        + t_4afc5 * stg.t_7ab9b
+        + stg.t_024df * t_a68b5
+        + p.Ivp11 * w[6] * theta_dd
+        + t_96c4d * stg.t_edc98
+        + w[8] * lg[99]
+        - w[0] * stg.t_9a137
+        - w[8] * lg[110] * stg.sin_theta * p.rvpz
+        - w[0] * stg.t_7ba66
+        - w[8] * stg.cos_theta * lg[109] * p.rvpz
+        - stg.t_97edb * t_e6d24
+        - w[8] * lg[105]
+        - rs[15]
+        - w[8] * stg.sin_theta * lg[104] * p.rvpz
+        - w[8] * lg[103] * stg.cos_theta * p.rvpz
+        - w[8] * lg[111]
+        - stg.t_b82b0 * t_fdc6f
+        - w[1] * stg.t_a9cc2
+        - t_0e27a * stg.t_e8f94;
     (
         [
             1.0,
@@ -3481,20 +4068,20 @@ pub fn reactions_global_9_system(
             stg.t_4da41,
         ],
         [
-            t_83075,
-            t_181d6,
-            t_6ffe7,
-            t_e724a,
-            t_c33d2,
+            t_d1d74,
+            t_8cf3b,
+            t_ae428,
+            t_12acd,
+            t_72869,
             stg.t_46017 * w[6] * p.MAC - w[7] * p.g * p.MAC,
             w[6] * p.MAC * stg.t_f7b79,
             p.IAC11 * w[6] * stg.t_ce2c3,
         ],
     )
 }
-/// Reactions `reactions_global_10`.
+/// Reactions `reactions_global_17`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_10`: rows are
+/// The coefficients and right-hand sides of block `reactions_global_17`: rows are
 /// - `ram`: force balance along A.e2
 /// - `ram`: force balance along A.e3
 ///
@@ -3502,9 +4089,9 @@ pub fn reactions_global_9_system(
 /// - `ram_force`: force along u_ram
 /// - `ram_bore`: force along [0, cos(eps), -sin(eps)].
 ///
-/// From `reactions reactions_global_10`. Operations: 10.
+/// From `reactions reactions_global_17`. Operations: 10.
 #[must_use]
-pub fn reactions_global_10_system(
+pub fn reactions_global_17_system(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3523,17 +4110,17 @@ pub fn reactions_global_10_system(
         ],
     )
 }
-/// Reactions `reactions_global_11`.
+/// Reactions `reactions_global_18`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_11`: rows are
+/// The coefficients and right-hand sides of block `reactions_global_18`: rows are
 /// - `ram`: moment balance along A.e1
 ///
 /// columns are
 /// - `ram_bore`: moment along A.e1.
 ///
-/// From `reactions reactions_global_11`. Operations: 6.
+/// From `reactions reactions_global_18`. Operations: 6.
 #[must_use]
-pub fn reactions_global_11_system(
+pub fn reactions_global_18_system(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3551,7 +4138,7 @@ pub fn reactions_global_11_system(
 /// The friction force and moment (in A, on the second body) of `rod_cup`, `rod_ball`, `bore`, from
 /// the reactions in the slice.
 ///
-/// From `family i / friction friction_i`. Operations: 746.
+/// From `family i / friction friction_i`. Operations: 749.
 #[must_use]
 pub fn friction_i(
     p: &crate::Params,
@@ -3571,42 +4158,46 @@ pub fn friction_i(
     let own = p.member_i(i);
     let i = i as f64;
     let inv_h_bore = 1.0 / own.h_bore;
-    let t_3fbf8 = (lf[0].powi(2) + lf[2].powi(2) + lf[1].powi(2)).sqrt();
-    let t_c1317 = (lf[4].powi(2) + lf[5].powi(2) + lf[6].powi(2)).sqrt();
-    let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let t_3471f = (lf[1].powi(2) + lf[2].powi(2) + lf[0].powi(2)).sqrt();
+    let t_571d5 = (lf[5].powi(2) + lf[6].powi(2) + lf[4].powi(2)).sqrt();
+    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let phi_bi = t_bf276 + pre.phi_b;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
-    let t_067ee = -(theta_d * cos_phi_i * pre.cos_theta * p.r);
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
     let t_10d79 = -(sin_phi_i * phi_d * p.R);
+    let port_1 = p.r * sin_phi_bi;
+    let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
+    let sin_phi_bi_sq = sin_phi_bi.powi(2);
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_5e0fe = -(cos_phi_i * pre.cos_theta * p.r);
+    let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
+    let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi;
+    let t_6924d = theta_d * pre.sin_theta * cos_phi_bi * p.r;
     let t_7ecf0 = cos_phi_i * p.R;
-    let t_882ec = -(cos_phi_i * pre.sin_theta * p.r);
-    let port_1 = sin_phi_i * p.r;
-    let t_afb70 = sin_phi_i * phi_d * pre.sin_theta * p.r;
-    let t_b1e62 = sin_phi_i * phi_d * pre.cos_theta * p.r;
-    let t_d2a91 = theta_d * cos_phi_i * pre.sin_theta * p.r;
-    let sin_phi_i_sq = sin_phi_i.powi(2);
-    let w_E_1 = pre.t_84dc6 + port_1 + pre.e_barrel_1 - sin_phi_i * p.R;
-    let t_40f00 = t_067ee + pre.t_25b08 + pre.t_39c92 + t_afb70;
-    let w_E_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let w_E_2 = pre.e_barrel_2 + t_5e0fe + t_7ecf0 + pre.t_c999f + pre.rI_2;
-    let t_a6128 = cos_phi_i * phi_d * p.r
-        + pre.t_940ce
-        + pre.t_fcc64
+    let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
+    let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
+    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
+    let t_796d0 = pre.t_940ce
+        + pre.t_9a51a
+        + pre.t_34a92 * cos_phi_bi * p.r
         - cos_phi_i * phi_d * p.R;
-    let t_d979c = t_10d79 + pre.t_3c8eb + t_b1e62 + pre.t_bc2f0 + t_d2a91 + pre.t_fda9e;
+    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
+    let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
+    let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
     let w_E_1_sq = w_E_1.powi(2);
-    let t_56045 = cos_phi_i
-            * (cos_phi_i * phi_d * pre.sin_theta + theta_d * sin_phi_i * pre.cos_theta)
+    let t_39ba4 = (theta_d * pre.cos_theta * cos_phi_bi - pre.t_34a92 * pre.sin_theta * sin_phi_bi) * pre.cos_theta
+        - (-(pre.t_34a92 * pre.cos_theta * sin_phi_bi) - theta_d * pre.sin_theta * cos_phi_bi) * pre.sin_theta;
+    let t_7921a = (theta_d * pre.cos_theta * sin_phi_bi + pre.t_34a92 * pre.sin_theta * cos_phi_bi)
             * pre.sin_theta
-        + cos_phi_i
-            * (cos_phi_i * phi_d * pre.cos_theta - theta_d * sin_phi_i * pre.sin_theta)
-            * pre.cos_theta
-        + phi_d * sin_phi_i_sq;
-    let t_a255d = pre.cos_theta * (theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta)
-        - (-(sin_phi_i * phi_d * pre.cos_theta) - theta_d * cos_phi_i * pre.sin_theta) * pre.sin_theta;
-    let t_bb116 = w_E_3 * pre.cos_theta - w_E_2 * pre.sin_theta;
+            * cos_phi_bi
+        + pre.t_34a92 * sin_phi_bi_sq
+        + pre.cos_theta
+            * cos_phi_bi
+            * (pre.t_34a92 * pre.cos_theta * cos_phi_bi - theta_d * pre.sin_theta * sin_phi_bi);
+    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -3625,176 +4216,176 @@ pub fn friction_i(
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_8b244 = pre.LCR_sq
-        + t_bb116.powi(2)
+    let t_4983b = t_f021f.powi(2)
+        + pre.LCR_sq
+        - w_E_1_sq
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1_sq;
-    let t_f941e = 2.0
-            * t_bb116
-            * (t_40f00 * pre.cos_theta
-                - theta_d * pre.cos_theta * w_E_2
-                - pre.sin_theta * t_d979c
-                - theta_d * w_E_3 * pre.sin_theta)
-        - 2.0 * w_E_2 * t_d979c
-        - 2.0 * t_40f00 * w_E_3
-        - 2.0 * w_E_1 * t_a6128;
-    let s_E = if pre.t_b58f3 > 0.0 {
-        w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
+        - w_E_3.powi(2);
+    let t_b6cce = 2.0
+            * (t_32537 * pre.cos_theta
+                - pre.sin_theta * t_e8005
+                - theta_d * w_E_3 * pre.sin_theta
+                - theta_d * pre.cos_theta * w_E_2)
+            * t_f021f
+        - 2.0 * t_32537 * w_E_3
+        - 2.0 * t_796d0 * w_E_1
+        - 2.0 * w_E_2 * t_e8005;
+    let s_E = if pre.t_906eb > 0.0 {
+        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
     } else {
         pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
     };
-    let t_49984 = if pre.t_b58f3 > 0.0 {
-        0.5 * t_f941e / t_8b244.sqrt()
-            + pre.sin_theta * t_d979c
-            + theta_d * w_E_3 * pre.sin_theta
+    let t_3f4f3 = if pre.t_906eb > 0.0 {
+        theta_d * w_E_3 * pre.sin_theta
+            + 0.5 * t_b6cce / t_4983b.sqrt()
+            + pre.sin_theta * t_e8005
             + theta_d * pre.cos_theta * w_E_2
-            - t_40f00 * pre.cos_theta
+            - t_32537 * pre.cos_theta
     } else {
         pre.t_3ae9a
             + theta_d * cos_phi_i * p.R * pre.cos_theta
             + 0.5 * t_81a0f / t_b2ff6.sqrt()
             - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
-    let t_5d310 = pre.e_barrel_2
-        + t_5e0fe
+    let t_90b05 = pre.e_barrel_2
+        + t_58694
         + t_7ecf0
-        + pre.t_c999f
         + pre.rI_2
-        - s_E * pre.sin_theta;
-    let rE_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + pre.cos_theta * s_E + p.Lis + t_882ec;
+        + pre.t_c999f
+        - pre.sin_theta * s_E;
+    let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + pre.cos_theta * s_E;
     let rE_3_sq = rE_3.powi(2);
-    let t_8839f = t_10d79
+    let t_4b05f = t_10d79
+        + pre.t_269b7
         + pre.t_3c8eb
-        + t_b1e62
-        + pre.t_bc2f0
-        + t_d2a91
-        + pre.t_fda9e
-        - theta_d * pre.cos_theta * s_E
-        - t_49984 * pre.sin_theta;
-    let t_8d2ea = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_49984;
-    let t_ee294 = t_067ee
-        + t_49984 * pre.cos_theta
-        + pre.t_25b08
-        + pre.t_39c92
-        + t_afb70
-        - theta_d * s_E * pre.sin_theta;
-    let t_f4f0c = rE_3_sq + t_5d310.powi(2) + w_E_1_sq;
-    let t_14cb3 = 2.0 * rE_3 * t_ee294
-        + 2.0 * t_5d310 * t_8839f
-        + 2.0 * w_E_1 * t_a6128;
-    let inv_t_f4f0c = 1.0 / t_f4f0c;
-    let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
-    let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
-    let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
-    let t_def4d = w_E_1 * sin_phi_i * inv_sqrt_t_f4f0c - cos_phi_i * t_5d310 * inv_sqrt_t_f4f0c;
-    let t_cd1c0 = w_E_1 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c
-        + sin_phi_i * phi_d * t_5d310 * inv_sqrt_t_f4f0c
-        + 0.5 * t_14cb3 * cos_phi_i * t_5d310 * t_7f866
-        + sin_phi_i * inv_sqrt_t_f4f0c * t_a6128
-        - 0.5 * w_E_1 * t_14cb3 * sin_phi_i * t_7f866
-        - cos_phi_i * inv_sqrt_t_f4f0c * t_8839f;
-    let t_87d8e = t_def4d.powi(2) + rE_3_sq * inv_t_f4f0c;
-    let t_406fe = 2.0 * t_cd1c0 * t_def4d
-        + 2.0 * inv_t_f4f0c * rE_3 * t_ee294
-        - t_14cb3 * rE_3_sq * inv_t_f4f0c_sq;
-    let inv_sqrt_t_87d8e = 1.0 / t_87d8e.sqrt();
-    let t_a50ba = inv_sqrt_t_87d8e / t_87d8e;
-    let t_2682e = cos_phi_i * rE_3_sq * inv_t_f4f0c * inv_sqrt_t_87d8e
-        - t_5d310 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e;
-    let t_533b3 = -(sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e)
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_a2b13 = w_E_1 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
-        + rE_3_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e;
-    let t_1b571 = 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_35d38 = 0.5 * w_E_1 * cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba
-        + 0.5 * sin_phi_i * t_406fe * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba
-        + w_E_1 * t_14cb3 * cos_phi_i * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + t_14cb3 * sin_phi_i * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + w_E_1 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * inv_sqrt_t_87d8e
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_t_f4f0c * phi_d * t_5d310 * rE_3 * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_t_f4f0c * rE_3 * t_a6128 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_8839f * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_ee294 * inv_sqrt_t_87d8e;
-    let t_762bd = 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
-        + w_E_1 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
-        + inv_sqrt_t_f4f0c * t_a6128 * t_def4d * inv_sqrt_t_87d8e
-        + cos_phi_i * rE_3_sq * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
-        - 0.5 * rE_3_sq * sin_phi_i * t_406fe * inv_t_f4f0c * t_a50ba
-        - t_14cb3 * rE_3_sq * sin_phi_i * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_14cb3 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_def4d;
-    let t_85a57 = 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
-        + 0.5 * t_406fe * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
-        + 0.5 * t_14cb3 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - t_5d310 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
-        - rE_3_sq * sin_phi_i * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
-        - t_14cb3 * cos_phi_i * rE_3_sq * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - inv_sqrt_t_f4f0c * t_8839f * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * rE_3_sq * t_406fe * inv_t_f4f0c * t_a50ba;
-    let t_e9ca4 = cos_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - 0.5 * t_14cb3 * cos_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba;
-    let t_adb4f = t_a2b13 * (inv_sqrt_t_f4f0c * t_8839f - 0.5 * t_14cb3 * t_5d310 * t_7f866)
-        + t_2682e * (inv_sqrt_t_f4f0c * t_a6128 - 0.5 * w_E_1 * t_14cb3 * t_7f866)
-        + (inv_sqrt_t_f4f0c * t_ee294 - 0.5 * t_14cb3 * t_7f866 * rE_3) * t_533b3;
-    let t_5d472 = cos_phi_i * inv_sqrt_t_f4f0c * t_762bd * rE_3 * inv_sqrt_t_87d8e
-        + t_35d38 * t_def4d * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * inv_sqrt_t_87d8e;
-    let t_681ca = t_adb4f * t_def4d * inv_sqrt_t_87d8e;
-    let t_894ee = cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e;
-    let t_89dea = -(sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e);
-    let t_f37af = inv_sqrt_t_f4f0c * (t_cd1c0 * inv_sqrt_t_87d8e - 0.5 * t_406fe * t_a50ba * t_def4d) * rE_3
-        + t_5d310 * inv_sqrt_t_f4f0c * t_e9ca4
-        + w_E_1 * t_1b571 * inv_sqrt_t_f4f0c;
-    let t_3b841 = t_a2b13 * t_f37af;
-    let t_52529 = t_5d310 * t_5d472 * inv_sqrt_t_f4f0c;
-    let t_8590d = w_E_1 * t_5d472 * inv_sqrt_t_f4f0c;
-    let t_87c1a = t_5d472 * inv_sqrt_t_f4f0c * rE_3;
-    let t_edf16 = t_2682e * t_f37af;
-    let t_f68f4 = t_533b3 * t_f37af;
-    let w_ball_3 = t_681ca
-        + t_87c1a
-        + theta_d * cos_phi_i * sin_phi_i * pre.sin_theta
-        + t_f68f4
-        - sin_phi_i * pre.sin_theta * t_a255d
-        - t_56045 * pre.cos_theta;
-    let w_cup_2 = t_3b841 + t_52529 + t_894ee;
-    let w_ball_2 = t_3b841
-        + t_52529
-        + t_894ee
-        + t_56045 * pre.sin_theta
-        + theta_d * cos_phi_i * sin_phi_i * pre.cos_theta
-        - sin_phi_i * pre.cos_theta * t_a255d;
-    let w_cup_1 = t_8590d + t_89dea + t_edf16;
-    let w_ball_1 = t_8590d
-        + t_89dea
-        + t_edf16
-        - cos_phi_i * t_a255d
-        - theta_d * sin_phi_i_sq;
-    let w_cup_3 = t_681ca + t_87c1a + pre.minus_phi_d + t_f68f4;
+        + t_6924d
+        + t_9abe8
+        + pre.t_a7a95
+        - t_3f4f3 * pre.sin_theta
+        - theta_d * pre.cos_theta * s_E;
+    let t_c3293 = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_3f4f3;
+    let t_cf1d0 = t_3e707
+        + t_619ca
+        + pre.t_aba6c
+        + t_3f4f3 * pre.cos_theta
+        + pre.t_f670a
+        - theta_d * pre.sin_theta * s_E;
+    let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
+    let inv_t_92daf_sq = 1.0 / t_92daf.powi(2);
+    let inv_t_92daf = 1.0 / t_92daf;
+    let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
+    let t_6e171 = 2.0 * t_4b05f * t_90b05
+        + 2.0 * t_796d0 * w_E_1
+        + 2.0 * rE_3 * t_cf1d0;
+    let t_9f9fd = inv_sqrt_t_92daf / t_92daf;
+    let t_497b2 = sin_phi_i * inv_sqrt_t_92daf * w_E_1 - cos_phi_i * inv_sqrt_t_92daf * t_90b05;
+    let t_651ee = cos_phi_i * inv_sqrt_t_92daf * phi_d * w_E_1
+        + sin_phi_i * inv_sqrt_t_92daf * phi_d * t_90b05
+        + 0.5 * cos_phi_i * t_6e171 * t_90b05 * t_9f9fd
+        + sin_phi_i * inv_sqrt_t_92daf * t_796d0
+        - cos_phi_i * inv_sqrt_t_92daf * t_4b05f
+        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * w_E_1;
+    let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
+    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
+    let t_d4ea7 = 2.0 * t_497b2 * t_651ee
+        + 2.0 * inv_t_92daf * rE_3 * t_cf1d0
+        - rE_3_sq * inv_t_92daf_sq * t_6e171;
+    let t_d7532 = inv_sqrt_t_63522 / t_63522;
+    let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * w_E_1)
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3;
+    let t_b144c = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522
+        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
+    let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
+        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * w_E_1;
+    let t_0587a = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3;
+    let t_2beed = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d4ea7 * t_d7532
+        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
+        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
+        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d4ea7 * t_d7532 * w_E_1
+        + inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * w_E_1
+        - cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
+        - inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * rE_3;
+    let t_41ad2 = rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522
+        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        + inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * w_E_1
+        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_796d0
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d4ea7 * t_d7532
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d4ea7 * t_d7532 * w_E_1
+        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
+        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171;
+    let t_41f7a = 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
+    let t_6373e = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d4ea7 * t_d7532
+        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
+        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171
+        - inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_90b05
+        - inv_sqrt_t_92daf * t_497b2 * t_4b05f * inv_sqrt_t_63522
+        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d4ea7 * t_d7532;
+    let t_289bf = t_0270f * (inv_sqrt_t_92daf * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * rE_3)
+        + (inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * t_90b05 * t_9f9fd) * t_e9057
+        + (inv_sqrt_t_92daf * t_796d0 - 0.5 * t_6e171 * t_9f9fd * w_E_1) * t_b144c;
+    let t_97837 = t_289bf * t_497b2 * inv_sqrt_t_63522;
+    let t_99ccd = cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
+    let t_b74b5 = -(t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
+    let t_e4ede = inv_sqrt_t_92daf * t_41f7a * w_E_1
+        + t_0587a * inv_sqrt_t_92daf * t_90b05
+        + inv_sqrt_t_92daf * (t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532) * rE_3;
+    let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
+        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * rE_3;
+    let t_003a8 = inv_sqrt_t_92daf * w_E_1 * t_fd013;
+    let t_06e26 = t_e4ede * t_e9057;
+    let t_56c64 = t_0270f * t_e4ede;
+    let t_82026 = inv_sqrt_t_92daf * t_90b05 * t_fd013;
+    let t_e04d9 = t_b144c * t_e4ede;
+    let t_e2170 = inv_sqrt_t_92daf * rE_3 * t_fd013;
+    let w_ball_2 = t_06e26
+        + t_82026
+        + t_7921a * pre.sin_theta
+        + theta_d * pre.cos_theta * cos_phi_bi * sin_phi_bi
+        + t_99ccd
+        - t_39ba4 * pre.cos_theta * sin_phi_bi;
+    let w_cup_1 = t_003a8 + t_b74b5 + t_e04d9;
+    let w_cup_2 = t_06e26 + t_82026 + t_99ccd;
+    let w_cup_3 = t_56c64 + t_97837 + pre.minus_phi_d + t_e2170;
+    let w_ball_3 = t_56c64
+        + t_97837
+        + t_e2170
+        + theta_d * pre.sin_theta * cos_phi_bi * sin_phi_bi
+        - t_39ba4 * pre.sin_theta * sin_phi_bi
+        - pre.cos_theta * t_7921a;
+    let w_ball_1 = t_003a8
+        + t_b74b5
+        + t_e04d9
+        - t_39ba4 * cos_phi_bi
+        - theta_d * sin_phi_bi_sq;
     let w_ball_1_sq = w_ball_1.powi(2);
-    let w_cup_2_sq = w_cup_2.powi(2);
-    let w_ball_3_sq = w_ball_3.powi(2);
-    let w_ball_2_sq = w_ball_2.powi(2);
     let w_cup_1_sq = w_cup_1.powi(2);
+    let w_ball_3_sq = w_ball_3.powi(2);
     let w_cup_3_sq = w_cup_3.powi(2);
-    let t_32072 = (w_cup_2_sq + w_cup_1_sq + w_cup_3_sq).sqrt();
-    let t_58c93 = (w_ball_1_sq + w_ball_3_sq + w_ball_2_sq).sqrt();
-    let t_d80a1 = 1.0 / (w_cup_2_sq + pre.w_slip_sq + w_cup_1_sq + w_cup_3_sq).sqrt();
-    let t_ec6d5 = 1.0 / (w_ball_1_sq + w_ball_3_sq + pre.w_slip_sq + w_ball_2_sq).sqrt();
-    let t_19f9b = if t_58c93 * p.R_CR2 < 0.7 {
-        0.0905 - 0.0716 * t_58c93 * p.R_CR2
+    let w_cup_2_sq = w_cup_2.powi(2);
+    let w_ball_2_sq = w_ball_2.powi(2);
+    let t_6cfa0 = 1.0 / (w_ball_1_sq + pre.w_slip_sq + w_ball_3_sq + w_ball_2_sq).sqrt();
+    let t_7a477 = (w_cup_1_sq + w_cup_3_sq + w_cup_2_sq).sqrt();
+    let t_d0eb9 = 1.0 / (w_cup_1_sq + pre.w_slip_sq + w_cup_3_sq + w_cup_2_sq).sqrt();
+    let t_f8e78 = (w_ball_1_sq + w_ball_3_sq + w_ball_2_sq).sqrt();
+    let t_6938f = if p.R_CR2 * t_f8e78 < 0.7 {
+        0.0905 - 0.0716 * p.R_CR2 * t_f8e78
     } else {
         0.04038
     };
-    let t_f715a = if t_32072 * p.R_CR1 < 0.7 {
-        0.0905 - 0.0716 * t_32072 * p.R_CR1
+    let t_752d9 = if p.R_CR1 * t_7a477 < 0.7 {
+        0.0905 - 0.0716 * p.R_CR1 * t_7a477
     } else {
         0.04038
     };
@@ -3802,32 +4393,32 @@ pub fn friction_i(
         0.0,
         0.0,
         0.0,
-        -(t_3fbf8 * p.R_CR1 * w_cup_1 * t_d80a1 * t_f715a),
-        -(w_cup_2 * t_3fbf8 * p.R_CR1 * t_d80a1 * t_f715a),
-        -(t_3fbf8 * p.R_CR1 * w_cup_3 * t_d80a1 * t_f715a),
+        -(t_3471f * p.R_CR1 * w_cup_1 * t_752d9 * t_d0eb9),
+        -(t_3471f * p.R_CR1 * w_cup_2 * t_752d9 * t_d0eb9),
+        -(t_3471f * p.R_CR1 * t_752d9 * w_cup_3 * t_d0eb9),
         0.0,
         0.0,
         0.0,
-        -(t_19f9b * w_ball_1 * p.R_CR2 * t_c1317 * t_ec6d5),
-        -(t_19f9b * w_ball_2 * p.R_CR2 * t_c1317 * t_ec6d5),
-        -(w_ball_3 * t_19f9b * p.R_CR2 * t_c1317 * t_ec6d5),
+        -(t_571d5 * t_6938f * t_6cfa0 * p.R_CR2 * w_ball_1),
+        -(w_ball_2 * t_571d5 * t_6938f * t_6cfa0 * p.R_CR2),
+        -(t_571d5 * t_6938f * t_6cfa0 * p.R_CR2 * w_ball_3),
         0.0,
         -(std::f64::consts::TAU
             * inv_h_bore
             * p.nu_oil
             * p.rp
             * p.L_bore
-            * t_8d2ea
             * pre.sin_theta
-            * p.rho),
+            * p.rho
+            * t_c3293),
         std::f64::consts::TAU
             * inv_h_bore
             * p.nu_oil
             * p.rp
             * p.L_bore
             * pre.cos_theta
-            * t_8d2ea
-            * p.rho,
+            * p.rho
+            * t_c3293,
         0.0,
         0.0,
         0.0,
@@ -3839,7 +4430,7 @@ pub fn friction_i(
 /// `input_pins`, `intermediate_pins`, `output_pins`, `barrel_pins`, `needle_front`, `needle_rear`,
 /// `barrel_thrust`, `yoke_pin_suction`, `yoke_pin_discharge`, from the reactions in the slice.
 ///
-/// From `friction friction_global`. Operations: 748.
+/// From `friction friction_global`. Operations: 849.
 #[must_use]
 pub fn friction_global(
     p: &crate::Params,
@@ -3858,204 +4449,243 @@ pub fn friction_global(
     let cos_theta = theta.cos();
     let w_slip_sq = p.w_slip.powi(2);
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let cos_phi = phi.cos();
-    let half_theta = 0.5 * theta;
     let t_27cd4 = 9549296.58551372 * phi_d.abs() * p.nu_oil;
-    let sin_half_theta = half_theta.sin();
     let sin_phi_sq = sin_phi.powi(2);
-    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let L_KI_sq = L_KI.powi(2);
     let t_dd5e9 = lg[35].powi(2).sqrt();
-    let t_e50d8 = -(theta_d * sin_phi * sin_theta * cos_phi);
-    let t_ec794 = -(theta_d * cos_theta * sin_phi * cos_phi);
-    let t_22533 = (lg[27].powi(2) + lg[28].powi(2) + lg[26].powi(2)).sqrt();
-    let t_540d0 = phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi;
+    let t_05160 = p.Ry + cos_theta * L_KI;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_51c8e = (lg[13].powi(2) + lg[12].powi(2) + lg[11].powi(2)).sqrt();
     let t_5b1b9 = 1.0 / (theta_d.powi(2) + w_slip_sq).sqrt();
     let t_61016 = (lg[1].powi(2) + lg[0].powi(2)).sqrt();
-    let t_6d2b0 = (lg[22].powi(2) + lg[21].powi(2) + lg[23].powi(2)).sqrt();
-    let t_bdc41 = (lg[13].powi(2) + lg[11].powi(2) + lg[12].powi(2)).sqrt();
-    let t_c62c4 = (lg[8].powi(2) + lg[7].powi(2) + lg[6].powi(2)).sqrt();
-    let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
+    let t_8b3e6 = (lg[26].powi(2) + lg[27].powi(2) + lg[28].powi(2)).sqrt();
+    let t_dd0c9 = (lg[8].powi(2) + lg[6].powi(2) + lg[7].powi(2)).sqrt();
     let t_e010c = 1.0 / (phi_d.powi(2) + w_slip_sq).sqrt();
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
-    let sin_delta = delta.sin();
-    let t_28fda = phi_d * sin_phi_sq
-        + cos_theta * cos_phi * t_df862
-        + t_540d0 * sin_theta * cos_phi;
-    let cos_delta = delta.cos();
+    let t_ff628 = (lg[23].powi(2) + lg[22].powi(2) + lg[21].powi(2)).sqrt();
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        0.5 * theta
+    };
     let t_483f0 = if t_27cd4 >= 2000.0 {
         1e-7 * t_27cd4.powf(0.6666666666666666)
     } else {
         1.6e-5
     };
-    let t_d59e2 = (lg[31] * cos_phi - lg[32] * sin_phi).powi(2)
-        + (cos_theta * sin_phi * lg[31] + lg[32] * cos_theta * cos_phi).powi(2)
-        + (sin_phi * sin_theta * lg[31] + lg[32] * sin_theta * cos_phi).powi(2);
-    let t_e0bb1 = (cos_theta * sin_phi * lg[33] + cos_theta * cos_phi * lg[34]).powi(2)
-        + (cos_phi * lg[33] - sin_phi * lg[34]).powi(2)
-        + (sin_theta * cos_phi * lg[34] + sin_phi * sin_theta * lg[33]).powi(2);
-    let t_ff068 = (theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta) * cos_theta
-        - sin_theta * (-(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi);
-    let t_1875e = cos_delta * phi_d * sin_half_theta * sin_phi;
-    let t_24330 = t_28fda * cos_theta;
-    let t_28c0f = sin_phi * sin_theta * t_ff068;
-    let t_2c25c = -(t_28fda * sin_theta);
-    let sin_delta_sq = sin_delta.powi(2);
-    let t_5571a = cos_theta * sin_phi * t_ff068;
-    let t_6b4ab = sin_delta * phi_d * sin_phi;
-    let t_8b1c8 = 1.0 / (cos_half_theta.powi(2) * sin_phi_sq + cos_phi.powi(2));
-    let t_a0d3b = cos_delta * cos_half_theta * cos_phi;
-    let t_b623a = phi_d * sin_phi_sq * cos_half_theta
-        + (phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi) * cos_phi;
-    let t_e7735 = -(0.5 * theta_d * cos_delta * cos_half_theta * cos_phi);
-    let t_028c7 = -(cos_delta * sin_half_theta * cos_phi) - sin_delta * sin_phi * sin_theta;
-    let t_0bd43 = t_6b4ab
-        + cos_delta * t_540d0 * sin_half_theta
-        + cos_delta * cos_half_theta * t_df862;
-    let t_5b3c8 = sin_delta * sin_phi + t_a0d3b;
-    let t_84a84 = t_a0d3b + sin_delta * cos_theta * sin_phi;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let t_6bfe1 = theta - beta1;
     let t_b4647 = -(4500000.0 * p.dm_taper.powi(3) * t_483f0)
         - 9e-6 * lg[4].abs() * p.dm_taper
         - 0.0004 * p.dm_taper * (lg[3].powi(2) + lg[2].powi(2) + lg[4].powi(2)).sqrt();
-    let t_c862c = sin_delta * sin_half_theta * t_8b1c8 * cos_phi * t_b623a;
-    let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi
-        - cos_delta * cos_half_theta * sin_phi * sin_theta;
-    let t_f6561 = cos_delta * phi_d * cos_half_theta * cos_phi + t_6b4ab;
-    let t_4c83f = sin_delta * phi_d * cos_theta * cos_phi
-        + cos_delta * cos_theta * t_8b1c8 * sin_phi * t_b623a
-        - sin_delta * t_8b1c8 * cos_half_theta * cos_phi * t_b623a
-        - 0.5 * theta_d * cos_delta * sin_half_theta * cos_phi
-        - cos_delta * phi_d * cos_half_theta * sin_phi
-        - theta_d * sin_delta * sin_phi * sin_theta;
-    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta
-        - sin_delta * sin_half_theta * t_8b1c8 * t_b623a;
-    let t_d4f50 = cos_delta * phi_d * sin_half_theta * cos_theta * cos_phi
-        + sin_delta * t_8b1c8 * cos_half_theta * sin_phi * sin_theta * t_b623a
-        - 0.5 * theta_d * cos_delta * sin_half_theta * sin_phi * sin_theta
-        - cos_delta * phi_d * cos_half_theta * sin_theta * cos_phi
-        - 0.5 * theta_d * cos_delta * cos_theta * cos_half_theta * sin_phi
-        - sin_delta * sin_half_theta * cos_theta * t_8b1c8 * sin_phi * t_b623a;
-    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
-        - sin_delta * t_8b1c8 * cos_half_theta * t_b623a;
-    let t_33c10 = (t_1875e
-            + t_c862c
-            + t_e7735
-            - cos_delta * t_8b1c8 * sin_phi * sin_theta * t_b623a
-            - sin_delta * phi_d * sin_theta * cos_phi
-            - theta_d * sin_delta * cos_theta * sin_phi)
-        * cos_theta
-        * sin_phi;
-    let w_barrel = cos_theta * (t_24330 + t_28c0f + t_e50d8)
-        - sin_theta * (t_2c25c + t_5571a + t_ec794);
-    let t_2678c = t_4fb23 * cos_half_theta - sin_half_theta * t_f4f01;
-    let t_4bfd1 = t_4fb23 * t_5b3c8
-        - sin_half_theta * t_8b1c8 * sin_phi * cos_delta.powi(2) * t_b623a
-        - cos_delta * sin_half_theta * cos_phi * t_f4f01;
-    let t_62735 = cos_delta
-            * (cos_delta * t_8b1c8 * cos_half_theta * t_b623a
-                - 0.5 * theta_d * sin_delta * sin_half_theta)
-            * cos_half_theta
-        + cos_delta
-            * (0.5 * theta_d * sin_delta * cos_half_theta
-                + cos_delta * sin_half_theta * t_8b1c8 * t_b623a)
-            * sin_half_theta
-        + sin_delta_sq * t_8b1c8 * t_b623a;
-    let t_7db4b = t_028c7 * t_f4f01
-        + t_4fb23 * t_84a84
-        - cos_delta * t_8b1c8 * t_b623a * t_f4047;
-    let t_aed4a = t_33c10 + t_4c83f * sin_phi * sin_theta + cos_phi * t_d4f50;
-    let t_df0cf = cos_phi
-            * (cos_delta * phi_d * sin_half_theta * cos_phi
-                + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi
-                - sin_delta * sin_half_theta * t_8b1c8 * sin_phi * t_b623a)
-        + (t_1875e + t_c862c + t_e7735) * sin_phi;
-    let t_945d5 = 9549296.58551372 * p.nu_oil * w_barrel.abs();
-    let t_4d640 = t_62735 * sin_half_theta
-        + 0.5 * theta_d * sin_delta * cos_delta * cos_half_theta
-        + cos_delta * cos_half_theta * t_aed4a
-        + t_028c7 * t_0bd43
-        + cos_theta * t_7db4b * sin_phi
-        - sin_delta * t_2678c * cos_half_theta;
-    let t_a282d = t_0bd43 * t_84a84
-        + 0.5 * theta_d * sin_delta * cos_delta * sin_half_theta
-        + cos_delta * sin_half_theta * t_aed4a
-        + t_7db4b * sin_phi * sin_theta
-        - sin_delta * t_2678c * sin_half_theta
-        - t_62735 * cos_half_theta;
-    let t_c1e2a = 1.0 / (w_slip_sq + w_barrel.powi(2)).sqrt();
-    let t_e4577 = cos_delta * sin_half_theta * cos_phi * t_f6561
-        + sin_delta * t_2678c * cos_half_theta
-        - t_4bfd1 * sin_phi
-        - t_62735 * sin_half_theta
-        - cos_delta * cos_half_theta * t_df0cf
-        - 0.5 * theta_d * sin_delta * cos_delta * cos_half_theta;
-    let t_bed10 = cos_delta
-        * sin_half_theta
-        * (t_62735 * cos_half_theta
-            + sin_delta * t_2678c * sin_half_theta
-            - cos_delta * sin_half_theta * t_df0cf
-            - 0.5 * theta_d * sin_delta * cos_delta * sin_half_theta
-            - t_5b3c8 * t_f6561);
-    let t_135ca = if t_945d5 >= 2000.0 {
-        1e-7 * t_945d5.powf(0.6666666666666666)
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 {
+        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+    } else {
+        0.5 * theta_d
+    };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
+    let sin_delta = delta.sin();
+    let cos_delta = delta.cos();
+    let cos_t_24c23 = t_24c23.cos();
+    let sin_t_24c23 = t_24c23.sin();
+    let sin_delta_sq = sin_delta.powi(2);
+    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
+    let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
+    let t_726e8 = phi_d * cos_beta1 * cos_delta * cos_phi + phi_d * sin_delta * sin_phi;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * t_b785a)
+        - sin_beta1 * cos_delta * t_93f5c;
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let t_b1141 = cos_beta1 * cos_delta * t_93f5c
+        - sin_beta1 * t_63466 * sin_delta * t_b785a;
+    let t_45379 = -(theta_d * sin_phi_b * sin_theta * cos_phi_b);
+    let t_62b51 = -(theta_d * cos_theta * sin_phi_b * cos_phi_b);
+    let sin_phi_b_sq = sin_phi_b.powi(2);
+    let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
+    let t_47912 = (t_63466 * cos_beta1 * cos_delta * t_b785a
+                - sin_beta1 * sin_delta * t_93f5c)
+            * cos_beta1
+            * cos_delta
+        + t_63466 * sin_delta_sq * t_b785a
+        + (sin_beta1 * t_63466 * cos_delta * t_b785a
+                + cos_beta1 * sin_delta * t_93f5c)
+            * sin_beta1
+            * cos_delta;
+    let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
+    let t_bd797 = -(sin_beta1 * cos_t_24c23 * cos_phi_b) - sin_phi_b * sin_t_24c23 * sin_theta;
+    let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
+    let t_ceee7 = (sin_beta1 * phi_d * sin_phi * cos_delta
+                + sin_beta1 * t_63466 * sin_delta * cos_phi * t_b785a
+                - cos_beta1 * cos_delta * t_93f5c * cos_phi)
+            * sin_phi
+        + (cos_beta1 * sin_phi * cos_delta * t_93f5c
+                + sin_beta1 * phi_d * cos_delta * cos_phi
+                - sin_beta1 * t_63466 * sin_delta * sin_phi * t_b785a)
+            * cos_phi;
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+        - sin_t_24c23
+            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
+    let t_e38a7 = t_69026 * t_b1141
+        - t_2d953 * sin_beta1 * cos_delta * cos_phi
+        - sin_beta1 * t_63466 * cos_delta.powi(2) * sin_phi * t_b785a;
+    let t_34a92 = if cv_exact > 0.0 {
+        t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
+    } else {
+        phi_d
+    };
+    let t_3cb04 = (sin_phi_b * lg[31] * sin_theta + sin_theta * lg[32] * cos_phi_b).powi(2)
+        + (cos_theta * lg[32] * cos_phi_b + cos_theta * sin_phi_b * lg[31]).powi(2)
+        + (lg[31] * cos_phi_b - sin_phi_b * lg[32]).powi(2);
+    let t_50c78 = sin_beta1 * t_726e8 * cos_delta * cos_phi
+        + cos_beta1 * sin_delta * t_c0f6a
+        - sin_phi * t_e38a7
+        - cos_beta1 * sin_delta * cos_delta * t_93f5c
+        - cos_beta1 * cos_delta * t_ceee7
+        - t_47912 * sin_beta1;
+    let t_d63fd = (lg[33] * sin_phi_b * sin_theta + lg[34] * sin_theta * cos_phi_b).powi(2)
+        + (lg[33] * cos_phi_b - lg[34] * sin_phi_b).powi(2)
+        + (lg[33] * cos_theta * sin_phi_b + cos_theta * lg[34] * cos_phi_b).powi(2);
+    let t_ef642 = (-(t_63466 * cos_beta1 * sin_t_24c23 * t_b785a)
+                - sin_beta1 * cos_t_24c23 * t_93f5c)
+            * t_bd797
+        + (cos_beta1 * cos_t_24c23 * t_93f5c
+                - sin_beta1 * t_63466 * sin_t_24c23 * t_b785a)
+            * t_16a23
+        - t_56769 * t_63466 * cos_t_24c23 * t_b785a;
+    let t_74e44 = sin_beta1
+        * (t_47912 * cos_beta1
+            + sin_beta1 * sin_delta * t_c0f6a
+            - sin_beta1 * cos_delta * t_ceee7
+            - t_69026 * t_726e8
+            - sin_beta1 * sin_delta * cos_delta * t_93f5c)
+        * cos_delta;
+    let t_005c6 = t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
+        + t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * t_b785a
+        - theta_d * sin_phi_b * sin_t_24c23 * sin_theta
+        - t_63466 * cos_beta1 * sin_t_24c23 * cos_phi_b * t_b785a
+        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b
+        - sin_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b;
+    let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
+    let t_3358d = (sin_beta1 * t_726e8 * sin_phi * cos_delta
+                + cos_phi * t_e38a7
+                - sin_delta * t_ceee7)
+            * cos_phi
+        + (cos_beta1 * cos_delta * t_ceee7
+                + sin_phi * t_e38a7
+                - sin_beta1 * t_726e8 * cos_delta * cos_phi)
+            * sin_phi;
+    let t_6addb = t_50c78 * cos_beta1 * cos_delta
+        + t_74e44
+        - sin_delta
+            * (t_93f5c * sin_delta_sq
+                + cos_delta * t_c0f6a
+                + sin_delta * t_ceee7
+                - cos_phi * t_e38a7
+                - sin_beta1 * t_726e8 * sin_phi * cos_delta);
+    let t_76ad6 = sin_beta1 * t_63466 * sin_t_24c23 * cos_phi_b * t_b785a
+        + t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        - theta_d * cos_theta * sin_phi_b * sin_t_24c23
+        - t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * t_b785a
+        - cos_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b
+        - t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b;
+    let t_97769 = cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
+        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
+        + t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * sin_theta * t_b785a
+        + t_34a92 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        - theta_d * sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - sin_beta1 * t_63466 * cos_theta * sin_phi_b * sin_t_24c23 * t_b785a
+        - theta_d * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b;
+    let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
+    let t_5d015 = (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta) * cos_theta
+        - (-(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b) * sin_theta;
+    let t_639d0 = t_97769 * cos_phi_b
+        + cos_theta * t_76ad6 * sin_phi_b
+        + t_005c6 * sin_phi_b * sin_theta;
+    let t_7dcce = t_34a92 * sin_phi_b_sq
+        + t_04e05 * sin_theta * cos_phi_b
+        + cos_theta * cos_phi_b * t_dce6b;
+    let t_af908 = t_34a92 * sin_phi_b * sin_t_24c23
+        + cos_beta1 * cos_t_24c23 * t_dce6b
+        + t_04e05 * sin_beta1 * cos_t_24c23;
+    let t_17161 = 1.0 / (t_6addb.powi(2) + w_slip_sq).sqrt();
+    let t_20dea = 1.0 / (t_3358d.powi(2) + w_slip_sq).sqrt();
+    let t_7a7c8 = t_5d015 * cos_theta * sin_phi_b;
+    let t_7ff63 = -(t_7dcce * sin_theta);
+    let t_c9f54 = cos_theta * t_7dcce;
+    let t_d320d = t_5d015 * sin_phi_b * sin_theta;
+    let t_8842d = t_47912 * sin_beta1
+        + t_af908 * t_bd797
+        + cos_beta1 * sin_delta * cos_delta * t_93f5c
+        + t_639d0 * cos_beta1 * cos_t_24c23
+        + cos_theta * sin_phi_b * t_ef642
+        - cos_beta1 * sin_delta * t_c0f6a;
+    let t_b0090 = sin_beta1 * t_639d0 * cos_t_24c23
+        + t_16a23 * t_af908
+        + sin_beta1 * sin_delta * cos_delta * t_93f5c
+        + sin_phi_b * sin_theta * t_ef642
+        - t_47912 * cos_beta1
+        - sin_beta1 * sin_delta * t_c0f6a;
+    let t_613f3 = cos_beta1 * cos_t_24c23 * t_8842d
+        + sin_beta1 * cos_t_24c23 * t_b0090
+        - (t_56769 * t_af908
+                + cos_phi_b * t_ef642
+                - t_639d0 * sin_t_24c23
+                - cos_delta * t_c0f6a
+                - t_93f5c * sin_delta_sq)
+            * sin_t_24c23;
+    let w_barrel = cos_theta * (t_45379 + t_c9f54 + t_d320d)
+        - (t_62b51 + t_7a7c8 + t_7ff63) * sin_theta;
+    let t_9998e = cos_phi_b
+            * (t_5d015 * cos_phi_b
+                + t_639d0 * sin_t_24c23
+                + theta_d * sin_phi_b_sq
+                - cos_phi_b * t_ef642
+                - t_56769 * t_af908)
+        + (t_62b51
+                + t_7a7c8
+                + t_7ff63
+                - cos_theta * sin_phi_b * t_ef642
+                - t_639d0 * cos_beta1 * cos_t_24c23
+                - t_af908 * t_bd797)
+            * cos_theta
+            * sin_phi_b
+        + sin_phi_b
+            * sin_theta
+            * (t_45379
+                + t_c9f54
+                + t_d320d
+                - sin_phi_b * sin_theta * t_ef642
+                - t_16a23 * t_af908
+                - sin_beta1 * t_639d0 * cos_t_24c23);
+    let t_0c98b = 9549296.58551372 * p.nu_oil * w_barrel.abs();
+    let t_0c119 = 1.0 / (w_slip_sq + t_9998e.powi(2)).sqrt();
+    let t_6aad0 = 1.0 / (t_613f3.powi(2) + w_slip_sq).sqrt();
+    let t_c137f = 1.0 / (w_barrel.powi(2) + w_slip_sq).sqrt();
+    let t_4ac11 = if t_0c98b >= 2000.0 {
+        1e-7 * t_0c98b.powf(0.6666666666666666)
     } else {
         1.6e-5
     };
-    let t_5c042 = cos_theta
-            * sin_phi
-            * (t_2c25c
-                + t_5571a
-                + t_ec794
-                - cos_delta * cos_half_theta * t_aed4a
-                - cos_theta * t_7db4b * sin_phi
-                - t_028c7 * t_0bd43)
-        + (t_24330
-                + t_28c0f
-                + t_e50d8
-                - cos_delta * sin_half_theta * t_aed4a
-                - t_7db4b * sin_phi * sin_theta
-                - t_0bd43 * t_84a84)
-            * sin_phi
-            * sin_theta
-        + cos_phi
-            * (cos_phi * t_ff068
-                + theta_d * sin_phi_sq
-                + sin_delta * t_aed4a
-                - t_0bd43 * t_f4047
-                - t_7db4b * cos_phi);
-    let t_73c96 = (t_4bfd1 * sin_phi
-                + cos_delta * cos_half_theta * t_df0cf
-                - cos_delta * sin_half_theta * cos_phi * t_f6561)
-            * sin_phi
-        + (t_4bfd1 * cos_phi
-                + cos_delta * sin_half_theta * sin_phi * t_f6561
-                - sin_delta * t_df0cf)
-            * cos_phi;
-    let t_9a16b = cos_delta * cos_half_theta * t_e4577
-        + t_bed10
-        - sin_delta
-            * (0.5 * theta_d * sin_delta_sq
-                + t_2678c * cos_delta
-                + sin_delta * t_df0cf
-                - t_4bfd1 * cos_phi
-                - cos_delta * sin_half_theta * sin_phi * t_f6561);
-    let t_a94b4 = cos_delta * t_4d640 * cos_half_theta
-        + cos_delta * sin_half_theta * t_a282d
-        - (t_7db4b * cos_phi
-                + t_0bd43 * t_f4047
-                - 0.5 * theta_d * sin_delta_sq
-                - t_2678c * cos_delta
-                - sin_delta * t_aed4a)
-            * sin_delta;
-    let t_5077b = -(5250000.0 * t_135ca * p.dm_needle.powi(3));
-    let t_1c0ce = t_5077b - 0.0005 * t_e0bb1.sqrt() * p.dm_needle;
-    let t_c052e = t_5077b - 0.0005 * t_d59e2.sqrt() * p.dm_needle;
-    let t_e395f = -(1500000.0 * t_135ca * p.dm_bthrust.powi(3))
+    let t_ae170 = -(5250000.0 * t_4ac11 * p.dm_needle.powi(3));
+    let t_1cf56 = -(1500000.0 * t_4ac11 * p.dm_bthrust.powi(3))
         - 0.0012 * (t_dd5e9 / p.C0_bthrust).powf(0.33) * p.dm_bthrust * t_dd5e9;
-    let t_2291d = 1.0 / (w_slip_sq + t_a94b4.powi(2)).sqrt();
-    let t_8837d = 1.0 / (t_73c96.powi(2) + w_slip_sq).sqrt();
-    let t_b2991 = 1.0 / (t_5c042.powi(2) + w_slip_sq).sqrt();
-    let t_f4cfd = 1.0 / (w_slip_sq + t_9a16b.powi(2)).sqrt();
+    let t_6ce35 = t_ae170 - 0.0005 * p.dm_needle * t_3cb04.sqrt();
+    let t_ad6e7 = t_ae170 - 0.0005 * t_d63fd.sqrt() * p.dm_needle;
     [
         0.0,
         0.0,
@@ -4075,45 +4705,45 @@ pub fn friction_global(
         0.0,
         0.0,
         0.0,
-        -(p.mu_pin * p.r_cross_pin * t_73c96 * t_8837d * cos_phi * t_c62c4),
-        -(p.mu_pin * p.r_cross_pin * t_73c96 * t_8837d * sin_phi * t_c62c4),
+        -(t_20dea * p.mu_pin * p.r_cross_pin * t_3358d * cos_phi * t_dd0c9),
+        -(t_20dea * p.mu_pin * p.r_cross_pin * t_3358d * sin_phi * t_dd0c9),
         0.0,
         0.0,
         0.0,
         0.0,
-        sin_delta * p.mu_pin * p.r_cross_pin * t_9a16b * t_bdc41 * t_f4cfd,
-        -(p.mu_pin * p.r_cross_pin * cos_delta * cos_half_theta * t_9a16b * t_bdc41 * t_f4cfd),
-        -(p.mu_pin * p.r_cross_pin * cos_delta * sin_half_theta * t_9a16b * t_bdc41 * t_f4cfd),
+        t_17161 * p.mu_pin * p.r_cross_pin * t_51c8e * t_6addb * sin_delta,
+        -(t_17161 * p.mu_pin * p.r_cross_pin * t_51c8e * cos_beta1 * t_6addb * cos_delta),
+        -(t_17161 * p.mu_pin * p.r_cross_pin * sin_beta1 * t_51c8e * t_6addb * cos_delta),
         0.0,
         0.0,
         0.0,
-        sin_delta * t_2291d * p.mu_pin * p.r_cross_pin * t_6d2b0 * t_a94b4,
-        -(t_2291d * p.mu_pin * p.r_cross_pin * cos_delta * t_6d2b0 * cos_half_theta * t_a94b4),
-        -(t_2291d * p.mu_pin * p.r_cross_pin * cos_delta * t_6d2b0 * sin_half_theta * t_a94b4),
+        p.mu_pin * p.r_cross_pin * t_613f3 * t_6aad0 * sin_t_24c23 * t_ff628,
+        -(p.mu_pin * p.r_cross_pin * t_613f3 * cos_beta1 * t_6aad0 * cos_t_24c23 * t_ff628),
+        -(p.mu_pin * p.r_cross_pin * sin_beta1 * t_613f3 * t_6aad0 * cos_t_24c23 * t_ff628),
         0.0,
         0.0,
         0.0,
-        -(t_22533 * p.mu_pin * p.r_cross_pin * t_5c042 * cos_phi * t_b2991),
-        -(t_22533 * p.mu_pin * p.r_cross_pin * t_5c042 * cos_theta * sin_phi * t_b2991),
-        -(t_22533 * p.mu_pin * p.r_cross_pin * t_5c042 * sin_phi * sin_theta * t_b2991),
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        -(w_barrel * sin_theta * t_c052e * t_c1e2a),
-        w_barrel * cos_theta * t_c052e * t_c1e2a,
+        -(t_0c119 * p.mu_pin * p.r_cross_pin * t_8b3e6 * t_9998e * cos_phi_b),
+        -(t_0c119 * p.mu_pin * p.r_cross_pin * cos_theta * sin_phi_b * t_8b3e6 * t_9998e),
+        -(t_0c119 * p.mu_pin * p.r_cross_pin * sin_phi_b * t_8b3e6 * sin_theta * t_9998e),
         0.0,
         0.0,
         0.0,
         0.0,
-        -(t_1c0ce * w_barrel * sin_theta * t_c1e2a),
-        t_1c0ce * w_barrel * cos_theta * t_c1e2a,
+        -(t_6ce35 * sin_theta * w_barrel * t_c137f),
+        t_6ce35 * cos_theta * w_barrel * t_c137f,
         0.0,
         0.0,
         0.0,
         0.0,
-        -(w_barrel * sin_theta * t_c1e2a * t_e395f),
-        w_barrel * cos_theta * t_c1e2a * t_e395f,
+        -(sin_theta * w_barrel * t_ad6e7 * t_c137f),
+        cos_theta * w_barrel * t_ad6e7 * t_c137f,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -(t_1cf56 * sin_theta * w_barrel * t_c137f),
+        t_1cf56 * cos_theta * w_barrel * t_c137f,
         0.0,
         0.0,
         0.0,
@@ -4135,34 +4765,43 @@ pub fn friction_global(
 /// Block `reactions_i_0`: its pattern and what its rows and columns are.
 pub static REACTIONS_I_0: crate::BlockInfo = crate::BlockInfo {
     name: "reactions_i_0",
-    n: 7,
+    n: 9,
     entries: &[
         (0, 0),
+        (0, 2),
         (0, 3),
+        (1, 0),
         (1, 1),
-        (1, 6),
+        (1, 2),
         (2, 0),
         (2, 2),
+        (2, 5),
         (3, 3),
-        (3, 5),
-        (4, 0),
-        (4, 2),
-        (4, 3),
+        (3, 8),
+        (4, 1),
         (4, 4),
-        (4, 5),
-        (5, 1),
-        (5, 3),
-        (5, 4),
         (5, 5),
-        (5, 6),
-        (6, 0),
+        (5, 7),
         (6, 1),
-        (6, 2),
         (6, 4),
+        (6, 5),
         (6, 6),
+        (6, 7),
+        (7, 3),
+        (7, 5),
+        (7, 6),
+        (7, 7),
+        (7, 8),
+        (8, 1),
+        (8, 3),
+        (8, 4),
+        (8, 6),
+        (8, 8),
     ],
     equations: &[
-        "`piston`: force balance along Dp.e3",
+        "`piston`: force balance along A.e1",
+        "`piston`: force balance along A.e2",
+        "`piston`: force balance along A.e3",
         "`conrod`: force balance along A.e1",
         "`conrod`: force balance along A.e2",
         "`conrod`: force balance along A.e3",
@@ -4171,7 +4810,9 @@ pub static REACTIONS_I_0: crate::BlockInfo = crate::BlockInfo {
         "`conrod`: moment balance along A.e3",
     ],
     unknowns: &[
+        "`bore`: force along Dp.e1",
         "`rod_ball`: force along A.e2",
+        "`bore`: force along Dp.e2",
         "`rod_ball`: force along A.e1",
         "`rod_cup`: force along A.e2",
         "`rod_ball`: force along A.e3",
@@ -4186,120 +4827,186 @@ pub static REACTIONS_I_0: crate::BlockInfo = crate::BlockInfo {
 /// # Errors
 /// A block that is singular even with partial pivoting.
 pub fn reactions_i_0(
-    e: &[f64; 23],
-    rhs: &[f64; 7],
-) -> Result<[f64; 7], crate::Singular> {
+    e: &[f64; 30],
+    rhs: &[f64; 9],
+) -> Result<[f64; 9], crate::Singular> {
     let a0_0 = e[0];
-    let a0_3 = e[1];
-    let a1_1 = e[2];
-    let a1_6 = e[3];
-    let a2_0 = e[4];
-    let a2_2 = e[5];
-    let a3_3 = e[6];
-    let a3_5 = e[7];
-    let mut a4_0 = e[8];
-    let a4_2 = e[9];
-    let mut a4_3 = e[10];
-    let a4_4 = e[11];
-    let a4_5 = e[12];
-    let a5_1 = e[13];
-    let mut a5_3 = e[14];
-    let mut a5_4 = e[15];
-    let a5_5 = e[16];
-    let mut a5_6 = e[17];
-    let mut a6_0 = e[18];
-    let a6_1 = e[19];
-    let a6_2 = e[20];
-    let mut a6_4 = e[21];
-    let mut a6_6 = e[22];
+    let a0_2 = e[1];
+    let a0_3 = e[2];
+    let a1_0 = e[3];
+    let a1_1 = e[4];
+    let a1_2 = e[5];
+    let a2_0 = e[6];
+    let a2_2 = e[7];
+    let a2_5 = e[8];
+    let a3_3 = e[9];
+    let a3_8 = e[10];
+    let a4_1 = e[11];
+    let a4_4 = e[12];
+    let a5_5 = e[13];
+    let a5_7 = e[14];
+    let mut a6_1 = e[15];
+    let a6_4 = e[16];
+    let mut a6_5 = e[17];
+    let a6_6 = e[18];
+    let a6_7 = e[19];
+    let mut a7_3 = e[20];
+    let mut a7_5 = e[21];
+    let mut a7_6 = e[22];
+    let a7_7 = e[23];
+    let a7_8 = e[24];
+    let mut a8_1 = e[25];
+    let mut a8_3 = e[26];
+    let a8_4 = e[27];
+    let mut a8_6 = e[28];
+    let a8_8 = e[29];
     let b0 = rhs[0];
     let b1 = rhs[1];
     let b2 = rhs[2];
     let b3 = rhs[3];
-    let mut b4 = rhs[4];
-    let mut b5 = rhs[5];
+    let b4 = rhs[4];
+    let b5 = rhs[5];
     let mut b6 = rhs[6];
+    let mut b7 = rhs[7];
+    let mut b8 = rhs[8];
     let scale = crate::max_abs(e);
-    let l5_1 = a5_1 / a1_1;
-    a5_6 -= l5_1 * a1_6;
-    b5 -= l5_1 * b1;
+    let l7_8 = a7_8 / a3_8;
+    a7_3 -= l7_8 * a3_3;
+    b7 -= l7_8 * b3;
+    let l8_8 = a8_8 / a3_8;
+    a8_3 -= l8_8 * a3_3;
+    b8 -= l8_8 * b3;
+    let l6_4 = a6_4 / a4_4;
+    a6_1 -= l6_4 * a4_1;
+    b6 -= l6_4 * b4;
+    let l8_4 = a8_4 / a4_4;
+    a8_1 -= l8_4 * a4_1;
+    b8 -= l8_4 * b4;
+    let l6_7 = a6_7 / a5_7;
+    a6_5 -= l6_7 * a5_5;
+    b6 -= l6_7 * b5;
+    let l7_7 = a7_7 / a5_7;
+    a7_5 -= l7_7 * a5_5;
+    b7 -= l7_7 * b5;
+    let l7_3 = a7_3 / a0_3;
+    let mut a7_0 = -(l7_3 * a0_0);
+    let mut a7_2 = -(l7_3 * a0_2);
+    b7 -= l7_3 * b0;
+    let l8_3 = a8_3 / a0_3;
+    let mut a8_0 = -(l8_3 * a0_0);
+    let mut a8_2 = -(l8_3 * a0_2);
+    b8 -= l8_3 * b0;
     let l6_1 = a6_1 / a1_1;
-    a6_6 -= l6_1 * a1_6;
+    let mut a6_0 = -(l6_1 * a1_0);
+    let mut a6_2 = -(l6_1 * a1_2);
     b6 -= l6_1 * b1;
-    let l4_2 = a4_2 / a2_2;
-    a4_0 -= l4_2 * a2_0;
-    b4 -= l4_2 * b2;
-    let l6_2 = a6_2 / a2_2;
-    a6_0 -= l6_2 * a2_0;
-    b6 -= l6_2 * b2;
-    let l4_5 = a4_5 / a3_5;
-    a4_3 -= l4_5 * a3_3;
-    b4 -= l4_5 * b3;
-    let l5_5 = a5_5 / a3_5;
-    a5_3 -= l5_5 * a3_3;
-    b5 -= l5_5 * b3;
-    if !crate::usable(a0_0, scale, crate::PLANNED_PIVOT_MIN) {
+    let l8_1 = a8_1 / a1_1;
+    a8_0 -= l8_1 * a1_0;
+    a8_2 -= l8_1 * a1_2;
+    b8 -= l8_1 * b1;
+    let l6_5 = a6_5 / a2_5;
+    a6_0 -= l6_5 * a2_0;
+    a6_2 -= l6_5 * a2_2;
+    b6 -= l6_5 * b2;
+    let l7_5 = a7_5 / a2_5;
+    a7_0 -= l7_5 * a2_0;
+    a7_2 -= l7_5 * a2_2;
+    b7 -= l7_5 * b2;
+    if !crate::usable(a6_0, scale, crate::PLANNED_PIVOT_MIN) {
         return crate::dense_solve(&REACTIONS_I_0, e, rhs);
     }
-    let l4_0 = a4_0 / a0_0;
-    a4_3 -= l4_0 * a0_3;
-    b4 -= l4_0 * b0;
-    let l6_0 = a6_0 / a0_0;
-    let a6_3 = -(l6_0 * a0_3);
-    b6 -= l6_0 * b0;
-    if !crate::usable(a4_3, scale, crate::PLANNED_PIVOT_MIN) {
+    let l7_0 = a7_0 / a6_0;
+    a7_2 -= l7_0 * a6_2;
+    a7_6 -= l7_0 * a6_6;
+    b7 -= l7_0 * b6;
+    let l8_0 = a8_0 / a6_0;
+    a8_2 -= l8_0 * a6_2;
+    a8_6 -= l8_0 * a6_6;
+    b8 -= l8_0 * b6;
+    if !crate::usable(a7_2, scale, crate::PLANNED_PIVOT_MIN) {
         return crate::dense_solve(&REACTIONS_I_0, e, rhs);
     }
-    let l5_3 = a5_3 / a4_3;
-    a5_4 -= l5_3 * a4_4;
-    b5 -= l5_3 * b4;
-    let l6_3 = a6_3 / a4_3;
-    a6_4 -= l6_3 * a4_4;
-    b6 -= l6_3 * b4;
-    if !crate::usable(a5_4, scale, crate::PLANNED_PIVOT_MIN) {
+    let l8_2 = a8_2 / a7_2;
+    a8_6 -= l8_2 * a7_6;
+    b8 -= l8_2 * b7;
+    if !crate::usable(a8_6, scale, crate::PLANNED_PIVOT_MIN) {
         return crate::dense_solve(&REACTIONS_I_0, e, rhs);
     }
-    let l6_4 = a6_4 / a5_4;
-    a6_6 -= l6_4 * a5_6;
-    b6 -= l6_4 * b5;
-    if !crate::usable(a6_6, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_I_0, e, rhs);
-    }
-    let x6 = b6 / a6_6;
-    let x4 = (b5 - a5_6 * x6) / a5_4;
-    let x3 = (b4 - a4_4 * x4) / a4_3;
-    let x0 = (b0 - a0_3 * x3) / a0_0;
-    let x5 = (b3 - a3_3 * x3) / a3_5;
-    let x2 = (b2 - a2_0 * x0) / a2_2;
-    let x1 = (b1 - a1_6 * x6) / a1_1;
-    Ok([x0, x1, x2, x3, x4, x5, x6])
+    let x6 = b8 / a8_6;
+    let x2 = (b7 - a7_6 * x6) / a7_2;
+    let x0 = (b6 - a6_2 * x2 - a6_6 * x6) / a6_0;
+    let x5 = (b2 - a2_0 * x0 - a2_2 * x2) / a2_5;
+    let x1 = (b1 - a1_0 * x0 - a1_2 * x2) / a1_1;
+    let x3 = (b0 - a0_0 * x0 - a0_2 * x2) / a0_3;
+    let x7 = (b5 - a5_5 * x5) / a5_7;
+    let x4 = (b4 - a4_1 * x1) / a4_4;
+    let x8 = (b3 - a3_3 * x3) / a3_8;
+    Ok([x0, x1, x2, x3, x4, x5, x6, x7, x8])
 }
 /// Block `reactions_i_1`: its pattern and what its rows and columns are.
 pub static REACTIONS_I_1: crate::BlockInfo = crate::BlockInfo {
     name: "reactions_i_1",
-    n: 1,
-    entries: &[(0, 0)],
-    equations: &["`piston`: force balance along Dp.e1"],
-    unknowns: &["`bore`: force along Dp.e1"],
+    n: 3,
+    entries: &[(0, 0), (0, 2), (1, 0), (1, 1), (1, 2), (2, 0), (2, 1), (2, 2)],
+    equations: &[
+        "`piston`: moment balance along A.e1",
+        "`piston`: moment balance along A.e2",
+        "`piston`: moment balance along A.e3",
+    ],
+    unknowns: &[
+        "`bore`: moment along Dp.e1",
+        "`bore`: moment along Dp.e3",
+        "`bore`: moment along Dp.e2",
+    ],
 };
 /// Solves block `reactions_i_1` from the coefficients and right-hand sides [`reactions_i_1_system`]
 /// returns.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_i_1(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
+pub fn reactions_i_1(e: &[f64; 8], rhs: &[f64; 3]) -> Result<[f64; 3], crate::Singular> {
     let a0_0 = e[0];
+    let a0_2 = e[1];
+    let a1_0 = e[2];
+    let a1_1 = e[3];
+    let mut a1_2 = e[4];
+    let a2_0 = e[5];
+    let a2_1 = e[6];
+    let mut a2_2 = e[7];
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
-    Ok([x0])
+    let mut b1 = rhs[1];
+    let mut b2 = rhs[2];
+    let scale = crate::max_abs(e);
+    if !crate::usable(a0_0, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_I_1, e, rhs);
+    }
+    let l1_0 = a1_0 / a0_0;
+    a1_2 -= l1_0 * a0_2;
+    b1 -= l1_0 * b0;
+    let l2_0 = a2_0 / a0_0;
+    a2_2 -= l2_0 * a0_2;
+    b2 -= l2_0 * b0;
+    if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_I_1, e, rhs);
+    }
+    let l2_1 = a2_1 / a1_1;
+    a2_2 -= l2_1 * a1_2;
+    b2 -= l2_1 * b1;
+    if !crate::usable(a2_2, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_I_1, e, rhs);
+    }
+    let x2 = b2 / a2_2;
+    let x1 = (b1 - a1_2 * x2) / a1_1;
+    let x0 = (b0 - a0_2 * x2) / a0_0;
+    Ok([x0, x1, x2])
 }
 /// Block `reactions_i_2`: its pattern and what its rows and columns are.
 pub static REACTIONS_I_2: crate::BlockInfo = crate::BlockInfo {
     name: "reactions_i_2",
     n: 1,
     entries: &[(0, 0)],
-    equations: &["`piston`: force balance along Dp.e2"],
-    unknowns: &["`bore`: force along Dp.e2"],
+    equations: &["`oil`: force balance along Dp.e1"],
+    unknowns: &["`walls`: force along Dp.e1"],
 };
 /// Solves block `reactions_i_2` from the coefficients and right-hand sides [`reactions_i_2_system`]
 /// returns.
@@ -4309,6 +5016,10 @@ pub static REACTIONS_I_2: crate::BlockInfo = crate::BlockInfo {
 pub fn reactions_i_2(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
     let a0_0 = e[0];
     let b0 = rhs[0];
+    let scale = crate::max_abs(e);
+    if !crate::usable(a0_0, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_I_2, e, rhs);
+    }
     let x0 = b0 / a0_0;
     Ok([x0])
 }
@@ -4317,8 +5028,8 @@ pub static REACTIONS_I_3: crate::BlockInfo = crate::BlockInfo {
     name: "reactions_i_3",
     n: 1,
     entries: &[(0, 0)],
-    equations: &["`piston`: moment balance along Dp.e1"],
-    unknowns: &["`bore`: moment along Dp.e1"],
+    equations: &["`oil`: force balance along Dp.e2"],
+    unknowns: &["`walls`: force along Dp.e2"],
 };
 /// Solves block `reactions_i_3` from the coefficients and right-hand sides [`reactions_i_3_system`]
 /// returns.
@@ -4336,8 +5047,8 @@ pub static REACTIONS_I_4: crate::BlockInfo = crate::BlockInfo {
     name: "reactions_i_4",
     n: 1,
     entries: &[(0, 0)],
-    equations: &["`piston`: moment balance along Dp.e2"],
-    unknowns: &["`bore`: moment along Dp.e2"],
+    equations: &["`oil`: force balance along Dp.e3"],
+    unknowns: &["`walls`: force along Dp.e3"],
 };
 /// Solves block `reactions_i_4` from the coefficients and right-hand sides [`reactions_i_4_system`]
 /// returns.
@@ -4355,8 +5066,8 @@ pub static REACTIONS_I_5: crate::BlockInfo = crate::BlockInfo {
     name: "reactions_i_5",
     n: 1,
     entries: &[(0, 0)],
-    equations: &["`piston`: moment balance along Dp.e3"],
-    unknowns: &["`bore`: moment along Dp.e3"],
+    equations: &["`oil`: moment balance along Dp.e1"],
+    unknowns: &["`walls`: moment along Dp.e1"],
 };
 /// Solves block `reactions_i_5` from the coefficients and right-hand sides [`reactions_i_5_system`]
 /// returns.
@@ -4366,6 +5077,10 @@ pub static REACTIONS_I_5: crate::BlockInfo = crate::BlockInfo {
 pub fn reactions_i_5(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
     let a0_0 = e[0];
     let b0 = rhs[0];
+    let scale = crate::max_abs(e);
+    if !crate::usable(a0_0, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_I_5, e, rhs);
+    }
     let x0 = b0 / a0_0;
     Ok([x0])
 }
@@ -4374,8 +5089,8 @@ pub static REACTIONS_I_6: crate::BlockInfo = crate::BlockInfo {
     name: "reactions_i_6",
     n: 1,
     entries: &[(0, 0)],
-    equations: &["`oil`: force balance along Dp.e1"],
-    unknowns: &["`walls`: force along Dp.e1"],
+    equations: &["`oil`: moment balance along Dp.e2"],
+    unknowns: &["`walls`: moment along Dp.e2"],
 };
 /// Solves block `reactions_i_6` from the coefficients and right-hand sides [`reactions_i_6_system`]
 /// returns.
@@ -4393,8 +5108,8 @@ pub static REACTIONS_I_7: crate::BlockInfo = crate::BlockInfo {
     name: "reactions_i_7",
     n: 1,
     entries: &[(0, 0)],
-    equations: &["`oil`: force balance along Dp.e2"],
-    unknowns: &["`walls`: force along Dp.e2"],
+    equations: &["`oil`: moment balance along Dp.e3"],
+    unknowns: &["`walls`: moment along Dp.e3"],
 };
 /// Solves block `reactions_i_7` from the coefficients and right-hand sides [`reactions_i_7_system`]
 /// returns.
@@ -4407,92 +5122,9 @@ pub fn reactions_i_7(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Si
     let x0 = b0 / a0_0;
     Ok([x0])
 }
-/// Block `reactions_i_8`: its pattern and what its rows and columns are.
-pub static REACTIONS_I_8: crate::BlockInfo = crate::BlockInfo {
-    name: "reactions_i_8",
-    n: 1,
-    entries: &[(0, 0)],
-    equations: &["`oil`: force balance along Dp.e3"],
-    unknowns: &["`walls`: force along Dp.e3"],
-};
-/// Solves block `reactions_i_8` from the coefficients and right-hand sides [`reactions_i_8_system`]
-/// returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_i_8(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
-    let b0 = rhs[0];
-    let x0 = b0 / a0_0;
-    Ok([x0])
-}
-/// Block `reactions_i_9`: its pattern and what its rows and columns are.
-pub static REACTIONS_I_9: crate::BlockInfo = crate::BlockInfo {
-    name: "reactions_i_9",
-    n: 1,
-    entries: &[(0, 0)],
-    equations: &["`oil`: moment balance along Dp.e1"],
-    unknowns: &["`walls`: moment along Dp.e1"],
-};
-/// Solves block `reactions_i_9` from the coefficients and right-hand sides [`reactions_i_9_system`]
-/// returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_i_9(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
-    let b0 = rhs[0];
-    let x0 = b0 / a0_0;
-    Ok([x0])
-}
-/// Block `reactions_i_10`: its pattern and what its rows and columns are.
-pub static REACTIONS_I_10: crate::BlockInfo = crate::BlockInfo {
-    name: "reactions_i_10",
-    n: 1,
-    entries: &[(0, 0)],
-    equations: &["`oil`: moment balance along Dp.e2"],
-    unknowns: &["`walls`: moment along Dp.e2"],
-};
-/// Solves block `reactions_i_10` from the coefficients and right-hand sides
-/// [`reactions_i_10_system`] returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_i_10(
-    e: &[f64; 1],
-    rhs: &[f64; 1],
-) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
-    let b0 = rhs[0];
-    let x0 = b0 / a0_0;
-    Ok([x0])
-}
-/// Block `reactions_i_11`: its pattern and what its rows and columns are.
-pub static REACTIONS_I_11: crate::BlockInfo = crate::BlockInfo {
-    name: "reactions_i_11",
-    n: 1,
-    entries: &[(0, 0)],
-    equations: &["`oil`: moment balance along Dp.e3"],
-    unknowns: &["`walls`: moment along Dp.e3"],
-};
-/// Solves block `reactions_i_11` from the coefficients and right-hand sides
-/// [`reactions_i_11_system`] returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_i_11(
-    e: &[f64; 1],
-    rhs: &[f64; 1],
-) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
-    let b0 = rhs[0];
-    let x0 = b0 / a0_0;
-    Ok([x0])
-}
 /// The reaction components of one member over `i`, in the order of the scope's slice: the blocks
 /// [`reactions_i_0`], [`reactions_i_1`], [`reactions_i_2`], [`reactions_i_3`], [`reactions_i_4`],
-/// [`reactions_i_5`], [`reactions_i_6`], [`reactions_i_7`], [`reactions_i_8`], [`reactions_i_9`],
-/// [`reactions_i_10`], [`reactions_i_11`], in order.
+/// [`reactions_i_5`], [`reactions_i_6`], [`reactions_i_7`], in order.
 ///
 /// `v.lam_own` is not read: `lam` is the member's slice being filled.
 /// Its last 18 entries are the friction slots, read as given: [`friction_i`] evaluates them from
@@ -4521,13 +5153,15 @@ pub fn reactions_i(
         i,
     );
     let x = crate::reactions_i_0(&e, &rhs)?;
-    lam[5] = x[0];
-    lam[4] = x[1];
-    lam[1] = x[2];
-    lam[6] = x[3];
-    lam[3] = x[4];
-    lam[2] = x[5];
-    lam[0] = x[6];
+    lam[7] = x[0];
+    lam[5] = x[1];
+    lam[8] = x[2];
+    lam[4] = x[3];
+    lam[1] = x[4];
+    lam[6] = x[5];
+    lam[3] = x[6];
+    lam[2] = x[7];
+    lam[0] = x[8];
     let (e, rhs) = crate::reactions_i_1_system(
         p,
         q,
@@ -4542,7 +5176,9 @@ pub fn reactions_i(
         i,
     );
     let x = crate::reactions_i_1(&e, &rhs)?;
-    lam[7] = x[0];
+    lam[9] = x[0];
+    lam[11] = x[1];
+    lam[10] = x[2];
     let (e, rhs) = crate::reactions_i_2_system(
         p,
         q,
@@ -4557,7 +5193,7 @@ pub fn reactions_i(
         i,
     );
     let x = crate::reactions_i_2(&e, &rhs)?;
-    lam[8] = x[0];
+    lam[12] = x[0];
     let (e, rhs) = crate::reactions_i_3_system(
         p,
         q,
@@ -4572,7 +5208,7 @@ pub fn reactions_i(
         i,
     );
     let x = crate::reactions_i_3(&e, &rhs)?;
-    lam[9] = x[0];
+    lam[13] = x[0];
     let (e, rhs) = crate::reactions_i_4_system(
         p,
         q,
@@ -4587,7 +5223,7 @@ pub fn reactions_i(
         i,
     );
     let x = crate::reactions_i_4(&e, &rhs)?;
-    lam[10] = x[0];
+    lam[14] = x[0];
     let (e, rhs) = crate::reactions_i_5_system(
         p,
         q,
@@ -4602,7 +5238,7 @@ pub fn reactions_i(
         i,
     );
     let x = crate::reactions_i_5(&e, &rhs)?;
-    lam[11] = x[0];
+    lam[15] = x[0];
     let (e, rhs) = crate::reactions_i_6_system(
         p,
         q,
@@ -4617,7 +5253,7 @@ pub fn reactions_i(
         i,
     );
     let x = crate::reactions_i_6(&e, &rhs)?;
-    lam[12] = x[0];
+    lam[16] = x[0];
     let (e, rhs) = crate::reactions_i_7_system(
         p,
         q,
@@ -4632,218 +5268,188 @@ pub fn reactions_i(
         i,
     );
     let x = crate::reactions_i_7(&e, &rhs)?;
-    lam[13] = x[0];
-    let (e, rhs) = crate::reactions_i_8_system(
-        p,
-        q,
-        v.own,
-        v.global,
-        v.ext_own,
-        v.ext_global,
-        lam,
-        v.sources,
-        &v.prelude.i_reactions,
-        &v.member.i_reactions,
-        i,
-    );
-    let x = crate::reactions_i_8(&e, &rhs)?;
-    lam[14] = x[0];
-    let (e, rhs) = crate::reactions_i_9_system(
-        p,
-        q,
-        v.own,
-        v.global,
-        v.ext_own,
-        v.ext_global,
-        lam,
-        v.sources,
-        &v.prelude.i_reactions,
-        &v.member.i_reactions,
-        i,
-    );
-    let x = crate::reactions_i_9(&e, &rhs)?;
-    lam[15] = x[0];
-    let (e, rhs) = crate::reactions_i_10_system(
-        p,
-        q,
-        v.own,
-        v.global,
-        v.ext_own,
-        v.ext_global,
-        lam,
-        v.sources,
-        &v.prelude.i_reactions,
-        &v.member.i_reactions,
-        i,
-    );
-    let x = crate::reactions_i_10(&e, &rhs)?;
-    lam[16] = x[0];
-    let (e, rhs) = crate::reactions_i_11_system(
-        p,
-        q,
-        v.own,
-        v.global,
-        v.ext_own,
-        v.ext_global,
-        lam,
-        v.sources,
-        &v.prelude.i_reactions,
-        &v.member.i_reactions,
-        i,
-    );
-    let x = crate::reactions_i_11(&e, &rhs)?;
     lam[17] = x[0];
     Ok(())
 }
 /// Block `reactions_global_0`: its pattern and what its rows and columns are.
 pub static REACTIONS_GLOBAL_0: crate::BlockInfo = crate::BlockInfo {
     name: "reactions_global_0",
-    n: 27,
+    n: 4,
     entries: &[
         (0, 0),
         (0, 1),
         (0, 2),
-        (0, 14),
+        (0, 3),
         (1, 0),
         (1, 1),
         (1, 2),
-        (1, 14),
+        (1, 3),
+        (2, 0),
+        (2, 1),
+        (2, 2),
+        (2, 3),
+        (3, 0),
+        (3, 3),
+    ],
+    equations: &[
+        "`cross_2`: moment balance along A.e1",
+        "`cross_2`: moment balance along A.e2",
+        "`cross_2`: moment balance along A.e3",
+        "`barrel`: moment balance along D.e3",
+    ],
+    unknowns: &[
+        "`barrel_pins`: moment along X2.e3",
+        "`output_pins`: moment along X2.e1",
+        "`output_pins`: moment along X2.e3",
+        "`barrel_pins`: moment along X2.e2",
+    ],
+};
+/// Solves block `reactions_global_0` from the coefficients and right-hand sides
+/// [`reactions_global_0_system`] returns.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_0(
+    e: &[f64; 14],
+    rhs: &[f64; 4],
+) -> Result<[f64; 4], crate::Singular> {
+    let a0_0 = e[0];
+    let a0_1 = e[1];
+    let a0_2 = e[2];
+    let mut a0_3 = e[3];
+    let a1_0 = e[4];
+    let mut a1_1 = e[5];
+    let mut a1_2 = e[6];
+    let mut a1_3 = e[7];
+    let a2_0 = e[8];
+    let mut a2_1 = e[9];
+    let mut a2_2 = e[10];
+    let mut a2_3 = e[11];
+    let a3_0 = e[12];
+    let a3_3 = e[13];
+    let mut b0 = rhs[0];
+    let mut b1 = rhs[1];
+    let mut b2 = rhs[2];
+    let b3 = rhs[3];
+    let scale = crate::max_abs(e);
+    if !crate::usable(a3_0, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+    }
+    let l0_0 = a0_0 / a3_0;
+    a0_3 -= l0_0 * a3_3;
+    b0 -= l0_0 * b3;
+    let l1_0 = a1_0 / a3_0;
+    a1_3 -= l1_0 * a3_3;
+    b1 -= l1_0 * b3;
+    let l2_0 = a2_0 / a3_0;
+    a2_3 -= l2_0 * a3_3;
+    b2 -= l2_0 * b3;
+    if !crate::usable(a0_3, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+    }
+    let l1_3 = a1_3 / a0_3;
+    a1_1 -= l1_3 * a0_1;
+    a1_2 -= l1_3 * a0_2;
+    b1 -= l1_3 * b0;
+    let l2_3 = a2_3 / a0_3;
+    a2_1 -= l2_3 * a0_1;
+    a2_2 -= l2_3 * a0_2;
+    b2 -= l2_3 * b0;
+    if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+    }
+    let l2_1 = a2_1 / a1_1;
+    a2_2 -= l2_1 * a1_2;
+    b2 -= l2_1 * b1;
+    if !crate::usable(a2_2, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+    }
+    let x2 = b2 / a2_2;
+    let x1 = (b1 - a1_2 * x2) / a1_1;
+    let x3 = (b0 - a0_1 * x1 - a0_2 * x2) / a0_3;
+    let x0 = (b3 - a3_3 * x3) / a3_0;
+    Ok([x0, x1, x2, x3])
+}
+/// Block `reactions_global_1`: its pattern and what its rows and columns are.
+pub static REACTIONS_GLOBAL_1: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_global_1",
+    n: 15,
+    entries: &[
+        (0, 0),
+        (0, 1),
+        (0, 2),
+        (0, 8),
+        (1, 0),
+        (1, 1),
+        (1, 2),
+        (1, 8),
         (2, 0),
         (2, 2),
-        (2, 14),
+        (2, 8),
         (3, 3),
-        (3, 26),
+        (3, 12),
+        (3, 13),
         (4, 4),
-        (4, 16),
+        (4, 12),
+        (4, 13),
         (5, 5),
-        (5, 17),
+        (5, 12),
+        (5, 13),
+        (6, 1),
+        (6, 4),
+        (6, 5),
         (6, 6),
-        (6, 7),
         (6, 8),
-        (6, 20),
+        (6, 12),
+        (6, 13),
+        (6, 14),
+        (7, 1),
+        (7, 3),
         (7, 6),
         (7, 7),
         (7, 8),
-        (7, 20),
+        (7, 12),
+        (7, 13),
+        (7, 14),
+        (8, 3),
         (8, 6),
         (8, 7),
         (8, 8),
-        (8, 20),
+        (8, 12),
+        (8, 13),
+        (8, 14),
         (9, 9),
-        (9, 15),
-        (9, 18),
+        (9, 12),
+        (9, 13),
         (10, 10),
-        (10, 15),
-        (10, 18),
+        (10, 12),
+        (10, 13),
         (11, 11),
-        (11, 15),
-        (11, 18),
-        (12, 1),
+        (11, 12),
+        (11, 13),
+        (12, 6),
         (12, 10),
         (12, 11),
         (12, 12),
+        (12, 13),
         (12, 14),
-        (12, 15),
-        (12, 18),
-        (12, 19),
-        (13, 1),
+        (13, 6),
+        (13, 7),
         (13, 9),
         (13, 12),
         (13, 13),
         (13, 14),
-        (13, 15),
-        (13, 18),
-        (13, 19),
+        (14, 6),
+        (14, 7),
         (14, 9),
         (14, 12),
         (14, 13),
         (14, 14),
-        (14, 15),
-        (14, 18),
-        (14, 19),
-        (15, 3),
-        (15, 15),
-        (15, 18),
-        (16, 15),
-        (16, 16),
-        (16, 18),
-        (17, 15),
-        (17, 17),
-        (17, 18),
-        (18, 8),
-        (18, 12),
-        (18, 15),
-        (18, 16),
-        (18, 17),
-        (18, 18),
-        (18, 19),
-        (18, 20),
-        (19, 3),
-        (19, 8),
-        (19, 12),
-        (19, 13),
-        (19, 15),
-        (19, 18),
-        (19, 19),
-        (19, 20),
-        (20, 3),
-        (20, 8),
-        (20, 12),
-        (20, 13),
-        (20, 15),
-        (20, 18),
-        (20, 19),
-        (20, 20),
-        (21, 21),
-        (21, 23),
-        (21, 24),
-        (21, 25),
-        (21, 26),
-        (22, 4),
-        (22, 21),
-        (22, 22),
-        (22, 23),
-        (22, 24),
-        (22, 25),
-        (23, 5),
-        (23, 21),
-        (23, 22),
-        (23, 23),
-        (23, 24),
-        (23, 25),
-        (24, 4),
-        (24, 5),
-        (24, 6),
-        (24, 7),
-        (24, 21),
-        (24, 23),
-        (24, 24),
-        (24, 25),
-        (25, 6),
-        (25, 7),
-        (25, 21),
-        (25, 23),
-        (25, 24),
-        (25, 25),
-        (25, 26),
-        (26, 6),
-        (26, 7),
-        (26, 21),
-        (26, 23),
-        (26, 24),
-        (26, 25),
-        (26, 26),
     ],
     equations: &[
         "`cross_1`: moment balance along A.e1",
         "`cross_1`: moment balance along A.e2",
         "`cross_1`: moment balance along A.e3",
-        "`cross_2`: force balance along A.e1",
-        "`cross_2`: force balance along A.e2",
-        "`cross_2`: force balance along A.e3",
-        "`cross_2`: moment balance along A.e1",
-        "`cross_2`: moment balance along A.e2",
-        "`cross_2`: moment balance along A.e3",
         "`intermediate_shaft_1`: force balance along A.e1",
         "`intermediate_shaft_1`: force balance along A.e2",
         "`intermediate_shaft_1`: force balance along A.e3",
@@ -4856,185 +5462,104 @@ pub static REACTIONS_GLOBAL_0: crate::BlockInfo = crate::BlockInfo {
         "`intermediate_shaft_2`: moment balance along A.e1",
         "`intermediate_shaft_2`: moment balance along A.e2",
         "`intermediate_shaft_2`: moment balance along A.e3",
-        "`barrel`: force balance along A.e1",
-        "`barrel`: force balance along A.e2",
-        "`barrel`: force balance along A.e3",
-        "`barrel`: moment balance along A.e1",
-        "`barrel`: moment balance along A.e2",
-        "`barrel`: moment balance along A.e3",
     ],
     unknowns: &[
         "`input_pins`: moment along F.e3",
         "`intermediate_pins`: moment along F.e1",
         "`input_pins`: moment along F.e2",
-        "`output_pins`: force along A.e1",
-        "`barrel_pins`: force along A.e2",
-        "`barrel_pins`: force along A.e3",
-        "`barrel_pins`: moment along X2.e3",
-        "`barrel_pins`: moment along X2.e2",
-        "`output_pins`: moment along X2.e3",
         "`intermediate_pins`: force along A.e1",
         "`intermediate_pins`: force along A.e2",
         "`intermediate_pins`: force along A.e3",
         "`telescope`: moment along C.e2",
         "`telescope`: moment along C.e3",
         "`intermediate_pins`: moment along F.e3",
-        "`telescope`: force along C.e1",
+        "`output_pins`: force along A.e1",
         "`output_pins`: force along A.e2",
         "`output_pins`: force along A.e3",
+        "`telescope`: force along C.e1",
         "`telescope`: force along C.e2",
         "`telescope`: moment along C.e1",
-        "`output_pins`: moment along X2.e1",
-        "`needle_rear`: force along D.e2",
-        "`barrel_thrust`: force along D.e3",
-        "`needle_rear`: force along D.e1",
-        "`needle_front`: force along D.e2",
-        "`needle_front`: force along D.e1",
-        "`barrel_pins`: force along A.e1",
     ],
 };
-/// Solves block `reactions_global_0` from the coefficients and right-hand sides
-/// [`reactions_global_0_system`] returns.
+/// Solves block `reactions_global_1` from the coefficients and right-hand sides
+/// [`reactions_global_1_system`] returns.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_global_0(
-    e: &[f64; 133],
-    rhs: &[f64; 27],
-) -> Result<[f64; 27], crate::Singular> {
+pub fn reactions_global_1(
+    e: &[f64; 70],
+    rhs: &[f64; 15],
+) -> Result<[f64; 15], crate::Singular> {
     let a0_0 = e[0];
     let a0_1 = e[1];
     let mut a0_2 = e[2];
-    let mut a0_14 = e[3];
+    let mut a0_8 = e[3];
     let a1_0 = e[4];
     let mut a1_1 = e[5];
     let mut a1_2 = e[6];
-    let mut a1_14 = e[7];
+    let mut a1_8 = e[7];
     let a2_0 = e[8];
     let a2_2 = e[9];
-    let a2_14 = e[10];
+    let a2_8 = e[10];
     let a3_3 = e[11];
-    let a3_26 = e[12];
-    let a4_4 = e[13];
-    let a4_16 = e[14];
-    let a5_5 = e[15];
-    let a5_17 = e[16];
-    let a6_6 = e[17];
-    let mut a6_7 = e[18];
-    let mut a6_8 = e[19];
-    let mut a6_20 = e[20];
-    let a7_6 = e[21];
-    let mut a7_7 = e[22];
-    let mut a7_8 = e[23];
-    let mut a7_20 = e[24];
-    let a8_6 = e[25];
-    let a8_7 = e[26];
-    let a8_8 = e[27];
-    let a8_20 = e[28];
-    let a9_9 = e[29];
-    let a9_15 = e[30];
-    let a9_18 = e[31];
-    let a10_10 = e[32];
-    let a10_15 = e[33];
-    let a10_18 = e[34];
-    let a11_11 = e[35];
-    let a11_15 = e[36];
-    let a11_18 = e[37];
-    let a12_1 = e[38];
-    let a12_10 = e[39];
-    let a12_11 = e[40];
-    let mut a12_12 = e[41];
-    let mut a12_14 = e[42];
-    let mut a12_15 = e[43];
-    let mut a12_18 = e[44];
-    let mut a12_19 = e[45];
-    let a13_1 = e[46];
-    let a13_9 = e[47];
-    let mut a13_12 = e[48];
-    let mut a13_13 = e[49];
-    let mut a13_14 = e[50];
-    let mut a13_15 = e[51];
-    let mut a13_18 = e[52];
-    let mut a13_19 = e[53];
-    let a14_9 = e[54];
-    let a14_12 = e[55];
-    let a14_13 = e[56];
-    let a14_14 = e[57];
-    let mut a14_15 = e[58];
-    let mut a14_18 = e[59];
-    let a14_19 = e[60];
-    let a15_3 = e[61];
-    let a15_15 = e[62];
-    let mut a15_18 = e[63];
-    let a16_15 = e[64];
-    let a16_16 = e[65];
-    let a16_18 = e[66];
-    let a17_15 = e[67];
-    let a17_17 = e[68];
-    let a17_18 = e[69];
-    let mut a18_8 = e[70];
-    let a18_12 = e[71];
-    let mut a18_15 = e[72];
-    let a18_16 = e[73];
-    let a18_17 = e[74];
-    let mut a18_18 = e[75];
-    let mut a18_19 = e[76];
-    let mut a18_20 = e[77];
-    let a19_3 = e[78];
-    let mut a19_8 = e[79];
-    let a19_12 = e[80];
-    let mut a19_13 = e[81];
-    let mut a19_15 = e[82];
-    let mut a19_18 = e[83];
-    let mut a19_19 = e[84];
-    let mut a19_20 = e[85];
-    let a20_3 = e[86];
-    let a20_8 = e[87];
-    let a20_12 = e[88];
-    let mut a20_13 = e[89];
-    let mut a20_15 = e[90];
-    let mut a20_18 = e[91];
-    let mut a20_19 = e[92];
-    let a20_20 = e[93];
-    let a21_21 = e[94];
-    let a21_23 = e[95];
-    let a21_24 = e[96];
-    let a21_25 = e[97];
-    let a21_26 = e[98];
-    let a22_4 = e[99];
-    let a22_21 = e[100];
-    let a22_22 = e[101];
-    let a22_23 = e[102];
-    let a22_24 = e[103];
-    let a22_25 = e[104];
-    let a23_5 = e[105];
-    let mut a23_21 = e[106];
-    let a23_22 = e[107];
-    let mut a23_23 = e[108];
-    let mut a23_24 = e[109];
-    let mut a23_25 = e[110];
-    let a24_4 = e[111];
-    let a24_5 = e[112];
-    let a24_6 = e[113];
-    let mut a24_7 = e[114];
-    let mut a24_21 = e[115];
-    let mut a24_23 = e[116];
-    let mut a24_24 = e[117];
-    let mut a24_25 = e[118];
-    let a25_6 = e[119];
-    let mut a25_7 = e[120];
-    let mut a25_21 = e[121];
-    let mut a25_23 = e[122];
-    let mut a25_24 = e[123];
-    let mut a25_25 = e[124];
-    let a25_26 = e[125];
-    let a26_6 = e[126];
-    let mut a26_7 = e[127];
-    let mut a26_21 = e[128];
-    let mut a26_23 = e[129];
-    let mut a26_24 = e[130];
-    let mut a26_25 = e[131];
-    let a26_26 = e[132];
+    let a3_12 = e[12];
+    let a3_13 = e[13];
+    let a4_4 = e[14];
+    let a4_12 = e[15];
+    let a4_13 = e[16];
+    let a5_5 = e[17];
+    let a5_12 = e[18];
+    let a5_13 = e[19];
+    let a6_1 = e[20];
+    let a6_4 = e[21];
+    let a6_5 = e[22];
+    let mut a6_6 = e[23];
+    let mut a6_8 = e[24];
+    let mut a6_12 = e[25];
+    let mut a6_13 = e[26];
+    let mut a6_14 = e[27];
+    let a7_1 = e[28];
+    let a7_3 = e[29];
+    let mut a7_6 = e[30];
+    let mut a7_7 = e[31];
+    let mut a7_8 = e[32];
+    let mut a7_12 = e[33];
+    let mut a7_13 = e[34];
+    let mut a7_14 = e[35];
+    let a8_3 = e[36];
+    let a8_6 = e[37];
+    let a8_7 = e[38];
+    let a8_8 = e[39];
+    let mut a8_12 = e[40];
+    let mut a8_13 = e[41];
+    let a8_14 = e[42];
+    let a9_9 = e[43];
+    let a9_12 = e[44];
+    let a9_13 = e[45];
+    let a10_10 = e[46];
+    let a10_12 = e[47];
+    let a10_13 = e[48];
+    let a11_11 = e[49];
+    let a11_12 = e[50];
+    let a11_13 = e[51];
+    let a12_6 = e[52];
+    let a12_10 = e[53];
+    let a12_11 = e[54];
+    let mut a12_12 = e[55];
+    let mut a12_13 = e[56];
+    let mut a12_14 = e[57];
+    let mut a13_6 = e[58];
+    let a13_7 = e[59];
+    let a13_9 = e[60];
+    let mut a13_12 = e[61];
+    let mut a13_13 = e[62];
+    let mut a13_14 = e[63];
+    let a14_6 = e[64];
+    let a14_7 = e[65];
+    let a14_9 = e[66];
+    let mut a14_12 = e[67];
+    let mut a14_13 = e[68];
+    let a14_14 = e[69];
     let mut b0 = rhs[0];
     let mut b1 = rhs[1];
     let b2 = rhs[2];
@@ -5043,537 +5568,181 @@ pub fn reactions_global_0(
     let b5 = rhs[5];
     let mut b6 = rhs[6];
     let mut b7 = rhs[7];
-    let b8 = rhs[8];
+    let mut b8 = rhs[8];
     let b9 = rhs[9];
     let b10 = rhs[10];
     let b11 = rhs[11];
     let mut b12 = rhs[12];
     let mut b13 = rhs[13];
     let mut b14 = rhs[14];
-    let mut b15 = rhs[15];
-    let b16 = rhs[16];
-    let b17 = rhs[17];
-    let mut b18 = rhs[18];
-    let mut b19 = rhs[19];
-    let mut b20 = rhs[20];
-    let b21 = rhs[21];
-    let mut b22 = rhs[22];
-    let mut b23 = rhs[23];
-    let mut b24 = rhs[24];
-    let mut b25 = rhs[25];
-    let mut b26 = rhs[26];
     let scale = crate::max_abs(e);
-    let l22_4 = a22_4 / a4_4;
-    let a22_16 = -(l22_4 * a4_16);
-    b22 -= l22_4 * b4;
-    let l24_4 = a24_4 / a4_4;
-    let a24_16 = -(l24_4 * a4_16);
-    b24 -= l24_4 * b4;
-    let l23_5 = a23_5 / a5_5;
-    let a23_17 = -(l23_5 * a5_17);
-    b23 -= l23_5 * b5;
-    let l24_5 = a24_5 / a5_5;
-    let a24_17 = -(l24_5 * a5_17);
-    b24 -= l24_5 * b5;
+    let l6_4 = a6_4 / a4_4;
+    a6_12 -= l6_4 * a4_12;
+    a6_13 -= l6_4 * a4_13;
+    b6 -= l6_4 * b4;
+    let l6_5 = a6_5 / a5_5;
+    a6_12 -= l6_5 * a5_12;
+    a6_13 -= l6_5 * a5_13;
+    b6 -= l6_5 * b5;
     let l12_10 = a12_10 / a10_10;
-    a12_15 -= l12_10 * a10_15;
-    a12_18 -= l12_10 * a10_18;
+    a12_12 -= l12_10 * a10_12;
+    a12_13 -= l12_10 * a10_13;
     b12 -= l12_10 * b10;
     let l12_11 = a12_11 / a11_11;
-    a12_15 -= l12_11 * a11_15;
-    a12_18 -= l12_11 * a11_18;
+    a12_12 -= l12_11 * a11_12;
+    a12_13 -= l12_11 * a11_13;
     b12 -= l12_11 * b11;
-    let l15_3 = a15_3 / a3_3;
-    let a15_26 = -(l15_3 * a3_26);
-    b15 -= l15_3 * b3;
-    let l19_3 = a19_3 / a3_3;
-    let a19_26 = -(l19_3 * a3_26);
-    b19 -= l19_3 * b3;
-    let l20_3 = a20_3 / a3_3;
-    let a20_26 = -(l20_3 * a3_26);
-    b20 -= l20_3 * b3;
+    let l7_3 = a7_3 / a3_3;
+    a7_12 -= l7_3 * a3_12;
+    a7_13 -= l7_3 * a3_13;
+    b7 -= l7_3 * b3;
+    let l8_3 = a8_3 / a3_3;
+    a8_12 -= l8_3 * a3_12;
+    a8_13 -= l8_3 * a3_13;
+    b8 -= l8_3 * b3;
     let l13_9 = a13_9 / a9_9;
-    a13_15 -= l13_9 * a9_15;
-    a13_18 -= l13_9 * a9_18;
+    a13_12 -= l13_9 * a9_12;
+    a13_13 -= l13_9 * a9_13;
     b13 -= l13_9 * b9;
     let l14_9 = a14_9 / a9_9;
-    a14_15 -= l14_9 * a9_15;
-    a14_18 -= l14_9 * a9_18;
+    a14_12 -= l14_9 * a9_12;
+    a14_13 -= l14_9 * a9_13;
     b14 -= l14_9 * b9;
-    let l18_16 = a18_16 / a16_16;
-    a18_15 -= l18_16 * a16_15;
-    a18_18 -= l18_16 * a16_18;
-    b18 -= l18_16 * b16;
-    let l22_16 = a22_16 / a16_16;
-    let a22_15 = -(l22_16 * a16_15);
-    let a22_18 = -(l22_16 * a16_18);
-    b22 -= l22_16 * b16;
-    let l24_16 = a24_16 / a16_16;
-    let mut a24_15 = -(l24_16 * a16_15);
-    let mut a24_18 = -(l24_16 * a16_18);
-    b24 -= l24_16 * b16;
-    let l18_17 = a18_17 / a17_17;
-    a18_15 -= l18_17 * a17_15;
-    a18_18 -= l18_17 * a17_18;
-    b18 -= l18_17 * b17;
-    let l23_17 = a23_17 / a17_17;
-    let mut a23_15 = -(l23_17 * a17_15);
-    let mut a23_18 = -(l23_17 * a17_18);
-    b23 -= l23_17 * b17;
-    let l24_17 = a24_17 / a17_17;
-    a24_15 -= l24_17 * a17_15;
-    a24_18 -= l24_17 * a17_18;
-    b24 -= l24_17 * b17;
-    let l15_26 = a15_26 / a21_26;
-    let mut a15_21 = -(l15_26 * a21_21);
-    let mut a15_23 = -(l15_26 * a21_23);
-    let a15_24 = -(l15_26 * a21_24);
-    let mut a15_25 = -(l15_26 * a21_25);
-    b15 -= l15_26 * b21;
-    let l19_26 = a19_26 / a21_26;
-    let mut a19_21 = -(l19_26 * a21_21);
-    let mut a19_23 = -(l19_26 * a21_23);
-    let mut a19_24 = -(l19_26 * a21_24);
-    let mut a19_25 = -(l19_26 * a21_25);
-    b19 -= l19_26 * b21;
-    let l20_26 = a20_26 / a21_26;
-    let a20_21 = -(l20_26 * a21_21);
-    let a20_23 = -(l20_26 * a21_23);
-    let a20_24 = -(l20_26 * a21_24);
-    let a20_25 = -(l20_26 * a21_25);
-    b20 -= l20_26 * b21;
-    let l25_26 = a25_26 / a21_26;
-    a25_21 -= l25_26 * a21_21;
-    a25_23 -= l25_26 * a21_23;
-    a25_24 -= l25_26 * a21_24;
-    a25_25 -= l25_26 * a21_25;
-    b25 -= l25_26 * b21;
-    let l26_26 = a26_26 / a21_26;
-    a26_21 -= l26_26 * a21_21;
-    a26_23 -= l26_26 * a21_23;
-    a26_24 -= l26_26 * a21_24;
-    a26_25 -= l26_26 * a21_25;
-    b26 -= l26_26 * b21;
     if !crate::usable(a2_0, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
     }
     let l0_0 = a0_0 / a2_0;
     a0_2 -= l0_0 * a2_2;
-    a0_14 -= l0_0 * a2_14;
+    a0_8 -= l0_0 * a2_8;
     b0 -= l0_0 * b2;
     let l1_0 = a1_0 / a2_0;
     a1_2 -= l1_0 * a2_2;
-    a1_14 -= l1_0 * a2_14;
+    a1_8 -= l1_0 * a2_8;
     b1 -= l1_0 * b2;
     if !crate::usable(a0_2, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
     }
     let l1_2 = a1_2 / a0_2;
     a1_1 -= l1_2 * a0_1;
-    a1_14 -= l1_2 * a0_14;
+    a1_8 -= l1_2 * a0_8;
     b1 -= l1_2 * b0;
     if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
     }
-    let l12_1 = a12_1 / a1_1;
-    a12_14 -= l12_1 * a1_14;
-    b12 -= l12_1 * b1;
-    let l13_1 = a13_1 / a1_1;
-    a13_14 -= l13_1 * a1_14;
-    b13 -= l13_1 * b1;
-    if !crate::usable(a22_22, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+    let l6_1 = a6_1 / a1_1;
+    a6_8 -= l6_1 * a1_8;
+    b6 -= l6_1 * b1;
+    let l7_1 = a7_1 / a1_1;
+    a7_8 -= l7_1 * a1_8;
+    b7 -= l7_1 * b1;
+    if !crate::usable(a8_8, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
     }
-    let l23_22 = a23_22 / a22_22;
-    a23_15 -= l23_22 * a22_15;
-    a23_18 -= l23_22 * a22_18;
-    a23_21 -= l23_22 * a22_21;
-    a23_23 -= l23_22 * a22_23;
-    a23_24 -= l23_22 * a22_24;
-    a23_25 -= l23_22 * a22_25;
-    b23 -= l23_22 * b22;
-    if !crate::usable(a14_14, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+    let l6_8 = a6_8 / a8_8;
+    a6_6 -= l6_8 * a8_6;
+    let a6_7 = -(l6_8 * a8_7);
+    a6_12 -= l6_8 * a8_12;
+    a6_13 -= l6_8 * a8_13;
+    a6_14 -= l6_8 * a8_14;
+    b6 -= l6_8 * b8;
+    let l7_8 = a7_8 / a8_8;
+    a7_6 -= l7_8 * a8_6;
+    a7_7 -= l7_8 * a8_7;
+    a7_12 -= l7_8 * a8_12;
+    a7_13 -= l7_8 * a8_13;
+    a7_14 -= l7_8 * a8_14;
+    b7 -= l7_8 * b8;
+    if !crate::usable(a14_7, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
     }
-    let l12_14 = a12_14 / a14_14;
-    a12_12 -= l12_14 * a14_12;
-    let a12_13 = -(l12_14 * a14_13);
-    a12_15 -= l12_14 * a14_15;
-    a12_18 -= l12_14 * a14_18;
-    a12_19 -= l12_14 * a14_19;
-    b12 -= l12_14 * b14;
-    let l13_14 = a13_14 / a14_14;
-    a13_12 -= l13_14 * a14_12;
-    a13_13 -= l13_14 * a14_13;
-    a13_15 -= l13_14 * a14_15;
-    a13_18 -= l13_14 * a14_18;
-    a13_19 -= l13_14 * a14_19;
-    b13 -= l13_14 * b14;
-    if !crate::usable(a8_6, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+    let l6_7 = a6_7 / a14_7;
+    a6_6 -= l6_7 * a14_6;
+    a6_12 -= l6_7 * a14_12;
+    a6_13 -= l6_7 * a14_13;
+    a6_14 -= l6_7 * a14_14;
+    b6 -= l6_7 * b14;
+    let l7_7 = a7_7 / a14_7;
+    a7_6 -= l7_7 * a14_6;
+    a7_12 -= l7_7 * a14_12;
+    a7_13 -= l7_7 * a14_13;
+    a7_14 -= l7_7 * a14_14;
+    b7 -= l7_7 * b14;
+    let l13_7 = a13_7 / a14_7;
+    a13_6 -= l13_7 * a14_6;
+    a13_12 -= l13_7 * a14_12;
+    a13_13 -= l13_7 * a14_13;
+    a13_14 -= l13_7 * a14_14;
+    b13 -= l13_7 * b14;
+    if !crate::usable(a6_6, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
     }
-    let l6_6 = a6_6 / a8_6;
-    a6_7 -= l6_6 * a8_7;
-    a6_8 -= l6_6 * a8_8;
-    a6_20 -= l6_6 * a8_20;
-    b6 -= l6_6 * b8;
-    let l7_6 = a7_6 / a8_6;
-    a7_7 -= l7_6 * a8_7;
-    a7_8 -= l7_6 * a8_8;
-    a7_20 -= l7_6 * a8_20;
-    b7 -= l7_6 * b8;
-    let l24_6 = a24_6 / a8_6;
-    a24_7 -= l24_6 * a8_7;
-    let mut a24_8 = -(l24_6 * a8_8);
-    let mut a24_20 = -(l24_6 * a8_20);
-    b24 -= l24_6 * b8;
-    let l25_6 = a25_6 / a8_6;
-    a25_7 -= l25_6 * a8_7;
-    let a25_8 = -(l25_6 * a8_8);
-    let a25_20 = -(l25_6 * a8_20);
-    b25 -= l25_6 * b8;
-    let l26_6 = a26_6 / a8_6;
-    a26_7 -= l26_6 * a8_7;
-    let mut a26_8 = -(l26_6 * a8_8);
-    let mut a26_20 = -(l26_6 * a8_20);
-    b26 -= l26_6 * b8;
+    let l7_6 = a7_6 / a6_6;
+    a7_12 -= l7_6 * a6_12;
+    a7_13 -= l7_6 * a6_13;
+    a7_14 -= l7_6 * a6_14;
+    b7 -= l7_6 * b6;
+    let l12_6 = a12_6 / a6_6;
+    a12_12 -= l12_6 * a6_12;
+    a12_13 -= l12_6 * a6_13;
+    a12_14 -= l12_6 * a6_14;
+    b12 -= l12_6 * b6;
+    let l13_6 = a13_6 / a6_6;
+    a13_12 -= l13_6 * a6_12;
+    a13_13 -= l13_6 * a6_13;
+    a13_14 -= l13_6 * a6_14;
+    b13 -= l13_6 * b6;
+    if !crate::usable(a7_14, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
+    }
+    let l12_14 = a12_14 / a7_14;
+    a12_12 -= l12_14 * a7_12;
+    a12_13 -= l12_14 * a7_13;
+    b12 -= l12_14 * b7;
+    let l13_14 = a13_14 / a7_14;
+    a13_12 -= l13_14 * a7_12;
+    a13_13 -= l13_14 * a7_13;
+    b13 -= l13_14 * b7;
     if !crate::usable(a12_12, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
     }
     let l13_12 = a13_12 / a12_12;
     a13_13 -= l13_12 * a12_13;
-    a13_15 -= l13_12 * a12_15;
-    a13_18 -= l13_12 * a12_18;
-    a13_19 -= l13_12 * a12_19;
     b13 -= l13_12 * b12;
-    let l18_12 = a18_12 / a12_12;
-    let mut a18_13 = -(l18_12 * a12_13);
-    a18_15 -= l18_12 * a12_15;
-    a18_18 -= l18_12 * a12_18;
-    a18_19 -= l18_12 * a12_19;
-    b18 -= l18_12 * b12;
-    let l19_12 = a19_12 / a12_12;
-    a19_13 -= l19_12 * a12_13;
-    a19_15 -= l19_12 * a12_15;
-    a19_18 -= l19_12 * a12_18;
-    a19_19 -= l19_12 * a12_19;
-    b19 -= l19_12 * b12;
-    let l20_12 = a20_12 / a12_12;
-    a20_13 -= l20_12 * a12_13;
-    a20_15 -= l20_12 * a12_15;
-    a20_18 -= l20_12 * a12_18;
-    a20_19 -= l20_12 * a12_19;
-    b20 -= l20_12 * b12;
-    if !crate::usable(a13_19, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+    if !crate::usable(a13_13, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
     }
-    let l18_19 = a18_19 / a13_19;
-    a18_13 -= l18_19 * a13_13;
-    a18_15 -= l18_19 * a13_15;
-    a18_18 -= l18_19 * a13_18;
-    b18 -= l18_19 * b13;
-    let l19_19 = a19_19 / a13_19;
-    a19_13 -= l19_19 * a13_13;
-    a19_15 -= l19_19 * a13_15;
-    a19_18 -= l19_19 * a13_18;
-    b19 -= l19_19 * b13;
-    let l20_19 = a20_19 / a13_19;
-    a20_13 -= l20_19 * a13_13;
-    a20_15 -= l20_19 * a13_15;
-    a20_18 -= l20_19 * a13_18;
-    b20 -= l20_19 * b13;
-    if !crate::usable(a20_13, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
-    }
-    let l18_13 = a18_13 / a20_13;
-    a18_8 -= l18_13 * a20_8;
-    a18_15 -= l18_13 * a20_15;
-    a18_18 -= l18_13 * a20_18;
-    a18_20 -= l18_13 * a20_20;
-    let mut a18_21 = -(l18_13 * a20_21);
-    let mut a18_23 = -(l18_13 * a20_23);
-    let mut a18_24 = -(l18_13 * a20_24);
-    let mut a18_25 = -(l18_13 * a20_25);
-    b18 -= l18_13 * b20;
-    let l19_13 = a19_13 / a20_13;
-    a19_8 -= l19_13 * a20_8;
-    a19_15 -= l19_13 * a20_15;
-    a19_18 -= l19_13 * a20_18;
-    a19_20 -= l19_13 * a20_20;
-    a19_21 -= l19_13 * a20_21;
-    a19_23 -= l19_13 * a20_23;
-    a19_24 -= l19_13 * a20_24;
-    a19_25 -= l19_13 * a20_25;
-    b19 -= l19_13 * b20;
-    if !crate::usable(a25_7, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
-    }
-    let l6_7 = a6_7 / a25_7;
-    a6_8 -= l6_7 * a25_8;
-    a6_20 -= l6_7 * a25_20;
-    let a6_21 = -(l6_7 * a25_21);
-    let a6_23 = -(l6_7 * a25_23);
-    let a6_24 = -(l6_7 * a25_24);
-    let a6_25 = -(l6_7 * a25_25);
-    b6 -= l6_7 * b25;
-    let l7_7 = a7_7 / a25_7;
-    a7_8 -= l7_7 * a25_8;
-    a7_20 -= l7_7 * a25_20;
-    let mut a7_21 = -(l7_7 * a25_21);
-    let mut a7_23 = -(l7_7 * a25_23);
-    let mut a7_24 = -(l7_7 * a25_24);
-    let mut a7_25 = -(l7_7 * a25_25);
-    b7 -= l7_7 * b25;
-    let l24_7 = a24_7 / a25_7;
-    a24_8 -= l24_7 * a25_8;
-    a24_20 -= l24_7 * a25_20;
-    a24_21 -= l24_7 * a25_21;
-    a24_23 -= l24_7 * a25_23;
-    a24_24 -= l24_7 * a25_24;
-    a24_25 -= l24_7 * a25_25;
-    b24 -= l24_7 * b25;
-    let l26_7 = a26_7 / a25_7;
-    a26_8 -= l26_7 * a25_8;
-    a26_20 -= l26_7 * a25_20;
-    a26_21 -= l26_7 * a25_21;
-    a26_23 -= l26_7 * a25_23;
-    a26_24 -= l26_7 * a25_24;
-    a26_25 -= l26_7 * a25_25;
-    b26 -= l26_7 * b25;
-    if !crate::usable(a6_20, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
-    }
-    let l7_20 = a7_20 / a6_20;
-    a7_8 -= l7_20 * a6_8;
-    a7_21 -= l7_20 * a6_21;
-    a7_23 -= l7_20 * a6_23;
-    a7_24 -= l7_20 * a6_24;
-    a7_25 -= l7_20 * a6_25;
-    b7 -= l7_20 * b6;
-    let l18_20 = a18_20 / a6_20;
-    a18_8 -= l18_20 * a6_8;
-    a18_21 -= l18_20 * a6_21;
-    a18_23 -= l18_20 * a6_23;
-    a18_24 -= l18_20 * a6_24;
-    a18_25 -= l18_20 * a6_25;
-    b18 -= l18_20 * b6;
-    let l19_20 = a19_20 / a6_20;
-    a19_8 -= l19_20 * a6_8;
-    a19_21 -= l19_20 * a6_21;
-    a19_23 -= l19_20 * a6_23;
-    a19_24 -= l19_20 * a6_24;
-    a19_25 -= l19_20 * a6_25;
-    b19 -= l19_20 * b6;
-    let l24_20 = a24_20 / a6_20;
-    a24_8 -= l24_20 * a6_8;
-    a24_21 -= l24_20 * a6_21;
-    a24_23 -= l24_20 * a6_23;
-    a24_24 -= l24_20 * a6_24;
-    a24_25 -= l24_20 * a6_25;
-    b24 -= l24_20 * b6;
-    let l26_20 = a26_20 / a6_20;
-    a26_8 -= l26_20 * a6_8;
-    a26_21 -= l26_20 * a6_21;
-    a26_23 -= l26_20 * a6_23;
-    a26_24 -= l26_20 * a6_24;
-    a26_25 -= l26_20 * a6_25;
-    b26 -= l26_20 * b6;
-    if !crate::usable(a7_8, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
-    }
-    let l18_8 = a18_8 / a7_8;
-    a18_21 -= l18_8 * a7_21;
-    a18_23 -= l18_8 * a7_23;
-    a18_24 -= l18_8 * a7_24;
-    a18_25 -= l18_8 * a7_25;
-    b18 -= l18_8 * b7;
-    let l19_8 = a19_8 / a7_8;
-    a19_21 -= l19_8 * a7_21;
-    a19_23 -= l19_8 * a7_23;
-    a19_24 -= l19_8 * a7_24;
-    a19_25 -= l19_8 * a7_25;
-    b19 -= l19_8 * b7;
-    let l24_8 = a24_8 / a7_8;
-    a24_21 -= l24_8 * a7_21;
-    a24_23 -= l24_8 * a7_23;
-    a24_24 -= l24_8 * a7_24;
-    a24_25 -= l24_8 * a7_25;
-    b24 -= l24_8 * b7;
-    let l26_8 = a26_8 / a7_8;
-    a26_21 -= l26_8 * a7_21;
-    a26_23 -= l26_8 * a7_23;
-    a26_24 -= l26_8 * a7_24;
-    a26_25 -= l26_8 * a7_25;
-    b26 -= l26_8 * b7;
-    if !crate::usable(a26_24, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
-    }
-    let l15_24 = a15_24 / a26_24;
-    a15_21 -= l15_24 * a26_21;
-    a15_23 -= l15_24 * a26_23;
-    a15_25 -= l15_24 * a26_25;
-    b15 -= l15_24 * b26;
-    let l18_24 = a18_24 / a26_24;
-    a18_21 -= l18_24 * a26_21;
-    a18_23 -= l18_24 * a26_23;
-    a18_25 -= l18_24 * a26_25;
-    b18 -= l18_24 * b26;
-    let l19_24 = a19_24 / a26_24;
-    a19_21 -= l19_24 * a26_21;
-    a19_23 -= l19_24 * a26_23;
-    a19_25 -= l19_24 * a26_25;
-    b19 -= l19_24 * b26;
-    let l23_24 = a23_24 / a26_24;
-    a23_21 -= l23_24 * a26_21;
-    a23_23 -= l23_24 * a26_23;
-    a23_25 -= l23_24 * a26_25;
-    b23 -= l23_24 * b26;
-    let l24_24 = a24_24 / a26_24;
-    a24_21 -= l24_24 * a26_21;
-    a24_23 -= l24_24 * a26_23;
-    a24_25 -= l24_24 * a26_25;
-    b24 -= l24_24 * b26;
-    if !crate::usable(a18_15, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
-    }
-    let l15_15 = a15_15 / a18_15;
-    a15_18 -= l15_15 * a18_18;
-    a15_21 -= l15_15 * a18_21;
-    a15_23 -= l15_15 * a18_23;
-    a15_25 -= l15_15 * a18_25;
-    b15 -= l15_15 * b18;
-    let l19_15 = a19_15 / a18_15;
-    a19_18 -= l19_15 * a18_18;
-    a19_21 -= l19_15 * a18_21;
-    a19_23 -= l19_15 * a18_23;
-    a19_25 -= l19_15 * a18_25;
-    b19 -= l19_15 * b18;
-    let l23_15 = a23_15 / a18_15;
-    a23_18 -= l23_15 * a18_18;
-    a23_21 -= l23_15 * a18_21;
-    a23_23 -= l23_15 * a18_23;
-    a23_25 -= l23_15 * a18_25;
-    b23 -= l23_15 * b18;
-    let l24_15 = a24_15 / a18_15;
-    a24_18 -= l24_15 * a18_18;
-    a24_21 -= l24_15 * a18_21;
-    a24_23 -= l24_15 * a18_23;
-    a24_25 -= l24_15 * a18_25;
-    b24 -= l24_15 * b18;
-    if !crate::usable(a15_18, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
-    }
-    let l19_18 = a19_18 / a15_18;
-    a19_21 -= l19_18 * a15_21;
-    a19_23 -= l19_18 * a15_23;
-    a19_25 -= l19_18 * a15_25;
-    b19 -= l19_18 * b15;
-    let l23_18 = a23_18 / a15_18;
-    a23_21 -= l23_18 * a15_21;
-    a23_23 -= l23_18 * a15_23;
-    a23_25 -= l23_18 * a15_25;
-    b23 -= l23_18 * b15;
-    let l24_18 = a24_18 / a15_18;
-    a24_21 -= l24_18 * a15_21;
-    a24_23 -= l24_18 * a15_23;
-    a24_25 -= l24_18 * a15_25;
-    b24 -= l24_18 * b15;
-    if !crate::usable(a19_21, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
-    }
-    let l23_21 = a23_21 / a19_21;
-    a23_23 -= l23_21 * a19_23;
-    a23_25 -= l23_21 * a19_25;
-    b23 -= l23_21 * b19;
-    let l24_21 = a24_21 / a19_21;
-    a24_23 -= l24_21 * a19_23;
-    a24_25 -= l24_21 * a19_25;
-    b24 -= l24_21 * b19;
-    if !crate::usable(a23_23, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
-    }
-    let l24_23 = a24_23 / a23_23;
-    a24_25 -= l24_23 * a23_25;
-    b24 -= l24_23 * b23;
-    if !crate::usable(a24_25, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
-    }
-    let x25 = b24 / a24_25;
-    let x23 = (b23 - a23_25 * x25) / a23_23;
-    let x21 = (b19 - a19_23 * x23 - a19_25 * x25) / a19_21;
-    let x18 = (b15 - a15_21 * x21 - a15_23 * x23 - a15_25 * x25) / a15_18;
-    let x15 = (b18 - a18_18 * x18 - a18_21 * x21 - a18_23 * x23 - a18_25 * x25) / a18_15;
-    let x24 = (b26 - a26_21 * x21 - a26_23 * x23 - a26_25 * x25) / a26_24;
-    let x8 = (b7 - a7_21 * x21 - a7_23 * x23 - a7_24 * x24 - a7_25 * x25) / a7_8;
-    let x20 = (b6 - a6_8 * x8 - a6_21 * x21 - a6_23 * x23 - a6_24 * x24 - a6_25 * x25)
-        / a6_20;
-    let x7 = (b25 - a25_8 * x8 - a25_20 * x20 - a25_21 * x21 - a25_23 * x23
-        - a25_24 * x24 - a25_25 * x25) / a25_7;
-    let x13 = (b20 - a20_8 * x8 - a20_15 * x15 - a20_18 * x18 - a20_20 * x20
-        - a20_21 * x21 - a20_23 * x23 - a20_24 * x24 - a20_25 * x25) / a20_13;
-    let x19 = (b13 - a13_13 * x13 - a13_15 * x15 - a13_18 * x18) / a13_19;
-    let x12 = (b12 - a12_13 * x13 - a12_15 * x15 - a12_18 * x18 - a12_19 * x19) / a12_12;
-    let x6 = (b8 - a8_7 * x7 - a8_8 * x8 - a8_20 * x20) / a8_6;
-    let x14 = (b14 - a14_12 * x12 - a14_13 * x13 - a14_15 * x15 - a14_18 * x18
-        - a14_19 * x19) / a14_14;
-    let x22 = (b22 - a22_15 * x15 - a22_18 * x18 - a22_21 * x21 - a22_23 * x23
-        - a22_24 * x24 - a22_25 * x25) / a22_22;
-    let x1 = (b1 - a1_14 * x14) / a1_1;
-    let x2 = (b0 - a0_1 * x1 - a0_14 * x14) / a0_2;
-    let x0 = (b2 - a2_2 * x2 - a2_14 * x14) / a2_0;
-    let x26 = (b21 - a21_21 * x21 - a21_23 * x23 - a21_24 * x24 - a21_25 * x25) / a21_26;
-    let x17 = (b17 - a17_15 * x15 - a17_18 * x18) / a17_17;
-    let x16 = (b16 - a16_15 * x15 - a16_18 * x18) / a16_16;
-    let x9 = (b9 - a9_15 * x15 - a9_18 * x18) / a9_9;
-    let x3 = (b3 - a3_26 * x26) / a3_3;
-    let x11 = (b11 - a11_15 * x15 - a11_18 * x18) / a11_11;
-    let x10 = (b10 - a10_15 * x15 - a10_18 * x18) / a10_10;
-    let x5 = (b5 - a5_17 * x17) / a5_5;
-    let x4 = (b4 - a4_16 * x16) / a4_4;
-    Ok([
-        x0,
-        x1,
-        x2,
-        x3,
-        x4,
-        x5,
-        x6,
-        x7,
-        x8,
-        x9,
-        x10,
-        x11,
-        x12,
-        x13,
-        x14,
-        x15,
-        x16,
-        x17,
-        x18,
-        x19,
-        x20,
-        x21,
-        x22,
-        x23,
-        x24,
-        x25,
-        x26,
-    ])
+    let x13 = b13 / a13_13;
+    let x12 = (b12 - a12_13 * x13) / a12_12;
+    let x14 = (b7 - a7_12 * x12 - a7_13 * x13) / a7_14;
+    let x6 = (b6 - a6_12 * x12 - a6_13 * x13 - a6_14 * x14) / a6_6;
+    let x7 = (b14 - a14_6 * x6 - a14_12 * x12 - a14_13 * x13 - a14_14 * x14) / a14_7;
+    let x8 = (b8 - a8_6 * x6 - a8_7 * x7 - a8_12 * x12 - a8_13 * x13 - a8_14 * x14)
+        / a8_8;
+    let x1 = (b1 - a1_8 * x8) / a1_1;
+    let x2 = (b0 - a0_1 * x1 - a0_8 * x8) / a0_2;
+    let x0 = (b2 - a2_2 * x2 - a2_8 * x8) / a2_0;
+    let x9 = (b9 - a9_12 * x12 - a9_13 * x13) / a9_9;
+    let x3 = (b3 - a3_12 * x12 - a3_13 * x13) / a3_3;
+    let x11 = (b11 - a11_12 * x12 - a11_13 * x13) / a11_11;
+    let x10 = (b10 - a10_12 * x12 - a10_13 * x13) / a10_10;
+    let x5 = (b5 - a5_12 * x12 - a5_13 * x13) / a5_5;
+    let x4 = (b4 - a4_12 * x12 - a4_13 * x13) / a4_4;
+    Ok([x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, x12, x13, x14])
 }
-/// Block `reactions_global_1`: its pattern and what its rows and columns are.
-pub static REACTIONS_GLOBAL_1: crate::BlockInfo = crate::BlockInfo {
-    name: "reactions_global_1",
+/// Block `reactions_global_2`: its pattern and what its rows and columns are.
+pub static REACTIONS_GLOBAL_2: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_global_2",
     n: 1,
     entries: &[(0, 0)],
     equations: &["`cross_1`: force balance along A.e1"],
     unknowns: &["`input_pins`: force along A.e1"],
 };
-/// Solves block `reactions_global_1` from the coefficients and right-hand sides
-/// [`reactions_global_1_system`] returns.
+/// Solves block `reactions_global_2` from the coefficients and right-hand sides
+/// [`reactions_global_2_system`] returns.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_global_1(
+pub fn reactions_global_2(
     e: &[f64; 1],
     rhs: &[f64; 1],
 ) -> Result<[f64; 1], crate::Singular> {
@@ -5582,9 +5751,9 @@ pub fn reactions_global_1(
     let x0 = b0 / a0_0;
     Ok([x0])
 }
-/// Block `reactions_global_2`: its pattern and what its rows and columns are.
-pub static REACTIONS_GLOBAL_2: crate::BlockInfo = crate::BlockInfo {
-    name: "reactions_global_2",
+/// Block `reactions_global_3`: its pattern and what its rows and columns are.
+pub static REACTIONS_GLOBAL_3: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_global_3",
     n: 2,
     entries: &[(0, 0), (0, 1), (1, 0), (1, 1)],
     equations: &[
@@ -5593,12 +5762,12 @@ pub static REACTIONS_GLOBAL_2: crate::BlockInfo = crate::BlockInfo {
     ],
     unknowns: &["`thrust_bearing`: force along A.e1", "`ball_bearing`: force along A.e1"],
 };
-/// Solves block `reactions_global_2` from the coefficients and right-hand sides
-/// [`reactions_global_2_system`] returns.
+/// Solves block `reactions_global_3` from the coefficients and right-hand sides
+/// [`reactions_global_3_system`] returns.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_global_2(
+pub fn reactions_global_3(
     e: &[f64; 4],
     rhs: &[f64; 2],
 ) -> Result<[f64; 2], crate::Singular> {
@@ -5613,26 +5782,26 @@ pub fn reactions_global_2(
     a1_1 -= l1_0 * a0_1;
     b1 -= l1_0 * b0;
     if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_2, e, rhs);
+        return crate::dense_solve(&REACTIONS_GLOBAL_3, e, rhs);
     }
     let x1 = b1 / a1_1;
     let x0 = (b0 - a0_1 * x1) / a0_0;
     Ok([x0, x1])
 }
-/// Block `reactions_global_3`: its pattern and what its rows and columns are.
-pub static REACTIONS_GLOBAL_3: crate::BlockInfo = crate::BlockInfo {
-    name: "reactions_global_3",
+/// Block `reactions_global_4`: its pattern and what its rows and columns are.
+pub static REACTIONS_GLOBAL_4: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_global_4",
     n: 1,
     entries: &[(0, 0)],
     equations: &["`cross_1`: force balance along A.e2"],
     unknowns: &["`input_pins`: force along A.e2"],
 };
-/// Solves block `reactions_global_3` from the coefficients and right-hand sides
-/// [`reactions_global_3_system`] returns.
+/// Solves block `reactions_global_4` from the coefficients and right-hand sides
+/// [`reactions_global_4_system`] returns.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_global_3(
+pub fn reactions_global_4(
     e: &[f64; 1],
     rhs: &[f64; 1],
 ) -> Result<[f64; 1], crate::Singular> {
@@ -5641,9 +5810,9 @@ pub fn reactions_global_3(
     let x0 = b0 / a0_0;
     Ok([x0])
 }
-/// Block `reactions_global_4`: its pattern and what its rows and columns are.
-pub static REACTIONS_GLOBAL_4: crate::BlockInfo = crate::BlockInfo {
-    name: "reactions_global_4",
+/// Block `reactions_global_5`: its pattern and what its rows and columns are.
+pub static REACTIONS_GLOBAL_5: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_global_5",
     n: 2,
     entries: &[(0, 0), (0, 1), (1, 0), (1, 1)],
     equations: &[
@@ -5652,12 +5821,12 @@ pub static REACTIONS_GLOBAL_4: crate::BlockInfo = crate::BlockInfo {
     ],
     unknowns: &["`thrust_bearing`: force along A.e2", "`ball_bearing`: force along A.e2"],
 };
-/// Solves block `reactions_global_4` from the coefficients and right-hand sides
-/// [`reactions_global_4_system`] returns.
+/// Solves block `reactions_global_5` from the coefficients and right-hand sides
+/// [`reactions_global_5_system`] returns.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_global_4(
+pub fn reactions_global_5(
     e: &[f64; 4],
     rhs: &[f64; 2],
 ) -> Result<[f64; 2], crate::Singular> {
@@ -5672,41 +5841,19 @@ pub fn reactions_global_4(
     a1_1 -= l1_0 * a0_1;
     b1 -= l1_0 * b0;
     if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_4, e, rhs);
+        return crate::dense_solve(&REACTIONS_GLOBAL_5, e, rhs);
     }
     let x1 = b1 / a1_1;
     let x0 = (b0 - a0_1 * x1) / a0_0;
     Ok([x0, x1])
-}
-/// Block `reactions_global_5`: its pattern and what its rows and columns are.
-pub static REACTIONS_GLOBAL_5: crate::BlockInfo = crate::BlockInfo {
-    name: "reactions_global_5",
-    n: 1,
-    entries: &[(0, 0)],
-    equations: &["`cross_1`: force balance along A.e3"],
-    unknowns: &["`input_pins`: force along A.e3"],
-};
-/// Solves block `reactions_global_5` from the coefficients and right-hand sides
-/// [`reactions_global_5_system`] returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_global_5(
-    e: &[f64; 1],
-    rhs: &[f64; 1],
-) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
-    let b0 = rhs[0];
-    let x0 = b0 / a0_0;
-    Ok([x0])
 }
 /// Block `reactions_global_6`: its pattern and what its rows and columns are.
 pub static REACTIONS_GLOBAL_6: crate::BlockInfo = crate::BlockInfo {
     name: "reactions_global_6",
     n: 1,
     entries: &[(0, 0)],
-    equations: &["`main_shaft`: force balance along A.e3"],
-    unknowns: &["`thrust_bearing`: force along A.e3"],
+    equations: &["`cross_1`: force balance along A.e3"],
+    unknowns: &["`input_pins`: force along A.e3"],
 };
 /// Solves block `reactions_global_6` from the coefficients and right-hand sides
 /// [`reactions_global_6_system`] returns.
@@ -5727,8 +5874,8 @@ pub static REACTIONS_GLOBAL_7: crate::BlockInfo = crate::BlockInfo {
     name: "reactions_global_7",
     n: 1,
     entries: &[(0, 0)],
-    equations: &["`main_shaft`: moment balance along A.e3"],
-    unknowns: &["`input_torque`: moment along A.e3"],
+    equations: &["`main_shaft`: force balance along A.e3"],
+    unknowns: &["`thrust_bearing`: force along A.e3"],
 };
 /// Solves block `reactions_global_7` from the coefficients and right-hand sides
 /// [`reactions_global_7_system`] returns.
@@ -5749,8 +5896,8 @@ pub static REACTIONS_GLOBAL_8: crate::BlockInfo = crate::BlockInfo {
     name: "reactions_global_8",
     n: 1,
     entries: &[(0, 0)],
-    equations: &["`yoke`: force balance along A.e1"],
-    unknowns: &["`yoke_pin_suction`: force along A.e1"],
+    equations: &["`main_shaft`: moment balance along A.e3"],
+    unknowns: &["`input_torque`: moment along A.e3"],
 };
 /// Solves block `reactions_global_8` from the coefficients and right-hand sides
 /// [`reactions_global_8_system`] returns.
@@ -5769,6 +5916,190 @@ pub fn reactions_global_8(
 /// Block `reactions_global_9`: its pattern and what its rows and columns are.
 pub static REACTIONS_GLOBAL_9: crate::BlockInfo = crate::BlockInfo {
     name: "reactions_global_9",
+    n: 1,
+    entries: &[(0, 0)],
+    equations: &["`cross_2`: force balance along A.e1"],
+    unknowns: &["`barrel_pins`: force along A.e1"],
+};
+/// Solves block `reactions_global_9` from the coefficients and right-hand sides
+/// [`reactions_global_9_system`] returns.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_9(
+    e: &[f64; 1],
+    rhs: &[f64; 1],
+) -> Result<[f64; 1], crate::Singular> {
+    let a0_0 = e[0];
+    let b0 = rhs[0];
+    let x0 = b0 / a0_0;
+    Ok([x0])
+}
+/// Block `reactions_global_10`: its pattern and what its rows and columns are.
+pub static REACTIONS_GLOBAL_10: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_global_10",
+    n: 1,
+    entries: &[(0, 0)],
+    equations: &["`cross_2`: force balance along A.e2"],
+    unknowns: &["`barrel_pins`: force along A.e2"],
+};
+/// Solves block `reactions_global_10` from the coefficients and right-hand sides
+/// [`reactions_global_10_system`] returns.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_10(
+    e: &[f64; 1],
+    rhs: &[f64; 1],
+) -> Result<[f64; 1], crate::Singular> {
+    let a0_0 = e[0];
+    let b0 = rhs[0];
+    let x0 = b0 / a0_0;
+    Ok([x0])
+}
+/// Block `reactions_global_11`: its pattern and what its rows and columns are.
+pub static REACTIONS_GLOBAL_11: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_global_11",
+    n: 1,
+    entries: &[(0, 0)],
+    equations: &["`cross_2`: force balance along A.e3"],
+    unknowns: &["`barrel_pins`: force along A.e3"],
+};
+/// Solves block `reactions_global_11` from the coefficients and right-hand sides
+/// [`reactions_global_11_system`] returns.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_11(
+    e: &[f64; 1],
+    rhs: &[f64; 1],
+) -> Result<[f64; 1], crate::Singular> {
+    let a0_0 = e[0];
+    let b0 = rhs[0];
+    let x0 = b0 / a0_0;
+    Ok([x0])
+}
+/// Block `reactions_global_12`: its pattern and what its rows and columns are.
+pub static REACTIONS_GLOBAL_12: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_global_12",
+    n: 2,
+    entries: &[(0, 0), (0, 1), (1, 0), (1, 1)],
+    equations: &[
+        "`barrel`: force balance along D.e1",
+        "`barrel`: moment balance along D.e2",
+    ],
+    unknowns: &["`needle_rear`: force along D.e1", "`needle_front`: force along D.e1"],
+};
+/// Solves block `reactions_global_12` from the coefficients and right-hand sides
+/// [`reactions_global_12_system`] returns.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_12(
+    e: &[f64; 4],
+    rhs: &[f64; 2],
+) -> Result<[f64; 2], crate::Singular> {
+    let a0_0 = e[0];
+    let a0_1 = e[1];
+    let a1_0 = e[2];
+    let mut a1_1 = e[3];
+    let b0 = rhs[0];
+    let mut b1 = rhs[1];
+    let scale = crate::max_abs(e);
+    let l1_0 = a1_0 / a0_0;
+    a1_1 -= l1_0 * a0_1;
+    b1 -= l1_0 * b0;
+    if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_GLOBAL_12, e, rhs);
+    }
+    let x1 = b1 / a1_1;
+    let x0 = (b0 - a0_1 * x1) / a0_0;
+    Ok([x0, x1])
+}
+/// Block `reactions_global_13`: its pattern and what its rows and columns are.
+pub static REACTIONS_GLOBAL_13: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_global_13",
+    n: 2,
+    entries: &[(0, 0), (0, 1), (1, 0), (1, 1)],
+    equations: &[
+        "`barrel`: force balance along D.e2",
+        "`barrel`: moment balance along D.e1",
+    ],
+    unknowns: &["`needle_rear`: force along D.e2", "`needle_front`: force along D.e2"],
+};
+/// Solves block `reactions_global_13` from the coefficients and right-hand sides
+/// [`reactions_global_13_system`] returns.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_13(
+    e: &[f64; 4],
+    rhs: &[f64; 2],
+) -> Result<[f64; 2], crate::Singular> {
+    let a0_0 = e[0];
+    let a0_1 = e[1];
+    let a1_0 = e[2];
+    let mut a1_1 = e[3];
+    let b0 = rhs[0];
+    let mut b1 = rhs[1];
+    let scale = crate::max_abs(e);
+    let l1_0 = a1_0 / a0_0;
+    a1_1 -= l1_0 * a0_1;
+    b1 -= l1_0 * b0;
+    if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::dense_solve(&REACTIONS_GLOBAL_13, e, rhs);
+    }
+    let x1 = b1 / a1_1;
+    let x0 = (b0 - a0_1 * x1) / a0_0;
+    Ok([x0, x1])
+}
+/// Block `reactions_global_14`: its pattern and what its rows and columns are.
+pub static REACTIONS_GLOBAL_14: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_global_14",
+    n: 1,
+    entries: &[(0, 0)],
+    equations: &["`barrel`: force balance along D.e3"],
+    unknowns: &["`barrel_thrust`: force along D.e3"],
+};
+/// Solves block `reactions_global_14` from the coefficients and right-hand sides
+/// [`reactions_global_14_system`] returns.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_14(
+    e: &[f64; 1],
+    rhs: &[f64; 1],
+) -> Result<[f64; 1], crate::Singular> {
+    let a0_0 = e[0];
+    let b0 = rhs[0];
+    let x0 = b0 / a0_0;
+    Ok([x0])
+}
+/// Block `reactions_global_15`: its pattern and what its rows and columns are.
+pub static REACTIONS_GLOBAL_15: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_global_15",
+    n: 1,
+    entries: &[(0, 0)],
+    equations: &["`yoke`: force balance along A.e1"],
+    unknowns: &["`yoke_pin_suction`: force along A.e1"],
+};
+/// Solves block `reactions_global_15` from the coefficients and right-hand sides
+/// [`reactions_global_15_system`] returns.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_15(
+    e: &[f64; 1],
+    rhs: &[f64; 1],
+) -> Result<[f64; 1], crate::Singular> {
+    let a0_0 = e[0];
+    let b0 = rhs[0];
+    let x0 = b0 / a0_0;
+    Ok([x0])
+}
+/// Block `reactions_global_16`: its pattern and what its rows and columns are.
+pub static REACTIONS_GLOBAL_16: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_global_16",
     n: 8,
     entries: &[
         (0, 0),
@@ -5817,12 +6148,12 @@ pub static REACTIONS_GLOBAL_9: crate::BlockInfo = crate::BlockInfo {
         "`link_pin_yoke`: force along A.e2",
     ],
 };
-/// Solves block `reactions_global_9` from the coefficients and right-hand sides
-/// [`reactions_global_9_system`] returns.
+/// Solves block `reactions_global_16` from the coefficients and right-hand sides
+/// [`reactions_global_16_system`] returns.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_global_9(
+pub fn reactions_global_16(
     e: &[f64; 24],
     rhs: &[f64; 8],
 ) -> Result<[f64; 8], crate::Singular> {
@@ -5882,26 +6213,26 @@ pub fn reactions_global_9(
     let mut a7_3 = -(l7_1 * a1_3);
     b7 -= l7_1 * b1;
     if !crate::usable(a4_4, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_9, e, rhs);
+        return crate::dense_solve(&REACTIONS_GLOBAL_16, e, rhs);
     }
     let l2_4 = a2_4 / a4_4;
     a2_7 -= l2_4 * a4_7;
     b2 -= l2_4 * b4;
     if !crate::usable(a2_7, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_9, e, rhs);
+        return crate::dense_solve(&REACTIONS_GLOBAL_16, e, rhs);
     }
     let l7_7 = a7_7 / a2_7;
     a7_2 -= l7_7 * a2_2;
     a7_3 -= l7_7 * a2_3;
     b7 -= l7_7 * b2;
     if !crate::usable(a3_2, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_9, e, rhs);
+        return crate::dense_solve(&REACTIONS_GLOBAL_16, e, rhs);
     }
     let l7_2 = a7_2 / a3_2;
     a7_3 -= l7_2 * a3_3;
     b7 -= l7_2 * b3;
     if !crate::usable(a7_3, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_9, e, rhs);
+        return crate::dense_solve(&REACTIONS_GLOBAL_16, e, rhs);
     }
     let x3 = b7 / a7_3;
     let x2 = (b3 - a3_3 * x3) / a3_2;
@@ -5913,9 +6244,9 @@ pub fn reactions_global_9(
     let x5 = (b5 - a5_7 * x7) / a5_5;
     Ok([x0, x1, x2, x3, x4, x5, x6, x7])
 }
-/// Block `reactions_global_10`: its pattern and what its rows and columns are.
-pub static REACTIONS_GLOBAL_10: crate::BlockInfo = crate::BlockInfo {
-    name: "reactions_global_10",
+/// Block `reactions_global_17`: its pattern and what its rows and columns are.
+pub static REACTIONS_GLOBAL_17: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_global_17",
     n: 2,
     entries: &[(0, 0), (0, 1), (1, 0), (1, 1)],
     equations: &["`ram`: force balance along A.e2", "`ram`: force balance along A.e3"],
@@ -5924,12 +6255,12 @@ pub static REACTIONS_GLOBAL_10: crate::BlockInfo = crate::BlockInfo {
         "`ram_bore`: force along [0, cos(eps), -sin(eps)]",
     ],
 };
-/// Solves block `reactions_global_10` from the coefficients and right-hand sides
-/// [`reactions_global_10_system`] returns.
+/// Solves block `reactions_global_17` from the coefficients and right-hand sides
+/// [`reactions_global_17_system`] returns.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_global_10(
+pub fn reactions_global_17(
     e: &[f64; 4],
     rhs: &[f64; 2],
 ) -> Result<[f64; 2], crate::Singular> {
@@ -5941,32 +6272,32 @@ pub fn reactions_global_10(
     let mut b1 = rhs[1];
     let scale = crate::max_abs(e);
     if !crate::usable(a0_0, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_10, e, rhs);
+        return crate::dense_solve(&REACTIONS_GLOBAL_17, e, rhs);
     }
     let l1_0 = a1_0 / a0_0;
     a1_1 -= l1_0 * a0_1;
     b1 -= l1_0 * b0;
     if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_10, e, rhs);
+        return crate::dense_solve(&REACTIONS_GLOBAL_17, e, rhs);
     }
     let x1 = b1 / a1_1;
     let x0 = (b0 - a0_1 * x1) / a0_0;
     Ok([x0, x1])
 }
-/// Block `reactions_global_11`: its pattern and what its rows and columns are.
-pub static REACTIONS_GLOBAL_11: crate::BlockInfo = crate::BlockInfo {
-    name: "reactions_global_11",
+/// Block `reactions_global_18`: its pattern and what its rows and columns are.
+pub static REACTIONS_GLOBAL_18: crate::BlockInfo = crate::BlockInfo {
+    name: "reactions_global_18",
     n: 1,
     entries: &[(0, 0)],
     equations: &["`ram`: moment balance along A.e1"],
     unknowns: &["`ram_bore`: moment along A.e1"],
 };
-/// Solves block `reactions_global_11` from the coefficients and right-hand sides
-/// [`reactions_global_11_system`] returns.
+/// Solves block `reactions_global_18` from the coefficients and right-hand sides
+/// [`reactions_global_18_system`] returns.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_global_11(
+pub fn reactions_global_18(
     e: &[f64; 1],
     rhs: &[f64; 1],
 ) -> Result<[f64; 1], crate::Singular> {
@@ -5979,7 +6310,9 @@ pub fn reactions_global_11(
 /// [`reactions_global_0`], [`reactions_global_1`], [`reactions_global_2`], [`reactions_global_3`],
 /// [`reactions_global_4`], [`reactions_global_5`], [`reactions_global_6`], [`reactions_global_7`],
 /// [`reactions_global_8`], [`reactions_global_9`], [`reactions_global_10`],
-/// [`reactions_global_11`], in order.
+/// [`reactions_global_11`], [`reactions_global_12`], [`reactions_global_13`],
+/// [`reactions_global_14`], [`reactions_global_15`], [`reactions_global_16`],
+/// [`reactions_global_17`], [`reactions_global_18`], in order.
 ///
 /// `v.lam_global` is not read: `lam` is the slice being filled; the reaction sums are `v.lam_sums`.
 /// Its last 66 entries are the friction slots, read as given: [`friction_global`] evaluates them
@@ -6005,33 +6338,10 @@ pub fn reactions_global(
         &v.stage.reactions,
     );
     let x = crate::reactions_global_0(&e, &rhs)?;
-    lam[10] = x[0];
-    lam[14] = x[1];
-    lam[9] = x[2];
-    lam[21] = x[3];
-    lam[27] = x[4];
-    lam[28] = x[5];
-    lam[30] = x[6];
-    lam[29] = x[7];
-    lam[25] = x[8];
-    lam[11] = x[9];
-    lam[12] = x[10];
-    lam[13] = x[11];
-    lam[19] = x[12];
-    lam[20] = x[13];
-    lam[15] = x[14];
-    lam[16] = x[15];
-    lam[22] = x[16];
-    lam[23] = x[17];
-    lam[17] = x[18];
-    lam[18] = x[19];
-    lam[24] = x[20];
-    lam[34] = x[21];
-    lam[35] = x[22];
-    lam[33] = x[23];
-    lam[32] = x[24];
-    lam[31] = x[25];
-    lam[26] = x[26];
+    lam[30] = x[0];
+    lam[24] = x[1];
+    lam[25] = x[2];
+    lam[29] = x[3];
     let (e, rhs) = crate::reactions_global_1_system(
         p,
         q,
@@ -6044,7 +6354,21 @@ pub fn reactions_global(
         &v.stage.reactions,
     );
     let x = crate::reactions_global_1(&e, &rhs)?;
-    lam[6] = x[0];
+    lam[10] = x[0];
+    lam[14] = x[1];
+    lam[9] = x[2];
+    lam[11] = x[3];
+    lam[12] = x[4];
+    lam[13] = x[5];
+    lam[19] = x[6];
+    lam[20] = x[7];
+    lam[15] = x[8];
+    lam[21] = x[9];
+    lam[22] = x[10];
+    lam[23] = x[11];
+    lam[16] = x[12];
+    lam[17] = x[13];
+    lam[18] = x[14];
     let (e, rhs) = crate::reactions_global_2_system(
         p,
         q,
@@ -6057,8 +6381,7 @@ pub fn reactions_global(
         &v.stage.reactions,
     );
     let x = crate::reactions_global_2(&e, &rhs)?;
-    lam[2] = x[0];
-    lam[0] = x[1];
+    lam[6] = x[0];
     let (e, rhs) = crate::reactions_global_3_system(
         p,
         q,
@@ -6071,7 +6394,8 @@ pub fn reactions_global(
         &v.stage.reactions,
     );
     let x = crate::reactions_global_3(&e, &rhs)?;
-    lam[7] = x[0];
+    lam[2] = x[0];
+    lam[0] = x[1];
     let (e, rhs) = crate::reactions_global_4_system(
         p,
         q,
@@ -6084,8 +6408,7 @@ pub fn reactions_global(
         &v.stage.reactions,
     );
     let x = crate::reactions_global_4(&e, &rhs)?;
-    lam[3] = x[0];
-    lam[1] = x[1];
+    lam[7] = x[0];
     let (e, rhs) = crate::reactions_global_5_system(
         p,
         q,
@@ -6098,7 +6421,8 @@ pub fn reactions_global(
         &v.stage.reactions,
     );
     let x = crate::reactions_global_5(&e, &rhs)?;
-    lam[8] = x[0];
+    lam[3] = x[0];
+    lam[1] = x[1];
     let (e, rhs) = crate::reactions_global_6_system(
         p,
         q,
@@ -6111,7 +6435,7 @@ pub fn reactions_global(
         &v.stage.reactions,
     );
     let x = crate::reactions_global_6(&e, &rhs)?;
-    lam[4] = x[0];
+    lam[8] = x[0];
     let (e, rhs) = crate::reactions_global_7_system(
         p,
         q,
@@ -6124,7 +6448,7 @@ pub fn reactions_global(
         &v.stage.reactions,
     );
     let x = crate::reactions_global_7(&e, &rhs)?;
-    lam[5] = x[0];
+    lam[4] = x[0];
     let (e, rhs) = crate::reactions_global_8_system(
         p,
         q,
@@ -6137,7 +6461,7 @@ pub fn reactions_global(
         &v.stage.reactions,
     );
     let x = crate::reactions_global_8(&e, &rhs)?;
-    lam[36] = x[0];
+    lam[5] = x[0];
     let (e, rhs) = crate::reactions_global_9_system(
         p,
         q,
@@ -6150,14 +6474,7 @@ pub fn reactions_global(
         &v.stage.reactions,
     );
     let x = crate::reactions_global_9(&e, &rhs)?;
-    lam[37] = x[0];
-    lam[42] = x[1];
-    lam[38] = x[2];
-    lam[40] = x[3];
-    lam[39] = x[4];
-    lam[43] = x[5];
-    lam[44] = x[6];
-    lam[41] = x[7];
+    lam[26] = x[0];
     let (e, rhs) = crate::reactions_global_10_system(
         p,
         q,
@@ -6170,8 +6487,7 @@ pub fn reactions_global(
         &v.stage.reactions,
     );
     let x = crate::reactions_global_10(&e, &rhs)?;
-    lam[47] = x[0];
-    lam[45] = x[1];
+    lam[27] = x[0];
     let (e, rhs) = crate::reactions_global_11_system(
         p,
         q,
@@ -6184,6 +6500,107 @@ pub fn reactions_global(
         &v.stage.reactions,
     );
     let x = crate::reactions_global_11(&e, &rhs)?;
+    lam[28] = x[0];
+    let (e, rhs) = crate::reactions_global_12_system(
+        p,
+        q,
+        v.global,
+        v.ext_global,
+        v.sums,
+        lam,
+        v.lam_sums,
+        v.sources,
+        &v.stage.reactions,
+    );
+    let x = crate::reactions_global_12(&e, &rhs)?;
+    lam[33] = x[0];
+    lam[31] = x[1];
+    let (e, rhs) = crate::reactions_global_13_system(
+        p,
+        q,
+        v.global,
+        v.ext_global,
+        v.sums,
+        lam,
+        v.lam_sums,
+        v.sources,
+        &v.stage.reactions,
+    );
+    let x = crate::reactions_global_13(&e, &rhs)?;
+    lam[34] = x[0];
+    lam[32] = x[1];
+    let (e, rhs) = crate::reactions_global_14_system(
+        p,
+        q,
+        v.global,
+        v.ext_global,
+        v.sums,
+        lam,
+        v.lam_sums,
+        v.sources,
+        &v.stage.reactions,
+    );
+    let x = crate::reactions_global_14(&e, &rhs)?;
+    lam[35] = x[0];
+    let (e, rhs) = crate::reactions_global_15_system(
+        p,
+        q,
+        v.global,
+        v.ext_global,
+        v.sums,
+        lam,
+        v.lam_sums,
+        v.sources,
+        &v.stage.reactions,
+    );
+    let x = crate::reactions_global_15(&e, &rhs)?;
+    lam[36] = x[0];
+    let (e, rhs) = crate::reactions_global_16_system(
+        p,
+        q,
+        v.global,
+        v.ext_global,
+        v.sums,
+        lam,
+        v.lam_sums,
+        v.sources,
+        &v.stage.reactions,
+    );
+    let x = crate::reactions_global_16(&e, &rhs)?;
+    lam[37] = x[0];
+    lam[42] = x[1];
+    lam[38] = x[2];
+    lam[40] = x[3];
+    lam[39] = x[4];
+    lam[43] = x[5];
+    lam[44] = x[6];
+    lam[41] = x[7];
+    let (e, rhs) = crate::reactions_global_17_system(
+        p,
+        q,
+        v.global,
+        v.ext_global,
+        v.sums,
+        lam,
+        v.lam_sums,
+        v.sources,
+        &v.stage.reactions,
+    );
+    let x = crate::reactions_global_17(&e, &rhs)?;
+    lam[47] = x[0];
+    lam[45] = x[1];
+    let (e, rhs) = crate::reactions_global_18_system(
+        p,
+        q,
+        v.global,
+        v.ext_global,
+        v.sums,
+        lam,
+        v.lam_sums,
+        v.sources,
+        &v.stage.reactions,
+    );
+    let x = crate::reactions_global_18(&e, &rhs)?;
     lam[46] = x[0];
     Ok(())
 }

@@ -8,7 +8,7 @@
 ///
 /// What the members' rates share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_rates`. Operations: 247.
+/// From `family i / stage prelude_i_rates`. Operations: 333.
 #[must_use]
 pub fn prelude_i_rates(
     p: &crate::Params,
@@ -26,7 +26,9 @@ pub fn prelude_i_rates(
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let inv_rho = 1.0 / p.rho;
@@ -36,28 +38,30 @@ pub fn prelude_i_rates(
     let half_theta = 0.5 * theta;
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rK_3_sq = rK_3.powi(2);
+    let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
+    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(L_KI * sin_theta);
+    let L_KI_sq = L_KI.powi(2);
     let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let t_bc2f0 = p.ecc_barrel
-        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
-            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
         + 2.0 * theta_d * cos_theta * sin_theta * R_sq
         + t_e69ad
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        half_theta
+    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -68,8 +72,10 @@ pub fn prelude_i_rates(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
+    let cos_beta1 = beta1.cos();
     let PS = minus_PlossL + P_L;
     let PD = P_H + p.PlossH;
+    let t_6bfe1 = theta - beta1;
     let t_e6b40 = t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
@@ -77,7 +83,16 @@ pub fn prelude_i_rates(
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq;
     let inv_sqrt_t_e6b40 = 1.0 / t_e6b40.sqrt();
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 {
+        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+    } else {
+        0.5 * theta_d
+    };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let sqrt_t_e6b40 = t_e6b40.sqrt();
+    let t_24c23 = delta + p.cv_phase_error;
     let t_4449f = -(theta_d * sin_theta * rK_3)
         - 0.5 * t_18fd7 * inv_sqrt_t_e6b40
         - theta_d * p.R * cos_theta;
@@ -87,6 +102,32 @@ pub fn prelude_i_rates(
         - p.Lp1
         - sqrt_t_e6b40
         - p.R * sin_theta;
+    let cos_t_24c23 = t_24c23.cos();
+    let sin_t_24c23 = t_24c23.sin();
+    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+        - sin_t_24c23
+            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let t_34a92 = if cv_exact > 0.0 {
+        t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
+    } else {
+        phi_d
+    };
+    let t_269b7 = p.ecc_barrel
+        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
     crate::PreludeIRates {
         inv_N: 1.0 / p.N,
         inv_L_bore: 1.0 / p.L_bore,
@@ -99,7 +140,6 @@ pub fn prelude_i_rates(
         minus_p_vap: -p.p_vap,
         sin_theta,
         inv_nu_oil: 1.0 / p.nu_oil,
-        t_b58f3: p.ecc_barrel + p.ecc_flange,
         inv_B: 1.0 / p.B,
         inv_dp_vap: 1.0 / p.dp_vap,
         inv_rho,
@@ -109,19 +149,19 @@ pub fn prelude_i_rates(
         inv_dX_air: 1.0 / p.dX_air,
         minus_p_case: -p.p_case,
         inv_p_atm: 1.0 / p.p_atm,
-        t_0c759: p.Ry * cos_theta,
         t_1a298: -(cos_theta * rK_3),
-        t_25b08: -(theta_d * p.Ry * sin_theta),
         t_3ae81,
         t_3ae9a: theta_d * sin_theta * rK_3,
+        t_60f7c,
         t_6e500: sin_half_theta,
         t_8d4ad: cos_half_theta,
         sin_theta_sq,
         t_904ed: theta_d * p.R * cos_theta,
+        t_a7a95: -(theta_d * cos_theta * L_KI),
+        t_aba6c: -(theta_d * L_KI * sin_theta),
+        rI_2,
         t_c40a0,
         t_db498: p.R * sin_theta,
-        rI_2,
-        t_fda9e: -(theta_d * p.Ry * cos_theta),
         t_2fef1: 0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
             + 0.01 * p.eta_a0
             + 0.01 * p.eta_a1 * phi_d / p.n_rated,
@@ -131,22 +171,13 @@ pub fn prelude_i_rates(
         t_a8240,
         t_b9144: 1.0 + 1.5 * p.ecc_bore.powi(2),
         t_e69ad,
-        e_barrel_2,
-        t_39c92: p.ecc_barrel
-            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
-                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta),
         t_3c8eb: -((phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
-        e_barrel_3,
         t_84dc6: -((cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
         t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
-        t_bc2f0,
         t_c999f: -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)),
-        e_barrel_1,
-        t_fcc64: p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase),
         P_L,
         P_H,
+        t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
         PS,
         PD,
         minus_P_L: -P_L,
@@ -155,13 +186,25 @@ pub fn prelude_i_rates(
         t_15f82: p.Ac * t_4449f,
         t_60343: p.Ac * LC1,
         t_e8e37: -(p.Ac * t_4449f),
+        phi_b,
+        e_barrel_2,
+        e_barrel_1,
+        e_barrel_3,
+        t_34a92,
+        t_269b7,
+        t_9a51a: p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b),
+        t_f670a: p.ecc_barrel
+            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta),
     }
 }
 /// Stage `prelude_i_jacobian`, one of the family over `i`.
 ///
 /// What the members' jacobian share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_jacobian`. Operations: 259.
+/// From `family i / stage prelude_i_jacobian`. Operations: 345.
 #[must_use]
 pub fn prelude_i_jacobian(
     p: &crate::Params,
@@ -180,7 +223,9 @@ pub fn prelude_i_jacobian(
     let t_8806f = 1.0 / xg[1];
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let t_bf766 = 1.0 / xg[0];
@@ -191,34 +236,38 @@ pub fn prelude_i_jacobian(
     let half_theta = 0.5 * theta;
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rK_3_sq = rK_3.powi(2);
+    let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
+    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(L_KI * sin_theta);
+    let L_KI_sq = L_KI.powi(2);
     let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_9e3f0 = (p.VmaxL * t_8806f).powf(p.n_poly);
     let t_a8240 = p.r - p.R * cos_theta;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
     let t_ed4f4 = (p.VmaxH * t_bf766).powf(p.n_poly);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase);
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
-    let t_bc2f0 = p.ecc_barrel
-        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
-            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
         + 2.0 * theta_d * cos_theta * sin_theta * R_sq
         + t_e69ad
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        half_theta
+    };
     let P_L = if p.p_suction > 0.0 { p.p_suction } else { p.PminL * t_9e3f0 };
     let P_H = if p.p_discharge > 0.0 { p.p_discharge } else { p.PminH * t_ed4f4 };
+    let cos_beta1 = beta1.cos();
     let PS = minus_PlossL + P_L;
     let PD = P_H + p.PlossH;
+    let t_6bfe1 = theta - beta1;
     let t_e6b40 = t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
@@ -226,7 +275,16 @@ pub fn prelude_i_jacobian(
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq;
     let inv_sqrt_t_e6b40 = 1.0 / t_e6b40.sqrt();
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 {
+        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+    } else {
+        0.5 * theta_d
+    };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let sqrt_t_e6b40 = t_e6b40.sqrt();
+    let t_24c23 = delta + p.cv_phase_error;
     let t_4449f = -(theta_d * sin_theta * rK_3)
         - 0.5 * t_18fd7 * inv_sqrt_t_e6b40
         - theta_d * p.R * cos_theta;
@@ -236,6 +294,32 @@ pub fn prelude_i_jacobian(
         - p.Lp1
         - sqrt_t_e6b40
         - p.R * sin_theta;
+    let cos_t_24c23 = t_24c23.cos();
+    let sin_t_24c23 = t_24c23.sin();
+    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+        + phi_d * cos_beta1 * sin_phi_sq;
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let sin_phi_b = phi_b.sin();
+    let cos_phi_b = phi_b.cos();
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+        - sin_t_24c23
+            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let t_34a92 = if cv_exact > 0.0 {
+        t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
+    } else {
+        phi_d
+    };
+    let t_269b7 = p.ecc_barrel
+        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
     crate::PreludeIJacobian {
         inv_N: 1.0 / p.N,
         inv_L_bore: 1.0 / p.L_bore,
@@ -248,7 +332,6 @@ pub fn prelude_i_jacobian(
         minus_p_vap: -p.p_vap,
         sin_theta,
         inv_nu_oil: 1.0 / p.nu_oil,
-        t_b58f3: p.ecc_barrel + p.ecc_flange,
         inv_B: 1.0 / p.B,
         inv_dp_vap: 1.0 / p.dp_vap,
         inv_rho,
@@ -258,19 +341,19 @@ pub fn prelude_i_jacobian(
         inv_dX_air: 1.0 / p.dX_air,
         minus_p_case: -p.p_case,
         inv_p_atm: 1.0 / p.p_atm,
-        t_0c759: p.Ry * cos_theta,
         t_1a298: -(cos_theta * rK_3),
-        t_25b08: -(theta_d * p.Ry * sin_theta),
         t_3ae81,
         t_3ae9a: theta_d * sin_theta * rK_3,
+        t_60f7c,
         t_6e500: sin_half_theta,
         t_8d4ad: cos_half_theta,
         sin_theta_sq,
         t_904ed: theta_d * p.R * cos_theta,
+        t_a7a95: -(theta_d * cos_theta * L_KI),
+        t_aba6c: -(theta_d * L_KI * sin_theta),
+        rI_2,
         t_c40a0,
         t_db498: p.R * sin_theta,
-        rI_2,
-        t_fda9e: -(theta_d * p.Ry * cos_theta),
         t_2fef1: 0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
             + 0.01 * p.eta_a0
             + 0.01 * p.eta_a1 * phi_d / p.n_rated,
@@ -280,23 +363,14 @@ pub fn prelude_i_jacobian(
         t_a8240,
         t_b9144: 1.0 + 1.5 * p.ecc_bore.powi(2),
         t_e69ad,
-        e_barrel_2,
-        t_39c92: p.ecc_barrel
-            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
-                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta),
         t_3c8eb: -((phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
-        e_barrel_3,
         t_84dc6: -((cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
         t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
-        t_bc2f0,
         t_c999f: -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)),
-        e_barrel_1,
-        t_fcc64: p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase),
         P_L,
         t_733f7: if p.p_discharge > 0.0 { 0.0 } else { -(p.n_poly * p.PminH * t_bf766 * t_ed4f4) },
         P_H,
+        t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
         t_a96a6: if p.p_suction > 0.0 { 0.0 } else { -(p.PminL * p.n_poly * t_8806f * t_9e3f0) },
         PS,
         PD,
@@ -306,13 +380,25 @@ pub fn prelude_i_jacobian(
         t_15f82: p.Ac * t_4449f,
         t_60343: p.Ac * LC1,
         t_e8e37: -(p.Ac * t_4449f),
+        phi_b,
+        e_barrel_2,
+        e_barrel_1,
+        e_barrel_3,
+        t_34a92,
+        t_269b7,
+        t_9a51a: p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b),
+        t_f670a: p.ecc_barrel
+            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta),
     }
 }
 /// Stage `prelude_i_reactions`, one of the family over `i`.
 ///
 /// What the members' reactions share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_reactions`. Operations: 500.
+/// From `family i / stage prelude_i_reactions`. Operations: 755.
 #[must_use]
 pub fn prelude_i_reactions(
     p: &crate::Params,
@@ -337,7 +423,9 @@ pub fn prelude_i_reactions(
     let t_78ff9 = p.shaft_unbalance_phase.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let t_97fa5 = p.shaft_unbalance_phase.sin();
     let inv_MMS = 1.0 / p.MMS;
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
@@ -354,43 +442,26 @@ pub fn prelude_i_reactions(
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let rK_3_sq = rK_3.powi(2);
+    let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
+    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
+    let t_937ca = L_KI * sin_theta;
+    let rI_2 = -(L_KI * sin_theta);
+    let L_KI_sq = L_KI.powi(2);
     let t_c40a0 = -p.r.powi(2);
-    let rI_2 = -(p.Ry * sin_theta);
     let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_7a1b4 = sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase;
     let t_909da = phi_dd * cos_ecc_flange_phase * cos_phi
         - phi_d_sq * sin_ecc_flange_phase * cos_phi
         - phi_d_sq * cos_ecc_flange_phase * sin_phi
         - phi_dd * sin_phi * sin_ecc_flange_phase;
     let t_a8240 = p.r - p.R * cos_theta;
-    let t_b0c54 = sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase;
-    let t_b5ae1 = cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi;
-    let t_b78b2 = 2.0 * theta_d * phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-        + sin_ecc_barrel_phase * cos_theta * cos_phi * theta_dd
-        + cos_theta * sin_phi * cos_ecc_barrel_phase * theta_dd
-        + phi_dd * sin_theta * cos_phi * cos_ecc_barrel_phase
-        - phi_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi
-        - theta_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * phi_d_sq * sin_theta * cos_phi
-        - 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * cos_theta * sin_phi
-        - sin_ecc_barrel_phase * phi_dd * sin_phi * sin_theta;
-    let t_bc067 = phi_dd * cos_theta * cos_phi * cos_ecc_barrel_phase
-        + 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * sin_phi * sin_theta
-        - sin_ecc_barrel_phase * sin_theta * cos_phi * theta_dd
-        - phi_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi
-        - sin_phi * sin_theta * cos_ecc_barrel_phase * theta_dd
-        - theta_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * phi_dd * cos_theta * sin_phi
-        - sin_ecc_barrel_phase * phi_d_sq * cos_theta * cos_phi
-        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase;
     let t_c6d21 = phi_d_sq * sin_phi * sin_ecc_flange_phase
         - phi_dd * sin_ecc_flange_phase * cos_phi
         - phi_d_sq * cos_ecc_flange_phase * cos_phi
@@ -398,20 +469,14 @@ pub fn prelude_i_reactions(
     let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
     let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
     let e_flange_2 = p.ecc_flange * t_e24f0;
-    let e_barrel_2 = p.ecc_barrel * t_b0c54;
-    let e_barrel_3 = p.ecc_barrel * t_7a1b4;
     let e_flange_1 = t_32e8f * p.ecc_flange;
-    let t_bc2f0 = p.ecc_barrel
-        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
-            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
-    let e_barrel_1 = p.ecc_barrel * t_b5ae1;
     let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
         + theta_d * t_3ae81 * cos_theta * t_a8240
         + 2.0 * theta_d * cos_theta * sin_theta * R_sq
         + t_e69ad
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -422,23 +487,127 @@ pub fn prelude_i_reactions(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
+    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
     let PS = minus_PlossL + P_L;
     let PDg = P_H + p.PlossH + minus_p_case;
     let PD = P_H + p.PlossH;
     let PSg = minus_PlossL + P_L + minus_p_case;
+    let t_6bfe1 = theta - beta1;
+    let cos_beta1_sq = cos_beta1.powi(2);
     let t_e6b40 = t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq;
+    let t_1a54e = inv_t_a5265
+            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                + t_05160 * cos_theta * L_KI * theta_dd
+                + sin_theta_sq * L_KI_sq * theta_dd
+                - t_05160 * theta_d_sq * L_KI * sin_theta)
+        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            * t_316c8
+            / t_a5265.powi(2);
+    let sin_t_6bfe1 = t_6bfe1.sin();
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let sqrt_t_e6b40 = t_e6b40.sqrt();
+    let t_24c23 = delta + p.cv_phase_error;
+    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
         - p.Lp1
         - sqrt_t_e6b40
         - p.R * sin_theta;
+    let cos_t_24c23 = t_24c23.cos();
+    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+        - 2.0 * phi_d * sin_phi * cos_phi
+        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+    let sin_t_24c23 = t_24c23.sin();
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_f8268 = theta_d - t_93f5c;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+        - cos_beta1 * sin_phi * t_93f5c.powi(2)
+        - sin_beta1 * t_58484 * sin_phi
+        - phi_d_sq * cos_beta1 * sin_phi;
+    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466_sq = t_63466.powi(2);
+    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        + cos_phi * t_e54b6
+        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+        - phi_d * sin_phi * t_dd4df
+        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let sin_phi_b = phi_b.sin();
+    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
+        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let cos_phi_b = phi_b.cos();
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+    let t_59546 = cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b;
+    let t_68974 = sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b;
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
+    let t_f91e8 = sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase;
+    let e_barrel_2 = p.ecc_barrel * t_f91e8;
+    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+        * t_dc0e1
+        / t_a6fc5.powi(2));
+    let e_barrel_1 = p.ecc_barrel * t_59546;
+    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        - t_1d716 * sin_t_24c23
+        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+    let e_barrel_3 = p.ecc_barrel * t_68974;
+    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let t_34a92_sq = t_34a92.powi(2);
+    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_269b7 = p.ecc_barrel
+        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+    let t_67cb6 = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
+        + t_1ee57 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
+        - sin_ecc_barrel_phase * t_1ee57 * cos_theta * sin_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+        - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+        - sin_phi_b * sin_theta * cos_ecc_barrel_phase * theta_dd
+        - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * sin_theta * cos_phi_b * theta_dd;
+    let t_e3b24 = sin_ecc_barrel_phase * cos_theta * cos_phi_b * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        + cos_theta * sin_phi_b * cos_ecc_barrel_phase * theta_dd
+        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
+        - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
+        - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
+        - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
     crate::PreludeIReactions {
         minus_Lis: -p.Lis,
         inv_N,
@@ -452,7 +621,6 @@ pub fn prelude_i_reactions(
         minus_rvpx: -p.rvpx,
         minus_p_vap: -p.p_vap,
         sin_theta,
-        t_b58f3: p.ecc_barrel + p.ecc_flange,
         inv_dp_vap: 1.0 / p.dp_vap,
         minus_Ry: -p.Ry,
         minus_phi_d: -phi_d,
@@ -460,44 +628,47 @@ pub fn prelude_i_reactions(
         p_lam_sq: p.p_lam.powi(2),
         rp_sq,
         minus_p_case,
-        t_04d43: -(p.Ry * cos_theta * theta_dd),
         t_06523: p.LC2 * sin_theta,
-        t_0c759: p.Ry * cos_theta,
         t_18d72: -(cos_theta * p.LC2),
         t_1a298: -(cos_theta * rK_3),
         t_1a4ff: -(p.rOSz * cos_theta),
         t_1b855: cos_theta * p.LC2 * theta_dd,
-        t_25b08: -(theta_d * p.Ry * sin_theta),
+        t_1f474: -(cos_theta * L_KI * theta_dd),
         cos_theta_sq,
+        t_2af67: -(L_KI * sin_theta * theta_dd),
+        t_36533: -(cos_theta * L_KI),
         t_3ae81,
         t_3ae9a: theta_d * sin_theta * rK_3,
         rm_port,
         t_425c4: -(cos_theta * p.rvpz),
         t_438eb: p.rOSz * sin_theta,
         t_46dc1: sin_theta * p.LYtoVP,
-        minus_cos_theta: -cos_theta,
-        t_516af: -(theta_d_sq * p.Ry * cos_theta),
         t_56237: p.r5z - p.rwmsz,
         t_5aae9: -(sin_theta * p.LYtoVP * theta_dd),
+        t_60f7c,
         t_61c5e: -(cos_theta * p.LYtoVP * theta_dd),
         t_68dc4: -(p.Lp1 * sin_theta),
         t_69faa: 0.25 * rp_sq,
+        t_6c72d: -(theta_d_sq * cos_theta * L_KI),
         t_6e500: sin_half_theta,
         t_75c8b: theta_d_sq * cos_theta * rK_3,
-        t_761dc: -(p.Ry * cos_theta),
         t_80e05: sin_theta * p.rvpz,
         t_8339c: -(theta_d_sq * cos_theta * p.LYtoVP),
-        t_89882: -(p.Ry * sin_theta * theta_dd),
         t_8b067: -(theta_d_sq * p.LC2 * sin_theta),
         t_8d4ad: cos_half_theta,
         sin_theta_sq,
         t_904ed: theta_d * p.R * cos_theta,
         t_92304: cos_theta * p.LYtoVP,
+        t_937ca,
+        t_96d0b: theta_d_sq * L_KI * sin_theta,
         t_9d879: -(p.LC2 * sin_theta),
-        t_a35d5: p.Ry * sin_theta,
         t_a59ba: theta_d_sq * cos_theta * p.LC2,
         t_a5b1c: p.LC2 * sin_theta * theta_dd,
+        t_a7a95: -(theta_d * cos_theta * L_KI),
+        t_aba6c: -(theta_d * L_KI * sin_theta),
+        rI_2,
         t_c183b: sin_theta * rK_3 * theta_dd,
+        minus_sin_theta: -sin_theta,
         t_c40a0,
         t_c8dbd: theta_d_sq * sin_theta * p.LYtoVP,
         t_cbddb: std::f64::consts::PI * inv_N,
@@ -505,61 +676,31 @@ pub fn prelude_i_reactions(
         t_db498: p.R * sin_theta,
         t_df3ce: cos_theta * p.LC2,
         t_dfafa: p.Lp1 * cos_theta,
-        rI_2,
         plate_2,
-        t_f62db: theta_d_sq * p.Ry * sin_theta,
-        t_fda9e: -(theta_d * p.Ry * cos_theta),
         t_365b2,
         t_45584: -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd),
         t_45daf: (2.0 / p.rho).sqrt(),
         t_8d4ad_sq: cos_half_theta.powi(2),
         t_6e500_sq: sin_half_theta_sq,
         t_a8240,
-        t_b5ae1,
         t_d35e1: -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq),
         t_e4e39: 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq,
         t_e69ad,
-        t_0b61e: -(inv_Mos
-            * (sin_phi * sin_theta * t_c3f30 + sin_theta * cos_phi * t_e2edd)
-            * p.barrel_unbalance),
         t_0f737: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * cos_phi - sin_phi * t_97fa5)),
         e_flange_2,
-        e_barrel_2,
         t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
         t_35f1c: t_909da * p.ecc_flange,
-        t_39c92: p.ecc_barrel
-            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
-                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta),
         t_3c8eb: -((phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
-        e_barrel_3,
         e_flange_1,
-        t_584a1: -(p.ecc_barrel * t_7a1b4),
-        t_59925: p.ecc_barrel * t_bc067,
         t_64963: -(t_909da * p.ecc_flange),
-        t_6d9e7: -(p.ecc_barrel * t_b5ae1),
         t_84dc6: -(t_32e8f * p.ecc_flange),
         t_8e7bc: t_c6d21 * p.ecc_flange,
-        t_918ca: p.ecc_barrel
-            * (sin_ecc_barrel_phase * phi_d_sq * sin_phi
-                - phi_dd * sin_phi * cos_ecc_barrel_phase
-                - phi_d_sq * cos_phi * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * phi_dd * cos_phi),
         t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
-        t_953fd: -(p.ecc_barrel * t_b0c54),
-        t_9a937: -((cos_theta * sin_phi * t_c3f30 + cos_theta * cos_phi * t_e2edd)
-            * inv_Mos
-            * p.barrel_unbalance),
-        t_b8851: p.ecc_barrel * t_b78b2,
-        t_bc2f0,
         t_c999f: -(p.ecc_flange * t_e24f0),
-        e_barrel_1,
-        t_d6104: -((cos_phi * t_c3f30 - sin_phi * t_e2edd) * inv_Mos * p.barrel_unbalance),
         t_f7dbb: -(t_c6d21 * p.ecc_flange),
-        t_fcc64: p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase),
         P_L,
         P_H,
+        t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
         PS,
         PDg,
         PD,
@@ -567,6 +708,38 @@ pub fn prelude_i_reactions(
         t_bee27: sqrt_t_e6b40,
         t_1c046: 0.5 * t_18fd7 / t_e6b40.sqrt(),
         t_60343: p.Ac * LC1,
+        phi_b,
+        t_59546,
+        t_03c3c: -(inv_Mos
+            * p.barrel_unbalance
+            * (cos_theta * sin_phi_b * t_c3f30 + cos_theta * cos_phi_b * t_e2edd)),
+        e_barrel_2,
+        t_11e26: -(p.ecc_barrel * t_68974),
+        t_456da: -(inv_Mos
+            * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
+            * p.barrel_unbalance),
+        t_4b51d: -(p.ecc_barrel * t_59546),
+        t_53fe2: -(p.ecc_barrel * t_f91e8),
+        e_barrel_1,
+        t_c4f3a: -((cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd) * inv_Mos * p.barrel_unbalance),
+        e_barrel_3,
+        t_34a92,
+        t_34a92_sq,
+        t_1ee57,
+        t_269b7,
+        t_9a51a: p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b),
+        t_f670a: p.ecc_barrel
+            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta),
+        t_5f9e5: p.ecc_barrel * t_67cb6,
+        t_89106: p.ecc_barrel * t_e3b24,
+        t_e9976: p.ecc_barrel
+            * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
+                - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
+                - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
+                - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase),
     }
 }
 /// Stage `member_i_reactions`, one of the family over `i`.
@@ -574,7 +747,7 @@ pub fn prelude_i_reactions(
 /// What one member's reaction blocks share: computed once per member and instant, read by every
 /// block of every solve.
 ///
-/// From `family i / stage member_i_reactions`. Operations: 2747.
+/// From `family i / stage member_i_reactions`. Operations: 2761.
 #[must_use]
 pub fn member_i_reactions(
     p: &crate::Params,
@@ -593,97 +766,102 @@ pub fn member_i_reactions(
     let theta_dd = q.theta[2];
     let own = p.member_i(i);
     let i = i as f64;
-    let A_port = uf[0] + uf[1];
+    let A_port = uf[1] + uf[0];
     let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
-    let phi_i = phi + pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let phi_bi = t_bf276 + pre.phi_b;
+    let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
-    let t_067ee = -(theta_d * cos_phi_i * pre.cos_theta * p.r);
-    let t_068af = sin_phi_i * phi_dd * pre.sin_theta * p.r;
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
+    let t_103d5 = pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r;
+    let t_10aec = pre.t_1ee57 * cos_phi_bi * p.r;
     let t_10d79 = -(sin_phi_i * phi_d * p.R);
+    let t_148d8 = pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r;
     let t_17061 = -(sin_phi_i * p.R);
-    let t_23c36 = cos_phi_i * pre.theta_d_sq * pre.cos_theta * p.r;
-    let t_30fc2 = -(cos_phi_i * pre.cos_theta * p.r * theta_dd);
-    let t_423ff = cos_phi_i * pre.theta_d_sq * pre.sin_theta * p.r;
+    let t_1daaf = -(pre.cos_theta * cos_phi_bi * p.r * theta_dd);
+    let t_34bac = pre.sin_theta * cos_phi_bi * p.r * theta_dd;
+    let port_1 = p.r * sin_phi_bi;
+    let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
+    let sin_phi_bi_sq = sin_phi_bi.powi(2);
+    let t_43655 = pre.t_34a92_sq * pre.sin_theta * cos_phi_bi * p.r;
     let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_5e0fe = -(cos_phi_i * pre.cos_theta * p.r);
-    let t_6c567 = 2.0 * theta_d * sin_phi_i * phi_d * pre.cos_theta * p.r;
+    let cos_phi_bi_sq = cos_phi_bi.powi(2);
+    let t_4ca9e = pre.t_1ee57 * pre.sin_theta * p.r * sin_phi_bi;
+    let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
+    let t_5dbd8 = -(pre.t_34a92_sq * p.r * sin_phi_bi);
+    let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi;
+    let t_6924d = theta_d * pre.sin_theta * cos_phi_bi * p.r;
     let t_7ecf0 = cos_phi_i * p.R;
-    let t_7f64d = cos_phi_i * pre.phi_d_sq * pre.sin_theta * p.r;
-    let t_882ec = -(cos_phi_i * pre.sin_theta * p.r);
-    let t_8d65b = cos_phi_i * phi_dd * p.r;
-    let t_8f273 = sin_phi_i * phi_dd * pre.cos_theta * p.r;
-    let t_906ec = -(2.0 * theta_d * sin_phi_i * phi_d * pre.sin_theta * p.r);
-    let t_912ac = cos_phi_i * pre.sin_theta * p.r * theta_dd;
-    let port_1 = sin_phi_i * p.r;
-    let t_a0d60 = cos_phi_i * pre.phi_d_sq * pre.cos_theta * p.r;
-    let t_afb70 = sin_phi_i * phi_d * pre.sin_theta * p.r;
-    let t_b1e62 = sin_phi_i * phi_d * pre.cos_theta * p.r;
+    let t_8e8af = pre.t_1ee57 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_a2066 = -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi);
+    let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
+    let t_bef76 = pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r;
     let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
-    let t_d2a91 = theta_d * cos_phi_i * pre.sin_theta * p.r;
-    let t_ec9f7 = -(pre.phi_d_sq * sin_phi_i * p.r);
+    let t_cea7c = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
     let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
     let sin_phi_i_sq = sin_phi_i.powi(2);
-    let w_E_1 = t_17061 + pre.t_84dc6 + port_1 + pre.e_barrel_1;
-    let t_0e56e = cos_phi_i * phi_dd * pre.cos_theta
-        - sin_phi_i * pre.sin_theta * theta_dd
-        - pre.theta_d_sq * sin_phi_i * pre.cos_theta
-        - pre.phi_d_sq * sin_phi_i * pre.cos_theta
-        - 2.0 * theta_d * cos_phi_i * phi_d * pre.sin_theta;
-    let t_11ad0 = cos_phi_i * pre.cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * pre.cos_theta
-        - cos_phi_i * pre.phi_d_sq * pre.sin_theta
-        - cos_phi_i * pre.theta_d_sq * pre.sin_theta
-        - sin_phi_i * phi_dd * pre.sin_theta;
-    let t_40f00 = t_067ee + pre.t_25b08 + pre.t_39c92 + t_afb70;
-    let t_5061a = pre.t_04d43
-        + t_23c36
-        + pre.t_59925
+    let t_15737 = theta_d * pre.cos_theta * sin_phi_bi + pre.t_34a92 * pre.sin_theta * cos_phi_bi;
+    let t_1ad8a = pre.cos_theta * cos_phi_bi * theta_dd
+        - pre.t_1ee57 * pre.sin_theta * sin_phi_bi
+        - pre.theta_d_sq * pre.sin_theta * cos_phi_bi
+        - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi
+        - pre.t_34a92_sq * pre.sin_theta * cos_phi_bi;
+    let t_26672 = t_148d8
+        + pre.t_1f474
+        + t_34bac
+        + pre.t_5f9e5
         + pre.t_64963
-        + t_8f273
-        + t_906ec
-        + t_912ac
-        + t_a0d60
+        + t_8e8af
+        + pre.t_96d0b
+        + t_a2066
+        + t_bef76
         + t_c9f9e
-        + t_f252b
-        + pre.t_f62db;
-    let t_5d45b = t_8d65b
-        + pre.t_918ca
-        + t_ec9f7
+        + t_f252b;
+    let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
+    let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * sin_phi_bi) - theta_d * pre.sin_theta * cos_phi_bi;
+    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
+    let t_5c2bf = theta_d * pre.cos_theta * cos_phi_bi - pre.t_34a92 * pre.sin_theta * sin_phi_bi;
+    let t_796d0 = pre.t_940ce
+        + pre.t_9a51a
+        + pre.t_34a92 * cos_phi_bi * p.r
+        - cos_phi_i * phi_d * p.R;
+    let t_a2a2d = 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi
+        - pre.t_34a92_sq * pre.cos_theta * cos_phi_bi
+        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi
+        - pre.sin_theta * cos_phi_bi * theta_dd
+        - pre.t_1ee57 * pre.cos_theta * sin_phi_bi;
+    let t_b80e0 = pre.t_1ee57 * pre.cos_theta * cos_phi_bi
+        - pre.theta_d_sq * pre.cos_theta * sin_phi_bi
+        - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi
+        - pre.t_34a92_sq * pre.cos_theta * sin_phi_bi
+        - pre.sin_theta * sin_phi_bi * theta_dd;
+    let t_bcbd4 = t_103d5
+        + t_1daaf
+        + pre.t_2af67
+        + t_43655
+        + t_4ca9e
+        + pre.t_6c72d
+        + pre.t_89106
+        + t_cea7c;
+    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
+    let t_e72ad = t_10aec
+        + t_5dbd8
+        + pre.t_e9976
         + pre.phi_d_sq * sin_phi_i * p.R
         + pre.t_f7dbb
         - cos_phi_i * p.R * phi_dd;
-    let t_60be2 = cos_phi_i * phi_d * pre.cos_theta - theta_d * sin_phi_i * pre.sin_theta;
-    let w_E_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + p.Lis + t_882ec;
-    let t_653ed = -(sin_phi_i * phi_d * pre.cos_theta) - theta_d * cos_phi_i * pre.sin_theta;
-    let t_75788 = 2.0 * theta_d * cos_phi_i * phi_d * pre.cos_theta
-        + cos_phi_i * phi_dd * pre.sin_theta
-        + sin_phi_i * pre.cos_theta * theta_dd
-        - pre.theta_d_sq * sin_phi_i * pre.sin_theta
-        - pre.phi_d_sq * sin_phi_i * pre.sin_theta;
-    let w_E_2 = pre.e_barrel_2 + t_5e0fe + t_7ecf0 + pre.t_c999f + pre.rI_2;
-    let t_7d5f5 = cos_phi_i * phi_d * pre.sin_theta + theta_d * sin_phi_i * pre.cos_theta;
-    let t_90ae1 = t_068af
-        + t_30fc2
-        + t_423ff
-        + pre.t_516af
-        + t_6c567
-        + t_7f64d
-        + pre.t_89882
-        + pre.t_b8851;
-    let t_a6128 = cos_phi_i * phi_d * p.r
-        + pre.t_940ce
-        + pre.t_fcc64
-        - cos_phi_i * phi_d * p.R;
-    let t_bbbde = 2.0 * theta_d * sin_phi_i * phi_d * pre.sin_theta
-        - cos_phi_i * pre.phi_d_sq * pre.cos_theta
-        - sin_phi_i * phi_dd * pre.cos_theta
-        - cos_phi_i * pre.theta_d_sq * pre.cos_theta
-        - cos_phi_i * pre.sin_theta * theta_dd;
-    let t_cf9bd = theta_d * cos_phi_i * pre.cos_theta - sin_phi_i * phi_d * pre.sin_theta;
-    let t_d979c = t_10d79 + pre.t_3c8eb + t_b1e62 + pre.t_bc2f0 + t_d2a91 + pre.t_fda9e;
-    let t_a6128_sq = t_a6128.powi(2);
-    let w_E_1_sq = w_E_1.powi(2);
+    let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
+    let t_ec421 = pre.t_34a92 * pre.cos_theta * cos_phi_bi - theta_d * pre.sin_theta * sin_phi_bi;
+    let w_E_1 = t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6;
+    let t_fde8a = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi
+        + pre.cos_theta * sin_phi_bi * theta_dd
+        + pre.t_1ee57 * pre.sin_theta * cos_phi_bi
+        - pre.theta_d_sq * pre.sin_theta * sin_phi_bi
+        - pre.t_34a92_sq * pre.sin_theta * sin_phi_bi;
+    let t_796d0_sq = t_796d0.powi(2);
     let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
         + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
         + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
@@ -698,35 +876,36 @@ pub fn member_i_reactions(
         - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
         - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq
         - 2.0 * cos_phi_i * sin_phi_i * phi_dd * pre.sin_theta_sq;
-    let t_56045 = cos_phi_i * t_7d5f5 * pre.sin_theta
-        + cos_phi_i * t_60be2 * pre.cos_theta
-        + phi_d * sin_phi_i_sq;
-    let t_63638 = t_11ad0 * pre.cos_theta
-        - theta_d * t_653ed * pre.cos_theta
-        - pre.sin_theta * t_bbbde
-        - theta_d * pre.sin_theta * t_cf9bd;
-    let t_86e4a = phi_dd * sin_phi_i_sq
-        + 2.0 * cos_phi_i * pre.phi_d_sq * sin_phi_i
-        + theta_d * cos_phi_i * pre.cos_theta * t_7d5f5
-        + t_0e56e * cos_phi_i * pre.cos_theta
-        + cos_phi_i * t_75788 * pre.sin_theta
-        - theta_d * cos_phi_i * t_60be2 * pre.sin_theta
-        - sin_phi_i * phi_d * t_7d5f5 * pre.sin_theta
-        - sin_phi_i * phi_d * t_60be2 * pre.cos_theta;
-    let t_a255d = pre.cos_theta * t_cf9bd - t_653ed * pre.sin_theta;
-    let t_bb116 = w_E_3 * pre.cos_theta - w_E_2 * pre.sin_theta;
-    let t_be5e3 = pre.cos_theta * t_90ae1
-        + pre.theta_d_sq * w_E_2 * pre.sin_theta
-        - 2.0 * theta_d * t_40f00 * pre.sin_theta
-        - pre.theta_d_sq * w_E_3 * pre.cos_theta
+    let w_E_1_sq = w_E_1.powi(2);
+    let t_2d8b0 = pre.theta_d_sq * pre.sin_theta * w_E_2
+        + pre.cos_theta * t_bcbd4
         - w_E_3 * pre.sin_theta * theta_dd
         - pre.cos_theta * w_E_2 * theta_dd
-        - 2.0 * theta_d * pre.cos_theta * t_d979c
-        - t_5061a * pre.sin_theta;
-    let t_c7cad = t_40f00 * pre.cos_theta
-        - theta_d * pre.cos_theta * w_E_2
-        - pre.sin_theta * t_d979c
-        - theta_d * w_E_3 * pre.sin_theta;
+        - pre.theta_d_sq * w_E_3 * pre.cos_theta
+        - 2.0 * theta_d * t_32537 * pre.sin_theta
+        - t_26672 * pre.sin_theta
+        - 2.0 * theta_d * pre.cos_theta * t_e8005;
+    let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
+    let t_58209 = t_1ad8a * pre.cos_theta
+        - pre.sin_theta * t_a2a2d
+        - theta_d * t_5c2bf * pre.sin_theta
+        - theta_d * t_3ca1f * pre.cos_theta;
+    let t_5faad = t_32537 * pre.cos_theta
+        - pre.sin_theta * t_e8005
+        - theta_d * w_E_3 * pre.sin_theta
+        - theta_d * pre.cos_theta * w_E_2;
+    let t_7921a = t_15737 * pre.sin_theta * cos_phi_bi
+        + pre.t_34a92 * sin_phi_bi_sq
+        + pre.cos_theta * cos_phi_bi * t_ec421;
+    let t_eb6aa = pre.t_1ee57 * sin_phi_bi_sq
+        + pre.cos_theta * cos_phi_bi * t_b80e0
+        + theta_d * t_15737 * pre.cos_theta * cos_phi_bi
+        + 2.0 * pre.t_34a92_sq * cos_phi_bi * sin_phi_bi
+        + pre.sin_theta * cos_phi_bi * t_fde8a
+        - pre.t_34a92 * pre.cos_theta * sin_phi_bi * t_ec421
+        - theta_d * pre.sin_theta * cos_phi_bi * t_ec421
+        - t_15737 * pre.t_34a92 * pre.sin_theta * sin_phi_bi;
+    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -758,33 +937,15 @@ pub fn member_i_reactions(
         + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
         + pre.t_c40a0
         + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_66a34 = theta_d * sin_phi_i * pre.cos_theta * t_a255d
-        + pre.cos_theta * t_86e4a
-        + sin_phi_i * t_63638 * pre.sin_theta
-        + cos_phi_i * phi_d * pre.sin_theta * t_a255d
-        + theta_d * phi_d * pre.sin_theta * sin_phi_i_sq
-        - theta_d * t_56045 * pre.sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * pre.sin_theta
-        - cos_phi_i * sin_phi_i * pre.sin_theta * theta_dd
-        - cos_phi_i * pre.theta_d_sq * sin_phi_i * pre.cos_theta;
-    let t_6701a = cos_phi_i * t_63638
-        + 2.0 * theta_d * cos_phi_i * sin_phi_i * phi_d
-        + sin_phi_i_sq * theta_dd
-        - sin_phi_i * phi_d * t_a255d;
-    let t_842a1 = sin_phi_i * t_63638 * pre.cos_theta
-        + cos_phi_i * pre.theta_d_sq * sin_phi_i * pre.sin_theta
-        + theta_d * phi_d * pre.cos_theta * sin_phi_i_sq
-        + cos_phi_i * phi_d * pre.cos_theta * t_a255d
-        - theta_d * t_56045 * pre.cos_theta
-        - cos_phi_i * sin_phi_i * pre.cos_theta * theta_dd
-        - t_86e4a * pre.sin_theta
-        - theta_d * cos_phi_i_sq * phi_d * pre.cos_theta
-        - theta_d * sin_phi_i * pre.sin_theta * t_a255d;
-    let t_8b244 = pre.LCR_sq
-        + t_bb116.powi(2)
+    let t_4983b = t_f021f.powi(2)
+        + pre.LCR_sq
+        - w_E_1_sq
         - w_E_2.powi(2)
-        - w_E_3.powi(2)
-        - w_E_1_sq;
+        - w_E_3.powi(2);
+    let t_5f68a = sin_phi_bi_sq * theta_dd
+        + t_58209 * cos_phi_bi
+        + 2.0 * theta_d * pre.t_34a92 * cos_phi_bi * sin_phi_bi
+        - pre.t_34a92 * t_39ba4 * sin_phi_bi;
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
@@ -794,34 +955,52 @@ pub fn member_i_reactions(
             (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
         }
     };
+    let t_b6cce = 2.0 * t_5faad * t_f021f
+        - 2.0 * t_32537 * w_E_3
+        - 2.0 * t_796d0 * w_E_1
+        - 2.0 * w_E_2 * t_e8005;
+    let t_bb3e1 = t_58209 * pre.sin_theta * sin_phi_bi
+        + theta_d * t_39ba4 * pre.cos_theta * sin_phi_bi
+        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.sin_theta
+        + pre.cos_theta * t_eb6aa
+        + pre.t_34a92 * t_39ba4 * pre.sin_theta * cos_phi_bi
+        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi * sin_phi_bi
+        - theta_d * t_7921a * pre.sin_theta
+        - pre.sin_theta * cos_phi_bi * sin_phi_bi * theta_dd
+        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.sin_theta;
+    let t_cfb99 = t_58209 * pre.cos_theta * sin_phi_bi
+        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.cos_theta
+        + pre.theta_d_sq * pre.sin_theta * cos_phi_bi * sin_phi_bi
+        + pre.t_34a92 * t_39ba4 * pre.cos_theta * cos_phi_bi
+        - pre.sin_theta * t_eb6aa
+        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.cos_theta
+        - pre.cos_theta * cos_phi_bi * sin_phi_bi * theta_dd
+        - theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi
+        - theta_d * pre.cos_theta * t_7921a;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_f941e = 2.0 * t_bb116 * t_c7cad
-        - 2.0 * w_E_2 * t_d979c
-        - 2.0 * t_40f00 * w_E_3
-        - 2.0 * w_E_1 * t_a6128;
-    let inv_sqrt_t_8b244 = 1.0 / t_8b244.sqrt();
-    let t_50825 = 2.0 * t_bb116 * t_be5e3
-        + 2.0 * t_c7cad.powi(2)
-        - 2.0 * t_40f00.powi(2)
-        - 2.0 * t_a6128_sq
-        - 2.0 * w_E_1 * t_5d45b
-        - 2.0 * t_5061a * w_E_2
-        - 2.0 * t_d979c.powi(2)
-        - 2.0 * w_E_3 * t_90ae1;
+    let t_29d69 = 2.0 * t_5faad.powi(2)
+        + 2.0 * t_2d8b0 * t_f021f
+        - 2.0 * t_e72ad * w_E_1
+        - 2.0 * t_32537.powi(2)
+        - 2.0 * t_26672 * w_E_2
+        - 2.0 * t_e8005.powi(2)
+        - 2.0 * t_796d0_sq
+        - 2.0 * w_E_3 * t_bcbd4;
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
+    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
     let t_08e7a = t_6cf15 + p.p_vap + pre.minus_p_case;
+    let t_0ea6b = pre.cos_theta * t_bb3e1 - pre.sin_theta * t_cfb99;
     let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
+    let t_21597 = t_5f68a * cos_phi_bi
+        + pre.cos_theta * t_cfb99 * sin_phi_bi
+        + pre.sin_theta * t_bb3e1 * sin_phi_bi;
+    let t_3f519 = pre.cos_theta * cos_phi_bi * t_cfb99
+        + pre.sin_theta * cos_phi_bi * t_bb3e1
+        - t_5f68a * sin_phi_bi;
     let p_ = t_6cf15 + p.p_vap;
     let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
-    let t_b55c4 = sin_phi_i * t_66a34 * pre.sin_theta
-        + cos_phi_i * t_6701a
-        + sin_phi_i * pre.cos_theta * t_842a1;
-    let t_c2fa7 = t_66a34 * pre.cos_theta - t_842a1 * pre.sin_theta;
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
-    let t_e37ed = cos_phi_i * t_66a34 * pre.sin_theta
-        + cos_phi_i * pre.cos_theta * t_842a1
-        - sin_phi_i * t_6701a;
     let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
         + pre.t_75c8b
         + pre.t_c183b
@@ -831,595 +1010,601 @@ pub fn member_i_reactions(
         - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
         - sin_phi_i * p.R * phi_dd * pre.sin_theta
         - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta;
-    let s_E = if pre.t_b58f3 > 0.0 {
-        w_E_2 * pre.sin_theta + t_8b244.sqrt() - w_E_3 * pre.cos_theta
-    } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
-    };
     let P_port = if A_port > 0.0 {
-        (pre.PD * uf[1] + pre.PS * uf[0]) / A_port
+        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
         p_
     };
-    let t_28919 = -(pre.theta_d_sq * pre.cos_theta * s_E);
-    let t_3020d = own.Ip11 * t_e37ed
-        + t_56045 * t_a255d * own.Ip11
-        - t_56045 * t_a255d * own.Ip33;
-    let t_46856 = -(s_E * pre.sin_theta * theta_dd);
-    let t_49984 = if pre.t_b58f3 > 0.0 {
-        0.5 * inv_sqrt_t_8b244 * t_f941e
-            + pre.sin_theta * t_d979c
-            + theta_d * w_E_3 * pre.sin_theta
+    let s_E = if pre.t_906eb > 0.0 {
+        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
+    let t_040c6 = pre.cos_theta * w_E_2 * theta_dd
+        + pre.theta_d_sq * w_E_3 * pre.cos_theta
+        + w_E_3 * pre.sin_theta * theta_dd
+        + 2.0 * theta_d * t_32537 * pre.sin_theta
+        + t_26672 * pre.sin_theta
+        + 2.0 * theta_d * pre.cos_theta * t_e8005
+        + 0.5 * t_29d69 * inv_sqrt_t_4983b
+        - pre.theta_d_sq * pre.sin_theta * w_E_2
+        - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+        - pre.cos_theta * t_bcbd4;
+    let t_3f4f3 = if pre.t_906eb > 0.0 {
+        theta_d * w_E_3 * pre.sin_theta
+            + 0.5 * inv_sqrt_t_4983b * t_b6cce
+            + pre.sin_theta * t_e8005
             + theta_d * pre.cos_theta * w_E_2
-            - t_40f00 * pre.cos_theta
+            - t_32537 * pre.cos_theta
     } else {
         pre.t_3ae9a
             + theta_d * cos_phi_i * p.R * pre.cos_theta
             + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
             - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
-    let t_4c03e = -(pre.cos_theta * s_E * theta_dd);
-    let t_61c10 = pre.cos_theta * s_E;
-    let t_75186 = -(s_E * pre.sin_theta);
-    let t_8762b = pre.theta_d_sq * s_E * pre.sin_theta;
-    let t_b70fa = t_b55c4 * own.Ip11
-        + theta_d * sin_phi_i * t_56045 * own.Ip11
-        - theta_d * sin_phi_i * t_56045 * own.Ip33;
-    let t_fcf02 = 0.5 * inv_sqrt_t_8b244 * t_50825
-        + pre.cos_theta * w_E_2 * theta_dd
-        + 2.0 * theta_d * t_40f00 * pre.sin_theta
-        + pre.theta_d_sq * w_E_3 * pre.cos_theta
-        + t_5061a * pre.sin_theta
-        + w_E_3 * pre.sin_theta * theta_dd
-        + 2.0 * theta_d * pre.cos_theta * t_d979c
-        - pre.theta_d_sq * w_E_2 * pre.sin_theta
-        - 0.25 * t_f941e.powi(2) / (t_8b244 * t_8b244.sqrt())
-        - pre.cos_theta * t_90ae1;
+    let t_4a45b = -(pre.cos_theta * s_E * theta_dd);
+    let t_525cd = theta_d * t_7921a * own.Ip11 * sin_phi_bi
+        + t_21597 * own.Ip11
+        - theta_d * t_7921a * own.Ip33 * sin_phi_bi;
+    let t_5edac = -(pre.theta_d_sq * pre.cos_theta * s_E);
+    let t_8e9ca = pre.theta_d_sq * pre.sin_theta * s_E;
+    let t_bb589 = -(pre.sin_theta * s_E);
+    let t_d10e5 = t_3f519 * own.Ip11
+        + t_39ba4 * t_7921a * own.Ip11
+        - t_39ba4 * t_7921a * own.Ip33;
+    let t_ef027 = pre.cos_theta * s_E;
+    let t_fb0df = -(pre.sin_theta * s_E * theta_dd);
+    let t_480f0 = if pre.t_906eb > 0.0 { t_040c6 } else { t_739f6 };
+    let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
+    let t_a1565 = -(2.0 * theta_d * t_3f4f3 * pre.sin_theta);
+    let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027;
+    let t_cf5cc = -(2.0 * theta_d * t_3f4f3 * pre.cos_theta);
     let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
-    let t_5d310 = pre.e_barrel_2 + t_5e0fe + t_75186 + t_7ecf0 + pre.t_c999f + pre.rI_2;
-    let t_8db9a = -(2.0 * theta_d * t_49984 * pre.sin_theta);
-    let rE_3 = pre.t_0c759 + pre.e_barrel_3 + p.Ry + t_61c10 + p.Lis + t_882ec;
-    let t_a5ad2 = -(2.0 * theta_d * t_49984 * pre.cos_theta);
-    let t_a8875 = if pre.t_b58f3 > 0.0 { t_fcf02 } else { t_739f6 };
     let rE_3_sq = rE_3.powi(2);
-    let t_18f95 = -(pre.sin_theta * t_a8875);
-    let t_8839f = t_10d79
+    let t_3c038 = -(t_480f0 * pre.sin_theta);
+    let t_4b05f = t_10d79
+        + pre.t_269b7
         + pre.t_3c8eb
-        + t_b1e62
-        + pre.t_bc2f0
-        + t_d2a91
-        + pre.t_fda9e
-        - theta_d * pre.cos_theta * s_E
-        - t_49984 * pre.sin_theta;
-    let t_ee294 = t_067ee
-        + t_49984 * pre.cos_theta
-        + pre.t_25b08
-        + pre.t_39c92
-        + t_afb70
-        - theta_d * s_E * pre.sin_theta;
-    let t_fa082 = pre.cos_theta * t_a8875;
-    let V = p.Vfixed + pre.t_60343 + own.V_dead + z * p.Ac;
-    let t_ee294_sq = t_ee294.powi(2);
-    let t_c1ee5 = pre.t_04d43
-        + t_18f95
-        + t_23c36
-        + t_4c03e
-        + pre.t_59925
+        + t_6924d
+        + t_9abe8
+        + pre.t_a7a95
+        - t_3f4f3 * pre.sin_theta
+        - theta_d * pre.cos_theta * s_E;
+    let t_62f2f = t_480f0 * pre.cos_theta;
+    let t_cf1d0 = t_3e707
+        + t_619ca
+        + pre.t_aba6c
+        + t_3f4f3 * pre.cos_theta
+        + pre.t_f670a
+        - theta_d * pre.sin_theta * s_E;
+    let t_793e0 = t_148d8
+        + pre.t_1f474
+        + t_34bac
+        + t_3c038
+        + t_4a45b
+        + pre.t_5f9e5
         + pre.t_64963
-        + t_8762b
-        + t_8f273
-        + t_906ec
-        + t_912ac
-        + t_a0d60
-        + t_a5ad2
+        + t_8e8af
+        + t_8e9ca
+        + pre.t_96d0b
+        + t_a2066
+        + t_bef76
         + t_c9f9e
-        + t_f252b
-        + pre.t_f62db;
-    let t_d907c = t_068af
-        + t_28919
-        + t_30fc2
-        + t_423ff
-        + t_46856
-        + pre.t_516af
-        + t_6c567
-        + t_7f64d
-        + pre.t_89882
-        + t_8db9a
-        + pre.t_b8851
-        + t_fa082;
-    let t_f4f0c = rE_3_sq + t_5d310.powi(2) + w_E_1_sq;
-    let t_14cb3 = 2.0 * rE_3 * t_ee294
-        + 2.0 * t_5d310 * t_8839f
-        + 2.0 * w_E_1 * t_a6128;
-    let inv_t_f4f0c = 1.0 / t_f4f0c;
-    let Q_D = pre.t_45daf
-        * (if p.p_lam > 0.0 {
-            t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
-        } else {
-            t_1f790.abs().sqrt() * crate::sign(t_1f790)
-        })
-        * p.Cd
-        * uf[1];
-    let inv_sqrt_t_f4f0c = 1.0 / t_f4f0c.sqrt();
-    let inv_t_f4f0c_sq = 1.0 / t_f4f0c.powi(2);
-    let t_c1dc4 = 1.0 / t_f4f0c.powi(3);
+        + t_cf5cc
+        + t_f252b;
+    let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
+    let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
+    let t_cf1d0_sq = t_cf1d0.powi(2);
+    let t_f07e9 = t_103d5
+        + t_1daaf
+        + pre.t_2af67
+        + t_43655
+        + t_4ca9e
+        + t_5edac
+        + t_62f2f
+        + pre.t_6c72d
+        + pre.t_89106
+        + t_a1565
+        + t_cea7c
+        + t_fb0df;
     let Q_S = (if p.p_lam > 0.0 {
             t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
         } else {
             t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
         })
         * pre.t_45daf
-        * p.Cd
-        * uf[0];
-    let t_20af9 = -(own.rCR * inv_sqrt_t_f4f0c * rE_3);
-    let u_rod_3 = inv_sqrt_t_f4f0c * rE_3;
-    let u_rod_1 = w_E_1 * inv_sqrt_t_f4f0c;
-    let Q_port = Q_D + Q_S;
-    let t_51325 = 2.0 * w_E_1 * t_5d45b
-        + 2.0 * t_5d310 * t_c1ee5
-        + 2.0 * t_a6128_sq
-        + 2.0 * t_ee294_sq
-        + 2.0 * t_8839f.powi(2)
-        + 2.0 * rE_3 * t_d907c;
-    let t_14cb3_sq = t_14cb3.powi(2);
-    let t_7aef8 = w_E_1 * own.rCR * inv_sqrt_t_f4f0c;
-    let t_7f866 = inv_sqrt_t_f4f0c / t_f4f0c;
-    let t_80944 = inv_sqrt_t_f4f0c / t_f4f0c.powi(2);
-    let t_88270 = own.rCR * inv_sqrt_t_f4f0c * rE_3;
-    let t_8bb80 = t_5d310 * own.rCR * inv_sqrt_t_f4f0c;
-    let t_c8ca5 = -(t_5d310 * own.rCR * inv_sqrt_t_f4f0c);
-    let t_ca1cb = -(w_E_1 * own.rCR * inv_sqrt_t_f4f0c);
-    let u_rod_2 = t_5d310 * inv_sqrt_t_f4f0c;
-    let t_5c809 = 0.08333333333333333 * V.powi(2) * pre.inv_Ac_sq + pre.t_69faa;
-    let t_def4d = w_E_1 * sin_phi_i * inv_sqrt_t_f4f0c - cos_phi_i * t_5d310 * inv_sqrt_t_f4f0c;
-    let t_07ef0 = inv_sqrt_t_f4f0c * t_ee294 - 0.5 * t_14cb3 * t_7f866 * rE_3;
-    let t_404d2 = 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_8839f
-        + 2.0 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_a6128
-        + sin_phi_i * phi_dd * t_5d310 * inv_sqrt_t_f4f0c
-        + t_14cb3 * cos_phi_i * t_7f866 * t_8839f
-        + w_E_1 * cos_phi_i * phi_dd * inv_sqrt_t_f4f0c
-        + 0.75 * w_E_1 * sin_phi_i * t_14cb3_sq * t_80944
-        + sin_phi_i * t_5d45b * inv_sqrt_t_f4f0c
-        + 0.5 * cos_phi_i * t_51325 * t_5d310 * t_7f866
-        + cos_phi_i * pre.phi_d_sq * t_5d310 * inv_sqrt_t_f4f0c
-        - 0.75 * cos_phi_i * t_14cb3_sq * t_5d310 * t_80944
-        - t_14cb3 * sin_phi_i * t_7f866 * t_a6128
-        - w_E_1 * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_f4f0c
-        - t_14cb3 * sin_phi_i * phi_d * t_5d310 * t_7f866
-        - cos_phi_i * inv_sqrt_t_f4f0c * t_c1ee5
-        - 0.5 * w_E_1 * sin_phi_i * t_51325 * t_7f866
-        - w_E_1 * t_14cb3 * cos_phi_i * phi_d * t_7f866;
-    let t_82901 = pre.t_35f1c
-        + sin_phi_i * p.R * phi_dd
-        + cos_phi_i * pre.phi_d_sq * p.R
-        + own.rCR * inv_sqrt_t_f4f0c * t_c1ee5
-        + 0.75 * t_14cb3_sq * t_5d310 * own.rCR * t_80944
-        - 0.5 * t_51325 * t_5d310 * own.rCR * t_7f866
-        - t_14cb3 * own.rCR * t_7f866 * t_8839f;
-    let t_c3255 = inv_sqrt_t_f4f0c * t_8839f - 0.5 * t_14cb3 * t_5d310 * t_7f866;
-    let t_c8bc0 = 0.75 * w_E_1 * t_14cb3_sq * own.rCR * t_80944
+        * uf[0]
+        * p.Cd;
+    let inv_t_92daf_sq = 1.0 / t_92daf.powi(2);
+    let inv_t_92daf = 1.0 / t_92daf;
+    let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
+    let t_45bdf = 1.0 / t_92daf.powi(3);
+    let Q_D = uf[1]
+        * pre.t_45daf
+        * (if p.p_lam > 0.0 {
+            t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
+        } else {
+            t_1f790.abs().sqrt() * crate::sign(t_1f790)
+        })
+        * p.Cd;
+    let t_6e171 = 2.0 * t_4b05f * t_90b05
+        + 2.0 * t_796d0 * w_E_1
+        + 2.0 * rE_3 * t_cf1d0;
+    let t_01443 = 2.0 * rE_3 * t_f07e9
+        + 2.0 * t_796d0_sq
+        + 2.0 * t_4b05f.powi(2)
+        + 2.0 * t_793e0 * t_90b05
+        + 2.0 * t_cf1d0_sq
+        + 2.0 * t_e72ad * w_E_1;
+    let u_rod_3 = inv_sqrt_t_92daf * rE_3;
+    let t_23572 = inv_sqrt_t_92daf / t_92daf.powi(2);
+    let t_4e4d0 = -(inv_sqrt_t_92daf * own.rCR * rE_3);
+    let t_71bf6 = -(inv_sqrt_t_92daf * own.rCR * t_90b05);
+    let t_6e171_sq = t_6e171.powi(2);
+    let t_9864b = inv_sqrt_t_92daf * own.rCR * t_90b05;
+    let t_9f9fd = inv_sqrt_t_92daf / t_92daf;
+    let Q_port = Q_S + Q_D;
+    let t_d88d5 = -(inv_sqrt_t_92daf * own.rCR * w_E_1);
+    let t_dbd14 = inv_sqrt_t_92daf * own.rCR * rE_3;
+    let t_fadb0 = inv_sqrt_t_92daf * own.rCR * w_E_1;
+    let u_rod_2 = inv_sqrt_t_92daf * t_90b05;
+    let u_rod_1 = inv_sqrt_t_92daf * w_E_1;
+    let t_4833d = pre.t_69faa + 0.08333333333333333 * pre.inv_Ac_sq * V.powi(2);
+    let t_497b2 = sin_phi_i * inv_sqrt_t_92daf * w_E_1 - cos_phi_i * inv_sqrt_t_92daf * t_90b05;
+    let t_09441 = 0.75 * t_23572 * own.rCR * t_6e171_sq * w_E_1
+        + inv_sqrt_t_92daf * own.rCR * t_e72ad
         + cos_phi_i * p.R * phi_dd
         + pre.t_8e7bc
-        + t_5d45b * own.rCR * inv_sqrt_t_f4f0c
-        - t_14cb3 * own.rCR * t_7f866 * t_a6128
-        - 0.5 * w_E_1 * t_51325 * own.rCR * t_7f866
+        - t_6e171 * own.rCR * t_796d0 * t_9f9fd
+        - 0.5 * t_01443 * own.rCR * t_9f9fd * w_E_1
         - pre.phi_d_sq * sin_phi_i * p.R;
-    let t_cd1c0 = w_E_1 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c
-        + sin_phi_i * phi_d * t_5d310 * inv_sqrt_t_f4f0c
-        + 0.5 * t_14cb3 * cos_phi_i * t_5d310 * t_7f866
-        + sin_phi_i * inv_sqrt_t_f4f0c * t_a6128
-        - 0.5 * w_E_1 * t_14cb3 * sin_phi_i * t_7f866
-        - cos_phi_i * inv_sqrt_t_f4f0c * t_8839f;
-    let t_f0898 = inv_sqrt_t_f4f0c * t_a6128 - 0.5 * w_E_1 * t_14cb3 * t_7f866;
-    let t_87d8e = t_def4d.powi(2) + rE_3_sq * inv_t_f4f0c;
-    let t_a40a3 = V * t_5c809 * p.rho * t_b55c4
-        + V * theta_d * sin_phi_i * t_56045 * t_5c809 * p.rho
-        - 0.5 * V * theta_d * sin_phi_i * t_56045 * p.rho * pre.rp_sq;
-    let t_eeda4 = V * t_56045 * t_5c809 * p.rho * t_a255d
-        + V * t_5c809 * p.rho * t_e37ed
-        - 0.5 * V * t_56045 * p.rho * t_a255d * pre.rp_sq;
-    let t_406fe = 2.0 * t_cd1c0 * t_def4d
-        + 2.0 * inv_t_f4f0c * rE_3 * t_ee294
-        - t_14cb3 * rE_3_sq * inv_t_f4f0c_sq;
-    let inv_sqrt_t_87d8e = 1.0 / t_87d8e.sqrt();
-    let t_290f0 = 2.0 * inv_t_f4f0c * rE_3 * t_d907c
-        + 2.0 * rE_3_sq * t_14cb3_sq * t_c1dc4
-        + 2.0 * inv_t_f4f0c * t_ee294_sq
-        + 2.0 * t_404d2 * t_def4d
-        + 2.0 * t_cd1c0.powi(2)
-        - 4.0 * t_14cb3 * rE_3 * inv_t_f4f0c_sq * t_ee294
-        - rE_3_sq * t_51325 * inv_t_f4f0c_sq;
-    let t_406fe_sq = t_406fe.powi(2);
-    let t_a50ba = inv_sqrt_t_87d8e / t_87d8e;
-    let t_b4cb1 = inv_sqrt_t_87d8e / t_87d8e.powi(2);
-    let t_2682e = cos_phi_i * rE_3_sq * inv_t_f4f0c * inv_sqrt_t_87d8e
-        - t_5d310 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e;
-    let t_533b3 = -(sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e)
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_a2b13 = w_E_1 * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
-        + rE_3_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e;
-    let t_0fdf0 = 0.5 * w_E_1 * t_14cb3 * t_406fe * t_7f866 * t_a50ba * t_def4d
-        + 0.75 * rE_3_sq * sin_phi_i * t_406fe_sq * inv_t_f4f0c * t_b4cb1
-        + w_E_1 * t_404d2 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
-        + t_5d45b * inv_sqrt_t_f4f0c * t_def4d * inv_sqrt_t_87d8e
-        + t_14cb3 * rE_3_sq * sin_phi_i * t_406fe * t_a50ba * inv_t_f4f0c_sq
-        + 0.75 * w_E_1 * t_14cb3_sq * t_80944 * t_def4d * inv_sqrt_t_87d8e
-        + 2.0 * rE_3_sq * sin_phi_i * t_14cb3_sq * t_c1dc4 * inv_sqrt_t_87d8e
-        + 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_d907c * inv_sqrt_t_87d8e
-        + cos_phi_i * rE_3_sq * inv_t_f4f0c * phi_dd * inv_sqrt_t_87d8e
-        + 0.75 * w_E_1 * t_406fe_sq * inv_sqrt_t_f4f0c * t_b4cb1 * t_def4d
-        + 2.0 * sin_phi_i * inv_t_f4f0c * t_ee294_sq * inv_sqrt_t_87d8e
-        + 2.0 * inv_sqrt_t_f4f0c * t_a6128 * t_cd1c0 * inv_sqrt_t_87d8e
-        + 4.0 * cos_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_ee294 * inv_sqrt_t_87d8e
-        - w_E_1 * t_14cb3 * t_7f866 * t_cd1c0 * inv_sqrt_t_87d8e
-        - t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_a6128 * t_def4d
-        - 0.5 * w_E_1 * t_51325 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_290f0 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
-        - 4.0 * t_14cb3 * sin_phi_i * rE_3 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
-        - rE_3_sq * sin_phi_i * t_51325 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 0.5 * rE_3_sq * t_290f0 * sin_phi_i * inv_t_f4f0c * t_a50ba
-        - 2.0 * t_14cb3 * cos_phi_i * rE_3_sq * phi_d * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - rE_3_sq * pre.phi_d_sq * sin_phi_i * inv_t_f4f0c * inv_sqrt_t_87d8e
-        - w_E_1 * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_cd1c0
-        - t_14cb3 * t_7f866 * t_a6128 * t_def4d * inv_sqrt_t_87d8e
-        - 2.0 * sin_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_ee294
-        - cos_phi_i * rE_3_sq * t_406fe * inv_t_f4f0c * phi_d * t_a50ba;
-    let t_1b571 = 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_26dcd = cos_phi_i * inv_sqrt_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
-        + 0.75 * cos_phi_i * t_406fe_sq * inv_sqrt_t_f4f0c * rE_3 * t_b4cb1
-        + 0.5 * t_14cb3 * cos_phi_i * t_406fe * t_7f866 * rE_3 * t_a50ba
-        + t_14cb3 * sin_phi_i * phi_d * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        + sin_phi_i * t_406fe * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        + 0.75 * cos_phi_i * t_14cb3_sq * t_80944 * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * t_51325 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * t_290f0 * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        - sin_phi_i * phi_dd * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - t_14cb3 * cos_phi_i * t_7f866 * t_ee294 * inv_sqrt_t_87d8e
-        - cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_ee294
-        - 2.0 * sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e;
-    let t_35d38 = 0.5 * w_E_1 * cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba
-        + 0.5 * sin_phi_i * t_406fe * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba
-        + w_E_1 * t_14cb3 * cos_phi_i * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + t_14cb3 * sin_phi_i * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + w_E_1 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * inv_sqrt_t_87d8e
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_t_f4f0c * phi_d * t_5d310 * rE_3 * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_t_f4f0c * rE_3 * t_a6128 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_8839f * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_ee294 * inv_sqrt_t_87d8e;
-    let t_4fde6 = 0.5 * t_290f0 * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
-        + 0.75 * cos_phi_i * rE_3_sq * t_406fe_sq * inv_t_f4f0c * t_b4cb1
-        + t_406fe * inv_sqrt_t_f4f0c * t_8839f * t_a50ba * t_def4d
-        + 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_d907c * inv_sqrt_t_87d8e
-        + 0.5 * t_51325 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        + t_14cb3 * t_7f866 * t_8839f * t_def4d * inv_sqrt_t_87d8e
-        + t_406fe * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_cd1c0
-        + 2.0 * cos_phi_i * rE_3_sq * t_14cb3_sq * t_c1dc4 * inv_sqrt_t_87d8e
-        + 2.0 * cos_phi_i * inv_t_f4f0c * t_ee294_sq * inv_sqrt_t_87d8e
-        + t_14cb3 * t_5d310 * t_7f866 * t_cd1c0 * inv_sqrt_t_87d8e
-        + t_14cb3 * cos_phi_i * rE_3_sq * t_406fe * t_a50ba * inv_t_f4f0c_sq
-        + rE_3_sq * sin_phi_i * t_406fe * inv_t_f4f0c * phi_d * t_a50ba
-        + 2.0 * t_14cb3 * rE_3_sq * sin_phi_i * phi_d * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 0.75 * t_406fe_sq * t_5d310 * inv_sqrt_t_f4f0c * t_b4cb1 * t_def4d
-        - inv_sqrt_t_f4f0c * t_c1ee5 * t_def4d * inv_sqrt_t_87d8e
-        - 2.0 * cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_ee294
-        - 0.5 * t_14cb3 * t_406fe * t_5d310 * t_7f866 * t_a50ba * t_def4d
-        - 0.75 * t_14cb3_sq * t_5d310 * t_80944 * t_def4d * inv_sqrt_t_87d8e
-        - cos_phi_i * rE_3_sq * t_51325 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 4.0 * t_14cb3 * cos_phi_i * rE_3 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
-        - 4.0 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_ee294 * inv_sqrt_t_87d8e
-        - t_404d2 * t_5d310 * inv_sqrt_t_f4f0c * inv_sqrt_t_87d8e
-        - cos_phi_i * rE_3_sq * pre.phi_d_sq * inv_t_f4f0c * inv_sqrt_t_87d8e
-        - rE_3_sq * sin_phi_i * inv_t_f4f0c * phi_dd * inv_sqrt_t_87d8e
-        - 2.0 * inv_sqrt_t_f4f0c * t_8839f * t_cd1c0 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * rE_3_sq * t_290f0 * inv_t_f4f0c * t_a50ba;
-    let t_5216a = 2.0 * w_E_1 * t_14cb3 * cos_phi_i * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
-        + cos_phi_i * t_406fe * inv_t_f4f0c * phi_d * t_5d310 * rE_3 * t_a50ba
-        + pre.phi_d_sq * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * inv_sqrt_t_87d8e
-        + w_E_1 * cos_phi_i * t_406fe * inv_t_f4f0c * t_a50ba * t_ee294
-        + 0.5 * w_E_1 * cos_phi_i * t_290f0 * inv_t_f4f0c * rE_3 * t_a50ba
-        + cos_phi_i * t_406fe * inv_t_f4f0c * rE_3 * t_a50ba * t_a6128
-        + w_E_1 * sin_phi_i * inv_t_f4f0c * phi_dd * rE_3 * inv_sqrt_t_87d8e
-        + 0.5 * t_290f0 * sin_phi_i * inv_t_f4f0c * t_5d310 * rE_3 * t_a50ba
-        + w_E_1 * cos_phi_i * pre.phi_d_sq * inv_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        + sin_phi_i * t_406fe * inv_t_f4f0c * t_5d310 * t_a50ba * t_ee294
-        + 2.0 * t_14cb3 * cos_phi_i * rE_3 * t_a6128 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + sin_phi_i * t_51325 * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + 2.0 * w_E_1 * sin_phi_i * inv_t_f4f0c * phi_d * t_ee294 * inv_sqrt_t_87d8e
-        + 2.0 * sin_phi_i * inv_t_f4f0c * phi_d * rE_3 * t_a6128 * inv_sqrt_t_87d8e
-        + 2.0 * t_14cb3 * cos_phi_i * phi_d * t_5d310 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + sin_phi_i * t_406fe * inv_t_f4f0c * t_8839f * rE_3 * t_a50ba
-        + 2.0 * t_14cb3 * sin_phi_i * t_8839f * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + w_E_1 * cos_phi_i * t_51325 * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        + 2.0 * t_14cb3 * sin_phi_i * t_5d310 * inv_t_f4f0c_sq * t_ee294 * inv_sqrt_t_87d8e
-        - w_E_1 * cos_phi_i * inv_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
-        - 0.75 * sin_phi_i * t_406fe_sq * inv_t_f4f0c * t_5d310 * rE_3 * t_b4cb1
-        - t_14cb3 * sin_phi_i * t_406fe * t_5d310 * rE_3 * t_a50ba * inv_t_f4f0c_sq
-        - 2.0 * cos_phi_i * inv_t_f4f0c * t_a6128 * t_ee294 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_t_f4f0c * t_5d310 * t_d907c * inv_sqrt_t_87d8e
-        - 2.0 * cos_phi_i * inv_t_f4f0c * phi_d * t_5d310 * t_ee294 * inv_sqrt_t_87d8e
-        - 2.0 * cos_phi_i * inv_t_f4f0c * phi_d * t_8839f * rE_3 * inv_sqrt_t_87d8e
-        - 2.0 * sin_phi_i * t_14cb3_sq * t_5d310 * rE_3 * t_c1dc4 * inv_sqrt_t_87d8e
-        - cos_phi_i * inv_t_f4f0c * phi_dd * t_5d310 * rE_3 * inv_sqrt_t_87d8e
-        - 2.0 * w_E_1 * cos_phi_i * t_14cb3_sq * rE_3 * t_c1dc4 * inv_sqrt_t_87d8e
-        - 2.0 * sin_phi_i * inv_t_f4f0c * t_8839f * t_ee294 * inv_sqrt_t_87d8e
-        - w_E_1 * sin_phi_i * t_406fe * inv_t_f4f0c * phi_d * rE_3 * t_a50ba
-        - 2.0 * w_E_1 * t_14cb3 * sin_phi_i * phi_d * rE_3 * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - w_E_1 * t_14cb3 * cos_phi_i * t_406fe * rE_3 * t_a50ba * inv_t_f4f0c_sq
-        - sin_phi_i * inv_t_f4f0c * rE_3 * t_c1ee5 * inv_sqrt_t_87d8e
-        - 0.75 * w_E_1 * cos_phi_i * t_406fe_sq * inv_t_f4f0c * rE_3 * t_b4cb1
-        - cos_phi_i * inv_t_f4f0c * t_5d45b * rE_3 * inv_sqrt_t_87d8e;
-    let t_6fb00 = t_14cb3 * cos_phi_i * phi_d * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        + pre.phi_d_sq * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        + t_14cb3 * sin_phi_i * t_7f866 * t_ee294 * inv_sqrt_t_87d8e
-        + 0.5 * t_290f0 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        + sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_ee294
-        + 0.5 * sin_phi_i * t_51325 * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        + cos_phi_i * t_406fe * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_a50ba
-        - 0.5 * t_14cb3 * sin_phi_i * t_406fe * t_7f866 * rE_3 * t_a50ba
-        - 0.75 * sin_phi_i * t_406fe_sq * inv_sqrt_t_f4f0c * rE_3 * t_b4cb1
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_d907c * inv_sqrt_t_87d8e
-        - cos_phi_i * phi_dd * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - 2.0 * cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - 0.75 * sin_phi_i * t_14cb3_sq * t_80944 * rE_3 * inv_sqrt_t_87d8e;
-    let t_762bd = 2.0 * sin_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
-        + w_E_1 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
-        + inv_sqrt_t_f4f0c * t_a6128 * t_def4d * inv_sqrt_t_87d8e
-        + cos_phi_i * rE_3_sq * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
-        - 0.5 * rE_3_sq * sin_phi_i * t_406fe * inv_t_f4f0c * t_a50ba
-        - t_14cb3 * rE_3_sq * sin_phi_i * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_14cb3 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_406fe * inv_sqrt_t_f4f0c * t_a50ba * t_def4d;
-    let t_83fb9 = t_cd1c0 * inv_sqrt_t_87d8e - 0.5 * t_406fe * t_a50ba * t_def4d;
-    let t_85a57 = 2.0 * cos_phi_i * inv_t_f4f0c * rE_3 * t_ee294 * inv_sqrt_t_87d8e
-        + 0.5 * t_406fe * t_5d310 * inv_sqrt_t_f4f0c * t_a50ba * t_def4d
-        + 0.5 * t_14cb3 * t_5d310 * t_7f866 * t_def4d * inv_sqrt_t_87d8e
-        - t_5d310 * inv_sqrt_t_f4f0c * t_cd1c0 * inv_sqrt_t_87d8e
-        - rE_3_sq * sin_phi_i * inv_t_f4f0c * phi_d * inv_sqrt_t_87d8e
-        - t_14cb3 * cos_phi_i * rE_3_sq * inv_t_f4f0c_sq * inv_sqrt_t_87d8e
-        - inv_sqrt_t_f4f0c * t_8839f * t_def4d * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * rE_3_sq * t_406fe * inv_t_f4f0c * t_a50ba;
-    let t_e9ca4 = cos_phi_i * inv_sqrt_t_f4f0c * t_ee294 * inv_sqrt_t_87d8e
-        - 0.5 * t_14cb3 * cos_phi_i * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba;
-    let t_adb4f = t_a2b13 * t_c3255 + t_2682e * t_f0898 + t_07ef0 * t_533b3;
-    let t_25845 = t_533b3
-            * (0.75 * t_14cb3_sq * t_80944 * rE_3
-                + inv_sqrt_t_f4f0c * t_d907c
-                - 0.5 * t_51325 * t_7f866 * rE_3
-                - t_14cb3 * t_7f866 * t_ee294)
-        + t_85a57 * t_f0898
-        + t_2682e
-            * (0.75 * w_E_1 * t_14cb3_sq * t_80944
-                + t_5d45b * inv_sqrt_t_f4f0c
-                - 0.5 * w_E_1 * t_51325 * t_7f866
-                - t_14cb3 * t_7f866 * t_a6128)
-        + t_762bd * t_c3255
-        + t_07ef0 * t_35d38
-        + (inv_sqrt_t_f4f0c * t_c1ee5
-                + 0.75 * t_14cb3_sq * t_5d310 * t_80944
-                - 0.5 * t_51325 * t_5d310 * t_7f866
-                - t_14cb3 * t_7f866 * t_8839f)
-            * t_a2b13;
-    let t_5d472 = cos_phi_i * inv_sqrt_t_f4f0c * t_762bd * rE_3 * inv_sqrt_t_87d8e
-        + t_35d38 * t_def4d * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * inv_sqrt_t_87d8e;
-    let t_74d3f = inv_sqrt_t_f4f0c * t_8839f * t_e9ca4
-        + inv_sqrt_t_f4f0c
+    let t_18298 = inv_sqrt_t_92daf * t_796d0 - 0.5 * t_6e171 * t_9f9fd * w_E_1;
+    let t_42cc1 = cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * t_90b05
+        + 2.0 * sin_phi_i * inv_sqrt_t_92daf * t_4b05f * phi_d
+        + 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * t_796d0
+        + cos_phi_i * t_4b05f * t_6e171 * t_9f9fd
+        + sin_phi_i * inv_sqrt_t_92daf * t_e72ad
+        + 0.5 * t_01443 * cos_phi_i * t_90b05 * t_9f9fd
+        + cos_phi_i * inv_sqrt_t_92daf * phi_dd * w_E_1
+        + 0.75 * t_23572 * sin_phi_i * t_6e171_sq * w_E_1
+        + sin_phi_i * inv_sqrt_t_92daf * phi_dd * t_90b05
+        - sin_phi_i * t_6e171 * t_796d0 * t_9f9fd
+        - sin_phi_i * phi_d * t_6e171 * t_90b05 * t_9f9fd
+        - pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * w_E_1
+        - cos_phi_i * inv_sqrt_t_92daf * t_793e0
+        - cos_phi_i * phi_d * t_6e171 * t_9f9fd * w_E_1
+        - 0.5 * t_01443 * sin_phi_i * t_9f9fd * w_E_1
+        - 0.75 * cos_phi_i * t_23572 * t_6e171_sq * t_90b05;
+    let t_499a6 = inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * t_90b05 * t_9f9fd;
+    let t_5515e = inv_sqrt_t_92daf * own.rCR * t_793e0
+        + pre.t_35f1c
+        + sin_phi_i * p.R * phi_dd
+        + 0.75 * t_23572 * own.rCR * t_6e171_sq * t_90b05
+        + cos_phi_i * pre.phi_d_sq * p.R
+        - t_4b05f * t_6e171 * own.rCR * t_9f9fd
+        - 0.5 * t_01443 * own.rCR * t_90b05 * t_9f9fd;
+    let t_61f90 = inv_sqrt_t_92daf * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * rE_3;
+    let t_651ee = cos_phi_i * inv_sqrt_t_92daf * phi_d * w_E_1
+        + sin_phi_i * inv_sqrt_t_92daf * phi_d * t_90b05
+        + 0.5 * cos_phi_i * t_6e171 * t_90b05 * t_9f9fd
+        + sin_phi_i * inv_sqrt_t_92daf * t_796d0
+        - cos_phi_i * inv_sqrt_t_92daf * t_4b05f
+        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * w_E_1;
+    let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
+    let t_a2c3b = t_21597 * t_4833d * V * p.rho
+        + theta_d * t_4833d * t_7921a * V * p.rho * sin_phi_bi
+        - 0.5 * theta_d * t_7921a * V * p.rho * sin_phi_bi * pre.rp_sq;
+    let t_f5872 = t_3f519 * t_4833d * V * p.rho
+        + t_39ba4 * t_4833d * t_7921a * V * p.rho
+        - 0.5 * t_39ba4 * t_7921a * V * p.rho * pre.rp_sq;
+    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
+    let t_d4ea7 = 2.0 * t_497b2 * t_651ee
+        + 2.0 * inv_t_92daf * rE_3 * t_cf1d0
+        - rE_3_sq * inv_t_92daf_sq * t_6e171;
+    let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
+    let t_d4ea7_sq = t_d4ea7.powi(2);
+    let t_d7532 = inv_sqrt_t_63522 / t_63522;
+    let t_fa38f = 2.0 * inv_t_92daf * t_cf1d0_sq
+        + 2.0 * inv_t_92daf * rE_3 * t_f07e9
+        + 2.0 * t_42cc1 * t_497b2
+        + 2.0 * rE_3_sq * t_45bdf * t_6e171_sq
+        + 2.0 * t_651ee.powi(2)
+        - t_01443 * rE_3_sq * inv_t_92daf_sq
+        - 4.0 * inv_t_92daf_sq * t_6e171 * rE_3 * t_cf1d0;
+    let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * w_E_1)
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3;
+    let t_b144c = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522
+        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
+    let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
+        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * w_E_1;
+    let t_0587a = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3;
+    let t_22ddc = 2.0 * rE_3_sq * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+        + 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * w_E_1
+        + 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * w_E_1
+        + 2.0 * inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_796d0
+        + 4.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        + 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_f07e9
+        + rE_3_sq * cos_phi_i * inv_t_92daf * phi_dd * inv_sqrt_t_63522
+        + rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_6e171 * t_d4ea7 * t_d7532
+        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_e72ad
+        + 0.75 * rE_3_sq * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq
+        + inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_cf1d0_sq
+        - 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
+        - inv_sqrt_t_92daf * t_497b2 * t_796d0 * t_d4ea7 * t_d7532
+        - rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * t_d4ea7 * t_d7532
+        - t_01443 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522
+        - t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_796d0 * t_9f9fd
+        - t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d7532 * t_fa38f * w_E_1
+        - 4.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
+        - 2.0 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d7532 * t_fa38f
+        - 2.0 * inv_t_92daf * sin_phi_i * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
+        - rE_3_sq * inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522
+        - inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * w_E_1;
+    let t_2beed = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d4ea7 * t_d7532
+        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
+        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
+        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d4ea7 * t_d7532 * w_E_1
+        + inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * w_E_1
+        - cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
+        - inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * rE_3;
+    let t_3a9a9 = 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_796d0 * rE_3
+        + cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + 2.0 * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
+        + cos_phi_i * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
+        + inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
+        + inv_t_92daf * sin_phi_i * phi_dd * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + t_01443 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + cos_phi_i * inv_t_92daf * t_796d0 * rE_3 * t_d4ea7 * t_d7532
+        + 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d7532 * t_fa38f
+        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_796d0 * rE_3
+        + 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * w_E_1
+        + inv_t_92daf * sin_phi_i * t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532
+        + 2.0 * inv_t_92daf_sq * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_6e171 * rE_3
+        + t_01443 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
+        + 2.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_cf1d0
+        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d7532 * t_fa38f * w_E_1
+        + cos_phi_i * inv_t_92daf * phi_d * t_90b05 * rE_3 * t_d4ea7 * t_d7532
+        + inv_t_92daf * sin_phi_i * t_4b05f * rE_3 * t_d4ea7 * t_d7532
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e72ad
+        - 2.0 * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * rE_3 * w_E_1
+        - 2.0 * inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_cf1d0
+        - 0.75 * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq * rE_3 * w_E_1
+        - 2.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
+        - 0.75 * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq * t_90b05 * rE_3
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_f07e9 * w_E_1
+        - 2.0 * cos_phi_i * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * rE_3
+        - 2.0 * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_793e0 * rE_3
+        - 2.0 * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * t_90b05 * rE_3
+        - 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * t_cf1d0
+        - inv_t_92daf_sq * sin_phi_i * t_6e171 * t_90b05 * rE_3 * t_d4ea7 * t_d7532
+        - inv_t_92daf_sq * cos_phi_i * t_6e171 * rE_3 * t_d4ea7 * t_d7532 * w_E_1
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_f07e9
+        - cos_phi_i * inv_t_92daf * phi_dd * inv_sqrt_t_63522 * t_90b05 * rE_3
+        - inv_t_92daf * sin_phi_i * phi_d * rE_3 * t_d4ea7 * t_d7532 * w_E_1;
+    let t_41ad2 = rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522
+        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        + inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * w_E_1
+        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_796d0
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d4ea7 * t_d7532
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d4ea7 * t_d7532 * w_E_1
+        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
+        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171;
+    let t_41f7a = 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
+    let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
+    let t_5e543 = 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
+        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d7532 * t_fa38f
+        + t_651ee * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
+        + 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
+        + rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * t_d4ea7 * t_d7532
+        + inv_sqrt_t_92daf * t_651ee * t_90b05 * t_d4ea7 * t_d7532
+        + inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532
+        + 2.0 * rE_3_sq * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+        + rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_6e171 * t_d4ea7 * t_d7532
+        + 0.75 * rE_3_sq * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq
+        + t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f07e9
+        + 2.0 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
+        - t_01443 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522
+        - 2.0 * cos_phi_i * inv_t_92daf * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
+        - 4.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        - inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * t_90b05
+        - 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * t_90b05
+        - 0.5 * t_497b2 * t_6e171 * t_90b05 * t_9f9fd * t_d4ea7 * t_d7532
+        - 2.0 * inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d7532 * t_fa38f
+        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_793e0
+        - 4.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
+        - 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * t_90b05
+        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_dd * inv_sqrt_t_63522
+        - rE_3_sq * cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522;
+    let t_6373e = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d4ea7 * t_d7532
+        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
+        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171
+        - inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_90b05
+        - inv_sqrt_t_92daf * t_497b2 * t_4b05f * inv_sqrt_t_63522
+        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d4ea7 * t_d7532;
+    let t_89bc8 = sin_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
+        + 0.75 * cos_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
+        + 0.5 * cos_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
+        + sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + 0.75 * cos_phi_i * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * rE_3
+        - cos_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
+        - 2.0 * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * t_01443 * cos_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
+        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d7532 * t_fa38f
+        - sin_phi_i * inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * rE_3
+        - cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
+        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
+    let t_8b482 = pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        + cos_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
+        + cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d7532 * t_fa38f
+        + sin_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
+        + sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
+        + 0.5 * t_01443 * sin_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
+        - 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
+        - 0.75 * t_23572 * sin_phi_i * inv_sqrt_t_63522 * t_6e171_sq * rE_3
+        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
+        - 0.75 * sin_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
+        - cos_phi_i * inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * rE_3;
+    let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
+    let t_7477b = t_3a9a9 * t_497b2 * inv_sqrt_t_63522
+        + cos_phi_i * t_22ddc * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0
+        + 0.5 * sin_phi_i * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + t_2beed * t_651ee * inv_sqrt_t_63522
+        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_6373e * rE_3 * t_d4ea7 * t_d7532
+        - sin_phi_i * inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_5e543 * inv_sqrt_t_63522 * rE_3
+        - 0.5 * cos_phi_i * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * rE_3 * t_d4ea7 * t_d7532
+        - cos_phi_i * inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532;
+    let t_797b0 = (0.75 * t_23572 * t_6e171_sq * w_E_1
+                + inv_sqrt_t_92daf * t_e72ad
+                - 0.5 * t_01443 * t_9f9fd * w_E_1
+                - t_6e171 * t_796d0 * t_9f9fd)
+            * t_b144c
+        + t_18298 * t_6373e
+        + t_41ad2 * t_499a6
+        + t_0270f
+            * (inv_sqrt_t_92daf * t_f07e9
+                + 0.75 * t_23572 * t_6e171_sq * rE_3
+                - 0.5 * t_01443 * t_9f9fd * rE_3
+                - t_6e171 * t_9f9fd * t_cf1d0)
+        + (inv_sqrt_t_92daf * t_793e0
+                + 0.75 * t_23572 * t_6e171_sq * t_90b05
+                - 0.5 * t_01443 * t_90b05 * t_9f9fd
+                - t_4b05f * t_6e171 * t_9f9fd)
+            * t_e9057
+        + t_2beed * t_61f90;
+    let t_baaa6 = inv_sqrt_t_92daf * t_4df74 * t_cf1d0
+        + t_0587a * inv_sqrt_t_92daf * t_4b05f
+        + inv_sqrt_t_92daf * t_8b482 * w_E_1
+        + inv_sqrt_t_92daf * t_89bc8 * t_90b05
+        + inv_sqrt_t_92daf * t_41f7a * t_796d0
+        + inv_sqrt_t_92daf
             * rE_3
-            * (t_404d2 * inv_sqrt_t_87d8e
-                + 0.75 * t_406fe_sq * t_b4cb1 * t_def4d
-                - t_406fe * t_a50ba * t_cd1c0
-                - 0.5 * t_290f0 * t_a50ba * t_def4d)
-        + t_26dcd * t_5d310 * inv_sqrt_t_f4f0c
-        + t_1b571 * inv_sqrt_t_f4f0c * t_a6128
-        + inv_sqrt_t_f4f0c * t_83fb9 * t_ee294
-        + w_E_1 * t_6fb00 * inv_sqrt_t_f4f0c
-        - 0.5 * t_14cb3 * t_7f866 * t_83fb9 * rE_3
-        - 0.5 * w_E_1 * t_14cb3 * t_1b571 * t_7f866
-        - 0.5 * t_14cb3 * t_5d310 * t_7f866 * t_e9ca4;
-    let t_d22ef = t_35d38 * t_cd1c0 * inv_sqrt_t_87d8e
-        + t_5216a * t_def4d * inv_sqrt_t_87d8e
-        + cos_phi_i * inv_sqrt_t_f4f0c * t_762bd * t_ee294 * inv_sqrt_t_87d8e
-        + t_0fdf0 * cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * t_85a57 * rE_3 * inv_sqrt_t_87d8e
-        + 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * t_a50ba
-        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * t_762bd * rE_3 * t_a50ba
-        - 0.5 * t_14cb3 * cos_phi_i * t_762bd * t_7f866 * rE_3 * inv_sqrt_t_87d8e
-        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * t_85a57 * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_85a57 * t_ee294 * inv_sqrt_t_87d8e
-        - sin_phi_i * t_4fde6 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * t_35d38 * t_406fe * t_a50ba * t_def4d
-        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * t_762bd * rE_3 * inv_sqrt_t_87d8e;
-    let t_f37af = inv_sqrt_t_f4f0c * t_83fb9 * rE_3
-        + t_5d310 * inv_sqrt_t_f4f0c * t_e9ca4
-        + w_E_1 * t_1b571 * inv_sqrt_t_f4f0c;
-    let t_02815 = t_5d472 * inv_sqrt_t_f4f0c * t_a6128
-        + t_85a57 * t_f37af
-        + 0.5 * t_14cb3 * sin_phi_i * t_7f866 * rE_3 * t_adb4f * inv_sqrt_t_87d8e
-        + w_E_1 * inv_sqrt_t_f4f0c * t_d22ef
-        + t_2682e * t_74d3f
-        + 0.5 * sin_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_adb4f
-        - cos_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e
-        - 0.5 * w_E_1 * t_14cb3 * t_5d472 * t_7f866
-        - t_25845 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - sin_phi_i * inv_sqrt_t_f4f0c * t_adb4f * t_ee294 * inv_sqrt_t_87d8e;
-    let t_f45f7 = t_762bd * t_f37af
-        + t_5d310 * inv_sqrt_t_f4f0c * t_d22ef
-        + cos_phi_i * inv_sqrt_t_f4f0c * t_adb4f * t_ee294 * inv_sqrt_t_87d8e
-        + t_5d472 * inv_sqrt_t_f4f0c * t_8839f
-        + t_74d3f * t_a2b13
-        + cos_phi_i * t_25845 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-        - 0.5 * cos_phi_i * t_406fe * inv_sqrt_t_f4f0c * rE_3 * t_a50ba * t_adb4f
-        - sin_phi_i * phi_d * inv_sqrt_t_f4f0c * rE_3 * t_adb4f * inv_sqrt_t_87d8e
-        - 0.5 * t_14cb3 * cos_phi_i * t_7f866 * rE_3 * t_adb4f * inv_sqrt_t_87d8e
-        - 0.5 * t_14cb3 * t_5d310 * t_5d472 * t_7f866;
-    let t_f89cd = t_35d38 * t_f37af
-        + t_533b3 * t_74d3f
-        + t_adb4f * t_cd1c0 * inv_sqrt_t_87d8e
-        + inv_sqrt_t_f4f0c * rE_3 * t_d22ef
-        + t_25845 * t_def4d * inv_sqrt_t_87d8e
-        + t_5d472 * inv_sqrt_t_f4f0c * t_ee294
-        - 0.5 * t_406fe * t_a50ba * t_adb4f * t_def4d
-        - 0.5 * t_14cb3 * t_5d472 * t_7f866 * rE_3;
-    let t_06ee7 = t_5d310 * inv_sqrt_t_f4f0c * t_f45f7
-        + t_02815 * w_E_1 * inv_sqrt_t_f4f0c
-        + inv_sqrt_t_f4f0c * rE_3 * t_f89cd;
-    let t_5c177 = t_5d472 * own.ICR11 * t_f37af
-        + (t_def4d * inv_sqrt_t_87d8e * t_f89cd
-                + cos_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e * t_f45f7
-                - t_02815 * sin_phi_i * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e)
+            * (0.75 * t_497b2 * t_72554 * t_d4ea7_sq
+                + t_42cc1 * inv_sqrt_t_63522
+                - 0.5 * t_497b2 * t_d7532 * t_fa38f
+                - t_651ee * t_d4ea7 * t_d7532)
+        - 0.5 * t_0587a * t_6e171 * t_90b05 * t_9f9fd
+        - 0.5 * t_41f7a * t_6e171 * t_9f9fd * w_E_1
+        - 0.5 * t_4df74 * t_6e171 * t_9f9fd * rE_3;
+    let t_e4ede = inv_sqrt_t_92daf * t_41f7a * w_E_1
+        + t_0587a * inv_sqrt_t_92daf * t_90b05
+        + inv_sqrt_t_92daf * t_4df74 * rE_3;
+    let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
+        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * rE_3;
+    let t_5baaa = 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + inv_sqrt_t_92daf * t_7477b * w_E_1
+        + inv_sqrt_t_92daf * t_796d0 * t_fd013
+        + t_6373e * t_e4ede
+        + t_b144c * t_baaa6
+        + 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - 0.5 * t_6e171 * t_9f9fd * w_E_1 * t_fd013
+        - cos_phi_i * t_289bf * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * rE_3;
+    let t_5c555 = inv_sqrt_t_92daf * t_7477b * t_90b05
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * rE_3
+        + t_baaa6 * t_e9057
+        + inv_sqrt_t_92daf * t_4b05f * t_fd013
+        + t_41ad2 * t_e4ede
+        + cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - 0.5 * t_6e171 * t_90b05 * t_9f9fd * t_fd013;
+    let t_a7ece = t_0270f * t_baaa6
+        + t_2beed * t_e4ede
+        + inv_sqrt_t_92daf * t_7477b * rE_3
+        + t_497b2 * inv_sqrt_t_63522 * t_797b0
+        + t_289bf * t_651ee * inv_sqrt_t_63522
+        + inv_sqrt_t_92daf * t_cf1d0 * t_fd013
+        - 0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532
+        - 0.5 * t_6e171 * t_9f9fd * rE_3 * t_fd013;
+    let t_39edb = inv_sqrt_t_92daf * t_a7ece * rE_3
+        + inv_sqrt_t_92daf * t_5baaa * w_E_1
+        + inv_sqrt_t_92daf * t_5c555 * t_90b05;
+    let t_3eef0 = t_289bf * own.ICR33 * t_fd013
+        + own.ICR11 * (t_5c555 * t_e9057 + t_0270f * t_a7ece + t_5baaa * t_b144c)
+        - t_289bf * own.ICR11 * t_fd013;
+    let t_cb4c4 = (cos_phi_i * inv_sqrt_t_92daf * t_5c555 * inv_sqrt_t_63522 * rE_3
+                + t_497b2 * inv_sqrt_t_63522 * t_a7ece
+                - sin_phi_i * inv_sqrt_t_92daf * t_5baaa * inv_sqrt_t_63522 * rE_3)
             * own.ICR11
-        - t_5d472 * own.ICR33 * t_f37af;
-    let t_99c95 = t_5d472 * t_adb4f * own.ICR33
-        + own.ICR11 * (t_a2b13 * t_f45f7 + t_533b3 * t_f89cd + t_02815 * t_2682e)
-        - t_5d472 * own.ICR11 * t_adb4f;
+        + own.ICR11 * t_e4ede * t_fd013
+        - own.ICR33 * t_e4ede * t_fd013;
     crate::MemberIReactions {
         A_port,
-        t_eeff8: 1.0 / A_port.max(1e-6),
-        t_177df: cos_phi_i,
-        t_3678c: sin_phi_i,
-        w_E_1,
-        t_41c7c: t_8d65b + pre.t_918ca + t_ec9f7,
-        t_cbce5: pre.t_1b855
-            + t_23c36
-            + pre.t_61c5e
-            + pre.t_8b067
-            + t_8f273
-            + t_906ec
-            + t_912ac
-            + t_a0d60
-            + pre.t_c8dbd,
-        t_d76a4: t_068af
-            + t_30fc2
-            + t_423ff
-            + pre.t_5aae9
-            + t_6c567
-            + t_7f64d
-            + pre.t_8339c
-            + pre.t_a59ba
-            + pre.t_a5b1c,
-        t_f819c: t_8d65b + t_ec9f7,
+        t_061d1: 1.0 / A_port.max(1e-6),
         t_08e7a,
         t_a1fa9,
         t_a5559: p.Ac * (pre.t_68dc4 + pre.sin_theta * own.rWP) * pre.cos_theta * t_a1fa9
             + p.Ac * (pre.t_dfafa - pre.cos_theta * own.rWP) * pre.sin_theta * t_a1fa9,
-        t_5267f: p.p_case - P_port,
-        t_5d310,
+        t_b0c6a: cos_phi_bi,
+        t_cfc17: sin_phi_bi,
+        t_0e23b: pre.sin_theta * cos_phi_bi,
+        minus_t_cfc17: -sin_phi_bi,
+        t_4defa: pre.cos_theta * sin_phi_bi,
+        t_7622c: p.p_case - P_port,
+        t_cc771: pre.cos_theta * cos_phi_bi,
+        t_dc3c8: pre.sin_theta * sin_phi_bi,
+        t_336b4: pre.cos_theta_sq * sin_phi_bi_sq + cos_phi_bi_sq + sin_phi_bi_sq * pre.sin_theta_sq,
+        w_E_1,
+        t_d62a9: Q_port.powi(2),
+        t_7f899: t_148d8
+            + pre.t_1b855
+            + t_34bac
+            + pre.t_61c5e
+            + pre.t_8b067
+            + t_8e8af
+            + t_a2066
+            + t_bef76
+            + pre.t_c8dbd,
+        t_8c3af: t_10aec + t_5dbd8,
+        t_e250a: t_103d5
+            + t_1daaf
+            + t_43655
+            + t_4ca9e
+            + pre.t_5aae9
+            + pre.t_8339c
+            + pre.t_a59ba
+            + pre.t_a5b1c
+            + t_cea7c,
+        t_50f1b: t_10aec + t_5dbd8 + pre.t_e9976,
+        t_90b05,
         rE_3,
-        t_3d04f: -(cos_phi_i * t_3020d * pre.sin_theta)
-            - pre.cos_theta * own.Ip33 * t_c2fa7
-            - sin_phi_i * pre.sin_theta * t_b70fa,
-        t_80b19: pre.sin_theta * own.Ip33 * t_c2fa7
-            - sin_phi_i * pre.cos_theta * t_b70fa
-            - cos_phi_i * t_3020d * pre.cos_theta,
-        t_d1c00: t_3020d * sin_phi_i - cos_phi_i * t_b70fa,
-        V,
-        t_6abfc: t_08e7a
-                * p.Ac
-                * (pre.t_0c759 + pre.e_barrel_3 + t_61c10 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa)
-                * pre.sin_theta
-            + t_08e7a
+        t_0718c: t_08e7a
                 * p.Ac
                 * pre.cos_theta
-                * (pre.e_barrel_2 + pre.t_46dc1 + pre.t_68dc4 + t_75186 + pre.t_9d879 + pre.rI_2),
-        t_97cc8: t_068af
-            + t_28919
-            + t_30fc2
-            + t_423ff
-            + t_46856
-            + pre.t_516af
-            + t_6c567
-            + t_7f64d
-            + pre.t_89882
-            + t_8db9a
-            + pre.t_b8851
-            + t_fa082
+                * (pre.e_barrel_2 + pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_bb589)
+            + t_08e7a
+                * p.Ac
+                * pre.sin_theta
+                * (pre.t_60f7c + pre.e_barrel_3 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa + t_ef027),
+        V,
+        t_3bcce: inv_sqrt_t_92daf,
+        u_rod_3,
+        t_4e4d0,
+        t_71bf6,
+        t_9864b,
+        t_d88d5,
+        t_dbd14,
+        t_fadb0,
+        u_rod_2,
+        u_rod_1,
+        t_2cc62: t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6 + t_d88d5,
+        t_2d4a0: pre.e_barrel_2
+            + t_58694
+            + t_71bf6
+            + t_7ecf0
+            + pre.rI_2
+            + t_bb589
+            + pre.t_c999f,
+        t_5d6d7: sin_phi_bi * t_d10e5 - t_525cd * cos_phi_bi,
+        t_713ba: t_4e4d0 + p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027,
+        t_728e6: -(t_525cd * pre.sin_theta * sin_phi_bi)
+            - pre.sin_theta * cos_phi_bi * t_d10e5
+            - t_0ea6b * pre.cos_theta * own.Ip33,
+        t_89322: pre.minus_Lis
+            + pre.t_11e26
+            + pre.t_36533
+            + pre.sin_theta * cos_phi_bi * p.r
+            + pre.minus_Ry
+            + t_dbd14
+            - pre.cos_theta * s_E,
+        t_c25db: pre.t_4b51d + pre.e_flange_1 + sin_phi_i * p.R + t_fadb0 - p.r * sin_phi_bi,
+        t_c4a76: t_0ea6b * pre.sin_theta * own.Ip33
+            - pre.cos_theta * cos_phi_bi * t_d10e5
+            - t_525cd * pre.cos_theta * sin_phi_bi,
+        t_e9d67: pre.e_flange_2
+            + pre.t_53fe2
+            + pre.t_937ca
+            + t_9864b
+            + pre.sin_theta * s_E
+            + pre.cos_theta * cos_phi_bi * p.r
+            - cos_phi_i * p.R,
+        t_6537c: t_148d8
+            + pre.t_1f474
+            + t_34bac
+            + t_3c038
+            + t_4a45b
+            + pre.t_5f9e5
+            + pre.theta_d_sq * pre.sin_theta * own.rWP
+            + t_8e8af
+            + t_8e9ca
+            + pre.t_96d0b
+            + t_a2066
+            + t_bef76
+            + t_cf5cc
+            - pre.cos_theta * own.rWP * theta_dd,
+        t_ddc4b: t_103d5
+            + t_1daaf
+            + pre.t_2af67
+            + t_43655
+            + t_4ca9e
+            + t_5edac
+            + t_62f2f
+            + pre.t_6c72d
+            + pre.t_89106
+            + t_a1565
+            + t_cea7c
+            + t_fb0df
             - pre.theta_d_sq * pre.cos_theta * own.rWP
             - pre.sin_theta * own.rWP * theta_dd,
-        t_98993: pre.t_04d43
-            + t_18f95
-            + t_23c36
-            + t_4c03e
-            + pre.t_59925
-            + pre.theta_d_sq * pre.sin_theta * own.rWP
-            + t_8762b
-            + t_8f273
-            + t_906ec
-            + t_912ac
-            + t_a0d60
-            + t_a5ad2
-            + pre.t_f62db
-            - pre.cos_theta * own.rWP * theta_dd,
-        t_72557: inv_sqrt_t_f4f0c,
-        t_20af9,
-        u_rod_3,
-        u_rod_1,
-        t_7aef8,
-        t_88270,
-        t_8bb80,
-        t_c8ca5,
-        t_ca1cb,
-        u_rod_2,
-        t_1440c: Q_port.powi(2),
-        t_32f74: t_17061 + pre.t_84dc6 + port_1 + t_ca1cb + pre.e_barrel_1,
-        t_35246: pre.e_flange_1 + sin_phi_i * p.R + pre.t_6d9e7 + t_7aef8 - sin_phi_i * p.r,
-        t_7d92b: pre.t_0c759 + t_20af9 + pre.e_barrel_3 + p.Ry + t_61c10 + p.Lis + t_882ec,
-        t_936c3: pre.minus_Lis
-            + pre.t_584a1
-            + pre.t_761dc
-            + cos_phi_i * pre.sin_theta * p.r
-            + t_88270
-            + pre.minus_Ry
-            - pre.cos_theta * s_E,
-        t_9cec0: pre.e_barrel_2
-            + t_5e0fe
-            + t_75186
-            + t_7ecf0
-            + t_c8ca5
-            + pre.t_c999f
-            + pre.rI_2,
-        t_dc5fe: pre.e_flange_2
-            + s_E * pre.sin_theta
-            + cos_phi_i * pre.cos_theta * p.r
-            + t_8bb80
-            + pre.t_953fd
-            + pre.t_a35d5
-            - cos_phi_i * p.R,
-        t_1fa30: 0.75 * t_14cb3_sq * own.rCR * t_80944 * rE_3
-            + own.rCR * inv_sqrt_t_f4f0c * t_d907c
-            - 0.5 * t_51325 * own.rCR * t_7f866 * rE_3
-            - t_14cb3 * own.rCR * t_7f866 * t_ee294,
-        t_82901,
-        t_c8bc0,
-        t_45107: sin_phi_i * t_eeda4 - cos_phi_i * t_a40a3,
-        t_c943e: -(0.5 * V * pre.cos_theta * p.rho * t_c2fa7 * pre.rp_sq)
-            - sin_phi_i * pre.sin_theta * t_a40a3
-            - cos_phi_i * pre.sin_theta * t_eeda4,
-        t_d433c: 0.5 * V * pre.sin_theta * p.rho * t_c2fa7 * pre.rp_sq
-            - sin_phi_i * pre.cos_theta * t_a40a3
-            - cos_phi_i * pre.cos_theta * t_eeda4,
-        t_20edc: -(cos_phi_i * t_5c177 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e)
-            - t_99c95 * t_a2b13
-            - t_06ee7 * t_5d310 * inv_sqrt_t_f4f0c * own.ICR33,
-        t_8ae44: sin_phi_i * t_5c177 * inv_sqrt_t_f4f0c * rE_3 * inv_sqrt_t_87d8e
-            - t_2682e * t_99c95
-            - w_E_1 * t_06ee7 * inv_sqrt_t_f4f0c * own.ICR33,
-        t_eed50: -(t_5c177 * t_def4d * inv_sqrt_t_87d8e)
-            - t_533b3 * t_99c95
-            - t_06ee7 * inv_sqrt_t_f4f0c * rE_3 * own.ICR33,
+        t_12d77: -(0.5 * t_0ea6b * pre.cos_theta * V * p.rho * pre.rp_sq)
+            - pre.sin_theta * cos_phi_bi * t_f5872
+            - pre.sin_theta * t_a2c3b * sin_phi_bi,
+        t_e3957: 0.5 * t_0ea6b * V * pre.sin_theta * p.rho * pre.rp_sq
+            - pre.cos_theta * t_a2c3b * sin_phi_bi
+            - pre.cos_theta * cos_phi_bi * t_f5872,
+        t_e654a: sin_phi_bi * t_f5872 - t_a2c3b * cos_phi_bi,
+        t_0492d: inv_sqrt_t_92daf * own.rCR * t_f07e9
+            + 0.75 * t_23572 * own.rCR * t_6e171_sq * rE_3
+            - t_6e171 * own.rCR * t_9f9fd * t_cf1d0
+            - 0.5 * t_01443 * own.rCR * t_9f9fd * rE_3,
+        t_09441,
+        t_5515e,
+        t_3c1d7: -(t_0270f * t_3eef0)
+            - t_497b2 * inv_sqrt_t_63522 * t_cb4c4
+            - t_39edb * inv_sqrt_t_92daf * rE_3 * own.ICR33,
+        t_54bd1: -(t_39edb * inv_sqrt_t_92daf * t_90b05 * own.ICR33)
+            - t_3eef0 * t_e9057
+            - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cb4c4,
+        t_b8727: sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cb4c4
+            - t_39edb * inv_sqrt_t_92daf * own.ICR33 * w_E_1
+            - t_3eef0 * t_b144c,
     }
 }
 /// Stage `prelude_i_dynamics`, one of the family over `i`.
 ///
 /// What the members' dynamics share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_dynamics`. Operations: 557.
+/// From `family i / stage prelude_i_dynamics`. Operations: 994.
 #[must_use]
 pub fn prelude_i_dynamics(
     p: &crate::Params,
@@ -1444,7 +1629,9 @@ pub fn prelude_i_dynamics(
     let t_78ff9 = p.shaft_unbalance_phase.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let t_97fa5 = p.shaft_unbalance_phase.sin();
     let inv_MMS = 1.0 / p.MMS;
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
@@ -1463,65 +1650,37 @@ pub fn prelude_i_dynamics(
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let rK_3_sq = rK_3.powi(2);
+    let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
+    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
+    let t_937ca = L_KI * sin_theta;
+    let rI_2 = -(L_KI * sin_theta);
+    let L_KI_sq = L_KI.powi(2);
     let minus_r_sq = -r_sq;
-    let rI_2 = -(p.Ry * sin_theta);
     let plate_2 = -(sin_theta * p.LYtoVP);
-    let t_1c73e = cos_theta * cos_phi * t_c3f30 - cos_theta * sin_phi * t_e2edd;
-    let t_218a8 = cos_theta * sin_phi * t_c3f30 + cos_theta * cos_phi * t_e2edd;
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
-    let t_608bd = -(sin_ecc_barrel_phase * sin_theta * cos_phi) - sin_phi * sin_theta * cos_ecc_barrel_phase;
+    let t_4829c = sin_theta_sq * L_KI_sq;
     let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_828e6 = -(sin_theta * cos_phi * t_e2edd) - sin_phi * sin_theta * t_c3f30;
-    let t_864f6 = sin_theta * cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi * sin_theta;
     let t_909da = phi_dd * cos_ecc_flange_phase * cos_phi
         - phi_d_sq * sin_ecc_flange_phase * cos_phi
         - phi_d_sq * cos_ecc_flange_phase * sin_phi
         - phi_dd * sin_phi * sin_ecc_flange_phase;
-    let t_a6a83 = -(sin_phi * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * cos_phi;
     let t_a8240 = p.r - p.R * cos_theta;
     let t_b0940 = -(cos_ecc_flange_phase * sin_phi) - sin_ecc_flange_phase * cos_phi;
-    let t_b0c54 = sin_ecc_barrel_phase * cos_theta * cos_phi + cos_theta * sin_phi * cos_ecc_barrel_phase;
-    let t_b78b2 = 2.0 * theta_d * phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-        + sin_ecc_barrel_phase * cos_theta * cos_phi * theta_dd
-        + cos_theta * sin_phi * cos_ecc_barrel_phase * theta_dd
-        + phi_dd * sin_theta * cos_phi * cos_ecc_barrel_phase
-        - phi_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi
-        - theta_d_sq * sin_phi * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * phi_d_sq * sin_theta * cos_phi
-        - 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * cos_theta * sin_phi
-        - sin_ecc_barrel_phase * phi_dd * sin_phi * sin_theta;
-    let t_bc067 = phi_dd * cos_theta * cos_phi * cos_ecc_barrel_phase
-        + 2.0 * sin_ecc_barrel_phase * theta_d * phi_d * sin_phi * sin_theta
-        - sin_ecc_barrel_phase * sin_theta * cos_phi * theta_dd
-        - phi_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi
-        - sin_phi * sin_theta * cos_ecc_barrel_phase * theta_dd
-        - theta_d_sq * cos_theta * sin_phi * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * phi_dd * cos_theta * sin_phi
-        - sin_ecc_barrel_phase * phi_d_sq * cos_theta * cos_phi
-        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase;
     let t_c6d21 = phi_d_sq * sin_phi * sin_ecc_flange_phase
         - phi_dd * sin_ecc_flange_phase * cos_phi
         - phi_d_sq * cos_ecc_flange_phase * cos_phi
         - phi_dd * cos_ecc_flange_phase * sin_phi;
-    let t_cd1ca = sin_theta * cos_phi * t_c3f30 - sin_phi * sin_theta * t_e2edd;
     let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
-    let t_e8855 = cos_theta * cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * cos_theta * sin_phi;
     let e_flange_2 = p.ecc_flange * t_e24f0;
-    let e_barrel_2 = p.ecc_barrel * t_b0c54;
-    let e_barrel_3 = p.ecc_barrel * (sin_ecc_barrel_phase * sin_theta * cos_phi + sin_phi * sin_theta * cos_ecc_barrel_phase);
     let e_flange_1 = t_32e8f * p.ecc_flange;
-    let t_bc2f0 = p.ecc_barrel
-        * (phi_d * cos_theta * cos_phi * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi
-            - theta_d * sin_phi * sin_theta * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * phi_d * cos_theta * sin_phi);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi);
+    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -1532,22 +1691,171 @@ pub fn prelude_i_dynamics(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
+    let t_a5265 = t_4829c + t_05160.powi(2);
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
     let PS = minus_PlossL + P_L;
     let PDg = P_H + p.PlossH + minus_p_case;
     let PD = P_H + p.PlossH;
     let PSg = minus_PlossL + P_L + minus_p_case;
+    let t_6bfe1 = theta - beta1;
+    let cos_beta1_sq = cos_beta1.powi(2);
+    let t_1a54e = inv_t_a5265
+            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                + t_05160 * cos_theta * L_KI * theta_dd
+                + sin_theta_sq * L_KI_sq * theta_dd
+                - t_05160 * theta_d_sq * L_KI * sin_theta)
+        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            * t_316c8
+            / t_a5265.powi(2);
+    let sin_t_6bfe1 = t_6bfe1.sin();
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_bee27 = (t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + minus_r_sq
         + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+    let t_e6321 = if abs_cv_offset > 0.0 {
+        inv_t_a5265 * (t_4829c + t_05160 * cos_theta * L_KI)
+    } else {
+        0.5
+    };
+    let t_24c23 = delta + p.cv_phase_error;
+    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
         - p.Lp1
         - t_bee27
         - p.R * sin_theta;
+    let cos_t_24c23 = t_24c23.cos();
+    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+        - 2.0 * phi_d * sin_phi * cos_phi
+        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+    let sin_t_24c23 = t_24c23.sin();
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_f8268 = theta_d - t_93f5c;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+        - cos_beta1 * sin_phi * t_93f5c.powi(2)
+        - sin_beta1 * t_58484 * sin_phi
+        - phi_d_sq * cos_beta1 * sin_phi;
+    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_63466_sq = t_63466.powi(2);
+    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        + cos_phi * t_e54b6
+        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+        - phi_d * sin_phi * t_dd4df
+        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321)
+        - sin_t_24c23
+            * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
+                - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23);
+    let sin_phi_b = phi_b.sin();
+    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
+        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let cos_phi_b = phi_b.cos();
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+    let t_2d02e = sin_ecc_barrel_phase * cos_theta * cos_phi_b;
+    let t_3f639 = cos_theta * sin_phi_b * cos_ecc_barrel_phase;
+    let sin_phi_b_sq = sin_phi_b.powi(2);
+    let t_abe37 = cos_theta * sin_phi_b * t_c3f30;
+    let t_d2f74 = cos_theta * cos_phi_b * t_e2edd;
+    let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * inv_t_a6fc5 * inv_t_b8a82 } else { 1.0 };
+    let t_16ab9 = if cv_exact > 0.0 { t_33558 * inv_t_a6fc5 } else { 0.0 };
+    let t_59546 = cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b;
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
+    let e_barrel_2 = p.ecc_barrel * (t_2d02e + t_3f639);
+    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+        * t_dc0e1
+        / t_a6fc5.powi(2));
+    let e_barrel_1 = p.ecc_barrel * t_59546;
+    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        - t_1d716 * sin_t_24c23
+        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let t_09c26 = t_2d02e
+        + t_3f639
+        + t_16ab9 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * t_16ab9 * sin_phi_b * sin_theta;
+    let t_0bf9e = t_16ab9 * sin_theta * cos_phi_b * t_c3f30
+        + t_abe37
+        + t_d2f74
+        - t_16ab9 * sin_phi_b * sin_theta * t_e2edd;
+    let t_28d95 = t_08f12 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * t_08f12 * cos_theta * sin_phi_b;
+    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let t_4407a = t_08f12 * sin_theta * cos_phi_b * t_c3f30
+        - t_08f12 * sin_phi_b * sin_theta * t_e2edd;
+    let t_5472c = -(sin_ecc_barrel_phase * t_16ab9 * cos_phi_b) - t_16ab9 * sin_phi_b * cos_ecc_barrel_phase;
+    let t_5e399 = -(t_08f12 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_08f12 * cos_phi_b;
+    let t_86185 = t_16ab9 * cos_theta * cos_phi_b * t_c3f30
+        - t_16ab9 * cos_theta * sin_phi_b * t_e2edd
+        - sin_theta * cos_phi_b * t_e2edd
+        - sin_phi_b * sin_theta * t_c3f30;
+    let t_9fa20 = t_08f12 * cos_theta * cos_phi_b * t_c3f30
+        - t_08f12 * cos_theta * sin_phi_b * t_e2edd;
+    let t_d1548 = t_08f12 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * t_08f12 * sin_phi_b * sin_theta;
+    let t_d6f31 = t_16ab9 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_phi_b * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * sin_theta * cos_phi_b
+        - sin_ecc_barrel_phase * t_16ab9 * cos_theta * sin_phi_b;
+    let t_34a92_sq = t_34a92.powi(2);
+    let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
+        - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
+    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_e3b03 = sin_theta * cos_phi_b * (cos_theta * sin_phi_b + t_16ab9 * sin_theta * cos_phi_b)
+        + (t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta) * cos_theta * cos_phi_b
+        + t_16ab9 * sin_phi_b_sq;
+    let t_269b7 = p.ecc_barrel
+        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+    let t_67cb6 = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
+        + t_1ee57 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
+        - sin_ecc_barrel_phase * t_1ee57 * cos_theta * sin_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+        - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+        - sin_phi_b * sin_theta * cos_ecc_barrel_phase * theta_dd
+        - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * sin_theta * cos_phi_b * theta_dd;
+    let t_e3b24 = sin_ecc_barrel_phase * cos_theta * cos_phi_b * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        + cos_theta * sin_phi_b * cos_ecc_barrel_phase * theta_dd
+        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
+        - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
+        - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
+        - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
     crate::PreludeIDynamics {
         inv_N,
         theta_d_sq,
@@ -1559,7 +1867,6 @@ pub fn prelude_i_dynamics(
         cos_theta,
         minus_p_vap: -p.p_vap,
         sin_theta,
-        t_b58f3: p.ecc_barrel + p.ecc_flange,
         inv_dp_vap: 1.0 / p.dp_vap,
         minus_Ry: -p.Ry,
         R_sq,
@@ -1567,40 +1874,43 @@ pub fn prelude_i_dynamics(
         rp_sq,
         minus_p_case,
         r_sq,
-        t_04d43: -(p.Ry * cos_theta * theta_dd),
         t_06523: p.LC2 * sin_theta,
-        t_0c759: p.Ry * cos_theta,
         t_1a298: -(cos_theta * rK_3),
         t_1a4ff,
         t_1b855: cos_theta * p.LC2 * theta_dd,
-        t_25b08: -(theta_d * p.Ry * sin_theta),
+        t_1f474: -(cos_theta * L_KI * theta_dd),
         cos_theta_sq,
+        t_2af67: -(L_KI * sin_theta * theta_dd),
+        t_36533: -(cos_theta * L_KI),
         t_3ae81,
         t_3ae9a: theta_d * sin_theta * rK_3,
         rm_port,
         t_425c4: -(cos_theta * p.rvpz),
         t_438eb: p.rOSz * sin_theta,
         t_46dc1: sin_theta * p.LYtoVP,
-        minus_cos_theta: -cos_theta,
-        t_516af: -(theta_d_sq * p.Ry * cos_theta),
         t_5aae9: -(sin_theta * p.LYtoVP * theta_dd),
+        t_60f7c,
         t_61c5e: -(cos_theta * p.LYtoVP * theta_dd),
         t_68dc4: -(p.Lp1 * sin_theta),
         t_69faa: 0.25 * rp_sq,
+        t_6c72d: -(theta_d_sq * cos_theta * L_KI),
         t_6e500: sin_half_theta,
         t_75c8b: theta_d_sq * cos_theta * rK_3,
-        t_761dc: -(p.Ry * cos_theta),
         t_80e05: sin_theta * p.rvpz,
         t_8339c: -(theta_d_sq * cos_theta * p.LYtoVP),
-        t_89882: -(p.Ry * sin_theta * theta_dd),
         t_8b067: -(theta_d_sq * p.LC2 * sin_theta),
         t_8d4ad: cos_half_theta,
         sin_theta_sq,
         t_92304: cos_theta * p.LYtoVP,
+        t_937ca,
+        t_96d0b: theta_d_sq * L_KI * sin_theta,
         t_9d879: -(p.LC2 * sin_theta),
-        t_a35d5: p.Ry * sin_theta,
         t_a59ba: theta_d_sq * cos_theta * p.LC2,
         t_a5b1c: p.LC2 * sin_theta * theta_dd,
+        t_a65b1: p.rOSz * cos_theta,
+        t_a7a95: -(theta_d * cos_theta * L_KI),
+        t_aba6c: -(theta_d * L_KI * sin_theta),
+        rI_2,
         t_b28ff: sin_theta * rK_3,
         t_c183b: sin_theta * rK_3 * theta_dd,
         minus_r_sq,
@@ -1610,11 +1920,7 @@ pub fn prelude_i_dynamics(
         t_db498: p.R * sin_theta,
         t_df3ce: cos_theta * p.LC2,
         t_dfafa: p.Lp1 * cos_theta,
-        rI_2,
         plate_2,
-        t_f62db: theta_d_sq * p.Ry * sin_theta,
-        t_fda9e: -(theta_d * p.Ry * cos_theta),
-        t_1c73e,
         t_29fdc: -(2.0 * rK_3_sq * cos_theta * sin_theta),
         t_365b2,
         t_45584: -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd),
@@ -1622,69 +1928,106 @@ pub fn prelude_i_dynamics(
         t_8d4ad_sq: cos_half_theta.powi(2),
         t_6e500_sq: sin_half_theta_sq,
         t_a8240,
-        t_cd1ca,
         t_d35e1: -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq),
         t_e4e39: 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq,
         t_e69ad: -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta),
-        t_0b61e: -(inv_Mos
-            * (sin_phi * sin_theta * t_c3f30 + sin_theta * cos_phi * t_e2edd)
-            * p.barrel_unbalance),
         e_flange_2,
-        e_barrel_2,
         t_178d2: -(p.shaft_unbalance * inv_MMS * (-(t_97fa5 * cos_phi) - t_78ff9 * sin_phi)),
-        t_2e69a: -(p.ecc_barrel * t_608bd),
         t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
         t_35f1c: t_909da * p.ecc_flange,
-        t_39c92: p.ecc_barrel
-            * (theta_d * cos_theta * sin_phi * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi
-                + phi_d * sin_theta * cos_phi * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * phi_d * sin_phi * sin_theta),
         t_3c8eb: -((phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
-        e_barrel_3,
         e_flange_1,
-        t_59925: p.ecc_barrel * t_bc067,
         t_64963: -(t_909da * p.ecc_flange),
-        t_67500: -(inv_Mos * p.barrel_unbalance * t_cd1ca),
-        t_6d8a5: p.ecc_barrel * t_a6a83,
-        t_7e8ef: -(t_1c73e * inv_Mos * p.barrel_unbalance),
         t_84dc6: -(t_32e8f * p.ecc_flange),
         t_8e7bc: t_c6d21 * p.ecc_flange,
-        t_918ca: p.ecc_barrel
-            * (sin_ecc_barrel_phase * phi_d_sq * sin_phi
-                - phi_dd * sin_phi * cos_ecc_barrel_phase
-                - phi_d_sq * cos_phi * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * phi_dd * cos_phi),
         t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
-        t_953fd: -(p.ecc_barrel * t_b0c54),
-        t_9a248: p.ecc_barrel * t_864f6,
-        t_9a937: -(t_218a8 * inv_Mos * p.barrel_unbalance),
-        t_9f9b9: p.ecc_barrel * t_608bd,
-        t_a5a31: -(p.ecc_barrel * t_a6a83),
-        t_a7cba: -(p.ecc_barrel * t_e8855),
-        t_a90c1: -(inv_Mos * p.barrel_unbalance * (-(cos_phi * t_e2edd) - sin_phi * t_c3f30)),
         t_af328: t_b0940 * p.ecc_flange,
-        t_b8851: p.ecc_barrel * t_b78b2,
-        t_bc2f0,
         t_c5e6b: -(t_b0940 * p.ecc_flange),
         t_c999f: -(p.ecc_flange * t_e24f0),
-        e_barrel_1,
-        t_d6104: -((cos_phi * t_c3f30 - sin_phi * t_e2edd) * inv_Mos * p.barrel_unbalance),
-        t_d9276: -(p.ecc_barrel * t_864f6),
-        t_f7486: -(inv_Mos * t_828e6 * p.barrel_unbalance),
         t_f7dbb: -(t_c6d21 * p.ecc_flange),
-        t_fa4d0: p.ecc_barrel * t_e8855,
-        t_fcc64: p.ecc_barrel * (-(sin_ecc_barrel_phase * phi_d * cos_phi) - phi_d * sin_phi * cos_ecc_barrel_phase),
-        t_3d10e: t_218a8 * inv_Mos * p.barrel_unbalance - p.rOSz * sin_theta,
         P_L,
         P_H,
-        t_cc591: t_1a4ff + inv_Mos * t_828e6 * p.barrel_unbalance,
+        t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
         PS,
         PDg,
         PD,
         PSg,
         t_bee27,
         t_60343: p.Ac * LC1,
+        phi_b,
+        t_27e3c: sin_phi_b * sin_theta * cos_phi_b,
+        t_2e831: cos_theta * sin_phi_b * cos_phi_b,
+        t_08f12,
+        t_16ab9,
+        t_59546,
+        t_85465: -sin_phi_b_sq,
+        t_03c3c: -(inv_Mos * p.barrel_unbalance * (t_abe37 + t_d2f74)),
+        e_barrel_2,
+        t_10ab8: -(t_08f12 * cos_theta),
+        t_456da: -(inv_Mos
+            * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
+            * p.barrel_unbalance),
+        t_79c51: t_08f12 * sin_theta,
+        e_barrel_1,
+        t_16ab9_sq: t_16ab9.powi(2),
+        t_c4f3a: -((cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd) * inv_Mos * p.barrel_unbalance),
+        e_barrel_3,
+        t_08f12_sq: t_08f12.powi(2),
+        t_34a92,
+        t_4407a,
+        t_9fa20,
+        t_34a92_sq,
+        t_1885b: -(p.ecc_barrel * t_5e399),
+        t_19089: p.ecc_barrel * t_d6f31,
+        t_222cf: -(inv_Mos
+            * (-(t_16ab9 * sin_phi_b * t_c3f30) - t_16ab9 * cos_phi_b * t_e2edd)
+            * p.barrel_unbalance),
+        t_3752e: p.ecc_barrel * t_d1548,
+        t_412e2: -(inv_Mos
+            * (-(t_08f12 * sin_phi_b * t_c3f30) - t_08f12 * cos_phi_b * t_e2edd)
+            * p.barrel_unbalance),
+        t_51e42: p.ecc_barrel * t_5e399,
+        t_6f08e: -(t_09c26 * p.ecc_barrel),
+        t_83803: -(t_0bf9e * inv_Mos * p.barrel_unbalance),
+        t_88c5a: -(inv_Mos * t_86185 * p.barrel_unbalance),
+        t_9438f: t_09c26 * p.ecc_barrel,
+        t_9e130: p.ecc_barrel * t_5472c,
+        t_9f6b4: -(t_4407a * inv_Mos * p.barrel_unbalance),
+        t_afae0: -(inv_Mos * t_9fa20 * p.barrel_unbalance),
+        t_baa6d: t_28d95 * p.ecc_barrel,
+        t_c433d: -(p.ecc_barrel * t_d6f31),
+        t_d00f2: -(p.ecc_barrel * t_d1548),
+        t_dd4e3: -(t_28d95 * p.ecc_barrel),
+        t_e5484: -(p.ecc_barrel * t_5472c),
+        t_1ee57,
+        t_b94d3: t_1a4ff + inv_Mos * t_86185 * p.barrel_unbalance,
+        t_c551c: t_0bf9e * inv_Mos * p.barrel_unbalance - p.rOSz * sin_theta,
+        t_0057d: -(t_08643 * cos_phi_b),
+        t_22b9d: sin_theta * t_e3b03,
+        t_269b7,
+        t_4bf8b: -(t_08643 * sin_phi_b * sin_theta),
+        t_9a51a: p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b),
+        t_ba84b: -(t_08643 * cos_theta * sin_phi_b),
+        t_e0ffb: -(cos_theta * t_e3b03),
+        t_f670a: p.ecc_barrel
+            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta),
+        t_6614c: sin_phi_b_sq + t_08643 * cos_phi_b,
+        t_88450: cos_theta * t_e3b03
+            + t_08643 * sin_phi_b * sin_theta
+            - sin_phi_b * sin_theta * cos_phi_b,
+        t_b681d: t_08643 * cos_theta * sin_phi_b
+            - sin_theta * t_e3b03
+            - cos_theta * sin_phi_b * cos_phi_b,
+        t_5f9e5: p.ecc_barrel * t_67cb6,
+        t_89106: p.ecc_barrel * t_e3b24,
+        t_e9976: p.ecc_barrel
+            * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
+                - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
+                - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
+                - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase),
     }
 }
 /// Stage `stage_global_reactions`.
@@ -1692,7 +2035,7 @@ pub fn prelude_i_dynamics(
 /// What the global reaction blocks share: computed once per instant, read by every block of every
 /// solve.
 ///
-/// From `stage stage_global_reactions`. Operations: 3088.
+/// From `stage stage_global_reactions`. Operations: 3556.
 #[must_use]
 pub fn stage_global_reactions(
     p: &crate::Params,
@@ -1725,10 +2068,13 @@ pub fn stage_global_reactions(
     let t_859d9 = p.R3 + p.R4;
     let alpha_y = theta + p.eps + p.gamma5;
     let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
     let t_91afd = -(90.0 * p.p_case);
     let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
     let t_97fa5 = p.shaft_unbalance_phase.sin();
     let sin_theta_L = p.theta_L.sin();
+    let Ry_sq = p.Ry.powi(2);
     let cos_phi = phi.cos();
     let inv_Lac = 1.0 / p.Lac;
     let t_b41f1 = 1.0 / p.Lac.powi(3);
@@ -1745,7 +2091,6 @@ pub fn stage_global_reactions(
     let half_theta = 0.5 * theta;
     let t_053f1 = sin_theta * p.L3 * sin_gamma5 * theta_dd;
     let t_066cc = -(p.rB3StoBz * sin_theta);
-    let t_0c759 = p.Ry * cos_theta;
     let t_0eb4d = -(cos_theta * p.L3 * cos_gamma5 * theta_dd);
     let t_13958 = -(cos_theta * p.L3 * sin_gamma5 * theta_dd);
     let t_1a4ff = -(p.rOSz * cos_theta);
@@ -1756,451 +2101,154 @@ pub fn stage_global_reactions(
     let t_438eb = p.rOSz * sin_theta;
     let t_447e0 = -(sin_theta * p.L3 * cos_gamma5 * theta_dd);
     let t_56497 = 2.0 * p.R3 + p.R4;
+    let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
-    let cos_phi_sq = cos_phi.powi(2);
     let t_75ba8 = p.Lac - p.DG;
-    let t_761dc = -(p.Ry * cos_theta);
     let t_80e05 = sin_theta * p.rvpz;
     let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
     let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_alpha_y = alpha_y.sin();
+    let sin_theta_sq = sin_theta.powi(2);
     let t_92304 = cos_theta * p.LYtoVP;
+    let t_937ca = L_KI * sin_theta;
     let t_93a58 = -(p.rB4toBz * sin_theta);
     let t_96388 = -(theta_d_sq * cos_theta * p.L3 * cos_gamma5);
     let t_993cb = cos_theta * p.rB4toBz;
     let t_9d81d = p.R1 - p.R2;
     let t_a080d = 3.0 * p.R2.powi(2);
     let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
-    let t_a35d5 = p.Ry * sin_theta;
     let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
     let cos_alpha_y = alpha_y.cos();
+    let rI_2 = -(L_KI * sin_theta);
     let t_b3e99 = cos_theta * p.rB3FtoBz;
+    let L_KI_sq = L_KI.powi(2);
     let t_bdc7d = -(sin_theta * p.rB3FtoBz);
     let u_ram_2 = -sin_eps;
     let t_d8c76 = p.rB3StoBz * cos_theta;
     let t_e02a1 = p.R3 - p.R4;
-    let rI_2 = -(p.Ry * sin_theta);
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_e8342 = 2.0 * p.R2 + p.R1;
     let t_ff658 = theta_d_sq * sin_theta * p.L3 * sin_gamma5;
-    let t_081f6 = theta_d * cos_theta * cos_phi - phi_d * sin_phi * sin_theta;
-    let t_0ebd7 = p.rim1z * sin_half_theta;
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_131bc = Ry_sq + L_KI_sq + 2.0 * p.Ry * cos_theta * L_KI;
     let cos_a_S = a_S.cos();
     let t_9d81d_sq = t_9d81d.powi(2);
     let t_e02a1_sq = t_e02a1.powi(2);
-    let t_218a8 = cos_theta * sin_phi * t_c3f30 + cos_theta * cos_phi * t_e2edd;
-    let t_22ada = -(2.0 * p.Ry * sin_half_theta * cos_half_theta);
     let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
-    let t_3ccdd = phi_dd * cos_theta * cos_phi
-        - 2.0 * theta_d * phi_d * sin_theta * cos_phi
-        - sin_phi * sin_theta * theta_dd
-        - phi_d_sq * cos_theta * sin_phi
-        - theta_d_sq * cos_theta * sin_phi;
-    let t_45d2d = cos_phi * t_c3f30 - sin_phi * t_e2edd;
-    let t_540d0 = phi_d * sin_theta * cos_phi + theta_d * cos_theta * sin_phi;
     let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
-    let cos_half_theta_sq = cos_half_theta.powi(2);
-    let t_73dcb = cos_theta * cos_phi * theta_dd
-        - 2.0 * theta_d * phi_d * cos_theta * sin_phi
-        - phi_dd * sin_phi * sin_theta
-        - phi_d_sq * sin_theta * cos_phi
-        - theta_d_sq * sin_theta * cos_phi;
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_78e47 = sin_phi * sin_theta * t_c3f30 + sin_theta * cos_phi * t_e2edd;
-    let t_7a806 = -(p.rim1z * cos_half_theta);
     let cos_alpha_y_sq = cos_alpha_y.powi(2);
-    let t_83cfe = 2.0 * theta_d * phi_d * sin_phi * sin_theta
-        - sin_theta * cos_phi * theta_dd
-        - theta_d_sq * cos_theta * cos_phi
-        - phi_dd * cos_theta * sin_phi
-        - phi_d_sq * cos_theta * cos_phi;
     let inv_t_a11d5 = 1.0 / t_a11d5;
-    let t_8e30f = 2.0 * theta_d * phi_d * cos_theta * cos_phi
-        + phi_dd * sin_theta * cos_phi
-        + cos_theta * sin_phi * theta_dd
-        - phi_d_sq * sin_phi * sin_theta
-        - theta_d_sq * sin_phi * sin_theta;
-    let t_9aa77 = -(phi_d * cos_theta * sin_phi) - theta_d * sin_theta * cos_phi;
     let t_ae8a4 = p.Ims13 * phi_dd - phi_d_sq * p.Ims23;
     let t_b55f7 = theta_d_sq * p.Ivp12 + p.Ivp13 * theta_dd;
     let t_b6bd6 = phi_dd * p.Ims23 + p.Ims13 * phi_d_sq;
     let sin_t_a11d5 = t_a11d5.sin();
-    let Lim = 2.0 * p.Ry * cos_half_theta;
-    let t_d0773 = phi_dd * cos_theta * cos_phi * t_c3f30
-        + 2.0 * theta_d * phi_d * sin_phi * sin_theta * t_e2edd
-        - phi_dd * cos_theta * sin_phi * t_e2edd
-        - phi_d_sq * cos_theta * cos_phi * t_e2edd
-        - phi_d_sq * cos_theta * sin_phi * t_c3f30
-        - sin_theta * cos_phi * t_e2edd * theta_dd
-        - theta_d_sq * cos_theta * cos_phi * t_e2edd
-        - sin_phi * sin_theta * t_c3f30 * theta_dd
-        - theta_d_sq * cos_theta * sin_phi * t_c3f30
-        - 2.0 * theta_d * phi_d * sin_theta * cos_phi * t_c3f30;
-    let t_d6d92 = phi_dd * sin_theta * cos_phi * t_c3f30
-        + 2.0 * theta_d * phi_d * cos_theta * cos_phi * t_c3f30
-        + cos_theta * sin_phi * t_c3f30 * theta_dd
-        + cos_theta * cos_phi * t_e2edd * theta_dd
-        - phi_d_sq * sin_phi * sin_theta * t_c3f30
-        - 2.0 * theta_d * phi_d * cos_theta * sin_phi * t_e2edd
-        - theta_d_sq * sin_phi * sin_theta * t_c3f30
-        - theta_d_sq * sin_theta * cos_phi * t_e2edd
-        - phi_dd * sin_phi * sin_theta * t_e2edd
-        - phi_d_sq * sin_theta * cos_phi * t_e2edd;
-    let t_df862 = phi_d * cos_theta * cos_phi - theta_d * sin_phi * sin_theta;
     let t_f41d9 = p.Ivp12 * theta_dd - theta_d_sq * p.Ivp13;
     let u_S_1 = a_S.sin();
-    let t_01733 = phi_d * cos_half_theta * cos_phi - 0.5 * theta_d * sin_half_theta * sin_phi;
-    let t_043f8 = phi_dd * cos_half_theta * cos_phi
-        - theta_d * phi_d * sin_half_theta * cos_phi
-        - 0.5 * sin_half_theta * sin_phi * theta_dd
-        - phi_d_sq * cos_half_theta * sin_phi
-        - 0.25 * theta_d_sq * cos_half_theta * sin_phi;
-    let t_0b61e = -(inv_Mos * t_78e47 * p.barrel_unbalance);
     let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_2f107 = 2.0 * p.Ry * cos_half_theta_sq;
     let t_3edf8 = -(2.0
         * (4.0 * p.R4.powi(2) + 4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4)
         * t_e02a1_sq
         * phi_d_sq
         * p.rho);
     let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_58a66 = -(t_45d2d * inv_Mos * cos_theta * p.barrel_unbalance * cos_phi);
     let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
-    let t_65773 = Lim - p.IP;
-    let t_7d8c1 = t_45d2d * inv_Mos * sin_theta * p.barrel_unbalance * cos_phi;
-    let delta = (cos_half_theta * sin_phi).atan2(cos_phi);
     let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let t_9a937 = -(t_218a8 * inv_Mos * p.barrel_unbalance);
     let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let t_b7757 = t_45d2d * inv_Mos * sin_phi * sin_theta * p.barrel_unbalance;
-    let t_beae1 = -(t_45d2d * inv_Mos * cos_theta * sin_phi * p.barrel_unbalance);
-    let t_d7514 = t_0ebd7 + t_22ada;
+    let inv_sqrt_t_131bc = 1.0 / t_131bc.sqrt();
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
-    let t_00862 = t_65773 * sin_half_theta;
-    let t_16da2 = cos_theta * t_73dcb
-        - t_081f6 * theta_d * sin_theta
-        - theta_d * cos_theta * t_9aa77
-        - t_83cfe * sin_theta;
-    let sin_delta = delta.sin();
-    let t_28fda = phi_d * sin_phi_sq
-        + cos_theta * cos_phi * t_df862
-        + t_540d0 * sin_theta * cos_phi;
-    let t_30d25 = 2.0 * phi_d * cos_half_theta_sq * sin_phi * cos_phi
-        - theta_d * sin_half_theta * sin_phi_sq * cos_half_theta
-        - 2.0 * phi_d * sin_phi * cos_phi;
-    let cos_delta = delta.cos();
-    let t_3c55c = -(t_65773 * cos_half_theta);
+    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
         p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
     };
-    let t_66929 = t_3ccdd * cos_theta * cos_phi
-        + phi_dd * sin_phi_sq
-        + theta_d * t_540d0 * cos_theta * cos_phi
-        + t_8e30f * sin_theta * cos_phi
-        + 2.0 * phi_d_sq * sin_phi * cos_phi
-        - phi_d * cos_theta * sin_phi * t_df862
-        - phi_d * t_540d0 * sin_phi * sin_theta
-        - theta_d * sin_theta * cos_phi * t_df862;
-    let t_78cda = t_0b61e + t_1a4ff + t_d8c76;
+    let Lim = if abs_cv_offset > 0.0 { t_131bc.sqrt() } else { 2.0 * p.Ry * cos_half_theta };
     let P_H = if p.p_discharge > 0.0 {
         p.p_discharge
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let t_aba28 = t_2f107 + t_7a806;
-    let t_cf359 = t_066cc + t_438eb + t_9a937;
-    let t_d7e41 = cos_half_theta_sq * sin_phi_sq + cos_phi_sq;
-    let t_e6d4d = t_438eb + t_9a937 + t_bdc7d;
-    let t_fbcac = t_0b61e + t_1a4ff + t_b3e99;
-    let t_ff068 = t_081f6 * cos_theta - sin_theta * t_9aa77;
-    let t_1875e = cos_delta * phi_d * sin_half_theta * sin_phi;
-    let t_1fcb1 = t_2f107 + t_3c55c;
-    let t_2357a = theta_d * cos_delta * phi_d * cos_half_theta * sin_phi;
-    let t_31dad = -(cos_delta * cos_half_theta * cos_phi);
-    let t_3c5c7 = 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_phi;
-    let t_4d4f4 = -(0.5 * cos_delta * cos_half_theta * cos_phi * theta_dd);
-    let sin_delta_sq = sin_delta.powi(2);
-    let t_673e4 = sin_delta * phi_dd * sin_phi;
-    let t_6b4ab = sin_delta * phi_d * sin_phi;
-    let t_791ac = t_00862 + t_22ada;
-    let t_83603 = -(cos_delta * sin_half_theta * cos_phi);
-    let t_889d3 = -(0.5 * theta_d * cos_delta * sin_half_theta * cos_phi);
+    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
+    let t_17c41 = Lim - p.IP;
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let t_6c905 = if abs_cv_offset > 0.0 {
+        -(theta_d * p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc)
+    } else {
+        -(theta_d * p.Ry * sin_half_theta)
+    };
     let PDg = P_H + p.PlossH + minus_p_case;
-    let inv_t_d7e41 = 1.0 / t_d7e41;
-    let t_8fe8f = theta_d_sq * p.Ry * sin_half_theta_sq
-        - 0.5 * theta_d_sq * p.Ry * cos_half_theta_sq
-        - 0.5 * t_65773 * sin_half_theta * theta_dd
-        - p.Ry * sin_half_theta * cos_half_theta * theta_dd
-        - 0.25 * theta_d_sq * t_65773 * cos_half_theta;
-    let cos_delta_sq = cos_delta.powi(2);
-    let t_9c9a3 = -(cos_delta * phi_d * cos_half_theta * sin_phi);
-    let t_a0d3b = cos_delta * cos_half_theta * cos_phi;
-    let t_a7c07 = t_043f8 * cos_phi
-        + 2.0 * phi_d_sq * cos_half_theta * sin_phi * cos_phi
-        + phi_dd * sin_phi_sq * cos_half_theta
-        - t_01733 * phi_d * sin_phi
-        - 0.5 * theta_d * phi_d * sin_half_theta * sin_phi_sq;
-    let t_b623a = phi_d * sin_phi_sq * cos_half_theta + t_01733 * cos_phi;
-    let t_bb087 = cos_delta * sin_half_theta * cos_phi;
-    let t_bc319 = phi_d_sq * cos_delta * sin_half_theta * cos_phi;
-    let t_c8bc0 = sin_delta * phi_d_sq * cos_phi;
-    let inv_t_d7e41_sq = 1.0 / t_d7e41.powi(2);
     let PSg = P_L + minus_p_case - p.PlossL;
-    let t_de762 = cos_delta * phi_dd * sin_half_theta * sin_phi;
-    let t_e7735 = -(0.5 * theta_d * cos_delta * cos_half_theta * cos_phi);
-    let t_028c7 = t_83603 - sin_delta * sin_phi * sin_theta;
-    let t_0bd43 = t_6b4ab
-        + cos_delta * t_540d0 * sin_half_theta
-        + cos_delta * cos_half_theta * t_df862;
-    let t_171ba = -(2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a);
-    let t_268f6 = theta_d_sq * sin_phi * sin_theta * cos_phi
-        + phi_d * cos_theta * cos_phi * t_ff068
-        + t_16da2 * cos_theta * sin_phi
-        + theta_d * phi_d * cos_theta * sin_phi_sq
-        - theta_d * t_28fda * cos_theta
-        - cos_theta * sin_phi * cos_phi * theta_dd
-        - theta_d * sin_phi * sin_theta * t_ff068
-        - theta_d * phi_d * cos_phi_sq * cos_theta
-        - t_66929 * sin_theta;
-    let t_2adf6 = p.Ios13 * t_ff068 + t_28fda * p.Ios33 - p.Ios23 * theta_d * sin_phi;
-    let t_34bd7 = theta_d * cos_theta * sin_phi * t_ff068
-        + phi_d * sin_theta * cos_phi * t_ff068
-        + theta_d * phi_d * sin_phi_sq * sin_theta
-        + t_16da2 * sin_phi * sin_theta
-        + t_66929 * cos_theta
-        - theta_d * phi_d * cos_phi_sq * sin_theta
-        - sin_phi * sin_theta * cos_phi * theta_dd
-        - theta_d * t_28fda * sin_theta
-        - theta_d_sq * cos_theta * sin_phi * cos_phi;
-    let t_56939 = -(sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a);
-    let t_5b3c8 = sin_delta * sin_phi + t_a0d3b;
-    let t_68aa1 = theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
-    let t_7074b = sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07 * cos_phi;
+    let t_0c0b2 = cos_beta1 * Lim;
+    let t_59555 = t_17c41 * sin_beta1;
+    let t_63e01 = -(t_17c41 * cos_beta1);
+    let t_6bfe1 = theta - beta1;
     let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
-    let t_84a84 = t_a0d3b + sin_delta * cos_theta * sin_phi;
-    let t_b623a_sq = t_b623a.powi(2);
-    let t_8e180 = -(sin_delta * t_30d25 * sin_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq);
-    let t_8ee12 = cos_delta * phi_d * inv_t_d7e41 * sin_phi * t_b623a;
     let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
-    let t_992ec = p.Ios11 * t_ff068 + t_28fda * p.Ios13 - theta_d * sin_phi * p.Ios12;
-    let t_b99c8 = t_16da2 * cos_phi
-        + sin_phi_sq * theta_dd
-        + 2.0 * theta_d * phi_d * sin_phi * cos_phi
-        - phi_d * sin_phi * t_ff068;
-    let t_c862c = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a;
+    let t_a7eff = sin_beta1 * p.rim1z;
+    let cos_beta1_sq = cos_beta1.powi(2);
+    let t_c9df7 = -(p.rim1z * cos_beta1);
     let gamma8 = -(inv_Lac * t_f360f).asin();
     let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
-    let t_ed561 = p.Ios23 * t_28fda + p.Ios12 * t_ff068 - theta_d * p.Ios22 * sin_phi;
-    let t_f4047 = cos_delta * sin_half_theta * cos_theta * sin_phi
-        - cos_delta * cos_half_theta * sin_phi * sin_theta;
-    let t_f6561 = cos_delta * phi_d * cos_half_theta * cos_phi + t_6b4ab;
-    let t_35a26 = t_673e4
-        + cos_delta * phi_dd * cos_half_theta * cos_phi
-        + t_8ee12
-        + t_c8bc0
-        - phi_d_sq * cos_delta * cos_half_theta * sin_phi
-        - 0.5 * theta_d * cos_delta * phi_d * sin_half_theta * cos_phi
-        - sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * cos_phi * t_b623a;
+    let t_d4a27 = -(sin_beta1 * Lim);
+    let t_1a54e = inv_t_a5265
+            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                + t_05160 * cos_theta * L_KI * theta_dd
+                + sin_theta_sq * L_KI_sq * theta_dd
+                - t_05160 * theta_d_sq * L_KI * sin_theta)
+        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            * t_316c8
+            / t_a5265.powi(2);
+    let t_1de52 = t_59555 + t_d4a27;
+    let t_2295f = t_0c0b2 + t_63e01;
+    let sin_t_6bfe1 = t_6bfe1.sin();
     let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
-    let t_4c83f = sin_delta * phi_d * cos_theta * cos_phi
-        + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
-        + t_56939
-        + t_889d3
-        + t_9c9a3
-        - theta_d * sin_delta * sin_phi * sin_theta;
-    let t_4e000 = t_1875e
-        + t_c862c
-        + t_e7735
-        - cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
-        - sin_delta * phi_d * sin_theta * cos_phi
-        - theta_d * sin_delta * cos_theta * sin_phi;
-    let t_4fb23 = 0.5 * theta_d * cos_delta * cos_half_theta
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
-    let t_570c6 = cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        - 0.5 * theta_d * sin_delta * sin_half_theta;
-    let t_5a06a = t_1875e + t_c862c + t_e7735;
-    let t_61f4c = 0.5 * theta_d * sin_delta * cos_half_theta
-        + cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a;
-    let t_65145 = cos_delta * sin_half_theta * t_b623a_sq * cos_phi * inv_t_d7e41_sq;
-    let t_85b8e = cos_delta * sin_half_theta * t_8e30f
-        + t_673e4
-        + t_8ee12
-        + cos_delta * t_3ccdd * cos_half_theta
-        + t_c8bc0
-        + 0.5 * theta_d * cos_delta * t_540d0 * cos_half_theta
-        - sin_delta * t_540d0 * sin_half_theta * inv_t_d7e41 * t_b623a
-        - 0.5 * theta_d * cos_delta * sin_half_theta * t_df862
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a * t_df862;
-    let t_91c56 = sin_delta * phi_d * cos_phi
-        + t_56939
-        + t_889d3
-        + t_9c9a3
-        + cos_delta * inv_t_d7e41 * sin_phi * t_b623a;
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_57055 = t_a7eff + t_d4a27;
+    let t_813cf = if abs_cv_offset > 0.0 {
+        -(theta_d_sq * sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt()))
+            - theta_d_sq * p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc
+            - p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc * theta_dd
+    } else {
+        -(p.Ry * sin_half_theta * theta_dd) - 0.5 * theta_d_sq * p.Ry * cos_half_theta
+    };
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let t_9ec79 = gamma8 - p.eps;
     let inv_t_7bcf5 = 1.0 / t_7bcf5;
-    let t_d4f50 = cos_delta * phi_d * sin_half_theta * cos_theta * cos_phi
-        + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_b623a
-        - 0.5 * theta_d * cos_delta * sin_half_theta * sin_phi * sin_theta
-        - cos_delta * phi_d * cos_half_theta * sin_theta * cos_phi
-        - 0.5 * theta_d * cos_delta * cos_theta * cos_half_theta * sin_phi
-        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a;
-    let t_dd24b = cos_delta * phi_d * sin_half_theta * cos_phi
-        + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi
-        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a;
-    let t_f4f01 = -(0.5 * theta_d * cos_delta * sin_half_theta)
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a;
-    let t_0018f = cos_delta * t_b623a_sq * cos_half_theta * sin_phi * sin_theta * inv_t_d7e41_sq
-        + theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
-        + theta_d * sin_delta * cos_theta * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
-        + sin_delta * t_30d25 * sin_half_theta * cos_theta * sin_phi * t_b623a * inv_t_d7e41_sq
-        + cos_delta * phi_dd * sin_half_theta * cos_theta * cos_phi
-        + phi_d_sq * cos_delta * cos_half_theta * sin_phi * sin_theta
-        + 0.25 * theta_d_sq * cos_delta * cos_half_theta * sin_phi * sin_theta
-        + sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * sin_theta * t_a7c07
-        + 2.0 * sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * sin_theta * cos_phi * t_b623a
-        - sin_delta * t_30d25 * cos_half_theta * sin_phi * sin_theta * t_b623a * inv_t_d7e41_sq
-        - sin_delta * sin_half_theta * cos_theta * inv_t_d7e41 * sin_phi * t_a7c07
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta * cos_theta * sin_phi
-        - phi_d_sq * cos_delta * sin_half_theta * cos_theta * sin_phi
-        - cos_delta * phi_dd * cos_half_theta * sin_theta * cos_phi
-        - theta_d * cos_delta * phi_d * cos_theta * cos_half_theta * cos_phi
-        - 0.5 * cos_delta * sin_half_theta * sin_phi * sin_theta * theta_dd
-        - theta_d * cos_delta * phi_d * sin_half_theta * sin_theta * cos_phi
-        - cos_delta * sin_half_theta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        - 0.5 * cos_delta * cos_theta * cos_half_theta * sin_phi * theta_dd
-        - 2.0 * sin_delta * phi_d * sin_half_theta * cos_theta * inv_t_d7e41 * cos_phi * t_b623a;
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_f45f2 = t_0c0b2 + t_c9df7;
     let t_0972d = t_9899c * t_e8342 + t_8ff4b;
-    let t_1fef3 = 0.5 * cos_delta * cos_half_theta * theta_dd
-        + sin_delta * t_30d25 * sin_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta
-        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
-        - cos_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq;
-    let t_2d11d = cos_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
-        - sin_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq
-        - 0.25 * sin_delta * theta_d_sq * cos_half_theta
-        - theta_d * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        - t_30d25 * cos_delta * cos_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.5 * sin_delta * sin_half_theta * theta_dd;
-    let t_390c2 = 2.0 * cos_delta * phi_d * cos_theta * inv_t_d7e41 * cos_phi * t_b623a
-        + theta_d * cos_delta * phi_d * sin_half_theta * sin_phi
-        + cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_a7c07
-        + sin_delta * phi_dd * cos_theta * cos_phi
-        + 2.0 * sin_delta * phi_d * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
-        + theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
-        + sin_delta * t_30d25 * cos_half_theta * cos_phi * t_b623a * inv_t_d7e41_sq
-        - 2.0 * theta_d * cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_b623a
-        - sin_delta * cos_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        - 0.5 * cos_delta * sin_half_theta * cos_phi * theta_dd
-        - sin_delta * theta_d_sq * cos_theta * sin_phi
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07 * cos_phi
-        - cos_delta * t_b623a_sq * cos_half_theta * cos_phi * inv_t_d7e41_sq
-        - sin_delta * sin_phi * sin_theta * theta_dd
-        - 2.0 * theta_d * sin_delta * phi_d * sin_theta * cos_phi
-        - t_30d25 * cos_delta * cos_theta * sin_phi * t_b623a * inv_t_d7e41_sq
-        - cos_delta * phi_dd * cos_half_theta * sin_phi
-        - phi_d_sq * cos_delta * cos_half_theta * cos_phi
-        - sin_delta * phi_d_sq * cos_theta * sin_phi
-        - 0.25 * theta_d_sq * cos_delta * cos_half_theta * cos_phi;
-    let t_3985b = 0.5 * sin_delta * cos_half_theta * theta_dd
-        + theta_d * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        + cos_delta * sin_half_theta * inv_t_d7e41 * t_a7c07
-        - 0.25 * sin_delta * theta_d_sq * sin_half_theta
-        - sin_delta * sin_half_theta * t_b623a_sq * inv_t_d7e41_sq
-        - t_30d25 * cos_delta * sin_half_theta * t_b623a * inv_t_d7e41_sq;
-    let w_barrel = cos_theta
-            * (t_28fda * cos_theta
-                + sin_phi * sin_theta * t_ff068
-                - theta_d * sin_phi * sin_theta * cos_phi)
-        - sin_theta
-            * (cos_theta * sin_phi * t_ff068
-                - t_28fda * sin_theta
-                - theta_d * cos_theta * sin_phi * cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
+    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
-    let t_67b52 = theta_d * sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        + sin_delta * t_30d25 * cos_half_theta * t_b623a * inv_t_d7e41_sq
-        - 0.5 * cos_delta * sin_half_theta * theta_dd
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_a7c07
-        - 0.25 * theta_d_sq * cos_delta * cos_half_theta
-        - cos_delta * t_b623a_sq * cos_half_theta * inv_t_d7e41_sq;
-    let t_68151 = 0.5 * cos_delta * cos_half_theta * sin_phi * theta_dd
-        + sin_delta * t_30d25 * sin_half_theta * sin_phi * t_b623a * inv_t_d7e41_sq
-        + theta_d * cos_delta * phi_d * cos_half_theta * cos_phi
-        + cos_delta * phi_dd * sin_half_theta * cos_phi
-        - cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        - theta_d * sin_delta * inv_t_d7e41 * cos_half_theta * sin_phi * t_b623a
-        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_a7c07
-        - 2.0 * sin_delta * phi_d * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a
-        - 0.25 * theta_d_sq * cos_delta * sin_half_theta * sin_phi
-        - phi_d_sq * cos_delta * sin_half_theta * sin_phi;
+    let sin_delta = delta.sin();
     let t_88bc6 = t_46f6d + p.R3 * (6.0 * P_L + t_4bd5c - 6.0 * p.PlossL);
-    let t_8bed0 = t_34bd7 * sin_phi * sin_theta
-        + t_268f6 * cos_theta * sin_phi
-        + cos_phi * t_b99c8;
+    let cos_delta = delta.cos();
     let t_93963 = t_8ff4b + t_d3356 * t_e8342;
     let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
-    let t_a88ef = t_34bd7 * sin_theta * cos_phi
-        + t_268f6 * cos_theta * cos_phi
-        - sin_phi * t_b99c8;
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
     let sin_t_9ec79 = t_9ec79.sin();
-    let t_cce98 = t_34bd7 * cos_theta - t_268f6 * sin_theta;
-    let t_ce854 = t_171ba
-        + t_2357a
-        + sin_delta * phi_d_sq * sin_phi * sin_theta
-        + t_3c5c7
-        + t_4d4f4
-        + t_30d25 * cos_delta * sin_phi * sin_theta * t_b623a * inv_t_d7e41_sq
-        + t_65145
-        + t_68aa1
-        + t_7074b
-        + t_8e180
-        + sin_delta * theta_d_sq * sin_phi * sin_theta
-        + t_bc319
-        + t_de762
-        + sin_delta * t_b623a_sq * sin_phi * sin_theta * inv_t_d7e41_sq
-        - 2.0 * cos_delta * phi_d * inv_t_d7e41 * sin_theta * cos_phi * t_b623a
-        - sin_delta * phi_dd * sin_theta * cos_phi
-        - cos_delta * inv_t_d7e41 * sin_phi * sin_theta * t_a7c07
-        - 2.0 * theta_d * cos_delta * cos_theta * inv_t_d7e41 * sin_phi * t_b623a
-        - 2.0 * theta_d * sin_delta * phi_d * cos_theta * cos_phi
-        - sin_delta * cos_theta * sin_phi * theta_dd;
+    let t_93f5c_sq = t_93f5c.powi(2);
     let cos_t_9ec79 = t_9ec79.cos();
-    let t_2678c = t_4fb23 * cos_half_theta - sin_half_theta * t_f4f01;
-    let t_4bfd1 = t_4fb23 * t_5b3c8
-        - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_b623a
-        - cos_delta * sin_half_theta * cos_phi * t_f4f01;
     let t_4da41 = -(t_75ba8 * cos_t_9ec79);
     let t_59495 = -(t_75ba8 * sin_t_9ec79);
-    let t_62735 = cos_delta * t_570c6 * cos_half_theta
-        + cos_delta * t_61f4c * sin_half_theta
-        + sin_delta_sq * inv_t_d7e41 * t_b623a;
-    let t_7db4b = t_028c7 * t_f4f01
-        + t_4fb23 * t_84a84
-        - cos_delta * inv_t_d7e41 * t_b623a * t_f4047;
-    let t_aed4a = t_4e000 * cos_theta * sin_phi
-        + t_4c83f * sin_phi * sin_theta
-        + cos_phi * t_d4f50;
-    let t_df0cf = cos_phi * t_dd24b + t_5a06a * sin_phi;
-    let t_0906f = t_390c2 * sin_phi * sin_theta
-        + theta_d * t_4c83f * cos_theta * sin_phi
-        + phi_d * t_4e000 * cos_theta * cos_phi
-        + cos_theta * sin_phi * t_ce854
-        + t_4c83f * phi_d * sin_theta * cos_phi
-        + t_0018f * cos_phi
-        - theta_d * t_4e000 * sin_phi * sin_theta
-        - phi_d * sin_phi * t_d4f50;
-    let t_141ff = t_2d11d * cos_delta * cos_half_theta
-        + 2.0 * sin_delta * cos_delta * t_b623a_sq * inv_t_d7e41_sq
-        + sin_delta_sq * inv_t_d7e41 * t_a7c07
-        + 0.5 * theta_d * cos_delta * t_61f4c * cos_half_theta
-        + cos_delta * t_3985b * sin_half_theta
-        - 0.5 * theta_d * cos_delta * t_570c6 * sin_half_theta
-        - t_30d25 * sin_delta_sq * t_b623a * inv_t_d7e41_sq
-        - sin_delta * t_61f4c * sin_half_theta * inv_t_d7e41 * t_b623a
-        - sin_delta * t_570c6 * inv_t_d7e41 * cos_half_theta * t_b623a;
+    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+    let cos_t_24c23 = t_24c23.cos();
+    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+        - 2.0 * phi_d * sin_phi * cos_phi
+        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+    let cos_delta_sq = cos_delta.powi(2);
+    let sin_t_24c23 = t_24c23.sin();
+    let sin_delta_sq = sin_delta.powi(2);
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_f8268 = theta_d - t_93f5c;
     let t_2ba35 = t_053f1
         + t_0eb4d
         + t_20308
@@ -2209,14 +2257,6 @@ pub fn stage_global_reactions(
         - theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * sin_t_9ec79
         - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3 * cos_t_9ec79
         - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq;
-    let t_3a238 = t_1fef3 * t_84a84
-        + t_30d25 * cos_delta * t_b623a * inv_t_d7e41_sq * t_f4047
-        + t_028c7 * t_67b52
-        + sin_delta * t_b623a_sq * inv_t_d7e41_sq * t_f4047
-        + t_4e000 * t_f4f01
-        + t_4c83f * t_4fb23
-        - cos_delta * inv_t_d7e41 * t_b623a * t_d4f50
-        - cos_delta * inv_t_d7e41 * t_a7c07 * t_f4047;
     let t_46017 = t_053f1
         + t_0eb4d
         + t_20308
@@ -2232,20 +2272,6 @@ pub fn stage_global_reactions(
             * cos_t_9ec79
             * t_f360f
         - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq;
-    let t_495ac = sin_phi
-            * (t_171ba
-                + t_2357a
-                + t_3c5c7
-                + t_4d4f4
-                + t_65145
-                + t_68aa1
-                + t_7074b
-                + t_8e180
-                + t_bc319
-                + t_de762)
-        + phi_d * t_5a06a * cos_phi
-        + t_68151 * cos_phi
-        - phi_d * sin_phi * t_dd24b;
     let t_52e94 = 0.08333333333333333
         * t_0972d
         * zeta_k
@@ -2256,10 +2282,8 @@ pub fn stage_global_reactions(
         + 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
         + 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
         + 0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1;
-    let t_5c945 = t_1fef3 * cos_half_theta
-        - 0.5 * theta_d * t_4fb23 * sin_half_theta
-        - 0.5 * theta_d * cos_half_theta * t_f4f01
-        - t_67b52 * sin_half_theta;
+    let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
+    let t_726e8 = phi_d * cos_beta1 * cos_delta * cos_phi + phi_d * sin_delta * sin_phi;
     let t_824ef = t_13958
         + t_447e0
         + t_96388
@@ -2286,38 +2310,18 @@ pub fn stage_global_reactions(
         * t_88bc6
         * t_e02a1
         / (t_154c0 + p.R3 * (90.0 * P_L + t_91afd - 90.0 * p.PlossL));
-    let t_8ddc6 = p.Ios22 * t_a88ef
-        + p.Ios23 * t_cce98
-        + t_8bed0 * p.Ios12
-        + t_28fda * t_992ec
-        - t_2adf6 * t_ff068;
     let t_9586e = -(0.08333333333333333
         * zeta_k
         * t_93963
         * t_9d81d
         * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
         / (5.0 * t_d3356 * t_e8342 + t_b072f));
-    let t_9dab2 = sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f4f01
-        + 2.0 * sin_delta * cos_delta * sin_half_theta * t_b623a_sq * sin_phi * inv_t_d7e41_sq
-        + cos_delta * phi_d * sin_half_theta * sin_phi * t_f4f01
-        + t_30d25 * sin_half_theta * sin_phi * cos_delta_sq * t_b623a * inv_t_d7e41_sq
-        + t_1fef3 * t_5b3c8
-        + t_4fb23 * t_91c56
-        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi * t_f4f01
-        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * sin_phi * cos_delta_sq * t_b623a
-        - cos_delta * t_67b52 * sin_half_theta * cos_phi
-        - sin_half_theta * inv_t_d7e41 * sin_phi * cos_delta_sq * t_a7c07
-        - phi_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * cos_phi * t_b623a;
-    let t_a93a7 = t_ed561 * t_ff068
-        + p.Ios23 * t_a88ef
-        + p.Ios33 * t_cce98
-        + t_8bed0 * p.Ios13
-        + theta_d * sin_phi * t_992ec;
-    let t_e521a = t_a88ef * p.Ios12
-        + t_8bed0 * p.Ios11
-        + p.Ios13 * t_cce98
-        - theta_d * t_2adf6 * sin_phi
-        - t_28fda * t_ed561;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+        - cos_beta1 * sin_phi * t_93f5c_sq
+        - sin_beta1 * t_58484 * sin_phi
+        - phi_d_sq * cos_beta1 * sin_phi;
     let t_f7b79 = theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq
         + t_13958
         + t_447e0
@@ -2333,135 +2337,564 @@ pub fn stage_global_reactions(
             * t_b41f1
             * sin_t_9ec79
             * t_f360f;
-    let t_14cb2 = t_62735 * p.Iim233 + t_2678c * p.Iim213;
-    let t_457c8 = p.Iim211 * t_2678c + t_62735 * p.Iim213;
-    let t_94941 = t_2678c * p.Iim111 + t_62735 * p.Iim113;
-    let t_96369 = t_2678c * p.Iim113 + t_62735 * p.Iim133;
+    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
     let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
+    let t_63466_sq = t_63466.powi(2);
     let M_film_1 = -(cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
-    let t_21b28 = cos_delta * t_495ac * sin_half_theta
-        + t_35a26 * t_5b3c8
-        + t_91c56 * t_f6561
-        + 0.5 * theta_d * cos_delta * cos_half_theta * t_df0cf
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_b623a * t_df0cf;
     let M_film_3 = -(inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1);
-    let t_40089 = 0.5 * theta_d * sin_delta_sq * sin_half_theta * inv_t_d7e41 * t_b623a
-        + t_2678c * cos_delta * sin_half_theta * inv_t_d7e41 * t_b623a
-        + t_141ff * cos_half_theta
-        + 0.5 * theta_d * sin_delta * t_2678c * cos_half_theta
-        + sin_delta * t_5c945 * sin_half_theta
-        - 0.5 * sin_delta * cos_delta * sin_half_theta * theta_dd
-        - 0.5 * theta_d * t_62735 * sin_half_theta
-        - 0.25 * sin_delta * theta_d_sq * cos_delta * cos_half_theta
-        - 0.5 * theta_d * sin_half_theta * inv_t_d7e41 * cos_delta_sq * t_b623a;
-    let t_5d918 = t_0bd43 * t_d4f50
-        + t_3a238 * cos_phi
-        + t_85b8e * t_f4047
-        - cos_delta * inv_t_d7e41 * t_aed4a * t_b623a
-        - phi_d * t_7db4b * sin_phi
-        - t_0906f * sin_delta;
-    let t_5e1cb = sin_delta * t_5c945 * cos_half_theta
-        + t_2678c * cos_delta * inv_t_d7e41 * cos_half_theta * t_b623a
-        + 0.25 * sin_delta * theta_d_sq * cos_delta * sin_half_theta
-        + 0.5 * theta_d * sin_delta_sq * inv_t_d7e41 * cos_half_theta * t_b623a
-        - 0.5 * sin_delta * cos_delta * cos_half_theta * theta_dd
-        - 0.5 * theta_d * sin_delta * t_2678c * sin_half_theta
-        - 0.5 * theta_d * inv_t_d7e41 * cos_half_theta * cos_delta_sq * t_b623a
-        - t_141ff * sin_half_theta
-        - 0.5 * theta_d * t_62735 * cos_half_theta;
-    let t_67662 = t_4bfd1 * phi_d * cos_phi
-        + cos_delta * phi_d * sin_half_theta * sin_phi * t_f6561
-        + cos_delta * t_495ac * cos_half_theta
-        + sin_phi * t_9dab2
-        + sin_delta * sin_half_theta * inv_t_d7e41 * cos_phi * t_b623a * t_f6561
-        - 0.5 * theta_d * cos_delta * sin_half_theta * t_df0cf
-        - 0.5 * theta_d * cos_delta * cos_half_theta * cos_phi * t_f6561
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_b623a * t_df0cf
-        - t_35a26 * cos_delta * sin_half_theta * cos_phi;
-    let t_69c6d = phi_d * cos_theta * t_7db4b * cos_phi
-        + t_028c7 * t_85b8e
-        + t_3a238 * cos_theta * sin_phi
-        + t_0bd43 * t_4e000
-        + t_0906f * cos_delta * cos_half_theta
-        - 0.5 * theta_d * cos_delta * sin_half_theta * t_aed4a
-        - theta_d * t_7db4b * sin_phi * sin_theta
-        - sin_delta * inv_t_d7e41 * cos_half_theta * t_aed4a * t_b623a;
-    let t_71c8e = t_9dab2 * cos_phi
-        + 0.5 * theta_d * cos_delta * cos_half_theta * sin_phi * t_f6561
-        + cos_delta * phi_d * sin_half_theta * cos_phi * t_f6561
-        + t_35a26 * cos_delta * sin_half_theta * sin_phi
-        - sin_delta * sin_half_theta * inv_t_d7e41 * sin_phi * t_b623a * t_f6561
-        - sin_delta * t_495ac
-        - t_4bfd1 * phi_d * sin_phi
-        - cos_delta * inv_t_d7e41 * t_b623a * t_df0cf;
-    let t_a2dde = theta_d * sin_delta * cos_delta * inv_t_d7e41 * t_b623a
-        + 0.5 * sin_delta_sq * theta_dd
-        + cos_delta * t_5c945
-        - sin_delta * t_2678c * inv_t_d7e41 * t_b623a;
+    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+        + cos_phi * t_e54b6
+        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+        - phi_d * sin_phi * t_dd4df
+        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let M_film_2 = -(cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1);
-    let t_dbbca = t_0bd43 * t_4c83f
-        + 0.5 * theta_d * cos_delta * cos_half_theta * t_aed4a
-        + t_84a84 * t_85b8e
-        + phi_d * t_7db4b * sin_theta * cos_phi
-        + t_0906f * cos_delta * sin_half_theta
-        + theta_d * cos_theta * t_7db4b * sin_phi
-        + t_3a238 * sin_phi * sin_theta
-        - sin_delta * sin_half_theta * inv_t_d7e41 * t_aed4a * t_b623a;
-    let t_15674 = t_40089 * cos_half_theta - t_5e1cb * sin_half_theta;
-    let t_22f3b = cos_delta * t_a2dde
-        + sin_delta * t_5e1cb * cos_half_theta
-        + sin_delta * t_40089 * sin_half_theta;
-    let t_8e8c3 = cos_delta * t_40089 * sin_half_theta
-        + cos_delta * t_5e1cb * cos_half_theta
-        - sin_delta * t_a2dde;
-    let t_0ba36 = p.Ic11
-            * (t_5d918 * cos_phi
-                + sin_phi * sin_theta * t_dbbca
-                + t_69c6d * cos_theta * sin_phi)
-        + t_0bd43 * p.Ic13 * t_aed4a
-        - t_0bd43 * p.Ic12 * t_aed4a;
-    let t_3575b = t_4bfd1 * p.Ic12 * t_df0cf
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let t_01351 = cos_beta1 * cos_t_24c23 * t_93f5c
+        - sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let t_07d6f = t_63466 * sin_phi * cos_delta * inv_t_b8a82
+        + phi_d * sin_delta * cos_phi
+        - t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
+        - phi_d * cos_beta1 * sin_phi * cos_delta
+        - sin_beta1 * cos_delta * t_93f5c * cos_phi;
+    let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
+        + cos_beta1 * sin_delta * t_93f5c;
+    let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
+        - sin_beta1 * cos_delta * t_93f5c;
+    let t_434cb = t_63466 * cos_beta1 * cos_delta * inv_t_b8a82
+        - sin_beta1 * sin_delta * t_93f5c;
+    let t_49f42 = phi_dd * cos_beta1 * cos_delta * cos_phi
+        + phi_d_sq * sin_delta * cos_phi
+        + phi_dd * sin_delta * sin_phi
+        + phi_d * t_63466 * sin_phi * cos_delta * inv_t_b8a82
+        - phi_d * t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
+        - phi_d_sq * cos_beta1 * sin_phi * cos_delta
+        - sin_beta1 * phi_d * cos_delta * t_93f5c * cos_phi;
+    let t_5ab77 = cos_beta1 * sin_phi * cos_delta * t_93f5c
+        + sin_beta1 * phi_d * cos_delta * cos_phi
+        - sin_beta1 * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
+    let t_5e13f = sin_beta1 * phi_d * sin_phi * cos_delta
+        + sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
+        - cos_beta1 * cos_delta * t_93f5c * cos_phi;
+    let t_687c4 = -(t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82)
+        - sin_beta1 * cos_t_24c23 * t_93f5c;
+    let sin_phi_b = phi_b.sin();
+    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
+        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let cos_phi_b = phi_b.cos();
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_b1141 = cos_beta1 * cos_delta * t_93f5c
+        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
+    let t_07925 = 2.0 * phi_d * cos_beta1 * cos_delta * t_93f5c * cos_phi
+        + t_58484 * cos_beta1 * sin_phi * cos_delta
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * sin_phi
+        + sin_beta1 * phi_dd * cos_delta * cos_phi
+        - sin_beta1 * sin_delta * sin_phi * t_91ed8 * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_phi * cos_delta
+        - sin_beta1 * sin_phi * cos_delta * t_93f5c_sq
+        - phi_d_sq * sin_beta1 * sin_phi * cos_delta
+        - 2.0 * t_63466 * cos_beta1 * sin_delta * sin_phi * t_93f5c * inv_t_b8a82
+        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * cos_phi * inv_t_b8a82;
+    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+    let t_2d5ea = 2.0 * phi_d * cos_beta1 * sin_phi * cos_delta * t_93f5c
+        + sin_beta1 * phi_dd * sin_phi * cos_delta
+        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta * cos_phi
+        + sin_beta1 * sin_delta * t_91ed8 * cos_phi * inv_t_b8a82
+        + 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * cos_phi * inv_t_b8a82
+        + sin_beta1 * cos_delta * cos_phi * t_93f5c_sq
+        + phi_d_sq * sin_beta1 * cos_delta * cos_phi
+        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * cos_phi
+        - t_58484 * cos_beta1 * cos_delta * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
+    let t_3547f = sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta
+        + t_58484 * cos_beta1 * cos_delta
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta
+        - sin_beta1 * sin_delta * t_91ed8 * inv_t_b8a82
+        - sin_beta1 * cos_delta * t_93f5c_sq
+        - 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82;
+    let t_3d19b = cos_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * cos_delta
+        - sin_beta1 * t_58484 * sin_delta
+        - 2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82
+        - cos_beta1 * sin_delta * t_93f5c_sq
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta;
+    let t_5bf20 = sin_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
+        + t_58484 * cos_beta1 * sin_delta
+        + 2.0 * t_63466 * cos_beta1 * cos_delta * t_93f5c * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta
+        - sin_beta1 * sin_delta * t_93f5c_sq
+        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta;
+    let t_6dfe9 = t_58484 * cos_beta1 * cos_t_24c23
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        - sin_beta1 * cos_t_24c23 * t_93f5c_sq
+        - sin_beta1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23
+        - 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * inv_t_b8a82;
+    let cos_phi_b_sq = cos_phi_b.powi(2);
+    let t_87983 = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82
+        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23
+        - cos_beta1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82
+        - cos_beta1 * cos_t_24c23 * t_93f5c_sq
+        - sin_beta1 * t_58484 * cos_t_24c23;
+    let sin_phi_b_sq = sin_phi_b.powi(2);
+    let t_f8096 = t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta
+        + 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82
+        - cos_beta1 * cos_delta * t_93f5c_sq
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta
+        - sin_beta1 * t_58484 * cos_delta
+        - cos_beta1 * sin_delta * t_91ed8 * inv_t_b8a82;
+    let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
+    let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
+    let t_47912 = t_434cb * cos_beta1 * cos_delta
+        + t_63466 * sin_delta_sq * inv_t_b8a82
+        + t_21661 * sin_beta1 * cos_delta;
+    let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
+    let t_bd797 = -(sin_beta1 * cos_t_24c23 * cos_phi_b) - sin_phi_b * sin_t_24c23 * sin_theta;
+    let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
+    let t_ceee7 = t_5e13f * sin_phi + t_5ab77 * cos_phi;
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
+    let t_e38a7 = t_69026 * t_b1141
+        - t_2d953 * sin_beta1 * cos_delta * cos_phi
+        - sin_beta1 * t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82;
+    let t_03c3c = -(inv_Mos
+        * p.barrel_unbalance
+        * (cos_theta * sin_phi_b * t_c3f30 + cos_theta * cos_phi_b * t_e2edd));
+    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+        * t_dc0e1
+        / t_a6fc5.powi(2));
+    let t_12024 = -(t_3ef71 * inv_Mos * cos_theta * sin_phi_b * p.barrel_unbalance);
+    let t_3861d = t_21661 * cos_beta1 * cos_delta * t_93f5c
+        + t_91ed8 * sin_delta_sq * inv_t_b8a82
+        + sin_beta1 * t_5bf20 * cos_delta
+        + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta * cos_delta
+        + t_3d19b * cos_beta1 * cos_delta
+        - t_434cb * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta_sq
+        - t_434cb * sin_beta1 * cos_delta * t_93f5c
+        - t_21661 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
+    let t_456da = -(inv_Mos
+        * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
+        * p.barrel_unbalance);
+    let t_7047e = t_07925 * cos_phi
+        + phi_d * t_5e13f * cos_phi
+        + t_2d5ea * sin_phi
+        - phi_d * t_5ab77 * sin_phi;
+    let t_70880 = t_3547f * cos_beta1
+        - t_2d953 * cos_beta1 * t_93f5c
+        - sin_beta1 * t_f8096
+        - sin_beta1 * t_93f5c * t_b1141;
+    let t_932de = t_3ef71 * inv_Mos * sin_theta * cos_phi_b * p.barrel_unbalance;
+    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+        - t_1d716 * sin_t_24c23
+        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+    let t_b0ec6 = -(t_3ef71 * inv_Mos * cos_theta * cos_phi_b * p.barrel_unbalance);
+    let t_c1365 = t_3ef71 * inv_Mos * sin_phi_b * sin_theta * p.barrel_unbalance;
+    let t_d7ef2 = t_07d6f * t_b1141
+        + t_3547f * t_69026
+        + t_2d953 * sin_beta1 * phi_d * sin_phi * cos_delta
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta_sq * sin_phi
+        + t_2d953 * sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
+        + 2.0 * t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta * sin_phi * cos_delta
+        - t_63466 * cos_beta1 * cos_delta_sq * sin_phi * t_93f5c * inv_t_b8a82
+        - sin_beta1 * cos_delta_sq * sin_phi * t_91ed8 * inv_t_b8a82
+        - sin_beta1 * cos_delta * cos_phi * t_f8096
+        - sin_beta1 * phi_d * t_63466 * cos_delta_sq * cos_phi * inv_t_b8a82
+        - t_2d953 * cos_beta1 * cos_delta * t_93f5c * cos_phi;
+    let t_19d76 = t_47912 * p.Iim213 + p.Iim211 * t_c0f6a;
+    let t_29ea4 = t_1a4ff + t_456da + t_d8c76;
+    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let t_4cf00 = t_1a4ff + t_456da + t_b3e99;
+    let t_d57fe = t_47912 * p.Iim233 + p.Iim213 * t_c0f6a;
+    let t_ddce7 = t_03c3c + t_066cc + t_438eb;
+    let t_e0cea = t_03c3c + t_438eb + t_bdc7d;
+    let t_ecda2 = p.Iim113 * t_c0f6a + t_47912 * p.Iim133;
+    let t_ef642 = t_687c4 * t_bd797
+        + t_01351 * t_16a23
+        - t_56769 * t_63466 * cos_t_24c23 * inv_t_b8a82;
+    let t_f8aff = t_47912 * p.Iim113 + p.Iim111 * t_c0f6a;
+    let t_0289f = 2.0 * t_63466 * sin_delta * cos_delta * t_93f5c * inv_t_b8a82
+        + t_58484 * sin_delta_sq
+        + t_70880 * cos_delta
+        - t_63466 * sin_delta * inv_t_b8a82 * t_c0f6a;
+    let t_34a92_sq = t_34a92.powi(2);
+    let t_542f1 = sin_phi * t_d7ef2
+        + sin_beta1 * t_63466 * t_726e8 * sin_delta * cos_phi * inv_t_b8a82
+        + phi_d * cos_phi * t_e38a7
+        + cos_beta1 * t_7047e * cos_delta
+        + sin_beta1 * phi_d * t_726e8 * sin_phi * cos_delta
+        - t_63466 * cos_beta1 * sin_delta * inv_t_b8a82 * t_ceee7
+        - cos_beta1 * t_726e8 * cos_delta * t_93f5c * cos_phi
+        - sin_beta1 * cos_delta * t_93f5c * t_ceee7
+        - sin_beta1 * t_49f42 * cos_delta * cos_phi;
+    let t_6cf59 = sin_beta1 * sin_delta * cos_delta * t_93f5c_sq
+        + t_63466 * cos_beta1 * t_93f5c * sin_delta_sq * inv_t_b8a82
+        + cos_beta1 * t_70880 * sin_delta
+        + t_63466 * cos_beta1 * cos_delta * inv_t_b8a82 * t_c0f6a
+        - t_3861d * sin_beta1
+        - t_58484 * cos_beta1 * sin_delta * cos_delta
+        - t_47912 * cos_beta1 * t_93f5c
+        - sin_beta1 * sin_delta * t_93f5c * t_c0f6a
+        - t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82;
+    let t_a3e77 = sin_beta1 * t_7047e * cos_delta
+        + t_49f42 * t_69026
+        + cos_beta1 * cos_delta * t_93f5c * t_ceee7
+        + t_07d6f * t_726e8
+        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82 * t_ceee7;
+    let t_b4bf1 = sin_beta1 * phi_d * t_726e8 * cos_delta * cos_phi
+        + sin_beta1 * t_49f42 * sin_phi * cos_delta
+        + cos_phi * t_d7ef2
+        + cos_beta1 * t_726e8 * sin_phi * cos_delta * t_93f5c
+        - sin_beta1 * t_63466 * t_726e8 * sin_delta * sin_phi * inv_t_b8a82
+        - phi_d * sin_phi * t_e38a7
+        - t_63466 * cos_delta * inv_t_b8a82 * t_ceee7
+        - t_7047e * sin_delta;
+    let t_e4543 = t_3861d * cos_beta1
+        + sin_beta1 * t_63466 * cos_delta * inv_t_b8a82 * t_c0f6a
+        + cos_beta1 * sin_delta * t_93f5c * t_c0f6a
+        + sin_beta1 * t_70880 * sin_delta
+        + sin_beta1 * t_63466 * t_93f5c * sin_delta_sq * inv_t_b8a82
+        - cos_beta1 * sin_delta * cos_delta * t_93f5c_sq
+        - sin_beta1 * t_58484 * sin_delta * cos_delta
+        - sin_beta1 * t_63466 * cos_delta_sq * t_93f5c * inv_t_b8a82
+        - t_47912 * sin_beta1 * t_93f5c;
+    let t_005c6 = t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
+        + t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
+        - theta_d * sin_phi_b * sin_t_24c23 * sin_theta
+        - t_63466 * cos_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b
+        - sin_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b;
+    let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
+    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_40159 = theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta;
+    let t_61e55 = -(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b;
+    let t_76ad6 = sin_beta1 * t_63466 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        + t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        - theta_d * cos_theta * sin_phi_b * sin_t_24c23
+        - t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
+        - cos_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b
+        - t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b;
+    let t_97769 = cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
+        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
+        + t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
+        + t_34a92 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        - theta_d * sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - sin_beta1 * t_63466 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        - theta_d * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b;
+    let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
+    let t_57b0e = t_0289f * cos_delta
+        + cos_beta1 * t_6cf59 * sin_delta
+        + sin_beta1 * sin_delta * t_e4543;
+    let t_6911b = cos_beta1 * t_6cf59 * cos_delta
+        + sin_beta1 * cos_delta * t_e4543
+        - t_0289f * sin_delta;
+    let t_e23b9 = cos_beta1 * t_e4543 - sin_beta1 * t_6cf59;
+    let t_0856f = t_87983 * t_bd797
+        + t_005c6 * t_01351
+        + t_63466_sq * t_56769 * inv_t_b8a82_sq * sin_t_24c23
+        + t_687c4 * t_76ad6
+        + t_56769 * t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898
+        + t_16a23 * t_6dfe9
+        - t_56769 * cos_t_24c23 * t_91ed8 * inv_t_b8a82
+        - t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82;
+    let t_0c0a4 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b
+        + cos_theta * sin_phi_b * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_b
+        - theta_d_sq * sin_phi_b * sin_theta
+        - t_34a92_sq * sin_phi_b * sin_theta;
+    let t_0ef8c = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
+        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
+        + t_1ee57 * cos_theta * sin_t_24c23 * cos_phi_b
+        + 2.0 * t_34a92 * t_63466 * cos_t_24c23 * cos_theta * cos_phi_b * inv_t_b8a82
+        + cos_t_24c23 * cos_theta * sin_phi_b * t_91ed8 * inv_t_b8a82
+        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23 * cos_phi_b
+        - sin_phi_b * sin_t_24c23 * sin_theta * theta_dd
+        - 2.0 * theta_d * t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b
+        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
+        - 2.0 * theta_d * t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * cos_theta * sin_phi_b
+        - t_63466_sq * inv_t_b8a82_sq * cos_theta * sin_phi_b * sin_t_24c23
+        - t_34a92_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
+        - sin_beta1 * t_58484 * cos_t_24c23 * cos_phi_b
+        - theta_d_sq * cos_theta * sin_phi_b * sin_t_24c23
+        - t_1ee57 * cos_beta1 * cos_t_24c23 * sin_phi_b
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b * sin_t_24c23
+        - cos_beta1 * sin_t_24c23 * t_91ed8 * cos_phi_b * inv_t_b8a82;
+    let t_18fa1 = t_1ee57 * cos_theta * cos_phi_b
+        - theta_d_sq * cos_theta * sin_phi_b
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b
+        - sin_phi_b * sin_theta * theta_dd;
+    let t_26ad9 = cos_theta * cos_phi_b * theta_dd
+        - t_34a92_sq * sin_theta * cos_phi_b
+        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b
+        - theta_d_sq * sin_theta * cos_phi_b
+        - t_1ee57 * sin_phi_b * sin_theta;
+    let t_346c0 = (sin_theta * cos_phi_b * t_e0cea - t_4cf00 * cos_theta * cos_phi_b) * cos_phi_b
+        + sin_phi_b * sin_theta * (t_b0ec6 + sin_phi_b * t_e0cea)
+        + cos_theta * sin_phi_b * (t_932de - t_4cf00 * sin_phi_b);
+    let t_50e53 = cos_theta * sin_phi_b * t_c3f30 * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_b * t_c3f30
+        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * t_c3f30
+        + cos_theta * cos_phi_b * t_e2edd * theta_dd
+        - theta_d_sq * sin_phi_b * sin_theta * t_c3f30
+        - theta_d_sq * sin_theta * cos_phi_b * t_e2edd
+        - t_1ee57 * sin_phi_b * sin_theta * t_e2edd
+        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b * t_e2edd
+        - t_34a92_sq * sin_phi_b * sin_theta * t_c3f30
+        - t_34a92_sq * sin_theta * cos_phi_b * t_e2edd;
+    let t_5d015 = t_40159 * cos_theta - t_61e55 * sin_theta;
+    let t_60c1a = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta
+        - sin_theta * cos_phi_b * theta_dd
+        - t_34a92_sq * cos_theta * cos_phi_b
+        - t_1ee57 * cos_theta * sin_phi_b
+        - theta_d_sq * cos_theta * cos_phi_b;
+    let t_61335 = sin_theta * cos_phi_b * (t_12024 - cos_phi_b * t_ddce7)
+        + (t_29ea4 * cos_phi_b + t_c1365) * cos_theta * cos_phi_b
+        - sin_phi_b * (sin_phi_b * sin_theta * t_ddce7 - t_29ea4 * cos_theta * sin_phi_b);
+    let t_639d0 = t_97769 * cos_phi_b
+        + cos_theta * t_76ad6 * sin_phi_b
+        + t_005c6 * sin_phi_b * sin_theta;
+    let t_65364 = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta * t_e2edd
+        + t_1ee57 * cos_theta * cos_phi_b * t_c3f30
+        - sin_theta * cos_phi_b * t_e2edd * theta_dd
+        - theta_d_sq * cos_theta * sin_phi_b * t_c3f30
+        - t_34a92_sq * cos_theta * sin_phi_b * t_c3f30
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * t_c3f30
+        - t_1ee57 * cos_theta * sin_phi_b * t_e2edd
+        - sin_phi_b * sin_theta * t_c3f30 * theta_dd
+        - t_34a92_sq * cos_theta * cos_phi_b * t_e2edd
+        - theta_d_sq * cos_theta * cos_phi_b * t_e2edd;
+    let t_6b19f = t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * sin_phi_b * sin_theta
+        + sin_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
+        + t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_phi_b
+        + t_34a92_sq * sin_phi_b * sin_t_24c23 * sin_theta
+        + t_1ee57 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
+        + t_63466_sq * inv_t_b8a82_sq * sin_phi_b * sin_t_24c23 * sin_theta
+        + 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
+        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_phi_b
+        + sin_beta1 * sin_t_24c23 * t_91ed8 * cos_phi_b * inv_t_b8a82
+        + theta_d_sq * sin_phi_b * sin_t_24c23 * sin_theta
+        - 2.0 * theta_d * t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
+        - cos_theta * sin_phi_b * sin_t_24c23 * theta_dd
+        - 2.0 * t_34a92 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23 * cos_phi_b
+        - t_58484 * cos_beta1 * cos_t_24c23 * cos_phi_b
+        - cos_t_24c23 * sin_phi_b * t_91ed8 * sin_theta * inv_t_b8a82
+        - 2.0 * t_34a92 * t_63466 * cos_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
+        - 2.0 * theta_d * t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
+        - t_1ee57 * sin_t_24c23 * sin_theta * cos_phi_b;
+    let t_7dcce = t_34a92 * sin_phi_b_sq
+        + t_04e05 * sin_theta * cos_phi_b
+        + cos_theta * cos_phi_b * t_dce6b;
+    let t_9afb9 = (t_c1365 + t_4cf00 * cos_phi_b) * cos_theta * cos_phi_b
+        + sin_theta * cos_phi_b * (t_12024 - cos_phi_b * t_e0cea)
+        - sin_phi_b * (sin_phi_b * sin_theta * t_e0cea - t_4cf00 * cos_theta * sin_phi_b);
+    let t_af908 = t_34a92 * sin_phi_b * sin_t_24c23
+        + cos_beta1 * cos_t_24c23 * t_dce6b
+        + t_04e05 * sin_beta1 * cos_t_24c23;
+    let t_daf23 = 2.0 * theta_d * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
+        + 2.0 * theta_d * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        + t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_theta * sin_phi_b * sin_t_24c23
+        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
+        + theta_d_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        + 2.0 * theta_d * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
+        + t_34a92_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+        + cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c_sq
+        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * t_93f5c * cos_phi_b
+        + cos_beta1 * sin_phi_b * sin_t_24c23 * t_91ed8 * sin_theta * inv_t_b8a82
+        + t_1ee57 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * t_93f5c * cos_phi_b
+        + sin_beta1 * t_58484 * cos_t_24c23 * sin_phi_b * sin_theta
+        + t_58484 * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c_sq
+        - 2.0 * t_34a92 * sin_beta1 * t_63466 * cos_theta * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        - 2.0 * theta_d * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
+        - theta_d_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_phi_b * sin_t_24c23 * sin_theta
+        - 2.0 * theta_d * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - 2.0 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * t_93f5c * inv_t_b8a82
+        - t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * theta_dd
+        - 2.0 * theta_d * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        - t_1ee57 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * theta_dd
+        - 2.0 * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_93f5c * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_theta * sin_phi_b
+        - sin_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+    let t_f646f = (sin_theta * cos_phi_b * t_ddce7 - t_29ea4 * cos_theta * cos_phi_b) * cos_phi_b
+        + sin_phi_b * sin_theta * (t_b0ec6 + sin_phi_b * t_ddce7)
+        + cos_theta * sin_phi_b * (t_932de - t_29ea4 * sin_phi_b);
+    let t_03de3 = p.Iim122 * t_6911b + t_47912 * t_f8aff - t_c0f6a * t_ecda2;
+    let t_29ea4_2 = p.Iim122 * t_47912 * sin_delta * t_93f5c
+        + p.Iim111 * t_57b0e
+        + p.Iim113 * t_e23b9
+        - sin_delta * t_93f5c * t_ecda2;
+    let t_3399f = sin_delta * t_93f5c * t_f8aff
+        + p.Iim133 * t_e23b9
+        + t_57b0e * p.Iim113
+        - p.Iim122 * sin_delta * t_93f5c * t_c0f6a;
+    let t_40e42 = p.Ic12 * t_ceee7 * t_e38a7
         + p.Ic13
-            * (cos_delta * sin_half_theta * t_71c8e * sin_phi
-                + t_21b28 * t_5b3c8
-                - cos_delta * t_67662 * sin_half_theta * cos_phi)
-        - p.Ic11 * t_4bfd1 * t_df0cf;
-    let t_36e14 = t_457c8 * t_62735 + p.Iim222 * t_8e8c3 - t_14cb2 * t_2678c;
-    let t_47f49 = p.Ic11 * (t_67662 * sin_phi + t_71c8e * cos_phi)
-        + p.Ic13 * t_df0cf * t_f6561
-        - p.Ic12 * t_df0cf * t_f6561;
-    let t_627db = 0.5 * theta_d * sin_delta * t_62735 * p.Iim222
-        + t_15674 * p.Iim213
-        + p.Iim211 * t_22f3b
-        - 0.5 * t_14cb2 * theta_d * sin_delta;
-    let t_6add2 = t_22f3b * p.Iim111
-        + t_15674 * p.Iim113
-        + 0.5 * theta_d * sin_delta * p.Iim122 * t_62735
-        - 0.5 * theta_d * sin_delta * t_96369;
-    let t_8eba4 = t_15674 * p.Iim133
-        + 0.5 * theta_d * sin_delta * t_94941
-        + t_22f3b * p.Iim113
-        - 0.5 * theta_d * sin_delta * t_2678c * p.Iim122;
-    let t_936f1 = p.Ic11 * t_4bfd1 * t_f6561
+            * (sin_beta1 * sin_phi * cos_delta * t_b4bf1
+                + t_69026 * t_a3e77
+                - sin_beta1 * t_542f1 * cos_delta * cos_phi)
+        - p.Ic11 * t_ceee7 * t_e38a7;
+    let t_4fb9d = p.Ic11 * (cos_phi * t_b4bf1 + t_542f1 * sin_phi)
+        + p.Ic13 * t_726e8 * t_ceee7
+        - p.Ic12 * t_726e8 * t_ceee7;
+    let t_59c6d = t_6911b * p.Iim222 + t_19d76 * t_47912 - t_c0f6a * t_d57fe;
+    let t_71de4 = p.Ic11 * t_726e8 * t_e38a7
         + p.Ic12
-            * (cos_delta * t_67662 * cos_half_theta
-                + t_21b28 * cos_delta * sin_half_theta
-                - sin_delta * t_71c8e)
-        - p.Ic13 * t_4bfd1 * t_f6561;
-    let t_9faae = p.Iim122 * t_8e8c3 + t_62735 * t_94941 - t_2678c * t_96369;
-    let t_ca814 = 0.5 * theta_d * sin_delta * t_457c8
-        + t_22f3b * p.Iim213
-        + t_15674 * p.Iim233
-        - 0.5 * theta_d * sin_delta * t_2678c * p.Iim222;
-    let t_e37de = p.Ic12 * t_7db4b * t_aed4a
-        + p.Ic13 * (t_028c7 * t_69c6d + t_84a84 * t_dbbca + t_5d918 * t_f4047)
-        - p.Ic11 * t_7db4b * t_aed4a;
-    let t_fe2c1 = p.Ic12
-            * (cos_delta * t_69c6d * cos_half_theta
-                + cos_delta * sin_half_theta * t_dbbca
-                - sin_delta * t_5d918)
-        + p.Ic11 * t_0bd43 * t_7db4b
-        - t_0bd43 * p.Ic13 * t_7db4b;
+            * (t_542f1 * cos_beta1 * cos_delta
+                + sin_beta1 * cos_delta * t_a3e77
+                - sin_delta * t_b4bf1)
+        - p.Ic13 * t_726e8 * t_e38a7;
+    let t_95ddb = t_47912 * sin_delta * p.Iim222 * t_93f5c
+        + p.Iim211 * t_57b0e
+        + p.Iim213 * t_e23b9
+        - sin_delta * t_93f5c * t_d57fe;
+    let t_bccbb = p.Iim233 * t_e23b9
+        + t_57b0e * p.Iim213
+        + t_19d76 * sin_delta * t_93f5c
+        - sin_delta * p.Iim222 * t_93f5c * t_c0f6a;
+    let t_1ee0e = t_04e05 * cos_beta1 * cos_t_24c23 * t_93f5c
+        + t_18fa1 * cos_beta1 * cos_t_24c23
+        + t_34a92_sq * sin_t_24c23 * cos_phi_b
+        + t_0c0a4 * sin_beta1 * cos_t_24c23
+        + t_1ee57 * sin_phi_b * sin_t_24c23
+        + t_34a92 * t_63466 * cos_t_24c23 * sin_phi_b * inv_t_b8a82
+        - t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82 * t_dce6b
+        - sin_beta1 * cos_t_24c23 * t_93f5c * t_dce6b
+        - t_04e05 * sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let t_5990b = t_18fa1 * cos_theta * cos_phi_b
+        + t_1ee57 * sin_phi_b_sq
+        + 2.0 * t_34a92_sq * sin_phi_b * cos_phi_b
+        + t_04e05 * theta_d * cos_theta * cos_phi_b
+        + t_0c0a4 * sin_theta * cos_phi_b
+        - theta_d * sin_theta * cos_phi_b * t_dce6b
+        - t_04e05 * t_34a92 * sin_phi_b * sin_theta
+        - t_34a92 * cos_theta * sin_phi_b * t_dce6b;
+    let t_8f0bc = t_26ad9 * cos_theta
+        - theta_d * t_40159 * sin_theta
+        - t_60c1a * sin_theta
+        - theta_d * t_61e55 * cos_theta;
+    let t_a14b9 = t_7dcce * p.Ios33 + t_5d015 * p.Ios13 - p.Ios23 * theta_d * sin_phi_b;
+    let t_b137b = t_7dcce * p.Ios13 + t_5d015 * p.Ios11 - theta_d * sin_phi_b * p.Ios12;
+    let t_c285e = t_5d015 * p.Ios12 + p.Ios23 * t_7dcce - theta_d * p.Ios22 * sin_phi_b;
+    let t_faca7 = t_005c6 * t_34a92 * sin_theta * cos_phi_b
+        + cos_phi_b * t_daf23
+        + t_005c6 * theta_d * cos_theta * sin_phi_b
+        + t_0ef8c * sin_phi_b * sin_theta
+        + t_6b19f * cos_theta * sin_phi_b
+        + t_34a92 * cos_theta * t_76ad6 * cos_phi_b
+        - theta_d * t_76ad6 * sin_phi_b * sin_theta
+        - t_34a92 * sin_phi_b * t_97769;
+    let t_0452f = t_34a92 * sin_theta * cos_phi_b * t_ef642
+        + theta_d * cos_theta * sin_phi_b * t_ef642
+        + t_16a23 * t_1ee0e
+        + t_639d0 * cos_beta1 * cos_t_24c23 * t_93f5c
+        + t_0856f * sin_phi_b * sin_theta
+        + t_005c6 * t_af908
+        + sin_beta1 * cos_t_24c23 * t_faca7
+        - sin_beta1 * t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82;
+    let t_0dca1 = t_8f0bc * cos_phi_b
+        + 2.0 * theta_d * t_34a92 * sin_phi_b * cos_phi_b
+        + sin_phi_b_sq * theta_dd
+        - t_34a92 * t_5d015 * sin_phi_b;
+    let t_40710 = sin_phi_b * t_8f0bc * sin_theta
+        + theta_d * t_34a92 * sin_theta * sin_phi_b_sq
+        + theta_d * t_5d015 * cos_theta * sin_phi_b
+        + t_5990b * cos_theta
+        + t_34a92 * t_5d015 * sin_theta * cos_phi_b
+        - sin_phi_b * sin_theta * cos_phi_b * theta_dd
+        - theta_d * t_34a92 * cos_phi_b_sq * sin_theta
+        - theta_d_sq * cos_theta * sin_phi_b * cos_phi_b
+        - theta_d * t_7dcce * sin_theta;
+    let w_barrel = cos_theta
+            * (cos_theta * t_7dcce
+                + t_5d015 * sin_phi_b * sin_theta
+                - theta_d * sin_phi_b * sin_theta * cos_phi_b)
+        - (t_5d015 * cos_theta * sin_phi_b
+                - theta_d * cos_theta * sin_phi_b * cos_phi_b
+                - t_7dcce * sin_theta)
+            * sin_theta;
+    let t_cf9e4 = theta_d_sq * sin_phi_b * sin_theta * cos_phi_b
+        + theta_d * t_34a92 * cos_theta * sin_phi_b_sq
+        + t_34a92 * t_5d015 * cos_theta * cos_phi_b
+        + cos_theta * sin_phi_b * t_8f0bc
+        - t_5990b * sin_theta
+        - theta_d * t_5d015 * sin_phi_b * sin_theta
+        - theta_d * t_34a92 * cos_theta * cos_phi_b_sq
+        - theta_d * cos_theta * t_7dcce
+        - cos_theta * sin_phi_b * cos_phi_b * theta_dd;
+    let t_f3d8f = t_76ad6 * t_af908
+        + t_34a92 * cos_theta * cos_phi_b * t_ef642
+        + cos_beta1 * cos_t_24c23 * t_faca7
+        + t_1ee0e * t_bd797
+        + t_0856f * cos_theta * sin_phi_b
+        - t_63466 * t_639d0 * cos_beta1 * sin_t_24c23 * inv_t_b8a82
+        - sin_beta1 * t_639d0 * cos_t_24c23 * t_93f5c
+        - theta_d * sin_phi_b * sin_theta * t_ef642;
+    let t_f69dc = t_0856f * cos_phi_b
+        + t_1ee0e * t_56769
+        + t_97769 * t_af908
+        - t_34a92 * sin_phi_b * t_ef642
+        - sin_t_24c23 * t_faca7
+        - t_63466 * t_639d0 * cos_t_24c23 * inv_t_b8a82;
+    let t_3e5ab = cos_theta * sin_phi_b * t_cf9e4
+        + t_40710 * sin_phi_b * sin_theta
+        + t_0dca1 * cos_phi_b;
+    let t_4562a = cos_theta * cos_phi_b * t_cf9e4
+        + t_40710 * sin_theta * cos_phi_b
+        - t_0dca1 * sin_phi_b;
+    let t_e28dc = t_40710 * cos_theta - sin_theta * t_cf9e4;
+    let t_337d9 = t_3e5ab * p.Ios12
+        + p.Ios23 * t_e28dc
+        + t_7dcce * t_b137b
+        + p.Ios22 * t_4562a
+        - t_5d015 * t_a14b9;
+    let t_345bc = p.Ios23 * t_4562a
+        + theta_d * sin_phi_b * t_b137b
+        + p.Ios33 * t_e28dc
+        + t_3e5ab * p.Ios13
+        + t_5d015 * t_c285e;
+    let t_7dff7 = p.Ic13 * (t_56769 * t_f69dc + t_0452f * t_16a23 + t_bd797 * t_f3d8f)
+        + t_639d0 * p.Ic12 * t_ef642
+        - p.Ic11 * t_639d0 * t_ef642;
+    let t_c624a = p.Ic12
+            * (t_0452f * sin_beta1 * cos_t_24c23
+                + cos_beta1 * cos_t_24c23 * t_f3d8f
+                - sin_t_24c23 * t_f69dc)
+        + p.Ic11 * t_af908 * t_ef642
+        - p.Ic13 * t_af908 * t_ef642;
+    let t_de0f4 = t_3e5ab * p.Ios11
+        + p.Ios13 * t_e28dc
+        + t_4562a * p.Ios12
+        - theta_d * sin_phi_b * t_a14b9
+        - t_7dcce * t_c285e;
+    let t_ecd67 = p.Ic13 * t_639d0 * t_af908
+        + p.Ic11
+            * (cos_phi_b * t_f69dc
+                + cos_theta * sin_phi_b * t_f3d8f
+                + t_0452f * sin_phi_b * sin_theta)
+        - t_639d0 * p.Ic12 * t_af908;
     crate::StageGlobalReactions {
         inv_Mos,
         cos_theta,
@@ -2480,36 +2913,21 @@ pub fn stage_global_reactions(
         t_3a00f: p.r2z + minus_rwmsz,
         t_4387b: minus_rvpx - p.r_hose,
         minus_cos_phi: -cos_phi,
-        t_59644: cos_theta * cos_phi,
         minus_sin_phi: -sin_phi,
-        t_6e500: sin_half_theta,
         t_783bf: p.rvpx - p.rCtoY67x,
         t_80e05,
         t_846e5: p.r1z + minus_rwmsz,
-        t_87f39: cos_theta * sin_phi,
         t_8b9b4: p.r_hose + minus_rvpx,
-        t_8d4ad: cos_half_theta,
-        t_8d92d: sin_phi * sin_theta,
-        t_8f6fb: -(cos_theta * sin_phi),
-        t_a036d: sin_theta * cos_phi,
         t_a8508: p.rwmsz - p.r2z,
         t_afb5e: cos_theta * p.rvpz,
         t_bafb6: p.rwmsz - p.r1z,
-        minus_sin_theta: -sin_theta,
         u_ram_2,
-        t_d9d0d: -(sin_phi * sin_theta),
         t_e19eb: minus_rvpx + p.rCtoY67x,
         t_024df: t_425c4 + t_d8c76,
-        t_0ebd7,
-        t_45d2d,
         t_58762: -(sin_theta * theta_dd * p.rvpz) - theta_d_sq * cos_theta * p.rvpz,
-        t_5fff8: p.rim1z * cos_half_theta,
-        minus_t_8d4ad: -cos_half_theta,
-        t_7a806,
         t_7ab9b: t_425c4 + t_b3e99,
         t_896cc: t_425c4 + cos_theta * p.L3 * cos_gamma5 - sin_theta * p.L3 * sin_gamma5,
         t_97edb: t_80e05 + t_bdc7d,
-        minus_t_6e500: -sin_half_theta,
         t_a1d95: sin_theta * p.L3 * cos_gamma5
             + cos_theta * p.L3 * sin_gamma5
             - sin_theta * p.rvpz,
@@ -2517,175 +2935,185 @@ pub fn stage_global_reactions(
             - phi_d_sq * t_78ff9 * sin_phi
             - phi_d_sq * t_97fa5 * cos_phi
             - phi_dd * sin_phi * t_97fa5,
-        t_a6f79: phi_d_sq * sin_phi * t_e2edd
-            - phi_dd * cos_phi * t_e2edd
-            - phi_dd * sin_phi * t_c3f30
-            - phi_d_sq * cos_phi * t_c3f30,
         t_a8c0b: t_78ff9 * sin_phi + t_97fa5 * cos_phi,
         t_b5017: t_78ff9 * cos_phi - sin_phi * t_97fa5,
         t_b82b0: t_80e05 + t_93a58,
-        t_bf662: -(p.rim1z * sin_half_theta),
-        t_ce72b: -(theta_d_sq * p.Ry * cos_theta) - p.Ry * sin_theta * theta_dd,
+        t_d0f95: theta_d_sq * L_KI * sin_theta - cos_theta * L_KI * theta_dd,
         t_d5304: phi_d_sq * sin_phi * t_97fa5
             - phi_d_sq * t_78ff9 * cos_phi
             - phi_dd * t_78ff9 * sin_phi
             - phi_dd * t_97fa5 * cos_phi,
         t_d6323: theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz,
-        t_db24c: theta_d_sq * p.Ry * sin_theta - p.Ry * cos_theta * theta_dd,
         t_e8f94: t_066cc + t_80e05,
         t_edc98: t_425c4 + t_993cb,
-        t_1be69: -(0.25 * theta_d_sq * p.rim1z * cos_half_theta)
-            - 0.5 * p.rim1z * sin_half_theta * theta_dd,
-        t_21e0a: 0.25 * theta_d_sq * p.rim1z * sin_half_theta - 0.5 * p.rim1z * cos_half_theta * theta_dd,
-        t_17cb7: sin_delta,
-        t_20a1f: t_218a8 * inv_Mos * p.barrel_unbalance + t_a35d5 - p.rOSz * sin_theta,
-        t_24401: t_438eb + t_9a937 + rI_2,
-        t_24aa3: inv_Mos * p.barrel_unbalance * t_d0773
-            + theta_d_sq * p.rOSz * sin_theta
-            - p.rOSz * cos_theta * theta_dd,
+        t_f7ffc: -(L_KI * sin_theta * theta_dd) - theta_d_sq * cos_theta * L_KI,
         t_29e1f: -(cos_phi * t_b6bd6) - sin_phi * t_ae8a4,
-        t_36c63: cos_delta,
         t_4362b: sin_phi * t_b6bd6 - t_ae8a4 * cos_phi,
         t_4f4ef: -(cos_theta * t_b55f7) - sin_theta * t_f41d9,
-        t_55d7d: t_438eb + t_93a58 + t_9a937,
-        t_645ea: t_761dc + p.rOSz * cos_theta + inv_Mos * t_78e47 * p.barrel_unbalance,
-        t_78cda,
         t_8119b: sin_theta * t_b55f7 - cos_theta * t_f41d9,
-        t_a3c89: t_0b61e + t_0c759 + t_1a4ff,
-        t_cf359,
-        t_e6d4d,
-        t_f69fc: t_0b61e + t_1a4ff + t_993cb,
-        t_fb225: inv_Mos * p.barrel_unbalance * t_d6d92
-            - p.rOSz * sin_theta * theta_dd
-            - theta_d_sq * p.rOSz * cos_theta,
-        t_fbcac,
-        t_0e413: 0.25 * theta_d_sq * t_65773 * sin_half_theta
-            + 1.5 * theta_d_sq * p.Ry * sin_half_theta * cos_half_theta
-            + p.Ry * sin_half_theta_sq * theta_dd
-            - 0.5 * t_65773 * cos_half_theta * theta_dd,
-        t_15444: sin_delta * sin_half_theta,
-        t_37654: -(sin_delta * t_d7514),
-        t_3be22: t_00862 + rI_2,
-        t_4a91e: t_a35d5 - t_65773 * sin_half_theta,
-        t_5667e: cos_delta * sin_half_theta,
-        t_68484: -(sin_delta * sin_half_theta),
-        t_7084f: t_761dc + t_65773 * cos_half_theta - p.Ry,
-        t_71aba: sin_delta * cos_half_theta,
-        t_73862: sin_delta * t_aba28,
-        t_83603,
+        t_488ea: sin_beta1,
+        t_67896: cos_beta1,
         PDg,
-        t_8eeec: t_0c759 + t_3c55c + p.Ry,
-        t_8fe8f,
-        t_949ad: cos_delta * cos_half_theta,
-        t_b073c: cos_delta * sin_half_theta * sin_phi,
-        t_b8963: -(cos_delta * t_aba28),
-        t_bb087,
-        t_bfbc8: -(cos_delta * sin_half_theta),
-        minus_t_17cb7: -sin_delta,
-        t_d7ed1: -(cos_delta * sin_half_theta * sin_phi),
-        minus_t_36c63: -cos_delta,
         PSg,
-        t_e2b3c: -(cos_delta * cos_half_theta),
-        t_ec1c3: -(sin_delta * cos_half_theta),
-        t_efbdb: cos_delta * t_d7514,
-        t_028c7,
-        t_2f583: sin_phi * sin_theta * t_e6d4d - cos_theta * sin_phi * t_fbcac,
-        t_3d122: t_1fcb1 * cos_delta,
-        t_42b97: -(cos_delta * t_791ac),
-        t_4ed2d: t_b7757 + t_78cda * cos_phi,
-        t_51440: cos_delta * cos_half_theta * t_aba28 - cos_delta * sin_half_theta * t_d7514,
-        t_551e8: sin_delta * t_791ac,
-        t_57729: t_31dad - sin_delta * sin_phi,
-        t_59ea5: sin_phi * sin_theta * t_cf359 - cos_theta * t_78cda * sin_phi,
-        t_5b3c8,
-        t_837d0: t_beae1 - cos_phi * t_cf359,
-        t_84a84,
-        t_89415: t_b7757 + cos_phi * t_fbcac,
-        t_93a74: cos_delta * cos_half_theta * sin_phi * sin_theta
-            - cos_delta * sin_half_theta * cos_theta * sin_phi,
-        t_99af7: t_7d8c1 - sin_phi * t_fbcac,
-        t_ac1e3: sin_theta * cos_phi * t_e6d4d - cos_theta * cos_phi * t_fbcac,
-        t_b9c2a: t_beae1 - cos_phi * t_e6d4d,
-        t_bade7: t_58a66 + sin_phi * t_e6d4d,
-        t_c2e4b: t_31dad - sin_delta * cos_theta * sin_phi,
-        t_d048a: t_7d8c1 - t_78cda * sin_phi,
-        t_db844: sin_theta * cos_phi * t_cf359 - cos_theta * t_78cda * cos_phi,
-        t_e563c: -(sin_delta * t_1fcb1),
-        t_ee573: sin_delta * cos_half_theta * t_aba28 - sin_delta * sin_half_theta * t_d7514,
-        t_f1058: sin_delta * sin_phi * sin_theta + t_bb087,
-        t_f4047,
-        t_f6625: sin_phi * t_cf359 + t_58a66,
-        t_76776: sin_delta * sin_half_theta * t_791ac - sin_delta * t_1fcb1 * cos_half_theta,
+        minus_t_488ea: -sin_beta1,
+        t_84273: p.rim1z * cos_beta1,
+        minus_t_67896: -cos_beta1,
+        t_a7eff,
+        t_c9df7,
+        t_ef45b: -(sin_beta1 * p.rim1z),
+        t_1e2d9: t_59555 + rI_2,
+        t_37594: t_937ca - t_17c41 * sin_beta1,
         t_7ba66: p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
             - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz,
         t_9a137: PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
             - cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz,
-        t_c8849: cos_delta * sin_half_theta * t_791ac - t_1fcb1 * cos_delta * cos_half_theta,
+        t_ccf08: t_17c41 * cos_beta1 - cos_theta * L_KI - p.Ry,
+        t_de4c4: p.Ry + t_60f7c + t_63e01,
+        t_748d1: sin_delta,
+        t_9387e: cos_delta,
+        t_03492: t_1de52 * sin_delta,
+        t_04dab: sin_beta1 * sin_phi * cos_delta,
+        t_0eed2: -(cos_beta1 * sin_delta),
+        t_1dcc0: cos_beta1 * sin_delta,
+        t_23edf: -(sin_beta1 * sin_phi * cos_delta),
+        t_304fa: t_57055 * cos_delta,
         t_4da41,
+        minus_t_748d1: -sin_delta,
+        t_527a3: sin_delta * t_f45f2,
         t_59495,
+        minus_t_9387e: -cos_delta,
+        t_63402: -(sin_beta1 * cos_delta),
+        t_6798b: sin_beta1 * cos_delta,
+        t_6c290: cos_t_24c23,
+        t_76eb2: -(cos_beta1 * cos_delta),
+        t_8b23c: sin_t_24c23,
+        t_a185f: t_2295f * cos_delta,
+        t_a4bdb: -(t_2295f * sin_delta),
+        t_b94b0: -(sin_beta1 * sin_delta),
+        t_beedc: cos_beta1 * cos_delta,
+        t_c2a1c: -(cos_delta * t_f45f2),
+        t_d01d6: sin_beta1 * sin_delta,
+        t_d74a8: -(sin_beta1 * cos_delta * cos_phi),
+        t_f6a6f: sin_beta1 * cos_delta * cos_phi,
+        t_f7ee6: -(t_57055 * sin_delta),
+        t_fde78: -(t_1de52 * cos_delta),
         t_08e42: t_59495 + sin_t_9ec79 * p.Lac,
+        t_222bf: t_1de52 * sin_beta1 * cos_delta - t_2295f * cos_beta1 * cos_delta,
+        t_27f26: cos_beta1 * t_813cf
+            - t_17c41 * sin_beta1 * t_58484
+            - 2.0 * sin_beta1 * t_6c905 * t_93f5c
+            - t_17c41 * cos_beta1 * t_93f5c_sq,
         t_2ba35,
         t_46017,
+        t_4738f: -(sin_beta1 * cos_t_24c23),
         F_film,
+        t_69026,
+        t_6c7f4: sin_beta1 * p.rim1z * t_93f5c_sq - p.rim1z * t_58484 * cos_beta1,
         t_824ef,
         t_8333a,
+        t_87b52: cos_beta1 * cos_delta * t_f45f2 - sin_beta1 * t_57055 * cos_delta,
+        t_92e9d: -(sin_delta * sin_phi) - cos_beta1 * cos_delta * cos_phi,
+        t_9f21d: cos_beta1 * sin_delta * t_f45f2 - sin_beta1 * t_57055 * sin_delta,
+        t_a6797: -(cos_beta1 * cos_t_24c23),
         t_a6e8d: p.Lac * cos_t_9ec79 + t_4da41,
+        t_aff57: -(sin_beta1 * p.rim1z * t_58484) - p.rim1z * cos_beta1 * t_93f5c_sq,
+        t_be849: t_1de52 * sin_beta1 * sin_delta - t_2295f * cos_beta1 * sin_delta,
         t_ce2c3: inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
             - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
             - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f,
+        t_df672: t_17c41 * sin_beta1 * t_93f5c_sq
+            - t_17c41 * t_58484 * cos_beta1
+            - sin_beta1 * t_813cf
+            - 2.0 * cos_beta1 * t_6c905 * t_93f5c,
         t_f7b79,
-        t_30e24: sin_theta * t_a93a7
-            - cos_theta * sin_phi * t_e521a
-            - cos_theta * t_8ddc6 * cos_phi,
-        t_55bcc: t_8ddc6 * sin_phi - cos_phi * t_e521a,
-        t_b971f: -(sin_phi * sin_theta * t_e521a)
-            - cos_theta * t_a93a7
-            - t_8ddc6 * sin_theta * cos_phi,
-        t_42d09: M_film_2
-            + F_film * cos_theta * p.rvpx
-            - 0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho,
-        t_7eae9: t_45d2d * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance
-            + 0.5 * p.nu_oil * t_2e02c * w_barrel * inv_h_leak * zeta_k * sin_theta * p.rho
-            + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1,
+        t_a691b: sin_beta1 * cos_t_24c23 * cos_theta - cos_beta1 * cos_t_24c23 * sin_theta,
+        t_82e3f: sin_phi_b,
+        t_a1dec: cos_phi_b,
         t_a9cc2: F_film * sin_theta * (t_425c4 + t_92304)
             + M_film_1
             + F_film * cos_theta * (t_80e05 + plate_2),
-        t_b8d7e: t_8333a * sin_theta * (t_0b61e + t_1a4ff + t_92304)
-            + cos_theta * t_8333a * (t_438eb + t_9a937 + plate_2)
-            + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5,
-        t_c9889: M_film_3
-            + 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho
-            + F_film * p.rvpx * sin_theta,
-        t_e36cb: inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
-            + t_45d2d * inv_Mos * t_8333a * sin_theta * p.barrel_unbalance
-            - 0.5 * p.nu_oil * t_2e02c * w_barrel * cos_theta * inv_h_leak * zeta_k * p.rho,
-        t_4c4e2: t_3575b * cos_delta * sin_half_theta * cos_phi
-            - cos_delta * cos_half_theta * t_936f1
-            - t_47f49 * sin_phi,
-        t_79c78: -(cos_delta * t_36e14 * sin_half_theta)
-            - sin_delta * t_627db * sin_half_theta
-            - cos_half_theta * t_ca814,
-        t_7e1dc: sin_delta * t_36e14 - cos_delta * t_627db,
-        t_825b0: -(cos_delta * sin_half_theta * t_9faae)
-            - sin_delta * t_6add2 * sin_half_theta
-            - cos_half_theta * t_8eba4,
-        t_9b341: -(t_3575b * t_5b3c8) - cos_delta * sin_half_theta * t_936f1,
-        t_9f382: sin_half_theta * t_8eba4
-            - cos_delta * cos_half_theta * t_9faae
-            - sin_delta * t_6add2 * cos_half_theta,
-        t_a4223: sin_delta * t_fe2c1 - t_0ba36 * cos_phi - t_e37de * t_f4047,
-        t_af70a: sin_delta * t_936f1
-            - t_3575b * cos_delta * sin_half_theta * sin_phi
-            - t_47f49 * cos_phi,
-        t_cafa0: -(cos_delta * sin_half_theta * t_fe2c1)
-            - t_0ba36 * sin_phi * sin_theta
-            - t_84a84 * t_e37de,
-        t_cd43c: sin_half_theta * t_ca814
-            - sin_delta * t_627db * cos_half_theta
-            - cos_delta * t_36e14 * cos_half_theta,
-        t_f2586: -(cos_delta * cos_half_theta * t_fe2c1)
-            - t_0ba36 * cos_theta * sin_phi
-            - t_028c7 * t_e37de,
-        t_f676d: sin_delta * t_9faae - cos_delta * t_6add2,
+        t_ad515: cos_theta * sin_phi_b,
+        t_ee579: sin_phi_b * sin_theta,
+        t_16a23,
+        t_3ef71,
+        t_41554: cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
+            - sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b,
+        t_56769,
+        t_bd797,
+        t_f3289: -(cos_beta1 * cos_t_24c23 * cos_phi_b) - cos_theta * sin_phi_b * sin_t_24c23,
+        t_fe831: sin_phi_b * sin_t_24c23 * sin_theta + sin_beta1 * cos_t_24c23 * cos_phi_b,
+        t_15efb: t_03c3c + t_438eb + rI_2,
+        t_29ea4,
+        t_37bf3: t_1a4ff + t_456da + t_993cb,
+        t_3cdb7: t_16a23 * cos_theta - sin_theta * t_bd797,
+        t_4cf00,
+        t_7e429: t_1a4ff + t_456da + t_60f7c,
+        t_833e6: t_03c3c + t_438eb + t_93a58,
+        t_ddce7,
+        t_e0cea,
+        t_a1553: cos_theta * t_8333a * (t_03c3c + t_438eb + plate_2)
+            + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5
+            + (t_1a4ff + t_456da + t_92304) * t_8333a * sin_theta,
+        t_346c0,
+        t_61335,
+        t_96263: t_34a92_sq * sin_phi_b * t_e2edd
+            - t_34a92_sq * cos_phi_b * t_c3f30
+            - t_1ee57 * cos_phi_b * t_e2edd
+            - t_1ee57 * sin_phi_b * t_c3f30,
+        t_9afb9,
+        t_f646f,
+        t_f2d74: inv_Mos * t_50e53 * p.barrel_unbalance
+            - p.rOSz * sin_theta * theta_dd
+            - theta_d_sq * p.rOSz * cos_theta,
+        t_f877a: inv_Mos * t_65364 * p.barrel_unbalance
+            + theta_d_sq * p.rOSz * sin_theta
+            - p.rOSz * cos_theta * theta_dd,
+        t_61973: sin_beta1 * t_bccbb
+            - t_59c6d * cos_beta1 * cos_delta
+            - cos_beta1 * sin_delta * t_95ddb,
+        t_6ca48: -(sin_beta1 * t_71de4 * cos_delta) - t_40e42 * t_69026,
+        t_af461: t_59c6d * sin_delta - cos_delta * t_95ddb,
+        t_c417d: -(sin_beta1 * sin_delta * t_95ddb)
+            - sin_beta1 * t_59c6d * cos_delta
+            - cos_beta1 * t_bccbb,
+        t_c82c5: t_40e42 * sin_beta1 * cos_delta * cos_phi
+            - cos_beta1 * t_71de4 * cos_delta
+            - t_4fb9d * sin_phi,
+        t_d1ce6: t_03de3 * sin_delta - t_29ea4_2 * cos_delta,
+        t_f25bd: t_3399f * sin_beta1
+            - t_29ea4_2 * cos_beta1 * sin_delta
+            - t_03de3 * cos_beta1 * cos_delta,
+        t_fb846: -(t_03de3 * sin_beta1 * cos_delta)
+            - t_29ea4_2 * sin_beta1 * sin_delta
+            - t_3399f * cos_beta1,
+        t_fce44: t_71de4 * sin_delta
+            - t_40e42 * sin_beta1 * sin_phi * cos_delta
+            - t_4fb9d * cos_phi,
+        t_0a6e2: t_3ef71 * inv_Mos * t_8333a * sin_theta * p.barrel_unbalance
+            + inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
+            - 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho,
+        t_75c28: t_3ef71 * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance
+            + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1
+            + 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho,
+        t_b47f3: M_film_3
+            + F_film * p.rvpx * sin_theta
+            + 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho,
+        t_be6dc: M_film_2
+            + F_film * cos_theta * p.rvpx
+            - 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho,
+        t_23876: -(t_16a23 * t_7dff7)
+            - sin_phi_b * sin_theta * t_ecd67
+            - sin_beta1 * cos_t_24c23 * t_c624a,
+        t_636d9: t_337d9 * sin_phi_b - cos_phi_b * t_de0f4,
+        t_856dc: t_345bc * sin_theta
+            - t_337d9 * cos_theta * cos_phi_b
+            - cos_theta * sin_phi_b * t_de0f4,
+        t_92b31: -(t_337d9 * sin_theta * cos_phi_b)
+            - t_345bc * cos_theta
+            - sin_phi_b * sin_theta * t_de0f4,
+        t_9681a: -(cos_beta1 * cos_t_24c23 * t_c624a)
+            - t_7dff7 * t_bd797
+            - cos_theta * sin_phi_b * t_ecd67,
+        t_e81df: sin_t_24c23 * t_c624a - cos_phi_b * t_ecd67 - t_56769 * t_7dff7,
     }
 }

@@ -393,6 +393,8 @@ fn the_braking_event_runs_free_and_weighs_its_energy() {
         "0.06",
         "--rate",
         "5000",
+        "--rtol",
+        "1e-8",
         "--friction",
         "off",
         "--plots",
@@ -455,7 +457,10 @@ fn the_braking_event_runs_free_and_weighs_its_energy() {
         (number("residual_j") - (lost - accounted)).abs() < 1e-9 * lost,
         "{e}"
     );
-    // 4.6e-4 here (the bar is 1 %).
+    // 1.96e-3 here (the bar is 1 %): 1.05 J of 535 that the fluid's mass
+    // accounting leaves and that does not fall with the tolerance (the same at rtol
+    // 1e-7 and 1e-8). At rtol 1e-8 the integrator's own share of it, which moves it by
+    // 5e-5 between builds that round differently, is gone.
     assert!(
         number("residual_relative").abs() < 2e-3,
         "lost {lost} J, accounted {accounted} J: {e}"

@@ -210,15 +210,13 @@ fn a_mass_factor_changes_what_the_mass_enters() {
         })],
     );
     // The piston's mass enters its mass properties, its force balances (the
-    // members' block of pistons and rods, and the two along the bore's sides) and
-    // the generalized forces and inertia; no motion, no hydraulics, no global body.
+    // members' block of pistons, rods and the bore's side forces) and the
+    // generalized forces and inertia; no motion, no hydraulics, no global body.
     assert_eq!(
         c.functions,
         [
             "mass_piston",
             "reactions_i_0_system",
-            "reactions_i_1_system",
-            "reactions_i_2_system",
             "generalized_i",
             "generalized_inertia_i"
         ]
@@ -246,7 +244,7 @@ fn a_new_load_changes_its_function_and_its_body_block() {
     // At the yoke's axis it does no virtual work: only the yoke's block changes.
     assert_eq!(
         c.functions,
-        ["load_yoke_extra", "reactions_global_9_system"]
+        ["load_yoke_extra", "reactions_global_16_system"]
     );
     within(&c, 115, 135, 30);
     // The new terms stand on lines of their own.

@@ -7,6 +7,7 @@ mod case_forces;
 mod closed_form_stroke;
 mod contributions;
 mod corpus;
+mod cv_joint;
 mod dynamics;
 mod edit_locality;
 mod emitted_code;
