@@ -89,8 +89,22 @@ enum Command {
         /// the study as run.
         #[arg(long)]
         out: PathBuf,
+        /// Run only the K-th of N disjoint parts of the grid (1 <= K <= N), e.g.
+        /// `--shard $SLURM_ARRAY_TASK_ID/8`; `bentaxis merge` joins the parts.
+        #[arg(long)]
+        shard: Option<String>,
         #[command(flatten)]
         study: StudyArgs,
+    },
+    /// Join the parts of a sharded sweep (`sweep --shard K/N`) into the directory
+    /// the whole sweep would have written.
+    Merge {
+        /// The parts' directories, all N of them, in any order.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The directory for the whole sweep.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Draw the pump again and again within its tolerances and simulate each at one
     /// operating point: every sample's lines on the case, and per channel and order
@@ -411,6 +425,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             speed_rpm,
             yoke_deg,
             out,
+            shard,
             study,
         } => {
             directory("sweep", &out)?;
@@ -427,10 +442,18 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .settings(Settings {
                     speed_rpm: list("--speed-rpm", speed_rpm)?,
                     yoke_deg: list("--yoke-deg", yoke_deg)?,
+                    shard: shard
+                        .map(|s| sweep::Shard::parse("--shard", &s))
+                        .transpose()
+                        .map_err(|message| Error::Setting { message })?,
                     ..Settings::default()
                 })?
                 .study()?;
             sweep_command(&study, &out)
+        }
+        Command::Merge { dirs, out } => {
+            directory("merge", &out)?;
+            study::merge::merge(&dirs, &out)
         }
         Command::Montecarlo {
             speed_rpm,

@@ -153,10 +153,12 @@ pub fn campbell(results: &[PointResult], channel: usize, yoke_deg: f64) -> Figur
         points: at
             .iter()
             .flat_map(|r| {
+                // At a sweep's constant speed, each order's frequency is the order
+                // times the speed: what a sweep's tables hold is enough to draw it.
                 r.harmonics[channel].iter().skip(1).map(|h| {
                     (
                         r.point.speed_rpm,
-                        h.hz,
+                        h.order as f64 * r.point.speed_rpm / 60.0,
                         18.0 * (h.amplitude / largest).sqrt(),
                     )
                 })

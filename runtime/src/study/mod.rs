@@ -7,6 +7,7 @@
 pub mod boundary;
 pub mod kinematics_file;
 pub mod leakage;
+pub mod merge;
 pub mod montecarlo;
 pub mod scenario;
 pub mod sweep;
@@ -16,6 +17,7 @@ use crate::Error;
 use crate::analysis::contributions::Contributions;
 use crate::analysis::summary::{self, Analysis};
 use crate::analysis::summary_file::Summary;
+use crate::analysis::sweep::Point;
 use crate::io::output;
 use crate::io::run_dir::{self, RunDir};
 use crate::physics::{hydraulics, kinematics};
@@ -277,7 +279,22 @@ pub fn kinematics(study: &Study, out: Option<&Path>, csv: bool) -> Result<(), Er
 /// failed (named, with their errors).
 pub fn sweep(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result<(), Error> {
     study.format.available()?;
-    let points = study.points()?;
+    let grid = study.points()?;
+    let chosen: Vec<(usize, Point)> = match study.shard {
+        Some(shard) => shard.select(&grid),
+        None => grid.iter().copied().enumerate().collect(),
+    };
+    if chosen.is_empty() {
+        return Err(Error::Setting {
+            message: format!(
+                "--shard {} holds no point of a grid of {}: use at most {} parts",
+                study.shard.map_or(String::new(), |s| s.to_string()),
+                grid.len(),
+                grid.len()
+            ),
+        });
+    }
+    let points: Vec<Point> = chosen.iter().map(|(_, p)| *p).collect();
     let p = study.pump()?;
     simulate::check_sampling(study.duration, study.rate, &study.options)?;
     let rpm = std::f64::consts::TAU / 60.0;
@@ -306,9 +323,10 @@ pub fn sweep(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result<(), 
     let mut ok = Vec::new();
     let mut listing = Vec::new();
     let mut failed = Vec::new();
-    for (point, r) in points.iter().zip(results) {
-        let mut entry =
-            serde_json::json!({"speed_rpm": point.speed_rpm, "yoke_deg": point.yoke_deg});
+    for (&(index, point), r) in chosen.iter().zip(results) {
+        let mut entry = serde_json::json!({
+            "index": index, "speed_rpm": point.speed_rpm, "yoke_deg": point.yoke_deg
+        });
         match r {
             Ok(r) => {
                 entry["summary"] = r.summary.to_json();
@@ -329,8 +347,12 @@ pub fn sweep(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result<(), 
     if study.plots && !ok.is_empty() {
         figures::write_sweep(&ok, &out.join("plots"))?;
     }
+    let mut document = serde_json::json!({"points": listing});
+    if let Some(shard) = study.shard {
+        document["shard"] = serde_json::json!({"k": shard.k, "n": shard.n, "grid": grid.len()});
+    }
     output::write_to(Some(&out.join("sweep.json")), |w| {
-        serde_json::to_writer_pretty(&mut *w, &serde_json::json!({"points": listing}))?;
+        serde_json::to_writer_pretty(&mut *w, &document)?;
         writeln!(w)
     })?;
     if study.report {

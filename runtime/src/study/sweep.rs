@@ -41,6 +41,56 @@ pub fn parse_list(flag: &str, text: &str) -> Result<Vec<f64>, Error> {
     Ok(values)
 }
 
+/// One of the disjoint parts a sweep's grid is cut into, for running them apart
+/// (a cluster's array job): part `k` of `n` (from 1) holds every point whose index
+/// in the grid, from 0, leaves `k - 1` when divided by `n`, so that the parts take
+/// fast and slow speeds alike.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// Which part, from 1.
+    pub k: usize,
+    /// Of how many.
+    pub n: usize,
+}
+
+impl Shard {
+    /// `K/N`, with 1 <= K <= N.
+    ///
+    /// # Errors
+    /// Text that is not two whole numbers so, naming `what` (the flag or key).
+    pub fn parse(what: &str, text: &str) -> Result<Shard, String> {
+        let bad = || {
+            format!(
+                "{what} takes K/N, the K-th of N parts of the grid with 1 <= K <= N (`2/8`); `{text}` is not one"
+            )
+        };
+        let (k, n) = text.trim().split_once('/').ok_or_else(bad)?;
+        let (k, n): (usize, usize) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if k == 0 || k > n {
+            return Err(bad());
+        }
+        Ok(Shard { k, n })
+    }
+
+    /// The points of `grid` this part holds, with their indices in it.
+    pub fn select(self, grid: &[Point]) -> Vec<(usize, Point)> {
+        grid.iter()
+            .copied()
+            .enumerate()
+            .filter(|(i, _)| i % self.n == self.k - 1)
+            .collect()
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.k, self.n)
+    }
+}
+
 /// Every combination, speeds outermost.
 pub fn grid(speeds_rpm: &[f64], yokes_deg: &[f64]) -> Vec<Point> {
     speeds_rpm

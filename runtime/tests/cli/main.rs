@@ -7,6 +7,7 @@ mod montecarlo;
 mod params;
 mod run_dir;
 mod scenarios;
+mod shards;
 mod simulate;
 
 use std::path::PathBuf;

@@ -39,6 +39,9 @@
 //! [montecarlo]
 //! samples = 200
 //! seed = 1
+//!
+//! [sweep]
+//! shard = "2/8"                       # `bentaxis sweep`: the 2nd of 8 parts of the grid
 //! ```
 //!
 //! Every key has the name and the values of the command-line flag it stands for, so
@@ -60,6 +63,7 @@ use crate::physics::dynamics::{Controller, Coordinate, Forcing, Free};
 use crate::run::simulate::{Method, Options, Start};
 use crate::study::boundary::Boundary;
 use crate::study::leakage::Leakage;
+use crate::study::sweep::Shard;
 use crate::study::tolerances::Tolerances;
 use clap::ValueEnum;
 use model_dsl::diag::{Code, Diagnostic, Diagnostics, closest};
@@ -161,6 +165,8 @@ pub struct Settings {
     pub samples: Option<usize>,
     /// A Monte Carlo study's seed (`--seed`, `montecarlo.seed`).
     pub seed: Option<u64>,
+    /// The part of a sweep's grid this run holds (`--shard K/N`, `sweep.shard`).
+    pub shard: Option<Shard>,
 }
 
 /// The gains of the yoke's position controller ([`crate::physics::dynamics::Controller`]).
@@ -238,6 +244,8 @@ pub struct Study {
     pub samples: Option<usize>,
     /// A Monte Carlo study's seed (`--seed`, `montecarlo.seed`).
     pub seed: Option<u64>,
+    /// The part of a sweep's grid this run holds (`--shard K/N`, `sweep.shard`).
+    pub shard: Option<Shard>,
 }
 
 impl Settings {
@@ -320,6 +328,7 @@ impl Settings {
             tolerances: self.tolerances.or(under.tolerances),
             samples: self.samples.or(under.samples),
             seed: self.seed.or(under.seed),
+            shard: self.shard.or(under.shard),
         }
     }
 
@@ -412,6 +421,7 @@ impl Settings {
             tolerances: self.tolerances,
             samples: self.samples,
             seed: self.seed,
+            shard: self.shard,
         })
     }
 }

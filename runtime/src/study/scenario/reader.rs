@@ -16,6 +16,7 @@ const SECTIONS: &[&str] = &[
     "pump",
     "tolerances",
     "montecarlo",
+    "sweep",
 ];
 
 /// What an expression-valued key takes.
@@ -159,6 +160,18 @@ impl Reader<'_> {
         if let Some(t) = self.section(doc, "montecarlo", &["samples", "seed"]) {
             s.samples = self.whole(t, "montecarlo", "samples");
             s.seed = self.whole(t, "montecarlo", "seed").map(|s| s as u64);
+        }
+        if let Some(t) = self.section(doc, "sweep", &["shard"])
+            && let Some((_, v)) = self.entry(t, "shard")
+            && let Some(text) = self.string(v, "sweep.shard")
+        {
+            match Shard::parse("`sweep.shard`", &text) {
+                Ok(shard) => s.shard = Some(shard),
+                Err(message) => {
+                    let d = Diagnostic::new(Code::Syntax, message).primary(span_of(v), "here");
+                    self.push(d);
+                }
+            }
         }
         if let Some(t) = self.section(doc, "pump", &["params", "leakage", "overrides"]) {
             s.leakage = self.choice(t, "pump", "leakage");

@@ -152,6 +152,11 @@ impl Study {
         if !montecarlo.is_empty() {
             doc.insert("montecarlo".into(), Value::Table(montecarlo));
         }
+        if let Some(shard) = self.shard {
+            let mut sweep = Table::new();
+            sweep.insert("shard".into(), Value::String(shard.to_string()));
+            doc.insert("sweep".into(), Value::Table(sweep));
+        }
         format!(
             "# The study as run, flags and scenario file merged; overrides are in SI.\n\
              # `bentaxis {command} --scenario THIS_FILE --out DIR` repeats it.\n\n{}",
