@@ -9,6 +9,7 @@ pub mod kinematics_file;
 pub mod leakage;
 pub mod merge;
 pub mod montecarlo;
+pub mod sampling;
 pub mod scenario;
 pub mod sweep;
 pub mod tolerances;
@@ -50,12 +51,129 @@ fn staged_report(dir: &RunDir) -> Result<(), Error> {
     })
 }
 
-/// What a `simulate` study produced: the run and its summary, as written.
+/// What a `simulate` study produced: the run, its summary (as `summary.json` holds
+/// it), its harmonics and its sources' shares.
 pub struct Simulation {
     /// The sampled run.
     pub run: Run,
     /// Its summary, as written to `summary.json`.
     pub summary: Summary,
+    /// Every column's shaft orders over the analysed revolutions, if the run has
+    /// a whole one.
+    pub harmonics: Option<summary::Harmonics>,
+    /// The case forces' harmonics split by source, if the run recorded the
+    /// sources' shares.
+    pub contributions: Option<Contributions>,
+    /// Whether the study asked for the split.
+    split: bool,
+    /// A transient's short-time spectra of the case channels.
+    spectrograms: Option<Vec<(usize, crate::analysis::spectrum::Spectrogram)>>,
+}
+
+impl Simulation {
+    /// `timeseries.csv`'s table.
+    pub fn timeseries(&self) -> crate::io::table::Table {
+        summary::timeseries(&self.run)
+    }
+
+    /// `harmonics.csv`'s table.
+    pub fn harmonics_table(&self) -> crate::io::table::Table {
+        summary::harmonics_table(&self.run, self.harmonics.as_ref())
+    }
+
+    /// `contributions.csv`'s table, if the study split the sources.
+    pub fn contributions_table(&self) -> Option<crate::io::table::Table> {
+        self.split
+            .then(|| Contributions::table(self.contributions.as_ref(), &self.run))
+    }
+}
+
+/// What a `simulate` study runs with, checked before it starts.
+struct Checked {
+    drives: crate::model::drive::Drives,
+    torque: Option<crate::model::drive::Law>,
+    pump: generated::Params,
+    options: simulate::Options,
+}
+
+fn check(study: &Study) -> Result<Checked, Error> {
+    study.format.available()?;
+    let drives = study.drives()?;
+    let torque = study.torque()?;
+    let pump = study.pump()?;
+    let (duration, rate, analysis) = (study.duration, study.rate, &study.analysis);
+    let mut options = study.options;
+    simulate::check_sampling(duration, rate, &options)?;
+    drives.check_yoke_range(&pump, duration)?;
+    if torque.is_some() {
+        // A free shaft's speed is known only as it runs: past the fastest the rate
+        // resolves, the run stops.
+        options.max_speed = Some(resolved_speed(rate, analysis));
+        check_resolution(drives.speed.at(0.0).v.abs(), rate, analysis)?;
+    } else {
+        check_resolution(fastest(&drives, duration), rate, analysis)?;
+    }
+    Ok(Checked {
+        drives,
+        torque,
+        pump,
+        options,
+    })
+}
+
+/// Runs a checked `simulate` study and analyses it, in memory.
+fn compute(
+    study: &Study,
+    c: &Checked,
+    progress: &(dyn Fn(f64) + Sync),
+) -> Result<Simulation, Error> {
+    let (duration, rate, analysis) = (study.duration, study.rate, &study.analysis);
+    let (p, opts) = (&c.pump, &c.options);
+    let externs = hydraulics::Externs::for_model(p);
+    let run = if study.is_free() {
+        let coordinates = study.coordinates(p, &c.drives, c.torque.as_ref());
+        simulate::simulate_coordinates(p, coordinates, duration, rate, opts, externs, progress)
+    } else {
+        simulate::simulate(p, &c.drives, duration, rate, opts, externs, progress)
+    }?;
+    let harmonics = summary::column_harmonics(&run, analysis);
+    let mut summary = summary::summarize(
+        &run,
+        p,
+        opts,
+        (duration, rate),
+        analysis,
+        harmonics.as_ref(),
+    )?;
+    summary.description = study.description.clone();
+    summary.energy = summary::energy(&run, p)?;
+    // A transient's lines move: its short-time spectra show them through the run.
+    let spectrograms = run.free.then(|| summary::spectrograms(&run));
+    let split = Contributions::of(&run, analysis, harmonics.as_ref());
+    if opts.contributions {
+        summary.contributions = Some(Contributions::json(split.as_ref(), &run, opts.friction));
+    }
+    Ok(Simulation {
+        run,
+        summary,
+        harmonics,
+        contributions: split,
+        split: opts.contributions,
+        spectrograms,
+    })
+}
+
+/// Runs a `simulate` study in memory, writing nothing: what [`simulate()`] writes,
+/// as values (the Python package's `simulate`).
+///
+/// # Errors
+/// As [`simulate()`], but for writing files.
+pub fn simulate_in_memory(
+    study: &Study,
+    progress: &(dyn Fn(f64) + Sync),
+) -> Result<Simulation, Error> {
+    let checked = check(study)?;
+    compute(study, &checked, progress)
 }
 
 /// Runs a `simulate` study into `out`: `timeseries`, `harmonics`, `spectra`,
@@ -71,75 +189,44 @@ pub fn simulate(
     out: &Path,
     progress: &(dyn Fn(f64) + Sync),
 ) -> Result<Simulation, Error> {
-    study.format.available()?;
-    let drives = study.drives()?;
-    let torque = study.torque()?;
-    let p = study.pump()?;
-    let (duration, rate, analysis) = (study.duration, study.rate, &study.analysis);
-    let mut options = study.options;
-    simulate::check_sampling(duration, rate, &options)?;
-    drives.check_yoke_range(&p, duration)?;
-    if torque.is_some() {
-        // A free shaft's speed is known only as it runs: past the fastest the rate
-        // resolves, the run stops.
-        options.max_speed = Some(resolved_speed(rate, analysis));
-        check_resolution(drives.speed.at(0.0).v.abs(), rate, analysis)?;
-    } else {
-        check_resolution(fastest(&drives, duration), rate, analysis)?;
-    }
-    let opts = &options;
+    let checked = check(study)?;
     let dir = prepare(out, study, "simulate")?;
     let staging = dir.staging();
     let out = staging.as_path();
-    let externs = hydraulics::Externs::for_model(&p);
-    let run = if study.is_free() {
-        let coordinates = study.coordinates(&p, &drives, torque.as_ref());
-        simulate::simulate_coordinates(&p, coordinates, duration, rate, opts, externs, progress)
-    } else {
-        simulate::simulate(&p, &drives, duration, rate, opts, externs, progress)
-    }?;
-    let harmonics = summary::column_harmonics(&run, analysis);
-    let mut summary = summary::summarize(
-        &run,
-        &p,
-        opts,
-        (duration, rate),
-        analysis,
-        harmonics.as_ref(),
-    )?;
-    summary.description = study.description.clone();
-    summary.energy = summary::energy(&run, &p)?;
-    // A transient's lines move: its short-time spectra show them through the run.
-    if run.free {
-        let sgs = summary::spectrograms(&run);
-        summary::spectrogram_table(&run, &sgs).write(out, "spectrogram", study.format)?;
+    let sim = compute(study, &checked, progress)?;
+    let (run, format) = (&sim.run, study.format);
+    if let Some(sgs) = &sim.spectrograms {
+        summary::spectrogram_table(run, sgs).write(out, "spectrogram", format)?;
         if study.plots {
-            figures::write_transient(&run, &sgs, &out.join("plots"))?;
+            figures::write_transient(run, sgs, &out.join("plots"))?;
         }
     }
-    let split = Contributions::of(&run, analysis, harmonics.as_ref());
     if study.plots
-        && let Some((rev, table)) = &harmonics
+        && let Some((rev, table)) = &sim.harmonics
     {
-        figures::write_run(&run, rev, table, split.as_ref(), &out.join("plots"))?;
+        figures::write_run(
+            run,
+            rev,
+            table,
+            sim.contributions.as_ref(),
+            &out.join("plots"),
+        )?;
     }
-    let format = study.format;
-    if opts.contributions {
-        summary.contributions = Some(Contributions::json(split.as_ref(), &run, opts.friction));
-        Contributions::table(split.as_ref(), &run).write(out, "contributions", format)?;
+    if let Some(table) = sim.contributions_table() {
+        table.write(out, "contributions", format)?;
     }
-    summary::timeseries(&run).write(out, "timeseries", format)?;
-    summary::harmonics_table(&run, harmonics.as_ref()).write(out, "harmonics", format)?;
-    summary::spectra_table(&run, analysis).write(out, "spectra", format)?;
+    sim.timeseries().write(out, "timeseries", format)?;
+    sim.harmonics_table().write(out, "harmonics", format)?;
+    summary::spectra_table(run, &study.analysis).write(out, "spectra", format)?;
     output::write_to(Some(&out.join("summary.json")), |w| {
-        serde_json::to_writer_pretty(&mut *w, &summary.to_json())?;
+        serde_json::to_writer_pretty(&mut *w, &sim.summary.to_json())?;
         writeln!(w)
     })?;
     if study.report {
         staged_report(&dir)?;
     }
     dir.finish()?;
-    Ok(Simulation { run, summary })
+    Ok(sim)
 }
 
 /// The fastest shaft speed, rad/s, whose harmonics up to the analysed order the
@@ -243,13 +330,21 @@ fn in_dir(dir: &Path, file: &Path) -> bool {
     )
 }
 
-/// Samples a study's prescribed motion and writes it to `out` (standard output if
-/// `None`) as JSON or CSV.
+/// The motion a `kinematics` study samples, as its JSON file holds it.
 ///
 /// # Errors
-/// A study with free coordinates, drives that leave the yoke's range, or a file
-/// that cannot be written.
-pub fn kinematics(study: &Study, out: Option<&Path>, csv: bool) -> Result<(), Error> {
+/// As [`kinematics()`], but for writing.
+pub fn kinematics_json(study: &Study) -> Result<String, Error> {
+    let rec = motion(study)?;
+    let mut bytes = Vec::new();
+    kinematics_file::write_json(&rec, &mut bytes).map_err(|source| Error::Io {
+        path: "kinematics.json".into(),
+        source,
+    })?;
+    Ok(String::from_utf8_lossy(&bytes).into_owned())
+}
+
+fn motion(study: &Study) -> Result<kinematics::Record, Error> {
     if study.is_free() {
         return Err(Error::Setting {
             message: "kinematics samples prescribed motion; a free shaft (`torque_nm`) or a controlled yoke (`[control]`) moves as `bentaxis simulate` integrates it".into(),
@@ -259,7 +354,17 @@ pub fn kinematics(study: &Study, out: Option<&Path>, csv: bool) -> Result<(), Er
     let p = study.pump()?;
     drives.check_yoke_range(&p, study.duration)?;
     let traj = kinematics::trajectory(&drives, study.duration, study.rate)?;
-    let rec = kinematics::evaluate(&p, &traj)?;
+    kinematics::evaluate(&p, &traj)
+}
+
+/// Samples a study's prescribed motion and writes it to `out` (standard output if
+/// `None`) as JSON or CSV.
+///
+/// # Errors
+/// A study with free coordinates, drives that leave the yoke's range, or a file
+/// that cannot be written.
+pub fn kinematics(study: &Study, out: Option<&Path>, csv: bool) -> Result<(), Error> {
+    let rec = motion(study)?;
     output::write_to(out, |w| {
         if csv {
             kinematics_file::write_csv(&rec, w)

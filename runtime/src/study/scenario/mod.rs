@@ -246,6 +246,9 @@ pub struct Study {
     pub seed: Option<u64>,
     /// The part of a sweep's grid this run holds (`--shard K/N`, `sweep.shard`).
     pub shard: Option<Shard>,
+    /// What the study chose where it was not told (the length and rate of a run),
+    /// each a line for its user.
+    pub chosen: Vec<String>,
 }
 
 impl Settings {
@@ -379,19 +382,26 @@ impl Settings {
         }
         let defaults = Options::default();
         let analysis = Analysis::default();
+        let speed_rpm = self
+            .speed_rpm
+            .ok_or_else(|| required("--speed-rpm", "drive.speed_rpm"))?;
+        let yoke_deg = self
+            .yoke_deg
+            .ok_or_else(|| required("--yoke-deg", "drive.yoke_deg"))?;
+        let (duration, rate, chosen) = crate::study::sampling::choose(
+            Some(&speed_rpm),
+            self.torque_nm.is_some(),
+            self.skip_revolutions.unwrap_or(analysis.skip),
+            analysis.max_order,
+            (self.duration, self.rate),
+            &required,
+        )?;
         Ok(Study {
-            speed_rpm: self
-                .speed_rpm
-                .ok_or_else(|| required("--speed-rpm", "drive.speed_rpm"))?,
-            yoke_deg: self
-                .yoke_deg
-                .ok_or_else(|| required("--yoke-deg", "drive.yoke_deg"))?,
-            duration: self
-                .duration
-                .ok_or_else(|| required("--duration", "sampling.duration"))?,
-            rate: self
-                .rate
-                .ok_or_else(|| required("--rate", "sampling.rate"))?,
+            speed_rpm,
+            yoke_deg,
+            duration,
+            rate,
+            chosen,
             params: self.params,
             overrides: self.overrides,
             options: Options {
