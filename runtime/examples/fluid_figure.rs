@@ -61,6 +61,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         // From 20 MPa down past the vapour pressure's 2 kPa: the air holds the
         // undershoot near 1 bar, the pure liquid falls to the vapour pressure.
         log_y: Some(5),
+        integer_x: false,
+        colour_scale: None,
+        panels: Vec::new(),
     };
     std::fs::write(dir.join("fluid_pressure_40deg.png"), figure.png()?)?;
     let analysis = Analysis {

@@ -7,7 +7,7 @@ use bentaxis::Error;
 use bentaxis::io::table::{Table, Values};
 use bentaxis::study::Simulation;
 use numpy::IntoPyArray;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
@@ -94,12 +94,24 @@ fn one(args: Vec<String>, out: Option<&std::path::Path>) -> PyResult<(Simulation
     let mut argv = vec!["simulate".to_string()];
     argv.extend(args);
     let study = bentaxis::cli::study(&argv).map_err(refused)?;
+    // Python hears Ctrl-C on its main thread, which is the one running here while
+    // the GIL is released: at each step the run asks it, and stops if it was.
+    let main = std::thread::current().id();
+    let asked = |_: f64| {
+        if std::thread::current().id() == main && Python::attach(|py| py.check_signals()).is_err() {
+            bentaxis::run::simulate::interrupt();
+        }
+    };
     let sim = match out {
-        Some(dir) => bentaxis::study::simulate(&study, dir, &|_| {}),
-        None => bentaxis::study::simulate_in_memory(&study, &|_| {}),
+        Some(dir) => bentaxis::study::simulate(&study, dir, &asked),
+        None => bentaxis::study::simulate_in_memory(&study, &asked),
+    };
+    if bentaxis::run::simulate::resume() {
+        return Err(PyKeyboardInterrupt::new_err(
+            "the run was interrupted; its directory, if any, was not completed",
+        ));
     }
-    .map_err(refused)?;
-    Ok((sim, study.chosen))
+    Ok((sim.map_err(refused)?, study.chosen))
 }
 
 /// Simulations of several operating points, on every core: each `args` as

@@ -161,22 +161,20 @@ def test_a_sweep_on_a_dask_cluster_equals_the_local_sweep():
         same_runs(a, b)
 
 
-def test_an_interrupted_process_leaves_no_directory_that_looks_complete(tmp_path):
+def test_ctrl_c_stops_a_run_and_leaves_no_directory_that_looks_complete(tmp_path):
     out = tmp_path / "run"
     script = (
         "import bentaxis; "
         f"bentaxis.simulate(speed_rpm=1500, yoke_deg=30, duration=20, rate=5000, out={str(out)!r})"
     )
-    proc = subprocess.Popen([sys.executable, "-c", script])
+    proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     while not (out / ".bentaxis").exists() and time.monotonic() < deadline:
         time.sleep(0.05)
     time.sleep(0.5)
     proc.send_signal(signal.SIGINT)
-    try:
-        proc.wait(timeout=5)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
+    _, err = proc.communicate(timeout=10)
+    assert proc.returncode != 0
+    assert "KeyboardInterrupt" in err and "interrupted" in err, err
     assert not (out / "manifest.json").exists()
     assert not (out / "summary.json").exists()

@@ -31,6 +31,9 @@ pub fn time_history(run: &Run, column: usize, rev: &Revolutions) -> Figure {
         y_label: label(run, column),
         series: vec![Series::new(label(run, column), Mark::Line, points)],
         log_y: None,
+        integer_x: false,
+        colour_scale: None,
+        panels: Vec::new(),
     }
 }
 
@@ -47,6 +50,9 @@ pub fn spectrum(run: &Run, column: usize, lines: &[Harmonic]) -> Figure {
         y_label: format!("amplitude, {}", label(run, column)),
         series: vec![Series::new("amplitude", Mark::Stem, points)],
         log_y: None,
+        integer_x: false,
+        colour_scale: None,
+        panels: Vec::new(),
     }
 }
 
@@ -76,6 +82,9 @@ pub fn contributions(run: &Run, split: &Contributions, k: usize) -> Figure {
         y_label: format!("amplitude, {}", label(run, column)),
         series,
         log_y: Some(4),
+        integer_x: true,
+        colour_scale: None,
+        panels: Vec::new(),
     }
 }
 
@@ -103,37 +112,45 @@ fn strongest_orders(results: &[PointResult], channel: usize, n: usize) -> Vec<us
     out
 }
 
-/// The strongest orders' amplitudes against yoke angle, a line per order and speed
-/// (the seed's figures 4-42, 4-44).
+/// The strongest orders' amplitudes against yoke angle (the seed's figures 4-42,
+/// 4-44): small multiples, a panel per order with a line per speed, so that no panel
+/// holds more lines than there are speeds.
 pub fn against_yoke(results: &[PointResult], channel: usize) -> Figure {
     let mut speeds: Vec<f64> = results.iter().map(|r| r.point.speed_rpm).collect();
     speeds.sort_by(f64::total_cmp);
     speeds.dedup();
-    let mut series = Vec::new();
-    for order in strongest_orders(results, channel, 3) {
-        for &s in &speeds {
-            let mut points: Vec<(f64, f64)> = results
+    let name = &results[0].columns[channel];
+    let panels = strongest_orders(results, channel, 3)
+        .into_iter()
+        .map(|order| {
+            let series = speeds
                 .iter()
-                .filter(|r| r.point.speed_rpm == s)
-                .map(|r| (r.point.yoke_deg, r.harmonics[channel][order].amplitude))
+                .map(|&s| {
+                    let mut points: Vec<(f64, f64)> = results
+                        .iter()
+                        .filter(|r| r.point.speed_rpm == s)
+                        .map(|r| (r.point.yoke_deg, r.harmonics[channel][order].amplitude))
+                        .collect();
+                    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    Series::new(format!("{s} rpm"), Mark::Line, points)
+                })
                 .collect();
-            points.sort_by(|a, b| a.0.total_cmp(&b.0));
-            series.push(Series::new(
-                format!("order {order}, {s} rpm"),
-                Mark::Line,
-                points,
-            ));
-        }
-    }
+            Figure::new(
+                format!("order {order}"),
+                "yoke angle [deg]".into(),
+                format!("amplitude, {}", sweep_label(results, channel)),
+                series,
+            )
+        })
+        .collect();
     Figure {
-        title: format!(
-            "{}: strongest orders against yoke angle",
-            results[0].columns[channel]
-        ),
-        x_label: "yoke angle [deg]".into(),
-        y_label: format!("amplitude, {}", sweep_label(results, channel)),
-        series,
-        log_y: None,
+        panels,
+        ..Figure::new(
+            format!("{name}: strongest orders against yoke angle"),
+            String::new(),
+            String::new(),
+            Vec::new(),
+        )
     }
 }
 
@@ -187,6 +204,9 @@ pub fn campbell(results: &[PointResult], channel: usize, yoke_deg: f64) -> Figur
         y_label: "frequency [Hz]".into(),
         series,
         log_y: None,
+        integer_x: false,
+        colour_scale: None,
+        panels: Vec::new(),
     }
 }
 
@@ -271,6 +291,9 @@ pub fn spectrogram(
             },
         }],
         log_y: None,
+        integer_x: false,
+        colour_scale: Some((-60.0, 0.0, "dB".into())),
+        panels: Vec::new(),
     }
 }
 
@@ -291,6 +314,9 @@ pub fn transient(run: &Run) -> Vec<(String, Figure)> {
         y_label: y.into(),
         series: vec![Series::new(name, Mark::Line, points)],
         log_y: None,
+        integer_x: false,
+        colour_scale: None,
+        panels: Vec::new(),
     };
     let rpm = 60.0 / std::f64::consts::TAU;
     out.push((
@@ -440,6 +466,9 @@ pub fn montecarlo(nominal: &PointResult, samples: &[&PointResult], channel: usiz
         ),
         series,
         log_y: Some(6),
+        integer_x: true,
+        colour_scale: None,
+        panels: Vec::new(),
     }
 }
 

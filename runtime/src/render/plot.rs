@@ -12,8 +12,30 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 
-/// Width and height of every figure, in pixels.
+/// Width and height of a figure of one chart, in pixels.
 pub const SIZE: (u32, u32) = (1000, 600);
+
+/// Height of each panel of a figure of several, in pixels.
+const PANEL_HEIGHT: u32 = 330;
+
+/// Width of the strip right of a chart that holds its legend or colour bar.
+const LEGEND_WIDTH: u32 = 230;
+
+/// The colours series take, in order: Okabe and Ito's colour-blind-safe set (Okabe
+/// and Ito, "Color Universal Design", 2008) without its yellow, which is faint on
+/// white, with Tol's wine and olive for a ninth source; ordered so that neighbours
+/// differ in lightness as well as hue, and so stay apart printed in grey.
+pub const PALETTE: [RGBColor; 9] = [
+    RGBColor(0x00, 0x72, 0xB2),
+    RGBColor(0xE6, 0x9F, 0x00),
+    RGBColor(0x00, 0x9E, 0x73),
+    RGBColor(0x56, 0xB4, 0xE9),
+    RGBColor(0xD5, 0x5E, 0x00),
+    RGBColor(0x00, 0x00, 0x00),
+    RGBColor(0xCC, 0x79, 0xA7),
+    RGBColor(0x88, 0x22, 0x55),
+    RGBColor(0x99, 0x99, 0x33),
+];
 
 const FONT: &str = "sans-serif";
 
@@ -112,6 +134,48 @@ pub struct Figure {
     /// A logarithmic y axis over this many decades below the largest value, for
     /// lines whose sizes differ by orders (the sources' shares); linear if `None`.
     pub log_y: Option<u32>,
+    /// Whether the x axis counts (shaft orders): its ticks are whole numbers.
+    pub integer_x: bool,
+    /// For a map ([`Mark::Cell`]): the values at colour 0 and at colour 1, and their
+    /// unit, which a colour bar beside it shows.
+    pub colour_scale: Option<(f64, f64, String)>,
+    /// Small multiples: charts drawn one above the other under this figure's title,
+    /// in place of its own series.
+    pub panels: Vec<Figure>,
+}
+
+impl Figure {
+    /// A chart of these series, with a linear y axis, no colour bar and no panels.
+    pub fn new(title: String, x_label: String, y_label: String, series: Vec<Series>) -> Figure {
+        Figure {
+            title,
+            x_label,
+            y_label,
+            series,
+            log_y: None,
+            integer_x: false,
+            colour_scale: None,
+            panels: Vec::new(),
+        }
+    }
+
+    /// Its size in pixels: one chart's, or a panel's height for each panel.
+    pub fn size(&self) -> (u32, u32) {
+        if self.panels.is_empty() {
+            SIZE
+        } else {
+            (SIZE.0, 60 + PANEL_HEIGHT * self.panels.len() as u32)
+        }
+    }
+}
+
+/// A count's tick label: a whole number, and nothing for a tick between two.
+fn count_label(x: &f64) -> String {
+    if (x - x.round()).abs() < 1e-9 {
+        format!("{:.0}", x.round())
+    } else {
+        String::new()
+    }
 }
 
 /// The range a set of values spans, padded, and never empty.
@@ -138,8 +202,30 @@ fn span(values: impl Iterator<Item = f64>, from_zero: bool) -> (f64, f64) {
 
 impl Figure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        self.paint(root)?;
+        root.present().map_err(|e| e.to_string())
+    }
+
+    /// Draws the figure into `root`, which the caller presents.
+    fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(err)?;
+        if !self.panels.is_empty() {
+            let inner = root.titled(&self.title, (FONT, 26)).map_err(err)?;
+            for (panel, area) in self
+                .panels
+                .iter()
+                .zip(inner.split_evenly((self.panels.len(), 1)))
+            {
+                panel.paint(&area)?;
+            }
+            return Ok(());
+        }
+        // The legend (or a map's colour bar) stands beside the chart, off its data.
+        let (w, _) = root.dim_in_pixel();
+        let (root, strip) = root.split_horizontally(w.saturating_sub(LEGEND_WIDTH));
+        self.draw_strip(&strip).map_err(err)?;
+        let root = &root;
         let stems = self.series.iter().any(|s| s.mark == Mark::Stem);
         let xs = span(
             self.series
@@ -178,8 +264,7 @@ impl Figure {
                 .build_cartesian_2d(xs.0..xs.1, ys.0..ys.1)
                 .map_err(err)?;
             self.draw_in(chart, 0.0)
-        }?;
-        root.present().map_err(err)
+        }
     }
 
     /// Draws the series on a chart whose y axis is linear or logarithmic; stems
@@ -193,14 +278,15 @@ impl Figure {
         Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
     {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        chart
-            .configure_mesh()
-            .x_desc(&self.x_label)
+        let mut mesh = chart.configure_mesh();
+        mesh.x_desc(&self.x_label)
             .y_desc(&self.y_label)
             .label_style((FONT, 16))
-            .axis_desc_style((FONT, 18))
-            .draw()
-            .map_err(err)?;
+            .axis_desc_style((FONT, 18));
+        if self.integer_x {
+            mesh.x_label_formatter(&count_label);
+        }
+        mesh.draw().map_err(err)?;
         let visible = |y: f64| {
             if self.log_y.is_some() {
                 y.abs().max(base)
@@ -209,7 +295,7 @@ impl Figure {
             }
         };
         for (k, s) in self.series.iter().enumerate() {
-            let color = Palette99::pick(k).to_rgba();
+            let color = PALETTE[k % PALETTE.len()].to_rgba();
             let style = ShapeStyle::from(color).stroke_width(2);
             let legend = match s.mark {
                 Mark::Line => chart
@@ -247,26 +333,50 @@ impl Figure {
                     }))
                     .map_err(err)?,
             };
-            // A map's colours are its own legend (the title gives their scale).
-            if !matches!(s.mark, Mark::Cell { .. }) {
-                legend.label(&s.name).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
-                });
-            }
+            let _ = legend;
         }
-        if self
-            .series
-            .iter()
-            .any(|s| !matches!(s.mark, Mark::Cell { .. }))
-        {
-            chart
-                .configure_series_labels()
-                .label_font((FONT, 16))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(err)?;
+        Ok(())
+    }
+
+    /// The strip beside the chart: each series' colour and name, or a map's colour
+    /// bar from its scale's low end (bottom) to its high end (top).
+    fn draw_strip<DB: DrawingBackend>(
+        &self,
+        strip: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let font = (FONT, 15).into_font();
+        let mut y = 40;
+        for (k, s) in self.series.iter().enumerate() {
+            if matches!(s.mark, Mark::Cell { .. }) {
+                continue;
+            }
+            let color = PALETTE[k % PALETTE.len()];
+            strip.draw(&PathElement::new(
+                vec![(8, y + 8), (34, y + 8)],
+                color.stroke_width(4),
+            ))?;
+            strip.draw(&Text::new(s.name.clone(), (42, y), font.clone()))?;
+            y += 24;
+        }
+        if let Some((lo, hi, unit)) = &self.colour_scale {
+            let (top, bottom) = (60, 500);
+            let steps = 100;
+            for i in 0..steps {
+                let v = 1.0 - (i as f64 + 0.5) / steps as f64;
+                let y0 = top + (bottom - top) * i / steps;
+                let y1 = top + (bottom - top) * (i + 1) / steps;
+                strip.draw(&Rectangle::new([(20, y0), (50, y1 + 1)], heat(v).filled()))?;
+            }
+            strip.draw(&Rectangle::new(
+                [(20, top), (50, bottom)],
+                BLACK.stroke_width(1),
+            ))?;
+            strip.draw(&Text::new(
+                format!("{hi} {unit}"),
+                (58, top - 8),
+                font.clone(),
+            ))?;
+            strip.draw(&Text::new(format!("{lo} {unit}"), (58, bottom - 8), font))?;
         }
         Ok(())
     }
@@ -276,7 +386,7 @@ impl Figure {
         register_font();
         let mut text = String::new();
         {
-            let root = SVGBackend::with_string(&mut text, SIZE).into_drawing_area();
+            let root = SVGBackend::with_string(&mut text, self.size()).into_drawing_area();
             self.draw(&root).map_err(|message| self.failed(message))?;
         }
         Ok(text)
@@ -285,10 +395,10 @@ impl Figure {
     /// The figure as a PNG image.
     pub fn png(&self) -> Result<Vec<u8>, Error> {
         register_font();
-        let (w, h) = SIZE;
+        let (w, h) = self.size();
         let mut rgb = vec![0u8; (w * h * 3) as usize];
         {
-            let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
+            let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
             self.draw(&root).map_err(|message| self.failed(message))?;
         }
         let mut bytes = Vec::new();
@@ -330,5 +440,97 @@ impl Figure {
         crate::io::output::write_to(Some(&dir.join(format!("{name}.png"))), |w| {
             w.write_all(&png)
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// sRGB to linear light.
+    fn linear(c: u8) -> f64 {
+        let c = f64::from(c) / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    }
+
+    /// CIE L*a*b* (D65) and relative luminance Y.
+    fn lab(c: RGBColor) -> ([f64; 3], f64) {
+        let (r, g, b) = (linear(c.0), linear(c.1), linear(c.2));
+        let x = 0.4124 * r + 0.3576 * g + 0.1805 * b;
+        let y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
+        let z = 0.0193 * r + 0.1192 * g + 0.9505 * b;
+        let f = |t: f64| {
+            if t > 216.0 / 24389.0 {
+                t.cbrt()
+            } else {
+                (24389.0 / 27.0 * t + 16.0) / 116.0
+            }
+        };
+        let (fx, fy, fz) = (f(x / 0.95047), f(y), f(z / 1.08883));
+        ([116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)], y)
+    }
+
+    /// Every two colours differ by at least 25 in CIE76 ΔE (well past "clearly
+    /// different", about 10); series drawn next to each other differ by at least 12
+    /// in lightness, so that they stay apart in grey; and every colour stands out
+    /// from the white background by a contrast of 2:1 or more.
+    #[test]
+    fn the_palette_stays_distinct_in_colour_and_in_grey() {
+        let labs: Vec<([f64; 3], f64)> = PALETTE.iter().map(|&c| lab(c)).collect();
+        for (i, a) in labs.iter().enumerate() {
+            for (j, b) in labs.iter().enumerate().skip(i + 1) {
+                let de = (0..3)
+                    .map(|k| (a.0[k] - b.0[k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                assert!(de >= 25.0, "colours {i} and {j}: ΔE {de:.1}");
+            }
+            let next = &labs[(i + 1) % labs.len()];
+            let dl = (a.0[0] - next.0[0]).abs();
+            assert!(dl >= 12.0, "colours {i} and the next: ΔL* {dl:.1}");
+            let contrast = 1.05 / (a.1 + 0.05);
+            assert!(contrast >= 2.0, "colour {i} on white: {contrast:.2}:1");
+        }
+    }
+
+    /// A count's axis labels whole numbers only, and a figure of panels is as tall
+    /// as its panels.
+    #[test]
+    fn panels_stack_and_counts_have_whole_ticks() {
+        let chart = |title: &str| {
+            let mut f = Figure::new(
+                title.into(),
+                "shaft order".into(),
+                "amplitude".into(),
+                vec![Series::new(
+                    "a",
+                    Mark::Stem,
+                    vec![(1.0, 2.0), (2.0, 1.0), (3.0, 4.0)],
+                )],
+            );
+            f.integer_x = true;
+            f
+        };
+        assert_eq!(count_label(&2.0), "2");
+        assert_eq!(count_label(&(3.0 - 1e-12)), "3");
+        assert_eq!(count_label(&2.5), "");
+        let svg = chart("one").svg().unwrap();
+        let texts: Vec<&str> = svg
+            .split("<text")
+            .skip(1)
+            .filter_map(|t| t.split('>').nth(1))
+            .map(|t| t.split("</text").next().unwrap_or_default().trim())
+            .collect();
+        assert!(texts.contains(&"2") && texts.contains(&"3"), "{texts:?}");
+        let stacked = Figure {
+            panels: vec![chart("a"), chart("b"), chart("c")],
+            ..Figure::new("three".into(), String::new(), String::new(), Vec::new())
+        };
+        assert_eq!(stacked.size(), (SIZE.0, 60 + 3 * PANEL_HEIGHT));
+        assert!(stacked.png().is_ok());
     }
 }

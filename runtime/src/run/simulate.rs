@@ -10,7 +10,23 @@ use crate::physics::hydraulics::{Counters, Externs, System};
 use crate::run::sampler::{self, Plan, Twin};
 use generated::{Coords, OUTPUTS, OutputValue, Params, STATES};
 use integrate::{Ode, Settings, Stepper};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
+
+/// Set by [`interrupt`]: every run in the process stops at its next step.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Stops every run in the process at its next step, with the time and the state
+/// reached (a caller's interrupt: the Python package's on Ctrl-C). Runs started
+/// after [`resume`] go on again.
+pub fn interrupt() {
+    INTERRUPTED.store(true, Ordering::Relaxed);
+}
+
+/// Lets runs go on after an [`interrupt`]; whether one was made.
+pub fn resume() -> bool {
+    INTERRUPTED.swap(false, Ordering::Relaxed)
+}
 
 /// The integration method (`--method`, a scenario's `solver.method`; `summary.json`
 /// writes its [`Method::name`]).
@@ -401,6 +417,13 @@ fn drive(
                 SolverCause::Stopped(format!(
                     "no progress: {tiny_run} steps in a row each shorter than {tiny:.1e} s"
                 )),
+            ));
+        }
+        if INTERRUPTED.load(Ordering::Relaxed) {
+            return Err(fail(
+                t_now,
+                y_now,
+                SolverCause::Stopped(format!("interrupted at t = {t_now:.6e} s of {duration} s")),
             ));
         }
         if let Some(budget) = opts.max_wall

@@ -4,7 +4,7 @@
 use bentaxis::analysis::contributions::Contributions;
 use bentaxis::analysis::summary::{Analysis, column_harmonics};
 use bentaxis::render::figures;
-use bentaxis::render::plot::{Figure, SIZE};
+use bentaxis::render::plot::Figure;
 use bentaxis::run::simulate::{Options, Run};
 use bentaxis::study::sweep::{grid, sweep};
 use bentaxis_tests::reference;
@@ -24,8 +24,23 @@ fn run() -> Run {
 fn check(f: &Figure) {
     let svg = f.svg().unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
-    for text in [&f.x_label, &f.y_label] {
-        assert!(svg.contains(text.as_str()), "the SVG labels `{text}`");
+    // A figure of small multiples labels each panel's axes.
+    let charts: Vec<&Figure> = if f.panels.is_empty() {
+        vec![f]
+    } else {
+        f.panels.iter().collect()
+    };
+    for chart in charts {
+        for text in [&chart.x_label, &chart.y_label] {
+            assert!(svg.contains(text.as_str()), "the SVG labels `{text}`");
+        }
+    }
+    for panel in &f.panels {
+        assert!(
+            svg.contains(panel.title.as_str()),
+            "the SVG titles `{}`",
+            panel.title
+        );
     }
     assert!(
         svg.matches("<polyline").count()
@@ -39,7 +54,7 @@ fn check(f: &Figure) {
     let mut reader = decoder.read_info().unwrap();
     let mut buf = vec![0; reader.output_buffer_size()];
     let info = reader.next_frame(&mut buf).unwrap();
-    assert_eq!((info.width, info.height), SIZE);
+    assert_eq!((info.width, info.height), f.size());
     let mut colours: Vec<&[u8]> = buf[..info.buffer_size()].chunks(3).collect();
     colours.sort_unstable();
     colours.dedup();
@@ -97,6 +112,11 @@ fn a_sweeps_figures_render() {
     .into_iter()
     .map(Result::unwrap)
     .collect();
-    check(&figures::against_yoke(&results, 0));
+    let yoke = figures::against_yoke(&results, 0);
+    // A panel per strongest order, a line per speed in each.
+    assert_eq!(yoke.panels.len(), 3);
+    assert!(yoke.panels.iter().all(|p| p.series.len() == 2));
+    assert!(yoke.panels.iter().all(|p| p.title.starts_with("order ")));
+    check(&yoke);
     check(&figures::campbell(&results, 0, 30.0));
 }
