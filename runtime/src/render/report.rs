@@ -126,6 +126,9 @@ pub fn html(run: &RunFiles) -> Result<String, Error> {
     let value = summary.to_json();
     let mut page = head("bentaxis run");
     let _ = writeln!(page, "<p>{}</p>", escape(&run.shown.display().to_string()));
+    // The answer first: the forces on the case, their lines and their sources; then
+    // how the run went.
+    forces(&mut page, &summary);
     page.push_str("<h2>Summary</h2>\n<table>\n");
     if let Some(map) = value.as_object() {
         for (k, v) in map {
@@ -138,6 +141,13 @@ pub fn html(run: &RunFiles) -> Result<String, Error> {
     cavitation(&mut page, &summary.cavitation);
     object_table(&mut page, "Power balance", &value["power_balance"]);
     object_table(&mut page, "Energy of the transient", &value["energy"]);
+    plots(&mut page, run)?;
+    page.push_str("</body></html>\n");
+    Ok(page)
+}
+
+/// The case forces' strongest lines and each source's share of them.
+fn forces(page: &mut String, summary: &Summary) {
     if let Some(channels) = &summary.harmonics.channels {
         page.push_str("<h2>Harmonics of the case forces</h2>\n<table>\n<tr><th>channel</th><th>mean</th><th colspan=\"5\">strongest orders: order (Hz) amplitude</th></tr>\n");
         for (name, c) in channels {
@@ -196,9 +206,6 @@ pub fn html(run: &RunFiles) -> Result<String, Error> {
             page.push_str("</table>\n");
         }
     }
-    plots(&mut page, run)?;
-    page.push_str("</body></html>\n");
-    Ok(page)
 }
 
 /// A sweep's page: a row per operating point with its figures or its error.
