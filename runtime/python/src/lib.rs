@@ -86,14 +86,6 @@ fn simulate<'py>(
     args: Vec<String>,
     out: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (sim, chosen) = py.detach(|| one(args, out.as_deref()))?;
-    run_dict(py, &sim, &chosen)
-}
-
-fn one(args: Vec<String>, out: Option<&std::path::Path>) -> PyResult<(Simulation, Vec<String>)> {
-    let mut argv = vec!["simulate".to_string()];
-    argv.extend(args);
-    let study = bentaxis::cli::study(&argv).map_err(refused)?;
     // Python hears Ctrl-C on its main thread, which is the one running here while
     // the GIL is released: at each step the run asks it, and stops if it was.
     let main = std::thread::current().id();
@@ -102,15 +94,28 @@ fn one(args: Vec<String>, out: Option<&std::path::Path>) -> PyResult<(Simulation
             bentaxis::run::simulate::interrupt();
         }
     };
-    let sim = match out {
-        Some(dir) => bentaxis::study::simulate(&study, dir, &asked),
-        None => bentaxis::study::simulate_in_memory(&study, &asked),
-    };
+    let done = py.detach(|| one(args, out.as_deref(), &asked));
     if bentaxis::run::simulate::resume() {
         return Err(PyKeyboardInterrupt::new_err(
             "the run was interrupted; its directory, if any, was not completed",
         ));
     }
+    let (sim, chosen) = done?;
+    run_dict(py, &sim, &chosen)
+}
+
+fn one(
+    args: Vec<String>,
+    out: Option<&std::path::Path>,
+    progress: &(dyn Fn(f64) + Sync),
+) -> PyResult<(Simulation, Vec<String>)> {
+    let mut argv = vec!["simulate".to_string()];
+    argv.extend(args);
+    let study = bentaxis::cli::study(&argv).map_err(refused)?;
+    let sim = match out {
+        Some(dir) => bentaxis::study::simulate(&study, dir, progress),
+        None => bentaxis::study::simulate_in_memory(&study, progress),
+    };
     Ok((sim.map_err(refused)?, study.chosen))
 }
 
@@ -119,8 +124,28 @@ fn one(args: Vec<String>, out: Option<&std::path::Path>) -> PyResult<(Simulation
 /// message in its place.
 #[pyfunction]
 fn simulate_many<'py>(py: Python<'py>, points: Vec<Vec<String>>) -> PyResult<Bound<'py, PyList>> {
-    let results: Vec<PyResult<(Simulation, Vec<String>)>> =
-        py.detach(|| points.into_par_iter().map(|args| one(args, None)).collect());
+    // The points run on rayon's pool; this thread, Python's main one, meanwhile asks
+    // Python for Ctrl-C, and an interrupt stops every run at its next step.
+    let results: Vec<PyResult<(Simulation, Vec<String>)>> = py.detach(|| {
+        std::thread::scope(|scope| {
+            let work = scope.spawn(|| {
+                points
+                    .into_par_iter()
+                    .map(|args| one(args, None, &|_| {}))
+                    .collect()
+            });
+            while !work.is_finished() {
+                std::thread::sleep(std::time::Duration::from_millis(20));
+                if Python::attach(|py| py.check_signals()).is_err() {
+                    bentaxis::run::simulate::interrupt();
+                }
+            }
+            work.join().unwrap_or_else(|_| vec![])
+        })
+    });
+    if bentaxis::run::simulate::resume() {
+        return Err(PyKeyboardInterrupt::new_err("the sweep was interrupted"));
+    }
     let list = PyList::empty(py);
     for r in results {
         match r {

@@ -178,3 +178,18 @@ def test_ctrl_c_stops_a_run_and_leaves_no_directory_that_looks_complete(tmp_path
     assert "KeyboardInterrupt" in err and "interrupted" in err, err
     assert not (out / "manifest.json").exists()
     assert not (out / "summary.json").exists()
+
+
+def test_ctrl_c_stops_a_local_sweep():
+    script = (
+        "import bentaxis; "
+        "bentaxis.sweep(speed_rpm=[1000, 1500], yoke_deg=[10, 20], duration=20, rate=5000)"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True)
+    time.sleep(3)
+    start = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=20)
+    assert time.monotonic() - start < 10
+    assert proc.returncode != 0
+    assert "KeyboardInterrupt" in err and "sweep was interrupted" in err, err
