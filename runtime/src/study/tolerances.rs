@@ -183,6 +183,8 @@ impl Tolerances {
             }
         }
         if !diags.is_empty() {
+            // In the file's order, whatever order the table keeps its keys in.
+            diags.sort_by_key(|d| d.primary_span().map(|s| s.start));
             return Err(diags);
         }
         entries.sort_by_key(|t| t.param);
