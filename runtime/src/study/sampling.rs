@@ -52,6 +52,10 @@ pub fn choose(
             let rpm = turning(slowest, "--duration", "sampling.duration")?;
             let revolutions = skip + ANALYSED_REVOLUTIONS;
             let d = revolutions as f64 * 60.0 / rpm;
+            // A speed so slow that its revolutions take no finite time has none.
+            if !d.is_finite() {
+                return Err(required("--duration", "sampling.duration"));
+            }
             notes.push(format!(
                 "--duration {d} s (chosen: {revolutions} revolutions at {rpm} rpm, {skip} left out of the spectra and {ANALYSED_REVOLUTIONS} analysed)"
             ));
@@ -64,6 +68,9 @@ pub fn choose(
             let rpm = turning(fastest, "--rate", "sampling.rate")?;
             let hz = max_order.max(1) as f64 * rpm / 60.0;
             let r = (SAMPLES_PER_PERIOD * hz / 1000.0).ceil() * 1000.0;
+            if !r.is_finite() {
+                return Err(required("--rate", "sampling.rate"));
+            }
             notes.push(format!(
                 "--rate {r} samples/s (chosen: at least {SAMPLES_PER_PERIOD} per period of shaft order {max_order}, {hz} Hz at {rpm} rpm)"
             ));
@@ -140,5 +147,19 @@ mod tests {
         }
         let e = choose(Some(&number(0.0)), false, 1, 40, (None, None), &required).unwrap_err();
         assert!(e.to_string().contains("--duration"), "{e}");
+        // Speeds whose revolutions or whose orders no finite number measures (the
+        // fuzzer's 1e-310 rpm) have no default either.
+        let e = choose(Some(&number(1e-310)), false, 1, 40, (None, None), &required).unwrap_err();
+        assert!(e.to_string().contains("--duration"), "{e}");
+        let e = choose(
+            Some(&number(1e307)),
+            false,
+            1,
+            40,
+            (Some(1.0), None),
+            &required,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("--rate"), "{e}");
     }
 }
