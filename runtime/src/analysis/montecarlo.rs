@@ -77,19 +77,26 @@ pub fn samples_table(results: &[(u64, &PointResult)], channel: usize) -> Table {
     table
 }
 
+/// Every channel's spread at every shaft order from 1: `(channel index, order,
+/// spread)`, by channel and then order. The table and `montecarlo.json` both read it.
+pub fn spreads(nominal: &PointResult, samples: &[&PointResult]) -> Vec<(usize, usize, Spread)> {
+    (0..nominal.columns.len())
+        .flat_map(|c| {
+            (1..nominal.harmonics[c].len()).map(move |k| (c, k, spread(nominal, samples, c, k)))
+        })
+        .collect()
+}
+
 /// `DIR/percentiles.csv`: a row per channel and shaft order (from 1) with the
-/// nominal pump's amplitude and the samples' percentiles.
-pub fn percentiles_table(nominal: &PointResult, samples: &[&PointResult]) -> Table {
+/// nominal pump's amplitude and the samples' percentiles, from [`spreads`].
+pub fn percentiles_table(nominal: &PointResult, lines: &[(usize, usize, Spread)]) -> Table {
     let (mut channel, mut order, mut at) = (Vec::new(), Vec::new(), vec![Vec::new(); 5]);
-    for (c, name) in nominal.columns.iter().enumerate() {
-        for k in 1..nominal.harmonics[c].len() {
-            let s = spread(nominal, samples, c, k);
-            channel.push(name.clone());
-            order.push(k as i64);
-            at[0].push(s.nominal);
-            for (column, v) in at[1..].iter_mut().zip(s.at) {
-                column.push(v);
-            }
+    for (c, k, s) in lines {
+        channel.push(nominal.columns[*c].clone());
+        order.push(*k as i64);
+        at[0].push(s.nominal);
+        for (column, v) in at[1..].iter_mut().zip(s.at) {
+            column.push(v);
         }
     }
     let mut table = Table::default()

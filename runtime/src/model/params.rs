@@ -186,7 +186,8 @@ impl Resolved {
     }
 }
 
-fn rendered(d: Diagnostics, s: &Source) -> Error {
+/// Diagnostics of a file as [`Error::Params`], rendered against its text.
+pub(crate) fn rendered(d: Diagnostics, s: &Source) -> Error {
     Error::Params {
         rendered: d.render(s),
         diagnostics: d,

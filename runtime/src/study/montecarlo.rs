@@ -4,7 +4,7 @@
 
 use super::{Study, prepare, staged_report};
 use crate::Error;
-use crate::analysis::montecarlo::{percentiles_table, samples_table, spread};
+use crate::analysis::montecarlo::{percentiles_table, samples_table, spreads};
 use crate::analysis::sweep::{PointResult, reduce};
 use crate::io::output;
 use crate::io::table::{Table, Values};
@@ -126,7 +126,8 @@ pub fn montecarlo(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result
     for (c, column) in nominal.columns.iter().enumerate() {
         samples_table(&ok, c).write(out, column, study.format)?;
     }
-    percentiles_table(nominal, &drawn).write(out, "percentiles", study.format)?;
+    let spread = spreads(nominal, &drawn);
+    percentiles_table(nominal, &spread).write(out, "percentiles", study.format)?;
     parameters_table(&all).write(out, "parameters", study.format)?;
     if study.plots && !drawn.is_empty() {
         figures::write_montecarlo(nominal, &drawn, &out.join("plots"))?;
@@ -157,16 +158,15 @@ pub fn montecarlo(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result
                 .map(|e| format!("sample {}: {e}", s.index))
         })
         .collect();
-    let mut lines = Vec::new();
-    for (c, channel) in nominal.columns.iter().enumerate() {
-        for k in 1..nominal.harmonics[c].len() {
-            let s = spread(nominal, &drawn, c, k);
-            lines.push(serde_json::json!({
-                "channel": channel, "order": k, "nominal": s.nominal,
+    let lines: Vec<serde_json::Value> = spread
+        .iter()
+        .map(|(c, k, s)| {
+            serde_json::json!({
+                "channel": nominal.columns[*c], "order": k, "nominal": s.nominal,
                 "p5": s.at[0], "p50": s.at[1], "p95": s.at[2], "p99": s.at[3],
-            }));
-        }
-    }
+            })
+        })
+        .collect();
     let document = serde_json::json!({
         "speed_rpm": point.speed_rpm,
         "yoke_deg": point.yoke_deg,

@@ -369,11 +369,7 @@ fn span<T>(s: &toml::Spanned<T>) -> Span {
 }
 
 fn rendered(source: &Source, diagnostics: Vec<Diagnostic>) -> Error {
-    let d = Diagnostics { diagnostics };
-    Error::Params {
-        rendered: d.render(source),
-        diagnostics: d,
-    }
+    crate::model::params::rendered(Diagnostics { diagnostics }, source)
 }
 
 /// One parameter's distribution: `{ normal = S }`, `{ uniform = H }` or
