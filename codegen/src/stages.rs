@@ -108,44 +108,92 @@ pub const MEMBER: &str = "mem";
 /// The binding a global reaction block reads the global stage by.
 pub const GLOBAL: &str = "stg";
 
-/// The level of a symbol in a family's group (global states and runtime values
+/// What a symbol varies with: whether it differs from member to member, and whether
+/// it may change between the calls of a group at one instant.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Varies {
+    member: bool,
+    call: bool,
+}
+
+impl Varies {
+    fn join(self, o: Varies) -> Varies {
+        Varies {
+            member: self.member || o.member,
+            call: self.call || o.call,
+        }
+    }
+}
+
+/// How a group's calls at one instant differ, and so what its stages may hold.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Calls {
+    /// Every call at an instant (each friction iterate, each source's share) reads
+    /// other reactions: the prelude and the member stage are computed once per
+    /// instant and hold nothing that reads them.
+    Reactions,
+    /// Every call (each of the integrator's iterates) reads other states: the
+    /// prelude is computed for each call, the member stage once per member and
+    /// instant from what does not read the states.
+    States,
+}
+
+/// What a symbol of a family's group varies with (global states and runtime values
 /// are the same for every member; a family's parameters may differ member by member).
-fn family_level(cx: &Cx, s: &Sym) -> u8 {
+fn family_varies(cx: &Cx, s: &Sym, calls: Calls) -> Varies {
     let plan = cx.plan;
-    match s {
-        Sym::Param(k) if cx.low.model.params[*k as usize].family.is_some() => 1,
-        Sym::Param(_) | Sym::Coord { .. } | Sym::Var(_) => 0,
-        Sym::State(_) | Sym::Extern(_) => match plan.layout.access(s) {
-            Some(("xg" | "ug", _)) => 0,
-            _ => 1,
-        },
-        Sym::Index(_) => 1,
-        Sym::Sum(_) => 1,
-        Sym::Reaction(_) | Sym::ReactionSum(_) | Sym::Friction(_) | Sym::Source(_) => 2,
-    }
+    let member = match s {
+        Sym::Param(k) => cx.low.model.params[*k as usize].family.is_some(),
+        Sym::Coord { .. } | Sym::Var(_) => false,
+        Sym::State(_) | Sym::Extern(_) => !matches!(plan.layout.access(s), Some(("xg" | "ug", _))),
+        Sym::Index(_) | Sym::Sum(_) => true,
+        Sym::Reaction(_) | Sym::ReactionSum(_) | Sym::Friction(_) | Sym::Source(_) => true,
+    };
+    let call = match calls {
+        Calls::Reactions => matches!(
+            s,
+            Sym::Reaction(_) | Sym::ReactionSum(_) | Sym::Friction(_) | Sym::Source(_)
+        ),
+        Calls::States => matches!(s, Sym::State(_) | Sym::Sum(_)),
+    };
+    Varies { member, call }
 }
 
-/// The level of a symbol in the global reaction solve: the hydraulic sums are
-/// fixed during a solve.
-fn global_level(_: &Cx, s: &Sym) -> u8 {
-    match s {
-        Sym::Reaction(_) | Sym::ReactionSum(_) | Sym::Friction(_) | Sym::Source(_) => 2,
-        _ => 0,
-    }
-}
-
-/// Every node's level, by the levels of the symbols it reads.
-fn levels(cx: &Cx, roots: &[NodeId], of: fn(&Cx, &Sym) -> u8) -> HashMap<NodeId, u8> {
+/// Every node's level in a family's group: 0 for what the members share (the
+/// prelude), 1 for what a member computes once per instant (its stage), 2 for
+/// what each call computes.
+fn family_levels(cx: &Cx, roots: &[NodeId], calls: Calls) -> HashMap<NodeId, u8> {
     let g = &cx.low.g;
+    let mut varies: HashMap<NodeId, Varies> = HashMap::new();
     let mut level = HashMap::new();
     for n in g.topo(roots) {
-        let l = match g.node(n) {
-            Node::Sym(s) => of(cx, s),
-            _ => g.children(n).iter().map(|c| level[c]).max().unwrap_or(0),
+        let v = match g.node(n) {
+            Node::Sym(s) => family_varies(cx, s, calls),
+            _ => g
+                .children(n)
+                .iter()
+                .fold(Varies::default(), |v, c| v.join(varies[c])),
+        };
+        varies.insert(n, v);
+        let l = match (v.member, v.call, calls) {
+            // A prelude computed for every call may read what changes between calls.
+            (false, true, Calls::States) => 0,
+            (_, true, _) => 2,
+            (true, false, _) => 1,
+            (false, false, _) => 0,
         };
         level.insert(n, l);
     }
     level
+}
+
+/// Every node's level in the global reaction solve: 0 for the global stage, 2 for
+/// what reads the reactions (the hydraulic sums are fixed during a solve).
+fn global_levels(cx: &Cx, roots: &[NodeId]) -> HashMap<NodeId, u8> {
+    family_levels(cx, roots, Calls::Reactions)
+        .into_iter()
+        .map(|(n, l)| (n, if l == 2 { 2 } else { 0 }))
+        .collect()
 }
 
 fn atomic(g: &Graph, n: NodeId) -> bool {
@@ -215,8 +263,9 @@ fn camel(s: &str) -> String {
         .collect()
 }
 
-/// The functions of family `f` that the runtime calls together, by group name.
-fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(&'static str, Vec<&'p Function>)> {
+/// The functions of family `f` that the runtime calls together, by group name, with
+/// how the calls at one instant differ.
+fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(&'static str, Calls, Vec<&'p Function>)> {
     let index = &cx.low.model.families[f].index;
     let named = |names: &[String]| -> Vec<&'p Function> {
         cx.functions
@@ -240,10 +289,19 @@ fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(&'static str, Vec<&'p Functi
     vec![
         // The initial values are computed once, before any state exists: they
         // share nothing worth a prelude.
-        ("rates", named(&[format!("family_{index}_rates")])),
-        ("jacobian", named(&[format!("family_{index}_jacobian")])),
-        ("reactions", reactions),
-        ("dynamics", dynamics),
+        (
+            "rates",
+            Calls::States,
+            named(&[format!("family_{index}_rates")]),
+        ),
+        // A Jacobian is assembled once per instant: its members need no stage.
+        (
+            "jacobian",
+            Calls::States,
+            named(&[format!("family_{index}_jacobian")]),
+        ),
+        ("reactions", Calls::Reactions, reactions),
+        ("dynamics", Calls::Reactions, dynamics),
     ]
 }
 
@@ -276,24 +334,20 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
         .collect();
     for f in 0..low.model.families.len() {
         let index = low.model.families[f].index.clone();
-        for (group, funcs) in family_groups(&cx, f) {
+        for (group, calls, funcs) in family_groups(&cx, f) {
             if funcs.is_empty() {
                 continue;
             }
             let all: Vec<NodeId> = funcs.iter().flat_map(|x| roots_of(x)).collect();
-            let level = levels(&cx, &all, family_level);
+            let level = family_levels(&cx, &all, calls);
             let g = &low.g;
             let mut by_level = vec![BTreeSet::new(), BTreeSet::new(), BTreeSet::new()];
-            let blocks: Vec<&&Function> = funcs
-                .iter()
-                .filter(|x| block_systems.contains(&x.name))
-                .collect();
+            // The functions that read a member stage: the reaction blocks, called
+            // for every solve at an instant, and the rates, called for every
+            // iterate of the integrator.
+            let staged = |x: &Function| group == "rates" || block_systems.contains(&x.name);
             for x in &funcs {
-                let threshold = if block_systems.contains(&x.name) {
-                    2
-                } else {
-                    1
-                };
+                let threshold = if staged(x) { 2 } else { 1 };
                 reads(g, &roots_of(x), &level, threshold, &mut by_level);
             }
             // The member stage computes its fields from the prelude.
@@ -324,7 +378,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                 ),
             ));
             let mut member_stage = None;
-            if !member.is_empty() && !blocks.is_empty() {
+            if !member.is_empty() && funcs.iter().any(|x| staged(x)) {
                 let k = stages.stages.len();
                 let names = field_names(&cx, &member, Some((&stages.stages[pre_stage], PRELUDE)));
                 stages.stages.push(Stage {
@@ -340,7 +394,10 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                     &cx,
                     &stages.stages[k],
                     Signature::Member(f),
-                    "What one member's reaction blocks share: computed once per member and instant, read by every block of every solve".into(),
+                    match calls {
+                        Calls::Reactions => "What one member's reaction blocks share: computed once per member and instant, read by every block of every solve".into(),
+                        Calls::States => format!("What one member's {group} compute before they read its states: computed once per member and instant, read by every iterate"),
+                    },
                 ));
                 stages.reads.insert(
                     stages.stages[k].function.clone(),
@@ -356,7 +413,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                     stage: pre_stage,
                     binding: PRELUDE,
                 }];
-                if let (Some(k), true) = (member_stage, block_systems.contains(&x.name)) {
+                if let (Some(k), true) = (member_stage, staged(x)) {
                     r.push(StageRead {
                         stage: k,
                         binding: MEMBER,
@@ -375,7 +432,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
         .collect();
     if !globals.is_empty() {
         let all: Vec<NodeId> = globals.iter().flat_map(|x| roots_of(x)).collect();
-        let level = levels(&cx, &all, global_level);
+        let level = global_levels(&cx, &all);
         let mut by_level = vec![BTreeSet::new(), BTreeSet::new(), BTreeSet::new()];
         for x in &globals {
             reads(&low.g, &roots_of(x), &level, 2, &mut by_level);

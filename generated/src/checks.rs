@@ -15,9 +15,9 @@ pub fn closure_first_cross_pins_orthogonal(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let cos_phi = phi.cos();
     let beta1 = if p.cv_offset.abs() > 0.0 {
+        let L_KI = p.Ry + p.cv_offset;
         (L_KI * theta.sin()).atan2(p.Ry + theta.cos() * L_KI)
     } else {
         0.5 * theta
@@ -40,11 +40,11 @@ pub fn closure_second_cross_pins_orthogonal(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let cos_theta = theta.cos();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let beta1 = if abs_cv_offset > 0.0 {
+        let L_KI = p.Ry + p.cv_offset;
         (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
     } else {
         0.5 * theta
@@ -151,32 +151,23 @@ pub fn closure_rod_length(
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_60f7c = cos_theta * L_KI;
-    let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let phi_i = phi + t_bf276;
     let t_c999f = -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
     let cos_phi_i = phi_i.cos();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
     let t_7ecf0 = cos_phi_i * p.R;
-    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-        - rK_3.powi(2) * sin_theta_sq
-        - p.r.powi(2);
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+        } else {
+            half_theta
+        };
+        let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -191,21 +182,30 @@ pub fn closure_rod_length(
     let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
-    let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
     let w_E_1 = port_1
         + e_barrel_1
         - phi_i.sin() * p.R
         - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
     let w_E_1_sq = w_E_1.powi(2);
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1_sq
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+        let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1_sq
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let rK_3 = p.Ry + p.Lis;
+        let sin_theta_sq = sin_theta.powi(2);
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
+            - rK_3.powi(2) * sin_theta_sq
+            - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
@@ -349,32 +349,23 @@ pub fn require_rod_angle(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_60f7c = cos_theta * L_KI;
-    let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let phi_i = phi + t_bf276;
     let t_c999f = -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi));
     let cos_phi_i = phi_i.cos();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
     let t_7ecf0 = cos_phi_i * p.R;
-    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-        - rK_3.powi(2) * sin_theta_sq
-        - p.r.powi(2);
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+        } else {
+            half_theta
+        };
+        let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -389,21 +380,30 @@ pub fn require_rod_angle(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 
     let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
-    let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
     let w_E_1 = port_1
         + e_barrel_1
         - phi_i.sin() * p.R
         - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
     let w_E_1_sq = w_E_1.powi(2);
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1_sq
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+        let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1_sq
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let rK_3 = p.Ry + p.Lis;
+        let sin_theta_sq = sin_theta.powi(2);
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
+            - rK_3.powi(2) * sin_theta_sq
+            - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
@@ -431,71 +431,71 @@ pub fn require_bore_engagement(p: &crate::Params, q: &crate::Coords, i: usize) -
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
-    let t_60f7c = cos_theta * L_KI;
-    let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(L_KI * sin_theta);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-        - rK_3.powi(2) * sin_theta_sq
-        - p.r.powi(2);
-    let phi_b = if cv_exact > 0.0 {
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_theta * cos_phi_bi * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - phi_i.sin() * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+        let sin_phi = phi.sin();
+        let L_KI = p.Ry + p.cv_offset;
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_phi = phi.cos();
+        let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let t_60f7c = cos_theta * L_KI;
+        let rI_2 = -(L_KI * sin_theta);
+        let phi_b = if cv_exact > 0.0 {
+            let beta1 = if abs_cv_offset > 0.0 {
+                (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+            } else {
+                half_theta
+            };
+            let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+            let t_24c23 = delta + p.cv_phase_error;
+            t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+        } else {
+            phi
+        };
+        let phi_bi = t_bf276 + phi_b;
+        let sin_phi_b = phi_b.sin();
+        let cos_phi_b = phi_b.cos();
+        let cos_phi_bi = phi_bi.cos();
+        let port_1 = p.r * phi_bi.sin();
+        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let w_E_2 = e_barrel_2
+            + cos_phi_i * p.R
+            + rI_2
+            - cos_theta * cos_phi_bi * p.r
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+        let w_E_1 = port_1
+            + e_barrel_1
+            - phi_i.sin() * p.R
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let rK_3 = p.Ry + p.Lis;
+        let sin_theta_sq = sin_theta.powi(2);
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
+            - rK_3.powi(2) * sin_theta_sq
+            - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
@@ -513,72 +513,72 @@ pub fn require_port_clearance(p: &crate::Params, q: &crate::Coords, i: usize) ->
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
     let minus_Ry = -p.Ry;
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
-    let t_60f7c = cos_theta * L_KI;
-    let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(L_KI * sin_theta);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-        - rK_3.powi(2) * sin_theta_sq
-        - p.r.powi(2);
-    let phi_b = if cv_exact > 0.0 {
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_theta * cos_phi_bi * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - phi_i.sin() * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+        let sin_phi = phi.sin();
+        let L_KI = p.Ry + p.cv_offset;
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_phi = phi.cos();
+        let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let t_60f7c = cos_theta * L_KI;
+        let rI_2 = -(L_KI * sin_theta);
+        let phi_b = if cv_exact > 0.0 {
+            let beta1 = if abs_cv_offset > 0.0 {
+                (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+            } else {
+                half_theta
+            };
+            let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+            let t_24c23 = delta + p.cv_phase_error;
+            t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+        } else {
+            phi
+        };
+        let phi_bi = t_bf276 + phi_b;
+        let sin_phi_b = phi_b.sin();
+        let cos_phi_b = phi_b.cos();
+        let cos_phi_bi = phi_bi.cos();
+        let port_1 = p.r * phi_bi.sin();
+        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let w_E_2 = e_barrel_2
+            + cos_phi_i * p.R
+            + rI_2
+            - cos_theta * cos_phi_bi * p.r
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+        let w_E_1 = port_1
+            + e_barrel_1
+            - phi_i.sin() * p.R
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let rK_3 = p.Ry + p.Lis;
+        let sin_theta_sq = sin_theta.powi(2);
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
+            - rK_3.powi(2) * sin_theta_sq
+            - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
             + minus_Ry
             + t_b2ff6.sqrt()
@@ -607,10 +607,8 @@ pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_60f7c = cos_theta * L_KI;
-    let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
@@ -628,7 +626,6 @@ pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f
         half_theta
     };
     let sin_beta1 = beta1.sin();
-    let cos_phi_i_sq = cos_phi_i.powi(2);
     let cos_beta1 = beta1.cos();
     let t_7ecf0 = cos_phi_i * p.R;
     let rB_2 = e_flange_2 - cos_phi_i * p.R;
@@ -637,16 +634,10 @@ pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f
     let w0_2 = -(cos_beta1 * rB_1);
     let t_3909e = rB_2 * cos_beta1;
     let w0_3 = -(sin_beta1 * rB_1);
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
     let w0_1 = t_3909e + t_bc733;
-    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-        - rK_3.powi(2) * sin_theta_sq
-        - p.r.powi(2);
     let phi_b = if cv_exact > 0.0 {
+        let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -661,18 +652,27 @@ pub fn require_cv_clearance(p: &crate::Params, q: &crate::Coords, i: usize) -> f
     let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
-    let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
     let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
     let w_E_1_sq = w_E_1.powi(2);
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1_sq
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+        let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1_sq
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let rK_3 = p.Ry + p.Lis;
+        let sin_theta_sq = sin_theta.powi(2);
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
+            - rK_3.powi(2) * sin_theta_sq
+            - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3

@@ -87,8 +87,6 @@ pub fn generalized_i(
     let t_cea7c = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
     let t_dc8c1 = pre.t_08f12 * pre.cos_theta * p.r * sin_phi_bi;
     let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
-    let sin_phi_i_sq = sin_phi_i.powi(2);
-    let t_0315b = pre.t_19089 + pre.t_36533 + t_54cb7 + t_90af1;
     let t_15737 = theta_d * pre.cos_theta * sin_phi_bi + pre.t_34a92 * pre.sin_theta * cos_phi_bi;
     let t_17d3c = pre.t_51e42 + t_5861a + pre.t_c5e6b - cos_phi_i * p.R;
     let t_1ad8a = pre.cos_theta * cos_phi_bi * theta_dd
@@ -96,22 +94,9 @@ pub fn generalized_i(
         - pre.theta_d_sq * pre.sin_theta * cos_phi_bi
         - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi
         - pre.t_34a92_sq * pre.sin_theta * cos_phi_bi;
-    let t_20743 = t_17061 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
-    let t_26672 = t_148d8
-        + pre.t_1f474
-        + t_34bac
-        + pre.t_5f9e5
-        + pre.t_64963
-        + t_8e8af
-        + pre.t_96d0b
-        + t_a2066
-        + t_bef76
-        + t_c9f9e
-        + t_f252b;
     let t_2f17c = pre.t_9e130 + t_b4c6f;
     let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
     let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * sin_phi_bi) - theta_d * pre.sin_theta * cos_phi_bi;
-    let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
     let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
     let t_50f1b = t_10aec + t_5dbd8 + pre.t_e9976;
     let t_52b73 = web_1 + pre.t_c4f3a;
@@ -133,15 +118,6 @@ pub fn generalized_i(
         - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi
         - pre.t_34a92_sq * pre.cos_theta * sin_phi_bi
         - pre.sin_theta * sin_phi_bi * theta_dd;
-    let t_bcbd4 = t_103d5
-        + t_1daaf
-        + pre.t_2af67
-        + t_43655
-        + t_4ca9e
-        + pre.t_6c72d
-        + pre.t_89106
-        + t_cea7c;
-    let t_d45b7 = pre.t_3752e + t_96b8b;
     let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
     let t_e250a = t_103d5
         + t_1daaf
@@ -168,34 +144,7 @@ pub fn generalized_i(
         - pre.theta_d_sq * pre.sin_theta * sin_phi_bi
         - pre.t_34a92_sq * pre.sin_theta * sin_phi_bi;
     let t_796d0_sq = t_796d0.powi(2);
-    let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
-        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
-        + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-        - 2.0 * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd
-        - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
-        - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
-    let t_97796 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
-        + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * theta_dd
-        + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
-        - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
-        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
-        - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq
-        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * pre.sin_theta_sq;
-    let t_a769c = pre.t_29fdc
-        + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
-        + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-        + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-        - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
     let w_E_1_sq = w_E_1.powi(2);
-    let t_2d8b0 = pre.theta_d_sq * pre.sin_theta * w_E_2
-        + pre.cos_theta * t_bcbd4
-        - w_E_3 * pre.sin_theta * theta_dd
-        - pre.cos_theta * w_E_2 * theta_dd
-        - pre.theta_d_sq * w_E_3 * pre.cos_theta
-        - 2.0 * theta_d * t_32537 * pre.sin_theta
-        - t_26672 * pre.sin_theta
-        - 2.0 * theta_d * pre.cos_theta * t_e8005;
     let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
     let t_5568b = pre.t_16ab9 * sin_phi_bi_sq
         + pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * cos_phi_bi - pre.sin_theta * sin_phi_bi) * cos_phi_bi
@@ -236,19 +185,6 @@ pub fn generalized_i(
             * pre.R_sq
         + pre.t_e69ad
         - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
-    let t_8beeb = t_97796 * pre.R_sq
-        + pre.t_45584
-        + 2.0 * p.R * t_90fb9 * p.r
-        + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
-        + pre.t_d35e1
-        + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
-        + pre.t_e4e39
-        + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
-        - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
-        - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
-        - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        - sin_phi_i * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
     let t_9e325 = cos_phi_bi * t_e4b3e;
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
@@ -265,15 +201,6 @@ pub fn generalized_i(
         - w_E_1_sq
         - w_E_2.powi(2)
         - w_E_3.powi(2);
-    let t_4f3dd = 2.0
-            * t_f021f
-            * (t_4818e * pre.cos_theta
-                - w_E_3 * pre.sin_theta
-                - pre.cos_theta * w_E_2
-                - t_0315b * pre.sin_theta)
-        - 2.0 * t_4818e * w_E_3
-        - 2.0 * t_2f17c * w_E_1
-        - 2.0 * t_0315b * w_E_2;
     let t_5a72e = t_151c2 + t_7abb2 + t_d7075;
     let t_5f68a = sin_phi_bi_sq * theta_dd
         + t_58209 * cos_phi_bi
@@ -311,14 +238,6 @@ pub fn generalized_i(
         - theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi
         - theta_d * pre.cos_theta * t_7921a;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_29d69 = 2.0 * t_5faad.powi(2)
-        + 2.0 * t_2d8b0 * t_f021f
-        - 2.0 * t_e72ad * w_E_1
-        - 2.0 * t_32537.powi(2)
-        - 2.0 * t_26672 * w_E_2
-        - 2.0 * t_e8005.powi(2)
-        - 2.0 * t_796d0_sq
-        - 2.0 * w_E_3 * t_bcbd4;
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
     let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
@@ -331,64 +250,61 @@ pub fn generalized_i(
     let t_3f519 = pre.cos_theta * cos_phi_bi * t_cfb99
         + pre.sin_theta * cos_phi_bi * t_bb3e1
         - t_5f68a * sin_phi_bi;
-    let t_6a1c0 = 0.5
-            * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
-                - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
-                - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
-            * inv_sqrt_t_b2ff6
-        - sin_phi_i * p.R * pre.sin_theta;
-    let t_827b7 = 0.5
-        * inv_sqrt_t_4983b
-        * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * t_f021f
-            - 2.0 * w_E_3 * t_d45b7
-            - 2.0 * t_17d3c * w_E_1
-            - 2.0 * t_20743 * w_E_2);
-    let p_ = t_6cf15 + p.p_vap;
     let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
-    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
-        + pre.t_75c8b
-        + pre.t_c183b
-        + cos_phi_i * p.R * pre.cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
-        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-        - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
-        - sin_phi_i * p.R * phi_dd * pre.sin_theta
-        - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta;
     let P_port = if A_port > 0.0 {
         (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
-        p_
+        t_6cf15 + p.p_vap
     };
     let s_E = if pre.t_906eb > 0.0 {
         t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
     } else {
         pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
     };
-    let t_040c6 = pre.cos_theta * w_E_2 * theta_dd
-        + pre.theta_d_sq * w_E_3 * pre.cos_theta
-        + w_E_3 * pre.sin_theta * theta_dd
-        + 2.0 * theta_d * t_32537 * pre.sin_theta
-        + t_26672 * pre.sin_theta
-        + 2.0 * theta_d * pre.cos_theta * t_e8005
-        + 0.5 * t_29d69 * inv_sqrt_t_4983b
-        - pre.theta_d_sq * pre.sin_theta * w_E_2
-        - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
-        - pre.cos_theta * t_bcbd4;
     let t_18177 = if pre.t_906eb > 0.0 {
+        let t_0315b = pre.t_19089 + pre.t_36533 + t_54cb7 + t_90af1;
+        let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
+        let t_4f3dd = 2.0
+                * t_f021f
+                * (t_4818e * pre.cos_theta
+                    - w_E_3 * pre.sin_theta
+                    - pre.cos_theta * w_E_2
+                    - t_0315b * pre.sin_theta)
+            - 2.0 * t_4818e * w_E_3
+            - 2.0 * t_2f17c * w_E_1
+            - 2.0 * t_0315b * w_E_2;
         0.5 * t_4f3dd * inv_sqrt_t_4983b
             + pre.cos_theta * w_E_2
             + w_E_3 * pre.sin_theta
             + t_0315b * pre.sin_theta
             - t_4818e * pre.cos_theta
     } else {
+        let t_a769c = pre.t_29fdc
+            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
+            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+            - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
         pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
     };
     let t_23ae9 = P_port + pre.minus_p_case;
     let t_35016 = if pre.t_906eb > 0.0 {
+        let t_20743 = t_17061 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
+        let t_d45b7 = pre.t_3752e + t_96b8b;
+        let t_827b7 = 0.5
+            * inv_sqrt_t_4983b
+            * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * t_f021f
+                - 2.0 * w_E_3 * t_d45b7
+                - 2.0 * t_17d3c * w_E_1
+                - 2.0 * t_20743 * w_E_2);
         t_20743 * pre.sin_theta + t_827b7 - pre.cos_theta * t_d45b7
     } else {
-        t_6a1c0
+        0.5
+                * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
+                    - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
+                    - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
+                * inv_sqrt_t_b2ff6
+            - sin_phi_i * p.R * pre.sin_theta
     };
     let t_3f4f3 = if pre.t_906eb > 0.0 {
         theta_d * w_E_3 * pre.sin_theta
@@ -424,7 +340,91 @@ pub fn generalized_i(
         + t_ef027;
     let t_340ea = -(t_18177 * pre.sin_theta);
     let t_43a7c = t_18177 * pre.cos_theta;
-    let t_480f0 = if pre.t_906eb > 0.0 { t_040c6 } else { t_739f6 };
+    let t_480f0 = if pre.t_906eb > 0.0 {
+        let t_26672 = t_148d8
+            + pre.t_1f474
+            + t_34bac
+            + pre.t_5f9e5
+            + pre.t_64963
+            + t_8e8af
+            + pre.t_96d0b
+            + t_a2066
+            + t_bef76
+            + t_c9f9e
+            + t_f252b;
+        let t_bcbd4 = t_103d5
+            + t_1daaf
+            + pre.t_2af67
+            + t_43655
+            + t_4ca9e
+            + pre.t_6c72d
+            + pre.t_89106
+            + t_cea7c;
+        let t_2d8b0 = pre.theta_d_sq * pre.sin_theta * w_E_2
+            + pre.cos_theta * t_bcbd4
+            - w_E_3 * pre.sin_theta * theta_dd
+            - pre.cos_theta * w_E_2 * theta_dd
+            - pre.theta_d_sq * w_E_3 * pre.cos_theta
+            - 2.0 * theta_d * t_32537 * pre.sin_theta
+            - t_26672 * pre.sin_theta
+            - 2.0 * theta_d * pre.cos_theta * t_e8005;
+        let t_29d69 = 2.0 * t_5faad.powi(2)
+            + 2.0 * t_2d8b0 * t_f021f
+            - 2.0 * t_e72ad * w_E_1
+            - 2.0 * t_32537.powi(2)
+            - 2.0 * t_26672 * w_E_2
+            - 2.0 * t_e8005.powi(2)
+            - 2.0 * t_796d0_sq
+            - 2.0 * w_E_3 * t_bcbd4;
+        pre.cos_theta * w_E_2 * theta_dd
+            + pre.theta_d_sq * w_E_3 * pre.cos_theta
+            + w_E_3 * pre.sin_theta * theta_dd
+            + 2.0 * theta_d * t_32537 * pre.sin_theta
+            + t_26672 * pre.sin_theta
+            + 2.0 * theta_d * pre.cos_theta * t_e8005
+            + 0.5 * t_29d69 * inv_sqrt_t_4983b
+            - pre.theta_d_sq * pre.sin_theta * w_E_2
+            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+            - pre.cos_theta * t_bcbd4
+    } else {
+        let sin_phi_i_sq = sin_phi_i.powi(2);
+        let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+            + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
+            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
+            + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+            - 2.0 * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd
+            - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
+            - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
+        let t_97796 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
+            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * theta_dd
+            + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
+            - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
+            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
+            - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq
+            - 2.0 * cos_phi_i * sin_phi_i * phi_dd * pre.sin_theta_sq;
+        let t_8beeb = t_97796 * pre.R_sq
+            + pre.t_45584
+            + 2.0 * p.R * t_90fb9 * p.r
+            + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
+            + pre.t_d35e1
+            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
+            + pre.t_e4e39
+            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
+            - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
+            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
+            - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+            - sin_phi_i * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
+        0.5 * t_8beeb * inv_sqrt_t_b2ff6
+            + pre.t_75c8b
+            + pre.t_c183b
+            + cos_phi_i * p.R * pre.cos_theta * theta_dd
+            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
+            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+            - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
+            - sin_phi_i * p.R * phi_dd * pre.sin_theta
+            - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta
+    };
     let t_74a32 = t_35016 * pre.cos_theta;
     let t_7622c = p.p_case - P_port;
     let t_83a46 = -(t_35016 * pre.sin_theta);
@@ -1388,24 +1388,15 @@ pub fn generalized_inertia_i(
     let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
     let t_be3d9 = pre.t_16ab9 * pre.sin_theta * p.r * sin_phi_bi;
     let t_dc8c1 = pre.t_08f12 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_0315b = pre.t_19089 + pre.t_36533 + t_54cb7 + t_90af1;
     let t_17d3c = pre.t_51e42 + t_5861a + pre.t_c5e6b - cos_phi_i * p.R;
-    let t_20743 = t_17061 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
     let t_2f17c = pre.t_9e130 + pre.t_16ab9 * cos_phi_bi * p.r;
-    let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
     let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
     let t_b28ef = t_54cb7 + t_90af1 + pre.t_dac2e + pre.t_df3ce;
-    let t_d45b7 = pre.t_3752e + t_96b8b;
     let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
     let t_ed66a = pre.t_06523 + t_58694 + t_be3d9 + pre.plate_2;
     let t_f00c0 = pre.t_51e42 + t_5861a;
     let w_E_1 = t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6;
     let t_194e6 = w[2] * t_2f17c * own.Mp * t_f00c0;
-    let t_a769c = pre.t_29fdc
-        + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
-        + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-        + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-        - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
     let w_E_1_sq = w_E_1.powi(2);
     let t_5568b = pre.t_16ab9 * sin_phi_bi_sq
         + pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * cos_phi_bi - pre.sin_theta * sin_phi_bi) * cos_phi_bi
@@ -1428,15 +1419,6 @@ pub fn generalized_inertia_i(
         - w_E_1_sq
         - w_E_2.powi(2)
         - w_E_3.powi(2);
-    let t_4f3dd = 2.0
-            * t_f021f
-            * (t_4818e * pre.cos_theta
-                - w_E_3 * pre.sin_theta
-                - pre.cos_theta * w_E_2
-                - t_0315b * pre.sin_theta)
-        - 2.0 * t_4818e * w_E_3
-        - 2.0 * t_2f17c * w_E_1
-        - 2.0 * t_0315b * w_E_2;
     let t_5a72e = t_5568b * pre.cos_theta
         + pre.sin_theta * sin_phi_bi * t_e4b3e
         - pre.sin_theta * cos_phi_bi * sin_phi_bi;
@@ -1446,18 +1428,6 @@ pub fn generalized_inertia_i(
     let t_58b02 = t_5a72e * pre.sin_theta * sin_phi_bi
         + t_377d0 * pre.cos_theta * sin_phi_bi
         + t_2f95b * cos_phi_bi;
-    let t_6a1c0 = 0.5
-            * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
-                - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
-                - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
-            * inv_sqrt_t_b2ff6
-        - sin_phi_i * p.R * pre.sin_theta;
-    let t_827b7 = 0.5
-        * inv_sqrt_t_4983b
-        * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * t_f021f
-            - 2.0 * w_E_3 * t_d45b7
-            - 2.0 * t_17d3c * w_E_1
-            - 2.0 * t_20743 * w_E_2);
     let t_ae4f5 = t_377d0 * pre.cos_theta * cos_phi_bi
         + t_5a72e * pre.sin_theta * cos_phi_bi
         - t_2f95b * sin_phi_bi;
@@ -1467,18 +1437,47 @@ pub fn generalized_inertia_i(
         pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
     };
     let t_18177 = if pre.t_906eb > 0.0 {
+        let t_0315b = pre.t_19089 + pre.t_36533 + t_54cb7 + t_90af1;
+        let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
+        let t_4f3dd = 2.0
+                * t_f021f
+                * (t_4818e * pre.cos_theta
+                    - w_E_3 * pre.sin_theta
+                    - pre.cos_theta * w_E_2
+                    - t_0315b * pre.sin_theta)
+            - 2.0 * t_4818e * w_E_3
+            - 2.0 * t_2f17c * w_E_1
+            - 2.0 * t_0315b * w_E_2;
         0.5 * t_4f3dd * inv_sqrt_t_4983b
             + pre.cos_theta * w_E_2
             + w_E_3 * pre.sin_theta
             + t_0315b * pre.sin_theta
             - t_4818e * pre.cos_theta
     } else {
+        let t_a769c = pre.t_29fdc
+            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
+            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+            - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
         pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
     };
     let t_35016 = if pre.t_906eb > 0.0 {
+        let t_20743 = t_17061 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
+        let t_d45b7 = pre.t_3752e + t_96b8b;
+        let t_827b7 = 0.5
+            * inv_sqrt_t_4983b
+            * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * t_f021f
+                - 2.0 * w_E_3 * t_d45b7
+                - 2.0 * t_17d3c * w_E_1
+                - 2.0 * t_20743 * w_E_2);
         t_20743 * pre.sin_theta + t_827b7 - pre.cos_theta * t_d45b7
     } else {
-        t_6a1c0
+        0.5
+                * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
+                    - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
+                    - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
+                * inv_sqrt_t_b2ff6
+            - sin_phi_i * p.R * pre.sin_theta
     };
     let t_3e8ab = -(pre.sin_theta * t_ae4f5 * cos_phi_bi * own.Ip11)
         - t_58b02 * pre.sin_theta * own.Ip11 * sin_phi_bi
@@ -1969,15 +1968,6 @@ pub fn generalized_global(
     let cos_beta1_sq = cos_beta1.powi(2);
     let gamma8 = -(inv_Lac * t_f360f).asin();
     let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
-    let t_1a54e = inv_t_a5265
-            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                + t_05160 * cos_theta * L_KI * theta_dd
-                + sin_theta_sq * L_KI_sq * theta_dd
-                - t_05160 * theta_d_sq * L_KI * sin_theta)
-        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2);
     let t_1e2d9 = t_17c41 * sin_beta1 + rI_2;
     let sin_t_6bfe1 = t_6bfe1.sin();
     let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
@@ -2001,7 +1991,19 @@ pub fn generalized_global(
     };
     let t_0972d = t_9899c * t_e8342 + t_8ff4b;
     let t_24c23 = delta + p.cv_phase_error;
-    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let t_58484 = if abs_cv_offset > 0.0 {
+        inv_t_a5265
+                * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                    + t_05160 * cos_theta * L_KI * theta_dd
+                    + sin_theta_sq * L_KI_sq * theta_dd
+                    - t_05160 * theta_d_sq * L_KI * sin_theta)
+            - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                    - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                * t_316c8
+                / t_a5265.powi(2)
+    } else {
+        0.5 * theta_dd
+    };
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
     let sin_delta = delta.sin();
@@ -2171,10 +2173,6 @@ pub fn generalized_global(
         + cos_beta1 * sin_delta * t_93f5c;
     let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
         - sin_beta1 * cos_delta * t_93f5c;
-    let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321)
-        - sin_t_24c23
-            * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
-                - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23);
     let t_3c0af = cos_beta1 * t_cf7f9 - sin_beta1 * t_c6c2f;
     let t_3f00e = sin_phi
             * (sin_beta1 * sin_phi * cos_delta
@@ -2235,12 +2233,6 @@ pub fn generalized_global(
         - phi_d_sq * sin_beta1 * sin_phi * cos_delta
         - 2.0 * t_63466 * cos_beta1 * sin_delta * sin_phi * t_93f5c * inv_t_b8a82
         - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * cos_phi * inv_t_b8a82;
-    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
     let t_2d5ea = 2.0 * phi_d * cos_beta1 * sin_phi * cos_delta * t_93f5c
         + sin_beta1 * phi_dd * sin_phi * cos_delta
         + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta * cos_phi
@@ -2301,7 +2293,15 @@ pub fn generalized_global(
         - cos_beta1 * sin_delta * t_91ed8 * inv_t_b8a82;
     let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * inv_t_a6fc5 * inv_t_b8a82 } else { 1.0 };
     let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
-    let t_16ab9 = if cv_exact > 0.0 { t_33558 * inv_t_a6fc5 } else { 0.0 };
+    let t_16ab9 = if cv_exact > 0.0 {
+        let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321)
+            - sin_t_24c23
+                * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
+                    - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23);
+        t_33558 * inv_t_a6fc5
+    } else {
+        0.0
+    };
     let t_371af = t_09800 + t_31a56;
     let t_3b6cd = cos_phi * t_b582f - sin_delta * t_f9f94;
     let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
@@ -2327,11 +2327,6 @@ pub fn generalized_global(
         - sin_beta1 * t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82;
     let t_ea6df = sin_phi * t_b582f + cos_beta1 * cos_delta * t_f9f94;
     let t_03c3c = -(inv_Mos * p.barrel_unbalance * (t_abe37 + t_d2f74));
-    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-        * t_dc0e1
-        / t_a6fc5.powi(2));
     let t_3861d = t_21661 * cos_beta1 * cos_delta * t_93f5c
         + t_91ed8 * sin_delta_sq * inv_t_b8a82
         + sin_beta1 * t_5bf20 * cos_delta
@@ -2352,12 +2347,6 @@ pub fn generalized_global(
         - t_2d953 * cos_beta1 * t_93f5c
         - sin_beta1 * t_f8096
         - sin_beta1 * t_93f5c * t_b1141;
-    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-        - t_1d716 * sin_t_24c23
-        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
     let t_d7ef2 = t_07d6f * t_b1141
         + t_3547f * t_69026
         + t_2d953 * sin_beta1 * phi_d * sin_phi * cos_delta
@@ -2566,7 +2555,28 @@ pub fn generalized_global(
     let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
         - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
     let t_086b4 = t_03c80 * cos_theta * sin_phi_b + t_83733 + cos_phi_b * t_d6ac3;
-    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_1ee57 = if cv_exact > 0.0 {
+        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+            - t_1d716 * sin_t_24c23
+            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+        t_0a063 + t_950b4 * inv_t_a6fc5
+    } else {
+        phi_dd
+    };
     let t_274bc = t_16ab9 * sin_phi_b * sin_t_24c23
         + t_30bfb * cos_beta1 * cos_t_24c23
         + sin_beta1 * cos_t_24c23 * t_d28ae;
@@ -3290,7 +3300,6 @@ pub fn generalized_inertia_global(
     let t_05160 = p.Ry + cos_theta * L_KI;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_131bc = p.Ry.powi(2) + L_KI_sq + 2.0 * p.Ry * cos_theta * L_KI;
-    let t_4829c = sin_theta.powi(2) * L_KI_sq;
     let t_f360f = p.L4 - alpha_y.sin() * p.L3;
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
@@ -3316,6 +3325,7 @@ pub fn generalized_inertia_global(
     let t_9ec79 = gamma8 - p.eps;
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_e6321 = if abs_cv_offset > 0.0 {
+        let t_4829c = sin_theta.powi(2) * L_KI_sq;
         (t_4829c + t_05160 * cos_theta * L_KI) / (t_4829c + t_05160.powi(2))
     } else {
         0.5
@@ -3343,10 +3353,6 @@ pub fn generalized_inertia_global(
         - sin_beta1 * cos_beta1 * t_69026 * sin_delta * t_b785a
         - sin_beta1 * cos_beta1 * cos_delta_sq * sin_phi * t_b785a;
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * t_b785a * cos_t_24c23_sq * t_e6321)
-        - sin_t_24c23
-            * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321
-                - t_6bfe1.sin() * (1.0 - t_e6321) * cos_t_24c23);
     let t_3c0af = cos_beta1 * t_cf7f9 - sin_beta1 * t_c6c2f;
     let t_3cfb7 = sin_beta1 * p.Iim133 * t_b09c8 - cos_beta1 * sin_delta * t_b09c8 * p.Iim113;
     let t_3f00e = sin_phi
@@ -3385,7 +3391,15 @@ pub fn generalized_inertia_global(
     let t_b4edf = -(sin_phi_b * sin_t_24c23 * sin_theta);
     let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * t_acac4 * t_b785a } else { 1.0 };
     let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
-    let t_16ab9 = if cv_exact > 0.0 { t_33558 * t_acac4 } else { 0.0 };
+    let t_16ab9 = if cv_exact > 0.0 {
+        let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * t_b785a * cos_t_24c23_sq * t_e6321)
+            - sin_t_24c23
+                * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321
+                    - t_6bfe1.sin() * (1.0 - t_e6321) * cos_t_24c23);
+        t_33558 * t_acac4
+    } else {
+        0.0
+    };
     let t_371af = sin_delta_sq * t_e6321 + t_3c0af * cos_delta;
     let t_3b6cd = cos_phi * t_b582f - sin_delta * t_f9f94;
     let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b

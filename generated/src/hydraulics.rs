@@ -7,11 +7,11 @@
 ///
 /// The rates of a member's states, and its terms of the family sums.
 ///
-/// From `family i / hydraulics rates over i`. Operations: 514.
+/// From `family i / hydraulics rates over i`. Operations: 289.
 #[must_use]
 pub fn family_i_rates(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     xf: &[f64],
     _xg: &[f64],
     uf: &[f64],
@@ -19,68 +19,13 @@ pub fn family_i_rates(
     _lf: &[f64],
     _w: &[f64],
     pre: &crate::PreludeIRates,
-    i: usize,
+    mem: &crate::MemberIRates,
+    _i: usize,
 ) -> ([f64; 2], [f64; 10]) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let theta_d = q.theta[1];
-    let own = p.member_i(i);
-    let i = i as f64;
-    let A_port = uf[1] + uf[0];
     let t_c754e = pre.minus_p_vap + xf[0];
     let t_a6fb9 = pre.inv_dp_vap * t_c754e;
-    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let phi_bi = t_bf276 + pre.phi_b;
-    let phi_i = phi + t_bf276;
     let t_afc0b = ((pre.minus_p_atm + xf[0]) * pre.inv_B).exp();
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let cos_phi_bi = phi_bi.cos();
     let inv_t_afc0b = 1.0 / t_afc0b;
-    let sin_phi_bi = phi_bi.sin();
-    let port_1 = p.r * sin_phi_bi;
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_32537 = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi
-        + pre.t_aba6c
-        + pre.t_f670a
-        - theta_d * pre.cos_theta * cos_phi_bi * p.r;
-    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + pre.e_barrel_3 - pre.sin_theta * cos_phi_bi * p.r;
-    let w_E_2 = pre.e_barrel_2
-        + cos_phi_i * p.R
-        + pre.rI_2
-        + pre.t_c999f
-        - pre.cos_theta * cos_phi_bi * p.r;
-    let t_e8005 = pre.t_269b7
-        + pre.t_3c8eb
-        + theta_d * pre.sin_theta * cos_phi_bi * p.r
-        + pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi
-        + pre.t_a7a95
-        - sin_phi_i * phi_d * p.R;
-    let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
-    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
-                - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-        + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-        + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
-            * pre.R_sq
-        + pre.t_e69ad
-        - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
-    let t_b2ff6 = pre.t_365b2
-        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        + pre.LCR_sq
-        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
-        + pre.t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_4983b = t_f021f.powi(2)
-        + pre.LCR_sq
-        - w_E_1.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
@@ -90,20 +35,6 @@ pub fn family_i_rates(
             (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
         }
     };
-    let t_b6cce = 2.0
-            * (t_32537 * pre.cos_theta
-                - pre.sin_theta * t_e8005
-                - theta_d * w_E_3 * pre.sin_theta
-                - theta_d * pre.cos_theta * w_E_2)
-            * t_f021f
-        - 2.0 * t_32537 * w_E_3
-        - 2.0
-            * (pre.t_940ce
-                + pre.t_9a51a
-                + pre.t_34a92 * cos_phi_bi * p.r
-                - cos_phi_i * phi_d * p.R)
-            * w_E_1
-        - 2.0 * w_E_2 * t_e8005;
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
     let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
@@ -111,38 +42,10 @@ pub fn family_i_rates(
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
     let inv_p_ = 1.0 / p_;
     let t_9af89 = p_.max(pre.PS);
-    let P_port = if A_port > 0.0 {
-        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
-    } else {
-        p_
-    };
-    let t_c87ed = p_.max(p.p_case);
-    let s_E = if pre.t_906eb > 0.0 {
-        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
-    } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
-    };
+    let P_piston = (t_66964 + pre.minus_p_vap) * mem.t_95627;
     let t_f3716 = p_.max(pre.PD);
     let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
-    let t_3f4f3 = if pre.t_906eb > 0.0 {
-        theta_d * w_E_3 * pre.sin_theta
-            + 0.5 * t_b6cce / t_4983b.sqrt()
-            + pre.sin_theta * t_e8005
-            + theta_d * pre.cos_theta * w_E_2
-            - t_32537 * pre.cos_theta
-    } else {
-        pre.t_3ae9a
-            + theta_d * cos_phi_i * p.R * pre.cos_theta
-            + 0.5 * t_81a0f / t_b2ff6.sqrt()
-            - sin_phi_i * phi_d * p.R * pre.sin_theta
-    };
     let t_80ad2 = t_1539b * pre.inv_dX_air;
-    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
-    let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * pre.inv_p_atm) * pre.inv_dX_air;
-    let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
-    let t_bd965 = pre.inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * pre.inv_p_atm);
-    let t_c3293 = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_3f4f3;
-    let t_21b23 = -(p.Ac * t_c3293);
     let t_3c2f9 = if p.p_lam > 0.0 {
         t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
     } else {
@@ -153,24 +56,10 @@ pub fn family_i_rates(
     } else {
         t_1f790.abs().sqrt() * crate::sign(t_1f790)
     };
-    let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
     let Q_S = t_3c2f9 * pre.t_45daf * uf[0] * p.Cd;
-    let Q_bore = std::f64::consts::PI * p.rp * own.h_bore * t_c3293
-        + 0.5235987755982988
-            * (t_6cf15 + p.p_vap + pre.minus_p_case)
-            * p.rp
-            * pre.inv_L_bore
-            * pre.inv_nu_oil
-            * pre.t_b9144
-            * pre.inv_rho
-            * own.h_bore.powi(3);
     let Q_D = uf[1] * pre.t_45daf * t_679bd * p.Cd;
     let P_throttling = t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * t_c94f0
         + t_1f790 * uf[1] * pre.t_45daf * t_679bd * p.Cd;
-    let P_piston = (t_66964 + pre.minus_p_vap) * (pre.t_15f82 + p.Ac * t_c3293);
-    let eta_v = 1.0_f64.min(
-        pre.t_2fef1 * (-(p.eta_b0 * (t_6cf15 + p.p_vap - P_port).abs())).exp(),
-    );
     let t_43dd2 = if p.air_content > 0.0 {
         (if t_80ad2 > 40.0 {
                 t_80ad2
@@ -186,6 +75,7 @@ pub fn family_i_rates(
         0.0
     };
     let t_dd1e8 = if p.air_content > 0.0 {
+        let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * pre.inv_p_atm) * pre.inv_dX_air;
         (if t_3a736 > 40.0 {
                 t_3a736
             } else {
@@ -200,6 +90,7 @@ pub fn family_i_rates(
         0.0
     };
     let t_dd758 = if p.air_content > 0.0 {
+        let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * pre.inv_p_atm) * pre.inv_dX_air;
         (if t_7cd43 > 40.0 {
                 t_7cd43
             } else {
@@ -213,38 +104,11 @@ pub fn family_i_rates(
     } else {
         0.0
     };
-    let t_f948e = if p.air_content > 0.0 {
-        p.dX_air
-            * (if t_bd965 > 40.0 {
-                t_bd965
-            } else {
-                if t_bd965 < -40.0 {
-                    0.0
-                } else {
-                    t_bd965.max(0.0) + (1.0 + (-t_bd965.abs()).exp()).ln()
-                }
-            })
-    } else {
-        0.0
-    };
     let gas_c = if t_43dd2 > 0.0 {
         t_43dd2 * (inv_p_ * p.p_atm).powf(pre.inv_n_air)
     } else {
         0.0
     };
-    let t_5d56f = -((if t_80ad2 > 40.0 {
-                1.0
-            } else {
-                if t_80ad2 < -40.0 {
-                    0.0
-                } else {
-                    1.0 / (1.0 + (-(t_1539b * pre.inv_dX_air)).exp())
-                }
-            })
-            * p.air_solubility
-            * pre.inv_p_atm
-            / t_43dd2)
-        - pre.inv_n_air * inv_p_;
     let t_c1258 = 1.0 + gas_c;
     let inv_t_c1258 = 1.0 / t_c1258;
     let m_D = uf[1]
@@ -268,7 +132,24 @@ pub fn family_i_rates(
                 1.0 / (1.0 + (-(pre.inv_dp_vap * t_c754e)).exp())
             }
         })
-        * (if t_43dd2 > 0.0 { gas_c * t_5d56f } else { 0.0 })
+        * (if t_43dd2 > 0.0 {
+            let t_5d56f = -((if t_80ad2 > 40.0 {
+                        1.0
+                    } else {
+                        if t_80ad2 < -40.0 {
+                            0.0
+                        } else {
+                            1.0 / (1.0 + (-(t_1539b * pre.inv_dX_air)).exp())
+                        }
+                    })
+                    * p.air_solubility
+                    * pre.inv_p_atm
+                    / t_43dd2)
+                - pre.inv_n_air * inv_p_;
+            gas_c * t_5d56f
+        } else {
+            0.0
+        })
         * inv_t_c1258);
     let m_S = t_3c2f9
         * pre.t_45daf
@@ -282,9 +163,33 @@ pub fn family_i_rates(
             } else {
                 0.0
             }));
-    let m_port = m_D + m_S;
     let compressibility = pre.inv_B + t_d2258;
     let m_leak = if p.leakage_gaps > 0.0 {
+        let t_c87ed = p_.max(p.p_case);
+        let Q_bore = mem.t_6302e
+            + 0.5235987755982988
+                * (t_6cf15 + p.p_vap + pre.minus_p_case)
+                * p.rp
+                * pre.inv_L_bore
+                * pre.inv_nu_oil
+                * pre.t_b9144
+                * pre.inv_rho
+                * mem.h_bore_cube;
+        let t_f948e = if p.air_content > 0.0 {
+            let t_bd965 = pre.inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * pre.inv_p_atm);
+            p.dX_air
+                * (if t_bd965 > 40.0 {
+                    t_bd965
+                } else {
+                    if t_bd965 < -40.0 {
+                        0.0
+                    } else {
+                        t_bd965.max(0.0) + (1.0 + (-t_bd965.abs()).exp()).ln()
+                    }
+                })
+        } else {
+            0.0
+        };
         Q_bore
             * p.rho
             * t_afc0b
@@ -295,6 +200,15 @@ pub fn family_i_rates(
                     0.0
                 }))
     } else {
+        let P_port = if mem.A_port > 0.0 {
+            mem.inv_A_port * (uf[1] * pre.PD + uf[0] * pre.PS)
+        } else {
+            p_
+        };
+        let eta_v = 1.0_f64.min(
+            pre.t_2fef1 * (-(p.eta_b0 * (t_6cf15 + p.p_vap - P_port).abs())).exp(),
+        );
+        let m_port = m_D + m_S;
         (1.0 - eta_v) * m_port.abs()
     };
     let P_leakage = (t_6cf15 + p.PlossL + pre.minus_P_L + p.p_vap)
@@ -305,18 +219,19 @@ pub fn family_i_rates(
     let Q_leak = pre.inv_rho * t_c1258 * m_leak * inv_t_afc0b;
     let t_8bbe4 = m_D + m_S - m_leak;
     let Q = t_8bbe4 * pre.inv_rho * t_c1258 * inv_t_afc0b;
-    let P_compression = (t_21b23 + Q + pre.t_e8e37) * p_;
+    let P_compression = (mem.t_21b23 + Q + pre.t_e8e37) * p_;
     (
         [
-            (t_21b23
+            (mem.t_21b23
                     + pre.inv_tau_mass
-                        * (xf[1] - V * p.rho * t_afc0b * inv_t_c1258)
+                        * (xf[1] - mem.V * p.rho * t_afc0b * inv_t_c1258)
                         * pre.inv_rho
                         * t_c1258
                         * inv_t_afc0b
                     + Q
                     + pre.t_e8e37)
-                / (compressibility * V),
+                * mem.inv_V
+                / compressibility,
             t_8bbe4,
         ],
         [
@@ -377,10 +292,6 @@ pub fn family_i_jacobian(
     let port_1 = p.r * sin_phi_bi;
     let cos_phi_i_sq = cos_phi_i.powi(2);
     let t_ba0e5 = (-t_a6fb9.abs()).exp();
-    let t_32537 = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi
-        + pre.t_aba6c
-        + pre.t_f670a
-        - theta_d * pre.cos_theta * cos_phi_bi * p.r;
     let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + pre.e_barrel_3 - pre.sin_theta * cos_phi_bi * p.r;
     let t_b6c90 = 1.0 + t_ba0e5;
     let w_E_2 = pre.e_barrel_2
@@ -388,12 +299,6 @@ pub fn family_i_jacobian(
         + pre.rI_2
         + pre.t_c999f
         - pre.cos_theta * cos_phi_bi * p.r;
-    let t_e8005 = pre.t_269b7
-        + pre.t_3c8eb
-        + theta_d * pre.sin_theta * cos_phi_bi * p.r
-        + pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi
-        + pre.t_a7a95
-        - sin_phi_i * phi_d * p.R;
     let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
     let t_3c0d9 = if t_a6fb9 > 40.0 {
         1.0
@@ -401,18 +306,6 @@ pub fn family_i_jacobian(
         if t_a6fb9 < -40.0 { 0.0 } else { 1.0 / t_a04dd }
     };
     let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
-                - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-        + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-        + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
-            * pre.R_sq
-        + pre.t_e69ad
-        - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         + pre.LCR_sq
@@ -429,20 +322,6 @@ pub fn family_i_jacobian(
     } else {
         if t_a6fb9 < -40.0 { 0.0 } else { t_b6c90.ln() + t_a6fb9.max(0.0) }
     };
-    let t_b6cce = 2.0
-            * (t_32537 * pre.cos_theta
-                - pre.sin_theta * t_e8005
-                - theta_d * w_E_3 * pre.sin_theta
-                - theta_d * pre.cos_theta * w_E_2)
-            * t_f021f
-        - 2.0 * t_32537 * w_E_3
-        - 2.0
-            * (pre.t_940ce
-                + pre.t_9a51a
-                + pre.t_34a92 * cos_phi_bi * p.r
-                - cos_phi_i * phi_d * p.R)
-            * w_E_1
-        - 2.0 * w_E_2 * t_e8005;
     let t_2b16f = if t_a6fb9 > 40.0 {
         pre.inv_dp_vap
     } else {
@@ -455,17 +334,12 @@ pub fn family_i_jacobian(
     };
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
-    let t_130be = -(t_2b16f * p.dp_vap * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
     let t_1abd9 = t_6cf15 + p.PlossL + pre.minus_P_L + p.p_vap;
     let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
     let p_ = t_6cf15 + p.p_vap;
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
     let t_d014e = t_2b16f * p.dp_vap;
-    let t_32da9 = if p_ >= p.p_case { t_d014e } else { 0.0 };
-    let t_3bf6b = if p_ >= pre.PS { t_d014e } else { 0.0 };
     let abs_t_c94f0 = t_c94f0.abs();
-    let t_61d65 = if p_ >= pre.PS { 0.0 } else { pre.t_a96a6 };
-    let t_6cc44 = if p_ >= pre.PD { 0.0 } else { pre.t_733f7 };
     let sign_t_c94f0 = crate::sign(t_c94f0);
     let inv_p_ = 1.0 / p_;
     let t_9af89 = p_.max(pre.PS);
@@ -475,7 +349,6 @@ pub fn family_i_jacobian(
     } else {
         p_
     };
-    let t_c86d6 = if p_ >= pre.PD { t_d014e } else { 0.0 };
     let t_c87ed = p_.max(p.p_case);
     let abs_t_1f790 = t_1f790.abs();
     let s_E = if pre.t_906eb > 0.0 {
@@ -487,32 +360,63 @@ pub fn family_i_jacobian(
     let t_f3716 = p_.max(pre.PD);
     let sign_t_1f790 = crate::sign(t_1f790);
     let sign_t_1f790_sq = sign_t_1f790.powi(2);
-    let t_12e49 = -(t_32da9 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
     let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
-    let t_3edfa = -(t_c86d6 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
     let t_3f4f3 = if pre.t_906eb > 0.0 {
+        let t_32537 = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi
+            + pre.t_aba6c
+            + pre.t_f670a
+            - theta_d * pre.cos_theta * cos_phi_bi * p.r;
+        let t_e8005 = pre.t_269b7
+            + pre.t_3c8eb
+            + theta_d * pre.sin_theta * cos_phi_bi * p.r
+            + pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi
+            + pre.t_a7a95
+            - sin_phi_i * phi_d * p.R;
+        let t_b6cce = 2.0
+                * (t_32537 * pre.cos_theta
+                    - pre.sin_theta * t_e8005
+                    - theta_d * w_E_3 * pre.sin_theta
+                    - theta_d * pre.cos_theta * w_E_2)
+                * t_f021f
+            - 2.0 * t_32537 * w_E_3
+            - 2.0
+                * (pre.t_940ce
+                    + pre.t_9a51a
+                    + pre.t_34a92 * cos_phi_bi * p.r
+                    - cos_phi_i * phi_d * p.R)
+                * w_E_1
+            - 2.0 * w_E_2 * t_e8005;
         theta_d * w_E_3 * pre.sin_theta
             + 0.5 * t_b6cce / t_4983b.sqrt()
             + pre.sin_theta * t_e8005
             + theta_d * pre.cos_theta * w_E_2
             - t_32537 * pre.cos_theta
     } else {
+        let t_81a0f = 2.0
+                * p.R
+                * p.r
+                * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
+                    - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
+            + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+            + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+            + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
+                    - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
+                * pre.R_sq
+            + pre.t_e69ad
+            - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
         pre.t_3ae9a
             + theta_d * cos_phi_i * p.R * pre.cos_theta
             + 0.5 * t_81a0f / t_b2ff6.sqrt()
             - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
-    let t_41f44 = -(t_61d65 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
     let inv_t_c87ed = 1.0 / t_c87ed;
     let inv_sqrt_abs_t_c94f0 = 1.0 / abs_t_c94f0.sqrt();
     let inv_t_9af89 = 1.0 / t_9af89;
     let inv_sqrt_abs_t_1f790 = 1.0 / abs_t_1f790.sqrt();
-    let t_8ce25 = -(t_3bf6b * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
     let t_9a322 = t_c94f0_sq + pre.p_lam_sq;
     let inv_t_f3716 = 1.0 / t_f3716;
     let t_c6ba0 = pre.p_lam_sq + t_1f790_sq;
     let sign_t_c94f0_sq = sign_t_c94f0.powi(2);
-    let t_e3f73 = -(t_6cc44 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
     let t_80ad2 = t_1539b * pre.inv_dX_air;
     let t_92486 = 1.0 / t_c6ba0.sqrt().sqrt();
     let t_b290a = t_6cf15 + p.p_vap - P_port;
@@ -592,23 +496,6 @@ pub fn family_i_jacobian(
         - t_2b16f * uf[1] * pre.t_45daf * t_679bd * p.Cd * p.dp_vap
         - t_2b16f * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.dp_vap;
     let t_5d596 = 1.0 - eta_v;
-    let t_3a039 = if t_80ad2 > 40.0 {
-        t_130be
-    } else {
-        if t_80ad2 < -40.0 {
-            0.0
-        } else {
-            t_2b16f
-                    * crate::sign(t_80ad2)
-                    * p.dp_vap
-                    * p.air_solubility
-                    * pre.inv_dX_air
-                    * t_f7b5c
-                    * pre.inv_p_atm
-                    / t_82966
-                + (if t_80ad2 >= 0.0 { t_130be } else { 0.0 })
-        }
-    };
     let t_43dd2 = if p.air_content > 0.0 {
         (if t_80ad2 > 40.0 {
                 t_80ad2
@@ -619,24 +506,30 @@ pub fn family_i_jacobian(
     } else {
         0.0
     };
-    let t_652cf = if t_bd965 > 40.0 {
-        t_12e49
-    } else {
-        if t_bd965 < -40.0 {
-            0.0
-        } else {
-            (if t_bd965 >= 0.0 { t_12e49 } else { 0.0 })
-                + t_32da9
-                    * crate::sign(t_bd965)
-                    * t_97efe
-                    * p.air_solubility
-                    * pre.inv_dX_air
-                    * pre.inv_p_atm
-                    / t_ff41f
-        }
-    };
     let inv_t_43dd2 = 1.0 / t_43dd2;
-    let t_7a918 = if p.air_content > 0.0 { t_3a039 * p.dX_air } else { 0.0 };
+    let t_7a918 = if p.air_content > 0.0 {
+        let t_130be = -(t_2b16f * p.dp_vap * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+        let t_3a039 = if t_80ad2 > 40.0 {
+            t_130be
+        } else {
+            if t_80ad2 < -40.0 {
+                0.0
+            } else {
+                t_2b16f
+                        * crate::sign(t_80ad2)
+                        * p.dp_vap
+                        * p.air_solubility
+                        * pre.inv_dX_air
+                        * t_f7b5c
+                        * pre.inv_p_atm
+                        / t_82966
+                    + (if t_80ad2 >= 0.0 { t_130be } else { 0.0 })
+            }
+        };
+        t_3a039 * p.dX_air
+    } else {
+        0.0
+    };
     let t_dd1e8 = if p.air_content > 0.0 {
         (if t_3a736 > 40.0 {
                 t_3a736
@@ -667,81 +560,7 @@ pub fn family_i_jacobian(
     } else {
         0.0
     };
-    let t_1e3dc = if p.air_content > 0.0 {
-        p.dX_air
-            * (if t_3a736 > 40.0 {
-                t_3edfa
-            } else {
-                if t_3a736 < -40.0 {
-                    0.0
-                } else {
-                    (if t_3a736 >= 0.0 { t_3edfa } else { 0.0 })
-                        + inv_t_e7c45 * t_8e46f * sign_t_3a736 * t_c86d6 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
-                }
-            })
-    } else {
-        0.0
-    };
-    let t_1e518 = if p.air_content > 0.0 {
-        (if t_7cd43 > 40.0 {
-                t_41f44
-            } else {
-                if t_7cd43 < -40.0 {
-                    0.0
-                } else {
-                    t_0449a * inv_t_c2b9b * t_61d65 * sign_t_7cd43 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
-                        + (if t_7cd43 >= 0.0 { t_41f44 } else { 0.0 })
-                }
-            })
-            * p.dX_air
-    } else {
-        0.0
-    };
     let gas_c = if t_43dd2 > 0.0 { t_43dd2 * t_b641f } else { 0.0 };
-    let t_5305e = if p.air_content > 0.0 {
-        (if t_3a736 > 40.0 {
-                t_e3f73
-            } else {
-                if t_3a736 < -40.0 {
-                    0.0
-                } else {
-                    (if t_3a736 >= 0.0 { t_e3f73 } else { 0.0 })
-                        + inv_t_e7c45 * t_6cc44 * t_8e46f * sign_t_3a736 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
-                }
-            })
-            * p.dX_air
-    } else {
-        0.0
-    };
-    let t_56bf5 = if p.air_content > 0.0 {
-        (if t_7cd43 > 40.0 {
-                t_8ce25
-            } else {
-                if t_7cd43 < -40.0 {
-                    0.0
-                } else {
-                    t_0449a * inv_t_c2b9b * t_3bf6b * sign_t_7cd43 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
-                        + (if t_7cd43 >= 0.0 { t_8ce25 } else { 0.0 })
-                }
-            })
-            * p.dX_air
-    } else {
-        0.0
-    };
-    let t_49b14 = t_2b16f * pre.inv_n_air * p.dp_vap / p_.powi(2)
-        + t_7a918 * t_86ea0 * p.air_solubility * pre.inv_p_atm / t_43dd2.powi(2)
-        - (if t_80ad2 > 40.0 {
-                0.0
-            } else {
-                if t_80ad2 < -40.0 {
-                    0.0
-                } else {
-                    -(t_2b16f * t_4fb37 * p.dp_vap * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm / t_7ccfd.powi(2))
-                }
-            })
-            * inv_t_43dd2
-            * p.air_solubility
-            * pre.inv_p_atm;
     let t_5d56f = -(inv_t_43dd2 * t_86ea0 * p.air_solubility * pre.inv_p_atm) - pre.inv_n_air * inv_p_;
     let t_c1258 = 1.0 + gas_c;
     let t_10e2f = 1.0 + (if t_dd1e8 > 0.0 { t_dd1e8 * t_f5146 } else { 0.0 });
@@ -764,6 +583,23 @@ pub fn family_i_jacobian(
     let t_01d3f = -(uf[1]
         * pre.t_45daf
         * (if t_dd1e8 > 0.0 {
+            let t_c86d6 = if p_ >= pre.PD { t_d014e } else { 0.0 };
+            let t_1e3dc = if p.air_content > 0.0 {
+                let t_3edfa = -(t_c86d6 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+                p.dX_air
+                    * (if t_3a736 > 40.0 {
+                        t_3edfa
+                    } else {
+                        if t_3a736 < -40.0 {
+                            0.0
+                        } else {
+                            (if t_3a736 >= 0.0 { t_3edfa } else { 0.0 })
+                                + inv_t_e7c45 * t_8e46f * sign_t_3a736 * t_c86d6 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
+                        }
+                    })
+            } else {
+                0.0
+            };
             t_1e3dc * t_f5146
                 - pre.inv_n_air * inv_t_f3716 * t_c86d6 * t_dd1e8 * t_f5146
         } else {
@@ -781,6 +617,23 @@ pub fn family_i_jacobian(
         * p.Cd
         * p.rho
         * (if t_dd758 > 0.0 {
+            let t_3bf6b = if p_ >= pre.PS { t_d014e } else { 0.0 };
+            let t_56bf5 = if p.air_content > 0.0 {
+                let t_8ce25 = -(t_3bf6b * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+                (if t_7cd43 > 40.0 {
+                        t_8ce25
+                    } else {
+                        if t_7cd43 < -40.0 {
+                            0.0
+                        } else {
+                            t_0449a * inv_t_c2b9b * t_3bf6b * sign_t_7cd43 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
+                                + (if t_7cd43 >= 0.0 { t_8ce25 } else { 0.0 })
+                        }
+                    })
+                    * p.dX_air
+            } else {
+                0.0
+            };
             t_0a9e5 * t_56bf5
                 - t_0a9e5 * t_3bf6b * pre.inv_n_air * inv_t_9af89 * t_dd758
         } else {
@@ -793,6 +646,23 @@ pub fn family_i_jacobian(
         * p.Cd
         * p.rho
         * (if t_dd1e8 > 0.0 {
+            let t_6cc44 = if p_ >= pre.PD { 0.0 } else { pre.t_733f7 };
+            let t_5305e = if p.air_content > 0.0 {
+                let t_e3f73 = -(t_6cc44 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+                (if t_3a736 > 40.0 {
+                        t_e3f73
+                    } else {
+                        if t_3a736 < -40.0 {
+                            0.0
+                        } else {
+                            (if t_3a736 >= 0.0 { t_e3f73 } else { 0.0 })
+                                + inv_t_e7c45 * t_6cc44 * t_8e46f * sign_t_3a736 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
+                        }
+                    })
+                    * p.dX_air
+            } else {
+                0.0
+            };
             t_5305e * t_f5146
                 - pre.inv_n_air * t_6cc44 * inv_t_f3716 * t_dd1e8 * t_f5146
         } else {
@@ -802,20 +672,27 @@ pub fn family_i_jacobian(
         * inv_t_10e2f_sq);
     let t_39157 = uf[1] * pre.t_45daf * t_4b71e * p.Cd * p.rho * t_afc0b * inv_t_10e2f;
     let m_D = uf[1] * pre.t_45daf * t_679bd * p.Cd * p.rho * t_afc0b * inv_t_10e2f;
-    let t_4fff6 = -(Q_bore
-        * p.rho
-        * t_afc0b
-        * (if t_f948e > 0.0 {
-            t_3e76a * (if p.air_content > 0.0 { t_652cf * p.dX_air } else { 0.0 })
-                - t_32da9 * t_3e76a * inv_t_c87ed * pre.inv_n_air * t_f948e
-        } else {
-            0.0
-        })
-        / t_a5bce.powi(2));
     let t_52f67 = inv_t_82d32 * t_3c2f9 * pre.t_45daf * uf[0] * p.Cd * p.rho * t_afc0b * pre.inv_B;
     let t_6e3fd = xf[1] - V * p.rho * t_afc0b * inv_t_c1258;
     let t_7c316 = -(t_3c2f9
         * (if t_dd758 > 0.0 {
+            let t_61d65 = if p_ >= pre.PS { 0.0 } else { pre.t_a96a6 };
+            let t_1e518 = if p.air_content > 0.0 {
+                let t_41f44 = -(t_61d65 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+                (if t_7cd43 > 40.0 {
+                        t_41f44
+                    } else {
+                        if t_7cd43 < -40.0 {
+                            0.0
+                        } else {
+                            t_0449a * inv_t_c2b9b * t_61d65 * sign_t_7cd43 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm
+                                + (if t_7cd43 >= 0.0 { t_41f44 } else { 0.0 })
+                        }
+                    })
+                    * p.dX_air
+            } else {
+                0.0
+            };
             t_0a9e5 * t_1e518
                 - t_0a9e5 * t_61d65 * pre.inv_n_air * inv_t_9af89 * t_dd758
         } else {
@@ -842,7 +719,25 @@ pub fn family_i_jacobian(
     let t_fb71f = t_3c0d9 * inv_t_c1258_sq * t_5eecd * t_c0985
         - t_3c0d9
             * inv_t_c1258
-            * (if t_43dd2 > 0.0 { gas_c * t_49b14 + t_5d56f * t_5eecd } else { 0.0 })
+            * (if t_43dd2 > 0.0 {
+                let t_49b14 = t_2b16f * pre.inv_n_air * p.dp_vap / p_.powi(2)
+                    + t_7a918 * t_86ea0 * p.air_solubility * pre.inv_p_atm / t_43dd2.powi(2)
+                    - (if t_80ad2 > 40.0 {
+                            0.0
+                        } else {
+                            if t_80ad2 < -40.0 {
+                                0.0
+                            } else {
+                                -(t_2b16f * t_4fb37 * p.dp_vap * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm / t_7ccfd.powi(2))
+                            }
+                        })
+                        * inv_t_43dd2
+                        * p.air_solubility
+                        * pre.inv_p_atm;
+                gas_c * t_49b14 + t_5d56f * t_5eecd
+            } else {
+                0.0
+            })
         - (if t_a6fb9 > 40.0 {
                 0.0
             } else {
@@ -850,47 +745,45 @@ pub fn family_i_jacobian(
             })
             * t_c0985
             * inv_t_c1258;
-    let t_08287 = (t_01d3f + t_0db24 + t_52f67 + t_b3861 + t_e3fa3 + t_f7111)
-            * t_5d596
-            * sign_m_port
-        - (if 1.0 <= t_13f6d {
-                0.0
-            } else {
-                -(p.eta_b0
-                    * pre.t_2fef1
-                    * t_67b75
-                    * sign_t_b290a
-                    * (t_d014e - (if A_port > 0.0 { 0.0 } else { t_d014e })))
-            })
-            * abs_m_port;
-    let t_7d6d9 = t_5d596 * t_87af0 * sign_m_port
-        - (if 1.0 <= t_13f6d {
-                0.0
-            } else {
-                p.eta_b0
-                    * pre.t_2fef1
-                    * (if A_port > 0.0 { inv_A_port * uf[1] * pre.t_733f7 } else { 0.0 })
-                    * t_67b75
-                    * sign_t_b290a
-            })
-            * abs_m_port;
     let m_leak = if p.leakage_gaps > 0.0 {
         Q_bore * inv_t_a5bce * p.rho * t_afc0b
     } else {
         t_5d596 * abs_m_port
     };
-    let t_ffc16 = t_5d596 * t_b7dc2 * sign_m_port
-        - (if 1.0 <= t_13f6d {
-                0.0
-            } else {
-                p.eta_b0
-                    * pre.t_2fef1
-                    * t_67b75
-                    * (if A_port > 0.0 { inv_A_port * uf[0] * pre.t_a96a6 } else { 0.0 })
-                    * sign_t_b290a
-            })
-            * abs_m_port;
     let t_00c2b = if p.leakage_gaps > 0.0 {
+        let t_4fff6 = -(Q_bore
+            * p.rho
+            * t_afc0b
+            * (if t_f948e > 0.0 {
+                let t_32da9 = if p_ >= p.p_case { t_d014e } else { 0.0 };
+                t_3e76a
+                        * (if p.air_content > 0.0 {
+                            let t_12e49 = -(t_32da9 * p.air_solubility * pre.inv_dX_air * pre.inv_p_atm);
+                            let t_652cf = if t_bd965 > 40.0 {
+                                t_12e49
+                            } else {
+                                if t_bd965 < -40.0 {
+                                    0.0
+                                } else {
+                                    (if t_bd965 >= 0.0 { t_12e49 } else { 0.0 })
+                                        + t_32da9
+                                            * crate::sign(t_bd965)
+                                            * t_97efe
+                                            * p.air_solubility
+                                            * pre.inv_dX_air
+                                            * pre.inv_p_atm
+                                            / t_ff41f
+                                }
+                            };
+                            t_652cf * p.dX_air
+                        } else {
+                            0.0
+                        })
+                    - t_32da9 * t_3e76a * inv_t_c87ed * pre.inv_n_air * t_f948e
+            } else {
+                0.0
+            })
+            / t_a5bce.powi(2));
         t_4fff6
             + Q_bore * inv_t_a5bce * p.rho * t_afc0b * pre.inv_B
             + 0.5235987755982988
@@ -904,10 +797,50 @@ pub fn family_i_jacobian(
                 * pre.t_b9144
                 * h_bore_cube
     } else {
-        t_08287
+        (t_01d3f + t_0db24 + t_52f67 + t_b3861 + t_e3fa3 + t_f7111)
+                * t_5d596
+                * sign_m_port
+            - (if 1.0 <= t_13f6d {
+                    0.0
+                } else {
+                    -(p.eta_b0
+                        * pre.t_2fef1
+                        * t_67b75
+                        * sign_t_b290a
+                        * (t_d014e - (if A_port > 0.0 { 0.0 } else { t_d014e })))
+                })
+                * abs_m_port
     };
-    let t_8c602 = if p.leakage_gaps > 0.0 { 0.0 } else { t_7d6d9 };
-    let t_e1239 = if p.leakage_gaps > 0.0 { 0.0 } else { t_ffc16 };
+    let t_8c602 = if p.leakage_gaps > 0.0 {
+        0.0
+    } else {
+        t_5d596 * t_87af0 * sign_m_port
+            - (if 1.0 <= t_13f6d {
+                    0.0
+                } else {
+                    p.eta_b0
+                        * pre.t_2fef1
+                        * (if A_port > 0.0 { inv_A_port * uf[1] * pre.t_733f7 } else { 0.0 })
+                        * t_67b75
+                        * sign_t_b290a
+                })
+                * abs_m_port
+    };
+    let t_e1239 = if p.leakage_gaps > 0.0 {
+        0.0
+    } else {
+        t_5d596 * t_b7dc2 * sign_m_port
+            - (if 1.0 <= t_13f6d {
+                    0.0
+                } else {
+                    p.eta_b0
+                        * pre.t_2fef1
+                        * t_67b75
+                        * (if A_port > 0.0 { inv_A_port * uf[0] * pre.t_a96a6 } else { 0.0 })
+                        * sign_t_b290a
+                })
+                * abs_m_port
+    };
     let t_8bbe4 = m_D + m_S - m_leak;
     let t_07dce = t_5eecd * t_8bbe4 * pre.inv_rho * inv_t_afc0b;
     let t_6f1a0 = -(t_8bbe4 * pre.inv_B * pre.inv_rho * t_c1258 * inv_t_afc0b);
@@ -1030,26 +963,17 @@ pub fn family_i_init(
     let theta = q.theta[0];
     let own = p.member_i(i);
     let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
     let minus_Ry = -p.Ry;
     let R_sq = p.R.powi(2);
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(L_KI * sin_theta);
     let t_c40a0 = -p.r.powi(2);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
@@ -1059,58 +983,21 @@ pub fn family_i_init(
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
     let t_e34f1 = if sin_phi_i >= 0.0 { p.PL0 } else { p.PH0 };
-    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
     let t_bee27 = (t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_3bd43 = (p.air_content - p.air_solubility * t_e34f1 / p.p_atm) / p.dX_air;
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
         - p.Lp1
         - t_bee27
         - p.R * sin_theta;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let phi_b = if cv_exact > 0.0 {
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_theta * cos_phi_bi * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
     let t_13fd0 = if p.air_content > 0.0 {
+        let t_3bd43 = (p.air_content - p.air_solubility * t_e34f1 / p.p_atm) / p.dX_air;
         p.dX_air
             * (if t_3bd43 > 40.0 {
                 t_3bd43
@@ -1124,14 +1011,60 @@ pub fn family_i_init(
     } else {
         0.0
     };
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+        let sin_phi = phi.sin();
+        let L_KI = p.Ry + p.cv_offset;
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_phi = phi.cos();
+        let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let t_60f7c = cos_theta * L_KI;
+        let rI_2 = -(L_KI * sin_theta);
+        let phi_b = if cv_exact > 0.0 {
+            let beta1 = if abs_cv_offset > 0.0 {
+                (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+            } else {
+                half_theta
+            };
+            let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+            let t_24c23 = delta + p.cv_phase_error;
+            t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+        } else {
+            phi
+        };
+        let phi_bi = t_bf276 + phi_b;
+        let sin_phi_b = phi_b.sin();
+        let cos_phi_b = phi_b.cos();
+        let cos_phi_bi = phi_bi.cos();
+        let port_1 = p.r * phi_bi.sin();
+        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let w_E_2 = e_barrel_2
+            + cos_phi_i * p.R
+            + rI_2
+            - cos_theta * cos_phi_bi * p.r
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+        let w_E_1 = port_1
+            + e_barrel_1
+            - sin_phi_i * p.R
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = t_365b2
+            + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+            + t_c40a0
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
     let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
@@ -1159,19 +1092,19 @@ pub fn family_i_extern_args(p: &crate::Params, q: &crate::Coords, i: usize) -> [
     let own = p.member_i(i);
     let i = i as f64;
     let inv_N = 1.0 / p.N;
-    let L_KI = p.Ry + p.cv_offset;
     let abs_cv_offset = p.cv_offset.abs();
     let t_5b95a = std::f64::consts::TAU * inv_N;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * theta.sin()).atan2(p.Ry + theta.cos() * L_KI)
-    } else {
-        0.5 * theta
-    };
-    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
-    let t_24c23 = delta + p.cv_phase_error;
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            let L_KI = p.Ry + p.cv_offset;
+            (L_KI * theta.sin()).atan2(p.Ry + theta.cos() * L_KI)
+        } else {
+            0.5 * theta
+        };
+        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -1225,9 +1158,6 @@ pub fn global_rates(
         / p.nu_oil;
     let t_94fe6 = P_H + p.PlossL + p.PlossH - P_L;
     let t_65d4f = ((minus_p_atm + P_H + p.PlossH) * inv_B).exp();
-    let t_a093d = (p.air_content - P_H * p.air_solubility * inv_p_atm) * inv_dX_air;
-    let t_cb904 = (p.air_content - P_L * p.air_solubility * inv_p_atm) * inv_dX_air;
-    let t_23636 = (p.air_content - PD * p.air_solubility * inv_p_atm) * inv_dX_air;
     let Q_load = p.A_load
         * (2.0 * inv_rho).sqrt()
         * p.Cd
@@ -1238,6 +1168,7 @@ pub fn global_rates(
         });
     let t_f7d33 = Q_load + Q_land_D;
     let t_2b7b8 = if p.air_content > 0.0 {
+        let t_a093d = (p.air_content - P_H * p.air_solubility * inv_p_atm) * inv_dX_air;
         (if t_a093d > 40.0 {
                 t_a093d
             } else {
@@ -1252,6 +1183,7 @@ pub fn global_rates(
         0.0
     };
     let t_76515 = if p.air_content > 0.0 {
+        let t_cb904 = (p.air_content - P_L * p.air_solubility * inv_p_atm) * inv_dX_air;
         (if t_cb904 > 40.0 {
                 t_cb904
             } else {
@@ -1266,6 +1198,7 @@ pub fn global_rates(
         0.0
     };
     let t_aa596 = if p.air_content > 0.0 {
+        let t_23636 = (p.air_content - PD * p.air_solubility * inv_p_atm) * inv_dX_air;
         (if t_23636 > 40.0 {
                 t_23636
             } else {
@@ -1346,7 +1279,6 @@ pub fn global_jacobian(
     let PDg = P_H + p.PlossH - p.p_case;
     let inv_P_L = 1.0 / P_L;
     let PD = P_H + p.PlossH;
-    let t_b3602 = -(t_a96a6 * p.air_solubility * inv_dX_air * inv_p_atm);
     let t_e987c = -(t_733f7 * p.air_solubility * inv_dX_air * inv_p_atm);
     let Q_land_D = 0.08333333333333333
         * p.leakage_gaps
@@ -1407,38 +1339,6 @@ pub fn global_jacobian(
             } else {
                 0.5 * inv_sqrt_abs_t_94fe6 * t_733f7 * sign_t_94fe6_sq
             });
-    let t_bbc02 = if t_a093d > 40.0 {
-        t_e987c
-    } else {
-        if t_a093d < -40.0 {
-            0.0
-        } else {
-            crate::sign(t_a093d)
-                    * t_733f7
-                    * t_9d258
-                    * p.air_solubility
-                    * inv_dX_air
-                    * inv_p_atm
-                    / t_13e9c
-                + (if t_a093d >= 0.0 { t_e987c } else { 0.0 })
-        }
-    };
-    let t_d02c6 = if t_cb904 > 40.0 {
-        t_b3602
-    } else {
-        if t_cb904 < -40.0 {
-            0.0
-        } else {
-            crate::sign(t_cb904)
-                    * t_a96a6
-                    * t_c3e86
-                    * p.air_solubility
-                    * inv_dX_air
-                    * inv_p_atm
-                    / t_26531
-                + (if t_cb904 >= 0.0 { t_b3602 } else { 0.0 })
-        }
-    };
     let t_2b7b8 = if p.air_content > 0.0 {
         (if t_a093d > 40.0 {
                 t_a093d
@@ -1459,22 +1359,6 @@ pub fn global_jacobian(
     } else {
         0.0
     };
-    let t_cc258 = if t_23636 > 40.0 {
-        t_e987c
-    } else {
-        if t_23636 < -40.0 {
-            0.0
-        } else {
-            (if t_23636 >= 0.0 { t_e987c } else { 0.0 })
-                + t_733f7
-                    * crate::sign(t_23636)
-                    * t_d7181
-                    * p.air_solubility
-                    * inv_dX_air
-                    * inv_p_atm
-                    / t_27b9d
-        }
-    };
     let t_aa596 = if p.air_content > 0.0 {
         (if t_23636 > 40.0 {
                 t_23636
@@ -1490,7 +1374,28 @@ pub fn global_jacobian(
     let t_568fa = 1.0 + (if t_aa596 > 0.0 { t_3882d * t_aa596 } else { 0.0 });
     let inv_t_568fa = 1.0 / t_568fa;
     let t_75e3c = if t_aa596 > 0.0 {
-        t_3882d * (if p.air_content > 0.0 { p.dX_air * t_cc258 } else { 0.0 })
+        t_3882d
+                * (if p.air_content > 0.0 {
+                    let t_cc258 = if t_23636 > 40.0 {
+                        t_e987c
+                    } else {
+                        if t_23636 < -40.0 {
+                            0.0
+                        } else {
+                            (if t_23636 >= 0.0 { t_e987c } else { 0.0 })
+                                + t_733f7
+                                    * crate::sign(t_23636)
+                                    * t_d7181
+                                    * p.air_solubility
+                                    * inv_dX_air
+                                    * inv_p_atm
+                                    / t_27b9d
+                        }
+                    };
+                    p.dX_air * t_cc258
+                } else {
+                    0.0
+                })
             - t_3882d * inv_n_air * t_733f7 * t_aa596 * inv_PD
     } else {
         0.0
@@ -1500,7 +1405,29 @@ pub fn global_jacobian(
     let t_be767 = sums[8] - sums[9] - inv_t_568fa * t_65d4f * p.rho * t_f7d33;
     let t_1295b = t_6d12c
         * (if t_76515 > 0.0 {
-            t_1334f * (if p.air_content > 0.0 { p.dX_air * t_d02c6 } else { 0.0 })
+            t_1334f
+                    * (if p.air_content > 0.0 {
+                        let t_b3602 = -(t_a96a6 * p.air_solubility * inv_dX_air * inv_p_atm);
+                        let t_d02c6 = if t_cb904 > 40.0 {
+                            t_b3602
+                        } else {
+                            if t_cb904 < -40.0 {
+                                0.0
+                            } else {
+                                crate::sign(t_cb904)
+                                        * t_a96a6
+                                        * t_c3e86
+                                        * p.air_solubility
+                                        * inv_dX_air
+                                        * inv_p_atm
+                                        / t_26531
+                                    + (if t_cb904 >= 0.0 { t_b3602 } else { 0.0 })
+                            }
+                        };
+                        p.dX_air * t_d02c6
+                    } else {
+                        0.0
+                    })
                 - t_1334f * inv_n_air * t_76515 * inv_P_L * t_a96a6
         } else {
             0.0
@@ -1511,7 +1438,28 @@ pub fn global_jacobian(
         * t_3e519
         * inv_rho
         * (if t_2b7b8 > 0.0 {
-            t_169a8 * (if p.air_content > 0.0 { t_bbc02 * p.dX_air } else { 0.0 })
+            t_169a8
+                    * (if p.air_content > 0.0 {
+                        let t_bbc02 = if t_a093d > 40.0 {
+                            t_e987c
+                        } else {
+                            if t_a093d < -40.0 {
+                                0.0
+                            } else {
+                                crate::sign(t_a093d)
+                                        * t_733f7
+                                        * t_9d258
+                                        * p.air_solubility
+                                        * inv_dX_air
+                                        * inv_p_atm
+                                        / t_13e9c
+                                    + (if t_a093d >= 0.0 { t_e987c } else { 0.0 })
+                            }
+                        };
+                        t_bbc02 * p.dX_air
+                    } else {
+                        0.0
+                    })
                 - t_169a8 * t_2b7b8 * inv_P_H * inv_n_air * t_733f7
         } else {
             0.0

@@ -80,7 +80,6 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
     let cos_theta = theta.cos();
     let sin_phi = phi.sin();
@@ -103,18 +102,22 @@ pub fn body_cross_1(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let sin_beta1 = beta1.sin();
     let cos_beta1 = beta1.cos();
     let cos_beta1_sq = cos_beta1.powi(2);
-    let t_1a54e = inv_t_a5265
-            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                + t_05160 * cos_theta * L_KI * theta_dd
-                + sin_theta_sq * L_KI_sq * theta_dd
-                - t_05160 * theta_d_sq * L_KI * sin_theta)
-        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2);
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let t_58484 = if abs_cv_offset > 0.0 {
+        let theta_d_sq = theta_d.powi(2);
+        inv_t_a5265
+                * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                    + t_05160 * cos_theta * L_KI * theta_dd
+                    + sin_theta_sq * L_KI_sq * theta_dd
+                    - t_05160 * theta_d_sq * L_KI * sin_theta)
+            - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                    - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                * t_316c8
+                / t_a5265.powi(2)
+    } else {
+        0.5 * theta_dd
+    };
     let sin_delta = delta.sin();
     let cos_delta = delta.cos();
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
@@ -314,21 +317,24 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let cos_beta1 = beta1.cos();
     let t_6bfe1 = theta - beta1;
     let cos_beta1_sq = cos_beta1.powi(2);
-    let t_1a54e = inv_t_a5265
-            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                + t_05160 * cos_theta * L_KI * theta_dd
-                + sin_theta_sq * L_KI_sq * theta_dd
-                - t_05160 * theta_d_sq * L_KI * sin_theta)
-        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2);
     let sin_t_6bfe1 = t_6bfe1.sin();
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_24c23 = delta + p.cv_phase_error;
-    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let t_58484 = if abs_cv_offset > 0.0 {
+        inv_t_a5265
+                * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                    + t_05160 * cos_theta * L_KI * theta_dd
+                    + sin_theta_sq * L_KI_sq * theta_dd
+                    - t_05160 * theta_d_sq * L_KI * sin_theta)
+            - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                    - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                * t_316c8
+                / t_a5265.powi(2)
+    } else {
+        0.5 * theta_dd
+    };
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
     let t_93f5c_sq = t_93f5c.powi(2);
@@ -365,12 +371,6 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let cos_phi_b = phi_b.cos();
     let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
     let t_6dfe9 = t_58484 * cos_beta1 * cos_t_24c23
         + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
         - sin_beta1 * cos_t_24c23 * t_93f5c_sq
@@ -388,17 +388,6 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
     let t_bd797 = -(sin_beta1 * cos_t_24c23 * cos_phi_b) - sin_phi_b * sin_t_24c23 * sin_theta;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-        * t_dc0e1
-        / t_a6fc5.powi(2));
-    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-        - t_1d716 * sin_t_24c23
-        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
     let t_ef642 = t_687c4 * t_bd797
         + t_01351 * t_16a23
@@ -411,7 +400,28 @@ pub fn body_cross_2(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         - t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b
         - sin_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b;
     let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
-    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_1ee57 = if cv_exact > 0.0 {
+        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+            - t_1d716 * sin_t_24c23
+            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+        t_0a063 + t_950b4 * inv_t_a6fc5
+    } else {
+        phi_dd
+    };
     let t_76ad6 = sin_beta1 * t_63466 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
         + t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b
         - theta_d * cos_theta * sin_phi_b * sin_t_24c23
@@ -628,7 +638,6 @@ pub fn body_intermediate_shaft_1(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
-    let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
     let cos_theta = theta.cos();
     let sin_phi = phi.sin();
@@ -651,19 +660,23 @@ pub fn body_intermediate_shaft_1(
     let sin_beta1 = beta1.sin();
     let cos_beta1 = beta1.cos();
     let cos_beta1_sq = cos_beta1.powi(2);
-    let t_1a54e = inv_t_a5265
-            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                + t_05160 * cos_theta * L_KI * theta_dd
-                + sin_theta_sq * L_KI_sq * theta_dd
-                - t_05160 * theta_d_sq * L_KI * sin_theta)
-        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2);
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_fceb2 = p.Lis + p.rim1z * cos_beta1;
-    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let t_58484 = if abs_cv_offset > 0.0 {
+        let theta_d_sq = theta_d.powi(2);
+        inv_t_a5265
+                * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                    + t_05160 * cos_theta * L_KI * theta_dd
+                    + sin_theta_sq * L_KI_sq * theta_dd
+                    - t_05160 * theta_d_sq * L_KI * sin_theta)
+            - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                    - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                * t_316c8
+                / t_a5265.powi(2)
+    } else {
+        0.5 * theta_dd
+    };
     let sin_delta = delta.sin();
     let cos_delta = delta.cos();
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
@@ -863,15 +876,6 @@ pub fn body_intermediate_shaft_2(
         -(theta_d * p.Ry * sin_half_theta)
     };
     let cos_beta1_sq = cos_beta1.powi(2);
-    let t_1a54e = inv_t_a5265
-            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                + t_05160 * cos_theta * L_KI * theta_dd
-                + sin_theta_sq * L_KI_sq * theta_dd
-                - t_05160 * theta_d_sq * L_KI * sin_theta)
-        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2);
     let t_813cf = if abs_cv_offset > 0.0 {
         -(theta_d_sq * sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt()))
             - theta_d_sq * p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc
@@ -882,7 +886,19 @@ pub fn body_intermediate_shaft_2(
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let t_983f9 = t_17c41 * cos_beta1 + p.Lis;
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let t_58484 = if abs_cv_offset > 0.0 {
+        inv_t_a5265
+                * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                    + t_05160 * cos_theta * L_KI * theta_dd
+                    + sin_theta_sq * L_KI_sq * theta_dd
+                    - t_05160 * theta_d_sq * L_KI * sin_theta)
+            - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                    - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                * t_316c8
+                / t_a5265.powi(2)
+    } else {
+        0.5 * theta_dd
+    };
     let sin_delta = delta.sin();
     let cos_delta = delta.cos();
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
@@ -1048,7 +1064,6 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
     let inv_Mos = 1.0 / p.Mos;
     let cos_theta = theta.cos();
     let sin_phi = phi.sin();
@@ -1075,45 +1090,20 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
     let cos_beta1 = beta1.cos();
     let t_6bfe1 = theta - beta1;
     let cos_beta1_sq = cos_beta1.powi(2);
-    let t_1a54e = inv_t_a5265
-            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                + t_05160 * cos_theta * L_KI * theta_dd
-                + sin_theta_sq * L_KI_sq * theta_dd
-                - t_05160 * theta_d_sq * L_KI * sin_theta)
-        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2);
     let sin_t_6bfe1 = t_6bfe1.sin();
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_24c23 = delta + p.cv_phase_error;
-    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let cos_t_24c23 = t_24c23.cos();
-    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-        - 2.0 * phi_d * sin_phi * cos_phi
-        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let sin_t_24c23 = t_24c23.sin();
     let inv_t_b8a82 = 1.0 / t_b8a82;
     let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_f8268 = theta_d - t_93f5c;
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-        - cos_beta1 * sin_phi * t_93f5c.powi(2)
-        - sin_beta1 * t_58484 * sin_phi
-        - phi_d_sq * cos_beta1 * sin_phi;
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
-        + cos_phi * t_e54b6
-        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-        - phi_d * sin_phi * t_dd4df
-        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let sin_phi_b = phi_b.sin();
@@ -1121,27 +1111,10 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let cos_phi_b = phi_b.cos();
     let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
     let cos_phi_b_sq = cos_phi_b.powi(2);
     let sin_phi_b_sq = sin_phi_b.powi(2);
     let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-        * t_dc0e1
-        / t_a6fc5.powi(2));
-    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-        - t_1d716 * sin_t_24c23
-        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
     let t_6af55 = inv_Mos
             * p.barrel_unbalance
@@ -1155,7 +1128,57 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
             * p.barrel_unbalance;
     let t_34a92_sq = t_34a92.powi(2);
     let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
-    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_1ee57 = if cv_exact > 0.0 {
+        let phi_d_sq = phi_d.powi(2);
+        let t_58484 = if abs_cv_offset > 0.0 {
+            inv_t_a5265
+                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                        + t_05160 * cos_theta * L_KI * theta_dd
+                        + sin_theta_sq * L_KI_sq * theta_dd
+                        - t_05160 * theta_d_sq * L_KI * sin_theta)
+                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                    * t_316c8
+                    / t_a5265.powi(2)
+        } else {
+            0.5 * theta_dd
+        };
+        let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+            - 2.0 * phi_d * sin_phi * cos_phi
+            - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+        let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+            - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+            - cos_beta1 * sin_phi * t_93f5c.powi(2)
+            - sin_beta1 * t_58484 * sin_phi
+            - phi_d_sq * cos_beta1 * sin_phi;
+        let t_63466_sq = t_63466.powi(2);
+        let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+            + cos_phi * t_e54b6
+            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+            - phi_d * sin_phi * t_dd4df
+            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+            - t_1d716 * sin_t_24c23
+            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+        t_0a063 + t_950b4 * inv_t_a6fc5
+    } else {
+        phi_dd
+    };
     let t_40159 = theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta;
     let t_61e55 = -(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b;
     let t_d817b = -(t_34a92 * sin_phi_b * t_c3f30) - t_34a92 * cos_phi_b * t_e2edd;
@@ -1352,7 +1375,6 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_1f474 = -(cos_theta * L_KI * theta_dd);
-    let cos_theta_sq = cos_theta.powi(2);
     let t_2af67 = -(L_KI * sin_theta * theta_dd);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rK_3_sq = rK_3.powi(2);
@@ -1387,45 +1409,16 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let sin_beta1 = beta1.sin();
     let cos_phi_i_sq = cos_phi_i.powi(2);
     let cos_beta1 = beta1.cos();
-    let sin_phi_i_sq = sin_phi_i.powi(2);
     let t_6bfe1 = theta - beta1;
     let cos_beta1_sq = cos_beta1.powi(2);
-    let t_1a54e = inv_t_a5265
-            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                + t_05160 * cos_theta * L_KI * theta_dd
-                + sin_theta_sq * L_KI_sq * theta_dd
-                - t_05160 * theta_d_sq * L_KI * sin_theta)
-        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2);
     let sin_t_6bfe1 = t_6bfe1.sin();
     let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
-        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
-        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
-        + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
-        - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
-        - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
-        - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
-    let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
-        + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
-        + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
-        - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
-        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
-        - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
-        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_24c23 = delta + p.cv_phase_error;
-    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let cos_t_24c23 = t_24c23.cos();
-    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-        - 2.0 * phi_d * sin_phi * cos_phi
-        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -1439,19 +1432,6 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
         - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
     let sin_t_24c23 = t_24c23.sin();
-    let t_8beeb = t_97796 * R_sq
-        + 2.0 * p.R * t_90fb9 * p.r
-        + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
-        + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
-        + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
-        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
-        - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
-        - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
-        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
-        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
-        - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
-        - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
-        - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
     let t_b2ff6 = cos_phi_i * t_3ae81 * sin_theta * t_a8240
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
@@ -1462,42 +1442,16 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_f8268 = theta_d - t_93f5c;
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-        - cos_beta1 * sin_phi * t_93f5c.powi(2)
-        - sin_beta1 * t_58484 * sin_phi
-        - phi_d_sq * cos_beta1 * sin_phi;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
-        + cos_phi * t_e54b6
-        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-        - phi_d * sin_phi * t_dd4df
-        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let phi_bi = t_bf276 + phi_b;
-    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
-        + theta_d_sq * cos_theta * rK_3
-        + sin_theta * rK_3 * theta_dd
-        + cos_phi_i * p.R * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
-        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-        - cos_phi_i * phi_d_sq * p.R * sin_theta
-        - sin_phi_i * p.R * phi_dd * sin_theta
-        - cos_phi_i * theta_d_sq * p.R * sin_theta;
     let sin_phi_b = phi_b.sin();
     let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let cos_phi_b = phi_b.cos();
     let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
     let cos_phi_bi = phi_bi.cos();
     let sin_phi_bi = phi_bi.sin();
     let t_103d5 = theta_d_sq * sin_theta * cos_phi_bi * p.r;
@@ -1513,18 +1467,7 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let t_bef76 = theta_d_sq * cos_theta * cos_phi_bi * p.r;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-        * t_dc0e1
-        / t_a6fc5.powi(2));
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-        - t_1d716 * sin_t_24c23
-        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
     let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
     let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
@@ -1546,7 +1489,56 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let t_cea7c = 2.0 * theta_d * t_34a92 * cos_theta * p.r * sin_phi_bi;
     let t_148d8 = t_34a92_sq * cos_theta * cos_phi_bi * p.r;
     let t_15737 = theta_d * cos_theta * sin_phi_bi + t_34a92 * sin_theta * cos_phi_bi;
-    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_1ee57 = if cv_exact > 0.0 {
+        let t_58484 = if abs_cv_offset > 0.0 {
+            inv_t_a5265
+                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                        + t_05160 * cos_theta * L_KI * theta_dd
+                        + sin_theta_sq * L_KI_sq * theta_dd
+                        - t_05160 * theta_d_sq * L_KI * sin_theta)
+                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                    * t_316c8
+                    / t_a5265.powi(2)
+        } else {
+            0.5 * theta_dd
+        };
+        let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+            - 2.0 * phi_d * sin_phi * cos_phi
+            - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+        let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+            - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+            - cos_beta1 * sin_phi * t_93f5c.powi(2)
+            - sin_beta1 * t_58484 * sin_phi
+            - phi_d_sq * cos_beta1 * sin_phi;
+        let t_63466_sq = t_63466.powi(2);
+        let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+            + cos_phi * t_e54b6
+            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+            - phi_d * sin_phi * t_dd4df
+            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+            - t_1d716 * sin_t_24c23
+            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+        t_0a063 + t_950b4 * inv_t_a6fc5
+    } else {
+        phi_dd
+    };
     let t_3ca1f = -(t_34a92 * cos_theta * sin_phi_bi) - theta_d * sin_theta * cos_phi_bi;
     let t_43655 = t_34a92_sq * sin_theta * cos_phi_bi * p.r;
     let t_5c2bf = theta_d * cos_theta * cos_phi_bi - t_34a92 * sin_theta * sin_phi_bi;
@@ -1636,21 +1628,6 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
             - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
             - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
             - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase);
-    let t_26672 = t_148d8
-        + t_1f474
-        + t_34bac
-        + t_5f9e5
-        + t_8e8af
-        + t_96d0b
-        + t_a2066
-        + t_bef76
-        - (phi_dd * cos_ecc_flange_phase * cos_phi
-                - phi_d_sq * sin_ecc_flange_phase * cos_phi
-                - phi_d_sq * cos_ecc_flange_phase * sin_phi
-                - phi_dd * sin_phi * sin_ecc_flange_phase)
-            * p.ecc_flange
-        - sin_phi_i * p.R * phi_dd
-        - cos_phi_i * phi_d_sq * p.R;
     let t_50f1b = t_10aec + t_5dbd8 + t_e9976;
     let t_58209 = t_1ad8a * cos_theta
         - sin_theta * t_a2a2d
@@ -1660,24 +1637,6 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - sin_theta * t_e8005
         - theta_d * w_E_3 * sin_theta
         - theta_d * cos_theta * w_E_2;
-    let t_bcbd4 = t_103d5
-        + t_1daaf
-        + t_2af67
-        + t_43655
-        + t_4ca9e
-        + t_6c72d
-        + t_89106
-        + t_cea7c;
-    let t_e72ad = t_10aec
-        + t_5dbd8
-        + t_e9976
-        + phi_d_sq * sin_phi_i * p.R
-        - cos_phi_i * p.R * phi_dd
-        - (phi_d_sq * sin_phi * sin_ecc_flange_phase
-                - phi_dd * sin_ecc_flange_phase * cos_phi
-                - phi_d_sq * cos_ecc_flange_phase * cos_phi
-                - phi_dd * cos_ecc_flange_phase * sin_phi)
-            * p.ecc_flange;
     let t_eb6aa = t_1ee57 * sin_phi_bi_sq
         + cos_theta * cos_phi_bi * t_b80e0
         + theta_d * t_15737 * cos_theta * cos_phi_bi
@@ -1694,14 +1653,6 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
             - cos_theta * rK_3
             - p.Ry
     };
-    let t_2d8b0 = theta_d_sq * sin_theta * w_E_2
-        + cos_theta * t_bcbd4
-        - w_E_3 * sin_theta * theta_dd
-        - cos_theta * w_E_2 * theta_dd
-        - theta_d_sq * w_E_3 * cos_theta
-        - 2.0 * theta_d * t_32537 * sin_theta
-        - t_26672 * sin_theta
-        - 2.0 * theta_d * cos_theta * t_e8005;
     let t_5f68a = sin_phi_bi_sq * theta_dd
         + t_58209 * cos_phi_bi
         + 2.0 * theta_d * t_34a92 * cos_phi_bi * sin_phi_bi
@@ -1740,14 +1691,6 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         + t_a93fe
         + e_barrel_3
         + cos_theta * s_E;
-    let t_29d69 = 2.0 * t_5faad.powi(2)
-        + 2.0 * t_2d8b0 * t_f021f
-        - 2.0 * t_e72ad * w_E_1
-        - 2.0 * t_32537.powi(2)
-        - 2.0 * t_26672 * w_E_2
-        - 2.0 * t_e8005.powi(2)
-        - 2.0 * t_796d0.powi(2)
-        - 2.0 * w_E_3 * t_bcbd4;
     let t_3f4f3 = if t_906eb > 0.0 {
         theta_d * w_E_3 * sin_theta
             + 0.5 * inv_sqrt_t_4983b * t_b6cce
@@ -1760,17 +1703,106 @@ pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
             + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
             - sin_phi_i * phi_d * p.R * sin_theta
     };
-    let t_040c6 = cos_theta * w_E_2 * theta_dd
-        + theta_d_sq * w_E_3 * cos_theta
-        + w_E_3 * sin_theta * theta_dd
-        + 2.0 * theta_d * t_32537 * sin_theta
-        + t_26672 * sin_theta
-        + 2.0 * theta_d * cos_theta * t_e8005
-        + 0.5 * t_29d69 * inv_sqrt_t_4983b
-        - theta_d_sq * sin_theta * w_E_2
-        - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
-        - cos_theta * t_bcbd4;
-    let t_480f0 = if t_906eb > 0.0 { t_040c6 } else { t_739f6 };
+    let t_480f0 = if t_906eb > 0.0 {
+        let t_26672 = t_148d8
+            + t_1f474
+            + t_34bac
+            + t_5f9e5
+            + t_8e8af
+            + t_96d0b
+            + t_a2066
+            + t_bef76
+            - (phi_dd * cos_ecc_flange_phase * cos_phi
+                    - phi_d_sq * sin_ecc_flange_phase * cos_phi
+                    - phi_d_sq * cos_ecc_flange_phase * sin_phi
+                    - phi_dd * sin_phi * sin_ecc_flange_phase)
+                * p.ecc_flange
+            - sin_phi_i * p.R * phi_dd
+            - cos_phi_i * phi_d_sq * p.R;
+        let t_bcbd4 = t_103d5
+            + t_1daaf
+            + t_2af67
+            + t_43655
+            + t_4ca9e
+            + t_6c72d
+            + t_89106
+            + t_cea7c;
+        let t_e72ad = t_10aec
+            + t_5dbd8
+            + t_e9976
+            + phi_d_sq * sin_phi_i * p.R
+            - cos_phi_i * p.R * phi_dd
+            - (phi_d_sq * sin_phi * sin_ecc_flange_phase
+                    - phi_dd * sin_ecc_flange_phase * cos_phi
+                    - phi_d_sq * cos_ecc_flange_phase * cos_phi
+                    - phi_dd * cos_ecc_flange_phase * sin_phi)
+                * p.ecc_flange;
+        let t_2d8b0 = theta_d_sq * sin_theta * w_E_2
+            + cos_theta * t_bcbd4
+            - w_E_3 * sin_theta * theta_dd
+            - cos_theta * w_E_2 * theta_dd
+            - theta_d_sq * w_E_3 * cos_theta
+            - 2.0 * theta_d * t_32537 * sin_theta
+            - t_26672 * sin_theta
+            - 2.0 * theta_d * cos_theta * t_e8005;
+        let t_29d69 = 2.0 * t_5faad.powi(2)
+            + 2.0 * t_2d8b0 * t_f021f
+            - 2.0 * t_e72ad * w_E_1
+            - 2.0 * t_32537.powi(2)
+            - 2.0 * t_26672 * w_E_2
+            - 2.0 * t_e8005.powi(2)
+            - 2.0 * t_796d0.powi(2)
+            - 2.0 * w_E_3 * t_bcbd4;
+        cos_theta * w_E_2 * theta_dd
+            + theta_d_sq * w_E_3 * cos_theta
+            + w_E_3 * sin_theta * theta_dd
+            + 2.0 * theta_d * t_32537 * sin_theta
+            + t_26672 * sin_theta
+            + 2.0 * theta_d * cos_theta * t_e8005
+            + 0.5 * t_29d69 * inv_sqrt_t_4983b
+            - theta_d_sq * sin_theta * w_E_2
+            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+            - cos_theta * t_bcbd4
+    } else {
+        let cos_theta_sq = cos_theta.powi(2);
+        let sin_phi_i_sq = sin_phi_i.powi(2);
+        let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
+            + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
+            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
+            + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
+            - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
+            - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
+            - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
+        let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
+            + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
+            + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
+            - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
+            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
+            - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
+            - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
+        let t_8beeb = t_97796 * R_sq
+            + 2.0 * p.R * t_90fb9 * p.r
+            + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
+            + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
+            + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
+            + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
+            - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
+            - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
+            - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
+            - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
+            - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
+            - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
+            - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
+        0.5 * t_8beeb * inv_sqrt_t_b2ff6
+            + theta_d_sq * cos_theta * rK_3
+            + sin_theta * rK_3 * theta_dd
+            + cos_phi_i * p.R * cos_theta * theta_dd
+            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
+            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+            - cos_phi_i * phi_d_sq * p.R * sin_theta
+            - sin_phi_i * p.R * phi_dd * sin_theta
+            - cos_phi_i * theta_d_sq * p.R * sin_theta
+    };
     let t_5ad08 = t_3e707
         + t_619ca
         + t_aba6c
@@ -1901,7 +1933,6 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_1f474 = -(cos_theta * L_KI * theta_dd);
-    let cos_theta_sq = cos_theta.powi(2);
     let t_2af67 = -(L_KI * sin_theta * theta_dd);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rK_3_sq = rK_3.powi(2);
@@ -1957,45 +1988,16 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let t_7ecf0 = cos_phi_i * p.R;
     let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
     let t_f252b = -(cos_phi_i * phi_d_sq * p.R);
-    let sin_phi_i_sq = sin_phi_i.powi(2);
     let t_6bfe1 = theta - beta1;
     let cos_beta1_sq = cos_beta1.powi(2);
-    let t_1a54e = inv_t_a5265
-            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                + t_05160 * cos_theta * L_KI * theta_dd
-                + sin_theta_sq * L_KI_sq * theta_dd
-                - t_05160 * theta_d_sq * L_KI * sin_theta)
-        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2);
     let sin_t_6bfe1 = t_6bfe1.sin();
     let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
-        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
-        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
-        + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
-        - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
-        - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
-        - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
-    let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
-        + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
-        + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
-        - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
-        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
-        - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
-        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_24c23 = delta + p.cv_phase_error;
-    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let cos_t_24c23 = t_24c23.cos();
-    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-        - 2.0 * phi_d * sin_phi * cos_phi
-        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let t_81a0f = 2.0
             * p.R
             * p.r
@@ -2009,19 +2011,6 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
         - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
     let sin_t_24c23 = t_24c23.sin();
-    let t_8beeb = t_97796 * R_sq
-        + 2.0 * p.R * t_90fb9 * p.r
-        + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
-        + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
-        + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
-        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
-        - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
-        - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
-        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
-        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
-        - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
-        - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
-        - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
     let t_b2ff6 = cos_phi_i * t_3ae81 * sin_theta * t_a8240
         + LCR_sq
         + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
@@ -2032,42 +2021,16 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_f8268 = theta_d - t_93f5c;
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-        - cos_beta1 * sin_phi * t_93f5c.powi(2)
-        - sin_beta1 * t_58484 * sin_phi
-        - phi_d_sq * cos_beta1 * sin_phi;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
-        + cos_phi * t_e54b6
-        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-        - phi_d * sin_phi * t_dd4df
-        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let phi_bi = t_bf276 + phi_b;
-    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
-        + theta_d_sq * cos_theta * rK_3
-        + sin_theta * rK_3 * theta_dd
-        + cos_phi_i * p.R * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
-        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-        - cos_phi_i * phi_d_sq * p.R * sin_theta
-        - sin_phi_i * p.R * phi_dd * sin_theta
-        - cos_phi_i * theta_d_sq * p.R * sin_theta;
     let sin_phi_b = phi_b.sin();
     let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let cos_phi_b = phi_b.cos();
     let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
     let cos_phi_bi = phi_bi.cos();
     let sin_phi_bi = phi_bi.sin();
     let t_103d5 = theta_d_sq * sin_theta * cos_phi_bi * p.r;
@@ -2081,18 +2044,7 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let t_bef76 = theta_d_sq * cos_theta * cos_phi_bi * p.r;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-        * t_dc0e1
-        / t_a6fc5.powi(2));
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-        - t_1d716 * sin_t_24c23
-        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
     let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
     let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
@@ -2105,7 +2057,56 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let t_cea7c = 2.0 * theta_d * t_34a92 * cos_theta * p.r * sin_phi_bi;
     let w_E_1_sq = w_E_1.powi(2);
     let t_148d8 = t_34a92_sq * cos_theta * cos_phi_bi * p.r;
-    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_1ee57 = if cv_exact > 0.0 {
+        let t_58484 = if abs_cv_offset > 0.0 {
+            inv_t_a5265
+                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                        + t_05160 * cos_theta * L_KI * theta_dd
+                        + sin_theta_sq * L_KI_sq * theta_dd
+                        - t_05160 * theta_d_sq * L_KI * sin_theta)
+                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                    * t_316c8
+                    / t_a5265.powi(2)
+        } else {
+            0.5 * theta_dd
+        };
+        let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+            - 2.0 * phi_d * sin_phi * cos_phi
+            - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+        let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+            - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+            - cos_beta1 * sin_phi * t_93f5c.powi(2)
+            - sin_beta1 * t_58484 * sin_phi
+            - phi_d_sq * cos_beta1 * sin_phi;
+        let t_63466_sq = t_63466.powi(2);
+        let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+            + cos_phi * t_e54b6
+            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+            - phi_d * sin_phi * t_dd4df
+            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+            - t_1d716 * sin_t_24c23
+            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+        t_0a063 + t_950b4 * inv_t_a6fc5
+    } else {
+        phi_dd
+    };
     let t_43655 = t_34a92_sq * sin_theta * cos_phi_bi * p.r;
     let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
     let t_269b7 = p.ecc_barrel
@@ -2155,29 +2156,10 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
     let t_5f9e5 = p.ecc_barrel * t_67cb6;
     let t_89106 = p.ecc_barrel * t_e3b24;
     let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
-    let t_26672 = t_148d8
-        + t_1f474
-        + t_34bac
-        + t_5f9e5
-        + t_64963
-        + t_8e8af
-        + t_96d0b
-        + t_a2066
-        + t_bef76
-        + t_c9f9e
-        + t_f252b;
     let t_5faad = t_32537 * cos_theta
         - sin_theta * t_e8005
         - theta_d * w_E_3 * sin_theta
         - theta_d * cos_theta * w_E_2;
-    let t_bcbd4 = t_103d5
-        + t_1daaf
-        + t_2af67
-        + t_43655
-        + t_4ca9e
-        + t_6c72d
-        + t_89106
-        + t_cea7c;
     let t_e72ad = t_1ee57 * cos_phi_bi * p.r
         + p.ecc_barrel
             * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
@@ -2196,14 +2178,6 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
             - cos_theta * rK_3
             - p.Ry
     };
-    let t_2d8b0 = theta_d_sq * sin_theta * w_E_2
-        + cos_theta * t_bcbd4
-        - w_E_3 * sin_theta * theta_dd
-        - cos_theta * w_E_2 * theta_dd
-        - theta_d_sq * w_E_3 * cos_theta
-        - 2.0 * theta_d * t_32537 * sin_theta
-        - t_26672 * sin_theta
-        - 2.0 * theta_d * cos_theta * t_e8005;
     let t_b6cce = 2.0 * t_5faad * t_f021f
         - 2.0 * t_32537 * w_E_3
         - 2.0 * t_796d0 * w_E_1
@@ -2216,14 +2190,6 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
         - sin_theta * s_E;
     let rE_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3 + cos_theta * s_E;
     let rE_3_sq = rE_3.powi(2);
-    let t_29d69 = 2.0 * t_5faad.powi(2)
-        + 2.0 * t_2d8b0 * t_f021f
-        - 2.0 * t_e72ad * w_E_1
-        - 2.0 * t_32537.powi(2)
-        - 2.0 * t_26672 * w_E_2
-        - 2.0 * t_e8005.powi(2)
-        - 2.0 * t_796d0_sq
-        - 2.0 * w_E_3 * t_bcbd4;
     let t_3f4f3 = if t_906eb > 0.0 {
         theta_d * w_E_3 * sin_theta
             + 0.5 * inv_sqrt_t_4983b * t_b6cce
@@ -2237,23 +2203,98 @@ pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::Bod
             - sin_phi_i * phi_d * p.R * sin_theta
     };
     let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
-    let t_040c6 = cos_theta * w_E_2 * theta_dd
-        + theta_d_sq * w_E_3 * cos_theta
-        + w_E_3 * sin_theta * theta_dd
-        + 2.0 * theta_d * t_32537 * sin_theta
-        + t_26672 * sin_theta
-        + 2.0 * theta_d * cos_theta * t_e8005
-        + 0.5 * t_29d69 * inv_sqrt_t_4983b
-        - theta_d_sq * sin_theta * w_E_2
-        - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
-        - cos_theta * t_bcbd4;
     let inv_t_92daf_sq = 1.0 / t_92daf.powi(2);
     let inv_t_92daf = 1.0 / t_92daf;
     let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
     let t_45bdf = 1.0 / t_92daf.powi(3);
     let u_rod_3 = inv_sqrt_t_92daf * rE_3;
     let t_23572 = inv_sqrt_t_92daf / t_92daf.powi(2);
-    let t_480f0 = if t_906eb > 0.0 { t_040c6 } else { t_739f6 };
+    let t_480f0 = if t_906eb > 0.0 {
+        let t_26672 = t_148d8
+            + t_1f474
+            + t_34bac
+            + t_5f9e5
+            + t_64963
+            + t_8e8af
+            + t_96d0b
+            + t_a2066
+            + t_bef76
+            + t_c9f9e
+            + t_f252b;
+        let t_bcbd4 = t_103d5
+            + t_1daaf
+            + t_2af67
+            + t_43655
+            + t_4ca9e
+            + t_6c72d
+            + t_89106
+            + t_cea7c;
+        let t_2d8b0 = theta_d_sq * sin_theta * w_E_2
+            + cos_theta * t_bcbd4
+            - w_E_3 * sin_theta * theta_dd
+            - cos_theta * w_E_2 * theta_dd
+            - theta_d_sq * w_E_3 * cos_theta
+            - 2.0 * theta_d * t_32537 * sin_theta
+            - t_26672 * sin_theta
+            - 2.0 * theta_d * cos_theta * t_e8005;
+        let t_29d69 = 2.0 * t_5faad.powi(2)
+            + 2.0 * t_2d8b0 * t_f021f
+            - 2.0 * t_e72ad * w_E_1
+            - 2.0 * t_32537.powi(2)
+            - 2.0 * t_26672 * w_E_2
+            - 2.0 * t_e8005.powi(2)
+            - 2.0 * t_796d0_sq
+            - 2.0 * w_E_3 * t_bcbd4;
+        cos_theta * w_E_2 * theta_dd
+            + theta_d_sq * w_E_3 * cos_theta
+            + w_E_3 * sin_theta * theta_dd
+            + 2.0 * theta_d * t_32537 * sin_theta
+            + t_26672 * sin_theta
+            + 2.0 * theta_d * cos_theta * t_e8005
+            + 0.5 * t_29d69 * inv_sqrt_t_4983b
+            - theta_d_sq * sin_theta * w_E_2
+            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+            - cos_theta * t_bcbd4
+    } else {
+        let cos_theta_sq = cos_theta.powi(2);
+        let sin_phi_i_sq = sin_phi_i.powi(2);
+        let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
+            + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
+            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
+            + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
+            - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
+            - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
+            - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
+        let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
+            + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
+            + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
+            - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
+            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
+            - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
+            - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
+        let t_8beeb = t_97796 * R_sq
+            + 2.0 * p.R * t_90fb9 * p.r
+            + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
+            + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
+            + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
+            + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
+            - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
+            - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
+            - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
+            - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
+            - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
+            - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
+            - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
+        0.5 * t_8beeb * inv_sqrt_t_b2ff6
+            + theta_d_sq * cos_theta * rK_3
+            + sin_theta * rK_3 * theta_dd
+            + cos_phi_i * p.R * cos_theta * theta_dd
+            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
+            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+            - cos_phi_i * phi_d_sq * p.R * sin_theta
+            - sin_phi_i * p.R * phi_dd * sin_theta
+            - cos_phi_i * theta_d_sq * p.R * sin_theta
+    };
     let t_4b05f = t_10d79
         + t_269b7
         + t_3c8eb
@@ -2924,7 +2965,6 @@ pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMo
     let theta_dd = q.theta[2];
     let i = i as f64;
     let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
     let cos_theta = theta.cos();
     let sin_phi = phi.sin();
     let L_KI = p.Ry + p.cv_offset;
@@ -2949,79 +2989,37 @@ pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMo
     let cos_beta1 = beta1.cos();
     let t_6bfe1 = theta - beta1;
     let cos_beta1_sq = cos_beta1.powi(2);
-    let t_1a54e = inv_t_a5265
-            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                + t_05160 * cos_theta * L_KI * theta_dd
-                + sin_theta_sq * L_KI_sq * theta_dd
-                - t_05160 * theta_d_sq * L_KI * sin_theta)
-        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2);
     let sin_t_6bfe1 = t_6bfe1.sin();
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_24c23 = delta + p.cv_phase_error;
-    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let cos_t_24c23 = t_24c23.cos();
-    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-        - 2.0 * phi_d * sin_phi * cos_phi
-        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let sin_t_24c23 = t_24c23.sin();
     let inv_t_b8a82 = 1.0 / t_b8a82;
     let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_f8268 = theta_d - t_93f5c;
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-        - cos_beta1 * sin_phi * t_93f5c.powi(2)
-        - sin_beta1 * t_58484 * sin_phi
-        - phi_d_sq * cos_beta1 * sin_phi;
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
-        + cos_phi * t_e54b6
-        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-        - phi_d * sin_phi * t_dd4df
-        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let phi_bi = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N + phi_b;
     let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
     let cos_phi_bi = phi_bi.cos();
     let sin_phi_bi = phi_bi.sin();
     let port_1 = p.r * sin_phi_bi;
     let sin_phi_bi_sq = sin_phi_bi.powi(2);
     let cos_phi_bi_sq = cos_phi_bi.powi(2);
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-        * t_dc0e1
-        / t_a6fc5.powi(2));
     let oil_cg_3 = p.Ry
         + p.Lis
         + cos_theta * p.LYtoVP
         - cos_theta * p.LC2
         - sin_theta * cos_phi_bi * p.r;
-    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-        - t_1d716 * sin_t_24c23
-        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
     let oil_cg_2 = p.LC2 * sin_theta + plate_2 - cos_theta * cos_phi_bi * p.r;
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
     let t_34a92_sq = t_34a92.powi(2);
@@ -3030,7 +3028,57 @@ pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMo
         - theta_d * cos_theta * cos_phi_bi * p.r
         - theta_d * sin_theta * p.LYtoVP;
     let t_15737 = theta_d * cos_theta * sin_phi_bi + t_34a92 * sin_theta * cos_phi_bi;
-    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_1ee57 = if cv_exact > 0.0 {
+        let phi_d_sq = phi_d.powi(2);
+        let t_58484 = if abs_cv_offset > 0.0 {
+            inv_t_a5265
+                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                        + t_05160 * cos_theta * L_KI * theta_dd
+                        + sin_theta_sq * L_KI_sq * theta_dd
+                        - t_05160 * theta_d_sq * L_KI * sin_theta)
+                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                    * t_316c8
+                    / t_a5265.powi(2)
+        } else {
+            0.5 * theta_dd
+        };
+        let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+            - 2.0 * phi_d * sin_phi * cos_phi
+            - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+        let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+            - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+            - cos_beta1 * sin_phi * t_93f5c.powi(2)
+            - sin_beta1 * t_58484 * sin_phi
+            - phi_d_sq * cos_beta1 * sin_phi;
+        let t_63466_sq = t_63466.powi(2);
+        let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+            + cos_phi * t_e54b6
+            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+            - phi_d * sin_phi * t_dd4df
+            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+            - t_1d716 * sin_t_24c23
+            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+        t_0a063 + t_950b4 * inv_t_a6fc5
+    } else {
+        phi_dd
+    };
     let t_3ca1f = -(t_34a92 * cos_theta * sin_phi_bi) - theta_d * sin_theta * cos_phi_bi;
     let t_5c2bf = theta_d * cos_theta * cos_phi_bi - t_34a92 * sin_theta * sin_phi_bi;
     let t_83a09 = theta_d * sin_theta * cos_phi_bi * p.r
@@ -3181,26 +3229,17 @@ pub fn output_stroke(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let phi = q.phi[0];
     let theta = q.theta[0];
     let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
     let minus_Ry = -p.Ry;
     let R_sq = p.R.powi(2);
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(L_KI * sin_theta);
     let t_c40a0 = -p.r.powi(2);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
@@ -3209,51 +3248,60 @@ pub fn output_stroke(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let phi_b = if cv_exact > 0.0 {
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_theta * cos_phi_bi * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - phi_i.sin() * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+        let sin_phi = phi.sin();
+        let L_KI = p.Ry + p.cv_offset;
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_phi = phi.cos();
+        let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let t_60f7c = cos_theta * L_KI;
+        let rI_2 = -(L_KI * sin_theta);
+        let phi_b = if cv_exact > 0.0 {
+            let beta1 = if abs_cv_offset > 0.0 {
+                (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+            } else {
+                half_theta
+            };
+            let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+            let t_24c23 = delta + p.cv_phase_error;
+            t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+        } else {
+            phi
+        };
+        let phi_bi = t_bf276 + phi_b;
+        let sin_phi_b = phi_b.sin();
+        let cos_phi_b = phi_b.cos();
+        let cos_phi_bi = phi_bi.cos();
+        let port_1 = p.r * phi_bi.sin();
+        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let w_E_2 = e_barrel_2
+            + cos_phi_i * p.R
+            + rI_2
+            - cos_theta * cos_phi_bi * p.r
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+        let w_E_1 = port_1
+            + e_barrel_1
+            - phi_i.sin() * p.R
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = t_365b2
+            + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+            + t_c40a0
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
     t_1a298
@@ -3277,32 +3325,20 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
     let R_sq = p.R.powi(2);
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let t_3ae9a = theta_d * sin_theta * rK_3;
     let rK_3_sq = rK_3.powi(2);
-    let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
-    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(L_KI * sin_theta);
-    let L_KI_sq = L_KI.powi(2);
     let t_c40a0 = -p.r.powi(2);
-    let t_05160 = p.Ry + t_60f7c;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
@@ -3317,22 +3353,6 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
         + t_e69ad
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
     let sin_phi_i = phi_i.sin();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(t_05160)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let cos_beta1 = beta1.cos();
-    let t_6bfe1 = theta - beta1;
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 {
-        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
-            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
-    } else {
-        0.5 * theta_d
-    };
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_1c046 = 0.5
         * t_18fd7
         / (t_365b2
@@ -3341,107 +3361,135 @@ pub fn output_stroke_rate(p: &crate::Params, q: &crate::Coords, i: usize) -> f64
             + t_3ae81 * sin_theta * t_a8240
             + t_c40a0
             + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let t_24c23 = delta + p.cv_phase_error;
-    let cos_t_24c23 = t_24c23.cos();
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
-                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
-            * R_sq
-        + t_e69ad
-        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
-    let sin_t_24c23 = t_24c23.sin();
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
-    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
-        + phi_d * cos_beta1 * sin_phi_sq;
-    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let port_1 = p.r * sin_phi_bi;
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
-        - sin_t_24c23
-            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
-                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let t_34a92 = if cv_exact > 0.0 {
-        t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
-    } else {
-        phi_d
-    };
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_theta * cos_phi_bi * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
-    let t_269b7 = p.ecc_barrel
-        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
-    let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
-        + p.ecc_barrel
-            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
-        - theta_d * cos_theta * cos_phi_bi * p.r
-        - theta_d * L_KI * sin_theta;
-    let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
-        + t_34a92 * cos_phi_bi * p.r
-        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
-        - cos_phi_i * phi_d * p.R;
-    let t_e8005 = t_269b7
-        + theta_d * sin_theta * cos_phi_bi * p.r
-        + t_34a92 * cos_theta * p.r * sin_phi_bi
-        - sin_phi_i * phi_d * p.R
-        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
-        - theta_d * cos_theta * L_KI;
-    let t_b6cce = 2.0
-            * (t_32537 * cos_theta
-                - sin_theta * t_e8005
-                - theta_d * w_E_3 * sin_theta
-                - theta_d * cos_theta * w_E_2)
-            * t_f021f
-        - 2.0 * t_32537 * w_E_3
-        - 2.0 * t_796d0 * w_E_1
-        - 2.0 * w_E_2 * t_e8005;
-    let t_27964 = 0.5
-        * t_b6cce
-        / (t_f021f.powi(2)
-            + LCR_sq
-            - w_E_1.powi(2)
-            - w_E_2.powi(2)
-            - w_E_3.powi(2)).sqrt();
     let t_3f4f3 = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+        let sin_phi = phi.sin();
+        let L_KI = p.Ry + p.cv_offset;
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_phi = phi.cos();
+        let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let t_60f7c = cos_theta * L_KI;
+        let rI_2 = -(L_KI * sin_theta);
+        let t_05160 = p.Ry + t_60f7c;
+        let beta1 = if abs_cv_offset > 0.0 {
+            (L_KI * sin_theta).atan2(t_05160)
+        } else {
+            half_theta
+        };
+        let cos_beta1 = beta1.cos();
+        let t_6bfe1 = theta - beta1;
+        let cos_t_6bfe1 = t_6bfe1.cos();
+        let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+        let t_24c23 = delta + p.cv_phase_error;
+        let cos_t_24c23 = t_24c23.cos();
+        let sin_t_24c23 = t_24c23.sin();
+        let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+        let phi_bi = t_bf276 + phi_b;
+        let sin_phi_b = phi_b.sin();
+        let cos_phi_b = phi_b.cos();
+        let cos_phi_bi = phi_bi.cos();
+        let sin_phi_bi = phi_bi.sin();
+        let port_1 = p.r * sin_phi_bi;
+        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let t_34a92 = if cv_exact > 0.0 {
+            let sin_phi_sq = sin_phi.powi(2);
+            let t_93f5c = if abs_cv_offset > 0.0 {
+                let L_KI_sq = L_KI.powi(2);
+                (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+                    / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+            } else {
+                0.5 * theta_d
+            };
+            let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
+            let cos_t_24c23_sq = cos_t_24c23.powi(2);
+            let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+                + phi_d * cos_beta1 * sin_phi_sq;
+            let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+                - sin_t_24c23
+                    * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
+            t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
+        } else {
+            phi_d
+        };
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let w_E_2 = e_barrel_2
+            + cos_phi_i * p.R
+            + rI_2
+            - cos_theta * cos_phi_bi * p.r
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+        let w_E_1 = port_1
+            + e_barrel_1
+            - sin_phi_i * p.R
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
+        let t_269b7 = p.ecc_barrel
+            * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+                - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+                - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+        let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
+            + p.ecc_barrel
+                * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                    + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+                    + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                    - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
+            - theta_d * cos_theta * cos_phi_bi * p.r
+            - theta_d * L_KI * sin_theta;
+        let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
+            + t_34a92 * cos_phi_bi * p.r
+            - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+            - cos_phi_i * phi_d * p.R;
+        let t_e8005 = t_269b7
+            + theta_d * sin_theta * cos_phi_bi * p.r
+            + t_34a92 * cos_theta * p.r * sin_phi_bi
+            - sin_phi_i * phi_d * p.R
+            - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+            - theta_d * cos_theta * L_KI;
+        let t_b6cce = 2.0
+                * (t_32537 * cos_theta
+                    - sin_theta * t_e8005
+                    - theta_d * w_E_3 * sin_theta
+                    - theta_d * cos_theta * w_E_2)
+                * t_f021f
+            - 2.0 * t_32537 * w_E_3
+            - 2.0 * t_796d0 * w_E_1
+            - 2.0 * w_E_2 * t_e8005;
+        let t_27964 = 0.5
+            * t_b6cce
+            / (t_f021f.powi(2)
+                + LCR_sq
+                - w_E_1.powi(2)
+                - w_E_2.powi(2)
+                - w_E_3.powi(2)).sqrt();
         theta_d * w_E_3 * sin_theta
             + t_27964
             + sin_theta * t_e8005
             + theta_d * cos_theta * w_E_2
             - t_32537 * cos_theta
     } else {
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_81a0f = 2.0
+                * p.R
+                * p.r
+                * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
+                    - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+            + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+            + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+            + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
+                    - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
+                * R_sq
+            + t_e69ad
+            - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+        let t_b2ff6 = t_365b2
+            + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+            + t_c40a0
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
         t_3ae9a
             + theta_d * cos_phi_i * p.R * cos_theta
             + 0.5 * t_81a0f / t_b2ff6.sqrt()
@@ -3461,36 +3509,24 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
     let R_sq = p.R.powi(2);
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let cos_theta_sq = cos_theta.powi(2);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rK_3_sq = rK_3.powi(2);
-    let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
     let t_75c8b = theta_d_sq * cos_theta * rK_3;
-    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(L_KI * sin_theta);
-    let L_KI_sq = L_KI.powi(2);
     let t_c183b = sin_theta * rK_3 * theta_dd;
     let t_c40a0 = -p.r.powi(2);
-    let t_05160 = p.Ry + t_60f7c;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let t_45584 = -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd);
@@ -3508,14 +3544,7 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
         + 2.0 * theta_d * cos_theta * sin_theta * R_sq
         + t_e69ad
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
-    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
     let sin_phi_i = phi_i.sin();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(t_05160)
-    } else {
-        half_theta
-    };
-    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
     let t_b8607 = t_3ae81 * p.R * sin_theta_sq * theta_dd
         + 3.0 * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
         + t_45584
@@ -3529,278 +3558,12 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
         - theta_d_sq * t_3ae81 * sin_theta * t_a8240
         - 2.0 * theta_d_sq * sin_theta_sq * R_sq
         - 4.0 * p.R * sin_half_theta * cos_half_theta * p.r * theta_dd;
-    let inv_t_a5265 = 1.0 / t_a5265;
-    let sin_beta1 = beta1.sin();
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let cos_beta1 = beta1.cos();
-    let sin_phi_i_sq = sin_phi_i.powi(2);
-    let t_6bfe1 = theta - beta1;
-    let cos_beta1_sq = cos_beta1.powi(2);
     let t_e6b40 = t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq;
-    let t_1a54e = inv_t_a5265
-            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                + t_05160 * cos_theta * L_KI * theta_dd
-                + sin_theta_sq * L_KI_sq * theta_dd
-                - t_05160 * theta_d_sq * L_KI * sin_theta)
-        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2);
-    let sin_t_6bfe1 = t_6bfe1.sin();
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
-        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
-        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
-        + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
-        - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
-        - theta_d_sq * cos_phi_i_sq * cos_half_theta_sq
-        - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
-    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
-    let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
-        + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
-        + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
-        - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
-        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
-        - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
-        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
-    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
-    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
-    let cos_t_24c23 = t_24c23.cos();
-    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-        - 2.0 * phi_d * sin_phi * cos_phi
-        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
-                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
-            * R_sq
-        + t_e69ad
-        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
-    let sin_t_24c23 = t_24c23.sin();
-    let t_8beeb = t_97796 * R_sq
-        + t_45584
-        + 2.0 * p.R * t_90fb9 * p.r
-        + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
-        + t_d35e1
-        + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
-        + t_e4e39
-        + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
-        - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
-        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
-        - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
-        - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
-        - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
-    let inv_t_b8a82 = 1.0 / t_b8a82;
-    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
-    let t_f8268 = theta_d - t_93f5c;
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-        - cos_beta1 * sin_phi * t_93f5c.powi(2)
-        - sin_beta1 * t_58484 * sin_phi
-        - phi_d_sq * cos_beta1 * sin_phi;
-    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
-        + cos_phi * t_e54b6
-        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-        - phi_d * sin_phi * t_dd4df
-        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
-    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
-    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let phi_bi = t_bf276 + phi_b;
-    let t_739f6 = 0.5 * t_8beeb / t_b2ff6.sqrt()
-        + t_75c8b
-        + t_c183b
-        + cos_phi_i * p.R * cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
-        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-        - cos_phi_i * phi_d_sq * p.R * sin_theta
-        - sin_phi_i * p.R * phi_dd * sin_theta
-        - cos_phi_i * theta_d_sq * p.R * sin_theta;
-    let sin_phi_b = phi_b.sin();
-    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
-        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let cos_phi_b = phi_b.cos();
-    let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let port_1 = p.r * sin_phi_bi;
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-        * t_dc0e1
-        / t_a6fc5.powi(2));
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-        - t_1d716 * sin_t_24c23
-        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_theta * cos_phi_bi * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_34a92_sq = t_34a92.powi(2);
-    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
-    let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
-    let t_269b7 = p.ecc_barrel
-        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
-    let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
-        + p.ecc_barrel
-            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
-        - theta_d * cos_theta * cos_phi_bi * p.r
-        - theta_d * L_KI * sin_theta;
-    let t_4983b = t_f021f.powi(2)
-        + LCR_sq
-        - w_E_1.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
-    let t_67cb6 = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
-        + t_1ee57 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
-        - sin_ecc_barrel_phase * t_1ee57 * cos_theta * sin_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-        - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-        - sin_phi_b * sin_theta * cos_ecc_barrel_phase * theta_dd
-        - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * sin_theta * cos_phi_b * theta_dd;
-    let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
-        + t_34a92 * cos_phi_bi * p.r
-        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
-        - cos_phi_i * phi_d * p.R;
-    let t_e3b24 = sin_ecc_barrel_phase * cos_theta * cos_phi_b * theta_dd
-        + t_1ee57 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-        + cos_theta * sin_phi_b * cos_ecc_barrel_phase * theta_dd
-        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
-        - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
-        - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
-        - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
-        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
-    let t_e8005 = t_269b7
-        + theta_d * sin_theta * cos_phi_bi * p.r
-        + t_34a92 * cos_theta * p.r * sin_phi_bi
-        - sin_phi_i * phi_d * p.R
-        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
-        - theta_d * cos_theta * L_KI;
-    let t_26672 = t_34a92_sq * cos_theta * cos_phi_bi * p.r
-        + sin_theta * cos_phi_bi * p.r * theta_dd
-        + p.ecc_barrel * t_67cb6
-        + t_1ee57 * cos_theta * p.r * sin_phi_bi
-        + theta_d_sq * L_KI * sin_theta
-        + theta_d_sq * cos_theta * cos_phi_bi * p.r
-        - cos_theta * L_KI * theta_dd
-        - (phi_dd * cos_ecc_flange_phase * cos_phi
-                - phi_d_sq * sin_ecc_flange_phase * cos_phi
-                - phi_d_sq * cos_ecc_flange_phase * sin_phi
-                - phi_dd * sin_phi * sin_ecc_flange_phase)
-            * p.ecc_flange
-        - 2.0 * theta_d * t_34a92 * sin_theta * p.r * sin_phi_bi
-        - sin_phi_i * p.R * phi_dd
-        - cos_phi_i * phi_d_sq * p.R;
-    let t_5faad = t_32537 * cos_theta
-        - sin_theta * t_e8005
-        - theta_d * w_E_3 * sin_theta
-        - theta_d * cos_theta * w_E_2;
-    let t_bcbd4 = theta_d_sq * sin_theta * cos_phi_bi * p.r
-        + t_34a92_sq * sin_theta * cos_phi_bi * p.r
-        + t_1ee57 * sin_theta * p.r * sin_phi_bi
-        + p.ecc_barrel * t_e3b24
-        + 2.0 * theta_d * t_34a92 * cos_theta * p.r * sin_phi_bi
-        - cos_theta * cos_phi_bi * p.r * theta_dd
-        - L_KI * sin_theta * theta_dd
-        - theta_d_sq * cos_theta * L_KI;
-    let t_e72ad = t_1ee57 * cos_phi_bi * p.r
-        + p.ecc_barrel
-            * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
-                - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
-                - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
-                - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase)
-        + phi_d_sq * sin_phi_i * p.R
-        - t_34a92_sq * p.r * sin_phi_bi
-        - cos_phi_i * p.R * phi_dd
-        - (phi_d_sq * sin_phi * sin_ecc_flange_phase
-                - phi_dd * sin_ecc_flange_phase * cos_phi
-                - phi_d_sq * cos_ecc_flange_phase * cos_phi
-                - phi_dd * cos_ecc_flange_phase * sin_phi)
-            * p.ecc_flange;
-    let t_2d8b0 = theta_d_sq * sin_theta * w_E_2
-        + cos_theta * t_bcbd4
-        - w_E_3 * sin_theta * theta_dd
-        - cos_theta * w_E_2 * theta_dd
-        - theta_d_sq * w_E_3 * cos_theta
-        - 2.0 * theta_d * t_32537 * sin_theta
-        - t_26672 * sin_theta
-        - 2.0 * theta_d * cos_theta * t_e8005;
-    let t_29d69 = 2.0 * t_5faad.powi(2)
-        + 2.0 * t_2d8b0 * t_f021f
-        - 2.0 * t_e72ad * w_E_1
-        - 2.0 * t_32537.powi(2)
-        - 2.0 * t_26672 * w_E_2
-        - 2.0 * t_e8005.powi(2)
-        - 2.0 * t_796d0.powi(2)
-        - 2.0 * w_E_3 * t_bcbd4;
-    let t_040c6 = cos_theta * w_E_2 * theta_dd
-        + theta_d_sq * w_E_3 * cos_theta
-        + w_E_3 * sin_theta * theta_dd
-        + 2.0 * theta_d * t_32537 * sin_theta
-        + t_26672 * sin_theta
-        + 2.0 * theta_d * cos_theta * t_e8005
-        + 0.5 * t_29d69 / t_4983b.sqrt()
-        - theta_d_sq * sin_theta * w_E_2
-        - 0.25
-            * (2.0 * t_5faad * t_f021f
-                - 2.0 * t_32537 * w_E_3
-                - 2.0 * t_796d0 * w_E_1
-                - 2.0 * w_E_2 * t_e8005).powi(2)
-            / (t_4983b * t_4983b.sqrt())
-        - cos_theta * t_bcbd4;
     p.R * cos_theta * theta_dd
         + 0.5 * t_b8607 / t_e6b40.sqrt()
         + t_75c8b
@@ -3808,9 +3571,299 @@ pub fn output_stroke_accel(p: &crate::Params, q: &crate::Coords, i: usize) -> f6
         - 0.25 * t_18fd7.powi(2) / (t_e6b40 * t_e6b40.sqrt())
         - theta_d_sq * p.R * sin_theta
         - (if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
-            t_040c6
+            let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+            let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+            let sin_phi = phi.sin();
+            let L_KI = p.Ry + p.cv_offset;
+            let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+            let cos_phi = phi.cos();
+            let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+            let t_60f7c = cos_theta * L_KI;
+            let sin_phi_sq = sin_phi.powi(2);
+            let rI_2 = -(L_KI * sin_theta);
+            let L_KI_sq = L_KI.powi(2);
+            let t_05160 = p.Ry + t_60f7c;
+            let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+            let beta1 = if abs_cv_offset > 0.0 {
+                (L_KI * sin_theta).atan2(t_05160)
+            } else {
+                half_theta
+            };
+            let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
+            let inv_t_a5265 = 1.0 / t_a5265;
+            let sin_beta1 = beta1.sin();
+            let cos_beta1 = beta1.cos();
+            let t_6bfe1 = theta - beta1;
+            let cos_beta1_sq = cos_beta1.powi(2);
+            let sin_t_6bfe1 = t_6bfe1.sin();
+            let cos_t_6bfe1 = t_6bfe1.cos();
+            let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
+            let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+            let t_24c23 = delta + p.cv_phase_error;
+            let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
+            let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+            let cos_t_24c23 = t_24c23.cos();
+            let sin_t_24c23 = t_24c23.sin();
+            let inv_t_b8a82 = 1.0 / t_b8a82;
+            let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+            let t_f8268 = theta_d - t_93f5c;
+            let cos_t_24c23_sq = cos_t_24c23.powi(2);
+            let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+            let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+            let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+            let phi_bi = t_bf276 + phi_b;
+            let sin_phi_b = phi_b.sin();
+            let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
+                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+            let cos_phi_b = phi_b.cos();
+            let inv_t_a6fc5 = 1.0 / t_a6fc5;
+            let cos_phi_bi = phi_bi.cos();
+            let sin_phi_bi = phi_bi.sin();
+            let port_1 = p.r * sin_phi_bi;
+            let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
+            let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+            let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+            let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+            let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+            let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+            let w_E_2 = e_barrel_2
+                + cos_phi_i * p.R
+                + rI_2
+                - cos_theta * cos_phi_bi * p.r
+                - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+            let w_E_1 = port_1
+                + e_barrel_1
+                - sin_phi_i * p.R
+                - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+            let t_34a92_sq = t_34a92.powi(2);
+            let t_1ee57 = if cv_exact > 0.0 {
+                let t_58484 = if abs_cv_offset > 0.0 {
+                    inv_t_a5265
+                            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                                + t_05160 * cos_theta * L_KI * theta_dd
+                                + sin_theta_sq * L_KI_sq * theta_dd
+                                - t_05160 * theta_d_sq * L_KI * sin_theta)
+                        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                            * t_316c8
+                            / t_a5265.powi(2)
+                } else {
+                    0.5 * theta_dd
+                };
+                let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+                let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+                    - 2.0 * phi_d * sin_phi * cos_phi
+                    - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+                let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+                    - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+                    - cos_beta1 * sin_phi * t_93f5c.powi(2)
+                    - sin_beta1 * t_58484 * sin_phi
+                    - phi_d_sq * cos_beta1 * sin_phi;
+                let t_63466_sq = t_63466.powi(2);
+                let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+                    + cos_phi * t_e54b6
+                    + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+                    - phi_d * sin_phi * t_dd4df
+                    - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+                let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+                    + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+                    - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+                    - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+                    - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+                    - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+                let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+                        - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+                        - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+                    * t_dc0e1
+                    / t_a6fc5.powi(2));
+                let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+                    - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+                    - t_1d716 * sin_t_24c23
+                    - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+                    - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+                    - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+                t_0a063 + t_950b4 * inv_t_a6fc5
+            } else {
+                phi_dd
+            };
+            let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
+            let t_269b7 = p.ecc_barrel
+                * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+                    - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+                    - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+                    - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+            let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
+                + p.ecc_barrel
+                    * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                        + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+                        + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                        - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
+                - theta_d * cos_theta * cos_phi_bi * p.r
+                - theta_d * L_KI * sin_theta;
+            let t_4983b = t_f021f.powi(2)
+                + LCR_sq
+                - w_E_1.powi(2)
+                - w_E_2.powi(2)
+                - w_E_3.powi(2);
+            let t_67cb6 = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
+                + t_1ee57 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
+                - sin_ecc_barrel_phase * t_1ee57 * cos_theta * sin_phi_b
+                - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                - sin_phi_b * sin_theta * cos_ecc_barrel_phase * theta_dd
+                - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
+                - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * sin_theta * cos_phi_b * theta_dd;
+            let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
+                + t_34a92 * cos_phi_bi * p.r
+                - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+                - cos_phi_i * phi_d * p.R;
+            let t_e3b24 = sin_ecc_barrel_phase * cos_theta * cos_phi_b * theta_dd
+                + t_1ee57 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                + cos_theta * sin_phi_b * cos_ecc_barrel_phase * theta_dd
+                + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
+                - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
+                - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
+                - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+                - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
+            let t_e8005 = t_269b7
+                + theta_d * sin_theta * cos_phi_bi * p.r
+                + t_34a92 * cos_theta * p.r * sin_phi_bi
+                - sin_phi_i * phi_d * p.R
+                - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+                - theta_d * cos_theta * L_KI;
+            let t_26672 = t_34a92_sq * cos_theta * cos_phi_bi * p.r
+                + sin_theta * cos_phi_bi * p.r * theta_dd
+                + p.ecc_barrel * t_67cb6
+                + t_1ee57 * cos_theta * p.r * sin_phi_bi
+                + theta_d_sq * L_KI * sin_theta
+                + theta_d_sq * cos_theta * cos_phi_bi * p.r
+                - cos_theta * L_KI * theta_dd
+                - (phi_dd * cos_ecc_flange_phase * cos_phi
+                        - phi_d_sq * sin_ecc_flange_phase * cos_phi
+                        - phi_d_sq * cos_ecc_flange_phase * sin_phi
+                        - phi_dd * sin_phi * sin_ecc_flange_phase)
+                    * p.ecc_flange
+                - 2.0 * theta_d * t_34a92 * sin_theta * p.r * sin_phi_bi
+                - sin_phi_i * p.R * phi_dd
+                - cos_phi_i * phi_d_sq * p.R;
+            let t_5faad = t_32537 * cos_theta
+                - sin_theta * t_e8005
+                - theta_d * w_E_3 * sin_theta
+                - theta_d * cos_theta * w_E_2;
+            let t_bcbd4 = theta_d_sq * sin_theta * cos_phi_bi * p.r
+                + t_34a92_sq * sin_theta * cos_phi_bi * p.r
+                + t_1ee57 * sin_theta * p.r * sin_phi_bi
+                + p.ecc_barrel * t_e3b24
+                + 2.0 * theta_d * t_34a92 * cos_theta * p.r * sin_phi_bi
+                - cos_theta * cos_phi_bi * p.r * theta_dd
+                - L_KI * sin_theta * theta_dd
+                - theta_d_sq * cos_theta * L_KI;
+            let t_e72ad = t_1ee57 * cos_phi_bi * p.r
+                + p.ecc_barrel
+                    * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
+                        - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
+                        - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
+                        - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase)
+                + phi_d_sq * sin_phi_i * p.R
+                - t_34a92_sq * p.r * sin_phi_bi
+                - cos_phi_i * p.R * phi_dd
+                - (phi_d_sq * sin_phi * sin_ecc_flange_phase
+                        - phi_dd * sin_ecc_flange_phase * cos_phi
+                        - phi_d_sq * cos_ecc_flange_phase * cos_phi
+                        - phi_dd * cos_ecc_flange_phase * sin_phi)
+                    * p.ecc_flange;
+            let t_2d8b0 = theta_d_sq * sin_theta * w_E_2
+                + cos_theta * t_bcbd4
+                - w_E_3 * sin_theta * theta_dd
+                - cos_theta * w_E_2 * theta_dd
+                - theta_d_sq * w_E_3 * cos_theta
+                - 2.0 * theta_d * t_32537 * sin_theta
+                - t_26672 * sin_theta
+                - 2.0 * theta_d * cos_theta * t_e8005;
+            let t_29d69 = 2.0 * t_5faad.powi(2)
+                + 2.0 * t_2d8b0 * t_f021f
+                - 2.0 * t_e72ad * w_E_1
+                - 2.0 * t_32537.powi(2)
+                - 2.0 * t_26672 * w_E_2
+                - 2.0 * t_e8005.powi(2)
+                - 2.0 * t_796d0.powi(2)
+                - 2.0 * w_E_3 * t_bcbd4;
+            cos_theta * w_E_2 * theta_dd
+                + theta_d_sq * w_E_3 * cos_theta
+                + w_E_3 * sin_theta * theta_dd
+                + 2.0 * theta_d * t_32537 * sin_theta
+                + t_26672 * sin_theta
+                + 2.0 * theta_d * cos_theta * t_e8005
+                + 0.5 * t_29d69 / t_4983b.sqrt()
+                - theta_d_sq * sin_theta * w_E_2
+                - 0.25
+                    * (2.0 * t_5faad * t_f021f
+                        - 2.0 * t_32537 * w_E_3
+                        - 2.0 * t_796d0 * w_E_1
+                        - 2.0 * w_E_2 * t_e8005).powi(2)
+                    / (t_4983b * t_4983b.sqrt())
+                - cos_theta * t_bcbd4
         } else {
-            t_739f6
+            let cos_phi_i_sq = cos_phi_i.powi(2);
+            let sin_phi_i_sq = sin_phi_i.powi(2);
+            let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
+                + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
+                + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
+                + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
+                - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
+                - theta_d_sq * cos_phi_i_sq * cos_half_theta_sq
+                - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
+            let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
+                + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
+                + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
+                - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
+                - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
+                - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
+                - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
+            let t_81a0f = 2.0
+                    * p.R
+                    * p.r
+                    * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
+                        - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+                + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+                + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+                + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
+                        - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
+                    * R_sq
+                + t_e69ad
+                - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+            let t_8beeb = t_97796 * R_sq
+                + t_45584
+                + 2.0 * p.R * t_90fb9 * p.r
+                + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
+                + t_d35e1
+                + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
+                + t_e4e39
+                + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
+                - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
+                - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
+                - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
+                - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
+                - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
+            let t_b2ff6 = t_365b2
+                + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+                + LCR_sq
+                + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+                + t_c40a0
+                + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+            0.5 * t_8beeb / t_b2ff6.sqrt()
+                + t_75c8b
+                + t_c183b
+                + cos_phi_i * p.R * cos_theta * theta_dd
+                - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
+                - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+                - cos_phi_i * phi_d_sq * p.R * sin_theta
+                - sin_phi_i * p.R * phi_dd * sin_theta
+                - cos_phi_i * theta_d_sq * p.R * sin_theta
         })
 }
 /// Output `v_rel`, one of the family over `i`.
@@ -3825,31 +3878,19 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
     let R_sq = p.R.powi(2);
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
     let rK_3_sq = rK_3.powi(2);
-    let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
-    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(L_KI * sin_theta);
-    let L_KI_sq = L_KI.powi(2);
     let t_c40a0 = -p.r.powi(2);
-    let t_05160 = p.Ry + t_60f7c;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let sin_half_theta_sq = sin_half_theta.powi(2);
@@ -3864,23 +3905,6 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
         + t_e69ad
         - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
     let sin_phi_i = phi_i.sin();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(t_05160)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let cos_beta1 = beta1.cos();
-    let t_6bfe1 = theta - beta1;
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 {
-        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
-            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
-    } else {
-        0.5 * theta_d
-    };
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
     let t_8f490 = -(0.5
         * t_18fd7
         / (t_365b2
@@ -3889,106 +3913,135 @@ pub fn output_v_rel(p: &crate::Params, q: &crate::Coords, i: usize) -> [f64; 3] 
             + t_3ae81 * sin_theta * t_a8240
             + t_c40a0
             + (-1.0 + sin_theta_sq) * R_sq).sqrt());
-    let cos_t_24c23 = t_24c23.cos();
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
-                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
-            * R_sq
-        + t_e69ad
-        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
-    let sin_t_24c23 = t_24c23.sin();
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
-    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
-        + phi_d * cos_beta1 * sin_phi_sq;
-    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let port_1 = p.r * sin_phi_bi;
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
-        - sin_t_24c23
-            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
-                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let t_34a92 = if cv_exact > 0.0 {
-        t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
-    } else {
-        phi_d
-    };
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_theta * cos_phi_bi * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
-    let t_269b7 = p.ecc_barrel
-        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
-    let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
-        + p.ecc_barrel
-            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
-        - theta_d * cos_theta * cos_phi_bi * p.r
-        - theta_d * L_KI * sin_theta;
-    let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
-        + t_34a92 * cos_phi_bi * p.r
-        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
-        - cos_phi_i * phi_d * p.R;
-    let t_e8005 = t_269b7
-        + theta_d * sin_theta * cos_phi_bi * p.r
-        + t_34a92 * cos_theta * p.r * sin_phi_bi
-        - sin_phi_i * phi_d * p.R
-        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
-        - theta_d * cos_theta * L_KI;
-    let t_b6cce = 2.0
-            * (t_32537 * cos_theta
-                - sin_theta * t_e8005
-                - theta_d * w_E_3 * sin_theta
-                - theta_d * cos_theta * w_E_2)
-            * t_f021f
-        - 2.0 * t_32537 * w_E_3
-        - 2.0 * t_796d0 * w_E_1
-        - 2.0 * w_E_2 * t_e8005;
-    let t_27964 = 0.5
-        * t_b6cce
-        / (t_f021f.powi(2)
-            + LCR_sq
-            - w_E_1.powi(2)
-            - w_E_2.powi(2)
-            - w_E_3.powi(2)).sqrt();
     let t_3f4f3 = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+        let sin_phi = phi.sin();
+        let L_KI = p.Ry + p.cv_offset;
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_phi = phi.cos();
+        let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let t_60f7c = cos_theta * L_KI;
+        let rI_2 = -(L_KI * sin_theta);
+        let t_05160 = p.Ry + t_60f7c;
+        let beta1 = if abs_cv_offset > 0.0 {
+            (L_KI * sin_theta).atan2(t_05160)
+        } else {
+            half_theta
+        };
+        let cos_beta1 = beta1.cos();
+        let t_6bfe1 = theta - beta1;
+        let cos_t_6bfe1 = t_6bfe1.cos();
+        let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+        let t_24c23 = delta + p.cv_phase_error;
+        let cos_t_24c23 = t_24c23.cos();
+        let sin_t_24c23 = t_24c23.sin();
+        let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+        let phi_bi = t_bf276 + phi_b;
+        let sin_phi_b = phi_b.sin();
+        let cos_phi_b = phi_b.cos();
+        let cos_phi_bi = phi_bi.cos();
+        let sin_phi_bi = phi_bi.sin();
+        let port_1 = p.r * sin_phi_bi;
+        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let t_34a92 = if cv_exact > 0.0 {
+            let sin_phi_sq = sin_phi.powi(2);
+            let t_93f5c = if abs_cv_offset > 0.0 {
+                let L_KI_sq = L_KI.powi(2);
+                (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+                    / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+            } else {
+                0.5 * theta_d
+            };
+            let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
+            let cos_t_24c23_sq = cos_t_24c23.powi(2);
+            let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+                + phi_d * cos_beta1 * sin_phi_sq;
+            let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+                - sin_t_24c23
+                    * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
+            t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
+        } else {
+            phi_d
+        };
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let w_E_2 = e_barrel_2
+            + cos_phi_i * p.R
+            + rI_2
+            - cos_theta * cos_phi_bi * p.r
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+        let w_E_1 = port_1
+            + e_barrel_1
+            - sin_phi_i * p.R
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
+        let t_269b7 = p.ecc_barrel
+            * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+                - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+                - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+        let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
+            + p.ecc_barrel
+                * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                    + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+                    + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                    - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
+            - theta_d * cos_theta * cos_phi_bi * p.r
+            - theta_d * L_KI * sin_theta;
+        let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
+            + t_34a92 * cos_phi_bi * p.r
+            - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+            - cos_phi_i * phi_d * p.R;
+        let t_e8005 = t_269b7
+            + theta_d * sin_theta * cos_phi_bi * p.r
+            + t_34a92 * cos_theta * p.r * sin_phi_bi
+            - sin_phi_i * phi_d * p.R
+            - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+            - theta_d * cos_theta * L_KI;
+        let t_b6cce = 2.0
+                * (t_32537 * cos_theta
+                    - sin_theta * t_e8005
+                    - theta_d * w_E_3 * sin_theta
+                    - theta_d * cos_theta * w_E_2)
+                * t_f021f
+            - 2.0 * t_32537 * w_E_3
+            - 2.0 * t_796d0 * w_E_1
+            - 2.0 * w_E_2 * t_e8005;
+        let t_27964 = 0.5
+            * t_b6cce
+            / (t_f021f.powi(2)
+                + LCR_sq
+                - w_E_1.powi(2)
+                - w_E_2.powi(2)
+                - w_E_3.powi(2)).sqrt();
         theta_d * w_E_3 * sin_theta
             + t_27964
             + sin_theta * t_e8005
             + theta_d * cos_theta * w_E_2
             - t_32537 * cos_theta
     } else {
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_81a0f = 2.0
+                * p.R
+                * p.r
+                * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
+                    - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+            + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+            + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+            + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
+                    - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
+                * R_sq
+            + t_e69ad
+            - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+        let t_b2ff6 = t_365b2
+            + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+            + t_c40a0
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
         theta_d * sin_theta * rK_3
             + theta_d * cos_phi_i * p.R * cos_theta
             + 0.5 * t_81a0f / t_b2ff6.sqrt()
@@ -4039,26 +4092,17 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let theta = q.theta[0];
     let own = p.member_i(i);
     let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
     let minus_Ry = -p.Ry;
     let R_sq = p.R.powi(2);
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(L_KI * sin_theta);
     let t_c40a0 = -p.r.powi(2);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
@@ -4067,63 +4111,72 @@ pub fn output_v_cyl(p: &crate::Params, q: &crate::Coords, i: usize) -> f64 {
     let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
     let t_bee27 = (t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let t_24c23 = delta + p.cv_phase_error;
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
         - p.Lp1
         - t_bee27
         - p.R * sin_theta;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let phi_b = if cv_exact > 0.0 {
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_theta * cos_phi_bi * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - phi_i.sin() * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+        let sin_phi = phi.sin();
+        let L_KI = p.Ry + p.cv_offset;
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_phi = phi.cos();
+        let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let t_60f7c = cos_theta * L_KI;
+        let rI_2 = -(L_KI * sin_theta);
+        let phi_b = if cv_exact > 0.0 {
+            let beta1 = if abs_cv_offset > 0.0 {
+                (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+            } else {
+                half_theta
+            };
+            let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+            let t_24c23 = delta + p.cv_phase_error;
+            t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+        } else {
+            phi
+        };
+        let phi_bi = t_bf276 + phi_b;
+        let sin_phi_b = phi_b.sin();
+        let cos_phi_b = phi_b.cos();
+        let cos_phi_bi = phi_bi.cos();
+        let port_1 = p.r * phi_bi.sin();
+        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let w_E_2 = e_barrel_2
+            + cos_phi_i * p.R
+            + rI_2
+            - cos_theta * cos_phi_bi * p.r
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+        let w_E_1 = port_1
+            + e_barrel_1
+            - phi_i.sin() * p.R
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = t_365b2
+            + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+            + t_c40a0
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
     let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
@@ -4178,62 +4231,16 @@ pub fn output_q_cyl(
     let theta_d = q.theta[1];
     let own = p.member_i(i);
     let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let minus_PlossL = -p.PlossL;
     let inv_n_air = 1.0 / p.n_air;
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let minus_p_vap = -p.p_vap;
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
-    let A_port = uf[1] + uf[0];
     let inv_rho = 1.0 / p.rho;
-    let R_sq = p.R.powi(2);
     let p_lam_sq = p.p_lam.powi(2);
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let inv_dX_air = 1.0 / p.dX_air;
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
     let inv_p_atm = 1.0 / p.p_atm;
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let t_3ae9a = theta_d * sin_theta * rK_3;
-    let rK_3_sq = rK_3.powi(2);
-    let t_60f7c = cos_theta * L_KI;
-    let sin_half_theta = half_theta.sin();
-    let sin_phi_sq = sin_phi.powi(2);
-    let cos_half_theta = half_theta.cos();
-    let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(L_KI * sin_theta);
-    let L_KI_sq = L_KI.powi(2);
-    let t_c40a0 = -p.r.powi(2);
-    let t_05160 = p.Ry + t_60f7c;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let t_45daf = (2.0 * inv_rho).sqrt();
-    let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
-    let t_a8240 = p.r - p.R * cos_theta;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
-    let phi_i = phi + t_bf276;
     let t_afc0b = ((xf[0] - p.p_atm) / p.B).exp();
-    let cos_phi_i = phi_i.cos();
-    let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * t_3ae81 * cos_theta * t_a8240
-        + 2.0 * theta_d * cos_theta * sin_theta * R_sq
-        + t_e69ad
-        - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
-    let sin_phi_i = phi_i.sin();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(t_05160)
-    } else {
-        half_theta
-    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -4244,49 +4251,8 @@ pub fn output_q_cyl(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let cos_beta1 = beta1.cos();
     let PS = minus_PlossL + P_L;
     let PD = P_H + p.PlossH;
-    let t_6bfe1 = theta - beta1;
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 {
-        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
-            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
-    } else {
-        0.5 * theta_d
-    };
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_1c046 = 0.5
-        * t_18fd7
-        / (t_365b2
-            + LCR_sq
-            + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
-            + t_3ae81 * sin_theta * t_a8240
-            + t_c40a0
-            + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let t_24c23 = delta + p.cv_phase_error;
-    let cos_t_24c23 = t_24c23.cos();
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
-                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
-            * R_sq
-        + t_e69ad
-        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
-    let sin_t_24c23 = t_24c23.sin();
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
-    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
@@ -4296,92 +4262,15 @@ pub fn output_q_cyl(
             (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
         }
     };
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
-        + phi_d * cos_beta1 * sin_phi_sq;
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
     let t_1f790 = t_66964 + P_H + minus_p_vap + p.PlossH;
     let p_ = t_6cf15 + p.p_vap;
     let t_c94f0 = minus_PlossL + P_L + t_66964 + minus_p_vap;
-    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let phi_bi = t_bf276 + phi_b;
-    let t_63b5f = 0.5235987755982988
-        * (t_6cf15 + p.p_vap - p.p_case)
-        * p.rp
-        * (1.0 + 1.5 * p.ecc_bore.powi(2))
-        * inv_rho
-        * own.h_bore.powi(3)
-        / (p.L_bore * p.nu_oil);
-    let sin_phi_b = phi_b.sin();
     let t_9af89 = p_.max(PS);
-    let cos_phi_b = phi_b.cos();
-    let P_port = if A_port > 0.0 {
-        (uf[1] * PD + uf[0] * PS) / A_port
-    } else {
-        p_
-    };
-    let t_c87ed = p_.max(p.p_case);
     let t_f3716 = p_.max(PD);
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let port_1 = p.r * sin_phi_bi;
-    let t_80ad2 = (p.air_content - p_ * p.air_solubility * inv_p_atm) * inv_dX_air;
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
-        - sin_t_24c23
-            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
-                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * inv_p_atm) * inv_dX_air;
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * inv_p_atm) * inv_dX_air;
-    let t_bd965 = inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * inv_p_atm);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let t_34a92 = if cv_exact > 0.0 {
-        t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
-    } else {
-        phi_d
-    };
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_theta * cos_phi_bi * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_13f6d = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
-            + 0.01 * p.eta_a0
-            + 0.01 * p.eta_a1 * phi_d / p.n_rated)
-        * (-(p.eta_b0 * (t_6cf15 + p.p_vap - P_port).abs())).exp();
-    let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
-    let t_269b7 = p.ecc_barrel
-        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
-    let eta_v = 1.0_f64.min(t_13f6d);
-    let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
-        + p.ecc_barrel
-            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
-        - theta_d * cos_theta * cos_phi_bi * p.r
-        - theta_d * L_KI * sin_theta;
-    let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
-        + t_34a92 * cos_phi_bi * p.r
-        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
-        - cos_phi_i * phi_d * p.R;
-    let t_e8005 = t_269b7
-        + theta_d * sin_theta * cos_phi_bi * p.r
-        + t_34a92 * cos_theta * p.r * sin_phi_bi
-        - sin_phi_i * phi_d * p.R
-        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
-        - theta_d * cos_theta * L_KI;
     let t_43dd2 = if p.air_content > 0.0 {
+        let t_80ad2 = (p.air_content - p_ * p.air_solubility * inv_p_atm) * inv_dX_air;
         (if t_80ad2 > 40.0 {
                 t_80ad2
             } else {
@@ -4395,23 +4284,8 @@ pub fn output_q_cyl(
     } else {
         0.0
     };
-    let t_b6cce = 2.0
-            * (t_32537 * cos_theta
-                - sin_theta * t_e8005
-                - theta_d * w_E_3 * sin_theta
-                - theta_d * cos_theta * w_E_2)
-            * t_f021f
-        - 2.0 * t_32537 * w_E_3
-        - 2.0 * t_796d0 * w_E_1
-        - 2.0 * w_E_2 * t_e8005;
-    let t_27964 = 0.5
-        * t_b6cce
-        / (t_f021f.powi(2)
-            + LCR_sq
-            - w_E_1.powi(2)
-            - w_E_2.powi(2)
-            - w_E_3.powi(2)).sqrt();
     let t_dd1e8 = if p.air_content > 0.0 {
+        let t_3a736 = (p.air_content - p.air_solubility * t_f3716 * inv_p_atm) * inv_dX_air;
         (if t_3a736 > 40.0 {
                 t_3a736
             } else {
@@ -4426,6 +4300,7 @@ pub fn output_q_cyl(
         0.0
     };
     let t_dd758 = if p.air_content > 0.0 {
+        let t_7cd43 = (p.air_content - t_9af89 * p.air_solubility * inv_p_atm) * inv_dX_air;
         (if t_7cd43 > 40.0 {
                 t_7cd43
             } else {
@@ -4439,36 +4314,10 @@ pub fn output_q_cyl(
     } else {
         0.0
     };
-    let t_f948e = if p.air_content > 0.0 {
-        p.dX_air
-            * (if t_bd965 > 40.0 {
-                t_bd965
-            } else {
-                if t_bd965 < -40.0 {
-                    0.0
-                } else {
-                    t_bd965.max(0.0) + (1.0 + (-t_bd965.abs()).exp()).ln()
-                }
-            })
-    } else {
-        0.0
-    };
     let gas_c = if t_43dd2 > 0.0 {
         t_43dd2 * (p.p_atm / p_).powf(inv_n_air)
     } else {
         0.0
-    };
-    let t_3f4f3 = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
-        theta_d * w_E_3 * sin_theta
-            + t_27964
-            + sin_theta * t_e8005
-            + theta_d * cos_theta * w_E_2
-            - t_32537 * cos_theta
-    } else {
-        t_3ae9a
-            + theta_d * cos_phi_i * p.R * cos_theta
-            + 0.5 * t_81a0f / t_b2ff6.sqrt()
-            - sin_phi_i * phi_d * p.R * sin_theta
     };
     let m_D = uf[1]
         * t_45daf
@@ -4502,13 +4351,205 @@ pub fn output_q_cyl(
             } else {
                 0.0
             }));
-    let m_port = m_D + m_S;
-    let Q_bore = std::f64::consts::PI
-            * p.rp
-            * own.h_bore
-            * (t_1c046 + t_3ae9a + theta_d * p.R * cos_theta - t_3f4f3)
-        + t_63b5f;
     let m_leak = if p.leakage_gaps > 0.0 {
+        let LCR_sq = p.LCR.powi(2);
+        let cos_theta = theta.cos();
+        let sin_theta = theta.sin();
+        let abs_cv_offset = p.cv_offset.abs();
+        let R_sq = p.R.powi(2);
+        let rK_3 = p.Ry + p.Lis;
+        let half_theta = 0.5 * theta;
+        let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
+        let t_3ae9a = theta_d * sin_theta * rK_3;
+        let rK_3_sq = rK_3.powi(2);
+        let sin_half_theta = half_theta.sin();
+        let cos_half_theta = half_theta.cos();
+        let sin_theta_sq = sin_theta.powi(2);
+        let t_c40a0 = -p.r.powi(2);
+        let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+        let t_365b2 = -(rK_3_sq * sin_theta_sq);
+        let sin_half_theta_sq = sin_half_theta.powi(2);
+        let t_a8240 = p.r - p.R * cos_theta;
+        let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
+        let t_e69ad = -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta);
+        let phi_i = phi + t_bf276;
+        let cos_phi_i = phi_i.cos();
+        let t_18fd7 = theta_d * t_3ae81 * p.R * sin_theta_sq
+            + theta_d * t_3ae81 * cos_theta * t_a8240
+            + 2.0 * theta_d * cos_theta * sin_theta * R_sq
+            + t_e69ad
+            - 4.0 * theta_d * p.R * sin_half_theta * cos_half_theta * p.r;
+        let sin_phi_i = phi_i.sin();
+        let t_1c046 = 0.5
+            * t_18fd7
+            / (t_365b2
+                + LCR_sq
+                + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
+                + t_3ae81 * sin_theta * t_a8240
+                + t_c40a0
+                + (-1.0 + sin_theta_sq) * R_sq).sqrt();
+        let t_63b5f = 0.5235987755982988
+            * (t_6cf15 + p.p_vap - p.p_case)
+            * p.rp
+            * (1.0 + 1.5 * p.ecc_bore.powi(2))
+            * inv_rho
+            * own.h_bore.powi(3)
+            / (p.L_bore * p.nu_oil);
+        let t_c87ed = p_.max(p.p_case);
+        let t_f948e = if p.air_content > 0.0 {
+            let t_bd965 = inv_dX_air * (p.air_content - t_c87ed * p.air_solubility * inv_p_atm);
+            p.dX_air
+                * (if t_bd965 > 40.0 {
+                    t_bd965
+                } else {
+                    if t_bd965 < -40.0 {
+                        0.0
+                    } else {
+                        t_bd965.max(0.0) + (1.0 + (-t_bd965.abs()).exp()).ln()
+                    }
+                })
+        } else {
+            0.0
+        };
+        let t_3f4f3 = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+            let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+            let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+            let sin_phi = phi.sin();
+            let L_KI = p.Ry + p.cv_offset;
+            let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+            let cos_phi = phi.cos();
+            let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+            let t_60f7c = cos_theta * L_KI;
+            let rI_2 = -(L_KI * sin_theta);
+            let t_05160 = p.Ry + t_60f7c;
+            let beta1 = if abs_cv_offset > 0.0 {
+                (L_KI * sin_theta).atan2(t_05160)
+            } else {
+                half_theta
+            };
+            let cos_beta1 = beta1.cos();
+            let t_6bfe1 = theta - beta1;
+            let cos_t_6bfe1 = t_6bfe1.cos();
+            let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+            let t_24c23 = delta + p.cv_phase_error;
+            let cos_t_24c23 = t_24c23.cos();
+            let sin_t_24c23 = t_24c23.sin();
+            let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+            let phi_bi = t_bf276 + phi_b;
+            let sin_phi_b = phi_b.sin();
+            let cos_phi_b = phi_b.cos();
+            let cos_phi_bi = phi_bi.cos();
+            let sin_phi_bi = phi_bi.sin();
+            let port_1 = p.r * sin_phi_bi;
+            let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+            let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+            let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+            let t_34a92 = if cv_exact > 0.0 {
+                let sin_phi_sq = sin_phi.powi(2);
+                let t_93f5c = if abs_cv_offset > 0.0 {
+                    let L_KI_sq = L_KI.powi(2);
+                    (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+                        / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+                } else {
+                    0.5 * theta_d
+                };
+                let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
+                let cos_t_24c23_sq = cos_t_24c23.powi(2);
+                let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+                    + phi_d * cos_beta1 * sin_phi_sq;
+                let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+                    - sin_t_24c23
+                        * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                            - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
+                t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
+            } else {
+                phi_d
+            };
+            let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+            let w_E_2 = e_barrel_2
+                + cos_phi_i * p.R
+                + rI_2
+                - cos_theta * cos_phi_bi * p.r
+                - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+            let w_E_1 = port_1
+                + e_barrel_1
+                - sin_phi_i * p.R
+                - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+            let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
+            let t_269b7 = p.ecc_barrel
+                * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+                    - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+                    - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+                    - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+            let t_32537 = t_34a92 * sin_theta * p.r * sin_phi_bi
+                + p.ecc_barrel
+                    * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                        + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+                        + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                        - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta)
+                - theta_d * cos_theta * cos_phi_bi * p.r
+                - theta_d * L_KI * sin_theta;
+            let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
+                + t_34a92 * cos_phi_bi * p.r
+                - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
+                - cos_phi_i * phi_d * p.R;
+            let t_e8005 = t_269b7
+                + theta_d * sin_theta * cos_phi_bi * p.r
+                + t_34a92 * cos_theta * p.r * sin_phi_bi
+                - sin_phi_i * phi_d * p.R
+                - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange
+                - theta_d * cos_theta * L_KI;
+            let t_b6cce = 2.0
+                    * (t_32537 * cos_theta
+                        - sin_theta * t_e8005
+                        - theta_d * w_E_3 * sin_theta
+                        - theta_d * cos_theta * w_E_2)
+                    * t_f021f
+                - 2.0 * t_32537 * w_E_3
+                - 2.0 * t_796d0 * w_E_1
+                - 2.0 * w_E_2 * t_e8005;
+            let t_27964 = 0.5
+                * t_b6cce
+                / (t_f021f.powi(2)
+                    + LCR_sq
+                    - w_E_1.powi(2)
+                    - w_E_2.powi(2)
+                    - w_E_3.powi(2)).sqrt();
+            theta_d * w_E_3 * sin_theta
+                + t_27964
+                + sin_theta * t_e8005
+                + theta_d * cos_theta * w_E_2
+                - t_32537 * cos_theta
+        } else {
+            let cos_phi_i_sq = cos_phi_i.powi(2);
+            let t_81a0f = 2.0
+                    * p.R
+                    * p.r
+                    * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
+                        - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
+                + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
+                + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
+                + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
+                        - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
+                    * R_sq
+                + t_e69ad
+                - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240;
+            let t_b2ff6 = t_365b2
+                + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+                + LCR_sq
+                + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+                + t_c40a0
+                + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq);
+            t_3ae9a
+                + theta_d * cos_phi_i * p.R * cos_theta
+                + 0.5 * t_81a0f / t_b2ff6.sqrt()
+                - sin_phi_i * phi_d * p.R * sin_theta
+        };
+        let Q_bore = std::f64::consts::PI
+                * p.rp
+                * own.h_bore
+                * (t_1c046 + t_3ae9a + theta_d * p.R * cos_theta - t_3f4f3)
+            + t_63b5f;
         Q_bore
             * p.rho
             * t_afc0b
@@ -4519,6 +4560,18 @@ pub fn output_q_cyl(
                     0.0
                 }))
     } else {
+        let A_port = uf[1] + uf[0];
+        let P_port = if A_port > 0.0 {
+            (uf[1] * PD + uf[0] * PS) / A_port
+        } else {
+            p_
+        };
+        let t_13f6d = (0.01 * phi_d.powi(2) * p.eta_a2 / p.n_rated.powi(2)
+                + 0.01 * p.eta_a0
+                + 0.01 * p.eta_a1 * phi_d / p.n_rated)
+            * (-(p.eta_b0 * (t_6cf15 + p.p_vap - P_port).abs())).exp();
+        let eta_v = 1.0_f64.min(t_13f6d);
+        let m_port = m_D + m_S;
         (1.0 - eta_v) * m_port.abs()
     };
     (m_D + m_S - m_leak) * inv_rho * (1.0 + gas_c) / t_afc0b
@@ -4564,26 +4617,17 @@ pub fn output_m_drift_cyl(
     let theta = q.theta[0];
     let own = p.member_i(i);
     let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
     let minus_Ry = -p.Ry;
     let R_sq = p.R.powi(2);
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(L_KI * sin_theta);
     let t_c40a0 = -p.r.powi(2);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
@@ -4593,32 +4637,18 @@ pub fn output_m_drift_cyl(
     let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
     let t_bee27 = (t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let t_24c23 = delta + p.cv_phase_error;
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
         - p.Lp1
         - t_bee27
         - p.R * sin_theta;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
     let p_ = p.dp_vap
             * (if t_a6fb9 > 40.0 {
                 t_a6fb9
@@ -4630,41 +4660,64 @@ pub fn output_m_drift_cyl(
                 }
             })
         + p.p_vap;
-    let phi_b = if cv_exact > 0.0 {
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_theta * cos_phi_bi * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - phi_i.sin() * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+        let sin_phi = phi.sin();
+        let L_KI = p.Ry + p.cv_offset;
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_phi = phi.cos();
+        let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let t_60f7c = cos_theta * L_KI;
+        let rI_2 = -(L_KI * sin_theta);
+        let phi_b = if cv_exact > 0.0 {
+            let beta1 = if abs_cv_offset > 0.0 {
+                (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+            } else {
+                half_theta
+            };
+            let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+            let t_24c23 = delta + p.cv_phase_error;
+            t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+        } else {
+            phi
+        };
+        let phi_bi = t_bf276 + phi_b;
+        let sin_phi_b = phi_b.sin();
+        let cos_phi_b = phi_b.cos();
+        let cos_phi_bi = phi_bi.cos();
+        let port_1 = p.r * phi_bi.sin();
+        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let w_E_2 = e_barrel_2
+            + cos_phi_i * p.R
+            + rI_2
+            - cos_theta * cos_phi_bi * p.r
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+        let w_E_1 = port_1
+            + e_barrel_1
+            - phi_i.sin() * p.R
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = t_365b2
+            + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+            + t_c40a0
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
     let t_43dd2 = if p.air_content > 0.0 {
+        let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
         (if t_80ad2 > 40.0 {
                 t_80ad2
             } else {
@@ -4717,8 +4770,8 @@ pub fn output_gas_cyl(
                 }
             })
         + p.p_vap;
-    let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
     let t_43dd2 = if p.air_content > 0.0 {
+        let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
         (if t_80ad2 > 40.0 {
                 t_80ad2
             } else {
@@ -4768,8 +4821,8 @@ pub fn output_vapour_cyl(
         }
     };
     let p_ = p.dp_vap * t_ac751 + p.p_vap;
-    let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
     let t_43dd2 = if p.air_content > 0.0 {
+        let t_80ad2 = (p.air_content - p_ * p.air_solubility / p.p_atm) / p.dX_air;
         (if t_80ad2 > 40.0 {
                 t_80ad2
             } else {
@@ -4968,9 +5021,6 @@ pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
     let abs_cv_offset = p.cv_offset.abs();
     let cos_phi = phi.cos();
     let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
-    let sin_phi_sq = sin_phi.powi(2);
-    let sin_theta_sq = sin_theta.powi(2);
-    let L_KI_sq = L_KI.powi(2);
     let t_05160 = p.Ry + cos_theta * L_KI;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let beta1 = if abs_cv_offset > 0.0 {
@@ -4981,28 +5031,31 @@ pub fn output_power_film(p: &crate::Params, q: &crate::Coords) -> f64 {
     let cos_beta1 = beta1.cos();
     let t_6bfe1 = theta - beta1;
     let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 {
-        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
-            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
-    } else {
-        0.5 * theta_d
-    };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_24c23 = delta + p.cv_phase_error;
     let cos_t_24c23 = t_24c23.cos();
     let sin_t_24c23 = t_24c23.sin();
-    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
-        + phi_d * cos_beta1 * sin_phi_sq;
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let sin_phi_b = phi_b.sin();
     let cos_phi_b = phi_b.cos();
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
-        - sin_t_24c23
-            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
-                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
     let t_34a92 = if cv_exact > 0.0 {
+        let sin_phi_sq = sin_phi.powi(2);
+        let t_93f5c = if abs_cv_offset > 0.0 {
+            let sin_theta_sq = sin_theta.powi(2);
+            let L_KI_sq = L_KI.powi(2);
+            (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+                / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+        } else {
+            0.5 * theta_d
+        };
+        let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
+        let cos_t_24c23_sq = cos_t_24c23.powi(2);
+        let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+            + phi_d * cos_beta1 * sin_phi_sq;
+        let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+            - sin_t_24c23
+                * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                    - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
         t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
     } else {
         phi_d

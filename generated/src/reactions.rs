@@ -192,27 +192,18 @@ pub fn mass_oil(
     let theta = q.theta[0];
     let own = p.member_i(i);
     let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
     let minus_Ry = -p.Ry;
     let R_sq = p.R.powi(2);
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rp_sq = p.rp.powi(2);
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_1a298 = -(cos_theta * rK_3);
     let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let t_60f7c = cos_theta * L_KI;
     let sin_theta_sq = sin_theta.powi(2);
-    let rI_2 = -(L_KI * sin_theta);
     let t_c40a0 = -p.r.powi(2);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_365b2 = -(rK_3.powi(2) * sin_theta_sq);
@@ -221,63 +212,72 @@ pub fn mass_oil(
     let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
     let t_bee27 = (t_365b2
         + LCR_sq
         + 2.0 * (1.0 - 2.0 * t_750c9) * p.R * p.r
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let t_24c23 = delta + p.cv_phase_error;
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
         - p.Lp1
         - t_bee27
         - p.R * sin_theta;
-    let t_b2ff6 = t_365b2
-        + cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
-    let phi_b = if cv_exact > 0.0 {
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
-    let w_E_2 = e_barrel_2
-        + cos_phi_i * p.R
-        + rI_2
-        - cos_theta * cos_phi_bi * p.r
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - phi_i.sin() * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+        let sin_phi = phi.sin();
+        let L_KI = p.Ry + p.cv_offset;
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let cos_phi = phi.cos();
+        let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+        let t_60f7c = cos_theta * L_KI;
+        let rI_2 = -(L_KI * sin_theta);
+        let phi_b = if cv_exact > 0.0 {
+            let beta1 = if abs_cv_offset > 0.0 {
+                (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+            } else {
+                half_theta
+            };
+            let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+            let t_24c23 = delta + p.cv_phase_error;
+            t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
+        } else {
+            phi
+        };
+        let phi_bi = t_bf276 + phi_b;
+        let sin_phi_b = phi_b.sin();
+        let cos_phi_b = phi_b.cos();
+        let cos_phi_bi = phi_bi.cos();
+        let port_1 = p.r * phi_bi.sin();
+        let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+        let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+        let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + e_barrel_3 - sin_theta * cos_phi_bi * p.r;
+        let w_E_2 = e_barrel_2
+            + cos_phi_i * p.R
+            + rI_2
+            - cos_theta * cos_phi_bi * p.r
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+        let w_E_1 = port_1
+            + e_barrel_1
+            - phi_i.sin() * p.R
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = t_365b2
+            + cos_phi_i * t_3ae81 * sin_theta * t_a8240
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
+            + t_c40a0
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * t_750c9);
         t_1a298 + cos_phi_i * p.R * sin_theta + minus_Ry + t_b2ff6.sqrt()
     };
     let z = t_1a298 + t_bee27 + minus_Ry + p.R * sin_theta - s_E;
@@ -348,9 +348,9 @@ pub fn joint_input_pins(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let cos_phi = phi.cos();
     let beta1 = if p.cv_offset.abs() > 0.0 {
+        let L_KI = p.Ry + p.cv_offset;
         (L_KI * theta.sin()).atan2(p.Ry + theta.cos() * L_KI)
     } else {
         0.5 * theta
@@ -386,9 +386,9 @@ pub fn joint_intermediate_pins(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
     let cos_phi = phi.cos();
     let beta1 = if p.cv_offset.abs() > 0.0 {
+        let L_KI = p.Ry + p.cv_offset;
         (L_KI * theta.sin()).atan2(p.Ry + theta.cos() * L_KI)
     } else {
         0.5 * theta
@@ -573,18 +573,18 @@ pub fn joint_needle_front(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let cos_theta = theta.cos();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
-    } else {
-        0.5 * theta
-    };
-    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
-    let t_24c23 = delta + p.cv_phase_error;
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            let L_KI = p.Ry + p.cv_offset;
+            (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+        } else {
+            0.5 * theta
+        };
+        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -613,18 +613,18 @@ pub fn joint_needle_rear(
     let phi = q.phi[0];
     let theta = q.theta[0];
     let cos_theta = theta.cos();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
-    } else {
-        0.5 * theta
-    };
-    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
-    let t_24c23 = delta + p.cv_phase_error;
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            let L_KI = p.Ry + p.cv_offset;
+            (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+        } else {
+            0.5 * theta
+        };
+        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -843,10 +843,8 @@ pub fn joint_rod_cup(
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_60f7c = cos_theta * L_KI;
-    let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
@@ -858,24 +856,17 @@ pub fn joint_rod_cup(
     let t_c999f = -(p.ecc_flange * t_e24f0);
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
     let t_7ecf0 = cos_phi_i * p.R;
     let rB_2 = e_flange_2 - cos_phi_i * p.R;
     let rB_1 = e_flange_1 + sin_phi_i * p.R;
-    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-        - rK_3.powi(2) * sin_theta_sq
-        - p.r.powi(2);
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+        } else {
+            half_theta
+        };
+        let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -890,18 +881,27 @@ pub fn joint_rod_cup(
     let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
-    let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
     let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
     let w_E_1_sq = w_E_1.powi(2);
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1_sq
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+        let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1_sq
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let rK_3 = p.Ry + p.Lis;
+        let sin_theta_sq = sin_theta.powi(2);
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
+            - rK_3.powi(2) * sin_theta_sq
+            - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
@@ -941,38 +941,27 @@ pub fn joint_rod_ball(
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
     let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_60f7c = cos_theta * L_KI;
-    let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-        - rK_3.powi(2) * sin_theta_sq
-        - p.r.powi(2);
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+        } else {
+            half_theta
+        };
+        let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -987,25 +976,36 @@ pub fn joint_rod_ball(
     let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
     let rE_1 = port_1 + e_barrel_1;
-    let w_E_2 = e_barrel_2
-        + t_58694
-        + cos_phi_i * p.R
-        + rI_2
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - phi_i.sin() * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+        let w_E_2 = e_barrel_2
+            + t_58694
+            + cos_phi_i * p.R
+            + rI_2
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+        let w_E_1 = port_1
+            + e_barrel_1
+            - phi_i.sin() * p.R
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let rK_3 = p.Ry + p.Lis;
+        let sin_theta_sq = sin_theta.powi(2);
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
+            - rK_3.powi(2) * sin_theta_sq
+            - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
@@ -1037,38 +1037,27 @@ pub fn joint_bore(
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
     let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_60f7c = cos_theta * L_KI;
-    let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-        - rK_3.powi(2) * sin_theta_sq
-        - p.r.powi(2);
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+        } else {
+            half_theta
+        };
+        let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -1089,25 +1078,36 @@ pub fn joint_bore(
     let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
     let rE_1 = port_1 + e_barrel_1;
-    let w_E_2 = e_barrel_2
-        + t_58694
-        + cos_phi_i * p.R
-        + rI_2
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - phi_i.sin() * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+        let w_E_2 = e_barrel_2
+            + t_58694
+            + cos_phi_i * p.R
+            + rI_2
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+        let w_E_1 = port_1
+            + e_barrel_1
+            - phi_i.sin() * p.R
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let rK_3 = p.Ry + p.Lis;
+        let sin_theta_sq = sin_theta.powi(2);
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
+            - rK_3.powi(2) * sin_theta_sq
+            - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
@@ -1152,20 +1152,20 @@ pub fn joint_walls(
     let theta = q.theta[0];
     let i = i as f64;
     let cos_theta = theta.cos();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
     let minus_sin_theta = -sin_theta;
     let plate_2 = -(sin_theta * p.LYtoVP);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
-    } else {
-        0.5 * theta
-    };
-    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
-    let t_24c23 = delta + p.cv_phase_error;
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            let L_KI = p.Ry + p.cv_offset;
+            (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+        } else {
+            0.5 * theta
+        };
+        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -1222,39 +1222,21 @@ pub fn load_pressure(
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let minus_p_vap = -p.p_vap;
     let sin_phi = phi.sin();
     let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_60f7c = cos_theta * L_KI;
-    let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
     let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-        - rK_3.powi(2) * sin_theta_sq
-        - p.r.powi(2);
     let t_a1fa9 = p.p_case
         + minus_p_vap
         - p.dp_vap
@@ -1268,6 +1250,13 @@ pub fn load_pressure(
                 }
             });
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+        } else {
+            half_theta
+        };
+        let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -1282,25 +1271,36 @@ pub fn load_pressure(
     let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
     let rE_1 = port_1 + e_barrel_1;
-    let w_E_2 = e_barrel_2
-        + t_58694
-        + cos_phi_i * p.R
-        + rI_2
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - phi_i.sin() * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+        let w_E_2 = e_barrel_2
+            + t_58694
+            + cos_phi_i * p.R
+            + rI_2
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+        let w_E_1 = port_1
+            + e_barrel_1
+            - phi_i.sin() * p.R
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let rK_3 = p.Ry + p.Lis;
+        let sin_theta_sq = sin_theta.powi(2);
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
+            - rK_3.powi(2) * sin_theta_sq
+            - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
@@ -1365,13 +1365,10 @@ pub fn load_film_on_barrel(
     let t_d9946 = -(30.0 * p.p_case);
     let t_56497 = 2.0 * p.R3 + p.R4;
     let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
-    let sin_phi_sq = sin_phi.powi(2);
-    let sin_theta_sq = sin_theta.powi(2);
     let t_9d81d = p.R1 - p.R2;
     let t_a080d = 3.0 * p.R2.powi(2);
     let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
     let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
-    let L_KI_sq = L_KI.powi(2);
     let t_e02a1 = p.R3 - p.R4;
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_e8342 = 2.0 * p.R2 + p.R1;
@@ -1415,12 +1412,6 @@ pub fn load_film_on_barrel(
     let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
     let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
     let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 {
-        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
-            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
-    } else {
-        0.5 * theta_d
-    };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_0972d = t_9899c * t_e8342 + t_8ff4b;
     let t_24c23 = delta + p.cv_phase_error;
@@ -1429,7 +1420,6 @@ pub fn load_film_on_barrel(
     let t_93963 = t_8ff4b + t_d3356 * t_e8342;
     let cos_t_24c23 = t_24c23.cos();
     let sin_t_24c23 = t_24c23.sin();
-    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
     let t_52e94 = 0.08333333333333333
         * t_0972d
         * zeta_k
@@ -1460,18 +1450,28 @@ pub fn load_film_on_barrel(
         * t_9d81d
         * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
         / (5.0 * t_d3356 * t_e8342 + t_b072f));
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
-        + phi_d * cos_beta1 * sin_phi_sq;
     let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let sin_phi_b = phi_b.sin();
     let cos_phi_b = phi_b.cos();
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
-        - sin_t_24c23
-            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
-                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
     let t_34a92 = if cv_exact > 0.0 {
+        let sin_phi_sq = sin_phi.powi(2);
+        let t_93f5c = if abs_cv_offset > 0.0 {
+            let sin_theta_sq = sin_theta.powi(2);
+            let L_KI_sq = L_KI.powi(2);
+            (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+                / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+        } else {
+            0.5 * theta_d
+        };
+        let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
+        let cos_t_24c23_sq = cos_t_24c23.powi(2);
+        let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+            + phi_d * cos_beta1 * sin_phi_sq;
+        let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+            - sin_t_24c23
+                * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                    - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
         t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
     } else {
         phi_d
@@ -1544,13 +1544,10 @@ pub fn load_film_on_plate(
     let t_d9946 = -(30.0 * p.p_case);
     let t_56497 = 2.0 * p.R3 + p.R4;
     let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
-    let sin_phi_sq = sin_phi.powi(2);
-    let sin_theta_sq = sin_theta.powi(2);
     let t_9d81d = p.R1 - p.R2;
     let t_a080d = 3.0 * p.R2.powi(2);
     let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
     let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
-    let L_KI_sq = L_KI.powi(2);
     let t_e02a1 = p.R3 - p.R4;
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_e8342 = 2.0 * p.R2 + p.R1;
@@ -1594,12 +1591,6 @@ pub fn load_film_on_plate(
     let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
     let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
     let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 {
-        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
-            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
-    } else {
-        0.5 * theta_d
-    };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let t_0972d = t_9899c * t_e8342 + t_8ff4b;
     let t_24c23 = delta + p.cv_phase_error;
@@ -1608,7 +1599,6 @@ pub fn load_film_on_plate(
     let t_93963 = t_8ff4b + t_d3356 * t_e8342;
     let cos_t_24c23 = t_24c23.cos();
     let sin_t_24c23 = t_24c23.sin();
-    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
     let t_52e94 = 0.08333333333333333
         * t_0972d
         * zeta_k
@@ -1639,9 +1629,6 @@ pub fn load_film_on_plate(
         * t_9d81d
         * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
         / (5.0 * t_d3356 * t_e8342 + t_b072f));
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
-        + phi_d * cos_beta1 * sin_phi_sq;
     let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
     let M_film_1 = -(a_S.cos() * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
     let M_film_3 = -(inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1);
@@ -1649,11 +1636,24 @@ pub fn load_film_on_plate(
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let sin_phi_b = phi_b.sin();
     let cos_phi_b = phi_b.cos();
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
-        - sin_t_24c23
-            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
-                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
     let t_34a92 = if cv_exact > 0.0 {
+        let sin_phi_sq = sin_phi.powi(2);
+        let t_93f5c = if abs_cv_offset > 0.0 {
+            let sin_theta_sq = sin_theta.powi(2);
+            let L_KI_sq = L_KI.powi(2);
+            (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+                / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+        } else {
+            0.5 * theta_d
+        };
+        let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
+        let cos_t_24c23_sq = cos_t_24c23.powi(2);
+        let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+            + phi_d * cos_beta1 * sin_phi_sq;
+        let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+            - sin_t_24c23
+                * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                    - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
         t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
     } else {
         phi_d
@@ -1776,38 +1776,20 @@ pub fn load_piston_on_oil(
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
     let sin_phi = phi.sin();
     let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let t_60f7c = cos_theta * L_KI;
-    let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
     let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
     let phi_i = phi + t_bf276;
     let cos_phi_i = phi_i.cos();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-    } else {
-        half_theta
-    };
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-        - rK_3.powi(2) * sin_theta_sq
-        - p.r.powi(2);
     let t_08e7a = p.dp_vap
             * (if t_a6fb9 > 40.0 {
                 t_a6fb9
@@ -1821,6 +1803,13 @@ pub fn load_piston_on_oil(
         + p.p_vap
         - p.p_case;
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
+        } else {
+            half_theta
+        };
+        let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -1835,25 +1824,36 @@ pub fn load_piston_on_oil(
     let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
     let rE_1 = port_1 + e_barrel_1;
-    let w_E_2 = e_barrel_2
-        + t_58694
-        + cos_phi_i * p.R
-        + rI_2
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - phi_i.sin() * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-        + LCR_sq
-        - w_E_1.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
+        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
+        let w_E_2 = e_barrel_2
+            + t_58694
+            + cos_phi_i * p.R
+            + rI_2
+            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+        let w_E_1 = port_1
+            + e_barrel_1
+            - phi_i.sin() * p.R
+            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
+        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
+            + LCR_sq
+            - w_E_1.powi(2)
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
     } else {
+        let rK_3 = p.Ry + p.Lis;
+        let sin_theta_sq = sin_theta.powi(2);
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
+            + LCR_sq
+            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
+            - rK_3.powi(2) * sin_theta_sq
+            - p.r.powi(2);
         cos_phi_i * p.R * sin_theta
             + t_b2ff6.sqrt()
             - cos_theta * rK_3
@@ -1900,53 +1900,52 @@ pub fn load_port_on_oil(
     let theta = q.theta[0];
     let i = i as f64;
     let cos_theta = theta.cos();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
     let A_port = uf[1] + uf[0];
     let plate_2 = -(sin_theta * p.LYtoVP);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
-    } else {
-        0.5 * theta
-    };
-    let P_L = if p.p_suction > 0.0 {
-        p.p_suction
-    } else {
-        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
-    };
-    let P_H = if p.p_discharge > 0.0 {
-        p.p_discharge
-    } else {
-        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
-    };
-    let PS = P_L - p.PlossL;
-    let PD = P_H + p.PlossH;
-    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
-    let t_24c23 = delta + p.cv_phase_error;
-    let p_ = p.dp_vap
-            * (if t_a6fb9 > 40.0 {
-                t_a6fb9
-            } else {
-                if t_a6fb9 < -40.0 {
-                    0.0
-                } else {
-                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
-                }
-            })
-        + p.p_vap;
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            let L_KI = p.Ry + p.cv_offset;
+            (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+        } else {
+            0.5 * theta
+        };
+        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
     };
     let phi_bi = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N + phi_b;
     let P_port = if A_port > 0.0 {
+        let P_L = if p.p_suction > 0.0 {
+            p.p_suction
+        } else {
+            p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+        };
+        let P_H = if p.p_discharge > 0.0 {
+            p.p_discharge
+        } else {
+            p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+        };
+        let PS = P_L - p.PlossL;
+        let PD = P_H + p.PlossH;
         (uf[1] * PD + uf[0] * PS) / A_port
     } else {
-        p_
+        let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
+        p.dp_vap
+                * (if t_a6fb9 > 40.0 {
+                    t_a6fb9
+                } else {
+                    if t_a6fb9 < -40.0 {
+                        0.0
+                    } else {
+                        (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+                    }
+                })
+            + p.p_vap
     };
     let cos_phi_bi = phi_bi.cos();
     let port_1 = p.r * phi_bi.sin();
@@ -1985,7 +1984,6 @@ pub fn load_jet(
     let i = i as f64;
     let cos_theta = theta.cos();
     let minus_p_vap = -p.p_vap;
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
     let A_port = uf[1] + uf[0];
@@ -1995,11 +1993,6 @@ pub fn load_jet(
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_45daf = (2.0 / p.rho).sqrt();
     let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
-    } else {
-        0.5 * theta
-    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -2010,8 +2003,6 @@ pub fn load_jet(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
-    let t_24c23 = delta + p.cv_phase_error;
     let t_66964 = -(p.dp_vap
         * (if t_a6fb9 > 40.0 {
             t_a6fb9
@@ -2025,6 +2016,14 @@ pub fn load_jet(
     let t_1f790 = t_66964 + P_H + minus_p_vap + p.PlossH;
     let t_c94f0 = P_L + t_66964 + minus_p_vap - p.PlossL;
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            let L_KI = p.Ry + p.cv_offset;
+            (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+        } else {
+            0.5 * theta
+        };
+        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -2083,53 +2082,52 @@ pub fn load_oil_on_plate(
     let theta = q.theta[0];
     let i = i as f64;
     let cos_theta = theta.cos();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
     let A_port = uf[1] + uf[0];
     let plate_2 = -(sin_theta * p.LYtoVP);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
-    } else {
-        0.5 * theta
-    };
-    let P_L = if p.p_suction > 0.0 {
-        p.p_suction
-    } else {
-        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
-    };
-    let P_H = if p.p_discharge > 0.0 {
-        p.p_discharge
-    } else {
-        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
-    };
-    let PS = P_L - p.PlossL;
-    let PD = P_H + p.PlossH;
-    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
-    let t_24c23 = delta + p.cv_phase_error;
-    let p_ = p.dp_vap
-            * (if t_a6fb9 > 40.0 {
-                t_a6fb9
-            } else {
-                if t_a6fb9 < -40.0 {
-                    0.0
-                } else {
-                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
-                }
-            })
-        + p.p_vap;
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            let L_KI = p.Ry + p.cv_offset;
+            (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+        } else {
+            0.5 * theta
+        };
+        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
     };
     let phi_bi = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N + phi_b;
     let P_port = if A_port > 0.0 {
+        let P_L = if p.p_suction > 0.0 {
+            p.p_suction
+        } else {
+            p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+        };
+        let P_H = if p.p_discharge > 0.0 {
+            p.p_discharge
+        } else {
+            p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+        };
+        let PS = P_L - p.PlossL;
+        let PD = P_H + p.PlossH;
         (uf[1] * PD + uf[0] * PS) / A_port
     } else {
-        p_
+        let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
+        p.dp_vap
+                * (if t_a6fb9 > 40.0 {
+                    t_a6fb9
+                } else {
+                    if t_a6fb9 < -40.0 {
+                        0.0
+                    } else {
+                        (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+                    }
+                })
+            + p.p_vap
     };
     let t_23ae9 = P_port - p.p_case;
     let cos_phi_bi = phi_bi.cos();
@@ -2168,18 +2166,12 @@ pub fn load_web_on_plate(
     let i = i as f64;
     let inv_N = 1.0 / p.N;
     let cos_theta = theta.cos();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
     let minus_p_case = -p.p_case;
     let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let plate_2 = -(sin_theta * p.LYtoVP);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
-    } else {
-        0.5 * theta
-    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -2192,12 +2184,18 @@ pub fn load_web_on_plate(
     };
     let PDg = P_H + p.PlossH + minus_p_case;
     let PSg = P_L + minus_p_case - p.PlossL;
-    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
     let t_b99f9 = uf[2] * PSg + PDg * uf[3];
-    let t_24c23 = delta + p.cv_phase_error;
     let F_web_3 = cos_theta * t_b99f9;
     let F_web_2 = -(sin_theta * t_b99f9);
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            let L_KI = p.Ry + p.cv_offset;
+            (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+        } else {
+            0.5 * theta
+        };
+        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -2237,18 +2235,12 @@ pub fn load_web_on_barrel(
     let i = i as f64;
     let inv_N = 1.0 / p.N;
     let cos_theta = theta.cos();
-    let L_KI = p.Ry + p.cv_offset;
     let sin_theta = theta.sin();
     let abs_cv_offset = p.cv_offset.abs();
     let minus_p_case = -p.p_case;
     let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let plate_2 = -(sin_theta * p.LYtoVP);
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
-    } else {
-        0.5 * theta
-    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -2261,10 +2253,16 @@ pub fn load_web_on_barrel(
     };
     let PDg = P_H + p.PlossH + minus_p_case;
     let PSg = P_L + minus_p_case - p.PlossL;
-    let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
     let t_b99f9 = uf[2] * PSg + PDg * uf[3];
-    let t_24c23 = delta + p.cv_phase_error;
     let phi_b = if cv_exact > 0.0 {
+        let beta1 = if abs_cv_offset > 0.0 {
+            let L_KI = p.Ry + p.cv_offset;
+            (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
+        } else {
+            0.5 * theta
+        };
+        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
+        let t_24c23 = delta + p.cv_phase_error;
         t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
     } else {
         phi
@@ -2725,7 +2723,6 @@ pub fn reaction_sums_i(
     let t_ad62d = -lf[1] - lf[19] * w[8];
     let t_b99f9 = uf[2] * pre.PSg + pre.PDg * uf[3];
     let t_f797a = -(w[8] * lf[20]) - lf[2];
-    let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
     let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let phi_bi = t_bf276 + pre.phi_b;
     let phi_i = phi + t_bf276;
@@ -2743,7 +2740,6 @@ pub fn reaction_sums_i(
     let web_1 = pre.rm_port * t_91a70.sin();
     let port_1 = p.r * sin_phi_bi;
     let t_43fc0 = -(pre.cos_theta * lf[8] * cos_phi_bi);
-    let cos_phi_i_sq = cos_phi_i.powi(2);
     let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
     let t_77ee1 = -(lf[7] * cos_phi_bi);
     let t_7b29d = -(pre.sin_theta * lf[7] * sin_phi_bi);
@@ -2758,7 +2754,6 @@ pub fn reaction_sums_i(
     let t_0119c = t_77ee1 + t_e6312 + t_ebe2b;
     let t_19ec6 = pre.t_0f737 + pre.e_flange_1 + sin_phi_i * p.R;
     let t_1ea12 = web_1 + pre.minus_rvpx;
-    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
     let t_51532 = t_4dfb2 + t_7b29d + t_cf3b6;
     let t_52b73 = web_1 + pre.t_c4f3a;
     let t_57841 = t_09df5 + t_1ace4 + t_99f5d;
@@ -2769,41 +2764,43 @@ pub fn reaction_sums_i(
     let t_9e992 = t_1b234 + t_e6d7e;
     let t_a9ec3 = t_43fc0 + t_a6a7a + t_be087;
     let t_c3c99 = pre.e_flange_2 + pre.t_2f70a - cos_phi_i * p.R;
-    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
     let t_d711f = port_1 + pre.t_c4f3a;
     let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
     let t_ff8b9 = pre.t_18d72 + pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_a93fe;
     let w_E_1_sq = w_E_1.powi(2);
-    let t_b2ff6 = pre.t_365b2
-        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        + pre.LCR_sq
-        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
-        + pre.t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_4983b = (w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2).powi(2)
-        + pre.LCR_sq
-        - w_E_1_sq
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
-    let p_ = p.dp_vap
-            * (if t_a6fb9 > 40.0 {
-                t_a6fb9
-            } else {
-                if t_a6fb9 < -40.0 {
-                    0.0
-                } else {
-                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
-                }
-            })
-        + p.p_vap;
     let P_port = if A_port > 0.0 {
         (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
-        p_
+        let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
+        p.dp_vap
+                * (if t_a6fb9 > 40.0 {
+                    t_a6fb9
+                } else {
+                    if t_a6fb9 < -40.0 {
+                        0.0
+                    } else {
+                        (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
+                    }
+                })
+            + p.p_vap
     };
     let s_E = if pre.t_906eb > 0.0 {
+        let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
+        let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
+        let t_4983b = (w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2).powi(2)
+            + pre.LCR_sq
+            - w_E_1_sq
+            - w_E_2.powi(2)
+            - w_E_3.powi(2);
         t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
     } else {
+        let cos_phi_i_sq = cos_phi_i.powi(2);
+        let t_b2ff6 = pre.t_365b2
+            + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+            + pre.LCR_sq
+            + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+            + pre.t_c40a0
+            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
         pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
     };
     let t_23ae9 = P_port + pre.minus_p_case;
@@ -4178,14 +4175,12 @@ pub fn friction_i(
     let t_7ecf0 = cos_phi_i * p.R;
     let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
     let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
-    let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
     let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
     let t_796d0 = pre.t_940ce
         + pre.t_9a51a
         + pre.t_34a92 * cos_phi_bi * p.r
         - cos_phi_i * phi_d * p.R;
     let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
-    let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
     let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
     let w_E_1_sq = w_E_1.powi(2);
     let t_39ba4 = (theta_d * pre.cos_theta * cos_phi_bi - pre.t_34a92 * pre.sin_theta * sin_phi_bi) * pre.cos_theta
@@ -4198,18 +4193,6 @@ pub fn friction_i(
             * cos_phi_bi
             * (pre.t_34a92 * pre.cos_theta * cos_phi_bi - theta_d * pre.sin_theta * sin_phi_bi);
     let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
-                - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-        + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-        + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
-            * pre.R_sq
-        + pre.t_e69ad
-        - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         + pre.LCR_sq
@@ -4221,27 +4204,41 @@ pub fn friction_i(
         - w_E_1_sq
         - w_E_2.powi(2)
         - w_E_3.powi(2);
-    let t_b6cce = 2.0
-            * (t_32537 * pre.cos_theta
-                - pre.sin_theta * t_e8005
-                - theta_d * w_E_3 * pre.sin_theta
-                - theta_d * pre.cos_theta * w_E_2)
-            * t_f021f
-        - 2.0 * t_32537 * w_E_3
-        - 2.0 * t_796d0 * w_E_1
-        - 2.0 * w_E_2 * t_e8005;
     let s_E = if pre.t_906eb > 0.0 {
         t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
     } else {
         pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
     };
     let t_3f4f3 = if pre.t_906eb > 0.0 {
+        let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
+        let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
+        let t_b6cce = 2.0
+                * (t_32537 * pre.cos_theta
+                    - pre.sin_theta * t_e8005
+                    - theta_d * w_E_3 * pre.sin_theta
+                    - theta_d * pre.cos_theta * w_E_2)
+                * t_f021f
+            - 2.0 * t_32537 * w_E_3
+            - 2.0 * t_796d0 * w_E_1
+            - 2.0 * w_E_2 * t_e8005;
         theta_d * w_E_3 * pre.sin_theta
             + 0.5 * t_b6cce / t_4983b.sqrt()
             + pre.sin_theta * t_e8005
             + theta_d * pre.cos_theta * w_E_2
             - t_32537 * pre.cos_theta
     } else {
+        let t_81a0f = 2.0
+                * p.R
+                * p.r
+                * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
+                    - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
+            + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+            + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+            + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
+                    - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
+                * pre.R_sq
+            + pre.t_e69ad
+            - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
         pre.t_3ae9a
             + theta_d * cos_phi_i * p.R * pre.cos_theta
             + 0.5 * t_81a0f / t_b2ff6.sqrt()
@@ -4455,8 +4452,6 @@ pub fn friction_global(
     let cos_phi = phi.cos();
     let t_27cd4 = 9549296.58551372 * phi_d.abs() * p.nu_oil;
     let sin_phi_sq = sin_phi.powi(2);
-    let sin_theta_sq = sin_theta.powi(2);
-    let L_KI_sq = L_KI.powi(2);
     let t_dd5e9 = lg[35].powi(2).sqrt();
     let t_05160 = p.Ry + cos_theta * L_KI;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
@@ -4485,6 +4480,8 @@ pub fn friction_global(
         - 0.0004 * p.dm_taper * (lg[3].powi(2) + lg[2].powi(2) + lg[4].powi(2)).sqrt();
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_93f5c = if abs_cv_offset > 0.0 {
+        let sin_theta_sq = sin_theta.powi(2);
+        let L_KI_sq = L_KI.powi(2);
         (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
             / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
     } else {
@@ -4500,7 +4497,6 @@ pub fn friction_global(
     let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
     let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
     let t_726e8 = phi_d * cos_beta1 * cos_delta * cos_phi + phi_d * sin_delta * sin_phi;
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
     let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c)
         + phi_d * cos_beta1 * sin_phi_sq;
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
@@ -4535,14 +4531,15 @@ pub fn friction_global(
                 + sin_beta1 * phi_d * cos_delta * cos_phi
                 - sin_beta1 * t_63466 * sin_delta * sin_phi * t_b785a)
             * cos_phi;
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
-        - sin_t_24c23
-            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
-                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
     let t_e38a7 = t_69026 * t_b1141
         - t_2d953 * sin_beta1 * cos_delta * cos_phi
         - sin_beta1 * t_63466 * cos_delta.powi(2) * sin_phi * t_b785a;
     let t_34a92 = if cv_exact > 0.0 {
+        let cos_t_24c23_sq = cos_t_24c23.powi(2);
+        let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+            - sin_t_24c23
+                * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                    - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
         t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
     } else {
         phi_d

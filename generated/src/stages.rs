@@ -40,11 +40,9 @@ pub fn prelude_i_rates(
     let rK_3_sq = rK_3.powi(2);
     let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
-    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
-    let L_KI_sq = L_KI.powi(2);
     let t_c40a0 = -p.r.powi(2);
     let t_05160 = p.Ry + t_60f7c;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
@@ -84,12 +82,6 @@ pub fn prelude_i_rates(
         + (-1.0 + sin_theta_sq) * R_sq;
     let inv_sqrt_t_e6b40 = 1.0 / t_e6b40.sqrt();
     let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 {
-        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
-            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
-    } else {
-        0.5 * theta_d
-    };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let sqrt_t_e6b40 = t_e6b40.sqrt();
     let t_24c23 = delta + p.cv_phase_error;
@@ -104,21 +96,29 @@ pub fn prelude_i_rates(
         - p.R * sin_theta;
     let cos_t_24c23 = t_24c23.cos();
     let sin_t_24c23 = t_24c23.sin();
-    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
-        + phi_d * cos_beta1 * sin_phi_sq;
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let sin_phi_b = phi_b.sin();
     let cos_phi_b = phi_b.cos();
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
-        - sin_t_24c23
-            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
-                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
     let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
     let t_34a92 = if cv_exact > 0.0 {
+        let sin_phi_sq = sin_phi.powi(2);
+        let t_93f5c = if abs_cv_offset > 0.0 {
+            let L_KI_sq = L_KI.powi(2);
+            (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+                / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+        } else {
+            0.5 * theta_d
+        };
+        let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
+        let cos_t_24c23_sq = cos_t_24c23.powi(2);
+        let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+            + phi_d * cos_beta1 * sin_phi_sq;
+        let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+            - sin_t_24c23
+                * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                    - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
         t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
     } else {
         phi_d
@@ -200,6 +200,124 @@ pub fn prelude_i_rates(
                 - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta),
     }
 }
+/// Stage `member_i_rates`, one of the family over `i`.
+///
+/// What one member's rates compute before they read its states: computed once per member and
+/// instant, read by every iterate.
+///
+/// From `family i / stage member_i_rates`. Operations: 225.
+#[must_use]
+pub fn member_i_rates(
+    p: &crate::Params,
+    q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    uf: &[f64],
+    _ug: &[f64],
+    pre: &crate::PreludeIRates,
+    i: usize,
+) -> crate::MemberIRates {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let theta_d = q.theta[1];
+    let own = p.member_i(i);
+    let i = i as f64;
+    let A_port = uf[1] + uf[0];
+    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let phi_bi = t_bf276 + pre.phi_b;
+    let phi_i = phi + t_bf276;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
+    let port_1 = p.r * sin_phi_bi;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + pre.e_barrel_3 - pre.sin_theta * cos_phi_bi * p.r;
+    let w_E_2 = pre.e_barrel_2
+        + cos_phi_i * p.R
+        + pre.rI_2
+        + pre.t_c999f
+        - pre.cos_theta * cos_phi_bi * p.r;
+    let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
+    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
+    let t_b2ff6 = pre.t_365b2
+        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+        + pre.LCR_sq
+        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + pre.t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
+    let t_4983b = t_f021f.powi(2)
+        + pre.LCR_sq
+        - w_E_1.powi(2)
+        - w_E_2.powi(2)
+        - w_E_3.powi(2);
+    let s_E = if pre.t_906eb > 0.0 {
+        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
+    let t_3f4f3 = if pre.t_906eb > 0.0 {
+        let t_32537 = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi
+            + pre.t_aba6c
+            + pre.t_f670a
+            - theta_d * pre.cos_theta * cos_phi_bi * p.r;
+        let t_e8005 = pre.t_269b7
+            + pre.t_3c8eb
+            + theta_d * pre.sin_theta * cos_phi_bi * p.r
+            + pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi
+            + pre.t_a7a95
+            - sin_phi_i * phi_d * p.R;
+        let t_b6cce = 2.0
+                * (t_32537 * pre.cos_theta
+                    - pre.sin_theta * t_e8005
+                    - theta_d * w_E_3 * pre.sin_theta
+                    - theta_d * pre.cos_theta * w_E_2)
+                * t_f021f
+            - 2.0 * t_32537 * w_E_3
+            - 2.0
+                * (pre.t_940ce
+                    + pre.t_9a51a
+                    + pre.t_34a92 * cos_phi_bi * p.r
+                    - cos_phi_i * phi_d * p.R)
+                * w_E_1
+            - 2.0 * w_E_2 * t_e8005;
+        theta_d * w_E_3 * pre.sin_theta
+            + 0.5 * t_b6cce / t_4983b.sqrt()
+            + pre.sin_theta * t_e8005
+            + theta_d * pre.cos_theta * w_E_2
+            - t_32537 * pre.cos_theta
+    } else {
+        let t_81a0f = 2.0
+                * p.R
+                * p.r
+                * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
+                    - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
+            + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+            + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+            + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
+                    - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
+                * pre.R_sq
+            + pre.t_e69ad
+            - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
+        pre.t_3ae9a
+            + theta_d * cos_phi_i * p.R * pre.cos_theta
+            + 0.5 * t_81a0f / t_b2ff6.sqrt()
+            - sin_phi_i * phi_d * p.R * pre.sin_theta
+    };
+    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
+    let t_c3293 = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_3f4f3;
+    let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
+    crate::MemberIRates {
+        A_port,
+        h_bore_cube: own.h_bore.powi(3),
+        inv_A_port: 1.0 / A_port,
+        V,
+        inv_V: 1.0 / V,
+        t_21b23: -(p.Ac * t_c3293),
+        t_6302e: std::f64::consts::PI * p.rp * own.h_bore * t_c3293,
+        t_95627: pre.t_15f82 + p.Ac * t_c3293,
+    }
+}
 /// Stage `prelude_i_jacobian`, one of the family over `i`.
 ///
 /// What the members' jacobian share at one instant: computed once, read by every member.
@@ -238,11 +356,9 @@ pub fn prelude_i_jacobian(
     let rK_3_sq = rK_3.powi(2);
     let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
-    let sin_phi_sq = sin_phi.powi(2);
     let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
-    let L_KI_sq = L_KI.powi(2);
     let t_c40a0 = -p.r.powi(2);
     let t_05160 = p.Ry + t_60f7c;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
@@ -276,12 +392,6 @@ pub fn prelude_i_jacobian(
         + (-1.0 + sin_theta_sq) * R_sq;
     let inv_sqrt_t_e6b40 = 1.0 / t_e6b40.sqrt();
     let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 {
-        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
-            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
-    } else {
-        0.5 * theta_d
-    };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let sqrt_t_e6b40 = t_e6b40.sqrt();
     let t_24c23 = delta + p.cv_phase_error;
@@ -296,21 +406,29 @@ pub fn prelude_i_jacobian(
         - p.R * sin_theta;
     let cos_t_24c23 = t_24c23.cos();
     let sin_t_24c23 = t_24c23.sin();
-    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
-        + phi_d * cos_beta1 * sin_phi_sq;
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let sin_phi_b = phi_b.sin();
     let cos_phi_b = phi_b.cos();
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
-        - sin_t_24c23
-            * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
-                - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
     let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
     let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
     let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
     let t_34a92 = if cv_exact > 0.0 {
+        let sin_phi_sq = sin_phi.powi(2);
+        let t_93f5c = if abs_cv_offset > 0.0 {
+            let L_KI_sq = L_KI.powi(2);
+            (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
+                / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
+        } else {
+            0.5 * theta_d
+        };
+        let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
+        let cos_t_24c23_sq = cos_t_24c23.powi(2);
+        let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - beta1.sin() * sin_phi * t_93f5c)
+            + phi_d * cos_beta1 * sin_phi_sq;
+        let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
+            - sin_t_24c23
+                * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
+                    - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
         t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
     } else {
         phi_d
@@ -503,25 +621,14 @@ pub fn prelude_i_reactions(
         + t_3ae81 * sin_theta * t_a8240
         + t_c40a0
         + (-1.0 + sin_theta_sq) * R_sq;
-    let t_1a54e = inv_t_a5265
-            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                + t_05160 * cos_theta * L_KI * theta_dd
-                + sin_theta_sq * L_KI_sq * theta_dd
-                - t_05160 * theta_d_sq * L_KI * sin_theta)
-        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2);
     let sin_t_6bfe1 = t_6bfe1.sin();
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
     let sqrt_t_e6b40 = t_e6b40.sqrt();
     let t_24c23 = delta + p.cv_phase_error;
-    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
@@ -529,26 +636,12 @@ pub fn prelude_i_reactions(
         - sqrt_t_e6b40
         - p.R * sin_theta;
     let cos_t_24c23 = t_24c23.cos();
-    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-        - 2.0 * phi_d * sin_phi * cos_phi
-        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let sin_t_24c23 = t_24c23.sin();
     let inv_t_b8a82 = 1.0 / t_b8a82;
     let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_f8268 = theta_d - t_93f5c;
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-        - cos_beta1 * sin_phi * t_93f5c.powi(2)
-        - sin_beta1 * t_58484 * sin_phi
-        - phi_d_sq * cos_beta1 * sin_phi;
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
-        + cos_phi * t_e54b6
-        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-        - phi_d * sin_phi * t_dd4df
-        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let sin_phi_b = phi_b.sin();
@@ -556,33 +649,65 @@ pub fn prelude_i_reactions(
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let cos_phi_b = phi_b.cos();
     let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
     let t_59546 = cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b;
     let t_68974 = sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let t_f91e8 = sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase;
     let e_barrel_2 = p.ecc_barrel * t_f91e8;
-    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-        * t_dc0e1
-        / t_a6fc5.powi(2));
     let e_barrel_1 = p.ecc_barrel * t_59546;
-    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-        - t_1d716 * sin_t_24c23
-        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
     let e_barrel_3 = p.ecc_barrel * t_68974;
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
     let t_34a92_sq = t_34a92.powi(2);
-    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_1ee57 = if cv_exact > 0.0 {
+        let t_58484 = if abs_cv_offset > 0.0 {
+            inv_t_a5265
+                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                        + t_05160 * cos_theta * L_KI * theta_dd
+                        + sin_theta_sq * L_KI_sq * theta_dd
+                        - t_05160 * theta_d_sq * L_KI * sin_theta)
+                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                    * t_316c8
+                    / t_a5265.powi(2)
+        } else {
+            0.5 * theta_dd
+        };
+        let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+            - 2.0 * phi_d * sin_phi * cos_phi
+            - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+        let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+            - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+            - cos_beta1 * sin_phi * t_93f5c.powi(2)
+            - sin_beta1 * t_58484 * sin_phi
+            - phi_d_sq * cos_beta1 * sin_phi;
+        let t_63466_sq = t_63466.powi(2);
+        let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+            + cos_phi * t_e54b6
+            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+            - phi_d * sin_phi * t_dd4df
+            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+            - t_1d716 * sin_t_24c23
+            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+        t_0a063 + t_950b4 * inv_t_a6fc5
+    } else {
+        phi_dd
+    };
     let t_269b7 = p.ecc_barrel
         * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
             - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
@@ -802,24 +927,12 @@ pub fn member_i_reactions(
     let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
     let t_cea7c = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
     let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
-    let sin_phi_i_sq = sin_phi_i.powi(2);
     let t_15737 = theta_d * pre.cos_theta * sin_phi_bi + pre.t_34a92 * pre.sin_theta * cos_phi_bi;
     let t_1ad8a = pre.cos_theta * cos_phi_bi * theta_dd
         - pre.t_1ee57 * pre.sin_theta * sin_phi_bi
         - pre.theta_d_sq * pre.sin_theta * cos_phi_bi
         - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi
         - pre.t_34a92_sq * pre.sin_theta * cos_phi_bi;
-    let t_26672 = t_148d8
-        + pre.t_1f474
-        + t_34bac
-        + pre.t_5f9e5
-        + pre.t_64963
-        + t_8e8af
-        + pre.t_96d0b
-        + t_a2066
-        + t_bef76
-        + t_c9f9e
-        + t_f252b;
     let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
     let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * sin_phi_bi) - theta_d * pre.sin_theta * cos_phi_bi;
     let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
@@ -838,14 +951,6 @@ pub fn member_i_reactions(
         - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi
         - pre.t_34a92_sq * pre.cos_theta * sin_phi_bi
         - pre.sin_theta * sin_phi_bi * theta_dd;
-    let t_bcbd4 = t_103d5
-        + t_1daaf
-        + pre.t_2af67
-        + t_43655
-        + t_4ca9e
-        + pre.t_6c72d
-        + pre.t_89106
-        + t_cea7c;
     let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
     let t_e72ad = t_10aec
         + t_5dbd8
@@ -862,29 +967,7 @@ pub fn member_i_reactions(
         - pre.theta_d_sq * pre.sin_theta * sin_phi_bi
         - pre.t_34a92_sq * pre.sin_theta * sin_phi_bi;
     let t_796d0_sq = t_796d0.powi(2);
-    let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-        + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
-        + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
-        + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-        - 2.0 * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd
-        - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
-        - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
-    let t_97796 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
-        + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * theta_dd
-        + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
-        - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
-        - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
-        - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq
-        - 2.0 * cos_phi_i * sin_phi_i * phi_dd * pre.sin_theta_sq;
     let w_E_1_sq = w_E_1.powi(2);
-    let t_2d8b0 = pre.theta_d_sq * pre.sin_theta * w_E_2
-        + pre.cos_theta * t_bcbd4
-        - w_E_3 * pre.sin_theta * theta_dd
-        - pre.cos_theta * w_E_2 * theta_dd
-        - pre.theta_d_sq * w_E_3 * pre.cos_theta
-        - 2.0 * theta_d * t_32537 * pre.sin_theta
-        - t_26672 * pre.sin_theta
-        - 2.0 * theta_d * pre.cos_theta * t_e8005;
     let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
     let t_58209 = t_1ad8a * pre.cos_theta
         - pre.sin_theta * t_a2a2d
@@ -918,19 +1001,6 @@ pub fn member_i_reactions(
             * pre.R_sq
         + pre.t_e69ad
         - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
-    let t_8beeb = t_97796 * pre.R_sq
-        + pre.t_45584
-        + 2.0 * p.R * t_90fb9 * p.r
-        + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
-        + pre.t_d35e1
-        + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
-        + pre.t_e4e39
-        + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
-        - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
-        - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
-        - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        - sin_phi_i * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
     let t_b2ff6 = pre.t_365b2
         + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
         + pre.LCR_sq
@@ -978,14 +1048,6 @@ pub fn member_i_reactions(
         - theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi
         - theta_d * pre.cos_theta * t_7921a;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_29d69 = 2.0 * t_5faad.powi(2)
-        + 2.0 * t_2d8b0 * t_f021f
-        - 2.0 * t_e72ad * w_E_1
-        - 2.0 * t_32537.powi(2)
-        - 2.0 * t_26672 * w_E_2
-        - 2.0 * t_e8005.powi(2)
-        - 2.0 * t_796d0_sq
-        - 2.0 * w_E_3 * t_bcbd4;
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
     let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
@@ -998,38 +1060,18 @@ pub fn member_i_reactions(
     let t_3f519 = pre.cos_theta * cos_phi_bi * t_cfb99
         + pre.sin_theta * cos_phi_bi * t_bb3e1
         - t_5f68a * sin_phi_bi;
-    let p_ = t_6cf15 + p.p_vap;
     let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
-    let t_739f6 = 0.5 * t_8beeb * inv_sqrt_t_b2ff6
-        + pre.t_75c8b
-        + pre.t_c183b
-        + cos_phi_i * p.R * pre.cos_theta * theta_dd
-        - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
-        - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-        - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
-        - sin_phi_i * p.R * phi_dd * pre.sin_theta
-        - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta;
     let P_port = if A_port > 0.0 {
         (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
-        p_
+        t_6cf15 + p.p_vap
     };
     let s_E = if pre.t_906eb > 0.0 {
         t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
     } else {
         pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
     };
-    let t_040c6 = pre.cos_theta * w_E_2 * theta_dd
-        + pre.theta_d_sq * w_E_3 * pre.cos_theta
-        + w_E_3 * pre.sin_theta * theta_dd
-        + 2.0 * theta_d * t_32537 * pre.sin_theta
-        + t_26672 * pre.sin_theta
-        + 2.0 * theta_d * pre.cos_theta * t_e8005
-        + 0.5 * t_29d69 * inv_sqrt_t_4983b
-        - pre.theta_d_sq * pre.sin_theta * w_E_2
-        - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
-        - pre.cos_theta * t_bcbd4;
     let t_3f4f3 = if pre.t_906eb > 0.0 {
         theta_d * w_E_3 * pre.sin_theta
             + 0.5 * inv_sqrt_t_4983b * t_b6cce
@@ -1054,7 +1096,91 @@ pub fn member_i_reactions(
         - t_39ba4 * t_7921a * own.Ip33;
     let t_ef027 = pre.cos_theta * s_E;
     let t_fb0df = -(pre.sin_theta * s_E * theta_dd);
-    let t_480f0 = if pre.t_906eb > 0.0 { t_040c6 } else { t_739f6 };
+    let t_480f0 = if pre.t_906eb > 0.0 {
+        let t_26672 = t_148d8
+            + pre.t_1f474
+            + t_34bac
+            + pre.t_5f9e5
+            + pre.t_64963
+            + t_8e8af
+            + pre.t_96d0b
+            + t_a2066
+            + t_bef76
+            + t_c9f9e
+            + t_f252b;
+        let t_bcbd4 = t_103d5
+            + t_1daaf
+            + pre.t_2af67
+            + t_43655
+            + t_4ca9e
+            + pre.t_6c72d
+            + pre.t_89106
+            + t_cea7c;
+        let t_2d8b0 = pre.theta_d_sq * pre.sin_theta * w_E_2
+            + pre.cos_theta * t_bcbd4
+            - w_E_3 * pre.sin_theta * theta_dd
+            - pre.cos_theta * w_E_2 * theta_dd
+            - pre.theta_d_sq * w_E_3 * pre.cos_theta
+            - 2.0 * theta_d * t_32537 * pre.sin_theta
+            - t_26672 * pre.sin_theta
+            - 2.0 * theta_d * pre.cos_theta * t_e8005;
+        let t_29d69 = 2.0 * t_5faad.powi(2)
+            + 2.0 * t_2d8b0 * t_f021f
+            - 2.0 * t_e72ad * w_E_1
+            - 2.0 * t_32537.powi(2)
+            - 2.0 * t_26672 * w_E_2
+            - 2.0 * t_e8005.powi(2)
+            - 2.0 * t_796d0_sq
+            - 2.0 * w_E_3 * t_bcbd4;
+        pre.cos_theta * w_E_2 * theta_dd
+            + pre.theta_d_sq * w_E_3 * pre.cos_theta
+            + w_E_3 * pre.sin_theta * theta_dd
+            + 2.0 * theta_d * t_32537 * pre.sin_theta
+            + t_26672 * pre.sin_theta
+            + 2.0 * theta_d * pre.cos_theta * t_e8005
+            + 0.5 * t_29d69 * inv_sqrt_t_4983b
+            - pre.theta_d_sq * pre.sin_theta * w_E_2
+            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+            - pre.cos_theta * t_bcbd4
+    } else {
+        let sin_phi_i_sq = sin_phi_i.powi(2);
+        let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+            + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
+            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
+            + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+            - 2.0 * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd
+            - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
+            - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
+        let t_97796 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
+            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * theta_dd
+            + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
+            - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
+            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
+            - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq
+            - 2.0 * cos_phi_i * sin_phi_i * phi_dd * pre.sin_theta_sq;
+        let t_8beeb = t_97796 * pre.R_sq
+            + pre.t_45584
+            + 2.0 * p.R * t_90fb9 * p.r
+            + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
+            + pre.t_d35e1
+            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
+            + pre.t_e4e39
+            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
+            - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
+            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
+            - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+            - sin_phi_i * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
+        0.5 * t_8beeb * inv_sqrt_t_b2ff6
+            + pre.t_75c8b
+            + pre.t_c183b
+            + cos_phi_i * p.R * pre.cos_theta * theta_dd
+            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
+            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+            - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
+            - sin_phi_i * p.R * phi_dd * pre.sin_theta
+            - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta
+    };
     let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
     let t_a1565 = -(2.0 * theta_d * t_3f4f3 * pre.sin_theta);
     let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027;
@@ -1701,15 +1827,6 @@ pub fn prelude_i_dynamics(
     let PSg = minus_PlossL + P_L + minus_p_case;
     let t_6bfe1 = theta - beta1;
     let cos_beta1_sq = cos_beta1.powi(2);
-    let t_1a54e = inv_t_a5265
-            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                + t_05160 * cos_theta * L_KI * theta_dd
-                + sin_theta_sq * L_KI_sq * theta_dd
-                - t_05160 * theta_d_sq * L_KI * sin_theta)
-        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2);
     let sin_t_6bfe1 = t_6bfe1.sin();
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
@@ -1720,16 +1837,9 @@ pub fn prelude_i_dynamics(
         + t_3ae81 * sin_theta * t_a8240
         + minus_r_sq
         + (-1.0 + sin_theta_sq) * R_sq).sqrt();
-    let t_e6321 = if abs_cv_offset > 0.0 {
-        inv_t_a5265 * (t_4829c + t_05160 * cos_theta * L_KI)
-    } else {
-        0.5
-    };
     let t_24c23 = delta + p.cv_phase_error;
-    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
@@ -1737,65 +1847,43 @@ pub fn prelude_i_dynamics(
         - t_bee27
         - p.R * sin_theta;
     let cos_t_24c23 = t_24c23.cos();
-    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-        - 2.0 * phi_d * sin_phi * cos_phi
-        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let sin_t_24c23 = t_24c23.sin();
     let inv_t_b8a82 = 1.0 / t_b8a82;
     let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_f8268 = theta_d - t_93f5c;
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-        - cos_beta1 * sin_phi * t_93f5c.powi(2)
-        - sin_beta1 * t_58484 * sin_phi
-        - phi_d_sq * cos_beta1 * sin_phi;
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_63466_sq = t_63466.powi(2);
-    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
-        + cos_phi * t_e54b6
-        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-        - phi_d * sin_phi * t_dd4df
-        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321)
-        - sin_t_24c23
-            * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
-                - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23);
     let sin_phi_b = phi_b.sin();
     let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let cos_phi_b = phi_b.cos();
     let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
     let t_2d02e = sin_ecc_barrel_phase * cos_theta * cos_phi_b;
     let t_3f639 = cos_theta * sin_phi_b * cos_ecc_barrel_phase;
     let sin_phi_b_sq = sin_phi_b.powi(2);
     let t_abe37 = cos_theta * sin_phi_b * t_c3f30;
     let t_d2f74 = cos_theta * cos_phi_b * t_e2edd;
     let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * inv_t_a6fc5 * inv_t_b8a82 } else { 1.0 };
-    let t_16ab9 = if cv_exact > 0.0 { t_33558 * inv_t_a6fc5 } else { 0.0 };
+    let t_16ab9 = if cv_exact > 0.0 {
+        let t_e6321 = if abs_cv_offset > 0.0 {
+            inv_t_a5265 * (t_4829c + t_05160 * cos_theta * L_KI)
+        } else {
+            0.5
+        };
+        let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321)
+            - sin_t_24c23
+                * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
+                    - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23);
+        t_33558 * inv_t_a6fc5
+    } else {
+        0.0
+    };
     let t_59546 = cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let e_barrel_2 = p.ecc_barrel * (t_2d02e + t_3f639);
-    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-        * t_dc0e1
-        / t_a6fc5.powi(2));
     let e_barrel_1 = p.ecc_barrel * t_59546;
-    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-        - t_1d716 * sin_t_24c23
-        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
     let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
     let t_09c26 = t_2d02e
         + t_3f639
@@ -1827,7 +1915,56 @@ pub fn prelude_i_dynamics(
     let t_34a92_sq = t_34a92.powi(2);
     let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
         - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
-    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_1ee57 = if cv_exact > 0.0 {
+        let t_58484 = if abs_cv_offset > 0.0 {
+            inv_t_a5265
+                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                        + t_05160 * cos_theta * L_KI * theta_dd
+                        + sin_theta_sq * L_KI_sq * theta_dd
+                        - t_05160 * theta_d_sq * L_KI * sin_theta)
+                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                    * t_316c8
+                    / t_a5265.powi(2)
+        } else {
+            0.5 * theta_dd
+        };
+        let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+            - 2.0 * phi_d * sin_phi * cos_phi
+            - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+        let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+            - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+            - cos_beta1 * sin_phi * t_93f5c.powi(2)
+            - sin_beta1 * t_58484 * sin_phi
+            - phi_d_sq * cos_beta1 * sin_phi;
+        let t_63466_sq = t_63466.powi(2);
+        let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+            + cos_phi * t_e54b6
+            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+            - phi_d * sin_phi * t_dd4df
+            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+            - t_1d716 * sin_t_24c23
+            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+        t_0a063 + t_950b4 * inv_t_a6fc5
+    } else {
+        phi_dd
+    };
     let t_e3b03 = sin_theta * cos_phi_b * (cos_theta * sin_phi_b + t_16ab9 * sin_theta * cos_phi_b)
         + (t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta) * cos_theta * cos_phi_b
         + t_16ab9 * sin_phi_b_sq;
@@ -2195,15 +2332,6 @@ pub fn stage_global_reactions(
     let gamma8 = -(inv_Lac * t_f360f).asin();
     let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
     let t_d4a27 = -(sin_beta1 * Lim);
-    let t_1a54e = inv_t_a5265
-            * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                + t_05160 * cos_theta * L_KI * theta_dd
-                + sin_theta_sq * L_KI_sq * theta_dd
-                - t_05160 * theta_d_sq * L_KI * sin_theta)
-        - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2);
     let t_1de52 = t_59555 + t_d4a27;
     let t_2295f = t_0c0b2 + t_63e01;
     let sin_t_6bfe1 = t_6bfe1.sin();
@@ -2224,7 +2352,19 @@ pub fn stage_global_reactions(
     let t_f45f2 = t_0c0b2 + t_c9df7;
     let t_0972d = t_9899c * t_e8342 + t_8ff4b;
     let t_24c23 = delta + p.cv_phase_error;
-    let t_58484 = if abs_cv_offset > 0.0 { t_1a54e } else { 0.5 * theta_dd };
+    let t_58484 = if abs_cv_offset > 0.0 {
+        inv_t_a5265
+                * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                    + t_05160 * cos_theta * L_KI * theta_dd
+                    + sin_theta_sq * L_KI_sq * theta_dd
+                    - t_05160 * theta_d_sq * L_KI * sin_theta)
+            - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                    - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                * t_316c8
+                / t_a5265.powi(2)
+    } else {
+        0.5 * theta_dd
+    };
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
     let sin_delta = delta.sin();
@@ -2395,12 +2535,6 @@ pub fn stage_global_reactions(
         - phi_d_sq * sin_beta1 * sin_phi * cos_delta
         - 2.0 * t_63466 * cos_beta1 * sin_delta * sin_phi * t_93f5c * inv_t_b8a82
         - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * cos_phi * inv_t_b8a82;
-    let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-        - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-        - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-        - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-        - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
     let t_2d5ea = 2.0 * phi_d * cos_beta1 * sin_phi * cos_delta * t_93f5c
         + sin_beta1 * phi_dd * sin_phi * cos_delta
         + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta * cos_phi
@@ -2466,11 +2600,6 @@ pub fn stage_global_reactions(
     let t_03c3c = -(inv_Mos
         * p.barrel_unbalance
         * (cos_theta * sin_phi_b * t_c3f30 + cos_theta * cos_phi_b * t_e2edd));
-    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-        * t_dc0e1
-        / t_a6fc5.powi(2));
     let t_12024 = -(t_3ef71 * inv_Mos * cos_theta * sin_phi_b * p.barrel_unbalance);
     let t_3861d = t_21661 * cos_beta1 * cos_delta * t_93f5c
         + t_91ed8 * sin_delta_sq * inv_t_b8a82
@@ -2493,12 +2622,6 @@ pub fn stage_global_reactions(
         - sin_beta1 * t_f8096
         - sin_beta1 * t_93f5c * t_b1141;
     let t_932de = t_3ef71 * inv_Mos * sin_theta * cos_phi_b * p.barrel_unbalance;
-    let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-        - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-        - t_1d716 * sin_t_24c23
-        - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-        - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-        - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
     let t_b0ec6 = -(t_3ef71 * inv_Mos * cos_theta * cos_phi_b * p.barrel_unbalance);
     let t_c1365 = t_3ef71 * inv_Mos * sin_phi_b * sin_theta * p.barrel_unbalance;
     let t_d7ef2 = t_07d6f * t_b1141
@@ -2576,7 +2699,28 @@ pub fn stage_global_reactions(
         - t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b
         - sin_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b;
     let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
-    let t_1ee57 = if cv_exact > 0.0 { t_0a063 + t_950b4 * inv_t_a6fc5 } else { phi_dd };
+    let t_1ee57 = if cv_exact > 0.0 {
+        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+            - t_1d716 * sin_t_24c23
+            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+        t_0a063 + t_950b4 * inv_t_a6fc5
+    } else {
+        phi_dd
+    };
     let t_40159 = theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta;
     let t_61e55 = -(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b;
     let t_76ad6 = sin_beta1 * t_63466 * sin_t_24c23 * cos_phi_b * inv_t_b8a82

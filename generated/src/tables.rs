@@ -2496,6 +2496,10 @@ pub struct FamilySystem {
     pub prelude_rates: PreludeFn,
     /// Fills the family's prelude of `jacobian`.
     pub prelude_jacobian: PreludeFn,
+    /// Fills one member's stage of `rates`, from the prelude of `rates`:
+    /// what its rates compute before they read its states, the same for
+    /// every iterate at one instant.
+    pub member_rates: MemberStageFn,
     /// The member's initial states.
     pub init: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
     /// The rates of the member's states and its sum terms.
@@ -2605,6 +2609,18 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
         prelude_jacobian: |p, q, v, out| {
             out.i_jacobian = crate::prelude_i_jacobian(p, q, v.global, v.ext_global);
         },
+        member_rates: |p, q, v, i, out| {
+            out.i_rates = crate::member_i_rates(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                &v.prelude.i_rates,
+                i,
+            );
+        },
         init: |p, q, v, i, out| {
             out
                 .copy_from_slice(
@@ -2632,6 +2648,7 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
                 v.lam_own,
                 v.sources,
                 &v.prelude.i_rates,
+                &v.member.i_rates,
                 i,
             );
             rates.copy_from_slice(&r);
@@ -2850,6 +2867,32 @@ impl PreludeIRates {
         t_269b7: f64::NAN,
         t_9a51a: f64::NAN,
         t_f670a: f64::NAN,
+    };
+}
+/// The fields [`crate::member_i_rates`] computes, named for what they compute.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MemberIRates {
+    pub(crate) A_port: f64,
+    pub(crate) h_bore_cube: f64,
+    pub(crate) inv_A_port: f64,
+    pub(crate) V: f64,
+    pub(crate) inv_V: f64,
+    pub(crate) t_21b23: f64,
+    pub(crate) t_6302e: f64,
+    pub(crate) t_95627: f64,
+}
+impl MemberIRates {
+    /// Not yet computed: every field NaN, so that a read before the
+    /// stage is computed shows.
+    pub const UNSET: MemberIRates = MemberIRates {
+        A_port: f64::NAN,
+        h_bore_cube: f64::NAN,
+        inv_A_port: f64::NAN,
+        V: f64::NAN,
+        inv_V: f64::NAN,
+        t_21b23: f64::NAN,
+        t_6302e: f64::NAN,
+        t_95627: f64::NAN,
     };
 }
 /// The fields [`crate::prelude_i_jacobian`] computes, named for what they compute.
@@ -4025,15 +4068,18 @@ impl Prelude {
         i_dynamics: PreludeIDynamics::UNSET,
     };
 }
-/// What one member's reaction blocks share at one instant: the runtime computes it with the
-/// family's `member_stage`, once per member, for every solve at that instant.
+/// What one member's functions share at one instant, per group: the runtime computes a group's with
+/// the family's `member_stage` (the reaction blocks') or `member_rates` (the rates'), once per
+/// member and instant, for every solve or iterate at that instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MemberStage {
+    pub(crate) i_rates: MemberIRates,
     pub(crate) i_reactions: MemberIReactions,
 }
 impl MemberStage {
     /// Nothing computed yet.
     pub const UNSET: MemberStage = MemberStage {
+        i_rates: MemberIRates::UNSET,
         i_reactions: MemberIReactions::UNSET,
     };
 }

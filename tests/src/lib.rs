@@ -33,6 +33,21 @@ pub fn preludes(p: &Params, q: &Coords, xg: &[f64], ug: &[f64]) -> generated::Pr
     out
 }
 
+/// Member `i`'s stages of family system `fs` at one instant, from its runtime values
+/// and the preludes: what the runtime computes once per member and instant before
+/// the member's rates.
+pub fn member_stages(
+    p: &Params,
+    q: &Coords,
+    fs: &generated::FamilySystem,
+    v: &generated::Vars,
+    i: usize,
+) -> generated::MemberStage {
+    let mut out = generated::MemberStage::UNSET;
+    (fs.member_rates)(p, q, v, i, &mut out);
+    out
+}
+
 /// The names of the case channels (`output case` in the model), in order.
 pub fn case_channel_names() -> Vec<&'static str> {
     generated::CASE_CHANNELS

@@ -3,6 +3,7 @@
 //! than the tree.
 
 use super::layout::Doc;
+use super::schedule::Branch;
 use crate::naming::coord_binding;
 use crate::sym::{Cmp, F1, F2, Graph, Node, NodeId, Sym};
 use std::collections::HashMap;
@@ -37,6 +38,9 @@ pub struct RustRenderer<'a> {
     pub params_expr: &'a str,
     /// Where states, runtime values and sums are read from.
     pub layout: &'a crate::plan::Layout,
+    /// The statements computed inside each branch of a conditional
+    /// ([`super::schedule::Schedule::blocks`]).
+    pub blocks: &'a HashMap<Branch, Vec<(NodeId, String)>>,
 }
 
 fn at_least((d, p): (Doc, Prec), min: Prec) -> Doc {
@@ -212,8 +216,8 @@ impl RustRenderer<'_> {
             Node::Select(c, [a, b, t, e]) => {
                 let a = at_least(self.operand(*a), Prec::Add);
                 let b = at_least(self.operand(*b), Prec::Add);
-                let t = self.operand(*t).0;
-                let e = self.operand(*e).0;
+                let t = self.branch((n, true), *t);
+                let e = self.branch((n, false), *e);
                 let cond = Doc::Chain {
                     first: Box::new(a),
                     rest: vec![(op_text(*c), b)],
@@ -224,6 +228,30 @@ impl RustRenderer<'_> {
                     Prec::Lowest,
                 )
             }
+        }
+    }
+
+    /// A branch's value, after the statements only that branch reads. The value
+    /// itself is the branch's last statement when the branch holds it: it is
+    /// written in place, not bound and returned.
+    fn branch(&self, b: Branch, value: NodeId) -> Doc {
+        let Some(stmts) = self.blocks.get(&b) else {
+            return self.operand(value).0;
+        };
+        let lets: Vec<(String, Doc)> = stmts
+            .iter()
+            .filter(|(n, _)| *n != value)
+            .map(|(n, name)| (name.clone(), self.inline(*n).0))
+            .collect();
+        let tail = if stmts.iter().any(|(n, _)| *n == value) {
+            self.inline(value).0
+        } else {
+            self.operand(value).0
+        };
+        if lets.is_empty() {
+            tail
+        } else {
+            Doc::Block(lets, Box::new(tail))
         }
     }
 

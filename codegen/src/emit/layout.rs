@@ -56,6 +56,9 @@ pub enum Doc {
     },
     /// `if cond { then } else { els }`, Rust's conditional expression.
     If(Box<Doc>, Box<Doc>, Box<Doc>),
+    /// A branch's own statements, `let name = value;` one a line, then its value:
+    /// it always breaks.
+    Block(Vec<(String, Doc)>, Box<Doc>),
 }
 
 impl Doc {
@@ -106,6 +109,13 @@ impl Doc {
                 open, items, close, ..
             } => open.len() + close.len() + items.iter().map(|d| d.width() + 2).sum::<usize>(),
             Doc::If(c, t, e) => 16 + c.width() + t.width() + e.width(),
+            Doc::Block(stmts, value) => {
+                value.width()
+                    + stmts
+                        .iter()
+                        .map(|(name, d)| 10 + name.len() + d.width())
+                        .sum::<usize>()
+            }
         }
     }
 
@@ -157,6 +167,14 @@ impl Doc {
                 e.write_flat(out);
                 out.push_str(" }");
             }
+            Doc::Block(stmts, value) => {
+                for (name, d) in stmts {
+                    out.push_str(&format!("let {name} = "));
+                    d.write_flat(out);
+                    out.push_str("; ");
+                }
+                value.write_flat(out);
+            }
         }
     }
 
@@ -174,7 +192,13 @@ impl Doc {
             Doc::Chain { product, .. } => {
                 self.width() > if *product { PRODUCT_WIDTH } else { CHAIN_WIDTH }
             }
-            Doc::List { .. } | Doc::If(..) => self.width() > LIST_WIDTH,
+            Doc::List { .. } => self.width() > LIST_WIDTH,
+            Doc::If(_, t, e) => {
+                self.width() > LIST_WIDTH
+                    || matches!(**t, Doc::Block(..))
+                    || matches!(**e, Doc::Block(..))
+            }
+            Doc::Block(..) => true,
         }
     }
 
@@ -224,6 +248,15 @@ impl Doc {
                 e.write(level + 1, out);
                 newline(out, level);
                 out.push('}');
+            }
+            Doc::Block(stmts, value) => {
+                for (name, d) in stmts {
+                    out.push_str(&format!("let {name} = "));
+                    d.write(level, out);
+                    out.push(';');
+                    newline(out, level);
+                }
+                value.write(level, out);
             }
             Doc::Atom(..) | Doc::Cat(_) => unreachable!("atoms and concatenations never break"),
         }

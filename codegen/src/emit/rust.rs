@@ -4,7 +4,7 @@
 use super::Input;
 use super::expr::{RustRenderer, literal};
 use super::layout::Doc;
-use super::schedule::Schedule;
+use super::schedule::{Branch, Schedule};
 use super::{Emitted, HEADER_RS, Stats};
 use crate::naming::coord_binding;
 use crate::plan::{Function, Kind, Ret, Signature};
@@ -110,6 +110,7 @@ impl<'p> RustFiles<'p> {
     fn renderer<'a>(
         &'a self,
         names: &'a HashMap<NodeId, String>,
+        blocks: &'a HashMap<Branch, Vec<(NodeId, String)>>,
         params_expr: &'a str,
     ) -> RustRenderer<'a> {
         RustRenderer {
@@ -121,6 +122,7 @@ impl<'p> RustFiles<'p> {
             index: &self.index,
             params_expr,
             layout: self.plan.layout,
+            blocks,
         }
     }
 
@@ -185,7 +187,8 @@ impl<'p> RustFiles<'p> {
         let single = matches!(f.ret, Ret::Scalar(_));
         let given = self.plan.stages.given(&f.name);
         let sched = Schedule::new(g, &roots, &self.names, &self.reserved(), single, &given);
-        let r = self.renderer(&sched.names, "p");
+        let blocks = sched.blocks();
+        let r = self.renderer(&sched.names, &blocks, "p");
         let mut body = String::new();
         for &(c, k) in &sched.coords {
             let id = coord_binding(&self.coords[c as usize], k);
@@ -206,7 +209,11 @@ impl<'p> RustFiles<'p> {
             let id = &self.index[fam];
             body.push_str(&format!("let {id} = {id} as f64;\n"));
         }
-        for (n, name) in &sched.stmts {
+        for (n, name) in sched
+            .stmts
+            .iter()
+            .filter(|(n, _)| !sched.branch.contains_key(n))
+        {
             let e = r.inline(*n).0;
             body.push_str(&format!("let {name} = {};\n", e.render(0)));
         }
@@ -432,8 +439,8 @@ impl<'p> RustFiles<'p> {
                 quote!(#id: next())
             }
         });
-        let empty = HashMap::new();
-        let r = self.renderer(&empty, "p");
+        let (empty, no_blocks) = (HashMap::new(), HashMap::new());
+        let r = self.renderer(&empty, &no_blocks, "p");
         let derive = self.plan.derived.iter().map(|(k, node)| {
             let id = format_ident!("{}", model.params[*k].name);
             let e = expr(&r.operand(*node).0);

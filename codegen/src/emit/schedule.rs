@@ -7,6 +7,11 @@
 //! temporary is named for its content ([`crate::naming`]). An edit of the model
 //! then changes the statements that depend on it and no others: nothing is
 //! renumbered after it.
+//!
+//! A statement that only one branch of a conditional reads is computed in that
+//! branch ([`Schedule::branch`]): the general form of an imperfect pump's geometry
+//! costs nothing to the pump whose imperfections are zero, which takes the other
+//! branch.
 
 use crate::naming::{Namer, heights};
 use crate::sym::{Graph, Node, NodeId, Sym};
@@ -16,9 +21,17 @@ use std::collections::{BTreeSet, HashMap};
 /// once, so that no statement grows unreadably deep.
 const INLINE_LIMIT: usize = 24;
 
+/// One branch of a conditional: the `Select` node, and whether it is the branch
+/// taken when the condition holds.
+pub type Branch = (NodeId, bool);
+
 pub struct Schedule {
     /// Bound nodes in evaluation order, with their names.
     pub stmts: Vec<(NodeId, String)>,
+    /// The innermost branch of a conditional that every read of a bound node lies in,
+    /// for the bound nodes that only a branch reads; the others are computed in the
+    /// function's body.
+    pub branch: HashMap<NodeId, Branch>,
     /// Every named node: the bound ones and the given ones.
     pub names: HashMap<NodeId, String>,
     /// Coordinate derivatives read, as `(coord, order)`.
@@ -101,14 +114,32 @@ impl Schedule {
             namer.given(*n, text.clone());
         }
         let stmts: Vec<(NodeId, String)> = bound.into_iter().map(|n| (n, namer.name(n))).collect();
+        let region = regions(g, &order, roots, given);
+        let branch = stmts
+            .iter()
+            .filter_map(|(n, _)| region.innermost(n).map(|b| (*n, b)))
+            .collect();
         Schedule {
             stmts,
+            branch,
             names: namer.names,
             coords,
             syms,
             ops,
             bindings,
         }
+    }
+
+    /// The statements of each branch, in evaluation order; the function's body holds
+    /// the others.
+    pub fn blocks(&self) -> HashMap<Branch, Vec<(NodeId, String)>> {
+        let mut out: HashMap<Branch, Vec<(NodeId, String)>> = HashMap::new();
+        for (n, name) in &self.stmts {
+            if let Some(b) = self.branch.get(n) {
+                out.entry(*b).or_default().push((*n, name.clone()));
+            }
+        }
+        out
     }
 
     /// Whether the function reads a family's index itself.
@@ -128,4 +159,98 @@ impl Schedule {
     pub fn uses_params(&self) -> bool {
         self.syms.iter().any(|s| matches!(s, Sym::Param(_)))
     }
+}
+
+/// Where each node of a function is read: in its body (region 0), or within a branch
+/// of a conditional, a region nested in the conditional's own.
+struct Regions {
+    /// Each region's enclosing region and the branch that opens it; region 0 is the
+    /// body.
+    opened: Vec<(usize, Option<Branch>)>,
+    depth: Vec<usize>,
+    index: HashMap<(usize, Branch), usize>,
+    of: HashMap<NodeId, usize>,
+}
+
+impl Regions {
+    fn child(&mut self, r: usize, b: Branch) -> usize {
+        if let Some(&k) = self.index.get(&(r, b)) {
+            return k;
+        }
+        let k = self.opened.len();
+        self.opened.push((r, Some(b)));
+        self.depth.push(self.depth[r] + 1);
+        self.index.insert((r, b), k);
+        k
+    }
+
+    /// The innermost region that holds both.
+    fn common(&self, mut a: usize, mut b: usize) -> usize {
+        while a != b {
+            if self.depth[a] >= self.depth[b] {
+                a = self.opened[a].0;
+            } else {
+                b = self.opened[b].0;
+            }
+        }
+        a
+    }
+
+    fn read_in(&mut self, n: NodeId, r: usize) {
+        let merged = match self.of.get(&n) {
+            Some(&old) => self.common(old, r),
+            None => r,
+        };
+        self.of.insert(n, merged);
+    }
+
+    /// The branch that opens the region `n` is read in, unless that is the body.
+    fn innermost(&self, n: &NodeId) -> Option<Branch> {
+        match self.of.get(n) {
+            Some(&r) => self.opened[r].1,
+            None => None,
+        }
+    }
+}
+
+/// The region of every node in `order` (children before parents): a conditional's
+/// condition is read where the conditional is, each branch's value in that branch.
+fn regions(
+    g: &Graph,
+    order: &[NodeId],
+    roots: &[NodeId],
+    given: &HashMap<NodeId, String>,
+) -> Regions {
+    let mut r = Regions {
+        opened: vec![(0, None)],
+        depth: vec![0],
+        index: HashMap::new(),
+        of: HashMap::new(),
+    };
+    for &root in roots {
+        r.read_in(root, 0);
+    }
+    // In reverse, every node comes after all the nodes that read it.
+    for &n in order.iter().rev() {
+        if given.contains_key(&n) {
+            continue;
+        }
+        let at = r.of[&n];
+        match g.node(n) {
+            Node::Select(_, [a, b, then, els]) => {
+                r.read_in(*a, at);
+                r.read_in(*b, at);
+                let yes = r.child(at, (n, true));
+                r.read_in(*then, yes);
+                let no = r.child(at, (n, false));
+                r.read_in(*els, no);
+            }
+            _ => {
+                for c in g.children(n) {
+                    r.read_in(c, at);
+                }
+            }
+        }
+    }
+    r
 }

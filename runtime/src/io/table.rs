@@ -72,22 +72,42 @@ impl Table {
 
     /// A header line of the names, then a line per row. Names and text hold no
     /// commas or quotes (they are the model's identifiers), so nothing is quoted.
+    /// Blocks of rows are formatted on every core, a window of them at a time, and
+    /// written in order.
     pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        use rayon::prelude::*;
+        /// Rows formatted by one task, and blocks formatted before they are written:
+        /// a window holds a few megabytes of text.
+        const BLOCK: usize = 1024;
+        const WINDOW: usize = 16;
         writeln!(out, "{}", self.names.join(","))?;
-        // A row is built in one buffer and written at once.
-        let (mut numbers, mut line) = (ryu::Buffer::new(), String::new());
-        for row in 0..self.rows() {
-            line.clear();
-            for (c, column) in self.columns.iter().enumerate() {
-                if c > 0 {
-                    line.push(',');
-                }
-                column.write_cell(row, &mut numbers, &mut line);
+        let rows = self.rows();
+        let starts: Vec<usize> = (0..rows).step_by(BLOCK).collect();
+        for window in starts.chunks(WINDOW) {
+            let texts: Vec<String> = window
+                .par_iter()
+                .map(|&start| self.csv_rows(start..(start + BLOCK).min(rows)))
+                .collect();
+            for text in texts {
+                out.write_all(text.as_bytes())?;
             }
-            line.push('\n');
-            out.write_all(line.as_bytes())?;
         }
         Ok(())
+    }
+
+    /// The lines of `rows`, each ended by a newline.
+    fn csv_rows(&self, rows: std::ops::Range<usize>) -> String {
+        let (mut numbers, mut text) = (ryu::Buffer::new(), String::new());
+        for row in rows {
+            for (c, column) in self.columns.iter().enumerate() {
+                if c > 0 {
+                    text.push(',');
+                }
+                column.write_cell(row, &mut numbers, &mut text);
+            }
+            text.push('\n');
+        }
+        text
     }
 
     /// The table as one Parquet file.

@@ -17,10 +17,10 @@ use crate::model::drive::Drive;
 use crate::model::params::members;
 use crate::physics::dynamics::{Controller, Coordinate, Forcing, accelerations};
 use crate::physics::reactions::{self, Snapshot, Solved};
-use crate::physics::valve_plate::{Geometry, Kidney};
+use crate::physics::valve_plate::{Geometry, Kidney, Plate};
 use generated::{
     Coords, EXTERNS, FAMILY_REACTIONS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM,
-    GlobalSystem, N_COORDS, Params, Prelude, PreludeFn, RuntimeFunctions, Vars,
+    GlobalSystem, MemberStage, N_COORDS, Params, Prelude, PreludeFn, RuntimeFunctions, Vars,
 };
 use std::cell::{Cell, Ref, RefCell};
 use std::sync::Arc;
@@ -71,18 +71,21 @@ impl Externs {
     /// The runtime's own implementations: the port areas and the solid lands
     /// between ports, from the valve plate.
     pub fn for_model(p: &Params) -> Externs {
-        Externs::new(Ports::new(Geometry {
-            r2: p.R2,
-            r3: p.R3,
-            zeta_c: p.zeta_c,
-            zeta_1: p.zeta_1,
-            zeta_2: p.zeta_2,
-            l45: p.L45,
-            a45: p.A45,
-            // The ports' orifice over the lands is the seed's leakage; with the
-            // model's laminar gaps (`leakage_gaps`) a port over a land is sealed.
-            h_leak: if p.leakage_gaps > 0.0 { 0.0 } else { p.h_leak },
-        }))
+        Externs::new(Ports::new(
+            Geometry {
+                r2: p.R2,
+                r3: p.R3,
+                zeta_c: p.zeta_c,
+                zeta_1: p.zeta_1,
+                zeta_2: p.zeta_2,
+                l45: p.L45,
+                a45: p.A45,
+                // The ports' orifice over the lands is the seed's leakage; with the
+                // model's laminar gaps (`leakage_gaps`) a port over a land is sealed.
+                h_leak: if p.leakage_gaps > 0.0 { 0.0 } else { p.h_leak },
+            }
+            .plate(),
+        ))
     }
 
     /// Other implementations (a test's port areas, say).
@@ -93,7 +96,7 @@ impl Externs {
 
 /// The valve plate's areas as the model's runtime functions.
 struct Ports {
-    g: Geometry,
+    g: Plate,
     /// Which valve plate this is, for [`PAIR`]: unique over the process, unlike an
     /// address, which a later valve plate may reuse.
     id: u64,
@@ -110,7 +113,7 @@ thread_local! {
 }
 
 impl Ports {
-    fn new(g: Geometry) -> Ports {
+    fn new(g: Plate) -> Ports {
         Ports {
             g,
             id: PORTS.fetch_add(1, Ordering::Relaxed),
@@ -180,6 +183,9 @@ pub struct AtTime {
     full: bool,
     global: Vec<f64>,
     members: Vec<Vec<f64>>,
+    /// Each member's stage of its rates ([`FamilySystem::member_rates`]), filled by
+    /// the first evaluation of the rates at this time: every later iterate reads it.
+    rate_stages: RefCell<Vec<MemberStage>>,
 }
 
 /// Counts of what the integrator asked for.
@@ -217,6 +223,8 @@ pub struct System<'a> {
     /// The runtime-function values at the last time asked for: they depend on the
     /// coordinates alone, and the integrator asks at one time many times over.
     at_time: RefCell<Option<AtTime>>,
+    /// The prelude the rates fill at every evaluation.
+    rates_prelude: RefCell<Box<Prelude>>,
     /// Whether the joints' friction acts in the reaction solve.
     pub friction: bool,
     /// The last reaction solution: the friction's fixed point starts from it.
@@ -327,6 +335,7 @@ impl<'a> System<'a> {
             counters: RefCell::new(Counters::default()),
             jacobian: RefCell::new(None),
             at_time: RefCell::new(None),
+            rates_prelude: RefCell::new(Box::new(Prelude::UNSET)),
             friction: true,
             last_reactions: RefCell::new(None),
             failure: RefCell::new(None),
@@ -547,6 +556,7 @@ impl<'a> System<'a> {
                     .iter()
                     .map(|m| self.member_externs(&q, m, full))
                     .collect(),
+                rate_stages: RefCell::new(Vec::new()),
             };
             *self.at_time.borrow_mut() = Some(a);
         }
@@ -599,24 +609,24 @@ impl<'a> System<'a> {
     }
 
     /// Every family's prelude of one group (`pick` chooses it from the family's
-    /// table): what the members share at this instant, computed once for all.
+    /// table) into `out`: what the members share at this instant, computed once for
+    /// all. Only that group's fields are written; the members read no other.
     fn prelude(
         &self,
         q: &Coords,
         xg: &[f64],
         ug: &[f64],
         pick: impl Fn(&FamilySystem) -> PreludeFn,
-    ) -> Prelude {
+        out: &mut Prelude,
+    ) {
         let v = Vars {
             global: xg,
             ext_global: ug,
             ..Vars::EMPTY
         };
-        let mut prelude = Prelude::UNSET;
         for fs in &FAMILY_SYSTEMS {
-            pick(fs)(self.p, q, &v, &mut prelude);
+            pick(fs)(self.p, q, &v, out);
         }
-        prelude
     }
 
     /// Evaluates every member at `(t, x)`: the callback receives each member with its
@@ -625,7 +635,28 @@ impl<'a> System<'a> {
         let (q, ug) = (&at.q, at.global.as_slice());
         let xg = &x[self.global_offset..self.free_offset];
         let mut sums = vec![0.0; self.global.n_sums];
-        let prelude = self.prelude(q, xg, ug, |fs| fs.prelude_rates);
+        // The rates' prelude is filled in place for every evaluation: a fresh one
+        // would copy every group's fields each time.
+        let mut prelude = self.rates_prelude.borrow_mut();
+        self.prelude(q, xg, ug, |fs| fs.prelude_rates, &mut prelude);
+        let prelude = &*prelude;
+        let mut stages = at.rate_stages.borrow_mut();
+        if stages.is_empty() {
+            // The stage reads the prelude's fields that read no state, the same
+            // for every iterate at this time.
+            for (mi, m) in self.members.iter().enumerate() {
+                let v = Vars {
+                    global: xg,
+                    ext_own: &at.members[mi],
+                    ext_global: ug,
+                    prelude,
+                    ..Vars::EMPTY
+                };
+                let mut stage = MemberStage::UNSET;
+                (self.family(m).member_rates)(self.p, q, &v, m.index, &mut stage);
+                stages.push(stage);
+            }
+        }
         let (mut rates, mut terms) = (Vec::new(), Vec::new());
         for (mi, m) in self.members.iter().enumerate() {
             let fs = self.family(m);
@@ -636,7 +667,8 @@ impl<'a> System<'a> {
                 global: xg,
                 ext_own: uf,
                 ext_global: ug,
-                prelude: &prelude,
+                prelude,
+                member: &stages[mi],
                 ..Vars::EMPTY
             };
             rates.resize(fs.states.len(), 0.0);
@@ -745,7 +777,8 @@ impl<'a> System<'a> {
                 .copy_from_slice(&d_global[r * ng..(r + 1) * ng]);
         }
         let xg = &x[g0..g0 + ng];
-        let prelude = self.prelude(&q, xg, &ug, |fs| fs.prelude_jacobian);
+        let mut prelude = Prelude::UNSET;
+        self.prelude(&q, xg, &ug, |fs| fs.prelude_jacobian, &mut prelude);
         for (mi, m) in self.members.iter().enumerate() {
             let fs = self.family(m);
             let (no, nt) = (fs.states.len(), fs.sums.len());

@@ -91,9 +91,12 @@ impl Geometry {
     /// never reaches `c`. They are clamped to the kidney's radii, so that a `c` near 0
     /// gives its ends, not nothing.
     fn radii_where_w_is(&self, c: f64) -> Option<[f64; 2]> {
+        if c >= PI / 2.0 {
+            return None;
+        }
         let (rm, rk) = (self.rm(), self.rk());
         let disc = rk * rk - rm * rm * c.sin().powi(2);
-        if disc < 0.0 || c >= PI / 2.0 {
+        if disc < 0.0 {
             return None;
         }
         let b = rm * c.cos();
@@ -138,30 +141,6 @@ impl Geometry {
         0.5 * a * (r1 * r1 - r0 * r0) + 0.5 * b * (self.disc_within(r1) - self.disc_within(r0))
     }
 
-    /// `∫ max(0, d + 2 w(ρ)) ρ dρ` over `[R3, R2]`: the overlap of two arc-shaped
-    /// ports whose arcs' spans overlap by `d` (negative when they are apart). Where
-    /// the spans overlap, it is the annular sector and a whole round end; apart, the
-    /// integrand is positive between the two radii where `w = −d/2`.
-    fn overlap_integral(&self, d: f64) -> f64 {
-        if d >= 0.0 {
-            return self.annulus_and_disc(self.r3, self.r2, d, 2.0);
-        }
-        match self.radii_where_w_is(-d / 2.0) {
-            Some([r0, r1]) => self.annulus_and_disc(r0, r1, d, 2.0).max(0.0),
-            None => 0.0,
-        }
-    }
-
-    /// The overlap of a port whose arc spans `[a1, b1]` with one spanning `[a2, b2]`
-    /// (angles in radians, any winding).
-    pub fn overlap(&self, a1: f64, b1: f64, a2: f64, b2: f64) -> f64 {
-        // Bring the second arc to the winding nearest the first.
-        let shift = TAU * ((0.5 * (a1 + b1) - 0.5 * (a2 + b2)) / TAU).round();
-        let (a2, b2) = (a2 + shift, b2 + shift);
-        let d = b1.min(b2) - a1.max(a2);
-        self.overlap_integral(d)
-    }
-
     /// The span of a plate kidney between the centres of its round ends.
     pub fn kidney_span(&self, k: Kidney) -> (f64, f64) {
         match k {
@@ -170,62 +149,35 @@ impl Geometry {
         }
     }
 
-    /// The flow area between the port of a cylinder at phase `phase` (its centre's
-    /// angle from TDC) and kidney `k`: the direct overlap, the relief notch, and the
-    /// kidney's share of the land leakage.
+    /// The plate's constants computed once: what [`Plate`] evaluates the port areas
+    /// with, many times over.
+    pub fn plate(&self) -> Plate {
+        Plate {
+            g: *self,
+            ends: [self.disc_within(self.r3), self.disc_within(self.r2)],
+            reach: self.w(self.rm()),
+            sin_zeta_1: self.zeta_1.sin(),
+        }
+    }
+
+    /// As [`Plate::overlap`].
+    pub fn overlap(&self, a1: f64, b1: f64, a2: f64, b2: f64) -> f64 {
+        self.plate().overlap(a1, b1, a2, b2)
+    }
+
+    /// As [`Plate::area`].
     pub fn area(&self, phase: f64, k: Kidney) -> f64 {
-        let [s, d] = self.areas(phase);
-        match k {
-            Kidney::Suction => s,
-            Kidney::Discharge => d,
-        }
+        self.plate().area(phase, k)
     }
 
-    /// The flow areas to the suction and to the discharge kidney, computed together.
+    /// As [`Plate::areas`].
     pub fn areas(&self, phase: f64) -> [f64; 2] {
-        let phase = wrap(phase);
-        let (a1, b1) = (phase - self.zeta_c / 2.0, phase + self.zeta_c / 2.0);
-        let kidneys = [Kidney::Suction, Kidney::Discharge];
-        let overlaps = kidneys.map(|k| {
-            let (a2, b2) = self.kidney_span(k);
-            self.overlap(a1, b1, a2, b2)
-        });
-        let open = (overlaps[0] + overlaps[1]) / self.port_area();
-        let mut out = [0.0; 2];
-        for (j, k) in kidneys.into_iter().enumerate() {
-            let (a2, _) = self.kidney_span(k);
-            let leak = self.leak_area() * self.leak_share(phase, k) * (1.0 - open).max(0.0);
-            out[j] = overlaps[j] + self.notch(a1, b1, a2) + leak;
-        }
-        out
+        self.plate().areas(phase)
     }
 
-    /// The share of the land leakage that goes to a kidney: the clipped sine of the
-    /// notebook's boundary pressure, 1/2 on the lands.
+    /// As [`Plate::leak_share`].
     pub fn leak_share(&self, phase: f64, k: Kidney) -> f64 {
-        let s = (phase.sin() / self.zeta_1.sin()).clamp(-1.0, 1.0);
-        match k {
-            Kidney::Suction => 0.5 * (1.0 + s),
-            Kidney::Discharge => 0.5 * (1.0 - s),
-        }
-    }
-
-    /// The relief notch ahead of the kidney whose arc starts at `kidney_start`, seen by
-    /// a port whose arc spans `[a1, b1]`.
-    fn notch(&self, a1: f64, b1: f64, kidney_start: f64) -> f64 {
-        if self.l45 <= 0.0 || self.a45 <= 0.0 {
-            return 0.0;
-        }
-        let rm = self.rm();
-        // The notch runs along the mean radius from its tip to the kidney's round end.
-        let reach = self.w(rm);
-        let end = kidney_start - reach;
-        let tip = end - self.l45 / rm;
-        let shift = TAU * ((0.5 * (a1 + b1) - end) / TAU).round();
-        let (lead, trail) = (b1 + reach - shift, a1 - reach - shift);
-        let xi = |angle: f64| ((angle - tip) * rm).clamp(0.0, self.l45);
-        let section = |x: f64| self.a45 * (x / self.l45).powi(2);
-        (section(xi(lead)) - section(xi(trail))).max(0.0)
+        self.plate().leak_share(phase, k)
     }
 
     /// The solid land of the barrel between the ports of cylinders at `phase` and
@@ -278,6 +230,115 @@ impl Geometry {
             }
         }
         total
+    }
+}
+
+/// A [`Geometry`] with the constants its port areas read computed once (the round
+/// ends' integrals, the notch's reach, the leak blend's scale): the same areas to the
+/// bit, without a transcendental function of the dimensions at every call.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plate {
+    g: Geometry,
+    /// `disc_within(R3)` and `disc_within(R2)`.
+    ends: [f64; 2],
+    /// `w(Rm)`.
+    reach: f64,
+    /// `sin ζ1`.
+    sin_zeta_1: f64,
+}
+
+impl std::ops::Deref for Plate {
+    type Target = Geometry;
+
+    fn deref(&self) -> &Geometry {
+        &self.g
+    }
+}
+
+impl Plate {
+    /// `∫ max(0, d + 2 w(ρ)) ρ dρ` over `[R3, R2]`: the overlap of two arc-shaped
+    /// ports whose arcs' spans overlap by `d` (negative when they are apart). Where
+    /// the spans overlap, it is the annular sector and a whole round end; apart, the
+    /// integrand is positive between the two radii where `w = −d/2`.
+    fn overlap_integral(&self, d: f64) -> f64 {
+        if d >= 0.0 {
+            // The whole radial extent: the round ends' integrals are the plate's
+            // constants.
+            let (r0, r1) = (self.r3, self.r2);
+            return 0.5 * d * (r1 * r1 - r0 * r0) + 0.5 * 2.0 * (self.ends[1] - self.ends[0]);
+        }
+        match self.radii_where_w_is(-d / 2.0) {
+            Some([r0, r1]) => self.annulus_and_disc(r0, r1, d, 2.0).max(0.0),
+            None => 0.0,
+        }
+    }
+
+    /// The overlap of a port whose arc spans `[a1, b1]` with one spanning `[a2, b2]`
+    /// (angles in radians, any winding).
+    pub fn overlap(&self, a1: f64, b1: f64, a2: f64, b2: f64) -> f64 {
+        // Bring the second arc to the winding nearest the first.
+        let shift = TAU * ((0.5 * (a1 + b1) - 0.5 * (a2 + b2)) / TAU).round();
+        let (a2, b2) = (a2 + shift, b2 + shift);
+        let d = b1.min(b2) - a1.max(a2);
+        self.overlap_integral(d)
+    }
+
+    /// The flow area between the port of a cylinder at phase `phase` (its centre's
+    /// angle from TDC) and kidney `k`: the direct overlap, the relief notch, and the
+    /// kidney's share of the land leakage.
+    pub fn area(&self, phase: f64, k: Kidney) -> f64 {
+        let [s, d] = self.areas(phase);
+        match k {
+            Kidney::Suction => s,
+            Kidney::Discharge => d,
+        }
+    }
+
+    /// The flow areas to the suction and to the discharge kidney, computed together.
+    pub fn areas(&self, phase: f64) -> [f64; 2] {
+        let phase = wrap(phase);
+        let (a1, b1) = (phase - self.zeta_c / 2.0, phase + self.zeta_c / 2.0);
+        let kidneys = [Kidney::Suction, Kidney::Discharge];
+        let overlaps = kidneys.map(|k| {
+            let (a2, b2) = self.kidney_span(k);
+            self.overlap(a1, b1, a2, b2)
+        });
+        let open = (overlaps[0] + overlaps[1]) / self.port_area();
+        let mut out = [0.0; 2];
+        for (j, k) in kidneys.into_iter().enumerate() {
+            let (a2, _) = self.kidney_span(k);
+            let leak = self.leak_area() * self.leak_share(phase, k) * (1.0 - open).max(0.0);
+            out[j] = overlaps[j] + self.notch(a1, b1, a2) + leak;
+        }
+        out
+    }
+
+    /// The share of the land leakage that goes to a kidney: the clipped sine of the
+    /// notebook's boundary pressure, 1/2 on the lands.
+    pub fn leak_share(&self, phase: f64, k: Kidney) -> f64 {
+        let s = (phase.sin() / self.sin_zeta_1).clamp(-1.0, 1.0);
+        match k {
+            Kidney::Suction => 0.5 * (1.0 + s),
+            Kidney::Discharge => 0.5 * (1.0 - s),
+        }
+    }
+
+    /// The relief notch ahead of the kidney whose arc starts at `kidney_start`, seen by
+    /// a port whose arc spans `[a1, b1]`.
+    fn notch(&self, a1: f64, b1: f64, kidney_start: f64) -> f64 {
+        if self.l45 <= 0.0 || self.a45 <= 0.0 {
+            return 0.0;
+        }
+        let rm = self.rm();
+        // The notch runs along the mean radius from its tip to the kidney's round end.
+        let reach = self.reach;
+        let end = kidney_start - reach;
+        let tip = end - self.l45 / rm;
+        let shift = TAU * ((0.5 * (a1 + b1) - end) / TAU).round();
+        let (lead, trail) = (b1 + reach - shift, a1 - reach - shift);
+        let xi = |angle: f64| ((angle - tip) * rm).clamp(0.0, self.l45);
+        let section = |x: f64| self.a45 * (x / self.l45).powi(2);
+        (section(xi(lead)) - section(xi(trail))).max(0.0)
     }
 }
 
@@ -341,7 +402,7 @@ mod tests {
                 .windows(2)
                 .map(|c| quadrature(&g, c[0], c[1], |r| (d + 2.0 * g.w(r)).max(0.0)))
                 .sum();
-            worst = worst.max((g.overlap_integral(d) - reference).abs());
+            worst = worst.max((g.plate().overlap_integral(d) - reference).abs());
         }
         assert!(
             worst <= 1e-12 * full,

@@ -60,7 +60,10 @@ fn system(name: &str, p: &Params, q: &Coords, d: &Dynamic, i: usize) -> Vec<f64>
     match name {
         "family_i_rates" => {
             let (mut r, mut t) = (vec![0.0; no], vec![0.0; nt]);
-            (fs.rates)(p, q, &d.family(), i, &mut r, &mut t);
+            let mut v = d.family();
+            let stage = member_stages(p, q, fs, &v, i);
+            v.member = &stage;
+            (fs.rates)(p, q, &v, i, &mut r, &mut t);
             out = r;
             out.extend(t);
         }

@@ -284,7 +284,7 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
 
         let fs = &FAMILY_SYSTEMS[0];
         let prelude = bentaxis_tests::preludes(&p, &q, &xg, &[]);
-        let v = Vars {
+        let mut v = Vars {
             own: &xf,
             global: &xg,
             ext_own: &uf,
@@ -292,6 +292,8 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
             prelude: &prelude,
             ..Vars::EMPTY
         };
+        let stage = bentaxis_tests::member_stages(&p, &q, fs, &v, i);
+        v.member = &stage;
         let (mut r, mut t) = (vec![0.0; 2], vec![0.0; fs.sums.len()]);
         (fs.rates)(&p, &q, &v, i, &mut r, &mut t);
         close(

@@ -65,7 +65,7 @@ impl RustFiles<'_> {
             let types: Vec<_> = held.iter().map(|s| format_ident!("{}", s.type_name)).collect();
             let doc = match h {
                 Holder::Prelude => " What each family's members share at one instant, per group of functions the runtime calls together: it computes a group's prelude with the table's `prelude` function, once, before the members' calls.",
-                Holder::Member => " What one member's reaction blocks share at one instant: the runtime computes it with the family's `member_stage`, once per member, for every solve at that instant.",
+                Holder::Member => " What one member's functions share at one instant, per group: the runtime computes a group's with the family's `member_stage` (the reaction blocks') or `member_rates` (the rates'), once per member and instant, for every solve or iterate at that instant.",
                 Holder::Global => " What the global reaction blocks share at one instant: the runtime computes it with the global solve's `stage`, once, for every solve at that instant.",
             };
             quote! {

@@ -128,9 +128,10 @@ impl RustFiles<'_> {
                 self.call(&rates.to_string(), None),
                 self.call(&jacobian.to_string(), None),
             );
-            let (prelude_rates, prelude_jacobian) = (
+            let (prelude_rates, prelude_jacobian, member_rates) = (
                 self.filler(Holder::Prelude, &format!("{index}_rates"), None),
                 self.filler(Holder::Prelude, &format!("{index}_jacobian"), None),
+                self.filler(Holder::Member, &format!("{index}_rates"), Some(f)),
             );
             let f = count(f);
             Some(quote!(FamilySystem {
@@ -143,6 +144,7 @@ impl RustFiles<'_> {
                 extern_args: |p, q, i, out| out.copy_from_slice(&crate::#args(p, q, i)),
                 prelude_rates: #prelude_rates,
                 prelude_jacobian: #prelude_jacobian,
+                member_rates: #member_rates,
                 init: |p, q, v, #i, out| out.copy_from_slice(&#init_call),
                 rates: |p, q, v, #i, rates, sums| {
                     let (r, s) = #rates_call;
@@ -313,6 +315,10 @@ impl RustFiles<'_> {
                 pub prelude_rates: PreludeFn,
                 /// Fills the family's prelude of `jacobian`.
                 pub prelude_jacobian: PreludeFn,
+                /// Fills one member's stage of `rates`, from the prelude of `rates`:
+                /// what its rates compute before they read its states, the same for
+                /// every iterate at one instant.
+                pub member_rates: MemberStageFn,
                 /// The member's initial states.
                 pub init: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
                 /// The rates of the member's states and its sum terms.
