@@ -132,6 +132,12 @@ enum Calls {
     /// other reactions: the prelude and the member stage are computed once per
     /// instant and hold nothing that reads them.
     Reactions,
+    /// Every call (each iterate of the free coordinates' accelerations) reads other
+    /// reactions and other accelerations: the prelude and the member stage are
+    /// computed once per instant's positions and velocities and hold nothing that
+    /// reads either. (The reaction blocks do not stage so: their accelerations'
+    /// terms would cost each of their many solves more than the iterates save.)
+    Iterates,
     /// Every call (each of the integrator's iterates) reads other states: the
     /// prelude is computed for each call, the member stage once per member and
     /// instant from what does not read the states.
@@ -153,6 +159,14 @@ fn family_varies(cx: &Cx, s: &Sym, calls: Calls) -> Varies {
         Calls::Reactions => matches!(
             s,
             Sym::Reaction(_) | Sym::ReactionSum(_) | Sym::Friction(_) | Sym::Source(_)
+        ),
+        Calls::Iterates => matches!(
+            s,
+            Sym::Reaction(_)
+                | Sym::ReactionSum(_)
+                | Sym::Friction(_)
+                | Sym::Source(_)
+                | Sym::Coord { order: 2, .. }
         ),
         Calls::States => matches!(s, Sym::State(_) | Sym::Sum(_)),
     };
@@ -301,7 +315,7 @@ fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(&'static str, Calls, Vec<&'p
             named(&[format!("family_{index}_jacobian")]),
         ),
         ("reactions", Calls::Reactions, reactions),
-        ("dynamics", Calls::Reactions, dynamics),
+        ("dynamics", Calls::Iterates, dynamics),
     ]
 }
 
@@ -345,7 +359,9 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             // The functions that read a member stage: the reaction blocks, called
             // for every solve at an instant, and the rates, called for every
             // iterate of the integrator.
-            let staged = |x: &Function| group == "rates" || block_systems.contains(&x.name);
+            let staged = |x: &Function| {
+                group == "rates" || group == "dynamics" || block_systems.contains(&x.name)
+            };
             for x in &funcs {
                 let threshold = if staged(x) { 2 } else { 1 };
                 reads(g, &roots_of(x), &level, threshold, &mut by_level);
@@ -397,6 +413,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                     match calls {
                         Calls::Reactions => "What one member's reaction blocks share: computed once per member and instant, read by every block of every solve".into(),
                         Calls::States => format!("What one member's {group} compute before they read its states: computed once per member and instant, read by every iterate"),
+                        Calls::Iterates => format!("What one member's {group} compute before they read its reactions and accelerations: computed once per member and instant, read by every iterate of the accelerations"),
                     },
                 ));
                 stages.reads.insert(

@@ -9,1340 +9,715 @@
 /// over `i`: minus the virtual power of its inertia, weight, loads, friction and non-ideal
 /// constraints. Constraints whose direction moves: `rod_cup` component 3.
 ///
-/// From `family i / dynamics generalized forces over i`. Operations: 4285.
+/// From `family i / dynamics generalized forces over i`. Operations: 1518.
 #[must_use]
 pub fn generalized_i(
     p: &crate::Params,
     q: &crate::Coords,
-    xf: &[f64],
+    _xf: &[f64],
     _xg: &[f64],
-    uf: &[f64],
+    _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIDynamics,
+    mem: &crate::MemberIDynamics,
     i: usize,
 ) -> [f64; 2] {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
-    let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let own = p.member_i(i);
-    let i = i as f64;
-    let t_6495a = pre.cos_theta * own.rWP;
-    let t_7e8f9 = pre.sin_theta * own.rWP;
-    let t_9dcc0 = -(pre.sin_theta * own.rWP);
-    let t_b20ab = -(pre.cos_theta * own.rWP);
-    let A_port = uf[1] + uf[0];
-    let t_b99f9 = uf[2] * pre.PSg + pre.PDg * uf[3];
-    let t_061d1 = 1.0 / A_port.max(1e-6);
-    let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
-    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let phi_bi = t_bf276 + pre.phi_b;
-    let phi_i = phi + t_bf276;
-    let t_91a70 = t_bf276 + pre.t_cbddb + pre.phi_b;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let cos_t_91a70 = t_91a70.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let t_103d5 = pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r;
-    let t_10aec = pre.t_1ee57 * cos_phi_bi * p.r;
-    let t_10d79 = -(sin_phi_i * phi_d * p.R);
-    let t_148d8 = pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r;
-    let t_17061 = -(sin_phi_i * p.R);
-    let t_1daaf = -(pre.cos_theta * cos_phi_bi * p.r * theta_dd);
-    let t_23f6d = -(pre.rm_port * cos_t_91a70 * pre.cos_theta);
-    let t_34bac = pre.sin_theta * cos_phi_bi * p.r * theta_dd;
-    let web_1 = pre.rm_port * t_91a70.sin();
-    let port_1 = p.r * sin_phi_bi;
-    let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
-    let sin_phi_bi_sq = sin_phi_bi.powi(2);
-    let t_43655 = pre.t_34a92_sq * pre.sin_theta * cos_phi_bi * p.r;
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let cos_phi_bi_sq = cos_phi_bi.powi(2);
-    let t_4ca9e = pre.t_1ee57 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_50621 = sin_phi_i * p.R;
-    let t_54cb7 = pre.sin_theta * cos_phi_bi * p.r;
-    let t_5861a = pre.t_08f12 * cos_phi_bi * p.r;
-    let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
-    let t_5dbd8 = -(pre.t_34a92_sq * p.r * sin_phi_bi);
-    let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_6924d = theta_d * pre.sin_theta * cos_phi_bi * p.r;
-    let t_78f67 = -(pre.cos_theta * cos_phi_bi * sin_phi_bi);
-    let t_7abb2 = -(pre.sin_theta * cos_phi_bi * sin_phi_bi);
-    let t_7ecf0 = cos_phi_i * p.R;
-    let t_8e8af = pre.t_1ee57 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_90af1 = pre.t_16ab9 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_96b8b = pre.t_08f12 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_a2066 = -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi);
-    let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
-    let t_b4c6f = pre.t_16ab9 * cos_phi_bi * p.r;
-    let t_b6f47 = -(pre.rm_port * cos_t_91a70 * pre.sin_theta);
-    let t_be3d9 = pre.t_16ab9 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_bef76 = pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r;
-    let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
-    let t_cea7c = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_dc8c1 = pre.t_08f12 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
-    let t_15737 = theta_d * pre.cos_theta * sin_phi_bi + pre.t_34a92 * pre.sin_theta * cos_phi_bi;
-    let t_17d3c = pre.t_51e42 + t_5861a + pre.t_c5e6b - cos_phi_i * p.R;
-    let t_1ad8a = pre.cos_theta * cos_phi_bi * theta_dd
-        - pre.t_1ee57 * pre.sin_theta * sin_phi_bi
-        - pre.theta_d_sq * pre.sin_theta * cos_phi_bi
-        - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi
-        - pre.t_34a92_sq * pre.sin_theta * cos_phi_bi;
-    let t_2f17c = pre.t_9e130 + t_b4c6f;
-    let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
-    let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * sin_phi_bi) - theta_d * pre.sin_theta * cos_phi_bi;
-    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
-    let t_50f1b = t_10aec + t_5dbd8 + pre.t_e9976;
-    let t_52b73 = web_1 + pre.t_c4f3a;
-    let t_5c2bf = theta_d * pre.cos_theta * cos_phi_bi - pre.t_34a92 * pre.sin_theta * sin_phi_bi;
-    let t_61c14 = port_1 + pre.e_barrel_1 + pre.t_c4f3a;
-    let t_796d0 = pre.t_940ce
-        + pre.t_9a51a
-        + pre.t_34a92 * cos_phi_bi * p.r
-        - cos_phi_i * phi_d * p.R;
-    let t_8c3af = t_10aec + t_5dbd8;
-    let t_a2a2d = 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi
-        - pre.t_34a92_sq * pre.cos_theta * cos_phi_bi
-        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi
-        - pre.sin_theta * cos_phi_bi * theta_dd
-        - pre.t_1ee57 * pre.cos_theta * sin_phi_bi;
-    let t_b28ef = t_54cb7 + t_90af1 + pre.t_dac2e + pre.t_df3ce;
-    let t_b80e0 = pre.t_1ee57 * pre.cos_theta * cos_phi_bi
-        - pre.theta_d_sq * pre.cos_theta * sin_phi_bi
-        - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi
-        - pre.t_34a92_sq * pre.cos_theta * sin_phi_bi
-        - pre.sin_theta * sin_phi_bi * theta_dd;
-    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
-    let t_e250a = t_103d5
+    let t_1daaf = -(pre.cos_theta * mem.t_b0c6a * p.r * theta_dd);
+    let t_1f474 = -(pre.cos_theta * pre.L_KI * theta_dd);
+    let t_2af67 = -(pre.L_KI * pre.sin_theta * theta_dd);
+    let t_34bac = pre.sin_theta * mem.t_b0c6a * p.r * theta_dd;
+    let t_c9f9e = -(mem.t_3678c * p.R * phi_dd);
+    let t_909da = pre.t_3aec9
+        + pre.t_562e2
+        + phi_dd * pre.cos_ecc_flange_phase * pre.cos_phi
+        - phi_dd * pre.sin_phi * pre.sin_ecc_flange_phase;
+    let t_c6d21 = pre.t_3a61e
+        + pre.t_67de8
+        - phi_dd * pre.sin_ecc_flange_phase * pre.cos_phi
+        - phi_dd * pre.cos_ecc_flange_phase * pre.sin_phi;
+    let t_4a45b = -(pre.cos_theta * mem.s_E * theta_dd);
+    let t_64963 = -(t_909da * p.ecc_flange);
+    let t_fb0df = -(pre.sin_theta * mem.s_E * theta_dd);
+    let t_1ee57 = if pre.cv_exact > 0.0 {
+        let t_58484 = if pre.abs_cv_offset > 0.0 {
+            pre.t_457b6
+                + pre.t_22736
+                    * (pre.t_46e44
+                        + pre.t_5ea7f
+                        + pre.t_05160 * pre.cos_theta * pre.L_KI * theta_dd
+                        + pre.sin_theta_sq * pre.L_KI_sq * theta_dd)
+        } else {
+            0.5 * theta_dd
+        };
+        let t_91ed8 = pre.t_3a035
+            + phi_dd * pre.t_67896 * pre.sin_phi_sq
+            + pre.cos_phi
+                * (pre.t_69ec9
+                    + pre.t_9d776
+                    + pre.t_ad606
+                    + phi_dd * pre.t_67896 * pre.cos_phi
+                    - pre.t_488ea * t_58484 * pre.sin_phi)
+            + pre.t_9a480
+            + pre.t_c150b;
+        let t_950b4 = pre.t_220ea
+            + pre.t_56169 * t_91ed8 * pre.t_b785a * pre.t_6c290_sq
+            + pre.t_83e60
+            + pre.t_8c8c7
+            + pre.t_d884c
+            - (pre.t_15564
+                    + pre.t_2a12a
+                    + pre.t_37e4f
+                    + pre.t_ab329
+                    - (theta_dd - t_58484) * pre.t_371bd * pre.t_6c290
+                    - pre.t_56169 * pre.t_8b23c * t_91ed8 * pre.t_b785a)
+                * pre.t_8b23c;
+        pre.t_0a063 + t_950b4 * pre.t_acac4
+    } else {
+        phi_dd
+    };
+    let t_10aec = t_1ee57 * mem.t_b0c6a * p.r;
+    let t_4ca9e = t_1ee57 * pre.sin_theta * p.r * mem.t_cfc17;
+    let t_8e8af = t_1ee57 * pre.cos_theta * p.r * mem.t_cfc17;
+    let t_67cb6 = pre.t_05b39
+        + pre.t_0957b
+        + pre.t_15969
+        + pre.t_4d975
+        + pre.t_6b649
+        + pre.t_a50f2
+        + t_1ee57 * pre.cos_theta * pre.cos_phi_b * pre.cos_ecc_barrel_phase
+        - pre.sin_ecc_barrel_phase * t_1ee57 * pre.cos_theta * pre.sin_phi_b
+        - pre.sin_phi_b * pre.sin_theta * pre.cos_ecc_barrel_phase * theta_dd
+        - pre.sin_ecc_barrel_phase * pre.sin_theta * pre.cos_phi_b * theta_dd;
+    let t_8c3af = t_10aec + mem.t_5dbd8;
+    let t_e250a = mem.t_103d5
         + t_1daaf
-        + t_43655
+        + mem.t_43655
         + t_4ca9e
-        + pre.t_5aae9
         + pre.t_8339c
         + pre.t_a59ba
-        + pre.t_a5b1c
-        + t_cea7c;
+        + p.LC2 * pre.sin_theta * theta_dd
+        + mem.t_cea7c
+        - pre.sin_theta * p.LYtoVP * theta_dd;
+    let t_e3b24 = pre.t_2fbc9
+        + pre.t_4452d
+        + pre.sin_ecc_barrel_phase * pre.cos_theta * pre.cos_phi_b * theta_dd
+        + pre.t_778a0
+        + t_1ee57 * pre.sin_theta * pre.cos_phi_b * pre.cos_ecc_barrel_phase
+        + pre.t_9ebde
+        + pre.t_a12c0
+        + pre.cos_theta * pre.sin_phi_b * pre.cos_ecc_barrel_phase * theta_dd
+        + pre.t_efd78
+        - pre.sin_ecc_barrel_phase * t_1ee57 * pre.sin_phi_b * pre.sin_theta;
+    let t_5f9e5 = p.ecc_barrel * t_67cb6;
+    let t_89106 = p.ecc_barrel * t_e3b24;
+    let t_e9976 = p.ecc_barrel
+        * (pre.t_7e095
+            + pre.t_aa5d2
+            - pre.sin_ecc_barrel_phase * t_1ee57 * pre.cos_phi_b
+            - t_1ee57 * pre.sin_phi_b * pre.cos_ecc_barrel_phase);
+    let t_50f1b = t_10aec + mem.t_5dbd8 + t_e9976;
+    let t_58209 = mem.t_84554
+        + (mem.t_613ff
+                + pre.cos_theta * mem.t_b0c6a * theta_dd
+                + mem.t_a605d
+                + mem.t_f9de1
+                - t_1ee57 * pre.sin_theta * mem.t_cfc17)
+            * pre.cos_theta
+        + mem.t_9803a
+        - pre.sin_theta
+            * (mem.t_12e1a
+                + mem.t_8f815
+                + mem.t_c64a3
+                - pre.sin_theta * mem.t_b0c6a * theta_dd
+                - t_1ee57 * pre.cos_theta * mem.t_cfc17);
+    let t_ba11a = w[7] * p.g * mem.V * p.rho
+        - (mem.t_148d8
+                + pre.cos_theta * p.LC2 * theta_dd
+                + t_34bac
+                + pre.t_8b067
+                + t_8e8af
+                + mem.t_a2066
+                + mem.t_bef76
+                + pre.t_c8dbd
+                - pre.cos_theta * p.LYtoVP * theta_dd)
+            * mem.V
+            * p.rho
+            * w[5];
     let t_e72ad = t_10aec
-        + t_5dbd8
-        + pre.t_e9976
-        + pre.phi_d_sq * sin_phi_i * p.R
-        + pre.t_f7dbb
-        - cos_phi_i * p.R * phi_dd;
-    let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
-    let t_ec421 = pre.t_34a92 * pre.cos_theta * cos_phi_bi - theta_d * pre.sin_theta * sin_phi_bi;
-    let t_ed66a = pre.t_06523 + t_58694 + t_be3d9 + pre.plate_2;
-    let w_E_1 = t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6;
-    let t_fde8a = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi
-        + pre.cos_theta * sin_phi_bi * theta_dd
-        + pre.t_1ee57 * pre.sin_theta * cos_phi_bi
-        - pre.theta_d_sq * pre.sin_theta * sin_phi_bi
-        - pre.t_34a92_sq * pre.sin_theta * sin_phi_bi;
-    let t_796d0_sq = t_796d0.powi(2);
-    let w_E_1_sq = w_E_1.powi(2);
-    let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
-    let t_5568b = pre.t_16ab9 * sin_phi_bi_sq
-        + pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * cos_phi_bi - pre.sin_theta * sin_phi_bi) * cos_phi_bi
-        + pre.sin_theta * cos_phi_bi * (pre.cos_theta * sin_phi_bi + pre.t_16ab9 * pre.sin_theta * cos_phi_bi);
-    let t_58209 = t_1ad8a * pre.cos_theta
-        - pre.sin_theta * t_a2a2d
-        - theta_d * t_5c2bf * pre.sin_theta
-        - theta_d * t_3ca1f * pre.cos_theta;
-    let t_5faad = t_32537 * pre.cos_theta
-        - pre.sin_theta * t_e8005
-        - theta_d * w_E_3 * pre.sin_theta
-        - theta_d * pre.cos_theta * w_E_2;
-    let t_7921a = t_15737 * pre.sin_theta * cos_phi_bi
-        + pre.t_34a92 * sin_phi_bi_sq
-        + pre.cos_theta * cos_phi_bi * t_ec421;
-    let t_e4b3e = pre.cos_theta * (pre.cos_theta * cos_phi_bi - pre.t_16ab9 * pre.sin_theta * sin_phi_bi)
-        - (-(pre.sin_theta * cos_phi_bi) - pre.t_16ab9 * pre.cos_theta * sin_phi_bi) * pre.sin_theta;
-    let t_eb6aa = pre.t_1ee57 * sin_phi_bi_sq
-        + pre.cos_theta * cos_phi_bi * t_b80e0
-        + theta_d * t_15737 * pre.cos_theta * cos_phi_bi
-        + 2.0 * pre.t_34a92_sq * cos_phi_bi * sin_phi_bi
-        + pre.sin_theta * cos_phi_bi * t_fde8a
-        - pre.t_34a92 * pre.cos_theta * sin_phi_bi * t_ec421
-        - theta_d * pre.sin_theta * cos_phi_bi * t_ec421
-        - t_15737 * pre.t_34a92 * pre.sin_theta * sin_phi_bi;
-    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
-    let t_151c2 = t_5568b * pre.cos_theta;
-    let t_1e988 = -(t_5568b * pre.sin_theta);
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
-                - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-        + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-        + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
-            * pre.R_sq
-        + pre.t_e69ad
-        - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
-    let t_9e325 = cos_phi_bi * t_e4b3e;
-    let t_b2ff6 = pre.t_365b2
-        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        + pre.LCR_sq
-        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
-        + pre.minus_r_sq
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_d7075 = pre.sin_theta * sin_phi_bi * t_e4b3e;
-    let t_f9745 = pre.cos_theta * sin_phi_bi * t_e4b3e;
-    let t_2f95b = sin_phi_bi_sq + t_9e325;
-    let t_377d0 = t_1e988 + t_78f67 + t_f9745;
-    let t_4983b = t_f021f.powi(2)
-        + pre.LCR_sq
-        - w_E_1_sq
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
-    let t_5a72e = t_151c2 + t_7abb2 + t_d7075;
-    let t_5f68a = sin_phi_bi_sq * theta_dd
-        + t_58209 * cos_phi_bi
-        + 2.0 * theta_d * pre.t_34a92 * cos_phi_bi * sin_phi_bi
-        - pre.t_34a92 * t_39ba4 * sin_phi_bi;
-    let t_ac751 = if t_a6fb9 > 40.0 {
-        t_a6fb9
-    } else {
-        if t_a6fb9 < -40.0 {
-            0.0
-        } else {
-            (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
-        }
-    };
-    let t_b6cce = 2.0 * t_5faad * t_f021f
-        - 2.0 * t_32537 * w_E_3
-        - 2.0 * t_796d0 * w_E_1
-        - 2.0 * w_E_2 * t_e8005;
-    let t_bb3e1 = t_58209 * pre.sin_theta * sin_phi_bi
-        + theta_d * t_39ba4 * pre.cos_theta * sin_phi_bi
-        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.sin_theta
+        + mem.t_5dbd8
+        + t_e9976
+        + mem.t_ee2fd
+        - mem.t_177df * p.R * phi_dd
+        - t_c6d21 * p.ecc_flange;
+    let t_eb6aa = t_1ee57 * mem.t_cfc17_sq
+        + mem.t_74bbd
+        + pre.cos_theta
+            * mem.t_b0c6a
+            * (mem.t_0b913
+                + mem.t_2386c
+                + mem.t_41005
+                + t_1ee57 * pre.cos_theta * mem.t_b0c6a
+                - pre.sin_theta * mem.t_cfc17 * theta_dd)
+        + mem.t_83fbc
+        + mem.t_aab0f
+        + mem.t_daa68
+        + mem.t_e82ce
+        + pre.sin_theta
+            * mem.t_b0c6a
+            * (mem.t_6fee2
+                + mem.t_7d0ae
+                + pre.cos_theta * mem.t_cfc17 * theta_dd
+                + t_1ee57 * pre.sin_theta * mem.t_b0c6a
+                + mem.t_f4900);
+    let t_5f68a = mem.t_cfc17_sq * theta_dd + t_58209 * mem.t_b0c6a + mem.t_c763b + mem.t_fb6e8;
+    let t_bb3e1 = t_58209 * pre.sin_theta * mem.t_cfc17
+        + mem.t_1daee
+        + mem.t_21d35
+        + mem.t_6f8d3
         + pre.cos_theta * t_eb6aa
-        + pre.t_34a92 * t_39ba4 * pre.sin_theta * cos_phi_bi
-        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi * sin_phi_bi
-        - theta_d * t_7921a * pre.sin_theta
-        - pre.sin_theta * cos_phi_bi * sin_phi_bi * theta_dd
-        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.sin_theta;
-    let t_cfb99 = t_58209 * pre.cos_theta * sin_phi_bi
-        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.cos_theta
-        + pre.theta_d_sq * pre.sin_theta * cos_phi_bi * sin_phi_bi
-        + pre.t_34a92 * t_39ba4 * pre.cos_theta * cos_phi_bi
+        + mem.t_7f413
+        + mem.t_89318
+        + mem.t_e0140
+        - pre.sin_theta * mem.t_b0c6a * mem.t_cfc17 * theta_dd;
+    let t_cfb99 = t_58209 * pre.cos_theta * mem.t_cfc17
+        + mem.t_4e1c9
+        + mem.t_5bfe5
+        + mem.t_6a9e2
+        + mem.t_6f79b
+        + mem.t_eeab8
+        + mem.t_efbfc
         - pre.sin_theta * t_eb6aa
-        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.cos_theta
-        - pre.cos_theta * cos_phi_bi * sin_phi_bi * theta_dd
-        - theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi
-        - theta_d * pre.cos_theta * t_7921a;
-    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_66964 = -(p.dp_vap * t_ac751);
-    let t_6cf15 = p.dp_vap * t_ac751;
-    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
-    let t_08e7a = t_6cf15 + p.p_vap + pre.minus_p_case;
+        - pre.cos_theta * mem.t_b0c6a * mem.t_cfc17 * theta_dd;
     let t_0ea6b = pre.cos_theta * t_bb3e1 - pre.sin_theta * t_cfb99;
-    let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
-    let t_21597 = t_5f68a * cos_phi_bi
-        + pre.cos_theta * t_cfb99 * sin_phi_bi
-        + pre.sin_theta * t_bb3e1 * sin_phi_bi;
-    let t_3f519 = pre.cos_theta * cos_phi_bi * t_cfb99
-        + pre.sin_theta * cos_phi_bi * t_bb3e1
-        - t_5f68a * sin_phi_bi;
-    let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
-    let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
-    let P_port = if A_port > 0.0 {
-        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
-    } else {
-        t_6cf15 + p.p_vap
-    };
-    let s_E = if pre.t_906eb > 0.0 {
-        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
-    } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
-    };
-    let t_18177 = if pre.t_906eb > 0.0 {
-        let t_0315b = pre.t_19089 + pre.t_36533 + t_54cb7 + t_90af1;
-        let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
-        let t_4f3dd = 2.0
-                * t_f021f
-                * (t_4818e * pre.cos_theta
-                    - w_E_3 * pre.sin_theta
-                    - pre.cos_theta * w_E_2
-                    - t_0315b * pre.sin_theta)
-            - 2.0 * t_4818e * w_E_3
-            - 2.0 * t_2f17c * w_E_1
-            - 2.0 * t_0315b * w_E_2;
-        0.5 * t_4f3dd * inv_sqrt_t_4983b
-            + pre.cos_theta * w_E_2
-            + w_E_3 * pre.sin_theta
-            + t_0315b * pre.sin_theta
-            - t_4818e * pre.cos_theta
-    } else {
-        let t_a769c = pre.t_29fdc
-            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
-            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-            - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
-        pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
-    };
-    let t_23ae9 = P_port + pre.minus_p_case;
-    let t_35016 = if pre.t_906eb > 0.0 {
-        let t_20743 = t_17061 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
-        let t_d45b7 = pre.t_3752e + t_96b8b;
-        let t_827b7 = 0.5
-            * inv_sqrt_t_4983b
-            * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * t_f021f
-                - 2.0 * w_E_3 * t_d45b7
-                - 2.0 * t_17d3c * w_E_1
-                - 2.0 * t_20743 * w_E_2);
-        t_20743 * pre.sin_theta + t_827b7 - pre.cos_theta * t_d45b7
-    } else {
-        0.5
-                * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
-                    - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
-                    - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
-                * inv_sqrt_t_b2ff6
-            - sin_phi_i * p.R * pre.sin_theta
-    };
-    let t_3f4f3 = if pre.t_906eb > 0.0 {
-        theta_d * w_E_3 * pre.sin_theta
-            + 0.5 * inv_sqrt_t_4983b * t_b6cce
-            + pre.sin_theta * t_e8005
-            + theta_d * pre.cos_theta * w_E_2
-            - t_32537 * pre.cos_theta
-    } else {
-        pre.t_3ae9a
-            + theta_d * cos_phi_i * p.R * pre.cos_theta
-            + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-            - sin_phi_i * phi_d * p.R * pre.sin_theta
-    };
-    let t_4a45b = -(pre.cos_theta * s_E * theta_dd);
-    let t_525cd = theta_d * t_7921a * own.Ip11 * sin_phi_bi
-        + t_21597 * own.Ip11
-        - theta_d * t_7921a * own.Ip33 * sin_phi_bi;
-    let t_5edac = -(pre.theta_d_sq * pre.cos_theta * s_E);
-    let t_8e9ca = pre.theta_d_sq * pre.sin_theta * s_E;
-    let t_b7267 = -(pre.cos_theta * s_E);
-    let t_bb589 = -(pre.sin_theta * s_E);
-    let t_d10e5 = t_3f519 * own.Ip11
-        + t_39ba4 * t_7921a * own.Ip11
-        - t_39ba4 * t_7921a * own.Ip33;
-    let t_ef027 = pre.cos_theta * s_E;
-    let t_fb0df = -(pre.sin_theta * s_E * theta_dd);
-    let t_02439 = pre.t_1a4ff
-        + pre.t_456da
-        + pre.t_60f7c
-        + t_6495a
-        + t_a93fe
-        + pre.e_barrel_3
-        + t_ef027;
-    let t_340ea = -(t_18177 * pre.sin_theta);
-    let t_43a7c = t_18177 * pre.cos_theta;
+    let t_21597 = t_5f68a * mem.t_b0c6a
+        + pre.cos_theta * t_cfb99 * mem.t_cfc17
+        + pre.sin_theta * t_bb3e1 * mem.t_cfc17;
+    let t_3f519 = pre.cos_theta * mem.t_b0c6a * t_cfb99
+        + pre.sin_theta * mem.t_b0c6a * t_bb3e1
+        - t_5f68a * mem.t_cfc17;
+    let t_525cd = mem.t_050aa + mem.t_5af39 + t_21597 * own.Ip11;
+    let t_a2c3b = mem.t_8bd8d + t_21597 * mem.t_4833d * mem.V * p.rho + mem.t_eb5fd;
+    let t_d10e5 = t_3f519 * own.Ip11 + mem.t_83f2d + mem.t_f2a17;
+    let t_f5872 = t_3f519 * mem.t_4833d * mem.V * p.rho + mem.t_78750 + mem.t_c8b3a;
     let t_480f0 = if pre.t_906eb > 0.0 {
-        let t_26672 = t_148d8
-            + pre.t_1f474
+        let t_26672 = mem.t_148d8
+            + t_1f474
             + t_34bac
-            + pre.t_5f9e5
-            + pre.t_64963
+            + t_5f9e5
+            + t_64963
             + t_8e8af
             + pre.t_96d0b
-            + t_a2066
-            + t_bef76
+            + mem.t_a2066
+            + mem.t_bef76
             + t_c9f9e
-            + t_f252b;
-        let t_bcbd4 = t_103d5
+            + mem.t_f252b;
+        let t_bcbd4 = mem.t_103d5
             + t_1daaf
-            + pre.t_2af67
-            + t_43655
+            + t_2af67
+            + mem.t_43655
             + t_4ca9e
             + pre.t_6c72d
-            + pre.t_89106
-            + t_cea7c;
-        let t_2d8b0 = pre.theta_d_sq * pre.sin_theta * w_E_2
-            + pre.cos_theta * t_bcbd4
-            - w_E_3 * pre.sin_theta * theta_dd
-            - pre.cos_theta * w_E_2 * theta_dd
-            - pre.theta_d_sq * w_E_3 * pre.cos_theta
-            - 2.0 * theta_d * t_32537 * pre.sin_theta
-            - t_26672 * pre.sin_theta
-            - 2.0 * theta_d * pre.cos_theta * t_e8005;
-        let t_29d69 = 2.0 * t_5faad.powi(2)
-            + 2.0 * t_2d8b0 * t_f021f
-            - 2.0 * t_e72ad * w_E_1
-            - 2.0 * t_32537.powi(2)
-            - 2.0 * t_26672 * w_E_2
-            - 2.0 * t_e8005.powi(2)
-            - 2.0 * t_796d0_sq
-            - 2.0 * w_E_3 * t_bcbd4;
-        pre.cos_theta * w_E_2 * theta_dd
-            + pre.theta_d_sq * w_E_3 * pre.cos_theta
-            + w_E_3 * pre.sin_theta * theta_dd
-            + 2.0 * theta_d * t_32537 * pre.sin_theta
+            + t_89106
+            + mem.t_cea7c;
+        let t_c3379 = 2.0
+            * (mem.t_9a693
+                + mem.t_9c82e
+                + mem.t_a0301
+                + pre.cos_theta * t_bcbd4
+                + mem.t_eab2b
+                - mem.w_E_3 * pre.sin_theta * theta_dd
+                - pre.cos_theta * mem.w_E_2 * theta_dd
+                - t_26672 * pre.sin_theta)
+            * mem.t_f021f;
+        mem.t_66186
+            + pre.cos_theta * mem.w_E_2 * theta_dd
+            + mem.t_7d8b3
+            + mem.w_E_3 * pre.sin_theta * theta_dd
+            + mem.t_a141f
             + t_26672 * pre.sin_theta
-            + 2.0 * theta_d * pre.cos_theta * t_e8005
-            + 0.5 * t_29d69 * inv_sqrt_t_4983b
-            - pre.theta_d_sq * pre.sin_theta * w_E_2
-            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+            + mem.t_c9ce1
+            + mem.t_e084c
+            + 0.5
+                * (mem.t_29d9c
+                    + mem.t_96e6c
+                    + mem.t_afced
+                    + mem.t_b67ad
+                    + t_c3379
+                    - 2.0 * t_e72ad * mem.w_E_1
+                    - 2.0 * t_26672 * mem.w_E_2
+                    - 2.0 * mem.w_E_3 * t_bcbd4)
+                * mem.t_9fdeb
             - pre.cos_theta * t_bcbd4
     } else {
-        let sin_phi_i_sq = sin_phi_i.powi(2);
-        let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-            + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
-            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
-            + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-            - 2.0 * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd
-            - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
-            - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
-        let t_97796 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
-            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * theta_dd
-            + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
-            - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
-            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
-            - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq
-            - 2.0 * cos_phi_i * sin_phi_i * phi_dd * pre.sin_theta_sq;
-        let t_8beeb = t_97796 * pre.R_sq
-            + pre.t_45584
-            + 2.0 * p.R * t_90fb9 * p.r
-            + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
+        let t_8beeb = (mem.t_48e18
+                    + mem.t_55fcb
+                    + mem.t_79b0b
+                    + 2.0 * mem.t_177df_sq * pre.cos_theta * pre.sin_theta * theta_dd
+                    + mem.t_c1ba6
+                    + mem.t_ea0dc
+                    - 2.0 * mem.t_177df * mem.t_3678c * phi_dd * pre.sin_theta_sq)
+                * pre.R_sq
+            + mem.t_60c27
+            + mem.t_61052
+            + 2.0
+                * p.R
+                * (mem.t_09f71
+                    + 4.0 * mem.t_177df * mem.t_3678c * phi_dd * pre.t_6e500_sq
+                    + mem.t_37b41
+                    + mem.t_5aab3
+                    + mem.t_bf426
+                    + mem.t_d20c4
+                    - 2.0 * mem.t_177df_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd)
+                * p.r
+            + mem.t_a10a7
+            + mem.t_adf8e
+            + mem.t_cd7fb
             + pre.t_d35e1
-            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
+            + mem.t_177df * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
             + pre.t_e4e39
-            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
-            - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
-            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
-            - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-            - sin_phi_i * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
-        0.5 * t_8beeb * inv_sqrt_t_b2ff6
+            + mem.t_177df * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
+            - 2.0 * pre.rK_3_sq * pre.cos_theta * pre.sin_theta * theta_dd
+            - mem.t_3678c * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
+        mem.t_3307a
+            + 0.5 * t_8beeb * mem.t_ea1b5
+            + mem.t_5efaa
             + pre.t_75c8b
-            + pre.t_c183b
-            + cos_phi_i * p.R * pre.cos_theta * theta_dd
-            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
-            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-            - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
-            - sin_phi_i * p.R * phi_dd * pre.sin_theta
-            - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta
+            + mem.t_95f6c
+            + pre.sin_theta * pre.rK_3 * theta_dd
+            + mem.t_177df * p.R * pre.cos_theta * theta_dd
+            + mem.t_f90b6
+            - mem.t_3678c * p.R * phi_dd * pre.sin_theta
     };
-    let t_74a32 = t_35016 * pre.cos_theta;
-    let t_7622c = p.p_case - P_port;
-    let t_83a46 = -(t_35016 * pre.sin_theta);
-    let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
-    let t_a1565 = -(2.0 * theta_d * t_3f4f3 * pre.sin_theta);
-    let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027;
-    let t_cf5cc = -(2.0 * theta_d * t_3f4f3 * pre.cos_theta);
-    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
-    let t_fea83 = pre.t_03c3c
-        + pre.e_barrel_2
-        + pre.t_438eb
-        + t_58694
-        + t_9dcc0
-        + pre.rI_2
-        + t_bb589;
-    let rE_3_sq = rE_3.powi(2);
+    let t_12d77 = -(0.5 * t_0ea6b * pre.cos_theta * mem.V * p.rho * pre.rp_sq)
+        - pre.sin_theta * mem.t_b0c6a * t_f5872
+        - pre.sin_theta * t_a2c3b * mem.t_cfc17;
     let t_3c038 = -(t_480f0 * pre.sin_theta);
-    let t_4097c = t_43a7c + t_58694 + pre.t_9438f + pre.rI_2 + t_bb589 + t_be3d9;
-    let t_45222 = pre.t_3752e + t_74a32 + t_96b8b;
-    let t_4769d = pre.t_19089
-        + t_340ea
-        + pre.t_36533
-        + t_54cb7
-        + t_90af1
-        + t_b20ab
-        + t_b7267;
-    let t_4b05f = t_10d79
-        + pre.t_269b7
-        + pre.t_3c8eb
-        + t_6924d
-        + t_9abe8
-        + pre.t_a7a95
-        - t_3f4f3 * pre.sin_theta
-        - theta_d * pre.cos_theta * s_E;
-    let t_5d6f8 = t_43a7c
-        + t_58694
-        + pre.t_9438f
-        + t_9dcc0
-        + pre.rI_2
-        + t_bb589
-        + t_be3d9;
     let t_62f2f = t_480f0 * pre.cos_theta;
-    let t_728e6 = -(t_525cd * pre.sin_theta * sin_phi_bi)
-        - pre.sin_theta * cos_phi_bi * t_d10e5
+    let t_728e6 = -(t_525cd * pre.sin_theta * mem.t_cfc17)
+        - pre.sin_theta * mem.t_b0c6a * t_d10e5
         - t_0ea6b * pre.cos_theta * own.Ip33;
-    let t_84c2a = t_17061 + t_83a46 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
-    let t_9bbab = t_83a46 + pre.t_baa6d + t_dc8c1;
     let t_c4a76 = t_0ea6b * pre.sin_theta * own.Ip33
-        - pre.cos_theta * cos_phi_bi * t_d10e5
-        - t_525cd * pre.cos_theta * sin_phi_bi;
-    let t_cf1d0 = t_3e707
-        + t_619ca
-        + pre.t_aba6c
-        + t_3f4f3 * pre.cos_theta
-        + pre.t_f670a
-        - theta_d * pre.sin_theta * s_E;
-    let t_e0cd2 = pre.t_19089 + t_340ea + pre.t_36533 + t_54cb7 + t_90af1 + t_b7267;
-    let t_793e0 = t_148d8
-        + pre.t_1f474
+        - pre.cos_theta * mem.t_b0c6a * t_d10e5
+        - t_525cd * pre.cos_theta * mem.t_cfc17;
+    let t_e3957 = 0.5 * t_0ea6b * mem.V * pre.sin_theta * p.rho * pre.rp_sq
+        - pre.cos_theta * t_a2c3b * mem.t_cfc17
+        - pre.cos_theta * mem.t_b0c6a * t_f5872;
+    let t_793e0 = mem.t_148d8
+        + t_1f474
         + t_34bac
         + t_3c038
         + t_4a45b
-        + pre.t_5f9e5
-        + pre.t_64963
+        + t_5f9e5
+        + t_64963
         + t_8e8af
-        + t_8e9ca
+        + mem.t_8e9ca
         + pre.t_96d0b
-        + t_a2066
-        + t_bef76
+        + mem.t_a2066
+        + mem.t_bef76
         + t_c9f9e
-        + t_cf5cc
-        + t_f252b;
-    let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
-    let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
-    let t_ddc4b = t_103d5
+        + mem.t_cf5cc
+        + mem.t_f252b;
+    let t_ddc4b = mem.t_103d5
         + t_1daaf
-        + pre.t_2af67
-        + t_43655
+        + t_2af67
+        + mem.t_43655
         + t_4ca9e
-        + t_5edac
+        + mem.t_5edac
         + t_62f2f
+        + mem.t_65bd2
         + pre.t_6c72d
-        + pre.t_89106
-        + t_a1565
-        + t_cea7c
+        + t_89106
+        + mem.t_a1565
+        + mem.t_cea7c
         + t_fb0df
-        - pre.theta_d_sq * pre.cos_theta * own.rWP
         - pre.sin_theta * own.rWP * theta_dd;
-    let t_cf1d0_sq = t_cf1d0.powi(2);
-    let t_f07e9 = t_103d5
+    let t_f07e9 = mem.t_103d5
         + t_1daaf
-        + pre.t_2af67
-        + t_43655
+        + t_2af67
+        + mem.t_43655
         + t_4ca9e
-        + t_5edac
+        + mem.t_5edac
         + t_62f2f
         + pre.t_6c72d
-        + pre.t_89106
-        + t_a1565
-        + t_cea7c
+        + t_89106
+        + mem.t_a1565
+        + mem.t_cea7c
         + t_fb0df;
-    let Q_S = (if p.p_lam > 0.0 {
-            t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
-        } else {
-            t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
-        })
-        * pre.t_45daf
-        * uf[0]
-        * p.Cd;
-    let inv_t_92daf_sq = 1.0 / t_92daf.powi(2);
-    let t_2117b = -(w[2]
-        * (t_148d8
-            + pre.t_1f474
-            + t_34bac
-            + t_3c038
-            + t_4a45b
-            + pre.t_5f9e5
-            + pre.theta_d_sq * pre.sin_theta * own.rWP
-            + t_8e8af
-            + t_8e9ca
-            + pre.t_96d0b
-            + t_a2066
-            + t_bef76
-            + t_cf5cc
-            - pre.cos_theta * own.rWP * theta_dd)
-        * own.Mp);
-    let inv_t_92daf = 1.0 / t_92daf;
-    let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
-    let t_45bdf = 1.0 / t_92daf.powi(3);
-    let t_57867 = 2.0 * t_90b05 * t_e0cd2
-        + 2.0 * t_2f17c * w_E_1
-        + 2.0 * t_4097c * rE_3;
-    let Q_D = uf[1]
-        * pre.t_45daf
-        * (if p.p_lam > 0.0 {
-            t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
-        } else {
-            t_1f790.abs().sqrt() * crate::sign(t_1f790)
-        })
-        * p.Cd;
-    let t_6e171 = 2.0 * t_4b05f * t_90b05
-        + 2.0 * t_796d0 * w_E_1
-        + 2.0 * rE_3 * t_cf1d0;
-    let t_74f9a = 2.0 * t_45222 * rE_3
-        + 2.0 * t_84c2a * t_90b05
-        + 2.0 * t_17d3c * w_E_1;
-    let t_ae1f2 = -((t_08e7a
-                * p.Ac
-                * pre.cos_theta
-                * (pre.e_barrel_2 + pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_bb589)
-            + t_08e7a
-                * p.Ac
-                * pre.sin_theta
-                * (pre.t_60f7c + pre.e_barrel_3 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa + t_ef027))
-        * w[0]
-        * t_2f95b);
-    let t_01443 = 2.0 * rE_3 * t_f07e9
-        + 2.0 * t_796d0_sq
-        + 2.0 * t_4b05f.powi(2)
-        + 2.0 * t_793e0 * t_90b05
-        + 2.0 * t_cf1d0_sq
-        + 2.0 * t_e72ad * w_E_1;
-    let t_0bf8a = (t_1e988 + pre.t_22b9d + pre.t_2e831 + t_78f67 + pre.t_ba84b + t_f9745) * lf[34]
-        + lf[32]
-            * (t_61c14 * pre.t_b681d
-                + pre.t_438eb
-                + t_43a7c
-                + t_58694
-                + pre.t_83803
-                + pre.t_9438f
-                + t_9dcc0
-                + pre.rI_2
-                + t_bb589
-                + t_be3d9
-                - pre.t_6614c * t_fea83)
-        + lf[31]
-            * (pre.t_19089
-                + t_340ea
-                + pre.t_36533
-                + t_54cb7
-                + pre.t_88c5a
-                + t_90af1
-                + pre.t_a65b1
-                + t_b20ab
-                + t_b7267
-                + t_02439 * pre.t_6614c
-                - t_61c14 * pre.t_88450)
-        + lf[30]
-            * (pre.t_222cf
-                + pre.t_9e130
-                + t_b4c6f
-                + pre.t_88450 * t_fea83
-                - t_02439 * pre.t_b681d)
-        + lf[33] * (pre.t_0057d + sin_phi_bi_sq + pre.t_85465 + t_9e325)
-        + lf[35] * (t_151c2 + pre.t_27e3c + pre.t_4bf8b + t_7abb2 + t_d7075 + pre.t_e0ffb);
-    let t_23572 = inv_sqrt_t_92daf / t_92daf.powi(2);
-    let t_3290b = t_2f17c * inv_sqrt_t_92daf * own.rCR;
-    let t_5b14a = lf[30]
-            * (pre.t_412e2
-                + pre.t_51e42
-                + t_5861a
-                + t_02439 * pre.t_08f12 * pre.sin_theta
-                + pre.t_08f12 * pre.cos_theta * t_fea83)
-        + lf[32]
-            * (pre.t_3752e
-                + t_74a32
-                + t_96b8b
-                + pre.t_9f6b4
-                - pre.t_08f12 * t_61c14 * pre.sin_theta)
-        + lf[31]
-            * (t_83a46
-                + pre.t_afae0
-                + pre.t_baa6d
-                + t_dc8c1
-                - pre.t_08f12 * t_61c14 * pre.cos_theta);
-    let t_7e7a5 = inv_sqrt_t_92daf * t_45222 * own.rCR;
-    let t_6e171_sq = t_6e171.powi(2);
-    let t_98661 = inv_sqrt_t_92daf * own.rCR * t_84c2a;
-    let t_9f9fd = inv_sqrt_t_92daf / t_92daf;
-    let t_b4f1f = t_17d3c * inv_sqrt_t_92daf * own.rCR;
-    let Q_port = Q_S + Q_D;
-    let t_ba11a = w[7] * p.g * V * p.rho
-        - (t_148d8
-                + pre.t_1b855
+    let t_01443 = 2.0 * mem.rE_3 * t_f07e9
+        + mem.t_45328
+        + mem.t_53597
+        + 2.0 * t_793e0 * mem.t_90b05
+        + mem.t_e868d
+        + 2.0 * t_e72ad * mem.w_E_1;
+    let t_effde = w[7] * p.g * own.Mp
+        - w[2]
+            * (mem.t_148d8
+                + t_1f474
                 + t_34bac
-                + pre.t_61c5e
-                + pre.t_8b067
+                + t_3c038
+                + t_4a45b
+                + t_5f9e5
+                + mem.t_6e161
                 + t_8e8af
-                + t_a2066
-                + t_bef76
-                + pre.t_c8dbd)
-            * V
-            * p.rho
-            * w[5];
-    let t_ca97a = inv_sqrt_t_92daf * own.rCR * t_e0cd2;
-    let t_effde = t_2117b + w[7] * p.g * own.Mp;
-    let t_f3218 = inv_sqrt_t_92daf * t_4097c * own.rCR;
-    let t_2cc62 = t_17061
-        + port_1
-        + pre.e_barrel_1
-        + pre.t_84dc6
-        - inv_sqrt_t_92daf * own.rCR * w_E_1;
-    let t_2d4a0 = pre.e_barrel_2
-        + t_58694
-        + t_7ecf0
-        + pre.rI_2
-        + t_bb589
-        + pre.t_c999f
-        - inv_sqrt_t_92daf * own.rCR * t_90b05;
-    let t_4833d = pre.t_69faa + 0.08333333333333333 * pre.inv_Ac_sq * V.powi(2);
-    let t_497b2 = sin_phi_i * inv_sqrt_t_92daf * w_E_1 - cos_phi_i * inv_sqrt_t_92daf * t_90b05;
-    let t_713ba = p.Ry
-        + pre.t_60f7c
-        + p.Lis
-        + t_a93fe
-        + pre.e_barrel_3
-        + t_ef027
-        - inv_sqrt_t_92daf * own.rCR * rE_3;
-    let t_7572f = -(0.5 * own.rCR * t_74f9a * t_90b05 * t_9f9fd);
-    let t_91e73 = -(0.5 * t_57867 * own.rCR * t_9f9fd * rE_3);
-    let t_baee9 = -(0.5 * t_57867 * own.rCR * t_9f9fd * w_E_1);
-    let Q_port_sq = Q_port.powi(2);
-    let t_ebbab = -(0.5 * own.rCR * t_74f9a * t_9f9fd * w_E_1);
-    let t_f2064 = -(0.5 * t_57867 * own.rCR * t_90b05 * t_9f9fd);
-    let t_f5df6 = -(0.5 * own.rCR * t_74f9a * t_9f9fd * rE_3);
-    let t_0492d = inv_sqrt_t_92daf * own.rCR * t_f07e9
-        + 0.75 * t_23572 * own.rCR * t_6e171_sq * rE_3
-        - t_6e171 * own.rCR * t_9f9fd * t_cf1d0
-        - 0.5 * t_01443 * own.rCR * t_9f9fd * rE_3;
-    let t_09441 = 0.75 * t_23572 * own.rCR * t_6e171_sq * w_E_1
-        + inv_sqrt_t_92daf * own.rCR * t_e72ad
-        + cos_phi_i * p.R * phi_dd
-        + pre.t_8e7bc
-        - t_6e171 * own.rCR * t_796d0 * t_9f9fd
-        - 0.5 * t_01443 * own.rCR * t_9f9fd * w_E_1
-        - pre.phi_d_sq * sin_phi_i * p.R;
-    let t_18298 = inv_sqrt_t_92daf * t_796d0 - 0.5 * t_6e171 * t_9f9fd * w_E_1;
-    let t_42cc1 = cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * t_90b05
-        + 2.0 * sin_phi_i * inv_sqrt_t_92daf * t_4b05f * phi_d
-        + 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * t_796d0
-        + cos_phi_i * t_4b05f * t_6e171 * t_9f9fd
-        + sin_phi_i * inv_sqrt_t_92daf * t_e72ad
-        + 0.5 * t_01443 * cos_phi_i * t_90b05 * t_9f9fd
-        + cos_phi_i * inv_sqrt_t_92daf * phi_dd * w_E_1
-        + 0.75 * t_23572 * sin_phi_i * t_6e171_sq * w_E_1
-        + sin_phi_i * inv_sqrt_t_92daf * phi_dd * t_90b05
-        - sin_phi_i * t_6e171 * t_796d0 * t_9f9fd
-        - sin_phi_i * phi_d * t_6e171 * t_90b05 * t_9f9fd
-        - pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * w_E_1
-        - cos_phi_i * inv_sqrt_t_92daf * t_793e0
-        - cos_phi_i * phi_d * t_6e171 * t_9f9fd * w_E_1
-        - 0.5 * t_01443 * sin_phi_i * t_9f9fd * w_E_1
-        - 0.75 * cos_phi_i * t_23572 * t_6e171_sq * t_90b05;
-    let t_499a6 = inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * t_90b05 * t_9f9fd;
-    let t_5515e = inv_sqrt_t_92daf * own.rCR * t_793e0
-        + pre.t_35f1c
-        + sin_phi_i * p.R * phi_dd
-        + 0.75 * t_23572 * own.rCR * t_6e171_sq * t_90b05
-        + cos_phi_i * pre.phi_d_sq * p.R
-        - t_4b05f * t_6e171 * own.rCR * t_9f9fd
-        - 0.5 * t_01443 * own.rCR * t_90b05 * t_9f9fd;
-    let t_5dbaf = 0.5 * cos_phi_i * t_57867 * t_90b05 * t_9f9fd
-        + t_2f17c * sin_phi_i * inv_sqrt_t_92daf
-        - 0.5 * sin_phi_i * t_57867 * t_9f9fd * w_E_1
-        - cos_phi_i * inv_sqrt_t_92daf * t_e0cd2;
-    let t_61f90 = inv_sqrt_t_92daf * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * rE_3;
-    let t_651ee = cos_phi_i * inv_sqrt_t_92daf * phi_d * w_E_1
-        + sin_phi_i * inv_sqrt_t_92daf * phi_d * t_90b05
-        + 0.5 * cos_phi_i * t_6e171 * t_90b05 * t_9f9fd
-        + sin_phi_i * inv_sqrt_t_92daf * t_796d0
-        - cos_phi_i * inv_sqrt_t_92daf * t_4b05f
-        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * w_E_1;
-    let t_df730 = cos_phi_i * inv_sqrt_t_92daf * w_E_1
-        + 0.5 * cos_phi_i * t_74f9a * t_90b05 * t_9f9fd
-        + sin_phi_i * inv_sqrt_t_92daf * t_90b05
-        + t_17d3c * sin_phi_i * inv_sqrt_t_92daf
-        - 0.5 * sin_phi_i * t_74f9a * t_9f9fd * w_E_1
-        - cos_phi_i * inv_sqrt_t_92daf * t_84c2a;
-    let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
-    let t_a2c3b = t_21597 * t_4833d * V * p.rho
-        + theta_d * t_4833d * t_7921a * V * p.rho * sin_phi_bi
-        - 0.5 * theta_d * t_7921a * V * p.rho * sin_phi_bi * pre.rp_sq;
-    let t_f5872 = t_3f519 * t_4833d * V * p.rho
-        + t_39ba4 * t_4833d * t_7921a * V * p.rho
-        - 0.5 * t_39ba4 * t_7921a * V * p.rho * pre.rp_sq;
-    let t_11548 = w[7] * p.g * own.MCR - w[2] * t_5515e * own.MCR;
-    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
-    let t_98430 = 2.0 * inv_t_92daf * t_4097c * rE_3
-        + 2.0 * t_497b2 * t_5dbaf
-        - rE_3_sq * inv_t_92daf_sq * t_57867;
-    let t_c52ea = 2.0 * t_497b2 * t_df730
-        + 2.0 * inv_t_92daf * t_45222 * rE_3
-        - rE_3_sq * inv_t_92daf_sq * t_74f9a;
-    let t_d4ea7 = 2.0 * t_497b2 * t_651ee
-        + 2.0 * inv_t_92daf * rE_3 * t_cf1d0
-        - rE_3_sq * inv_t_92daf_sq * t_6e171;
-    let t_12d77 = -(0.5 * t_0ea6b * pre.cos_theta * V * p.rho * pre.rp_sq)
-        - pre.sin_theta * cos_phi_bi * t_f5872
-        - pre.sin_theta * t_a2c3b * sin_phi_bi;
-    let t_5246b = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522;
-    let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
-    let t_d4ea7_sq = t_d4ea7.powi(2);
-    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
-    let t_d7532 = inv_sqrt_t_63522 / t_63522;
-    let t_e3957 = 0.5 * t_0ea6b * V * pre.sin_theta * p.rho * pre.rp_sq
-        - pre.cos_theta * t_a2c3b * sin_phi_bi
-        - pre.cos_theta * cos_phi_bi * t_f5872;
-    let t_fa38f = 2.0 * inv_t_92daf * t_cf1d0_sq
-        + 2.0 * inv_t_92daf * rE_3 * t_f07e9
-        + 2.0 * t_42cc1 * t_497b2
-        + 2.0 * rE_3_sq * t_45bdf * t_6e171_sq
-        + 2.0 * t_651ee.powi(2)
-        - t_01443 * rE_3_sq * inv_t_92daf_sq
-        - 4.0 * inv_t_92daf_sq * t_6e171 * rE_3 * t_cf1d0;
-    let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * w_E_1)
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3;
-    let t_b144c = t_5246b - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
-    let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * w_E_1;
-    let t_0587a = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3;
-    let t_1497d = t_2f17c * inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522
-        + inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * rE_3
-        - 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_98430 * t_d7532
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_98430 * t_d7532 * w_E_1
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522;
-    let t_16b32 = 0.5 * cos_phi_i * inv_t_92daf * t_98430 * rE_3 * t_d7532 * w_E_1
-        + 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * t_98430 * rE_3 * t_d7532
-        + inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_90b05 * rE_3
-        + inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522 * rE_3 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_e0cd2
-        - cos_phi_i * inv_t_92daf * t_2f17c * inv_sqrt_t_63522 * rE_3
-        - inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * t_90b05
-        - cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * w_E_1;
-    let t_18178 = 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_c52ea * t_d7532
-        + 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * rE_3
-        - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522;
-    let t_22ddc = 2.0 * rE_3_sq * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-        + 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * w_E_1
-        + 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * w_E_1
-        + 2.0 * inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_796d0
-        + 4.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_f07e9
-        + rE_3_sq * cos_phi_i * inv_t_92daf * phi_dd * inv_sqrt_t_63522
-        + rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_6e171 * t_d4ea7 * t_d7532
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_e72ad
-        + 0.75 * rE_3_sq * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq
-        + inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_cf1d0_sq
-        - 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
-        - inv_sqrt_t_92daf * t_497b2 * t_796d0 * t_d4ea7 * t_d7532
-        - rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * t_d4ea7 * t_d7532
-        - t_01443 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522
-        - t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_796d0 * t_9f9fd
-        - t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d7532 * t_fa38f * w_E_1
-        - 4.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
-        - 2.0 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d7532 * t_fa38f
-        - 2.0 * inv_t_92daf * sin_phi_i * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
-        - rE_3_sq * inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522
-        - inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * w_E_1;
-    let t_2beed = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
-        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
-        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d4ea7 * t_d7532 * w_E_1
-        + inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * w_E_1
-        - cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
-        - inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * rE_3;
-    let t_3a9a9 = 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_796d0 * rE_3
-        + cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + 2.0 * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
-        + cos_phi_i * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
-        + inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
-        + inv_t_92daf * sin_phi_i * phi_dd * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + t_01443 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + cos_phi_i * inv_t_92daf * t_796d0 * rE_3 * t_d4ea7 * t_d7532
-        + 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d7532 * t_fa38f
-        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_796d0 * rE_3
-        + 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * w_E_1
-        + inv_t_92daf * sin_phi_i * t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532
-        + 2.0 * inv_t_92daf_sq * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_6e171 * rE_3
-        + t_01443 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
-        + 2.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_cf1d0
-        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d7532 * t_fa38f * w_E_1
-        + cos_phi_i * inv_t_92daf * phi_d * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        + inv_t_92daf * sin_phi_i * t_4b05f * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e72ad
-        - 2.0 * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * rE_3 * w_E_1
-        - 2.0 * inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_cf1d0
-        - 0.75 * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq * rE_3 * w_E_1
-        - 2.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
-        - 0.75 * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq * t_90b05 * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_f07e9 * w_E_1
-        - 2.0 * cos_phi_i * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * rE_3
-        - 2.0 * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_793e0 * rE_3
-        - 2.0 * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * t_90b05 * rE_3
-        - 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * t_cf1d0
-        - inv_t_92daf_sq * sin_phi_i * t_6e171 * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        - inv_t_92daf_sq * cos_phi_i * t_6e171 * rE_3 * t_d4ea7 * t_d7532 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_f07e9
-        - cos_phi_i * inv_t_92daf * phi_dd * inv_sqrt_t_63522 * t_90b05 * rE_3
-        - inv_t_92daf * sin_phi_i * phi_d * rE_3 * t_d4ea7 * t_d7532 * w_E_1;
-    let t_41ad2 = rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522
-        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * w_E_1
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_796d0
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d4ea7 * t_d7532
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d4ea7 * t_d7532 * w_E_1
-        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171;
-    let t_41f7a = 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
-    let t_4bd34 = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_98430 * t_d7532
-        + 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
-        + 2.0 * cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * rE_3
-        - inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * t_90b05
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_e0cd2
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_98430 * t_d7532
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522;
-    let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
-    let t_5e543 = 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
-        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d7532 * t_fa38f
-        + t_651ee * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
-        + 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
-        + rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * t_d4ea7 * t_d7532
-        + inv_sqrt_t_92daf * t_651ee * t_90b05 * t_d4ea7 * t_d7532
-        + inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532
-        + 2.0 * rE_3_sq * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-        + rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_6e171 * t_d4ea7 * t_d7532
-        + 0.75 * rE_3_sq * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq
-        + t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f07e9
-        + 2.0 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
-        - t_01443 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522
-        - 2.0 * cos_phi_i * inv_t_92daf * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
-        - 4.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        - inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * t_90b05
-        - 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * t_90b05
-        - 0.5 * t_497b2 * t_6e171 * t_90b05 * t_9f9fd * t_d4ea7 * t_d7532
-        - 2.0 * inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d7532 * t_fa38f
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_793e0
-        - 4.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
-        - 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * t_90b05
-        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_dd * inv_sqrt_t_63522
-        - rE_3_sq * cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522;
-    let t_6373e = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d4ea7 * t_d7532
-        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171
-        - inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_90b05
-        - inv_sqrt_t_92daf * t_497b2 * t_4b05f * inv_sqrt_t_63522
-        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d4ea7 * t_d7532;
-    let t_89bc8 = sin_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
-        + 0.75 * cos_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
-        + 0.5 * cos_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
-        + sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + 0.75 * cos_phi_i * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * rE_3
-        - cos_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
-        - 2.0 * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * t_01443 * cos_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d7532 * t_fa38f
-        - sin_phi_i * inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * rE_3
-        - cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
-        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
-    let t_8b482 = pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        + cos_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
-        + cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d7532 * t_fa38f
-        + sin_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
-        + sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
-        + 0.5 * t_01443 * sin_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
-        - 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
-        - 0.75 * t_23572 * sin_phi_i * inv_sqrt_t_63522 * t_6e171_sq * rE_3
-        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
-        - 0.75 * sin_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
-        - cos_phi_i * inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * rE_3;
-    let t_cdbd0 = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_c52ea * t_d7532
-        + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_90b05 * rE_3
-        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_c52ea * t_d7532 * w_E_1
-        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * rE_3 * w_E_1
-        - cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * w_E_1
-        - inv_t_92daf * sin_phi_i * t_45222 * inv_sqrt_t_63522 * t_90b05
-        - cos_phi_i * t_17d3c * inv_t_92daf * inv_sqrt_t_63522 * rE_3
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_84c2a * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_90b05 * rE_3;
-    let t_dc73d = 2.0 * cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * rE_3
-        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_c52ea * t_d7532
-        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_90b05 * t_9f9fd
-        - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90b05 * t_df730
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_c52ea * t_d7532
-        - rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_84c2a;
-    let t_e5434 = t_17d3c * inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522
-        + 2.0 * inv_t_92daf * sin_phi_i * t_45222 * inv_sqrt_t_63522 * rE_3
-        + t_5246b
-        + inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_df730 * w_E_1
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_c52ea * t_d7532 * w_E_1
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_c52ea * t_d7532
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a
-        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * w_E_1;
-    let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
-    let t_aa384 = (inv_sqrt_t_92daf * t_84c2a - 0.5 * t_74f9a * t_90b05 * t_9f9fd) * t_e9057
-        + t_0270f * (inv_sqrt_t_92daf * t_45222 - 0.5 * t_74f9a * t_9f9fd * rE_3)
-        + t_b144c * (t_17d3c * inv_sqrt_t_92daf - 0.5 * t_74f9a * t_9f9fd * w_E_1);
-    let t_c339d = (inv_sqrt_t_92daf * t_e0cd2 - 0.5 * t_57867 * t_90b05 * t_9f9fd) * t_e9057
-        + t_0270f * (inv_sqrt_t_92daf * t_4097c - 0.5 * t_57867 * t_9f9fd * rE_3)
-        + (t_2f17c * inv_sqrt_t_92daf - 0.5 * t_57867 * t_9f9fd * w_E_1) * t_b144c;
-    let t_36327 = t_16b32 * t_497b2 * inv_sqrt_t_63522
-        + t_1497d * cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_4bd34 * inv_sqrt_t_63522 * rE_3;
-    let t_7477b = t_3a9a9 * t_497b2 * inv_sqrt_t_63522
-        + cos_phi_i * t_22ddc * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0
-        + 0.5 * sin_phi_i * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + t_2beed * t_651ee * inv_sqrt_t_63522
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_6373e * rE_3 * t_d4ea7 * t_d7532
-        - sin_phi_i * inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_5e543 * inv_sqrt_t_63522 * rE_3
-        - 0.5 * cos_phi_i * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532;
-    let t_797b0 = (0.75 * t_23572 * t_6e171_sq * w_E_1
-                + inv_sqrt_t_92daf * t_e72ad
-                - 0.5 * t_01443 * t_9f9fd * w_E_1
-                - t_6e171 * t_796d0 * t_9f9fd)
-            * t_b144c
-        + t_18298 * t_6373e
-        + t_41ad2 * t_499a6
-        + t_0270f
-            * (inv_sqrt_t_92daf * t_f07e9
-                + 0.75 * t_23572 * t_6e171_sq * rE_3
-                - 0.5 * t_01443 * t_9f9fd * rE_3
-                - t_6e171 * t_9f9fd * t_cf1d0)
-        + (inv_sqrt_t_92daf * t_793e0
-                + 0.75 * t_23572 * t_6e171_sq * t_90b05
-                - 0.5 * t_01443 * t_90b05 * t_9f9fd
-                - t_4b05f * t_6e171 * t_9f9fd)
-            * t_e9057
-        + t_2beed * t_61f90;
-    let t_7e4ef = inv_sqrt_t_92daf
-            * (0.5 * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
-                + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532
-                - sin_phi_i * inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522)
-            * w_E_1
-        + inv_sqrt_t_92daf
-            * (cos_phi_i * inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522
-                - 0.5 * cos_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
-                - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532)
-            * t_90b05
-        + inv_sqrt_t_92daf * rE_3 * (t_5dbaf * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_98430 * t_d7532);
-    let t_90ac4 = t_497b2 * inv_sqrt_t_63522 * t_aa384;
-    let t_953d9 = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e5434
-        + t_497b2 * inv_sqrt_t_63522 * t_cdbd0
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_dc73d;
-    let t_b2a37 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d);
-    let t_b743c = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
-    let t_baaa6 = inv_sqrt_t_92daf * t_4df74 * t_cf1d0
-        + t_0587a * inv_sqrt_t_92daf * t_4b05f
-        + inv_sqrt_t_92daf * t_8b482 * w_E_1
-        + inv_sqrt_t_92daf * t_89bc8 * t_90b05
-        + inv_sqrt_t_92daf * t_41f7a * t_796d0
-        + inv_sqrt_t_92daf
-            * rE_3
-            * (0.75 * t_497b2 * t_72554 * t_d4ea7_sq
-                + t_42cc1 * inv_sqrt_t_63522
-                - 0.5 * t_497b2 * t_d7532 * t_fa38f
-                - t_651ee * t_d4ea7 * t_d7532)
-        - 0.5 * t_0587a * t_6e171 * t_90b05 * t_9f9fd
-        - 0.5 * t_41f7a * t_6e171 * t_9f9fd * w_E_1
-        - 0.5 * t_4df74 * t_6e171 * t_9f9fd * rE_3;
-    let t_dc767 = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d;
-    let t_e4ede = inv_sqrt_t_92daf * t_41f7a * w_E_1
-        + t_0587a * inv_sqrt_t_92daf * t_90b05
-        + inv_sqrt_t_92daf * t_4df74 * rE_3;
-    let t_e599a = t_18178 * inv_sqrt_t_92daf * w_E_1
-        + inv_sqrt_t_92daf * rE_3 * (inv_sqrt_t_63522 * t_df730 - 0.5 * t_497b2 * t_c52ea * t_d7532)
-        + (n_rod_1
-                + cos_phi_i * inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522
-                - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * rE_3
-                - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_c52ea * t_d7532)
-            * inv_sqrt_t_92daf
-            * t_90b05;
-    let t_eba81 = t_497b2 * inv_sqrt_t_63522 * t_c339d;
-    let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
-        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * rE_3;
-    let t_014ae = t_e599a * t_e9057;
-    let t_0843e = t_36327 * inv_sqrt_t_92daf * w_E_1;
-    let t_2d715 = t_36327 * inv_sqrt_t_92daf * rE_3;
-    let t_61b65 = inv_sqrt_t_92daf * t_953d9 * rE_3;
-    let t_6de69 = t_36327 * inv_sqrt_t_92daf * t_90b05;
-    let t_760cd = t_0270f * t_7e4ef;
-    let t_83df2 = t_0270f * t_e599a;
-    let t_84147 = t_7e4ef * t_b144c;
-    let t_9a88f = inv_sqrt_t_92daf * t_90b05 * t_953d9;
-    let t_c4b41 = t_7e4ef * t_e9057;
-    let t_0812f = -1.0 + t_61b65 + t_83df2 + t_90ac4;
-    let t_4810f = t_0843e + t_84147 + t_b2a37;
-    let t_5baaa = 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + inv_sqrt_t_92daf * t_7477b * w_E_1
-        + inv_sqrt_t_92daf * t_796d0 * t_fd013
-        + t_6373e * t_e4ede
-        + t_b144c * t_baaa6
-        + 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - 0.5 * t_6e171 * t_9f9fd * w_E_1 * t_fd013
-        - cos_phi_i * t_289bf * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * rE_3;
-    let t_5c555 = inv_sqrt_t_92daf * t_7477b * t_90b05
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * rE_3
-        + t_baaa6 * t_e9057
-        + inv_sqrt_t_92daf * t_4b05f * t_fd013
-        + t_41ad2 * t_e4ede
-        + cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - 0.5 * t_6e171 * t_90b05 * t_9f9fd * t_fd013;
-    let t_733cb = t_014ae + t_9a88f + t_b743c;
-    let t_7ea6a = t_6de69 + t_c4b41 + t_dc767;
-    let t_90ab3 = inv_sqrt_t_92daf * t_953d9 * w_E_1
-        + t_b144c * t_e599a
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
-    let t_a6898 = t_61b65 + t_83df2 + t_90ac4;
-    let t_a7ece = t_0270f * t_baaa6
-        + t_2beed * t_e4ede
-        + inv_sqrt_t_92daf * t_7477b * rE_3
-        + t_497b2 * inv_sqrt_t_63522 * t_797b0
-        + t_289bf * t_651ee * inv_sqrt_t_63522
-        + inv_sqrt_t_92daf * t_cf1d0 * t_fd013
-        - 0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532
-        - 0.5 * t_6e171 * t_9f9fd * rE_3 * t_fd013;
-    let t_af2e9 = t_2d715 + t_760cd + t_eba81;
-    let t_37000 = pre.t_6f08e
-        + t_7e8f9
-        + t_91e73
-        + pre.t_937ca
-        + pre.sin_theta * s_E
-        + t_2d4a0 * t_4810f
-        + pre.cos_theta * cos_phi_bi * p.r
-        + t_f3218
-        - t_2cc62 * t_7ea6a
-        - t_18177 * pre.cos_theta
-        - t_2f95b * pre.sin_theta * own.rWP
-        - pre.t_16ab9 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_39edb = inv_sqrt_t_92daf * t_a7ece * rE_3
-        + inv_sqrt_t_92daf * t_5baaa * w_E_1
-        + inv_sqrt_t_92daf * t_5c555 * t_90b05;
-    let t_868e5 = pre.t_60f7c
-        + t_6495a
-        + t_a93fe
-        + t_2cc62 * t_af2e9
-        + pre.t_c433d
-        + t_ca97a
-        + t_ef027
-        + t_f2064
-        + t_18177 * pre.sin_theta
-        - t_2f95b * pre.cos_theta * own.rWP
-        - pre.t_16ab9 * pre.cos_theta * p.r * sin_phi_bi
-        - t_4810f * t_713ba;
-    let t_ef726 = lf[24]
-        * (t_5a72e * pre.sin_theta * own.rWP
-            + t_713ba * t_7ea6a
-            + t_3290b
-            + t_baee9
-            + t_377d0 * pre.cos_theta * own.rWP
-            + pre.t_e5484
-            - pre.t_16ab9 * cos_phi_bi * p.r
-            - t_2d4a0 * t_af2e9);
-    let t_3eef0 = t_289bf * own.ICR33 * t_fd013
-        + own.ICR11 * (t_5c555 * t_e9057 + t_0270f * t_a7ece + t_5baaa * t_b144c)
-        - t_289bf * own.ICR11 * t_fd013;
-    let t_74eb2 = lf[18]
-            * (inv_sqrt_t_92daf * own.rCR * t_90b05 * t_af2e9
-                + t_3290b
-                + t_baee9
-                - inv_sqrt_t_92daf * own.rCR * t_7ea6a * rE_3)
-        + t_7ea6a * lf[22]
-        + (inv_sqrt_t_92daf * own.rCR * t_7ea6a * w_E_1
-                + t_91e73
-                + t_f3218
-                - inv_sqrt_t_92daf * t_4810f * own.rCR * t_90b05)
-            * lf[20]
-        + lf[23] * t_af2e9
-        + lf[19]
-            * (inv_sqrt_t_92daf * t_4810f * own.rCR * rE_3
-                + t_ca97a
-                + t_f2064
-                - inv_sqrt_t_92daf * own.rCR * t_af2e9 * w_E_1)
-        + t_4810f * lf[21];
-    let t_a313e = lf[25] * t_868e5
-        + t_37000 * lf[26]
-        + lf[27] * (t_0843e + t_84147 + t_b2a37 - sin_phi_bi_sq - cos_phi_bi * t_e4b3e)
-        + (t_2d715
-                + t_760cd
-                + pre.sin_theta * cos_phi_bi * sin_phi_bi
-                + t_eba81
-                - t_5568b * pre.cos_theta
-                - pre.sin_theta * sin_phi_bi * t_e4b3e)
-            * lf[29]
-        + lf[28]
-            * (t_5568b * pre.sin_theta
-                + t_6de69
-                + t_c4b41
-                + t_dc767
-                + pre.cos_theta * cos_phi_bi * sin_phi_bi
-                - pre.cos_theta * sin_phi_bi * t_e4b3e)
-        + t_ef726;
-    let t_b23ea = (t_7e7a5
-                + t_f5df6
-                + inv_sqrt_t_92daf * own.rCR * t_733cb * w_E_1
-                - inv_sqrt_t_92daf * own.rCR * t_90ab3 * t_90b05)
-            * lf[20]
-        + t_733cb * lf[22]
-        + lf[19]
-            * (inv_sqrt_t_92daf * own.rCR * t_90ab3 * rE_3
-                + t_7572f
-                + t_98661
-                - inv_sqrt_t_92daf * own.rCR * t_a6898 * w_E_1)
-        + lf[21] * t_90ab3
-        + lf[18]
-            * (pre.e_flange_2
-                + pre.t_178d2
-                + pre.t_2f70a
-                + inv_sqrt_t_92daf * own.rCR * t_90b05 * t_a6898
-                + pre.t_af328
-                + t_b4f1f
-                + t_ebbab
-                - inv_sqrt_t_92daf * own.rCR * t_733cb * rE_3)
-        + lf[23] * t_0812f;
-    let t_b3849 = (pre.t_1885b
-                + t_7ecf0
-                + t_713ba * t_733cb
-                + pre.t_af328
-                + t_b4f1f
-                + t_ebbab
-                - pre.t_08f12 * cos_phi_bi * p.r
-                - t_2d4a0 * t_a6898)
-            * lf[24]
-        + (pre.t_10ab8 + t_61b65 + t_83df2 + t_90ac4) * lf[29]
-        + (pre.e_flange_1
-                + t_50621
-                + t_35016 * pre.sin_theta
-                + t_7572f
-                + t_98661
-                + pre.t_dd4e3
-                + t_2cc62 * t_a6898
-                - t_713ba * t_90ab3
-                - pre.t_08f12 * pre.cos_theta * p.r * sin_phi_bi)
-            * lf[25]
-        + t_90ab3 * lf[27]
-        + (t_2d4a0 * t_90ab3
-                + t_7e7a5
-                + pre.t_d00f2
-                + t_f5df6
-                - t_2cc62 * t_733cb
-                - t_35016 * pre.cos_theta
-                - pre.t_08f12 * pre.sin_theta * p.r * sin_phi_bi)
-            * lf[26]
-        + (t_014ae + pre.t_79c51 + t_9a88f + t_b743c) * lf[28];
-    let t_cb4c4 = (cos_phi_i * inv_sqrt_t_92daf * t_5c555 * inv_sqrt_t_63522 * rE_3
-                + t_497b2 * inv_sqrt_t_63522 * t_a7ece
-                - sin_phi_i * inv_sqrt_t_92daf * t_5baaa * inv_sqrt_t_63522 * rE_3)
+                + mem.t_8e9ca
+                + pre.t_96d0b
+                + mem.t_a2066
+                + mem.t_bef76
+                + mem.t_cf5cc
+                - pre.cos_theta * own.rWP * theta_dd)
+            * own.Mp;
+    let t_0492d = mem.t_0ebc1
+        + mem.t_3bcce * own.rCR * t_f07e9
+        + mem.t_724af
+        - 0.5 * t_01443 * own.rCR * mem.t_9f9fd * mem.rE_3;
+    let t_09441 = mem.t_2ce32
+        + mem.t_3bcce * own.rCR * t_e72ad
+        + mem.t_3f3f1
+        + mem.t_177df * p.R * phi_dd
+        + t_c6d21 * p.ecc_flange
+        + mem.t_f50dc
+        - 0.5 * t_01443 * own.rCR * mem.t_9f9fd * mem.w_E_1;
+    let t_42cc1 = mem.t_0b793
+        + mem.t_0f2e2
+        + mem.t_1049c
+        + mem.t_37d80
+        + mem.t_5c48e
+        + mem.t_668e1
+        + mem.t_3678c * mem.t_3bcce * t_e72ad
+        + mem.t_6edde
+        + 0.5 * t_01443 * mem.t_177df * mem.t_90b05 * mem.t_9f9fd
+        + mem.t_177df * mem.t_3bcce * phi_dd * mem.w_E_1
+        + mem.t_9082c
+        + mem.t_aab11
+        + mem.t_b3ca0
+        + mem.t_3678c * mem.t_3bcce * phi_dd * mem.t_90b05
+        - mem.t_177df * mem.t_3bcce * t_793e0
+        - 0.5 * t_01443 * mem.t_3678c * mem.t_9f9fd * mem.w_E_1;
+    let t_56a23 = -(w[2]
+        * (mem.t_3bcce * own.rCR * t_793e0
+            + t_909da * p.ecc_flange
+            + mem.t_3730e
+            + mem.t_3678c * p.R * phi_dd
+            + mem.t_92dff
+            + mem.t_9cb66
+            - 0.5 * t_01443 * own.rCR * mem.t_90b05 * mem.t_9f9fd)
+        * own.MCR);
+    let t_11548 = t_56a23 + w[7] * p.g * own.MCR;
+    let t_797b0 = (mem.t_1b6ea
+                + mem.t_3bcce * t_e72ad
+                + mem.t_f98fa
+                - 0.5 * t_01443 * mem.t_9f9fd * mem.w_E_1)
+            * mem.t_b144c
+        + mem.t_26711
+        + mem.t_285a5
+        + mem.t_0270f
+            * (mem.t_3bcce * t_f07e9
+                + mem.t_352c4
+                + mem.t_8eca6
+                - 0.5 * t_01443 * mem.t_9f9fd * mem.rE_3)
+        + (mem.t_3bcce * t_793e0
+                + mem.t_dbbeb
+                + mem.t_e58da
+                - 0.5 * t_01443 * mem.t_90b05 * mem.t_9f9fd)
+            * mem.t_e9057
+        + mem.t_c79d1;
+    let t_fa38f = mem.t_41cd5
+        + 2.0 * mem.t_2811b * mem.rE_3 * t_f07e9
+        + mem.t_7d994
+        + 2.0 * t_42cc1 * mem.t_497b2
+        + mem.t_a42d9
+        + mem.t_c4e4a
+        - t_01443 * mem.rE_3_sq * mem.t_16c9e;
+    let t_22ddc = mem.t_0d519
+        + mem.t_14983
+        + mem.t_189b9
+        + mem.t_1e4ba
+        + mem.t_392be
+        + mem.t_4a17c
+        + mem.t_4e2bc
+        + mem.t_4ec88
+        + mem.t_50107
+        + 2.0 * mem.t_2811b * mem.t_3678c * mem.t_67834 * mem.rE_3 * t_f07e9
+        + mem.t_88250
+        + mem.rE_3_sq * mem.t_177df * mem.t_2811b * phi_dd * mem.t_67834
+        + mem.t_bfd63
+        + mem.t_c4850
+        + mem.t_cc055
+        + mem.t_3bcce * mem.t_497b2 * mem.t_67834 * t_e72ad
+        + mem.t_cf2fb
+        + mem.t_3bcce * t_42cc1 * mem.t_67834 * mem.w_E_1
+        + mem.t_d8c8d
+        + mem.t_e66ef
+        + mem.t_fb317
+        + mem.t_fbafb
+        - 0.5 * t_01443 * mem.t_497b2 * mem.t_67834 * mem.t_9f9fd * mem.w_E_1
+        - t_01443 * mem.rE_3_sq * mem.t_16c9e * mem.t_3678c * mem.t_67834
+        - 0.5 * mem.t_3bcce * mem.t_497b2 * mem.t_d7532 * t_fa38f * mem.w_E_1
+        - 0.5 * mem.rE_3_sq * mem.t_2811b * mem.t_3678c * mem.t_d7532 * t_fa38f;
+    let t_3a9a9 = mem.t_034b1
+        + mem.t_0396e
+        + mem.t_08589
+        + mem.t_16627
+        + mem.t_1dd60
+        + mem.t_23175
+        + mem.t_2811b * mem.t_3678c * phi_dd * mem.t_67834 * mem.rE_3 * mem.w_E_1
+        + mem.t_310f0
+        + mem.t_35d27
+        + mem.t_3d891
+        + mem.t_42a61
+        + mem.t_4ef72
+        + t_01443 * mem.t_16c9e * mem.t_177df * mem.t_67834 * mem.rE_3 * mem.w_E_1
+        + mem.t_5a8ae
+        + mem.t_6480c
+        + 0.5 * mem.t_2811b * mem.t_3678c * mem.t_90b05 * mem.rE_3 * mem.t_d7532 * t_fa38f
+        + mem.t_90e22
+        + mem.t_9def6
+        + mem.t_a0dde
+        + mem.t_ae9fc
+        + mem.t_b1826
+        + mem.t_c6ad3
+        + mem.t_ca575
+        + mem.t_cb8ab
+        + mem.t_d4845
+        + t_01443 * mem.t_16c9e * mem.t_3678c * mem.t_67834 * mem.t_90b05 * mem.rE_3
+        + mem.t_d8884
+        + 0.5 * mem.t_177df * mem.t_2811b * mem.rE_3 * mem.t_d7532 * t_fa38f * mem.w_E_1
+        + mem.t_e81ba
+        + mem.t_fa8a2
+        + mem.t_fde78
+        - mem.t_177df * mem.t_2811b * mem.t_67834 * mem.rE_3 * t_e72ad
+        - mem.t_177df * mem.t_2811b * mem.t_67834 * t_f07e9 * mem.w_E_1
+        - mem.t_2811b * mem.t_3678c * mem.t_67834 * t_793e0 * mem.rE_3
+        - mem.t_2811b * mem.t_3678c * mem.t_67834 * mem.t_90b05 * t_f07e9
+        - mem.t_177df * mem.t_2811b * phi_dd * mem.t_67834 * mem.t_90b05 * mem.rE_3;
+    let t_5e543 = mem.t_1c1c7
+        + mem.t_21f1e
+        + 0.5 * mem.t_3bcce * mem.t_497b2 * mem.t_90b05 * mem.t_d7532 * t_fa38f
+        + mem.t_461d8
+        + mem.t_5422f
+        + mem.t_5c118
+        + mem.t_5fef4
+        + 0.5 * t_01443 * mem.t_497b2 * mem.t_67834 * mem.t_90b05 * mem.t_9f9fd
+        + mem.t_63b5c
+        + mem.t_6465d
+        + mem.t_6bbe2
+        + mem.t_8b6c9
+        + mem.t_918af
+        + mem.t_99c78
+        + mem.t_9db23
+        + mem.t_b24bd
+        + mem.t_c7023
+        + 2.0 * mem.t_177df * mem.t_2811b * mem.t_67834 * mem.rE_3 * t_f07e9
+        + mem.t_dbeaa
+        + mem.t_e9a1a
+        + mem.t_feb42
+        - t_01443 * mem.rE_3_sq * mem.t_16c9e * mem.t_177df * mem.t_67834
+        - mem.t_3bcce * t_42cc1 * mem.t_67834 * mem.t_90b05
+        - 0.5 * mem.rE_3_sq * mem.t_177df * mem.t_2811b * mem.t_d7532 * t_fa38f
+        - mem.t_3bcce * mem.t_497b2 * mem.t_67834 * t_793e0
+        - mem.rE_3_sq * mem.t_2811b * mem.t_3678c * phi_dd * mem.t_67834;
+    let t_89bc8 = mem.t_00f68
+        + mem.t_2b0ba
+        + mem.t_3b042
+        + mem.t_8764e
+        + mem.t_177df * mem.t_3bcce * mem.t_67834 * t_f07e9
+        + mem.t_99acc
+        + mem.t_aa6e6
+        + mem.t_c3db7
+        + mem.t_d5da7
+        + mem.t_f7dbb
+        - 0.5 * t_01443 * mem.t_177df * mem.t_67834 * mem.t_9f9fd * mem.rE_3
+        - 0.5 * mem.t_177df * mem.t_3bcce * mem.rE_3 * mem.t_d7532 * t_fa38f
+        - mem.t_3678c * mem.t_3bcce * phi_dd * mem.t_67834 * mem.rE_3;
+    let t_8b482 = mem.t_09061
+        + mem.t_09b59
+        + mem.t_0f5de
+        + mem.t_1c0d8
+        + 0.5 * mem.t_3678c * mem.t_3bcce * mem.rE_3 * mem.t_d7532 * t_fa38f
+        + mem.t_55b6e
+        + mem.t_6a874
+        + mem.t_71b1e
+        + mem.t_9db24
+        + 0.5 * t_01443 * mem.t_3678c * mem.t_67834 * mem.t_9f9fd * mem.rE_3
+        + mem.t_d388e
+        - mem.t_3678c * mem.t_3bcce * mem.t_67834 * t_f07e9
+        - mem.t_177df * mem.t_3bcce * phi_dd * mem.t_67834 * mem.rE_3;
+    let t_7477b = mem.t_12bcd
+        + t_3a9a9 * mem.t_497b2 * mem.t_67834
+        + mem.t_177df * t_22ddc * mem.t_3bcce * mem.t_67834 * mem.rE_3
+        + mem.t_61569
+        + mem.t_6a3a9
+        + mem.t_93022
+        + mem.t_93a0d
+        + mem.t_a22c8
+        + mem.t_cfeba
+        + mem.t_d0c22
+        + mem.t_dd69f
+        + mem.t_e2539
+        - mem.t_3678c * mem.t_3bcce * t_5e543 * mem.t_67834 * mem.rE_3;
+    let t_baaa6 = mem.t_15ad5
+        + mem.t_38e36
+        + mem.t_3bcce * t_8b482 * mem.w_E_1
+        + mem.t_4e926
+        + mem.t_4fe3b
+        + mem.t_3bcce * t_89bc8 * mem.t_90b05
+        + mem.t_95b2d
+        + mem.t_3bcce
+            * mem.rE_3
+            * (mem.t_5e6c9
+                + t_42cc1 * mem.t_67834
+                + mem.t_efbd5
+                - 0.5 * mem.t_497b2 * mem.t_d7532 * t_fa38f)
+        + mem.t_b8d9a;
+    let t_5baaa = mem.t_0cbae
+        + mem.t_1ce73
+        + mem.t_3bcce * t_7477b * mem.w_E_1
+        + mem.t_561ea
+        + mem.t_58cce
+        + mem.t_a3843
+        + mem.t_bf5dc
+        + mem.t_b144c * t_baaa6
+        + mem.t_e0253
+        - mem.t_3678c * mem.t_3bcce * mem.t_67834 * t_797b0 * mem.rE_3;
+    let t_5c555 = mem.t_3bcce * t_7477b * mem.t_90b05
+        + mem.t_0d039
+        + mem.t_177df * mem.t_3bcce * mem.t_67834 * t_797b0 * mem.rE_3
+        + t_baaa6 * mem.t_e9057
+        + mem.t_7f705
+        + mem.t_956a2
+        + mem.t_db765
+        + mem.t_e8666
+        + mem.t_e97ae
+        + mem.t_ee354;
+    let t_a7ece = mem.t_15ad1
+        + mem.t_0270f * t_baaa6
+        + mem.t_5205f
+        + mem.t_6b4f5
+        + mem.t_3bcce * t_7477b * mem.rE_3
+        + mem.t_497b2 * mem.t_67834 * t_797b0
+        + mem.t_acb29
+        + mem.t_ad8e9;
+    let t_39edb = mem.t_3bcce * t_a7ece * mem.rE_3
+        + mem.t_3bcce * t_5baaa * mem.w_E_1
+        + mem.t_3bcce * t_5c555 * mem.t_90b05;
+    let t_3eef0 = mem.t_41c01
+        + own.ICR11 * (t_5c555 * mem.t_e9057 + mem.t_0270f * t_a7ece + t_5baaa * mem.t_b144c)
+        + mem.t_95400;
+    let t_cb4c4 = (mem.t_177df * mem.t_3bcce * t_5c555 * mem.t_67834 * mem.rE_3
+                + mem.t_497b2 * mem.t_67834 * t_a7ece
+                - mem.t_3678c * mem.t_3bcce * t_5baaa * mem.t_67834 * mem.rE_3)
             * own.ICR11
-        + own.ICR11 * t_e4ede * t_fd013
-        - own.ICR33 * t_e4ede * t_fd013;
-    let t_3c1d7 = -(t_0270f * t_3eef0)
-        - t_497b2 * inv_sqrt_t_63522 * t_cb4c4
-        - t_39edb * inv_sqrt_t_92daf * rE_3 * own.ICR33;
-    let t_54bd1 = -(t_39edb * inv_sqrt_t_92daf * t_90b05 * own.ICR33)
-        - t_3eef0 * t_e9057
-        - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cb4c4;
-    let t_b8727 = sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cb4c4
-        - t_39edb * inv_sqrt_t_92daf * own.ICR33 * w_E_1
-        - t_3eef0 * t_b144c;
-    let t_ab173 = t_0492d * w[2] * own.MCR * (t_7e7a5 + t_f5df6)
-        + w[0] * pre.t_4407a * pre.inv_Mos * pre.cos_theta * p.barrel_unbalance * t_b99f9
+        + mem.t_5bd7c
+        + mem.t_84be0;
+    let t_3c1d7 = -(mem.t_0270f * t_3eef0)
+        - mem.t_497b2 * mem.t_67834 * t_cb4c4
+        - t_39edb * mem.t_3bcce * mem.rE_3 * own.ICR33;
+    let t_54bd1 = -(t_39edb * mem.t_3bcce * mem.t_90b05 * own.ICR33)
+        - t_3eef0 * mem.t_e9057
+        - mem.t_177df * mem.t_3bcce * mem.t_67834 * mem.rE_3 * t_cb4c4;
+    let t_b8727 = mem.t_3678c * mem.t_3bcce * mem.t_67834 * mem.rE_3 * t_cb4c4
+        - t_39edb * mem.t_3bcce * own.ICR33 * mem.w_E_1
+        - t_3eef0 * mem.t_b144c;
+    let t_ab173 = t_0492d * w[2] * own.MCR * mem.t_a59d1
+        + w[0] * pre.t_4407a * pre.inv_Mos * pre.cos_theta * p.barrel_unbalance * mem.t_b99f9
         + pre.t_08f12 * w[2] * pre.sin_theta * t_c4a76
-        + w[0] * p.Ac * pre.sin_theta * t_9bbab * t_a1fa9
-        + pre.t_08f12 * V * pre.sin_theta * p.rho * w[5] * p.r * sin_phi_bi * t_e250a
-        + t_09441 * w[2] * (t_7ecf0 + pre.t_af328 + t_b4f1f + t_ebbab) * own.MCR
-        + w[2] * t_45222 * own.Mp * t_ddc4b
-        + w[2] * t_50f1b * own.Mp * (pre.t_51e42 + t_5861a)
-        + pre.t_08f12 * V * t_8c3af * p.rho * cos_phi_bi * w[5] * p.r
+        + w[0] * p.Ac * pre.sin_theta * mem.t_9bbab * mem.t_a1fa9
+        + pre.t_08f12 * mem.V * pre.sin_theta * p.rho * w[5] * p.r * mem.t_cfc17 * t_e250a
+        + t_09441 * w[2] * mem.t_21a0e * own.MCR
+        + w[2] * mem.t_45222 * own.Mp * t_ddc4b
+        + w[2] * t_50f1b * own.Mp * mem.t_f00c0
+        + pre.t_08f12 * mem.V * t_8c3af * p.rho * mem.t_b0c6a * w[5] * p.r
         + pre.t_08f12 * pre.sin_theta * w[5] * t_e3957
-        - pre.t_08f12 * pre.cos_theta * p.r * t_ba11a * sin_phi_bi
-        - w[2] * t_3c1d7 * t_a6898
-        - w[8] * t_b3849
-        - lf[3]
-            * (inv_sqrt_t_92daf * t_90ab3 * w_E_1
-                + inv_sqrt_t_92daf * t_733cb * t_90b05
-                + t_0812f * inv_sqrt_t_92daf * rE_3)
-        - t_9bbab * t_effde
+        - pre.t_08f12 * pre.cos_theta * p.r * t_ba11a * mem.t_cfc17
+        - w[2] * t_3c1d7 * mem.t_a6898
+        - w[8]
+            * (mem.t_0cb19 * lf[24]
+                + mem.t_b1f1b * lf[29]
+                + mem.t_036ad * lf[25]
+                + mem.t_90ab3 * lf[27]
+                + mem.t_25c2a * lf[26]
+                + mem.t_5a64a * lf[28])
+        - lf[3] * mem.t_23c68
+        - mem.t_9bbab * t_effde
         - pre.t_08f12 * t_12d77 * pre.cos_theta * w[5]
-        - t_11548 * (pre.e_flange_1 + t_50621 + t_7572f + t_98661)
-        - w[8] * t_5b14a
-        - w[2] * t_54bd1 * t_733cb
-        - w[8] * t_b23ea
-        - w[0] * pre.inv_Mos * pre.sin_theta * pre.t_9fa20 * p.barrel_unbalance * t_b99f9
-        - w[0] * p.Ac * t_45222 * pre.cos_theta * t_a1fa9
-        - w[2] * t_90ab3 * t_b8727
+        - t_11548 * mem.t_60c66
+        - w[8] * (lf[30] * mem.t_b8243 + lf[32] * mem.t_aa45b + lf[31] * mem.t_a552f)
+        - w[2] * t_54bd1 * mem.t_733cb
+        - w[8]
+            * (mem.t_5bed7 * lf[20]
+                + mem.t_733cb * lf[22]
+                + lf[19] * mem.t_16deb
+                + lf[21] * mem.t_90ab3
+                + lf[18] * mem.t_e899f
+                + lf[23] * mem.t_0812f)
+        - w[0] * pre.inv_Mos * pre.sin_theta * pre.t_9fa20 * p.barrel_unbalance * mem.t_b99f9
+        - w[0] * p.Ac * mem.t_45222 * pre.cos_theta * mem.t_a1fa9
+        - w[2] * mem.t_90ab3 * t_b8727
         - pre.t_08f12 * w[2] * t_728e6 * pre.cos_theta;
-    let t_ca778 = w[0] * pre.cos_theta * t_b99f9 * pre.t_c551c
-        + w[2] * t_2f17c * t_50f1b * own.Mp
-        + t_0492d * w[2] * own.MCR * (t_91e73 + t_f3218)
-        + V * p.rho * w[5] * t_e250a * t_ed66a
-        + w[0] * p.Ac * t_4769d * pre.sin_theta * t_a1fa9
-        + t_061d1 * pre.cos_theta * p.rho * w[5] * Q_port_sq * t_ed66a
-        + t_08e7a * w[0] * p.Ac * pre.sin_theta * t_b28ef
-        + t_08e7a * w[0] * p.ecc_barrel * p.Ac * t_377d0 * pre.t_59546 * pre.cos_theta
-        + w[0] * t_7622c * pre.sin_theta * t_b28ef * A_port
-        + pre.t_16ab9 * V * t_8c3af * p.rho * cos_phi_bi * w[5] * p.r
-        + t_ae1f2
-        + t_09441 * w[2] * own.MCR * (t_3290b + t_baee9)
-        + t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * t_5a72e * pre.sin_theta
-        + w[2] * t_5d6f8 * own.Mp * t_ddc4b
-        - t_4769d * t_effde
-        - w[2] * t_5a72e * t_728e6
-        - w[8] * t_74eb2
-        - (pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_b6f47) * t_b99f9
-                + (t_23f6d + pre.t_80e05 + pre.plate_2) * pre.cos_theta * t_b99f9)
-            * w[0]
-        - w[0] * t_52b73 * pre.t_88450 * pre.sin_theta * t_b99f9
-        - w[0]
-            * ((t_58694 + pre.t_80e05 + pre.plate_2) * t_23ae9 * pre.cos_theta * A_port
-                + t_23ae9 * pre.sin_theta * A_port * (pre.t_425c4 + pre.t_92304 + t_a93fe))
-        - w[0] * pre.sin_theta * pre.t_b94d3 * t_b99f9
-        - w[2] * t_3c1d7 * t_af2e9
-        - t_0bf8a * w[8]
-        - w[2] * t_54bd1 * t_7ea6a
-        - w[8] * t_a313e
-        - t_061d1 * pre.sin_theta * p.rho * t_b28ef * w[5] * Q_port_sq
-        - w[2] * t_2f95b * (sin_phi_bi * t_d10e5 - t_525cd * cos_phi_bi)
-        - t_08e7a * w[0] * p.Ac * pre.cos_theta * t_ed66a
-        - w[0] * p.Ac * t_5d6f8 * pre.cos_theta * t_a1fa9
-        - t_377d0 * w[5] * t_e3957
-        - t_12d77 * t_5a72e * w[5]
-        - w[2] * t_377d0 * t_c4a76
-        - lf[3]
-            * (inv_sqrt_t_92daf * t_7ea6a * t_90b05
-                + inv_sqrt_t_92daf * t_4810f * w_E_1
-                + inv_sqrt_t_92daf * t_af2e9 * rE_3)
-        - w[0]
-            * t_2f95b
-            * (p.Ac * (pre.t_68dc4 + t_7e8f9) * pre.cos_theta * t_a1fa9
-                + p.Ac * (t_b20ab + pre.t_dfafa) * pre.sin_theta * t_a1fa9)
-        - w[0] * pre.cos_theta * t_7622c * A_port * t_ed66a
-        - w[0]
-            * pre.t_6614c
-            * (-((pre.t_03c3c + t_23f6d + pre.t_438eb + pre.plate_2) * pre.cos_theta * t_b99f9)
-                - (pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_b6f47) * pre.sin_theta * t_b99f9)
-        - t_2f95b * w[5] * (sin_phi_bi * t_f5872 - t_a2c3b * cos_phi_bi)
-        - t_11548 * (t_ca97a + t_f2064)
-        - w[2] * t_4810f * t_b8727
-        - t_b28ef * t_ba11a
-        - w[0] * t_52b73 * pre.cos_theta * pre.t_b681d * t_b99f9;
+    let t_ca778 = w[0] * pre.cos_theta * mem.t_b99f9 * pre.t_c551c
+        + w[2] * mem.t_2f17c * t_50f1b * own.Mp
+        + t_0492d * w[2] * own.MCR * mem.t_f02bd
+        + mem.V * p.rho * w[5] * t_e250a * mem.t_ed66a
+        + w[0] * p.Ac * mem.t_4769d * pre.sin_theta * mem.t_a1fa9
+        + mem.t_061d1 * pre.cos_theta * p.rho * w[5] * mem.t_d62a9 * mem.t_ed66a
+        + mem.t_08e7a * w[0] * p.Ac * pre.sin_theta * mem.t_b28ef
+        + mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * mem.t_377d0 * pre.t_59546 * pre.cos_theta
+        + w[0] * mem.t_7622c * pre.sin_theta * mem.t_b28ef * mem.A_port
+        + pre.t_16ab9 * mem.V * t_8c3af * p.rho * mem.t_b0c6a * w[5] * p.r
+        + t_09441 * w[2] * own.MCR * mem.t_fc233
+        + mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * mem.t_5a72e * pre.sin_theta
+        + w[2] * mem.t_5d6f8 * own.Mp * t_ddc4b
+        - mem.t_4769d * t_effde
+        - w[2] * mem.t_5a72e * t_728e6
+        - w[8]
+            * (lf[18] * mem.t_d173c
+                + mem.t_7ea6a * lf[22]
+                + mem.t_4dcdc * lf[20]
+                + lf[23] * mem.t_af2e9
+                + lf[19] * mem.t_ea096
+                + mem.t_4810f * lf[21])
+        - mem.t_05b70 * w[0]
+        - w[0] * mem.t_52b73 * pre.t_88450 * pre.sin_theta * mem.t_b99f9
+        - w[0] * mem.t_a94db
+        - w[0] * pre.sin_theta * pre.t_b94d3 * mem.t_b99f9
+        - w[2] * t_3c1d7 * mem.t_af2e9
+        - (mem.t_b5a8a * lf[34]
+                + lf[32] * mem.t_b5b2a
+                + lf[31] * mem.t_bd6e5
+                + lf[30] * mem.t_ed0b2
+                + lf[33] * mem.t_ec816
+                + lf[35] * mem.t_8545e)
+            * w[8]
+        - w[2] * t_54bd1 * mem.t_7ea6a
+        - w[8]
+            * (lf[25] * mem.t_868e5
+                + mem.t_37000 * lf[26]
+                + lf[27] * mem.t_ee959
+                + mem.t_81e83 * lf[29]
+                + lf[28] * mem.t_ce4f1
+                + lf[24] * mem.t_a65d9)
+        - mem.t_061d1 * pre.sin_theta * p.rho * mem.t_b28ef * w[5] * mem.t_d62a9
+        - w[2] * mem.t_2f95b * (mem.t_cfc17 * t_d10e5 - t_525cd * mem.t_b0c6a)
+        - mem.t_08e7a * w[0] * p.Ac * pre.cos_theta * mem.t_ed66a
+        - w[0] * p.Ac * mem.t_5d6f8 * pre.cos_theta * mem.t_a1fa9
+        - mem.t_377d0 * w[5] * t_e3957
+        - t_12d77 * mem.t_5a72e * w[5]
+        - w[2] * mem.t_377d0 * t_c4a76
+        - lf[3] * mem.t_4d826
+        - w[0] * mem.t_2f95b * mem.t_a5559
+        - w[0] * pre.cos_theta * mem.t_7622c * mem.A_port * mem.t_ed66a
+        - w[0] * pre.t_6614c * mem.t_b19b8
+        - mem.t_0718c * w[0] * mem.t_2f95b
+        - mem.t_2f95b * w[5] * (mem.t_cfc17 * t_f5872 - t_a2c3b * mem.t_b0c6a)
+        - t_11548 * mem.t_7d9ee
+        - w[2] * mem.t_4810f * t_b8727
+        - mem.t_b28ef * t_ba11a
+        - w[0] * mem.t_52b73 * pre.cos_theta * pre.t_b681d * mem.t_b99f9;
     [t_ab173, t_ca778]
 }
 /// Dynamics `generalized inertia over i`, one of the family over `i`.
@@ -1350,11 +725,11 @@ pub fn generalized_i(
 /// The generalized inertia of a member of the family over `i`, row-major: the derivative of its
 /// generalized forces with respect to the coordinates' accelerations.
 ///
-/// From `family i / dynamics generalized inertia over i`. Operations: 1489.
+/// From `family i / dynamics generalized inertia over i`. Operations: 248.
 #[must_use]
 pub fn generalized_inertia_i(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
@@ -1362,429 +737,83 @@ pub fn generalized_inertia_i(
     _lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIDynamics,
+    mem: &crate::MemberIDynamics,
     i: usize,
 ) -> [f64; 4] {
-    let phi = q.phi[0];
     let own = p.member_i(i);
-    let i = i as f64;
-    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let phi_bi = t_bf276 + pre.phi_b;
-    let phi_i = phi + t_bf276;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let t_17061 = -(sin_phi_i * p.R);
-    let port_1 = p.r * sin_phi_bi;
-    let sin_phi_bi_sq = sin_phi_bi.powi(2);
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let cos_phi_bi_sq = cos_phi_bi.powi(2);
-    let t_54cb7 = pre.sin_theta * cos_phi_bi * p.r;
-    let t_5861a = pre.t_08f12 * cos_phi_bi * p.r;
-    let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
-    let t_7ecf0 = cos_phi_i * p.R;
-    let t_90af1 = pre.t_16ab9 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_96b8b = pre.t_08f12 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
-    let t_be3d9 = pre.t_16ab9 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_dc8c1 = pre.t_08f12 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_17d3c = pre.t_51e42 + t_5861a + pre.t_c5e6b - cos_phi_i * p.R;
-    let t_2f17c = pre.t_9e130 + pre.t_16ab9 * cos_phi_bi * p.r;
-    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
-    let t_b28ef = t_54cb7 + t_90af1 + pre.t_dac2e + pre.t_df3ce;
-    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
-    let t_ed66a = pre.t_06523 + t_58694 + t_be3d9 + pre.plate_2;
-    let t_f00c0 = pre.t_51e42 + t_5861a;
-    let w_E_1 = t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6;
-    let t_194e6 = w[2] * t_2f17c * own.Mp * t_f00c0;
-    let w_E_1_sq = w_E_1.powi(2);
-    let t_5568b = pre.t_16ab9 * sin_phi_bi_sq
-        + pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * cos_phi_bi - pre.sin_theta * sin_phi_bi) * cos_phi_bi
-        + pre.sin_theta * cos_phi_bi * (pre.cos_theta * sin_phi_bi + pre.t_16ab9 * pre.sin_theta * cos_phi_bi);
-    let t_e4b3e = pre.cos_theta * (pre.cos_theta * cos_phi_bi - pre.t_16ab9 * pre.sin_theta * sin_phi_bi)
-        - (-(pre.sin_theta * cos_phi_bi) - pre.t_16ab9 * pre.cos_theta * sin_phi_bi) * pre.sin_theta;
-    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
-    let t_b2ff6 = pre.t_365b2
-        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        + pre.LCR_sq
-        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
-        + pre.minus_r_sq
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_2f95b = sin_phi_bi_sq + cos_phi_bi * t_e4b3e;
-    let t_377d0 = pre.cos_theta * sin_phi_bi * t_e4b3e
-        - t_5568b * pre.sin_theta
-        - pre.cos_theta * cos_phi_bi * sin_phi_bi;
-    let t_4983b = t_f021f.powi(2)
-        + pre.LCR_sq
-        - w_E_1_sq
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
-    let t_5a72e = t_5568b * pre.cos_theta
-        + pre.sin_theta * sin_phi_bi * t_e4b3e
-        - pre.sin_theta * cos_phi_bi * sin_phi_bi;
-    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
-    let t_28cb2 = t_5a72e * pre.cos_theta - t_377d0 * pre.sin_theta;
-    let t_58b02 = t_5a72e * pre.sin_theta * sin_phi_bi
-        + t_377d0 * pre.cos_theta * sin_phi_bi
-        + t_2f95b * cos_phi_bi;
-    let t_ae4f5 = t_377d0 * pre.cos_theta * cos_phi_bi
-        + t_5a72e * pre.sin_theta * cos_phi_bi
-        - t_2f95b * sin_phi_bi;
-    let s_E = if pre.t_906eb > 0.0 {
-        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
-    } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
-    };
-    let t_18177 = if pre.t_906eb > 0.0 {
-        let t_0315b = pre.t_19089 + pre.t_36533 + t_54cb7 + t_90af1;
-        let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
-        let t_4f3dd = 2.0
-                * t_f021f
-                * (t_4818e * pre.cos_theta
-                    - w_E_3 * pre.sin_theta
-                    - pre.cos_theta * w_E_2
-                    - t_0315b * pre.sin_theta)
-            - 2.0 * t_4818e * w_E_3
-            - 2.0 * t_2f17c * w_E_1
-            - 2.0 * t_0315b * w_E_2;
-        0.5 * t_4f3dd * inv_sqrt_t_4983b
-            + pre.cos_theta * w_E_2
-            + w_E_3 * pre.sin_theta
-            + t_0315b * pre.sin_theta
-            - t_4818e * pre.cos_theta
-    } else {
-        let t_a769c = pre.t_29fdc
-            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
-            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-            - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
-        pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
-    };
-    let t_35016 = if pre.t_906eb > 0.0 {
-        let t_20743 = t_17061 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
-        let t_d45b7 = pre.t_3752e + t_96b8b;
-        let t_827b7 = 0.5
-            * inv_sqrt_t_4983b
-            * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * t_f021f
-                - 2.0 * w_E_3 * t_d45b7
-                - 2.0 * t_17d3c * w_E_1
-                - 2.0 * t_20743 * w_E_2);
-        t_20743 * pre.sin_theta + t_827b7 - pre.cos_theta * t_d45b7
-    } else {
-        0.5
-                * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
-                    - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
-                    - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
-                * inv_sqrt_t_b2ff6
-            - sin_phi_i * p.R * pre.sin_theta
-    };
-    let t_3e8ab = -(pre.sin_theta * t_ae4f5 * cos_phi_bi * own.Ip11)
-        - t_58b02 * pre.sin_theta * own.Ip11 * sin_phi_bi
-        - t_28cb2 * pre.cos_theta * own.Ip33;
-    let t_7b345 = t_28cb2 * pre.sin_theta * own.Ip33
-        - t_58b02 * pre.cos_theta * own.Ip11 * sin_phi_bi
-        - pre.cos_theta * t_ae4f5 * cos_phi_bi * own.Ip11;
-    let t_b7267 = -(pre.cos_theta * s_E);
-    let t_bb589 = -(pre.sin_theta * s_E);
-    let t_340ea = -(t_18177 * pre.sin_theta);
-    let t_43a7c = t_18177 * pre.cos_theta;
-    let t_83a46 = -(t_35016 * pre.sin_theta);
-    let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
-    let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + pre.cos_theta * s_E;
-    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
-    let rE_3_sq = rE_3.powi(2);
-    let t_4097c = t_43a7c + t_58694 + pre.t_9438f + pre.rI_2 + t_bb589 + t_be3d9;
-    let t_45222 = pre.t_3752e + t_35016 * pre.cos_theta + t_96b8b;
-    let t_4769d = pre.t_19089
-        + t_340ea
-        + pre.t_36533
-        + t_54cb7
-        + t_90af1
-        + t_b7267
-        - pre.cos_theta * own.rWP;
-    let t_5d6f8 = t_43a7c
-        + t_58694
-        + pre.t_9438f
-        + pre.rI_2
-        + t_bb589
-        + t_be3d9
-        - pre.sin_theta * own.rWP;
-    let t_84c2a = t_17061 + t_83a46 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
-    let t_9bbab = t_83a46 + pre.t_baa6d + t_dc8c1;
-    let t_e0cd2 = pre.t_19089 + t_340ea + pre.t_36533 + t_54cb7 + t_90af1 + t_b7267;
-    let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
-    let t_8c966 = w[2] * t_4769d * t_9bbab * own.Mp;
-    let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
-    let t_c50a5 = w[2] * t_45222 * t_5d6f8 * own.Mp;
-    let t_038d9 = pre.t_08f12 * V * pre.sin_theta * p.rho * w[5] * p.r * sin_phi_bi * t_ed66a;
-    let inv_t_92daf_sq = 1.0 / t_92daf.powi(2);
-    let inv_t_92daf = 1.0 / t_92daf;
-    let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
-    let t_4e46b = pre.t_08f12 * pre.t_16ab9 * cos_phi_bi_sq * V * p.rho * w[5] * pre.r_sq;
-    let t_57867 = 2.0 * t_90b05 * t_e0cd2
-        + 2.0 * t_2f17c * w_E_1
-        + 2.0 * t_4097c * rE_3;
-    let t_74f9a = 2.0 * t_45222 * rE_3
-        + 2.0 * t_84c2a * t_90b05
-        + 2.0 * t_17d3c * w_E_1;
-    let t_b6602 = pre.t_08f12 * pre.cos_theta * V * p.rho * t_b28ef * w[5] * p.r * sin_phi_bi;
-    let t_9f9fd = inv_sqrt_t_92daf / t_92daf;
-    let t_4833d = pre.t_69faa + 0.08333333333333333 * pre.inv_Ac_sq * V.powi(2);
-    let t_497b2 = sin_phi_i * inv_sqrt_t_92daf * w_E_1 - cos_phi_i * inv_sqrt_t_92daf * t_90b05;
-    let t_21a0e = t_7ecf0
-        + pre.t_af328
-        + t_17d3c * inv_sqrt_t_92daf * own.rCR
-        - 0.5 * own.rCR * t_74f9a * t_9f9fd * w_E_1;
-    let t_5dbaf = 0.5 * cos_phi_i * t_57867 * t_90b05 * t_9f9fd
-        + t_2f17c * sin_phi_i * inv_sqrt_t_92daf
-        - 0.5 * sin_phi_i * t_57867 * t_9f9fd * w_E_1
-        - cos_phi_i * inv_sqrt_t_92daf * t_e0cd2;
-    let t_60c66 = pre.e_flange_1
-        + sin_phi_i * p.R
-        + inv_sqrt_t_92daf * own.rCR * t_84c2a
-        - 0.5 * own.rCR * t_74f9a * t_90b05 * t_9f9fd;
-    let t_7d9ee = inv_sqrt_t_92daf * own.rCR * t_e0cd2
-        - 0.5 * t_57867 * own.rCR * t_90b05 * t_9f9fd;
-    let t_a59d1 = inv_sqrt_t_92daf * t_45222 * own.rCR
-        - 0.5 * own.rCR * t_74f9a * t_9f9fd * rE_3;
-    let t_df730 = cos_phi_i * inv_sqrt_t_92daf * w_E_1
-        + 0.5 * cos_phi_i * t_74f9a * t_90b05 * t_9f9fd
-        + sin_phi_i * inv_sqrt_t_92daf * t_90b05
-        + t_17d3c * sin_phi_i * inv_sqrt_t_92daf
-        - 0.5 * sin_phi_i * t_74f9a * t_9f9fd * w_E_1
-        - cos_phi_i * inv_sqrt_t_92daf * t_84c2a;
-    let t_f02bd = inv_sqrt_t_92daf * t_4097c * own.rCR
-        - 0.5 * t_57867 * own.rCR * t_9f9fd * rE_3;
-    let t_fc233 = t_2f17c * inv_sqrt_t_92daf * own.rCR
-        - 0.5 * t_57867 * own.rCR * t_9f9fd * w_E_1;
-    let t_5ee4c = -(t_4833d * V * pre.sin_theta * p.rho * t_ae4f5 * cos_phi_bi)
-        - t_4833d * t_58b02 * V * pre.sin_theta * p.rho * sin_phi_bi
-        - 0.5 * t_28cb2 * pre.cos_theta * V * p.rho * pre.rp_sq;
-    let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
-    let t_7b5d0 = w[2] * own.MCR * t_a59d1 * t_f02bd;
-    let t_8466d = 0.5 * t_28cb2 * V * pre.sin_theta * p.rho * pre.rp_sq
-        - t_4833d * pre.cos_theta * V * p.rho * t_ae4f5 * cos_phi_bi
-        - t_4833d * t_58b02 * pre.cos_theta * V * p.rho * sin_phi_bi;
-    let t_de3e4 = w[2] * t_21a0e * own.MCR * t_fc233;
-    let t_f9db4 = w[2] * t_60c66 * t_7d9ee * own.MCR;
-    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
-    let t_98430 = 2.0 * inv_t_92daf * t_4097c * rE_3
-        + 2.0 * t_497b2 * t_5dbaf
-        - rE_3_sq * inv_t_92daf_sq * t_57867;
-    let t_c52ea = 2.0 * t_497b2 * t_df730
-        + 2.0 * inv_t_92daf * t_45222 * rE_3
-        - rE_3_sq * inv_t_92daf_sq * t_74f9a;
-    let t_5246b = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522;
-    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
-    let t_d7532 = inv_sqrt_t_63522 / t_63522;
-    let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * w_E_1)
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3;
-    let t_b144c = t_5246b - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
-    let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * w_E_1;
-    let t_1497d = t_2f17c * inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522
-        + inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * rE_3
-        - 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_98430 * t_d7532
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_98430 * t_d7532 * w_E_1
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522;
-    let t_16b32 = 0.5 * cos_phi_i * inv_t_92daf * t_98430 * rE_3 * t_d7532 * w_E_1
-        + 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * t_98430 * rE_3 * t_d7532
-        + inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_90b05 * rE_3
-        + inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522 * rE_3 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_e0cd2
-        - cos_phi_i * inv_t_92daf * t_2f17c * inv_sqrt_t_63522 * rE_3
-        - inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * t_90b05
-        - cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * w_E_1;
-    let t_18178 = 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_c52ea * t_d7532
-        + 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * rE_3
-        - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522;
-    let t_4bd34 = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_98430 * t_d7532
-        + 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
-        + 2.0 * cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * rE_3
-        - inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * t_90b05
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_e0cd2
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_98430 * t_d7532
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522;
-    let t_cdbd0 = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_c52ea * t_d7532
-        + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_90b05 * rE_3
-        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_c52ea * t_d7532 * w_E_1
-        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * rE_3 * w_E_1
-        - cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * w_E_1
-        - inv_t_92daf * sin_phi_i * t_45222 * inv_sqrt_t_63522 * t_90b05
-        - cos_phi_i * t_17d3c * inv_t_92daf * inv_sqrt_t_63522 * rE_3
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_84c2a * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_90b05 * rE_3;
-    let t_dc73d = 2.0 * cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * rE_3
-        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_c52ea * t_d7532
-        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_90b05 * t_9f9fd
-        - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90b05 * t_df730
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_c52ea * t_d7532
-        - rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_84c2a;
-    let t_e5434 = t_17d3c * inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522
-        + 2.0 * inv_t_92daf * sin_phi_i * t_45222 * inv_sqrt_t_63522 * rE_3
-        + t_5246b
-        + inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_df730 * w_E_1
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_c52ea * t_d7532 * w_E_1
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_c52ea * t_d7532
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a
-        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * w_E_1;
-    let t_aa384 = (inv_sqrt_t_92daf * t_84c2a - 0.5 * t_74f9a * t_90b05 * t_9f9fd) * t_e9057
-        + t_0270f * (inv_sqrt_t_92daf * t_45222 - 0.5 * t_74f9a * t_9f9fd * rE_3)
-        + t_b144c * (t_17d3c * inv_sqrt_t_92daf - 0.5 * t_74f9a * t_9f9fd * w_E_1);
-    let t_c339d = (inv_sqrt_t_92daf * t_e0cd2 - 0.5 * t_57867 * t_90b05 * t_9f9fd) * t_e9057
-        + t_0270f * (inv_sqrt_t_92daf * t_4097c - 0.5 * t_57867 * t_9f9fd * rE_3)
-        + (t_2f17c * inv_sqrt_t_92daf - 0.5 * t_57867 * t_9f9fd * w_E_1) * t_b144c;
-    let t_36327 = t_16b32 * t_497b2 * inv_sqrt_t_63522
-        + t_1497d * cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_4bd34 * inv_sqrt_t_63522 * rE_3;
-    let t_7e4ef = inv_sqrt_t_92daf
-            * (0.5 * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
-                + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532
-                - sin_phi_i * inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522)
-            * w_E_1
-        + inv_sqrt_t_92daf
-            * (cos_phi_i * inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522
-                - 0.5 * cos_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
-                - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532)
-            * t_90b05
-        + inv_sqrt_t_92daf * rE_3 * (t_5dbaf * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_98430 * t_d7532);
-    let t_953d9 = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e5434
-        + t_497b2 * inv_sqrt_t_63522 * t_cdbd0
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_dc73d;
-    let t_e599a = t_18178 * inv_sqrt_t_92daf * w_E_1
-        + inv_sqrt_t_92daf * rE_3 * (inv_sqrt_t_63522 * t_df730 - 0.5 * t_497b2 * t_c52ea * t_d7532)
-        + (n_rod_1
-                + cos_phi_i * inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522
-                - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * rE_3
-                - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_c52ea * t_d7532)
-            * inv_sqrt_t_92daf
-            * t_90b05;
-    let t_4810f = t_36327 * inv_sqrt_t_92daf * w_E_1
-        + t_7e4ef * t_b144c
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d;
-    let t_733cb = t_e599a * t_e9057
-        + inv_sqrt_t_92daf * t_90b05 * t_953d9
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
-    let t_7ea6a = t_36327 * inv_sqrt_t_92daf * t_90b05
-        + t_7e4ef * t_e9057
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d;
-    let t_90ab3 = inv_sqrt_t_92daf * t_953d9 * w_E_1
-        + t_b144c * t_e599a
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
-    let t_a6898 = inv_sqrt_t_92daf * t_953d9 * rE_3
-        + t_0270f * t_e599a
-        + t_497b2 * inv_sqrt_t_63522 * t_aa384;
-    let t_af2e9 = t_36327 * inv_sqrt_t_92daf * rE_3
-        + t_0270f * t_7e4ef
-        + t_497b2 * inv_sqrt_t_63522 * t_c339d;
-    let t_3bef0 = inv_sqrt_t_92daf * t_90ab3 * w_E_1
-        + inv_sqrt_t_92daf * t_733cb * t_90b05
-        + inv_sqrt_t_92daf * t_a6898 * rE_3;
-    let t_4d826 = inv_sqrt_t_92daf * t_7ea6a * t_90b05
-        + inv_sqrt_t_92daf * t_4810f * w_E_1
-        + inv_sqrt_t_92daf * t_af2e9 * rE_3;
-    let t_65cf7 = t_497b2 * inv_sqrt_t_63522 * t_a6898
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_733cb * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90ab3 * rE_3;
-    let t_6ad97 = t_90ab3 * t_b144c + t_0270f * t_a6898 + t_733cb * t_e9057;
-    let t_733a2 = t_4810f * t_b144c + t_7ea6a * t_e9057 + t_0270f * t_af2e9;
-    let t_f6a0b = t_497b2 * inv_sqrt_t_63522 * t_af2e9
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_7ea6a * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_4810f * inv_sqrt_t_63522 * rE_3;
-    let t_0832a = -(inv_sqrt_t_92daf * t_3bef0 * rE_3 * own.ICR33)
-        - t_0270f * t_6ad97 * own.ICR11
-        - t_497b2 * t_65cf7 * inv_sqrt_t_63522 * own.ICR11;
-    let t_5a31f = sin_phi_i * inv_sqrt_t_92daf * t_65cf7 * inv_sqrt_t_63522 * own.ICR11 * rE_3
-        - t_6ad97 * own.ICR11 * t_b144c
-        - inv_sqrt_t_92daf * t_3bef0 * own.ICR33 * w_E_1;
-    let t_72bac = -(t_497b2 * inv_sqrt_t_63522 * own.ICR11 * t_f6a0b)
-        - inv_sqrt_t_92daf * t_4d826 * rE_3 * own.ICR33
-        - t_0270f * t_733a2 * own.ICR11;
-    let t_9a0d0 = sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * own.ICR11 * rE_3 * t_f6a0b
-        - inv_sqrt_t_92daf * t_4d826 * own.ICR33 * w_E_1
-        - t_733a2 * own.ICR11 * t_b144c;
-    let t_b34cc = -(cos_phi_i * inv_sqrt_t_92daf * t_65cf7 * inv_sqrt_t_63522 * own.ICR11 * rE_3)
-        - t_6ad97 * own.ICR11 * t_e9057
-        - inv_sqrt_t_92daf * t_3bef0 * t_90b05 * own.ICR33;
-    let t_f47d5 = -(t_733a2 * own.ICR11 * t_e9057)
-        - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * own.ICR11 * rE_3 * t_f6a0b
-        - inv_sqrt_t_92daf * t_4d826 * t_90b05 * own.ICR33;
-    let t_3386e = w[2] * t_a59d1.powi(2) * own.MCR
+    let t_038d9 = pre.t_08f12 * mem.V * pre.sin_theta * p.rho * w[5] * p.r * mem.t_cfc17 * mem.t_ed66a;
+    let t_194e6 = w[2] * mem.t_2f17c * own.Mp * mem.t_f00c0;
+    let t_4e46b = pre.t_08f12 * pre.t_16ab9 * mem.t_b0c6a_sq * mem.V * p.rho * w[5] * pre.r_sq;
+    let t_7b5d0 = w[2] * own.MCR * mem.t_a59d1 * mem.t_f02bd;
+    let t_8c966 = w[2] * mem.t_4769d * mem.t_9bbab * own.Mp;
+    let t_b6602 = pre.t_08f12 * pre.cos_theta * mem.V * p.rho * mem.t_b28ef * w[5] * p.r * mem.t_cfc17;
+    let t_c50a5 = w[2] * mem.t_45222 * mem.t_5d6f8 * own.Mp;
+    let t_de3e4 = w[2] * mem.t_21a0e * own.MCR * mem.t_fc233;
+    let t_f9db4 = w[2] * mem.t_60c66 * mem.t_7d9ee * own.MCR;
+    let t_3386e = w[2] * mem.t_a59d1_sq * own.MCR
         + w[2] * own.Ip33 * pre.t_08f12_sq
-        + sin_phi_bi_sq * V * pre.sin_theta_sq * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
-        + w[2] * own.MCR * t_60c66.powi(2)
-        + cos_phi_bi_sq * V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
-        + 0.5 * V * p.rho * w[5] * pre.rp_sq * pre.t_08f12_sq
-        + w[2] * t_21a0e.powi(2) * own.MCR
-        + w[2] * t_f00c0.powi(2) * own.Mp
-        + w[2] * t_45222.powi(2) * own.Mp
-        + w[2] * own.Mp * t_9bbab.powi(2)
-        + pre.cos_theta_sq * sin_phi_bi_sq * V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
-        - w[2] * t_5a31f * t_90ab3
-        - t_0832a * w[2] * t_a6898
-        - w[2] * t_733cb * t_b34cc;
+        + mem.t_cfc17_sq * mem.V * pre.sin_theta_sq * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
+        + w[2] * own.MCR * mem.t_60c66_sq
+        + mem.t_b0c6a_sq * mem.V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
+        + 0.5 * mem.V * p.rho * w[5] * pre.rp_sq * pre.t_08f12_sq
+        + w[2] * mem.t_21a0e_sq * own.MCR
+        + w[2] * mem.t_f00c0_sq * own.Mp
+        + w[2] * mem.t_45222_sq * own.Mp
+        + w[2] * own.Mp * mem.t_9bbab_sq
+        + pre.cos_theta_sq * mem.t_cfc17_sq * mem.V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
+        - w[2] * mem.t_5a31f * mem.t_90ab3
+        - mem.t_0832a * w[2] * mem.t_a6898
+        - w[2] * mem.t_733cb * mem.t_b34cc;
     let t_53676 = t_038d9
-        + pre.t_08f12 * w[2] * t_7b345 * pre.sin_theta
+        + pre.t_08f12 * w[2] * mem.t_7b345 * pre.sin_theta
         + t_194e6
         + t_4e46b
         + t_7b5d0
         + t_8c966
-        + pre.t_08f12 * t_8466d * pre.sin_theta * w[5]
+        + pre.t_08f12 * mem.t_8466d * pre.sin_theta * w[5]
         + t_b6602
         + t_c50a5
         + t_de3e4
         + t_f9db4
-        - pre.t_08f12 * t_5ee4c * pre.cos_theta * w[5]
-        - w[2] * t_72bac * t_a6898
-        - w[2] * t_90ab3 * t_9a0d0
-        - w[2] * t_733cb * t_f47d5
-        - pre.t_08f12 * w[2] * t_3e8ab * pre.cos_theta;
-    let t_8e25a = w[2] * own.MCR * t_f02bd.powi(2)
-        + V * p.rho * w[5] * t_b28ef.powi(2)
-        + w[2] * own.Mp * t_2f17c.powi(2)
-        + w[2] * t_5d6f8.powi(2) * own.Mp
-        + t_4769d.powi(2) * w[2] * own.Mp
-        + cos_phi_bi_sq * V * p.rho * pre.t_16ab9_sq * w[5] * pre.r_sq
-        + w[2] * t_7d9ee.powi(2) * own.MCR
-        + t_ed66a.powi(2) * V * p.rho * w[5]
-        + w[2] * t_fc233.powi(2) * own.MCR
-        - t_377d0 * t_8466d * w[5]
-        - w[2] * t_72bac * t_af2e9
-        - w[2] * t_4810f * t_9a0d0
-        - w[2] * t_7ea6a * t_f47d5
-        - w[2] * t_3e8ab * t_5a72e
-        - (t_4833d * V * p.rho * t_ae4f5 * sin_phi_bi
-                - t_4833d * t_58b02 * V * p.rho * cos_phi_bi)
-            * t_2f95b
-            * w[5]
-        - t_5a72e * t_5ee4c * w[5]
-        - w[2] * t_377d0 * t_7b345
-        - w[2]
-            * t_2f95b
-            * (t_ae4f5 * own.Ip11 * sin_phi_bi - t_58b02 * cos_phi_bi * own.Ip11);
+        - pre.t_08f12 * mem.t_5ee4c * pre.cos_theta * w[5]
+        - w[2] * mem.t_72bac * mem.t_a6898
+        - w[2] * mem.t_90ab3 * mem.t_9a0d0
+        - w[2] * mem.t_733cb * mem.t_f47d5
+        - pre.t_08f12 * w[2] * mem.t_3e8ab * pre.cos_theta;
     let t_e5b52 = t_038d9
         + t_194e6
         + t_4e46b
         + t_7b5d0
         + t_8c966
-        + 0.5 * pre.t_08f12 * t_5a72e * pre.cos_theta * V * p.rho * w[5] * pre.rp_sq
+        + 0.5 * pre.t_08f12 * mem.t_5a72e * pre.cos_theta * mem.V * p.rho * w[5] * pre.rp_sq
         + t_b6602
         + t_c50a5
         + t_de3e4
         + t_f9db4
-        + pre.t_08f12 * w[2] * t_5a72e * pre.cos_theta * own.Ip33
-        - 0.5 * pre.t_08f12 * t_377d0 * V * pre.sin_theta * p.rho * w[5] * pre.rp_sq
-        - pre.t_08f12 * w[2] * t_377d0 * pre.sin_theta * own.Ip33
-        - t_0832a * w[2] * t_af2e9
-        - w[2] * t_7ea6a * t_b34cc
-        - w[2] * t_4810f * t_5a31f;
+        + pre.t_08f12 * w[2] * mem.t_5a72e * pre.cos_theta * own.Ip33
+        - 0.5 * pre.t_08f12 * mem.t_377d0 * mem.V * pre.sin_theta * p.rho * w[5] * pre.rp_sq
+        - pre.t_08f12 * w[2] * mem.t_377d0 * pre.sin_theta * own.Ip33
+        - mem.t_0832a * w[2] * mem.t_af2e9
+        - w[2] * mem.t_7ea6a * mem.t_b34cc
+        - w[2] * mem.t_4810f * mem.t_5a31f;
+    let t_8e25a = w[2] * own.MCR * mem.t_f02bd_sq
+        + mem.V * p.rho * w[5] * mem.t_b28ef_sq
+        + w[2] * own.Mp * mem.t_2f17c_sq
+        + w[2] * mem.t_5d6f8_sq * own.Mp
+        + mem.t_4769d_sq * w[2] * own.Mp
+        + mem.t_b0c6a_sq * mem.V * p.rho * pre.t_16ab9_sq * w[5] * pre.r_sq
+        + w[2] * mem.t_7d9ee_sq * own.MCR
+        + mem.t_ed66a_sq * mem.V * p.rho * w[5]
+        + w[2] * mem.t_fc233_sq * own.MCR
+        - mem.t_377d0 * mem.t_8466d * w[5]
+        - w[2] * mem.t_72bac * mem.t_af2e9
+        - w[2] * mem.t_4810f * mem.t_9a0d0
+        - w[2] * mem.t_7ea6a * mem.t_f47d5
+        - w[2] * mem.t_3e8ab * mem.t_5a72e
+        - mem.t_044f8 * mem.t_2f95b * w[5]
+        - mem.t_5a72e * mem.t_5ee4c * w[5]
+        - w[2] * mem.t_377d0 * mem.t_7b345
+        - w[2] * mem.t_2f95b * mem.t_c72c6;
     [t_3386e, t_53676, t_e5b52, t_8e25a]
 }
 /// Dynamics `generalized forces global`.

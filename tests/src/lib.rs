@@ -33,18 +33,32 @@ pub fn preludes(p: &Params, q: &Coords, xg: &[f64], ug: &[f64]) -> generated::Pr
     out
 }
 
-/// Member `i`'s stages of family system `fs` at one instant, from its runtime values
-/// and the preludes: what the runtime computes once per member and instant before
-/// the member's rates.
+/// Member `i` of `family`: its stages of every group at one instant, from its
+/// variables and the preludes in `v` ([`preludes`]): what the runtime computes once
+/// per member and instant before the member's functions.
 pub fn member_stages(
     p: &Params,
     q: &Coords,
-    fs: &generated::FamilySystem,
     v: &generated::Vars,
+    family: usize,
     i: usize,
 ) -> generated::MemberStage {
     let mut out = generated::MemberStage::UNSET;
-    (fs.member_rates)(p, q, v, i, &mut out);
+    for fs in FAMILY_SYSTEMS.iter().filter(|fs| fs.family == family) {
+        (fs.member_rates)(p, q, v, i, &mut out);
+    }
+    for fr in generated::FAMILY_REACTIONS
+        .iter()
+        .filter(|fr| fr.family == family)
+    {
+        (fr.member_stage)(p, q, v, i, &mut out);
+    }
+    for scope in generated::GENERALIZED
+        .iter()
+        .filter(|s| s.family == Some(family))
+    {
+        (scope.member_stage)(p, q, v, i, &mut out);
+    }
     out
 }
 

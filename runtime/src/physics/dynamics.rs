@@ -9,7 +9,9 @@
 
 use crate::model::drive::Drive;
 use crate::physics::reactions::{FRICTION_TOLERANCE, Failure, Snapshot, Solved};
-use generated::{Coords, DRIVE_FACTORS, DRIVES, GENERALIZED, N_COORDS, NON_IDEAL, Prelude, Vars};
+use generated::{
+    Coords, DRIVE_FACTORS, DRIVES, GENERALIZED, MemberStage, N_COORDS, NON_IDEAL, Prelude, Vars,
+};
 
 /// How a coordinate moves.
 #[derive(Clone)]
@@ -147,9 +149,11 @@ pub fn accelerations(
         (true, None) => s.solve()?,
     };
     let mut change = f64::INFINITY;
-    // The inertia and the drives' partial velocities depend on the positions alone:
-    // one evaluation serves every iterate.
-    let inertia = s.generalized_inertia(&lam);
+    // The inertia and the drives' partial velocities depend on the positions alone,
+    // and the stages on the positions and velocities: one evaluation serves every
+    // iterate.
+    let stages = s.dynamics_stages();
+    let inertia = s.generalized_inertia(&lam, &stages);
     let factors = DRIVE_FACTORS.map(|f| f(s.p, &s.q));
     for _ in 0..ACCELERATION_ITERATIONS {
         let snap = Snapshot {
@@ -157,7 +161,7 @@ pub fn accelerations(
             ..s.clone()
         };
         let g = Generalized {
-            force: snap.generalized_force(&lam),
+            force: snap.generalized_force(&lam, &stages),
             inertia,
         };
         let mut a = [[0.0; N_COORDS]; N_COORDS];
@@ -290,28 +294,65 @@ pub struct Generalized {
     pub inertia: [[f64; N_COORDS]; N_COORDS],
 }
 
+/// What every evaluation of the generalized forces and inertia at one instant's
+/// positions and velocities shares: each family scope's prelude and each member's
+/// stage (in the order of [`Snapshot::members`]), which read neither the reactions
+/// nor the accelerations. The iterates of the accelerations compute them once.
+pub struct DynamicsStages {
+    prelude: Prelude,
+    members: Vec<MemberStage>,
+}
+
 impl Snapshot<'_> {
+    /// The stages of the generalized forces and inertia at this instant's positions
+    /// and velocities: they hold for any accelerations and reactions.
+    pub fn dynamics_stages(&self) -> DynamicsStages {
+        let mut prelude = Prelude::UNSET;
+        let global = Vars {
+            global: self.global,
+            ext_global: self.ext_global,
+            ..Vars::EMPTY
+        };
+        for scope in GENERALIZED.iter().filter(|s| s.family.is_some()) {
+            (scope.prelude)(self.p, &self.q, &global, &mut prelude);
+        }
+        let members = self
+            .members
+            .iter()
+            .map(|m| {
+                let mut stage = MemberStage::UNSET;
+                let v = Vars {
+                    prelude: &prelude,
+                    ..self.member_vars(m)
+                };
+                for scope in GENERALIZED.iter().filter(|s| s.family == Some(m.family)) {
+                    (scope.member_stage)(self.p, &self.q, &v, m.index, &mut stage);
+                }
+                stage
+            })
+            .collect();
+        DynamicsStages { prelude, members }
+    }
+
     /// Calls `f` with every scope of [`GENERALIZED`], its variables (the reaction
-    /// slices of `lam`) and its member index.
+    /// slices of `lam`, the stages) and its member index.
     fn each_scope(
         &self,
         lam: &Solved,
+        stages: &DynamicsStages,
         mut f: impl FnMut(&generated::GeneralizedScope, &Vars, usize),
     ) {
         for scope in &GENERALIZED {
             match scope.family {
                 Some(fam) => {
-                    let mut prelude = Prelude::UNSET;
-                    let global = Vars {
-                        global: self.global,
-                        ext_global: self.ext_global,
-                        ..Vars::EMPTY
-                    };
-                    (scope.prelude)(self.p, &self.q, &global, &mut prelude);
-                    for m in self.members.iter().filter(|m| m.family == fam) {
+                    for (m, stage) in self.members.iter().zip(&stages.members) {
+                        if m.family != fam {
+                            continue;
+                        }
                         let v = Vars {
                             lam_own: lam.slice(Some(fam), m.index),
-                            prelude: &prelude,
+                            prelude: &stages.prelude,
+                            member: stage,
                             ..self.member_vars(m)
                         };
                         f(scope, &v, m.index);
@@ -335,16 +376,21 @@ impl Snapshot<'_> {
     /// The generalized forces and inertia, with the friction and the non-ideal
     /// components ([`generated::NON_IDEAL`]) that `lam` holds.
     pub fn generalized(&self, lam: &Solved) -> Generalized {
+        let stages = self.dynamics_stages();
         Generalized {
-            force: self.generalized_force(lam),
-            inertia: self.generalized_inertia(lam),
+            force: self.generalized_force(lam, &stages),
+            inertia: self.generalized_inertia(lam, &stages),
         }
     }
 
-    /// The generalized inertia alone.
-    pub fn generalized_inertia(&self, lam: &Solved) -> [[f64; N_COORDS]; N_COORDS] {
+    /// The generalized inertia alone, with this instant's `stages`.
+    pub fn generalized_inertia(
+        &self,
+        lam: &Solved,
+        stages: &DynamicsStages,
+    ) -> [[f64; N_COORDS]; N_COORDS] {
         let mut out = [[0.0; N_COORDS]; N_COORDS];
-        self.each_scope(lam, |scope, v, i| {
+        self.each_scope(lam, stages, |scope, v, i| {
             let m = (scope.inertia)(self.p, &self.q, v, i);
             for (k, row) in out.iter_mut().enumerate() {
                 for (l, x) in row.iter_mut().enumerate() {
@@ -355,10 +401,11 @@ impl Snapshot<'_> {
         out
     }
 
-    /// The generalized forces alone: the inertia does not change with the reactions.
-    pub fn generalized_force(&self, lam: &Solved) -> [f64; N_COORDS] {
+    /// The generalized forces alone, with this instant's `stages`: the inertia does
+    /// not change with the reactions.
+    pub fn generalized_force(&self, lam: &Solved, stages: &DynamicsStages) -> [f64; N_COORDS] {
         let mut out = [0.0; N_COORDS];
-        self.each_scope(lam, |scope, v, i| {
+        self.each_scope(lam, stages, |scope, v, i| {
             for (o, g) in out.iter_mut().zip((scope.force)(self.p, &self.q, v, i)) {
                 *o += g;
             }

@@ -1005,7 +1005,7 @@ impl<'a> System<'a> {
                 );
             }
         }
-        let inertia = snapshot.generalized_inertia(&lam);
+        let inertia = snapshot.generalized_inertia(&lam, &snapshot.dynamics_stages());
         let values = q.values();
         let mut kinetic = 0.0;
         for (k, row) in inertia.iter().enumerate() {

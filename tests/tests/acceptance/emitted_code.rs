@@ -61,7 +61,7 @@ fn system(name: &str, p: &Params, q: &Coords, d: &Dynamic, i: usize) -> Vec<f64>
         "family_i_rates" => {
             let (mut r, mut t) = (vec![0.0; no], vec![0.0; nt]);
             let mut v = d.family();
-            let stage = member_stages(p, q, fs, &v, i);
+            let stage = member_stages(p, q, &v, fs.family, i);
             v.member = &stage;
             (fs.rates)(p, q, &v, i, &mut r, &mut t);
             out = r;

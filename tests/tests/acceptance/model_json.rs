@@ -292,7 +292,7 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
             prelude: &prelude,
             ..Vars::EMPTY
         };
-        let stage = bentaxis_tests::member_stages(&p, &q, fs, &v, i);
+        let stage = bentaxis_tests::member_stages(&p, &q, &v, fs.family, i);
         v.member = &stage;
         let (mut r, mut t) = (vec![0.0; 2], vec![0.0; fs.sums.len()]);
         (fs.rates)(&p, &q, &v, i, &mut r, &mut t);

@@ -20,9 +20,11 @@ impl RustFiles<'_> {
                     let index = format_ident!("{}", model.families[s.family.expect("a family")].index);
                     let (force, inertia) = (self.call(&s.force, None), self.call(&s.inertia, None));
                     let prelude = self.filler(Holder::Prelude, &format!("{index}_dynamics"), None);
+                    let member_stage = self.filler(Holder::Member, &format!("{index}_dynamics"), s.family);
                     quote!(GeneralizedScope {
                         family: Some(#f),
                         prelude: #prelude,
+                        member_stage: #member_stage,
                         force: |p, q, v, #index| #force,
                         inertia: |p, q, v, #index| #inertia,
                     })
@@ -30,6 +32,7 @@ impl RustFiles<'_> {
                 None => quote!(GeneralizedScope {
                     family: None,
                     prelude: |_, _, _, _| {},
+                    member_stage: |_, _, _, _, _| {},
                     force: |p, q, v, _| crate::#force(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources),
                     inertia: |p, q, v, _| crate::#inertia(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources),
                 }),
@@ -64,6 +67,11 @@ impl RustFiles<'_> {
                 /// Fills the scope's prelude from the global variables of `v`, for
                 /// `force` and `inertia` to read; does nothing for the global scope.
                 pub prelude: PreludeFn,
+                /// Fills one member's stage of `force` and `inertia` from the prelude:
+                /// what they compute before they read the reactions and the
+                /// accelerations, the same for every iterate of the accelerations at
+                /// one instant; does nothing for the global scope.
+                pub member_stage: MemberStageFn,
                 /// The generalized force, per coordinate, that the drives must supply;
                 /// reads the friction and the non-ideal components from the reaction
                 /// slices of `v`.
