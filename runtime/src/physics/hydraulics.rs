@@ -486,10 +486,16 @@ impl<'a> System<'a> {
         &FAMILY_SYSTEMS[m.system]
     }
 
-    /// The values of runtime functions `funcs` at their arguments; a slot that
-    /// `wanted` leaves out is NaN, so that a read of it cannot pass unnoticed.
-    fn extern_values(&self, funcs: &[usize], args: &[f64], wanted: Option<&[bool]>) -> Vec<f64> {
-        let mut out = Vec::with_capacity(funcs.len());
+    /// The values of runtime functions `funcs` at their arguments, into `out`; a slot
+    /// that `wanted` leaves out is NaN, so that a read of it cannot pass unnoticed.
+    fn extern_values(
+        &self,
+        funcs: &[usize],
+        args: &[f64],
+        wanted: Option<&[bool]>,
+        out: &mut Vec<f64>,
+    ) {
+        out.clear();
         let mut at = 0;
         for (k, &f) in funcs.iter().enumerate() {
             let n = EXTERNS[f].args.len();
@@ -500,29 +506,41 @@ impl<'a> System<'a> {
             });
             at += n;
         }
-        out
     }
 
     fn global_externs(&self, q: &Coords, full: bool) -> Vec<f64> {
-        let n_args: usize = self
-            .global
-            .externs
-            .iter()
-            .map(|&f| EXTERNS[f].args.len())
-            .sum();
-        let mut args = vec![0.0; n_args];
-        (self.global.extern_args)(self.p, q, &mut args);
-        let wanted = (!full).then_some(self.global.for_rates);
-        self.extern_values(self.global.externs, &args, wanted)
+        let mut out = Vec::new();
+        self.global_externs_into(q, full, &mut Vec::new(), &mut out);
+        out
+    }
+
+    /// The global runtime values into `out`, `args` a scratch buffer.
+    fn global_externs_into(&self, q: &Coords, full: bool, args: &mut Vec<f64>, out: &mut Vec<f64>) {
+        let g = &self.global;
+        args.resize(g.externs.iter().map(|&f| EXTERNS[f].args.len()).sum(), 0.0);
+        (g.extern_args)(self.p, q, args);
+        self.extern_values(g.externs, args, (!full).then_some(g.for_rates), out);
     }
 
     fn member_externs(&self, q: &Coords, m: &Member, full: bool) -> Vec<f64> {
+        let mut out = Vec::new();
+        self.member_externs_into(q, m, full, &mut Vec::new(), &mut out);
+        out
+    }
+
+    /// Member `m`'s runtime values into `out`, `args` a scratch buffer.
+    fn member_externs_into(
+        &self,
+        q: &Coords,
+        m: &Member,
+        full: bool,
+        args: &mut Vec<f64>,
+        out: &mut Vec<f64>,
+    ) {
         let fs = self.family(m);
-        let n_args: usize = fs.externs.iter().map(|&f| EXTERNS[f].args.len()).sum();
-        let mut args = vec![0.0; n_args];
-        (fs.extern_args)(self.p, q, m.index, &mut args);
-        let wanted = (!full).then_some(fs.for_rates);
-        self.extern_values(fs.externs, &args, wanted)
+        args.resize(fs.externs.iter().map(|&f| EXTERNS[f].args.len()).sum(), 0.0);
+        (fs.extern_args)(self.p, q, m.index, args);
+        self.extern_values(fs.externs, args, (!full).then_some(fs.for_rates), out);
     }
 
     /// The coordinates and the runtime-function values the hydraulics read at
@@ -546,19 +564,23 @@ impl<'a> System<'a> {
             Some(a) if a.t == t && a.q == q && (a.full || !full)
         );
         if !hit {
-            let a = AtTime {
+            // Refilled in place: the integrator asks at a new time at every step.
+            let mut slot = self.at_time.borrow_mut();
+            let a = slot.get_or_insert_with(|| AtTime {
                 t,
                 q,
                 full,
-                global: self.global_externs(&q, full),
-                members: self
-                    .members
-                    .iter()
-                    .map(|m| self.member_externs(&q, m, full))
-                    .collect(),
+                global: Vec::new(),
+                members: vec![Vec::new(); self.members.len()],
                 rate_stages: RefCell::new(Vec::new()),
-            };
-            *self.at_time.borrow_mut() = Some(a);
+            });
+            (a.t, a.q, a.full) = (t, q, full);
+            let mut args = Vec::new();
+            self.global_externs_into(&q, full, &mut args, &mut a.global);
+            for (m, out) in self.members.iter().zip(&mut a.members) {
+                self.member_externs_into(&q, m, full, &mut args, out);
+            }
+            a.rate_stages.get_mut().clear();
         }
         Ref::map(self.at_time.borrow(), |a| a.as_ref().expect("just filled"))
     }
