@@ -166,13 +166,8 @@ pub enum Error {
     },
 
     /// A plot could not be drawn.
-    #[error("the plot `{title}` could not be drawn: {message}")]
-    Plot {
-        /// The plot's title.
-        title: String,
-        /// The drawing backend's or the PNG encoder's error.
-        message: String,
-    },
+    #[error(transparent)]
+    Plot(#[from] plot::DrawError),
 
     /// Operating points of a sweep failed; the others are written.
     #[error("{} of {total} operating points failed (the others are written):\n  {}", failed.len(), failed.join("\n  "))]

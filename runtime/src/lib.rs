@@ -18,7 +18,10 @@
 //! - [`analysis`]: calibrated spectra and shaft-order harmonics
 //!   ([`analysis::spectrum`]), a run's summary and tables ([`analysis::summary`],
 //!   the file's type [`analysis::summary_file::Summary`]), and each case channel
-//!   split into the model's sources ([`analysis::contributions`]).
+//!   split into the model's sources ([`analysis::contributions`]). The spectra and
+//!   the plots are crates of their own (`runtime/spectrum`, `runtime/plot`, as the
+//!   integrators are `runtime/integrate`): nothing in them depends on the generated
+//!   model, so a regen compiles neither again.
 //! - [`io`]: input files that are regular and of a sane size ([`io::input`]), run
 //!   directories that hold one complete run each ([`io::run_dir`]), single files
 //!   written atomically or into a device, a FIFO or standard output

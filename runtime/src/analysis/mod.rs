@@ -7,7 +7,9 @@
 pub mod cavitation;
 pub mod contributions;
 pub mod montecarlo;
-pub mod spectrum;
 pub mod summary;
 pub mod summary_file;
 pub mod sweep;
+
+// Its own crate (`runtime/spectrum`), so that a regen does not compile rustfft again.
+pub use spectrum;

@@ -11,6 +11,18 @@ use crate::run::simulate::Run;
 use generated::{OUTPUTS, SOURCES};
 use std::path::Path;
 
+/// Writes `DIR/NAME.svg` and `DIR/NAME.png`, each atomically.
+fn write(figure: &Figure, dir: &Path, name: &str) -> Result<(), Error> {
+    let svg = figure.svg()?;
+    let png = figure.png()?;
+    crate::io::output::write_to(Some(&dir.join(format!("{name}.svg"))), |w| {
+        w.write_all(svg.as_bytes())
+    })?;
+    crate::io::output::write_to(Some(&dir.join(format!("{name}.png"))), |w| {
+        w.write_all(&png)
+    })
+}
+
 /// `f_thrust_a3_n` → `f_thrust_a3 [N]`.
 fn label(run: &Run, column: usize) -> String {
     let info = &OUTPUTS[run.columns[column].output];
@@ -234,12 +246,16 @@ pub fn write_run(
             return Ok(());
         };
         let base = &run.columns[c].name;
-        time_history(run, c, rev).write(dir, &format!("time_{base}"))?;
-        spectrum(run, c, &table[c]).write(dir, &format!("orders_{base}"))?;
+        write(&time_history(run, c, rev), dir, &format!("time_{base}"))?;
+        write(&spectrum(run, c, &table[c]), dir, &format!("orders_{base}"))?;
         if let Some(split) = split
             && let Some(k) = split.columns.iter().position(|&x| x == c)
         {
-            contributions(run, split, k).write(dir, &format!("sources_{base}"))?;
+            write(
+                &contributions(run, split, k),
+                dir,
+                &format!("sources_{base}"),
+            )?;
         }
         Ok(())
     })
@@ -367,12 +383,12 @@ pub fn write_transient(
         source,
     })?;
     for (name, figure) in transient(run) {
-        figure.write(dir, &name)?;
+        write(&figure, dir, &name)?;
     }
     for (c, sg) in sgs {
         if !sg.time.is_empty() {
-            spectrogram(run, *c, sg)
-                .write(dir, &format!("spectrogram_{}", run.columns[*c].name))?;
+            let name = format!("spectrogram_{}", run.columns[*c].name);
+            write(&spectrogram(run, *c, sg), dir, &name)?;
         }
     }
     Ok(())
@@ -397,9 +413,9 @@ pub fn write_sweep(results: &[PointResult], dir: &Path) -> Result<(), Error> {
         .filter(|&y| results.iter().filter(|r| r.point.yoke_deg == y).count() > 1)
         .fold(None, |m: Option<f64>, y| Some(m.map_or(y, |m| m.max(y))));
     for (c, name) in first.columns.iter().enumerate() {
-        against_yoke(results, c).write(dir, &format!("yoke_{name}"))?;
+        write(&against_yoke(results, c), dir, &format!("yoke_{name}"))?;
         if let Some(y) = yoke {
-            campbell(results, c, y).write(dir, &format!("campbell_{name}"))?;
+            write(&campbell(results, c, y), dir, &format!("campbell_{name}"))?;
         }
     }
     Ok(())
@@ -487,7 +503,11 @@ pub fn write_montecarlo(
         source,
     })?;
     for (c, name) in nominal.columns.iter().enumerate() {
-        montecarlo(nominal, samples, c).write(dir, &format!("orders_{name}"))?;
+        write(
+            &montecarlo(nominal, samples, c),
+            dir,
+            &format!("orders_{name}"),
+        )?;
     }
     Ok(())
 }

@@ -2,5 +2,7 @@
 //! figures ([`figures`]), and one self-contained HTML page of a run ([`report`]).
 
 pub mod figures;
-pub mod plot;
 pub mod report;
+
+// Its own crate (`runtime/plot`), so that a regen does not compile plotters again.
+pub use plot;

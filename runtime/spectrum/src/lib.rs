@@ -12,14 +12,15 @@
 use realfft::RealFftPlanner;
 
 /// A spectral window.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Window {
     /// No window: exact for lines on bins, which whole revolutions give.
     Rectangular,
     /// Hann (raised cosine): less leakage than none, over a wider main lobe.
     Hann,
     /// Flat top (HFT-like five-term): amplitude within 0.01 dB between bins.
-    #[value(name = "flattop")]
+    #[cfg_attr(feature = "clap", value(name = "flattop"))]
     FlatTop,
 }
 

@@ -3,14 +3,12 @@
 //! contributions, harmonics against yoke angle, and Campbell diagrams.
 //!
 //! Every plot is a [`Figure`] drawn once per backend; [`Figure::svg`] and
-//! [`Figure::png`] give the bytes, [`Figure::write`] writes both beside the data.
+//! [`Figure::png`] give the bytes.
 
-use crate::error::Error;
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{Ranged, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
-use std::path::Path;
 
 /// Width and height of a figure of one chart, in pixels.
 pub const SIZE: (u32, u32) = (1000, 600);
@@ -36,6 +34,16 @@ pub const PALETTE: [RGBColor; 9] = [
     RGBColor(0x88, 0x22, 0x55),
     RGBColor(0x99, 0x99, 0x33),
 ];
+
+/// A figure that could not be drawn.
+#[derive(Debug, thiserror::Error)]
+#[error("the plot `{title}` could not be drawn: {message}")]
+pub struct DrawError {
+    /// The figure's title.
+    pub title: String,
+    /// The drawing backend's or the PNG encoder's error.
+    pub message: String,
+}
 
 const FONT: &str = "sans-serif";
 
@@ -382,7 +390,7 @@ impl Figure {
     }
 
     /// The figure as an SVG document.
-    pub fn svg(&self) -> Result<String, Error> {
+    pub fn svg(&self) -> Result<String, DrawError> {
         register_font();
         let mut text = String::new();
         {
@@ -393,7 +401,7 @@ impl Figure {
     }
 
     /// The figure as a PNG image.
-    pub fn png(&self) -> Result<Vec<u8>, Error> {
+    pub fn png(&self) -> Result<Vec<u8>, DrawError> {
         register_font();
         let (w, h) = self.size();
         let mut rgb = vec![0u8; (w * h * 3) as usize];
@@ -420,26 +428,11 @@ impl Figure {
         Ok(bytes)
     }
 
-    fn failed(&self, message: String) -> Error {
-        Error::Plot {
+    fn failed(&self, message: String) -> DrawError {
+        DrawError {
             title: self.title.clone(),
             message,
         }
-    }
-
-    /// Writes `DIR/NAME.svg` and `DIR/NAME.png`, each atomically.
-    ///
-    /// # Errors
-    /// A plot that cannot be drawn, or a file that cannot be written.
-    pub fn write(&self, dir: &Path, name: &str) -> Result<(), Error> {
-        let svg = self.svg()?;
-        let png = self.png()?;
-        crate::io::output::write_to(Some(&dir.join(format!("{name}.svg"))), |w| {
-            w.write_all(svg.as_bytes())
-        })?;
-        crate::io::output::write_to(Some(&dir.join(format!("{name}.png"))), |w| {
-            w.write_all(&png)
-        })
     }
 }
 
