@@ -5,12 +5,14 @@
 //!   depend on the member (the yoke angle's trigonometry, the accumulators'
 //!   pressures): the runtime computes it once per instant for each group of
 //!   functions it calls together (the rates, the Jacobian, the reaction solve, the
-//!   generalized forces) and passes it to every member.
+//!   generalized forces) and passes it to every member, each group's in its own
+//!   struct (`RatesPrelude`, `ReactionsPrelude`, …; a field per family).
 //! - A family's **member stage** holds what a member's reaction blocks share that
 //!   does not depend on the reactions solved so far (the member's kinematics): the
 //!   runtime computes it once per member and instant, with the table's
 //!   `member_stage`, and every solve at that instant (each friction iterate, each
-//!   source's share) passes it to every block through `v.member`.
+//!   source's share) passes it to every block through `v.reactions_member`; the
+//!   rates and the generalized forces have member stages of their own.
 //! - The **global stage** does the same for the global reaction blocks, through
 //!   `v.stage`.
 //!
@@ -49,34 +51,76 @@ pub struct Stage {
     pub names: Vec<String>,
 }
 
+/// A group of functions the runtime calls together at one instant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Group {
+    /// The hydraulic rates, at every iterate of the integrator.
+    Rates,
+    /// The rates' Jacobian.
+    Jacobian,
+    /// The reaction blocks, sums and friction, at every solve.
+    Reactions,
+    /// The free coordinates' generalized forces and inertia, at every iterate of
+    /// the accelerations.
+    Dynamics,
+}
+
+impl Group {
+    /// The group's name, in the stages' functions, structs and fields.
+    pub fn name(self) -> &'static str {
+        match self {
+            Group::Rates => "rates",
+            Group::Jacobian => "jacobian",
+            Group::Reactions => "reactions",
+            Group::Dynamics => "dynamics",
+        }
+    }
+}
+
 /// Where the runtime keeps a stage between the calls that read it: the generated
-/// struct, and the field of `Vars` that a call reads it through.
+/// struct, and the field of `Vars` that a call reads it through. Each group's stages
+/// have their own struct, so that a caller keeps what its calls read and no more.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Holder {
-    /// `Prelude`, read through `v.prelude`: one per instant for every member.
-    Prelude,
-    /// `MemberStage`, read through `v.member`: one per member and instant.
-    Member,
+    /// `RatesPrelude` and the like, read through `v.rates_prelude`: one per group
+    /// and instant, for every member, with a field per family.
+    Prelude(Group),
+    /// `ReactionsMember` and the like, read through `v.reactions_member`: one per
+    /// group, member and instant.
+    Member(Group),
     /// `GlobalStage`, read through `v.stage`: one per instant.
     Global,
 }
 
 impl Holder {
+    /// Every holder the tables emit, each group's even where no stage fills it, so
+    /// that the runtime can name it: the Jacobian's members share no stage.
+    pub const ALL: [Holder; 8] = [
+        Holder::Prelude(Group::Rates),
+        Holder::Prelude(Group::Jacobian),
+        Holder::Prelude(Group::Reactions),
+        Holder::Prelude(Group::Dynamics),
+        Holder::Member(Group::Rates),
+        Holder::Member(Group::Reactions),
+        Holder::Member(Group::Dynamics),
+        Holder::Global,
+    ];
+
     /// The generated struct.
-    pub fn type_name(self) -> &'static str {
+    pub fn type_name(self) -> String {
         match self {
-            Holder::Prelude => "Prelude",
-            Holder::Member => "MemberStage",
-            Holder::Global => "GlobalStage",
+            Holder::Prelude(g) => format!("{}Prelude", camel(g.name())),
+            Holder::Member(g) => format!("{}Member", camel(g.name())),
+            Holder::Global => "GlobalStage".into(),
         }
     }
 
     /// The field of `Vars` that holds it.
-    pub fn var(self) -> &'static str {
+    pub fn var(self) -> String {
         match self {
-            Holder::Prelude => "prelude",
-            Holder::Member => "member",
-            Holder::Global => "stage",
+            Holder::Prelude(g) => format!("{}_prelude", g.name()),
+            Holder::Member(g) => format!("{}_member", g.name()),
+            Holder::Global => "stage".into(),
         }
     }
 }
@@ -279,7 +323,7 @@ fn camel(s: &str) -> String {
 
 /// The functions of family `f` that the runtime calls together, by group name, with
 /// how the calls at one instant differ.
-fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(&'static str, Calls, Vec<&'p Function>)> {
+fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(Group, Calls, Vec<&'p Function>)> {
     let index = &cx.low.model.families[f].index;
     let named = |names: &[String]| -> Vec<&'p Function> {
         cx.functions
@@ -304,18 +348,18 @@ fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(&'static str, Calls, Vec<&'p
         // The initial values are computed once, before any state exists: they
         // share nothing worth a prelude.
         (
-            "rates",
+            Group::Rates,
             Calls::States,
             named(&[format!("family_{index}_rates")]),
         ),
         // A Jacobian is assembled once per instant: its members need no stage.
         (
-            "jacobian",
+            Group::Jacobian,
             Calls::States,
             named(&[format!("family_{index}_jacobian")]),
         ),
-        ("reactions", Calls::Reactions, reactions),
-        ("dynamics", Calls::Iterates, dynamics),
+        (Group::Reactions, Calls::Reactions, reactions),
+        (Group::Dynamics, Calls::Iterates, dynamics),
     ]
 }
 
@@ -349,6 +393,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
     for f in 0..low.model.families.len() {
         let index = low.model.families[f].index.clone();
         for (group, calls, funcs) in family_groups(&cx, f) {
+            let (kind, group) = (group, group.name());
             if funcs.is_empty() {
                 continue;
             }
@@ -360,7 +405,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             // for every solve at an instant, and the rates, called for every
             // iterate of the integrator.
             let staged = |x: &Function| {
-                group == "rates" || group == "dynamics" || block_systems.contains(&x.name)
+                matches!(kind, Group::Rates | Group::Dynamics) || block_systems.contains(&x.name)
             };
             for x in &funcs {
                 let threshold = if staged(x) { 2 } else { 1 };
@@ -379,8 +424,8 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             stages.stages.push(Stage {
                 function: format!("prelude_{index}_{group}"),
                 type_name: format!("Prelude{}{}", camel(&index), camel(group)),
-                holder: Holder::Prelude,
-                field: format!("{index}_{group}"),
+                holder: Holder::Prelude(kind),
+                field: index.clone(),
                 family: Some(f),
                 fields: prelude.clone(),
                 names: pre_names,
@@ -400,8 +445,8 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                 stages.stages.push(Stage {
                     function: format!("member_{index}_{group}"),
                     type_name: format!("Member{}{}", camel(&index), camel(group)),
-                    holder: Holder::Member,
-                    field: format!("{index}_{group}"),
+                    holder: Holder::Member(kind),
+                    field: index.clone(),
                     family: Some(f),
                     fields: member,
                     names,

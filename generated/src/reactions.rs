@@ -5145,8 +5145,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
-        &v.prelude.i_reactions,
-        &v.member.i_reactions,
+        &v.reactions_prelude.i,
+        &v.reactions_member.i,
         i,
     );
     let x = crate::reactions_i_0(&e, &rhs)?;
@@ -5168,8 +5168,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
-        &v.prelude.i_reactions,
-        &v.member.i_reactions,
+        &v.reactions_prelude.i,
+        &v.reactions_member.i,
         i,
     );
     let x = crate::reactions_i_1(&e, &rhs)?;
@@ -5185,8 +5185,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
-        &v.prelude.i_reactions,
-        &v.member.i_reactions,
+        &v.reactions_prelude.i,
+        &v.reactions_member.i,
         i,
     );
     let x = crate::reactions_i_2(&e, &rhs)?;
@@ -5200,8 +5200,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
-        &v.prelude.i_reactions,
-        &v.member.i_reactions,
+        &v.reactions_prelude.i,
+        &v.reactions_member.i,
         i,
     );
     let x = crate::reactions_i_3(&e, &rhs)?;
@@ -5215,8 +5215,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
-        &v.prelude.i_reactions,
-        &v.member.i_reactions,
+        &v.reactions_prelude.i,
+        &v.reactions_member.i,
         i,
     );
     let x = crate::reactions_i_4(&e, &rhs)?;
@@ -5230,8 +5230,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
-        &v.prelude.i_reactions,
-        &v.member.i_reactions,
+        &v.reactions_prelude.i,
+        &v.reactions_member.i,
         i,
     );
     let x = crate::reactions_i_5(&e, &rhs)?;
@@ -5245,8 +5245,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
-        &v.prelude.i_reactions,
-        &v.member.i_reactions,
+        &v.reactions_prelude.i,
+        &v.reactions_member.i,
         i,
     );
     let x = crate::reactions_i_6(&e, &rhs)?;
@@ -5260,8 +5260,8 @@ pub fn reactions_i(
         v.ext_global,
         lam,
         v.sources,
-        &v.prelude.i_reactions,
-        &v.member.i_reactions,
+        &v.reactions_prelude.i,
+        &v.reactions_member.i,
         i,
     );
     let x = crate::reactions_i_7(&e, &rhs)?;

@@ -2398,14 +2398,29 @@ pub struct Vars<'a> {
     /// The weight of each source's terms in the reaction solve: all ones
     /// for the whole solve, one 1 for a source's contribution.
     pub sources: &'a [f64],
-    /// What the members share at this instant: a table's `prelude`
-    /// function fills its group before the members' calls read it.
-    pub prelude: &'a Prelude,
-    /// What the member's reaction blocks share at this instant: the
-    /// family's `member_stage` fills it before the member's solves.
-    pub member: &'a MemberStage,
-    /// What the global reaction blocks share at this instant: the global
-    /// solve's `stage` fills it before the solves.
+    /// What the members share at this instant in their rates: the tables' prelude functions fill it
+    /// before the members' calls read it.
+    pub rates_prelude: &'a RatesPrelude,
+    /// What the members share at this instant in their jacobian: the tables' prelude functions fill
+    /// it before the members' calls read it.
+    pub jacobian_prelude: &'a JacobianPrelude,
+    /// What the members share at this instant in their reactions: the tables' prelude functions
+    /// fill it before the members' calls read it.
+    pub reactions_prelude: &'a ReactionsPrelude,
+    /// What the members share at this instant in their dynamics: the tables' prelude functions fill
+    /// it before the members' calls read it.
+    pub dynamics_prelude: &'a DynamicsPrelude,
+    /// What the member's rates share at this instant: the member's table fills it before the
+    /// member's calls read it.
+    pub rates_member: &'a RatesMember,
+    /// What the member's reactions share at this instant: the member's table fills it before the
+    /// member's calls read it.
+    pub reactions_member: &'a ReactionsMember,
+    /// What the member's dynamics share at this instant: the member's table fills it before the
+    /// member's calls read it.
+    pub dynamics_member: &'a DynamicsMember,
+    /// What the global reaction blocks share at this instant: the global solve's `stage` fills it
+    /// before the solves.
     pub stage: &'a GlobalStage,
 }
 impl Default for Vars<'_> {
@@ -2425,8 +2440,13 @@ impl Vars<'_> {
         lam_global: &[],
         lam_sums: &[],
         sources: &[1.0; N_SOURCES],
-        prelude: &Prelude::UNSET,
-        member: &MemberStage::UNSET,
+        rates_prelude: &RatesPrelude::UNSET,
+        jacobian_prelude: &JacobianPrelude::UNSET,
+        reactions_prelude: &ReactionsPrelude::UNSET,
+        dynamics_prelude: &DynamicsPrelude::UNSET,
+        rates_member: &RatesMember::UNSET,
+        reactions_member: &ReactionsMember::UNSET,
+        dynamics_member: &DynamicsMember::UNSET,
         stage: &GlobalStage::UNSET,
     };
 }
@@ -2493,13 +2513,13 @@ pub struct FamilySystem {
     pub extern_args: fn(&Params, &Coords, usize, &mut [f64]),
     /// Fills the family's prelude of `rates` from the global variables of
     /// `v`.
-    pub prelude_rates: PreludeFn,
+    pub prelude_rates: PreludeFn<RatesPrelude>,
     /// Fills the family's prelude of `jacobian`.
-    pub prelude_jacobian: PreludeFn,
+    pub prelude_jacobian: PreludeFn<JacobianPrelude>,
     /// Fills one member's stage of `rates`, from the prelude of `rates`:
     /// what its rates compute before they read its states, the same for
     /// every iterate at one instant.
-    pub member_rates: MemberStageFn,
+    pub member_rates: MemberStageFn<RatesMember>,
     /// The member's initial states.
     pub init: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
     /// The rates of the member's states and its sum terms.
@@ -2604,20 +2624,20 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
             out.copy_from_slice(&crate::family_i_extern_args(p, q, i))
         },
         prelude_rates: |p, q, v, out| {
-            out.i_rates = crate::prelude_i_rates(p, q, v.global, v.ext_global);
+            out.i = crate::prelude_i_rates(p, q, v.global, v.ext_global);
         },
         prelude_jacobian: |p, q, v, out| {
-            out.i_jacobian = crate::prelude_i_jacobian(p, q, v.global, v.ext_global);
+            out.i = crate::prelude_i_jacobian(p, q, v.global, v.ext_global);
         },
         member_rates: |p, q, v, i, out| {
-            out.i_rates = crate::member_i_rates(
+            out.i = crate::member_i_rates(
                 p,
                 q,
                 v.own,
                 v.global,
                 v.ext_own,
                 v.ext_global,
-                &v.prelude.i_rates,
+                &v.rates_prelude.i,
                 i,
             );
         },
@@ -2647,8 +2667,8 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
                 v.ext_global,
                 v.lam_own,
                 v.sources,
-                &v.prelude.i_rates,
-                &v.member.i_rates,
+                &v.rates_prelude.i,
+                &v.rates_member.i,
                 i,
             );
             rates.copy_from_slice(&r);
@@ -2664,7 +2684,7 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
                 v.ext_global,
                 v.lam_own,
                 v.sources,
-                &v.prelude.i_jacobian,
+                &v.jacobian_prelude.i,
                 i,
             );
             copy_rows(&a, out.rates_own);
@@ -4877,40 +4897,88 @@ impl StageGlobalReactions {
         t_e81df: f64::NAN,
     };
 }
-/// What each family's members share at one instant, per group of functions the runtime calls
-/// together: it computes a group's prelude with the table's `prelude` function, once, before the
-/// members' calls.
+/// What each family's members share at one instant in their rates, a field per family: the runtime
+/// computes it with the tables' prelude functions, once, before the members' calls.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Prelude {
-    pub(crate) i_rates: PreludeIRates,
-    pub(crate) i_jacobian: PreludeIJacobian,
-    pub(crate) i_reactions: PreludeIReactions,
-    pub(crate) i_dynamics: PreludeIDynamics,
+pub struct RatesPrelude {
+    pub(crate) i: PreludeIRates,
 }
-impl Prelude {
+impl RatesPrelude {
     /// Nothing computed yet.
-    pub const UNSET: Prelude = Prelude {
-        i_rates: PreludeIRates::UNSET,
-        i_jacobian: PreludeIJacobian::UNSET,
-        i_reactions: PreludeIReactions::UNSET,
-        i_dynamics: PreludeIDynamics::UNSET,
+    pub const UNSET: RatesPrelude = RatesPrelude {
+        i: PreludeIRates::UNSET,
     };
 }
-/// What one member's functions share at one instant, per group: the runtime computes a group's with
-/// the family's `member_stage` (the reaction blocks') or `member_rates` (the rates'), once per
-/// member and instant, for every solve or iterate at that instant.
+/// What each family's members share at one instant in their jacobian, a field per family: the
+/// runtime computes it with the tables' prelude functions, once, before the members' calls.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MemberStage {
-    pub(crate) i_rates: MemberIRates,
-    pub(crate) i_reactions: MemberIReactions,
-    pub(crate) i_dynamics: MemberIDynamics,
+pub struct JacobianPrelude {
+    pub(crate) i: PreludeIJacobian,
 }
-impl MemberStage {
+impl JacobianPrelude {
     /// Nothing computed yet.
-    pub const UNSET: MemberStage = MemberStage {
-        i_rates: MemberIRates::UNSET,
-        i_reactions: MemberIReactions::UNSET,
-        i_dynamics: MemberIDynamics::UNSET,
+    pub const UNSET: JacobianPrelude = JacobianPrelude {
+        i: PreludeIJacobian::UNSET,
+    };
+}
+/// What each family's members share at one instant in their reactions, a field per family: the
+/// runtime computes it with the tables' prelude functions, once, before the members' calls.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReactionsPrelude {
+    pub(crate) i: PreludeIReactions,
+}
+impl ReactionsPrelude {
+    /// Nothing computed yet.
+    pub const UNSET: ReactionsPrelude = ReactionsPrelude {
+        i: PreludeIReactions::UNSET,
+    };
+}
+/// What each family's members share at one instant in their dynamics, a field per family: the
+/// runtime computes it with the tables' prelude functions, once, before the members' calls.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DynamicsPrelude {
+    pub(crate) i: PreludeIDynamics,
+}
+impl DynamicsPrelude {
+    /// Nothing computed yet.
+    pub const UNSET: DynamicsPrelude = DynamicsPrelude {
+        i: PreludeIDynamics::UNSET,
+    };
+}
+/// What one member's rates share at one instant, a field per family: the runtime computes it with
+/// the member's table, once per member and instant, for every call at that instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RatesMember {
+    pub(crate) i: MemberIRates,
+}
+impl RatesMember {
+    /// Nothing computed yet.
+    pub const UNSET: RatesMember = RatesMember {
+        i: MemberIRates::UNSET,
+    };
+}
+/// What one member's reactions share at one instant, a field per family: the runtime computes it
+/// with the member's table, once per member and instant, for every call at that instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReactionsMember {
+    pub(crate) i: MemberIReactions,
+}
+impl ReactionsMember {
+    /// Nothing computed yet.
+    pub const UNSET: ReactionsMember = ReactionsMember {
+        i: MemberIReactions::UNSET,
+    };
+}
+/// What one member's dynamics share at one instant, a field per family: the runtime computes it
+/// with the member's table, once per member and instant, for every call at that instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DynamicsMember {
+    pub(crate) i: MemberIDynamics,
+}
+impl DynamicsMember {
+    /// Nothing computed yet.
+    pub const UNSET: DynamicsMember = DynamicsMember {
+        i: MemberIDynamics::UNSET,
     };
 }
 /// What the global reaction blocks share at one instant: the runtime computes it with the global
@@ -4925,12 +4993,12 @@ impl GlobalStage {
         reactions: StageGlobalReactions::UNSET,
     };
 }
-/// Computes one group's prelude into a `Prelude`, from the global
+/// Computes a family's field of a group's prelude `T`, from the global
 /// variables of the `Vars`.
-pub type PreludeFn = fn(&Params, &Coords, &Vars, &mut Prelude);
-/// Computes one member's stage into a `MemberStage`, from the member's
-/// variables of the `Vars` and its family's prelude.
-pub type MemberStageFn = fn(&Params, &Coords, &Vars, usize, &mut MemberStage);
+pub type PreludeFn<T> = fn(&Params, &Coords, &Vars, &mut T);
+/// Computes a member's field of a group's member stage `T`, from the
+/// member's variables of the `Vars` and its family's prelude.
+pub type MemberStageFn<T> = fn(&Params, &Coords, &Vars, usize, &mut T);
 /// Computes the global stage into a `GlobalStage`, from the global
 /// variables and the sums of the `Vars`.
 pub type GlobalStageFn = fn(&Params, &Coords, &Vars, &mut GlobalStage);
@@ -4999,12 +5067,12 @@ pub struct FamilyReactions {
     pub n_sums: usize,
     /// Fills the family's prelude of the reaction solve from the global
     /// variables of `v`, for `solve`, `sums` and `friction` to read.
-    pub prelude: PreludeFn,
+    pub prelude: PreludeFn<ReactionsPrelude>,
     /// Fills a member's stage of the reaction solve from the member's
     /// variables of `v` and the prelude, for `solve` to read through
-    /// `v.member`: what the member's blocks share at this instant.
-    pub member_stage: MemberStageFn,
-    /// Fills the member's reaction slice; reads `v.member`.
+    /// `v.reactions_member`: what the member's blocks share at this instant.
+    pub member_stage: MemberStageFn<ReactionsMember>,
+    /// Fills the member's reaction slice; reads `v.reactions_member`.
     pub solve: MemberSolve,
     /// The member's terms of the reaction sums; reads `v.lam_own`.
     pub sums: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
@@ -5640,17 +5708,17 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
         n_sums: 18,
         n_friction: 18,
         prelude: |p, q, v, out| {
-            out.i_reactions = crate::prelude_i_reactions(p, q, v.global, v.ext_global);
+            out.i = crate::prelude_i_reactions(p, q, v.global, v.ext_global);
         },
         member_stage: |p, q, v, i, out| {
-            out.i_reactions = crate::member_i_reactions(
+            out.i = crate::member_i_reactions(
                 p,
                 q,
                 v.own,
                 v.global,
                 v.ext_own,
                 v.ext_global,
-                &v.prelude.i_reactions,
+                &v.reactions_prelude.i,
                 i,
             );
         },
@@ -5666,7 +5734,7 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
                         v.ext_global,
                         v.lam_own,
                         v.sources,
-                        &v.prelude.i_reactions,
+                        &v.reactions_prelude.i,
                         i,
                     ),
                 )
@@ -5689,7 +5757,7 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
                         v.ext_global,
                         v.lam_own,
                         v.sources,
-                        &v.prelude.i_reactions,
+                        &v.reactions_prelude.i,
                         i,
                     ),
                 )
@@ -5823,12 +5891,12 @@ pub struct GeneralizedScope {
     pub family: Option<usize>,
     /// Fills the scope's prelude from the global variables of `v`, for
     /// `force` and `inertia` to read; does nothing for the global scope.
-    pub prelude: PreludeFn,
+    pub prelude: PreludeFn<DynamicsPrelude>,
     /// Fills one member's stage of `force` and `inertia` from the prelude:
     /// what they compute before they read the reactions and the
     /// accelerations, the same for every iterate of the accelerations at
     /// one instant; does nothing for the global scope.
-    pub member_stage: MemberStageFn,
+    pub member_stage: MemberStageFn<DynamicsMember>,
     /// The generalized force, per coordinate, that the drives must supply;
     /// reads the friction and the non-ideal components from the reaction
     /// slices of `v`.
@@ -5854,17 +5922,17 @@ pub static GENERALIZED: [GeneralizedScope; 2] = [
     GeneralizedScope {
         family: Some(0),
         prelude: |p, q, v, out| {
-            out.i_dynamics = crate::prelude_i_dynamics(p, q, v.global, v.ext_global);
+            out.i = crate::prelude_i_dynamics(p, q, v.global, v.ext_global);
         },
         member_stage: |p, q, v, i, out| {
-            out.i_dynamics = crate::member_i_dynamics(
+            out.i = crate::member_i_dynamics(
                 p,
                 q,
                 v.own,
                 v.global,
                 v.ext_own,
                 v.ext_global,
-                &v.prelude.i_dynamics,
+                &v.dynamics_prelude.i,
                 i,
             );
         },
@@ -5877,8 +5945,8 @@ pub static GENERALIZED: [GeneralizedScope; 2] = [
             v.ext_global,
             v.lam_own,
             v.sources,
-            &v.prelude.i_dynamics,
-            &v.member.i_dynamics,
+            &v.dynamics_prelude.i,
+            &v.dynamics_member.i,
             i,
         ),
         inertia: |p, q, v, i| crate::generalized_inertia_i(
@@ -5890,8 +5958,8 @@ pub static GENERALIZED: [GeneralizedScope; 2] = [
             v.ext_global,
             v.lam_own,
             v.sources,
-            &v.prelude.i_dynamics,
-            &v.member.i_dynamics,
+            &v.dynamics_prelude.i,
+            &v.dynamics_member.i,
             i,
         ),
     },

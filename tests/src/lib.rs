@@ -10,54 +10,116 @@ use std::path::PathBuf;
 
 pub use codegen::probe::Rng;
 
+/// Every family's preludes of every group at one instant: what a caller of the
+/// tables' member functions computes first, as the runtime does (each group's
+/// where it calls that group).
+#[derive(Clone, Copy, Debug)]
+pub struct Preludes {
+    /// The rates'.
+    pub rates: generated::RatesPrelude,
+    /// The Jacobian's.
+    pub jacobian: generated::JacobianPrelude,
+    /// The reaction solve's.
+    pub reactions: generated::ReactionsPrelude,
+    /// The generalized forces' and inertia's.
+    pub dynamics: generated::DynamicsPrelude,
+}
+
+impl Preludes {
+    /// Nothing computed yet.
+    pub const UNSET: Preludes = Preludes {
+        rates: generated::RatesPrelude::UNSET,
+        jacobian: generated::JacobianPrelude::UNSET,
+        reactions: generated::ReactionsPrelude::UNSET,
+        dynamics: generated::DynamicsPrelude::UNSET,
+    };
+
+    /// `v`, reading these preludes.
+    pub fn vars<'a>(&'a self, v: generated::Vars<'a>) -> generated::Vars<'a> {
+        generated::Vars {
+            rates_prelude: &self.rates,
+            jacobian_prelude: &self.jacobian,
+            reactions_prelude: &self.reactions,
+            dynamics_prelude: &self.dynamics,
+            ..v
+        }
+    }
+}
+
 /// Every family's preludes of every group at one instant, from the global states
-/// and runtime values: what a caller of the tables' member functions computes
-/// first, as the runtime does.
-pub fn preludes(p: &Params, q: &Coords, xg: &[f64], ug: &[f64]) -> generated::Prelude {
+/// and runtime values.
+pub fn preludes(p: &Params, q: &Coords, xg: &[f64], ug: &[f64]) -> Preludes {
     let v = generated::Vars {
         global: xg,
         ext_global: ug,
         ..generated::Vars::EMPTY
     };
-    let mut out = generated::Prelude::UNSET;
+    let mut out = Preludes::UNSET;
     for fs in &FAMILY_SYSTEMS {
-        (fs.prelude_rates)(p, q, &v, &mut out);
-        (fs.prelude_jacobian)(p, q, &v, &mut out);
+        (fs.prelude_rates)(p, q, &v, &mut out.rates);
+        (fs.prelude_jacobian)(p, q, &v, &mut out.jacobian);
     }
     for fr in &generated::FAMILY_REACTIONS {
-        (fr.prelude)(p, q, &v, &mut out);
+        (fr.prelude)(p, q, &v, &mut out.reactions);
     }
     for scope in &generated::GENERALIZED {
-        (scope.prelude)(p, q, &v, &mut out);
+        (scope.prelude)(p, q, &v, &mut out.dynamics);
     }
     out
 }
 
+/// One member's stages of every group at one instant: what the runtime computes
+/// once per member and instant before the member's functions.
+#[derive(Clone, Copy, Debug)]
+pub struct MemberStages {
+    /// The rates'.
+    pub rates: generated::RatesMember,
+    /// The reaction blocks'.
+    pub reactions: generated::ReactionsMember,
+    /// The generalized forces' and inertia's.
+    pub dynamics: generated::DynamicsMember,
+}
+
+impl MemberStages {
+    /// `v`, reading these stages.
+    pub fn vars<'a>(&'a self, v: generated::Vars<'a>) -> generated::Vars<'a> {
+        generated::Vars {
+            rates_member: &self.rates,
+            reactions_member: &self.reactions,
+            dynamics_member: &self.dynamics,
+            ..v
+        }
+    }
+}
+
 /// Member `i` of `family`: its stages of every group at one instant, from its
-/// variables and the preludes in `v` ([`preludes`]): what the runtime computes once
-/// per member and instant before the member's functions.
+/// variables and the preludes in `v` ([`preludes`]).
 pub fn member_stages(
     p: &Params,
     q: &Coords,
     v: &generated::Vars,
     family: usize,
     i: usize,
-) -> generated::MemberStage {
-    let mut out = generated::MemberStage::UNSET;
+) -> MemberStages {
+    let mut out = MemberStages {
+        rates: generated::RatesMember::UNSET,
+        reactions: generated::ReactionsMember::UNSET,
+        dynamics: generated::DynamicsMember::UNSET,
+    };
     for fs in FAMILY_SYSTEMS.iter().filter(|fs| fs.family == family) {
-        (fs.member_rates)(p, q, v, i, &mut out);
+        (fs.member_rates)(p, q, v, i, &mut out.rates);
     }
     for fr in generated::FAMILY_REACTIONS
         .iter()
         .filter(|fr| fr.family == family)
     {
-        (fr.member_stage)(p, q, v, i, &mut out);
+        (fr.member_stage)(p, q, v, i, &mut out.reactions);
     }
     for scope in generated::GENERALIZED
         .iter()
         .filter(|s| s.family == Some(family))
     {
-        (scope.member_stage)(p, q, v, i, &mut out);
+        (scope.member_stage)(p, q, v, i, &mut out.dynamics);
     }
     out
 }

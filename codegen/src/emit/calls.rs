@@ -10,8 +10,8 @@ use quote::{format_ident, quote};
 /// A call of generated function `name` from code that holds its inputs in
 /// `p`, `q`, `v: &Vars` and `i`: the arguments its signature takes, in order.
 /// `lam` replaces the scope's reaction slice (a driver passes the slice it
-/// fills); a stage is read from where the runtime keeps it (`v.prelude`,
-/// `v.member`, `v.stage`).
+/// fills); a stage is read from where the runtime keeps it (`v.rates_prelude`,
+/// `v.reactions_member`, `v.stage` and the like).
 pub fn call(input: &Input, name: &str, lam: Option<&TokenStream>) -> TokenStream {
     let f = input
         .functions

@@ -10,7 +10,8 @@
 use crate::model::drive::Drive;
 use crate::physics::reactions::{FRICTION_TOLERANCE, Failure, Snapshot, Solved};
 use generated::{
-    Coords, DRIVE_FACTORS, DRIVES, GENERALIZED, MemberStage, N_COORDS, NON_IDEAL, Prelude, Vars,
+    Coords, DRIVE_FACTORS, DRIVES, DynamicsMember, DynamicsPrelude, GENERALIZED, N_COORDS,
+    NON_IDEAL, Vars,
 };
 
 /// How a coordinate moves.
@@ -299,15 +300,15 @@ pub struct Generalized {
 /// stage (in the order of [`Snapshot::members`]), which read neither the reactions
 /// nor the accelerations. The iterates of the accelerations compute them once.
 pub struct DynamicsStages {
-    prelude: Prelude,
-    members: Vec<MemberStage>,
+    prelude: DynamicsPrelude,
+    members: Vec<DynamicsMember>,
 }
 
 impl Snapshot<'_> {
     /// The stages of the generalized forces and inertia at this instant's positions
     /// and velocities: they hold for any accelerations and reactions.
     pub fn dynamics_stages(&self) -> DynamicsStages {
-        let mut prelude = Prelude::UNSET;
+        let mut prelude = DynamicsPrelude::UNSET;
         let global = Vars {
             global: self.global,
             ext_global: self.ext_global,
@@ -320,9 +321,9 @@ impl Snapshot<'_> {
             .members
             .iter()
             .map(|m| {
-                let mut stage = MemberStage::UNSET;
+                let mut stage = DynamicsMember::UNSET;
                 let v = Vars {
-                    prelude: &prelude,
+                    dynamics_prelude: &prelude,
                     ..self.member_vars(m)
                 };
                 for scope in GENERALIZED.iter().filter(|s| s.family == Some(m.family)) {
@@ -351,8 +352,8 @@ impl Snapshot<'_> {
                         }
                         let v = Vars {
                             lam_own: lam.slice(Some(fam), m.index),
-                            prelude: &stages.prelude,
-                            member: stage,
+                            dynamics_prelude: &stages.prelude,
+                            dynamics_member: stage,
                             ..self.member_vars(m)
                         };
                         f(scope, &v, m.index);

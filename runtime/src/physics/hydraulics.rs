@@ -20,7 +20,8 @@ use crate::physics::reactions::{self, Snapshot, Solved};
 use crate::physics::valve_plate::{Geometry, Kidney, Plate};
 use generated::{
     Coords, EXTERNS, FAMILY_REACTIONS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM,
-    GlobalSystem, MemberStage, N_COORDS, Params, Prelude, PreludeFn, RuntimeFunctions, Vars,
+    GlobalSystem, JacobianPrelude, N_COORDS, Params, PreludeFn, RatesMember, RatesPrelude,
+    RuntimeFunctions, Vars,
 };
 use std::cell::{Cell, Ref, RefCell};
 use std::sync::Arc;
@@ -185,7 +186,7 @@ pub struct AtTime {
     members: Vec<Vec<f64>>,
     /// Each member's stage of its rates ([`FamilySystem::member_rates`]), filled by
     /// the first evaluation of the rates at this time: every later iterate reads it.
-    rate_stages: RefCell<Vec<MemberStage>>,
+    rate_stages: RefCell<Vec<RatesMember>>,
 }
 
 /// Counts of what the integrator asked for.
@@ -223,8 +224,6 @@ pub struct System<'a> {
     /// The runtime-function values at the last time asked for: they depend on the
     /// coordinates alone, and the integrator asks at one time many times over.
     at_time: RefCell<Option<AtTime>>,
-    /// The prelude the rates fill at every evaluation.
-    rates_prelude: RefCell<Box<Prelude>>,
     /// Whether the joints' friction acts in the reaction solve.
     pub friction: bool,
     /// The last reaction solution: the friction's fixed point starts from it.
@@ -335,7 +334,6 @@ impl<'a> System<'a> {
             counters: RefCell::new(Counters::default()),
             jacobian: RefCell::new(None),
             at_time: RefCell::new(None),
-            rates_prelude: RefCell::new(Box::new(Prelude::UNSET)),
             friction: true,
             last_reactions: RefCell::new(None),
             failure: RefCell::new(None),
@@ -632,14 +630,14 @@ impl<'a> System<'a> {
 
     /// Every family's prelude of one group (`pick` chooses it from the family's
     /// table) into `out`: what the members share at this instant, computed once for
-    /// all. Only that group's fields are written; the members read no other.
-    fn prelude(
+    /// all.
+    fn prelude<T>(
         &self,
         q: &Coords,
         xg: &[f64],
         ug: &[f64],
-        pick: impl Fn(&FamilySystem) -> PreludeFn,
-        out: &mut Prelude,
+        pick: impl Fn(&FamilySystem) -> PreludeFn<T>,
+        out: &mut T,
     ) {
         let v = Vars {
             global: xg,
@@ -657,11 +655,9 @@ impl<'a> System<'a> {
         let (q, ug) = (&at.q, at.global.as_slice());
         let xg = &x[self.global_offset..self.free_offset];
         let mut sums = vec![0.0; self.global.n_sums];
-        // The rates' prelude is filled in place for every evaluation: a fresh one
-        // would copy every group's fields each time.
-        let mut prelude = self.rates_prelude.borrow_mut();
+        let mut prelude = RatesPrelude::UNSET;
         self.prelude(q, xg, ug, |fs| fs.prelude_rates, &mut prelude);
-        let prelude = &*prelude;
+        let prelude = &prelude;
         let mut stages = at.rate_stages.borrow_mut();
         if stages.is_empty() {
             // The stage reads the prelude's fields that read no state, the same
@@ -671,10 +667,10 @@ impl<'a> System<'a> {
                     global: xg,
                     ext_own: &at.members[mi],
                     ext_global: ug,
-                    prelude,
+                    rates_prelude: prelude,
                     ..Vars::EMPTY
                 };
-                let mut stage = MemberStage::UNSET;
+                let mut stage = RatesMember::UNSET;
                 (self.family(m).member_rates)(self.p, q, &v, m.index, &mut stage);
                 stages.push(stage);
             }
@@ -689,8 +685,8 @@ impl<'a> System<'a> {
                 global: xg,
                 ext_own: uf,
                 ext_global: ug,
-                prelude,
-                member: &stages[mi],
+                rates_prelude: prelude,
+                rates_member: &stages[mi],
                 ..Vars::EMPTY
             };
             rates.resize(fs.states.len(), 0.0);
@@ -799,7 +795,7 @@ impl<'a> System<'a> {
                 .copy_from_slice(&d_global[r * ng..(r + 1) * ng]);
         }
         let xg = &x[g0..g0 + ng];
-        let mut prelude = Prelude::UNSET;
+        let mut prelude = JacobianPrelude::UNSET;
         self.prelude(&q, xg, &ug, |fs| fs.prelude_jacobian, &mut prelude);
         for (mi, m) in self.members.iter().enumerate() {
             let fs = self.family(m);
@@ -811,7 +807,7 @@ impl<'a> System<'a> {
                 global: xg,
                 ext_own: uf,
                 ext_global: &ug,
-                prelude: &prelude,
+                jacobian_prelude: &prelude,
                 ..Vars::EMPTY
             };
             let (mut ro, mut rg, mut so, mut sg) = (

@@ -9,8 +9,8 @@
 //! solved components, so they check the solve rather than repeat it.
 
 use generated::{
-    BODIES, Coords, FAMILY_REACTIONS, GLOBAL_REACTIONS, GlobalStage, JOINTS, LOADS, MemberStage,
-    N_SOURCES, Params, Prelude, REACTIONS, Singular, Vars,
+    BODIES, Coords, FAMILY_REACTIONS, GLOBAL_REACTIONS, GlobalStage, JOINTS, LOADS, N_SOURCES,
+    Params, REACTIONS, ReactionsMember, ReactionsPrelude, Singular, Vars,
 };
 
 /// One family member's hydraulic variables.
@@ -279,8 +279,8 @@ struct Term {
 /// friction's iterates and the sources' shares solve many times at one instant;
 /// these are computed once for all of them.
 struct Stages {
-    prelude: Prelude,
-    members: Vec<MemberStage>,
+    prelude: ReactionsPrelude,
+    members: Vec<ReactionsMember>,
     global: GlobalStage,
 }
 
@@ -292,10 +292,10 @@ impl<'a> Snapshot<'a> {
             .family_members()
             .map(|(fr, m)| {
                 let v = Vars {
-                    prelude: &prelude,
+                    reactions_prelude: &prelude,
                     ..self.member_vars(m)
                 };
-                let mut stage = MemberStage::UNSET;
+                let mut stage = ReactionsMember::UNSET;
                 (fr.member_stage)(self.p, &self.q, &v, m.index, &mut stage);
                 stage
             })
@@ -319,13 +319,13 @@ impl<'a> Snapshot<'a> {
 
     /// Every family's prelude of the reaction solve: what the members' blocks,
     /// sums and friction share at this instant.
-    fn prelude(&self) -> Prelude {
+    fn prelude(&self) -> ReactionsPrelude {
         let v = Vars {
             global: self.global,
             ext_global: self.ext_global,
             ..Vars::EMPTY
         };
-        let mut prelude = Prelude::UNSET;
+        let mut prelude = ReactionsPrelude::UNSET;
         for fr in &FAMILY_REACTIONS {
             (fr.prelude)(self.p, &self.q, &v, &mut prelude);
         }
@@ -508,8 +508,8 @@ impl<'a> Snapshot<'a> {
         for (((fr, m), member), (_, _, lam)) in each.zip(&mut s.family) {
             let v = Vars {
                 sources: weights,
-                prelude: &stages.prelude,
-                member,
+                reactions_prelude: &stages.prelude,
+                reactions_member: member,
                 ..self.member_vars(m)
             };
             (fr.solve)(self.p, &self.q, &v, m.index, lam)?;
@@ -534,7 +534,7 @@ impl<'a> Snapshot<'a> {
     }
 
     /// The friction the solved reactions produce: each member's, and the global.
-    fn friction_of(&self, s: &Solved, prelude: &Prelude) -> (Vec<Vec<f64>>, Vec<f64>) {
+    fn friction_of(&self, s: &Solved, prelude: &ReactionsPrelude) -> (Vec<Vec<f64>>, Vec<f64>) {
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
         let family = self
             .family_members()
@@ -542,7 +542,7 @@ impl<'a> Snapshot<'a> {
             .map(|((fr, m), (_, _, lam))| {
                 let v = Vars {
                     lam_own: lam,
-                    prelude,
+                    reactions_prelude: prelude,
                     ..self.member_vars(m)
                 };
                 let mut out = vec![0.0; fr.n_friction];

@@ -22,20 +22,19 @@ struct Dynamic {
     lf: Vec<f64>,
     lg: Vec<f64>,
     rs: Vec<f64>,
-    prelude: generated::Prelude,
+    prelude: bentaxis_tests::Preludes,
 }
 
 impl Dynamic {
     fn family(&self) -> Vars<'_> {
-        Vars {
+        self.prelude.vars(Vars {
             own: &self.xf,
             global: &self.xg,
             ext_own: &self.uf,
             ext_global: &self.ug,
             lam_own: &self.lf,
-            prelude: &self.prelude,
             ..Vars::EMPTY
-        }
+        })
     }
 
     fn global(&self) -> Vars<'_> {
@@ -60,9 +59,9 @@ fn system(name: &str, p: &Params, q: &Coords, d: &Dynamic, i: usize) -> Vec<f64>
     match name {
         "family_i_rates" => {
             let (mut r, mut t) = (vec![0.0; no], vec![0.0; nt]);
-            let mut v = d.family();
+            let v = d.family();
             let stage = member_stages(p, q, &v, fs.family, i);
-            v.member = &stage;
+            let v = stage.vars(v);
             (fs.rates)(p, q, &v, i, &mut r, &mut t);
             out = r;
             out.extend(t);
@@ -266,7 +265,7 @@ fn compiled_functions_match_the_interpreter() {
                 .map(|_| rng.between(-2e4, 2e4))
                 .collect(),
             rs: Vec::new(),
-            prelude: generated::Prelude::UNSET,
+            prelude: bentaxis_tests::Preludes::UNSET,
         };
         d.prelude = preludes(&p, &q, &d.xg, &d.ug);
         let d = d;

@@ -284,16 +284,15 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
 
         let fs = &FAMILY_SYSTEMS[0];
         let prelude = bentaxis_tests::preludes(&p, &q, &xg, &[]);
-        let mut v = Vars {
+        let v = prelude.vars(Vars {
             own: &xf,
             global: &xg,
             ext_own: &uf,
             ext_global: &[],
-            prelude: &prelude,
             ..Vars::EMPTY
-        };
+        });
         let stage = bentaxis_tests::member_stages(&p, &q, &v, fs.family, i);
-        v.member = &stage;
+        let v = stage.vars(v);
         let (mut r, mut t) = (vec![0.0; 2], vec![0.0; fs.sums.len()]);
         (fs.rates)(&p, &q, &v, i, &mut r, &mut t);
         close(

@@ -1,7 +1,7 @@
 //! The free coordinates' tables: scopes, drives and non-ideal components.
 
 use super::super::rust::RustFiles;
-use crate::stages::Holder;
+use crate::stages::{Group, Holder};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
@@ -19,8 +19,8 @@ impl RustFiles<'_> {
                     let f = count(f);
                     let index = format_ident!("{}", model.families[s.family.expect("a family")].index);
                     let (force, inertia) = (self.call(&s.force, None), self.call(&s.inertia, None));
-                    let prelude = self.filler(Holder::Prelude, &format!("{index}_dynamics"), None);
-                    let member_stage = self.filler(Holder::Member, &format!("{index}_dynamics"), s.family);
+                    let prelude = self.filler(Holder::Prelude(Group::Dynamics), &index.to_string(), None);
+                    let member_stage = self.filler(Holder::Member(Group::Dynamics), &index.to_string(), s.family);
                     quote!(GeneralizedScope {
                         family: Some(#f),
                         prelude: #prelude,
@@ -66,12 +66,12 @@ impl RustFiles<'_> {
                 pub family: Option<usize>,
                 /// Fills the scope's prelude from the global variables of `v`, for
                 /// `force` and `inertia` to read; does nothing for the global scope.
-                pub prelude: PreludeFn,
+                pub prelude: PreludeFn<DynamicsPrelude>,
                 /// Fills one member's stage of `force` and `inertia` from the prelude:
                 /// what they compute before they read the reactions and the
                 /// accelerations, the same for every iterate of the accelerations at
                 /// one instant; does nothing for the global scope.
-                pub member_stage: MemberStageFn,
+                pub member_stage: MemberStageFn<DynamicsMember>,
                 /// The generalized force, per coordinate, that the drives must supply;
                 /// reads the friction and the non-ideal components from the reaction
                 /// slices of `v`.

@@ -2,7 +2,7 @@
 
 use super::super::rust::RustFiles;
 use super::body_index;
-use crate::stages::Holder;
+use crate::stages::{Group, Holder};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
@@ -54,8 +54,8 @@ impl RustFiles<'_> {
                 }
                 None => quote!(|_, _, _, _, _| {}),
             };
-            let prelude = self.filler(Holder::Prelude, &format!("{index}_reactions"), None);
-            let member_stage = self.filler(Holder::Member, &format!("{index}_reactions"), s.family);
+            let prelude = self.filler(Holder::Prelude(Group::Reactions), index, None);
+            let member_stage = self.filler(Holder::Member(Group::Reactions), index, s.family);
             let (f, nr, first, n_sums, n_friction) = (count(f), count(s.n + nfr), count(first), count(n_sums), count(nfr));
             let ids = plan.layout.family_reactions[s.family?].iter().map(|&k| count(k));
             Some(quote!(FamilyReactions {
@@ -170,12 +170,12 @@ impl RustFiles<'_> {
                 pub n_sums: usize,
                 /// Fills the family's prelude of the reaction solve from the global
                 /// variables of `v`, for `solve`, `sums` and `friction` to read.
-                pub prelude: PreludeFn,
+                pub prelude: PreludeFn<ReactionsPrelude>,
                 /// Fills a member's stage of the reaction solve from the member's
                 /// variables of `v` and the prelude, for `solve` to read through
-                /// `v.member`: what the member's blocks share at this instant.
-                pub member_stage: MemberStageFn,
-                /// Fills the member's reaction slice; reads `v.member`.
+                /// `v.reactions_member`: what the member's blocks share at this instant.
+                pub member_stage: MemberStageFn<ReactionsMember>,
+                /// Fills the member's reaction slice; reads `v.reactions_member`.
                 pub solve: MemberSolve,
                 /// The member's terms of the reaction sums; reads `v.lam_own`.
                 pub sums: fn(&Params, &Coords, &Vars, usize, &mut [f64]),

@@ -1,5 +1,6 @@
 //! The stages' structs, and the structs the runtime keeps them in once per instant:
-//! `Prelude`, `MemberStage`, `GlobalStage`.
+//! a prelude and a member stage per group (`RatesPrelude`, `ReactionsMember`, …) and
+//! `GlobalStage`.
 
 use super::super::rust::RustFiles;
 use crate::stages::{Holder, Stage};
@@ -7,9 +8,9 @@ use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 impl RustFiles<'_> {
-    /// A closure that fills `field` of the struct `holder` names (for a member stage,
-    /// family `member`'s, whose index is among the closure's arguments), or does
-    /// nothing when no stage is held there.
+    /// A closure that fills `field` (a family's index) of the struct `holder` names
+    /// (for a member stage, family `member`'s, whose index is among the closure's
+    /// arguments), or does nothing when no stage is held there.
     pub(super) fn filler(&self, holder: Holder, field: &str, member: Option<usize>) -> TokenStream {
         let index: Vec<_> = member
             .map(|f| format_ident!("{}", self.plan.low.model.families[f].index))
@@ -58,15 +59,15 @@ impl RustFiles<'_> {
                 }
             }
         });
-        let holders = [Holder::Prelude, Holder::Member, Holder::Global].map(|h| {
+        let holders = Holder::ALL.map(|h| {
             let held: Vec<&Stage> = stages.iter().filter(|s| s.holder == h).collect();
             let name = format_ident!("{}", h.type_name());
             let fields: Vec<_> = held.iter().map(|s| format_ident!("{}", s.field)).collect();
             let types: Vec<_> = held.iter().map(|s| format_ident!("{}", s.type_name)).collect();
             let doc = match h {
-                Holder::Prelude => " What each family's members share at one instant, per group of functions the runtime calls together: it computes a group's prelude with the table's `prelude` function, once, before the members' calls.",
-                Holder::Member => " What one member's functions share at one instant, per group: the runtime computes a group's with the family's `member_stage` (the reaction blocks') or `member_rates` (the rates'), once per member and instant, for every solve or iterate at that instant.",
-                Holder::Global => " What the global reaction blocks share at one instant: the runtime computes it with the global solve's `stage`, once, for every solve at that instant.",
+                Holder::Prelude(g) => format!(" What each family's members share at one instant in their {}, a field per family: the runtime computes it with the tables' prelude functions, once, before the members' calls.", g.name()),
+                Holder::Member(g) => format!(" What one member's {} share at one instant, a field per family: the runtime computes it with the member's table, once per member and instant, for every call at that instant.", g.name()),
+                Holder::Global => " What the global reaction blocks share at one instant: the runtime computes it with the global solve's `stage`, once, for every solve at that instant.".into(),
             };
             quote! {
                 #[doc = #doc]
@@ -86,13 +87,13 @@ impl RustFiles<'_> {
 
             #(#holders)*
 
-            /// Computes one group's prelude into a `Prelude`, from the global
+            /// Computes a family's field of a group's prelude `T`, from the global
             /// variables of the `Vars`.
-            pub type PreludeFn = fn(&Params, &Coords, &Vars, &mut Prelude);
+            pub type PreludeFn<T> = fn(&Params, &Coords, &Vars, &mut T);
 
-            /// Computes one member's stage into a `MemberStage`, from the member's
-            /// variables of the `Vars` and its family's prelude.
-            pub type MemberStageFn = fn(&Params, &Coords, &Vars, usize, &mut MemberStage);
+            /// Computes a member's field of a group's member stage `T`, from the
+            /// member's variables of the `Vars` and its family's prelude.
+            pub type MemberStageFn<T> = fn(&Params, &Coords, &Vars, usize, &mut T);
 
             /// Computes the global stage into a `GlobalStage`, from the global
             /// variables and the sums of the `Vars`.

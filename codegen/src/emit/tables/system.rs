@@ -1,7 +1,7 @@
 //! The hydraulics' tables: states, runtime functions and each scope's system.
 
 use super::super::rust::RustFiles;
-use crate::stages::Holder;
+use crate::stages::{Group, Holder};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
@@ -129,9 +129,9 @@ impl RustFiles<'_> {
                 self.call(&jacobian.to_string(), None),
             );
             let (prelude_rates, prelude_jacobian, member_rates) = (
-                self.filler(Holder::Prelude, &format!("{index}_rates"), None),
-                self.filler(Holder::Prelude, &format!("{index}_jacobian"), None),
-                self.filler(Holder::Member, &format!("{index}_rates"), Some(f)),
+                self.filler(Holder::Prelude(Group::Rates), index, None),
+                self.filler(Holder::Prelude(Group::Jacobian), index, None),
+                self.filler(Holder::Member(Group::Rates), index, Some(f)),
             );
             let f = count(f);
             Some(quote!(FamilySystem {
@@ -194,6 +194,19 @@ impl RustFiles<'_> {
         } else {
             quote!(None)
         };
+        let holder_vars: Vec<_> = Holder::ALL
+            .iter()
+            .map(|h| format_ident!("{}", h.var()))
+            .collect();
+        let holder_types: Vec<_> = Holder::ALL
+            .iter()
+            .map(|h| format_ident!("{}", h.type_name()))
+            .collect();
+        let holder_docs = Holder::ALL.map(|h| match h {
+            Holder::Prelude(g) => format!(" What the members share at this instant in their {}: the tables' prelude functions fill it before the members' calls read it.", g.name()),
+            Holder::Member(g) => format!(" What the member's {} share at this instant: the member's table fills it before the member's calls read it.", g.name()),
+            Holder::Global => " What the global reaction blocks share at this instant: the global solve's `stage` fills it before the solves.".into(),
+        });
         let (ns, ne, nf) = (
             count(model.states.len()),
             count(model.externs.len()),
@@ -224,15 +237,7 @@ impl RustFiles<'_> {
                 /// The weight of each source's terms in the reaction solve: all ones
                 /// for the whole solve, one 1 for a source's contribution.
                 pub sources: &'a [f64],
-                /// What the members share at this instant: a table's `prelude`
-                /// function fills its group before the members' calls read it.
-                pub prelude: &'a Prelude,
-                /// What the member's reaction blocks share at this instant: the
-                /// family's `member_stage` fills it before the member's solves.
-                pub member: &'a MemberStage,
-                /// What the global reaction blocks share at this instant: the global
-                /// solve's `stage` fills it before the solves.
-                pub stage: &'a GlobalStage,
+                #(#[doc = #holder_docs] pub #holder_vars: &'a #holder_types,)*
             }
 
             impl Default for Vars<'_> {
@@ -243,7 +248,7 @@ impl RustFiles<'_> {
 
             impl Vars<'_> {
                 /// No hydraulics: what kinematic functions read.
-                pub const EMPTY: Vars<'static> = Vars { own: &[], global: &[], ext_own: &[], ext_global: &[], sums: &[], lam_own: &[], lam_global: &[], lam_sums: &[], sources: &[1.0; N_SOURCES], prelude: &Prelude::UNSET, member: &MemberStage::UNSET, stage: &GlobalStage::UNSET };
+                pub const EMPTY: Vars<'static> = Vars { own: &[], global: &[], ext_own: &[], ext_global: &[], sums: &[], lam_own: &[], lam_global: &[], lam_sums: &[], sources: &[1.0; N_SOURCES], #(#holder_vars: &#holder_types::UNSET),* };
             }
 
             /// A hydraulic state of the model (a chamber pressure, an accumulator volume).
@@ -312,13 +317,13 @@ impl RustFiles<'_> {
                 pub extern_args: fn(&Params, &Coords, usize, &mut [f64]),
                 /// Fills the family's prelude of `rates` from the global variables of
                 /// `v`.
-                pub prelude_rates: PreludeFn,
+                pub prelude_rates: PreludeFn<RatesPrelude>,
                 /// Fills the family's prelude of `jacobian`.
-                pub prelude_jacobian: PreludeFn,
+                pub prelude_jacobian: PreludeFn<JacobianPrelude>,
                 /// Fills one member's stage of `rates`, from the prelude of `rates`:
                 /// what its rates compute before they read its states, the same for
                 /// every iterate at one instant.
-                pub member_rates: MemberStageFn,
+                pub member_rates: MemberStageFn<RatesMember>,
                 /// The member's initial states.
                 pub init: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
                 /// The rates of the member's states and its sum terms.
