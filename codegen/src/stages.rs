@@ -401,12 +401,11 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             let level = family_levels(&cx, &all, calls);
             let g = &low.g;
             let mut by_level = vec![BTreeSet::new(), BTreeSet::new(), BTreeSet::new()];
-            // The functions that read a member stage: the reaction blocks, called
-            // for every solve at an instant, and the rates, called for every
-            // iterate of the integrator.
-            let staged = |x: &Function| {
-                matches!(kind, Group::Rates | Group::Dynamics) || block_systems.contains(&x.name)
-            };
+            // The functions that read a member stage: the reaction blocks, sums and
+            // friction, called for every solve at an instant, the rates, called for
+            // every iterate of the integrator, and the generalized forces, for every
+            // iterate of the accelerations. A Jacobian is assembled once per instant.
+            let staged = |_: &Function| kind != Group::Jacobian;
             for x in &funcs {
                 let threshold = if staged(x) { 2 } else { 1 };
                 reads(g, &roots_of(x), &level, threshold, &mut by_level);
@@ -485,12 +484,14 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             }
         }
     }
-    // The global reaction blocks share the global bodies' kinematics.
+    // The global reaction blocks and friction share the global bodies' kinematics.
     let globals: Vec<&Function> = cx
         .functions
         .iter()
         .copied()
-        .filter(|x| x.family.is_none() && block_systems.contains(&x.name))
+        .filter(|x| {
+            x.family.is_none() && (block_systems.contains(&x.name) || x.kind == Kind::Friction)
+        })
         .collect();
     if !globals.is_empty() {
         let all: Vec<NodeId> = globals.iter().flat_map(|x| roots_of(x)).collect();

@@ -2696,197 +2696,103 @@ pub fn reactions_i_7_system(
 /// A member's joint reactions and loads on `main_shaft`, `barrel`, `yoke`: force, then moment about
 /// the CG, in A, each summed over the members.
 ///
-/// From `family i / reactions reaction sums over i`. Operations: 453.
+/// From `family i / reactions reaction sums over i`. Operations: 251.
 #[must_use]
 pub fn reaction_sums_i(
-    p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xf: &[f64],
     _xg: &[f64],
-    uf: &[f64],
+    _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIReactions,
-    i: usize,
+    mem: &crate::MemberIReactions,
+    _i: usize,
 ) -> [f64; 18] {
-    let phi = q.phi[0];
-    let own = p.member_i(i);
-    let i = i as f64;
+    let t_09df5 = -(lf[12] * pre.cos_theta * mem.t_cfc17);
+    let t_14de9 = -(lf[12] * pre.sin_theta * mem.t_cfc17);
+    let t_1ace4 = -(lf[13] * pre.cos_theta * mem.t_b0c6a);
+    let t_1b234 = -(lf[12] * mem.t_b0c6a);
     let t_26d6a = -(lf[14] * pre.cos_theta);
+    let t_43fc0 = -(pre.cos_theta * lf[8] * mem.t_b0c6a);
     let t_4dfb2 = -(w[8] * lf[32]);
+    let t_77ee1 = -(lf[7] * mem.t_b0c6a);
+    let t_7b29d = -(pre.sin_theta * lf[7] * mem.t_cfc17);
     let t_99f5d = lf[14] * pre.sin_theta;
     let t_a6a7a = -(lf[31] * w[8]);
-    let A_port = uf[1] + uf[0];
+    let t_a8cfe = -(lf[13] * pre.sin_theta * mem.t_b0c6a);
+    let t_be087 = -(pre.cos_theta * lf[7] * mem.t_cfc17);
+    let t_cf3b6 = -(lf[8] * pre.sin_theta * mem.t_b0c6a);
+    let t_e6312 = lf[8] * mem.t_cfc17;
+    let t_e6d7e = lf[13] * mem.t_cfc17;
     let t_ebe2b = -(lf[30] * w[8]);
-    let t_a652d = -lf[0] - w[8] * lf[18];
-    let t_ad62d = -lf[1] - lf[19] * w[8];
-    let t_b99f9 = uf[2] * pre.PSg + pre.PDg * uf[3];
-    let t_f797a = -(w[8] * lf[20]) - lf[2];
-    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let phi_bi = t_bf276 + pre.phi_b;
-    let phi_i = phi + t_bf276;
-    let t_91a70 = t_bf276 + pre.t_cbddb + pre.phi_b;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let cos_t_91a70 = t_91a70.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let t_09df5 = -(lf[12] * pre.cos_theta * sin_phi_bi);
-    let t_14de9 = -(lf[12] * pre.sin_theta * sin_phi_bi);
-    let t_1ace4 = -(lf[13] * pre.cos_theta * cos_phi_bi);
-    let t_1b234 = -(lf[12] * cos_phi_bi);
-    let t_23f6d = -(pre.rm_port * cos_t_91a70 * pre.cos_theta);
-    let web_1 = pre.rm_port * t_91a70.sin();
-    let port_1 = p.r * sin_phi_bi;
-    let t_43fc0 = -(pre.cos_theta * lf[8] * cos_phi_bi);
-    let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
-    let t_77ee1 = -(lf[7] * cos_phi_bi);
-    let t_7b29d = -(pre.sin_theta * lf[7] * sin_phi_bi);
-    let t_7ecf0 = cos_phi_i * p.R;
-    let t_a8cfe = -(lf[13] * pre.sin_theta * cos_phi_bi);
-    let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
-    let t_b6f47 = -(pre.rm_port * cos_t_91a70 * pre.sin_theta);
-    let t_be087 = -(pre.cos_theta * lf[7] * sin_phi_bi);
-    let t_cf3b6 = -(lf[8] * pre.sin_theta * cos_phi_bi);
-    let t_e6312 = lf[8] * sin_phi_bi;
-    let t_e6d7e = lf[13] * sin_phi_bi;
     let t_0119c = t_77ee1 + t_e6312 + t_ebe2b;
-    let t_19ec6 = pre.t_0f737 + pre.e_flange_1 + sin_phi_i * p.R;
-    let t_1ea12 = web_1 + pre.minus_rvpx;
     let t_51532 = t_4dfb2 + t_7b29d + t_cf3b6;
-    let t_52b73 = web_1 + pre.t_c4f3a;
     let t_57841 = t_09df5 + t_1ace4 + t_99f5d;
     let t_5ae2b = t_14de9 + t_26d6a + t_a8cfe;
-    let t_61c14 = port_1 + pre.e_barrel_1 + pre.t_c4f3a;
-    let t_887a2 = pre.t_03c3c + pre.t_06523 + pre.t_438eb + t_58694 + pre.plate_2;
-    let t_93dc9 = port_1 + pre.minus_rvpx;
     let t_9e992 = t_1b234 + t_e6d7e;
+    let t_a652d = -lf[0] - w[8] * lf[18];
     let t_a9ec3 = t_43fc0 + t_a6a7a + t_be087;
-    let t_c3c99 = pre.e_flange_2 + pre.t_2f70a - cos_phi_i * p.R;
-    let t_d711f = port_1 + pre.t_c4f3a;
-    let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
-    let t_ff8b9 = pre.t_18d72 + pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_a93fe;
-    let w_E_1_sq = w_E_1.powi(2);
-    let P_port = if A_port > 0.0 {
-        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
-    } else {
-        let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
-        p.dp_vap
-                * (if t_a6fb9 > 40.0 {
-                    t_a6fb9
-                } else {
-                    if t_a6fb9 < -40.0 {
-                        0.0
-                    } else {
-                        (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
-                    }
-                })
-            + p.p_vap
-    };
-    let s_E = if pre.t_906eb > 0.0 {
-        let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
-        let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
-        let t_4983b = (w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2).powi(2)
-            + pre.LCR_sq
-            - w_E_1_sq
-            - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
-    } else {
-        let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = pre.t_365b2
-            + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-            + pre.LCR_sq
-            + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
-            + pre.t_c40a0
-            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
-    };
-    let t_23ae9 = P_port + pre.minus_p_case;
-    let t_bb589 = -(pre.sin_theta * s_E);
-    let t_ef027 = pre.cos_theta * s_E;
-    let t_02439 = pre.t_1a4ff
-        + pre.t_456da
-        + pre.t_60f7c
-        + pre.cos_theta * own.rWP
-        + t_a93fe
-        + pre.e_barrel_3
-        + t_ef027;
-    let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
-    let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027;
-    let t_fea83 = pre.t_03c3c
-        + pre.e_barrel_2
-        + pre.t_438eb
-        + t_58694
-        + pre.rI_2
-        + t_bb589
-        - pre.sin_theta * own.rWP;
-    let t_0f6e1 = t_5ae2b * t_887a2
-        + sin_phi_bi * lf[16]
-        + t_51532 * t_fea83
-        + lf[10] * sin_phi_bi
-        + w[0]
-            * (-((pre.t_03c3c + t_23f6d + pre.t_438eb + pre.plate_2) * pre.cos_theta * t_b99f9)
-                - (pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_b6f47) * pre.sin_theta * t_b99f9)
-        - t_57841 * t_ff8b9
-        - lf[15] * cos_phi_bi
-        - t_02439 * t_a9ec3
+    let t_ad62d = -lf[1] - lf[19] * w[8];
+    let t_f797a = -(w[8] * lf[20]) - lf[2];
+    let t_0f6e1 = t_5ae2b * mem.t_887a2
+        + mem.t_cfc17 * lf[16]
+        + t_51532 * mem.t_fea83
+        + lf[10] * mem.t_cfc17
+        + w[0] * mem.t_b19b8
+        - t_57841 * mem.t_ff8b9
+        - lf[15] * mem.t_b0c6a
+        - mem.t_02439 * t_a9ec3
         - w[8] * lf[33]
-        - lf[9] * cos_phi_bi;
-    let t_26cc4 = t_57841 * t_d711f
-        + w[0] * t_52b73 * pre.sin_theta * t_b99f9
-        + t_61c14 * t_a9ec3
-        - lf[9] * pre.sin_theta * sin_phi_bi
+        - lf[9] * mem.t_b0c6a;
+    let t_26cc4 = t_57841 * mem.t_d711f
+        + w[0] * mem.t_52b73 * pre.sin_theta * mem.t_b99f9
+        + mem.t_61c14 * t_a9ec3
+        - lf[9] * pre.sin_theta * mem.t_cfc17
         - lf[11] * pre.cos_theta
-        - t_0119c * t_fea83
-        - lf[10] * pre.sin_theta * cos_phi_bi
-        - lf[15] * pre.sin_theta * sin_phi_bi
+        - t_0119c * mem.t_fea83
+        - lf[10] * pre.sin_theta * mem.t_b0c6a
+        - lf[15] * pre.sin_theta * mem.t_cfc17
         - lf[17] * pre.cos_theta
-        - t_887a2 * t_9e992
+        - mem.t_887a2 * t_9e992
         - lf[35] * w[8]
-        - pre.sin_theta * cos_phi_bi * lf[16];
-    let t_4d514 = t_0119c * t_02439
-        + t_9e992 * t_ff8b9
-        + w[0] * t_52b73 * pre.cos_theta * t_b99f9
+        - pre.sin_theta * mem.t_b0c6a * lf[16];
+    let t_4d514 = t_0119c * mem.t_02439
+        + t_9e992 * mem.t_ff8b9
+        + w[0] * mem.t_52b73 * pre.cos_theta * mem.t_b99f9
         + lf[17] * pre.sin_theta
         + lf[11] * pre.sin_theta
-        - lf[9] * pre.cos_theta * sin_phi_bi
-        - lf[15] * pre.cos_theta * sin_phi_bi
-        - pre.cos_theta * cos_phi_bi * lf[16]
-        - lf[10] * pre.cos_theta * cos_phi_bi
-        - t_5ae2b * t_d711f
+        - lf[9] * pre.cos_theta * mem.t_cfc17
+        - lf[15] * pre.cos_theta * mem.t_cfc17
+        - pre.cos_theta * mem.t_b0c6a * lf[16]
+        - lf[10] * pre.cos_theta * mem.t_b0c6a
+        - t_5ae2b * mem.t_d711f
         - w[8] * lf[34]
-        - t_51532 * t_61c14;
-    let t_3bcce = 1.0 / (rE_3.powi(2) + t_90b05.powi(2) + w_E_1_sq).sqrt();
-    let t_7f2b5 = w[0]
-            * ((t_58694 + pre.t_80e05 + pre.plate_2) * t_23ae9 * pre.cos_theta * A_port
-                + t_23ae9 * pre.sin_theta * A_port * (pre.t_425c4 + pre.t_92304 + t_a93fe))
-        + (pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_b6f47) * t_b99f9
-                + (t_23f6d + pre.t_80e05 + pre.plate_2) * pre.cos_theta * t_b99f9)
-            * w[0];
+        - t_51532 * mem.t_61c14;
     [
         t_a652d,
         t_ad62d,
         t_f797a,
-        t_c3c99 * t_f797a
-            - lf[3] * t_3bcce * w_E_1
+        mem.t_c3c99 * t_f797a
+            - lf[3] * mem.t_3bcce * mem.w_E_1
             - w[8] * lf[21]
             - pre.t_56237 * t_ad62d,
         pre.t_56237 * t_a652d
-            - t_19ec6 * t_f797a
+            - mem.t_19ec6 * t_f797a
             - w[8] * lf[22]
-            - lf[3] * t_3bcce * t_90b05,
-        t_19ec6 * t_ad62d
+            - lf[3] * mem.t_3bcce * mem.t_90b05,
+        mem.t_19ec6 * t_ad62d
             - lf[23] * w[8]
-            - t_a652d * t_c3c99
-            - lf[3] * t_3bcce * rE_3,
+            - t_a652d * mem.t_c3c99
+            - lf[3] * mem.t_3bcce * mem.rE_3,
         t_1b234 + t_77ee1 + t_e6312 + t_e6d7e + t_ebe2b,
         t_09df5
             + t_1ace4
             + t_43fc0
             + t_99f5d
-            + w[0] * pre.sin_theta * t_b99f9
+            + w[0] * pre.sin_theta * mem.t_b99f9
             + t_a6a7a
             + t_be087,
         t_14de9
@@ -2895,19 +2801,19 @@ pub fn reaction_sums_i(
             + t_7b29d
             + t_a8cfe
             + t_cf3b6
-            - w[0] * pre.cos_theta * t_b99f9,
+            - w[0] * pre.cos_theta * mem.t_b99f9,
         t_0f6e1,
         t_4d514,
         t_26cc4,
         0.0,
-        -(w[0] * pre.sin_theta * t_b99f9)
-            - w[0] * t_23ae9 * pre.sin_theta * A_port,
-        w[0] * pre.cos_theta * t_b99f9 + w[0] * t_23ae9 * pre.cos_theta * A_port,
-        t_7f2b5,
-        -(w[0] * t_23ae9 * pre.cos_theta * t_93dc9 * A_port)
-            - w[0] * t_1ea12 * pre.cos_theta * t_b99f9,
-        -(w[0] * t_1ea12 * pre.sin_theta * t_b99f9)
-            - w[0] * t_23ae9 * pre.sin_theta * t_93dc9 * A_port,
+        -(w[0] * pre.sin_theta * mem.t_b99f9)
+            - w[0] * mem.t_23ae9 * pre.sin_theta * mem.A_port,
+        w[0] * pre.cos_theta * mem.t_b99f9 + w[0] * mem.t_23ae9 * pre.cos_theta * mem.A_port,
+        w[0] * mem.t_a94db + mem.t_05b70 * w[0],
+        -(w[0] * mem.t_23ae9 * pre.cos_theta * mem.t_93dc9 * mem.A_port)
+            - w[0] * mem.t_1ea12 * pre.cos_theta * mem.t_b99f9,
+        -(w[0] * mem.t_1ea12 * pre.sin_theta * mem.t_b99f9)
+            - w[0] * mem.t_23ae9 * pre.sin_theta * mem.t_93dc9 * mem.A_port,
     ]
 }
 /// Reactions `reactions_global_0`.
@@ -4135,287 +4041,39 @@ pub fn reactions_global_18_system(
 /// The friction force and moment (in A, on the second body) of `rod_cup`, `rod_ball`, `bore`, from
 /// the reactions in the slice.
 ///
-/// From `family i / friction friction_i`. Operations: 749.
+/// From `family i / friction friction_i`. Operations: 42.
 #[must_use]
 pub fn friction_i(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     lf: &[f64],
     _w: &[f64],
-    pre: &crate::PreludeIReactions,
-    i: usize,
+    _pre: &crate::PreludeIReactions,
+    mem: &crate::MemberIReactions,
+    _i: usize,
 ) -> [f64; 18] {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let theta_d = q.theta[1];
-    let own = p.member_i(i);
-    let i = i as f64;
-    let inv_h_bore = 1.0 / own.h_bore;
     let t_3471f = (lf[1].powi(2) + lf[2].powi(2) + lf[0].powi(2)).sqrt();
     let t_571d5 = (lf[5].powi(2) + lf[6].powi(2) + lf[4].powi(2)).sqrt();
-    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let phi_bi = t_bf276 + pre.phi_b;
-    let phi_i = phi + t_bf276;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let t_10d79 = -(sin_phi_i * phi_d * p.R);
-    let port_1 = p.r * sin_phi_bi;
-    let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
-    let sin_phi_bi_sq = sin_phi_bi.powi(2);
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
-    let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_6924d = theta_d * pre.sin_theta * cos_phi_bi * p.r;
-    let t_7ecf0 = cos_phi_i * p.R;
-    let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
-    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
-    let t_796d0 = pre.t_940ce
-        + pre.t_9a51a
-        + pre.t_34a92 * cos_phi_bi * p.r
-        - cos_phi_i * phi_d * p.R;
-    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
-    let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
-    let w_E_1_sq = w_E_1.powi(2);
-    let t_39ba4 = (theta_d * pre.cos_theta * cos_phi_bi - pre.t_34a92 * pre.sin_theta * sin_phi_bi) * pre.cos_theta
-        - (-(pre.t_34a92 * pre.cos_theta * sin_phi_bi) - theta_d * pre.sin_theta * cos_phi_bi) * pre.sin_theta;
-    let t_7921a = (theta_d * pre.cos_theta * sin_phi_bi + pre.t_34a92 * pre.sin_theta * cos_phi_bi)
-            * pre.sin_theta
-            * cos_phi_bi
-        + pre.t_34a92 * sin_phi_bi_sq
-        + pre.cos_theta
-            * cos_phi_bi
-            * (pre.t_34a92 * pre.cos_theta * cos_phi_bi - theta_d * pre.sin_theta * sin_phi_bi);
-    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
-    let t_b2ff6 = pre.t_365b2
-        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        + pre.LCR_sq
-        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
-        + pre.t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_4983b = t_f021f.powi(2)
-        + pre.LCR_sq
-        - w_E_1_sq
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
-    let s_E = if pre.t_906eb > 0.0 {
-        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
-    } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
-    };
-    let t_3f4f3 = if pre.t_906eb > 0.0 {
-        let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
-        let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
-        let t_b6cce = 2.0
-                * (t_32537 * pre.cos_theta
-                    - pre.sin_theta * t_e8005
-                    - theta_d * w_E_3 * pre.sin_theta
-                    - theta_d * pre.cos_theta * w_E_2)
-                * t_f021f
-            - 2.0 * t_32537 * w_E_3
-            - 2.0 * t_796d0 * w_E_1
-            - 2.0 * w_E_2 * t_e8005;
-        theta_d * w_E_3 * pre.sin_theta
-            + 0.5 * t_b6cce / t_4983b.sqrt()
-            + pre.sin_theta * t_e8005
-            + theta_d * pre.cos_theta * w_E_2
-            - t_32537 * pre.cos_theta
-    } else {
-        let t_81a0f = 2.0
-                * p.R
-                * p.r
-                * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
-                    - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-            + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-            + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-            + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
-                    - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
-                * pre.R_sq
-            + pre.t_e69ad
-            - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
-        pre.t_3ae9a
-            + theta_d * cos_phi_i * p.R * pre.cos_theta
-            + 0.5 * t_81a0f / t_b2ff6.sqrt()
-            - sin_phi_i * phi_d * p.R * pre.sin_theta
-    };
-    let t_90b05 = pre.e_barrel_2
-        + t_58694
-        + t_7ecf0
-        + pre.rI_2
-        + pre.t_c999f
-        - pre.sin_theta * s_E;
-    let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + pre.cos_theta * s_E;
-    let rE_3_sq = rE_3.powi(2);
-    let t_4b05f = t_10d79
-        + pre.t_269b7
-        + pre.t_3c8eb
-        + t_6924d
-        + t_9abe8
-        + pre.t_a7a95
-        - t_3f4f3 * pre.sin_theta
-        - theta_d * pre.cos_theta * s_E;
-    let t_c3293 = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_3f4f3;
-    let t_cf1d0 = t_3e707
-        + t_619ca
-        + pre.t_aba6c
-        + t_3f4f3 * pre.cos_theta
-        + pre.t_f670a
-        - theta_d * pre.sin_theta * s_E;
-    let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
-    let inv_t_92daf_sq = 1.0 / t_92daf.powi(2);
-    let inv_t_92daf = 1.0 / t_92daf;
-    let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
-    let t_6e171 = 2.0 * t_4b05f * t_90b05
-        + 2.0 * t_796d0 * w_E_1
-        + 2.0 * rE_3 * t_cf1d0;
-    let t_9f9fd = inv_sqrt_t_92daf / t_92daf;
-    let t_497b2 = sin_phi_i * inv_sqrt_t_92daf * w_E_1 - cos_phi_i * inv_sqrt_t_92daf * t_90b05;
-    let t_651ee = cos_phi_i * inv_sqrt_t_92daf * phi_d * w_E_1
-        + sin_phi_i * inv_sqrt_t_92daf * phi_d * t_90b05
-        + 0.5 * cos_phi_i * t_6e171 * t_90b05 * t_9f9fd
-        + sin_phi_i * inv_sqrt_t_92daf * t_796d0
-        - cos_phi_i * inv_sqrt_t_92daf * t_4b05f
-        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * w_E_1;
-    let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
-    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
-    let t_d4ea7 = 2.0 * t_497b2 * t_651ee
-        + 2.0 * inv_t_92daf * rE_3 * t_cf1d0
-        - rE_3_sq * inv_t_92daf_sq * t_6e171;
-    let t_d7532 = inv_sqrt_t_63522 / t_63522;
-    let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * w_E_1)
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3;
-    let t_b144c = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
-    let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * w_E_1;
-    let t_0587a = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3;
-    let t_2beed = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
-        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
-        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d4ea7 * t_d7532 * w_E_1
-        + inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * w_E_1
-        - cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
-        - inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * rE_3;
-    let t_41ad2 = rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522
-        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * w_E_1
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_796d0
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d4ea7 * t_d7532
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d4ea7 * t_d7532 * w_E_1
-        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171;
-    let t_41f7a = 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
-    let t_6373e = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d4ea7 * t_d7532
-        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171
-        - inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_90b05
-        - inv_sqrt_t_92daf * t_497b2 * t_4b05f * inv_sqrt_t_63522
-        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d4ea7 * t_d7532;
-    let t_289bf = t_0270f * (inv_sqrt_t_92daf * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * rE_3)
-        + (inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * t_90b05 * t_9f9fd) * t_e9057
-        + (inv_sqrt_t_92daf * t_796d0 - 0.5 * t_6e171 * t_9f9fd * w_E_1) * t_b144c;
-    let t_97837 = t_289bf * t_497b2 * inv_sqrt_t_63522;
-    let t_99ccd = cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
-    let t_b74b5 = -(t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
-    let t_e4ede = inv_sqrt_t_92daf * t_41f7a * w_E_1
-        + t_0587a * inv_sqrt_t_92daf * t_90b05
-        + inv_sqrt_t_92daf * (t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532) * rE_3;
-    let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
-        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * rE_3;
-    let t_003a8 = inv_sqrt_t_92daf * w_E_1 * t_fd013;
-    let t_06e26 = t_e4ede * t_e9057;
-    let t_56c64 = t_0270f * t_e4ede;
-    let t_82026 = inv_sqrt_t_92daf * t_90b05 * t_fd013;
-    let t_e04d9 = t_b144c * t_e4ede;
-    let t_e2170 = inv_sqrt_t_92daf * rE_3 * t_fd013;
-    let w_ball_2 = t_06e26
-        + t_82026
-        + t_7921a * pre.sin_theta
-        + theta_d * pre.cos_theta * cos_phi_bi * sin_phi_bi
-        + t_99ccd
-        - t_39ba4 * pre.cos_theta * sin_phi_bi;
-    let w_cup_1 = t_003a8 + t_b74b5 + t_e04d9;
-    let w_cup_2 = t_06e26 + t_82026 + t_99ccd;
-    let w_cup_3 = t_56c64 + t_97837 + pre.minus_phi_d + t_e2170;
-    let w_ball_3 = t_56c64
-        + t_97837
-        + t_e2170
-        + theta_d * pre.sin_theta * cos_phi_bi * sin_phi_bi
-        - t_39ba4 * pre.sin_theta * sin_phi_bi
-        - pre.cos_theta * t_7921a;
-    let w_ball_1 = t_003a8
-        + t_b74b5
-        + t_e04d9
-        - t_39ba4 * cos_phi_bi
-        - theta_d * sin_phi_bi_sq;
-    let w_ball_1_sq = w_ball_1.powi(2);
-    let w_cup_1_sq = w_cup_1.powi(2);
-    let w_ball_3_sq = w_ball_3.powi(2);
-    let w_cup_3_sq = w_cup_3.powi(2);
-    let w_cup_2_sq = w_cup_2.powi(2);
-    let w_ball_2_sq = w_ball_2.powi(2);
-    let t_6cfa0 = 1.0 / (w_ball_1_sq + pre.w_slip_sq + w_ball_3_sq + w_ball_2_sq).sqrt();
-    let t_7a477 = (w_cup_1_sq + w_cup_3_sq + w_cup_2_sq).sqrt();
-    let t_d0eb9 = 1.0 / (w_cup_1_sq + pre.w_slip_sq + w_cup_3_sq + w_cup_2_sq).sqrt();
-    let t_f8e78 = (w_ball_1_sq + w_ball_3_sq + w_ball_2_sq).sqrt();
-    let t_6938f = if p.R_CR2 * t_f8e78 < 0.7 {
-        0.0905 - 0.0716 * p.R_CR2 * t_f8e78
-    } else {
-        0.04038
-    };
-    let t_752d9 = if p.R_CR1 * t_7a477 < 0.7 {
-        0.0905 - 0.0716 * p.R_CR1 * t_7a477
-    } else {
-        0.04038
-    };
     [
         0.0,
         0.0,
         0.0,
-        -(t_3471f * p.R_CR1 * w_cup_1 * t_752d9 * t_d0eb9),
-        -(t_3471f * p.R_CR1 * w_cup_2 * t_752d9 * t_d0eb9),
-        -(t_3471f * p.R_CR1 * t_752d9 * w_cup_3 * t_d0eb9),
+        -(t_3471f * p.R_CR1 * mem.w_cup_1 * mem.t_752d9 * mem.t_d0eb9),
+        -(t_3471f * p.R_CR1 * mem.w_cup_2 * mem.t_752d9 * mem.t_d0eb9),
+        -(t_3471f * p.R_CR1 * mem.t_752d9 * mem.w_cup_3 * mem.t_d0eb9),
         0.0,
         0.0,
         0.0,
-        -(t_571d5 * t_6938f * t_6cfa0 * p.R_CR2 * w_ball_1),
-        -(w_ball_2 * t_571d5 * t_6938f * t_6cfa0 * p.R_CR2),
-        -(t_571d5 * t_6938f * t_6cfa0 * p.R_CR2 * w_ball_3),
+        -(t_571d5 * mem.t_6938f * mem.t_6cfa0 * p.R_CR2 * mem.w_ball_1),
+        -(mem.w_ball_2 * t_571d5 * mem.t_6938f * mem.t_6cfa0 * p.R_CR2),
+        -(t_571d5 * mem.t_6938f * mem.t_6cfa0 * p.R_CR2 * mem.w_ball_3),
         0.0,
-        -(std::f64::consts::TAU
-            * inv_h_bore
-            * p.nu_oil
-            * p.rp
-            * p.L_bore
-            * pre.sin_theta
-            * p.rho
-            * t_c3293),
-        std::f64::consts::TAU
-            * inv_h_bore
-            * p.nu_oil
-            * p.rp
-            * p.L_bore
-            * pre.cos_theta
-            * p.rho
-            * t_c3293,
+        mem.t_c131a,
+        mem.t_7b2e0,
         0.0,
         0.0,
         0.0,
@@ -4427,7 +4085,7 @@ pub fn friction_i(
 /// `input_pins`, `intermediate_pins`, `output_pins`, `barrel_pins`, `needle_front`, `needle_rear`,
 /// `barrel_thrust`, `yoke_pin_suction`, `yoke_pin_discharge`, from the reactions in the slice.
 ///
-/// From `friction friction_global`. Operations: 849.
+/// From `friction friction_global`. Operations: 216.
 #[must_use]
 pub fn friction_global(
     p: &crate::Params,
@@ -4438,251 +4096,30 @@ pub fn friction_global(
     lg: &[f64],
     _rs: &[f64],
     _w: &[f64],
+    stg: &crate::StageGlobalReactions,
 ) -> [f64; 66] {
-    let phi = q.phi[0];
     let phi_d = q.phi[1];
-    let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let cos_theta = theta.cos();
-    let w_slip_sq = p.w_slip.powi(2);
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let cos_phi = phi.cos();
-    let t_27cd4 = 9549296.58551372 * phi_d.abs() * p.nu_oil;
-    let sin_phi_sq = sin_phi.powi(2);
     let t_dd5e9 = lg[35].powi(2).sqrt();
-    let t_05160 = p.Ry + cos_theta * L_KI;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_51c8e = (lg[13].powi(2) + lg[12].powi(2) + lg[11].powi(2)).sqrt();
-    let t_5b1b9 = 1.0 / (theta_d.powi(2) + w_slip_sq).sqrt();
     let t_61016 = (lg[1].powi(2) + lg[0].powi(2)).sqrt();
     let t_8b3e6 = (lg[26].powi(2) + lg[27].powi(2) + lg[28].powi(2)).sqrt();
     let t_dd0c9 = (lg[8].powi(2) + lg[6].powi(2) + lg[7].powi(2)).sqrt();
-    let t_e010c = 1.0 / (phi_d.powi(2) + w_slip_sq).sqrt();
     let t_ff628 = (lg[23].powi(2) + lg[22].powi(2) + lg[21].powi(2)).sqrt();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(t_05160)
-    } else {
-        0.5 * theta
-    };
-    let t_483f0 = if t_27cd4 >= 2000.0 {
-        1e-7 * t_27cd4.powf(0.6666666666666666)
-    } else {
-        1.6e-5
-    };
-    let sin_beta1 = beta1.sin();
-    let cos_beta1 = beta1.cos();
-    let t_6bfe1 = theta - beta1;
-    let t_b4647 = -(4500000.0 * p.dm_taper.powi(3) * t_483f0)
-        - 9e-6 * lg[4].abs() * p.dm_taper
-        - 0.0004 * p.dm_taper * (lg[3].powi(2) + lg[2].powi(2) + lg[4].powi(2)).sqrt();
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 {
-        let sin_theta_sq = sin_theta.powi(2);
-        let L_KI_sq = L_KI.powi(2);
-        (t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq)
-            / (sin_theta_sq * L_KI_sq + t_05160.powi(2))
-    } else {
-        0.5 * theta_d
-    };
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let sin_delta = delta.sin();
-    let cos_delta = delta.cos();
-    let cos_t_24c23 = t_24c23.cos();
-    let sin_t_24c23 = t_24c23.sin();
-    let sin_delta_sq = sin_delta.powi(2);
-    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1.powi(2) + cos_phi.powi(2));
-    let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
-    let t_726e8 = phi_d * cos_beta1 * cos_delta * cos_phi + phi_d * sin_delta * sin_phi;
-    let t_63466 = cos_phi * (phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c)
-        + phi_d * cos_beta1 * sin_phi_sq;
-    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * t_b785a)
-        - sin_beta1 * cos_delta * t_93f5c;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let t_b1141 = cos_beta1 * cos_delta * t_93f5c
-        - sin_beta1 * t_63466 * sin_delta * t_b785a;
-    let t_45379 = -(theta_d * sin_phi_b * sin_theta * cos_phi_b);
-    let t_62b51 = -(theta_d * cos_theta * sin_phi_b * cos_phi_b);
-    let sin_phi_b_sq = sin_phi_b.powi(2);
-    let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
-    let t_47912 = (t_63466 * cos_beta1 * cos_delta * t_b785a
-                - sin_beta1 * sin_delta * t_93f5c)
-            * cos_beta1
-            * cos_delta
-        + t_63466 * sin_delta_sq * t_b785a
-        + (sin_beta1 * t_63466 * cos_delta * t_b785a
-                + cos_beta1 * sin_delta * t_93f5c)
-            * sin_beta1
-            * cos_delta;
-    let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
-    let t_bd797 = -(sin_beta1 * cos_t_24c23 * cos_phi_b) - sin_phi_b * sin_t_24c23 * sin_theta;
-    let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
-    let t_ceee7 = (sin_beta1 * phi_d * sin_phi * cos_delta
-                + sin_beta1 * t_63466 * sin_delta * cos_phi * t_b785a
-                - cos_beta1 * cos_delta * t_93f5c * cos_phi)
-            * sin_phi
-        + (cos_beta1 * sin_phi * cos_delta * t_93f5c
-                + sin_beta1 * phi_d * cos_delta * cos_phi
-                - sin_beta1 * t_63466 * sin_delta * sin_phi * t_b785a)
-            * cos_phi;
-    let t_e38a7 = t_69026 * t_b1141
-        - t_2d953 * sin_beta1 * cos_delta * cos_phi
-        - sin_beta1 * t_63466 * cos_delta.powi(2) * sin_phi * t_b785a;
-    let t_34a92 = if cv_exact > 0.0 {
-        let cos_t_24c23_sq = cos_t_24c23.powi(2);
-        let t_dc0e1 = cos_t_6bfe1 * t_63466 * t_b785a * cos_t_24c23_sq
-            - sin_t_24c23
-                * (-(t_6bfe1.sin() * cos_t_24c23 * (theta_d - t_93f5c))
-                    - cos_t_6bfe1 * t_63466 * sin_t_24c23 * t_b785a);
-        t_dc0e1 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2))
-    } else {
-        phi_d
-    };
-    let t_3cb04 = (sin_phi_b * lg[31] * sin_theta + sin_theta * lg[32] * cos_phi_b).powi(2)
-        + (cos_theta * lg[32] * cos_phi_b + cos_theta * sin_phi_b * lg[31]).powi(2)
-        + (lg[31] * cos_phi_b - sin_phi_b * lg[32]).powi(2);
-    let t_50c78 = sin_beta1 * t_726e8 * cos_delta * cos_phi
-        + cos_beta1 * sin_delta * t_c0f6a
-        - sin_phi * t_e38a7
-        - cos_beta1 * sin_delta * cos_delta * t_93f5c
-        - cos_beta1 * cos_delta * t_ceee7
-        - t_47912 * sin_beta1;
-    let t_d63fd = (lg[33] * sin_phi_b * sin_theta + lg[34] * sin_theta * cos_phi_b).powi(2)
-        + (lg[33] * cos_phi_b - lg[34] * sin_phi_b).powi(2)
-        + (lg[33] * cos_theta * sin_phi_b + cos_theta * lg[34] * cos_phi_b).powi(2);
-    let t_ef642 = (-(t_63466 * cos_beta1 * sin_t_24c23 * t_b785a)
-                - sin_beta1 * cos_t_24c23 * t_93f5c)
-            * t_bd797
-        + (cos_beta1 * cos_t_24c23 * t_93f5c
-                - sin_beta1 * t_63466 * sin_t_24c23 * t_b785a)
-            * t_16a23
-        - t_56769 * t_63466 * cos_t_24c23 * t_b785a;
-    let t_74e44 = sin_beta1
-        * (t_47912 * cos_beta1
-            + sin_beta1 * sin_delta * t_c0f6a
-            - sin_beta1 * cos_delta * t_ceee7
-            - t_69026 * t_726e8
-            - sin_beta1 * sin_delta * cos_delta * t_93f5c)
-        * cos_delta;
-    let t_005c6 = t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
-        + t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * t_b785a
-        - theta_d * sin_phi_b * sin_t_24c23 * sin_theta
-        - t_63466 * cos_beta1 * sin_t_24c23 * cos_phi_b * t_b785a
-        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b
-        - sin_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b;
-    let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
-    let t_3358d = (sin_beta1 * t_726e8 * sin_phi * cos_delta
-                + cos_phi * t_e38a7
-                - sin_delta * t_ceee7)
-            * cos_phi
-        + (cos_beta1 * cos_delta * t_ceee7
-                + sin_phi * t_e38a7
-                - sin_beta1 * t_726e8 * cos_delta * cos_phi)
-            * sin_phi;
-    let t_6addb = t_50c78 * cos_beta1 * cos_delta
-        + t_74e44
-        - sin_delta
-            * (t_93f5c * sin_delta_sq
-                + cos_delta * t_c0f6a
-                + sin_delta * t_ceee7
-                - cos_phi * t_e38a7
-                - sin_beta1 * t_726e8 * sin_phi * cos_delta);
-    let t_76ad6 = sin_beta1 * t_63466 * sin_t_24c23 * cos_phi_b * t_b785a
-        + t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b
-        - theta_d * cos_theta * sin_phi_b * sin_t_24c23
-        - t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * t_b785a
-        - cos_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b
-        - t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b;
-    let t_97769 = cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
-        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
-        + t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * sin_theta * t_b785a
-        + t_34a92 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        - theta_d * sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - sin_beta1 * t_63466 * cos_theta * sin_phi_b * sin_t_24c23 * t_b785a
-        - theta_d * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b;
-    let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
-    let t_5d015 = (theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta) * cos_theta
-        - (-(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b) * sin_theta;
-    let t_639d0 = t_97769 * cos_phi_b
-        + cos_theta * t_76ad6 * sin_phi_b
-        + t_005c6 * sin_phi_b * sin_theta;
-    let t_7dcce = t_34a92 * sin_phi_b_sq
-        + t_04e05 * sin_theta * cos_phi_b
-        + cos_theta * cos_phi_b * t_dce6b;
-    let t_af908 = t_34a92 * sin_phi_b * sin_t_24c23
-        + cos_beta1 * cos_t_24c23 * t_dce6b
-        + t_04e05 * sin_beta1 * cos_t_24c23;
-    let t_17161 = 1.0 / (t_6addb.powi(2) + w_slip_sq).sqrt();
-    let t_20dea = 1.0 / (t_3358d.powi(2) + w_slip_sq).sqrt();
-    let t_7a7c8 = t_5d015 * cos_theta * sin_phi_b;
-    let t_7ff63 = -(t_7dcce * sin_theta);
-    let t_c9f54 = cos_theta * t_7dcce;
-    let t_d320d = t_5d015 * sin_phi_b * sin_theta;
-    let t_8842d = t_47912 * sin_beta1
-        + t_af908 * t_bd797
-        + cos_beta1 * sin_delta * cos_delta * t_93f5c
-        + t_639d0 * cos_beta1 * cos_t_24c23
-        + cos_theta * sin_phi_b * t_ef642
-        - cos_beta1 * sin_delta * t_c0f6a;
-    let t_b0090 = sin_beta1 * t_639d0 * cos_t_24c23
-        + t_16a23 * t_af908
-        + sin_beta1 * sin_delta * cos_delta * t_93f5c
-        + sin_phi_b * sin_theta * t_ef642
-        - t_47912 * cos_beta1
-        - sin_beta1 * sin_delta * t_c0f6a;
-    let t_613f3 = cos_beta1 * cos_t_24c23 * t_8842d
-        + sin_beta1 * cos_t_24c23 * t_b0090
-        - (t_56769 * t_af908
-                + cos_phi_b * t_ef642
-                - t_639d0 * sin_t_24c23
-                - cos_delta * t_c0f6a
-                - t_93f5c * sin_delta_sq)
-            * sin_t_24c23;
-    let w_barrel = cos_theta * (t_45379 + t_c9f54 + t_d320d)
-        - (t_62b51 + t_7a7c8 + t_7ff63) * sin_theta;
-    let t_9998e = cos_phi_b
-            * (t_5d015 * cos_phi_b
-                + t_639d0 * sin_t_24c23
-                + theta_d * sin_phi_b_sq
-                - cos_phi_b * t_ef642
-                - t_56769 * t_af908)
-        + (t_62b51
-                + t_7a7c8
-                + t_7ff63
-                - cos_theta * sin_phi_b * t_ef642
-                - t_639d0 * cos_beta1 * cos_t_24c23
-                - t_af908 * t_bd797)
-            * cos_theta
-            * sin_phi_b
-        + sin_phi_b
-            * sin_theta
-            * (t_45379
-                + t_c9f54
-                + t_d320d
-                - sin_phi_b * sin_theta * t_ef642
-                - t_16a23 * t_af908
-                - sin_beta1 * t_639d0 * cos_t_24c23);
-    let t_0c98b = 9549296.58551372 * p.nu_oil * w_barrel.abs();
-    let t_0c119 = 1.0 / (w_slip_sq + t_9998e.powi(2)).sqrt();
-    let t_6aad0 = 1.0 / (t_613f3.powi(2) + w_slip_sq).sqrt();
-    let t_c137f = 1.0 / (w_barrel.powi(2) + w_slip_sq).sqrt();
-    let t_4ac11 = if t_0c98b >= 2000.0 {
-        1e-7 * t_0c98b.powf(0.6666666666666666)
-    } else {
-        1.6e-5
-    };
-    let t_ae170 = -(5250000.0 * t_4ac11 * p.dm_needle.powi(3));
-    let t_1cf56 = -(1500000.0 * t_4ac11 * p.dm_bthrust.powi(3))
-        - 0.0012 * (t_dd5e9 / p.C0_bthrust).powf(0.33) * p.dm_bthrust * t_dd5e9;
-    let t_6ce35 = t_ae170 - 0.0005 * p.dm_needle * t_3cb04.sqrt();
-    let t_ad6e7 = t_ae170 - 0.0005 * t_d63fd.sqrt() * p.dm_needle;
+    let t_3cb04 = (stg.t_82e3f * lg[31] * stg.sin_theta + stg.sin_theta * lg[32] * stg.t_a1dec).powi(2)
+        + (stg.cos_theta * lg[32] * stg.t_a1dec + stg.cos_theta * stg.t_82e3f * lg[31]).powi(2)
+        + (lg[31] * stg.t_a1dec - stg.t_82e3f * lg[32]).powi(2);
+    let t_d63fd = (lg[33] * stg.t_82e3f * stg.sin_theta + lg[34] * stg.sin_theta * stg.t_a1dec).powi(2)
+        + (lg[33] * stg.t_a1dec - lg[34] * stg.t_82e3f).powi(2)
+        + (lg[33] * stg.cos_theta * stg.t_82e3f + stg.cos_theta * lg[34] * stg.t_a1dec).powi(2);
+    let t_1cf56 = stg.t_55465 - 0.0012 * (stg.inv_C0_bthrust * t_dd5e9).powf(0.33) * p.dm_bthrust * t_dd5e9;
+    let t_27652 = phi_d
+        * (stg.t_00550
+            - 9e-6 * lg[4].abs() * p.dm_taper
+            - 0.0004 * p.dm_taper * (lg[3].powi(2) + lg[2].powi(2) + lg[4].powi(2)).sqrt())
+        * stg.t_e010c;
+    let t_6ce35 = stg.t_ae170 - 0.0005 * p.dm_needle * t_3cb04.sqrt();
+    let t_ad6e7 = stg.t_ae170 - 0.0005 * t_d63fd.sqrt() * p.dm_needle;
     [
         0.0,
         0.0,
@@ -4690,63 +4127,62 @@ pub fn friction_global(
         0.0,
         0.0,
         phi_d
-            * (-(0.0007 * (t_61016 / p.C0_ball).sqrt() * p.dm_ball * t_61016)
-                - 2000000.0 * p.dm_ball.powi(3) * t_483f0)
-            * t_e010c,
+            * (stg.t_a530c - 0.0007 * (stg.inv_C0_ball * t_61016).sqrt() * p.dm_ball * t_61016)
+            * stg.t_e010c,
         0.0,
         0.0,
         0.0,
         0.0,
         0.0,
-        phi_d * t_b4647 * t_e010c,
+        t_27652,
         0.0,
         0.0,
         0.0,
-        -(t_20dea * p.mu_pin * p.r_cross_pin * t_3358d * cos_phi * t_dd0c9),
-        -(t_20dea * p.mu_pin * p.r_cross_pin * t_3358d * sin_phi * t_dd0c9),
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        t_17161 * p.mu_pin * p.r_cross_pin * t_51c8e * t_6addb * sin_delta,
-        -(t_17161 * p.mu_pin * p.r_cross_pin * t_51c8e * cos_beta1 * t_6addb * cos_delta),
-        -(t_17161 * p.mu_pin * p.r_cross_pin * sin_beta1 * t_51c8e * t_6addb * cos_delta),
-        0.0,
-        0.0,
-        0.0,
-        p.mu_pin * p.r_cross_pin * t_613f3 * t_6aad0 * sin_t_24c23 * t_ff628,
-        -(p.mu_pin * p.r_cross_pin * t_613f3 * cos_beta1 * t_6aad0 * cos_t_24c23 * t_ff628),
-        -(p.mu_pin * p.r_cross_pin * sin_beta1 * t_613f3 * t_6aad0 * cos_t_24c23 * t_ff628),
-        0.0,
-        0.0,
-        0.0,
-        -(t_0c119 * p.mu_pin * p.r_cross_pin * t_8b3e6 * t_9998e * cos_phi_b),
-        -(t_0c119 * p.mu_pin * p.r_cross_pin * cos_theta * sin_phi_b * t_8b3e6 * t_9998e),
-        -(t_0c119 * p.mu_pin * p.r_cross_pin * sin_phi_b * t_8b3e6 * sin_theta * t_9998e),
+        -(stg.t_20dea * p.mu_pin * p.r_cross_pin * stg.t_3358d * stg.cos_phi * t_dd0c9),
+        -(stg.t_20dea * p.mu_pin * p.r_cross_pin * stg.t_3358d * stg.sin_phi * t_dd0c9),
         0.0,
         0.0,
         0.0,
         0.0,
-        -(t_6ce35 * sin_theta * w_barrel * t_c137f),
-        t_6ce35 * cos_theta * w_barrel * t_c137f,
+        stg.t_17161 * p.mu_pin * p.r_cross_pin * t_51c8e * stg.t_6addb * stg.t_748d1,
+        -(stg.t_17161 * p.mu_pin * p.r_cross_pin * t_51c8e * stg.t_67896 * stg.t_6addb * stg.t_9387e),
+        -(stg.t_17161 * p.mu_pin * p.r_cross_pin * stg.t_488ea * t_51c8e * stg.t_6addb * stg.t_9387e),
+        0.0,
+        0.0,
+        0.0,
+        p.mu_pin * p.r_cross_pin * stg.t_613f3 * stg.t_6aad0 * stg.t_8b23c * t_ff628,
+        -(p.mu_pin * p.r_cross_pin * stg.t_613f3 * stg.t_67896 * stg.t_6aad0 * stg.t_6c290 * t_ff628),
+        -(p.mu_pin * p.r_cross_pin * stg.t_488ea * stg.t_613f3 * stg.t_6aad0 * stg.t_6c290 * t_ff628),
+        0.0,
+        0.0,
+        0.0,
+        -(stg.t_0c119 * p.mu_pin * p.r_cross_pin * t_8b3e6 * stg.t_9998e * stg.t_a1dec),
+        -(stg.t_0c119 * p.mu_pin * p.r_cross_pin * stg.cos_theta * stg.t_82e3f * t_8b3e6 * stg.t_9998e),
+        -(stg.t_0c119 * p.mu_pin * p.r_cross_pin * stg.t_82e3f * t_8b3e6 * stg.sin_theta * stg.t_9998e),
         0.0,
         0.0,
         0.0,
         0.0,
-        -(sin_theta * w_barrel * t_ad6e7 * t_c137f),
-        cos_theta * w_barrel * t_ad6e7 * t_c137f,
+        -(t_6ce35 * stg.sin_theta * stg.w_barrel * stg.t_c137f),
+        t_6ce35 * stg.cos_theta * stg.w_barrel * stg.t_c137f,
         0.0,
         0.0,
         0.0,
         0.0,
-        -(t_1cf56 * sin_theta * w_barrel * t_c137f),
-        t_1cf56 * cos_theta * w_barrel * t_c137f,
+        -(stg.sin_theta * stg.w_barrel * t_ad6e7 * stg.t_c137f),
+        stg.cos_theta * stg.w_barrel * t_ad6e7 * stg.t_c137f,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -(t_1cf56 * stg.sin_theta * stg.w_barrel * stg.t_c137f),
+        t_1cf56 * stg.cos_theta * stg.w_barrel * stg.t_c137f,
         0.0,
         0.0,
         0.0,
         -(theta_d
             * p.mu_pin
-            * t_5b1b9
+            * stg.t_5b1b9
             * (lg[36].powi(2) + lg[38].powi(2) + lg[37].powi(2)).sqrt()
             * p.r_yoke_pin),
         0.0,
@@ -4754,7 +4190,7 @@ pub fn friction_global(
         0.0,
         0.0,
         0.0,
-        -(theta_d * (lg[39].powi(2) + lg[40].powi(2)).sqrt() * p.mu_pin * t_5b1b9 * p.r_yoke_pin),
+        -(theta_d * (lg[39].powi(2) + lg[40].powi(2)).sqrt() * p.mu_pin * stg.t_5b1b9 * p.r_yoke_pin),
         0.0,
         0.0,
     ]

@@ -872,7 +872,7 @@ pub fn prelude_i_reactions(
 /// What one member's reaction blocks share: computed once per member and instant, read by every
 /// block of every solve.
 ///
-/// From `family i / stage member_i_reactions`. Operations: 2761.
+/// From `family i / stage member_i_reactions`. Operations: 2953.
 #[must_use]
 pub fn member_i_reactions(
     p: &crate::Params,
@@ -891,22 +891,29 @@ pub fn member_i_reactions(
     let theta_dd = q.theta[2];
     let own = p.member_i(i);
     let i = i as f64;
+    let inv_h_bore = 1.0 / own.h_bore;
     let A_port = uf[1] + uf[0];
+    let t_b99f9 = uf[2] * pre.PSg + pre.PDg * uf[3];
     let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
     let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let phi_bi = t_bf276 + pre.phi_b;
     let phi_i = phi + t_bf276;
+    let t_91a70 = t_bf276 + pre.t_cbddb + pre.phi_b;
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
+    let cos_t_91a70 = t_91a70.cos();
     let cos_phi_bi = phi_bi.cos();
     let sin_phi_bi = phi_bi.sin();
+    let t_0bd70 = -(cos_phi_i * p.R);
     let t_103d5 = pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r;
     let t_10aec = pre.t_1ee57 * cos_phi_bi * p.r;
     let t_10d79 = -(sin_phi_i * phi_d * p.R);
     let t_148d8 = pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r;
     let t_17061 = -(sin_phi_i * p.R);
     let t_1daaf = -(pre.cos_theta * cos_phi_bi * p.r * theta_dd);
+    let t_23f6d = -(pre.rm_port * cos_t_91a70 * pre.cos_theta);
     let t_34bac = pre.sin_theta * cos_phi_bi * p.r * theta_dd;
+    let web_1 = pre.rm_port * t_91a70.sin();
     let port_1 = p.r * sin_phi_bi;
     let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
     let sin_phi_bi_sq = sin_phi_bi.powi(2);
@@ -914,6 +921,7 @@ pub fn member_i_reactions(
     let cos_phi_i_sq = cos_phi_i.powi(2);
     let cos_phi_bi_sq = cos_phi_bi.powi(2);
     let t_4ca9e = pre.t_1ee57 * pre.sin_theta * p.r * sin_phi_bi;
+    let t_50621 = sin_phi_i * p.R;
     let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
     let t_5dbd8 = -(pre.t_34a92_sq * p.r * sin_phi_bi);
     let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi;
@@ -923,6 +931,7 @@ pub fn member_i_reactions(
     let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
     let t_a2066 = -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi);
     let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
+    let t_b6f47 = -(pre.rm_port * cos_t_91a70 * pre.sin_theta);
     let t_bef76 = pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r;
     let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
     let t_cea7c = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
@@ -1072,6 +1081,7 @@ pub fn member_i_reactions(
     } else {
         pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
     };
+    let t_23ae9 = P_port + pre.minus_p_case;
     let t_3f4f3 = if pre.t_906eb > 0.0 {
         theta_d * w_E_3 * pre.sin_theta
             + 0.5 * inv_sqrt_t_4983b * t_b6cce
@@ -1197,6 +1207,7 @@ pub fn member_i_reactions(
         - t_3f4f3 * pre.sin_theta
         - theta_d * pre.cos_theta * s_E;
     let t_62f2f = t_480f0 * pre.cos_theta;
+    let t_c3293 = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_3f4f3;
     let t_cf1d0 = t_3e707
         + t_619ca
         + pre.t_aba6c
@@ -1524,6 +1535,9 @@ pub fn member_i_reactions(
                 - t_4b05f * t_6e171 * t_9f9fd)
             * t_e9057
         + t_2beed * t_61f90;
+    let t_97837 = t_289bf * t_497b2 * inv_sqrt_t_63522;
+    let t_99ccd = cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
+    let t_b74b5 = -(t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
     let t_baaa6 = inv_sqrt_t_92daf * t_4df74 * t_cf1d0
         + t_0587a * inv_sqrt_t_92daf * t_4b05f
         + inv_sqrt_t_92daf * t_8b482 * w_E_1
@@ -1544,6 +1558,18 @@ pub fn member_i_reactions(
     let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
         + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * rE_3
         - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * rE_3;
+    let t_003a8 = inv_sqrt_t_92daf * w_E_1 * t_fd013;
+    let t_06e26 = t_e4ede * t_e9057;
+    let t_56c64 = t_0270f * t_e4ede;
+    let t_82026 = inv_sqrt_t_92daf * t_90b05 * t_fd013;
+    let t_e04d9 = t_b144c * t_e4ede;
+    let t_e2170 = inv_sqrt_t_92daf * rE_3 * t_fd013;
+    let w_ball_2 = t_06e26
+        + t_82026
+        + t_7921a * pre.sin_theta
+        + theta_d * pre.cos_theta * cos_phi_bi * sin_phi_bi
+        + t_99ccd
+        - t_39ba4 * pre.cos_theta * sin_phi_bi;
     let t_5baaa = 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
         + inv_sqrt_t_92daf * t_7477b * w_E_1
         + inv_sqrt_t_92daf * t_796d0 * t_fd013
@@ -1564,6 +1590,8 @@ pub fn member_i_reactions(
         - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
         - t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
         - 0.5 * t_6e171 * t_90b05 * t_9f9fd * t_fd013;
+    let w_cup_1 = t_003a8 + t_b74b5 + t_e04d9;
+    let w_cup_2 = t_06e26 + t_82026 + t_99ccd;
     let t_a7ece = t_0270f * t_baaa6
         + t_2beed * t_e4ede
         + inv_sqrt_t_92daf * t_7477b * rE_3
@@ -1572,9 +1600,29 @@ pub fn member_i_reactions(
         + inv_sqrt_t_92daf * t_cf1d0 * t_fd013
         - 0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532
         - 0.5 * t_6e171 * t_9f9fd * rE_3 * t_fd013;
+    let w_cup_3 = t_56c64 + t_97837 + pre.minus_phi_d + t_e2170;
+    let w_ball_3 = t_56c64
+        + t_97837
+        + t_e2170
+        + theta_d * pre.sin_theta * cos_phi_bi * sin_phi_bi
+        - t_39ba4 * pre.sin_theta * sin_phi_bi
+        - pre.cos_theta * t_7921a;
+    let w_ball_1 = t_003a8
+        + t_b74b5
+        + t_e04d9
+        - t_39ba4 * cos_phi_bi
+        - theta_d * sin_phi_bi_sq;
+    let w_ball_1_sq = w_ball_1.powi(2);
+    let w_cup_1_sq = w_cup_1.powi(2);
+    let w_ball_3_sq = w_ball_3.powi(2);
+    let w_cup_3_sq = w_cup_3.powi(2);
+    let w_cup_2_sq = w_cup_2.powi(2);
+    let w_ball_2_sq = w_ball_2.powi(2);
     let t_39edb = inv_sqrt_t_92daf * t_a7ece * rE_3
         + inv_sqrt_t_92daf * t_5baaa * w_E_1
         + inv_sqrt_t_92daf * t_5c555 * t_90b05;
+    let t_7a477 = (w_cup_1_sq + w_cup_3_sq + w_cup_2_sq).sqrt();
+    let t_f8e78 = (w_ball_1_sq + w_ball_3_sq + w_ball_2_sq).sqrt();
     let t_3eef0 = t_289bf * own.ICR33 * t_fd013
         + own.ICR11 * (t_5c555 * t_e9057 + t_0270f * t_a7ece + t_5baaa * t_b144c)
         - t_289bf * own.ICR11 * t_fd013;
@@ -1587,8 +1635,12 @@ pub fn member_i_reactions(
     crate::MemberIReactions {
         A_port,
         t_061d1: 1.0 / A_port.max(1e-6),
+        t_19ec6: pre.t_0f737 + pre.e_flange_1 + t_50621,
+        t_c3c99: t_0bd70 + pre.e_flange_2 + pre.t_2f70a,
+        t_b99f9,
         t_08e7a,
         t_a1fa9,
+        t_23ae9,
         t_a5559: p.Ac * (pre.t_68dc4 + pre.sin_theta * own.rWP) * pre.cos_theta * t_a1fa9
             + p.Ac * (pre.t_dfafa - pre.cos_theta * own.rWP) * pre.sin_theta * t_a1fa9,
         t_b0c6a: cos_phi_bi,
@@ -1599,8 +1651,21 @@ pub fn member_i_reactions(
         t_7622c: p.p_case - P_port,
         t_cc771: pre.cos_theta * cos_phi_bi,
         t_dc3c8: pre.sin_theta * sin_phi_bi,
+        t_1ea12: web_1 + pre.minus_rvpx,
+        t_93dc9: port_1 + pre.minus_rvpx,
         t_336b4: pre.cos_theta_sq * sin_phi_bi_sq + cos_phi_bi_sq + sin_phi_bi_sq * pre.sin_theta_sq,
+        t_52b73: web_1 + pre.t_c4f3a,
+        t_61c14: port_1 + pre.e_barrel_1 + pre.t_c4f3a,
+        t_887a2: pre.t_03c3c + pre.t_06523 + pre.t_438eb + t_58694 + pre.plate_2,
+        t_d711f: port_1 + pre.t_c4f3a,
         w_E_1,
+        t_ff8b9: pre.t_18d72 + pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_a93fe,
+        t_05b70: pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_b6f47) * t_b99f9
+            + (t_23f6d + pre.t_80e05 + pre.plate_2) * pre.cos_theta * t_b99f9,
+        t_a94db: (t_58694 + pre.t_80e05 + pre.plate_2) * t_23ae9 * pre.cos_theta * A_port
+            + t_23ae9 * pre.sin_theta * A_port * (pre.t_425c4 + pre.t_92304 + t_a93fe),
+        t_b19b8: -((pre.t_03c3c + t_23f6d + pre.t_438eb + pre.plate_2) * pre.cos_theta * t_b99f9)
+            - (pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_b6f47) * pre.sin_theta * t_b99f9,
         t_d62a9: Q_port.powi(2),
         t_7f899: t_148d8
             + pre.t_1b855
@@ -1622,8 +1687,22 @@ pub fn member_i_reactions(
             + pre.t_a5b1c
             + t_cea7c,
         t_50f1b: t_10aec + t_5dbd8 + pre.t_e9976,
+        t_02439: pre.t_1a4ff
+            + pre.t_456da
+            + pre.t_60f7c
+            + pre.cos_theta * own.rWP
+            + t_a93fe
+            + pre.e_barrel_3
+            + t_ef027,
         t_90b05,
         rE_3,
+        t_fea83: pre.t_03c3c
+            + pre.e_barrel_2
+            + pre.t_438eb
+            + t_58694
+            + pre.rI_2
+            + t_bb589
+            - pre.sin_theta * own.rWP,
         t_0718c: t_08e7a
                 * p.Ac
                 * pre.cos_theta
@@ -1656,6 +1735,14 @@ pub fn member_i_reactions(
         t_728e6: -(t_525cd * pre.sin_theta * sin_phi_bi)
             - pre.sin_theta * cos_phi_bi * t_d10e5
             - t_0ea6b * pre.cos_theta * own.Ip33,
+        t_7b2e0: std::f64::consts::TAU
+            * inv_h_bore
+            * p.nu_oil
+            * p.rp
+            * p.L_bore
+            * pre.cos_theta
+            * p.rho
+            * t_c3293,
         t_89322: pre.minus_Lis
             + pre.t_11e26
             + pre.t_36533
@@ -1663,17 +1750,25 @@ pub fn member_i_reactions(
             + pre.minus_Ry
             + t_dbd14
             - pre.cos_theta * s_E,
-        t_c25db: pre.t_4b51d + pre.e_flange_1 + sin_phi_i * p.R + t_fadb0 - p.r * sin_phi_bi,
+        t_c131a: -(std::f64::consts::TAU
+            * inv_h_bore
+            * p.nu_oil
+            * p.rp
+            * p.L_bore
+            * pre.sin_theta
+            * p.rho
+            * t_c3293),
+        t_c25db: pre.t_4b51d + pre.e_flange_1 + t_50621 + t_fadb0 - p.r * sin_phi_bi,
         t_c4a76: t_0ea6b * pre.sin_theta * own.Ip33
             - pre.cos_theta * cos_phi_bi * t_d10e5
             - t_525cd * pre.cos_theta * sin_phi_bi,
-        t_e9d67: pre.e_flange_2
+        t_e9d67: t_0bd70
+            + pre.e_flange_2
             + pre.t_53fe2
             + pre.t_937ca
             + t_9864b
             + pre.sin_theta * s_E
-            + pre.cos_theta * cos_phi_bi * p.r
-            - cos_phi_i * p.R,
+            + pre.cos_theta * cos_phi_bi * p.r,
         t_6537c: t_148d8
             + pre.t_1f474
             + t_34bac
@@ -1715,6 +1810,24 @@ pub fn member_i_reactions(
             - 0.5 * t_01443 * own.rCR * t_9f9fd * rE_3,
         t_09441,
         t_5515e,
+        w_ball_2,
+        w_cup_1,
+        w_cup_2,
+        w_cup_3,
+        w_ball_3,
+        w_ball_1,
+        t_6cfa0: 1.0 / (w_ball_1_sq + pre.w_slip_sq + w_ball_3_sq + w_ball_2_sq).sqrt(),
+        t_d0eb9: 1.0 / (w_cup_1_sq + pre.w_slip_sq + w_cup_3_sq + w_cup_2_sq).sqrt(),
+        t_6938f: if p.R_CR2 * t_f8e78 < 0.7 {
+            0.0905 - 0.0716 * p.R_CR2 * t_f8e78
+        } else {
+            0.04038
+        },
+        t_752d9: if p.R_CR1 * t_7a477 < 0.7 {
+            0.0905 - 0.0716 * p.R_CR1 * t_7a477
+        } else {
+            0.04038
+        },
         t_3c1d7: -(t_0270f * t_3eef0)
             - t_497b2 * inv_sqrt_t_63522 * t_cb4c4
             - t_39edb * inv_sqrt_t_92daf * rE_3 * own.ICR33,
@@ -3226,7 +3339,7 @@ pub fn member_i_dynamics(
 /// What the global reaction blocks share: computed once per instant, read by every block of every
 /// solve.
 ///
-/// From `stage stage_global_reactions`. Operations: 3556.
+/// From `stage stage_global_reactions`. Operations: 3781.
 #[must_use]
 pub fn stage_global_reactions(
     p: &crate::Params,
@@ -3254,6 +3367,7 @@ pub fn stage_global_reactions(
     let minus_rwmsz = -p.rwmsz;
     let t_78ff9 = p.shaft_unbalance_phase.cos();
     let t_79d69 = -(5.0 * p.p_case);
+    let w_slip_sq = p.w_slip.powi(2);
     let inv_h_leak = 1.0 / p.h_leak;
     let minus_rvpx = -p.rvpx;
     let t_859d9 = p.R3 + p.R4;
@@ -3286,6 +3400,7 @@ pub fn stage_global_reactions(
     let t_13958 = -(cos_theta * p.L3 * sin_gamma5 * theta_dd);
     let t_1a4ff = -(p.rOSz * cos_theta);
     let t_20308 = theta_d_sq * sin_theta * p.L3 * cos_gamma5;
+    let t_27cd4 = 9549296.58551372 * phi_d.abs() * p.nu_oil;
     let u_ram_3 = -cos_eps;
     let t_30c74 = theta_d_sq * cos_theta * p.L3 * sin_gamma5;
     let t_425c4 = -(cos_theta * p.rvpz);
@@ -3351,6 +3466,11 @@ pub fn stage_global_reactions(
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
     let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
     let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
+    let t_483f0 = if t_27cd4 >= 2000.0 {
+        1e-7 * t_27cd4.powf(0.6666666666666666)
+    } else {
+        1.6e-5
+    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -3611,12 +3731,14 @@ pub fn stage_global_reactions(
         - 2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82
         - cos_beta1 * sin_delta * t_93f5c_sq
         - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta;
+    let t_45379 = -(theta_d * sin_phi_b * sin_theta * cos_phi_b);
     let t_5bf20 = sin_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
         + t_58484 * cos_beta1 * sin_delta
         + 2.0 * t_63466 * cos_beta1 * cos_delta * t_93f5c * inv_t_b8a82
         - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta
         - sin_beta1 * sin_delta * t_93f5c_sq
         - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta;
+    let t_62b51 = -(theta_d * cos_theta * sin_phi_b * cos_phi_b);
     let t_6dfe9 = t_58484 * cos_beta1 * cos_t_24c23
         + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
         - sin_beta1 * cos_t_24c23 * t_93f5c_sq
@@ -3693,6 +3815,12 @@ pub fn stage_global_reactions(
     let t_29ea4 = t_1a4ff + t_456da + t_d8c76;
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
     let t_4cf00 = t_1a4ff + t_456da + t_b3e99;
+    let t_50c78 = sin_beta1 * t_726e8 * cos_delta * cos_phi
+        + cos_beta1 * sin_delta * t_c0f6a
+        - sin_phi * t_e38a7
+        - cos_beta1 * sin_delta * cos_delta * t_93f5c
+        - cos_beta1 * cos_delta * t_ceee7
+        - t_47912 * sin_beta1;
     let t_d57fe = t_47912 * p.Iim233 + p.Iim213 * t_c0f6a;
     let t_ddce7 = t_03c3c + t_066cc + t_438eb;
     let t_e0cea = t_03c3c + t_438eb + t_bdc7d;
@@ -3724,6 +3852,13 @@ pub fn stage_global_reactions(
         - t_47912 * cos_beta1 * t_93f5c
         - sin_beta1 * sin_delta * t_93f5c * t_c0f6a
         - t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82;
+    let t_74e44 = sin_beta1
+        * (t_47912 * cos_beta1
+            + sin_beta1 * sin_delta * t_c0f6a
+            - sin_beta1 * cos_delta * t_ceee7
+            - t_69026 * t_726e8
+            - sin_beta1 * sin_delta * cos_delta * t_93f5c)
+        * cos_delta;
     let t_a3e77 = sin_beta1 * t_7047e * cos_delta
         + t_49f42 * t_69026
         + cos_beta1 * cos_delta * t_93f5c * t_ceee7
@@ -3775,8 +3910,24 @@ pub fn stage_global_reactions(
     } else {
         phi_dd
     };
+    let t_3358d = (sin_beta1 * t_726e8 * sin_phi * cos_delta
+                + cos_phi * t_e38a7
+                - sin_delta * t_ceee7)
+            * cos_phi
+        + (cos_beta1 * cos_delta * t_ceee7
+                + sin_phi * t_e38a7
+                - sin_beta1 * t_726e8 * cos_delta * cos_phi)
+            * sin_phi;
     let t_40159 = theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta;
     let t_61e55 = -(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b;
+    let t_6addb = t_50c78 * cos_beta1 * cos_delta
+        + t_74e44
+        - sin_delta
+            * (t_93f5c * sin_delta_sq
+                + cos_delta * t_c0f6a
+                + sin_delta * t_ceee7
+                - cos_phi * t_e38a7
+                - sin_beta1 * t_726e8 * sin_phi * cos_delta);
     let t_76ad6 = sin_beta1 * t_63466 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
         + t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b
         - theta_d * cos_theta * sin_phi_b * sin_t_24c23
@@ -3964,6 +4115,8 @@ pub fn stage_global_reactions(
                 + sin_beta1 * cos_delta * t_a3e77
                 - sin_delta * t_b4bf1)
         - p.Ic13 * t_726e8 * t_e38a7;
+    let t_7a7c8 = t_5d015 * cos_theta * sin_phi_b;
+    let t_7ff63 = -(t_7dcce * sin_theta);
     let t_95ddb = t_47912 * sin_delta * p.Iim222 * t_93f5c
         + p.Iim211 * t_57b0e
         + p.Iim213 * t_e23b9
@@ -3972,6 +4125,8 @@ pub fn stage_global_reactions(
         + t_57b0e * p.Iim213
         + t_19d76 * sin_delta * t_93f5c
         - sin_delta * p.Iim222 * t_93f5c * t_c0f6a;
+    let t_c9f54 = cos_theta * t_7dcce;
+    let t_d320d = t_5d015 * sin_phi_b * sin_theta;
     let t_1ee0e = t_04e05 * cos_beta1 * cos_t_24c23 * t_93f5c
         + t_18fa1 * cos_beta1 * cos_t_24c23
         + t_34a92_sq * sin_t_24c23 * cos_phi_b
@@ -3989,11 +4144,23 @@ pub fn stage_global_reactions(
         - theta_d * sin_theta * cos_phi_b * t_dce6b
         - t_04e05 * t_34a92 * sin_phi_b * sin_theta
         - t_34a92 * cos_theta * sin_phi_b * t_dce6b;
+    let t_8842d = t_47912 * sin_beta1
+        + t_af908 * t_bd797
+        + cos_beta1 * sin_delta * cos_delta * t_93f5c
+        + t_639d0 * cos_beta1 * cos_t_24c23
+        + cos_theta * sin_phi_b * t_ef642
+        - cos_beta1 * sin_delta * t_c0f6a;
     let t_8f0bc = t_26ad9 * cos_theta
         - theta_d * t_40159 * sin_theta
         - t_60c1a * sin_theta
         - theta_d * t_61e55 * cos_theta;
     let t_a14b9 = t_7dcce * p.Ios33 + t_5d015 * p.Ios13 - p.Ios23 * theta_d * sin_phi_b;
+    let t_b0090 = sin_beta1 * t_639d0 * cos_t_24c23
+        + t_16a23 * t_af908
+        + sin_beta1 * sin_delta * cos_delta * t_93f5c
+        + sin_phi_b * sin_theta * t_ef642
+        - t_47912 * cos_beta1
+        - sin_beta1 * sin_delta * t_c0f6a;
     let t_b137b = t_7dcce * p.Ios13 + t_5d015 * p.Ios11 - theta_d * sin_phi_b * p.Ios12;
     let t_c285e = t_5d015 * p.Ios12 + p.Ios23 * t_7dcce - theta_d * p.Ios22 * sin_phi_b;
     let t_faca7 = t_005c6 * t_34a92 * sin_theta * cos_phi_b
@@ -4025,14 +4192,38 @@ pub fn stage_global_reactions(
         - theta_d * t_34a92 * cos_phi_b_sq * sin_theta
         - theta_d_sq * cos_theta * sin_phi_b * cos_phi_b
         - theta_d * t_7dcce * sin_theta;
-    let w_barrel = cos_theta
-            * (cos_theta * t_7dcce
-                + t_5d015 * sin_phi_b * sin_theta
-                - theta_d * sin_phi_b * sin_theta * cos_phi_b)
-        - (t_5d015 * cos_theta * sin_phi_b
-                - theta_d * cos_theta * sin_phi_b * cos_phi_b
-                - t_7dcce * sin_theta)
-            * sin_theta;
+    let t_613f3 = cos_beta1 * cos_t_24c23 * t_8842d
+        + sin_beta1 * cos_t_24c23 * t_b0090
+        - (t_56769 * t_af908
+                + cos_phi_b * t_ef642
+                - t_639d0 * sin_t_24c23
+                - cos_delta * t_c0f6a
+                - t_93f5c * sin_delta_sq)
+            * sin_t_24c23;
+    let w_barrel = cos_theta * (t_45379 + t_c9f54 + t_d320d)
+        - (t_62b51 + t_7a7c8 + t_7ff63) * sin_theta;
+    let t_9998e = cos_phi_b
+            * (t_5d015 * cos_phi_b
+                + t_639d0 * sin_t_24c23
+                + theta_d * sin_phi_b_sq
+                - cos_phi_b * t_ef642
+                - t_56769 * t_af908)
+        + (t_62b51
+                + t_7a7c8
+                + t_7ff63
+                - cos_theta * sin_phi_b * t_ef642
+                - t_639d0 * cos_beta1 * cos_t_24c23
+                - t_af908 * t_bd797)
+            * cos_theta
+            * sin_phi_b
+        + sin_phi_b
+            * sin_theta
+            * (t_45379
+                + t_c9f54
+                + t_d320d
+                - sin_phi_b * sin_theta * t_ef642
+                - t_16a23 * t_af908
+                - sin_beta1 * t_639d0 * cos_t_24c23);
     let t_cf9e4 = theta_d_sq * sin_phi_b * sin_theta * cos_phi_b
         + theta_d * t_34a92 * cos_theta * sin_phi_b_sq
         + t_34a92 * t_5d015 * cos_theta * cos_phi_b
@@ -4056,6 +4247,7 @@ pub fn stage_global_reactions(
         - t_34a92 * sin_phi_b * t_ef642
         - sin_t_24c23 * t_faca7
         - t_63466 * t_639d0 * cos_t_24c23 * inv_t_b8a82;
+    let t_0c98b = 9549296.58551372 * p.nu_oil * w_barrel.abs();
     let t_3e5ab = cos_theta * sin_phi_b * t_cf9e4
         + t_40710 * sin_phi_b * sin_theta
         + t_0dca1 * cos_phi_b;
@@ -4093,7 +4285,13 @@ pub fn stage_global_reactions(
                 + cos_theta * sin_phi_b * t_f3d8f
                 + t_0452f * sin_phi_b * sin_theta)
         - t_639d0 * p.Ic12 * t_af908;
+    let t_4ac11 = if t_0c98b >= 2000.0 {
+        1e-7 * t_0c98b.powf(0.6666666666666666)
+    } else {
+        1.6e-5
+    };
     crate::StageGlobalReactions {
+        inv_C0_ball: 1.0 / p.C0_ball,
         inv_Mos,
         cos_theta,
         sin_phi,
@@ -4102,6 +4300,7 @@ pub fn stage_global_reactions(
         inv_MMS: 1.0 / p.MMS,
         cos_phi,
         cos_theta_L,
+        inv_C0_bthrust: 1.0 / p.C0_bthrust,
         sin_eps,
         cos_eps,
         t_07740: p.r5z + minus_rwmsz + p.Lis,
@@ -4123,6 +4322,7 @@ pub fn stage_global_reactions(
         t_e19eb: minus_rvpx + p.rCtoY67x,
         t_024df: t_425c4 + t_d8c76,
         t_58762: -(sin_theta * theta_dd * p.rvpz) - theta_d_sq * cos_theta * p.rvpz,
+        t_5b1b9: 1.0 / (theta_d_sq + w_slip_sq).sqrt(),
         t_7ab9b: t_425c4 + t_b3e99,
         t_896cc: t_425c4 + cos_theta * p.L3 * cos_gamma5 - sin_theta * p.L3 * sin_gamma5,
         t_97edb: t_80e05 + t_bdc7d,
@@ -4142,6 +4342,7 @@ pub fn stage_global_reactions(
             - phi_dd * t_78ff9 * sin_phi
             - phi_dd * t_97fa5 * cos_phi,
         t_d6323: theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz,
+        t_e010c: 1.0 / (phi_d_sq + w_slip_sq).sqrt(),
         t_e8f94: t_066cc + t_80e05,
         t_edc98: t_425c4 + t_993cb,
         t_f7ffc: -(L_KI * sin_theta * theta_dd) - theta_d_sq * cos_theta * L_KI,
@@ -4149,9 +4350,11 @@ pub fn stage_global_reactions(
         t_4362b: sin_phi * t_b6bd6 - t_ae8a4 * cos_phi,
         t_4f4ef: -(cos_theta * t_b55f7) - sin_theta * t_f41d9,
         t_8119b: sin_theta * t_b55f7 - cos_theta * t_f41d9,
+        t_00550: -(4500000.0 * p.dm_taper.powi(3) * t_483f0),
         t_488ea: sin_beta1,
         t_67896: cos_beta1,
         PDg,
+        t_a530c: -(2000000.0 * p.dm_ball.powi(3) * t_483f0),
         PSg,
         minus_t_488ea: -sin_beta1,
         t_84273: p.rim1z * cos_beta1,
@@ -4249,6 +4452,8 @@ pub fn stage_global_reactions(
         t_833e6: t_03c3c + t_438eb + t_93a58,
         t_ddce7,
         t_e0cea,
+        t_3358d,
+        t_6addb,
         t_a1553: cos_theta * t_8333a * (t_03c3c + t_438eb + plate_2)
             + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5
             + (t_1a4ff + t_456da + t_92304) * t_8333a * sin_theta,
@@ -4260,6 +4465,8 @@ pub fn stage_global_reactions(
             - t_1ee57 * sin_phi_b * t_c3f30,
         t_9afb9,
         t_f646f,
+        t_17161: 1.0 / (t_6addb.powi(2) + w_slip_sq).sqrt(),
+        t_20dea: 1.0 / (t_3358d.powi(2) + w_slip_sq).sqrt(),
         t_f2d74: inv_Mos * t_50e53 * p.barrel_unbalance
             - p.rOSz * sin_theta * theta_dd
             - theta_d_sq * p.rOSz * cos_theta,
@@ -4287,6 +4494,9 @@ pub fn stage_global_reactions(
         t_fce44: t_71de4 * sin_delta
             - t_40e42 * sin_beta1 * sin_phi * cos_delta
             - t_4fb9d * cos_phi,
+        t_613f3,
+        w_barrel,
+        t_9998e,
         t_0a6e2: t_3ef71 * inv_Mos * t_8333a * sin_theta * p.barrel_unbalance
             + inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
             - 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho,
@@ -4299,9 +4509,13 @@ pub fn stage_global_reactions(
         t_be6dc: M_film_2
             + F_film * cos_theta * p.rvpx
             - 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho,
+        t_0c119: 1.0 / (w_slip_sq + t_9998e.powi(2)).sqrt(),
+        t_6aad0: 1.0 / (t_613f3.powi(2) + w_slip_sq).sqrt(),
+        t_c137f: 1.0 / (w_barrel.powi(2) + w_slip_sq).sqrt(),
         t_23876: -(t_16a23 * t_7dff7)
             - sin_phi_b * sin_theta * t_ecd67
             - sin_beta1 * cos_t_24c23 * t_c624a,
+        t_55465: -(1500000.0 * t_4ac11 * p.dm_bthrust.powi(3)),
         t_636d9: t_337d9 * sin_phi_b - cos_phi_b * t_de0f4,
         t_856dc: t_345bc * sin_theta
             - t_337d9 * cos_theta * cos_phi_b
@@ -4312,6 +4526,7 @@ pub fn stage_global_reactions(
         t_9681a: -(cos_beta1 * cos_t_24c23 * t_c624a)
             - t_7dff7 * t_bd797
             - cos_theta * sin_phi_b * t_ecd67,
+        t_ae170: -(5250000.0 * t_4ac11 * p.dm_needle.powi(3)),
         t_e81df: sin_t_24c23 * t_c624a - cos_phi_b * t_ecd67 - t_56769 * t_7dff7,
     }
 }

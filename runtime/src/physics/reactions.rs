@@ -430,7 +430,7 @@ impl<'a> Snapshot<'a> {
     fn friction_iterate(&self, s: &mut Solved, stages: &Stages) -> Result<(f64, f64), Singular> {
         s.iterations += 1;
         self.solve_weighted(s, Vars::EMPTY.sources, stages)?;
-        let (family, global) = self.friction_of(s, &stages.prelude);
+        let (family, global) = self.friction_of(s, stages);
         let (change, scale) = difference(s, &family, &global);
         if change > FRICTION_TOLERANCE * scale.max(1.0) {
             for ((_, _, lam), new) in s.family.iter_mut().zip(&family) {
@@ -446,7 +446,7 @@ impl<'a> Snapshot<'a> {
     /// How far the friction in the slices is from the friction the solved
     /// reactions produce: the largest difference, and the largest friction term.
     pub fn friction_residual(&self, s: &Solved) -> (f64, f64) {
-        let (family, global) = self.friction_of(s, &self.prelude());
+        let (family, global) = self.friction_of(s, &self.stages());
         difference(s, &family, &global)
     }
 
@@ -534,15 +534,17 @@ impl<'a> Snapshot<'a> {
     }
 
     /// The friction the solved reactions produce: each member's, and the global.
-    fn friction_of(&self, s: &Solved, prelude: &ReactionsPrelude) -> (Vec<Vec<f64>>, Vec<f64>) {
+    fn friction_of(&self, s: &Solved, stages: &Stages) -> (Vec<Vec<f64>>, Vec<f64>) {
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
         let family = self
             .family_members()
+            .zip(&stages.members)
             .zip(&s.family)
-            .map(|((fr, m), (_, _, lam))| {
+            .map(|(((fr, m), member), (_, _, lam))| {
                 let v = Vars {
                     lam_own: lam,
-                    reactions_prelude: prelude,
+                    reactions_prelude: &stages.prelude,
+                    reactions_member: member,
                     ..self.member_vars(m)
                 };
                 let mut out = vec![0.0; fr.n_friction];
@@ -556,6 +558,7 @@ impl<'a> Snapshot<'a> {
             sums: self.sums,
             lam_global: &s.global,
             lam_sums: &s.sums,
+            stage: &stages.global,
             ..Vars::EMPTY
         };
         let mut global = vec![0.0; gr.n_friction];

@@ -83,8 +83,8 @@ impl RustFiles<'_> {
                 let ns = count(plan.reactions.n_sums);
                 let friction = match &s.friction {
                     Some((name, _)) => {
-                        let name = format_ident!("{}", name);
-                        quote!(|p, q, v, out| out.copy_from_slice(&crate::#name(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources)))
+                        let call = self.call(name, None);
+                        quote!(|p, q, v, out| out.copy_from_slice(&#call))
                     }
                     None => quote!(|_, _, _, _| {}),
                 };
