@@ -7,14 +7,15 @@
 //!   functions it calls together (the rates, the Jacobian, the reaction solve, the
 //!   generalized forces) and passes it to every member, each group's in its own
 //!   struct (`RatesPrelude`, `ReactionsPrelude`, …; a field per family).
-//! - A family's **member stage** holds what a member's reaction blocks share that
-//!   does not depend on the reactions solved so far (the member's kinematics): the
-//!   runtime computes it once per member and instant, with the table's
-//!   `member_stage`, and every solve at that instant (each friction iterate, each
-//!   source's share) passes it to every block through `v.reactions_member`; the
-//!   rates and the generalized forces have member stages of their own.
-//! - The **global stage** does the same for the global reaction blocks, through
-//!   `v.stage`.
+//! - A family's **member stage** holds what a member's reaction blocks, sums and
+//!   friction share that does not depend on the reactions solved so far (the
+//!   member's kinematics, its sliding speeds): the runtime computes it once per
+//!   member and instant, with the table's `member_stage`, and every solve at that
+//!   instant (each friction iterate, each source's share) passes it to every block
+//!   through `v.reactions_member`; the rates and the generalized forces have member
+//!   stages of their own.
+//! - The **global stage** does the same for the global reaction blocks and
+//!   friction, through `v.stage`.
 //!
 //! Each node of a group's functions gets a level: 0 if it reads only parameters,
 //! coordinates and global states and runtime values; 1 if it also reads the member
