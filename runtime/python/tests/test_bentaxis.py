@@ -161,10 +161,16 @@ def test_a_sweep_on_a_dask_cluster_equals_the_local_sweep():
         same_runs(a, b)
 
 
+# Python hears Ctrl-C only where SIGINT is not ignored at its start, and a shell ignores
+# it for the commands it runs in the background (a CI job started with `&`): the
+# scripts below put Python's own handler back, as an interactive session has it.
+INTERRUPTIBLE = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
+
+
 def test_ctrl_c_stops_a_run_and_leaves_no_directory_that_looks_complete(tmp_path):
     out = tmp_path / "run"
     script = (
-        "import bentaxis; "
+        INTERRUPTIBLE + "import bentaxis; "
         f"bentaxis.simulate(speed_rpm=1500, yoke_deg=30, duration=20, rate=5000, out={str(out)!r})"
     )
     proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True)
@@ -182,7 +188,7 @@ def test_ctrl_c_stops_a_run_and_leaves_no_directory_that_looks_complete(tmp_path
 
 def test_ctrl_c_stops_a_local_sweep():
     script = (
-        "import bentaxis; "
+        INTERRUPTIBLE + "import bentaxis; "
         "bentaxis.sweep(speed_rpm=[1000, 1500], yoke_deg=[10, 20], duration=20, rate=5000)"
     )
     proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True)
