@@ -955,12 +955,19 @@ impl<'a> System<'a> {
     /// Every reaction component at `(t, x)`.
     pub fn reactions(&self, t: f64, x: &[f64]) -> Result<Solved, Error> {
         let (at, sums) = self.instant(t, x)?;
-        self.solve_reactions(&at, x, &sums)
+        let snapshot = self.snapshot(&at, x, &sums)?;
+        self.solve_reactions(&at, &snapshot, &snapshot.stages())
     }
 
-    fn solve_reactions(&self, at: &AtTime, x: &[f64], sums: &[f64]) -> Result<Solved, Error> {
+    /// The reactions of `snapshot` (at `at`), started from the last solve's friction.
+    fn solve_reactions(
+        &self,
+        at: &AtTime,
+        snapshot: &Snapshot,
+        stages: &reactions::Stages,
+    ) -> Result<Solved, Error> {
         let last = self.last_reactions.borrow().clone();
-        let solved = self.snapshot(at, x, sums)?.solve_from(last.as_ref());
+        let solved = snapshot.solve_staged(last.as_ref(), stages);
         if let Ok(s) = &solved {
             *self.last_reactions.borrow_mut() = Some(s.clone());
         }
@@ -990,8 +997,10 @@ impl<'a> System<'a> {
         let (at, sums) = self.instant(t, x)?;
         let (q, ug) = (at.q, at.global.clone());
         let xg = &x[self.global_offset..self.free_offset];
-        let lam = self.solve_reactions(&at, x, &sums)?;
+        // One snapshot and one set of stages for the solve and the sources' shares.
         let snapshot = self.snapshot(&at, x, &sums)?;
+        let stages = snapshot.stages();
+        let lam = self.solve_reactions(&at, &snapshot, &stages)?;
         let global_output = |o: usize, lam: &Solved, sources: &[f64]| {
             let v = Vars {
                 global: xg,
@@ -1007,7 +1016,7 @@ impl<'a> System<'a> {
         let mut shares = Vec::new();
         if !shares_of.is_empty() {
             let split = snapshot
-                .shares(&lam)
+                .shares_staged(&lam, &stages)
                 .map_err(|e| reactions_failed(&at, e.into()))?;
             for (k, share) in split.iter().enumerate() {
                 let mut weights = [0.0; generated::N_SOURCES];

@@ -275,18 +275,19 @@ struct Term {
 }
 
 /// What every solve at one instant shares: the families' prelude, each member's
-/// stage (in the order of [`Snapshot::family_members`]) and the global stage. The
-/// friction's iterates and the sources' shares solve many times at one instant;
-/// these are computed once for all of them.
-struct Stages {
+/// stage (in the order of the snapshot's members, family by family) and the global
+/// stage. The friction's iterates and the sources' shares solve many times at one
+/// instant; these are computed once for all of them ([`Snapshot::stages`]).
+pub struct Stages {
     prelude: ReactionsPrelude,
     members: Vec<ReactionsMember>,
     global: GlobalStage,
 }
 
 impl<'a> Snapshot<'a> {
-    /// Every stage of the reaction solve at this instant.
-    fn stages(&self) -> Stages {
+    /// Every stage of the reaction solve at this instant, for
+    /// [`Snapshot::solve_staged`] and [`Snapshot::shares_staged`].
+    pub fn stages(&self) -> Stages {
         let prelude = self.prelude();
         let members = self
             .family_members()
@@ -360,6 +361,15 @@ impl<'a> Snapshot<'a> {
     /// # Errors
     /// As [`Snapshot::solve`].
     pub fn solve_from(&self, start: Option<&Solved>) -> Result<Solved, Failure> {
+        self.solve_staged(start, &self.stages())
+    }
+
+    /// As [`Snapshot::solve_from`], with this snapshot's `stages` computed once by
+    /// the caller for this solve and others at the same instant.
+    ///
+    /// # Errors
+    /// As [`Snapshot::solve`].
+    pub fn solve_staged(&self, start: Option<&Solved>, stages: &Stages) -> Result<Solved, Failure> {
         let Some(gr) = GLOBAL_REACTIONS else {
             return Ok(Solved::default());
         };
@@ -394,15 +404,13 @@ impl<'a> Snapshot<'a> {
             }
         }
         let (mut change, mut scale) = (0.0, 0.0);
-        // What the solves share at this instant, once for every iterate.
-        let stages = self.stages();
         while s.iterations < FRICTION_ITERATIONS {
             if !self.friction {
                 s.iterations += 1;
-                self.solve_weighted(&mut s, Vars::EMPTY.sources, &stages)?;
+                self.solve_weighted(&mut s, Vars::EMPTY.sources, stages)?;
                 return Ok(s);
             }
-            (change, scale) = self.friction_iterate(&mut s, &stages)?;
+            (change, scale) = self.friction_iterate(&mut s, stages)?;
             if change <= FRICTION_TOLERANCE * scale.max(1.0) {
                 return Ok(s);
             }
@@ -471,7 +479,15 @@ impl<'a> Snapshot<'a> {
     /// # Errors
     /// A block whose pivot vanishes (it would have in `total`'s solve too).
     pub fn shares(&self, total: &Solved) -> Result<Vec<Solved>, Singular> {
-        let stages = self.stages();
+        self.shares_staged(total, &self.stages())
+    }
+
+    /// As [`Snapshot::shares`], with this snapshot's `stages` computed once by the
+    /// caller (for `total`'s solve too).
+    ///
+    /// # Errors
+    /// As [`Snapshot::shares`].
+    pub fn shares_staged(&self, total: &Solved, stages: &Stages) -> Result<Vec<Solved>, Singular> {
         (0..N_SOURCES)
             .map(|k| {
                 let mut weights = [0.0; N_SOURCES];
@@ -487,7 +503,7 @@ impl<'a> Snapshot<'a> {
                 s.global[..gr.reactions.len()]
                     .iter_mut()
                     .for_each(|x| *x = 0.0);
-                self.solve_weighted(&mut s, &weights, &stages)?;
+                self.solve_weighted(&mut s, &weights, stages)?;
                 Ok(s)
             })
             .collect()
