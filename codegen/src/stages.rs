@@ -393,8 +393,8 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
         .collect();
     for f in 0..low.model.families.len() {
         let index = low.model.families[f].index.clone();
-        for (group, calls, funcs) in family_groups(&cx, f) {
-            let (kind, group) = (group, group.name());
+        for (kind, calls, funcs) in family_groups(&cx, f) {
+            let group = kind.name();
             if funcs.is_empty() {
                 continue;
             }
@@ -406,9 +406,9 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             // friction, called for every solve at an instant, the rates, called for
             // every iterate of the integrator, and the generalized forces, for every
             // iterate of the accelerations. A Jacobian is assembled once per instant.
-            let staged = |_: &Function| kind != Group::Jacobian;
+            let staged = kind != Group::Jacobian;
+            let threshold = if staged { 2 } else { 1 };
             for x in &funcs {
-                let threshold = if staged(x) { 2 } else { 1 };
                 reads(g, &roots_of(x), &level, threshold, &mut by_level);
             }
             // The member stage computes its fields from the prelude.
@@ -439,7 +439,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                 ),
             ));
             let mut member_stage = None;
-            if !member.is_empty() && funcs.iter().any(|x| staged(x)) {
+            if !member.is_empty() && staged {
                 let k = stages.stages.len();
                 let names = field_names(&cx, &member, Some((&stages.stages[pre_stage], PRELUDE)));
                 stages.stages.push(Stage {
@@ -456,7 +456,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                     &stages.stages[k],
                     Signature::Member(f),
                     match calls {
-                        Calls::Reactions => "What one member's reaction blocks share: computed once per member and instant, read by every block of every solve".into(),
+                        Calls::Reactions => "What one member's reaction blocks, sums and friction share: computed once per member and instant, read by every solve".into(),
                         Calls::States => format!("What one member's {group} compute before they read its states: computed once per member and instant, read by every iterate"),
                         Calls::Iterates => format!("What one member's {group} compute before they read its reactions and accelerations: computed once per member and instant, read by every iterate of the accelerations"),
                     },
@@ -475,7 +475,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                     stage: pre_stage,
                     binding: PRELUDE,
                 }];
-                if let (Some(k), true) = (member_stage, staged(x)) {
+                if let Some(k) = member_stage {
                     r.push(StageRead {
                         stage: k,
                         binding: MEMBER,

@@ -869,8 +869,8 @@ pub fn prelude_i_reactions(
 }
 /// Stage `member_i_reactions`, one of the family over `i`.
 ///
-/// What one member's reaction blocks share: computed once per member and instant, read by every
-/// block of every solve.
+/// What one member's reaction blocks, sums and friction share: computed once per member and
+/// instant, read by every solve.
 ///
 /// From `family i / stage member_i_reactions`. Operations: 2953.
 #[must_use]

@@ -81,6 +81,13 @@ pub struct MemberStages {
 }
 
 impl MemberStages {
+    /// Nothing computed yet.
+    pub const UNSET: MemberStages = MemberStages {
+        rates: generated::RatesMember::UNSET,
+        reactions: generated::ReactionsMember::UNSET,
+        dynamics: generated::DynamicsMember::UNSET,
+    };
+
     /// `v`, reading these stages.
     pub fn vars<'a>(&'a self, v: generated::Vars<'a>) -> generated::Vars<'a> {
         generated::Vars {
@@ -101,11 +108,7 @@ pub fn member_stages(
     family: usize,
     i: usize,
 ) -> MemberStages {
-    let mut out = MemberStages {
-        rates: generated::RatesMember::UNSET,
-        reactions: generated::ReactionsMember::UNSET,
-        dynamics: generated::DynamicsMember::UNSET,
-    };
+    let mut out = MemberStages::UNSET;
     for fs in FAMILY_SYSTEMS.iter().filter(|fs| fs.family == family) {
         (fs.member_rates)(p, q, v, i, &mut out.rates);
     }

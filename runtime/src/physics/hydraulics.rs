@@ -506,28 +506,16 @@ impl<'a> System<'a> {
         }
     }
 
-    fn global_externs(&self, q: &Coords, full: bool) -> Vec<f64> {
-        let mut out = Vec::new();
-        self.global_externs_into(q, full, &mut Vec::new(), &mut out);
-        out
-    }
-
     /// The global runtime values into `out`, `args` a scratch buffer.
-    fn global_externs_into(&self, q: &Coords, full: bool, args: &mut Vec<f64>, out: &mut Vec<f64>) {
+    fn global_externs(&self, q: &Coords, full: bool, args: &mut Vec<f64>, out: &mut Vec<f64>) {
         let g = &self.global;
         args.resize(g.externs.iter().map(|&f| EXTERNS[f].args.len()).sum(), 0.0);
         (g.extern_args)(self.p, q, args);
         self.extern_values(g.externs, args, (!full).then_some(g.for_rates), out);
     }
 
-    fn member_externs(&self, q: &Coords, m: &Member, full: bool) -> Vec<f64> {
-        let mut out = Vec::new();
-        self.member_externs_into(q, m, full, &mut Vec::new(), &mut out);
-        out
-    }
-
     /// Member `m`'s runtime values into `out`, `args` a scratch buffer.
-    fn member_externs_into(
+    fn member_externs(
         &self,
         q: &Coords,
         m: &Member,
@@ -574,9 +562,9 @@ impl<'a> System<'a> {
             });
             (a.t, a.q, a.full) = (t, q, full);
             let mut args = Vec::new();
-            self.global_externs_into(&q, full, &mut args, &mut a.global);
+            self.global_externs(&q, full, &mut args, &mut a.global);
             for (m, out) in self.members.iter().zip(&mut a.members) {
-                self.member_externs_into(&q, m, full, &mut args, out);
+                self.member_externs(&q, m, full, &mut args, out);
             }
             a.rate_stages.get_mut().clear();
         }
@@ -603,10 +591,11 @@ impl<'a> System<'a> {
             }
         }
         let q = self.coords(0.0, &x);
-        let ug = self.global_externs(&q, false);
+        let (mut args, mut ug, mut uf) = (Vec::new(), Vec::new(), Vec::new());
+        self.global_externs(&q, false, &mut args, &mut ug);
         for m in &self.members {
             let fs = self.family(m);
-            let uf = self.member_externs(&q, m, false);
+            self.member_externs(&q, m, false, &mut args, &mut uf);
             let v = Vars {
                 ext_own: &uf,
                 ext_global: &ug,

@@ -138,7 +138,7 @@ impl Geometry {
     /// `∫ (a + b·w(ρ)) ρ dρ` over `[r0, r1]`, exactly: the annulus's share of `a`
     /// and the round end's of `b`.
     fn annulus_and_disc(&self, r0: f64, r1: f64, a: f64, b: f64) -> f64 {
-        0.5 * a * (r1 * r1 - r0 * r0) + 0.5 * b * (self.disc_within(r1) - self.disc_within(r0))
+        annulus_and_disc([r0, r1], [self.disc_within(r0), self.disc_within(r1)], a, b)
     }
 
     /// The span of a plate kidney between the centres of its round ends.
@@ -158,26 +158,6 @@ impl Geometry {
             reach: self.w(self.rm()),
             sin_zeta_1: self.zeta_1.sin(),
         }
-    }
-
-    /// As [`Plate::overlap`].
-    pub fn overlap(&self, a1: f64, b1: f64, a2: f64, b2: f64) -> f64 {
-        self.plate().overlap(a1, b1, a2, b2)
-    }
-
-    /// As [`Plate::area`].
-    pub fn area(&self, phase: f64, k: Kidney) -> f64 {
-        self.plate().area(phase, k)
-    }
-
-    /// As [`Plate::areas`].
-    pub fn areas(&self, phase: f64) -> [f64; 2] {
-        self.plate().areas(phase)
-    }
-
-    /// As [`Plate::leak_share`].
-    pub fn leak_share(&self, phase: f64, k: Kidney) -> f64 {
-        self.plate().leak_share(phase, k)
     }
 
     /// The solid land of the barrel between the ports of cylinders at `phase` and
@@ -233,6 +213,13 @@ impl Geometry {
     }
 }
 
+/// `∫ (a + b·w(ρ)) ρ dρ` between `radii`, from the round end's integrals at them
+/// ([`Geometry::disc_within`]).
+fn annulus_and_disc(radii: [f64; 2], discs: [f64; 2], a: f64, b: f64) -> f64 {
+    let [r0, r1] = radii;
+    0.5 * a * (r1 * r1 - r0 * r0) + 0.5 * b * (discs[1] - discs[0])
+}
+
 /// A [`Geometry`] with the constants its port areas read computed once (the round
 /// ends' integrals, the notch's reach, the leak blend's scale): the same areas to the
 /// bit, without a transcendental function of the dimensions at every call.
@@ -264,8 +251,7 @@ impl Plate {
         if d >= 0.0 {
             // The whole radial extent: the round ends' integrals are the plate's
             // constants.
-            let (r0, r1) = (self.r3, self.r2);
-            return 0.5 * d * (r1 * r1 - r0 * r0) + 0.5 * 2.0 * (self.ends[1] - self.ends[0]);
+            return annulus_and_disc([self.r3, self.r2], self.ends, d, 2.0);
         }
         match self.radii_where_w_is(-d / 2.0) {
             Some([r0, r1]) => self.annulus_and_disc(r0, r1, d, 2.0).max(0.0),
@@ -387,7 +373,7 @@ mod tests {
     /// 1e-12 of the port's area.
     #[test]
     fn closed_forms_match_quadrature() {
-        let g = plate();
+        let g = wide_lands().plate();
         let full = g.port_area();
         let reach = 2.0 * (g.rk() / g.rm()).asin();
         let mut worst: f64 = 0.0;
@@ -402,7 +388,7 @@ mod tests {
                 .windows(2)
                 .map(|c| quadrature(&g, c[0], c[1], |r| (d + 2.0 * g.w(r)).max(0.0)))
                 .sum();
-            worst = worst.max((g.plate().overlap_integral(d) - reference).abs());
+            worst = worst.max((g.overlap_integral(d) - reference).abs());
         }
         assert!(
             worst <= 1e-12 * full,
@@ -454,7 +440,7 @@ mod tests {
 
     /// Lands wide enough that a port at TDC or BDC touches neither kidney nor notch:
     /// port half-extent 6° + 6.2° (round end) < notch tip at 30° − 6.2° − 6.2°.
-    fn plate() -> Geometry {
+    fn wide_lands() -> Geometry {
         Geometry {
             r2: 0.041,
             r3: 0.033,
@@ -469,7 +455,7 @@ mod tests {
 
     #[test]
     fn a_port_overlaps_itself_by_its_area() {
-        let g = plate();
+        let g = wide_lands().plate();
         for span in [0.0, 0.1, 0.25, 1.0, 2.4] {
             let exact = g.kidney_area(span);
             let got = g.overlap(0.3, 0.3 + span, 0.3, 0.3 + span);
@@ -484,7 +470,7 @@ mod tests {
     fn two_round_ends_overlap_as_a_lens() {
         // Two zero-span ports are two disks of radius Rk; their centres on the mean
         // circle are a chord apart, and their overlap is the lens area.
-        let g = plate();
+        let g = wide_lands().plate();
         let (rm, rk) = (g.rm(), g.rk());
         for gap in [0.0, 0.02, 0.08, 0.15, 0.2] {
             let d = 2.0 * rm * (gap / 2.0f64).sin();
@@ -503,7 +489,7 @@ mod tests {
 
     #[test]
     fn area_is_continuous_periodic_and_full_when_open() {
-        let g = plate();
+        let g = wide_lands().plate();
         let full = g.port_area();
         let n = 20_000;
         let mut prev = g.area(0.0, Kidney::Suction);
@@ -538,7 +524,7 @@ mod tests {
 
     #[test]
     fn the_notch_opens_before_the_kidney() {
-        let g = plate();
+        let g = wide_lands().plate();
         let (start, _) = g.kidney_span(Kidney::Suction);
         // The round ends first touch when their centres are 2 Rk apart.
         let touch = start - g.zeta_c / 2.0 - 2.0 * (g.rk() / g.rm()).asin();
@@ -548,7 +534,7 @@ mod tests {
             before > 0.0 && before < g.a45,
             "the notch alone conducts: {before}"
         );
-        let without = Geometry { a45: 0.0, ..g };
+        let without = Geometry { a45: 0.0, ..*g }.plate();
         assert_eq!(
             without.area(touch - 1e-4, Kidney::Suction),
             leak(touch - 1e-4)
@@ -591,7 +577,7 @@ mod tests {
     /// the kidney.
     #[test]
     fn ports_and_lands_tile_each_kidney() {
-        let g = plate();
+        let g = wide_lands().plate();
         let n = 9;
         let spacing = TAU / n as f64;
         for k in [Kidney::Suction, Kidney::Discharge] {
@@ -619,8 +605,9 @@ mod tests {
         let g = Geometry {
             a45: 0.0,
             h_leak: 0.0,
-            ..plate()
-        };
+            ..wide_lands()
+        }
+        .plate();
         let (k0, k1) = g.kidney_span(Kidney::Suction);
         for phase in [0.45, 0.52, 0.6, 1.5, 2.55, 2.7] {
             let (a, b) = (phase - g.zeta_c / 2.0, phase + g.zeta_c / 2.0);
@@ -653,7 +640,7 @@ mod tests {
 
     #[test]
     fn solid_area_between_ports_inside_a_kidney() {
-        let g = plate();
+        let g = wide_lands().plate();
         let spacing = TAU / 9.0;
         // Two ports well inside the suction kidney: the land between them over the
         // kidney is the annular sector between their arcs minus their round ends.
