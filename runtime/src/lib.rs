@@ -48,3 +48,11 @@ pub mod run;
 pub mod study;
 
 pub use error::Error;
+
+// A sample's reaction solve and outputs allocate small vectors by the hundred, on the
+// sampler's threads, and the records are freed on another: glibc's allocator took
+// 11.5 % of a run's CPU (`perf` of the 1 s case with defaults), mimalloc's per-thread
+// heaps 3.8 %. Declared here, not in the command line's `main`, so that the benches,
+// the tests and the Python module measure and run what the command line does.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;

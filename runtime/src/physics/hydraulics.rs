@@ -51,8 +51,9 @@ pub struct Outputs {
     /// ([`System::outputs_with_shares`]); empty when none is asked for.
     pub shares: Vec<Vec<f64>>,
     /// The kinetic energy of the moving parts, ½q̇ᵀMq̇ from the generated
-    /// generalized inertia, with the free coordinates' drive lines; J.
-    pub kinetic: f64,
+    /// generalized inertia, with the free coordinates' drive lines; J. `None` for a
+    /// run without free coordinates, whose drives supply whatever the motion needs.
+    pub kinetic: Option<f64>,
     /// The power the drive lines' force laws put into the moving parts (the free
     /// shaft's torque times its speed), W; zero for prescribed coordinates, whose
     /// drives supply whatever the motion needs.
@@ -1021,17 +1022,22 @@ impl<'a> System<'a> {
                 );
             }
         }
-        let inertia = snapshot.generalized_inertia(&lam, &snapshot.dynamics_stages());
-        let values = q.values();
-        let mut kinetic = 0.0;
-        for (k, row) in inertia.iter().enumerate() {
-            for (l, m) in row.iter().enumerate() {
-                kinetic += 0.5 * values[k][1] * m * values[l][1];
+        // Only a free run's energy balance reads the kinetic energy, and its inertia
+        // costs a tenth of a sample.
+        let kinetic = (self.free_offset < self.len).then(|| {
+            let inertia = snapshot.generalized_inertia(&lam, &snapshot.dynamics_stages());
+            let values = q.values();
+            let mut kinetic = 0.0;
+            for (k, row) in inertia.iter().enumerate() {
+                for (l, m) in row.iter().enumerate() {
+                    kinetic += 0.5 * values[k][1] * m * values[l][1];
+                }
+                if let Coordinate::Free(f) = &self.coordinates[k] {
+                    kinetic += 0.5 * f.inertia * values[k][1] * values[k][1];
+                }
             }
-            if let Coordinate::Free(f) = &self.coordinates[k] {
-                kinetic += 0.5 * f.inertia * values[k][1] * values[k][1];
-            }
-        }
+            kinetic
+        });
         let (drive_power, control_power) = self.drive_powers(t, x, &q);
         let checks = snapshot.checks(&lam);
         let mut out = Vec::new();

@@ -48,7 +48,8 @@ pub struct Record {
     pub friction_iterations: Vec<usize>,
     /// `shares[sample][source][k]`, when the sources' shares are asked for.
     pub shares: Vec<Vec<Vec<f64>>>,
-    /// The moving parts' kinetic energy at each sample, J.
+    /// The moving parts' kinetic energy at each sample, J; empty for a run without
+    /// free coordinates.
     pub kinetic: Vec<f64>,
     /// The drive lines' force laws' power at each sample, W.
     pub drive_power: Vec<f64>,
@@ -118,7 +119,7 @@ impl Record {
         self.friction_power.push(o.friction_power);
         self.constraint_power.push(o.constraint_power);
         self.friction_iterations.push(o.iterations);
-        self.kinetic.push(o.kinetic);
+        self.kinetic.extend(o.kinetic);
         self.drive_power.push(o.drive_power);
         self.control_power.push(o.control_power);
         if !plan.share_outputs.is_empty() {

@@ -155,7 +155,8 @@ pub struct Run {
     /// [`generated::SOURCES`]; empty unless [`Options::contributions`].
     pub shares: Vec<Vec<Vec<f64>>>,
     /// The moving parts' kinetic energy at each sample, with the free coordinates'
-    /// drive lines ([`crate::physics::hydraulics::Outputs::kinetic`]), J.
+    /// drive lines ([`crate::physics::hydraulics::Outputs::kinetic`]), J; empty for a
+    /// run without free coordinates.
     pub kinetic: Vec<f64>,
     /// The power the drive lines' force laws put in at each sample
     /// ([`crate::physics::hydraulics::Outputs::drive_power`]), W.
