@@ -14,15 +14,23 @@
 //!   instant (each friction iterate, each source's share) passes it to every block
 //!   through `v.reactions_member`; the rates and the generalized forces have member
 //!   stages of their own.
+//! - The reaction solve's member stage is two: its **motion** (`v.reactions_motion`,
+//!   the table's `member_motion`) holds what reads no acceleration either (the
+//!   member's positions and velocities, its sliding speeds), and the member stage
+//!   the rest (the accelerations' terms). The free coordinates' accelerations are
+//!   iterated at fixed positions and velocities, each iterate with a reaction
+//!   solve: the motion is computed once for all of them.
 //! - The **global stage** does the same for the global reaction blocks and
 //!   friction, through `v.stage`.
 //!
-//! Each node of a group's functions gets a level: 0 if it reads only parameters,
-//! coordinates and global states and runtime values; 1 if it also reads the member
-//! (its index, parameters, states, runtime values); 2 if it reads reactions, friction or source
-//! weights, which change between the calls. A function computes its nodes at or
-//! above its level and reads the largest ones below it from the stages. Hoisting
-//! changes where a value is computed, never the value.
+//! Each node of a group's functions gets a level: 0 (the prelude) if it reads only
+//! parameters, coordinates and global states and runtime values; 2 (the member
+//! stage) if it also reads the member (its index, parameters, states, runtime
+//! values), 1 (the motion) for such a node of the reaction solve that reads no
+//! acceleration; 3 if it reads reactions, friction or source weights, which change
+//! between the calls. A node's level is at least its operands'. A function computes
+//! its nodes at or above its level and reads the largest ones below it from the
+//! stages. Hoisting changes where a value is computed, never the value.
 
 use crate::dynamics::Dynamics;
 use crate::lower::Lowerer;
@@ -89,6 +97,9 @@ pub enum Holder {
     /// `ReactionsMember` and the like, read through `v.reactions_member`: one per
     /// group, member and instant.
     Member(Group),
+    /// `ReactionsMotion`, read through `v.reactions_motion`: one per member and
+    /// positions and velocities.
+    Motion(Group),
     /// `GlobalStage`, read through `v.stage`: one per instant.
     Global,
 }
@@ -96,12 +107,13 @@ pub enum Holder {
 impl Holder {
     /// Every holder the tables emit, each group's even where no stage fills it, so
     /// that the runtime can name it: the Jacobian's members share no stage.
-    pub const ALL: [Holder; 8] = [
+    pub const ALL: [Holder; 9] = [
         Holder::Prelude(Group::Rates),
         Holder::Prelude(Group::Jacobian),
         Holder::Prelude(Group::Reactions),
         Holder::Prelude(Group::Dynamics),
         Holder::Member(Group::Rates),
+        Holder::Motion(Group::Reactions),
         Holder::Member(Group::Reactions),
         Holder::Member(Group::Dynamics),
         Holder::Global,
@@ -112,6 +124,7 @@ impl Holder {
         match self {
             Holder::Prelude(g) => format!("{}Prelude", camel(g.name())),
             Holder::Member(g) => format!("{}Member", camel(g.name())),
+            Holder::Motion(g) => format!("{}Motion", camel(g.name())),
             Holder::Global => "GlobalStage".into(),
         }
     }
@@ -121,6 +134,7 @@ impl Holder {
         match self {
             Holder::Prelude(g) => format!("{}_prelude", g.name()),
             Holder::Member(g) => format!("{}_member", g.name()),
+            Holder::Motion(g) => format!("{}_motion", g.name()),
             Holder::Global => "stage".into(),
         }
     }
@@ -150,15 +164,19 @@ pub struct Stages {
 pub const PRELUDE: &str = "pre";
 /// The binding a reaction block reads its member's stage by.
 pub const MEMBER: &str = "mem";
+/// The binding a reaction block and its member stage read the member's motion by.
+pub const MOTION: &str = "mot";
 /// The binding a global reaction block reads the global stage by.
 pub const GLOBAL: &str = "stg";
 
-/// What a symbol varies with: whether it differs from member to member, and whether
-/// it may change between the calls of a group at one instant.
+/// What a symbol varies with: whether it differs from member to member, whether
+/// it may change between the calls of a group at one instant, and whether it reads
+/// an acceleration.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 struct Varies {
     member: bool,
     call: bool,
+    accel: bool,
 }
 
 impl Varies {
@@ -166,6 +184,7 @@ impl Varies {
         Varies {
             member: self.member || o.member,
             call: self.call || o.call,
+            accel: self.accel || o.accel,
         }
     }
 }
@@ -215,12 +234,18 @@ fn family_varies(cx: &Cx, s: &Sym, calls: Calls) -> Varies {
         ),
         Calls::States => matches!(s, Sym::State(_) | Sym::Sum(_)),
     };
-    Varies { member, call }
+    let accel = matches!(s, Sym::Coord { order: 2, .. });
+    Varies {
+        member,
+        call,
+        accel,
+    }
 }
 
 /// Every node's level in a family's group: 0 for what the members share (the
-/// prelude), 1 for what a member computes once per instant (its stage), 2 for
-/// what each call computes.
+/// prelude), 2 for what a member computes once per instant (its stage), 1 for the
+/// part of that which reads no acceleration in the reaction solve (its motion), 3
+/// for what each call computes.
 fn family_levels(cx: &Cx, roots: &[NodeId], calls: Calls) -> HashMap<NodeId, u8> {
     let g = &cx.low.g;
     let mut varies: HashMap<NodeId, Varies> = HashMap::new();
@@ -237,8 +262,9 @@ fn family_levels(cx: &Cx, roots: &[NodeId], calls: Calls) -> HashMap<NodeId, u8>
         let l = match (v.member, v.call, calls) {
             // A prelude computed for every call may read what changes between calls.
             (false, true, Calls::States) => 0,
-            (_, true, _) => 2,
-            (true, false, _) => 1,
+            (_, true, _) => 3,
+            (true, false, Calls::Reactions) if !v.accel => 1,
+            (true, false, _) => 2,
             (false, false, _) => 0,
         };
         level.insert(n, l);
@@ -246,12 +272,12 @@ fn family_levels(cx: &Cx, roots: &[NodeId], calls: Calls) -> HashMap<NodeId, u8>
     level
 }
 
-/// Every node's level in the global reaction solve: 0 for the global stage, 2 for
+/// Every node's level in the global reaction solve: 0 for the global stage, 3 for
 /// what reads the reactions (the hydraulic sums are fixed during a solve).
 fn global_levels(cx: &Cx, roots: &[NodeId]) -> HashMap<NodeId, u8> {
     family_levels(cx, roots, Calls::Reactions)
         .into_iter()
-        .map(|(n, l)| (n, if l == 2 { 2 } else { 0 }))
+        .map(|(n, l)| (n, if l == 3 { 3 } else { 0 }))
         .collect()
 }
 
@@ -401,26 +427,28 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             let all: Vec<NodeId> = funcs.iter().flat_map(|x| roots_of(x)).collect();
             let level = family_levels(&cx, &all, calls);
             let g = &low.g;
-            let mut by_level = vec![BTreeSet::new(), BTreeSet::new(), BTreeSet::new()];
+            let mut by_level = vec![BTreeSet::new(); 4];
             // The functions that read a member stage: the reaction blocks, sums and
             // friction, called for every solve at an instant, the rates, called for
             // every iterate of the integrator, and the generalized forces, for every
             // iterate of the accelerations. A Jacobian is assembled once per instant.
             let staged = kind != Group::Jacobian;
-            let threshold = if staged { 2 } else { 1 };
+            let threshold = if staged { 3 } else { 1 };
             for x in &funcs {
                 reads(g, &roots_of(x), &level, threshold, &mut by_level);
             }
-            // The member stage computes its fields from the prelude.
-            let member: Vec<NodeId> = ordered(g, &by_level[1]);
-            let mut prelude_reads = vec![by_level[0].clone(), BTreeSet::new(), BTreeSet::new()];
-            reads(g, &member, &level, 1, &mut prelude_reads);
-            let prelude: Vec<NodeId> = ordered(g, &prelude_reads[0]);
-            if prelude.is_empty() && member.is_empty() {
+            // Each stage computes its fields from the stages below it: the member
+            // stage from the motion and the prelude, the motion from the prelude.
+            let member: Vec<NodeId> = ordered(g, &by_level[2]);
+            reads(g, &member, &level, 2, &mut by_level);
+            let motion: Vec<NodeId> = ordered(g, &by_level[1]);
+            reads(g, &motion, &level, 1, &mut by_level);
+            let prelude: Vec<NodeId> = ordered(g, &by_level[0]);
+            if prelude.is_empty() && motion.is_empty() && member.is_empty() {
                 continue;
             }
             let pre_stage = stages.stages.len();
-            let pre_names = field_names(&cx, &prelude, None);
+            let pre_names = field_names(&cx, &prelude, &[]);
             stages.stages.push(Stage {
                 function: format!("prelude_{index}_{group}"),
                 type_name: format!("Prelude{}{}", camel(&index), camel(group)),
@@ -438,50 +466,54 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                     "What the members' {group} share at one instant: computed once, read by every member"
                 ),
             ));
-            let mut member_stage = None;
-            if !member.is_empty() && staged {
-                let k = stages.stages.len();
-                let names = field_names(&cx, &member, Some((&stages.stages[pre_stage], PRELUDE)));
-                stages.stages.push(Stage {
-                    function: format!("member_{index}_{group}"),
-                    type_name: format!("Member{}{}", camel(&index), camel(group)),
-                    holder: Holder::Member(kind),
-                    field: index.clone(),
-                    family: Some(f),
-                    fields: member,
-                    names,
-                });
-                new_functions.push(stage_function(
-                    &cx,
-                    &stages.stages[k],
-                    Signature::Member(f),
-                    match calls {
-                        Calls::Reactions => "What one member's reaction blocks, sums and friction share: computed once per member and instant, read by every solve".into(),
-                        Calls::States => format!("What one member's {group} compute before they read its states: computed once per member and instant, read by every iterate"),
-                        Calls::Iterates => format!("What one member's {group} compute before they read its reactions and accelerations: computed once per member and instant, read by every iterate of the accelerations"),
-                    },
-                ));
-                stages.reads.insert(
-                    stages.stages[k].function.clone(),
-                    vec![StageRead {
-                        stage: pre_stage,
-                        binding: PRELUDE,
-                    }],
-                );
-                member_stage = Some(k);
+            // What each member-level function reads, inner stage first.
+            let mut inner = vec![StageRead {
+                stage: pre_stage,
+                binding: PRELUDE,
+            }];
+            if staged {
+                let tiers = [
+                    (motion, Holder::Motion(kind), "motion", MOTION),
+                    (member, Holder::Member(kind), "member", MEMBER),
+                ];
+                for (fields, holder, prefix, binding) in tiers {
+                    if fields.is_empty() {
+                        continue;
+                    }
+                    let k = stages.stages.len();
+                    let given: Vec<(&Stage, &str)> = inner
+                        .iter()
+                        .map(|r| (&stages.stages[r.stage], r.binding))
+                        .collect();
+                    let names = field_names(&cx, &fields, &given);
+                    stages.stages.push(Stage {
+                        function: format!("{prefix}_{index}_{group}"),
+                        type_name: format!("{}{}{}", camel(prefix), camel(&index), camel(group)),
+                        holder,
+                        field: index.clone(),
+                        family: Some(f),
+                        fields,
+                        names,
+                    });
+                    new_functions.push(stage_function(
+                        &cx,
+                        &stages.stages[k],
+                        Signature::Member(f),
+                        match (holder, calls) {
+                            (Holder::Motion(_), _) => "What one member's reaction blocks, sums and friction share that reads no acceleration: computed once per member and positions and velocities, read by every solve and every iterate of the accelerations".into(),
+                            (_, Calls::Reactions) => "What one member's reaction blocks, sums and friction share: computed once per member and instant, read by every solve".into(),
+                            (_, Calls::States) => format!("What one member's {group} compute before they read its states: computed once per member and instant, read by every iterate"),
+                            (_, Calls::Iterates) => format!("What one member's {group} compute before they read its reactions and accelerations: computed once per member and instant, read by every iterate of the accelerations"),
+                        },
+                    ));
+                    stages
+                        .reads
+                        .insert(stages.stages[k].function.clone(), inner.clone());
+                    inner.push(StageRead { stage: k, binding });
+                }
             }
             for x in &funcs {
-                let mut r = vec![StageRead {
-                    stage: pre_stage,
-                    binding: PRELUDE,
-                }];
-                if let Some(k) = member_stage {
-                    r.push(StageRead {
-                        stage: k,
-                        binding: MEMBER,
-                    });
-                }
-                stages.reads.insert(x.name.clone(), r);
+                stages.reads.insert(x.name.clone(), inner.clone());
             }
         }
     }
@@ -497,14 +529,14 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
     if !globals.is_empty() {
         let all: Vec<NodeId> = globals.iter().flat_map(|x| roots_of(x)).collect();
         let level = global_levels(&cx, &all);
-        let mut by_level = vec![BTreeSet::new(), BTreeSet::new(), BTreeSet::new()];
+        let mut by_level = vec![BTreeSet::new(); 4];
         for x in &globals {
-            reads(&low.g, &roots_of(x), &level, 2, &mut by_level);
+            reads(&low.g, &roots_of(x), &level, 3, &mut by_level);
         }
         let fields = ordered(&low.g, &by_level[0]);
         if !fields.is_empty() {
             let k = stages.stages.len();
-            let names = field_names(&cx, &fields, None);
+            let names = field_names(&cx, &fields, &[]);
             stages.stages.push(Stage {
                 function: "stage_global_reactions".into(),
                 type_name: "StageGlobalReactions".into(),
@@ -566,12 +598,12 @@ fn stage_function(cx: &Cx, stage: &Stage, signature: Signature, doc: String) -> 
     }
 }
 
-/// Names for a stage's fields, in order; an inner stage's fields are read by its
-/// binding.
-fn field_names(cx: &Cx, fields: &[NodeId], inner: Option<(&Stage, &str)>) -> Vec<String> {
+/// Names for a stage's fields, in order; the inner stages' fields are read by their
+/// bindings.
+fn field_names(cx: &Cx, fields: &[NodeId], inner: &[(&Stage, &str)]) -> Vec<String> {
     let model = model_names(cx.low);
     let mut namer = Namer::new(&cx.low.g, &model, &BTreeSet::new());
-    if let Some((stage, binding)) = inner {
+    for (stage, binding) in inner {
         for (n, name) in stage.fields.iter().zip(&stage.names) {
             namer.given(*n, format!("{binding}.{name}"));
         }

@@ -2316,41 +2316,42 @@ pub fn reactions_i_0_system(
     lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIReactions,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     i: usize,
 ) -> ([f64; 30], [f64; 9]) {
     let own = p.member_i(i);
-    let t_2443b = mem.t_2cc62 * w[8] * lf[26]
-        + mem.t_3bcce * w[8] * own.rCR * lf[18] * mem.rE_3
-        - lf[24] * w[8] * mem.t_713ba
+    let t_2443b = mot.t_2cc62 * w[8] * lf[26]
+        + mot.t_3bcce * w[8] * own.rCR * lf[18] * mot.rE_3
+        - lf[24] * w[8] * mot.t_713ba
         - w[8] * lf[22]
         - w[2] * mem.t_54bd1
-        - mem.t_3bcce * w[8] * own.rCR * lf[20] * mem.w_E_1
+        - mot.t_3bcce * w[8] * own.rCR * lf[20] * mot.w_E_1
         - w[8] * lf[28];
-    let t_64827 = w[8] * lf[25] * mem.t_713ba
-        + mem.t_3bcce * w[8] * own.rCR * mem.t_90b05 * lf[20]
-        - lf[19] * mem.t_3bcce * w[8] * own.rCR * mem.rE_3
-        - mem.t_2d4a0 * w[8] * lf[26]
+    let t_64827 = w[8] * lf[25] * mot.t_713ba
+        + mot.t_3bcce * w[8] * own.rCR * mot.t_90b05 * lf[20]
+        - lf[19] * mot.t_3bcce * w[8] * own.rCR * mot.rE_3
+        - mot.t_2d4a0 * w[8] * lf[26]
         - w[8] * lf[21]
         - w[8] * lf[27]
         - w[2] * mem.t_b8727;
-    let t_a7f1d = lf[24] * mem.t_2d4a0 * w[8]
-        + lf[19] * mem.t_3bcce * w[8] * own.rCR * mem.w_E_1
+    let t_a7f1d = lf[24] * mot.t_2d4a0 * w[8]
+        + lf[19] * mot.t_3bcce * w[8] * own.rCR * mot.w_E_1
         - lf[23] * w[8]
         - w[2] * mem.t_3c1d7
-        - mem.t_3bcce * w[8] * own.rCR * lf[18] * mem.t_90b05
+        - mot.t_3bcce * w[8] * own.rCR * lf[18] * mot.t_90b05
         - w[8] * lf[29]
-        - mem.t_2cc62 * w[8] * lf[25];
+        - mot.t_2cc62 * w[8] * lf[25];
     (
         [
-            mem.t_b0c6a,
-            mem.minus_t_cfc17,
+            mot.t_b0c6a,
+            mot.minus_t_cfc17,
             -1.0,
-            mem.t_4defa,
+            mot.t_4defa,
             -1.0,
-            mem.t_cc771,
-            mem.t_dc3c8,
-            mem.t_0e23b,
+            mot.t_cc771,
+            mot.t_dc3c8,
+            mot.t_0e23b,
             -1.0,
             1.0,
             1.0,
@@ -2358,25 +2359,25 @@ pub fn reactions_i_0_system(
             1.0,
             1.0,
             1.0,
-            mem.t_89322,
-            mem.t_dbd14,
-            mem.t_2d4a0,
-            mem.u_rod_1,
-            mem.t_71bf6,
-            mem.t_713ba,
-            mem.t_c25db,
-            mem.u_rod_2,
-            mem.t_fadb0,
-            mem.t_4e4d0,
-            mem.t_2cc62,
-            mem.t_e9d67,
-            mem.t_d88d5,
-            mem.u_rod_3,
-            mem.t_9864b,
+            mot.t_89322,
+            mot.t_dbd14,
+            mot.t_2d4a0,
+            mot.u_rod_1,
+            mot.t_71bf6,
+            mot.t_713ba,
+            mot.t_c25db,
+            mot.u_rod_2,
+            mot.t_fadb0,
+            mot.t_4e4d0,
+            mot.t_2cc62,
+            mot.t_e9d67,
+            mot.t_d88d5,
+            mot.u_rod_3,
+            mot.t_9864b,
         ],
         [
             w[2] * mem.t_50f1b * own.Mp + lf[24] * w[8] - lf[30] * w[8],
-            w[0] * p.Ac * pre.sin_theta * mem.t_a1fa9
+            w[0] * p.Ac * pre.sin_theta * mot.t_a1fa9
                 + w[8] * lf[25]
                 + w[2] * mem.t_6537c * own.Mp
                 - lf[31] * w[8]
@@ -2384,7 +2385,7 @@ pub fn reactions_i_0_system(
             w[8] * lf[26]
                 + w[2] * own.Mp * mem.t_ddc4b
                 - w[8] * lf[32]
-                - w[0] * p.Ac * pre.cos_theta * mem.t_a1fa9,
+                - w[0] * p.Ac * pre.cos_theta * mot.t_a1fa9,
             mem.t_09441 * w[2] * own.MCR - w[8] * lf[18] - lf[24] * w[8],
             w[2] * mem.t_5515e * own.MCR
                 - w[8] * lf[25]
@@ -2421,6 +2422,7 @@ pub fn reactions_i_1_system(
     lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIReactions,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     i: usize,
 ) -> ([f64; 8], [f64; 3]) {
@@ -2428,20 +2430,20 @@ pub fn reactions_i_1_system(
     let t_2aa5c = -lf[4] - lf[24] * w[8];
     let t_ea957 = w[8] * lf[27]
         - w[2] * mem.t_5d6d7
-        - w[0] * mem.t_a5559
+        - w[0] * mot.t_a5559
         - pre.sin_theta * (-(w[8] * lf[26]) - lf[6]) * own.rWP
         - w[8] * lf[33]
         - (-(w[8] * lf[25]) - lf[5]) * pre.cos_theta * own.rWP;
     (
         [
-            mem.t_b0c6a,
-            mem.minus_t_cfc17,
-            mem.t_4defa,
+            mot.t_b0c6a,
+            mot.minus_t_cfc17,
+            mot.t_4defa,
             pre.minus_sin_theta,
-            mem.t_cc771,
-            mem.t_dc3c8,
+            mot.t_cc771,
+            mot.t_dc3c8,
             pre.cos_theta,
-            mem.t_0e23b,
+            mot.t_0e23b,
         ],
         [
             t_ea957,
@@ -2476,26 +2478,27 @@ pub fn reactions_i_2_system(
     lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIReactions,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_463ed = lf[13] * pre.sin_theta * mem.t_b0c6a
-        + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
-        + w[0] * pre.cos_theta * mem.t_7622c * mem.A_port
+    let t_463ed = lf[13] * pre.sin_theta * mot.t_b0c6a
+        + mot.t_08e7a * w[0] * p.Ac * pre.cos_theta
+        + w[0] * pre.cos_theta * mot.t_7622c * mot.A_port
         + lf[14] * pre.cos_theta
-        - mem.t_061d1 * pre.cos_theta * p.rho * w[5] * mem.t_d62a9
-        - mem.V * p.rho * w[5] * mem.t_e250a;
-    let t_7565c = lf[13] * pre.cos_theta * mem.t_b0c6a
-        + w[7] * p.g * mem.V * p.rho
-        + mem.t_061d1 * pre.sin_theta * p.rho * w[5] * mem.t_d62a9
+        - mot.t_061d1 * pre.cos_theta * p.rho * w[5] * mot.t_d62a9
+        - mot.V * p.rho * w[5] * mem.t_e250a;
+    let t_7565c = lf[13] * pre.cos_theta * mot.t_b0c6a
+        + w[7] * p.g * mot.V * p.rho
+        + mot.t_061d1 * pre.sin_theta * p.rho * w[5] * mot.t_d62a9
         - lf[14] * pre.sin_theta
-        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
-        - w[0] * mem.t_7622c * pre.sin_theta * mem.A_port
-        - mem.t_7f899 * mem.V * p.rho * w[5];
-    let t_10906 = -(mem.t_b0c6a * (-(mem.V * mem.t_8c3af * p.rho * w[5]) - lf[13] * mem.t_cfc17))
-        - pre.cos_theta * t_7565c * mem.t_cfc17
-        - t_463ed * pre.sin_theta * mem.t_cfc17;
-    ([mem.t_336b4], [t_10906])
+        - mot.t_08e7a * w[0] * p.Ac * pre.sin_theta
+        - w[0] * mot.t_7622c * pre.sin_theta * mot.A_port
+        - mem.t_7f899 * mot.V * p.rho * w[5];
+    let t_10906 = -(mot.t_b0c6a * (-(mot.V * mem.t_8c3af * p.rho * w[5]) - lf[13] * mot.t_cfc17))
+        - pre.cos_theta * t_7565c * mot.t_cfc17
+        - t_463ed * pre.sin_theta * mot.t_cfc17;
+    ([mot.t_336b4], [t_10906])
 }
 /// Reactions `reactions_i_3`, one of the family over `i`.
 ///
@@ -2517,28 +2520,29 @@ pub fn reactions_i_3_system(
     lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIReactions,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_20615 = mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
-        + w[0] * pre.cos_theta * mem.t_7622c * mem.A_port
+    let t_20615 = mot.t_08e7a * w[0] * p.Ac * pre.cos_theta
+        + w[0] * pre.cos_theta * mot.t_7622c * mot.A_port
         + lf[14] * pre.cos_theta
-        + lf[12] * pre.sin_theta * mem.t_cfc17
-        - mem.t_061d1 * pre.cos_theta * p.rho * w[5] * mem.t_d62a9
-        - mem.V * p.rho * w[5] * mem.t_e250a;
-    let t_7679b = w[7] * p.g * mem.V * p.rho
-        + mem.t_061d1 * pre.sin_theta * p.rho * w[5] * mem.t_d62a9
-        + lf[12] * pre.cos_theta * mem.t_cfc17
+        + lf[12] * pre.sin_theta * mot.t_cfc17
+        - mot.t_061d1 * pre.cos_theta * p.rho * w[5] * mot.t_d62a9
+        - mot.V * p.rho * w[5] * mem.t_e250a;
+    let t_7679b = w[7] * p.g * mot.V * p.rho
+        + mot.t_061d1 * pre.sin_theta * p.rho * w[5] * mot.t_d62a9
+        + lf[12] * pre.cos_theta * mot.t_cfc17
         - lf[14] * pre.sin_theta
-        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
-        - w[0] * mem.t_7622c * pre.sin_theta * mem.A_port
-        - mem.t_7f899 * mem.V * p.rho * w[5];
+        - mot.t_08e7a * w[0] * p.Ac * pre.sin_theta
+        - w[0] * mot.t_7622c * pre.sin_theta * mot.A_port
+        - mem.t_7f899 * mot.V * p.rho * w[5];
     (
         [1.0],
         [
-            (lf[12] * mem.t_b0c6a - mem.V * mem.t_8c3af * p.rho * w[5]) * mem.t_cfc17
-                - t_20615 * pre.sin_theta * mem.t_b0c6a
-                - pre.cos_theta * t_7679b * mem.t_b0c6a,
+            (lf[12] * mot.t_b0c6a - mot.V * mem.t_8c3af * p.rho * w[5]) * mot.t_cfc17
+                - t_20615 * pre.sin_theta * mot.t_b0c6a
+                - pre.cos_theta * t_7679b * mot.t_b0c6a,
         ],
     )
 }
@@ -2562,22 +2566,23 @@ pub fn reactions_i_4_system(
     lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIReactions,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_59618 = lf[13] * pre.cos_theta * mem.t_b0c6a
-        + w[7] * p.g * mem.V * p.rho
-        + mem.t_061d1 * pre.sin_theta * p.rho * w[5] * mem.t_d62a9
-        + lf[12] * pre.cos_theta * mem.t_cfc17
-        - mem.t_08e7a * w[0] * p.Ac * pre.sin_theta
-        - w[0] * mem.t_7622c * pre.sin_theta * mem.A_port
-        - mem.t_7f899 * mem.V * p.rho * w[5];
-    let t_eb64f = lf[13] * pre.sin_theta * mem.t_b0c6a
-        + mem.t_08e7a * w[0] * p.Ac * pre.cos_theta
-        + w[0] * pre.cos_theta * mem.t_7622c * mem.A_port
-        + lf[12] * pre.sin_theta * mem.t_cfc17
-        - mem.t_061d1 * pre.cos_theta * p.rho * w[5] * mem.t_d62a9
-        - mem.V * p.rho * w[5] * mem.t_e250a;
+    let t_59618 = lf[13] * pre.cos_theta * mot.t_b0c6a
+        + w[7] * p.g * mot.V * p.rho
+        + mot.t_061d1 * pre.sin_theta * p.rho * w[5] * mot.t_d62a9
+        + lf[12] * pre.cos_theta * mot.t_cfc17
+        - mot.t_08e7a * w[0] * p.Ac * pre.sin_theta
+        - w[0] * mot.t_7622c * pre.sin_theta * mot.A_port
+        - mem.t_7f899 * mot.V * p.rho * w[5];
+    let t_eb64f = lf[13] * pre.sin_theta * mot.t_b0c6a
+        + mot.t_08e7a * w[0] * p.Ac * pre.cos_theta
+        + w[0] * pre.cos_theta * mot.t_7622c * mot.A_port
+        + lf[12] * pre.sin_theta * mot.t_cfc17
+        - mot.t_061d1 * pre.cos_theta * p.rho * w[5] * mot.t_d62a9
+        - mot.V * p.rho * w[5] * mem.t_e250a;
     ([1.0], [t_59618 * pre.sin_theta - pre.cos_theta * t_eb64f])
 }
 /// Reactions `reactions_i_5`, one of the family over `i`.
@@ -2600,23 +2605,24 @@ pub fn reactions_i_5_system(
     lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIReactions,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
     let t_6c837 = -(pre.cos_theta
             * (w[5] * mem.t_e3957
-                + pre.cos_theta * mem.t_b0c6a * lf[16]
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.cos_theta
+                + pre.cos_theta * mot.t_b0c6a * lf[16]
+                - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.cos_theta
                 - lf[17] * pre.sin_theta)
-            * mem.t_cfc17)
-        - (w[5] * mem.t_e654a + mem.t_0718c * w[0] - mem.t_cfc17 * lf[16]) * mem.t_b0c6a
-        - (pre.sin_theta * mem.t_b0c6a * lf[16]
+            * mot.t_cfc17)
+        - (w[5] * mem.t_e654a + mot.t_0718c * w[0] - mot.t_cfc17 * lf[16]) * mot.t_b0c6a
+        - (pre.sin_theta * mot.t_b0c6a * lf[16]
                 + lf[17] * pre.cos_theta
                 + mem.t_12d77 * w[5]
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.sin_theta)
+                - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.sin_theta)
             * pre.sin_theta
-            * mem.t_cfc17;
-    ([mem.t_336b4], [t_6c837])
+            * mot.t_cfc17;
+    ([mot.t_336b4], [t_6c837])
 }
 /// Reactions `reactions_i_6`, one of the family over `i`.
 ///
@@ -2638,22 +2644,23 @@ pub fn reactions_i_6_system(
     lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIReactions,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_03be0 = mem.t_cfc17 * (w[5] * mem.t_e654a + lf[15] * mem.t_b0c6a + mem.t_0718c * w[0])
+    let t_03be0 = mot.t_cfc17 * (w[5] * mem.t_e654a + lf[15] * mot.t_b0c6a + mot.t_0718c * w[0])
         - pre.sin_theta
             * (lf[17] * pre.cos_theta
-                + lf[15] * pre.sin_theta * mem.t_cfc17
+                + lf[15] * pre.sin_theta * mot.t_cfc17
                 + mem.t_12d77 * w[5]
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.sin_theta)
-            * mem.t_b0c6a
+                - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.sin_theta)
+            * mot.t_b0c6a
         - pre.cos_theta
-            * (lf[15] * pre.cos_theta * mem.t_cfc17
+            * (lf[15] * pre.cos_theta * mot.t_cfc17
                 + w[5] * mem.t_e3957
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.cos_theta
+                - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.cos_theta
                 - lf[17] * pre.sin_theta)
-            * mem.t_b0c6a;
+            * mot.t_b0c6a;
     ([1.0], [t_03be0])
 }
 /// Reactions `reactions_i_7`, one of the family over `i`.
@@ -2676,18 +2683,19 @@ pub fn reactions_i_7_system(
     lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIReactions,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     _i: usize,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_7313f = (lf[15] * pre.cos_theta * mem.t_cfc17
+    let t_7313f = (lf[15] * pre.cos_theta * mot.t_cfc17
                 + w[5] * mem.t_e3957
-                + pre.cos_theta * mem.t_b0c6a * lf[16]
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.cos_theta)
+                + pre.cos_theta * mot.t_b0c6a * lf[16]
+                - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.cos_theta)
             * pre.sin_theta
-        - (pre.sin_theta * mem.t_b0c6a * lf[16]
-                + lf[15] * pre.sin_theta * mem.t_cfc17
+        - (pre.sin_theta * mot.t_b0c6a * lf[16]
+                + lf[15] * pre.sin_theta * mot.t_cfc17
                 + mem.t_12d77 * w[5]
-                - mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.sin_theta)
+                - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.sin_theta)
             * pre.cos_theta;
     ([1.0], [t_7313f])
 }
@@ -2708,25 +2716,26 @@ pub fn reaction_sums_i(
     lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIReactions,
-    mem: &crate::MemberIReactions,
+    mot: &crate::MotionIReactions,
+    _mem: &crate::MemberIReactions,
     _i: usize,
 ) -> [f64; 18] {
-    let t_09df5 = -(lf[12] * pre.cos_theta * mem.t_cfc17);
-    let t_14de9 = -(lf[12] * pre.sin_theta * mem.t_cfc17);
-    let t_1ace4 = -(lf[13] * pre.cos_theta * mem.t_b0c6a);
-    let t_1b234 = -(lf[12] * mem.t_b0c6a);
+    let t_09df5 = -(lf[12] * pre.cos_theta * mot.t_cfc17);
+    let t_14de9 = -(lf[12] * pre.sin_theta * mot.t_cfc17);
+    let t_1ace4 = -(lf[13] * pre.cos_theta * mot.t_b0c6a);
+    let t_1b234 = -(lf[12] * mot.t_b0c6a);
     let t_26d6a = -(lf[14] * pre.cos_theta);
-    let t_43fc0 = -(pre.cos_theta * lf[8] * mem.t_b0c6a);
+    let t_43fc0 = -(pre.cos_theta * lf[8] * mot.t_b0c6a);
     let t_4dfb2 = -(w[8] * lf[32]);
-    let t_77ee1 = -(lf[7] * mem.t_b0c6a);
-    let t_7b29d = -(pre.sin_theta * lf[7] * mem.t_cfc17);
+    let t_77ee1 = -(lf[7] * mot.t_b0c6a);
+    let t_7b29d = -(pre.sin_theta * lf[7] * mot.t_cfc17);
     let t_99f5d = lf[14] * pre.sin_theta;
     let t_a6a7a = -(lf[31] * w[8]);
-    let t_a8cfe = -(lf[13] * pre.sin_theta * mem.t_b0c6a);
-    let t_be087 = -(pre.cos_theta * lf[7] * mem.t_cfc17);
-    let t_cf3b6 = -(lf[8] * pre.sin_theta * mem.t_b0c6a);
-    let t_e6312 = lf[8] * mem.t_cfc17;
-    let t_e6d7e = lf[13] * mem.t_cfc17;
+    let t_a8cfe = -(lf[13] * pre.sin_theta * mot.t_b0c6a);
+    let t_be087 = -(pre.cos_theta * lf[7] * mot.t_cfc17);
+    let t_cf3b6 = -(lf[8] * pre.sin_theta * mot.t_b0c6a);
+    let t_e6312 = lf[8] * mot.t_cfc17;
+    let t_e6d7e = lf[13] * mot.t_cfc17;
     let t_ebe2b = -(lf[30] * w[8]);
     let t_0119c = t_77ee1 + t_e6312 + t_ebe2b;
     let t_51532 = t_4dfb2 + t_7b29d + t_cf3b6;
@@ -2737,62 +2746,62 @@ pub fn reaction_sums_i(
     let t_a9ec3 = t_43fc0 + t_a6a7a + t_be087;
     let t_ad62d = -lf[1] - lf[19] * w[8];
     let t_f797a = -(w[8] * lf[20]) - lf[2];
-    let t_0f6e1 = t_5ae2b * mem.t_887a2
-        + mem.t_cfc17 * lf[16]
-        + t_51532 * mem.t_fea83
-        + lf[10] * mem.t_cfc17
-        + w[0] * mem.t_b19b8
-        - t_57841 * mem.t_ff8b9
-        - lf[15] * mem.t_b0c6a
-        - mem.t_02439 * t_a9ec3
+    let t_0f6e1 = t_5ae2b * mot.t_887a2
+        + mot.t_cfc17 * lf[16]
+        + t_51532 * mot.t_fea83
+        + lf[10] * mot.t_cfc17
+        + w[0] * mot.t_b19b8
+        - t_57841 * mot.t_ff8b9
+        - lf[15] * mot.t_b0c6a
+        - mot.t_02439 * t_a9ec3
         - w[8] * lf[33]
-        - lf[9] * mem.t_b0c6a;
-    let t_26cc4 = t_57841 * mem.t_d711f
-        + w[0] * mem.t_52b73 * pre.sin_theta * mem.t_b99f9
-        + mem.t_61c14 * t_a9ec3
-        - lf[9] * pre.sin_theta * mem.t_cfc17
+        - lf[9] * mot.t_b0c6a;
+    let t_26cc4 = t_57841 * mot.t_d711f
+        + w[0] * mot.t_52b73 * pre.sin_theta * mot.t_b99f9
+        + mot.t_61c14 * t_a9ec3
+        - lf[9] * pre.sin_theta * mot.t_cfc17
         - lf[11] * pre.cos_theta
-        - t_0119c * mem.t_fea83
-        - lf[10] * pre.sin_theta * mem.t_b0c6a
-        - lf[15] * pre.sin_theta * mem.t_cfc17
+        - t_0119c * mot.t_fea83
+        - lf[10] * pre.sin_theta * mot.t_b0c6a
+        - lf[15] * pre.sin_theta * mot.t_cfc17
         - lf[17] * pre.cos_theta
-        - mem.t_887a2 * t_9e992
+        - mot.t_887a2 * t_9e992
         - lf[35] * w[8]
-        - pre.sin_theta * mem.t_b0c6a * lf[16];
-    let t_4d514 = t_0119c * mem.t_02439
-        + t_9e992 * mem.t_ff8b9
-        + w[0] * mem.t_52b73 * pre.cos_theta * mem.t_b99f9
+        - pre.sin_theta * mot.t_b0c6a * lf[16];
+    let t_4d514 = t_0119c * mot.t_02439
+        + t_9e992 * mot.t_ff8b9
+        + w[0] * mot.t_52b73 * pre.cos_theta * mot.t_b99f9
         + lf[17] * pre.sin_theta
         + lf[11] * pre.sin_theta
-        - lf[9] * pre.cos_theta * mem.t_cfc17
-        - lf[15] * pre.cos_theta * mem.t_cfc17
-        - pre.cos_theta * mem.t_b0c6a * lf[16]
-        - lf[10] * pre.cos_theta * mem.t_b0c6a
-        - t_5ae2b * mem.t_d711f
+        - lf[9] * pre.cos_theta * mot.t_cfc17
+        - lf[15] * pre.cos_theta * mot.t_cfc17
+        - pre.cos_theta * mot.t_b0c6a * lf[16]
+        - lf[10] * pre.cos_theta * mot.t_b0c6a
+        - t_5ae2b * mot.t_d711f
         - w[8] * lf[34]
-        - t_51532 * mem.t_61c14;
+        - t_51532 * mot.t_61c14;
     [
         t_a652d,
         t_ad62d,
         t_f797a,
-        mem.t_c3c99 * t_f797a
-            - lf[3] * mem.t_3bcce * mem.w_E_1
+        mot.t_c3c99 * t_f797a
+            - lf[3] * mot.t_3bcce * mot.w_E_1
             - w[8] * lf[21]
             - pre.t_56237 * t_ad62d,
         pre.t_56237 * t_a652d
-            - mem.t_19ec6 * t_f797a
+            - mot.t_19ec6 * t_f797a
             - w[8] * lf[22]
-            - lf[3] * mem.t_3bcce * mem.t_90b05,
-        mem.t_19ec6 * t_ad62d
+            - lf[3] * mot.t_3bcce * mot.t_90b05,
+        mot.t_19ec6 * t_ad62d
             - lf[23] * w[8]
-            - t_a652d * mem.t_c3c99
-            - lf[3] * mem.t_3bcce * mem.rE_3,
+            - t_a652d * mot.t_c3c99
+            - lf[3] * mot.t_3bcce * mot.rE_3,
         t_1b234 + t_77ee1 + t_e6312 + t_e6d7e + t_ebe2b,
         t_09df5
             + t_1ace4
             + t_43fc0
             + t_99f5d
-            + w[0] * pre.sin_theta * mem.t_b99f9
+            + w[0] * pre.sin_theta * mot.t_b99f9
             + t_a6a7a
             + t_be087,
         t_14de9
@@ -2801,19 +2810,19 @@ pub fn reaction_sums_i(
             + t_7b29d
             + t_a8cfe
             + t_cf3b6
-            - w[0] * pre.cos_theta * mem.t_b99f9,
+            - w[0] * pre.cos_theta * mot.t_b99f9,
         t_0f6e1,
         t_4d514,
         t_26cc4,
         0.0,
-        -(w[0] * pre.sin_theta * mem.t_b99f9)
-            - w[0] * mem.t_23ae9 * pre.sin_theta * mem.A_port,
-        w[0] * pre.cos_theta * mem.t_b99f9 + w[0] * mem.t_23ae9 * pre.cos_theta * mem.A_port,
-        w[0] * mem.t_a94db + mem.t_05b70 * w[0],
-        -(w[0] * mem.t_23ae9 * pre.cos_theta * mem.t_93dc9 * mem.A_port)
-            - w[0] * mem.t_1ea12 * pre.cos_theta * mem.t_b99f9,
-        -(w[0] * mem.t_1ea12 * pre.sin_theta * mem.t_b99f9)
-            - w[0] * mem.t_23ae9 * pre.sin_theta * mem.t_93dc9 * mem.A_port,
+        -(w[0] * pre.sin_theta * mot.t_b99f9)
+            - w[0] * mot.t_23ae9 * pre.sin_theta * mot.A_port,
+        w[0] * pre.cos_theta * mot.t_b99f9 + w[0] * mot.t_23ae9 * pre.cos_theta * mot.A_port,
+        w[0] * mot.t_a94db + mot.t_05b70 * w[0],
+        -(w[0] * mot.t_23ae9 * pre.cos_theta * mot.t_93dc9 * mot.A_port)
+            - w[0] * mot.t_1ea12 * pre.cos_theta * mot.t_b99f9,
+        -(w[0] * mot.t_1ea12 * pre.sin_theta * mot.t_b99f9)
+            - w[0] * mot.t_23ae9 * pre.sin_theta * mot.t_93dc9 * mot.A_port,
     ]
 }
 /// Reactions `reactions_global_0`.
@@ -4053,7 +4062,8 @@ pub fn friction_i(
     lf: &[f64],
     _w: &[f64],
     _pre: &crate::PreludeIReactions,
-    mem: &crate::MemberIReactions,
+    mot: &crate::MotionIReactions,
+    _mem: &crate::MemberIReactions,
     _i: usize,
 ) -> [f64; 18] {
     let t_3471f = (lf[1].powi(2) + lf[2].powi(2) + lf[0].powi(2)).sqrt();
@@ -4062,18 +4072,18 @@ pub fn friction_i(
         0.0,
         0.0,
         0.0,
-        -(t_3471f * p.R_CR1 * mem.w_cup_1 * mem.t_752d9 * mem.t_d0eb9),
-        -(t_3471f * p.R_CR1 * mem.w_cup_2 * mem.t_752d9 * mem.t_d0eb9),
-        -(t_3471f * p.R_CR1 * mem.t_752d9 * mem.w_cup_3 * mem.t_d0eb9),
+        -(t_3471f * p.R_CR1 * mot.w_cup_1 * mot.t_752d9 * mot.t_d0eb9),
+        -(t_3471f * p.R_CR1 * mot.w_cup_2 * mot.t_752d9 * mot.t_d0eb9),
+        -(t_3471f * p.R_CR1 * mot.t_752d9 * mot.w_cup_3 * mot.t_d0eb9),
         0.0,
         0.0,
         0.0,
-        -(t_571d5 * mem.t_6938f * mem.t_6cfa0 * p.R_CR2 * mem.w_ball_1),
-        -(mem.w_ball_2 * t_571d5 * mem.t_6938f * mem.t_6cfa0 * p.R_CR2),
-        -(t_571d5 * mem.t_6938f * mem.t_6cfa0 * p.R_CR2 * mem.w_ball_3),
+        -(t_571d5 * mot.t_6938f * mot.t_6cfa0 * p.R_CR2 * mot.w_ball_1),
+        -(mot.w_ball_2 * t_571d5 * mot.t_6938f * mot.t_6cfa0 * p.R_CR2),
+        -(t_571d5 * mot.t_6938f * mot.t_6cfa0 * p.R_CR2 * mot.w_ball_3),
         0.0,
-        mem.t_c131a,
-        mem.t_7b2e0,
+        mot.t_c131a,
+        mot.t_7b2e0,
         0.0,
         0.0,
         0.0,
@@ -4582,6 +4592,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.reactions_prelude.i,
+        &v.reactions_motion.i,
         &v.reactions_member.i,
         i,
     );
@@ -4605,6 +4616,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.reactions_prelude.i,
+        &v.reactions_motion.i,
         &v.reactions_member.i,
         i,
     );
@@ -4622,6 +4634,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.reactions_prelude.i,
+        &v.reactions_motion.i,
         &v.reactions_member.i,
         i,
     );
@@ -4637,6 +4650,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.reactions_prelude.i,
+        &v.reactions_motion.i,
         &v.reactions_member.i,
         i,
     );
@@ -4652,6 +4666,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.reactions_prelude.i,
+        &v.reactions_motion.i,
         &v.reactions_member.i,
         i,
     );
@@ -4667,6 +4682,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.reactions_prelude.i,
+        &v.reactions_motion.i,
         &v.reactions_member.i,
         i,
     );
@@ -4682,6 +4698,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.reactions_prelude.i,
+        &v.reactions_motion.i,
         &v.reactions_member.i,
         i,
     );
@@ -4697,6 +4714,7 @@ pub fn reactions_i(
         lam,
         v.sources,
         &v.reactions_prelude.i,
+        &v.reactions_motion.i,
         &v.reactions_member.i,
         i,
     );

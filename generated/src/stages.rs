@@ -867,14 +867,15 @@ pub fn prelude_i_reactions(
                 - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase),
     }
 }
-/// Stage `member_i_reactions`, one of the family over `i`.
+/// Stage `motion_i_reactions`, one of the family over `i`.
 ///
-/// What one member's reaction blocks, sums and friction share: computed once per member and
-/// instant, read by every solve.
+/// What one member's reaction blocks, sums and friction share that reads no acceleration: computed
+/// once per member and positions and velocities, read by every solve and every iterate of the
+/// accelerations.
 ///
-/// From `family i / stage member_i_reactions`. Operations: 2953.
+/// From `family i / stage motion_i_reactions`. Operations: 1966.
 #[must_use]
-pub fn member_i_reactions(
+pub fn motion_i_reactions(
     p: &crate::Params,
     q: &crate::Coords,
     xf: &[f64],
@@ -883,12 +884,10 @@ pub fn member_i_reactions(
     _ug: &[f64],
     pre: &crate::PreludeIReactions,
     i: usize,
-) -> crate::MemberIReactions {
+) -> crate::MotionIReactions {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
     let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
     let own = p.member_i(i);
     let i = i as f64;
     let inv_h_bore = 1.0 / own.h_bore;
@@ -905,43 +904,25 @@ pub fn member_i_reactions(
     let cos_phi_bi = phi_bi.cos();
     let sin_phi_bi = phi_bi.sin();
     let t_0bd70 = -(cos_phi_i * p.R);
-    let t_103d5 = pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r;
-    let t_10aec = pre.t_1ee57 * cos_phi_bi * p.r;
     let t_10d79 = -(sin_phi_i * phi_d * p.R);
-    let t_148d8 = pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r;
     let t_17061 = -(sin_phi_i * p.R);
-    let t_1daaf = -(pre.cos_theta * cos_phi_bi * p.r * theta_dd);
     let t_23f6d = -(pre.rm_port * cos_t_91a70 * pre.cos_theta);
-    let t_34bac = pre.sin_theta * cos_phi_bi * p.r * theta_dd;
     let web_1 = pre.rm_port * t_91a70.sin();
     let port_1 = p.r * sin_phi_bi;
     let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
     let sin_phi_bi_sq = sin_phi_bi.powi(2);
-    let t_43655 = pre.t_34a92_sq * pre.sin_theta * cos_phi_bi * p.r;
     let cos_phi_i_sq = cos_phi_i.powi(2);
     let cos_phi_bi_sq = cos_phi_bi.powi(2);
-    let t_4ca9e = pre.t_1ee57 * pre.sin_theta * p.r * sin_phi_bi;
     let t_50621 = sin_phi_i * p.R;
     let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
-    let t_5dbd8 = -(pre.t_34a92_sq * p.r * sin_phi_bi);
     let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi;
     let t_6924d = theta_d * pre.sin_theta * cos_phi_bi * p.r;
     let t_7ecf0 = cos_phi_i * p.R;
-    let t_8e8af = pre.t_1ee57 * pre.cos_theta * p.r * sin_phi_bi;
     let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_a2066 = -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi);
     let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
     let t_b6f47 = -(pre.rm_port * cos_t_91a70 * pre.sin_theta);
-    let t_bef76 = pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r;
-    let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
-    let t_cea7c = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
+    let sin_phi_i_sq = sin_phi_i.powi(2);
     let t_15737 = theta_d * pre.cos_theta * sin_phi_bi + pre.t_34a92 * pre.sin_theta * cos_phi_bi;
-    let t_1ad8a = pre.cos_theta * cos_phi_bi * theta_dd
-        - pre.t_1ee57 * pre.sin_theta * sin_phi_bi
-        - pre.theta_d_sq * pre.sin_theta * cos_phi_bi
-        - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi
-        - pre.t_34a92_sq * pre.sin_theta * cos_phi_bi;
     let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
     let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * sin_phi_bi) - theta_d * pre.sin_theta * cos_phi_bi;
     let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
@@ -950,38 +931,13 @@ pub fn member_i_reactions(
         + pre.t_9a51a
         + pre.t_34a92 * cos_phi_bi * p.r
         - cos_phi_i * phi_d * p.R;
-    let t_a2a2d = 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi
-        - pre.t_34a92_sq * pre.cos_theta * cos_phi_bi
-        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi
-        - pre.sin_theta * cos_phi_bi * theta_dd
-        - pre.t_1ee57 * pre.cos_theta * sin_phi_bi;
-    let t_b80e0 = pre.t_1ee57 * pre.cos_theta * cos_phi_bi
-        - pre.theta_d_sq * pre.cos_theta * sin_phi_bi
-        - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi
-        - pre.t_34a92_sq * pre.cos_theta * sin_phi_bi
-        - pre.sin_theta * sin_phi_bi * theta_dd;
     let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
-    let t_e72ad = t_10aec
-        + t_5dbd8
-        + pre.t_e9976
-        + pre.phi_d_sq * sin_phi_i * p.R
-        + pre.t_f7dbb
-        - cos_phi_i * p.R * phi_dd;
     let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
     let t_ec421 = pre.t_34a92 * pre.cos_theta * cos_phi_bi - theta_d * pre.sin_theta * sin_phi_bi;
     let w_E_1 = t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6;
-    let t_fde8a = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi
-        + pre.cos_theta * sin_phi_bi * theta_dd
-        + pre.t_1ee57 * pre.sin_theta * cos_phi_bi
-        - pre.theta_d_sq * pre.sin_theta * sin_phi_bi
-        - pre.t_34a92_sq * pre.sin_theta * sin_phi_bi;
     let t_796d0_sq = t_796d0.powi(2);
     let w_E_1_sq = w_E_1.powi(2);
     let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
-    let t_58209 = t_1ad8a * pre.cos_theta
-        - pre.sin_theta * t_a2a2d
-        - theta_d * t_5c2bf * pre.sin_theta
-        - theta_d * t_3ca1f * pre.cos_theta;
     let t_5faad = t_32537 * pre.cos_theta
         - pre.sin_theta * t_e8005
         - theta_d * w_E_3 * pre.sin_theta
@@ -989,14 +945,6 @@ pub fn member_i_reactions(
     let t_7921a = t_15737 * pre.sin_theta * cos_phi_bi
         + pre.t_34a92 * sin_phi_bi_sq
         + pre.cos_theta * cos_phi_bi * t_ec421;
-    let t_eb6aa = pre.t_1ee57 * sin_phi_bi_sq
-        + pre.cos_theta * cos_phi_bi * t_b80e0
-        + theta_d * t_15737 * pre.cos_theta * cos_phi_bi
-        + 2.0 * pre.t_34a92_sq * cos_phi_bi * sin_phi_bi
-        + pre.sin_theta * cos_phi_bi * t_fde8a
-        - pre.t_34a92 * pre.cos_theta * sin_phi_bi * t_ec421
-        - theta_d * pre.sin_theta * cos_phi_bi * t_ec421
-        - t_15737 * pre.t_34a92 * pre.sin_theta * sin_phi_bi;
     let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
     let t_81a0f = 2.0
             * p.R
@@ -1021,10 +969,6 @@ pub fn member_i_reactions(
         - w_E_1_sq
         - w_E_2.powi(2)
         - w_E_3.powi(2);
-    let t_5f68a = sin_phi_bi_sq * theta_dd
-        + t_58209 * cos_phi_bi
-        + 2.0 * theta_d * pre.t_34a92 * cos_phi_bi * sin_phi_bi
-        - pre.t_34a92 * t_39ba4 * sin_phi_bi;
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
@@ -1038,37 +982,12 @@ pub fn member_i_reactions(
         - 2.0 * t_32537 * w_E_3
         - 2.0 * t_796d0 * w_E_1
         - 2.0 * w_E_2 * t_e8005;
-    let t_bb3e1 = t_58209 * pre.sin_theta * sin_phi_bi
-        + theta_d * t_39ba4 * pre.cos_theta * sin_phi_bi
-        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.sin_theta
-        + pre.cos_theta * t_eb6aa
-        + pre.t_34a92 * t_39ba4 * pre.sin_theta * cos_phi_bi
-        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi * sin_phi_bi
-        - theta_d * t_7921a * pre.sin_theta
-        - pre.sin_theta * cos_phi_bi * sin_phi_bi * theta_dd
-        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.sin_theta;
-    let t_cfb99 = t_58209 * pre.cos_theta * sin_phi_bi
-        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.cos_theta
-        + pre.theta_d_sq * pre.sin_theta * cos_phi_bi * sin_phi_bi
-        + pre.t_34a92 * t_39ba4 * pre.cos_theta * cos_phi_bi
-        - pre.sin_theta * t_eb6aa
-        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.cos_theta
-        - pre.cos_theta * cos_phi_bi * sin_phi_bi * theta_dd
-        - theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi
-        - theta_d * pre.cos_theta * t_7921a;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
     let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
     let t_08e7a = t_6cf15 + p.p_vap + pre.minus_p_case;
-    let t_0ea6b = pre.cos_theta * t_bb3e1 - pre.sin_theta * t_cfb99;
     let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
-    let t_21597 = t_5f68a * cos_phi_bi
-        + pre.cos_theta * t_cfb99 * sin_phi_bi
-        + pre.sin_theta * t_bb3e1 * sin_phi_bi;
-    let t_3f519 = pre.cos_theta * cos_phi_bi * t_cfb99
-        + pre.sin_theta * cos_phi_bi * t_bb3e1
-        - t_5f68a * sin_phi_bi;
     let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
     let P_port = if A_port > 0.0 {
@@ -1094,110 +1013,12 @@ pub fn member_i_reactions(
             + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
             - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
-    let t_4a45b = -(pre.cos_theta * s_E * theta_dd);
-    let t_525cd = theta_d * t_7921a * own.Ip11 * sin_phi_bi
-        + t_21597 * own.Ip11
-        - theta_d * t_7921a * own.Ip33 * sin_phi_bi;
-    let t_5edac = -(pre.theta_d_sq * pre.cos_theta * s_E);
-    let t_8e9ca = pre.theta_d_sq * pre.sin_theta * s_E;
     let t_bb589 = -(pre.sin_theta * s_E);
-    let t_d10e5 = t_3f519 * own.Ip11
-        + t_39ba4 * t_7921a * own.Ip11
-        - t_39ba4 * t_7921a * own.Ip33;
     let t_ef027 = pre.cos_theta * s_E;
-    let t_fb0df = -(pre.sin_theta * s_E * theta_dd);
-    let t_480f0 = if pre.t_906eb > 0.0 {
-        let t_26672 = t_148d8
-            + pre.t_1f474
-            + t_34bac
-            + pre.t_5f9e5
-            + pre.t_64963
-            + t_8e8af
-            + pre.t_96d0b
-            + t_a2066
-            + t_bef76
-            + t_c9f9e
-            + t_f252b;
-        let t_bcbd4 = t_103d5
-            + t_1daaf
-            + pre.t_2af67
-            + t_43655
-            + t_4ca9e
-            + pre.t_6c72d
-            + pre.t_89106
-            + t_cea7c;
-        let t_2d8b0 = pre.theta_d_sq * pre.sin_theta * w_E_2
-            + pre.cos_theta * t_bcbd4
-            - w_E_3 * pre.sin_theta * theta_dd
-            - pre.cos_theta * w_E_2 * theta_dd
-            - pre.theta_d_sq * w_E_3 * pre.cos_theta
-            - 2.0 * theta_d * t_32537 * pre.sin_theta
-            - t_26672 * pre.sin_theta
-            - 2.0 * theta_d * pre.cos_theta * t_e8005;
-        let t_29d69 = 2.0 * t_5faad.powi(2)
-            + 2.0 * t_2d8b0 * t_f021f
-            - 2.0 * t_e72ad * w_E_1
-            - 2.0 * t_32537.powi(2)
-            - 2.0 * t_26672 * w_E_2
-            - 2.0 * t_e8005.powi(2)
-            - 2.0 * t_796d0_sq
-            - 2.0 * w_E_3 * t_bcbd4;
-        pre.cos_theta * w_E_2 * theta_dd
-            + pre.theta_d_sq * w_E_3 * pre.cos_theta
-            + w_E_3 * pre.sin_theta * theta_dd
-            + 2.0 * theta_d * t_32537 * pre.sin_theta
-            + t_26672 * pre.sin_theta
-            + 2.0 * theta_d * pre.cos_theta * t_e8005
-            + 0.5 * t_29d69 * inv_sqrt_t_4983b
-            - pre.theta_d_sq * pre.sin_theta * w_E_2
-            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
-            - pre.cos_theta * t_bcbd4
-    } else {
-        let sin_phi_i_sq = sin_phi_i.powi(2);
-        let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-            + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
-            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
-            + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-            - 2.0 * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd
-            - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
-            - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
-        let t_97796 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
-            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * theta_dd
-            + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
-            - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
-            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
-            - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq
-            - 2.0 * cos_phi_i * sin_phi_i * phi_dd * pre.sin_theta_sq;
-        let t_8beeb = t_97796 * pre.R_sq
-            + pre.t_45584
-            + 2.0 * p.R * t_90fb9 * p.r
-            + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
-            + pre.t_d35e1
-            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
-            + pre.t_e4e39
-            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
-            - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
-            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
-            - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-            - sin_phi_i * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
-        0.5 * t_8beeb * inv_sqrt_t_b2ff6
-            + pre.t_75c8b
-            + pre.t_c183b
-            + cos_phi_i * p.R * pre.cos_theta * theta_dd
-            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
-            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-            - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
-            - sin_phi_i * p.R * phi_dd * pre.sin_theta
-            - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta
-    };
     let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
-    let t_a1565 = -(2.0 * theta_d * t_3f4f3 * pre.sin_theta);
     let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027;
-    let t_cf5cc = -(2.0 * theta_d * t_3f4f3 * pre.cos_theta);
     let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
     let rE_3_sq = rE_3.powi(2);
-    let t_3c038 = -(t_480f0 * pre.sin_theta);
     let t_4b05f = t_10d79
         + pre.t_269b7
         + pre.t_3c8eb
@@ -1206,7 +1027,6 @@ pub fn member_i_reactions(
         + pre.t_a7a95
         - t_3f4f3 * pre.sin_theta
         - theta_d * pre.cos_theta * s_E;
-    let t_62f2f = t_480f0 * pre.cos_theta;
     let t_c3293 = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_3f4f3;
     let t_cf1d0 = t_3e707
         + t_619ca
@@ -1214,36 +1034,9 @@ pub fn member_i_reactions(
         + t_3f4f3 * pre.cos_theta
         + pre.t_f670a
         - theta_d * pre.sin_theta * s_E;
-    let t_793e0 = t_148d8
-        + pre.t_1f474
-        + t_34bac
-        + t_3c038
-        + t_4a45b
-        + pre.t_5f9e5
-        + pre.t_64963
-        + t_8e8af
-        + t_8e9ca
-        + pre.t_96d0b
-        + t_a2066
-        + t_bef76
-        + t_c9f9e
-        + t_cf5cc
-        + t_f252b;
     let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
     let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
     let t_cf1d0_sq = t_cf1d0.powi(2);
-    let t_f07e9 = t_103d5
-        + t_1daaf
-        + pre.t_2af67
-        + t_43655
-        + t_4ca9e
-        + t_5edac
-        + t_62f2f
-        + pre.t_6c72d
-        + pre.t_89106
-        + t_a1565
-        + t_cea7c
-        + t_fb0df;
     let Q_S = (if p.p_lam > 0.0 {
             t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
         } else {
@@ -1267,12 +1060,6 @@ pub fn member_i_reactions(
     let t_6e171 = 2.0 * t_4b05f * t_90b05
         + 2.0 * t_796d0 * w_E_1
         + 2.0 * rE_3 * t_cf1d0;
-    let t_01443 = 2.0 * rE_3 * t_f07e9
-        + 2.0 * t_796d0_sq
-        + 2.0 * t_4b05f.powi(2)
-        + 2.0 * t_793e0 * t_90b05
-        + 2.0 * t_cf1d0_sq
-        + 2.0 * t_e72ad * w_E_1;
     let u_rod_3 = inv_sqrt_t_92daf * rE_3;
     let t_23572 = inv_sqrt_t_92daf / t_92daf.powi(2);
     let t_4e4d0 = -(inv_sqrt_t_92daf * own.rCR * rE_3);
@@ -1288,38 +1075,8 @@ pub fn member_i_reactions(
     let u_rod_1 = inv_sqrt_t_92daf * w_E_1;
     let t_4833d = pre.t_69faa + 0.08333333333333333 * pre.inv_Ac_sq * V.powi(2);
     let t_497b2 = sin_phi_i * inv_sqrt_t_92daf * w_E_1 - cos_phi_i * inv_sqrt_t_92daf * t_90b05;
-    let t_09441 = 0.75 * t_23572 * own.rCR * t_6e171_sq * w_E_1
-        + inv_sqrt_t_92daf * own.rCR * t_e72ad
-        + cos_phi_i * p.R * phi_dd
-        + pre.t_8e7bc
-        - t_6e171 * own.rCR * t_796d0 * t_9f9fd
-        - 0.5 * t_01443 * own.rCR * t_9f9fd * w_E_1
-        - pre.phi_d_sq * sin_phi_i * p.R;
     let t_18298 = inv_sqrt_t_92daf * t_796d0 - 0.5 * t_6e171 * t_9f9fd * w_E_1;
-    let t_42cc1 = cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * t_90b05
-        + 2.0 * sin_phi_i * inv_sqrt_t_92daf * t_4b05f * phi_d
-        + 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * t_796d0
-        + cos_phi_i * t_4b05f * t_6e171 * t_9f9fd
-        + sin_phi_i * inv_sqrt_t_92daf * t_e72ad
-        + 0.5 * t_01443 * cos_phi_i * t_90b05 * t_9f9fd
-        + cos_phi_i * inv_sqrt_t_92daf * phi_dd * w_E_1
-        + 0.75 * t_23572 * sin_phi_i * t_6e171_sq * w_E_1
-        + sin_phi_i * inv_sqrt_t_92daf * phi_dd * t_90b05
-        - sin_phi_i * t_6e171 * t_796d0 * t_9f9fd
-        - sin_phi_i * phi_d * t_6e171 * t_90b05 * t_9f9fd
-        - pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * w_E_1
-        - cos_phi_i * inv_sqrt_t_92daf * t_793e0
-        - cos_phi_i * phi_d * t_6e171 * t_9f9fd * w_E_1
-        - 0.5 * t_01443 * sin_phi_i * t_9f9fd * w_E_1
-        - 0.75 * cos_phi_i * t_23572 * t_6e171_sq * t_90b05;
     let t_499a6 = inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * t_90b05 * t_9f9fd;
-    let t_5515e = inv_sqrt_t_92daf * own.rCR * t_793e0
-        + pre.t_35f1c
-        + sin_phi_i * p.R * phi_dd
-        + 0.75 * t_23572 * own.rCR * t_6e171_sq * t_90b05
-        + cos_phi_i * pre.phi_d_sq * p.R
-        - t_4b05f * t_6e171 * own.rCR * t_9f9fd
-        - 0.5 * t_01443 * own.rCR * t_90b05 * t_9f9fd;
     let t_61f90 = inv_sqrt_t_92daf * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * rE_3;
     let t_651ee = cos_phi_i * inv_sqrt_t_92daf * phi_d * w_E_1
         + sin_phi_i * inv_sqrt_t_92daf * phi_d * t_90b05
@@ -1328,12 +1085,6 @@ pub fn member_i_reactions(
         - cos_phi_i * inv_sqrt_t_92daf * t_4b05f
         - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * w_E_1;
     let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
-    let t_a2c3b = t_21597 * t_4833d * V * p.rho
-        + theta_d * t_4833d * t_7921a * V * p.rho * sin_phi_bi
-        - 0.5 * theta_d * t_7921a * V * p.rho * sin_phi_bi * pre.rp_sq;
-    let t_f5872 = t_3f519 * t_4833d * V * p.rho
-        + t_39ba4 * t_4833d * t_7921a * V * p.rho
-        - 0.5 * t_39ba4 * t_7921a * V * p.rho * pre.rp_sq;
     let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
     let t_d4ea7 = 2.0 * t_497b2 * t_651ee
         + 2.0 * inv_t_92daf * rE_3 * t_cf1d0
@@ -1341,13 +1092,6 @@ pub fn member_i_reactions(
     let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
     let t_d4ea7_sq = t_d4ea7.powi(2);
     let t_d7532 = inv_sqrt_t_63522 / t_63522;
-    let t_fa38f = 2.0 * inv_t_92daf * t_cf1d0_sq
-        + 2.0 * inv_t_92daf * rE_3 * t_f07e9
-        + 2.0 * t_42cc1 * t_497b2
-        + 2.0 * rE_3_sq * t_45bdf * t_6e171_sq
-        + 2.0 * t_651ee.powi(2)
-        - t_01443 * rE_3_sq * inv_t_92daf_sq
-        - 4.0 * inv_t_92daf_sq * t_6e171 * rE_3 * t_cf1d0;
     let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * w_E_1)
         - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3;
     let t_b144c = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522
@@ -1358,32 +1102,6 @@ pub fn member_i_reactions(
         - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
         - sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
         - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3;
-    let t_22ddc = 2.0 * rE_3_sq * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-        + 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * w_E_1
-        + 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * w_E_1
-        + 2.0 * inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_796d0
-        + 4.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_f07e9
-        + rE_3_sq * cos_phi_i * inv_t_92daf * phi_dd * inv_sqrt_t_63522
-        + rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_6e171 * t_d4ea7 * t_d7532
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_e72ad
-        + 0.75 * rE_3_sq * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq
-        + inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_cf1d0_sq
-        - 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
-        - inv_sqrt_t_92daf * t_497b2 * t_796d0 * t_d4ea7 * t_d7532
-        - rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * t_d4ea7 * t_d7532
-        - t_01443 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522
-        - t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_796d0 * t_9f9fd
-        - t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d7532 * t_fa38f * w_E_1
-        - 4.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
-        - 2.0 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d7532 * t_fa38f
-        - 2.0 * inv_t_92daf * sin_phi_i * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
-        - rE_3_sq * inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522
-        - inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * w_E_1;
     let t_2beed = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d4ea7 * t_d7532
         + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
         + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
@@ -1394,42 +1112,6 @@ pub fn member_i_reactions(
         - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
         - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
         - inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * rE_3;
-    let t_3a9a9 = 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_796d0 * rE_3
-        + cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + 2.0 * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
-        + cos_phi_i * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
-        + inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
-        + inv_t_92daf * sin_phi_i * phi_dd * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + t_01443 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + cos_phi_i * inv_t_92daf * t_796d0 * rE_3 * t_d4ea7 * t_d7532
-        + 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d7532 * t_fa38f
-        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_796d0 * rE_3
-        + 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * w_E_1
-        + inv_t_92daf * sin_phi_i * t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532
-        + 2.0 * inv_t_92daf_sq * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_6e171 * rE_3
-        + t_01443 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
-        + 2.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_cf1d0
-        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d7532 * t_fa38f * w_E_1
-        + cos_phi_i * inv_t_92daf * phi_d * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        + inv_t_92daf * sin_phi_i * t_4b05f * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e72ad
-        - 2.0 * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * rE_3 * w_E_1
-        - 2.0 * inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_cf1d0
-        - 0.75 * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq * rE_3 * w_E_1
-        - 2.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
-        - 0.75 * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq * t_90b05 * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_f07e9 * w_E_1
-        - 2.0 * cos_phi_i * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * rE_3
-        - 2.0 * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_793e0 * rE_3
-        - 2.0 * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * t_90b05 * rE_3
-        - 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * t_cf1d0
-        - inv_t_92daf_sq * sin_phi_i * t_6e171 * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        - inv_t_92daf_sq * cos_phi_i * t_6e171 * rE_3 * t_d4ea7 * t_d7532 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_f07e9
-        - cos_phi_i * inv_t_92daf * phi_dd * inv_sqrt_t_63522 * t_90b05 * rE_3
-        - inv_t_92daf * sin_phi_i * phi_d * rE_3 * t_d4ea7 * t_d7532 * w_E_1;
     let t_41ad2 = rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522
         + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_cf1d0
         + inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * w_E_1
@@ -1443,32 +1125,6 @@ pub fn member_i_reactions(
         - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
         - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
     let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
-    let t_5e543 = 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
-        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d7532 * t_fa38f
-        + t_651ee * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
-        + 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
-        + rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * t_d4ea7 * t_d7532
-        + inv_sqrt_t_92daf * t_651ee * t_90b05 * t_d4ea7 * t_d7532
-        + inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532
-        + 2.0 * rE_3_sq * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-        + rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_6e171 * t_d4ea7 * t_d7532
-        + 0.75 * rE_3_sq * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq
-        + t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f07e9
-        + 2.0 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
-        - t_01443 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522
-        - 2.0 * cos_phi_i * inv_t_92daf * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
-        - 4.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        - inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * t_90b05
-        - 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * t_90b05
-        - 0.5 * t_497b2 * t_6e171 * t_90b05 * t_9f9fd * t_d4ea7 * t_d7532
-        - 2.0 * inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d7532 * t_fa38f
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_793e0
-        - 4.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
-        - 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * t_90b05
-        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_dd * inv_sqrt_t_63522
-        - rE_3_sq * cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522;
     let t_6373e = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d4ea7 * t_d7532
         + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
         + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
@@ -1477,81 +1133,10 @@ pub fn member_i_reactions(
         - inv_sqrt_t_92daf * t_497b2 * t_4b05f * inv_sqrt_t_63522
         - rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522
         - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d4ea7 * t_d7532;
-    let t_89bc8 = sin_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
-        + 0.75 * cos_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
-        + 0.5 * cos_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
-        + sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + 0.75 * cos_phi_i * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * rE_3
-        - cos_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
-        - 2.0 * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * t_01443 * cos_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d7532 * t_fa38f
-        - sin_phi_i * inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * rE_3
-        - cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
-        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
-    let t_8b482 = pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        + cos_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
-        + cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d7532 * t_fa38f
-        + sin_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
-        + sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
-        + 0.5 * t_01443 * sin_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
-        - 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
-        - 0.75 * t_23572 * sin_phi_i * inv_sqrt_t_63522 * t_6e171_sq * rE_3
-        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
-        - 0.75 * sin_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
-        - cos_phi_i * inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * rE_3;
     let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
-    let t_7477b = t_3a9a9 * t_497b2 * inv_sqrt_t_63522
-        + cos_phi_i * t_22ddc * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0
-        + 0.5 * sin_phi_i * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + t_2beed * t_651ee * inv_sqrt_t_63522
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_6373e * rE_3 * t_d4ea7 * t_d7532
-        - sin_phi_i * inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_5e543 * inv_sqrt_t_63522 * rE_3
-        - 0.5 * cos_phi_i * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532;
-    let t_797b0 = (0.75 * t_23572 * t_6e171_sq * w_E_1
-                + inv_sqrt_t_92daf * t_e72ad
-                - 0.5 * t_01443 * t_9f9fd * w_E_1
-                - t_6e171 * t_796d0 * t_9f9fd)
-            * t_b144c
-        + t_18298 * t_6373e
-        + t_41ad2 * t_499a6
-        + t_0270f
-            * (inv_sqrt_t_92daf * t_f07e9
-                + 0.75 * t_23572 * t_6e171_sq * rE_3
-                - 0.5 * t_01443 * t_9f9fd * rE_3
-                - t_6e171 * t_9f9fd * t_cf1d0)
-        + (inv_sqrt_t_92daf * t_793e0
-                + 0.75 * t_23572 * t_6e171_sq * t_90b05
-                - 0.5 * t_01443 * t_90b05 * t_9f9fd
-                - t_4b05f * t_6e171 * t_9f9fd)
-            * t_e9057
-        + t_2beed * t_61f90;
     let t_97837 = t_289bf * t_497b2 * inv_sqrt_t_63522;
     let t_99ccd = cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
     let t_b74b5 = -(t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
-    let t_baaa6 = inv_sqrt_t_92daf * t_4df74 * t_cf1d0
-        + t_0587a * inv_sqrt_t_92daf * t_4b05f
-        + inv_sqrt_t_92daf * t_8b482 * w_E_1
-        + inv_sqrt_t_92daf * t_89bc8 * t_90b05
-        + inv_sqrt_t_92daf * t_41f7a * t_796d0
-        + inv_sqrt_t_92daf
-            * rE_3
-            * (0.75 * t_497b2 * t_72554 * t_d4ea7_sq
-                + t_42cc1 * inv_sqrt_t_63522
-                - 0.5 * t_497b2 * t_d7532 * t_fa38f
-                - t_651ee * t_d4ea7 * t_d7532)
-        - 0.5 * t_0587a * t_6e171 * t_90b05 * t_9f9fd
-        - 0.5 * t_41f7a * t_6e171 * t_9f9fd * w_E_1
-        - 0.5 * t_4df74 * t_6e171 * t_9f9fd * rE_3;
     let t_e4ede = inv_sqrt_t_92daf * t_41f7a * w_E_1
         + t_0587a * inv_sqrt_t_92daf * t_90b05
         + inv_sqrt_t_92daf * t_4df74 * rE_3;
@@ -1570,36 +1155,8 @@ pub fn member_i_reactions(
         + theta_d * pre.cos_theta * cos_phi_bi * sin_phi_bi
         + t_99ccd
         - t_39ba4 * pre.cos_theta * sin_phi_bi;
-    let t_5baaa = 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + inv_sqrt_t_92daf * t_7477b * w_E_1
-        + inv_sqrt_t_92daf * t_796d0 * t_fd013
-        + t_6373e * t_e4ede
-        + t_b144c * t_baaa6
-        + 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - 0.5 * t_6e171 * t_9f9fd * w_E_1 * t_fd013
-        - cos_phi_i * t_289bf * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * rE_3;
-    let t_5c555 = inv_sqrt_t_92daf * t_7477b * t_90b05
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * rE_3
-        + t_baaa6 * t_e9057
-        + inv_sqrt_t_92daf * t_4b05f * t_fd013
-        + t_41ad2 * t_e4ede
-        + cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - 0.5 * t_6e171 * t_90b05 * t_9f9fd * t_fd013;
     let w_cup_1 = t_003a8 + t_b74b5 + t_e04d9;
     let w_cup_2 = t_06e26 + t_82026 + t_99ccd;
-    let t_a7ece = t_0270f * t_baaa6
-        + t_2beed * t_e4ede
-        + inv_sqrt_t_92daf * t_7477b * rE_3
-        + t_497b2 * inv_sqrt_t_63522 * t_797b0
-        + t_289bf * t_651ee * inv_sqrt_t_63522
-        + inv_sqrt_t_92daf * t_cf1d0 * t_fd013
-        - 0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532
-        - 0.5 * t_6e171 * t_9f9fd * rE_3 * t_fd013;
     let w_cup_3 = t_56c64 + t_97837 + pre.minus_phi_d + t_e2170;
     let w_ball_3 = t_56c64
         + t_97837
@@ -1618,75 +1175,137 @@ pub fn member_i_reactions(
     let w_cup_3_sq = w_cup_3.powi(2);
     let w_cup_2_sq = w_cup_2.powi(2);
     let w_ball_2_sq = w_ball_2.powi(2);
-    let t_39edb = inv_sqrt_t_92daf * t_a7ece * rE_3
-        + inv_sqrt_t_92daf * t_5baaa * w_E_1
-        + inv_sqrt_t_92daf * t_5c555 * t_90b05;
     let t_7a477 = (w_cup_1_sq + w_cup_3_sq + w_cup_2_sq).sqrt();
     let t_f8e78 = (w_ball_1_sq + w_ball_3_sq + w_ball_2_sq).sqrt();
-    let t_3eef0 = t_289bf * own.ICR33 * t_fd013
-        + own.ICR11 * (t_5c555 * t_e9057 + t_0270f * t_a7ece + t_5baaa * t_b144c)
-        - t_289bf * own.ICR11 * t_fd013;
-    let t_cb4c4 = (cos_phi_i * inv_sqrt_t_92daf * t_5c555 * inv_sqrt_t_63522 * rE_3
-                + t_497b2 * inv_sqrt_t_63522 * t_a7ece
-                - sin_phi_i * inv_sqrt_t_92daf * t_5baaa * inv_sqrt_t_63522 * rE_3)
-            * own.ICR11
-        + own.ICR11 * t_e4ede * t_fd013
-        - own.ICR33 * t_e4ede * t_fd013;
-    crate::MemberIReactions {
+    crate::MotionIReactions {
         A_port,
+        t_65bd2: -(pre.theta_d_sq * pre.cos_theta * own.rWP),
+        t_6e161: pre.theta_d_sq * pre.sin_theta * own.rWP,
         t_061d1: 1.0 / A_port.max(1e-6),
+        t_177df: cos_phi_i,
+        t_3678c: sin_phi_i,
+        t_3307a: -(2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta),
+        t_37b41: 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad,
+        t_177df_sq: cos_phi_i_sq,
+        t_55fcb: -(8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta),
+        t_60c27: -(cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240),
+        t_61052: -(2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240),
+        t_95f6c: -(cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta),
+        t_9cb66: cos_phi_i * pre.phi_d_sq * p.R,
+        t_a10a7: -(2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq),
+        t_adf8e: -(cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240),
+        t_cd7fb: 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta,
+        t_ee2fd: pre.phi_d_sq * sin_phi_i * p.R,
+        t_f252b: -(cos_phi_i * pre.phi_d_sq * p.R),
+        t_f50dc: -(pre.phi_d_sq * sin_phi_i * p.R),
+        t_f90b6: -(cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta),
+        t_09f71: 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq,
         t_19ec6: pre.t_0f737 + pre.e_flange_1 + t_50621,
+        t_48e18: -(2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq),
+        t_5aab3: -(pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq),
+        t_79b0b: 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq,
+        t_bf426: -(4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq),
+        t_c1ba6: 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq,
         t_c3c99: t_0bd70 + pre.e_flange_2 + pre.t_2f70a,
+        t_d20c4: pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq,
+        t_ea0dc: -(2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq),
         t_b99f9,
+        t_ea1b5: inv_sqrt_t_b2ff6,
         t_08e7a,
+        t_5efaa: -(0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())),
         t_a1fa9,
         t_23ae9,
         t_a5559: p.Ac * (pre.t_68dc4 + pre.sin_theta * own.rWP) * pre.cos_theta * t_a1fa9
             + p.Ac * (pre.t_dfafa - pre.cos_theta * own.rWP) * pre.sin_theta * t_a1fa9,
         t_b0c6a: cos_phi_bi,
         t_cfc17: sin_phi_bi,
+        t_0b913: -(pre.theta_d_sq * pre.cos_theta * sin_phi_bi),
         t_0e23b: pre.sin_theta * cos_phi_bi,
+        t_103d5: pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r,
+        t_1daee: -(pre.theta_d_sq * pre.cos_theta * cos_phi_bi * sin_phi_bi),
+        t_cfc17_sq: sin_phi_bi_sq,
         minus_t_cfc17: -sin_phi_bi,
         t_4defa: pre.cos_theta * sin_phi_bi,
+        t_5bfe5: pre.theta_d_sq * pre.sin_theta * cos_phi_bi * sin_phi_bi,
+        t_613ff: -(pre.theta_d_sq * pre.sin_theta * cos_phi_bi),
         t_7622c: p.p_case - P_port,
+        t_7d0ae: -(pre.theta_d_sq * pre.sin_theta * sin_phi_bi),
+        t_8f815: -(pre.theta_d_sq * pre.cos_theta * cos_phi_bi),
+        t_bef76: pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r,
         t_cc771: pre.cos_theta * cos_phi_bi,
         t_dc3c8: pre.sin_theta * sin_phi_bi,
         t_1ea12: web_1 + pre.minus_rvpx,
         t_93dc9: port_1 + pre.minus_rvpx,
         t_336b4: pre.cos_theta_sq * sin_phi_bi_sq + cos_phi_bi_sq + sin_phi_bi_sq * pre.sin_theta_sq,
+        w_E_3,
         t_52b73: web_1 + pre.t_c4f3a,
         t_61c14: port_1 + pre.e_barrel_1 + pre.t_c4f3a,
         t_887a2: pre.t_03c3c + pre.t_06523 + pre.t_438eb + t_58694 + pre.plate_2,
+        w_E_2,
         t_d711f: port_1 + pre.t_c4f3a,
         w_E_1,
         t_ff8b9: pre.t_18d72 + pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_a93fe,
         t_05b70: pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_b6f47) * t_b99f9
             + (t_23f6d + pre.t_80e05 + pre.plate_2) * pre.cos_theta * t_b99f9,
+        t_2386c: -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi),
+        t_4e1c9: theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.cos_theta,
+        t_66186: -(pre.theta_d_sq * pre.sin_theta * w_E_2),
+        t_6a9e2: -(theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.cos_theta),
+        t_6f8d3: theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.sin_theta,
+        t_6fee2: 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi,
+        t_7d8b3: pre.theta_d_sq * w_E_3 * pre.cos_theta,
+        t_9a693: -(pre.theta_d_sq * w_E_3 * pre.cos_theta),
+        t_a0301: pre.theta_d_sq * pre.sin_theta * w_E_2,
+        t_a2066: -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi),
+        t_a605d: -(2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi),
         t_a94db: (t_58694 + pre.t_80e05 + pre.plate_2) * t_23ae9 * pre.cos_theta * A_port
             + t_23ae9 * pre.sin_theta * A_port * (pre.t_425c4 + pre.t_92304 + t_a93fe),
+        t_c64a3: 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi,
+        t_c763b: 2.0 * theta_d * pre.t_34a92 * cos_phi_bi * sin_phi_bi,
+        t_cea7c: 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi,
+        t_e0140: -(theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.sin_theta),
+        t_12e1a: -(pre.t_34a92_sq * pre.cos_theta * cos_phi_bi),
+        t_148d8: pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r,
+        t_41005: -(pre.t_34a92_sq * pre.cos_theta * sin_phi_bi),
+        t_43655: pre.t_34a92_sq * pre.sin_theta * cos_phi_bi * p.r,
+        t_5dbd8: -(pre.t_34a92_sq * p.r * sin_phi_bi),
+        t_aab0f: 2.0 * pre.t_34a92_sq * cos_phi_bi * sin_phi_bi,
         t_b19b8: -((pre.t_03c3c + t_23f6d + pre.t_438eb + pre.plate_2) * pre.cos_theta * t_b99f9)
             - (pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_b6f47) * pre.sin_theta * t_b99f9,
+        t_f021f,
+        t_f4900: -(pre.t_34a92_sq * pre.sin_theta * sin_phi_bi),
+        t_f9de1: -(pre.t_34a92_sq * pre.sin_theta * cos_phi_bi),
+        t_74bbd: -(pre.t_34a92 * pre.cos_theta * sin_phi_bi * t_ec421),
+        t_83fbc: theta_d * t_15737 * pre.cos_theta * cos_phi_bi,
+        t_84554: -(theta_d * t_5c2bf * pre.sin_theta),
+        t_9803a: -(theta_d * t_3ca1f * pre.cos_theta),
         t_d62a9: Q_port.powi(2),
-        t_7f899: t_148d8
-            + pre.t_1b855
-            + t_34bac
-            + pre.t_61c5e
-            + pre.t_8b067
-            + t_8e8af
-            + t_a2066
-            + t_bef76
-            + pre.t_c8dbd,
-        t_8c3af: t_10aec + t_5dbd8,
-        t_e250a: t_103d5
-            + t_1daaf
-            + t_43655
-            + t_4ca9e
-            + pre.t_5aae9
-            + pre.t_8339c
-            + pre.t_a59ba
-            + pre.t_a5b1c
-            + t_cea7c,
-        t_50f1b: t_10aec + t_5dbd8 + pre.t_e9976,
+        t_daa68: -(theta_d * pre.sin_theta * cos_phi_bi * t_ec421),
+        t_e82ce: -(t_15737 * pre.t_34a92 * pre.sin_theta * sin_phi_bi),
+        t_050aa: -(theta_d * t_7921a * own.Ip33 * sin_phi_bi),
+        t_21d35: theta_d * t_39ba4 * pre.cos_theta * sin_phi_bi,
+        t_5af39: theta_d * t_7921a * own.Ip11 * sin_phi_bi,
+        t_6f79b: pre.t_34a92 * t_39ba4 * pre.cos_theta * cos_phi_bi,
+        t_7f413: pre.t_34a92 * t_39ba4 * pre.sin_theta * cos_phi_bi,
+        t_83f2d: t_39ba4 * t_7921a * own.Ip11,
+        t_89318: -(theta_d * t_7921a * pre.sin_theta),
+        t_9c82e: -(2.0 * theta_d * t_32537 * pre.sin_theta),
+        t_9fdeb: inv_sqrt_t_4983b,
+        t_a141f: 2.0 * theta_d * t_32537 * pre.sin_theta,
+        t_c9ce1: 2.0 * theta_d * pre.cos_theta * t_e8005,
+        t_eab2b: -(2.0 * theta_d * pre.cos_theta * t_e8005),
+        t_eeab8: -(theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi),
+        t_efbfc: -(theta_d * pre.cos_theta * t_7921a),
+        t_f2a17: -(t_39ba4 * t_7921a * own.Ip33),
+        t_fb6e8: -(pre.t_34a92 * t_39ba4 * sin_phi_bi),
+        t_45328: 2.0 * t_796d0_sq,
+        t_96e6c: -(2.0 * t_32537.powi(2)),
+        t_afced: -(2.0 * t_e8005.powi(2)),
+        t_b67ad: -(2.0 * t_796d0_sq),
+        s_E,
+        t_29d9c: 2.0 * t_5faad.powi(2),
+        t_5edac: -(pre.theta_d_sq * pre.cos_theta * s_E),
+        t_8e9ca: pre.theta_d_sq * pre.sin_theta * s_E,
         t_02439: pre.t_1a4ff
             + pre.t_456da
             + pre.t_60f7c
@@ -1703,6 +1322,8 @@ pub fn member_i_reactions(
             + pre.rI_2
             + t_bb589
             - pre.sin_theta * own.rWP,
+        rE_3_sq,
+        t_e084c: -(0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())),
         t_0718c: t_08e7a
                 * p.Ac
                 * pre.cos_theta
@@ -1712,16 +1333,27 @@ pub fn member_i_reactions(
                 * pre.sin_theta
                 * (pre.t_60f7c + pre.e_barrel_3 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa + t_ef027),
         V,
+        t_16c9e: inv_t_92daf_sq,
+        t_2811b: inv_t_92daf,
         t_3bcce: inv_sqrt_t_92daf,
+        t_78750: -(0.5 * t_39ba4 * t_7921a * V * p.rho * pre.rp_sq),
+        t_8bd8d: -(0.5 * theta_d * t_7921a * V * p.rho * sin_phi_bi * pre.rp_sq),
+        t_a1565: -(2.0 * theta_d * t_3f4f3 * pre.sin_theta),
+        t_cf5cc: -(2.0 * theta_d * t_3f4f3 * pre.cos_theta),
+        t_0b793: cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * t_90b05,
         u_rod_3,
+        t_1049c: 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * t_796d0,
         t_4e4d0,
+        t_6edde: -(pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * w_E_1),
         t_71bf6,
         t_9864b,
+        t_9f9fd,
         t_d88d5,
         t_dbd14,
         t_fadb0,
         u_rod_2,
         u_rod_1,
+        t_0f2e2: 2.0 * sin_phi_i * inv_sqrt_t_92daf * t_4b05f * phi_d,
         t_2cc62: t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6 + t_d88d5,
         t_2d4a0: pre.e_barrel_2
             + t_58694
@@ -1730,11 +1362,9 @@ pub fn member_i_reactions(
             + pre.rI_2
             + t_bb589
             + pre.t_c999f,
-        t_5d6d7: sin_phi_bi * t_d10e5 - t_525cd * cos_phi_bi,
+        t_4833d,
+        t_497b2,
         t_713ba: t_4e4d0 + p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027,
-        t_728e6: -(t_525cd * pre.sin_theta * sin_phi_bi)
-            - pre.sin_theta * cos_phi_bi * t_d10e5
-            - t_0ea6b * pre.cos_theta * own.Ip33,
         t_7b2e0: std::f64::consts::TAU
             * inv_h_bore
             * p.nu_oil
@@ -1759,9 +1389,6 @@ pub fn member_i_reactions(
             * p.rho
             * t_c3293),
         t_c25db: pre.t_4b51d + pre.e_flange_1 + t_50621 + t_fadb0 - p.r * sin_phi_bi,
-        t_c4a76: t_0ea6b * pre.sin_theta * own.Ip33
-            - pre.cos_theta * cos_phi_bi * t_d10e5
-            - t_525cd * pre.cos_theta * sin_phi_bi,
         t_e9d67: t_0bd70
             + pre.e_flange_2
             + pre.t_53fe2
@@ -1769,47 +1396,161 @@ pub fn member_i_reactions(
             + t_9864b
             + pre.sin_theta * s_E
             + pre.cos_theta * cos_phi_bi * p.r,
-        t_6537c: t_148d8
-            + pre.t_1f474
-            + t_34bac
-            + t_3c038
-            + t_4a45b
-            + pre.t_5f9e5
-            + pre.theta_d_sq * pre.sin_theta * own.rWP
-            + t_8e8af
-            + t_8e9ca
-            + pre.t_96d0b
-            + t_a2066
-            + t_bef76
-            + t_cf5cc
-            - pre.cos_theta * own.rWP * theta_dd,
-        t_ddc4b: t_103d5
-            + t_1daaf
-            + pre.t_2af67
-            + t_43655
-            + t_4ca9e
-            + t_5edac
-            + t_62f2f
-            + pre.t_6c72d
-            + pre.t_89106
-            + t_a1565
-            + t_cea7c
-            + t_fb0df
-            - pre.theta_d_sq * pre.cos_theta * own.rWP
-            - pre.sin_theta * own.rWP * theta_dd,
-        t_12d77: -(0.5 * t_0ea6b * pre.cos_theta * V * p.rho * pre.rp_sq)
-            - pre.sin_theta * cos_phi_bi * t_f5872
-            - pre.sin_theta * t_a2c3b * sin_phi_bi,
-        t_e3957: 0.5 * t_0ea6b * V * pre.sin_theta * p.rho * pre.rp_sq
-            - pre.cos_theta * t_a2c3b * sin_phi_bi
-            - pre.cos_theta * cos_phi_bi * t_f5872,
-        t_e654a: sin_phi_bi * t_f5872 - t_a2c3b * cos_phi_bi,
-        t_0492d: inv_sqrt_t_92daf * own.rCR * t_f07e9
-            + 0.75 * t_23572 * own.rCR * t_6e171_sq * rE_3
-            - t_6e171 * own.rCR * t_9f9fd * t_cf1d0
-            - 0.5 * t_01443 * own.rCR * t_9f9fd * rE_3,
-        t_09441,
-        t_5515e,
+        t_41cd5: 2.0 * inv_t_92daf * t_cf1d0_sq,
+        t_53597: 2.0 * t_4b05f.powi(2),
+        t_c8b3a: t_39ba4 * t_4833d * t_7921a * V * p.rho,
+        t_e868d: 2.0 * t_cf1d0_sq,
+        t_eb5fd: theta_d * t_4833d * t_7921a * V * p.rho * sin_phi_bi,
+        t_0ebc1: -(t_6e171 * own.rCR * t_9f9fd * t_cf1d0),
+        t_3730e: -(t_4b05f * t_6e171 * own.rCR * t_9f9fd),
+        t_37d80: -(sin_phi_i * t_6e171 * t_796d0 * t_9f9fd),
+        t_3f3f1: -(t_6e171 * own.rCR * t_796d0 * t_9f9fd),
+        t_5c48e: cos_phi_i * t_4b05f * t_6e171 * t_9f9fd,
+        t_668e1: -(sin_phi_i * phi_d * t_6e171 * t_90b05 * t_9f9fd),
+        t_7d994: -(4.0 * inv_t_92daf_sq * t_6e171 * rE_3 * t_cf1d0),
+        t_8eca6: -(t_6e171 * t_9f9fd * t_cf1d0),
+        t_9082c: -(cos_phi_i * phi_d * t_6e171 * t_9f9fd * w_E_1),
+        t_dbbeb: -(t_4b05f * t_6e171 * t_9f9fd),
+        t_f98fa: -(t_6e171 * t_796d0 * t_9f9fd),
+        t_1b6ea: 0.75 * t_23572 * t_6e171_sq * w_E_1,
+        t_2ce32: 0.75 * t_23572 * own.rCR * t_6e171_sq * w_E_1,
+        t_352c4: 0.75 * t_23572 * t_6e171_sq * rE_3,
+        t_67834: inv_sqrt_t_63522,
+        t_724af: 0.75 * t_23572 * own.rCR * t_6e171_sq * rE_3,
+        t_92dff: 0.75 * t_23572 * own.rCR * t_6e171_sq * t_90b05,
+        t_a42d9: 2.0 * rE_3_sq * t_45bdf * t_6e171_sq,
+        t_aab11: 0.75 * t_23572 * sin_phi_i * t_6e171_sq * w_E_1,
+        t_b3ca0: -(0.75 * cos_phi_i * t_23572 * t_6e171_sq * t_90b05),
+        t_e58da: 0.75 * t_23572 * t_6e171_sq * t_90b05,
+        t_034b1: 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_796d0 * rE_3,
+        t_0396e: cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * rE_3 * w_E_1,
+        t_08589: 2.0 * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3,
+        t_09061: pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3,
+        t_09b59: -(2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0),
+        t_14983: 2.0 * rE_3_sq * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq,
+        t_1c0d8: cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3,
+        t_1c1c7: 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq,
+        t_1dd60: 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_cf1d0 * w_E_1,
+        t_23175: inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3,
+        t_2b0ba: -(2.0 * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0),
+        t_310f0: -(2.0 * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * rE_3 * w_E_1),
+        t_35d27: -(2.0 * inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_cf1d0),
+        t_42a61: -(2.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * t_cf1d0),
+        t_461d8: -(4.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0),
+        t_4a17c: 2.0 * inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_796d0,
+        t_4e2bc: -(t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_796d0 * t_9f9fd),
+        t_4ec88: 4.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0,
+        t_50107: 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * w_E_1,
+        t_5422f: t_651ee * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd,
+        t_5c118: -(0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * t_90b05),
+        t_63b5c: -(2.0 * inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522),
+        t_6480c: -(2.0 * cos_phi_i * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * rE_3),
+        t_6a874: -(0.75 * t_23572 * sin_phi_i * inv_sqrt_t_63522 * t_6e171_sq * rE_3),
+        t_88250: -(t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1),
+        t_90e22: -(2.0 * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1),
+        t_918af: 2.0 * rE_3_sq * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq,
+        t_9db24: sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0,
+        t_9def6: -(2.0 * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * t_90b05 * rE_3),
+        t_a0dde: -(2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * t_cf1d0),
+        t_aa6e6: -(cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0),
+        t_b24bd: t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd,
+        t_bfd63: -(4.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0),
+        t_c3db7: -(cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3),
+        t_c6ad3: 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_796d0 * rE_3,
+        t_c7023: -(4.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0),
+        t_ca575: 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * w_E_1,
+        t_cc055: -(2.0 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171),
+        t_d4845: 2.0 * inv_t_92daf_sq * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_6e171 * rE_3,
+        t_d5da7: sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3,
+        t_d7532,
+        t_d8884: 2.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_cf1d0,
+        t_dbeaa: 2.0 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171,
+        t_e66ef: 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_cf1d0_sq,
+        t_f7dbb: 0.75 * cos_phi_i * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * rE_3,
+        t_fb317: -(rE_3_sq * inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522),
+        t_feb42: -(rE_3_sq * cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522),
+        t_0270f,
+        t_b144c,
+        t_c4e4a: 2.0 * t_651ee.powi(2),
+        t_e9057,
+        t_00f68: -(cos_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532),
+        t_0d519: -(inv_sqrt_t_92daf * t_497b2 * t_796d0 * t_d4ea7 * t_d7532),
+        t_0f5de: cos_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532,
+        t_16627: cos_phi_i * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * w_E_1,
+        t_189b9: -(rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * t_d4ea7 * t_d7532),
+        t_1e4ba: 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * w_E_1,
+        t_21f1e: -(2.0 * cos_phi_i * inv_t_92daf * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532),
+        t_3b042: sin_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532,
+        t_55b6e: sin_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532,
+        t_5a8ae: cos_phi_i * inv_t_92daf * t_796d0 * rE_3 * t_d4ea7 * t_d7532,
+        t_5fef4: -(0.5 * t_497b2 * t_6e171 * t_90b05 * t_9f9fd * t_d4ea7 * t_d7532),
+        t_6465d: rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * t_d4ea7 * t_d7532,
+        t_6bbe2: inv_sqrt_t_92daf * t_651ee * t_90b05 * t_d4ea7 * t_d7532,
+        t_71b1e: -(0.5 * sin_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532),
+        t_8b6c9: inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532,
+        t_99acc: 0.5 * cos_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532,
+        t_99c78: rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_6e171 * t_d4ea7 * t_d7532,
+        t_ae9fc: -(inv_t_92daf_sq * sin_phi_i * t_6e171 * t_90b05 * rE_3 * t_d4ea7 * t_d7532),
+        t_b1826: -(inv_t_92daf_sq * cos_phi_i * t_6e171 * rE_3 * t_d4ea7 * t_d7532 * w_E_1),
+        t_c4850: rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_6e171 * t_d4ea7 * t_d7532,
+        t_cb8ab: inv_t_92daf * sin_phi_i * t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532,
+        t_d8c8d: -(2.0 * inv_t_92daf * sin_phi_i * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532),
+        t_e81ba: cos_phi_i * inv_t_92daf * phi_d * t_90b05 * rE_3 * t_d4ea7 * t_d7532,
+        t_efbd5: -(t_651ee * t_d4ea7 * t_d7532),
+        t_fa8a2: inv_t_92daf * sin_phi_i * t_4b05f * rE_3 * t_d4ea7 * t_d7532,
+        t_fbafb: -(inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * w_E_1),
+        t_fde78: -(inv_t_92daf * sin_phi_i * phi_d * rE_3 * t_d4ea7 * t_d7532 * w_E_1),
+        t_392be: 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * w_E_1,
+        t_3d891: -(0.75 * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq * rE_3 * w_E_1),
+        t_4ef72: -(0.75 * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq * t_90b05 * rE_3),
+        t_5e6c9: 0.75 * t_497b2 * t_72554 * t_d4ea7_sq,
+        t_8764e: 0.75 * cos_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3,
+        t_9db23: 0.75 * rE_3_sq * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq,
+        t_cf2fb: 0.75 * rE_3_sq * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq,
+        t_d388e: -(0.75 * sin_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3),
+        t_e9a1a: -(0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * t_90b05),
+        t_0cbae: 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3,
+        t_0d039: -(0.5 * cos_phi_i * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3),
+        t_12bcd: -(sin_phi_i * inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * rE_3),
+        t_15ad1: -(0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532),
+        t_15ad5: inv_sqrt_t_92daf * t_4df74 * t_cf1d0,
+        t_26711: t_18298 * t_6373e,
+        t_285a5: t_41ad2 * t_499a6,
+        t_38e36: t_0587a * inv_sqrt_t_92daf * t_4b05f,
+        t_4e926: -(0.5 * t_0587a * t_6e171 * t_90b05 * t_9f9fd),
+        t_4fe3b: -(0.5 * t_41f7a * t_6e171 * t_9f9fd * w_E_1),
+        t_58cce: -(cos_phi_i * t_289bf * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3),
+        t_61569: cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0,
+        t_6a3a9: 0.5 * sin_phi_i * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3,
+        t_7f705: -(0.5 * cos_phi_i * t_289bf * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532),
+        t_93022: -(0.5 * cos_phi_i * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3),
+        t_93a0d: t_2beed * t_651ee * inv_sqrt_t_63522,
+        t_95b2d: inv_sqrt_t_92daf * t_41f7a * t_796d0,
+        t_a22c8: 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_6373e * rE_3 * t_d4ea7 * t_d7532,
+        t_acb29: t_289bf * t_651ee * inv_sqrt_t_63522,
+        t_b8d9a: -(0.5 * t_4df74 * t_6e171 * t_9f9fd * rE_3),
+        t_bf5dc: -(t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0),
+        t_c79d1: t_2beed * t_61f90,
+        t_cfeba: -(0.5 * cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * rE_3 * t_d4ea7 * t_d7532),
+        t_d0c22: -(cos_phi_i * inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * rE_3),
+        t_db765: -(t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3),
+        t_dd69f: -(sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0),
+        t_e0253: 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532,
+        t_e2539: -(0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532),
+        t_e97ae: cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0,
+        t_1ce73: -(0.5 * t_6e171 * t_9f9fd * w_E_1 * t_fd013),
+        t_41c01: t_289bf * own.ICR33 * t_fd013,
+        t_5205f: t_2beed * t_e4ede,
+        t_561ea: inv_sqrt_t_92daf * t_796d0 * t_fd013,
+        t_5bd7c: own.ICR11 * t_e4ede * t_fd013,
+        t_6b4f5: -(0.5 * t_6e171 * t_9f9fd * rE_3 * t_fd013),
+        t_84be0: -(own.ICR33 * t_e4ede * t_fd013),
+        t_95400: -(t_289bf * own.ICR11 * t_fd013),
+        t_956a2: inv_sqrt_t_92daf * t_4b05f * t_fd013,
+        t_a3843: t_6373e * t_e4ede,
+        t_ad8e9: inv_sqrt_t_92daf * t_cf1d0 * t_fd013,
+        t_e8666: t_41ad2 * t_e4ede,
+        t_ee354: -(0.5 * t_6e171 * t_90b05 * t_9f9fd * t_fd013),
         w_ball_2,
         w_cup_1,
         w_cup_2,
@@ -1828,15 +1569,543 @@ pub fn member_i_reactions(
         } else {
             0.04038
         },
-        t_3c1d7: -(t_0270f * t_3eef0)
-            - t_497b2 * inv_sqrt_t_63522 * t_cb4c4
-            - t_39edb * inv_sqrt_t_92daf * rE_3 * own.ICR33,
-        t_54bd1: -(t_39edb * inv_sqrt_t_92daf * t_90b05 * own.ICR33)
-            - t_3eef0 * t_e9057
-            - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cb4c4,
-        t_b8727: sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cb4c4
-            - t_39edb * inv_sqrt_t_92daf * own.ICR33 * w_E_1
-            - t_3eef0 * t_b144c,
+    }
+}
+/// Stage `member_i_reactions`, one of the family over `i`.
+///
+/// What one member's reaction blocks, sums and friction share: computed once per member and
+/// instant, read by every solve.
+///
+/// From `family i / stage member_i_reactions`. Operations: 987.
+#[must_use]
+pub fn member_i_reactions(
+    p: &crate::Params,
+    q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    pre: &crate::PreludeIReactions,
+    mot: &crate::MotionIReactions,
+    i: usize,
+) -> crate::MemberIReactions {
+    let phi_dd = q.phi[2];
+    let theta_dd = q.theta[2];
+    let own = p.member_i(i);
+    let t_10aec = pre.t_1ee57 * mot.t_b0c6a * p.r;
+    let t_1daaf = -(pre.cos_theta * mot.t_b0c6a * p.r * theta_dd);
+    let t_34bac = pre.sin_theta * mot.t_b0c6a * p.r * theta_dd;
+    let t_4ca9e = pre.t_1ee57 * pre.sin_theta * p.r * mot.t_cfc17;
+    let t_8e8af = pre.t_1ee57 * pre.cos_theta * p.r * mot.t_cfc17;
+    let t_c9f9e = -(mot.t_3678c * p.R * phi_dd);
+    let t_4a45b = -(pre.cos_theta * mot.s_E * theta_dd);
+    let t_e72ad = t_10aec
+        + mot.t_5dbd8
+        + pre.t_e9976
+        + mot.t_ee2fd
+        + pre.t_f7dbb
+        - mot.t_177df * p.R * phi_dd;
+    let t_fb0df = -(pre.sin_theta * mot.s_E * theta_dd);
+    let t_58209 = mot.t_84554
+        + (mot.t_613ff
+                + pre.cos_theta * mot.t_b0c6a * theta_dd
+                + mot.t_a605d
+                + mot.t_f9de1
+                - pre.t_1ee57 * pre.sin_theta * mot.t_cfc17)
+            * pre.cos_theta
+        + mot.t_9803a
+        - pre.sin_theta
+            * (mot.t_12e1a
+                + mot.t_8f815
+                + mot.t_c64a3
+                - pre.sin_theta * mot.t_b0c6a * theta_dd
+                - pre.t_1ee57 * pre.cos_theta * mot.t_cfc17);
+    let t_eb6aa = pre.t_1ee57 * mot.t_cfc17_sq
+        + mot.t_74bbd
+        + pre.cos_theta
+            * mot.t_b0c6a
+            * (mot.t_0b913
+                + mot.t_2386c
+                + mot.t_41005
+                + pre.t_1ee57 * pre.cos_theta * mot.t_b0c6a
+                - pre.sin_theta * mot.t_cfc17 * theta_dd)
+        + mot.t_83fbc
+        + mot.t_aab0f
+        + mot.t_daa68
+        + mot.t_e82ce
+        + pre.sin_theta
+            * mot.t_b0c6a
+            * (mot.t_6fee2
+                + mot.t_7d0ae
+                + pre.cos_theta * mot.t_cfc17 * theta_dd
+                + pre.t_1ee57 * pre.sin_theta * mot.t_b0c6a
+                + mot.t_f4900);
+    let t_5f68a = mot.t_cfc17_sq * theta_dd + t_58209 * mot.t_b0c6a + mot.t_c763b + mot.t_fb6e8;
+    let t_bb3e1 = t_58209 * pre.sin_theta * mot.t_cfc17
+        + mot.t_1daee
+        + mot.t_21d35
+        + mot.t_6f8d3
+        + pre.cos_theta * t_eb6aa
+        + mot.t_7f413
+        + mot.t_89318
+        + mot.t_e0140
+        - pre.sin_theta * mot.t_b0c6a * mot.t_cfc17 * theta_dd;
+    let t_cfb99 = t_58209 * pre.cos_theta * mot.t_cfc17
+        + mot.t_4e1c9
+        + mot.t_5bfe5
+        + mot.t_6a9e2
+        + mot.t_6f79b
+        + mot.t_eeab8
+        + mot.t_efbfc
+        - pre.sin_theta * t_eb6aa
+        - pre.cos_theta * mot.t_b0c6a * mot.t_cfc17 * theta_dd;
+    let t_0ea6b = pre.cos_theta * t_bb3e1 - pre.sin_theta * t_cfb99;
+    let t_21597 = t_5f68a * mot.t_b0c6a
+        + pre.cos_theta * t_cfb99 * mot.t_cfc17
+        + pre.sin_theta * t_bb3e1 * mot.t_cfc17;
+    let t_3f519 = pre.cos_theta * mot.t_b0c6a * t_cfb99
+        + pre.sin_theta * mot.t_b0c6a * t_bb3e1
+        - t_5f68a * mot.t_cfc17;
+    let t_480f0 = if pre.t_906eb > 0.0 {
+        let t_26672 = mot.t_148d8
+            + pre.t_1f474
+            + t_34bac
+            + pre.t_5f9e5
+            + pre.t_64963
+            + t_8e8af
+            + pre.t_96d0b
+            + mot.t_a2066
+            + mot.t_bef76
+            + t_c9f9e
+            + mot.t_f252b;
+        let t_bcbd4 = mot.t_103d5
+            + t_1daaf
+            + pre.t_2af67
+            + mot.t_43655
+            + t_4ca9e
+            + pre.t_6c72d
+            + pre.t_89106
+            + mot.t_cea7c;
+        let t_c3379 = 2.0
+            * (mot.t_9a693
+                + mot.t_9c82e
+                + mot.t_a0301
+                + pre.cos_theta * t_bcbd4
+                + mot.t_eab2b
+                - mot.w_E_3 * pre.sin_theta * theta_dd
+                - pre.cos_theta * mot.w_E_2 * theta_dd
+                - t_26672 * pre.sin_theta)
+            * mot.t_f021f;
+        mot.t_66186
+            + pre.cos_theta * mot.w_E_2 * theta_dd
+            + mot.t_7d8b3
+            + mot.w_E_3 * pre.sin_theta * theta_dd
+            + mot.t_a141f
+            + t_26672 * pre.sin_theta
+            + mot.t_c9ce1
+            + mot.t_e084c
+            + 0.5
+                * (mot.t_29d9c
+                    + mot.t_96e6c
+                    + mot.t_afced
+                    + mot.t_b67ad
+                    + t_c3379
+                    - 2.0 * t_e72ad * mot.w_E_1
+                    - 2.0 * t_26672 * mot.w_E_2
+                    - 2.0 * mot.w_E_3 * t_bcbd4)
+                * mot.t_9fdeb
+            - pre.cos_theta * t_bcbd4
+    } else {
+        let t_8beeb = (mot.t_48e18
+                    + mot.t_55fcb
+                    + mot.t_79b0b
+                    + 2.0 * mot.t_177df_sq * pre.cos_theta * pre.sin_theta * theta_dd
+                    + mot.t_c1ba6
+                    + mot.t_ea0dc
+                    - 2.0 * mot.t_177df * mot.t_3678c * phi_dd * pre.sin_theta_sq)
+                * pre.R_sq
+            + pre.t_45584
+            + mot.t_60c27
+            + mot.t_61052
+            + 2.0
+                * p.R
+                * (mot.t_09f71
+                    + 4.0 * mot.t_177df * mot.t_3678c * phi_dd * pre.t_6e500_sq
+                    + mot.t_37b41
+                    + mot.t_5aab3
+                    + mot.t_bf426
+                    + mot.t_d20c4
+                    - 2.0 * mot.t_177df_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd)
+                * p.r
+            + mot.t_a10a7
+            + mot.t_adf8e
+            + mot.t_cd7fb
+            + pre.t_d35e1
+            + mot.t_177df * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
+            + pre.t_e4e39
+            + mot.t_177df * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
+            - mot.t_3678c * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
+        mot.t_3307a
+            + 0.5 * t_8beeb * mot.t_ea1b5
+            + mot.t_5efaa
+            + pre.t_75c8b
+            + mot.t_95f6c
+            + pre.t_c183b
+            + mot.t_177df * p.R * pre.cos_theta * theta_dd
+            + mot.t_f90b6
+            - mot.t_3678c * p.R * phi_dd * pre.sin_theta
+    };
+    let t_3c038 = -(t_480f0 * pre.sin_theta);
+    let t_525cd = mot.t_050aa + mot.t_5af39 + t_21597 * own.Ip11;
+    let t_62f2f = t_480f0 * pre.cos_theta;
+    let t_a2c3b = mot.t_8bd8d + t_21597 * mot.t_4833d * mot.V * p.rho + mot.t_eb5fd;
+    let t_d10e5 = t_3f519 * own.Ip11 + mot.t_83f2d + mot.t_f2a17;
+    let t_f5872 = t_3f519 * mot.t_4833d * mot.V * p.rho + mot.t_78750 + mot.t_c8b3a;
+    let t_793e0 = mot.t_148d8
+        + pre.t_1f474
+        + t_34bac
+        + t_3c038
+        + t_4a45b
+        + pre.t_5f9e5
+        + pre.t_64963
+        + t_8e8af
+        + mot.t_8e9ca
+        + pre.t_96d0b
+        + mot.t_a2066
+        + mot.t_bef76
+        + t_c9f9e
+        + mot.t_cf5cc
+        + mot.t_f252b;
+    let t_f07e9 = mot.t_103d5
+        + t_1daaf
+        + pre.t_2af67
+        + mot.t_43655
+        + t_4ca9e
+        + mot.t_5edac
+        + t_62f2f
+        + pre.t_6c72d
+        + pre.t_89106
+        + mot.t_a1565
+        + mot.t_cea7c
+        + t_fb0df;
+    let t_01443 = 2.0 * mot.rE_3 * t_f07e9
+        + mot.t_45328
+        + mot.t_53597
+        + 2.0 * t_793e0 * mot.t_90b05
+        + mot.t_e868d
+        + 2.0 * t_e72ad * mot.w_E_1;
+    let t_42cc1 = mot.t_0b793
+        + mot.t_0f2e2
+        + mot.t_1049c
+        + mot.t_37d80
+        + mot.t_5c48e
+        + mot.t_668e1
+        + mot.t_3678c * mot.t_3bcce * t_e72ad
+        + mot.t_6edde
+        + 0.5 * t_01443 * mot.t_177df * mot.t_90b05 * mot.t_9f9fd
+        + mot.t_177df * mot.t_3bcce * phi_dd * mot.w_E_1
+        + mot.t_9082c
+        + mot.t_aab11
+        + mot.t_b3ca0
+        + mot.t_3678c * mot.t_3bcce * phi_dd * mot.t_90b05
+        - mot.t_177df * mot.t_3bcce * t_793e0
+        - 0.5 * t_01443 * mot.t_3678c * mot.t_9f9fd * mot.w_E_1;
+    let t_797b0 = (mot.t_1b6ea
+                + mot.t_3bcce * t_e72ad
+                + mot.t_f98fa
+                - 0.5 * t_01443 * mot.t_9f9fd * mot.w_E_1)
+            * mot.t_b144c
+        + mot.t_26711
+        + mot.t_285a5
+        + mot.t_0270f
+            * (mot.t_3bcce * t_f07e9
+                + mot.t_352c4
+                + mot.t_8eca6
+                - 0.5 * t_01443 * mot.t_9f9fd * mot.rE_3)
+        + (mot.t_3bcce * t_793e0
+                + mot.t_dbbeb
+                + mot.t_e58da
+                - 0.5 * t_01443 * mot.t_90b05 * mot.t_9f9fd)
+            * mot.t_e9057
+        + mot.t_c79d1;
+    let t_fa38f = mot.t_41cd5
+        + 2.0 * mot.t_2811b * mot.rE_3 * t_f07e9
+        + mot.t_7d994
+        + 2.0 * t_42cc1 * mot.t_497b2
+        + mot.t_a42d9
+        + mot.t_c4e4a
+        - t_01443 * mot.rE_3_sq * mot.t_16c9e;
+    let t_22ddc = mot.t_0d519
+        + mot.t_14983
+        + mot.t_189b9
+        + mot.t_1e4ba
+        + mot.t_392be
+        + mot.t_4a17c
+        + mot.t_4e2bc
+        + mot.t_4ec88
+        + mot.t_50107
+        + 2.0 * mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.rE_3 * t_f07e9
+        + mot.t_88250
+        + mot.rE_3_sq * mot.t_177df * mot.t_2811b * phi_dd * mot.t_67834
+        + mot.t_bfd63
+        + mot.t_c4850
+        + mot.t_cc055
+        + mot.t_3bcce * mot.t_497b2 * mot.t_67834 * t_e72ad
+        + mot.t_cf2fb
+        + mot.t_3bcce * t_42cc1 * mot.t_67834 * mot.w_E_1
+        + mot.t_d8c8d
+        + mot.t_e66ef
+        + mot.t_fb317
+        + mot.t_fbafb
+        - 0.5 * t_01443 * mot.t_497b2 * mot.t_67834 * mot.t_9f9fd * mot.w_E_1
+        - t_01443 * mot.rE_3_sq * mot.t_16c9e * mot.t_3678c * mot.t_67834
+        - 0.5 * mot.t_3bcce * mot.t_497b2 * mot.t_d7532 * t_fa38f * mot.w_E_1
+        - 0.5 * mot.rE_3_sq * mot.t_2811b * mot.t_3678c * mot.t_d7532 * t_fa38f;
+    let t_3a9a9 = mot.t_034b1
+        + mot.t_0396e
+        + mot.t_08589
+        + mot.t_16627
+        + mot.t_1dd60
+        + mot.t_23175
+        + mot.t_2811b * mot.t_3678c * phi_dd * mot.t_67834 * mot.rE_3 * mot.w_E_1
+        + mot.t_310f0
+        + mot.t_35d27
+        + mot.t_3d891
+        + mot.t_42a61
+        + mot.t_4ef72
+        + t_01443 * mot.t_16c9e * mot.t_177df * mot.t_67834 * mot.rE_3 * mot.w_E_1
+        + mot.t_5a8ae
+        + mot.t_6480c
+        + 0.5 * mot.t_2811b * mot.t_3678c * mot.t_90b05 * mot.rE_3 * mot.t_d7532 * t_fa38f
+        + mot.t_90e22
+        + mot.t_9def6
+        + mot.t_a0dde
+        + mot.t_ae9fc
+        + mot.t_b1826
+        + mot.t_c6ad3
+        + mot.t_ca575
+        + mot.t_cb8ab
+        + mot.t_d4845
+        + t_01443 * mot.t_16c9e * mot.t_3678c * mot.t_67834 * mot.t_90b05 * mot.rE_3
+        + mot.t_d8884
+        + 0.5 * mot.t_177df * mot.t_2811b * mot.rE_3 * mot.t_d7532 * t_fa38f * mot.w_E_1
+        + mot.t_e81ba
+        + mot.t_fa8a2
+        + mot.t_fde78
+        - mot.t_177df * mot.t_2811b * mot.t_67834 * mot.rE_3 * t_e72ad
+        - mot.t_177df * mot.t_2811b * mot.t_67834 * t_f07e9 * mot.w_E_1
+        - mot.t_2811b * mot.t_3678c * mot.t_67834 * t_793e0 * mot.rE_3
+        - mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.t_90b05 * t_f07e9
+        - mot.t_177df * mot.t_2811b * phi_dd * mot.t_67834 * mot.t_90b05 * mot.rE_3;
+    let t_5e543 = mot.t_1c1c7
+        + mot.t_21f1e
+        + 0.5 * mot.t_3bcce * mot.t_497b2 * mot.t_90b05 * mot.t_d7532 * t_fa38f
+        + mot.t_461d8
+        + mot.t_5422f
+        + mot.t_5c118
+        + mot.t_5fef4
+        + 0.5 * t_01443 * mot.t_497b2 * mot.t_67834 * mot.t_90b05 * mot.t_9f9fd
+        + mot.t_63b5c
+        + mot.t_6465d
+        + mot.t_6bbe2
+        + mot.t_8b6c9
+        + mot.t_918af
+        + mot.t_99c78
+        + mot.t_9db23
+        + mot.t_b24bd
+        + mot.t_c7023
+        + 2.0 * mot.t_177df * mot.t_2811b * mot.t_67834 * mot.rE_3 * t_f07e9
+        + mot.t_dbeaa
+        + mot.t_e9a1a
+        + mot.t_feb42
+        - t_01443 * mot.rE_3_sq * mot.t_16c9e * mot.t_177df * mot.t_67834
+        - mot.t_3bcce * t_42cc1 * mot.t_67834 * mot.t_90b05
+        - 0.5 * mot.rE_3_sq * mot.t_177df * mot.t_2811b * mot.t_d7532 * t_fa38f
+        - mot.t_3bcce * mot.t_497b2 * mot.t_67834 * t_793e0
+        - mot.rE_3_sq * mot.t_2811b * mot.t_3678c * phi_dd * mot.t_67834;
+    let t_89bc8 = mot.t_00f68
+        + mot.t_2b0ba
+        + mot.t_3b042
+        + mot.t_8764e
+        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_f07e9
+        + mot.t_99acc
+        + mot.t_aa6e6
+        + mot.t_c3db7
+        + mot.t_d5da7
+        + mot.t_f7dbb
+        - 0.5 * t_01443 * mot.t_177df * mot.t_67834 * mot.t_9f9fd * mot.rE_3
+        - 0.5 * mot.t_177df * mot.t_3bcce * mot.rE_3 * mot.t_d7532 * t_fa38f
+        - mot.t_3678c * mot.t_3bcce * phi_dd * mot.t_67834 * mot.rE_3;
+    let t_8b482 = mot.t_09061
+        + mot.t_09b59
+        + mot.t_0f5de
+        + mot.t_1c0d8
+        + 0.5 * mot.t_3678c * mot.t_3bcce * mot.rE_3 * mot.t_d7532 * t_fa38f
+        + mot.t_55b6e
+        + mot.t_6a874
+        + mot.t_71b1e
+        + mot.t_9db24
+        + 0.5 * t_01443 * mot.t_3678c * mot.t_67834 * mot.t_9f9fd * mot.rE_3
+        + mot.t_d388e
+        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_f07e9
+        - mot.t_177df * mot.t_3bcce * phi_dd * mot.t_67834 * mot.rE_3;
+    let t_7477b = mot.t_12bcd
+        + t_3a9a9 * mot.t_497b2 * mot.t_67834
+        + mot.t_177df * t_22ddc * mot.t_3bcce * mot.t_67834 * mot.rE_3
+        + mot.t_61569
+        + mot.t_6a3a9
+        + mot.t_93022
+        + mot.t_93a0d
+        + mot.t_a22c8
+        + mot.t_cfeba
+        + mot.t_d0c22
+        + mot.t_dd69f
+        + mot.t_e2539
+        - mot.t_3678c * mot.t_3bcce * t_5e543 * mot.t_67834 * mot.rE_3;
+    let t_baaa6 = mot.t_15ad5
+        + mot.t_38e36
+        + mot.t_3bcce * t_8b482 * mot.w_E_1
+        + mot.t_4e926
+        + mot.t_4fe3b
+        + mot.t_3bcce * t_89bc8 * mot.t_90b05
+        + mot.t_95b2d
+        + mot.t_3bcce
+            * mot.rE_3
+            * (mot.t_5e6c9
+                + t_42cc1 * mot.t_67834
+                + mot.t_efbd5
+                - 0.5 * mot.t_497b2 * mot.t_d7532 * t_fa38f)
+        + mot.t_b8d9a;
+    let t_5baaa = mot.t_0cbae
+        + mot.t_1ce73
+        + mot.t_3bcce * t_7477b * mot.w_E_1
+        + mot.t_561ea
+        + mot.t_58cce
+        + mot.t_a3843
+        + mot.t_bf5dc
+        + mot.t_b144c * t_baaa6
+        + mot.t_e0253
+        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_797b0 * mot.rE_3;
+    let t_5c555 = mot.t_3bcce * t_7477b * mot.t_90b05
+        + mot.t_0d039
+        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_797b0 * mot.rE_3
+        + t_baaa6 * mot.t_e9057
+        + mot.t_7f705
+        + mot.t_956a2
+        + mot.t_db765
+        + mot.t_e8666
+        + mot.t_e97ae
+        + mot.t_ee354;
+    let t_a7ece = mot.t_15ad1
+        + mot.t_0270f * t_baaa6
+        + mot.t_5205f
+        + mot.t_6b4f5
+        + mot.t_3bcce * t_7477b * mot.rE_3
+        + mot.t_497b2 * mot.t_67834 * t_797b0
+        + mot.t_acb29
+        + mot.t_ad8e9;
+    let t_39edb = mot.t_3bcce * t_a7ece * mot.rE_3
+        + mot.t_3bcce * t_5baaa * mot.w_E_1
+        + mot.t_3bcce * t_5c555 * mot.t_90b05;
+    let t_3eef0 = mot.t_41c01
+        + own.ICR11 * (t_5c555 * mot.t_e9057 + mot.t_0270f * t_a7ece + t_5baaa * mot.t_b144c)
+        + mot.t_95400;
+    let t_cb4c4 = (mot.t_177df * mot.t_3bcce * t_5c555 * mot.t_67834 * mot.rE_3
+                + mot.t_497b2 * mot.t_67834 * t_a7ece
+                - mot.t_3678c * mot.t_3bcce * t_5baaa * mot.t_67834 * mot.rE_3)
+            * own.ICR11
+        + mot.t_5bd7c
+        + mot.t_84be0;
+    crate::MemberIReactions {
+        t_7f899: mot.t_148d8
+            + pre.t_1b855
+            + t_34bac
+            + pre.t_61c5e
+            + pre.t_8b067
+            + t_8e8af
+            + mot.t_a2066
+            + mot.t_bef76
+            + pre.t_c8dbd,
+        t_8c3af: t_10aec + mot.t_5dbd8,
+        t_e250a: mot.t_103d5
+            + t_1daaf
+            + mot.t_43655
+            + t_4ca9e
+            + pre.t_5aae9
+            + pre.t_8339c
+            + pre.t_a59ba
+            + pre.t_a5b1c
+            + mot.t_cea7c,
+        t_50f1b: t_10aec + mot.t_5dbd8 + pre.t_e9976,
+        t_5d6d7: mot.t_cfc17 * t_d10e5 - t_525cd * mot.t_b0c6a,
+        t_728e6: -(t_525cd * pre.sin_theta * mot.t_cfc17)
+            - pre.sin_theta * mot.t_b0c6a * t_d10e5
+            - t_0ea6b * pre.cos_theta * own.Ip33,
+        t_c4a76: t_0ea6b * pre.sin_theta * own.Ip33
+            - pre.cos_theta * mot.t_b0c6a * t_d10e5
+            - t_525cd * pre.cos_theta * mot.t_cfc17,
+        t_6537c: mot.t_148d8
+            + pre.t_1f474
+            + t_34bac
+            + t_3c038
+            + t_4a45b
+            + pre.t_5f9e5
+            + mot.t_6e161
+            + t_8e8af
+            + mot.t_8e9ca
+            + pre.t_96d0b
+            + mot.t_a2066
+            + mot.t_bef76
+            + mot.t_cf5cc
+            - pre.cos_theta * own.rWP * theta_dd,
+        t_ddc4b: mot.t_103d5
+            + t_1daaf
+            + pre.t_2af67
+            + mot.t_43655
+            + t_4ca9e
+            + mot.t_5edac
+            + t_62f2f
+            + mot.t_65bd2
+            + pre.t_6c72d
+            + pre.t_89106
+            + mot.t_a1565
+            + mot.t_cea7c
+            + t_fb0df
+            - pre.sin_theta * own.rWP * theta_dd,
+        t_12d77: -(0.5 * t_0ea6b * pre.cos_theta * mot.V * p.rho * pre.rp_sq)
+            - pre.sin_theta * mot.t_b0c6a * t_f5872
+            - pre.sin_theta * t_a2c3b * mot.t_cfc17,
+        t_e3957: 0.5 * t_0ea6b * mot.V * pre.sin_theta * p.rho * pre.rp_sq
+            - pre.cos_theta * t_a2c3b * mot.t_cfc17
+            - pre.cos_theta * mot.t_b0c6a * t_f5872,
+        t_e654a: mot.t_cfc17 * t_f5872 - t_a2c3b * mot.t_b0c6a,
+        t_0492d: mot.t_0ebc1
+            + mot.t_3bcce * own.rCR * t_f07e9
+            + mot.t_724af
+            - 0.5 * t_01443 * own.rCR * mot.t_9f9fd * mot.rE_3,
+        t_09441: mot.t_2ce32
+            + mot.t_3bcce * own.rCR * t_e72ad
+            + mot.t_3f3f1
+            + mot.t_177df * p.R * phi_dd
+            + pre.t_8e7bc
+            + mot.t_f50dc
+            - 0.5 * t_01443 * own.rCR * mot.t_9f9fd * mot.w_E_1,
+        t_5515e: mot.t_3bcce * own.rCR * t_793e0
+            + pre.t_35f1c
+            + mot.t_3730e
+            + mot.t_3678c * p.R * phi_dd
+            + mot.t_92dff
+            + mot.t_9cb66
+            - 0.5 * t_01443 * own.rCR * mot.t_90b05 * mot.t_9f9fd,
+        t_3c1d7: -(mot.t_0270f * t_3eef0)
+            - mot.t_497b2 * mot.t_67834 * t_cb4c4
+            - t_39edb * mot.t_3bcce * mot.rE_3 * own.ICR33,
+        t_54bd1: -(t_39edb * mot.t_3bcce * mot.t_90b05 * own.ICR33)
+            - t_3eef0 * mot.t_e9057
+            - mot.t_177df * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_cb4c4,
+        t_b8727: mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_cb4c4
+            - t_39edb * mot.t_3bcce * own.ICR33 * mot.w_E_1
+            - t_3eef0 * mot.t_b144c,
     }
 }
 /// Stage `prelude_i_dynamics`, one of the family over `i`.

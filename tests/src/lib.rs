@@ -74,6 +74,8 @@ pub fn preludes(p: &Params, q: &Coords, xg: &[f64], ug: &[f64]) -> Preludes {
 pub struct MemberStages {
     /// The rates'.
     pub rates: generated::RatesMember,
+    /// The reaction blocks' motion, what reads no acceleration.
+    pub motion: generated::ReactionsMotion,
     /// The reaction blocks'.
     pub reactions: generated::ReactionsMember,
     /// The generalized forces' and inertia's.
@@ -84,6 +86,7 @@ impl MemberStages {
     /// Nothing computed yet.
     pub const UNSET: MemberStages = MemberStages {
         rates: generated::RatesMember::UNSET,
+        motion: generated::ReactionsMotion::UNSET,
         reactions: generated::ReactionsMember::UNSET,
         dynamics: generated::DynamicsMember::UNSET,
     };
@@ -92,6 +95,7 @@ impl MemberStages {
     pub fn vars<'a>(&'a self, v: generated::Vars<'a>) -> generated::Vars<'a> {
         generated::Vars {
             rates_member: &self.rates,
+            reactions_motion: &self.motion,
             reactions_member: &self.reactions,
             dynamics_member: &self.dynamics,
             ..v
@@ -116,7 +120,12 @@ pub fn member_stages(
         .iter()
         .filter(|fr| fr.family == family)
     {
-        (fr.member_stage)(p, q, v, i, &mut out.reactions);
+        (fr.member_motion)(p, q, v, i, &mut out.motion);
+        let v = generated::Vars {
+            reactions_motion: &out.motion,
+            ..*v
+        };
+        (fr.member_stage)(p, q, &v, i, &mut out.reactions);
     }
     for scope in generated::GENERALIZED
         .iter()

@@ -144,6 +144,9 @@ pub fn accelerations(
     let needs_reactions = s.friction || !NON_IDEAL.is_empty();
     // A nearby instant's reactions (the last evaluation's) are a close first guess
     // of the friction and the moving constraints; without one, solve at the guess.
+    // The members' motions read no acceleration: one evaluation serves the
+    // reaction solve of every iterate.
+    let mut motions = needs_reactions.then(|| s.motions());
     let mut lam = match (needs_reactions, start) {
         (false, _) => Solved::default(),
         (true, Some(last)) => last.clone(),
@@ -234,14 +237,16 @@ pub fn accelerations(
         // With friction, one iterate of its fixed point per iterate of the
         // accelerations: both converge together, where solving the friction to its
         // tolerance at every guess of the accelerations took four solves each.
+        let stages = moved.stages_with(motions.take().expect("computed for the reactions"));
         let settled = if s.friction {
             lam.iterations = 0;
-            let (f_change, f_scale) = moved.friction_step(&mut lam)?;
+            let (f_change, f_scale) = moved.friction_step(&mut lam, &stages)?;
             f_change <= FRICTION_TOLERANCE * f_scale.max(1.0)
         } else {
-            lam = moved.solve_from(Some(&lam))?;
+            lam = moved.solve_staged(Some(&lam), &stages)?;
             true
         };
+        motions = Some(stages.into_motions());
         if settled && change <= ACCELERATION_TOLERANCE * scale {
             return Ok((moved.q, lam));
         }

@@ -10,7 +10,7 @@
 
 use generated::{
     BODIES, Coords, FAMILY_REACTIONS, GLOBAL_REACTIONS, GlobalStage, JOINTS, LOADS, N_SOURCES,
-    Params, REACTIONS, ReactionsMember, ReactionsPrelude, Singular, Vars,
+    Params, REACTIONS, ReactionsMember, ReactionsMotion, ReactionsPrelude, Singular, Vars,
 };
 
 /// One family member's hydraulic variables.
@@ -275,13 +275,34 @@ struct Term {
 }
 
 /// What every solve at one instant shares: the families' prelude, each member's
-/// stage (in the order of the snapshot's members, family by family) and the global
-/// stage. The friction's iterates and the sources' shares solve many times at one
-/// instant; these are computed once for all of them ([`Snapshot::stages`]).
+/// motion and stage (in the order of the snapshot's members, family by family) and
+/// the global stage. The friction's iterates and the sources' shares solve many
+/// times at one instant; these are computed once for all of them
+/// ([`Snapshot::stages`]).
 pub struct Stages {
     prelude: ReactionsPrelude,
+    motions: Motions,
     members: Vec<ReactionsMember>,
     global: GlobalStage,
+}
+
+/// What the members' stages read that reads no acceleration: each member's motion,
+/// the same for every acceleration at one instant's positions and velocities. The
+/// free coordinates' accelerations are iterated there, a solve at each iterate
+/// ([`Snapshot::motions`], [`Snapshot::stages_with`]).
+pub struct Motions(Vec<ReactionsMotion>);
+
+impl Stages {
+    /// The members' motions these stages were computed with, for another
+    /// snapshot at the same positions and velocities ([`Snapshot::stages_with`]).
+    pub fn into_motions(self) -> Motions {
+        self.motions
+    }
+
+    /// Each member's motion and stage, in the order of the snapshot's members.
+    fn members(&self) -> impl Iterator<Item = (&ReactionsMotion, &ReactionsMember)> {
+        self.motions.0.iter().zip(&self.members)
+    }
 }
 
 impl<'a> Snapshot<'a> {
@@ -289,11 +310,45 @@ impl<'a> Snapshot<'a> {
     /// [`Snapshot::solve_staged`] and [`Snapshot::shares_staged`].
     pub fn stages(&self) -> Stages {
         let prelude = self.prelude();
+        let motions = self.member_motions(&prelude);
+        self.stages_from(prelude, motions)
+    }
+
+    /// Each member's motion at this snapshot's positions and velocities.
+    pub fn motions(&self) -> Motions {
+        self.member_motions(&self.prelude())
+    }
+
+    /// Every stage of the reaction solve at this instant from `motions`, computed
+    /// at a snapshot with these positions and velocities and other accelerations.
+    pub fn stages_with(&self, motions: Motions) -> Stages {
+        self.stages_from(self.prelude(), motions)
+    }
+
+    fn member_motions(&self, prelude: &ReactionsPrelude) -> Motions {
+        Motions(
+            self.family_members()
+                .map(|(fr, m)| {
+                    let v = Vars {
+                        reactions_prelude: prelude,
+                        ..self.member_vars(m)
+                    };
+                    let mut motion = ReactionsMotion::UNSET;
+                    (fr.member_motion)(self.p, &self.q, &v, m.index, &mut motion);
+                    motion
+                })
+                .collect(),
+        )
+    }
+
+    fn stages_from(&self, prelude: ReactionsPrelude, motions: Motions) -> Stages {
         let members = self
             .family_members()
-            .map(|(fr, m)| {
+            .zip(&motions.0)
+            .map(|((fr, m), motion)| {
                 let v = Vars {
                     reactions_prelude: &prelude,
+                    reactions_motion: motion,
                     ..self.member_vars(m)
                 };
                 let mut stage = ReactionsMember::UNSET;
@@ -313,6 +368,7 @@ impl<'a> Snapshot<'a> {
         }
         Stages {
             prelude,
+            motions,
             members,
             global,
         }
@@ -410,7 +466,7 @@ impl<'a> Snapshot<'a> {
                 self.solve_weighted(&mut s, Vars::EMPTY.sources, stages)?;
                 return Ok(s);
             }
-            (change, scale) = self.friction_iterate(&mut s, stages)?;
+            (change, scale) = self.friction_step(&mut s, stages)?;
             if change <= FRICTION_TOLERANCE * scale.max(1.0) {
                 return Ok(s);
             }
@@ -426,16 +482,13 @@ impl<'a> Snapshot<'a> {
     /// in `s`'s slices, then, unless that friction already is what the solved
     /// reactions produce (to [`FRICTION_TOLERANCE`]), the slices set to it. Returns
     /// the friction's change and its scale, as [`Snapshot::solve_from`] judges them.
-    /// A caller that moves the snapshot between iterates (the free coordinates'
-    /// accelerations) converges both at once.
+    /// A caller that moves the snapshot's accelerations between iterates (the free
+    /// coordinates') converges both at once, with this snapshot's `stages`
+    /// ([`Snapshot::stages_with`] the motions of the last).
     ///
     /// # Errors
     /// A block whose pivot vanishes.
-    pub fn friction_step(&self, s: &mut Solved) -> Result<(f64, f64), Singular> {
-        self.friction_iterate(s, &self.stages())
-    }
-
-    fn friction_iterate(&self, s: &mut Solved, stages: &Stages) -> Result<(f64, f64), Singular> {
+    pub fn friction_step(&self, s: &mut Solved, stages: &Stages) -> Result<(f64, f64), Singular> {
         s.iterations += 1;
         self.solve_weighted(s, Vars::EMPTY.sources, stages)?;
         let (family, global) = self.friction_of(s, stages);
@@ -520,11 +573,12 @@ impl<'a> Snapshot<'a> {
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
         s.sums.iter_mut().for_each(|x| *x = 0.0);
         let mut terms = Vec::new();
-        let each = self.family_members().zip(&stages.members);
-        for (((fr, m), member), (_, _, lam)) in each.zip(&mut s.family) {
+        let each = self.family_members().zip(stages.members());
+        for (((fr, m), (motion, member)), (_, _, lam)) in each.zip(&mut s.family) {
             let v = Vars {
                 sources: weights,
                 reactions_prelude: &stages.prelude,
+                reactions_motion: motion,
                 reactions_member: member,
                 ..self.member_vars(m)
             };
@@ -554,12 +608,13 @@ impl<'a> Snapshot<'a> {
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
         let family = self
             .family_members()
-            .zip(&stages.members)
+            .zip(stages.members())
             .zip(&s.family)
-            .map(|(((fr, m), member), (_, _, lam))| {
+            .map(|(((fr, m), (motion, member)), (_, _, lam))| {
                 let v = Vars {
                     lam_own: lam,
                     reactions_prelude: &stages.prelude,
+                    reactions_motion: motion,
                     reactions_member: member,
                     ..self.member_vars(m)
                 };

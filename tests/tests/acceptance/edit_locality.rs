@@ -192,10 +192,10 @@ fn a_coefficient_changes_the_friction_it_enters() {
             replace_once(t, "then 0.0905 - 0.0716", "then 0.0950 - 0.0716")
         })],
     );
-    // The coefficient reads the member's sliding speed, not the reactions: the
-    // member's reaction stage computes it once per instant, and the friction reads
-    // it by its new name.
-    assert_eq!(c.functions, ["friction_i", "member_i_reactions"]);
+    // The coefficient reads the member's sliding speed, neither the reactions nor
+    // the accelerations: the member's motion in the reaction solve computes it once
+    // per instant, and the friction reads it by its new name.
+    assert_eq!(c.functions, ["friction_i", "motion_i_reactions"]);
     within(&c, 24, 30, 36);
     assert!(
         c.lines.iter().any(|(_, l)| l.contains("0.095")),

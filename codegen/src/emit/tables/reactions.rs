@@ -55,6 +55,7 @@ impl RustFiles<'_> {
                 None => quote!(|_, _, _, _, _| {}),
             };
             let prelude = self.filler(Holder::Prelude(Group::Reactions), index, None);
+            let member_motion = self.filler(Holder::Motion(Group::Reactions), index, s.family);
             let member_stage = self.filler(Holder::Member(Group::Reactions), index, s.family);
             let (f, nr, first, n_sums, n_friction) = (count(f), count(s.n + nfr), count(first), count(n_sums), count(nfr));
             let ids = plan.layout.family_reactions[s.family?].iter().map(|&k| count(k));
@@ -65,6 +66,7 @@ impl RustFiles<'_> {
                 n_sums: #n_sums,
                 n_friction: #n_friction,
                 prelude: #prelude,
+                member_motion: #member_motion,
                 member_stage: #member_stage,
                 friction: #friction,
                 solve: |p, q, v, i, lam| {
@@ -171,9 +173,16 @@ impl RustFiles<'_> {
                 /// Fills the family's prelude of the reaction solve from the global
                 /// variables of `v`, for `solve`, `sums` and `friction` to read.
                 pub prelude: PreludeFn<ReactionsPrelude>,
+                /// Fills a member's motion in the reaction solve from the member's
+                /// variables of `v` and the prelude, for `member_stage`, `solve`, `sums`
+                /// and `friction` to read through `v.reactions_motion`: what the
+                /// member's blocks share that reads no acceleration, the same for
+                /// every iterate of the free coordinates' accelerations.
+                pub member_motion: MemberStageFn<ReactionsMotion>,
                 /// Fills a member's stage of the reaction solve from the member's
-                /// variables of `v` and the prelude, for `solve` to read through
-                /// `v.reactions_member`: what the member's blocks share at this instant.
+                /// variables of `v`, the prelude and the motion, for `solve` to read
+                /// through `v.reactions_member`: what the member's blocks share at
+                /// this instant.
                 pub member_stage: MemberStageFn<ReactionsMember>,
                 /// Fills the member's reaction slice; reads `v.reactions_member`.
                 pub solve: MemberSolve,

@@ -1,6 +1,6 @@
 //! The stages' structs, and the structs the runtime keeps them in once per instant:
-//! a prelude and a member stage per group (`RatesPrelude`, `ReactionsMember`, …) and
-//! `GlobalStage`.
+//! a prelude and a member stage per group (`RatesPrelude`, `ReactionsMember`, …), the
+//! reaction solve's motion (`ReactionsMotion`) and `GlobalStage`.
 
 use super::super::rust::RustFiles;
 use crate::stages::{Holder, Stage};
@@ -67,6 +67,7 @@ impl RustFiles<'_> {
             let doc = match h {
                 Holder::Prelude(g) => format!(" What each family's members share at one instant in their {}, a field per family: the runtime computes it with the tables' prelude functions, once, before the members' calls.", g.name()),
                 Holder::Member(g) => format!(" What one member's {} share at one instant, a field per family: the runtime computes it with the member's table, once per member and instant, for every call at that instant.", g.name()),
+                Holder::Motion(g) => format!(" What one member's {} share at one instant that reads no acceleration, a field per family: the runtime computes it with the member's table before the member stage, once per member and positions and velocities, for every call and every iterate of the accelerations.", g.name()),
                 Holder::Global => " What the global reaction blocks share at one instant: the runtime computes it with the global solve's `stage`, once, for every solve at that instant.".into(),
             };
             quote! {

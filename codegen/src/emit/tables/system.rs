@@ -205,6 +205,7 @@ impl RustFiles<'_> {
         let holder_docs = Holder::ALL.map(|h| match h {
             Holder::Prelude(g) => format!(" What the members share at this instant in their {}: the tables' prelude functions fill it before the members' calls read it.", g.name()),
             Holder::Member(g) => format!(" What the member's {} share at this instant: the member's table fills it before the member's calls read it.", g.name()),
+            Holder::Motion(g) => format!(" What the member's {} share at these positions and velocities: the member's table fills it before the member stage and the member's calls read it.", g.name()),
             Holder::Global => " What the global reaction blocks share at this instant: the global solve's `stage` fills it before the solves.".into(),
         });
         let (ns, ne, nf) = (
