@@ -326,36 +326,37 @@ impl<'a> Snapshot<'a> {
     }
 
     fn member_motions(&self, prelude: &ReactionsPrelude) -> Motions {
-        Motions(
-            self.family_members()
-                .map(|(fr, m)| {
-                    let v = Vars {
-                        reactions_prelude: prelude,
-                        ..self.member_vars(m)
-                    };
-                    let mut motion = ReactionsMotion::UNSET;
-                    (fr.member_motion)(self.p, &self.q, &v, m.index, &mut motion);
-                    motion
-                })
-                .collect(),
-        )
+        // Sized once: the iterator cannot tell its length, and a growing vector
+        // would move the kilobytes of stages it holds.
+        let mut motions = Vec::with_capacity(self.members.len());
+        motions.extend(self.family_members().map(|(fr, m)| {
+            let v = Vars {
+                reactions_prelude: prelude,
+                ..self.member_vars(m)
+            };
+            let mut motion = ReactionsMotion::UNSET;
+            (fr.member_motion)(self.p, &self.q, &v, m.index, &mut motion);
+            motion
+        }));
+        Motions(motions)
     }
 
     fn stages_from(&self, prelude: ReactionsPrelude, motions: Motions) -> Stages {
-        let members = self
-            .family_members()
-            .zip(&motions.0)
-            .map(|((fr, m), motion)| {
-                let v = Vars {
-                    reactions_prelude: &prelude,
-                    reactions_motion: motion,
-                    ..self.member_vars(m)
-                };
-                let mut stage = ReactionsMember::UNSET;
-                (fr.member_stage)(self.p, &self.q, &v, m.index, &mut stage);
-                stage
-            })
-            .collect();
+        let mut members = Vec::with_capacity(motions.0.len());
+        members.extend(
+            self.family_members()
+                .zip(&motions.0)
+                .map(|((fr, m), motion)| {
+                    let v = Vars {
+                        reactions_prelude: &prelude,
+                        reactions_motion: motion,
+                        ..self.member_vars(m)
+                    };
+                    let mut stage = ReactionsMember::UNSET;
+                    (fr.member_stage)(self.p, &self.q, &v, m.index, &mut stage);
+                    stage
+                }),
+        );
         let mut global = GlobalStage::UNSET;
         if let Some(gr) = GLOBAL_REACTIONS {
             let v = Vars {
