@@ -9,13 +9,13 @@
 /// What the members' rates share at one instant: computed once, read by every member.
 ///
 /// From `family i / stage prelude_i_rates`. Operations: 333.
-#[must_use]
 pub fn prelude_i_rates(
     p: &crate::Params,
     q: &crate::Coords,
     xg: &[f64],
     _ug: &[f64],
-) -> crate::PreludeIRates {
+    out: &mut crate::PreludeIRates,
+) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta = q.theta[0];
@@ -128,7 +128,7 @@ pub fn prelude_i_rates(
             - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
             - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
             - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
-    crate::PreludeIRates {
+    *out = crate::PreludeIRates {
         inv_N: 1.0 / p.N,
         inv_L_bore: 1.0 / p.L_bore,
         minus_PlossL,
@@ -198,7 +198,7 @@ pub fn prelude_i_rates(
                 + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
                 + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
                 - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta),
-    }
+    };
 }
 /// Stage `member_i_rates`, one of the family over `i`.
 ///
@@ -206,7 +206,6 @@ pub fn prelude_i_rates(
 /// instant, read by every iterate.
 ///
 /// From `family i / stage member_i_rates`. Operations: 225.
-#[must_use]
 pub fn member_i_rates(
     p: &crate::Params,
     q: &crate::Coords,
@@ -216,7 +215,8 @@ pub fn member_i_rates(
     _ug: &[f64],
     pre: &crate::PreludeIRates,
     i: usize,
-) -> crate::MemberIRates {
+    out: &mut crate::MemberIRates,
+) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta_d = q.theta[1];
@@ -307,7 +307,7 @@ pub fn member_i_rates(
     let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
     let t_c3293 = pre.t_1c046 + pre.t_3ae9a + pre.t_904ed - t_3f4f3;
     let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
-    crate::MemberIRates {
+    *out = crate::MemberIRates {
         A_port,
         h_bore_cube: own.h_bore.powi(3),
         inv_A_port: 1.0 / A_port,
@@ -316,20 +316,20 @@ pub fn member_i_rates(
         t_21b23: -(p.Ac * t_c3293),
         t_6302e: std::f64::consts::PI * p.rp * own.h_bore * t_c3293,
         t_95627: pre.t_15f82 + p.Ac * t_c3293,
-    }
+    };
 }
 /// Stage `prelude_i_jacobian`, one of the family over `i`.
 ///
 /// What the members' jacobian share at one instant: computed once, read by every member.
 ///
 /// From `family i / stage prelude_i_jacobian`. Operations: 345.
-#[must_use]
 pub fn prelude_i_jacobian(
     p: &crate::Params,
     q: &crate::Coords,
     xg: &[f64],
     _ug: &[f64],
-) -> crate::PreludeIJacobian {
+    out: &mut crate::PreludeIJacobian,
+) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta = q.theta[0];
@@ -438,7 +438,7 @@ pub fn prelude_i_jacobian(
             - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
             - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
             - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
-    crate::PreludeIJacobian {
+    *out = crate::PreludeIJacobian {
         inv_N: 1.0 / p.N,
         inv_L_bore: 1.0 / p.L_bore,
         minus_PlossL,
@@ -510,20 +510,20 @@ pub fn prelude_i_jacobian(
                 + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
                 + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
                 - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta),
-    }
+    };
 }
 /// Stage `prelude_i_reactions`, one of the family over `i`.
 ///
 /// What the members' reactions share at one instant: computed once, read by every member.
 ///
 /// From `family i / stage prelude_i_reactions`. Operations: 755.
-#[must_use]
 pub fn prelude_i_reactions(
     p: &crate::Params,
     q: &crate::Coords,
     xg: &[f64],
     _ug: &[f64],
-) -> crate::PreludeIReactions {
+    out: &mut crate::PreludeIReactions,
+) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
@@ -733,7 +733,7 @@ pub fn prelude_i_reactions(
         - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
         - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
         - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
-    crate::PreludeIReactions {
+    *out = crate::PreludeIReactions {
         minus_Lis: -p.Lis,
         inv_N,
         theta_d_sq,
@@ -865,7 +865,7 @@ pub fn prelude_i_reactions(
                 - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
                 - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
                 - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase),
-    }
+    };
 }
 /// Stage `motion_i_reactions`, one of the family over `i`.
 ///
@@ -874,7 +874,6 @@ pub fn prelude_i_reactions(
 /// accelerations.
 ///
 /// From `family i / stage motion_i_reactions`. Operations: 1966.
-#[must_use]
 pub fn motion_i_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -884,7 +883,8 @@ pub fn motion_i_reactions(
     _ug: &[f64],
     pre: &crate::PreludeIReactions,
     i: usize,
-) -> crate::MotionIReactions {
+    out: &mut crate::MotionIReactions,
+) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta_d = q.theta[1];
@@ -1177,7 +1177,7 @@ pub fn motion_i_reactions(
     let w_ball_2_sq = w_ball_2.powi(2);
     let t_7a477 = (w_cup_1_sq + w_cup_3_sq + w_cup_2_sq).sqrt();
     let t_f8e78 = (w_ball_1_sq + w_ball_3_sq + w_ball_2_sq).sqrt();
-    crate::MotionIReactions {
+    *out = crate::MotionIReactions {
         A_port,
         t_65bd2: -(pre.theta_d_sq * pre.cos_theta * own.rWP),
         t_6e161: pre.theta_d_sq * pre.sin_theta * own.rWP,
@@ -1569,7 +1569,7 @@ pub fn motion_i_reactions(
         } else {
             0.04038
         },
-    }
+    };
 }
 /// Stage `member_i_reactions`, one of the family over `i`.
 ///
@@ -1577,7 +1577,6 @@ pub fn motion_i_reactions(
 /// instant, read by every solve.
 ///
 /// From `family i / stage member_i_reactions`. Operations: 987.
-#[must_use]
 pub fn member_i_reactions(
     p: &crate::Params,
     q: &crate::Coords,
@@ -1588,7 +1587,8 @@ pub fn member_i_reactions(
     pre: &crate::PreludeIReactions,
     mot: &crate::MotionIReactions,
     i: usize,
-) -> crate::MemberIReactions {
+    out: &mut crate::MemberIReactions,
+) {
     let phi_dd = q.phi[2];
     let theta_dd = q.theta[2];
     let own = p.member_i(i);
@@ -2016,7 +2016,7 @@ pub fn member_i_reactions(
             * own.ICR11
         + mot.t_5bd7c
         + mot.t_84be0;
-    crate::MemberIReactions {
+    *out = crate::MemberIReactions {
         t_7f899: mot.t_148d8
             + pre.t_1b855
             + t_34bac
@@ -2106,20 +2106,20 @@ pub fn member_i_reactions(
         t_b8727: mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_cb4c4
             - t_39edb * mot.t_3bcce * own.ICR33 * mot.w_E_1
             - t_3eef0 * mot.t_b144c,
-    }
+    };
 }
 /// Stage `prelude_i_dynamics`, one of the family over `i`.
 ///
 /// What the members' dynamics share at one instant: computed once, read by every member.
 ///
 /// From `family i / stage prelude_i_dynamics`. Operations: 834.
-#[must_use]
 pub fn prelude_i_dynamics(
     p: &crate::Params,
     q: &crate::Coords,
     xg: &[f64],
     _ug: &[f64],
-) -> crate::PreludeIDynamics {
+    out: &mut crate::PreludeIDynamics,
+) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta = q.theta[0];
@@ -2305,7 +2305,7 @@ pub fn prelude_i_dynamics(
             - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
             - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
             - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
-    crate::PreludeIDynamics {
+    *out = crate::PreludeIDynamics {
         inv_N,
         sin_ecc_barrel_phase,
         theta_d_sq,
@@ -2522,7 +2522,7 @@ pub fn prelude_i_dynamics(
         t_b681d: t_08643 * cos_theta * sin_phi_b
             - sin_theta * t_e3b03
             - cos_theta * sin_phi_b * cos_phi_b,
-    }
+    };
 }
 /// Stage `member_i_dynamics`, one of the family over `i`.
 ///
@@ -2530,7 +2530,6 @@ pub fn prelude_i_dynamics(
 /// once per member and instant, read by every iterate of the accelerations.
 ///
 /// From `family i / stage member_i_dynamics`. Operations: 3163.
-#[must_use]
 pub fn member_i_dynamics(
     p: &crate::Params,
     q: &crate::Coords,
@@ -2540,7 +2539,8 @@ pub fn member_i_dynamics(
     _ug: &[f64],
     pre: &crate::PreludeIDynamics,
     i: usize,
-) -> crate::MemberIDynamics {
+    out: &mut crate::MemberIDynamics,
+) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let theta_d = q.theta[1];
@@ -3109,7 +3109,7 @@ pub fn member_i_dynamics(
     let t_f6a0b = t_497b2 * inv_sqrt_t_63522 * t_af2e9
         + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_7ea6a * rE_3
         - sin_phi_i * inv_sqrt_t_92daf * t_4810f * inv_sqrt_t_63522 * rE_3;
-    crate::MemberIDynamics {
+    *out = crate::MemberIDynamics {
         A_port,
         t_65bd2: -(pre.theta_d_sq * pre.cos_theta * own.rWP),
         t_6e161: pre.theta_d_sq * pre.sin_theta * own.rWP,
@@ -3601,7 +3601,7 @@ pub fn member_i_dynamics(
         t_f47d5: -(t_733a2 * own.ICR11 * t_e9057)
             - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * own.ICR11 * rE_3 * t_f6a0b
             - inv_sqrt_t_92daf * t_4d826 * t_90b05 * own.ICR33,
-    }
+    };
 }
 /// Stage `stage_global_reactions`.
 ///
@@ -3609,14 +3609,14 @@ pub fn member_i_dynamics(
 /// solve.
 ///
 /// From `stage stage_global_reactions`. Operations: 3781.
-#[must_use]
 pub fn stage_global_reactions(
     p: &crate::Params,
     q: &crate::Coords,
     xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
-) -> crate::StageGlobalReactions {
+    out: &mut crate::StageGlobalReactions,
+) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
@@ -4559,7 +4559,7 @@ pub fn stage_global_reactions(
     } else {
         1.6e-5
     };
-    crate::StageGlobalReactions {
+    *out = crate::StageGlobalReactions {
         inv_C0_ball: 1.0 / p.C0_ball,
         inv_Mos,
         cos_theta,
@@ -4797,5 +4797,5 @@ pub fn stage_global_reactions(
             - cos_theta * sin_phi_b * t_ecd67,
         t_ae170: -(5250000.0 * t_4ac11 * p.dm_needle.powi(3)),
         t_e81df: sin_t_24c23 * t_c624a - cos_phi_b * t_ecd67 - t_56769 * t_7dff7,
-    }
+    };
 }

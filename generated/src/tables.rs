@@ -2627,24 +2627,31 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
         extern_args: |p, q, i, out| {
             out.copy_from_slice(&crate::family_i_extern_args(p, q, i))
         },
-        prelude_rates: |p, q, v, out| {
-            out.i = crate::prelude_i_rates(p, q, v.global, v.ext_global);
-        },
-        prelude_jacobian: |p, q, v, out| {
-            out.i = crate::prelude_i_jacobian(p, q, v.global, v.ext_global);
-        },
-        member_rates: |p, q, v, i, out| {
-            out.i = crate::member_i_rates(
-                p,
-                q,
-                v.own,
-                v.global,
-                v.ext_own,
-                v.ext_global,
-                &v.rates_prelude.i,
-                i,
-            );
-        },
+        prelude_rates: |p, q, v, out| crate::prelude_i_rates(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            &mut out.i,
+        ),
+        prelude_jacobian: |p, q, v, out| crate::prelude_i_jacobian(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            &mut out.i,
+        ),
+        member_rates: |p, q, v, i, out| crate::member_i_rates(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            &v.rates_prelude.i,
+            i,
+            &mut out.i,
+        ),
         init: |p, q, v, i, out| {
             out
                 .copy_from_slice(
@@ -6361,34 +6368,36 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
         first_sum: 0,
         n_sums: 18,
         n_friction: 18,
-        prelude: |p, q, v, out| {
-            out.i = crate::prelude_i_reactions(p, q, v.global, v.ext_global);
-        },
-        member_motion: |p, q, v, i, out| {
-            out.i = crate::motion_i_reactions(
-                p,
-                q,
-                v.own,
-                v.global,
-                v.ext_own,
-                v.ext_global,
-                &v.reactions_prelude.i,
-                i,
-            );
-        },
-        member_stage: |p, q, v, i, out| {
-            out.i = crate::member_i_reactions(
-                p,
-                q,
-                v.own,
-                v.global,
-                v.ext_own,
-                v.ext_global,
-                &v.reactions_prelude.i,
-                &v.reactions_motion.i,
-                i,
-            );
-        },
+        prelude: |p, q, v, out| crate::prelude_i_reactions(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            &mut out.i,
+        ),
+        member_motion: |p, q, v, i, out| crate::motion_i_reactions(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            &v.reactions_prelude.i,
+            i,
+            &mut out.i,
+        ),
+        member_stage: |p, q, v, i, out| crate::member_i_reactions(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            &v.reactions_prelude.i,
+            &v.reactions_motion.i,
+            i,
+            &mut out.i,
+        ),
         friction: |p, q, v, i, out| {
             out
                 .copy_from_slice(
@@ -6444,15 +6453,14 @@ pub static GLOBAL_REACTIONS: Option<GlobalReactions> = Some(GlobalReactions {
     ],
     n_sums: 18,
     n_friction: 66,
-    stage: |p, q, v, out| {
-        out.reactions = crate::stage_global_reactions(
-            p,
-            q,
-            v.global,
-            v.ext_global,
-            v.sums,
-        );
-    },
+    stage: |p, q, v, out| crate::stage_global_reactions(
+        p,
+        q,
+        v.global,
+        v.ext_global,
+        v.sums,
+        &mut out.reactions,
+    ),
     friction: |p, q, v, out| {
         out
             .copy_from_slice(
@@ -6593,21 +6601,24 @@ pub struct DriveInfo {
 pub static GENERALIZED: [GeneralizedScope; 2] = [
     GeneralizedScope {
         family: Some(0),
-        prelude: |p, q, v, out| {
-            out.i = crate::prelude_i_dynamics(p, q, v.global, v.ext_global);
-        },
-        member_stage: |p, q, v, i, out| {
-            out.i = crate::member_i_dynamics(
-                p,
-                q,
-                v.own,
-                v.global,
-                v.ext_own,
-                v.ext_global,
-                &v.dynamics_prelude.i,
-                i,
-            );
-        },
+        prelude: |p, q, v, out| crate::prelude_i_dynamics(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            &mut out.i,
+        ),
+        member_stage: |p, q, v, i, out| crate::member_i_dynamics(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            &v.dynamics_prelude.i,
+            i,
+            &mut out.i,
+        ),
         force: |p, q, v, i| crate::generalized_i(
             p,
             q,

@@ -10,8 +10,9 @@ use quote::{format_ident, quote};
 /// A call of generated function `name` from code that holds its inputs in
 /// `p`, `q`, `v: &Vars` and `i`: the arguments its signature takes, in order.
 /// `lam` replaces the scope's reaction slice (a driver passes the slice it
-/// fills); a stage is read from where the runtime keeps it (`v.rates_prelude`,
-/// `v.reactions_member`, `v.stage` and the like).
+/// fills) and is the place a stage's function writes its stage to; a stage is
+/// read from where the runtime keeps it (`v.rates_prelude`, `v.reactions_member`,
+/// `v.stage` and the like).
 pub fn call(input: &Input, name: &str, lam: Option<&TokenStream>) -> TokenStream {
     let f = input
         .functions
@@ -46,10 +47,11 @@ pub fn call(input: &Input, name: &str, lam: Option<&TokenStream>) -> TokenStream
         Signature::Global => {
             quote!(crate::#id(p, q, v.global, v.ext_global, v.sums, #lg, v.lam_sums, v.sources #(, #stages)*))
         }
-        Signature::Prelude(_) => quote!(crate::#id(p, q, v.global, v.ext_global)),
+        // A stage is written into `lam`, the place the caller keeps it in.
+        Signature::Prelude(_) => quote!(crate::#id(p, q, v.global, v.ext_global, #lf)),
         Signature::Member(_) => {
-            quote!(crate::#id(p, q, v.own, v.global, v.ext_own, v.ext_global #(, #stages)* #(, #i)*))
+            quote!(crate::#id(p, q, v.own, v.global, v.ext_own, v.ext_global #(, #stages)* #(, #i)*, #lf))
         }
-        Signature::GlobalStage => quote!(crate::#id(p, q, v.global, v.ext_global, v.sums)),
+        Signature::GlobalStage => quote!(crate::#id(p, q, v.global, v.ext_global, v.sums, #lf)),
     }
 }

@@ -217,7 +217,19 @@ impl<'p> RustFiles<'p> {
             let e = r.inline(*n).0;
             body.push_str(&format!("let {name} = {};\n", e.render(0)));
         }
-        body.push_str(&self.ret_doc(&r, &f.ret).render(0));
+        // A stage is kilobytes: it is written where the runtime keeps it, not
+        // returned and moved there.
+        let out_param = matches!(
+            f.signature,
+            Signature::Prelude(_) | Signature::Member(_) | Signature::GlobalStage
+        );
+        if out_param {
+            body.push_str("*out = ");
+            body.push_str(&self.ret_doc(&r, &f.ret).render(0));
+            body.push_str(";\n");
+        } else {
+            body.push_str(&self.ret_doc(&r, &f.ret).render(0));
+        }
         let ops = sched.ops;
         let fname = format_ident!("{}", f.name);
         let p = if sched.uses_params() {
@@ -243,6 +255,7 @@ impl<'p> RustFiles<'p> {
             };
             quote!(#id: &[f64])
         };
+        let ret_ty: syn::Type = syn::parse_str(&f.ret.rust_type()).expect("a Rust type");
         let index_arg: Option<TokenStream> = f.family.map(|fam| {
             let name = &self.index[fam];
             let id = if sched.uses_index() || uses_own {
@@ -301,19 +314,18 @@ impl<'p> RustFiles<'p> {
             }
             Signature::Prelude(_) => {
                 let (xg, ug) = (slice("xg"), slice("ug"));
-                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug)
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug, out: &mut #ret_ty)
             }
             Signature::Member(_) => {
                 let (xf, xg, uf, ug) = (slice("xf"), slice("xg"), slice("uf"), slice("ug"));
                 let i = index_arg.iter();
-                quote!(#p: &crate::Params, #q: &crate::Coords, #xf, #xg, #uf, #ug #(, #stage_args)* #(, #i)*)
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xf, #xg, #uf, #ug #(, #stage_args)* #(, #i)*, out: &mut #ret_ty)
             }
             Signature::GlobalStage => {
                 let (xg, ug, sums) = (slice("xg"), slice("ug"), slice("sums"));
-                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug, #sums)
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug, #sums, out: &mut #ret_ty)
             }
         };
-        let ret_ty: syn::Type = syn::parse_str(&f.ret.rust_type()).expect("a Rust type");
         let location = super::provenance::of_function(model, f);
         let mut doc = vec![format!(
             "{} `{}`{}.",
@@ -339,12 +351,21 @@ impl<'p> RustFiles<'p> {
         let allow = matches!(f.ret, Ret::Tuple(ref parts) if parts.iter().all(|(_, p)| matches!(p, Ret::Rows { .. })))
             .then(|| quote!(#[allow(clippy::type_complexity)]));
         let placeholder = format_ident!("__body_{}", slot);
-        let item = quote! {
-            #doc
-            #allow
-            #[must_use]
-            pub fn #fname(#args) -> #ret_ty {
-                #placeholder
+        let item = if out_param {
+            quote! {
+                #doc
+                pub fn #fname(#args) {
+                    #placeholder
+                }
+            }
+        } else {
+            quote! {
+                #doc
+                #allow
+                #[must_use]
+                pub fn #fname(#args) -> #ret_ty {
+                    #placeholder
+                }
             }
         };
         (item, body, Stats { ops })

@@ -322,21 +322,19 @@ impl Snapshot<'_> {
         for scope in GENERALIZED.iter().filter(|s| s.family.is_some()) {
             (scope.prelude)(self.p, &self.q, &global, &mut prelude);
         }
-        let members = self
-            .members
-            .iter()
-            .map(|m| {
-                let mut stage = DynamicsMember::UNSET;
-                let v = Vars {
-                    dynamics_prelude: &prelude,
-                    ..self.member_vars(m)
-                };
-                for scope in GENERALIZED.iter().filter(|s| s.family == Some(m.family)) {
-                    (scope.member_stage)(self.p, &self.q, &v, m.index, &mut stage);
-                }
-                stage
-            })
-            .collect();
+        // Each stage is filled where the vector keeps it: they are kilobytes.
+        let mut members = Vec::with_capacity(self.members.len());
+        for m in &self.members {
+            let v = Vars {
+                dynamics_prelude: &prelude,
+                ..self.member_vars(m)
+            };
+            members.push(DynamicsMember::UNSET);
+            let stage = members.last_mut().expect("just pushed");
+            for scope in GENERALIZED.iter().filter(|s| s.family == Some(m.family)) {
+                (scope.member_stage)(self.p, &self.q, &v, m.index, stage);
+            }
+        }
         DynamicsStages { prelude, members }
     }
 

@@ -326,37 +326,34 @@ impl<'a> Snapshot<'a> {
     }
 
     fn member_motions(&self, prelude: &ReactionsPrelude) -> Motions {
-        // Sized once: the iterator cannot tell its length, and a growing vector
-        // would move the kilobytes of stages it holds.
+        // Sized once, each filled where the vector keeps it: the iterator cannot
+        // tell its length, and a growing vector would move the kilobytes of
+        // stages it holds.
         let mut motions = Vec::with_capacity(self.members.len());
-        motions.extend(self.family_members().map(|(fr, m)| {
+        for (fr, m) in self.family_members() {
             let v = Vars {
                 reactions_prelude: prelude,
                 ..self.member_vars(m)
             };
-            let mut motion = ReactionsMotion::UNSET;
-            (fr.member_motion)(self.p, &self.q, &v, m.index, &mut motion);
-            motion
-        }));
+            motions.push(ReactionsMotion::UNSET);
+            let motion = motions.last_mut().expect("just pushed");
+            (fr.member_motion)(self.p, &self.q, &v, m.index, motion);
+        }
         Motions(motions)
     }
 
     fn stages_from(&self, prelude: ReactionsPrelude, motions: Motions) -> Stages {
         let mut members = Vec::with_capacity(motions.0.len());
-        members.extend(
-            self.family_members()
-                .zip(&motions.0)
-                .map(|((fr, m), motion)| {
-                    let v = Vars {
-                        reactions_prelude: &prelude,
-                        reactions_motion: motion,
-                        ..self.member_vars(m)
-                    };
-                    let mut stage = ReactionsMember::UNSET;
-                    (fr.member_stage)(self.p, &self.q, &v, m.index, &mut stage);
-                    stage
-                }),
-        );
+        for ((fr, m), motion) in self.family_members().zip(&motions.0) {
+            let v = Vars {
+                reactions_prelude: &prelude,
+                reactions_motion: motion,
+                ..self.member_vars(m)
+            };
+            members.push(ReactionsMember::UNSET);
+            let stage = members.last_mut().expect("just pushed");
+            (fr.member_stage)(self.p, &self.q, &v, m.index, stage);
+        }
         let mut global = GlobalStage::UNSET;
         if let Some(gr) = GLOBAL_REACTIONS {
             let v = Vars {

@@ -24,9 +24,9 @@ impl RustFiles<'_> {
             .find(|s| s.holder == holder && s.field == field);
         match stage {
             Some(stage) => {
-                let call = self.call(&stage.function, None);
                 let field = format_ident!("{}", field);
-                quote!(|p, q, v, #(#index,)* out| out.#field = #call)
+                let call = self.call(&stage.function, Some(&quote!(&mut out.#field)));
+                quote!(|p, q, v, #(#index,)* out| #call)
             }
             None => {
                 let skip = index.iter().map(|_| quote!(_,));
