@@ -247,3 +247,36 @@ fn at_rest_the_drives_balance_the_pressures_by_virtual_work() {
     // Tens of MPa on 9 cylinders do hundreds of N·m per radian.
     assert!(largest > 100.0, "nothing to check: {largest}");
 }
+
+/// A member's motion in the reaction solve reads no acceleration: the motions
+/// computed at other accelerations (as the free coordinates' iterates reuse them)
+/// give the stages, and so the reactions, of a fresh solve bit for bit. A node that
+/// read an acceleration and were held in the motion would differ here.
+#[test]
+fn the_motions_hold_for_any_accelerations() {
+    let p = reference();
+    let mut rng = Rng::new(811);
+    for trial in 0..20 {
+        let q = random_coords(&mut rng);
+        let h = Hydraulics::random(&mut rng);
+        let mut other = q;
+        other.phi[2] = rng.between(-1e4, 1e4);
+        other.theta[2] = rng.between(-500.0, 500.0);
+        let before = h.snapshot_with(&p, other, trial % 2 == 0);
+        let s = h.snapshot_with(&p, q, trial % 2 == 0);
+        let fresh = s.solve_staged(None, &s.stages()).expect("solves");
+        let reused = s
+            .solve_staged(None, &s.stages_with(before.motions()))
+            .expect("solves");
+        assert!(
+            fresh == reused,
+            "at {q:?}, the motions taken at {other:?} change the reactions"
+        );
+        // The accelerations do reach the reactions: the test is not vacuous.
+        let moved = before.solve().expect("solves");
+        assert!(
+            fresh.family != moved.family,
+            "at {q:?} the reactions do not read the accelerations {other:?}"
+        );
+    }
+}
