@@ -231,6 +231,9 @@ pub struct System<'a> {
     last_reactions: RefCell<Option<Solved>>,
     /// Why the last evaluation of the rates failed.
     failure: RefCell<Option<Error>>,
+    /// A member's rates and sum terms while the sums are added up: refilled at every
+    /// right-hand side, whose allocations were a twentieth of its time.
+    scratch: RefCell<(Vec<f64>, Vec<f64>)>,
     /// Each controlled coordinate's holding pressure at the start.
     biases: Vec<f64>,
     /// For each hydraulic state, whether the mechanics read it
@@ -338,6 +341,7 @@ impl<'a> System<'a> {
             friction: true,
             last_reactions: RefCell::new(None),
             failure: RefCell::new(None),
+            scratch: RefCell::new((Vec::new(), Vec::new())),
         };
         sys.biases = sys.holding_pressures()?;
         Ok(sys)
@@ -665,7 +669,8 @@ impl<'a> System<'a> {
                 stages.push(stage);
             }
         }
-        let (mut rates, mut terms) = (Vec::new(), Vec::new());
+        let mut scratch = self.scratch.borrow_mut();
+        let (rates, terms) = &mut *scratch;
         for (mi, m) in self.members.iter().enumerate() {
             let fs = self.family(m);
             let uf = &at.members[mi];
@@ -681,11 +686,11 @@ impl<'a> System<'a> {
             };
             rates.resize(fs.states.len(), 0.0);
             terms.resize(fs.sums.len(), 0.0);
-            (fs.rates)(self.p, q, &v, m.index, &mut rates, &mut terms);
+            (fs.rates)(self.p, q, &v, m.index, rates, terms);
             for (k, &s) in fs.sums.iter().enumerate() {
                 sums[s] += terms[k];
             }
-            each(m, &rates);
+            each(m, rates);
         }
         sums
     }
