@@ -9,11 +9,12 @@ use quote::{format_ident, quote};
 
 /// A call of generated function `name` from code that holds its inputs in
 /// `p`, `q`, `v: &Vars` and `i`: the arguments its signature takes, in order.
-/// `lam` replaces the scope's reaction slice (a driver passes the slice it
-/// fills) and is the place a stage's function writes its stage to; a stage is
+/// `place` is what the call fills: the scope's reaction slice (a driver passes the
+/// slice it fills, in place of `v.lam_own` or `v.lam_global`), or the struct a
+/// stage's function writes its stage into, which every stage call names. A stage is
 /// read from where the runtime keeps it (`v.rates_prelude`, `v.reactions_member`,
 /// `v.stage` and the like).
-pub fn call(input: &Input, name: &str, lam: Option<&TokenStream>) -> TokenStream {
+pub fn call(input: &Input, name: &str, place: Option<&TokenStream>) -> TokenStream {
     let f = input
         .functions
         .iter()
@@ -33,8 +34,9 @@ pub fn call(input: &Input, name: &str, lam: Option<&TokenStream>) -> TokenStream
             quote!(&v.#holder.#field)
         })
         .collect();
-    let lf = lam.cloned().unwrap_or(quote!(v.lam_own));
-    let lg = lam.cloned().unwrap_or(quote!(v.lam_global));
+    let lf = place.cloned().unwrap_or(quote!(v.lam_own));
+    let lg = place.cloned().unwrap_or(quote!(v.lam_global));
+    let out = || place.unwrap_or_else(|| panic!("the call of stage `{name}` names no place"));
     let index = f
         .family
         .map(|fam| format_ident!("{}", input.low.model.families[fam].index));
@@ -47,11 +49,17 @@ pub fn call(input: &Input, name: &str, lam: Option<&TokenStream>) -> TokenStream
         Signature::Global => {
             quote!(crate::#id(p, q, v.global, v.ext_global, v.sums, #lg, v.lam_sums, v.sources #(, #stages)*))
         }
-        // A stage is written into `lam`, the place the caller keeps it in.
-        Signature::Prelude(_) => quote!(crate::#id(p, q, v.global, v.ext_global, #lf)),
-        Signature::Member(_) => {
-            quote!(crate::#id(p, q, v.own, v.global, v.ext_own, v.ext_global #(, #stages)* #(, #i)*, #lf))
+        Signature::Prelude(_) => {
+            let out = out();
+            quote!(crate::#id(p, q, v.global, v.ext_global, #out))
         }
-        Signature::GlobalStage => quote!(crate::#id(p, q, v.global, v.ext_global, v.sums, #lf)),
+        Signature::Member(_) => {
+            let out = out();
+            quote!(crate::#id(p, q, v.own, v.global, v.ext_own, v.ext_global #(, #stages)* #(, #i)*, #out))
+        }
+        Signature::GlobalStage => {
+            let out = out();
+            quote!(crate::#id(p, q, v.global, v.ext_global, v.sums, #out))
+        }
     }
 }

@@ -323,21 +323,11 @@ pub fn listing(plan: &Input, names: &HashMap<NodeId, String>, model_path: &str) 
     )
     .unwrap();
     writeln!(out).unwrap();
-    let total: usize = plan
-        .functions
-        .iter()
-        .map(|f| {
-            let mut roots = Vec::new();
-            f.ret.roots(&mut roots);
-            g.op_count(&roots)
-        })
-        .sum();
-    writeln!(
-        out,
-        "{} functions, {total} operations in all.",
-        plan.functions.len()
-    )
-    .unwrap();
+    // The total line is the sections' own counts added up (what each function
+    // computes, not what its stages hold), so it follows them.
+    let intro = out;
+    let mut out = String::new();
+    let mut total = 0;
     writeln!(out).unwrap();
     writeln!(out, "## Derived parameters").unwrap();
     writeln!(out).unwrap();
@@ -388,6 +378,7 @@ pub fn listing(plan: &Input, names: &HashMap<NodeId, String>, model_path: &str) 
             sched.ops
         )
         .unwrap();
+        total += sched.ops;
         writeln!(out).unwrap();
         writeln!(out, "```text").unwrap();
         for (n, name) in &sched.stmts {
@@ -397,7 +388,10 @@ pub fn listing(plan: &Input, names: &HashMap<NodeId, String>, model_path: &str) 
         writeln!(out, "```").unwrap();
     }
     reaction_structure(plan, &mut out);
-    out
+    format!(
+        "{intro}{} functions, {total} operations in all.\n{out}",
+        plan.functions.len()
+    )
 }
 
 /// The reaction solve's structure: each scope's blocks in solving order, with their

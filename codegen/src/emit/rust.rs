@@ -372,8 +372,8 @@ impl<'p> RustFiles<'p> {
     }
 
     /// A call of generated function `name`: `calls::call`.
-    pub fn call(&self, name: &str, lam: Option<&TokenStream>) -> TokenStream {
-        super::calls::call(self.plan, name, lam)
+    pub fn call(&self, name: &str, place: Option<&TokenStream>) -> TokenStream {
+        super::calls::call(self.plan, name, place)
     }
 
     /// The items of `functions`, their bodies, and their figures.
