@@ -10,6 +10,7 @@ use crate::error::Error;
 use crate::io::table::{Table, Values};
 use crate::run::simulate::{Options, Run};
 use generated::{CASE_CHANNELS, OutputId, Params, output};
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 
 /// The columns of an output (one per member for a family output).
@@ -381,6 +382,7 @@ pub fn column_harmonics(run: &Run, a: &Analysis) -> Option<Harmonics> {
     let rev = analysis_revolutions(run, a)?;
     let phi: Vec<f64> = run.coords.iter().map(|q| q.phi[0]).collect();
     let table = (0..run.columns.len())
+        .into_par_iter()
         .map(|c| {
             let x: Vec<f64> = run.values.iter().map(|r| r[c]).collect();
             crate::analysis::spectrum::harmonics(&run.time, &phi, &x, &rev, a.max_order, a.window)
@@ -430,7 +432,10 @@ pub fn spectra_table(run: &Run, a: &Analysis) -> Table {
         None => Vec::new(),
         Some(rev) => {
             let dt = (run.time[rev.start + rev.len] - run.time[rev.start]) / rev.len as f64;
+            // Each column's spectrum on whichever core is free: they are independent,
+            // and the run waits for them after its last step.
             (0..run.columns.len())
+                .into_par_iter()
                 .map(|c| {
                     let x: Vec<f64> = (rev.start..rev.start + rev.len)
                         .map(|k| run.values[k][c])
