@@ -20,14 +20,19 @@
 //! inertia M(q), so a free coordinate's acceleration solves M q̈ = Q − G(q̈ = 0).
 //! Friction and the non-ideal components enter G as the values in the reaction
 //! slices, which depend on q̈ too: the runtime iterates them with the reaction solve.
+//! G is affine in those slots `s` as well, so each scope's G is emitted as its parts
+//! `G = G0 + M q̈ + Σ C s` (`generalized_*`, `generalized_inertia_*`,
+//! `generalized_slots_*`), computed once per positions and velocities: an iterate
+//! costs the products alone.
 
 use crate::lower::Lowerer;
 use crate::mechanics::{Term, add3, inertia_and_weight, load_wrench, source_weight, sub3};
 use crate::plan::{Function, Kind, Plan, Ret, Signature};
 use crate::probe::{Rng, eval_with, family_members, random_coords};
-use crate::sym::{Graph, NodeId, Sym, Wrt};
+use crate::sym::{Graph, Node, NodeId, Sym, Wrt};
 use model_dsl::ir::BodyRef;
 use model_dsl::{Diagnostic, diag::Code};
+use std::collections::HashMap;
 
 /// A partial velocity this small against the bodies' own partial velocities, at
 /// every sample state, is an ideal component's exact zero.
@@ -45,6 +50,10 @@ pub struct Scope {
     pub force: String,
     /// The function of its terms of M, the generalized inertia.
     pub inertia: String,
+    /// The function of its terms of C, each slot's coefficients, with the positions
+    /// of those slots in the scope's reaction slice; `None` where its terms read no
+    /// slot.
+    pub slots: Option<(String, Vec<usize>)>,
 }
 
 /// A `drives` joint: its one component and the coordinate it drives.
@@ -181,6 +190,104 @@ fn is_ideal(
     })
 }
 
+/// A reaction slot the generalized forces read: a friction slot or a non-ideal
+/// component, and its position in the scope's reaction slice.
+struct Slot {
+    sym: Sym,
+    at: usize,
+}
+
+/// A scope's generalized forces `G = G0 + M q̈ + Σ C s` as their parts: the free
+/// coordinates' accelerations are iterated with the reaction solve at fixed positions
+/// and velocities, and each iterate then costs the products of the coefficients, not
+/// the forces' expressions again.
+struct Affine {
+    /// `G0`: the forces at zero accelerations and reaction slots.
+    rest: Vec<NodeId>,
+    /// The slots read, in the order of the slice.
+    slots: Vec<Slot>,
+    /// `C`: per slot, the derivatives of each coordinate's force with respect to it.
+    coefficients: Vec<Vec<NodeId>>,
+}
+
+impl Affine {
+    /// The parts of forces `g` whose derivatives in the accelerations are `inertia`.
+    ///
+    /// # Panics
+    /// `g` is not affine in the accelerations and the slots, or reads a reaction sum:
+    /// a generator bug, since [`build`] makes each term linear in one of them.
+    fn of(
+        plan: &Plan,
+        low: &mut Lowerer,
+        scope: Option<usize>,
+        g: &[NodeId],
+        inertia: &[NodeId],
+    ) -> Affine {
+        let slice = if scope.is_some() { "lf" } else { "lg" };
+        let mut slots: Vec<Slot> = Vec::new();
+        let mut accelerations = Vec::new();
+        for n in low.g.topo(g) {
+            let Node::Sym(s) = low.g.node(n) else {
+                continue;
+            };
+            match s {
+                Sym::Reaction(_) | Sym::Friction(_) => {
+                    let at = match plan.layout.access(s) {
+                        Some((list, at)) if list == slice => at,
+                        other => panic!(
+                            "a generalized force reads {s:?} from {other:?}, not its scope's slice"
+                        ),
+                    };
+                    slots.push(Slot { sym: s.clone(), at });
+                }
+                Sym::Coord { order: 2, .. } => accelerations.push(s.clone()),
+                Sym::ReactionSum(_) => panic!("a generalized force reads a reaction sum"),
+                _ => {}
+            }
+        }
+        slots.sort_by_key(|s| s.at);
+        let coefficients: Vec<Vec<NodeId>> = slots
+            .iter()
+            .map(|s| {
+                let wrt = Wrt::Sym(s.sym.clone());
+                g.iter().map(|&gk| low.g.diff(gk, &wrt)).collect()
+            })
+            .collect();
+        let zero = low.g.zero();
+        let at_rest: HashMap<Sym, NodeId> = slots
+            .iter()
+            .map(|s| s.sym.clone())
+            .chain(accelerations)
+            .map(|s| (s, zero))
+            .collect();
+        let rest = g.iter().map(|&gk| low.g.substitute(gk, &at_rest)).collect();
+        let parts: Vec<NodeId> = coefficients
+            .iter()
+            .flatten()
+            .chain(inertia)
+            .copied()
+            .collect();
+        let unaffine = low.g.topo(&parts).into_iter().find(|&n| {
+            matches!(
+                low.g.node(n),
+                Node::Sym(Sym::Reaction(_) | Sym::Friction(_) | Sym::Coord { order: 2, .. })
+            )
+        });
+        assert!(
+            unaffine.is_none(),
+            "the generalized forces are not affine: a coefficient reads {}",
+            unaffine
+                .map(|n| format!("{:?}", low.g.node(n)))
+                .unwrap_or_default()
+        );
+        Affine {
+            rest,
+            slots,
+            coefficients,
+        }
+    }
+}
+
 /// Builds every scope's generalized forces and inertia and the drive factors: the
 /// pass after the reaction solve, from the same bodies, loads and joints.
 pub fn build(plan: &Plan, low: &mut Lowerer, params: &[f64]) -> Result<Dynamics, Vec<Diagnostic>> {
@@ -303,6 +410,7 @@ pub fn build(plan: &Plan, low: &mut Lowerer, params: &[f64]) -> Result<Dynamics,
                 low.g.diff(g[kl / n], &wrt)
             })
             .collect();
+        let affine = Affine::of(plan, low, scope, &g, &inertia);
         let (suffix, signature, span) = match scope {
             Some(f) => (
                 model.families[f].index.clone(),
@@ -358,12 +466,14 @@ pub fn build(plan: &Plan, low: &mut Lowerer, params: &[f64]) -> Result<Dynamics,
             signature,
             span,
             doc: Some(format!(
-                "The generalized force, per coordinate, that the drives must supply for {what}: minus the virtual power of its inertia, weight, loads, friction and non-ideal constraints{moving}"
+                "The generalized force, per coordinate, that the drives must supply for {what}: minus the virtual power of its inertia, weight, loads, friction and non-ideal constraints{moving}. At rest accelerations and with every reaction slot at zero: the whole force adds the inertia times the accelerations and each slot times its coefficients"
             )),
             ret: Ret::Array(
-                g.iter()
+                affine
+                    .rest
+                    .iter()
                     .zip(&coord_names)
-                    .map(|(n, c)| (format!("G({c})"), *n))
+                    .map(|(n, c)| (format!("G0({c})"), *n))
                     .collect(),
             ),
         });
@@ -390,10 +500,37 @@ pub fn build(plan: &Plan, low: &mut Lowerer, params: &[f64]) -> Result<Dynamics,
                     .collect(),
             ),
         });
+        let slots = (!affine.slots.is_empty()).then(|| {
+            let name = format!("generalized_slots_{suffix}");
+            out.functions.push(Function {
+                kind: Kind::Dynamics,
+                entity: format!("generalized slots {entity}"),
+                name: name.clone(),
+                family: scope,
+                signature,
+                span,
+                doc: Some(format!(
+                    "The coefficients of {what}'s generalized forces in the friction and the non-ideal components of its reaction slice, a row per coordinate and a column per slot: the forces' derivatives with respect to the slots"
+                )),
+                ret: Ret::Rows {
+                    rows: coord_names
+                        .iter()
+                        .enumerate()
+                        .map(|(k, c)| {
+                            let row = affine.coefficients.iter().map(|col| col[k]).collect();
+                            (format!("G({c})"), row)
+                        })
+                        .collect(),
+                    columns: affine.slots.iter().map(|s| low.g.sym_name(&s.sym)).collect(),
+                },
+            });
+            (name, affine.slots.iter().map(|s| s.at).collect())
+        });
         out.scopes.push(Scope {
             family: scope,
             force,
             inertia: inertia_name,
+            slots,
         });
     }
     let names: Vec<String> = out

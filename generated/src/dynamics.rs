@@ -7,718 +7,88 @@
 ///
 /// The generalized force, per coordinate, that the drives must supply for a member of the family
 /// over `i`: minus the virtual power of its inertia, weight, loads, friction and non-ideal
-/// constraints. Constraints whose direction moves: `rod_cup` component 3.
+/// constraints. Constraints whose direction moves: `rod_cup` component 3. At rest accelerations and
+/// with every reaction slot at zero: the whole force adds the inertia times the accelerations and
+/// each slot times its coefficients.
 ///
-/// From `family i / dynamics generalized forces over i`. Operations: 1518.
+/// From `family i / dynamics generalized forces over i`. Operations: 287.
 #[must_use]
 pub fn generalized_i(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
-    lf: &[f64],
+    _lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIDynamics,
     mem: &crate::MemberIDynamics,
     i: usize,
 ) -> [f64; 2] {
-    let phi_dd = q.phi[2];
-    let theta_dd = q.theta[2];
     let own = p.member_i(i);
-    let t_1daaf = -(pre.cos_theta * mem.t_b0c6a * p.r * theta_dd);
-    let t_1f474 = -(pre.cos_theta * pre.L_KI * theta_dd);
-    let t_2af67 = -(pre.L_KI * pre.sin_theta * theta_dd);
-    let t_34bac = pre.sin_theta * mem.t_b0c6a * p.r * theta_dd;
-    let t_c9f9e = -(mem.t_3678c * p.R * phi_dd);
-    let t_909da = pre.t_3aec9
-        + pre.t_562e2
-        + phi_dd * pre.cos_ecc_flange_phase * pre.cos_phi
-        - phi_dd * pre.sin_phi * pre.sin_ecc_flange_phase;
-    let t_c6d21 = pre.t_3a61e
-        + pre.t_67de8
-        - phi_dd * pre.sin_ecc_flange_phase * pre.cos_phi
-        - phi_dd * pre.cos_ecc_flange_phase * pre.sin_phi;
-    let t_4a45b = -(pre.cos_theta * mem.s_E * theta_dd);
-    let t_64963 = -(t_909da * p.ecc_flange);
-    let t_fb0df = -(pre.sin_theta * mem.s_E * theta_dd);
-    let t_1ee57 = if pre.cv_exact > 0.0 {
-        let t_58484 = if pre.abs_cv_offset > 0.0 {
-            pre.t_457b6
-                + pre.t_22736
-                    * (pre.t_46e44
-                        + pre.t_5ea7f
-                        + pre.t_05160 * pre.cos_theta * pre.L_KI * theta_dd
-                        + pre.sin_theta_sq * pre.L_KI_sq * theta_dd)
-        } else {
-            0.5 * theta_dd
-        };
-        let t_91ed8 = pre.t_3a035
-            + phi_dd * pre.t_67896 * pre.sin_phi_sq
-            + pre.cos_phi
-                * (pre.t_69ec9
-                    + pre.t_9d776
-                    + pre.t_ad606
-                    + phi_dd * pre.t_67896 * pre.cos_phi
-                    - pre.t_488ea * t_58484 * pre.sin_phi)
-            + pre.t_9a480
-            + pre.t_c150b;
-        let t_950b4 = pre.t_220ea
-            + pre.t_56169 * t_91ed8 * pre.t_b785a * pre.t_6c290_sq
-            + pre.t_83e60
-            + pre.t_8c8c7
-            + pre.t_d884c
-            - (pre.t_15564
-                    + pre.t_2a12a
-                    + pre.t_37e4f
-                    + pre.t_ab329
-                    - (theta_dd - t_58484) * pre.t_371bd * pre.t_6c290
-                    - pre.t_56169 * pre.t_8b23c * t_91ed8 * pre.t_b785a)
-                * pre.t_8b23c;
-        pre.t_0a063 + t_950b4 * pre.t_acac4
-    } else {
-        phi_dd
-    };
-    let t_10aec = t_1ee57 * mem.t_b0c6a * p.r;
-    let t_4ca9e = t_1ee57 * pre.sin_theta * p.r * mem.t_cfc17;
-    let t_8e8af = t_1ee57 * pre.cos_theta * p.r * mem.t_cfc17;
-    let t_67cb6 = pre.t_05b39
-        + pre.t_0957b
-        + pre.t_15969
-        + pre.t_4d975
-        + pre.t_6b649
-        + pre.t_a50f2
-        + t_1ee57 * pre.cos_theta * pre.cos_phi_b * pre.cos_ecc_barrel_phase
-        - pre.sin_ecc_barrel_phase * t_1ee57 * pre.cos_theta * pre.sin_phi_b
-        - pre.sin_phi_b * pre.sin_theta * pre.cos_ecc_barrel_phase * theta_dd
-        - pre.sin_ecc_barrel_phase * pre.sin_theta * pre.cos_phi_b * theta_dd;
-    let t_8c3af = t_10aec + mem.t_5dbd8;
-    let t_e250a = mem.t_103d5
-        + t_1daaf
-        + mem.t_43655
-        + t_4ca9e
-        + pre.t_8339c
-        + pre.t_a59ba
-        + p.LC2 * pre.sin_theta * theta_dd
-        + mem.t_cea7c
-        - pre.sin_theta * p.LYtoVP * theta_dd;
-    let t_e3b24 = pre.t_2fbc9
-        + pre.t_4452d
-        + pre.sin_ecc_barrel_phase * pre.cos_theta * pre.cos_phi_b * theta_dd
-        + pre.t_778a0
-        + t_1ee57 * pre.sin_theta * pre.cos_phi_b * pre.cos_ecc_barrel_phase
-        + pre.t_9ebde
-        + pre.t_a12c0
-        + pre.cos_theta * pre.sin_phi_b * pre.cos_ecc_barrel_phase * theta_dd
-        + pre.t_efd78
-        - pre.sin_ecc_barrel_phase * t_1ee57 * pre.sin_phi_b * pre.sin_theta;
-    let t_5f9e5 = p.ecc_barrel * t_67cb6;
-    let t_89106 = p.ecc_barrel * t_e3b24;
-    let t_e9976 = p.ecc_barrel
-        * (pre.t_7e095
-            + pre.t_aa5d2
-            - pre.sin_ecc_barrel_phase * t_1ee57 * pre.cos_phi_b
-            - t_1ee57 * pre.sin_phi_b * pre.cos_ecc_barrel_phase);
-    let t_50f1b = t_10aec + mem.t_5dbd8 + t_e9976;
-    let t_58209 = mem.t_84554
-        + (mem.t_613ff
-                + pre.cos_theta * mem.t_b0c6a * theta_dd
-                + mem.t_a605d
-                + mem.t_f9de1
-                - t_1ee57 * pre.sin_theta * mem.t_cfc17)
-            * pre.cos_theta
-        + mem.t_9803a
-        - pre.sin_theta
-            * (mem.t_12e1a
-                + mem.t_8f815
-                + mem.t_c64a3
-                - pre.sin_theta * mem.t_b0c6a * theta_dd
-                - t_1ee57 * pre.cos_theta * mem.t_cfc17);
-    let t_ba11a = w[7] * p.g * mem.V * p.rho
-        - (mem.t_148d8
-                + pre.cos_theta * p.LC2 * theta_dd
-                + t_34bac
-                + pre.t_8b067
-                + t_8e8af
-                + mem.t_a2066
-                + mem.t_bef76
-                + pre.t_c8dbd
-                - pre.cos_theta * p.LYtoVP * theta_dd)
-            * mem.V
-            * p.rho
-            * w[5];
-    let t_e72ad = t_10aec
-        + mem.t_5dbd8
-        + t_e9976
-        + mem.t_ee2fd
-        - mem.t_177df * p.R * phi_dd
-        - t_c6d21 * p.ecc_flange;
-    let t_eb6aa = t_1ee57 * mem.t_cfc17_sq
-        + mem.t_74bbd
-        + pre.cos_theta
-            * mem.t_b0c6a
-            * (mem.t_0b913
-                + mem.t_2386c
-                + mem.t_41005
-                + t_1ee57 * pre.cos_theta * mem.t_b0c6a
-                - pre.sin_theta * mem.t_cfc17 * theta_dd)
-        + mem.t_83fbc
-        + mem.t_aab0f
-        + mem.t_daa68
-        + mem.t_e82ce
-        + pre.sin_theta
-            * mem.t_b0c6a
-            * (mem.t_6fee2
-                + mem.t_7d0ae
-                + pre.cos_theta * mem.t_cfc17 * theta_dd
-                + t_1ee57 * pre.sin_theta * mem.t_b0c6a
-                + mem.t_f4900);
-    let t_5f68a = mem.t_cfc17_sq * theta_dd + t_58209 * mem.t_b0c6a + mem.t_c763b + mem.t_fb6e8;
-    let t_bb3e1 = t_58209 * pre.sin_theta * mem.t_cfc17
-        + mem.t_1daee
-        + mem.t_21d35
-        + mem.t_6f8d3
-        + pre.cos_theta * t_eb6aa
-        + mem.t_7f413
-        + mem.t_89318
-        + mem.t_e0140
-        - pre.sin_theta * mem.t_b0c6a * mem.t_cfc17 * theta_dd;
-    let t_cfb99 = t_58209 * pre.cos_theta * mem.t_cfc17
-        + mem.t_4e1c9
-        + mem.t_5bfe5
-        + mem.t_6a9e2
-        + mem.t_6f79b
-        + mem.t_eeab8
-        + mem.t_efbfc
-        - pre.sin_theta * t_eb6aa
-        - pre.cos_theta * mem.t_b0c6a * mem.t_cfc17 * theta_dd;
-    let t_0ea6b = pre.cos_theta * t_bb3e1 - pre.sin_theta * t_cfb99;
-    let t_21597 = t_5f68a * mem.t_b0c6a
-        + pre.cos_theta * t_cfb99 * mem.t_cfc17
-        + pre.sin_theta * t_bb3e1 * mem.t_cfc17;
-    let t_3f519 = pre.cos_theta * mem.t_b0c6a * t_cfb99
-        + pre.sin_theta * mem.t_b0c6a * t_bb3e1
-        - t_5f68a * mem.t_cfc17;
-    let t_525cd = mem.t_050aa + mem.t_5af39 + t_21597 * own.Ip11;
-    let t_a2c3b = mem.t_8bd8d + t_21597 * mem.t_4833d * mem.V * p.rho + mem.t_eb5fd;
-    let t_d10e5 = t_3f519 * own.Ip11 + mem.t_83f2d + mem.t_f2a17;
-    let t_f5872 = t_3f519 * mem.t_4833d * mem.V * p.rho + mem.t_78750 + mem.t_c8b3a;
-    let t_480f0 = if pre.t_906eb > 0.0 {
-        let t_26672 = mem.t_148d8
-            + t_1f474
-            + t_34bac
-            + t_5f9e5
-            + t_64963
-            + t_8e8af
-            + pre.t_96d0b
-            + mem.t_a2066
-            + mem.t_bef76
-            + t_c9f9e
-            + mem.t_f252b;
-        let t_bcbd4 = mem.t_103d5
-            + t_1daaf
-            + t_2af67
-            + mem.t_43655
-            + t_4ca9e
-            + pre.t_6c72d
-            + t_89106
-            + mem.t_cea7c;
-        let t_c3379 = 2.0
-            * (mem.t_9a693
-                + mem.t_9c82e
-                + mem.t_a0301
-                + pre.cos_theta * t_bcbd4
-                + mem.t_eab2b
-                - mem.w_E_3 * pre.sin_theta * theta_dd
-                - pre.cos_theta * mem.w_E_2 * theta_dd
-                - t_26672 * pre.sin_theta)
-            * mem.t_f021f;
-        mem.t_66186
-            + pre.cos_theta * mem.w_E_2 * theta_dd
-            + mem.t_7d8b3
-            + mem.w_E_3 * pre.sin_theta * theta_dd
-            + mem.t_a141f
-            + t_26672 * pre.sin_theta
-            + mem.t_c9ce1
-            + mem.t_e084c
-            + 0.5
-                * (mem.t_29d9c
-                    + mem.t_96e6c
-                    + mem.t_afced
-                    + mem.t_b67ad
-                    + t_c3379
-                    - 2.0 * t_e72ad * mem.w_E_1
-                    - 2.0 * t_26672 * mem.w_E_2
-                    - 2.0 * mem.w_E_3 * t_bcbd4)
-                * mem.t_9fdeb
-            - pre.cos_theta * t_bcbd4
-    } else {
-        let t_8beeb = (mem.t_48e18
-                    + mem.t_55fcb
-                    + mem.t_79b0b
-                    + 2.0 * mem.t_177df_sq * pre.cos_theta * pre.sin_theta * theta_dd
-                    + mem.t_c1ba6
-                    + mem.t_ea0dc
-                    - 2.0 * mem.t_177df * mem.t_3678c * phi_dd * pre.sin_theta_sq)
-                * pre.R_sq
-            + mem.t_60c27
-            + mem.t_61052
-            + 2.0
-                * p.R
-                * (mem.t_09f71
-                    + 4.0 * mem.t_177df * mem.t_3678c * phi_dd * pre.t_6e500_sq
-                    + mem.t_37b41
-                    + mem.t_5aab3
-                    + mem.t_bf426
-                    + mem.t_d20c4
-                    - 2.0 * mem.t_177df_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd)
-                * p.r
-            + mem.t_a10a7
-            + mem.t_adf8e
-            + mem.t_cd7fb
-            + pre.t_d35e1
-            + mem.t_177df * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
-            + pre.t_e4e39
-            + mem.t_177df * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
-            - 2.0 * pre.rK_3_sq * pre.cos_theta * pre.sin_theta * theta_dd
-            - mem.t_3678c * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
-        mem.t_3307a
-            + 0.5 * t_8beeb * mem.t_ea1b5
-            + mem.t_5efaa
-            + pre.t_75c8b
-            + mem.t_95f6c
-            + pre.sin_theta * pre.rK_3 * theta_dd
-            + mem.t_177df * p.R * pre.cos_theta * theta_dd
-            + mem.t_f90b6
-            - mem.t_3678c * p.R * phi_dd * pre.sin_theta
-    };
-    let t_12d77 = -(0.5 * t_0ea6b * pre.cos_theta * mem.V * p.rho * pre.rp_sq)
-        - pre.sin_theta * mem.t_b0c6a * t_f5872
-        - pre.sin_theta * t_a2c3b * mem.t_cfc17;
-    let t_3c038 = -(t_480f0 * pre.sin_theta);
-    let t_62f2f = t_480f0 * pre.cos_theta;
-    let t_728e6 = -(t_525cd * pre.sin_theta * mem.t_cfc17)
-        - pre.sin_theta * mem.t_b0c6a * t_d10e5
-        - t_0ea6b * pre.cos_theta * own.Ip33;
-    let t_c4a76 = t_0ea6b * pre.sin_theta * own.Ip33
-        - pre.cos_theta * mem.t_b0c6a * t_d10e5
-        - t_525cd * pre.cos_theta * mem.t_cfc17;
-    let t_e3957 = 0.5 * t_0ea6b * mem.V * pre.sin_theta * p.rho * pre.rp_sq
-        - pre.cos_theta * t_a2c3b * mem.t_cfc17
-        - pre.cos_theta * mem.t_b0c6a * t_f5872;
-    let t_793e0 = mem.t_148d8
-        + t_1f474
-        + t_34bac
-        + t_3c038
-        + t_4a45b
-        + t_5f9e5
-        + t_64963
-        + t_8e8af
-        + mem.t_8e9ca
-        + pre.t_96d0b
-        + mem.t_a2066
-        + mem.t_bef76
-        + t_c9f9e
-        + mem.t_cf5cc
-        + mem.t_f252b;
-    let t_ddc4b = mem.t_103d5
-        + t_1daaf
-        + t_2af67
-        + mem.t_43655
-        + t_4ca9e
-        + mem.t_5edac
-        + t_62f2f
-        + mem.t_65bd2
-        + pre.t_6c72d
-        + t_89106
-        + mem.t_a1565
-        + mem.t_cea7c
-        + t_fb0df
-        - pre.sin_theta * own.rWP * theta_dd;
-    let t_f07e9 = mem.t_103d5
-        + t_1daaf
-        + t_2af67
-        + mem.t_43655
-        + t_4ca9e
-        + mem.t_5edac
-        + t_62f2f
-        + pre.t_6c72d
-        + t_89106
-        + mem.t_a1565
-        + mem.t_cea7c
-        + t_fb0df;
-    let t_01443 = 2.0 * mem.rE_3 * t_f07e9
-        + mem.t_45328
-        + mem.t_53597
-        + 2.0 * t_793e0 * mem.t_90b05
-        + mem.t_e868d
-        + 2.0 * t_e72ad * mem.w_E_1;
-    let t_effde = w[7] * p.g * own.Mp
-        - w[2]
-            * (mem.t_148d8
-                + t_1f474
-                + t_34bac
-                + t_3c038
-                + t_4a45b
-                + t_5f9e5
-                + mem.t_6e161
-                + t_8e8af
-                + mem.t_8e9ca
-                + pre.t_96d0b
-                + mem.t_a2066
-                + mem.t_bef76
-                + mem.t_cf5cc
-                - pre.cos_theta * own.rWP * theta_dd)
-            * own.Mp;
-    let t_0492d = mem.t_0ebc1
-        + mem.t_3bcce * own.rCR * t_f07e9
-        + mem.t_724af
-        - 0.5 * t_01443 * own.rCR * mem.t_9f9fd * mem.rE_3;
-    let t_09441 = mem.t_2ce32
-        + mem.t_3bcce * own.rCR * t_e72ad
-        + mem.t_3f3f1
-        + mem.t_177df * p.R * phi_dd
-        + t_c6d21 * p.ecc_flange
-        + mem.t_f50dc
-        - 0.5 * t_01443 * own.rCR * mem.t_9f9fd * mem.w_E_1;
-    let t_42cc1 = mem.t_0b793
-        + mem.t_0f2e2
-        + mem.t_1049c
-        + mem.t_37d80
-        + mem.t_5c48e
-        + mem.t_668e1
-        + mem.t_3678c * mem.t_3bcce * t_e72ad
-        + mem.t_6edde
-        + 0.5 * t_01443 * mem.t_177df * mem.t_90b05 * mem.t_9f9fd
-        + mem.t_177df * mem.t_3bcce * phi_dd * mem.w_E_1
-        + mem.t_9082c
-        + mem.t_aab11
-        + mem.t_b3ca0
-        + mem.t_3678c * mem.t_3bcce * phi_dd * mem.t_90b05
-        - mem.t_177df * mem.t_3bcce * t_793e0
-        - 0.5 * t_01443 * mem.t_3678c * mem.t_9f9fd * mem.w_E_1;
-    let t_56a23 = -(w[2]
-        * (mem.t_3bcce * own.rCR * t_793e0
-            + t_909da * p.ecc_flange
-            + mem.t_3730e
-            + mem.t_3678c * p.R * phi_dd
-            + mem.t_92dff
-            + mem.t_9cb66
-            - 0.5 * t_01443 * own.rCR * mem.t_90b05 * mem.t_9f9fd)
-        * own.MCR);
-    let t_11548 = t_56a23 + w[7] * p.g * own.MCR;
-    let t_797b0 = (mem.t_1b6ea
-                + mem.t_3bcce * t_e72ad
-                + mem.t_f98fa
-                - 0.5 * t_01443 * mem.t_9f9fd * mem.w_E_1)
-            * mem.t_b144c
-        + mem.t_26711
-        + mem.t_285a5
-        + mem.t_0270f
-            * (mem.t_3bcce * t_f07e9
-                + mem.t_352c4
-                + mem.t_8eca6
-                - 0.5 * t_01443 * mem.t_9f9fd * mem.rE_3)
-        + (mem.t_3bcce * t_793e0
-                + mem.t_dbbeb
-                + mem.t_e58da
-                - 0.5 * t_01443 * mem.t_90b05 * mem.t_9f9fd)
-            * mem.t_e9057
-        + mem.t_c79d1;
-    let t_fa38f = mem.t_41cd5
-        + 2.0 * mem.t_2811b * mem.rE_3 * t_f07e9
-        + mem.t_7d994
-        + 2.0 * t_42cc1 * mem.t_497b2
-        + mem.t_a42d9
-        + mem.t_c4e4a
-        - t_01443 * mem.rE_3_sq * mem.t_16c9e;
-    let t_22ddc = mem.t_0d519
-        + mem.t_14983
-        + mem.t_189b9
-        + mem.t_1e4ba
-        + mem.t_392be
-        + mem.t_4a17c
-        + mem.t_4e2bc
-        + mem.t_4ec88
-        + mem.t_50107
-        + 2.0 * mem.t_2811b * mem.t_3678c * mem.t_67834 * mem.rE_3 * t_f07e9
-        + mem.t_88250
-        + mem.rE_3_sq * mem.t_177df * mem.t_2811b * phi_dd * mem.t_67834
-        + mem.t_bfd63
-        + mem.t_c4850
-        + mem.t_cc055
-        + mem.t_3bcce * mem.t_497b2 * mem.t_67834 * t_e72ad
-        + mem.t_cf2fb
-        + mem.t_3bcce * t_42cc1 * mem.t_67834 * mem.w_E_1
-        + mem.t_d8c8d
-        + mem.t_e66ef
-        + mem.t_fb317
-        + mem.t_fbafb
-        - 0.5 * t_01443 * mem.t_497b2 * mem.t_67834 * mem.t_9f9fd * mem.w_E_1
-        - t_01443 * mem.rE_3_sq * mem.t_16c9e * mem.t_3678c * mem.t_67834
-        - 0.5 * mem.t_3bcce * mem.t_497b2 * mem.t_d7532 * t_fa38f * mem.w_E_1
-        - 0.5 * mem.rE_3_sq * mem.t_2811b * mem.t_3678c * mem.t_d7532 * t_fa38f;
-    let t_3a9a9 = mem.t_034b1
-        + mem.t_0396e
-        + mem.t_08589
-        + mem.t_16627
-        + mem.t_1dd60
-        + mem.t_23175
-        + mem.t_2811b * mem.t_3678c * phi_dd * mem.t_67834 * mem.rE_3 * mem.w_E_1
-        + mem.t_310f0
-        + mem.t_35d27
-        + mem.t_3d891
-        + mem.t_42a61
-        + mem.t_4ef72
-        + t_01443 * mem.t_16c9e * mem.t_177df * mem.t_67834 * mem.rE_3 * mem.w_E_1
-        + mem.t_5a8ae
-        + mem.t_6480c
-        + 0.5 * mem.t_2811b * mem.t_3678c * mem.t_90b05 * mem.rE_3 * mem.t_d7532 * t_fa38f
-        + mem.t_90e22
-        + mem.t_9def6
-        + mem.t_a0dde
-        + mem.t_ae9fc
-        + mem.t_b1826
-        + mem.t_c6ad3
-        + mem.t_ca575
-        + mem.t_cb8ab
-        + mem.t_d4845
-        + t_01443 * mem.t_16c9e * mem.t_3678c * mem.t_67834 * mem.t_90b05 * mem.rE_3
-        + mem.t_d8884
-        + 0.5 * mem.t_177df * mem.t_2811b * mem.rE_3 * mem.t_d7532 * t_fa38f * mem.w_E_1
-        + mem.t_e81ba
-        + mem.t_fa8a2
-        + mem.t_fde78
-        - mem.t_177df * mem.t_2811b * mem.t_67834 * mem.rE_3 * t_e72ad
-        - mem.t_177df * mem.t_2811b * mem.t_67834 * t_f07e9 * mem.w_E_1
-        - mem.t_2811b * mem.t_3678c * mem.t_67834 * t_793e0 * mem.rE_3
-        - mem.t_2811b * mem.t_3678c * mem.t_67834 * mem.t_90b05 * t_f07e9
-        - mem.t_177df * mem.t_2811b * phi_dd * mem.t_67834 * mem.t_90b05 * mem.rE_3;
-    let t_5e543 = mem.t_1c1c7
-        + mem.t_21f1e
-        + 0.5 * mem.t_3bcce * mem.t_497b2 * mem.t_90b05 * mem.t_d7532 * t_fa38f
-        + mem.t_461d8
-        + mem.t_5422f
-        + mem.t_5c118
-        + mem.t_5fef4
-        + 0.5 * t_01443 * mem.t_497b2 * mem.t_67834 * mem.t_90b05 * mem.t_9f9fd
-        + mem.t_63b5c
-        + mem.t_6465d
-        + mem.t_6bbe2
-        + mem.t_8b6c9
-        + mem.t_918af
-        + mem.t_99c78
-        + mem.t_9db23
-        + mem.t_b24bd
-        + mem.t_c7023
-        + 2.0 * mem.t_177df * mem.t_2811b * mem.t_67834 * mem.rE_3 * t_f07e9
-        + mem.t_dbeaa
-        + mem.t_e9a1a
-        + mem.t_feb42
-        - t_01443 * mem.rE_3_sq * mem.t_16c9e * mem.t_177df * mem.t_67834
-        - mem.t_3bcce * t_42cc1 * mem.t_67834 * mem.t_90b05
-        - 0.5 * mem.rE_3_sq * mem.t_177df * mem.t_2811b * mem.t_d7532 * t_fa38f
-        - mem.t_3bcce * mem.t_497b2 * mem.t_67834 * t_793e0
-        - mem.rE_3_sq * mem.t_2811b * mem.t_3678c * phi_dd * mem.t_67834;
-    let t_89bc8 = mem.t_00f68
-        + mem.t_2b0ba
-        + mem.t_3b042
-        + mem.t_8764e
-        + mem.t_177df * mem.t_3bcce * mem.t_67834 * t_f07e9
-        + mem.t_99acc
-        + mem.t_aa6e6
-        + mem.t_c3db7
-        + mem.t_d5da7
-        + mem.t_f7dbb
-        - 0.5 * t_01443 * mem.t_177df * mem.t_67834 * mem.t_9f9fd * mem.rE_3
-        - 0.5 * mem.t_177df * mem.t_3bcce * mem.rE_3 * mem.t_d7532 * t_fa38f
-        - mem.t_3678c * mem.t_3bcce * phi_dd * mem.t_67834 * mem.rE_3;
-    let t_8b482 = mem.t_09061
-        + mem.t_09b59
-        + mem.t_0f5de
-        + mem.t_1c0d8
-        + 0.5 * mem.t_3678c * mem.t_3bcce * mem.rE_3 * mem.t_d7532 * t_fa38f
-        + mem.t_55b6e
-        + mem.t_6a874
-        + mem.t_71b1e
-        + mem.t_9db24
-        + 0.5 * t_01443 * mem.t_3678c * mem.t_67834 * mem.t_9f9fd * mem.rE_3
-        + mem.t_d388e
-        - mem.t_3678c * mem.t_3bcce * mem.t_67834 * t_f07e9
-        - mem.t_177df * mem.t_3bcce * phi_dd * mem.t_67834 * mem.rE_3;
-    let t_7477b = mem.t_12bcd
-        + t_3a9a9 * mem.t_497b2 * mem.t_67834
-        + mem.t_177df * t_22ddc * mem.t_3bcce * mem.t_67834 * mem.rE_3
-        + mem.t_61569
-        + mem.t_6a3a9
-        + mem.t_93022
-        + mem.t_93a0d
-        + mem.t_a22c8
-        + mem.t_cfeba
-        + mem.t_d0c22
-        + mem.t_dd69f
-        + mem.t_e2539
-        - mem.t_3678c * mem.t_3bcce * t_5e543 * mem.t_67834 * mem.rE_3;
-    let t_baaa6 = mem.t_15ad5
-        + mem.t_38e36
-        + mem.t_3bcce * t_8b482 * mem.w_E_1
-        + mem.t_4e926
-        + mem.t_4fe3b
-        + mem.t_3bcce * t_89bc8 * mem.t_90b05
-        + mem.t_95b2d
-        + mem.t_3bcce
-            * mem.rE_3
-            * (mem.t_5e6c9
-                + t_42cc1 * mem.t_67834
-                + mem.t_efbd5
-                - 0.5 * mem.t_497b2 * mem.t_d7532 * t_fa38f)
-        + mem.t_b8d9a;
-    let t_5baaa = mem.t_0cbae
-        + mem.t_1ce73
-        + mem.t_3bcce * t_7477b * mem.w_E_1
-        + mem.t_561ea
-        + mem.t_58cce
-        + mem.t_a3843
-        + mem.t_bf5dc
-        + mem.t_b144c * t_baaa6
-        + mem.t_e0253
-        - mem.t_3678c * mem.t_3bcce * mem.t_67834 * t_797b0 * mem.rE_3;
-    let t_5c555 = mem.t_3bcce * t_7477b * mem.t_90b05
-        + mem.t_0d039
-        + mem.t_177df * mem.t_3bcce * mem.t_67834 * t_797b0 * mem.rE_3
-        + t_baaa6 * mem.t_e9057
-        + mem.t_7f705
-        + mem.t_956a2
-        + mem.t_db765
-        + mem.t_e8666
-        + mem.t_e97ae
-        + mem.t_ee354;
-    let t_a7ece = mem.t_15ad1
-        + mem.t_0270f * t_baaa6
-        + mem.t_5205f
-        + mem.t_6b4f5
-        + mem.t_3bcce * t_7477b * mem.rE_3
-        + mem.t_497b2 * mem.t_67834 * t_797b0
-        + mem.t_acb29
-        + mem.t_ad8e9;
-    let t_39edb = mem.t_3bcce * t_a7ece * mem.rE_3
-        + mem.t_3bcce * t_5baaa * mem.w_E_1
-        + mem.t_3bcce * t_5c555 * mem.t_90b05;
-    let t_3eef0 = mem.t_41c01
-        + own.ICR11 * (t_5c555 * mem.t_e9057 + mem.t_0270f * t_a7ece + t_5baaa * mem.t_b144c)
-        + mem.t_95400;
-    let t_cb4c4 = (mem.t_177df * mem.t_3bcce * t_5c555 * mem.t_67834 * mem.rE_3
-                + mem.t_497b2 * mem.t_67834 * t_a7ece
-                - mem.t_3678c * mem.t_3bcce * t_5baaa * mem.t_67834 * mem.rE_3)
-            * own.ICR11
-        + mem.t_5bd7c
-        + mem.t_84be0;
-    let t_3c1d7 = -(mem.t_0270f * t_3eef0)
-        - mem.t_497b2 * mem.t_67834 * t_cb4c4
-        - t_39edb * mem.t_3bcce * mem.rE_3 * own.ICR33;
-    let t_54bd1 = -(t_39edb * mem.t_3bcce * mem.t_90b05 * own.ICR33)
-        - t_3eef0 * mem.t_e9057
-        - mem.t_177df * mem.t_3bcce * mem.t_67834 * mem.rE_3 * t_cb4c4;
-    let t_b8727 = mem.t_3678c * mem.t_3bcce * mem.t_67834 * mem.rE_3 * t_cb4c4
-        - t_39edb * mem.t_3bcce * own.ICR33 * mem.w_E_1
-        - t_3eef0 * mem.t_b144c;
-    let t_ab173 = t_0492d * w[2] * own.MCR * mem.t_a59d1
-        + w[0] * pre.t_4407a * pre.inv_Mos * pre.cos_theta * p.barrel_unbalance * mem.t_b99f9
-        + pre.t_08f12 * w[2] * pre.sin_theta * t_c4a76
-        + w[0] * p.Ac * pre.sin_theta * mem.t_9bbab * mem.t_a1fa9
-        + pre.t_08f12 * mem.V * pre.sin_theta * p.rho * w[5] * p.r * mem.t_cfc17 * t_e250a
-        + t_09441 * w[2] * mem.t_21a0e * own.MCR
-        + w[2] * mem.t_45222 * own.Mp * t_ddc4b
-        + w[2] * t_50f1b * own.Mp * mem.t_f00c0
-        + pre.t_08f12 * mem.V * t_8c3af * p.rho * mem.t_b0c6a * w[5] * p.r
-        + pre.t_08f12 * pre.sin_theta * w[5] * t_e3957
-        - pre.t_08f12 * pre.cos_theta * p.r * t_ba11a * mem.t_cfc17
-        - w[2] * t_3c1d7 * mem.t_a6898
-        - w[8]
-            * (mem.t_0cb19 * lf[24]
-                + mem.t_b1f1b * lf[29]
-                + mem.t_036ad * lf[25]
-                + mem.t_90ab3 * lf[27]
-                + mem.t_25c2a * lf[26]
-                + mem.t_5a64a * lf[28])
-        - lf[3] * mem.t_23c68
-        - mem.t_9bbab * t_effde
-        - pre.t_08f12 * t_12d77 * pre.cos_theta * w[5]
-        - t_11548 * mem.t_60c66
-        - w[8] * (lf[30] * mem.t_b8243 + lf[32] * mem.t_aa45b + lf[31] * mem.t_a552f)
-        - w[2] * t_54bd1 * mem.t_733cb
-        - w[8]
-            * (mem.t_5bed7 * lf[20]
-                + mem.t_733cb * lf[22]
-                + lf[19] * mem.t_16deb
-                + lf[21] * mem.t_90ab3
-                + lf[18] * mem.t_e899f
-                + lf[23] * mem.t_0812f)
-        - w[0] * pre.inv_Mos * pre.sin_theta * pre.t_9fa20 * p.barrel_unbalance * mem.t_b99f9
-        - w[0] * p.Ac * mem.t_45222 * pre.cos_theta * mem.t_a1fa9
-        - w[2] * mem.t_90ab3 * t_b8727
-        - pre.t_08f12 * w[2] * t_728e6 * pre.cos_theta;
-    let t_ca778 = w[0] * pre.cos_theta * mem.t_b99f9 * pre.t_c551c
-        + w[2] * mem.t_2f17c * t_50f1b * own.Mp
-        + t_0492d * w[2] * own.MCR * mem.t_f02bd
-        + mem.V * p.rho * w[5] * t_e250a * mem.t_ed66a
+    let t_1ec33 = w[7] * p.g * own.Mp - w[2] * own.Mp * mem.t_ffab0;
+    let t_2fbc0 = w[7] * p.g * own.MCR - w[2] * mem.t_1b930 * own.MCR;
+    let t_6948f = w[7] * p.g * mem.V * p.rho
+        - mem.t_18b3e * mem.V * p.rho * w[5];
+    let t_cec12 = w[0] * pre.cos_theta * mem.t_b99f9 * pre.t_c551c
+        + w[2] * mem.t_32a04 * mem.t_5d6f8 * own.Mp
         + w[0] * p.Ac * mem.t_4769d * pre.sin_theta * mem.t_a1fa9
+        + w[2] * own.MCR * mem.t_ed6a1 * mem.t_f02bd
+        + w[2] * own.MCR * mem.t_e787d * mem.t_fc233
         + mem.t_061d1 * pre.cos_theta * p.rho * w[5] * mem.t_d62a9 * mem.t_ed66a
         + mem.t_08e7a * w[0] * p.Ac * pre.sin_theta * mem.t_b28ef
         + mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * mem.t_377d0 * pre.t_59546 * pre.cos_theta
         + w[0] * mem.t_7622c * pre.sin_theta * mem.t_b28ef * mem.A_port
-        + pre.t_16ab9 * mem.V * t_8c3af * p.rho * mem.t_b0c6a * w[5] * p.r
-        + t_09441 * w[2] * own.MCR * mem.t_fc233
+        + mem.t_4b1eb * mem.V * p.rho * w[5] * mem.t_ed66a
         + mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * mem.t_5a72e * pre.sin_theta
-        + w[2] * mem.t_5d6f8 * own.Mp * t_ddc4b
-        - mem.t_4769d * t_effde
-        - w[2] * mem.t_5a72e * t_728e6
-        - w[8]
-            * (lf[18] * mem.t_d173c
-                + mem.t_7ea6a * lf[22]
-                + mem.t_4dcdc * lf[20]
-                + lf[23] * mem.t_af2e9
-                + lf[19] * mem.t_ea096
-                + mem.t_4810f * lf[21])
+        + pre.t_16ab9 * mem.V * p.rho * mem.t_b0c6a * w[5] * p.r * mem.t_c2bdf
+        + w[2] * mem.t_26776 * mem.t_2f17c * own.Mp
         - mem.t_05b70 * w[0]
         - w[0] * mem.t_52b73 * pre.t_88450 * pre.sin_theta * mem.t_b99f9
+        - mem.t_2f95b * mem.t_83a69 * w[5]
+        - w[2] * mem.t_2f95b * mem.t_8c14d
         - w[0] * mem.t_a94db
         - w[0] * pre.sin_theta * pre.t_b94d3 * mem.t_b99f9
-        - w[2] * t_3c1d7 * mem.t_af2e9
-        - (mem.t_b5a8a * lf[34]
-                + lf[32] * mem.t_b5b2a
-                + lf[31] * mem.t_bd6e5
-                + lf[30] * mem.t_ed0b2
-                + lf[33] * mem.t_ec816
-                + lf[35] * mem.t_8545e)
-            * w[8]
-        - w[2] * t_54bd1 * mem.t_7ea6a
-        - w[8]
-            * (lf[25] * mem.t_868e5
-                + mem.t_37000 * lf[26]
-                + lf[27] * mem.t_ee959
-                + mem.t_81e83 * lf[29]
-                + lf[28] * mem.t_ce4f1
-                + lf[24] * mem.t_a65d9)
         - mem.t_061d1 * pre.sin_theta * p.rho * mem.t_b28ef * w[5] * mem.t_d62a9
-        - w[2] * mem.t_2f95b * (mem.t_cfc17 * t_d10e5 - t_525cd * mem.t_b0c6a)
+        - t_6948f * mem.t_b28ef
+        - t_1ec33 * mem.t_4769d
         - mem.t_08e7a * w[0] * p.Ac * pre.cos_theta * mem.t_ed66a
+        - mem.t_5a72e * w[5] * mem.t_e8407
         - w[0] * p.Ac * mem.t_5d6f8 * pre.cos_theta * mem.t_a1fa9
-        - mem.t_377d0 * w[5] * t_e3957
-        - t_12d77 * mem.t_5a72e * w[5]
-        - w[2] * mem.t_377d0 * t_c4a76
-        - lf[3] * mem.t_4d826
         - w[0] * mem.t_2f95b * mem.t_a5559
         - w[0] * pre.cos_theta * mem.t_7622c * mem.A_port * mem.t_ed66a
         - w[0] * pre.t_6614c * mem.t_b19b8
+        - w[2] * mem.t_5a72e * mem.t_d8fc6
         - mem.t_0718c * w[0] * mem.t_2f95b
-        - mem.t_2f95b * w[5] * (mem.t_cfc17 * t_f5872 - t_a2c3b * mem.t_b0c6a)
-        - t_11548 * mem.t_7d9ee
-        - w[2] * mem.t_4810f * t_b8727
-        - mem.t_b28ef * t_ba11a
+        - t_2fbc0 * mem.t_7d9ee
+        - mem.t_377d0 * mem.t_a60a6 * w[5]
+        - mem.t_0dab2 * w[2] * mem.t_4810f
+        - w[2] * mem.t_7ff67 * mem.t_af2e9
+        - w[2] * mem.t_7ea6a * mem.t_83ca3
+        - w[2] * mem.t_377d0 * mem.t_a5c32
         - w[0] * mem.t_52b73 * pre.cos_theta * pre.t_b681d * mem.t_b99f9;
-    [t_ab173, t_ca778]
+    let t_f63b7 = pre.t_08f12 * mem.t_4b1eb * mem.V * pre.sin_theta * p.rho * w[5] * p.r * mem.t_cfc17
+        + pre.t_08f12 * pre.sin_theta * mem.t_a60a6 * w[5]
+        + w[0] * pre.t_4407a * pre.inv_Mos * pre.cos_theta * p.barrel_unbalance * mem.t_b99f9
+        + w[2] * mem.t_26776 * own.Mp * mem.t_f00c0
+        + w[0] * p.Ac * pre.sin_theta * mem.t_9bbab * mem.t_a1fa9
+        + pre.t_08f12 * mem.V * p.rho * mem.t_b0c6a * w[5] * p.r * mem.t_c2bdf
+        + pre.t_08f12 * w[2] * pre.sin_theta * mem.t_a5c32
+        + w[2] * own.MCR * mem.t_a59d1 * mem.t_ed6a1
+        + w[2] * mem.t_21a0e * own.MCR * mem.t_e787d
+        + w[2] * mem.t_32a04 * mem.t_45222 * own.Mp
+        - pre.t_08f12 * w[2] * pre.cos_theta * mem.t_d8fc6
+        - w[2] * mem.t_733cb * mem.t_83ca3
+        - pre.t_08f12 * pre.cos_theta * w[5] * mem.t_e8407
+        - mem.t_0dab2 * w[2] * mem.t_90ab3
+        - w[0] * pre.inv_Mos * pre.sin_theta * pre.t_9fa20 * p.barrel_unbalance * mem.t_b99f9
+        - pre.t_08f12 * t_6948f * pre.cos_theta * p.r * mem.t_cfc17
+        - w[0] * p.Ac * mem.t_45222 * pre.cos_theta * mem.t_a1fa9
+        - w[2] * mem.t_7ff67 * mem.t_a6898
+        - t_2fbc0 * mem.t_60c66
+        - t_1ec33 * mem.t_9bbab;
+    [t_f63b7, t_cec12]
 }
 /// Dynamics `generalized inertia over i`, one of the family over `i`.
 ///
@@ -816,13 +186,81 @@ pub fn generalized_inertia_i(
         - w[2] * mem.t_2f95b * mem.t_c72c6;
     [t_3386e, t_53676, t_e5b52, t_8e25a]
 }
+/// Dynamics `generalized slots over i`, one of the family over `i`.
+///
+/// The coefficients of a member of the family over `i`'s generalized forces in the friction and the
+/// non-ideal components of its reaction slice, a row per coordinate and a column per slot: the
+/// forces' derivatives with respect to the slots.
+///
+/// From `family i / dynamics generalized slots over i`. Operations: 64.
+#[must_use]
+pub fn generalized_slots_i(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    w: &[f64],
+    _pre: &crate::PreludeIDynamics,
+    mem: &crate::MemberIDynamics,
+    _i: usize,
+) -> [[f64; 19]; 2] {
+    let t_11352 = -(w[8] * mem.t_90ab3);
+    [
+        [
+            mem.t_791c8,
+            -(w[8] * mem.t_e899f),
+            -(mem.t_16deb * w[8]),
+            -(w[8] * mem.t_5bed7),
+            t_11352,
+            -(w[8] * mem.t_733cb),
+            -(mem.t_0812f * w[8]),
+            -(mem.t_0cb19 * w[8]),
+            -(mem.t_036ad * w[8]),
+            -(mem.t_25c2a * w[8]),
+            t_11352,
+            -(w[8] * mem.t_5a64a),
+            -(w[8] * mem.t_b1f1b),
+            -(w[8] * mem.t_b8243),
+            -(w[8] * mem.t_a552f),
+            -(w[8] * mem.t_aa45b),
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            mem.t_bf727,
+            -(w[8] * mem.t_d173c),
+            -(w[8] * mem.t_ea096),
+            -(w[8] * mem.t_4dcdc),
+            -(w[8] * mem.t_4810f),
+            -(w[8] * mem.t_7ea6a),
+            -(w[8] * mem.t_af2e9),
+            -(w[8] * mem.t_a65d9),
+            -(w[8] * mem.t_868e5),
+            -(mem.t_37000 * w[8]),
+            -(w[8] * mem.t_ee959),
+            -(w[8] * mem.t_ce4f1),
+            -(w[8] * mem.t_81e83),
+            -(w[8] * mem.t_ed0b2),
+            -(w[8] * mem.t_bd6e5),
+            -(w[8] * mem.t_b5b2a),
+            -(w[8] * mem.t_ec816),
+            -(w[8] * mem.t_b5a8a),
+            -(w[8] * mem.t_8545e),
+        ],
+    ]
+}
 /// Dynamics `generalized forces global`.
 ///
 /// The generalized force, per coordinate, that the drives must supply for the global bodies, loads
 /// and joints: minus the virtual power of its inertia, weight, loads, friction and non-ideal
-/// constraints.
+/// constraints. At rest accelerations and with every reaction slot at zero: the whole force adds
+/// the inertia times the accelerations and each slot times its coefficients.
 ///
-/// From `dynamics generalized forces global`. Operations: 4784.
+/// From `dynamics generalized forces global`. Operations: 3994.
 #[must_use]
 pub fn generalized_global(
     p: &crate::Params,
@@ -830,16 +268,14 @@ pub fn generalized_global(
     xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
-    lg: &[f64],
+    _lg: &[f64],
     _rs: &[f64],
     w: &[f64],
 ) -> [f64; 2] {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
     let theta_d_sq = theta_d.powi(2);
     let t_27a15 = p.R2 + p.R1;
     let t_293cc = -(2.0 * p.p_case);
@@ -877,17 +313,10 @@ pub fn generalized_global(
     let sin_gamma5 = p.gamma5.sin();
     let inv_Lac_sq = 1.0 / p.Lac.powi(2);
     let half_theta = 0.5 * theta;
-    let t_053f1 = sin_theta * p.L3 * sin_gamma5 * theta_dd;
-    let t_0eb4d = -(cos_theta * p.L3 * cos_gamma5 * theta_dd);
-    let t_13958 = -(cos_theta * p.L3 * sin_gamma5 * theta_dd);
     let t_1a4ff = -(p.rOSz * cos_theta);
     let t_20308 = theta_d_sq * sin_theta * p.L3 * cos_gamma5;
     let t_30c74 = theta_d_sq * cos_theta * p.L3 * sin_gamma5;
-    let t_39cfe = -(p.rOSz * sin_theta);
-    let t_438eb = p.rOSz * sin_theta;
-    let t_447e0 = -(sin_theta * p.L3 * cos_gamma5 * theta_dd);
     let t_56497 = 2.0 * p.R3 + p.R4;
-    let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
     let cos_phi_sq = cos_phi.powi(2);
     let t_75ba8 = p.Lac - p.DG;
@@ -898,26 +327,21 @@ pub fn generalized_global(
     let sin_alpha_y = alpha_y.sin();
     let sin_theta_sq = sin_theta.powi(2);
     let t_92304 = cos_theta * p.LYtoVP;
-    let t_937ca = L_KI * sin_theta;
     let t_96388 = -(theta_d_sq * cos_theta * p.L3 * cos_gamma5);
-    let t_993cb = cos_theta * p.rB4toBz;
     let t_9d81d = p.R1 - p.R2;
     let t_a080d = 3.0 * p.R2.powi(2);
     let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
     let t_a6e0f = -(sin_theta * p.L3 * cos_gamma5);
     let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
     let cos_alpha_y = alpha_y.cos();
-    let rI_2 = -(L_KI * sin_theta);
-    let t_b3e99 = cos_theta * p.rB3FtoBz;
     let L_KI_sq = L_KI.powi(2);
-    let t_d8c76 = p.rB3StoBz * cos_theta;
     let t_db46b = -(cos_theta * p.L3 * sin_gamma5);
     let t_e02a1 = p.R3 - p.R4;
     let t_e1760 = sin_theta * p.L3 * sin_gamma5;
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_e8342 = 2.0 * p.R2 + p.R1;
     let t_ff658 = theta_d_sq * sin_theta * p.L3 * sin_gamma5;
-    let t_05160 = p.Ry + t_60f7c;
+    let t_05160 = p.Ry + cos_theta * L_KI;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_131bc = Ry_sq + L_KI_sq + 2.0 * p.Ry * cos_theta * L_KI;
     let cos_a_S = a_S.cos();
@@ -928,19 +352,9 @@ pub fn generalized_global(
     let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
     let cos_alpha_y_sq = cos_alpha_y.powi(2);
     let inv_t_a11d5 = 1.0 / t_a11d5;
-    let t_a8c0b = t_78ff9 * sin_phi + t_97fa5 * cos_phi;
-    let t_c3c8c = -(t_97fa5 * cos_phi) - t_78ff9 * sin_phi;
     let sin_t_a11d5 = t_a11d5.sin();
     let u_S_1 = a_S.sin();
     let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_1bd2c = inv_MMS
-        * t_c3c8c
-        * w[3]
-        * (phi_d_sq * sin_phi * t_97fa5
-            - phi_d_sq * t_78ff9 * cos_phi
-            - phi_dd * t_78ff9 * sin_phi
-            - phi_dd * t_97fa5 * cos_phi)
-        * p.shaft_unbalance.powi(2);
     let t_3edf8 = -(2.0
         * (4.0 * p.R4.powi(2) + 4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4)
         * t_e02a1_sq
@@ -951,9 +365,18 @@ pub fn generalized_global(
     let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
     let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
     let inv_sqrt_t_131bc = 1.0 / t_131bc.sqrt();
+    let t_de26c = inv_MMS
+        * (-(t_97fa5 * cos_phi) - t_78ff9 * sin_phi)
+        * w[3]
+        * p.shaft_unbalance.powi(2)
+        * (phi_d_sq * sin_phi * t_97fa5 - phi_d_sq * t_78ff9 * cos_phi);
     let t_f360f = p.L4 - sin_alpha_y * p.L3;
     let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
-    let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        half_theta
+    };
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -965,15 +388,7 @@ pub fn generalized_global(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let t_a2e89 = p.shaft_unbalance * inv_MMS * t_a8c0b + p.shaft_unbalance * inv_MMS * t_c3c8c;
     let t_a5265 = t_4829c + t_05160.powi(2);
-    let t_d5853 = w[7] * p.g * p.MMS
-        - p.shaft_unbalance
-            * (phi_dd * t_78ff9 * cos_phi
-                - phi_d_sq * t_78ff9 * sin_phi
-                - phi_d_sq * t_97fa5 * cos_phi
-                - phi_dd * sin_phi * t_97fa5)
-            * w[3];
     let t_17c41 = Lim - p.IP;
     let inv_t_a5265 = 1.0 / t_a5265;
     let sin_beta1 = beta1.sin();
@@ -989,6 +404,13 @@ pub fn generalized_global(
     } else {
         -(p.Ry * sin_half_theta)
     };
+    let t_d5de1 = -(p.shaft_unbalance
+        * inv_MMS
+        * (t_78ff9 * cos_phi - sin_phi * t_97fa5)
+        * (w[7] * p.g * p.MMS
+            - p.shaft_unbalance
+                * (-(phi_d_sq * t_78ff9 * sin_phi) - phi_d_sq * t_97fa5 * cos_phi)
+                * w[3]));
     let PSg = P_L + minus_p_case - p.PlossL;
     let t_6bfe1 = theta - beta1;
     let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
@@ -997,22 +419,19 @@ pub fn generalized_global(
     let cos_beta1_sq = cos_beta1.powi(2);
     let gamma8 = -(inv_Lac * t_f360f).asin();
     let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
-    let t_1e2d9 = t_17c41 * sin_beta1 + rI_2;
     let sin_t_6bfe1 = t_6bfe1.sin();
     let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
     let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_813cf = if abs_cv_offset > 0.0 {
-        -(theta_d_sq * sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt()))
-            - theta_d_sq * p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc
-            - p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc * theta_dd
-    } else {
-        -(p.Ry * sin_half_theta * theta_dd) - 0.5 * theta_d_sq * p.Ry * cos_half_theta
-    };
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let t_9ec79 = gamma8 - p.eps;
     let inv_t_7bcf5 = 1.0 / t_7bcf5;
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_de4c4 = p.Ry + t_60f7c - t_17c41 * cos_beta1;
+    let t_d66cf = if abs_cv_offset > 0.0 {
+        -(theta_d_sq * sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt()))
+            - theta_d_sq * p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc
+    } else {
+        -(0.5 * theta_d_sq * p.Ry * cos_half_theta)
+    };
     let t_e6321 = if abs_cv_offset > 0.0 {
         inv_t_a5265 * (t_4829c + t_05160 * cos_theta * L_KI)
     } else {
@@ -1020,18 +439,16 @@ pub fn generalized_global(
     };
     let t_0972d = t_9899c * t_e8342 + t_8ff4b;
     let t_24c23 = delta + p.cv_phase_error;
-    let t_58484 = if abs_cv_offset > 0.0 {
+    let t_5dec9 = if abs_cv_offset > 0.0 {
         inv_t_a5265
                 * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                    + t_05160 * cos_theta * L_KI * theta_dd
-                    + sin_theta_sq * L_KI_sq * theta_dd
                     - t_05160 * theta_d_sq * L_KI * sin_theta)
             - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
                     - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
                 * t_316c8
                 / t_a5265.powi(2)
     } else {
-        0.5 * theta_dd
+        0.0
     };
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
@@ -1049,28 +466,14 @@ pub fn generalized_global(
     let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
         - 2.0 * phi_d * sin_phi * cos_phi
         - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-    let t_73a86 = -(cos_beta1 * sin_delta * cos_delta * t_e6321);
     let cos_delta_sq = cos_delta.powi(2);
     let sin_t_24c23 = t_24c23.sin();
     let sin_delta_sq = sin_delta.powi(2);
     let inv_t_b8a82 = 1.0 / t_b8a82;
     let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_f8268 = theta_d - t_93f5c;
-    let t_f943a = -(sin_beta1 * sin_delta * cos_delta * t_e6321);
-    let t_09800 = sin_delta_sq * t_e6321;
-    let t_2ba35 = t_053f1
-        + t_0eb4d
-        + t_20308
+    let t_17b5d = t_20308
         + t_30c74
-        + inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 * theta_dd
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * sin_t_9ec79
-        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3 * cos_t_9ec79
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq;
-    let t_46017 = t_053f1
-        + t_0eb4d
-        + t_20308
-        + t_30c74
-        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79 * theta_dd
         - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
         - theta_d_sq
             * L3_sq
@@ -1081,6 +484,11 @@ pub fn generalized_global(
             * cos_t_9ec79
             * t_f360f
         - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq;
+    let t_501eb = t_96388
+        + theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * cos_t_9ec79
+        + t_ff658
+        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79 * p.L3
+        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq;
     let t_52e94 = 0.08333333333333333
         * t_0972d
         * zeta_k
@@ -1093,14 +501,23 @@ pub fn generalized_global(
         + 0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1;
     let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
     let t_726e8 = phi_d * cos_beta1 * cos_delta * cos_phi + phi_d * sin_delta * sin_phi;
-    let t_824ef = t_13958
-        + t_447e0
+    let t_7c796 = theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq
         + t_96388
-        + inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 * theta_dd
-        + theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * cos_t_9ec79
         + t_ff658
-        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79 * p.L3
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq;
+        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
+        - theta_d_sq
+            * L3_sq
+            * t_75ba8
+            * cos_alpha_y_sq
+            * t_a4d04
+            * t_b41f1
+            * sin_t_9ec79
+            * t_f360f;
+    let t_828c0 = t_20308
+        + t_30c74
+        - theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * sin_t_9ec79
+        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3 * cos_t_9ec79
+        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq;
     let t_8333a = -(0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1)
         - 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
         - 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
@@ -1126,44 +543,14 @@ pub fn generalized_global(
         * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
         / (5.0 * t_d3356 * t_e8342 + t_b072f));
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-        - cos_beta1 * sin_phi * t_93f5c_sq
-        - sin_beta1 * t_58484 * sin_phi
-        - phi_d_sq * cos_beta1 * sin_phi;
-    let t_f7b79 = theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq
-        + t_13958
-        + t_447e0
-        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3 * theta_dd
-        + t_96388
-        + t_ff658
-        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
-        - theta_d_sq
-            * L3_sq
-            * t_75ba8
-            * cos_alpha_y_sq
-            * t_a4d04
-            * t_b41f1
-            * sin_t_9ec79
-            * t_f360f;
-    let t_148a1 = (cos_beta1 * t_813cf
-            - t_17c41 * sin_beta1 * t_58484
+    let t_39db7 = (cos_beta1 * t_d66cf
             - 2.0 * sin_beta1 * t_6c905 * t_93f5c
-            - t_17c41 * cos_beta1 * t_93f5c_sq)
+            - t_17c41 * cos_beta1 * t_93f5c_sq
+            - t_17c41 * sin_beta1 * t_5dec9)
         * (cos_beta1 * t_8ed64 - t_17c41 * sin_beta1 * t_e6321)
         * p.Mim2
         * w[3];
-    let t_69026_sq = t_69026.powi(2);
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_95cc0 = p.IAC11
-        * inv_sqrt_t_7bcf5
-        * w[6]
-        * cos_alpha_y
-        * inv_Lac
-        * p.L3
-        * (inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
-            - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
-            - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f);
     let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
     let t_b09c8 = cos_beta1.powi(3) * cos_delta_sq * inv_t_b8a82
         + cos_beta1 * sin_delta_sq * inv_t_b8a82
@@ -1174,19 +561,22 @@ pub fn generalized_global(
         + sin_delta * sin_beta1_sq * sin_phi * cos_phi * inv_t_b8a82 * t_e6321;
     let t_63466_sq = t_63466.powi(2);
     let M_film_1 = -(cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
-    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
-        + cos_phi * t_e54b6
+    let t_72833 = (-(sin_beta1 * t_5dec9 * sin_phi)
+                - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+                - cos_beta1 * sin_phi * t_93f5c_sq
+                - phi_d_sq * cos_beta1 * sin_phi)
+            * cos_phi
         + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
         - phi_d * sin_phi * t_dd4df
         - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+    let t_86279 = w[7] * p.g * p.Mim2
+        - (t_17c41 * sin_beta1 * t_93f5c_sq
+                - t_17c41 * t_5dec9 * cos_beta1
+                - sin_beta1 * t_d66cf
+                - 2.0 * cos_beta1 * t_6c905 * t_93f5c)
+            * p.Mim2
+            * w[3];
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
-    let t_aa70e = w[7] * p.g * p.Mim2
-        - p.Mim2
-            * w[3]
-            * (t_17c41 * sin_beta1 * t_93f5c_sq
-                - t_17c41 * t_58484 * cos_beta1
-                - sin_beta1 * t_813cf
-                - 2.0 * cos_beta1 * t_6c905 * t_93f5c);
     let t_bd5ba = sin_beta1 * sin_delta * cos_delta * cos_phi * inv_t_b8a82 * cos_beta1_sq
         - sin_beta1 * cos_beta1 * t_69026 * sin_delta * inv_t_b8a82
         - sin_beta1 * cos_beta1 * cos_delta_sq * sin_phi * inv_t_b8a82;
@@ -1198,6 +588,11 @@ pub fn generalized_global(
         - t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
         - phi_d * cos_beta1 * sin_phi * cos_delta
         - sin_beta1 * cos_delta * t_93f5c * cos_phi;
+    let t_11809 = phi_d_sq * sin_delta * cos_phi
+        + phi_d * t_63466 * sin_phi * cos_delta * inv_t_b8a82
+        - phi_d * t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
+        - phi_d_sq * cos_beta1 * sin_phi * cos_delta
+        - sin_beta1 * phi_d * cos_delta * t_93f5c * cos_phi;
     let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
         + cos_beta1 * sin_delta * t_93f5c;
     let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
@@ -1211,13 +606,6 @@ pub fn generalized_global(
                 - sin_beta1 * cos_beta1 * sin_delta * sin_phi * inv_t_b8a82);
     let t_434cb = t_63466 * cos_beta1 * cos_delta * inv_t_b8a82
         - sin_beta1 * sin_delta * t_93f5c;
-    let t_49f42 = phi_dd * cos_beta1 * cos_delta * cos_phi
-        + phi_d_sq * sin_delta * cos_phi
-        + phi_dd * sin_delta * sin_phi
-        + phi_d * t_63466 * sin_phi * cos_delta * inv_t_b8a82
-        - phi_d * t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
-        - phi_d_sq * cos_beta1 * sin_phi * cos_delta
-        - sin_beta1 * phi_d * cos_delta * t_93f5c * cos_phi;
     let t_5ab77 = cos_beta1 * sin_phi * cos_delta * t_93f5c
         + sin_beta1 * phi_d * cos_delta * cos_phi
         - sin_beta1 * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
@@ -1251,75 +639,65 @@ pub fn generalized_global(
         + (cos_beta1 * sin_phi * cos_delta * t_e6321
                 + sin_delta * sin_beta1_sq * sin_phi_sq * cos_phi * inv_t_b8a82 * t_e6321)
             * cos_phi;
-    let t_0509e = cos_beta1 * t_96d1d;
-    let t_07925 = 2.0 * phi_d * cos_beta1 * cos_delta * t_93f5c * cos_phi
-        + t_58484 * cos_beta1 * sin_phi * cos_delta
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * sin_phi
-        + sin_beta1 * phi_dd * cos_delta * cos_phi
-        - sin_beta1 * sin_delta * sin_phi * t_91ed8 * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_phi * cos_delta
-        - sin_beta1 * sin_phi * cos_delta * t_93f5c_sq
-        - phi_d_sq * sin_beta1 * sin_phi * cos_delta
-        - 2.0 * t_63466 * cos_beta1 * sin_delta * sin_phi * t_93f5c * inv_t_b8a82
-        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * cos_phi * inv_t_b8a82;
-    let t_2d5ea = 2.0 * phi_d * cos_beta1 * sin_phi * cos_delta * t_93f5c
-        + sin_beta1 * phi_dd * sin_phi * cos_delta
-        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta * cos_phi
-        + sin_beta1 * sin_delta * t_91ed8 * cos_phi * inv_t_b8a82
-        + 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * cos_phi * inv_t_b8a82
-        + sin_beta1 * cos_delta * cos_phi * t_93f5c_sq
-        + phi_d_sq * sin_beta1 * cos_delta * cos_phi
-        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * cos_phi
-        - t_58484 * cos_beta1 * cos_delta * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
-    let t_31a56 = t_3c0af * cos_delta;
-    let t_3547f = sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta
-        + t_58484 * cos_beta1 * cos_delta
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta
-        - sin_beta1 * sin_delta * t_91ed8 * inv_t_b8a82
-        - sin_beta1 * cos_delta * t_93f5c_sq
-        - 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82;
-    let t_3d19b = cos_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * cos_delta
-        - sin_beta1 * t_58484 * sin_delta
-        - 2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82
-        - cos_beta1 * sin_delta * t_93f5c_sq
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta;
-    let t_4b348 = t_3c0af * cos_beta1 * sin_delta;
-    let t_52c7a = t_3f00e * sin_beta1 * cos_delta;
-    let t_5bf20 = sin_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
-        + t_58484 * cos_beta1 * sin_delta
+    let t_22e93 = t_5dec9 * cos_beta1 * sin_delta
+        + sin_beta1 * t_72833 * cos_delta * inv_t_b8a82
         + 2.0 * t_63466 * cos_beta1 * cos_delta * t_93f5c * inv_t_b8a82
         - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta
         - sin_beta1 * sin_delta * t_93f5c_sq
         - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta;
-    let t_5cfcf = -(sin_phi_b * sin_theta * cos_phi_b);
-    let t_66693 = -(sin_beta1 * t_96d1d);
-    let t_6dfe9 = t_58484 * cos_beta1 * cos_t_24c23
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        - sin_beta1 * cos_t_24c23 * t_93f5c_sq
-        - sin_beta1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23
-        - 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * inv_t_b8a82;
-    let cos_phi_b_sq = cos_phi_b.powi(2);
-    let t_84368 = t_3c0af * sin_beta1 * sin_delta;
-    let t_87983 = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82
-        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23
-        - cos_beta1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82
-        - cos_beta1 * cos_t_24c23 * t_93f5c_sq
-        - sin_beta1 * t_58484 * cos_t_24c23;
-    let sin_phi_b_sq = sin_phi_b.powi(2);
-    let t_abe37 = cos_theta * sin_phi_b * t_c3f30;
-    let t_b4edf = -(sin_phi_b * sin_t_24c23 * sin_theta);
-    let t_d2f74 = cos_theta * cos_phi_b * t_e2edd;
-    let t_e5230 = -(cos_theta * sin_phi_b * cos_phi_b);
-    let t_f8096 = t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta
+    let t_6dcaa = 2.0 * phi_d * cos_beta1 * sin_phi * cos_delta * t_93f5c
+        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta * cos_phi
+        + 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * cos_phi * inv_t_b8a82
+        + sin_beta1 * cos_delta * cos_phi * t_93f5c_sq
+        + phi_d_sq * sin_beta1 * cos_delta * cos_phi
+        + sin_beta1 * t_72833 * sin_delta * cos_phi * inv_t_b8a82
+        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * cos_phi
+        - t_5dec9 * cos_beta1 * cos_delta * cos_phi
+        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
+    let t_72341 = t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta
         + 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82
         - cos_beta1 * cos_delta * t_93f5c_sq
         - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta
-        - sin_beta1 * t_58484 * cos_delta
-        - cos_beta1 * sin_delta * t_91ed8 * inv_t_b8a82;
+        - cos_beta1 * t_72833 * sin_delta * inv_t_b8a82
+        - sin_beta1 * t_5dec9 * cos_delta;
+    let t_76dcc = t_5dec9 * cos_beta1 * cos_t_24c23
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+        - sin_beta1 * t_72833 * sin_t_24c23 * inv_t_b8a82
+        - sin_beta1 * cos_t_24c23 * t_93f5c_sq
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23
+        - 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * inv_t_b8a82;
+    let cos_phi_b_sq = cos_phi_b.powi(2);
+    let sin_phi_b_sq = sin_phi_b.powi(2);
+    let t_ab832 = cos_beta1 * t_72833 * cos_delta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * cos_delta
+        - 2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82
+        - sin_beta1 * t_5dec9 * sin_delta
+        - cos_beta1 * sin_delta * t_93f5c_sq
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta;
+    let t_abe37 = cos_theta * sin_phi_b * t_c3f30;
+    let t_b4edf = -(sin_phi_b * sin_t_24c23 * sin_theta);
+    let t_bbab5 = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82
+        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23
+        - cos_beta1 * t_72833 * sin_t_24c23 * inv_t_b8a82
+        - cos_beta1 * cos_t_24c23 * t_93f5c_sq
+        - sin_beta1 * t_5dec9 * cos_t_24c23;
+    let t_d2f74 = cos_theta * cos_phi_b * t_e2edd;
+    let t_d997e = 2.0 * phi_d * cos_beta1 * cos_delta * t_93f5c * cos_phi
+        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * sin_phi
+        + t_5dec9 * cos_beta1 * sin_phi * cos_delta
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_phi * cos_delta
+        - sin_beta1 * t_72833 * sin_delta * sin_phi * inv_t_b8a82
+        - sin_beta1 * sin_phi * cos_delta * t_93f5c_sq
+        - phi_d_sq * sin_beta1 * sin_phi * cos_delta
+        - 2.0 * t_63466 * cos_beta1 * sin_delta * sin_phi * t_93f5c * inv_t_b8a82
+        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * cos_phi * inv_t_b8a82;
+    let t_dbe6f = sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta
+        + t_5dec9 * cos_beta1 * cos_delta
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta
+        - sin_beta1 * cos_delta * t_93f5c_sq
+        - 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82
+        - sin_beta1 * t_72833 * sin_delta * inv_t_b8a82;
     let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * inv_t_a6fc5 * inv_t_b8a82 } else { 1.0 };
     let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
     let t_16ab9 = if cv_exact > 0.0 {
@@ -1331,67 +709,58 @@ pub fn generalized_global(
     } else {
         0.0
     };
-    let t_371af = t_09800 + t_31a56;
-    let t_3b6cd = cos_phi * t_b582f - sin_delta * t_f9f94;
+    let t_371af = sin_delta_sq * t_e6321 + t_3c0af * cos_delta;
     let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
     let t_47912 = t_434cb * cos_beta1 * cos_delta
         + t_63466 * sin_delta_sq * inv_t_b8a82
         + t_21661 * sin_beta1 * cos_delta;
     let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
         - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
-    let t_80fe4 = t_0509e + t_84368 + t_f943a;
-    let t_965d8 = t_4b348 + t_66693 + t_73a86;
-    let t_ae1e6 = cos_phi * t_bd5ba
-        + sin_beta1 * t_69026 * sin_phi * cos_delta
-        - t_3f00e * sin_delta;
+    let t_80fe4 = cos_beta1 * t_96d1d
+        + t_3c0af * sin_beta1 * sin_delta
+        - sin_beta1 * sin_delta * cos_delta * t_e6321;
+    let t_965d8 = t_3c0af * cos_beta1 * sin_delta
+        - sin_beta1 * t_96d1d
+        - cos_beta1 * sin_delta * cos_delta * t_e6321;
     let t_bd797 = t_b4edf - sin_beta1 * cos_t_24c23 * cos_phi_b;
     let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
     let t_ceee7 = t_5e13f * sin_phi + t_5ab77 * cos_phi;
-    let t_d1c18 = sin_phi * t_bd5ba
-        + t_3f00e * cos_beta1 * cos_delta
-        - sin_beta1 * t_69026 * cos_delta * cos_phi;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let t_e38a7 = t_69026 * t_b1141
         - t_2d953 * sin_beta1 * cos_delta * cos_phi
         - sin_beta1 * t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82;
-    let t_ea6df = sin_phi * t_b582f + cos_beta1 * cos_delta * t_f9f94;
-    let t_03c3c = -(inv_Mos * p.barrel_unbalance * (t_abe37 + t_d2f74));
-    let t_3861d = t_21661 * cos_beta1 * cos_delta * t_93f5c
-        + t_91ed8 * sin_delta_sq * inv_t_b8a82
-        + sin_beta1 * t_5bf20 * cos_delta
-        + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta * cos_delta
-        + t_3d19b * cos_beta1 * cos_delta
-        - t_434cb * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta_sq
-        - t_434cb * sin_beta1 * cos_delta * t_93f5c
-        - t_21661 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
-    let t_456da = -(inv_Mos
-        * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
-        * p.barrel_unbalance);
-    let t_7047e = t_07925 * cos_phi
-        + phi_d * t_5e13f * cos_phi
-        + t_2d5ea * sin_phi
-        - phi_d * t_5ab77 * sin_phi;
-    let t_70880 = t_3547f * cos_beta1
-        - t_2d953 * cos_beta1 * t_93f5c
-        - sin_beta1 * t_f8096
-        - sin_beta1 * t_93f5c * t_b1141;
-    let t_d7ef2 = t_07d6f * t_b1141
-        + t_3547f * t_69026
+    let t_8471d = t_07d6f * t_b1141
         + t_2d953 * sin_beta1 * phi_d * sin_phi * cos_delta
         + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta_sq * sin_phi
         + t_2d953 * sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
         + 2.0 * t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta * sin_phi * cos_delta
+        + t_69026 * t_dbe6f
+        - sin_beta1 * t_72341 * cos_delta * cos_phi
         - t_63466 * cos_beta1 * cos_delta_sq * sin_phi * t_93f5c * inv_t_b8a82
-        - sin_beta1 * cos_delta_sq * sin_phi * t_91ed8 * inv_t_b8a82
-        - sin_beta1 * cos_delta * cos_phi * t_f8096
+        - sin_beta1 * t_72833 * cos_delta_sq * sin_phi * inv_t_b8a82
         - sin_beta1 * phi_d * t_63466 * cos_delta_sq * cos_phi * inv_t_b8a82
         - t_2d953 * cos_beta1 * cos_delta * t_93f5c * cos_phi;
+    let t_ccc4f = t_22e93 * sin_beta1 * cos_delta
+        + t_21661 * cos_beta1 * cos_delta * t_93f5c
+        + t_72833 * sin_delta_sq * inv_t_b8a82
+        + cos_beta1 * cos_delta * t_ab832
+        + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta * cos_delta
+        - t_434cb * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta_sq
+        - t_434cb * sin_beta1 * cos_delta * t_93f5c
+        - t_21661 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
+    let t_d505b = t_6dcaa * sin_phi
+        + cos_phi * t_d997e
+        + phi_d * t_5e13f * cos_phi
+        - phi_d * t_5ab77 * sin_phi;
+    let t_e94bb = cos_beta1 * t_dbe6f
+        - t_2d953 * cos_beta1 * t_93f5c
+        - sin_beta1 * t_72341
+        - sin_beta1 * t_93f5c * t_b1141;
     let t_03c80 = t_08f12 * sin_beta1 * cos_t_24c23 * sin_phi_b
         + sin_beta1 * cos_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
         - t_08f12 * sin_t_24c23 * sin_theta * cos_phi_b
         - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82;
-    let t_15efb = t_03c3c + t_438eb + rI_2;
     let t_19d76 = t_47912 * p.Iim213 + p.Iim211 * t_c0f6a;
     let t_24e5c = t_16ab9 * sin_beta1 * cos_t_24c23 * sin_phi_b
         + sin_beta1
@@ -1406,24 +775,13 @@ pub fn generalized_global(
         - sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi_b * cos_phi * inv_t_b8a82 * t_e6321
         - t_16ab9 * sin_t_24c23 * sin_theta * cos_phi_b
         - cos_theta * sin_phi_b * sin_t_24c23;
-    let t_29ea4 = t_1a4ff + t_456da + t_d8c76;
     let t_30bfb = t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta;
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let t_37bf3 = t_1a4ff + t_456da + t_993cb;
     let t_4407a = t_08f12 * sin_theta * cos_phi_b * t_c3f30
         - t_08f12 * sin_phi_b * sin_theta * t_e2edd;
-    let t_48fd9 = -(t_16ab9 * sin_phi_b * t_c3f30) - t_16ab9 * cos_phi_b * t_e2edd;
-    let t_49a87 = -(t_08f12 * sin_phi_b * t_c3f30) - t_08f12 * cos_phi_b * t_e2edd;
-    let t_4cf00 = t_1a4ff + t_456da + t_b3e99;
-    let t_54d06 = lg[65] * (-1.0 + t_69026_sq + t_52c7a)
-        + lg[60] * (-(p.shaft_unbalance * inv_MMS * t_c3c8c) - p.shaft_unbalance * inv_MMS * t_a8c0b)
-        + lg[64] * t_d1c18
-        + lg[63] * t_ae1e6;
     let t_5662f = -(t_16a23 * sin_beta1 * cos_beta1 * sin_t_24c23 * inv_t_b8a82)
         - sin_t_24c23 * inv_t_b8a82 * t_bd797 * cos_beta1_sq
         - t_56769 * cos_beta1 * cos_t_24c23 * inv_t_b8a82;
-    let t_7e429 = t_1a4ff + t_456da + t_60f7c;
-    let t_833e6 = t_03c3c + t_438eb - p.rB4toBz * sin_theta;
     let t_9fa20 = t_08f12 * cos_theta * cos_phi_b * t_c3f30
         - t_08f12 * cos_theta * sin_phi_b * t_e2edd;
     let t_a0bbf = t_16ab9 * cos_theta * sin_t_24c23 * cos_phi_b
@@ -1456,24 +814,12 @@ pub fn generalized_global(
                 - sin_beta1 * cos_t_24c23 * t_e6321)
             * t_bd797
         + sin_beta1 * t_56769 * cos_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321;
-    let t_d1ed4 = (t_3f00e * sin_delta
-                - cos_phi * t_bd5ba
-                - sin_beta1 * t_69026 * sin_phi * cos_delta)
-            * lg[69]
-        + (cos_beta1 * t_b09c8 - t_69026_sq - t_3f00e * sin_beta1 * cos_delta) * lg[71]
-        + lg[70]
-            * (sin_beta1 * t_69026 * cos_delta * cos_phi
-                - t_3f00e * cos_beta1 * cos_delta
-                - sin_phi * t_bd5ba
-                - sin_beta1 * t_b09c8);
     let t_d28ae = cos_theta * sin_phi_b + t_16ab9 * sin_theta * cos_phi_b;
     let t_d57fe = t_47912 * p.Iim233 + p.Iim213 * t_c0f6a;
     let t_d6ac3 = sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82 * cos_beta1_sq
         + t_08f12 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
         - sin_beta1 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
         - t_08f12 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
-    let t_ddce7 = t_03c3c + t_438eb - p.rB3StoBz * sin_theta;
-    let t_e0cea = t_03c3c + t_438eb - sin_theta * p.rB3FtoBz;
     let t_ecda2 = p.Iim113 * t_c0f6a + t_47912 * p.Iim133;
     let t_ef642 = t_687c4 * t_bd797
         + t_01351 * t_16a23
@@ -1502,40 +848,21 @@ pub fn generalized_global(
             * t_e6321
         - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
         - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
-    let t_0289f = 2.0 * t_63466 * sin_delta * cos_delta * t_93f5c * inv_t_b8a82
-        + t_58484 * sin_delta_sq
-        + t_70880 * cos_delta
-        - t_63466 * sin_delta * inv_t_b8a82 * t_c0f6a;
     let t_34a92_sq = t_34a92.powi(2);
-    let t_09fea = t_5662f * sin_phi_b * sin_theta;
-    let t_168cc = t_5662f * cos_theta * sin_phi_b;
-    let t_42da9 = inv_Mos * t_49a87 * p.barrel_unbalance;
-    let t_50ad7 = (t_16ab9 * sin_theta * cos_phi_b * t_c3f30
-            + t_abe37
-            + t_d2f74
-            - t_16ab9 * sin_phi_b * sin_theta * t_e2edd)
-        * inv_Mos
-        * p.barrel_unbalance;
-    let t_542f1 = sin_phi * t_d7ef2
-        + sin_beta1 * t_63466 * t_726e8 * sin_delta * cos_phi * inv_t_b8a82
+    let t_3f9d2 = sin_beta1 * t_63466 * t_726e8 * sin_delta * cos_phi * inv_t_b8a82
         + phi_d * cos_phi * t_e38a7
-        + cos_beta1 * t_7047e * cos_delta
         + sin_beta1 * phi_d * t_726e8 * sin_phi * cos_delta
+        + cos_beta1 * cos_delta * t_d505b
+        + t_8471d * sin_phi
         - t_63466 * cos_beta1 * sin_delta * inv_t_b8a82 * t_ceee7
         - cos_beta1 * t_726e8 * cos_delta * t_93f5c * cos_phi
         - sin_beta1 * cos_delta * t_93f5c * t_ceee7
-        - sin_beta1 * t_49f42 * cos_delta * cos_phi;
-    let t_564a5 = t_16a23 * t_b15f3;
-    let t_68ed7 = cos_theta * sin_phi_b * t_c00f7;
-    let t_6cf59 = sin_beta1 * sin_delta * cos_delta * t_93f5c_sq
-        + t_63466 * cos_beta1 * t_93f5c * sin_delta_sq * inv_t_b8a82
-        + cos_beta1 * t_70880 * sin_delta
-        + t_63466 * cos_beta1 * cos_delta * inv_t_b8a82 * t_c0f6a
-        - t_3861d * sin_beta1
-        - t_58484 * cos_beta1 * sin_delta * cos_delta
-        - t_47912 * cos_beta1 * t_93f5c
-        - sin_beta1 * sin_delta * t_93f5c * t_c0f6a
-        - t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82;
+        - t_11809 * sin_beta1 * cos_delta * cos_phi;
+    let t_410d4 = sin_beta1 * cos_delta * t_d505b
+        + t_11809 * t_69026
+        + cos_beta1 * cos_delta * t_93f5c * t_ceee7
+        + t_07d6f * t_726e8
+        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82 * t_ceee7;
     let t_7470f = inv_Mos
         * (t_16ab9 * cos_theta * cos_phi_b * t_c3f30
             - t_16ab9 * cos_theta * sin_phi_b * t_e2edd
@@ -1548,32 +875,36 @@ pub fn generalized_global(
             - sin_t_24c23 * cos_phi_b * inv_t_b8a82 * cos_beta1_sq)
         * sin_phi_b
         * sin_theta;
-    let t_93b9f = t_b15f3 * t_bd797;
-    let t_a2974 = inv_Mos * t_48fd9 * p.barrel_unbalance;
-    let t_a3e77 = sin_beta1 * t_7047e * cos_delta
-        + t_49f42 * t_69026
-        + cos_beta1 * cos_delta * t_93f5c * t_ceee7
-        + t_07d6f * t_726e8
-        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82 * t_ceee7;
-    let t_b4bf1 = sin_beta1 * phi_d * t_726e8 * cos_delta * cos_phi
-        + sin_beta1 * t_49f42 * sin_phi * cos_delta
-        + cos_phi * t_d7ef2
+    let t_99576 = sin_beta1 * phi_d * t_726e8 * cos_delta * cos_phi
+        + t_11809 * sin_beta1 * sin_phi * cos_delta
         + cos_beta1 * t_726e8 * sin_phi * cos_delta * t_93f5c
+        + t_8471d * cos_phi
+        - sin_delta * t_d505b
         - sin_beta1 * t_63466 * t_726e8 * sin_delta * sin_phi * inv_t_b8a82
         - phi_d * sin_phi * t_e38a7
-        - t_63466 * cos_delta * inv_t_b8a82 * t_ceee7
-        - t_7047e * sin_delta;
-    let t_e4543 = t_3861d * cos_beta1
-        + sin_beta1 * t_63466 * cos_delta * inv_t_b8a82 * t_c0f6a
+        - t_63466 * cos_delta * inv_t_b8a82 * t_ceee7;
+    let t_cd9d8 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82 * t_c0f6a
         + cos_beta1 * sin_delta * t_93f5c * t_c0f6a
-        + sin_beta1 * t_70880 * sin_delta
+        + cos_beta1 * t_ccc4f
         + sin_beta1 * t_63466 * t_93f5c * sin_delta_sq * inv_t_b8a82
+        + sin_beta1 * sin_delta * t_e94bb
         - cos_beta1 * sin_delta * cos_delta * t_93f5c_sq
-        - sin_beta1 * t_58484 * sin_delta * cos_delta
+        - sin_beta1 * t_5dec9 * sin_delta * cos_delta
         - sin_beta1 * t_63466 * cos_delta_sq * t_93f5c * inv_t_b8a82
         - t_47912 * sin_beta1 * t_93f5c;
-    let t_e76f5 = sin_phi_b * sin_theta * t_c00f7;
-    let t_eb4d7 = cos_phi_b * t_c00f7;
+    let t_ebceb = cos_beta1 * sin_delta * t_e94bb
+        + sin_beta1 * sin_delta * cos_delta * t_93f5c_sq
+        + t_63466 * cos_beta1 * t_93f5c * sin_delta_sq * inv_t_b8a82
+        + t_63466 * cos_beta1 * cos_delta * inv_t_b8a82 * t_c0f6a
+        - t_5dec9 * cos_beta1 * sin_delta * cos_delta
+        - sin_beta1 * t_ccc4f
+        - t_47912 * cos_beta1 * t_93f5c
+        - sin_beta1 * sin_delta * t_93f5c * t_c0f6a
+        - t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82;
+    let t_f3eda = 2.0 * t_63466 * sin_delta * cos_delta * t_93f5c * inv_t_b8a82
+        + cos_delta * t_e94bb
+        + t_5dec9 * sin_delta_sq
+        - t_63466 * sin_delta * inv_t_b8a82 * t_c0f6a;
     let t_005c6 = t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
         + t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
         - theta_d * sin_phi_b * sin_t_24c23 * sin_theta
@@ -1584,43 +915,10 @@ pub fn generalized_global(
     let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
         - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
     let t_086b4 = t_03c80 * cos_theta * sin_phi_b + t_83733 + cos_phi_b * t_d6ac3;
-    let t_1ee57 = if cv_exact > 0.0 {
-        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
-        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-            * t_dc0e1
-            / t_a6fc5.powi(2));
-        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-            - t_1d716 * sin_t_24c23
-            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
-        t_0a063 + t_950b4 * inv_t_a6fc5
-    } else {
-        phi_dd
-    };
     let t_274bc = t_16ab9 * sin_phi_b * sin_t_24c23
         + t_30bfb * cos_beta1 * cos_t_24c23
         + sin_beta1 * cos_t_24c23 * t_d28ae;
     let t_40159 = theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta;
-    let t_5b1a0 = (-(p.rim1z * cos_beta1 * t_965d8) - sin_beta1 * p.rim1z * t_80fe4) * lg[66]
-        + (t_371af * p.rim1z * cos_beta1 - p.rim1z * cos_beta1 * t_e6321) * lg[67]
-        + lg[70]
-            * (t_4b348
-                + t_66693
-                + t_73a86
-                - sin_phi * t_b582f
-                - cos_beta1 * cos_delta * t_f9f94)
-        + (t_09800 + t_31a56 + sin_delta * t_f9f94 - cos_phi * t_b582f) * lg[69]
-        + lg[71] * (t_0509e + t_84368 + t_f943a - sin_beta1 * cos_delta * t_f9f94)
-        + (t_371af * sin_beta1 * p.rim1z - sin_beta1 * p.rim1z * t_e6321) * lg[68];
     let t_61e55 = -(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b;
     let t_76ad6 = sin_beta1 * t_63466 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
         + t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b
@@ -1628,8 +926,6 @@ pub fn generalized_global(
         - t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
         - cos_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b
         - t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b;
-    let t_85a1f = t_4407a * inv_Mos * p.barrel_unbalance
-        - t_08f12 * t_3ef71 * inv_Mos * sin_theta * p.barrel_unbalance;
     let t_97769 = cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
         + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
         + t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
@@ -1638,394 +934,301 @@ pub fn generalized_global(
         - t_34a92 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
         - sin_beta1 * t_63466 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
         - theta_d * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b;
+    let t_a1553 = cos_theta
+            * t_8333a
+            * (p.rOSz * sin_theta
+                + plate_2
+                - inv_Mos * p.barrel_unbalance * (t_abe37 + t_d2f74))
+        + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5
+        + (t_1a4ff
+                + t_92304
+                - inv_Mos
+                    * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
+                    * p.barrel_unbalance)
+            * t_8333a
+            * sin_theta;
     let t_b8966 = t_24e5c * cos_theta * sin_phi_b
         + sin_phi_b * sin_theta * t_a0bbf
         + cos_phi_b * t_ff47e;
     let t_b94d3 = t_1a4ff + t_7470f;
-    let t_c551c = t_39cfe + t_50ad7;
+    let t_c551c = (t_16ab9 * sin_theta * cos_phi_b * t_c3f30
+                + t_abe37
+                + t_d2f74
+                - t_16ab9 * sin_phi_b * sin_theta * t_e2edd)
+            * inv_Mos
+            * p.barrel_unbalance
+        - p.rOSz * sin_theta;
     let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
     let t_e3b03 = sin_theta * cos_phi_b * t_d28ae
         + t_30bfb * cos_theta * cos_phi_b
         + t_16ab9 * sin_phi_b_sq;
-    let t_fdfe2 = inv_Mos * t_9fa20 * p.barrel_unbalance
-        - t_08f12 * t_3ef71 * inv_Mos * cos_theta * p.barrel_unbalance;
-    let t_008cf = cos_theta * t_e3b03;
-    let t_04ea3 = t_274bc * t_bd797;
-    let t_408c5 = -(sin_t_24c23 * t_b8966);
-    let t_419d4 = t_086b4 * cos_beta1 * cos_t_24c23;
-    let t_57b0e = t_0289f * cos_delta
-        + cos_beta1 * t_6cf59 * sin_delta
-        + sin_beta1 * sin_delta * t_e4543;
-    let t_6911b = cos_beta1 * t_6cf59 * cos_delta
-        + sin_beta1 * cos_delta * t_e4543
-        - t_0289f * sin_delta;
-    let t_7501a = -(sin_theta * t_e3b03);
-    let t_76434 = t_08643 * sin_phi_b * sin_theta;
-    let t_7cc7d = cos_beta1 * cos_t_24c23 * t_b8966;
-    let t_7d345 = t_274bc * t_56769;
-    let t_8c034 = t_08643 * cos_theta * sin_phi_b;
-    let t_9334f = t_086b4 * sin_beta1 * cos_t_24c23;
-    let t_a8044 = sin_beta1 * cos_t_24c23 * t_b8966;
-    let t_ac71d = t_16a23 * t_274bc;
-    let t_e23b9 = cos_beta1 * t_e4543 - sin_beta1 * t_6cf59;
-    let t_ebd81 = t_08643 * cos_phi_b;
-    let t_0856f = t_87983 * t_bd797
-        + t_005c6 * t_01351
-        + t_63466_sq * t_56769 * inv_t_b8a82_sq * sin_t_24c23
-        + t_687c4 * t_76ad6
-        + t_56769 * t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898
-        + t_16a23 * t_6dfe9
-        - t_56769 * cos_t_24c23 * t_91ed8 * inv_t_b8a82
-        - t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82;
-    let t_0c0a4 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b
-        + cos_theta * sin_phi_b * theta_dd
-        + t_1ee57 * sin_theta * cos_phi_b
-        - theta_d_sq * sin_phi_b * sin_theta
-        - t_34a92_sq * sin_phi_b * sin_theta;
-    let t_0ef8c = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
-        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
-        + t_1ee57 * cos_theta * sin_t_24c23 * cos_phi_b
-        + 2.0 * t_34a92 * t_63466 * cos_t_24c23 * cos_theta * cos_phi_b * inv_t_b8a82
-        + cos_t_24c23 * cos_theta * sin_phi_b * t_91ed8 * inv_t_b8a82
-        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23 * cos_phi_b
-        - sin_phi_b * sin_t_24c23 * sin_theta * theta_dd
-        - 2.0 * theta_d * t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b
-        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
-        - 2.0 * theta_d * t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * cos_theta * sin_phi_b
-        - t_63466_sq * inv_t_b8a82_sq * cos_theta * sin_phi_b * sin_t_24c23
-        - t_34a92_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - sin_beta1 * t_58484 * cos_t_24c23 * cos_phi_b
-        - theta_d_sq * cos_theta * sin_phi_b * sin_t_24c23
-        - t_1ee57 * cos_beta1 * cos_t_24c23 * sin_phi_b
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b * sin_t_24c23
-        - cos_beta1 * sin_t_24c23 * t_91ed8 * cos_phi_b * inv_t_b8a82;
-    let t_18fa1 = t_1ee57 * cos_theta * cos_phi_b
-        - theta_d_sq * cos_theta * sin_phi_b
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b
-        - sin_phi_b * sin_theta * theta_dd;
-    let t_26ad9 = cos_theta * cos_phi_b * theta_dd
-        - t_34a92_sq * sin_theta * cos_phi_b
-        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b
-        - theta_d_sq * sin_theta * cos_phi_b
-        - t_1ee57 * sin_phi_b * sin_theta;
-    let t_4dbc1 = t_85a1f * lg[98]
-        + lg[97] * t_fdfe2
-        + lg[96]
-            * (t_42da9
-                - t_08f12 * cos_theta * t_833e6
-                - t_08f12 * t_37bf3 * sin_theta)
-        + t_08f12 * lg[101] * cos_theta
-        - t_08f12 * lg[100] * sin_theta;
-    let t_50e53 = cos_theta * sin_phi_b * t_c3f30 * theta_dd
-        + t_1ee57 * sin_theta * cos_phi_b * t_c3f30
-        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * t_c3f30
-        + cos_theta * cos_phi_b * t_e2edd * theta_dd
-        - theta_d_sq * sin_phi_b * sin_theta * t_c3f30
-        - theta_d_sq * sin_theta * cos_phi_b * t_e2edd
-        - t_1ee57 * sin_phi_b * sin_theta * t_e2edd
-        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b * t_e2edd
-        - t_34a92_sq * sin_phi_b * sin_theta * t_c3f30
-        - t_34a92_sq * sin_theta * cos_phi_b * t_e2edd;
-    let t_5c86e = t_08f12 * cos_theta * lg[89]
-        + lg[85] * t_fdfe2
-        + (t_42da9
-                - t_08f12 * t_4cf00 * sin_theta
-                - t_08f12 * cos_theta * t_e0cea)
-            * lg[84]
-        + t_85a1f * lg[86]
-        - t_08f12 * lg[88] * sin_theta;
-    let t_5d015 = t_40159 * cos_theta - t_61e55 * sin_theta;
-    let t_60c1a = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta
-        - sin_theta * cos_phi_b * theta_dd
-        - t_34a92_sq * cos_theta * cos_phi_b
-        - t_1ee57 * cos_theta * sin_phi_b
-        - theta_d_sq * cos_theta * cos_phi_b;
-    let t_639d0 = t_97769 * cos_phi_b
-        + cos_theta * t_76ad6 * sin_phi_b
-        + t_005c6 * sin_phi_b * sin_theta;
-    let t_65364 = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta * t_e2edd
-        + t_1ee57 * cos_theta * cos_phi_b * t_c3f30
-        - sin_theta * cos_phi_b * t_e2edd * theta_dd
-        - theta_d_sq * cos_theta * sin_phi_b * t_c3f30
-        - t_34a92_sq * cos_theta * sin_phi_b * t_c3f30
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * t_c3f30
-        - t_1ee57 * cos_theta * sin_phi_b * t_e2edd
-        - sin_phi_b * sin_theta * t_c3f30 * theta_dd
-        - t_34a92_sq * cos_theta * cos_phi_b * t_e2edd
-        - theta_d_sq * cos_theta * cos_phi_b * t_e2edd;
-    let t_6614c = sin_phi_b_sq + t_ebd81;
-    let t_6b19f = t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * sin_phi_b * sin_theta
+    let t_f42f9 = if cv_exact > 0.0 {
+        let t_51c89 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+            + sin_t_6bfe1 * t_5dec9 * cos_t_24c23
+            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+            - cos_t_6bfe1 * t_72833 * sin_t_24c23 * inv_t_b8a82
+            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23;
+        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        let t_850d1 = cos_t_6bfe1 * t_72833 * inv_t_b8a82 * cos_t_24c23_sq
+            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+            - t_51c89 * sin_t_24c23
+            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+        t_0a063 + t_850d1 * inv_t_a6fc5
+    } else {
+        0.0
+    };
+    let t_1eca1 = cos_beta1 * sin_delta * t_ebceb
+        + sin_beta1 * sin_delta * t_cd9d8
+        + cos_delta * t_f3eda;
+    let t_94c8e = cos_beta1 * cos_delta * t_ebceb
+        + sin_beta1 * cos_delta * t_cd9d8
+        - sin_delta * t_f3eda;
+    let t_d3fee = cos_beta1 * t_cd9d8 - sin_beta1 * t_ebceb;
+    let t_0259b = sin_beta1 * cos_t_24c23 * sin_phi_b * t_f42f9
+        + t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * sin_phi_b * sin_theta
+        + sin_beta1 * t_72833 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
         + sin_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
         + t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_phi_b
         + t_34a92_sq * sin_phi_b * sin_t_24c23 * sin_theta
-        + t_1ee57 * sin_beta1 * cos_t_24c23 * sin_phi_b
         + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
         + t_63466_sq * inv_t_b8a82_sq * sin_phi_b * sin_t_24c23 * sin_theta
         + 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
         + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_phi_b
-        + sin_beta1 * sin_t_24c23 * t_91ed8 * cos_phi_b * inv_t_b8a82
         + theta_d_sq * sin_phi_b * sin_t_24c23 * sin_theta
         - 2.0 * theta_d * t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
-        - cos_theta * sin_phi_b * sin_t_24c23 * theta_dd
         - 2.0 * t_34a92 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
         - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23 * cos_phi_b
-        - t_58484 * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - cos_t_24c23 * sin_phi_b * t_91ed8 * sin_theta * inv_t_b8a82
+        - t_5dec9 * cos_beta1 * cos_t_24c23 * cos_phi_b
         - 2.0 * t_34a92 * t_63466 * cos_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
+        - cos_t_24c23 * t_72833 * sin_phi_b * sin_theta * inv_t_b8a82
         - 2.0 * theta_d * t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
-        - t_1ee57 * sin_t_24c23 * sin_theta * cos_phi_b;
+        - sin_t_24c23 * sin_theta * cos_phi_b * t_f42f9;
+    let t_359e9 = t_16a23 * t_76dcc
+        + t_005c6 * t_01351
+        + t_63466_sq * t_56769 * inv_t_b8a82_sq * sin_t_24c23
+        + t_687c4 * t_76ad6
+        + t_bbab5 * t_bd797
+        + t_56769 * t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898
+        - t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82
+        - t_56769 * cos_t_24c23 * t_72833 * inv_t_b8a82;
+    let t_381bd = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
+        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
+        + 2.0 * t_34a92 * t_63466 * cos_t_24c23 * cos_theta * cos_phi_b * inv_t_b8a82
+        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        + cos_theta * sin_t_24c23 * cos_phi_b * t_f42f9
+        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23 * cos_phi_b
+        + cos_t_24c23 * t_72833 * cos_theta * sin_phi_b * inv_t_b8a82
+        - 2.0 * theta_d * t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b
+        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
+        - cos_beta1 * t_72833 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        - 2.0 * theta_d * t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
+        - t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * cos_theta * sin_phi_b
+        - sin_beta1 * t_5dec9 * cos_t_24c23 * cos_phi_b
+        - cos_beta1 * cos_t_24c23 * sin_phi_b * t_f42f9
+        - t_63466_sq * inv_t_b8a82_sq * cos_theta * sin_phi_b * sin_t_24c23
+        - t_34a92_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
+        - theta_d_sq * cos_theta * sin_phi_b * sin_t_24c23
+        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b * sin_t_24c23;
+    let t_3c7d1 = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta * t_e2edd
+        + cos_theta * cos_phi_b * t_c3f30 * t_f42f9
+        - cos_theta * sin_phi_b * t_e2edd * t_f42f9
+        - theta_d_sq * cos_theta * sin_phi_b * t_c3f30
+        - t_34a92_sq * cos_theta * sin_phi_b * t_c3f30
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * t_c3f30
+        - t_34a92_sq * cos_theta * cos_phi_b * t_e2edd
+        - theta_d_sq * cos_theta * cos_phi_b * t_e2edd;
+    let t_435e2 = cos_theta * cos_phi_b * t_f42f9
+        - theta_d_sq * cos_theta * sin_phi_b
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b;
+    let t_5d015 = t_40159 * cos_theta - t_61e55 * sin_theta;
+    let t_639d0 = t_97769 * cos_phi_b
+        + cos_theta * t_76ad6 * sin_phi_b
+        + t_005c6 * sin_phi_b * sin_theta;
+    let t_6614c = sin_phi_b_sq + t_08643 * cos_phi_b;
     let t_7dcce = t_34a92 * sin_phi_b_sq
         + t_04e05 * sin_theta * cos_phi_b
         + cos_theta * cos_phi_b * t_dce6b;
-    let t_88450 = t_008cf + t_5cfcf + t_76434;
-    let t_89d71 = t_08f12 * cos_theta * lg[95]
-        + lg[91] * t_fdfe2
-        + lg[92] * t_85a1f
-        + lg[90]
-            * (t_42da9
-                - t_08f12 * t_29ea4 * sin_theta
-                - t_08f12 * cos_theta * t_ddce7)
-        - t_08f12 * lg[94] * sin_theta;
-    let t_8a238 = t_56769 * t_b15f3 + t_5662f * cos_phi_b - t_086b4 * sin_t_24c23;
-    let t_96263 = t_34a92_sq * sin_phi_b * t_e2edd
-        - t_34a92_sq * cos_phi_b * t_c3f30
-        - t_1ee57 * cos_phi_b * t_e2edd
-        - t_1ee57 * sin_phi_b * t_c3f30;
-    let t_a2da8 = -1.0 + sin_phi_b_sq + t_ebd81;
-    let t_af908 = t_34a92 * sin_phi_b * sin_t_24c23
-        + cos_beta1 * cos_t_24c23 * t_dce6b
-        + t_04e05 * sin_beta1 * cos_t_24c23;
-    let t_b681d = t_7501a + t_8c034 + t_e5230;
-    let t_daf23 = 2.0 * theta_d * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
+    let t_80a65 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * t_c3f30
+        + sin_theta * cos_phi_b * t_c3f30 * t_f42f9
+        - theta_d_sq * sin_phi_b * sin_theta * t_c3f30
+        - theta_d_sq * sin_theta * cos_phi_b * t_e2edd
+        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b * t_e2edd
+        - sin_phi_b * sin_theta * t_e2edd * t_f42f9
+        - t_34a92_sq * sin_phi_b * sin_theta * t_c3f30
+        - t_34a92_sq * sin_theta * cos_phi_b * t_e2edd;
+    let t_88450 = cos_theta * t_e3b03
+        + t_08643 * sin_phi_b * sin_theta
+        - sin_phi_b * sin_theta * cos_phi_b;
+    let t_9e9d7 = 2.0 * theta_d * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
         + 2.0 * theta_d * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
         + t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
         + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_theta * sin_phi_b * sin_t_24c23
         + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
+        + sin_beta1 * t_5dec9 * cos_t_24c23 * sin_phi_b * sin_theta
+        + t_5dec9 * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        + sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b * t_f42f9
         + theta_d_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
         + 2.0 * theta_d * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
         + t_34a92_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
         + cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c_sq
         + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * t_93f5c * cos_phi_b
-        + cos_beta1 * sin_phi_b * sin_t_24c23 * t_91ed8 * sin_theta * inv_t_b8a82
-        + t_1ee57 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        + cos_beta1 * t_72833 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
         + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * t_93f5c * cos_phi_b
-        + sin_beta1 * t_58484 * cos_t_24c23 * sin_phi_b * sin_theta
-        + t_58484 * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
         - sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c_sq
         - 2.0 * t_34a92 * sin_beta1 * t_63466 * cos_theta * sin_t_24c23 * cos_phi_b * inv_t_b8a82
+        - cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b * t_f42f9
         - 2.0 * theta_d * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
         - theta_d_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
         - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_phi_b * sin_t_24c23 * sin_theta
         - 2.0 * theta_d * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
         - 2.0 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * t_93f5c * inv_t_b8a82
         - t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * theta_dd
         - 2.0 * theta_d * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        - t_1ee57 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * theta_dd
         - 2.0 * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_93f5c * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_theta * sin_phi_b
-        - sin_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
-    let t_03de3 = p.Iim122 * t_6911b + t_47912 * t_f8aff - t_c0f6a * t_ecda2;
-    let t_278bb = t_3ef71 * inv_Mos * p.barrel_unbalance * t_b681d;
-    let t_29ea4_2 = p.Iim122 * t_47912 * sin_delta * t_93f5c
-        + p.Iim111 * t_57b0e
-        + p.Iim113 * t_e23b9
-        - sin_delta * t_93f5c * t_ecda2;
-    let t_3399f = sin_delta * t_93f5c * t_f8aff
-        + p.Iim133 * t_e23b9
-        + t_57b0e * p.Iim113
-        - p.Iim122 * sin_delta * t_93f5c * t_c0f6a;
-    let t_40e42 = p.Ic12 * t_ceee7 * t_e38a7
-        + p.Ic13
-            * (sin_beta1 * sin_phi * cos_delta * t_b4bf1
-                + t_69026 * t_a3e77
-                - sin_beta1 * t_542f1 * cos_delta * cos_phi)
+        - sin_beta1 * t_72833 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
+        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_theta * sin_phi_b;
+    let t_af908 = t_34a92 * sin_phi_b * sin_t_24c23
+        + cos_beta1 * cos_t_24c23 * t_dce6b
+        + t_04e05 * sin_beta1 * cos_t_24c23;
+    let t_b681d = t_08643 * cos_theta * sin_phi_b
+        - sin_theta * t_e3b03
+        - cos_theta * sin_phi_b * cos_phi_b;
+    let t_d0d77 = t_34a92_sq * sin_phi_b * t_e2edd
+        - t_34a92_sq * cos_phi_b * t_c3f30
+        - cos_phi_b * t_e2edd * t_f42f9
+        - sin_phi_b * t_c3f30 * t_f42f9;
+    let t_d2301 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b
+        + sin_theta * cos_phi_b * t_f42f9
+        - theta_d_sq * sin_phi_b * sin_theta
+        - t_34a92_sq * sin_phi_b * sin_theta;
+    let t_10160 = p.Ic13
+            * (sin_beta1 * sin_phi * cos_delta * t_99576
+                + t_410d4 * t_69026
+                - t_3f9d2 * sin_beta1 * cos_delta * cos_phi)
+        + p.Ic12 * t_ceee7 * t_e38a7
         - p.Ic11 * t_ceee7 * t_e38a7;
-    let t_4fb9d = p.Ic11 * (cos_phi * t_b4bf1 + t_542f1 * sin_phi)
-        + p.Ic13 * t_726e8 * t_ceee7
-        - p.Ic12 * t_726e8 * t_ceee7;
-    let t_59c6d = t_6911b * p.Iim222 + t_19d76 * t_47912 - t_c0f6a * t_d57fe;
-    let t_71de4 = p.Ic11 * t_726e8 * t_e38a7
-        + p.Ic12
-            * (t_542f1 * cos_beta1 * cos_delta
-                + sin_beta1 * cos_delta * t_a3e77
-                - sin_delta * t_b4bf1)
-        - p.Ic13 * t_726e8 * t_e38a7;
-    let t_95ddb = t_47912 * sin_delta * p.Iim222 * t_93f5c
-        + p.Iim211 * t_57b0e
-        + p.Iim213 * t_e23b9
-        - sin_delta * t_93f5c * t_d57fe;
-    let t_bccbb = p.Iim233 * t_e23b9
-        + t_57b0e * p.Iim213
+    let t_27bfa = t_1eca1 * p.Iim213
+        + p.Iim233 * t_d3fee
         + t_19d76 * sin_delta * t_93f5c
         - sin_delta * p.Iim222 * t_93f5c * t_c0f6a;
-    let t_fd433 = -(t_3ef71 * inv_Mos * t_88450 * p.barrel_unbalance);
-    let t_016f8 = lg[80] * t_85a1f
-        + lg[79] * t_fdfe2
-        + (t_08f12 * cos_theta
-                - t_086b4 * sin_beta1 * cos_t_24c23
-                - t_16a23 * t_b15f3
-                - t_5662f * sin_phi_b * sin_theta)
-            * lg[83]
-        + (-(t_5662f * cos_theta * sin_phi_b)
-                - t_08f12 * sin_theta
-                - t_086b4 * cos_beta1 * cos_t_24c23
-                - t_b15f3 * t_bd797)
-            * lg[82]
-        + lg[78]
-            * (t_42da9
-                - t_08f12 * t_7e429 * sin_theta
-                - t_08f12 * t_15efb * cos_theta)
-        + (t_086b4 * sin_t_24c23 - t_5662f * cos_phi_b - t_56769 * t_b15f3) * lg[81];
-    let t_1ee0e = t_04e05 * cos_beta1 * cos_t_24c23 * t_93f5c
-        + t_18fa1 * cos_beta1 * cos_t_24c23
+    let t_2c7c6 = p.Ic11 * (t_3f9d2 * sin_phi + t_99576 * cos_phi)
+        + p.Ic13 * t_726e8 * t_ceee7
+        - p.Ic12 * t_726e8 * t_ceee7;
+    let t_31e5c = p.Ic11 * t_726e8 * t_e38a7
+        + p.Ic12
+            * (t_3f9d2 * cos_beta1 * cos_delta
+                + t_410d4 * sin_beta1 * cos_delta
+                - sin_delta * t_99576)
+        - p.Ic13 * t_726e8 * t_e38a7;
+    let t_3dbe0 = p.Iim222 * t_94c8e + t_19d76 * t_47912 - t_c0f6a * t_d57fe;
+    let t_64aae = sin_delta * t_93f5c * t_f8aff
+        + t_1eca1 * p.Iim113
+        + p.Iim133 * t_d3fee
+        - p.Iim122 * sin_delta * t_93f5c * t_c0f6a;
+    let t_ae47c = t_1eca1 * p.Iim111
+        + p.Iim122 * t_47912 * sin_delta * t_93f5c
+        + p.Iim113 * t_d3fee
+        - sin_delta * t_93f5c * t_ecda2;
+    let t_c339e = p.Iim211 * t_1eca1
+        + t_47912 * sin_delta * p.Iim222 * t_93f5c
+        + p.Iim213 * t_d3fee
+        - sin_delta * t_93f5c * t_d57fe;
+    let t_d2443 = -((2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta
+            - cos_theta * sin_phi_b * t_f42f9
+            - t_34a92_sq * cos_theta * cos_phi_b
+            - theta_d_sq * cos_theta * cos_phi_b)
+        * sin_theta);
+    let t_d415f = p.Iim122 * t_94c8e + t_47912 * t_f8aff - t_c0f6a * t_ecda2;
+    let t_31e21 = t_005c6 * t_34a92 * sin_theta * cos_phi_b
+        + t_381bd * sin_phi_b * sin_theta
+        + t_005c6 * theta_d * cos_theta * sin_phi_b
+        + t_0259b * cos_theta * sin_phi_b
+        + t_9e9d7 * cos_phi_b
+        + t_34a92 * cos_theta * t_76ad6 * cos_phi_b
+        - theta_d * t_76ad6 * sin_phi_b * sin_theta
+        - t_34a92 * sin_phi_b * t_97769;
+    let t_32e43 = t_d2443
+        + cos_theta
+            * (-(sin_phi_b * sin_theta * t_f42f9)
+                - t_34a92_sq * sin_theta * cos_phi_b
+                - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b
+                - theta_d_sq * sin_theta * cos_phi_b)
+        - theta_d * t_40159 * sin_theta
+        - theta_d * t_61e55 * cos_theta;
+    let t_61e8b = 2.0 * t_34a92_sq * sin_phi_b * cos_phi_b
+        + t_04e05 * theta_d * cos_theta * cos_phi_b
+        + t_435e2 * cos_theta * cos_phi_b
+        + sin_theta * cos_phi_b * t_d2301
+        + sin_phi_b_sq * t_f42f9
+        - theta_d * sin_theta * cos_phi_b * t_dce6b
+        - t_04e05 * t_34a92 * sin_phi_b * sin_theta
+        - t_34a92 * cos_theta * sin_phi_b * t_dce6b;
+    let t_64a38 = t_04e05 * cos_beta1 * cos_t_24c23 * t_93f5c
+        + sin_beta1 * cos_t_24c23 * t_d2301
+        + t_435e2 * cos_beta1 * cos_t_24c23
+        + sin_phi_b * sin_t_24c23 * t_f42f9
         + t_34a92_sq * sin_t_24c23 * cos_phi_b
-        + t_0c0a4 * sin_beta1 * cos_t_24c23
-        + t_1ee57 * sin_phi_b * sin_t_24c23
         + t_34a92 * t_63466 * cos_t_24c23 * sin_phi_b * inv_t_b8a82
         - t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82 * t_dce6b
         - sin_beta1 * cos_t_24c23 * t_93f5c * t_dce6b
         - t_04e05 * sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let t_5990b = t_18fa1 * cos_theta * cos_phi_b
-        + t_1ee57 * sin_phi_b_sq
-        + 2.0 * t_34a92_sq * sin_phi_b * cos_phi_b
-        + t_04e05 * theta_d * cos_theta * cos_phi_b
-        + t_0c0a4 * sin_theta * cos_phi_b
-        - theta_d * sin_theta * cos_phi_b * t_dce6b
-        - t_04e05 * t_34a92 * sin_phi_b * sin_theta
-        - t_34a92 * cos_theta * sin_phi_b * t_dce6b;
-    let t_8f0bc = t_26ad9 * cos_theta
-        - theta_d * t_40159 * sin_theta
-        - t_60c1a * sin_theta
-        - theta_d * t_61e55 * cos_theta;
     let t_a14b9 = t_7dcce * p.Ios33 + t_5d015 * p.Ios13 - p.Ios23 * theta_d * sin_phi_b;
-    let t_a82dc = lg[77] * (t_09fea + t_564a5 + t_9334f - cos_beta1 * t_b09c8)
-        + lg[75] * t_8a238
-        + lg[72] * (sin_beta1 * t_b09c8 * t_de4c4 + t_1e2d9 * cos_beta1 * t_b09c8)
-        + (t_168cc + t_419d4 + t_93b9f + sin_beta1 * t_b09c8) * lg[76];
     let t_b137b = t_7dcce * p.Ios13 + t_5d015 * p.Ios11 - theta_d * sin_phi_b * p.Ios12;
-    let t_b3e4b = lg[77]
-            * (sin_beta1 * sin_delta * cos_delta * t_e6321
-                + t_a8044
-                + t_ac71d
-                + t_e76f5
-                - t_3c0af * sin_beta1 * sin_delta
-                - cos_beta1 * t_96d1d)
-        + lg[74]
-            * (t_17c41 * sin_beta1 * t_e6321
-                + rI_2
-                - t_1e2d9 * t_371af
-                - cos_beta1 * t_8ed64)
-        + lg[72] * (t_1e2d9 * t_80fe4 - t_965d8 * t_de4c4)
-        + lg[76]
-            * (t_04ea3
-                + sin_beta1 * t_96d1d
-                + t_68ed7
-                + t_7cc7d
-                + cos_beta1 * sin_delta * cos_delta * t_e6321
-                - t_3c0af * cos_beta1 * sin_delta)
-        + lg[73]
-            * (sin_beta1 * t_8ed64
-                + t_371af * t_de4c4
-                + t_17c41 * cos_beta1 * t_e6321
-                - cos_theta * L_KI)
-        + lg[75]
-            * (t_408c5
-                + t_7d345
-                + t_eb4d7
-                - sin_delta_sq * t_e6321
-                - t_3c0af * cos_delta);
     let t_c285e = t_5d015 * p.Ios12 + p.Ios23 * t_7dcce - theta_d * p.Ios22 * sin_phi_b;
-    let t_f2d74 = inv_Mos * t_50e53 * p.barrel_unbalance
-        - p.rOSz * sin_theta * theta_dd
-        - theta_d_sq * p.rOSz * cos_theta;
-    let t_faca7 = t_005c6 * t_34a92 * sin_theta * cos_phi_b
-        + cos_phi_b * t_daf23
-        + t_005c6 * theta_d * cos_theta * sin_phi_b
-        + t_0ef8c * sin_phi_b * sin_theta
-        + t_6b19f * cos_theta * sin_phi_b
-        + t_34a92 * cos_theta * t_76ad6 * cos_phi_b
-        - theta_d * t_76ad6 * sin_phi_b * sin_theta
-        - t_34a92 * sin_phi_b * t_97769;
-    let t_61973 = sin_beta1 * t_bccbb
-        - t_59c6d * cos_beta1 * cos_delta
-        - cos_beta1 * sin_delta * t_95ddb;
-    let t_6ca48 = -(sin_beta1 * t_71de4 * cos_delta) - t_40e42 * t_69026;
-    let t_c417d = -(sin_beta1 * sin_delta * t_95ddb)
-        - sin_beta1 * t_59c6d * cos_delta
-        - cos_beta1 * t_bccbb;
-    let t_c82c5 = t_40e42 * sin_beta1 * cos_delta * cos_phi
-        - cos_beta1 * t_71de4 * cos_delta
-        - t_4fb9d * sin_phi;
-    let t_f25bd = t_3399f * sin_beta1
-        - t_29ea4_2 * cos_beta1 * sin_delta
-        - t_03de3 * cos_beta1 * cos_delta;
-    let t_fb846 = -(t_03de3 * sin_beta1 * cos_delta)
-        - t_29ea4_2 * sin_beta1 * sin_delta
-        - t_3399f * cos_beta1;
-    let t_fce44 = t_71de4 * sin_delta
-        - t_40e42 * sin_beta1 * sin_phi * cos_delta
-        - t_4fb9d * cos_phi;
-    let t_0452f = t_34a92 * sin_theta * cos_phi_b * t_ef642
+    let t_c5e79 = inv_Mos * t_80a65 * p.barrel_unbalance - theta_d_sq * p.rOSz * cos_theta;
+    let t_3879b = t_10160 * sin_beta1 * cos_delta * cos_phi
+        - t_2c7c6 * sin_phi
+        - t_31e5c * cos_beta1 * cos_delta;
+    let t_40cea = -(t_31e5c * sin_beta1 * cos_delta) - t_10160 * t_69026;
+    let t_9f0d8 = t_27bfa * sin_beta1
+        - t_3dbe0 * cos_beta1 * cos_delta
+        - cos_beta1 * sin_delta * t_c339e;
+    let t_cc9d2 = -(sin_beta1 * sin_delta * t_ae47c)
+        - t_64aae * cos_beta1
+        - sin_beta1 * cos_delta * t_d415f;
+    let t_e4786 = t_31e5c * sin_delta
+        - t_2c7c6 * cos_phi
+        - t_10160 * sin_beta1 * sin_phi * cos_delta;
+    let t_e843e = -(t_27bfa * cos_beta1)
+        - sin_beta1 * sin_delta * t_c339e
+        - t_3dbe0 * sin_beta1 * cos_delta;
+    let t_fd946 = sin_beta1 * t_64aae
+        - cos_beta1 * sin_delta * t_ae47c
+        - cos_beta1 * cos_delta * t_d415f;
+    let t_24438 = t_34a92 * sin_theta * cos_phi_b * t_ef642
         + theta_d * cos_theta * sin_phi_b * t_ef642
-        + t_16a23 * t_1ee0e
+        + t_359e9 * sin_phi_b * sin_theta
+        + t_16a23 * t_64a38
         + t_639d0 * cos_beta1 * cos_t_24c23 * t_93f5c
-        + t_0856f * sin_phi_b * sin_theta
+        + t_31e21 * sin_beta1 * cos_t_24c23
         + t_005c6 * t_af908
-        + sin_beta1 * cos_t_24c23 * t_faca7
         - sin_beta1 * t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82;
-    let t_0dca1 = t_8f0bc * cos_phi_b
-        + 2.0 * theta_d * t_34a92 * sin_phi_b * cos_phi_b
-        + sin_phi_b_sq * theta_dd
+    let t_2ce81 = t_359e9 * cos_phi_b
+        + t_97769 * t_af908
+        + t_56769 * t_64a38
+        - t_31e21 * sin_t_24c23
+        - t_34a92 * sin_phi_b * t_ef642
+        - t_63466 * t_639d0 * cos_t_24c23 * inv_t_b8a82;
+    let t_616ea = 2.0 * theta_d * t_34a92 * sin_phi_b * cos_phi_b
+        + t_32e43 * cos_phi_b
         - t_34a92 * t_5d015 * sin_phi_b;
-    let t_16c3a = lg[90] * (t_29ea4 * t_b681d + t_a2974 - t_88450 * t_ddce7)
-        + lg[93] * t_a2da8
-        + lg[92]
-            * (p.rB3StoBz * sin_theta
-                + t_278bb
-                + t_39cfe
-                + t_50ad7
-                + t_6614c * t_ddce7)
-        + t_88450 * lg[95]
-        + lg[94] * t_b681d
-        + (t_1a4ff + t_7470f + t_d8c76 + t_fd433 - t_29ea4 * t_6614c) * lg[91];
-    let t_40710 = sin_phi_b * t_8f0bc * sin_theta
+    let t_8f15c = t_61e8b * cos_theta
         + theta_d * t_34a92 * sin_theta * sin_phi_b_sq
         + theta_d * t_5d015 * cos_theta * sin_phi_b
-        + t_5990b * cos_theta
+        + t_32e43 * sin_phi_b * sin_theta
         + t_34a92 * t_5d015 * sin_theta * cos_phi_b
-        - sin_phi_b * sin_theta * cos_phi_b * theta_dd
         - theta_d * t_34a92 * cos_phi_b_sq * sin_theta
         - theta_d_sq * cos_theta * sin_phi_b * cos_phi_b
         - theta_d * t_7dcce * sin_theta;
-    let t_4e4ed = lg[80] * (t_278bb + t_39cfe + t_50ad7 + t_15efb * t_6614c + t_937ca)
-        + (t_008cf
-                + t_5cfcf
-                + t_76434
-                - t_16a23 * t_274bc
-                - sin_phi_b * sin_theta * t_c00f7
-                - sin_beta1 * cos_t_24c23 * t_b8966)
-            * lg[83]
-        + lg[82]
-            * (t_7501a
-                + t_8c034
-                + t_e5230
-                - cos_theta * sin_phi_b * t_c00f7
-                - cos_beta1 * cos_t_24c23 * t_b8966
-                - t_274bc * t_bd797)
-        + lg[79] * (t_1a4ff + t_60f7c + t_7470f + t_fd433 - t_6614c * t_7e429)
-        + (t_7e429 * t_b681d + t_a2974 - t_15efb * t_88450) * lg[78]
-        + lg[81]
-            * (sin_t_24c23 * t_b8966
-                + sin_phi_b_sq
-                + t_ebd81
-                - cos_phi_b * t_c00f7
-                - t_274bc * t_56769);
     let w_barrel = cos_theta
             * (cos_theta * t_7dcce
                 + t_5d015 * sin_phi_b * sin_theta
@@ -2034,249 +1237,222 @@ pub fn generalized_global(
                 - theta_d * cos_theta * sin_phi_b * cos_phi_b
                 - t_7dcce * sin_theta)
             * sin_theta;
-    let t_a32d4 = w[7] * p.g * p.Mos
-        - w[4]
-            * p.Mos
-            * (inv_Mos * t_65364 * p.barrel_unbalance
-                + theta_d_sq * p.rOSz * sin_theta
-                - p.rOSz * cos_theta * theta_dd);
-    let t_c59c4 = lg[101] * t_88450
-        + lg[100] * t_b681d
-        + (t_278bb
-                + t_39cfe
-                + t_6614c * t_833e6
-                + t_50ad7
-                + p.rB4toBz * sin_theta)
-            * lg[98]
-        + (t_a2974 + t_37bf3 * t_b681d - t_833e6 * t_88450) * lg[96]
-        + t_a2da8 * lg[99]
-        + lg[97] * (t_1a4ff + t_7470f + t_993cb + t_fd433 - t_37bf3 * t_6614c);
-    let t_cf9e4 = theta_d_sq * sin_phi_b * sin_theta * cos_phi_b
-        + theta_d * t_34a92 * cos_theta * sin_phi_b_sq
-        + t_34a92 * t_5d015 * cos_theta * cos_phi_b
-        + cos_theta * sin_phi_b * t_8f0bc
-        - t_5990b * sin_theta
-        - theta_d * t_5d015 * sin_phi_b * sin_theta
-        - theta_d * t_34a92 * cos_theta * cos_phi_b_sq
-        - theta_d * cos_theta * t_7dcce
-        - cos_theta * sin_phi_b * cos_phi_b * theta_dd;
-    let t_d2f61 = (t_1a4ff + t_7470f + t_b3e99 + t_fd433 - t_4cf00 * t_6614c) * lg[85]
-        + (t_278bb
-                + sin_theta * p.rB3FtoBz
-                + t_39cfe
-                + t_50ad7
-                + t_6614c * t_e0cea)
-            * lg[86]
-        + lg[87] * t_a2da8
-        + lg[89] * t_88450
-        + lg[88] * t_b681d
-        + (t_a2974 + t_4cf00 * t_b681d - t_88450 * t_e0cea) * lg[84];
-    let t_f3d8f = t_76ad6 * t_af908
+    let t_9a8a0 = t_359e9 * cos_theta * sin_phi_b
+        + t_64a38 * t_bd797
+        + t_76ad6 * t_af908
         + t_34a92 * cos_theta * cos_phi_b * t_ef642
-        + cos_beta1 * cos_t_24c23 * t_faca7
-        + t_1ee0e * t_bd797
-        + t_0856f * cos_theta * sin_phi_b
+        + t_31e21 * cos_beta1 * cos_t_24c23
         - t_63466 * t_639d0 * cos_beta1 * sin_t_24c23 * inv_t_b8a82
         - sin_beta1 * t_639d0 * cos_t_24c23 * t_93f5c
         - theta_d * sin_phi_b * sin_theta * t_ef642;
-    let t_f69dc = t_0856f * cos_phi_b
-        + t_1ee0e * t_56769
-        + t_97769 * t_af908
-        - t_34a92 * sin_phi_b * t_ef642
-        - sin_t_24c23 * t_faca7
-        - t_63466 * t_639d0 * cos_t_24c23 * inv_t_b8a82;
+    let t_be062 = w[7] * p.g * p.Mos
+        - w[4] * (t_3c7d1 * inv_Mos * p.barrel_unbalance + theta_d_sq * p.rOSz * sin_theta) * p.Mos;
+    let t_bf472 = theta_d_sq * sin_phi_b * sin_theta * cos_phi_b
+        + theta_d * t_34a92 * cos_theta * sin_phi_b_sq
+        + t_32e43 * cos_theta * sin_phi_b
+        + t_34a92 * t_5d015 * cos_theta * cos_phi_b
+        - t_61e8b * sin_theta
+        - theta_d * t_5d015 * sin_phi_b * sin_theta
+        - theta_d * t_34a92 * cos_theta * cos_phi_b_sq
+        - theta_d * cos_theta * t_7dcce;
     let t_0a6e2 = t_3ef71 * inv_Mos * t_8333a * sin_theta * p.barrel_unbalance
         + inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
         - 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho;
-    let t_3e5ab = cos_theta * sin_phi_b * t_cf9e4
-        + t_40710 * sin_phi_b * sin_theta
-        + t_0dca1 * cos_phi_b;
-    let t_4562a = cos_theta * cos_phi_b * t_cf9e4
-        + t_40710 * sin_theta * cos_phi_b
-        - t_0dca1 * sin_phi_b;
+    let t_1726f = t_8f15c * sin_theta * cos_phi_b
+        + cos_theta * cos_phi_b * t_bf472
+        - t_616ea * sin_phi_b;
+    let t_23e71 = cos_theta * sin_phi_b * t_bf472
+        + sin_phi_b * t_8f15c * sin_theta
+        + t_616ea * cos_phi_b;
+    let t_591cb = cos_theta * t_8f15c - sin_theta * t_bf472;
     let t_75c28 = t_3ef71 * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance
         + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1
         + 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho;
-    let t_e28dc = t_40710 * cos_theta - sin_theta * t_cf9e4;
-    let t_337d9 = t_3e5ab * p.Ios12
-        + p.Ios23 * t_e28dc
-        + t_7dcce * t_b137b
-        + p.Ios22 * t_4562a
-        - t_5d015 * t_a14b9;
-    let t_345bc = p.Ios23 * t_4562a
-        + theta_d * sin_phi_b * t_b137b
-        + p.Ios33 * t_e28dc
-        + t_3e5ab * p.Ios13
-        + t_5d015 * t_c285e;
-    let t_7dff7 = p.Ic13 * (t_56769 * t_f69dc + t_0452f * t_16a23 + t_bd797 * t_f3d8f)
+    let t_09809 = p.Ic13 * (t_16a23 * t_24438 + t_2ce81 * t_56769 + t_9a8a0 * t_bd797)
         + t_639d0 * p.Ic12 * t_ef642
         - p.Ic11 * t_639d0 * t_ef642;
-    let t_c624a = p.Ic12
-            * (t_0452f * sin_beta1 * cos_t_24c23
-                + cos_beta1 * cos_t_24c23 * t_f3d8f
-                - sin_t_24c23 * t_f69dc)
-        + p.Ic11 * t_af908 * t_ef642
-        - p.Ic13 * t_af908 * t_ef642;
-    let t_de0f4 = t_3e5ab * p.Ios11
-        + p.Ios13 * t_e28dc
-        + t_4562a * p.Ios12
+    let t_16cc1 = p.Ios23 * t_591cb
+        + t_23e71 * p.Ios12
+        + t_7dcce * t_b137b
+        + t_1726f * p.Ios22
+        - t_5d015 * t_a14b9;
+    let t_28370 = t_23e71 * p.Ios11
+        + t_1726f * p.Ios12
+        + t_591cb * p.Ios13
         - theta_d * sin_phi_b * t_a14b9
         - t_7dcce * t_c285e;
-    let t_ecd67 = p.Ic13 * t_639d0 * t_af908
+    let t_538a6 = p.Ic13 * t_639d0 * t_af908
         + p.Ic11
-            * (cos_phi_b * t_f69dc
-                + cos_theta * sin_phi_b * t_f3d8f
-                + t_0452f * sin_phi_b * sin_theta)
+            * (t_24438 * sin_phi_b * sin_theta
+                + t_2ce81 * cos_phi_b
+                + cos_theta * sin_phi_b * t_9a8a0)
         - t_639d0 * p.Ic12 * t_af908;
-    let t_23876 = -(t_16a23 * t_7dff7)
-        - sin_phi_b * sin_theta * t_ecd67
-        - sin_beta1 * cos_t_24c23 * t_c624a;
-    let t_856dc = t_345bc * sin_theta
-        - t_337d9 * cos_theta * cos_phi_b
-        - cos_theta * sin_phi_b * t_de0f4;
-    let t_92b31 = -(t_337d9 * sin_theta * cos_phi_b)
-        - t_345bc * cos_theta
-        - sin_phi_b * sin_theta * t_de0f4;
-    let t_9681a = -(cos_beta1 * cos_t_24c23 * t_c624a)
-        - t_7dff7 * t_bd797
-        - cos_theta * sin_phi_b * t_ecd67;
-    let t_e81df = sin_t_24c23 * t_c624a - cos_phi_b * t_ecd67 - t_56769 * t_7dff7;
-    let t_781b1 = t_1bd2c
-        + sin_beta1 * t_b09c8 * w[3] * t_f25bd
-        + sin_beta1 * t_61973 * t_b09c8 * w[3]
-        + phi_dd * w[3] * p.Ims33
+    let t_bc9c3 = t_591cb * p.Ios33
+        + theta_d * sin_phi_b * t_b137b
+        + p.Ios23 * t_1726f
+        + t_23e71 * p.Ios13
+        + t_5d015 * t_c285e;
+    let t_e7a07 = p.Ic11 * t_af908 * t_ef642
+        + p.Ic12
+            * (cos_beta1 * cos_t_24c23 * t_9a8a0
+                + t_24438 * sin_beta1 * cos_t_24c23
+                - t_2ce81 * sin_t_24c23)
+        - p.Ic13 * t_af908 * t_ef642;
+    let t_1fa7e = sin_theta * t_bc9c3
+        - t_16cc1 * cos_theta * cos_phi_b
+        - t_28370 * cos_theta * sin_phi_b;
+    let t_45bff = -(t_28370 * sin_phi_b * sin_theta)
+        - cos_theta * t_bc9c3
+        - t_16cc1 * sin_theta * cos_phi_b;
+    let t_4a513 = -(sin_beta1 * cos_t_24c23 * t_e7a07)
+        - t_09809 * t_16a23
+        - t_538a6 * sin_phi_b * sin_theta;
+    let t_db62a = sin_t_24c23 * t_e7a07 - t_09809 * t_56769 - t_538a6 * cos_phi_b;
+    let t_f4cf4 = -(t_09809 * t_bd797)
+        - t_538a6 * cos_theta * sin_phi_b
+        - cos_beta1 * cos_t_24c23 * t_e7a07;
+    let t_870b6 = sin_beta1 * t_b09c8 * w[3] * t_fd946
+        + t_08f12 * w[4] * t_1fa7e * sin_theta
         + t_08f12 * w[1] * t_75c28 * sin_theta
-        + w[4] * inv_Mos * t_49a87 * t_96263 * barrel_unbalance_sq
-        + w[4] * t_4407a * p.barrel_unbalance * t_f2d74
+        + sin_beta1 * t_9f0d8 * t_b09c8 * w[3]
+        + w[4]
+            * inv_Mos
+            * (-(t_08f12 * sin_phi_b * t_c3f30) - t_08f12 * cos_phi_b * t_e2edd)
+            * barrel_unbalance_sq
+            * t_d0d77
+        + t_d5de1
         + w[1] * inv_Mos * t_8333a * sin_theta * t_9fa20 * p.barrel_unbalance
-        + t_08f12 * w[4] * t_856dc * sin_theta
-        - p.shaft_unbalance * inv_MMS * (t_78ff9 * cos_phi - sin_phi * t_97fa5) * t_d5853
-        - cos_beta1 * t_b09c8 * t_c417d * w[3]
-        - t_ae1e6 * w[3] * t_fce44
-        - t_c82c5 * w[3] * t_d1c18
-        - inv_Mos * t_9fa20 * t_a32d4 * p.barrel_unbalance
-        - w[8] * (lg[53] + lg[48] * t_a2e89)
-        - w[8] * t_89d71
-        - w[8] * (lg[59] + lg[54] * t_a2e89)
+        + t_de26c
+        + w[4] * t_4407a * p.barrel_unbalance * t_c5e79
+        - cos_beta1 * t_b09c8 * w[3] * t_e843e
+        - (t_5662f * sin_phi_b * sin_theta
+                + t_16a23 * t_b15f3
+                + t_086b4 * sin_beta1 * cos_t_24c23)
+            * t_4a513
+            * w[3]
+        - (t_5662f * cos_theta * sin_phi_b
+                + t_086b4 * cos_beta1 * cos_t_24c23
+                + t_b15f3 * t_bd797)
+            * w[3]
+            * t_f4cf4
+        - t_40cea * (t_69026.powi(2) + t_3f00e * sin_beta1 * cos_delta) * w[3]
         - w[1] * t_4407a * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance
-        - t_23876 * (t_09fea + t_564a5 + t_9334f) * w[3]
-        - (t_168cc + t_419d4 + t_93b9f) * t_9681a * w[3]
-        - w[8] * t_54d06
-        - w[8] * t_a82dc
-        - t_016f8 * w[8]
-        - t_6ca48 * (t_69026_sq + t_52c7a) * w[3]
-        - t_08f12 * w[4] * cos_theta * t_92b31
-        - w[8] * t_5c86e
-        - cos_beta1 * t_b09c8 * w[3] * t_fb846
-        - t_8a238 * w[3] * t_e81df
-        - t_08f12 * t_0a6e2 * w[1] * cos_theta
-        - w[8] * t_4dbc1
-        - w[8] * t_d1ed4;
-    let t_91bca = t_148a1
-        + cos_theta
-            * (w[7] * p.Mc2 * p.g
-                - p.Mc2
-                    * w[3]
-                    * (theta_d_sq * L_KI * sin_theta - cos_theta * L_KI * theta_dd))
+        - cos_beta1 * t_b09c8 * t_cc9d2 * w[3]
+        - (cos_phi * t_bd5ba
+                + sin_beta1 * t_69026 * sin_phi * cos_delta
+                - t_3f00e * sin_delta)
+            * w[3]
+            * t_e4786
+        - t_08f12 * w[4] * t_45bff * cos_theta
+        - inv_Mos * t_9fa20 * p.barrel_unbalance * t_be062
+        - t_3879b
+            * w[3]
+            * (sin_phi * t_bd5ba
+                + t_3f00e * cos_beta1 * cos_delta
+                - sin_beta1 * t_69026 * cos_delta * cos_phi)
+        - (t_56769 * t_b15f3 + t_5662f * cos_phi_b - t_086b4 * sin_t_24c23)
+            * w[3]
+            * t_db62a
+        - t_08f12 * t_0a6e2 * w[1] * cos_theta;
+    let t_b60c2 = cos_theta
             * L_KI
-        + cos_theta
-            * (w[7] * p.g * p.Mvp
-                - p.Mvp * w[6] * (theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz))
-            * p.rvpz
+            * (w[7] * p.Mc2 * p.g
+                - theta_d_sq * p.Mc2 * L_KI * sin_theta * w[3])
         + p.MRAM
-            * t_824ef
+            * t_501eb
             * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 + t_a6e0f + t_db46b)
             * w[6]
-        + p.Ivp11 * w[6] * theta_dd
-        + w[4] * p.Mos * t_c551c * t_f2d74
-        + w[0] * PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
-        + w[0] * p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
-        + t_95cc0
-        + p.rim1z
+        + w[4]
+            * inv_Mos
+            * (-(t_16ab9 * sin_phi_b * t_c3f30) - t_16ab9 * cos_phi_b * t_e2edd)
+            * barrel_unbalance_sq
+            * t_d0d77
+        + theta_d_sq * p.Mc2 * cos_theta * sin_theta * L_KI_sq * w[3]
+        + (w[7] * p.Mim1 * p.g
+                - p.Mim1 * w[3] * (sin_beta1 * p.rim1z * t_93f5c_sq - p.rim1z * t_5dec9 * cos_beta1))
+            * p.rim1z
             * cos_beta1
-            * (w[7] * p.Mim1 * p.g
-                - p.Mim1 * (sin_beta1 * p.rim1z * t_93f5c_sq - p.rim1z * t_58484 * cos_beta1) * w[3])
             * t_e6321
+        + t_39db7
+        + p.IAC11
+            * inv_sqrt_t_7bcf5
+            * w[6]
+            * cos_alpha_y
+            * inv_Lac
+            * (-(theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3)
+                - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f)
+            * p.L3
+        + w[4] * p.Mos * t_c551c * t_c5e79
+        + w[0] * PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
+        + theta_d_sq * p.Mvp * cos_theta * sin_theta * w[6] * p.rvpz.powi(2)
+        + w[0] * p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
+        + cos_theta
+            * (w[7] * p.g * p.Mvp
+                - theta_d_sq * p.Mvp * sin_theta * w[6] * p.rvpz)
+            * p.rvpz
         + w[1] * t_8333a * sin_theta * t_b94d3
-        + w[6]
+        + t_7c796
+            * w[6]
             * (t_a6e0f
                 + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
                 + t_db46b)
             * p.MAC
-            * t_f7b79
-        + w[4] * inv_Mos * t_48fd9 * t_96263 * barrel_unbalance_sq
+        - w[4] * t_45bff * t_88450
+        - t_40cea * sin_beta1 * cos_delta * w[3] * t_f9f94
         - w[0]
             * (PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
                 - cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz)
-        - t_aa70e * (-(t_17c41 * cos_beta1 * t_e6321) - sin_beta1 * t_8ed64)
         - w[0] * cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz
-        - t_965d8 * w[3] * t_f25bd
-        - w[4] * t_88450 * t_92b31
-        - sin_beta1 * t_6ca48 * cos_delta * w[3] * t_f9f94
-        - (-(sin_theta * theta_dd * p.rvpz) - theta_d_sq * cos_theta * p.rvpz)
-            * p.Mvp
-            * sin_theta
-            * w[6]
-            * p.rvpz
-        - (w[7] * p.g * p.MAC - t_46017 * w[6] * p.MAC)
-            * (t_8c8ed
-                + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
-                + t_e1760)
+        - t_b94d3 * t_be062
+        - (t_3dbe0 * sin_delta - cos_delta * t_c339e) * t_371af * w[3]
+        - w[4] * t_1fa7e * t_b681d
         - w[0]
             * (p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
                 - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz)
-        - w[4] * (t_337d9 * sin_phi_b - cos_phi_b * t_de0f4) * t_6614c
-        - (inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 + t_8c8ed + t_e1760)
-            * (w[7] * p.MRAM * p.g - p.MRAM * t_2ba35 * w[6])
-        - t_80fe4 * w[3] * t_fb846
-        - t_9681a * w[3] * (t_04ea3 + t_68ed7 + t_7cc7d)
-        - t_c82c5 * w[3] * t_ea6df
+        - w[4] * t_6614c * (t_16cc1 * sin_phi_b - t_28370 * cos_phi_b)
         - w[1] * t_75c28 * t_b681d
-        - (t_3b6cd * lg[63]
-                + sin_beta1 * cos_delta * lg[65] * t_f9f94
-                + lg[64] * t_ea6df)
-            * w[8]
-        - t_80fe4 * t_c417d * w[3]
-        - t_61973 * t_965d8 * w[3]
+        - t_86279 * (-(t_17c41 * cos_beta1 * t_e6321) - sin_beta1 * t_8ed64)
         - t_0a6e2 * w[1] * t_88450
-        - t_3b6cd * w[3] * t_fce44
-        - w[8] * lg[105]
-        - w[4] * t_856dc * t_b681d
-        - (t_408c5 + t_7d345 + t_eb4d7) * w[3] * t_e81df
-        - t_371af * w[3] * (t_03de3 * sin_delta - t_29ea4_2 * cos_delta)
-        - t_a32d4 * t_b94d3
+        - t_965d8 * w[3] * t_fd946
+        - w[3]
+            * t_f4cf4
+            * (t_274bc * t_bd797
+                + cos_theta * sin_phi_b * t_c00f7
+                + cos_beta1 * cos_t_24c23 * t_b8966)
+        - (t_8c8ed
+                + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
+                + t_e1760)
+            * (w[7] * p.g * p.MAC - t_17b5d * w[6] * p.MAC)
         - p.Mim1
             * sin_beta1
             * p.rim1z
-            * (-(sin_beta1 * p.rim1z * t_58484) - p.rim1z * cos_beta1 * t_93f5c_sq)
+            * (-(p.rim1z * cos_beta1 * t_93f5c_sq) - sin_beta1 * p.rim1z * t_5dec9)
             * w[3]
             * t_e6321
-        - t_16c3a * w[8]
-        - w[8] * t_c59c4
-        - w[8] * lg[111]
+        - t_80fe4 * t_cc9d2 * w[3]
+        - t_4a513
+            * (sin_beta1 * cos_t_24c23 * t_b8966
+                + t_16a23 * t_274bc
+                + sin_phi_b * sin_theta * t_c00f7)
+            * w[3]
+        - (t_274bc * t_56769 + cos_phi_b * t_c00f7 - sin_t_24c23 * t_b8966)
+            * w[3]
+            * t_db62a
+        - (w[7] * p.MRAM * p.g - p.MRAM * t_828c0 * w[6])
+            * (inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 + t_8c8ed + t_e1760)
+        - (cos_phi * t_b582f - sin_delta * t_f9f94) * w[3] * t_e4786
+        - t_3879b * w[3] * (sin_phi * t_b582f + cos_beta1 * cos_delta * t_f9f94)
+        - t_965d8 * t_9f0d8 * w[3]
         - w[1]
             * (F_film * sin_theta * (t_92304 - cos_theta * p.rvpz)
                 + M_film_1
                 + F_film * cos_theta * (sin_theta * p.rvpz + plate_2))
-        - w[8] * t_4e4ed
         - w[1] * cos_theta * t_8333a * t_c551c
-        - w[8] * t_b3e4b
-        - t_23876 * (t_a8044 + t_ac71d + t_e76f5) * w[3]
-        - w[1]
-            * t_6614c
-            * (cos_theta * t_8333a * (t_03c3c + t_438eb + plate_2)
-                + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5
-                + (t_1a4ff + t_456da + t_92304) * t_8333a * sin_theta)
-        - t_371af * (t_59c6d * sin_delta - cos_delta * t_95ddb) * w[3]
+        - w[1] * t_6614c * t_a1553
         - w[0] * cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz
-        - p.Mc2
-            * L_KI
-            * sin_theta
-            * w[3]
-            * (-(L_KI * sin_theta * theta_dd) - theta_d_sq * cos_theta * L_KI)
-        - w[8] * t_5b1a0
-        - w[8] * t_d2f61;
-    [t_781b1, t_91bca]
+        - t_80fe4 * w[3] * t_e843e
+        - t_371af * w[3] * (sin_delta * t_d415f - cos_delta * t_ae47c);
+    [t_870b6, t_b60c2]
 }
 /// Dynamics `generalized inertia global`.
 ///
@@ -2799,6 +1975,519 @@ pub fn generalized_inertia_global(
         - t_ca15d * w[3] * t_ea6df
         - t_3b6cd * t_54f07 * w[3];
     [t_bc753, t_63d0c, t_7a577, t_d8044]
+}
+/// Dynamics `generalized slots global`.
+///
+/// The coefficients of the global bodies, loads and joints's generalized forces in the friction and
+/// the non-ideal components of its reaction slice, a row per coordinate and a column per slot: the
+/// forces' derivatives with respect to the slots.
+///
+/// From `dynamics generalized slots global`. Operations: 1249.
+#[must_use]
+pub fn generalized_slots_global(
+    p: &crate::Params,
+    q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    w: &[f64],
+) -> [[f64; 46]; 2] {
+    let phi = q.phi[0];
+    let theta = q.theta[0];
+    let inv_Mos = 1.0 / p.Mos;
+    let cos_theta = theta.cos();
+    let t_78ff9 = p.shaft_unbalance_phase.cos();
+    let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
+    let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
+    let t_97fa5 = p.shaft_unbalance_phase.sin();
+    let inv_MMS = 1.0 / p.MMS;
+    let cos_phi = phi.cos();
+    let t_c3f30 = p.barrel_unbalance_phase.cos();
+    let t_e2edd = p.barrel_unbalance_phase.sin();
+    let t_ebaa1 = -w[8];
+    let half_theta = 0.5 * theta;
+    let t_1a4ff = -(p.rOSz * cos_theta);
+    let t_39cfe = -(p.rOSz * sin_theta);
+    let t_438eb = p.rOSz * sin_theta;
+    let t_60f7c = cos_theta * L_KI;
+    let cos_phi_sq = cos_phi.powi(2);
+    let sin_phi_sq = sin_phi.powi(2);
+    let t_937ca = L_KI * sin_theta;
+    let t_993cb = cos_theta * p.rB4toBz;
+    let rI_2 = -(L_KI * sin_theta);
+    let t_b3e99 = cos_theta * p.rB3FtoBz;
+    let L_KI_sq = L_KI.powi(2);
+    let t_d8c76 = p.rB3StoBz * cos_theta;
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_131bc = p.Ry.powi(2) + L_KI_sq + 2.0 * p.Ry * cos_theta * L_KI;
+    let t_a8c0b = t_78ff9 * sin_phi + t_97fa5 * cos_phi;
+    let t_c3c8c = -(t_97fa5 * cos_phi) - t_78ff9 * sin_phi;
+    let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
+    let Lim = if abs_cv_offset > 0.0 { t_131bc.sqrt() } else { 2.0 * p.Ry * half_theta.cos() };
+    let t_17c41 = Lim - p.IP;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let t_8ed64 = if abs_cv_offset > 0.0 {
+        -(p.Ry * L_KI * sin_theta / t_131bc.sqrt())
+    } else {
+        -(p.Ry * half_theta.sin())
+    };
+    let t_9a889 = -(w[8] * (p.shaft_unbalance * inv_MMS * t_a8c0b + p.shaft_unbalance * inv_MMS * t_c3c8c));
+    let t_6bfe1 = theta - beta1;
+    let sin_beta1_sq = sin_beta1.powi(2);
+    let cos_beta1_sq = cos_beta1.powi(2);
+    let t_1e2d9 = t_17c41 * sin_beta1 + rI_2;
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_de4c4 = p.Ry + t_60f7c - t_17c41 * cos_beta1;
+    let t_e6321 = if abs_cv_offset > 0.0 {
+        let t_4829c = sin_theta.powi(2) * L_KI_sq;
+        (t_4829c + t_05160 * cos_theta * L_KI) / (t_4829c + t_05160.powi(2))
+    } else {
+        0.5
+    };
+    let t_24c23 = delta + p.cv_phase_error;
+    let sin_delta = delta.sin();
+    let cos_delta = delta.cos();
+    let cos_t_24c23 = t_24c23.cos();
+    let t_73a86 = -(cos_beta1 * sin_delta * cos_delta * t_e6321);
+    let cos_delta_sq = cos_delta.powi(2);
+    let sin_t_24c23 = t_24c23.sin();
+    let sin_delta_sq = sin_delta.powi(2);
+    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1_sq + cos_phi_sq);
+    let t_f943a = -(sin_beta1 * sin_delta * cos_delta * t_e6321);
+    let t_09800 = sin_delta_sq * t_e6321;
+    let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_69026_sq = t_69026.powi(2);
+    let t_b09c8 = cos_beta1.powi(3) * cos_delta_sq * t_b785a
+        + cos_beta1 * sin_delta_sq * t_b785a
+        + cos_beta1 * cos_delta_sq * sin_beta1_sq * t_b785a;
+    let t_c6c2f = sin_beta1 * cos_beta1 * sin_delta * sin_phi * cos_phi * t_b785a * t_e6321
+        - sin_beta1 * cos_delta * t_e6321;
+    let t_cf7f9 = cos_beta1 * cos_delta * t_e6321
+        + sin_delta * sin_beta1_sq * sin_phi * cos_phi * t_b785a * t_e6321;
+    let t_bd5ba = sin_beta1 * sin_delta * cos_delta * cos_phi * t_b785a * cos_beta1_sq
+        - sin_beta1 * cos_beta1 * t_69026 * sin_delta * t_b785a
+        - sin_beta1 * cos_beta1 * cos_delta_sq * sin_phi * t_b785a;
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let t_3c0af = cos_beta1 * t_cf7f9 - sin_beta1 * t_c6c2f;
+    let t_3f00e = sin_phi
+            * (sin_beta1 * sin_phi * cos_delta
+                + sin_beta1 * cos_beta1 * sin_delta * cos_phi * t_b785a)
+        + cos_phi
+            * (sin_beta1 * cos_delta * cos_phi
+                - sin_beta1 * cos_beta1 * sin_delta * sin_phi * t_b785a);
+    let sin_phi_b = phi_b.sin();
+    let t_96d1d = sin_beta1
+            * (cos_beta1 * sin_delta * t_e6321
+                - sin_beta1_sq * sin_phi * cos_delta * cos_phi * t_b785a * t_e6321)
+            * cos_delta
+        + (-(sin_beta1 * sin_delta * t_e6321)
+                - sin_beta1 * cos_beta1 * sin_phi * cos_delta * cos_phi * t_b785a * t_e6321)
+            * cos_beta1
+            * cos_delta
+        - sin_beta1 * sin_phi * sin_delta_sq * cos_phi * t_b785a * t_e6321;
+    let cos_phi_b = phi_b.cos();
+    let t_acac4 = 1.0 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2));
+    let t_b582f = t_69026 * t_cf7f9
+        + cos_delta_sq * sin_beta1_sq * sin_phi_sq * cos_phi * t_b785a * t_e6321
+        - sin_beta1 * cos_delta * cos_phi * t_c6c2f;
+    let t_f9f94 = sin_phi
+            * (-(cos_beta1 * cos_delta * cos_phi * t_e6321)
+                - cos_phi_sq * sin_delta * sin_beta1_sq * sin_phi * t_b785a * t_e6321)
+        + (cos_beta1 * sin_phi * cos_delta * t_e6321
+                + sin_delta * sin_beta1_sq * sin_phi_sq * cos_phi * t_b785a * t_e6321)
+            * cos_phi;
+    let t_0509e = cos_beta1 * t_96d1d;
+    let t_31a56 = t_3c0af * cos_delta;
+    let t_4b348 = t_3c0af * cos_beta1 * sin_delta;
+    let t_5cfcf = -(sin_phi_b * sin_theta * cos_phi_b);
+    let t_66693 = -(sin_beta1 * t_96d1d);
+    let t_84368 = t_3c0af * sin_beta1 * sin_delta;
+    let sin_phi_b_sq = sin_phi_b.powi(2);
+    let t_abe37 = cos_theta * sin_phi_b * t_c3f30;
+    let t_b4edf = -(sin_phi_b * sin_t_24c23 * sin_theta);
+    let t_d2f74 = cos_theta * cos_phi_b * t_e2edd;
+    let t_e5230 = -(cos_theta * sin_phi_b * cos_phi_b);
+    let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * t_acac4 * t_b785a } else { 1.0 };
+    let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
+    let t_16ab9 = if cv_exact > 0.0 {
+        let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * t_b785a * cos_t_24c23_sq * t_e6321)
+            - sin_t_24c23
+                * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321
+                    - t_6bfe1.sin() * (1.0 - t_e6321) * cos_t_24c23);
+        t_33558 * t_acac4
+    } else {
+        0.0
+    };
+    let t_371af = t_09800 + t_31a56;
+    let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
+    let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
+    let t_80fe4 = t_0509e + t_84368 + t_f943a;
+    let t_965d8 = t_4b348 + t_66693 + t_73a86;
+    let t_bd797 = t_b4edf - sin_beta1 * cos_t_24c23 * cos_phi_b;
+    let t_03c3c = -(inv_Mos * p.barrel_unbalance * (t_abe37 + t_d2f74));
+    let t_0c6b5 = t_08f12 * w[8] * sin_theta;
+    let t_456da = -(inv_Mos
+        * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
+        * p.barrel_unbalance);
+    let t_b2ec3 = -(t_08f12 * w[8] * cos_theta);
+    let t_03c80 = t_08f12 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        + sin_beta1 * cos_beta1 * sin_t_24c23 * cos_phi_b * t_b785a
+        - t_08f12 * sin_t_24c23 * sin_theta * cos_phi_b
+        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_b785a;
+    let t_15efb = t_03c3c + t_438eb + rI_2;
+    let t_24e5c = t_16ab9 * sin_beta1 * cos_t_24c23 * sin_phi_b
+        + sin_beta1
+            * cos_t_24c23
+            * sin_phi_b
+            * sin_phi
+            * sin_theta
+            * cos_phi
+            * t_b785a
+            * t_e6321
+        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_e6321
+        - sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi_b * cos_phi * t_b785a * t_e6321
+        - t_16ab9 * sin_t_24c23 * sin_theta * cos_phi_b
+        - cos_theta * sin_phi_b * sin_t_24c23;
+    let t_29ea4 = t_1a4ff + t_456da + t_d8c76;
+    let t_30bfb = t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta;
+    let t_37bf3 = t_1a4ff + t_456da + t_993cb;
+    let t_4cf00 = t_1a4ff + t_456da + t_b3e99;
+    let t_5662f = -(t_16a23 * sin_beta1 * cos_beta1 * sin_t_24c23 * t_b785a)
+        - sin_t_24c23 * t_b785a * t_bd797 * cos_beta1_sq
+        - t_56769 * cos_beta1 * cos_t_24c23 * t_b785a;
+    let t_7e429 = t_1a4ff + t_456da + t_60f7c;
+    let t_833e6 = t_03c3c + t_438eb - p.rB4toBz * sin_theta;
+    let t_a0bbf = t_16ab9 * cos_theta * sin_t_24c23 * cos_phi_b
+        + sin_beta1
+            * cos_beta1
+            * sin_t_24c23
+            * sin_phi
+            * cos_phi_b
+            * cos_phi
+            * t_b785a
+            * t_e6321
+        + t_b4edf
+        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_phi_b
+        - sin_beta1
+            * cos_t_24c23
+            * cos_theta
+            * sin_phi_b
+            * sin_phi
+            * cos_phi
+            * t_b785a
+            * t_e6321
+        - sin_beta1 * cos_t_24c23 * cos_phi_b * t_e6321;
+    let t_b15f3 = t_08f12 * sin_phi_b * sin_t_24c23
+        + t_08f12 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        + t_08f12 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
+    let t_c00f7 = t_16a23
+            * (cos_beta1 * cos_t_24c23 * t_e6321
+                + sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321)
+        + (sin_beta1 * cos_beta1 * sin_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321
+                - sin_beta1 * cos_t_24c23 * t_e6321)
+            * t_bd797
+        + sin_beta1 * t_56769 * cos_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321;
+    let t_d28ae = cos_theta * sin_phi_b + t_16ab9 * sin_theta * cos_phi_b;
+    let t_d6ac3 = sin_phi_b * sin_t_24c23 * sin_theta * t_b785a * cos_beta1_sq
+        + t_08f12 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        - sin_beta1 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_b785a
+        - t_08f12 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
+    let t_ddce7 = t_03c3c + t_438eb - p.rB3StoBz * sin_theta;
+    let t_e0cea = t_03c3c + t_438eb - sin_theta * p.rB3FtoBz;
+    let t_ff47e = t_16ab9 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
+        + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_e6321
+        + cos_theta
+            * sin_phi_b
+            * sin_beta1_sq
+            * sin_t_24c23
+            * sin_phi
+            * cos_phi
+            * t_b785a
+            * t_e6321
+        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_e6321
+        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
+        - sin_beta1
+            * cos_beta1
+            * sin_phi_b
+            * sin_t_24c23
+            * sin_phi
+            * sin_theta
+            * cos_phi
+            * t_b785a
+            * t_e6321
+        - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
+        - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
+    let t_42da9 = inv_Mos
+        * (-(t_08f12 * sin_phi_b * t_c3f30) - t_08f12 * cos_phi_b * t_e2edd)
+        * p.barrel_unbalance;
+    let t_50ad7 = (t_16ab9 * sin_theta * cos_phi_b * t_c3f30
+            + t_abe37
+            + t_d2f74
+            - t_16ab9 * sin_phi_b * sin_theta * t_e2edd)
+        * inv_Mos
+        * p.barrel_unbalance;
+    let t_7470f = inv_Mos
+        * (t_16ab9 * cos_theta * cos_phi_b * t_c3f30
+            - t_16ab9 * cos_theta * sin_phi_b * t_e2edd
+            - sin_theta * cos_phi_b * t_e2edd
+            - sin_phi_b * sin_theta * t_c3f30)
+        * p.barrel_unbalance;
+    let t_83733 = (t_08f12 * cos_theta * sin_t_24c23 * cos_phi_b
+            + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_b785a
+            - t_08f12 * cos_beta1 * cos_t_24c23 * sin_phi_b
+            - sin_t_24c23 * cos_phi_b * t_b785a * cos_beta1_sq)
+        * sin_phi_b
+        * sin_theta;
+    let t_a2974 = inv_Mos
+        * (-(t_16ab9 * sin_phi_b * t_c3f30) - t_16ab9 * cos_phi_b * t_e2edd)
+        * p.barrel_unbalance;
+    let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
+        - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
+    let t_086b4 = t_03c80 * cos_theta * sin_phi_b + t_83733 + cos_phi_b * t_d6ac3;
+    let t_274bc = t_16ab9 * sin_phi_b * sin_t_24c23
+        + t_30bfb * cos_beta1 * cos_t_24c23
+        + sin_beta1 * cos_t_24c23 * t_d28ae;
+    let t_b8966 = t_24e5c * cos_theta * sin_phi_b
+        + sin_phi_b * sin_theta * t_a0bbf
+        + cos_phi_b * t_ff47e;
+    let t_e3b03 = sin_theta * cos_phi_b * t_d28ae
+        + t_30bfb * cos_theta * cos_phi_b
+        + t_16ab9 * sin_phi_b_sq;
+    let t_008cf = cos_theta * t_e3b03;
+    let t_3369f = -(w[8]
+        * ((t_08f12 * sin_theta * cos_phi_b * t_c3f30
+                    - t_08f12 * sin_phi_b * sin_theta * t_e2edd)
+                * inv_Mos
+                * p.barrel_unbalance
+            - t_08f12 * t_3ef71 * inv_Mos * sin_theta * p.barrel_unbalance));
+    let t_7501a = -(sin_theta * t_e3b03);
+    let t_76434 = t_08643 * sin_phi_b * sin_theta;
+    let t_8c034 = t_08643 * cos_theta * sin_phi_b;
+    let t_c97a8 = -(w[8]
+        * (inv_Mos
+                * (t_08f12 * cos_theta * cos_phi_b * t_c3f30
+                    - t_08f12 * cos_theta * sin_phi_b * t_e2edd)
+                * p.barrel_unbalance
+            - t_08f12 * t_3ef71 * inv_Mos * cos_theta * p.barrel_unbalance));
+    let t_ebd81 = t_08643 * cos_phi_b;
+    let t_6614c = sin_phi_b_sq + t_ebd81;
+    let t_88450 = t_008cf + t_5cfcf + t_76434;
+    let t_b681d = t_7501a + t_8c034 + t_e5230;
+    let t_c35ba = t_274bc * t_bd797
+        + sin_beta1 * t_96d1d
+        + cos_theta * sin_phi_b * t_c00f7
+        + cos_beta1 * cos_t_24c23 * t_b8966
+        + cos_beta1 * sin_delta * cos_delta * t_e6321
+        - t_3c0af * cos_beta1 * sin_delta;
+    let t_dd099 = sin_beta1 * sin_delta * cos_delta * t_e6321
+        + sin_beta1 * cos_t_24c23 * t_b8966
+        + t_16a23 * t_274bc
+        + sin_phi_b * sin_theta * t_c00f7
+        - t_3c0af * sin_beta1 * sin_delta
+        - cos_beta1 * t_96d1d;
+    let t_223ff = -(w[8] * t_b681d);
+    let t_278bb = t_3ef71 * inv_Mos * p.barrel_unbalance * t_b681d;
+    let t_787d0 = -(w[8] * t_88450);
+    let t_8956b = -(w[8] * (-1.0 + sin_phi_b_sq + t_ebd81));
+    let t_fd433 = -(t_3ef71 * inv_Mos * t_88450 * p.barrel_unbalance);
+    [
+        [
+            t_9a889,
+            t_ebaa1,
+            t_9a889,
+            t_ebaa1,
+            -(w[8] * (-(p.shaft_unbalance * inv_MMS * t_c3c8c) - p.shaft_unbalance * inv_MMS * t_a8c0b)),
+            -(w[8]
+                * (cos_phi * t_bd5ba
+                    + sin_beta1 * t_69026 * sin_phi * cos_delta
+                    - t_3f00e * sin_delta)),
+            -(w[8]
+                * (sin_phi * t_bd5ba
+                    + t_3f00e * cos_beta1 * cos_delta
+                    - sin_beta1 * t_69026 * cos_delta * cos_phi)),
+            -(w[8] * (-1.0 + t_69026_sq + t_3f00e * sin_beta1 * cos_delta)),
+            0.0,
+            0.0,
+            0.0,
+            -((t_3f00e * sin_delta
+                    - cos_phi * t_bd5ba
+                    - sin_beta1 * t_69026 * sin_phi * cos_delta)
+                * w[8]),
+            -(w[8]
+                * (sin_beta1 * t_69026 * cos_delta * cos_phi
+                    - t_3f00e * cos_beta1 * cos_delta
+                    - sin_phi * t_bd5ba
+                    - sin_beta1 * t_b09c8)),
+            -((cos_beta1 * t_b09c8 - t_69026_sq - t_3f00e * sin_beta1 * cos_delta) * w[8]),
+            -(w[8] * (sin_beta1 * t_b09c8 * t_de4c4 + t_1e2d9 * cos_beta1 * t_b09c8)),
+            0.0,
+            0.0,
+            -(w[8] * (t_56769 * t_b15f3 + t_5662f * cos_phi_b - t_086b4 * sin_t_24c23)),
+            -((t_5662f * cos_theta * sin_phi_b
+                    + t_086b4 * cos_beta1 * cos_t_24c23
+                    + t_b15f3 * t_bd797
+                    + sin_beta1 * t_b09c8)
+                * w[8]),
+            -(w[8]
+                * (t_5662f * sin_phi_b * sin_theta
+                    + t_16a23 * t_b15f3
+                    + t_086b4 * sin_beta1 * cos_t_24c23
+                    - cos_beta1 * t_b09c8)),
+            -(w[8]
+                * (t_42da9
+                    - t_08f12 * t_7e429 * sin_theta
+                    - t_08f12 * t_15efb * cos_theta)),
+            t_c97a8,
+            t_3369f,
+            -(w[8] * (t_086b4 * sin_t_24c23 - t_5662f * cos_phi_b - t_56769 * t_b15f3)),
+            -(w[8]
+                * (-(t_5662f * cos_theta * sin_phi_b)
+                    - t_08f12 * sin_theta
+                    - t_086b4 * cos_beta1 * cos_t_24c23
+                    - t_b15f3 * t_bd797)),
+            -(w[8]
+                * (t_08f12 * cos_theta
+                    - t_086b4 * sin_beta1 * cos_t_24c23
+                    - t_16a23 * t_b15f3
+                    - t_5662f * sin_phi_b * sin_theta)),
+            -((t_42da9
+                    - t_08f12 * t_4cf00 * sin_theta
+                    - t_08f12 * cos_theta * t_e0cea)
+                * w[8]),
+            t_c97a8,
+            t_3369f,
+            0.0,
+            t_0c6b5,
+            t_b2ec3,
+            -(w[8]
+                * (t_42da9
+                    - t_08f12 * t_29ea4 * sin_theta
+                    - t_08f12 * cos_theta * t_ddce7)),
+            t_c97a8,
+            t_3369f,
+            0.0,
+            t_0c6b5,
+            t_b2ec3,
+            -(w[8]
+                * (t_42da9
+                    - t_08f12 * cos_theta * t_833e6
+                    - t_08f12 * t_37bf3 * sin_theta)),
+            t_c97a8,
+            t_3369f,
+            0.0,
+            t_0c6b5,
+            t_b2ec3,
+            0.0,
+            0.0,
+        ],
+        [
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            -((cos_phi * t_b582f - sin_delta * t_f9f94) * w[8]),
+            -(w[8] * (sin_phi * t_b582f + cos_beta1 * cos_delta * t_f9f94)),
+            -(w[8] * sin_beta1 * cos_delta * t_f9f94),
+            -((-(p.rim1z * cos_beta1 * t_965d8) - sin_beta1 * p.rim1z * t_80fe4) * w[8]),
+            -(w[8] * (t_371af * p.rim1z * cos_beta1 - p.rim1z * cos_beta1 * t_e6321)),
+            -(w[8] * (t_371af * sin_beta1 * p.rim1z - sin_beta1 * p.rim1z * t_e6321)),
+            -((t_09800 + t_31a56 + sin_delta * t_f9f94 - cos_phi * t_b582f) * w[8]),
+            -(w[8]
+                * (t_4b348
+                    + t_66693
+                    + t_73a86
+                    - sin_phi * t_b582f
+                    - cos_beta1 * cos_delta * t_f9f94)),
+            -((t_0509e + t_84368 + t_f943a - sin_beta1 * cos_delta * t_f9f94) * w[8]),
+            -(w[8] * (t_1e2d9 * t_80fe4 - t_965d8 * t_de4c4)),
+            -(w[8]
+                * (sin_beta1 * t_8ed64
+                    + t_371af * t_de4c4
+                    + t_17c41 * cos_beta1 * t_e6321
+                    - cos_theta * L_KI)),
+            -(w[8]
+                * (t_17c41 * sin_beta1 * t_e6321
+                    + rI_2
+                    - t_1e2d9 * t_371af
+                    - cos_beta1 * t_8ed64)),
+            -(w[8]
+                * (t_274bc * t_56769
+                    + cos_phi_b * t_c00f7
+                    - sin_t_24c23 * t_b8966
+                    - sin_delta_sq * t_e6321
+                    - t_3c0af * cos_delta)),
+            -(w[8] * t_c35ba),
+            -(w[8] * t_dd099),
+            -((t_7e429 * t_b681d + t_a2974 - t_15efb * t_88450) * w[8]),
+            -(w[8] * (t_1a4ff + t_60f7c + t_7470f + t_fd433 - t_6614c * t_7e429)),
+            -(w[8] * (t_278bb + t_39cfe + t_50ad7 + t_15efb * t_6614c + t_937ca)),
+            -(w[8]
+                * (sin_t_24c23 * t_b8966
+                    + sin_phi_b_sq
+                    + t_ebd81
+                    - cos_phi_b * t_c00f7
+                    - t_274bc * t_56769)),
+            -(w[8]
+                * (t_7501a
+                    + t_8c034
+                    + t_e5230
+                    - cos_theta * sin_phi_b * t_c00f7
+                    - cos_beta1 * cos_t_24c23 * t_b8966
+                    - t_274bc * t_bd797)),
+            -(w[8]
+                * (t_008cf
+                    + t_5cfcf
+                    + t_76434
+                    - t_16a23 * t_274bc
+                    - sin_phi_b * sin_theta * t_c00f7
+                    - sin_beta1 * cos_t_24c23 * t_b8966)),
+            -((t_a2974 + t_4cf00 * t_b681d - t_88450 * t_e0cea) * w[8]),
+            -((t_1a4ff + t_7470f + t_b3e99 + t_fd433 - t_4cf00 * t_6614c) * w[8]),
+            -((t_278bb
+                    + sin_theta * p.rB3FtoBz
+                    + t_39cfe
+                    + t_50ad7
+                    + t_6614c * t_e0cea)
+                * w[8]),
+            t_8956b,
+            t_223ff,
+            t_787d0,
+            -(w[8] * (t_29ea4 * t_b681d + t_a2974 - t_88450 * t_ddce7)),
+            -((t_1a4ff + t_7470f + t_d8c76 + t_fd433 - t_29ea4 * t_6614c) * w[8]),
+            -(w[8]
+                * (p.rB3StoBz * sin_theta
+                    + t_278bb
+                    + t_39cfe
+                    + t_50ad7
+                    + t_6614c * t_ddce7)),
+            t_8956b,
+            t_223ff,
+            t_787d0,
+            -(w[8] * (t_a2974 + t_37bf3 * t_b681d - t_833e6 * t_88450)),
+            -(w[8] * (t_1a4ff + t_7470f + t_993cb + t_fd433 - t_37bf3 * t_6614c)),
+            -(w[8]
+                * (t_278bb
+                    + t_39cfe
+                    + t_6614c * t_833e6
+                    + t_50ad7
+                    + p.rB4toBz * sin_theta)),
+            t_8956b,
+            t_223ff,
+            t_787d0,
+            t_ebaa1,
+            t_ebaa1,
+        ],
+    ]
 }
 /// Dynamics `drive factors`.
 ///

@@ -2112,7 +2112,7 @@ pub fn member_i_reactions(
 ///
 /// What the members' dynamics share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_dynamics`. Operations: 834.
+/// From `family i / stage prelude_i_dynamics`. Operations: 922.
 pub fn prelude_i_dynamics(
     p: &crate::Params,
     q: &crate::Coords,
@@ -2171,9 +2171,11 @@ pub fn prelude_i_dynamics(
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
     let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let t_4829c = sin_theta_sq * L_KI_sq;
+    let t_4e955 = phi_d_sq * sin_phi * sin_ecc_flange_phase - phi_d_sq * cos_ecc_flange_phase * cos_phi;
     let sin_half_theta_sq = sin_half_theta.powi(2);
     let t_a8240 = p.r - p.R * cos_theta;
     let t_b0940 = -(cos_ecc_flange_phase * sin_phi) - sin_ecc_flange_phase * cos_phi;
+    let t_b64d9 = -(phi_d_sq * sin_ecc_flange_phase * cos_phi) - phi_d_sq * cos_ecc_flange_phase * sin_phi;
     let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
     let e_flange_2 = p.ecc_flange * t_e24f0;
     let e_flange_1 = t_32e8f * p.ecc_flange;
@@ -2212,7 +2214,6 @@ pub fn prelude_i_dynamics(
     let t_24c23 = delta + p.cv_phase_error;
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
     let LC1 = p.LYtoVP
         + cos_theta * rK_3
         - p.LC2
@@ -2220,16 +2221,12 @@ pub fn prelude_i_dynamics(
         - t_bee27
         - p.R * sin_theta;
     let cos_t_24c23 = t_24c23.cos();
-    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-        - 2.0 * phi_d * sin_phi * cos_phi
-        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
     let sin_t_24c23 = t_24c23.sin();
     let inv_t_b8a82 = 1.0 / t_b8a82;
     let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_f8268 = theta_d - t_93f5c;
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_63466_sq = t_63466.powi(2);
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
     let sin_phi_b = phi_b.sin();
@@ -2260,11 +2257,6 @@ pub fn prelude_i_dynamics(
     let t_59546 = cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
     let e_barrel_2 = p.ecc_barrel * (t_2d02e + t_3f639);
-    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-        * t_dc0e1
-        / t_a6fc5.powi(2));
     let e_barrel_1 = p.ecc_barrel * t_59546;
     let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
     let t_09c26 = t_2d02e
@@ -2300,14 +2292,76 @@ pub fn prelude_i_dynamics(
     let t_e3b03 = sin_theta * cos_phi_b * (cos_theta * sin_phi_b + t_16ab9 * sin_theta * cos_phi_b)
         + (t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta) * cos_theta * cos_phi_b
         + t_16ab9 * sin_phi_b_sq;
+    let t_f42f9 = if cv_exact > 0.0 {
+        let t_5dec9 = if abs_cv_offset > 0.0 {
+            inv_t_a5265
+                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                        - t_05160 * theta_d_sq * L_KI * sin_theta)
+                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                    * t_316c8
+                    / t_a5265.powi(2)
+        } else {
+            0.0
+        };
+        let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+            - 2.0 * phi_d * sin_phi * cos_phi
+            - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+        let t_2b603 = (-(sin_beta1 * t_5dec9 * sin_phi)
+                - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+                - cos_beta1 * sin_phi * t_93f5c.powi(2)
+                - phi_d_sq * cos_beta1 * sin_phi)
+            * cos_phi;
+        let t_63466_sq = t_63466.powi(2);
+        let t_72833 = t_2b603
+            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+            - phi_d * sin_phi * t_dd4df
+            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+        let t_51c89 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+            + sin_t_6bfe1 * t_5dec9 * cos_t_24c23
+            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+            - cos_t_6bfe1 * t_72833 * sin_t_24c23 * inv_t_b8a82
+            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23;
+        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        let t_850d1 = cos_t_6bfe1 * t_72833 * inv_t_b8a82 * cos_t_24c23_sq
+            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+            - t_51c89 * sin_t_24c23
+            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+        t_0a063 + t_850d1 * inv_t_a6fc5
+    } else {
+        0.0
+    };
     let t_269b7 = p.ecc_barrel
         * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
             - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
             - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
             - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+    let t_056ea = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
+        + cos_theta * cos_phi_b * cos_ecc_barrel_phase * t_f42f9
+        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+        - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * cos_theta * sin_phi_b * t_f42f9;
+    let t_428d2 = sin_theta * cos_phi_b * cos_ecc_barrel_phase * t_f42f9
+        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
+        - sin_ecc_barrel_phase * sin_phi_b * sin_theta * t_f42f9
+        - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
+        - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
+        - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase;
     *out = crate::PreludeIDynamics {
         inv_N,
-        sin_ecc_barrel_phase,
         theta_d_sq,
         phi_d_sq,
         inv_Mos,
@@ -2315,40 +2369,27 @@ pub fn prelude_i_dynamics(
         minus_PlossL,
         LCR_sq,
         cos_theta,
-        cos_ecc_flange_phase,
         minus_p_vap: -p.p_vap,
-        sin_phi,
-        L_KI,
         sin_theta,
-        abs_cv_offset,
-        sin_ecc_flange_phase,
-        cos_phi,
         inv_dp_vap: 1.0 / p.dp_vap,
         minus_Ry: -p.Ry,
         R_sq,
         p_lam_sq: p.p_lam.powi(2),
-        cos_ecc_barrel_phase,
         rp_sq,
         minus_p_case,
         r_sq,
-        rK_3,
         t_06523: p.LC2 * sin_theta,
         t_1a298: -(cos_theta * rK_3),
         t_1a4ff,
         cos_theta_sq,
         t_36533: -(cos_theta * L_KI),
-        t_3a61e: phi_d_sq * sin_phi * sin_ecc_flange_phase,
         t_3ae81,
         t_3ae9a: theta_d * sin_theta * rK_3,
-        t_3aec9: -(phi_d_sq * sin_ecc_flange_phase * cos_phi),
         rm_port,
         t_425c4: -(cos_theta * p.rvpz),
         t_438eb: p.rOSz * sin_theta,
         t_46dc1: sin_theta * p.LYtoVP,
-        rK_3_sq,
-        t_562e2: -(phi_d_sq * cos_ecc_flange_phase * sin_phi),
         t_60f7c,
-        t_67de8: -(phi_d_sq * cos_ecc_flange_phase * cos_phi),
         t_68dc4: -(p.Lp1 * sin_theta),
         t_69faa: 0.25 * rp_sq,
         t_6c72d: -(theta_d_sq * cos_theta * L_KI),
@@ -2356,7 +2397,6 @@ pub fn prelude_i_dynamics(
         t_75c8b: theta_d_sq * cos_theta * rK_3,
         t_80e05: sin_theta * p.rvpz,
         t_8339c: -(theta_d_sq * cos_theta * p.LYtoVP),
-        sin_phi_sq,
         t_8b067: -(theta_d_sq * p.LC2 * sin_theta),
         t_8d4ad: cos_half_theta,
         sin_theta_sq,
@@ -2370,7 +2410,6 @@ pub fn prelude_i_dynamics(
         t_aba6c: -(theta_d * L_KI * sin_theta),
         rI_2,
         t_b28ff: sin_theta * rK_3,
-        L_KI_sq,
         minus_r_sq,
         t_c8dbd: theta_d_sq * sin_theta * p.LYtoVP,
         t_cbddb: std::f64::consts::PI * inv_N,
@@ -2379,12 +2418,9 @@ pub fn prelude_i_dynamics(
         t_df3ce: cos_theta * p.LC2,
         t_dfafa: p.Lp1 * cos_theta,
         plate_2,
-        t_05160,
-        cv_exact,
         t_29fdc: -(2.0 * rK_3_sq * cos_theta * sin_theta),
         t_365b2,
         t_45daf: (2.0 / p.rho).sqrt(),
-        t_5ea7f: theta_d_sq * cos_theta * sin_theta * L_KI_sq,
         t_8d4ad_sq: cos_half_theta.powi(2),
         t_6e500_sq: sin_half_theta_sq,
         t_a8240,
@@ -2395,66 +2431,34 @@ pub fn prelude_i_dynamics(
         t_178d2: -(p.shaft_unbalance * inv_MMS * (-(t_97fa5 * cos_phi) - t_78ff9 * sin_phi)),
         t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
         t_3c8eb: -((phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
-        t_46e44: -(t_05160 * theta_d_sq * L_KI * sin_theta),
         e_flange_1,
         t_84dc6: -(t_32e8f * p.ecc_flange),
         t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
+        t_a05a0: t_4e955 * p.ecc_flange,
         t_af328: t_b0940 * p.ecc_flange,
+        t_ba328: -(t_b64d9 * p.ecc_flange),
+        t_ba79e: t_b64d9 * p.ecc_flange,
+        t_bed56: -(t_4e955 * p.ecc_flange),
         t_c5e6b: -(t_b0940 * p.ecc_flange),
         t_c999f: -(p.ecc_flange * t_e24f0),
         P_L,
         P_H,
         t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
-        t_22736: inv_t_a5265,
-        t_488ea: sin_beta1,
-        t_67896: cos_beta1,
         PS,
         PDg,
         PD,
         PSg,
-        t_457b6: -((2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-            * t_316c8
-            / t_a5265.powi(2)),
-        t_ad606: -(phi_d_sq * cos_beta1 * sin_phi),
-        t_c150b: 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi,
-        t_371bd: sin_t_6bfe1,
-        t_56169: cos_t_6bfe1,
         t_bee27,
-        t_69ec9: -(2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi),
-        t_9a480: -(sin_beta1 * phi_d * sin_phi_sq * t_93f5c),
-        t_6c290: cos_t_24c23,
-        t_8b23c: sin_t_24c23,
-        t_9d776: -(cos_beta1 * sin_phi * t_93f5c.powi(2)),
-        t_b785a: inv_t_b8a82,
-        t_3a035: -(phi_d * sin_phi * t_dd4df),
         t_60343: p.Ac * LC1,
-        t_6c290_sq: cos_t_24c23_sq,
-        t_37e4f: -(t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23),
-        t_15564: cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23,
-        t_8c8c7: -(cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq),
-        t_ab329: 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268,
-        t_d884c: -(sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268),
         phi_b,
-        t_220ea: -(2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23),
-        t_2a12a: -(t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23),
-        sin_phi_b,
-        cos_phi_b,
-        t_acac4: inv_t_a6fc5,
-        t_05b39: -(sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b),
         t_27e3c: sin_phi_b * sin_theta * cos_phi_b,
         t_2e831: cos_theta * sin_phi_b * cos_phi_b,
-        t_2fbc9: -(sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b),
-        t_4d975: -(theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase),
-        t_83e60: -(t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82),
-        t_9ebde: -(theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase),
         t_08f12,
         t_16ab9,
         t_59546,
         t_85465: -sin_phi_b_sq,
         t_03c3c: -(inv_Mos * p.barrel_unbalance * (t_abe37 + t_d2f74)),
         e_barrel_2,
-        t_0a063,
         t_10ab8: -(t_08f12 * cos_theta),
         t_456da: -(inv_Mos
             * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
@@ -2469,7 +2473,6 @@ pub fn prelude_i_dynamics(
         t_4407a,
         t_9fa20,
         t_34a92_sq,
-        t_15969: 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta,
         t_1885b: -(p.ecc_barrel * t_5e399),
         t_19089: p.ecc_barrel * t_d6f31,
         t_222cf: -(inv_Mos
@@ -2481,28 +2484,20 @@ pub fn prelude_i_dynamics(
             * p.barrel_unbalance),
         t_51e42: p.ecc_barrel * t_5e399,
         t_6f08e: -(t_09c26 * p.ecc_barrel),
-        t_778a0: -(2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b),
         t_83803: -(t_0bf9e * inv_Mos * p.barrel_unbalance),
         t_88c5a: -(inv_Mos * t_86185 * p.barrel_unbalance),
         t_9438f: t_09c26 * p.ecc_barrel,
         t_9e130: p.ecc_barrel * t_5472c,
         t_9f6b4: -(t_4407a * inv_Mos * p.barrel_unbalance),
-        t_a50f2: -(2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase),
         t_afae0: -(inv_Mos * t_9fa20 * p.barrel_unbalance),
         t_baa6d: t_28d95 * p.ecc_barrel,
         t_c433d: -(p.ecc_barrel * t_d6f31),
         t_d00f2: -(p.ecc_barrel * t_d1548),
         t_dd4e3: -(t_28d95 * p.ecc_barrel),
         t_e5484: -(p.ecc_barrel * t_5472c),
-        t_efd78: 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase,
-        t_0957b: -(t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase),
-        t_4452d: -(sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b),
-        t_6b649: -(sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b),
-        t_7e095: -(t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase),
-        t_a12c0: -(t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase),
-        t_aa5d2: sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b,
         t_b94d3: t_1a4ff + inv_Mos * t_86185 * p.barrel_unbalance,
         t_c551c: t_0bf9e * inv_Mos * p.barrel_unbalance - p.rOSz * sin_theta,
+        t_f42f9,
         t_0057d: -(t_08643 * cos_phi_b),
         t_22b9d: sin_theta * t_e3b03,
         t_269b7,
@@ -2522,6 +2517,13 @@ pub fn prelude_i_dynamics(
         t_b681d: t_08643 * cos_theta * sin_phi_b
             - sin_theta * t_e3b03
             - cos_theta * sin_phi_b * cos_phi_b,
+        t_5503f: p.ecc_barrel * t_428d2,
+        t_cb311: t_056ea * p.ecc_barrel,
+        t_d8d6a: p.ecc_barrel
+            * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
+                - sin_phi_b * cos_ecc_barrel_phase * t_f42f9
+                - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * cos_phi_b * t_f42f9),
     };
 }
 /// Stage `member_i_dynamics`, one of the family over `i`.
@@ -2529,7 +2531,7 @@ pub fn prelude_i_dynamics(
 /// What one member's dynamics compute before they read its reactions and accelerations: computed
 /// once per member and instant, read by every iterate of the accelerations.
 ///
-/// From `family i / stage member_i_dynamics`. Operations: 3163.
+/// From `family i / stage member_i_dynamics`. Operations: 3979.
 pub fn member_i_dynamics(
     p: &crate::Params,
     q: &crate::Coords,
@@ -2562,33 +2564,43 @@ pub fn member_i_dynamics(
     let cos_t_91a70 = t_91a70.cos();
     let cos_phi_bi = phi_bi.cos();
     let sin_phi_bi = phi_bi.sin();
+    let t_0dc2b = pre.sin_theta * p.r * sin_phi_bi * pre.t_f42f9;
+    let t_103d5 = pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r;
     let t_10d79 = -(sin_phi_i * phi_d * p.R);
+    let t_148d8 = pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r;
     let t_17061 = -(sin_phi_i * p.R);
     let t_23f6d = -(pre.rm_port * cos_t_91a70 * pre.cos_theta);
     let web_1 = pre.rm_port * t_91a70.sin();
     let port_1 = p.r * sin_phi_bi;
     let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
     let sin_phi_bi_sq = sin_phi_bi.powi(2);
+    let t_43655 = pre.t_34a92_sq * pre.sin_theta * cos_phi_bi * p.r;
     let cos_phi_i_sq = cos_phi_i.powi(2);
     let cos_phi_bi_sq = cos_phi_bi.powi(2);
     let t_50621 = sin_phi_i * p.R;
     let t_54cb7 = pre.sin_theta * cos_phi_bi * p.r;
     let t_5861a = pre.t_08f12 * cos_phi_bi * p.r;
     let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
+    let t_5dbd8 = -(pre.t_34a92_sq * p.r * sin_phi_bi);
     let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi;
     let t_6924d = theta_d * pre.sin_theta * cos_phi_bi * p.r;
+    let t_766eb = cos_phi_bi * p.r * pre.t_f42f9;
     let t_78f67 = -(pre.cos_theta * cos_phi_bi * sin_phi_bi);
     let t_7abb2 = -(pre.sin_theta * cos_phi_bi * sin_phi_bi);
+    let t_7bcbc = pre.cos_theta * p.r * sin_phi_bi * pre.t_f42f9;
     let t_7ecf0 = cos_phi_i * p.R;
     let t_90af1 = pre.t_16ab9 * pre.cos_theta * p.r * sin_phi_bi;
     let t_96b8b = pre.t_08f12 * pre.sin_theta * p.r * sin_phi_bi;
     let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_a2066 = -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi);
     let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
     let t_b4c6f = pre.t_16ab9 * cos_phi_bi * p.r;
     let t_b6f47 = -(pre.rm_port * cos_t_91a70 * pre.sin_theta);
     let t_be3d9 = pre.t_16ab9 * pre.sin_theta * p.r * sin_phi_bi;
+    let t_bef76 = pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r;
+    let t_cea7c = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
     let t_dc8c1 = pre.t_08f12 * pre.cos_theta * p.r * sin_phi_bi;
-    let sin_phi_i_sq = sin_phi_i.powi(2);
+    let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
     let t_15737 = theta_d * pre.cos_theta * sin_phi_bi + pre.t_34a92 * pre.sin_theta * cos_phi_bi;
     let t_17d3c = pre.t_51e42 + t_5861a + pre.t_c5e6b - cos_phi_i * p.R;
     let t_2f17c = pre.t_9e130 + t_b4c6f;
@@ -2603,6 +2615,11 @@ pub fn member_i_dynamics(
         - cos_phi_i * phi_d * p.R;
     let t_b28ef = t_54cb7 + t_90af1 + pre.t_dac2e + pre.t_df3ce;
     let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
+    let t_d60d9 = t_5dbd8
+        + t_766eb
+        + pre.t_bed56
+        + pre.t_d8d6a
+        + pre.phi_d_sq * sin_phi_i * p.R;
     let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
     let t_ec421 = pre.t_34a92 * pre.cos_theta * cos_phi_bi - theta_d * pre.sin_theta * sin_phi_bi;
     let t_ed66a = pre.t_06523 + t_58694 + t_be3d9 + pre.plate_2;
@@ -2610,6 +2627,29 @@ pub fn member_i_dynamics(
     let w_E_1 = t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6;
     let t_796d0_sq = t_796d0.powi(2);
     let w_E_1_sq = w_E_1.powi(2);
+    let t_fd3d3 = -(pre.sin_theta
+        * (2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi
+            - pre.t_34a92_sq * pre.cos_theta * cos_phi_bi
+            - pre.cos_theta * sin_phi_bi * pre.t_f42f9
+            - pre.theta_d_sq * pre.cos_theta * cos_phi_bi));
+    let t_2cef0 = sin_phi_bi_sq * pre.t_f42f9
+        + (2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi
+                + pre.sin_theta * cos_phi_bi * pre.t_f42f9
+                - pre.theta_d_sq * pre.sin_theta * sin_phi_bi
+                - pre.t_34a92_sq * pre.sin_theta * sin_phi_bi)
+            * pre.sin_theta
+            * cos_phi_bi
+        + pre.cos_theta
+            * cos_phi_bi
+            * (pre.cos_theta * cos_phi_bi * pre.t_f42f9
+                - pre.theta_d_sq * pre.cos_theta * sin_phi_bi
+                - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi
+                - pre.t_34a92_sq * pre.cos_theta * sin_phi_bi)
+        + theta_d * t_15737 * pre.cos_theta * cos_phi_bi
+        + 2.0 * pre.t_34a92_sq * cos_phi_bi * sin_phi_bi
+        - pre.t_34a92 * pre.cos_theta * sin_phi_bi * t_ec421
+        - theta_d * pre.sin_theta * cos_phi_bi * t_ec421
+        - t_15737 * pre.t_34a92 * pre.sin_theta * sin_phi_bi;
     let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
     let t_5568b = pre.t_16ab9 * sin_phi_bi_sq
         + pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * cos_phi_bi - pre.sin_theta * sin_phi_bi) * cos_phi_bi
@@ -2618,6 +2658,14 @@ pub fn member_i_dynamics(
         - pre.sin_theta * t_e8005
         - theta_d * w_E_3 * pre.sin_theta
         - theta_d * pre.cos_theta * w_E_2;
+    let t_60857 = (-(pre.theta_d_sq * pre.sin_theta * cos_phi_bi)
+                - pre.sin_theta * sin_phi_bi * pre.t_f42f9
+                - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi
+                - pre.t_34a92_sq * pre.sin_theta * cos_phi_bi)
+            * pre.cos_theta
+        + t_fd3d3
+        - theta_d * t_5c2bf * pre.sin_theta
+        - theta_d * t_3ca1f * pre.cos_theta;
     let t_7921a = t_15737 * pre.sin_theta * cos_phi_bi
         + pre.t_34a92 * sin_phi_bi_sq
         + pre.cos_theta * cos_phi_bi * t_ec421;
@@ -2655,6 +2703,17 @@ pub fn member_i_dynamics(
         - w_E_2.powi(2)
         - w_E_3.powi(2);
     let t_5a72e = t_151c2 + t_7abb2 + t_d7075;
+    let t_8c0ca = theta_d * t_39ba4 * pre.cos_theta * sin_phi_bi
+        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.sin_theta
+        + t_60857 * pre.sin_theta * sin_phi_bi
+        + pre.t_34a92 * t_39ba4 * pre.sin_theta * cos_phi_bi
+        + t_2cef0 * pre.cos_theta
+        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi * sin_phi_bi
+        - theta_d * t_7921a * pre.sin_theta
+        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.sin_theta;
+    let t_94259 = t_60857 * cos_phi_bi
+        + 2.0 * theta_d * pre.t_34a92 * cos_phi_bi * sin_phi_bi
+        - pre.t_34a92 * t_39ba4 * sin_phi_bi;
     let t_ac751 = if t_a6fb9 > 40.0 {
         t_a6fb9
     } else {
@@ -2669,20 +2728,35 @@ pub fn member_i_dynamics(
         - 2.0 * t_796d0 * w_E_1
         - 2.0 * w_E_2 * t_e8005;
     let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let t_efdcb = theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.cos_theta
+        + t_60857 * pre.cos_theta * sin_phi_bi
+        + pre.theta_d_sq * pre.sin_theta * cos_phi_bi * sin_phi_bi
+        + pre.t_34a92 * t_39ba4 * pre.cos_theta * cos_phi_bi
+        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.cos_theta
+        - theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi
+        - t_2cef0 * pre.sin_theta
+        - theta_d * pre.cos_theta * t_7921a;
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
     let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
     let t_08e7a = t_6cf15 + p.p_vap + pre.minus_p_case;
+    let t_19dfa = pre.cos_theta * t_8c0ca - pre.sin_theta * t_efdcb;
     let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
     let t_28cb2 = t_5a72e * pre.cos_theta - t_377d0 * pre.sin_theta;
     let t_58b02 = t_5a72e * pre.sin_theta * sin_phi_bi
         + t_377d0 * pre.cos_theta * sin_phi_bi
         + t_2f95b * cos_phi_bi;
+    let t_5e0f0 = t_94259 * cos_phi_bi
+        + t_8c0ca * pre.sin_theta * sin_phi_bi
+        + pre.cos_theta * sin_phi_bi * t_efdcb;
     let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
     let t_ae4f5 = t_377d0 * pre.cos_theta * cos_phi_bi
         + t_5a72e * pre.sin_theta * cos_phi_bi
         - t_2f95b * sin_phi_bi;
     let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
+    let t_fc7e6 = t_8c0ca * pre.sin_theta * cos_phi_bi
+        + pre.cos_theta * cos_phi_bi * t_efdcb
+        - t_94259 * sin_phi_bi;
     let P_port = if A_port > 0.0 {
         (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
     } else {
@@ -2749,8 +2823,16 @@ pub fn member_i_dynamics(
             + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
             - sin_phi_i * phi_d * p.R * pre.sin_theta
     };
+    let t_5edac = -(pre.theta_d_sq * pre.cos_theta * s_E);
+    let t_8e9ca = pre.theta_d_sq * pre.sin_theta * s_E;
     let t_b7267 = -(pre.cos_theta * s_E);
     let t_bb589 = -(pre.sin_theta * s_E);
+    let t_d1a72 = own.Ip11 * t_fc7e6
+        + t_39ba4 * t_7921a * own.Ip11
+        - t_39ba4 * t_7921a * own.Ip33;
+    let t_d36e6 = t_5e0f0 * own.Ip11
+        + theta_d * t_7921a * own.Ip11 * sin_phi_bi
+        - theta_d * t_7921a * own.Ip33 * sin_phi_bi;
     let t_ef027 = pre.cos_theta * s_E;
     let t_02439 = pre.t_1a4ff
         + pre.t_456da
@@ -2764,7 +2846,69 @@ pub fn member_i_dynamics(
     let t_74a32 = t_35016 * pre.cos_theta;
     let t_83a46 = -(t_35016 * pre.sin_theta);
     let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
+    let t_a1565 = -(2.0 * theta_d * t_3f4f3 * pre.sin_theta);
+    let t_a9aac = if pre.t_906eb > 0.0 {
+        let t_281c3 = t_148d8
+            + t_7bcbc
+            + pre.t_96d0b
+            + t_a2066
+            + pre.t_ba328
+            + t_bef76
+            + pre.t_cb311
+            + t_f252b;
+        let t_6be6d = t_0dc2b + t_103d5 + t_43655 + pre.t_5503f + pre.t_6c72d + t_cea7c;
+        let t_117b9 = t_6be6d * pre.cos_theta
+            + pre.theta_d_sq * pre.sin_theta * w_E_2
+            - t_281c3 * pre.sin_theta
+            - pre.theta_d_sq * w_E_3 * pre.cos_theta
+            - 2.0 * theta_d * t_32537 * pre.sin_theta
+            - 2.0 * theta_d * pre.cos_theta * t_e8005;
+        let t_de97f = 2.0 * t_117b9 * t_f021f
+            + 2.0 * t_5faad.powi(2)
+            - 2.0 * t_281c3 * w_E_2
+            - 2.0 * w_E_3 * t_6be6d
+            - 2.0 * t_32537.powi(2)
+            - 2.0 * t_e8005.powi(2)
+            - 2.0 * t_796d0_sq
+            - 2.0 * t_d60d9 * w_E_1;
+        pre.theta_d_sq * w_E_3 * pre.cos_theta
+            + 2.0 * theta_d * t_32537 * pre.sin_theta
+            + t_281c3 * pre.sin_theta
+            + 0.5 * inv_sqrt_t_4983b * t_de97f
+            + 2.0 * theta_d * pre.cos_theta * t_e8005
+            - pre.theta_d_sq * pre.sin_theta * w_E_2
+            - t_6be6d * pre.cos_theta
+            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+    } else {
+        let sin_phi_i_sq = sin_phi_i.powi(2);
+        let t_16e84 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
+            + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
+            - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
+            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
+            - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq;
+        let t_af4e1 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
+            + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+            - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
+            - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
+        let t_5d220 = 2.0 * p.R * t_af4e1 * p.r
+            + t_16e84 * pre.R_sq
+            + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
+            + pre.t_d35e1
+            + pre.t_e4e39
+            - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
+            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
+            - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240;
+        pre.t_75c8b
+            + 0.5 * t_5d220 * inv_sqrt_t_b2ff6
+            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
+            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+            - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
+            - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta
+    };
     let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027;
+    let t_cf5cc = -(2.0 * theta_d * t_3f4f3 * pre.cos_theta);
     let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
     let t_fea83 = pre.t_03c3c
         + pre.e_barrel_2
@@ -2774,6 +2918,7 @@ pub fn member_i_dynamics(
         + pre.rI_2
         + t_bb589;
     let rE_3_sq = rE_3.powi(2);
+    let t_2ecb9 = pre.cos_theta * t_a9aac;
     let t_4097c = t_43a7c + t_58694 + pre.t_9438f + pre.rI_2 + t_bb589 + t_be3d9;
     let t_45222 = pre.t_3752e + t_74a32 + t_96b8b;
     let t_4769d = pre.t_19089
@@ -2800,6 +2945,7 @@ pub fn member_i_dynamics(
         + t_be3d9;
     let t_84c2a = t_17061 + t_83a46 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
     let t_9bbab = t_83a46 + pre.t_baa6d + t_dc8c1;
+    let t_a77e9 = -(pre.sin_theta * t_a9aac);
     let t_cf1d0 = t_3e707
         + t_619ca
         + pre.t_aba6c
@@ -2807,9 +2953,29 @@ pub fn member_i_dynamics(
         + pre.t_f670a
         - theta_d * pre.sin_theta * s_E;
     let t_e0cd2 = pre.t_19089 + t_340ea + pre.t_36533 + t_54cb7 + t_90af1 + t_b7267;
+    let t_26242 = t_0dc2b
+        + t_103d5
+        + t_2ecb9
+        + t_43655
+        + pre.t_5503f
+        + t_5edac
+        + pre.t_6c72d
+        + t_a1565
+        + t_cea7c;
     let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
     let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
     let t_cf1d0_sq = t_cf1d0.powi(2);
+    let t_f42e1 = t_148d8
+        + t_7bcbc
+        + t_8e9ca
+        + pre.t_96d0b
+        + t_a2066
+        + t_a77e9
+        + pre.t_ba328
+        + t_bef76
+        + pre.t_cb311
+        + t_cf5cc
+        + t_f252b;
     let Q_S = (if p.p_lam > 0.0 {
             t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
         } else {
@@ -2840,6 +3006,12 @@ pub fn member_i_dynamics(
         + 2.0 * t_84c2a * t_90b05
         + 2.0 * t_17d3c * w_E_1;
     let t_23572 = inv_sqrt_t_92daf / t_92daf.powi(2);
+    let t_2ff3c = 2.0 * t_26242 * rE_3
+        + 2.0 * t_90b05 * t_f42e1
+        + 2.0 * t_796d0_sq
+        + 2.0 * t_d60d9 * w_E_1
+        + 2.0 * t_4b05f.powi(2)
+        + 2.0 * t_cf1d0_sq;
     let t_3290b = t_2f17c * inv_sqrt_t_92daf * own.rCR;
     let t_7e7a5 = inv_sqrt_t_92daf * t_45222 * own.rCR;
     let t_6e171_sq = t_6e171.powi(2);
@@ -2877,7 +3049,27 @@ pub fn member_i_dynamics(
     let t_f2064 = -(0.5 * t_57867 * own.rCR * t_90b05 * t_9f9fd);
     let t_f5df6 = -(0.5 * own.rCR * t_74f9a * t_9f9fd * rE_3);
     let t_18298 = inv_sqrt_t_92daf * t_796d0 - 0.5 * t_6e171 * t_9f9fd * w_E_1;
+    let t_1b930 = inv_sqrt_t_92daf * own.rCR * t_f42e1
+        + 0.75 * t_23572 * own.rCR * t_6e171_sq * t_90b05
+        + cos_phi_i * pre.phi_d_sq * p.R
+        + pre.t_ba79e
+        - t_4b05f * t_6e171 * own.rCR * t_9f9fd
+        - 0.5 * t_2ff3c * own.rCR * t_90b05 * t_9f9fd;
     let t_21a0e = t_7ecf0 + pre.t_af328 + t_b4f1f + t_ebbab;
+    let t_392e5 = cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * t_90b05
+        + 2.0 * sin_phi_i * inv_sqrt_t_92daf * t_4b05f * phi_d
+        + 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * t_796d0
+        + sin_phi_i * inv_sqrt_t_92daf * t_d60d9
+        + cos_phi_i * t_4b05f * t_6e171 * t_9f9fd
+        + 0.5 * cos_phi_i * t_2ff3c * t_90b05 * t_9f9fd
+        + 0.75 * t_23572 * sin_phi_i * t_6e171_sq * w_E_1
+        - sin_phi_i * t_6e171 * t_796d0 * t_9f9fd
+        - sin_phi_i * phi_d * t_6e171 * t_90b05 * t_9f9fd
+        - cos_phi_i * inv_sqrt_t_92daf * t_f42e1
+        - pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * w_E_1
+        - cos_phi_i * phi_d * t_6e171 * t_9f9fd * w_E_1
+        - 0.5 * t_2ff3c * sin_phi_i * t_9f9fd * w_E_1
+        - 0.75 * cos_phi_i * t_23572 * t_6e171_sq * t_90b05;
     let t_499a6 = inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * t_90b05 * t_9f9fd;
     let t_5dbaf = 0.5 * cos_phi_i * t_57867 * t_90b05 * t_9f9fd
         + t_2f17c * sin_phi_i * inv_sqrt_t_92daf
@@ -2899,9 +3091,21 @@ pub fn member_i_dynamics(
         + t_17d3c * sin_phi_i * inv_sqrt_t_92daf
         - 0.5 * sin_phi_i * t_74f9a * t_9f9fd * w_E_1
         - cos_phi_i * inv_sqrt_t_92daf * t_84c2a;
+    let t_e787d = 0.75 * t_23572 * own.rCR * t_6e171_sq * w_E_1
+        + pre.t_a05a0
+        + inv_sqrt_t_92daf * own.rCR * t_d60d9
+        - t_6e171 * own.rCR * t_796d0 * t_9f9fd
+        - 0.5 * t_2ff3c * own.rCR * t_9f9fd * w_E_1
+        - pre.phi_d_sq * sin_phi_i * p.R;
     let t_f02bd = t_91e73 + t_f3218;
     let t_fc233 = t_3290b + t_baee9;
     let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
+    let t_7d374 = theta_d * t_4833d * t_7921a * V * p.rho * sin_phi_bi
+        + t_4833d * t_5e0f0 * V * p.rho
+        - 0.5 * theta_d * t_7921a * V * p.rho * sin_phi_bi * pre.rp_sq;
+    let t_7f7af = t_39ba4 * t_4833d * t_7921a * V * p.rho
+        + t_4833d * V * p.rho * t_fc7e6
+        - 0.5 * t_39ba4 * t_7921a * V * p.rho * pre.rp_sq;
     let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
     let t_98430 = 2.0 * inv_t_92daf * t_4097c * rE_3
         + 2.0 * t_497b2 * t_5dbaf
@@ -2913,6 +3117,13 @@ pub fn member_i_dynamics(
         + 2.0 * inv_t_92daf * rE_3 * t_cf1d0
         - rE_3_sq * inv_t_92daf_sq * t_6e171;
     let t_5246b = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522;
+    let t_5cd4d = 2.0 * inv_t_92daf * t_cf1d0_sq
+        + 2.0 * t_26242 * inv_t_92daf * rE_3
+        + 2.0 * rE_3_sq * t_45bdf * t_6e171_sq
+        + 2.0 * t_392e5 * t_497b2
+        + 2.0 * t_651ee.powi(2)
+        - 4.0 * inv_t_92daf_sq * t_6e171 * rE_3 * t_cf1d0
+        - rE_3_sq * inv_t_92daf_sq * t_2ff3c;
     let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
     let t_d4ea7_sq = t_d4ea7.powi(2);
     let n_rod_1 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
@@ -2975,6 +3186,18 @@ pub fn member_i_dynamics(
         - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_98430 * t_d7532
         - rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522;
     let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
+    let t_565d1 = sin_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
+        + 0.75 * cos_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
+        + 0.5 * cos_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
+        + cos_phi_i * t_26242 * inv_sqrt_t_92daf * inv_sqrt_t_63522
+        + sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + 0.75 * cos_phi_i * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * rE_3
+        - cos_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
+        - 2.0 * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_5cd4d * rE_3 * t_d7532
+        - cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
+        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        - 0.5 * cos_phi_i * t_2ff3c * inv_sqrt_t_63522 * t_9f9fd * rE_3;
     let t_6373e = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d4ea7 * t_d7532
         + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
         + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
@@ -2983,6 +3206,77 @@ pub fn member_i_dynamics(
         - inv_sqrt_t_92daf * t_497b2 * t_4b05f * inv_sqrt_t_63522
         - rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522
         - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d4ea7 * t_d7532;
+    let t_a6b6e = 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_796d0 * rE_3
+        + cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + 2.0 * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
+        + cos_phi_i * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * w_E_1
+        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
+        + inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
+        + cos_phi_i * inv_t_92daf * t_796d0 * rE_3 * t_d4ea7 * t_d7532
+        + 0.5 * inv_t_92daf * sin_phi_i * t_5cd4d * t_90b05 * rE_3 * t_d7532
+        + inv_t_92daf_sq * t_2ff3c * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
+        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_796d0 * rE_3
+        + 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * w_E_1
+        + inv_t_92daf * sin_phi_i * t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532
+        + inv_t_92daf_sq * cos_phi_i * t_2ff3c * inv_sqrt_t_63522 * rE_3 * w_E_1
+        + 2.0 * inv_t_92daf_sq * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_6e171 * rE_3
+        + 2.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_cf1d0
+        + cos_phi_i * inv_t_92daf * phi_d * t_90b05 * rE_3 * t_d4ea7 * t_d7532
+        + 0.5 * cos_phi_i * inv_t_92daf * t_5cd4d * rE_3 * t_d7532 * w_E_1
+        + inv_t_92daf * sin_phi_i * t_4b05f * rE_3 * t_d4ea7 * t_d7532
+        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_d60d9
+        - 2.0 * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * rE_3 * w_E_1
+        - 2.0 * inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_cf1d0
+        - 0.75 * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq * rE_3 * w_E_1
+        - 2.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
+        - 0.75 * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq * t_90b05 * rE_3
+        - t_26242 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05
+        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_f42e1
+        - 2.0 * cos_phi_i * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * rE_3
+        - 2.0 * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
+        - cos_phi_i * t_26242 * inv_t_92daf * inv_sqrt_t_63522 * w_E_1
+        - 2.0 * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * t_90b05 * rE_3
+        - 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * t_cf1d0
+        - inv_t_92daf_sq * sin_phi_i * t_6e171 * t_90b05 * rE_3 * t_d4ea7 * t_d7532
+        - inv_t_92daf_sq * cos_phi_i * t_6e171 * rE_3 * t_d4ea7 * t_d7532 * w_E_1
+        - inv_t_92daf * sin_phi_i * phi_d * rE_3 * t_d4ea7 * t_d7532 * w_E_1;
+    let t_abbb2 = pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+        + cos_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
+        + cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + sin_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
+        + 0.5 * t_2ff3c * sin_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
+        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_5cd4d * rE_3 * t_d7532
+        + sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
+        - 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
+        - 0.75 * t_23572 * sin_phi_i * inv_sqrt_t_63522 * t_6e171_sq * rE_3
+        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
+        - 0.75 * sin_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
+        - t_26242 * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522;
+    let t_b43cf = 2.0 * rE_3_sq * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+        + 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * w_E_1
+        + t_392e5 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * w_E_1
+        + 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * w_E_1
+        + 2.0 * inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_796d0
+        + 4.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        + 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * w_E_1
+        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_d60d9
+        + rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_6e171 * t_d4ea7 * t_d7532
+        + 0.75 * rE_3_sq * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq
+        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_cf1d0_sq
+        + 2.0 * t_26242 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3
+        - inv_sqrt_t_92daf * t_497b2 * t_796d0 * t_d4ea7 * t_d7532
+        - rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * t_d4ea7 * t_d7532
+        - 0.5 * t_2ff3c * t_497b2 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
+        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_5cd4d * t_d7532 * w_E_1
+        - t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_796d0 * t_9f9fd
+        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_5cd4d * t_d7532
+        - t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
+        - 4.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
+        - 2.0 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
+        - 2.0 * inv_t_92daf * sin_phi_i * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
+        - rE_3_sq * inv_t_92daf_sq * t_2ff3c * sin_phi_i * inv_sqrt_t_63522
+        - rE_3_sq * inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522
+        - inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * w_E_1;
     let t_cdbd0 = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_c52ea * t_d7532
         + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * w_E_1
         + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_90b05 * rE_3
@@ -3009,6 +3303,31 @@ pub fn member_i_dynamics(
         - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_c52ea * t_d7532
         - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a
         - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * w_E_1;
+    let t_f4c84 = 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
+        + t_651ee * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
+        + rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * t_d4ea7 * t_d7532
+        + inv_sqrt_t_92daf * t_651ee * t_90b05 * t_d4ea7 * t_d7532
+        + inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532
+        + 2.0 * rE_3_sq * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+        + rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_6e171 * t_d4ea7 * t_d7532
+        + 0.75 * rE_3_sq * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq
+        + 2.0 * cos_phi_i * t_26242 * inv_t_92daf * inv_sqrt_t_63522 * rE_3
+        + t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
+        + 0.5 * t_2ff3c * t_497b2 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
+        + 2.0 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
+        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_5cd4d * t_90b05 * t_d7532
+        - 2.0 * cos_phi_i * inv_t_92daf * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
+        - 4.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
+        - 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * t_90b05
+        - 0.5 * t_497b2 * t_6e171 * t_90b05 * t_9f9fd * t_d4ea7 * t_d7532
+        - 2.0 * inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522
+        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_f42e1
+        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_2ff3c * inv_sqrt_t_63522
+        - t_392e5 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90b05
+        - 4.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
+        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_5cd4d * t_d7532
+        - 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * t_90b05
+        - rE_3_sq * cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522;
     let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
     let t_aa384 = (inv_sqrt_t_92daf * t_84c2a - 0.5 * t_74f9a * t_90b05 * t_9f9fd) * t_e9057
         + t_0270f * (inv_sqrt_t_92daf * t_45222 - 0.5 * t_74f9a * t_9f9fd * rE_3)
@@ -3019,6 +3338,19 @@ pub fn member_i_dynamics(
     let t_36327 = t_16b32 * t_497b2 * inv_sqrt_t_63522
         + t_1497d * cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
         - sin_phi_i * inv_sqrt_t_92daf * t_4bd34 * inv_sqrt_t_63522 * rE_3;
+    let t_4fbbf = t_497b2 * inv_sqrt_t_63522 * t_a6b6e
+        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0
+        + 0.5 * sin_phi_i * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + t_2beed * t_651ee * inv_sqrt_t_63522
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b43cf * rE_3
+        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_6373e * rE_3 * t_d4ea7 * t_d7532
+        - sin_phi_i * inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f4c84
+        - 0.5 * cos_phi_i * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * rE_3 * t_d4ea7 * t_d7532
+        - cos_phi_i * inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * rE_3
+        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532;
     let t_7e4ef = inv_sqrt_t_92daf
             * (0.5 * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
                 + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532
@@ -3034,6 +3366,24 @@ pub fn member_i_dynamics(
     let t_953d9 = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e5434
         + t_497b2 * inv_sqrt_t_63522 * t_cdbd0
         - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_dc73d;
+    let t_9fc3e = t_18298 * t_6373e
+        + t_41ad2 * t_499a6
+        + t_0270f
+            * (0.75 * t_23572 * t_6e171_sq * rE_3
+                + t_26242 * inv_sqrt_t_92daf
+                - 0.5 * t_2ff3c * t_9f9fd * rE_3
+                - t_6e171 * t_9f9fd * t_cf1d0)
+        + t_e9057
+            * (inv_sqrt_t_92daf * t_f42e1
+                + 0.75 * t_23572 * t_6e171_sq * t_90b05
+                - 0.5 * t_2ff3c * t_90b05 * t_9f9fd
+                - t_4b05f * t_6e171 * t_9f9fd)
+        + (inv_sqrt_t_92daf * t_d60d9
+                + 0.75 * t_23572 * t_6e171_sq * w_E_1
+                - 0.5 * t_2ff3c * t_9f9fd * w_E_1
+                - t_6e171 * t_796d0 * t_9f9fd)
+            * t_b144c
+        + t_2beed * t_61f90;
     let t_b2a37 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d);
     let t_b743c = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
     let t_dc767 = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d;
@@ -3049,6 +3399,20 @@ pub fn member_i_dynamics(
             * inv_sqrt_t_92daf
             * t_90b05;
     let t_eba81 = t_497b2 * inv_sqrt_t_63522 * t_c339d;
+    let t_f5326 = inv_sqrt_t_92daf * t_4df74 * t_cf1d0
+        + t_0587a * inv_sqrt_t_92daf * t_4b05f
+        + inv_sqrt_t_92daf * t_abbb2 * w_E_1
+        + inv_sqrt_t_92daf * t_41f7a * t_796d0
+        + (t_392e5 * inv_sqrt_t_63522
+                + 0.75 * t_497b2 * t_72554 * t_d4ea7_sq
+                - 0.5 * t_497b2 * t_5cd4d * t_d7532
+                - t_651ee * t_d4ea7 * t_d7532)
+            * inv_sqrt_t_92daf
+            * rE_3
+        + inv_sqrt_t_92daf * t_565d1 * t_90b05
+        - 0.5 * t_0587a * t_6e171 * t_90b05 * t_9f9fd
+        - 0.5 * t_41f7a * t_6e171 * t_9f9fd * w_E_1
+        - 0.5 * t_4df74 * t_6e171 * t_9f9fd * rE_3;
     let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
         + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * rE_3
         - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * rE_3;
@@ -3064,6 +3428,14 @@ pub fn member_i_dynamics(
     let t_c4b41 = t_7e4ef * t_e9057;
     let t_0812f = -1.0 + t_61b65 + t_83df2 + t_90ac4;
     let t_4810f = t_0843e + t_84147 + t_b2a37;
+    let t_5836c = inv_sqrt_t_92daf * t_4fbbf * rE_3
+        + t_0270f * t_f5326
+        + t_2beed * t_e4ede
+        + t_289bf * t_651ee * inv_sqrt_t_63522
+        + inv_sqrt_t_92daf * t_cf1d0 * t_fd013
+        + t_497b2 * inv_sqrt_t_63522 * t_9fc3e
+        - 0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532
+        - 0.5 * t_6e171 * t_9f9fd * rE_3 * t_fd013;
     let t_733cb = t_014ae + t_9a88f + t_b743c;
     let t_7ea6a = t_6de69 + t_c4b41 + t_dc767;
     let t_90ab3 = inv_sqrt_t_92daf * t_953d9 * w_E_1
@@ -3071,8 +3443,26 @@ pub fn member_i_dynamics(
         - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
     let t_a6898 = t_61b65 + t_83df2 + t_90ac4;
     let t_af2e9 = t_2d715 + t_760cd + t_eba81;
-    let t_21655 = inv_sqrt_t_92daf * t_90ab3 * w_E_1;
-    let t_69c62 = inv_sqrt_t_92daf * t_733cb * t_90b05;
+    let t_b7d86 = inv_sqrt_t_92daf * t_4fbbf * t_90b05
+        + t_e9057 * t_f5326
+        + inv_sqrt_t_92daf * t_4b05f * t_fd013
+        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9fc3e * rE_3
+        + t_41ad2 * t_e4ede
+        + cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - 0.5 * t_6e171 * t_90b05 * t_9f9fd * t_fd013;
+    let t_f2fc0 = 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + inv_sqrt_t_92daf * t_796d0 * t_fd013
+        + t_b144c * t_f5326
+        + inv_sqrt_t_92daf * t_4fbbf * w_E_1
+        + t_6373e * t_e4ede
+        + 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
+        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9fc3e * rE_3
+        - 0.5 * t_6e171 * t_9f9fd * w_E_1 * t_fd013
+        - cos_phi_i * t_289bf * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
+        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
     let t_37000 = pre.t_6f08e
         + t_7e8f9
         + t_91e73
@@ -3085,7 +3475,9 @@ pub fn member_i_dynamics(
         - t_18177 * pre.cos_theta
         - t_2f95b * pre.sin_theta * own.rWP
         - pre.t_16ab9 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_3bef0 = t_21655 + t_69c62 + inv_sqrt_t_92daf * t_a6898 * rE_3;
+    let t_3bef0 = inv_sqrt_t_92daf * t_90ab3 * w_E_1
+        + inv_sqrt_t_92daf * t_733cb * t_90b05
+        + inv_sqrt_t_92daf * t_a6898 * rE_3;
     let t_4d826 = inv_sqrt_t_92daf * t_7ea6a * t_90b05
         + inv_sqrt_t_92daf * t_4810f * w_E_1
         + inv_sqrt_t_92daf * t_af2e9 * rE_3;
@@ -3106,149 +3498,67 @@ pub fn member_i_dynamics(
         - t_2f95b * pre.cos_theta * own.rWP
         - pre.t_16ab9 * pre.cos_theta * p.r * sin_phi_bi
         - t_4810f * t_713ba;
+    let t_a2811 = inv_sqrt_t_92daf * t_90b05 * t_b7d86
+        + inv_sqrt_t_92daf * t_f2fc0 * w_E_1
+        + inv_sqrt_t_92daf * t_5836c * rE_3;
     let t_f6a0b = t_497b2 * inv_sqrt_t_63522 * t_af2e9
         + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_7ea6a * rE_3
         - sin_phi_i * inv_sqrt_t_92daf * t_4810f * inv_sqrt_t_63522 * rE_3;
+    let t_2cc42 = (cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b7d86 * rE_3
+                + t_497b2 * t_5836c * inv_sqrt_t_63522
+                - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f2fc0)
+            * own.ICR11
+        + own.ICR11 * t_e4ede * t_fd013
+        - own.ICR33 * t_e4ede * t_fd013;
+    let t_7cba9 = t_289bf * own.ICR33 * t_fd013
+        + own.ICR11 * (t_b144c * t_f2fc0 + t_b7d86 * t_e9057 + t_0270f * t_5836c)
+        - t_289bf * own.ICR11 * t_fd013;
     *out = crate::MemberIDynamics {
         A_port,
-        t_65bd2: -(pre.theta_d_sq * pre.cos_theta * own.rWP),
-        t_6e161: pre.theta_d_sq * pre.sin_theta * own.rWP,
         t_061d1: 1.0 / A_port.max(1e-6),
-        t_177df: cos_phi_i,
-        t_3678c: sin_phi_i,
-        t_3307a: -(2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta),
-        t_37b41: 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad,
-        t_177df_sq: cos_phi_i_sq,
-        t_55fcb: -(8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta),
-        t_60c27: -(cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240),
-        t_61052: -(2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240),
-        t_95f6c: -(cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta),
-        t_9cb66: cos_phi_i * pre.phi_d_sq * p.R,
-        t_a10a7: -(2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq),
-        t_adf8e: -(cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240),
-        t_cd7fb: 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta,
-        t_ee2fd: pre.phi_d_sq * sin_phi_i * p.R,
-        t_f252b: -(cos_phi_i * pre.phi_d_sq * p.R),
-        t_f50dc: -(pre.phi_d_sq * sin_phi_i * p.R),
-        t_f90b6: -(cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta),
-        t_09f71: 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq,
-        t_48e18: -(2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq),
-        t_5aab3: -(pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq),
-        t_79b0b: 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq,
-        t_bf426: -(4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq),
-        t_c1ba6: 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq,
-        t_d20c4: pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq,
-        t_ea0dc: -(2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq),
         t_b99f9,
-        t_ea1b5: inv_sqrt_t_b2ff6,
         t_08e7a,
-        t_5efaa: -(0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())),
         t_a1fa9,
         t_a5559: p.Ac * (pre.t_68dc4 + t_7e8f9) * pre.cos_theta * t_a1fa9
             + p.Ac * (t_b20ab + pre.t_dfafa) * pre.sin_theta * t_a1fa9,
         t_b0c6a: cos_phi_bi,
         t_cfc17: sin_phi_bi,
-        t_0b913: -(pre.theta_d_sq * pre.cos_theta * sin_phi_bi),
-        t_103d5: pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r,
-        t_1daee: -(pre.theta_d_sq * pre.cos_theta * cos_phi_bi * sin_phi_bi),
         t_cfc17_sq: sin_phi_bi_sq,
         t_b0c6a_sq: cos_phi_bi_sq,
-        t_5bfe5: pre.theta_d_sq * pre.sin_theta * cos_phi_bi * sin_phi_bi,
-        t_613ff: -(pre.theta_d_sq * pre.sin_theta * cos_phi_bi),
         t_7622c: p.p_case - P_port,
-        t_7d0ae: -(pre.theta_d_sq * pre.sin_theta * sin_phi_bi),
-        t_8f815: -(pre.theta_d_sq * pre.cos_theta * cos_phi_bi),
-        t_bef76: pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r,
-        w_E_3,
         t_52b73: web_1 + pre.t_c4f3a,
         t_b28ef,
-        w_E_2,
         t_ed66a,
-        w_E_1,
         t_05b70: pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_b6f47) * t_b99f9
             + (t_23f6d + pre.t_80e05 + pre.plate_2) * pre.cos_theta * t_b99f9,
-        t_2386c: -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi),
-        t_4e1c9: theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.cos_theta,
         t_ed66a_sq: t_ed66a.powi(2),
-        t_66186: -(pre.theta_d_sq * pre.sin_theta * w_E_2),
-        t_6a9e2: -(theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.cos_theta),
-        t_6f8d3: theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.sin_theta,
-        t_6fee2: 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi,
-        t_7d8b3: pre.theta_d_sq * w_E_3 * pre.cos_theta,
-        t_9a693: -(pre.theta_d_sq * w_E_3 * pre.cos_theta),
-        t_a0301: pre.theta_d_sq * pre.sin_theta * w_E_2,
-        t_a2066: -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi),
-        t_a605d: -(2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi),
         t_a94db: (t_58694 + pre.t_80e05 + pre.plate_2) * t_23ae9 * pre.cos_theta * A_port
             + t_23ae9 * pre.sin_theta * A_port * (pre.t_425c4 + pre.t_92304 + t_a93fe),
         t_b28ef_sq: t_b28ef.powi(2),
-        t_c64a3: 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi,
-        t_c763b: 2.0 * theta_d * pre.t_34a92 * cos_phi_bi * sin_phi_bi,
-        t_cea7c: 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi,
-        t_e0140: -(theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.sin_theta),
-        t_12e1a: -(pre.t_34a92_sq * pre.cos_theta * cos_phi_bi),
-        t_148d8: pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r,
         t_2f17c,
-        t_41005: -(pre.t_34a92_sq * pre.cos_theta * sin_phi_bi),
-        t_43655: pre.t_34a92_sq * pre.sin_theta * cos_phi_bi * p.r,
-        t_5dbd8: -(pre.t_34a92_sq * p.r * sin_phi_bi),
-        t_aab0f: 2.0 * pre.t_34a92_sq * cos_phi_bi * sin_phi_bi,
         t_b19b8: -((pre.t_03c3c + t_23f6d + pre.t_438eb + pre.plate_2) * pre.cos_theta * t_b99f9)
             - (pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_b6f47) * pre.sin_theta * t_b99f9,
         t_f00c0,
-        t_f021f,
-        t_f4900: -(pre.t_34a92_sq * pre.sin_theta * sin_phi_bi),
-        t_f9de1: -(pre.t_34a92_sq * pre.sin_theta * cos_phi_bi),
         t_f00c0_sq: t_f00c0.powi(2),
-        t_74bbd: -(pre.t_34a92 * pre.cos_theta * sin_phi_bi * t_ec421),
-        t_83fbc: theta_d * t_15737 * pre.cos_theta * cos_phi_bi,
-        t_84554: -(theta_d * t_5c2bf * pre.sin_theta),
-        t_9803a: -(theta_d * t_3ca1f * pre.cos_theta),
         t_2f17c_sq: t_2f17c.powi(2),
         t_d62a9: Q_port.powi(2),
-        t_daa68: -(theta_d * pre.sin_theta * cos_phi_bi * t_ec421),
-        t_e82ce: -(t_15737 * pre.t_34a92 * pre.sin_theta * sin_phi_bi),
+        t_18b3e: t_148d8 + t_7bcbc + pre.t_8b067 + t_a2066 + t_bef76 + pre.t_c8dbd,
         t_2f95b,
         t_377d0,
+        t_4b1eb: t_0dc2b + t_103d5 + t_43655 + pre.t_8339c + pre.t_a59ba + t_cea7c,
         t_5a72e,
         t_8545e: t_151c2 + pre.t_27e3c + pre.t_4bf8b + t_7abb2 + t_d7075 + pre.t_e0ffb,
         t_b5a8a: t_1e988 + pre.t_22b9d + pre.t_2e831 + t_78f67 + pre.t_ba84b + t_f9745,
+        t_c2bdf: t_5dbd8 + t_766eb,
         t_ec816: pre.t_0057d + sin_phi_bi_sq + pre.t_85465 + t_9e325,
-        t_050aa: -(theta_d * t_7921a * own.Ip33 * sin_phi_bi),
-        t_21d35: theta_d * t_39ba4 * pre.cos_theta * sin_phi_bi,
-        t_5af39: theta_d * t_7921a * own.Ip11 * sin_phi_bi,
-        t_6f79b: pre.t_34a92 * t_39ba4 * pre.cos_theta * cos_phi_bi,
-        t_7f413: pre.t_34a92 * t_39ba4 * pre.sin_theta * cos_phi_bi,
-        t_83f2d: t_39ba4 * t_7921a * own.Ip11,
-        t_89318: -(theta_d * t_7921a * pre.sin_theta),
-        t_9c82e: -(2.0 * theta_d * t_32537 * pre.sin_theta),
-        t_9fdeb: inv_sqrt_t_4983b,
-        t_a141f: 2.0 * theta_d * t_32537 * pre.sin_theta,
-        t_c9ce1: 2.0 * theta_d * pre.cos_theta * t_e8005,
-        t_eab2b: -(2.0 * theta_d * pre.cos_theta * t_e8005),
-        t_eeab8: -(theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi),
-        t_efbfc: -(theta_d * pre.cos_theta * t_7921a),
-        t_f2a17: -(t_39ba4 * t_7921a * own.Ip33),
-        t_fb6e8: -(pre.t_34a92 * t_39ba4 * sin_phi_bi),
-        t_45328: 2.0 * t_796d0_sq,
-        t_96e6c: -(2.0 * t_32537.powi(2)),
-        t_afced: -(2.0 * t_e8005.powi(2)),
-        t_b67ad: -(2.0 * t_796d0_sq),
-        s_E,
-        t_29d9c: 2.0 * t_5faad.powi(2),
+        t_26776: t_5dbd8 + t_766eb + pre.t_d8d6a,
         t_3e8ab: -(pre.sin_theta * t_ae4f5 * cos_phi_bi * own.Ip11)
             - t_58b02 * pre.sin_theta * own.Ip11 * sin_phi_bi
             - t_28cb2 * pre.cos_theta * own.Ip33,
-        t_5edac: -(pre.theta_d_sq * pre.cos_theta * s_E),
         t_7b345: t_28cb2 * pre.sin_theta * own.Ip33
             - t_58b02 * pre.cos_theta * own.Ip11 * sin_phi_bi
             - pre.cos_theta * t_ae4f5 * cos_phi_bi * own.Ip11,
-        t_8e9ca: pre.theta_d_sq * pre.sin_theta * s_E,
         t_c72c6: t_ae4f5 * own.Ip11 * sin_phi_bi - t_58b02 * cos_phi_bi * own.Ip11,
-        t_90b05,
-        rE_3,
-        rE_3_sq,
-        t_e084c: -(0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())),
         t_0718c: t_08e7a
                 * p.Ac
                 * pre.cos_theta
@@ -3305,194 +3615,72 @@ pub fn member_i_dynamics(
             + pre.t_88450 * t_fea83
             - t_02439 * pre.t_b681d,
         t_4769d_sq: t_4769d.powi(2),
-        t_16c9e: inv_t_92daf_sq,
-        t_2811b: inv_t_92daf,
-        t_3bcce: inv_sqrt_t_92daf,
-        t_78750: -(0.5 * t_39ba4 * t_7921a * V * p.rho * pre.rp_sq),
         t_45222_sq: t_45222.powi(2),
-        t_8bd8d: -(0.5 * theta_d * t_7921a * V * p.rho * sin_phi_bi * pre.rp_sq),
         t_5d6f8_sq: t_5d6f8.powi(2),
-        t_a1565: -(2.0 * theta_d * t_3f4f3 * pre.sin_theta),
         t_9bbab_sq: t_9bbab.powi(2),
-        t_cf5cc: -(2.0 * theta_d * t_3f4f3 * pre.cos_theta),
-        t_0b793: cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * t_90b05,
-        t_1049c: 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * t_796d0,
-        t_6edde: -(pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * w_E_1),
-        t_9f9fd,
-        t_0f2e2: 2.0 * sin_phi_i * inv_sqrt_t_92daf * t_4b05f * phi_d,
-        t_4833d,
-        t_497b2,
+        t_8c14d: sin_phi_bi * t_d1a72 - cos_phi_bi * t_d36e6,
+        t_a5c32: t_19dfa * pre.sin_theta * own.Ip33
+            - pre.cos_theta * sin_phi_bi * t_d36e6
+            - pre.cos_theta * cos_phi_bi * t_d1a72,
+        t_d8fc6: -(pre.sin_theta * cos_phi_bi * t_d1a72)
+            - pre.sin_theta * sin_phi_bi * t_d36e6
+            - t_19dfa * pre.cos_theta * own.Ip33,
         t_21a0e,
-        t_41cd5: 2.0 * inv_t_92daf * t_cf1d0_sq,
-        t_53597: 2.0 * t_4b05f.powi(2),
+        t_32a04: t_0dc2b
+            + t_103d5
+            + t_2ecb9
+            + t_43655
+            + pre.t_5503f
+            + t_5edac
+            + pre.t_6c72d
+            + t_a1565
+            + t_cea7c
+            - pre.theta_d_sq * pre.cos_theta * own.rWP,
         t_60c66,
         t_7d9ee,
         t_a59d1,
-        t_c8b3a: t_39ba4 * t_4833d * t_7921a * V * p.rho,
-        t_e868d: 2.0 * t_cf1d0_sq,
-        t_eb5fd: theta_d * t_4833d * t_7921a * V * p.rho * sin_phi_bi,
         t_f02bd,
         t_fc233,
+        t_ffab0: t_148d8
+            + pre.theta_d_sq * pre.sin_theta * own.rWP
+            + t_7bcbc
+            + t_8e9ca
+            + pre.t_96d0b
+            + t_a2066
+            + t_a77e9
+            + t_bef76
+            + pre.t_cb311
+            + t_cf5cc,
         t_044f8: t_4833d * V * p.rho * t_ae4f5 * sin_phi_bi
             - t_4833d * t_58b02 * V * p.rho * cos_phi_bi,
-        t_0ebc1: -(t_6e171 * own.rCR * t_9f9fd * t_cf1d0),
         t_a59d1_sq: t_a59d1.powi(2),
-        t_3730e: -(t_4b05f * t_6e171 * own.rCR * t_9f9fd),
-        t_37d80: -(sin_phi_i * t_6e171 * t_796d0 * t_9f9fd),
-        t_3f3f1: -(t_6e171 * own.rCR * t_796d0 * t_9f9fd),
         t_21a0e_sq: t_21a0e.powi(2),
-        t_5c48e: cos_phi_i * t_4b05f * t_6e171 * t_9f9fd,
         t_5ee4c: -(t_4833d * V * pre.sin_theta * p.rho * t_ae4f5 * cos_phi_bi)
             - t_4833d * t_58b02 * V * pre.sin_theta * p.rho * sin_phi_bi
             - 0.5 * t_28cb2 * pre.cos_theta * V * p.rho * pre.rp_sq,
-        t_668e1: -(sin_phi_i * phi_d * t_6e171 * t_90b05 * t_9f9fd),
-        t_7d994: -(4.0 * inv_t_92daf_sq * t_6e171 * rE_3 * t_cf1d0),
         t_8466d: 0.5 * t_28cb2 * V * pre.sin_theta * p.rho * pre.rp_sq
             - t_4833d * pre.cos_theta * V * p.rho * t_ae4f5 * cos_phi_bi
             - t_4833d * t_58b02 * pre.cos_theta * V * p.rho * sin_phi_bi,
         t_fc233_sq: t_fc233.powi(2),
         t_7d9ee_sq: t_7d9ee.powi(2),
-        t_8eca6: -(t_6e171 * t_9f9fd * t_cf1d0),
-        t_9082c: -(cos_phi_i * phi_d * t_6e171 * t_9f9fd * w_E_1),
-        t_dbbeb: -(t_4b05f * t_6e171 * t_9f9fd),
         t_f02bd_sq: t_f02bd.powi(2),
         t_60c66_sq: t_60c66.powi(2),
-        t_f98fa: -(t_6e171 * t_796d0 * t_9f9fd),
-        t_1b6ea: 0.75 * t_23572 * t_6e171_sq * w_E_1,
-        t_2ce32: 0.75 * t_23572 * own.rCR * t_6e171_sq * w_E_1,
-        t_352c4: 0.75 * t_23572 * t_6e171_sq * rE_3,
-        t_67834: inv_sqrt_t_63522,
-        t_724af: 0.75 * t_23572 * own.rCR * t_6e171_sq * rE_3,
-        t_92dff: 0.75 * t_23572 * own.rCR * t_6e171_sq * t_90b05,
-        t_a42d9: 2.0 * rE_3_sq * t_45bdf * t_6e171_sq,
-        t_aab11: 0.75 * t_23572 * sin_phi_i * t_6e171_sq * w_E_1,
-        t_b3ca0: -(0.75 * cos_phi_i * t_23572 * t_6e171_sq * t_90b05),
-        t_e58da: 0.75 * t_23572 * t_6e171_sq * t_90b05,
-        t_034b1: 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_796d0 * rE_3,
-        t_0396e: cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * rE_3 * w_E_1,
-        t_08589: 2.0 * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3,
-        t_09061: pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3,
-        t_09b59: -(2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0),
-        t_14983: 2.0 * rE_3_sq * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq,
-        t_1c0d8: cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3,
-        t_1c1c7: 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq,
-        t_1dd60: 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_cf1d0 * w_E_1,
-        t_23175: inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3,
-        t_2b0ba: -(2.0 * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0),
-        t_310f0: -(2.0 * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * rE_3 * w_E_1),
-        t_35d27: -(2.0 * inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_cf1d0),
-        t_42a61: -(2.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * t_cf1d0),
-        t_461d8: -(4.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0),
-        t_4a17c: 2.0 * inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_796d0,
-        t_4e2bc: -(t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_796d0 * t_9f9fd),
-        t_4ec88: 4.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0,
-        t_50107: 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * w_E_1,
-        t_5422f: t_651ee * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd,
-        t_5c118: -(0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * t_90b05),
-        t_63b5c: -(2.0 * inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522),
-        t_6480c: -(2.0 * cos_phi_i * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * rE_3),
-        t_6a874: -(0.75 * t_23572 * sin_phi_i * inv_sqrt_t_63522 * t_6e171_sq * rE_3),
-        t_88250: -(t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1),
-        t_90e22: -(2.0 * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1),
-        t_918af: 2.0 * rE_3_sq * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq,
-        t_9db24: sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0,
-        t_9def6: -(2.0 * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * t_90b05 * rE_3),
-        t_a0dde: -(2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * t_cf1d0),
-        t_aa6e6: -(cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0),
-        t_b24bd: t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd,
-        t_bfd63: -(4.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0),
-        t_c3db7: -(cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3),
-        t_c6ad3: 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_796d0 * rE_3,
-        t_c7023: -(4.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0),
-        t_ca575: 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * w_E_1,
-        t_cc055: -(2.0 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171),
-        t_d4845: 2.0 * inv_t_92daf_sq * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_6e171 * rE_3,
-        t_d5da7: sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3,
-        t_d7532,
-        t_d8884: 2.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_cf1d0,
-        t_dbeaa: 2.0 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171,
-        t_e66ef: 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_cf1d0_sq,
-        t_f7dbb: 0.75 * cos_phi_i * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * rE_3,
-        t_fb317: -(rE_3_sq * inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522),
-        t_feb42: -(rE_3_sq * cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522),
-        t_0270f,
-        t_b144c,
-        t_c4e4a: 2.0 * t_651ee.powi(2),
-        t_e9057,
-        t_00f68: -(cos_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532),
-        t_0d519: -(inv_sqrt_t_92daf * t_497b2 * t_796d0 * t_d4ea7 * t_d7532),
-        t_0f5de: cos_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532,
-        t_16627: cos_phi_i * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * w_E_1,
-        t_189b9: -(rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * t_d4ea7 * t_d7532),
-        t_1e4ba: 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * w_E_1,
-        t_21f1e: -(2.0 * cos_phi_i * inv_t_92daf * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532),
-        t_3b042: sin_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532,
-        t_55b6e: sin_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532,
-        t_5a8ae: cos_phi_i * inv_t_92daf * t_796d0 * rE_3 * t_d4ea7 * t_d7532,
-        t_5fef4: -(0.5 * t_497b2 * t_6e171 * t_90b05 * t_9f9fd * t_d4ea7 * t_d7532),
-        t_6465d: rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * t_d4ea7 * t_d7532,
-        t_6bbe2: inv_sqrt_t_92daf * t_651ee * t_90b05 * t_d4ea7 * t_d7532,
-        t_71b1e: -(0.5 * sin_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532),
-        t_8b6c9: inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532,
-        t_99acc: 0.5 * cos_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532,
-        t_99c78: rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_6e171 * t_d4ea7 * t_d7532,
-        t_ae9fc: -(inv_t_92daf_sq * sin_phi_i * t_6e171 * t_90b05 * rE_3 * t_d4ea7 * t_d7532),
-        t_b1826: -(inv_t_92daf_sq * cos_phi_i * t_6e171 * rE_3 * t_d4ea7 * t_d7532 * w_E_1),
-        t_c4850: rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_6e171 * t_d4ea7 * t_d7532,
-        t_cb8ab: inv_t_92daf * sin_phi_i * t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532,
-        t_d8c8d: -(2.0 * inv_t_92daf * sin_phi_i * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532),
-        t_e81ba: cos_phi_i * inv_t_92daf * phi_d * t_90b05 * rE_3 * t_d4ea7 * t_d7532,
-        t_efbd5: -(t_651ee * t_d4ea7 * t_d7532),
-        t_fa8a2: inv_t_92daf * sin_phi_i * t_4b05f * rE_3 * t_d4ea7 * t_d7532,
-        t_fbafb: -(inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * w_E_1),
-        t_fde78: -(inv_t_92daf * sin_phi_i * phi_d * rE_3 * t_d4ea7 * t_d7532 * w_E_1),
-        t_392be: 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * w_E_1,
-        t_3d891: -(0.75 * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq * rE_3 * w_E_1),
-        t_4ef72: -(0.75 * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq * t_90b05 * rE_3),
-        t_5e6c9: 0.75 * t_497b2 * t_72554 * t_d4ea7_sq,
-        t_8764e: 0.75 * cos_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3,
-        t_9db23: 0.75 * rE_3_sq * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq,
-        t_cf2fb: 0.75 * rE_3_sq * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq,
-        t_d388e: -(0.75 * sin_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3),
-        t_e9a1a: -(0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * t_90b05),
-        t_0cbae: 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3,
-        t_0d039: -(0.5 * cos_phi_i * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3),
-        t_12bcd: -(sin_phi_i * inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * rE_3),
-        t_15ad1: -(0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532),
-        t_15ad5: inv_sqrt_t_92daf * t_4df74 * t_cf1d0,
-        t_26711: t_18298 * t_6373e,
-        t_285a5: t_41ad2 * t_499a6,
-        t_38e36: t_0587a * inv_sqrt_t_92daf * t_4b05f,
-        t_4e926: -(0.5 * t_0587a * t_6e171 * t_90b05 * t_9f9fd),
-        t_4fe3b: -(0.5 * t_41f7a * t_6e171 * t_9f9fd * w_E_1),
-        t_58cce: -(cos_phi_i * t_289bf * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3),
-        t_61569: cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0,
-        t_6a3a9: 0.5 * sin_phi_i * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3,
-        t_7f705: -(0.5 * cos_phi_i * t_289bf * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532),
-        t_93022: -(0.5 * cos_phi_i * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3),
-        t_93a0d: t_2beed * t_651ee * inv_sqrt_t_63522,
-        t_95b2d: inv_sqrt_t_92daf * t_41f7a * t_796d0,
-        t_a22c8: 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_6373e * rE_3 * t_d4ea7 * t_d7532,
-        t_acb29: t_289bf * t_651ee * inv_sqrt_t_63522,
-        t_b8d9a: -(0.5 * t_4df74 * t_6e171 * t_9f9fd * rE_3),
-        t_bf5dc: -(t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0),
-        t_c79d1: t_2beed * t_61f90,
-        t_cfeba: -(0.5 * cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * rE_3 * t_d4ea7 * t_d7532),
-        t_d0c22: -(cos_phi_i * inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * rE_3),
-        t_db765: -(t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3),
-        t_dd69f: -(sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0),
-        t_e0253: 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532,
-        t_e2539: -(0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532),
-        t_e97ae: cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0,
+        t_83a69: t_7f7af * sin_phi_bi - t_7d374 * cos_phi_bi,
+        t_a60a6: 0.5 * t_19dfa * V * pre.sin_theta * p.rho * pre.rp_sq
+            - pre.cos_theta * t_7f7af * cos_phi_bi
+            - pre.cos_theta * t_7d374 * sin_phi_bi,
+        t_e8407: -(t_7f7af * pre.sin_theta * cos_phi_bi)
+            - t_7d374 * pre.sin_theta * sin_phi_bi
+            - 0.5 * t_19dfa * pre.cos_theta * V * p.rho * pre.rp_sq,
+        t_1b930,
+        t_e787d,
+        t_ed6a1: 0.75 * t_23572 * own.rCR * t_6e171_sq * rE_3
+            + t_26242 * inv_sqrt_t_92daf * own.rCR
+            - t_6e171 * own.rCR * t_9f9fd * t_cf1d0
+            - 0.5 * t_2ff3c * own.rCR * t_9f9fd * rE_3,
         t_0812f,
-        t_1ce73: -(0.5 * t_6e171 * t_9f9fd * w_E_1 * t_fd013),
-        t_41c01: t_289bf * own.ICR33 * t_fd013,
         t_4810f,
-        t_5205f: t_2beed * t_e4ede,
-        t_561ea: inv_sqrt_t_92daf * t_796d0 * t_fd013,
         t_5a64a: t_014ae + pre.t_79c51 + t_9a88f + t_b743c,
-        t_5bd7c: own.ICR11 * t_e4ede * t_fd013,
-        t_6b4f5: -(0.5 * t_6e171 * t_9f9fd * rE_3 * t_fd013),
         t_733cb,
         t_7ea6a,
         t_81e83: t_2d715
@@ -3501,13 +3689,8 @@ pub fn member_i_dynamics(
             + t_eba81
             - t_5568b * pre.cos_theta
             - pre.sin_theta * sin_phi_bi * t_e4b3e,
-        t_84be0: -(own.ICR33 * t_e4ede * t_fd013),
         t_90ab3,
-        t_95400: -(t_289bf * own.ICR11 * t_fd013),
-        t_956a2: inv_sqrt_t_92daf * t_4b05f * t_fd013,
-        t_a3843: t_6373e * t_e4ede,
         t_a6898,
-        t_ad8e9: inv_sqrt_t_92daf * t_cf1d0 * t_fd013,
         t_af2e9,
         t_b1f1b: pre.t_10ab8 + t_61b65 + t_83df2 + t_90ac4,
         t_ce4f1: t_5568b * pre.sin_theta
@@ -3516,8 +3699,6 @@ pub fn member_i_dynamics(
             + t_dc767
             + pre.cos_theta * cos_phi_bi * sin_phi_bi
             - pre.cos_theta * sin_phi_bi * t_e4b3e,
-        t_e8666: t_41ad2 * t_e4ede,
-        t_ee354: -(0.5 * t_6e171 * t_90b05 * t_9f9fd * t_fd013),
         t_ee959: t_0843e + t_84147 + t_b2a37 - sin_phi_bi_sq - cos_phi_bi * t_e4b3e,
         t_036ad: pre.e_flange_1
             + t_50621
@@ -3540,7 +3721,6 @@ pub fn member_i_dynamics(
             + t_7572f
             + t_98661
             - inv_sqrt_t_92daf * own.rCR * t_a6898 * w_E_1,
-        t_23c68: t_21655 + t_69c62 + t_0812f * inv_sqrt_t_92daf * rE_3,
         t_25c2a: t_2d4a0 * t_90ab3
             + t_7e7a5
             + pre.t_d00f2
@@ -3549,7 +3729,6 @@ pub fn member_i_dynamics(
             - t_35016 * pre.cos_theta
             - pre.t_08f12 * pre.sin_theta * p.r * sin_phi_bi,
         t_37000,
-        t_4d826,
         t_4dcdc: inv_sqrt_t_92daf * own.rCR * t_7ea6a * w_E_1
             + t_91e73
             + t_f3218
@@ -3558,6 +3737,9 @@ pub fn member_i_dynamics(
             + t_f5df6
             + inv_sqrt_t_92daf * own.rCR * t_733cb * w_E_1
             - inv_sqrt_t_92daf * own.rCR * t_90ab3 * t_90b05,
+        t_791c8: -(t_0812f * inv_sqrt_t_92daf * rE_3)
+            - inv_sqrt_t_92daf * t_90ab3 * w_E_1
+            - inv_sqrt_t_92daf * t_733cb * t_90b05,
         t_868e5,
         t_a65d9: t_5a72e * pre.sin_theta * own.rWP
             + t_713ba * t_7ea6a
@@ -3567,6 +3749,9 @@ pub fn member_i_dynamics(
             + pre.t_e5484
             - pre.t_16ab9 * cos_phi_bi * p.r
             - t_2d4a0 * t_af2e9,
+        t_bf727: -(inv_sqrt_t_92daf * t_4810f * w_E_1)
+            - inv_sqrt_t_92daf * t_7ea6a * t_90b05
+            - inv_sqrt_t_92daf * t_af2e9 * rE_3,
         t_d173c: inv_sqrt_t_92daf * own.rCR * t_90b05 * t_af2e9
             + t_3290b
             + t_baee9
@@ -3601,6 +3786,15 @@ pub fn member_i_dynamics(
         t_f47d5: -(t_733a2 * own.ICR11 * t_e9057)
             - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * own.ICR11 * rE_3 * t_f6a0b
             - inv_sqrt_t_92daf * t_4d826 * t_90b05 * own.ICR33,
+        t_0dab2: t_2cc42 * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+            - inv_sqrt_t_92daf * t_a2811 * own.ICR33 * w_E_1
+            - t_7cba9 * t_b144c,
+        t_7ff67: -(t_0270f * t_7cba9)
+            - inv_sqrt_t_92daf * t_a2811 * rE_3 * own.ICR33
+            - t_2cc42 * t_497b2 * inv_sqrt_t_63522,
+        t_83ca3: -(t_7cba9 * t_e9057)
+            - cos_phi_i * t_2cc42 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
+            - inv_sqrt_t_92daf * t_90b05 * t_a2811 * own.ICR33,
     };
 }
 /// Stage `stage_global_reactions`.

@@ -153,20 +153,15 @@ pub fn accelerations(
         (true, None) => s.solve()?,
     };
     let mut change = f64::INFINITY;
-    // The inertia and the drives' partial velocities depend on the positions alone,
-    // and the stages on the positions and velocities: one evaluation serves every
-    // iterate.
-    let stages = s.dynamics_stages();
-    let inertia = s.generalized_inertia(&lam, &stages);
+    // The generalized forces' parts (their rest, inertia and slots' coefficients)
+    // and the drives' partial velocities depend on the positions and velocities
+    // alone: one evaluation serves every iterate.
+    let affine = s.affine(&s.dynamics_stages());
     let factors = DRIVE_FACTORS.map(|f| f(s.p, &s.q));
     for _ in 0..ACCELERATION_ITERATIONS {
-        let snap = Snapshot {
-            q: Coords::from_values(&values),
-            ..s.clone()
-        };
         let g = Generalized {
-            force: snap.generalized_force(&lam, &stages),
-            inertia,
+            force: affine.force(&Coords::from_values(&values), &lam),
+            inertia: affine.inertia,
         };
         let mut a = [[0.0; N_COORDS]; N_COORDS];
         let mut b = [0.0; N_COORDS];
@@ -300,6 +295,60 @@ pub struct Generalized {
     pub inertia: [[f64; N_COORDS]; N_COORDS],
 }
 
+/// The generalized forces at one instant's positions and velocities as the parts
+/// they are affine in: `G = G0 + M q̈ + Σ C s`, the slots `s` a solve's friction and
+/// non-ideal components. The generator splits them so: each iterate of the
+/// accelerations then costs the products, not the forces' expressions again.
+pub struct Affine {
+    /// `G0`, summed over the scopes and members.
+    rest: [f64; N_COORDS],
+    /// `M`, summed likewise: `inertia[k][l]` is ∂G_k/∂q̈_l.
+    pub inertia: [[f64; N_COORDS]; N_COORDS],
+    /// `C` of each part, row-major: a row per coordinate, a column per slot.
+    coefficients: Vec<f64>,
+    /// The scope members whose forces read slots.
+    parts: Vec<SlotRows>,
+}
+
+/// One scope member's slots: where its coefficients start in
+/// [`Affine::coefficients`], and the positions in its reaction slice that they
+/// multiply.
+struct SlotRows {
+    family: Option<usize>,
+    index: usize,
+    slots: &'static [usize],
+    start: usize,
+}
+
+impl Affine {
+    /// The generalized forces at the accelerations of `q` with the slots of `lam`.
+    /// A solve without a scope's slice (one that needed none: no friction, no moving
+    /// constraint) leaves its slots at zero.
+    pub fn force(&self, q: &Coords, lam: &Solved) -> [f64; N_COORDS] {
+        let values = q.values();
+        let mut out = self.rest;
+        for (o, row) in out.iter_mut().zip(&self.inertia) {
+            for (m, v) in row.iter().zip(&values) {
+                *o += m * v[2];
+            }
+        }
+        for part in &self.parts {
+            let slice = lam.slice(part.family, part.index);
+            if slice.is_empty() {
+                continue;
+            }
+            let n = part.slots.len();
+            let c = &self.coefficients[part.start..part.start + N_COORDS * n];
+            for (o, row) in out.iter_mut().zip(c.chunks_exact(n)) {
+                for (c, &at) in row.iter().zip(part.slots) {
+                    *o += c * slice[at];
+                }
+            }
+        }
+        out
+    }
+}
+
 /// What every evaluation of the generalized forces and inertia at one instant's
 /// positions and velocities shares: each family scope's prelude and each member's
 /// stage (in the order of [`Snapshot::members`]), which read neither the reactions
@@ -338,11 +387,10 @@ impl Snapshot<'_> {
         DynamicsStages { prelude, members }
     }
 
-    /// Calls `f` with every scope of [`GENERALIZED`], its variables (the reaction
-    /// slices of `lam`, the stages) and its member index.
+    /// Calls `f` with every scope of [`GENERALIZED`], its variables (the stages) and
+    /// its member index.
     fn each_scope(
         &self,
-        lam: &Solved,
         stages: &DynamicsStages,
         mut f: impl FnMut(&generated::GeneralizedScope, &Vars, usize),
     ) {
@@ -354,7 +402,6 @@ impl Snapshot<'_> {
                             continue;
                         }
                         let v = Vars {
-                            lam_own: lam.slice(Some(fam), m.index),
                             dynamics_prelude: &stages.prelude,
                             dynamics_member: stage,
                             ..self.member_vars(m)
@@ -367,8 +414,6 @@ impl Snapshot<'_> {
                         global: self.global,
                         ext_global: self.ext_global,
                         sums: self.sums,
-                        lam_global: &lam.global,
-                        lam_sums: &lam.sums,
                         ..Vars::EMPTY
                     };
                     f(scope, &v, 0);
@@ -377,41 +422,65 @@ impl Snapshot<'_> {
         }
     }
 
-    /// The generalized forces and inertia, with the friction and the non-ideal
-    /// components ([`generated::NON_IDEAL`]) that `lam` holds.
+    /// The generalized forces and inertia, with the accelerations of this snapshot's
+    /// coordinates and the friction and the non-ideal components
+    /// ([`generated::NON_IDEAL`]) that `lam` holds.
     pub fn generalized(&self, lam: &Solved) -> Generalized {
-        let stages = self.dynamics_stages();
+        let affine = self.affine(&self.dynamics_stages());
         Generalized {
-            force: self.generalized_force(lam, &stages),
-            inertia: self.generalized_inertia(lam, &stages),
+            force: affine.force(&self.q, lam),
+            inertia: affine.inertia,
         }
     }
 
-    /// The generalized inertia alone, with this instant's `stages`.
-    pub fn generalized_inertia(
-        &self,
-        lam: &Solved,
-        stages: &DynamicsStages,
-    ) -> [[f64; N_COORDS]; N_COORDS] {
-        let mut out = [[0.0; N_COORDS]; N_COORDS];
-        self.each_scope(lam, stages, |scope, v, i| {
+    /// The generalized forces at this instant's positions and velocities, as what
+    /// they are affine in, with this instant's `stages`.
+    pub fn affine(&self, stages: &DynamicsStages) -> Affine {
+        let mut out = Affine {
+            rest: [0.0; N_COORDS],
+            inertia: [[0.0; N_COORDS]; N_COORDS],
+            coefficients: Vec::new(),
+            parts: Vec::new(),
+        };
+        self.each_scope(stages, |scope, v, i| {
+            for (o, g) in out
+                .rest
+                .iter_mut()
+                .zip((scope.force)(self.p, &self.q, v, i))
+            {
+                *o += g;
+            }
             let m = (scope.inertia)(self.p, &self.q, v, i);
-            for (k, row) in out.iter_mut().enumerate() {
+            for (k, row) in out.inertia.iter_mut().enumerate() {
                 for (l, x) in row.iter_mut().enumerate() {
                     *x += m[k * N_COORDS + l];
                 }
+            }
+            if !scope.slots.is_empty() {
+                let start = out.coefficients.len();
+                out.coefficients
+                    .resize(start + N_COORDS * scope.slots.len(), 0.0);
+                (scope.coefficients)(self.p, &self.q, v, i, &mut out.coefficients[start..]);
+                out.parts.push(SlotRows {
+                    family: scope.family,
+                    index: i,
+                    slots: scope.slots,
+                    start,
+                });
             }
         });
         out
     }
 
-    /// The generalized forces alone, with this instant's `stages`: the inertia does
-    /// not change with the reactions.
-    pub fn generalized_force(&self, lam: &Solved, stages: &DynamicsStages) -> [f64; N_COORDS] {
-        let mut out = [0.0; N_COORDS];
-        self.each_scope(lam, stages, |scope, v, i| {
-            for (o, g) in out.iter_mut().zip((scope.force)(self.p, &self.q, v, i)) {
-                *o += g;
+    /// The generalized inertia alone, with this instant's `stages`.
+    pub fn generalized_inertia(&self, stages: &DynamicsStages) -> [[f64; N_COORDS]; N_COORDS] {
+        let mut out = [[0.0; N_COORDS]; N_COORDS];
+        self.each_scope(stages, |scope, v, i| {
+            let m = (scope.inertia)(self.p, &self.q, v, i);
+            for (k, row) in out.iter_mut().enumerate() {
+                for (l, x) in row.iter_mut().enumerate() {
+                    *x += m[k * N_COORDS + l];
+                }
             }
         });
         out

@@ -888,8 +888,16 @@ impl<'a> System<'a> {
         let cache = self.jacobian.borrow();
         let j = &cache.as_ref().expect("just computed").j;
         let n = self.len;
-        for (r, o) in out.iter_mut().enumerate() {
-            *o = (0..n).map(|c| j[r * n + c] * v[c]).sum();
+        out.fill(0.0);
+        // The integrator assembles its matrix from products with unit vectors, one
+        // per column: the columns that `v` leaves out are skipped, not multiplied.
+        for (c, &vc) in v.iter().enumerate() {
+            if vc == 0.0 {
+                continue;
+            }
+            for (r, o) in out.iter_mut().enumerate() {
+                *o += j[r * n + c] * vc;
+            }
         }
     }
 
@@ -1030,7 +1038,7 @@ impl<'a> System<'a> {
         // Only a free run's energy balance reads the kinetic energy, and its inertia
         // costs a tenth of a sample.
         let kinetic = (self.free_offset < self.len).then(|| {
-            let inertia = snapshot.generalized_inertia(&lam, &snapshot.dynamics_stages());
+            let inertia = snapshot.generalized_inertia(&snapshot.dynamics_stages());
             let values = q.values();
             let mut kinetic = 0.0;
             for (k, row) in inertia.iter().enumerate() {

@@ -339,6 +339,13 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
             &(scope.inertia)(&p, &q, &v, i),
             "generalized_inertia_i",
         );
+        let mut slots = vec![0.0; generated::N_COORDS * scope.slots.len()];
+        (scope.coefficients)(&p, &q, &v, i, &mut slots);
+        close(
+            &dag.function("generalized_slots_i", &values),
+            &slots,
+            "generalized_slots_i",
+        );
     }
 }
 

@@ -17,25 +17,69 @@ impl RustFiles<'_> {
             match s.family {
                 Some(f) => {
                     let f = count(f);
-                    let index = format_ident!("{}", model.families[s.family.expect("a family")].index);
+                    let index =
+                        format_ident!("{}", model.families[s.family.expect("a family")].index);
                     let (force, inertia) = (self.call(&s.force, None), self.call(&s.inertia, None));
-                    let prelude = self.filler(Holder::Prelude(Group::Dynamics), &index.to_string(), None);
-                    let member_stage = self.filler(Holder::Member(Group::Dynamics), &index.to_string(), s.family);
+                    let prelude =
+                        self.filler(Holder::Prelude(Group::Dynamics), &index.to_string(), None);
+                    let member_stage = self.filler(
+                        Holder::Member(Group::Dynamics),
+                        &index.to_string(),
+                        s.family,
+                    );
+                    let (positions, coefficients) = match &s.slots {
+                        Some((name, at)) => {
+                            let call = self.call(name, None);
+                            (
+                                at.as_slice(),
+                                quote!(|p, q, v, #index, out| out.copy_from_slice(#call.as_flattened())),
+                            )
+                        }
+                        None => (&[][..], quote!(|_, _, _, _, _| {})),
+                    };
+                    let positions = positions.iter().map(|&k| count(k));
                     quote!(GeneralizedScope {
                         family: Some(#f),
                         prelude: #prelude,
                         member_stage: #member_stage,
                         force: |p, q, v, #index| #force,
                         inertia: |p, q, v, #index| #inertia,
+                        slots: &[#(#positions),*],
+                        coefficients: #coefficients,
                     })
                 }
-                None => quote!(GeneralizedScope {
-                    family: None,
-                    prelude: |_, _, _, _| {},
-                    member_stage: |_, _, _, _, _| {},
-                    force: |p, q, v, _| crate::#force(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources),
-                    inertia: |p, q, v, _| crate::#inertia(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources),
-                }),
+                None => {
+                    let args = quote!(
+                        p,
+                        q,
+                        v.global,
+                        v.ext_global,
+                        v.sums,
+                        v.lam_global,
+                        v.lam_sums,
+                        v.sources
+                    );
+                    let (positions, coefficients) = match &s.slots {
+                        Some((name, at)) => {
+                            let name = format_ident!("{}", name);
+                            (
+                                at.as_slice(),
+                                quote!(|p, q, v, _, out| out.copy_from_slice(crate::#name(#args).as_flattened())),
+                            )
+                        }
+                        None => (&[][..], quote!(|_, _, _, _, _| {})),
+                    };
+                    let positions = positions.iter().map(|&k| count(k));
+                    quote!(GeneralizedScope {
+                        family: None,
+                        prelude: |_, _, _, _| {},
+                        member_stage: |_, _, _, _, _| {},
+                        force: |p, q, v, _| crate::#force(#args),
+                        inertia: |p, q, v, _| crate::#inertia(#args),
+                        slots: &[#(#positions),*],
+                        coefficients: #coefficients,
+                    })
+                }
             }
         });
         let drives = d.drives.iter().map(|x| {
@@ -72,12 +116,19 @@ impl RustFiles<'_> {
                 /// accelerations, the same for every iterate of the accelerations at
                 /// one instant; does nothing for the global scope.
                 pub member_stage: MemberStageFn<DynamicsMember>,
-                /// The generalized force, per coordinate, that the drives must supply;
-                /// reads the friction and the non-ideal components from the reaction
-                /// slices of `v`.
+                /// The generalized force, per coordinate, that the drives must supply,
+                /// at zero accelerations and reaction slots: `G0` of
+                /// `G = G0 + M q̈ + Σ C s`.
                 pub force: fn(&Params, &Coords, &Vars, usize) -> [f64; crate::N_COORDS],
-                /// The generalized inertia, row-major: `∂force/∂q̈`.
+                /// The generalized inertia, row-major: `M = ∂G/∂q̈`.
                 pub inertia: fn(&Params, &Coords, &Vars, usize) -> [f64; #n2],
+                /// The slots of the scope's reaction slice (`v.lam_own` of a member,
+                /// `v.lam_global`) that `G` reads: its friction and non-ideal
+                /// components, by position.
+                pub slots: &'static [usize],
+                /// Fills `out` with `C = ∂G/∂s`, row-major: a row per coordinate, a
+                /// column per slot of `slots`.
+                pub coefficients: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
             }
 
             /// A joint whose one component is a coordinate's generalized force.
