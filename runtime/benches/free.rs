@@ -119,8 +119,10 @@ fn one_rhs_free_shaft_and_yoke_with_friction(bencher: divan::Bencher) {
     let (speed, yoke) = (Drive::constant(1500.0, RPM), Drive::constant(30.0, DEG));
     let torque = Law::constant(0.0, 1.0);
     let coordinates = coordinates(&p, Mode::FreeShaftAndYoke, &speed, &yoke, &torque);
-    let sys =
+    let mut sys =
         System::with_coordinates(&p, coordinates, Externs::for_model(&p)).expect("the free system");
+    // The accelerations' tolerance of a run at the default rtol, as `simulate` sets it.
+    sys.tolerance = bentaxis::physics::dynamics::tolerance_for(Options::default().rtol);
     let x0 = sys.initial();
     let mut x1 = x0.clone();
     for v in &mut x1[..sys.free_offset] {

@@ -8,7 +8,7 @@
 //! ([`accelerations`]).
 
 use crate::model::drive::Drive;
-use crate::physics::reactions::{FRICTION_TOLERANCE, Failure, Snapshot, Solved};
+use crate::physics::reactions::{Failure, Snapshot, Solved};
 use generated::{
     Coords, DRIVE_FACTORS, DRIVES, DynamicsMember, DynamicsPrelude, GENERALIZED, N_COORDS,
     NON_IDEAL, Vars,
@@ -110,10 +110,22 @@ pub struct Free<'a> {
     pub start: [f64; 2],
 }
 
-/// The accelerations converge when an iterate changes them by at most this,
+/// The accelerations converge when an iterate changes them by at most a tolerance,
 /// relative to the largest of them and of each generalized force over its inertia
-/// (or absolutely, in rad/s², below 1).
+/// (or absolutely, in rad/s², below 1), and their friction likewise
+/// ([`crate::physics::reactions::FRICTION_TOLERANCE`]'s measure): this one at the
+/// strictest.
 pub const ACCELERATION_TOLERANCE: f64 = 1e-10;
+
+/// The tolerance of the accelerations under an integrator of relative tolerance
+/// `rtol`: a hundredth of it, where their error is lost in the integrator's, between
+/// [`ACCELERATION_TOLERANCE`] (a reference run's) and 1e-8, so that the Jacobian's
+/// differences of the rates (steps of 1e-7 of a state) keep their digits. At the
+/// default rtol of 1e-6 an evaluation takes about one iterate fewer than at 1e-10,
+/// each a reaction solve.
+pub fn tolerance_for(rtol: f64) -> f64 {
+    (1e-2 * rtol).clamp(ACCELERATION_TOLERANCE, 1e-8)
+}
 
 /// The most reaction solves the accelerations may take.
 pub const ACCELERATION_ITERATIONS: usize = 30;
@@ -133,12 +145,13 @@ pub fn drive_of(coord: usize) -> Option<usize> {
 ///
 /// # Errors
 /// A reaction block's pivot vanishes, the equations of motion are singular, or the
-/// iterates do not converge.
+/// iterates do not converge to `tolerance` ([`tolerance_for`]).
 pub fn accelerations(
     s: &Snapshot,
     coordinates: &[Coordinate],
     forces: &[f64; N_COORDS],
     start: Option<&Solved>,
+    tolerance: f64,
 ) -> Result<(Coords, Solved), Failure> {
     let mut values = s.q.values();
     let needs_reactions = s.friction || !NON_IDEAL.is_empty();
@@ -236,13 +249,13 @@ pub fn accelerations(
         let settled = if s.friction {
             lam.iterations = 0;
             let (f_change, f_scale) = moved.friction_step(&mut lam, &stages)?;
-            f_change <= FRICTION_TOLERANCE * f_scale.max(1.0)
+            f_change <= tolerance * f_scale.max(1.0)
         } else {
             lam = moved.solve_staged(Some(&lam), &stages)?;
             true
         };
         motions = Some(stages.into_motions());
-        if settled && change <= ACCELERATION_TOLERANCE * scale {
+        if settled && change <= tolerance * scale {
             return Ok((moved.q, lam));
         }
     }

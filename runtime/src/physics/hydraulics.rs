@@ -227,6 +227,9 @@ pub struct System<'a> {
     at_time: RefCell<Option<AtTime>>,
     /// Whether the joints' friction acts in the reaction solve.
     pub friction: bool,
+    /// The tolerance the free coordinates' accelerations are solved to
+    /// ([`crate::physics::dynamics::tolerance_for`]); the strictest unless set.
+    pub tolerance: f64,
     /// The last reaction solution: the friction's fixed point starts from it.
     last_reactions: RefCell<Option<Solved>>,
     /// Why the last evaluation of the rates failed.
@@ -339,6 +342,7 @@ impl<'a> System<'a> {
             jacobian: RefCell::new(None),
             at_time: RefCell::new(None),
             friction: true,
+            tolerance: crate::physics::dynamics::ACCELERATION_TOLERANCE,
             last_reactions: RefCell::new(None),
             failure: RefCell::new(None),
             scratch: RefCell::new((Vec::new(), Vec::new())),
@@ -754,8 +758,14 @@ impl<'a> System<'a> {
         let last = self.last_reactions.borrow().clone();
         let snapshot = self.snapshot(at, x, sums)?;
         let forces = self.drive_forces(at.t, x, &at.q);
-        let (q, lam) = accelerations(&snapshot, &self.coordinates, &forces, last.as_ref())
-            .map_err(|e| reactions_failed(at, e))?;
+        let (q, lam) = accelerations(
+            &snapshot,
+            &self.coordinates,
+            &forces,
+            last.as_ref(),
+            self.tolerance,
+        )
+        .map_err(|e| reactions_failed(at, e))?;
         *self.last_reactions.borrow_mut() = Some(lam);
         Ok(q)
     }

@@ -144,6 +144,8 @@ pub struct Twin<'a> {
     pub externs: Externs,
     /// Whether the joints' friction acts.
     pub friction: bool,
+    /// The tolerance of the free coordinates' accelerations.
+    pub tolerance: f64,
 }
 
 /// A batch's samples, `(t, x)` each, with the batch's place in the run.
@@ -185,6 +187,7 @@ pub fn alongside<T>(
                 let sys = match System::with_coordinates(twin.p, twin.coordinates, twin.externs) {
                     Ok(mut sys) => {
                         sys.friction = twin.friction;
+                        sys.tolerance = twin.tolerance;
                         sys
                     }
                     Err(e) => {

@@ -642,6 +642,7 @@ pub fn simulate_coordinates(
     let start = Instant::now();
     let mut sys = System::with_coordinates(p, coordinates, externs)?;
     sys.friction = opts.friction;
+    sys.tolerance = crate::physics::dynamics::tolerance_for(opts.rtol);
     let mut x0 = sys.initial();
     // The record's size is known before any integration, a periodic start's too.
     let columns = columns(&sys, &x0)?;
@@ -696,6 +697,7 @@ pub fn simulate_coordinates(
         coordinates: sys.coordinates.clone(),
         externs: sys.externs().clone(),
         friction: sys.friction,
+        tolerance: sys.tolerance,
     };
     let samplers = opts.samplers.unwrap_or_else(sampler::cores).max(1);
     let ((last_state, mut stats), record) = sampler::alongside(twin, &plan, samplers, |sample| {
