@@ -220,6 +220,7 @@ pub fn summarize(
         steps: s.steps,
         rhs_evals: s.rhs_evals,
         jacobian_evals: s.jacobian_evals,
+        acceleration_iterates: s.acceleration_iterates,
         error_test_failures: s.error_test_failures,
         nonlinear_iterations: s.nonlinear_iterations,
         wall_time_s: s.wall_time_s,

@@ -141,7 +141,8 @@ pub fn drive_of(coord: usize) -> Option<usize> {
 /// reactions of the moving constraints ([`generated::NON_IDEAL`]), so each iterate
 /// solves for the accelerations exactly and a reaction solve updates those; without
 /// friction and moving constraints one iterate is exact. A prescribed coordinate's
-/// drive force is solved alongside.
+/// drive force is solved alongside. Returns the coordinates, the reactions and the
+/// iterates taken.
 ///
 /// # Errors
 /// A reaction block's pivot vanishes, the equations of motion are singular, or the
@@ -152,7 +153,7 @@ pub fn accelerations(
     forces: &[f64; N_COORDS],
     start: Option<&Solved>,
     tolerance: f64,
-) -> Result<(Coords, Solved), Failure> {
+) -> Result<(Coords, Solved, usize), Failure> {
     let mut values = s.q.values();
     let needs_reactions = s.friction || !NON_IDEAL.is_empty();
     // A nearby instant's reactions (the last evaluation's) are a close first guess
@@ -171,7 +172,7 @@ pub fn accelerations(
     // alone: one evaluation serves every iterate.
     let affine = s.affine(&s.dynamics_stages());
     let factors = DRIVE_FACTORS.map(|f| f(s.p, &s.q));
-    for _ in 0..ACCELERATION_ITERATIONS {
+    for iterate in 1..=ACCELERATION_ITERATIONS {
         let g = Generalized {
             force: affine.force(&Coords::from_values(&values), &lam),
             inertia: affine.inertia,
@@ -236,7 +237,7 @@ pub fn accelerations(
             }
         }
         if !needs_reactions {
-            return Ok((Coords::from_values(&values), lam));
+            return Ok((Coords::from_values(&values), lam, iterate));
         }
         let moved = Snapshot {
             q: Coords::from_values(&values),
@@ -256,7 +257,7 @@ pub fn accelerations(
         };
         motions = Some(stages.into_motions());
         if settled && change <= tolerance * scale {
-            return Ok((moved.q, lam));
+            return Ok((moved.q, lam, iterate));
         }
     }
     Err(Failure::Accelerations {

@@ -198,6 +198,9 @@ pub struct Counters {
     pub rhs_evals: usize,
     /// Jacobians assembled ([`System::jacobian`]), not the products with a cached one.
     pub jacobian_evals: usize,
+    /// Iterates of the free coordinates' accelerations over every evaluation of the
+    /// rates, each with a reaction solve ([`crate::physics::dynamics::accelerations`]).
+    pub acceleration_iterates: usize,
 }
 
 /// The hydraulics and the free coordinates as one ODE system: the state vector's
@@ -758,7 +761,7 @@ impl<'a> System<'a> {
         let last = self.last_reactions.borrow().clone();
         let snapshot = self.snapshot(at, x, sums)?;
         let forces = self.drive_forces(at.t, x, &at.q);
-        let (q, lam) = accelerations(
+        let (q, lam, iterates) = accelerations(
             &snapshot,
             &self.coordinates,
             &forces,
@@ -766,6 +769,7 @@ impl<'a> System<'a> {
             self.tolerance,
         )
         .map_err(|e| reactions_failed(at, e))?;
+        self.counters.borrow_mut().acceleration_iterates += iterates;
         *self.last_reactions.borrow_mut() = Some(lam);
         Ok(q)
     }

@@ -99,6 +99,9 @@ pub struct Stats {
     pub rhs_evals: usize,
     /// Jacobians assembled, from the system's [`Counters`], a periodic start's included.
     pub jacobian_evals: usize,
+    /// Iterates of the free coordinates' accelerations in those evaluations, from the
+    /// system's [`Counters`]: 0 for a prescribed run.
+    pub acceleration_iterates: usize,
     /// Steps the error test rejected over the recorded run.
     pub error_test_failures: usize,
     /// Iterations of the nonlinear solver over the recorded run.
@@ -479,6 +482,7 @@ fn drive(
     let Counters {
         rhs_evals,
         jacobian_evals,
+        acceleration_iterates,
     } = sys.counters();
     Ok((
         last,
@@ -486,6 +490,7 @@ fn drive(
             steps: st.steps.max(steps),
             rhs_evals,
             jacobian_evals,
+            acceleration_iterates,
             error_test_failures: st.error_test_failures,
             nonlinear_iterations: st.nonlinear_iterations,
             wall_time_s: 0.0,

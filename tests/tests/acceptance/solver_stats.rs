@@ -1,11 +1,14 @@
-//! The integrator's figures for a fixed case, against a snapshot, so that a change
-//! that makes the hydraulics cost more steps shows up in review.
+//! The integrator's figures for fixed cases, against a snapshot, so that a change
+//! that makes the hydraulics or the free coordinates cost more steps shows up in
+//! review.
 //! `BLESS=1 cargo test -p bentaxis-tests --test acceptance solver_stats::` rewrites the snapshot.
 
 use bentaxis::model::drive::Drives;
 use bentaxis::physics::hydraulics::Externs;
 use bentaxis::run::simulate::{Method, Options, simulate};
+use bentaxis::study::scenario::Settings;
 use bentaxis_tests::{reference, root};
+use model_dsl::Source;
 
 #[test]
 fn solver_statistics_match_the_snapshot() {
@@ -38,6 +41,28 @@ fn solver_statistics_match_the_snapshot() {
             }),
         );
     }
+    // The free coordinates' path: the braking event's first 20 ms (a free shaft, the
+    // yoke's controller, friction), whose right-hand sides solve the accelerations.
+    let dir = root().join("tests/reference");
+    let text = std::fs::read_to_string(dir.join("braking_event.toml")).unwrap();
+    let mut settings = Settings::parse(&Source::new("braking_event", text), &dir).unwrap();
+    settings.duration = Some(0.02);
+    let out = std::env::temp_dir().join(format!("bentaxis-solver-stats-{}", std::process::id()));
+    bentaxis::study::simulate(&settings.study().unwrap(), &out, &|_| {}).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    std::fs::remove_dir_all(&out).unwrap();
+    let figure = |key: &str| summary[key].clone();
+    got.insert(
+        "bdf, braking event".to_string(),
+        serde_json::json!({
+            "steps": figure("steps"),
+            "rhs_evals": figure("rhs_evals"),
+            "jacobian_evals": figure("jacobian_evals"),
+            "acceleration_iterates": figure("acceleration_iterates"),
+            "error_test_failures": figure("error_test_failures"),
+        }),
+    );
     let got = serde_json::Value::Object(got);
     let path = root().join("tests/snapshots/solver_stats.json");
     if std::env::var_os("BLESS").is_some() {
