@@ -458,17 +458,24 @@ pub fn build(plan: &Plan, low: &mut Lowerer, params: &[f64]) -> Result<Dynamics,
             format!("generalized_{suffix}"),
             format!("generalized_inertia_{suffix}"),
         );
-        out.functions.push(Function {
+        // The scope's three functions: its G0, M and C.
+        let function = |name: &str, part: &str, doc: String, ret: Ret| Function {
             kind: Kind::Dynamics,
-            entity: format!("generalized forces {entity}"),
-            name: force.clone(),
+            entity: format!("generalized {part} {entity}"),
+            name: name.to_string(),
             family: scope,
             signature,
             span,
-            doc: Some(format!(
+            doc: Some(doc),
+            ret,
+        };
+        out.functions.push(function(
+            &force,
+            "forces",
+            format!(
                 "The generalized force, per coordinate, that the drives must supply for {what}: minus the virtual power of its inertia, weight, loads, friction and non-ideal constraints{moving}. At rest accelerations and with every reaction slot at zero: the whole force adds the inertia times the accelerations and each slot times its coefficients"
-            )),
-            ret: Ret::Array(
+            ),
+            Ret::Array(
                 affine
                     .rest
                     .iter()
@@ -476,18 +483,14 @@ pub fn build(plan: &Plan, low: &mut Lowerer, params: &[f64]) -> Result<Dynamics,
                     .map(|(n, c)| (format!("G0({c})"), *n))
                     .collect(),
             ),
-        });
-        out.functions.push(Function {
-            kind: Kind::Dynamics,
-            entity: format!("generalized inertia {entity}"),
-            name: inertia_name.clone(),
-            family: scope,
-            signature,
-            span,
-            doc: Some(format!(
+        ));
+        out.functions.push(function(
+            &inertia_name,
+            "inertia",
+            format!(
                 "The generalized inertia of {what}, row-major: the derivative of its generalized forces with respect to the coordinates' accelerations"
-            )),
-            ret: Ret::Array(
+            ),
+            Ret::Array(
                 inertia
                     .iter()
                     .enumerate()
@@ -499,20 +502,16 @@ pub fn build(plan: &Plan, low: &mut Lowerer, params: &[f64]) -> Result<Dynamics,
                     })
                     .collect(),
             ),
-        });
+        ));
         let slots = (!affine.slots.is_empty()).then(|| {
             let name = format!("generalized_slots_{suffix}");
-            out.functions.push(Function {
-                kind: Kind::Dynamics,
-                entity: format!("generalized slots {entity}"),
-                name: name.clone(),
-                family: scope,
-                signature,
-                span,
-                doc: Some(format!(
+            out.functions.push(function(
+                &name,
+                "slots",
+                format!(
                     "The coefficients of {what}'s generalized forces in the friction and the non-ideal components of its reaction slice, a row per coordinate and a column per slot: the forces' derivatives with respect to the slots"
-                )),
-                ret: Ret::Rows {
+                ),
+                Ret::Rows {
                     rows: coord_names
                         .iter()
                         .enumerate()
@@ -523,7 +522,7 @@ pub fn build(plan: &Plan, low: &mut Lowerer, params: &[f64]) -> Result<Dynamics,
                         .collect(),
                     columns: affine.slots.iter().map(|s| low.g.sym_name(&s.sym)).collect(),
                 },
-            });
+            ));
             (name, affine.slots.iter().map(|s| s.at).collect())
         });
         out.scopes.push(Scope {
