@@ -13,6 +13,18 @@ impl RustFiles<'_> {
         let d = &plan.dynamics;
         let count = proc_macro2::Literal::usize_unsuffixed;
         let scopes = d.scopes.iter().map(|s| {
+            // The slots' positions and the filler of their coefficients, given how the
+            // scope calls its function of them and names its member index.
+            let slot_fields = |call: &dyn Fn(&str) -> TokenStream, index: TokenStream| match &s.slots {
+                Some((name, at)) => {
+                    let (call, at) = (call(name), at.iter().map(|&k| count(k)));
+                    quote!(
+                        slots: &[#(#at),*],
+                        coefficients: |p, q, v, #index, out| out.copy_from_slice(#call.as_flattened()),
+                    )
+                }
+                None => quote!(slots: &[], coefficients: |_, _, _, _, _| {},),
+            };
             let (force, inertia) = (format_ident!("{}", s.force), format_ident!("{}", s.inertia));
             match s.family {
                 Some(f) => {
@@ -27,25 +39,14 @@ impl RustFiles<'_> {
                         &index.to_string(),
                         s.family,
                     );
-                    let (positions, coefficients) = match &s.slots {
-                        Some((name, at)) => {
-                            let call = self.call(name, None);
-                            (
-                                at.as_slice(),
-                                quote!(|p, q, v, #index, out| out.copy_from_slice(#call.as_flattened())),
-                            )
-                        }
-                        None => (&[][..], quote!(|_, _, _, _, _| {})),
-                    };
-                    let positions = positions.iter().map(|&k| count(k));
+                    let slots = slot_fields(&|name| self.call(name, None), quote!(#index));
                     quote!(GeneralizedScope {
                         family: Some(#f),
                         prelude: #prelude,
                         member_stage: #member_stage,
                         force: |p, q, v, #index| #force,
                         inertia: |p, q, v, #index| #inertia,
-                        slots: &[#(#positions),*],
-                        coefficients: #coefficients,
+                        #slots
                     })
                 }
                 None => {
@@ -59,25 +60,18 @@ impl RustFiles<'_> {
                         v.lam_sums,
                         v.sources
                     );
-                    let (positions, coefficients) = match &s.slots {
-                        Some((name, at)) => {
-                            let name = format_ident!("{}", name);
-                            (
-                                at.as_slice(),
-                                quote!(|p, q, v, _, out| out.copy_from_slice(crate::#name(#args).as_flattened())),
-                            )
-                        }
-                        None => (&[][..], quote!(|_, _, _, _, _| {})),
+                    let call = |name: &str| {
+                        let name = format_ident!("{}", name);
+                        quote!(crate::#name(#args))
                     };
-                    let positions = positions.iter().map(|&k| count(k));
+                    let slots = slot_fields(&call, quote!(_));
                     quote!(GeneralizedScope {
                         family: None,
                         prelude: |_, _, _, _| {},
                         member_stage: |_, _, _, _, _| {},
                         force: |p, q, v, _| crate::#force(#args),
                         inertia: |p, q, v, _| crate::#inertia(#args),
-                        slots: &[#(#positions),*],
-                        coefficients: #coefficients,
+                        #slots
                     })
                 }
             }
