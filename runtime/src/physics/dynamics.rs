@@ -452,7 +452,7 @@ impl Snapshot<'_> {
     pub fn affine(&self, stages: &DynamicsStages) -> Affine {
         let mut out = Affine {
             rest: [0.0; N_COORDS],
-            inertia: [[0.0; N_COORDS]; N_COORDS],
+            inertia: self.generalized_inertia(stages),
             coefficients: Vec::new(),
             parts: Vec::new(),
         };
@@ -463,12 +463,6 @@ impl Snapshot<'_> {
                 .zip((scope.force)(self.p, &self.q, v, i))
             {
                 *o += g;
-            }
-            let m = (scope.inertia)(self.p, &self.q, v, i);
-            for (k, row) in out.inertia.iter_mut().enumerate() {
-                for (l, x) in row.iter_mut().enumerate() {
-                    *x += m[k * N_COORDS + l];
-                }
             }
             if !scope.slots.is_empty() {
                 let start = out.coefficients.len();
