@@ -130,6 +130,20 @@ pub fn tolerance_for(rtol: f64) -> f64 {
 /// The most reaction solves the accelerations may take.
 pub const ACCELERATION_ITERATIONS: usize = 30;
 
+/// Where [`accelerations`] stops iterating.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Until {
+    /// Once an iterate changes the accelerations and their friction by at most this
+    /// ([`tolerance_for`]), relative.
+    Converged(f64),
+    /// After this many solves of the equations of motion, a reaction solve between
+    /// each two, however much the last one changed. From a converged solution's
+    /// reactions this is a smooth map of the state near it, whose differences give
+    /// the Jacobian: the converged solution's differences would carry the iterates'
+    /// error, up to the tolerance, into each quotient.
+    Solves(usize),
+}
+
 /// The drive of each coordinate, if it has one.
 pub fn drive_of(coord: usize) -> Option<usize> {
     DRIVES.iter().position(|d| d.coord == coord)
@@ -146,13 +160,13 @@ pub fn drive_of(coord: usize) -> Option<usize> {
 ///
 /// # Errors
 /// A reaction block's pivot vanishes, the equations of motion are singular, or the
-/// iterates do not converge to `tolerance` ([`tolerance_for`]).
+/// iterates do not converge ([`Until::Converged`]).
 pub fn accelerations(
     s: &Snapshot,
     coordinates: &[Coordinate],
     forces: &[f64; N_COORDS],
     start: Option<&Solved>,
-    tolerance: f64,
+    until: Until,
 ) -> Result<(Coords, Solved, usize), Failure> {
     let mut values = s.q.values();
     let needs_reactions = s.friction || !NON_IDEAL.is_empty();
@@ -236,7 +250,7 @@ pub fn accelerations(
                 scale = scale.max(values[l][2].abs());
             }
         }
-        if !needs_reactions {
+        if !needs_reactions || until == Until::Solves(iterate) {
             return Ok((Coords::from_values(&values), lam, iterate));
         }
         let moved = Snapshot {
@@ -247,16 +261,19 @@ pub fn accelerations(
         // accelerations: both converge together, where solving the friction to its
         // tolerance at every guess of the accelerations took four solves each.
         let stages = moved.stages_with(motions.take().expect("computed for the reactions"));
-        let settled = if s.friction {
+        // The friction's change and its scale, with friction.
+        let friction = if s.friction {
             lam.iterations = 0;
-            let (f_change, f_scale) = moved.friction_step(&mut lam, &stages)?;
-            f_change <= tolerance * f_scale.max(1.0)
+            Some(moved.friction_step(&mut lam, &stages)?)
         } else {
             lam = moved.solve_staged(Some(&lam), &stages)?;
-            true
+            None
         };
         motions = Some(stages.into_motions());
-        if settled && change <= tolerance * scale {
+        if let Until::Converged(tolerance) = until
+            && friction.is_none_or(|(f_change, f_scale)| f_change <= tolerance * f_scale.max(1.0))
+            && change <= tolerance * scale
+        {
             return Ok((moved.q, lam, iterate));
         }
     }

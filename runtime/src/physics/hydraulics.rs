@@ -15,7 +15,7 @@
 use crate::error::{Error, ReactionsFailed};
 use crate::model::drive::Drive;
 use crate::model::params::members;
-use crate::physics::dynamics::{Controller, Coordinate, Forcing, accelerations};
+use crate::physics::dynamics::{Controller, Coordinate, Forcing, Until, accelerations};
 use crate::physics::reactions::{self, Snapshot, Solved};
 use crate::physics::valve_plate::{Geometry, Kidney, Plate};
 use generated::{
@@ -706,6 +706,12 @@ impl<'a> System<'a> {
     /// cannot be solved makes its rates NaN, which stops the integrator at that
     /// time and state; [`System::take_failure`] says why.
     pub fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+        self.rates(t, x, dx, None);
+    }
+
+    /// As [`System::rhs`]; with `from`, the accelerations are those of a fixed
+    /// number of iterates from those reactions ([`System::accelerated_from`]).
+    fn rates(&self, t: f64, x: &[f64], dx: &mut [f64], from: Option<&Solved>) {
         self.counters.borrow_mut().rhs_evals += 1;
         // Free coordinates' accelerations read the loads, which read every runtime
         // function.
@@ -729,7 +735,7 @@ impl<'a> System<'a> {
         if self.free_offset == self.len {
             return;
         }
-        let q = match self.accelerated(&at, x, &sums) {
+        let q = match self.accelerated_from(&at, x, &sums, from) {
             Ok(q) => q,
             Err(e) => {
                 // The first failure is the cause; later ones follow from it.
@@ -755,22 +761,40 @@ impl<'a> System<'a> {
     /// # Errors
     /// The reaction solve fails, or the accelerations do not converge.
     pub fn accelerated(&self, at: &AtTime, x: &[f64], sums: &[f64]) -> Result<Coords, Error> {
+        self.accelerated_from(at, x, sums, None)
+    }
+
+    /// As [`System::accelerated`], started from the last evaluation's reactions and
+    /// converged to [`System::tolerance`]; or, with `from` (a converged solution's
+    /// reactions near `x`), two solves of the equations of motion with a reaction
+    /// solve between them ([`Until::Solves`]), for the Jacobian's differences, which
+    /// leave the last evaluation's reactions as they were.
+    fn accelerated_from(
+        &self,
+        at: &AtTime,
+        x: &[f64],
+        sums: &[f64],
+        from: Option<&Solved>,
+    ) -> Result<Coords, Error> {
         if self.free_offset == self.len {
             return Ok(at.q);
         }
-        let last = self.last_reactions.borrow().clone();
         let snapshot = self.snapshot(at, x, sums)?;
         let forces = self.drive_forces(at.t, x, &at.q);
-        let (q, lam, iterates) = accelerations(
-            &snapshot,
-            &self.coordinates,
-            &forces,
-            last.as_ref(),
-            self.tolerance,
-        )
-        .map_err(|e| reactions_failed(at, e))?;
+        let last = match from {
+            Some(_) => None,
+            None => self.last_reactions.borrow().clone(),
+        };
+        let (start, until) = match from {
+            Some(from) => (Some(from), Until::Solves(2)),
+            None => (last.as_ref(), Until::Converged(self.tolerance)),
+        };
+        let (q, lam, iterates) = accelerations(&snapshot, &self.coordinates, &forces, start, until)
+            .map_err(|e| reactions_failed(at, e))?;
         self.counters.borrow_mut().acceleration_iterates += iterates;
-        *self.last_reactions.borrow_mut() = Some(lam);
+        if from.is_none() {
+            *self.last_reactions.borrow_mut() = Some(lam);
+        }
         Ok(q)
     }
 
@@ -865,11 +889,22 @@ impl<'a> System<'a> {
     /// The Jacobian's entries that the free coordinates bring, by forward
     /// differences of the rates: every row of a free coordinate's column, and the
     /// free coordinates' rows of every hydraulic column the mechanics read (the
-    /// others' are exactly zero: no acceleration reads them).
+    /// others' are exactly zero: no acceleration reads them). The accelerations of
+    /// each difference take two solves from the reactions converged at `x`
+    /// ([`Until::Solves`]), where converging each would cost three or four.
     fn free_columns(&self, t: f64, x: &[f64], j: &mut [f64]) {
         let (n, f0) = (self.len, self.free_offset);
         let mut base = vec![0.0; n];
         self.rhs(t, x, &mut base);
+        // Without a solution at `x` the differences converge each of theirs.
+        let from = if base[f0..].iter().all(|v| v.is_finite()) {
+            self.last_reactions.borrow().clone()
+        } else {
+            None
+        };
+        if from.is_some() {
+            self.rates(t, x, &mut base, from.as_ref());
+        }
         let mut moved = x.to_vec();
         let mut rates = vec![0.0; n];
         for c in 0..n {
@@ -879,7 +914,7 @@ impl<'a> System<'a> {
             let floor = if c < f0 { 1e-6 } else { 1.0 };
             let h = 1e-7 * x[c].abs().max(floor);
             moved[c] = x[c] + h;
-            self.rhs(t, &moved, &mut rates);
+            self.rates(t, &moved, &mut rates, from.as_ref());
             moved[c] = x[c];
             let rows = if c < f0 { f0..n } else { 0..n };
             for r in rows {

@@ -423,3 +423,84 @@ fn a_state_the_mechanics_do_not_read_moves_no_acceleration() {
         "a pressure moves the accelerations: {change:e}"
     );
 }
+
+/// The free coordinates' Jacobian entries (the rows of their rates, the columns of
+/// their states) against central differences of the rates solved to the strictest
+/// tolerance, at states around the start of a free shaft with friction, and of a
+/// free shaft and a free yoke (whose rods' moving spin constraint the accelerations
+/// iterate on too). The worst entry is 1.5e-3 of its row's largest term (3.5e-3 when
+/// each difference converged its accelerations afresh; 4e-2 with one solve of the
+/// equations of motion from the converged reactions, which leaves out how the
+/// friction follows the state): two digits are what the integrator's Newton
+/// iterations need.
+#[test]
+fn the_free_jacobian_matches_differences_of_converged_rates() {
+    let p = bentaxis::model::params::reference();
+    let speed = Drive::constant(1500.0, RPM);
+    let yoke = Drive::constant(30.0, DEG);
+    let torque = |_: f64, _: &generated::Coords| -100.0;
+    let free = |start: [f64; 2], inertia: f64, force: f64| {
+        Coordinate::Free(Free {
+            force: Forcing::Law(std::sync::Arc::new(move |_: f64, _: &generated::Coords| {
+                force
+            })),
+            inertia,
+            start,
+        })
+    };
+    let shaft = || {
+        free(
+            [0.0, speed.at(0.0).v],
+            1.0,
+            torque(0.0, &generated::Coords::default()),
+        )
+    };
+    let setups = [
+        vec![shaft(), Coordinate::Position(&yoke)],
+        vec![shaft(), free([yoke.at(0.0).v, 0.0], 0.0, -2.0e4)],
+    ];
+    for coordinates in setups {
+        let mut sys = bentaxis::physics::hydraulics::System::with_coordinates(
+            &p,
+            coordinates,
+            Externs::for_model(&p),
+        )
+        .unwrap();
+        sys.friction = true;
+        let x0 = sys.initial();
+        let (n, f0) = (sys.len, sys.free_offset);
+        let mut rng = Rng::new(11);
+        for _ in 0..4 {
+            let t = rng.between(0.0, 2e-3);
+            let x: Vec<f64> = x0.iter().map(|v| v * rng.between(0.9, 1.1)).collect();
+            sys.tolerance = bentaxis::physics::dynamics::tolerance_for(1e-6);
+            let j = sys.jacobian(t, &x);
+            sys.tolerance = bentaxis::physics::dynamics::ACCELERATION_TOLERANCE;
+            let rates = |x: &[f64]| {
+                let mut dx = vec![0.0; n];
+                sys.rhs(t, x, &mut dx);
+                dx
+            };
+            for c in 0..n {
+                let h = 1e-4 * x[c].abs().max(if c < f0 { 1e-6 } else { 1.0 });
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[c] += h;
+                xm[c] -= h;
+                let (fp, fm) = (rates(&xp), rates(&xm));
+                for r in f0..n {
+                    let fd = (fp[r] - fm[r]) / (2.0 * h);
+                    // Each entry against the row's largest term over a state's size.
+                    let scale = (0..n)
+                        .map(|k| (j[r * n + k] * x[k].abs().max(1e-6)).abs())
+                        .fold(f64::MIN_POSITIVE, f64::max);
+                    let err = (j[r * n + c] - fd).abs() * x[c].abs().max(1e-6) / scale;
+                    assert!(
+                        err <= 1e-2,
+                        "J[{r}][{c}] = {} but differences give {fd} ({err:e} of the row)",
+                        j[r * n + c]
+                    );
+                }
+            }
+        }
+    }
+}
