@@ -20,6 +20,9 @@
 //!   the rest (the accelerations' terms). The free coordinates' accelerations are
 //!   iterated at fixed positions and velocities, each iterate with a reaction
 //!   solve: the motion is computed once for all of them.
+//! - The generalized forces' member stage reads that motion too (`v.reactions_motion`):
+//!   both are evaluated at the same positions and velocities, so the member's
+//!   kinematics are computed once for the reaction solve and the equations of motion.
 //! - The **global stage** does the same for the global reaction blocks and
 //!   friction, through `v.stage`.
 //!
@@ -27,7 +30,7 @@
 //! parameters, coordinates and global states and runtime values; 2 (the member
 //! stage) if it also reads the member (its index, parameters, states, runtime
 //! values), 1 (the motion) for such a node of the reaction solve that reads no
-//! acceleration; 3 if it reads reactions, friction or source weights, which change
+//! acceleration, and for a node of the generalized forces that the motion holds; 3 if it reads reactions, friction or source weights, which change
 //! between the calls. A node's level is at least its operands'. A function computes
 //! its nodes at or above its level and reads the largest ones below it from the
 //! stages. Hoisting changes where a value is computed, never the value.
@@ -419,13 +422,28 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
         .collect();
     for f in 0..low.model.families.len() {
         let index = low.model.families[f].index.clone();
+        // The reaction solve's motion, once found: the generalized forces read it too.
+        let mut reactions_motion = None;
         for (kind, calls, funcs) in family_groups(&cx, f) {
             let group = kind.name();
             if funcs.is_empty() {
                 continue;
             }
             let all: Vec<NodeId> = funcs.iter().flat_map(|x| roots_of(x)).collect();
-            let level = family_levels(&cx, &all, calls);
+            let mut level = family_levels(&cx, &all, calls);
+            // The generalized forces and the reaction solve are evaluated at the same
+            // positions and velocities, the motion first: what the motion holds, the
+            // forces read from it (level 1) instead of computing the member's
+            // kinematics again.
+            let shared_motion = reactions_motion.filter(|_| kind == Group::Dynamics);
+            if let Some(k) = shared_motion {
+                let motion: &Stage = &stages.stages[k];
+                for n in &motion.fields {
+                    if let Some(l) = level.get_mut(n) {
+                        *l = 1;
+                    }
+                }
+            }
             let g = &low.g;
             let mut by_level = vec![BTreeSet::new(); 4];
             // The functions that read a member stage: the reaction blocks, sums and
@@ -441,8 +459,12 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             // stage from the motion and the prelude, the motion from the prelude.
             let member: Vec<NodeId> = ordered(g, &by_level[2]);
             reads(g, &member, &level, 2, &mut by_level);
+            // A shared motion's fields are the reaction solve's: what they read is
+            // computed there.
             let motion: Vec<NodeId> = ordered(g, &by_level[1]);
-            reads(g, &motion, &level, 1, &mut by_level);
+            if shared_motion.is_none() {
+                reads(g, &motion, &level, 1, &mut by_level);
+            }
             let prelude: Vec<NodeId> = ordered(g, &by_level[0]);
             if prelude.is_empty() && motion.is_empty() && member.is_empty() {
                 continue;
@@ -477,6 +499,12 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                     (member, Holder::Member(kind), "member", MEMBER),
                 ];
                 for (fields, holder, prefix, binding) in tiers {
+                    if let (Some(k), Holder::Motion(_)) = (shared_motion, holder) {
+                        if !fields.is_empty() {
+                            inner.push(StageRead { stage: k, binding });
+                        }
+                        continue;
+                    }
                     if fields.is_empty() {
                         continue;
                     }
@@ -509,6 +537,9 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                     stages
                         .reads
                         .insert(stages.stages[k].function.clone(), inner.clone());
+                    if let Holder::Motion(Group::Reactions) = holder {
+                        reactions_motion = Some(k);
+                    }
                     inner.push(StageRead { stage: k, binding });
                 }
             }

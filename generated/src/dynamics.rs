@@ -23,57 +23,58 @@ pub fn generalized_i(
     _lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIDynamics,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIDynamics,
     i: usize,
 ) -> [f64; 2] {
     let own = p.member_i(i);
     let t_1ec33 = w[7] * p.g * own.Mp - w[2] * own.Mp * mem.t_ffab0;
     let t_2fbc0 = w[7] * p.g * own.MCR - w[2] * mem.t_1b930 * own.MCR;
-    let t_6948f = w[7] * p.g * mem.V * p.rho
-        - mem.t_18b3e * mem.V * p.rho * w[5];
-    let t_cec12 = w[0] * pre.cos_theta * mem.t_b99f9 * pre.t_c551c
+    let t_6948f = w[7] * p.g * mot.V * p.rho
+        - mem.t_18b3e * mot.V * p.rho * w[5];
+    let t_cec12 = w[0] * pre.cos_theta * mot.t_b99f9 * pre.t_c551c
         + w[2] * mem.t_32a04 * mem.t_5d6f8 * own.Mp
-        + w[0] * p.Ac * mem.t_4769d * pre.sin_theta * mem.t_a1fa9
+        + w[0] * p.Ac * mem.t_4769d * pre.sin_theta * mot.t_a1fa9
         + w[2] * own.MCR * mem.t_ed6a1 * mem.t_f02bd
         + w[2] * own.MCR * mem.t_e787d * mem.t_fc233
-        + mem.t_061d1 * pre.cos_theta * p.rho * w[5] * mem.t_d62a9 * mem.t_ed66a
-        + mem.t_08e7a * w[0] * p.Ac * pre.sin_theta * mem.t_b28ef
-        + mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * mem.t_377d0 * pre.t_59546 * pre.cos_theta
-        + w[0] * mem.t_7622c * pre.sin_theta * mem.t_b28ef * mem.A_port
-        + mem.t_4b1eb * mem.V * p.rho * w[5] * mem.t_ed66a
-        + mem.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * mem.t_5a72e * pre.sin_theta
-        + pre.t_16ab9 * mem.V * p.rho * mem.t_b0c6a * w[5] * p.r * mem.t_c2bdf
+        + mot.t_061d1 * pre.cos_theta * p.rho * w[5] * mot.t_d62a9 * mem.t_ed66a
+        + mot.t_08e7a * w[0] * p.Ac * pre.sin_theta * mem.t_b28ef
+        + mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * mem.t_377d0 * pre.t_59546 * pre.cos_theta
+        + w[0] * mot.t_7622c * pre.sin_theta * mem.t_b28ef * mot.A_port
+        + mem.t_4b1eb * mot.V * p.rho * w[5] * mem.t_ed66a
+        + mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * mem.t_5a72e * pre.sin_theta
+        + pre.t_16ab9 * mot.V * p.rho * mot.t_b0c6a * w[5] * p.r * mem.t_c2bdf
         + w[2] * mem.t_26776 * mem.t_2f17c * own.Mp
-        - mem.t_05b70 * w[0]
-        - w[0] * mem.t_52b73 * pre.t_88450 * pre.sin_theta * mem.t_b99f9
+        - mot.t_05b70 * w[0]
+        - w[0] * mot.t_52b73 * pre.t_88450 * pre.sin_theta * mot.t_b99f9
         - mem.t_2f95b * mem.t_83a69 * w[5]
         - w[2] * mem.t_2f95b * mem.t_8c14d
-        - w[0] * mem.t_a94db
-        - w[0] * pre.sin_theta * pre.t_b94d3 * mem.t_b99f9
-        - mem.t_061d1 * pre.sin_theta * p.rho * mem.t_b28ef * w[5] * mem.t_d62a9
+        - w[0] * mot.t_a94db
+        - w[0] * pre.sin_theta * pre.t_b94d3 * mot.t_b99f9
+        - mot.t_061d1 * pre.sin_theta * p.rho * mem.t_b28ef * w[5] * mot.t_d62a9
         - t_6948f * mem.t_b28ef
         - t_1ec33 * mem.t_4769d
-        - mem.t_08e7a * w[0] * p.Ac * pre.cos_theta * mem.t_ed66a
+        - mot.t_08e7a * w[0] * p.Ac * pre.cos_theta * mem.t_ed66a
         - mem.t_5a72e * w[5] * mem.t_e8407
-        - w[0] * p.Ac * mem.t_5d6f8 * pre.cos_theta * mem.t_a1fa9
-        - w[0] * mem.t_2f95b * mem.t_a5559
-        - w[0] * pre.cos_theta * mem.t_7622c * mem.A_port * mem.t_ed66a
-        - w[0] * pre.t_6614c * mem.t_b19b8
+        - w[0] * p.Ac * mem.t_5d6f8 * pre.cos_theta * mot.t_a1fa9
+        - w[0] * mem.t_2f95b * mot.t_a5559
+        - w[0] * pre.cos_theta * mot.t_7622c * mot.A_port * mem.t_ed66a
+        - w[0] * pre.t_6614c * mot.t_b19b8
         - w[2] * mem.t_5a72e * mem.t_d8fc6
-        - mem.t_0718c * w[0] * mem.t_2f95b
+        - mot.t_0718c * w[0] * mem.t_2f95b
         - t_2fbc0 * mem.t_7d9ee
         - mem.t_377d0 * mem.t_a60a6 * w[5]
         - mem.t_0dab2 * w[2] * mem.t_4810f
         - w[2] * mem.t_7ff67 * mem.t_af2e9
         - w[2] * mem.t_7ea6a * mem.t_83ca3
         - w[2] * mem.t_377d0 * mem.t_a5c32
-        - w[0] * mem.t_52b73 * pre.cos_theta * pre.t_b681d * mem.t_b99f9;
-    let t_f63b7 = pre.t_08f12 * mem.t_4b1eb * mem.V * pre.sin_theta * p.rho * w[5] * p.r * mem.t_cfc17
+        - w[0] * mot.t_52b73 * pre.cos_theta * pre.t_b681d * mot.t_b99f9;
+    let t_f63b7 = pre.t_08f12 * mem.t_4b1eb * mot.V * pre.sin_theta * p.rho * w[5] * p.r * mot.t_cfc17
         + pre.t_08f12 * pre.sin_theta * mem.t_a60a6 * w[5]
-        + w[0] * pre.t_4407a * pre.inv_Mos * pre.cos_theta * p.barrel_unbalance * mem.t_b99f9
+        + w[0] * pre.t_4407a * pre.inv_Mos * pre.cos_theta * p.barrel_unbalance * mot.t_b99f9
         + w[2] * mem.t_26776 * own.Mp * mem.t_f00c0
-        + w[0] * p.Ac * pre.sin_theta * mem.t_9bbab * mem.t_a1fa9
-        + pre.t_08f12 * mem.V * p.rho * mem.t_b0c6a * w[5] * p.r * mem.t_c2bdf
+        + w[0] * p.Ac * pre.sin_theta * mem.t_9bbab * mot.t_a1fa9
+        + pre.t_08f12 * mot.V * p.rho * mot.t_b0c6a * w[5] * p.r * mem.t_c2bdf
         + pre.t_08f12 * w[2] * pre.sin_theta * mem.t_a5c32
         + w[2] * own.MCR * mem.t_a59d1 * mem.t_ed6a1
         + w[2] * mem.t_21a0e * own.MCR * mem.t_e787d
@@ -82,9 +83,9 @@ pub fn generalized_i(
         - w[2] * mem.t_733cb * mem.t_83ca3
         - pre.t_08f12 * pre.cos_theta * w[5] * mem.t_e8407
         - mem.t_0dab2 * w[2] * mem.t_90ab3
-        - w[0] * pre.inv_Mos * pre.sin_theta * pre.t_9fa20 * p.barrel_unbalance * mem.t_b99f9
-        - pre.t_08f12 * t_6948f * pre.cos_theta * p.r * mem.t_cfc17
-        - w[0] * p.Ac * mem.t_45222 * pre.cos_theta * mem.t_a1fa9
+        - w[0] * pre.inv_Mos * pre.sin_theta * pre.t_9fa20 * p.barrel_unbalance * mot.t_b99f9
+        - pre.t_08f12 * t_6948f * pre.cos_theta * p.r * mot.t_cfc17
+        - w[0] * p.Ac * mem.t_45222 * pre.cos_theta * mot.t_a1fa9
         - w[2] * mem.t_7ff67 * mem.t_a6898
         - t_2fbc0 * mem.t_60c66
         - t_1ec33 * mem.t_9bbab;
@@ -107,30 +108,31 @@ pub fn generalized_inertia_i(
     _lf: &[f64],
     w: &[f64],
     pre: &crate::PreludeIDynamics,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIDynamics,
     i: usize,
 ) -> [f64; 4] {
     let own = p.member_i(i);
-    let t_038d9 = pre.t_08f12 * mem.V * pre.sin_theta * p.rho * w[5] * p.r * mem.t_cfc17 * mem.t_ed66a;
+    let t_038d9 = pre.t_08f12 * mot.V * pre.sin_theta * p.rho * w[5] * p.r * mot.t_cfc17 * mem.t_ed66a;
     let t_194e6 = w[2] * mem.t_2f17c * own.Mp * mem.t_f00c0;
-    let t_4e46b = pre.t_08f12 * pre.t_16ab9 * mem.t_b0c6a_sq * mem.V * p.rho * w[5] * pre.r_sq;
+    let t_4e46b = pre.t_08f12 * pre.t_16ab9 * mem.t_b0c6a_sq * mot.V * p.rho * w[5] * pre.r_sq;
     let t_7b5d0 = w[2] * own.MCR * mem.t_a59d1 * mem.t_f02bd;
     let t_8c966 = w[2] * mem.t_4769d * mem.t_9bbab * own.Mp;
-    let t_b6602 = pre.t_08f12 * pre.cos_theta * mem.V * p.rho * mem.t_b28ef * w[5] * p.r * mem.t_cfc17;
+    let t_b6602 = pre.t_08f12 * pre.cos_theta * mot.V * p.rho * mem.t_b28ef * w[5] * p.r * mot.t_cfc17;
     let t_c50a5 = w[2] * mem.t_45222 * mem.t_5d6f8 * own.Mp;
     let t_de3e4 = w[2] * mem.t_21a0e * own.MCR * mem.t_fc233;
     let t_f9db4 = w[2] * mem.t_60c66 * mem.t_7d9ee * own.MCR;
     let t_3386e = w[2] * mem.t_a59d1_sq * own.MCR
         + w[2] * own.Ip33 * pre.t_08f12_sq
-        + mem.t_cfc17_sq * mem.V * pre.sin_theta_sq * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
+        + mot.t_cfc17_sq * mot.V * pre.sin_theta_sq * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
         + w[2] * own.MCR * mem.t_60c66_sq
-        + mem.t_b0c6a_sq * mem.V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
-        + 0.5 * mem.V * p.rho * w[5] * pre.rp_sq * pre.t_08f12_sq
+        + mem.t_b0c6a_sq * mot.V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
+        + 0.5 * mot.V * p.rho * w[5] * pre.rp_sq * pre.t_08f12_sq
         + w[2] * mem.t_21a0e_sq * own.MCR
         + w[2] * mem.t_f00c0_sq * own.Mp
         + w[2] * mem.t_45222_sq * own.Mp
         + w[2] * own.Mp * mem.t_9bbab_sq
-        + pre.cos_theta_sq * mem.t_cfc17_sq * mem.V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
+        + pre.cos_theta_sq * mot.t_cfc17_sq * mot.V * p.rho * w[5] * pre.r_sq * pre.t_08f12_sq
         - w[2] * mem.t_5a31f * mem.t_90ab3
         - mem.t_0832a * w[2] * mem.t_a6898
         - w[2] * mem.t_733cb * mem.t_b34cc;
@@ -155,25 +157,25 @@ pub fn generalized_inertia_i(
         + t_4e46b
         + t_7b5d0
         + t_8c966
-        + 0.5 * pre.t_08f12 * mem.t_5a72e * pre.cos_theta * mem.V * p.rho * w[5] * pre.rp_sq
+        + 0.5 * pre.t_08f12 * mem.t_5a72e * pre.cos_theta * mot.V * p.rho * w[5] * pre.rp_sq
         + t_b6602
         + t_c50a5
         + t_de3e4
         + t_f9db4
         + pre.t_08f12 * w[2] * mem.t_5a72e * pre.cos_theta * own.Ip33
-        - 0.5 * pre.t_08f12 * mem.t_377d0 * mem.V * pre.sin_theta * p.rho * w[5] * pre.rp_sq
+        - 0.5 * pre.t_08f12 * mem.t_377d0 * mot.V * pre.sin_theta * p.rho * w[5] * pre.rp_sq
         - pre.t_08f12 * w[2] * mem.t_377d0 * pre.sin_theta * own.Ip33
         - mem.t_0832a * w[2] * mem.t_af2e9
         - w[2] * mem.t_7ea6a * mem.t_b34cc
         - w[2] * mem.t_4810f * mem.t_5a31f;
     let t_8e25a = w[2] * own.MCR * mem.t_f02bd_sq
-        + mem.V * p.rho * w[5] * mem.t_b28ef_sq
+        + mot.V * p.rho * w[5] * mem.t_b28ef_sq
         + w[2] * own.Mp * mem.t_2f17c_sq
         + w[2] * mem.t_5d6f8_sq * own.Mp
         + mem.t_4769d_sq * w[2] * own.Mp
-        + mem.t_b0c6a_sq * mem.V * p.rho * pre.t_16ab9_sq * w[5] * pre.r_sq
+        + mem.t_b0c6a_sq * mot.V * p.rho * pre.t_16ab9_sq * w[5] * pre.r_sq
         + w[2] * mem.t_7d9ee_sq * own.MCR
-        + mem.t_ed66a_sq * mem.V * p.rho * w[5]
+        + mem.t_ed66a_sq * mot.V * p.rho * w[5]
         + w[2] * mem.t_fc233_sq * own.MCR
         - mem.t_377d0 * mem.t_8466d * w[5]
         - w[2] * mem.t_72bac * mem.t_af2e9
@@ -204,6 +206,7 @@ pub fn generalized_slots_i(
     _lf: &[f64],
     w: &[f64],
     _pre: &crate::PreludeIDynamics,
+    _mot: &crate::MotionIReactions,
     mem: &crate::MemberIDynamics,
     _i: usize,
 ) -> [[f64; 19]; 2] {

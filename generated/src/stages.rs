@@ -2112,11 +2112,11 @@ pub fn member_i_reactions(
 ///
 /// What the members' dynamics share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_dynamics`. Operations: 922.
+/// From `family i / stage prelude_i_dynamics`. Operations: 740.
 pub fn prelude_i_dynamics(
     p: &crate::Params,
     q: &crate::Coords,
-    xg: &[f64],
+    _xg: &[f64],
     _ug: &[f64],
     out: &mut crate::PreludeIDynamics,
 ) {
@@ -2124,13 +2124,10 @@ pub fn prelude_i_dynamics(
     let phi_d = q.phi[1];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let inv_N = 1.0 / p.N;
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
     let inv_Mos = 1.0 / p.Mos;
-    let minus_PlossL = -p.PlossL;
-    let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
     let t_78ff9 = p.shaft_unbalance_phase.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
@@ -2143,83 +2140,44 @@ pub fn prelude_i_dynamics(
     let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
     let cos_phi = phi.cos();
     let t_c3f30 = p.barrel_unbalance_phase.cos();
-    let R_sq = p.R.powi(2);
     let t_e2edd = p.barrel_unbalance_phase.sin();
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rp_sq = p.rp.powi(2);
-    let minus_p_case = -p.p_case;
-    let r_sq = p.r.powi(2);
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
-    let t_1a4ff = -(p.rOSz * cos_theta);
     let cos_theta_sq = cos_theta.powi(2);
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let rK_3_sq = rK_3.powi(2);
     let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
     let sin_phi_sq = sin_phi.powi(2);
-    let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let t_937ca = L_KI * sin_theta;
     let rI_2 = -(L_KI * sin_theta);
     let L_KI_sq = L_KI.powi(2);
-    let minus_r_sq = -r_sq;
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_05160 = p.Ry + t_60f7c;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
-    let t_365b2 = -(rK_3_sq * sin_theta_sq);
     let t_4829c = sin_theta_sq * L_KI_sq;
     let t_4e955 = phi_d_sq * sin_phi * sin_ecc_flange_phase - phi_d_sq * cos_ecc_flange_phase * cos_phi;
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
     let t_b0940 = -(cos_ecc_flange_phase * sin_phi) - sin_ecc_flange_phase * cos_phi;
     let t_b64d9 = -(phi_d_sq * sin_ecc_flange_phase * cos_phi) - phi_d_sq * cos_ecc_flange_phase * sin_phi;
-    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
-    let e_flange_2 = p.ecc_flange * t_e24f0;
+    let e_flange_2 = p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
     let e_flange_1 = t_32e8f * p.ecc_flange;
     let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
     let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
-    let P_L = if p.p_suction > 0.0 {
-        p.p_suction
-    } else {
-        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
-    };
-    let P_H = if p.p_discharge > 0.0 {
-        p.p_discharge
-    } else {
-        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
-    };
     let t_a5265 = t_4829c + t_05160.powi(2);
     let inv_t_a5265 = 1.0 / t_a5265;
     let sin_beta1 = beta1.sin();
     let cos_beta1 = beta1.cos();
-    let PS = minus_PlossL + P_L;
-    let PDg = P_H + p.PlossH + minus_p_case;
-    let PD = P_H + p.PlossH;
-    let PSg = minus_PlossL + P_L + minus_p_case;
     let t_6bfe1 = theta - beta1;
     let cos_beta1_sq = cos_beta1.powi(2);
     let sin_t_6bfe1 = t_6bfe1.sin();
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_bee27 = (t_365b2
-        + LCR_sq
-        + 2.0 * (1.0 - 2.0 * sin_half_theta_sq) * p.R * p.r
-        + t_3ae81 * sin_theta * t_a8240
-        + minus_r_sq
-        + (-1.0 + sin_theta_sq) * R_sq).sqrt();
     let t_24c23 = delta + p.cv_phase_error;
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let LC1 = p.LYtoVP
-        + cos_theta * rK_3
-        - p.LC2
-        - p.Lp1
-        - t_bee27
-        - p.R * sin_theta;
     let cos_t_24c23 = t_24c23.cos();
     let sin_t_24c23 = t_24c23.sin();
     let inv_t_b8a82 = 1.0 / t_b8a82;
@@ -2234,11 +2192,7 @@ pub fn prelude_i_dynamics(
         - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
     let cos_phi_b = phi_b.cos();
     let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let t_2d02e = sin_ecc_barrel_phase * cos_theta * cos_phi_b;
-    let t_3f639 = cos_theta * sin_phi_b * cos_ecc_barrel_phase;
     let sin_phi_b_sq = sin_phi_b.powi(2);
-    let t_abe37 = cos_theta * sin_phi_b * t_c3f30;
-    let t_d2f74 = cos_theta * cos_phi_b * t_e2edd;
     let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * inv_t_a6fc5 * inv_t_b8a82 } else { 1.0 };
     let t_16ab9 = if cv_exact > 0.0 {
         let t_e6321 = if abs_cv_offset > 0.0 {
@@ -2254,18 +2208,14 @@ pub fn prelude_i_dynamics(
     } else {
         0.0
     };
-    let t_59546 = cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b;
     let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let e_barrel_2 = p.ecc_barrel * (t_2d02e + t_3f639);
-    let e_barrel_1 = p.ecc_barrel * t_59546;
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let t_09c26 = t_2d02e
-        + t_3f639
+    let t_09c26 = sin_ecc_barrel_phase * cos_theta * cos_phi_b
+        + cos_theta * sin_phi_b * cos_ecc_barrel_phase
         + t_16ab9 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
         - sin_ecc_barrel_phase * t_16ab9 * sin_phi_b * sin_theta;
     let t_0bf9e = t_16ab9 * sin_theta * cos_phi_b * t_c3f30
-        + t_abe37
-        + t_d2f74
+        + cos_theta * sin_phi_b * t_c3f30
+        + cos_theta * cos_phi_b * t_e2edd
         - t_16ab9 * sin_phi_b * sin_theta * t_e2edd;
     let t_28d95 = t_08f12 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
         - sin_ecc_barrel_phase * t_08f12 * cos_theta * sin_phi_b;
@@ -2339,11 +2289,6 @@ pub fn prelude_i_dynamics(
     } else {
         0.0
     };
-    let t_269b7 = p.ecc_barrel
-        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
     let t_056ea = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
         + cos_theta * cos_phi_b * cos_ecc_barrel_phase * t_f42f9
         - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
@@ -2361,118 +2306,64 @@ pub fn prelude_i_dynamics(
         - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
         - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase;
     *out = crate::PreludeIDynamics {
-        inv_N,
-        theta_d_sq,
-        phi_d_sq,
         inv_Mos,
-        inv_Ac_sq: 1.0 / p.Ac.powi(2),
-        minus_PlossL,
-        LCR_sq,
         cos_theta,
-        minus_p_vap: -p.p_vap,
         sin_theta,
-        inv_dp_vap: 1.0 / p.dp_vap,
-        minus_Ry: -p.Ry,
-        R_sq,
-        p_lam_sq: p.p_lam.powi(2),
-        rp_sq,
-        minus_p_case,
-        r_sq,
+        R_sq: p.R.powi(2),
+        rp_sq: p.rp.powi(2),
+        r_sq: p.r.powi(2),
         t_06523: p.LC2 * sin_theta,
-        t_1a298: -(cos_theta * rK_3),
-        t_1a4ff,
         cos_theta_sq,
         t_36533: -(cos_theta * L_KI),
-        t_3ae81,
-        t_3ae9a: theta_d * sin_theta * rK_3,
-        rm_port,
-        t_425c4: -(cos_theta * p.rvpz),
+        t_3ae81: 2.0 * p.Lis + 2.0 * p.Ry,
         t_438eb: p.rOSz * sin_theta,
-        t_46dc1: sin_theta * p.LYtoVP,
         t_60f7c,
-        t_68dc4: -(p.Lp1 * sin_theta),
-        t_69faa: 0.25 * rp_sq,
         t_6c72d: -(theta_d_sq * cos_theta * L_KI),
         t_6e500: sin_half_theta,
         t_75c8b: theta_d_sq * cos_theta * rK_3,
-        t_80e05: sin_theta * p.rvpz,
         t_8339c: -(theta_d_sq * cos_theta * p.LYtoVP),
         t_8b067: -(theta_d_sq * p.LC2 * sin_theta),
-        t_8d4ad: cos_half_theta,
+        t_8d4ad: half_theta.cos(),
         sin_theta_sq,
-        t_92304: cos_theta * p.LYtoVP,
         t_937ca,
         t_96d0b: theta_d_sq * L_KI * sin_theta,
-        t_9d879: -(p.LC2 * sin_theta),
         t_a59ba: theta_d_sq * cos_theta * p.LC2,
         t_a65b1: p.rOSz * cos_theta,
-        t_a7a95: -(theta_d * cos_theta * L_KI),
-        t_aba6c: -(theta_d * L_KI * sin_theta),
         rI_2,
         t_b28ff: sin_theta * rK_3,
-        minus_r_sq,
         t_c8dbd: theta_d_sq * sin_theta * p.LYtoVP,
-        t_cbddb: std::f64::consts::PI * inv_N,
         t_dac2e: -(cos_theta * p.LYtoVP),
-        t_db498: p.R * sin_theta,
         t_df3ce: cos_theta * p.LC2,
-        t_dfafa: p.Lp1 * cos_theta,
         plate_2,
         t_29fdc: -(2.0 * rK_3_sq * cos_theta * sin_theta),
-        t_365b2,
-        t_45daf: (2.0 / p.rho).sqrt(),
-        t_8d4ad_sq: cos_half_theta.powi(2),
-        t_6e500_sq: sin_half_theta_sq,
-        t_a8240,
+        t_6e500_sq: sin_half_theta.powi(2),
+        t_a8240: p.r - p.R * cos_theta,
         t_d35e1: -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq),
         t_e4e39: 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq,
-        t_e69ad: -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta),
         e_flange_2,
         t_178d2: -(p.shaft_unbalance * inv_MMS * (-(t_97fa5 * cos_phi) - t_78ff9 * sin_phi)),
         t_2f70a: -(p.shaft_unbalance * inv_MMS * (t_78ff9 * sin_phi + t_97fa5 * cos_phi)),
-        t_3c8eb: -((phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
         e_flange_1,
         t_84dc6: -(t_32e8f * p.ecc_flange),
-        t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
         t_a05a0: t_4e955 * p.ecc_flange,
         t_af328: t_b0940 * p.ecc_flange,
         t_ba328: -(t_b64d9 * p.ecc_flange),
         t_ba79e: t_b64d9 * p.ecc_flange,
         t_bed56: -(t_4e955 * p.ecc_flange),
         t_c5e6b: -(t_b0940 * p.ecc_flange),
-        t_c999f: -(p.ecc_flange * t_e24f0),
-        P_L,
-        P_H,
         t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
-        PS,
-        PDg,
-        PD,
-        PSg,
-        t_bee27,
-        t_60343: p.Ac * LC1,
-        phi_b,
         t_27e3c: sin_phi_b * sin_theta * cos_phi_b,
         t_2e831: cos_theta * sin_phi_b * cos_phi_b,
         t_08f12,
         t_16ab9,
-        t_59546,
+        t_59546: cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b,
         t_85465: -sin_phi_b_sq,
-        t_03c3c: -(inv_Mos * p.barrel_unbalance * (t_abe37 + t_d2f74)),
-        e_barrel_2,
         t_10ab8: -(t_08f12 * cos_theta),
-        t_456da: -(inv_Mos
-            * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
-            * p.barrel_unbalance),
         t_79c51: t_08f12 * sin_theta,
-        e_barrel_1,
         t_16ab9_sq: t_16ab9.powi(2),
-        t_c4f3a: -((cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd) * inv_Mos * p.barrel_unbalance),
-        e_barrel_3,
         t_08f12_sq: t_08f12.powi(2),
-        t_34a92,
         t_4407a,
         t_9fa20,
-        t_34a92_sq,
         t_1885b: -(p.ecc_barrel * t_5e399),
         t_19089: p.ecc_barrel * t_d6f31,
         t_222cf: -(inv_Mos
@@ -2495,21 +2386,14 @@ pub fn prelude_i_dynamics(
         t_d00f2: -(p.ecc_barrel * t_d1548),
         t_dd4e3: -(t_28d95 * p.ecc_barrel),
         t_e5484: -(p.ecc_barrel * t_5472c),
-        t_b94d3: t_1a4ff + inv_Mos * t_86185 * p.barrel_unbalance,
+        t_b94d3: inv_Mos * t_86185 * p.barrel_unbalance - p.rOSz * cos_theta,
         t_c551c: t_0bf9e * inv_Mos * p.barrel_unbalance - p.rOSz * sin_theta,
         t_f42f9,
         t_0057d: -(t_08643 * cos_phi_b),
         t_22b9d: sin_theta * t_e3b03,
-        t_269b7,
         t_4bf8b: -(t_08643 * sin_phi_b * sin_theta),
-        t_9a51a: p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b),
         t_ba84b: -(t_08643 * cos_theta * sin_phi_b),
         t_e0ffb: -(cos_theta * t_e3b03),
-        t_f670a: p.ecc_barrel
-            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta),
         t_6614c: sin_phi_b_sq + t_08643 * cos_phi_b,
         t_88450: cos_theta * t_e3b03
             + t_08643 * sin_phi_b * sin_theta
@@ -2531,394 +2415,221 @@ pub fn prelude_i_dynamics(
 /// What one member's dynamics compute before they read its reactions and accelerations: computed
 /// once per member and instant, read by every iterate of the accelerations.
 ///
-/// From `family i / stage member_i_dynamics`. Operations: 3979.
+/// From `family i / stage member_i_dynamics`. Operations: 2205.
 pub fn member_i_dynamics(
     p: &crate::Params,
-    q: &crate::Coords,
-    xf: &[f64],
+    _q: &crate::Coords,
+    _xf: &[f64],
     _xg: &[f64],
-    uf: &[f64],
+    _uf: &[f64],
     _ug: &[f64],
     pre: &crate::PreludeIDynamics,
+    mot: &crate::MotionIReactions,
     i: usize,
     out: &mut crate::MemberIDynamics,
 ) {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let theta_d = q.theta[1];
     let own = p.member_i(i);
-    let i = i as f64;
-    let t_6495a = pre.cos_theta * own.rWP;
-    let t_7e8f9 = pre.sin_theta * own.rWP;
+    let t_0dc2b = pre.sin_theta * p.r * mot.t_cfc17 * pre.t_f42f9;
+    let t_17061 = -(mot.t_3678c * p.R);
+    let t_50621 = mot.t_3678c * p.R;
+    let t_54cb7 = pre.sin_theta * mot.t_b0c6a * p.r;
+    let t_5861a = pre.t_08f12 * mot.t_b0c6a * p.r;
+    let t_58694 = -(pre.cos_theta * mot.t_b0c6a * p.r);
+    let t_766eb = mot.t_b0c6a * p.r * pre.t_f42f9;
+    let t_78f67 = -(pre.cos_theta * mot.t_b0c6a * mot.t_cfc17);
+    let t_7abb2 = -(pre.sin_theta * mot.t_b0c6a * mot.t_cfc17);
+    let t_7bcbc = pre.cos_theta * p.r * mot.t_cfc17 * pre.t_f42f9;
+    let t_7ecf0 = mot.t_177df * p.R;
+    let t_90af1 = pre.t_16ab9 * pre.cos_theta * p.r * mot.t_cfc17;
+    let t_96b8b = pre.t_08f12 * pre.sin_theta * p.r * mot.t_cfc17;
     let t_9dcc0 = -(pre.sin_theta * own.rWP);
     let t_b20ab = -(pre.cos_theta * own.rWP);
-    let A_port = uf[1] + uf[0];
-    let t_b99f9 = uf[2] * pre.PSg + pre.PDg * uf[3];
-    let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
-    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let phi_bi = t_bf276 + pre.phi_b;
-    let phi_i = phi + t_bf276;
-    let t_91a70 = t_bf276 + pre.t_cbddb + pre.phi_b;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let cos_t_91a70 = t_91a70.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let t_0dc2b = pre.sin_theta * p.r * sin_phi_bi * pre.t_f42f9;
-    let t_103d5 = pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r;
-    let t_10d79 = -(sin_phi_i * phi_d * p.R);
-    let t_148d8 = pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r;
-    let t_17061 = -(sin_phi_i * p.R);
-    let t_23f6d = -(pre.rm_port * cos_t_91a70 * pre.cos_theta);
-    let web_1 = pre.rm_port * t_91a70.sin();
-    let port_1 = p.r * sin_phi_bi;
-    let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
-    let sin_phi_bi_sq = sin_phi_bi.powi(2);
-    let t_43655 = pre.t_34a92_sq * pre.sin_theta * cos_phi_bi * p.r;
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let cos_phi_bi_sq = cos_phi_bi.powi(2);
-    let t_50621 = sin_phi_i * p.R;
-    let t_54cb7 = pre.sin_theta * cos_phi_bi * p.r;
-    let t_5861a = pre.t_08f12 * cos_phi_bi * p.r;
-    let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
-    let t_5dbd8 = -(pre.t_34a92_sq * p.r * sin_phi_bi);
-    let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_6924d = theta_d * pre.sin_theta * cos_phi_bi * p.r;
-    let t_766eb = cos_phi_bi * p.r * pre.t_f42f9;
-    let t_78f67 = -(pre.cos_theta * cos_phi_bi * sin_phi_bi);
-    let t_7abb2 = -(pre.sin_theta * cos_phi_bi * sin_phi_bi);
-    let t_7bcbc = pre.cos_theta * p.r * sin_phi_bi * pre.t_f42f9;
-    let t_7ecf0 = cos_phi_i * p.R;
-    let t_90af1 = pre.t_16ab9 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_96b8b = pre.t_08f12 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_a2066 = -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi);
-    let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
-    let t_b4c6f = pre.t_16ab9 * cos_phi_bi * p.r;
-    let t_b6f47 = -(pre.rm_port * cos_t_91a70 * pre.sin_theta);
-    let t_be3d9 = pre.t_16ab9 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_bef76 = pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r;
-    let t_cea7c = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_dc8c1 = pre.t_08f12 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
-    let t_15737 = theta_d * pre.cos_theta * sin_phi_bi + pre.t_34a92 * pre.sin_theta * cos_phi_bi;
-    let t_17d3c = pre.t_51e42 + t_5861a + pre.t_c5e6b - cos_phi_i * p.R;
+    let t_b4c6f = pre.t_16ab9 * mot.t_b0c6a * p.r;
+    let t_be3d9 = pre.t_16ab9 * pre.sin_theta * p.r * mot.t_cfc17;
+    let t_dc8c1 = pre.t_08f12 * pre.cos_theta * p.r * mot.t_cfc17;
+    let t_17d3c = pre.t_51e42 + t_5861a + pre.t_c5e6b - mot.t_177df * p.R;
     let t_2f17c = pre.t_9e130 + t_b4c6f;
-    let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
-    let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * sin_phi_bi) - theta_d * pre.sin_theta * cos_phi_bi;
-    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
-    let t_5c2bf = theta_d * pre.cos_theta * cos_phi_bi - pre.t_34a92 * pre.sin_theta * sin_phi_bi;
-    let t_61c14 = port_1 + pre.e_barrel_1 + pre.t_c4f3a;
-    let t_796d0 = pre.t_940ce
-        + pre.t_9a51a
-        + pre.t_34a92 * cos_phi_bi * p.r
-        - cos_phi_i * phi_d * p.R;
     let t_b28ef = t_54cb7 + t_90af1 + pre.t_dac2e + pre.t_df3ce;
-    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
-    let t_d60d9 = t_5dbd8
-        + t_766eb
-        + pre.t_bed56
-        + pre.t_d8d6a
-        + pre.phi_d_sq * sin_phi_i * p.R;
-    let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
-    let t_ec421 = pre.t_34a92 * pre.cos_theta * cos_phi_bi - theta_d * pre.sin_theta * sin_phi_bi;
+    let t_b7267 = -(pre.cos_theta * mot.s_E);
+    let t_bb589 = -(pre.sin_theta * mot.s_E);
+    let t_d60d9 = mot.t_5dbd8 + t_766eb + pre.t_bed56 + pre.t_d8d6a + mot.t_ee2fd;
+    let n_rod_1 = -(mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3);
     let t_ed66a = pre.t_06523 + t_58694 + t_be3d9 + pre.plate_2;
     let t_f00c0 = pre.t_51e42 + t_5861a;
-    let w_E_1 = t_17061 + port_1 + pre.e_barrel_1 + pre.t_84dc6;
-    let t_796d0_sq = t_796d0.powi(2);
-    let w_E_1_sq = w_E_1.powi(2);
-    let t_fd3d3 = -(pre.sin_theta
-        * (2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi
-            - pre.t_34a92_sq * pre.cos_theta * cos_phi_bi
-            - pre.cos_theta * sin_phi_bi * pre.t_f42f9
-            - pre.theta_d_sq * pre.cos_theta * cos_phi_bi));
-    let t_2cef0 = sin_phi_bi_sq * pre.t_f42f9
-        + (2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi
-                + pre.sin_theta * cos_phi_bi * pre.t_f42f9
-                - pre.theta_d_sq * pre.sin_theta * sin_phi_bi
-                - pre.t_34a92_sq * pre.sin_theta * sin_phi_bi)
+    let t_3290b = t_2f17c * mot.t_3bcce * own.rCR;
+    let t_b4f1f = t_17d3c * mot.t_3bcce * own.rCR;
+    let t_2cef0 = mot.t_cfc17_sq * pre.t_f42f9
+        + (mot.t_6fee2 + mot.t_7d0ae + pre.sin_theta * mot.t_b0c6a * pre.t_f42f9 + mot.t_f4900)
             * pre.sin_theta
-            * cos_phi_bi
+            * mot.t_b0c6a
         + pre.cos_theta
-            * cos_phi_bi
-            * (pre.cos_theta * cos_phi_bi * pre.t_f42f9
-                - pre.theta_d_sq * pre.cos_theta * sin_phi_bi
-                - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi
-                - pre.t_34a92_sq * pre.cos_theta * sin_phi_bi)
-        + theta_d * t_15737 * pre.cos_theta * cos_phi_bi
-        + 2.0 * pre.t_34a92_sq * cos_phi_bi * sin_phi_bi
-        - pre.t_34a92 * pre.cos_theta * sin_phi_bi * t_ec421
-        - theta_d * pre.sin_theta * cos_phi_bi * t_ec421
-        - t_15737 * pre.t_34a92 * pre.sin_theta * sin_phi_bi;
-    let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
-    let t_5568b = pre.t_16ab9 * sin_phi_bi_sq
-        + pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * cos_phi_bi - pre.sin_theta * sin_phi_bi) * cos_phi_bi
-        + pre.sin_theta * cos_phi_bi * (pre.cos_theta * sin_phi_bi + pre.t_16ab9 * pre.sin_theta * cos_phi_bi);
-    let t_5faad = t_32537 * pre.cos_theta
-        - pre.sin_theta * t_e8005
-        - theta_d * w_E_3 * pre.sin_theta
-        - theta_d * pre.cos_theta * w_E_2;
-    let t_60857 = (-(pre.theta_d_sq * pre.sin_theta * cos_phi_bi)
-                - pre.sin_theta * sin_phi_bi * pre.t_f42f9
-                - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi
-                - pre.t_34a92_sq * pre.sin_theta * cos_phi_bi)
-            * pre.cos_theta
-        + t_fd3d3
-        - theta_d * t_5c2bf * pre.sin_theta
-        - theta_d * t_3ca1f * pre.cos_theta;
-    let t_7921a = t_15737 * pre.sin_theta * cos_phi_bi
-        + pre.t_34a92 * sin_phi_bi_sq
-        + pre.cos_theta * cos_phi_bi * t_ec421;
-    let t_e4b3e = pre.cos_theta * (pre.cos_theta * cos_phi_bi - pre.t_16ab9 * pre.sin_theta * sin_phi_bi)
-        - (-(pre.sin_theta * cos_phi_bi) - pre.t_16ab9 * pre.cos_theta * sin_phi_bi) * pre.sin_theta;
-    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
+            * mot.t_b0c6a
+            * (mot.t_0b913 + mot.t_2386c + mot.t_41005 + pre.cos_theta * mot.t_b0c6a * pre.t_f42f9)
+        + mot.t_74bbd
+        + mot.t_83fbc
+        + mot.t_aab0f
+        + mot.t_daa68
+        + mot.t_e82ce;
+    let t_5568b = pre.t_16ab9 * mot.t_cfc17_sq
+        + pre.cos_theta * (pre.t_16ab9 * pre.cos_theta * mot.t_b0c6a - pre.sin_theta * mot.t_cfc17) * mot.t_b0c6a
+        + pre.sin_theta * mot.t_b0c6a * (mot.t_4defa + pre.t_16ab9 * pre.sin_theta * mot.t_b0c6a);
+    let t_60857 = (mot.t_613ff + mot.t_a605d + mot.t_f9de1 - pre.sin_theta * mot.t_cfc17 * pre.t_f42f9) * pre.cos_theta
+        + mot.t_84554
+        + mot.t_9803a
+        - pre.sin_theta * (mot.t_12e1a + mot.t_8f815 + mot.t_c64a3 - pre.cos_theta * mot.t_cfc17 * pre.t_f42f9);
+    let t_e4b3e = pre.cos_theta * (mot.t_cc771 - pre.t_16ab9 * pre.sin_theta * mot.t_cfc17)
+        - (-(pre.sin_theta * mot.t_b0c6a) - pre.t_16ab9 * pre.cos_theta * mot.t_cfc17) * pre.sin_theta;
     let t_151c2 = t_5568b * pre.cos_theta;
     let t_1e988 = -(t_5568b * pre.sin_theta);
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
-                - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-        + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-        + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
-            * pre.R_sq
-        + pre.t_e69ad
-        - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
-    let t_9e325 = cos_phi_bi * t_e4b3e;
-    let t_b2ff6 = pre.t_365b2
-        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        + pre.LCR_sq
-        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
-        + pre.minus_r_sq
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_d7075 = pre.sin_theta * sin_phi_bi * t_e4b3e;
-    let t_f9745 = pre.cos_theta * sin_phi_bi * t_e4b3e;
-    let t_2f95b = sin_phi_bi_sq + t_9e325;
+    let t_9e325 = mot.t_b0c6a * t_e4b3e;
+    let t_d7075 = pre.sin_theta * mot.t_cfc17 * t_e4b3e;
+    let t_f9745 = pre.cos_theta * mot.t_cfc17 * t_e4b3e;
+    let t_2f95b = mot.t_cfc17_sq + t_9e325;
     let t_377d0 = t_1e988 + t_78f67 + t_f9745;
-    let t_4983b = t_f021f.powi(2)
-        + pre.LCR_sq
-        - w_E_1_sq
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
     let t_5a72e = t_151c2 + t_7abb2 + t_d7075;
-    let t_8c0ca = theta_d * t_39ba4 * pre.cos_theta * sin_phi_bi
-        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.sin_theta
-        + t_60857 * pre.sin_theta * sin_phi_bi
-        + pre.t_34a92 * t_39ba4 * pre.sin_theta * cos_phi_bi
+    let t_8c0ca = mot.t_1daee
+        + mot.t_21d35
+        + mot.t_6f8d3
+        + t_60857 * pre.sin_theta * mot.t_cfc17
+        + mot.t_7f413
+        + mot.t_89318
         + t_2cef0 * pre.cos_theta
-        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi * sin_phi_bi
-        - theta_d * t_7921a * pre.sin_theta
-        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.sin_theta;
-    let t_94259 = t_60857 * cos_phi_bi
-        + 2.0 * theta_d * pre.t_34a92 * cos_phi_bi * sin_phi_bi
-        - pre.t_34a92 * t_39ba4 * sin_phi_bi;
-    let t_ac751 = if t_a6fb9 > 40.0 {
-        t_a6fb9
-    } else {
-        if t_a6fb9 < -40.0 {
-            0.0
-        } else {
-            (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
-        }
-    };
-    let t_b6cce = 2.0 * t_5faad * t_f021f
-        - 2.0 * t_32537 * w_E_3
-        - 2.0 * t_796d0 * w_E_1
-        - 2.0 * w_E_2 * t_e8005;
-    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_efdcb = theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.cos_theta
-        + t_60857 * pre.cos_theta * sin_phi_bi
-        + pre.theta_d_sq * pre.sin_theta * cos_phi_bi * sin_phi_bi
-        + pre.t_34a92 * t_39ba4 * pre.cos_theta * cos_phi_bi
-        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.cos_theta
-        - theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi
-        - t_2cef0 * pre.sin_theta
-        - theta_d * pre.cos_theta * t_7921a;
-    let t_66964 = -(p.dp_vap * t_ac751);
-    let t_6cf15 = p.dp_vap * t_ac751;
-    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
-    let t_08e7a = t_6cf15 + p.p_vap + pre.minus_p_case;
+        + mot.t_e0140;
+    let t_94259 = t_60857 * mot.t_b0c6a + mot.t_c763b + mot.t_fb6e8;
+    let t_efdcb = mot.t_4e1c9
+        + t_60857 * pre.cos_theta * mot.t_cfc17
+        + mot.t_5bfe5
+        + mot.t_6a9e2
+        + mot.t_6f79b
+        + mot.t_eeab8
+        + mot.t_efbfc
+        - t_2cef0 * pre.sin_theta;
     let t_19dfa = pre.cos_theta * t_8c0ca - pre.sin_theta * t_efdcb;
-    let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
     let t_28cb2 = t_5a72e * pre.cos_theta - t_377d0 * pre.sin_theta;
-    let t_58b02 = t_5a72e * pre.sin_theta * sin_phi_bi
-        + t_377d0 * pre.cos_theta * sin_phi_bi
-        + t_2f95b * cos_phi_bi;
-    let t_5e0f0 = t_94259 * cos_phi_bi
-        + t_8c0ca * pre.sin_theta * sin_phi_bi
-        + pre.cos_theta * sin_phi_bi * t_efdcb;
-    let t_a1fa9 = p.p_case + t_66964 + pre.minus_p_vap;
-    let t_ae4f5 = t_377d0 * pre.cos_theta * cos_phi_bi
-        + t_5a72e * pre.sin_theta * cos_phi_bi
-        - t_2f95b * sin_phi_bi;
-    let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
-    let t_fc7e6 = t_8c0ca * pre.sin_theta * cos_phi_bi
-        + pre.cos_theta * cos_phi_bi * t_efdcb
-        - t_94259 * sin_phi_bi;
-    let P_port = if A_port > 0.0 {
-        (uf[1] * pre.PD + uf[0] * pre.PS) / A_port
-    } else {
-        t_6cf15 + p.p_vap
-    };
-    let s_E = if pre.t_906eb > 0.0 {
-        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
-    } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
-    };
+    let t_58b02 = t_5a72e * pre.sin_theta * mot.t_cfc17
+        + t_377d0 * pre.cos_theta * mot.t_cfc17
+        + t_2f95b * mot.t_b0c6a;
+    let t_5e0f0 = t_94259 * mot.t_b0c6a
+        + t_8c0ca * pre.sin_theta * mot.t_cfc17
+        + pre.cos_theta * mot.t_cfc17 * t_efdcb;
+    let t_ae4f5 = t_377d0 * pre.cos_theta * mot.t_b0c6a
+        + t_5a72e * pre.sin_theta * mot.t_b0c6a
+        - t_2f95b * mot.t_cfc17;
+    let t_fc7e6 = t_8c0ca * pre.sin_theta * mot.t_b0c6a
+        + pre.cos_theta * mot.t_b0c6a * t_efdcb
+        - t_94259 * mot.t_cfc17;
     let t_18177 = if pre.t_906eb > 0.0 {
         let t_0315b = pre.t_19089 + pre.t_36533 + t_54cb7 + t_90af1;
         let t_4818e = t_58694 + pre.t_9438f + pre.rI_2 + t_be3d9;
         let t_4f3dd = 2.0
-                * t_f021f
+                * mot.t_f021f
                 * (t_4818e * pre.cos_theta
-                    - w_E_3 * pre.sin_theta
-                    - pre.cos_theta * w_E_2
+                    - mot.w_E_3 * pre.sin_theta
+                    - pre.cos_theta * mot.w_E_2
                     - t_0315b * pre.sin_theta)
-            - 2.0 * t_4818e * w_E_3
-            - 2.0 * t_2f17c * w_E_1
-            - 2.0 * t_0315b * w_E_2;
-        0.5 * t_4f3dd * inv_sqrt_t_4983b
-            + pre.cos_theta * w_E_2
-            + w_E_3 * pre.sin_theta
+            - 2.0 * t_4818e * mot.w_E_3
+            - 2.0 * t_2f17c * mot.w_E_1
+            - 2.0 * t_0315b * mot.w_E_2;
+        0.5 * t_4f3dd * mot.t_9fdeb
+            + pre.cos_theta * mot.w_E_2
+            + mot.w_E_3 * pre.sin_theta
             + t_0315b * pre.sin_theta
             - t_4818e * pre.cos_theta
     } else {
         let t_a769c = pre.t_29fdc
-            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
-            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-            - 4.0 * cos_phi_i_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
-        pre.t_b28ff + 0.5 * t_a769c * inv_sqrt_t_b2ff6 + cos_phi_i * p.R * pre.cos_theta
+            + 2.0 * mot.t_177df_sq * pre.cos_theta * pre.sin_theta * pre.R_sq
+            + mot.t_177df * pre.t_3ae81 * p.R * pre.sin_theta_sq
+            + mot.t_177df * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+            - 4.0 * mot.t_177df_sq * p.R * pre.t_6e500 * pre.t_8d4ad * p.r;
+        pre.t_b28ff + 0.5 * t_a769c * mot.t_ea1b5 + mot.t_177df * p.R * pre.cos_theta
     };
-    let t_23ae9 = P_port + pre.minus_p_case;
     let t_35016 = if pre.t_906eb > 0.0 {
         let t_20743 = t_17061 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
         let t_d45b7 = pre.t_3752e + t_96b8b;
         let t_827b7 = 0.5
-            * inv_sqrt_t_4983b
-            * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * t_f021f
-                - 2.0 * w_E_3 * t_d45b7
-                - 2.0 * t_17d3c * w_E_1
-                - 2.0 * t_20743 * w_E_2);
+            * mot.t_9fdeb
+            * (2.0 * (pre.cos_theta * t_d45b7 - t_20743 * pre.sin_theta) * mot.t_f021f
+                - 2.0 * mot.w_E_3 * t_d45b7
+                - 2.0 * t_17d3c * mot.w_E_1
+                - 2.0 * t_20743 * mot.w_E_2);
         t_20743 * pre.sin_theta + t_827b7 - pre.cos_theta * t_d45b7
     } else {
         0.5
-                * (8.0 * cos_phi_i * sin_phi_i * p.R * pre.t_6e500_sq * p.r
-                    - 2.0 * cos_phi_i * sin_phi_i * pre.sin_theta_sq * pre.R_sq
-                    - sin_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
-                * inv_sqrt_t_b2ff6
-            - sin_phi_i * p.R * pre.sin_theta
+                * (8.0 * mot.t_177df * mot.t_3678c * p.R * pre.t_6e500_sq * p.r
+                    - 2.0 * mot.t_177df * mot.t_3678c * pre.sin_theta_sq * pre.R_sq
+                    - mot.t_3678c * pre.t_3ae81 * pre.sin_theta * pre.t_a8240)
+                * mot.t_ea1b5
+            - mot.t_3678c * p.R * pre.sin_theta
     };
-    let t_3f4f3 = if pre.t_906eb > 0.0 {
-        theta_d * w_E_3 * pre.sin_theta
-            + 0.5 * inv_sqrt_t_4983b * t_b6cce
-            + pre.sin_theta * t_e8005
-            + theta_d * pre.cos_theta * w_E_2
-            - t_32537 * pre.cos_theta
+    let t_a9aac = if pre.t_906eb > 0.0 {
+        let t_281c3 = mot.t_148d8
+            + t_7bcbc
+            + pre.t_96d0b
+            + mot.t_a2066
+            + pre.t_ba328
+            + mot.t_bef76
+            + pre.t_cb311
+            + mot.t_f252b;
+        let t_6be6d = t_0dc2b + mot.t_103d5 + mot.t_43655 + pre.t_5503f + pre.t_6c72d + mot.t_cea7c;
+        let t_de97f = 2.0
+                * (t_6be6d * pre.cos_theta
+                    + mot.t_9a693
+                    + mot.t_9c82e
+                    + mot.t_a0301
+                    + mot.t_eab2b
+                    - t_281c3 * pre.sin_theta)
+                * mot.t_f021f
+            + mot.t_29d9c
+            + mot.t_96e6c
+            + mot.t_afced
+            + mot.t_b67ad
+            - 2.0 * t_281c3 * mot.w_E_2
+            - 2.0 * mot.w_E_3 * t_6be6d
+            - 2.0 * t_d60d9 * mot.w_E_1;
+        mot.t_66186
+            + mot.t_7d8b3
+            + mot.t_a141f
+            + t_281c3 * pre.sin_theta
+            + 0.5 * mot.t_9fdeb * t_de97f
+            + mot.t_c9ce1
+            + mot.t_e084c
+            - t_6be6d * pre.cos_theta
     } else {
-        pre.t_3ae9a
-            + theta_d * cos_phi_i * p.R * pre.cos_theta
-            + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-            - sin_phi_i * phi_d * p.R * pre.sin_theta
+        let t_5d220 = 2.0 * p.R * (mot.t_09f71 + mot.t_37b41 + mot.t_5aab3 + mot.t_bf426 + mot.t_d20c4) * p.r
+            + mot.t_60c27
+            + mot.t_61052
+            + (mot.t_48e18 + mot.t_55fcb + mot.t_79b0b + mot.t_c1ba6 + mot.t_ea0dc) * pre.R_sq
+            + mot.t_a10a7
+            + mot.t_adf8e
+            + mot.t_cd7fb
+            + pre.t_d35e1
+            + pre.t_e4e39;
+        mot.t_3307a
+            + mot.t_5efaa
+            + pre.t_75c8b
+            + mot.t_95f6c
+            + 0.5 * t_5d220 * mot.t_ea1b5
+            + mot.t_f90b6
     };
-    let t_5edac = -(pre.theta_d_sq * pre.cos_theta * s_E);
-    let t_8e9ca = pre.theta_d_sq * pre.sin_theta * s_E;
-    let t_b7267 = -(pre.cos_theta * s_E);
-    let t_bb589 = -(pre.sin_theta * s_E);
-    let t_d1a72 = own.Ip11 * t_fc7e6
-        + t_39ba4 * t_7921a * own.Ip11
-        - t_39ba4 * t_7921a * own.Ip33;
-    let t_d36e6 = t_5e0f0 * own.Ip11
-        + theta_d * t_7921a * own.Ip11 * sin_phi_bi
-        - theta_d * t_7921a * own.Ip33 * sin_phi_bi;
-    let t_ef027 = pre.cos_theta * s_E;
-    let t_02439 = pre.t_1a4ff
-        + pre.t_456da
-        + pre.t_60f7c
-        + t_6495a
-        + t_a93fe
-        + pre.e_barrel_3
-        + t_ef027;
+    let t_2ecb9 = pre.cos_theta * t_a9aac;
     let t_340ea = -(t_18177 * pre.sin_theta);
     let t_43a7c = t_18177 * pre.cos_theta;
     let t_74a32 = t_35016 * pre.cos_theta;
+    let t_7d374 = mot.t_8bd8d + mot.t_eb5fd + mot.t_4833d * t_5e0f0 * mot.V * p.rho;
+    let t_7f7af = mot.t_78750 + mot.t_c8b3a + mot.t_4833d * mot.V * p.rho * t_fc7e6;
     let t_83a46 = -(t_35016 * pre.sin_theta);
-    let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
-    let t_a1565 = -(2.0 * theta_d * t_3f4f3 * pre.sin_theta);
-    let t_a9aac = if pre.t_906eb > 0.0 {
-        let t_281c3 = t_148d8
-            + t_7bcbc
-            + pre.t_96d0b
-            + t_a2066
-            + pre.t_ba328
-            + t_bef76
-            + pre.t_cb311
-            + t_f252b;
-        let t_6be6d = t_0dc2b + t_103d5 + t_43655 + pre.t_5503f + pre.t_6c72d + t_cea7c;
-        let t_117b9 = t_6be6d * pre.cos_theta
-            + pre.theta_d_sq * pre.sin_theta * w_E_2
-            - t_281c3 * pre.sin_theta
-            - pre.theta_d_sq * w_E_3 * pre.cos_theta
-            - 2.0 * theta_d * t_32537 * pre.sin_theta
-            - 2.0 * theta_d * pre.cos_theta * t_e8005;
-        let t_de97f = 2.0 * t_117b9 * t_f021f
-            + 2.0 * t_5faad.powi(2)
-            - 2.0 * t_281c3 * w_E_2
-            - 2.0 * w_E_3 * t_6be6d
-            - 2.0 * t_32537.powi(2)
-            - 2.0 * t_e8005.powi(2)
-            - 2.0 * t_796d0_sq
-            - 2.0 * t_d60d9 * w_E_1;
-        pre.theta_d_sq * w_E_3 * pre.cos_theta
-            + 2.0 * theta_d * t_32537 * pre.sin_theta
-            + t_281c3 * pre.sin_theta
-            + 0.5 * inv_sqrt_t_4983b * t_de97f
-            + 2.0 * theta_d * pre.cos_theta * t_e8005
-            - pre.theta_d_sq * pre.sin_theta * w_E_2
-            - t_6be6d * pre.cos_theta
-            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
-    } else {
-        let sin_phi_i_sq = sin_phi_i.powi(2);
-        let t_16e84 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
-            + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
-            - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
-            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
-            - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq;
-        let t_af4e1 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
-            + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-            - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
-            - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
-        let t_5d220 = 2.0 * p.R * t_af4e1 * p.r
-            + t_16e84 * pre.R_sq
-            + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
-            + pre.t_d35e1
-            + pre.t_e4e39
-            - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
-            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
-            - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240;
-        pre.t_75c8b
-            + 0.5 * t_5d220 * inv_sqrt_t_b2ff6
-            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
-            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-            - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
-            - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta
-    };
-    let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027;
-    let t_cf5cc = -(2.0 * theta_d * t_3f4f3 * pre.cos_theta);
-    let z = pre.t_1a298 + pre.t_bee27 + pre.minus_Ry + pre.t_db498 - s_E;
-    let t_fea83 = pre.t_03c3c
-        + pre.e_barrel_2
-        + pre.t_438eb
-        + t_58694
-        + t_9dcc0
-        + pre.rI_2
-        + t_bb589;
-    let rE_3_sq = rE_3.powi(2);
-    let t_2ecb9 = pre.cos_theta * t_a9aac;
+    let t_a77e9 = -(pre.sin_theta * t_a9aac);
+    let t_d1a72 = own.Ip11 * t_fc7e6 + mot.t_83f2d + mot.t_f2a17;
+    let t_d36e6 = mot.t_050aa + t_5e0f0 * own.Ip11 + mot.t_5af39;
+    let t_26242 = t_0dc2b
+        + mot.t_103d5
+        + t_2ecb9
+        + mot.t_43655
+        + pre.t_5503f
+        + mot.t_5edac
+        + pre.t_6c72d
+        + mot.t_a1565
+        + mot.t_cea7c;
     let t_4097c = t_43a7c + t_58694 + pre.t_9438f + pre.rI_2 + t_bb589 + t_be3d9;
     let t_45222 = pre.t_3752e + t_74a32 + t_96b8b;
     let t_4769d = pre.t_19089
@@ -2928,14 +2639,6 @@ pub fn member_i_dynamics(
         + t_90af1
         + t_b20ab
         + t_b7267;
-    let t_4b05f = t_10d79
-        + pre.t_269b7
-        + pre.t_3c8eb
-        + t_6924d
-        + t_9abe8
-        + pre.t_a7a95
-        - t_3f4f3 * pre.sin_theta
-        - theta_d * pre.cos_theta * s_E;
     let t_5d6f8 = t_43a7c
         + t_58694
         + pre.t_9438f
@@ -2945,644 +2648,463 @@ pub fn member_i_dynamics(
         + t_be3d9;
     let t_84c2a = t_17061 + t_83a46 + pre.t_84dc6 + pre.t_baa6d + t_dc8c1;
     let t_9bbab = t_83a46 + pre.t_baa6d + t_dc8c1;
-    let t_a77e9 = -(pre.sin_theta * t_a9aac);
-    let t_cf1d0 = t_3e707
-        + t_619ca
-        + pre.t_aba6c
-        + t_3f4f3 * pre.cos_theta
-        + pre.t_f670a
-        - theta_d * pre.sin_theta * s_E;
     let t_e0cd2 = pre.t_19089 + t_340ea + pre.t_36533 + t_54cb7 + t_90af1 + t_b7267;
-    let t_26242 = t_0dc2b
-        + t_103d5
-        + t_2ecb9
-        + t_43655
-        + pre.t_5503f
-        + t_5edac
-        + pre.t_6c72d
-        + t_a1565
-        + t_cea7c;
-    let V = p.Ac * z + p.Vfixed + pre.t_60343 + own.V_dead;
-    let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
-    let t_cf1d0_sq = t_cf1d0.powi(2);
-    let t_f42e1 = t_148d8
+    let t_f42e1 = mot.t_148d8
         + t_7bcbc
-        + t_8e9ca
+        + mot.t_8e9ca
         + pre.t_96d0b
-        + t_a2066
+        + mot.t_a2066
         + t_a77e9
         + pre.t_ba328
-        + t_bef76
+        + mot.t_bef76
         + pre.t_cb311
-        + t_cf5cc
-        + t_f252b;
-    let Q_S = (if p.p_lam > 0.0 {
-            t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
-        } else {
-            t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
-        })
-        * pre.t_45daf
-        * uf[0]
-        * p.Cd;
-    let inv_t_92daf_sq = 1.0 / t_92daf.powi(2);
-    let inv_t_92daf = 1.0 / t_92daf;
-    let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
-    let t_45bdf = 1.0 / t_92daf.powi(3);
-    let t_57867 = 2.0 * t_90b05 * t_e0cd2
-        + 2.0 * t_2f17c * w_E_1
-        + 2.0 * t_4097c * rE_3;
-    let Q_D = uf[1]
-        * pre.t_45daf
-        * (if p.p_lam > 0.0 {
-            t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
-        } else {
-            t_1f790.abs().sqrt() * crate::sign(t_1f790)
-        })
-        * p.Cd;
-    let t_6e171 = 2.0 * t_4b05f * t_90b05
-        + 2.0 * t_796d0 * w_E_1
-        + 2.0 * rE_3 * t_cf1d0;
-    let t_74f9a = 2.0 * t_45222 * rE_3
-        + 2.0 * t_84c2a * t_90b05
-        + 2.0 * t_17d3c * w_E_1;
-    let t_23572 = inv_sqrt_t_92daf / t_92daf.powi(2);
-    let t_2ff3c = 2.0 * t_26242 * rE_3
-        + 2.0 * t_90b05 * t_f42e1
-        + 2.0 * t_796d0_sq
-        + 2.0 * t_d60d9 * w_E_1
-        + 2.0 * t_4b05f.powi(2)
-        + 2.0 * t_cf1d0_sq;
-    let t_3290b = t_2f17c * inv_sqrt_t_92daf * own.rCR;
-    let t_7e7a5 = inv_sqrt_t_92daf * t_45222 * own.rCR;
-    let t_6e171_sq = t_6e171.powi(2);
-    let t_98661 = inv_sqrt_t_92daf * own.rCR * t_84c2a;
-    let t_9f9fd = inv_sqrt_t_92daf / t_92daf;
-    let t_b4f1f = t_17d3c * inv_sqrt_t_92daf * own.rCR;
-    let Q_port = Q_S + Q_D;
-    let t_ca97a = inv_sqrt_t_92daf * own.rCR * t_e0cd2;
-    let t_f3218 = inv_sqrt_t_92daf * t_4097c * own.rCR;
-    let t_2cc62 = t_17061
-        + port_1
-        + pre.e_barrel_1
-        + pre.t_84dc6
-        - inv_sqrt_t_92daf * own.rCR * w_E_1;
-    let t_2d4a0 = pre.e_barrel_2
-        + t_58694
-        + t_7ecf0
-        + pre.rI_2
-        + t_bb589
-        + pre.t_c999f
-        - inv_sqrt_t_92daf * own.rCR * t_90b05;
-    let t_4833d = pre.t_69faa + 0.08333333333333333 * pre.inv_Ac_sq * V.powi(2);
-    let t_497b2 = sin_phi_i * inv_sqrt_t_92daf * w_E_1 - cos_phi_i * inv_sqrt_t_92daf * t_90b05;
-    let t_713ba = p.Ry
-        + pre.t_60f7c
-        + p.Lis
-        + t_a93fe
-        + pre.e_barrel_3
-        + t_ef027
-        - inv_sqrt_t_92daf * own.rCR * rE_3;
-    let t_7572f = -(0.5 * own.rCR * t_74f9a * t_90b05 * t_9f9fd);
-    let t_91e73 = -(0.5 * t_57867 * own.rCR * t_9f9fd * rE_3);
-    let t_baee9 = -(0.5 * t_57867 * own.rCR * t_9f9fd * w_E_1);
-    let t_ebbab = -(0.5 * own.rCR * t_74f9a * t_9f9fd * w_E_1);
-    let t_f2064 = -(0.5 * t_57867 * own.rCR * t_90b05 * t_9f9fd);
-    let t_f5df6 = -(0.5 * own.rCR * t_74f9a * t_9f9fd * rE_3);
-    let t_18298 = inv_sqrt_t_92daf * t_796d0 - 0.5 * t_6e171 * t_9f9fd * w_E_1;
-    let t_1b930 = inv_sqrt_t_92daf * own.rCR * t_f42e1
-        + 0.75 * t_23572 * own.rCR * t_6e171_sq * t_90b05
-        + cos_phi_i * pre.phi_d_sq * p.R
-        + pre.t_ba79e
-        - t_4b05f * t_6e171 * own.rCR * t_9f9fd
-        - 0.5 * t_2ff3c * own.rCR * t_90b05 * t_9f9fd;
+        + mot.t_cf5cc
+        + mot.t_f252b;
+    let t_7e7a5 = mot.t_3bcce * t_45222 * own.rCR;
+    let t_98661 = mot.t_3bcce * own.rCR * t_84c2a;
+    let t_ca97a = mot.t_3bcce * own.rCR * t_e0cd2;
+    let t_f3218 = mot.t_3bcce * t_4097c * own.rCR;
+    let t_2ff3c = 2.0 * t_26242 * mot.rE_3
+        + 2.0 * mot.t_90b05 * t_f42e1
+        + mot.t_45328
+        + 2.0 * t_d60d9 * mot.w_E_1
+        + mot.t_53597
+        + mot.t_e868d;
+    let t_57867 = 2.0 * mot.t_90b05 * t_e0cd2
+        + 2.0 * t_2f17c * mot.w_E_1
+        + 2.0 * t_4097c * mot.rE_3;
+    let t_74f9a = 2.0 * t_45222 * mot.rE_3
+        + 2.0 * t_84c2a * mot.t_90b05
+        + 2.0 * t_17d3c * mot.w_E_1;
+    let t_7572f = -(0.5 * own.rCR * t_74f9a * mot.t_90b05 * mot.t_9f9fd);
+    let t_91e73 = -(0.5 * t_57867 * own.rCR * mot.t_9f9fd * mot.rE_3);
+    let t_baee9 = -(0.5 * t_57867 * own.rCR * mot.t_9f9fd * mot.w_E_1);
+    let t_ebbab = -(0.5 * own.rCR * t_74f9a * mot.t_9f9fd * mot.w_E_1);
+    let t_f2064 = -(0.5 * t_57867 * own.rCR * mot.t_90b05 * mot.t_9f9fd);
+    let t_f5df6 = -(0.5 * own.rCR * t_74f9a * mot.t_9f9fd * mot.rE_3);
     let t_21a0e = t_7ecf0 + pre.t_af328 + t_b4f1f + t_ebbab;
-    let t_392e5 = cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * t_90b05
-        + 2.0 * sin_phi_i * inv_sqrt_t_92daf * t_4b05f * phi_d
-        + 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * t_796d0
-        + sin_phi_i * inv_sqrt_t_92daf * t_d60d9
-        + cos_phi_i * t_4b05f * t_6e171 * t_9f9fd
-        + 0.5 * cos_phi_i * t_2ff3c * t_90b05 * t_9f9fd
-        + 0.75 * t_23572 * sin_phi_i * t_6e171_sq * w_E_1
-        - sin_phi_i * t_6e171 * t_796d0 * t_9f9fd
-        - sin_phi_i * phi_d * t_6e171 * t_90b05 * t_9f9fd
-        - cos_phi_i * inv_sqrt_t_92daf * t_f42e1
-        - pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * w_E_1
-        - cos_phi_i * phi_d * t_6e171 * t_9f9fd * w_E_1
-        - 0.5 * t_2ff3c * sin_phi_i * t_9f9fd * w_E_1
-        - 0.75 * cos_phi_i * t_23572 * t_6e171_sq * t_90b05;
-    let t_499a6 = inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * t_90b05 * t_9f9fd;
-    let t_5dbaf = 0.5 * cos_phi_i * t_57867 * t_90b05 * t_9f9fd
-        + t_2f17c * sin_phi_i * inv_sqrt_t_92daf
-        - 0.5 * sin_phi_i * t_57867 * t_9f9fd * w_E_1
-        - cos_phi_i * inv_sqrt_t_92daf * t_e0cd2;
+    let t_392e5 = mot.t_0b793
+        + mot.t_0f2e2
+        + mot.t_1049c
+        + mot.t_3678c * mot.t_3bcce * t_d60d9
+        + mot.t_37d80
+        + mot.t_5c48e
+        + 0.5 * mot.t_177df * t_2ff3c * mot.t_90b05 * mot.t_9f9fd
+        + mot.t_668e1
+        + mot.t_6edde
+        + mot.t_9082c
+        + mot.t_aab11
+        + mot.t_b3ca0
+        - mot.t_177df * mot.t_3bcce * t_f42e1
+        - 0.5 * t_2ff3c * mot.t_3678c * mot.t_9f9fd * mot.w_E_1;
+    let t_5dbaf = 0.5 * mot.t_177df * t_57867 * mot.t_90b05 * mot.t_9f9fd
+        + t_2f17c * mot.t_3678c * mot.t_3bcce
+        - 0.5 * mot.t_3678c * t_57867 * mot.t_9f9fd * mot.w_E_1
+        - mot.t_177df * mot.t_3bcce * t_e0cd2;
     let t_60c66 = pre.e_flange_1 + t_50621 + t_7572f + t_98661;
-    let t_61f90 = inv_sqrt_t_92daf * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * rE_3;
-    let t_651ee = cos_phi_i * inv_sqrt_t_92daf * phi_d * w_E_1
-        + sin_phi_i * inv_sqrt_t_92daf * phi_d * t_90b05
-        + 0.5 * cos_phi_i * t_6e171 * t_90b05 * t_9f9fd
-        + sin_phi_i * inv_sqrt_t_92daf * t_796d0
-        - cos_phi_i * inv_sqrt_t_92daf * t_4b05f
-        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * w_E_1;
     let t_7d9ee = t_ca97a + t_f2064;
     let t_a59d1 = t_7e7a5 + t_f5df6;
-    let t_df730 = cos_phi_i * inv_sqrt_t_92daf * w_E_1
-        + 0.5 * cos_phi_i * t_74f9a * t_90b05 * t_9f9fd
-        + sin_phi_i * inv_sqrt_t_92daf * t_90b05
-        + t_17d3c * sin_phi_i * inv_sqrt_t_92daf
-        - 0.5 * sin_phi_i * t_74f9a * t_9f9fd * w_E_1
-        - cos_phi_i * inv_sqrt_t_92daf * t_84c2a;
-    let t_e787d = 0.75 * t_23572 * own.rCR * t_6e171_sq * w_E_1
-        + pre.t_a05a0
-        + inv_sqrt_t_92daf * own.rCR * t_d60d9
-        - t_6e171 * own.rCR * t_796d0 * t_9f9fd
-        - 0.5 * t_2ff3c * own.rCR * t_9f9fd * w_E_1
-        - pre.phi_d_sq * sin_phi_i * p.R;
+    let t_df730 = mot.t_177df * mot.t_3bcce * mot.w_E_1
+        + 0.5 * mot.t_177df * t_74f9a * mot.t_90b05 * mot.t_9f9fd
+        + mot.t_3678c * mot.t_3bcce * mot.t_90b05
+        + t_17d3c * mot.t_3678c * mot.t_3bcce
+        - 0.5 * mot.t_3678c * t_74f9a * mot.t_9f9fd * mot.w_E_1
+        - mot.t_177df * mot.t_3bcce * t_84c2a;
     let t_f02bd = t_91e73 + t_f3218;
     let t_fc233 = t_3290b + t_baee9;
-    let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
-    let t_7d374 = theta_d * t_4833d * t_7921a * V * p.rho * sin_phi_bi
-        + t_4833d * t_5e0f0 * V * p.rho
-        - 0.5 * theta_d * t_7921a * V * p.rho * sin_phi_bi * pre.rp_sq;
-    let t_7f7af = t_39ba4 * t_4833d * t_7921a * V * p.rho
-        + t_4833d * V * p.rho * t_fc7e6
-        - 0.5 * t_39ba4 * t_7921a * V * p.rho * pre.rp_sq;
-    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
-    let t_98430 = 2.0 * inv_t_92daf * t_4097c * rE_3
-        + 2.0 * t_497b2 * t_5dbaf
-        - rE_3_sq * inv_t_92daf_sq * t_57867;
-    let t_c52ea = 2.0 * t_497b2 * t_df730
-        + 2.0 * inv_t_92daf * t_45222 * rE_3
-        - rE_3_sq * inv_t_92daf_sq * t_74f9a;
-    let t_d4ea7 = 2.0 * t_497b2 * t_651ee
-        + 2.0 * inv_t_92daf * rE_3 * t_cf1d0
-        - rE_3_sq * inv_t_92daf_sq * t_6e171;
-    let t_5246b = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522;
-    let t_5cd4d = 2.0 * inv_t_92daf * t_cf1d0_sq
-        + 2.0 * t_26242 * inv_t_92daf * rE_3
-        + 2.0 * rE_3_sq * t_45bdf * t_6e171_sq
-        + 2.0 * t_392e5 * t_497b2
-        + 2.0 * t_651ee.powi(2)
-        - 4.0 * inv_t_92daf_sq * t_6e171 * rE_3 * t_cf1d0
-        - rE_3_sq * inv_t_92daf_sq * t_2ff3c;
-    let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
-    let t_d4ea7_sq = t_d4ea7.powi(2);
-    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
-    let t_d7532 = inv_sqrt_t_63522 / t_63522;
-    let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * w_E_1)
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3;
-    let t_b144c = t_5246b - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
-    let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * w_E_1;
-    let t_0587a = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3;
-    let t_1497d = t_2f17c * inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522
-        + inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * rE_3
-        - 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_98430 * t_d7532
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_98430 * t_d7532 * w_E_1
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522;
-    let t_16b32 = 0.5 * cos_phi_i * inv_t_92daf * t_98430 * rE_3 * t_d7532 * w_E_1
-        + 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * t_98430 * rE_3 * t_d7532
-        + inv_t_92daf_sq * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_90b05 * rE_3
-        + inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522 * rE_3 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_e0cd2
-        - cos_phi_i * inv_t_92daf * t_2f17c * inv_sqrt_t_63522 * rE_3
-        - inv_t_92daf * sin_phi_i * t_4097c * inv_sqrt_t_63522 * t_90b05
-        - cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * w_E_1;
-    let t_18178 = 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_c52ea * t_d7532
-        + 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * rE_3
-        - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522;
-    let t_2beed = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
-        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
-        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d4ea7 * t_d7532 * w_E_1
-        + inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * w_E_1
-        - cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
-        - inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * rE_3;
-    let t_41ad2 = rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522
-        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * w_E_1
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_796d0
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d4ea7 * t_d7532
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d4ea7 * t_d7532 * w_E_1
-        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171;
-    let t_41f7a = 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
-    let t_4bd34 = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_98430 * t_d7532
-        + 0.5 * t_497b2 * t_57867 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
-        + 2.0 * cos_phi_i * inv_t_92daf * t_4097c * inv_sqrt_t_63522 * rE_3
-        - inv_sqrt_t_92daf * t_5dbaf * inv_sqrt_t_63522 * t_90b05
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_e0cd2
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_98430 * t_d7532
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_57867 * inv_sqrt_t_63522;
-    let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
-    let t_565d1 = sin_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
-        + 0.75 * cos_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
-        + 0.5 * cos_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
-        + cos_phi_i * t_26242 * inv_sqrt_t_92daf * inv_sqrt_t_63522
-        + sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + 0.75 * cos_phi_i * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * rE_3
-        - cos_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
-        - 2.0 * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_5cd4d * rE_3 * t_d7532
-        - cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
-        - cos_phi_i * pre.phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        - 0.5 * cos_phi_i * t_2ff3c * inv_sqrt_t_63522 * t_9f9fd * rE_3;
-    let t_6373e = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d4ea7 * t_d7532
-        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171
-        - inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_90b05
-        - inv_sqrt_t_92daf * t_497b2 * t_4b05f * inv_sqrt_t_63522
-        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d4ea7 * t_d7532;
-    let t_a6b6e = 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_796d0 * rE_3
-        + cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + 2.0 * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
-        + cos_phi_i * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
-        + inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
-        + cos_phi_i * inv_t_92daf * t_796d0 * rE_3 * t_d4ea7 * t_d7532
-        + 0.5 * inv_t_92daf * sin_phi_i * t_5cd4d * t_90b05 * rE_3 * t_d7532
-        + inv_t_92daf_sq * t_2ff3c * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
-        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_796d0 * rE_3
-        + 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * w_E_1
-        + inv_t_92daf * sin_phi_i * t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532
-        + inv_t_92daf_sq * cos_phi_i * t_2ff3c * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + 2.0 * inv_t_92daf_sq * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_6e171 * rE_3
-        + 2.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_cf1d0
-        + cos_phi_i * inv_t_92daf * phi_d * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        + 0.5 * cos_phi_i * inv_t_92daf * t_5cd4d * rE_3 * t_d7532 * w_E_1
-        + inv_t_92daf * sin_phi_i * t_4b05f * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_d60d9
-        - 2.0 * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * rE_3 * w_E_1
-        - 2.0 * inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_cf1d0
-        - 0.75 * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq * rE_3 * w_E_1
-        - 2.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
-        - 0.75 * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq * t_90b05 * rE_3
-        - t_26242 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_f42e1
-        - 2.0 * cos_phi_i * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * rE_3
-        - 2.0 * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
-        - cos_phi_i * t_26242 * inv_t_92daf * inv_sqrt_t_63522 * w_E_1
-        - 2.0 * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * t_90b05 * rE_3
-        - 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * t_cf1d0
-        - inv_t_92daf_sq * sin_phi_i * t_6e171 * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        - inv_t_92daf_sq * cos_phi_i * t_6e171 * rE_3 * t_d4ea7 * t_d7532 * w_E_1
-        - inv_t_92daf * sin_phi_i * phi_d * rE_3 * t_d4ea7 * t_d7532 * w_E_1;
-    let t_abbb2 = pre.phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        + cos_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
-        + cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + sin_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
-        + 0.5 * t_2ff3c * sin_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_5cd4d * rE_3 * t_d7532
-        + sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
-        - 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
-        - 0.75 * t_23572 * sin_phi_i * inv_sqrt_t_63522 * t_6e171_sq * rE_3
-        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
-        - 0.75 * sin_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
-        - t_26242 * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522;
-    let t_b43cf = 2.0 * rE_3_sq * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-        + 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * w_E_1
-        + t_392e5 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * w_E_1
-        + 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * w_E_1
-        + 2.0 * inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_796d0
-        + 4.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * w_E_1
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_d60d9
-        + rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_6e171 * t_d4ea7 * t_d7532
-        + 0.75 * rE_3_sq * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq
-        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_cf1d0_sq
-        + 2.0 * t_26242 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3
-        - inv_sqrt_t_92daf * t_497b2 * t_796d0 * t_d4ea7 * t_d7532
-        - rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * t_d4ea7 * t_d7532
-        - 0.5 * t_2ff3c * t_497b2 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_5cd4d * t_d7532 * w_E_1
-        - t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_796d0 * t_9f9fd
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_5cd4d * t_d7532
-        - t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
-        - 4.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
-        - 2.0 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
-        - 2.0 * inv_t_92daf * sin_phi_i * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
-        - rE_3_sq * inv_t_92daf_sq * t_2ff3c * sin_phi_i * inv_sqrt_t_63522
-        - rE_3_sq * inv_t_92daf * pre.phi_d_sq * sin_phi_i * inv_sqrt_t_63522
-        - inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * w_E_1;
-    let t_cdbd0 = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_c52ea * t_d7532
-        + inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a * t_90b05 * rE_3
-        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_c52ea * t_d7532 * w_E_1
-        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * rE_3 * w_E_1
-        - cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * w_E_1
-        - inv_t_92daf * sin_phi_i * t_45222 * inv_sqrt_t_63522 * t_90b05
-        - cos_phi_i * t_17d3c * inv_t_92daf * inv_sqrt_t_63522 * rE_3
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_84c2a * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_90b05 * rE_3;
-    let t_dc73d = 2.0 * cos_phi_i * inv_t_92daf * t_45222 * inv_sqrt_t_63522 * rE_3
-        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_c52ea * t_d7532
-        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_90b05 * t_9f9fd
-        - inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90b05 * t_df730
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_c52ea * t_d7532
-        - rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_74f9a
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_84c2a;
-    let t_e5434 = t_17d3c * inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522
-        + 2.0 * inv_t_92daf * sin_phi_i * t_45222 * inv_sqrt_t_63522 * rE_3
-        + t_5246b
-        + inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_df730 * w_E_1
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_c52ea * t_d7532 * w_E_1
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_c52ea * t_d7532
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_74f9a
-        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * w_E_1;
-    let t_f4c84 = 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
-        + t_651ee * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
-        + rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * t_d4ea7 * t_d7532
-        + inv_sqrt_t_92daf * t_651ee * t_90b05 * t_d4ea7 * t_d7532
-        + inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532
-        + 2.0 * rE_3_sq * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-        + rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_6e171 * t_d4ea7 * t_d7532
-        + 0.75 * rE_3_sq * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq
-        + 2.0 * cos_phi_i * t_26242 * inv_t_92daf * inv_sqrt_t_63522 * rE_3
-        + t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-        + 0.5 * t_2ff3c * t_497b2 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
-        + 2.0 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
-        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_5cd4d * t_90b05 * t_d7532
-        - 2.0 * cos_phi_i * inv_t_92daf * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
-        - 4.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        - 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * t_90b05
-        - 0.5 * t_497b2 * t_6e171 * t_90b05 * t_9f9fd * t_d4ea7 * t_d7532
-        - 2.0 * inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_f42e1
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_2ff3c * inv_sqrt_t_63522
-        - t_392e5 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90b05
-        - 4.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_5cd4d * t_d7532
-        - 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * t_90b05
-        - rE_3_sq * cos_phi_i * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522;
-    let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
-    let t_aa384 = (inv_sqrt_t_92daf * t_84c2a - 0.5 * t_74f9a * t_90b05 * t_9f9fd) * t_e9057
-        + t_0270f * (inv_sqrt_t_92daf * t_45222 - 0.5 * t_74f9a * t_9f9fd * rE_3)
-        + t_b144c * (t_17d3c * inv_sqrt_t_92daf - 0.5 * t_74f9a * t_9f9fd * w_E_1);
-    let t_c339d = (inv_sqrt_t_92daf * t_e0cd2 - 0.5 * t_57867 * t_90b05 * t_9f9fd) * t_e9057
-        + t_0270f * (inv_sqrt_t_92daf * t_4097c - 0.5 * t_57867 * t_9f9fd * rE_3)
-        + (t_2f17c * inv_sqrt_t_92daf - 0.5 * t_57867 * t_9f9fd * w_E_1) * t_b144c;
-    let t_36327 = t_16b32 * t_497b2 * inv_sqrt_t_63522
-        + t_1497d * cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_4bd34 * inv_sqrt_t_63522 * rE_3;
-    let t_4fbbf = t_497b2 * inv_sqrt_t_63522 * t_a6b6e
-        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0
-        + 0.5 * sin_phi_i * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + t_2beed * t_651ee * inv_sqrt_t_63522
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b43cf * rE_3
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_6373e * rE_3 * t_d4ea7 * t_d7532
-        - sin_phi_i * inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f4c84
-        - 0.5 * cos_phi_i * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532;
-    let t_7e4ef = inv_sqrt_t_92daf
-            * (0.5 * sin_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
-                + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532
-                - sin_phi_i * inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522)
-            * w_E_1
-        + inv_sqrt_t_92daf
-            * (cos_phi_i * inv_sqrt_t_92daf * t_4097c * inv_sqrt_t_63522
-                - 0.5 * cos_phi_i * t_57867 * inv_sqrt_t_63522 * t_9f9fd * rE_3
-                - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_98430 * rE_3 * t_d7532)
-            * t_90b05
-        + inv_sqrt_t_92daf * rE_3 * (t_5dbaf * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_98430 * t_d7532);
-    let t_90ac4 = t_497b2 * inv_sqrt_t_63522 * t_aa384;
-    let t_953d9 = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e5434
-        + t_497b2 * inv_sqrt_t_63522 * t_cdbd0
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_dc73d;
-    let t_9fc3e = t_18298 * t_6373e
-        + t_41ad2 * t_499a6
-        + t_0270f
-            * (0.75 * t_23572 * t_6e171_sq * rE_3
-                + t_26242 * inv_sqrt_t_92daf
-                - 0.5 * t_2ff3c * t_9f9fd * rE_3
-                - t_6e171 * t_9f9fd * t_cf1d0)
-        + t_e9057
-            * (inv_sqrt_t_92daf * t_f42e1
-                + 0.75 * t_23572 * t_6e171_sq * t_90b05
-                - 0.5 * t_2ff3c * t_90b05 * t_9f9fd
-                - t_4b05f * t_6e171 * t_9f9fd)
-        + (inv_sqrt_t_92daf * t_d60d9
-                + 0.75 * t_23572 * t_6e171_sq * w_E_1
-                - 0.5 * t_2ff3c * t_9f9fd * w_E_1
-                - t_6e171 * t_796d0 * t_9f9fd)
-            * t_b144c
-        + t_2beed * t_61f90;
-    let t_b2a37 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d);
-    let t_b743c = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
-    let t_dc767 = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_c339d;
-    let t_e4ede = inv_sqrt_t_92daf * t_41f7a * w_E_1
-        + t_0587a * inv_sqrt_t_92daf * t_90b05
-        + inv_sqrt_t_92daf * t_4df74 * rE_3;
-    let t_e599a = t_18178 * inv_sqrt_t_92daf * w_E_1
-        + inv_sqrt_t_92daf * rE_3 * (inv_sqrt_t_63522 * t_df730 - 0.5 * t_497b2 * t_c52ea * t_d7532)
+    let t_5cd4d = mot.t_41cd5
+        + 2.0 * t_26242 * mot.t_2811b * mot.rE_3
+        + mot.t_7d994
+        + mot.t_a42d9
+        + 2.0 * t_392e5 * mot.t_497b2
+        + mot.t_c4e4a
+        - mot.rE_3_sq * mot.t_16c9e * t_2ff3c;
+    let t_98430 = 2.0 * mot.t_2811b * t_4097c * mot.rE_3
+        + 2.0 * mot.t_497b2 * t_5dbaf
+        - mot.rE_3_sq * mot.t_16c9e * t_57867;
+    let t_9fc3e = mot.t_26711
+        + mot.t_285a5
+        + mot.t_0270f
+            * (mot.t_352c4
+                + t_26242 * mot.t_3bcce
+                + mot.t_8eca6
+                - 0.5 * t_2ff3c * mot.t_9f9fd * mot.rE_3)
+        + mot.t_e9057
+            * (mot.t_3bcce * t_f42e1
+                + mot.t_dbbeb
+                + mot.t_e58da
+                - 0.5 * t_2ff3c * mot.t_90b05 * mot.t_9f9fd)
+        + (mot.t_3bcce * t_d60d9
+                + mot.t_1b6ea
+                + mot.t_f98fa
+                - 0.5 * t_2ff3c * mot.t_9f9fd * mot.w_E_1)
+            * mot.t_b144c
+        + mot.t_c79d1;
+    let t_aa384 = (mot.t_3bcce * t_84c2a - 0.5 * t_74f9a * mot.t_90b05 * mot.t_9f9fd) * mot.t_e9057
+        + mot.t_0270f * (mot.t_3bcce * t_45222 - 0.5 * t_74f9a * mot.t_9f9fd * mot.rE_3)
+        + mot.t_b144c * (t_17d3c * mot.t_3bcce - 0.5 * t_74f9a * mot.t_9f9fd * mot.w_E_1);
+    let t_c339d = (mot.t_3bcce * t_e0cd2 - 0.5 * t_57867 * mot.t_90b05 * mot.t_9f9fd) * mot.t_e9057
+        + mot.t_0270f * (mot.t_3bcce * t_4097c - 0.5 * t_57867 * mot.t_9f9fd * mot.rE_3)
+        + (t_2f17c * mot.t_3bcce - 0.5 * t_57867 * mot.t_9f9fd * mot.w_E_1) * mot.t_b144c;
+    let t_c52ea = 2.0 * mot.t_497b2 * t_df730
+        + 2.0 * mot.t_2811b * t_45222 * mot.rE_3
+        - mot.rE_3_sq * mot.t_16c9e * t_74f9a;
+    let t_90ac4 = mot.t_497b2 * mot.t_67834 * t_aa384;
+    let t_b2a37 = -(mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_c339d);
+    let t_b743c = mot.t_177df * mot.t_3bcce * mot.t_67834 * t_aa384 * mot.rE_3;
+    let t_dc767 = mot.t_177df * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_c339d;
+    let t_eba81 = mot.t_497b2 * mot.t_67834 * t_c339d;
+    let t_1497d = t_2f17c * mot.t_3bcce * mot.t_497b2 * mot.t_67834
+        + mot.t_3bcce * t_5dbaf * mot.t_67834 * mot.w_E_1
+        + 2.0 * mot.t_2811b * mot.t_3678c * t_4097c * mot.t_67834 * mot.rE_3
+        - 0.5 * mot.t_497b2 * t_57867 * mot.t_67834 * mot.t_9f9fd * mot.w_E_1
+        - 0.5 * mot.rE_3_sq * mot.t_2811b * mot.t_3678c * t_98430 * mot.t_d7532
+        - 0.5 * mot.t_3bcce * mot.t_497b2 * t_98430 * mot.t_d7532 * mot.w_E_1
+        - mot.rE_3_sq * mot.t_16c9e * mot.t_3678c * t_57867 * mot.t_67834;
+    let t_16b32 = 0.5 * mot.t_177df * mot.t_2811b * t_98430 * mot.rE_3 * mot.t_d7532 * mot.w_E_1
+        + 0.5 * mot.t_2811b * mot.t_3678c * mot.t_90b05 * t_98430 * mot.rE_3 * mot.t_d7532
+        + mot.t_16c9e * mot.t_3678c * t_57867 * mot.t_67834 * mot.t_90b05 * mot.rE_3
+        + mot.t_16c9e * mot.t_177df * t_57867 * mot.t_67834 * mot.rE_3 * mot.w_E_1
+        - mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.rE_3 * t_e0cd2
+        - mot.t_177df * mot.t_2811b * t_2f17c * mot.t_67834 * mot.rE_3
+        - mot.t_2811b * mot.t_3678c * t_4097c * mot.t_67834 * mot.t_90b05
+        - mot.t_177df * mot.t_2811b * t_4097c * mot.t_67834 * mot.w_E_1;
+    let t_18178 = 0.5 * mot.t_3678c * mot.t_3bcce * mot.rE_3 * t_c52ea * mot.t_d7532
+        + 0.5 * mot.t_3678c * mot.t_67834 * t_74f9a * mot.t_9f9fd * mot.rE_3
+        - mot.t_177df * mot.t_3bcce * mot.t_67834 * mot.rE_3
+        - mot.t_3678c * mot.t_3bcce * t_45222 * mot.t_67834;
+    let t_4bd34 = 0.5 * mot.t_3bcce * mot.t_497b2 * mot.t_90b05 * t_98430 * mot.t_d7532
+        + 0.5 * mot.t_497b2 * t_57867 * mot.t_67834 * mot.t_90b05 * mot.t_9f9fd
+        + 2.0 * mot.t_177df * mot.t_2811b * t_4097c * mot.t_67834 * mot.rE_3
+        - mot.t_3bcce * t_5dbaf * mot.t_67834 * mot.t_90b05
+        - mot.t_3bcce * mot.t_497b2 * mot.t_67834 * t_e0cd2
+        - 0.5 * mot.rE_3_sq * mot.t_177df * mot.t_2811b * t_98430 * mot.t_d7532
+        - mot.rE_3_sq * mot.t_16c9e * mot.t_177df * t_57867 * mot.t_67834;
+    let t_565d1 = mot.t_00f68
+        + mot.t_2b0ba
+        + mot.t_3b042
+        + mot.t_8764e
+        + mot.t_99acc
+        + mot.t_aa6e6
+        + mot.t_177df * t_26242 * mot.t_3bcce * mot.t_67834
+        + mot.t_c3db7
+        + mot.t_d5da7
+        + mot.t_f7dbb
+        - 0.5 * mot.t_177df * mot.t_3bcce * t_5cd4d * mot.rE_3 * mot.t_d7532
+        - 0.5 * mot.t_177df * t_2ff3c * mot.t_67834 * mot.t_9f9fd * mot.rE_3;
+    let t_a6b6e = mot.t_034b1
+        + mot.t_0396e
+        + mot.t_08589
+        + mot.t_16627
+        + mot.t_1dd60
+        + mot.t_23175
+        + mot.t_310f0
+        + mot.t_35d27
+        + mot.t_3d891
+        + mot.t_42a61
+        + mot.t_4ef72
+        + mot.t_5a8ae
+        + mot.t_6480c
+        + 0.5 * mot.t_2811b * mot.t_3678c * t_5cd4d * mot.t_90b05 * mot.rE_3 * mot.t_d7532
+        + mot.t_90e22
+        + mot.t_9def6
+        + mot.t_a0dde
+        + mot.t_ae9fc
+        + mot.t_b1826
+        + mot.t_16c9e * t_2ff3c * mot.t_3678c * mot.t_67834 * mot.t_90b05 * mot.rE_3
+        + mot.t_c6ad3
+        + mot.t_ca575
+        + mot.t_cb8ab
+        + mot.t_16c9e * mot.t_177df * t_2ff3c * mot.t_67834 * mot.rE_3 * mot.w_E_1
+        + mot.t_d4845
+        + mot.t_d8884
+        + mot.t_e81ba
+        + 0.5 * mot.t_177df * mot.t_2811b * t_5cd4d * mot.rE_3 * mot.t_d7532 * mot.w_E_1
+        + mot.t_fa8a2
+        + mot.t_fde78
+        - mot.t_177df * mot.t_2811b * mot.t_67834 * mot.rE_3 * t_d60d9
+        - t_26242 * mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.t_90b05
+        - mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.rE_3 * t_f42e1
+        - mot.t_177df * t_26242 * mot.t_2811b * mot.t_67834 * mot.w_E_1;
+    let t_abbb2 = mot.t_09061
+        + mot.t_09b59
+        + mot.t_0f5de
+        + mot.t_1c0d8
+        + mot.t_55b6e
+        + mot.t_6a874
+        + mot.t_71b1e
+        + 0.5 * t_2ff3c * mot.t_3678c * mot.t_67834 * mot.t_9f9fd * mot.rE_3
+        + 0.5 * mot.t_3678c * mot.t_3bcce * t_5cd4d * mot.rE_3 * mot.t_d7532
+        + mot.t_9db24
+        + mot.t_d388e
+        - t_26242 * mot.t_3678c * mot.t_3bcce * mot.t_67834;
+    let t_b43cf = mot.t_0d519
+        + mot.t_14983
+        + mot.t_189b9
+        + mot.t_1e4ba
+        + t_392e5 * mot.t_3bcce * mot.t_67834 * mot.w_E_1
+        + mot.t_392be
+        + mot.t_4a17c
+        + mot.t_4e2bc
+        + mot.t_4ec88
+        + mot.t_50107
+        + mot.t_88250
+        + mot.t_3bcce * mot.t_497b2 * mot.t_67834 * t_d60d9
+        + mot.t_bfd63
+        + mot.t_c4850
+        + mot.t_cc055
+        + mot.t_cf2fb
+        + mot.t_d8c8d
+        + mot.t_e66ef
+        + 2.0 * t_26242 * mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.rE_3
+        + mot.t_fb317
+        + mot.t_fbafb
+        - 0.5 * t_2ff3c * mot.t_497b2 * mot.t_67834 * mot.t_9f9fd * mot.w_E_1
+        - 0.5 * mot.t_3bcce * mot.t_497b2 * t_5cd4d * mot.t_d7532 * mot.w_E_1
+        - 0.5 * mot.rE_3_sq * mot.t_2811b * mot.t_3678c * t_5cd4d * mot.t_d7532
+        - mot.rE_3_sq * mot.t_16c9e * t_2ff3c * mot.t_3678c * mot.t_67834;
+    let t_cdbd0 = 0.5 * mot.t_2811b * mot.t_3678c * mot.t_90b05 * mot.rE_3 * t_c52ea * mot.t_d7532
+        + mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.rE_3 * mot.w_E_1
+        + mot.t_16c9e * mot.t_3678c * mot.t_67834 * t_74f9a * mot.t_90b05 * mot.rE_3
+        + 0.5 * mot.t_177df * mot.t_2811b * mot.rE_3 * t_c52ea * mot.t_d7532 * mot.w_E_1
+        + mot.t_16c9e * mot.t_177df * mot.t_67834 * t_74f9a * mot.rE_3 * mot.w_E_1
+        - mot.t_177df * mot.t_2811b * t_45222 * mot.t_67834 * mot.w_E_1
+        - mot.t_2811b * mot.t_3678c * t_45222 * mot.t_67834 * mot.t_90b05
+        - mot.t_177df * t_17d3c * mot.t_2811b * mot.t_67834 * mot.rE_3
+        - mot.t_2811b * mot.t_3678c * mot.t_67834 * t_84c2a * mot.rE_3
+        - mot.t_177df * mot.t_2811b * mot.t_67834 * mot.t_90b05 * mot.rE_3;
+    let t_dc73d = 2.0 * mot.t_177df * mot.t_2811b * t_45222 * mot.t_67834 * mot.rE_3
+        + 0.5 * mot.t_3bcce * mot.t_497b2 * mot.t_90b05 * t_c52ea * mot.t_d7532
+        + 0.5 * mot.t_497b2 * mot.t_67834 * t_74f9a * mot.t_90b05 * mot.t_9f9fd
+        - mot.t_3bcce * mot.t_67834 * mot.t_90b05 * t_df730
+        - 0.5 * mot.rE_3_sq * mot.t_177df * mot.t_2811b * t_c52ea * mot.t_d7532
+        - mot.rE_3_sq * mot.t_2811b * mot.t_3678c * mot.t_67834
+        - mot.rE_3_sq * mot.t_16c9e * mot.t_177df * mot.t_67834 * t_74f9a
+        - mot.t_3bcce * mot.t_497b2 * mot.t_67834 * t_84c2a;
+    let t_e5434 = t_17d3c * mot.t_3bcce * mot.t_497b2 * mot.t_67834
+        + 2.0 * mot.t_2811b * mot.t_3678c * t_45222 * mot.t_67834 * mot.rE_3
+        + mot.rE_3_sq * mot.t_177df * mot.t_2811b * mot.t_67834
+        + mot.t_3bcce * mot.t_67834 * t_df730 * mot.w_E_1
+        - 0.5 * mot.t_3bcce * mot.t_497b2 * t_c52ea * mot.t_d7532 * mot.w_E_1
+        - 0.5 * mot.rE_3_sq * mot.t_2811b * mot.t_3678c * t_c52ea * mot.t_d7532
+        - mot.rE_3_sq * mot.t_16c9e * mot.t_3678c * mot.t_67834 * t_74f9a
+        - 0.5 * mot.t_497b2 * mot.t_67834 * t_74f9a * mot.t_9f9fd * mot.w_E_1;
+    let t_f4c84 = mot.t_1c1c7
+        + mot.t_21f1e
+        + mot.t_461d8
+        + mot.t_5422f
+        + mot.t_5c118
+        + mot.t_5fef4
+        + mot.t_63b5c
+        + mot.t_6465d
+        + mot.t_6bbe2
+        + mot.t_8b6c9
+        + mot.t_918af
+        + mot.t_99c78
+        + mot.t_9db23
+        + 2.0 * mot.t_177df * t_26242 * mot.t_2811b * mot.t_67834 * mot.rE_3
+        + mot.t_b24bd
+        + mot.t_c7023
+        + 0.5 * t_2ff3c * mot.t_497b2 * mot.t_67834 * mot.t_90b05 * mot.t_9f9fd
+        + mot.t_dbeaa
+        + mot.t_e9a1a
+        + mot.t_feb42
+        + 0.5 * mot.t_3bcce * mot.t_497b2 * t_5cd4d * mot.t_90b05 * mot.t_d7532
+        - mot.t_3bcce * mot.t_497b2 * mot.t_67834 * t_f42e1
+        - mot.rE_3_sq * mot.t_16c9e * mot.t_177df * t_2ff3c * mot.t_67834
+        - t_392e5 * mot.t_3bcce * mot.t_67834 * mot.t_90b05
+        - 0.5 * mot.rE_3_sq * mot.t_177df * mot.t_2811b * t_5cd4d * mot.t_d7532;
+    let t_36327 = t_16b32 * mot.t_497b2 * mot.t_67834
+        + t_1497d * mot.t_177df * mot.t_3bcce * mot.t_67834 * mot.rE_3
+        - mot.t_3678c * mot.t_3bcce * t_4bd34 * mot.t_67834 * mot.rE_3;
+    let t_4fbbf = mot.t_497b2 * mot.t_67834 * t_a6b6e
+        + mot.t_12bcd
+        + mot.t_61569
+        + mot.t_6a3a9
+        + mot.t_93022
+        + mot.t_93a0d
+        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_b43cf * mot.rE_3
+        + mot.t_a22c8
+        + mot.t_cfeba
+        + mot.t_d0c22
+        + mot.t_dd69f
+        + mot.t_e2539
+        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_f4c84;
+    let t_7e4ef = mot.t_3bcce
+            * (0.5 * mot.t_3678c * t_57867 * mot.t_67834 * mot.t_9f9fd * mot.rE_3
+                + 0.5 * mot.t_3678c * mot.t_3bcce * t_98430 * mot.rE_3 * mot.t_d7532
+                - mot.t_3678c * mot.t_3bcce * t_4097c * mot.t_67834)
+            * mot.w_E_1
+        + mot.t_3bcce
+            * (mot.t_177df * mot.t_3bcce * t_4097c * mot.t_67834
+                - 0.5 * mot.t_177df * t_57867 * mot.t_67834 * mot.t_9f9fd * mot.rE_3
+                - 0.5 * mot.t_177df * mot.t_3bcce * t_98430 * mot.rE_3 * mot.t_d7532)
+            * mot.t_90b05
+        + mot.t_3bcce * mot.rE_3 * (t_5dbaf * mot.t_67834 - 0.5 * mot.t_497b2 * t_98430 * mot.t_d7532);
+    let t_953d9 = mot.t_177df * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_e5434
+        + mot.t_497b2 * mot.t_67834 * t_cdbd0
+        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_dc73d;
+    let t_e599a = t_18178 * mot.t_3bcce * mot.w_E_1
+        + mot.t_3bcce * mot.rE_3 * (mot.t_67834 * t_df730 - 0.5 * mot.t_497b2 * t_c52ea * mot.t_d7532)
         + (n_rod_1
-                + cos_phi_i * inv_sqrt_t_92daf * t_45222 * inv_sqrt_t_63522
-                - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_74f9a * t_9f9fd * rE_3
-                - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_c52ea * t_d7532)
-            * inv_sqrt_t_92daf
-            * t_90b05;
-    let t_eba81 = t_497b2 * inv_sqrt_t_63522 * t_c339d;
-    let t_f5326 = inv_sqrt_t_92daf * t_4df74 * t_cf1d0
-        + t_0587a * inv_sqrt_t_92daf * t_4b05f
-        + inv_sqrt_t_92daf * t_abbb2 * w_E_1
-        + inv_sqrt_t_92daf * t_41f7a * t_796d0
-        + (t_392e5 * inv_sqrt_t_63522
-                + 0.75 * t_497b2 * t_72554 * t_d4ea7_sq
-                - 0.5 * t_497b2 * t_5cd4d * t_d7532
-                - t_651ee * t_d4ea7 * t_d7532)
-            * inv_sqrt_t_92daf
-            * rE_3
-        + inv_sqrt_t_92daf * t_565d1 * t_90b05
-        - 0.5 * t_0587a * t_6e171 * t_90b05 * t_9f9fd
-        - 0.5 * t_41f7a * t_6e171 * t_9f9fd * w_E_1
-        - 0.5 * t_4df74 * t_6e171 * t_9f9fd * rE_3;
-    let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
-        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * rE_3;
-    let t_014ae = t_e599a * t_e9057;
-    let t_0843e = t_36327 * inv_sqrt_t_92daf * w_E_1;
-    let t_2d715 = t_36327 * inv_sqrt_t_92daf * rE_3;
-    let t_61b65 = inv_sqrt_t_92daf * t_953d9 * rE_3;
-    let t_6de69 = t_36327 * inv_sqrt_t_92daf * t_90b05;
-    let t_760cd = t_0270f * t_7e4ef;
-    let t_83df2 = t_0270f * t_e599a;
-    let t_84147 = t_7e4ef * t_b144c;
-    let t_9a88f = inv_sqrt_t_92daf * t_90b05 * t_953d9;
-    let t_c4b41 = t_7e4ef * t_e9057;
+                + mot.t_177df * mot.t_3bcce * t_45222 * mot.t_67834
+                - 0.5 * mot.t_177df * mot.t_67834 * t_74f9a * mot.t_9f9fd * mot.rE_3
+                - 0.5 * mot.t_177df * mot.t_3bcce * mot.rE_3 * t_c52ea * mot.t_d7532)
+            * mot.t_3bcce
+            * mot.t_90b05;
+    let t_f5326 = mot.t_15ad5
+        + mot.t_38e36
+        + mot.t_4e926
+        + mot.t_4fe3b
+        + mot.t_3bcce * t_abbb2 * mot.w_E_1
+        + mot.t_95b2d
+        + (t_392e5 * mot.t_67834
+                + mot.t_5e6c9
+                + mot.t_efbd5
+                - 0.5 * mot.t_497b2 * t_5cd4d * mot.t_d7532)
+            * mot.t_3bcce
+            * mot.rE_3
+        + mot.t_b8d9a
+        + mot.t_3bcce * t_565d1 * mot.t_90b05;
+    let t_014ae = t_e599a * mot.t_e9057;
+    let t_0843e = t_36327 * mot.t_3bcce * mot.w_E_1;
+    let t_2d715 = t_36327 * mot.t_3bcce * mot.rE_3;
+    let t_61b65 = mot.t_3bcce * t_953d9 * mot.rE_3;
+    let t_6de69 = t_36327 * mot.t_3bcce * mot.t_90b05;
+    let t_760cd = mot.t_0270f * t_7e4ef;
+    let t_83df2 = mot.t_0270f * t_e599a;
+    let t_84147 = t_7e4ef * mot.t_b144c;
+    let t_9a88f = mot.t_3bcce * mot.t_90b05 * t_953d9;
+    let t_c4b41 = t_7e4ef * mot.t_e9057;
     let t_0812f = -1.0 + t_61b65 + t_83df2 + t_90ac4;
     let t_4810f = t_0843e + t_84147 + t_b2a37;
-    let t_5836c = inv_sqrt_t_92daf * t_4fbbf * rE_3
-        + t_0270f * t_f5326
-        + t_2beed * t_e4ede
-        + t_289bf * t_651ee * inv_sqrt_t_63522
-        + inv_sqrt_t_92daf * t_cf1d0 * t_fd013
-        + t_497b2 * inv_sqrt_t_63522 * t_9fc3e
-        - 0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532
-        - 0.5 * t_6e171 * t_9f9fd * rE_3 * t_fd013;
+    let t_5836c = mot.t_3bcce * t_4fbbf * mot.rE_3
+        + mot.t_15ad1
+        + mot.t_0270f * t_f5326
+        + mot.t_5205f
+        + mot.t_6b4f5
+        + mot.t_acb29
+        + mot.t_ad8e9
+        + mot.t_497b2 * mot.t_67834 * t_9fc3e;
     let t_733cb = t_014ae + t_9a88f + t_b743c;
     let t_7ea6a = t_6de69 + t_c4b41 + t_dc767;
-    let t_90ab3 = inv_sqrt_t_92daf * t_953d9 * w_E_1
-        + t_b144c * t_e599a
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_aa384 * rE_3;
+    let t_90ab3 = mot.t_3bcce * t_953d9 * mot.w_E_1
+        + mot.t_b144c * t_e599a
+        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_aa384 * mot.rE_3;
     let t_a6898 = t_61b65 + t_83df2 + t_90ac4;
     let t_af2e9 = t_2d715 + t_760cd + t_eba81;
-    let t_b7d86 = inv_sqrt_t_92daf * t_4fbbf * t_90b05
-        + t_e9057 * t_f5326
-        + inv_sqrt_t_92daf * t_4b05f * t_fd013
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9fc3e * rE_3
-        + t_41ad2 * t_e4ede
-        + cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - 0.5 * t_6e171 * t_90b05 * t_9f9fd * t_fd013;
-    let t_f2fc0 = 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + inv_sqrt_t_92daf * t_796d0 * t_fd013
-        + t_b144c * t_f5326
-        + inv_sqrt_t_92daf * t_4fbbf * w_E_1
-        + t_6373e * t_e4ede
-        + 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9fc3e * rE_3
-        - 0.5 * t_6e171 * t_9f9fd * w_E_1 * t_fd013
-        - cos_phi_i * t_289bf * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
+    let t_b7d86 = mot.t_0d039
+        + mot.t_3bcce * t_4fbbf * mot.t_90b05
+        + mot.t_e9057 * t_f5326
+        + mot.t_7f705
+        + mot.t_956a2
+        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_9fc3e * mot.rE_3
+        + mot.t_db765
+        + mot.t_e8666
+        + mot.t_e97ae
+        + mot.t_ee354;
+    let t_f2fc0 = mot.t_0cbae
+        + mot.t_1ce73
+        + mot.t_561ea
+        + mot.t_58cce
+        + mot.t_b144c * t_f5326
+        + mot.t_3bcce * t_4fbbf * mot.w_E_1
+        + mot.t_a3843
+        + mot.t_bf5dc
+        + mot.t_e0253
+        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_9fc3e * mot.rE_3;
     let t_37000 = pre.t_6f08e
-        + t_7e8f9
+        + pre.sin_theta * own.rWP
         + t_91e73
         + pre.t_937ca
-        + pre.sin_theta * s_E
-        + t_2d4a0 * t_4810f
-        + pre.cos_theta * cos_phi_bi * p.r
+        + pre.sin_theta * mot.s_E
+        + mot.t_2d4a0 * t_4810f
+        + pre.cos_theta * mot.t_b0c6a * p.r
         + t_f3218
-        - t_2cc62 * t_7ea6a
+        - mot.t_2cc62 * t_7ea6a
         - t_18177 * pre.cos_theta
         - t_2f95b * pre.sin_theta * own.rWP
-        - pre.t_16ab9 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_3bef0 = inv_sqrt_t_92daf * t_90ab3 * w_E_1
-        + inv_sqrt_t_92daf * t_733cb * t_90b05
-        + inv_sqrt_t_92daf * t_a6898 * rE_3;
-    let t_4d826 = inv_sqrt_t_92daf * t_7ea6a * t_90b05
-        + inv_sqrt_t_92daf * t_4810f * w_E_1
-        + inv_sqrt_t_92daf * t_af2e9 * rE_3;
-    let t_65cf7 = t_497b2 * inv_sqrt_t_63522 * t_a6898
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_733cb * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_90ab3 * rE_3;
-    let t_6ad97 = t_90ab3 * t_b144c + t_0270f * t_a6898 + t_733cb * t_e9057;
-    let t_733a2 = t_4810f * t_b144c + t_7ea6a * t_e9057 + t_0270f * t_af2e9;
+        - pre.t_16ab9 * pre.sin_theta * p.r * mot.t_cfc17;
+    let t_3bef0 = mot.t_3bcce * t_90ab3 * mot.w_E_1
+        + mot.t_3bcce * t_733cb * mot.t_90b05
+        + mot.t_3bcce * t_a6898 * mot.rE_3;
+    let t_4d826 = mot.t_3bcce * t_7ea6a * mot.t_90b05
+        + mot.t_3bcce * t_4810f * mot.w_E_1
+        + mot.t_3bcce * t_af2e9 * mot.rE_3;
+    let t_65cf7 = mot.t_497b2 * mot.t_67834 * t_a6898
+        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_733cb * mot.rE_3
+        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_90ab3 * mot.rE_3;
+    let t_6ad97 = t_90ab3 * mot.t_b144c + mot.t_0270f * t_a6898 + t_733cb * mot.t_e9057;
+    let t_733a2 = t_4810f * mot.t_b144c + t_7ea6a * mot.t_e9057 + mot.t_0270f * t_af2e9;
     let t_868e5 = pre.t_60f7c
-        + t_6495a
-        + t_a93fe
-        + t_2cc62 * t_af2e9
+        + pre.cos_theta * own.rWP
+        + mot.t_2cc62 * t_af2e9
         + pre.t_c433d
         + t_ca97a
-        + t_ef027
+        + pre.cos_theta * mot.s_E
         + t_f2064
         + t_18177 * pre.sin_theta
         - t_2f95b * pre.cos_theta * own.rWP
-        - pre.t_16ab9 * pre.cos_theta * p.r * sin_phi_bi
-        - t_4810f * t_713ba;
-    let t_a2811 = inv_sqrt_t_92daf * t_90b05 * t_b7d86
-        + inv_sqrt_t_92daf * t_f2fc0 * w_E_1
-        + inv_sqrt_t_92daf * t_5836c * rE_3;
-    let t_f6a0b = t_497b2 * inv_sqrt_t_63522 * t_af2e9
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_7ea6a * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_4810f * inv_sqrt_t_63522 * rE_3;
-    let t_2cc42 = (cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b7d86 * rE_3
-                + t_497b2 * t_5836c * inv_sqrt_t_63522
-                - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f2fc0)
+        - pre.t_16ab9 * pre.cos_theta * p.r * mot.t_cfc17
+        - pre.sin_theta * mot.t_b0c6a * p.r
+        - t_4810f * mot.t_713ba;
+    let t_a2811 = mot.t_3bcce * mot.t_90b05 * t_b7d86
+        + mot.t_3bcce * t_f2fc0 * mot.w_E_1
+        + mot.t_3bcce * t_5836c * mot.rE_3;
+    let t_f6a0b = mot.t_497b2 * mot.t_67834 * t_af2e9
+        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_7ea6a * mot.rE_3
+        - mot.t_3678c * mot.t_3bcce * t_4810f * mot.t_67834 * mot.rE_3;
+    let t_2cc42 = (mot.t_177df * mot.t_3bcce * mot.t_67834 * t_b7d86 * mot.rE_3
+                + mot.t_497b2 * t_5836c * mot.t_67834
+                - mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_f2fc0)
             * own.ICR11
-        + own.ICR11 * t_e4ede * t_fd013
-        - own.ICR33 * t_e4ede * t_fd013;
-    let t_7cba9 = t_289bf * own.ICR33 * t_fd013
-        + own.ICR11 * (t_b144c * t_f2fc0 + t_b7d86 * t_e9057 + t_0270f * t_5836c)
-        - t_289bf * own.ICR11 * t_fd013;
+        + mot.t_5bd7c
+        + mot.t_84be0;
+    let t_7cba9 = mot.t_41c01
+        + own.ICR11 * (mot.t_b144c * t_f2fc0 + t_b7d86 * mot.t_e9057 + mot.t_0270f * t_5836c)
+        + mot.t_95400;
     *out = crate::MemberIDynamics {
-        A_port,
-        t_061d1: 1.0 / A_port.max(1e-6),
-        t_b99f9,
-        t_08e7a,
-        t_a1fa9,
-        t_a5559: p.Ac * (pre.t_68dc4 + t_7e8f9) * pre.cos_theta * t_a1fa9
-            + p.Ac * (t_b20ab + pre.t_dfafa) * pre.sin_theta * t_a1fa9,
-        t_b0c6a: cos_phi_bi,
-        t_cfc17: sin_phi_bi,
-        t_cfc17_sq: sin_phi_bi_sq,
-        t_b0c6a_sq: cos_phi_bi_sq,
-        t_7622c: p.p_case - P_port,
-        t_52b73: web_1 + pre.t_c4f3a,
+        t_b0c6a_sq: mot.t_b0c6a.powi(2),
         t_b28ef,
         t_ed66a,
-        t_05b70: pre.sin_theta * (pre.t_425c4 + pre.t_92304 + t_b6f47) * t_b99f9
-            + (t_23f6d + pre.t_80e05 + pre.plate_2) * pre.cos_theta * t_b99f9,
         t_ed66a_sq: t_ed66a.powi(2),
-        t_a94db: (t_58694 + pre.t_80e05 + pre.plate_2) * t_23ae9 * pre.cos_theta * A_port
-            + t_23ae9 * pre.sin_theta * A_port * (pre.t_425c4 + pre.t_92304 + t_a93fe),
         t_b28ef_sq: t_b28ef.powi(2),
         t_2f17c,
-        t_b19b8: -((pre.t_03c3c + t_23f6d + pre.t_438eb + pre.plate_2) * pre.cos_theta * t_b99f9)
-            - (pre.t_1a4ff + pre.t_456da + pre.t_92304 + t_b6f47) * pre.sin_theta * t_b99f9,
         t_f00c0,
         t_f00c0_sq: t_f00c0.powi(2),
         t_2f17c_sq: t_2f17c.powi(2),
-        t_d62a9: Q_port.powi(2),
-        t_18b3e: t_148d8 + t_7bcbc + pre.t_8b067 + t_a2066 + t_bef76 + pre.t_c8dbd,
+        t_18b3e: mot.t_148d8 + t_7bcbc + pre.t_8b067 + mot.t_a2066 + mot.t_bef76 + pre.t_c8dbd,
         t_2f95b,
         t_377d0,
-        t_4b1eb: t_0dc2b + t_103d5 + t_43655 + pre.t_8339c + pre.t_a59ba + t_cea7c,
+        t_4b1eb: t_0dc2b + mot.t_103d5 + mot.t_43655 + pre.t_8339c + pre.t_a59ba + mot.t_cea7c,
         t_5a72e,
         t_8545e: t_151c2 + pre.t_27e3c + pre.t_4bf8b + t_7abb2 + t_d7075 + pre.t_e0ffb,
         t_b5a8a: t_1e988 + pre.t_22b9d + pre.t_2e831 + t_78f67 + pre.t_ba84b + t_f9745,
-        t_c2bdf: t_5dbd8 + t_766eb,
-        t_ec816: pre.t_0057d + sin_phi_bi_sq + pre.t_85465 + t_9e325,
-        t_26776: t_5dbd8 + t_766eb + pre.t_d8d6a,
-        t_3e8ab: -(pre.sin_theta * t_ae4f5 * cos_phi_bi * own.Ip11)
-            - t_58b02 * pre.sin_theta * own.Ip11 * sin_phi_bi
+        t_c2bdf: mot.t_5dbd8 + t_766eb,
+        t_ec816: pre.t_0057d + mot.t_cfc17_sq + pre.t_85465 + t_9e325,
+        t_26776: mot.t_5dbd8 + t_766eb + pre.t_d8d6a,
+        t_3e8ab: -(pre.sin_theta * t_ae4f5 * mot.t_b0c6a * own.Ip11)
+            - t_58b02 * pre.sin_theta * own.Ip11 * mot.t_cfc17
             - t_28cb2 * pre.cos_theta * own.Ip33,
         t_7b345: t_28cb2 * pre.sin_theta * own.Ip33
-            - t_58b02 * pre.cos_theta * own.Ip11 * sin_phi_bi
-            - pre.cos_theta * t_ae4f5 * cos_phi_bi * own.Ip11,
-        t_c72c6: t_ae4f5 * own.Ip11 * sin_phi_bi - t_58b02 * cos_phi_bi * own.Ip11,
-        t_0718c: t_08e7a
-                * p.Ac
-                * pre.cos_theta
-                * (pre.e_barrel_2 + pre.t_46dc1 + pre.t_68dc4 + pre.t_9d879 + pre.rI_2 + t_bb589)
-            + t_08e7a
-                * p.Ac
-                * pre.sin_theta
-                * (pre.t_60f7c + pre.e_barrel_3 + pre.t_dac2e + pre.t_df3ce + pre.t_dfafa + t_ef027),
+            - t_58b02 * pre.cos_theta * own.Ip11 * mot.t_cfc17
+            - pre.cos_theta * t_ae4f5 * mot.t_b0c6a * own.Ip11,
+        t_c72c6: t_ae4f5 * own.Ip11 * mot.t_cfc17 - t_58b02 * mot.t_b0c6a * own.Ip11,
         t_45222,
         t_4769d,
         t_5d6f8,
-        V,
         t_9bbab,
         t_a552f: t_83a46
             + pre.t_afae0
             + pre.t_baa6d
             + t_dc8c1
-            - pre.t_08f12 * t_61c14 * pre.cos_theta,
+            - pre.t_08f12 * mot.t_61c14 * pre.cos_theta,
         t_aa45b: pre.t_3752e
             + t_74a32
             + t_96b8b
             + pre.t_9f6b4
-            - pre.t_08f12 * t_61c14 * pre.sin_theta,
-        t_b5b2a: t_61c14 * pre.t_b681d
+            - pre.t_08f12 * mot.t_61c14 * pre.sin_theta,
+        t_b5b2a: mot.t_61c14 * pre.t_b681d
             + pre.t_438eb
             + t_43a7c
             + t_58694
@@ -3592,12 +3114,12 @@ pub fn member_i_dynamics(
             + pre.rI_2
             + t_bb589
             + t_be3d9
-            - pre.t_6614c * t_fea83,
+            - pre.t_6614c * mot.t_fea83,
         t_b8243: pre.t_412e2
             + pre.t_51e42
             + t_5861a
-            + t_02439 * pre.t_08f12 * pre.sin_theta
-            + pre.t_08f12 * pre.cos_theta * t_fea83,
+            + mot.t_02439 * pre.t_08f12 * pre.sin_theta
+            + pre.t_08f12 * pre.cos_theta * mot.t_fea83,
         t_bd6e5: pre.t_19089
             + t_340ea
             + pre.t_36533
@@ -3607,77 +3129,87 @@ pub fn member_i_dynamics(
             + pre.t_a65b1
             + t_b20ab
             + t_b7267
-            + t_02439 * pre.t_6614c
-            - t_61c14 * pre.t_88450,
+            + mot.t_02439 * pre.t_6614c
+            - mot.t_61c14 * pre.t_88450,
         t_ed0b2: pre.t_222cf
             + pre.t_9e130
             + t_b4c6f
-            + pre.t_88450 * t_fea83
-            - t_02439 * pre.t_b681d,
+            + pre.t_88450 * mot.t_fea83
+            - mot.t_02439 * pre.t_b681d,
         t_4769d_sq: t_4769d.powi(2),
         t_45222_sq: t_45222.powi(2),
         t_5d6f8_sq: t_5d6f8.powi(2),
         t_9bbab_sq: t_9bbab.powi(2),
-        t_8c14d: sin_phi_bi * t_d1a72 - cos_phi_bi * t_d36e6,
+        t_8c14d: mot.t_cfc17 * t_d1a72 - mot.t_b0c6a * t_d36e6,
         t_a5c32: t_19dfa * pre.sin_theta * own.Ip33
-            - pre.cos_theta * sin_phi_bi * t_d36e6
-            - pre.cos_theta * cos_phi_bi * t_d1a72,
-        t_d8fc6: -(pre.sin_theta * cos_phi_bi * t_d1a72)
-            - pre.sin_theta * sin_phi_bi * t_d36e6
+            - pre.cos_theta * mot.t_cfc17 * t_d36e6
+            - pre.cos_theta * mot.t_b0c6a * t_d1a72,
+        t_d8fc6: -(pre.sin_theta * mot.t_b0c6a * t_d1a72)
+            - pre.sin_theta * mot.t_cfc17 * t_d36e6
             - t_19dfa * pre.cos_theta * own.Ip33,
         t_21a0e,
         t_32a04: t_0dc2b
-            + t_103d5
+            + mot.t_103d5
             + t_2ecb9
-            + t_43655
+            + mot.t_43655
             + pre.t_5503f
-            + t_5edac
+            + mot.t_5edac
+            + mot.t_65bd2
             + pre.t_6c72d
-            + t_a1565
-            + t_cea7c
-            - pre.theta_d_sq * pre.cos_theta * own.rWP,
+            + mot.t_a1565
+            + mot.t_cea7c,
         t_60c66,
         t_7d9ee,
         t_a59d1,
         t_f02bd,
         t_fc233,
-        t_ffab0: t_148d8
-            + pre.theta_d_sq * pre.sin_theta * own.rWP
+        t_ffab0: mot.t_148d8
+            + mot.t_6e161
             + t_7bcbc
-            + t_8e9ca
+            + mot.t_8e9ca
             + pre.t_96d0b
-            + t_a2066
+            + mot.t_a2066
             + t_a77e9
-            + t_bef76
+            + mot.t_bef76
             + pre.t_cb311
-            + t_cf5cc,
-        t_044f8: t_4833d * V * p.rho * t_ae4f5 * sin_phi_bi
-            - t_4833d * t_58b02 * V * p.rho * cos_phi_bi,
+            + mot.t_cf5cc,
+        t_044f8: mot.t_4833d * mot.V * p.rho * t_ae4f5 * mot.t_cfc17
+            - mot.t_4833d * t_58b02 * mot.V * p.rho * mot.t_b0c6a,
         t_a59d1_sq: t_a59d1.powi(2),
         t_21a0e_sq: t_21a0e.powi(2),
-        t_5ee4c: -(t_4833d * V * pre.sin_theta * p.rho * t_ae4f5 * cos_phi_bi)
-            - t_4833d * t_58b02 * V * pre.sin_theta * p.rho * sin_phi_bi
-            - 0.5 * t_28cb2 * pre.cos_theta * V * p.rho * pre.rp_sq,
-        t_8466d: 0.5 * t_28cb2 * V * pre.sin_theta * p.rho * pre.rp_sq
-            - t_4833d * pre.cos_theta * V * p.rho * t_ae4f5 * cos_phi_bi
-            - t_4833d * t_58b02 * pre.cos_theta * V * p.rho * sin_phi_bi,
+        t_5ee4c: -(mot.t_4833d * mot.V * pre.sin_theta * p.rho * t_ae4f5 * mot.t_b0c6a)
+            - mot.t_4833d * t_58b02 * mot.V * pre.sin_theta * p.rho * mot.t_cfc17
+            - 0.5 * t_28cb2 * pre.cos_theta * mot.V * p.rho * pre.rp_sq,
+        t_8466d: 0.5 * t_28cb2 * mot.V * pre.sin_theta * p.rho * pre.rp_sq
+            - mot.t_4833d * pre.cos_theta * mot.V * p.rho * t_ae4f5 * mot.t_b0c6a
+            - mot.t_4833d * t_58b02 * pre.cos_theta * mot.V * p.rho * mot.t_cfc17,
         t_fc233_sq: t_fc233.powi(2),
         t_7d9ee_sq: t_7d9ee.powi(2),
         t_f02bd_sq: t_f02bd.powi(2),
         t_60c66_sq: t_60c66.powi(2),
-        t_83a69: t_7f7af * sin_phi_bi - t_7d374 * cos_phi_bi,
-        t_a60a6: 0.5 * t_19dfa * V * pre.sin_theta * p.rho * pre.rp_sq
-            - pre.cos_theta * t_7f7af * cos_phi_bi
-            - pre.cos_theta * t_7d374 * sin_phi_bi,
-        t_e8407: -(t_7f7af * pre.sin_theta * cos_phi_bi)
-            - t_7d374 * pre.sin_theta * sin_phi_bi
-            - 0.5 * t_19dfa * pre.cos_theta * V * p.rho * pre.rp_sq,
-        t_1b930,
-        t_e787d,
-        t_ed6a1: 0.75 * t_23572 * own.rCR * t_6e171_sq * rE_3
-            + t_26242 * inv_sqrt_t_92daf * own.rCR
-            - t_6e171 * own.rCR * t_9f9fd * t_cf1d0
-            - 0.5 * t_2ff3c * own.rCR * t_9f9fd * rE_3,
+        t_83a69: t_7f7af * mot.t_cfc17 - t_7d374 * mot.t_b0c6a,
+        t_a60a6: 0.5 * t_19dfa * mot.V * pre.sin_theta * p.rho * pre.rp_sq
+            - pre.cos_theta * t_7f7af * mot.t_b0c6a
+            - pre.cos_theta * t_7d374 * mot.t_cfc17,
+        t_e8407: -(t_7f7af * pre.sin_theta * mot.t_b0c6a)
+            - t_7d374 * pre.sin_theta * mot.t_cfc17
+            - 0.5 * t_19dfa * pre.cos_theta * mot.V * p.rho * pre.rp_sq,
+        t_1b930: mot.t_3730e
+            + mot.t_3bcce * own.rCR * t_f42e1
+            + mot.t_92dff
+            + mot.t_9cb66
+            + pre.t_ba79e
+            - 0.5 * t_2ff3c * own.rCR * mot.t_90b05 * mot.t_9f9fd,
+        t_e787d: mot.t_2ce32
+            + mot.t_3f3f1
+            + pre.t_a05a0
+            + mot.t_3bcce * own.rCR * t_d60d9
+            + mot.t_f50dc
+            - 0.5 * t_2ff3c * own.rCR * mot.t_9f9fd * mot.w_E_1,
+        t_ed6a1: mot.t_0ebc1
+            + mot.t_724af
+            + t_26242 * mot.t_3bcce * own.rCR
+            - 0.5 * t_2ff3c * own.rCR * mot.t_9f9fd * mot.rE_3,
         t_0812f,
         t_4810f,
         t_5a64a: t_014ae + pre.t_79c51 + t_9a88f + t_b743c,
@@ -3685,10 +3217,10 @@ pub fn member_i_dynamics(
         t_7ea6a,
         t_81e83: t_2d715
             + t_760cd
-            + pre.sin_theta * cos_phi_bi * sin_phi_bi
+            + pre.sin_theta * mot.t_b0c6a * mot.t_cfc17
             + t_eba81
             - t_5568b * pre.cos_theta
-            - pre.sin_theta * sin_phi_bi * t_e4b3e,
+            - pre.sin_theta * mot.t_cfc17 * t_e4b3e,
         t_90ab3,
         t_a6898,
         t_af2e9,
@@ -3697,104 +3229,104 @@ pub fn member_i_dynamics(
             + t_6de69
             + t_c4b41
             + t_dc767
-            + pre.cos_theta * cos_phi_bi * sin_phi_bi
-            - pre.cos_theta * sin_phi_bi * t_e4b3e,
-        t_ee959: t_0843e + t_84147 + t_b2a37 - sin_phi_bi_sq - cos_phi_bi * t_e4b3e,
+            + pre.cos_theta * mot.t_b0c6a * mot.t_cfc17
+            - pre.cos_theta * mot.t_cfc17 * t_e4b3e,
+        t_ee959: t_0843e + t_84147 + t_b2a37 - mot.t_cfc17_sq - mot.t_b0c6a * t_e4b3e,
         t_036ad: pre.e_flange_1
             + t_50621
             + t_35016 * pre.sin_theta
             + t_7572f
             + t_98661
             + pre.t_dd4e3
-            + t_2cc62 * t_a6898
-            - t_713ba * t_90ab3
-            - pre.t_08f12 * pre.cos_theta * p.r * sin_phi_bi,
+            + mot.t_2cc62 * t_a6898
+            - mot.t_713ba * t_90ab3
+            - pre.t_08f12 * pre.cos_theta * p.r * mot.t_cfc17,
         t_0cb19: pre.t_1885b
             + t_7ecf0
-            + t_713ba * t_733cb
+            + mot.t_713ba * t_733cb
             + pre.t_af328
             + t_b4f1f
             + t_ebbab
-            - pre.t_08f12 * cos_phi_bi * p.r
-            - t_2d4a0 * t_a6898,
-        t_16deb: inv_sqrt_t_92daf * own.rCR * t_90ab3 * rE_3
+            - pre.t_08f12 * mot.t_b0c6a * p.r
+            - mot.t_2d4a0 * t_a6898,
+        t_16deb: mot.t_3bcce * own.rCR * t_90ab3 * mot.rE_3
             + t_7572f
             + t_98661
-            - inv_sqrt_t_92daf * own.rCR * t_a6898 * w_E_1,
-        t_25c2a: t_2d4a0 * t_90ab3
+            - mot.t_3bcce * own.rCR * t_a6898 * mot.w_E_1,
+        t_25c2a: mot.t_2d4a0 * t_90ab3
             + t_7e7a5
             + pre.t_d00f2
             + t_f5df6
-            - t_2cc62 * t_733cb
+            - mot.t_2cc62 * t_733cb
             - t_35016 * pre.cos_theta
-            - pre.t_08f12 * pre.sin_theta * p.r * sin_phi_bi,
+            - pre.t_08f12 * pre.sin_theta * p.r * mot.t_cfc17,
         t_37000,
-        t_4dcdc: inv_sqrt_t_92daf * own.rCR * t_7ea6a * w_E_1
+        t_4dcdc: mot.t_3bcce * own.rCR * t_7ea6a * mot.w_E_1
             + t_91e73
             + t_f3218
-            - inv_sqrt_t_92daf * t_4810f * own.rCR * t_90b05,
+            - mot.t_3bcce * t_4810f * own.rCR * mot.t_90b05,
         t_5bed7: t_7e7a5
             + t_f5df6
-            + inv_sqrt_t_92daf * own.rCR * t_733cb * w_E_1
-            - inv_sqrt_t_92daf * own.rCR * t_90ab3 * t_90b05,
-        t_791c8: -(t_0812f * inv_sqrt_t_92daf * rE_3)
-            - inv_sqrt_t_92daf * t_90ab3 * w_E_1
-            - inv_sqrt_t_92daf * t_733cb * t_90b05,
+            + mot.t_3bcce * own.rCR * t_733cb * mot.w_E_1
+            - mot.t_3bcce * own.rCR * t_90ab3 * mot.t_90b05,
+        t_791c8: -(t_0812f * mot.t_3bcce * mot.rE_3)
+            - mot.t_3bcce * t_90ab3 * mot.w_E_1
+            - mot.t_3bcce * t_733cb * mot.t_90b05,
         t_868e5,
         t_a65d9: t_5a72e * pre.sin_theta * own.rWP
-            + t_713ba * t_7ea6a
+            + mot.t_713ba * t_7ea6a
             + t_3290b
             + t_baee9
             + t_377d0 * pre.cos_theta * own.rWP
             + pre.t_e5484
-            - pre.t_16ab9 * cos_phi_bi * p.r
-            - t_2d4a0 * t_af2e9,
-        t_bf727: -(inv_sqrt_t_92daf * t_4810f * w_E_1)
-            - inv_sqrt_t_92daf * t_7ea6a * t_90b05
-            - inv_sqrt_t_92daf * t_af2e9 * rE_3,
-        t_d173c: inv_sqrt_t_92daf * own.rCR * t_90b05 * t_af2e9
+            - pre.t_16ab9 * mot.t_b0c6a * p.r
+            - mot.t_2d4a0 * t_af2e9,
+        t_bf727: -(mot.t_3bcce * t_4810f * mot.w_E_1)
+            - mot.t_3bcce * t_7ea6a * mot.t_90b05
+            - mot.t_3bcce * t_af2e9 * mot.rE_3,
+        t_d173c: mot.t_3bcce * own.rCR * mot.t_90b05 * t_af2e9
             + t_3290b
             + t_baee9
-            - inv_sqrt_t_92daf * own.rCR * t_7ea6a * rE_3,
+            - mot.t_3bcce * own.rCR * t_7ea6a * mot.rE_3,
         t_e899f: pre.e_flange_2
             + pre.t_178d2
             + pre.t_2f70a
-            + inv_sqrt_t_92daf * own.rCR * t_90b05 * t_a6898
+            + mot.t_3bcce * own.rCR * mot.t_90b05 * t_a6898
             + pre.t_af328
             + t_b4f1f
             + t_ebbab
-            - inv_sqrt_t_92daf * own.rCR * t_733cb * rE_3,
-        t_ea096: inv_sqrt_t_92daf * t_4810f * own.rCR * rE_3
+            - mot.t_3bcce * own.rCR * t_733cb * mot.rE_3,
+        t_ea096: mot.t_3bcce * t_4810f * own.rCR * mot.rE_3
             + t_ca97a
             + t_f2064
-            - inv_sqrt_t_92daf * own.rCR * t_af2e9 * w_E_1,
-        t_0832a: -(inv_sqrt_t_92daf * t_3bef0 * rE_3 * own.ICR33)
-            - t_0270f * t_6ad97 * own.ICR11
-            - t_497b2 * t_65cf7 * inv_sqrt_t_63522 * own.ICR11,
-        t_5a31f: sin_phi_i * inv_sqrt_t_92daf * t_65cf7 * inv_sqrt_t_63522 * own.ICR11 * rE_3
-            - t_6ad97 * own.ICR11 * t_b144c
-            - inv_sqrt_t_92daf * t_3bef0 * own.ICR33 * w_E_1,
-        t_72bac: -(t_497b2 * inv_sqrt_t_63522 * own.ICR11 * t_f6a0b)
-            - inv_sqrt_t_92daf * t_4d826 * rE_3 * own.ICR33
-            - t_0270f * t_733a2 * own.ICR11,
-        t_9a0d0: sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * own.ICR11 * rE_3 * t_f6a0b
-            - inv_sqrt_t_92daf * t_4d826 * own.ICR33 * w_E_1
-            - t_733a2 * own.ICR11 * t_b144c,
-        t_b34cc: -(cos_phi_i * inv_sqrt_t_92daf * t_65cf7 * inv_sqrt_t_63522 * own.ICR11 * rE_3)
-            - t_6ad97 * own.ICR11 * t_e9057
-            - inv_sqrt_t_92daf * t_3bef0 * t_90b05 * own.ICR33,
-        t_f47d5: -(t_733a2 * own.ICR11 * t_e9057)
-            - cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * own.ICR11 * rE_3 * t_f6a0b
-            - inv_sqrt_t_92daf * t_4d826 * t_90b05 * own.ICR33,
-        t_0dab2: t_2cc42 * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-            - inv_sqrt_t_92daf * t_a2811 * own.ICR33 * w_E_1
-            - t_7cba9 * t_b144c,
-        t_7ff67: -(t_0270f * t_7cba9)
-            - inv_sqrt_t_92daf * t_a2811 * rE_3 * own.ICR33
-            - t_2cc42 * t_497b2 * inv_sqrt_t_63522,
-        t_83ca3: -(t_7cba9 * t_e9057)
-            - cos_phi_i * t_2cc42 * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-            - inv_sqrt_t_92daf * t_90b05 * t_a2811 * own.ICR33,
+            - mot.t_3bcce * own.rCR * t_af2e9 * mot.w_E_1,
+        t_0832a: -(mot.t_3bcce * t_3bef0 * mot.rE_3 * own.ICR33)
+            - mot.t_0270f * t_6ad97 * own.ICR11
+            - mot.t_497b2 * t_65cf7 * mot.t_67834 * own.ICR11,
+        t_5a31f: mot.t_3678c * mot.t_3bcce * t_65cf7 * mot.t_67834 * own.ICR11 * mot.rE_3
+            - t_6ad97 * own.ICR11 * mot.t_b144c
+            - mot.t_3bcce * t_3bef0 * own.ICR33 * mot.w_E_1,
+        t_72bac: -(mot.t_497b2 * mot.t_67834 * own.ICR11 * t_f6a0b)
+            - mot.t_3bcce * t_4d826 * mot.rE_3 * own.ICR33
+            - mot.t_0270f * t_733a2 * own.ICR11,
+        t_9a0d0: mot.t_3678c * mot.t_3bcce * mot.t_67834 * own.ICR11 * mot.rE_3 * t_f6a0b
+            - mot.t_3bcce * t_4d826 * own.ICR33 * mot.w_E_1
+            - t_733a2 * own.ICR11 * mot.t_b144c,
+        t_b34cc: -(mot.t_177df * mot.t_3bcce * t_65cf7 * mot.t_67834 * own.ICR11 * mot.rE_3)
+            - t_6ad97 * own.ICR11 * mot.t_e9057
+            - mot.t_3bcce * t_3bef0 * mot.t_90b05 * own.ICR33,
+        t_f47d5: -(t_733a2 * own.ICR11 * mot.t_e9057)
+            - mot.t_177df * mot.t_3bcce * mot.t_67834 * own.ICR11 * mot.rE_3 * t_f6a0b
+            - mot.t_3bcce * t_4d826 * mot.t_90b05 * own.ICR33,
+        t_0dab2: t_2cc42 * mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3
+            - mot.t_3bcce * t_a2811 * own.ICR33 * mot.w_E_1
+            - t_7cba9 * mot.t_b144c,
+        t_7ff67: -(mot.t_0270f * t_7cba9)
+            - mot.t_3bcce * t_a2811 * mot.rE_3 * own.ICR33
+            - t_2cc42 * mot.t_497b2 * mot.t_67834,
+        t_83ca3: -(t_7cba9 * mot.t_e9057)
+            - mot.t_177df * t_2cc42 * mot.t_3bcce * mot.t_67834 * mot.rE_3
+            - mot.t_3bcce * mot.t_90b05 * t_a2811 * own.ICR33,
     };
 }
 /// Stage `stage_global_reactions`.

@@ -121,17 +121,23 @@ pub fn member_stages(
         .filter(|fr| fr.family == family)
     {
         (fr.member_motion)(p, q, v, i, &mut out.motion);
-        let v = generated::Vars {
-            reactions_motion: &out.motion,
-            ..*v
-        };
+    }
+    // The reaction blocks' member stage and the generalized forces' read the motion.
+    let v = generated::Vars {
+        reactions_motion: &out.motion,
+        ..*v
+    };
+    for fr in generated::FAMILY_REACTIONS
+        .iter()
+        .filter(|fr| fr.family == family)
+    {
         (fr.member_stage)(p, q, &v, i, &mut out.reactions);
     }
     for scope in generated::GENERALIZED
         .iter()
         .filter(|s| s.family == Some(family))
     {
-        (scope.member_stage)(p, q, v, i, &mut out.dynamics);
+        (scope.member_stage)(p, q, &v, i, &mut out.dynamics);
     }
     out
 }

@@ -8,10 +8,10 @@
 //! ([`accelerations`]).
 
 use crate::model::drive::Drive;
-use crate::physics::reactions::{Failure, Snapshot, Solved};
+use crate::physics::reactions::{Failure, Motions, Snapshot, Solved};
 use generated::{
     Coords, DRIVE_FACTORS, DRIVES, DynamicsMember, DynamicsPrelude, GENERALIZED, N_COORDS,
-    NON_IDEAL, Vars,
+    NON_IDEAL, ReactionsMotion, Vars,
 };
 
 /// How a coordinate moves.
@@ -173,18 +173,19 @@ pub fn accelerations(
     // A nearby instant's reactions (the last evaluation's) are a close first guess
     // of the friction and the moving constraints; without one, solve at the guess.
     // The members' motions read no acceleration: one evaluation serves the
-    // reaction solve of every iterate.
-    let mut motions = needs_reactions.then(|| s.motions());
+    // generalized forces and the reaction solve of every iterate.
+    let motions = s.motions();
+    // The generalized forces' parts (their rest, inertia and slots' coefficients)
+    // and the drives' partial velocities depend on the positions and velocities
+    // alone: one evaluation serves every iterate.
+    let affine = s.affine(&s.dynamics_stages(&motions));
+    let mut motions = needs_reactions.then_some(motions);
     let mut lam = match (needs_reactions, start) {
         (false, _) => Solved::default(),
         (true, Some(last)) => last.clone(),
         (true, None) => s.solve()?,
     };
     let mut change = f64::INFINITY;
-    // The generalized forces' parts (their rest, inertia and slots' coefficients)
-    // and the drives' partial velocities depend on the positions and velocities
-    // alone: one evaluation serves every iterate.
-    let affine = s.affine(&s.dynamics_stages());
     let factors = DRIVE_FACTORS.map(|f| f(s.p, &s.q));
     for iterate in 1..=ACCELERATION_ITERATIONS {
         let g = Generalized {
@@ -383,16 +384,21 @@ impl Affine {
 /// What every evaluation of the generalized forces and inertia at one instant's
 /// positions and velocities shares: each family scope's prelude and each member's
 /// stage (in the order of [`Snapshot::members`]), which read neither the reactions
-/// nor the accelerations. The iterates of the accelerations compute them once.
-pub struct DynamicsStages {
+/// nor the accelerations, and each member's motion, which the reaction solve
+/// computes for the same positions and velocities and the generalized forces read
+/// rather than compute the member's kinematics again. The iterates of the
+/// accelerations compute them once.
+pub struct DynamicsStages<'m> {
     prelude: DynamicsPrelude,
     members: Vec<DynamicsMember>,
+    motions: Vec<&'m ReactionsMotion>,
 }
 
 impl Snapshot<'_> {
     /// The stages of the generalized forces and inertia at this instant's positions
-    /// and velocities: they hold for any accelerations and reactions.
-    pub fn dynamics_stages(&self) -> DynamicsStages {
+    /// and velocities, with the members' `motions` there: they hold for any
+    /// accelerations and reactions.
+    pub fn dynamics_stages<'m>(&self, motions: &'m Motions) -> DynamicsStages<'m> {
         let mut prelude = DynamicsPrelude::UNSET;
         let global = Vars {
             global: self.global,
@@ -402,11 +408,21 @@ impl Snapshot<'_> {
         for scope in GENERALIZED.iter().filter(|s| s.family.is_some()) {
             (scope.prelude)(self.p, &self.q, &global, &mut prelude);
         }
+        // A family without a reaction solve has no motion, and its stage reads none.
+        let motions: Vec<&ReactionsMotion> = self
+            .members
+            .iter()
+            .map(|m| {
+                self.motion_of(motions, m)
+                    .unwrap_or(&ReactionsMotion::UNSET)
+            })
+            .collect();
         // Each stage is filled where the vector keeps it: they are kilobytes.
         let mut members = Vec::with_capacity(self.members.len());
-        for m in &self.members {
+        for (m, motion) in self.members.iter().zip(&motions) {
             let v = Vars {
                 dynamics_prelude: &prelude,
+                reactions_motion: motion,
                 ..self.member_vars(m)
             };
             members.push(DynamicsMember::UNSET);
@@ -415,7 +431,11 @@ impl Snapshot<'_> {
                 (scope.member_stage)(self.p, &self.q, &v, m.index, stage);
             }
         }
-        DynamicsStages { prelude, members }
+        DynamicsStages {
+            prelude,
+            members,
+            motions,
+        }
     }
 
     /// Calls `f` with every scope of [`GENERALIZED`], its variables (the stages) and
@@ -428,12 +448,14 @@ impl Snapshot<'_> {
         for scope in &GENERALIZED {
             match scope.family {
                 Some(fam) => {
-                    for (m, stage) in self.members.iter().zip(&stages.members) {
+                    let each = self.members.iter().zip(&stages.members);
+                    for ((m, stage), motion) in each.zip(&stages.motions) {
                         if m.family != fam {
                             continue;
                         }
                         let v = Vars {
                             dynamics_prelude: &stages.prelude,
+                            reactions_motion: motion,
                             dynamics_member: stage,
                             ..self.member_vars(m)
                         };
@@ -457,7 +479,7 @@ impl Snapshot<'_> {
     /// coordinates and the friction and the non-ideal components
     /// ([`generated::NON_IDEAL`]) that `lam` holds.
     pub fn generalized(&self, lam: &Solved) -> Generalized {
-        let affine = self.affine(&self.dynamics_stages());
+        let affine = self.affine(&self.dynamics_stages(&self.motions()));
         Generalized {
             force: affine.force(&self.q, lam),
             inertia: affine.inertia,

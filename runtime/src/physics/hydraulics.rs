@@ -1087,7 +1087,8 @@ impl<'a> System<'a> {
         // Only a free run's energy balance reads the kinetic energy, and its inertia
         // costs a tenth of a sample.
         let kinetic = (self.free_offset < self.len).then(|| {
-            let inertia = snapshot.generalized_inertia(&snapshot.dynamics_stages());
+            let inertia =
+                snapshot.generalized_inertia(&snapshot.dynamics_stages(&snapshot.motions()));
             let values = q.values();
             let mut kinetic = 0.0;
             for (k, row) in inertia.iter().enumerate() {

@@ -387,6 +387,18 @@ impl<'a> Snapshot<'a> {
         prelude
     }
 
+    /// Member `m`'s motion in `motions` (this snapshot's, or one's at the same
+    /// positions and velocities), which are in the order of its family members.
+    pub(crate) fn motion_of<'m>(
+        &self,
+        motions: &'m Motions,
+        m: &Member,
+    ) -> Option<&'m ReactionsMotion> {
+        self.family_members()
+            .position(|(_, x)| x.family == m.family && x.index == m.index)
+            .map(|k| &motions.0[k])
+    }
+
     pub(crate) fn member_vars(&self, m: &Member<'a>) -> Vars<'a> {
         Vars {
             own: m.own,
