@@ -75,8 +75,8 @@ pub struct Summary {
     pub rhs_evals: usize,
     /// Jacobians assembled, with a periodic start's.
     pub jacobian_evals: usize,
-    /// Iterates of the free coordinates' accelerations over those evaluations of the
-    /// rates, each with a reaction solve: 0 for a prescribed run.
+    /// The reaction solves of the free coordinates' accelerations over those
+    /// evaluations of the rates, one per iterate but the last: 0 for a prescribed run.
     pub acceleration_iterates: usize,
     /// Steps the integrator's error test rejected over the recorded run.
     pub error_test_failures: usize,

@@ -154,9 +154,12 @@ pub fn drive_of(coord: usize) -> Option<usize> {
 /// The generalized forces are linear in the accelerations for given friction and
 /// reactions of the moving constraints ([`generated::NON_IDEAL`]), so each iterate
 /// solves for the accelerations exactly and a reaction solve updates those; without
-/// friction and moving constraints one iterate is exact. A prescribed coordinate's
-/// drive force is solved alongside. Returns the coordinates, the reactions and the
-/// iterates taken.
+/// friction and moving constraints one iterate is exact. They have converged when
+/// an iterate moves the accelerations by at most the tolerance and the reaction
+/// solve before it left the friction as it found it: the reactions that gave these
+/// accelerations are then the solution, and the iterate solves no reactions again.
+/// A prescribed coordinate's drive force is solved alongside. Returns the
+/// coordinates, the reactions and the reaction solves taken.
 ///
 /// # Errors
 /// A reaction block's pivot vanishes, the equations of motion are singular, or the
@@ -186,6 +189,8 @@ pub fn accelerations(
         (true, None) => s.solve()?,
     };
     let mut change = f64::INFINITY;
+    // Whether the last reaction solve left the friction as it was, to the tolerance.
+    let mut settled = false;
     let factors = DRIVE_FACTORS.map(|f| f(s.p, &s.q));
     for iterate in 1..=ACCELERATION_ITERATIONS {
         let g = Generalized {
@@ -252,7 +257,14 @@ pub fn accelerations(
             }
         }
         if !needs_reactions || until == Until::Solves(iterate) {
-            return Ok((Coords::from_values(&values), lam, iterate));
+            // Every iterate before this one solved the reactions once.
+            return Ok((Coords::from_values(&values), lam, iterate - 1));
+        }
+        if let Until::Converged(tolerance) = until
+            && settled
+            && change <= tolerance * scale
+        {
+            return Ok((Coords::from_values(&values), lam, iterate - 1));
         }
         let moved = Snapshot {
             q: Coords::from_values(&values),
@@ -271,12 +283,12 @@ pub fn accelerations(
             None
         };
         motions = Some(stages.into_motions());
-        if let Until::Converged(tolerance) = until
-            && friction.is_none_or(|(f_change, f_scale)| f_change <= tolerance * f_scale.max(1.0))
-            && change <= tolerance * scale
-        {
-            return Ok((moved.q, lam, iterate));
-        }
+        settled = match until {
+            Until::Converged(tolerance) => {
+                friction.is_none_or(|(f_change, f_scale)| f_change <= tolerance * f_scale.max(1.0))
+            }
+            Until::Solves(_) => false,
+        };
     }
     Err(Failure::Accelerations {
         iterations: ACCELERATION_ITERATIONS,

@@ -198,8 +198,9 @@ pub struct Counters {
     pub rhs_evals: usize,
     /// Jacobians assembled ([`System::jacobian`]), not the products with a cached one.
     pub jacobian_evals: usize,
-    /// Iterates of the free coordinates' accelerations over every evaluation of the
-    /// rates, each with a reaction solve ([`crate::physics::dynamics::accelerations`]).
+    /// The reaction solves of the free coordinates' accelerations over every
+    /// evaluation of the rates, one per iterate but the last
+    /// ([`crate::physics::dynamics::accelerations`]).
     pub acceleration_iterates: usize,
 }
 
@@ -789,9 +790,9 @@ impl<'a> System<'a> {
             Some(from) => (Some(from), Until::Solves(2)),
             None => (last.as_ref(), Until::Converged(self.tolerance)),
         };
-        let (q, lam, iterates) = accelerations(&snapshot, &self.coordinates, &forces, start, until)
+        let (q, lam, solves) = accelerations(&snapshot, &self.coordinates, &forces, start, until)
             .map_err(|e| reactions_failed(at, e))?;
-        self.counters.borrow_mut().acceleration_iterates += iterates;
+        self.counters.borrow_mut().acceleration_iterates += solves;
         if from.is_none() {
             *self.last_reactions.borrow_mut() = Some(lam);
         }

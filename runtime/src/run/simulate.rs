@@ -99,8 +99,9 @@ pub struct Stats {
     pub rhs_evals: usize,
     /// Jacobians assembled, from the system's [`Counters`], a periodic start's included.
     pub jacobian_evals: usize,
-    /// Iterates of the free coordinates' accelerations in those evaluations, from the
-    /// system's [`Counters`]: 0 for a prescribed run.
+    /// The reaction solves of the free coordinates' accelerations in those
+    /// evaluations, one per iterate but the last, from the system's [`Counters`]: 0
+    /// for a prescribed run.
     pub acceleration_iterates: usize,
     /// Steps the error test rejected over the recorded run.
     pub error_test_failures: usize,
