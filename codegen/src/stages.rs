@@ -24,7 +24,10 @@
 //!   both are evaluated at the same positions and velocities, so the member's
 //!   kinematics are computed once for the reaction solve and the equations of motion.
 //! - The **global stage** does the same for the global reaction blocks and
-//!   friction, through `v.stage`.
+//!   friction, through `v.stage`; it is two as well: its motion
+//!   (`v.global_motion`, what reads no acceleration, levels 0) computed once per
+//!   positions and velocities and read by the global generalized forces too, and
+//!   the stage (level 2) at each solve's accelerations.
 //!
 //! Each node of a group's functions gets a level: 0 (the prelude) if it reads only
 //! parameters, coordinates and global states and runtime values; 2 (the member
@@ -105,12 +108,15 @@ pub enum Holder {
     Motion(Group),
     /// `GlobalStage`, read through `v.stage`: one per instant.
     Global,
+    /// `GlobalMotion`, read through `v.global_motion`: what the global stage holds
+    /// that reads no acceleration, one per positions and velocities.
+    GlobalMotion,
 }
 
 impl Holder {
     /// Every holder the tables emit, each group's even where no stage fills it, so
     /// that the runtime can name it: the Jacobian's members share no stage.
-    pub const ALL: [Holder; 9] = [
+    pub const ALL: [Holder; 10] = [
         Holder::Prelude(Group::Rates),
         Holder::Prelude(Group::Jacobian),
         Holder::Prelude(Group::Reactions),
@@ -119,6 +125,7 @@ impl Holder {
         Holder::Motion(Group::Reactions),
         Holder::Member(Group::Reactions),
         Holder::Member(Group::Dynamics),
+        Holder::GlobalMotion,
         Holder::Global,
     ];
 
@@ -129,6 +136,7 @@ impl Holder {
             Holder::Member(g) => format!("{}Member", camel(g.name())),
             Holder::Motion(g) => format!("{}Motion", camel(g.name())),
             Holder::Global => "GlobalStage".into(),
+            Holder::GlobalMotion => "GlobalMotion".into(),
         }
     }
 
@@ -139,6 +147,7 @@ impl Holder {
             Holder::Member(g) => format!("{}_member", g.name()),
             Holder::Motion(g) => format!("{}_motion", g.name()),
             Holder::Global => "stage".into(),
+            Holder::GlobalMotion => "global_motion".into(),
         }
     }
 }
@@ -171,6 +180,9 @@ pub const MEMBER: &str = "mem";
 pub const MOTION: &str = "mot";
 /// The binding a global reaction block reads the global stage by.
 pub const GLOBAL: &str = "stg";
+/// The binding a global reaction block, the global stage and the global generalized
+/// forces read the global motion by.
+pub const GLOBAL_MOTION: &str = "gmo";
 
 /// What a symbol varies with: whether it differs from member to member, whether
 /// it may change between the calls of a group at one instant, and whether it reads
@@ -250,18 +262,8 @@ fn family_varies(cx: &Cx, s: &Sym, calls: Calls) -> Varies {
 /// part of that which reads no acceleration in the reaction solve (its motion), 3
 /// for what each call computes.
 fn family_levels(cx: &Cx, roots: &[NodeId], calls: Calls) -> HashMap<NodeId, u8> {
-    let g = &cx.low.g;
-    let mut varies: HashMap<NodeId, Varies> = HashMap::new();
     let mut level = HashMap::new();
-    for n in g.topo(roots) {
-        let v = match g.node(n) {
-            Node::Sym(s) => family_varies(cx, s, calls),
-            _ => g
-                .children(n)
-                .iter()
-                .fold(Varies::default(), |v, c| v.join(varies[c])),
-        };
-        varies.insert(n, v);
+    for (n, v) in varies(cx, roots, calls) {
         let l = match (v.member, v.call, calls) {
             // A prelude computed for every call may read what changes between calls.
             (false, true, Calls::States) => 0,
@@ -275,12 +277,43 @@ fn family_levels(cx: &Cx, roots: &[NodeId], calls: Calls) -> HashMap<NodeId, u8>
     level
 }
 
-/// Every node's level in the global reaction solve: 0 for the global stage, 3 for
-/// what reads the reactions (the hydraulic sums are fixed during a solve).
+/// What every node under `roots` varies with: its symbols' joined.
+fn varies(cx: &Cx, roots: &[NodeId], calls: Calls) -> Vec<(NodeId, Varies)> {
+    let g = &cx.low.g;
+    let mut out: HashMap<NodeId, Varies> = HashMap::new();
+    let mut order = Vec::new();
+    for n in g.topo(roots) {
+        let v = match g.node(n) {
+            Node::Sym(s) => family_varies(cx, s, calls),
+            _ => g
+                .children(n)
+                .iter()
+                .fold(Varies::default(), |v, c| v.join(out[c])),
+        };
+        out.insert(n, v);
+        order.push((n, v));
+    }
+    order
+}
+
+/// Every node's level in the global reaction solve: 0 for what reads no
+/// acceleration (the global motion), 2 for the rest of the global stage, 3 for what
+/// reads the reactions (the hydraulic sums are fixed during a solve).
 fn global_levels(cx: &Cx, roots: &[NodeId]) -> HashMap<NodeId, u8> {
-    family_levels(cx, roots, Calls::Reactions)
+    varies(cx, roots, Calls::Reactions)
         .into_iter()
-        .map(|(n, l)| (n, if l == 3 { 3 } else { 0 }))
+        .map(|(n, v)| {
+            (
+                n,
+                if v.call {
+                    3
+                } else if v.accel {
+                    2
+                } else {
+                    0
+                },
+            )
+        })
         .collect()
 }
 
@@ -560,18 +593,46 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
     if !globals.is_empty() {
         let all: Vec<NodeId> = globals.iter().flat_map(|x| roots_of(x)).collect();
         let level = global_levels(&cx, &all);
+        let g = &low.g;
         let mut by_level = vec![BTreeSet::new(); 4];
         for x in &globals {
-            reads(&low.g, &roots_of(x), &level, 3, &mut by_level);
+            reads(g, &roots_of(x), &level, 3, &mut by_level);
         }
-        let fields = ordered(&low.g, &by_level[0]);
-        if !fields.is_empty() {
+        // The stage computes its fields from the motion.
+        let stage = ordered(g, &by_level[2]);
+        reads(g, &stage, &level, 2, &mut by_level);
+        let motion = ordered(g, &by_level[0]);
+        let tiers = [
+            (
+                motion,
+                Holder::GlobalMotion,
+                "motion_global_reactions",
+                GLOBAL_MOTION,
+                "What the global reaction blocks share that reads no acceleration: computed once per positions and velocities, read by the global stage, every block of every solve and the global generalized forces",
+            ),
+            (
+                stage,
+                Holder::Global,
+                "stage_global_reactions",
+                GLOBAL,
+                "What the global reaction blocks share: computed once per instant, read by every block of every solve",
+            ),
+        ];
+        let mut inner: Vec<StageRead> = Vec::new();
+        for (fields, holder, function, binding, doc) in tiers {
+            if fields.is_empty() {
+                continue;
+            }
             let k = stages.stages.len();
-            let names = field_names(&cx, &fields, &[]);
+            let given: Vec<(&Stage, &str)> = inner
+                .iter()
+                .map(|r| (&stages.stages[r.stage], r.binding))
+                .collect();
+            let names = field_names(&cx, &fields, &given);
             stages.stages.push(Stage {
-                function: "stage_global_reactions".into(),
-                type_name: "StageGlobalReactions".into(),
-                holder: Holder::Global,
+                function: function.into(),
+                type_name: camel(function),
+                holder,
                 field: "reactions".into(),
                 family: None,
                 fields,
@@ -581,16 +642,23 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                 &cx,
                 &stages.stages[k],
                 Signature::GlobalStage,
-                "What the global reaction blocks share: computed once per instant, read by every block of every solve".into(),
+                doc.into(),
             ));
-            for x in &globals {
-                stages.reads.insert(
-                    x.name.clone(),
-                    vec![StageRead {
-                        stage: k,
-                        binding: GLOBAL,
-                    }],
-                );
+            stages.reads.insert(function.into(), inner.clone());
+            inner.push(StageRead { stage: k, binding });
+        }
+        for x in &globals {
+            stages.reads.insert(x.name.clone(), inner.clone());
+        }
+        // The global generalized forces are evaluated at the motion's positions
+        // and velocities: what it holds they read rather than compute again.
+        if let Some(motion) = inner.iter().find(|r| r.binding == GLOBAL_MOTION) {
+            for x in cx
+                .functions
+                .iter()
+                .filter(|x| x.kind == Kind::Dynamics && matches!(x.signature, Signature::Global))
+            {
+                stages.reads.insert(x.name.clone(), vec![*motion]);
             }
         }
     }

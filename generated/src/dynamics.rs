@@ -263,1198 +263,786 @@ pub fn generalized_slots_i(
 /// constraints. At rest accelerations and with every reaction slot at zero: the whole force adds
 /// the inertia times the accelerations and each slot times its coefficients.
 ///
-/// From `dynamics generalized forces global`. Operations: 3994.
+/// From `dynamics generalized forces global`. Operations: 1907.
 #[must_use]
 pub fn generalized_global(
     p: &crate::Params,
     q: &crate::Coords,
-    xg: &[f64],
+    _xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 2] {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_d_sq = theta_d.powi(2);
-    let t_27a15 = p.R2 + p.R1;
-    let t_293cc = -(2.0 * p.p_case);
-    let phi_d_sq = phi_d.powi(2);
-    let R1_sq = p.R1.powi(2);
-    let inv_Mos = 1.0 / p.Mos;
-    let t_4bd5c = -(6.0 * p.p_case);
-    let L3_sq = p.L3.powi(2);
-    let t_4ed3d = -(0.5 * p.zeta_2);
-    let cos_theta = theta.cos();
-    let t_78ff9 = p.shaft_unbalance_phase.cos();
-    let t_79d69 = -(5.0 * p.p_case);
-    let inv_h_leak = 1.0 / p.h_leak;
-    let t_859d9 = p.R3 + p.R4;
-    let alpha_y = theta + p.eps + p.gamma5;
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let t_91afd = -(90.0 * p.p_case);
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let t_97fa5 = p.shaft_unbalance_phase.sin();
-    let sin_theta_L = p.theta_L.sin();
-    let inv_MMS = 1.0 / p.MMS;
-    let Ry_sq = p.Ry.powi(2);
-    let cos_phi = phi.cos();
-    let inv_Lac = 1.0 / p.Lac;
-    let t_b41f1 = 1.0 / p.Lac.powi(3);
-    let cos_theta_L = p.theta_L.cos();
+    let t_488ea_sq = gmo.t_488ea.powi(2);
+    let t_8c8ed = -(gmo.cos_theta * p.L3 * gmo.cos_gamma5);
+    let t_a6e0f = -(gmo.sin_theta * p.L3 * gmo.cos_gamma5);
     let barrel_unbalance_sq = p.barrel_unbalance.powi(2);
-    let t_c3f30 = p.barrel_unbalance_phase.cos();
-    let cos_gamma5 = p.gamma5.cos();
-    let t_d9946 = -(30.0 * p.p_case);
-    let t_e2edd = p.barrel_unbalance_phase.sin();
-    let minus_p_case = -p.p_case;
-    let sin_gamma5 = p.gamma5.sin();
-    let inv_Lac_sq = 1.0 / p.Lac.powi(2);
-    let half_theta = 0.5 * theta;
-    let t_1a4ff = -(p.rOSz * cos_theta);
-    let t_20308 = theta_d_sq * sin_theta * p.L3 * cos_gamma5;
-    let t_30c74 = theta_d_sq * cos_theta * p.L3 * sin_gamma5;
-    let t_56497 = 2.0 * p.R3 + p.R4;
-    let sin_half_theta = half_theta.sin();
-    let cos_phi_sq = cos_phi.powi(2);
-    let t_75ba8 = p.Lac - p.DG;
-    let zeta_k = std::f64::consts::PI - p.zeta_1 - p.zeta_2;
-    let sin_phi_sq = sin_phi.powi(2);
-    let t_8c8ed = -(cos_theta * p.L3 * cos_gamma5);
-    let cos_half_theta = half_theta.cos();
-    let sin_alpha_y = alpha_y.sin();
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_92304 = cos_theta * p.LYtoVP;
-    let t_96388 = -(theta_d_sq * cos_theta * p.L3 * cos_gamma5);
-    let t_9d81d = p.R1 - p.R2;
-    let t_a080d = 3.0 * p.R2.powi(2);
-    let t_a11d5 = std::f64::consts::FRAC_PI_2 + t_4ed3d - 0.5 * p.zeta_1;
-    let t_a6e0f = -(sin_theta * p.L3 * cos_gamma5);
-    let a_S = std::f64::consts::FRAC_PI_2 + 0.5 * p.zeta_1 + t_4ed3d;
-    let cos_alpha_y = alpha_y.cos();
-    let L_KI_sq = L_KI.powi(2);
-    let t_db46b = -(cos_theta * p.L3 * sin_gamma5);
-    let t_e02a1 = p.R3 - p.R4;
-    let t_e1760 = sin_theta * p.L3 * sin_gamma5;
-    let plate_2 = -(sin_theta * p.LYtoVP);
-    let t_e8342 = 2.0 * p.R2 + p.R1;
-    let t_ff658 = theta_d_sq * sin_theta * p.L3 * sin_gamma5;
-    let t_05160 = p.Ry + cos_theta * L_KI;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_131bc = Ry_sq + L_KI_sq + 2.0 * p.Ry * cos_theta * L_KI;
-    let cos_a_S = a_S.cos();
-    let t_9d81d_sq = t_9d81d.powi(2);
-    let t_e02a1_sq = t_e02a1.powi(2);
-    let t_2e02c = p.R1.powi(4) + p.R3.powi(4) - p.R2.powi(4) - p.R4.powi(4);
-    let t_4829c = sin_theta_sq * L_KI_sq;
-    let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
-    let cos_alpha_y_sq = cos_alpha_y.powi(2);
-    let inv_t_a11d5 = 1.0 / t_a11d5;
-    let sin_t_a11d5 = t_a11d5.sin();
-    let u_S_1 = a_S.sin();
-    let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_3edf8 = -(2.0
-        * (4.0 * p.R4.powi(2) + 4.0 * p.R3.powi(2) + 7.0 * p.R3 * p.R4)
-        * t_e02a1_sq
-        * phi_d_sq
-        * p.rho);
-    let t_46f6d = -(t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
-    let t_5fedb = t_9d81d_sq * phi_d_sq * (4.0 * p.R2 * p.R1 + 3.0 * R1_sq + t_a080d) * p.rho;
-    let t_8ff4b = t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let t_b072f = 5.0 * t_9d81d_sq * t_27a15 * phi_d_sq * p.rho;
-    let inv_sqrt_t_131bc = 1.0 / t_131bc.sqrt();
-    let t_de26c = inv_MMS
-        * (-(t_97fa5 * cos_phi) - t_78ff9 * sin_phi)
-        * w[3]
-        * p.shaft_unbalance.powi(2)
-        * (phi_d_sq * sin_phi * t_97fa5 - phi_d_sq * t_78ff9 * cos_phi);
-    let t_f360f = p.L4 - sin_alpha_y * p.L3;
-    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(t_05160)
+    let t_67896_sq = gmo.t_67896.powi(2);
+    let t_db46b = -(gmo.cos_theta * p.L3 * gmo.sin_gamma5);
+    let t_e1760 = gmo.sin_theta * p.L3 * gmo.sin_gamma5;
+    let t_8ed64 = if gmo.abs_cv_offset > 0.0 {
+        -(p.Ry * gmo.L_KI * gmo.sin_theta * gmo.t_b46b9)
     } else {
-        half_theta
+        -(p.Ry * gmo.t_6e500)
     };
-    let P_L = if p.p_suction > 0.0 {
-        p.p_suction
+    let t_08f12 = if gmo.cv_exact > 0.0 { gmo.t_56169 * gmo.t_67896 * gmo.t_acac4 * gmo.t_b785a } else { 1.0 };
+    let t_11809 = gmo.t_03f31 + gmo.t_2f988 + gmo.t_b19c7 + gmo.t_e2703 + gmo.t_ef7a2;
+    let t_5662f = -(gmo.t_16a23 * gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_b785a)
+        - gmo.t_8b23c * gmo.t_b785a * gmo.t_bd797 * t_67896_sq
+        - gmo.t_56769 * gmo.t_67896 * gmo.t_6c290 * gmo.t_b785a;
+    let t_b09c8 = gmo.t_67896.powi(3) * gmo.t_9387e_sq * gmo.t_b785a
+        + gmo.t_67896 * gmo.t_748d1_sq * gmo.t_b785a
+        + gmo.t_67896 * gmo.t_9387e_sq * t_488ea_sq * gmo.t_b785a;
+    let t_bd5ba = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_67896_sq
+        - gmo.t_488ea * gmo.t_67896 * gmo.t_69026 * gmo.t_748d1 * gmo.t_b785a
+        - gmo.t_488ea * gmo.t_67896 * gmo.t_9387e_sq * gmo.sin_phi * gmo.t_b785a;
+    let t_d66cf = if gmo.abs_cv_offset > 0.0 { gmo.t_1b19d + gmo.t_8f92d } else { gmo.t_ef007 };
+    let t_03c80 = t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
+        + gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a
+        - t_08f12 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
+        - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * gmo.t_b785a;
+    let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * gmo.t_b785a)
+        + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.t_b785a);
+    let t_4407a = t_08f12 * gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30
+        - t_08f12 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd;
+    let t_5dec9 = if gmo.abs_cv_offset > 0.0 {
+        gmo.t_457b6 + gmo.t_22736 * (gmo.t_46e44 + gmo.t_5ea7f)
     } else {
-        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+        0.0
     };
-    let Lim = if abs_cv_offset > 0.0 { t_131bc.sqrt() } else { 2.0 * p.Ry * cos_half_theta };
-    let P_H = if p.p_discharge > 0.0 {
-        p.p_discharge
-    } else {
-        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
-    };
-    let t_a5265 = t_4829c + t_05160.powi(2);
-    let t_17c41 = Lim - p.IP;
-    let inv_t_a5265 = 1.0 / t_a5265;
-    let sin_beta1 = beta1.sin();
-    let cos_beta1 = beta1.cos();
-    let t_6c905 = if abs_cv_offset > 0.0 {
-        -(theta_d * p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc)
-    } else {
-        -(theta_d * p.Ry * sin_half_theta)
-    };
-    let PDg = P_H + p.PlossH + minus_p_case;
-    let t_8ed64 = if abs_cv_offset > 0.0 {
-        -(p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc)
-    } else {
-        -(p.Ry * sin_half_theta)
-    };
-    let t_d5de1 = -(p.shaft_unbalance
-        * inv_MMS
-        * (t_78ff9 * cos_phi - sin_phi * t_97fa5)
-        * (w[7] * p.g * p.MMS
-            - p.shaft_unbalance
-                * (-(phi_d_sq * t_78ff9 * sin_phi) - phi_d_sq * t_97fa5 * cos_phi)
-                * w[3]));
-    let PSg = P_L + minus_p_case - p.PlossL;
-    let t_6bfe1 = theta - beta1;
-    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
-    let sin_beta1_sq = sin_beta1.powi(2);
-    let t_9899c = t_293cc + 2.0 * P_L - 2.0 * p.PlossL;
-    let cos_beta1_sq = cos_beta1.powi(2);
-    let gamma8 = -(inv_Lac * t_f360f).asin();
-    let t_d3356 = 2.0 * p.PlossH + t_293cc + 2.0 * P_H;
-    let sin_t_6bfe1 = t_6bfe1.sin();
-    let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
-    let t_9ec79 = gamma8 - p.eps;
-    let inv_t_7bcf5 = 1.0 / t_7bcf5;
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_d66cf = if abs_cv_offset > 0.0 {
-        -(theta_d_sq * sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt()))
-            - theta_d_sq * p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc
-    } else {
-        -(0.5 * theta_d_sq * p.Ry * cos_half_theta)
-    };
-    let t_e6321 = if abs_cv_offset > 0.0 {
-        inv_t_a5265 * (t_4829c + t_05160 * cos_theta * L_KI)
+    let t_9fa20 = t_08f12 * gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30
+        - t_08f12 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd;
+    let t_b15f3 = t_08f12 * gmo.t_82e3f * gmo.t_8b23c
+        + t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
+    let t_d6ac3 = gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * gmo.t_b785a * t_67896_sq
+        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * gmo.t_b785a
+        - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
+    let t_e6321 = if gmo.abs_cv_offset > 0.0 {
+        gmo.t_22736 * (gmo.sin_theta_sq * gmo.L_KI_sq + gmo.t_05160 * gmo.cos_theta * gmo.L_KI)
     } else {
         0.5
     };
-    let t_0972d = t_9899c * t_e8342 + t_8ff4b;
-    let t_24c23 = delta + p.cv_phase_error;
-    let t_5dec9 = if abs_cv_offset > 0.0 {
-        inv_t_a5265
-                * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                    - t_05160 * theta_d_sq * L_KI * sin_theta)
-            - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                    - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-                * t_316c8
-                / t_a5265.powi(2)
+    let t_83733 = (t_08f12 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+            + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * gmo.t_b785a
+            - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
+            - gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a * t_67896_sq)
+        * gmo.t_82e3f
+        * gmo.sin_theta;
+    let t_847ae = -((t_8c8ed
+            + gmo.t_48cda * gmo.t_75ba8 * gmo.t_ad507 * gmo.inv_Lac * p.L3 * gmo.t_e3333
+            + t_e1760)
+        * (w[7] * p.g * p.MAC
+            - (gmo.t_1a054 + gmo.t_20308 + gmo.t_30c74 + gmo.t_48069 + gmo.t_f5852) * w[6] * p.MAC));
+    let t_b39f9 = -((w[7] * p.MRAM * p.g
+            - p.MRAM * (gmo.t_0b951 + gmo.t_20308 + gmo.t_30c74 + gmo.t_317b6 + gmo.t_684f8) * w[6])
+        * (gmo.t_48cda * gmo.t_ad507 * p.L3 * gmo.t_e3333 + t_8c8ed + t_e1760));
+    let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
+    let t_c6c2f = gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
+        - gmo.t_488ea * gmo.t_9387e * t_e6321;
+    let t_cf7f9 = gmo.t_67896 * gmo.t_9387e * t_e6321
+        + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321;
+    let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
+    let t_72833 = (gmo.t_69ec9 + gmo.t_9d776 + gmo.t_ad606 - gmo.t_488ea * t_5dec9 * gmo.sin_phi) * gmo.cos_phi
+        + gmo.t_3a035
+        + gmo.t_9a480
+        + gmo.t_c150b;
+    let t_96d1d = gmo.t_488ea
+            * (gmo.t_67896 * gmo.t_748d1 * t_e6321
+                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_e6321)
+            * gmo.t_9387e
+        + (-(gmo.t_488ea * gmo.t_748d1 * t_e6321)
+                - gmo.t_488ea * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_e6321)
+            * gmo.t_67896
+            * gmo.t_9387e
+        - gmo.t_488ea * gmo.sin_phi * gmo.t_748d1_sq * gmo.cos_phi * gmo.t_b785a * t_e6321;
+    let t_b582f = gmo.t_69026 * t_cf7f9
+        + gmo.t_9387e_sq * t_488ea_sq * gmo.sin_phi_sq * gmo.cos_phi * gmo.t_b785a * t_e6321
+        - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_c6c2f;
+    let t_c00f7 = gmo.t_16a23
+            * (gmo.t_67896 * gmo.t_6c290 * t_e6321
+                + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321)
+        + (gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
+                - gmo.t_488ea * gmo.t_6c290 * t_e6321)
+            * gmo.t_bd797
+        + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321;
+    let t_f9f94 = gmo.sin_phi
+            * (-(gmo.t_67896 * gmo.t_9387e * gmo.cos_phi * t_e6321)
+                - gmo.cos_phi.powi(2) * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.t_b785a * t_e6321)
+        + (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * t_e6321
+                + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi_sq * gmo.cos_phi * gmo.t_b785a * t_e6321)
+            * gmo.cos_phi;
+    let t_71668 = -((w[7] * p.g * p.Mim2
+            - (gmo.t_bf661
+                    + gmo.t_fafa6
+                    - gmo.t_17c41 * t_5dec9 * gmo.t_67896
+                    - gmo.t_488ea * t_d66cf)
+                * p.Mim2
+                * w[3])
+        * (-(gmo.t_17c41 * gmo.t_67896 * t_e6321) - gmo.t_488ea * t_8ed64));
+    let t_371af = gmo.t_748d1_sq * t_e6321 + t_3c0af * gmo.t_9387e;
+    let t_72341 = gmo.t_0105c
+        + gmo.t_097e7
+        + gmo.t_5f386
+        + gmo.t_e6d6f
+        - gmo.t_67896 * t_72833 * gmo.t_748d1 * gmo.t_b785a
+        - gmo.t_488ea * t_5dec9 * gmo.t_9387e;
+    let t_80fe4 = gmo.t_67896 * t_96d1d
+        + t_3c0af * gmo.t_488ea * gmo.t_748d1
+        - gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * t_e6321;
+    let t_965d8 = t_3c0af * gmo.t_67896 * gmo.t_748d1
+        - gmo.t_488ea * t_96d1d
+        - gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * t_e6321;
+    let t_dbe6f = gmo.t_1ae12
+        + t_5dec9 * gmo.t_67896 * gmo.t_9387e
+        + gmo.t_868bb
+        + gmo.t_b11a5
+        + gmo.t_e756e
+        - gmo.t_488ea * t_72833 * gmo.t_748d1 * gmo.t_b785a;
+    let t_16ab9 = if gmo.cv_exact > 0.0 {
+        let t_33558 = -(gmo.t_488ea * gmo.t_56169 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * gmo.t_6c290_sq * t_e6321)
+            - gmo.t_8b23c
+                * (gmo.t_488ea * gmo.t_56169 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
+                    - gmo.t_371bd * (1.0 - t_e6321) * gmo.t_6c290);
+        t_33558 * gmo.t_acac4
     } else {
         0.0
     };
-    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
-    let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
-    let sin_delta = delta.sin();
-    let t_88bc6 = t_46f6d + p.R3 * (6.0 * P_L + t_4bd5c - 6.0 * p.PlossL);
-    let cos_delta = delta.cos();
-    let t_93963 = t_8ff4b + t_d3356 * t_e8342;
-    let t_a4d04 = inv_sqrt_t_7bcf5 / t_7bcf5;
-    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi_sq;
-    let sin_t_9ec79 = t_9ec79.sin();
-    let t_93f5c_sq = t_93f5c.powi(2);
-    let cos_t_9ec79 = t_9ec79.cos();
-    let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
-    let cos_t_24c23 = t_24c23.cos();
-    let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-        - 2.0 * phi_d * sin_phi * cos_phi
-        - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-    let cos_delta_sq = cos_delta.powi(2);
-    let sin_t_24c23 = t_24c23.sin();
-    let sin_delta_sq = sin_delta.powi(2);
-    let inv_t_b8a82 = 1.0 / t_b8a82;
-    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
-    let t_f8268 = theta_d - t_93f5c;
-    let t_17b5d = t_20308
-        + t_30c74
-        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
-        - theta_d_sq
-            * L3_sq
-            * t_75ba8
-            * cos_alpha_y_sq
-            * t_a4d04
-            * t_b41f1
-            * cos_t_9ec79
-            * t_f360f
-        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq;
-    let t_501eb = t_96388
-        + theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * cos_t_9ec79
-        + t_ff658
-        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79 * p.L3
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq;
-    let t_52e94 = 0.08333333333333333
-        * t_0972d
-        * zeta_k
-        * t_9d81d
-        * (t_5fedb + (5.0 * P_L + t_79d69 - 5.0 * p.PlossL) * t_66ed7)
-        / (t_b072f + 5.0 * t_9899c * t_e8342);
-    let F_film = 0.08333333333333333 * zeta_k * t_93963 * t_9d81d
-        + 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
-        + 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
-        + 0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1;
-    let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
-    let t_726e8 = phi_d * cos_beta1 * cos_delta * cos_phi + phi_d * sin_delta * sin_phi;
-    let t_7c796 = theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq
-        + t_96388
-        + t_ff658
-        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
-        - theta_d_sq
-            * L3_sq
-            * t_75ba8
-            * cos_alpha_y_sq
-            * t_a4d04
-            * t_b41f1
-            * sin_t_9ec79
-            * t_f360f;
-    let t_828c0 = t_20308
-        + t_30c74
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * sin_t_9ec79
-        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3 * cos_t_9ec79
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq;
-    let t_8333a = -(0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1)
-        - 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
-        - 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
-        - 0.08333333333333333 * zeta_k * t_93963 * t_9d81d;
-    let t_83e5f = -(0.08333333333333333
-        * t_6382c
-        * zeta_k
-        * (t_3edf8
-            + t_56497 * (30.0 * p.PlossH + 30.0 * P_H + t_d9946) * p.R3)
-        * t_e02a1
-        / (t_154c0 + (90.0 * P_H + t_91afd + 90.0 * p.PlossH) * p.R3));
-    let t_84296 = 0.08333333333333333
-        * (t_3edf8
-            + (30.0 * P_L + t_d9946 - 30.0 * p.PlossL) * t_56497 * p.R3)
-        * zeta_k
-        * t_88bc6
-        * t_e02a1
-        / (t_154c0 + p.R3 * (90.0 * P_L + t_91afd - 90.0 * p.PlossL));
-    let t_9586e = -(0.08333333333333333
-        * zeta_k
-        * t_93963
-        * t_9d81d
-        * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
-        / (5.0 * t_d3356 * t_e8342 + t_b072f));
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_39db7 = (cos_beta1 * t_d66cf
-            - 2.0 * sin_beta1 * t_6c905 * t_93f5c
-            - t_17c41 * cos_beta1 * t_93f5c_sq
-            - t_17c41 * sin_beta1 * t_5dec9)
-        * (cos_beta1 * t_8ed64 - t_17c41 * sin_beta1 * t_e6321)
-        * p.Mim2
-        * w[3];
-    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
-    let t_b09c8 = cos_beta1.powi(3) * cos_delta_sq * inv_t_b8a82
-        + cos_beta1 * sin_delta_sq * inv_t_b8a82
-        + cos_beta1 * cos_delta_sq * sin_beta1_sq * inv_t_b8a82;
-    let t_c6c2f = sin_beta1 * cos_beta1 * sin_delta * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
-        - sin_beta1 * cos_delta * t_e6321;
-    let t_cf7f9 = cos_beta1 * cos_delta * t_e6321
-        + sin_delta * sin_beta1_sq * sin_phi * cos_phi * inv_t_b8a82 * t_e6321;
-    let t_63466_sq = t_63466.powi(2);
-    let M_film_1 = -(cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
-    let t_72833 = (-(sin_beta1 * t_5dec9 * sin_phi)
-                - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-                - cos_beta1 * sin_phi * t_93f5c_sq
-                - phi_d_sq * cos_beta1 * sin_phi)
-            * cos_phi
-        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-        - phi_d * sin_phi * t_dd4df
-        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
-    let t_86279 = w[7] * p.g * p.Mim2
-        - (t_17c41 * sin_beta1 * t_93f5c_sq
-                - t_17c41 * t_5dec9 * cos_beta1
-                - sin_beta1 * t_d66cf
-                - 2.0 * cos_beta1 * t_6c905 * t_93f5c)
-            * p.Mim2
-            * w[3];
-    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
-    let t_bd5ba = sin_beta1 * sin_delta * cos_delta * cos_phi * inv_t_b8a82 * cos_beta1_sq
-        - sin_beta1 * cos_beta1 * t_69026 * sin_delta * inv_t_b8a82
-        - sin_beta1 * cos_beta1 * cos_delta_sq * sin_phi * inv_t_b8a82;
-    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let t_01351 = cos_beta1 * cos_t_24c23 * t_93f5c
-        - sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let t_07d6f = t_63466 * sin_phi * cos_delta * inv_t_b8a82
-        + phi_d * sin_delta * cos_phi
-        - t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
-        - phi_d * cos_beta1 * sin_phi * cos_delta
-        - sin_beta1 * cos_delta * t_93f5c * cos_phi;
-    let t_11809 = phi_d_sq * sin_delta * cos_phi
-        + phi_d * t_63466 * sin_phi * cos_delta * inv_t_b8a82
-        - phi_d * t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
-        - phi_d_sq * cos_beta1 * sin_phi * cos_delta
-        - sin_beta1 * phi_d * cos_delta * t_93f5c * cos_phi;
-    let t_21661 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82
-        + cos_beta1 * sin_delta * t_93f5c;
-    let t_2d953 = -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82)
-        - sin_beta1 * cos_delta * t_93f5c;
-    let t_3c0af = cos_beta1 * t_cf7f9 - sin_beta1 * t_c6c2f;
-    let t_3f00e = sin_phi
-            * (sin_beta1 * sin_phi * cos_delta
-                + sin_beta1 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82)
-        + cos_phi
-            * (sin_beta1 * cos_delta * cos_phi
-                - sin_beta1 * cos_beta1 * sin_delta * sin_phi * inv_t_b8a82);
-    let t_434cb = t_63466 * cos_beta1 * cos_delta * inv_t_b8a82
-        - sin_beta1 * sin_delta * t_93f5c;
-    let t_5ab77 = cos_beta1 * sin_phi * cos_delta * t_93f5c
-        + sin_beta1 * phi_d * cos_delta * cos_phi
-        - sin_beta1 * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
-    let t_5e13f = sin_beta1 * phi_d * sin_phi * cos_delta
-        + sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
-        - cos_beta1 * cos_delta * t_93f5c * cos_phi;
-    let t_687c4 = -(t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82)
-        - sin_beta1 * cos_t_24c23 * t_93f5c;
-    let sin_phi_b = phi_b.sin();
-    let t_96d1d = sin_beta1
-            * (cos_beta1 * sin_delta * t_e6321
-                - sin_beta1_sq * sin_phi * cos_delta * cos_phi * inv_t_b8a82 * t_e6321)
-            * cos_delta
-        + (-(sin_beta1 * sin_delta * t_e6321)
-                - sin_beta1 * cos_beta1 * sin_phi * cos_delta * cos_phi * inv_t_b8a82 * t_e6321)
-            * cos_beta1
-            * cos_delta
-        - sin_beta1 * sin_phi * sin_delta_sq * cos_phi * inv_t_b8a82 * t_e6321;
-    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
-        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let cos_phi_b = phi_b.cos();
-    let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let t_b1141 = cos_beta1 * cos_delta * t_93f5c
-        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
-    let t_b582f = t_69026 * t_cf7f9
-        + cos_delta_sq * sin_beta1_sq * sin_phi_sq * cos_phi * inv_t_b8a82 * t_e6321
-        - sin_beta1 * cos_delta * cos_phi * t_c6c2f;
-    let t_f9f94 = sin_phi
-            * (-(cos_beta1 * cos_delta * cos_phi * t_e6321)
-                - cos_phi_sq * sin_delta * sin_beta1_sq * sin_phi * inv_t_b8a82 * t_e6321)
-        + (cos_beta1 * sin_phi * cos_delta * t_e6321
-                + sin_delta * sin_beta1_sq * sin_phi_sq * cos_phi * inv_t_b8a82 * t_e6321)
-            * cos_phi;
-    let t_22e93 = t_5dec9 * cos_beta1 * sin_delta
-        + sin_beta1 * t_72833 * cos_delta * inv_t_b8a82
-        + 2.0 * t_63466 * cos_beta1 * cos_delta * t_93f5c * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta
-        - sin_beta1 * sin_delta * t_93f5c_sq
-        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta;
-    let t_6dcaa = 2.0 * phi_d * cos_beta1 * sin_phi * cos_delta * t_93f5c
-        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta * cos_phi
-        + 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * cos_phi * inv_t_b8a82
-        + sin_beta1 * cos_delta * cos_phi * t_93f5c_sq
-        + phi_d_sq * sin_beta1 * cos_delta * cos_phi
-        + sin_beta1 * t_72833 * sin_delta * cos_phi * inv_t_b8a82
-        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * cos_phi
-        - t_5dec9 * cos_beta1 * cos_delta * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
-    let t_72341 = t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta
-        + 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82
-        - cos_beta1 * cos_delta * t_93f5c_sq
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta
-        - cos_beta1 * t_72833 * sin_delta * inv_t_b8a82
-        - sin_beta1 * t_5dec9 * cos_delta;
-    let t_76dcc = t_5dec9 * cos_beta1 * cos_t_24c23
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        - sin_beta1 * t_72833 * sin_t_24c23 * inv_t_b8a82
-        - sin_beta1 * cos_t_24c23 * t_93f5c_sq
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23
-        - 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * inv_t_b8a82;
-    let cos_phi_b_sq = cos_phi_b.powi(2);
-    let sin_phi_b_sq = sin_phi_b.powi(2);
-    let t_ab832 = cos_beta1 * t_72833 * cos_delta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * cos_delta
-        - 2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82
-        - sin_beta1 * t_5dec9 * sin_delta
-        - cos_beta1 * sin_delta * t_93f5c_sq
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta;
-    let t_abe37 = cos_theta * sin_phi_b * t_c3f30;
-    let t_b4edf = -(sin_phi_b * sin_t_24c23 * sin_theta);
-    let t_bbab5 = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82
-        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23
-        - cos_beta1 * t_72833 * sin_t_24c23 * inv_t_b8a82
-        - cos_beta1 * cos_t_24c23 * t_93f5c_sq
-        - sin_beta1 * t_5dec9 * cos_t_24c23;
-    let t_d2f74 = cos_theta * cos_phi_b * t_e2edd;
-    let t_d997e = 2.0 * phi_d * cos_beta1 * cos_delta * t_93f5c * cos_phi
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * sin_phi
-        + t_5dec9 * cos_beta1 * sin_phi * cos_delta
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_phi * cos_delta
-        - sin_beta1 * t_72833 * sin_delta * sin_phi * inv_t_b8a82
-        - sin_beta1 * sin_phi * cos_delta * t_93f5c_sq
-        - phi_d_sq * sin_beta1 * sin_phi * cos_delta
-        - 2.0 * t_63466 * cos_beta1 * sin_delta * sin_phi * t_93f5c * inv_t_b8a82
-        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * cos_phi * inv_t_b8a82;
-    let t_dbe6f = sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta
-        + t_5dec9 * cos_beta1 * cos_delta
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta
-        - sin_beta1 * cos_delta * t_93f5c_sq
-        - 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82
-        - sin_beta1 * t_72833 * sin_delta * inv_t_b8a82;
-    let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * inv_t_a6fc5 * inv_t_b8a82 } else { 1.0 };
-    let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
-    let t_16ab9 = if cv_exact > 0.0 {
-        let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * inv_t_b8a82 * cos_t_24c23_sq * t_e6321)
-            - sin_t_24c23
-                * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
-                    - sin_t_6bfe1 * (1.0 - t_e6321) * cos_t_24c23);
-        t_33558 * inv_t_a6fc5
-    } else {
-        0.0
-    };
-    let t_371af = sin_delta_sq * t_e6321 + t_3c0af * cos_delta;
-    let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
-    let t_47912 = t_434cb * cos_beta1 * cos_delta
-        + t_63466 * sin_delta_sq * inv_t_b8a82
-        + t_21661 * sin_beta1 * cos_delta;
-    let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
-    let t_80fe4 = cos_beta1 * t_96d1d
-        + t_3c0af * sin_beta1 * sin_delta
-        - sin_beta1 * sin_delta * cos_delta * t_e6321;
-    let t_965d8 = t_3c0af * cos_beta1 * sin_delta
-        - sin_beta1 * t_96d1d
-        - cos_beta1 * sin_delta * cos_delta * t_e6321;
-    let t_bd797 = t_b4edf - sin_beta1 * cos_t_24c23 * cos_phi_b;
-    let t_c0f6a = cos_beta1 * t_b1141 - t_2d953 * sin_beta1;
-    let t_ceee7 = t_5e13f * sin_phi + t_5ab77 * cos_phi;
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let t_e38a7 = t_69026 * t_b1141
-        - t_2d953 * sin_beta1 * cos_delta * cos_phi
-        - sin_beta1 * t_63466 * cos_delta_sq * sin_phi * inv_t_b8a82;
-    let t_8471d = t_07d6f * t_b1141
-        + t_2d953 * sin_beta1 * phi_d * sin_phi * cos_delta
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta_sq * sin_phi
-        + t_2d953 * sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
-        + 2.0 * t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta * sin_phi * cos_delta
-        + t_69026 * t_dbe6f
-        - sin_beta1 * t_72341 * cos_delta * cos_phi
-        - t_63466 * cos_beta1 * cos_delta_sq * sin_phi * t_93f5c * inv_t_b8a82
-        - sin_beta1 * t_72833 * cos_delta_sq * sin_phi * inv_t_b8a82
-        - sin_beta1 * phi_d * t_63466 * cos_delta_sq * cos_phi * inv_t_b8a82
-        - t_2d953 * cos_beta1 * cos_delta * t_93f5c * cos_phi;
-    let t_ccc4f = t_22e93 * sin_beta1 * cos_delta
-        + t_21661 * cos_beta1 * cos_delta * t_93f5c
-        + t_72833 * sin_delta_sq * inv_t_b8a82
-        + cos_beta1 * cos_delta * t_ab832
-        + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta * cos_delta
-        - t_434cb * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta_sq
-        - t_434cb * sin_beta1 * cos_delta * t_93f5c
-        - t_21661 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
-    let t_d505b = t_6dcaa * sin_phi
-        + cos_phi * t_d997e
-        + phi_d * t_5e13f * cos_phi
-        - phi_d * t_5ab77 * sin_phi;
-    let t_e94bb = cos_beta1 * t_dbe6f
-        - t_2d953 * cos_beta1 * t_93f5c
-        - sin_beta1 * t_72341
-        - sin_beta1 * t_93f5c * t_b1141;
-    let t_03c80 = t_08f12 * sin_beta1 * cos_t_24c23 * sin_phi_b
-        + sin_beta1 * cos_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        - t_08f12 * sin_t_24c23 * sin_theta * cos_phi_b
-        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82;
-    let t_19d76 = t_47912 * p.Iim213 + p.Iim211 * t_c0f6a;
-    let t_24e5c = t_16ab9 * sin_beta1 * cos_t_24c23 * sin_phi_b
-        + sin_beta1
-            * cos_t_24c23
-            * sin_phi_b
-            * sin_phi
-            * sin_theta
-            * cos_phi
-            * inv_t_b8a82
+    let t_359e9 = gmo.t_37b4d
+        + gmo.t_16a23
+            * (gmo.t_34213
+                + t_5dec9 * gmo.t_67896 * gmo.t_6c290
+                + gmo.t_dbd0a
+                + gmo.t_dde7c
+                + gmo.t_e9f41
+                - gmo.t_488ea * t_72833 * gmo.t_8b23c * gmo.t_b785a)
+        + gmo.t_79518
+        + gmo.t_a0211
+        + gmo.t_a4967
+        + (gmo.t_17b0a
+                + gmo.t_77398
+                + gmo.t_b816e
+                + gmo.t_d35f4
+                - gmo.t_67896 * t_72833 * gmo.t_8b23c * gmo.t_b785a
+                - gmo.t_488ea * t_5dec9 * gmo.t_6c290)
+            * gmo.t_bd797
+        + gmo.t_e8a0b
+        - gmo.t_56769 * gmo.t_6c290 * t_72833 * gmo.t_b785a;
+    let t_8471d = gmo.t_0f910
+        + gmo.t_22226
+        + gmo.t_36722
+        + gmo.t_46b63
+        + gmo.t_6dc31
+        + gmo.t_995f1
+        + gmo.t_c241d
+        + gmo.t_fb383
+        + gmo.t_69026 * t_dbe6f
+        - gmo.t_488ea * t_72341 * gmo.t_9387e * gmo.cos_phi
+        - gmo.t_488ea * t_72833 * gmo.t_9387e_sq * gmo.sin_phi * gmo.t_b785a;
+    let t_ccc4f = (gmo.t_010a7
+                + t_5dec9 * gmo.t_67896 * gmo.t_748d1
+                + gmo.t_488ea * t_72833 * gmo.t_9387e * gmo.t_b785a
+                + gmo.t_b1360
+                + gmo.t_b8d0a
+                + gmo.t_d9151)
+            * gmo.t_488ea
+            * gmo.t_9387e
+        + gmo.t_3c57a
+        + t_72833 * gmo.t_748d1_sq * gmo.t_b785a
+        + gmo.t_4d91b
+        + gmo.t_552cb
+        + gmo.t_5f17d
+        + gmo.t_6917f
+        + gmo.t_67896
+            * gmo.t_9387e
+            * (gmo.t_9b5f7
+                + gmo.t_67896 * t_72833 * gmo.t_9387e * gmo.t_b785a
+                + gmo.t_deefd
+                + gmo.t_f5d35
+                + gmo.t_ffa8c
+                - gmo.t_488ea * t_5dec9 * gmo.t_748d1)
+        + gmo.t_d95c1;
+    let t_d505b = (gmo.t_097e9
+                + gmo.t_3486d
+                + gmo.t_5bdd1
+                + gmo.t_5d326
+                + gmo.t_8911e
+                + gmo.t_8c3af
+                + gmo.t_94bef
+                + gmo.t_488ea * t_72833 * gmo.t_748d1 * gmo.cos_phi * gmo.t_b785a
+                - t_5dec9 * gmo.t_67896 * gmo.t_9387e * gmo.cos_phi)
+            * gmo.sin_phi
+        + gmo.cos_phi
+            * (gmo.t_0387f
+                + gmo.t_3f53f
+                + gmo.t_54e35
+                + t_5dec9 * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
+                + gmo.t_ab5d1
+                + gmo.t_ba03d
+                + gmo.t_dacb4
+                + gmo.t_f8eac
+                - gmo.t_488ea * t_72833 * gmo.t_748d1 * gmo.sin_phi * gmo.t_b785a)
+        + gmo.t_61203
+        + gmo.t_6df2e;
+    let t_e94bb = gmo.t_15cd7 + gmo.t_67896 * t_dbe6f + gmo.t_e5c17 - gmo.t_488ea * t_72341;
+    let t_24e5c = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
+        + gmo.t_488ea
+            * gmo.t_6c290
+            * gmo.t_82e3f
+            * gmo.sin_phi
+            * gmo.sin_theta
+            * gmo.cos_phi
+            * gmo.t_b785a
             * t_e6321
-        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_e6321
-        - sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi_b * cos_phi * inv_t_b8a82 * t_e6321
-        - t_16ab9 * sin_t_24c23 * sin_theta * cos_phi_b
-        - cos_theta * sin_phi_b * sin_t_24c23;
-    let t_30bfb = t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta;
-    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let t_4407a = t_08f12 * sin_theta * cos_phi_b * t_c3f30
-        - t_08f12 * sin_phi_b * sin_theta * t_e2edd;
-    let t_5662f = -(t_16a23 * sin_beta1 * cos_beta1 * sin_t_24c23 * inv_t_b8a82)
-        - sin_t_24c23 * inv_t_b8a82 * t_bd797 * cos_beta1_sq
-        - t_56769 * cos_beta1 * cos_t_24c23 * inv_t_b8a82;
-    let t_9fa20 = t_08f12 * cos_theta * cos_phi_b * t_c3f30
-        - t_08f12 * cos_theta * sin_phi_b * t_e2edd;
-    let t_a0bbf = t_16ab9 * cos_theta * sin_t_24c23 * cos_phi_b
-        + sin_beta1
-            * cos_beta1
-            * sin_t_24c23
-            * sin_phi
-            * cos_phi_b
-            * cos_phi
-            * inv_t_b8a82
+        - gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec * t_e6321
+        - t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * gmo.t_b785a * t_e6321
+        - t_16ab9 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
+        - gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c;
+    let t_30bfb = t_16ab9 * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta;
+    let t_3f9d2 = gmo.t_1c6a9
+        + gmo.t_2012f
+        + gmo.t_3cc09
+        + gmo.t_5981f
+        + gmo.t_a1001
+        + gmo.t_d9fc7
+        + gmo.t_67896 * gmo.t_9387e * t_d505b
+        + t_8471d * gmo.sin_phi
+        - t_11809 * gmo.t_488ea * gmo.t_9387e * gmo.cos_phi;
+    let t_410d4 = gmo.t_488ea * gmo.t_9387e * t_d505b
+        + t_11809 * gmo.t_69026
+        + gmo.t_927f0
+        + gmo.t_93f55
+        + gmo.t_bb1e9;
+    let t_99576 = gmo.t_5caa8
+        + t_11809 * gmo.t_488ea * gmo.sin_phi * gmo.t_9387e
+        + gmo.t_aa021
+        + gmo.t_cbde7
+        + gmo.t_cbf35
+        + gmo.t_d0a0f
+        + t_8471d * gmo.cos_phi
+        - gmo.t_748d1 * t_d505b;
+    let t_a0bbf = t_16ab9 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+        + gmo.t_488ea
+            * gmo.t_67896
+            * gmo.t_8b23c
+            * gmo.sin_phi
+            * gmo.t_a1dec
+            * gmo.cos_phi
+            * gmo.t_b785a
             * t_e6321
-        + t_b4edf
-        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_phi_b
-        - sin_beta1
-            * cos_t_24c23
-            * cos_theta
-            * sin_phi_b
-            * sin_phi
-            * cos_phi
-            * inv_t_b8a82
+        - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
+        - gmo.t_488ea
+            * gmo.t_6c290
+            * gmo.cos_theta
+            * gmo.t_82e3f
+            * gmo.sin_phi
+            * gmo.cos_phi
+            * gmo.t_b785a
             * t_e6321
-        - sin_beta1 * cos_t_24c23 * cos_phi_b * t_e6321;
-    let t_b15f3 = t_08f12 * sin_phi_b * sin_t_24c23
-        + t_08f12 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        + t_08f12 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
-    let t_c00f7 = t_16a23
-            * (cos_beta1 * cos_t_24c23 * t_e6321
-                + sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321)
-        + (sin_beta1 * cos_beta1 * sin_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321
-                - sin_beta1 * cos_t_24c23 * t_e6321)
-            * t_bd797
-        + sin_beta1 * t_56769 * cos_t_24c23 * sin_phi * cos_phi * inv_t_b8a82 * t_e6321;
-    let t_d28ae = cos_theta * sin_phi_b + t_16ab9 * sin_theta * cos_phi_b;
-    let t_d57fe = t_47912 * p.Iim233 + p.Iim213 * t_c0f6a;
-    let t_d6ac3 = sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82 * cos_beta1_sq
-        + t_08f12 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        - sin_beta1 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        - t_08f12 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
-    let t_ecda2 = p.Iim113 * t_c0f6a + t_47912 * p.Iim133;
-    let t_ef642 = t_687c4 * t_bd797
-        + t_01351 * t_16a23
-        - t_56769 * t_63466 * cos_t_24c23 * inv_t_b8a82;
-    let t_f8aff = t_47912 * p.Iim113 + p.Iim111 * t_c0f6a;
-    let t_ff47e = t_16ab9 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_e6321
-        + cos_theta
-            * sin_phi_b
-            * sin_beta1_sq
-            * sin_t_24c23
-            * sin_phi
-            * cos_phi
-            * inv_t_b8a82
+        - gmo.t_488ea * gmo.t_6c290 * gmo.t_a1dec * t_e6321
+        - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
+    let t_cd9d8 = gmo.t_11d61
+        + gmo.t_3cca4
+        + gmo.t_af710
+        + gmo.t_67896 * t_ccc4f
+        + gmo.t_e1b4d
+        + gmo.t_e70dd
+        + gmo.t_e78af
+        + gmo.t_488ea * gmo.t_748d1 * t_e94bb
+        - gmo.t_488ea * t_5dec9 * gmo.t_748d1 * gmo.t_9387e;
+    let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
+    let t_ebceb = gmo.t_67896 * gmo.t_748d1 * t_e94bb
+        + gmo.t_3793f
+        + gmo.t_389a5
+        + gmo.t_7b5e2
+        + gmo.t_dd088
+        + gmo.t_ed786
+        + gmo.t_fd3f9
+        - t_5dec9 * gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e
+        - gmo.t_488ea * t_ccc4f;
+    let t_f3eda = gmo.t_396f6 + gmo.t_9387e * t_e94bb + t_5dec9 * gmo.t_748d1_sq + gmo.t_d2d3f;
+    let t_ff47e = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_e6321
+        + gmo.cos_theta
+            * gmo.t_82e3f
+            * t_488ea_sq
+            * gmo.t_8b23c
+            * gmo.sin_phi
+            * gmo.cos_phi
+            * gmo.t_b785a
             * t_e6321
-        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_e6321
-        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - sin_beta1
-            * cos_beta1
-            * sin_phi_b
-            * sin_t_24c23
-            * sin_phi
-            * sin_theta
-            * cos_phi
-            * inv_t_b8a82
+        + gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_e6321
+        - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec
+        - gmo.t_488ea
+            * gmo.t_67896
+            * gmo.t_82e3f
+            * gmo.t_8b23c
+            * gmo.sin_phi
+            * gmo.sin_theta
+            * gmo.cos_phi
+            * gmo.t_b785a
             * t_e6321
-        - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
-    let t_34a92_sq = t_34a92.powi(2);
-    let t_3f9d2 = sin_beta1 * t_63466 * t_726e8 * sin_delta * cos_phi * inv_t_b8a82
-        + phi_d * cos_phi * t_e38a7
-        + sin_beta1 * phi_d * t_726e8 * sin_phi * cos_delta
-        + cos_beta1 * cos_delta * t_d505b
-        + t_8471d * sin_phi
-        - t_63466 * cos_beta1 * sin_delta * inv_t_b8a82 * t_ceee7
-        - cos_beta1 * t_726e8 * cos_delta * t_93f5c * cos_phi
-        - sin_beta1 * cos_delta * t_93f5c * t_ceee7
-        - t_11809 * sin_beta1 * cos_delta * cos_phi;
-    let t_410d4 = sin_beta1 * cos_delta * t_d505b
-        + t_11809 * t_69026
-        + cos_beta1 * cos_delta * t_93f5c * t_ceee7
-        + t_07d6f * t_726e8
-        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82 * t_ceee7;
-    let t_7470f = inv_Mos
-        * (t_16ab9 * cos_theta * cos_phi_b * t_c3f30
-            - t_16ab9 * cos_theta * sin_phi_b * t_e2edd
-            - sin_theta * cos_phi_b * t_e2edd
-            - sin_phi_b * sin_theta * t_c3f30)
+        - gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f
+        - gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta;
+    let t_7470f = gmo.inv_Mos
+        * (t_16ab9 * gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30
+            - t_16ab9 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd
+            - gmo.sin_theta * gmo.t_a1dec * gmo.t_e2edd
+            - gmo.t_82e3f * gmo.sin_theta * gmo.t_c3f30)
         * p.barrel_unbalance;
-    let t_83733 = (t_08f12 * cos_theta * sin_t_24c23 * cos_phi_b
-            + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
-            - t_08f12 * cos_beta1 * cos_t_24c23 * sin_phi_b
-            - sin_t_24c23 * cos_phi_b * inv_t_b8a82 * cos_beta1_sq)
-        * sin_phi_b
-        * sin_theta;
-    let t_99576 = sin_beta1 * phi_d * t_726e8 * cos_delta * cos_phi
-        + t_11809 * sin_beta1 * sin_phi * cos_delta
-        + cos_beta1 * t_726e8 * sin_phi * cos_delta * t_93f5c
-        + t_8471d * cos_phi
-        - sin_delta * t_d505b
-        - sin_beta1 * t_63466 * t_726e8 * sin_delta * sin_phi * inv_t_b8a82
-        - phi_d * sin_phi * t_e38a7
-        - t_63466 * cos_delta * inv_t_b8a82 * t_ceee7;
-    let t_cd9d8 = sin_beta1 * t_63466 * cos_delta * inv_t_b8a82 * t_c0f6a
-        + cos_beta1 * sin_delta * t_93f5c * t_c0f6a
-        + cos_beta1 * t_ccc4f
-        + sin_beta1 * t_63466 * t_93f5c * sin_delta_sq * inv_t_b8a82
-        + sin_beta1 * sin_delta * t_e94bb
-        - cos_beta1 * sin_delta * cos_delta * t_93f5c_sq
-        - sin_beta1 * t_5dec9 * sin_delta * cos_delta
-        - sin_beta1 * t_63466 * cos_delta_sq * t_93f5c * inv_t_b8a82
-        - t_47912 * sin_beta1 * t_93f5c;
-    let t_ebceb = cos_beta1 * sin_delta * t_e94bb
-        + sin_beta1 * sin_delta * cos_delta * t_93f5c_sq
-        + t_63466 * cos_beta1 * t_93f5c * sin_delta_sq * inv_t_b8a82
-        + t_63466 * cos_beta1 * cos_delta * inv_t_b8a82 * t_c0f6a
-        - t_5dec9 * cos_beta1 * sin_delta * cos_delta
-        - sin_beta1 * t_ccc4f
-        - t_47912 * cos_beta1 * t_93f5c
-        - sin_beta1 * sin_delta * t_93f5c * t_c0f6a
-        - t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82;
-    let t_f3eda = 2.0 * t_63466 * sin_delta * cos_delta * t_93f5c * inv_t_b8a82
-        + cos_delta * t_e94bb
-        + t_5dec9 * sin_delta_sq
-        - t_63466 * sin_delta * inv_t_b8a82 * t_c0f6a;
-    let t_005c6 = t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
-        + t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
-        - theta_d * sin_phi_b * sin_t_24c23 * sin_theta
-        - t_63466 * cos_beta1 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b
-        - sin_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b;
-    let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
-    let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
-        - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
-    let t_086b4 = t_03c80 * cos_theta * sin_phi_b + t_83733 + cos_phi_b * t_d6ac3;
-    let t_274bc = t_16ab9 * sin_phi_b * sin_t_24c23
-        + t_30bfb * cos_beta1 * cos_t_24c23
-        + sin_beta1 * cos_t_24c23 * t_d28ae;
-    let t_40159 = theta_d * cos_theta * cos_phi_b - t_34a92 * sin_phi_b * sin_theta;
-    let t_61e55 = -(theta_d * sin_theta * cos_phi_b) - t_34a92 * cos_theta * sin_phi_b;
-    let t_76ad6 = sin_beta1 * t_63466 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        + t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b
-        - theta_d * cos_theta * sin_phi_b * sin_t_24c23
-        - t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
-        - cos_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b
-        - t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b;
-    let t_97769 = cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
-        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
-        + t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
-        + t_34a92 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        - theta_d * sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        - t_34a92 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - sin_beta1 * t_63466 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        - theta_d * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b;
-    let t_a1553 = cos_theta
-            * t_8333a
-            * (p.rOSz * sin_theta
-                + plate_2
-                - inv_Mos * p.barrel_unbalance * (t_abe37 + t_d2f74))
-        + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5
-        + (t_1a4ff
-                + t_92304
-                - inv_Mos
-                    * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
-                    * p.barrel_unbalance)
-            * t_8333a
-            * sin_theta;
-    let t_b8966 = t_24e5c * cos_theta * sin_phi_b
-        + sin_phi_b * sin_theta * t_a0bbf
-        + cos_phi_b * t_ff47e;
-    let t_b94d3 = t_1a4ff + t_7470f;
-    let t_c551c = (t_16ab9 * sin_theta * cos_phi_b * t_c3f30
-                + t_abe37
-                + t_d2f74
-                - t_16ab9 * sin_phi_b * sin_theta * t_e2edd)
-            * inv_Mos
-            * p.barrel_unbalance
-        - p.rOSz * sin_theta;
-    let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
-    let t_e3b03 = sin_theta * cos_phi_b * t_d28ae
-        + t_30bfb * cos_theta * cos_phi_b
-        + t_16ab9 * sin_phi_b_sq;
-    let t_f42f9 = if cv_exact > 0.0 {
-        let t_51c89 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-            + sin_t_6bfe1 * t_5dec9 * cos_t_24c23
-            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-            - cos_t_6bfe1 * t_72833 * sin_t_24c23 * inv_t_b8a82
-            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23;
-        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-            * t_dc0e1
-            / t_a6fc5.powi(2));
-        let t_850d1 = cos_t_6bfe1 * t_72833 * inv_t_b8a82 * cos_t_24c23_sq
-            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-            - t_51c89 * sin_t_24c23
-            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
-        t_0a063 + t_850d1 * inv_t_a6fc5
+    let t_f42f9 = if gmo.cv_exact > 0.0 {
+        let t_850d1 = gmo.t_220ea
+            + gmo.t_83e60
+            + gmo.t_8c8c7
+            + gmo.t_56169 * t_72833 * gmo.t_b785a * gmo.t_6c290_sq
+            + gmo.t_d884c
+            - (gmo.t_15564
+                    + gmo.t_2a12a
+                    + gmo.t_371bd * t_5dec9 * gmo.t_6c290
+                    + gmo.t_37e4f
+                    + gmo.t_ab329
+                    - gmo.t_56169 * t_72833 * gmo.t_8b23c * gmo.t_b785a)
+                * gmo.t_8b23c;
+        gmo.t_0a063 + t_850d1 * gmo.t_acac4
     } else {
         0.0
     };
-    let t_1eca1 = cos_beta1 * sin_delta * t_ebceb
-        + sin_beta1 * sin_delta * t_cd9d8
-        + cos_delta * t_f3eda;
-    let t_94c8e = cos_beta1 * cos_delta * t_ebceb
-        + sin_beta1 * cos_delta * t_cd9d8
-        - sin_delta * t_f3eda;
-    let t_d3fee = cos_beta1 * t_cd9d8 - sin_beta1 * t_ebceb;
-    let t_0259b = sin_beta1 * cos_t_24c23 * sin_phi_b * t_f42f9
-        + t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * sin_phi_b * sin_theta
-        + sin_beta1 * t_72833 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        + sin_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
-        + t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_phi_b
-        + t_34a92_sq * sin_phi_b * sin_t_24c23 * sin_theta
-        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
-        + t_63466_sq * inv_t_b8a82_sq * sin_phi_b * sin_t_24c23 * sin_theta
-        + 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
-        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_phi_b
-        + theta_d_sq * sin_phi_b * sin_t_24c23 * sin_theta
-        - 2.0 * theta_d * t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
-        - 2.0 * t_34a92 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23 * cos_phi_b
-        - t_5dec9 * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - 2.0 * t_34a92 * t_63466 * cos_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
-        - cos_t_24c23 * t_72833 * sin_phi_b * sin_theta * inv_t_b8a82
-        - 2.0 * theta_d * t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
-        - sin_t_24c23 * sin_theta * cos_phi_b * t_f42f9;
-    let t_359e9 = t_16a23 * t_76dcc
-        + t_005c6 * t_01351
-        + t_63466_sq * t_56769 * inv_t_b8a82_sq * sin_t_24c23
-        + t_687c4 * t_76ad6
-        + t_bbab5 * t_bd797
-        + t_56769 * t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898
-        - t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82
-        - t_56769 * cos_t_24c23 * t_72833 * inv_t_b8a82;
-    let t_381bd = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
-        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
-        + 2.0 * t_34a92 * t_63466 * cos_t_24c23 * cos_theta * cos_phi_b * inv_t_b8a82
-        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        + cos_theta * sin_t_24c23 * cos_phi_b * t_f42f9
-        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23 * cos_phi_b
-        + cos_t_24c23 * t_72833 * cos_theta * sin_phi_b * inv_t_b8a82
-        - 2.0 * theta_d * t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b
-        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
-        - cos_beta1 * t_72833 * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        - 2.0 * theta_d * t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * cos_theta * sin_phi_b
-        - sin_beta1 * t_5dec9 * cos_t_24c23 * cos_phi_b
-        - cos_beta1 * cos_t_24c23 * sin_phi_b * t_f42f9
-        - t_63466_sq * inv_t_b8a82_sq * cos_theta * sin_phi_b * sin_t_24c23
-        - t_34a92_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - theta_d_sq * cos_theta * sin_phi_b * sin_t_24c23
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b * sin_t_24c23;
-    let t_3c7d1 = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta * t_e2edd
-        + cos_theta * cos_phi_b * t_c3f30 * t_f42f9
-        - cos_theta * sin_phi_b * t_e2edd * t_f42f9
-        - theta_d_sq * cos_theta * sin_phi_b * t_c3f30
-        - t_34a92_sq * cos_theta * sin_phi_b * t_c3f30
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * t_c3f30
-        - t_34a92_sq * cos_theta * cos_phi_b * t_e2edd
-        - theta_d_sq * cos_theta * cos_phi_b * t_e2edd;
-    let t_435e2 = cos_theta * cos_phi_b * t_f42f9
-        - theta_d_sq * cos_theta * sin_phi_b
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b;
-    let t_5d015 = t_40159 * cos_theta - t_61e55 * sin_theta;
-    let t_639d0 = t_97769 * cos_phi_b
-        + cos_theta * t_76ad6 * sin_phi_b
-        + t_005c6 * sin_phi_b * sin_theta;
-    let t_6614c = sin_phi_b_sq + t_08643 * cos_phi_b;
-    let t_7dcce = t_34a92 * sin_phi_b_sq
-        + t_04e05 * sin_theta * cos_phi_b
-        + cos_theta * cos_phi_b * t_dce6b;
-    let t_80a65 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * t_c3f30
-        + sin_theta * cos_phi_b * t_c3f30 * t_f42f9
-        - theta_d_sq * sin_phi_b * sin_theta * t_c3f30
-        - theta_d_sq * sin_theta * cos_phi_b * t_e2edd
-        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b * t_e2edd
-        - sin_phi_b * sin_theta * t_e2edd * t_f42f9
-        - t_34a92_sq * sin_phi_b * sin_theta * t_c3f30
-        - t_34a92_sq * sin_theta * cos_phi_b * t_e2edd;
-    let t_88450 = cos_theta * t_e3b03
-        + t_08643 * sin_phi_b * sin_theta
-        - sin_phi_b * sin_theta * cos_phi_b;
-    let t_9e9d7 = 2.0 * theta_d * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
-        + 2.0 * theta_d * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        + t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_theta * sin_phi_b * sin_t_24c23
-        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
-        + sin_beta1 * t_5dec9 * cos_t_24c23 * sin_phi_b * sin_theta
-        + t_5dec9 * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        + sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b * t_f42f9
-        + theta_d_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        + 2.0 * theta_d * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
-        + t_34a92_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        + cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c_sq
-        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * t_93f5c * cos_phi_b
-        + cos_beta1 * t_72833 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
-        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * t_93f5c * cos_phi_b
-        - sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c_sq
-        - 2.0 * t_34a92 * sin_beta1 * t_63466 * cos_theta * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        - cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b * t_f42f9
-        - 2.0 * theta_d * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
-        - theta_d_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_phi_b * sin_t_24c23 * sin_theta
-        - 2.0 * theta_d * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - 2.0 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * t_93f5c * inv_t_b8a82
-        - t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - 2.0 * theta_d * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        - 2.0 * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_93f5c * inv_t_b8a82
-        - sin_beta1 * t_72833 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_theta * sin_phi_b;
-    let t_af908 = t_34a92 * sin_phi_b * sin_t_24c23
-        + cos_beta1 * cos_t_24c23 * t_dce6b
-        + t_04e05 * sin_beta1 * cos_t_24c23;
-    let t_b681d = t_08643 * cos_theta * sin_phi_b
-        - sin_theta * t_e3b03
-        - cos_theta * sin_phi_b * cos_phi_b;
-    let t_d0d77 = t_34a92_sq * sin_phi_b * t_e2edd
-        - t_34a92_sq * cos_phi_b * t_c3f30
-        - cos_phi_b * t_e2edd * t_f42f9
-        - sin_phi_b * t_c3f30 * t_f42f9;
-    let t_d2301 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b
-        + sin_theta * cos_phi_b * t_f42f9
-        - theta_d_sq * sin_phi_b * sin_theta
-        - t_34a92_sq * sin_phi_b * sin_theta;
+    let t_08643 = (gmo.cos_theta * gmo.t_a1dec - t_16ab9 * gmo.t_82e3f * gmo.sin_theta) * gmo.cos_theta
+        - gmo.sin_theta * (-(gmo.sin_theta * gmo.t_a1dec) - t_16ab9 * gmo.cos_theta * gmo.t_82e3f);
+    let t_1eca1 = gmo.t_67896 * gmo.t_748d1 * t_ebceb
+        + gmo.t_488ea * gmo.t_748d1 * t_cd9d8
+        + gmo.t_9387e * t_f3eda;
+    let t_274bc = t_16ab9 * gmo.t_82e3f * gmo.t_8b23c
+        + t_30bfb * gmo.t_67896 * gmo.t_6c290
+        + gmo.t_488ea * gmo.t_6c290 * t_d28ae;
+    let t_94c8e = gmo.t_67896 * gmo.t_9387e * t_ebceb
+        + gmo.t_488ea * gmo.t_9387e * t_cd9d8
+        - gmo.t_748d1 * t_f3eda;
+    let t_b8966 = t_24e5c * gmo.cos_theta * gmo.t_82e3f
+        + gmo.t_82e3f * gmo.sin_theta * t_a0bbf
+        + gmo.t_a1dec * t_ff47e;
+    let t_b94d3 = t_7470f - p.rOSz * gmo.cos_theta;
+    let t_c551c = (t_16ab9 * gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30
+                + gmo.cos_theta * gmo.t_82e3f * gmo.t_c3f30
+                + gmo.cos_theta * gmo.t_a1dec * gmo.t_e2edd
+                - t_16ab9 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd)
+            * gmo.inv_Mos
+            * p.barrel_unbalance
+        - p.rOSz * gmo.sin_theta;
+    let t_d3fee = gmo.t_67896 * t_cd9d8 - gmo.t_488ea * t_ebceb;
+    let t_e3b03 = gmo.sin_theta * gmo.t_a1dec * t_d28ae
+        + t_30bfb * gmo.cos_theta * gmo.t_a1dec
+        + t_16ab9 * gmo.t_82e3f_sq;
+    let t_0259b = gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * t_f42f9
+        + gmo.t_2c8e7
+        + gmo.t_32a50
+        + gmo.t_488ea * t_72833 * gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a
+        + gmo.t_6636e
+        + gmo.t_68d97
+        + gmo.t_6ea05
+        + gmo.t_76bf6
+        + gmo.t_97a48
+        + gmo.t_af0d0
+        + gmo.t_caa35
+        + gmo.t_ce795
+        + gmo.t_d1132
+        + gmo.t_d8586
+        + gmo.t_df9e1
+        + gmo.t_e7e5f
+        - t_5dec9 * gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec
+        - gmo.t_6c290 * t_72833 * gmo.t_82e3f * gmo.sin_theta * gmo.t_b785a
+        - gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec * t_f42f9;
+    let t_381bd = gmo.t_013cd
+        + gmo.t_0ce77
+        + gmo.t_3c49c
+        + gmo.t_3c8b9
+        + gmo.t_57c8a
+        + gmo.t_5d3f4
+        + gmo.t_63d98
+        + gmo.t_8c9d8
+        + gmo.t_9e4a0
+        + gmo.t_a0399
+        + gmo.t_a3bca
+        + gmo.t_ca239
+        + gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec * t_f42f9
+        + gmo.t_ed39a
+        + gmo.t_f2817
+        + gmo.t_6c290 * t_72833 * gmo.cos_theta * gmo.t_82e3f * gmo.t_b785a
+        - gmo.t_67896 * t_72833 * gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a
+        - gmo.t_488ea * t_5dec9 * gmo.t_6c290 * gmo.t_a1dec
+        - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f * t_f42f9;
+    let t_435e2 = gmo.t_1e2b9 + gmo.cos_theta * gmo.t_a1dec * t_f42f9 + gmo.t_a699f + gmo.t_ba9f6;
+    let t_9e9d7 = gmo.t_098e9
+        + gmo.t_0f40d
+        + gmo.t_15084
+        + gmo.t_1b26c
+        + gmo.t_1e603
+        + gmo.t_3c48c
+        + gmo.t_47006
+        + gmo.t_4a439
+        + gmo.t_488ea * t_5dec9 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta
+        + t_5dec9 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f
+        + gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec * t_f42f9
+        + gmo.t_5e2b0
+        + gmo.t_69223
+        + gmo.t_6bed9
+        + gmo.t_6c6ae
+        + gmo.t_6d9bd
+        + gmo.t_81ddd
+        + gmo.t_83f88
+        + gmo.t_8c00d
+        + gmo.t_8d253
+        + gmo.t_93edb
+        + gmo.t_67896 * t_72833 * gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * gmo.t_b785a
+        + gmo.t_9fc5a
+        + gmo.t_d2bf0
+        + gmo.t_e38d3
+        + gmo.t_e8658
+        - gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec * t_f42f9
+        - gmo.t_488ea * t_72833 * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * gmo.t_b785a;
+    let t_d0d77 = gmo.t_3d87d
+        + gmo.t_9996f
+        - gmo.t_a1dec * gmo.t_e2edd * t_f42f9
+        - gmo.t_82e3f * gmo.t_c3f30 * t_f42f9;
+    let t_d2301 = gmo.t_2ea68 + gmo.t_48643 + gmo.sin_theta * gmo.t_a1dec * t_f42f9 + gmo.t_9b0af;
     let t_10160 = p.Ic13
-            * (sin_beta1 * sin_phi * cos_delta * t_99576
-                + t_410d4 * t_69026
-                - t_3f9d2 * sin_beta1 * cos_delta * cos_phi)
-        + p.Ic12 * t_ceee7 * t_e38a7
-        - p.Ic11 * t_ceee7 * t_e38a7;
-    let t_27bfa = t_1eca1 * p.Iim213
-        + p.Iim233 * t_d3fee
-        + t_19d76 * sin_delta * t_93f5c
-        - sin_delta * p.Iim222 * t_93f5c * t_c0f6a;
-    let t_2c7c6 = p.Ic11 * (t_3f9d2 * sin_phi + t_99576 * cos_phi)
-        + p.Ic13 * t_726e8 * t_ceee7
-        - p.Ic12 * t_726e8 * t_ceee7;
-    let t_31e5c = p.Ic11 * t_726e8 * t_e38a7
+            * (gmo.t_488ea * gmo.sin_phi * gmo.t_9387e * t_99576
+                + t_410d4 * gmo.t_69026
+                - t_3f9d2 * gmo.t_488ea * gmo.t_9387e * gmo.cos_phi)
+        + gmo.t_5b8fa
+        + gmo.t_a926f;
+    let t_27bfa = gmo.t_4a172 + t_1eca1 * p.Iim213 + p.Iim233 * t_d3fee + gmo.t_cc472;
+    let t_2c7c6 = gmo.t_096e9
+        + p.Ic11 * (t_3f9d2 * gmo.sin_phi + t_99576 * gmo.cos_phi)
+        + gmo.t_fe82d;
+    let t_31e5c = gmo.t_936c3
+        + gmo.t_cebcb
         + p.Ic12
-            * (t_3f9d2 * cos_beta1 * cos_delta
-                + t_410d4 * sin_beta1 * cos_delta
-                - sin_delta * t_99576)
-        - p.Ic13 * t_726e8 * t_e38a7;
-    let t_3dbe0 = p.Iim222 * t_94c8e + t_19d76 * t_47912 - t_c0f6a * t_d57fe;
-    let t_64aae = sin_delta * t_93f5c * t_f8aff
-        + t_1eca1 * p.Iim113
-        + p.Iim133 * t_d3fee
-        - p.Iim122 * sin_delta * t_93f5c * t_c0f6a;
-    let t_ae47c = t_1eca1 * p.Iim111
-        + p.Iim122 * t_47912 * sin_delta * t_93f5c
-        + p.Iim113 * t_d3fee
-        - sin_delta * t_93f5c * t_ecda2;
-    let t_c339e = p.Iim211 * t_1eca1
-        + t_47912 * sin_delta * p.Iim222 * t_93f5c
-        + p.Iim213 * t_d3fee
-        - sin_delta * t_93f5c * t_d57fe;
-    let t_d2443 = -((2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta
-            - cos_theta * sin_phi_b * t_f42f9
-            - t_34a92_sq * cos_theta * cos_phi_b
-            - theta_d_sq * cos_theta * cos_phi_b)
-        * sin_theta);
-    let t_d415f = p.Iim122 * t_94c8e + t_47912 * t_f8aff - t_c0f6a * t_ecda2;
-    let t_31e21 = t_005c6 * t_34a92 * sin_theta * cos_phi_b
-        + t_381bd * sin_phi_b * sin_theta
-        + t_005c6 * theta_d * cos_theta * sin_phi_b
-        + t_0259b * cos_theta * sin_phi_b
-        + t_9e9d7 * cos_phi_b
-        + t_34a92 * cos_theta * t_76ad6 * cos_phi_b
-        - theta_d * t_76ad6 * sin_phi_b * sin_theta
-        - t_34a92 * sin_phi_b * t_97769;
-    let t_32e43 = t_d2443
-        + cos_theta
-            * (-(sin_phi_b * sin_theta * t_f42f9)
-                - t_34a92_sq * sin_theta * cos_phi_b
-                - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b
-                - theta_d_sq * sin_theta * cos_phi_b)
-        - theta_d * t_40159 * sin_theta
-        - theta_d * t_61e55 * cos_theta;
-    let t_61e8b = 2.0 * t_34a92_sq * sin_phi_b * cos_phi_b
-        + t_04e05 * theta_d * cos_theta * cos_phi_b
-        + t_435e2 * cos_theta * cos_phi_b
-        + sin_theta * cos_phi_b * t_d2301
-        + sin_phi_b_sq * t_f42f9
-        - theta_d * sin_theta * cos_phi_b * t_dce6b
-        - t_04e05 * t_34a92 * sin_phi_b * sin_theta
-        - t_34a92 * cos_theta * sin_phi_b * t_dce6b;
-    let t_64a38 = t_04e05 * cos_beta1 * cos_t_24c23 * t_93f5c
-        + sin_beta1 * cos_t_24c23 * t_d2301
-        + t_435e2 * cos_beta1 * cos_t_24c23
-        + sin_phi_b * sin_t_24c23 * t_f42f9
-        + t_34a92_sq * sin_t_24c23 * cos_phi_b
-        + t_34a92 * t_63466 * cos_t_24c23 * sin_phi_b * inv_t_b8a82
-        - t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82 * t_dce6b
-        - sin_beta1 * cos_t_24c23 * t_93f5c * t_dce6b
-        - t_04e05 * sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let t_a14b9 = t_7dcce * p.Ios33 + t_5d015 * p.Ios13 - p.Ios23 * theta_d * sin_phi_b;
-    let t_b137b = t_7dcce * p.Ios13 + t_5d015 * p.Ios11 - theta_d * sin_phi_b * p.Ios12;
-    let t_c285e = t_5d015 * p.Ios12 + p.Ios23 * t_7dcce - theta_d * p.Ios22 * sin_phi_b;
-    let t_c5e79 = inv_Mos * t_80a65 * p.barrel_unbalance - theta_d_sq * p.rOSz * cos_theta;
-    let t_3879b = t_10160 * sin_beta1 * cos_delta * cos_phi
-        - t_2c7c6 * sin_phi
-        - t_31e5c * cos_beta1 * cos_delta;
-    let t_40cea = -(t_31e5c * sin_beta1 * cos_delta) - t_10160 * t_69026;
-    let t_9f0d8 = t_27bfa * sin_beta1
-        - t_3dbe0 * cos_beta1 * cos_delta
-        - cos_beta1 * sin_delta * t_c339e;
-    let t_cc9d2 = -(sin_beta1 * sin_delta * t_ae47c)
-        - t_64aae * cos_beta1
-        - sin_beta1 * cos_delta * t_d415f;
-    let t_e4786 = t_31e5c * sin_delta
-        - t_2c7c6 * cos_phi
-        - t_10160 * sin_beta1 * sin_phi * cos_delta;
-    let t_e843e = -(t_27bfa * cos_beta1)
-        - sin_beta1 * sin_delta * t_c339e
-        - t_3dbe0 * sin_beta1 * cos_delta;
-    let t_fd946 = sin_beta1 * t_64aae
-        - cos_beta1 * sin_delta * t_ae47c
-        - cos_beta1 * cos_delta * t_d415f;
-    let t_24438 = t_34a92 * sin_theta * cos_phi_b * t_ef642
-        + theta_d * cos_theta * sin_phi_b * t_ef642
-        + t_359e9 * sin_phi_b * sin_theta
-        + t_16a23 * t_64a38
-        + t_639d0 * cos_beta1 * cos_t_24c23 * t_93f5c
-        + t_31e21 * sin_beta1 * cos_t_24c23
-        + t_005c6 * t_af908
-        - sin_beta1 * t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82;
-    let t_2ce81 = t_359e9 * cos_phi_b
-        + t_97769 * t_af908
-        + t_56769 * t_64a38
-        - t_31e21 * sin_t_24c23
-        - t_34a92 * sin_phi_b * t_ef642
-        - t_63466 * t_639d0 * cos_t_24c23 * inv_t_b8a82;
-    let t_616ea = 2.0 * theta_d * t_34a92 * sin_phi_b * cos_phi_b
-        + t_32e43 * cos_phi_b
-        - t_34a92 * t_5d015 * sin_phi_b;
-    let t_8f15c = t_61e8b * cos_theta
-        + theta_d * t_34a92 * sin_theta * sin_phi_b_sq
-        + theta_d * t_5d015 * cos_theta * sin_phi_b
-        + t_32e43 * sin_phi_b * sin_theta
-        + t_34a92 * t_5d015 * sin_theta * cos_phi_b
-        - theta_d * t_34a92 * cos_phi_b_sq * sin_theta
-        - theta_d_sq * cos_theta * sin_phi_b * cos_phi_b
-        - theta_d * t_7dcce * sin_theta;
-    let w_barrel = cos_theta
-            * (cos_theta * t_7dcce
-                + t_5d015 * sin_phi_b * sin_theta
-                - theta_d * sin_phi_b * sin_theta * cos_phi_b)
-        - (t_5d015 * cos_theta * sin_phi_b
-                - theta_d * cos_theta * sin_phi_b * cos_phi_b
-                - t_7dcce * sin_theta)
-            * sin_theta;
-    let t_9a8a0 = t_359e9 * cos_theta * sin_phi_b
-        + t_64a38 * t_bd797
-        + t_76ad6 * t_af908
-        + t_34a92 * cos_theta * cos_phi_b * t_ef642
-        + t_31e21 * cos_beta1 * cos_t_24c23
-        - t_63466 * t_639d0 * cos_beta1 * sin_t_24c23 * inv_t_b8a82
-        - sin_beta1 * t_639d0 * cos_t_24c23 * t_93f5c
-        - theta_d * sin_phi_b * sin_theta * t_ef642;
-    let t_be062 = w[7] * p.g * p.Mos
-        - w[4] * (t_3c7d1 * inv_Mos * p.barrel_unbalance + theta_d_sq * p.rOSz * sin_theta) * p.Mos;
-    let t_bf472 = theta_d_sq * sin_phi_b * sin_theta * cos_phi_b
-        + theta_d * t_34a92 * cos_theta * sin_phi_b_sq
-        + t_32e43 * cos_theta * sin_phi_b
-        + t_34a92 * t_5d015 * cos_theta * cos_phi_b
-        - t_61e8b * sin_theta
-        - theta_d * t_5d015 * sin_phi_b * sin_theta
-        - theta_d * t_34a92 * cos_theta * cos_phi_b_sq
-        - theta_d * cos_theta * t_7dcce;
-    let t_0a6e2 = t_3ef71 * inv_Mos * t_8333a * sin_theta * p.barrel_unbalance
-        + inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1
-        - 0.5 * p.nu_oil * t_2e02c * cos_theta * inv_h_leak * zeta_k * w_barrel * p.rho;
-    let t_1726f = t_8f15c * sin_theta * cos_phi_b
-        + cos_theta * cos_phi_b * t_bf472
-        - t_616ea * sin_phi_b;
-    let t_23e71 = cos_theta * sin_phi_b * t_bf472
-        + sin_phi_b * t_8f15c * sin_theta
-        + t_616ea * cos_phi_b;
-    let t_591cb = cos_theta * t_8f15c - sin_theta * t_bf472;
-    let t_75c28 = t_3ef71 * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance
-        + cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1
-        + 0.5 * p.nu_oil * t_2e02c * inv_h_leak * zeta_k * sin_theta * w_barrel * p.rho;
-    let t_09809 = p.Ic13 * (t_16a23 * t_24438 + t_2ce81 * t_56769 + t_9a8a0 * t_bd797)
-        + t_639d0 * p.Ic12 * t_ef642
-        - p.Ic11 * t_639d0 * t_ef642;
+            * (t_3f9d2 * gmo.t_67896 * gmo.t_9387e
+                + t_410d4 * gmo.t_488ea * gmo.t_9387e
+                - gmo.t_748d1 * t_99576);
+    let t_3dbe0 = p.Iim222 * t_94c8e + gmo.t_bd941 + gmo.t_cc9d9;
+    let t_64aae = gmo.t_269a9 + gmo.t_9772e + t_1eca1 * p.Iim113 + p.Iim133 * t_d3fee;
+    let t_6614c = gmo.t_82e3f_sq + t_08643 * gmo.t_a1dec;
+    let t_88450 = gmo.cos_theta * t_e3b03
+        + t_08643 * gmo.t_82e3f * gmo.sin_theta
+        - gmo.t_82e3f * gmo.sin_theta * gmo.t_a1dec;
+    let t_ae47c = gmo.t_1d4e5 + t_1eca1 * p.Iim111 + gmo.t_97c95 + p.Iim113 * t_d3fee;
+    let t_b681d = t_08643 * gmo.cos_theta * gmo.t_82e3f
+        - gmo.sin_theta * t_e3b03
+        - gmo.cos_theta * gmo.t_82e3f * gmo.t_a1dec;
+    let t_c339e = p.Iim211 * t_1eca1 + gmo.t_1ba0f + gmo.t_5a202 + p.Iim213 * t_d3fee;
+    let t_d415f = p.Iim122 * t_94c8e + gmo.t_5e585 + gmo.t_6aba3;
+    let t_31e21 = gmo.t_0022e
+        + t_381bd * gmo.t_82e3f * gmo.sin_theta
+        + gmo.t_18833
+        + gmo.t_39ff4
+        + gmo.t_3d59a
+        + t_0259b * gmo.cos_theta * gmo.t_82e3f
+        + t_9e9d7 * gmo.t_a1dec
+        + gmo.t_c7de1;
+    let t_32e43 = gmo.t_4ff00
+        + gmo.t_ca3ef
+        + gmo.cos_theta * (gmo.t_5f9b7 + gmo.t_65497 + gmo.t_88f2c - gmo.t_82e3f * gmo.sin_theta * t_f42f9)
+        - (gmo.t_7e02a + gmo.t_960a0 + gmo.t_d629e - gmo.cos_theta * gmo.t_82e3f * t_f42f9) * gmo.sin_theta;
+    let t_61e8b = gmo.t_4f4c3
+        + gmo.t_660e7
+        + t_435e2 * gmo.cos_theta * gmo.t_a1dec
+        + gmo.sin_theta * gmo.t_a1dec * t_d2301
+        + gmo.t_82e3f_sq * t_f42f9
+        + gmo.t_e0c22
+        + gmo.t_ea930
+        + gmo.t_fea98;
+    let t_64a38 = gmo.t_01518
+        + gmo.t_1835c
+        + gmo.t_1b836
+        + gmo.t_249e6
+        + gmo.t_488ea * gmo.t_6c290 * t_d2301
+        + t_435e2 * gmo.t_67896 * gmo.t_6c290
+        + gmo.t_82e3f * gmo.t_8b23c * t_f42f9
+        + gmo.t_cc9a3
+        + gmo.t_f97c1;
+    let t_c5e79 = gmo.inv_Mos
+            * (gmo.t_1a875
+                + gmo.t_6504b
+                + gmo.t_7c92f
+                + gmo.t_9cf86
+                + gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30 * t_f42f9
+                + gmo.t_f1822
+                + gmo.t_ff2a3
+                - gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd * t_f42f9)
+            * p.barrel_unbalance
+        + gmo.t_86bf0;
+    let t_3879b = t_10160 * gmo.t_488ea * gmo.t_9387e * gmo.cos_phi
+        - t_2c7c6 * gmo.sin_phi
+        - t_31e5c * gmo.t_67896 * gmo.t_9387e;
+    let t_40cea = -(t_31e5c * gmo.t_488ea * gmo.t_9387e) - t_10160 * gmo.t_69026;
+    let t_9f0d8 = t_27bfa * gmo.t_488ea
+        - t_3dbe0 * gmo.t_67896 * gmo.t_9387e
+        - gmo.t_67896 * gmo.t_748d1 * t_c339e;
+    let t_ca660 = -(w[4]
+        * ((gmo.t_064da
+                    + gmo.t_80dd6
+                    + gmo.t_8aa46
+                    + gmo.t_95510
+                    + gmo.t_dc20d
+                    + gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30 * t_f42f9
+                    + gmo.t_fbff1
+                    - gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd * t_f42f9)
+                * gmo.inv_Mos
+                * p.barrel_unbalance
+            + gmo.t_f636d)
+        * p.Mos);
+    let t_cc9d2 = -(gmo.t_488ea * gmo.t_748d1 * t_ae47c)
+        - t_64aae * gmo.t_67896
+        - gmo.t_488ea * gmo.t_9387e * t_d415f;
+    let t_e4786 = t_31e5c * gmo.t_748d1
+        - t_2c7c6 * gmo.cos_phi
+        - t_10160 * gmo.t_488ea * gmo.sin_phi * gmo.t_9387e;
+    let t_e843e = -(t_27bfa * gmo.t_67896)
+        - gmo.t_488ea * gmo.t_748d1 * t_c339e
+        - t_3dbe0 * gmo.t_488ea * gmo.t_9387e;
+    let t_fd946 = gmo.t_488ea * t_64aae
+        - gmo.t_67896 * gmo.t_748d1 * t_ae47c
+        - gmo.t_67896 * gmo.t_9387e * t_d415f;
+    let t_24438 = gmo.t_215f3
+        + gmo.t_3aa14
+        + gmo.t_3d34a
+        + t_359e9 * gmo.t_82e3f * gmo.sin_theta
+        + gmo.t_16a23 * t_64a38
+        + gmo.t_b58e8
+        + t_31e21 * gmo.t_488ea * gmo.t_6c290
+        + gmo.t_fcadf;
+    let t_2ce81 = t_359e9 * gmo.t_a1dec
+        + gmo.t_2ecda
+        + gmo.t_99d9a
+        + gmo.t_d63a8
+        + gmo.t_56769 * t_64a38
+        - t_31e21 * gmo.t_8b23c;
+    let t_616ea = gmo.t_4b173 + gmo.t_4fb50 + t_32e43 * gmo.t_a1dec;
+    let t_8f15c = t_61e8b * gmo.cos_theta
+        + gmo.t_16fc3
+        + gmo.t_3192d
+        + gmo.t_3dd9e
+        + gmo.t_5db70
+        + gmo.t_75d35
+        + t_32e43 * gmo.t_82e3f * gmo.sin_theta
+        + gmo.t_d296e;
+    let t_9a8a0 = t_359e9 * gmo.cos_theta * gmo.t_82e3f
+        + t_64a38 * gmo.t_bd797
+        + gmo.t_2665c
+        + gmo.t_61462
+        + gmo.t_9b6c4
+        + t_31e21 * gmo.t_67896 * gmo.t_6c290
+        + gmo.t_d046d
+        + gmo.t_d60ea;
+    let t_be062 = t_ca660 + w[7] * p.g * p.Mos;
+    let t_bf472 = gmo.t_0c049
+        + gmo.t_59a66
+        + gmo.t_8ba1d
+        + gmo.t_9f90a
+        + gmo.t_a2365
+        + t_32e43 * gmo.cos_theta * gmo.t_82e3f
+        + gmo.t_e53fc
+        - t_61e8b * gmo.sin_theta;
+    let t_1726f = t_8f15c * gmo.sin_theta * gmo.t_a1dec
+        + gmo.cos_theta * gmo.t_a1dec * t_bf472
+        - t_616ea * gmo.t_82e3f;
+    let t_23e71 = gmo.cos_theta * gmo.t_82e3f * t_bf472
+        + gmo.t_82e3f * t_8f15c * gmo.sin_theta
+        + t_616ea * gmo.t_a1dec;
+    let t_591cb = gmo.cos_theta * t_8f15c - gmo.sin_theta * t_bf472;
+    let t_09809 = p.Ic13 * (gmo.t_16a23 * t_24438 + t_2ce81 * gmo.t_56769 + t_9a8a0 * gmo.t_bd797)
+        + gmo.t_bde7d
+        + gmo.t_e5eec;
     let t_16cc1 = p.Ios23 * t_591cb
         + t_23e71 * p.Ios12
-        + t_7dcce * t_b137b
+        + gmo.t_a897d
         + t_1726f * p.Ios22
-        - t_5d015 * t_a14b9;
-    let t_28370 = t_23e71 * p.Ios11
+        + gmo.t_f4b84;
+    let t_28370 = gmo.t_16e3c
+        + gmo.t_30493
+        + t_23e71 * p.Ios11
         + t_1726f * p.Ios12
-        + t_591cb * p.Ios13
-        - theta_d * sin_phi_b * t_a14b9
-        - t_7dcce * t_c285e;
-    let t_538a6 = p.Ic13 * t_639d0 * t_af908
+        + t_591cb * p.Ios13;
+    let t_538a6 = gmo.t_3f5e9
         + p.Ic11
-            * (t_24438 * sin_phi_b * sin_theta
-                + t_2ce81 * cos_phi_b
-                + cos_theta * sin_phi_b * t_9a8a0)
-        - t_639d0 * p.Ic12 * t_af908;
+            * (t_24438 * gmo.t_82e3f * gmo.sin_theta
+                + t_2ce81 * gmo.t_a1dec
+                + gmo.cos_theta * gmo.t_82e3f * t_9a8a0)
+        + gmo.t_c6ebd;
     let t_bc9c3 = t_591cb * p.Ios33
-        + theta_d * sin_phi_b * t_b137b
+        + gmo.t_86b03
         + p.Ios23 * t_1726f
         + t_23e71 * p.Ios13
-        + t_5d015 * t_c285e;
-    let t_e7a07 = p.Ic11 * t_af908 * t_ef642
+        + gmo.t_da7e8;
+    let t_e7a07 = gmo.t_66437
         + p.Ic12
-            * (cos_beta1 * cos_t_24c23 * t_9a8a0
-                + t_24438 * sin_beta1 * cos_t_24c23
-                - t_2ce81 * sin_t_24c23)
-        - p.Ic13 * t_af908 * t_ef642;
-    let t_1fa7e = sin_theta * t_bc9c3
-        - t_16cc1 * cos_theta * cos_phi_b
-        - t_28370 * cos_theta * sin_phi_b;
-    let t_45bff = -(t_28370 * sin_phi_b * sin_theta)
-        - cos_theta * t_bc9c3
-        - t_16cc1 * sin_theta * cos_phi_b;
-    let t_4a513 = -(sin_beta1 * cos_t_24c23 * t_e7a07)
-        - t_09809 * t_16a23
-        - t_538a6 * sin_phi_b * sin_theta;
-    let t_db62a = sin_t_24c23 * t_e7a07 - t_09809 * t_56769 - t_538a6 * cos_phi_b;
-    let t_f4cf4 = -(t_09809 * t_bd797)
-        - t_538a6 * cos_theta * sin_phi_b
-        - cos_beta1 * cos_t_24c23 * t_e7a07;
-    let t_870b6 = sin_beta1 * t_b09c8 * w[3] * t_fd946
-        + t_08f12 * w[4] * t_1fa7e * sin_theta
-        + t_08f12 * w[1] * t_75c28 * sin_theta
-        + sin_beta1 * t_9f0d8 * t_b09c8 * w[3]
+            * (gmo.t_67896 * gmo.t_6c290 * t_9a8a0
+                + t_24438 * gmo.t_488ea * gmo.t_6c290
+                - t_2ce81 * gmo.t_8b23c)
+        + gmo.t_fc89e;
+    let t_1fa7e = gmo.sin_theta * t_bc9c3
+        - t_16cc1 * gmo.cos_theta * gmo.t_a1dec
+        - t_28370 * gmo.cos_theta * gmo.t_82e3f;
+    let t_45bff = -(t_28370 * gmo.t_82e3f * gmo.sin_theta)
+        - gmo.cos_theta * t_bc9c3
+        - t_16cc1 * gmo.sin_theta * gmo.t_a1dec;
+    let t_4a513 = -(gmo.t_488ea * gmo.t_6c290 * t_e7a07)
+        - t_09809 * gmo.t_16a23
+        - t_538a6 * gmo.t_82e3f * gmo.sin_theta;
+    let t_db62a = gmo.t_8b23c * t_e7a07 - t_09809 * gmo.t_56769 - t_538a6 * gmo.t_a1dec;
+    let t_f4cf4 = -(t_09809 * gmo.t_bd797)
+        - t_538a6 * gmo.cos_theta * gmo.t_82e3f
+        - gmo.t_67896 * gmo.t_6c290 * t_e7a07;
+    let t_870b6 = gmo.t_488ea * t_b09c8 * w[3] * t_fd946
+        + t_08f12 * w[4] * t_1fa7e * gmo.sin_theta
+        + t_08f12 * w[1] * gmo.t_75c28 * gmo.sin_theta
+        + gmo.t_488ea * t_9f0d8 * t_b09c8 * w[3]
         + w[4]
-            * inv_Mos
-            * (-(t_08f12 * sin_phi_b * t_c3f30) - t_08f12 * cos_phi_b * t_e2edd)
+            * gmo.inv_Mos
+            * (-(t_08f12 * gmo.t_82e3f * gmo.t_c3f30) - t_08f12 * gmo.t_a1dec * gmo.t_e2edd)
             * barrel_unbalance_sq
             * t_d0d77
-        + t_d5de1
-        + w[1] * inv_Mos * t_8333a * sin_theta * t_9fa20 * p.barrel_unbalance
-        + t_de26c
+        + w[1] * gmo.inv_Mos * gmo.t_8333a * gmo.sin_theta * t_9fa20 * p.barrel_unbalance
+        + gmo.inv_MMS
+            * (-(gmo.t_97fa5 * gmo.cos_phi) - gmo.t_78ff9 * gmo.sin_phi)
+            * w[3]
+            * p.shaft_unbalance.powi(2)
+            * (gmo.t_322c0 + gmo.t_fe40a)
         + w[4] * t_4407a * p.barrel_unbalance * t_c5e79
-        - cos_beta1 * t_b09c8 * w[3] * t_e843e
-        - (t_5662f * sin_phi_b * sin_theta
-                + t_16a23 * t_b15f3
-                + t_086b4 * sin_beta1 * cos_t_24c23)
+        - gmo.t_67896 * t_b09c8 * w[3] * t_e843e
+        - (t_5662f * gmo.t_82e3f * gmo.sin_theta
+                + gmo.t_16a23 * t_b15f3
+                + t_086b4 * gmo.t_488ea * gmo.t_6c290)
             * t_4a513
             * w[3]
-        - (t_5662f * cos_theta * sin_phi_b
-                + t_086b4 * cos_beta1 * cos_t_24c23
-                + t_b15f3 * t_bd797)
+        - (t_5662f * gmo.cos_theta * gmo.t_82e3f
+                + t_086b4 * gmo.t_67896 * gmo.t_6c290
+                + t_b15f3 * gmo.t_bd797)
             * w[3]
             * t_f4cf4
-        - t_40cea * (t_69026.powi(2) + t_3f00e * sin_beta1 * cos_delta) * w[3]
-        - w[1] * t_4407a * inv_Mos * cos_theta * t_8333a * p.barrel_unbalance
-        - cos_beta1 * t_b09c8 * t_cc9d2 * w[3]
-        - (cos_phi * t_bd5ba
-                + sin_beta1 * t_69026 * sin_phi * cos_delta
-                - t_3f00e * sin_delta)
+        - t_40cea * (gmo.t_69026.powi(2) + t_3f00e * gmo.t_488ea * gmo.t_9387e) * w[3]
+        - w[1] * t_4407a * gmo.inv_Mos * gmo.cos_theta * gmo.t_8333a * p.barrel_unbalance
+        - gmo.t_67896 * t_b09c8 * t_cc9d2 * w[3]
+        - (gmo.cos_phi * t_bd5ba
+                + gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e
+                - t_3f00e * gmo.t_748d1)
             * w[3]
             * t_e4786
-        - t_08f12 * w[4] * t_45bff * cos_theta
-        - inv_Mos * t_9fa20 * p.barrel_unbalance * t_be062
+        - t_08f12 * w[4] * t_45bff * gmo.cos_theta
+        - gmo.inv_Mos * t_9fa20 * p.barrel_unbalance * t_be062
         - t_3879b
             * w[3]
-            * (sin_phi * t_bd5ba
-                + t_3f00e * cos_beta1 * cos_delta
-                - sin_beta1 * t_69026 * cos_delta * cos_phi)
-        - (t_56769 * t_b15f3 + t_5662f * cos_phi_b - t_086b4 * sin_t_24c23)
+            * (gmo.sin_phi * t_bd5ba
+                + t_3f00e * gmo.t_67896 * gmo.t_9387e
+                - gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * gmo.cos_phi)
+        - (gmo.t_56769 * t_b15f3 + t_5662f * gmo.t_a1dec - t_086b4 * gmo.t_8b23c)
             * w[3]
             * t_db62a
-        - t_08f12 * t_0a6e2 * w[1] * cos_theta;
-    let t_b60c2 = cos_theta
-            * L_KI
+        - p.shaft_unbalance
+            * gmo.inv_MMS
+            * gmo.t_b5017
+            * (w[7] * p.g * p.MMS - p.shaft_unbalance * (gmo.t_02ea5 + gmo.t_5068a) * w[3])
+        - t_08f12 * gmo.t_0a6e2 * w[1] * gmo.cos_theta;
+    let t_b60c2 = gmo.cos_theta
+            * gmo.L_KI
             * (w[7] * p.Mc2 * p.g
-                - theta_d_sq * p.Mc2 * L_KI * sin_theta * w[3])
+                - theta_d_sq * p.Mc2 * gmo.L_KI * gmo.sin_theta * w[3])
         + p.MRAM
-            * t_501eb
-            * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 + t_a6e0f + t_db46b)
+            * (gmo.t_72955 + gmo.t_7a4e4 + gmo.t_96388 + gmo.t_c926b + gmo.t_ff658)
+            * (gmo.t_48cda * gmo.t_ad507 * gmo.t_c4386 * p.L3 + t_a6e0f + t_db46b)
             * w[6]
         + w[4]
-            * inv_Mos
-            * (-(t_16ab9 * sin_phi_b * t_c3f30) - t_16ab9 * cos_phi_b * t_e2edd)
+            * gmo.inv_Mos
+            * (-(t_16ab9 * gmo.t_82e3f * gmo.t_c3f30) - t_16ab9 * gmo.t_a1dec * gmo.t_e2edd)
             * barrel_unbalance_sq
             * t_d0d77
-        + theta_d_sq * p.Mc2 * cos_theta * sin_theta * L_KI_sq * w[3]
+        + theta_d_sq * p.Mc2 * gmo.cos_theta * gmo.sin_theta * gmo.L_KI_sq * w[3]
         + (w[7] * p.Mim1 * p.g
-                - p.Mim1 * w[3] * (sin_beta1 * p.rim1z * t_93f5c_sq - p.rim1z * t_5dec9 * cos_beta1))
+                - p.Mim1 * w[3] * (gmo.t_b4182 - p.rim1z * t_5dec9 * gmo.t_67896))
             * p.rim1z
-            * cos_beta1
+            * gmo.t_67896
             * t_e6321
-        + t_39db7
+        + (gmo.t_2fee4
+                + gmo.t_4d67e
+                + gmo.t_67896 * t_d66cf
+                - gmo.t_17c41 * gmo.t_488ea * t_5dec9)
+            * (gmo.t_67896 * t_8ed64 - gmo.t_17c41 * gmo.t_488ea * t_e6321)
+            * p.Mim2
+            * w[3]
         + p.IAC11
-            * inv_sqrt_t_7bcf5
+            * gmo.t_48cda
             * w[6]
-            * cos_alpha_y
-            * inv_Lac
-            * (-(theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3)
-                - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f)
+            * gmo.t_ad507
+            * gmo.inv_Lac
+            * (gmo.t_2390d + gmo.t_2bc8e)
             * p.L3
+        + t_71668
         + w[4] * p.Mos * t_c551c * t_c5e79
-        + w[0] * PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
-        + theta_d_sq * p.Mvp * cos_theta * sin_theta * w[6] * p.rvpz.powi(2)
-        + w[0] * p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
-        + cos_theta
+        + w[0] * gmo.PDg * p.A_hose * gmo.sin_theta * gmo.cos_theta_L * p.rvpz
+        + t_847ae
+        + theta_d_sq * p.Mvp * gmo.cos_theta * gmo.sin_theta * w[6] * p.rvpz.powi(2)
+        + w[0] * p.A_hose * gmo.sin_theta * gmo.cos_theta_L * gmo.PSg * p.rvpz
+        + gmo.cos_theta
             * (w[7] * p.g * p.Mvp
-                - theta_d_sq * p.Mvp * sin_theta * w[6] * p.rvpz)
+                - theta_d_sq * p.Mvp * gmo.sin_theta * w[6] * p.rvpz)
             * p.rvpz
-        + w[1] * t_8333a * sin_theta * t_b94d3
-        + t_7c796
+        + w[1] * gmo.t_8333a * gmo.sin_theta * t_b94d3
+        + t_b39f9
+        + (gmo.t_086dc + gmo.t_31449 + gmo.t_6aad2 + gmo.t_96388 + gmo.t_ff658)
             * w[6]
             * (t_a6e0f
-                + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
+                + gmo.t_48cda * gmo.t_75ba8 * gmo.t_ad507 * gmo.inv_Lac * gmo.t_c4386 * p.L3
                 + t_db46b)
             * p.MAC
         - w[4] * t_45bff * t_88450
-        - t_40cea * sin_beta1 * cos_delta * w[3] * t_f9f94
-        - w[0]
-            * (PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
-                - cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz)
-        - w[0] * cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz
+        - t_40cea * gmo.t_488ea * gmo.t_9387e * w[3] * t_f9f94
+        - w[0] * gmo.t_9a137
+        - w[0] * gmo.cos_theta * gmo.PDg * p.A_hose * gmo.sin_theta_L * p.rvpz
         - t_b94d3 * t_be062
-        - (t_3dbe0 * sin_delta - cos_delta * t_c339e) * t_371af * w[3]
+        - (t_3dbe0 * gmo.t_748d1 - gmo.t_9387e * t_c339e) * t_371af * w[3]
         - w[4] * t_1fa7e * t_b681d
-        - w[0]
-            * (p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
-                - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz)
-        - w[4] * t_6614c * (t_16cc1 * sin_phi_b - t_28370 * cos_phi_b)
-        - w[1] * t_75c28 * t_b681d
-        - t_86279 * (-(t_17c41 * cos_beta1 * t_e6321) - sin_beta1 * t_8ed64)
-        - t_0a6e2 * w[1] * t_88450
+        - w[0] * gmo.t_7ba66
+        - w[4] * t_6614c * (t_16cc1 * gmo.t_82e3f - t_28370 * gmo.t_a1dec)
+        - w[1] * gmo.t_75c28 * t_b681d
+        - gmo.t_0a6e2 * w[1] * t_88450
         - t_965d8 * w[3] * t_fd946
         - w[3]
             * t_f4cf4
-            * (t_274bc * t_bd797
-                + cos_theta * sin_phi_b * t_c00f7
-                + cos_beta1 * cos_t_24c23 * t_b8966)
-        - (t_8c8ed
-                + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
-                + t_e1760)
-            * (w[7] * p.g * p.MAC - t_17b5d * w[6] * p.MAC)
+            * (t_274bc * gmo.t_bd797
+                + gmo.cos_theta * gmo.t_82e3f * t_c00f7
+                + gmo.t_67896 * gmo.t_6c290 * t_b8966)
         - p.Mim1
-            * sin_beta1
+            * gmo.t_488ea
             * p.rim1z
-            * (-(p.rim1z * cos_beta1 * t_93f5c_sq) - sin_beta1 * p.rim1z * t_5dec9)
+            * (gmo.t_66501 - gmo.t_488ea * p.rim1z * t_5dec9)
             * w[3]
             * t_e6321
         - t_80fe4 * t_cc9d2 * w[3]
         - t_4a513
-            * (sin_beta1 * cos_t_24c23 * t_b8966
-                + t_16a23 * t_274bc
-                + sin_phi_b * sin_theta * t_c00f7)
+            * (gmo.t_488ea * gmo.t_6c290 * t_b8966
+                + gmo.t_16a23 * t_274bc
+                + gmo.t_82e3f * gmo.sin_theta * t_c00f7)
             * w[3]
-        - (t_274bc * t_56769 + cos_phi_b * t_c00f7 - sin_t_24c23 * t_b8966)
+        - (t_274bc * gmo.t_56769 + gmo.t_a1dec * t_c00f7 - gmo.t_8b23c * t_b8966)
             * w[3]
             * t_db62a
-        - (w[7] * p.MRAM * p.g - p.MRAM * t_828c0 * w[6])
-            * (inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 + t_8c8ed + t_e1760)
-        - (cos_phi * t_b582f - sin_delta * t_f9f94) * w[3] * t_e4786
-        - t_3879b * w[3] * (sin_phi * t_b582f + cos_beta1 * cos_delta * t_f9f94)
+        - (gmo.cos_phi * t_b582f - gmo.t_748d1 * t_f9f94) * w[3] * t_e4786
+        - t_3879b * w[3] * (gmo.sin_phi * t_b582f + gmo.t_67896 * gmo.t_9387e * t_f9f94)
         - t_965d8 * t_9f0d8 * w[3]
-        - w[1]
-            * (F_film * sin_theta * (t_92304 - cos_theta * p.rvpz)
-                + M_film_1
-                + F_film * cos_theta * (sin_theta * p.rvpz + plate_2))
-        - w[1] * cos_theta * t_8333a * t_c551c
-        - w[1] * t_6614c * t_a1553
-        - w[0] * cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz
+        - w[1] * gmo.t_a9cc2
+        - w[1] * gmo.cos_theta * gmo.t_8333a * t_c551c
+        - w[1] * t_6614c * gmo.t_a1553
+        - w[0] * gmo.cos_theta * p.A_hose * gmo.sin_theta_L * gmo.PSg * p.rvpz
         - t_80fe4 * w[3] * t_e843e
-        - t_371af * w[3] * (sin_delta * t_d415f - cos_delta * t_ae47c);
+        - t_371af * w[3] * (gmo.t_748d1 * t_d415f - gmo.t_9387e * t_ae47c);
     [t_870b6, t_b60c2]
 }
 /// Dynamics `generalized inertia global`.
@@ -1462,7 +1050,7 @@ pub fn generalized_global(
 /// The generalized inertia of the global bodies, loads and joints, row-major: the derivative of its
 /// generalized forces with respect to the coordinates' accelerations.
 ///
-/// From `dynamics generalized inertia global`. Operations: 1574.
+/// From `dynamics generalized inertia global`. Operations: 1454.
 #[must_use]
 pub fn generalized_inertia_global(
     p: &crate::Params,
@@ -1473,417 +1061,352 @@ pub fn generalized_inertia_global(
     _lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 4] {
-    let phi = q.phi[0];
     let theta = q.theta[0];
-    let inv_Mos = 1.0 / p.Mos;
-    let cos_theta = theta.cos();
-    let t_78ff9 = p.shaft_unbalance_phase.cos();
+    let t_488ea_sq = gmo.t_488ea.powi(2);
+    let t_8c8ed = -(gmo.cos_theta * p.L3 * gmo.cos_gamma5);
     let alpha_y = theta + p.eps + p.gamma5;
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let t_97fa5 = p.shaft_unbalance_phase.sin();
-    let inv_MMS = 1.0 / p.MMS;
-    let cos_phi = phi.cos();
-    let inv_Lac = 1.0 / p.Lac;
+    let t_a6e0f = -(gmo.sin_theta * p.L3 * gmo.cos_gamma5);
     let barrel_unbalance_sq = p.barrel_unbalance.powi(2);
-    let t_c3f30 = p.barrel_unbalance_phase.cos();
-    let cos_gamma5 = p.gamma5.cos();
-    let t_e2edd = p.barrel_unbalance_phase.sin();
+    let t_67896_sq = gmo.t_67896.powi(2);
+    let t_db46b = -(gmo.cos_theta * p.L3 * gmo.sin_gamma5);
+    let t_e1760 = gmo.sin_theta * p.L3 * gmo.sin_gamma5;
     let shaft_unbalance_sq = p.shaft_unbalance.powi(2);
-    let sin_gamma5 = p.gamma5.sin();
     let inv_Lac_sq = 1.0 / p.Lac.powi(2);
-    let half_theta = 0.5 * theta;
-    let cos_phi_sq = cos_phi.powi(2);
-    let t_75ba8 = p.Lac - p.DG;
-    let sin_phi_sq = sin_phi.powi(2);
-    let t_8c8ed = -(cos_theta * p.L3 * cos_gamma5);
-    let t_a6e0f = -(sin_theta * p.L3 * cos_gamma5);
-    let cos_alpha_y = alpha_y.cos();
-    let L_KI_sq = L_KI.powi(2);
-    let t_db46b = -(cos_theta * p.L3 * sin_gamma5);
-    let t_e1760 = sin_theta * p.L3 * sin_gamma5;
-    let t_05160 = p.Ry + cos_theta * L_KI;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_131bc = p.Ry.powi(2) + L_KI_sq + 2.0 * p.Ry * cos_theta * L_KI;
-    let t_f360f = p.L4 - alpha_y.sin() * p.L3;
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(t_05160)
+    let t_08f12 = if gmo.cv_exact > 0.0 { gmo.t_56169 * gmo.t_67896 * gmo.t_acac4 * gmo.t_b785a } else { 1.0 };
+    let t_8ed64 = if gmo.abs_cv_offset > 0.0 {
+        -(p.Ry * gmo.L_KI * gmo.sin_theta * gmo.t_b46b9)
     } else {
-        half_theta
+        -(p.Ry * gmo.t_6e500)
     };
-    let Lim = if abs_cv_offset > 0.0 { t_131bc.sqrt() } else { 2.0 * p.Ry * half_theta.cos() };
-    let t_17c41 = Lim - p.IP;
-    let sin_beta1 = beta1.sin();
-    let cos_beta1 = beta1.cos();
-    let t_8ed64 = if abs_cv_offset > 0.0 {
-        -(p.Ry * L_KI * sin_theta / t_131bc.sqrt())
-    } else {
-        -(p.Ry * half_theta.sin())
-    };
-    let t_6bfe1 = theta - beta1;
-    let t_7bcf5 = 1.0 - t_f360f.powi(2) * inv_Lac_sq;
-    let sin_beta1_sq = sin_beta1.powi(2);
-    let cos_beta1_sq = cos_beta1.powi(2);
-    let gamma8 = -(inv_Lac * t_f360f).asin();
-    let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_9ec79 = gamma8 - p.eps;
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_e6321 = if abs_cv_offset > 0.0 {
-        let t_4829c = sin_theta.powi(2) * L_KI_sq;
-        (t_4829c + t_05160 * cos_theta * L_KI) / (t_4829c + t_05160.powi(2))
+    let t_5662f = -(gmo.t_16a23 * gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_b785a)
+        - gmo.t_8b23c * gmo.t_b785a * gmo.t_bd797 * t_67896_sq
+        - gmo.t_56769 * gmo.t_67896 * gmo.t_6c290 * gmo.t_b785a;
+    let t_b09c8 = gmo.t_67896.powi(3) * gmo.t_9387e_sq * gmo.t_b785a
+        + gmo.t_67896 * gmo.t_748d1_sq * gmo.t_b785a
+        + gmo.t_67896 * gmo.t_9387e_sq * t_488ea_sq * gmo.t_b785a;
+    let t_bd5ba = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_67896_sq
+        - gmo.t_488ea * gmo.t_67896 * gmo.t_69026 * gmo.t_748d1 * gmo.t_b785a
+        - gmo.t_488ea * gmo.t_67896 * gmo.t_9387e_sq * gmo.sin_phi * gmo.t_b785a;
+    let t_03c80 = t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
+        + gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a
+        - t_08f12 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
+        - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * gmo.t_b785a;
+    let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * gmo.t_b785a)
+        + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.t_b785a);
+    let t_4407a = t_08f12 * gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30
+        - t_08f12 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd;
+    let t_49a87 = -(t_08f12 * gmo.t_82e3f * gmo.t_c3f30) - t_08f12 * gmo.t_a1dec * gmo.t_e2edd;
+    let t_9fa20 = t_08f12 * gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30
+        - t_08f12 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd;
+    let t_a18b2 = -(t_08f12 * gmo.t_82e3f * p.Ios13 * gmo.sin_theta)
+        - t_08f12 * gmo.cos_theta * p.Ios33
+        - t_08f12 * p.Ios23 * gmo.sin_theta * gmo.t_a1dec;
+    let t_a7e0e = t_08f12 * gmo.sin_theta * p.Ios33
+        - t_08f12 * p.Ios23 * gmo.cos_theta * gmo.t_a1dec
+        - t_08f12 * gmo.cos_theta * gmo.t_82e3f * p.Ios13;
+    let t_b15f3 = t_08f12 * gmo.t_82e3f * gmo.t_8b23c
+        + t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
+    let t_d6ac3 = gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * gmo.t_b785a * t_67896_sq
+        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * gmo.t_b785a
+        - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
+    let t_3cfb7 = gmo.t_488ea * p.Iim133 * t_b09c8 - gmo.t_67896 * gmo.t_748d1 * t_b09c8 * p.Iim113;
+    let t_55695 = -(gmo.t_488ea * gmo.t_748d1 * p.Iim213 * t_b09c8)
+        - gmo.t_67896 * p.Iim233 * t_b09c8;
+    let t_83733 = (t_08f12 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+            + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * gmo.t_b785a
+            - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
+            - gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a * t_67896_sq)
+        * gmo.t_82e3f
+        * gmo.sin_theta;
+    let t_8de79 = gmo.t_488ea * p.Iim233 * t_b09c8 - gmo.t_67896 * gmo.t_748d1 * p.Iim213 * t_b09c8;
+    let t_e28f2 = -(gmo.t_67896 * p.Iim133 * t_b09c8)
+        - gmo.t_488ea * gmo.t_748d1 * t_b09c8 * p.Iim113;
+    let t_e6321 = if gmo.abs_cv_offset > 0.0 {
+        gmo.t_22736 * (gmo.sin_theta_sq * gmo.L_KI_sq + gmo.t_05160 * gmo.cos_theta * gmo.L_KI)
     } else {
         0.5
     };
-    let t_24c23 = delta + p.cv_phase_error;
-    let sin_delta = delta.sin();
-    let cos_delta = delta.cos();
-    let sin_t_9ec79 = t_9ec79.sin();
-    let cos_t_9ec79 = t_9ec79.cos();
-    let cos_t_24c23 = t_24c23.cos();
-    let cos_delta_sq = cos_delta.powi(2);
-    let sin_t_24c23 = t_24c23.sin();
-    let sin_delta_sq = sin_delta.powi(2);
-    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1_sq + cos_phi_sq);
-    let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_b09c8 = cos_beta1.powi(3) * cos_delta_sq * t_b785a
-        + cos_beta1 * sin_delta_sq * t_b785a
-        + cos_beta1 * cos_delta_sq * sin_beta1_sq * t_b785a;
-    let t_c6c2f = sin_beta1 * cos_beta1 * sin_delta * sin_phi * cos_phi * t_b785a * t_e6321
-        - sin_beta1 * cos_delta * t_e6321;
-    let t_cf7f9 = cos_beta1 * cos_delta * t_e6321
-        + sin_delta * sin_beta1_sq * sin_phi * cos_phi * t_b785a * t_e6321;
-    let t_bd5ba = sin_beta1 * sin_delta * cos_delta * cos_phi * t_b785a * cos_beta1_sq
-        - sin_beta1 * cos_beta1 * t_69026 * sin_delta * t_b785a
-        - sin_beta1 * cos_beta1 * cos_delta_sq * sin_phi * t_b785a;
-    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let t_3c0af = cos_beta1 * t_cf7f9 - sin_beta1 * t_c6c2f;
-    let t_3cfb7 = sin_beta1 * p.Iim133 * t_b09c8 - cos_beta1 * sin_delta * t_b09c8 * p.Iim113;
-    let t_3f00e = sin_phi
-            * (sin_beta1 * sin_phi * cos_delta
-                + sin_beta1 * cos_beta1 * sin_delta * cos_phi * t_b785a)
-        + cos_phi
-            * (sin_beta1 * cos_delta * cos_phi
-                - sin_beta1 * cos_beta1 * sin_delta * sin_phi * t_b785a);
-    let t_55695 = -(sin_beta1 * sin_delta * p.Iim213 * t_b09c8)
-        - cos_beta1 * p.Iim233 * t_b09c8;
-    let sin_phi_b = phi_b.sin();
-    let t_8de79 = sin_beta1 * p.Iim233 * t_b09c8 - cos_beta1 * sin_delta * p.Iim213 * t_b09c8;
-    let t_96d1d = sin_beta1
-            * (cos_beta1 * sin_delta * t_e6321
-                - sin_beta1_sq * sin_phi * cos_delta * cos_phi * t_b785a * t_e6321)
-            * cos_delta
-        + (-(sin_beta1 * sin_delta * t_e6321)
-                - sin_beta1 * cos_beta1 * sin_phi * cos_delta * cos_phi * t_b785a * t_e6321)
-            * cos_beta1
-            * cos_delta
-        - sin_beta1 * sin_phi * sin_delta_sq * cos_phi * t_b785a * t_e6321;
-    let cos_phi_b = phi_b.cos();
-    let t_acac4 = 1.0 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2));
-    let t_b582f = t_69026 * t_cf7f9
-        + cos_delta_sq * sin_beta1_sq * sin_phi_sq * cos_phi * t_b785a * t_e6321
-        - sin_beta1 * cos_delta * cos_phi * t_c6c2f;
-    let t_e28f2 = -(cos_beta1 * p.Iim133 * t_b09c8)
-        - sin_beta1 * sin_delta * t_b09c8 * p.Iim113;
-    let t_f9f94 = sin_phi
-            * (-(cos_beta1 * cos_delta * cos_phi * t_e6321)
-                - cos_phi_sq * sin_delta * sin_beta1_sq * sin_phi * t_b785a * t_e6321)
-        + (cos_beta1 * sin_phi * cos_delta * t_e6321
-                + sin_delta * sin_beta1_sq * sin_phi_sq * cos_phi * t_b785a * t_e6321)
-            * cos_phi;
-    let sin_phi_b_sq = sin_phi_b.powi(2);
-    let t_b4edf = -(sin_phi_b * sin_t_24c23 * sin_theta);
-    let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * t_acac4 * t_b785a } else { 1.0 };
-    let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
-    let t_16ab9 = if cv_exact > 0.0 {
-        let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * t_b785a * cos_t_24c23_sq * t_e6321)
-            - sin_t_24c23
-                * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321
-                    - t_6bfe1.sin() * (1.0 - t_e6321) * cos_t_24c23);
-        t_33558 * t_acac4
+    let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
+    let t_821b2 = gmo.t_69026.powi(2) + t_3f00e * gmo.t_488ea * gmo.t_9387e;
+    let t_ae1e6 = gmo.cos_phi * t_bd5ba
+        + gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e
+        - t_3f00e * gmo.t_748d1;
+    let t_d1c18 = gmo.sin_phi * t_bd5ba
+        + t_3f00e * gmo.t_67896 * gmo.t_9387e
+        - gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * gmo.cos_phi;
+    let t_c6c2f = gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
+        - gmo.t_488ea * gmo.t_9387e * t_e6321;
+    let t_cf7f9 = gmo.t_67896 * gmo.t_9387e * t_e6321
+        + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321;
+    let t_3c3a5 = t_5662f * gmo.cos_theta * gmo.t_82e3f
+        + t_086b4 * gmo.t_67896 * gmo.t_6c290
+        + t_b15f3 * gmo.t_bd797;
+    let t_3fde0 = gmo.t_67896 * gmo.t_9387e * t_d1c18
+        + gmo.t_488ea * t_821b2 * gmo.t_9387e
+        - gmo.t_748d1 * t_ae1e6;
+    let t_475f5 = t_5662f * gmo.t_82e3f * gmo.sin_theta
+        + gmo.t_16a23 * t_b15f3
+        + t_086b4 * gmo.t_488ea * gmo.t_6c290;
+    let t_66b63 = gmo.t_488ea * gmo.sin_phi * gmo.t_9387e * t_ae1e6
+        + gmo.t_69026 * t_821b2
+        - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_d1c18;
+    let t_8a238 = gmo.t_56769 * t_b15f3 + t_5662f * gmo.t_a1dec - t_086b4 * gmo.t_8b23c;
+    let t_b9ea9 = t_ae1e6 * gmo.cos_phi + gmo.sin_phi * t_d1c18;
+    let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
+    let t_96d1d = gmo.t_488ea
+            * (gmo.t_67896 * gmo.t_748d1 * t_e6321
+                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_e6321)
+            * gmo.t_9387e
+        + (-(gmo.t_488ea * gmo.t_748d1 * t_e6321)
+                - gmo.t_488ea * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_e6321)
+            * gmo.t_67896
+            * gmo.t_9387e
+        - gmo.t_488ea * gmo.sin_phi * gmo.t_748d1_sq * gmo.cos_phi * gmo.t_b785a * t_e6321;
+    let t_9a5cd = p.IAC11
+        * p.L3.powi(2)
+        * gmo.t_ad507.powi(2)
+        * w[6]
+        * inv_Lac_sq
+        / (1.0 - (p.L4 - alpha_y.sin() * p.L3).powi(2) * inv_Lac_sq);
+    let t_b582f = gmo.t_69026 * t_cf7f9
+        + gmo.t_9387e_sq * t_488ea_sq * gmo.sin_phi_sq * gmo.cos_phi * gmo.t_b785a * t_e6321
+        - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_c6c2f;
+    let t_c00f7 = gmo.t_16a23
+            * (gmo.t_67896 * gmo.t_6c290 * t_e6321
+                + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321)
+        + (gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
+                - gmo.t_488ea * gmo.t_6c290 * t_e6321)
+            * gmo.t_bd797
+        + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321;
+    let t_f9f94 = gmo.sin_phi
+            * (-(gmo.t_67896 * gmo.t_9387e * gmo.cos_phi * t_e6321)
+                - gmo.cos_phi.powi(2) * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.t_b785a * t_e6321)
+        + (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * t_e6321
+                + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi_sq * gmo.cos_phi * gmo.t_b785a * t_e6321)
+            * gmo.cos_phi;
+    let t_13065 = t_3fde0 * p.Ic12 * gmo.t_748d1
+        - p.Ic13 * gmo.t_488ea * t_66b63 * gmo.sin_phi * gmo.t_9387e
+        - p.Ic11 * gmo.cos_phi * t_b9ea9;
+    let t_348e5 = p.Ic13 * gmo.t_488ea * t_66b63 * gmo.t_9387e * gmo.cos_phi
+        - t_3fde0 * gmo.t_67896 * p.Ic12 * gmo.t_9387e
+        - p.Ic11 * gmo.sin_phi * t_b9ea9;
+    let t_612e7 = t_475f5 * gmo.t_82e3f * gmo.sin_theta
+        + t_8a238 * gmo.t_a1dec
+        + t_3c3a5 * gmo.cos_theta * gmo.t_82e3f;
+    let t_8542c = gmo.t_16a23 * t_475f5 + gmo.t_56769 * t_8a238 + t_3c3a5 * gmo.t_bd797;
+    let t_c0ef9 = t_3c3a5 * gmo.t_67896 * gmo.t_6c290
+        + t_475f5 * gmo.t_488ea * gmo.t_6c290
+        - t_8a238 * gmo.t_8b23c;
+    let t_c468b = -(t_3fde0 * gmo.t_488ea * p.Ic12 * gmo.t_9387e)
+        - p.Ic13 * t_66b63 * gmo.t_69026;
+    let t_371af = gmo.t_748d1_sq * t_e6321 + t_3c0af * gmo.t_9387e;
+    let t_3b6cd = gmo.cos_phi * t_b582f - gmo.t_748d1 * t_f9f94;
+    let t_80fe4 = gmo.t_67896 * t_96d1d
+        + t_3c0af * gmo.t_488ea * gmo.t_748d1
+        - gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * t_e6321;
+    let t_965d8 = t_3c0af * gmo.t_67896 * gmo.t_748d1
+        - gmo.t_488ea * t_96d1d
+        - gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * t_e6321;
+    let t_ea6df = gmo.sin_phi * t_b582f + gmo.t_67896 * gmo.t_9387e * t_f9f94;
+    let t_18599 = -(gmo.t_488ea * p.Ic12 * gmo.t_6c290 * t_c0ef9)
+        - p.Ic11 * t_612e7 * gmo.t_82e3f * gmo.sin_theta
+        - p.Ic13 * gmo.t_16a23 * t_8542c;
+    let t_2da35 = -(p.Ic11 * t_612e7 * gmo.cos_theta * gmo.t_82e3f)
+        - gmo.t_67896 * p.Ic12 * gmo.t_6c290 * t_c0ef9
+        - p.Ic13 * t_8542c * gmo.t_bd797;
+    let t_3274b = p.Ic12 * gmo.t_8b23c * t_c0ef9
+        - p.Ic13 * gmo.t_56769 * t_8542c
+        - p.Ic11 * t_612e7 * gmo.t_a1dec;
+    let t_08519 = gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * t_f9f94
+        + t_3b6cd * gmo.t_488ea * gmo.sin_phi * gmo.t_9387e
+        - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_ea6df;
+    let t_09714 = gmo.t_9387e_sq * t_488ea_sq * t_f9f94
+        + gmo.t_67896 * gmo.t_9387e * t_ea6df
+        - t_3b6cd * gmo.t_748d1;
+    let t_0a61a = gmo.t_67896 * gmo.t_748d1 * t_965d8
+        + gmo.t_488ea * gmo.t_748d1 * t_80fe4
+        + t_371af * gmo.t_9387e;
+    let t_16ab9 = if gmo.cv_exact > 0.0 {
+        let t_33558 = -(gmo.t_488ea * gmo.t_56169 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * gmo.t_6c290_sq * t_e6321)
+            - gmo.t_8b23c
+                * (gmo.t_488ea * gmo.t_56169 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
+                    - gmo.t_371bd * (1.0 - t_e6321) * gmo.t_6c290);
+        t_33558 * gmo.t_acac4
     } else {
         0.0
     };
-    let t_371af = sin_delta_sq * t_e6321 + t_3c0af * cos_delta;
-    let t_3b6cd = cos_phi * t_b582f - sin_delta * t_f9f94;
-    let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
-    let t_80fe4 = cos_beta1 * t_96d1d
-        + t_3c0af * sin_beta1 * sin_delta
-        - sin_beta1 * sin_delta * cos_delta * t_e6321;
-    let t_821b2 = t_69026.powi(2) + t_3f00e * sin_beta1 * cos_delta;
-    let t_965d8 = t_3c0af * cos_beta1 * sin_delta
-        - sin_beta1 * t_96d1d
-        - cos_beta1 * sin_delta * cos_delta * t_e6321;
-    let t_ae1e6 = cos_phi * t_bd5ba
-        + sin_beta1 * t_69026 * sin_phi * cos_delta
-        - t_3f00e * sin_delta;
-    let t_bd797 = t_b4edf - sin_beta1 * cos_t_24c23 * cos_phi_b;
-    let t_d1c18 = sin_phi * t_bd5ba
-        + t_3f00e * cos_beta1 * cos_delta
-        - sin_beta1 * t_69026 * cos_delta * cos_phi;
-    let t_ea6df = sin_phi * t_b582f + cos_beta1 * cos_delta * t_f9f94;
-    let t_03c80 = t_08f12 * sin_beta1 * cos_t_24c23 * sin_phi_b
-        + sin_beta1 * cos_beta1 * sin_t_24c23 * cos_phi_b * t_b785a
-        - t_08f12 * sin_t_24c23 * sin_theta * cos_phi_b
-        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_b785a;
-    let t_08519 = sin_beta1 * t_69026 * cos_delta * t_f9f94
-        + t_3b6cd * sin_beta1 * sin_phi * cos_delta
-        - sin_beta1 * cos_delta * cos_phi * t_ea6df;
-    let t_09714 = cos_delta_sq * sin_beta1_sq * t_f9f94
-        + cos_beta1 * cos_delta * t_ea6df
-        - t_3b6cd * sin_delta;
-    let t_0a61a = cos_beta1 * sin_delta * t_965d8
-        + sin_beta1 * sin_delta * t_80fe4
-        + t_371af * cos_delta;
-    let t_24e5c = t_16ab9 * sin_beta1 * cos_t_24c23 * sin_phi_b
-        + sin_beta1
-            * cos_t_24c23
-            * sin_phi_b
-            * sin_phi
-            * sin_theta
-            * cos_phi
-            * t_b785a
+    let t_533ce = t_3b6cd * gmo.cos_phi + gmo.sin_phi * t_ea6df;
+    let t_654d8 = gmo.t_67896 * t_80fe4 - gmo.t_488ea * t_965d8;
+    let t_71f44 = gmo.t_488ea * t_80fe4 * gmo.t_9387e
+        + gmo.t_67896 * gmo.t_9387e * t_965d8
+        - t_371af * gmo.t_748d1;
+    let t_bc753 = w[4] * gmo.inv_Mos * t_4407a.powi(2) * barrel_unbalance_sq
+        + t_3cfb7 * gmo.t_488ea * t_b09c8 * w[3]
+        + gmo.t_b5017.powi(2) * gmo.inv_MMS * w[3] * shaft_unbalance_sq
+        + w[3] * p.Ims33
+        + gmo.t_488ea * t_8de79 * t_b09c8 * w[3]
+        + w[4] * gmo.inv_Mos * t_9fa20.powi(2) * barrel_unbalance_sq
+        + gmo.inv_MMS
+            * w[3]
+            * shaft_unbalance_sq
+            * (-(gmo.t_97fa5 * gmo.cos_phi) - gmo.t_78ff9 * gmo.sin_phi).powi(2)
+        + w[4] * gmo.inv_Mos * barrel_unbalance_sq * t_49a87.powi(2)
+        + t_08f12 * w[4] * gmo.sin_theta * t_a7e0e
+        - t_348e5 * w[3] * t_d1c18
+        - t_2da35 * t_3c3a5 * w[3]
+        - t_55695 * gmo.t_67896 * t_b09c8 * w[3]
+        - gmo.t_67896 * t_b09c8 * w[3] * t_e28f2
+        - t_08f12 * w[4] * gmo.cos_theta * t_a18b2
+        - t_821b2 * t_c468b * w[3]
+        - t_3274b * t_8a238 * w[3]
+        - t_18599 * t_475f5 * w[3]
+        - t_13065 * t_ae1e6 * w[3];
+    let t_24e5c = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
+        + gmo.t_488ea
+            * gmo.t_6c290
+            * gmo.t_82e3f
+            * gmo.sin_phi
+            * gmo.sin_theta
+            * gmo.cos_phi
+            * gmo.t_b785a
             * t_e6321
-        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_e6321
-        - sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi_b * cos_phi * t_b785a * t_e6321
-        - t_16ab9 * sin_t_24c23 * sin_theta * cos_phi_b
-        - cos_theta * sin_phi_b * sin_t_24c23;
-    let t_30bfb = t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta;
-    let t_3fde0 = cos_beta1 * cos_delta * t_d1c18
-        + sin_beta1 * t_821b2 * cos_delta
-        - sin_delta * t_ae1e6;
-    let t_4407a = t_08f12 * sin_theta * cos_phi_b * t_c3f30
-        - t_08f12 * sin_phi_b * sin_theta * t_e2edd;
-    let t_48fd9 = -(t_16ab9 * sin_phi_b * t_c3f30) - t_16ab9 * cos_phi_b * t_e2edd;
-    let t_49a87 = -(t_08f12 * sin_phi_b * t_c3f30) - t_08f12 * cos_phi_b * t_e2edd;
-    let t_533ce = t_3b6cd * cos_phi + sin_phi * t_ea6df;
-    let t_5662f = -(t_16a23 * sin_beta1 * cos_beta1 * sin_t_24c23 * t_b785a)
-        - sin_t_24c23 * t_b785a * t_bd797 * cos_beta1_sq
-        - t_56769 * cos_beta1 * cos_t_24c23 * t_b785a;
-    let t_654d8 = cos_beta1 * t_80fe4 - sin_beta1 * t_965d8;
-    let t_66b63 = sin_beta1 * sin_phi * cos_delta * t_ae1e6
-        + t_69026 * t_821b2
-        - sin_beta1 * cos_delta * cos_phi * t_d1c18;
-    let t_71f44 = sin_beta1 * t_80fe4 * cos_delta
-        + cos_beta1 * cos_delta * t_965d8
-        - t_371af * sin_delta;
-    let t_9fa20 = t_08f12 * cos_theta * cos_phi_b * t_c3f30
-        - t_08f12 * cos_theta * sin_phi_b * t_e2edd;
-    let t_a0bbf = t_16ab9 * cos_theta * sin_t_24c23 * cos_phi_b
-        + sin_beta1
-            * cos_beta1
-            * sin_t_24c23
-            * sin_phi
-            * cos_phi_b
-            * cos_phi
-            * t_b785a
-            * t_e6321
-        + t_b4edf
-        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_phi_b
-        - sin_beta1
-            * cos_t_24c23
-            * cos_theta
-            * sin_phi_b
-            * sin_phi
-            * cos_phi
-            * t_b785a
-            * t_e6321
-        - sin_beta1 * cos_t_24c23 * cos_phi_b * t_e6321;
-    let t_a18b2 = -(t_08f12 * sin_phi_b * p.Ios13 * sin_theta)
-        - t_08f12 * cos_theta * p.Ios33
-        - t_08f12 * p.Ios23 * sin_theta * cos_phi_b;
-    let t_a7e0e = t_08f12 * sin_theta * p.Ios33
-        - t_08f12 * p.Ios23 * cos_theta * cos_phi_b
-        - t_08f12 * cos_theta * sin_phi_b * p.Ios13;
-    let t_b15f3 = t_08f12 * sin_phi_b * sin_t_24c23
-        + t_08f12 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        + t_08f12 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
-    let t_b9ea9 = t_ae1e6 * cos_phi + sin_phi * t_d1c18;
-    let t_c00f7 = t_16a23
-            * (cos_beta1 * cos_t_24c23 * t_e6321
-                + sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321)
-        + (sin_beta1 * cos_beta1 * sin_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321
-                - sin_beta1 * cos_t_24c23 * t_e6321)
-            * t_bd797
-        + sin_beta1 * t_56769 * cos_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321;
-    let t_d28ae = cos_theta * sin_phi_b + t_16ab9 * sin_theta * cos_phi_b;
-    let t_d6ac3 = sin_phi_b * sin_t_24c23 * sin_theta * t_b785a * cos_beta1_sq
-        + t_08f12 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        - sin_beta1 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_b785a
-        - t_08f12 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
-    let t_ff47e = t_16ab9 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_e6321
-        + cos_theta
-            * sin_phi_b
-            * sin_beta1_sq
-            * sin_t_24c23
-            * sin_phi
-            * cos_phi
-            * t_b785a
-            * t_e6321
-        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_e6321
-        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - sin_beta1
-            * cos_beta1
-            * sin_phi_b
-            * sin_t_24c23
-            * sin_phi
-            * sin_theta
-            * cos_phi
-            * t_b785a
-            * t_e6321
-        - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
-    let t_0254e = w[4] * inv_Mos * t_48fd9 * t_49a87 * barrel_unbalance_sq;
-    let t_7470f = inv_Mos
-        * (t_16ab9 * cos_theta * cos_phi_b * t_c3f30
-            - t_16ab9 * cos_theta * sin_phi_b * t_e2edd
-            - sin_theta * cos_phi_b * t_e2edd
-            - sin_phi_b * sin_theta * t_c3f30)
-        * p.barrel_unbalance;
-    let t_83733 = (t_08f12 * cos_theta * sin_t_24c23 * cos_phi_b
-            + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_b785a
-            - t_08f12 * cos_beta1 * cos_t_24c23 * sin_phi_b
-            - sin_t_24c23 * cos_phi_b * t_b785a * cos_beta1_sq)
-        * sin_phi_b
-        * sin_theta;
-    let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
-        - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
-    let t_086b4 = t_03c80 * cos_theta * sin_phi_b + t_83733 + cos_phi_b * t_d6ac3;
-    let t_13065 = t_3fde0 * p.Ic12 * sin_delta
-        - p.Ic13 * sin_beta1 * t_66b63 * sin_phi * cos_delta
-        - p.Ic11 * cos_phi * t_b9ea9;
-    let t_274bc = t_16ab9 * sin_phi_b * sin_t_24c23
-        + t_30bfb * cos_beta1 * cos_t_24c23
-        + sin_beta1 * cos_t_24c23 * t_d28ae;
-    let t_348e5 = p.Ic13 * sin_beta1 * t_66b63 * cos_delta * cos_phi
-        - t_3fde0 * cos_beta1 * p.Ic12 * cos_delta
-        - p.Ic11 * sin_phi * t_b9ea9;
-    let t_54f07 = t_09714 * p.Ic12 * sin_delta
-        - t_08519 * p.Ic13 * sin_beta1 * sin_phi * cos_delta
-        - p.Ic11 * t_533ce * cos_phi;
+        - gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec * t_e6321
+        - t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * gmo.t_b785a * t_e6321
+        - t_16ab9 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
+        - gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c;
+    let t_30bfb = t_16ab9 * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta;
+    let t_48fd9 = -(t_16ab9 * gmo.t_82e3f * gmo.t_c3f30) - t_16ab9 * gmo.t_a1dec * gmo.t_e2edd;
+    let t_54f07 = t_09714 * p.Ic12 * gmo.t_748d1
+        - t_08519 * p.Ic13 * gmo.t_488ea * gmo.sin_phi * gmo.t_9387e
+        - p.Ic11 * t_533ce * gmo.cos_phi;
     let t_5d3d8 = t_0a61a * p.Iim113 + t_654d8 * p.Iim133;
     let t_5e060 = t_0a61a * p.Iim213 + t_654d8 * p.Iim233;
     let t_5e6cd = t_0a61a * p.Iim211 + t_654d8 * p.Iim213;
-    let t_aa088 = -(t_08519 * p.Ic13 * t_69026)
-        - t_09714 * sin_beta1 * p.Ic12 * cos_delta;
+    let t_a0bbf = t_16ab9 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+        + gmo.t_488ea
+            * gmo.t_67896
+            * gmo.t_8b23c
+            * gmo.sin_phi
+            * gmo.t_a1dec
+            * gmo.cos_phi
+            * gmo.t_b785a
+            * t_e6321
+        - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
+        - gmo.t_488ea
+            * gmo.t_6c290
+            * gmo.cos_theta
+            * gmo.t_82e3f
+            * gmo.sin_phi
+            * gmo.cos_phi
+            * gmo.t_b785a
+            * t_e6321
+        - gmo.t_488ea * gmo.t_6c290 * gmo.t_a1dec * t_e6321
+        - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
+    let t_aa088 = -(t_08519 * p.Ic13 * gmo.t_69026)
+        - t_09714 * gmo.t_488ea * p.Ic12 * gmo.t_9387e;
     let t_affdb = t_654d8 * p.Iim113 + t_0a61a * p.Iim111;
-    let t_b8966 = t_24e5c * cos_theta * sin_phi_b
-        + sin_phi_b * sin_theta * t_a0bbf
-        + cos_phi_b * t_ff47e;
-    let t_b94d3 = t_7470f - p.rOSz * cos_theta;
-    let t_c468b = -(t_3fde0 * sin_beta1 * p.Ic12 * cos_delta)
-        - p.Ic13 * t_66b63 * t_69026;
-    let t_c551c = (t_16ab9 * sin_theta * cos_phi_b * t_c3f30
-                + cos_theta * sin_phi_b * t_c3f30
-                + cos_theta * cos_phi_b * t_e2edd
-                - t_16ab9 * sin_phi_b * sin_theta * t_e2edd)
-            * inv_Mos
+    let t_ca15d = t_08519 * p.Ic13 * gmo.t_488ea * gmo.t_9387e * gmo.cos_phi
+        - t_09714 * gmo.t_67896 * p.Ic12 * gmo.t_9387e
+        - p.Ic11 * t_533ce * gmo.sin_phi;
+    let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
+    let t_ff47e = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_e6321
+        + gmo.cos_theta
+            * gmo.t_82e3f
+            * t_488ea_sq
+            * gmo.t_8b23c
+            * gmo.sin_phi
+            * gmo.cos_phi
+            * gmo.t_b785a
+            * t_e6321
+        + gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_e6321
+        - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec
+        - gmo.t_488ea
+            * gmo.t_67896
+            * gmo.t_82e3f
+            * gmo.t_8b23c
+            * gmo.sin_phi
+            * gmo.sin_theta
+            * gmo.cos_phi
+            * gmo.t_b785a
+            * t_e6321
+        - gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f
+        - gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta;
+    let t_0254e = w[4] * gmo.inv_Mos * t_48fd9 * t_49a87 * barrel_unbalance_sq;
+    let t_7470f = gmo.inv_Mos
+        * (t_16ab9 * gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30
+            - t_16ab9 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd
+            - gmo.sin_theta * gmo.t_a1dec * gmo.t_e2edd
+            - gmo.t_82e3f * gmo.sin_theta * gmo.t_c3f30)
+        * p.barrel_unbalance;
+    let t_08643 = (gmo.cos_theta * gmo.t_a1dec - t_16ab9 * gmo.t_82e3f * gmo.sin_theta) * gmo.cos_theta
+        - gmo.sin_theta * (-(gmo.sin_theta * gmo.t_a1dec) - t_16ab9 * gmo.cos_theta * gmo.t_82e3f);
+    let t_274bc = t_16ab9 * gmo.t_82e3f * gmo.t_8b23c
+        + t_30bfb * gmo.t_67896 * gmo.t_6c290
+        + gmo.t_488ea * gmo.t_6c290 * t_d28ae;
+    let t_3ddcd = gmo.t_488ea * t_5e060
+        - t_5e6cd * gmo.t_67896 * gmo.t_748d1
+        - gmo.t_67896 * t_71f44 * p.Iim222 * gmo.t_9387e;
+    let t_5b58a = -(t_5e060 * gmo.t_67896)
+        - gmo.t_488ea * t_5e6cd * gmo.t_748d1
+        - gmo.t_488ea * t_71f44 * p.Iim222 * gmo.t_9387e;
+    let t_a7c6d = gmo.t_488ea * t_5d3d8
+        - p.Iim122 * gmo.t_67896 * t_71f44 * gmo.t_9387e
+        - gmo.t_67896 * gmo.t_748d1 * t_affdb;
+    let t_b8966 = t_24e5c * gmo.cos_theta * gmo.t_82e3f
+        + gmo.t_82e3f * gmo.sin_theta * t_a0bbf
+        + gmo.t_a1dec * t_ff47e;
+    let t_b94d3 = t_7470f - p.rOSz * gmo.cos_theta;
+    let t_c551c = (t_16ab9 * gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30
+                + gmo.cos_theta * gmo.t_82e3f * gmo.t_c3f30
+                + gmo.cos_theta * gmo.t_a1dec * gmo.t_e2edd
+                - t_16ab9 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd)
+            * gmo.inv_Mos
             * p.barrel_unbalance
-        - p.rOSz * sin_theta;
-    let t_ca15d = t_08519 * p.Ic13 * sin_beta1 * cos_delta * cos_phi
-        - t_09714 * cos_beta1 * p.Ic12 * cos_delta
-        - p.Ic11 * t_533ce * sin_phi;
-    let t_e3b03 = sin_theta * cos_phi_b * t_d28ae
-        + t_30bfb * cos_theta * cos_phi_b
-        + t_16ab9 * sin_phi_b_sq;
+        - p.rOSz * gmo.sin_theta;
+    let t_e3b03 = gmo.sin_theta * gmo.t_a1dec * t_d28ae
+        + t_30bfb * gmo.cos_theta * gmo.t_a1dec
+        + t_16ab9 * gmo.t_82e3f_sq;
+    let t_f4474 = -(t_5d3d8 * gmo.t_67896)
+        - gmo.t_488ea * gmo.t_748d1 * t_affdb
+        - p.Iim122 * gmo.t_488ea * t_71f44 * gmo.t_9387e;
     let t_d1f4a = w[4] * t_9fa20 * p.barrel_unbalance * t_b94d3;
     let t_f4004 = w[4] * t_4407a * p.barrel_unbalance * t_c551c;
-    let t_3c3a5 = t_5662f * cos_theta * sin_phi_b
-        + t_086b4 * cos_beta1 * cos_t_24c23
-        + t_b15f3 * t_bd797;
-    let t_3ddcd = sin_beta1 * t_5e060
-        - t_5e6cd * cos_beta1 * sin_delta
-        - cos_beta1 * t_71f44 * p.Iim222 * cos_delta;
-    let t_475f5 = t_5662f * sin_phi_b * sin_theta
-        + t_16a23 * t_b15f3
-        + t_086b4 * sin_beta1 * cos_t_24c23;
-    let t_5b58a = -(t_5e060 * cos_beta1)
-        - sin_beta1 * t_5e6cd * sin_delta
-        - sin_beta1 * t_71f44 * p.Iim222 * cos_delta;
-    let t_642c9 = t_274bc * t_56769 + cos_phi_b * t_c00f7 - sin_t_24c23 * t_b8966;
-    let t_6614c = sin_phi_b_sq + t_08643 * cos_phi_b;
-    let t_86a5d = sin_beta1 * cos_t_24c23 * t_b8966
-        + t_16a23 * t_274bc
-        + sin_phi_b * sin_theta * t_c00f7;
-    let t_88450 = cos_theta * t_e3b03
-        + t_08643 * sin_phi_b * sin_theta
-        - sin_phi_b * sin_theta * cos_phi_b;
-    let t_8a238 = t_56769 * t_b15f3 + t_5662f * cos_phi_b - t_086b4 * sin_t_24c23;
-    let t_a7c6d = sin_beta1 * t_5d3d8
-        - p.Iim122 * cos_beta1 * t_71f44 * cos_delta
-        - cos_beta1 * sin_delta * t_affdb;
-    let t_b681d = t_08643 * cos_theta * sin_phi_b
-        - sin_theta * t_e3b03
-        - cos_theta * sin_phi_b * cos_phi_b;
-    let t_f4474 = -(t_5d3d8 * cos_beta1)
-        - sin_beta1 * sin_delta * t_affdb
-        - p.Iim122 * sin_beta1 * t_71f44 * cos_delta;
-    let t_feaf0 = t_274bc * t_bd797
-        + cos_theta * sin_phi_b * t_c00f7
-        + cos_beta1 * cos_t_24c23 * t_b8966;
-    let t_11531 = cos_theta * t_88450 - sin_theta * t_b681d;
-    let t_2a5d3 = t_bd797 * t_feaf0 + t_16a23 * t_86a5d + t_56769 * t_642c9;
-    let t_55db1 = sin_beta1 * cos_t_24c23 * t_86a5d
-        + cos_beta1 * cos_t_24c23 * t_feaf0
-        - t_642c9 * sin_t_24c23;
-    let t_612e7 = t_475f5 * sin_phi_b * sin_theta
-        + t_8a238 * cos_phi_b
-        + t_3c3a5 * cos_theta * sin_phi_b;
-    let t_7c043 = t_88450 * sin_theta * cos_phi_b
-        + cos_theta * cos_phi_b * t_b681d
-        - t_6614c * sin_phi_b;
-    let t_8542c = t_16a23 * t_475f5 + t_56769 * t_8a238 + t_3c3a5 * t_bd797;
-    let t_9bffc = t_642c9 * cos_phi_b
-        + sin_phi_b * t_86a5d * sin_theta
-        + cos_theta * sin_phi_b * t_feaf0;
-    let t_b5f8a = cos_theta * sin_phi_b * t_b681d
-        + sin_phi_b * t_88450 * sin_theta
-        + t_6614c * cos_phi_b;
-    let t_c0ef9 = t_3c3a5 * cos_beta1 * cos_t_24c23
-        + t_475f5 * sin_beta1 * cos_t_24c23
-        - t_8a238 * sin_t_24c23;
-    let t_18599 = -(sin_beta1 * p.Ic12 * cos_t_24c23 * t_c0ef9)
-        - p.Ic11 * t_612e7 * sin_phi_b * sin_theta
-        - p.Ic13 * t_16a23 * t_8542c;
-    let t_2da35 = -(p.Ic11 * t_612e7 * cos_theta * sin_phi_b)
-        - cos_beta1 * p.Ic12 * cos_t_24c23 * t_c0ef9
-        - p.Ic13 * t_8542c * t_bd797;
-    let t_3274b = p.Ic12 * sin_t_24c23 * t_c0ef9
-        - p.Ic13 * t_56769 * t_8542c
-        - p.Ic11 * t_612e7 * cos_phi_b;
-    let t_3f092 = t_55db1 * p.Ic12 * sin_t_24c23
-        - p.Ic11 * t_9bffc * cos_phi_b
-        - p.Ic13 * t_2a5d3 * t_56769;
-    let t_6774f = p.Ios23 * t_11531 + t_b5f8a * p.Ios12 + p.Ios22 * t_7c043;
-    let t_722b0 = p.Ios23 * t_7c043 + p.Ios13 * t_b5f8a + t_11531 * p.Ios33;
-    let t_af45b = -(p.Ic11 * sin_phi_b * sin_theta * t_9bffc)
-        - sin_beta1 * t_55db1 * p.Ic12 * cos_t_24c23
-        - p.Ic13 * t_16a23 * t_2a5d3;
-    let t_eccae = t_b5f8a * p.Ios11 + t_7c043 * p.Ios12 + t_11531 * p.Ios13;
-    let t_ed6ce = -(t_55db1 * cos_beta1 * p.Ic12 * cos_t_24c23)
-        - p.Ic13 * t_2a5d3 * t_bd797
-        - p.Ic11 * cos_theta * sin_phi_b * t_9bffc;
-    let t_37ee7 = t_722b0 * sin_theta
-        - cos_theta * sin_phi_b * t_eccae
-        - t_6774f * cos_theta * cos_phi_b;
+    let t_642c9 = t_274bc * gmo.t_56769 + gmo.t_a1dec * t_c00f7 - gmo.t_8b23c * t_b8966;
+    let t_6614c = gmo.t_82e3f_sq + t_08643 * gmo.t_a1dec;
+    let t_86a5d = gmo.t_488ea * gmo.t_6c290 * t_b8966
+        + gmo.t_16a23 * t_274bc
+        + gmo.t_82e3f * gmo.sin_theta * t_c00f7;
+    let t_88450 = gmo.cos_theta * t_e3b03
+        + t_08643 * gmo.t_82e3f * gmo.sin_theta
+        - gmo.t_82e3f * gmo.sin_theta * gmo.t_a1dec;
+    let t_b681d = t_08643 * gmo.cos_theta * gmo.t_82e3f
+        - gmo.sin_theta * t_e3b03
+        - gmo.cos_theta * gmo.t_82e3f * gmo.t_a1dec;
+    let t_feaf0 = t_274bc * gmo.t_bd797
+        + gmo.cos_theta * gmo.t_82e3f * t_c00f7
+        + gmo.t_67896 * gmo.t_6c290 * t_b8966;
+    let t_11531 = gmo.cos_theta * t_88450 - gmo.sin_theta * t_b681d;
+    let t_2a5d3 = gmo.t_bd797 * t_feaf0 + gmo.t_16a23 * t_86a5d + gmo.t_56769 * t_642c9;
+    let t_55db1 = gmo.t_488ea * gmo.t_6c290 * t_86a5d
+        + gmo.t_67896 * gmo.t_6c290 * t_feaf0
+        - t_642c9 * gmo.t_8b23c;
     let t_7a577 = t_0254e
-        + t_371af * cos_delta * t_b09c8 * p.Iim113 * w[3]
-        + t_371af * p.Iim213 * cos_delta * t_b09c8 * w[3]
+        + t_371af * gmo.t_9387e * t_b09c8 * p.Iim113 * w[3]
+        + t_371af * p.Iim213 * gmo.t_9387e * t_b09c8 * w[3]
         + t_d1f4a
         + t_f4004
         - w[4] * t_88450 * t_a18b2
         - w[4]
             * t_6614c
-            * (t_08f12 * p.Ios23 * sin_phi_b - t_08f12 * p.Ios13 * cos_phi_b)
+            * (t_08f12 * p.Ios23 * gmo.t_82e3f - t_08f12 * p.Ios13 * gmo.t_a1dec)
         - t_8de79 * t_965d8 * w[3]
         - t_348e5 * w[3] * t_ea6df
-        - sin_beta1 * cos_delta * t_c468b * w[3] * t_f9f94
+        - gmo.t_488ea * gmo.t_9387e * t_c468b * w[3] * t_f9f94
         - t_80fe4 * w[3] * t_e28f2
         - t_3274b * t_642c9 * w[3]
         - t_18599 * t_86a5d * w[3]
@@ -1892,84 +1415,84 @@ pub fn generalized_inertia_global(
         - t_55695 * t_80fe4 * w[3]
         - w[4] * t_a7e0e * t_b681d
         - t_2da35 * w[3] * t_feaf0;
-    let t_bc4fd = -(t_6774f * sin_theta * cos_phi_b)
-        - sin_phi_b * sin_theta * t_eccae
-        - t_722b0 * cos_theta;
-    let t_bc753 = w[4] * inv_Mos * t_4407a.powi(2) * barrel_unbalance_sq
-        + t_3cfb7 * sin_beta1 * t_b09c8 * w[3]
-        + (t_78ff9 * cos_phi - sin_phi * t_97fa5).powi(2)
-            * inv_MMS
-            * w[3]
-            * shaft_unbalance_sq
-        + w[3] * p.Ims33
-        + sin_beta1 * t_8de79 * t_b09c8 * w[3]
-        + w[4] * inv_Mos * t_9fa20.powi(2) * barrel_unbalance_sq
-        + inv_MMS
-            * w[3]
-            * shaft_unbalance_sq
-            * (-(t_97fa5 * cos_phi) - t_78ff9 * sin_phi).powi(2)
-        + w[4] * inv_Mos * barrel_unbalance_sq * t_49a87.powi(2)
-        + t_08f12 * w[4] * sin_theta * t_a7e0e
-        - t_348e5 * w[3] * t_d1c18
-        - t_2da35 * t_3c3a5 * w[3]
-        - t_55695 * cos_beta1 * t_b09c8 * w[3]
-        - cos_beta1 * t_b09c8 * w[3] * t_e28f2
-        - t_08f12 * w[4] * cos_theta * t_a18b2
-        - t_821b2 * t_c468b * w[3]
-        - t_3274b * t_8a238 * w[3]
-        - t_18599 * t_475f5 * w[3]
-        - t_13065 * t_ae1e6 * w[3];
+    let t_7c043 = t_88450 * gmo.sin_theta * gmo.t_a1dec
+        + gmo.cos_theta * gmo.t_a1dec * t_b681d
+        - t_6614c * gmo.t_82e3f;
+    let t_9bffc = t_642c9 * gmo.t_a1dec
+        + gmo.t_82e3f * t_86a5d * gmo.sin_theta
+        + gmo.cos_theta * gmo.t_82e3f * t_feaf0;
+    let t_b5f8a = gmo.cos_theta * gmo.t_82e3f * t_b681d
+        + gmo.t_82e3f * t_88450 * gmo.sin_theta
+        + t_6614c * gmo.t_a1dec;
+    let t_3f092 = t_55db1 * p.Ic12 * gmo.t_8b23c
+        - p.Ic11 * t_9bffc * gmo.t_a1dec
+        - p.Ic13 * t_2a5d3 * gmo.t_56769;
+    let t_6774f = p.Ios23 * t_11531 + t_b5f8a * p.Ios12 + p.Ios22 * t_7c043;
+    let t_722b0 = p.Ios23 * t_7c043 + p.Ios13 * t_b5f8a + t_11531 * p.Ios33;
+    let t_af45b = -(p.Ic11 * gmo.t_82e3f * gmo.sin_theta * t_9bffc)
+        - gmo.t_488ea * t_55db1 * p.Ic12 * gmo.t_6c290
+        - p.Ic13 * gmo.t_16a23 * t_2a5d3;
+    let t_eccae = t_b5f8a * p.Ios11 + t_7c043 * p.Ios12 + t_11531 * p.Ios13;
+    let t_ed6ce = -(t_55db1 * gmo.t_67896 * p.Ic12 * gmo.t_6c290)
+        - p.Ic13 * t_2a5d3 * gmo.t_bd797
+        - p.Ic11 * gmo.cos_theta * gmo.t_82e3f * t_9bffc;
+    let t_37ee7 = t_722b0 * gmo.sin_theta
+        - gmo.cos_theta * gmo.t_82e3f * t_eccae
+        - t_6774f * gmo.cos_theta * gmo.t_a1dec;
+    let t_bc4fd = -(t_6774f * gmo.sin_theta * gmo.t_a1dec)
+        - gmo.t_82e3f * gmo.sin_theta * t_eccae
+        - t_722b0 * gmo.cos_theta;
     let t_63d0c = t_0254e
-        + t_08f12 * w[4] * t_37ee7 * sin_theta
-        + sin_beta1 * t_a7c6d * t_b09c8 * w[3]
-        + t_3ddcd * sin_beta1 * t_b09c8 * w[3]
+        + t_08f12 * w[4] * t_37ee7 * gmo.sin_theta
+        + gmo.t_488ea * t_a7c6d * t_b09c8 * w[3]
+        + t_3ddcd * gmo.t_488ea * t_b09c8 * w[3]
         + t_d1f4a
         + t_f4004
-        - cos_beta1 * t_b09c8 * w[3] * t_f4474
+        - gmo.t_67896 * t_b09c8 * w[3] * t_f4474
         - t_3c3a5 * w[3] * t_ed6ce
         - t_ca15d * w[3] * t_d1c18
-        - t_5b58a * cos_beta1 * t_b09c8 * w[3]
+        - t_5b58a * gmo.t_67896 * t_b09c8 * w[3]
         - t_475f5 * t_af45b * w[3]
         - t_54f07 * t_ae1e6 * w[3]
-        - t_08f12 * w[4] * cos_theta * t_bc4fd
+        - t_08f12 * w[4] * gmo.cos_theta * t_bc4fd
         - t_3f092 * t_8a238 * w[3]
         - t_821b2 * t_aa088 * w[3];
-    let t_d8044 = (-(t_17c41 * cos_beta1 * t_e6321) - sin_beta1 * t_8ed64).powi(2)
+    let t_d8044 = (-(gmo.t_17c41 * gmo.t_67896 * t_e6321) - gmo.t_488ea * t_8ed64).powi(2)
             * p.Mim2
             * w[3]
-        + (cos_beta1 * t_8ed64 - t_17c41 * sin_beta1 * t_e6321).powi(2) * p.Mim2 * w[3]
+        + (gmo.t_67896 * t_8ed64 - gmo.t_17c41 * gmo.t_488ea * t_e6321).powi(2) * p.Mim2 * w[3]
         + w[6]
             * p.MAC
             * (t_8c8ed
-                + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
+                + gmo.t_48cda * gmo.t_75ba8 * gmo.t_ad507 * gmo.inv_Lac * p.L3 * gmo.t_e3333
                 + t_e1760).powi(2)
         + p.MRAM
-            * (inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 + t_a6e0f + t_db46b).powi(2)
+            * (gmo.t_48cda * gmo.t_ad507 * gmo.t_c4386 * p.L3 + t_a6e0f + t_db46b).powi(2)
             * w[6]
         + p.Mvp * w[6] * p.rvpz.powi(2)
         + w[4] * p.Mos * t_c551c.powi(2)
-        + w[4] * inv_Mos * t_48fd9.powi(2) * barrel_unbalance_sq
+        + w[4] * gmo.inv_Mos * t_48fd9.powi(2) * barrel_unbalance_sq
         + p.Ivp11 * w[6]
         + (t_a6e0f
-                + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
+                + gmo.t_48cda * gmo.t_75ba8 * gmo.t_ad507 * gmo.inv_Lac * gmo.t_c4386 * p.L3
                 + t_db46b).powi(2)
             * w[6]
             * p.MAC
         + p.Mim1 * t_e6321.powi(2) * p.rim1z.powi(2) * w[3]
         + p.MRAM
             * w[6]
-            * (inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 + t_8c8ed + t_e1760).powi(2)
-        + p.IAC11 * p.L3.powi(2) * cos_alpha_y.powi(2) * w[6] * inv_Lac_sq / t_7bcf5
+            * (gmo.t_48cda * gmo.t_ad507 * p.L3 * gmo.t_e3333 + t_8c8ed + t_e1760).powi(2)
+        + t_9a5cd
         + w[4] * t_b94d3.powi(2) * p.Mos
-        + p.Mc2 * L_KI_sq * w[3]
-        - (t_71f44 * sin_delta * p.Iim222 - t_5e6cd * cos_delta) * t_371af * w[3]
-        - w[4] * t_6614c * (t_6774f * sin_phi_b - cos_phi_b * t_eccae)
+        + p.Mc2 * gmo.L_KI_sq * w[3]
+        - (t_71f44 * gmo.t_748d1 * p.Iim222 - t_5e6cd * gmo.t_9387e) * t_371af * w[3]
+        - w[4] * t_6614c * (t_6774f * gmo.t_82e3f - gmo.t_a1dec * t_eccae)
         - t_5b58a * t_80fe4 * w[3]
         - w[4] * t_88450 * t_bc4fd
         - t_3ddcd * t_965d8 * w[3]
-        - t_371af * w[3] * (p.Iim122 * t_71f44 * sin_delta - cos_delta * t_affdb)
+        - t_371af * w[3] * (p.Iim122 * t_71f44 * gmo.t_748d1 - gmo.t_9387e * t_affdb)
         - t_965d8 * t_a7c6d * w[3]
-        - sin_beta1 * cos_delta * t_aa088 * w[3] * t_f9f94
+        - gmo.t_488ea * gmo.t_9387e * t_aa088 * w[3] * t_f9f94
         - t_3f092 * t_642c9 * w[3]
         - w[3] * t_ed6ce * t_feaf0
         - t_86a5d * t_af45b * w[3]
@@ -1985,386 +1508,309 @@ pub fn generalized_inertia_global(
 /// the non-ideal components of its reaction slice, a row per coordinate and a column per slot: the
 /// forces' derivatives with respect to the slots.
 ///
-/// From `dynamics generalized slots global`. Operations: 1249.
+/// From `dynamics generalized slots global`. Operations: 1101.
 #[must_use]
 pub fn generalized_slots_global(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     _xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
     _lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
 ) -> [[f64; 46]; 2] {
-    let phi = q.phi[0];
-    let theta = q.theta[0];
-    let inv_Mos = 1.0 / p.Mos;
-    let cos_theta = theta.cos();
-    let t_78ff9 = p.shaft_unbalance_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let t_97fa5 = p.shaft_unbalance_phase.sin();
-    let inv_MMS = 1.0 / p.MMS;
-    let cos_phi = phi.cos();
-    let t_c3f30 = p.barrel_unbalance_phase.cos();
-    let t_e2edd = p.barrel_unbalance_phase.sin();
+    let t_1a4ff = -(p.rOSz * gmo.cos_theta);
+    let t_69026_sq = gmo.t_69026.powi(2);
+    let t_39cfe = -(p.rOSz * gmo.sin_theta);
+    let t_5cfcf = -(gmo.t_82e3f * gmo.sin_theta * gmo.t_a1dec);
+    let t_488ea_sq = gmo.t_488ea.powi(2);
+    let rI_2 = -(gmo.L_KI * gmo.sin_theta);
+    let t_67896_sq = gmo.t_67896.powi(2);
+    let t_e5230 = -(gmo.cos_theta * gmo.t_82e3f * gmo.t_a1dec);
     let t_ebaa1 = -w[8];
-    let half_theta = 0.5 * theta;
-    let t_1a4ff = -(p.rOSz * cos_theta);
-    let t_39cfe = -(p.rOSz * sin_theta);
-    let t_438eb = p.rOSz * sin_theta;
-    let t_60f7c = cos_theta * L_KI;
-    let cos_phi_sq = cos_phi.powi(2);
-    let sin_phi_sq = sin_phi.powi(2);
-    let t_937ca = L_KI * sin_theta;
-    let t_993cb = cos_theta * p.rB4toBz;
-    let rI_2 = -(L_KI * sin_theta);
-    let t_b3e99 = cos_theta * p.rB3FtoBz;
-    let L_KI_sq = L_KI.powi(2);
-    let t_d8c76 = p.rB3StoBz * cos_theta;
-    let t_05160 = p.Ry + t_60f7c;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_131bc = p.Ry.powi(2) + L_KI_sq + 2.0 * p.Ry * cos_theta * L_KI;
-    let t_a8c0b = t_78ff9 * sin_phi + t_97fa5 * cos_phi;
-    let t_c3c8c = -(t_97fa5 * cos_phi) - t_78ff9 * sin_phi;
-    let beta1 = if abs_cv_offset > 0.0 { t_937ca.atan2(t_05160) } else { half_theta };
-    let Lim = if abs_cv_offset > 0.0 { t_131bc.sqrt() } else { 2.0 * p.Ry * half_theta.cos() };
-    let t_17c41 = Lim - p.IP;
-    let sin_beta1 = beta1.sin();
-    let cos_beta1 = beta1.cos();
-    let t_8ed64 = if abs_cv_offset > 0.0 {
-        -(p.Ry * L_KI * sin_theta / t_131bc.sqrt())
+    let t_8ed64 = if gmo.abs_cv_offset > 0.0 {
+        -(p.Ry * gmo.L_KI * gmo.sin_theta * gmo.t_b46b9)
     } else {
-        -(p.Ry * half_theta.sin())
+        -(p.Ry * gmo.t_6e500)
     };
-    let t_9a889 = -(w[8] * (p.shaft_unbalance * inv_MMS * t_a8c0b + p.shaft_unbalance * inv_MMS * t_c3c8c));
-    let t_6bfe1 = theta - beta1;
-    let sin_beta1_sq = sin_beta1.powi(2);
-    let cos_beta1_sq = cos_beta1.powi(2);
-    let t_1e2d9 = t_17c41 * sin_beta1 + rI_2;
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_de4c4 = p.Ry + t_60f7c - t_17c41 * cos_beta1;
-    let t_e6321 = if abs_cv_offset > 0.0 {
-        let t_4829c = sin_theta.powi(2) * L_KI_sq;
-        (t_4829c + t_05160 * cos_theta * L_KI) / (t_4829c + t_05160.powi(2))
+    let t_c3c8c = -(gmo.t_97fa5 * gmo.cos_phi) - gmo.t_78ff9 * gmo.sin_phi;
+    let t_08f12 = if gmo.cv_exact > 0.0 { gmo.t_56169 * gmo.t_67896 * gmo.t_acac4 * gmo.t_b785a } else { 1.0 };
+    let t_5662f = -(gmo.t_16a23 * gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_b785a)
+        - gmo.t_8b23c * gmo.t_b785a * gmo.t_bd797 * t_67896_sq
+        - gmo.t_56769 * gmo.t_67896 * gmo.t_6c290 * gmo.t_b785a;
+    let t_b09c8 = gmo.t_67896.powi(3) * gmo.t_9387e_sq * gmo.t_b785a
+        + gmo.t_67896 * gmo.t_748d1_sq * gmo.t_b785a
+        + gmo.t_67896 * gmo.t_9387e_sq * t_488ea_sq * gmo.t_b785a;
+    let t_bd5ba = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_67896_sq
+        - gmo.t_488ea * gmo.t_67896 * gmo.t_69026 * gmo.t_748d1 * gmo.t_b785a
+        - gmo.t_488ea * gmo.t_67896 * gmo.t_9387e_sq * gmo.sin_phi * gmo.t_b785a;
+    let t_0c6b5 = t_08f12 * w[8] * gmo.sin_theta;
+    let t_b2ec3 = -(t_08f12 * w[8] * gmo.cos_theta);
+    let t_03c80 = t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
+        + gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a
+        - t_08f12 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
+        - gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * gmo.t_b785a;
+    let t_3f00e = gmo.sin_phi * (gmo.t_04dab + gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.cos_phi * gmo.t_b785a)
+        + gmo.cos_phi * (gmo.t_f6a6f - gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.t_b785a);
+    let t_9a889 = -(w[8] * (p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b + p.shaft_unbalance * gmo.inv_MMS * t_c3c8c));
+    let t_b15f3 = t_08f12 * gmo.t_82e3f * gmo.t_8b23c
+        + t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
+    let t_d6ac3 = gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * gmo.t_b785a * t_67896_sq
+        + t_08f12 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        - gmo.t_488ea * gmo.t_67896 * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * gmo.t_b785a
+        - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec;
+    let t_e6321 = if gmo.abs_cv_offset > 0.0 {
+        gmo.t_22736 * (gmo.sin_theta_sq * gmo.L_KI_sq + gmo.t_05160 * gmo.cos_theta * gmo.L_KI)
     } else {
         0.5
     };
-    let t_24c23 = delta + p.cv_phase_error;
-    let sin_delta = delta.sin();
-    let cos_delta = delta.cos();
-    let cos_t_24c23 = t_24c23.cos();
-    let t_73a86 = -(cos_beta1 * sin_delta * cos_delta * t_e6321);
-    let cos_delta_sq = cos_delta.powi(2);
-    let sin_t_24c23 = t_24c23.sin();
-    let sin_delta_sq = sin_delta.powi(2);
-    let t_b785a = 1.0 / (sin_phi_sq * cos_beta1_sq + cos_phi_sq);
-    let t_f943a = -(sin_beta1 * sin_delta * cos_delta * t_e6321);
-    let t_09800 = sin_delta_sq * t_e6321;
-    let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_69026_sq = t_69026.powi(2);
-    let t_b09c8 = cos_beta1.powi(3) * cos_delta_sq * t_b785a
-        + cos_beta1 * sin_delta_sq * t_b785a
-        + cos_beta1 * cos_delta_sq * sin_beta1_sq * t_b785a;
-    let t_c6c2f = sin_beta1 * cos_beta1 * sin_delta * sin_phi * cos_phi * t_b785a * t_e6321
-        - sin_beta1 * cos_delta * t_e6321;
-    let t_cf7f9 = cos_beta1 * cos_delta * t_e6321
-        + sin_delta * sin_beta1_sq * sin_phi * cos_phi * t_b785a * t_e6321;
-    let t_bd5ba = sin_beta1 * sin_delta * cos_delta * cos_phi * t_b785a * cos_beta1_sq
-        - sin_beta1 * cos_beta1 * t_69026 * sin_delta * t_b785a
-        - sin_beta1 * cos_beta1 * cos_delta_sq * sin_phi * t_b785a;
-    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let t_3c0af = cos_beta1 * t_cf7f9 - sin_beta1 * t_c6c2f;
-    let t_3f00e = sin_phi
-            * (sin_beta1 * sin_phi * cos_delta
-                + sin_beta1 * cos_beta1 * sin_delta * cos_phi * t_b785a)
-        + cos_phi
-            * (sin_beta1 * cos_delta * cos_phi
-                - sin_beta1 * cos_beta1 * sin_delta * sin_phi * t_b785a);
-    let sin_phi_b = phi_b.sin();
-    let t_96d1d = sin_beta1
-            * (cos_beta1 * sin_delta * t_e6321
-                - sin_beta1_sq * sin_phi * cos_delta * cos_phi * t_b785a * t_e6321)
-            * cos_delta
-        + (-(sin_beta1 * sin_delta * t_e6321)
-                - sin_beta1 * cos_beta1 * sin_phi * cos_delta * cos_phi * t_b785a * t_e6321)
-            * cos_beta1
-            * cos_delta
-        - sin_beta1 * sin_phi * sin_delta_sq * cos_phi * t_b785a * t_e6321;
-    let cos_phi_b = phi_b.cos();
-    let t_acac4 = 1.0 / (cos_t_6bfe1.powi(2) * cos_t_24c23_sq + sin_t_24c23.powi(2));
-    let t_b582f = t_69026 * t_cf7f9
-        + cos_delta_sq * sin_beta1_sq * sin_phi_sq * cos_phi * t_b785a * t_e6321
-        - sin_beta1 * cos_delta * cos_phi * t_c6c2f;
-    let t_f9f94 = sin_phi
-            * (-(cos_beta1 * cos_delta * cos_phi * t_e6321)
-                - cos_phi_sq * sin_delta * sin_beta1_sq * sin_phi * t_b785a * t_e6321)
-        + (cos_beta1 * sin_phi * cos_delta * t_e6321
-                + sin_delta * sin_beta1_sq * sin_phi_sq * cos_phi * t_b785a * t_e6321)
-            * cos_phi;
-    let t_0509e = cos_beta1 * t_96d1d;
-    let t_31a56 = t_3c0af * cos_delta;
-    let t_4b348 = t_3c0af * cos_beta1 * sin_delta;
-    let t_5cfcf = -(sin_phi_b * sin_theta * cos_phi_b);
-    let t_66693 = -(sin_beta1 * t_96d1d);
-    let t_84368 = t_3c0af * sin_beta1 * sin_delta;
-    let sin_phi_b_sq = sin_phi_b.powi(2);
-    let t_abe37 = cos_theta * sin_phi_b * t_c3f30;
-    let t_b4edf = -(sin_phi_b * sin_t_24c23 * sin_theta);
-    let t_d2f74 = cos_theta * cos_phi_b * t_e2edd;
-    let t_e5230 = -(cos_theta * sin_phi_b * cos_phi_b);
-    let t_08f12 = if cv_exact > 0.0 { cos_t_6bfe1 * cos_beta1 * t_acac4 * t_b785a } else { 1.0 };
-    let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
-    let t_16ab9 = if cv_exact > 0.0 {
-        let t_33558 = -(sin_beta1 * cos_t_6bfe1 * sin_phi * cos_phi * t_b785a * cos_t_24c23_sq * t_e6321)
-            - sin_t_24c23
-                * (sin_beta1 * cos_t_6bfe1 * sin_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321
-                    - t_6bfe1.sin() * (1.0 - t_e6321) * cos_t_24c23);
-        t_33558 * t_acac4
+    let t_09800 = gmo.t_748d1_sq * t_e6321;
+    let t_42da9 = gmo.inv_Mos
+        * (-(t_08f12 * gmo.t_82e3f * gmo.t_c3f30) - t_08f12 * gmo.t_a1dec * gmo.t_e2edd)
+        * p.barrel_unbalance;
+    let t_73a86 = -(gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * t_e6321);
+    let t_83733 = (t_08f12 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+            + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * gmo.t_b785a
+            - t_08f12 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
+            - gmo.t_8b23c * gmo.t_a1dec * gmo.t_b785a * t_67896_sq)
+        * gmo.t_82e3f
+        * gmo.sin_theta;
+    let t_f943a = -(gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * t_e6321);
+    let t_086b4 = t_03c80 * gmo.cos_theta * gmo.t_82e3f + t_83733 + gmo.t_a1dec * t_d6ac3;
+    let t_c6c2f = gmo.t_488ea * gmo.t_67896 * gmo.t_748d1 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
+        - gmo.t_488ea * gmo.t_9387e * t_e6321;
+    let t_cf7f9 = gmo.t_67896 * gmo.t_9387e * t_e6321
+        + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321;
+    let t_3369f = -(w[8]
+        * ((t_08f12 * gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30
+                    - t_08f12 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd)
+                * gmo.inv_Mos
+                * p.barrel_unbalance
+            - t_08f12 * gmo.t_3ef71 * gmo.inv_Mos * gmo.sin_theta * p.barrel_unbalance));
+    let t_c97a8 = -(w[8]
+        * (gmo.inv_Mos
+                * (t_08f12 * gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30
+                    - t_08f12 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd)
+                * p.barrel_unbalance
+            - t_08f12 * gmo.t_3ef71 * gmo.inv_Mos * gmo.cos_theta * p.barrel_unbalance));
+    let t_3c0af = gmo.t_67896 * t_cf7f9 - gmo.t_488ea * t_c6c2f;
+    let t_96d1d = gmo.t_488ea
+            * (gmo.t_67896 * gmo.t_748d1 * t_e6321
+                - t_488ea_sq * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_e6321)
+            * gmo.t_9387e
+        + (-(gmo.t_488ea * gmo.t_748d1 * t_e6321)
+                - gmo.t_488ea * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * gmo.cos_phi * gmo.t_b785a * t_e6321)
+            * gmo.t_67896
+            * gmo.t_9387e
+        - gmo.t_488ea * gmo.sin_phi * gmo.t_748d1_sq * gmo.cos_phi * gmo.t_b785a * t_e6321;
+    let t_b582f = gmo.t_69026 * t_cf7f9
+        + gmo.t_9387e_sq * t_488ea_sq * gmo.sin_phi_sq * gmo.cos_phi * gmo.t_b785a * t_e6321
+        - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_c6c2f;
+    let t_c00f7 = gmo.t_16a23
+            * (gmo.t_67896 * gmo.t_6c290 * t_e6321
+                + t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321)
+        + (gmo.t_488ea * gmo.t_67896 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
+                - gmo.t_488ea * gmo.t_6c290 * t_e6321)
+            * gmo.t_bd797
+        + gmo.t_488ea * gmo.t_56769 * gmo.t_6c290 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321;
+    let t_f9f94 = gmo.sin_phi
+            * (-(gmo.t_67896 * gmo.t_9387e * gmo.cos_phi * t_e6321)
+                - gmo.cos_phi.powi(2) * gmo.t_748d1 * t_488ea_sq * gmo.sin_phi * gmo.t_b785a * t_e6321)
+        + (gmo.t_67896 * gmo.sin_phi * gmo.t_9387e * t_e6321
+                + gmo.t_748d1 * t_488ea_sq * gmo.sin_phi_sq * gmo.cos_phi * gmo.t_b785a * t_e6321)
+            * gmo.cos_phi;
+    let t_0509e = gmo.t_67896 * t_96d1d;
+    let t_31a56 = t_3c0af * gmo.t_9387e;
+    let t_4b348 = t_3c0af * gmo.t_67896 * gmo.t_748d1;
+    let t_66693 = -(gmo.t_488ea * t_96d1d);
+    let t_84368 = t_3c0af * gmo.t_488ea * gmo.t_748d1;
+    let t_371af = t_09800 + t_31a56;
+    let t_80fe4 = t_0509e + t_84368 + t_f943a;
+    let t_965d8 = t_4b348 + t_66693 + t_73a86;
+    let t_16ab9 = if gmo.cv_exact > 0.0 {
+        let t_33558 = -(gmo.t_488ea * gmo.t_56169 * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * gmo.t_6c290_sq * t_e6321)
+            - gmo.t_8b23c
+                * (gmo.t_488ea * gmo.t_56169 * gmo.t_8b23c * gmo.sin_phi * gmo.cos_phi * gmo.t_b785a * t_e6321
+                    - gmo.t_371bd * (1.0 - t_e6321) * gmo.t_6c290);
+        t_33558 * gmo.t_acac4
     } else {
         0.0
     };
-    let t_371af = t_09800 + t_31a56;
-    let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
-    let t_56769 = sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
-    let t_80fe4 = t_0509e + t_84368 + t_f943a;
-    let t_965d8 = t_4b348 + t_66693 + t_73a86;
-    let t_bd797 = t_b4edf - sin_beta1 * cos_t_24c23 * cos_phi_b;
-    let t_03c3c = -(inv_Mos * p.barrel_unbalance * (t_abe37 + t_d2f74));
-    let t_0c6b5 = t_08f12 * w[8] * sin_theta;
-    let t_456da = -(inv_Mos
-        * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
-        * p.barrel_unbalance);
-    let t_b2ec3 = -(t_08f12 * w[8] * cos_theta);
-    let t_03c80 = t_08f12 * sin_beta1 * cos_t_24c23 * sin_phi_b
-        + sin_beta1 * cos_beta1 * sin_t_24c23 * cos_phi_b * t_b785a
-        - t_08f12 * sin_t_24c23 * sin_theta * cos_phi_b
-        - cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_b785a;
-    let t_15efb = t_03c3c + t_438eb + rI_2;
-    let t_24e5c = t_16ab9 * sin_beta1 * cos_t_24c23 * sin_phi_b
-        + sin_beta1
-            * cos_t_24c23
-            * sin_phi_b
-            * sin_phi
-            * sin_theta
-            * cos_phi
-            * t_b785a
+    let t_24e5c = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
+        + gmo.t_488ea
+            * gmo.t_6c290
+            * gmo.t_82e3f
+            * gmo.sin_phi
+            * gmo.sin_theta
+            * gmo.cos_phi
+            * gmo.t_b785a
             * t_e6321
-        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_e6321
-        - sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi_b * cos_phi * t_b785a * t_e6321
-        - t_16ab9 * sin_t_24c23 * sin_theta * cos_phi_b
-        - cos_theta * sin_phi_b * sin_t_24c23;
-    let t_29ea4 = t_1a4ff + t_456da + t_d8c76;
-    let t_30bfb = t_16ab9 * cos_theta * cos_phi_b - sin_phi_b * sin_theta;
-    let t_37bf3 = t_1a4ff + t_456da + t_993cb;
-    let t_4cf00 = t_1a4ff + t_456da + t_b3e99;
-    let t_5662f = -(t_16a23 * sin_beta1 * cos_beta1 * sin_t_24c23 * t_b785a)
-        - sin_t_24c23 * t_b785a * t_bd797 * cos_beta1_sq
-        - t_56769 * cos_beta1 * cos_t_24c23 * t_b785a;
-    let t_7e429 = t_1a4ff + t_456da + t_60f7c;
-    let t_833e6 = t_03c3c + t_438eb - p.rB4toBz * sin_theta;
-    let t_a0bbf = t_16ab9 * cos_theta * sin_t_24c23 * cos_phi_b
-        + sin_beta1
-            * cos_beta1
-            * sin_t_24c23
-            * sin_phi
-            * cos_phi_b
-            * cos_phi
-            * t_b785a
+        - gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec * t_e6321
+        - t_488ea_sq * gmo.t_8b23c * gmo.sin_phi * gmo.t_a1dec * gmo.cos_phi * gmo.t_b785a * t_e6321
+        - t_16ab9 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec
+        - gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c;
+    let t_30bfb = t_16ab9 * gmo.cos_theta * gmo.t_a1dec - gmo.t_82e3f * gmo.sin_theta;
+    let t_a0bbf = t_16ab9 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+        + gmo.t_488ea
+            * gmo.t_67896
+            * gmo.t_8b23c
+            * gmo.sin_phi
+            * gmo.t_a1dec
+            * gmo.cos_phi
+            * gmo.t_b785a
             * t_e6321
-        + t_b4edf
-        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_phi_b
-        - sin_beta1
-            * cos_t_24c23
-            * cos_theta
-            * sin_phi_b
-            * sin_phi
-            * cos_phi
-            * t_b785a
+        - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
+        - gmo.t_488ea
+            * gmo.t_6c290
+            * gmo.cos_theta
+            * gmo.t_82e3f
+            * gmo.sin_phi
+            * gmo.cos_phi
+            * gmo.t_b785a
             * t_e6321
-        - sin_beta1 * cos_t_24c23 * cos_phi_b * t_e6321;
-    let t_b15f3 = t_08f12 * sin_phi_b * sin_t_24c23
-        + t_08f12 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        + t_08f12 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
-    let t_c00f7 = t_16a23
-            * (cos_beta1 * cos_t_24c23 * t_e6321
-                + sin_beta1_sq * sin_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321)
-        + (sin_beta1 * cos_beta1 * sin_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321
-                - sin_beta1 * cos_t_24c23 * t_e6321)
-            * t_bd797
-        + sin_beta1 * t_56769 * cos_t_24c23 * sin_phi * cos_phi * t_b785a * t_e6321;
-    let t_d28ae = cos_theta * sin_phi_b + t_16ab9 * sin_theta * cos_phi_b;
-    let t_d6ac3 = sin_phi_b * sin_t_24c23 * sin_theta * t_b785a * cos_beta1_sq
-        + t_08f12 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        - sin_beta1 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_b785a
-        - t_08f12 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b;
-    let t_ddce7 = t_03c3c + t_438eb - p.rB3StoBz * sin_theta;
-    let t_e0cea = t_03c3c + t_438eb - sin_theta * p.rB3FtoBz;
-    let t_ff47e = t_16ab9 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_e6321
-        + cos_theta
-            * sin_phi_b
-            * sin_beta1_sq
-            * sin_t_24c23
-            * sin_phi
-            * cos_phi
-            * t_b785a
+        - gmo.t_488ea * gmo.t_6c290 * gmo.t_a1dec * t_e6321
+        - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta;
+    let t_d28ae = gmo.t_ad515 + t_16ab9 * gmo.sin_theta * gmo.t_a1dec;
+    let t_ff47e = t_16ab9 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        + gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_e6321
+        + gmo.cos_theta
+            * gmo.t_82e3f
+            * t_488ea_sq
+            * gmo.t_8b23c
+            * gmo.sin_phi
+            * gmo.cos_phi
+            * gmo.t_b785a
             * t_e6321
-        + sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_e6321
-        - t_16ab9 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - sin_beta1
-            * cos_beta1
-            * sin_phi_b
-            * sin_t_24c23
-            * sin_phi
-            * sin_theta
-            * cos_phi
-            * t_b785a
+        + gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * t_e6321
+        - t_16ab9 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec
+        - gmo.t_488ea
+            * gmo.t_67896
+            * gmo.t_82e3f
+            * gmo.t_8b23c
+            * gmo.sin_phi
+            * gmo.sin_theta
+            * gmo.cos_phi
+            * gmo.t_b785a
             * t_e6321
-        - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta;
-    let t_42da9 = inv_Mos
-        * (-(t_08f12 * sin_phi_b * t_c3f30) - t_08f12 * cos_phi_b * t_e2edd)
+        - gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f
+        - gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta;
+    let t_50ad7 = (t_16ab9 * gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30
+            + gmo.cos_theta * gmo.t_82e3f * gmo.t_c3f30
+            + gmo.cos_theta * gmo.t_a1dec * gmo.t_e2edd
+            - t_16ab9 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd)
+        * gmo.inv_Mos
         * p.barrel_unbalance;
-    let t_50ad7 = (t_16ab9 * sin_theta * cos_phi_b * t_c3f30
-            + t_abe37
-            + t_d2f74
-            - t_16ab9 * sin_phi_b * sin_theta * t_e2edd)
-        * inv_Mos
+    let t_7470f = gmo.inv_Mos
+        * (t_16ab9 * gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30
+            - t_16ab9 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd
+            - gmo.sin_theta * gmo.t_a1dec * gmo.t_e2edd
+            - gmo.t_82e3f * gmo.sin_theta * gmo.t_c3f30)
         * p.barrel_unbalance;
-    let t_7470f = inv_Mos
-        * (t_16ab9 * cos_theta * cos_phi_b * t_c3f30
-            - t_16ab9 * cos_theta * sin_phi_b * t_e2edd
-            - sin_theta * cos_phi_b * t_e2edd
-            - sin_phi_b * sin_theta * t_c3f30)
+    let t_a2974 = gmo.inv_Mos
+        * (-(t_16ab9 * gmo.t_82e3f * gmo.t_c3f30) - t_16ab9 * gmo.t_a1dec * gmo.t_e2edd)
         * p.barrel_unbalance;
-    let t_83733 = (t_08f12 * cos_theta * sin_t_24c23 * cos_phi_b
-            + cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_b785a
-            - t_08f12 * cos_beta1 * cos_t_24c23 * sin_phi_b
-            - sin_t_24c23 * cos_phi_b * t_b785a * cos_beta1_sq)
-        * sin_phi_b
-        * sin_theta;
-    let t_a2974 = inv_Mos
-        * (-(t_16ab9 * sin_phi_b * t_c3f30) - t_16ab9 * cos_phi_b * t_e2edd)
-        * p.barrel_unbalance;
-    let t_08643 = (cos_theta * cos_phi_b - t_16ab9 * sin_phi_b * sin_theta) * cos_theta
-        - sin_theta * (-(sin_theta * cos_phi_b) - t_16ab9 * cos_theta * sin_phi_b);
-    let t_086b4 = t_03c80 * cos_theta * sin_phi_b + t_83733 + cos_phi_b * t_d6ac3;
-    let t_274bc = t_16ab9 * sin_phi_b * sin_t_24c23
-        + t_30bfb * cos_beta1 * cos_t_24c23
-        + sin_beta1 * cos_t_24c23 * t_d28ae;
-    let t_b8966 = t_24e5c * cos_theta * sin_phi_b
-        + sin_phi_b * sin_theta * t_a0bbf
-        + cos_phi_b * t_ff47e;
-    let t_e3b03 = sin_theta * cos_phi_b * t_d28ae
-        + t_30bfb * cos_theta * cos_phi_b
-        + t_16ab9 * sin_phi_b_sq;
-    let t_008cf = cos_theta * t_e3b03;
-    let t_3369f = -(w[8]
-        * ((t_08f12 * sin_theta * cos_phi_b * t_c3f30
-                    - t_08f12 * sin_phi_b * sin_theta * t_e2edd)
-                * inv_Mos
-                * p.barrel_unbalance
-            - t_08f12 * t_3ef71 * inv_Mos * sin_theta * p.barrel_unbalance));
-    let t_7501a = -(sin_theta * t_e3b03);
-    let t_76434 = t_08643 * sin_phi_b * sin_theta;
-    let t_8c034 = t_08643 * cos_theta * sin_phi_b;
-    let t_c97a8 = -(w[8]
-        * (inv_Mos
-                * (t_08f12 * cos_theta * cos_phi_b * t_c3f30
-                    - t_08f12 * cos_theta * sin_phi_b * t_e2edd)
-                * p.barrel_unbalance
-            - t_08f12 * t_3ef71 * inv_Mos * cos_theta * p.barrel_unbalance));
-    let t_ebd81 = t_08643 * cos_phi_b;
-    let t_6614c = sin_phi_b_sq + t_ebd81;
+    let t_08643 = (gmo.cos_theta * gmo.t_a1dec - t_16ab9 * gmo.t_82e3f * gmo.sin_theta) * gmo.cos_theta
+        - gmo.sin_theta * (-(gmo.sin_theta * gmo.t_a1dec) - t_16ab9 * gmo.cos_theta * gmo.t_82e3f);
+    let t_274bc = t_16ab9 * gmo.t_82e3f * gmo.t_8b23c
+        + t_30bfb * gmo.t_67896 * gmo.t_6c290
+        + gmo.t_488ea * gmo.t_6c290 * t_d28ae;
+    let t_b8966 = t_24e5c * gmo.cos_theta * gmo.t_82e3f
+        + gmo.t_82e3f * gmo.sin_theta * t_a0bbf
+        + gmo.t_a1dec * t_ff47e;
+    let t_e3b03 = gmo.sin_theta * gmo.t_a1dec * t_d28ae
+        + t_30bfb * gmo.cos_theta * gmo.t_a1dec
+        + t_16ab9 * gmo.t_82e3f_sq;
+    let t_008cf = gmo.cos_theta * t_e3b03;
+    let t_7501a = -(gmo.sin_theta * t_e3b03);
+    let t_76434 = t_08643 * gmo.t_82e3f * gmo.sin_theta;
+    let t_8c034 = t_08643 * gmo.cos_theta * gmo.t_82e3f;
+    let t_ebd81 = t_08643 * gmo.t_a1dec;
+    let t_6614c = gmo.t_82e3f_sq + t_ebd81;
     let t_88450 = t_008cf + t_5cfcf + t_76434;
     let t_b681d = t_7501a + t_8c034 + t_e5230;
-    let t_c35ba = t_274bc * t_bd797
-        + sin_beta1 * t_96d1d
-        + cos_theta * sin_phi_b * t_c00f7
-        + cos_beta1 * cos_t_24c23 * t_b8966
-        + cos_beta1 * sin_delta * cos_delta * t_e6321
-        - t_3c0af * cos_beta1 * sin_delta;
-    let t_dd099 = sin_beta1 * sin_delta * cos_delta * t_e6321
-        + sin_beta1 * cos_t_24c23 * t_b8966
-        + t_16a23 * t_274bc
-        + sin_phi_b * sin_theta * t_c00f7
-        - t_3c0af * sin_beta1 * sin_delta
-        - cos_beta1 * t_96d1d;
+    let t_c35ba = t_274bc * gmo.t_bd797
+        + gmo.t_488ea * t_96d1d
+        + gmo.cos_theta * gmo.t_82e3f * t_c00f7
+        + gmo.t_67896 * gmo.t_6c290 * t_b8966
+        + gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e * t_e6321
+        - t_3c0af * gmo.t_67896 * gmo.t_748d1;
+    let t_dd099 = gmo.t_488ea * gmo.t_748d1 * gmo.t_9387e * t_e6321
+        + gmo.t_488ea * gmo.t_6c290 * t_b8966
+        + gmo.t_16a23 * t_274bc
+        + gmo.t_82e3f * gmo.sin_theta * t_c00f7
+        - t_3c0af * gmo.t_488ea * gmo.t_748d1
+        - gmo.t_67896 * t_96d1d;
     let t_223ff = -(w[8] * t_b681d);
-    let t_278bb = t_3ef71 * inv_Mos * p.barrel_unbalance * t_b681d;
+    let t_278bb = gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_b681d;
     let t_787d0 = -(w[8] * t_88450);
-    let t_8956b = -(w[8] * (-1.0 + sin_phi_b_sq + t_ebd81));
-    let t_fd433 = -(t_3ef71 * inv_Mos * t_88450 * p.barrel_unbalance);
+    let t_8956b = -(w[8] * (-1.0 + gmo.t_82e3f_sq + t_ebd81));
+    let t_fd433 = -(gmo.t_3ef71 * gmo.inv_Mos * t_88450 * p.barrel_unbalance);
     [
         [
             t_9a889,
             t_ebaa1,
             t_9a889,
             t_ebaa1,
-            -(w[8] * (-(p.shaft_unbalance * inv_MMS * t_c3c8c) - p.shaft_unbalance * inv_MMS * t_a8c0b)),
+            -(w[8] * (-(p.shaft_unbalance * gmo.inv_MMS * t_c3c8c) - p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b)),
             -(w[8]
-                * (cos_phi * t_bd5ba
-                    + sin_beta1 * t_69026 * sin_phi * cos_delta
-                    - t_3f00e * sin_delta)),
+                * (gmo.cos_phi * t_bd5ba
+                    + gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e
+                    - t_3f00e * gmo.t_748d1)),
             -(w[8]
-                * (sin_phi * t_bd5ba
-                    + t_3f00e * cos_beta1 * cos_delta
-                    - sin_beta1 * t_69026 * cos_delta * cos_phi)),
-            -(w[8] * (-1.0 + t_69026_sq + t_3f00e * sin_beta1 * cos_delta)),
+                * (gmo.sin_phi * t_bd5ba
+                    + t_3f00e * gmo.t_67896 * gmo.t_9387e
+                    - gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * gmo.cos_phi)),
+            -(w[8] * (-1.0 + t_69026_sq + t_3f00e * gmo.t_488ea * gmo.t_9387e)),
             0.0,
             0.0,
             0.0,
-            -((t_3f00e * sin_delta
-                    - cos_phi * t_bd5ba
-                    - sin_beta1 * t_69026 * sin_phi * cos_delta)
+            -((t_3f00e * gmo.t_748d1
+                    - gmo.cos_phi * t_bd5ba
+                    - gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e)
                 * w[8]),
             -(w[8]
-                * (sin_beta1 * t_69026 * cos_delta * cos_phi
-                    - t_3f00e * cos_beta1 * cos_delta
-                    - sin_phi * t_bd5ba
-                    - sin_beta1 * t_b09c8)),
-            -((cos_beta1 * t_b09c8 - t_69026_sq - t_3f00e * sin_beta1 * cos_delta) * w[8]),
-            -(w[8] * (sin_beta1 * t_b09c8 * t_de4c4 + t_1e2d9 * cos_beta1 * t_b09c8)),
+                * (gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * gmo.cos_phi
+                    - t_3f00e * gmo.t_67896 * gmo.t_9387e
+                    - gmo.sin_phi * t_bd5ba
+                    - gmo.t_488ea * t_b09c8)),
+            -((gmo.t_67896 * t_b09c8 - t_69026_sq - t_3f00e * gmo.t_488ea * gmo.t_9387e) * w[8]),
+            -(w[8] * (gmo.t_488ea * t_b09c8 * gmo.t_de4c4 + gmo.t_1e2d9 * gmo.t_67896 * t_b09c8)),
             0.0,
             0.0,
-            -(w[8] * (t_56769 * t_b15f3 + t_5662f * cos_phi_b - t_086b4 * sin_t_24c23)),
-            -((t_5662f * cos_theta * sin_phi_b
-                    + t_086b4 * cos_beta1 * cos_t_24c23
-                    + t_b15f3 * t_bd797
-                    + sin_beta1 * t_b09c8)
+            -(w[8] * (gmo.t_56769 * t_b15f3 + t_5662f * gmo.t_a1dec - t_086b4 * gmo.t_8b23c)),
+            -((t_5662f * gmo.cos_theta * gmo.t_82e3f
+                    + t_086b4 * gmo.t_67896 * gmo.t_6c290
+                    + t_b15f3 * gmo.t_bd797
+                    + gmo.t_488ea * t_b09c8)
                 * w[8]),
             -(w[8]
-                * (t_5662f * sin_phi_b * sin_theta
-                    + t_16a23 * t_b15f3
-                    + t_086b4 * sin_beta1 * cos_t_24c23
-                    - cos_beta1 * t_b09c8)),
+                * (t_5662f * gmo.t_82e3f * gmo.sin_theta
+                    + gmo.t_16a23 * t_b15f3
+                    + t_086b4 * gmo.t_488ea * gmo.t_6c290
+                    - gmo.t_67896 * t_b09c8)),
             -(w[8]
                 * (t_42da9
-                    - t_08f12 * t_7e429 * sin_theta
-                    - t_08f12 * t_15efb * cos_theta)),
+                    - t_08f12 * gmo.t_7e429 * gmo.sin_theta
+                    - t_08f12 * gmo.t_15efb * gmo.cos_theta)),
             t_c97a8,
             t_3369f,
-            -(w[8] * (t_086b4 * sin_t_24c23 - t_5662f * cos_phi_b - t_56769 * t_b15f3)),
+            -(w[8] * (t_086b4 * gmo.t_8b23c - t_5662f * gmo.t_a1dec - gmo.t_56769 * t_b15f3)),
             -(w[8]
-                * (-(t_5662f * cos_theta * sin_phi_b)
-                    - t_08f12 * sin_theta
-                    - t_086b4 * cos_beta1 * cos_t_24c23
-                    - t_b15f3 * t_bd797)),
+                * (-(t_5662f * gmo.cos_theta * gmo.t_82e3f)
+                    - t_08f12 * gmo.sin_theta
+                    - t_086b4 * gmo.t_67896 * gmo.t_6c290
+                    - t_b15f3 * gmo.t_bd797)),
             -(w[8]
-                * (t_08f12 * cos_theta
-                    - t_086b4 * sin_beta1 * cos_t_24c23
-                    - t_16a23 * t_b15f3
-                    - t_5662f * sin_phi_b * sin_theta)),
+                * (t_08f12 * gmo.cos_theta
+                    - t_086b4 * gmo.t_488ea * gmo.t_6c290
+                    - gmo.t_16a23 * t_b15f3
+                    - t_5662f * gmo.t_82e3f * gmo.sin_theta)),
             -((t_42da9
-                    - t_08f12 * t_4cf00 * sin_theta
-                    - t_08f12 * cos_theta * t_e0cea)
+                    - t_08f12 * gmo.t_4cf00 * gmo.sin_theta
+                    - t_08f12 * gmo.cos_theta * gmo.t_e0cea)
                 * w[8]),
             t_c97a8,
             t_3369f,
@@ -2373,8 +1819,8 @@ pub fn generalized_slots_global(
             t_b2ec3,
             -(w[8]
                 * (t_42da9
-                    - t_08f12 * t_29ea4 * sin_theta
-                    - t_08f12 * cos_theta * t_ddce7)),
+                    - t_08f12 * gmo.t_29ea4 * gmo.sin_theta
+                    - t_08f12 * gmo.cos_theta * gmo.t_ddce7)),
             t_c97a8,
             t_3369f,
             0.0,
@@ -2382,8 +1828,8 @@ pub fn generalized_slots_global(
             t_b2ec3,
             -(w[8]
                 * (t_42da9
-                    - t_08f12 * cos_theta * t_833e6
-                    - t_08f12 * t_37bf3 * sin_theta)),
+                    - t_08f12 * gmo.cos_theta * gmo.t_833e6
+                    - t_08f12 * gmo.t_37bf3 * gmo.sin_theta)),
             t_c97a8,
             t_3369f,
             0.0,
@@ -2398,92 +1844,117 @@ pub fn generalized_slots_global(
             0.0,
             0.0,
             0.0,
-            -((cos_phi * t_b582f - sin_delta * t_f9f94) * w[8]),
-            -(w[8] * (sin_phi * t_b582f + cos_beta1 * cos_delta * t_f9f94)),
-            -(w[8] * sin_beta1 * cos_delta * t_f9f94),
-            -((-(p.rim1z * cos_beta1 * t_965d8) - sin_beta1 * p.rim1z * t_80fe4) * w[8]),
-            -(w[8] * (t_371af * p.rim1z * cos_beta1 - p.rim1z * cos_beta1 * t_e6321)),
-            -(w[8] * (t_371af * sin_beta1 * p.rim1z - sin_beta1 * p.rim1z * t_e6321)),
-            -((t_09800 + t_31a56 + sin_delta * t_f9f94 - cos_phi * t_b582f) * w[8]),
+            -((gmo.cos_phi * t_b582f - gmo.t_748d1 * t_f9f94) * w[8]),
+            -(w[8] * (gmo.sin_phi * t_b582f + gmo.t_67896 * gmo.t_9387e * t_f9f94)),
+            -(w[8] * gmo.t_488ea * gmo.t_9387e * t_f9f94),
+            -((-(p.rim1z * gmo.t_67896 * t_965d8) - gmo.t_488ea * p.rim1z * t_80fe4) * w[8]),
+            -(w[8] * (t_371af * p.rim1z * gmo.t_67896 - p.rim1z * gmo.t_67896 * t_e6321)),
+            -(w[8] * (t_371af * gmo.t_488ea * p.rim1z - gmo.t_488ea * p.rim1z * t_e6321)),
+            -((t_09800 + t_31a56 + gmo.t_748d1 * t_f9f94 - gmo.cos_phi * t_b582f) * w[8]),
             -(w[8]
                 * (t_4b348
                     + t_66693
                     + t_73a86
-                    - sin_phi * t_b582f
-                    - cos_beta1 * cos_delta * t_f9f94)),
-            -((t_0509e + t_84368 + t_f943a - sin_beta1 * cos_delta * t_f9f94) * w[8]),
-            -(w[8] * (t_1e2d9 * t_80fe4 - t_965d8 * t_de4c4)),
+                    - gmo.sin_phi * t_b582f
+                    - gmo.t_67896 * gmo.t_9387e * t_f9f94)),
+            -((t_0509e + t_84368 + t_f943a - gmo.t_488ea * gmo.t_9387e * t_f9f94) * w[8]),
+            -(w[8] * (gmo.t_1e2d9 * t_80fe4 - t_965d8 * gmo.t_de4c4)),
             -(w[8]
-                * (sin_beta1 * t_8ed64
-                    + t_371af * t_de4c4
-                    + t_17c41 * cos_beta1 * t_e6321
-                    - cos_theta * L_KI)),
+                * (gmo.t_488ea * t_8ed64
+                    + t_371af * gmo.t_de4c4
+                    + gmo.t_17c41 * gmo.t_67896 * t_e6321
+                    - gmo.cos_theta * gmo.L_KI)),
             -(w[8]
-                * (t_17c41 * sin_beta1 * t_e6321
+                * (gmo.t_17c41 * gmo.t_488ea * t_e6321
                     + rI_2
-                    - t_1e2d9 * t_371af
-                    - cos_beta1 * t_8ed64)),
+                    - gmo.t_1e2d9 * t_371af
+                    - gmo.t_67896 * t_8ed64)),
             -(w[8]
-                * (t_274bc * t_56769
-                    + cos_phi_b * t_c00f7
-                    - sin_t_24c23 * t_b8966
-                    - sin_delta_sq * t_e6321
-                    - t_3c0af * cos_delta)),
+                * (t_274bc * gmo.t_56769
+                    + gmo.t_a1dec * t_c00f7
+                    - gmo.t_8b23c * t_b8966
+                    - gmo.t_748d1_sq * t_e6321
+                    - t_3c0af * gmo.t_9387e)),
             -(w[8] * t_c35ba),
             -(w[8] * t_dd099),
-            -((t_7e429 * t_b681d + t_a2974 - t_15efb * t_88450) * w[8]),
-            -(w[8] * (t_1a4ff + t_60f7c + t_7470f + t_fd433 - t_6614c * t_7e429)),
-            -(w[8] * (t_278bb + t_39cfe + t_50ad7 + t_15efb * t_6614c + t_937ca)),
+            -((gmo.t_7e429 * t_b681d + t_a2974 - gmo.t_15efb * t_88450) * w[8]),
             -(w[8]
-                * (sin_t_24c23 * t_b8966
-                    + sin_phi_b_sq
+                * (t_1a4ff
+                    + gmo.cos_theta * gmo.L_KI
+                    + t_7470f
+                    + t_fd433
+                    - t_6614c * gmo.t_7e429)),
+            -(w[8]
+                * (t_278bb
+                    + t_39cfe
+                    + t_50ad7
+                    + gmo.t_15efb * t_6614c
+                    + gmo.L_KI * gmo.sin_theta)),
+            -(w[8]
+                * (gmo.t_8b23c * t_b8966
+                    + gmo.t_82e3f_sq
                     + t_ebd81
-                    - cos_phi_b * t_c00f7
-                    - t_274bc * t_56769)),
+                    - gmo.t_a1dec * t_c00f7
+                    - t_274bc * gmo.t_56769)),
             -(w[8]
                 * (t_7501a
                     + t_8c034
                     + t_e5230
-                    - cos_theta * sin_phi_b * t_c00f7
-                    - cos_beta1 * cos_t_24c23 * t_b8966
-                    - t_274bc * t_bd797)),
+                    - gmo.cos_theta * gmo.t_82e3f * t_c00f7
+                    - gmo.t_67896 * gmo.t_6c290 * t_b8966
+                    - t_274bc * gmo.t_bd797)),
             -(w[8]
                 * (t_008cf
                     + t_5cfcf
                     + t_76434
-                    - t_16a23 * t_274bc
-                    - sin_phi_b * sin_theta * t_c00f7
-                    - sin_beta1 * cos_t_24c23 * t_b8966)),
-            -((t_a2974 + t_4cf00 * t_b681d - t_88450 * t_e0cea) * w[8]),
-            -((t_1a4ff + t_7470f + t_b3e99 + t_fd433 - t_4cf00 * t_6614c) * w[8]),
+                    - gmo.t_16a23 * t_274bc
+                    - gmo.t_82e3f * gmo.sin_theta * t_c00f7
+                    - gmo.t_488ea * gmo.t_6c290 * t_b8966)),
+            -((t_a2974 + gmo.t_4cf00 * t_b681d - t_88450 * gmo.t_e0cea) * w[8]),
+            -((t_1a4ff
+                    + t_7470f
+                    + gmo.cos_theta * p.rB3FtoBz
+                    + t_fd433
+                    - gmo.t_4cf00 * t_6614c)
+                * w[8]),
             -((t_278bb
-                    + sin_theta * p.rB3FtoBz
+                    + gmo.sin_theta * p.rB3FtoBz
                     + t_39cfe
                     + t_50ad7
-                    + t_6614c * t_e0cea)
+                    + t_6614c * gmo.t_e0cea)
                 * w[8]),
             t_8956b,
             t_223ff,
             t_787d0,
-            -(w[8] * (t_29ea4 * t_b681d + t_a2974 - t_88450 * t_ddce7)),
-            -((t_1a4ff + t_7470f + t_d8c76 + t_fd433 - t_29ea4 * t_6614c) * w[8]),
+            -(w[8] * (gmo.t_29ea4 * t_b681d + t_a2974 - t_88450 * gmo.t_ddce7)),
+            -((t_1a4ff
+                    + t_7470f
+                    + p.rB3StoBz * gmo.cos_theta
+                    + t_fd433
+                    - gmo.t_29ea4 * t_6614c)
+                * w[8]),
             -(w[8]
-                * (p.rB3StoBz * sin_theta
+                * (p.rB3StoBz * gmo.sin_theta
                     + t_278bb
                     + t_39cfe
                     + t_50ad7
-                    + t_6614c * t_ddce7)),
+                    + t_6614c * gmo.t_ddce7)),
             t_8956b,
             t_223ff,
             t_787d0,
-            -(w[8] * (t_a2974 + t_37bf3 * t_b681d - t_833e6 * t_88450)),
-            -(w[8] * (t_1a4ff + t_7470f + t_993cb + t_fd433 - t_37bf3 * t_6614c)),
+            -(w[8] * (t_a2974 + gmo.t_37bf3 * t_b681d - gmo.t_833e6 * t_88450)),
+            -(w[8]
+                * (t_1a4ff
+                    + t_7470f
+                    + gmo.cos_theta * p.rB4toBz
+                    + t_fd433
+                    - gmo.t_37bf3 * t_6614c)),
             -(w[8]
                 * (t_278bb
                     + t_39cfe
-                    + t_6614c * t_833e6
+                    + t_6614c * gmo.t_833e6
                     + t_50ad7
-                    + p.rB4toBz * sin_theta)),
+                    + p.rB4toBz * gmo.sin_theta)),
             t_8956b,
             t_223ff,
             t_787d0,

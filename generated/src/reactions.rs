@@ -2850,85 +2850,86 @@ pub fn reactions_global_0_system(
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 14], [f64; 4]) {
     let t_c844f = w[8] * lg[82];
     let t_eb1ee = w[8] * lg[83];
     let t_181cc = lg[26] + lg[78] * w[8];
-    let t_3964b = lg[31] * stg.t_a1dec + lg[84] * w[8] - stg.t_82e3f * lg[32];
-    let t_e8504 = lg[33] * stg.t_a1dec + w[8] * lg[90] - lg[34] * stg.t_82e3f;
-    let t_46cdc = t_3964b * stg.t_4cf00
+    let t_3964b = lg[31] * gmo.t_a1dec + lg[84] * w[8] - gmo.t_82e3f * lg[32];
+    let t_e8504 = lg[33] * gmo.t_a1dec + w[8] * lg[90] - lg[34] * gmo.t_82e3f;
+    let t_46cdc = t_3964b * gmo.t_4cf00
         + lg[94] * w[8]
         + lg[100] * w[8]
-        + w[1] * stg.t_75c28
+        + w[1] * gmo.t_75c28
         + rs[10]
-        + stg.t_3ef71
-            * stg.inv_Mos
+        + gmo.t_3ef71
+            * gmo.inv_Mos
             * p.barrel_unbalance
-            * (stg.t_82e3f * lg[31] * stg.sin_theta
+            * (gmo.t_82e3f * lg[31] * gmo.sin_theta
                 + w[8] * lg[86]
-                + stg.sin_theta * lg[32] * stg.t_a1dec)
-        + t_181cc * stg.t_7e429
-        + stg.t_37bf3 * w[8] * lg[96]
-        + stg.t_29ea4 * t_e8504
+                + gmo.sin_theta * lg[32] * gmo.t_a1dec)
+        + t_181cc * gmo.t_7e429
+        + gmo.t_37bf3 * w[8] * lg[96]
+        + gmo.t_29ea4 * t_e8504
         + w[4] * stg.t_856dc
-        + stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * (w[8] * lg[80] + lg[28])
+        + gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * (w[8] * lg[80] + lg[28])
         + lg[88] * w[8]
         + t_c844f
-        + stg.t_3ef71 * stg.inv_Mos * (lg[35] * stg.cos_theta + w[8] * lg[98]) * p.barrel_unbalance
-        + stg.t_3ef71
-            * stg.inv_Mos
+        + gmo.t_3ef71 * gmo.inv_Mos * (lg[35] * gmo.cos_theta + w[8] * lg[98]) * p.barrel_unbalance
+        + gmo.t_3ef71
+            * gmo.inv_Mos
             * (w[8] * lg[92]
-                + lg[33] * stg.t_82e3f * stg.sin_theta
-                + lg[34] * stg.sin_theta * stg.t_a1dec)
+                + lg[33] * gmo.t_82e3f * gmo.sin_theta
+                + lg[34] * gmo.sin_theta * gmo.t_a1dec)
             * p.barrel_unbalance;
     let t_861b2 = lg[101] * w[8]
-        + stg.t_0a6e2 * w[1]
+        + gmo.t_0a6e2 * w[1]
         + w[8] * lg[95]
         + w[8] * lg[89]
         + rs[11]
         + t_eb1ee
         + w[4] * stg.t_92b31
-        - w[8] * lg[96] * stg.t_833e6
-        - stg.t_ddce7 * t_e8504
-        - stg.t_15efb * t_181cc
-        - (lg[79] * w[8] + lg[27]) * stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance
-        - stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * (lg[97] * w[8] - lg[35] * stg.sin_theta)
-        - t_3964b * stg.t_e0cea
-        - stg.t_3ef71
-            * stg.inv_Mos
+        - w[8] * lg[96] * gmo.t_833e6
+        - gmo.t_ddce7 * t_e8504
+        - gmo.t_15efb * t_181cc
+        - (lg[79] * w[8] + lg[27]) * gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance
+        - gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * (lg[97] * w[8] - lg[35] * gmo.sin_theta)
+        - t_3964b * gmo.t_e0cea
+        - gmo.t_3ef71
+            * gmo.inv_Mos
             * p.barrel_unbalance
-            * (stg.cos_theta * lg[32] * stg.t_a1dec
-                + stg.cos_theta * stg.t_82e3f * lg[31]
+            * (gmo.cos_theta * lg[32] * gmo.t_a1dec
+                + gmo.cos_theta * gmo.t_82e3f * lg[31]
                 + w[8] * lg[85])
-        - stg.t_3ef71
-            * stg.inv_Mos
+        - gmo.t_3ef71
+            * gmo.inv_Mos
             * p.barrel_unbalance
-            * (lg[33] * stg.cos_theta * stg.t_82e3f
-                + stg.cos_theta * lg[34] * stg.t_a1dec
+            * (lg[33] * gmo.cos_theta * gmo.t_82e3f
+                + gmo.cos_theta * lg[34] * gmo.t_a1dec
                 + w[8] * lg[91]);
     (
         [
-            stg.t_41554,
-            stg.t_a1dec,
-            stg.t_56769,
-            stg.t_8b23c,
-            stg.t_fe831,
-            stg.t_ad515,
-            stg.t_bd797,
-            stg.t_a6797,
-            stg.t_f3289,
-            stg.t_ee579,
-            stg.t_16a23,
-            stg.t_4738f,
-            stg.t_3cdb7,
-            stg.t_a691b,
+            gmo.t_41554,
+            gmo.t_a1dec,
+            gmo.t_56769,
+            gmo.t_8b23c,
+            gmo.t_fe831,
+            gmo.t_ad515,
+            gmo.t_bd797,
+            gmo.t_a6797,
+            gmo.t_f3289,
+            gmo.t_ee579,
+            gmo.t_16a23,
+            gmo.t_4738f,
+            gmo.t_3cdb7,
+            gmo.t_a691b,
         ],
         [
             w[8] * lg[81] - w[3] * stg.t_e81df - lg[75] * w[8],
             t_c844f - lg[76] * w[8] - stg.t_9681a * w[3],
             t_eb1ee - lg[77] * w[8] - stg.t_23876 * w[3],
-            t_46cdc * stg.sin_theta - stg.cos_theta * t_861b2,
+            t_46cdc * gmo.sin_theta - gmo.cos_theta * t_861b2,
         ],
     )
 }
@@ -2979,80 +2980,81 @@ pub fn reactions_global_1_system(
     lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 70], [f64; 15]) {
     (
         [
-            stg.t_04dab,
-            stg.minus_cos_phi,
-            stg.minus_t_748d1,
-            stg.t_23edf,
-            stg.t_d74a8,
-            stg.minus_sin_phi,
-            stg.t_beedc,
-            stg.t_f6a6f,
-            stg.t_69026,
-            stg.t_6798b,
-            stg.t_92e9d,
+            gmo.t_04dab,
+            gmo.minus_cos_phi,
+            gmo.minus_t_748d1,
+            gmo.t_23edf,
+            gmo.t_d74a8,
+            gmo.minus_sin_phi,
+            gmo.t_beedc,
+            gmo.t_f6a6f,
+            gmo.t_69026,
+            gmo.t_6798b,
+            gmo.t_92e9d,
             1.0,
-            stg.minus_t_9387e,
-            stg.t_748d1,
+            gmo.minus_t_9387e,
+            gmo.t_748d1,
             1.0,
-            stg.t_0eed2,
-            stg.t_76eb2,
+            gmo.t_0eed2,
+            gmo.t_76eb2,
             1.0,
-            stg.t_b94b0,
-            stg.t_63402,
-            stg.cos_phi,
-            stg.t_84273,
-            stg.t_a7eff,
-            stg.t_748d1,
-            stg.t_04dab,
-            stg.t_9f21d,
-            stg.t_87b52,
-            stg.minus_t_9387e,
-            stg.sin_phi,
-            stg.t_c9df7,
-            stg.t_76eb2,
-            stg.t_488ea,
-            stg.t_d74a8,
-            stg.t_c2a1c,
-            stg.t_527a3,
-            stg.t_0eed2,
-            stg.t_ef45b,
-            stg.t_63402,
-            stg.minus_t_67896,
-            stg.t_69026,
-            stg.t_304fa,
-            stg.t_f7ee6,
-            stg.t_b94b0,
+            gmo.t_b94b0,
+            gmo.t_63402,
+            gmo.cos_phi,
+            gmo.t_84273,
+            gmo.t_a7eff,
+            gmo.t_748d1,
+            gmo.t_04dab,
+            gmo.t_9f21d,
+            gmo.t_87b52,
+            gmo.minus_t_9387e,
+            gmo.sin_phi,
+            gmo.t_c9df7,
+            gmo.t_76eb2,
+            gmo.t_488ea,
+            gmo.t_d74a8,
+            gmo.t_c2a1c,
+            gmo.t_527a3,
+            gmo.t_0eed2,
+            gmo.t_ef45b,
+            gmo.t_63402,
+            gmo.minus_t_67896,
+            gmo.t_69026,
+            gmo.t_304fa,
+            gmo.t_f7ee6,
+            gmo.t_b94b0,
             -1.0,
-            stg.t_9387e,
-            stg.minus_t_748d1,
+            gmo.t_9387e,
+            gmo.minus_t_748d1,
             -1.0,
-            stg.t_1dcc0,
-            stg.t_beedc,
+            gmo.t_1dcc0,
+            gmo.t_beedc,
             -1.0,
-            stg.t_d01d6,
-            stg.t_6798b,
-            stg.minus_t_748d1,
-            stg.t_de4c4,
-            stg.t_37594,
-            stg.t_be849,
-            stg.t_222bf,
-            stg.t_9387e,
-            stg.t_beedc,
-            stg.minus_t_488ea,
-            stg.t_ccf08,
-            stg.t_a185f,
-            stg.t_a4bdb,
-            stg.t_1dcc0,
-            stg.t_6798b,
-            stg.t_67896,
-            stg.t_1e2d9,
-            stg.t_fde78,
-            stg.t_03492,
-            stg.t_d01d6,
+            gmo.t_d01d6,
+            gmo.t_6798b,
+            gmo.minus_t_748d1,
+            gmo.t_de4c4,
+            gmo.t_37594,
+            gmo.t_be849,
+            gmo.t_222bf,
+            gmo.t_9387e,
+            gmo.t_beedc,
+            gmo.minus_t_488ea,
+            gmo.t_ccf08,
+            gmo.t_a185f,
+            gmo.t_a4bdb,
+            gmo.t_1dcc0,
+            gmo.t_6798b,
+            gmo.t_67896,
+            gmo.t_1e2d9,
+            gmo.t_fde78,
+            gmo.t_03492,
+            gmo.t_d01d6,
         ],
         [
             w[8] * lg[69] - w[8] * lg[63] - w[3] * stg.t_fce44,
@@ -3065,12 +3067,12 @@ pub fn reactions_global_1_system(
             p.Mim1 * stg.t_aff57 * w[3] - w[8] * lg[68],
             -(w[3] * stg.t_d1ce6)
                 - w[8] * lg[69]
-                - w[8] * p.rim1z * stg.t_67896 * lg[67]
-                - w[8] * stg.t_488ea * p.rim1z * lg[68],
-            w[8] * p.rim1z * stg.t_67896 * lg[66]
+                - w[8] * p.rim1z * gmo.t_67896 * lg[67]
+                - w[8] * gmo.t_488ea * p.rim1z * lg[68],
+            w[8] * p.rim1z * gmo.t_67896 * lg[66]
                 - w[8] * lg[70]
                 - w[3] * stg.t_f25bd,
-            w[8] * stg.t_488ea * p.rim1z * lg[66]
+            w[8] * gmo.t_488ea * p.rim1z * lg[66]
                 - w[3] * stg.t_fb846
                 - lg[71] * w[8],
             lg[72] * w[8],
@@ -3078,21 +3080,21 @@ pub fn reactions_global_1_system(
                 + w[8] * lg[73]
                 - w[7] * p.g * p.Mim2,
             w[8] * lg[74] + stg.t_27f26 * p.Mim2 * w[3],
-            stg.t_56769 * lg[25]
-                + stg.t_1e2d9 * w[8] * lg[74]
+            gmo.t_56769 * lg[25]
+                + gmo.t_1e2d9 * w[8] * lg[74]
                 + lg[75] * w[8]
-                + lg[24] * stg.t_a1dec
-                - w[8] * lg[73] * stg.t_de4c4
+                + lg[24] * gmo.t_a1dec
+                - w[8] * lg[73] * gmo.t_de4c4
                 - stg.t_af461 * w[3],
-            lg[24] * stg.cos_theta * stg.t_82e3f
-                + lg[72] * w[8] * stg.t_de4c4
+            lg[24] * gmo.cos_theta * gmo.t_82e3f
+                + lg[72] * w[8] * gmo.t_de4c4
                 + lg[76] * w[8]
-                + lg[25] * stg.t_bd797
+                + lg[25] * gmo.t_bd797
                 - stg.t_61973 * w[3],
-            stg.t_16a23 * lg[25]
-                + lg[24] * stg.t_82e3f * stg.sin_theta
+            gmo.t_16a23 * lg[25]
+                + lg[24] * gmo.t_82e3f * gmo.sin_theta
                 + lg[77] * w[8]
-                - stg.t_1e2d9 * lg[72] * w[8]
+                - gmo.t_1e2d9 * lg[72] * w[8]
                 - stg.t_c417d * w[3],
         ],
     )
@@ -3116,6 +3118,7 @@ pub fn reactions_global_2_system(
     lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     ([1.0], [lg[11] + w[8] * lg[66] - w[8] * lg[60]])
@@ -3141,23 +3144,24 @@ pub fn reactions_global_3_system(
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 4], [f64; 2]) {
     let t_343e7 = w[8] * lg[64]
-        + lg[9] * stg.t_67896 * stg.t_9387e
-        - stg.t_488ea * lg[10] * stg.t_9387e * stg.cos_phi
-        - p.shaft_unbalance * stg.inv_MMS * stg.t_b5017 * (lg[4] + w[8] * lg[56])
-        - (-lg[8] - w[8] * lg[62]) * p.shaft_unbalance * stg.inv_MMS * stg.t_b5017
-        - lg[48] * w[8] * stg.t_846e5
-        - lg[54] * stg.t_3a00f * w[8]
-        - lg[50] * w[8] * p.shaft_unbalance * stg.inv_MMS * stg.t_b5017
-        - stg.t_07740 * (-(w[8] * lg[60]) - lg[6])
+        + lg[9] * gmo.t_67896 * gmo.t_9387e
+        - gmo.t_488ea * lg[10] * gmo.t_9387e * gmo.cos_phi
+        - p.shaft_unbalance * gmo.inv_MMS * gmo.t_b5017 * (lg[4] + w[8] * lg[56])
+        - (-lg[8] - w[8] * lg[62]) * p.shaft_unbalance * gmo.inv_MMS * gmo.t_b5017
+        - lg[48] * w[8] * gmo.t_846e5
+        - lg[54] * gmo.t_3a00f * w[8]
+        - lg[50] * w[8] * p.shaft_unbalance * gmo.inv_MMS * gmo.t_b5017
+        - gmo.t_07740 * (-(w[8] * lg[60]) - lg[6])
         - w[8] * lg[58]
         - stg.t_29e1f * w[3]
         - w[8] * lg[52]
         - rs[4];
     (
-        [1.0, 1.0, stg.t_3a00f, stg.t_846e5],
+        [1.0, 1.0, gmo.t_3a00f, gmo.t_846e5],
         [
             p.shaft_unbalance * w[3] * stg.t_d5304
                 + lg[6]
@@ -3188,6 +3192,7 @@ pub fn reactions_global_4_system(
     lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     (
@@ -3221,6 +3226,7 @@ pub fn reactions_global_5_system(
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 4], [f64; 2]) {
     let t_2da50 = lg[7]
@@ -3230,20 +3236,20 @@ pub fn reactions_global_5_system(
         - w[8] * lg[55]
         - w[8] * lg[49]
         - w[7] * p.g * p.MMS;
-    let t_f3d3b = stg.t_07740 * (-lg[7] - w[8] * lg[61])
-        + (-lg[8] - w[8] * lg[62]) * p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b
-        + stg.t_3a00f * w[8] * lg[55]
-        + w[8] * lg[49] * stg.t_846e5
-        + p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b * (lg[4] + w[8] * lg[56])
-        + lg[50] * w[8] * p.shaft_unbalance * stg.inv_MMS * stg.t_a8c0b
-        + stg.t_488ea * stg.sin_phi * lg[10] * stg.t_9387e
+    let t_f3d3b = gmo.t_07740 * (-lg[7] - w[8] * lg[61])
+        + (-lg[8] - w[8] * lg[62]) * p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b
+        + gmo.t_3a00f * w[8] * lg[55]
+        + w[8] * lg[49] * gmo.t_846e5
+        + p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b * (lg[4] + w[8] * lg[56])
+        + lg[50] * w[8] * p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b
+        + gmo.t_488ea * gmo.sin_phi * lg[10] * gmo.t_9387e
         + w[8] * lg[63]
         - w[8] * lg[57]
         - w[8] * lg[51]
-        - lg[9] * stg.t_748d1
+        - lg[9] * gmo.t_748d1
         - stg.t_4362b * w[3]
         - rs[3];
-    ([1.0, 1.0, stg.t_a8508, stg.t_bafb6], [t_2da50, t_f3d3b])
+    ([1.0, 1.0, gmo.t_a8508, gmo.t_bafb6], [t_2da50, t_f3d3b])
 }
 /// Reactions `reactions_global_6`.
 ///
@@ -3264,6 +3270,7 @@ pub fn reactions_global_6_system(
     lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     ([1.0], [lg[13] + w[8] * lg[68] - w[8] * lg[62]])
@@ -3287,6 +3294,7 @@ pub fn reactions_global_7_system(
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     (
@@ -3319,20 +3327,21 @@ pub fn reactions_global_8_system(
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
-    stg: &crate::StageGlobalReactions,
+    gmo: &crate::MotionGlobalReactions,
+    _stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     let phi_dd = q.phi[2];
     let t_7607d = phi_dd * w[3] * p.Ims33
-        + p.shaft_unbalance * (-lg[7] - w[8] * lg[61]) * stg.inv_MMS * stg.t_b5017
+        + p.shaft_unbalance * (-lg[7] - w[8] * lg[61]) * gmo.inv_MMS * gmo.t_b5017
         + w[8] * lg[65]
-        + p.shaft_unbalance * stg.inv_MMS * stg.t_b5017 * (w[8] * lg[49] + lg[1])
-        + (w[8] * lg[55] + lg[3]) * p.shaft_unbalance * stg.inv_MMS * stg.t_b5017
-        + stg.t_69026 * lg[10]
-        + stg.t_488ea * lg[9] * stg.t_9387e
-        - p.shaft_unbalance * (lg[2] + lg[54] * w[8]) * stg.inv_MMS * stg.t_a8c0b
+        + p.shaft_unbalance * gmo.inv_MMS * gmo.t_b5017 * (w[8] * lg[49] + lg[1])
+        + (w[8] * lg[55] + lg[3]) * p.shaft_unbalance * gmo.inv_MMS * gmo.t_b5017
+        + gmo.t_69026 * lg[10]
+        + gmo.t_488ea * lg[9] * gmo.t_9387e
+        - p.shaft_unbalance * (lg[2] + lg[54] * w[8]) * gmo.inv_MMS * gmo.t_a8c0b
         - w[8] * lg[53]
-        - p.shaft_unbalance * (lg[0] + lg[48] * w[8]) * stg.inv_MMS * stg.t_a8c0b
-        - p.shaft_unbalance * (-(w[8] * lg[60]) - lg[6]) * stg.inv_MMS * stg.t_a8c0b
+        - p.shaft_unbalance * (lg[0] + lg[48] * w[8]) * gmo.inv_MMS * gmo.t_a8c0b
+        - p.shaft_unbalance * (-(w[8] * lg[60]) - lg[6]) * gmo.inv_MMS * gmo.t_a8c0b
         - lg[59] * w[8]
         - rs[5];
     ([1.0], [t_7607d])
@@ -3356,6 +3365,7 @@ pub fn reactions_global_9_system(
     lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     ([-1.0], [lg[78] * w[8] - lg[72] * w[8] - lg[21]])
@@ -3379,6 +3389,7 @@ pub fn reactions_global_10_system(
     lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     (
@@ -3411,6 +3422,7 @@ pub fn reactions_global_11_system(
     lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     (
@@ -3444,25 +3456,26 @@ pub fn reactions_global_12_system(
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 4], [f64; 2]) {
     let t_143b5 = w[8] * lg[92];
     let t_32feb = lg[79] * w[8];
-    let t_3572c = lg[35] * stg.cos_theta;
+    let t_3572c = lg[35] * gmo.cos_theta;
     let t_4a70b = w[8] * lg[98];
-    let t_68d68 = stg.cos_theta * lg[32] * stg.t_a1dec;
+    let t_68d68 = gmo.cos_theta * lg[32] * gmo.t_a1dec;
     let t_751c7 = lg[97] * w[8];
-    let t_ab599 = -(lg[35] * stg.sin_theta);
+    let t_ab599 = -(lg[35] * gmo.sin_theta);
     let t_af591 = lg[78] * w[8];
-    let t_b41db = -(stg.t_82e3f * lg[32]);
-    let t_b7e6f = stg.cos_theta * lg[34] * stg.t_a1dec;
+    let t_b41db = -(gmo.t_82e3f * lg[32]);
+    let t_b7e6f = gmo.cos_theta * lg[34] * gmo.t_a1dec;
     let t_c3636 = w[8] * lg[80];
-    let t_c67a4 = lg[34] * stg.sin_theta * stg.t_a1dec;
+    let t_c67a4 = lg[34] * gmo.sin_theta * gmo.t_a1dec;
     let t_d0141 = w[8] * lg[86];
     let t_d827d = w[8] * lg[85];
-    let t_da3c8 = stg.sin_theta * lg[32] * stg.t_a1dec;
+    let t_da3c8 = gmo.sin_theta * lg[32] * gmo.t_a1dec;
     let t_ed9e6 = w[8] * lg[90];
-    let t_f1cc6 = -(lg[34] * stg.t_82e3f);
+    let t_f1cc6 = -(lg[34] * gmo.t_82e3f);
     let t_f3445 = w[8] * lg[91];
     let t_f719f = lg[84] * w[8];
     let t_03233 = t_32feb + lg[27];
@@ -3476,7 +3489,7 @@ pub fn reactions_global_12_system(
     let t_bd1b8 = t_b41db + t_f719f;
     let t_c0b81 = t_c3636 + lg[28];
     let t_eabbe = t_b7e6f + t_f3445;
-    let t_ae588 = -(stg.cos_theta
+    let t_ae588 = -(gmo.cos_theta
         * (t_32feb
             + lg[27]
             + rs[7]
@@ -3488,47 +3501,47 @@ pub fn reactions_global_12_system(
             + t_f3445
             + w[7] * p.g * p.Mos
             - w[4] * p.Mos * stg.t_f877a
-            - w[1] * stg.t_8333a * stg.sin_theta)
-        * stg.t_82e3f);
+            - w[1] * gmo.t_8333a * gmo.sin_theta)
+        * gmo.t_82e3f);
     let t_0a4f4 = lg[94] * w[8]
         + lg[100] * w[8]
-        + w[1] * stg.t_75c28
-        + lg[30] * stg.t_bd797
+        + w[1] * gmo.t_75c28
+        + lg[30] * gmo.t_bd797
         + rs[10]
-        + stg.t_29ea4 * t_716ac
-        + t_181cc * stg.t_7e429
-        + lg[29] * stg.t_67896 * stg.t_6c290
-        + stg.t_37bf3 * w[8] * lg[96]
+        + gmo.t_29ea4 * t_716ac
+        + t_181cc * gmo.t_7e429
+        + lg[29] * gmo.t_67896 * gmo.t_6c290
+        + gmo.t_37bf3 * w[8] * lg[96]
         + w[4] * stg.t_856dc
-        + stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * t_c0b81
-        + stg.t_3ef71 * stg.inv_Mos * t_541b6 * p.barrel_unbalance
+        + gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_c0b81
+        + gmo.t_3ef71 * gmo.inv_Mos * t_541b6 * p.barrel_unbalance
         + lg[88] * w[8]
-        + stg.t_4cf00 * t_bd1b8
+        + gmo.t_4cf00 * t_bd1b8
         + w[8] * lg[82]
-        + stg.t_3ef71 * stg.inv_Mos * t_9c156 * p.barrel_unbalance
-        + stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * t_baf04;
-    let t_33724 = lg[29] * stg.t_488ea * stg.t_6c290
+        + gmo.t_3ef71 * gmo.inv_Mos * t_9c156 * p.barrel_unbalance
+        + gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_baf04;
+    let t_33724 = lg[29] * gmo.t_488ea * gmo.t_6c290
         + lg[101] * w[8]
-        + stg.t_0a6e2 * w[1]
+        + gmo.t_0a6e2 * w[1]
         + w[8] * lg[95]
-        + stg.t_16a23 * lg[30]
+        + gmo.t_16a23 * lg[30]
         + w[8] * lg[89]
         + rs[11]
         + w[8] * lg[83]
         + w[4] * stg.t_92b31
-        - t_716ac * stg.t_ddce7
-        - stg.t_3ef71 * stg.inv_Mos * t_67610 * p.barrel_unbalance
-        - t_bd1b8 * stg.t_e0cea
-        - w[8] * lg[96] * stg.t_833e6
-        - stg.t_15efb * t_181cc
-        - t_03233 * stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance
-        - stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * t_ba0c8
-        - stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * t_eabbe;
+        - t_716ac * gmo.t_ddce7
+        - gmo.t_3ef71 * gmo.inv_Mos * t_67610 * p.barrel_unbalance
+        - t_bd1b8 * gmo.t_e0cea
+        - w[8] * lg[96] * gmo.t_833e6
+        - gmo.t_15efb * t_181cc
+        - t_03233 * gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance
+        - gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_ba0c8
+        - gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_eabbe;
     let t_39f88 = t_ae588
-        - stg.t_82e3f
+        - gmo.t_82e3f
             * (t_143b5
                 + t_3572c
-                + w[1] * stg.cos_theta * stg.t_8333a
+                + w[1] * gmo.cos_theta * gmo.t_8333a
                 + t_4a70b
                 + rs[8]
                 + t_c3636
@@ -3537,7 +3550,7 @@ pub fn reactions_global_12_system(
                 + t_d0141
                 + t_da3c8
                 - w[4] * p.Mos * stg.t_f2d74)
-            * stg.sin_theta
+            * gmo.sin_theta
         - (lg[26]
                 + rs[6]
                 + w[8] * lg[96]
@@ -3547,31 +3560,31 @@ pub fn reactions_global_12_system(
                 + t_f1cc6
                 + t_f719f
                 - w[4] * stg.t_96263 * p.barrel_unbalance)
-            * stg.t_a1dec;
+            * gmo.t_a1dec;
     let t_e6f35 = lg[87] * w[8]
         + lg[93] * w[8]
         + rs[9]
         + w[8] * lg[99]
-        + w[1] * stg.t_a1553
-        + stg.t_15efb * t_c0b81
+        + w[1] * gmo.t_a1553
+        + gmo.t_15efb * t_c0b81
         + w[4] * stg.t_636d9
-        + t_541b6 * stg.t_e0cea
-        + stg.t_56769 * lg[30]
-        + t_baf04 * stg.t_ddce7
-        + stg.t_833e6 * t_9c156
+        + t_541b6 * gmo.t_e0cea
+        + gmo.t_56769 * lg[30]
+        + t_baf04 * gmo.t_ddce7
+        + gmo.t_833e6 * t_9c156
         + w[8] * lg[81]
-        - stg.t_4cf00 * t_67610
-        - stg.t_37bf3 * t_ba0c8
-        - stg.t_29ea4 * t_eabbe
-        - t_03233 * stg.t_7e429
-        - lg[29] * stg.t_8b23c;
+        - gmo.t_4cf00 * t_67610
+        - gmo.t_37bf3 * t_ba0c8
+        - gmo.t_29ea4 * t_eabbe
+        - t_03233 * gmo.t_7e429
+        - lg[29] * gmo.t_8b23c;
     (
-        [1.0, 1.0, stg.t_61335, stg.t_9afb9],
+        [1.0, 1.0, gmo.t_61335, gmo.t_9afb9],
         [
             t_39f88,
-            stg.t_82e3f * t_e6f35
-                - t_33724 * stg.sin_theta * stg.t_a1dec
-                - t_0a4f4 * stg.cos_theta * stg.t_a1dec,
+            gmo.t_82e3f * t_e6f35
+                - t_33724 * gmo.sin_theta * gmo.t_a1dec
+                - t_0a4f4 * gmo.cos_theta * gmo.t_a1dec,
         ],
     )
 }
@@ -3596,24 +3609,25 @@ pub fn reactions_global_13_system(
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 4], [f64; 2]) {
     let t_143b5 = w[8] * lg[92];
-    let t_1b4b5 = stg.t_82e3f * lg[31] * stg.sin_theta;
-    let t_2f5a3 = lg[33] * stg.cos_theta * stg.t_82e3f;
+    let t_1b4b5 = gmo.t_82e3f * lg[31] * gmo.sin_theta;
+    let t_2f5a3 = lg[33] * gmo.cos_theta * gmo.t_82e3f;
     let t_32feb = lg[79] * w[8];
-    let t_3572c = lg[35] * stg.cos_theta;
+    let t_3572c = lg[35] * gmo.cos_theta;
     let t_4a70b = w[8] * lg[98];
     let t_751c7 = lg[97] * w[8];
-    let t_908bb = stg.cos_theta * stg.t_82e3f * lg[31];
-    let t_ab599 = -(lg[35] * stg.sin_theta);
+    let t_908bb = gmo.cos_theta * gmo.t_82e3f * lg[31];
+    let t_ab599 = -(lg[35] * gmo.sin_theta);
     let t_af591 = lg[78] * w[8];
-    let t_b934a = lg[33] * stg.t_82e3f * stg.sin_theta;
+    let t_b934a = lg[33] * gmo.t_82e3f * gmo.sin_theta;
     let t_c3636 = w[8] * lg[80];
-    let t_c3b29 = lg[33] * stg.t_a1dec;
+    let t_c3b29 = lg[33] * gmo.t_a1dec;
     let t_d0141 = w[8] * lg[86];
     let t_d827d = w[8] * lg[85];
-    let t_e1d1a = lg[31] * stg.t_a1dec;
+    let t_e1d1a = lg[31] * gmo.t_a1dec;
     let t_ed9e6 = w[8] * lg[90];
     let t_f3445 = w[8] * lg[91];
     let t_f719f = lg[84] * w[8];
@@ -3639,26 +3653,26 @@ pub fn reactions_global_13_system(
             + t_f3445
             + w[7] * p.g * p.Mos
             - w[4] * p.Mos * stg.t_f877a
-            - w[1] * stg.t_8333a * stg.sin_theta)
-        * stg.cos_theta
-        * stg.t_a1dec);
+            - w[1] * gmo.t_8333a * gmo.sin_theta)
+        * gmo.cos_theta
+        * gmo.t_a1dec);
     let t_05c91 = lg[94] * w[8]
         + lg[100] * w[8]
-        + stg.t_29ea4 * t_fd905
-        + w[1] * stg.t_75c28
-        + lg[30] * stg.t_bd797
+        + gmo.t_29ea4 * t_fd905
+        + w[1] * gmo.t_75c28
+        + lg[30] * gmo.t_bd797
         + rs[10]
-        + t_181cc * stg.t_7e429
-        + lg[29] * stg.t_67896 * stg.t_6c290
-        + stg.t_37bf3 * w[8] * lg[96]
+        + t_181cc * gmo.t_7e429
+        + lg[29] * gmo.t_67896 * gmo.t_6c290
+        + gmo.t_37bf3 * w[8] * lg[96]
         + w[4] * stg.t_856dc
-        + stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * t_c0b81
-        + stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * t_e1611
+        + gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_c0b81
+        + gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_e1611
         + lg[88] * w[8]
         + w[8] * lg[82]
-        + stg.t_3ef71 * stg.inv_Mos * t_9c156 * p.barrel_unbalance
-        + t_1b578 * stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance
-        + stg.t_4cf00 * t_f21ef;
+        + gmo.t_3ef71 * gmo.inv_Mos * t_9c156 * p.barrel_unbalance
+        + t_1b578 * gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance
+        + gmo.t_4cf00 * t_f21ef;
     let t_91f08 = (lg[26]
                 + rs[6]
                 + w[8] * lg[96]
@@ -3668,12 +3682,12 @@ pub fn reactions_global_13_system(
                 + t_ed9e6
                 + t_f719f
                 - w[4] * stg.t_96263 * p.barrel_unbalance)
-            * stg.t_82e3f
+            * gmo.t_82e3f
         + t_fa912
         - (t_143b5
                 + t_1b4b5
                 + t_3572c
-                + w[1] * stg.cos_theta * stg.t_8333a
+                + w[1] * gmo.cos_theta * gmo.t_8333a
                 + t_4a70b
                 + rs[8]
                 + t_b934a
@@ -3681,49 +3695,49 @@ pub fn reactions_global_13_system(
                 + lg[28]
                 + t_d0141
                 - w[4] * p.Mos * stg.t_f2d74)
-            * stg.sin_theta
-            * stg.t_a1dec;
+            * gmo.sin_theta
+            * gmo.t_a1dec;
     let t_a97c5 = lg[87] * w[8]
         + lg[93] * w[8]
         + rs[9]
         + w[8] * lg[99]
-        + w[1] * stg.t_a1553
-        + stg.t_15efb * t_c0b81
+        + w[1] * gmo.t_a1553
+        + gmo.t_15efb * t_c0b81
         + w[4] * stg.t_636d9
-        + t_1b578 * stg.t_e0cea
-        + stg.t_56769 * lg[30]
-        + stg.t_833e6 * t_9c156
-        + stg.t_ddce7 * t_e1611
+        + t_1b578 * gmo.t_e0cea
+        + gmo.t_56769 * lg[30]
+        + gmo.t_833e6 * t_9c156
+        + gmo.t_ddce7 * t_e1611
         + w[8] * lg[81]
-        - stg.t_4cf00 * t_7e035
-        - stg.t_29ea4 * t_971ab
-        - stg.t_37bf3 * t_ba0c8
-        - t_03233 * stg.t_7e429
-        - lg[29] * stg.t_8b23c;
-    let t_ad239 = lg[29] * stg.t_488ea * stg.t_6c290
+        - gmo.t_4cf00 * t_7e035
+        - gmo.t_29ea4 * t_971ab
+        - gmo.t_37bf3 * t_ba0c8
+        - t_03233 * gmo.t_7e429
+        - lg[29] * gmo.t_8b23c;
+    let t_ad239 = lg[29] * gmo.t_488ea * gmo.t_6c290
         + lg[101] * w[8]
-        + stg.t_0a6e2 * w[1]
+        + gmo.t_0a6e2 * w[1]
         + w[8] * lg[95]
-        + stg.t_16a23 * lg[30]
+        + gmo.t_16a23 * lg[30]
         + w[8] * lg[89]
         + rs[11]
         + w[8] * lg[83]
         + w[4] * stg.t_92b31
-        - w[8] * lg[96] * stg.t_833e6
-        - stg.t_15efb * t_181cc
-        - t_03233 * stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance
-        - stg.t_e0cea * t_f21ef
-        - stg.t_3ef71 * stg.inv_Mos * p.barrel_unbalance * t_ba0c8
-        - stg.t_3ef71 * stg.inv_Mos * t_7e035 * p.barrel_unbalance
-        - stg.t_ddce7 * t_fd905
-        - stg.t_3ef71 * stg.inv_Mos * t_971ab * p.barrel_unbalance;
+        - w[8] * lg[96] * gmo.t_833e6
+        - gmo.t_15efb * t_181cc
+        - t_03233 * gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance
+        - gmo.t_e0cea * t_f21ef
+        - gmo.t_3ef71 * gmo.inv_Mos * p.barrel_unbalance * t_ba0c8
+        - gmo.t_3ef71 * gmo.inv_Mos * t_7e035 * p.barrel_unbalance
+        - gmo.t_ddce7 * t_fd905
+        - gmo.t_3ef71 * gmo.inv_Mos * t_971ab * p.barrel_unbalance;
     (
-        [1.0, 1.0, stg.t_f646f, stg.t_346c0],
+        [1.0, 1.0, gmo.t_f646f, gmo.t_346c0],
         [
             t_91f08,
-            -(stg.t_82e3f * stg.sin_theta * t_ad239)
-                - t_05c91 * stg.cos_theta * stg.t_82e3f
-                - stg.t_a1dec * t_a97c5,
+            -(gmo.t_82e3f * gmo.sin_theta * t_ad239)
+                - t_05c91 * gmo.cos_theta * gmo.t_82e3f
+                - gmo.t_a1dec * t_a97c5,
         ],
     )
 }
@@ -3746,34 +3760,35 @@ pub fn reactions_global_14_system(
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
-    let t_1f2a0 = lg[33] * stg.cos_theta * stg.t_82e3f
+    let t_1f2a0 = lg[33] * gmo.cos_theta * gmo.t_82e3f
         + lg[79] * w[8]
         + lg[27]
         + rs[7]
-        + stg.cos_theta * lg[32] * stg.t_a1dec
+        + gmo.cos_theta * lg[32] * gmo.t_a1dec
         + lg[97] * w[8]
-        + stg.cos_theta * stg.t_82e3f * lg[31]
-        + stg.cos_theta * lg[34] * stg.t_a1dec
+        + gmo.cos_theta * gmo.t_82e3f * lg[31]
+        + gmo.cos_theta * lg[34] * gmo.t_a1dec
         + w[8] * lg[85]
         + w[8] * lg[91]
         + w[7] * p.g * p.Mos
         - w[4] * p.Mos * stg.t_f877a
-        - w[1] * stg.t_8333a * stg.sin_theta;
+        - w[1] * gmo.t_8333a * gmo.sin_theta;
     let t_5f35a = w[8] * lg[92]
-        + stg.t_82e3f * lg[31] * stg.sin_theta
-        + w[1] * stg.cos_theta * stg.t_8333a
+        + gmo.t_82e3f * lg[31] * gmo.sin_theta
+        + w[1] * gmo.cos_theta * gmo.t_8333a
         + w[8] * lg[98]
         + rs[8]
-        + lg[33] * stg.t_82e3f * stg.sin_theta
+        + lg[33] * gmo.t_82e3f * gmo.sin_theta
         + w[8] * lg[80]
         + lg[28]
-        + lg[34] * stg.sin_theta * stg.t_a1dec
+        + lg[34] * gmo.sin_theta * gmo.t_a1dec
         + w[8] * lg[86]
-        + stg.sin_theta * lg[32] * stg.t_a1dec
+        + gmo.sin_theta * lg[32] * gmo.t_a1dec
         - w[4] * p.Mos * stg.t_f2d74;
-    ([1.0], [t_1f2a0 * stg.sin_theta - t_5f35a * stg.cos_theta])
+    ([1.0], [t_1f2a0 * gmo.sin_theta - t_5f35a * gmo.cos_theta])
 }
 /// Reactions `reactions_global_15`.
 ///
@@ -3794,18 +3809,19 @@ pub fn reactions_global_15_system(
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
-    stg: &crate::StageGlobalReactions,
+    gmo: &crate::MotionGlobalReactions,
+    _stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
     let t_0919e = w[8] * lg[96]
-        + lg[33] * stg.t_a1dec
-        + lg[31] * stg.t_a1dec
+        + lg[33] * gmo.t_a1dec
+        + lg[31] * gmo.t_a1dec
         + w[8] * lg[90]
         + lg[84] * w[8]
         - w[8] * lg[102]
         - rs[12]
-        - stg.t_82e3f * lg[32]
+        - gmo.t_82e3f * lg[32]
         - w[8] * lg[108]
-        - lg[34] * stg.t_82e3f;
+        - lg[34] * gmo.t_82e3f;
     ([1.0], [t_0919e])
 }
 /// Reactions `reactions_global_16`.
@@ -3841,68 +3857,69 @@ pub fn reactions_global_16_system(
     lg: &[f64],
     rs: &[f64],
     w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 24], [f64; 8]) {
     let theta_dd = q.theta[2];
-    let t_0e27a = -(lg[34] * stg.sin_theta * stg.t_a1dec)
-        - lg[33] * stg.t_82e3f * stg.sin_theta
+    let t_0e27a = -(lg[34] * gmo.sin_theta * gmo.t_a1dec)
+        - lg[33] * gmo.t_82e3f * gmo.sin_theta
         - w[8] * lg[92];
-    let t_4afc5 = -(stg.cos_theta * lg[32] * stg.t_a1dec)
+    let t_4afc5 = -(gmo.cos_theta * lg[32] * gmo.t_a1dec)
         - w[8] * lg[85]
-        - stg.cos_theta * stg.t_82e3f * lg[31];
-    let t_8c67c = lg[34] * stg.t_82e3f - lg[33] * stg.t_a1dec - w[8] * lg[90];
+        - gmo.cos_theta * gmo.t_82e3f * lg[31];
+    let t_8c67c = lg[34] * gmo.t_82e3f - lg[33] * gmo.t_a1dec - w[8] * lg[90];
     let t_8cf3b = w[8] * lg[92]
-        + stg.t_82e3f * lg[31] * stg.sin_theta
-        + lg[35] * stg.cos_theta
+        + gmo.t_82e3f * lg[31] * gmo.sin_theta
+        + lg[35] * gmo.cos_theta
         + w[8] * lg[98]
-        + lg[33] * stg.t_82e3f * stg.sin_theta
-        + lg[34] * stg.sin_theta * stg.t_a1dec
+        + lg[33] * gmo.t_82e3f * gmo.sin_theta
+        + lg[34] * gmo.sin_theta * gmo.t_a1dec
         + w[8] * lg[86]
-        + stg.sin_theta * lg[32] * stg.t_a1dec
+        + gmo.sin_theta * lg[32] * gmo.t_a1dec
         + stg.t_58762 * p.Mvp * w[6]
         - w[8] * lg[110]
-        - w[0] * p.A_hose * stg.cos_theta_L * stg.PSg
-        - w[0] * stg.PDg * p.A_hose * stg.cos_theta_L
+        - w[0] * p.A_hose * gmo.cos_theta_L * gmo.PSg
+        - w[0] * gmo.PDg * p.A_hose * gmo.cos_theta_L
         - rs[14]
-        - w[1] * stg.F_film * stg.cos_theta
+        - w[1] * gmo.F_film * gmo.cos_theta
         - w[8] * lg[104];
-    let t_96c4d = lg[35] * stg.sin_theta - lg[97] * w[8];
-    let t_a68b5 = -(stg.cos_theta * lg[34] * stg.t_a1dec)
+    let t_96c4d = lg[35] * gmo.sin_theta - lg[97] * w[8];
+    let t_a68b5 = -(gmo.cos_theta * lg[34] * gmo.t_a1dec)
         - w[8] * lg[91]
-        - lg[33] * stg.cos_theta * stg.t_82e3f;
+        - lg[33] * gmo.cos_theta * gmo.t_82e3f;
     let t_b11f1 = lg[36] + w[8] * lg[102];
-    let t_d0d8d = stg.t_82e3f * lg[32] - lg[84] * w[8] - lg[31] * stg.t_a1dec;
+    let t_d0d8d = gmo.t_82e3f * lg[32] - lg[84] * w[8] - lg[31] * gmo.t_a1dec;
     let t_d1d74 = p.Mvp * w[6] * stg.t_d6323
-        + lg[33] * stg.cos_theta * stg.t_82e3f
-        + stg.cos_theta * lg[32] * stg.t_a1dec
+        + lg[33] * gmo.cos_theta * gmo.t_82e3f
+        + gmo.cos_theta * lg[32] * gmo.t_a1dec
         + lg[97] * w[8]
-        + w[0] * stg.PDg * p.A_hose * stg.sin_theta_L
-        + stg.cos_theta * stg.t_82e3f * lg[31]
-        + w[1] * stg.F_film * stg.sin_theta
-        + stg.cos_theta * lg[34] * stg.t_a1dec
+        + w[0] * gmo.PDg * p.A_hose * gmo.sin_theta_L
+        + gmo.cos_theta * gmo.t_82e3f * lg[31]
+        + w[1] * gmo.F_film * gmo.sin_theta
+        + gmo.cos_theta * lg[34] * gmo.t_a1dec
         + w[8] * lg[85]
         + w[8] * lg[91]
-        + w[0] * p.A_hose * stg.sin_theta_L * stg.PSg
+        + w[0] * p.A_hose * gmo.sin_theta_L * gmo.PSg
         - rs[13]
         - w[8] * lg[109]
         - w[7] * p.g * p.Mvp
-        - lg[35] * stg.sin_theta
+        - lg[35] * gmo.sin_theta
         - w[8] * lg[103];
-    let t_e6d24 = -(stg.t_82e3f * lg[31] * stg.sin_theta)
-        - stg.sin_theta * lg[32] * stg.t_a1dec
+    let t_e6d24 = -(gmo.t_82e3f * lg[31] * gmo.sin_theta)
+        - gmo.sin_theta * lg[32] * gmo.t_a1dec
         - w[8] * lg[86];
-    let t_fdc6f = -(lg[35] * stg.cos_theta) - w[8] * lg[98];
-    let t_12acd = w[8] * lg[96] * stg.t_edc98
-        + w[0] * stg.t_8b9b4 * p.A_hose * stg.cos_theta_L * stg.PSg
+    let t_fdc6f = -(lg[35] * gmo.cos_theta) - w[8] * lg[98];
+    let t_12acd = w[8] * lg[96] * gmo.t_edc98
+        + w[0] * gmo.t_8b9b4 * p.A_hose * gmo.cos_theta_L * gmo.PSg
         + lg[94] * w[8]
-        + stg.cos_theta * t_b11f1 * p.rvpz
+        + gmo.cos_theta * t_b11f1 * p.rvpz
         + lg[100] * w[8]
-        + stg.t_23d80 * w[8] * lg[110]
-        + w[8] * lg[108] * stg.cos_theta * p.rvpz
-        + w[8] * lg[104] * stg.t_e19eb
-        + w[0] * stg.t_4387b * stg.PDg * p.A_hose * stg.cos_theta_L
+        + gmo.t_23d80 * w[8] * lg[110]
+        + w[8] * lg[108] * gmo.cos_theta * p.rvpz
+        + w[8] * lg[104] * gmo.t_e19eb
+        + w[0] * gmo.t_4387b * gmo.PDg * p.A_hose * gmo.cos_theta_L
         + lg[88] * w[8]
-        - w[1] * stg.t_be6dc
+        - w[1] * gmo.t_be6dc
         - t_0e27a * p.rvpx
         - w[8] * lg[112]
         - stg.t_8119b * w[6]
@@ -3910,48 +3927,48 @@ pub fn reactions_global_16_system(
         - lg[106] * w[8]
         - p.rvpx * t_fdc6f
         - p.rvpx * t_e6d24
-        - stg.t_7ab9b * t_d0d8d
-        - stg.t_024df * t_8c67c;
-    let t_72869 = stg.sin_theta * t_b11f1 * p.rvpz
+        - gmo.t_7ab9b * t_d0d8d
+        - gmo.t_024df * t_8c67c;
+    let t_72869 = gmo.sin_theta * t_b11f1 * p.rvpz
         + p.rvpx * t_96c4d
         + lg[101] * w[8]
         + t_4afc5 * p.rvpx
         + w[8] * lg[95]
-        + w[0] * stg.t_4387b * stg.PDg * p.A_hose * stg.sin_theta_L
-        + w[0] * stg.t_8b9b4 * p.A_hose * stg.sin_theta_L * stg.PSg
+        + w[0] * gmo.t_4387b * gmo.PDg * p.A_hose * gmo.sin_theta_L
+        + w[0] * gmo.t_8b9b4 * p.A_hose * gmo.sin_theta_L * gmo.PSg
         + w[8] * lg[89]
         + p.rvpx * t_a68b5
-        + t_8c67c * stg.t_e8f94
-        + stg.t_97edb * t_d0d8d
-        + w[8] * lg[108] * stg.sin_theta * p.rvpz
+        + t_8c67c * gmo.t_e8f94
+        + gmo.t_97edb * t_d0d8d
+        + w[8] * lg[108] * gmo.sin_theta * p.rvpz
         - stg.t_4f4ef * w[6]
-        - w[8] * lg[103] * stg.t_e19eb
+        - w[8] * lg[103] * gmo.t_e19eb
         - w[8] * lg[113]
-        - w[1] * stg.t_b47f3
-        - w[8] * lg[96] * stg.t_b82b0
+        - w[1] * gmo.t_b47f3
+        - w[8] * lg[96] * gmo.t_b82b0
         - w[8] * lg[107]
         - rs[17]
-        - stg.t_23d80 * w[8] * lg[109];
+        - gmo.t_23d80 * w[8] * lg[109];
     let t_ae428 = lg[87] * w[8]
         + lg[93] * w[8]
-        + t_4afc5 * stg.t_7ab9b
-        + stg.t_024df * t_a68b5
+        + t_4afc5 * gmo.t_7ab9b
+        + gmo.t_024df * t_a68b5
         + p.Ivp11 * w[6] * theta_dd
-        + t_96c4d * stg.t_edc98
+        + t_96c4d * gmo.t_edc98
         + w[8] * lg[99]
-        - w[0] * stg.t_9a137
-        - w[8] * lg[110] * stg.sin_theta * p.rvpz
-        - w[0] * stg.t_7ba66
-        - w[8] * stg.cos_theta * lg[109] * p.rvpz
-        - stg.t_97edb * t_e6d24
+        - w[0] * gmo.t_9a137
+        - w[8] * lg[110] * gmo.sin_theta * p.rvpz
+        - w[0] * gmo.t_7ba66
+        - w[8] * gmo.cos_theta * lg[109] * p.rvpz
+        - gmo.t_97edb * t_e6d24
         - w[8] * lg[105]
         - rs[15]
-        - w[8] * stg.sin_theta * lg[104] * p.rvpz
-        - w[8] * lg[103] * stg.cos_theta * p.rvpz
+        - w[8] * gmo.sin_theta * lg[104] * p.rvpz
+        - w[8] * lg[103] * gmo.cos_theta * p.rvpz
         - w[8] * lg[111]
-        - stg.t_b82b0 * t_fdc6f
-        - w[1] * stg.t_a9cc2
-        - t_0e27a * stg.t_e8f94;
+        - gmo.t_b82b0 * t_fdc6f
+        - w[1] * gmo.t_a9cc2
+        - t_0e27a * gmo.t_e8f94;
     (
         [
             1.0,
@@ -3960,24 +3977,24 @@ pub fn reactions_global_16_system(
             -1.0,
             1.0,
             1.0,
-            stg.t_afb5e,
-            stg.t_a1d95,
-            stg.t_80e05,
-            stg.t_80e05,
-            stg.t_afb5e,
-            stg.t_896cc,
-            stg.t_783bf,
-            stg.t_3007b,
-            stg.t_e19eb,
-            stg.t_23d80,
+            gmo.t_afb5e,
+            gmo.t_a1d95,
+            gmo.t_80e05,
+            gmo.t_80e05,
+            gmo.t_afb5e,
+            gmo.t_896cc,
+            gmo.t_783bf,
+            gmo.t_3007b,
+            gmo.t_e19eb,
+            gmo.t_23d80,
             1.0,
             1.0,
             1.0,
             1.0,
-            stg.t_59495,
-            stg.t_a6e8d,
-            stg.t_08e42,
-            stg.t_4da41,
+            gmo.t_59495,
+            gmo.t_a6e8d,
+            gmo.t_08e42,
+            gmo.t_4da41,
         ],
         [
             t_d1d74,
@@ -4012,10 +4029,11 @@ pub fn reactions_global_17_system(
     lg: &[f64],
     _rs: &[f64],
     w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
 ) -> ([f64; 4], [f64; 2]) {
     (
-        [stg.u_ram_2, stg.cos_eps, stg.u_ram_3, stg.u_ram_2],
+        [gmo.u_ram_2, gmo.cos_eps, gmo.u_ram_3, gmo.u_ram_2],
         [
             lg[43] + p.MRAM * stg.t_2ba35 * w[6] - w[7] * p.MRAM * p.g,
             p.MRAM * stg.t_824ef * w[6] + lg[44],
@@ -4041,9 +4059,10 @@ pub fn reactions_global_18_system(
     lg: &[f64],
     _rs: &[f64],
     _w: &[f64],
-    stg: &crate::StageGlobalReactions,
+    gmo: &crate::MotionGlobalReactions,
+    _stg: &crate::StageGlobalReactions,
 ) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [lg[44] * p.rRAMz * stg.sin_eps - lg[43] * p.rRAMz * stg.cos_eps])
+    ([1.0], [lg[44] * p.rRAMz * gmo.sin_eps - lg[43] * p.rRAMz * gmo.cos_eps])
 }
 /// Friction `friction_i`, one of the family over `i`.
 ///
@@ -4106,7 +4125,8 @@ pub fn friction_global(
     lg: &[f64],
     _rs: &[f64],
     _w: &[f64],
-    stg: &crate::StageGlobalReactions,
+    gmo: &crate::MotionGlobalReactions,
+    _stg: &crate::StageGlobalReactions,
 ) -> [f64; 66] {
     let phi_d = q.phi[1];
     let theta_d = q.theta[1];
@@ -4116,20 +4136,20 @@ pub fn friction_global(
     let t_8b3e6 = (lg[26].powi(2) + lg[27].powi(2) + lg[28].powi(2)).sqrt();
     let t_dd0c9 = (lg[8].powi(2) + lg[6].powi(2) + lg[7].powi(2)).sqrt();
     let t_ff628 = (lg[23].powi(2) + lg[22].powi(2) + lg[21].powi(2)).sqrt();
-    let t_3cb04 = (stg.t_82e3f * lg[31] * stg.sin_theta + stg.sin_theta * lg[32] * stg.t_a1dec).powi(2)
-        + (stg.cos_theta * lg[32] * stg.t_a1dec + stg.cos_theta * stg.t_82e3f * lg[31]).powi(2)
-        + (lg[31] * stg.t_a1dec - stg.t_82e3f * lg[32]).powi(2);
-    let t_d63fd = (lg[33] * stg.t_82e3f * stg.sin_theta + lg[34] * stg.sin_theta * stg.t_a1dec).powi(2)
-        + (lg[33] * stg.t_a1dec - lg[34] * stg.t_82e3f).powi(2)
-        + (lg[33] * stg.cos_theta * stg.t_82e3f + stg.cos_theta * lg[34] * stg.t_a1dec).powi(2);
-    let t_1cf56 = stg.t_55465 - 0.0012 * (stg.inv_C0_bthrust * t_dd5e9).powf(0.33) * p.dm_bthrust * t_dd5e9;
+    let t_3cb04 = (gmo.t_82e3f * lg[31] * gmo.sin_theta + gmo.sin_theta * lg[32] * gmo.t_a1dec).powi(2)
+        + (gmo.cos_theta * lg[32] * gmo.t_a1dec + gmo.cos_theta * gmo.t_82e3f * lg[31]).powi(2)
+        + (lg[31] * gmo.t_a1dec - gmo.t_82e3f * lg[32]).powi(2);
+    let t_d63fd = (lg[33] * gmo.t_82e3f * gmo.sin_theta + lg[34] * gmo.sin_theta * gmo.t_a1dec).powi(2)
+        + (lg[33] * gmo.t_a1dec - lg[34] * gmo.t_82e3f).powi(2)
+        + (lg[33] * gmo.cos_theta * gmo.t_82e3f + gmo.cos_theta * lg[34] * gmo.t_a1dec).powi(2);
+    let t_1cf56 = gmo.t_55465 - 0.0012 * (gmo.inv_C0_bthrust * t_dd5e9).powf(0.33) * p.dm_bthrust * t_dd5e9;
     let t_27652 = phi_d
-        * (stg.t_00550
+        * (gmo.t_00550
             - 9e-6 * lg[4].abs() * p.dm_taper
             - 0.0004 * p.dm_taper * (lg[3].powi(2) + lg[2].powi(2) + lg[4].powi(2)).sqrt())
-        * stg.t_e010c;
-    let t_6ce35 = stg.t_ae170 - 0.0005 * p.dm_needle * t_3cb04.sqrt();
-    let t_ad6e7 = stg.t_ae170 - 0.0005 * t_d63fd.sqrt() * p.dm_needle;
+        * gmo.t_e010c;
+    let t_6ce35 = gmo.t_ae170 - 0.0005 * p.dm_needle * t_3cb04.sqrt();
+    let t_ad6e7 = gmo.t_ae170 - 0.0005 * t_d63fd.sqrt() * p.dm_needle;
     [
         0.0,
         0.0,
@@ -4137,8 +4157,8 @@ pub fn friction_global(
         0.0,
         0.0,
         phi_d
-            * (stg.t_a530c - 0.0007 * (stg.inv_C0_ball * t_61016).sqrt() * p.dm_ball * t_61016)
-            * stg.t_e010c,
+            * (gmo.t_a530c - 0.0007 * (gmo.inv_C0_ball * t_61016).sqrt() * p.dm_ball * t_61016)
+            * gmo.t_e010c,
         0.0,
         0.0,
         0.0,
@@ -4148,51 +4168,51 @@ pub fn friction_global(
         0.0,
         0.0,
         0.0,
-        -(stg.t_20dea * p.mu_pin * p.r_cross_pin * stg.t_3358d * stg.cos_phi * t_dd0c9),
-        -(stg.t_20dea * p.mu_pin * p.r_cross_pin * stg.t_3358d * stg.sin_phi * t_dd0c9),
+        -(gmo.t_20dea * p.mu_pin * p.r_cross_pin * gmo.t_3358d * gmo.cos_phi * t_dd0c9),
+        -(gmo.t_20dea * p.mu_pin * p.r_cross_pin * gmo.t_3358d * gmo.sin_phi * t_dd0c9),
         0.0,
         0.0,
         0.0,
         0.0,
-        stg.t_17161 * p.mu_pin * p.r_cross_pin * t_51c8e * stg.t_6addb * stg.t_748d1,
-        -(stg.t_17161 * p.mu_pin * p.r_cross_pin * t_51c8e * stg.t_67896 * stg.t_6addb * stg.t_9387e),
-        -(stg.t_17161 * p.mu_pin * p.r_cross_pin * stg.t_488ea * t_51c8e * stg.t_6addb * stg.t_9387e),
+        gmo.t_17161 * p.mu_pin * p.r_cross_pin * t_51c8e * gmo.t_6addb * gmo.t_748d1,
+        -(gmo.t_17161 * p.mu_pin * p.r_cross_pin * t_51c8e * gmo.t_67896 * gmo.t_6addb * gmo.t_9387e),
+        -(gmo.t_17161 * p.mu_pin * p.r_cross_pin * gmo.t_488ea * t_51c8e * gmo.t_6addb * gmo.t_9387e),
         0.0,
         0.0,
         0.0,
-        p.mu_pin * p.r_cross_pin * stg.t_613f3 * stg.t_6aad0 * stg.t_8b23c * t_ff628,
-        -(p.mu_pin * p.r_cross_pin * stg.t_613f3 * stg.t_67896 * stg.t_6aad0 * stg.t_6c290 * t_ff628),
-        -(p.mu_pin * p.r_cross_pin * stg.t_488ea * stg.t_613f3 * stg.t_6aad0 * stg.t_6c290 * t_ff628),
+        p.mu_pin * p.r_cross_pin * gmo.t_613f3 * gmo.t_6aad0 * gmo.t_8b23c * t_ff628,
+        -(p.mu_pin * p.r_cross_pin * gmo.t_613f3 * gmo.t_67896 * gmo.t_6aad0 * gmo.t_6c290 * t_ff628),
+        -(p.mu_pin * p.r_cross_pin * gmo.t_488ea * gmo.t_613f3 * gmo.t_6aad0 * gmo.t_6c290 * t_ff628),
         0.0,
         0.0,
         0.0,
-        -(stg.t_0c119 * p.mu_pin * p.r_cross_pin * t_8b3e6 * stg.t_9998e * stg.t_a1dec),
-        -(stg.t_0c119 * p.mu_pin * p.r_cross_pin * stg.cos_theta * stg.t_82e3f * t_8b3e6 * stg.t_9998e),
-        -(stg.t_0c119 * p.mu_pin * p.r_cross_pin * stg.t_82e3f * t_8b3e6 * stg.sin_theta * stg.t_9998e),
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        -(t_6ce35 * stg.sin_theta * stg.w_barrel * stg.t_c137f),
-        t_6ce35 * stg.cos_theta * stg.w_barrel * stg.t_c137f,
+        -(gmo.t_0c119 * p.mu_pin * p.r_cross_pin * t_8b3e6 * gmo.t_9998e * gmo.t_a1dec),
+        -(gmo.t_0c119 * p.mu_pin * p.r_cross_pin * gmo.cos_theta * gmo.t_82e3f * t_8b3e6 * gmo.t_9998e),
+        -(gmo.t_0c119 * p.mu_pin * p.r_cross_pin * gmo.t_82e3f * t_8b3e6 * gmo.sin_theta * gmo.t_9998e),
         0.0,
         0.0,
         0.0,
         0.0,
-        -(stg.sin_theta * stg.w_barrel * t_ad6e7 * stg.t_c137f),
-        stg.cos_theta * stg.w_barrel * t_ad6e7 * stg.t_c137f,
+        -(t_6ce35 * gmo.sin_theta * gmo.w_barrel * gmo.t_c137f),
+        t_6ce35 * gmo.cos_theta * gmo.w_barrel * gmo.t_c137f,
         0.0,
         0.0,
         0.0,
         0.0,
-        -(t_1cf56 * stg.sin_theta * stg.w_barrel * stg.t_c137f),
-        t_1cf56 * stg.cos_theta * stg.w_barrel * stg.t_c137f,
+        -(gmo.sin_theta * gmo.w_barrel * t_ad6e7 * gmo.t_c137f),
+        gmo.cos_theta * gmo.w_barrel * t_ad6e7 * gmo.t_c137f,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        -(t_1cf56 * gmo.sin_theta * gmo.w_barrel * gmo.t_c137f),
+        t_1cf56 * gmo.cos_theta * gmo.w_barrel * gmo.t_c137f,
         0.0,
         0.0,
         0.0,
         -(theta_d
             * p.mu_pin
-            * stg.t_5b1b9
+            * gmo.t_5b1b9
             * (lg[36].powi(2) + lg[38].powi(2) + lg[37].powi(2)).sqrt()
             * p.r_yoke_pin),
         0.0,
@@ -4200,7 +4220,7 @@ pub fn friction_global(
         0.0,
         0.0,
         0.0,
-        -(theta_d * (lg[39].powi(2) + lg[40].powi(2)).sqrt() * p.mu_pin * stg.t_5b1b9 * p.r_yoke_pin),
+        -(theta_d * (lg[39].powi(2) + lg[40].powi(2)).sqrt() * p.mu_pin * gmo.t_5b1b9 * p.r_yoke_pin),
         0.0,
         0.0,
     ]
@@ -5786,6 +5806,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_0(&e, &rhs)?;
@@ -5802,6 +5823,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_1(&e, &rhs)?;
@@ -5829,6 +5851,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_2(&e, &rhs)?;
@@ -5842,6 +5865,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_3(&e, &rhs)?;
@@ -5856,6 +5880,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_4(&e, &rhs)?;
@@ -5869,6 +5894,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_5(&e, &rhs)?;
@@ -5883,6 +5909,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_6(&e, &rhs)?;
@@ -5896,6 +5923,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_7(&e, &rhs)?;
@@ -5909,6 +5937,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_8(&e, &rhs)?;
@@ -5922,6 +5951,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_9(&e, &rhs)?;
@@ -5935,6 +5965,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_10(&e, &rhs)?;
@@ -5948,6 +5979,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_11(&e, &rhs)?;
@@ -5961,6 +5993,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_12(&e, &rhs)?;
@@ -5975,6 +6008,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_13(&e, &rhs)?;
@@ -5989,6 +6023,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_14(&e, &rhs)?;
@@ -6002,6 +6037,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_15(&e, &rhs)?;
@@ -6015,6 +6051,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_16(&e, &rhs)?;
@@ -6035,6 +6072,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_17(&e, &rhs)?;
@@ -6049,6 +6087,7 @@ pub fn reactions_global(
         lam,
         v.lam_sums,
         v.sources,
+        &v.global_motion.reactions,
         &v.stage.reactions,
     );
     let x = crate::reactions_global_18(&e, &rhs)?;

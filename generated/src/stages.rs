@@ -3329,26 +3329,25 @@ pub fn member_i_dynamics(
             - mot.t_3bcce * mot.t_90b05 * t_a2811 * own.ICR33,
     };
 }
-/// Stage `stage_global_reactions`.
+/// Stage `motion_global_reactions`.
 ///
-/// What the global reaction blocks share: computed once per instant, read by every block of every
-/// solve.
+/// What the global reaction blocks share that reads no acceleration: computed once per positions
+/// and velocities, read by the global stage, every block of every solve and the global generalized
+/// forces.
 ///
-/// From `stage stage_global_reactions`. Operations: 3781.
-pub fn stage_global_reactions(
+/// From `stage motion_global_reactions`. Operations: 2677.
+pub fn motion_global_reactions(
     p: &crate::Params,
     q: &crate::Coords,
     xg: &[f64],
     _ug: &[f64],
     _sums: &[f64],
-    out: &mut crate::StageGlobalReactions,
+    out: &mut crate::MotionGlobalReactions,
 ) {
     let phi = q.phi[0];
     let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
     let theta = q.theta[0];
     let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
     let theta_d_sq = theta_d.powi(2);
     let t_27a15 = p.R2 + p.R1;
     let t_293cc = -(2.0 * p.p_case);
@@ -3389,18 +3388,12 @@ pub fn stage_global_reactions(
     let sin_gamma5 = p.gamma5.sin();
     let inv_Lac_sq = 1.0 / p.Lac.powi(2);
     let half_theta = 0.5 * theta;
-    let t_053f1 = sin_theta * p.L3 * sin_gamma5 * theta_dd;
     let t_066cc = -(p.rB3StoBz * sin_theta);
-    let t_0eb4d = -(cos_theta * p.L3 * cos_gamma5 * theta_dd);
-    let t_13958 = -(cos_theta * p.L3 * sin_gamma5 * theta_dd);
     let t_1a4ff = -(p.rOSz * cos_theta);
-    let t_20308 = theta_d_sq * sin_theta * p.L3 * cos_gamma5;
     let t_27cd4 = 9549296.58551372 * phi_d.abs() * p.nu_oil;
     let u_ram_3 = -cos_eps;
-    let t_30c74 = theta_d_sq * cos_theta * p.L3 * sin_gamma5;
     let t_425c4 = -(cos_theta * p.rvpz);
     let t_438eb = p.rOSz * sin_theta;
-    let t_447e0 = -(sin_theta * p.L3 * cos_gamma5 * theta_dd);
     let t_56497 = 2.0 * p.R3 + p.R4;
     let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
@@ -3414,7 +3407,6 @@ pub fn stage_global_reactions(
     let t_92304 = cos_theta * p.LYtoVP;
     let t_937ca = L_KI * sin_theta;
     let t_93a58 = -(p.rB4toBz * sin_theta);
-    let t_96388 = -(theta_d_sq * cos_theta * p.L3 * cos_gamma5);
     let t_993cb = cos_theta * p.rB4toBz;
     let t_9d81d = p.R1 - p.R2;
     let t_a080d = 3.0 * p.R2.powi(2);
@@ -3430,7 +3422,6 @@ pub fn stage_global_reactions(
     let t_e02a1 = p.R3 - p.R4;
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_e8342 = 2.0 * p.R2 + p.R1;
-    let t_ff658 = theta_d_sq * sin_theta * p.L3 * sin_gamma5;
     let t_05160 = p.Ry + t_60f7c;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let t_131bc = Ry_sq + L_KI_sq + 2.0 * p.Ry * cos_theta * L_KI;
@@ -3441,11 +3432,7 @@ pub fn stage_global_reactions(
     let t_66ed7 = R1_sq + 2.0 * p.R2 * p.R1 + t_a080d;
     let cos_alpha_y_sq = cos_alpha_y.powi(2);
     let inv_t_a11d5 = 1.0 / t_a11d5;
-    let t_ae8a4 = p.Ims13 * phi_dd - phi_d_sq * p.Ims23;
-    let t_b55f7 = theta_d_sq * p.Ivp12 + p.Ivp13 * theta_dd;
-    let t_b6bd6 = phi_dd * p.Ims23 + p.Ims13 * phi_d_sq;
     let sin_t_a11d5 = t_a11d5.sin();
-    let t_f41d9 = p.Ivp12 * theta_dd - theta_d_sq * p.Ivp13;
     let u_S_1 = a_S.sin();
     let t_154c0 = -(15.0 * t_e02a1_sq * phi_d_sq * t_859d9 * p.rho);
     let t_3edf8 = -(2.0
@@ -3507,13 +3494,6 @@ pub fn stage_global_reactions(
     let inv_sqrt_t_7bcf5 = 1.0 / t_7bcf5.sqrt();
     let cos_t_6bfe1 = t_6bfe1.cos();
     let t_57055 = t_a7eff + t_d4a27;
-    let t_813cf = if abs_cv_offset > 0.0 {
-        -(theta_d_sq * sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt()))
-            - theta_d_sq * p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc
-            - p.Ry * L_KI * sin_theta * inv_sqrt_t_131bc * theta_dd
-    } else {
-        -(p.Ry * sin_half_theta * theta_dd) - 0.5 * theta_d_sq * p.Ry * cos_half_theta
-    };
     let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
     let t_9ec79 = gamma8 - p.eps;
     let inv_t_7bcf5 = 1.0 / t_7bcf5;
@@ -3521,19 +3501,6 @@ pub fn stage_global_reactions(
     let t_f45f2 = t_0c0b2 + t_c9df7;
     let t_0972d = t_9899c * t_e8342 + t_8ff4b;
     let t_24c23 = delta + p.cv_phase_error;
-    let t_58484 = if abs_cv_offset > 0.0 {
-        inv_t_a5265
-                * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                    + t_05160 * cos_theta * L_KI * theta_dd
-                    + sin_theta_sq * L_KI_sq * theta_dd
-                    - t_05160 * theta_d_sq * L_KI * sin_theta)
-            - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                    - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-                * t_316c8
-                / t_a5265.powi(2)
-    } else {
-        0.5 * theta_dd
-    };
     let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
     let t_6382c = p.R3 * (6.0 * P_H + 6.0 * p.PlossH + t_4bd5c) + t_46f6d;
     let sin_delta = delta.sin();
@@ -3558,29 +3525,6 @@ pub fn stage_global_reactions(
     let inv_t_b8a82 = 1.0 / t_b8a82;
     let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
     let t_f8268 = theta_d - t_93f5c;
-    let t_2ba35 = t_053f1
-        + t_0eb4d
-        + t_20308
-        + t_30c74
-        + inv_sqrt_t_7bcf5 * cos_alpha_y * p.L3 * cos_t_9ec79 * theta_dd
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * sin_t_9ec79
-        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3 * cos_t_9ec79
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq;
-    let t_46017 = t_053f1
-        + t_0eb4d
-        + t_20308
-        + t_30c74
-        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * p.L3 * cos_t_9ec79 * theta_dd
-        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * p.L3 * cos_t_9ec79
-        - theta_d_sq
-            * L3_sq
-            * t_75ba8
-            * cos_alpha_y_sq
-            * t_a4d04
-            * t_b41f1
-            * cos_t_9ec79
-            * t_f360f
-        - theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq;
     let t_52e94 = 0.08333333333333333
         * t_0972d
         * zeta_k
@@ -3593,14 +3537,6 @@ pub fn stage_global_reactions(
         + 0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1;
     let t_69026 = cos_beta1 * cos_delta * cos_phi + sin_delta * sin_phi;
     let t_726e8 = phi_d * cos_beta1 * cos_delta * cos_phi + phi_d * sin_delta * sin_phi;
-    let t_824ef = t_13958
-        + t_447e0
-        + t_96388
-        + inv_sqrt_t_7bcf5 * cos_alpha_y * sin_t_9ec79 * p.L3 * theta_dd
-        + theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * cos_t_9ec79
-        + t_ff658
-        - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79 * p.L3
-        - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq;
     let t_8333a = -(0.08333333333333333 * zeta_k * t_88bc6 * t_e02a1)
         - 0.08333333333333333 * t_6382c * zeta_k * t_e02a1
         - 0.08333333333333333 * t_0972d * zeta_k * t_9d81d
@@ -3626,36 +3562,11 @@ pub fn stage_global_reactions(
         * ((5.0 * P_H + t_79d69 + 5.0 * p.PlossH) * t_66ed7 + t_5fedb)
         / (5.0 * t_d3356 * t_e8342 + t_b072f));
     let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-        - cos_beta1 * sin_phi * t_93f5c_sq
-        - sin_beta1 * t_58484 * sin_phi
-        - phi_d_sq * cos_beta1 * sin_phi;
-    let t_f7b79 = theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq
-        + t_13958
-        + t_447e0
-        + inv_sqrt_t_7bcf5 * t_75ba8 * cos_alpha_y * inv_Lac * sin_t_9ec79 * p.L3 * theta_dd
-        + t_96388
-        + t_ff658
-        - theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79 * p.L3
-        - theta_d_sq
-            * L3_sq
-            * t_75ba8
-            * cos_alpha_y_sq
-            * t_a4d04
-            * t_b41f1
-            * sin_t_9ec79
-            * t_f360f;
     let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
     let t_a6e83 = t_52e94 + t_83e5f + t_84296 + t_9586e;
     let t_63466_sq = t_63466.powi(2);
     let M_film_1 = -(cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5);
     let M_film_3 = -(inv_t_a11d5 * sin_theta * t_a6e83 * sin_t_a11d5 * u_S_1);
-    let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
-        + cos_phi * t_e54b6
-        + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-        - phi_d * sin_phi * t_dd4df
-        - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
     let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
     let M_film_2 = -(cos_theta * inv_t_a11d5 * t_a6e83 * sin_t_a11d5 * u_S_1);
     let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
@@ -3672,13 +3583,6 @@ pub fn stage_global_reactions(
         - sin_beta1 * cos_delta * t_93f5c;
     let t_434cb = t_63466 * cos_beta1 * cos_delta * inv_t_b8a82
         - sin_beta1 * sin_delta * t_93f5c;
-    let t_49f42 = phi_dd * cos_beta1 * cos_delta * cos_phi
-        + phi_d_sq * sin_delta * cos_phi
-        + phi_dd * sin_delta * sin_phi
-        + phi_d * t_63466 * sin_phi * cos_delta * inv_t_b8a82
-        - phi_d * t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82
-        - phi_d_sq * cos_beta1 * sin_phi * cos_delta
-        - sin_beta1 * phi_d * cos_delta * t_93f5c * cos_phi;
     let t_5ab77 = cos_beta1 * sin_phi * cos_delta * t_93f5c
         + sin_beta1 * phi_d * cos_delta * cos_phi
         - sin_beta1 * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
@@ -3694,66 +3598,10 @@ pub fn stage_global_reactions(
     let inv_t_a6fc5 = 1.0 / t_a6fc5;
     let t_b1141 = cos_beta1 * cos_delta * t_93f5c
         - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
-    let t_07925 = 2.0 * phi_d * cos_beta1 * cos_delta * t_93f5c * cos_phi
-        + t_58484 * cos_beta1 * sin_phi * cos_delta
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * sin_phi
-        + sin_beta1 * phi_dd * cos_delta * cos_phi
-        - sin_beta1 * sin_delta * sin_phi * t_91ed8 * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_phi * cos_delta
-        - sin_beta1 * sin_phi * cos_delta * t_93f5c_sq
-        - phi_d_sq * sin_beta1 * sin_phi * cos_delta
-        - 2.0 * t_63466 * cos_beta1 * sin_delta * sin_phi * t_93f5c * inv_t_b8a82
-        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * cos_phi * inv_t_b8a82;
-    let t_2d5ea = 2.0 * phi_d * cos_beta1 * sin_phi * cos_delta * t_93f5c
-        + sin_beta1 * phi_dd * sin_phi * cos_delta
-        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta * cos_phi
-        + sin_beta1 * sin_delta * t_91ed8 * cos_phi * inv_t_b8a82
-        + 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * cos_phi * inv_t_b8a82
-        + sin_beta1 * cos_delta * cos_phi * t_93f5c_sq
-        + phi_d_sq * sin_beta1 * cos_delta * cos_phi
-        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * cos_phi
-        - t_58484 * cos_beta1 * cos_delta * cos_phi
-        - 2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * sin_phi * inv_t_b8a82;
-    let t_3547f = sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta
-        + t_58484 * cos_beta1 * cos_delta
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta
-        - sin_beta1 * sin_delta * t_91ed8 * inv_t_b8a82
-        - sin_beta1 * cos_delta * t_93f5c_sq
-        - 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82;
-    let t_3d19b = cos_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * cos_delta
-        - sin_beta1 * t_58484 * sin_delta
-        - 2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82
-        - cos_beta1 * sin_delta * t_93f5c_sq
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta;
     let t_45379 = -(theta_d * sin_phi_b * sin_theta * cos_phi_b);
-    let t_5bf20 = sin_beta1 * t_91ed8 * cos_delta * inv_t_b8a82
-        + t_58484 * cos_beta1 * sin_delta
-        + 2.0 * t_63466 * cos_beta1 * cos_delta * t_93f5c * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta
-        - sin_beta1 * sin_delta * t_93f5c_sq
-        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta;
     let t_62b51 = -(theta_d * cos_theta * sin_phi_b * cos_phi_b);
-    let t_6dfe9 = t_58484 * cos_beta1 * cos_t_24c23
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-        - sin_beta1 * cos_t_24c23 * t_93f5c_sq
-        - sin_beta1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23
-        - 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * inv_t_b8a82;
     let cos_phi_b_sq = cos_phi_b.powi(2);
-    let t_87983 = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82
-        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23
-        - cos_beta1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82
-        - cos_beta1 * cos_t_24c23 * t_93f5c_sq
-        - sin_beta1 * t_58484 * cos_t_24c23;
     let sin_phi_b_sq = sin_phi_b.powi(2);
-    let t_f8096 = t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta
-        + 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82
-        - cos_beta1 * cos_delta * t_93f5c_sq
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta
-        - sin_beta1 * t_58484 * cos_delta
-        - cos_beta1 * sin_delta * t_91ed8 * inv_t_b8a82;
     let t_16a23 = cos_theta * sin_phi_b * sin_t_24c23 + cos_beta1 * cos_t_24c23 * cos_phi_b;
     let t_3ef71 = cos_phi_b * t_c3f30 - sin_phi_b * t_e2edd;
     let t_47912 = t_434cb * cos_beta1 * cos_delta
@@ -3771,41 +3619,18 @@ pub fn stage_global_reactions(
     let t_03c3c = -(inv_Mos
         * p.barrel_unbalance
         * (cos_theta * sin_phi_b * t_c3f30 + cos_theta * cos_phi_b * t_e2edd));
+    let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+            - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+            - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+        * t_dc0e1
+        / t_a6fc5.powi(2));
     let t_12024 = -(t_3ef71 * inv_Mos * cos_theta * sin_phi_b * p.barrel_unbalance);
-    let t_3861d = t_21661 * cos_beta1 * cos_delta * t_93f5c
-        + t_91ed8 * sin_delta_sq * inv_t_b8a82
-        + sin_beta1 * t_5bf20 * cos_delta
-        + 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta * cos_delta
-        + t_3d19b * cos_beta1 * cos_delta
-        - t_434cb * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta_sq
-        - t_434cb * sin_beta1 * cos_delta * t_93f5c
-        - t_21661 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82;
     let t_456da = -(inv_Mos
         * (sin_theta * cos_phi_b * t_e2edd + sin_phi_b * sin_theta * t_c3f30)
         * p.barrel_unbalance);
-    let t_7047e = t_07925 * cos_phi
-        + phi_d * t_5e13f * cos_phi
-        + t_2d5ea * sin_phi
-        - phi_d * t_5ab77 * sin_phi;
-    let t_70880 = t_3547f * cos_beta1
-        - t_2d953 * cos_beta1 * t_93f5c
-        - sin_beta1 * t_f8096
-        - sin_beta1 * t_93f5c * t_b1141;
     let t_932de = t_3ef71 * inv_Mos * sin_theta * cos_phi_b * p.barrel_unbalance;
     let t_b0ec6 = -(t_3ef71 * inv_Mos * cos_theta * cos_phi_b * p.barrel_unbalance);
     let t_c1365 = t_3ef71 * inv_Mos * sin_phi_b * sin_theta * p.barrel_unbalance;
-    let t_d7ef2 = t_07d6f * t_b1141
-        + t_3547f * t_69026
-        + t_2d953 * sin_beta1 * phi_d * sin_phi * cos_delta
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta_sq * sin_phi
-        + t_2d953 * sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82
-        + 2.0 * t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta * sin_phi * cos_delta
-        - t_63466 * cos_beta1 * cos_delta_sq * sin_phi * t_93f5c * inv_t_b8a82
-        - sin_beta1 * cos_delta_sq * sin_phi * t_91ed8 * inv_t_b8a82
-        - sin_beta1 * cos_delta * cos_phi * t_f8096
-        - sin_beta1 * phi_d * t_63466 * cos_delta_sq * cos_phi * inv_t_b8a82
-        - t_2d953 * cos_beta1 * cos_delta * t_93f5c * cos_phi;
     let t_19d76 = t_47912 * p.Iim213 + p.Iim211 * t_c0f6a;
     let t_29ea4 = t_1a4ff + t_456da + t_d8c76;
     let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
@@ -3824,29 +3649,7 @@ pub fn stage_global_reactions(
         + t_01351 * t_16a23
         - t_56769 * t_63466 * cos_t_24c23 * inv_t_b8a82;
     let t_f8aff = t_47912 * p.Iim113 + p.Iim111 * t_c0f6a;
-    let t_0289f = 2.0 * t_63466 * sin_delta * cos_delta * t_93f5c * inv_t_b8a82
-        + t_58484 * sin_delta_sq
-        + t_70880 * cos_delta
-        - t_63466 * sin_delta * inv_t_b8a82 * t_c0f6a;
     let t_34a92_sq = t_34a92.powi(2);
-    let t_542f1 = sin_phi * t_d7ef2
-        + sin_beta1 * t_63466 * t_726e8 * sin_delta * cos_phi * inv_t_b8a82
-        + phi_d * cos_phi * t_e38a7
-        + cos_beta1 * t_7047e * cos_delta
-        + sin_beta1 * phi_d * t_726e8 * sin_phi * cos_delta
-        - t_63466 * cos_beta1 * sin_delta * inv_t_b8a82 * t_ceee7
-        - cos_beta1 * t_726e8 * cos_delta * t_93f5c * cos_phi
-        - sin_beta1 * cos_delta * t_93f5c * t_ceee7
-        - sin_beta1 * t_49f42 * cos_delta * cos_phi;
-    let t_6cf59 = sin_beta1 * sin_delta * cos_delta * t_93f5c_sq
-        + t_63466 * cos_beta1 * t_93f5c * sin_delta_sq * inv_t_b8a82
-        + cos_beta1 * t_70880 * sin_delta
-        + t_63466 * cos_beta1 * cos_delta * inv_t_b8a82 * t_c0f6a
-        - t_3861d * sin_beta1
-        - t_58484 * cos_beta1 * sin_delta * cos_delta
-        - t_47912 * cos_beta1 * t_93f5c
-        - sin_beta1 * sin_delta * t_93f5c * t_c0f6a
-        - t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82;
     let t_74e44 = sin_beta1
         * (t_47912 * cos_beta1
             + sin_beta1 * sin_delta * t_c0f6a
@@ -3854,28 +3657,6 @@ pub fn stage_global_reactions(
             - t_69026 * t_726e8
             - sin_beta1 * sin_delta * cos_delta * t_93f5c)
         * cos_delta;
-    let t_a3e77 = sin_beta1 * t_7047e * cos_delta
-        + t_49f42 * t_69026
-        + cos_beta1 * cos_delta * t_93f5c * t_ceee7
-        + t_07d6f * t_726e8
-        - sin_beta1 * t_63466 * sin_delta * inv_t_b8a82 * t_ceee7;
-    let t_b4bf1 = sin_beta1 * phi_d * t_726e8 * cos_delta * cos_phi
-        + sin_beta1 * t_49f42 * sin_phi * cos_delta
-        + cos_phi * t_d7ef2
-        + cos_beta1 * t_726e8 * sin_phi * cos_delta * t_93f5c
-        - sin_beta1 * t_63466 * t_726e8 * sin_delta * sin_phi * inv_t_b8a82
-        - phi_d * sin_phi * t_e38a7
-        - t_63466 * cos_delta * inv_t_b8a82 * t_ceee7
-        - t_7047e * sin_delta;
-    let t_e4543 = t_3861d * cos_beta1
-        + sin_beta1 * t_63466 * cos_delta * inv_t_b8a82 * t_c0f6a
-        + cos_beta1 * sin_delta * t_93f5c * t_c0f6a
-        + sin_beta1 * t_70880 * sin_delta
-        + sin_beta1 * t_63466 * t_93f5c * sin_delta_sq * inv_t_b8a82
-        - cos_beta1 * sin_delta * cos_delta * t_93f5c_sq
-        - sin_beta1 * t_58484 * sin_delta * cos_delta
-        - sin_beta1 * t_63466 * cos_delta_sq * t_93f5c * inv_t_b8a82
-        - t_47912 * sin_beta1 * t_93f5c;
     let t_005c6 = t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
         + t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
         - theta_d * sin_phi_b * sin_t_24c23 * sin_theta
@@ -3883,28 +3664,6 @@ pub fn stage_global_reactions(
         - t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b
         - sin_beta1 * cos_t_24c23 * t_93f5c * cos_phi_b;
     let t_04e05 = t_34a92 * sin_theta * cos_phi_b + theta_d * cos_theta * sin_phi_b;
-    let t_1ee57 = if cv_exact > 0.0 {
-        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
-        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-            * t_dc0e1
-            / t_a6fc5.powi(2));
-        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-            - t_1d716 * sin_t_24c23
-            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
-        t_0a063 + t_950b4 * inv_t_a6fc5
-    } else {
-        phi_dd
-    };
     let t_3358d = (sin_beta1 * t_726e8 * sin_phi * cos_delta
                 + cos_phi * t_e38a7
                 - sin_delta * t_ceee7)
@@ -3938,111 +3697,16 @@ pub fn stage_global_reactions(
         - sin_beta1 * t_63466 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
         - theta_d * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b;
     let t_dce6b = t_34a92 * cos_theta * cos_phi_b - theta_d * sin_phi_b * sin_theta;
-    let t_57b0e = t_0289f * cos_delta
-        + cos_beta1 * t_6cf59 * sin_delta
-        + sin_beta1 * sin_delta * t_e4543;
-    let t_6911b = cos_beta1 * t_6cf59 * cos_delta
-        + sin_beta1 * cos_delta * t_e4543
-        - t_0289f * sin_delta;
-    let t_e23b9 = cos_beta1 * t_e4543 - sin_beta1 * t_6cf59;
-    let t_0856f = t_87983 * t_bd797
-        + t_005c6 * t_01351
-        + t_63466_sq * t_56769 * inv_t_b8a82_sq * sin_t_24c23
-        + t_687c4 * t_76ad6
-        + t_56769 * t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898
-        + t_16a23 * t_6dfe9
-        - t_56769 * cos_t_24c23 * t_91ed8 * inv_t_b8a82
-        - t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82;
-    let t_0c0a4 = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b
-        + cos_theta * sin_phi_b * theta_dd
-        + t_1ee57 * sin_theta * cos_phi_b
-        - theta_d_sq * sin_phi_b * sin_theta
-        - t_34a92_sq * sin_phi_b * sin_theta;
-    let t_0ef8c = 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
-        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
-        + t_1ee57 * cos_theta * sin_t_24c23 * cos_phi_b
-        + 2.0 * t_34a92 * t_63466 * cos_t_24c23 * cos_theta * cos_phi_b * inv_t_b8a82
-        + cos_t_24c23 * cos_theta * sin_phi_b * t_91ed8 * inv_t_b8a82
-        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        + t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23 * cos_phi_b
-        - sin_phi_b * sin_t_24c23 * sin_theta * theta_dd
-        - 2.0 * theta_d * t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b
-        - cos_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
-        - 2.0 * theta_d * t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82
-        - t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * cos_theta * sin_phi_b
-        - t_63466_sq * inv_t_b8a82_sq * cos_theta * sin_phi_b * sin_t_24c23
-        - t_34a92_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - sin_beta1 * t_58484 * cos_t_24c23 * cos_phi_b
-        - theta_d_sq * cos_theta * sin_phi_b * sin_t_24c23
-        - t_1ee57 * cos_beta1 * cos_t_24c23 * sin_phi_b
-        - t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b * sin_t_24c23
-        - cos_beta1 * sin_t_24c23 * t_91ed8 * cos_phi_b * inv_t_b8a82;
-    let t_18fa1 = t_1ee57 * cos_theta * cos_phi_b
-        - theta_d_sq * cos_theta * sin_phi_b
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b
-        - sin_phi_b * sin_theta * theta_dd;
-    let t_26ad9 = cos_theta * cos_phi_b * theta_dd
-        - t_34a92_sq * sin_theta * cos_phi_b
-        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b
-        - theta_d_sq * sin_theta * cos_phi_b
-        - t_1ee57 * sin_phi_b * sin_theta;
     let t_346c0 = (sin_theta * cos_phi_b * t_e0cea - t_4cf00 * cos_theta * cos_phi_b) * cos_phi_b
         + sin_phi_b * sin_theta * (t_b0ec6 + sin_phi_b * t_e0cea)
         + cos_theta * sin_phi_b * (t_932de - t_4cf00 * sin_phi_b);
-    let t_50e53 = cos_theta * sin_phi_b * t_c3f30 * theta_dd
-        + t_1ee57 * sin_theta * cos_phi_b * t_c3f30
-        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * t_c3f30
-        + cos_theta * cos_phi_b * t_e2edd * theta_dd
-        - theta_d_sq * sin_phi_b * sin_theta * t_c3f30
-        - theta_d_sq * sin_theta * cos_phi_b * t_e2edd
-        - t_1ee57 * sin_phi_b * sin_theta * t_e2edd
-        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b * t_e2edd
-        - t_34a92_sq * sin_phi_b * sin_theta * t_c3f30
-        - t_34a92_sq * sin_theta * cos_phi_b * t_e2edd;
     let t_5d015 = t_40159 * cos_theta - t_61e55 * sin_theta;
-    let t_60c1a = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta
-        - sin_theta * cos_phi_b * theta_dd
-        - t_34a92_sq * cos_theta * cos_phi_b
-        - t_1ee57 * cos_theta * sin_phi_b
-        - theta_d_sq * cos_theta * cos_phi_b;
     let t_61335 = sin_theta * cos_phi_b * (t_12024 - cos_phi_b * t_ddce7)
         + (t_29ea4 * cos_phi_b + t_c1365) * cos_theta * cos_phi_b
         - sin_phi_b * (sin_phi_b * sin_theta * t_ddce7 - t_29ea4 * cos_theta * sin_phi_b);
     let t_639d0 = t_97769 * cos_phi_b
         + cos_theta * t_76ad6 * sin_phi_b
         + t_005c6 * sin_phi_b * sin_theta;
-    let t_65364 = 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta * t_e2edd
-        + t_1ee57 * cos_theta * cos_phi_b * t_c3f30
-        - sin_theta * cos_phi_b * t_e2edd * theta_dd
-        - theta_d_sq * cos_theta * sin_phi_b * t_c3f30
-        - t_34a92_sq * cos_theta * sin_phi_b * t_c3f30
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * t_c3f30
-        - t_1ee57 * cos_theta * sin_phi_b * t_e2edd
-        - sin_phi_b * sin_theta * t_c3f30 * theta_dd
-        - t_34a92_sq * cos_theta * cos_phi_b * t_e2edd
-        - theta_d_sq * cos_theta * cos_phi_b * t_e2edd;
-    let t_6b19f = t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * sin_phi_b * sin_theta
-        + sin_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq
-        + t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_phi_b
-        + t_34a92_sq * sin_phi_b * sin_t_24c23 * sin_theta
-        + t_1ee57 * sin_beta1 * cos_t_24c23 * sin_phi_b
-        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c
-        + t_63466_sq * inv_t_b8a82_sq * sin_phi_b * sin_t_24c23 * sin_theta
-        + 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82
-        + t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_phi_b
-        + sin_beta1 * sin_t_24c23 * t_91ed8 * cos_phi_b * inv_t_b8a82
-        + theta_d_sq * sin_phi_b * sin_t_24c23 * sin_theta
-        - 2.0 * theta_d * t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82
-        - cos_theta * sin_phi_b * sin_t_24c23 * theta_dd
-        - 2.0 * t_34a92 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        - sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23 * cos_phi_b
-        - t_58484 * cos_beta1 * cos_t_24c23 * cos_phi_b
-        - cos_t_24c23 * sin_phi_b * t_91ed8 * sin_theta * inv_t_b8a82
-        - 2.0 * t_34a92 * t_63466 * cos_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
-        - 2.0 * theta_d * t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b
-        - t_1ee57 * sin_t_24c23 * sin_theta * cos_phi_b;
     let t_7dcce = t_34a92 * sin_phi_b_sq
         + t_04e05 * sin_theta * cos_phi_b
         + cos_theta * cos_phi_b * t_dce6b;
@@ -4052,103 +3716,19 @@ pub fn stage_global_reactions(
     let t_af908 = t_34a92 * sin_phi_b * sin_t_24c23
         + cos_beta1 * cos_t_24c23 * t_dce6b
         + t_04e05 * sin_beta1 * cos_t_24c23;
-    let t_daf23 = 2.0 * theta_d * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c
-        + 2.0 * theta_d * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82
-        + t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        + sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_theta * sin_phi_b * sin_t_24c23
-        + 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82
-        + theta_d_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        + 2.0 * theta_d * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82
-        + t_34a92_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
-        + cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c_sq
-        + 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * t_93f5c * cos_phi_b
-        + cos_beta1 * sin_phi_b * sin_t_24c23 * t_91ed8 * sin_theta * inv_t_b8a82
-        + t_1ee57 * sin_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        + 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * t_93f5c * cos_phi_b
-        + sin_beta1 * t_58484 * cos_t_24c23 * sin_phi_b * sin_theta
-        + t_58484 * cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c_sq
-        - 2.0 * t_34a92 * sin_beta1 * t_63466 * cos_theta * sin_t_24c23 * cos_phi_b * inv_t_b8a82
-        - 2.0 * theta_d * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c
-        - theta_d_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_phi_b * sin_t_24c23 * sin_theta
-        - 2.0 * theta_d * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - 2.0 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * t_93f5c * inv_t_b8a82
-        - t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b
-        - sin_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * theta_dd
-        - 2.0 * theta_d * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b
-        - t_1ee57 * cos_beta1 * cos_t_24c23 * sin_theta * cos_phi_b
-        - cos_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * theta_dd
-        - 2.0 * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_93f5c * inv_t_b8a82
-        - t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_theta * sin_phi_b
-        - sin_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
     let t_f646f = (sin_theta * cos_phi_b * t_ddce7 - t_29ea4 * cos_theta * cos_phi_b) * cos_phi_b
         + sin_phi_b * sin_theta * (t_b0ec6 + sin_phi_b * t_ddce7)
         + cos_theta * sin_phi_b * (t_932de - t_29ea4 * sin_phi_b);
-    let t_03de3 = p.Iim122 * t_6911b + t_47912 * t_f8aff - t_c0f6a * t_ecda2;
-    let t_29ea4_2 = p.Iim122 * t_47912 * sin_delta * t_93f5c
-        + p.Iim111 * t_57b0e
-        + p.Iim113 * t_e23b9
-        - sin_delta * t_93f5c * t_ecda2;
-    let t_3399f = sin_delta * t_93f5c * t_f8aff
-        + p.Iim133 * t_e23b9
-        + t_57b0e * p.Iim113
-        - p.Iim122 * sin_delta * t_93f5c * t_c0f6a;
-    let t_40e42 = p.Ic12 * t_ceee7 * t_e38a7
-        + p.Ic13
-            * (sin_beta1 * sin_phi * cos_delta * t_b4bf1
-                + t_69026 * t_a3e77
-                - sin_beta1 * t_542f1 * cos_delta * cos_phi)
-        - p.Ic11 * t_ceee7 * t_e38a7;
-    let t_4fb9d = p.Ic11 * (cos_phi * t_b4bf1 + t_542f1 * sin_phi)
-        + p.Ic13 * t_726e8 * t_ceee7
-        - p.Ic12 * t_726e8 * t_ceee7;
-    let t_59c6d = t_6911b * p.Iim222 + t_19d76 * t_47912 - t_c0f6a * t_d57fe;
-    let t_71de4 = p.Ic11 * t_726e8 * t_e38a7
-        + p.Ic12
-            * (t_542f1 * cos_beta1 * cos_delta
-                + sin_beta1 * cos_delta * t_a3e77
-                - sin_delta * t_b4bf1)
-        - p.Ic13 * t_726e8 * t_e38a7;
     let t_7a7c8 = t_5d015 * cos_theta * sin_phi_b;
     let t_7ff63 = -(t_7dcce * sin_theta);
-    let t_95ddb = t_47912 * sin_delta * p.Iim222 * t_93f5c
-        + p.Iim211 * t_57b0e
-        + p.Iim213 * t_e23b9
-        - sin_delta * t_93f5c * t_d57fe;
-    let t_bccbb = p.Iim233 * t_e23b9
-        + t_57b0e * p.Iim213
-        + t_19d76 * sin_delta * t_93f5c
-        - sin_delta * p.Iim222 * t_93f5c * t_c0f6a;
     let t_c9f54 = cos_theta * t_7dcce;
     let t_d320d = t_5d015 * sin_phi_b * sin_theta;
-    let t_1ee0e = t_04e05 * cos_beta1 * cos_t_24c23 * t_93f5c
-        + t_18fa1 * cos_beta1 * cos_t_24c23
-        + t_34a92_sq * sin_t_24c23 * cos_phi_b
-        + t_0c0a4 * sin_beta1 * cos_t_24c23
-        + t_1ee57 * sin_phi_b * sin_t_24c23
-        + t_34a92 * t_63466 * cos_t_24c23 * sin_phi_b * inv_t_b8a82
-        - t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82 * t_dce6b
-        - sin_beta1 * cos_t_24c23 * t_93f5c * t_dce6b
-        - t_04e05 * sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let t_5990b = t_18fa1 * cos_theta * cos_phi_b
-        + t_1ee57 * sin_phi_b_sq
-        + 2.0 * t_34a92_sq * sin_phi_b * cos_phi_b
-        + t_04e05 * theta_d * cos_theta * cos_phi_b
-        + t_0c0a4 * sin_theta * cos_phi_b
-        - theta_d * sin_theta * cos_phi_b * t_dce6b
-        - t_04e05 * t_34a92 * sin_phi_b * sin_theta
-        - t_34a92 * cos_theta * sin_phi_b * t_dce6b;
     let t_8842d = t_47912 * sin_beta1
         + t_af908 * t_bd797
         + cos_beta1 * sin_delta * cos_delta * t_93f5c
         + t_639d0 * cos_beta1 * cos_t_24c23
         + cos_theta * sin_phi_b * t_ef642
         - cos_beta1 * sin_delta * t_c0f6a;
-    let t_8f0bc = t_26ad9 * cos_theta
-        - theta_d * t_40159 * sin_theta
-        - t_60c1a * sin_theta
-        - theta_d * t_61e55 * cos_theta;
     let t_a14b9 = t_7dcce * p.Ios33 + t_5d015 * p.Ios13 - p.Ios23 * theta_d * sin_phi_b;
     let t_b0090 = sin_beta1 * t_639d0 * cos_t_24c23
         + t_16a23 * t_af908
@@ -4158,35 +3738,6 @@ pub fn stage_global_reactions(
         - sin_beta1 * sin_delta * t_c0f6a;
     let t_b137b = t_7dcce * p.Ios13 + t_5d015 * p.Ios11 - theta_d * sin_phi_b * p.Ios12;
     let t_c285e = t_5d015 * p.Ios12 + p.Ios23 * t_7dcce - theta_d * p.Ios22 * sin_phi_b;
-    let t_faca7 = t_005c6 * t_34a92 * sin_theta * cos_phi_b
-        + cos_phi_b * t_daf23
-        + t_005c6 * theta_d * cos_theta * sin_phi_b
-        + t_0ef8c * sin_phi_b * sin_theta
-        + t_6b19f * cos_theta * sin_phi_b
-        + t_34a92 * cos_theta * t_76ad6 * cos_phi_b
-        - theta_d * t_76ad6 * sin_phi_b * sin_theta
-        - t_34a92 * sin_phi_b * t_97769;
-    let t_0452f = t_34a92 * sin_theta * cos_phi_b * t_ef642
-        + theta_d * cos_theta * sin_phi_b * t_ef642
-        + t_16a23 * t_1ee0e
-        + t_639d0 * cos_beta1 * cos_t_24c23 * t_93f5c
-        + t_0856f * sin_phi_b * sin_theta
-        + t_005c6 * t_af908
-        + sin_beta1 * cos_t_24c23 * t_faca7
-        - sin_beta1 * t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82;
-    let t_0dca1 = t_8f0bc * cos_phi_b
-        + 2.0 * theta_d * t_34a92 * sin_phi_b * cos_phi_b
-        + sin_phi_b_sq * theta_dd
-        - t_34a92 * t_5d015 * sin_phi_b;
-    let t_40710 = sin_phi_b * t_8f0bc * sin_theta
-        + theta_d * t_34a92 * sin_theta * sin_phi_b_sq
-        + theta_d * t_5d015 * cos_theta * sin_phi_b
-        + t_5990b * cos_theta
-        + t_34a92 * t_5d015 * sin_theta * cos_phi_b
-        - sin_phi_b * sin_theta * cos_phi_b * theta_dd
-        - theta_d * t_34a92 * cos_phi_b_sq * sin_theta
-        - theta_d_sq * cos_theta * sin_phi_b * cos_phi_b
-        - theta_d * t_7dcce * sin_theta;
     let t_613f3 = cos_beta1 * cos_t_24c23 * t_8842d
         + sin_beta1 * cos_t_24c23 * t_b0090
         - (t_56769 * t_af908
@@ -4219,217 +3770,345 @@ pub fn stage_global_reactions(
                 - sin_phi_b * sin_theta * t_ef642
                 - t_16a23 * t_af908
                 - sin_beta1 * t_639d0 * cos_t_24c23);
-    let t_cf9e4 = theta_d_sq * sin_phi_b * sin_theta * cos_phi_b
-        + theta_d * t_34a92 * cos_theta * sin_phi_b_sq
-        + t_34a92 * t_5d015 * cos_theta * cos_phi_b
-        + cos_theta * sin_phi_b * t_8f0bc
-        - t_5990b * sin_theta
-        - theta_d * t_5d015 * sin_phi_b * sin_theta
-        - theta_d * t_34a92 * cos_theta * cos_phi_b_sq
-        - theta_d * cos_theta * t_7dcce
-        - cos_theta * sin_phi_b * cos_phi_b * theta_dd;
-    let t_f3d8f = t_76ad6 * t_af908
-        + t_34a92 * cos_theta * cos_phi_b * t_ef642
-        + cos_beta1 * cos_t_24c23 * t_faca7
-        + t_1ee0e * t_bd797
-        + t_0856f * cos_theta * sin_phi_b
-        - t_63466 * t_639d0 * cos_beta1 * sin_t_24c23 * inv_t_b8a82
-        - sin_beta1 * t_639d0 * cos_t_24c23 * t_93f5c
-        - theta_d * sin_phi_b * sin_theta * t_ef642;
-    let t_f69dc = t_0856f * cos_phi_b
-        + t_1ee0e * t_56769
-        + t_97769 * t_af908
-        - t_34a92 * sin_phi_b * t_ef642
-        - sin_t_24c23 * t_faca7
-        - t_63466 * t_639d0 * cos_t_24c23 * inv_t_b8a82;
     let t_0c98b = 9549296.58551372 * p.nu_oil * w_barrel.abs();
-    let t_3e5ab = cos_theta * sin_phi_b * t_cf9e4
-        + t_40710 * sin_phi_b * sin_theta
-        + t_0dca1 * cos_phi_b;
-    let t_4562a = cos_theta * cos_phi_b * t_cf9e4
-        + t_40710 * sin_theta * cos_phi_b
-        - t_0dca1 * sin_phi_b;
-    let t_e28dc = t_40710 * cos_theta - sin_theta * t_cf9e4;
-    let t_337d9 = t_3e5ab * p.Ios12
-        + p.Ios23 * t_e28dc
-        + t_7dcce * t_b137b
-        + p.Ios22 * t_4562a
-        - t_5d015 * t_a14b9;
-    let t_345bc = p.Ios23 * t_4562a
-        + theta_d * sin_phi_b * t_b137b
-        + p.Ios33 * t_e28dc
-        + t_3e5ab * p.Ios13
-        + t_5d015 * t_c285e;
-    let t_7dff7 = p.Ic13 * (t_56769 * t_f69dc + t_0452f * t_16a23 + t_bd797 * t_f3d8f)
-        + t_639d0 * p.Ic12 * t_ef642
-        - p.Ic11 * t_639d0 * t_ef642;
-    let t_c624a = p.Ic12
-            * (t_0452f * sin_beta1 * cos_t_24c23
-                + cos_beta1 * cos_t_24c23 * t_f3d8f
-                - sin_t_24c23 * t_f69dc)
-        + p.Ic11 * t_af908 * t_ef642
-        - p.Ic13 * t_af908 * t_ef642;
-    let t_de0f4 = t_3e5ab * p.Ios11
-        + p.Ios13 * t_e28dc
-        + t_4562a * p.Ios12
-        - theta_d * sin_phi_b * t_a14b9
-        - t_7dcce * t_c285e;
-    let t_ecd67 = p.Ic13 * t_639d0 * t_af908
-        + p.Ic11
-            * (cos_phi_b * t_f69dc
-                + cos_theta * sin_phi_b * t_f3d8f
-                + t_0452f * sin_phi_b * sin_theta)
-        - t_639d0 * p.Ic12 * t_af908;
     let t_4ac11 = if t_0c98b >= 2000.0 {
         1e-7 * t_0c98b.powf(0.6666666666666666)
     } else {
         1.6e-5
     };
-    *out = crate::StageGlobalReactions {
+    *out = crate::MotionGlobalReactions {
         inv_C0_ball: 1.0 / p.C0_ball,
         inv_Mos,
         cos_theta,
+        t_78ff9,
         sin_phi,
+        L_KI,
         sin_theta,
+        abs_cv_offset,
+        t_97fa5,
         sin_theta_L,
         inv_MMS: 1.0 / p.MMS,
         cos_phi,
+        inv_Lac,
         cos_theta_L,
         inv_C0_bthrust: 1.0 / p.C0_bthrust,
+        t_c3f30,
         sin_eps,
+        cos_gamma5,
+        t_e2edd,
         cos_eps,
+        sin_gamma5,
+        t_02ea5: -(phi_d_sq * t_78ff9 * sin_phi),
         t_07740: p.r5z + minus_rwmsz + p.Lis,
+        t_18c2f: -(phi_d_sq * p.Ims23),
+        t_20308: theta_d_sq * sin_theta * p.L3 * cos_gamma5,
         t_23d80: minus_rvpx + p.rCtoY68x,
         u_ram_3,
         t_3007b: p.rvpx - p.rCtoY68x,
+        t_30c74: theta_d_sq * cos_theta * p.L3 * sin_gamma5,
+        t_322c0: -(phi_d_sq * t_78ff9 * cos_phi),
         t_3a00f: p.r2z + minus_rwmsz,
+        t_3bd81: theta_d_sq * p.Ivp12,
         t_4387b: minus_rvpx - p.r_hose,
+        t_5068a: -(phi_d_sq * t_97fa5 * cos_phi),
         minus_cos_phi: -cos_phi,
         minus_sin_phi: -sin_phi,
+        t_6c72d: -(theta_d_sq * cos_theta * L_KI),
+        t_6e500: sin_half_theta,
+        t_75ba8,
         t_783bf: p.rvpx - p.rCtoY67x,
         t_80e05,
         t_846e5: p.r1z + minus_rwmsz,
+        t_86bf0: -(theta_d_sq * p.rOSz * cos_theta),
+        sin_phi_sq,
         t_8b9b4: p.r_hose + minus_rvpx,
+        sin_theta_sq,
+        t_96388: -(theta_d_sq * cos_theta * p.L3 * cos_gamma5),
+        t_96d0b: theta_d_sq * L_KI * sin_theta,
+        t_a3c80: -(theta_d_sq * p.Ivp13),
         t_a8508: p.rwmsz - p.r2z,
+        t_ad507: cos_alpha_y,
         t_afb5e: cos_theta * p.rvpz,
+        t_b15bf: -(theta_d_sq * cos_theta * p.rvpz),
+        L_KI_sq,
         t_bafb6: p.rwmsz - p.r1z,
+        t_cf6ae: theta_d_sq * sin_theta * p.rvpz,
         u_ram_2,
         t_e19eb: minus_rvpx + p.rCtoY67x,
+        t_e5d20: p.Ims13 * phi_d_sq,
+        t_f636d: theta_d_sq * p.rOSz * sin_theta,
+        t_fe40a: phi_d_sq * sin_phi * t_97fa5,
+        t_ff658: theta_d_sq * sin_theta * p.L3 * sin_gamma5,
         t_024df: t_425c4 + t_d8c76,
-        t_58762: -(sin_theta * theta_dd * p.rvpz) - theta_d_sq * cos_theta * p.rvpz,
+        t_05160,
+        cv_exact,
         t_5b1b9: 1.0 / (theta_d_sq + w_slip_sq).sqrt(),
+        t_5ea7f: theta_d_sq * cos_theta * sin_theta * L_KI_sq,
         t_7ab9b: t_425c4 + t_b3e99,
         t_896cc: t_425c4 + cos_theta * p.L3 * cos_gamma5 - sin_theta * p.L3 * sin_gamma5,
         t_97edb: t_80e05 + t_bdc7d,
         t_a1d95: sin_theta * p.L3 * cos_gamma5
             + cos_theta * p.L3 * sin_gamma5
             - sin_theta * p.rvpz,
-        t_a2171: phi_dd * t_78ff9 * cos_phi
-            - phi_d_sq * t_78ff9 * sin_phi
-            - phi_d_sq * t_97fa5 * cos_phi
-            - phi_dd * sin_phi * t_97fa5,
         t_a8c0b: t_78ff9 * sin_phi + t_97fa5 * cos_phi,
         t_b5017: t_78ff9 * cos_phi - sin_phi * t_97fa5,
         t_b82b0: t_80e05 + t_93a58,
-        t_d0f95: theta_d_sq * L_KI * sin_theta - cos_theta * L_KI * theta_dd,
-        t_d5304: phi_d_sq * sin_phi * t_97fa5
-            - phi_d_sq * t_78ff9 * cos_phi
-            - phi_dd * t_78ff9 * sin_phi
-            - phi_dd * t_97fa5 * cos_phi,
-        t_d6323: theta_d_sq * sin_theta * p.rvpz - cos_theta * theta_dd * p.rvpz,
         t_e010c: 1.0 / (phi_d_sq + w_slip_sq).sqrt(),
         t_e8f94: t_066cc + t_80e05,
         t_edc98: t_425c4 + t_993cb,
-        t_f7ffc: -(L_KI * sin_theta * theta_dd) - theta_d_sq * cos_theta * L_KI,
-        t_29e1f: -(cos_phi * t_b6bd6) - sin_phi * t_ae8a4,
-        t_4362b: sin_phi * t_b6bd6 - t_ae8a4 * cos_phi,
-        t_4f4ef: -(cos_theta * t_b55f7) - sin_theta * t_f41d9,
-        t_8119b: sin_theta * t_b55f7 - cos_theta * t_f41d9,
+        t_ef007: -(0.5 * theta_d_sq * p.Ry * cos_half_theta),
+        t_46e44: -(t_05160 * theta_d_sq * L_KI * sin_theta),
+        t_b46b9: inv_sqrt_t_131bc,
+        t_8f92d: -(theta_d_sq * p.Ry * cos_theta * L_KI * inv_sqrt_t_131bc),
         t_00550: -(4500000.0 * p.dm_taper.powi(3) * t_483f0),
+        t_17c41,
+        t_1b19d: -(theta_d_sq * sin_theta_sq * Ry_sq * L_KI_sq / (t_131bc * t_131bc.sqrt())),
+        t_22736: inv_t_a5265,
         t_488ea: sin_beta1,
         t_67896: cos_beta1,
         PDg,
         t_a530c: -(2000000.0 * p.dm_ball.powi(3) * t_483f0),
         PSg,
         minus_t_488ea: -sin_beta1,
+        t_457b6: -((2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+            * t_316c8
+            / t_a5265.powi(2)),
         t_84273: p.rim1z * cos_beta1,
         minus_t_67896: -cos_beta1,
         t_a7eff,
+        t_ad606: -(phi_d_sq * cos_beta1 * sin_phi),
+        t_c150b: 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi,
         t_c9df7,
         t_ef45b: -(sin_beta1 * p.rim1z),
         t_1e2d9: t_59555 + rI_2,
+        t_371bd: sin_t_6bfe1,
         t_37594: t_937ca - t_17c41 * sin_beta1,
+        t_48cda: inv_sqrt_t_7bcf5,
+        t_56169: cos_t_6bfe1,
         t_7ba66: p.A_hose * sin_theta * cos_theta_L * PSg * p.rvpz
             - cos_theta * p.A_hose * sin_theta_L * PSg * p.rvpz,
         t_9a137: PDg * p.A_hose * sin_theta * cos_theta_L * p.rvpz
             - cos_theta * PDg * p.A_hose * sin_theta_L * p.rvpz,
         t_ccf08: t_17c41 * cos_beta1 - cos_theta * L_KI - p.Ry,
         t_de4c4: p.Ry + t_60f7c + t_63e01,
+        t_2390d: -(theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3),
+        t_2fee4: -(2.0 * sin_beta1 * t_6c905 * t_93f5c),
+        t_69ec9: -(2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi),
         t_748d1: sin_delta,
         t_9387e: cos_delta,
+        t_9a480: -(sin_beta1 * phi_d * sin_phi_sq * t_93f5c),
+        t_c4386: sin_t_9ec79,
+        t_e3333: cos_t_9ec79,
+        t_fafa6: -(2.0 * cos_beta1 * t_6c905 * t_93f5c),
+        t_0105c: -(cos_beta1 * cos_delta * t_93f5c_sq),
         t_03492: t_1de52 * sin_delta,
+        t_0387f: 2.0 * phi_d * cos_beta1 * cos_delta * t_93f5c * cos_phi,
         t_04dab: sin_beta1 * sin_phi * cos_delta,
+        t_086dc: theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * cos_t_9ec79 * inv_Lac_sq,
+        t_097e9: 2.0 * phi_d * cos_beta1 * sin_phi * cos_delta * t_93f5c,
+        t_0b951: -(theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * sin_t_9ec79),
         t_0eed2: -(cos_beta1 * sin_delta),
+        t_11d61: -(cos_beta1 * sin_delta * cos_delta * t_93f5c_sq),
+        t_1a054: -(theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * p.L3 * cos_t_9ec79),
         t_1dcc0: cos_beta1 * sin_delta,
         t_23edf: -(sin_beta1 * sin_phi * cos_delta),
+        t_2bc8e: -(theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f),
+        t_2f988: phi_d_sq * sin_delta * cos_phi,
         t_304fa: t_57055 * cos_delta,
+        t_31449: -(theta_d_sq * inv_sqrt_t_7bcf5 * t_75ba8 * sin_alpha_y * inv_Lac * sin_t_9ec79 * p.L3),
+        t_317b6: -(theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * p.L3 * cos_t_9ec79),
+        t_3793f: sin_beta1 * sin_delta * cos_delta * t_93f5c_sq,
+        t_48069: -(theta_d_sq
+            * L3_sq
+            * t_75ba8
+            * cos_alpha_y_sq
+            * t_a4d04
+            * t_b41f1
+            * cos_t_9ec79
+            * t_f360f),
+        t_4d67e: -(t_17c41 * cos_beta1 * t_93f5c_sq),
         t_4da41,
         minus_t_748d1: -sin_delta,
         t_527a3: sin_delta * t_f45f2,
         t_59495,
         minus_t_9387e: -cos_delta,
         t_63402: -(sin_beta1 * cos_delta),
+        t_66501: -(p.rim1z * cos_beta1 * t_93f5c_sq),
         t_6798b: sin_beta1 * cos_delta,
+        t_684f8: -(theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * cos_t_9ec79 * t_f360f * inv_Lac_sq),
+        t_6aad2: -(theta_d_sq
+            * L3_sq
+            * t_75ba8
+            * cos_alpha_y_sq
+            * t_a4d04
+            * t_b41f1
+            * sin_t_9ec79
+            * t_f360f),
         t_6c290: cos_t_24c23,
+        t_72955: -(theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * sin_t_9ec79 * p.L3),
         t_76eb2: -(cos_beta1 * cos_delta),
+        t_7a4e4: -(theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * sin_t_9ec79 * t_f360f * inv_Lac_sq),
+        t_9387e_sq: cos_delta_sq,
+        t_8911e: sin_beta1 * cos_delta * cos_phi * t_93f5c_sq,
         t_8b23c: sin_t_24c23,
+        t_8c3af: phi_d_sq * sin_beta1 * cos_delta * cos_phi,
+        t_748d1_sq: sin_delta_sq,
+        t_9d776: -(cos_beta1 * sin_phi * t_93f5c_sq),
         t_a185f: t_2295f * cos_delta,
         t_a4bdb: -(t_2295f * sin_delta),
+        t_ab5d1: -(sin_beta1 * sin_phi * cos_delta * t_93f5c_sq),
+        t_b11a5: -(sin_beta1 * cos_delta * t_93f5c_sq),
+        t_b1360: -(sin_beta1 * sin_delta * t_93f5c_sq),
+        t_b19c7: -(phi_d_sq * cos_beta1 * sin_phi * cos_delta),
+        t_b4182: sin_beta1 * p.rim1z * t_93f5c_sq,
+        t_b785a: inv_t_b8a82,
         t_b94b0: -(sin_beta1 * sin_delta),
+        t_ba03d: -(phi_d_sq * sin_beta1 * sin_phi * cos_delta),
         t_beedc: cos_beta1 * cos_delta,
+        t_bf661: t_17c41 * sin_beta1 * t_93f5c_sq,
         t_c2a1c: -(cos_delta * t_f45f2),
+        t_c926b: theta_d_sq * L3_sq * cos_alpha_y_sq * inv_t_7bcf5 * inv_Lac * cos_t_9ec79,
         t_d01d6: sin_beta1 * sin_delta,
         t_d74a8: -(sin_beta1 * cos_delta * cos_phi),
+        t_e2703: -(sin_beta1 * phi_d * cos_delta * t_93f5c * cos_phi),
+        t_f5852: -(theta_d_sq * L3_sq * t_75ba8 * cos_alpha_y_sq * inv_t_7bcf5 * sin_t_9ec79 * inv_Lac_sq),
+        t_f5d35: -(cos_beta1 * sin_delta * t_93f5c_sq),
         t_f6a6f: sin_beta1 * cos_delta * cos_phi,
         t_f7ee6: -(t_57055 * sin_delta),
         t_fde78: -(t_1de52 * cos_delta),
         t_08e42: t_59495 + sin_t_9ec79 * p.Lac,
         t_222bf: t_1de52 * sin_beta1 * cos_delta - t_2295f * cos_beta1 * cos_delta,
-        t_27f26: cos_beta1 * t_813cf
-            - t_17c41 * sin_beta1 * t_58484
-            - 2.0 * sin_beta1 * t_6c905 * t_93f5c
-            - t_17c41 * cos_beta1 * t_93f5c_sq,
-        t_2ba35,
-        t_46017,
+        t_34213: -(sin_beta1 * cos_t_24c23 * t_93f5c_sq),
+        t_3a035: -(phi_d * sin_phi * t_dd4df),
         t_4738f: -(sin_beta1 * cos_t_24c23),
         F_film,
         t_69026,
-        t_6c7f4: sin_beta1 * p.rim1z * t_93f5c_sq - p.rim1z * t_58484 * cos_beta1,
-        t_824ef,
         t_8333a,
         t_87b52: cos_beta1 * cos_delta * t_f45f2 - sin_beta1 * t_57055 * cos_delta,
         t_92e9d: -(sin_delta * sin_phi) - cos_beta1 * cos_delta * cos_phi,
         t_9f21d: cos_beta1 * sin_delta * t_f45f2 - sin_beta1 * t_57055 * sin_delta,
         t_a6797: -(cos_beta1 * cos_t_24c23),
         t_a6e8d: p.Lac * cos_t_9ec79 + t_4da41,
-        t_aff57: -(sin_beta1 * p.rim1z * t_58484) - p.rim1z * cos_beta1 * t_93f5c_sq,
+        t_6c290_sq: cos_t_24c23_sq,
         t_be849: t_1de52 * sin_beta1 * sin_delta - t_2295f * cos_beta1 * sin_delta,
-        t_ce2c3: inv_sqrt_t_7bcf5 * cos_alpha_y * inv_Lac * p.L3 * theta_dd
-            - theta_d_sq * inv_sqrt_t_7bcf5 * sin_alpha_y * inv_Lac * p.L3
-            - theta_d_sq * L3_sq * cos_alpha_y_sq * t_a4d04 * t_b41f1 * t_f360f,
-        t_df672: t_17c41 * sin_beta1 * t_93f5c_sq
-            - t_17c41 * t_58484 * cos_beta1
-            - sin_beta1 * t_813cf
-            - 2.0 * cos_beta1 * t_6c905 * t_93f5c,
-        t_f7b79,
+        t_d35f4: -(cos_beta1 * cos_t_24c23 * t_93f5c_sq),
+        t_2012f: -(cos_beta1 * t_726e8 * cos_delta * t_93f5c * cos_phi),
+        t_37e4f: -(t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23),
+        t_5caa8: sin_beta1 * phi_d * t_726e8 * cos_delta * cos_phi,
         t_a691b: sin_beta1 * cos_t_24c23 * cos_theta - cos_beta1 * cos_t_24c23 * sin_theta,
+        t_d0a0f: cos_beta1 * t_726e8 * sin_phi * cos_delta * t_93f5c,
+        t_d9fc7: sin_beta1 * phi_d * t_726e8 * sin_phi * cos_delta,
+        t_03f31: -(phi_d * t_63466 * cos_beta1 * sin_delta * cos_phi * inv_t_b8a82),
+        t_15564: cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23,
+        t_1ae12: sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta,
+        t_36722: sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta_sq * sin_phi,
+        t_389a5: t_63466 * cos_beta1 * t_93f5c * sin_delta_sq * inv_t_b8a82,
+        t_396f6: 2.0 * t_63466 * sin_delta * cos_delta * t_93f5c * inv_t_b8a82,
+        t_3cc09: sin_beta1 * t_63466 * t_726e8 * sin_delta * cos_phi * inv_t_b8a82,
+        t_46b63: -(t_63466 * cos_beta1 * cos_delta_sq * sin_phi * t_93f5c * inv_t_b8a82),
+        t_54e35: sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * sin_phi,
+        t_552cb: -(t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta_sq),
+        t_5bdd1: 2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * cos_phi * inv_t_b8a82,
+        t_5d326: -(sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_delta * cos_phi),
+        t_5f386: t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_delta,
+        t_77398: 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * inv_t_b8a82,
+        t_8c8c7: -(cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq),
+        t_94bef: -(2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * sin_phi * inv_t_b8a82),
+        t_995f1: -(sin_beta1 * phi_d * t_63466 * cos_delta_sq * cos_phi * inv_t_b8a82),
+        t_9b5f7: -(t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * cos_delta),
+        t_aa021: -(sin_beta1 * t_63466 * t_726e8 * sin_delta * sin_phi * inv_t_b8a82),
+        t_ab329: 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268,
+        t_b816e: t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23,
+        t_b8d0a: -(sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_delta),
+        t_d884c: -(sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268),
+        t_d9151: 2.0 * t_63466 * cos_beta1 * cos_delta * t_93f5c * inv_t_b8a82,
+        t_dacb4: -(2.0 * t_63466 * cos_beta1 * sin_delta * sin_phi * t_93f5c * inv_t_b8a82),
+        t_dde7c: sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23,
+        t_deefd: -(2.0 * sin_beta1 * t_63466 * cos_delta * t_93f5c * inv_t_b8a82),
+        t_e1b4d: -(sin_beta1 * t_63466 * cos_delta_sq * t_93f5c * inv_t_b8a82),
+        t_e6d6f: 2.0 * sin_beta1 * t_63466 * sin_delta * t_93f5c * inv_t_b8a82,
+        t_e70dd: sin_beta1 * t_63466 * t_93f5c * sin_delta_sq * inv_t_b8a82,
+        t_e756e: -(2.0 * t_63466 * cos_beta1 * sin_delta * t_93f5c * inv_t_b8a82),
+        t_e9f41: -(2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * inv_t_b8a82),
+        t_ed786: -(t_63466 * cos_beta1 * cos_delta_sq * t_93f5c * inv_t_b8a82),
+        t_ef7a2: phi_d * t_63466 * sin_phi * cos_delta * inv_t_b8a82,
+        t_f8eac: -(2.0 * sin_beta1 * phi_d * t_63466 * sin_delta * cos_phi * inv_t_b8a82),
+        t_010a7: -(t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta),
+        t_097e7: -(t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_delta),
+        t_17b0a: -(t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23),
+        t_220ea: -(2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23),
+        t_2a12a: -(t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23),
+        t_3486d: t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta * cos_phi,
+        t_3f53f: -(t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_phi * cos_delta),
         t_82e3f: sin_phi_b,
+        t_868bb: -(t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_delta),
         t_a1dec: cos_phi_b,
         t_a9cc2: F_film * sin_theta * (t_425c4 + t_92304)
             + M_film_1
             + F_film * cos_theta * (t_80e05 + plate_2),
+        t_acac4: inv_t_a6fc5,
+        t_c241d: 2.0 * t_63466_sq * sin_beta1 * inv_t_b8a82_sq * sin_delta * sin_phi * cos_delta,
+        t_d95c1: 2.0 * t_63466_sq * inv_t_b8a82_sq * sin_delta * cos_delta,
+        t_dbd0a: -(t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23),
+        t_ffa8c: -(t_63466_sq * inv_t_b8a82_sq * cos_beta1 * sin_delta),
+        t_013cd: 2.0 * sin_beta1 * t_63466 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82,
+        t_098e9: 2.0 * theta_d * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c,
+        t_0c049: theta_d_sq * sin_phi_b * sin_theta * cos_phi_b,
+        t_0f40d: -(sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b * t_93f5c_sq),
+        t_0f910: t_07d6f * t_b1141,
+        t_15cd7: -(t_2d953 * cos_beta1 * t_93f5c),
+        t_1a875: -(theta_d_sq * sin_phi_b * sin_theta * t_c3f30),
+        t_1b26c: 2.0 * theta_d * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * inv_t_b8a82,
+        t_1e2b9: -(theta_d_sq * cos_theta * sin_phi_b),
+        t_1e603: -(2.0 * theta_d * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c),
+        t_22226: t_2d953 * sin_beta1 * phi_d * sin_phi * cos_delta,
+        t_2c8e7: t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * sin_phi_b * sin_theta,
+        t_32a50: -(2.0 * theta_d * t_63466 * cos_t_24c23 * cos_theta * sin_phi_b * inv_t_b8a82),
+        t_3c48c: t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta,
+        t_3c57a: t_21661 * cos_beta1 * cos_delta * t_93f5c,
+        t_3c8b9: -(cos_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq),
+        t_3dd9e: -(theta_d_sq * cos_theta * sin_phi_b * cos_phi_b),
+        t_47006: sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_theta * sin_phi_b * sin_t_24c23,
+        t_48643: -(theta_d_sq * sin_phi_b * sin_theta),
+        t_4d91b: -(t_434cb * t_63466 * cos_beta1 * sin_delta * inv_t_b8a82),
+        t_5d3f4: -(2.0 * theta_d * t_63466 * cos_t_24c23 * sin_phi_b * sin_theta * inv_t_b8a82),
+        t_5e2b0: -(theta_d_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b),
+        t_5f17d: -(t_434cb * sin_beta1 * cos_delta * t_93f5c),
+        t_61203: -(phi_d * t_5ab77 * sin_phi),
+        t_63d98: -(t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898 * cos_theta * sin_phi_b),
+        t_68d97: -(sin_beta1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23 * cos_phi_b),
+        t_6917f: -(t_21661 * sin_beta1 * t_63466 * sin_delta * inv_t_b8a82),
+        t_69223: -(t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_phi_b * sin_t_24c23 * sin_theta),
+        t_6bed9: theta_d_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta,
+        t_6d9bd: -(2.0 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * t_93f5c * inv_t_b8a82),
+        t_6dc31: t_2d953 * sin_beta1 * t_63466 * sin_delta * cos_phi * inv_t_b8a82,
+        t_6df2e: phi_d * t_5e13f * cos_phi,
+        t_6ea05: sin_beta1 * cos_t_24c23 * cos_phi_b * t_93f5c_sq,
+        t_7c92f: -(theta_d_sq * sin_theta * cos_phi_b * t_e2edd),
+        t_80dd6: -(theta_d_sq * cos_theta * sin_phi_b * t_c3f30),
+        t_81ddd: 2.0 * theta_d * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * sin_theta * inv_t_b8a82,
+        t_83e60: -(t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82),
+        t_88f2c: -(theta_d_sq * sin_theta * cos_phi_b),
+        t_8c9d8: -(t_63466_sq * inv_t_b8a82_sq * cos_theta * sin_phi_b * sin_t_24c23),
+        t_8d253: cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta * t_93f5c_sq,
+        t_a3bca: -(theta_d_sq * cos_theta * sin_phi_b * sin_t_24c23),
+        t_82e3f_sq: sin_phi_b_sq,
         t_ad515: cos_theta * sin_phi_b,
+        t_bb1e9: t_07d6f * t_726e8,
+        t_ca239: -(t_63466_sq * inv_t_b8a82_sq * cos_beta1 * cos_t_24c23 * cos_phi_b),
+        t_ce795: t_63466_sq * inv_t_b8a82_sq * sin_phi_b * sin_t_24c23 * sin_theta,
+        t_d2bf0: -(2.0 * t_63466 * cos_beta1 * cos_theta * sin_phi_b * sin_t_24c23 * t_93f5c * inv_t_b8a82),
+        t_d629e: -(theta_d_sq * cos_theta * cos_phi_b),
+        t_d8586: 2.0 * t_63466 * cos_beta1 * sin_t_24c23 * t_93f5c * cos_phi_b * inv_t_b8a82,
+        t_df9e1: t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_phi_b,
+        t_e5c17: -(sin_beta1 * t_93f5c * t_b1141),
+        t_e7e5f: theta_d_sq * sin_phi_b * sin_t_24c23 * sin_theta,
+        t_e8658: -(t_63466_sq * sin_beta1 * inv_t_b8a82_sq * cos_t_24c23 * cos_theta * sin_phi_b),
+        t_ed39a: t_63466 * inv_t_b8a82_sq * cos_beta1 * t_6f898 * sin_t_24c23 * cos_phi_b,
         t_ee579: sin_phi_b * sin_theta,
+        t_fb383: -(t_2d953 * cos_beta1 * cos_delta * t_93f5c * cos_phi),
+        t_fbff1: -(theta_d_sq * cos_theta * cos_phi_b * t_e2edd),
         t_16a23,
         t_3ef71,
         t_41554: cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta
@@ -4438,6 +4117,33 @@ pub fn stage_global_reactions(
         t_bd797,
         t_f3289: -(cos_beta1 * cos_t_24c23 * cos_phi_b) - cos_theta * sin_phi_b * sin_t_24c23,
         t_fe831: sin_phi_b * sin_t_24c23 * sin_theta + sin_beta1 * cos_t_24c23 * cos_phi_b,
+        t_096e9: -(p.Ic12 * t_726e8 * t_ceee7),
+        t_0a063,
+        t_1ba0f: t_47912 * sin_delta * p.Iim222 * t_93f5c,
+        t_1c6a9: -(t_63466 * cos_beta1 * sin_delta * inv_t_b8a82 * t_ceee7),
+        t_3cca4: sin_beta1 * t_63466 * cos_delta * inv_t_b8a82 * t_c0f6a,
+        t_4a172: -(sin_delta * p.Iim222 * t_93f5c * t_c0f6a),
+        t_5981f: -(sin_beta1 * cos_delta * t_93f5c * t_ceee7),
+        t_5b8fa: p.Ic12 * t_ceee7 * t_e38a7,
+        t_7b5e2: -(t_47912 * cos_beta1 * t_93f5c),
+        t_927f0: cos_beta1 * cos_delta * t_93f5c * t_ceee7,
+        t_936c3: -(p.Ic13 * t_726e8 * t_e38a7),
+        t_93f55: -(sin_beta1 * t_63466 * sin_delta * inv_t_b8a82 * t_ceee7),
+        t_9772e: -(p.Iim122 * sin_delta * t_93f5c * t_c0f6a),
+        t_97c95: p.Iim122 * t_47912 * sin_delta * t_93f5c,
+        t_a0211: t_63466_sq * t_56769 * inv_t_b8a82_sq * sin_t_24c23,
+        t_a1001: phi_d * cos_phi * t_e38a7,
+        t_a926f: -(p.Ic11 * t_ceee7 * t_e38a7),
+        t_af710: cos_beta1 * sin_delta * t_93f5c * t_c0f6a,
+        t_cbde7: -(phi_d * sin_phi * t_e38a7),
+        t_cbf35: -(t_63466 * cos_delta * inv_t_b8a82 * t_ceee7),
+        t_cebcb: p.Ic11 * t_726e8 * t_e38a7,
+        t_d2d3f: -(t_63466 * sin_delta * inv_t_b8a82 * t_c0f6a),
+        t_dd088: -(sin_beta1 * sin_delta * t_93f5c * t_c0f6a),
+        t_e78af: -(t_47912 * sin_beta1 * t_93f5c),
+        t_e8a0b: t_56769 * t_63466 * inv_t_b8a82_sq * cos_t_24c23 * t_6f898,
+        t_fd3f9: t_63466 * cos_beta1 * cos_delta * inv_t_b8a82 * t_c0f6a,
+        t_fe82d: p.Ic13 * t_726e8 * t_ceee7,
         t_15efb: t_03c3c + t_438eb + rI_2,
         t_29ea4,
         t_37bf3: t_1a4ff + t_456da + t_993cb,
@@ -4447,48 +4153,121 @@ pub fn stage_global_reactions(
         t_833e6: t_03c3c + t_438eb + t_93a58,
         t_ddce7,
         t_e0cea,
+        t_064da: 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta * t_e2edd,
+        t_0ce77: 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c,
+        t_15084: -(2.0 * t_34a92 * sin_beta1 * t_63466 * cos_theta * sin_t_24c23 * cos_phi_b * inv_t_b8a82),
+        t_16fc3: -(theta_d * t_34a92 * cos_phi_b_sq * sin_theta),
+        t_1d4e5: -(sin_delta * t_93f5c * t_ecda2),
+        t_269a9: sin_delta * t_93f5c * t_f8aff,
+        t_2ea68: 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b,
+        t_2ecda: -(t_34a92 * sin_phi_b * t_ef642),
+        t_3192d: theta_d * t_34a92 * sin_theta * sin_phi_b_sq,
+        t_3aa14: t_34a92 * sin_theta * cos_phi_b * t_ef642,
+        t_3c49c: -(2.0 * theta_d * t_34a92 * sin_t_24c23 * sin_theta * cos_phi_b),
+        t_3d34a: theta_d * cos_theta * sin_phi_b * t_ef642,
+        t_4a439: 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82,
+        t_4fb50: 2.0 * theta_d * t_34a92 * sin_phi_b * cos_phi_b,
+        t_57c8a: 2.0 * t_34a92 * t_63466 * cos_t_24c23 * cos_theta * cos_phi_b * inv_t_b8a82,
+        t_59a66: theta_d * t_34a92 * cos_theta * sin_phi_b_sq,
+        t_5a202: -(sin_delta * t_93f5c * t_d57fe),
+        t_5e585: -(t_c0f6a * t_ecda2),
+        t_61462: t_34a92 * cos_theta * cos_phi_b * t_ef642,
+        t_6504b: 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * t_c3f30,
+        t_65497: -(2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b),
+        t_6636e: -(2.0 * t_34a92 * sin_beta1 * t_63466 * sin_phi_b * sin_t_24c23 * inv_t_b8a82),
+        t_6aba3: t_47912 * t_f8aff,
+        t_6c6ae: -(2.0 * theta_d * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * cos_phi_b),
+        t_93edb: 2.0 * t_34a92 * sin_beta1 * cos_t_24c23 * sin_theta * t_93f5c * cos_phi_b,
+        t_95510: -(2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * t_c3f30),
+        t_960a0: 2.0 * theta_d * t_34a92 * sin_phi_b * sin_theta,
+        t_9cf86: -(2.0 * theta_d * t_34a92 * cos_theta * sin_phi_b * t_e2edd),
+        t_9e4a0: 2.0 * t_34a92 * t_63466 * cos_beta1 * sin_phi_b * sin_t_24c23 * inv_t_b8a82,
+        t_9f90a: -(theta_d * t_34a92 * cos_theta * cos_phi_b_sq),
+        t_9fc5a: -(2.0 * theta_d * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * cos_phi_b),
+        t_a699f: -(2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b),
+        t_af0d0: -(2.0 * t_34a92 * t_63466 * cos_t_24c23 * sin_theta * cos_phi_b * inv_t_b8a82),
+        t_bd941: -(t_c0f6a * t_d57fe),
+        t_caa35: 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * sin_phi_b * t_93f5c,
+        t_cc472: t_19d76 * sin_delta * t_93f5c,
+        t_cc9d9: t_19d76 * t_47912,
+        t_d1132: -(2.0 * theta_d * t_34a92 * cos_theta * sin_t_24c23 * cos_phi_b),
+        t_d60ea: -(theta_d * sin_phi_b * sin_theta * t_ef642),
+        t_e38d3: 2.0 * t_34a92 * cos_beta1 * cos_t_24c23 * cos_theta * t_93f5c * cos_phi_b,
+        t_f97c1: t_34a92 * t_63466 * cos_t_24c23 * sin_phi_b * inv_t_b8a82,
         t_3358d,
+        t_3d87d: t_34a92_sq * sin_phi_b * t_e2edd,
+        t_4f4c3: 2.0 * t_34a92_sq * sin_phi_b * cos_phi_b,
+        t_5f9b7: -(t_34a92_sq * sin_theta * cos_phi_b),
         t_6addb,
+        t_76bf6: t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_phi_b,
+        t_7e02a: -(t_34a92_sq * cos_theta * cos_phi_b),
+        t_83f88: t_34a92_sq * cos_beta1 * cos_t_24c23 * sin_phi_b * sin_theta,
+        t_8aa46: -(t_34a92_sq * cos_theta * sin_phi_b * t_c3f30),
+        t_8c00d: -(t_34a92_sq * sin_beta1 * cos_t_24c23 * cos_theta * sin_phi_b),
+        t_97a48: t_34a92_sq * sin_phi_b * sin_t_24c23 * sin_theta,
+        t_9996f: -(t_34a92_sq * cos_phi_b * t_c3f30),
+        t_9b0af: -(t_34a92_sq * sin_phi_b * sin_theta),
+        t_a0399: -(t_34a92_sq * cos_beta1 * cos_t_24c23 * cos_phi_b),
         t_a1553: cos_theta * t_8333a * (t_03c3c + t_438eb + plate_2)
             + cos_a_S * inv_t_a11d5 * t_a6e83 * sin_t_a11d5
             + (t_1a4ff + t_456da + t_92304) * t_8333a * sin_theta,
+        t_ba9f6: -(t_34a92_sq * cos_theta * sin_phi_b),
+        t_cc9a3: t_34a92_sq * sin_t_24c23 * cos_phi_b,
+        t_dc20d: -(t_34a92_sq * cos_theta * cos_phi_b * t_e2edd),
+        t_f1822: -(t_34a92_sq * sin_phi_b * sin_theta * t_c3f30),
+        t_f2817: -(t_34a92_sq * cos_theta * sin_phi_b * sin_t_24c23),
+        t_ff2a3: -(t_34a92_sq * sin_theta * cos_phi_b * t_e2edd),
+        t_0022e: t_005c6 * t_34a92 * sin_theta * cos_phi_b,
+        t_01518: -(t_63466 * cos_beta1 * sin_t_24c23 * inv_t_b8a82 * t_dce6b),
+        t_1835c: -(sin_beta1 * cos_t_24c23 * t_93f5c * t_dce6b),
+        t_18833: -(theta_d * t_76ad6 * sin_phi_b * sin_theta),
+        t_1b836: -(t_04e05 * sin_beta1 * t_63466 * sin_t_24c23 * inv_t_b8a82),
+        t_249e6: t_04e05 * cos_beta1 * cos_t_24c23 * t_93f5c,
+        t_37b4d: -(t_63466 * cos_t_24c23 * t_97769 * inv_t_b8a82),
+        t_39ff4: t_005c6 * theta_d * cos_theta * sin_phi_b,
+        t_3d59a: -(t_34a92 * sin_phi_b * t_97769),
+        t_4ff00: -(theta_d * t_40159 * sin_theta),
+        t_660e7: t_04e05 * theta_d * cos_theta * cos_phi_b,
+        t_79518: t_005c6 * t_01351,
+        t_a4967: t_687c4 * t_76ad6,
+        t_c7de1: t_34a92 * cos_theta * t_76ad6 * cos_phi_b,
+        t_ca3ef: -(theta_d * t_61e55 * cos_theta),
+        t_e0c22: -(theta_d * sin_theta * cos_phi_b * t_dce6b),
+        t_ea930: -(t_04e05 * t_34a92 * sin_phi_b * sin_theta),
+        t_fea98: -(t_34a92 * cos_theta * sin_phi_b * t_dce6b),
         t_346c0,
         t_61335,
-        t_96263: t_34a92_sq * sin_phi_b * t_e2edd
-            - t_34a92_sq * cos_phi_b * t_c3f30
-            - t_1ee57 * cos_phi_b * t_e2edd
-            - t_1ee57 * sin_phi_b * t_c3f30,
         t_9afb9,
         t_f646f,
         t_17161: 1.0 / (t_6addb.powi(2) + w_slip_sq).sqrt(),
         t_20dea: 1.0 / (t_3358d.powi(2) + w_slip_sq).sqrt(),
-        t_f2d74: inv_Mos * t_50e53 * p.barrel_unbalance
-            - p.rOSz * sin_theta * theta_dd
-            - theta_d_sq * p.rOSz * cos_theta,
-        t_f877a: inv_Mos * t_65364 * p.barrel_unbalance
-            + theta_d_sq * p.rOSz * sin_theta
-            - p.rOSz * cos_theta * theta_dd,
-        t_61973: sin_beta1 * t_bccbb
-            - t_59c6d * cos_beta1 * cos_delta
-            - cos_beta1 * sin_delta * t_95ddb,
-        t_6ca48: -(sin_beta1 * t_71de4 * cos_delta) - t_40e42 * t_69026,
-        t_af461: t_59c6d * sin_delta - cos_delta * t_95ddb,
-        t_c417d: -(sin_beta1 * sin_delta * t_95ddb)
-            - sin_beta1 * t_59c6d * cos_delta
-            - cos_beta1 * t_bccbb,
-        t_c82c5: t_40e42 * sin_beta1 * cos_delta * cos_phi
-            - cos_beta1 * t_71de4 * cos_delta
-            - t_4fb9d * sin_phi,
-        t_d1ce6: t_03de3 * sin_delta - t_29ea4_2 * cos_delta,
-        t_f25bd: t_3399f * sin_beta1
-            - t_29ea4_2 * cos_beta1 * sin_delta
-            - t_03de3 * cos_beta1 * cos_delta,
-        t_fb846: -(t_03de3 * sin_beta1 * cos_delta)
-            - t_29ea4_2 * sin_beta1 * sin_delta
-            - t_3399f * cos_beta1,
-        t_fce44: t_71de4 * sin_delta
-            - t_40e42 * sin_beta1 * sin_phi * cos_delta
-            - t_4fb9d * cos_phi,
+        t_215f3: -(sin_beta1 * t_63466 * t_639d0 * sin_t_24c23 * inv_t_b8a82),
+        t_2665c: t_76ad6 * t_af908,
+        t_3f5e9: p.Ic13 * t_639d0 * t_af908,
+        t_4b173: -(t_34a92 * t_5d015 * sin_phi_b),
+        t_5db70: theta_d * t_5d015 * cos_theta * sin_phi_b,
+        t_66437: p.Ic11 * t_af908 * t_ef642,
+        t_75d35: -(theta_d * t_7dcce * sin_theta),
+        t_8ba1d: -(theta_d * t_5d015 * sin_phi_b * sin_theta),
+        t_99d9a: -(t_63466 * t_639d0 * cos_t_24c23 * inv_t_b8a82),
+        t_9b6c4: -(t_63466 * t_639d0 * cos_beta1 * sin_t_24c23 * inv_t_b8a82),
+        t_a2365: -(theta_d * cos_theta * t_7dcce),
+        t_b58e8: t_639d0 * cos_beta1 * cos_t_24c23 * t_93f5c,
+        t_bde7d: -(p.Ic11 * t_639d0 * t_ef642),
+        t_c6ebd: -(t_639d0 * p.Ic12 * t_af908),
+        t_d046d: -(sin_beta1 * t_639d0 * cos_t_24c23 * t_93f5c),
+        t_d296e: t_34a92 * t_5d015 * sin_theta * cos_phi_b,
+        t_d63a8: t_97769 * t_af908,
+        t_e53fc: t_34a92 * t_5d015 * cos_theta * cos_phi_b,
+        t_e5eec: t_639d0 * p.Ic12 * t_ef642,
+        t_fc89e: -(p.Ic13 * t_af908 * t_ef642),
+        t_fcadf: t_005c6 * t_af908,
+        t_16e3c: -(theta_d * sin_phi_b * t_a14b9),
+        t_30493: -(t_7dcce * t_c285e),
+        t_86b03: theta_d * sin_phi_b * t_b137b,
+        t_a897d: t_7dcce * t_b137b,
+        t_da7e8: t_5d015 * t_c285e,
+        t_f4b84: -(t_5d015 * t_a14b9),
         t_613f3,
         w_barrel,
         t_9998e,
@@ -4507,21 +4286,558 @@ pub fn stage_global_reactions(
         t_0c119: 1.0 / (w_slip_sq + t_9998e.powi(2)).sqrt(),
         t_6aad0: 1.0 / (t_613f3.powi(2) + w_slip_sq).sqrt(),
         t_c137f: 1.0 / (w_barrel.powi(2) + w_slip_sq).sqrt(),
-        t_23876: -(t_16a23 * t_7dff7)
-            - sin_phi_b * sin_theta * t_ecd67
-            - sin_beta1 * cos_t_24c23 * t_c624a,
         t_55465: -(1500000.0 * t_4ac11 * p.dm_bthrust.powi(3)),
-        t_636d9: t_337d9 * sin_phi_b - cos_phi_b * t_de0f4,
-        t_856dc: t_345bc * sin_theta
-            - t_337d9 * cos_theta * cos_phi_b
-            - cos_theta * sin_phi_b * t_de0f4,
-        t_92b31: -(t_337d9 * sin_theta * cos_phi_b)
-            - t_345bc * cos_theta
-            - sin_phi_b * sin_theta * t_de0f4,
-        t_9681a: -(cos_beta1 * cos_t_24c23 * t_c624a)
-            - t_7dff7 * t_bd797
-            - cos_theta * sin_phi_b * t_ecd67,
         t_ae170: -(5250000.0 * t_4ac11 * p.dm_needle.powi(3)),
-        t_e81df: sin_t_24c23 * t_c624a - cos_phi_b * t_ecd67 - t_56769 * t_7dff7,
+    };
+}
+/// Stage `stage_global_reactions`.
+///
+/// What the global reaction blocks share: computed once per instant, read by every block of every
+/// solve.
+///
+/// From `stage stage_global_reactions`. Operations: 1104.
+pub fn stage_global_reactions(
+    p: &crate::Params,
+    q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    gmo: &crate::MotionGlobalReactions,
+    out: &mut crate::StageGlobalReactions,
+) {
+    let phi_dd = q.phi[2];
+    let theta_dd = q.theta[2];
+    let t_053f1 = gmo.sin_theta * p.L3 * gmo.sin_gamma5 * theta_dd;
+    let t_0eb4d = -(gmo.cos_theta * p.L3 * gmo.cos_gamma5 * theta_dd);
+    let t_13958 = -(gmo.cos_theta * p.L3 * gmo.sin_gamma5 * theta_dd);
+    let t_447e0 = -(gmo.sin_theta * p.L3 * gmo.cos_gamma5 * theta_dd);
+    let t_ae8a4 = gmo.t_18c2f + p.Ims13 * phi_dd;
+    let t_b55f7 = gmo.t_3bd81 + p.Ivp13 * theta_dd;
+    let t_b6bd6 = phi_dd * p.Ims23 + gmo.t_e5d20;
+    let t_f41d9 = gmo.t_a3c80 + p.Ivp12 * theta_dd;
+    let t_49f42 = gmo.t_03f31
+        + phi_dd * gmo.t_67896 * gmo.t_9387e * gmo.cos_phi
+        + gmo.t_2f988
+        + phi_dd * gmo.t_748d1 * gmo.sin_phi
+        + gmo.t_b19c7
+        + gmo.t_e2703
+        + gmo.t_ef7a2;
+    let t_813cf = if gmo.abs_cv_offset > 0.0 {
+        gmo.t_1b19d + gmo.t_8f92d - p.Ry * gmo.L_KI * gmo.sin_theta * gmo.t_b46b9 * theta_dd
+    } else {
+        gmo.t_ef007 - p.Ry * gmo.t_6e500 * theta_dd
+    };
+    let t_58484 = if gmo.abs_cv_offset > 0.0 {
+        gmo.t_457b6
+            + gmo.t_22736
+                * (gmo.t_46e44
+                    + gmo.t_5ea7f
+                    + gmo.t_05160 * gmo.cos_theta * gmo.L_KI * theta_dd
+                    + gmo.sin_theta_sq * gmo.L_KI_sq * theta_dd)
+    } else {
+        0.5 * theta_dd
+    };
+    let t_91ed8 = gmo.t_3a035
+        + phi_dd * gmo.t_67896 * gmo.sin_phi_sq
+        + gmo.cos_phi
+            * (gmo.t_69ec9
+                + gmo.t_9d776
+                + gmo.t_ad606
+                + phi_dd * gmo.t_67896 * gmo.cos_phi
+                - gmo.t_488ea * t_58484 * gmo.sin_phi)
+        + gmo.t_9a480
+        + gmo.t_c150b;
+    let t_07925 = gmo.t_0387f
+        + t_58484 * gmo.t_67896 * gmo.sin_phi * gmo.t_9387e
+        + gmo.t_3f53f
+        + gmo.t_54e35
+        + gmo.t_488ea * phi_dd * gmo.t_9387e * gmo.cos_phi
+        + gmo.t_ab5d1
+        + gmo.t_ba03d
+        + gmo.t_dacb4
+        + gmo.t_f8eac
+        - gmo.t_488ea * gmo.t_748d1 * gmo.sin_phi * t_91ed8 * gmo.t_b785a;
+    let t_2d5ea = gmo.t_097e9
+        + gmo.t_488ea * phi_dd * gmo.sin_phi * gmo.t_9387e
+        + gmo.t_3486d
+        + gmo.t_488ea * gmo.t_748d1 * t_91ed8 * gmo.cos_phi * gmo.t_b785a
+        + gmo.t_5bdd1
+        + gmo.t_5d326
+        + gmo.t_8911e
+        + gmo.t_8c3af
+        + gmo.t_94bef
+        - t_58484 * gmo.t_67896 * gmo.t_9387e * gmo.cos_phi;
+    let t_3547f = gmo.t_1ae12
+        + t_58484 * gmo.t_67896 * gmo.t_9387e
+        + gmo.t_868bb
+        + gmo.t_b11a5
+        + gmo.t_e756e
+        - gmo.t_488ea * gmo.t_748d1 * t_91ed8 * gmo.t_b785a;
+    let t_f8096 = gmo.t_0105c
+        + gmo.t_097e7
+        + gmo.t_5f386
+        + gmo.t_e6d6f
+        - gmo.t_488ea * t_58484 * gmo.t_9387e
+        - gmo.t_67896 * gmo.t_748d1 * t_91ed8 * gmo.t_b785a;
+    let t_0856f = gmo.t_37b4d
+        + (gmo.t_17b0a
+                + gmo.t_77398
+                + gmo.t_b816e
+                + gmo.t_d35f4
+                - gmo.t_67896 * gmo.t_8b23c * t_91ed8 * gmo.t_b785a
+                - gmo.t_488ea * t_58484 * gmo.t_6c290)
+            * gmo.t_bd797
+        + gmo.t_79518
+        + gmo.t_a0211
+        + gmo.t_a4967
+        + gmo.t_e8a0b
+        + gmo.t_16a23
+            * (t_58484 * gmo.t_67896 * gmo.t_6c290
+                + gmo.t_34213
+                + gmo.t_dbd0a
+                + gmo.t_dde7c
+                + gmo.t_e9f41
+                - gmo.t_488ea * gmo.t_8b23c * t_91ed8 * gmo.t_b785a)
+        - gmo.t_56769 * gmo.t_6c290 * t_91ed8 * gmo.t_b785a;
+    let t_3861d = gmo.t_3c57a
+        + gmo.t_4d91b
+        + gmo.t_552cb
+        + gmo.t_5f17d
+        + t_91ed8 * gmo.t_748d1_sq * gmo.t_b785a
+        + gmo.t_6917f
+        + gmo.t_488ea
+            * (gmo.t_010a7
+                + gmo.t_488ea * t_91ed8 * gmo.t_9387e * gmo.t_b785a
+                + t_58484 * gmo.t_67896 * gmo.t_748d1
+                + gmo.t_b1360
+                + gmo.t_b8d0a
+                + gmo.t_d9151)
+            * gmo.t_9387e
+        + gmo.t_d95c1
+        + (gmo.t_67896 * t_91ed8 * gmo.t_9387e * gmo.t_b785a
+                + gmo.t_9b5f7
+                + gmo.t_deefd
+                + gmo.t_f5d35
+                + gmo.t_ffa8c
+                - gmo.t_488ea * t_58484 * gmo.t_748d1)
+            * gmo.t_67896
+            * gmo.t_9387e;
+    let t_7047e = t_07925 * gmo.cos_phi + gmo.t_61203 + gmo.t_6df2e + t_2d5ea * gmo.sin_phi;
+    let t_70880 = gmo.t_15cd7 + t_3547f * gmo.t_67896 + gmo.t_e5c17 - gmo.t_488ea * t_f8096;
+    let t_d7ef2 = gmo.t_0f910
+        + t_3547f * gmo.t_69026
+        + gmo.t_22226
+        + gmo.t_36722
+        + gmo.t_46b63
+        + gmo.t_6dc31
+        + gmo.t_995f1
+        + gmo.t_c241d
+        + gmo.t_fb383
+        - gmo.t_488ea * gmo.t_9387e_sq * gmo.sin_phi * t_91ed8 * gmo.t_b785a
+        - gmo.t_488ea * gmo.t_9387e * gmo.cos_phi * t_f8096;
+    let t_0289f = gmo.t_396f6 + t_58484 * gmo.t_748d1_sq + t_70880 * gmo.t_9387e + gmo.t_d2d3f;
+    let t_542f1 = gmo.t_1c6a9
+        + gmo.t_2012f
+        + gmo.sin_phi * t_d7ef2
+        + gmo.t_3cc09
+        + gmo.t_5981f
+        + gmo.t_a1001
+        + gmo.t_67896 * t_7047e * gmo.t_9387e
+        + gmo.t_d9fc7
+        - gmo.t_488ea * t_49f42 * gmo.t_9387e * gmo.cos_phi;
+    let t_6cf59 = gmo.t_3793f
+        + gmo.t_389a5
+        + gmo.t_7b5e2
+        + gmo.t_dd088
+        + gmo.t_ed786
+        + gmo.t_67896 * t_70880 * gmo.t_748d1
+        + gmo.t_fd3f9
+        - t_3861d * gmo.t_488ea
+        - t_58484 * gmo.t_67896 * gmo.t_748d1 * gmo.t_9387e;
+    let t_a3e77 = gmo.t_488ea * t_7047e * gmo.t_9387e
+        + t_49f42 * gmo.t_69026
+        + gmo.t_927f0
+        + gmo.t_93f55
+        + gmo.t_bb1e9;
+    let t_b4bf1 = gmo.t_5caa8
+        + gmo.t_aa021
+        + gmo.t_488ea * t_49f42 * gmo.sin_phi * gmo.t_9387e
+        + gmo.cos_phi * t_d7ef2
+        + gmo.t_cbde7
+        + gmo.t_cbf35
+        + gmo.t_d0a0f
+        - t_7047e * gmo.t_748d1;
+    let t_e4543 = gmo.t_11d61
+        + t_3861d * gmo.t_67896
+        + gmo.t_3cca4
+        + gmo.t_af710
+        + gmo.t_488ea * t_70880 * gmo.t_748d1
+        + gmo.t_e1b4d
+        + gmo.t_e70dd
+        + gmo.t_e78af
+        - gmo.t_488ea * t_58484 * gmo.t_748d1 * gmo.t_9387e;
+    let t_1ee57 = if gmo.cv_exact > 0.0 {
+        let t_950b4 = gmo.t_220ea
+            + gmo.t_56169 * t_91ed8 * gmo.t_b785a * gmo.t_6c290_sq
+            + gmo.t_83e60
+            + gmo.t_8c8c7
+            + gmo.t_d884c
+            - (gmo.t_15564
+                    + gmo.t_2a12a
+                    + gmo.t_37e4f
+                    + gmo.t_ab329
+                    - (theta_dd - t_58484) * gmo.t_371bd * gmo.t_6c290
+                    - gmo.t_56169 * gmo.t_8b23c * t_91ed8 * gmo.t_b785a)
+                * gmo.t_8b23c;
+        gmo.t_0a063 + t_950b4 * gmo.t_acac4
+    } else {
+        phi_dd
+    };
+    let t_57b0e = t_0289f * gmo.t_9387e
+        + gmo.t_67896 * t_6cf59 * gmo.t_748d1
+        + gmo.t_488ea * gmo.t_748d1 * t_e4543;
+    let t_6911b = gmo.t_67896 * t_6cf59 * gmo.t_9387e
+        + gmo.t_488ea * gmo.t_9387e * t_e4543
+        - t_0289f * gmo.t_748d1;
+    let t_e23b9 = gmo.t_67896 * t_e4543 - gmo.t_488ea * t_6cf59;
+    let t_0c0a4 = gmo.t_2ea68
+        + gmo.cos_theta * gmo.t_82e3f * theta_dd
+        + gmo.t_48643
+        + t_1ee57 * gmo.sin_theta * gmo.t_a1dec
+        + gmo.t_9b0af;
+    let t_0ef8c = gmo.t_013cd
+        + gmo.t_0ce77
+        + t_1ee57 * gmo.cos_theta * gmo.t_8b23c * gmo.t_a1dec
+        + gmo.t_3c49c
+        + gmo.t_3c8b9
+        + gmo.t_57c8a
+        + gmo.t_5d3f4
+        + gmo.t_63d98
+        + gmo.t_8c9d8
+        + gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * t_91ed8 * gmo.t_b785a
+        + gmo.t_9e4a0
+        + gmo.t_a0399
+        + gmo.t_a3bca
+        + gmo.t_ca239
+        + gmo.t_ed39a
+        + gmo.t_f2817
+        - gmo.t_82e3f * gmo.t_8b23c * gmo.sin_theta * theta_dd
+        - gmo.t_488ea * t_58484 * gmo.t_6c290 * gmo.t_a1dec
+        - t_1ee57 * gmo.t_67896 * gmo.t_6c290 * gmo.t_82e3f
+        - gmo.t_67896 * gmo.t_8b23c * t_91ed8 * gmo.t_a1dec * gmo.t_b785a;
+    let t_18fa1 = gmo.t_1e2b9
+        + gmo.t_a699f
+        + gmo.t_ba9f6
+        + t_1ee57 * gmo.cos_theta * gmo.t_a1dec
+        - gmo.t_82e3f * gmo.sin_theta * theta_dd;
+    let t_50e53 = gmo.t_1a875
+        + gmo.cos_theta * gmo.t_82e3f * gmo.t_c3f30 * theta_dd
+        + t_1ee57 * gmo.sin_theta * gmo.t_a1dec * gmo.t_c3f30
+        + gmo.t_6504b
+        + gmo.cos_theta * gmo.t_a1dec * gmo.t_e2edd * theta_dd
+        + gmo.t_7c92f
+        + gmo.t_9cf86
+        + gmo.t_f1822
+        + gmo.t_ff2a3
+        - t_1ee57 * gmo.t_82e3f * gmo.sin_theta * gmo.t_e2edd;
+    let t_65364 = gmo.t_064da
+        + t_1ee57 * gmo.cos_theta * gmo.t_a1dec * gmo.t_c3f30
+        + gmo.t_80dd6
+        + gmo.t_8aa46
+        + gmo.t_95510
+        + gmo.t_dc20d
+        + gmo.t_fbff1
+        - gmo.sin_theta * gmo.t_a1dec * gmo.t_e2edd * theta_dd
+        - t_1ee57 * gmo.cos_theta * gmo.t_82e3f * gmo.t_e2edd
+        - gmo.t_82e3f * gmo.sin_theta * gmo.t_c3f30 * theta_dd;
+    let t_6b19f = gmo.t_2c8e7
+        + gmo.t_32a50
+        + gmo.t_6636e
+        + gmo.t_68d97
+        + gmo.t_6ea05
+        + gmo.t_76bf6
+        + gmo.t_97a48
+        + gmo.t_af0d0
+        + t_1ee57 * gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f
+        + gmo.t_caa35
+        + gmo.t_ce795
+        + gmo.t_d1132
+        + gmo.t_d8586
+        + gmo.t_df9e1
+        + gmo.t_488ea * gmo.t_8b23c * t_91ed8 * gmo.t_a1dec * gmo.t_b785a
+        + gmo.t_e7e5f
+        - gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * theta_dd
+        - t_58484 * gmo.t_67896 * gmo.t_6c290 * gmo.t_a1dec
+        - gmo.t_6c290 * gmo.t_82e3f * t_91ed8 * gmo.sin_theta * gmo.t_b785a
+        - t_1ee57 * gmo.t_8b23c * gmo.sin_theta * gmo.t_a1dec;
+    let t_daf23 = gmo.t_098e9
+        + gmo.t_0f40d
+        + gmo.t_15084
+        + gmo.t_1b26c
+        + gmo.t_1e603
+        + gmo.t_3c48c
+        + gmo.t_47006
+        + gmo.t_4a439
+        + gmo.t_5e2b0
+        + gmo.t_69223
+        + gmo.t_6bed9
+        + gmo.t_6c6ae
+        + gmo.t_6d9bd
+        + gmo.t_81ddd
+        + gmo.t_83f88
+        + gmo.t_8c00d
+        + gmo.t_8d253
+        + gmo.t_93edb
+        + gmo.t_9fc5a
+        + gmo.t_67896 * gmo.t_82e3f * gmo.t_8b23c * t_91ed8 * gmo.sin_theta * gmo.t_b785a
+        + gmo.t_d2bf0
+        + t_1ee57 * gmo.t_488ea * gmo.t_6c290 * gmo.cos_theta * gmo.t_a1dec
+        + gmo.t_e38d3
+        + gmo.t_e8658
+        + gmo.t_488ea * t_58484 * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta
+        + t_58484 * gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f
+        - gmo.t_488ea * gmo.t_6c290 * gmo.t_82e3f * gmo.sin_theta * theta_dd
+        - t_1ee57 * gmo.t_67896 * gmo.t_6c290 * gmo.sin_theta * gmo.t_a1dec
+        - gmo.t_67896 * gmo.t_6c290 * gmo.cos_theta * gmo.t_82e3f * theta_dd
+        - gmo.t_488ea * gmo.cos_theta * gmo.t_82e3f * gmo.t_8b23c * t_91ed8 * gmo.t_b785a;
+    let t_03de3 = p.Iim122 * t_6911b + gmo.t_5e585 + gmo.t_6aba3;
+    let t_29ea4 = gmo.t_1d4e5 + gmo.t_97c95 + p.Iim111 * t_57b0e + p.Iim113 * t_e23b9;
+    let t_3399f = gmo.t_269a9 + p.Iim133 * t_e23b9 + gmo.t_9772e + t_57b0e * p.Iim113;
+    let t_40e42 = gmo.t_5b8fa
+        + p.Ic13
+            * (gmo.t_488ea * gmo.sin_phi * gmo.t_9387e * t_b4bf1
+                + gmo.t_69026 * t_a3e77
+                - gmo.t_488ea * t_542f1 * gmo.t_9387e * gmo.cos_phi)
+        + gmo.t_a926f;
+    let t_4fb9d = gmo.t_096e9
+        + p.Ic11 * (gmo.cos_phi * t_b4bf1 + t_542f1 * gmo.sin_phi)
+        + gmo.t_fe82d;
+    let t_59c6d = t_6911b * p.Iim222 + gmo.t_bd941 + gmo.t_cc9d9;
+    let t_71de4 = gmo.t_936c3
+        + gmo.t_cebcb
+        + p.Ic12
+            * (t_542f1 * gmo.t_67896 * gmo.t_9387e
+                + gmo.t_488ea * gmo.t_9387e * t_a3e77
+                - gmo.t_748d1 * t_b4bf1);
+    let t_95ddb = gmo.t_1ba0f + p.Iim211 * t_57b0e + gmo.t_5a202 + p.Iim213 * t_e23b9;
+    let t_bccbb = p.Iim233 * t_e23b9 + gmo.t_4a172 + t_57b0e * p.Iim213 + gmo.t_cc472;
+    let t_1ee0e = gmo.t_01518
+        + gmo.t_1835c
+        + gmo.t_1b836
+        + gmo.t_249e6
+        + t_18fa1 * gmo.t_67896 * gmo.t_6c290
+        + gmo.t_cc9a3
+        + t_0c0a4 * gmo.t_488ea * gmo.t_6c290
+        + t_1ee57 * gmo.t_82e3f * gmo.t_8b23c
+        + gmo.t_f97c1;
+    let t_5990b = t_18fa1 * gmo.cos_theta * gmo.t_a1dec
+        + t_1ee57 * gmo.t_82e3f_sq
+        + gmo.t_4f4c3
+        + gmo.t_660e7
+        + gmo.t_e0c22
+        + gmo.t_ea930
+        + t_0c0a4 * gmo.sin_theta * gmo.t_a1dec
+        + gmo.t_fea98;
+    let t_8f0bc = gmo.t_4ff00
+        + (gmo.t_5f9b7
+                + gmo.t_65497
+                + gmo.t_88f2c
+                + gmo.cos_theta * gmo.t_a1dec * theta_dd
+                - t_1ee57 * gmo.t_82e3f * gmo.sin_theta)
+            * gmo.cos_theta
+        + gmo.t_ca3ef
+        - (gmo.t_7e02a
+                + gmo.t_960a0
+                + gmo.t_d629e
+                - gmo.sin_theta * gmo.t_a1dec * theta_dd
+                - t_1ee57 * gmo.cos_theta * gmo.t_82e3f)
+            * gmo.sin_theta;
+    let t_faca7 = gmo.t_0022e
+        + gmo.t_a1dec * t_daf23
+        + gmo.t_18833
+        + gmo.t_39ff4
+        + gmo.t_3d59a
+        + t_0ef8c * gmo.t_82e3f * gmo.sin_theta
+        + t_6b19f * gmo.cos_theta * gmo.t_82e3f
+        + gmo.t_c7de1;
+    let t_0452f = gmo.t_215f3
+        + gmo.t_3aa14
+        + gmo.t_3d34a
+        + gmo.t_16a23 * t_1ee0e
+        + gmo.t_b58e8
+        + t_0856f * gmo.t_82e3f * gmo.sin_theta
+        + gmo.t_fcadf
+        + gmo.t_488ea * gmo.t_6c290 * t_faca7;
+    let t_0dca1 = t_8f0bc * gmo.t_a1dec + gmo.t_4b173 + gmo.t_4fb50 + gmo.t_82e3f_sq * theta_dd;
+    let t_40710 = gmo.t_16fc3
+        + gmo.t_82e3f * t_8f0bc * gmo.sin_theta
+        + gmo.t_3192d
+        + gmo.t_3dd9e
+        + gmo.t_5db70
+        + gmo.t_75d35
+        + t_5990b * gmo.cos_theta
+        + gmo.t_d296e
+        - gmo.t_82e3f * gmo.sin_theta * gmo.t_a1dec * theta_dd;
+    let t_cf9e4 = gmo.t_0c049
+        + gmo.t_59a66
+        + gmo.t_8ba1d
+        + gmo.t_9f90a
+        + gmo.t_a2365
+        + gmo.t_e53fc
+        + gmo.cos_theta * gmo.t_82e3f * t_8f0bc
+        - t_5990b * gmo.sin_theta
+        - gmo.cos_theta * gmo.t_82e3f * gmo.t_a1dec * theta_dd;
+    let t_f3d8f = gmo.t_2665c
+        + gmo.t_61462
+        + gmo.t_67896 * gmo.t_6c290 * t_faca7
+        + t_1ee0e * gmo.t_bd797
+        + gmo.t_9b6c4
+        + gmo.t_d046d
+        + gmo.t_d60ea
+        + t_0856f * gmo.cos_theta * gmo.t_82e3f;
+    let t_f69dc = gmo.t_2ecda
+        + t_0856f * gmo.t_a1dec
+        + gmo.t_99d9a
+        + t_1ee0e * gmo.t_56769
+        + gmo.t_d63a8
+        - gmo.t_8b23c * t_faca7;
+    let t_3e5ab = gmo.cos_theta * gmo.t_82e3f * t_cf9e4
+        + t_40710 * gmo.t_82e3f * gmo.sin_theta
+        + t_0dca1 * gmo.t_a1dec;
+    let t_4562a = gmo.cos_theta * gmo.t_a1dec * t_cf9e4
+        + t_40710 * gmo.sin_theta * gmo.t_a1dec
+        - t_0dca1 * gmo.t_82e3f;
+    let t_e28dc = t_40710 * gmo.cos_theta - gmo.sin_theta * t_cf9e4;
+    let t_337d9 = t_3e5ab * p.Ios12
+        + p.Ios23 * t_e28dc
+        + gmo.t_a897d
+        + p.Ios22 * t_4562a
+        + gmo.t_f4b84;
+    let t_345bc = p.Ios23 * t_4562a
+        + gmo.t_86b03
+        + p.Ios33 * t_e28dc
+        + t_3e5ab * p.Ios13
+        + gmo.t_da7e8;
+    let t_7dff7 = p.Ic13 * (gmo.t_56769 * t_f69dc + t_0452f * gmo.t_16a23 + gmo.t_bd797 * t_f3d8f)
+        + gmo.t_bde7d
+        + gmo.t_e5eec;
+    let t_c624a = p.Ic12
+            * (t_0452f * gmo.t_488ea * gmo.t_6c290
+                + gmo.t_67896 * gmo.t_6c290 * t_f3d8f
+                - gmo.t_8b23c * t_f69dc)
+        + gmo.t_66437
+        + gmo.t_fc89e;
+    let t_de0f4 = gmo.t_16e3c
+        + t_3e5ab * p.Ios11
+        + gmo.t_30493
+        + p.Ios13 * t_e28dc
+        + t_4562a * p.Ios12;
+    let t_ecd67 = gmo.t_3f5e9
+        + p.Ic11
+            * (gmo.t_a1dec * t_f69dc
+                + gmo.cos_theta * gmo.t_82e3f * t_f3d8f
+                + t_0452f * gmo.t_82e3f * gmo.sin_theta)
+        + gmo.t_c6ebd;
+    *out = crate::StageGlobalReactions {
+        t_58762: gmo.t_b15bf - gmo.sin_theta * theta_dd * p.rvpz,
+        t_a2171: gmo.t_02ea5
+            + phi_dd * gmo.t_78ff9 * gmo.cos_phi
+            + gmo.t_5068a
+            - phi_dd * gmo.sin_phi * gmo.t_97fa5,
+        t_d0f95: gmo.t_96d0b - gmo.cos_theta * gmo.L_KI * theta_dd,
+        t_d5304: gmo.t_322c0
+            + gmo.t_fe40a
+            - phi_dd * gmo.t_78ff9 * gmo.sin_phi
+            - phi_dd * gmo.t_97fa5 * gmo.cos_phi,
+        t_d6323: gmo.t_cf6ae - gmo.cos_theta * theta_dd * p.rvpz,
+        t_f7ffc: gmo.t_6c72d - gmo.L_KI * gmo.sin_theta * theta_dd,
+        t_29e1f: -(gmo.cos_phi * t_b6bd6) - gmo.sin_phi * t_ae8a4,
+        t_4362b: gmo.sin_phi * t_b6bd6 - t_ae8a4 * gmo.cos_phi,
+        t_4f4ef: -(gmo.cos_theta * t_b55f7) - gmo.sin_theta * t_f41d9,
+        t_8119b: gmo.sin_theta * t_b55f7 - gmo.cos_theta * t_f41d9,
+        t_27f26: gmo.t_2fee4
+            + gmo.t_4d67e
+            + gmo.t_67896 * t_813cf
+            - gmo.t_17c41 * gmo.t_488ea * t_58484,
+        t_2ba35: t_053f1
+            + gmo.t_0b951
+            + t_0eb4d
+            + gmo.t_20308
+            + gmo.t_30c74
+            + gmo.t_317b6
+            + gmo.t_48cda * gmo.t_ad507 * p.L3 * gmo.t_e3333 * theta_dd
+            + gmo.t_684f8,
+        t_46017: t_053f1
+            + t_0eb4d
+            + gmo.t_1a054
+            + gmo.t_20308
+            + gmo.t_30c74
+            + gmo.t_48069
+            + gmo.t_48cda * gmo.t_75ba8 * gmo.t_ad507 * gmo.inv_Lac * p.L3 * gmo.t_e3333 * theta_dd
+            + gmo.t_f5852,
+        t_6c7f4: gmo.t_b4182 - p.rim1z * t_58484 * gmo.t_67896,
+        t_824ef: t_13958
+            + t_447e0
+            + gmo.t_72955
+            + gmo.t_7a4e4
+            + gmo.t_96388
+            + gmo.t_48cda * gmo.t_ad507 * gmo.t_c4386 * p.L3 * theta_dd
+            + gmo.t_c926b
+            + gmo.t_ff658,
+        t_aff57: gmo.t_66501 - gmo.t_488ea * p.rim1z * t_58484,
+        t_ce2c3: gmo.t_2390d + gmo.t_2bc8e + gmo.t_48cda * gmo.t_ad507 * gmo.inv_Lac * p.L3 * theta_dd,
+        t_df672: gmo.t_bf661
+            + gmo.t_fafa6
+            - gmo.t_17c41 * t_58484 * gmo.t_67896
+            - gmo.t_488ea * t_813cf,
+        t_f7b79: gmo.t_086dc
+            + t_13958
+            + gmo.t_31449
+            + t_447e0
+            + gmo.t_48cda * gmo.t_75ba8 * gmo.t_ad507 * gmo.inv_Lac * gmo.t_c4386 * p.L3 * theta_dd
+            + gmo.t_6aad2
+            + gmo.t_96388
+            + gmo.t_ff658,
+        t_96263: gmo.t_3d87d
+            + gmo.t_9996f
+            - t_1ee57 * gmo.t_a1dec * gmo.t_e2edd
+            - t_1ee57 * gmo.t_82e3f * gmo.t_c3f30,
+        t_f2d74: gmo.t_86bf0 + gmo.inv_Mos * t_50e53 * p.barrel_unbalance - p.rOSz * gmo.sin_theta * theta_dd,
+        t_f877a: gmo.inv_Mos * t_65364 * p.barrel_unbalance + gmo.t_f636d - p.rOSz * gmo.cos_theta * theta_dd,
+        t_61973: gmo.t_488ea * t_bccbb
+            - t_59c6d * gmo.t_67896 * gmo.t_9387e
+            - gmo.t_67896 * gmo.t_748d1 * t_95ddb,
+        t_6ca48: -(gmo.t_488ea * t_71de4 * gmo.t_9387e) - t_40e42 * gmo.t_69026,
+        t_af461: t_59c6d * gmo.t_748d1 - gmo.t_9387e * t_95ddb,
+        t_c417d: -(gmo.t_488ea * gmo.t_748d1 * t_95ddb)
+            - gmo.t_488ea * t_59c6d * gmo.t_9387e
+            - gmo.t_67896 * t_bccbb,
+        t_c82c5: t_40e42 * gmo.t_488ea * gmo.t_9387e * gmo.cos_phi
+            - gmo.t_67896 * t_71de4 * gmo.t_9387e
+            - t_4fb9d * gmo.sin_phi,
+        t_d1ce6: t_03de3 * gmo.t_748d1 - t_29ea4 * gmo.t_9387e,
+        t_f25bd: t_3399f * gmo.t_488ea
+            - t_29ea4 * gmo.t_67896 * gmo.t_748d1
+            - t_03de3 * gmo.t_67896 * gmo.t_9387e,
+        t_fb846: -(t_03de3 * gmo.t_488ea * gmo.t_9387e)
+            - t_29ea4 * gmo.t_488ea * gmo.t_748d1
+            - t_3399f * gmo.t_67896,
+        t_fce44: t_71de4 * gmo.t_748d1
+            - t_40e42 * gmo.t_488ea * gmo.sin_phi * gmo.t_9387e
+            - t_4fb9d * gmo.cos_phi,
+        t_23876: -(gmo.t_16a23 * t_7dff7)
+            - gmo.t_82e3f * gmo.sin_theta * t_ecd67
+            - gmo.t_488ea * gmo.t_6c290 * t_c624a,
+        t_636d9: t_337d9 * gmo.t_82e3f - gmo.t_a1dec * t_de0f4,
+        t_856dc: t_345bc * gmo.sin_theta
+            - t_337d9 * gmo.cos_theta * gmo.t_a1dec
+            - gmo.cos_theta * gmo.t_82e3f * t_de0f4,
+        t_92b31: -(t_337d9 * gmo.sin_theta * gmo.t_a1dec)
+            - t_345bc * gmo.cos_theta
+            - gmo.t_82e3f * gmo.sin_theta * t_de0f4,
+        t_9681a: -(gmo.t_67896 * gmo.t_6c290 * t_c624a)
+            - t_7dff7 * gmo.t_bd797
+            - gmo.cos_theta * gmo.t_82e3f * t_ecd67,
+        t_e81df: gmo.t_8b23c * t_c624a - gmo.t_a1dec * t_ecd67 - gmo.t_56769 * t_7dff7,
     };
 }

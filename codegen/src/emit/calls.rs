@@ -59,7 +59,7 @@ pub fn call(input: &Input, name: &str, place: Option<&TokenStream>) -> TokenStre
         }
         Signature::GlobalStage => {
             let out = out();
-            quote!(crate::#id(p, q, v.global, v.ext_global, v.sums, #out))
+            quote!(crate::#id(p, q, v.global, v.ext_global, v.sums #(, #stages)*, #out))
         }
     }
 }

@@ -323,7 +323,7 @@ impl<'p> RustFiles<'p> {
             }
             Signature::GlobalStage => {
                 let (xg, ug, sums) = (slice("xg"), slice("ug"), slice("sums"));
-                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug, #sums, out: &mut #ret_ty)
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug, #sums #(, #stage_args)*, out: &mut #ret_ty)
             }
         };
         let location = super::provenance::of_function(model, f);

@@ -10,8 +10,8 @@
 use crate::model::drive::Drive;
 use crate::physics::reactions::{Failure, Motions, Snapshot, Solved};
 use generated::{
-    Coords, DRIVE_FACTORS, DRIVES, DynamicsMember, DynamicsPrelude, GENERALIZED, N_COORDS,
-    NON_IDEAL, ReactionsMotion, Vars,
+    Coords, DRIVE_FACTORS, DRIVES, DynamicsMember, DynamicsPrelude, GENERALIZED, GlobalMotion,
+    N_COORDS, NON_IDEAL, ReactionsMotion, Vars,
 };
 
 /// How a coordinate moves.
@@ -182,7 +182,6 @@ pub fn accelerations(
     // and the drives' partial velocities depend on the positions and velocities
     // alone: one evaluation serves every iterate.
     let affine = s.affine(&s.dynamics_stages(&motions));
-    let mut motions = needs_reactions.then_some(motions);
     let mut lam = match (needs_reactions, start) {
         (false, _) => Solved::default(),
         (true, Some(last)) => last.clone(),
@@ -273,7 +272,7 @@ pub fn accelerations(
         // With friction, one iterate of its fixed point per iterate of the
         // accelerations: both converge together, where solving the friction to its
         // tolerance at every guess of the accelerations took four solves each.
-        let stages = moved.stages_with(motions.take().expect("computed for the reactions"));
+        let stages = moved.stages_with(&motions);
         // The friction's change and its scale, with friction.
         let friction = if s.friction {
             lam.iterations = 0;
@@ -282,7 +281,6 @@ pub fn accelerations(
             lam = moved.solve_staged(Some(&lam), &stages)?;
             None
         };
-        motions = Some(stages.into_motions());
         settled = match until {
             Until::Converged(tolerance) => {
                 friction.is_none_or(|(f_change, f_scale)| f_change <= tolerance * f_scale.max(1.0))
@@ -404,6 +402,7 @@ pub struct DynamicsStages<'m> {
     prelude: DynamicsPrelude,
     members: Vec<DynamicsMember>,
     motions: Vec<&'m ReactionsMotion>,
+    global: &'m GlobalMotion,
 }
 
 impl Snapshot<'_> {
@@ -421,6 +420,7 @@ impl Snapshot<'_> {
             (scope.prelude)(self.p, &self.q, &global, &mut prelude);
         }
         // A family without a reaction solve has no motion, and its stage reads none.
+        let global_motion = &motions.global;
         let motions: Vec<&ReactionsMotion> = self
             .members
             .iter()
@@ -447,6 +447,7 @@ impl Snapshot<'_> {
             prelude,
             members,
             motions,
+            global: global_motion,
         }
     }
 
@@ -479,6 +480,7 @@ impl Snapshot<'_> {
                         global: self.global,
                         ext_global: self.ext_global,
                         sums: self.sums,
+                        global_motion: stages.global,
                         ..Vars::EMPTY
                     };
                     f(scope, &v, 0);

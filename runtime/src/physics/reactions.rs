@@ -8,9 +8,12 @@
 //! joints' geometry ([`generated::JOINTS`]), the loads ([`generated::LOADS`]) and the
 //! solved components, so they check the solve rather than repeat it.
 
+use std::borrow::Cow;
+
 use generated::{
-    BODIES, Coords, FAMILY_REACTIONS, GLOBAL_REACTIONS, GlobalStage, JOINTS, LOADS, N_SOURCES,
-    Params, REACTIONS, ReactionsMember, ReactionsMotion, ReactionsPrelude, Singular, Vars,
+    BODIES, Coords, FAMILY_REACTIONS, GLOBAL_REACTIONS, GlobalMotion, GlobalStage, JOINTS, LOADS,
+    N_SOURCES, Params, REACTIONS, ReactionsMember, ReactionsMotion, ReactionsPrelude, Singular,
+    Vars,
 };
 
 /// One family member's hydraulic variables.
@@ -279,39 +282,41 @@ struct Term {
 /// the global stage. The friction's iterates and the sources' shares solve many
 /// times at one instant; these are computed once for all of them
 /// ([`Snapshot::stages`]).
-pub struct Stages {
+pub struct Stages<'m> {
     prelude: ReactionsPrelude,
-    motions: Motions,
+    /// Borrowed from the caller that iterates the accelerations at them: they are
+    /// kilobytes, and moving them in and out at every iterate cost as much as the
+    /// global stage they spare.
+    motions: Cow<'m, Motions>,
     members: Vec<ReactionsMember>,
     global: GlobalStage,
 }
 
-/// What the members' stages read that reads no acceleration: each member's motion,
-/// the same for every acceleration at one instant's positions and velocities. The
-/// free coordinates' accelerations are iterated there, a solve at each iterate
-/// ([`Snapshot::motions`], [`Snapshot::stages_with`]).
-pub struct Motions(Vec<ReactionsMotion>);
+/// What the stages read that reads no acceleration: each member's motion and the
+/// global one, the same for every acceleration at one instant's positions and
+/// velocities. The free coordinates' accelerations are iterated there, a solve at
+/// each iterate ([`Snapshot::motions`], [`Snapshot::stages_with`]), and their
+/// generalized forces read them too.
+#[derive(Clone)]
+pub struct Motions {
+    members: Vec<ReactionsMotion>,
+    pub(crate) global: GlobalMotion,
+}
 
-impl Stages {
-    /// The members' motions these stages were computed with, for another
-    /// snapshot at the same positions and velocities ([`Snapshot::stages_with`]).
-    pub fn into_motions(self) -> Motions {
-        self.motions
-    }
-
+impl Stages<'_> {
     /// Each member's motion and stage, in the order of the snapshot's members.
     fn members(&self) -> impl Iterator<Item = (&ReactionsMotion, &ReactionsMember)> {
-        self.motions.0.iter().zip(&self.members)
+        self.motions.members.iter().zip(&self.members)
     }
 }
 
 impl<'a> Snapshot<'a> {
     /// Every stage of the reaction solve at this instant, for
     /// [`Snapshot::solve_staged`] and [`Snapshot::shares_staged`].
-    pub fn stages(&self) -> Stages {
+    pub fn stages(&self) -> Stages<'static> {
         let prelude = self.prelude();
         let motions = self.member_motions(&prelude);
-        self.stages_from(prelude, motions)
+        self.stages_from(prelude, Cow::Owned(motions))
     }
 
     /// Each member's motion at this snapshot's positions and velocities.
@@ -321,8 +326,8 @@ impl<'a> Snapshot<'a> {
 
     /// Every stage of the reaction solve at this instant from `motions`, computed
     /// at a snapshot with these positions and velocities and other accelerations.
-    pub fn stages_with(&self, motions: Motions) -> Stages {
-        self.stages_from(self.prelude(), motions)
+    pub fn stages_with<'m>(&self, motions: &'m Motions) -> Stages<'m> {
+        self.stages_from(self.prelude(), Cow::Borrowed(motions))
     }
 
     fn member_motions(&self, prelude: &ReactionsPrelude) -> Motions {
@@ -339,12 +344,29 @@ impl<'a> Snapshot<'a> {
             let motion = motions.last_mut().expect("just pushed");
             (fr.member_motion)(self.p, &self.q, &v, m.index, motion);
         }
-        Motions(motions)
+        let mut global = GlobalMotion::UNSET;
+        if let Some(gr) = GLOBAL_REACTIONS {
+            (gr.motion)(self.p, &self.q, &self.global_vars(), &mut global);
+        }
+        Motions {
+            members: motions,
+            global,
+        }
     }
 
-    fn stages_from(&self, prelude: ReactionsPrelude, motions: Motions) -> Stages {
-        let mut members = Vec::with_capacity(motions.0.len());
-        for ((fr, m), motion) in self.family_members().zip(&motions.0) {
+    /// The global variables and sums, the global stages' inputs.
+    fn global_vars(&self) -> Vars<'a> {
+        Vars {
+            global: self.global,
+            ext_global: self.ext_global,
+            sums: self.sums,
+            ..Vars::EMPTY
+        }
+    }
+
+    fn stages_from<'m>(&self, prelude: ReactionsPrelude, motions: Cow<'m, Motions>) -> Stages<'m> {
+        let mut members = Vec::with_capacity(motions.members.len());
+        for ((fr, m), motion) in self.family_members().zip(&motions.members) {
             let v = Vars {
                 reactions_prelude: &prelude,
                 reactions_motion: motion,
@@ -357,10 +379,8 @@ impl<'a> Snapshot<'a> {
         let mut global = GlobalStage::UNSET;
         if let Some(gr) = GLOBAL_REACTIONS {
             let v = Vars {
-                global: self.global,
-                ext_global: self.ext_global,
-                sums: self.sums,
-                ..Vars::EMPTY
+                global_motion: &motions.global,
+                ..self.global_vars()
             };
             (gr.stage)(self.p, &self.q, &v, &mut global);
         }
@@ -396,7 +416,7 @@ impl<'a> Snapshot<'a> {
     ) -> Option<&'m ReactionsMotion> {
         self.family_members()
             .position(|(_, x)| x.family == m.family && x.index == m.index)
-            .map(|k| &motions.0[k])
+            .map(|k| &motions.members[k])
     }
 
     pub(crate) fn member_vars(&self, m: &Member<'a>) -> Vars<'a> {
@@ -602,13 +622,11 @@ impl<'a> Snapshot<'a> {
             }
         }
         let v = Vars {
-            global: self.global,
-            ext_global: self.ext_global,
-            sums: self.sums,
             lam_sums: &s.sums,
             sources: weights,
             stage: &stages.global,
-            ..Vars::EMPTY
+            global_motion: &stages.motions.global,
+            ..self.global_vars()
         };
         (gr.solve)(self.p, &self.q, &v, &mut s.global)
     }
@@ -634,13 +652,11 @@ impl<'a> Snapshot<'a> {
             })
             .collect();
         let v = Vars {
-            global: self.global,
-            ext_global: self.ext_global,
-            sums: self.sums,
             lam_global: &s.global,
             lam_sums: &s.sums,
             stage: &stages.global,
-            ..Vars::EMPTY
+            global_motion: &stages.motions.global,
+            ..self.global_vars()
         };
         let mut global = vec![0.0; gr.n_friction];
         (gr.friction)(self.p, &self.q, &v, &mut global);

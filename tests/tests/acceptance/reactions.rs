@@ -266,7 +266,7 @@ fn the_motions_hold_for_any_accelerations() {
         let s = h.snapshot_with(&p, q, trial % 2 == 0);
         let fresh = s.solve_staged(None, &s.stages()).expect("solves");
         let reused = s
-            .solve_staged(None, &s.stages_with(before.motions()))
+            .solve_staged(None, &s.stages_with(&before.motions()))
             .expect("solves");
         assert!(
             fresh == reused,

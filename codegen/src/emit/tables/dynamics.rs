@@ -25,13 +25,13 @@ impl RustFiles<'_> {
                 }
                 None => quote!(slots: &[], coefficients: |_, _, _, _, _| {},),
             };
-            let (force, inertia) = (format_ident!("{}", s.force), format_ident!("{}", s.inertia));
+            let (force, inertia) = (self.call(&s.force, None), self.call(&s.inertia, None));
+            let slots = |index: TokenStream| slot_fields(&|name| self.call(name, None), index);
             match s.family {
                 Some(f) => {
                     let f = count(f);
                     let index =
                         format_ident!("{}", model.families[s.family.expect("a family")].index);
-                    let (force, inertia) = (self.call(&s.force, None), self.call(&s.inertia, None));
                     let prelude =
                         self.filler(Holder::Prelude(Group::Dynamics), &index.to_string(), None);
                     let member_stage = self.filler(
@@ -39,7 +39,7 @@ impl RustFiles<'_> {
                         &index.to_string(),
                         s.family,
                     );
-                    let slots = slot_fields(&|name| self.call(name, None), quote!(#index));
+                    let slots = slots(quote!(#index));
                     quote!(GeneralizedScope {
                         family: Some(#f),
                         prelude: #prelude,
@@ -50,27 +50,13 @@ impl RustFiles<'_> {
                     })
                 }
                 None => {
-                    let args = quote!(
-                        p,
-                        q,
-                        v.global,
-                        v.ext_global,
-                        v.sums,
-                        v.lam_global,
-                        v.lam_sums,
-                        v.sources
-                    );
-                    let call = |name: &str| {
-                        let name = format_ident!("{}", name);
-                        quote!(crate::#name(#args))
-                    };
-                    let slots = slot_fields(&call, quote!(_));
+                    let slots = slots(quote!(_));
                     quote!(GeneralizedScope {
                         family: None,
                         prelude: |_, _, _, _| {},
                         member_stage: |_, _, _, _, _| {},
-                        force: |p, q, v, _| crate::#force(#args),
-                        inertia: |p, q, v, _| crate::#inertia(#args),
+                        force: |p, q, v, _| #force,
+                        inertia: |p, q, v, _| #inertia,
                         #slots
                     })
                 }

@@ -91,11 +91,13 @@ impl RustFiles<'_> {
                     None => quote!(|_, _, _, _| {}),
                 };
                 let nfr = count(nfr);
+                let motion = self.filler(Holder::GlobalMotion, "reactions", None);
                 let stage = self.filler(Holder::Global, "reactions", None);
                 quote!(Some(GlobalReactions {
                     reactions: &[#(#ids),*],
                     n_sums: #ns,
                     n_friction: #nfr,
+                    motion: #motion,
                     stage: #stage,
                     friction: #friction,
                     solve: |p, q, v, lam| {
@@ -206,10 +208,16 @@ impl RustFiles<'_> {
                 pub n_friction: usize,
                 /// Evaluates the friction slots.
                 pub friction: fn(&Params, &Coords, &Vars, &mut [f64]),
+                /// Fills the global motion of the reaction solve from the global
+                /// variables and the sums of `v`, for `stage`, `solve`, `friction`
+                /// and the global generalized forces to read through
+                /// `v.global_motion`: what they share that reads no acceleration.
+                pub motion: GlobalStageFn<GlobalMotion>,
                 /// Fills the global stage of the reaction solve from the global
-                /// variables and the sums of `v`, for `solve` to read through
-                /// `v.stage`: what the global blocks share at this instant.
-                pub stage: GlobalStageFn,
+                /// variables and the sums of `v` and `v.global_motion`, for `solve`
+                /// to read through `v.stage`: what the global blocks share at this
+                /// instant.
+                pub stage: GlobalStageFn<GlobalStage>,
                 /// Fills the global reaction slice; reads `v.stage`.
                 pub solve: fn(&Params, &Coords, &Vars, &mut [f64]) -> Result<(), Singular>,
             }

@@ -69,6 +69,7 @@ impl RustFiles<'_> {
                 Holder::Member(g) => format!(" What one member's {} share at one instant, a field per family: the runtime computes it with the member's table, once per member and instant, for every call at that instant.", g.name()),
                 Holder::Motion(g) => format!(" What one member's {} share at one instant that reads no acceleration, a field per family: the runtime computes it with the member's table before the member stage, once per member and positions and velocities, for every call and every iterate of the accelerations.", g.name()),
                 Holder::Global => " What the global reaction blocks share at one instant: the runtime computes it with the global solve's `stage`, once, for every solve at that instant.".into(),
+                Holder::GlobalMotion => " What the global reaction blocks share at one instant that reads no acceleration: the runtime computes it with the global solve's `motion` before its `stage`, once per positions and velocities, for every solve, every iterate of the accelerations and the global generalized forces.".into(),
             };
             quote! {
                 #[doc = #doc]
@@ -96,9 +97,10 @@ impl RustFiles<'_> {
             /// member's variables of the `Vars` and its family's prelude.
             pub type MemberStageFn<T> = fn(&Params, &Coords, &Vars, usize, &mut T);
 
-            /// Computes the global stage into a `GlobalStage`, from the global
-            /// variables and the sums of the `Vars`.
-            pub type GlobalStageFn = fn(&Params, &Coords, &Vars, &mut GlobalStage);
+            /// Computes a global stage `T` (`GlobalMotion`, `GlobalStage`), from the
+            /// global variables and the sums of the `Vars`, and the global motion
+            /// for the stage.
+            pub type GlobalStageFn<T> = fn(&Params, &Coords, &Vars, &mut T);
         }
     }
 }

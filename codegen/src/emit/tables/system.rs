@@ -207,6 +207,7 @@ impl RustFiles<'_> {
             Holder::Member(g) => format!(" What the member's {} share at this instant: the member's table fills it before the member's calls read it.", g.name()),
             Holder::Motion(g) => format!(" What the member's {} share at these positions and velocities: the member's table fills it before the member stage and the member's calls read it.", g.name()),
             Holder::Global => " What the global reaction blocks share at this instant: the global solve's `stage` fills it before the solves.".into(),
+            Holder::GlobalMotion => " What the global reaction blocks share at these positions and velocities: the global solve's `motion` fills it before the stage.".into(),
         });
         let (ns, ne, nf) = (
             count(model.states.len()),
