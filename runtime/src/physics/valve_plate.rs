@@ -190,8 +190,22 @@ impl Geometry {
             }
         }
         cuts.sort_by(f64::total_cmp);
+        // Each radius's round-end integral once, for the pieces on both sides of it.
+        let mut discs = [0.0; 8];
+        for k in 0..8 {
+            discs[k] = if k > 0 && cuts[k] == cuts[k - 1] {
+                discs[k - 1]
+            } else {
+                self.disc_within(cuts[k])
+            };
+        }
         let mut total = 0.0;
-        for pair in cuts.windows(2) {
+        for (k, pair) in cuts.windows(2).enumerate() {
+            // A cut that no end makes is left at R3: a piece of no width adds
+            // nothing.
+            if pair[0] == pair[1] {
+                continue;
+            }
             let w = self.w(0.5 * (pair[0] + pair[1]));
             // Each end as (constant, coefficient of w).
             let lo = if g0 + w >= k0 - w {
@@ -206,7 +220,7 @@ impl Geometry {
             };
             let (a, b) = (hi.0 - lo.0, hi.1 - lo.1);
             if a + b * w > 0.0 {
-                total += self.annulus_and_disc(pair[0], pair[1], a, b);
+                total += annulus_and_disc([pair[0], pair[1]], [discs[k], discs[k + 1]], a, b);
             }
         }
         total
