@@ -304,10 +304,11 @@ impl Plate {
             self.overlap(a1, b1, a2, b2)
         });
         let open = (overlaps[0] + overlaps[1]) / self.port_area();
+        let shares = self.leak_shares(phase);
         let mut out = [0.0; 2];
         for (j, k) in kidneys.into_iter().enumerate() {
             let (a2, _) = self.kidney_span(k);
-            let leak = self.leak_area() * self.leak_share(phase, k) * (1.0 - open).max(0.0);
+            let leak = self.leak_area() * shares[j] * (1.0 - open).max(0.0);
             out[j] = overlaps[j] + self.notch(a1, b1, a2) + leak;
         }
         out
@@ -316,11 +317,17 @@ impl Plate {
     /// The share of the land leakage that goes to a kidney: the clipped sine of the
     /// notebook's boundary pressure, 1/2 on the lands.
     pub fn leak_share(&self, phase: f64, k: Kidney) -> f64 {
-        let s = (phase.sin() / self.sin_zeta_1).clamp(-1.0, 1.0);
+        let [suction, discharge] = self.leak_shares(phase);
         match k {
-            Kidney::Suction => 0.5 * (1.0 + s),
-            Kidney::Discharge => 0.5 * (1.0 - s),
+            Kidney::Suction => suction,
+            Kidney::Discharge => discharge,
         }
+    }
+
+    /// [`Plate::leak_share`] of the suction and the discharge kidney, from one sine.
+    fn leak_shares(&self, phase: f64) -> [f64; 2] {
+        let s = (phase.sin() / self.sin_zeta_1).clamp(-1.0, 1.0);
+        [0.5 * (1.0 + s), 0.5 * (1.0 - s)]
     }
 
     /// The relief notch ahead of the kidney whose arc starts at `kidney_start`, seen by
