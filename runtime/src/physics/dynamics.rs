@@ -191,6 +191,8 @@ pub fn accelerations(
     // Whether the last reaction solve left the friction as it was, to the tolerance.
     let mut settled = false;
     let factors = DRIVE_FACTORS.map(|f| f(s.p, &s.q));
+    // The snapshot at each iterate's accelerations.
+    let mut moved = s.clone();
     for iterate in 1..=ACCELERATION_ITERATIONS {
         let g = Generalized {
             force: affine.force(&Coords::from_values(&values), &lam),
@@ -265,10 +267,7 @@ pub fn accelerations(
         {
             return Ok((Coords::from_values(&values), lam, iterate - 1));
         }
-        let moved = Snapshot {
-            q: Coords::from_values(&values),
-            ..s.clone()
-        };
+        moved.q = Coords::from_values(&values);
         // With friction, one iterate of its fixed point per iterate of the
         // accelerations: both converge together, where solving the friction to its
         // tolerance at every guess of the accelerations took four solves each.

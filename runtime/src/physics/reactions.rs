@@ -125,25 +125,43 @@ impl Solved {
 
     /// Component `k` of [`REACTIONS`], of member `index` for a family joint.
     pub fn component(&self, k: usize, index: usize) -> f64 {
+        let pos = slot_of(k);
         match REACTIONS[k].family {
-            Some(f) => {
-                let fr = FAMILY_REACTIONS
-                    .iter()
-                    .find(|fr| fr.family == f)
-                    .expect("a family joint's family has a solve");
-                let pos = fr.reactions.iter().position(|&r| r == k).expect("listed");
-                self.family
-                    .iter()
-                    .find(|(fam, i, _)| *fam == f && *i == index)
-                    .map_or(f64::NAN, |(_, _, l)| l[pos])
-            }
-            None => {
-                let gr = GLOBAL_REACTIONS.expect("a model with joints has a global solve");
-                let pos = gr.reactions.iter().position(|&r| r == k).expect("listed");
-                self.global[pos]
-            }
+            Some(f) => self
+                .family
+                .iter()
+                .find(|(fam, i, _)| *fam == f && *i == index)
+                .map_or(f64::NAN, |(_, _, l)| l[pos]),
+            None => self.global[pos],
         }
     }
+}
+
+/// Where component `k` of [`REACTIONS`] is in its scope's slice: found once for
+/// every component, since the checks and the outputs ask for each at every sample.
+fn slot_of(k: usize) -> usize {
+    static SLOTS: std::sync::OnceLock<Vec<usize>> = std::sync::OnceLock::new();
+    SLOTS.get_or_init(|| {
+        (0..REACTIONS.len())
+            .map(|k| {
+                let listed = match REACTIONS[k].family {
+                    Some(f) => {
+                        FAMILY_REACTIONS
+                            .iter()
+                            .find(|fr| fr.family == f)
+                            .expect("a family joint's family has a solve")
+                            .reactions
+                    }
+                    None => {
+                        GLOBAL_REACTIONS
+                            .expect("a model with joints has a global solve")
+                            .reactions
+                    }
+                };
+                listed.iter().position(|&r| r == k).expect("listed")
+            })
+            .collect()
+    })[k]
 }
 
 /// A body's balance: what is left of Σ forces − m·a and of Σ moments about the CG
