@@ -15,6 +15,7 @@
 //! that holds other files is refused.
 
 use crate::error::Error;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::fs::File;
@@ -199,8 +200,10 @@ impl RunDir {
             bentaxis: env!("CARGO_PKG_VERSION").to_string(),
             started: rfc3339(self.started),
             finished: rfc3339(SystemTime::now()),
+            // Each file's digest on any core: a run's tables are megabytes, and
+            // the run waits for them.
             files: files
-                .iter()
+                .par_iter()
                 .map(|f| entry(&self.root, f))
                 .collect::<Result<_, _>>()?,
         };
