@@ -436,9 +436,8 @@ fn a_state_the_mechanics_do_not_read_moves_no_acceleration() {
 #[test]
 fn the_free_jacobian_matches_differences_of_converged_rates() {
     let p = bentaxis::model::params::reference();
-    let speed = Drive::constant(1500.0, RPM);
-    let yoke = Drive::constant(30.0, DEG);
-    let torque = |_: f64, _: &generated::Coords| -100.0;
+    let (speed, yoke) = (Drive::constant(1500.0, RPM), Drive::constant(30.0, DEG));
+    // A coordinate under a constant drive force.
     let free = |start: [f64; 2], inertia: f64, force: f64| {
         Coordinate::Free(Free {
             force: Forcing::Law(std::sync::Arc::new(move |_: f64, _: &generated::Coords| {
@@ -448,13 +447,7 @@ fn the_free_jacobian_matches_differences_of_converged_rates() {
             start,
         })
     };
-    let shaft = || {
-        free(
-            [0.0, speed.at(0.0).v],
-            1.0,
-            torque(0.0, &generated::Coords::default()),
-        )
-    };
+    let shaft = || free([0.0, speed.at(0.0).v], 1.0, -100.0);
     let setups = [
         vec![shaft(), Coordinate::Position(&yoke)],
         vec![shaft(), free([yoke.at(0.0).v, 0.0], 0.0, -2.0e4)],
