@@ -4,7 +4,7 @@
 //! controller as well; friction off and on. Each case runs once first and prints its
 //! integrator figures. And one right-hand side of the last case (free shaft,
 //! controlled yoke, friction on), what each of its integrator's evaluations costs:
-//! the accelerations' iterates with a reaction solve each.
+//! the accelerations' iterates with a reaction solve each; and one Jacobian of it.
 
 use bentaxis::model::drive::{DEG, RPM};
 use bentaxis::model::drive::{Drive, Law};
@@ -109,31 +109,53 @@ fn one_revolution(args: (Mode, bool)) {
     case(args.0, args.1);
 }
 
-/// One right-hand side of the free shaft and controlled yoke, friction on, at the
-/// start's state and at that state with its pressures moved by a millionth, in
-/// turn: each evaluation's friction starts from the other's, as the integrator's
-/// nearby evaluations start from each other's.
-#[divan::bench]
-fn one_rhs_free_shaft_and_yoke_with_friction(bencher: divan::Bencher) {
+/// The free shaft and controlled yoke, friction on, at the accelerations' tolerance
+/// `simulate` sets for the default rtol, with the start's state and that state with
+/// its pressures moved by a millionth: evaluated in turn, each evaluation's friction
+/// starts from the other's, as the integrator's nearby evaluations start from each
+/// other's.
+fn with_free_shaft_and_yoke(f: impl FnOnce(&System, &[f64], &[f64])) {
     let p = reference();
     let (speed, yoke) = (Drive::constant(1500.0, RPM), Drive::constant(30.0, DEG));
     let torque = Law::constant(0.0, 1.0);
     let coordinates = coordinates(&p, Mode::FreeShaftAndYoke, &speed, &yoke, &torque);
     let mut sys =
         System::with_coordinates(&p, coordinates, Externs::for_model(&p)).expect("the free system");
-    // The accelerations' tolerance of a run at the default rtol, as `simulate` sets it.
     sys.tolerance = bentaxis::physics::dynamics::tolerance_for(Options::default().rtol);
     let x0 = sys.initial();
     let mut x1 = x0.clone();
     for v in &mut x1[..sys.free_offset] {
         *v *= 1.0 + 1e-6;
     }
-    let mut dx = vec![0.0; x0.len()];
-    let mut turn = false;
-    bencher.bench_local(|| {
-        turn = !turn;
-        let x = if turn { &x0 } else { &x1 };
-        sys.rhs(divan::black_box(0.0123), x, &mut dx);
-        assert!(dx.iter().all(|v| v.is_finite()), "the rates are finite");
+    f(&sys, &x0, &x1);
+}
+
+/// One right-hand side of the free shaft and controlled yoke, friction on.
+#[divan::bench]
+fn one_rhs_free_shaft_and_yoke_with_friction(bencher: divan::Bencher) {
+    with_free_shaft_and_yoke(|sys, x0, x1| {
+        let mut dx = vec![0.0; x0.len()];
+        let mut turn = false;
+        bencher.bench_local(|| {
+            turn = !turn;
+            let x = if turn { x0 } else { x1 };
+            sys.rhs(divan::black_box(0.0123), x, &mut dx);
+            assert!(dx.iter().all(|v| v.is_finite()), "the rates are finite");
+        });
+    });
+}
+
+/// One Jacobian of the same: the hydraulics' generated blocks and the free
+/// coordinates' difference columns, a right-hand side each.
+#[divan::bench]
+fn one_jacobian_free_shaft_and_yoke_with_friction(bencher: divan::Bencher) {
+    with_free_shaft_and_yoke(|sys, x0, x1| {
+        let mut turn = false;
+        bencher.bench_local(|| {
+            turn = !turn;
+            let x = if turn { x0 } else { x1 };
+            let j = sys.jacobian(divan::black_box(0.0123), x);
+            assert!(j.iter().all(|v| v.is_finite()), "the Jacobian is finite");
+        });
     });
 }
