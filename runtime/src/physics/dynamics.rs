@@ -410,16 +410,11 @@ impl Snapshot<'_> {
     /// accelerations and reactions.
     pub fn dynamics_stages<'m>(&self, motions: &'m Motions) -> DynamicsStages<'m> {
         let mut prelude = DynamicsPrelude::UNSET;
-        let global = Vars {
-            global: self.global,
-            ext_global: self.ext_global,
-            ..Vars::EMPTY
-        };
         for scope in GENERALIZED.iter().filter(|s| s.family.is_some()) {
-            (scope.prelude)(self.p, &self.q, &global, &mut prelude);
+            (scope.prelude)(self.p, &self.q, &self.global_vars(), &mut prelude);
         }
-        // A family without a reaction solve has no motion, and its stage reads none.
         let global_motion = &motions.global;
+        // A family without a reaction solve has no motion, and its stage reads none.
         let motions: Vec<&ReactionsMotion> = self
             .members
             .iter()
@@ -476,11 +471,8 @@ impl Snapshot<'_> {
                 }
                 None => {
                     let v = Vars {
-                        global: self.global,
-                        ext_global: self.ext_global,
-                        sums: self.sums,
                         global_motion: stages.global,
-                        ..Vars::EMPTY
+                        ..self.global_vars()
                     };
                     f(scope, &v, 0);
                 }

@@ -782,13 +782,13 @@ impl<'a> System<'a> {
         }
         let snapshot = self.snapshot(at, x, sums)?;
         let forces = self.drive_forces(at.t, x, &at.q);
-        let last = match from {
-            Some(_) => None,
-            None => self.last_reactions.borrow().clone(),
-        };
+        let last;
         let (start, until) = match from {
             Some(from) => (Some(from), Until::Solves(2)),
-            None => (last.as_ref(), Until::Converged(self.tolerance)),
+            None => {
+                last = self.last_reactions.borrow().clone();
+                (last.as_ref(), Until::Converged(self.tolerance))
+            }
         };
         let (q, lam, solves) = accelerations(&snapshot, &self.coordinates, &forces, start, until)
             .map_err(|e| reactions_failed(at, e))?;
@@ -1088,8 +1088,7 @@ impl<'a> System<'a> {
         // Only a free run's energy balance reads the kinetic energy, and its inertia
         // costs a tenth of a sample.
         let kinetic = (self.free_offset < self.len).then(|| {
-            let inertia =
-                snapshot.generalized_inertia(&snapshot.dynamics_stages(&snapshot.motions()));
+            let inertia = snapshot.generalized_inertia(&snapshot.dynamics_stages(stages.motions()));
             let values = q.values();
             let mut kinetic = 0.0;
             for (k, row) in inertia.iter().enumerate() {

@@ -322,6 +322,11 @@ pub struct Motions {
 }
 
 impl Stages<'_> {
+    /// The motions these stages were computed from.
+    pub fn motions(&self) -> &Motions {
+        &self.motions
+    }
+
     /// Each member's motion and stage, in the order of the snapshot's members.
     fn members(&self) -> impl Iterator<Item = (&ReactionsMotion, &ReactionsMember)> {
         self.motions.members.iter().zip(&self.members)
@@ -372,8 +377,8 @@ impl<'a> Snapshot<'a> {
         }
     }
 
-    /// The global variables and sums, the global stages' inputs.
-    fn global_vars(&self) -> Vars<'a> {
+    /// The global variables and sums, the global stages' and scopes' inputs.
+    pub(crate) fn global_vars(&self) -> Vars<'a> {
         Vars {
             global: self.global,
             ext_global: self.ext_global,

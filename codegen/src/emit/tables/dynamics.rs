@@ -14,10 +14,10 @@ impl RustFiles<'_> {
         let count = proc_macro2::Literal::usize_unsuffixed;
         let scopes = d.scopes.iter().map(|s| {
             // The slots' positions and the filler of their coefficients, given how the
-            // scope calls its function of them and names its member index.
-            let slot_fields = |call: &dyn Fn(&str) -> TokenStream, index: TokenStream| match &s.slots {
+            // scope names its member index.
+            let slots = |index: TokenStream| match &s.slots {
                 Some((name, at)) => {
-                    let (call, at) = (call(name), at.iter().map(|&k| count(k)));
+                    let (call, at) = (self.call(name, None), at.iter().map(|&k| count(k)));
                     quote!(
                         slots: &[#(#at),*],
                         coefficients: |p, q, v, #index, out| out.copy_from_slice(#call.as_flattened()),
@@ -26,7 +26,6 @@ impl RustFiles<'_> {
                 None => quote!(slots: &[], coefficients: |_, _, _, _, _| {},),
             };
             let (force, inertia) = (self.call(&s.force, None), self.call(&s.inertia, None));
-            let slots = |index: TokenStream| slot_fields(&|name| self.call(name, None), index);
             match s.family {
                 Some(f) => {
                     let f = count(f);
