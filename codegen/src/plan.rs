@@ -102,8 +102,12 @@ pub enum Kind {
     /// arguments.
     System,
     /// The reaction solve: one block of the Newton–Euler equations solved for its
-    /// reaction components, or a family's reactions summed onto the global bodies.
+    /// reaction components (its right-hand sides), or a family's reactions summed
+    /// onto the global bodies.
     Reaction,
+    /// A reaction block's coefficients: they read no acceleration, reaction or
+    /// source weight, so the block is eliminated once per positions and velocities.
+    Coefficients,
     /// A body's mass, inertia and weight.
     Mass,
     /// A joint's point and the directions of its components.
@@ -147,6 +151,7 @@ impl Kind {
             Kind::Require => "requirement",
             Kind::System => "hydraulics",
             Kind::Reaction => "reactions",
+            Kind::Coefficients => "coefficients",
             Kind::Mass => "mass properties",
             Kind::Joint => "joint",
             Kind::Load => "load",

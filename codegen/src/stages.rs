@@ -372,7 +372,8 @@ fn ordered(g: &Graph, set: &BTreeSet<NodeId>) -> Vec<NodeId> {
     v
 }
 
-fn camel(s: &str) -> String {
+/// `snake_case` as `CamelCase`, for the types named after a family or group.
+pub fn camel(s: &str) -> String {
     s.split('_')
         .map(|w| {
             let mut c = w.chars();
@@ -399,7 +400,10 @@ fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(Group, Calls, Vec<&'p Functi
         .functions
         .iter()
         .copied()
-        .filter(|x| x.family == Some(f) && matches!(x.kind, Kind::Reaction | Kind::Friction))
+        .filter(|x| {
+            x.family == Some(f)
+                && matches!(x.kind, Kind::Reaction | Kind::Coefficients | Kind::Friction)
+        })
         .collect();
     let dynamics: Vec<&Function> = cx
         .functions
@@ -451,7 +455,11 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
     let block_systems: BTreeSet<String> = reactions
         .scopes
         .iter()
-        .flat_map(|s| s.blocks.iter().map(|b| b.system.clone()))
+        .flat_map(|s| {
+            s.blocks
+                .iter()
+                .flat_map(|b| [b.coefficients.clone(), b.rhs.clone()])
+        })
         .collect();
     for f in 0..low.model.families.len() {
         let index = low.model.families[f].index.clone();
@@ -577,7 +585,8 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                 }
             }
             for x in &funcs {
-                stages.reads.insert(x.name.clone(), inner.clone());
+                let read = reads_of(x, &inner, &stages, &level, 1);
+                stages.reads.insert(x.name.clone(), read);
             }
         }
     }
@@ -648,7 +657,8 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             inner.push(StageRead { stage: k, binding });
         }
         for x in &globals {
-            stages.reads.insert(x.name.clone(), inner.clone());
+            let read = reads_of(x, &inner, &stages, &level, 0);
+            stages.reads.insert(x.name.clone(), read);
         }
         // The global generalized forces are evaluated at the motion's positions
         // and velocities: what it holds they read rather than compute again.
@@ -664,6 +674,41 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
     }
     stages.functions = new_functions;
     stages
+}
+
+/// The stages function `x` reads, of `inner`: all of them, except for a block's
+/// coefficients, which are computed with the motion (level at most `motion`), before
+/// the stages above it: they read the prelude and the motion alone.
+fn reads_of(
+    x: &Function,
+    inner: &[StageRead],
+    stages: &Stages,
+    level: &HashMap<NodeId, u8>,
+    motion: u8,
+) -> Vec<StageRead> {
+    if x.kind != Kind::Coefficients {
+        return inner.to_vec();
+    }
+    // The coefficients of a reaction are the joints' geometry: the equations are
+    // linear in the reactions, and accelerations, friction and source weights
+    // enter the right-hand sides alone.
+    for n in roots_of(x) {
+        assert!(
+            level.get(&n).is_none_or(|&l| l <= motion),
+            "a coefficient of `{}` varies between the solves at one position",
+            x.name
+        );
+    }
+    inner
+        .iter()
+        .copied()
+        .filter(|r| {
+            matches!(
+                stages.stages[r.stage].holder,
+                Holder::Prelude(_) | Holder::Motion(_) | Holder::GlobalMotion
+            )
+        })
+        .collect()
 }
 
 /// The function that computes a stage: its fields, as a struct. Field names are

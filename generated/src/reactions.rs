@@ -2280,9 +2280,10 @@ pub fn load_web_on_barrel(
         [0.0, 0.0, 0.0],
     )
 }
-/// Reactions `reactions_i_0`, one of the family over `i`.
+/// Coefficients `reactions_i_0`, one of the family over `i`.
 ///
-/// The coefficients and right-hand sides of block `reactions_i_0`: rows are
+/// The coefficients of block `reactions_i_0`, eliminated once per positions and velocities: rows
+/// are
 /// - `piston`: force balance along A.e1
 /// - `piston`: force balance along A.e2
 /// - `piston`: force balance along A.e3
@@ -2304,9 +2305,70 @@ pub fn load_web_on_barrel(
 /// - `rod_cup`: force along A.e3
 /// - `rod_cup`: force along A.e1.
 ///
+/// From `family i / reactions reactions_i_0`. Operations: 0.
+#[must_use]
+pub fn reactions_i_0_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    _w: &[f64],
+    _pre: &crate::PreludeIReactions,
+    mot: &crate::MotionIReactions,
+    _i: usize,
+) -> [f64; 30] {
+    [
+        mot.t_b0c6a,
+        mot.minus_t_cfc17,
+        -1.0,
+        mot.t_4defa,
+        -1.0,
+        mot.t_cc771,
+        mot.t_dc3c8,
+        mot.t_0e23b,
+        -1.0,
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+        mot.t_89322,
+        mot.t_dbd14,
+        mot.t_2d4a0,
+        mot.u_rod_1,
+        mot.t_71bf6,
+        mot.t_713ba,
+        mot.t_c25db,
+        mot.u_rod_2,
+        mot.t_fadb0,
+        mot.t_4e4d0,
+        mot.t_2cc62,
+        mot.t_e9d67,
+        mot.t_d88d5,
+        mot.u_rod_3,
+        mot.t_9864b,
+    ]
+}
+/// Reactions `reactions_i_0`, one of the family over `i`.
+///
+/// The right-hand sides of block `reactions_i_0`, one per row:
+/// - `piston`: force balance along A.e1
+/// - `piston`: force balance along A.e2
+/// - `piston`: force balance along A.e3
+/// - `conrod`: force balance along A.e1
+/// - `conrod`: force balance along A.e2
+/// - `conrod`: force balance along A.e3
+/// - `conrod`: moment balance along A.e1
+/// - `conrod`: moment balance along A.e2
+/// - `conrod`: moment balance along A.e3.
+///
 /// From `family i / reactions reactions_i_0`. Operations: 140.
 #[must_use]
-pub fn reactions_i_0_system(
+pub fn reactions_i_0_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xf: &[f64],
@@ -2319,7 +2381,7 @@ pub fn reactions_i_0_system(
     mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     i: usize,
-) -> ([f64; 30], [f64; 9]) {
+) -> [f64; 9] {
     let own = p.member_i(i);
     let t_2443b = mot.t_2cc62 * w[8] * lf[26]
         + mot.t_3bcce * w[8] * own.rCR * lf[18] * mot.rE_3
@@ -2342,65 +2404,32 @@ pub fn reactions_i_0_system(
         - mot.t_3bcce * w[8] * own.rCR * lf[18] * mot.t_90b05
         - w[8] * lf[29]
         - mot.t_2cc62 * w[8] * lf[25];
-    (
-        [
-            mot.t_b0c6a,
-            mot.minus_t_cfc17,
-            -1.0,
-            mot.t_4defa,
-            -1.0,
-            mot.t_cc771,
-            mot.t_dc3c8,
-            mot.t_0e23b,
-            -1.0,
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-            mot.t_89322,
-            mot.t_dbd14,
-            mot.t_2d4a0,
-            mot.u_rod_1,
-            mot.t_71bf6,
-            mot.t_713ba,
-            mot.t_c25db,
-            mot.u_rod_2,
-            mot.t_fadb0,
-            mot.t_4e4d0,
-            mot.t_2cc62,
-            mot.t_e9d67,
-            mot.t_d88d5,
-            mot.u_rod_3,
-            mot.t_9864b,
-        ],
-        [
-            w[2] * mem.t_50f1b * own.Mp + lf[24] * w[8] - lf[30] * w[8],
-            w[0] * p.Ac * pre.sin_theta * mot.t_a1fa9
-                + w[8] * lf[25]
-                + w[2] * mem.t_6537c * own.Mp
-                - lf[31] * w[8]
-                - w[7] * p.g * own.Mp,
-            w[8] * lf[26]
-                + w[2] * own.Mp * mem.t_ddc4b
-                - w[8] * lf[32]
-                - w[0] * p.Ac * pre.cos_theta * mot.t_a1fa9,
-            mem.t_09441 * w[2] * own.MCR - w[8] * lf[18] - lf[24] * w[8],
-            w[2] * mem.t_5515e * own.MCR
-                - w[8] * lf[25]
-                - w[7] * p.g * own.MCR
-                - lf[19] * w[8],
-            mem.t_0492d * w[2] * own.MCR - w[8] * lf[20] - w[8] * lf[26],
-            t_64827,
-            t_2443b,
-            t_a7f1d,
-        ],
-    )
+    [
+        w[2] * mem.t_50f1b * own.Mp + lf[24] * w[8] - lf[30] * w[8],
+        w[0] * p.Ac * pre.sin_theta * mot.t_a1fa9
+            + w[8] * lf[25]
+            + w[2] * mem.t_6537c * own.Mp
+            - lf[31] * w[8]
+            - w[7] * p.g * own.Mp,
+        w[8] * lf[26]
+            + w[2] * own.Mp * mem.t_ddc4b
+            - w[8] * lf[32]
+            - w[0] * p.Ac * pre.cos_theta * mot.t_a1fa9,
+        mem.t_09441 * w[2] * own.MCR - w[8] * lf[18] - lf[24] * w[8],
+        w[2] * mem.t_5515e * own.MCR
+            - w[8] * lf[25]
+            - w[7] * p.g * own.MCR
+            - lf[19] * w[8],
+        mem.t_0492d * w[2] * own.MCR - w[8] * lf[20] - w[8] * lf[26],
+        t_64827,
+        t_2443b,
+        t_a7f1d,
+    ]
 }
-/// Reactions `reactions_i_1`, one of the family over `i`.
+/// Coefficients `reactions_i_1`, one of the family over `i`.
 ///
-/// The coefficients and right-hand sides of block `reactions_i_1`: rows are
+/// The coefficients of block `reactions_i_1`, eliminated once per positions and velocities: rows
+/// are
 /// - `piston`: moment balance along A.e1
 /// - `piston`: moment balance along A.e2
 /// - `piston`: moment balance along A.e3
@@ -2410,9 +2439,42 @@ pub fn reactions_i_0_system(
 /// - `bore`: moment along Dp.e3
 /// - `bore`: moment along Dp.e2.
 ///
+/// From `family i / reactions reactions_i_1`. Operations: 0.
+#[must_use]
+pub fn reactions_i_1_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    _w: &[f64],
+    pre: &crate::PreludeIReactions,
+    mot: &crate::MotionIReactions,
+    _i: usize,
+) -> [f64; 8] {
+    [
+        mot.t_b0c6a,
+        mot.minus_t_cfc17,
+        mot.t_4defa,
+        pre.minus_sin_theta,
+        mot.t_cc771,
+        mot.t_dc3c8,
+        pre.cos_theta,
+        mot.t_0e23b,
+    ]
+}
+/// Reactions `reactions_i_1`, one of the family over `i`.
+///
+/// The right-hand sides of block `reactions_i_1`, one per row:
+/// - `piston`: moment balance along A.e1
+/// - `piston`: moment balance along A.e2
+/// - `piston`: moment balance along A.e3.
+///
 /// From `family i / reactions reactions_i_1`. Operations: 50.
 #[must_use]
-pub fn reactions_i_1_system(
+pub fn reactions_i_1_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xf: &[f64],
@@ -2425,7 +2487,7 @@ pub fn reactions_i_1_system(
     mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     i: usize,
-) -> ([f64; 8], [f64; 3]) {
+) -> [f64; 3] {
     let own = p.member_i(i);
     let t_2aa5c = -lf[4] - lf[24] * w[8];
     let t_ea957 = w[8] * lf[27]
@@ -2434,41 +2496,52 @@ pub fn reactions_i_1_system(
         - pre.sin_theta * (-(w[8] * lf[26]) - lf[6]) * own.rWP
         - w[8] * lf[33]
         - (-(w[8] * lf[25]) - lf[5]) * pre.cos_theta * own.rWP;
-    (
-        [
-            mot.t_b0c6a,
-            mot.minus_t_cfc17,
-            mot.t_4defa,
-            pre.minus_sin_theta,
-            mot.t_cc771,
-            mot.t_dc3c8,
-            pre.cos_theta,
-            mot.t_0e23b,
-        ],
-        [
-            t_ea957,
-            t_2aa5c * pre.cos_theta * own.rWP
-                + w[8] * lf[28]
-                - w[2] * mem.t_c4a76
-                - w[8] * lf[34],
-            t_2aa5c * pre.sin_theta * own.rWP
-                + w[8] * lf[29]
-                - w[2] * mem.t_728e6
-                - lf[35] * w[8],
-        ],
-    )
+    [
+        t_ea957,
+        t_2aa5c * pre.cos_theta * own.rWP
+            + w[8] * lf[28]
+            - w[2] * mem.t_c4a76
+            - w[8] * lf[34],
+        t_2aa5c * pre.sin_theta * own.rWP
+            + w[8] * lf[29]
+            - w[2] * mem.t_728e6
+            - lf[35] * w[8],
+    ]
 }
-/// Reactions `reactions_i_2`, one of the family over `i`.
+/// Coefficients `reactions_i_2`, one of the family over `i`.
 ///
-/// The coefficients and right-hand sides of block `reactions_i_2`: rows are
+/// The coefficients of block `reactions_i_2`, eliminated once per positions and velocities: rows
+/// are
 /// - `oil`: force balance along Dp.e1
 ///
 /// columns are
 /// - `walls`: force along Dp.e1.
 ///
+/// From `family i / reactions reactions_i_2`. Operations: 0.
+#[must_use]
+pub fn reactions_i_2_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    _w: &[f64],
+    _pre: &crate::PreludeIReactions,
+    mot: &crate::MotionIReactions,
+    _i: usize,
+) -> [f64; 1] {
+    [mot.t_336b4]
+}
+/// Reactions `reactions_i_2`, one of the family over `i`.
+///
+/// The right-hand sides of block `reactions_i_2`, one per row:
+/// - `oil`: force balance along Dp.e1.
+///
 /// From `family i / reactions reactions_i_2`. Operations: 69.
 #[must_use]
-pub fn reactions_i_2_system(
+pub fn reactions_i_2_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xf: &[f64],
@@ -2481,7 +2554,7 @@ pub fn reactions_i_2_system(
     mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     _i: usize,
-) -> ([f64; 1], [f64; 1]) {
+) -> [f64; 1] {
     let t_463ed = lf[13] * pre.sin_theta * mot.t_b0c6a
         + mot.t_08e7a * w[0] * p.Ac * pre.cos_theta
         + w[0] * pre.cos_theta * mot.t_7622c * mot.A_port
@@ -2498,19 +2571,42 @@ pub fn reactions_i_2_system(
     let t_10906 = -(mot.t_b0c6a * (-(mot.V * mem.t_8c3af * p.rho * w[5]) - lf[13] * mot.t_cfc17))
         - pre.cos_theta * t_7565c * mot.t_cfc17
         - t_463ed * pre.sin_theta * mot.t_cfc17;
-    ([mot.t_336b4], [t_10906])
+    [t_10906]
 }
-/// Reactions `reactions_i_3`, one of the family over `i`.
+/// Coefficients `reactions_i_3`, one of the family over `i`.
 ///
-/// The coefficients and right-hand sides of block `reactions_i_3`: rows are
+/// The coefficients of block `reactions_i_3`, eliminated once per positions and velocities: rows
+/// are
 /// - `oil`: force balance along Dp.e2
 ///
 /// columns are
 /// - `walls`: force along Dp.e2.
 ///
+/// From `family i / reactions reactions_i_3`. Operations: 0.
+#[must_use]
+pub fn reactions_i_3_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    _w: &[f64],
+    _pre: &crate::PreludeIReactions,
+    _mot: &crate::MotionIReactions,
+    _i: usize,
+) -> [f64; 1] {
+    [1.0]
+}
+/// Reactions `reactions_i_3`, one of the family over `i`.
+///
+/// The right-hand sides of block `reactions_i_3`, one per row:
+/// - `oil`: force balance along Dp.e2.
+///
 /// From `family i / reactions reactions_i_3`. Operations: 67.
 #[must_use]
-pub fn reactions_i_3_system(
+pub fn reactions_i_3_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xf: &[f64],
@@ -2523,7 +2619,7 @@ pub fn reactions_i_3_system(
     mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     _i: usize,
-) -> ([f64; 1], [f64; 1]) {
+) -> [f64; 1] {
     let t_20615 = mot.t_08e7a * w[0] * p.Ac * pre.cos_theta
         + w[0] * pre.cos_theta * mot.t_7622c * mot.A_port
         + lf[14] * pre.cos_theta
@@ -2537,26 +2633,46 @@ pub fn reactions_i_3_system(
         - mot.t_08e7a * w[0] * p.Ac * pre.sin_theta
         - w[0] * mot.t_7622c * pre.sin_theta * mot.A_port
         - mem.t_7f899 * mot.V * p.rho * w[5];
-    (
-        [1.0],
-        [
-            (lf[12] * mot.t_b0c6a - mot.V * mem.t_8c3af * p.rho * w[5]) * mot.t_cfc17
-                - t_20615 * pre.sin_theta * mot.t_b0c6a
-                - pre.cos_theta * t_7679b * mot.t_b0c6a,
-        ],
-    )
+    [
+        (lf[12] * mot.t_b0c6a - mot.V * mem.t_8c3af * p.rho * w[5]) * mot.t_cfc17
+            - t_20615 * pre.sin_theta * mot.t_b0c6a
+            - pre.cos_theta * t_7679b * mot.t_b0c6a,
+    ]
 }
-/// Reactions `reactions_i_4`, one of the family over `i`.
+/// Coefficients `reactions_i_4`, one of the family over `i`.
 ///
-/// The coefficients and right-hand sides of block `reactions_i_4`: rows are
+/// The coefficients of block `reactions_i_4`, eliminated once per positions and velocities: rows
+/// are
 /// - `oil`: force balance along Dp.e3
 ///
 /// columns are
 /// - `walls`: force along Dp.e3.
 ///
+/// From `family i / reactions reactions_i_4`. Operations: 0.
+#[must_use]
+pub fn reactions_i_4_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    _w: &[f64],
+    _pre: &crate::PreludeIReactions,
+    _mot: &crate::MotionIReactions,
+    _i: usize,
+) -> [f64; 1] {
+    [1.0]
+}
+/// Reactions `reactions_i_4`, one of the family over `i`.
+///
+/// The right-hand sides of block `reactions_i_4`, one per row:
+/// - `oil`: force balance along Dp.e3.
+///
 /// From `family i / reactions reactions_i_4`. Operations: 57.
 #[must_use]
-pub fn reactions_i_4_system(
+pub fn reactions_i_4_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xf: &[f64],
@@ -2569,7 +2685,7 @@ pub fn reactions_i_4_system(
     mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     _i: usize,
-) -> ([f64; 1], [f64; 1]) {
+) -> [f64; 1] {
     let t_59618 = lf[13] * pre.cos_theta * mot.t_b0c6a
         + w[7] * p.g * mot.V * p.rho
         + mot.t_061d1 * pre.sin_theta * p.rho * w[5] * mot.t_d62a9
@@ -2583,19 +2699,42 @@ pub fn reactions_i_4_system(
         + lf[12] * pre.sin_theta * mot.t_cfc17
         - mot.t_061d1 * pre.cos_theta * p.rho * w[5] * mot.t_d62a9
         - mot.V * p.rho * w[5] * mem.t_e250a;
-    ([1.0], [t_59618 * pre.sin_theta - pre.cos_theta * t_eb64f])
+    [t_59618 * pre.sin_theta - pre.cos_theta * t_eb64f]
 }
-/// Reactions `reactions_i_5`, one of the family over `i`.
+/// Coefficients `reactions_i_5`, one of the family over `i`.
 ///
-/// The coefficients and right-hand sides of block `reactions_i_5`: rows are
+/// The coefficients of block `reactions_i_5`, eliminated once per positions and velocities: rows
+/// are
 /// - `oil`: moment balance along Dp.e1
 ///
 /// columns are
 /// - `walls`: moment along Dp.e1.
 ///
+/// From `family i / reactions reactions_i_5`. Operations: 0.
+#[must_use]
+pub fn reactions_i_5_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    _w: &[f64],
+    _pre: &crate::PreludeIReactions,
+    mot: &crate::MotionIReactions,
+    _i: usize,
+) -> [f64; 1] {
+    [mot.t_336b4]
+}
+/// Reactions `reactions_i_5`, one of the family over `i`.
+///
+/// The right-hand sides of block `reactions_i_5`, one per row:
+/// - `oil`: moment balance along Dp.e1.
+///
 /// From `family i / reactions reactions_i_5`. Operations: 43.
 #[must_use]
-pub fn reactions_i_5_system(
+pub fn reactions_i_5_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xf: &[f64],
@@ -2608,7 +2747,7 @@ pub fn reactions_i_5_system(
     mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     _i: usize,
-) -> ([f64; 1], [f64; 1]) {
+) -> [f64; 1] {
     let t_6c837 = -(pre.cos_theta
             * (w[5] * mem.t_e3957
                 + pre.cos_theta * mot.t_b0c6a * lf[16]
@@ -2622,19 +2761,42 @@ pub fn reactions_i_5_system(
                 - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.sin_theta)
             * pre.sin_theta
             * mot.t_cfc17;
-    ([mot.t_336b4], [t_6c837])
+    [t_6c837]
 }
-/// Reactions `reactions_i_6`, one of the family over `i`.
+/// Coefficients `reactions_i_6`, one of the family over `i`.
 ///
-/// The coefficients and right-hand sides of block `reactions_i_6`: rows are
+/// The coefficients of block `reactions_i_6`, eliminated once per positions and velocities: rows
+/// are
 /// - `oil`: moment balance along Dp.e2
 ///
 /// columns are
 /// - `walls`: moment along Dp.e2.
 ///
+/// From `family i / reactions reactions_i_6`. Operations: 0.
+#[must_use]
+pub fn reactions_i_6_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    _w: &[f64],
+    _pre: &crate::PreludeIReactions,
+    _mot: &crate::MotionIReactions,
+    _i: usize,
+) -> [f64; 1] {
+    [1.0]
+}
+/// Reactions `reactions_i_6`, one of the family over `i`.
+///
+/// The right-hand sides of block `reactions_i_6`, one per row:
+/// - `oil`: moment balance along Dp.e2.
+///
 /// From `family i / reactions reactions_i_6`. Operations: 41.
 #[must_use]
-pub fn reactions_i_6_system(
+pub fn reactions_i_6_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xf: &[f64],
@@ -2647,7 +2809,7 @@ pub fn reactions_i_6_system(
     mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     _i: usize,
-) -> ([f64; 1], [f64; 1]) {
+) -> [f64; 1] {
     let t_03be0 = mot.t_cfc17 * (w[5] * mem.t_e654a + lf[15] * mot.t_b0c6a + mot.t_0718c * w[0])
         - pre.sin_theta
             * (lf[17] * pre.cos_theta
@@ -2661,19 +2823,42 @@ pub fn reactions_i_6_system(
                 - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.cos_theta
                 - lf[17] * pre.sin_theta)
             * mot.t_b0c6a;
-    ([1.0], [t_03be0])
+    [t_03be0]
 }
-/// Reactions `reactions_i_7`, one of the family over `i`.
+/// Coefficients `reactions_i_7`, one of the family over `i`.
 ///
-/// The coefficients and right-hand sides of block `reactions_i_7`: rows are
+/// The coefficients of block `reactions_i_7`, eliminated once per positions and velocities: rows
+/// are
 /// - `oil`: moment balance along Dp.e3
 ///
 /// columns are
 /// - `walls`: moment along Dp.e3.
 ///
+/// From `family i / reactions reactions_i_7`. Operations: 0.
+#[must_use]
+pub fn reactions_i_7_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    _lf: &[f64],
+    _w: &[f64],
+    _pre: &crate::PreludeIReactions,
+    _mot: &crate::MotionIReactions,
+    _i: usize,
+) -> [f64; 1] {
+    [1.0]
+}
+/// Reactions `reactions_i_7`, one of the family over `i`.
+///
+/// The right-hand sides of block `reactions_i_7`, one per row:
+/// - `oil`: moment balance along Dp.e3.
+///
 /// From `family i / reactions reactions_i_7`. Operations: 32.
 #[must_use]
-pub fn reactions_i_7_system(
+pub fn reactions_i_7_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xf: &[f64],
@@ -2686,7 +2871,7 @@ pub fn reactions_i_7_system(
     mot: &crate::MotionIReactions,
     mem: &crate::MemberIReactions,
     _i: usize,
-) -> ([f64; 1], [f64; 1]) {
+) -> [f64; 1] {
     let t_7313f = (lf[15] * pre.cos_theta * mot.t_cfc17
                 + w[5] * mem.t_e3957
                 + pre.cos_theta * mot.t_b0c6a * lf[16]
@@ -2697,7 +2882,7 @@ pub fn reactions_i_7_system(
                 + mem.t_12d77 * w[5]
                 - mot.t_08e7a * w[0] * p.ecc_barrel * p.Ac * pre.t_59546 * pre.sin_theta)
             * pre.cos_theta;
-    ([1.0], [t_7313f])
+    [t_7313f]
 }
 /// Reactions `reaction sums over i`, one of the family over `i`.
 ///
@@ -2825,9 +3010,10 @@ pub fn reaction_sums_i(
             - w[0] * mot.t_23ae9 * pre.sin_theta * mot.t_93dc9 * mot.A_port,
     ]
 }
-/// Reactions `reactions_global_0`.
+/// Coefficients `reactions_global_0`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_0`: rows are
+/// The coefficients of block `reactions_global_0`, eliminated once per positions and velocities:
+/// rows are
 /// - `cross_2`: moment balance along A.e1
 /// - `cross_2`: moment balance along A.e2
 /// - `cross_2`: moment balance along A.e3
@@ -2839,9 +3025,47 @@ pub fn reaction_sums_i(
 /// - `output_pins`: moment along X2.e3
 /// - `barrel_pins`: moment along X2.e2.
 ///
+/// From `reactions reactions_global_0`. Operations: 0.
+#[must_use]
+pub fn reactions_global_0_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
+) -> [f64; 14] {
+    [
+        gmo.t_41554,
+        gmo.t_a1dec,
+        gmo.t_56769,
+        gmo.t_8b23c,
+        gmo.t_fe831,
+        gmo.t_ad515,
+        gmo.t_bd797,
+        gmo.t_a6797,
+        gmo.t_f3289,
+        gmo.t_ee579,
+        gmo.t_16a23,
+        gmo.t_4738f,
+        gmo.t_3cdb7,
+        gmo.t_a691b,
+    ]
+}
+/// Reactions `reactions_global_0`.
+///
+/// The right-hand sides of block `reactions_global_0`, one per row:
+/// - `cross_2`: moment balance along A.e1
+/// - `cross_2`: moment balance along A.e2
+/// - `cross_2`: moment balance along A.e3
+/// - `barrel`: moment balance along D.e3.
+///
 /// From `reactions reactions_global_0`. Operations: 158.
 #[must_use]
-pub fn reactions_global_0_system(
+pub fn reactions_global_0_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -2852,7 +3076,7 @@ pub fn reactions_global_0_system(
     w: &[f64],
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
-) -> ([f64; 14], [f64; 4]) {
+) -> [f64; 4] {
     let t_c844f = w[8] * lg[82];
     let t_eb1ee = w[8] * lg[83];
     let t_181cc = lg[26] + lg[78] * w[8];
@@ -2908,34 +3132,17 @@ pub fn reactions_global_0_system(
             * (lg[33] * gmo.cos_theta * gmo.t_82e3f
                 + gmo.cos_theta * lg[34] * gmo.t_a1dec
                 + w[8] * lg[91]);
-    (
-        [
-            gmo.t_41554,
-            gmo.t_a1dec,
-            gmo.t_56769,
-            gmo.t_8b23c,
-            gmo.t_fe831,
-            gmo.t_ad515,
-            gmo.t_bd797,
-            gmo.t_a6797,
-            gmo.t_f3289,
-            gmo.t_ee579,
-            gmo.t_16a23,
-            gmo.t_4738f,
-            gmo.t_3cdb7,
-            gmo.t_a691b,
-        ],
-        [
-            w[8] * lg[81] - w[3] * stg.t_e81df - lg[75] * w[8],
-            t_c844f - lg[76] * w[8] - stg.t_9681a * w[3],
-            t_eb1ee - lg[77] * w[8] - stg.t_23876 * w[3],
-            t_46cdc * gmo.sin_theta - gmo.cos_theta * t_861b2,
-        ],
-    )
+    [
+        w[8] * lg[81] - w[3] * stg.t_e81df - lg[75] * w[8],
+        t_c844f - lg[76] * w[8] - stg.t_9681a * w[3],
+        t_eb1ee - lg[77] * w[8] - stg.t_23876 * w[3],
+        t_46cdc * gmo.sin_theta - gmo.cos_theta * t_861b2,
+    ]
 }
-/// Reactions `reactions_global_1`.
+/// Coefficients `reactions_global_1`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_1`: rows are
+/// The coefficients of block `reactions_global_1`, eliminated once per positions and velocities:
+/// rows are
 /// - `cross_1`: moment balance along A.e1
 /// - `cross_1`: moment balance along A.e2
 /// - `cross_1`: moment balance along A.e3
@@ -2969,9 +3176,114 @@ pub fn reactions_global_0_system(
 /// - `telescope`: force along C.e2
 /// - `telescope`: moment along C.e1.
 ///
+/// From `reactions reactions_global_1`. Operations: 0.
+#[must_use]
+pub fn reactions_global_1_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
+) -> [f64; 70] {
+    [
+        gmo.t_04dab,
+        gmo.minus_cos_phi,
+        gmo.minus_t_748d1,
+        gmo.t_23edf,
+        gmo.t_d74a8,
+        gmo.minus_sin_phi,
+        gmo.t_beedc,
+        gmo.t_f6a6f,
+        gmo.t_69026,
+        gmo.t_6798b,
+        gmo.t_92e9d,
+        1.0,
+        gmo.minus_t_9387e,
+        gmo.t_748d1,
+        1.0,
+        gmo.t_0eed2,
+        gmo.t_76eb2,
+        1.0,
+        gmo.t_b94b0,
+        gmo.t_63402,
+        gmo.cos_phi,
+        gmo.t_84273,
+        gmo.t_a7eff,
+        gmo.t_748d1,
+        gmo.t_04dab,
+        gmo.t_9f21d,
+        gmo.t_87b52,
+        gmo.minus_t_9387e,
+        gmo.sin_phi,
+        gmo.t_c9df7,
+        gmo.t_76eb2,
+        gmo.t_488ea,
+        gmo.t_d74a8,
+        gmo.t_c2a1c,
+        gmo.t_527a3,
+        gmo.t_0eed2,
+        gmo.t_ef45b,
+        gmo.t_63402,
+        gmo.minus_t_67896,
+        gmo.t_69026,
+        gmo.t_304fa,
+        gmo.t_f7ee6,
+        gmo.t_b94b0,
+        -1.0,
+        gmo.t_9387e,
+        gmo.minus_t_748d1,
+        -1.0,
+        gmo.t_1dcc0,
+        gmo.t_beedc,
+        -1.0,
+        gmo.t_d01d6,
+        gmo.t_6798b,
+        gmo.minus_t_748d1,
+        gmo.t_de4c4,
+        gmo.t_37594,
+        gmo.t_be849,
+        gmo.t_222bf,
+        gmo.t_9387e,
+        gmo.t_beedc,
+        gmo.minus_t_488ea,
+        gmo.t_ccf08,
+        gmo.t_a185f,
+        gmo.t_a4bdb,
+        gmo.t_1dcc0,
+        gmo.t_6798b,
+        gmo.t_67896,
+        gmo.t_1e2d9,
+        gmo.t_fde78,
+        gmo.t_03492,
+        gmo.t_d01d6,
+    ]
+}
+/// Reactions `reactions_global_1`.
+///
+/// The right-hand sides of block `reactions_global_1`, one per row:
+/// - `cross_1`: moment balance along A.e1
+/// - `cross_1`: moment balance along A.e2
+/// - `cross_1`: moment balance along A.e3
+/// - `intermediate_shaft_1`: force balance along A.e1
+/// - `intermediate_shaft_1`: force balance along A.e2
+/// - `intermediate_shaft_1`: force balance along A.e3
+/// - `intermediate_shaft_1`: moment balance along A.e1
+/// - `intermediate_shaft_1`: moment balance along A.e2
+/// - `intermediate_shaft_1`: moment balance along A.e3
+/// - `intermediate_shaft_2`: force balance along A.e1
+/// - `intermediate_shaft_2`: force balance along A.e2
+/// - `intermediate_shaft_2`: force balance along A.e3
+/// - `intermediate_shaft_2`: moment balance along A.e1
+/// - `intermediate_shaft_2`: moment balance along A.e2
+/// - `intermediate_shaft_2`: moment balance along A.e3.
+///
 /// From `reactions reactions_global_1`. Operations: 123.
 #[must_use]
-pub fn reactions_global_1_system(
+pub fn reactions_global_1_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -2982,134 +3294,81 @@ pub fn reactions_global_1_system(
     w: &[f64],
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
-) -> ([f64; 70], [f64; 15]) {
-    (
-        [
-            gmo.t_04dab,
-            gmo.minus_cos_phi,
-            gmo.minus_t_748d1,
-            gmo.t_23edf,
-            gmo.t_d74a8,
-            gmo.minus_sin_phi,
-            gmo.t_beedc,
-            gmo.t_f6a6f,
-            gmo.t_69026,
-            gmo.t_6798b,
-            gmo.t_92e9d,
-            1.0,
-            gmo.minus_t_9387e,
-            gmo.t_748d1,
-            1.0,
-            gmo.t_0eed2,
-            gmo.t_76eb2,
-            1.0,
-            gmo.t_b94b0,
-            gmo.t_63402,
-            gmo.cos_phi,
-            gmo.t_84273,
-            gmo.t_a7eff,
-            gmo.t_748d1,
-            gmo.t_04dab,
-            gmo.t_9f21d,
-            gmo.t_87b52,
-            gmo.minus_t_9387e,
-            gmo.sin_phi,
-            gmo.t_c9df7,
-            gmo.t_76eb2,
-            gmo.t_488ea,
-            gmo.t_d74a8,
-            gmo.t_c2a1c,
-            gmo.t_527a3,
-            gmo.t_0eed2,
-            gmo.t_ef45b,
-            gmo.t_63402,
-            gmo.minus_t_67896,
-            gmo.t_69026,
-            gmo.t_304fa,
-            gmo.t_f7ee6,
-            gmo.t_b94b0,
-            -1.0,
-            gmo.t_9387e,
-            gmo.minus_t_748d1,
-            -1.0,
-            gmo.t_1dcc0,
-            gmo.t_beedc,
-            -1.0,
-            gmo.t_d01d6,
-            gmo.t_6798b,
-            gmo.minus_t_748d1,
-            gmo.t_de4c4,
-            gmo.t_37594,
-            gmo.t_be849,
-            gmo.t_222bf,
-            gmo.t_9387e,
-            gmo.t_beedc,
-            gmo.minus_t_488ea,
-            gmo.t_ccf08,
-            gmo.t_a185f,
-            gmo.t_a4bdb,
-            gmo.t_1dcc0,
-            gmo.t_6798b,
-            gmo.t_67896,
-            gmo.t_1e2d9,
-            gmo.t_fde78,
-            gmo.t_03492,
-            gmo.t_d01d6,
-        ],
-        [
-            w[8] * lg[69] - w[8] * lg[63] - w[3] * stg.t_fce44,
-            w[8] * lg[70] - w[8] * lg[64] - stg.t_c82c5 * w[3],
-            lg[71] * w[8] - stg.t_6ca48 * w[3] - w[8] * lg[65],
-            -(w[8] * lg[66]),
-            p.Mim1 * stg.t_6c7f4 * w[3]
-                - w[7] * p.Mim1 * p.g
-                - w[8] * lg[67],
-            p.Mim1 * stg.t_aff57 * w[3] - w[8] * lg[68],
-            -(w[3] * stg.t_d1ce6)
-                - w[8] * lg[69]
-                - w[8] * p.rim1z * gmo.t_67896 * lg[67]
-                - w[8] * gmo.t_488ea * p.rim1z * lg[68],
-            w[8] * p.rim1z * gmo.t_67896 * lg[66]
-                - w[8] * lg[70]
-                - w[3] * stg.t_f25bd,
-            w[8] * gmo.t_488ea * p.rim1z * lg[66]
-                - w[3] * stg.t_fb846
-                - lg[71] * w[8],
-            lg[72] * w[8],
-            p.Mim2 * w[3] * stg.t_df672
-                + w[8] * lg[73]
-                - w[7] * p.g * p.Mim2,
-            w[8] * lg[74] + stg.t_27f26 * p.Mim2 * w[3],
-            gmo.t_56769 * lg[25]
-                + gmo.t_1e2d9 * w[8] * lg[74]
-                + lg[75] * w[8]
-                + lg[24] * gmo.t_a1dec
-                - w[8] * lg[73] * gmo.t_de4c4
-                - stg.t_af461 * w[3],
-            lg[24] * gmo.cos_theta * gmo.t_82e3f
-                + lg[72] * w[8] * gmo.t_de4c4
-                + lg[76] * w[8]
-                + lg[25] * gmo.t_bd797
-                - stg.t_61973 * w[3],
-            gmo.t_16a23 * lg[25]
-                + lg[24] * gmo.t_82e3f * gmo.sin_theta
-                + lg[77] * w[8]
-                - gmo.t_1e2d9 * lg[72] * w[8]
-                - stg.t_c417d * w[3],
-        ],
-    )
+) -> [f64; 15] {
+    [
+        w[8] * lg[69] - w[8] * lg[63] - w[3] * stg.t_fce44,
+        w[8] * lg[70] - w[8] * lg[64] - stg.t_c82c5 * w[3],
+        lg[71] * w[8] - stg.t_6ca48 * w[3] - w[8] * lg[65],
+        -(w[8] * lg[66]),
+        p.Mim1 * stg.t_6c7f4 * w[3]
+            - w[7] * p.Mim1 * p.g
+            - w[8] * lg[67],
+        p.Mim1 * stg.t_aff57 * w[3] - w[8] * lg[68],
+        -(w[3] * stg.t_d1ce6)
+            - w[8] * lg[69]
+            - w[8] * p.rim1z * gmo.t_67896 * lg[67]
+            - w[8] * gmo.t_488ea * p.rim1z * lg[68],
+        w[8] * p.rim1z * gmo.t_67896 * lg[66]
+            - w[8] * lg[70]
+            - w[3] * stg.t_f25bd,
+        w[8] * gmo.t_488ea * p.rim1z * lg[66]
+            - w[3] * stg.t_fb846
+            - lg[71] * w[8],
+        lg[72] * w[8],
+        p.Mim2 * w[3] * stg.t_df672
+            + w[8] * lg[73]
+            - w[7] * p.g * p.Mim2,
+        w[8] * lg[74] + stg.t_27f26 * p.Mim2 * w[3],
+        gmo.t_56769 * lg[25]
+            + gmo.t_1e2d9 * w[8] * lg[74]
+            + lg[75] * w[8]
+            + lg[24] * gmo.t_a1dec
+            - w[8] * lg[73] * gmo.t_de4c4
+            - stg.t_af461 * w[3],
+        lg[24] * gmo.cos_theta * gmo.t_82e3f
+            + lg[72] * w[8] * gmo.t_de4c4
+            + lg[76] * w[8]
+            + lg[25] * gmo.t_bd797
+            - stg.t_61973 * w[3],
+        gmo.t_16a23 * lg[25]
+            + lg[24] * gmo.t_82e3f * gmo.sin_theta
+            + lg[77] * w[8]
+            - gmo.t_1e2d9 * lg[72] * w[8]
+            - stg.t_c417d * w[3],
+    ]
 }
-/// Reactions `reactions_global_2`.
+/// Coefficients `reactions_global_2`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_2`: rows are
+/// The coefficients of block `reactions_global_2`, eliminated once per positions and velocities:
+/// rows are
 /// - `cross_1`: force balance along A.e1
 ///
 /// columns are
 /// - `input_pins`: force along A.e1.
 ///
+/// From `reactions reactions_global_2`. Operations: 0.
+#[must_use]
+pub fn reactions_global_2_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
+) -> [f64; 1] {
+    [1.0]
+}
+/// Reactions `reactions_global_2`.
+///
+/// The right-hand sides of block `reactions_global_2`, one per row:
+/// - `cross_1`: force balance along A.e1.
+///
 /// From `reactions reactions_global_2`. Operations: 5.
 #[must_use]
-pub fn reactions_global_2_system(
+pub fn reactions_global_2_rhs(
     _p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3120,12 +3379,13 @@ pub fn reactions_global_2_system(
     w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
-) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [lg[11] + w[8] * lg[66] - w[8] * lg[60]])
+) -> [f64; 1] {
+    [lg[11] + w[8] * lg[66] - w[8] * lg[60]]
 }
-/// Reactions `reactions_global_3`.
+/// Coefficients `reactions_global_3`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_3`: rows are
+/// The coefficients of block `reactions_global_3`, eliminated once per positions and velocities:
+/// rows are
 /// - `main_shaft`: force balance along A.e1
 /// - `main_shaft`: moment balance along A.e2
 ///
@@ -3133,9 +3393,30 @@ pub fn reactions_global_2_system(
 /// - `thrust_bearing`: force along A.e1
 /// - `ball_bearing`: force along A.e1.
 ///
+/// From `reactions reactions_global_3`. Operations: 0.
+#[must_use]
+pub fn reactions_global_3_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
+) -> [f64; 4] {
+    [1.0, 1.0, gmo.t_3a00f, gmo.t_846e5]
+}
+/// Reactions `reactions_global_3`.
+///
+/// The right-hand sides of block `reactions_global_3`, one per row:
+/// - `main_shaft`: force balance along A.e1
+/// - `main_shaft`: moment balance along A.e2.
+///
 /// From `reactions reactions_global_3`. Operations: 70.
 #[must_use]
-pub fn reactions_global_3_system(
+pub fn reactions_global_3_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3146,7 +3427,7 @@ pub fn reactions_global_3_system(
     w: &[f64],
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
-) -> ([f64; 4], [f64; 2]) {
+) -> [f64; 2] {
     let t_343e7 = w[8] * lg[64]
         + lg[9] * gmo.t_67896 * gmo.t_9387e
         - gmo.t_488ea * lg[10] * gmo.t_9387e * gmo.cos_phi
@@ -3160,30 +3441,48 @@ pub fn reactions_global_3_system(
         - stg.t_29e1f * w[3]
         - w[8] * lg[52]
         - rs[4];
-    (
-        [1.0, 1.0, gmo.t_3a00f, gmo.t_846e5],
-        [
-            p.shaft_unbalance * w[3] * stg.t_d5304
-                + lg[6]
-                + w[8] * lg[60]
-                - lg[48] * w[8]
-                - rs[0]
-                - lg[54] * w[8],
-            t_343e7,
-        ],
-    )
+    [
+        p.shaft_unbalance * w[3] * stg.t_d5304
+            + lg[6]
+            + w[8] * lg[60]
+            - lg[48] * w[8]
+            - rs[0]
+            - lg[54] * w[8],
+        t_343e7,
+    ]
 }
-/// Reactions `reactions_global_4`.
+/// Coefficients `reactions_global_4`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_4`: rows are
+/// The coefficients of block `reactions_global_4`, eliminated once per positions and velocities:
+/// rows are
 /// - `cross_1`: force balance along A.e2
 ///
 /// columns are
 /// - `input_pins`: force along A.e2.
 ///
+/// From `reactions reactions_global_4`. Operations: 0.
+#[must_use]
+pub fn reactions_global_4_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
+) -> [f64; 1] {
+    [1.0]
+}
+/// Reactions `reactions_global_4`.
+///
+/// The right-hand sides of block `reactions_global_4`, one per row:
+/// - `cross_1`: force balance along A.e2.
+///
 /// From `reactions reactions_global_4`. Operations: 9.
 #[must_use]
-pub fn reactions_global_4_system(
+pub fn reactions_global_4_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3194,20 +3493,18 @@ pub fn reactions_global_4_system(
     w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
-) -> ([f64; 1], [f64; 1]) {
-    (
-        [1.0],
-        [
-            w[8] * lg[67]
-                + lg[12]
-                - w[7] * p.g * p.Mc1
-                - w[8] * lg[61],
-        ],
-    )
+) -> [f64; 1] {
+    [
+        w[8] * lg[67]
+            + lg[12]
+            - w[7] * p.g * p.Mc1
+            - w[8] * lg[61],
+    ]
 }
-/// Reactions `reactions_global_5`.
+/// Coefficients `reactions_global_5`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_5`: rows are
+/// The coefficients of block `reactions_global_5`, eliminated once per positions and velocities:
+/// rows are
 /// - `main_shaft`: force balance along A.e2
 /// - `main_shaft`: moment balance along A.e1
 ///
@@ -3215,9 +3512,30 @@ pub fn reactions_global_4_system(
 /// - `thrust_bearing`: force along A.e2
 /// - `ball_bearing`: force along A.e2.
 ///
+/// From `reactions reactions_global_5`. Operations: 0.
+#[must_use]
+pub fn reactions_global_5_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
+) -> [f64; 4] {
+    [1.0, 1.0, gmo.t_a8508, gmo.t_bafb6]
+}
+/// Reactions `reactions_global_5`.
+///
+/// The right-hand sides of block `reactions_global_5`, one per row:
+/// - `main_shaft`: force balance along A.e2
+/// - `main_shaft`: moment balance along A.e1.
+///
 /// From `reactions reactions_global_5`. Operations: 67.
 #[must_use]
-pub fn reactions_global_5_system(
+pub fn reactions_global_5_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3228,7 +3546,7 @@ pub fn reactions_global_5_system(
     w: &[f64],
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
-) -> ([f64; 4], [f64; 2]) {
+) -> [f64; 2] {
     let t_2da50 = lg[7]
         + p.shaft_unbalance * stg.t_a2171 * w[3]
         + w[8] * lg[61]
@@ -3249,19 +3567,40 @@ pub fn reactions_global_5_system(
         - lg[9] * gmo.t_748d1
         - stg.t_4362b * w[3]
         - rs[3];
-    ([1.0, 1.0, gmo.t_a8508, gmo.t_bafb6], [t_2da50, t_f3d3b])
+    [t_2da50, t_f3d3b]
 }
-/// Reactions `reactions_global_6`.
+/// Coefficients `reactions_global_6`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_6`: rows are
+/// The coefficients of block `reactions_global_6`, eliminated once per positions and velocities:
+/// rows are
 /// - `cross_1`: force balance along A.e3
 ///
 /// columns are
 /// - `input_pins`: force along A.e3.
 ///
+/// From `reactions reactions_global_6`. Operations: 0.
+#[must_use]
+pub fn reactions_global_6_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
+) -> [f64; 1] {
+    [1.0]
+}
+/// Reactions `reactions_global_6`.
+///
+/// The right-hand sides of block `reactions_global_6`, one per row:
+/// - `cross_1`: force balance along A.e3.
+///
 /// From `reactions reactions_global_6`. Operations: 5.
 #[must_use]
-pub fn reactions_global_6_system(
+pub fn reactions_global_6_rhs(
     _p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3272,20 +3611,41 @@ pub fn reactions_global_6_system(
     w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
-) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [lg[13] + w[8] * lg[68] - w[8] * lg[62]])
+) -> [f64; 1] {
+    [lg[13] + w[8] * lg[68] - w[8] * lg[62]]
 }
-/// Reactions `reactions_global_7`.
+/// Coefficients `reactions_global_7`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_7`: rows are
+/// The coefficients of block `reactions_global_7`, eliminated once per positions and velocities:
+/// rows are
 /// - `main_shaft`: force balance along A.e3
 ///
 /// columns are
 /// - `thrust_bearing`: force along A.e3.
 ///
+/// From `reactions reactions_global_7`. Operations: 0.
+#[must_use]
+pub fn reactions_global_7_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
+) -> [f64; 1] {
+    [1.0]
+}
+/// Reactions `reactions_global_7`.
+///
+/// The right-hand sides of block `reactions_global_7`, one per row:
+/// - `main_shaft`: force balance along A.e3.
+///
 /// From `reactions reactions_global_7`. Operations: 10.
 #[must_use]
-pub fn reactions_global_7_system(
+pub fn reactions_global_7_rhs(
     _p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3296,29 +3656,47 @@ pub fn reactions_global_7_system(
     w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
-) -> ([f64; 1], [f64; 1]) {
-    (
-        [1.0],
-        [
-            lg[8]
-                + w[8] * lg[62]
-                - lg[50] * w[8]
-                - w[8] * lg[56]
-                - rs[2],
-        ],
-    )
+) -> [f64; 1] {
+    [
+        lg[8]
+            + w[8] * lg[62]
+            - lg[50] * w[8]
+            - w[8] * lg[56]
+            - rs[2],
+    ]
 }
-/// Reactions `reactions_global_8`.
+/// Coefficients `reactions_global_8`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_8`: rows are
+/// The coefficients of block `reactions_global_8`, eliminated once per positions and velocities:
+/// rows are
 /// - `main_shaft`: moment balance along A.e3
 ///
 /// columns are
 /// - `input_torque`: moment along A.e3.
 ///
+/// From `reactions reactions_global_8`. Operations: 0.
+#[must_use]
+pub fn reactions_global_8_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
+) -> [f64; 1] {
+    [1.0]
+}
+/// Reactions `reactions_global_8`.
+///
+/// The right-hand sides of block `reactions_global_8`, one per row:
+/// - `main_shaft`: moment balance along A.e3.
+///
 /// From `reactions reactions_global_8`. Operations: 60.
 #[must_use]
-pub fn reactions_global_8_system(
+pub fn reactions_global_8_rhs(
     p: &crate::Params,
     q: &crate::Coords,
     _xg: &[f64],
@@ -3329,7 +3707,7 @@ pub fn reactions_global_8_system(
     w: &[f64],
     gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
-) -> ([f64; 1], [f64; 1]) {
+) -> [f64; 1] {
     let phi_dd = q.phi[2];
     let t_7607d = phi_dd * w[3] * p.Ims33
         + p.shaft_unbalance * (-lg[7] - w[8] * lg[61]) * gmo.inv_MMS * gmo.t_b5017
@@ -3344,19 +3722,40 @@ pub fn reactions_global_8_system(
         - p.shaft_unbalance * (-(w[8] * lg[60]) - lg[6]) * gmo.inv_MMS * gmo.t_a8c0b
         - lg[59] * w[8]
         - rs[5];
-    ([1.0], [t_7607d])
+    [t_7607d]
 }
-/// Reactions `reactions_global_9`.
+/// Coefficients `reactions_global_9`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_9`: rows are
+/// The coefficients of block `reactions_global_9`, eliminated once per positions and velocities:
+/// rows are
 /// - `cross_2`: force balance along A.e1
 ///
 /// columns are
 /// - `barrel_pins`: force along A.e1.
 ///
+/// From `reactions reactions_global_9`. Operations: 0.
+#[must_use]
+pub fn reactions_global_9_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
+) -> [f64; 1] {
+    [-1.0]
+}
+/// Reactions `reactions_global_9`.
+///
+/// The right-hand sides of block `reactions_global_9`, one per row:
+/// - `cross_2`: force balance along A.e1.
+///
 /// From `reactions reactions_global_9`. Operations: 6.
 #[must_use]
-pub fn reactions_global_9_system(
+pub fn reactions_global_9_rhs(
     _p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3367,20 +3766,41 @@ pub fn reactions_global_9_system(
     w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
-) -> ([f64; 1], [f64; 1]) {
-    ([-1.0], [lg[78] * w[8] - lg[72] * w[8] - lg[21]])
+) -> [f64; 1] {
+    [lg[78] * w[8] - lg[72] * w[8] - lg[21]]
 }
-/// Reactions `reactions_global_10`.
+/// Coefficients `reactions_global_10`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_10`: rows are
+/// The coefficients of block `reactions_global_10`, eliminated once per positions and velocities:
+/// rows are
 /// - `cross_2`: force balance along A.e2
 ///
 /// columns are
 /// - `barrel_pins`: force along A.e2.
 ///
+/// From `reactions reactions_global_10`. Operations: 0.
+#[must_use]
+pub fn reactions_global_10_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
+) -> [f64; 1] {
+    [-1.0]
+}
+/// Reactions `reactions_global_10`.
+///
+/// The right-hand sides of block `reactions_global_10`, one per row:
+/// - `cross_2`: force balance along A.e2.
+///
 /// From `reactions reactions_global_10`. Operations: 13.
 #[must_use]
-pub fn reactions_global_10_system(
+pub fn reactions_global_10_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3391,29 +3811,47 @@ pub fn reactions_global_10_system(
     w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
-) -> ([f64; 1], [f64; 1]) {
-    (
-        [-1.0],
-        [
-            lg[79] * w[8]
-                + p.Mc2 * w[3] * stg.t_d0f95
-                - w[7] * p.Mc2 * p.g
-                - lg[22]
-                - w[8] * lg[73],
-        ],
-    )
+) -> [f64; 1] {
+    [
+        lg[79] * w[8]
+            + p.Mc2 * w[3] * stg.t_d0f95
+            - w[7] * p.Mc2 * p.g
+            - lg[22]
+            - w[8] * lg[73],
+    ]
 }
-/// Reactions `reactions_global_11`.
+/// Coefficients `reactions_global_11`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_11`: rows are
+/// The coefficients of block `reactions_global_11`, eliminated once per positions and velocities:
+/// rows are
 /// - `cross_2`: force balance along A.e3
 ///
 /// columns are
 /// - `barrel_pins`: force along A.e3.
 ///
+/// From `reactions reactions_global_11`. Operations: 0.
+#[must_use]
+pub fn reactions_global_11_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
+) -> [f64; 1] {
+    [-1.0]
+}
+/// Reactions `reactions_global_11`.
+///
+/// The right-hand sides of block `reactions_global_11`, one per row:
+/// - `cross_2`: force balance along A.e3.
+///
 /// From `reactions reactions_global_11`. Operations: 9.
 #[must_use]
-pub fn reactions_global_11_system(
+pub fn reactions_global_11_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3424,20 +3862,18 @@ pub fn reactions_global_11_system(
     w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
-) -> ([f64; 1], [f64; 1]) {
-    (
-        [-1.0],
-        [
-            p.Mc2 * w[3] * stg.t_f7ffc
-                + w[8] * lg[80]
-                - w[8] * lg[74]
-                - lg[23],
-        ],
-    )
+) -> [f64; 1] {
+    [
+        p.Mc2 * w[3] * stg.t_f7ffc
+            + w[8] * lg[80]
+            - w[8] * lg[74]
+            - lg[23],
+    ]
 }
-/// Reactions `reactions_global_12`.
+/// Coefficients `reactions_global_12`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_12`: rows are
+/// The coefficients of block `reactions_global_12`, eliminated once per positions and velocities:
+/// rows are
 /// - `barrel`: force balance along D.e1
 /// - `barrel`: moment balance along D.e2
 ///
@@ -3445,9 +3881,30 @@ pub fn reactions_global_11_system(
 /// - `needle_rear`: force along D.e1
 /// - `needle_front`: force along D.e1.
 ///
+/// From `reactions reactions_global_12`. Operations: 0.
+#[must_use]
+pub fn reactions_global_12_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
+) -> [f64; 4] {
+    [1.0, 1.0, gmo.t_61335, gmo.t_9afb9]
+}
+/// Reactions `reactions_global_12`.
+///
+/// The right-hand sides of block `reactions_global_12`, one per row:
+/// - `barrel`: force balance along D.e1
+/// - `barrel`: moment balance along D.e2.
+///
 /// From `reactions reactions_global_12`. Operations: 231.
 #[must_use]
-pub fn reactions_global_12_system(
+pub fn reactions_global_12_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3458,7 +3915,7 @@ pub fn reactions_global_12_system(
     w: &[f64],
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
-) -> ([f64; 4], [f64; 2]) {
+) -> [f64; 2] {
     let t_143b5 = w[8] * lg[92];
     let t_32feb = lg[79] * w[8];
     let t_3572c = lg[35] * gmo.cos_theta;
@@ -3578,19 +4035,17 @@ pub fn reactions_global_12_system(
         - gmo.t_29ea4 * t_eabbe
         - t_03233 * gmo.t_7e429
         - lg[29] * gmo.t_8b23c;
-    (
-        [1.0, 1.0, gmo.t_61335, gmo.t_9afb9],
-        [
-            t_39f88,
-            gmo.t_82e3f * t_e6f35
-                - t_33724 * gmo.sin_theta * gmo.t_a1dec
-                - t_0a4f4 * gmo.cos_theta * gmo.t_a1dec,
-        ],
-    )
+    [
+        t_39f88,
+        gmo.t_82e3f * t_e6f35
+            - t_33724 * gmo.sin_theta * gmo.t_a1dec
+            - t_0a4f4 * gmo.cos_theta * gmo.t_a1dec,
+    ]
 }
-/// Reactions `reactions_global_13`.
+/// Coefficients `reactions_global_13`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_13`: rows are
+/// The coefficients of block `reactions_global_13`, eliminated once per positions and velocities:
+/// rows are
 /// - `barrel`: force balance along D.e2
 /// - `barrel`: moment balance along D.e1
 ///
@@ -3598,9 +4053,30 @@ pub fn reactions_global_12_system(
 /// - `needle_rear`: force along D.e2
 /// - `needle_front`: force along D.e2.
 ///
+/// From `reactions reactions_global_13`. Operations: 0.
+#[must_use]
+pub fn reactions_global_13_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
+) -> [f64; 4] {
+    [1.0, 1.0, gmo.t_f646f, gmo.t_346c0]
+}
+/// Reactions `reactions_global_13`.
+///
+/// The right-hand sides of block `reactions_global_13`, one per row:
+/// - `barrel`: force balance along D.e2
+/// - `barrel`: moment balance along D.e1.
+///
 /// From `reactions reactions_global_13`. Operations: 229.
 #[must_use]
-pub fn reactions_global_13_system(
+pub fn reactions_global_13_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3611,7 +4087,7 @@ pub fn reactions_global_13_system(
     w: &[f64],
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
-) -> ([f64; 4], [f64; 2]) {
+) -> [f64; 2] {
     let t_143b5 = w[8] * lg[92];
     let t_1b4b5 = gmo.t_82e3f * lg[31] * gmo.sin_theta;
     let t_2f5a3 = lg[33] * gmo.cos_theta * gmo.t_82e3f;
@@ -3731,27 +4207,45 @@ pub fn reactions_global_13_system(
         - gmo.t_3ef71 * gmo.inv_Mos * t_7e035 * p.barrel_unbalance
         - gmo.t_ddce7 * t_fd905
         - gmo.t_3ef71 * gmo.inv_Mos * t_971ab * p.barrel_unbalance;
-    (
-        [1.0, 1.0, gmo.t_f646f, gmo.t_346c0],
-        [
-            t_91f08,
-            -(gmo.t_82e3f * gmo.sin_theta * t_ad239)
-                - t_05c91 * gmo.cos_theta * gmo.t_82e3f
-                - gmo.t_a1dec * t_a97c5,
-        ],
-    )
+    [
+        t_91f08,
+        -(gmo.t_82e3f * gmo.sin_theta * t_ad239)
+            - t_05c91 * gmo.cos_theta * gmo.t_82e3f
+            - gmo.t_a1dec * t_a97c5,
+    ]
 }
-/// Reactions `reactions_global_14`.
+/// Coefficients `reactions_global_14`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_14`: rows are
+/// The coefficients of block `reactions_global_14`, eliminated once per positions and velocities:
+/// rows are
 /// - `barrel`: force balance along D.e3
 ///
 /// columns are
 /// - `barrel_thrust`: force along D.e3.
 ///
+/// From `reactions reactions_global_14`. Operations: 0.
+#[must_use]
+pub fn reactions_global_14_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
+) -> [f64; 1] {
+    [1.0]
+}
+/// Reactions `reactions_global_14`.
+///
+/// The right-hand sides of block `reactions_global_14`, one per row:
+/// - `barrel`: force balance along D.e3.
+///
 /// From `reactions reactions_global_14`. Operations: 64.
 #[must_use]
-pub fn reactions_global_14_system(
+pub fn reactions_global_14_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3762,7 +4256,7 @@ pub fn reactions_global_14_system(
     w: &[f64],
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
-) -> ([f64; 1], [f64; 1]) {
+) -> [f64; 1] {
     let t_1f2a0 = lg[33] * gmo.cos_theta * gmo.t_82e3f
         + lg[79] * w[8]
         + lg[27]
@@ -3788,19 +4282,40 @@ pub fn reactions_global_14_system(
         + w[8] * lg[86]
         + gmo.sin_theta * lg[32] * gmo.t_a1dec
         - w[4] * p.Mos * stg.t_f2d74;
-    ([1.0], [t_1f2a0 * gmo.sin_theta - t_5f35a * gmo.cos_theta])
+    [t_1f2a0 * gmo.sin_theta - t_5f35a * gmo.cos_theta]
 }
-/// Reactions `reactions_global_15`.
+/// Coefficients `reactions_global_15`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_15`: rows are
+/// The coefficients of block `reactions_global_15`, eliminated once per positions and velocities:
+/// rows are
 /// - `yoke`: force balance along A.e1
 ///
 /// columns are
 /// - `yoke_pin_suction`: force along A.e1.
 ///
+/// From `reactions reactions_global_15`. Operations: 0.
+#[must_use]
+pub fn reactions_global_15_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
+) -> [f64; 1] {
+    [1.0]
+}
+/// Reactions `reactions_global_15`.
+///
+/// The right-hand sides of block `reactions_global_15`, one per row:
+/// - `yoke`: force balance along A.e1.
+///
 /// From `reactions reactions_global_15`. Operations: 23.
 #[must_use]
-pub fn reactions_global_15_system(
+pub fn reactions_global_15_rhs(
     _p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -3811,7 +4326,7 @@ pub fn reactions_global_15_system(
     w: &[f64],
     gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
-) -> ([f64; 1], [f64; 1]) {
+) -> [f64; 1] {
     let t_0919e = w[8] * lg[96]
         + lg[33] * gmo.t_a1dec
         + lg[31] * gmo.t_a1dec
@@ -3822,11 +4337,12 @@ pub fn reactions_global_15_system(
         - gmo.t_82e3f * lg[32]
         - w[8] * lg[108]
         - lg[34] * gmo.t_82e3f;
-    ([1.0], [t_0919e])
+    [t_0919e]
 }
-/// Reactions `reactions_global_16`.
+/// Coefficients `reactions_global_16`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_16`: rows are
+/// The coefficients of block `reactions_global_16`, eliminated once per positions and velocities:
+/// rows are
 /// - `yoke`: force balance along A.e2
 /// - `yoke`: force balance along A.e3
 /// - `yoke`: moment balance along A.e1
@@ -3846,9 +4362,61 @@ pub fn reactions_global_15_system(
 /// - `link_pin_ram`: force along A.e3
 /// - `link_pin_yoke`: force along A.e2.
 ///
+/// From `reactions reactions_global_16`. Operations: 0.
+#[must_use]
+pub fn reactions_global_16_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
+) -> [f64; 24] {
+    [
+        1.0,
+        1.0,
+        -1.0,
+        -1.0,
+        1.0,
+        1.0,
+        gmo.t_afb5e,
+        gmo.t_a1d95,
+        gmo.t_80e05,
+        gmo.t_80e05,
+        gmo.t_afb5e,
+        gmo.t_896cc,
+        gmo.t_783bf,
+        gmo.t_3007b,
+        gmo.t_e19eb,
+        gmo.t_23d80,
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+        gmo.t_59495,
+        gmo.t_a6e8d,
+        gmo.t_08e42,
+        gmo.t_4da41,
+    ]
+}
+/// Reactions `reactions_global_16`.
+///
+/// The right-hand sides of block `reactions_global_16`, one per row:
+/// - `yoke`: force balance along A.e2
+/// - `yoke`: force balance along A.e3
+/// - `yoke`: moment balance along A.e1
+/// - `yoke`: moment balance along A.e2
+/// - `yoke`: moment balance along A.e3
+/// - `actuating_link`: force balance along A.e2
+/// - `actuating_link`: force balance along A.e3
+/// - `actuating_link`: moment balance along A.e1.
+///
 /// From `reactions reactions_global_16`. Operations: 343.
 #[must_use]
-pub fn reactions_global_16_system(
+pub fn reactions_global_16_rhs(
     p: &crate::Params,
     q: &crate::Coords,
     _xg: &[f64],
@@ -3859,7 +4427,7 @@ pub fn reactions_global_16_system(
     w: &[f64],
     gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
-) -> ([f64; 24], [f64; 8]) {
+) -> [f64; 8] {
     let theta_dd = q.theta[2];
     let t_0e27a = -(lg[34] * gmo.sin_theta * gmo.t_a1dec)
         - lg[33] * gmo.t_82e3f * gmo.sin_theta
@@ -3969,48 +4537,21 @@ pub fn reactions_global_16_system(
         - gmo.t_b82b0 * t_fdc6f
         - w[1] * gmo.t_a9cc2
         - t_0e27a * gmo.t_e8f94;
-    (
-        [
-            1.0,
-            1.0,
-            -1.0,
-            -1.0,
-            1.0,
-            1.0,
-            gmo.t_afb5e,
-            gmo.t_a1d95,
-            gmo.t_80e05,
-            gmo.t_80e05,
-            gmo.t_afb5e,
-            gmo.t_896cc,
-            gmo.t_783bf,
-            gmo.t_3007b,
-            gmo.t_e19eb,
-            gmo.t_23d80,
-            1.0,
-            1.0,
-            1.0,
-            1.0,
-            gmo.t_59495,
-            gmo.t_a6e8d,
-            gmo.t_08e42,
-            gmo.t_4da41,
-        ],
-        [
-            t_d1d74,
-            t_8cf3b,
-            t_ae428,
-            t_12acd,
-            t_72869,
-            stg.t_46017 * w[6] * p.MAC - w[7] * p.g * p.MAC,
-            w[6] * p.MAC * stg.t_f7b79,
-            p.IAC11 * w[6] * stg.t_ce2c3,
-        ],
-    )
+    [
+        t_d1d74,
+        t_8cf3b,
+        t_ae428,
+        t_12acd,
+        t_72869,
+        stg.t_46017 * w[6] * p.MAC - w[7] * p.g * p.MAC,
+        w[6] * p.MAC * stg.t_f7b79,
+        p.IAC11 * w[6] * stg.t_ce2c3,
+    ]
 }
-/// Reactions `reactions_global_17`.
+/// Coefficients `reactions_global_17`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_17`: rows are
+/// The coefficients of block `reactions_global_17`, eliminated once per positions and velocities:
+/// rows are
 /// - `ram`: force balance along A.e2
 /// - `ram`: force balance along A.e3
 ///
@@ -4018,9 +4559,30 @@ pub fn reactions_global_16_system(
 /// - `ram_force`: force along u_ram
 /// - `ram_bore`: force along [0, cos(eps), -sin(eps)].
 ///
+/// From `reactions reactions_global_17`. Operations: 0.
+#[must_use]
+pub fn reactions_global_17_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    gmo: &crate::MotionGlobalReactions,
+) -> [f64; 4] {
+    [gmo.u_ram_2, gmo.cos_eps, gmo.u_ram_3, gmo.u_ram_2]
+}
+/// Reactions `reactions_global_17`.
+///
+/// The right-hand sides of block `reactions_global_17`, one per row:
+/// - `ram`: force balance along A.e2
+/// - `ram`: force balance along A.e3.
+///
 /// From `reactions reactions_global_17`. Operations: 10.
 #[must_use]
-pub fn reactions_global_17_system(
+pub fn reactions_global_17_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -4029,28 +4591,46 @@ pub fn reactions_global_17_system(
     lg: &[f64],
     _rs: &[f64],
     w: &[f64],
-    gmo: &crate::MotionGlobalReactions,
+    _gmo: &crate::MotionGlobalReactions,
     stg: &crate::StageGlobalReactions,
-) -> ([f64; 4], [f64; 2]) {
-    (
-        [gmo.u_ram_2, gmo.cos_eps, gmo.u_ram_3, gmo.u_ram_2],
-        [
-            lg[43] + p.MRAM * stg.t_2ba35 * w[6] - w[7] * p.MRAM * p.g,
-            p.MRAM * stg.t_824ef * w[6] + lg[44],
-        ],
-    )
+) -> [f64; 2] {
+    [
+        lg[43] + p.MRAM * stg.t_2ba35 * w[6] - w[7] * p.MRAM * p.g,
+        p.MRAM * stg.t_824ef * w[6] + lg[44],
+    ]
 }
-/// Reactions `reactions_global_18`.
+/// Coefficients `reactions_global_18`.
 ///
-/// The coefficients and right-hand sides of block `reactions_global_18`: rows are
+/// The coefficients of block `reactions_global_18`, eliminated once per positions and velocities:
+/// rows are
 /// - `ram`: moment balance along A.e1
 ///
 /// columns are
 /// - `ram_bore`: moment along A.e1.
 ///
+/// From `reactions reactions_global_18`. Operations: 0.
+#[must_use]
+pub fn reactions_global_18_coefficients(
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    _sums: &[f64],
+    _lg: &[f64],
+    _rs: &[f64],
+    _w: &[f64],
+    _gmo: &crate::MotionGlobalReactions,
+) -> [f64; 1] {
+    [1.0]
+}
+/// Reactions `reactions_global_18`.
+///
+/// The right-hand sides of block `reactions_global_18`, one per row:
+/// - `ram`: moment balance along A.e1.
+///
 /// From `reactions reactions_global_18`. Operations: 6.
 #[must_use]
-pub fn reactions_global_18_system(
+pub fn reactions_global_18_rhs(
     p: &crate::Params,
     _q: &crate::Coords,
     _xg: &[f64],
@@ -4061,8 +4641,8 @@ pub fn reactions_global_18_system(
     _w: &[f64],
     gmo: &crate::MotionGlobalReactions,
     _stg: &crate::StageGlobalReactions,
-) -> ([f64; 1], [f64; 1]) {
-    ([1.0], [lg[44] * p.rRAMz * gmo.sin_eps - lg[43] * p.rRAMz * gmo.cos_eps])
+) -> [f64; 1] {
+    [lg[44] * p.rRAMz * gmo.sin_eps - lg[43] * p.rRAMz * gmo.cos_eps]
 }
 /// Friction `friction_i`, one of the family over `i`.
 ///
@@ -4284,15 +4864,11 @@ pub static REACTIONS_I_0: crate::BlockInfo = crate::BlockInfo {
         "`rod_cup`: force along A.e1",
     ],
 };
-/// Solves block `reactions_i_0` from the coefficients and right-hand sides [`reactions_i_0_system`]
-/// returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_i_0(
-    e: &[f64; 30],
-    rhs: &[f64; 9],
-) -> Result<[f64; 9], crate::Singular> {
+/// Eliminates block `reactions_i_0`'s coefficients, as [`reactions_i_0_coefficients`] returns them:
+/// the multipliers, the eliminated rows and the pivots every solve at these positions and
+/// velocities reads.
+#[must_use]
+pub fn reactions_i_0_factor(e: &[f64; 30]) -> crate::Factored<27, 30> {
     let a0_0 = e[0];
     let a0_2 = e[1];
     let a0_3 = e[2];
@@ -4323,6 +4899,99 @@ pub fn reactions_i_0(
     let a8_4 = e[27];
     let mut a8_6 = e[28];
     let a8_8 = e[29];
+    let scale = crate::max_abs(e);
+    let l7_8 = a7_8 / a3_8;
+    a7_3 -= l7_8 * a3_3;
+    let l8_8 = a8_8 / a3_8;
+    a8_3 -= l8_8 * a3_3;
+    let l6_4 = a6_4 / a4_4;
+    a6_1 -= l6_4 * a4_1;
+    let l8_4 = a8_4 / a4_4;
+    a8_1 -= l8_4 * a4_1;
+    let l6_7 = a6_7 / a5_7;
+    a6_5 -= l6_7 * a5_5;
+    let l7_7 = a7_7 / a5_7;
+    a7_5 -= l7_7 * a5_5;
+    let l7_3 = a7_3 / a0_3;
+    let mut a7_0 = -(l7_3 * a0_0);
+    let mut a7_2 = -(l7_3 * a0_2);
+    let l8_3 = a8_3 / a0_3;
+    let mut a8_0 = -(l8_3 * a0_0);
+    let mut a8_2 = -(l8_3 * a0_2);
+    let l6_1 = a6_1 / a1_1;
+    let mut a6_0 = -(l6_1 * a1_0);
+    let mut a6_2 = -(l6_1 * a1_2);
+    let l8_1 = a8_1 / a1_1;
+    a8_0 -= l8_1 * a1_0;
+    a8_2 -= l8_1 * a1_2;
+    let l6_5 = a6_5 / a2_5;
+    a6_0 -= l6_5 * a2_0;
+    a6_2 -= l6_5 * a2_2;
+    let l7_5 = a7_5 / a2_5;
+    a7_0 -= l7_5 * a2_0;
+    a7_2 -= l7_5 * a2_2;
+    if !crate::usable(a6_0, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    let l7_0 = a7_0 / a6_0;
+    a7_2 -= l7_0 * a6_2;
+    a7_6 -= l7_0 * a6_6;
+    let l8_0 = a8_0 / a6_0;
+    a8_2 -= l8_0 * a6_2;
+    a8_6 -= l8_0 * a6_6;
+    if !crate::usable(a7_2, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    let l8_2 = a8_2 / a7_2;
+    a8_6 -= l8_2 * a7_6;
+    if !crate::usable(a8_6, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    crate::Factored::Planned([
+        l7_8,
+        l8_8,
+        l6_4,
+        l8_4,
+        l6_7,
+        l7_7,
+        l7_3,
+        l8_3,
+        l6_1,
+        l8_1,
+        l6_5,
+        l7_5,
+        l7_0,
+        l8_0,
+        l8_2,
+        a8_6,
+        a7_6,
+        a7_2,
+        a6_2,
+        a6_6,
+        a6_0,
+        a2_0,
+        a2_2,
+        a1_0,
+        a1_2,
+        a0_0,
+        a0_2,
+    ])
+}
+/// Solves block `reactions_i_0` for the right-hand sides [`reactions_i_0_rhs`] returns, from its
+/// factors.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_i_0(
+    f: &crate::Factored<27, 30>,
+    rhs: &[f64; 9],
+) -> Result<[f64; 9], crate::Singular> {
+    let [l7_8, l8_8, l6_4, l8_4, l6_7, l7_7, l7_3, l8_3, l6_1, l8_1, l6_5, l7_5, l7_0,
+    l8_0, l8_2, a8_6, a7_6, a7_2, a6_2, a6_6, a6_0, a2_0, a2_2, a1_0, a1_2, a0_0, a0_2,
+    ] = match f {
+        crate::Factored::Planned(f) => *f,
+        crate::Factored::Dense(e) => return crate::dense_solve(&REACTIONS_I_0, e, rhs),
+    };
     let b0 = rhs[0];
     let b1 = rhs[1];
     let b2 = rhs[2];
@@ -4332,78 +5001,30 @@ pub fn reactions_i_0(
     let mut b6 = rhs[6];
     let mut b7 = rhs[7];
     let mut b8 = rhs[8];
-    let scale = crate::max_abs(e);
-    let l7_8 = a7_8 / a3_8;
-    a7_3 -= l7_8 * a3_3;
     b7 -= l7_8 * b3;
-    let l8_8 = a8_8 / a3_8;
-    a8_3 -= l8_8 * a3_3;
     b8 -= l8_8 * b3;
-    let l6_4 = a6_4 / a4_4;
-    a6_1 -= l6_4 * a4_1;
     b6 -= l6_4 * b4;
-    let l8_4 = a8_4 / a4_4;
-    a8_1 -= l8_4 * a4_1;
     b8 -= l8_4 * b4;
-    let l6_7 = a6_7 / a5_7;
-    a6_5 -= l6_7 * a5_5;
     b6 -= l6_7 * b5;
-    let l7_7 = a7_7 / a5_7;
-    a7_5 -= l7_7 * a5_5;
     b7 -= l7_7 * b5;
-    let l7_3 = a7_3 / a0_3;
-    let mut a7_0 = -(l7_3 * a0_0);
-    let mut a7_2 = -(l7_3 * a0_2);
     b7 -= l7_3 * b0;
-    let l8_3 = a8_3 / a0_3;
-    let mut a8_0 = -(l8_3 * a0_0);
-    let mut a8_2 = -(l8_3 * a0_2);
     b8 -= l8_3 * b0;
-    let l6_1 = a6_1 / a1_1;
-    let mut a6_0 = -(l6_1 * a1_0);
-    let mut a6_2 = -(l6_1 * a1_2);
     b6 -= l6_1 * b1;
-    let l8_1 = a8_1 / a1_1;
-    a8_0 -= l8_1 * a1_0;
-    a8_2 -= l8_1 * a1_2;
     b8 -= l8_1 * b1;
-    let l6_5 = a6_5 / a2_5;
-    a6_0 -= l6_5 * a2_0;
-    a6_2 -= l6_5 * a2_2;
     b6 -= l6_5 * b2;
-    let l7_5 = a7_5 / a2_5;
-    a7_0 -= l7_5 * a2_0;
-    a7_2 -= l7_5 * a2_2;
     b7 -= l7_5 * b2;
-    if !crate::usable(a6_0, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_I_0, e, rhs);
-    }
-    let l7_0 = a7_0 / a6_0;
-    a7_2 -= l7_0 * a6_2;
-    a7_6 -= l7_0 * a6_6;
     b7 -= l7_0 * b6;
-    let l8_0 = a8_0 / a6_0;
-    a8_2 -= l8_0 * a6_2;
-    a8_6 -= l8_0 * a6_6;
     b8 -= l8_0 * b6;
-    if !crate::usable(a7_2, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_I_0, e, rhs);
-    }
-    let l8_2 = a8_2 / a7_2;
-    a8_6 -= l8_2 * a7_6;
     b8 -= l8_2 * b7;
-    if !crate::usable(a8_6, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_I_0, e, rhs);
-    }
     let x6 = b8 / a8_6;
     let x2 = (b7 - a7_6 * x6) / a7_2;
     let x0 = (b6 - a6_2 * x2 - a6_6 * x6) / a6_0;
-    let x5 = (b2 - a2_0 * x0 - a2_2 * x2) / a2_5;
-    let x1 = (b1 - a1_0 * x0 - a1_2 * x2) / a1_1;
-    let x3 = (b0 - a0_0 * x0 - a0_2 * x2) / a0_3;
-    let x7 = (b5 - a5_5 * x5) / a5_7;
-    let x4 = (b4 - a4_1 * x1) / a4_4;
-    let x8 = (b3 - a3_3 * x3) / a3_8;
+    let x5 = -(b2 - a2_0 * x0 - a2_2 * x2);
+    let x1 = -(b1 - a1_0 * x0 - a1_2 * x2);
+    let x3 = -(b0 - a0_0 * x0 - a0_2 * x2);
+    let x7 = b5 - x5;
+    let x4 = b4 - x1;
+    let x8 = b3 - x3;
     Ok([x0, x1, x2, x3, x4, x5, x6, x7, x8])
 }
 /// Block `reactions_i_1`: its pattern and what its rows and columns are.
@@ -4422,12 +5043,11 @@ pub static REACTIONS_I_1: crate::BlockInfo = crate::BlockInfo {
         "`bore`: moment along Dp.e2",
     ],
 };
-/// Solves block `reactions_i_1` from the coefficients and right-hand sides [`reactions_i_1_system`]
-/// returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_i_1(e: &[f64; 8], rhs: &[f64; 3]) -> Result<[f64; 3], crate::Singular> {
+/// Eliminates block `reactions_i_1`'s coefficients, as [`reactions_i_1_coefficients`] returns them:
+/// the multipliers, the eliminated rows and the pivots every solve at these positions and
+/// velocities reads.
+#[must_use]
+pub fn reactions_i_1_factor(e: &[f64; 8]) -> crate::Factored<8, 8> {
     let a0_0 = e[0];
     let a0_2 = e[1];
     let a1_0 = e[2];
@@ -4436,28 +5056,43 @@ pub fn reactions_i_1(e: &[f64; 8], rhs: &[f64; 3]) -> Result<[f64; 3], crate::Si
     let a2_0 = e[5];
     let a2_1 = e[6];
     let mut a2_2 = e[7];
-    let b0 = rhs[0];
-    let mut b1 = rhs[1];
-    let mut b2 = rhs[2];
     let scale = crate::max_abs(e);
     if !crate::usable(a0_0, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_I_1, e, rhs);
+        return crate::Factored::Dense(*e);
     }
     let l1_0 = a1_0 / a0_0;
     a1_2 -= l1_0 * a0_2;
-    b1 -= l1_0 * b0;
     let l2_0 = a2_0 / a0_0;
     a2_2 -= l2_0 * a0_2;
-    b2 -= l2_0 * b0;
     if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_I_1, e, rhs);
+        return crate::Factored::Dense(*e);
     }
     let l2_1 = a2_1 / a1_1;
     a2_2 -= l2_1 * a1_2;
-    b2 -= l2_1 * b1;
     if !crate::usable(a2_2, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_I_1, e, rhs);
+        return crate::Factored::Dense(*e);
     }
+    crate::Factored::Planned([l1_0, l2_0, l2_1, a2_2, a1_2, a1_1, a0_2, a0_0])
+}
+/// Solves block `reactions_i_1` for the right-hand sides [`reactions_i_1_rhs`] returns, from its
+/// factors.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_i_1(
+    f: &crate::Factored<8, 8>,
+    rhs: &[f64; 3],
+) -> Result<[f64; 3], crate::Singular> {
+    let [l1_0, l2_0, l2_1, a2_2, a1_2, a1_1, a0_2, a0_0] = match f {
+        crate::Factored::Planned(f) => *f,
+        crate::Factored::Dense(e) => return crate::dense_solve(&REACTIONS_I_1, e, rhs),
+    };
+    let b0 = rhs[0];
+    let mut b1 = rhs[1];
+    let mut b2 = rhs[2];
+    b1 -= l1_0 * b0;
+    b2 -= l2_0 * b0;
+    b2 -= l2_1 * b1;
     let x2 = b2 / a2_2;
     let x1 = (b1 - a1_2 * x2) / a1_1;
     let x0 = (b0 - a0_2 * x2) / a0_0;
@@ -4471,18 +5106,32 @@ pub static REACTIONS_I_2: crate::BlockInfo = crate::BlockInfo {
     equations: &["`oil`: force balance along Dp.e1"],
     unknowns: &["`walls`: force along Dp.e1"],
 };
-/// Solves block `reactions_i_2` from the coefficients and right-hand sides [`reactions_i_2_system`]
-/// returns.
+/// Eliminates block `reactions_i_2`'s coefficients, as [`reactions_i_2_coefficients`] returns them:
+/// the multipliers, the eliminated rows and the pivots every solve at these positions and
+/// velocities reads.
+#[must_use]
+pub fn reactions_i_2_factor(e: &[f64; 1]) -> crate::Factored<1, 1> {
+    let a0_0 = e[0];
+    let scale = crate::max_abs(e);
+    if !crate::usable(a0_0, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    crate::Factored::Planned([a0_0])
+}
+/// Solves block `reactions_i_2` for the right-hand sides [`reactions_i_2_rhs`] returns, from its
+/// factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_i_2(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+pub fn reactions_i_2(
+    f: &crate::Factored<1, 1>,
+    rhs: &[f64; 1],
+) -> Result<[f64; 1], crate::Singular> {
+    let [a0_0] = match f {
+        crate::Factored::Planned(f) => *f,
+        crate::Factored::Dense(e) => return crate::dense_solve(&REACTIONS_I_2, e, rhs),
+    };
     let b0 = rhs[0];
-    let scale = crate::max_abs(e);
-    if !crate::usable(a0_0, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_I_2, e, rhs);
-    }
     let x0 = b0 / a0_0;
     Ok([x0])
 }
@@ -4494,15 +5143,27 @@ pub static REACTIONS_I_3: crate::BlockInfo = crate::BlockInfo {
     equations: &["`oil`: force balance along Dp.e2"],
     unknowns: &["`walls`: force along Dp.e2"],
 };
-/// Solves block `reactions_i_3` from the coefficients and right-hand sides [`reactions_i_3_system`]
-/// returns.
+/// Eliminates block `reactions_i_3`'s coefficients, as [`reactions_i_3_coefficients`] returns them:
+/// the multipliers, the eliminated rows and the pivots every solve at these positions and
+/// velocities reads.
+#[must_use]
+pub fn reactions_i_3_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_i_3` for the right-hand sides [`reactions_i_3_rhs`] returns, from its
+/// factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_i_3(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+pub fn reactions_i_3(
+    f: &crate::Factored<0, 1>,
+    rhs: &[f64; 1],
+) -> Result<[f64; 1], crate::Singular> {
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_I_3, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = b0;
     Ok([x0])
 }
 /// Block `reactions_i_4`: its pattern and what its rows and columns are.
@@ -4513,15 +5174,27 @@ pub static REACTIONS_I_4: crate::BlockInfo = crate::BlockInfo {
     equations: &["`oil`: force balance along Dp.e3"],
     unknowns: &["`walls`: force along Dp.e3"],
 };
-/// Solves block `reactions_i_4` from the coefficients and right-hand sides [`reactions_i_4_system`]
-/// returns.
+/// Eliminates block `reactions_i_4`'s coefficients, as [`reactions_i_4_coefficients`] returns them:
+/// the multipliers, the eliminated rows and the pivots every solve at these positions and
+/// velocities reads.
+#[must_use]
+pub fn reactions_i_4_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_i_4` for the right-hand sides [`reactions_i_4_rhs`] returns, from its
+/// factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_i_4(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+pub fn reactions_i_4(
+    f: &crate::Factored<0, 1>,
+    rhs: &[f64; 1],
+) -> Result<[f64; 1], crate::Singular> {
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_I_4, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = b0;
     Ok([x0])
 }
 /// Block `reactions_i_5`: its pattern and what its rows and columns are.
@@ -4532,18 +5205,32 @@ pub static REACTIONS_I_5: crate::BlockInfo = crate::BlockInfo {
     equations: &["`oil`: moment balance along Dp.e1"],
     unknowns: &["`walls`: moment along Dp.e1"],
 };
-/// Solves block `reactions_i_5` from the coefficients and right-hand sides [`reactions_i_5_system`]
-/// returns.
+/// Eliminates block `reactions_i_5`'s coefficients, as [`reactions_i_5_coefficients`] returns them:
+/// the multipliers, the eliminated rows and the pivots every solve at these positions and
+/// velocities reads.
+#[must_use]
+pub fn reactions_i_5_factor(e: &[f64; 1]) -> crate::Factored<1, 1> {
+    let a0_0 = e[0];
+    let scale = crate::max_abs(e);
+    if !crate::usable(a0_0, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    crate::Factored::Planned([a0_0])
+}
+/// Solves block `reactions_i_5` for the right-hand sides [`reactions_i_5_rhs`] returns, from its
+/// factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_i_5(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+pub fn reactions_i_5(
+    f: &crate::Factored<1, 1>,
+    rhs: &[f64; 1],
+) -> Result<[f64; 1], crate::Singular> {
+    let [a0_0] = match f {
+        crate::Factored::Planned(f) => *f,
+        crate::Factored::Dense(e) => return crate::dense_solve(&REACTIONS_I_5, e, rhs),
+    };
     let b0 = rhs[0];
-    let scale = crate::max_abs(e);
-    if !crate::usable(a0_0, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_I_5, e, rhs);
-    }
     let x0 = b0 / a0_0;
     Ok([x0])
 }
@@ -4555,15 +5242,27 @@ pub static REACTIONS_I_6: crate::BlockInfo = crate::BlockInfo {
     equations: &["`oil`: moment balance along Dp.e2"],
     unknowns: &["`walls`: moment along Dp.e2"],
 };
-/// Solves block `reactions_i_6` from the coefficients and right-hand sides [`reactions_i_6_system`]
-/// returns.
+/// Eliminates block `reactions_i_6`'s coefficients, as [`reactions_i_6_coefficients`] returns them:
+/// the multipliers, the eliminated rows and the pivots every solve at these positions and
+/// velocities reads.
+#[must_use]
+pub fn reactions_i_6_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_i_6` for the right-hand sides [`reactions_i_6_rhs`] returns, from its
+/// factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_i_6(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+pub fn reactions_i_6(
+    f: &crate::Factored<0, 1>,
+    rhs: &[f64; 1],
+) -> Result<[f64; 1], crate::Singular> {
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_I_6, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = b0;
     Ok([x0])
 }
 /// Block `reactions_i_7`: its pattern and what its rows and columns are.
@@ -4574,16 +5273,186 @@ pub static REACTIONS_I_7: crate::BlockInfo = crate::BlockInfo {
     equations: &["`oil`: moment balance along Dp.e3"],
     unknowns: &["`walls`: moment along Dp.e3"],
 };
-/// Solves block `reactions_i_7` from the coefficients and right-hand sides [`reactions_i_7_system`]
-/// returns.
+/// Eliminates block `reactions_i_7`'s coefficients, as [`reactions_i_7_coefficients`] returns them:
+/// the multipliers, the eliminated rows and the pivots every solve at these positions and
+/// velocities reads.
+#[must_use]
+pub fn reactions_i_7_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_i_7` for the right-hand sides [`reactions_i_7_rhs`] returns, from its
+/// factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
-pub fn reactions_i_7(e: &[f64; 1], rhs: &[f64; 1]) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+pub fn reactions_i_7(
+    f: &crate::Factored<0, 1>,
+    rhs: &[f64; 1],
+) -> Result<[f64; 1], crate::Singular> {
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_I_7, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = b0;
     Ok([x0])
+}
+/// Every block of one member over `i`, factored once per positions and velocities.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FactorsI {
+    pub(crate) reactions_i_0: crate::Factored<27, 30>,
+    pub(crate) reactions_i_1: crate::Factored<8, 8>,
+    pub(crate) reactions_i_2: crate::Factored<1, 1>,
+    pub(crate) reactions_i_3: crate::Factored<0, 1>,
+    pub(crate) reactions_i_4: crate::Factored<0, 1>,
+    pub(crate) reactions_i_5: crate::Factored<1, 1>,
+    pub(crate) reactions_i_6: crate::Factored<0, 1>,
+    pub(crate) reactions_i_7: crate::Factored<0, 1>,
+}
+impl FactorsI {
+    /// Not yet factored.
+    pub const UNSET: FactorsI = FactorsI {
+        reactions_i_0: crate::Factored::UNSET,
+        reactions_i_1: crate::Factored::UNSET,
+        reactions_i_2: crate::Factored::UNSET,
+        reactions_i_3: crate::Factored::UNSET,
+        reactions_i_4: crate::Factored::UNSET,
+        reactions_i_5: crate::Factored::UNSET,
+        reactions_i_6: crate::Factored::UNSET,
+        reactions_i_7: crate::Factored::UNSET,
+    };
+}
+/// Factors every block of one member over `i` from the motion in `v.reactions_motion`: the motion's
+/// table computes it with the motion, for every solve and every iterate of the accelerations at its
+/// positions and velocities.
+#[must_use]
+pub fn factor_i(
+    p: &crate::Params,
+    q: &crate::Coords,
+    v: &crate::Vars,
+    i: usize,
+) -> FactorsI {
+    FactorsI {
+        reactions_i_0: crate::reactions_i_0_factor(
+            &crate::reactions_i_0_coefficients(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                v.sources,
+                &v.reactions_prelude.i,
+                &v.reactions_motion.i,
+                i,
+            ),
+        ),
+        reactions_i_1: crate::reactions_i_1_factor(
+            &crate::reactions_i_1_coefficients(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                v.sources,
+                &v.reactions_prelude.i,
+                &v.reactions_motion.i,
+                i,
+            ),
+        ),
+        reactions_i_2: crate::reactions_i_2_factor(
+            &crate::reactions_i_2_coefficients(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                v.sources,
+                &v.reactions_prelude.i,
+                &v.reactions_motion.i,
+                i,
+            ),
+        ),
+        reactions_i_3: crate::reactions_i_3_factor(
+            &crate::reactions_i_3_coefficients(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                v.sources,
+                &v.reactions_prelude.i,
+                &v.reactions_motion.i,
+                i,
+            ),
+        ),
+        reactions_i_4: crate::reactions_i_4_factor(
+            &crate::reactions_i_4_coefficients(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                v.sources,
+                &v.reactions_prelude.i,
+                &v.reactions_motion.i,
+                i,
+            ),
+        ),
+        reactions_i_5: crate::reactions_i_5_factor(
+            &crate::reactions_i_5_coefficients(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                v.sources,
+                &v.reactions_prelude.i,
+                &v.reactions_motion.i,
+                i,
+            ),
+        ),
+        reactions_i_6: crate::reactions_i_6_factor(
+            &crate::reactions_i_6_coefficients(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                v.sources,
+                &v.reactions_prelude.i,
+                &v.reactions_motion.i,
+                i,
+            ),
+        ),
+        reactions_i_7: crate::reactions_i_7_factor(
+            &crate::reactions_i_7_coefficients(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                v.sources,
+                &v.reactions_prelude.i,
+                &v.reactions_motion.i,
+                i,
+            ),
+        ),
+    }
 }
 /// The reaction components of one member over `i`, in the order of the scope's slice: the blocks
 /// [`reactions_i_0`], [`reactions_i_1`], [`reactions_i_2`], [`reactions_i_3`], [`reactions_i_4`],
@@ -4602,21 +5471,23 @@ pub fn reactions_i(
     i: usize,
     lam: &mut [f64; 36],
 ) -> Result<(), crate::Singular> {
-    let (e, rhs) = crate::reactions_i_0_system(
-        p,
-        q,
-        v.own,
-        v.global,
-        v.ext_own,
-        v.ext_global,
-        lam,
-        v.sources,
-        &v.reactions_prelude.i,
-        &v.reactions_motion.i,
-        &v.reactions_member.i,
-        i,
-    );
-    let x = crate::reactions_i_0(&e, &rhs)?;
+    let x = crate::reactions_i_0(
+        &v.reactions_motion.factors_i.reactions_i_0,
+        &crate::reactions_i_0_rhs(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            lam,
+            v.sources,
+            &v.reactions_prelude.i,
+            &v.reactions_motion.i,
+            &v.reactions_member.i,
+            i,
+        ),
+    )?;
     lam[7] = x[0];
     lam[5] = x[1];
     lam[8] = x[2];
@@ -4626,119 +5497,133 @@ pub fn reactions_i(
     lam[3] = x[6];
     lam[2] = x[7];
     lam[0] = x[8];
-    let (e, rhs) = crate::reactions_i_1_system(
-        p,
-        q,
-        v.own,
-        v.global,
-        v.ext_own,
-        v.ext_global,
-        lam,
-        v.sources,
-        &v.reactions_prelude.i,
-        &v.reactions_motion.i,
-        &v.reactions_member.i,
-        i,
-    );
-    let x = crate::reactions_i_1(&e, &rhs)?;
+    let x = crate::reactions_i_1(
+        &v.reactions_motion.factors_i.reactions_i_1,
+        &crate::reactions_i_1_rhs(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            lam,
+            v.sources,
+            &v.reactions_prelude.i,
+            &v.reactions_motion.i,
+            &v.reactions_member.i,
+            i,
+        ),
+    )?;
     lam[9] = x[0];
     lam[11] = x[1];
     lam[10] = x[2];
-    let (e, rhs) = crate::reactions_i_2_system(
-        p,
-        q,
-        v.own,
-        v.global,
-        v.ext_own,
-        v.ext_global,
-        lam,
-        v.sources,
-        &v.reactions_prelude.i,
-        &v.reactions_motion.i,
-        &v.reactions_member.i,
-        i,
-    );
-    let x = crate::reactions_i_2(&e, &rhs)?;
+    let x = crate::reactions_i_2(
+        &v.reactions_motion.factors_i.reactions_i_2,
+        &crate::reactions_i_2_rhs(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            lam,
+            v.sources,
+            &v.reactions_prelude.i,
+            &v.reactions_motion.i,
+            &v.reactions_member.i,
+            i,
+        ),
+    )?;
     lam[12] = x[0];
-    let (e, rhs) = crate::reactions_i_3_system(
-        p,
-        q,
-        v.own,
-        v.global,
-        v.ext_own,
-        v.ext_global,
-        lam,
-        v.sources,
-        &v.reactions_prelude.i,
-        &v.reactions_motion.i,
-        &v.reactions_member.i,
-        i,
-    );
-    let x = crate::reactions_i_3(&e, &rhs)?;
+    let x = crate::reactions_i_3(
+        &v.reactions_motion.factors_i.reactions_i_3,
+        &crate::reactions_i_3_rhs(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            lam,
+            v.sources,
+            &v.reactions_prelude.i,
+            &v.reactions_motion.i,
+            &v.reactions_member.i,
+            i,
+        ),
+    )?;
     lam[13] = x[0];
-    let (e, rhs) = crate::reactions_i_4_system(
-        p,
-        q,
-        v.own,
-        v.global,
-        v.ext_own,
-        v.ext_global,
-        lam,
-        v.sources,
-        &v.reactions_prelude.i,
-        &v.reactions_motion.i,
-        &v.reactions_member.i,
-        i,
-    );
-    let x = crate::reactions_i_4(&e, &rhs)?;
+    let x = crate::reactions_i_4(
+        &v.reactions_motion.factors_i.reactions_i_4,
+        &crate::reactions_i_4_rhs(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            lam,
+            v.sources,
+            &v.reactions_prelude.i,
+            &v.reactions_motion.i,
+            &v.reactions_member.i,
+            i,
+        ),
+    )?;
     lam[14] = x[0];
-    let (e, rhs) = crate::reactions_i_5_system(
-        p,
-        q,
-        v.own,
-        v.global,
-        v.ext_own,
-        v.ext_global,
-        lam,
-        v.sources,
-        &v.reactions_prelude.i,
-        &v.reactions_motion.i,
-        &v.reactions_member.i,
-        i,
-    );
-    let x = crate::reactions_i_5(&e, &rhs)?;
+    let x = crate::reactions_i_5(
+        &v.reactions_motion.factors_i.reactions_i_5,
+        &crate::reactions_i_5_rhs(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            lam,
+            v.sources,
+            &v.reactions_prelude.i,
+            &v.reactions_motion.i,
+            &v.reactions_member.i,
+            i,
+        ),
+    )?;
     lam[15] = x[0];
-    let (e, rhs) = crate::reactions_i_6_system(
-        p,
-        q,
-        v.own,
-        v.global,
-        v.ext_own,
-        v.ext_global,
-        lam,
-        v.sources,
-        &v.reactions_prelude.i,
-        &v.reactions_motion.i,
-        &v.reactions_member.i,
-        i,
-    );
-    let x = crate::reactions_i_6(&e, &rhs)?;
+    let x = crate::reactions_i_6(
+        &v.reactions_motion.factors_i.reactions_i_6,
+        &crate::reactions_i_6_rhs(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            lam,
+            v.sources,
+            &v.reactions_prelude.i,
+            &v.reactions_motion.i,
+            &v.reactions_member.i,
+            i,
+        ),
+    )?;
     lam[16] = x[0];
-    let (e, rhs) = crate::reactions_i_7_system(
-        p,
-        q,
-        v.own,
-        v.global,
-        v.ext_own,
-        v.ext_global,
-        lam,
-        v.sources,
-        &v.reactions_prelude.i,
-        &v.reactions_motion.i,
-        &v.reactions_member.i,
-        i,
-    );
-    let x = crate::reactions_i_7(&e, &rhs)?;
+    let x = crate::reactions_i_7(
+        &v.reactions_motion.factors_i.reactions_i_7,
+        &crate::reactions_i_7_rhs(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            lam,
+            v.sources,
+            &v.reactions_prelude.i,
+            &v.reactions_motion.i,
+            &v.reactions_member.i,
+            i,
+        ),
+    )?;
     lam[17] = x[0];
     Ok(())
 }
@@ -4775,15 +5660,11 @@ pub static REACTIONS_GLOBAL_0: crate::BlockInfo = crate::BlockInfo {
         "`barrel_pins`: moment along X2.e2",
     ],
 };
-/// Solves block `reactions_global_0` from the coefficients and right-hand sides
-/// [`reactions_global_0_system`] returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_global_0(
-    e: &[f64; 14],
-    rhs: &[f64; 4],
-) -> Result<[f64; 4], crate::Singular> {
+/// Eliminates block `reactions_global_0`'s coefficients, as [`reactions_global_0_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_0_factor(e: &[f64; 14]) -> crate::Factored<14, 14> {
     let a0_0 = e[0];
     let a0_1 = e[1];
     let a0_2 = e[2];
@@ -4798,43 +5679,76 @@ pub fn reactions_global_0(
     let mut a2_3 = e[11];
     let a3_0 = e[12];
     let a3_3 = e[13];
-    let mut b0 = rhs[0];
-    let mut b1 = rhs[1];
-    let mut b2 = rhs[2];
-    let b3 = rhs[3];
     let scale = crate::max_abs(e);
     if !crate::usable(a3_0, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+        return crate::Factored::Dense(*e);
     }
     let l0_0 = a0_0 / a3_0;
     a0_3 -= l0_0 * a3_3;
-    b0 -= l0_0 * b3;
     let l1_0 = a1_0 / a3_0;
     a1_3 -= l1_0 * a3_3;
-    b1 -= l1_0 * b3;
     let l2_0 = a2_0 / a3_0;
     a2_3 -= l2_0 * a3_3;
-    b2 -= l2_0 * b3;
     if !crate::usable(a0_3, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+        return crate::Factored::Dense(*e);
     }
     let l1_3 = a1_3 / a0_3;
     a1_1 -= l1_3 * a0_1;
     a1_2 -= l1_3 * a0_2;
-    b1 -= l1_3 * b0;
     let l2_3 = a2_3 / a0_3;
     a2_1 -= l2_3 * a0_1;
     a2_2 -= l2_3 * a0_2;
-    b2 -= l2_3 * b0;
     if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+        return crate::Factored::Dense(*e);
     }
     let l2_1 = a2_1 / a1_1;
     a2_2 -= l2_1 * a1_2;
-    b2 -= l2_1 * b1;
     if !crate::usable(a2_2, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+        return crate::Factored::Dense(*e);
     }
+    crate::Factored::Planned([
+        l0_0,
+        l1_0,
+        l2_0,
+        l1_3,
+        l2_3,
+        l2_1,
+        a2_2,
+        a1_2,
+        a1_1,
+        a0_1,
+        a0_2,
+        a0_3,
+        a3_3,
+        a3_0,
+    ])
+}
+/// Solves block `reactions_global_0` for the right-hand sides [`reactions_global_0_rhs`] returns,
+/// from its factors.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_0(
+    f: &crate::Factored<14, 14>,
+    rhs: &[f64; 4],
+) -> Result<[f64; 4], crate::Singular> {
+    let [l0_0, l1_0, l2_0, l1_3, l2_3, l2_1, a2_2, a1_2, a1_1, a0_1, a0_2, a0_3, a3_3,
+    a3_0] = match f {
+        crate::Factored::Planned(f) => *f,
+        crate::Factored::Dense(e) => {
+            return crate::dense_solve(&REACTIONS_GLOBAL_0, e, rhs);
+        }
+    };
+    let mut b0 = rhs[0];
+    let mut b1 = rhs[1];
+    let mut b2 = rhs[2];
+    let b3 = rhs[3];
+    b0 -= l0_0 * b3;
+    b1 -= l1_0 * b3;
+    b2 -= l2_0 * b3;
+    b1 -= l1_3 * b0;
+    b2 -= l2_3 * b0;
+    b2 -= l2_1 * b1;
     let x2 = b2 / a2_2;
     let x1 = (b1 - a1_2 * x2) / a1_1;
     let x3 = (b0 - a0_1 * x1 - a0_2 * x2) / a0_3;
@@ -4952,15 +5866,11 @@ pub static REACTIONS_GLOBAL_1: crate::BlockInfo = crate::BlockInfo {
         "`telescope`: moment along C.e1",
     ],
 };
-/// Solves block `reactions_global_1` from the coefficients and right-hand sides
-/// [`reactions_global_1_system`] returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_global_1(
-    e: &[f64; 70],
-    rhs: &[f64; 15],
-) -> Result<[f64; 15], crate::Singular> {
+/// Eliminates block `reactions_global_1`'s coefficients, as [`reactions_global_1_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_1_factor(e: &[f64; 70]) -> crate::Factored<65, 70> {
     let a0_0 = e[0];
     let a0_1 = e[1];
     let mut a0_2 = e[2];
@@ -5031,6 +5941,206 @@ pub fn reactions_global_1(
     let mut a14_12 = e[67];
     let mut a14_13 = e[68];
     let a14_14 = e[69];
+    let scale = crate::max_abs(e);
+    let l6_4 = a6_4 / a4_4;
+    a6_12 -= l6_4 * a4_12;
+    a6_13 -= l6_4 * a4_13;
+    let l6_5 = a6_5 / a5_5;
+    a6_12 -= l6_5 * a5_12;
+    a6_13 -= l6_5 * a5_13;
+    let l12_10 = a12_10 / a10_10;
+    a12_12 -= l12_10 * a10_12;
+    a12_13 -= l12_10 * a10_13;
+    let l12_11 = a12_11 / a11_11;
+    a12_12 -= l12_11 * a11_12;
+    a12_13 -= l12_11 * a11_13;
+    let l7_3 = a7_3 / a3_3;
+    a7_12 -= l7_3 * a3_12;
+    a7_13 -= l7_3 * a3_13;
+    let l8_3 = a8_3 / a3_3;
+    a8_12 -= l8_3 * a3_12;
+    a8_13 -= l8_3 * a3_13;
+    let l13_9 = a13_9 / a9_9;
+    a13_12 -= l13_9 * a9_12;
+    a13_13 -= l13_9 * a9_13;
+    let l14_9 = a14_9 / a9_9;
+    a14_12 -= l14_9 * a9_12;
+    a14_13 -= l14_9 * a9_13;
+    if !crate::usable(a2_0, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    let l0_0 = a0_0 / a2_0;
+    a0_2 -= l0_0 * a2_2;
+    a0_8 -= l0_0 * a2_8;
+    let l1_0 = a1_0 / a2_0;
+    a1_2 -= l1_0 * a2_2;
+    a1_8 -= l1_0 * a2_8;
+    if !crate::usable(a0_2, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    let l1_2 = a1_2 / a0_2;
+    a1_1 -= l1_2 * a0_1;
+    a1_8 -= l1_2 * a0_8;
+    if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    let l6_1 = a6_1 / a1_1;
+    a6_8 -= l6_1 * a1_8;
+    let l7_1 = a7_1 / a1_1;
+    a7_8 -= l7_1 * a1_8;
+    if !crate::usable(a8_8, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    let l6_8 = a6_8 / a8_8;
+    a6_6 -= l6_8 * a8_6;
+    let a6_7 = -(l6_8 * a8_7);
+    a6_12 -= l6_8 * a8_12;
+    a6_13 -= l6_8 * a8_13;
+    a6_14 -= l6_8 * a8_14;
+    let l7_8 = a7_8 / a8_8;
+    a7_6 -= l7_8 * a8_6;
+    a7_7 -= l7_8 * a8_7;
+    a7_12 -= l7_8 * a8_12;
+    a7_13 -= l7_8 * a8_13;
+    a7_14 -= l7_8 * a8_14;
+    if !crate::usable(a14_7, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    let l6_7 = a6_7 / a14_7;
+    a6_6 -= l6_7 * a14_6;
+    a6_12 -= l6_7 * a14_12;
+    a6_13 -= l6_7 * a14_13;
+    a6_14 -= l6_7 * a14_14;
+    let l7_7 = a7_7 / a14_7;
+    a7_6 -= l7_7 * a14_6;
+    a7_12 -= l7_7 * a14_12;
+    a7_13 -= l7_7 * a14_13;
+    a7_14 -= l7_7 * a14_14;
+    let l13_7 = a13_7 / a14_7;
+    a13_6 -= l13_7 * a14_6;
+    a13_12 -= l13_7 * a14_12;
+    a13_13 -= l13_7 * a14_13;
+    a13_14 -= l13_7 * a14_14;
+    if !crate::usable(a6_6, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    let l7_6 = a7_6 / a6_6;
+    a7_12 -= l7_6 * a6_12;
+    a7_13 -= l7_6 * a6_13;
+    a7_14 -= l7_6 * a6_14;
+    let l12_6 = a12_6 / a6_6;
+    a12_12 -= l12_6 * a6_12;
+    a12_13 -= l12_6 * a6_13;
+    a12_14 -= l12_6 * a6_14;
+    let l13_6 = a13_6 / a6_6;
+    a13_12 -= l13_6 * a6_12;
+    a13_13 -= l13_6 * a6_13;
+    a13_14 -= l13_6 * a6_14;
+    if !crate::usable(a7_14, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    let l12_14 = a12_14 / a7_14;
+    a12_12 -= l12_14 * a7_12;
+    a12_13 -= l12_14 * a7_13;
+    let l13_14 = a13_14 / a7_14;
+    a13_12 -= l13_14 * a7_12;
+    a13_13 -= l13_14 * a7_13;
+    if !crate::usable(a12_12, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    let l13_12 = a13_12 / a12_12;
+    a13_13 -= l13_12 * a12_13;
+    if !crate::usable(a13_13, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    crate::Factored::Planned([
+        l6_4,
+        l6_5,
+        l12_10,
+        l12_11,
+        l7_3,
+        l8_3,
+        l13_9,
+        l14_9,
+        l0_0,
+        l1_0,
+        l1_2,
+        l6_1,
+        l7_1,
+        l6_8,
+        l7_8,
+        l6_7,
+        l7_7,
+        l13_7,
+        l7_6,
+        l12_6,
+        l13_6,
+        l12_14,
+        l13_14,
+        l13_12,
+        a13_13,
+        a12_13,
+        a12_12,
+        a7_12,
+        a7_13,
+        a7_14,
+        a6_12,
+        a6_13,
+        a6_14,
+        a6_6,
+        a14_6,
+        a14_12,
+        a14_13,
+        a14_14,
+        a14_7,
+        a8_6,
+        a8_7,
+        a8_12,
+        a8_13,
+        a8_14,
+        a8_8,
+        a1_8,
+        a1_1,
+        a0_1,
+        a0_8,
+        a0_2,
+        a2_2,
+        a2_8,
+        a2_0,
+        a9_12,
+        a9_13,
+        a3_12,
+        a3_13,
+        a11_12,
+        a11_13,
+        a10_12,
+        a10_13,
+        a5_12,
+        a5_13,
+        a4_12,
+        a4_13,
+    ])
+}
+/// Solves block `reactions_global_1` for the right-hand sides [`reactions_global_1_rhs`] returns,
+/// from its factors.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_1(
+    f: &crate::Factored<65, 70>,
+    rhs: &[f64; 15],
+) -> Result<[f64; 15], crate::Singular> {
+    let [l6_4, l6_5, l12_10, l12_11, l7_3, l8_3, l13_9, l14_9, l0_0, l1_0, l1_2, l6_1,
+    l7_1, l6_8, l7_8, l6_7, l7_7, l13_7, l7_6, l12_6, l13_6, l12_14, l13_14, l13_12,
+    a13_13, a12_13, a12_12, a7_12, a7_13, a7_14, a6_12, a6_13, a6_14, a6_6, a14_6,
+    a14_12, a14_13, a14_14, a14_7, a8_6, a8_7, a8_12, a8_13, a8_14, a8_8, a1_8, a1_1,
+    a0_1, a0_8, a0_2, a2_2, a2_8, a2_0, a9_12, a9_13, a3_12, a3_13, a11_12, a11_13,
+    a10_12, a10_13, a5_12, a5_13, a4_12, a4_13] = match f {
+        crate::Factored::Planned(f) => *f,
+        crate::Factored::Dense(e) => {
+            return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
+        }
+    };
     let mut b0 = rhs[0];
     let mut b1 = rhs[1];
     let b2 = rhs[2];
@@ -5046,142 +6156,30 @@ pub fn reactions_global_1(
     let mut b12 = rhs[12];
     let mut b13 = rhs[13];
     let mut b14 = rhs[14];
-    let scale = crate::max_abs(e);
-    let l6_4 = a6_4 / a4_4;
-    a6_12 -= l6_4 * a4_12;
-    a6_13 -= l6_4 * a4_13;
     b6 -= l6_4 * b4;
-    let l6_5 = a6_5 / a5_5;
-    a6_12 -= l6_5 * a5_12;
-    a6_13 -= l6_5 * a5_13;
     b6 -= l6_5 * b5;
-    let l12_10 = a12_10 / a10_10;
-    a12_12 -= l12_10 * a10_12;
-    a12_13 -= l12_10 * a10_13;
     b12 -= l12_10 * b10;
-    let l12_11 = a12_11 / a11_11;
-    a12_12 -= l12_11 * a11_12;
-    a12_13 -= l12_11 * a11_13;
     b12 -= l12_11 * b11;
-    let l7_3 = a7_3 / a3_3;
-    a7_12 -= l7_3 * a3_12;
-    a7_13 -= l7_3 * a3_13;
     b7 -= l7_3 * b3;
-    let l8_3 = a8_3 / a3_3;
-    a8_12 -= l8_3 * a3_12;
-    a8_13 -= l8_3 * a3_13;
     b8 -= l8_3 * b3;
-    let l13_9 = a13_9 / a9_9;
-    a13_12 -= l13_9 * a9_12;
-    a13_13 -= l13_9 * a9_13;
     b13 -= l13_9 * b9;
-    let l14_9 = a14_9 / a9_9;
-    a14_12 -= l14_9 * a9_12;
-    a14_13 -= l14_9 * a9_13;
     b14 -= l14_9 * b9;
-    if !crate::usable(a2_0, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
-    }
-    let l0_0 = a0_0 / a2_0;
-    a0_2 -= l0_0 * a2_2;
-    a0_8 -= l0_0 * a2_8;
     b0 -= l0_0 * b2;
-    let l1_0 = a1_0 / a2_0;
-    a1_2 -= l1_0 * a2_2;
-    a1_8 -= l1_0 * a2_8;
     b1 -= l1_0 * b2;
-    if !crate::usable(a0_2, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
-    }
-    let l1_2 = a1_2 / a0_2;
-    a1_1 -= l1_2 * a0_1;
-    a1_8 -= l1_2 * a0_8;
     b1 -= l1_2 * b0;
-    if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
-    }
-    let l6_1 = a6_1 / a1_1;
-    a6_8 -= l6_1 * a1_8;
     b6 -= l6_1 * b1;
-    let l7_1 = a7_1 / a1_1;
-    a7_8 -= l7_1 * a1_8;
     b7 -= l7_1 * b1;
-    if !crate::usable(a8_8, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
-    }
-    let l6_8 = a6_8 / a8_8;
-    a6_6 -= l6_8 * a8_6;
-    let a6_7 = -(l6_8 * a8_7);
-    a6_12 -= l6_8 * a8_12;
-    a6_13 -= l6_8 * a8_13;
-    a6_14 -= l6_8 * a8_14;
     b6 -= l6_8 * b8;
-    let l7_8 = a7_8 / a8_8;
-    a7_6 -= l7_8 * a8_6;
-    a7_7 -= l7_8 * a8_7;
-    a7_12 -= l7_8 * a8_12;
-    a7_13 -= l7_8 * a8_13;
-    a7_14 -= l7_8 * a8_14;
     b7 -= l7_8 * b8;
-    if !crate::usable(a14_7, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
-    }
-    let l6_7 = a6_7 / a14_7;
-    a6_6 -= l6_7 * a14_6;
-    a6_12 -= l6_7 * a14_12;
-    a6_13 -= l6_7 * a14_13;
-    a6_14 -= l6_7 * a14_14;
     b6 -= l6_7 * b14;
-    let l7_7 = a7_7 / a14_7;
-    a7_6 -= l7_7 * a14_6;
-    a7_12 -= l7_7 * a14_12;
-    a7_13 -= l7_7 * a14_13;
-    a7_14 -= l7_7 * a14_14;
     b7 -= l7_7 * b14;
-    let l13_7 = a13_7 / a14_7;
-    a13_6 -= l13_7 * a14_6;
-    a13_12 -= l13_7 * a14_12;
-    a13_13 -= l13_7 * a14_13;
-    a13_14 -= l13_7 * a14_14;
     b13 -= l13_7 * b14;
-    if !crate::usable(a6_6, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
-    }
-    let l7_6 = a7_6 / a6_6;
-    a7_12 -= l7_6 * a6_12;
-    a7_13 -= l7_6 * a6_13;
-    a7_14 -= l7_6 * a6_14;
     b7 -= l7_6 * b6;
-    let l12_6 = a12_6 / a6_6;
-    a12_12 -= l12_6 * a6_12;
-    a12_13 -= l12_6 * a6_13;
-    a12_14 -= l12_6 * a6_14;
     b12 -= l12_6 * b6;
-    let l13_6 = a13_6 / a6_6;
-    a13_12 -= l13_6 * a6_12;
-    a13_13 -= l13_6 * a6_13;
-    a13_14 -= l13_6 * a6_14;
     b13 -= l13_6 * b6;
-    if !crate::usable(a7_14, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
-    }
-    let l12_14 = a12_14 / a7_14;
-    a12_12 -= l12_14 * a7_12;
-    a12_13 -= l12_14 * a7_13;
     b12 -= l12_14 * b7;
-    let l13_14 = a13_14 / a7_14;
-    a13_12 -= l13_14 * a7_12;
-    a13_13 -= l13_14 * a7_13;
     b13 -= l13_14 * b7;
-    if !crate::usable(a12_12, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
-    }
-    let l13_12 = a13_12 / a12_12;
-    a13_13 -= l13_12 * a12_13;
     b13 -= l13_12 * b12;
-    if !crate::usable(a13_13, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_1, e, rhs);
-    }
     let x13 = b13 / a13_13;
     let x12 = (b12 - a12_13 * x13) / a12_12;
     let x14 = (b7 - a7_12 * x12 - a7_13 * x13) / a7_14;
@@ -5192,12 +6190,12 @@ pub fn reactions_global_1(
     let x1 = (b1 - a1_8 * x8) / a1_1;
     let x2 = (b0 - a0_1 * x1 - a0_8 * x8) / a0_2;
     let x0 = (b2 - a2_2 * x2 - a2_8 * x8) / a2_0;
-    let x9 = (b9 - a9_12 * x12 - a9_13 * x13) / a9_9;
-    let x3 = (b3 - a3_12 * x12 - a3_13 * x13) / a3_3;
-    let x11 = (b11 - a11_12 * x12 - a11_13 * x13) / a11_11;
-    let x10 = (b10 - a10_12 * x12 - a10_13 * x13) / a10_10;
-    let x5 = (b5 - a5_12 * x12 - a5_13 * x13) / a5_5;
-    let x4 = (b4 - a4_12 * x12 - a4_13 * x13) / a4_4;
+    let x9 = -(b9 - a9_12 * x12 - a9_13 * x13);
+    let x3 = b3 - a3_12 * x12 - a3_13 * x13;
+    let x11 = -(b11 - a11_12 * x12 - a11_13 * x13);
+    let x10 = -(b10 - a10_12 * x12 - a10_13 * x13);
+    let x5 = b5 - a5_12 * x12 - a5_13 * x13;
+    let x4 = b4 - a4_12 * x12 - a4_13 * x13;
     Ok([x0, x1, x2, x3, x4, x5, x6, x7, x8, x9, x10, x11, x12, x13, x14])
 }
 /// Block `reactions_global_2`: its pattern and what its rows and columns are.
@@ -5208,18 +6206,27 @@ pub static REACTIONS_GLOBAL_2: crate::BlockInfo = crate::BlockInfo {
     equations: &["`cross_1`: force balance along A.e1"],
     unknowns: &["`input_pins`: force along A.e1"],
 };
-/// Solves block `reactions_global_2` from the coefficients and right-hand sides
-/// [`reactions_global_2_system`] returns.
+/// Eliminates block `reactions_global_2`'s coefficients, as [`reactions_global_2_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_2_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_global_2` for the right-hand sides [`reactions_global_2_rhs`] returns,
+/// from its factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
 pub fn reactions_global_2(
-    e: &[f64; 1],
+    f: &crate::Factored<0, 1>,
     rhs: &[f64; 1],
 ) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_GLOBAL_2, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = b0;
     Ok([x0])
 }
 /// Block `reactions_global_3`: its pattern and what its rows and columns are.
@@ -5233,30 +6240,43 @@ pub static REACTIONS_GLOBAL_3: crate::BlockInfo = crate::BlockInfo {
     ],
     unknowns: &["`thrust_bearing`: force along A.e1", "`ball_bearing`: force along A.e1"],
 };
-/// Solves block `reactions_global_3` from the coefficients and right-hand sides
-/// [`reactions_global_3_system`] returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_global_3(
-    e: &[f64; 4],
-    rhs: &[f64; 2],
-) -> Result<[f64; 2], crate::Singular> {
+/// Eliminates block `reactions_global_3`'s coefficients, as [`reactions_global_3_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_3_factor(e: &[f64; 4]) -> crate::Factored<2, 4> {
     let a0_0 = e[0];
     let a0_1 = e[1];
     let a1_0 = e[2];
     let mut a1_1 = e[3];
-    let b0 = rhs[0];
-    let mut b1 = rhs[1];
     let scale = crate::max_abs(e);
     let l1_0 = a1_0 / a0_0;
     a1_1 -= l1_0 * a0_1;
-    b1 -= l1_0 * b0;
     if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_3, e, rhs);
+        return crate::Factored::Dense(*e);
     }
+    crate::Factored::Planned([l1_0, a1_1])
+}
+/// Solves block `reactions_global_3` for the right-hand sides [`reactions_global_3_rhs`] returns,
+/// from its factors.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_3(
+    f: &crate::Factored<2, 4>,
+    rhs: &[f64; 2],
+) -> Result<[f64; 2], crate::Singular> {
+    let [l1_0, a1_1] = match f {
+        crate::Factored::Planned(f) => *f,
+        crate::Factored::Dense(e) => {
+            return crate::dense_solve(&REACTIONS_GLOBAL_3, e, rhs);
+        }
+    };
+    let b0 = rhs[0];
+    let mut b1 = rhs[1];
+    b1 -= l1_0 * b0;
     let x1 = b1 / a1_1;
-    let x0 = (b0 - a0_1 * x1) / a0_0;
+    let x0 = b0 - x1;
     Ok([x0, x1])
 }
 /// Block `reactions_global_4`: its pattern and what its rows and columns are.
@@ -5267,18 +6287,27 @@ pub static REACTIONS_GLOBAL_4: crate::BlockInfo = crate::BlockInfo {
     equations: &["`cross_1`: force balance along A.e2"],
     unknowns: &["`input_pins`: force along A.e2"],
 };
-/// Solves block `reactions_global_4` from the coefficients and right-hand sides
-/// [`reactions_global_4_system`] returns.
+/// Eliminates block `reactions_global_4`'s coefficients, as [`reactions_global_4_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_4_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_global_4` for the right-hand sides [`reactions_global_4_rhs`] returns,
+/// from its factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
 pub fn reactions_global_4(
-    e: &[f64; 1],
+    f: &crate::Factored<0, 1>,
     rhs: &[f64; 1],
 ) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_GLOBAL_4, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = b0;
     Ok([x0])
 }
 /// Block `reactions_global_5`: its pattern and what its rows and columns are.
@@ -5292,30 +6321,43 @@ pub static REACTIONS_GLOBAL_5: crate::BlockInfo = crate::BlockInfo {
     ],
     unknowns: &["`thrust_bearing`: force along A.e2", "`ball_bearing`: force along A.e2"],
 };
-/// Solves block `reactions_global_5` from the coefficients and right-hand sides
-/// [`reactions_global_5_system`] returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_global_5(
-    e: &[f64; 4],
-    rhs: &[f64; 2],
-) -> Result<[f64; 2], crate::Singular> {
+/// Eliminates block `reactions_global_5`'s coefficients, as [`reactions_global_5_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_5_factor(e: &[f64; 4]) -> crate::Factored<2, 4> {
     let a0_0 = e[0];
     let a0_1 = e[1];
     let a1_0 = e[2];
     let mut a1_1 = e[3];
-    let b0 = rhs[0];
-    let mut b1 = rhs[1];
     let scale = crate::max_abs(e);
     let l1_0 = a1_0 / a0_0;
     a1_1 -= l1_0 * a0_1;
-    b1 -= l1_0 * b0;
     if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_5, e, rhs);
+        return crate::Factored::Dense(*e);
     }
+    crate::Factored::Planned([l1_0, a1_1])
+}
+/// Solves block `reactions_global_5` for the right-hand sides [`reactions_global_5_rhs`] returns,
+/// from its factors.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_5(
+    f: &crate::Factored<2, 4>,
+    rhs: &[f64; 2],
+) -> Result<[f64; 2], crate::Singular> {
+    let [l1_0, a1_1] = match f {
+        crate::Factored::Planned(f) => *f,
+        crate::Factored::Dense(e) => {
+            return crate::dense_solve(&REACTIONS_GLOBAL_5, e, rhs);
+        }
+    };
+    let b0 = rhs[0];
+    let mut b1 = rhs[1];
+    b1 -= l1_0 * b0;
     let x1 = b1 / a1_1;
-    let x0 = (b0 - a0_1 * x1) / a0_0;
+    let x0 = b0 - x1;
     Ok([x0, x1])
 }
 /// Block `reactions_global_6`: its pattern and what its rows and columns are.
@@ -5326,18 +6368,27 @@ pub static REACTIONS_GLOBAL_6: crate::BlockInfo = crate::BlockInfo {
     equations: &["`cross_1`: force balance along A.e3"],
     unknowns: &["`input_pins`: force along A.e3"],
 };
-/// Solves block `reactions_global_6` from the coefficients and right-hand sides
-/// [`reactions_global_6_system`] returns.
+/// Eliminates block `reactions_global_6`'s coefficients, as [`reactions_global_6_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_6_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_global_6` for the right-hand sides [`reactions_global_6_rhs`] returns,
+/// from its factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
 pub fn reactions_global_6(
-    e: &[f64; 1],
+    f: &crate::Factored<0, 1>,
     rhs: &[f64; 1],
 ) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_GLOBAL_6, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = b0;
     Ok([x0])
 }
 /// Block `reactions_global_7`: its pattern and what its rows and columns are.
@@ -5348,18 +6399,27 @@ pub static REACTIONS_GLOBAL_7: crate::BlockInfo = crate::BlockInfo {
     equations: &["`main_shaft`: force balance along A.e3"],
     unknowns: &["`thrust_bearing`: force along A.e3"],
 };
-/// Solves block `reactions_global_7` from the coefficients and right-hand sides
-/// [`reactions_global_7_system`] returns.
+/// Eliminates block `reactions_global_7`'s coefficients, as [`reactions_global_7_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_7_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_global_7` for the right-hand sides [`reactions_global_7_rhs`] returns,
+/// from its factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
 pub fn reactions_global_7(
-    e: &[f64; 1],
+    f: &crate::Factored<0, 1>,
     rhs: &[f64; 1],
 ) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_GLOBAL_7, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = b0;
     Ok([x0])
 }
 /// Block `reactions_global_8`: its pattern and what its rows and columns are.
@@ -5370,18 +6430,27 @@ pub static REACTIONS_GLOBAL_8: crate::BlockInfo = crate::BlockInfo {
     equations: &["`main_shaft`: moment balance along A.e3"],
     unknowns: &["`input_torque`: moment along A.e3"],
 };
-/// Solves block `reactions_global_8` from the coefficients and right-hand sides
-/// [`reactions_global_8_system`] returns.
+/// Eliminates block `reactions_global_8`'s coefficients, as [`reactions_global_8_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_8_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_global_8` for the right-hand sides [`reactions_global_8_rhs`] returns,
+/// from its factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
 pub fn reactions_global_8(
-    e: &[f64; 1],
+    f: &crate::Factored<0, 1>,
     rhs: &[f64; 1],
 ) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_GLOBAL_8, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = b0;
     Ok([x0])
 }
 /// Block `reactions_global_9`: its pattern and what its rows and columns are.
@@ -5392,18 +6461,27 @@ pub static REACTIONS_GLOBAL_9: crate::BlockInfo = crate::BlockInfo {
     equations: &["`cross_2`: force balance along A.e1"],
     unknowns: &["`barrel_pins`: force along A.e1"],
 };
-/// Solves block `reactions_global_9` from the coefficients and right-hand sides
-/// [`reactions_global_9_system`] returns.
+/// Eliminates block `reactions_global_9`'s coefficients, as [`reactions_global_9_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_9_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_global_9` for the right-hand sides [`reactions_global_9_rhs`] returns,
+/// from its factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
 pub fn reactions_global_9(
-    e: &[f64; 1],
+    f: &crate::Factored<0, 1>,
     rhs: &[f64; 1],
 ) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_GLOBAL_9, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = -b0;
     Ok([x0])
 }
 /// Block `reactions_global_10`: its pattern and what its rows and columns are.
@@ -5414,18 +6492,27 @@ pub static REACTIONS_GLOBAL_10: crate::BlockInfo = crate::BlockInfo {
     equations: &["`cross_2`: force balance along A.e2"],
     unknowns: &["`barrel_pins`: force along A.e2"],
 };
-/// Solves block `reactions_global_10` from the coefficients and right-hand sides
-/// [`reactions_global_10_system`] returns.
+/// Eliminates block `reactions_global_10`'s coefficients, as [`reactions_global_10_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_10_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_global_10` for the right-hand sides [`reactions_global_10_rhs`] returns,
+/// from its factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
 pub fn reactions_global_10(
-    e: &[f64; 1],
+    f: &crate::Factored<0, 1>,
     rhs: &[f64; 1],
 ) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_GLOBAL_10, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = -b0;
     Ok([x0])
 }
 /// Block `reactions_global_11`: its pattern and what its rows and columns are.
@@ -5436,18 +6523,27 @@ pub static REACTIONS_GLOBAL_11: crate::BlockInfo = crate::BlockInfo {
     equations: &["`cross_2`: force balance along A.e3"],
     unknowns: &["`barrel_pins`: force along A.e3"],
 };
-/// Solves block `reactions_global_11` from the coefficients and right-hand sides
-/// [`reactions_global_11_system`] returns.
+/// Eliminates block `reactions_global_11`'s coefficients, as [`reactions_global_11_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_11_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_global_11` for the right-hand sides [`reactions_global_11_rhs`] returns,
+/// from its factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
 pub fn reactions_global_11(
-    e: &[f64; 1],
+    f: &crate::Factored<0, 1>,
     rhs: &[f64; 1],
 ) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_GLOBAL_11, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = -b0;
     Ok([x0])
 }
 /// Block `reactions_global_12`: its pattern and what its rows and columns are.
@@ -5461,30 +6557,43 @@ pub static REACTIONS_GLOBAL_12: crate::BlockInfo = crate::BlockInfo {
     ],
     unknowns: &["`needle_rear`: force along D.e1", "`needle_front`: force along D.e1"],
 };
-/// Solves block `reactions_global_12` from the coefficients and right-hand sides
-/// [`reactions_global_12_system`] returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_global_12(
-    e: &[f64; 4],
-    rhs: &[f64; 2],
-) -> Result<[f64; 2], crate::Singular> {
+/// Eliminates block `reactions_global_12`'s coefficients, as [`reactions_global_12_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_12_factor(e: &[f64; 4]) -> crate::Factored<2, 4> {
     let a0_0 = e[0];
     let a0_1 = e[1];
     let a1_0 = e[2];
     let mut a1_1 = e[3];
-    let b0 = rhs[0];
-    let mut b1 = rhs[1];
     let scale = crate::max_abs(e);
     let l1_0 = a1_0 / a0_0;
     a1_1 -= l1_0 * a0_1;
-    b1 -= l1_0 * b0;
     if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_12, e, rhs);
+        return crate::Factored::Dense(*e);
     }
+    crate::Factored::Planned([l1_0, a1_1])
+}
+/// Solves block `reactions_global_12` for the right-hand sides [`reactions_global_12_rhs`] returns,
+/// from its factors.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_12(
+    f: &crate::Factored<2, 4>,
+    rhs: &[f64; 2],
+) -> Result<[f64; 2], crate::Singular> {
+    let [l1_0, a1_1] = match f {
+        crate::Factored::Planned(f) => *f,
+        crate::Factored::Dense(e) => {
+            return crate::dense_solve(&REACTIONS_GLOBAL_12, e, rhs);
+        }
+    };
+    let b0 = rhs[0];
+    let mut b1 = rhs[1];
+    b1 -= l1_0 * b0;
     let x1 = b1 / a1_1;
-    let x0 = (b0 - a0_1 * x1) / a0_0;
+    let x0 = b0 - x1;
     Ok([x0, x1])
 }
 /// Block `reactions_global_13`: its pattern and what its rows and columns are.
@@ -5498,30 +6607,43 @@ pub static REACTIONS_GLOBAL_13: crate::BlockInfo = crate::BlockInfo {
     ],
     unknowns: &["`needle_rear`: force along D.e2", "`needle_front`: force along D.e2"],
 };
-/// Solves block `reactions_global_13` from the coefficients and right-hand sides
-/// [`reactions_global_13_system`] returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_global_13(
-    e: &[f64; 4],
-    rhs: &[f64; 2],
-) -> Result<[f64; 2], crate::Singular> {
+/// Eliminates block `reactions_global_13`'s coefficients, as [`reactions_global_13_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_13_factor(e: &[f64; 4]) -> crate::Factored<2, 4> {
     let a0_0 = e[0];
     let a0_1 = e[1];
     let a1_0 = e[2];
     let mut a1_1 = e[3];
-    let b0 = rhs[0];
-    let mut b1 = rhs[1];
     let scale = crate::max_abs(e);
     let l1_0 = a1_0 / a0_0;
     a1_1 -= l1_0 * a0_1;
-    b1 -= l1_0 * b0;
     if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_13, e, rhs);
+        return crate::Factored::Dense(*e);
     }
+    crate::Factored::Planned([l1_0, a1_1])
+}
+/// Solves block `reactions_global_13` for the right-hand sides [`reactions_global_13_rhs`] returns,
+/// from its factors.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_13(
+    f: &crate::Factored<2, 4>,
+    rhs: &[f64; 2],
+) -> Result<[f64; 2], crate::Singular> {
+    let [l1_0, a1_1] = match f {
+        crate::Factored::Planned(f) => *f,
+        crate::Factored::Dense(e) => {
+            return crate::dense_solve(&REACTIONS_GLOBAL_13, e, rhs);
+        }
+    };
+    let b0 = rhs[0];
+    let mut b1 = rhs[1];
+    b1 -= l1_0 * b0;
     let x1 = b1 / a1_1;
-    let x0 = (b0 - a0_1 * x1) / a0_0;
+    let x0 = b0 - x1;
     Ok([x0, x1])
 }
 /// Block `reactions_global_14`: its pattern and what its rows and columns are.
@@ -5532,18 +6654,27 @@ pub static REACTIONS_GLOBAL_14: crate::BlockInfo = crate::BlockInfo {
     equations: &["`barrel`: force balance along D.e3"],
     unknowns: &["`barrel_thrust`: force along D.e3"],
 };
-/// Solves block `reactions_global_14` from the coefficients and right-hand sides
-/// [`reactions_global_14_system`] returns.
+/// Eliminates block `reactions_global_14`'s coefficients, as [`reactions_global_14_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_14_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_global_14` for the right-hand sides [`reactions_global_14_rhs`] returns,
+/// from its factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
 pub fn reactions_global_14(
-    e: &[f64; 1],
+    f: &crate::Factored<0, 1>,
     rhs: &[f64; 1],
 ) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_GLOBAL_14, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = b0;
     Ok([x0])
 }
 /// Block `reactions_global_15`: its pattern and what its rows and columns are.
@@ -5554,18 +6685,27 @@ pub static REACTIONS_GLOBAL_15: crate::BlockInfo = crate::BlockInfo {
     equations: &["`yoke`: force balance along A.e1"],
     unknowns: &["`yoke_pin_suction`: force along A.e1"],
 };
-/// Solves block `reactions_global_15` from the coefficients and right-hand sides
-/// [`reactions_global_15_system`] returns.
+/// Eliminates block `reactions_global_15`'s coefficients, as [`reactions_global_15_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_15_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_global_15` for the right-hand sides [`reactions_global_15_rhs`] returns,
+/// from its factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
 pub fn reactions_global_15(
-    e: &[f64; 1],
+    f: &crate::Factored<0, 1>,
     rhs: &[f64; 1],
 ) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_GLOBAL_15, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = b0;
     Ok([x0])
 }
 /// Block `reactions_global_16`: its pattern and what its rows and columns are.
@@ -5619,15 +6759,11 @@ pub static REACTIONS_GLOBAL_16: crate::BlockInfo = crate::BlockInfo {
         "`link_pin_yoke`: force along A.e2",
     ],
 };
-/// Solves block `reactions_global_16` from the coefficients and right-hand sides
-/// [`reactions_global_16_system`] returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_global_16(
-    e: &[f64; 24],
-    rhs: &[f64; 8],
-) -> Result<[f64; 8], crate::Singular> {
+/// Eliminates block `reactions_global_16`'s coefficients, as [`reactions_global_16_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_16_factor(e: &[f64; 24]) -> crate::Factored<17, 24> {
     let a0_0 = e[0];
     let a0_4 = e[1];
     let a0_7 = e[2];
@@ -5652,6 +6788,78 @@ pub fn reactions_global_16(
     let a7_5 = e[21];
     let a7_6 = e[22];
     let mut a7_7 = e[23];
+    let scale = crate::max_abs(e);
+    let l7_5 = a7_5 / a5_5;
+    a7_7 -= l7_5 * a5_7;
+    let l7_6 = a7_6 / a6_6;
+    a7_1 -= l7_6 * a6_1;
+    let l2_0 = a2_0 / a0_0;
+    a2_4 -= l2_0 * a0_4;
+    a2_7 -= l2_0 * a0_7;
+    let l4_0 = a4_0 / a0_0;
+    a4_4 -= l4_0 * a0_4;
+    let a4_7 = -(l4_0 * a0_7);
+    let l2_1 = a2_1 / a1_1;
+    a2_2 -= l2_1 * a1_2;
+    a2_3 -= l2_1 * a1_3;
+    let l7_1 = a7_1 / a1_1;
+    let mut a7_2 = -(l7_1 * a1_2);
+    let mut a7_3 = -(l7_1 * a1_3);
+    if !crate::usable(a4_4, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    let l2_4 = a2_4 / a4_4;
+    a2_7 -= l2_4 * a4_7;
+    if !crate::usable(a2_7, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    let l7_7 = a7_7 / a2_7;
+    a7_2 -= l7_7 * a2_2;
+    a7_3 -= l7_7 * a2_3;
+    if !crate::usable(a3_2, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    let l7_2 = a7_2 / a3_2;
+    a7_3 -= l7_2 * a3_3;
+    if !crate::usable(a7_3, scale, crate::PLANNED_PIVOT_MIN) {
+        return crate::Factored::Dense(*e);
+    }
+    crate::Factored::Planned([
+        l7_5,
+        l7_6,
+        l2_0,
+        l4_0,
+        l2_1,
+        l7_1,
+        l2_4,
+        l7_7,
+        l7_2,
+        a7_3,
+        a3_3,
+        a3_2,
+        a2_2,
+        a2_3,
+        a2_7,
+        a4_7,
+        a4_4,
+    ])
+}
+/// Solves block `reactions_global_16` for the right-hand sides [`reactions_global_16_rhs`] returns,
+/// from its factors.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_16(
+    f: &crate::Factored<17, 24>,
+    rhs: &[f64; 8],
+) -> Result<[f64; 8], crate::Singular> {
+    let [l7_5, l7_6, l2_0, l4_0, l2_1, l7_1, l2_4, l7_7, l7_2, a7_3, a3_3, a3_2, a2_2,
+    a2_3, a2_7, a4_7, a4_4] = match f {
+        crate::Factored::Planned(f) => *f,
+        crate::Factored::Dense(e) => {
+            return crate::dense_solve(&REACTIONS_GLOBAL_16, e, rhs);
+        }
+    };
     let b0 = rhs[0];
     let b1 = rhs[1];
     let mut b2 = rhs[2];
@@ -5660,59 +6868,23 @@ pub fn reactions_global_16(
     let b5 = rhs[5];
     let b6 = rhs[6];
     let mut b7 = rhs[7];
-    let scale = crate::max_abs(e);
-    let l7_5 = a7_5 / a5_5;
-    a7_7 -= l7_5 * a5_7;
     b7 -= l7_5 * b5;
-    let l7_6 = a7_6 / a6_6;
-    a7_1 -= l7_6 * a6_1;
     b7 -= l7_6 * b6;
-    let l2_0 = a2_0 / a0_0;
-    a2_4 -= l2_0 * a0_4;
-    a2_7 -= l2_0 * a0_7;
     b2 -= l2_0 * b0;
-    let l4_0 = a4_0 / a0_0;
-    a4_4 -= l4_0 * a0_4;
-    let a4_7 = -(l4_0 * a0_7);
     b4 -= l4_0 * b0;
-    let l2_1 = a2_1 / a1_1;
-    a2_2 -= l2_1 * a1_2;
-    a2_3 -= l2_1 * a1_3;
     b2 -= l2_1 * b1;
-    let l7_1 = a7_1 / a1_1;
-    let mut a7_2 = -(l7_1 * a1_2);
-    let mut a7_3 = -(l7_1 * a1_3);
     b7 -= l7_1 * b1;
-    if !crate::usable(a4_4, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_16, e, rhs);
-    }
-    let l2_4 = a2_4 / a4_4;
-    a2_7 -= l2_4 * a4_7;
     b2 -= l2_4 * b4;
-    if !crate::usable(a2_7, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_16, e, rhs);
-    }
-    let l7_7 = a7_7 / a2_7;
-    a7_2 -= l7_7 * a2_2;
-    a7_3 -= l7_7 * a2_3;
     b7 -= l7_7 * b2;
-    if !crate::usable(a3_2, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_16, e, rhs);
-    }
-    let l7_2 = a7_2 / a3_2;
-    a7_3 -= l7_2 * a3_3;
     b7 -= l7_2 * b3;
-    if !crate::usable(a7_3, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_16, e, rhs);
-    }
     let x3 = b7 / a7_3;
     let x2 = (b3 - a3_3 * x3) / a3_2;
     let x7 = (b2 - a2_2 * x2 - a2_3 * x3) / a2_7;
     let x4 = (b4 - a4_7 * x7) / a4_4;
-    let x1 = (b1 - a1_2 * x2 - a1_3 * x3) / a1_1;
-    let x0 = (b0 - a0_4 * x4 - a0_7 * x7) / a0_0;
-    let x6 = (b6 - a6_1 * x1) / a6_6;
-    let x5 = (b5 - a5_7 * x7) / a5_5;
+    let x1 = -(b1 - x2 - x3);
+    let x0 = b0 - x4 + x7;
+    let x6 = b6 - x1;
+    let x5 = b5 - x7;
     Ok([x0, x1, x2, x3, x4, x5, x6, x7])
 }
 /// Block `reactions_global_17`: its pattern and what its rows and columns are.
@@ -5726,31 +6898,44 @@ pub static REACTIONS_GLOBAL_17: crate::BlockInfo = crate::BlockInfo {
         "`ram_bore`: force along [0, cos(eps), -sin(eps)]",
     ],
 };
-/// Solves block `reactions_global_17` from the coefficients and right-hand sides
-/// [`reactions_global_17_system`] returns.
-///
-/// # Errors
-/// A block that is singular even with partial pivoting.
-pub fn reactions_global_17(
-    e: &[f64; 4],
-    rhs: &[f64; 2],
-) -> Result<[f64; 2], crate::Singular> {
+/// Eliminates block `reactions_global_17`'s coefficients, as [`reactions_global_17_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_17_factor(e: &[f64; 4]) -> crate::Factored<4, 4> {
     let a0_0 = e[0];
     let a0_1 = e[1];
     let a1_0 = e[2];
     let mut a1_1 = e[3];
-    let b0 = rhs[0];
-    let mut b1 = rhs[1];
     let scale = crate::max_abs(e);
     if !crate::usable(a0_0, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_17, e, rhs);
+        return crate::Factored::Dense(*e);
     }
     let l1_0 = a1_0 / a0_0;
     a1_1 -= l1_0 * a0_1;
-    b1 -= l1_0 * b0;
     if !crate::usable(a1_1, scale, crate::PLANNED_PIVOT_MIN) {
-        return crate::dense_solve(&REACTIONS_GLOBAL_17, e, rhs);
+        return crate::Factored::Dense(*e);
     }
+    crate::Factored::Planned([l1_0, a1_1, a0_1, a0_0])
+}
+/// Solves block `reactions_global_17` for the right-hand sides [`reactions_global_17_rhs`] returns,
+/// from its factors.
+///
+/// # Errors
+/// A block that is singular even with partial pivoting.
+pub fn reactions_global_17(
+    f: &crate::Factored<4, 4>,
+    rhs: &[f64; 2],
+) -> Result<[f64; 2], crate::Singular> {
+    let [l1_0, a1_1, a0_1, a0_0] = match f {
+        crate::Factored::Planned(f) => *f,
+        crate::Factored::Dense(e) => {
+            return crate::dense_solve(&REACTIONS_GLOBAL_17, e, rhs);
+        }
+    };
+    let b0 = rhs[0];
+    let mut b1 = rhs[1];
+    b1 -= l1_0 * b0;
     let x1 = b1 / a1_1;
     let x0 = (b0 - a0_1 * x1) / a0_0;
     Ok([x0, x1])
@@ -5763,19 +6948,334 @@ pub static REACTIONS_GLOBAL_18: crate::BlockInfo = crate::BlockInfo {
     equations: &["`ram`: moment balance along A.e1"],
     unknowns: &["`ram_bore`: moment along A.e1"],
 };
-/// Solves block `reactions_global_18` from the coefficients and right-hand sides
-/// [`reactions_global_18_system`] returns.
+/// Eliminates block `reactions_global_18`'s coefficients, as [`reactions_global_18_coefficients`]
+/// returns them: the multipliers, the eliminated rows and the pivots every solve at these positions
+/// and velocities reads.
+#[must_use]
+pub fn reactions_global_18_factor(_e: &[f64; 1]) -> crate::Factored<0, 1> {
+    crate::Factored::Planned([])
+}
+/// Solves block `reactions_global_18` for the right-hand sides [`reactions_global_18_rhs`] returns,
+/// from its factors.
 ///
 /// # Errors
 /// A block that is singular even with partial pivoting.
 pub fn reactions_global_18(
-    e: &[f64; 1],
+    f: &crate::Factored<0, 1>,
     rhs: &[f64; 1],
 ) -> Result<[f64; 1], crate::Singular> {
-    let a0_0 = e[0];
+    if let crate::Factored::Dense(e) = f {
+        return crate::dense_solve(&REACTIONS_GLOBAL_18, e, rhs);
+    }
     let b0 = rhs[0];
-    let x0 = b0 / a0_0;
+    let x0 = b0;
     Ok([x0])
+}
+/// Every block of the global bodies, factored once per positions and velocities.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FactorsGlobal {
+    pub(crate) reactions_global_0: crate::Factored<14, 14>,
+    pub(crate) reactions_global_1: crate::Factored<65, 70>,
+    pub(crate) reactions_global_2: crate::Factored<0, 1>,
+    pub(crate) reactions_global_3: crate::Factored<2, 4>,
+    pub(crate) reactions_global_4: crate::Factored<0, 1>,
+    pub(crate) reactions_global_5: crate::Factored<2, 4>,
+    pub(crate) reactions_global_6: crate::Factored<0, 1>,
+    pub(crate) reactions_global_7: crate::Factored<0, 1>,
+    pub(crate) reactions_global_8: crate::Factored<0, 1>,
+    pub(crate) reactions_global_9: crate::Factored<0, 1>,
+    pub(crate) reactions_global_10: crate::Factored<0, 1>,
+    pub(crate) reactions_global_11: crate::Factored<0, 1>,
+    pub(crate) reactions_global_12: crate::Factored<2, 4>,
+    pub(crate) reactions_global_13: crate::Factored<2, 4>,
+    pub(crate) reactions_global_14: crate::Factored<0, 1>,
+    pub(crate) reactions_global_15: crate::Factored<0, 1>,
+    pub(crate) reactions_global_16: crate::Factored<17, 24>,
+    pub(crate) reactions_global_17: crate::Factored<4, 4>,
+    pub(crate) reactions_global_18: crate::Factored<0, 1>,
+}
+impl FactorsGlobal {
+    /// Not yet factored.
+    pub const UNSET: FactorsGlobal = FactorsGlobal {
+        reactions_global_0: crate::Factored::UNSET,
+        reactions_global_1: crate::Factored::UNSET,
+        reactions_global_2: crate::Factored::UNSET,
+        reactions_global_3: crate::Factored::UNSET,
+        reactions_global_4: crate::Factored::UNSET,
+        reactions_global_5: crate::Factored::UNSET,
+        reactions_global_6: crate::Factored::UNSET,
+        reactions_global_7: crate::Factored::UNSET,
+        reactions_global_8: crate::Factored::UNSET,
+        reactions_global_9: crate::Factored::UNSET,
+        reactions_global_10: crate::Factored::UNSET,
+        reactions_global_11: crate::Factored::UNSET,
+        reactions_global_12: crate::Factored::UNSET,
+        reactions_global_13: crate::Factored::UNSET,
+        reactions_global_14: crate::Factored::UNSET,
+        reactions_global_15: crate::Factored::UNSET,
+        reactions_global_16: crate::Factored::UNSET,
+        reactions_global_17: crate::Factored::UNSET,
+        reactions_global_18: crate::Factored::UNSET,
+    };
+}
+/// Factors every block of the global bodies from the motion in `v.global_motion`: the motion's
+/// table computes it with the motion, for every solve and every iterate of the accelerations at its
+/// positions and velocities.
+#[must_use]
+pub fn factor_global(
+    p: &crate::Params,
+    q: &crate::Coords,
+    v: &crate::Vars,
+) -> FactorsGlobal {
+    FactorsGlobal {
+        reactions_global_0: crate::reactions_global_0_factor(
+            &crate::reactions_global_0_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_1: crate::reactions_global_1_factor(
+            &crate::reactions_global_1_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_2: crate::reactions_global_2_factor(
+            &crate::reactions_global_2_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_3: crate::reactions_global_3_factor(
+            &crate::reactions_global_3_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_4: crate::reactions_global_4_factor(
+            &crate::reactions_global_4_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_5: crate::reactions_global_5_factor(
+            &crate::reactions_global_5_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_6: crate::reactions_global_6_factor(
+            &crate::reactions_global_6_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_7: crate::reactions_global_7_factor(
+            &crate::reactions_global_7_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_8: crate::reactions_global_8_factor(
+            &crate::reactions_global_8_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_9: crate::reactions_global_9_factor(
+            &crate::reactions_global_9_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_10: crate::reactions_global_10_factor(
+            &crate::reactions_global_10_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_11: crate::reactions_global_11_factor(
+            &crate::reactions_global_11_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_12: crate::reactions_global_12_factor(
+            &crate::reactions_global_12_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_13: crate::reactions_global_13_factor(
+            &crate::reactions_global_13_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_14: crate::reactions_global_14_factor(
+            &crate::reactions_global_14_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_15: crate::reactions_global_15_factor(
+            &crate::reactions_global_15_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_16: crate::reactions_global_16_factor(
+            &crate::reactions_global_16_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_17: crate::reactions_global_17_factor(
+            &crate::reactions_global_17_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+        reactions_global_18: crate::reactions_global_18_factor(
+            &crate::reactions_global_18_coefficients(
+                p,
+                q,
+                v.global,
+                v.ext_global,
+                v.sums,
+                v.lam_global,
+                v.lam_sums,
+                v.sources,
+                &v.global_motion.reactions,
+            ),
+        ),
+    }
 }
 /// The reaction components of the global bodies, in the order of the scope's slice: the blocks
 /// [`reactions_global_0`], [`reactions_global_1`], [`reactions_global_2`], [`reactions_global_3`],
@@ -5797,36 +7297,40 @@ pub fn reactions_global(
     v: &crate::Vars,
     lam: &mut [f64; 114],
 ) -> Result<(), crate::Singular> {
-    let (e, rhs) = crate::reactions_global_0_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_0(&e, &rhs)?;
+    let x = crate::reactions_global_0(
+        &v.global_motion.factors.reactions_global_0,
+        &crate::reactions_global_0_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[30] = x[0];
     lam[24] = x[1];
     lam[25] = x[2];
     lam[29] = x[3];
-    let (e, rhs) = crate::reactions_global_1_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_1(&e, &rhs)?;
+    let x = crate::reactions_global_1(
+        &v.global_motion.factors.reactions_global_1,
+        &crate::reactions_global_1_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[10] = x[0];
     lam[14] = x[1];
     lam[9] = x[2];
@@ -5842,219 +7346,249 @@ pub fn reactions_global(
     lam[16] = x[12];
     lam[17] = x[13];
     lam[18] = x[14];
-    let (e, rhs) = crate::reactions_global_2_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_2(&e, &rhs)?;
+    let x = crate::reactions_global_2(
+        &v.global_motion.factors.reactions_global_2,
+        &crate::reactions_global_2_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[6] = x[0];
-    let (e, rhs) = crate::reactions_global_3_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_3(&e, &rhs)?;
+    let x = crate::reactions_global_3(
+        &v.global_motion.factors.reactions_global_3,
+        &crate::reactions_global_3_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[2] = x[0];
     lam[0] = x[1];
-    let (e, rhs) = crate::reactions_global_4_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_4(&e, &rhs)?;
+    let x = crate::reactions_global_4(
+        &v.global_motion.factors.reactions_global_4,
+        &crate::reactions_global_4_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[7] = x[0];
-    let (e, rhs) = crate::reactions_global_5_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_5(&e, &rhs)?;
+    let x = crate::reactions_global_5(
+        &v.global_motion.factors.reactions_global_5,
+        &crate::reactions_global_5_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[3] = x[0];
     lam[1] = x[1];
-    let (e, rhs) = crate::reactions_global_6_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_6(&e, &rhs)?;
+    let x = crate::reactions_global_6(
+        &v.global_motion.factors.reactions_global_6,
+        &crate::reactions_global_6_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[8] = x[0];
-    let (e, rhs) = crate::reactions_global_7_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_7(&e, &rhs)?;
+    let x = crate::reactions_global_7(
+        &v.global_motion.factors.reactions_global_7,
+        &crate::reactions_global_7_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[4] = x[0];
-    let (e, rhs) = crate::reactions_global_8_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_8(&e, &rhs)?;
+    let x = crate::reactions_global_8(
+        &v.global_motion.factors.reactions_global_8,
+        &crate::reactions_global_8_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[5] = x[0];
-    let (e, rhs) = crate::reactions_global_9_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_9(&e, &rhs)?;
+    let x = crate::reactions_global_9(
+        &v.global_motion.factors.reactions_global_9,
+        &crate::reactions_global_9_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[26] = x[0];
-    let (e, rhs) = crate::reactions_global_10_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_10(&e, &rhs)?;
+    let x = crate::reactions_global_10(
+        &v.global_motion.factors.reactions_global_10,
+        &crate::reactions_global_10_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[27] = x[0];
-    let (e, rhs) = crate::reactions_global_11_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_11(&e, &rhs)?;
+    let x = crate::reactions_global_11(
+        &v.global_motion.factors.reactions_global_11,
+        &crate::reactions_global_11_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[28] = x[0];
-    let (e, rhs) = crate::reactions_global_12_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_12(&e, &rhs)?;
+    let x = crate::reactions_global_12(
+        &v.global_motion.factors.reactions_global_12,
+        &crate::reactions_global_12_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[33] = x[0];
     lam[31] = x[1];
-    let (e, rhs) = crate::reactions_global_13_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_13(&e, &rhs)?;
+    let x = crate::reactions_global_13(
+        &v.global_motion.factors.reactions_global_13,
+        &crate::reactions_global_13_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[34] = x[0];
     lam[32] = x[1];
-    let (e, rhs) = crate::reactions_global_14_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_14(&e, &rhs)?;
+    let x = crate::reactions_global_14(
+        &v.global_motion.factors.reactions_global_14,
+        &crate::reactions_global_14_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[35] = x[0];
-    let (e, rhs) = crate::reactions_global_15_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_15(&e, &rhs)?;
+    let x = crate::reactions_global_15(
+        &v.global_motion.factors.reactions_global_15,
+        &crate::reactions_global_15_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[36] = x[0];
-    let (e, rhs) = crate::reactions_global_16_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_16(&e, &rhs)?;
+    let x = crate::reactions_global_16(
+        &v.global_motion.factors.reactions_global_16,
+        &crate::reactions_global_16_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[37] = x[0];
     lam[42] = x[1];
     lam[38] = x[2];
@@ -6063,34 +7597,38 @@ pub fn reactions_global(
     lam[43] = x[5];
     lam[44] = x[6];
     lam[41] = x[7];
-    let (e, rhs) = crate::reactions_global_17_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_17(&e, &rhs)?;
+    let x = crate::reactions_global_17(
+        &v.global_motion.factors.reactions_global_17,
+        &crate::reactions_global_17_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[47] = x[0];
     lam[45] = x[1];
-    let (e, rhs) = crate::reactions_global_18_system(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        lam,
-        v.lam_sums,
-        v.sources,
-        &v.global_motion.reactions,
-        &v.stage.reactions,
-    );
-    let x = crate::reactions_global_18(&e, &rhs)?;
+    let x = crate::reactions_global_18(
+        &v.global_motion.factors.reactions_global_18,
+        &crate::reactions_global_18_rhs(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            lam,
+            v.lam_sums,
+            v.sources,
+            &v.global_motion.reactions,
+            &v.stage.reactions,
+        ),
+    )?;
     lam[46] = x[0];
     Ok(())
 }

@@ -5538,11 +5538,13 @@ impl RatesMember {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReactionsMotion {
     pub(crate) i: MotionIReactions,
+    pub(crate) factors_i: crate::FactorsI,
 }
 impl ReactionsMotion {
     /// Nothing computed yet.
     pub const UNSET: ReactionsMotion = ReactionsMotion {
         i: MotionIReactions::UNSET,
+        factors_i: crate::FactorsI::UNSET,
     };
 }
 /// What one member's reactions share at one instant, a field per family: the runtime computes it
@@ -5576,11 +5578,13 @@ impl DynamicsMember {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GlobalMotion {
     pub(crate) reactions: MotionGlobalReactions,
+    pub(crate) factors: crate::FactorsGlobal,
 }
 impl GlobalMotion {
     /// Nothing computed yet.
     pub const UNSET: GlobalMotion = GlobalMotion {
         reactions: MotionGlobalReactions::UNSET,
+        factors: crate::FactorsGlobal::UNSET,
     };
 }
 /// What the global reaction blocks share at one instant: the runtime computes it with the global
@@ -5675,7 +5679,8 @@ pub struct FamilyReactions {
     /// variables of `v` and the prelude, for `member_stage`, `solve`, `sums`
     /// and `friction` to read through `v.reactions_motion`: what the
     /// member's blocks share that reads no acceleration, the same for
-    /// every iterate of the free coordinates' accelerations.
+    /// every iterate of the free coordinates' accelerations, and the
+    /// blocks factored at it.
     pub member_motion: MemberStageFn<ReactionsMotion>,
     /// Fills a member's stage of the reaction solve from the member's
     /// variables of `v`, the prelude and the motion, for `solve` to read
@@ -5706,7 +5711,8 @@ pub struct GlobalReactions {
     /// Fills the global motion of the reaction solve from the global
     /// variables and the sums of `v`, for `stage`, `solve`, `friction`
     /// and the global generalized forces to read through
-    /// `v.global_motion`: what they share that reads no acceleration.
+    /// `v.global_motion`: what they share that reads no acceleration,
+    /// and the global blocks factored at it.
     pub motion: GlobalStageFn<GlobalMotion>,
     /// Fills the global stage of the reaction solve from the global
     /// variables and the sums of `v` and `v.global_motion`, for `solve`
@@ -6330,17 +6336,28 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
             v.ext_global,
             &mut out.i,
         ),
-        member_motion: |p, q, v, i, out| crate::motion_i_reactions(
-            p,
-            q,
-            v.own,
-            v.global,
-            v.ext_own,
-            v.ext_global,
-            &v.reactions_prelude.i,
-            i,
-            &mut out.i,
-        ),
+        member_motion: |p, q, v, i, out| {
+            crate::motion_i_reactions(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                &v.reactions_prelude.i,
+                i,
+                &mut out.i,
+            );
+            out.factors_i = crate::factor_i(
+                p,
+                q,
+                &crate::Vars {
+                    reactions_motion: out,
+                    ..*v
+                },
+                i,
+            );
+        },
         member_stage: |p, q, v, i, out| crate::member_i_reactions(
             p,
             q,
@@ -6408,14 +6425,24 @@ pub static GLOBAL_REACTIONS: Option<GlobalReactions> = Some(GlobalReactions {
     ],
     n_sums: 18,
     n_friction: 66,
-    motion: |p, q, v, out| crate::motion_global_reactions(
-        p,
-        q,
-        v.global,
-        v.ext_global,
-        v.sums,
-        &mut out.reactions,
-    ),
+    motion: |p, q, v, out| {
+        crate::motion_global_reactions(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            v.sums,
+            &mut out.reactions,
+        );
+        out.factors = crate::factor_global(
+            p,
+            q,
+            &crate::Vars {
+                global_motion: out,
+                ..*v
+            },
+        );
+    },
     stage: |p, q, v, out| crate::stage_global_reactions(
         p,
         q,
@@ -6473,6 +6500,21 @@ pub struct BlockInfo {
     pub equations: &'static [&'static str],
     /// Which reaction each column is.
     pub unknowns: &'static [&'static str],
+}
+/// A reaction block factored at one position and velocity: its
+/// elimination's `K` values that every solve there reads, or, where a
+/// planned pivot vanished, its `E` coefficients for partial pivoting.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Factored<const K: usize, const E: usize> {
+    /// The planned elimination's multipliers, eliminated rows and pivots,
+    /// in the order the block's solve reads them.
+    Planned([f64; K]),
+    /// The coefficients, for [`dense_solve`] at each solve.
+    Dense([f64; E]),
+}
+impl<const K: usize, const E: usize> Factored<K, E> {
+    /// Not yet factored: NaN, so that a solve before the factoring shows.
+    pub const UNSET: Self = Factored::Planned([f64::NAN; K]);
 }
 /// Solves a reaction block by Gaussian elimination with partial pivoting:
 /// the fallback of the planned elimination at states where a planned pivot

@@ -208,17 +208,18 @@ pub fn model_json(plan: &Input, model_path: &str, stats: &HashMap<&str, super::S
             "signature": match f.signature { Signature::Kinematic(_) => "kinematic", Signature::Family(_) => "family", Signature::Global => "global", Signature::Prelude(_) => "prelude", Signature::Member(_) => "member", Signature::GlobalStage => "global stage" },
             "ops": stats[f.name.as_str()].ops,
         });
-        // A reaction block's outputs are its coefficients, then its right-hand
-        // sides; the linear system they form is solved for the unknowns.
+        // A reaction block's coefficients, with the function of its right-hand
+        // sides: the linear system they form is solved for the unknowns.
         if let Some(b) = plan
             .reactions
             .scopes
             .iter()
             .flat_map(|s| &s.blocks)
-            .find(|b| b.system == f.name)
+            .find(|b| b.coefficients == f.name)
         {
             let e = &b.elimination;
             head["block"] = json!({
+                "rhs": b.rhs,
                 "n": e.n,
                 "positions": b.positions,
                 "entries": e.entries,

@@ -20,6 +20,7 @@ pub fn of(model: &Model, family: Option<usize>, word: &str, name: &str) -> Strin
 pub fn of_function(model: &Model, f: &Function) -> String {
     let word = match f.kind {
         Kind::Mass => "body",
+        Kind::Coefficients => "reactions",
         k => k.word(),
     };
     of(model, f.family, word, &f.entity)

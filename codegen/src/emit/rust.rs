@@ -412,21 +412,27 @@ impl<'p> RustFiles<'p> {
     /// sums, and the functions that chain the blocks of each scope.
     pub fn reactions_module(&self) -> (String, Vec<(String, Stats)>) {
         let (mut items, mut bodies, mut stats) = (Vec::new(), Vec::new(), Vec::new());
-        let kinds = [
-            Kind::Mass,
-            Kind::Joint,
-            Kind::Load,
-            Kind::Reaction,
-            Kind::Friction,
+        // A block's coefficients stand next to its right-hand sides.
+        let kinds: [&[Kind]; 5] = [
+            &[Kind::Mass],
+            &[Kind::Joint],
+            &[Kind::Load],
+            &[Kind::Coefficients, Kind::Reaction],
+            &[Kind::Friction],
         ];
-        for kind in kinds {
-            let fs = self.plan.functions.iter().filter(|f| f.kind == kind);
+        for kinds in kinds {
+            let fs = self
+                .plan
+                .functions
+                .iter()
+                .filter(|f| kinds.contains(&f.kind));
             self.functions(fs, &mut items, &mut bodies, &mut stats);
         }
         for s in &self.plan.reactions.scopes {
             for b in &s.blocks {
                 items.push(super::solve::elimination(b));
             }
+            items.push(super::solve::factors(self.plan, s));
             items.push(super::solve::driver(self.plan, s));
         }
         items.push(super::solve::tolerance());

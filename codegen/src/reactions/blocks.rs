@@ -192,30 +192,50 @@ pub(super) fn solve_scope(
             solved[c] = true;
         }
         let first_body = &model.bodies[eqs[rows[0]].body];
-        let system = format!("{block_name}_system");
+        let signature = match scope {
+            Some(f) => Signature::Family(f),
+            None => Signature::Global,
+        };
+        let rows_doc = eq_labels
+            .iter()
+            .map(|l| format!("- {l}"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let cols_doc = un_labels
+            .iter()
+            .map(|l| format!("- {l}"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let coefficients = format!("{block_name}_coefficients");
+        functions.push(Function {
+            kind: Kind::Coefficients,
+            entity: block_name.clone(),
+            name: coefficients.clone(),
+            family: scope,
+            signature,
+            span: first_body.span,
+            doc: Some(format!(
+                "The coefficients of block `{block_name}`, eliminated once per positions and velocities: rows are\n{rows_doc}\n\ncolumns are\n{cols_doc}"
+            )),
+            ret: Ret::Array(coefs),
+        });
+        let rhs_name = format!("{block_name}_rhs");
         functions.push(Function {
             kind: Kind::Reaction,
             entity: block_name.clone(),
-            name: system.clone(),
+            name: rhs_name.clone(),
             family: scope,
-            signature: match scope {
-                Some(f) => Signature::Family(f),
-                None => Signature::Global,
-            },
+            signature,
             span: first_body.span,
             doc: Some(format!(
-                "The coefficients and right-hand sides of block `{block_name}`: rows are\n{}\n\ncolumns are\n{}",
-                eq_labels.iter().map(|l| format!("- {l}")).collect::<Vec<_>>().join("\n"),
-                un_labels.iter().map(|l| format!("- {l}")).collect::<Vec<_>>().join("\n"),
+                "The right-hand sides of block `{block_name}`, one per row:\n{rows_doc}"
             )),
-            ret: Ret::Tuple(vec![
-                ("coefficients", Ret::Array(coefs)),
-                ("right-hand sides", Ret::Array(rhs)),
-            ]),
+            ret: Ret::Array(rhs),
         });
         solve.blocks.push(Block {
             name: block_name.clone(),
-            system,
+            coefficients,
+            rhs: rhs_name,
             positions: cols.clone(),
             elimination: Elimination {
                 n,

@@ -70,8 +70,8 @@ pub struct Step {
 pub struct Elimination {
     /// The block's size.
     pub n: usize,
-    /// The nonzero coefficients (row, column), in the order the system function
-    /// returns them.
+    /// The nonzero coefficients (row, column), in the order the coefficients'
+    /// function returns them.
     pub entries: Vec<(usize, usize)>,
     /// Each entry's value, where it is a constant.
     pub constants: Vec<Option<f64>>,
@@ -85,14 +85,19 @@ pub struct Elimination {
     pub equations: Vec<String>,
 }
 
-/// One block: the function that returns its coefficients and right-hand sides, the
-/// elimination that solves them, and where its unknowns go in the scope's slice.
+/// One block: the functions that return its coefficients and its right-hand sides,
+/// the elimination that solves them, and where its unknowns go in the scope's slice.
+/// The coefficients read what the reaction solve's motion holds: the elimination
+/// of the matrix is done once per positions and velocities, and each solve there
+/// substitutes its right-hand sides.
 #[derive(Clone, Debug)]
 pub struct Block {
     /// The block's name in the generated code.
     pub name: String,
-    /// The function that returns its coefficients and right-hand sides.
-    pub system: String,
+    /// The function that returns its coefficients.
+    pub coefficients: String,
+    /// The function that returns its right-hand sides.
+    pub rhs: String,
     /// Where each unknown goes in the scope's reaction slice.
     pub positions: Vec<usize>,
     /// How it is solved.
@@ -119,7 +124,8 @@ pub struct ScopeSolve {
 /// What the reaction solve adds to the plan: its functions and how the blocks chain.
 #[derive(Clone, Debug, Default)]
 pub struct Reactions {
-    /// Every block's system, each family's reaction sums and each scope's friction.
+    /// Every block's coefficients and right-hand sides, each family's reaction sums
+    /// and each scope's friction.
     pub functions: Vec<Function>,
     /// Families first, in order, then the global scope.
     pub scopes: Vec<ScopeSolve>,

@@ -219,7 +219,7 @@ fn a_mass_factor_changes_what_the_mass_enters() {
         c.functions,
         [
             "mass_piston",
-            "reactions_i_0_system",
+            "reactions_i_0_rhs",
             "generalized_i",
             "generalized_inertia_i"
         ]
@@ -245,10 +245,7 @@ fn a_new_load_changes_its_function_and_its_body_block() {
         })],
     );
     // At the yoke's axis it does no virtual work: only the yoke's block changes.
-    assert_eq!(
-        c.functions,
-        ["load_yoke_extra", "reactions_global_16_system"]
-    );
+    assert_eq!(c.functions, ["load_yoke_extra", "reactions_global_16_rhs"]);
     within(&c, 115, 135, 30);
     // The new terms stand on lines of their own.
     let new_terms: Vec<&String> = c

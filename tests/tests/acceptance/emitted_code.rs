@@ -195,7 +195,7 @@ fn compiled(
             let l = (info.eval)(p, q, &vars, i);
             [l.at, l.force, l.moment].concat()
         }
-        Kind::Reaction | Kind::Friction | Kind::Dynamics | Kind::Stage => {
+        Kind::Reaction | Kind::Coefficients | Kind::Friction | Kind::Dynamics | Kind::Stage => {
             unreachable!("plan() alone adds no reaction blocks, friction, dynamics or stages")
         }
     }

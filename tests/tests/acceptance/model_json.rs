@@ -377,8 +377,8 @@ fn dense_solve(n: usize, entries: &[(usize, usize)], e: &[f64], rhs: &[f64]) -> 
     (0..n).map(|r| a[r][n] / a[r][r]).collect()
 }
 
-/// Every reaction block: its coefficients from the DAG, solved here, give the
-/// components the compiled solve returns.
+/// Every reaction block: its coefficients and right-hand sides from the DAG, solved
+/// here, give the components the compiled solve returns.
 #[test]
 fn the_reaction_blocks_solve_to_the_compiled_reactions() {
     let dag = Dag::load();
@@ -454,9 +454,10 @@ fn the_reaction_blocks_solve_to_the_compiled_reactions() {
                     )
                 })
                 .collect();
-            let out = dag.function(f["name"].as_str().unwrap(), &values);
-            let (e, rhs) = out.split_at(entries.len());
-            let solved = dense_solve(n, &entries, e, rhs);
+            let e = dag.function(f["name"].as_str().unwrap(), &values);
+            let rhs = dag.function(b["rhs"].as_str().unwrap(), &values);
+            assert_eq!((e.len(), rhs.len()), (entries.len(), n), "{}", f["name"]);
+            let solved = dense_solve(n, &entries, &e, &rhs);
             let compiled = if f["signature"] == "family" {
                 own
             } else {

@@ -280,3 +280,59 @@ fn the_motions_hold_for_any_accelerations() {
         );
     }
 }
+
+/// A block is factored once per positions and velocities and solved for each
+/// right-hand side from its factors: against partial pivoting on the same
+/// coefficients, for regular coefficients, for coefficients whose planned first
+/// pivot vanishes (the factors keep the coefficients and each solve pivots) and
+/// for singular ones (each solve reports the block).
+#[test]
+fn a_factored_block_solves_as_partial_pivoting_does() {
+    use generated::{Factored, REACTIONS_I_1, dense_solve, reactions_i_1, reactions_i_1_factor};
+    let mut rng = Rng::new(31);
+    // Block `reactions_i_1` has no constant coefficient: any values are its own.
+    let random = |rng: &mut Rng| -> [f64; 8] { std::array::from_fn(|_| rng.between(-2.0, 2.0)) };
+    let close = |x: [f64; 3], y: [f64; 3]| {
+        let scale = y.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+        x.iter()
+            .zip(&y)
+            .all(|(a, b)| (a - b).abs() <= 1e-12 * scale)
+    };
+    let mut planned = 0;
+    for _ in 0..200 {
+        let e = random(&mut rng);
+        let f = reactions_i_1_factor(&e);
+        planned += usize::from(matches!(f, Factored::Planned(_)));
+        for _ in 0..3 {
+            let rhs: [f64; 3] = std::array::from_fn(|_| rng.between(-1e3, 1e3));
+            let (got, want) = (
+                reactions_i_1(&f, &rhs),
+                dense_solve(&REACTIONS_I_1, &e, &rhs),
+            );
+            match (got, want) {
+                (Ok(x), Ok(y)) => assert!(close(x, y), "{e:?}: {x:?} against {y:?}"),
+                (x, y) => assert_eq!(x.is_ok(), y.is_ok(), "{e:?}: {x:?} against {y:?}"),
+            }
+        }
+    }
+    assert!(
+        planned >= 190,
+        "{planned} of 200 random blocks took the planned pivots"
+    );
+    // The planned elimination pivots on entry (0, 0) first: zero, the block is
+    // regular all the same, and solves by partial pivoting.
+    let mut e = random(&mut rng);
+    e[0] = 0.0;
+    let f = reactions_i_1_factor(&e);
+    assert_eq!(f, Factored::Dense(e));
+    let rhs = [1.0, -2.0, 3.0];
+    let (x, y) = (
+        reactions_i_1(&f, &rhs).unwrap(),
+        dense_solve(&REACTIONS_I_1, &e, &rhs).unwrap(),
+    );
+    assert_eq!(x, y);
+    // Row 0 (entries 0 and 1) zero: singular, and each solve says so.
+    e[1] = 0.0;
+    let err = reactions_i_1(&reactions_i_1_factor(&e), &rhs).unwrap_err();
+    assert_eq!((err.block, err.pivot), ("reactions_i_1", 0.0));
+}

@@ -1,6 +1,7 @@
 //! The reaction solve's tables: components, blocks, and each scope's solve.
 
 use super::super::rust::RustFiles;
+use super::super::solve::Factors;
 use super::body_index;
 use crate::stages::{Group, Holder};
 use proc_macro2::TokenStream;
@@ -55,7 +56,15 @@ impl RustFiles<'_> {
                 None => quote!(|_, _, _, _, _| {}),
             };
             let prelude = self.filler(Holder::Prelude(Group::Reactions), index, None);
-            let member_motion = self.filler(Holder::Motion(Group::Reactions), index, s.family);
+            // The motion, then the blocks factored at it.
+            let motion: Vec<_> = self.stage_call(Holder::Motion(Group::Reactions), index).into_iter().collect();
+            let Factors { function, field, .. } = Factors::of(self.plan, s);
+            let member_motion = quote! {
+                |p, q, v, #i, out| {
+                    #(#motion;)*
+                    out.#field = crate::#function(p, q, &crate::Vars { reactions_motion: out, ..*v }, #i);
+                }
+            };
             let member_stage = self.filler(Holder::Member(Group::Reactions), index, s.family);
             let (f, nr, first, n_sums, n_friction) = (count(f), count(s.n + nfr), count(first), count(n_sums), count(nfr));
             let ids = plan.layout.family_reactions[s.family?].iter().map(|&k| count(k));
@@ -91,7 +100,19 @@ impl RustFiles<'_> {
                     None => quote!(|_, _, _, _| {}),
                 };
                 let nfr = count(nfr);
-                let motion = self.filler(Holder::GlobalMotion, "reactions", None);
+                let motion: Vec<_> = self
+                    .stage_call(Holder::GlobalMotion, "reactions")
+                    .into_iter()
+                    .collect();
+                let Factors {
+                    function, field, ..
+                } = Factors::of(self.plan, s);
+                let motion = quote! {
+                    |p, q, v, out| {
+                        #(#motion;)*
+                        out.#field = crate::#function(p, q, &crate::Vars { global_motion: out, ..*v });
+                    }
+                };
                 let stage = self.filler(Holder::Global, "reactions", None);
                 quote!(Some(GlobalReactions {
                     reactions: &[#(#ids),*],
@@ -179,7 +200,8 @@ impl RustFiles<'_> {
                 /// variables of `v` and the prelude, for `member_stage`, `solve`, `sums`
                 /// and `friction` to read through `v.reactions_motion`: what the
                 /// member's blocks share that reads no acceleration, the same for
-                /// every iterate of the free coordinates' accelerations.
+                /// every iterate of the free coordinates' accelerations, and the
+                /// blocks factored at it.
                 pub member_motion: MemberStageFn<ReactionsMotion>,
                 /// Fills a member's stage of the reaction solve from the member's
                 /// variables of `v`, the prelude and the motion, for `solve` to read
@@ -211,7 +233,8 @@ impl RustFiles<'_> {
                 /// Fills the global motion of the reaction solve from the global
                 /// variables and the sums of `v`, for `stage`, `solve`, `friction`
                 /// and the global generalized forces to read through
-                /// `v.global_motion`: what they share that reads no acceleration.
+                /// `v.global_motion`: what they share that reads no acceleration,
+                /// and the global blocks factored at it.
                 pub motion: GlobalStageFn<GlobalMotion>,
                 /// Fills the global stage of the reaction solve from the global
                 /// variables and the sums of `v` and `v.global_motion`, for `solve`
@@ -255,6 +278,23 @@ impl RustFiles<'_> {
                 pub equations: &'static [&'static str],
                 /// Which reaction each column is.
                 pub unknowns: &'static [&'static str],
+            }
+
+            /// A reaction block factored at one position and velocity: its
+            /// elimination's `K` values that every solve there reads, or, where a
+            /// planned pivot vanished, its `E` coefficients for partial pivoting.
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            pub enum Factored<const K: usize, const E: usize> {
+                /// The planned elimination's multipliers, eliminated rows and pivots,
+                /// in the order the block's solve reads them.
+                Planned([f64; K]),
+                /// The coefficients, for [`dense_solve`] at each solve.
+                Dense([f64; E]),
+            }
+
+            impl<const K: usize, const E: usize> Factored<K, E> {
+                /// Not yet factored: NaN, so that a solve before the factoring shows.
+                pub const UNSET: Self = Factored::Planned([f64::NAN; K]);
             }
 
             /// Solves a reaction block by Gaussian elimination with partial pivoting:

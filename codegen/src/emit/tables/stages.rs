@@ -3,7 +3,8 @@
 //! reaction solve's motion (`ReactionsMotion`) and `GlobalStage`.
 
 use super::super::rust::RustFiles;
-use crate::stages::{Holder, Stage};
+use super::super::solve::Factors;
+use crate::stages::{Group, Holder, Stage};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
@@ -16,23 +17,26 @@ impl RustFiles<'_> {
             .map(|f| format_ident!("{}", self.plan.low.model.families[f].index))
             .into_iter()
             .collect();
-        let stage = self
-            .plan
-            .stages
-            .stages
-            .iter()
-            .find(|s| s.holder == holder && s.field == field);
-        match stage {
-            Some(stage) => {
-                let field = format_ident!("{}", field);
-                let call = self.call(&stage.function, Some(&quote!(&mut out.#field)));
-                quote!(|p, q, v, #(#index,)* out| #call)
-            }
+        match self.stage_call(holder, field) {
+            Some(call) => quote!(|p, q, v, #(#index,)* out| #call),
             None => {
                 let skip = index.iter().map(|_| quote!(_,));
                 quote!(|_, _, _, #(#skip)* _| {})
             }
         }
+    }
+
+    /// The call that fills `field` of the struct `holder` names, `out`, if a stage
+    /// is held there.
+    pub(super) fn stage_call(&self, holder: Holder, field: &str) -> Option<TokenStream> {
+        let stage = self
+            .plan
+            .stages
+            .stages
+            .iter()
+            .find(|s| s.holder == holder && s.field == field)?;
+        let field = format_ident!("{}", field);
+        Some(self.call(&stage.function, Some(&quote!(&mut out.#field))))
     }
 
     /// The stages' structs, and the structs that hold them for the runtime.
@@ -62,8 +66,23 @@ impl RustFiles<'_> {
         let holders = Holder::ALL.map(|h| {
             let held: Vec<&Stage> = stages.iter().filter(|s| s.holder == h).collect();
             let name = format_ident!("{}", h.type_name());
-            let fields: Vec<_> = held.iter().map(|s| format_ident!("{}", s.field)).collect();
-            let types: Vec<_> = held.iter().map(|s| format_ident!("{}", s.type_name)).collect();
+            let mut fields: Vec<_> = held.iter().map(|s| format_ident!("{}", s.field)).collect();
+            let mut types: Vec<TokenStream> = held
+                .iter()
+                .map(|s| {
+                    let ty = format_ident!("{}", s.type_name);
+                    quote!(#ty)
+                })
+                .collect();
+            // The motions hold their scopes' factored blocks, computed with them.
+            for s in &self.plan.reactions.scopes {
+                if matches!((h, s.family), (Holder::Motion(Group::Reactions), Some(_)) | (Holder::GlobalMotion, None)) {
+                    let f = Factors::of(self.plan, s);
+                    let ty = f.ty;
+                    fields.push(f.field);
+                    types.push(quote!(crate::#ty));
+                }
+            }
             let doc = match h {
                 Holder::Prelude(g) => format!(" What each family's members share at one instant in their {}, a field per family: the runtime computes it with the tables' prelude functions, once, before the members' calls.", g.name()),
                 Holder::Member(g) => format!(" What one member's {} share at one instant, a field per family: the runtime computes it with the member's table, once per member and instant, for every call at that instant.", g.name()),

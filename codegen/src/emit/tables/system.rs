@@ -51,6 +51,7 @@ impl RustFiles<'_> {
                 matches!(
                     f.kind,
                     Kind::Reaction
+                        | Kind::Coefficients
                         | Kind::Friction
                         | Kind::Load
                         | Kind::Body
