@@ -5,20 +5,36 @@
 use crate::error::{ClosureFails, Error, FamilyBounds, Infeasible};
 use crate::limits::MAX_INPUT_BYTES;
 use generated::{
-    CLOSURES, COORDS, CoordRange, Coords, FAMILIES, N_COORDS, N_PARAMS, PARAMS, Params,
-    REQUIREMENTS,
+    CLOSURES, COORDS, ClosureInfo, CoordRange, Coords, FAMILIES, N_COORDS, N_PARAMS, PARAMS,
+    Params, REQUIREMENTS, RequireInfo,
 };
 use model_dsl::params::{ParamFile, ParamSpec};
 use model_dsl::units::Dim;
 use model_dsl::{Diagnostics, Source};
+use rayon::prelude::*;
 
-/// The reference pump, as shipped.
+/// The reference pump, as shipped: checked for feasibility once per process (the
+/// check evaluates every requirement over the coordinates' grid, tens of
+/// milliseconds), cloned for each caller.
 pub fn reference() -> Params {
-    load_source(Source::new(
+    static REFERENCE: std::sync::OnceLock<Params> = std::sync::OnceLock::new();
+    REFERENCE
+        .get_or_init(|| {
+            let p = shipped();
+            check_feasible(&p).expect("the reference pump is feasible; a test holds it so");
+            p
+        })
+        .clone()
+}
+
+/// The reference pump's file, read but not checked for feasibility: what a loader
+/// sets its own values over, and checks once, as it ends.
+fn shipped() -> Params {
+    unchecked(Source::new(
         model_dsl::REFERENCE_PARAMS_PATH,
         model_dsl::REFERENCE_PARAMS,
     ))
-    .expect("the reference pump is valid; a test holds it so")
+    .expect("the reference pump's file is valid; a test holds it so")
 }
 
 /// Reads a parameter file, or the reference pump when `path` is `None`.
@@ -74,7 +90,7 @@ pub fn load_with(
         }
     };
     let mut values = match &file {
-        None => reference().values(),
+        None => shipped().values(),
         Some(f) => f.values,
     };
     for &(i, v) in &overrides.values {
@@ -139,10 +155,17 @@ pub fn specs() -> Vec<ParamSpec<'static>> {
 /// # Errors
 /// As [`load`], but for reading the file.
 pub fn load_source(source: Source) -> Result<Params, Error> {
+    let params = unchecked(source)?;
+    check_feasible(&params)?;
+    Ok(params)
+}
+
+/// A parameter file's text, parsed, resolved and checked against the declarations,
+/// its members' own values set: all but the feasibility.
+fn unchecked(source: Source) -> Result<Params, Error> {
     let file = Resolved::of(source)?;
     let mut params = Params::from_values(&file.values);
     file.set_members(&mut params)?;
-    check_feasible(&params)?;
     Ok(params)
 }
 
@@ -298,56 +321,74 @@ pub fn check_feasible(p: &Params) -> Result<(), Error> {
         members(p, f)?;
     }
     let grid = grid(p);
-    for req in &REQUIREMENTS {
-        let mut worst: Option<(f64, String)> = None;
-        for_each_member(p, req.family, |i, name| {
-            for q in &grid {
-                let m = (req.margin)(p, q, i);
-                let bad = m.is_nan() || m < 0.0;
-                if bad && worst.as_ref().is_none_or(|(w, _)| m < *w || m.is_nan()) {
-                    worst = Some((m, describe(q, name.map(|n| (n, i)))));
-                }
+    // Each requirement and closure over the grid on every core; the first that
+    // fails, in declaration order, is the error, as one after another would find.
+    let requirements: Vec<Result<(), Error>> = REQUIREMENTS
+        .par_iter()
+        .map(|req| requirement_holds(p, req, &grid))
+        .collect();
+    requirements.into_iter().collect::<Result<(), Error>>()?;
+    let closures: Vec<Result<(), Error>> = CLOSURES
+        .par_iter()
+        .map(|c| closure_holds(p, c, &grid))
+        .collect();
+    closures.into_iter().collect()
+}
+
+/// Requirement `req`'s margin at every state of `grid`, for every member: the
+/// worst negative (or NaN) one is the error.
+fn requirement_holds(p: &Params, req: &RequireInfo, grid: &[Coords]) -> Result<(), Error> {
+    let mut worst: Option<(f64, String)> = None;
+    for_each_member(p, req.family, |i, name| {
+        for q in grid {
+            let m = (req.margin)(p, q, i);
+            let bad = m.is_nan() || m < 0.0;
+            if bad && worst.as_ref().is_none_or(|(w, _)| m < *w || m.is_nan()) {
+                worst = Some((m, describe(q, name.map(|n| (n, i)))));
             }
-        })?;
-        if let Some((margin, state)) = worst {
-            let unit = req.unit.to_string();
-            return Err(Error::Infeasible(Box::new(Infeasible {
-                requirement: req.name.to_string(),
-                doc: req.doc.to_string(),
-                margin,
-                unit,
-                state,
-                blame: req.blame.iter().map(|s| s.to_string()).collect(),
-                source_location: req.source.to_string(),
-            })));
         }
+    })?;
+    match worst {
+        None => Ok(()),
+        Some((margin, state)) => Err(Error::Infeasible(Box::new(Infeasible {
+            requirement: req.name.to_string(),
+            doc: req.doc.to_string(),
+            margin,
+            unit: req.unit.to_string(),
+            state,
+            blame: req.blame.iter().map(|s| s.to_string()).collect(),
+            source_location: req.source.to_string(),
+        }))),
     }
-    for c in &CLOSURES {
-        let mut worst: Option<(f64, f64, String)> = None;
-        for_each_member(p, c.family, |i, name| {
-            for q in &grid {
-                let r = (c.residual)(p, q, i);
-                let ok = r.error <= 1e-9 * r.scale + 1e-14;
-                if !ok
-                    && worst
-                        .as_ref()
-                        .is_none_or(|(e, _, _)| r.error > *e || r.error.is_nan())
-                {
-                    worst = Some((r.error, r.scale, describe(q, name.map(|n| (n, i)))));
-                }
+}
+
+/// Closure condition `c`'s residual at every state of `grid`, for every member:
+/// the largest one beyond round-off (or NaN) is the error.
+fn closure_holds(p: &Params, c: &ClosureInfo, grid: &[Coords]) -> Result<(), Error> {
+    let mut worst: Option<(f64, f64, String)> = None;
+    for_each_member(p, c.family, |i, name| {
+        for q in grid {
+            let r = (c.residual)(p, q, i);
+            let ok = r.error <= 1e-9 * r.scale + 1e-14;
+            if !ok
+                && worst
+                    .as_ref()
+                    .is_none_or(|(e, _, _)| r.error > *e || r.error.is_nan())
+            {
+                worst = Some((r.error, r.scale, describe(q, name.map(|n| (n, i)))));
             }
-        })?;
-        if let Some((error, scale, state)) = worst {
-            return Err(Error::Closure(Box::new(ClosureFails {
-                closure: c.name.to_string(),
-                state,
-                error,
-                scale,
-                source_location: c.source.to_string(),
-            })));
         }
+    })?;
+    match worst {
+        None => Ok(()),
+        Some((error, scale, state)) => Err(Error::Closure(Box::new(ClosureFails {
+            closure: c.name.to_string(),
+            state,
+            error,
+            scale,
+            source_location: c.source.to_string(),
+        }))),
     }
-    Ok(())
 }
 
 /// Runs `f` for each member of a family (or once, with index 0, outside families).
