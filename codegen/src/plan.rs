@@ -139,6 +139,9 @@ pub enum Signature {
     Member(usize),
     /// `(p, q, xg, ug, sums)`: the global reaction blocks' stage.
     GlobalStage,
+    /// `(p, q, pre, mot, i)`, or `(p, q, gmo)` for the global scope: a reaction
+    /// block's coefficients, from the prelude and the motion alone.
+    Coefficients(Option<usize>),
 }
 
 impl Kind {

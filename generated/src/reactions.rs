@@ -2310,12 +2310,6 @@ pub fn load_web_on_barrel(
 pub fn reactions_i_0_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    _lf: &[f64],
-    _w: &[f64],
     _pre: &crate::PreludeIReactions,
     mot: &crate::MotionIReactions,
     _i: usize,
@@ -2444,12 +2438,6 @@ pub fn reactions_i_0_rhs(
 pub fn reactions_i_1_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    _lf: &[f64],
-    _w: &[f64],
     pre: &crate::PreludeIReactions,
     mot: &crate::MotionIReactions,
     _i: usize,
@@ -2522,12 +2510,6 @@ pub fn reactions_i_1_rhs(
 pub fn reactions_i_2_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    _lf: &[f64],
-    _w: &[f64],
     _pre: &crate::PreludeIReactions,
     mot: &crate::MotionIReactions,
     _i: usize,
@@ -2587,12 +2569,6 @@ pub fn reactions_i_2_rhs(
 pub fn reactions_i_3_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    _lf: &[f64],
-    _w: &[f64],
     _pre: &crate::PreludeIReactions,
     _mot: &crate::MotionIReactions,
     _i: usize,
@@ -2653,12 +2629,6 @@ pub fn reactions_i_3_rhs(
 pub fn reactions_i_4_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    _lf: &[f64],
-    _w: &[f64],
     _pre: &crate::PreludeIReactions,
     _mot: &crate::MotionIReactions,
     _i: usize,
@@ -2715,12 +2685,6 @@ pub fn reactions_i_4_rhs(
 pub fn reactions_i_5_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    _lf: &[f64],
-    _w: &[f64],
     _pre: &crate::PreludeIReactions,
     mot: &crate::MotionIReactions,
     _i: usize,
@@ -2777,12 +2741,6 @@ pub fn reactions_i_5_rhs(
 pub fn reactions_i_6_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    _lf: &[f64],
-    _w: &[f64],
     _pre: &crate::PreludeIReactions,
     _mot: &crate::MotionIReactions,
     _i: usize,
@@ -2839,12 +2797,6 @@ pub fn reactions_i_6_rhs(
 pub fn reactions_i_7_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xf: &[f64],
-    _xg: &[f64],
-    _uf: &[f64],
-    _ug: &[f64],
-    _lf: &[f64],
-    _w: &[f64],
     _pre: &crate::PreludeIReactions,
     _mot: &crate::MotionIReactions,
     _i: usize,
@@ -3030,12 +2982,6 @@ pub fn reaction_sums_i(
 pub fn reactions_global_0_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 14] {
     [
@@ -3181,12 +3127,6 @@ pub fn reactions_global_0_rhs(
 pub fn reactions_global_1_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 70] {
     [
@@ -3351,12 +3291,6 @@ pub fn reactions_global_1_rhs(
 pub fn reactions_global_2_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 1] {
     [1.0]
@@ -3398,12 +3332,6 @@ pub fn reactions_global_2_rhs(
 pub fn reactions_global_3_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 4] {
     [1.0, 1.0, gmo.t_3a00f, gmo.t_846e5]
@@ -3465,12 +3393,6 @@ pub fn reactions_global_3_rhs(
 pub fn reactions_global_4_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 1] {
     [1.0]
@@ -3517,12 +3439,6 @@ pub fn reactions_global_4_rhs(
 pub fn reactions_global_5_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 4] {
     [1.0, 1.0, gmo.t_a8508, gmo.t_bafb6]
@@ -3583,12 +3499,6 @@ pub fn reactions_global_5_rhs(
 pub fn reactions_global_6_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 1] {
     [1.0]
@@ -3628,12 +3538,6 @@ pub fn reactions_global_6_rhs(
 pub fn reactions_global_7_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 1] {
     [1.0]
@@ -3679,12 +3583,6 @@ pub fn reactions_global_7_rhs(
 pub fn reactions_global_8_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 1] {
     [1.0]
@@ -3738,12 +3636,6 @@ pub fn reactions_global_8_rhs(
 pub fn reactions_global_9_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 1] {
     [-1.0]
@@ -3783,12 +3675,6 @@ pub fn reactions_global_9_rhs(
 pub fn reactions_global_10_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 1] {
     [-1.0]
@@ -3834,12 +3720,6 @@ pub fn reactions_global_10_rhs(
 pub fn reactions_global_11_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 1] {
     [-1.0]
@@ -3886,12 +3766,6 @@ pub fn reactions_global_11_rhs(
 pub fn reactions_global_12_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 4] {
     [1.0, 1.0, gmo.t_61335, gmo.t_9afb9]
@@ -4058,12 +3932,6 @@ pub fn reactions_global_12_rhs(
 pub fn reactions_global_13_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 4] {
     [1.0, 1.0, gmo.t_f646f, gmo.t_346c0]
@@ -4228,12 +4096,6 @@ pub fn reactions_global_13_rhs(
 pub fn reactions_global_14_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 1] {
     [1.0]
@@ -4298,12 +4160,6 @@ pub fn reactions_global_14_rhs(
 pub fn reactions_global_15_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 1] {
     [1.0]
@@ -4367,12 +4223,6 @@ pub fn reactions_global_15_rhs(
 pub fn reactions_global_16_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 24] {
     [
@@ -4564,12 +4414,6 @@ pub fn reactions_global_16_rhs(
 pub fn reactions_global_17_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 4] {
     [gmo.u_ram_2, gmo.cos_eps, gmo.u_ram_3, gmo.u_ram_2]
@@ -4613,12 +4457,6 @@ pub fn reactions_global_17_rhs(
 pub fn reactions_global_18_coefficients(
     _p: &crate::Params,
     _q: &crate::Coords,
-    _xg: &[f64],
-    _ug: &[f64],
-    _sums: &[f64],
-    _lg: &[f64],
-    _rs: &[f64],
-    _w: &[f64],
     _gmo: &crate::MotionGlobalReactions,
 ) -> [f64; 1] {
     [1.0]
@@ -5336,12 +5174,6 @@ pub fn factor_i(
             &crate::reactions_i_0_coefficients(
                 p,
                 q,
-                v.own,
-                v.global,
-                v.ext_own,
-                v.ext_global,
-                v.lam_own,
-                v.sources,
                 &v.reactions_prelude.i,
                 &v.reactions_motion.i,
                 i,
@@ -5351,12 +5183,6 @@ pub fn factor_i(
             &crate::reactions_i_1_coefficients(
                 p,
                 q,
-                v.own,
-                v.global,
-                v.ext_own,
-                v.ext_global,
-                v.lam_own,
-                v.sources,
                 &v.reactions_prelude.i,
                 &v.reactions_motion.i,
                 i,
@@ -5366,12 +5192,6 @@ pub fn factor_i(
             &crate::reactions_i_2_coefficients(
                 p,
                 q,
-                v.own,
-                v.global,
-                v.ext_own,
-                v.ext_global,
-                v.lam_own,
-                v.sources,
                 &v.reactions_prelude.i,
                 &v.reactions_motion.i,
                 i,
@@ -5381,12 +5201,6 @@ pub fn factor_i(
             &crate::reactions_i_3_coefficients(
                 p,
                 q,
-                v.own,
-                v.global,
-                v.ext_own,
-                v.ext_global,
-                v.lam_own,
-                v.sources,
                 &v.reactions_prelude.i,
                 &v.reactions_motion.i,
                 i,
@@ -5396,12 +5210,6 @@ pub fn factor_i(
             &crate::reactions_i_4_coefficients(
                 p,
                 q,
-                v.own,
-                v.global,
-                v.ext_own,
-                v.ext_global,
-                v.lam_own,
-                v.sources,
                 &v.reactions_prelude.i,
                 &v.reactions_motion.i,
                 i,
@@ -5411,12 +5219,6 @@ pub fn factor_i(
             &crate::reactions_i_5_coefficients(
                 p,
                 q,
-                v.own,
-                v.global,
-                v.ext_own,
-                v.ext_global,
-                v.lam_own,
-                v.sources,
                 &v.reactions_prelude.i,
                 &v.reactions_motion.i,
                 i,
@@ -5426,12 +5228,6 @@ pub fn factor_i(
             &crate::reactions_i_6_coefficients(
                 p,
                 q,
-                v.own,
-                v.global,
-                v.ext_own,
-                v.ext_global,
-                v.lam_own,
-                v.sources,
                 &v.reactions_prelude.i,
                 &v.reactions_motion.i,
                 i,
@@ -5441,12 +5237,6 @@ pub fn factor_i(
             &crate::reactions_i_7_coefficients(
                 p,
                 q,
-                v.own,
-                v.global,
-                v.ext_own,
-                v.ext_global,
-                v.lam_own,
-                v.sources,
                 &v.reactions_prelude.i,
                 &v.reactions_motion.i,
                 i,
@@ -7029,251 +6819,61 @@ pub fn factor_global(
 ) -> FactorsGlobal {
     FactorsGlobal {
         reactions_global_0: crate::reactions_global_0_factor(
-            &crate::reactions_global_0_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_0_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_1: crate::reactions_global_1_factor(
-            &crate::reactions_global_1_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_1_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_2: crate::reactions_global_2_factor(
-            &crate::reactions_global_2_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_2_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_3: crate::reactions_global_3_factor(
-            &crate::reactions_global_3_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_3_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_4: crate::reactions_global_4_factor(
-            &crate::reactions_global_4_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_4_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_5: crate::reactions_global_5_factor(
-            &crate::reactions_global_5_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_5_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_6: crate::reactions_global_6_factor(
-            &crate::reactions_global_6_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_6_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_7: crate::reactions_global_7_factor(
-            &crate::reactions_global_7_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_7_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_8: crate::reactions_global_8_factor(
-            &crate::reactions_global_8_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_8_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_9: crate::reactions_global_9_factor(
-            &crate::reactions_global_9_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_9_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_10: crate::reactions_global_10_factor(
-            &crate::reactions_global_10_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_10_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_11: crate::reactions_global_11_factor(
-            &crate::reactions_global_11_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_11_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_12: crate::reactions_global_12_factor(
-            &crate::reactions_global_12_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_12_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_13: crate::reactions_global_13_factor(
-            &crate::reactions_global_13_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_13_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_14: crate::reactions_global_14_factor(
-            &crate::reactions_global_14_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_14_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_15: crate::reactions_global_15_factor(
-            &crate::reactions_global_15_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_15_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_16: crate::reactions_global_16_factor(
-            &crate::reactions_global_16_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_16_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_17: crate::reactions_global_17_factor(
-            &crate::reactions_global_17_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_17_coefficients(p, q, &v.global_motion.reactions),
         ),
         reactions_global_18: crate::reactions_global_18_factor(
-            &crate::reactions_global_18_coefficients(
-                p,
-                q,
-                v.global,
-                v.ext_global,
-                v.sums,
-                v.lam_global,
-                v.lam_sums,
-                v.sources,
-                &v.global_motion.reactions,
-            ),
+            &crate::reactions_global_18_coefficients(p, q, &v.global_motion.reactions),
         ),
     }
 }

@@ -205,7 +205,7 @@ pub fn model_json(plan: &Input, model_path: &str, stats: &HashMap<&str, super::S
             "kind": f.kind.word(),
             "family": f.family,
             "entity": super::provenance::of_function(model, f),
-            "signature": match f.signature { Signature::Kinematic(_) => "kinematic", Signature::Family(_) => "family", Signature::Global => "global", Signature::Prelude(_) => "prelude", Signature::Member(_) => "member", Signature::GlobalStage => "global stage" },
+            "signature": match f.signature { Signature::Kinematic(_) => "kinematic", Signature::Family(_) => "family", Signature::Global => "global", Signature::Prelude(_) => "prelude", Signature::Member(_) => "member", Signature::GlobalStage => "global stage", Signature::Coefficients(_) => "coefficients" },
             "ops": stats[f.name.as_str()].ops,
         });
         // A reaction block's coefficients, with the function of its right-hand

@@ -289,6 +289,10 @@ impl<'p> RustFiles<'p> {
                 let i = index_arg.iter();
                 quote!(#p: &crate::Params, #q: &crate::Coords #(, #i)*)
             }
+            Signature::Coefficients(_) => {
+                let i = index_arg.iter();
+                quote!(#p: &crate::Params, #q: &crate::Coords #(, #stage_args)* #(, #i)*)
+            }
             Signature::Family(_) => {
                 let (xf, xg, uf, ug, lf, w) = (
                     slice("xf"),

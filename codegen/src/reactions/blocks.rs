@@ -212,7 +212,7 @@ pub(super) fn solve_scope(
             entity: block_name.clone(),
             name: coefficients.clone(),
             family: scope,
-            signature,
+            signature: Signature::Coefficients(scope),
             span: first_body.span,
             doc: Some(format!(
                 "The coefficients of block `{block_name}`, eliminated once per positions and velocities: rows are\n{rows_doc}\n\ncolumns are\n{cols_doc}"

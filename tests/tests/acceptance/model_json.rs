@@ -458,7 +458,7 @@ fn the_reaction_blocks_solve_to_the_compiled_reactions() {
             let rhs = dag.function(b["rhs"].as_str().unwrap(), &values);
             assert_eq!((e.len(), rhs.len()), (entries.len(), n), "{}", f["name"]);
             let solved = dense_solve(n, &entries, &e, &rhs);
-            let compiled = if f["signature"] == "family" {
+            let compiled = if !f["family"].is_null() {
                 own
             } else {
                 &lam.global

@@ -126,8 +126,11 @@ impl RustFiles<'_> {
                     quote!(crate::#fname(p, q, v.global, v.ext_global, v.sums, v.lam_global, v.lam_sums, v.sources)),
                     quote!(_),
                 ),
-                Signature::Prelude(_) | Signature::Member(_) | Signature::GlobalStage => {
-                    unreachable!("stages are not entities of the tables")
+                Signature::Prelude(_)
+                | Signature::Member(_)
+                | Signature::GlobalStage
+                | Signature::Coefficients(_) => {
+                    unreachable!("stages and blocks are not entities of the tables")
                 }
             };
             let v = if matches!(f.signature, Signature::Kinematic(_)) {
