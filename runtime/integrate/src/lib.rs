@@ -6,6 +6,7 @@
 
 #![warn(missing_docs)]
 
+mod sparse_lu;
 mod stepper;
 
 pub use stepper::with_stepper;

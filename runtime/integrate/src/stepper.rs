@@ -1,9 +1,10 @@
 //! Each diffsol method as a [`Stepper`], instantiated once for a `&dyn Ode`.
 
+use crate::sparse_lu::SparseLu;
 use crate::{Error, Method, Ode, Settings, Statistics, Stepped, Stepper};
 use diffsol::{
-    NalgebraLU, NalgebraMat, NalgebraVec, OdeBuilder, OdeEquations, OdeSolverConfig,
-    OdeSolverMethod, OdeSolverStopReason, VectorCommon,
+    NalgebraMat, NalgebraVec, OdeBuilder, OdeEquations, OdeSolverConfig, OdeSolverMethod,
+    OdeSolverStopReason, VectorCommon,
 };
 
 /// A diffsol solver, whichever the method, of equations `Eqn` that live for `'a`.
@@ -105,9 +106,9 @@ fn run(
         }};
     }
     match settings.method {
-        Method::Bdf => start!(problem.bdf::<NalgebraLU<f64>>()),
-        Method::Esdirk34 => start!(problem.esdirk34::<NalgebraLU<f64>>()),
-        Method::TrBdf2 => start!(problem.tr_bdf2::<NalgebraLU<f64>>()),
+        Method::Bdf => start!(problem.bdf::<SparseLu>()),
+        Method::Esdirk34 => start!(problem.esdirk34::<SparseLu>()),
+        Method::TrBdf2 => start!(problem.tr_bdf2::<SparseLu>()),
         Method::Tsit45 => start!(problem.tsit45()),
     }
     Ok(())
