@@ -62,6 +62,9 @@ pub struct SparseLu {
     upper: Columns,
     /// `U`'s diagonal.
     diagonal: Vec<f64>,
+    /// How many times it has recorded: the first factorization and each that
+    /// could not replay.
+    records: usize,
     /// Whether the last factorization found a column without a pivot.
     singular: bool,
 }
@@ -132,6 +135,7 @@ impl SparseLu {
     /// dense LU takes it, and the pattern grows by the fill. A column with no
     /// pivot is left as it is, and a solve then fails.
     fn record(&mut self) {
+        self.records += 1;
         let n = self.n;
         for (k, &v) in self.lu.iter().enumerate() {
             self.pattern[k] |= v != 0.0;
@@ -488,7 +492,7 @@ mod tests {
     fn a_bordered_block_diagonal_matrix_solves_as_the_dense_lu_does() {
         let mut rng = Lcg(7);
         let mut sparse = SparseLu::default();
-        let mut records = 0;
+        let mut grown = 0;
         for k in 0..50 {
             let n = 20;
             let values: Vec<f64> = (0..n * n).map(|_| rng.next()).collect();
@@ -506,12 +510,11 @@ mod tests {
             let before = sparse.pattern.iter().filter(|&&p| p).count();
             let b: Vec<f64> = (0..n).map(|_| rng.next()).collect();
             agree(&both(&mut sparse, &a, &b), 1e-12);
-            records += usize::from(sparse.pattern.iter().filter(|&&p| p).count() != before);
+            grown += usize::from(sparse.pattern.iter().filter(|&&p| p).count() != before);
         }
-        assert_eq!(
-            records, 2,
-            "the first matrix's pattern, then the new coupling's"
-        );
+        // The first matrix's pattern, then the new coupling's; every other matrix
+        // replayed (its pivots the diagonal's).
+        assert_eq!((grown, sparse.records), (2, 2));
     }
 
     /// Dense matrices with no structure, whose pivots swap rows, one solver for all:
