@@ -15,13 +15,19 @@
 //! the solutions are the same numbers (tested against diffsol's).
 //!
 //! By callgrind, for the prescribed pump: a factorization 17,500 → 12,400
-//! instructions (6,600 of them copy the matrix out of diffsol's storage), a solve
-//! 2,800 → 1,600. The free coordinates' matrix (26 states, 250 nonzeros, its pivots
+//! instructions (6,600 of them copied the matrix out of diffsol's storage entry by
+//! entry, before it read nalgebra's slice), a solve 2,800 → 1,600. The free coordinates' matrix (26 states, 250 nonzeros, its pivots
 //! moving between nearly equal rows, so that one factorization in five records
 //! afresh) costs what the dense one does.
 
 use diffsol::{LaError, NalgebraContext, NalgebraMat, NalgebraVec};
 use diffsol_la::{LinearOp, LinearSolver};
+
+/// Entry `(r, c)` of an `n × n` matrix stored column by column, as nalgebra
+/// stores diffsol's.
+fn at(n: usize, r: usize, c: usize) -> usize {
+    c * n + r
+}
 
 /// One column's step of the recorded elimination.
 #[derive(Clone, Debug, Default)]
@@ -44,10 +50,10 @@ pub struct SparseLu {
     /// The matrix diffsol fills at each linearisation, dense.
     a: Option<NalgebraMat<f64>>,
     n: usize,
-    /// Row-major working copy, factored in place: `L` below the diagonal (the
-    /// multipliers; its diagonal is one), `U` on and above it.
+    /// The working copy, column by column ([`at`]), factored in place: `L` below
+    /// the diagonal (the multipliers; its diagonal is one), `U` on and above it.
     lu: Vec<f64>,
-    /// The entries the recorded matrices had nonzero, row-major.
+    /// The entries the recorded matrices had nonzero, column by column.
     pattern: Vec<bool>,
     /// Scratch of a record: the pattern with the elimination's fill.
     fill: Vec<bool>,
@@ -82,7 +88,7 @@ struct Columns {
 }
 
 impl Columns {
-    /// The entries of `pattern` (row-major, `n × n`) in the rows `rows(j)` of each
+    /// The entries of `pattern` (`n × n`, column by column) in the rows `rows(j)` of each
     /// column `j`, the columns in the order of `columns`.
     fn fill(
         &mut self,
@@ -95,8 +101,8 @@ impl Columns {
         for j in columns {
             self.at.extend(
                 rows(j)
-                    .filter(|&r| pattern[r * n + j])
-                    .map(|r| (j, r, r * n + j)),
+                    .filter(|&r| pattern[at(n, r, j)])
+                    .map(|r| (j, r, at(n, r, j))),
             );
         }
     }
@@ -116,18 +122,14 @@ impl SparseLu {
     /// Copies the matrix into the working copy; whether every nonzero is in the
     /// recorded pattern.
     fn load(&mut self) -> bool {
+        use diffsol::MatrixCommon;
         let a = self.a.as_ref().expect("set_sparsity comes first");
-        let n = self.n;
-        let mut inside = true;
-        // Column by column, as the dense matrix stores them.
-        for c in 0..n {
-            for r in 0..n {
-                let v = a[(r, c)];
-                self.lu[r * n + c] = v;
-                inside &= v == 0.0 || self.pattern[r * n + c];
-            }
-        }
-        inside
+        // nalgebra's storage, column by column, as the working copy keeps it: one
+        // batch of `n` columns.
+        let data = a.inner().as_slice();
+        assert_eq!(data.len(), self.lu.len(), "one batch");
+        self.lu.copy_from_slice(data);
+        data.iter().zip(&self.pattern).all(|(&v, &p)| v == 0.0 || p)
     }
 
     /// Records the elimination of the working copy while factoring it: at each
@@ -150,18 +152,18 @@ impl SparseLu {
         for (i, step) in steps.iter_mut().enumerate() {
             step.candidates.clear();
             step.candidates
-                .extend((i..n).filter(|&r| pattern[r * n + i]));
+                .extend((i..n).filter(|&r| pattern[at(n, r, i)]));
             step.targets.clear();
             step.cols.clear();
             step.pivot = i;
             let mut max = 0.0;
             for &r in &step.candidates {
-                let v = a[r * n + i].abs();
+                let v = a[at(n, r, i)].abs();
                 if v > max {
                     (step.pivot, max) = (r, v);
                 }
             }
-            let diag = a[step.pivot * n + i];
+            let diag = a[at(n, step.pivot, i)];
             if diag == 0.0 {
                 self.singular = true;
                 continue;
@@ -169,16 +171,17 @@ impl SparseLu {
             let p = step.pivot;
             if p != i {
                 for k in 0..n {
-                    a.swap(i * n + k, p * n + k);
-                    pattern.swap(i * n + k, p * n + k);
+                    a.swap(at(n, i, k), at(n, p, k));
+                    pattern.swap(at(n, i, k), at(n, p, k));
                 }
             }
             step.targets
-                .extend((i + 1..n).filter(|&r| pattern[r * n + i]));
-            step.cols.extend((i + 1..n).filter(|&k| pattern[i * n + k]));
+                .extend((i + 1..n).filter(|&r| pattern[at(n, r, i)]));
+            step.cols
+                .extend((i + 1..n).filter(|&k| pattern[at(n, i, k)]));
             for &r in &step.targets {
                 for &k in &step.cols {
-                    pattern[r * n + k] = true;
+                    pattern[at(n, r, k)] = true;
                 }
             }
             eliminate(a, n, i, diag, step);
@@ -201,7 +204,7 @@ impl SparseLu {
         self.lower.gather(&self.lu);
         self.upper.gather(&self.lu);
         self.diagonal.clear();
-        self.diagonal.extend((0..n).map(|j| self.lu[j * n + j]));
+        self.diagonal.extend((0..n).map(|j| self.lu[at(n, j, j)]));
     }
 
     /// Replays the record on the working copy; `false`, with the copy part way
@@ -213,12 +216,12 @@ impl SparseLu {
         for (i, step) in self.steps.iter().enumerate() {
             let (mut pivot, mut max) = (i, 0.0);
             for &r in &step.candidates {
-                let v = a[r * n + i].abs();
+                let v = a[at(n, r, i)].abs();
                 if v > max {
                     (pivot, max) = (r, v);
                 }
             }
-            let diag = a[pivot * n + i];
+            let diag = a[at(n, pivot, i)];
             if diag == 0.0 {
                 // The record found a pivot here; a column now without one is
                 // singular, whatever the record says of the others.
@@ -230,7 +233,7 @@ impl SparseLu {
             }
             if pivot != i {
                 for k in 0..n {
-                    a.swap(i * n + k, pivot * n + k);
+                    a.swap(at(n, i, k), at(n, pivot, k));
                 }
             }
             eliminate(a, n, i, diag, step);
@@ -246,11 +249,11 @@ impl SparseLu {
 fn eliminate(a: &mut [f64], n: usize, i: usize, diag: f64, step: &Step) {
     let inv = 1.0 / diag;
     for &r in &step.targets {
-        let l = a[r * n + i] * inv;
-        a[r * n + i] = l;
+        let l = a[at(n, r, i)] * inv;
+        a[at(n, r, i)] = l;
         if l != 0.0 {
             for &k in &step.cols {
-                a[r * n + k] -= a[i * n + k] * l;
+                a[at(n, r, k)] -= a[at(n, i, k)] * l;
             }
         }
     }
