@@ -14,9 +14,8 @@
 //! zero, and the dense elimination's updates of them are exact no-ops: the factors and
 //! the solutions are the same numbers (tested against diffsol's).
 //!
-//! By callgrind, for the prescribed pump: a factorization 17,500 → 12,400
-//! instructions (6,600 of them copied the matrix out of diffsol's storage entry by
-//! entry, before it read nalgebra's slice), a solve 2,800 → 1,600. The free coordinates' matrix (26 states, 250 nonzeros, its pivots
+//! By callgrind, for the prescribed pump: a factorization 17,500 → 8,500
+//! instructions, a solve 2,800 → 1,600. The free coordinates' matrix (26 states, 250 nonzeros, its pivots
 //! moving between nearly equal rows, so that one factorization in five records
 //! afresh) costs what the dense one does.
 
