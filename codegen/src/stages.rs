@@ -452,7 +452,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
     };
     let mut stages = Stages::default();
     let mut new_functions = Vec::new();
-    let block_systems: BTreeSet<String> = reactions
+    let block_functions: BTreeSet<String> = reactions
         .scopes
         .iter()
         .flat_map(|s| {
@@ -596,7 +596,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
         .iter()
         .copied()
         .filter(|x| {
-            x.family.is_none() && (block_systems.contains(&x.name) || x.kind == Kind::Friction)
+            x.family.is_none() && (block_functions.contains(&x.name) || x.kind == Kind::Friction)
         })
         .collect();
     if !globals.is_empty() {

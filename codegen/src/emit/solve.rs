@@ -1,5 +1,6 @@
-//! The reaction blocks' closed-form elimination, and the functions that chain a
-//! scope's blocks.
+//! The reaction blocks' closed-form elimination, in two halves (the matrix's,
+//! factored once per motion, and the right-hand sides', at each solve), each scope's
+//! factors, and the functions that chain a scope's blocks.
 
 use crate::reactions::{Block, PIVOT_TOLERANCE, PLANNED_PIVOT_MIN, ScopeSolve};
 use proc_macro2::TokenStream;
