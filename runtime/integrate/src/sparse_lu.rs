@@ -29,7 +29,7 @@ fn at(n: usize, r: usize, c: usize) -> usize {
 }
 
 /// One column's step of the recorded elimination.
-#[derive(Clone, Debug, Default)]
+#[derive(Debug, Default)]
 struct Step {
     /// The pivot row, before the swap (the column's own row if no swap).
     pivot: usize,
@@ -74,14 +74,13 @@ pub struct SparseLu {
     singular: bool,
 }
 
-/// A triangle's entries that can be nonzero, column by column: each with its column,
-/// its row and its place in the working copy, and its value as the last
-/// factorization left it (gathered once per factorization, for every solve to read
-/// in order, one flat list).
+/// A triangle's entries that can be nonzero, column by column: each with its column
+/// and its row, and its value as the last factorization left it (gathered once per
+/// factorization, for every solve to read in order, one flat list).
 #[derive(Default)]
 struct Columns {
-    /// `(column, row, index into the working copy)`.
-    at: Vec<(usize, usize, usize)>,
+    /// `(column, row)`.
+    at: Vec<(usize, usize)>,
     /// `(column, row, value)`, in the order of `at`.
     entries: Vec<(usize, usize, f64)>,
 }
@@ -98,18 +97,15 @@ impl Columns {
     ) {
         self.at.clear();
         for j in columns {
-            self.at.extend(
-                rows(j)
-                    .filter(|&r| pattern[at(n, r, j)])
-                    .map(|r| (j, r, at(n, r, j))),
-            );
+            self.at
+                .extend(rows(j).filter(|&r| pattern[at(n, r, j)]).map(|r| (j, r)));
         }
     }
 
-    fn gather(&mut self, lu: &[f64]) {
+    fn gather(&mut self, n: usize, lu: &[f64]) {
         self.entries.clear();
         self.entries
-            .extend(self.at.iter().map(|&(j, r, k)| (j, r, lu[k])));
+            .extend(self.at.iter().map(|&(j, r)| (j, r, lu[at(n, r, j)])));
     }
 }
 
@@ -154,26 +150,14 @@ impl SparseLu {
                 .extend((i..n).filter(|&r| pattern[at(n, r, i)]));
             step.targets.clear();
             step.cols.clear();
-            step.pivot = i;
-            let mut max = 0.0;
-            for &r in &step.candidates {
-                let v = a[at(n, r, i)].abs();
-                if v > max {
-                    (step.pivot, max) = (r, v);
-                }
-            }
+            step.pivot = pivot(a, n, i, &step.candidates);
             let diag = a[at(n, step.pivot, i)];
             if diag == 0.0 {
                 self.singular = true;
                 continue;
             }
-            let p = step.pivot;
-            if p != i {
-                for k in 0..n {
-                    a.swap(at(n, i, k), at(n, p, k));
-                    pattern.swap(at(n, i, k), at(n, p, k));
-                }
-            }
+            swap_rows(a, n, i, step.pivot);
+            swap_rows(pattern, n, i, step.pivot);
             step.targets
                 .extend((i + 1..n).filter(|&r| pattern[at(n, r, i)]));
             step.cols
@@ -200,8 +184,8 @@ impl SparseLu {
     /// The factors' entries, as the solves read them.
     fn gather(&mut self) {
         let n = self.n;
-        self.lower.gather(&self.lu);
-        self.upper.gather(&self.lu);
+        self.lower.gather(n, &self.lu);
+        self.upper.gather(n, &self.lu);
         self.diagonal.clear();
         self.diagonal.extend((0..n).map(|j| self.lu[at(n, j, j)]));
     }
@@ -213,13 +197,7 @@ impl SparseLu {
         let a = &mut self.lu;
         self.singular = false;
         for (i, step) in self.steps.iter().enumerate() {
-            let (mut pivot, mut max) = (i, 0.0);
-            for &r in &step.candidates {
-                let v = a[at(n, r, i)].abs();
-                if v > max {
-                    (pivot, max) = (r, v);
-                }
-            }
+            let pivot = pivot(a, n, i, &step.candidates);
             let diag = a[at(n, pivot, i)];
             if diag == 0.0 {
                 // The record found a pivot here; a column now without one is
@@ -230,15 +208,33 @@ impl SparseLu {
             if pivot != step.pivot {
                 return false;
             }
-            if pivot != i {
-                for k in 0..n {
-                    a.swap(at(n, i, k), at(n, pivot, k));
-                }
-            }
+            swap_rows(a, n, i, pivot);
             eliminate(a, n, i, diag, step);
         }
         self.gather();
         true
+    }
+}
+
+/// Column `i`'s pivot row among `candidates` (ascending, from row `i`): the first of
+/// the largest magnitude, as diffsol's dense LU takes it; row `i` if all are zero.
+fn pivot(a: &[f64], n: usize, i: usize, candidates: &[usize]) -> usize {
+    let (mut pivot, mut max) = (i, 0.0);
+    for &r in candidates {
+        let v = a[at(n, r, i)].abs();
+        if v > max {
+            (pivot, max) = (r, v);
+        }
+    }
+    pivot
+}
+
+/// Swaps whole rows `i` and `p` of an `n × n` matrix stored by [`at`].
+fn swap_rows<T>(a: &mut [T], n: usize, i: usize, p: usize) {
+    if p != i {
+        for k in 0..n {
+            a.swap(at(n, i, k), at(n, p, k));
+        }
     }
 }
 
@@ -294,6 +290,7 @@ impl LinearSolver<NalgebraMat<f64>> for SparseLu {
         self.lu = vec![0.0; n * n];
         self.pattern = vec![false; n * n];
         self.recorded = false;
+        self.singular = false;
     }
 
     fn set_linearisation<
