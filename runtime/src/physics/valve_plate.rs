@@ -64,8 +64,54 @@ pub enum Kidney {
     Discharge,
 }
 
+/// `a.rem_euclid(TAU)` to the bit, without the software `fmod` that `%` calls: the
+/// integrator asks for every cylinder's areas at each new time, and the remainder was a
+/// tenth of their cost.
 fn wrap(a: f64) -> f64 {
-    a.rem_euclid(TAU)
+    if (0.0..TAU).contains(&a) {
+        return a;
+    }
+    // `rem_euclid` is `fmod`, then `+ TAU` for a negative remainder.
+    let r = fmod_tau(a);
+    if r < 0.0 { r + TAU } else { r }
+}
+
+/// `a % TAU`, exactly as `fmod` computes it: `a − n·2π` for the whole turns `n` of
+/// `a / 2π` truncated. That remainder is representable (both `a` and `n·2π` are
+/// multiples of the ulp of 2π, and it is less than 2π), so a fused multiply-add with
+/// the right `n` returns it exactly; the rounded quotient can make `n` one off, which
+/// the remainder's sign or size shows, and the next `n` is taken.
+fn fmod_tau(a: f64) -> f64 {
+    if !a.is_finite() || a.abs() < TAU || a.abs() >= 1e15 {
+        return a % TAU;
+    }
+    let mut n = (a / TAU).trunc();
+    let mut r = (-n).mul_add(TAU, a);
+    // `r` has `a`'s sign and is less than 2π in size for the right `n`.
+    if r.abs() >= TAU {
+        n += a.signum();
+        r = (-n).mul_add(TAU, a);
+    } else if r != 0.0 && r.signum() != a.signum() {
+        n -= a.signum();
+        r = (-n).mul_add(TAU, a);
+    }
+    if r == 0.0 { 0.0_f64.copysign(a) } else { r }
+}
+
+/// `TAU * (x / TAU).round()`, the whole turns nearest to `x`, to the bit, without
+/// the software `round` the baseline target calls: the port areas take it four
+/// times for every cylinder at every new time, for arcs less than a turn and a half
+/// apart.
+fn nearest_turns(x: f64) -> f64 {
+    let y = x / TAU;
+    let turns = if y.abs() < 0.5 {
+        0.0_f64.copysign(y)
+    } else if y.abs() < 1.5 {
+        1.0_f64.copysign(y)
+    } else {
+        y.round()
+    };
+    TAU * turns
 }
 
 impl Geometry {
@@ -173,7 +219,7 @@ impl Geometry {
     /// `∫ |[g0 + w, g1 − w] ∩ [k0 − w, k1 + w]| ρ dρ`: the land between two ports
     /// (whose facing arc ends are at `g0` and `g1`) that lies over a kidney `[k0, k1]`.
     fn land_integral(&self, g0: f64, g1: f64, k0: f64, k1: f64) -> f64 {
-        let shift = TAU * ((0.5 * (g0 + g1) - 0.5 * (k0 + k1)) / TAU).round();
+        let shift = nearest_turns(0.5 * (g0 + g1) - 0.5 * (k0 + k1));
         let (g0, g1) = (g0 - shift, g1 - shift);
         // The integrand changes form where an end of one interval meets an end of
         // the other: where w equals half the differences of those ends. Between
@@ -277,7 +323,7 @@ impl Plate {
     /// (angles in radians, any winding).
     pub fn overlap(&self, a1: f64, b1: f64, a2: f64, b2: f64) -> f64 {
         // Bring the second arc to the winding nearest the first.
-        let shift = TAU * ((0.5 * (a1 + b1) - 0.5 * (a2 + b2)) / TAU).round();
+        let shift = nearest_turns(0.5 * (a1 + b1) - 0.5 * (a2 + b2));
         let (a2, b2) = (a2 + shift, b2 + shift);
         let d = b1.min(b2) - a1.max(a2);
         self.overlap_integral(d)
@@ -341,7 +387,7 @@ impl Plate {
         let reach = self.reach;
         let end = kidney_start - reach;
         let tip = end - self.l45 / rm;
-        let shift = TAU * ((0.5 * (a1 + b1) - end) / TAU).round();
+        let shift = nearest_turns(0.5 * (a1 + b1) - end);
         let (lead, trail) = (b1 + reach - shift, a1 - reach - shift);
         let xi = |angle: f64| ((angle - tip) * rm).clamp(0.0, self.l45);
         let section = |x: f64| self.a45 * (x / self.l45).powi(2);
@@ -392,6 +438,52 @@ mod tests {
     /// The closed forms against the quadrature of their integrands, cut where the
     /// integrands change form, over every overlap from apart to fully open: within
     /// 1e-12 of the port's area.
+    /// Angles that reach `wrap` and `nearest_turns`: uniform over many turns either
+    /// way, and the floats nearest to whole and half turns, where a rounded quotient
+    /// lands on the other side of an integer.
+    fn angles() -> Vec<f64> {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut out = vec![0.0, -0.0, TAU, -TAU, PI, -PI, 1e15, -1e15, 3e15, f64::NAN];
+        for _ in 0..200_000 {
+            out.push((next() - 0.5) * 2e3);
+        }
+        for n in -2000..2000 {
+            for half in [0.0, 0.5] {
+                let mut a = TAU * (n as f64 + half);
+                for _ in 0..4 {
+                    a = a.next_down();
+                }
+                for _ in 0..9 {
+                    out.push(a);
+                    a = a.next_up();
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn wrap_and_nearest_turns_are_the_library_forms_to_the_bit() {
+        for a in angles() {
+            let (got, want) = (wrap(a), a.rem_euclid(TAU));
+            assert!(
+                got.to_bits() == want.to_bits(),
+                "wrap({a:e}) = {got:e}, not {want:e}"
+            );
+            let (got, want) = (nearest_turns(a), TAU * (a / TAU).round());
+            assert!(
+                got.to_bits() == want.to_bits(),
+                "nearest_turns({a:e}) = {got:e}, not {want:e}"
+            );
+        }
+    }
+
     #[test]
     fn closed_forms_match_quadrature() {
         let g = wide_lands().plate();
