@@ -10,8 +10,8 @@
 //!   [`check`](sema::check) are the two stages.
 //! - [`printer::print_file`]: print a syntax tree back to text.
 //! - [`params::ParamFile`]: read a parameter file (TOML with units).
-//! - [`PUMP_MODEL`] and [`REFERENCE_PARAMS`]: the pump model and its reference
-//!   parameter set, as shipped.
+//! - [`PUMP_MODEL_PATH`] and [`REFERENCE_PARAMS_PATH`]: where the shipped pump model
+//!   and its reference parameter set are; their text is the `model-shipped` crate's.
 
 #![warn(missing_docs)]
 
@@ -31,12 +31,8 @@ pub use span::{Source, Span};
 
 /// The path of the shipped pump model, relative to the workspace root.
 pub const PUMP_MODEL_PATH: &str = "model-dsl/models/pump.bax";
-/// The text of the shipped pump model.
-pub const PUMP_MODEL: &str = include_str!("../models/pump.bax");
 /// The path of the reference pump's parameter file, relative to the workspace root.
 pub const REFERENCE_PARAMS_PATH: &str = "model-dsl/models/reference.toml";
-/// The reference pump's parameter file.
-pub const REFERENCE_PARAMS: &str = include_str!("../models/reference.toml");
 
 /// Parses and checks a model.
 pub fn load(source: Source) -> Result<ir::Model, Diagnostics> {

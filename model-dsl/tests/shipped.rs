@@ -1,6 +1,7 @@
 //! The shipped model and parameter file load cleanly, and the printer round-trips.
 
-use model_dsl::{PUMP_MODEL, PUMP_MODEL_PATH, Source, load, parser::parse, printer::print_file};
+use model_dsl::{PUMP_MODEL_PATH, Source, load, parser::parse, printer::print_file};
+use model_shipped::PUMP_MODEL;
 
 #[test]
 fn pump_model_loads() {

@@ -5,7 +5,8 @@ use bentaxis::physics::kinematics::{body_instances, output_instances};
 use codegen::plan::{Kind, plan};
 use codegen::probe::eval;
 use generated::{BODIES, Coords, OUTPUTS, OutputValue};
-use model_dsl::{PUMP_MODEL, PUMP_MODEL_PATH, Source};
+use model_dsl::{PUMP_MODEL_PATH, Source};
+use model_shipped::PUMP_MODEL;
 
 fn main() {
     divan::main();

@@ -32,7 +32,7 @@ pub fn reference() -> Params {
 fn shipped() -> Params {
     unchecked(Source::new(
         model_dsl::REFERENCE_PARAMS_PATH,
-        model_dsl::REFERENCE_PARAMS,
+        model_shipped::REFERENCE_PARAMS,
     ))
     .expect("the reference pump's file is valid; a test holds it so")
 }

@@ -53,7 +53,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn reference_with(from: &str, to: &str, name: &str) -> PathBuf {
-    let text = model_dsl::REFERENCE_PARAMS;
+    let text = model_shipped::REFERENCE_PARAMS;
     assert!(text.contains(from), "the reference file has `{from}`");
     let path = scratch(name);
     std::fs::write(&path, text.replace(from, to)).unwrap();

@@ -49,13 +49,13 @@ pub fn seeds(target: Target) -> Vec<String> {
     let root = root();
     let mut out = match target {
         Target::Model => {
-            let mut v = vec![model_dsl::PUMP_MODEL.to_string()];
+            let mut v = vec![model_shipped::PUMP_MODEL.to_string()];
             v.extend(read_dir(&root.join("tests/corpus/pass"), "bax"));
             v.extend(read_dir(&root.join("tests/corpus/fail"), "bax"));
             v
         }
         Target::Params => {
-            let mut v = vec![model_dsl::REFERENCE_PARAMS.to_string()];
+            let mut v = vec![model_shipped::REFERENCE_PARAMS.to_string()];
             v.extend(read_dir(&root.join("runtime/params"), "toml"));
             v
         }

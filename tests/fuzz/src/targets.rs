@@ -94,7 +94,7 @@ fn model(text: &str, deep: bool) -> Result<Outcome, String> {
     // The pump's mutants carry the pump's parameter names; the corpus's carry
     // their values as defaults.
     let params = if text.contains("param N:") {
-        model_dsl::REFERENCE_PARAMS
+        model_shipped::REFERENCE_PARAMS
     } else {
         ""
     };

@@ -111,7 +111,8 @@ fn system(name: &str, p: &Params, q: &Coords, d: &Dynamic, i: usize) -> Vec<f64>
     }
     out
 }
-use model_dsl::{PUMP_MODEL, PUMP_MODEL_PATH, Source};
+use model_dsl::{PUMP_MODEL_PATH, Source};
+use model_shipped::PUMP_MODEL;
 
 fn compiled(
     kind: Kind,

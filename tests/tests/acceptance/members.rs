@@ -84,7 +84,7 @@ fn orders(r: &Run, column: &str) -> Vec<f64> {
 fn a_member_table_sets_that_member_alone() {
     let text = format!(
         "{}\n[member.3]\nMp = \"0.3 kg\"\nh_bore = \"12 um\"\n\n[member.7]\nV_dead = \"40 mm^3\"\n",
-        model_dsl::REFERENCE_PARAMS
+        model_shipped::REFERENCE_PARAMS
     );
     let p = load_source(Source::new("own.toml", text)).unwrap_or_else(|e| panic!("{e}"));
     let nominal = p.nominal_i();

@@ -2,7 +2,8 @@
 //! mutated at random, goes through the whole pipeline.
 
 use bentaxis_tests::Rng;
-use model_dsl::{PUMP_MODEL, REFERENCE_PARAMS, Source};
+use model_dsl::Source;
+use model_shipped::{PUMP_MODEL, REFERENCE_PARAMS};
 
 fn run(text: &str) -> Result<(), String> {
     let text = text.to_string();
