@@ -7,6 +7,10 @@
 //!   functions it calls together (the rates, the Jacobian, the reaction solve, the
 //!   generalized forces) and passes it to every member, each group's in its own
 //!   struct (`RatesPrelude`, `ReactionsPrelude`, …; a field per family).
+//! - The rates' prelude reads no state, so that it is computed once per instant for
+//!   every iterate of the integrator; what the members share that reads the global
+//!   states (the accumulators' pressures) is the rates' **states tier**
+//!   (`RatesStates`, read through `v.rates_states`), computed at every call.
 //! - A family's **member stage** holds what a member's reaction blocks, sums and
 //!   friction share that does not depend on the reactions solved so far (the
 //!   member's kinematics, its sliding speeds): the runtime computes it once per
@@ -106,6 +110,10 @@ pub enum Holder {
     /// `ReactionsMotion`, read through `v.reactions_motion`: one per member and
     /// positions and velocities.
     Motion(Group),
+    /// `RatesStates`, read through `v.rates_states`: what a group's members share
+    /// that reads the global states, one per call, beside the prelude computed
+    /// once per instant.
+    States(Group),
     /// `GlobalStage`, read through `v.stage`: one per instant.
     Global,
     /// `GlobalMotion`, read through `v.global_motion`: what the global stage holds
@@ -116,8 +124,9 @@ pub enum Holder {
 impl Holder {
     /// Every holder the tables emit, each group's even where no stage fills it, so
     /// that the runtime can name it: the Jacobian's members share no stage.
-    pub const ALL: [Holder; 10] = [
+    pub const ALL: [Holder; 11] = [
         Holder::Prelude(Group::Rates),
+        Holder::States(Group::Rates),
         Holder::Prelude(Group::Jacobian),
         Holder::Prelude(Group::Reactions),
         Holder::Prelude(Group::Dynamics),
@@ -135,6 +144,7 @@ impl Holder {
             Holder::Prelude(g) => format!("{}Prelude", camel(g.name())),
             Holder::Member(g) => format!("{}Member", camel(g.name())),
             Holder::Motion(g) => format!("{}Motion", camel(g.name())),
+            Holder::States(g) => format!("{}States", camel(g.name())),
             Holder::Global => "GlobalStage".into(),
             Holder::GlobalMotion => "GlobalMotion".into(),
         }
@@ -146,6 +156,7 @@ impl Holder {
             Holder::Prelude(g) => format!("{}_prelude", g.name()),
             Holder::Member(g) => format!("{}_member", g.name()),
             Holder::Motion(g) => format!("{}_motion", g.name()),
+            Holder::States(g) => format!("{}_states", g.name()),
             Holder::Global => "stage".into(),
             Holder::GlobalMotion => "global_motion".into(),
         }
@@ -178,6 +189,8 @@ pub const PRELUDE: &str = "pre";
 pub const MEMBER: &str = "mem";
 /// The binding a reaction block and its member stage read the member's motion by.
 pub const MOTION: &str = "mot";
+/// The binding a function reads its family's states tier by.
+pub const STATES: &str = "sts";
 /// The binding a global reaction block reads the global stage by.
 pub const GLOBAL: &str = "stg";
 /// The binding a global reaction block, the global stage and the global generalized
@@ -218,9 +231,13 @@ enum Calls {
     /// terms would cost each of their many solves more than the iterates save.)
     Iterates,
     /// Every call (each of the integrator's iterates) reads other states: the
-    /// prelude is computed for each call, the member stage once per member and
-    /// instant from what does not read the states.
+    /// prelude and the member stage are computed once per instant from what does
+    /// not read the states, and the states tier (what the members share that reads
+    /// the global states) for each call.
     States,
+    /// One call per instant (a Jacobian is assembled once): the prelude may read
+    /// the states, and the members share no stage.
+    Once,
 }
 
 /// What a symbol of a family's group varies with (global states and runtime values
@@ -247,7 +264,7 @@ fn family_varies(cx: &Cx, s: &Sym, calls: Calls) -> Varies {
                 | Sym::Source(_)
                 | Sym::Coord { order: 2, .. }
         ),
-        Calls::States => matches!(s, Sym::State(_) | Sym::Sum(_)),
+        Calls::States | Calls::Once => matches!(s, Sym::State(_) | Sym::Sum(_)),
     };
     let accel = matches!(s, Sym::Coord { order: 2, .. });
     Varies {
@@ -259,14 +276,16 @@ fn family_varies(cx: &Cx, s: &Sym, calls: Calls) -> Varies {
 
 /// Every node's level in a family's group: 0 for what the members share (the
 /// prelude), 2 for what a member computes once per instant (its stage), 1 for the
-/// part of that which reads no acceleration in the reaction solve (its motion), 3
-/// for what each call computes.
+/// part of that which reads no acceleration in the reaction solve (its motion) and,
+/// in the rates, for what the members share that reads the global states (the
+/// states tier), 3 for what each call computes.
 fn family_levels(cx: &Cx, roots: &[NodeId], calls: Calls) -> HashMap<NodeId, u8> {
     let mut level = HashMap::new();
     for (n, v) in varies(cx, roots, calls) {
         let l = match (v.member, v.call, calls) {
+            (false, true, Calls::States) => 1,
             // A prelude computed for every call may read what changes between calls.
-            (false, true, Calls::States) => 0,
+            (false, true, Calls::Once) => 0,
             (_, true, _) => 3,
             (true, false, Calls::Reactions) if !v.accel => 1,
             (true, false, _) => 2,
@@ -422,7 +441,7 @@ fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(Group, Calls, Vec<&'p Functi
         // A Jacobian is assembled once per instant: its members need no stage.
         (
             Group::Jacobian,
-            Calls::States,
+            Calls::Once,
             named(&[format!("family_{index}_jacobian")]),
         ),
         (Group::Reactions, Calls::Reactions, reactions),
@@ -491,13 +510,14 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             // friction, called for every solve at an instant, the rates, called for
             // every iterate of the integrator, and the generalized forces, for every
             // iterate of the accelerations. A Jacobian is assembled once per instant.
-            let staged = kind != Group::Jacobian;
+            let staged = calls != Calls::Once;
             let threshold = if staged { 3 } else { 1 };
             for x in &funcs {
                 reads(g, &roots_of(x), &level, threshold, &mut by_level);
             }
             // Each stage computes its fields from the stages below it: the member
-            // stage from the motion and the prelude, the motion from the prelude.
+            // stage from the motion and the prelude, the motion (or the rates'
+            // states tier, which no member stage reads) from the prelude.
             let member: Vec<NodeId> = ordered(g, &by_level[2]);
             reads(g, &member, &level, 2, &mut by_level);
             // A shared motion's fields are the reaction solve's: what they read is
@@ -506,8 +526,12 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             if shared_motion.is_none() {
                 reads(g, &motion, &level, 1, &mut by_level);
             }
+            let (motion, states) = match calls {
+                Calls::States => (Vec::new(), motion),
+                _ => (motion, Vec::new()),
+            };
             let prelude: Vec<NodeId> = ordered(g, &by_level[0]);
-            if prelude.is_empty() && motion.is_empty() && member.is_empty() {
+            if prelude.is_empty() && motion.is_empty() && member.is_empty() && states.is_empty() {
                 continue;
             }
             let pre_stage = stages.stages.len();
@@ -571,7 +595,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                         match (holder, calls) {
                             (Holder::Motion(_), _) => "What one member's reaction blocks, sums and friction share that reads no acceleration: computed once per member and positions and velocities, read by every solve and every iterate of the accelerations".into(),
                             (_, Calls::Reactions) => "What one member's reaction blocks, sums and friction share: computed once per member and instant, read by every solve".into(),
-                            (_, Calls::States) => format!("What one member's {group} compute before they read its states: computed once per member and instant, read by every iterate"),
+                            (_, Calls::States | Calls::Once) => format!("What one member's {group} compute before they read its states: computed once per member and instant, read by every iterate"),
                             (_, Calls::Iterates) => format!("What one member's {group} compute before they read its reactions and accelerations: computed once per member and instant, read by every iterate of the accelerations"),
                         },
                     ));
@@ -582,6 +606,34 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                         reactions_motion = Some(k);
                     }
                     inner.push(StageRead { stage: k, binding });
+                }
+                // The rates' states tier reads the prelude alone, and only the
+                // members' calls read it.
+                if !states.is_empty() {
+                    let k = stages.stages.len();
+                    let names = field_names(&cx, &states, &[(&stages.stages[pre_stage], PRELUDE)]);
+                    stages.stages.push(Stage {
+                        function: format!("states_{index}_{group}"),
+                        type_name: format!("States{}{}", camel(&index), camel(group)),
+                        holder: Holder::States(kind),
+                        field: index.clone(),
+                        family: Some(f),
+                        fields: states,
+                        names,
+                    });
+                    new_functions.push(stage_function(
+                        &cx,
+                        &stages.stages[k],
+                        Signature::Prelude(f),
+                        format!("What the members' {group} share that reads the global states: computed at every call, before the members' calls read it"),
+                    ));
+                    stages
+                        .reads
+                        .insert(stages.stages[k].function.clone(), vec![inner[0]]);
+                    inner.push(StageRead {
+                        stage: k,
+                        binding: STATES,
+                    });
                 }
             }
             for x in &funcs {

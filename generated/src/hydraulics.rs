@@ -20,6 +20,7 @@ pub fn family_i_rates(
     _w: &[f64],
     pre: &crate::PreludeIRates,
     mem: &crate::MemberIRates,
+    sts: &crate::StatesIRates,
     _i: usize,
 ) -> ([f64; 2], [f64; 10]) {
     let t_c754e = pre.minus_p_vap + xf[0];
@@ -37,13 +38,13 @@ pub fn family_i_rates(
     };
     let t_66964 = -(p.dp_vap * t_ac751);
     let t_6cf15 = p.dp_vap * t_ac751;
-    let t_1f790 = t_66964 + pre.P_H + pre.minus_p_vap + p.PlossH;
+    let t_1f790 = t_66964 + sts.P_H + pre.minus_p_vap + p.PlossH;
     let p_ = t_6cf15 + p.p_vap;
-    let t_c94f0 = pre.minus_PlossL + pre.P_L + t_66964 + pre.minus_p_vap;
+    let t_c94f0 = pre.minus_PlossL + sts.P_L + t_66964 + pre.minus_p_vap;
     let inv_p_ = 1.0 / p_;
-    let t_9af89 = p_.max(pre.PS);
+    let t_9af89 = p_.max(sts.PS);
     let P_piston = (t_66964 + pre.minus_p_vap) * mem.t_95627;
-    let t_f3716 = p_.max(pre.PD);
+    let t_f3716 = p_.max(sts.PD);
     let t_1539b = p.air_content - p_ * p.air_solubility * pre.inv_p_atm;
     let t_80ad2 = t_1539b * pre.inv_dX_air;
     let t_3c2f9 = if p.p_lam > 0.0 {
@@ -201,7 +202,7 @@ pub fn family_i_rates(
                 }))
     } else {
         let P_port = if mem.A_port > 0.0 {
-            mem.inv_A_port * (uf[1] * pre.PD + uf[0] * pre.PS)
+            mem.inv_A_port * (uf[1] * sts.PD + uf[0] * sts.PS)
         } else {
             p_
         };
@@ -211,7 +212,7 @@ pub fn family_i_rates(
         let m_port = m_D + m_S;
         (1.0 - eta_v) * m_port.abs()
     };
-    let P_leakage = (t_6cf15 + p.PlossL + pre.minus_P_L + p.p_vap)
+    let P_leakage = (t_6cf15 + p.PlossL + sts.minus_P_L + p.p_vap)
         * pre.inv_rho
         * t_c1258
         * m_leak

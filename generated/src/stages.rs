@@ -8,11 +8,11 @@
 ///
 /// What the members' rates share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_rates`. Operations: 333.
+/// From `family i / stage prelude_i_rates`. Operations: 318.
 pub fn prelude_i_rates(
     p: &crate::Params,
     q: &crate::Coords,
-    xg: &[f64],
+    _xg: &[f64],
     _ug: &[f64],
     out: &mut crate::PreludeIRates,
 ) {
@@ -21,7 +21,6 @@ pub fn prelude_i_rates(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-    let minus_PlossL = -p.PlossL;
     let LCR_sq = p.LCR.powi(2);
     let cos_theta = theta.cos();
     let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
@@ -60,19 +59,7 @@ pub fn prelude_i_rates(
     } else {
         half_theta
     };
-    let P_L = if p.p_suction > 0.0 {
-        p.p_suction
-    } else {
-        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
-    };
-    let P_H = if p.p_discharge > 0.0 {
-        p.p_discharge
-    } else {
-        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
-    };
     let cos_beta1 = beta1.cos();
-    let PS = minus_PlossL + P_L;
-    let PD = P_H + p.PlossH;
     let t_6bfe1 = theta - beta1;
     let t_e6b40 = t_365b2
         + LCR_sq
@@ -131,7 +118,7 @@ pub fn prelude_i_rates(
     *out = crate::PreludeIRates {
         inv_N: 1.0 / p.N,
         inv_L_bore: 1.0 / p.L_bore,
-        minus_PlossL,
+        minus_PlossL: -p.PlossL,
         inv_n_air: 1.0 / p.n_air,
         inv_tau_mass: 1.0 / p.tau_mass,
         LCR_sq,
@@ -175,12 +162,7 @@ pub fn prelude_i_rates(
         t_84dc6: -((cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange),
         t_940ce: -((-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange),
         t_c999f: -(p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi)),
-        P_L,
-        P_H,
         t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
-        PS,
-        PD,
-        minus_P_L: -P_L,
         t_bee27: sqrt_t_e6b40,
         t_1c046: 0.5 * t_18fd7 * inv_sqrt_t_e6b40,
         t_15f82: p.Ac * t_4449f,
@@ -316,6 +298,40 @@ pub fn member_i_rates(
         t_21b23: -(p.Ac * t_c3293),
         t_6302e: std::f64::consts::PI * p.rp * own.h_bore * t_c3293,
         t_95627: pre.t_15f82 + p.Ac * t_c3293,
+    };
+}
+/// Stage `states_i_rates`, one of the family over `i`.
+///
+/// What the members' rates share that reads the global states: computed at every call, before the
+/// members' calls read it.
+///
+/// From `family i / stage states_i_rates`. Operations: 15.
+pub fn states_i_rates(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    xg: &[f64],
+    _ug: &[f64],
+    pre: &crate::PreludeIRates,
+    out: &mut crate::StatesIRates,
+) {
+    let P_L = if p.p_suction > 0.0 {
+        p.p_suction
+    } else {
+        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
+    };
+    let P_H = if p.p_discharge > 0.0 {
+        p.p_discharge
+    } else {
+        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
+    };
+    let PS = pre.minus_PlossL + P_L;
+    let PD = P_H + p.PlossH;
+    *out = crate::StatesIRates {
+        P_L,
+        P_H,
+        PS,
+        PD,
+        minus_P_L: -P_L,
     };
 }
 /// Stage `prelude_i_jacobian`, one of the family over `i`.

@@ -2401,6 +2401,9 @@ pub struct Vars<'a> {
     /// What the members share at this instant in their rates: the tables' prelude functions fill it
     /// before the members' calls read it.
     pub rates_prelude: &'a RatesPrelude,
+    /// What the members share in their rates that reads the global states: the tables' states
+    /// functions fill it at every call, before the members' calls read it.
+    pub rates_states: &'a RatesStates,
     /// What the members share at this instant in their jacobian: the tables' prelude functions fill
     /// it before the members' calls read it.
     pub jacobian_prelude: &'a JacobianPrelude,
@@ -2447,6 +2450,7 @@ impl Vars<'_> {
         lam_sums: &[],
         sources: &[1.0; N_SOURCES],
         rates_prelude: &RatesPrelude::UNSET,
+        rates_states: &RatesStates::UNSET,
         jacobian_prelude: &JacobianPrelude::UNSET,
         reactions_prelude: &ReactionsPrelude::UNSET,
         dynamics_prelude: &DynamicsPrelude::UNSET,
@@ -2520,8 +2524,12 @@ pub struct FamilySystem {
     /// The arguments of the member's runtime-function calls, slot by slot.
     pub extern_args: fn(&Params, &Coords, usize, &mut [f64]),
     /// Fills the family's prelude of `rates` from the global variables of
-    /// `v`.
+    /// `v`: what its members share at one instant that reads no state.
     pub prelude_rates: PreludeFn<RatesPrelude>,
+    /// Fills the family's states tier of `rates`, from the global states
+    /// of `v` and its prelude of `rates`: what the members share that
+    /// reads the global states, for every call.
+    pub states_rates: PreludeFn<RatesStates>,
     /// Fills the family's prelude of `jacobian`.
     pub prelude_jacobian: PreludeFn<JacobianPrelude>,
     /// Fills one member's stage of `rates`, from the prelude of `rates`:
@@ -2638,6 +2646,14 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
             v.ext_global,
             &mut out.i,
         ),
+        states_rates: |p, q, v, out| crate::states_i_rates(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            &v.rates_prelude.i,
+            &mut out.i,
+        ),
         prelude_jacobian: |p, q, v, out| crate::prelude_i_jacobian(
             p,
             q,
@@ -2684,6 +2700,7 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
                 v.sources,
                 &v.rates_prelude.i,
                 &v.rates_member.i,
+                &v.rates_states.i,
                 i,
             );
             rates.copy_from_slice(&r);
@@ -2815,12 +2832,7 @@ pub struct PreludeIRates {
     pub(crate) t_84dc6: f64,
     pub(crate) t_940ce: f64,
     pub(crate) t_c999f: f64,
-    pub(crate) P_L: f64,
-    pub(crate) P_H: f64,
     pub(crate) t_906eb: f64,
-    pub(crate) PS: f64,
-    pub(crate) PD: f64,
-    pub(crate) minus_P_L: f64,
     pub(crate) t_bee27: f64,
     pub(crate) t_1c046: f64,
     pub(crate) t_15f82: f64,
@@ -2883,12 +2895,7 @@ impl PreludeIRates {
         t_84dc6: f64::NAN,
         t_940ce: f64::NAN,
         t_c999f: f64::NAN,
-        P_L: f64::NAN,
-        P_H: f64::NAN,
         t_906eb: f64::NAN,
-        PS: f64::NAN,
-        PD: f64::NAN,
-        minus_P_L: f64::NAN,
         t_bee27: f64::NAN,
         t_1c046: f64::NAN,
         t_15f82: f64::NAN,
@@ -2928,6 +2935,26 @@ impl MemberIRates {
         t_21b23: f64::NAN,
         t_6302e: f64::NAN,
         t_95627: f64::NAN,
+    };
+}
+/// The fields [`crate::states_i_rates`] computes, named for what they compute.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StatesIRates {
+    pub(crate) P_L: f64,
+    pub(crate) P_H: f64,
+    pub(crate) PS: f64,
+    pub(crate) PD: f64,
+    pub(crate) minus_P_L: f64,
+}
+impl StatesIRates {
+    /// Not yet computed: every field NaN, so that a read before the
+    /// stage is computed shows.
+    pub const UNSET: StatesIRates = StatesIRates {
+        P_L: f64::NAN,
+        P_H: f64::NAN,
+        PS: f64::NAN,
+        PD: f64::NAN,
+        minus_P_L: f64::NAN,
     };
 }
 /// The fields [`crate::prelude_i_jacobian`] computes, named for what they compute.
@@ -5482,6 +5509,19 @@ impl RatesPrelude {
     /// Nothing computed yet.
     pub const UNSET: RatesPrelude = RatesPrelude {
         i: PreludeIRates::UNSET,
+    };
+}
+/// What each family's members share in their rates that reads the global states, a field per
+/// family: the runtime computes it with the tables' states functions at every call, after the
+/// prelude.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RatesStates {
+    pub(crate) i: StatesIRates,
+}
+impl RatesStates {
+    /// Nothing computed yet.
+    pub const UNSET: RatesStates = RatesStates {
+        i: StatesIRates::UNSET,
     };
 }
 /// What each family's members share at one instant in their jacobian, a field per family: the

@@ -17,6 +17,9 @@ pub use codegen::probe::Rng;
 pub struct Preludes {
     /// The rates'.
     pub rates: generated::RatesPrelude,
+    /// The rates' states tier, what the members share that reads the global
+    /// states.
+    pub rates_states: generated::RatesStates,
     /// The Jacobian's.
     pub jacobian: generated::JacobianPrelude,
     /// The reaction solve's.
@@ -29,6 +32,7 @@ impl Preludes {
     /// Nothing computed yet.
     pub const UNSET: Preludes = Preludes {
         rates: generated::RatesPrelude::UNSET,
+        rates_states: generated::RatesStates::UNSET,
         jacobian: generated::JacobianPrelude::UNSET,
         reactions: generated::ReactionsPrelude::UNSET,
         dynamics: generated::DynamicsPrelude::UNSET,
@@ -38,6 +42,7 @@ impl Preludes {
     pub fn vars<'a>(&'a self, v: generated::Vars<'a>) -> generated::Vars<'a> {
         generated::Vars {
             rates_prelude: &self.rates,
+            rates_states: &self.rates_states,
             jacobian_prelude: &self.jacobian,
             reactions_prelude: &self.reactions,
             dynamics_prelude: &self.dynamics,
@@ -64,6 +69,15 @@ pub fn preludes(p: &Params, q: &Coords, xg: &[f64], ug: &[f64]) -> Preludes {
     }
     for scope in &generated::GENERALIZED {
         (scope.prelude)(p, q, &v, &mut out.dynamics);
+    }
+    // The states tier reads the rates' prelude.
+    let rates = out.rates;
+    let v = generated::Vars {
+        rates_prelude: &rates,
+        ..v
+    };
+    for fs in &FAMILY_SYSTEMS {
+        (fs.states_rates)(p, q, &v, &mut out.rates_states);
     }
     out
 }

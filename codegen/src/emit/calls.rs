@@ -52,7 +52,7 @@ pub fn call(input: &Input, name: &str, place: Option<&TokenStream>) -> TokenStre
         }
         Signature::Prelude(_) => {
             let out = out();
-            quote!(crate::#id(p, q, v.global, v.ext_global, #out))
+            quote!(crate::#id(p, q, v.global, v.ext_global #(, #stages)*, #out))
         }
         Signature::Member(_) => {
             let out = out();

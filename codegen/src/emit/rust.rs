@@ -318,7 +318,7 @@ impl<'p> RustFiles<'p> {
             }
             Signature::Prelude(_) => {
                 let (xg, ug) = (slice("xg"), slice("ug"));
-                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug, out: &mut #ret_ty)
+                quote!(#p: &crate::Params, #q: &crate::Coords, #xg, #ug #(, #stage_args)*, out: &mut #ret_ty)
             }
             Signature::Member(_) => {
                 let (xf, xg, uf, ug) = (slice("xf"), slice("xg"), slice("uf"), slice("ug"));

@@ -17,15 +17,14 @@ use crate::model::drive::Drive;
 use crate::model::params::members;
 use crate::physics::dynamics::{Controller, Coordinate, Forcing, Until, accelerations};
 use crate::physics::reactions::{self, Snapshot, Solved};
-use crate::physics::valve_plate::{Geometry, Kidney, Plate};
+use crate::physics::valve_plate::{Geometry, Ports};
 use generated::{
     Coords, EXTERNS, FAMILY_REACTIONS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM,
     GlobalSystem, JacobianPrelude, N_COORDS, Params, PreludeFn, RatesMember, RatesPrelude,
-    RuntimeFunctions, Vars,
+    RatesStates, RuntimeFunctions, Vars,
 };
-use std::cell::{Cell, Ref, RefCell};
+use std::cell::{Ref, RefCell};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// One output's value: its index in the outputs table, the member (0 for a global
 /// output) and the value.
@@ -96,63 +95,6 @@ impl Externs {
     }
 }
 
-/// The valve plate's areas as the model's runtime functions.
-struct Ports {
-    g: Plate,
-    /// Which valve plate this is, for [`PAIR`]: unique over the process, unlike an
-    /// address, which a later valve plate may reuse.
-    id: u64,
-}
-
-static PORTS: AtomicU64 = AtomicU64::new(0);
-
-thread_local! {
-    /// The model asks for both areas at each phase in turn; they share their overlaps,
-    /// so the pair is computed once and remembered: per thread, so that a run's
-    /// integrator and its sampler, on two threads, do not undo each other's memo.
-    /// `(valve plate, phase, areas)`.
-    static PAIR: Cell<(u64, f64, [f64; 2])> = const { Cell::new((u64::MAX, f64::NAN, [0.0; 2])) };
-}
-
-impl Ports {
-    fn new(g: Plate) -> Ports {
-        Ports {
-            g,
-            id: PORTS.fetch_add(1, Ordering::Relaxed),
-        }
-    }
-
-    fn area(&self, phase: f64, k: usize) -> f64 {
-        PAIR.with(|memo| {
-            let (id, at, areas) = memo.get();
-            if id == self.id && at == phase {
-                return areas[k];
-            }
-            let areas = self.g.areas(phase);
-            memo.set((self.id, phase, areas));
-            areas[k]
-        })
-    }
-}
-
-impl RuntimeFunctions for Ports {
-    fn a_s(&self, ph: f64) -> f64 {
-        self.area(ph, 0)
-    }
-
-    fn a_d(&self, ph: f64) -> f64 {
-        self.area(ph, 1)
-    }
-
-    fn a_web_s(&self, ph: f64, sp: f64) -> f64 {
-        self.g.solid_area(ph, sp, Kidney::Suction)
-    }
-
-    fn a_web_d(&self, ph: f64, sp: f64) -> f64 {
-        self.g.solid_area(ph, sp, Kidney::Discharge)
-    }
-}
-
 /// The shaft angle as the integral of the speed, cached on a grid so that the
 /// integrator can ask for it at any time in any order.
 struct ShaftAngle {
@@ -185,9 +127,19 @@ pub struct AtTime {
     full: bool,
     global: Vec<f64>,
     members: Vec<Vec<f64>>,
-    /// Each member's stage of its rates ([`FamilySystem::member_rates`]), filled by
-    /// the first evaluation of the rates at this time: every later iterate reads it.
-    rate_stages: RefCell<Vec<RatesMember>>,
+    /// The rates' prelude and each member's stage of its rates
+    /// ([`FamilySystem::member_rates`]), filled by the first evaluation of the rates
+    /// at this time: every later iterate reads them.
+    rates: RefCell<Option<RatesInstant>>,
+}
+
+/// What the rates read that stays the same for every iterate at one time.
+#[derive(Clone)]
+struct RatesInstant {
+    /// Every family's prelude of the rates.
+    prelude: RatesPrelude,
+    /// Each member's stage of its rates.
+    members: Vec<RatesMember>,
 }
 
 /// Counts of what the integrator asked for.
@@ -571,7 +523,7 @@ impl<'a> System<'a> {
                 full,
                 global: Vec::new(),
                 members: vec![Vec::new(); self.members.len()],
-                rate_stages: RefCell::new(Vec::new()),
+                rates: RefCell::new(None),
             });
             (a.t, a.q, a.full) = (t, q, full);
             let mut args = Vec::new();
@@ -579,7 +531,7 @@ impl<'a> System<'a> {
             for (m, out) in self.members.iter().zip(&mut a.members) {
                 self.member_externs(&q, m, full, &mut args, out);
             }
-            a.rate_stages.get_mut().clear();
+            *a.rates.get_mut() = None;
         }
         Ref::map(self.at_time.borrow(), |a| a.as_ref().expect("just filled"))
     }
@@ -657,25 +609,42 @@ impl<'a> System<'a> {
         let (q, ug) = (&at.q, at.global.as_slice());
         let xg = &x[self.global_offset..self.free_offset];
         let mut sums = vec![0.0; self.global.n_sums];
-        let mut prelude = RatesPrelude::UNSET;
-        self.prelude(q, xg, ug, |fs| fs.prelude_rates, &mut prelude);
-        let prelude = &prelude;
-        let mut stages = at.rate_stages.borrow_mut();
-        if stages.is_empty() {
-            // The stage reads the prelude's fields that read no state, the same
-            // for every iterate at this time.
-            for (mi, m) in self.members.iter().enumerate() {
-                let v = Vars {
-                    global: xg,
-                    ext_own: &at.members[mi],
-                    ext_global: ug,
-                    rates_prelude: prelude,
-                    ..Vars::EMPTY
-                };
-                let mut stage = RatesMember::UNSET;
-                (self.family(m).member_rates)(self.p, q, &v, m.index, &mut stage);
-                stages.push(stage);
-            }
+        let mut cached = at.rates.borrow_mut();
+        // The prelude and the member stages read no state: the same for every
+        // iterate at this time.
+        let instant = cached.get_or_insert_with(|| {
+            let mut prelude = RatesPrelude::UNSET;
+            self.prelude(q, xg, ug, |fs| fs.prelude_rates, &mut prelude);
+            let members = self
+                .members
+                .iter()
+                .enumerate()
+                .map(|(mi, m)| {
+                    let v = Vars {
+                        global: xg,
+                        ext_own: &at.members[mi],
+                        ext_global: ug,
+                        rates_prelude: &prelude,
+                        ..Vars::EMPTY
+                    };
+                    let mut stage = RatesMember::UNSET;
+                    (self.family(m).member_rates)(self.p, q, &v, m.index, &mut stage);
+                    stage
+                })
+                .collect();
+            RatesInstant { prelude, members }
+        });
+        let (prelude, stages) = (&instant.prelude, &instant.members);
+        // What the members share that reads the global states, at every iterate.
+        let mut states = RatesStates::UNSET;
+        let v = Vars {
+            global: xg,
+            ext_global: ug,
+            rates_prelude: prelude,
+            ..Vars::EMPTY
+        };
+        for fs in &FAMILY_SYSTEMS {
+            (fs.states_rates)(self.p, q, &v, &mut states);
         }
         let mut scratch = self.scratch.borrow_mut();
         let (rates, terms) = &mut *scratch;
@@ -690,6 +659,7 @@ impl<'a> System<'a> {
                 ext_global: ug,
                 rates_prelude: prelude,
                 rates_member: &stages[mi],
+                rates_states: &states,
                 ..Vars::EMPTY
             };
             rates.resize(fs.states.len(), 0.0);

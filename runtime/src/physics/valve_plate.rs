@@ -28,8 +28,14 @@
 //! suction kidney a land's width past TDC, wholly to the discharge kidney past BDC,
 //! half each on the lands. It fades as the port opens, so a fully open port's area is
 //! exactly the port's own, and no cylinder is ever joined to both kidneys at once.
+//!
+//! `Ports` serves the areas as the model's runtime functions (`A_S`, `A_D`, `A_webS`,
+//! `A_webD`), behind the generated `RuntimeFunctions` trait.
 
+use generated::RuntimeFunctions;
+use std::cell::Cell;
 use std::f64::consts::{PI, TAU};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The dimensions that define the ports. Angles are in radians, lengths in metres.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -392,6 +398,63 @@ impl Plate {
         let xi = |angle: f64| ((angle - tip) * rm).clamp(0.0, self.l45);
         let section = |x: f64| self.a45 * (x / self.l45).powi(2);
         (section(xi(lead)) - section(xi(trail))).max(0.0)
+    }
+}
+
+/// The valve plate's areas as the model's runtime functions.
+pub(crate) struct Ports {
+    g: Plate,
+    /// Which valve plate this is, for [`PAIR`]: unique over the process, unlike an
+    /// address, which a later valve plate may reuse.
+    id: u64,
+}
+
+static PORTS: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    /// The model asks for both areas at each phase in turn; they share their overlaps,
+    /// so the pair is computed once and remembered: per thread, so that a run's
+    /// integrator and its sampler, on two threads, do not undo each other's memo.
+    /// `(valve plate, phase, areas)`.
+    static PAIR: Cell<(u64, f64, [f64; 2])> = const { Cell::new((u64::MAX, f64::NAN, [0.0; 2])) };
+}
+
+impl Ports {
+    pub(crate) fn new(g: Plate) -> Ports {
+        Ports {
+            g,
+            id: PORTS.fetch_add(1, Ordering::Relaxed),
+        }
+    }
+
+    fn area(&self, phase: f64, k: usize) -> f64 {
+        PAIR.with(|memo| {
+            let (id, at, areas) = memo.get();
+            if id == self.id && at == phase {
+                return areas[k];
+            }
+            let areas = self.g.areas(phase);
+            memo.set((self.id, phase, areas));
+            areas[k]
+        })
+    }
+}
+
+impl RuntimeFunctions for Ports {
+    fn a_s(&self, ph: f64) -> f64 {
+        self.area(ph, 0)
+    }
+
+    fn a_d(&self, ph: f64) -> f64 {
+        self.area(ph, 1)
+    }
+
+    fn a_web_s(&self, ph: f64, sp: f64) -> f64 {
+        self.g.solid_area(ph, sp, Kidney::Suction)
+    }
+
+    fn a_web_d(&self, ph: f64, sp: f64) -> f64 {
+        self.g.solid_area(ph, sp, Kidney::Discharge)
     }
 }
 

@@ -129,8 +129,9 @@ impl RustFiles<'_> {
                 self.call(&rates.to_string(), None),
                 self.call(&jacobian.to_string(), None),
             );
-            let (prelude_rates, prelude_jacobian, member_rates) = (
+            let (prelude_rates, states_rates, prelude_jacobian, member_rates) = (
                 self.filler(Holder::Prelude(Group::Rates), index, None),
+                self.filler(Holder::States(Group::Rates), index, None),
                 self.filler(Holder::Prelude(Group::Jacobian), index, None),
                 self.filler(Holder::Member(Group::Rates), index, Some(f)),
             );
@@ -144,6 +145,7 @@ impl RustFiles<'_> {
                 sums: #sums,
                 extern_args: |p, q, i, out| out.copy_from_slice(&crate::#args(p, q, i)),
                 prelude_rates: #prelude_rates,
+                states_rates: #states_rates,
                 prelude_jacobian: #prelude_jacobian,
                 member_rates: #member_rates,
                 init: |p, q, v, #i, out| out.copy_from_slice(&#init_call),
@@ -207,6 +209,7 @@ impl RustFiles<'_> {
             Holder::Prelude(g) => format!(" What the members share at this instant in their {}: the tables' prelude functions fill it before the members' calls read it.", g.name()),
             Holder::Member(g) => format!(" What the member's {} share at this instant: the member's table fills it before the member's calls read it.", g.name()),
             Holder::Motion(g) => format!(" What the member's {} share at these positions and velocities: the member's table fills it before the member stage and the member's calls read it.", g.name()),
+            Holder::States(g) => format!(" What the members share in their {} that reads the global states: the tables' states functions fill it at every call, before the members' calls read it.", g.name()),
             Holder::Global => " What the global reaction blocks share at this instant: the global solve's `stage` fills it before the solves.".into(),
             Holder::GlobalMotion => " What the global reaction blocks share at these positions and velocities: the global solve's `motion` fills it before the stage.".into(),
         });
@@ -319,8 +322,12 @@ impl RustFiles<'_> {
                 /// The arguments of the member's runtime-function calls, slot by slot.
                 pub extern_args: fn(&Params, &Coords, usize, &mut [f64]),
                 /// Fills the family's prelude of `rates` from the global variables of
-                /// `v`.
+                /// `v`: what its members share at one instant that reads no state.
                 pub prelude_rates: PreludeFn<RatesPrelude>,
+                /// Fills the family's states tier of `rates`, from the global states
+                /// of `v` and its prelude of `rates`: what the members share that
+                /// reads the global states, for every call.
+                pub states_rates: PreludeFn<RatesStates>,
                 /// Fills the family's prelude of `jacobian`.
                 pub prelude_jacobian: PreludeFn<JacobianPrelude>,
                 /// Fills one member's stage of `rates`, from the prelude of `rates`:
