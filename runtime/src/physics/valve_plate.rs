@@ -216,15 +216,22 @@ impl Geometry {
     /// `phase + spacing` that lies over kidney `k`: the area on which the kidney's
     /// pressure pushes the barrel away from the plate between those two ports.
     pub fn solid_area(&self, phase: f64, spacing: f64, k: Kidney) -> f64 {
+        let ends = [self.disc_within(self.r3), self.disc_within(self.r2)];
+        self.land_over(phase, spacing, k, ends)
+    }
+
+    /// [`Geometry::solid_area`], with `disc_within` at R3 and R2 (`ends`) given.
+    fn land_over(&self, phase: f64, spacing: f64, k: Kidney, ends: [f64; 2]) -> f64 {
         let (a2, b2) = self.kidney_span(k);
         let gap_start = wrap(phase) + self.zeta_c / 2.0;
         let gap_end = gap_start + spacing - self.zeta_c;
-        self.land_integral(gap_start, gap_end, a2, b2)
+        self.land_integral(gap_start, gap_end, a2, b2, ends)
     }
 
     /// `∫ |[g0 + w, g1 − w] ∩ [k0 − w, k1 + w]| ρ dρ`: the land between two ports
-    /// (whose facing arc ends are at `g0` and `g1`) that lies over a kidney `[k0, k1]`.
-    fn land_integral(&self, g0: f64, g1: f64, k0: f64, k1: f64) -> f64 {
+    /// (whose facing arc ends are at `g0` and `g1`) that lies over a kidney `[k0, k1]`;
+    /// `ends` are `disc_within` at R3 and R2, where most pieces start or end.
+    fn land_integral(&self, g0: f64, g1: f64, k0: f64, k1: f64, ends: [f64; 2]) -> f64 {
         let shift = nearest_turns(0.5 * (g0 + g1) - 0.5 * (k0 + k1));
         let (g0, g1) = (g0 - shift, g1 - shift);
         // The integrand changes form where an end of one interval meets an end of
@@ -245,7 +252,11 @@ impl Geometry {
         // Each radius's round-end integral once, for the pieces on both sides of it.
         let mut discs = [0.0; 8];
         for k in 0..8 {
-            discs[k] = if k > 0 && cuts[k] == cuts[k - 1] {
+            discs[k] = if cuts[k] == self.r3 {
+                ends[0]
+            } else if cuts[k] == self.r2 {
+                ends[1]
+            } else if k > 0 && cuts[k] == cuts[k - 1] {
                 discs[k - 1]
             } else {
                 self.disc_within(cuts[k])
@@ -309,6 +320,12 @@ impl std::ops::Deref for Plate {
 }
 
 impl Plate {
+    /// [`Geometry::solid_area`], to the bit, with the round ends' integrals at R3
+    /// and R2 the plate's constants.
+    pub fn solid_area(&self, phase: f64, spacing: f64, k: Kidney) -> f64 {
+        self.g.land_over(phase, spacing, k, self.ends)
+    }
+
     /// `∫ max(0, d + 2 w(ρ)) ρ dρ` over `[R3, R2]`: the overlap of two arc-shaped
     /// ports whose arcs' spans overlap by `d` (negative when they are apart). Where
     /// the spans overlap, it is the annular sector and a whole round end; apart, the
@@ -827,5 +844,25 @@ mod tests {
         assert!((land - exact).abs() < 1e-12 * exact, "{land} vs {exact}");
         // Far from the kidney, nothing.
         assert!(g.solid_area(3.0 * PI / 2.0, spacing, Kidney::Suction) < 1e-18);
+    }
+
+    #[test]
+    fn the_plate_s_solid_areas_are_the_geometry_s_to_the_bit() {
+        let g = wide_lands();
+        let plate = g.plate();
+        let spacing = TAU / 9.0;
+        for k in [Kidney::Suction, Kidney::Discharge] {
+            for n in -20_000..20_000 {
+                let phase = n as f64 * 1e-3;
+                let (got, want) = (
+                    plate.solid_area(phase, spacing, k),
+                    g.solid_area(phase, spacing, k),
+                );
+                assert!(
+                    got.to_bits() == want.to_bits(),
+                    "{k:?} at {phase}: {got:e}, not {want:e}"
+                );
+            }
+        }
     }
 }
