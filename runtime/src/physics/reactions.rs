@@ -125,15 +125,14 @@ impl Solved {
 
     /// Component `k` of [`REACTIONS`], of member `index` for a family joint.
     pub fn component(&self, k: usize, index: usize) -> f64 {
-        let pos = slot_of(k);
-        match REACTIONS[k].family {
-            Some(f) => self
-                .family
-                .iter()
-                .find(|(fam, i, _)| *fam == f && *i == index)
-                .map_or(f64::NAN, |(_, _, l)| l[pos]),
-            None => self.global[pos],
-        }
+        Solved::in_slice(self.slice(REACTIONS[k].family, index), k)
+    }
+
+    /// Component `k` of [`REACTIONS`] in `slice`, its scope's slice
+    /// ([`Solved::slice`]), which a caller reading many components of one joint
+    /// finds once: NaN where the scope has none.
+    fn in_slice(slice: &[f64], k: usize) -> f64 {
+        slice.get(slot_of(k)).copied().unwrap_or(f64::NAN)
     }
 }
 
@@ -162,6 +161,43 @@ fn slot_of(k: usize) -> usize {
             })
             .collect()
     })[k]
+}
+
+/// Where joint `j`'s components are in [`REACTIONS`]: the first, how many, and how
+/// many of them are forces (they come before its moments). Found once: the checks
+/// ask for every joint's at every sample.
+#[derive(Clone, Copy, Debug)]
+struct Span {
+    first: usize,
+    n: usize,
+    n_force: usize,
+}
+
+fn span_of(j: usize) -> Span {
+    static SPANS: std::sync::OnceLock<Vec<Span>> = std::sync::OnceLock::new();
+    SPANS.get_or_init(|| {
+        let mut first = 0;
+        JOINTS
+            .iter()
+            .map(|joint| {
+                let mine = REACTIONS[first..]
+                    .iter()
+                    .take_while(|r| r.joint == joint.name);
+                let n = mine.clone().count();
+                let n_force = mine.clone().filter(|r| !r.moment).count();
+                // The checks read a joint's first `n_force` components as its forces.
+                assert_eq!(
+                    n_force,
+                    mine.take_while(|r| !r.moment).count(),
+                    "joint `{}` lists a force after a moment",
+                    joint.name
+                );
+                let span = Span { first, n, n_force };
+                first += n;
+                span
+            })
+            .collect()
+    })[j]
 }
 
 /// A body's balance: what is left of Σ forces − m·a and of Σ moments about the CG
@@ -703,18 +739,8 @@ impl<'a> Snapshot<'a> {
     /// side's sign, loads.
     fn terms_on(&self, b: usize, index: Option<usize>, lam: &Solved) -> Vec<Term> {
         let mut out = Vec::new();
-        let mut component = 0;
-        for joint in &JOINTS {
-            let first = component;
-            let n_force = REACTIONS[first..]
-                .iter()
-                .take_while(|r| r.joint == joint.name && !r.moment)
-                .count();
-            let n = REACTIONS[first..]
-                .iter()
-                .take_while(|r| r.joint == joint.name)
-                .count();
-            component += n;
+        for (j, joint) in JOINTS.iter().enumerate() {
+            let Span { first, n, n_force } = span_of(j);
             let sign = if joint.to == Some(b) {
                 1.0
             } else if joint.from == Some(b) {
@@ -872,22 +898,17 @@ impl<'a> Snapshot<'a> {
 
     fn constraint_power_in(&self, frame: &Frame, lam: &Solved) -> f64 {
         let mut total = 0.0;
-        let mut component = 0;
         for (j, joint) in JOINTS.iter().enumerate() {
-            let first = component;
-            let n = REACTIONS[first..]
-                .iter()
-                .take_while(|r| r.joint == joint.name)
-                .count();
-            component += n;
+            let Span { first, n, .. } = span_of(j);
             if joint.drives {
                 continue;
             }
             for (i, g) in &frame.geometry[j] {
                 let (dv, dw) = self.relative_motion(frame, joint.from, joint.to, g.at, *i);
                 let nf = g.force.len();
+                let slice = lam.slice(joint.family, *i);
                 for c in 0..n {
-                    let l = lam.component(first + c, *i);
+                    let l = Solved::in_slice(slice, first + c);
                     let (d, rel) = if c < nf {
                         (g.force[c], dv)
                     } else {
@@ -982,32 +1003,22 @@ impl<'a> Snapshot<'a> {
                 push(net, sub(cross(m.r_cg, net), rate), &mut fs, &mut ms);
             }
         }
-        let mut component = 0;
         for (j, joint) in JOINTS.iter().enumerate() {
-            let first = component;
-            let n = REACTIONS[first..]
-                .iter()
-                .take_while(|r| r.joint == joint.name)
-                .count();
-            let n_force = REACTIONS[first..first + n]
-                .iter()
-                .filter(|r| !r.moment)
-                .count();
-            component += n;
+            let Span { first, n, n_force } = span_of(j);
             if joint.from.is_some() && joint.to.is_some() {
                 continue;
             }
             // On the moving parts: +λ if the case is the first body.
             let sign = if joint.from.is_none() { 1.0 } else { -1.0 };
             for &(i, ref g) in &frame.geometry[j] {
+                let slice = lam.slice(joint.family, i);
                 if let Some(pos) = joint.friction {
-                    let slice = lam.slice(joint.family, i);
                     let f = scale(sign, [slice[pos], slice[pos + 1], slice[pos + 2]]);
                     let m = scale(sign, [slice[pos + 3], slice[pos + 4], slice[pos + 5]]);
                     push(f, add(cross(g.at, f), m), &mut fs, &mut ms);
                 }
                 for c in 0..n {
-                    let l = sign * lam.component(first + c, i);
+                    let l = sign * Solved::in_slice(slice, first + c);
                     if c < n_force {
                         let f = scale(l, g.force[c]);
                         push(f, cross(g.at, f), &mut fs, &mut ms);
