@@ -449,6 +449,36 @@ fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(Group, Calls, Vec<&'p Functi
     ]
 }
 
+/// A family's group, whose stages are named for both: `prelude_i_rates`,
+/// `PreludeIRates`.
+struct Scope<'s> {
+    family: usize,
+    index: &'s str,
+    group: &'static str,
+}
+
+impl Scope<'_> {
+    /// The stage `prefix` of this family's group, held in `holder`.
+    fn stage(
+        &self,
+        prefix: &str,
+        holder: Holder,
+        fields: Vec<NodeId>,
+        names: Vec<String>,
+    ) -> Stage {
+        let (index, group) = (self.index, self.group);
+        Stage {
+            function: format!("{prefix}_{index}_{group}"),
+            type_name: format!("{}{}{}", camel(prefix), camel(index), camel(group)),
+            holder,
+            field: index.to_string(),
+            family: Some(self.family),
+            fields,
+            names,
+        }
+    }
+}
+
 /// What the stages are found from: the graph, the plan and every function.
 struct Cx<'a> {
     low: &'a Lowerer<'a>,
@@ -534,17 +564,16 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             if prelude.is_empty() && motion.is_empty() && member.is_empty() && states.is_empty() {
                 continue;
             }
+            let scope = Scope {
+                family: f,
+                index: &index,
+                group,
+            };
             let pre_stage = stages.stages.len();
             let pre_names = field_names(&cx, &prelude, &[]);
-            stages.stages.push(Stage {
-                function: format!("prelude_{index}_{group}"),
-                type_name: format!("Prelude{}{}", camel(&index), camel(group)),
-                holder: Holder::Prelude(kind),
-                field: index.clone(),
-                family: Some(f),
-                fields: prelude.clone(),
-                names: pre_names,
-            });
+            stages
+                .stages
+                .push(scope.stage("prelude", Holder::Prelude(kind), prelude, pre_names));
             new_functions.push(stage_function(
                 &cx,
                 &stages.stages[pre_stage],
@@ -579,15 +608,9 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                         .map(|r| (&stages.stages[r.stage], r.binding))
                         .collect();
                     let names = field_names(&cx, &fields, &given);
-                    stages.stages.push(Stage {
-                        function: format!("{prefix}_{index}_{group}"),
-                        type_name: format!("{}{}{}", camel(prefix), camel(&index), camel(group)),
-                        holder,
-                        field: index.clone(),
-                        family: Some(f),
-                        fields,
-                        names,
-                    });
+                    stages
+                        .stages
+                        .push(scope.stage(prefix, holder, fields, names));
                     new_functions.push(stage_function(
                         &cx,
                         &stages.stages[k],
@@ -612,15 +635,9 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                 if !states.is_empty() {
                     let k = stages.stages.len();
                     let names = field_names(&cx, &states, &[(&stages.stages[pre_stage], PRELUDE)]);
-                    stages.stages.push(Stage {
-                        function: format!("states_{index}_{group}"),
-                        type_name: format!("States{}{}", camel(&index), camel(group)),
-                        holder: Holder::States(kind),
-                        field: index.clone(),
-                        family: Some(f),
-                        fields: states,
-                        names,
-                    });
+                    stages
+                        .stages
+                        .push(scope.stage("states", Holder::States(kind), states, names));
                     new_functions.push(stage_function(
                         &cx,
                         &stages.stages[k],
