@@ -111,6 +111,42 @@ fn jacobian_matches_at(p: &Params, pick: impl Fn(&mut Rng, &[f64], &System) -> V
     }
 }
 
+/// The rates keep what reads no state once per time (the prelude, each member's
+/// stage) and compute what reads the states at every call (the states tier, with the
+/// accumulators' pressures): evaluated after other states at the same time, they are
+/// a fresh system's to the bit.
+#[test]
+fn the_rates_at_a_time_do_not_depend_on_the_states_evaluated_before() {
+    let p = reference();
+    let drives = Drives::parse("1500", "30").unwrap();
+    let new = || System::new(&p, &drives.speed, &drives.yoke, Externs::for_model(&p)).unwrap();
+    let sys = new();
+    let x0 = sys.initial();
+    let mut rng = Rng::new(11);
+    let n = sys.len;
+    for _ in 0..10 {
+        let t = rng.between(0.0, 0.04);
+        let mut x = x0.clone();
+        // Other accumulator volumes and chamber states, at the same time.
+        for v in &mut x {
+            *v *= rng.between(0.9, 1.1);
+        }
+        let (mut first, mut after, mut fresh) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        sys.rhs(t, &x0, &mut first);
+        sys.rhs(t, &x, &mut after);
+        new().rhs(t, &x, &mut fresh);
+        assert!(
+            after
+                .iter()
+                .zip(&fresh)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "at t = {t}: {after:?} against {fresh:?}"
+        );
+        // The global states move the rates: a cache that kept them would show.
+        assert_ne!(first, after);
+    }
+}
+
 #[test]
 fn jacobian_matches_finite_differences() {
     jacobian_matches_at(&reference(), |rng, x0, _| {
