@@ -755,8 +755,8 @@ impl<'a> Snapshot<'a> {
                     continue;
                 }
                 let g = (joint.geometry)(self.p, &self.q, i);
+                let slice = lam.slice(joint.family, i);
                 if let Some(pos) = joint.friction {
-                    let slice = lam.slice(joint.family, i);
                     out.push(Term {
                         at: g.at,
                         force: scale(sign, [slice[pos], slice[pos + 1], slice[pos + 2]]),
@@ -764,7 +764,7 @@ impl<'a> Snapshot<'a> {
                     });
                 }
                 for c in 0..n {
-                    let l = sign * lam.component(first + c, i);
+                    let l = sign * Solved::in_slice(slice, first + c);
                     if c < n_force {
                         out.push(Term {
                             at: g.at,
@@ -899,20 +899,19 @@ impl<'a> Snapshot<'a> {
     fn constraint_power_in(&self, frame: &Frame, lam: &Solved) -> f64 {
         let mut total = 0.0;
         for (j, joint) in JOINTS.iter().enumerate() {
-            let Span { first, n, .. } = span_of(j);
+            let Span { first, n, n_force } = span_of(j);
             if joint.drives {
                 continue;
             }
             for (i, g) in &frame.geometry[j] {
                 let (dv, dw) = self.relative_motion(frame, joint.from, joint.to, g.at, *i);
-                let nf = g.force.len();
                 let slice = lam.slice(joint.family, *i);
                 for c in 0..n {
                     let l = Solved::in_slice(slice, first + c);
-                    let (d, rel) = if c < nf {
+                    let (d, rel) = if c < n_force {
                         (g.force[c], dv)
                     } else {
-                        (g.moment[c - nf], dw)
+                        (g.moment[c - n_force], dw)
                     };
                     total += l * (0..3).map(|k| d[k] * rel[k]).sum::<f64>();
                 }
