@@ -125,7 +125,8 @@ pub enum Kind {
 /// What a generated function takes, beyond the parameters and coordinates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Signature {
-    /// `(p, q)`, or `(p, q, i)` for a member of a family.
+    /// `(p, q)`, or `(p, q, i)` for a member of a family; a member's body motions
+    /// and joint geometry also read its frame's stages, `(p, q, pre, mem, i)`.
     Kinematic(Option<usize>),
     /// `(p, q, xf, xg, uf, ug, lf, i)`: a member's own states, runtime values and
     /// reactions, and the global states and runtime values.

@@ -32,6 +32,12 @@
 //!   (`v.global_motion`, what reads no acceleration, levels 0) computed once per
 //!   positions and velocities and read by the global generalized forces too, and
 //!   the stage (level 2) at each solve's accelerations.
+//! - The **frame** (a member's bodies' motions and joints' geometry, which a
+//!   sample's checks and the kinematics' record compute all together) has a prelude
+//!   and a member stage too (`FramePrelude`, `FrameMember`), but its member stage
+//!   holds only what two or more of the member's entities share: what one entity
+//!   alone computes stays in its own function, so that an edit of the entity
+//!   changes its function and not the stage.
 //!
 //! Each node of a group's functions gets a level: 0 (the prelude) if it reads only
 //! parameters, coordinates and global states and runtime values; 2 (the member
@@ -82,6 +88,9 @@ pub enum Group {
     /// The free coordinates' generalized forces and inertia, at every iterate of
     /// the accelerations.
     Dynamics,
+    /// The bodies' motions and the joints' geometry, each member's all together
+    /// (a sample's checks, the kinematics' record).
+    Frame,
 }
 
 impl Group {
@@ -92,6 +101,7 @@ impl Group {
             Group::Jacobian => "jacobian",
             Group::Reactions => "reactions",
             Group::Dynamics => "dynamics",
+            Group::Frame => "frame",
         }
     }
 }
@@ -124,16 +134,18 @@ pub enum Holder {
 impl Holder {
     /// Every holder the tables emit, each group's even where no stage fills it, so
     /// that the runtime can name it: the Jacobian's members share no stage.
-    pub const ALL: [Holder; 11] = [
+    pub const ALL: [Holder; 13] = [
         Holder::Prelude(Group::Rates),
         Holder::States(Group::Rates),
         Holder::Prelude(Group::Jacobian),
         Holder::Prelude(Group::Reactions),
         Holder::Prelude(Group::Dynamics),
+        Holder::Prelude(Group::Frame),
         Holder::Member(Group::Rates),
         Holder::Motion(Group::Reactions),
         Holder::Member(Group::Reactions),
         Holder::Member(Group::Dynamics),
+        Holder::Member(Group::Frame),
         Holder::GlobalMotion,
         Holder::Global,
     ];
@@ -238,6 +250,10 @@ enum Calls {
     /// One call per instant (a Jacobian is assembled once): the prelude may read
     /// the states, and the members share no stage.
     Once,
+    /// Kinematic functions, called once each per member and instant, all of a
+    /// member's together: the member stage holds only what two or more of them
+    /// share, so that each entity's own equations stay in its own function.
+    Frame,
 }
 
 /// What a symbol of a family's group varies with (global states and runtime values
@@ -265,6 +281,8 @@ fn family_varies(cx: &Cx, s: &Sym, calls: Calls) -> Varies {
                 | Sym::Coord { order: 2, .. }
         ),
         Calls::States | Calls::Once => matches!(s, Sym::State(_) | Sym::Sum(_)),
+        // Positions, velocities and accelerations alone: nothing changes between calls.
+        Calls::Frame => false,
     };
     let accel = matches!(s, Sym::Coord { order: 2, .. });
     Varies {
@@ -376,6 +394,21 @@ fn reads(
     }
 }
 
+/// The nodes that two or more of `funcs` compute.
+fn shared_by_two(g: &Graph, funcs: &[&Function]) -> std::collections::HashSet<NodeId> {
+    let mut count: HashMap<NodeId, usize> = HashMap::new();
+    for x in funcs {
+        for n in g.topo(&roots_of(x)) {
+            *count.entry(n).or_default() += 1;
+        }
+    }
+    count
+        .into_iter()
+        .filter(|&(_, c)| c >= 2)
+        .map(|(n, _)| n)
+        .collect()
+}
+
 fn roots_of(f: &Function) -> Vec<NodeId> {
     let mut r = Vec::new();
     f.ret.roots(&mut r);
@@ -424,6 +457,12 @@ fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(Group, Calls, Vec<&'p Functi
                 && matches!(x.kind, Kind::Reaction | Kind::Coefficients | Kind::Friction)
         })
         .collect();
+    let frame: Vec<&Function> = cx
+        .functions
+        .iter()
+        .copied()
+        .filter(|x| x.family == Some(f) && matches!(x.kind, Kind::Body | Kind::Joint))
+        .collect();
     let dynamics: Vec<&Function> = cx
         .functions
         .iter()
@@ -446,6 +485,7 @@ fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(Group, Calls, Vec<&'p Functi
         ),
         (Group::Reactions, Calls::Reactions, reactions),
         (Group::Dynamics, Calls::Iterates, dynamics),
+        (Group::Frame, Calls::Frame, frame),
     ]
 }
 
@@ -521,6 +561,16 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             }
             let all: Vec<NodeId> = funcs.iter().flat_map(|x| roots_of(x)).collect();
             let mut level = family_levels(&cx, &all, calls);
+            // A member's kinematic node that one entity alone computes stays in that
+            // entity's function: an edit of the entity changes its own function.
+            if calls == Calls::Frame {
+                let shared = shared_by_two(&low.g, &funcs);
+                for (n, l) in level.iter_mut() {
+                    if *l == 2 && !shared.contains(n) {
+                        *l = 3;
+                    }
+                }
+            }
             // The generalized forces and the reaction solve are evaluated at the same
             // positions and velocities, the motion first: what the motion holds, the
             // forces read from it (level 1) instead of computing the member's
@@ -620,6 +670,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                             (_, Calls::Reactions) => "What one member's reaction blocks, sums and friction share: computed once per member and instant, read by every solve".into(),
                             (_, Calls::States | Calls::Once) => format!("What one member's {group} compute before they read its states: computed once per member and instant, read by every iterate"),
                             (_, Calls::Iterates) => format!("What one member's {group} compute before they read its reactions and accelerations: computed once per member and instant, read by every iterate of the accelerations"),
+                            (_, Calls::Frame) => "What two or more of one member's bodies' motions and joints' geometry share: computed once per member and instant, read by each of them".into(),
                         },
                     ));
                     stages

@@ -1347,1379 +1347,540 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 ///
 /// turns with the barrel (3.266).
 ///
-/// From `family i / body piston`. Operations: 1530.
+/// From `family i / body piston`. Operations: 115.
 #[must_use]
-pub fn body_piston(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMotion {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
+pub fn body_piston(
+    p: &crate::Params,
+    q: &crate::Coords,
+    pre: &crate::PreludeIFrame,
+    mem: &crate::MemberIFrame,
+    i: usize,
+) -> crate::BodyMotion {
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let own = p.member_i(i);
-    let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
-    let R_sq = p.R.powi(2);
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
-    let t_1f474 = -(cos_theta * L_KI * theta_dd);
-    let t_2af67 = -(L_KI * sin_theta * theta_dd);
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let rK_3_sq = rK_3.powi(2);
-    let t_60f7c = cos_theta * L_KI;
-    let t_6c72d = -(theta_d_sq * cos_theta * L_KI);
-    let sin_half_theta = half_theta.sin();
-    let sin_phi_sq = sin_phi.powi(2);
-    let cos_half_theta = half_theta.cos();
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_96d0b = theta_d_sq * L_KI * sin_theta;
-    let t_a7a95 = -(theta_d * cos_theta * L_KI);
-    let t_aba6c = -(theta_d * L_KI * sin_theta);
-    let rI_2 = -(L_KI * sin_theta);
-    let L_KI_sq = L_KI.powi(2);
-    let t_05160 = p.Ry + t_60f7c;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_a8240 = p.r - p.R * cos_theta;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let phi_i = phi + t_bf276;
-    let cos_phi_i = phi_i.cos();
-    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
-    let sin_phi_i = phi_i.sin();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(t_05160)
-    } else {
-        half_theta
-    };
-    let t_906eb = p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry;
-    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
-    let inv_t_a5265 = 1.0 / t_a5265;
-    let sin_beta1 = beta1.sin();
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let cos_beta1 = beta1.cos();
-    let t_6bfe1 = theta - beta1;
-    let cos_beta1_sq = cos_beta1.powi(2);
-    let sin_t_6bfe1 = t_6bfe1.sin();
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
-    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let cos_t_24c23 = t_24c23.cos();
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
-                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
-            * R_sq
-        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
-        - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
-    let sin_t_24c23 = t_24c23.sin();
-    let t_b2ff6 = cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
-        - rK_3_sq * sin_theta_sq
-        - p.r.powi(2);
-    let inv_t_b8a82 = 1.0 / t_b8a82;
-    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
-    let t_f8268 = theta_d - t_93f5c;
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
-    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
-        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let cos_phi_b = phi_b.cos();
-    let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let t_103d5 = theta_d_sq * sin_theta * cos_phi_bi * p.r;
-    let t_1daaf = -(cos_theta * cos_phi_bi * p.r * theta_dd);
-    let t_34bac = sin_theta * cos_phi_bi * p.r * theta_dd;
-    let port_1 = p.r * sin_phi_bi;
-    let t_3e707 = -(theta_d * cos_theta * cos_phi_bi * p.r);
-    let sin_phi_bi_sq = sin_phi_bi.powi(2);
-    let cos_phi_bi_sq = cos_phi_bi.powi(2);
-    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
-    let t_6924d = theta_d * sin_theta * cos_phi_bi * p.r;
-    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
-    let t_bef76 = theta_d_sq * cos_theta * cos_phi_bi * p.r;
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
-    let rE_1 = port_1 + e_barrel_1;
-    let w_E_2 = e_barrel_2
-        + t_58694
-        + cos_phi_i * p.R
-        + rI_2
-        - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-    let w_E_1 = port_1
-        + e_barrel_1
-        - sin_phi_i * p.R
-        - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_34a92_sq = t_34a92.powi(2);
-    let t_619ca = t_34a92 * sin_theta * p.r * sin_phi_bi;
-    let t_9abe8 = t_34a92 * cos_theta * p.r * sin_phi_bi;
-    let t_a2066 = -(2.0 * theta_d * t_34a92 * sin_theta * p.r * sin_phi_bi);
-    let t_b90a4 = t_34a92 * cos_phi_bi * p.r;
-    let t_cea7c = 2.0 * theta_d * t_34a92 * cos_theta * p.r * sin_phi_bi;
-    let t_148d8 = t_34a92_sq * cos_theta * cos_phi_bi * p.r;
-    let t_15737 = theta_d * cos_theta * sin_phi_bi + t_34a92 * sin_theta * cos_phi_bi;
-    let t_1ee57 = if cv_exact > 0.0 {
-        let t_58484 = if abs_cv_offset > 0.0 {
-            inv_t_a5265
-                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                        + t_05160 * cos_theta * L_KI * theta_dd
-                        + sin_theta_sq * L_KI_sq * theta_dd
-                        - t_05160 * theta_d_sq * L_KI * sin_theta)
-                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-                    * t_316c8
-                    / t_a5265.powi(2)
-        } else {
-            0.5 * theta_dd
-        };
-        let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
-        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-            - 2.0 * phi_d * sin_phi * cos_phi
-            - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-        let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-            - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-            - cos_beta1 * sin_phi * t_93f5c.powi(2)
-            - sin_beta1 * t_58484 * sin_phi
-            - phi_d_sq * cos_beta1 * sin_phi;
-        let t_63466_sq = t_63466.powi(2);
-        let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
-            + cos_phi * t_e54b6
-            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-            - phi_d * sin_phi * t_dd4df
-            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
-        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
-        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-            * t_dc0e1
-            / t_a6fc5.powi(2));
-        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-            - t_1d716 * sin_t_24c23
-            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
-        t_0a063 + t_950b4 * inv_t_a6fc5
-    } else {
-        phi_dd
-    };
-    let t_3ca1f = -(t_34a92 * cos_theta * sin_phi_bi) - theta_d * sin_theta * cos_phi_bi;
-    let t_43655 = t_34a92_sq * sin_theta * cos_phi_bi * p.r;
-    let t_5c2bf = theta_d * cos_theta * cos_phi_bi - t_34a92 * sin_theta * sin_phi_bi;
-    let t_5dbd8 = -(t_34a92_sq * p.r * sin_phi_bi);
-    let t_ec421 = t_34a92 * cos_theta * cos_phi_bi - theta_d * sin_theta * sin_phi_bi;
-    let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
-    let t_10aec = t_1ee57 * cos_phi_bi * p.r;
-    let t_269b7 = p.ecc_barrel
-        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
-    let t_4ca9e = t_1ee57 * sin_theta * p.r * sin_phi_bi;
-    let t_8e8af = t_1ee57 * cos_theta * p.r * sin_phi_bi;
-    let t_9a51a = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b);
-    let t_f670a = p.ecc_barrel
-        * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-            + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-            + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta);
-    let t_1ad8a = cos_theta * cos_phi_bi * theta_dd
-        - t_1ee57 * sin_theta * sin_phi_bi
-        - theta_d_sq * sin_theta * cos_phi_bi
-        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_bi
-        - t_34a92_sq * sin_theta * cos_phi_bi;
-    let t_32537 = t_3e707 + t_619ca + t_aba6c + t_f670a;
-    let t_39ba4 = t_5c2bf * cos_theta - t_3ca1f * sin_theta;
-    let t_4983b = t_f021f.powi(2)
-        + LCR_sq
-        - w_E_1.powi(2)
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
-    let t_67cb6 = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
-        + t_1ee57 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
-        - sin_ecc_barrel_phase * t_1ee57 * cos_theta * sin_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-        - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-        - sin_phi_b * sin_theta * cos_ecc_barrel_phase * theta_dd
-        - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * sin_theta * cos_phi_b * theta_dd;
-    let t_768e2 = t_9a51a + t_b90a4;
-    let t_7921a = t_15737 * sin_theta * cos_phi_bi
-        + t_34a92 * sin_phi_bi_sq
-        + cos_theta * cos_phi_bi * t_ec421;
-    let t_796d0 = t_9a51a
-        + t_b90a4
-        - (-(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi) * p.ecc_flange
-        - cos_phi_i * phi_d * p.R;
-    let t_a2a2d = 2.0 * theta_d * t_34a92 * sin_theta * sin_phi_bi
-        - t_34a92_sq * cos_theta * cos_phi_bi
-        - theta_d_sq * cos_theta * cos_phi_bi
-        - sin_theta * cos_phi_bi * theta_dd
-        - t_1ee57 * cos_theta * sin_phi_bi;
-    let t_b80e0 = t_1ee57 * cos_theta * cos_phi_bi
-        - theta_d_sq * cos_theta * sin_phi_bi
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_bi
-        - t_34a92_sq * cos_theta * sin_phi_bi
-        - sin_theta * sin_phi_bi * theta_dd;
-    let t_e3b24 = sin_ecc_barrel_phase * cos_theta * cos_phi_b * theta_dd
-        + t_1ee57 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-        + cos_theta * sin_phi_b * cos_ecc_barrel_phase * theta_dd
-        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
-        - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
-        - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
-        - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
-        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
-    let t_e8005 = t_269b7
-        + t_6924d
-        + t_9abe8
-        + t_a7a95
-        - sin_phi_i * phi_d * p.R
-        - (phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-    let t_fde8a = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_bi
-        + cos_theta * sin_phi_bi * theta_dd
-        + t_1ee57 * sin_theta * cos_phi_bi
-        - theta_d_sq * sin_theta * sin_phi_bi
-        - t_34a92_sq * sin_theta * sin_phi_bi;
-    let t_5f9e5 = p.ecc_barrel * t_67cb6;
-    let t_89106 = p.ecc_barrel * t_e3b24;
-    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
-    let t_e9976 = p.ecc_barrel
-        * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
-            - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
-            - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
-            - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase);
-    let t_50f1b = t_10aec + t_5dbd8 + t_e9976;
-    let t_58209 = t_1ad8a * cos_theta
-        - sin_theta * t_a2a2d
-        - theta_d * t_5c2bf * sin_theta
-        - theta_d * t_3ca1f * cos_theta;
-    let t_5faad = t_32537 * cos_theta
-        - sin_theta * t_e8005
-        - theta_d * w_E_3 * sin_theta
-        - theta_d * cos_theta * w_E_2;
-    let t_eb6aa = t_1ee57 * sin_phi_bi_sq
-        + cos_theta * cos_phi_bi * t_b80e0
-        + theta_d * t_15737 * cos_theta * cos_phi_bi
-        + 2.0 * t_34a92_sq * cos_phi_bi * sin_phi_bi
-        + sin_theta * cos_phi_bi * t_fde8a
-        - t_34a92 * cos_theta * sin_phi_bi * t_ec421
-        - theta_d * sin_theta * cos_phi_bi * t_ec421
-        - t_15737 * t_34a92 * sin_theta * sin_phi_bi;
-    let s_E = if t_906eb > 0.0 {
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
-    } else {
-        cos_phi_i * p.R * sin_theta
-            + t_b2ff6.sqrt()
-            - cos_theta * rK_3
-            - p.Ry
-    };
-    let t_5f68a = sin_phi_bi_sq * theta_dd
-        + t_58209 * cos_phi_bi
-        + 2.0 * theta_d * t_34a92 * cos_phi_bi * sin_phi_bi
-        - t_34a92 * t_39ba4 * sin_phi_bi;
-    let t_b6cce = 2.0 * t_5faad * t_f021f
-        - 2.0 * t_32537 * w_E_3
-        - 2.0 * t_796d0 * w_E_1
-        - 2.0 * w_E_2 * t_e8005;
-    let t_bb3e1 = t_58209 * sin_theta * sin_phi_bi
-        + theta_d * t_39ba4 * cos_theta * sin_phi_bi
-        + theta_d * t_34a92 * sin_phi_bi_sq * sin_theta
-        + cos_theta * t_eb6aa
-        + t_34a92 * t_39ba4 * sin_theta * cos_phi_bi
-        - theta_d_sq * cos_theta * cos_phi_bi * sin_phi_bi
-        - theta_d * t_7921a * sin_theta
-        - sin_theta * cos_phi_bi * sin_phi_bi * theta_dd
-        - theta_d * t_34a92 * cos_phi_bi_sq * sin_theta;
-    let t_cfb99 = t_58209 * cos_theta * sin_phi_bi
-        + theta_d * t_34a92 * sin_phi_bi_sq * cos_theta
-        + theta_d_sq * sin_theta * cos_phi_bi * sin_phi_bi
-        + t_34a92 * t_39ba4 * cos_theta * cos_phi_bi
-        - sin_theta * t_eb6aa
-        - theta_d * t_34a92 * cos_phi_bi_sq * cos_theta
-        - cos_theta * cos_phi_bi * sin_phi_bi * theta_dd
-        - theta_d * t_39ba4 * sin_theta * sin_phi_bi
-        - theta_d * cos_theta * t_7921a;
-    let t_df2fa = e_barrel_2
-        + t_58694
-        + rI_2
-        - sin_theta * own.rWP
-        - sin_theta * s_E;
-    let t_fe5ae = p.Ry
-        + t_60f7c
-        + cos_theta * own.rWP
-        + p.Lis
-        + t_a93fe
-        + e_barrel_3
-        + cos_theta * s_E;
-    let t_3f4f3 = if t_906eb > 0.0 {
-        theta_d * w_E_3 * sin_theta
-            + 0.5 * inv_sqrt_t_4983b * t_b6cce
-            + sin_theta * t_e8005
-            + theta_d * cos_theta * w_E_2
-            - t_32537 * cos_theta
-    } else {
-        theta_d * sin_theta * rK_3
-            + theta_d * cos_phi_i * p.R * cos_theta
-            + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-            - sin_phi_i * phi_d * p.R * sin_theta
-    };
-    let t_480f0 = if t_906eb > 0.0 {
-        let t_26672 = t_148d8
-            + t_1f474
-            + t_34bac
-            + t_5f9e5
-            + t_8e8af
-            + t_96d0b
-            + t_a2066
-            + t_bef76
-            - (phi_dd * cos_ecc_flange_phase * cos_phi
-                    - phi_d_sq * sin_ecc_flange_phase * cos_phi
-                    - phi_d_sq * cos_ecc_flange_phase * sin_phi
-                    - phi_dd * sin_phi * sin_ecc_flange_phase)
-                * p.ecc_flange
-            - sin_phi_i * p.R * phi_dd
-            - cos_phi_i * phi_d_sq * p.R;
-        let t_bcbd4 = t_103d5
-            + t_1daaf
-            + t_2af67
-            + t_43655
-            + t_4ca9e
-            + t_6c72d
-            + t_89106
-            + t_cea7c;
-        let t_e72ad = t_10aec
-            + t_5dbd8
-            + t_e9976
-            + phi_d_sq * sin_phi_i * p.R
-            - cos_phi_i * p.R * phi_dd
-            - (phi_d_sq * sin_phi * sin_ecc_flange_phase
-                    - phi_dd * sin_ecc_flange_phase * cos_phi
-                    - phi_d_sq * cos_ecc_flange_phase * cos_phi
-                    - phi_dd * cos_ecc_flange_phase * sin_phi)
-                * p.ecc_flange;
-        let t_2d8b0 = theta_d_sq * sin_theta * w_E_2
-            + cos_theta * t_bcbd4
-            - w_E_3 * sin_theta * theta_dd
-            - cos_theta * w_E_2 * theta_dd
-            - theta_d_sq * w_E_3 * cos_theta
-            - 2.0 * theta_d * t_32537 * sin_theta
-            - t_26672 * sin_theta
-            - 2.0 * theta_d * cos_theta * t_e8005;
-        let t_29d69 = 2.0 * t_5faad.powi(2)
-            + 2.0 * t_2d8b0 * t_f021f
-            - 2.0 * t_e72ad * w_E_1
-            - 2.0 * t_32537.powi(2)
-            - 2.0 * t_26672 * w_E_2
-            - 2.0 * t_e8005.powi(2)
-            - 2.0 * t_796d0.powi(2)
-            - 2.0 * w_E_3 * t_bcbd4;
-        cos_theta * w_E_2 * theta_dd
-            + theta_d_sq * w_E_3 * cos_theta
-            + w_E_3 * sin_theta * theta_dd
-            + 2.0 * theta_d * t_32537 * sin_theta
-            + t_26672 * sin_theta
-            + 2.0 * theta_d * cos_theta * t_e8005
-            + 0.5 * t_29d69 * inv_sqrt_t_4983b
-            - theta_d_sq * sin_theta * w_E_2
-            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
-            - cos_theta * t_bcbd4
-    } else {
-        let cos_theta_sq = cos_theta.powi(2);
-        let sin_phi_i_sq = sin_phi_i.powi(2);
-        let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
-            + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
-            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
-            + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
-            - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
-            - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
-            - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
-        let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
-            + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
-            + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
-            - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
-            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
-            - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
-            - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
-        let t_8beeb = t_97796 * R_sq
-            + 2.0 * p.R * t_90fb9 * p.r
-            + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
-            + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
-            + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
-            + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
-            - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
-            - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
-            - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
-            - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
-            - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
-            - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
-            - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
-        0.5 * t_8beeb * inv_sqrt_t_b2ff6
-            + theta_d_sq * cos_theta * rK_3
-            + sin_theta * rK_3 * theta_dd
-            + cos_phi_i * p.R * cos_theta * theta_dd
-            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
-            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-            - cos_phi_i * phi_d_sq * p.R * sin_theta
-            - sin_phi_i * p.R * phi_dd * sin_theta
-            - cos_phi_i * theta_d_sq * p.R * sin_theta
-    };
-    let t_5ad08 = t_3e707
-        + t_619ca
-        + t_aba6c
-        + t_3f4f3 * cos_theta
-        + t_f670a
-        - theta_d * sin_theta * s_E
-        - theta_d * sin_theta * own.rWP;
-    let t_cbb62 = t_269b7
-        + t_6924d
-        + t_9abe8
-        + t_a7a95
-        - t_3f4f3 * sin_theta
-        - theta_d * cos_theta * own.rWP
-        - theta_d * cos_theta * s_E;
-    let t_6537c = t_148d8
-        + t_1f474
-        + t_34bac
-        + t_5f9e5
-        + theta_d_sq * sin_theta * own.rWP
-        + t_8e8af
-        + theta_d_sq * sin_theta * s_E
-        + t_96d0b
-        + t_a2066
-        + t_bef76
-        - cos_theta * own.rWP * theta_dd
-        - t_480f0 * sin_theta
-        - cos_theta * s_E * theta_dd
-        - 2.0 * theta_d * t_3f4f3 * cos_theta;
-    let t_ddc4b = t_103d5
-        + t_1daaf
-        + t_2af67
-        + t_43655
-        + t_4ca9e
-        + t_480f0 * cos_theta
-        + t_6c72d
-        + t_89106
-        + t_cea7c
-        - theta_d_sq * cos_theta * s_E
-        - theta_d_sq * cos_theta * own.rWP
-        - 2.0 * theta_d * t_3f4f3 * sin_theta
-        - sin_theta * own.rWP * theta_dd
-        - sin_theta * s_E * theta_dd;
+    let t_50f1b = mem.t_10aec + mem.t_5dbd8 + pre.t_e9976;
+    let t_5ad08 = mem.t_06729
+        + mem.t_3e707
+        + mem.t_619ca
+        + pre.t_aba6c
+        + mem.t_c75c7
+        + pre.t_f670a
+        - theta_d * pre.sin_theta * own.rWP;
+    let t_768e2 = pre.t_9a51a + mem.t_b90a4;
+    let t_cbb62 = pre.t_269b7
+        + mem.t_38a06
+        + mem.t_6924d
+        + mem.t_9abe8
+        + pre.t_a7a95
+        + mem.t_c170c
+        - theta_d * pre.cos_theta * own.rWP;
+    let t_6537c = mem.t_148d8
+        + pre.t_1f474
+        + mem.t_34bac
+        + mem.t_3c038
+        + mem.t_4a45b
+        + pre.t_5f9e5
+        + pre.theta_d_sq * pre.sin_theta * own.rWP
+        + mem.t_8e8af
+        + mem.t_8e9ca
+        + pre.t_96d0b
+        + mem.t_a2066
+        + mem.t_bef76
+        + mem.t_cf5cc
+        - pre.cos_theta * own.rWP * theta_dd;
+    let t_ddc4b = mem.t_103d5
+        + mem.t_1daaf
+        + pre.t_2af67
+        + mem.t_43655
+        + mem.t_4ca9e
+        + mem.t_5edac
+        + mem.t_62f2f
+        + pre.t_6c72d
+        + pre.t_89106
+        + mem.t_a1565
+        + mem.t_cea7c
+        + mem.t_fb0df
+        - pre.theta_d_sq * pre.cos_theta * own.rWP
+        - pre.sin_theta * own.rWP * theta_dd;
     crate::BodyMotion {
         rotation: [
-            [cos_phi_bi, cos_theta * sin_phi_bi, sin_theta * sin_phi_bi],
-            [-sin_phi_bi, cos_theta * cos_phi_bi, sin_theta * cos_phi_bi],
-            [0.0, -sin_theta, cos_theta],
+            [mem.t_b0c6a, mem.t_4defa, mem.t_dc3c8],
+            [mem.minus_t_cfc17, mem.t_cc771, mem.t_0e23b],
+            [0.0, pre.minus_sin_theta, pre.cos_theta],
         ],
-        omega: [
-            theta_d * sin_phi_bi_sq + t_39ba4 * cos_phi_bi,
-            t_39ba4 * cos_theta * sin_phi_bi
-                - theta_d * cos_theta * cos_phi_bi * sin_phi_bi
-                - t_7921a * sin_theta,
-            t_39ba4 * sin_theta * sin_phi_bi
-                + cos_theta * t_7921a
-                - theta_d * sin_theta * cos_phi_bi * sin_phi_bi,
-        ],
-        omega_body: [t_39ba4, -(theta_d * sin_phi_bi), t_7921a],
-        alpha: [t_5f68a, t_cfb99, t_bb3e1],
-        alpha_body: [
-            t_5f68a * cos_phi_bi
-                + cos_theta * t_cfb99 * sin_phi_bi
-                + sin_theta * t_bb3e1 * sin_phi_bi,
-            cos_theta * cos_phi_bi * t_cfb99
-                + sin_theta * cos_phi_bi * t_bb3e1
-                - t_5f68a * sin_phi_bi,
-            cos_theta * t_bb3e1 - sin_theta * t_cfb99,
-        ],
-        r_cg: [rE_1, t_df2fa, t_fe5ae],
+        omega: [mem.t_fbc76, mem.t_1225b, mem.t_292ed],
+        omega_body: [mem.t_39ba4, mem.t_163b8, mem.t_7921a],
+        alpha: [mem.t_5f68a, mem.t_cfb99, mem.t_bb3e1],
+        alpha_body: [mem.t_21597, mem.t_3f519, mem.t_0ea6b],
+        r_cg: [mem.rE_1, mem.t_df2fa, mem.t_fe5ae],
         v_cg: [t_768e2, t_cbb62, t_5ad08],
         a_cg: [t_50f1b, t_6537c, t_ddc4b],
         r_cg_body: [
-            sin_theta * sin_phi_bi * t_fe5ae
-                + cos_theta * sin_phi_bi * t_df2fa
-                + cos_phi_bi * rE_1,
-            cos_theta * cos_phi_bi * t_df2fa
-                + sin_theta * cos_phi_bi * t_fe5ae
-                - rE_1 * sin_phi_bi,
-            cos_theta * t_fe5ae - sin_theta * t_df2fa,
+            pre.sin_theta * mem.t_cfc17 * mem.t_fe5ae
+                + pre.cos_theta * mem.t_cfc17 * mem.t_df2fa
+                + mem.t_b0c6a * mem.rE_1,
+            pre.cos_theta * mem.t_b0c6a * mem.t_df2fa
+                + pre.sin_theta * mem.t_b0c6a * mem.t_fe5ae
+                - mem.rE_1 * mem.t_cfc17,
+            pre.cos_theta * mem.t_fe5ae - pre.sin_theta * mem.t_df2fa,
         ],
         v_cg_body: [
-            cos_theta * t_cbb62 * sin_phi_bi
-                + t_5ad08 * sin_theta * sin_phi_bi
-                + t_768e2 * cos_phi_bi,
-            cos_theta * cos_phi_bi * t_cbb62
-                + t_5ad08 * sin_theta * cos_phi_bi
-                - t_768e2 * sin_phi_bi,
-            t_5ad08 * cos_theta - sin_theta * t_cbb62,
+            pre.cos_theta * t_cbb62 * mem.t_cfc17
+                + t_5ad08 * pre.sin_theta * mem.t_cfc17
+                + t_768e2 * mem.t_b0c6a,
+            pre.cos_theta * mem.t_b0c6a * t_cbb62
+                + t_5ad08 * pre.sin_theta * mem.t_b0c6a
+                - t_768e2 * mem.t_cfc17,
+            t_5ad08 * pre.cos_theta - pre.sin_theta * t_cbb62,
         ],
         a_cg_body: [
-            t_50f1b * cos_phi_bi
-                + t_6537c * cos_theta * sin_phi_bi
-                + sin_theta * sin_phi_bi * t_ddc4b,
-            t_6537c * cos_theta * cos_phi_bi
-                + sin_theta * cos_phi_bi * t_ddc4b
-                - t_50f1b * sin_phi_bi,
-            cos_theta * t_ddc4b - t_6537c * sin_theta,
+            t_50f1b * mem.t_b0c6a
+                + t_6537c * pre.cos_theta * mem.t_cfc17
+                + pre.sin_theta * mem.t_cfc17 * t_ddc4b,
+            t_6537c * pre.cos_theta * mem.t_b0c6a
+                + pre.sin_theta * mem.t_b0c6a * t_ddc4b
+                - t_50f1b * mem.t_cfc17,
+            pre.cos_theta * t_ddc4b - t_6537c * pre.sin_theta,
         ],
     }
 }
 /// Body `conrod`, one of the family over `i`.
 ///
-/// From `family i / body conrod`. Operations: 2848.
+/// From `family i / body conrod`. Operations: 1707.
 #[must_use]
-pub fn body_conrod(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMotion {
-    let phi = q.phi[0];
+pub fn body_conrod(
+    p: &crate::Params,
+    q: &crate::Coords,
+    pre: &crate::PreludeIFrame,
+    mem: &crate::MemberIFrame,
+    i: usize,
+) -> crate::BodyMotion {
     let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
     let own = p.member_i(i);
-    let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-    let theta_d_sq = theta_d.powi(2);
-    let phi_d_sq = phi_d.powi(2);
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
-    let R_sq = p.R.powi(2);
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let rK_3 = p.Ry + p.Lis;
-    let half_theta = 0.5 * theta;
-    let t_1f474 = -(cos_theta * L_KI * theta_dd);
-    let t_2af67 = -(L_KI * sin_theta * theta_dd);
-    let t_3ae81 = 2.0 * p.Lis + 2.0 * p.Ry;
-    let rK_3_sq = rK_3.powi(2);
-    let t_60f7c = cos_theta * L_KI;
-    let t_6c72d = -(theta_d_sq * cos_theta * L_KI);
-    let sin_half_theta = half_theta.sin();
-    let sin_phi_sq = sin_phi.powi(2);
-    let cos_half_theta = half_theta.cos();
-    let sin_theta_sq = sin_theta.powi(2);
-    let t_96d0b = theta_d_sq * L_KI * sin_theta;
-    let t_a7a95 = -(theta_d * cos_theta * L_KI);
-    let t_aba6c = -(theta_d * L_KI * sin_theta);
-    let rI_2 = -(L_KI * sin_theta);
-    let L_KI_sq = L_KI.powi(2);
-    let t_05160 = p.Ry + t_60f7c;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
-    let t_42b5e = -(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi;
-    let sin_half_theta_sq = sin_half_theta.powi(2);
-    let t_909da = phi_dd * cos_ecc_flange_phase * cos_phi
-        - phi_d_sq * sin_ecc_flange_phase * cos_phi
-        - phi_d_sq * cos_ecc_flange_phase * sin_phi
-        - phi_dd * sin_phi * sin_ecc_flange_phase;
-    let t_921d4 = phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase;
-    let t_a8240 = p.r - p.R * cos_theta;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let t_c6d21 = phi_d_sq * sin_phi * sin_ecc_flange_phase
-        - phi_dd * sin_ecc_flange_phase * cos_phi
-        - phi_d_sq * cos_ecc_flange_phase * cos_phi
-        - phi_dd * cos_ecc_flange_phase * sin_phi;
-    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
-    let e_flange_2 = p.ecc_flange * t_e24f0;
-    let t_3c8eb = -(t_921d4 * p.ecc_flange);
-    let e_flange_1 = t_32e8f * p.ecc_flange;
-    let t_64963 = -(t_909da * p.ecc_flange);
-    let phi_i = phi + t_bf276;
-    let t_c999f = -(p.ecc_flange * t_e24f0);
-    let cos_phi_i = phi_i.cos();
-    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
-    let sin_phi_i = phi_i.sin();
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(t_05160)
-    } else {
-        half_theta
-    };
-    let t_906eb = p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry;
-    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
-    let t_10d79 = -(sin_phi_i * phi_d * p.R);
-    let inv_t_a5265 = 1.0 / t_a5265;
-    let sin_beta1 = beta1.sin();
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let cos_beta1 = beta1.cos();
-    let t_7ecf0 = cos_phi_i * p.R;
-    let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
-    let t_f252b = -(cos_phi_i * phi_d_sq * p.R);
-    let t_6bfe1 = theta - beta1;
-    let cos_beta1_sq = cos_beta1.powi(2);
-    let sin_t_6bfe1 = t_6bfe1.sin();
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
-    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let cos_t_24c23 = t_24c23.cos();
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * sin_half_theta_sq
-                - 2.0 * theta_d * cos_phi_i_sq * sin_half_theta * cos_half_theta)
-        + theta_d * cos_phi_i * t_3ae81 * p.R * sin_theta_sq
-        + theta_d * cos_phi_i * t_3ae81 * cos_theta * t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * cos_theta * sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * sin_theta_sq)
-            * R_sq
-        - sin_phi_i * t_3ae81 * phi_d * sin_theta * t_a8240
-        - 2.0 * theta_d * rK_3_sq * cos_theta * sin_theta;
-    let sin_t_24c23 = t_24c23.sin();
-    let t_b2ff6 = cos_phi_i * t_3ae81 * sin_theta * t_a8240
-        + LCR_sq
-        + (-1.0 + cos_phi_i_sq * sin_theta_sq) * R_sq
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * sin_half_theta_sq)
-        - rK_3_sq * sin_theta_sq
-        - p.r.powi(2);
-    let inv_t_b8a82 = 1.0 / t_b8a82;
-    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
-    let t_f8268 = theta_d - t_93f5c;
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
-    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
-        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let cos_phi_b = phi_b.cos();
-    let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let t_103d5 = theta_d_sq * sin_theta * cos_phi_bi * p.r;
-    let t_1daaf = -(cos_theta * cos_phi_bi * p.r * theta_dd);
-    let t_34bac = sin_theta * cos_phi_bi * p.r * theta_dd;
-    let port_1 = p.r * sin_phi_bi;
-    let t_3e707 = -(theta_d * cos_theta * cos_phi_bi * p.r);
-    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
-    let t_6924d = theta_d * sin_theta * cos_phi_bi * p.r;
-    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
-    let t_bef76 = theta_d_sq * cos_theta * cos_phi_bi * p.r;
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
-    let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
-    let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
-    let t_34a92_sq = t_34a92.powi(2);
-    let t_619ca = t_34a92 * sin_theta * p.r * sin_phi_bi;
-    let t_9abe8 = t_34a92 * cos_theta * p.r * sin_phi_bi;
-    let t_a2066 = -(2.0 * theta_d * t_34a92 * sin_theta * p.r * sin_phi_bi);
-    let t_cea7c = 2.0 * theta_d * t_34a92 * cos_theta * p.r * sin_phi_bi;
-    let w_E_1_sq = w_E_1.powi(2);
-    let t_148d8 = t_34a92_sq * cos_theta * cos_phi_bi * p.r;
-    let t_1ee57 = if cv_exact > 0.0 {
-        let t_58484 = if abs_cv_offset > 0.0 {
-            inv_t_a5265
-                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                        + t_05160 * cos_theta * L_KI * theta_dd
-                        + sin_theta_sq * L_KI_sq * theta_dd
-                        - t_05160 * theta_d_sq * L_KI * sin_theta)
-                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-                    * t_316c8
-                    / t_a5265.powi(2)
-        } else {
-            0.5 * theta_dd
-        };
-        let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
-        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-            - 2.0 * phi_d * sin_phi * cos_phi
-            - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-        let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-            - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-            - cos_beta1 * sin_phi * t_93f5c.powi(2)
-            - sin_beta1 * t_58484 * sin_phi
-            - phi_d_sq * cos_beta1 * sin_phi;
-        let t_63466_sq = t_63466.powi(2);
-        let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
-            + cos_phi * t_e54b6
-            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-            - phi_d * sin_phi * t_dd4df
-            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
-        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
-        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-            * t_dc0e1
-            / t_a6fc5.powi(2));
-        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-            - t_1d716 * sin_t_24c23
-            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
-        t_0a063 + t_950b4 * inv_t_a6fc5
-    } else {
-        phi_dd
-    };
-    let t_43655 = t_34a92_sq * sin_theta * cos_phi_bi * p.r;
-    let t_f021f = w_E_3 * cos_theta - sin_theta * w_E_2;
-    let t_269b7 = p.ecc_barrel
-        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
-            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
-            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
-    let t_4ca9e = t_1ee57 * sin_theta * p.r * sin_phi_bi;
-    let t_8e8af = t_1ee57 * cos_theta * p.r * sin_phi_bi;
-    let t_f670a = p.ecc_barrel
-        * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-            + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
-            + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-            - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta);
-    let t_32537 = t_3e707 + t_619ca + t_aba6c + t_f670a;
-    let t_4983b = t_f021f.powi(2)
-        + LCR_sq
-        - w_E_1_sq
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
-    let t_67cb6 = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
-        + t_1ee57 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
-        - sin_ecc_barrel_phase * t_1ee57 * cos_theta * sin_phi_b
-        - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-        - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
-        - sin_phi_b * sin_theta * cos_ecc_barrel_phase * theta_dd
-        - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * sin_theta * cos_phi_b * theta_dd;
-    let t_796d0 = p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b)
-        + t_34a92 * cos_phi_bi * p.r
-        - t_42b5e * p.ecc_flange
-        - cos_phi_i * phi_d * p.R;
-    let t_e3b24 = sin_ecc_barrel_phase * cos_theta * cos_phi_b * theta_dd
-        + t_1ee57 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
-        + cos_theta * sin_phi_b * cos_ecc_barrel_phase * theta_dd
-        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
-        - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
-        - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
-        - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
-        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
-        - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
-    let t_e8005 = t_10d79 + t_269b7 + t_3c8eb + t_6924d + t_9abe8 + t_a7a95;
-    let t_796d0_sq = t_796d0.powi(2);
-    let t_5f9e5 = p.ecc_barrel * t_67cb6;
-    let t_89106 = p.ecc_barrel * t_e3b24;
-    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
-    let t_5faad = t_32537 * cos_theta
-        - sin_theta * t_e8005
-        - theta_d * w_E_3 * sin_theta
-        - theta_d * cos_theta * w_E_2;
-    let t_e72ad = t_1ee57 * cos_phi_bi * p.r
-        + p.ecc_barrel
-            * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
-                - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
-                - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
-                - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase)
-        + phi_d_sq * sin_phi_i * p.R
-        - t_34a92_sq * p.r * sin_phi_bi
-        - cos_phi_i * p.R * phi_dd
-        - t_c6d21 * p.ecc_flange;
-    let s_E = if t_906eb > 0.0 {
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
-    } else {
-        cos_phi_i * p.R * sin_theta
-            + t_b2ff6.sqrt()
-            - cos_theta * rK_3
-            - p.Ry
-    };
-    let t_b6cce = 2.0 * t_5faad * t_f021f
-        - 2.0 * t_32537 * w_E_3
-        - 2.0 * t_796d0 * w_E_1
-        - 2.0 * w_E_2 * t_e8005;
-    let t_90b05 = e_barrel_2
-        + t_58694
-        + t_7ecf0
-        + rI_2
-        + t_c999f
-        - sin_theta * s_E;
-    let rE_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3 + cos_theta * s_E;
-    let rE_3_sq = rE_3.powi(2);
-    let t_3f4f3 = if t_906eb > 0.0 {
-        theta_d * w_E_3 * sin_theta
-            + 0.5 * inv_sqrt_t_4983b * t_b6cce
-            + sin_theta * t_e8005
-            + theta_d * cos_theta * w_E_2
-            - t_32537 * cos_theta
-    } else {
-        theta_d * sin_theta * rK_3
-            + theta_d * cos_phi_i * p.R * cos_theta
-            + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-            - sin_phi_i * phi_d * p.R * sin_theta
-    };
-    let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
-    let inv_t_92daf_sq = 1.0 / t_92daf.powi(2);
-    let inv_t_92daf = 1.0 / t_92daf;
-    let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
-    let t_45bdf = 1.0 / t_92daf.powi(3);
-    let u_rod_3 = inv_sqrt_t_92daf * rE_3;
-    let t_23572 = inv_sqrt_t_92daf / t_92daf.powi(2);
-    let t_480f0 = if t_906eb > 0.0 {
-        let t_26672 = t_148d8
-            + t_1f474
-            + t_34bac
-            + t_5f9e5
-            + t_64963
-            + t_8e8af
-            + t_96d0b
-            + t_a2066
-            + t_bef76
-            + t_c9f9e
-            + t_f252b;
-        let t_bcbd4 = t_103d5
-            + t_1daaf
-            + t_2af67
-            + t_43655
-            + t_4ca9e
-            + t_6c72d
-            + t_89106
-            + t_cea7c;
-        let t_2d8b0 = theta_d_sq * sin_theta * w_E_2
-            + cos_theta * t_bcbd4
-            - w_E_3 * sin_theta * theta_dd
-            - cos_theta * w_E_2 * theta_dd
-            - theta_d_sq * w_E_3 * cos_theta
-            - 2.0 * theta_d * t_32537 * sin_theta
-            - t_26672 * sin_theta
-            - 2.0 * theta_d * cos_theta * t_e8005;
-        let t_29d69 = 2.0 * t_5faad.powi(2)
-            + 2.0 * t_2d8b0 * t_f021f
-            - 2.0 * t_e72ad * w_E_1
-            - 2.0 * t_32537.powi(2)
-            - 2.0 * t_26672 * w_E_2
-            - 2.0 * t_e8005.powi(2)
-            - 2.0 * t_796d0_sq
-            - 2.0 * w_E_3 * t_bcbd4;
-        cos_theta * w_E_2 * theta_dd
-            + theta_d_sq * w_E_3 * cos_theta
-            + w_E_3 * sin_theta * theta_dd
-            + 2.0 * theta_d * t_32537 * sin_theta
-            + t_26672 * sin_theta
-            + 2.0 * theta_d * cos_theta * t_e8005
-            + 0.5 * t_29d69 * inv_sqrt_t_4983b
-            - theta_d_sq * sin_theta * w_E_2
-            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
-            - cos_theta * t_bcbd4
-    } else {
-        let cos_theta_sq = cos_theta.powi(2);
-        let sin_phi_i_sq = sin_phi_i.powi(2);
-        let t_90fb9 = 4.0 * phi_d_sq * cos_phi_i_sq * sin_half_theta_sq
-            + 4.0 * cos_phi_i * sin_phi_i * phi_dd * sin_half_theta_sq
-            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * sin_half_theta * cos_half_theta
-            + theta_d_sq * cos_phi_i_sq * sin_half_theta_sq
-            - 2.0 * cos_phi_i_sq * sin_half_theta * cos_half_theta * theta_dd
-            - theta_d_sq * cos_phi_i_sq * cos_half_theta.powi(2)
-            - 4.0 * phi_d_sq * sin_half_theta_sq * sin_phi_i_sq;
-        let t_97796 = 2.0 * theta_d_sq * cos_theta_sq * cos_phi_i_sq
-            + 2.0 * cos_phi_i_sq * cos_theta * sin_theta * theta_dd
-            + 2.0 * phi_d_sq * sin_theta_sq * sin_phi_i_sq
-            - 2.0 * phi_d_sq * cos_phi_i_sq * sin_theta_sq
-            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * cos_theta * sin_theta
-            - 2.0 * theta_d_sq * cos_phi_i_sq * sin_theta_sq
-            - 2.0 * cos_phi_i * sin_phi_i * phi_dd * sin_theta_sq;
-        let t_8beeb = t_97796 * R_sq
-            + 2.0 * p.R * t_90fb9 * p.r
-            + 3.0 * cos_phi_i * theta_d_sq * t_3ae81 * p.R * cos_theta * sin_theta
-            + cos_phi_i * t_3ae81 * cos_theta * t_a8240 * theta_dd
-            + 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq
-            + cos_phi_i * t_3ae81 * p.R * sin_theta_sq * theta_dd
-            - 2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd
-            - cos_phi_i * phi_d_sq * t_3ae81 * sin_theta * t_a8240
-            - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * cos_theta * t_a8240
-            - 2.0 * theta_d * sin_phi_i * t_3ae81 * phi_d * p.R * sin_theta_sq
-            - cos_phi_i * theta_d_sq * t_3ae81 * sin_theta * t_a8240
-            - 2.0 * theta_d_sq * cos_theta_sq * rK_3_sq
-            - sin_phi_i * t_3ae81 * phi_dd * sin_theta * t_a8240;
-        0.5 * t_8beeb * inv_sqrt_t_b2ff6
-            + theta_d_sq * cos_theta * rK_3
-            + sin_theta * rK_3 * theta_dd
-            + cos_phi_i * p.R * cos_theta * theta_dd
-            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * cos_theta
-            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-            - cos_phi_i * phi_d_sq * p.R * sin_theta
-            - sin_phi_i * p.R * phi_dd * sin_theta
-            - cos_phi_i * theta_d_sq * p.R * sin_theta
-    };
-    let t_4b05f = t_10d79
-        + t_269b7
-        + t_3c8eb
-        + t_6924d
-        + t_9abe8
-        + t_a7a95
-        - t_3f4f3 * sin_theta
-        - theta_d * cos_theta * s_E;
-    let t_9f9fd = inv_sqrt_t_92daf / t_92daf;
-    let t_cf1d0 = t_3e707
-        + t_619ca
-        + t_aba6c
-        + t_3f4f3 * cos_theta
-        + t_f670a
-        - theta_d * sin_theta * s_E;
-    let u_rod_2 = inv_sqrt_t_92daf * t_90b05;
-    let u_rod_1 = inv_sqrt_t_92daf * w_E_1;
-    let t_497b2 = sin_phi_i * inv_sqrt_t_92daf * w_E_1 - cos_phi_i * inv_sqrt_t_92daf * t_90b05;
-    let t_9a642 = e_flange_1 + sin_phi_i * p.R + inv_sqrt_t_92daf * own.rCR * w_E_1;
-    let t_e5477 = e_flange_2 + inv_sqrt_t_92daf * own.rCR * t_90b05 - cos_phi_i * p.R;
+    let inv_t_92daf_sq = 1.0 / mem.t_92daf.powi(2);
+    let inv_t_92daf = 1.0 / mem.t_92daf;
+    let t_45bdf = 1.0 / mem.t_92daf.powi(3);
+    let t_4b05f = mem.t_10d79
+        + pre.t_269b7
+        + mem.t_38a06
+        + pre.t_3c8eb
+        + mem.t_6924d
+        + mem.t_9abe8
+        + pre.t_a7a95
+        + mem.t_c170c;
+    let t_cf1d0 = mem.t_06729 + mem.t_3e707 + mem.t_619ca + pre.t_aba6c + mem.t_c75c7 + pre.t_f670a;
+    let t_f07e9 = mem.t_103d5
+        + mem.t_1daaf
+        + pre.t_2af67
+        + mem.t_43655
+        + mem.t_4ca9e
+        + mem.t_5edac
+        + mem.t_62f2f
+        + pre.t_6c72d
+        + pre.t_89106
+        + mem.t_a1565
+        + mem.t_cea7c
+        + mem.t_fb0df;
+    let t_23572 = mem.inv_sqrt_t_92daf / mem.t_92daf.powi(2);
+    let t_793e0 = mem.t_148d8
+        + pre.t_1f474
+        + mem.t_34bac
+        + mem.t_3c038
+        + mem.t_4a45b
+        + pre.t_5f9e5
+        + pre.t_64963
+        + mem.t_8e8af
+        + mem.t_8e9ca
+        + pre.t_96d0b
+        + mem.t_a2066
+        + mem.t_bef76
+        + mem.t_c9f9e
+        + mem.t_cf5cc
+        + mem.t_f252b;
+    let t_9f9fd = mem.inv_sqrt_t_92daf / mem.t_92daf;
     let t_cf1d0_sq = t_cf1d0.powi(2);
-    let t_6e171 = 2.0 * t_4b05f * t_90b05
-        + 2.0 * t_796d0 * w_E_1
-        + 2.0 * rE_3 * t_cf1d0;
-    let t_793e0 = t_148d8
-        + t_1f474
-        + t_34bac
-        + t_5f9e5
-        + t_64963
-        + t_8e8af
-        + theta_d_sq * sin_theta * s_E
-        + t_96d0b
-        + t_a2066
-        + t_bef76
-        + t_c9f9e
-        + t_f252b
-        - t_480f0 * sin_theta
-        - cos_theta * s_E * theta_dd
-        - 2.0 * theta_d * t_3f4f3 * cos_theta;
-    let t_f07e9 = t_103d5
-        + t_1daaf
-        + t_2af67
-        + t_43655
-        + t_4ca9e
-        + t_480f0 * cos_theta
-        + t_6c72d
-        + t_89106
-        + t_cea7c
-        - theta_d_sq * cos_theta * s_E
-        - 2.0 * theta_d * t_3f4f3 * sin_theta
-        - sin_theta * s_E * theta_dd;
-    let t_63522 = t_497b2.powi(2) + rE_3_sq * inv_t_92daf;
-    let t_6e171_sq = t_6e171.powi(2);
-    let t_01443 = 2.0 * rE_3 * t_f07e9
-        + 2.0 * t_796d0_sq
+    let t_497b2 = mem.t_3678c * mem.inv_sqrt_t_92daf * mem.w_E_1 - mem.t_177df * mem.inv_sqrt_t_92daf * mem.t_90b05;
+    let t_6e171 = 2.0 * t_4b05f * mem.t_90b05
+        + 2.0 * mem.t_796d0 * mem.w_E_1
+        + 2.0 * mem.rE_3 * t_cf1d0;
+    let t_9a642 = pre.e_flange_1 + mem.t_50621 + mem.inv_sqrt_t_92daf * own.rCR * mem.w_E_1;
+    let t_e5477 = mem.t_0bd70 + pre.e_flange_2 + mem.inv_sqrt_t_92daf * own.rCR * mem.t_90b05;
+    let t_01443 = 2.0 * mem.rE_3 * t_f07e9
+        + 2.0 * mem.t_796d0_sq
         + 2.0 * t_4b05f.powi(2)
-        + 2.0 * t_793e0 * t_90b05
+        + 2.0 * t_793e0 * mem.t_90b05
         + 2.0 * t_cf1d0_sq
-        + 2.0 * t_e72ad * w_E_1;
-    let t_18298 = inv_sqrt_t_92daf * t_796d0 - 0.5 * t_6e171 * t_9f9fd * w_E_1;
-    let t_3e9ba = cos_phi_i * phi_d * p.R
-        + inv_sqrt_t_92daf * own.rCR * t_796d0
-        + t_42b5e * p.ecc_flange
-        - 0.5 * t_6e171 * own.rCR * t_9f9fd * w_E_1;
-    let t_499a6 = inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * t_90b05 * t_9f9fd;
-    let t_61f90 = inv_sqrt_t_92daf * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * rE_3;
-    let t_651ee = cos_phi_i * inv_sqrt_t_92daf * phi_d * w_E_1
-        + sin_phi_i * inv_sqrt_t_92daf * phi_d * t_90b05
-        + 0.5 * cos_phi_i * t_6e171 * t_90b05 * t_9f9fd
-        + sin_phi_i * inv_sqrt_t_92daf * t_796d0
-        - cos_phi_i * inv_sqrt_t_92daf * t_4b05f
-        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * w_E_1;
+        + 2.0 * mem.t_e72ad * mem.w_E_1;
+    let t_6e171_sq = t_6e171.powi(2);
+    let t_18298 = mem.inv_sqrt_t_92daf * mem.t_796d0 - 0.5 * t_6e171 * t_9f9fd * mem.w_E_1;
+    let t_3e9ba = mem.t_177df * phi_d * p.R
+        + mem.inv_sqrt_t_92daf * own.rCR * mem.t_796d0
+        + pre.t_ff93c
+        - 0.5 * t_6e171 * own.rCR * t_9f9fd * mem.w_E_1;
+    let t_499a6 = mem.inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * mem.t_90b05 * t_9f9fd;
+    let t_61f90 = mem.inv_sqrt_t_92daf * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * mem.rE_3;
+    let t_63522 = t_497b2.powi(2) + mem.rE_3_sq * inv_t_92daf;
+    let t_651ee = mem.t_177df * mem.inv_sqrt_t_92daf * phi_d * mem.w_E_1
+        + mem.t_3678c * mem.inv_sqrt_t_92daf * phi_d * mem.t_90b05
+        + 0.5 * mem.t_177df * t_6e171 * mem.t_90b05 * t_9f9fd
+        + mem.t_3678c * mem.inv_sqrt_t_92daf * mem.t_796d0
+        - mem.t_177df * mem.inv_sqrt_t_92daf * t_4b05f
+        - 0.5 * mem.t_3678c * t_6e171 * t_9f9fd * mem.w_E_1;
+    let t_80af9 = mem.inv_sqrt_t_92daf * own.rCR * t_cf1d0
+        - 0.5 * t_6e171 * own.rCR * t_9f9fd * mem.rE_3;
+    let t_b9892 = mem.inv_sqrt_t_92daf * t_4b05f * own.rCR
+        + mem.t_3678c * phi_d * p.R
+        + pre.t_f97c4
+        - 0.5 * t_6e171 * own.rCR * mem.t_90b05 * t_9f9fd;
+    let t_0492d = mem.inv_sqrt_t_92daf * own.rCR * t_f07e9
+        + 0.75 * t_23572 * own.rCR * t_6e171_sq * mem.rE_3
+        - t_6e171 * own.rCR * t_9f9fd * t_cf1d0
+        - 0.5 * t_01443 * own.rCR * t_9f9fd * mem.rE_3;
+    let t_09441 = 0.75 * t_23572 * own.rCR * t_6e171_sq * mem.w_E_1
+        + mem.inv_sqrt_t_92daf * own.rCR * mem.t_e72ad
+        + mem.t_177df * p.R * phi_dd
+        + pre.t_8e7bc
+        - t_6e171 * own.rCR * mem.t_796d0 * t_9f9fd
+        - 0.5 * t_01443 * own.rCR * t_9f9fd * mem.w_E_1
+        - pre.phi_d_sq * mem.t_3678c * p.R;
+    let t_42cc1 = mem.t_177df * pre.phi_d_sq * mem.inv_sqrt_t_92daf * mem.t_90b05
+        + 2.0 * mem.t_3678c * mem.inv_sqrt_t_92daf * t_4b05f * phi_d
+        + 2.0 * mem.t_177df * mem.inv_sqrt_t_92daf * phi_d * mem.t_796d0
+        + mem.t_177df * t_4b05f * t_6e171 * t_9f9fd
+        + mem.t_3678c * mem.inv_sqrt_t_92daf * mem.t_e72ad
+        + 0.5 * t_01443 * mem.t_177df * mem.t_90b05 * t_9f9fd
+        + mem.t_177df * mem.inv_sqrt_t_92daf * phi_dd * mem.w_E_1
+        + 0.75 * t_23572 * mem.t_3678c * t_6e171_sq * mem.w_E_1
+        + mem.t_3678c * mem.inv_sqrt_t_92daf * phi_dd * mem.t_90b05
+        - mem.t_3678c * t_6e171 * mem.t_796d0 * t_9f9fd
+        - mem.t_3678c * phi_d * t_6e171 * mem.t_90b05 * t_9f9fd
+        - pre.phi_d_sq * mem.t_3678c * mem.inv_sqrt_t_92daf * mem.w_E_1
+        - mem.t_177df * mem.inv_sqrt_t_92daf * t_793e0
+        - mem.t_177df * phi_d * t_6e171 * t_9f9fd * mem.w_E_1
+        - 0.5 * t_01443 * mem.t_3678c * t_9f9fd * mem.w_E_1
+        - 0.75 * mem.t_177df * t_23572 * t_6e171_sq * mem.t_90b05;
+    let t_5515e = mem.inv_sqrt_t_92daf * own.rCR * t_793e0
+        + pre.t_35f1c
+        + mem.t_3678c * p.R * phi_dd
+        + 0.75 * t_23572 * own.rCR * t_6e171_sq * mem.t_90b05
+        + mem.t_177df * pre.phi_d_sq * p.R
+        - t_4b05f * t_6e171 * own.rCR * t_9f9fd
+        - 0.5 * t_01443 * own.rCR * mem.t_90b05 * t_9f9fd;
     let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
-    let t_80af9 = inv_sqrt_t_92daf * own.rCR * t_cf1d0
-        - 0.5 * t_6e171 * own.rCR * t_9f9fd * rE_3;
-    let t_b9892 = inv_sqrt_t_92daf * t_4b05f * own.rCR
-        + sin_phi_i * phi_d * p.R
-        + t_921d4 * p.ecc_flange
-        - 0.5 * t_6e171 * own.rCR * t_90b05 * t_9f9fd;
     let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
     let n_rod_3 = t_497b2 * inv_sqrt_t_63522;
-    let n_rod_2 = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
-    let n_rod_1 = -(sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3);
-    let t_d7532 = inv_sqrt_t_63522 / t_63522;
-    let t_0270f = -(cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * w_E_1)
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3;
-    let t_0492d = inv_sqrt_t_92daf * own.rCR * t_f07e9
-        + 0.75 * t_23572 * own.rCR * t_6e171_sq * rE_3
-        - t_6e171 * own.rCR * t_9f9fd * t_cf1d0
-        - 0.5 * t_01443 * own.rCR * t_9f9fd * rE_3;
-    let t_09441 = 0.75 * t_23572 * own.rCR * t_6e171_sq * w_E_1
-        + inv_sqrt_t_92daf * own.rCR * t_e72ad
-        + cos_phi_i * p.R * phi_dd
-        + t_c6d21 * p.ecc_flange
-        - t_6e171 * own.rCR * t_796d0 * t_9f9fd
-        - 0.5 * t_01443 * own.rCR * t_9f9fd * w_E_1
-        - phi_d_sq * sin_phi_i * p.R;
-    let t_42cc1 = cos_phi_i * phi_d_sq * inv_sqrt_t_92daf * t_90b05
-        + 2.0 * sin_phi_i * inv_sqrt_t_92daf * t_4b05f * phi_d
-        + 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * t_796d0
-        + cos_phi_i * t_4b05f * t_6e171 * t_9f9fd
-        + sin_phi_i * inv_sqrt_t_92daf * t_e72ad
-        + 0.5 * t_01443 * cos_phi_i * t_90b05 * t_9f9fd
-        + cos_phi_i * inv_sqrt_t_92daf * phi_dd * w_E_1
-        + 0.75 * t_23572 * sin_phi_i * t_6e171_sq * w_E_1
-        + sin_phi_i * inv_sqrt_t_92daf * phi_dd * t_90b05
-        - sin_phi_i * t_6e171 * t_796d0 * t_9f9fd
-        - sin_phi_i * phi_d * t_6e171 * t_90b05 * t_9f9fd
-        - phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * w_E_1
-        - cos_phi_i * inv_sqrt_t_92daf * t_793e0
-        - cos_phi_i * phi_d * t_6e171 * t_9f9fd * w_E_1
-        - 0.5 * t_01443 * sin_phi_i * t_9f9fd * w_E_1
-        - 0.75 * cos_phi_i * t_23572 * t_6e171_sq * t_90b05;
-    let t_5515e = inv_sqrt_t_92daf * own.rCR * t_793e0
-        + t_909da * p.ecc_flange
-        + sin_phi_i * p.R * phi_dd
-        + 0.75 * t_23572 * own.rCR * t_6e171_sq * t_90b05
-        + cos_phi_i * phi_d_sq * p.R
-        - t_4b05f * t_6e171 * own.rCR * t_9f9fd
-        - 0.5 * t_01443 * own.rCR * t_90b05 * t_9f9fd;
-    let t_b144c = rE_3_sq * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_90b05;
+    let n_rod_2 = mem.t_177df * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3;
     let t_d4ea7 = 2.0 * t_497b2 * t_651ee
-        + 2.0 * inv_t_92daf * rE_3 * t_cf1d0
-        - rE_3_sq * inv_t_92daf_sq * t_6e171;
-    let t_e9057 = rE_3_sq * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * w_E_1;
+        + 2.0 * inv_t_92daf * mem.rE_3 * t_cf1d0
+        - mem.rE_3_sq * inv_t_92daf_sq * t_6e171;
+    let n_rod_1 = -(mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3);
+    let t_d7532 = inv_sqrt_t_63522 / t_63522;
+    let t_0270f = -(mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.rE_3 * mem.w_E_1)
+        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mem.t_90b05 * mem.rE_3;
     let t_d4ea7_sq = t_d4ea7.powi(2);
-    let t_0587a = cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - 0.5 * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3;
-    let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
-    let t_2beed = 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        + inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
-        + inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
-        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d4ea7 * t_d7532 * w_E_1
-        + inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * w_E_1
-        - cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
-        - inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * rE_3;
-    let t_41ad2 = rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522
-        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * w_E_1
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_796d0
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d4ea7 * t_d7532
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d4ea7 * t_d7532 * w_E_1
-        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
-        - rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171;
-    let t_41f7a = 0.5 * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
-    let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
-    let t_6373e = 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d4ea7 * t_d7532
-        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
-        - rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171
-        - inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_90b05
-        - inv_sqrt_t_92daf * t_497b2 * t_4b05f * inv_sqrt_t_63522
-        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d4ea7 * t_d7532;
+    let t_b144c = mem.rE_3_sq * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522
+        - mem.inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * mem.t_90b05;
+    let t_e9057 = mem.rE_3_sq * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522
+        + mem.inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * mem.w_E_1;
     let t_fa38f = 2.0 * inv_t_92daf * t_cf1d0_sq
-        + 2.0 * inv_t_92daf * rE_3 * t_f07e9
+        + 2.0 * inv_t_92daf * mem.rE_3 * t_f07e9
         + 2.0 * t_42cc1 * t_497b2
-        + 2.0 * rE_3_sq * t_45bdf * t_6e171_sq
+        + 2.0 * mem.rE_3_sq * t_45bdf * t_6e171_sq
         + 2.0 * t_651ee.powi(2)
-        - t_01443 * rE_3_sq * inv_t_92daf_sq
-        - 4.0 * inv_t_92daf_sq * t_6e171 * rE_3 * t_cf1d0;
-    let t_22ddc = 2.0 * rE_3_sq * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-        + 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * w_E_1
-        + 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * w_E_1
-        + 2.0 * inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * t_796d0
-        + 4.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        + 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * rE_3 * t_f07e9
-        + rE_3_sq * cos_phi_i * inv_t_92daf * phi_dd * inv_sqrt_t_63522
-        + rE_3_sq * inv_t_92daf_sq * sin_phi_i * t_6e171 * t_d4ea7 * t_d7532
-        + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_e72ad
-        + 0.75 * rE_3_sq * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq
-        + inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_cf1d0_sq
-        - 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_9f9fd * w_E_1
-        - inv_sqrt_t_92daf * t_497b2 * t_796d0 * t_d4ea7 * t_d7532
-        - rE_3_sq * cos_phi_i * inv_t_92daf * phi_d * t_d4ea7 * t_d7532
-        - t_01443 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522
-        - t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_796d0 * t_9f9fd
-        - t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * w_E_1
-        - 0.5 * inv_sqrt_t_92daf * t_497b2 * t_d7532 * t_fa38f * w_E_1
-        - 4.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
-        - 2.0 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
-        - 0.5 * rE_3_sq * inv_t_92daf * sin_phi_i * t_d7532 * t_fa38f
-        - 2.0 * inv_t_92daf * sin_phi_i * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
-        - rE_3_sq * inv_t_92daf * phi_d_sq * sin_phi_i * inv_sqrt_t_63522
-        - inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * w_E_1;
-    let t_3a9a9 = 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_796d0 * rE_3
-        + cos_phi_i * inv_t_92daf * phi_d_sq * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + 2.0 * inv_t_92daf_sq * cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_90b05 * rE_3
-        + cos_phi_i * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * w_E_1
-        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_cf1d0 * w_E_1
-        + inv_t_92daf * phi_d_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
-        + inv_t_92daf * sin_phi_i * phi_dd * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + t_01443 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * rE_3 * w_E_1
-        + cos_phi_i * inv_t_92daf * t_796d0 * rE_3 * t_d4ea7 * t_d7532
-        + 0.5 * inv_t_92daf * sin_phi_i * t_90b05 * rE_3 * t_d7532 * t_fa38f
-        + 2.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_796d0 * rE_3
-        + 2.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * w_E_1
-        + inv_t_92daf * sin_phi_i * t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532
-        + 2.0 * inv_t_92daf_sq * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_6e171 * rE_3
-        + t_01443 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * rE_3
-        + 2.0 * inv_t_92daf_sq * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_cf1d0
-        + 0.5 * cos_phi_i * inv_t_92daf * rE_3 * t_d7532 * t_fa38f * w_E_1
-        + cos_phi_i * inv_t_92daf * phi_d * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        + inv_t_92daf * sin_phi_i * t_4b05f * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e72ad
-        - 2.0 * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * rE_3 * w_E_1
-        - 2.0 * inv_t_92daf * sin_phi_i * t_4b05f * inv_sqrt_t_63522 * t_cf1d0
-        - 0.75 * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq * rE_3 * w_E_1
-        - 2.0 * cos_phi_i * inv_t_92daf * phi_d * inv_sqrt_t_63522 * t_90b05 * t_cf1d0
-        - 0.75 * inv_t_92daf * sin_phi_i * t_72554 * t_d4ea7_sq * t_90b05 * rE_3
-        - cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_f07e9 * w_E_1
-        - 2.0 * cos_phi_i * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * rE_3
-        - 2.0 * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * rE_3 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_793e0 * rE_3
-        - 2.0 * sin_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * t_90b05 * rE_3
-        - 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_796d0 * t_cf1d0
-        - inv_t_92daf_sq * sin_phi_i * t_6e171 * t_90b05 * rE_3 * t_d4ea7 * t_d7532
-        - inv_t_92daf_sq * cos_phi_i * t_6e171 * rE_3 * t_d4ea7 * t_d7532 * w_E_1
-        - inv_t_92daf * sin_phi_i * inv_sqrt_t_63522 * t_90b05 * t_f07e9
-        - cos_phi_i * inv_t_92daf * phi_dd * inv_sqrt_t_63522 * t_90b05 * rE_3
-        - inv_t_92daf * sin_phi_i * phi_d * rE_3 * t_d4ea7 * t_d7532 * w_E_1;
-    let t_5e543 = 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
-        + 0.5 * inv_sqrt_t_92daf * t_497b2 * t_90b05 * t_d7532 * t_fa38f
-        + t_651ee * inv_sqrt_t_63522 * t_6e171 * t_90b05 * t_9f9fd
-        + 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_90b05 * t_9f9fd
-        + rE_3_sq * inv_t_92daf * sin_phi_i * phi_d * t_d4ea7 * t_d7532
-        + inv_sqrt_t_92daf * t_651ee * t_90b05 * t_d4ea7 * t_d7532
-        + inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532
-        + 2.0 * rE_3_sq * cos_phi_i * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-        + rE_3_sq * inv_t_92daf_sq * cos_phi_i * t_6e171 * t_d4ea7 * t_d7532
-        + 0.75 * rE_3_sq * cos_phi_i * inv_t_92daf * t_72554 * t_d4ea7_sq
+        - t_01443 * mem.rE_3_sq * inv_t_92daf_sq
+        - 4.0 * inv_t_92daf_sq * t_6e171 * mem.rE_3 * t_cf1d0;
+    let t_0587a = mem.t_177df * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * mem.t_177df * mem.inv_sqrt_t_92daf * mem.rE_3 * t_d4ea7 * t_d7532
+        - mem.t_3678c * mem.inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * mem.rE_3
+        - 0.5 * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3;
+    let t_2beed = 0.5 * inv_t_92daf * mem.t_3678c * mem.t_90b05 * mem.rE_3 * t_d4ea7 * t_d7532
+        + inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * mem.rE_3 * mem.w_E_1
+        + inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * mem.t_90b05 * mem.rE_3
+        + 0.5 * mem.t_177df * inv_t_92daf * mem.rE_3 * t_d4ea7 * t_d7532 * mem.w_E_1
+        + inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * mem.rE_3 * mem.w_E_1
+        - mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mem.t_90b05 * mem.rE_3
+        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.t_796d0 * mem.rE_3
+        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0 * mem.w_E_1
+        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mem.t_90b05 * t_cf1d0
+        - inv_t_92daf * mem.t_3678c * t_4b05f * inv_sqrt_t_63522 * mem.rE_3;
+    let t_41ad2 = mem.rE_3_sq * mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522
+        + 2.0 * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mem.rE_3 * t_cf1d0
+        + mem.inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * mem.w_E_1
+        + mem.inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * mem.t_796d0
+        - 0.5 * mem.rE_3_sq * inv_t_92daf * mem.t_3678c * t_d4ea7 * t_d7532
+        - 0.5 * mem.inv_sqrt_t_92daf * t_497b2 * t_d4ea7 * t_d7532 * mem.w_E_1
+        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.w_E_1
+        - mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171;
+    let t_41f7a = 0.5 * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3
+        + 0.5 * mem.t_3678c * mem.inv_sqrt_t_92daf * mem.rE_3 * t_d4ea7 * t_d7532
+        - mem.t_177df * mem.inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * mem.rE_3
+        - mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
+    let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
+    let t_6373e = 0.5 * mem.inv_sqrt_t_92daf * t_497b2 * mem.t_90b05 * t_d4ea7 * t_d7532
+        + 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.rE_3 * t_cf1d0
+        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * mem.t_90b05 * t_9f9fd
+        - mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171
+        - mem.inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * mem.t_90b05
+        - mem.inv_sqrt_t_92daf * t_497b2 * t_4b05f * inv_sqrt_t_63522
+        - mem.rE_3_sq * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522
+        - 0.5 * mem.rE_3_sq * mem.t_177df * inv_t_92daf * t_d4ea7 * t_d7532;
+    let t_22ddc = 2.0 * mem.rE_3_sq * mem.t_3678c * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+        + 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * mem.w_E_1
+        + 0.75 * mem.inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * mem.w_E_1
+        + 2.0 * mem.inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * mem.t_796d0
+        + 4.0 * mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mem.rE_3 * t_cf1d0
+        + 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * mem.w_E_1
+        + 2.0 * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mem.rE_3 * t_f07e9
+        + mem.rE_3_sq * mem.t_177df * inv_t_92daf * phi_dd * inv_sqrt_t_63522
+        + mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * t_6e171 * t_d4ea7 * t_d7532
+        + mem.inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * mem.t_e72ad
+        + 0.75 * mem.rE_3_sq * inv_t_92daf * mem.t_3678c * t_72554 * t_d4ea7_sq
+        + mem.inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * mem.w_E_1
+        + 2.0 * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * t_cf1d0_sq
+        - 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_9f9fd * mem.w_E_1
+        - mem.inv_sqrt_t_92daf * t_497b2 * mem.t_796d0 * t_d4ea7 * t_d7532
+        - mem.rE_3_sq * mem.t_177df * inv_t_92daf * phi_d * t_d4ea7 * t_d7532
+        - t_01443 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522
+        - t_497b2 * inv_sqrt_t_63522 * t_6e171 * mem.t_796d0 * t_9f9fd
+        - t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.w_E_1
+        - 0.5 * mem.inv_sqrt_t_92daf * t_497b2 * t_d7532 * t_fa38f * mem.w_E_1
+        - 4.0 * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * mem.rE_3 * t_cf1d0
+        - 2.0 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * phi_d * inv_sqrt_t_63522 * t_6e171
+        - 0.5 * mem.rE_3_sq * inv_t_92daf * mem.t_3678c * t_d7532 * t_fa38f
+        - 2.0 * inv_t_92daf * mem.t_3678c * mem.rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
+        - mem.rE_3_sq * inv_t_92daf * pre.phi_d_sq * mem.t_3678c * inv_sqrt_t_63522
+        - mem.inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * mem.w_E_1;
+    let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
+    let t_3a9a9 = 2.0 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * mem.t_796d0 * mem.rE_3
+        + mem.t_177df * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * mem.rE_3 * mem.w_E_1
+        + 2.0 * inv_t_92daf_sq * mem.t_177df * phi_d * inv_sqrt_t_63522 * t_6e171 * mem.t_90b05 * mem.rE_3
+        + mem.t_177df * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * mem.w_E_1
+        + 2.0 * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_cf1d0 * mem.w_E_1
+        + inv_t_92daf * pre.phi_d_sq * mem.t_3678c * inv_sqrt_t_63522 * mem.t_90b05 * mem.rE_3
+        + inv_t_92daf * mem.t_3678c * phi_dd * inv_sqrt_t_63522 * mem.rE_3 * mem.w_E_1
+        + t_01443 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * mem.rE_3 * mem.w_E_1
+        + mem.t_177df * inv_t_92daf * mem.t_796d0 * mem.rE_3 * t_d4ea7 * t_d7532
+        + 0.5 * inv_t_92daf * mem.t_3678c * mem.t_90b05 * mem.rE_3 * t_d7532 * t_fa38f
+        + 2.0 * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * mem.t_796d0 * mem.rE_3
+        + 2.0 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * mem.w_E_1
+        + inv_t_92daf * mem.t_3678c * mem.t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532
+        + 2.0 * inv_t_92daf_sq * mem.t_3678c * t_4b05f * inv_sqrt_t_63522 * t_6e171 * mem.rE_3
+        + t_01443 * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * mem.t_90b05 * mem.rE_3
+        + 2.0 * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * mem.t_90b05 * t_cf1d0
+        + 0.5 * mem.t_177df * inv_t_92daf * mem.rE_3 * t_d7532 * t_fa38f * mem.w_E_1
+        + mem.t_177df * inv_t_92daf * phi_d * mem.t_90b05 * mem.rE_3 * t_d4ea7 * t_d7532
+        + inv_t_92daf * mem.t_3678c * t_4b05f * mem.rE_3 * t_d4ea7 * t_d7532
+        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.rE_3 * mem.t_e72ad
+        - 2.0 * mem.t_177df * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * mem.rE_3 * mem.w_E_1
+        - 2.0 * inv_t_92daf * mem.t_3678c * t_4b05f * inv_sqrt_t_63522 * t_cf1d0
+        - 0.75 * mem.t_177df * inv_t_92daf * t_72554 * t_d4ea7_sq * mem.rE_3 * mem.w_E_1
+        - 2.0 * mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mem.t_90b05 * t_cf1d0
+        - 0.75 * inv_t_92daf * mem.t_3678c * t_72554 * t_d4ea7_sq * mem.t_90b05 * mem.rE_3
+        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * t_f07e9 * mem.w_E_1
+        - 2.0 * mem.t_177df * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * mem.rE_3
+        - 2.0 * inv_t_92daf_sq * mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_6e171 * mem.rE_3 * mem.w_E_1
+        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * t_793e0 * mem.rE_3
+        - 2.0 * mem.t_3678c * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * mem.t_90b05 * mem.rE_3
+        - 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.t_796d0 * t_cf1d0
+        - inv_t_92daf_sq * mem.t_3678c * t_6e171 * mem.t_90b05 * mem.rE_3 * t_d4ea7 * t_d7532
+        - inv_t_92daf_sq * mem.t_177df * t_6e171 * mem.rE_3 * t_d4ea7 * t_d7532 * mem.w_E_1
+        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mem.t_90b05 * t_f07e9
+        - mem.t_177df * inv_t_92daf * phi_dd * inv_sqrt_t_63522 * mem.t_90b05 * mem.rE_3
+        - inv_t_92daf * mem.t_3678c * phi_d * mem.rE_3 * t_d4ea7 * t_d7532 * mem.w_E_1;
+    let t_5e543 = 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
+        + 0.5 * mem.inv_sqrt_t_92daf * t_497b2 * mem.t_90b05 * t_d7532 * t_fa38f
+        + t_651ee * inv_sqrt_t_63522 * t_6e171 * mem.t_90b05 * t_9f9fd
+        + 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * mem.t_90b05 * t_9f9fd
+        + mem.rE_3_sq * inv_t_92daf * mem.t_3678c * phi_d * t_d4ea7 * t_d7532
+        + mem.inv_sqrt_t_92daf * t_651ee * mem.t_90b05 * t_d4ea7 * t_d7532
+        + mem.inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532
+        + 2.0 * mem.rE_3_sq * mem.t_177df * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
+        + mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * t_6e171 * t_d4ea7 * t_d7532
+        + 0.75 * mem.rE_3_sq * mem.t_177df * inv_t_92daf * t_72554 * t_d4ea7_sq
         + t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-        + 2.0 * cos_phi_i * inv_t_92daf * inv_sqrt_t_63522 * rE_3 * t_f07e9
-        + 2.0 * rE_3_sq * inv_t_92daf_sq * sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171
-        - t_01443 * rE_3_sq * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522
-        - 2.0 * cos_phi_i * inv_t_92daf * rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
-        - 4.0 * inv_t_92daf * sin_phi_i * phi_d * inv_sqrt_t_63522 * rE_3 * t_cf1d0
-        - inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * t_90b05
-        - 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * t_90b05
-        - 0.5 * t_497b2 * t_6e171 * t_90b05 * t_9f9fd * t_d4ea7 * t_d7532
-        - 2.0 * inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522
-        - 0.5 * rE_3_sq * cos_phi_i * inv_t_92daf * t_d7532 * t_fa38f
-        - inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_793e0
-        - 4.0 * inv_t_92daf_sq * cos_phi_i * inv_sqrt_t_63522 * t_6e171 * rE_3 * t_cf1d0
-        - 0.75 * inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * t_90b05
-        - rE_3_sq * inv_t_92daf * sin_phi_i * phi_dd * inv_sqrt_t_63522
-        - rE_3_sq * cos_phi_i * inv_t_92daf * phi_d_sq * inv_sqrt_t_63522;
-    let t_797b0 = (0.75 * t_23572 * t_6e171_sq * w_E_1
-                + inv_sqrt_t_92daf * t_e72ad
-                - 0.5 * t_01443 * t_9f9fd * w_E_1
-                - t_6e171 * t_796d0 * t_9f9fd)
+        + 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.rE_3 * t_f07e9
+        + 2.0 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_6e171
+        - t_01443 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522
+        - 2.0 * mem.t_177df * inv_t_92daf * mem.rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
+        - 4.0 * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * mem.rE_3 * t_cf1d0
+        - mem.inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * mem.t_90b05
+        - 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * mem.t_90b05
+        - 0.5 * t_497b2 * t_6e171 * mem.t_90b05 * t_9f9fd * t_d4ea7 * t_d7532
+        - 2.0 * mem.inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522
+        - 0.5 * mem.rE_3_sq * mem.t_177df * inv_t_92daf * t_d7532 * t_fa38f
+        - mem.inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_793e0
+        - 4.0 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * mem.rE_3 * t_cf1d0
+        - 0.75 * mem.inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * mem.t_90b05
+        - mem.rE_3_sq * inv_t_92daf * mem.t_3678c * phi_dd * inv_sqrt_t_63522
+        - mem.rE_3_sq * mem.t_177df * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522;
+    let t_89bc8 = mem.t_3678c * mem.inv_sqrt_t_92daf * phi_d * mem.rE_3 * t_d4ea7 * t_d7532
+        + 0.75 * mem.t_177df * mem.inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * mem.rE_3
+        + mem.t_177df * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
+        + 0.5 * mem.t_177df * t_6e171 * t_9f9fd * mem.rE_3 * t_d4ea7 * t_d7532
+        + mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3
+        + 0.75 * mem.t_177df * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * mem.rE_3
+        - mem.t_177df * mem.inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
+        - 2.0 * mem.t_3678c * mem.inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * t_01443 * mem.t_177df * inv_sqrt_t_63522 * t_9f9fd * mem.rE_3
+        - 0.5 * mem.t_177df * mem.inv_sqrt_t_92daf * mem.rE_3 * t_d7532 * t_fa38f
+        - mem.t_3678c * mem.inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * mem.rE_3
+        - mem.t_177df * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
+        - mem.t_177df * pre.phi_d_sq * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3;
+    let t_8b482 = pre.phi_d_sq * mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3
+        + mem.t_177df * mem.inv_sqrt_t_92daf * phi_d * mem.rE_3 * t_d4ea7 * t_d7532
+        + mem.t_177df * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3
+        + 0.5 * mem.t_3678c * mem.inv_sqrt_t_92daf * mem.rE_3 * t_d7532 * t_fa38f
+        + mem.t_3678c * mem.inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
+        + mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
+        + 0.5 * t_01443 * mem.t_3678c * inv_sqrt_t_63522 * t_9f9fd * mem.rE_3
+        - 2.0 * mem.t_177df * mem.inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
+        - mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
+        - 0.75 * t_23572 * mem.t_3678c * inv_sqrt_t_63522 * t_6e171_sq * mem.rE_3
+        - 0.5 * mem.t_3678c * t_6e171 * t_9f9fd * mem.rE_3 * t_d4ea7 * t_d7532
+        - 0.75 * mem.t_3678c * mem.inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * mem.rE_3
+        - mem.t_177df * mem.inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * mem.rE_3;
+    let t_797b0 = (0.75 * t_23572 * t_6e171_sq * mem.w_E_1
+                + mem.inv_sqrt_t_92daf * mem.t_e72ad
+                - 0.5 * t_01443 * t_9f9fd * mem.w_E_1
+                - t_6e171 * mem.t_796d0 * t_9f9fd)
             * t_b144c
         + t_18298 * t_6373e
         + t_41ad2 * t_499a6
         + t_0270f
-            * (inv_sqrt_t_92daf * t_f07e9
-                + 0.75 * t_23572 * t_6e171_sq * rE_3
-                - 0.5 * t_01443 * t_9f9fd * rE_3
+            * (mem.inv_sqrt_t_92daf * t_f07e9
+                + 0.75 * t_23572 * t_6e171_sq * mem.rE_3
+                - 0.5 * t_01443 * t_9f9fd * mem.rE_3
                 - t_6e171 * t_9f9fd * t_cf1d0)
-        + (inv_sqrt_t_92daf * t_793e0
-                + 0.75 * t_23572 * t_6e171_sq * t_90b05
-                - 0.5 * t_01443 * t_90b05 * t_9f9fd
+        + (mem.inv_sqrt_t_92daf * t_793e0
+                + 0.75 * t_23572 * t_6e171_sq * mem.t_90b05
+                - 0.5 * t_01443 * mem.t_90b05 * t_9f9fd
                 - t_4b05f * t_6e171 * t_9f9fd)
             * t_e9057
         + t_2beed * t_61f90;
-    let t_89bc8 = sin_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
-        + 0.75 * cos_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
-        + 0.5 * cos_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
-        + sin_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + 0.75 * cos_phi_i * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * rE_3
-        - cos_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
-        - 2.0 * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * t_01443 * cos_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * rE_3 * t_d7532 * t_fa38f
-        - sin_phi_i * inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * rE_3
-        - cos_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
-        - cos_phi_i * phi_d_sq * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
-    let t_8b482 = phi_d_sq * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        + cos_phi_i * inv_sqrt_t_92daf * phi_d * rE_3 * t_d4ea7 * t_d7532
-        + cos_phi_i * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d7532 * t_fa38f
-        + sin_phi_i * inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
-        + sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
-        + 0.5 * t_01443 * sin_phi_i * inv_sqrt_t_63522 * t_9f9fd * rE_3
-        - 2.0 * cos_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
-        - 0.75 * t_23572 * sin_phi_i * inv_sqrt_t_63522 * t_6e171_sq * rE_3
-        - 0.5 * sin_phi_i * t_6e171 * t_9f9fd * rE_3 * t_d4ea7 * t_d7532
-        - 0.75 * sin_phi_i * inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * rE_3
-        - cos_phi_i * inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * rE_3;
-    let t_e4ede = inv_sqrt_t_92daf * t_41f7a * w_E_1
-        + t_0587a * inv_sqrt_t_92daf * t_90b05
-        + inv_sqrt_t_92daf * t_4df74 * rE_3;
+    let t_e4ede = mem.inv_sqrt_t_92daf * t_41f7a * mem.w_E_1
+        + t_0587a * mem.inv_sqrt_t_92daf * mem.t_90b05
+        + mem.inv_sqrt_t_92daf * t_4df74 * mem.rE_3;
     let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
-        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * rE_3;
-    let w_cup_1 = inv_sqrt_t_92daf * w_E_1 * t_fd013
-        + t_b144c * t_e4ede
-        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
-    let w_cup_2 = t_e4ede * t_e9057
-        + inv_sqrt_t_92daf * t_90b05 * t_fd013
-        + cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3;
+        + mem.t_177df * mem.inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * mem.rE_3
+        - mem.t_3678c * mem.inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * mem.rE_3;
     let t_7477b = t_3a9a9 * t_497b2 * inv_sqrt_t_63522
-        + cos_phi_i * t_22ddc * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3
-        + cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0
-        + 0.5 * sin_phi_i * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
+        + mem.t_177df * t_22ddc * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3
+        + mem.t_177df * mem.inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0
+        + 0.5 * mem.t_3678c * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3
         + t_2beed * t_651ee * inv_sqrt_t_63522
-        + 0.5 * sin_phi_i * inv_sqrt_t_92daf * t_6373e * rE_3 * t_d4ea7 * t_d7532
-        - sin_phi_i * inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_5e543 * inv_sqrt_t_63522 * rE_3
-        - 0.5 * cos_phi_i * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        - 0.5 * cos_phi_i * inv_sqrt_t_92daf * t_41ad2 * rE_3 * t_d4ea7 * t_d7532
-        - cos_phi_i * inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * rE_3
-        - sin_phi_i * inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0
+        + 0.5 * mem.t_3678c * mem.inv_sqrt_t_92daf * t_6373e * mem.rE_3 * t_d4ea7 * t_d7532
+        - mem.t_3678c * mem.inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * mem.rE_3
+        - mem.t_3678c * mem.inv_sqrt_t_92daf * t_5e543 * inv_sqrt_t_63522 * mem.rE_3
+        - 0.5 * mem.t_177df * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3
+        - 0.5 * mem.t_177df * mem.inv_sqrt_t_92daf * t_41ad2 * mem.rE_3 * t_d4ea7 * t_d7532
+        - mem.t_177df * mem.inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * mem.rE_3
+        - mem.t_3678c * mem.inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0
         - 0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532;
-    let t_baaa6 = inv_sqrt_t_92daf * t_4df74 * t_cf1d0
-        + t_0587a * inv_sqrt_t_92daf * t_4b05f
-        + inv_sqrt_t_92daf * t_8b482 * w_E_1
-        + inv_sqrt_t_92daf * t_89bc8 * t_90b05
-        + inv_sqrt_t_92daf * t_41f7a * t_796d0
-        + inv_sqrt_t_92daf
-            * rE_3
+    let t_baaa6 = mem.inv_sqrt_t_92daf * t_4df74 * t_cf1d0
+        + t_0587a * mem.inv_sqrt_t_92daf * t_4b05f
+        + mem.inv_sqrt_t_92daf * t_8b482 * mem.w_E_1
+        + mem.inv_sqrt_t_92daf * t_89bc8 * mem.t_90b05
+        + mem.inv_sqrt_t_92daf * t_41f7a * mem.t_796d0
+        + mem.inv_sqrt_t_92daf
+            * mem.rE_3
             * (0.75 * t_497b2 * t_72554 * t_d4ea7_sq
                 + t_42cc1 * inv_sqrt_t_63522
                 - 0.5 * t_497b2 * t_d7532 * t_fa38f
                 - t_651ee * t_d4ea7 * t_d7532)
-        - 0.5 * t_0587a * t_6e171 * t_90b05 * t_9f9fd
-        - 0.5 * t_41f7a * t_6e171 * t_9f9fd * w_E_1
-        - 0.5 * t_4df74 * t_6e171 * t_9f9fd * rE_3;
-    let t_5baaa = 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        + inv_sqrt_t_92daf * t_7477b * w_E_1
-        + inv_sqrt_t_92daf * t_796d0 * t_fd013
+        - 0.5 * t_0587a * t_6e171 * mem.t_90b05 * t_9f9fd
+        - 0.5 * t_41f7a * t_6e171 * t_9f9fd * mem.w_E_1
+        - 0.5 * t_4df74 * t_6e171 * t_9f9fd * mem.rE_3;
+    let w_cup_1 = mem.inv_sqrt_t_92daf * mem.w_E_1 * t_fd013
+        + t_b144c * t_e4ede
+        - t_289bf * mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3;
+    let w_cup_2 = t_e4ede * t_e9057
+        + mem.inv_sqrt_t_92daf * mem.t_90b05 * t_fd013
+        + mem.t_177df * t_289bf * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3;
+    let t_5baaa = 0.5 * t_289bf * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3
+        + mem.inv_sqrt_t_92daf * t_7477b * mem.w_E_1
+        + mem.inv_sqrt_t_92daf * mem.t_796d0 * t_fd013
         + t_6373e * t_e4ede
         + t_b144c * t_baaa6
-        + 0.5 * t_289bf * sin_phi_i * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - 0.5 * t_6e171 * t_9f9fd * w_E_1 * t_fd013
-        - cos_phi_i * t_289bf * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * rE_3;
-    let t_5c555 = inv_sqrt_t_92daf * t_7477b * t_90b05
-        + cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * rE_3
+        + 0.5 * t_289bf * mem.t_3678c * mem.inv_sqrt_t_92daf * mem.rE_3 * t_d4ea7 * t_d7532
+        - 0.5 * t_6e171 * t_9f9fd * mem.w_E_1 * t_fd013
+        - mem.t_177df * t_289bf * mem.inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * mem.rE_3
+        - t_289bf * mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * mem.rE_3;
+    let t_5c555 = mem.inv_sqrt_t_92daf * t_7477b * mem.t_90b05
+        + mem.t_177df * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * mem.rE_3
         + t_baaa6 * t_e9057
-        + inv_sqrt_t_92daf * t_4b05f * t_fd013
+        + mem.inv_sqrt_t_92daf * t_4b05f * t_fd013
         + t_41ad2 * t_e4ede
-        + cos_phi_i * t_289bf * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * rE_3
-        - 0.5 * cos_phi_i * t_289bf * inv_sqrt_t_92daf * rE_3 * t_d4ea7 * t_d7532
-        - t_289bf * sin_phi_i * inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * rE_3
-        - 0.5 * t_6e171 * t_90b05 * t_9f9fd * t_fd013;
+        + mem.t_177df * t_289bf * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
+        - 0.5 * mem.t_177df * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3
+        - 0.5 * mem.t_177df * t_289bf * mem.inv_sqrt_t_92daf * mem.rE_3 * t_d4ea7 * t_d7532
+        - t_289bf * mem.t_3678c * mem.inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * mem.rE_3
+        - 0.5 * t_6e171 * mem.t_90b05 * t_9f9fd * t_fd013;
     let t_a7ece = t_0270f * t_baaa6
         + t_2beed * t_e4ede
-        + inv_sqrt_t_92daf * t_7477b * rE_3
+        + mem.inv_sqrt_t_92daf * t_7477b * mem.rE_3
         + t_497b2 * inv_sqrt_t_63522 * t_797b0
         + t_289bf * t_651ee * inv_sqrt_t_63522
-        + inv_sqrt_t_92daf * t_cf1d0 * t_fd013
+        + mem.inv_sqrt_t_92daf * t_cf1d0 * t_fd013
         - 0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532
-        - 0.5 * t_6e171 * t_9f9fd * rE_3 * t_fd013;
+        - 0.5 * t_6e171 * t_9f9fd * mem.rE_3 * t_fd013;
     crate::BodyMotion {
         rotation: [
             [t_b144c, t_e9057, t_0270f],
             [n_rod_1, n_rod_2, n_rod_3],
-            [u_rod_1, u_rod_2, u_rod_3],
+            [mem.u_rod_1, mem.u_rod_2, mem.u_rod_3],
         ],
         omega: [
             w_cup_1,
             w_cup_2,
             t_0270f * t_e4ede
                 + t_289bf * t_497b2 * inv_sqrt_t_63522
-                + inv_sqrt_t_92daf * rE_3 * t_fd013,
+                + mem.inv_sqrt_t_92daf * mem.rE_3 * t_fd013,
         ],
         omega_body: [t_e4ede, t_289bf, t_fd013],
         alpha: [t_5baaa, t_5c555, t_a7ece],
         alpha_body: [
             t_5c555 * t_e9057 + t_0270f * t_a7ece + t_5baaa * t_b144c,
-            cos_phi_i * inv_sqrt_t_92daf * t_5c555 * inv_sqrt_t_63522 * rE_3
+            mem.t_177df * mem.inv_sqrt_t_92daf * t_5c555 * inv_sqrt_t_63522 * mem.rE_3
                 + t_497b2 * inv_sqrt_t_63522 * t_a7ece
-                - sin_phi_i * inv_sqrt_t_92daf * t_5baaa * inv_sqrt_t_63522 * rE_3,
-            inv_sqrt_t_92daf * t_a7ece * rE_3
-                + inv_sqrt_t_92daf * t_5baaa * w_E_1
-                + inv_sqrt_t_92daf * t_5c555 * t_90b05,
+                - mem.t_3678c * mem.inv_sqrt_t_92daf * t_5baaa * inv_sqrt_t_63522 * mem.rE_3,
+            mem.inv_sqrt_t_92daf * t_a7ece * mem.rE_3
+                + mem.inv_sqrt_t_92daf * t_5baaa * mem.w_E_1
+                + mem.inv_sqrt_t_92daf * t_5c555 * mem.t_90b05,
         ],
-        r_cg: [t_9a642, t_e5477, inv_sqrt_t_92daf * own.rCR * rE_3],
+        r_cg: [t_9a642, t_e5477, mem.inv_sqrt_t_92daf * own.rCR * mem.rE_3],
         v_cg: [t_3e9ba, t_b9892, t_80af9],
         a_cg: [t_09441, t_5515e, t_0492d],
         r_cg_body: [
             t_e5477 * t_e9057
                 + t_9a642 * t_b144c
-                + t_0270f * inv_sqrt_t_92daf * own.rCR * rE_3,
-            cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3 * t_e5477
-                + inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * own.rCR * rE_3
-                - sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9a642 * rE_3,
-            inv_sqrt_t_92daf * t_9a642 * w_E_1
-                + rE_3_sq * inv_t_92daf * own.rCR
-                + inv_sqrt_t_92daf * t_90b05 * t_e5477,
+                + t_0270f * mem.inv_sqrt_t_92daf * own.rCR * mem.rE_3,
+            mem.t_177df * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3 * t_e5477
+                + mem.inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * own.rCR * mem.rE_3
+                - mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9a642 * mem.rE_3,
+            mem.inv_sqrt_t_92daf * t_9a642 * mem.w_E_1
+                + mem.rE_3_sq * inv_t_92daf * own.rCR
+                + mem.inv_sqrt_t_92daf * mem.t_90b05 * t_e5477,
         ],
         v_cg_body: [
             t_b9892 * t_e9057 + t_0270f * t_80af9 + t_3e9ba * t_b144c,
-            cos_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b9892 * rE_3
+            mem.t_177df * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b9892 * mem.rE_3
                 + t_497b2 * inv_sqrt_t_63522 * t_80af9
-                - sin_phi_i * inv_sqrt_t_92daf * t_3e9ba * inv_sqrt_t_63522 * rE_3,
-            inv_sqrt_t_92daf * t_3e9ba * w_E_1
-                + inv_sqrt_t_92daf * t_80af9 * rE_3
-                + inv_sqrt_t_92daf * t_90b05 * t_b9892,
+                - mem.t_3678c * mem.inv_sqrt_t_92daf * t_3e9ba * inv_sqrt_t_63522 * mem.rE_3,
+            mem.inv_sqrt_t_92daf * t_3e9ba * mem.w_E_1
+                + mem.inv_sqrt_t_92daf * t_80af9 * mem.rE_3
+                + mem.inv_sqrt_t_92daf * mem.t_90b05 * t_b9892,
         ],
         a_cg_body: [
             t_5515e * t_e9057 + t_09441 * t_b144c + t_0270f * t_0492d,
             t_0492d * t_497b2 * inv_sqrt_t_63522
-                + cos_phi_i * inv_sqrt_t_92daf * t_5515e * inv_sqrt_t_63522 * rE_3
-                - t_09441 * sin_phi_i * inv_sqrt_t_92daf * inv_sqrt_t_63522 * rE_3,
-            t_0492d * inv_sqrt_t_92daf * rE_3
-                + inv_sqrt_t_92daf * t_5515e * t_90b05
-                + t_09441 * inv_sqrt_t_92daf * w_E_1,
+                + mem.t_177df * mem.inv_sqrt_t_92daf * t_5515e * inv_sqrt_t_63522 * mem.rE_3
+                - t_09441 * mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3,
+            t_0492d * mem.inv_sqrt_t_92daf * mem.rE_3
+                + mem.inv_sqrt_t_92daf * t_5515e * mem.t_90b05
+                + t_09441 * mem.inv_sqrt_t_92daf * mem.w_E_1,
         ],
     }
 }
@@ -2954,270 +2115,75 @@ pub fn body_ram(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 /// the oil in cylinder i: a control volume moving with the barrel (3.197-3.203), a column of the
 /// bore's radius.
 ///
-/// From `family i / body oil`. Operations: 743.
+/// From `family i / body oil`. Operations: 84.
 #[must_use]
-pub fn body_oil(p: &crate::Params, q: &crate::Coords, i: usize) -> crate::BodyMotion {
-    let phi = q.phi[0];
-    let phi_d = q.phi[1];
-    let phi_dd = q.phi[2];
-    let theta = q.theta[0];
-    let theta_d = q.theta[1];
-    let theta_dd = q.theta[2];
-    let i = i as f64;
-    let theta_d_sq = theta_d.powi(2);
-    let cos_theta = theta.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let cos_phi = phi.cos();
-    let sin_phi_sq = sin_phi.powi(2);
-    let sin_theta_sq = sin_theta.powi(2);
-    let L_KI_sq = L_KI.powi(2);
-    let plate_2 = -(sin_theta * p.LYtoVP);
-    let t_05160 = p.Ry + cos_theta * L_KI;
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
-    let beta1 = if abs_cv_offset > 0.0 {
-        (L_KI * sin_theta).atan2(t_05160)
-    } else {
-        0.5 * theta
-    };
-    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
-    let inv_t_a5265 = 1.0 / t_a5265;
-    let sin_beta1 = beta1.sin();
-    let cos_beta1 = beta1.cos();
-    let t_6bfe1 = theta - beta1;
-    let cos_beta1_sq = cos_beta1.powi(2);
-    let sin_t_6bfe1 = t_6bfe1.sin();
-    let cos_t_6bfe1 = t_6bfe1.cos();
-    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
-    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
-    let t_24c23 = delta + p.cv_phase_error;
-    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
-    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
-    let cos_t_24c23 = t_24c23.cos();
-    let sin_t_24c23 = t_24c23.sin();
-    let inv_t_b8a82 = 1.0 / t_b8a82;
-    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
-    let t_f8268 = theta_d - t_93f5c;
-    let cos_t_24c23_sq = cos_t_24c23.powi(2);
-    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
-    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
-    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
-    let phi_bi = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N + phi_b;
-    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
-        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
-    let inv_t_a6fc5 = 1.0 / t_a6fc5;
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let port_1 = p.r * sin_phi_bi;
-    let sin_phi_bi_sq = sin_phi_bi.powi(2);
-    let cos_phi_bi_sq = cos_phi_bi.powi(2);
-    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
-    let oil_cg_3 = p.Ry
-        + p.Lis
-        + cos_theta * p.LYtoVP
-        - cos_theta * p.LC2
-        - sin_theta * cos_phi_bi * p.r;
-    let oil_cg_2 = p.LC2 * sin_theta + plate_2 - cos_theta * cos_phi_bi * p.r;
-    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
-    let t_34a92_sq = t_34a92.powi(2);
-    let t_054b7 = t_34a92 * sin_theta * p.r * sin_phi_bi
-        + theta_d * p.LC2 * sin_theta
-        - theta_d * cos_theta * cos_phi_bi * p.r
-        - theta_d * sin_theta * p.LYtoVP;
-    let t_15737 = theta_d * cos_theta * sin_phi_bi + t_34a92 * sin_theta * cos_phi_bi;
-    let t_1ee57 = if cv_exact > 0.0 {
-        let phi_d_sq = phi_d.powi(2);
-        let t_58484 = if abs_cv_offset > 0.0 {
-            inv_t_a5265
-                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
-                        + t_05160 * cos_theta * L_KI * theta_dd
-                        + sin_theta_sq * L_KI_sq * theta_dd
-                        - t_05160 * theta_d_sq * L_KI * sin_theta)
-                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
-                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
-                    * t_316c8
-                    / t_a5265.powi(2)
-        } else {
-            0.5 * theta_dd
-        };
-        let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
-        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
-            - 2.0 * phi_d * sin_phi * cos_phi
-            - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
-        let t_e54b6 = phi_dd * cos_beta1 * cos_phi
-            - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
-            - cos_beta1 * sin_phi * t_93f5c.powi(2)
-            - sin_beta1 * t_58484 * sin_phi
-            - phi_d_sq * cos_beta1 * sin_phi;
-        let t_63466_sq = t_63466.powi(2);
-        let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
-            + cos_phi * t_e54b6
-            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
-            - phi_d * sin_phi * t_dd4df
-            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
-        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
-            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
-            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
-            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
-            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
-            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
-        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
-                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
-                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
-            * t_dc0e1
-            / t_a6fc5.powi(2));
-        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
-            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
-            - t_1d716 * sin_t_24c23
-            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
-            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
-            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
-        t_0a063 + t_950b4 * inv_t_a6fc5
-    } else {
-        phi_dd
-    };
-    let t_3ca1f = -(t_34a92 * cos_theta * sin_phi_bi) - theta_d * sin_theta * cos_phi_bi;
-    let t_5c2bf = theta_d * cos_theta * cos_phi_bi - t_34a92 * sin_theta * sin_phi_bi;
-    let t_83a09 = theta_d * sin_theta * cos_phi_bi * p.r
-        + theta_d * cos_theta * p.LC2
-        + t_34a92 * cos_theta * p.r * sin_phi_bi
-        - theta_d * cos_theta * p.LYtoVP;
-    let t_ec421 = t_34a92 * cos_theta * cos_phi_bi - theta_d * sin_theta * sin_phi_bi;
-    let t_1ad8a = cos_theta * cos_phi_bi * theta_dd
-        - t_1ee57 * sin_theta * sin_phi_bi
-        - theta_d_sq * sin_theta * cos_phi_bi
-        - 2.0 * theta_d * t_34a92 * cos_theta * sin_phi_bi
-        - t_34a92_sq * sin_theta * cos_phi_bi;
-    let t_39ba4 = t_5c2bf * cos_theta - t_3ca1f * sin_theta;
-    let t_7921a = t_15737 * sin_theta * cos_phi_bi
-        + t_34a92 * sin_phi_bi_sq
-        + cos_theta * cos_phi_bi * t_ec421;
-    let t_7f899 = t_34a92_sq * cos_theta * cos_phi_bi * p.r
-        + cos_theta * p.LC2 * theta_dd
-        + sin_theta * cos_phi_bi * p.r * theta_dd
-        + t_1ee57 * cos_theta * p.r * sin_phi_bi
-        + theta_d_sq * cos_theta * cos_phi_bi * p.r
-        + theta_d_sq * sin_theta * p.LYtoVP
-        - cos_theta * p.LYtoVP * theta_dd
-        - theta_d_sq * p.LC2 * sin_theta
-        - 2.0 * theta_d * t_34a92 * sin_theta * p.r * sin_phi_bi;
-    let t_8c3af = t_1ee57 * cos_phi_bi * p.r - t_34a92_sq * p.r * sin_phi_bi;
-    let t_a2a2d = 2.0 * theta_d * t_34a92 * sin_theta * sin_phi_bi
-        - t_34a92_sq * cos_theta * cos_phi_bi
-        - theta_d_sq * cos_theta * cos_phi_bi
-        - sin_theta * cos_phi_bi * theta_dd
-        - t_1ee57 * cos_theta * sin_phi_bi;
-    let t_b80e0 = t_1ee57 * cos_theta * cos_phi_bi
-        - theta_d_sq * cos_theta * sin_phi_bi
-        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_bi
-        - t_34a92_sq * cos_theta * sin_phi_bi
-        - sin_theta * sin_phi_bi * theta_dd;
-    let t_e250a = theta_d_sq * sin_theta * cos_phi_bi * p.r
-        + t_34a92_sq * sin_theta * cos_phi_bi * p.r
-        + t_1ee57 * sin_theta * p.r * sin_phi_bi
-        + theta_d_sq * cos_theta * p.LC2
-        + p.LC2 * sin_theta * theta_dd
-        + 2.0 * theta_d * t_34a92 * cos_theta * p.r * sin_phi_bi
-        - cos_theta * cos_phi_bi * p.r * theta_dd
-        - sin_theta * p.LYtoVP * theta_dd
-        - theta_d_sq * cos_theta * p.LYtoVP;
-    let t_fde8a = 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_bi
-        + cos_theta * sin_phi_bi * theta_dd
-        + t_1ee57 * sin_theta * cos_phi_bi
-        - theta_d_sq * sin_theta * sin_phi_bi
-        - t_34a92_sq * sin_theta * sin_phi_bi;
-    let t_58209 = t_1ad8a * cos_theta
-        - sin_theta * t_a2a2d
-        - theta_d * t_5c2bf * sin_theta
-        - theta_d * t_3ca1f * cos_theta;
-    let t_eb6aa = t_1ee57 * sin_phi_bi_sq
-        + cos_theta * cos_phi_bi * t_b80e0
-        + theta_d * t_15737 * cos_theta * cos_phi_bi
-        + 2.0 * t_34a92_sq * cos_phi_bi * sin_phi_bi
-        + sin_theta * cos_phi_bi * t_fde8a
-        - t_34a92 * cos_theta * sin_phi_bi * t_ec421
-        - theta_d * sin_theta * cos_phi_bi * t_ec421
-        - t_15737 * t_34a92 * sin_theta * sin_phi_bi;
-    let t_5f68a = sin_phi_bi_sq * theta_dd
-        + t_58209 * cos_phi_bi
-        + 2.0 * theta_d * t_34a92 * cos_phi_bi * sin_phi_bi
-        - t_34a92 * t_39ba4 * sin_phi_bi;
-    let t_bb3e1 = t_58209 * sin_theta * sin_phi_bi
-        + theta_d * t_39ba4 * cos_theta * sin_phi_bi
-        + theta_d * t_34a92 * sin_phi_bi_sq * sin_theta
-        + cos_theta * t_eb6aa
-        + t_34a92 * t_39ba4 * sin_theta * cos_phi_bi
-        - theta_d_sq * cos_theta * cos_phi_bi * sin_phi_bi
-        - theta_d * t_7921a * sin_theta
-        - sin_theta * cos_phi_bi * sin_phi_bi * theta_dd
-        - theta_d * t_34a92 * cos_phi_bi_sq * sin_theta;
-    let t_cfb99 = t_58209 * cos_theta * sin_phi_bi
-        + theta_d * t_34a92 * sin_phi_bi_sq * cos_theta
-        + theta_d_sq * sin_theta * cos_phi_bi * sin_phi_bi
-        + t_34a92 * t_39ba4 * cos_theta * cos_phi_bi
-        - sin_theta * t_eb6aa
-        - theta_d * t_34a92 * cos_phi_bi_sq * cos_theta
-        - cos_theta * cos_phi_bi * sin_phi_bi * theta_dd
-        - theta_d * t_39ba4 * sin_theta * sin_phi_bi
-        - theta_d * cos_theta * t_7921a;
+pub fn body_oil(
+    p: &crate::Params,
+    _q: &crate::Coords,
+    pre: &crate::PreludeIFrame,
+    mem: &crate::MemberIFrame,
+    _i: usize,
+) -> crate::BodyMotion {
+    let t_054b7 = mem.t_3e707 + mem.t_619ca + pre.t_77d7e + pre.t_eb25b;
+    let t_7f899 = mem.t_148d8
+        + pre.t_1b855
+        + mem.t_34bac
+        + pre.t_61c5e
+        + pre.t_8b067
+        + mem.t_8e8af
+        + mem.t_a2066
+        + mem.t_bef76
+        + pre.t_c8dbd;
+    let t_83a09 = mem.t_6924d + pre.t_8d8f5 + mem.t_9abe8 + pre.t_cd873;
+    let t_8c3af = mem.t_10aec + mem.t_5dbd8;
+    let t_e250a = mem.t_103d5
+        + mem.t_1daaf
+        + mem.t_43655
+        + mem.t_4ca9e
+        + pre.t_5aae9
+        + pre.t_8339c
+        + pre.t_a59ba
+        + pre.t_a5b1c
+        + mem.t_cea7c;
     crate::BodyMotion {
         rotation: [
-            [cos_phi_bi, cos_theta * sin_phi_bi, sin_theta * sin_phi_bi],
-            [-sin_phi_bi, cos_theta * cos_phi_bi, sin_theta * cos_phi_bi],
-            [0.0, -sin_theta, cos_theta],
+            [mem.t_b0c6a, mem.t_4defa, mem.t_dc3c8],
+            [mem.minus_t_cfc17, mem.t_cc771, mem.t_0e23b],
+            [0.0, pre.minus_sin_theta, pre.cos_theta],
         ],
-        omega: [
-            theta_d * sin_phi_bi_sq + t_39ba4 * cos_phi_bi,
-            t_39ba4 * cos_theta * sin_phi_bi
-                - theta_d * cos_theta * cos_phi_bi * sin_phi_bi
-                - t_7921a * sin_theta,
-            t_39ba4 * sin_theta * sin_phi_bi
-                + cos_theta * t_7921a
-                - theta_d * sin_theta * cos_phi_bi * sin_phi_bi,
-        ],
-        omega_body: [t_39ba4, -(theta_d * sin_phi_bi), t_7921a],
-        alpha: [t_5f68a, t_cfb99, t_bb3e1],
-        alpha_body: [
-            t_5f68a * cos_phi_bi
-                + cos_theta * t_cfb99 * sin_phi_bi
-                + sin_theta * t_bb3e1 * sin_phi_bi,
-            cos_theta * cos_phi_bi * t_cfb99
-                + sin_theta * cos_phi_bi * t_bb3e1
-                - t_5f68a * sin_phi_bi,
-            cos_theta * t_bb3e1 - sin_theta * t_cfb99,
-        ],
-        r_cg: [port_1, oil_cg_2, oil_cg_3],
-        v_cg: [t_34a92 * cos_phi_bi * p.r, t_83a09, t_054b7],
+        omega: [mem.t_fbc76, mem.t_1225b, mem.t_292ed],
+        omega_body: [mem.t_39ba4, mem.t_163b8, mem.t_7921a],
+        alpha: [mem.t_5f68a, mem.t_cfb99, mem.t_bb3e1],
+        alpha_body: [mem.t_21597, mem.t_3f519, mem.t_0ea6b],
+        r_cg: [mem.port_1, mem.oil_cg_2, mem.oil_cg_3],
+        v_cg: [mem.t_b90a4, t_83a09, t_054b7],
         a_cg: [t_8c3af, t_7f899, t_e250a],
         r_cg_body: [
-            cos_phi_bi * p.r * sin_phi_bi
-                + oil_cg_3 * sin_theta * sin_phi_bi
-                + cos_theta * sin_phi_bi * oil_cg_2,
-            cos_theta * cos_phi_bi * oil_cg_2
-                + oil_cg_3 * sin_theta * cos_phi_bi
-                - sin_phi_bi_sq * p.r,
-            oil_cg_3 * cos_theta - sin_theta * oil_cg_2,
+            mem.t_b0c6a * p.r * mem.t_cfc17
+                + mem.oil_cg_3 * pre.sin_theta * mem.t_cfc17
+                + pre.cos_theta * mem.t_cfc17 * mem.oil_cg_2,
+            pre.cos_theta * mem.t_b0c6a * mem.oil_cg_2
+                + mem.oil_cg_3 * pre.sin_theta * mem.t_b0c6a
+                - mem.t_cfc17_sq * p.r,
+            mem.oil_cg_3 * pre.cos_theta - pre.sin_theta * mem.oil_cg_2,
         ],
         v_cg_body: [
-            t_054b7 * sin_theta * sin_phi_bi
-                + cos_theta * t_83a09 * sin_phi_bi
-                + t_34a92 * cos_phi_bi_sq * p.r,
-            t_054b7 * sin_theta * cos_phi_bi
-                + cos_theta * t_83a09 * cos_phi_bi
-                - t_34a92 * cos_phi_bi * p.r * sin_phi_bi,
-            t_054b7 * cos_theta - t_83a09 * sin_theta,
+            t_054b7 * pre.sin_theta * mem.t_cfc17
+                + pre.cos_theta * t_83a09 * mem.t_cfc17
+                + pre.t_34a92 * mem.t_b0c6a_sq * p.r,
+            t_054b7 * pre.sin_theta * mem.t_b0c6a
+                + pre.cos_theta * t_83a09 * mem.t_b0c6a
+                - pre.t_34a92 * mem.t_b0c6a * p.r * mem.t_cfc17,
+            t_054b7 * pre.cos_theta - t_83a09 * pre.sin_theta,
         ],
         a_cg_body: [
-            sin_theta * sin_phi_bi * t_e250a
-                + t_8c3af * cos_phi_bi
-                + cos_theta * t_7f899 * sin_phi_bi,
-            sin_theta * cos_phi_bi * t_e250a
-                + cos_theta * t_7f899 * cos_phi_bi
-                - t_8c3af * sin_phi_bi,
-            cos_theta * t_e250a - t_7f899 * sin_theta,
+            pre.sin_theta * mem.t_cfc17 * t_e250a
+                + t_8c3af * mem.t_b0c6a
+                + pre.cos_theta * t_7f899 * mem.t_cfc17,
+            pre.sin_theta * mem.t_b0c6a * t_e250a
+                + pre.cos_theta * t_7f899 * mem.t_b0c6a
+                - t_8c3af * mem.t_cfc17,
+            pre.cos_theta * t_e250a - t_7f899 * pre.sin_theta,
         ],
     }
 }

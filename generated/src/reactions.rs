@@ -822,199 +822,39 @@ pub fn joint_ram_force(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `family i / joint rod_cup`. Operations: 195.
+/// From `family i / joint rod_cup`. Operations: 2.
 #[must_use]
 pub fn joint_rod_cup(
-    p: &crate::Params,
-    q: &crate::Coords,
-    i: usize,
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    pre: &crate::PreludeIFrame,
+    mem: &crate::MemberIFrame,
+    _i: usize,
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 1]) {
-    let phi = q.phi[0];
-    let theta = q.theta[0];
-    let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-    let cos_phi = phi.cos();
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let half_theta = 0.5 * theta;
-    let t_60f7c = cos_theta * L_KI;
-    let rI_2 = -(L_KI * sin_theta);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
-    let e_flange_2 = p.ecc_flange * t_e24f0;
-    let e_flange_1 = t_32e8f * p.ecc_flange;
-    let phi_i = phi + t_bf276;
-    let t_c999f = -(p.ecc_flange * t_e24f0);
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let t_7ecf0 = cos_phi_i * p.R;
-    let rB_2 = e_flange_2 - cos_phi_i * p.R;
-    let rB_1 = e_flange_1 + sin_phi_i * p.R;
-    let phi_b = if cv_exact > 0.0 {
-        let beta1 = if abs_cv_offset > 0.0 {
-            (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-        } else {
-            half_theta
-        };
-        let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-        let t_24c23 = delta + p.cv_phase_error;
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
-    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let w_E_1 = port_1 + e_barrel_1 - sin_phi_i * p.R - t_32e8f * p.ecc_flange;
-    let w_E_1_sq = w_E_1.powi(2);
-    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
-        let w_E_2 = e_barrel_2 + t_58694 + t_7ecf0 + rI_2 + t_c999f;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1_sq
-            - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
-    } else {
-        let rK_3 = p.Ry + p.Lis;
-        let sin_theta_sq = sin_theta.powi(2);
-        let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-            + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-            - rK_3.powi(2) * sin_theta_sq
-            - p.r.powi(2);
-        cos_phi_i * p.R * sin_theta
-            + t_b2ff6.sqrt()
-            - cos_theta * rK_3
-            - p.Ry
-    };
-    let t_90b05 = e_barrel_2
-        + t_58694
-        + t_7ecf0
-        + rI_2
-        + t_c999f
-        - sin_theta * s_E;
-    let rE_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3 + cos_theta * s_E;
-    let t_3bcce = 1.0 / (rE_3.powi(2) + t_90b05.powi(2) + w_E_1_sq).sqrt();
-    let u_rod_3 = t_3bcce * rE_3;
-    let u_rod_2 = t_3bcce * t_90b05;
-    let u_rod_1 = t_3bcce * w_E_1;
+    let rB_2 = mem.t_0bd70 + pre.e_flange_2;
+    let rB_1 = pre.e_flange_1 + mem.t_50621;
     (
         [rB_1, rB_2, 0.0],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-        [[u_rod_1, u_rod_2, u_rod_3]],
+        [[mem.u_rod_1, mem.u_rod_2, mem.u_rod_3]],
     )
 }
 /// Joint `rod_ball`, one of the family over `i`.
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `family i / joint rod_ball`. Operations: 179.
+/// From `family i / joint rod_ball`. Operations: 3.
 #[must_use]
 pub fn joint_rod_ball(
-    p: &crate::Params,
-    q: &crate::Coords,
-    i: usize,
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    pre: &crate::PreludeIFrame,
+    mem: &crate::MemberIFrame,
+    _i: usize,
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 0]) {
-    let phi = q.phi[0];
-    let theta = q.theta[0];
-    let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let cos_phi = phi.cos();
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let half_theta = 0.5 * theta;
-    let t_60f7c = cos_theta * L_KI;
-    let rI_2 = -(L_KI * sin_theta);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let phi_i = phi + t_bf276;
-    let cos_phi_i = phi_i.cos();
-    let phi_b = if cv_exact > 0.0 {
-        let beta1 = if abs_cv_offset > 0.0 {
-            (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-        } else {
-            half_theta
-        };
-        let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-        let t_24c23 = delta + p.cv_phase_error;
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
-    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let rE_1 = port_1 + e_barrel_1;
-    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
-        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
-        let w_E_2 = e_barrel_2
-            + t_58694
-            + cos_phi_i * p.R
-            + rI_2
-            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-        let w_E_1 = port_1
-            + e_barrel_1
-            - phi_i.sin() * p.R
-            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1.powi(2)
-            - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
-    } else {
-        let rK_3 = p.Ry + p.Lis;
-        let sin_theta_sq = sin_theta.powi(2);
-        let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-            + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-            - rK_3.powi(2) * sin_theta_sq
-            - p.r.powi(2);
-        cos_phi_i * p.R * sin_theta
-            + t_b2ff6.sqrt()
-            - cos_theta * rK_3
-            - p.Ry
-    };
-    let rE_2 = e_barrel_2 + t_58694 + rI_2 - sin_theta * s_E;
-    let rE_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3 + cos_theta * s_E;
+    let rE_2 = pre.e_barrel_2 + mem.t_58694 + pre.rI_2 + mem.t_bb589;
     (
-        [rE_1, rE_2, rE_3],
+        [mem.rE_1, rE_2, mem.rE_3],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         [],
     )
@@ -1023,117 +863,22 @@ pub fn joint_rod_ball(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `family i / joint bore`. Operations: 190.
+/// From `family i / joint bore`. Operations: 0.
 #[must_use]
 pub fn joint_bore(
-    p: &crate::Params,
-    q: &crate::Coords,
-    i: usize,
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    pre: &crate::PreludeIFrame,
+    mem: &crate::MemberIFrame,
+    _i: usize,
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 3]) {
-    let phi = q.phi[0];
-    let theta = q.theta[0];
-    let own = p.member_i(i);
-    let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let cos_phi = phi.cos();
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let half_theta = 0.5 * theta;
-    let t_60f7c = cos_theta * L_KI;
-    let rI_2 = -(L_KI * sin_theta);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let phi_i = phi + t_bf276;
-    let cos_phi_i = phi_i.cos();
-    let phi_b = if cv_exact > 0.0 {
-        let beta1 = if abs_cv_offset > 0.0 {
-            (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-        } else {
-            half_theta
-        };
-        let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-        let t_24c23 = delta + p.cv_phase_error;
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let t_0e23b = sin_theta * cos_phi_bi;
-    let port_1 = p.r * sin_phi_bi;
-    let minus_sin_phi_bi = -sin_phi_bi;
-    let t_4defa = cos_theta * sin_phi_bi;
-    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
-    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
-    let t_cc771 = cos_theta * cos_phi_bi;
-    let t_dc3c8 = sin_theta * sin_phi_bi;
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let rE_1 = port_1 + e_barrel_1;
-    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
-        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
-        let w_E_2 = e_barrel_2
-            + t_58694
-            + cos_phi_i * p.R
-            + rI_2
-            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-        let w_E_1 = port_1
-            + e_barrel_1
-            - phi_i.sin() * p.R
-            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1.powi(2)
-            - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
-    } else {
-        let rK_3 = p.Ry + p.Lis;
-        let sin_theta_sq = sin_theta.powi(2);
-        let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-            + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-            - rK_3.powi(2) * sin_theta_sq
-            - p.r.powi(2);
-        cos_phi_i * p.R * sin_theta
-            + t_b2ff6.sqrt()
-            - cos_theta * rK_3
-            - p.Ry
-    };
     (
+        [mem.rE_1, mem.t_df2fa, mem.t_fe5ae],
+        [[mem.t_b0c6a, mem.t_4defa, mem.t_dc3c8], [mem.minus_t_cfc17, mem.t_cc771, mem.t_0e23b]],
         [
-            rE_1,
-            e_barrel_2
-                + t_58694
-                + rI_2
-                - sin_theta * own.rWP
-                - sin_theta * s_E,
-            p.Ry
-                + t_60f7c
-                + cos_theta * own.rWP
-                + p.Lis
-                + t_a93fe
-                + e_barrel_3
-                + cos_theta * s_E,
-        ],
-        [[cos_phi_bi, t_4defa, t_dc3c8], [minus_sin_phi_bi, t_cc771, t_0e23b]],
-        [
-            [cos_phi_bi, t_4defa, t_dc3c8],
-            [minus_sin_phi_bi, t_cc771, t_0e23b],
-            [0.0, -sin_theta, cos_theta],
+            [mem.t_b0c6a, mem.t_4defa, mem.t_dc3c8],
+            [mem.minus_t_cfc17, mem.t_cc771, mem.t_0e23b],
+            [0.0, pre.minus_sin_theta, pre.cos_theta],
         ],
     )
 }
@@ -1141,61 +886,26 @@ pub fn joint_bore(
 ///
 /// The joint's point, and the directions of its force and moment components, in A.
 ///
-/// From `family i / joint walls`. Operations: 62.
+/// From `family i / joint walls`. Operations: 0.
 #[must_use]
 pub fn joint_walls(
-    p: &crate::Params,
-    q: &crate::Coords,
-    i: usize,
+    _p: &crate::Params,
+    _q: &crate::Coords,
+    pre: &crate::PreludeIFrame,
+    mem: &crate::MemberIFrame,
+    _i: usize,
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 3]) {
-    let phi = q.phi[0];
-    let theta = q.theta[0];
-    let i = i as f64;
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let minus_sin_theta = -sin_theta;
-    let plate_2 = -(sin_theta * p.LYtoVP);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let phi_b = if cv_exact > 0.0 {
-        let beta1 = if abs_cv_offset > 0.0 {
-            let L_KI = p.Ry + p.cv_offset;
-            (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
-        } else {
-            0.5 * theta
-        };
-        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
-        let t_24c23 = delta + p.cv_phase_error;
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N + phi_b;
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let t_0e23b = sin_theta * cos_phi_bi;
-    let port_1 = p.r * sin_phi_bi;
-    let minus_sin_phi_bi = -sin_phi_bi;
-    let t_4defa = cos_theta * sin_phi_bi;
-    let t_cc771 = cos_theta * cos_phi_bi;
-    let t_dc3c8 = sin_theta * sin_phi_bi;
-    let oil_cg_3 = p.Ry
-        + p.Lis
-        + cos_theta * p.LYtoVP
-        - cos_theta * p.LC2
-        - sin_theta * cos_phi_bi * p.r;
-    let oil_cg_2 = p.LC2 * sin_theta + plate_2 - cos_theta * cos_phi_bi * p.r;
     (
-        [port_1, oil_cg_2, oil_cg_3],
+        [mem.port_1, mem.oil_cg_2, mem.oil_cg_3],
         [
-            [cos_phi_bi, t_4defa, t_dc3c8],
-            [minus_sin_phi_bi, t_cc771, t_0e23b],
-            [0.0, minus_sin_theta, cos_theta],
+            [mem.t_b0c6a, mem.t_4defa, mem.t_dc3c8],
+            [mem.minus_t_cfc17, mem.t_cc771, mem.t_0e23b],
+            [0.0, pre.minus_sin_theta, pre.cos_theta],
         ],
         [
-            [cos_phi_bi, t_4defa, t_dc3c8],
-            [minus_sin_phi_bi, t_cc771, t_0e23b],
-            [0.0, minus_sin_theta, cos_theta],
+            [mem.t_b0c6a, mem.t_4defa, mem.t_dc3c8],
+            [mem.minus_t_cfc17, mem.t_cc771, mem.t_0e23b],
+            [0.0, pre.minus_sin_theta, pre.cos_theta],
         ],
     )
 }

@@ -3345,6 +3345,643 @@ pub fn member_i_dynamics(
             - mot.t_3bcce * mot.t_90b05 * t_a2811 * own.ICR33,
     };
 }
+/// Stage `prelude_i_frame`, one of the family over `i`.
+///
+/// What the members' frame share at one instant: computed once, read by every member.
+///
+/// From `family i / stage prelude_i_frame`. Operations: 611.
+pub fn prelude_i_frame(
+    p: &crate::Params,
+    q: &crate::Coords,
+    _xg: &[f64],
+    _ug: &[f64],
+    out: &mut crate::PreludeIFrame,
+) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
+    let theta = q.theta[0];
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
+    let theta_d_sq = theta_d.powi(2);
+    let phi_d_sq = phi_d.powi(2);
+    let cos_theta = theta.cos();
+    let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
+    let sin_phi = phi.sin();
+    let L_KI = p.Ry + p.cv_offset;
+    let sin_theta = theta.sin();
+    let abs_cv_offset = p.cv_offset.abs();
+    let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
+    let cos_phi = phi.cos();
+    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
+    let rK_3 = p.Ry + p.Lis;
+    let half_theta = 0.5 * theta;
+    let cos_theta_sq = cos_theta.powi(2);
+    let rK_3_sq = rK_3.powi(2);
+    let t_60f7c = cos_theta * L_KI;
+    let sin_half_theta = half_theta.sin();
+    let sin_phi_sq = sin_phi.powi(2);
+    let cos_half_theta = half_theta.cos();
+    let sin_theta_sq = sin_theta.powi(2);
+    let rI_2 = -(L_KI * sin_theta);
+    let L_KI_sq = L_KI.powi(2);
+    let plate_2 = -(sin_theta * p.LYtoVP);
+    let t_05160 = p.Ry + t_60f7c;
+    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
+    let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
+    let t_42b5e = -(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi;
+    let t_909da = phi_dd * cos_ecc_flange_phase * cos_phi
+        - phi_d_sq * sin_ecc_flange_phase * cos_phi
+        - phi_d_sq * cos_ecc_flange_phase * sin_phi
+        - phi_dd * sin_phi * sin_ecc_flange_phase;
+    let t_921d4 = phi_d * cos_ecc_flange_phase * cos_phi - phi_d * sin_phi * sin_ecc_flange_phase;
+    let t_c6d21 = phi_d_sq * sin_phi * sin_ecc_flange_phase
+        - phi_dd * sin_ecc_flange_phase * cos_phi
+        - phi_d_sq * cos_ecc_flange_phase * cos_phi
+        - phi_dd * cos_ecc_flange_phase * sin_phi;
+    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
+    let e_flange_2 = p.ecc_flange * t_e24f0;
+    let e_flange_1 = t_32e8f * p.ecc_flange;
+    let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
+    let beta1 = if abs_cv_offset > 0.0 {
+        (L_KI * sin_theta).atan2(t_05160)
+    } else {
+        half_theta
+    };
+    let t_a5265 = sin_theta_sq * L_KI_sq + t_05160.powi(2);
+    let inv_t_a5265 = 1.0 / t_a5265;
+    let sin_beta1 = beta1.sin();
+    let cos_beta1 = beta1.cos();
+    let t_6bfe1 = theta - beta1;
+    let cos_beta1_sq = cos_beta1.powi(2);
+    let sin_t_6bfe1 = t_6bfe1.sin();
+    let cos_t_6bfe1 = t_6bfe1.cos();
+    let t_93f5c = if abs_cv_offset > 0.0 { inv_t_a5265 * t_316c8 } else { 0.5 * theta_d };
+    let delta = (cos_beta1 * sin_phi).atan2(cos_phi);
+    let t_24c23 = delta + p.cv_phase_error;
+    let cos_t_6bfe1_sq = cos_t_6bfe1.powi(2);
+    let t_b8a82 = sin_phi_sq * cos_beta1_sq + cos_phi.powi(2);
+    let cos_t_24c23 = t_24c23.cos();
+    let sin_t_24c23 = t_24c23.sin();
+    let inv_t_b8a82 = 1.0 / t_b8a82;
+    let t_dd4df = phi_d * cos_beta1 * cos_phi - sin_beta1 * sin_phi * t_93f5c;
+    let t_f8268 = theta_d - t_93f5c;
+    let cos_t_24c23_sq = cos_t_24c23.powi(2);
+    let t_63466 = cos_phi * t_dd4df + phi_d * cos_beta1 * sin_phi_sq;
+    let t_a6fc5 = cos_t_6bfe1_sq * cos_t_24c23_sq + sin_t_24c23.powi(2);
+    let phi_b = if cv_exact > 0.0 { sin_t_24c23.atan2(cos_t_6bfe1 * cos_t_24c23) } else { phi };
+    let sin_phi_b = phi_b.sin();
+    let t_97b2b = -(sin_t_6bfe1 * cos_t_24c23 * t_f8268)
+        - cos_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82;
+    let cos_phi_b = phi_b.cos();
+    let inv_t_a6fc5 = 1.0 / t_a6fc5;
+    let t_dc0e1 = cos_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq - sin_t_24c23 * t_97b2b;
+    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
+    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
+    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
+    let t_34a92 = if cv_exact > 0.0 { inv_t_a6fc5 * t_dc0e1 } else { phi_d };
+    let t_34a92_sq = t_34a92.powi(2);
+    let t_1ee57 = if cv_exact > 0.0 {
+        let t_58484 = if abs_cv_offset > 0.0 {
+            inv_t_a5265
+                    * (theta_d_sq * cos_theta * sin_theta * L_KI_sq
+                        + t_05160 * cos_theta * L_KI * theta_dd
+                        + sin_theta_sq * L_KI_sq * theta_dd
+                        - t_05160 * theta_d_sq * L_KI * sin_theta)
+                - (2.0 * theta_d * cos_theta * sin_theta * L_KI_sq
+                        - 2.0 * t_05160 * theta_d * L_KI * sin_theta)
+                    * t_316c8
+                    / t_a5265.powi(2)
+        } else {
+            0.5 * theta_dd
+        };
+        let inv_t_b8a82_sq = 1.0 / t_b8a82.powi(2);
+        let t_6f898 = 2.0 * phi_d * sin_phi * cos_phi * cos_beta1_sq
+            - 2.0 * phi_d * sin_phi * cos_phi
+            - 2.0 * sin_beta1 * cos_beta1 * sin_phi_sq * t_93f5c;
+        let t_e54b6 = phi_dd * cos_beta1 * cos_phi
+            - 2.0 * sin_beta1 * phi_d * t_93f5c * cos_phi
+            - cos_beta1 * sin_phi * t_93f5c.powi(2)
+            - sin_beta1 * t_58484 * sin_phi
+            - phi_d_sq * cos_beta1 * sin_phi;
+        let t_63466_sq = t_63466.powi(2);
+        let t_91ed8 = phi_dd * cos_beta1 * sin_phi_sq
+            + cos_phi * t_e54b6
+            + 2.0 * phi_d_sq * cos_beta1 * sin_phi * cos_phi
+            - phi_d * sin_phi * t_dd4df
+            - sin_beta1 * phi_d * sin_phi_sq * t_93f5c;
+        let t_1d716 = cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * sin_t_24c23
+            + 2.0 * sin_t_6bfe1 * t_63466 * sin_t_24c23 * inv_t_b8a82 * t_f8268
+            - t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23
+            - (theta_dd - t_58484) * sin_t_6bfe1 * cos_t_24c23
+            - t_f8268.powi(2) * cos_t_6bfe1 * cos_t_24c23
+            - cos_t_6bfe1 * sin_t_24c23 * t_91ed8 * inv_t_b8a82;
+        let t_0a063 = -((2.0 * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82
+                - 2.0 * sin_t_6bfe1 * cos_t_6bfe1 * cos_t_24c23_sq * t_f8268
+                - 2.0 * cos_t_6bfe1_sq * t_63466 * cos_t_24c23 * sin_t_24c23 * inv_t_b8a82)
+            * t_dc0e1
+            / t_a6fc5.powi(2));
+        let t_950b4 = cos_t_6bfe1 * t_91ed8 * inv_t_b8a82 * cos_t_24c23_sq
+            - 2.0 * t_63466_sq * cos_t_6bfe1 * inv_t_b8a82_sq * cos_t_24c23 * sin_t_24c23
+            - t_1d716 * sin_t_24c23
+            - t_63466 * cos_t_24c23 * t_97b2b * inv_t_b8a82
+            - cos_t_6bfe1 * t_63466 * inv_t_b8a82_sq * t_6f898 * cos_t_24c23_sq
+            - sin_t_6bfe1 * t_63466 * inv_t_b8a82 * cos_t_24c23_sq * t_f8268;
+        t_0a063 + t_950b4 * inv_t_a6fc5
+    } else {
+        phi_dd
+    };
+    let t_269b7 = p.ecc_barrel
+        * (t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+            - sin_ecc_barrel_phase * t_34a92 * cos_theta * sin_phi_b
+            - sin_ecc_barrel_phase * theta_d * sin_theta * cos_phi_b
+            - theta_d * sin_phi_b * sin_theta * cos_ecc_barrel_phase);
+    let t_67cb6 = 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * sin_phi_b * sin_theta
+        + t_1ee57 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * cos_theta * cos_phi_b
+        - sin_ecc_barrel_phase * t_1ee57 * cos_theta * sin_phi_b
+        - t_34a92_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+        - theta_d_sq * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+        - sin_phi_b * sin_theta * cos_ecc_barrel_phase * theta_dd
+        - sin_ecc_barrel_phase * t_34a92_sq * cos_theta * cos_phi_b
+        - 2.0 * theta_d * t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * sin_theta * cos_phi_b * theta_dd;
+    let t_e3b24 = sin_ecc_barrel_phase * cos_theta * cos_phi_b * theta_dd
+        + t_1ee57 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+        + cos_theta * sin_phi_b * cos_ecc_barrel_phase * theta_dd
+        + 2.0 * theta_d * t_34a92 * cos_theta * cos_phi_b * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * theta_d_sq * sin_theta * cos_phi_b
+        - sin_ecc_barrel_phase * t_34a92_sq * sin_theta * cos_phi_b
+        - 2.0 * sin_ecc_barrel_phase * theta_d * t_34a92 * cos_theta * sin_phi_b
+        - theta_d_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+        - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
+        - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
+    *out = crate::PreludeIFrame {
+        inv_N: 1.0 / p.N,
+        theta_d_sq,
+        phi_d_sq,
+        LCR_sq: p.LCR.powi(2),
+        cos_theta,
+        sin_theta,
+        minus_Ry: -p.Ry,
+        R_sq: p.R.powi(2),
+        t_06523: p.LC2 * sin_theta,
+        t_18d72: -(cos_theta * p.LC2),
+        t_1a298: -(cos_theta * rK_3),
+        t_1b855: cos_theta * p.LC2 * theta_dd,
+        t_1f474: -(cos_theta * L_KI * theta_dd),
+        cos_theta_sq,
+        t_2af67: -(L_KI * sin_theta * theta_dd),
+        t_3ae81: 2.0 * p.Lis + 2.0 * p.Ry,
+        t_3ae9a: theta_d * sin_theta * rK_3,
+        t_5aae9: -(sin_theta * p.LYtoVP * theta_dd),
+        t_60f7c,
+        t_61c5e: -(cos_theta * p.LYtoVP * theta_dd),
+        t_6c72d: -(theta_d_sq * cos_theta * L_KI),
+        t_6e500: sin_half_theta,
+        t_75c8b: theta_d_sq * cos_theta * rK_3,
+        t_77d7e: -(theta_d * sin_theta * p.LYtoVP),
+        t_8339c: -(theta_d_sq * cos_theta * p.LYtoVP),
+        t_8b067: -(theta_d_sq * p.LC2 * sin_theta),
+        t_8d4ad: cos_half_theta,
+        t_8d8f5: theta_d * cos_theta * p.LC2,
+        sin_theta_sq,
+        t_92304: cos_theta * p.LYtoVP,
+        t_96d0b: theta_d_sq * L_KI * sin_theta,
+        t_a59ba: theta_d_sq * cos_theta * p.LC2,
+        t_a5b1c: p.LC2 * sin_theta * theta_dd,
+        t_a7a95: -(theta_d * cos_theta * L_KI),
+        t_aba6c: -(theta_d * L_KI * sin_theta),
+        rI_2,
+        t_c183b: sin_theta * rK_3 * theta_dd,
+        minus_sin_theta: -sin_theta,
+        t_c40a0: -p.r.powi(2),
+        t_c8dbd: theta_d_sq * sin_theta * p.LYtoVP,
+        t_cd873: -(theta_d * cos_theta * p.LYtoVP),
+        plate_2,
+        t_eb25b: theta_d * p.LC2 * sin_theta,
+        t_365b2: -(rK_3_sq * sin_theta_sq),
+        t_45584: -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd),
+        t_8d4ad_sq: cos_half_theta.powi(2),
+        t_6e500_sq: sin_half_theta.powi(2),
+        t_a8240: p.r - p.R * cos_theta,
+        t_d35e1: -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq),
+        t_e4e39: 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq,
+        t_e69ad: -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta),
+        e_flange_2,
+        t_35f1c: t_909da * p.ecc_flange,
+        t_3c8eb: -(t_921d4 * p.ecc_flange),
+        e_flange_1,
+        t_64963: -(t_909da * p.ecc_flange),
+        t_84dc6: -(t_32e8f * p.ecc_flange),
+        t_8e7bc: t_c6d21 * p.ecc_flange,
+        t_940ce: -(t_42b5e * p.ecc_flange),
+        t_c999f: -(p.ecc_flange * t_e24f0),
+        t_f7dbb: -(t_c6d21 * p.ecc_flange),
+        t_f97c4: t_921d4 * p.ecc_flange,
+        t_ff93c: t_42b5e * p.ecc_flange,
+        t_906eb: p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry,
+        phi_b,
+        e_barrel_2,
+        e_barrel_1,
+        e_barrel_3,
+        t_34a92,
+        t_34a92_sq,
+        t_1ee57,
+        t_269b7,
+        t_9a51a: p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b),
+        t_f670a: p.ecc_barrel
+            * (t_34a92 * sin_theta * cos_phi_b * cos_ecc_barrel_phase
+                + sin_ecc_barrel_phase * theta_d * cos_theta * cos_phi_b
+                + theta_d * cos_theta * sin_phi_b * cos_ecc_barrel_phase
+                - sin_ecc_barrel_phase * t_34a92 * sin_phi_b * sin_theta),
+        t_5f9e5: p.ecc_barrel * t_67cb6,
+        t_89106: p.ecc_barrel * t_e3b24,
+        t_e9976: p.ecc_barrel
+            * (sin_ecc_barrel_phase * t_34a92_sq * sin_phi_b
+                - sin_ecc_barrel_phase * t_1ee57 * cos_phi_b
+                - t_34a92_sq * cos_phi_b * cos_ecc_barrel_phase
+                - t_1ee57 * sin_phi_b * cos_ecc_barrel_phase),
+    };
+}
+/// Stage `member_i_frame`, one of the family over `i`.
+///
+/// What two or more of one member's bodies' motions and joints' geometry share: computed once per
+/// member and instant, read by each of them.
+///
+/// From `family i / stage member_i_frame`. Operations: 873.
+pub fn member_i_frame(
+    p: &crate::Params,
+    q: &crate::Coords,
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
+    _ug: &[f64],
+    pre: &crate::PreludeIFrame,
+    i: usize,
+    out: &mut crate::MemberIFrame,
+) {
+    let phi = q.phi[0];
+    let phi_d = q.phi[1];
+    let phi_dd = q.phi[2];
+    let theta_d = q.theta[1];
+    let theta_dd = q.theta[2];
+    let own = p.member_i(i);
+    let i = i as f64;
+    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
+    let phi_bi = t_bf276 + pre.phi_b;
+    let phi_i = phi + t_bf276;
+    let cos_phi_i = phi_i.cos();
+    let sin_phi_i = phi_i.sin();
+    let cos_phi_bi = phi_bi.cos();
+    let sin_phi_bi = phi_bi.sin();
+    let t_103d5 = pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r;
+    let t_10aec = pre.t_1ee57 * cos_phi_bi * p.r;
+    let t_10d79 = -(sin_phi_i * phi_d * p.R);
+    let t_148d8 = pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r;
+    let t_1daaf = -(pre.cos_theta * cos_phi_bi * p.r * theta_dd);
+    let t_34bac = pre.sin_theta * cos_phi_bi * p.r * theta_dd;
+    let port_1 = p.r * sin_phi_bi;
+    let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
+    let sin_phi_bi_sq = sin_phi_bi.powi(2);
+    let t_43655 = pre.t_34a92_sq * pre.sin_theta * cos_phi_bi * p.r;
+    let cos_phi_i_sq = cos_phi_i.powi(2);
+    let cos_phi_bi_sq = cos_phi_bi.powi(2);
+    let t_4ca9e = pre.t_1ee57 * pre.sin_theta * p.r * sin_phi_bi;
+    let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
+    let t_5dbd8 = -(pre.t_34a92_sq * p.r * sin_phi_bi);
+    let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi;
+    let t_6924d = theta_d * pre.sin_theta * cos_phi_bi * p.r;
+    let t_7ecf0 = cos_phi_i * p.R;
+    let t_8e8af = pre.t_1ee57 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_a2066 = -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi);
+    let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
+    let t_b90a4 = pre.t_34a92 * cos_phi_bi * p.r;
+    let t_bef76 = pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r;
+    let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
+    let t_cea7c = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
+    let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
+    let t_15737 = theta_d * pre.cos_theta * sin_phi_bi + pre.t_34a92 * pre.sin_theta * cos_phi_bi;
+    let t_1ad8a = pre.cos_theta * cos_phi_bi * theta_dd
+        - pre.t_1ee57 * pre.sin_theta * sin_phi_bi
+        - pre.theta_d_sq * pre.sin_theta * cos_phi_bi
+        - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi
+        - pre.t_34a92_sq * pre.sin_theta * cos_phi_bi;
+    let oil_cg_3 = pre.t_18d72 + p.Ry + p.Lis + pre.t_92304 + t_a93fe;
+    let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
+    let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * sin_phi_bi) - theta_d * pre.sin_theta * cos_phi_bi;
+    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
+    let t_5c2bf = theta_d * pre.cos_theta * cos_phi_bi - pre.t_34a92 * pre.sin_theta * sin_phi_bi;
+    let t_796d0 = pre.t_940ce + pre.t_9a51a + t_b90a4 - cos_phi_i * phi_d * p.R;
+    let t_a2a2d = 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi
+        - pre.t_34a92_sq * pre.cos_theta * cos_phi_bi
+        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi
+        - pre.sin_theta * cos_phi_bi * theta_dd
+        - pre.t_1ee57 * pre.cos_theta * sin_phi_bi;
+    let t_b80e0 = pre.t_1ee57 * pre.cos_theta * cos_phi_bi
+        - pre.theta_d_sq * pre.cos_theta * sin_phi_bi
+        - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi
+        - pre.t_34a92_sq * pre.cos_theta * sin_phi_bi
+        - pre.sin_theta * sin_phi_bi * theta_dd;
+    let rE_1 = port_1 + pre.e_barrel_1;
+    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
+    let oil_cg_2 = pre.t_06523 + t_58694 + pre.plate_2;
+    let t_e72ad = t_10aec
+        + t_5dbd8
+        + pre.t_e9976
+        + pre.phi_d_sq * sin_phi_i * p.R
+        + pre.t_f7dbb
+        - cos_phi_i * p.R * phi_dd;
+    let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
+    let t_ec421 = pre.t_34a92 * pre.cos_theta * cos_phi_bi - theta_d * pre.sin_theta * sin_phi_bi;
+    let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
+    let t_fde8a = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi
+        + pre.cos_theta * sin_phi_bi * theta_dd
+        + pre.t_1ee57 * pre.sin_theta * cos_phi_bi
+        - pre.theta_d_sq * pre.sin_theta * sin_phi_bi
+        - pre.t_34a92_sq * pre.sin_theta * sin_phi_bi;
+    let t_796d0_sq = t_796d0.powi(2);
+    let w_E_1_sq = w_E_1.powi(2);
+    let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
+    let t_58209 = t_1ad8a * pre.cos_theta
+        - pre.sin_theta * t_a2a2d
+        - theta_d * t_5c2bf * pre.sin_theta
+        - theta_d * t_3ca1f * pre.cos_theta;
+    let t_5faad = t_32537 * pre.cos_theta
+        - pre.sin_theta * t_e8005
+        - theta_d * w_E_3 * pre.sin_theta
+        - theta_d * pre.cos_theta * w_E_2;
+    let t_7921a = t_15737 * pre.sin_theta * cos_phi_bi
+        + pre.t_34a92 * sin_phi_bi_sq
+        + pre.cos_theta * cos_phi_bi * t_ec421;
+    let t_eb6aa = pre.t_1ee57 * sin_phi_bi_sq
+        + pre.cos_theta * cos_phi_bi * t_b80e0
+        + theta_d * t_15737 * pre.cos_theta * cos_phi_bi
+        + 2.0 * pre.t_34a92_sq * cos_phi_bi * sin_phi_bi
+        + pre.sin_theta * cos_phi_bi * t_fde8a
+        - pre.t_34a92 * pre.cos_theta * sin_phi_bi * t_ec421
+        - theta_d * pre.sin_theta * cos_phi_bi * t_ec421
+        - t_15737 * pre.t_34a92 * pre.sin_theta * sin_phi_bi;
+    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
+    let t_81a0f = 2.0
+            * p.R
+            * p.r
+            * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
+                - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
+        + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
+        + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+        + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
+                - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
+            * pre.R_sq
+        + pre.t_e69ad
+        - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
+    let t_b2ff6 = pre.t_365b2
+        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+        + pre.LCR_sq
+        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
+        + pre.t_c40a0
+        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
+    let t_4983b = t_f021f.powi(2)
+        + pre.LCR_sq
+        - w_E_1_sq
+        - w_E_2.powi(2)
+        - w_E_3.powi(2);
+    let t_5f68a = sin_phi_bi_sq * theta_dd
+        + t_58209 * cos_phi_bi
+        + 2.0 * theta_d * pre.t_34a92 * cos_phi_bi * sin_phi_bi
+        - pre.t_34a92 * t_39ba4 * sin_phi_bi;
+    let t_b6cce = 2.0 * t_5faad * t_f021f
+        - 2.0 * t_32537 * w_E_3
+        - 2.0 * t_796d0 * w_E_1
+        - 2.0 * w_E_2 * t_e8005;
+    let t_bb3e1 = t_58209 * pre.sin_theta * sin_phi_bi
+        + theta_d * t_39ba4 * pre.cos_theta * sin_phi_bi
+        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.sin_theta
+        + pre.cos_theta * t_eb6aa
+        + pre.t_34a92 * t_39ba4 * pre.sin_theta * cos_phi_bi
+        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi * sin_phi_bi
+        - theta_d * t_7921a * pre.sin_theta
+        - pre.sin_theta * cos_phi_bi * sin_phi_bi * theta_dd
+        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.sin_theta;
+    let t_cfb99 = t_58209 * pre.cos_theta * sin_phi_bi
+        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.cos_theta
+        + pre.theta_d_sq * pre.sin_theta * cos_phi_bi * sin_phi_bi
+        + pre.t_34a92 * t_39ba4 * pre.cos_theta * cos_phi_bi
+        - pre.sin_theta * t_eb6aa
+        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.cos_theta
+        - pre.cos_theta * cos_phi_bi * sin_phi_bi * theta_dd
+        - theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi
+        - theta_d * pre.cos_theta * t_7921a;
+    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
+    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
+    let s_E = if pre.t_906eb > 0.0 {
+        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
+    } else {
+        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
+    };
+    let t_3f4f3 = if pre.t_906eb > 0.0 {
+        theta_d * w_E_3 * pre.sin_theta
+            + 0.5 * inv_sqrt_t_4983b * t_b6cce
+            + pre.sin_theta * t_e8005
+            + theta_d * pre.cos_theta * w_E_2
+            - t_32537 * pre.cos_theta
+    } else {
+        pre.t_3ae9a
+            + theta_d * cos_phi_i * p.R * pre.cos_theta
+            + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
+            - sin_phi_i * phi_d * p.R * pre.sin_theta
+    };
+    let t_bb589 = -(pre.sin_theta * s_E);
+    let t_ef027 = pre.cos_theta * s_E;
+    let t_480f0 = if pre.t_906eb > 0.0 {
+        let t_26672 = t_148d8
+            + pre.t_1f474
+            + t_34bac
+            + pre.t_5f9e5
+            + pre.t_64963
+            + t_8e8af
+            + pre.t_96d0b
+            + t_a2066
+            + t_bef76
+            + t_c9f9e
+            + t_f252b;
+        let t_bcbd4 = t_103d5
+            + t_1daaf
+            + pre.t_2af67
+            + t_43655
+            + t_4ca9e
+            + pre.t_6c72d
+            + pre.t_89106
+            + t_cea7c;
+        let t_2d8b0 = pre.theta_d_sq * pre.sin_theta * w_E_2
+            + pre.cos_theta * t_bcbd4
+            - w_E_3 * pre.sin_theta * theta_dd
+            - pre.cos_theta * w_E_2 * theta_dd
+            - pre.theta_d_sq * w_E_3 * pre.cos_theta
+            - 2.0 * theta_d * t_32537 * pre.sin_theta
+            - t_26672 * pre.sin_theta
+            - 2.0 * theta_d * pre.cos_theta * t_e8005;
+        let t_29d69 = 2.0 * t_5faad.powi(2)
+            + 2.0 * t_2d8b0 * t_f021f
+            - 2.0 * t_e72ad * w_E_1
+            - 2.0 * t_32537.powi(2)
+            - 2.0 * t_26672 * w_E_2
+            - 2.0 * t_e8005.powi(2)
+            - 2.0 * t_796d0_sq
+            - 2.0 * w_E_3 * t_bcbd4;
+        pre.cos_theta * w_E_2 * theta_dd
+            + pre.theta_d_sq * w_E_3 * pre.cos_theta
+            + w_E_3 * pre.sin_theta * theta_dd
+            + 2.0 * theta_d * t_32537 * pre.sin_theta
+            + t_26672 * pre.sin_theta
+            + 2.0 * theta_d * pre.cos_theta * t_e8005
+            + 0.5 * t_29d69 * inv_sqrt_t_4983b
+            - pre.theta_d_sq * pre.sin_theta * w_E_2
+            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+            - pre.cos_theta * t_bcbd4
+    } else {
+        let sin_phi_i_sq = sin_phi_i.powi(2);
+        let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+            + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
+            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
+            + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
+            - 2.0 * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd
+            - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
+            - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
+        let t_97796 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
+            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * theta_dd
+            + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
+            - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
+            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
+            - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq
+            - 2.0 * cos_phi_i * sin_phi_i * phi_dd * pre.sin_theta_sq;
+        let t_8beeb = t_97796 * pre.R_sq
+            + pre.t_45584
+            + 2.0 * p.R * t_90fb9 * p.r
+            + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
+            + pre.t_d35e1
+            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
+            + pre.t_e4e39
+            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
+            - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
+            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
+            - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
+            - sin_phi_i * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
+        0.5 * t_8beeb * inv_sqrt_t_b2ff6
+            + pre.t_75c8b
+            + pre.t_c183b
+            + cos_phi_i * p.R * pre.cos_theta * theta_dd
+            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
+            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
+            - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
+            - sin_phi_i * p.R * phi_dd * pre.sin_theta
+            - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta
+    };
+    let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
+    let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027;
+    let rE_3_sq = rE_3.powi(2);
+    let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
+    let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
+    let u_rod_3 = inv_sqrt_t_92daf * rE_3;
+    let u_rod_2 = inv_sqrt_t_92daf * t_90b05;
+    let u_rod_1 = inv_sqrt_t_92daf * w_E_1;
+    *out = crate::MemberIFrame {
+        t_177df: cos_phi_i,
+        t_3678c: sin_phi_i,
+        t_0bd70: -(cos_phi_i * p.R),
+        t_10d79,
+        t_50621: sin_phi_i * p.R,
+        t_c9f9e,
+        t_f252b,
+        t_b0c6a: cos_phi_bi,
+        t_cfc17: sin_phi_bi,
+        t_0e23b: pre.sin_theta * cos_phi_bi,
+        t_103d5,
+        t_163b8: -(theta_d * sin_phi_bi),
+        t_1daaf,
+        t_34bac,
+        port_1,
+        t_3e707,
+        t_cfc17_sq: sin_phi_bi_sq,
+        minus_t_cfc17: -sin_phi_bi,
+        t_b0c6a_sq: cos_phi_bi_sq,
+        t_4defa: pre.cos_theta * sin_phi_bi,
+        t_58694,
+        t_6924d,
+        t_bef76,
+        t_cc771: pre.cos_theta * cos_phi_bi,
+        t_dc3c8: pre.sin_theta * sin_phi_bi,
+        oil_cg_3,
+        oil_cg_2,
+        rE_1,
+        w_E_1,
+        t_619ca,
+        t_9abe8,
+        t_a2066,
+        t_b90a4,
+        t_cea7c,
+        t_148d8,
+        t_43655,
+        t_5dbd8,
+        t_10aec,
+        t_4ca9e,
+        t_8e8af,
+        t_39ba4,
+        t_7921a,
+        t_796d0,
+        t_796d0_sq,
+        t_1225b: t_39ba4 * pre.cos_theta * sin_phi_bi
+            - theta_d * pre.cos_theta * cos_phi_bi * sin_phi_bi
+            - t_7921a * pre.sin_theta,
+        t_292ed: t_39ba4 * pre.sin_theta * sin_phi_bi
+            + pre.cos_theta * t_7921a
+            - theta_d * pre.sin_theta * cos_phi_bi * sin_phi_bi,
+        t_e72ad,
+        t_fbc76: theta_d * sin_phi_bi_sq + t_39ba4 * cos_phi_bi,
+        t_06729: -(theta_d * pre.sin_theta * s_E),
+        t_4a45b: -(pre.cos_theta * s_E * theta_dd),
+        t_5edac: -(pre.theta_d_sq * pre.cos_theta * s_E),
+        t_5f68a,
+        t_8e9ca: pre.theta_d_sq * pre.sin_theta * s_E,
+        t_bb3e1,
+        t_bb589,
+        t_c170c: -(theta_d * pre.cos_theta * s_E),
+        t_cfb99,
+        t_fb0df: -(pre.sin_theta * s_E * theta_dd),
+        t_90b05,
+        rE_3,
+        t_df2fa: pre.e_barrel_2 + t_58694 + pre.rI_2 + t_bb589 - pre.sin_theta * own.rWP,
+        t_fe5ae: p.Ry
+            + pre.t_60f7c
+            + pre.cos_theta * own.rWP
+            + p.Lis
+            + t_a93fe
+            + pre.e_barrel_3
+            + t_ef027,
+        t_0ea6b: pre.cos_theta * t_bb3e1 - pre.sin_theta * t_cfb99,
+        rE_3_sq,
+        t_21597: t_5f68a * cos_phi_bi
+            + pre.cos_theta * t_cfb99 * sin_phi_bi
+            + pre.sin_theta * t_bb3e1 * sin_phi_bi,
+        t_3f519: pre.cos_theta * cos_phi_bi * t_cfb99
+            + pre.sin_theta * cos_phi_bi * t_bb3e1
+            - t_5f68a * sin_phi_bi,
+        t_92daf,
+        t_38a06: -(t_3f4f3 * pre.sin_theta),
+        inv_sqrt_t_92daf,
+        t_a1565: -(2.0 * theta_d * t_3f4f3 * pre.sin_theta),
+        t_c75c7: t_3f4f3 * pre.cos_theta,
+        t_cf5cc: -(2.0 * theta_d * t_3f4f3 * pre.cos_theta),
+        u_rod_3,
+        u_rod_2,
+        u_rod_1,
+        t_3c038: -(t_480f0 * pre.sin_theta),
+        t_62f2f: t_480f0 * pre.cos_theta,
+    };
+}
 /// Stage `motion_global_reactions`.
 ///
 /// What the global reaction blocks share that reads no acceleration: computed once per positions

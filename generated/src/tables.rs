@@ -107,8 +107,9 @@ pub struct BodyInfo {
     pub source: &'static str,
     /// The model's doc comment on it.
     pub doc: &'static str,
-    /// Its motion at one instant; takes the member index (0 outside a family).
-    pub motion: fn(&Params, &Coords, usize) -> BodyMotion,
+    /// Its motion at one instant; takes the member's frame ([`Frame::vars`])
+    /// and index (0 outside a family).
+    pub motion: fn(&Params, &Coords, &Vars, usize) -> BodyMotion,
     /// Its mass properties; takes the member index.
     pub mass: fn(&Params, &Coords, usize) -> MassProperties,
 }
@@ -144,8 +145,9 @@ pub struct JointInfo {
     /// Where its friction force and moment (six slots) are in its scope's
     /// reaction slice, if it has friction.
     pub friction: Option<usize>,
-    /// Its point and component directions; takes the member index.
-    pub geometry: fn(&Params, &Coords, usize) -> JointGeometry,
+    /// Its point and component directions; takes the member's frame
+    /// ([`Frame::vars`]) and index.
+    pub geometry: fn(&Params, &Coords, &Vars, usize) -> JointGeometry,
 }
 /// A joint's point and the unit directions of its force and moment
 /// components, in A, in the order of [`REACTIONS`].
@@ -264,7 +266,7 @@ pub static BODIES: [BodyInfo; 12] = [
         family: None,
         source: "body main_shaft",
         doc: "",
-        motion: |p, q, _| crate::body_main_shaft(p, q),
+        motion: |p, q, _, _| crate::body_main_shaft(p, q),
         mass: |p, q, _| crate::mass_main_shaft(p, q),
     },
     BodyInfo {
@@ -272,7 +274,7 @@ pub static BODIES: [BodyInfo; 12] = [
         family: None,
         source: "body cross_1",
         doc: "",
-        motion: |p, q, _| crate::body_cross_1(p, q),
+        motion: |p, q, _, _| crate::body_cross_1(p, q),
         mass: |p, q, _| crate::mass_cross_1(p, q),
     },
     BodyInfo {
@@ -280,7 +282,7 @@ pub static BODIES: [BodyInfo; 12] = [
         family: None,
         source: "body cross_2",
         doc: "",
-        motion: |p, q, _| crate::body_cross_2(p, q),
+        motion: |p, q, _, _| crate::body_cross_2(p, q),
         mass: |p, q, _| crate::mass_cross_2(p, q),
     },
     BodyInfo {
@@ -288,7 +290,7 @@ pub static BODIES: [BodyInfo; 12] = [
         family: None,
         source: "body intermediate_shaft_1",
         doc: "",
-        motion: |p, q, _| crate::body_intermediate_shaft_1(p, q),
+        motion: |p, q, _, _| crate::body_intermediate_shaft_1(p, q),
         mass: |p, q, _| crate::mass_intermediate_shaft_1(p, q),
     },
     BodyInfo {
@@ -296,7 +298,7 @@ pub static BODIES: [BodyInfo; 12] = [
         family: None,
         source: "body intermediate_shaft_2",
         doc: "",
-        motion: |p, q, _| crate::body_intermediate_shaft_2(p, q),
+        motion: |p, q, _, _| crate::body_intermediate_shaft_2(p, q),
         mass: |p, q, _| crate::mass_intermediate_shaft_2(p, q),
     },
     BodyInfo {
@@ -304,7 +306,7 @@ pub static BODIES: [BodyInfo; 12] = [
         family: None,
         source: "body barrel",
         doc: "",
-        motion: |p, q, _| crate::body_barrel(p, q),
+        motion: |p, q, _, _| crate::body_barrel(p, q),
         mass: |p, q, _| crate::mass_barrel(p, q),
     },
     BodyInfo {
@@ -312,7 +314,13 @@ pub static BODIES: [BodyInfo; 12] = [
         family: Some(0),
         source: "family i / body piston",
         doc: "turns with the barrel (3.266)",
-        motion: |p, q, i| crate::body_piston(p, q, i),
+        motion: |p, q, v, i| crate::body_piston(
+            p,
+            q,
+            &v.frame_prelude.i,
+            &v.frame_member.i,
+            i,
+        ),
         mass: |p, q, i| crate::mass_piston(p, q, i),
     },
     BodyInfo {
@@ -320,7 +328,13 @@ pub static BODIES: [BodyInfo; 12] = [
         family: Some(0),
         source: "family i / body conrod",
         doc: "",
-        motion: |p, q, i| crate::body_conrod(p, q, i),
+        motion: |p, q, v, i| crate::body_conrod(
+            p,
+            q,
+            &v.frame_prelude.i,
+            &v.frame_member.i,
+            i,
+        ),
         mass: |p, q, i| crate::mass_conrod(p, q, i),
     },
     BodyInfo {
@@ -328,7 +342,7 @@ pub static BODIES: [BodyInfo; 12] = [
         family: None,
         source: "body yoke",
         doc: "",
-        motion: |p, q, _| crate::body_yoke(p, q),
+        motion: |p, q, _, _| crate::body_yoke(p, q),
         mass: |p, q, _| crate::mass_yoke(p, q),
     },
     BodyInfo {
@@ -336,7 +350,7 @@ pub static BODIES: [BodyInfo; 12] = [
         family: None,
         source: "body actuating_link",
         doc: "",
-        motion: |p, q, _| crate::body_actuating_link(p, q),
+        motion: |p, q, _, _| crate::body_actuating_link(p, q),
         mass: |p, q, _| crate::mass_actuating_link(p, q),
     },
     BodyInfo {
@@ -344,7 +358,7 @@ pub static BODIES: [BodyInfo; 12] = [
         family: None,
         source: "body ram",
         doc: "translates only, so its inertia tensor plays no part",
-        motion: |p, q, _| crate::body_ram(p, q),
+        motion: |p, q, _, _| crate::body_ram(p, q),
         mass: |p, q, _| crate::mass_ram(p, q),
     },
     BodyInfo {
@@ -352,7 +366,13 @@ pub static BODIES: [BodyInfo; 12] = [
         family: Some(0),
         source: "family i / body oil",
         doc: "the oil in cylinder i: a control volume moving with the barrel (3.197-3.203), a column of the bore's radius",
-        motion: |p, q, i| crate::body_oil(p, q, i),
+        motion: |p, q, v, i| crate::body_oil(
+            p,
+            q,
+            &v.frame_prelude.i,
+            &v.frame_member.i,
+            i,
+        ),
         mass: |p, q, i| crate::mass_oil(p, q, i),
     },
 ];
@@ -367,7 +387,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(0),
         drives: false,
         friction: Some(48),
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_ball_bearing(p, q);
             JointGeometry {
                 at,
@@ -385,7 +405,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(0),
         drives: false,
         friction: Some(54),
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_thrust_bearing(p, q);
             JointGeometry {
                 at,
@@ -403,7 +423,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(0),
         drives: true,
         friction: None,
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_input_torque(p, q);
             JointGeometry {
                 at,
@@ -421,7 +441,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(1),
         drives: false,
         friction: Some(60),
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_input_pins(p, q);
             JointGeometry {
                 at,
@@ -439,7 +459,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(3),
         drives: false,
         friction: Some(66),
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_intermediate_pins(p, q);
             JointGeometry {
                 at,
@@ -457,7 +477,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(4),
         drives: false,
         friction: None,
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_telescope(p, q);
             JointGeometry {
                 at,
@@ -475,7 +495,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(2),
         drives: false,
         friction: Some(72),
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_output_pins(p, q);
             JointGeometry {
                 at,
@@ -493,7 +513,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(5),
         drives: false,
         friction: Some(78),
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_barrel_pins(p, q);
             JointGeometry {
                 at,
@@ -511,7 +531,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(5),
         drives: false,
         friction: Some(84),
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_needle_front(p, q);
             JointGeometry {
                 at,
@@ -529,7 +549,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(5),
         drives: false,
         friction: Some(90),
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_needle_rear(p, q);
             JointGeometry {
                 at,
@@ -547,7 +567,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(5),
         drives: false,
         friction: Some(96),
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_barrel_thrust(p, q);
             JointGeometry {
                 at,
@@ -565,7 +585,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(8),
         drives: false,
         friction: Some(102),
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_yoke_pin_suction(p, q);
             JointGeometry {
                 at,
@@ -583,7 +603,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(8),
         drives: false,
         friction: Some(108),
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_yoke_pin_discharge(p, q);
             JointGeometry {
                 at,
@@ -601,7 +621,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(9),
         drives: false,
         friction: None,
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_link_pin_yoke(p, q);
             JointGeometry {
                 at,
@@ -619,7 +639,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(9),
         drives: false,
         friction: None,
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_link_pin_ram(p, q);
             JointGeometry {
                 at,
@@ -637,7 +657,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(10),
         drives: false,
         friction: None,
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_ram_bore(p, q);
             JointGeometry {
                 at,
@@ -655,7 +675,7 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(10),
         drives: true,
         friction: None,
-        geometry: |p, q, _| {
+        geometry: |p, q, _, _| {
             let (at, force, moment) = crate::joint_ram_force(p, q);
             JointGeometry {
                 at,
@@ -673,8 +693,14 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(7),
         drives: false,
         friction: Some(18),
-        geometry: |p, q, i| {
-            let (at, force, moment) = crate::joint_rod_cup(p, q, i);
+        geometry: |p, q, v, i| {
+            let (at, force, moment) = crate::joint_rod_cup(
+                p,
+                q,
+                &v.frame_prelude.i,
+                &v.frame_member.i,
+                i,
+            );
             JointGeometry {
                 at,
                 force: force.to_vec(),
@@ -691,8 +717,14 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(7),
         drives: false,
         friction: Some(24),
-        geometry: |p, q, i| {
-            let (at, force, moment) = crate::joint_rod_ball(p, q, i);
+        geometry: |p, q, v, i| {
+            let (at, force, moment) = crate::joint_rod_ball(
+                p,
+                q,
+                &v.frame_prelude.i,
+                &v.frame_member.i,
+                i,
+            );
             JointGeometry {
                 at,
                 force: force.to_vec(),
@@ -709,8 +741,14 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(6),
         drives: false,
         friction: Some(30),
-        geometry: |p, q, i| {
-            let (at, force, moment) = crate::joint_bore(p, q, i);
+        geometry: |p, q, v, i| {
+            let (at, force, moment) = crate::joint_bore(
+                p,
+                q,
+                &v.frame_prelude.i,
+                &v.frame_member.i,
+                i,
+            );
             JointGeometry {
                 at,
                 force: force.to_vec(),
@@ -727,8 +765,14 @@ pub static JOINTS: [JointInfo; 21] = [
         to: Some(11),
         drives: false,
         friction: None,
-        geometry: |p, q, i| {
-            let (at, force, moment) = crate::joint_walls(p, q, i);
+        geometry: |p, q, v, i| {
+            let (at, force, moment) = crate::joint_walls(
+                p,
+                q,
+                &v.frame_prelude.i,
+                &v.frame_member.i,
+                i,
+            );
             JointGeometry {
                 at,
                 force: force.to_vec(),
@@ -2413,6 +2457,9 @@ pub struct Vars<'a> {
     /// What the members share at this instant in their dynamics: the tables' prelude functions fill
     /// it before the members' calls read it.
     pub dynamics_prelude: &'a DynamicsPrelude,
+    /// What the members share at this instant in their frame: the tables' prelude functions fill it
+    /// before the members' calls read it.
+    pub frame_prelude: &'a FramePrelude,
     /// What the member's rates share at this instant: the member's table fills it before the
     /// member's calls read it.
     pub rates_member: &'a RatesMember,
@@ -2425,6 +2472,9 @@ pub struct Vars<'a> {
     /// What the member's dynamics share at this instant: the member's table fills it before the
     /// member's calls read it.
     pub dynamics_member: &'a DynamicsMember,
+    /// What the member's frame share at this instant: the member's table fills it before the
+    /// member's calls read it.
+    pub frame_member: &'a FrameMember,
     /// What the global reaction blocks share at these positions and velocities: the global solve's
     /// `motion` fills it before the stage.
     pub global_motion: &'a GlobalMotion,
@@ -2454,10 +2504,12 @@ impl Vars<'_> {
         jacobian_prelude: &JacobianPrelude::UNSET,
         reactions_prelude: &ReactionsPrelude::UNSET,
         dynamics_prelude: &DynamicsPrelude::UNSET,
+        frame_prelude: &FramePrelude::UNSET,
         rates_member: &RatesMember::UNSET,
         reactions_motion: &ReactionsMotion::UNSET,
         reactions_member: &ReactionsMember::UNSET,
         dynamics_member: &DynamicsMember::UNSET,
+        frame_member: &FrameMember::UNSET,
         global_motion: &GlobalMotion::UNSET,
         stage: &GlobalStage::UNSET,
     };
@@ -4451,6 +4503,334 @@ impl MemberIDynamics {
         t_83ca3: f64::NAN,
     };
 }
+/// The fields [`crate::prelude_i_frame`] computes, named for what they compute.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PreludeIFrame {
+    pub(crate) inv_N: f64,
+    pub(crate) theta_d_sq: f64,
+    pub(crate) phi_d_sq: f64,
+    pub(crate) LCR_sq: f64,
+    pub(crate) cos_theta: f64,
+    pub(crate) sin_theta: f64,
+    pub(crate) minus_Ry: f64,
+    pub(crate) R_sq: f64,
+    pub(crate) t_06523: f64,
+    pub(crate) t_18d72: f64,
+    pub(crate) t_1a298: f64,
+    pub(crate) t_1b855: f64,
+    pub(crate) t_1f474: f64,
+    pub(crate) cos_theta_sq: f64,
+    pub(crate) t_2af67: f64,
+    pub(crate) t_3ae81: f64,
+    pub(crate) t_3ae9a: f64,
+    pub(crate) t_5aae9: f64,
+    pub(crate) t_60f7c: f64,
+    pub(crate) t_61c5e: f64,
+    pub(crate) t_6c72d: f64,
+    pub(crate) t_6e500: f64,
+    pub(crate) t_75c8b: f64,
+    pub(crate) t_77d7e: f64,
+    pub(crate) t_8339c: f64,
+    pub(crate) t_8b067: f64,
+    pub(crate) t_8d4ad: f64,
+    pub(crate) t_8d8f5: f64,
+    pub(crate) sin_theta_sq: f64,
+    pub(crate) t_92304: f64,
+    pub(crate) t_96d0b: f64,
+    pub(crate) t_a59ba: f64,
+    pub(crate) t_a5b1c: f64,
+    pub(crate) t_a7a95: f64,
+    pub(crate) t_aba6c: f64,
+    pub(crate) rI_2: f64,
+    pub(crate) t_c183b: f64,
+    pub(crate) minus_sin_theta: f64,
+    pub(crate) t_c40a0: f64,
+    pub(crate) t_c8dbd: f64,
+    pub(crate) t_cd873: f64,
+    pub(crate) plate_2: f64,
+    pub(crate) t_eb25b: f64,
+    pub(crate) t_365b2: f64,
+    pub(crate) t_45584: f64,
+    pub(crate) t_8d4ad_sq: f64,
+    pub(crate) t_6e500_sq: f64,
+    pub(crate) t_a8240: f64,
+    pub(crate) t_d35e1: f64,
+    pub(crate) t_e4e39: f64,
+    pub(crate) t_e69ad: f64,
+    pub(crate) e_flange_2: f64,
+    pub(crate) t_35f1c: f64,
+    pub(crate) t_3c8eb: f64,
+    pub(crate) e_flange_1: f64,
+    pub(crate) t_64963: f64,
+    pub(crate) t_84dc6: f64,
+    pub(crate) t_8e7bc: f64,
+    pub(crate) t_940ce: f64,
+    pub(crate) t_c999f: f64,
+    pub(crate) t_f7dbb: f64,
+    pub(crate) t_f97c4: f64,
+    pub(crate) t_ff93c: f64,
+    pub(crate) t_906eb: f64,
+    pub(crate) phi_b: f64,
+    pub(crate) e_barrel_2: f64,
+    pub(crate) e_barrel_1: f64,
+    pub(crate) e_barrel_3: f64,
+    pub(crate) t_34a92: f64,
+    pub(crate) t_34a92_sq: f64,
+    pub(crate) t_1ee57: f64,
+    pub(crate) t_269b7: f64,
+    pub(crate) t_9a51a: f64,
+    pub(crate) t_f670a: f64,
+    pub(crate) t_5f9e5: f64,
+    pub(crate) t_89106: f64,
+    pub(crate) t_e9976: f64,
+}
+impl PreludeIFrame {
+    /// Not yet computed: every field NaN, so that a read before the
+    /// stage is computed shows.
+    pub const UNSET: PreludeIFrame = PreludeIFrame {
+        inv_N: f64::NAN,
+        theta_d_sq: f64::NAN,
+        phi_d_sq: f64::NAN,
+        LCR_sq: f64::NAN,
+        cos_theta: f64::NAN,
+        sin_theta: f64::NAN,
+        minus_Ry: f64::NAN,
+        R_sq: f64::NAN,
+        t_06523: f64::NAN,
+        t_18d72: f64::NAN,
+        t_1a298: f64::NAN,
+        t_1b855: f64::NAN,
+        t_1f474: f64::NAN,
+        cos_theta_sq: f64::NAN,
+        t_2af67: f64::NAN,
+        t_3ae81: f64::NAN,
+        t_3ae9a: f64::NAN,
+        t_5aae9: f64::NAN,
+        t_60f7c: f64::NAN,
+        t_61c5e: f64::NAN,
+        t_6c72d: f64::NAN,
+        t_6e500: f64::NAN,
+        t_75c8b: f64::NAN,
+        t_77d7e: f64::NAN,
+        t_8339c: f64::NAN,
+        t_8b067: f64::NAN,
+        t_8d4ad: f64::NAN,
+        t_8d8f5: f64::NAN,
+        sin_theta_sq: f64::NAN,
+        t_92304: f64::NAN,
+        t_96d0b: f64::NAN,
+        t_a59ba: f64::NAN,
+        t_a5b1c: f64::NAN,
+        t_a7a95: f64::NAN,
+        t_aba6c: f64::NAN,
+        rI_2: f64::NAN,
+        t_c183b: f64::NAN,
+        minus_sin_theta: f64::NAN,
+        t_c40a0: f64::NAN,
+        t_c8dbd: f64::NAN,
+        t_cd873: f64::NAN,
+        plate_2: f64::NAN,
+        t_eb25b: f64::NAN,
+        t_365b2: f64::NAN,
+        t_45584: f64::NAN,
+        t_8d4ad_sq: f64::NAN,
+        t_6e500_sq: f64::NAN,
+        t_a8240: f64::NAN,
+        t_d35e1: f64::NAN,
+        t_e4e39: f64::NAN,
+        t_e69ad: f64::NAN,
+        e_flange_2: f64::NAN,
+        t_35f1c: f64::NAN,
+        t_3c8eb: f64::NAN,
+        e_flange_1: f64::NAN,
+        t_64963: f64::NAN,
+        t_84dc6: f64::NAN,
+        t_8e7bc: f64::NAN,
+        t_940ce: f64::NAN,
+        t_c999f: f64::NAN,
+        t_f7dbb: f64::NAN,
+        t_f97c4: f64::NAN,
+        t_ff93c: f64::NAN,
+        t_906eb: f64::NAN,
+        phi_b: f64::NAN,
+        e_barrel_2: f64::NAN,
+        e_barrel_1: f64::NAN,
+        e_barrel_3: f64::NAN,
+        t_34a92: f64::NAN,
+        t_34a92_sq: f64::NAN,
+        t_1ee57: f64::NAN,
+        t_269b7: f64::NAN,
+        t_9a51a: f64::NAN,
+        t_f670a: f64::NAN,
+        t_5f9e5: f64::NAN,
+        t_89106: f64::NAN,
+        t_e9976: f64::NAN,
+    };
+}
+/// The fields [`crate::member_i_frame`] computes, named for what they compute.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MemberIFrame {
+    pub(crate) t_177df: f64,
+    pub(crate) t_3678c: f64,
+    pub(crate) t_0bd70: f64,
+    pub(crate) t_10d79: f64,
+    pub(crate) t_50621: f64,
+    pub(crate) t_c9f9e: f64,
+    pub(crate) t_f252b: f64,
+    pub(crate) t_b0c6a: f64,
+    pub(crate) t_cfc17: f64,
+    pub(crate) t_0e23b: f64,
+    pub(crate) t_103d5: f64,
+    pub(crate) t_163b8: f64,
+    pub(crate) t_1daaf: f64,
+    pub(crate) t_34bac: f64,
+    pub(crate) port_1: f64,
+    pub(crate) t_3e707: f64,
+    pub(crate) t_cfc17_sq: f64,
+    pub(crate) minus_t_cfc17: f64,
+    pub(crate) t_b0c6a_sq: f64,
+    pub(crate) t_4defa: f64,
+    pub(crate) t_58694: f64,
+    pub(crate) t_6924d: f64,
+    pub(crate) t_bef76: f64,
+    pub(crate) t_cc771: f64,
+    pub(crate) t_dc3c8: f64,
+    pub(crate) oil_cg_3: f64,
+    pub(crate) oil_cg_2: f64,
+    pub(crate) rE_1: f64,
+    pub(crate) w_E_1: f64,
+    pub(crate) t_619ca: f64,
+    pub(crate) t_9abe8: f64,
+    pub(crate) t_a2066: f64,
+    pub(crate) t_b90a4: f64,
+    pub(crate) t_cea7c: f64,
+    pub(crate) t_148d8: f64,
+    pub(crate) t_43655: f64,
+    pub(crate) t_5dbd8: f64,
+    pub(crate) t_10aec: f64,
+    pub(crate) t_4ca9e: f64,
+    pub(crate) t_8e8af: f64,
+    pub(crate) t_39ba4: f64,
+    pub(crate) t_7921a: f64,
+    pub(crate) t_796d0: f64,
+    pub(crate) t_796d0_sq: f64,
+    pub(crate) t_1225b: f64,
+    pub(crate) t_292ed: f64,
+    pub(crate) t_e72ad: f64,
+    pub(crate) t_fbc76: f64,
+    pub(crate) t_06729: f64,
+    pub(crate) t_4a45b: f64,
+    pub(crate) t_5edac: f64,
+    pub(crate) t_5f68a: f64,
+    pub(crate) t_8e9ca: f64,
+    pub(crate) t_bb3e1: f64,
+    pub(crate) t_bb589: f64,
+    pub(crate) t_c170c: f64,
+    pub(crate) t_cfb99: f64,
+    pub(crate) t_fb0df: f64,
+    pub(crate) t_90b05: f64,
+    pub(crate) rE_3: f64,
+    pub(crate) t_df2fa: f64,
+    pub(crate) t_fe5ae: f64,
+    pub(crate) t_0ea6b: f64,
+    pub(crate) rE_3_sq: f64,
+    pub(crate) t_21597: f64,
+    pub(crate) t_3f519: f64,
+    pub(crate) t_92daf: f64,
+    pub(crate) t_38a06: f64,
+    pub(crate) inv_sqrt_t_92daf: f64,
+    pub(crate) t_a1565: f64,
+    pub(crate) t_c75c7: f64,
+    pub(crate) t_cf5cc: f64,
+    pub(crate) u_rod_3: f64,
+    pub(crate) u_rod_2: f64,
+    pub(crate) u_rod_1: f64,
+    pub(crate) t_3c038: f64,
+    pub(crate) t_62f2f: f64,
+}
+impl MemberIFrame {
+    /// Not yet computed: every field NaN, so that a read before the
+    /// stage is computed shows.
+    pub const UNSET: MemberIFrame = MemberIFrame {
+        t_177df: f64::NAN,
+        t_3678c: f64::NAN,
+        t_0bd70: f64::NAN,
+        t_10d79: f64::NAN,
+        t_50621: f64::NAN,
+        t_c9f9e: f64::NAN,
+        t_f252b: f64::NAN,
+        t_b0c6a: f64::NAN,
+        t_cfc17: f64::NAN,
+        t_0e23b: f64::NAN,
+        t_103d5: f64::NAN,
+        t_163b8: f64::NAN,
+        t_1daaf: f64::NAN,
+        t_34bac: f64::NAN,
+        port_1: f64::NAN,
+        t_3e707: f64::NAN,
+        t_cfc17_sq: f64::NAN,
+        minus_t_cfc17: f64::NAN,
+        t_b0c6a_sq: f64::NAN,
+        t_4defa: f64::NAN,
+        t_58694: f64::NAN,
+        t_6924d: f64::NAN,
+        t_bef76: f64::NAN,
+        t_cc771: f64::NAN,
+        t_dc3c8: f64::NAN,
+        oil_cg_3: f64::NAN,
+        oil_cg_2: f64::NAN,
+        rE_1: f64::NAN,
+        w_E_1: f64::NAN,
+        t_619ca: f64::NAN,
+        t_9abe8: f64::NAN,
+        t_a2066: f64::NAN,
+        t_b90a4: f64::NAN,
+        t_cea7c: f64::NAN,
+        t_148d8: f64::NAN,
+        t_43655: f64::NAN,
+        t_5dbd8: f64::NAN,
+        t_10aec: f64::NAN,
+        t_4ca9e: f64::NAN,
+        t_8e8af: f64::NAN,
+        t_39ba4: f64::NAN,
+        t_7921a: f64::NAN,
+        t_796d0: f64::NAN,
+        t_796d0_sq: f64::NAN,
+        t_1225b: f64::NAN,
+        t_292ed: f64::NAN,
+        t_e72ad: f64::NAN,
+        t_fbc76: f64::NAN,
+        t_06729: f64::NAN,
+        t_4a45b: f64::NAN,
+        t_5edac: f64::NAN,
+        t_5f68a: f64::NAN,
+        t_8e9ca: f64::NAN,
+        t_bb3e1: f64::NAN,
+        t_bb589: f64::NAN,
+        t_c170c: f64::NAN,
+        t_cfb99: f64::NAN,
+        t_fb0df: f64::NAN,
+        t_90b05: f64::NAN,
+        rE_3: f64::NAN,
+        t_df2fa: f64::NAN,
+        t_fe5ae: f64::NAN,
+        t_0ea6b: f64::NAN,
+        rE_3_sq: f64::NAN,
+        t_21597: f64::NAN,
+        t_3f519: f64::NAN,
+        t_92daf: f64::NAN,
+        t_38a06: f64::NAN,
+        inv_sqrt_t_92daf: f64::NAN,
+        t_a1565: f64::NAN,
+        t_c75c7: f64::NAN,
+        t_cf5cc: f64::NAN,
+        u_rod_3: f64::NAN,
+        u_rod_2: f64::NAN,
+        u_rod_1: f64::NAN,
+        t_3c038: f64::NAN,
+        t_62f2f: f64::NAN,
+    };
+}
 /// The fields [`crate::motion_global_reactions`] computes, named for what they compute.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MotionGlobalReactions {
@@ -5560,6 +5940,18 @@ impl DynamicsPrelude {
         i: PreludeIDynamics::UNSET,
     };
 }
+/// What each family's members share at one instant in their frame, a field per family: the runtime
+/// computes it with the tables' prelude functions, once, before the members' calls.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FramePrelude {
+    pub(crate) i: PreludeIFrame,
+}
+impl FramePrelude {
+    /// Nothing computed yet.
+    pub const UNSET: FramePrelude = FramePrelude {
+        i: PreludeIFrame::UNSET,
+    };
+}
 /// What one member's rates share at one instant, a field per family: the runtime computes it with
 /// the member's table, once per member and instant, for every call at that instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -5611,6 +6003,18 @@ impl DynamicsMember {
         i: MemberIDynamics::UNSET,
     };
 }
+/// What one member's frame share at one instant, a field per family: the runtime computes it with
+/// the member's table, once per member and instant, for every call at that instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameMember {
+    pub(crate) i: MemberIFrame,
+}
+impl FrameMember {
+    /// Nothing computed yet.
+    pub const UNSET: FrameMember = FrameMember {
+        i: MemberIFrame::UNSET,
+    };
+}
 /// What the global reaction blocks share at one instant that reads no acceleration: the runtime
 /// computes it with the global solve's `motion` before its `stage`, once per positions and
 /// velocities, for every solve, every iterate of the accelerations and the global generalized
@@ -5649,6 +6053,103 @@ pub type MemberStageFn<T> = fn(&Params, &Coords, &Vars, usize, &mut T);
 /// global variables and the sums of the `Vars`, and the global motion
 /// for the stage.
 pub type GlobalStageFn<T> = fn(&Params, &Coords, &Vars, &mut T);
+/// What a family's bodies' motions and joints' geometry share: its prelude
+/// (what every member shares) and a member's stage (what two or more of
+/// the member's entities share).
+#[derive(Clone, Copy, Debug)]
+pub struct FamilyFrame {
+    /// Fills the family's prelude of the frame.
+    pub prelude: PreludeFn<FramePrelude>,
+    /// Fills a member's stage of the frame, from `v.frame_prelude`.
+    pub member: MemberStageFn<FrameMember>,
+}
+/// Each family's frame, in the order of [`crate::FAMILIES`].
+pub static FAMILY_FRAMES: [FamilyFrame; 1] = [
+    FamilyFrame {
+        prelude: |p, q, v, out| crate::prelude_i_frame(
+            p,
+            q,
+            v.global,
+            v.ext_global,
+            &mut out.i,
+        ),
+        member: |p, q, v, i, out| crate::member_i_frame(
+            p,
+            q,
+            v.own,
+            v.global,
+            v.ext_own,
+            v.ext_global,
+            &v.frame_prelude.i,
+            i,
+            &mut out.i,
+        ),
+    },
+];
+/// One member's frame: what its bodies' motions and its joints' geometry
+/// share, which [`BodyInfo::motion`] and [`JointInfo::geometry`] read
+/// through [`Frame::vars`]. A global entity reads none of it.
+#[derive(Clone, Copy, Debug)]
+pub struct Frame {
+    /// The family's prelude.
+    pub prelude: FramePrelude,
+    /// The member's stage.
+    pub member: FrameMember,
+}
+impl Frame {
+    /// Nothing computed yet: a read shows as NaN.
+    pub const UNSET: Frame = Frame {
+        prelude: FramePrelude::UNSET,
+        member: FrameMember::UNSET,
+    };
+    /// Member `i` of `family`'s frame; nothing to compute for a global entity.
+    #[must_use]
+    pub fn of(p: &Params, q: &Coords, family: Option<usize>, i: usize) -> Frame {
+        let mut frame = Frame::UNSET;
+        if let Some(f) = family {
+            frame.fill_prelude(p, q, f);
+            frame.fill_member(p, q, f, i);
+        }
+        frame
+    }
+    /// Fills family `f`'s prelude: once per instant for all its members.
+    pub fn fill_prelude(&mut self, p: &Params, q: &Coords, f: usize) {
+        (FAMILY_FRAMES[f].prelude)(p, q, &Vars::EMPTY, &mut self.prelude);
+    }
+    /// Fills member `i` of family `f`'s stage, after the family's prelude.
+    pub fn fill_member(&mut self, p: &Params, q: &Coords, f: usize, i: usize) {
+        let v = Vars {
+            frame_prelude: &self.prelude,
+            ..Vars::EMPTY
+        };
+        (FAMILY_FRAMES[f].member)(p, q, &v, i, &mut self.member);
+    }
+    /// The `Vars` an entity reads the frame through.
+    #[must_use]
+    pub fn vars(&self) -> Vars<'_> {
+        Vars {
+            frame_prelude: &self.prelude,
+            frame_member: &self.member,
+            ..Vars::EMPTY
+        }
+    }
+}
+impl BodyInfo {
+    /// Its motion at one instant, member `i`'s, computing the member's frame
+    /// for it alone.
+    #[must_use]
+    pub fn motion_at(&self, p: &Params, q: &Coords, i: usize) -> BodyMotion {
+        (self.motion)(p, q, &Frame::of(p, q, self.family, i).vars(), i)
+    }
+}
+impl JointInfo {
+    /// Its point and component directions at one instant, member `i`'s,
+    /// computing the member's frame for it alone.
+    #[must_use]
+    pub fn geometry_at(&self, p: &Params, q: &Coords, i: usize) -> JointGeometry {
+        (self.geometry)(p, q, &Frame::of(p, q, self.family, i).vars(), i)
+    }
+}
 /// One reaction component: the joint, whether it is a moment, its direction
 /// as the model writes it, and the bodies (index into [`BODIES`], `None`
 /// for the case) it acts between, with +λ on `to` and −λ on `from`.

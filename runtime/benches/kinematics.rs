@@ -20,5 +20,5 @@ fn one_body(bencher: divan::Bencher, name: &str) {
     let p = reference();
     let info = BODIES.iter().find(|b| b.name == name).unwrap();
     let q = state();
-    bencher.bench(|| (info.motion)(&p, divan::black_box(&q), 1));
+    bencher.bench(|| info.motion_at(&p, divan::black_box(&q), 1));
 }

@@ -29,7 +29,7 @@ fn compiled(bencher: divan::Bencher) {
         let q = divan::black_box(&q);
         let mut acc = 0.0;
         for b in &bodies {
-            acc += (BODIES[b.entity].motion)(&p, q, b.index).alpha[2];
+            acc += BODIES[b.entity].motion_at(&p, q, b.index).alpha[2];
         }
         for o in &outputs {
             if let OutputValue::Scalar(v) =

@@ -202,7 +202,7 @@ pub fn motion(p: &Params, name: &str, q: &Coords, i: usize) -> BodyMotion {
         .iter()
         .find(|b| b.name == name)
         .unwrap_or_else(|| panic!("no body `{name}`"));
-    (info.motion)(p, q, i)
+    info.motion_at(p, q, i)
 }
 
 /// The value of output `name` (member `i` of its family), outside the hydraulics.

@@ -42,8 +42,9 @@ pub fn call(input: &Input, name: &str, place: Option<&TokenStream>) -> TokenStre
         .map(|fam| format_ident!("{}", input.low.model.families[fam].index));
     let i = index.iter();
     match f.signature {
-        Signature::Kinematic(_) => quote!(crate::#id(p, q #(, #i)*)),
-        Signature::Coefficients(_) => quote!(crate::#id(p, q #(, #stages)* #(, #i)*)),
+        Signature::Kinematic(_) | Signature::Coefficients(_) => {
+            quote!(crate::#id(p, q #(, #stages)* #(, #i)*))
+        }
         Signature::Family(_) => {
             quote!(crate::#id(p, q, v.own, v.global, v.ext_own, v.ext_global, #lf, v.sources #(, #stages)* #(, #i)*))
         }

@@ -285,11 +285,7 @@ impl<'p> RustFiles<'p> {
             })
             .collect();
         let args = match f.signature {
-            Signature::Kinematic(_) => {
-                let i = index_arg.iter();
-                quote!(#p: &crate::Params, #q: &crate::Coords #(, #i)*)
-            }
-            Signature::Coefficients(_) => {
+            Signature::Kinematic(_) | Signature::Coefficients(_) => {
                 let i = index_arg.iter();
                 quote!(#p: &crate::Params, #q: &crate::Coords #(, #stage_args)* #(, #i)*)
             }

@@ -179,11 +179,28 @@ pub fn evaluate(p: &Params, traj: &Trajectory) -> Result<Record, Error> {
     }
     let mut motion = Vec::with_capacity(traj.time.len());
     let mut values = Vec::with_capacity(traj.time.len());
+    // Each member's frame, computed once per sample for all of its bodies.
+    let mut frames: Vec<(Option<usize>, usize, generated::Frame)> = Vec::new();
     for (t, q) in traj.time.iter().zip(&traj.coords) {
+        frames.clear();
         let mut row = Vec::with_capacity(bodies.len());
         for b in &bodies {
             let info = &BODIES[b.entity];
-            let m = (info.motion)(p, q, b.index);
+            let k = match frames
+                .iter()
+                .position(|(f, i, _)| *f == b.family && *i == b.index)
+            {
+                Some(k) => k,
+                None => {
+                    frames.push((
+                        b.family,
+                        b.index,
+                        generated::Frame::of(p, q, b.family, b.index),
+                    ));
+                    frames.len() - 1
+                }
+            };
+            let m = (info.motion)(p, q, &frames[k].2.vars(), b.index);
             if !motion_finite(&m) {
                 return Err(non_finite(
                     &format!("the motion of body `{}`", b.name),

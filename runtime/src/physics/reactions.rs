@@ -754,7 +754,7 @@ impl<'a> Snapshot<'a> {
                 if joint.family.is_some() && index.is_some() && index != Some(i) {
                     continue;
                 }
-                let g = (joint.geometry)(self.p, &self.q, i);
+                let g = joint.geometry_at(self.p, &self.q, i);
                 let slice = lam.slice(joint.family, i);
                 if let Some(pos) = joint.friction {
                     out.push(Term {
@@ -810,7 +810,7 @@ impl<'a> Snapshot<'a> {
         for (b, body) in BODIES.iter().enumerate() {
             for inst in self.instances(body.family) {
                 let i = inst.map(|m| m.index);
-                let m = (body.motion)(self.p, &self.q, i.unwrap_or(0));
+                let m = body.motion_at(self.p, &self.q, i.unwrap_or(0));
                 let mp = (body.mass)(self.p, &self.q, i.unwrap_or(0));
                 let c = m.r_cg;
                 let inertial = scale(mp.mass, m.a_cg);
@@ -847,34 +847,43 @@ impl<'a> Snapshot<'a> {
     }
 
     /// Every body's motion and every joint's geometry at this instant, each family
-    /// entity once per member: what [`Snapshot::checks`] reads many times over.
+    /// entity once per member: what [`Snapshot::checks`] reads many times over. A
+    /// member's entities read its frame (what they share), computed once for all of
+    /// them.
     fn frame(&self) -> Frame {
-        let each = |family: Option<usize>| -> Vec<usize> {
-            self.instances(family)
+        let (p, q) = (self.p, &self.q);
+        let mut motions = vec![Vec::new(); BODIES.len()];
+        let mut geometry = vec![Vec::new(); JOINTS.len()];
+        let mut at = generated::Frame::UNSET;
+        let mut fill = |at: &generated::Frame, family: Option<usize>, i: usize| {
+            let v = at.vars();
+            for (b, body) in BODIES
                 .iter()
-                .map(|m| m.map_or(0, |m| m.index))
-                .collect()
+                .enumerate()
+                .filter(|(_, b)| b.family == family)
+            {
+                motions[b].push((i, (body.motion)(p, q, &v, i)));
+            }
+            for (j, joint) in JOINTS
+                .iter()
+                .enumerate()
+                .filter(|(_, j)| j.family == family)
+            {
+                geometry[j].push((i, (joint.geometry)(p, q, &v, i)));
+            }
         };
-        Frame {
-            motions: BODIES
-                .iter()
-                .map(|body| {
-                    each(body.family)
-                        .into_iter()
-                        .map(|i| (i, (body.motion)(self.p, &self.q, i)))
-                        .collect()
-                })
-                .collect(),
-            geometry: JOINTS
-                .iter()
-                .map(|joint| {
-                    each(joint.family)
-                        .into_iter()
-                        .map(|i| (i, (joint.geometry)(self.p, &self.q, i)))
-                        .collect()
-                })
-                .collect(),
+        fill(&at, None, 0);
+        for f in 0..generated::FAMILIES.len() {
+            let mut members = self.members.iter().filter(|m| m.family == f).peekable();
+            if members.peek().is_some() {
+                at.fill_prelude(p, q, f);
+            }
+            for m in members {
+                at.fill_member(p, q, f, m.index);
+                fill(&at, Some(f), m.index);
+            }
         }
+        Frame { motions, geometry }
     }
 
     /// The balance of the moving assembly against the case, the friction's power and
@@ -935,10 +944,14 @@ impl<'a> Snapshot<'a> {
             Some(b) => {
                 // A member the frame does not hold (a family body seen from a global
                 // joint) is computed here.
-                let mo = frame
-                    .motion(b, i)
-                    .copied()
-                    .unwrap_or_else(|| (BODIES[b].motion)(self.p, &self.q, i));
+                let computed;
+                let mo = match frame.motion(b, i) {
+                    Some(mo) => mo,
+                    None => {
+                        computed = BODIES[b].motion_at(self.p, &self.q, i);
+                        &computed
+                    }
+                };
                 (add(mo.v_cg, cross(mo.omega, sub(at, mo.r_cg))), mo.omega)
             }
         };

@@ -111,7 +111,7 @@ fn params(text: &str) -> Result<Outcome, String> {
             // An accepted parameter set evaluates finitely at the reference state.
             let q = generated::Coords::default();
             for b in &generated::BODIES {
-                let m = (b.motion)(&p, &q, 1);
+                let m = b.motion_at(&p, &q, 1);
                 if m.r_cg.iter().any(|x| x.is_nan()) {
                     return Err(format!("body `{}` is NaN at rest", b.name));
                 }

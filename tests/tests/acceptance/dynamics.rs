@@ -67,7 +67,7 @@ fn the_generalized_inertia_holds_the_kinetic_energy() {
                 None => 0..=0,
             };
             for i in members {
-                let mo = (body.motion)(&p, &q, i);
+                let mo = body.motion_at(&p, &q, i);
                 let mp = (body.mass)(&p, &q, i);
                 let v2: f64 = mo.v_cg.iter().map(|v| v * v).sum();
                 let w = mo.omega_body;

@@ -299,3 +299,32 @@ fn a_rename_changes_the_lines_with_the_name() {
     // for what they compute from it.
     assert!(c.json <= 10, "{}", report(&c));
 }
+
+#[test]
+fn a_body_s_point_changes_its_own_motion_and_not_its_member_s_frame() {
+    let c = apply(
+        "cg",
+        &[(MODEL, &|t: &str| {
+            replace_once(t, "cg = rB + rCR*u_rod", "cg = rB + 1.01*rCR*u_rod")
+        })],
+    );
+    // The rod's centre of gravity is its own among its member's bodies and joints:
+    // the frame's member stage, which holds only what two or more of them share,
+    // stays as it is, and so does every other body's motion. The reaction solve and
+    // the generalized forces read the rod's acceleration.
+    assert_eq!(
+        c.functions,
+        [
+            "body_conrod",
+            "reactions_i_0_coefficients",
+            "reactions_i_0_rhs",
+            "generalized_i",
+            "generalized_inertia_i",
+            "generalized_slots_i",
+            "motion_i_reactions",
+            "member_i_reactions",
+            "member_i_dynamics"
+        ]
+    );
+    within(&c, 650, 880, 540);
+}

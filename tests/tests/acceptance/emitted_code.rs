@@ -128,7 +128,7 @@ fn compiled(
     match kind {
         Kind::Body => {
             let names: Vec<&str> = BODIES.iter().map(|b| b.name).collect();
-            let m = (BODIES[find(entity, &names)].motion)(p, q, i);
+            let m = BODIES[find(entity, &names)].motion_at(p, q, i);
             let mut v: Vec<f64> = m.rotation.iter().flatten().copied().collect();
             for x in [
                 m.omega,
@@ -180,7 +180,7 @@ fn compiled(
         }
         Kind::Joint => {
             let names: Vec<&str> = JOINTS.iter().map(|j| j.name).collect();
-            let g = (JOINTS[find(entity, &names)].geometry)(p, q, i);
+            let g = JOINTS[find(entity, &names)].geometry_at(p, q, i);
             let mut v = g.at.to_vec();
             v.extend(g.force.iter().flatten());
             v.extend(g.moment.iter().flatten());

@@ -79,7 +79,7 @@ fn friction_slots(lam: &bentaxis::physics::reactions::Solved, joint: &str, i: us
 
 fn force_of(lam: &bentaxis::physics::reactions::Solved, joint: &str, i: usize) -> f64 {
     let j = JOINTS.iter().find(|j| j.name == joint).unwrap();
-    let g = (j.geometry)(&reference(), &working().0, i);
+    let g = j.geometry_at(&reference(), &working().0, i);
     let first = REACTIONS.iter().position(|r| r.joint == joint).unwrap();
     let mut f = [0.0; 3];
     for (c, d) in g.force.iter().enumerate() {

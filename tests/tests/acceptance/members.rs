@@ -131,7 +131,7 @@ fn a_heavier_piston_adds_its_own_inertia_at_shaft_order_one() {
     let mut largest = 0.0_f64;
     let mut worst = 0.0_f64;
     for (k, q) in r1.coords.iter().enumerate() {
-        let a = generated::body_piston(&heavy, q, 3).a_cg;
+        let a = bentaxis_tests::motion(&heavy, "piston", q, 3).a_cg;
         for j in 0..3 {
             let want = dm * (g[j] - a[j]);
             largest = largest.max(want.abs());
@@ -207,4 +207,75 @@ fn a_port_timing_error_puts_sidebands_beside_the_piston_order() {
             o1[9]
         );
     }
+}
+
+/// A sample's checks fill a member's frame (what its bodies' motions and joints'
+/// geometry share) once per family and then member by member over the same holder:
+/// every entity read through it is what the entity computes with a frame of its own,
+/// to the bit, with members whose own values differ; an entity read through a frame
+/// never filled is NaN, so that a missing fill shows.
+#[test]
+fn a_member_s_frame_gives_each_entity_its_own_motion() {
+    use generated::{BODIES, Frame, JOINTS};
+    let p = pump(&[(2, "rWP", 0.011), (5, "rCR", 0.02), (7, "Mp", 0.3)]);
+    let q = Coords {
+        phi: [0.7, 157.0, 30.0],
+        theta: [0.45, 0.8, -12.0],
+    };
+    let f = pistons();
+    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    let mut at = Frame::UNSET;
+    at.fill_prelude(&p, &q, f);
+    let (mut bodies, mut joints) = (0, 0);
+    for i in 1..=9 {
+        at.fill_member(&p, &q, f, i);
+        let v = at.vars();
+        for body in BODIES.iter().filter(|b| b.family == Some(f)) {
+            let (a, b) = ((body.motion)(&p, &q, &v, i), body.motion_at(&p, &q, i));
+            let flat = |m: &generated::BodyMotion| {
+                let mut x: Vec<f64> = m.rotation.iter().flatten().copied().collect();
+                for y in [
+                    m.omega,
+                    m.omega_body,
+                    m.alpha,
+                    m.alpha_body,
+                    m.r_cg,
+                    m.v_cg,
+                    m.a_cg,
+                ] {
+                    x.extend(y);
+                }
+                x
+            };
+            assert_eq!(bits(&flat(&a)), bits(&flat(&b)), "{} {i}", body.name);
+            assert!(flat(&a).iter().all(|x| x.is_finite()), "{} {i}", body.name);
+            bodies += 1;
+        }
+        for joint in JOINTS.iter().filter(|j| j.family == Some(f)) {
+            let (a, b) = (
+                (joint.geometry)(&p, &q, &v, i),
+                joint.geometry_at(&p, &q, i),
+            );
+            assert_eq!(a, b, "{} {i}", joint.name);
+            joints += 1;
+        }
+    }
+    assert!(
+        bodies >= 27 && joints >= 27,
+        "{bodies} bodies, {joints} joints"
+    );
+    // Members that differ move differently: the frame is the member's own.
+    let rod = BODIES.iter().find(|b| b.name == "conrod").unwrap();
+    assert_ne!(
+        rod.motion_at(&p, &q, 5).r_cg,
+        rod.motion_at(&pump(&[]), &q, 5).r_cg
+    );
+    let unset = Frame::UNSET;
+    let piston = BODIES.iter().find(|b| b.name == "piston").unwrap();
+    assert!(
+        (piston.motion)(&p, &q, &unset.vars(), 1)
+            .r_cg
+            .iter()
+            .any(|x| x.is_nan())
+    );
 }

@@ -249,7 +249,11 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
         };
         let values = dag.eval(&x);
 
-        let m = (BODIES.iter().find(|b| b.name == "piston").unwrap().motion)(&p, &q, i);
+        let m = BODIES
+            .iter()
+            .find(|b| b.name == "piston")
+            .unwrap()
+            .motion_at(&p, &q, i);
         let mut want: Vec<f64> = m.rotation.iter().flatten().copied().collect();
         for v in [
             m.omega,

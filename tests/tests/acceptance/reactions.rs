@@ -134,7 +134,7 @@ fn load_power(p: &Params, q: &Coords, h: &Hydraulics, dphi: f64, dtheta: f64) ->
             };
             let l = (load.eval)(p, q, &v, i);
             let b = load.body.expect("loads act on bodies");
-            let m = (BODIES[b].motion)(p, &moving, i);
+            let m = BODIES[b].motion_at(p, &moving, i);
             let at = add(m.v_cg, cross(m.omega, sub(l.at, m.r_cg)));
             total += (0..3)
                 .map(|k| l.force[k] * at[k] + l.moment[k] * m.omega[k])
@@ -200,9 +200,9 @@ fn at_rest_the_drives_balance_the_pressures_by_virtual_work() {
         let ram = BODIES.iter().position(|b| b.name == "ram").unwrap();
         let mut q1 = q;
         q1.theta[1] = 1.0;
-        let travel = (BODIES[ram].motion)(&p, &q1, 0).v_cg;
+        let travel = BODIES[ram].motion_at(&p, &q1, 0).v_cg;
         let rf = JOINTS.iter().find(|j| j.name == "ram_force").unwrap();
-        let u = (rf.geometry)(&p, &q, 0).force[0];
+        let u = rf.geometry_at(&p, &q, 0).force[0];
         let k = REACTIONS
             .iter()
             .position(|r| r.joint == "ram_force")
@@ -224,7 +224,7 @@ fn at_rest_the_drives_balance_the_pressures_by_virtual_work() {
                 .take_while(|r| r.joint == joint.name)
                 .count();
             if joint.from.is_none() {
-                let g = (joint.geometry)(&p, &q, 0);
+                let g = joint.geometry_at(&p, &q, 0);
                 for (c, d) in g.force.iter().enumerate() {
                     let l = lam.component(component + c, 0);
                     for k in 0..3 {

@@ -192,7 +192,7 @@ fn the_seeds_order_one_and_nine_plus_minus_one_lines_come_from_one_moment_arm() 
     for (row, q) in r.values.iter().zip(&r.coords) {
         let (mut m_own, mut m_first) = (0.0, 0.0);
         let at = |i: usize| {
-            let face = generated::body_piston(&p, q, i);
+            let face = motion(&p, "piston", q, i);
             let d3 = face.rotation[2];
             let r_cg = face.r_cg;
             ([r_cg[0] - k[0], r_cg[1] - k[1], r_cg[2] - k[2]], d3)

@@ -3,6 +3,7 @@
 
 mod contract;
 mod dynamics;
+mod frame;
 mod reactions;
 mod stages;
 mod support;
@@ -82,16 +83,14 @@ impl RustFiles<'_> {
                         }
                         None => quote!(None),
                     };
-                    let fname = format_ident!("{}", f.name);
-                    let call = if f.family.is_some() {
-                        quote!(crate::#fname(p, q, i))
-                    } else {
-                        quote!(crate::#fname(p, q))
-                    };
-                    let index = if f.family.is_some() {
-                        quote!(i)
-                    } else {
-                        quote!(_)
+                    // A member's body motion or joint geometry reads its frame from `v`.
+                    let call = self.call(&f.name, None);
+                    let index = match f.family {
+                        Some(k) => {
+                            let id = format_ident!("{}", model.families[k].index);
+                            quote!(#id)
+                        }
+                        None => quote!(_),
                     };
                     (
                         f,
@@ -105,11 +104,12 @@ impl RustFiles<'_> {
             .map(|(f, common, call, i)| {
                 let mass = format_ident!("mass_{}", f.entity);
                 let mass = if f.family.is_some() {
-                    quote!(crate::#mass(p, q, i))
+                    quote!(crate::#mass(p, q, #i))
                 } else {
                     quote!(crate::#mass(p, q))
                 };
-                quote!(BodyInfo { #common motion: |p, q, #i| #call, mass: |p, q, #i| #mass })
+                let v = frame_vars(f);
+                quote!(BodyInfo { #common motion: |p, q, #v, #i| #call, mass: |p, q, #i| #mass })
             })
             .collect();
         // A call through `Vars`, for functions that may read the hydraulics.
@@ -161,7 +161,8 @@ impl RustFiles<'_> {
                     None => quote!(None),
                 };
                 let drives = joint.drives.is_some();
-                quote!(JointInfo { #common from: #from, to: #to, drives: #drives, friction: #friction, geometry: |p, q, #i| {
+                let v = frame_vars(f);
+                quote!(JointInfo { #common from: #from, to: #to, drives: #drives, friction: #friction, geometry: |p, q, #v, #i| {
                     let (at, force, moment) = #call;
                     JointGeometry { at, force: force.to_vec(), moment: moment.to_vec() }
                 } })
@@ -217,6 +218,7 @@ impl RustFiles<'_> {
         let reactions = self.reaction_tables();
         let dynamics = self.dynamics_tables();
         let stage_types = self.stage_types();
+        let frame = self.frame_tables();
         let contract = self.contract();
         let (nb, no, nc, nr) = (
             count(bodies.len()),
@@ -264,6 +266,8 @@ impl RustFiles<'_> {
 
             #stage_types
 
+            #frame
+
             #reactions
             #dynamics
 
@@ -284,6 +288,16 @@ impl RustFiles<'_> {
             &["Support types and the tables of the model's entities.".to_string()],
             quote!(),
         )
+    }
+}
+
+/// The `Vars` argument of a body's or joint's table entry: a member's reads its
+/// frame, a global entity's nothing.
+fn frame_vars(f: &crate::plan::Function) -> TokenStream {
+    if f.family.is_some() {
+        quote!(v)
+    } else {
+        quote!(_)
     }
 }
 

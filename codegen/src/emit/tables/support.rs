@@ -117,8 +117,9 @@ pub(super) fn support_types() -> TokenStream {
             pub source: &'static str,
             /// The model's doc comment on it.
             pub doc: &'static str,
-            /// Its motion at one instant; takes the member index (0 outside a family).
-            pub motion: fn(&Params, &Coords, usize) -> BodyMotion,
+            /// Its motion at one instant; takes the member's frame ([`Frame::vars`])
+            /// and index (0 outside a family).
+            pub motion: fn(&Params, &Coords, &Vars, usize) -> BodyMotion,
             /// Its mass properties; takes the member index.
             pub mass: fn(&Params, &Coords, usize) -> MassProperties,
         }
@@ -156,8 +157,9 @@ pub(super) fn support_types() -> TokenStream {
             /// Where its friction force and moment (six slots) are in its scope's
             /// reaction slice, if it has friction.
             pub friction: Option<usize>,
-            /// Its point and component directions; takes the member index.
-            pub geometry: fn(&Params, &Coords, usize) -> JointGeometry,
+            /// Its point and component directions; takes the member's frame
+            /// ([`Frame::vars`]) and index.
+            pub geometry: fn(&Params, &Coords, &Vars, usize) -> JointGeometry,
         }
 
         /// A joint's point and the unit directions of its force and moment

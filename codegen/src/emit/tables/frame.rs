@@ -1,0 +1,98 @@
+//! The frame's tables: each family's prelude and member stage of its bodies'
+//! motions and joints' geometry (`FAMILY_FRAMES`), and `Frame`, which holds one
+//! member's for the runtime.
+
+use super::super::rust::RustFiles;
+use crate::stages::{Group, Holder};
+use proc_macro2::TokenStream;
+use quote::quote;
+
+impl RustFiles<'_> {
+    /// `FAMILY_FRAMES` and `Frame`.
+    pub(super) fn frame_tables(&self) -> TokenStream {
+        let model = self.plan.low.model;
+        let families = model.families.iter().enumerate().map(|(f, fam)| {
+            let prelude = self.filler(Holder::Prelude(Group::Frame), &fam.index, None);
+            let member = self.filler(Holder::Member(Group::Frame), &fam.index, Some(f));
+            quote!(FamilyFrame { prelude: #prelude, member: #member })
+        });
+        let nf = proc_macro2::Literal::usize_unsuffixed(model.families.len());
+        quote! {
+            /// What a family's bodies' motions and joints' geometry share: its prelude
+            /// (what every member shares) and a member's stage (what two or more of
+            /// the member's entities share).
+            #[derive(Clone, Copy, Debug)]
+            pub struct FamilyFrame {
+                /// Fills the family's prelude of the frame.
+                pub prelude: PreludeFn<FramePrelude>,
+                /// Fills a member's stage of the frame, from `v.frame_prelude`.
+                pub member: MemberStageFn<FrameMember>,
+            }
+
+            /// Each family's frame, in the order of [`crate::FAMILIES`].
+            pub static FAMILY_FRAMES: [FamilyFrame; #nf] = [#(#families),*];
+
+            /// One member's frame: what its bodies' motions and its joints' geometry
+            /// share, which [`BodyInfo::motion`] and [`JointInfo::geometry`] read
+            /// through [`Frame::vars`]. A global entity reads none of it.
+            #[derive(Clone, Copy, Debug)]
+            pub struct Frame {
+                /// The family's prelude.
+                pub prelude: FramePrelude,
+                /// The member's stage.
+                pub member: FrameMember,
+            }
+
+            impl Frame {
+                /// Nothing computed yet: a read shows as NaN.
+                pub const UNSET: Frame = Frame { prelude: FramePrelude::UNSET, member: FrameMember::UNSET };
+
+                /// Member `i` of `family`'s frame; nothing to compute for a global entity.
+                #[must_use]
+                pub fn of(p: &Params, q: &Coords, family: Option<usize>, i: usize) -> Frame {
+                    let mut frame = Frame::UNSET;
+                    if let Some(f) = family {
+                        frame.fill_prelude(p, q, f);
+                        frame.fill_member(p, q, f, i);
+                    }
+                    frame
+                }
+
+                /// Fills family `f`'s prelude: once per instant for all its members.
+                pub fn fill_prelude(&mut self, p: &Params, q: &Coords, f: usize) {
+                    (FAMILY_FRAMES[f].prelude)(p, q, &Vars::EMPTY, &mut self.prelude);
+                }
+
+                /// Fills member `i` of family `f`'s stage, after the family's prelude.
+                pub fn fill_member(&mut self, p: &Params, q: &Coords, f: usize, i: usize) {
+                    let v = Vars { frame_prelude: &self.prelude, ..Vars::EMPTY };
+                    (FAMILY_FRAMES[f].member)(p, q, &v, i, &mut self.member);
+                }
+
+                /// The `Vars` an entity reads the frame through.
+                #[must_use]
+                pub fn vars(&self) -> Vars<'_> {
+                    Vars { frame_prelude: &self.prelude, frame_member: &self.member, ..Vars::EMPTY }
+                }
+            }
+
+            impl BodyInfo {
+                /// Its motion at one instant, member `i`'s, computing the member's frame
+                /// for it alone.
+                #[must_use]
+                pub fn motion_at(&self, p: &Params, q: &Coords, i: usize) -> BodyMotion {
+                    (self.motion)(p, q, &Frame::of(p, q, self.family, i).vars(), i)
+                }
+            }
+
+            impl JointInfo {
+                /// Its point and component directions at one instant, member `i`'s,
+                /// computing the member's frame for it alone.
+                #[must_use]
+                pub fn geometry_at(&self, p: &Params, q: &Coords, i: usize) -> JointGeometry {
+                    (self.geometry)(p, q, &Frame::of(p, q, self.family, i).vars(), i)
+                }
+            }
+        }
+    }
+}
