@@ -32,12 +32,13 @@
 //!   (`v.global_motion`, what reads no acceleration, levels 0) computed once per
 //!   positions and velocities and read by the global generalized forces too, and
 //!   the stage (level 2) at each solve's accelerations.
-//! - The **frame** (a member's bodies' motions and joints' geometry, which a
-//!   sample's checks and the kinematics' record compute all together) has a prelude
-//!   and a member stage too (`FramePrelude`, `FrameMember`), but its member stage
-//!   holds only what two or more of the member's entities share: what one entity
-//!   alone computes stays in its own function, so that an edit of the entity
-//!   changes its function and not the stage.
+//! - The **frame** (a member's bodies' motions, joints' geometry and loads, which a
+//!   sample's checks compute all together) has a prelude and a member stage too
+//!   (`FramePrelude`, `FrameMember`) of what reads the positions, velocities and
+//!   accelerations alone, but its member stage holds only what two or more of the
+//!   member's entities share: what one entity alone computes stays in its own
+//!   function, so that an edit of the entity changes its function and not the
+//!   stage.
 //!
 //! Each node of a group's functions gets a level: 0 (the prelude) if it reads only
 //! parameters, coordinates and global states and runtime values; 2 (the member
@@ -88,8 +89,8 @@ pub enum Group {
     /// The free coordinates' generalized forces and inertia, at every iterate of
     /// the accelerations.
     Dynamics,
-    /// The bodies' motions and the joints' geometry, each member's all together
-    /// (a sample's checks, the kinematics' record).
+    /// The bodies' motions, the joints' geometry and the loads, each member's all
+    /// together (a sample's checks, the kinematics' record).
     Frame,
 }
 
@@ -250,9 +251,11 @@ enum Calls {
     /// One call per instant (a Jacobian is assembled once): the prelude may read
     /// the states, and the members share no stage.
     Once,
-    /// Kinematic functions, called once each per member and instant, all of a
-    /// member's together: the member stage holds only what two or more of them
-    /// share, so that each entity's own equations stay in its own function.
+    /// Entities' functions, called once each per member and instant, all of a
+    /// member's together: the stages hold what reads the positions, velocities and
+    /// accelerations alone, the member stage only what two or more of them share,
+    /// so that each entity's own equations stay in its own function. A load's terms
+    /// that read the hydraulics are its own.
     Frame,
 }
 
@@ -281,8 +284,10 @@ fn family_varies(cx: &Cx, s: &Sym, calls: Calls) -> Varies {
                 | Sym::Coord { order: 2, .. }
         ),
         Calls::States | Calls::Once => matches!(s, Sym::State(_) | Sym::Sum(_)),
-        // Positions, velocities and accelerations alone: nothing changes between calls.
-        Calls::Frame => false,
+        Calls::Frame => !matches!(
+            s,
+            Sym::Param(_) | Sym::Coord { .. } | Sym::Var(_) | Sym::Index(_)
+        ),
     };
     let accel = matches!(s, Sym::Coord { order: 2, .. });
     Varies {
@@ -461,7 +466,7 @@ fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(Group, Calls, Vec<&'p Functi
         .functions
         .iter()
         .copied()
-        .filter(|x| x.family == Some(f) && matches!(x.kind, Kind::Body | Kind::Joint))
+        .filter(|x| x.family == Some(f) && matches!(x.kind, Kind::Body | Kind::Joint | Kind::Load))
         .collect();
     let dynamics: Vec<&Function> = cx
         .functions
@@ -670,7 +675,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
                             (_, Calls::Reactions) => "What one member's reaction blocks, sums and friction share: computed once per member and instant, read by every solve".into(),
                             (_, Calls::States | Calls::Once) => format!("What one member's {group} compute before they read its states: computed once per member and instant, read by every iterate"),
                             (_, Calls::Iterates) => format!("What one member's {group} compute before they read its reactions and accelerations: computed once per member and instant, read by every iterate of the accelerations"),
-                            (_, Calls::Frame) => "What two or more of one member's bodies' motions and joints' geometry share: computed once per member and instant, read by each of them".into(),
+                            (_, Calls::Frame) => "What two or more of one member's bodies' motions, joints' geometry and loads share: computed once per member and instant, read by each of them".into(),
                         },
                     ));
                     stages

@@ -913,42 +913,24 @@ pub fn joint_walls(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load pressure`. Operations: 208.
+/// From `family i / load pressure`. Operations: 22.
 #[must_use]
 pub fn load_pressure(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIFrame,
+    mem: &crate::MemberIFrame,
+    _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let phi = q.phi[0];
-    let theta = q.theta[0];
-    let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let minus_p_vap = -p.p_vap;
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let cos_phi = phi.cos();
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let half_theta = 0.5 * theta;
-    let t_60f7c = cos_theta * L_KI;
-    let rI_2 = -(L_KI * sin_theta);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let phi_i = phi + t_bf276;
-    let cos_phi_i = phi_i.cos();
+    let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
     let t_a1fa9 = p.p_case
-        + minus_p_vap
+        + pre.minus_p_vap
         - p.dp_vap
             * (if t_a6fb9 > 40.0 {
                 t_a6fb9
@@ -959,80 +941,9 @@ pub fn load_pressure(
                     (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
                 }
             });
-    let phi_b = if cv_exact > 0.0 {
-        let beta1 = if abs_cv_offset > 0.0 {
-            (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-        } else {
-            half_theta
-        };
-        let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-        let t_24c23 = delta + p.cv_phase_error;
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
-    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let rE_1 = port_1 + e_barrel_1;
-    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
-        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
-        let w_E_2 = e_barrel_2
-            + t_58694
-            + cos_phi_i * p.R
-            + rI_2
-            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-        let w_E_1 = port_1
-            + e_barrel_1
-            - phi_i.sin() * p.R
-            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1.powi(2)
-            - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
-    } else {
-        let rK_3 = p.Ry + p.Lis;
-        let sin_theta_sq = sin_theta.powi(2);
-        let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-            + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-            - rK_3.powi(2) * sin_theta_sq
-            - p.r.powi(2);
-        cos_phi_i * p.R * sin_theta
-            + t_b2ff6.sqrt()
-            - cos_theta * rK_3
-            - p.Ry
-    };
     (
-        [
-            rE_1,
-            e_barrel_2
-                + t_58694
-                + rI_2
-                - p.Lp1 * sin_theta
-                - sin_theta * s_E,
-            p.Ry
-                + t_60f7c
-                + p.Lis
-                + t_a93fe
-                + e_barrel_3
-                + p.Lp1 * cos_theta
-                + cos_theta * s_E,
-        ],
-        [0.0, -(p.Ac * sin_theta * t_a1fa9), p.Ac * cos_theta * t_a1fa9],
+        [mem.rE_1, mem.t_eabb8, mem.t_8b2e1],
+        [0.0, -(p.Ac * pre.sin_theta * t_a1fa9), p.Ac * pre.cos_theta * t_a1fa9],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1467,39 +1378,22 @@ pub fn load_hose_discharge(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load piston_on_oil`. Operations: 208.
+/// From `family i / load piston_on_oil`. Operations: 21.
 #[must_use]
 pub fn load_piston_on_oil(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIFrame,
+    mem: &crate::MemberIFrame,
+    _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let phi = q.phi[0];
-    let theta = q.theta[0];
-    let i = i as f64;
-    let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
-    let LCR_sq = p.LCR.powi(2);
-    let cos_theta = theta.cos();
-    let sin_phi = phi.sin();
-    let L_KI = p.Ry + p.cv_offset;
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let cos_phi = phi.cos();
-    let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
-    let half_theta = 0.5 * theta;
-    let t_60f7c = cos_theta * L_KI;
-    let rI_2 = -(L_KI * sin_theta);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
-    let t_bf276 = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N;
-    let phi_i = phi + t_bf276;
-    let cos_phi_i = phi_i.cos();
+    let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
     let t_08e7a = p.dp_vap
             * (if t_a6fb9 > 40.0 {
                 t_a6fb9
@@ -1511,81 +1405,10 @@ pub fn load_piston_on_oil(
                 }
             })
         + p.p_vap
-        - p.p_case;
-    let phi_b = if cv_exact > 0.0 {
-        let beta1 = if abs_cv_offset > 0.0 {
-            (L_KI * sin_theta).atan2(p.Ry + t_60f7c)
-        } else {
-            half_theta
-        };
-        let delta = (beta1.cos() * sin_phi).atan2(cos_phi);
-        let t_24c23 = delta + p.cv_phase_error;
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = t_bf276 + phi_b;
-    let sin_phi_b = phi_b.sin();
-    let cos_phi_b = phi_b.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let t_58694 = -(cos_theta * cos_phi_bi * p.r);
-    let t_a93fe = -(sin_theta * cos_phi_bi * p.r);
-    let e_barrel_2 = p.ecc_barrel * (sin_ecc_barrel_phase * cos_theta * cos_phi_b + cos_theta * sin_phi_b * cos_ecc_barrel_phase);
-    let e_barrel_1 = p.ecc_barrel * (cos_phi_b * cos_ecc_barrel_phase - sin_ecc_barrel_phase * sin_phi_b);
-    let e_barrel_3 = p.ecc_barrel * (sin_phi_b * sin_theta * cos_ecc_barrel_phase + sin_ecc_barrel_phase * sin_theta * cos_phi_b);
-    let rE_1 = port_1 + e_barrel_1;
-    let s_E = if p.ecc_barrel + p.ecc_flange + cv_exact * p.Ry > 0.0 {
-        let cos_ecc_flange_phase = p.ecc_flange_phase.cos();
-        let sin_ecc_flange_phase = p.ecc_flange_phase.sin();
-        let w_E_3 = p.Ry + t_60f7c + p.Lis + t_a93fe + e_barrel_3;
-        let w_E_2 = e_barrel_2
-            + t_58694
-            + cos_phi_i * p.R
-            + rI_2
-            - p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
-        let w_E_1 = port_1
-            + e_barrel_1
-            - phi_i.sin() * p.R
-            - (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
-        let t_4983b = (w_E_3 * cos_theta - sin_theta * w_E_2).powi(2)
-            + LCR_sq
-            - w_E_1.powi(2)
-            - w_E_2.powi(2)
-            - w_E_3.powi(2);
-        t_4983b.sqrt() + sin_theta * w_E_2 - w_E_3 * cos_theta
-    } else {
-        let rK_3 = p.Ry + p.Lis;
-        let sin_theta_sq = sin_theta.powi(2);
-        let cos_phi_i_sq = cos_phi_i.powi(2);
-        let t_b2ff6 = cos_phi_i * (2.0 * p.Lis + 2.0 * p.Ry) * sin_theta * (p.r - p.R * cos_theta)
-            + LCR_sq
-            + (-1.0 + cos_phi_i_sq * sin_theta_sq) * p.R.powi(2)
-            + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * half_theta.sin().powi(2))
-            - rK_3.powi(2) * sin_theta_sq
-            - p.r.powi(2);
-        cos_phi_i * p.R * sin_theta
-            + t_b2ff6.sqrt()
-            - cos_theta * rK_3
-            - p.Ry
-    };
+        + pre.minus_p_case;
     (
-        [
-            rE_1,
-            e_barrel_2
-                + t_58694
-                + rI_2
-                - p.Lp1 * sin_theta
-                - sin_theta * s_E,
-            p.Ry
-                + t_60f7c
-                + p.Lis
-                + t_a93fe
-                + e_barrel_3
-                + p.Lp1 * cos_theta
-                + cos_theta * s_E,
-        ],
-        [0.0, -(t_08e7a * p.Ac * sin_theta), t_08e7a * p.Ac * cos_theta],
+        [mem.rE_1, mem.t_eabb8, mem.t_8b2e1],
+        [0.0, -(t_08e7a * p.Ac * pre.sin_theta), t_08e7a * p.Ac * pre.cos_theta],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1593,42 +1416,22 @@ pub fn load_piston_on_oil(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load port_on_oil`. Operations: 98.
+/// From `family i / load port_on_oil`. Operations: 44.
 #[must_use]
 pub fn load_port_on_oil(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     xf: &[f64],
     xg: &[f64],
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIFrame,
+    mem: &crate::MemberIFrame,
+    _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let phi = q.phi[0];
-    let theta = q.theta[0];
-    let i = i as f64;
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
     let A_port = uf[1] + uf[0];
-    let plate_2 = -(sin_theta * p.LYtoVP);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let phi_b = if cv_exact > 0.0 {
-        let beta1 = if abs_cv_offset > 0.0 {
-            let L_KI = p.Ry + p.cv_offset;
-            (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
-        } else {
-            0.5 * theta
-        };
-        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
-        let t_24c23 = delta + p.cv_phase_error;
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N + phi_b;
     let P_port = if A_port > 0.0 {
         let P_L = if p.p_suction > 0.0 {
             p.p_suction
@@ -1640,11 +1443,11 @@ pub fn load_port_on_oil(
         } else {
             p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
         };
-        let PS = P_L - p.PlossL;
+        let PS = pre.minus_PlossL + P_L;
         let PD = P_H + p.PlossH;
         (uf[1] * PD + uf[0] * PS) / A_port
     } else {
-        let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
+        let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
         p.dp_vap
                 * (if t_a6fb9 > 40.0 {
                     t_a6fb9
@@ -1657,17 +1460,13 @@ pub fn load_port_on_oil(
                 })
             + p.p_vap
     };
-    let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
     let t_7622c = p.p_case - P_port;
-    let port_2 = plate_2 - cos_theta * cos_phi_bi * p.r;
-    let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - sin_theta * cos_phi_bi * p.r;
     (
-        [port_1, port_2, port_3],
+        [mem.port_1, mem.port_2, mem.port_3],
         [
             0.0,
-            -(t_7622c * sin_theta * A_port),
-            cos_theta * t_7622c * A_port,
+            -(t_7622c * pre.sin_theta * A_port),
+            pre.cos_theta * t_7622c * A_port,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1676,33 +1475,24 @@ pub fn load_port_on_oil(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load jet`. Operations: 129.
+/// From `family i / load jet`. Operations: 71.
 #[must_use]
 pub fn load_jet(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     xf: &[f64],
     xg: &[f64],
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIFrame,
+    mem: &crate::MemberIFrame,
+    _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let phi = q.phi[0];
-    let theta = q.theta[0];
-    let i = i as f64;
-    let cos_theta = theta.cos();
-    let minus_p_vap = -p.p_vap;
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
     let A_port = uf[1] + uf[0];
-    let p_lam_sq = p.p_lam.powi(2);
-    let plate_2 = -(sin_theta * p.LYtoVP);
     let t_061d1 = 1.0 / A_port.max(1e-6);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_45daf = (2.0 / p.rho).sqrt();
-    let t_a6fb9 = (minus_p_vap + xf[0]) / p.dp_vap;
+    let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -1723,38 +1513,20 @@ pub fn load_jet(
                 (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
             }
         }));
-    let t_1f790 = t_66964 + P_H + minus_p_vap + p.PlossH;
-    let t_c94f0 = P_L + t_66964 + minus_p_vap - p.PlossL;
-    let phi_b = if cv_exact > 0.0 {
-        let beta1 = if abs_cv_offset > 0.0 {
-            let L_KI = p.Ry + p.cv_offset;
-            (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
-        } else {
-            0.5 * theta
-        };
-        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
-        let t_24c23 = delta + p.cv_phase_error;
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N + phi_b;
-    let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let port_2 = plate_2 - cos_theta * cos_phi_bi * p.r;
-    let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - sin_theta * cos_phi_bi * p.r;
+    let t_1f790 = t_66964 + P_H + pre.minus_p_vap + p.PlossH;
+    let t_c94f0 = pre.minus_PlossL + P_L + t_66964 + pre.minus_p_vap;
     let Q_S = (if p.p_lam > 0.0 {
-            t_c94f0 / (t_c94f0.powi(2) + p_lam_sq).sqrt().sqrt()
+            t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
         } else {
             t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
         })
-        * t_45daf
+        * pre.t_45daf
         * uf[0]
         * p.Cd;
     let Q_D = uf[1]
-        * t_45daf
+        * pre.t_45daf
         * (if p.p_lam > 0.0 {
-            t_1f790 / (p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
+            t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
         } else {
             t_1f790.abs().sqrt() * crate::sign(t_1f790)
         })
@@ -1762,11 +1534,11 @@ pub fn load_jet(
     let Q_port = Q_S + Q_D;
     let Q_port_sq = Q_port.powi(2);
     (
-        [port_1, port_2, port_3],
+        [mem.port_1, mem.port_2, mem.port_3],
         [
             0.0,
-            t_061d1 * sin_theta * p.rho * Q_port_sq,
-            -(t_061d1 * cos_theta * p.rho * Q_port_sq),
+            t_061d1 * pre.sin_theta * p.rho * Q_port_sq,
+            -(t_061d1 * pre.cos_theta * p.rho * Q_port_sq),
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1775,42 +1547,22 @@ pub fn load_jet(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load oil_on_plate`. Operations: 98.
+/// From `family i / load oil_on_plate`. Operations: 43.
 #[must_use]
 pub fn load_oil_on_plate(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     xf: &[f64],
     xg: &[f64],
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIFrame,
+    mem: &crate::MemberIFrame,
+    _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let phi = q.phi[0];
-    let theta = q.theta[0];
-    let i = i as f64;
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
     let A_port = uf[1] + uf[0];
-    let plate_2 = -(sin_theta * p.LYtoVP);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let phi_b = if cv_exact > 0.0 {
-        let beta1 = if abs_cv_offset > 0.0 {
-            let L_KI = p.Ry + p.cv_offset;
-            (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
-        } else {
-            0.5 * theta
-        };
-        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
-        let t_24c23 = delta + p.cv_phase_error;
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let phi_bi = (-std::f64::consts::TAU + std::f64::consts::TAU * i) / p.N + phi_b;
     let P_port = if A_port > 0.0 {
         let P_L = if p.p_suction > 0.0 {
             p.p_suction
@@ -1822,11 +1574,11 @@ pub fn load_oil_on_plate(
         } else {
             p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
         };
-        let PS = P_L - p.PlossL;
+        let PS = pre.minus_PlossL + P_L;
         let PD = P_H + p.PlossH;
         (uf[1] * PD + uf[0] * PS) / A_port
     } else {
-        let t_a6fb9 = (xf[0] - p.p_vap) / p.dp_vap;
+        let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
         p.dp_vap
                 * (if t_a6fb9 > 40.0 {
                     t_a6fb9
@@ -1839,17 +1591,13 @@ pub fn load_oil_on_plate(
                 })
             + p.p_vap
     };
-    let t_23ae9 = P_port - p.p_case;
-    let cos_phi_bi = phi_bi.cos();
-    let port_1 = p.r * phi_bi.sin();
-    let port_2 = plate_2 - cos_theta * cos_phi_bi * p.r;
-    let port_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - sin_theta * cos_phi_bi * p.r;
+    let t_23ae9 = P_port + pre.minus_p_case;
     (
-        [port_1, port_2, port_3],
+        [mem.port_1, mem.port_2, mem.port_3],
         [
             0.0,
-            -(t_23ae9 * sin_theta * A_port),
-            t_23ae9 * cos_theta * A_port,
+            -(t_23ae9 * pre.sin_theta * A_port),
+            t_23ae9 * pre.cos_theta * A_port,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1858,30 +1606,21 @@ pub fn load_oil_on_plate(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load web_on_plate`. Operations: 80.
+/// From `family i / load web_on_plate`. Operations: 22.
 #[must_use]
 pub fn load_web_on_plate(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     _xf: &[f64],
     xg: &[f64],
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIFrame,
+    mem: &crate::MemberIFrame,
+    _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let phi = q.phi[0];
-    let theta = q.theta[0];
-    let i = i as f64;
-    let inv_N = 1.0 / p.N;
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let minus_p_case = -p.p_case;
-    let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
-    let plate_2 = -(sin_theta * p.LYtoVP);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -1892,33 +1631,13 @@ pub fn load_web_on_plate(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let PDg = P_H + p.PlossH + minus_p_case;
-    let PSg = P_L + minus_p_case - p.PlossL;
+    let PDg = P_H + p.PlossH + pre.minus_p_case;
+    let PSg = pre.minus_PlossL + P_L + pre.minus_p_case;
     let t_b99f9 = uf[2] * PSg + PDg * uf[3];
-    let F_web_3 = cos_theta * t_b99f9;
-    let F_web_2 = -(sin_theta * t_b99f9);
-    let phi_b = if cv_exact > 0.0 {
-        let beta1 = if abs_cv_offset > 0.0 {
-            let L_KI = p.Ry + p.cv_offset;
-            (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
-        } else {
-            0.5 * theta
-        };
-        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
-        let t_24c23 = delta + p.cv_phase_error;
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let t_91a70 = inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i)
-        + std::f64::consts::PI * inv_N
-        + phi_b;
-    let cos_t_91a70 = t_91a70.cos();
-    let web_1 = rm_port * t_91a70.sin();
-    let web_2 = plate_2 - rm_port * cos_t_91a70 * cos_theta;
-    let web_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - rm_port * cos_t_91a70 * sin_theta;
+    let F_web_3 = pre.cos_theta * t_b99f9;
+    let F_web_2 = -(pre.sin_theta * t_b99f9);
     (
-        [web_1, web_2, web_3],
+        [mem.web_1, mem.web_2, mem.web_3],
         [0.0, F_web_2, F_web_3],
         [0.0, 0.0, 0.0],
     )
@@ -1927,30 +1646,21 @@ pub fn load_web_on_plate(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load web_on_barrel`. Operations: 80.
+/// From `family i / load web_on_barrel`. Operations: 22.
 #[must_use]
 pub fn load_web_on_barrel(
     p: &crate::Params,
-    q: &crate::Coords,
+    _q: &crate::Coords,
     _xf: &[f64],
     xg: &[f64],
     uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
-    i: usize,
+    pre: &crate::PreludeIFrame,
+    mem: &crate::MemberIFrame,
+    _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let phi = q.phi[0];
-    let theta = q.theta[0];
-    let i = i as f64;
-    let inv_N = 1.0 / p.N;
-    let cos_theta = theta.cos();
-    let sin_theta = theta.sin();
-    let abs_cv_offset = p.cv_offset.abs();
-    let minus_p_case = -p.p_case;
-    let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
-    let plate_2 = -(sin_theta * p.LYtoVP);
-    let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
     let P_L = if p.p_suction > 0.0 {
         p.p_suction
     } else {
@@ -1961,32 +1671,12 @@ pub fn load_web_on_barrel(
     } else {
         p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
     };
-    let PDg = P_H + p.PlossH + minus_p_case;
-    let PSg = P_L + minus_p_case - p.PlossL;
+    let PDg = P_H + p.PlossH + pre.minus_p_case;
+    let PSg = pre.minus_PlossL + P_L + pre.minus_p_case;
     let t_b99f9 = uf[2] * PSg + PDg * uf[3];
-    let phi_b = if cv_exact > 0.0 {
-        let beta1 = if abs_cv_offset > 0.0 {
-            let L_KI = p.Ry + p.cv_offset;
-            (L_KI * sin_theta).atan2(p.Ry + cos_theta * L_KI)
-        } else {
-            0.5 * theta
-        };
-        let delta = (beta1.cos() * phi.sin()).atan2(phi.cos());
-        let t_24c23 = delta + p.cv_phase_error;
-        t_24c23.sin().atan2((theta - beta1).cos() * t_24c23.cos())
-    } else {
-        phi
-    };
-    let t_91a70 = inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i)
-        + std::f64::consts::PI * inv_N
-        + phi_b;
-    let cos_t_91a70 = t_91a70.cos();
-    let web_1 = rm_port * t_91a70.sin();
-    let web_2 = plate_2 - rm_port * cos_t_91a70 * cos_theta;
-    let web_3 = p.Ry + p.Lis + cos_theta * p.LYtoVP - rm_port * cos_t_91a70 * sin_theta;
     (
-        [web_1, web_2, web_3],
-        [0.0, sin_theta * t_b99f9, -(cos_theta * t_b99f9)],
+        [mem.web_1, mem.web_2, mem.web_3],
+        [0.0, pre.sin_theta * t_b99f9, -(pre.cos_theta * t_b99f9)],
         [0.0, 0.0, 0.0],
     )
 }

@@ -3349,7 +3349,7 @@ pub fn member_i_dynamics(
 ///
 /// What the members' frame share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_frame`. Operations: 611.
+/// From `family i / stage prelude_i_frame`. Operations: 626.
 pub fn prelude_i_frame(
     p: &crate::Params,
     q: &crate::Coords,
@@ -3363,6 +3363,7 @@ pub fn prelude_i_frame(
     let theta = q.theta[0];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
+    let inv_N = 1.0 / p.N;
     let sin_ecc_barrel_phase = p.ecc_barrel_phase.sin();
     let theta_d_sq = theta_d.powi(2);
     let phi_d_sq = phi_d.powi(2);
@@ -3378,6 +3379,7 @@ pub fn prelude_i_frame(
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
     let cos_theta_sq = cos_theta.powi(2);
+    let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let rK_3_sq = rK_3.powi(2);
     let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
@@ -3518,14 +3520,19 @@ pub fn prelude_i_frame(
         - t_34a92_sq * sin_phi_b * sin_theta * cos_ecc_barrel_phase
         - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
     *out = crate::PreludeIFrame {
-        inv_N: 1.0 / p.N,
+        inv_N,
         theta_d_sq,
         phi_d_sq,
+        minus_PlossL: -p.PlossL,
         LCR_sq: p.LCR.powi(2),
         cos_theta,
+        minus_p_vap: -p.p_vap,
         sin_theta,
+        inv_dp_vap: 1.0 / p.dp_vap,
         minus_Ry: -p.Ry,
         R_sq: p.R.powi(2),
+        p_lam_sq: p.p_lam.powi(2),
+        minus_p_case: -p.p_case,
         t_06523: p.LC2 * sin_theta,
         t_18d72: -(cos_theta * p.LC2),
         t_1a298: -(cos_theta * rK_3),
@@ -3535,9 +3542,11 @@ pub fn prelude_i_frame(
         t_2af67: -(L_KI * sin_theta * theta_dd),
         t_3ae81: 2.0 * p.Lis + 2.0 * p.Ry,
         t_3ae9a: theta_d * sin_theta * rK_3,
+        rm_port,
         t_5aae9: -(sin_theta * p.LYtoVP * theta_dd),
         t_60f7c,
         t_61c5e: -(cos_theta * p.LYtoVP * theta_dd),
+        t_68dc4: -(p.Lp1 * sin_theta),
         t_6c72d: -(theta_d_sq * cos_theta * L_KI),
         t_6e500: sin_half_theta,
         t_75c8b: theta_d_sq * cos_theta * rK_3,
@@ -3558,11 +3567,14 @@ pub fn prelude_i_frame(
         minus_sin_theta: -sin_theta,
         t_c40a0: -p.r.powi(2),
         t_c8dbd: theta_d_sq * sin_theta * p.LYtoVP,
+        t_cbddb: std::f64::consts::PI * inv_N,
         t_cd873: -(theta_d * cos_theta * p.LYtoVP),
+        t_dfafa: p.Lp1 * cos_theta,
         plate_2,
         t_eb25b: theta_d * p.LC2 * sin_theta,
         t_365b2: -(rK_3_sq * sin_theta_sq),
         t_45584: -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd),
+        t_45daf: (2.0 / p.rho).sqrt(),
         t_8d4ad_sq: cos_half_theta.powi(2),
         t_6e500_sq: sin_half_theta.powi(2),
         t_a8240: p.r - p.R * cos_theta,
@@ -3607,10 +3619,10 @@ pub fn prelude_i_frame(
 }
 /// Stage `member_i_frame`, one of the family over `i`.
 ///
-/// What two or more of one member's bodies' motions and joints' geometry share: computed once per
-/// member and instant, read by each of them.
+/// What two or more of one member's bodies' motions, joints' geometry and loads share: computed
+/// once per member and instant, read by each of them.
 ///
-/// From `family i / stage member_i_frame`. Operations: 873.
+/// From `family i / stage member_i_frame`. Operations: 902.
 pub fn member_i_frame(
     p: &crate::Params,
     q: &crate::Coords,
@@ -3632,8 +3644,10 @@ pub fn member_i_frame(
     let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
     let phi_bi = t_bf276 + pre.phi_b;
     let phi_i = phi + t_bf276;
+    let t_91a70 = t_bf276 + pre.t_cbddb + pre.phi_b;
     let cos_phi_i = phi_i.cos();
     let sin_phi_i = phi_i.sin();
+    let cos_t_91a70 = t_91a70.cos();
     let cos_phi_bi = phi_bi.cos();
     let sin_phi_bi = phi_bi.sin();
     let t_103d5 = pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r;
@@ -3642,6 +3656,7 @@ pub fn member_i_frame(
     let t_148d8 = pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r;
     let t_1daaf = -(pre.cos_theta * cos_phi_bi * p.r * theta_dd);
     let t_34bac = pre.sin_theta * cos_phi_bi * p.r * theta_dd;
+    let web_1 = pre.rm_port * t_91a70.sin();
     let port_1 = p.r * sin_phi_bi;
     let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
     let sin_phi_bi_sq = sin_phi_bi.powi(2);
@@ -3670,16 +3685,20 @@ pub fn member_i_frame(
         - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi
         - pre.t_34a92_sq * pre.sin_theta * cos_phi_bi;
     let oil_cg_3 = pre.t_18d72 + p.Ry + p.Lis + pre.t_92304 + t_a93fe;
+    let port_2 = t_58694 + pre.plate_2;
     let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
+    let web_2 = pre.plate_2 - pre.rm_port * cos_t_91a70 * pre.cos_theta;
     let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * sin_phi_bi) - theta_d * pre.sin_theta * cos_phi_bi;
     let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
     let t_5c2bf = theta_d * pre.cos_theta * cos_phi_bi - pre.t_34a92 * pre.sin_theta * sin_phi_bi;
     let t_796d0 = pre.t_940ce + pre.t_9a51a + t_b90a4 - cos_phi_i * phi_d * p.R;
+    let port_3 = p.Ry + p.Lis + pre.t_92304 + t_a93fe;
     let t_a2a2d = 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi
         - pre.t_34a92_sq * pre.cos_theta * cos_phi_bi
         - pre.theta_d_sq * pre.cos_theta * cos_phi_bi
         - pre.sin_theta * cos_phi_bi * theta_dd
         - pre.t_1ee57 * pre.cos_theta * sin_phi_bi;
+    let web_3 = p.Ry + p.Lis + pre.t_92304 - pre.rm_port * cos_t_91a70 * pre.sin_theta;
     let t_b80e0 = pre.t_1ee57 * pre.cos_theta * cos_phi_bi
         - pre.theta_d_sq * pre.cos_theta * sin_phi_bi
         - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi
@@ -3903,6 +3922,7 @@ pub fn member_i_frame(
         t_163b8: -(theta_d * sin_phi_bi),
         t_1daaf,
         t_34bac,
+        web_1,
         port_1,
         t_3e707,
         t_cfc17_sq: sin_phi_bi_sq,
@@ -3915,6 +3935,10 @@ pub fn member_i_frame(
         t_cc771: pre.cos_theta * cos_phi_bi,
         t_dc3c8: pre.sin_theta * sin_phi_bi,
         oil_cg_3,
+        port_2,
+        web_2,
+        port_3,
+        web_3,
         oil_cg_2,
         rE_1,
         w_E_1,
@@ -3951,9 +3975,11 @@ pub fn member_i_frame(
         t_c170c: -(theta_d * pre.cos_theta * s_E),
         t_cfb99,
         t_fb0df: -(pre.sin_theta * s_E * theta_dd),
+        t_8b2e1: p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + pre.t_dfafa + t_ef027,
         t_90b05,
         rE_3,
         t_df2fa: pre.e_barrel_2 + t_58694 + pre.rI_2 + t_bb589 - pre.sin_theta * own.rWP,
+        t_eabb8: pre.e_barrel_2 + t_58694 + pre.t_68dc4 + pre.rI_2 + t_bb589,
         t_fe5ae: p.Ry
             + pre.t_60f7c
             + pre.cos_theta * own.rWP

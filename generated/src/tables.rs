@@ -173,7 +173,8 @@ pub struct LoadInfo {
     pub doc: &'static str,
     /// The body it acts on (an index into [`BODIES`]), `None` for the case.
     pub body: Option<usize>,
-    /// Its value; takes the member index.
+    /// Its value; takes the member's hydraulics and frame ([`Frame::vars`])
+    /// and its index.
     pub eval: fn(&Params, &Coords, &Vars, usize) -> LoadValue,
 }
 /// A load's point, force and moment, in A.
@@ -799,6 +800,8 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.ext_global,
                 v.lam_own,
                 v.sources,
+                &v.frame_prelude.i,
+                &v.frame_member.i,
                 i,
             );
             LoadValue { at, force, moment }
@@ -900,6 +903,8 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.ext_global,
                 v.lam_own,
                 v.sources,
+                &v.frame_prelude.i,
+                &v.frame_member.i,
                 i,
             );
             LoadValue { at, force, moment }
@@ -921,6 +926,8 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.ext_global,
                 v.lam_own,
                 v.sources,
+                &v.frame_prelude.i,
+                &v.frame_member.i,
                 i,
             );
             LoadValue { at, force, moment }
@@ -942,6 +949,8 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.ext_global,
                 v.lam_own,
                 v.sources,
+                &v.frame_prelude.i,
+                &v.frame_member.i,
                 i,
             );
             LoadValue { at, force, moment }
@@ -963,6 +972,8 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.ext_global,
                 v.lam_own,
                 v.sources,
+                &v.frame_prelude.i,
+                &v.frame_member.i,
                 i,
             );
             LoadValue { at, force, moment }
@@ -984,6 +995,8 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.ext_global,
                 v.lam_own,
                 v.sources,
+                &v.frame_prelude.i,
+                &v.frame_member.i,
                 i,
             );
             LoadValue { at, force, moment }
@@ -1005,6 +1018,8 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.ext_global,
                 v.lam_own,
                 v.sources,
+                &v.frame_prelude.i,
+                &v.frame_member.i,
                 i,
             );
             LoadValue { at, force, moment }
@@ -4509,11 +4524,16 @@ pub struct PreludeIFrame {
     pub(crate) inv_N: f64,
     pub(crate) theta_d_sq: f64,
     pub(crate) phi_d_sq: f64,
+    pub(crate) minus_PlossL: f64,
     pub(crate) LCR_sq: f64,
     pub(crate) cos_theta: f64,
+    pub(crate) minus_p_vap: f64,
     pub(crate) sin_theta: f64,
+    pub(crate) inv_dp_vap: f64,
     pub(crate) minus_Ry: f64,
     pub(crate) R_sq: f64,
+    pub(crate) p_lam_sq: f64,
+    pub(crate) minus_p_case: f64,
     pub(crate) t_06523: f64,
     pub(crate) t_18d72: f64,
     pub(crate) t_1a298: f64,
@@ -4523,9 +4543,11 @@ pub struct PreludeIFrame {
     pub(crate) t_2af67: f64,
     pub(crate) t_3ae81: f64,
     pub(crate) t_3ae9a: f64,
+    pub(crate) rm_port: f64,
     pub(crate) t_5aae9: f64,
     pub(crate) t_60f7c: f64,
     pub(crate) t_61c5e: f64,
+    pub(crate) t_68dc4: f64,
     pub(crate) t_6c72d: f64,
     pub(crate) t_6e500: f64,
     pub(crate) t_75c8b: f64,
@@ -4546,11 +4568,14 @@ pub struct PreludeIFrame {
     pub(crate) minus_sin_theta: f64,
     pub(crate) t_c40a0: f64,
     pub(crate) t_c8dbd: f64,
+    pub(crate) t_cbddb: f64,
     pub(crate) t_cd873: f64,
+    pub(crate) t_dfafa: f64,
     pub(crate) plate_2: f64,
     pub(crate) t_eb25b: f64,
     pub(crate) t_365b2: f64,
     pub(crate) t_45584: f64,
+    pub(crate) t_45daf: f64,
     pub(crate) t_8d4ad_sq: f64,
     pub(crate) t_6e500_sq: f64,
     pub(crate) t_a8240: f64,
@@ -4591,11 +4616,16 @@ impl PreludeIFrame {
         inv_N: f64::NAN,
         theta_d_sq: f64::NAN,
         phi_d_sq: f64::NAN,
+        minus_PlossL: f64::NAN,
         LCR_sq: f64::NAN,
         cos_theta: f64::NAN,
+        minus_p_vap: f64::NAN,
         sin_theta: f64::NAN,
+        inv_dp_vap: f64::NAN,
         minus_Ry: f64::NAN,
         R_sq: f64::NAN,
+        p_lam_sq: f64::NAN,
+        minus_p_case: f64::NAN,
         t_06523: f64::NAN,
         t_18d72: f64::NAN,
         t_1a298: f64::NAN,
@@ -4605,9 +4635,11 @@ impl PreludeIFrame {
         t_2af67: f64::NAN,
         t_3ae81: f64::NAN,
         t_3ae9a: f64::NAN,
+        rm_port: f64::NAN,
         t_5aae9: f64::NAN,
         t_60f7c: f64::NAN,
         t_61c5e: f64::NAN,
+        t_68dc4: f64::NAN,
         t_6c72d: f64::NAN,
         t_6e500: f64::NAN,
         t_75c8b: f64::NAN,
@@ -4628,11 +4660,14 @@ impl PreludeIFrame {
         minus_sin_theta: f64::NAN,
         t_c40a0: f64::NAN,
         t_c8dbd: f64::NAN,
+        t_cbddb: f64::NAN,
         t_cd873: f64::NAN,
+        t_dfafa: f64::NAN,
         plate_2: f64::NAN,
         t_eb25b: f64::NAN,
         t_365b2: f64::NAN,
         t_45584: f64::NAN,
+        t_45daf: f64::NAN,
         t_8d4ad_sq: f64::NAN,
         t_6e500_sq: f64::NAN,
         t_a8240: f64::NAN,
@@ -4684,6 +4719,7 @@ pub struct MemberIFrame {
     pub(crate) t_163b8: f64,
     pub(crate) t_1daaf: f64,
     pub(crate) t_34bac: f64,
+    pub(crate) web_1: f64,
     pub(crate) port_1: f64,
     pub(crate) t_3e707: f64,
     pub(crate) t_cfc17_sq: f64,
@@ -4696,6 +4732,10 @@ pub struct MemberIFrame {
     pub(crate) t_cc771: f64,
     pub(crate) t_dc3c8: f64,
     pub(crate) oil_cg_3: f64,
+    pub(crate) port_2: f64,
+    pub(crate) web_2: f64,
+    pub(crate) port_3: f64,
+    pub(crate) web_3: f64,
     pub(crate) oil_cg_2: f64,
     pub(crate) rE_1: f64,
     pub(crate) w_E_1: f64,
@@ -4728,9 +4768,11 @@ pub struct MemberIFrame {
     pub(crate) t_c170c: f64,
     pub(crate) t_cfb99: f64,
     pub(crate) t_fb0df: f64,
+    pub(crate) t_8b2e1: f64,
     pub(crate) t_90b05: f64,
     pub(crate) rE_3: f64,
     pub(crate) t_df2fa: f64,
+    pub(crate) t_eabb8: f64,
     pub(crate) t_fe5ae: f64,
     pub(crate) t_0ea6b: f64,
     pub(crate) rE_3_sq: f64,
@@ -4766,6 +4808,7 @@ impl MemberIFrame {
         t_163b8: f64::NAN,
         t_1daaf: f64::NAN,
         t_34bac: f64::NAN,
+        web_1: f64::NAN,
         port_1: f64::NAN,
         t_3e707: f64::NAN,
         t_cfc17_sq: f64::NAN,
@@ -4778,6 +4821,10 @@ impl MemberIFrame {
         t_cc771: f64::NAN,
         t_dc3c8: f64::NAN,
         oil_cg_3: f64::NAN,
+        port_2: f64::NAN,
+        web_2: f64::NAN,
+        port_3: f64::NAN,
+        web_3: f64::NAN,
         oil_cg_2: f64::NAN,
         rE_1: f64::NAN,
         w_E_1: f64::NAN,
@@ -4810,9 +4857,11 @@ impl MemberIFrame {
         t_c170c: f64::NAN,
         t_cfb99: f64::NAN,
         t_fb0df: f64::NAN,
+        t_8b2e1: f64::NAN,
         t_90b05: f64::NAN,
         rE_3: f64::NAN,
         t_df2fa: f64::NAN,
+        t_eabb8: f64::NAN,
         t_fe5ae: f64::NAN,
         t_0ea6b: f64::NAN,
         rE_3_sq: f64::NAN,
@@ -6053,7 +6102,7 @@ pub type MemberStageFn<T> = fn(&Params, &Coords, &Vars, usize, &mut T);
 /// global variables and the sums of the `Vars`, and the global motion
 /// for the stage.
 pub type GlobalStageFn<T> = fn(&Params, &Coords, &Vars, &mut T);
-/// What a family's bodies' motions and joints' geometry share: its prelude
+/// What a family's bodies' motions, joints' geometry and loads share: its prelude
 /// (what every member shares) and a member's stage (what two or more of
 /// the member's entities share).
 #[derive(Clone, Copy, Debug)]
@@ -6086,9 +6135,10 @@ pub static FAMILY_FRAMES: [FamilyFrame; 1] = [
         ),
     },
 ];
-/// One member's frame: what its bodies' motions and its joints' geometry
-/// share, which [`BodyInfo::motion`] and [`JointInfo::geometry`] read
-/// through [`Frame::vars`]. A global entity reads none of it.
+/// One member's frame: what its bodies' motions, its joints' geometry and
+/// its loads share, which [`BodyInfo::motion`], [`JointInfo::geometry`]
+/// and [`LoadInfo::eval`] read through [`Frame::vars`] (a load with the
+/// member's hydraulics). A global entity reads none of it.
 #[derive(Clone, Copy, Debug)]
 pub struct Frame {
     /// The family's prelude.
@@ -6140,6 +6190,20 @@ impl BodyInfo {
     #[must_use]
     pub fn motion_at(&self, p: &Params, q: &Coords, i: usize) -> BodyMotion {
         (self.motion)(p, q, &Frame::of(p, q, self.family, i).vars(), i)
+    }
+}
+impl LoadInfo {
+    /// Its value at one instant, member `i`'s, from the hydraulics and
+    /// reactions of `v`, computing the member's frame for it alone.
+    #[must_use]
+    pub fn eval_at(&self, p: &Params, q: &Coords, v: &Vars, i: usize) -> LoadValue {
+        let frame = Frame::of(p, q, self.family, i);
+        let v = Vars {
+            frame_prelude: &frame.prelude,
+            frame_member: &frame.member,
+            ..*v
+        };
+        (self.eval)(p, q, &v, i)
     }
 }
 impl JointInfo {

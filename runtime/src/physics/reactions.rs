@@ -787,17 +787,9 @@ impl<'a> Snapshot<'a> {
                 if load.family.is_some() && index.is_some() && index != Some(i) {
                     continue;
                 }
-                let v = match inst {
-                    Some(m) => self.member_vars(m),
-                    None => Vars {
-                        global: self.global,
-                        ext_global: self.ext_global,
-                        sums: self.sums,
-                        ..Vars::EMPTY
-                    },
-                };
+                let v = inst.map_or_else(|| self.global_vars(), |m| self.member_vars(m));
                 let generated::LoadValue { at, force, moment } =
-                    (load.eval)(self.p, &self.q, &v, i);
+                    load.eval_at(self.p, &self.q, &v, i);
                 out.push(Term { at, force, moment });
             }
         }
@@ -846,17 +838,23 @@ impl<'a> Snapshot<'a> {
         out
     }
 
-    /// Every body's motion and every joint's geometry at this instant, each family
-    /// entity once per member: what [`Snapshot::checks`] reads many times over. A
-    /// member's entities read its frame (what they share), computed once for all of
-    /// them.
+    /// Every body's motion, every joint's geometry and every load at this instant,
+    /// each family entity once per member: what [`Snapshot::checks`] reads many
+    /// times over. A member's entities read its frame (what they share), computed
+    /// once for all of them.
     fn frame(&self) -> Frame {
         let (p, q) = (self.p, &self.q);
         let mut motions = vec![Vec::new(); BODIES.len()];
         let mut geometry = vec![Vec::new(); JOINTS.len()];
+        let mut loads = vec![Vec::new(); LOADS.len()];
         let mut at = generated::Frame::UNSET;
-        let mut fill = |at: &generated::Frame, family: Option<usize>, i: usize| {
-            let v = at.vars();
+        let mut fill = |at: &generated::Frame, member: Option<&Member<'a>>| {
+            let (family, i) = member.map_or((None, 0), |m| (Some(m.family), m.index));
+            let v = Vars {
+                frame_prelude: &at.prelude,
+                frame_member: &at.member,
+                ..member.map_or_else(|| self.global_vars(), |m| self.member_vars(m))
+            };
             for (b, body) in BODIES
                 .iter()
                 .enumerate()
@@ -871,8 +869,11 @@ impl<'a> Snapshot<'a> {
             {
                 geometry[j].push((i, (joint.geometry)(p, q, &v, i)));
             }
+            for (l, load) in LOADS.iter().enumerate().filter(|(_, l)| l.family == family) {
+                loads[l].push((load.eval)(p, q, &v, i));
+            }
         };
-        fill(&at, None, 0);
+        fill(&at, None);
         for f in 0..generated::FAMILIES.len() {
             let mut members = self.members.iter().filter(|m| m.family == f).peekable();
             if members.peek().is_some() {
@@ -880,10 +881,14 @@ impl<'a> Snapshot<'a> {
             }
             for m in members {
                 at.fill_member(p, q, f, m.index);
-                fill(&at, Some(f), m.index);
+                fill(&at, Some(m));
             }
         }
-        Frame { motions, geometry }
+        Frame {
+            motions,
+            geometry,
+            loads,
+        }
     }
 
     /// The balance of the moving assembly against the case, the friction's power and
@@ -1040,25 +1045,13 @@ impl<'a> Snapshot<'a> {
                 }
             }
         }
-        for load in &LOADS {
-            for inst in self.instances(load.family) {
-                let i = inst.map_or(0, |m| m.index);
-                let v = match inst {
-                    Some(m) => self.member_vars(m),
-                    None => Vars {
-                        global: self.global,
-                        ext_global: self.ext_global,
-                        sums: self.sums,
-                        ..Vars::EMPTY
-                    },
-                };
-                let generated::LoadValue {
-                    at,
-                    force: f,
-                    moment: m,
-                } = (load.eval)(self.p, &self.q, &v, i);
-                push(f, add(cross(at, f), m), &mut fs, &mut ms);
-            }
+        for load in frame.loads.iter().flatten() {
+            let generated::LoadValue {
+                at,
+                force: f,
+                moment: m,
+            } = *load;
+            push(f, add(cross(at, f), m), &mut fs, &mut ms);
         }
         Balance {
             force,
@@ -1069,13 +1062,15 @@ impl<'a> Snapshot<'a> {
     }
 }
 
-/// Every body's motion and every joint's geometry at one instant, by member index
-/// (0 for a global entity).
+/// Every body's motion, every joint's geometry and every load at one instant, by
+/// member index (0 for a global entity).
 struct Frame {
     /// `[body]`: each instance's member index and motion.
     motions: Vec<Vec<(usize, generated::BodyMotion)>>,
     /// `[joint]`: each instance's member index and geometry.
     geometry: Vec<Vec<(usize, generated::JointGeometry)>>,
+    /// `[load]`: each instance's value.
+    loads: Vec<Vec<generated::LoadValue>>,
 }
 
 impl Frame {

@@ -193,7 +193,7 @@ fn compiled(
                 Some(_) => d.family(),
                 None => d.global(),
             };
-            let l = (info.eval)(p, q, &vars, i);
+            let l = info.eval_at(p, q, &vars, i);
             [l.at, l.force, l.moment].concat()
         }
         Kind::Reaction | Kind::Coefficients | Kind::Friction | Kind::Dynamics | Kind::Stage => {

@@ -10,7 +10,7 @@ fn film(p: &Params, q: &Coords, vg: [f64; 2]) -> LoadValue {
         global: &vg,
         ..Vars::EMPTY
     };
-    (l.eval)(p, q, &v, 0)
+    l.eval_at(p, q, &v, 0)
 }
 
 /// Gauss-Legendre on [a, b] with 200 panels of two points.

@@ -209,14 +209,14 @@ fn a_port_timing_error_puts_sidebands_beside_the_piston_order() {
     }
 }
 
-/// A sample's checks fill a member's frame (what its bodies' motions and joints'
-/// geometry share) once per family and then member by member over the same holder:
-/// every entity read through it is what the entity computes with a frame of its own,
+/// A sample's checks fill a member's frame (what its bodies' motions, joints'
+/// geometry and loads share) once per family and then member by member over the
+/// same holder: every entity read through it is what it computes with a frame of its own,
 /// to the bit, with members whose own values differ; an entity read through a frame
 /// never filled is NaN, so that a missing fill shows.
 #[test]
 fn a_member_s_frame_gives_each_entity_its_own_motion() {
-    use generated::{BODIES, Frame, JOINTS};
+    use generated::{BODIES, Frame, JOINTS, LOADS};
     let p = pump(&[(2, "rWP", 0.011), (5, "rCR", 0.02), (7, "Mp", 0.3)]);
     let q = Coords {
         phi: [0.7, 157.0, 30.0],
@@ -226,7 +226,7 @@ fn a_member_s_frame_gives_each_entity_its_own_motion() {
     let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
     let mut at = Frame::UNSET;
     at.fill_prelude(&p, &q, f);
-    let (mut bodies, mut joints) = (0, 0);
+    let (mut bodies, mut joints, mut loads) = (0, 0, 0);
     for i in 1..=9 {
         at.fill_member(&p, &q, f, i);
         let v = at.vars();
@@ -259,10 +259,45 @@ fn a_member_s_frame_gives_each_entity_its_own_motion() {
             assert_eq!(a, b, "{} {i}", joint.name);
             joints += 1;
         }
+        // A load reads the member's hydraulics beside its frame.
+        let fs = generated::FAMILY_SYSTEMS
+            .iter()
+            .find(|s| s.family == f)
+            .unwrap();
+        let gs = generated::GLOBAL_SYSTEM.as_ref().unwrap();
+        let own: Vec<f64> = (0..fs.states.len())
+            .map(|k| 2e7 + 1e5 * (i + k) as f64)
+            .collect();
+        let ext: Vec<f64> = (0..fs.externs.len())
+            .map(|k| 1e-5 * (1 + i + k) as f64)
+            .collect();
+        let (xg, ug) = (vec![1e6; gs.states.len()], vec![2e-5; gs.externs.len()]);
+        let hydraulics = generated::Vars {
+            own: &own,
+            ext_own: &ext,
+            global: &xg,
+            ext_global: &ug,
+            ..generated::Vars::EMPTY
+        };
+        let v = generated::Vars {
+            frame_prelude: &at.prelude,
+            frame_member: &at.member,
+            ..hydraulics
+        };
+        for load in LOADS.iter().filter(|l| l.family == Some(f)) {
+            let (a, b) = (
+                (load.eval)(&p, &q, &v, i),
+                load.eval_at(&p, &q, &hydraulics, i),
+            );
+            let flat = |l: &generated::LoadValue| [l.at, l.force, l.moment].concat();
+            assert_eq!(bits(&flat(&a)), bits(&flat(&b)), "{} {i}", load.name);
+            assert!(flat(&a).iter().all(|x| x.is_finite()), "{} {i}", load.name);
+            loads += 1;
+        }
     }
     assert!(
-        bodies >= 27 && joints >= 27,
-        "{bodies} bodies, {joints} joints"
+        bodies >= 27 && joints >= 27 && loads >= 27,
+        "{bodies} bodies, {joints} joints, {loads} loads"
     );
     // Members that differ move differently: the frame is the member's own.
     let rod = BODIES.iter().find(|b| b.name == "conrod").unwrap();

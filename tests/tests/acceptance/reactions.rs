@@ -132,7 +132,7 @@ fn load_power(p: &Params, q: &Coords, h: &Hydraulics, dphi: f64, dtheta: f64) ->
                     ..Vars::EMPTY
                 },
             };
-            let l = (load.eval)(p, q, &v, i);
+            let l = load.eval_at(p, q, &v, i);
             let b = load.body.expect("loads act on bodies");
             let m = BODIES[b].motion_at(p, &moving, i);
             let at = add(m.v_cg, cross(m.omega, sub(l.at, m.r_cg)));

@@ -18,7 +18,7 @@ impl RustFiles<'_> {
         });
         let nf = proc_macro2::Literal::usize_unsuffixed(model.families.len());
         quote! {
-            /// What a family's bodies' motions and joints' geometry share: its prelude
+            /// What a family's bodies' motions, joints' geometry and loads share: its prelude
             /// (what every member shares) and a member's stage (what two or more of
             /// the member's entities share).
             #[derive(Clone, Copy, Debug)]
@@ -32,9 +32,10 @@ impl RustFiles<'_> {
             /// Each family's frame, in the order of [`crate::FAMILIES`].
             pub static FAMILY_FRAMES: [FamilyFrame; #nf] = [#(#families),*];
 
-            /// One member's frame: what its bodies' motions and its joints' geometry
-            /// share, which [`BodyInfo::motion`] and [`JointInfo::geometry`] read
-            /// through [`Frame::vars`]. A global entity reads none of it.
+            /// One member's frame: what its bodies' motions, its joints' geometry and
+            /// its loads share, which [`BodyInfo::motion`], [`JointInfo::geometry`]
+            /// and [`LoadInfo::eval`] read through [`Frame::vars`] (a load with the
+            /// member's hydraulics). A global entity reads none of it.
             #[derive(Clone, Copy, Debug)]
             pub struct Frame {
                 /// The family's prelude.
@@ -82,6 +83,17 @@ impl RustFiles<'_> {
                 #[must_use]
                 pub fn motion_at(&self, p: &Params, q: &Coords, i: usize) -> BodyMotion {
                     (self.motion)(p, q, &Frame::of(p, q, self.family, i).vars(), i)
+                }
+            }
+
+            impl LoadInfo {
+                /// Its value at one instant, member `i`'s, from the hydraulics and
+                /// reactions of `v`, computing the member's frame for it alone.
+                #[must_use]
+                pub fn eval_at(&self, p: &Params, q: &Coords, v: &Vars, i: usize) -> LoadValue {
+                    let frame = Frame::of(p, q, self.family, i);
+                    let v = Vars { frame_prelude: &frame.prelude, frame_member: &frame.member, ..*v };
+                    (self.eval)(p, q, &v, i)
                 }
             }
 

@@ -169,14 +169,18 @@ impl RustFiles<'_> {
             })
             .collect();
         let loads: Vec<_> = entry(Kind::Load)
-            .map(|(f, common, _, _)| {
+            .map(|(f, common, _, index)| {
                 let load = model
                     .loads
                     .iter()
                     .find(|l| l.name == f.entity)
                     .expect("a load");
                 let body = body_index(load.body);
-                let (call, i, v) = dynamic_call(f);
+                // A member's load reads its frame from `v`.
+                let (call, i, v) = match f.family {
+                    Some(_) => (self.call(&f.name, None), index, quote!(v)),
+                    None => dynamic_call(f),
+                };
                 quote!(LoadInfo { #common body: #body, eval: |p, q, #v, #i| {
                     let (at, force, moment) = #call;
                     LoadValue { at, force, moment }

@@ -187,7 +187,8 @@ pub(super) fn support_types() -> TokenStream {
             pub doc: &'static str,
             /// The body it acts on (an index into [`BODIES`]), `None` for the case.
             pub body: Option<usize>,
-            /// Its value; takes the member index.
+            /// Its value; takes the member's hydraulics and frame ([`Frame::vars`])
+            /// and its index.
             pub eval: fn(&Params, &Coords, &Vars, usize) -> LoadValue,
         }
 
