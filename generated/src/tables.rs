@@ -151,14 +151,51 @@ pub struct JointInfo {
 }
 /// A joint's point and the unit directions of its force and moment
 /// components, in A, in the order of [`REACTIONS`].
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointGeometry {
     /// The point the joint acts at.
     pub at: [f64; 3],
     /// The unit direction of each force component.
-    pub force: Vec<[f64; 3]>,
+    pub force: Directions,
     /// The unit direction of each moment component.
-    pub moment: Vec<[f64; 3]>,
+    pub moment: Directions,
+}
+/// A joint's component directions, read as a slice: held in place (a
+/// sample's checks take every joint's geometry), at most
+/// [`MAX_DIRECTIONS`] of them.
+#[derive(Clone, Copy)]
+pub struct Directions {
+    len: usize,
+    held: [[f64; 3]; MAX_DIRECTIONS],
+}
+impl Directions {
+    /// The directions `dirs`, at most [`MAX_DIRECTIONS`] (a joint's, as the
+    /// model declares them).
+    #[must_use]
+    pub fn new(dirs: &[[f64; 3]]) -> Directions {
+        let mut held = [[0.0; 3]; MAX_DIRECTIONS];
+        held[..dirs.len()].copy_from_slice(dirs);
+        Directions {
+            len: dirs.len(),
+            held,
+        }
+    }
+}
+impl std::ops::Deref for Directions {
+    type Target = [[f64; 3]];
+    fn deref(&self) -> &[[f64; 3]] {
+        &self.held[..self.len]
+    }
+}
+impl PartialEq for Directions {
+    fn eq(&self, other: &Directions) -> bool {
+        **self == **other
+    }
+}
+impl std::fmt::Debug for Directions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
 }
 /// A load on a body: its point, force and moment in A.
 #[derive(Clone, Copy, Debug)]
@@ -392,8 +429,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_ball_bearing(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -410,8 +447,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_thrust_bearing(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -428,8 +465,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_input_torque(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -446,8 +483,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_input_pins(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -464,8 +501,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_intermediate_pins(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -482,8 +519,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_telescope(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -500,8 +537,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_output_pins(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -518,8 +555,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_barrel_pins(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -536,8 +573,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_needle_front(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -554,8 +591,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_needle_rear(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -572,8 +609,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_barrel_thrust(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -590,8 +627,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_yoke_pin_suction(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -608,8 +645,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_yoke_pin_discharge(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -626,8 +663,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_link_pin_yoke(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -644,8 +681,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_link_pin_ram(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -662,8 +699,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_ram_bore(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -680,8 +717,8 @@ pub static JOINTS: [JointInfo; 21] = [
             let (at, force, moment) = crate::joint_ram_force(p, q);
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -704,8 +741,8 @@ pub static JOINTS: [JointInfo; 21] = [
             );
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -728,8 +765,8 @@ pub static JOINTS: [JointInfo; 21] = [
             );
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -752,8 +789,8 @@ pub static JOINTS: [JointInfo; 21] = [
             );
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
@@ -776,12 +813,14 @@ pub static JOINTS: [JointInfo; 21] = [
             );
             JointGeometry {
                 at,
-                force: force.to_vec(),
-                moment: moment.to_vec(),
+                force: Directions::new(&force),
+                moment: Directions::new(&moment),
             }
         },
     },
 ];
+/// The most force or moment directions a joint of the model has.
+pub const MAX_DIRECTIONS: usize = 3;
 /// Every load of the model.
 pub static LOADS: [LoadInfo; 11] = [
     LoadInfo {

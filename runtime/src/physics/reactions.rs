@@ -844,9 +844,23 @@ impl<'a> Snapshot<'a> {
     /// once for all of them.
     fn frame(&self) -> Frame {
         let (p, q) = (self.p, &self.q);
-        let mut motions = vec![Vec::new(); BODIES.len()];
-        let mut geometry = vec![Vec::new(); JOINTS.len()];
-        let mut loads = vec![Vec::new(); LOADS.len()];
+        // Each entity's instances, so that its list is allocated once.
+        let count = |family: Option<usize>| match family {
+            None => 1,
+            Some(f) => self.members.iter().filter(|m| m.family == f).count(),
+        };
+        let mut motions: Vec<_> = BODIES
+            .iter()
+            .map(|b| Vec::with_capacity(count(b.family)))
+            .collect();
+        let mut geometry: Vec<_> = JOINTS
+            .iter()
+            .map(|j| Vec::with_capacity(count(j.family)))
+            .collect();
+        let mut loads: Vec<_> = LOADS
+            .iter()
+            .map(|l| Vec::with_capacity(count(l.family)))
+            .collect();
         let mut at = generated::Frame::UNSET;
         let mut fill = |at: &generated::Frame, member: Option<&Member<'a>>| {
             let (family, i) = member.map_or((None, 0), |m| (Some(m.family), m.index));

@@ -164,7 +164,7 @@ impl RustFiles<'_> {
                 let v = frame_vars(f);
                 quote!(JointInfo { #common from: #from, to: #to, drives: #drives, friction: #friction, geometry: |p, q, #v, #i| {
                     let (at, force, moment) = #call;
-                    JointGeometry { at, force: force.to_vec(), moment: moment.to_vec() }
+                    JointGeometry { at, force: Directions::new(&force), moment: Directions::new(&moment) }
                 } })
             })
             .collect();
@@ -242,6 +242,13 @@ impl RustFiles<'_> {
             .collect();
         let ns = count(sources.len());
         let support = support::support_types();
+        let most = model
+            .joints
+            .iter()
+            .map(|j| j.force.len().max(j.moment.len()))
+            .max()
+            .unwrap_or(0);
+        let most = count(most);
         let items = quote! {
             use crate::{Coords, Params};
 
@@ -251,6 +258,8 @@ impl RustFiles<'_> {
             pub static BODIES: [BodyInfo; #nb] = [#(#bodies),*];
             /// Every joint of the model.
             pub static JOINTS: [JointInfo; #nj] = [#(#joints),*];
+            /// The most force or moment directions a joint of the model has.
+            pub const MAX_DIRECTIONS: usize = #most;
             /// Every load of the model.
             pub static LOADS: [LoadInfo; #nl] = [#(#loads),*];
             /// How many sources the reaction solve's terms are split into.

@@ -164,14 +164,53 @@ pub(super) fn support_types() -> TokenStream {
 
         /// A joint's point and the unit directions of its force and moment
         /// components, in A, in the order of [`REACTIONS`].
-        #[derive(Clone, Debug, PartialEq)]
+        #[derive(Clone, Copy, Debug, PartialEq)]
         pub struct JointGeometry {
             /// The point the joint acts at.
             pub at: [f64; 3],
             /// The unit direction of each force component.
-            pub force: Vec<[f64; 3]>,
+            pub force: Directions,
             /// The unit direction of each moment component.
-            pub moment: Vec<[f64; 3]>,
+            pub moment: Directions,
+        }
+
+        /// A joint's component directions, read as a slice: held in place (a
+        /// sample's checks take every joint's geometry), at most
+        /// [`MAX_DIRECTIONS`] of them.
+        #[derive(Clone, Copy)]
+        pub struct Directions {
+            len: usize,
+            held: [[f64; 3]; MAX_DIRECTIONS],
+        }
+
+        impl Directions {
+            /// The directions `dirs`, at most [`MAX_DIRECTIONS`] (a joint's, as the
+            /// model declares them).
+            #[must_use]
+            pub fn new(dirs: &[[f64; 3]]) -> Directions {
+                let mut held = [[0.0; 3]; MAX_DIRECTIONS];
+                held[..dirs.len()].copy_from_slice(dirs);
+                Directions { len: dirs.len(), held }
+            }
+        }
+
+        impl std::ops::Deref for Directions {
+            type Target = [[f64; 3]];
+            fn deref(&self) -> &[[f64; 3]] {
+                &self.held[..self.len]
+            }
+        }
+
+        impl PartialEq for Directions {
+            fn eq(&self, other: &Directions) -> bool {
+                **self == **other
+            }
+        }
+
+        impl std::fmt::Debug for Directions {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.debug_list().entries(self.iter()).finish()
+            }
         }
 
         /// A load on a body: its point, force and moment in A.
