@@ -509,10 +509,17 @@ impl<'a> System<'a> {
     /// The cached values, borrowed: a caller that evaluates the rates again (the
     /// free coordinates' differences) lets go of them first.
     fn at_with(&self, t: f64, x: &[f64], full: bool) -> Ref<'_, AtTime> {
+        // Without free coordinates the coordinates are the drives' at `t`: every
+        // iterate at one time reads them from the cache without evaluating the drives.
+        let prescribed = self.free().next().is_none();
+        let same = |a: &AtTime| a.t == t && (a.full || !full);
+        if prescribed && matches!(&*self.at_time.borrow(), Some(a) if same(a)) {
+            return Ref::map(self.at_time.borrow(), |a| a.as_ref().expect("just checked"));
+        }
         let q = self.coords(t, x);
         let hit = matches!(
             &*self.at_time.borrow(),
-            Some(a) if a.t == t && a.q == q && (a.full || !full)
+            Some(a) if same(a) && a.q == q
         );
         if !hit {
             // Refilled in place: the integrator asks at a new time at every step.
