@@ -328,3 +328,31 @@ fn a_body_s_point_changes_its_own_motion_and_not_its_member_s_frame() {
     );
     within(&c, 650, 880, 540);
 }
+
+#[test]
+fn a_load_s_force_changes_its_own_function_and_not_its_member_s_frame() {
+    let c = apply(
+        "jet",
+        &[(MODEL, &|t: &str| {
+            replace_once(
+                t,
+                "force = -rho*Q_port^2/max(A_port, 1 [mm^2])*Dp.e3",
+                "force = -1.01*rho*Q_port^2/max(A_port, 1 [mm^2])*Dp.e3",
+            )
+        })],
+    );
+    // The jet's force reads the hydraulics; its point and direction are what the
+    // member's other entities share in the frame, which stays as it is. The oil's
+    // reaction blocks and the generalized forces carry the jet's force.
+    assert_eq!(
+        c.functions,
+        [
+            "load_jet",
+            "reactions_i_2_rhs",
+            "reactions_i_3_rhs",
+            "reactions_i_4_rhs",
+            "generalized_i"
+        ]
+    );
+    within(&c, 70, 75, 75);
+}
