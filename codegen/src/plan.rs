@@ -125,11 +125,13 @@ pub enum Kind {
 /// What a generated function takes, beyond the parameters and coordinates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Signature {
-    /// `(p, q)`, or `(p, q, i)` for a member of a family; a member's body motions
-    /// and joint geometry also read its frame's stages, `(p, q, pre, mem, i)`.
+    /// `(p, q)`, or `(p, q, i)` for a member of a family; a member's body motions,
+    /// joint geometry and loads also read the stages of its frame that they read,
+    /// `(p, q, pre, mem, i)`.
     Kinematic(Option<usize>),
-    /// `(p, q, xf, xg, uf, ug, lf, i)`: a member's own states, runtime values and
-    /// reactions, and the global states and runtime values.
+    /// `(p, q, xf, xg, uf, ug, lf, w, i)`: a member's own states, runtime values and
+    /// reactions, the global states and runtime values, and the source weights; a
+    /// function of a staged group also reads its stages, before `i`.
     Family(usize),
     /// `(p, q, xg, ug, sums, lg, rs)`: with the hydraulic sums, the global reactions
     /// and the reaction sums.

@@ -5,7 +5,7 @@
 //!   depend on the member (the yoke angle's trigonometry, the accumulators'
 //!   pressures): the runtime computes it once per instant for each group of
 //!   functions it calls together (the rates, the Jacobian, the reaction solve, the
-//!   generalized forces) and passes it to every member, each group's in its own
+//!   generalized forces, the frame) and passes it to every member, each group's in its own
 //!   struct (`RatesPrelude`, `ReactionsPrelude`, …; a field per family).
 //! - The rates' prelude reads no state, so that it is computed once per instant for
 //!   every iterate of the integrator; what the members share that reads the global
@@ -45,9 +45,13 @@
 //! stage) if it also reads the member (its index, parameters, states, runtime
 //! values), 1 (the motion) for such a node of the reaction solve that reads no
 //! acceleration, and for a node of the generalized forces that the motion holds; 3 if it reads reactions, friction or source weights, which change
-//! between the calls. A node's level is at least its operands'. A function computes
-//! its nodes at or above its level and reads the largest ones below it from the
-//! stages. Hoisting changes where a value is computed, never the value.
+//! between the calls. In the frame, 3 is also what reads the hydraulics (a load's
+//! pressures) and what one entity alone computes. A node's level is at least its
+//! operands'. A function computes its nodes at or above its level and reads the
+//! largest ones below it from the stages. Hoisting changes where an expression is
+//! computed, never the expression; a sum some of whose terms a stage holds may be
+//! added in another order, which can move its value in the last bits (the frame moved
+//! the bodies' motions so).
 
 use crate::dynamics::Dynamics;
 use crate::lower::Lowerer;
@@ -301,7 +305,8 @@ fn family_varies(cx: &Cx, s: &Sym, calls: Calls) -> Varies {
 /// prelude), 2 for what a member computes once per instant (its stage), 1 for the
 /// part of that which reads no acceleration in the reaction solve (its motion) and,
 /// in the rates, for what the members share that reads the global states (the
-/// states tier), 3 for what each call computes.
+/// states tier), 3 for what each call computes (in the frame, what reads the
+/// hydraulics; the caller moves there what one entity alone computes).
 fn family_levels(cx: &Cx, roots: &[NodeId], calls: Calls) -> HashMap<NodeId, u8> {
     let mut level = HashMap::new();
     for (n, v) in varies(cx, roots, calls) {
@@ -593,8 +598,9 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             let mut by_level = vec![BTreeSet::new(); 4];
             // The functions that read a member stage: the reaction blocks, sums and
             // friction, called for every solve at an instant, the rates, called for
-            // every iterate of the integrator, and the generalized forces, for every
-            // iterate of the accelerations. A Jacobian is assembled once per instant.
+            // every iterate of the integrator, the generalized forces, for every
+            // iterate of the accelerations, and the bodies, joints and loads, all of
+            // a member's at once. A Jacobian is assembled once per instant.
             let staged = calls != Calls::Once;
             let threshold = if staged { 3 } else { 1 };
             for x in &funcs {

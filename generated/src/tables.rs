@@ -169,10 +169,16 @@ pub struct Directions {
     held: [[f64; 3]; MAX_DIRECTIONS],
 }
 impl Directions {
-    /// The directions `dirs`, at most [`MAX_DIRECTIONS`] (a joint's, as the
-    /// model declares them).
+    /// The directions `dirs` (a joint's, as the model declares them).
+    ///
+    /// # Panics
+    /// More than [`MAX_DIRECTIONS`] of them, which no joint of the model has.
     #[must_use]
     pub fn new(dirs: &[[f64; 3]]) -> Directions {
+        assert!(
+            dirs.len() <= MAX_DIRECTIONS,
+            "{} directions, at most MAX_DIRECTIONS = {MAX_DIRECTIONS}", dirs.len()
+        );
         let mut held = [[0.0; 3]; MAX_DIRECTIONS];
         held[..dirs.len()].copy_from_slice(dirs);
         Directions {
@@ -6216,10 +6222,15 @@ impl Frame {
     /// The `Vars` an entity reads the frame through.
     #[must_use]
     pub fn vars(&self) -> Vars<'_> {
+        self.with(Vars::EMPTY)
+    }
+    /// `v` (a member's hydraulics, say) with this frame.
+    #[must_use]
+    pub fn with<'a>(&'a self, v: Vars<'a>) -> Vars<'a> {
         Vars {
             frame_prelude: &self.prelude,
             frame_member: &self.member,
-            ..Vars::EMPTY
+            ..v
         }
     }
 }
@@ -6237,12 +6248,7 @@ impl LoadInfo {
     #[must_use]
     pub fn eval_at(&self, p: &Params, q: &Coords, v: &Vars, i: usize) -> LoadValue {
         let frame = Frame::of(p, q, self.family, i);
-        let v = Vars {
-            frame_prelude: &frame.prelude,
-            frame_member: &frame.member,
-            ..*v
-        };
-        (self.eval)(p, q, &v, i)
+        (self.eval)(p, q, &frame.with(*v), i)
     }
 }
 impl JointInfo {

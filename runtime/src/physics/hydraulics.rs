@@ -495,7 +495,8 @@ impl<'a> System<'a> {
     }
 
     /// The coordinates and the runtime-function values the hydraulics read at
-    /// `(t, x)`, from the cache when the coordinates are the last ones asked for.
+    /// `(t, x)`, from the cache when the time and the coordinates are the last ones
+    /// asked for (without free coordinates, the time alone).
     fn at(&self, t: f64, x: &[f64]) -> Ref<'_, AtTime> {
         self.at_with(t, x, false)
     }

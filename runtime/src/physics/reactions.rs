@@ -722,7 +722,8 @@ impl<'a> Snapshot<'a> {
         (family, global)
     }
 
-    /// The instances of body or joint family `family`: one for a global entity.
+    /// The instances of a body's, joint's or load's family `family`: one for a
+    /// global entity.
     fn instances(&self, family: Option<usize>) -> Vec<Option<&Member<'a>>> {
         match family {
             None => vec![None],
@@ -864,11 +865,7 @@ impl<'a> Snapshot<'a> {
         let mut at = generated::Frame::UNSET;
         let mut fill = |at: &generated::Frame, member: Option<&Member<'a>>| {
             let (family, i) = member.map_or((None, 0), |m| (Some(m.family), m.index));
-            let v = Vars {
-                frame_prelude: &at.prelude,
-                frame_member: &at.member,
-                ..member.map_or_else(|| self.global_vars(), |m| self.member_vars(m))
-            };
+            let v = at.with(member.map_or_else(|| self.global_vars(), |m| self.member_vars(m)));
             for (b, body) in BODIES
                 .iter()
                 .enumerate()
@@ -906,7 +903,8 @@ impl<'a> Snapshot<'a> {
     }
 
     /// The balance of the moving assembly against the case, the friction's power and
-    /// the constraints' power, from one frame of the bodies' motions and the joints' geometry.
+    /// the constraints' power, from one frame of the bodies' motions, the joints'
+    /// geometry and the loads.
     pub fn checks(&self, lam: &Solved) -> Checks {
         let frame = self.frame();
         Checks {

@@ -279,11 +279,7 @@ fn a_member_s_frame_gives_each_entity_its_own_motion() {
             ext_global: &ug,
             ..generated::Vars::EMPTY
         };
-        let v = generated::Vars {
-            frame_prelude: &at.prelude,
-            frame_member: &at.member,
-            ..hydraulics
-        };
+        let v = at.with(hydraulics);
         for load in LOADS.iter().filter(|l| l.family == Some(f)) {
             let (a, b) = (
                 (load.eval)(&p, &q, &v, i),

@@ -73,7 +73,13 @@ impl RustFiles<'_> {
                 /// The `Vars` an entity reads the frame through.
                 #[must_use]
                 pub fn vars(&self) -> Vars<'_> {
-                    Vars { frame_prelude: &self.prelude, frame_member: &self.member, ..Vars::EMPTY }
+                    self.with(Vars::EMPTY)
+                }
+
+                /// `v` (a member's hydraulics, say) with this frame.
+                #[must_use]
+                pub fn with<'a>(&'a self, v: Vars<'a>) -> Vars<'a> {
+                    Vars { frame_prelude: &self.prelude, frame_member: &self.member, ..v }
                 }
             }
 
@@ -92,8 +98,7 @@ impl RustFiles<'_> {
                 #[must_use]
                 pub fn eval_at(&self, p: &Params, q: &Coords, v: &Vars, i: usize) -> LoadValue {
                     let frame = Frame::of(p, q, self.family, i);
-                    let v = Vars { frame_prelude: &frame.prelude, frame_member: &frame.member, ..*v };
-                    (self.eval)(p, q, &v, i)
+                    (self.eval)(p, q, &frame.with(*v), i)
                 }
             }
 

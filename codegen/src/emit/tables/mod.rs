@@ -16,6 +16,22 @@ use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 impl RustFiles<'_> {
+    /// The `Vars` argument of an entity's table entry: `v` if its call reads the
+    /// hydraulics or a stage (a member's frame), else `_`.
+    fn vars_binding(&self, f: &crate::plan::Function) -> TokenStream {
+        let stages = self
+            .plan
+            .stages
+            .reads
+            .get(&f.name)
+            .is_some_and(|r| !r.is_empty());
+        if stages || !matches!(f.signature, Signature::Kinematic(_)) {
+            quote!(v)
+        } else {
+            quote!(_)
+        }
+    }
+
     /// `lib.rs`: the crate docs and its modules. The modules are prettyplease's
     /// formatting, so rustfmt is told to leave them alone; this file is formatted the
     /// same by both.
@@ -108,7 +124,7 @@ impl RustFiles<'_> {
                 } else {
                     quote!(crate::#mass(p, q))
                 };
-                let v = frame_vars(f);
+                let v = self.vars_binding(f);
                 quote!(BodyInfo { #common motion: |p, q, #v, #i| #call, mass: |p, q, #i| #mass })
             })
             .collect();
@@ -161,7 +177,7 @@ impl RustFiles<'_> {
                     None => quote!(None),
                 };
                 let drives = joint.drives.is_some();
-                let v = frame_vars(f);
+                let v = self.vars_binding(f);
                 quote!(JointInfo { #common from: #from, to: #to, drives: #drives, friction: #friction, geometry: |p, q, #v, #i| {
                     let (at, force, moment) = #call;
                     JointGeometry { at, force: Directions::new(&force), moment: Directions::new(&moment) }
@@ -169,16 +185,17 @@ impl RustFiles<'_> {
             })
             .collect();
         let loads: Vec<_> = entry(Kind::Load)
-            .map(|(f, common, _, index)| {
+            .map(|(f, common, call, index)| {
                 let load = model
                     .loads
                     .iter()
                     .find(|l| l.name == f.entity)
                     .expect("a load");
                 let body = body_index(load.body);
-                // A member's load reads its frame from `v`.
+                // A member's load reads its frame, and its hydraulics if it has any,
+                // from `v`.
                 let (call, i, v) = match f.family {
-                    Some(_) => (self.call(&f.name, None), index, quote!(v)),
+                    Some(_) => (call, index, self.vars_binding(f)),
                     None => dynamic_call(f),
                 };
                 quote!(LoadInfo { #common body: #body, eval: |p, q, #v, #i| {
@@ -301,16 +318,6 @@ impl RustFiles<'_> {
             &["Support types and the tables of the model's entities.".to_string()],
             quote!(),
         )
-    }
-}
-
-/// The `Vars` argument of a body's or joint's table entry: a member's reads its
-/// frame, a global entity's nothing.
-fn frame_vars(f: &crate::plan::Function) -> TokenStream {
-    if f.family.is_some() {
-        quote!(v)
-    } else {
-        quote!(_)
     }
 }
 

@@ -184,10 +184,13 @@ pub(super) fn support_types() -> TokenStream {
         }
 
         impl Directions {
-            /// The directions `dirs`, at most [`MAX_DIRECTIONS`] (a joint's, as the
-            /// model declares them).
+            /// The directions `dirs` (a joint's, as the model declares them).
+            ///
+            /// # Panics
+            /// More than [`MAX_DIRECTIONS`] of them, which no joint of the model has.
             #[must_use]
             pub fn new(dirs: &[[f64; 3]]) -> Directions {
+                assert!(dirs.len() <= MAX_DIRECTIONS, "{} directions, at most MAX_DIRECTIONS = {MAX_DIRECTIONS}", dirs.len());
                 let mut held = [[0.0; 3]; MAX_DIRECTIONS];
                 held[..dirs.len()].copy_from_slice(dirs);
                 Directions { len: dirs.len(), held }
