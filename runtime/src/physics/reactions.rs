@@ -722,23 +722,12 @@ impl<'a> Snapshot<'a> {
         (family, global)
     }
 
-    /// The instances of a body's, joint's or load's family `family`: one for a
-    /// global entity.
-    fn instances(&self, family: Option<usize>) -> Vec<Option<&Member<'a>>> {
-        match family {
-            None => vec![None],
-            Some(f) => self
-                .members
-                .iter()
-                .filter(|m| m.family == f)
-                .map(Some)
-                .collect(),
-        }
-    }
-
-    /// The terms acting on body `b` (member `index`): joint components with the
-    /// side's sign, loads.
-    fn terms_on(&self, b: usize, index: Option<usize>, lam: &Solved) -> Vec<Term> {
+    /// The terms acting on body `b` (member `index`) at `frame`: joint components
+    /// with the side's sign, loads.
+    fn terms_on(&self, frame: &Frame, b: usize, index: Option<usize>, lam: &Solved) -> Vec<Term> {
+        // A family entity on a family body acts on its own member only.
+        let acts =
+            |family: Option<usize>, i: usize| family.is_none() || index.is_none_or(|k| k == i);
         let mut out = Vec::new();
         for (j, joint) in JOINTS.iter().enumerate() {
             let Span { first, n, n_force } = span_of(j);
@@ -749,14 +738,11 @@ impl<'a> Snapshot<'a> {
             } else {
                 continue;
             };
-            for inst in self.instances(joint.family) {
-                // A family joint on a family body acts on its own member only.
-                let i = inst.map_or(0, |m| m.index);
-                if joint.family.is_some() && index.is_some() && index != Some(i) {
-                    continue;
-                }
-                let g = joint.geometry_at(self.p, &self.q, i);
-                let slice = lam.slice(joint.family, i);
+            for (i, g) in frame.geometry[j]
+                .iter()
+                .filter(|(i, _)| acts(joint.family, *i))
+            {
+                let slice = lam.slice(joint.family, *i);
                 if let Some(pos) = joint.friction {
                     out.push(Term {
                         at: g.at,
@@ -782,16 +768,13 @@ impl<'a> Snapshot<'a> {
                 }
             }
         }
-        for load in LOADS.iter().filter(|l| l.body == Some(b)) {
-            for inst in self.instances(load.family) {
-                let i = inst.map_or(0, |m| m.index);
-                if load.family.is_some() && index.is_some() && index != Some(i) {
-                    continue;
-                }
-                let v = inst.map_or_else(|| self.global_vars(), |m| self.member_vars(m));
-                let generated::LoadValue { at, force, moment } =
-                    load.eval_at(self.p, &self.q, &v, i);
-                out.push(Term { at, force, moment });
+        for (l, load) in LOADS.iter().enumerate().filter(|(_, l)| l.body == Some(b)) {
+            for (_, v) in frame.loads[l].iter().filter(|(i, _)| acts(load.family, *i)) {
+                out.push(Term {
+                    at: v.at,
+                    force: v.force,
+                    moment: v.moment,
+                });
             }
         }
         out
@@ -799,12 +782,12 @@ impl<'a> Snapshot<'a> {
 
     /// Every body's balance, each family body once per member.
     pub fn residuals(&self, lam: &Solved) -> Vec<Residual> {
+        let frame = self.frame();
         let mut out = Vec::new();
         for (b, body) in BODIES.iter().enumerate() {
-            for inst in self.instances(body.family) {
-                let i = inst.map(|m| m.index);
-                let m = body.motion_at(self.p, &self.q, i.unwrap_or(0));
-                let mp = (body.mass)(self.p, &self.q, i.unwrap_or(0));
+            for &(k, ref m) in &frame.motions[b] {
+                let i = body.family.map(|_| k);
+                let mp = (body.mass)(self.p, &self.q, k);
                 let c = m.r_cg;
                 let inertial = scale(mp.mass, m.a_cg);
                 let i_omega = mat_vec(&mp.inertia, m.omega_body);
@@ -819,7 +802,7 @@ impl<'a> Snapshot<'a> {
                 let mut moment = scale(-1.0, rate);
                 let mut fs = norm(mp.weight).max(norm(inertial));
                 let mut ms = norm(rate);
-                for t in self.terms_on(b, i, lam) {
+                for t in self.terms_on(&frame, b, i, lam) {
                     let lever = cross(sub(t.at, c), t.force);
                     force = add(force, t.force);
                     moment = add(moment, add(lever, t.moment));
@@ -881,7 +864,7 @@ impl<'a> Snapshot<'a> {
                 geometry[j].push((i, (joint.geometry)(p, q, &v, i)));
             }
             for (l, load) in LOADS.iter().enumerate().filter(|(_, l)| l.family == family) {
-                loads[l].push((load.eval)(p, q, &v, i));
+                loads[l].push((i, (load.eval)(p, q, &v, i)));
             }
         };
         fill(&at, None);
@@ -1057,7 +1040,7 @@ impl<'a> Snapshot<'a> {
                 }
             }
         }
-        for load in frame.loads.iter().flatten() {
+        for (_, load) in frame.loads.iter().flatten() {
             let generated::LoadValue {
                 at,
                 force: f,
@@ -1081,8 +1064,8 @@ struct Frame {
     motions: Vec<Vec<(usize, generated::BodyMotion)>>,
     /// `[joint]`: each instance's member index and geometry.
     geometry: Vec<Vec<(usize, generated::JointGeometry)>>,
-    /// `[load]`: each instance's value.
-    loads: Vec<Vec<generated::LoadValue>>,
+    /// `[load]`: each instance's member index and value.
+    loads: Vec<Vec<(usize, generated::LoadValue)>>,
 }
 
 impl Frame {
