@@ -6346,6 +6346,11 @@ pub struct FamilyReactions {
     pub n_friction: usize,
     /// Evaluates the friction slots.
     pub friction: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
+    /// The sources whose terms its blocks and sums hold, as indices into
+    /// [`SOURCES`], ascending: every term is weighted by its source, so a
+    /// solve whose weights are zero on all of them (another source's
+    /// share) leaves the member's reactions and sums at zero.
+    pub sources: &'static [usize],
 }
 /// The global reaction solve; reads the reaction sums from `v.lam_sums`.
 #[derive(Clone, Copy, Debug)]
@@ -6979,6 +6984,7 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
         first_sum: 0,
         n_sums: 18,
         n_friction: 18,
+        sources: &[0, 2, 5, 7, 8],
         prelude: |p, q, v, out| crate::prelude_i_reactions(
             p,
             q,

@@ -664,6 +664,12 @@ impl<'a> Snapshot<'a> {
         let mut terms = Vec::new();
         let each = self.family_members().zip(stages.members());
         for (((fr, m), (motion, member)), (_, _, lam)) in each.zip(&mut s.family) {
+            // Another source's share: the member's blocks and sums hold none of the
+            // weighted terms, and its reactions are zero.
+            if fr.sources.iter().all(|&k| weights[k] == 0.0) {
+                lam[..fr.reactions.len()].fill(0.0);
+                continue;
+            }
             let v = Vars {
                 sources: weights,
                 reactions_prelude: &stages.prelude,

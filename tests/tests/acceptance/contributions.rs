@@ -215,3 +215,75 @@ fn with_friction_the_shares_still_add_up_and_friction_has_one() {
         "friction's share of the input torque: {mean} N·m"
     );
 }
+
+/// A member's solve and sums with one source's weight alone are zero for every
+/// source the family does not list (`FamilyReactions::sources`), which is what lets
+/// the shares skip them; every source it lists moves some reaction or sum. At random
+/// coordinates, pressures, port areas and friction slots, members with their own
+/// parameters.
+#[test]
+fn a_family_s_blocks_hold_only_the_sources_it_lists() {
+    use bentaxis_tests::{Hydraulics, Rng, member_stages, preludes};
+    use generated::{Coords, FAMILY_REACTIONS, N_SOURCES, Vars};
+    let p = reference();
+    let mut rng = Rng::new(17);
+    for fr in &FAMILY_REACTIONS {
+        let mut moved = [false; N_SOURCES];
+        for _ in 0..4 {
+            let q = Coords {
+                phi: [
+                    rng.between(0.0, 6.3),
+                    rng.between(50.0, 300.0),
+                    rng.between(-1e3, 1e3),
+                ],
+                theta: [
+                    rng.between(0.0, 0.7),
+                    rng.between(-5.0, 5.0),
+                    rng.between(-100.0, 100.0),
+                ],
+            };
+            let h = Hydraulics::random(&mut rng);
+            let pre = preludes(&p, &q, &h.global, &[]);
+            for (k, i) in (1..=9).enumerate() {
+                let v = pre.vars(Vars {
+                    own: &h.own[k],
+                    global: &h.global,
+                    ext_own: &h.ext_own[k],
+                    ..Vars::EMPTY
+                });
+                let stages = member_stages(&p, &q, &v, fr.family, i);
+                let n = fr.reactions.len();
+                for s in 0..N_SOURCES {
+                    let mut weights = [0.0; N_SOURCES];
+                    weights[s] = 1.0;
+                    // The friction slots that follow the reactions, nonzero: only the
+                    // friction source's weight may carry them.
+                    let mut lam: Vec<f64> = (0..n + fr.n_friction)
+                        .map(|c| if c < n { 0.0 } else { rng.between(-50.0, 50.0) })
+                        .collect();
+                    let v = stages.vars(Vars {
+                        sources: &weights,
+                        ..v
+                    });
+                    (fr.solve)(&p, &q, &v, i, &mut lam).unwrap();
+                    let mut sums = vec![0.0; fr.n_sums];
+                    (fr.sums)(&p, &q, &Vars { lam_own: &lam, ..v }, i, &mut sums);
+                    let nonzero = lam[..n].iter().chain(&sums).any(|&x| x != 0.0);
+                    assert!(
+                        nonzero <= fr.sources.contains(&s),
+                        "source {} moves member {i}, and its family does not list it",
+                        SOURCES[s].name
+                    );
+                    moved[s] |= nonzero;
+                }
+            }
+        }
+        for &s in fr.sources {
+            assert!(
+                moved[s],
+                "source {} listed and never moves a member",
+                SOURCES[s].name
+            );
+        }
+    }
+}

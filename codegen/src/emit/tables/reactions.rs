@@ -66,6 +66,19 @@ impl RustFiles<'_> {
                 }
             };
             let member_stage = self.filler(Holder::Member(Group::Reactions), index, s.family);
+            // Every term of a balance is weighted by its source, so the blocks' right-hand
+            // sides and the sums vanish where these sources' weights do.
+            let held: Vec<&String> = s.blocks.iter().map(|b| &b.rhs).chain(s.sums.as_ref().map(|(name, _, _)| name)).collect();
+            let sources = self
+                .symbols_read(
+                    |f| held.contains(&&f.name),
+                    |sym| match sym {
+                        crate::sym::Sym::Source(k) => Some(*k as usize),
+                        _ => None,
+                    },
+                )
+                .into_iter()
+                .map(count);
             let (f, nr, first, n_sums, n_friction) = (count(f), count(s.n + nfr), count(first), count(n_sums), count(nfr));
             let ids = plan.layout.family_reactions[s.family?].iter().map(|&k| count(k));
             Some(quote!(FamilyReactions {
@@ -74,6 +87,7 @@ impl RustFiles<'_> {
                 first_sum: #first,
                 n_sums: #n_sums,
                 n_friction: #n_friction,
+                sources: &[#(#sources),*],
                 prelude: #prelude,
                 member_motion: #member_motion,
                 member_stage: #member_stage,
@@ -217,6 +231,11 @@ impl RustFiles<'_> {
                 pub n_friction: usize,
                 /// Evaluates the friction slots.
                 pub friction: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
+                /// The sources whose terms its blocks and sums hold, as indices into
+                /// [`SOURCES`], ascending: every term is weighted by its source, so a
+                /// solve whose weights are zero on all of them (another source's
+                /// share) leaves the member's reactions and sums at zero.
+                pub sources: &'static [usize],
             }
 
             /// The global reaction solve; reads the reaction sums from `v.lam_sums`.

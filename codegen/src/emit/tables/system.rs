@@ -7,7 +7,7 @@ use quote::{format_ident, quote};
 
 impl RustFiles<'_> {
     /// The symbols that the functions `keep` admits read, as `pick` numbers them.
-    fn symbols_read(
+    pub(super) fn symbols_read(
         &self,
         keep: impl Fn(&crate::plan::Function) -> bool,
         pick: impl Fn(&crate::sym::Sym) -> Option<usize>,
