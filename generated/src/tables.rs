@@ -2650,7 +2650,9 @@ pub struct FamilySystem {
     pub member_rates: MemberStageFn<RatesMember>,
     /// The member's initial states.
     pub init: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
-    /// The rates of the member's states and its sum terms.
+    /// The rates of the member's states into the first slice, and its sum
+    /// terms added to the family sums in the second (every slot, as
+    /// [`GlobalSystem::n_sums`] counts them) at the slots `sums` lists.
     pub rates: fn(&Params, &Coords, &Vars, usize, &mut [f64], &mut [f64]),
     /// The Jacobian blocks of the member's rates and sum terms.
     pub jacobian: fn(&Params, &Coords, &Vars, usize, &mut FamilyJacobian),
@@ -2816,7 +2818,9 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
                 i,
             );
             rates.copy_from_slice(&r);
-            sums.copy_from_slice(&s);
+            for (slot, term) in [0, 1, 2, 3, 4, 5, 6, 7, 8, 9].into_iter().zip(s) {
+                sums[slot] += term;
+            }
         },
         jacobian: |p, q, v, i, out| {
             let (a, b, c, d) = crate::family_i_jacobian(

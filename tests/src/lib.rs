@@ -156,6 +156,23 @@ pub fn member_stages(
     out
 }
 
+/// A member's rates and its sum terms, in the order of [`FamilySystem::sums`], through
+/// its family's table entry (which adds the terms into the family sums).
+///
+/// [`FamilySystem::sums`]: generated::FamilySystem::sums
+pub fn member_rates(
+    fs: &generated::FamilySystem,
+    p: &Params,
+    q: &Coords,
+    v: &generated::Vars,
+    i: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let g = generated::GLOBAL_SYSTEM.expect("a model with family sums has global states");
+    let (mut rates, mut sums) = (vec![0.0; fs.states.len()], vec![0.0; g.n_sums]);
+    (fs.rates)(p, q, v, i, &mut rates, &mut sums);
+    (rates, fs.sums.iter().map(|&s| sums[s]).collect())
+}
+
 /// The names of the case channels (`output case` in the model), in order.
 pub fn case_channel_names() -> Vec<&'static str> {
     generated::CASE_CHANNELS

@@ -190,9 +190,9 @@ pub struct System<'a> {
     last_reactions: RefCell<Option<Solved>>,
     /// Why the last evaluation of the rates failed.
     failure: RefCell<Option<Error>>,
-    /// A member's rates and sum terms while the sums are added up: refilled at every
+    /// A member's rates while the sums are added up: refilled at every
     /// right-hand side, whose allocations were a twentieth of its time.
-    scratch: RefCell<(Vec<f64>, Vec<f64>)>,
+    scratch: RefCell<Vec<f64>>,
     /// Each controlled coordinate's holding pressure at the start.
     biases: Vec<f64>,
     /// For each hydraulic state, whether the mechanics read it
@@ -301,7 +301,7 @@ impl<'a> System<'a> {
             tolerance: crate::physics::dynamics::ACCELERATION_TOLERANCE,
             last_reactions: RefCell::new(None),
             failure: RefCell::new(None),
-            scratch: RefCell::new((Vec::new(), Vec::new())),
+            scratch: RefCell::new(Vec::new()),
         };
         sys.biases = sys.holding_pressures()?;
         Ok(sys)
@@ -654,29 +654,25 @@ impl<'a> System<'a> {
         for fs in &FAMILY_SYSTEMS {
             (fs.states_rates)(self.p, q, &v, &mut states);
         }
-        let mut scratch = self.scratch.borrow_mut();
-        let (rates, terms) = &mut *scratch;
-        for (mi, m) in self.members.iter().enumerate() {
+        let mut rates = self.scratch.borrow_mut();
+        let shared = Vars {
+            global: xg,
+            ext_global: ug,
+            rates_prelude: prelude,
+            rates_states: &states,
+            ..Vars::EMPTY
+        };
+        for ((m, uf), stage) in self.members.iter().zip(&at.members).zip(stages) {
             let fs = self.family(m);
-            let uf = &at.members[mi];
-            let own = &x[m.offset..m.offset + fs.states.len()];
             let v = Vars {
-                own,
-                global: xg,
+                own: &x[m.offset..m.offset + fs.states.len()],
                 ext_own: uf,
-                ext_global: ug,
-                rates_prelude: prelude,
-                rates_member: &stages[mi],
-                rates_states: &states,
-                ..Vars::EMPTY
+                rates_member: stage,
+                ..shared
             };
             rates.resize(fs.states.len(), 0.0);
-            terms.resize(fs.sums.len(), 0.0);
-            (fs.rates)(self.p, q, &v, m.index, rates, terms);
-            for (k, &s) in fs.sums.iter().enumerate() {
-                sums[s] += terms[k];
-            }
-            each(m, rates);
+            (fs.rates)(self.p, q, &v, m.index, &mut rates, &mut sums);
+            each(m, &rates);
         }
         sums
     }

@@ -58,11 +58,10 @@ fn system(name: &str, p: &Params, q: &Coords, d: &Dynamic, i: usize) -> Vec<f64>
     let mut out;
     match name {
         "family_i_rates" => {
-            let (mut r, mut t) = (vec![0.0; no], vec![0.0; nt]);
             let v = d.family();
             let stage = member_stages(p, q, &v, fs.family, i);
             let v = stage.vars(v);
-            (fs.rates)(p, q, &v, i, &mut r, &mut t);
+            let (r, t) = bentaxis_tests::member_rates(fs, p, q, &v, i);
             out = r;
             out.extend(t);
         }

@@ -297,8 +297,7 @@ fn an_independent_evaluator_reproduces_the_compiled_code() {
         });
         let stage = bentaxis_tests::member_stages(&p, &q, &v, fs.family, i);
         let v = stage.vars(v);
-        let (mut r, mut t) = (vec![0.0; 2], vec![0.0; fs.sums.len()]);
-        (fs.rates)(&p, &q, &v, i, &mut r, &mut t);
+        let (r, t) = bentaxis_tests::member_rates(fs, &p, &q, &v, i);
         close(
             &dag.function("family_i_rates", &values),
             &[r, t].concat(),

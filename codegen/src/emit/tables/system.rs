@@ -135,6 +135,18 @@ impl RustFiles<'_> {
                 self.filler(Holder::Prelude(Group::Jacobian), index, None),
                 self.filler(Holder::Member(Group::Rates), index, Some(f)),
             );
+            // Each term straight into its slot: the sums' loop over members then
+            // keeps no scratch of a member's terms.
+            let slots: Vec<_> = layout.family_sums[f].iter().map(|&k| count(k)).collect();
+            let add_terms = if slots.is_empty() {
+                quote!(let _ = s;)
+            } else {
+                quote! {
+                    for (slot, term) in [#(#slots),*].into_iter().zip(s) {
+                        sums[slot] += term;
+                    }
+                }
+            };
             let f = count(f);
             Some(quote!(FamilySystem {
                 family: #f,
@@ -152,7 +164,7 @@ impl RustFiles<'_> {
                 rates: |p, q, v, #i, rates, sums| {
                     let (r, s) = #rates_call;
                     rates.copy_from_slice(&r);
-                    sums.copy_from_slice(&s);
+                    #add_terms
                 },
                 jacobian: |p, q, v, #i, out| {
                     let (a, b, c, d) = #jacobian_call;
@@ -336,7 +348,9 @@ impl RustFiles<'_> {
                 pub member_rates: MemberStageFn<RatesMember>,
                 /// The member's initial states.
                 pub init: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
-                /// The rates of the member's states and its sum terms.
+                /// The rates of the member's states into the first slice, and its sum
+                /// terms added to the family sums in the second (every slot, as
+                /// [`GlobalSystem::n_sums`] counts them) at the slots `sums` lists.
                 pub rates: fn(&Params, &Coords, &Vars, usize, &mut [f64], &mut [f64]),
                 /// The Jacobian blocks of the member's rates and sum terms.
                 pub jacobian: fn(&Params, &Coords, &Vars, usize, &mut FamilyJacobian),
