@@ -109,6 +109,10 @@ pub struct Drive {
     expr: Expr,
     /// The factor from the expression's unit (rpm, deg) to SI.
     scale: f64,
+    /// The value at every time and speed, in SI, of an expression that reads
+    /// neither: evaluated once, where the integrator asks at every new time (and a
+    /// shaft's angle integrates its speed by five evaluations).
+    steady: Option<Jet>,
 }
 
 const FUNCTIONS: &[&str] = &[
@@ -147,40 +151,33 @@ impl Drive {
     fn checked_with(text: &str, scale: f64, names: &[(&str, &str)]) -> Result<Drive, Diagnostic> {
         let expr = parse_expression(text)?;
         check(&expr, names)?;
-        Ok(Drive { expr, scale })
+        Ok(Drive::of(expr, scale))
+    }
+
+    fn of(expr: Expr, scale: f64) -> Drive {
+        let mut d = Drive {
+            expr,
+            scale,
+            steady: None,
+        };
+        if !reads(&d.expr, "t") && !reads(&d.expr, "w") {
+            d.steady = Some(d.evaluated(0.0, f64::NAN));
+        }
+        d
     }
 
     /// Whether the expression reads the shaft speed `w` (only a command can).
     pub fn reads_speed(&self) -> bool {
-        fn reads(e: &Expr) -> bool {
-            match &e.kind {
-                ExprKind::Name(id) => id.name == "w",
-                ExprKind::Num { .. } => false,
-                ExprKind::Neg(a) => reads(a),
-                ExprKind::Bin { lhs, rhs, .. } => reads(lhs) || reads(rhs),
-                ExprKind::If {
-                    lhs,
-                    rhs,
-                    then,
-                    els,
-                    ..
-                } => [lhs, rhs, then, els].into_iter().any(|x| reads(x)),
-                ExprKind::Call { args, .. } => args.iter().any(reads),
-                ExprKind::Vector(_) | ExprKind::Member { .. } | ExprKind::In { .. } => false,
-            }
-        }
-        reads(&self.expr)
+        reads(&self.expr, "w")
     }
 
     /// A constant, in the unit `scale` converts to SI.
     pub fn constant(value: f64, scale: f64) -> Drive {
-        Drive {
-            expr: Expr {
-                kind: ExprKind::Num { value, unit: None },
-                span: model_dsl::Span::default(),
-            },
-            scale,
-        }
+        let expr = Expr {
+            kind: ExprKind::Num { value, unit: None },
+            span: model_dsl::Span::default(),
+        };
+        Drive::of(expr, scale)
     }
 
     /// The value and its two derivatives at time `t`, in SI.
@@ -193,6 +190,10 @@ impl Drive {
     /// (rad/s). The derivatives are those in `t` at that speed: the speed's own rate
     /// is the acceleration the command's controller is part of solving.
     pub fn at_speed(&self, t: f64, w: f64) -> Jet {
+        self.steady.unwrap_or_else(|| self.evaluated(t, w))
+    }
+
+    fn evaluated(&self, t: f64, w: f64) -> Jet {
         let j = eval(
             &self.expr,
             Env {
@@ -233,6 +234,25 @@ impl Drive {
             .zip(W)
             .map(|(x, w)| w * self.at(m + h * x).v)
             .sum::<f64>()
+    }
+}
+
+/// Whether `e` reads the variable `name`.
+fn reads(e: &Expr, name: &str) -> bool {
+    match &e.kind {
+        ExprKind::Name(id) => id.name == name,
+        ExprKind::Num { .. } => false,
+        ExprKind::Neg(a) => reads(a, name),
+        ExprKind::Bin { lhs, rhs, .. } => reads(lhs, name) || reads(rhs, name),
+        ExprKind::If {
+            lhs,
+            rhs,
+            then,
+            els,
+            ..
+        } => [lhs, rhs, then, els].into_iter().any(|x| reads(x, name)),
+        ExprKind::Call { args, .. } => args.iter().any(|a| reads(a, name)),
+        ExprKind::Vector(_) | ExprKind::Member { .. } | ExprKind::In { .. } => false,
     }
 }
 
@@ -600,6 +620,28 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("unknown name `w`"), "{e}");
+    }
+
+    /// An expression that reads neither the time nor the speed is evaluated once and
+    /// gives, at every time and speed, the bits its evaluation gives; one that reads
+    /// either is evaluated where it is asked.
+    #[test]
+    fn a_steady_drive_is_its_evaluation_everywhere() {
+        for (text, steady) in [
+            ("1500", true),
+            ("30*pi/180 + sqrt(2)", true),
+            ("if 1 < 2 then 3 else 4", true),
+            ("1500 + 0*t", false),
+        ] {
+            let d = Drive::parse(text, "test", 0.1047).unwrap();
+            assert_eq!(d.steady.is_some(), steady, "{text}");
+            for &(t, w) in &[(0.0, 0.0), (0.37, 120.0), (1e6, f64::NAN)] {
+                assert_eq!(d.at_speed(t, w), d.evaluated(t, w), "{text} at {t}");
+            }
+        }
+        let c = Drive::parse_command("2 + w", "c", 1.0).unwrap();
+        assert!(c.steady.is_none());
+        assert_eq!(c.at_speed(0.0, 5.0).v, 7.0);
     }
 
     #[test]

@@ -130,12 +130,15 @@ pub struct AtTime {
     /// The rates' prelude and each member's stage of its rates
     /// ([`FamilySystem::member_rates`]), filled by the first evaluation of the rates
     /// at this time: every later iterate reads them.
-    rates: RefCell<Option<RatesInstant>>,
+    rates: RefCell<RatesInstant>,
 }
 
-/// What the rates read that stays the same for every iterate at one time.
+/// What the rates read that stays the same for every iterate at one time, refilled
+/// in place at each new time.
 #[derive(Clone)]
 struct RatesInstant {
+    /// Whether the prelude and the stages are this time's.
+    filled: bool,
     /// Every family's prelude of the rates.
     prelude: RatesPrelude,
     /// Each member's stage of its rates.
@@ -531,7 +534,11 @@ impl<'a> System<'a> {
                 full,
                 global: Vec::new(),
                 members: vec![Vec::new(); self.members.len()],
-                rates: RefCell::new(None),
+                rates: RefCell::new(RatesInstant {
+                    filled: false,
+                    prelude: RatesPrelude::UNSET,
+                    members: vec![RatesMember::UNSET; self.members.len()],
+                }),
             });
             (a.t, a.q, a.full) = (t, q, full);
             let mut args = Vec::new();
@@ -539,7 +546,7 @@ impl<'a> System<'a> {
             for (m, out) in self.members.iter().zip(&mut a.members) {
                 self.member_externs(&q, m, full, &mut args, out);
             }
-            *a.rates.get_mut() = None;
+            a.rates.get_mut().filled = false;
         }
         Ref::map(self.at_time.borrow(), |a| a.as_ref().expect("just filled"))
     }
@@ -617,31 +624,30 @@ impl<'a> System<'a> {
         let (q, ug) = (&at.q, at.global.as_slice());
         let xg = &x[self.global_offset..self.free_offset];
         let mut sums = vec![0.0; self.global.n_sums];
-        let mut cached = at.rates.borrow_mut();
+        let mut instant = at.rates.borrow_mut();
         // The prelude and the member stages read no state: the same for every
         // iterate at this time.
-        let instant = cached.get_or_insert_with(|| {
-            let mut prelude = RatesPrelude::UNSET;
-            self.prelude(q, xg, ug, |fs| fs.prelude_rates, &mut prelude);
-            let members = self
-                .members
-                .iter()
-                .enumerate()
-                .map(|(mi, m)| {
-                    let v = Vars {
-                        global: xg,
-                        ext_own: &at.members[mi],
-                        ext_global: ug,
-                        rates_prelude: &prelude,
-                        ..Vars::EMPTY
-                    };
-                    let mut stage = RatesMember::UNSET;
-                    (self.family(m).member_rates)(self.p, q, &v, m.index, &mut stage);
-                    stage
-                })
-                .collect();
-            RatesInstant { prelude, members }
-        });
+        if !instant.filled {
+            let RatesInstant {
+                filled,
+                prelude,
+                members,
+            } = &mut *instant;
+            *prelude = RatesPrelude::UNSET;
+            self.prelude(q, xg, ug, |fs| fs.prelude_rates, prelude);
+            let v = Vars {
+                global: xg,
+                ext_global: ug,
+                rates_prelude: prelude,
+                ..Vars::EMPTY
+            };
+            for ((m, uf), stage) in self.members.iter().zip(&at.members).zip(members) {
+                let v = Vars { ext_own: uf, ..v };
+                *stage = RatesMember::UNSET;
+                (self.family(m).member_rates)(self.p, q, &v, m.index, stage);
+            }
+            *filled = true;
+        }
         let (prelude, stages) = (&instant.prelude, &instant.members);
         // What the members share that reads the global states, at every iterate.
         let mut states = RatesStates::UNSET;
