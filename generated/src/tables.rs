@@ -6343,7 +6343,9 @@ pub struct FamilyReactions {
     pub member_stage: MemberStageFn<ReactionsMember>,
     /// Fills the member's reaction slice; reads `v.reactions_member`.
     pub solve: MemberSolve,
-    /// The member's terms of the reaction sums; reads `v.lam_own`.
+    /// Adds the member's terms of the reaction sums into the sums (every
+    /// slot, as [`GlobalReactions::n_sums`] counts them) at `first_sum` on;
+    /// reads `v.lam_own`.
     pub sums: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
     /// The friction slots, which follow the reactions in the member's
     /// slice, and the function that evaluates them from `v.lam_own`.
@@ -7055,10 +7057,11 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
                 .expect("a slice of the family's reaction count");
             crate::reactions_i(p, q, v, i, lam)
         },
-        sums: |p, q, v, i, out| {
-            out
-                .copy_from_slice(
-                    &crate::reaction_sums_i(
+        sums: |p, q, v, i, sums| {
+            for (slot, term) in sums[0..18]
+                .iter_mut()
+                .zip(
+                    crate::reaction_sums_i(
                         p,
                         q,
                         v.own,
@@ -7073,6 +7076,9 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
                         i,
                     ),
                 )
+            {
+                *slot += term;
+            }
         },
     },
 ];

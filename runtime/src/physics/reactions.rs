@@ -661,7 +661,6 @@ impl<'a> Snapshot<'a> {
     ) -> Result<(), Singular> {
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
         s.sums.iter_mut().for_each(|x| *x = 0.0);
-        let mut terms = Vec::new();
         let each = self.family_members().zip(stages.members());
         for (((fr, m), (motion, member)), (_, _, lam)) in each.zip(&mut s.family) {
             // Another source's share: the member's blocks and sums hold none of the
@@ -678,13 +677,8 @@ impl<'a> Snapshot<'a> {
                 ..self.member_vars(m)
             };
             (fr.solve)(self.p, &self.q, &v, m.index, lam)?;
-            terms.clear();
-            terms.resize(fr.n_sums, 0.0);
             let v = Vars { lam_own: lam, ..v };
-            (fr.sums)(self.p, &self.q, &v, m.index, &mut terms);
-            for (k, t) in terms.iter().enumerate() {
-                s.sums[fr.first_sum + k] += t;
-            }
+            (fr.sums)(self.p, &self.q, &v, m.index, &mut s.sums);
         }
         let v = Vars {
             lam_sums: &s.sums,

@@ -266,7 +266,7 @@ fn a_family_s_blocks_hold_only_the_sources_it_lists() {
                         ..v
                     });
                     (fr.solve)(&p, &q, &v, i, &mut lam).unwrap();
-                    let mut sums = vec![0.0; fr.n_sums];
+                    let mut sums = vec![0.0; fr.first_sum + fr.n_sums];
                     (fr.sums)(&p, &q, &Vars { lam_own: &lam, ..v }, i, &mut sums);
                     let nonzero = lam[..n].iter().chain(&sums).any(|&x| x != 0.0);
                     assert!(

@@ -43,7 +43,15 @@ impl RustFiles<'_> {
             let (sums, first, n_sums) = match &s.sums {
                 Some((name, first, n)) => {
                     let call = self.call(name, None);
-                    (quote!(|p, q, v, #i, out| out.copy_from_slice(&#call)), *first, *n)
+                    let (from, to) = (count(*first), count(first + n));
+                    let add = quote! {
+                        |p, q, v, #i, sums| {
+                            for (slot, term) in sums[#from..#to].iter_mut().zip(#call) {
+                                *slot += term;
+                            }
+                        }
+                    };
+                    (add, *first, *n)
                 }
                 None => (quote!(|_, _, _, _, _| {}), 0, 0),
             };
@@ -224,7 +232,9 @@ impl RustFiles<'_> {
                 pub member_stage: MemberStageFn<ReactionsMember>,
                 /// Fills the member's reaction slice; reads `v.reactions_member`.
                 pub solve: MemberSolve,
-                /// The member's terms of the reaction sums; reads `v.lam_own`.
+                /// Adds the member's terms of the reaction sums into the sums (every
+                /// slot, as [`GlobalReactions::n_sums`] counts them) at `first_sum` on;
+                /// reads `v.lam_own`.
                 pub sums: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
                 /// The friction slots, which follow the reactions in the member's
                 /// slice, and the function that evaluates them from `v.lam_own`.
