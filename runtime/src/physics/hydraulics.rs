@@ -1048,22 +1048,21 @@ impl<'a> System<'a> {
         };
         let mut shares = Vec::new();
         if !shares_of.is_empty() {
-            let split = snapshot
-                .shares_staged(&lam, &stages)
+            snapshot
+                .each_share(&lam, &stages, |k, share| {
+                    let mut weights = [0.0; generated::N_SOURCES];
+                    weights[k] = 1.0;
+                    shares.push(
+                        shares_of
+                            .iter()
+                            .map(|&o| match global_output(o, share, &weights) {
+                                generated::OutputValue::Scalar(x) => x,
+                                _ => f64::NAN,
+                            })
+                            .collect(),
+                    );
+                })
                 .map_err(|e| reactions_failed(&at, e.into()))?;
-            for (k, share) in split.iter().enumerate() {
-                let mut weights = [0.0; generated::N_SOURCES];
-                weights[k] = 1.0;
-                shares.push(
-                    shares_of
-                        .iter()
-                        .map(|&o| match global_output(o, share, &weights) {
-                            generated::OutputValue::Scalar(x) => x,
-                            _ => f64::NAN,
-                        })
-                        .collect(),
-                );
-            }
         }
         // Only a free run's energy balance reads the kinetic energy, and its inertia
         // costs a tenth of a sample.

@@ -371,7 +371,7 @@ impl Stages<'_> {
 
 impl<'a> Snapshot<'a> {
     /// Every stage of the reaction solve at this instant, for
-    /// [`Snapshot::solve_staged`] and [`Snapshot::shares_staged`].
+    /// [`Snapshot::solve_staged`] and [`Snapshot::each_share`].
     pub fn stages(&self) -> Stages<'static> {
         let prelude = self.prelude();
         let motions = self.member_motions(&prelude);
@@ -621,34 +621,42 @@ impl<'a> Snapshot<'a> {
     /// # Errors
     /// A block whose pivot vanishes (it would have in `total`'s solve too).
     pub fn shares(&self, total: &Solved) -> Result<Vec<Solved>, Singular> {
-        self.shares_staged(total, &self.stages())
+        let mut out = Vec::with_capacity(N_SOURCES);
+        self.each_share(total, &self.stages(), |_, share| out.push(share.clone()))?;
+        Ok(out)
     }
 
     /// As [`Snapshot::shares`], with this snapshot's `stages` computed once by the
-    /// caller (for `total`'s solve too).
+    /// caller (for `total`'s solve too): `each` is handed each source's index and
+    /// share in turn, all solved in one scratch copy of `total`.
     ///
     /// # Errors
     /// As [`Snapshot::shares`].
-    pub fn shares_staged(&self, total: &Solved, stages: &Stages) -> Result<Vec<Solved>, Singular> {
-        (0..N_SOURCES)
-            .map(|k| {
-                let mut weights = [0.0; N_SOURCES];
-                weights[k] = 1.0;
-                // The reactions start from zero: a block's right-hand side is its
-                // rows at the slice's values, less its unknowns' part, and starting
-                // from `total` would leave its round-off in the share.
-                let mut s = total.clone();
-                for ((fr, _), (_, _, lam)) in self.family_members().zip(&mut s.family) {
-                    lam[..fr.reactions.len()].iter_mut().for_each(|x| *x = 0.0);
-                }
-                let gr = GLOBAL_REACTIONS.expect("a model with joints");
-                s.global[..gr.reactions.len()]
-                    .iter_mut()
-                    .for_each(|x| *x = 0.0);
-                self.solve_weighted(&mut s, &weights, stages)?;
-                Ok(s)
-            })
-            .collect()
+    pub fn each_share(
+        &self,
+        total: &Solved,
+        stages: &Stages,
+        mut each: impl FnMut(usize, &Solved),
+    ) -> Result<(), Singular> {
+        let gr = GLOBAL_REACTIONS.expect("a model with joints");
+        let mut s = total.clone();
+        for k in 0..N_SOURCES {
+            let mut weights = [0.0; N_SOURCES];
+            weights[k] = 1.0;
+            // The reactions start from zero: a block's right-hand side is its rows
+            // at the slice's values, less its unknowns' part, and starting from
+            // `total` (or the last share) would leave its round-off in the share.
+            // The friction after them stays `total`'s.
+            for ((fr, _), (_, _, lam)) in self.family_members().zip(&mut s.family) {
+                lam[..fr.reactions.len()].iter_mut().for_each(|x| *x = 0.0);
+            }
+            s.global[..gr.reactions.len()]
+                .iter_mut()
+                .for_each(|x| *x = 0.0);
+            self.solve_weighted(&mut s, &weights, stages)?;
+            each(k, &s);
+        }
+        Ok(())
     }
 
     /// One pass of the blocks, with the friction in the slices and each source's
