@@ -977,6 +977,10 @@ impl<'a> Snapshot<'a> {
 
     fn friction_power_in(&self, frame: &Frame, lam: &Solved) -> f64 {
         let mut total = 0.0;
+        // Without friction every slot is zero, and so is each term.
+        if !self.friction {
+            return total;
+        }
         for (j, joint) in JOINTS.iter().enumerate() {
             let Some(pos) = joint.friction else {
                 continue;
