@@ -662,11 +662,8 @@ impl<'a> System<'a> {
         }
         let mut rates = self.scratch.borrow_mut();
         let shared = Vars {
-            global: xg,
-            ext_global: ug,
-            rates_prelude: prelude,
             rates_states: &states,
-            ..Vars::EMPTY
+            ..v
         };
         for ((m, uf), stage) in self.members.iter().zip(&at.members).zip(stages) {
             let fs = self.family(m);
