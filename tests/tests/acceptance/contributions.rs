@@ -223,25 +223,14 @@ fn with_friction_the_shares_still_add_up_and_friction_has_one() {
 /// parameters.
 #[test]
 fn a_family_s_blocks_hold_only_the_sources_it_lists() {
-    use bentaxis_tests::{Hydraulics, Rng, member_stages, preludes};
-    use generated::{Coords, FAMILY_REACTIONS, N_SOURCES, Vars};
+    use bentaxis_tests::{Hydraulics, Rng, member_stages, preludes, random_coords};
+    use generated::{FAMILY_REACTIONS, N_SOURCES, Vars};
     let p = reference();
     let mut rng = Rng::new(17);
     for fr in &FAMILY_REACTIONS {
         let mut moved = [false; N_SOURCES];
         for _ in 0..4 {
-            let q = Coords {
-                phi: [
-                    rng.between(0.0, 6.3),
-                    rng.between(50.0, 300.0),
-                    rng.between(-1e3, 1e3),
-                ],
-                theta: [
-                    rng.between(0.0, 0.7),
-                    rng.between(-5.0, 5.0),
-                    rng.between(-100.0, 100.0),
-                ],
-            };
+            let q = random_coords(&mut rng);
             let h = Hydraulics::random(&mut rng);
             let pre = preludes(&p, &q, &h.global, &[]);
             for (k, i) in (1..=9).enumerate() {
