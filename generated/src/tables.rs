@@ -2818,7 +2818,8 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
                 i,
             );
             rates.copy_from_slice(&r);
-            for (slot, term) in [0, 1, 2, 3, 4, 5, 6, 7, 8, 9].into_iter().zip(s) {
+            let terms: [f64; 10] = s;
+            for (slot, term) in [0, 1, 2, 3, 4, 5, 6, 7, 8, 9].into_iter().zip(terms) {
                 sums[slot] += term;
             }
         },
@@ -6322,7 +6323,7 @@ pub struct FamilyReactions {
     pub family: usize,
     /// Its components, as indices into [`REACTIONS`], in slice order.
     pub reactions: &'static [usize],
-    /// The reaction-sum slots its members add to.
+    /// The first reaction-sum slot its members add to.
     pub first_sum: usize,
     /// How many reaction-sum slots its members add to.
     pub n_sums: usize,
@@ -6353,9 +6354,10 @@ pub struct FamilyReactions {
     /// Evaluates the friction slots.
     pub friction: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
     /// The sources whose terms its blocks and sums hold, as indices into
-    /// [`SOURCES`], ascending: every term is weighted by its source, so a
-    /// solve whose weights are zero on all of them (another source's
-    /// share) leaves the member's reactions and sums at zero.
+    /// [`SOURCES`], ascending: the sources partition the terms and weigh
+    /// each, so another source's share (its weight 1, every other 0) leaves
+    /// the member's reactions and sums at zero. Empty for a model without
+    /// sources, whose terms all weigh 1.
     pub sources: &'static [usize],
 }
 /// The global reaction solve; reads the reaction sums from `v.lam_sums`.
@@ -7058,25 +7060,21 @@ pub static FAMILY_REACTIONS: [FamilyReactions; 1] = [
             crate::reactions_i(p, q, v, i, lam)
         },
         sums: |p, q, v, i, sums| {
-            for (slot, term) in sums[0..18]
-                .iter_mut()
-                .zip(
-                    crate::reaction_sums_i(
-                        p,
-                        q,
-                        v.own,
-                        v.global,
-                        v.ext_own,
-                        v.ext_global,
-                        v.lam_own,
-                        v.sources,
-                        &v.reactions_prelude.i,
-                        &v.reactions_motion.i,
-                        &v.reactions_member.i,
-                        i,
-                    ),
-                )
-            {
+            let terms: [f64; 18] = crate::reaction_sums_i(
+                p,
+                q,
+                v.own,
+                v.global,
+                v.ext_own,
+                v.ext_global,
+                v.lam_own,
+                v.sources,
+                &v.reactions_prelude.i,
+                &v.reactions_motion.i,
+                &v.reactions_member.i,
+                i,
+            );
+            for (slot, term) in sums[0..18].iter_mut().zip(terms) {
                 *slot += term;
             }
         },

@@ -167,8 +167,8 @@ pub fn member_rates(
     v: &generated::Vars,
     i: usize,
 ) -> (Vec<f64>, Vec<f64>) {
-    let g = generated::GLOBAL_SYSTEM.expect("a model with family sums has global states");
-    let (mut rates, mut sums) = (vec![0.0; fs.states.len()], vec![0.0; g.n_sums]);
+    let n_sums = generated::GLOBAL_SYSTEM.map_or(0, |g| g.n_sums);
+    let (mut rates, mut sums) = (vec![0.0; fs.states.len()], vec![0.0; n_sums]);
     (fs.rates)(p, q, v, i, &mut rates, &mut sums);
     (rates, fs.sums.iter().map(|&s| sums[s]).collect())
 }

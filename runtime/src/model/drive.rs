@@ -151,10 +151,10 @@ impl Drive {
     fn checked_with(text: &str, scale: f64, names: &[(&str, &str)]) -> Result<Drive, Diagnostic> {
         let expr = parse_expression(text)?;
         check(&expr, names)?;
-        Ok(Drive::of(expr, scale))
+        Ok(Drive::from_expr(expr, scale))
     }
 
-    fn of(expr: Expr, scale: f64) -> Drive {
+    fn from_expr(expr: Expr, scale: f64) -> Drive {
         let mut d = Drive {
             expr,
             scale,
@@ -177,7 +177,7 @@ impl Drive {
             kind: ExprKind::Num { value, unit: None },
             span: model_dsl::Span::default(),
         };
-        Drive::of(expr, scale)
+        Drive::from_expr(expr, scale)
     }
 
     /// The value and its two derivatives at time `t`, in SI.
@@ -635,8 +635,13 @@ mod tests {
         ] {
             let d = Drive::parse(text, "test", 0.1047).unwrap();
             assert_eq!(d.steady.is_some(), steady, "{text}");
+            let bits = |j: Jet| [j.v, j.d1, j.d2].map(f64::to_bits);
             for &(t, w) in &[(0.0, 0.0), (0.37, 120.0), (1e6, f64::NAN)] {
-                assert_eq!(d.at_speed(t, w), d.evaluated(t, w), "{text} at {t}");
+                assert_eq!(
+                    bits(d.at_speed(t, w)),
+                    bits(d.evaluated(t, w)),
+                    "{text} at {t}"
+                );
             }
         }
         let c = Drive::parse_command("2 + w", "c", 1.0).unwrap();

@@ -195,7 +195,7 @@ pub struct System<'a> {
     failure: RefCell<Option<Error>>,
     /// A member's rates while the sums are added up: refilled at every
     /// right-hand side, whose allocations were a twentieth of its time.
-    scratch: RefCell<Vec<f64>>,
+    member_rates: RefCell<Vec<f64>>,
     /// Each controlled coordinate's holding pressure at the start.
     biases: Vec<f64>,
     /// For each hydraulic state, whether the mechanics read it
@@ -304,7 +304,7 @@ impl<'a> System<'a> {
             tolerance: crate::physics::dynamics::ACCELERATION_TOLERANCE,
             last_reactions: RefCell::new(None),
             failure: RefCell::new(None),
-            scratch: RefCell::new(Vec::new()),
+            member_rates: RefCell::new(Vec::new()),
         };
         sys.biases = sys.holding_pressures()?;
         Ok(sys)
@@ -619,7 +619,7 @@ impl<'a> System<'a> {
     }
 
     /// Evaluates every member at `(t, x)`: the callback receives each member with its
-    /// coordinates and variables, and the sums are returned.
+    /// rates, and the family sums are returned.
     fn sums(&self, at: &AtTime, x: &[f64], mut each: impl FnMut(&Member, &[f64])) -> Vec<f64> {
         let (q, ug) = (&at.q, at.global.as_slice());
         let xg = &x[self.global_offset..self.free_offset];
@@ -660,7 +660,7 @@ impl<'a> System<'a> {
         for fs in &FAMILY_SYSTEMS {
             (fs.states_rates)(self.p, q, &v, &mut states);
         }
-        let mut rates = self.scratch.borrow_mut();
+        let mut rates = self.member_rates.borrow_mut();
         let shared = Vars {
             rates_states: &states,
             ..v
@@ -1046,13 +1046,11 @@ impl<'a> System<'a> {
         let mut shares = Vec::new();
         if !shares_of.is_empty() {
             snapshot
-                .each_share(&lam, &stages, |k, share| {
-                    let mut weights = [0.0; generated::N_SOURCES];
-                    weights[k] = 1.0;
+                .each_share(&lam, &stages, |_, weights, share| {
                     shares.push(
                         shares_of
                             .iter()
-                            .map(|&o| match global_output(o, share, &weights) {
+                            .map(|&o| match global_output(o, share, weights) {
                                 generated::OutputValue::Scalar(x) => x,
                                 _ => f64::NAN,
                             })

@@ -622,13 +622,14 @@ impl<'a> Snapshot<'a> {
     /// A block whose pivot vanishes (it would have in `total`'s solve too).
     pub fn shares(&self, total: &Solved) -> Result<Vec<Solved>, Singular> {
         let mut out = Vec::with_capacity(N_SOURCES);
-        self.each_share(total, &self.stages(), |_, share| out.push(share.clone()))?;
+        self.each_share(total, &self.stages(), |_, _, share| out.push(share.clone()))?;
         Ok(out)
     }
 
     /// As [`Snapshot::shares`], with this snapshot's `stages` computed once by the
-    /// caller (for `total`'s solve too): `each` is handed each source's index and
-    /// share in turn, all solved in one scratch copy of `total`.
+    /// caller (for `total`'s solve too): `each` is handed each source's index, its
+    /// weights (one 1, the others 0) and its share in turn, all solved in one scratch
+    /// copy of `total`.
     ///
     /// # Errors
     /// As [`Snapshot::shares`].
@@ -636,8 +637,11 @@ impl<'a> Snapshot<'a> {
         &self,
         total: &Solved,
         stages: &Stages,
-        mut each: impl FnMut(usize, &Solved),
+        mut each: impl FnMut(usize, &[f64], &Solved),
     ) -> Result<(), Singular> {
+        if N_SOURCES == 0 {
+            return Ok(());
+        }
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
         let mut s = total.clone();
         for k in 0..N_SOURCES {
@@ -654,7 +658,7 @@ impl<'a> Snapshot<'a> {
                 .iter_mut()
                 .for_each(|x| *x = 0.0);
             self.solve_weighted(&mut s, &weights, stages)?;
-            each(k, &s);
+            each(k, &weights, &s);
         }
         Ok(())
     }
@@ -669,11 +673,14 @@ impl<'a> Snapshot<'a> {
     ) -> Result<(), Singular> {
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
         s.sums.iter_mut().for_each(|x| *x = 0.0);
+        // A source's share (the whole solve weighs every source by 1, and a model
+        // without sources has no weights).
+        let share = weights.contains(&0.0);
         let each = self.family_members().zip(stages.members());
         for (((fr, m), (motion, member)), (_, _, lam)) in each.zip(&mut s.family) {
-            // Another source's share: the member's blocks and sums hold none of the
-            // weighted terms, and its reactions are zero.
-            if fr.sources.iter().all(|&k| weights[k] == 0.0) {
+            // Another source's share: the member's blocks and sums hold none of its
+            // terms, and its reactions are zero.
+            if share && fr.sources.iter().all(|&k| weights[k] == 0.0) {
                 lam[..fr.reactions.len()].fill(0.0);
                 continue;
             }
@@ -970,17 +977,18 @@ impl<'a> Snapshot<'a> {
 
     /// The power of every joint's friction: its force against the velocity of the
     /// second body's point relative to the first's, its moment against their relative
-    /// angular velocity. Negative: friction takes power out.
+    /// angular velocity. Negative: friction takes power out. Zero without friction,
+    /// `lam` being a solve of this snapshot's.
     pub fn friction_power(&self, lam: &Solved) -> f64 {
         self.friction_power_in(&self.frame(), lam)
     }
 
     fn friction_power_in(&self, frame: &Frame, lam: &Solved) -> f64 {
-        let mut total = 0.0;
-        // Without friction every slot is zero, and so is each term.
+        // Without friction a solve leaves every slot at zero, and each term is zero.
         if !self.friction {
-            return total;
+            return 0.0;
         }
+        let mut total = 0.0;
         for (j, joint) in JOINTS.iter().enumerate() {
             let Some(pos) = joint.friction else {
                 continue;

@@ -259,7 +259,7 @@ fn a_family_s_blocks_hold_only_the_sources_it_lists() {
                     (fr.sums)(&p, &q, &Vars { lam_own: &lam, ..v }, i, &mut sums);
                     let nonzero = lam[..n].iter().chain(&sums).any(|&x| x != 0.0);
                     assert!(
-                        nonzero <= fr.sources.contains(&s),
+                        !nonzero || fr.sources.contains(&s),
                         "source {} moves member {i}, and its family does not list it",
                         SOURCES[s].name
                     );

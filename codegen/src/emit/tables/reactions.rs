@@ -43,10 +43,12 @@ impl RustFiles<'_> {
             let (sums, first, n_sums) = match &s.sums {
                 Some((name, first, n)) => {
                     let call = self.call(name, None);
-                    let (from, to) = (count(*first), count(first + n));
+                    let (from, to, n_terms) = (count(*first), count(first + n), count(*n));
+                    // The terms' array has the slots' length: a mismatch fails to compile.
                     let add = quote! {
                         |p, q, v, #i, sums| {
-                            for (slot, term) in sums[#from..#to].iter_mut().zip(#call) {
+                            let terms: [f64; #n_terms] = #call;
+                            for (slot, term) in sums[#from..#to].iter_mut().zip(terms) {
                                 *slot += term;
                             }
                         }
@@ -74,8 +76,10 @@ impl RustFiles<'_> {
                 }
             };
             let member_stage = self.filler(Holder::Member(Group::Reactions), index, s.family);
-            // Every term of a balance is weighted by its source, so the blocks' right-hand
-            // sides and the sums vanish where these sources' weights do.
+            // A model that declares sources weighs every term of a balance by its
+            // source (they partition the terms), so the blocks' right-hand sides and the
+            // sums vanish where these sources' weights do. Without sources every term
+            // weighs 1 and the list is empty.
             let held: Vec<&String> = s.blocks.iter().map(|b| &b.rhs).chain(s.sums.as_ref().map(|(name, _, _)| name)).collect();
             let sources = self
                 .symbols_read(
@@ -211,7 +215,7 @@ impl RustFiles<'_> {
                 pub family: usize,
                 /// Its components, as indices into [`REACTIONS`], in slice order.
                 pub reactions: &'static [usize],
-                /// The reaction-sum slots its members add to.
+                /// The first reaction-sum slot its members add to.
                 pub first_sum: usize,
                 /// How many reaction-sum slots its members add to.
                 pub n_sums: usize,
@@ -242,9 +246,10 @@ impl RustFiles<'_> {
                 /// Evaluates the friction slots.
                 pub friction: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
                 /// The sources whose terms its blocks and sums hold, as indices into
-                /// [`SOURCES`], ascending: every term is weighted by its source, so a
-                /// solve whose weights are zero on all of them (another source's
-                /// share) leaves the member's reactions and sums at zero.
+                /// [`SOURCES`], ascending: the sources partition the terms and weigh
+                /// each, so another source's share (its weight 1, every other 0) leaves
+                /// the member's reactions and sums at zero. Empty for a model without
+                /// sources, whose terms all weigh 1.
                 pub sources: &'static [usize],
             }
 
