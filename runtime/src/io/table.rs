@@ -274,5 +274,6 @@ mod tests {
         assert_eq!(rows[1].get_long(1).unwrap(), 9);
         assert_eq!(rows[0].get_double(2).unwrap(), 0.1 + 0.2);
         assert_eq!(rows[1].get_double(2).unwrap(), -1e-300);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

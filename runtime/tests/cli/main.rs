@@ -46,9 +46,31 @@ fn refused(args: &[&str], needles: &[&str]) -> String {
     err
 }
 
+/// A path in the suite's scratch directory: one per test process under cargo's
+/// target directory (a run writes some 150 MB of run directories there), where the
+/// directories of earlier runs whose processes are gone are removed when it is made.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bentaxis-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    let dir = DIR.get_or_init(|| {
+        let base = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
+        let own = format!("cli-{}", std::process::id());
+        // Without /proc (not Linux) nothing tells a finished run from a running one.
+        let proc = std::path::Path::new("/proc");
+        if proc.join("self").exists() {
+            for entry in std::fs::read_dir(base).into_iter().flatten().flatten() {
+                let name = entry.file_name().to_string_lossy().into_owned();
+                let gone = name
+                    .strip_prefix("cli-")
+                    .is_some_and(|pid| !proc.join(pid).exists());
+                if gone && name != own {
+                    let _ = std::fs::remove_dir_all(entry.path());
+                }
+            }
+        }
+        let dir = base.join(own);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    });
     dir.join(name)
 }
 
