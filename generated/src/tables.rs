@@ -2819,8 +2819,8 @@ pub static FAMILY_SYSTEMS: [FamilySystem; 1] = [
             );
             rates.copy_from_slice(&r);
             let terms: [f64; 10] = s;
-            for (slot, term) in [0, 1, 2, 3, 4, 5, 6, 7, 8, 9].into_iter().zip(terms) {
-                sums[slot] += term;
+            for (slot, term) in sums[0..10].iter_mut().zip(terms) {
+                *slot += term;
             }
         },
         jacobian: |p, q, v, i, out| {

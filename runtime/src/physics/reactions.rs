@@ -652,11 +652,9 @@ impl<'a> Snapshot<'a> {
             // `total` (or the last share) would leave its round-off in the share.
             // The friction after them stays `total`'s.
             for ((fr, _), (_, _, lam)) in self.family_members().zip(&mut s.family) {
-                lam[..fr.reactions.len()].iter_mut().for_each(|x| *x = 0.0);
+                lam[..fr.reactions.len()].fill(0.0);
             }
-            s.global[..gr.reactions.len()]
-                .iter_mut()
-                .for_each(|x| *x = 0.0);
+            s.global[..gr.reactions.len()].fill(0.0);
             self.solve_weighted(&mut s, &weights, stages)?;
             each(k, &weights, &s);
         }

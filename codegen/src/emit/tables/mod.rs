@@ -321,6 +321,29 @@ impl RustFiles<'_> {
     }
 }
 
+/// Statements that add `terms` (an expression of an array of `slots.len()` floats, a
+/// member's terms) into `sums` at `slots`, in order: a member's table entry adds them
+/// itself, so that the loop over members keeps no scratch of them. The array is given
+/// the slots' length, so that a mismatch fails to compile.
+pub(super) fn add_into_sums(slots: &[usize], terms: TokenStream) -> TokenStream {
+    let count = proc_macro2::Literal::usize_unsuffixed;
+    let n = count(slots.len());
+    let into = match slots {
+        [] => return quote!(let _: [f64; 0] = #terms;),
+        [first, ..] if slots.windows(2).all(|w| w[1] == w[0] + 1) => {
+            let (from, to) = (count(*first), count(first + slots.len()));
+            quote!(sums[#from..#to].iter_mut())
+        }
+        _ => quote!([#(#slots),*].into_iter().map(|slot| &mut sums[slot])),
+    };
+    quote! {
+        let terms: [f64; #n] = #terms;
+        for (slot, term) in #into.zip(terms) {
+            *slot += term;
+        }
+    }
+}
+
 /// A body reference as the tables write it: `None` for the case, else the index into
 /// `BODIES`.
 pub(super) fn body_index(b: model_dsl::ir::BodyRef) -> TokenStream {

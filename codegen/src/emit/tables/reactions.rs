@@ -42,18 +42,9 @@ impl RustFiles<'_> {
             let i = format_ident!("{}", index);
             let (sums, first, n_sums) = match &s.sums {
                 Some((name, first, n)) => {
-                    let call = self.call(name, None);
-                    let (from, to, n_terms) = (count(*first), count(first + n), count(*n));
-                    // The terms' array has the slots' length: a mismatch fails to compile.
-                    let add = quote! {
-                        |p, q, v, #i, sums| {
-                            let terms: [f64; #n_terms] = #call;
-                            for (slot, term) in sums[#from..#to].iter_mut().zip(terms) {
-                                *slot += term;
-                            }
-                        }
-                    };
-                    (add, *first, *n)
+                    let slots: Vec<usize> = (*first..first + n).collect();
+                    let add = super::add_into_sums(&slots, self.call(name, None));
+                    (quote!(|p, q, v, #i, sums| { #add }), *first, *n)
                 }
                 None => (quote!(|_, _, _, _, _| {}), 0, 0),
             };
@@ -80,7 +71,12 @@ impl RustFiles<'_> {
             // source (they partition the terms), so the blocks' right-hand sides and the
             // sums vanish where these sources' weights do. Without sources every term
             // weighs 1 and the list is empty.
-            let held: Vec<&String> = s.blocks.iter().map(|b| &b.rhs).chain(s.sums.as_ref().map(|(name, _, _)| name)).collect();
+            let held: Vec<&String> = s
+                .blocks
+                .iter()
+                .map(|b| &b.rhs)
+                .chain(s.sums.as_ref().map(|(name, _, _)| name))
+                .collect();
             let sources = self
                 .symbols_read(
                     |f| held.contains(&&f.name),

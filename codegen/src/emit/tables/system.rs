@@ -135,21 +135,7 @@ impl RustFiles<'_> {
                 self.filler(Holder::Prelude(Group::Jacobian), index, None),
                 self.filler(Holder::Member(Group::Rates), index, Some(f)),
             );
-            // Each term straight into its slot: the sums' loop over members then
-            // keeps no scratch of a member's terms. The terms' array is given the
-            // slots' length, so that a mismatch fails to compile.
-            let slots: Vec<_> = layout.family_sums[f].iter().map(|&k| count(k)).collect();
-            let n_terms = count(slots.len());
-            let add_terms = if slots.is_empty() {
-                quote!(let _: [f64; 0] = s;)
-            } else {
-                quote! {
-                    let terms: [f64; #n_terms] = s;
-                    for (slot, term) in [#(#slots),*].into_iter().zip(terms) {
-                        sums[slot] += term;
-                    }
-                }
-            };
+            let add_terms = super::add_into_sums(&layout.family_sums[f], quote!(s));
             let f = count(f);
             Some(quote!(FamilySystem {
                 family: #f,
