@@ -240,3 +240,39 @@ pub fn coord_binding(name: &str, order: u32) -> String {
         k => format!("{name}_{}", "d".repeat(k as usize)),
     }
 }
+
+/// The names the emitted functions and closures bind beside a family's index, in
+/// the same parameter list or body: the parameters `p`, the coordinates `q`, the
+/// states, runtime values and stages (`xf`, `uf`, `pre`, `mem`, …), a member's own
+/// parameters (`own`). An index of one of these names
+/// would be bound twice, or shadowed before it is read. (`f` and `family` are the
+/// frame's support functions' arguments beside theirs, a member's index named `i`
+/// whatever the model calls it: listed, as the pump's index is `i`.) The test
+/// `naming::index_tests::an_index_is_bound_beside_none_of_these` keeps the list whole.
+pub const BESIDE_INDEX: &[&str] = &[
+    "f", "family", "gmo", "lam", "lf", "lg", "mem", "mot", "out", "own", "p", "pre", "q", "rates",
+    "rs", "stg", "sts", "sums", "uf", "ug", "v", "w", "xf", "xg",
+];
+
+/// The Rust name of family `f`'s index: the model's name (`i`), or, where the
+/// emitted code binds that name itself (a keyword, one of [`BESIDE_INDEX`], a
+/// coordinate's binding), the name with `_` appended until it is free, as a model
+/// quantity's is. The model's name stays in every name, document and listing built
+/// from it (`reactions_p`, `family p`); only the variable is renamed.
+pub fn index_ident(model: &model_dsl::ir::Model, f: usize) -> String {
+    let taken = |name: &str| {
+        is_keyword(name)
+            || BESIDE_INDEX.contains(&name)
+            || model.coords.iter().any(|c| {
+                (0..=crate::plan::MAX_COORD_ORDER).any(|k| coord_binding(&c.name, k) == name)
+            })
+    };
+    let mut name = model.families[f].index.clone();
+    while taken(&name) {
+        name.push('_');
+    }
+    name
+}
+
+#[cfg(test)]
+mod index_tests;

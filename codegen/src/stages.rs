@@ -504,6 +504,8 @@ fn family_groups<'p>(cx: &Cx<'p>, f: usize) -> Vec<(Group, Calls, Vec<&'p Functi
 struct Scope<'s> {
     family: usize,
     index: &'s str,
+    /// The index as the emitted code binds it, the holders' field for the family.
+    ident: &'s str,
     group: &'static str,
 }
 
@@ -521,7 +523,7 @@ impl Scope<'_> {
             function: format!("{prefix}_{index}_{group}"),
             type_name: format!("{}{}{}", camel(prefix), camel(index), camel(group)),
             holder,
-            field: index.to_string(),
+            field: self.ident.to_string(),
             family: Some(self.family),
             fields,
             names,
@@ -562,6 +564,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
         .collect();
     for f in 0..low.model.families.len() {
         let index = low.model.families[f].index.clone();
+        let ident = crate::naming::index_ident(low.model, f);
         // The reaction solve's motion, once found: the generalized forces read it too.
         let mut reactions_motion = None;
         for (kind, calls, funcs) in family_groups(&cx, f) {
@@ -628,6 +631,7 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             let scope = Scope {
                 family: f,
                 index: &index,
+                ident: &ident,
                 group,
             };
             let pre_stage = stages.stages.len();

@@ -39,7 +39,7 @@ pub fn call(input: &Input, name: &str, place: Option<&TokenStream>) -> TokenStre
     let out = || place.unwrap_or_else(|| panic!("the call of stage `{name}` names no place"));
     let index = f
         .family
-        .map(|fam| format_ident!("{}", input.low.model.families[fam].index));
+        .map(|fam| format_ident!("{}", crate::naming::index_ident(input.low.model, fam)));
     let i = index.iter();
     match f.signature {
         Signature::Kinematic(_) | Signature::Coefficients(_) => {

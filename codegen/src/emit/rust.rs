@@ -23,6 +23,7 @@ pub struct RustFiles<'p> {
     /// Whether each parameter is a family's, which each member may set on its own.
     own: Vec<bool>,
     coords: Vec<String>,
+    /// Each family's index as the emitted code binds it ([`crate::naming::index_ident`]).
     index: Vec<String>,
 }
 
@@ -103,7 +104,9 @@ impl<'p> RustFiles<'p> {
             params: model.params.iter().map(|p| p.name.clone()).collect(),
             own: model.params.iter().map(|p| p.family.is_some()).collect(),
             coords: model.coords.iter().map(|c| c.name.clone()).collect(),
-            index: model.families.iter().map(|f| f.index.clone()).collect(),
+            index: (0..model.families.len())
+                .map(|f| crate::naming::index_ident(model, f))
+                .collect(),
         }
     }
 
@@ -199,9 +202,9 @@ impl<'p> RustFiles<'p> {
         // shadowed by its value as a number.
         let uses_own = sched.uses_own(&self.own);
         if let (true, Some(fam)) = (uses_own, f.family) {
-            let id = &self.index[fam];
+            let (name, id) = (&self.plan.low.model.families[fam].index, &self.index[fam]);
             body.push_str(&format!(
-                "let {} = p.member_{id}({id});\n",
+                "let {} = p.member_{name}({id});\n",
                 super::expr::OWN
             ));
         }

@@ -309,7 +309,7 @@ pub fn driver(input: &super::Input, s: &ScopeSolve) -> TokenStream {
     let (name, what, index) = match s.family {
         Some(f) => {
             let index = &model.families[f].index;
-            let id = format_ident!("{}", index);
+            let id = format_ident!("{}", crate::naming::index_ident(model, f));
             (
                 format_ident!("reactions_{}", index),
                 format!("one member over `{index}`"),
@@ -422,7 +422,7 @@ pub fn factors(input: &super::Input, s: &ScopeSolve) -> TokenStream {
     let (what, index, motion) = match s.family {
         Some(f) => {
             let index = &input.low.model.families[f].index;
-            let id = format_ident!("{}", index);
+            let id = format_ident!("{}", crate::naming::index_ident(input.low.model, f));
             (
                 format!("one member over `{index}`"),
                 quote!(#id: usize),

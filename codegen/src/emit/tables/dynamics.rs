@@ -29,8 +29,10 @@ impl RustFiles<'_> {
             match s.family {
                 Some(f) => {
                     let f = count(f);
-                    let index =
-                        format_ident!("{}", model.families[s.family.expect("a family")].index);
+                    let index = format_ident!(
+                        "{}",
+                        crate::naming::index_ident(model, s.family.expect("a family"))
+                    );
                     let prelude =
                         self.filler(Holder::Prelude(Group::Dynamics), &index.to_string(), None);
                     let member_stage = self.filler(

@@ -11,9 +11,10 @@ impl RustFiles<'_> {
     /// `FAMILY_FRAMES` and `Frame`.
     pub(super) fn frame_tables(&self) -> TokenStream {
         let model = self.plan.low.model;
-        let families = model.families.iter().enumerate().map(|(f, fam)| {
-            let prelude = self.filler(Holder::Prelude(Group::Frame), &fam.index, None);
-            let member = self.filler(Holder::Member(Group::Frame), &fam.index, Some(f));
+        let families = (0..model.families.len()).map(|f| {
+            let field = crate::naming::index_ident(model, f);
+            let prelude = self.filler(Holder::Prelude(Group::Frame), &field, None);
+            let member = self.filler(Holder::Member(Group::Frame), &field, Some(f));
             quote!(FamilyFrame { prelude: #prelude, member: #member })
         });
         let nf = proc_macro2::Literal::usize_unsuffixed(model.families.len());

@@ -103,7 +103,7 @@ impl RustFiles<'_> {
                     let call = self.call(&f.name, None);
                     let index = match f.family {
                         Some(k) => {
-                            let id = format_ident!("{}", model.families[k].index);
+                            let id = format_ident!("{}", crate::naming::index_ident(model, k));
                             quote!(#id)
                         }
                         None => quote!(_),

@@ -39,7 +39,7 @@ impl RustFiles<'_> {
             let f = s.family?;
             let index = &model.families[f].index;
             let solve = format_ident!("reactions_{}", index);
-            let i = format_ident!("{}", index);
+            let i = format_ident!("{}", crate::naming::index_ident(model, f));
             let (sums, first, n_sums) = match &s.sums {
                 Some((name, first, n)) => {
                     let slots: Vec<usize> = (*first..first + n).collect();

@@ -14,7 +14,7 @@ impl RustFiles<'_> {
     /// arguments), or does nothing when no stage is held there.
     pub(super) fn filler(&self, holder: Holder, field: &str, member: Option<usize>) -> TokenStream {
         let index: Vec<_> = member
-            .map(|f| format_ident!("{}", self.plan.low.model.families[f].index))
+            .map(|f| format_ident!("{}", crate::naming::index_ident(self.plan.low.model, f)))
             .into_iter()
             .collect();
         match self.stage_call(holder, field) {

@@ -123,7 +123,7 @@ impl RustFiles<'_> {
                 &layout.family_externs[f],
             );
             let mechanics = self.read_by_mechanics(&layout.family_states[f]);
-            let i = format_ident!("{}", index);
+            let i = format_ident!("{}", crate::naming::index_ident(model, f));
             let (init_call, rates_call, jacobian_call) = (
                 self.call(&init.to_string(), None),
                 self.call(&rates.to_string(), None),
