@@ -9,7 +9,23 @@
 //! tracking) with 8-point Lagrange interpolation. [`refine`] fits a line that falls
 //! between bins.
 
-use realfft::RealFftPlanner;
+use realfft::{RealFftPlanner, RealToComplex};
+use std::cell::RefCell;
+use std::sync::Arc;
+
+thread_local! {
+    /// Each thread's planner, which keeps its plans by length: a plan computes its
+    /// twiddle factors (a sine and a cosine per point) and chooses its butterflies,
+    /// which cost more than a transform of the run's length. Every column's
+    /// spectrum, harmonics and spectrogram segment of one length takes the same
+    /// plan, so the same bits.
+    static PLANNER: RefCell<RealFftPlanner<f64>> = RefCell::new(RealFftPlanner::new());
+}
+
+/// The forward real transform of length `n`, planned once per thread.
+fn plan(n: usize) -> Arc<dyn RealToComplex<f64>> {
+    PLANNER.with(|planner| planner.borrow_mut().plan_fft_forward(n))
+}
 
 /// A spectral window.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -129,7 +145,7 @@ pub fn spectrum(x: &[f64], dt: f64, window: Window) -> Spectrum {
     let w = window.weights(n);
     let gain: f64 = w.iter().sum();
     let mut input: Vec<f64> = x.iter().zip(&w).map(|(a, b)| a * b).collect();
-    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+    let fft = plan(n);
     let mut out = fft.make_output_vec();
     fft.process(&mut input, &mut out)
         .expect("the buffers are the planner's own");
