@@ -4,7 +4,7 @@
 //! simple one a descriptive name (`sin_phi`, `cos_half_theta`, `rp_sq`); any other a
 //! hash of its content (`t_3fa2c`).
 
-use crate::sym::{F1, Graph, Node, NodeId, Sym};
+use crate::sym::{Graph, Node, NodeId, Sym};
 use std::collections::{BTreeSet, HashMap};
 
 /// Names nodes one by one, each after the nodes it reads, avoiding the names
@@ -125,7 +125,7 @@ fn descriptive_name(g: &Graph, n: NodeId, names: &HashMap<NodeId, String>) -> Op
         }
     };
     let name = match g.node(n) {
-        Node::F1(f, x) => format!("{}_{}", f1_word(*f), operand(*x)?),
+        Node::F1(f, x) => format!("{}_{}", f.name(), operand(*x)?),
         Node::Pow(b, e) => {
             let b = operand(*b)?;
             match g.as_const(*e)? {
@@ -150,21 +150,6 @@ fn descriptive_name(g: &Graph, n: NodeId, names: &HashMap<NodeId, String>) -> Op
         _ => return None,
     };
     (name.len() <= DESCRIPTIVE_MAX).then_some(name)
-}
-
-fn f1_word(f: F1) -> &'static str {
-    match f {
-        F1::Sin => "sin",
-        F1::Cos => "cos",
-        F1::Tan => "tan",
-        F1::Asin => "asin",
-        F1::Acos => "acos",
-        F1::Atan => "atan",
-        F1::Exp => "exp",
-        F1::Ln => "ln",
-        F1::Abs => "abs",
-        F1::Sign => "sign",
-    }
 }
 
 /// A temporary's name: `t_` and five hex digits of its content key. Two

@@ -170,32 +170,19 @@ impl RustRenderer<'_> {
             Node::Add(terms) => self.sum(terms),
             Node::Mul(factors) => self.product(factors, false),
             Node::Pow(b, e) => self.power(*b, *e),
+            // Rust's `signum` is ±1 at zero, the model's `sign` 0.
+            Node::F1(F1::Sign, x) => (
+                Doc::List {
+                    open: "crate::sign(".into(),
+                    items: vec![self.operand(*x).0],
+                    close: ")".into(),
+                    pad: false,
+                },
+                Prec::Postfix,
+            ),
             Node::F1(f, x) => {
                 let recv = self.receiver(*x);
-                let name = match f {
-                    F1::Sin => "sin",
-                    F1::Cos => "cos",
-                    F1::Tan => "tan",
-                    F1::Asin => "asin",
-                    F1::Acos => "acos",
-                    F1::Atan => "atan",
-                    F1::Exp => "exp",
-                    F1::Ln => "ln",
-                    F1::Abs => "abs",
-                    F1::Sign => {
-                        let arg = self.operand(*x).0;
-                        return (
-                            Doc::List {
-                                open: "crate::sign(".into(),
-                                items: vec![arg],
-                                close: ")".into(),
-                                pad: false,
-                            },
-                            Prec::Postfix,
-                        );
-                    }
-                };
-                self.method(recv, name, Vec::new())
+                self.method(recv, f.name(), Vec::new())
             }
             Node::F2(F2::Min, x, hi) if self.clamp_of(*x, *hi).is_some() => {
                 let (inner, lo) = self.clamp_of(*x, *hi).expect("checked");
@@ -206,12 +193,7 @@ impl RustRenderer<'_> {
             Node::F2(f, x, y) => {
                 let recv = self.receiver(*x);
                 let arg = self.operand(*y).0;
-                let name = match f {
-                    F2::Atan2 => "atan2",
-                    F2::Min => "min",
-                    F2::Max => "max",
-                };
-                self.method(recv, name, vec![arg])
+                self.method(recv, f.name(), vec![arg])
             }
             Node::Select(c, [a, b, t, e]) => {
                 let a = at_least(self.operand(*a), Prec::Add);

@@ -5,7 +5,7 @@ use super::Input;
 use super::layout::{self, Doc};
 use super::schedule::Schedule;
 use crate::plan::Ret;
-use crate::sym::{F1, F2, Graph, Node, NodeId, Sym};
+use crate::sym::{Graph, Node, NodeId, Sym};
 use std::collections::{BTreeSet, HashMap};
 use std::fmt::Write;
 
@@ -127,29 +127,8 @@ impl Text<'_> {
                     POW,
                 ),
             },
-            Node::F1(f, x) => {
-                let name = match f {
-                    F1::Sin => "sin",
-                    F1::Cos => "cos",
-                    F1::Tan => "tan",
-                    F1::Asin => "asin",
-                    F1::Acos => "acos",
-                    F1::Atan => "atan",
-                    F1::Exp => "exp",
-                    F1::Ln => "ln",
-                    F1::Abs => "abs",
-                    F1::Sign => "sign",
-                };
-                call(name, vec![self.operand(*x).0])
-            }
-            Node::F2(f, x, y) => {
-                let name = match f {
-                    F2::Atan2 => "atan2",
-                    F2::Min => "min",
-                    F2::Max => "max",
-                };
-                call(name, vec![self.operand(*x).0, self.operand(*y).0])
-            }
+            Node::F1(f, x) => call(f.name(), vec![self.operand(*x).0]),
+            Node::F2(f, x, y) => call(f.name(), vec![self.operand(*x).0, self.operand(*y).0]),
             Node::Select(c, [a, b, t, e]) => (
                 Doc::Chain {
                     first: Box::new(Doc::cat(vec![

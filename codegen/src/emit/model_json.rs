@@ -56,7 +56,7 @@
 
 use super::Input;
 use crate::plan::{Ret, Signature};
-use crate::sym::{Cmp, F1, F2, Graph, Node, NodeId, Sym};
+use crate::sym::{Cmp, Graph, Node, NodeId, Sym};
 use serde_json::{Value, json};
 use std::collections::{BTreeSet, HashMap};
 
@@ -169,17 +169,8 @@ pub fn model_json(plan: &Input, model_path: &str, stats: &HashMap<&str, super::S
             Node::Add(t) => json!([name, "add", refs(t)]),
             Node::Mul(t) => json!([name, "mul", refs(t)]),
             Node::Pow(b, e) => json!([name, "pow", id[b], id[e]]),
-            Node::F1(f, x) => json!([name, f1_name(*f), id[x]]),
-            Node::F2(f, x, y) => json!([
-                name,
-                match f {
-                    F2::Atan2 => "atan2",
-                    F2::Min => "min",
-                    F2::Max => "max",
-                },
-                id[x],
-                id[y]
-            ]),
+            Node::F1(f, x) => json!([name, f.name(), id[x]]),
+            Node::F2(f, x, y) => json!([name, f.name(), id[x], id[y]]),
             Node::Select(c, [a, b, t, e]) => json!([
                 name,
                 "select",
@@ -265,21 +256,6 @@ pub fn model_json(plan: &Input, model_path: &str, stats: &HashMap<&str, super::S
         nodes.join(",\n"),
         functions.join(",\n")
     )
-}
-
-fn f1_name(f: F1) -> &'static str {
-    match f {
-        F1::Sin => "sin",
-        F1::Cos => "cos",
-        F1::Tan => "tan",
-        F1::Asin => "asin",
-        F1::Acos => "acos",
-        F1::Atan => "atan",
-        F1::Exp => "exp",
-        F1::Ln => "ln",
-        F1::Abs => "abs",
-        F1::Sign => "sign",
-    }
 }
 
 fn symbol(plan: &Input, s: &Sym) -> Value {

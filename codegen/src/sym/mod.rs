@@ -102,6 +102,38 @@ pub enum F2 {
     Max,
 }
 
+impl F1 {
+    /// The function's name, as the model language, the listing, `model.json` and
+    /// Rust's `f64` methods (but for `sign`, which Rust calls `signum` with another
+    /// value at zero) write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            F1::Sin => "sin",
+            F1::Cos => "cos",
+            F1::Tan => "tan",
+            F1::Asin => "asin",
+            F1::Acos => "acos",
+            F1::Atan => "atan",
+            F1::Exp => "exp",
+            F1::Ln => "ln",
+            F1::Abs => "abs",
+            F1::Sign => "sign",
+        }
+    }
+}
+
+impl F2 {
+    /// The function's name, as the model language, the listing, `model.json` and
+    /// Rust's `f64` methods write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            F2::Atan2 => "atan2",
+            F2::Min => "min",
+            F2::Max => "max",
+        }
+    }
+}
+
 /// `a < b`, `a <= b`, … as the condition of a [`Node::Select`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Cmp {
