@@ -3,7 +3,7 @@
 //! would have written: its tables with a row per point in the grid's order,
 //! `sweep.json`, `scenario.toml`, the plots and the page, byte for byte the same.
 
-use super::{prepare, staged_report};
+use super::{finish_listing, prepare};
 use crate::Error;
 use crate::analysis::spectrum::Harmonic;
 use crate::analysis::summary_file::Summary;
@@ -203,22 +203,15 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(), Error> {
         }
     }
     let listing: Vec<serde_json::Value> = entries.values().map(|(_, e)| (*e).clone()).collect();
-    output::write_to(Some(&staging.join("sweep.json")), |w| {
-        serde_json::to_writer_pretty(&mut *w, &serde_json::json!({"points": listing}))?;
-        writeln!(w)
-    })?;
-    if study.report {
-        staged_report(&dir)?;
-    }
-    dir.finish()?;
-    if failed.is_empty() {
-        Ok(())
-    } else {
-        Err(Error::Sweep {
-            failed,
-            total: grid.len(),
-        })
-    }
+    let (document, total) = (serde_json::json!({"points": listing}), grid.len());
+    finish_listing(
+        dir,
+        "sweep.json",
+        &document,
+        study.report,
+        failed,
+        |failed| Error::Sweep { failed, total },
+    )
 }
 
 /// Each channel's table: the header, then every point's row in the grid's order,

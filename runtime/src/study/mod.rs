@@ -37,6 +37,34 @@ fn prepare(out: &Path, study: &Study, command: &str) -> Result<RunDir, Error> {
     Ok(dir)
 }
 
+/// Writes `document` as the study's listing `name` (`sweep.json`,
+/// `montecarlo.json`) into `dir`'s staging, the page if `report` asks for it, and
+/// moves the run in. What failed is the study's result too (the listing says why):
+/// the directory is complete either way, and then `failed` comes back as
+/// `error(failed)`.
+fn finish_listing(
+    dir: RunDir,
+    name: &str,
+    document: &serde_json::Value,
+    report: bool,
+    failed: Vec<String>,
+    error: impl FnOnce(Vec<String>) -> Error,
+) -> Result<(), Error> {
+    output::write_to(Some(&dir.staging().join(name)), |w| {
+        serde_json::to_writer_pretty(&mut *w, document)?;
+        writeln!(w)
+    })?;
+    if report {
+        staged_report(&dir)?;
+    }
+    dir.finish()?;
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(error(failed))
+    }
+}
+
 /// Writes the page of the run staged in `dir` into it, as `report.html`.
 fn staged_report(dir: &RunDir) -> Result<(), Error> {
     let staging = dir.staging();
@@ -456,22 +484,13 @@ pub fn sweep(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result<(), 
     if let Some(shard) = study.shard {
         document["shard"] = serde_json::json!({"k": shard.k, "n": shard.n, "grid": grid.len()});
     }
-    output::write_to(Some(&out.join("sweep.json")), |w| {
-        serde_json::to_writer_pretty(&mut *w, &document)?;
-        writeln!(w)
-    })?;
-    if study.report {
-        staged_report(&dir)?;
-    }
-    // Points that failed are the sweep's result too (sweep.json says why): the
-    // directory is complete either way.
-    dir.finish()?;
-    if failed.is_empty() {
-        Ok(())
-    } else {
-        Err(Error::Sweep {
-            failed,
-            total: points.len(),
-        })
-    }
+    let total = points.len();
+    finish_listing(
+        dir,
+        "sweep.json",
+        &document,
+        study.report,
+        failed,
+        |failed| Error::Sweep { failed, total },
+    )
 }

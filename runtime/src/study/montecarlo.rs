@@ -2,11 +2,10 @@
 //! within its tolerances ([`crate::study::tolerances`]); each sample's lines on the
 //! case, and per channel and order their percentiles beside the nominal pump's.
 
-use super::{Study, prepare, staged_report};
+use super::{Study, finish_listing, prepare};
 use crate::Error;
 use crate::analysis::montecarlo::{percentiles_table, samples_table, spreads};
 use crate::analysis::sweep::{PointResult, reduce};
-use crate::io::output;
 use crate::io::table::{Table, Values};
 use crate::render::figures;
 use crate::run::simulate;
@@ -177,23 +176,17 @@ pub fn montecarlo(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result
         "lines": lines,
         "results": listing,
     });
-    output::write_to(Some(&out.join("montecarlo.json")), |w| {
-        serde_json::to_writer_pretty(&mut *w, &document)?;
-        writeln!(w)
-    })?;
-    if study.report {
-        staged_report(&dir)?;
-    }
-    // Samples that failed are the study's result too (montecarlo.json says why).
-    dir.finish()?;
-    if failed.is_empty() {
-        Ok(())
-    } else {
-        Err(Error::Samples {
+    finish_listing(
+        dir,
+        "montecarlo.json",
+        &document,
+        study.report,
+        failed,
+        |failed| Error::Samples {
             failed,
             total: samples,
-        })
-    }
+        },
+    )
 }
 
 /// `DIR/parameters.csv`: a row per sample with whether it ran and every value it
