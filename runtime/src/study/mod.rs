@@ -223,33 +223,45 @@ pub fn simulate(
     let out = staging.as_path();
     let sim = compute(study, &checked, progress)?;
     let (run, format) = (&sim.run, study.format);
-    if let Some(sgs) = &sim.spectrograms {
-        summary::spectrogram_table(run, sgs).write(out, "spectrogram", format)?;
-        if study.plots {
-            figures::write_transient(run, sgs, &out.join("plots"))?;
+    // The plots and the tables are written side by side: each is spread over the
+    // cores, and either's serial stretches (a file's write, a figure's encoding)
+    // leave them idle. Each file is its own, so the order changes no byte; the
+    // plots' error, if both fail, is the one told, as when they came first.
+    let plots = || -> Result<(), Error> {
+        if let Some(sgs) = &sim.spectrograms {
+            summary::spectrogram_table(run, sgs).write(out, "spectrogram", format)?;
+            if study.plots {
+                figures::write_transient(run, sgs, &out.join("plots"))?;
+            }
         }
-    }
-    if study.plots
-        && let Some((rev, table)) = &sim.harmonics
-    {
-        figures::write_run(
-            run,
-            rev,
-            table,
-            sim.contributions.as_ref(),
-            &out.join("plots"),
-        )?;
-    }
-    if let Some(table) = sim.contributions_table() {
-        table.write(out, "contributions", format)?;
-    }
-    sim.timeseries().write(out, "timeseries", format)?;
-    sim.harmonics_table().write(out, "harmonics", format)?;
-    summary::spectra_table(run, &study.analysis).write(out, "spectra", format)?;
-    output::write_to(Some(&out.join("summary.json")), |w| {
-        serde_json::to_writer_pretty(&mut *w, &sim.summary.to_json())?;
-        writeln!(w)
-    })?;
+        if study.plots
+            && let Some((rev, table)) = &sim.harmonics
+        {
+            figures::write_run(
+                run,
+                rev,
+                table,
+                sim.contributions.as_ref(),
+                &out.join("plots"),
+            )?;
+        }
+        Ok(())
+    };
+    let tables = || -> Result<(), Error> {
+        if let Some(table) = sim.contributions_table() {
+            table.write(out, "contributions", format)?;
+        }
+        sim.timeseries().write(out, "timeseries", format)?;
+        sim.harmonics_table().write(out, "harmonics", format)?;
+        summary::spectra_table(run, &study.analysis).write(out, "spectra", format)?;
+        output::write_to(Some(&out.join("summary.json")), |w| {
+            serde_json::to_writer_pretty(&mut *w, &sim.summary.to_json())?;
+            writeln!(w)
+        })
+    };
+    let (plotted, written) = rayon::join(plots, tables);
+    plotted?;
+    written?;
     if study.report {
         staged_report(&dir)?;
     }
