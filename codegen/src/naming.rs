@@ -230,13 +230,13 @@ pub fn coord_binding(name: &str, order: u32) -> String {
 /// the same parameter list or body: the parameters `p`, the coordinates `q`, the
 /// states, runtime values and stages (`xf`, `uf`, `pre`, `mem`, …), a member's own
 /// parameters (`own`). An index of one of these names
-/// would be bound twice, or shadowed before it is read. (`f` and `family` are the
-/// frame's support functions' arguments beside theirs, a member's index named `i`
-/// whatever the model calls it: listed, as the pump's index is `i`.) The test
+/// would be bound twice, or shadowed before it is read. (`f`, `family` and `motion`
+/// are the frame's support functions' arguments beside theirs, a member's index
+/// named `i` whatever the model calls it: listed, as the pump's index is `i`.) The test
 /// `naming::index_tests::an_index_is_bound_beside_none_of_these` keeps the list whole.
 pub const BESIDE_INDEX: &[&str] = &[
-    "f", "family", "gmo", "lam", "lf", "lg", "mem", "mot", "out", "own", "p", "pre", "q", "rates",
-    "rs", "stg", "sts", "sums", "uf", "ug", "v", "w", "xf", "xg",
+    "f", "family", "gmo", "lam", "lf", "lg", "mem", "mot", "motion", "out", "own", "p", "pre", "q",
+    "rates", "rs", "stg", "sts", "sums", "uf", "ug", "v", "w", "xf", "xg",
 ];
 
 /// The Rust name of family `f`'s index: the model's name (`i`), or, where the

@@ -587,8 +587,10 @@ pub fn build(low: &Lowerer, plan: &Plan, reactions: &Reactions, dynamics: &Dynam
             // The generalized forces and the reaction solve are evaluated at the same
             // positions and velocities, the motion first: what the motion holds, the
             // forces read from it (level 1) instead of computing the member's
-            // kinematics again.
-            let shared_motion = reactions_motion.filter(|_| kind == Group::Dynamics);
+            // kinematics again. So does a sample's frame for its checks, after the
+            // sample's solve (a frame of its own computes the motion first).
+            let shared_motion =
+                reactions_motion.filter(|_| matches!(kind, Group::Dynamics | Group::Frame));
             if let Some(k) = shared_motion {
                 let motion: &Stage = &stages.stages[k];
                 for n in &motion.fields {

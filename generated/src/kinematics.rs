@@ -1347,19 +1347,20 @@ pub fn body_barrel(p: &crate::Params, q: &crate::Coords) -> crate::BodyMotion {
 ///
 /// turns with the barrel (3.266).
 ///
-/// From `family i / body piston`. Operations: 115.
+/// From `family i / body piston`. Operations: 110.
 #[must_use]
 pub fn body_piston(
     p: &crate::Params,
     q: &crate::Coords,
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     i: usize,
 ) -> crate::BodyMotion {
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let own = p.member_i(i);
-    let t_50f1b = mem.t_10aec + mem.t_5dbd8 + pre.t_e9976;
+    let t_50f1b = mem.t_10aec + mot.t_5dbd8 + pre.t_e9976;
     let t_5ad08 = mem.t_06729
         + mem.t_3e707
         + mem.t_619ca
@@ -1367,6 +1368,20 @@ pub fn body_piston(
         + mem.t_c75c7
         + pre.t_f670a
         - theta_d * pre.sin_theta * own.rWP;
+    let t_6537c = mot.t_148d8
+        + pre.t_1f474
+        + mem.t_34bac
+        + mem.t_3c038
+        + mem.t_4a45b
+        + pre.t_5f9e5
+        + mot.t_6e161
+        + mem.t_8e8af
+        + mot.t_8e9ca
+        + pre.t_96d0b
+        + mot.t_a2066
+        + mot.t_bef76
+        + mot.t_cf5cc
+        - pre.cos_theta * own.rWP * theta_dd;
     let t_768e2 = pre.t_9a51a + mem.t_b90a4;
     let t_cbb62 = pre.t_269b7
         + mem.t_38a06
@@ -1375,38 +1390,24 @@ pub fn body_piston(
         + pre.t_a7a95
         + mem.t_c170c
         - theta_d * pre.cos_theta * own.rWP;
-    let t_6537c = mem.t_148d8
-        + pre.t_1f474
-        + mem.t_34bac
-        + mem.t_3c038
-        + mem.t_4a45b
-        + pre.t_5f9e5
-        + pre.theta_d_sq * pre.sin_theta * own.rWP
-        + mem.t_8e8af
-        + mem.t_8e9ca
-        + pre.t_96d0b
-        + mem.t_a2066
-        + mem.t_bef76
-        + mem.t_cf5cc
-        - pre.cos_theta * own.rWP * theta_dd;
-    let t_ddc4b = mem.t_103d5
+    let t_ddc4b = mot.t_103d5
         + mem.t_1daaf
         + pre.t_2af67
-        + mem.t_43655
+        + mot.t_43655
         + mem.t_4ca9e
-        + mem.t_5edac
+        + mot.t_5edac
         + mem.t_62f2f
+        + mot.t_65bd2
         + pre.t_6c72d
         + pre.t_89106
-        + mem.t_a1565
-        + mem.t_cea7c
+        + mot.t_a1565
+        + mot.t_cea7c
         + mem.t_fb0df
-        - pre.theta_d_sq * pre.cos_theta * own.rWP
         - pre.sin_theta * own.rWP * theta_dd;
     crate::BodyMotion {
         rotation: [
-            [mem.t_b0c6a, mem.t_4defa, mem.t_dc3c8],
-            [mem.minus_t_cfc17, mem.t_cc771, mem.t_0e23b],
+            [mot.t_b0c6a, mot.t_4defa, mot.t_dc3c8],
+            [mot.minus_t_cfc17, mot.t_cc771, mot.t_0e23b],
             [0.0, pre.minus_sin_theta, pre.cos_theta],
         ],
         omega: [mem.t_fbc76, mem.t_1225b, mem.t_292ed],
@@ -1417,51 +1418,52 @@ pub fn body_piston(
         v_cg: [t_768e2, t_cbb62, t_5ad08],
         a_cg: [t_50f1b, t_6537c, t_ddc4b],
         r_cg_body: [
-            pre.sin_theta * mem.t_cfc17 * mem.t_fe5ae
-                + pre.cos_theta * mem.t_cfc17 * mem.t_df2fa
-                + mem.t_b0c6a * mem.rE_1,
-            pre.cos_theta * mem.t_b0c6a * mem.t_df2fa
-                + pre.sin_theta * mem.t_b0c6a * mem.t_fe5ae
-                - mem.rE_1 * mem.t_cfc17,
+            pre.sin_theta * mot.t_cfc17 * mem.t_fe5ae
+                + pre.cos_theta * mot.t_cfc17 * mem.t_df2fa
+                + mot.t_b0c6a * mem.rE_1,
+            pre.cos_theta * mot.t_b0c6a * mem.t_df2fa
+                + pre.sin_theta * mot.t_b0c6a * mem.t_fe5ae
+                - mem.rE_1 * mot.t_cfc17,
             pre.cos_theta * mem.t_fe5ae - pre.sin_theta * mem.t_df2fa,
         ],
         v_cg_body: [
-            pre.cos_theta * t_cbb62 * mem.t_cfc17
-                + t_5ad08 * pre.sin_theta * mem.t_cfc17
-                + t_768e2 * mem.t_b0c6a,
-            pre.cos_theta * mem.t_b0c6a * t_cbb62
-                + t_5ad08 * pre.sin_theta * mem.t_b0c6a
-                - t_768e2 * mem.t_cfc17,
+            pre.cos_theta * t_cbb62 * mot.t_cfc17
+                + t_5ad08 * pre.sin_theta * mot.t_cfc17
+                + t_768e2 * mot.t_b0c6a,
+            pre.cos_theta * mot.t_b0c6a * t_cbb62
+                + t_5ad08 * pre.sin_theta * mot.t_b0c6a
+                - t_768e2 * mot.t_cfc17,
             t_5ad08 * pre.cos_theta - pre.sin_theta * t_cbb62,
         ],
         a_cg_body: [
-            t_50f1b * mem.t_b0c6a
-                + t_6537c * pre.cos_theta * mem.t_cfc17
-                + pre.sin_theta * mem.t_cfc17 * t_ddc4b,
-            t_6537c * pre.cos_theta * mem.t_b0c6a
-                + pre.sin_theta * mem.t_b0c6a * t_ddc4b
-                - t_50f1b * mem.t_cfc17,
+            t_50f1b * mot.t_b0c6a
+                + t_6537c * pre.cos_theta * mot.t_cfc17
+                + pre.sin_theta * mot.t_cfc17 * t_ddc4b,
+            t_6537c * pre.cos_theta * mot.t_b0c6a
+                + pre.sin_theta * mot.t_b0c6a * t_ddc4b
+                - t_50f1b * mot.t_cfc17,
             pre.cos_theta * t_ddc4b - t_6537c * pre.sin_theta,
         ],
     }
 }
 /// Body `conrod`, one of the family over `i`.
 ///
-/// From `family i / body conrod`. Operations: 1707.
+/// From `family i / body conrod`. Operations: 959.
 #[must_use]
 pub fn body_conrod(
     p: &crate::Params,
     q: &crate::Coords,
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     i: usize,
 ) -> crate::BodyMotion {
     let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
     let own = p.member_i(i);
-    let inv_t_92daf_sq = 1.0 / mem.t_92daf.powi(2);
-    let inv_t_92daf = 1.0 / mem.t_92daf;
-    let t_45bdf = 1.0 / mem.t_92daf.powi(3);
+    let n_rod_3 = mot.t_497b2 * mot.t_67834;
+    let n_rod_2 = mot.t_177df * mot.t_3bcce * mot.t_67834 * mot.rE_3;
+    let n_rod_1 = -(mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3);
     let t_4b05f = mem.t_10d79
         + pre.t_269b7
         + mem.t_38a06
@@ -1470,21 +1472,7 @@ pub fn body_conrod(
         + mem.t_9abe8
         + pre.t_a7a95
         + mem.t_c170c;
-    let t_cf1d0 = mem.t_06729 + mem.t_3e707 + mem.t_619ca + pre.t_aba6c + mem.t_c75c7 + pre.t_f670a;
-    let t_f07e9 = mem.t_103d5
-        + mem.t_1daaf
-        + pre.t_2af67
-        + mem.t_43655
-        + mem.t_4ca9e
-        + mem.t_5edac
-        + mem.t_62f2f
-        + pre.t_6c72d
-        + pre.t_89106
-        + mem.t_a1565
-        + mem.t_cea7c
-        + mem.t_fb0df;
-    let t_23572 = mem.inv_sqrt_t_92daf / mem.t_92daf.powi(2);
-    let t_793e0 = mem.t_148d8
+    let t_793e0 = mot.t_148d8
         + pre.t_1f474
         + mem.t_34bac
         + mem.t_3c038
@@ -1492,395 +1480,382 @@ pub fn body_conrod(
         + pre.t_5f9e5
         + pre.t_64963
         + mem.t_8e8af
-        + mem.t_8e9ca
+        + mot.t_8e9ca
         + pre.t_96d0b
-        + mem.t_a2066
-        + mem.t_bef76
+        + mot.t_a2066
+        + mot.t_bef76
         + mem.t_c9f9e
-        + mem.t_cf5cc
-        + mem.t_f252b;
-    let t_9f9fd = mem.inv_sqrt_t_92daf / mem.t_92daf;
-    let t_cf1d0_sq = t_cf1d0.powi(2);
-    let t_497b2 = mem.t_3678c * mem.inv_sqrt_t_92daf * mem.w_E_1 - mem.t_177df * mem.inv_sqrt_t_92daf * mem.t_90b05;
-    let t_6e171 = 2.0 * t_4b05f * mem.t_90b05
-        + 2.0 * mem.t_796d0 * mem.w_E_1
-        + 2.0 * mem.rE_3 * t_cf1d0;
-    let t_9a642 = pre.e_flange_1 + mem.t_50621 + mem.inv_sqrt_t_92daf * own.rCR * mem.w_E_1;
-    let t_e5477 = mem.t_0bd70 + pre.e_flange_2 + mem.inv_sqrt_t_92daf * own.rCR * mem.t_90b05;
-    let t_01443 = 2.0 * mem.rE_3 * t_f07e9
-        + 2.0 * mem.t_796d0_sq
-        + 2.0 * t_4b05f.powi(2)
-        + 2.0 * t_793e0 * mem.t_90b05
-        + 2.0 * t_cf1d0_sq
-        + 2.0 * mem.t_e72ad * mem.w_E_1;
-    let t_6e171_sq = t_6e171.powi(2);
-    let t_18298 = mem.inv_sqrt_t_92daf * mem.t_796d0 - 0.5 * t_6e171 * t_9f9fd * mem.w_E_1;
-    let t_3e9ba = mem.t_177df * phi_d * p.R
-        + mem.inv_sqrt_t_92daf * own.rCR * mem.t_796d0
-        + pre.t_ff93c
-        - 0.5 * t_6e171 * own.rCR * t_9f9fd * mem.w_E_1;
-    let t_499a6 = mem.inv_sqrt_t_92daf * t_4b05f - 0.5 * t_6e171 * mem.t_90b05 * t_9f9fd;
-    let t_61f90 = mem.inv_sqrt_t_92daf * t_cf1d0 - 0.5 * t_6e171 * t_9f9fd * mem.rE_3;
-    let t_63522 = t_497b2.powi(2) + mem.rE_3_sq * inv_t_92daf;
-    let t_651ee = mem.t_177df * mem.inv_sqrt_t_92daf * phi_d * mem.w_E_1
-        + mem.t_3678c * mem.inv_sqrt_t_92daf * phi_d * mem.t_90b05
-        + 0.5 * mem.t_177df * t_6e171 * mem.t_90b05 * t_9f9fd
-        + mem.t_3678c * mem.inv_sqrt_t_92daf * mem.t_796d0
-        - mem.t_177df * mem.inv_sqrt_t_92daf * t_4b05f
-        - 0.5 * mem.t_3678c * t_6e171 * t_9f9fd * mem.w_E_1;
-    let t_80af9 = mem.inv_sqrt_t_92daf * own.rCR * t_cf1d0
-        - 0.5 * t_6e171 * own.rCR * t_9f9fd * mem.rE_3;
-    let t_b9892 = mem.inv_sqrt_t_92daf * t_4b05f * own.rCR
-        + mem.t_3678c * phi_d * p.R
-        + pre.t_f97c4
-        - 0.5 * t_6e171 * own.rCR * mem.t_90b05 * t_9f9fd;
-    let t_0492d = mem.inv_sqrt_t_92daf * own.rCR * t_f07e9
-        + 0.75 * t_23572 * own.rCR * t_6e171_sq * mem.rE_3
-        - t_6e171 * own.rCR * t_9f9fd * t_cf1d0
-        - 0.5 * t_01443 * own.rCR * t_9f9fd * mem.rE_3;
-    let t_09441 = 0.75 * t_23572 * own.rCR * t_6e171_sq * mem.w_E_1
-        + mem.inv_sqrt_t_92daf * own.rCR * mem.t_e72ad
-        + mem.t_177df * p.R * phi_dd
+        + mot.t_cf5cc
+        + mot.t_f252b;
+    let t_9a642 = pre.e_flange_1 + mem.t_50621 + mot.t_fadb0;
+    let t_cf1d0 = mem.t_06729 + mem.t_3e707 + mem.t_619ca + pre.t_aba6c + mem.t_c75c7 + pre.t_f670a;
+    let t_e5477 = mem.t_0bd70 + pre.e_flange_2 + mot.t_9864b;
+    let t_f07e9 = mot.t_103d5
+        + mem.t_1daaf
+        + pre.t_2af67
+        + mot.t_43655
+        + mem.t_4ca9e
+        + mot.t_5edac
+        + mem.t_62f2f
+        + pre.t_6c72d
+        + pre.t_89106
+        + mot.t_a1565
+        + mot.t_cea7c
+        + mem.t_fb0df;
+    let t_01443 = 2.0 * mot.rE_3 * t_f07e9
+        + mot.t_45328
+        + mot.t_53597
+        + 2.0 * t_793e0 * mot.t_90b05
+        + mot.t_e868d
+        + 2.0 * mem.t_e72ad * mot.w_E_1;
+    let t_6e171 = 2.0 * t_4b05f * mot.t_90b05
+        + 2.0 * mem.t_796d0 * mot.w_E_1
+        + 2.0 * mot.rE_3 * t_cf1d0;
+    let t_0492d = mot.t_0ebc1
+        + mot.t_3bcce * own.rCR * t_f07e9
+        + mot.t_724af
+        - 0.5 * t_01443 * own.rCR * mot.t_9f9fd * mot.rE_3;
+    let t_09441 = mot.t_2ce32
+        + mot.t_3bcce * own.rCR * mem.t_e72ad
+        + mot.t_3f3f1
+        + mot.t_177df * p.R * phi_dd
         + pre.t_8e7bc
-        - t_6e171 * own.rCR * mem.t_796d0 * t_9f9fd
-        - 0.5 * t_01443 * own.rCR * t_9f9fd * mem.w_E_1
-        - pre.phi_d_sq * mem.t_3678c * p.R;
-    let t_42cc1 = mem.t_177df * pre.phi_d_sq * mem.inv_sqrt_t_92daf * mem.t_90b05
-        + 2.0 * mem.t_3678c * mem.inv_sqrt_t_92daf * t_4b05f * phi_d
-        + 2.0 * mem.t_177df * mem.inv_sqrt_t_92daf * phi_d * mem.t_796d0
-        + mem.t_177df * t_4b05f * t_6e171 * t_9f9fd
-        + mem.t_3678c * mem.inv_sqrt_t_92daf * mem.t_e72ad
-        + 0.5 * t_01443 * mem.t_177df * mem.t_90b05 * t_9f9fd
-        + mem.t_177df * mem.inv_sqrt_t_92daf * phi_dd * mem.w_E_1
-        + 0.75 * t_23572 * mem.t_3678c * t_6e171_sq * mem.w_E_1
-        + mem.t_3678c * mem.inv_sqrt_t_92daf * phi_dd * mem.t_90b05
-        - mem.t_3678c * t_6e171 * mem.t_796d0 * t_9f9fd
-        - mem.t_3678c * phi_d * t_6e171 * mem.t_90b05 * t_9f9fd
-        - pre.phi_d_sq * mem.t_3678c * mem.inv_sqrt_t_92daf * mem.w_E_1
-        - mem.t_177df * mem.inv_sqrt_t_92daf * t_793e0
-        - mem.t_177df * phi_d * t_6e171 * t_9f9fd * mem.w_E_1
-        - 0.5 * t_01443 * mem.t_3678c * t_9f9fd * mem.w_E_1
-        - 0.75 * mem.t_177df * t_23572 * t_6e171_sq * mem.t_90b05;
-    let t_5515e = mem.inv_sqrt_t_92daf * own.rCR * t_793e0
+        + mot.t_f50dc
+        - 0.5 * t_01443 * own.rCR * mot.t_9f9fd * mot.w_E_1;
+    let t_3e9ba = mot.t_177df * phi_d * p.R
+        + mot.t_3bcce * own.rCR * mem.t_796d0
+        + pre.t_ff93c
+        - 0.5 * t_6e171 * own.rCR * mot.t_9f9fd * mot.w_E_1;
+    let t_42cc1 = mot.t_0b793
+        + mot.t_0f2e2
+        + mot.t_1049c
+        + mot.t_37d80
+        + mot.t_5c48e
+        + mot.t_668e1
+        + mot.t_3678c * mot.t_3bcce * mem.t_e72ad
+        + mot.t_6edde
+        + 0.5 * t_01443 * mot.t_177df * mot.t_90b05 * mot.t_9f9fd
+        + mot.t_177df * mot.t_3bcce * phi_dd * mot.w_E_1
+        + mot.t_9082c
+        + mot.t_aab11
+        + mot.t_b3ca0
+        + mot.t_3678c * mot.t_3bcce * phi_dd * mot.t_90b05
+        - mot.t_177df * mot.t_3bcce * t_793e0
+        - 0.5 * t_01443 * mot.t_3678c * mot.t_9f9fd * mot.w_E_1;
+    let t_5515e = mot.t_3bcce * own.rCR * t_793e0
         + pre.t_35f1c
-        + mem.t_3678c * p.R * phi_dd
-        + 0.75 * t_23572 * own.rCR * t_6e171_sq * mem.t_90b05
-        + mem.t_177df * pre.phi_d_sq * p.R
-        - t_4b05f * t_6e171 * own.rCR * t_9f9fd
-        - 0.5 * t_01443 * own.rCR * mem.t_90b05 * t_9f9fd;
-    let inv_sqrt_t_63522 = 1.0 / t_63522.sqrt();
-    let t_72554 = inv_sqrt_t_63522 / t_63522.powi(2);
-    let n_rod_3 = t_497b2 * inv_sqrt_t_63522;
-    let n_rod_2 = mem.t_177df * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3;
-    let t_d4ea7 = 2.0 * t_497b2 * t_651ee
-        + 2.0 * inv_t_92daf * mem.rE_3 * t_cf1d0
-        - mem.rE_3_sq * inv_t_92daf_sq * t_6e171;
-    let n_rod_1 = -(mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3);
-    let t_d7532 = inv_sqrt_t_63522 / t_63522;
-    let t_0270f = -(mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.rE_3 * mem.w_E_1)
-        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mem.t_90b05 * mem.rE_3;
-    let t_d4ea7_sq = t_d4ea7.powi(2);
-    let t_b144c = mem.rE_3_sq * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522
-        - mem.inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * mem.t_90b05;
-    let t_e9057 = mem.rE_3_sq * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522
-        + mem.inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * mem.w_E_1;
-    let t_fa38f = 2.0 * inv_t_92daf * t_cf1d0_sq
-        + 2.0 * inv_t_92daf * mem.rE_3 * t_f07e9
-        + 2.0 * t_42cc1 * t_497b2
-        + 2.0 * mem.rE_3_sq * t_45bdf * t_6e171_sq
-        + 2.0 * t_651ee.powi(2)
-        - t_01443 * mem.rE_3_sq * inv_t_92daf_sq
-        - 4.0 * inv_t_92daf_sq * t_6e171 * mem.rE_3 * t_cf1d0;
-    let t_0587a = mem.t_177df * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * mem.t_177df * mem.inv_sqrt_t_92daf * mem.rE_3 * t_d4ea7 * t_d7532
-        - mem.t_3678c * mem.inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * mem.rE_3
-        - 0.5 * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3;
-    let t_2beed = 0.5 * inv_t_92daf * mem.t_3678c * mem.t_90b05 * mem.rE_3 * t_d4ea7 * t_d7532
-        + inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * mem.rE_3 * mem.w_E_1
-        + inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * mem.t_90b05 * mem.rE_3
-        + 0.5 * mem.t_177df * inv_t_92daf * mem.rE_3 * t_d4ea7 * t_d7532 * mem.w_E_1
-        + inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * mem.rE_3 * mem.w_E_1
-        - mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mem.t_90b05 * mem.rE_3
-        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.t_796d0 * mem.rE_3
-        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0 * mem.w_E_1
-        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mem.t_90b05 * t_cf1d0
-        - inv_t_92daf * mem.t_3678c * t_4b05f * inv_sqrt_t_63522 * mem.rE_3;
-    let t_41ad2 = mem.rE_3_sq * mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522
-        + 2.0 * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mem.rE_3 * t_cf1d0
-        + mem.inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * mem.w_E_1
-        + mem.inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * mem.t_796d0
-        - 0.5 * mem.rE_3_sq * inv_t_92daf * mem.t_3678c * t_d4ea7 * t_d7532
-        - 0.5 * mem.inv_sqrt_t_92daf * t_497b2 * t_d4ea7 * t_d7532 * mem.w_E_1
-        - 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.w_E_1
-        - mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171;
-    let t_41f7a = 0.5 * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3
-        + 0.5 * mem.t_3678c * mem.inv_sqrt_t_92daf * mem.rE_3 * t_d4ea7 * t_d7532
-        - mem.t_177df * mem.inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * mem.rE_3
-        - mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0;
-    let t_4df74 = t_651ee * inv_sqrt_t_63522 - 0.5 * t_497b2 * t_d4ea7 * t_d7532;
-    let t_6373e = 0.5 * mem.inv_sqrt_t_92daf * t_497b2 * mem.t_90b05 * t_d4ea7 * t_d7532
-        + 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.rE_3 * t_cf1d0
-        + 0.5 * t_497b2 * inv_sqrt_t_63522 * t_6e171 * mem.t_90b05 * t_9f9fd
-        - mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171
-        - mem.inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * mem.t_90b05
-        - mem.inv_sqrt_t_92daf * t_497b2 * t_4b05f * inv_sqrt_t_63522
-        - mem.rE_3_sq * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522
-        - 0.5 * mem.rE_3_sq * mem.t_177df * inv_t_92daf * t_d4ea7 * t_d7532;
-    let t_22ddc = 2.0 * mem.rE_3_sq * mem.t_3678c * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-        + 0.5 * t_497b2 * t_6e171 * t_9f9fd * t_d4ea7 * t_d7532 * mem.w_E_1
-        + 0.75 * mem.inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * mem.w_E_1
-        + 2.0 * mem.inv_sqrt_t_92daf * t_651ee * inv_sqrt_t_63522 * mem.t_796d0
-        + 4.0 * mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mem.rE_3 * t_cf1d0
-        + 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * mem.w_E_1
-        + 2.0 * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mem.rE_3 * t_f07e9
-        + mem.rE_3_sq * mem.t_177df * inv_t_92daf * phi_dd * inv_sqrt_t_63522
-        + mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * t_6e171 * t_d4ea7 * t_d7532
-        + mem.inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * mem.t_e72ad
-        + 0.75 * mem.rE_3_sq * inv_t_92daf * mem.t_3678c * t_72554 * t_d4ea7_sq
-        + mem.inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * mem.w_E_1
-        + 2.0 * inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * t_cf1d0_sq
-        - 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * t_9f9fd * mem.w_E_1
-        - mem.inv_sqrt_t_92daf * t_497b2 * mem.t_796d0 * t_d4ea7 * t_d7532
-        - mem.rE_3_sq * mem.t_177df * inv_t_92daf * phi_d * t_d4ea7 * t_d7532
-        - t_01443 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522
-        - t_497b2 * inv_sqrt_t_63522 * t_6e171 * mem.t_796d0 * t_9f9fd
-        - t_651ee * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.w_E_1
-        - 0.5 * mem.inv_sqrt_t_92daf * t_497b2 * t_d7532 * t_fa38f * mem.w_E_1
-        - 4.0 * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * mem.rE_3 * t_cf1d0
-        - 2.0 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * phi_d * inv_sqrt_t_63522 * t_6e171
-        - 0.5 * mem.rE_3_sq * inv_t_92daf * mem.t_3678c * t_d7532 * t_fa38f
-        - 2.0 * inv_t_92daf * mem.t_3678c * mem.rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
-        - mem.rE_3_sq * inv_t_92daf * pre.phi_d_sq * mem.t_3678c * inv_sqrt_t_63522
-        - mem.inv_sqrt_t_92daf * t_651ee * t_d4ea7 * t_d7532 * mem.w_E_1;
-    let t_289bf = t_0270f * t_61f90 + t_499a6 * t_e9057 + t_18298 * t_b144c;
-    let t_3a9a9 = 2.0 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * mem.t_796d0 * mem.rE_3
-        + mem.t_177df * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522 * mem.rE_3 * mem.w_E_1
-        + 2.0 * inv_t_92daf_sq * mem.t_177df * phi_d * inv_sqrt_t_63522 * t_6e171 * mem.t_90b05 * mem.rE_3
-        + mem.t_177df * inv_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532 * mem.w_E_1
-        + 2.0 * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_cf1d0 * mem.w_E_1
-        + inv_t_92daf * pre.phi_d_sq * mem.t_3678c * inv_sqrt_t_63522 * mem.t_90b05 * mem.rE_3
-        + inv_t_92daf * mem.t_3678c * phi_dd * inv_sqrt_t_63522 * mem.rE_3 * mem.w_E_1
-        + t_01443 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * mem.rE_3 * mem.w_E_1
-        + mem.t_177df * inv_t_92daf * mem.t_796d0 * mem.rE_3 * t_d4ea7 * t_d7532
-        + 0.5 * inv_t_92daf * mem.t_3678c * mem.t_90b05 * mem.rE_3 * t_d7532 * t_fa38f
-        + 2.0 * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * mem.t_796d0 * mem.rE_3
-        + 2.0 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * t_cf1d0 * mem.w_E_1
-        + inv_t_92daf * mem.t_3678c * mem.t_90b05 * t_cf1d0 * t_d4ea7 * t_d7532
-        + 2.0 * inv_t_92daf_sq * mem.t_3678c * t_4b05f * inv_sqrt_t_63522 * t_6e171 * mem.rE_3
-        + t_01443 * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * mem.t_90b05 * mem.rE_3
-        + 2.0 * inv_t_92daf_sq * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * mem.t_90b05 * t_cf1d0
-        + 0.5 * mem.t_177df * inv_t_92daf * mem.rE_3 * t_d7532 * t_fa38f * mem.w_E_1
-        + mem.t_177df * inv_t_92daf * phi_d * mem.t_90b05 * mem.rE_3 * t_d4ea7 * t_d7532
-        + inv_t_92daf * mem.t_3678c * t_4b05f * mem.rE_3 * t_d4ea7 * t_d7532
-        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.rE_3 * mem.t_e72ad
-        - 2.0 * mem.t_177df * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * mem.rE_3 * mem.w_E_1
-        - 2.0 * inv_t_92daf * mem.t_3678c * t_4b05f * inv_sqrt_t_63522 * t_cf1d0
-        - 0.75 * mem.t_177df * inv_t_92daf * t_72554 * t_d4ea7_sq * mem.rE_3 * mem.w_E_1
-        - 2.0 * mem.t_177df * inv_t_92daf * phi_d * inv_sqrt_t_63522 * mem.t_90b05 * t_cf1d0
-        - 0.75 * inv_t_92daf * mem.t_3678c * t_72554 * t_d4ea7_sq * mem.t_90b05 * mem.rE_3
-        - mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * t_f07e9 * mem.w_E_1
-        - 2.0 * mem.t_177df * inv_t_92daf * t_4b05f * phi_d * inv_sqrt_t_63522 * mem.rE_3
-        - 2.0 * inv_t_92daf_sq * mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_6e171 * mem.rE_3 * mem.w_E_1
-        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * t_793e0 * mem.rE_3
-        - 2.0 * mem.t_3678c * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq * mem.t_90b05 * mem.rE_3
-        - 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.t_796d0 * t_cf1d0
-        - inv_t_92daf_sq * mem.t_3678c * t_6e171 * mem.t_90b05 * mem.rE_3 * t_d4ea7 * t_d7532
-        - inv_t_92daf_sq * mem.t_177df * t_6e171 * mem.rE_3 * t_d4ea7 * t_d7532 * mem.w_E_1
-        - inv_t_92daf * mem.t_3678c * inv_sqrt_t_63522 * mem.t_90b05 * t_f07e9
-        - mem.t_177df * inv_t_92daf * phi_dd * inv_sqrt_t_63522 * mem.t_90b05 * mem.rE_3
-        - inv_t_92daf * mem.t_3678c * phi_d * mem.rE_3 * t_d4ea7 * t_d7532 * mem.w_E_1;
-    let t_5e543 = 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * t_cf1d0_sq
-        + 0.5 * mem.inv_sqrt_t_92daf * t_497b2 * mem.t_90b05 * t_d7532 * t_fa38f
-        + t_651ee * inv_sqrt_t_63522 * t_6e171 * mem.t_90b05 * t_9f9fd
-        + 0.5 * t_01443 * t_497b2 * inv_sqrt_t_63522 * mem.t_90b05 * t_9f9fd
-        + mem.rE_3_sq * inv_t_92daf * mem.t_3678c * phi_d * t_d4ea7 * t_d7532
-        + mem.inv_sqrt_t_92daf * t_651ee * mem.t_90b05 * t_d4ea7 * t_d7532
-        + mem.inv_sqrt_t_92daf * t_497b2 * t_4b05f * t_d4ea7 * t_d7532
-        + 2.0 * mem.rE_3_sq * mem.t_177df * t_45bdf * inv_sqrt_t_63522 * t_6e171_sq
-        + mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * t_6e171 * t_d4ea7 * t_d7532
-        + 0.75 * mem.rE_3_sq * mem.t_177df * inv_t_92daf * t_72554 * t_d4ea7_sq
-        + t_497b2 * t_4b05f * inv_sqrt_t_63522 * t_6e171 * t_9f9fd
-        + 2.0 * mem.t_177df * inv_t_92daf * inv_sqrt_t_63522 * mem.rE_3 * t_f07e9
-        + 2.0 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_6e171
-        - t_01443 * mem.rE_3_sq * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522
-        - 2.0 * mem.t_177df * inv_t_92daf * mem.rE_3 * t_cf1d0 * t_d4ea7 * t_d7532
-        - 4.0 * inv_t_92daf * mem.t_3678c * phi_d * inv_sqrt_t_63522 * mem.rE_3 * t_cf1d0
-        - mem.inv_sqrt_t_92daf * t_42cc1 * inv_sqrt_t_63522 * mem.t_90b05
-        - 0.75 * t_23572 * t_497b2 * inv_sqrt_t_63522 * t_6e171_sq * mem.t_90b05
-        - 0.5 * t_497b2 * t_6e171 * mem.t_90b05 * t_9f9fd * t_d4ea7 * t_d7532
-        - 2.0 * mem.inv_sqrt_t_92daf * t_4b05f * t_651ee * inv_sqrt_t_63522
-        - 0.5 * mem.rE_3_sq * mem.t_177df * inv_t_92daf * t_d7532 * t_fa38f
-        - mem.inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * t_793e0
-        - 4.0 * inv_t_92daf_sq * mem.t_177df * inv_sqrt_t_63522 * t_6e171 * mem.rE_3 * t_cf1d0
-        - 0.75 * mem.inv_sqrt_t_92daf * t_497b2 * t_72554 * t_d4ea7_sq * mem.t_90b05
-        - mem.rE_3_sq * inv_t_92daf * mem.t_3678c * phi_dd * inv_sqrt_t_63522
-        - mem.rE_3_sq * mem.t_177df * inv_t_92daf * pre.phi_d_sq * inv_sqrt_t_63522;
-    let t_89bc8 = mem.t_3678c * mem.inv_sqrt_t_92daf * phi_d * mem.rE_3 * t_d4ea7 * t_d7532
-        + 0.75 * mem.t_177df * mem.inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * mem.rE_3
-        + mem.t_177df * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
-        + 0.5 * mem.t_177df * t_6e171 * t_9f9fd * mem.rE_3 * t_d4ea7 * t_d7532
-        + mem.t_3678c * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3
-        + 0.75 * mem.t_177df * t_23572 * inv_sqrt_t_63522 * t_6e171_sq * mem.rE_3
-        - mem.t_177df * mem.inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
-        - 2.0 * mem.t_3678c * mem.inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * t_01443 * mem.t_177df * inv_sqrt_t_63522 * t_9f9fd * mem.rE_3
-        - 0.5 * mem.t_177df * mem.inv_sqrt_t_92daf * mem.rE_3 * t_d7532 * t_fa38f
-        - mem.t_3678c * mem.inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * mem.rE_3
-        - mem.t_177df * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
-        - mem.t_177df * pre.phi_d_sq * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3;
-    let t_8b482 = pre.phi_d_sq * mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3
-        + mem.t_177df * mem.inv_sqrt_t_92daf * phi_d * mem.rE_3 * t_d4ea7 * t_d7532
-        + mem.t_177df * phi_d * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3
-        + 0.5 * mem.t_3678c * mem.inv_sqrt_t_92daf * mem.rE_3 * t_d7532 * t_fa38f
-        + mem.t_3678c * mem.inv_sqrt_t_92daf * t_cf1d0 * t_d4ea7 * t_d7532
-        + mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * t_cf1d0
-        + 0.5 * t_01443 * mem.t_3678c * inv_sqrt_t_63522 * t_9f9fd * mem.rE_3
-        - 2.0 * mem.t_177df * mem.inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * t_cf1d0
-        - mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_f07e9
-        - 0.75 * t_23572 * mem.t_3678c * inv_sqrt_t_63522 * t_6e171_sq * mem.rE_3
-        - 0.5 * mem.t_3678c * t_6e171 * t_9f9fd * mem.rE_3 * t_d4ea7 * t_d7532
-        - 0.75 * mem.t_3678c * mem.inv_sqrt_t_92daf * t_72554 * t_d4ea7_sq * mem.rE_3
-        - mem.t_177df * mem.inv_sqrt_t_92daf * phi_dd * inv_sqrt_t_63522 * mem.rE_3;
-    let t_797b0 = (0.75 * t_23572 * t_6e171_sq * mem.w_E_1
-                + mem.inv_sqrt_t_92daf * mem.t_e72ad
-                - 0.5 * t_01443 * t_9f9fd * mem.w_E_1
-                - t_6e171 * mem.t_796d0 * t_9f9fd)
-            * t_b144c
-        + t_18298 * t_6373e
-        + t_41ad2 * t_499a6
-        + t_0270f
-            * (mem.inv_sqrt_t_92daf * t_f07e9
-                + 0.75 * t_23572 * t_6e171_sq * mem.rE_3
-                - 0.5 * t_01443 * t_9f9fd * mem.rE_3
-                - t_6e171 * t_9f9fd * t_cf1d0)
-        + (mem.inv_sqrt_t_92daf * t_793e0
-                + 0.75 * t_23572 * t_6e171_sq * mem.t_90b05
-                - 0.5 * t_01443 * mem.t_90b05 * t_9f9fd
-                - t_4b05f * t_6e171 * t_9f9fd)
-            * t_e9057
-        + t_2beed * t_61f90;
-    let t_e4ede = mem.inv_sqrt_t_92daf * t_41f7a * mem.w_E_1
-        + t_0587a * mem.inv_sqrt_t_92daf * mem.t_90b05
-        + mem.inv_sqrt_t_92daf * t_4df74 * mem.rE_3;
-    let t_fd013 = t_2beed * t_497b2 * inv_sqrt_t_63522
-        + mem.t_177df * mem.inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * mem.rE_3
-        - mem.t_3678c * mem.inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * mem.rE_3;
-    let t_7477b = t_3a9a9 * t_497b2 * inv_sqrt_t_63522
-        + mem.t_177df * t_22ddc * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3
-        + mem.t_177df * mem.inv_sqrt_t_92daf * t_41ad2 * inv_sqrt_t_63522 * t_cf1d0
-        + 0.5 * mem.t_3678c * t_6373e * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3
-        + t_2beed * t_651ee * inv_sqrt_t_63522
-        + 0.5 * mem.t_3678c * mem.inv_sqrt_t_92daf * t_6373e * mem.rE_3 * t_d4ea7 * t_d7532
-        - mem.t_3678c * mem.inv_sqrt_t_92daf * t_41ad2 * phi_d * inv_sqrt_t_63522 * mem.rE_3
-        - mem.t_3678c * mem.inv_sqrt_t_92daf * t_5e543 * inv_sqrt_t_63522 * mem.rE_3
-        - 0.5 * mem.t_177df * t_41ad2 * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3
-        - 0.5 * mem.t_177df * mem.inv_sqrt_t_92daf * t_41ad2 * mem.rE_3 * t_d4ea7 * t_d7532
-        - mem.t_177df * mem.inv_sqrt_t_92daf * phi_d * t_6373e * inv_sqrt_t_63522 * mem.rE_3
-        - mem.t_3678c * mem.inv_sqrt_t_92daf * t_6373e * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * t_2beed * t_497b2 * t_d4ea7 * t_d7532;
-    let t_baaa6 = mem.inv_sqrt_t_92daf * t_4df74 * t_cf1d0
-        + t_0587a * mem.inv_sqrt_t_92daf * t_4b05f
-        + mem.inv_sqrt_t_92daf * t_8b482 * mem.w_E_1
-        + mem.inv_sqrt_t_92daf * t_89bc8 * mem.t_90b05
-        + mem.inv_sqrt_t_92daf * t_41f7a * mem.t_796d0
-        + mem.inv_sqrt_t_92daf
-            * mem.rE_3
-            * (0.75 * t_497b2 * t_72554 * t_d4ea7_sq
-                + t_42cc1 * inv_sqrt_t_63522
-                - 0.5 * t_497b2 * t_d7532 * t_fa38f
-                - t_651ee * t_d4ea7 * t_d7532)
-        - 0.5 * t_0587a * t_6e171 * mem.t_90b05 * t_9f9fd
-        - 0.5 * t_41f7a * t_6e171 * t_9f9fd * mem.w_E_1
-        - 0.5 * t_4df74 * t_6e171 * t_9f9fd * mem.rE_3;
-    let w_cup_1 = mem.inv_sqrt_t_92daf * mem.w_E_1 * t_fd013
-        + t_b144c * t_e4ede
-        - t_289bf * mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3;
-    let w_cup_2 = t_e4ede * t_e9057
-        + mem.inv_sqrt_t_92daf * mem.t_90b05 * t_fd013
-        + mem.t_177df * t_289bf * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3;
-    let t_5baaa = 0.5 * t_289bf * mem.t_3678c * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3
-        + mem.inv_sqrt_t_92daf * t_7477b * mem.w_E_1
-        + mem.inv_sqrt_t_92daf * mem.t_796d0 * t_fd013
-        + t_6373e * t_e4ede
-        + t_b144c * t_baaa6
-        + 0.5 * t_289bf * mem.t_3678c * mem.inv_sqrt_t_92daf * mem.rE_3 * t_d4ea7 * t_d7532
-        - 0.5 * t_6e171 * t_9f9fd * mem.w_E_1 * t_fd013
-        - mem.t_177df * t_289bf * mem.inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * mem.rE_3
-        - t_289bf * mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * mem.rE_3;
-    let t_5c555 = mem.inv_sqrt_t_92daf * t_7477b * mem.t_90b05
-        + mem.t_177df * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_797b0 * mem.rE_3
-        + t_baaa6 * t_e9057
-        + mem.inv_sqrt_t_92daf * t_4b05f * t_fd013
-        + t_41ad2 * t_e4ede
-        + mem.t_177df * t_289bf * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_cf1d0
-        - 0.5 * mem.t_177df * t_289bf * inv_sqrt_t_63522 * t_6e171 * t_9f9fd * mem.rE_3
-        - 0.5 * mem.t_177df * t_289bf * mem.inv_sqrt_t_92daf * mem.rE_3 * t_d4ea7 * t_d7532
-        - t_289bf * mem.t_3678c * mem.inv_sqrt_t_92daf * phi_d * inv_sqrt_t_63522 * mem.rE_3
-        - 0.5 * t_6e171 * mem.t_90b05 * t_9f9fd * t_fd013;
-    let t_a7ece = t_0270f * t_baaa6
-        + t_2beed * t_e4ede
-        + mem.inv_sqrt_t_92daf * t_7477b * mem.rE_3
-        + t_497b2 * inv_sqrt_t_63522 * t_797b0
-        + t_289bf * t_651ee * inv_sqrt_t_63522
-        + mem.inv_sqrt_t_92daf * t_cf1d0 * t_fd013
-        - 0.5 * t_289bf * t_497b2 * t_d4ea7 * t_d7532
-        - 0.5 * t_6e171 * t_9f9fd * mem.rE_3 * t_fd013;
+        + mot.t_3730e
+        + mot.t_3678c * p.R * phi_dd
+        + mot.t_92dff
+        + mot.t_9cb66
+        - 0.5 * t_01443 * own.rCR * mot.t_90b05 * mot.t_9f9fd;
+    let t_651ee = mot.t_177df * mot.t_3bcce * phi_d * mot.w_E_1
+        + mot.t_3678c * mot.t_3bcce * phi_d * mot.t_90b05
+        + 0.5 * mot.t_177df * t_6e171 * mot.t_90b05 * mot.t_9f9fd
+        + mot.t_3678c * mot.t_3bcce * mem.t_796d0
+        - mot.t_177df * mot.t_3bcce * t_4b05f
+        - 0.5 * mot.t_3678c * t_6e171 * mot.t_9f9fd * mot.w_E_1;
+    let t_80af9 = mot.t_3bcce * own.rCR * t_cf1d0
+        - 0.5 * t_6e171 * own.rCR * mot.t_9f9fd * mot.rE_3;
+    let t_b9892 = mot.t_3bcce * t_4b05f * own.rCR
+        + mot.t_3678c * phi_d * p.R
+        + pre.t_f97c4
+        - 0.5 * t_6e171 * own.rCR * mot.t_90b05 * mot.t_9f9fd;
+    let t_289bf = mot.t_0270f * (mot.t_3bcce * t_cf1d0 - 0.5 * t_6e171 * mot.t_9f9fd * mot.rE_3)
+        + (mot.t_3bcce * t_4b05f - 0.5 * t_6e171 * mot.t_90b05 * mot.t_9f9fd) * mot.t_e9057
+        + (mot.t_3bcce * mem.t_796d0 - 0.5 * t_6e171 * mot.t_9f9fd * mot.w_E_1) * mot.t_b144c;
+    let t_d4ea7 = 2.0 * mot.t_497b2 * t_651ee
+        + 2.0 * mot.t_2811b * mot.rE_3 * t_cf1d0
+        - mot.rE_3_sq * mot.t_16c9e * t_6e171;
+    let t_fa38f = mot.t_41cd5
+        + 2.0 * mot.t_2811b * mot.rE_3 * t_f07e9
+        + mot.t_7d994
+        + 2.0 * t_42cc1 * mot.t_497b2
+        + mot.t_a42d9
+        + mot.t_c4e4a
+        - t_01443 * mot.rE_3_sq * mot.t_16c9e;
+    let t_0587a = mot.t_177df * mot.t_3bcce * mot.t_67834 * t_cf1d0
+        - 0.5 * mot.t_177df * mot.t_3bcce * mot.rE_3 * t_d4ea7 * mot.t_d7532
+        - mot.t_3678c * mot.t_3bcce * phi_d * mot.t_67834 * mot.rE_3
+        - 0.5 * mot.t_177df * mot.t_67834 * t_6e171 * mot.t_9f9fd * mot.rE_3;
+    let t_22ddc = mot.t_0d519
+        + mot.t_14983
+        + mot.t_189b9
+        + mot.t_1e4ba
+        + mot.t_392be
+        + mot.t_4a17c
+        + mot.t_4e2bc
+        + mot.t_4ec88
+        + mot.t_50107
+        + 2.0 * mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.rE_3 * t_f07e9
+        + mot.t_88250
+        + mot.rE_3_sq * mot.t_177df * mot.t_2811b * phi_dd * mot.t_67834
+        + mot.t_bfd63
+        + mot.t_c4850
+        + mot.t_cc055
+        + mot.t_3bcce * mot.t_497b2 * mot.t_67834 * mem.t_e72ad
+        + mot.t_cf2fb
+        + mot.t_3bcce * t_42cc1 * mot.t_67834 * mot.w_E_1
+        + mot.t_d8c8d
+        + mot.t_e66ef
+        + mot.t_fb317
+        + mot.t_fbafb
+        - 0.5 * t_01443 * mot.t_497b2 * mot.t_67834 * mot.t_9f9fd * mot.w_E_1
+        - t_01443 * mot.rE_3_sq * mot.t_16c9e * mot.t_3678c * mot.t_67834
+        - 0.5 * mot.t_3bcce * mot.t_497b2 * mot.t_d7532 * t_fa38f * mot.w_E_1
+        - 0.5 * mot.rE_3_sq * mot.t_2811b * mot.t_3678c * mot.t_d7532 * t_fa38f;
+    let t_2beed = 0.5 * mot.t_2811b * mot.t_3678c * mot.t_90b05 * mot.rE_3 * t_d4ea7 * mot.t_d7532
+        + mot.t_16c9e * mot.t_177df * mot.t_67834 * t_6e171 * mot.rE_3 * mot.w_E_1
+        + mot.t_16c9e * mot.t_3678c * mot.t_67834 * t_6e171 * mot.t_90b05 * mot.rE_3
+        + 0.5 * mot.t_177df * mot.t_2811b * mot.rE_3 * t_d4ea7 * mot.t_d7532 * mot.w_E_1
+        + mot.t_2811b * mot.t_3678c * phi_d * mot.t_67834 * mot.rE_3 * mot.w_E_1
+        - mot.t_177df * mot.t_2811b * phi_d * mot.t_67834 * mot.t_90b05 * mot.rE_3
+        - mot.t_177df * mot.t_2811b * mot.t_67834 * mem.t_796d0 * mot.rE_3
+        - mot.t_177df * mot.t_2811b * mot.t_67834 * t_cf1d0 * mot.w_E_1
+        - mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.t_90b05 * t_cf1d0
+        - mot.t_2811b * mot.t_3678c * t_4b05f * mot.t_67834 * mot.rE_3;
+    let t_3a9a9 = mot.t_034b1
+        + mot.t_0396e
+        + mot.t_08589
+        + mot.t_16627
+        + mot.t_1dd60
+        + mot.t_23175
+        + mot.t_2811b * mot.t_3678c * phi_dd * mot.t_67834 * mot.rE_3 * mot.w_E_1
+        + mot.t_310f0
+        + mot.t_35d27
+        + mot.t_3d891
+        + mot.t_42a61
+        + mot.t_4ef72
+        + t_01443 * mot.t_16c9e * mot.t_177df * mot.t_67834 * mot.rE_3 * mot.w_E_1
+        + mot.t_5a8ae
+        + mot.t_6480c
+        + 0.5 * mot.t_2811b * mot.t_3678c * mot.t_90b05 * mot.rE_3 * mot.t_d7532 * t_fa38f
+        + mot.t_90e22
+        + mot.t_9def6
+        + mot.t_a0dde
+        + mot.t_ae9fc
+        + mot.t_b1826
+        + mot.t_c6ad3
+        + mot.t_ca575
+        + mot.t_cb8ab
+        + mot.t_d4845
+        + t_01443 * mot.t_16c9e * mot.t_3678c * mot.t_67834 * mot.t_90b05 * mot.rE_3
+        + mot.t_d8884
+        + 0.5 * mot.t_177df * mot.t_2811b * mot.rE_3 * mot.t_d7532 * t_fa38f * mot.w_E_1
+        + mot.t_e81ba
+        + mot.t_fa8a2
+        + mot.t_fde78
+        - mot.t_177df * mot.t_2811b * mot.t_67834 * mot.rE_3 * mem.t_e72ad
+        - mot.t_177df * mot.t_2811b * mot.t_67834 * t_f07e9 * mot.w_E_1
+        - mot.t_2811b * mot.t_3678c * mot.t_67834 * t_793e0 * mot.rE_3
+        - mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.t_90b05 * t_f07e9
+        - mot.t_177df * mot.t_2811b * phi_dd * mot.t_67834 * mot.t_90b05 * mot.rE_3;
+    let t_41ad2 = mot.rE_3_sq * mot.t_177df * mot.t_2811b * phi_d * mot.t_67834
+        + 2.0 * mot.t_2811b * mot.t_3678c * mot.t_67834 * mot.rE_3 * t_cf1d0
+        + mot.t_3bcce * t_651ee * mot.t_67834 * mot.w_E_1
+        + mot.t_3bcce * mot.t_497b2 * mot.t_67834 * mem.t_796d0
+        - 0.5 * mot.rE_3_sq * mot.t_2811b * mot.t_3678c * t_d4ea7 * mot.t_d7532
+        - 0.5 * mot.t_3bcce * mot.t_497b2 * t_d4ea7 * mot.t_d7532 * mot.w_E_1
+        - 0.5 * mot.t_497b2 * mot.t_67834 * t_6e171 * mot.t_9f9fd * mot.w_E_1
+        - mot.rE_3_sq * mot.t_16c9e * mot.t_3678c * mot.t_67834 * t_6e171;
+    let t_41f7a = 0.5 * mot.t_3678c * mot.t_67834 * t_6e171 * mot.t_9f9fd * mot.rE_3
+        + 0.5 * mot.t_3678c * mot.t_3bcce * mot.rE_3 * t_d4ea7 * mot.t_d7532
+        - mot.t_177df * mot.t_3bcce * phi_d * mot.t_67834 * mot.rE_3
+        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_cf1d0;
+    let t_5e543 = mot.t_1c1c7
+        + mot.t_21f1e
+        + 0.5 * mot.t_3bcce * mot.t_497b2 * mot.t_90b05 * mot.t_d7532 * t_fa38f
+        + mot.t_461d8
+        + mot.t_5422f
+        + mot.t_5c118
+        + mot.t_5fef4
+        + 0.5 * t_01443 * mot.t_497b2 * mot.t_67834 * mot.t_90b05 * mot.t_9f9fd
+        + mot.t_63b5c
+        + mot.t_6465d
+        + mot.t_6bbe2
+        + mot.t_8b6c9
+        + mot.t_918af
+        + mot.t_99c78
+        + mot.t_9db23
+        + mot.t_b24bd
+        + mot.t_c7023
+        + 2.0 * mot.t_177df * mot.t_2811b * mot.t_67834 * mot.rE_3 * t_f07e9
+        + mot.t_dbeaa
+        + mot.t_e9a1a
+        + mot.t_feb42
+        - t_01443 * mot.rE_3_sq * mot.t_16c9e * mot.t_177df * mot.t_67834
+        - mot.t_3bcce * t_42cc1 * mot.t_67834 * mot.t_90b05
+        - 0.5 * mot.rE_3_sq * mot.t_177df * mot.t_2811b * mot.t_d7532 * t_fa38f
+        - mot.t_3bcce * mot.t_497b2 * mot.t_67834 * t_793e0
+        - mot.rE_3_sq * mot.t_2811b * mot.t_3678c * phi_dd * mot.t_67834;
+    let t_6373e = 0.5 * mot.t_3bcce * mot.t_497b2 * mot.t_90b05 * t_d4ea7 * mot.t_d7532
+        + 2.0 * mot.t_177df * mot.t_2811b * mot.t_67834 * mot.rE_3 * t_cf1d0
+        + 0.5 * mot.t_497b2 * mot.t_67834 * t_6e171 * mot.t_90b05 * mot.t_9f9fd
+        - mot.rE_3_sq * mot.t_16c9e * mot.t_177df * mot.t_67834 * t_6e171
+        - mot.t_3bcce * t_651ee * mot.t_67834 * mot.t_90b05
+        - mot.t_3bcce * mot.t_497b2 * t_4b05f * mot.t_67834
+        - mot.rE_3_sq * mot.t_2811b * mot.t_3678c * phi_d * mot.t_67834
+        - 0.5 * mot.rE_3_sq * mot.t_177df * mot.t_2811b * t_d4ea7 * mot.t_d7532;
+    let t_89bc8 = mot.t_00f68
+        + mot.t_2b0ba
+        + mot.t_3b042
+        + mot.t_8764e
+        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_f07e9
+        + mot.t_99acc
+        + mot.t_aa6e6
+        + mot.t_c3db7
+        + mot.t_d5da7
+        + mot.t_f7dbb
+        - 0.5 * t_01443 * mot.t_177df * mot.t_67834 * mot.t_9f9fd * mot.rE_3
+        - 0.5 * mot.t_177df * mot.t_3bcce * mot.rE_3 * mot.t_d7532 * t_fa38f
+        - mot.t_3678c * mot.t_3bcce * phi_dd * mot.t_67834 * mot.rE_3;
+    let t_8b482 = mot.t_09061
+        + mot.t_09b59
+        + mot.t_0f5de
+        + mot.t_1c0d8
+        + 0.5 * mot.t_3678c * mot.t_3bcce * mot.rE_3 * mot.t_d7532 * t_fa38f
+        + mot.t_55b6e
+        + mot.t_6a874
+        + mot.t_71b1e
+        + mot.t_9db24
+        + 0.5 * t_01443 * mot.t_3678c * mot.t_67834 * mot.t_9f9fd * mot.rE_3
+        + mot.t_d388e
+        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_f07e9
+        - mot.t_177df * mot.t_3bcce * phi_dd * mot.t_67834 * mot.rE_3;
+    let t_7477b = mot.t_12bcd
+        + t_3a9a9 * mot.t_497b2 * mot.t_67834
+        + mot.t_177df * t_22ddc * mot.t_3bcce * mot.t_67834 * mot.rE_3
+        + mot.t_61569
+        + mot.t_6a3a9
+        + mot.t_93022
+        + mot.t_93a0d
+        + mot.t_a22c8
+        + mot.t_cfeba
+        + mot.t_d0c22
+        + mot.t_dd69f
+        + mot.t_e2539
+        - mot.t_3678c * mot.t_3bcce * t_5e543 * mot.t_67834 * mot.rE_3;
+    let t_797b0 = (mot.t_1b6ea
+                + mot.t_3bcce * mem.t_e72ad
+                + mot.t_f98fa
+                - 0.5 * t_01443 * mot.t_9f9fd * mot.w_E_1)
+            * mot.t_b144c
+        + mot.t_26711
+        + mot.t_285a5
+        + mot.t_0270f
+            * (mot.t_3bcce * t_f07e9
+                + mot.t_352c4
+                + mot.t_8eca6
+                - 0.5 * t_01443 * mot.t_9f9fd * mot.rE_3)
+        + (mot.t_3bcce * t_793e0
+                + mot.t_dbbeb
+                + mot.t_e58da
+                - 0.5 * t_01443 * mot.t_90b05 * mot.t_9f9fd)
+            * mot.t_e9057
+        + mot.t_c79d1;
+    let t_baaa6 = mot.t_15ad5
+        + mot.t_38e36
+        + mot.t_3bcce * t_8b482 * mot.w_E_1
+        + mot.t_4e926
+        + mot.t_4fe3b
+        + mot.t_3bcce * t_89bc8 * mot.t_90b05
+        + mot.t_95b2d
+        + mot.t_3bcce
+            * mot.rE_3
+            * (mot.t_5e6c9
+                + t_42cc1 * mot.t_67834
+                + mot.t_efbd5
+                - 0.5 * mot.t_497b2 * mot.t_d7532 * t_fa38f)
+        + mot.t_b8d9a;
+    let t_e4ede = mot.t_3bcce * t_41f7a * mot.w_E_1
+        + t_0587a * mot.t_3bcce * mot.t_90b05
+        + mot.t_3bcce * (t_651ee * mot.t_67834 - 0.5 * mot.t_497b2 * t_d4ea7 * mot.t_d7532) * mot.rE_3;
+    let t_fd013 = t_2beed * mot.t_497b2 * mot.t_67834
+        + mot.t_177df * mot.t_3bcce * t_41ad2 * mot.t_67834 * mot.rE_3
+        - mot.t_3678c * mot.t_3bcce * t_6373e * mot.t_67834 * mot.rE_3;
+    let t_5baaa = mot.t_0cbae
+        + mot.t_1ce73
+        + mot.t_3bcce * t_7477b * mot.w_E_1
+        + mot.t_561ea
+        + mot.t_58cce
+        + mot.t_a3843
+        + mot.t_bf5dc
+        + mot.t_b144c * t_baaa6
+        + mot.t_e0253
+        - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_797b0 * mot.rE_3;
+    let t_5c555 = mot.t_3bcce * t_7477b * mot.t_90b05
+        + mot.t_0d039
+        + mot.t_177df * mot.t_3bcce * mot.t_67834 * t_797b0 * mot.rE_3
+        + t_baaa6 * mot.t_e9057
+        + mot.t_7f705
+        + mot.t_956a2
+        + mot.t_db765
+        + mot.t_e8666
+        + mot.t_e97ae
+        + mot.t_ee354;
+    let t_a7ece = mot.t_15ad1
+        + mot.t_0270f * t_baaa6
+        + mot.t_5205f
+        + mot.t_6b4f5
+        + mot.t_3bcce * t_7477b * mot.rE_3
+        + mot.t_497b2 * mot.t_67834 * t_797b0
+        + mot.t_acb29
+        + mot.t_ad8e9;
     crate::BodyMotion {
         rotation: [
-            [t_b144c, t_e9057, t_0270f],
+            [mot.t_b144c, mot.t_e9057, mot.t_0270f],
             [n_rod_1, n_rod_2, n_rod_3],
-            [mem.u_rod_1, mem.u_rod_2, mem.u_rod_3],
+            [mot.u_rod_1, mot.u_rod_2, mot.u_rod_3],
         ],
         omega: [
-            w_cup_1,
-            w_cup_2,
-            t_0270f * t_e4ede
-                + t_289bf * t_497b2 * inv_sqrt_t_63522
-                + mem.inv_sqrt_t_92daf * mem.rE_3 * t_fd013,
+            mot.w_cup_1,
+            mot.w_cup_2,
+            mot.t_0270f * t_e4ede
+                + t_289bf * mot.t_497b2 * mot.t_67834
+                + mot.t_3bcce * mot.rE_3 * t_fd013,
         ],
         omega_body: [t_e4ede, t_289bf, t_fd013],
         alpha: [t_5baaa, t_5c555, t_a7ece],
         alpha_body: [
-            t_5c555 * t_e9057 + t_0270f * t_a7ece + t_5baaa * t_b144c,
-            mem.t_177df * mem.inv_sqrt_t_92daf * t_5c555 * inv_sqrt_t_63522 * mem.rE_3
-                + t_497b2 * inv_sqrt_t_63522 * t_a7ece
-                - mem.t_3678c * mem.inv_sqrt_t_92daf * t_5baaa * inv_sqrt_t_63522 * mem.rE_3,
-            mem.inv_sqrt_t_92daf * t_a7ece * mem.rE_3
-                + mem.inv_sqrt_t_92daf * t_5baaa * mem.w_E_1
-                + mem.inv_sqrt_t_92daf * t_5c555 * mem.t_90b05,
+            t_5c555 * mot.t_e9057 + mot.t_0270f * t_a7ece + t_5baaa * mot.t_b144c,
+            mot.t_177df * mot.t_3bcce * t_5c555 * mot.t_67834 * mot.rE_3
+                + mot.t_497b2 * mot.t_67834 * t_a7ece
+                - mot.t_3678c * mot.t_3bcce * t_5baaa * mot.t_67834 * mot.rE_3,
+            mot.t_3bcce * t_a7ece * mot.rE_3
+                + mot.t_3bcce * t_5baaa * mot.w_E_1
+                + mot.t_3bcce * t_5c555 * mot.t_90b05,
         ],
-        r_cg: [t_9a642, t_e5477, mem.inv_sqrt_t_92daf * own.rCR * mem.rE_3],
+        r_cg: [t_9a642, t_e5477, mot.t_dbd14],
         v_cg: [t_3e9ba, t_b9892, t_80af9],
         a_cg: [t_09441, t_5515e, t_0492d],
         r_cg_body: [
-            t_e5477 * t_e9057
-                + t_9a642 * t_b144c
-                + t_0270f * mem.inv_sqrt_t_92daf * own.rCR * mem.rE_3,
-            mem.t_177df * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3 * t_e5477
-                + mem.inv_sqrt_t_92daf * t_497b2 * inv_sqrt_t_63522 * own.rCR * mem.rE_3
-                - mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_9a642 * mem.rE_3,
-            mem.inv_sqrt_t_92daf * t_9a642 * mem.w_E_1
-                + mem.rE_3_sq * inv_t_92daf * own.rCR
-                + mem.inv_sqrt_t_92daf * mem.t_90b05 * t_e5477,
+            t_e5477 * mot.t_e9057
+                + t_9a642 * mot.t_b144c
+                + mot.t_0270f * mot.t_3bcce * own.rCR * mot.rE_3,
+            mot.t_177df * mot.t_3bcce * mot.t_67834 * mot.rE_3 * t_e5477
+                + mot.t_3bcce * mot.t_497b2 * mot.t_67834 * own.rCR * mot.rE_3
+                - mot.t_3678c * mot.t_3bcce * mot.t_67834 * t_9a642 * mot.rE_3,
+            mot.t_3bcce * t_9a642 * mot.w_E_1
+                + mot.rE_3_sq * mot.t_2811b * own.rCR
+                + mot.t_3bcce * mot.t_90b05 * t_e5477,
         ],
         v_cg_body: [
-            t_b9892 * t_e9057 + t_0270f * t_80af9 + t_3e9ba * t_b144c,
-            mem.t_177df * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * t_b9892 * mem.rE_3
-                + t_497b2 * inv_sqrt_t_63522 * t_80af9
-                - mem.t_3678c * mem.inv_sqrt_t_92daf * t_3e9ba * inv_sqrt_t_63522 * mem.rE_3,
-            mem.inv_sqrt_t_92daf * t_3e9ba * mem.w_E_1
-                + mem.inv_sqrt_t_92daf * t_80af9 * mem.rE_3
-                + mem.inv_sqrt_t_92daf * mem.t_90b05 * t_b9892,
+            t_b9892 * mot.t_e9057 + mot.t_0270f * t_80af9 + t_3e9ba * mot.t_b144c,
+            mot.t_177df * mot.t_3bcce * mot.t_67834 * t_b9892 * mot.rE_3
+                + mot.t_497b2 * mot.t_67834 * t_80af9
+                - mot.t_3678c * mot.t_3bcce * t_3e9ba * mot.t_67834 * mot.rE_3,
+            mot.t_3bcce * t_3e9ba * mot.w_E_1
+                + mot.t_3bcce * t_80af9 * mot.rE_3
+                + mot.t_3bcce * mot.t_90b05 * t_b9892,
         ],
         a_cg_body: [
-            t_5515e * t_e9057 + t_09441 * t_b144c + t_0270f * t_0492d,
-            t_0492d * t_497b2 * inv_sqrt_t_63522
-                + mem.t_177df * mem.inv_sqrt_t_92daf * t_5515e * inv_sqrt_t_63522 * mem.rE_3
-                - t_09441 * mem.t_3678c * mem.inv_sqrt_t_92daf * inv_sqrt_t_63522 * mem.rE_3,
-            t_0492d * mem.inv_sqrt_t_92daf * mem.rE_3
-                + mem.inv_sqrt_t_92daf * t_5515e * mem.t_90b05
-                + t_09441 * mem.inv_sqrt_t_92daf * mem.w_E_1,
+            t_5515e * mot.t_e9057 + t_09441 * mot.t_b144c + mot.t_0270f * t_0492d,
+            t_0492d * mot.t_497b2 * mot.t_67834
+                + mot.t_177df * mot.t_3bcce * t_5515e * mot.t_67834 * mot.rE_3
+                - t_09441 * mot.t_3678c * mot.t_3bcce * mot.t_67834 * mot.rE_3,
+            t_0492d * mot.t_3bcce * mot.rE_3
+                + mot.t_3bcce * t_5515e * mot.t_90b05
+                + t_09441 * mot.t_3bcce * mot.w_E_1,
         ],
     }
 }
@@ -2121,34 +2096,35 @@ pub fn body_oil(
     p: &crate::Params,
     _q: &crate::Coords,
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> crate::BodyMotion {
     let t_054b7 = mem.t_3e707 + mem.t_619ca + pre.t_77d7e + pre.t_eb25b;
-    let t_7f899 = mem.t_148d8
+    let t_7f899 = mot.t_148d8
         + pre.t_1b855
         + mem.t_34bac
         + pre.t_61c5e
         + pre.t_8b067
         + mem.t_8e8af
-        + mem.t_a2066
-        + mem.t_bef76
+        + mot.t_a2066
+        + mot.t_bef76
         + pre.t_c8dbd;
     let t_83a09 = mem.t_6924d + pre.t_8d8f5 + mem.t_9abe8 + pre.t_cd873;
-    let t_8c3af = mem.t_10aec + mem.t_5dbd8;
-    let t_e250a = mem.t_103d5
+    let t_8c3af = mem.t_10aec + mot.t_5dbd8;
+    let t_e250a = mot.t_103d5
         + mem.t_1daaf
-        + mem.t_43655
+        + mot.t_43655
         + mem.t_4ca9e
         + pre.t_5aae9
         + pre.t_8339c
         + pre.t_a59ba
         + pre.t_a5b1c
-        + mem.t_cea7c;
+        + mot.t_cea7c;
     crate::BodyMotion {
         rotation: [
-            [mem.t_b0c6a, mem.t_4defa, mem.t_dc3c8],
-            [mem.minus_t_cfc17, mem.t_cc771, mem.t_0e23b],
+            [mot.t_b0c6a, mot.t_4defa, mot.t_dc3c8],
+            [mot.minus_t_cfc17, mot.t_cc771, mot.t_0e23b],
             [0.0, pre.minus_sin_theta, pre.cos_theta],
         ],
         omega: [mem.t_fbc76, mem.t_1225b, mem.t_292ed],
@@ -2159,30 +2135,30 @@ pub fn body_oil(
         v_cg: [mem.t_b90a4, t_83a09, t_054b7],
         a_cg: [t_8c3af, t_7f899, t_e250a],
         r_cg_body: [
-            mem.t_b0c6a * p.r * mem.t_cfc17
-                + mem.oil_cg_3 * pre.sin_theta * mem.t_cfc17
-                + pre.cos_theta * mem.t_cfc17 * mem.oil_cg_2,
-            pre.cos_theta * mem.t_b0c6a * mem.oil_cg_2
-                + mem.oil_cg_3 * pre.sin_theta * mem.t_b0c6a
-                - mem.t_cfc17_sq * p.r,
+            mot.t_b0c6a * p.r * mot.t_cfc17
+                + mem.oil_cg_3 * pre.sin_theta * mot.t_cfc17
+                + pre.cos_theta * mot.t_cfc17 * mem.oil_cg_2,
+            pre.cos_theta * mot.t_b0c6a * mem.oil_cg_2
+                + mem.oil_cg_3 * pre.sin_theta * mot.t_b0c6a
+                - mot.t_cfc17_sq * p.r,
             mem.oil_cg_3 * pre.cos_theta - pre.sin_theta * mem.oil_cg_2,
         ],
         v_cg_body: [
-            t_054b7 * pre.sin_theta * mem.t_cfc17
-                + pre.cos_theta * t_83a09 * mem.t_cfc17
+            t_054b7 * pre.sin_theta * mot.t_cfc17
+                + pre.cos_theta * t_83a09 * mot.t_cfc17
                 + pre.t_34a92 * mem.t_b0c6a_sq * p.r,
-            t_054b7 * pre.sin_theta * mem.t_b0c6a
-                + pre.cos_theta * t_83a09 * mem.t_b0c6a
-                - pre.t_34a92 * mem.t_b0c6a * p.r * mem.t_cfc17,
+            t_054b7 * pre.sin_theta * mot.t_b0c6a
+                + pre.cos_theta * t_83a09 * mot.t_b0c6a
+                - pre.t_34a92 * mot.t_b0c6a * p.r * mot.t_cfc17,
             t_054b7 * pre.cos_theta - t_83a09 * pre.sin_theta,
         ],
         a_cg_body: [
-            pre.sin_theta * mem.t_cfc17 * t_e250a
-                + t_8c3af * mem.t_b0c6a
-                + pre.cos_theta * t_7f899 * mem.t_cfc17,
-            pre.sin_theta * mem.t_b0c6a * t_e250a
-                + pre.cos_theta * t_7f899 * mem.t_b0c6a
-                - t_8c3af * mem.t_cfc17,
+            pre.sin_theta * mot.t_cfc17 * t_e250a
+                + t_8c3af * mot.t_b0c6a
+                + pre.cos_theta * t_7f899 * mot.t_cfc17,
+            pre.sin_theta * mot.t_b0c6a * t_e250a
+                + pre.cos_theta * t_7f899 * mot.t_b0c6a
+                - t_8c3af * mot.t_cfc17,
             pre.cos_theta * t_e250a - t_7f899 * pre.sin_theta,
         ],
     }

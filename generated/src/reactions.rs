@@ -828,6 +828,7 @@ pub fn joint_rod_cup(
     _p: &crate::Params,
     _q: &crate::Coords,
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 1]) {
@@ -836,7 +837,7 @@ pub fn joint_rod_cup(
     (
         [rB_1, rB_2, 0.0],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-        [[mem.u_rod_1, mem.u_rod_2, mem.u_rod_3]],
+        [[mot.u_rod_1, mot.u_rod_2, mot.u_rod_3]],
     )
 }
 /// Joint `rod_ball`, one of the family over `i`.
@@ -849,12 +850,13 @@ pub fn joint_rod_ball(
     _p: &crate::Params,
     _q: &crate::Coords,
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 0]) {
     let rE_2 = pre.e_barrel_2 + mem.t_58694 + pre.rI_2 + mem.t_bb589;
     (
-        [mem.rE_1, rE_2, mem.rE_3],
+        [mem.rE_1, rE_2, mot.rE_3],
         [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         [],
     )
@@ -869,15 +871,16 @@ pub fn joint_bore(
     _p: &crate::Params,
     _q: &crate::Coords,
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> ([f64; 3], [[f64; 3]; 2], [[f64; 3]; 3]) {
     (
         [mem.rE_1, mem.t_df2fa, mem.t_fe5ae],
-        [[mem.t_b0c6a, mem.t_4defa, mem.t_dc3c8], [mem.minus_t_cfc17, mem.t_cc771, mem.t_0e23b]],
+        [[mot.t_b0c6a, mot.t_4defa, mot.t_dc3c8], [mot.minus_t_cfc17, mot.t_cc771, mot.t_0e23b]],
         [
-            [mem.t_b0c6a, mem.t_4defa, mem.t_dc3c8],
-            [mem.minus_t_cfc17, mem.t_cc771, mem.t_0e23b],
+            [mot.t_b0c6a, mot.t_4defa, mot.t_dc3c8],
+            [mot.minus_t_cfc17, mot.t_cc771, mot.t_0e23b],
             [0.0, pre.minus_sin_theta, pre.cos_theta],
         ],
     )
@@ -892,19 +895,20 @@ pub fn joint_walls(
     _p: &crate::Params,
     _q: &crate::Coords,
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> ([f64; 3], [[f64; 3]; 3], [[f64; 3]; 3]) {
     (
         [mem.port_1, mem.oil_cg_2, mem.oil_cg_3],
         [
-            [mem.t_b0c6a, mem.t_4defa, mem.t_dc3c8],
-            [mem.minus_t_cfc17, mem.t_cc771, mem.t_0e23b],
+            [mot.t_b0c6a, mot.t_4defa, mot.t_dc3c8],
+            [mot.minus_t_cfc17, mot.t_cc771, mot.t_0e23b],
             [0.0, pre.minus_sin_theta, pre.cos_theta],
         ],
         [
-            [mem.t_b0c6a, mem.t_4defa, mem.t_dc3c8],
-            [mem.minus_t_cfc17, mem.t_cc771, mem.t_0e23b],
+            [mot.t_b0c6a, mot.t_4defa, mot.t_dc3c8],
+            [mot.minus_t_cfc17, mot.t_cc771, mot.t_0e23b],
             [0.0, pre.minus_sin_theta, pre.cos_theta],
         ],
     )
@@ -913,37 +917,25 @@ pub fn joint_walls(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load pressure`. Operations: 22.
+/// From `family i / load pressure`. Operations: 5.
 #[must_use]
 pub fn load_pressure(
     p: &crate::Params,
     _q: &crate::Coords,
-    xf: &[f64],
+    _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
-    let t_a1fa9 = p.p_case
-        + pre.minus_p_vap
-        - p.dp_vap
-            * (if t_a6fb9 > 40.0 {
-                t_a6fb9
-            } else {
-                if t_a6fb9 < -40.0 {
-                    0.0
-                } else {
-                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
-                }
-            });
     (
         [mem.rE_1, mem.t_eabb8, mem.t_8b2e1],
-        [0.0, -(p.Ac * pre.sin_theta * t_a1fa9), p.Ac * pre.cos_theta * t_a1fa9],
+        [0.0, -(p.Ac * pre.sin_theta * mot.t_a1fa9), p.Ac * pre.cos_theta * mot.t_a1fa9],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1378,37 +1370,25 @@ pub fn load_hose_discharge(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load piston_on_oil`. Operations: 21.
+/// From `family i / load piston_on_oil`. Operations: 5.
 #[must_use]
 pub fn load_piston_on_oil(
     p: &crate::Params,
     _q: &crate::Coords,
-    xf: &[f64],
+    _xf: &[f64],
     _xg: &[f64],
     _uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
-    let t_08e7a = p.dp_vap
-            * (if t_a6fb9 > 40.0 {
-                t_a6fb9
-            } else {
-                if t_a6fb9 < -40.0 {
-                    0.0
-                } else {
-                    (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
-                }
-            })
-        + p.p_vap
-        + pre.minus_p_case;
     (
         [mem.rE_1, mem.t_eabb8, mem.t_8b2e1],
-        [0.0, -(t_08e7a * p.Ac * pre.sin_theta), t_08e7a * p.Ac * pre.cos_theta],
+        [0.0, -(mot.t_08e7a * p.Ac * pre.sin_theta), mot.t_08e7a * p.Ac * pre.cos_theta],
         [0.0, 0.0, 0.0],
     )
 }
@@ -1416,57 +1396,28 @@ pub fn load_piston_on_oil(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load port_on_oil`. Operations: 44.
+/// From `family i / load port_on_oil`. Operations: 5.
 #[must_use]
 pub fn load_port_on_oil(
-    p: &crate::Params,
+    _p: &crate::Params,
     _q: &crate::Coords,
-    xf: &[f64],
-    xg: &[f64],
-    uf: &[f64],
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let A_port = uf[1] + uf[0];
-    let P_port = if A_port > 0.0 {
-        let P_L = if p.p_suction > 0.0 {
-            p.p_suction
-        } else {
-            p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
-        };
-        let P_H = if p.p_discharge > 0.0 {
-            p.p_discharge
-        } else {
-            p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
-        };
-        let PS = pre.minus_PlossL + P_L;
-        let PD = P_H + p.PlossH;
-        (uf[1] * PD + uf[0] * PS) / A_port
-    } else {
-        let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
-        p.dp_vap
-                * (if t_a6fb9 > 40.0 {
-                    t_a6fb9
-                } else {
-                    if t_a6fb9 < -40.0 {
-                        0.0
-                    } else {
-                        (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
-                    }
-                })
-            + p.p_vap
-    };
-    let t_7622c = p.p_case - P_port;
     (
         [mem.port_1, mem.port_2, mem.port_3],
         [
             0.0,
-            -(t_7622c * pre.sin_theta * A_port),
-            pre.cos_theta * t_7622c * A_port,
+            -(mot.t_7622c * pre.sin_theta * mot.A_port),
+            pre.cos_theta * mot.t_7622c * mot.A_port,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1475,70 +1426,28 @@ pub fn load_port_on_oil(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load jet`. Operations: 71.
+/// From `family i / load jet`. Operations: 7.
 #[must_use]
 pub fn load_jet(
     p: &crate::Params,
     _q: &crate::Coords,
-    xf: &[f64],
-    xg: &[f64],
-    uf: &[f64],
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let A_port = uf[1] + uf[0];
-    let t_061d1 = 1.0 / A_port.max(1e-6);
-    let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
-    let P_L = if p.p_suction > 0.0 {
-        p.p_suction
-    } else {
-        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
-    };
-    let P_H = if p.p_discharge > 0.0 {
-        p.p_discharge
-    } else {
-        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
-    };
-    let t_66964 = -(p.dp_vap
-        * (if t_a6fb9 > 40.0 {
-            t_a6fb9
-        } else {
-            if t_a6fb9 < -40.0 {
-                0.0
-            } else {
-                (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
-            }
-        }));
-    let t_1f790 = t_66964 + P_H + pre.minus_p_vap + p.PlossH;
-    let t_c94f0 = pre.minus_PlossL + P_L + t_66964 + pre.minus_p_vap;
-    let Q_S = (if p.p_lam > 0.0 {
-            t_c94f0 / (t_c94f0.powi(2) + pre.p_lam_sq).sqrt().sqrt()
-        } else {
-            t_c94f0.abs().sqrt() * crate::sign(t_c94f0)
-        })
-        * pre.t_45daf
-        * uf[0]
-        * p.Cd;
-    let Q_D = uf[1]
-        * pre.t_45daf
-        * (if p.p_lam > 0.0 {
-            t_1f790 / (pre.p_lam_sq + t_1f790.powi(2)).sqrt().sqrt()
-        } else {
-            t_1f790.abs().sqrt() * crate::sign(t_1f790)
-        })
-        * p.Cd;
-    let Q_port = Q_S + Q_D;
-    let Q_port_sq = Q_port.powi(2);
     (
         [mem.port_1, mem.port_2, mem.port_3],
         [
             0.0,
-            t_061d1 * pre.sin_theta * p.rho * Q_port_sq,
-            -(t_061d1 * pre.cos_theta * p.rho * Q_port_sq),
+            mot.t_061d1 * pre.sin_theta * p.rho * mot.t_d62a9,
+            -(mot.t_061d1 * pre.cos_theta * p.rho * mot.t_d62a9),
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1547,57 +1456,28 @@ pub fn load_jet(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load oil_on_plate`. Operations: 43.
+/// From `family i / load oil_on_plate`. Operations: 5.
 #[must_use]
 pub fn load_oil_on_plate(
-    p: &crate::Params,
+    _p: &crate::Params,
     _q: &crate::Coords,
-    xf: &[f64],
-    xg: &[f64],
-    uf: &[f64],
+    _xf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let A_port = uf[1] + uf[0];
-    let P_port = if A_port > 0.0 {
-        let P_L = if p.p_suction > 0.0 {
-            p.p_suction
-        } else {
-            p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
-        };
-        let P_H = if p.p_discharge > 0.0 {
-            p.p_discharge
-        } else {
-            p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
-        };
-        let PS = pre.minus_PlossL + P_L;
-        let PD = P_H + p.PlossH;
-        (uf[1] * PD + uf[0] * PS) / A_port
-    } else {
-        let t_a6fb9 = pre.inv_dp_vap * (pre.minus_p_vap + xf[0]);
-        p.dp_vap
-                * (if t_a6fb9 > 40.0 {
-                    t_a6fb9
-                } else {
-                    if t_a6fb9 < -40.0 {
-                        0.0
-                    } else {
-                        (1.0 + (-t_a6fb9.abs()).exp()).ln() + t_a6fb9.max(0.0)
-                    }
-                })
-            + p.p_vap
-    };
-    let t_23ae9 = P_port + pre.minus_p_case;
     (
         [mem.port_1, mem.port_2, mem.port_3],
         [
             0.0,
-            -(t_23ae9 * pre.sin_theta * A_port),
-            t_23ae9 * pre.cos_theta * A_port,
+            -(mot.t_23ae9 * pre.sin_theta * mot.A_port),
+            mot.t_23ae9 * pre.cos_theta * mot.A_port,
         ],
         [0.0, 0.0, 0.0],
     )
@@ -1606,36 +1486,24 @@ pub fn load_oil_on_plate(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load web_on_plate`. Operations: 22.
+/// From `family i / load web_on_plate`. Operations: 3.
 #[must_use]
 pub fn load_web_on_plate(
-    p: &crate::Params,
+    _p: &crate::Params,
     _q: &crate::Coords,
     _xf: &[f64],
-    xg: &[f64],
-    uf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let P_L = if p.p_suction > 0.0 {
-        p.p_suction
-    } else {
-        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
-    };
-    let P_H = if p.p_discharge > 0.0 {
-        p.p_discharge
-    } else {
-        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
-    };
-    let PDg = P_H + p.PlossH + pre.minus_p_case;
-    let PSg = pre.minus_PlossL + P_L + pre.minus_p_case;
-    let t_b99f9 = uf[2] * PSg + PDg * uf[3];
-    let F_web_3 = pre.cos_theta * t_b99f9;
-    let F_web_2 = -(pre.sin_theta * t_b99f9);
+    let F_web_3 = pre.cos_theta * mot.t_b99f9;
+    let F_web_2 = -(pre.sin_theta * mot.t_b99f9);
     (
         [mem.web_1, mem.web_2, mem.web_3],
         [0.0, F_web_2, F_web_3],
@@ -1646,37 +1514,25 @@ pub fn load_web_on_plate(
 ///
 /// The load's point, force and moment, in A.
 ///
-/// From `family i / load web_on_barrel`. Operations: 22.
+/// From `family i / load web_on_barrel`. Operations: 3.
 #[must_use]
 pub fn load_web_on_barrel(
-    p: &crate::Params,
+    _p: &crate::Params,
     _q: &crate::Coords,
     _xf: &[f64],
-    xg: &[f64],
-    uf: &[f64],
+    _xg: &[f64],
+    _uf: &[f64],
     _ug: &[f64],
     _lf: &[f64],
     _w: &[f64],
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     mem: &crate::MemberIFrame,
     _i: usize,
 ) -> ([f64; 3], [f64; 3], [f64; 3]) {
-    let P_L = if p.p_suction > 0.0 {
-        p.p_suction
-    } else {
-        p.PminL * (p.VmaxL / xg[1]).powf(p.n_poly)
-    };
-    let P_H = if p.p_discharge > 0.0 {
-        p.p_discharge
-    } else {
-        p.PminH * (p.VmaxH / xg[0]).powf(p.n_poly)
-    };
-    let PDg = P_H + p.PlossH + pre.minus_p_case;
-    let PSg = pre.minus_PlossL + P_L + pre.minus_p_case;
-    let t_b99f9 = uf[2] * PSg + PDg * uf[3];
     (
         [mem.web_1, mem.web_2, mem.web_3],
-        [0.0, pre.sin_theta * t_b99f9, -(pre.cos_theta * t_b99f9)],
+        [0.0, pre.sin_theta * mot.t_b99f9, -(pre.cos_theta * mot.t_b99f9)],
         [0.0, 0.0, 0.0],
     )
 }

@@ -3349,7 +3349,7 @@ pub fn member_i_dynamics(
 ///
 /// What the members' frame share at one instant: computed once, read by every member.
 ///
-/// From `family i / stage prelude_i_frame`. Operations: 626.
+/// From `family i / stage prelude_i_frame`. Operations: 605.
 pub fn prelude_i_frame(
     p: &crate::Params,
     q: &crate::Coords,
@@ -3378,20 +3378,17 @@ pub fn prelude_i_frame(
     let cos_ecc_barrel_phase = p.ecc_barrel_phase.cos();
     let rK_3 = p.Ry + p.Lis;
     let half_theta = 0.5 * theta;
-    let cos_theta_sq = cos_theta.powi(2);
     let rm_port = 0.5 * p.R2 + 0.5 * p.R3;
     let rK_3_sq = rK_3.powi(2);
     let t_60f7c = cos_theta * L_KI;
     let sin_half_theta = half_theta.sin();
     let sin_phi_sq = sin_phi.powi(2);
-    let cos_half_theta = half_theta.cos();
     let sin_theta_sq = sin_theta.powi(2);
     let rI_2 = -(L_KI * sin_theta);
     let L_KI_sq = L_KI.powi(2);
     let plate_2 = -(sin_theta * p.LYtoVP);
     let t_05160 = p.Ry + t_60f7c;
     let cv_exact = p.cv_phase_error.abs() + abs_cv_offset / p.Ry;
-    let t_32e8f = cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase;
     let t_42b5e = -(phi_d * sin_ecc_flange_phase * cos_phi) - phi_d * cos_ecc_flange_phase * sin_phi;
     let t_909da = phi_dd * cos_ecc_flange_phase * cos_phi
         - phi_d_sq * sin_ecc_flange_phase * cos_phi
@@ -3402,9 +3399,8 @@ pub fn prelude_i_frame(
         - phi_dd * sin_ecc_flange_phase * cos_phi
         - phi_d_sq * cos_ecc_flange_phase * cos_phi
         - phi_dd * cos_ecc_flange_phase * sin_phi;
-    let t_e24f0 = sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi;
-    let e_flange_2 = p.ecc_flange * t_e24f0;
-    let e_flange_1 = t_32e8f * p.ecc_flange;
+    let e_flange_2 = p.ecc_flange * (sin_ecc_flange_phase * cos_phi + cos_ecc_flange_phase * sin_phi);
+    let e_flange_1 = (cos_ecc_flange_phase * cos_phi - sin_phi * sin_ecc_flange_phase) * p.ecc_flange;
     let t_316c8 = t_05160 * theta_d * cos_theta * L_KI + theta_d * sin_theta_sq * L_KI_sq;
     let beta1 = if abs_cv_offset > 0.0 {
         (L_KI * sin_theta).atan2(t_05160)
@@ -3521,24 +3517,13 @@ pub fn prelude_i_frame(
         - sin_ecc_barrel_phase * t_1ee57 * sin_phi_b * sin_theta;
     *out = crate::PreludeIFrame {
         inv_N,
-        theta_d_sq,
-        phi_d_sq,
-        minus_PlossL: -p.PlossL,
-        LCR_sq: p.LCR.powi(2),
         cos_theta,
-        minus_p_vap: -p.p_vap,
         sin_theta,
-        inv_dp_vap: 1.0 / p.dp_vap,
-        minus_Ry: -p.Ry,
         R_sq: p.R.powi(2),
-        p_lam_sq: p.p_lam.powi(2),
-        minus_p_case: -p.p_case,
         t_06523: p.LC2 * sin_theta,
         t_18d72: -(cos_theta * p.LC2),
-        t_1a298: -(cos_theta * rK_3),
         t_1b855: cos_theta * p.LC2 * theta_dd,
         t_1f474: -(cos_theta * L_KI * theta_dd),
-        cos_theta_sq,
         t_2af67: -(L_KI * sin_theta * theta_dd),
         t_3ae81: 2.0 * p.Lis + 2.0 * p.Ry,
         t_3ae9a: theta_d * sin_theta * rK_3,
@@ -3553,7 +3538,7 @@ pub fn prelude_i_frame(
         t_77d7e: -(theta_d * sin_theta * p.LYtoVP),
         t_8339c: -(theta_d_sq * cos_theta * p.LYtoVP),
         t_8b067: -(theta_d_sq * p.LC2 * sin_theta),
-        t_8d4ad: cos_half_theta,
+        t_8d4ad: half_theta.cos(),
         t_8d8f5: theta_d * cos_theta * p.LC2,
         sin_theta_sq,
         t_92304: cos_theta * p.LYtoVP,
@@ -3565,20 +3550,16 @@ pub fn prelude_i_frame(
         rI_2,
         t_c183b: sin_theta * rK_3 * theta_dd,
         minus_sin_theta: -sin_theta,
-        t_c40a0: -p.r.powi(2),
         t_c8dbd: theta_d_sq * sin_theta * p.LYtoVP,
         t_cbddb: std::f64::consts::PI * inv_N,
         t_cd873: -(theta_d * cos_theta * p.LYtoVP),
         t_dfafa: p.Lp1 * cos_theta,
         plate_2,
         t_eb25b: theta_d * p.LC2 * sin_theta,
-        t_365b2: -(rK_3_sq * sin_theta_sq),
         t_45584: -(2.0 * rK_3_sq * cos_theta * sin_theta * theta_dd),
-        t_45daf: (2.0 / p.rho).sqrt(),
-        t_8d4ad_sq: cos_half_theta.powi(2),
         t_6e500_sq: sin_half_theta.powi(2),
         t_a8240: p.r - p.R * cos_theta,
-        t_d35e1: -(2.0 * theta_d_sq * cos_theta_sq * rK_3_sq),
+        t_d35e1: -(2.0 * theta_d_sq * cos_theta.powi(2) * rK_3_sq),
         t_e4e39: 2.0 * theta_d_sq * rK_3_sq * sin_theta_sq,
         t_e69ad: -(2.0 * theta_d * rK_3_sq * cos_theta * sin_theta),
         e_flange_2,
@@ -3586,10 +3567,8 @@ pub fn prelude_i_frame(
         t_3c8eb: -(t_921d4 * p.ecc_flange),
         e_flange_1,
         t_64963: -(t_909da * p.ecc_flange),
-        t_84dc6: -(t_32e8f * p.ecc_flange),
         t_8e7bc: t_c6d21 * p.ecc_flange,
         t_940ce: -(t_42b5e * p.ecc_flange),
-        t_c999f: -(p.ecc_flange * t_e24f0),
         t_f7dbb: -(t_c6d21 * p.ecc_flange),
         t_f97c4: t_921d4 * p.ecc_flange,
         t_ff93c: t_42b5e * p.ecc_flange,
@@ -3599,7 +3578,6 @@ pub fn prelude_i_frame(
         e_barrel_1,
         e_barrel_3,
         t_34a92,
-        t_34a92_sq,
         t_1ee57,
         t_269b7,
         t_9a51a: p.ecc_barrel * (-(t_34a92 * sin_phi_b * cos_ecc_barrel_phase) - sin_ecc_barrel_phase * t_34a92 * cos_phi_b),
@@ -3622,7 +3600,7 @@ pub fn prelude_i_frame(
 /// What two or more of one member's bodies' motions, joints' geometry and loads share: computed
 /// once per member and instant, read by each of them.
 ///
-/// From `family i / stage member_i_frame`. Operations: 902.
+/// From `family i / stage member_i_frame`. Operations: 542.
 pub fn member_i_frame(
     p: &crate::Params,
     q: &crate::Coords,
@@ -3631,309 +3609,252 @@ pub fn member_i_frame(
     _uf: &[f64],
     _ug: &[f64],
     pre: &crate::PreludeIFrame,
+    mot: &crate::MotionIReactions,
     i: usize,
     out: &mut crate::MemberIFrame,
 ) {
-    let phi = q.phi[0];
     let phi_d = q.phi[1];
     let phi_dd = q.phi[2];
     let theta_d = q.theta[1];
     let theta_dd = q.theta[2];
     let own = p.member_i(i);
     let i = i as f64;
-    let t_bf276 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i);
-    let phi_bi = t_bf276 + pre.phi_b;
-    let phi_i = phi + t_bf276;
-    let t_91a70 = t_bf276 + pre.t_cbddb + pre.phi_b;
-    let cos_phi_i = phi_i.cos();
-    let sin_phi_i = phi_i.sin();
-    let cos_t_91a70 = t_91a70.cos();
-    let cos_phi_bi = phi_bi.cos();
-    let sin_phi_bi = phi_bi.sin();
-    let t_103d5 = pre.theta_d_sq * pre.sin_theta * cos_phi_bi * p.r;
-    let t_10aec = pre.t_1ee57 * cos_phi_bi * p.r;
-    let t_10d79 = -(sin_phi_i * phi_d * p.R);
-    let t_148d8 = pre.t_34a92_sq * pre.cos_theta * cos_phi_bi * p.r;
-    let t_1daaf = -(pre.cos_theta * cos_phi_bi * p.r * theta_dd);
-    let t_34bac = pre.sin_theta * cos_phi_bi * p.r * theta_dd;
-    let web_1 = pre.rm_port * t_91a70.sin();
-    let port_1 = p.r * sin_phi_bi;
-    let t_3e707 = -(theta_d * pre.cos_theta * cos_phi_bi * p.r);
-    let sin_phi_bi_sq = sin_phi_bi.powi(2);
-    let t_43655 = pre.t_34a92_sq * pre.sin_theta * cos_phi_bi * p.r;
-    let cos_phi_i_sq = cos_phi_i.powi(2);
-    let cos_phi_bi_sq = cos_phi_bi.powi(2);
-    let t_4ca9e = pre.t_1ee57 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_58694 = -(pre.cos_theta * cos_phi_bi * p.r);
-    let t_5dbd8 = -(pre.t_34a92_sq * p.r * sin_phi_bi);
-    let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi;
-    let t_6924d = theta_d * pre.sin_theta * cos_phi_bi * p.r;
-    let t_7ecf0 = cos_phi_i * p.R;
-    let t_8e8af = pre.t_1ee57 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_a2066 = -(2.0 * theta_d * pre.t_34a92 * pre.sin_theta * p.r * sin_phi_bi);
-    let t_a93fe = -(pre.sin_theta * cos_phi_bi * p.r);
-    let t_b90a4 = pre.t_34a92 * cos_phi_bi * p.r;
-    let t_bef76 = pre.theta_d_sq * pre.cos_theta * cos_phi_bi * p.r;
-    let t_c9f9e = -(sin_phi_i * p.R * phi_dd);
-    let t_cea7c = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * p.r * sin_phi_bi;
-    let t_f252b = -(cos_phi_i * pre.phi_d_sq * p.R);
-    let t_15737 = theta_d * pre.cos_theta * sin_phi_bi + pre.t_34a92 * pre.sin_theta * cos_phi_bi;
-    let t_1ad8a = pre.cos_theta * cos_phi_bi * theta_dd
-        - pre.t_1ee57 * pre.sin_theta * sin_phi_bi
-        - pre.theta_d_sq * pre.sin_theta * cos_phi_bi
-        - 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * sin_phi_bi
-        - pre.t_34a92_sq * pre.sin_theta * cos_phi_bi;
+    let t_10d79 = -(mot.t_3678c * phi_d * p.R);
+    let t_1daaf = -(pre.cos_theta * mot.t_b0c6a * p.r * theta_dd);
+    let t_34bac = pre.sin_theta * mot.t_b0c6a * p.r * theta_dd;
+    let port_1 = p.r * mot.t_cfc17;
+    let t_3e707 = -(theta_d * pre.cos_theta * mot.t_b0c6a * p.r);
+    let t_58694 = -(pre.cos_theta * mot.t_b0c6a * p.r);
+    let t_6924d = theta_d * pre.sin_theta * mot.t_b0c6a * p.r;
+    let t_a93fe = -(pre.sin_theta * mot.t_b0c6a * p.r);
+    let t_bb589 = -(pre.sin_theta * mot.s_E);
+    let t_c9f9e = -(mot.t_3678c * p.R * phi_dd);
+    let t_ef027 = pre.cos_theta * mot.s_E;
+    let t_10aec = pre.t_1ee57 * mot.t_b0c6a * p.r;
     let oil_cg_3 = pre.t_18d72 + p.Ry + p.Lis + pre.t_92304 + t_a93fe;
     let port_2 = t_58694 + pre.plate_2;
-    let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
-    let web_2 = pre.plate_2 - pre.rm_port * cos_t_91a70 * pre.cos_theta;
-    let t_3ca1f = -(pre.t_34a92 * pre.cos_theta * sin_phi_bi) - theta_d * pre.sin_theta * cos_phi_bi;
-    let w_E_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3;
-    let t_5c2bf = theta_d * pre.cos_theta * cos_phi_bi - pre.t_34a92 * pre.sin_theta * sin_phi_bi;
-    let t_796d0 = pre.t_940ce + pre.t_9a51a + t_b90a4 - cos_phi_i * phi_d * p.R;
+    let t_4ca9e = pre.t_1ee57 * pre.sin_theta * p.r * mot.t_cfc17;
+    let t_619ca = pre.t_34a92 * pre.sin_theta * p.r * mot.t_cfc17;
+    let t_8e8af = pre.t_1ee57 * pre.cos_theta * p.r * mot.t_cfc17;
     let port_3 = p.Ry + p.Lis + pre.t_92304 + t_a93fe;
-    let t_a2a2d = 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * sin_phi_bi
-        - pre.t_34a92_sq * pre.cos_theta * cos_phi_bi
-        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi
-        - pre.sin_theta * cos_phi_bi * theta_dd
-        - pre.t_1ee57 * pre.cos_theta * sin_phi_bi;
-    let web_3 = p.Ry + p.Lis + pre.t_92304 - pre.rm_port * cos_t_91a70 * pre.sin_theta;
-    let t_b80e0 = pre.t_1ee57 * pre.cos_theta * cos_phi_bi
-        - pre.theta_d_sq * pre.cos_theta * sin_phi_bi
-        - 2.0 * theta_d * pre.t_34a92 * pre.sin_theta * cos_phi_bi
-        - pre.t_34a92_sq * pre.cos_theta * sin_phi_bi
-        - pre.sin_theta * sin_phi_bi * theta_dd;
+    let t_9abe8 = pre.t_34a92 * pre.cos_theta * p.r * mot.t_cfc17;
+    let t_b90a4 = pre.t_34a92 * mot.t_b0c6a * p.r;
     let rE_1 = port_1 + pre.e_barrel_1;
-    let w_E_2 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + pre.t_c999f;
     let oil_cg_2 = pre.t_06523 + t_58694 + pre.plate_2;
+    let t_796d0 = pre.t_940ce + pre.t_9a51a + t_b90a4 - mot.t_177df * phi_d * p.R;
     let t_e72ad = t_10aec
-        + t_5dbd8
+        + mot.t_5dbd8
         + pre.t_e9976
-        + pre.phi_d_sq * sin_phi_i * p.R
+        + mot.t_ee2fd
         + pre.t_f7dbb
-        - cos_phi_i * p.R * phi_dd;
-    let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
-    let t_ec421 = pre.t_34a92 * pre.cos_theta * cos_phi_bi - theta_d * pre.sin_theta * sin_phi_bi;
-    let w_E_1 = port_1 + pre.e_barrel_1 + pre.t_84dc6 - sin_phi_i * p.R;
-    let t_fde8a = 2.0 * theta_d * pre.t_34a92 * pre.cos_theta * cos_phi_bi
-        + pre.cos_theta * sin_phi_bi * theta_dd
-        + pre.t_1ee57 * pre.sin_theta * cos_phi_bi
-        - pre.theta_d_sq * pre.sin_theta * sin_phi_bi
-        - pre.t_34a92_sq * pre.sin_theta * sin_phi_bi;
-    let t_796d0_sq = t_796d0.powi(2);
-    let w_E_1_sq = w_E_1.powi(2);
-    let t_39ba4 = t_5c2bf * pre.cos_theta - t_3ca1f * pre.sin_theta;
-    let t_58209 = t_1ad8a * pre.cos_theta
-        - pre.sin_theta * t_a2a2d
-        - theta_d * t_5c2bf * pre.sin_theta
-        - theta_d * t_3ca1f * pre.cos_theta;
-    let t_5faad = t_32537 * pre.cos_theta
-        - pre.sin_theta * t_e8005
-        - theta_d * w_E_3 * pre.sin_theta
-        - theta_d * pre.cos_theta * w_E_2;
-    let t_7921a = t_15737 * pre.sin_theta * cos_phi_bi
-        + pre.t_34a92 * sin_phi_bi_sq
-        + pre.cos_theta * cos_phi_bi * t_ec421;
-    let t_eb6aa = pre.t_1ee57 * sin_phi_bi_sq
-        + pre.cos_theta * cos_phi_bi * t_b80e0
-        + theta_d * t_15737 * pre.cos_theta * cos_phi_bi
-        + 2.0 * pre.t_34a92_sq * cos_phi_bi * sin_phi_bi
-        + pre.sin_theta * cos_phi_bi * t_fde8a
-        - pre.t_34a92 * pre.cos_theta * sin_phi_bi * t_ec421
-        - theta_d * pre.sin_theta * cos_phi_bi * t_ec421
-        - t_15737 * pre.t_34a92 * pre.sin_theta * sin_phi_bi;
-    let t_f021f = w_E_3 * pre.cos_theta - pre.sin_theta * w_E_2;
-    let t_81a0f = 2.0
-            * p.R
-            * p.r
-            * (4.0 * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500_sq
-                - 2.0 * theta_d * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad)
-        + theta_d * cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq
-        + theta_d * cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
-        + (2.0 * theta_d * cos_phi_i_sq * pre.cos_theta * pre.sin_theta
-                - 2.0 * cos_phi_i * sin_phi_i * phi_d * pre.sin_theta_sq)
-            * pre.R_sq
-        + pre.t_e69ad
-        - sin_phi_i * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
-    let t_b2ff6 = pre.t_365b2
-        + cos_phi_i * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-        + pre.LCR_sq
-        + (-1.0 + cos_phi_i_sq * pre.sin_theta_sq) * pre.R_sq
-        + pre.t_c40a0
-        + 2.0 * p.R * p.r * (1.0 - 2.0 * cos_phi_i_sq * pre.t_6e500_sq);
-    let t_4983b = t_f021f.powi(2)
-        + pre.LCR_sq
-        - w_E_1_sq
-        - w_E_2.powi(2)
-        - w_E_3.powi(2);
-    let t_5f68a = sin_phi_bi_sq * theta_dd
-        + t_58209 * cos_phi_bi
-        + 2.0 * theta_d * pre.t_34a92 * cos_phi_bi * sin_phi_bi
-        - pre.t_34a92 * t_39ba4 * sin_phi_bi;
-    let t_b6cce = 2.0 * t_5faad * t_f021f
-        - 2.0 * t_32537 * w_E_3
-        - 2.0 * t_796d0 * w_E_1
-        - 2.0 * w_E_2 * t_e8005;
-    let t_bb3e1 = t_58209 * pre.sin_theta * sin_phi_bi
-        + theta_d * t_39ba4 * pre.cos_theta * sin_phi_bi
-        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.sin_theta
+        - mot.t_177df * p.R * phi_dd;
+    let t_91a70 = pre.inv_N * (-std::f64::consts::TAU + std::f64::consts::TAU * i)
+        + pre.t_cbddb
+        + pre.phi_b;
+    let t_39ba4 = (theta_d * pre.cos_theta * mot.t_b0c6a - pre.t_34a92 * pre.sin_theta * mot.t_cfc17) * pre.cos_theta
+        - (-(pre.t_34a92 * pre.cos_theta * mot.t_cfc17) - theta_d * pre.sin_theta * mot.t_b0c6a) * pre.sin_theta;
+    let t_58209 = mot.t_84554
+        + (mot.t_613ff
+                + pre.cos_theta * mot.t_b0c6a * theta_dd
+                + mot.t_a605d
+                + mot.t_f9de1
+                - pre.t_1ee57 * pre.sin_theta * mot.t_cfc17)
+            * pre.cos_theta
+        + mot.t_9803a
+        - pre.sin_theta
+            * (mot.t_12e1a
+                + mot.t_8f815
+                + mot.t_c64a3
+                - pre.sin_theta * mot.t_b0c6a * theta_dd
+                - pre.t_1ee57 * pre.cos_theta * mot.t_cfc17);
+    let cos_t_91a70 = t_91a70.cos();
+    let t_7921a = (theta_d * pre.cos_theta * mot.t_cfc17 + pre.t_34a92 * pre.sin_theta * mot.t_b0c6a)
+            * pre.sin_theta
+            * mot.t_b0c6a
+        + pre.t_34a92 * mot.t_cfc17_sq
+        + pre.cos_theta
+            * mot.t_b0c6a
+            * (pre.t_34a92 * pre.cos_theta * mot.t_b0c6a - theta_d * pre.sin_theta * mot.t_cfc17);
+    let t_eb6aa = pre.t_1ee57 * mot.t_cfc17_sq
+        + mot.t_74bbd
+        + pre.cos_theta
+            * mot.t_b0c6a
+            * (mot.t_0b913
+                + mot.t_2386c
+                + mot.t_41005
+                + pre.t_1ee57 * pre.cos_theta * mot.t_b0c6a
+                - pre.sin_theta * mot.t_cfc17 * theta_dd)
+        + mot.t_83fbc
+        + mot.t_aab0f
+        + mot.t_daa68
+        + mot.t_e82ce
+        + pre.sin_theta
+            * mot.t_b0c6a
+            * (mot.t_6fee2
+                + mot.t_7d0ae
+                + pre.cos_theta * mot.t_cfc17 * theta_dd
+                + pre.t_1ee57 * pre.sin_theta * mot.t_b0c6a
+                + mot.t_f4900);
+    let web_1 = pre.rm_port * t_91a70.sin();
+    let web_2 = pre.plate_2 - pre.rm_port * cos_t_91a70 * pre.cos_theta;
+    let t_5f68a = mot.t_cfc17_sq * theta_dd + t_58209 * mot.t_b0c6a + mot.t_c763b + mot.t_fb6e8;
+    let web_3 = p.Ry + p.Lis + pre.t_92304 - pre.rm_port * cos_t_91a70 * pre.sin_theta;
+    let t_bb3e1 = t_58209 * pre.sin_theta * mot.t_cfc17
+        + mot.t_1daee
+        + mot.t_21d35
+        + mot.t_6f8d3
         + pre.cos_theta * t_eb6aa
-        + pre.t_34a92 * t_39ba4 * pre.sin_theta * cos_phi_bi
-        - pre.theta_d_sq * pre.cos_theta * cos_phi_bi * sin_phi_bi
-        - theta_d * t_7921a * pre.sin_theta
-        - pre.sin_theta * cos_phi_bi * sin_phi_bi * theta_dd
-        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.sin_theta;
-    let t_cfb99 = t_58209 * pre.cos_theta * sin_phi_bi
-        + theta_d * pre.t_34a92 * sin_phi_bi_sq * pre.cos_theta
-        + pre.theta_d_sq * pre.sin_theta * cos_phi_bi * sin_phi_bi
-        + pre.t_34a92 * t_39ba4 * pre.cos_theta * cos_phi_bi
+        + mot.t_7f413
+        + mot.t_89318
+        + mot.t_e0140
+        - pre.sin_theta * mot.t_b0c6a * mot.t_cfc17 * theta_dd;
+    let t_cfb99 = t_58209 * pre.cos_theta * mot.t_cfc17
+        + mot.t_4e1c9
+        + mot.t_5bfe5
+        + mot.t_6a9e2
+        + mot.t_6f79b
+        + mot.t_eeab8
+        + mot.t_efbfc
         - pre.sin_theta * t_eb6aa
-        - theta_d * pre.t_34a92 * cos_phi_bi_sq * pre.cos_theta
-        - pre.cos_theta * cos_phi_bi * sin_phi_bi * theta_dd
-        - theta_d * t_39ba4 * pre.sin_theta * sin_phi_bi
-        - theta_d * pre.cos_theta * t_7921a;
-    let inv_sqrt_t_b2ff6 = 1.0 / t_b2ff6.sqrt();
-    let inv_sqrt_t_4983b = 1.0 / t_4983b.sqrt();
-    let s_E = if pre.t_906eb > 0.0 {
-        t_4983b.sqrt() + pre.sin_theta * w_E_2 - w_E_3 * pre.cos_theta
-    } else {
-        pre.t_1a298 + cos_phi_i * p.R * pre.sin_theta + pre.minus_Ry + t_b2ff6.sqrt()
-    };
+        - pre.cos_theta * mot.t_b0c6a * mot.t_cfc17 * theta_dd;
     let t_3f4f3 = if pre.t_906eb > 0.0 {
-        theta_d * w_E_3 * pre.sin_theta
-            + 0.5 * inv_sqrt_t_4983b * t_b6cce
+        let t_32537 = t_3e707 + t_619ca + pre.t_aba6c + pre.t_f670a;
+        let t_e8005 = t_10d79 + pre.t_269b7 + pre.t_3c8eb + t_6924d + t_9abe8 + pre.t_a7a95;
+        let t_b6cce = 2.0
+                * (t_32537 * pre.cos_theta
+                    - pre.sin_theta * t_e8005
+                    - theta_d * mot.w_E_3 * pre.sin_theta
+                    - theta_d * pre.cos_theta * mot.w_E_2)
+                * mot.t_f021f
+            - 2.0 * t_32537 * mot.w_E_3
+            - 2.0 * t_796d0 * mot.w_E_1
+            - 2.0 * mot.w_E_2 * t_e8005;
+        theta_d * mot.w_E_3 * pre.sin_theta
+            + 0.5 * mot.t_9fdeb * t_b6cce
             + pre.sin_theta * t_e8005
-            + theta_d * pre.cos_theta * w_E_2
+            + theta_d * pre.cos_theta * mot.w_E_2
             - t_32537 * pre.cos_theta
     } else {
+        let t_81a0f = 2.0
+                * p.R
+                * p.r
+                * (4.0 * mot.t_177df * mot.t_3678c * phi_d * pre.t_6e500_sq
+                    - 2.0 * theta_d * mot.t_177df_sq * pre.t_6e500 * pre.t_8d4ad)
+            + theta_d * mot.t_177df * pre.t_3ae81 * p.R * pre.sin_theta_sq
+            + theta_d * mot.t_177df * pre.t_3ae81 * pre.cos_theta * pre.t_a8240
+            + (2.0 * theta_d * mot.t_177df_sq * pre.cos_theta * pre.sin_theta
+                    - 2.0 * mot.t_177df * mot.t_3678c * phi_d * pre.sin_theta_sq)
+                * pre.R_sq
+            + pre.t_e69ad
+            - mot.t_3678c * pre.t_3ae81 * phi_d * pre.sin_theta * pre.t_a8240;
         pre.t_3ae9a
-            + theta_d * cos_phi_i * p.R * pre.cos_theta
-            + 0.5 * t_81a0f * inv_sqrt_t_b2ff6
-            - sin_phi_i * phi_d * p.R * pre.sin_theta
+            + theta_d * mot.t_177df * p.R * pre.cos_theta
+            + 0.5 * t_81a0f * mot.t_ea1b5
+            - mot.t_3678c * phi_d * p.R * pre.sin_theta
     };
-    let t_bb589 = -(pre.sin_theta * s_E);
-    let t_ef027 = pre.cos_theta * s_E;
     let t_480f0 = if pre.t_906eb > 0.0 {
-        let t_26672 = t_148d8
+        let t_26672 = mot.t_148d8
             + pre.t_1f474
             + t_34bac
             + pre.t_5f9e5
             + pre.t_64963
             + t_8e8af
             + pre.t_96d0b
-            + t_a2066
-            + t_bef76
+            + mot.t_a2066
+            + mot.t_bef76
             + t_c9f9e
-            + t_f252b;
-        let t_bcbd4 = t_103d5
+            + mot.t_f252b;
+        let t_bcbd4 = mot.t_103d5
             + t_1daaf
             + pre.t_2af67
-            + t_43655
+            + mot.t_43655
             + t_4ca9e
             + pre.t_6c72d
             + pre.t_89106
-            + t_cea7c;
-        let t_2d8b0 = pre.theta_d_sq * pre.sin_theta * w_E_2
-            + pre.cos_theta * t_bcbd4
-            - w_E_3 * pre.sin_theta * theta_dd
-            - pre.cos_theta * w_E_2 * theta_dd
-            - pre.theta_d_sq * w_E_3 * pre.cos_theta
-            - 2.0 * theta_d * t_32537 * pre.sin_theta
-            - t_26672 * pre.sin_theta
-            - 2.0 * theta_d * pre.cos_theta * t_e8005;
-        let t_29d69 = 2.0 * t_5faad.powi(2)
-            + 2.0 * t_2d8b0 * t_f021f
-            - 2.0 * t_e72ad * w_E_1
-            - 2.0 * t_32537.powi(2)
-            - 2.0 * t_26672 * w_E_2
-            - 2.0 * t_e8005.powi(2)
-            - 2.0 * t_796d0_sq
-            - 2.0 * w_E_3 * t_bcbd4;
-        pre.cos_theta * w_E_2 * theta_dd
-            + pre.theta_d_sq * w_E_3 * pre.cos_theta
-            + w_E_3 * pre.sin_theta * theta_dd
-            + 2.0 * theta_d * t_32537 * pre.sin_theta
+            + mot.t_cea7c;
+        let t_c3379 = 2.0
+            * (mot.t_9a693
+                + mot.t_9c82e
+                + mot.t_a0301
+                + pre.cos_theta * t_bcbd4
+                + mot.t_eab2b
+                - mot.w_E_3 * pre.sin_theta * theta_dd
+                - pre.cos_theta * mot.w_E_2 * theta_dd
+                - t_26672 * pre.sin_theta)
+            * mot.t_f021f;
+        mot.t_66186
+            + pre.cos_theta * mot.w_E_2 * theta_dd
+            + mot.t_7d8b3
+            + mot.w_E_3 * pre.sin_theta * theta_dd
+            + mot.t_a141f
             + t_26672 * pre.sin_theta
-            + 2.0 * theta_d * pre.cos_theta * t_e8005
-            + 0.5 * t_29d69 * inv_sqrt_t_4983b
-            - pre.theta_d_sq * pre.sin_theta * w_E_2
-            - 0.25 * t_b6cce.powi(2) / (t_4983b * t_4983b.sqrt())
+            + mot.t_c9ce1
+            + mot.t_e084c
+            + 0.5
+                * (mot.t_29d9c
+                    + mot.t_96e6c
+                    + mot.t_afced
+                    + mot.t_b67ad
+                    + t_c3379
+                    - 2.0 * t_e72ad * mot.w_E_1
+                    - 2.0 * t_26672 * mot.w_E_2
+                    - 2.0 * mot.w_E_3 * t_bcbd4)
+                * mot.t_9fdeb
             - pre.cos_theta * t_bcbd4
     } else {
-        let sin_phi_i_sq = sin_phi_i.powi(2);
-        let t_90fb9 = 4.0 * pre.phi_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-            + 4.0 * cos_phi_i * sin_phi_i * phi_dd * pre.t_6e500_sq
-            + 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.t_6e500 * pre.t_8d4ad
-            + pre.theta_d_sq * cos_phi_i_sq * pre.t_6e500_sq
-            - 2.0 * cos_phi_i_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd
-            - pre.theta_d_sq * cos_phi_i_sq * pre.t_8d4ad_sq
-            - 4.0 * pre.phi_d_sq * pre.t_6e500_sq * sin_phi_i_sq;
-        let t_97796 = 2.0 * pre.theta_d_sq * pre.cos_theta_sq * cos_phi_i_sq
-            + 2.0 * cos_phi_i_sq * pre.cos_theta * pre.sin_theta * theta_dd
-            + 2.0 * pre.phi_d_sq * pre.sin_theta_sq * sin_phi_i_sq
-            - 2.0 * pre.phi_d_sq * cos_phi_i_sq * pre.sin_theta_sq
-            - 8.0 * theta_d * cos_phi_i * sin_phi_i * phi_d * pre.cos_theta * pre.sin_theta
-            - 2.0 * pre.theta_d_sq * cos_phi_i_sq * pre.sin_theta_sq
-            - 2.0 * cos_phi_i * sin_phi_i * phi_dd * pre.sin_theta_sq;
-        let t_8beeb = t_97796 * pre.R_sq
+        let t_8beeb = (mot.t_48e18
+                    + mot.t_55fcb
+                    + mot.t_79b0b
+                    + 2.0 * mot.t_177df_sq * pre.cos_theta * pre.sin_theta * theta_dd
+                    + mot.t_c1ba6
+                    + mot.t_ea0dc
+                    - 2.0 * mot.t_177df * mot.t_3678c * phi_dd * pre.sin_theta_sq)
+                * pre.R_sq
             + pre.t_45584
-            + 2.0 * p.R * t_90fb9 * p.r
-            + 3.0 * cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * p.R * pre.cos_theta * pre.sin_theta
+            + mot.t_60c27
+            + mot.t_61052
+            + 2.0
+                * p.R
+                * (mot.t_09f71
+                    + 4.0 * mot.t_177df * mot.t_3678c * phi_dd * pre.t_6e500_sq
+                    + mot.t_37b41
+                    + mot.t_5aab3
+                    + mot.t_bf426
+                    + mot.t_d20c4
+                    - 2.0 * mot.t_177df_sq * pre.t_6e500 * pre.t_8d4ad * theta_dd)
+                * p.r
+            + mot.t_a10a7
+            + mot.t_adf8e
+            + mot.t_cd7fb
             + pre.t_d35e1
-            + cos_phi_i * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
+            + mot.t_177df * pre.t_3ae81 * pre.cos_theta * pre.t_a8240 * theta_dd
             + pre.t_e4e39
-            + cos_phi_i * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
-            - cos_phi_i * pre.phi_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * pre.cos_theta * pre.t_a8240
-            - 2.0 * theta_d * sin_phi_i * pre.t_3ae81 * phi_d * p.R * pre.sin_theta_sq
-            - cos_phi_i * pre.theta_d_sq * pre.t_3ae81 * pre.sin_theta * pre.t_a8240
-            - sin_phi_i * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
-        0.5 * t_8beeb * inv_sqrt_t_b2ff6
+            + mot.t_177df * pre.t_3ae81 * p.R * pre.sin_theta_sq * theta_dd
+            - mot.t_3678c * pre.t_3ae81 * phi_dd * pre.sin_theta * pre.t_a8240;
+        mot.t_3307a
+            + 0.5 * t_8beeb * mot.t_ea1b5
+            + mot.t_5efaa
             + pre.t_75c8b
+            + mot.t_95f6c
             + pre.t_c183b
-            + cos_phi_i * p.R * pre.cos_theta * theta_dd
-            - 2.0 * theta_d * sin_phi_i * phi_d * p.R * pre.cos_theta
-            - 0.25 * t_81a0f.powi(2) / (t_b2ff6 * t_b2ff6.sqrt())
-            - cos_phi_i * pre.phi_d_sq * p.R * pre.sin_theta
-            - sin_phi_i * p.R * phi_dd * pre.sin_theta
-            - cos_phi_i * pre.theta_d_sq * p.R * pre.sin_theta
+            + mot.t_177df * p.R * pre.cos_theta * theta_dd
+            + mot.t_f90b6
+            - mot.t_3678c * p.R * phi_dd * pre.sin_theta
     };
-    let t_90b05 = pre.e_barrel_2 + t_58694 + t_7ecf0 + pre.rI_2 + t_bb589 + pre.t_c999f;
-    let rE_3 = p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + t_ef027;
-    let rE_3_sq = rE_3.powi(2);
-    let t_92daf = rE_3_sq + t_90b05.powi(2) + w_E_1_sq;
-    let inv_sqrt_t_92daf = 1.0 / t_92daf.sqrt();
-    let u_rod_3 = inv_sqrt_t_92daf * rE_3;
-    let u_rod_2 = inv_sqrt_t_92daf * t_90b05;
-    let u_rod_1 = inv_sqrt_t_92daf * w_E_1;
     *out = crate::MemberIFrame {
-        t_177df: cos_phi_i,
-        t_3678c: sin_phi_i,
-        t_0bd70: -(cos_phi_i * p.R),
+        t_0bd70: -(mot.t_177df * p.R),
         t_10d79,
-        t_50621: sin_phi_i * p.R,
+        t_50621: mot.t_3678c * p.R,
         t_c9f9e,
-        t_f252b,
-        t_b0c6a: cos_phi_bi,
-        t_cfc17: sin_phi_bi,
-        t_0e23b: pre.sin_theta * cos_phi_bi,
-        t_103d5,
-        t_163b8: -(theta_d * sin_phi_bi),
+        t_163b8: -(theta_d * mot.t_cfc17),
         t_1daaf,
         t_34bac,
         web_1,
         port_1,
         t_3e707,
-        t_cfc17_sq: sin_phi_bi_sq,
-        minus_t_cfc17: -sin_phi_bi,
-        t_b0c6a_sq: cos_phi_bi_sq,
-        t_4defa: pre.cos_theta * sin_phi_bi,
+        t_b0c6a_sq: mot.t_b0c6a.powi(2),
         t_58694,
         t_6924d,
-        t_bef76,
-        t_cc771: pre.cos_theta * cos_phi_bi,
-        t_dc3c8: pre.sin_theta * sin_phi_bi,
         oil_cg_3,
         port_2,
         web_2,
@@ -3941,43 +3862,32 @@ pub fn member_i_frame(
         web_3,
         oil_cg_2,
         rE_1,
-        w_E_1,
         t_619ca,
         t_9abe8,
-        t_a2066,
         t_b90a4,
-        t_cea7c,
-        t_148d8,
-        t_43655,
-        t_5dbd8,
         t_10aec,
         t_4ca9e,
         t_8e8af,
         t_39ba4,
         t_7921a,
         t_796d0,
-        t_796d0_sq,
-        t_1225b: t_39ba4 * pre.cos_theta * sin_phi_bi
-            - theta_d * pre.cos_theta * cos_phi_bi * sin_phi_bi
+        t_1225b: t_39ba4 * pre.cos_theta * mot.t_cfc17
+            - theta_d * pre.cos_theta * mot.t_b0c6a * mot.t_cfc17
             - t_7921a * pre.sin_theta,
-        t_292ed: t_39ba4 * pre.sin_theta * sin_phi_bi
+        t_292ed: t_39ba4 * pre.sin_theta * mot.t_cfc17
             + pre.cos_theta * t_7921a
-            - theta_d * pre.sin_theta * cos_phi_bi * sin_phi_bi,
+            - theta_d * pre.sin_theta * mot.t_b0c6a * mot.t_cfc17,
         t_e72ad,
-        t_fbc76: theta_d * sin_phi_bi_sq + t_39ba4 * cos_phi_bi,
-        t_06729: -(theta_d * pre.sin_theta * s_E),
-        t_4a45b: -(pre.cos_theta * s_E * theta_dd),
-        t_5edac: -(pre.theta_d_sq * pre.cos_theta * s_E),
+        t_fbc76: theta_d * mot.t_cfc17_sq + t_39ba4 * mot.t_b0c6a,
+        t_06729: -(theta_d * pre.sin_theta * mot.s_E),
+        t_4a45b: -(pre.cos_theta * mot.s_E * theta_dd),
         t_5f68a,
-        t_8e9ca: pre.theta_d_sq * pre.sin_theta * s_E,
         t_bb3e1,
         t_bb589,
-        t_c170c: -(theta_d * pre.cos_theta * s_E),
+        t_c170c: -(theta_d * pre.cos_theta * mot.s_E),
         t_cfb99,
-        t_fb0df: -(pre.sin_theta * s_E * theta_dd),
+        t_fb0df: -(pre.sin_theta * mot.s_E * theta_dd),
         t_8b2e1: p.Ry + pre.t_60f7c + p.Lis + t_a93fe + pre.e_barrel_3 + pre.t_dfafa + t_ef027,
-        t_90b05,
-        rE_3,
         t_df2fa: pre.e_barrel_2 + t_58694 + pre.rI_2 + t_bb589 - pre.sin_theta * own.rWP,
         t_eabb8: pre.e_barrel_2 + t_58694 + pre.t_68dc4 + pre.rI_2 + t_bb589,
         t_fe5ae: p.Ry
@@ -3988,22 +3898,14 @@ pub fn member_i_frame(
             + pre.e_barrel_3
             + t_ef027,
         t_0ea6b: pre.cos_theta * t_bb3e1 - pre.sin_theta * t_cfb99,
-        rE_3_sq,
-        t_21597: t_5f68a * cos_phi_bi
-            + pre.cos_theta * t_cfb99 * sin_phi_bi
-            + pre.sin_theta * t_bb3e1 * sin_phi_bi,
-        t_3f519: pre.cos_theta * cos_phi_bi * t_cfb99
-            + pre.sin_theta * cos_phi_bi * t_bb3e1
-            - t_5f68a * sin_phi_bi,
-        t_92daf,
+        t_21597: t_5f68a * mot.t_b0c6a
+            + pre.cos_theta * t_cfb99 * mot.t_cfc17
+            + pre.sin_theta * t_bb3e1 * mot.t_cfc17,
+        t_3f519: pre.cos_theta * mot.t_b0c6a * t_cfb99
+            + pre.sin_theta * mot.t_b0c6a * t_bb3e1
+            - t_5f68a * mot.t_cfc17,
         t_38a06: -(t_3f4f3 * pre.sin_theta),
-        inv_sqrt_t_92daf,
-        t_a1565: -(2.0 * theta_d * t_3f4f3 * pre.sin_theta),
         t_c75c7: t_3f4f3 * pre.cos_theta,
-        t_cf5cc: -(2.0 * theta_d * t_3f4f3 * pre.cos_theta),
-        u_rod_3,
-        u_rod_2,
-        u_rod_1,
         t_3c038: -(t_480f0 * pre.sin_theta),
         t_62f2f: t_480f0 * pre.cos_theta,
     };

@@ -362,6 +362,7 @@ pub static BODIES: [BodyInfo; 12] = [
             p,
             q,
             &v.frame_prelude.i,
+            &v.reactions_motion.i,
             &v.frame_member.i,
             i,
         ),
@@ -376,6 +377,7 @@ pub static BODIES: [BodyInfo; 12] = [
             p,
             q,
             &v.frame_prelude.i,
+            &v.reactions_motion.i,
             &v.frame_member.i,
             i,
         ),
@@ -414,6 +416,7 @@ pub static BODIES: [BodyInfo; 12] = [
             p,
             q,
             &v.frame_prelude.i,
+            &v.reactions_motion.i,
             &v.frame_member.i,
             i,
         ),
@@ -742,6 +745,7 @@ pub static JOINTS: [JointInfo; 21] = [
                 p,
                 q,
                 &v.frame_prelude.i,
+                &v.reactions_motion.i,
                 &v.frame_member.i,
                 i,
             );
@@ -766,6 +770,7 @@ pub static JOINTS: [JointInfo; 21] = [
                 p,
                 q,
                 &v.frame_prelude.i,
+                &v.reactions_motion.i,
                 &v.frame_member.i,
                 i,
             );
@@ -790,6 +795,7 @@ pub static JOINTS: [JointInfo; 21] = [
                 p,
                 q,
                 &v.frame_prelude.i,
+                &v.reactions_motion.i,
                 &v.frame_member.i,
                 i,
             );
@@ -814,6 +820,7 @@ pub static JOINTS: [JointInfo; 21] = [
                 p,
                 q,
                 &v.frame_prelude.i,
+                &v.reactions_motion.i,
                 &v.frame_member.i,
                 i,
             );
@@ -846,6 +853,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.lam_own,
                 v.sources,
                 &v.frame_prelude.i,
+                &v.reactions_motion.i,
                 &v.frame_member.i,
                 i,
             );
@@ -949,6 +957,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.lam_own,
                 v.sources,
                 &v.frame_prelude.i,
+                &v.reactions_motion.i,
                 &v.frame_member.i,
                 i,
             );
@@ -972,6 +981,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.lam_own,
                 v.sources,
                 &v.frame_prelude.i,
+                &v.reactions_motion.i,
                 &v.frame_member.i,
                 i,
             );
@@ -995,6 +1005,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.lam_own,
                 v.sources,
                 &v.frame_prelude.i,
+                &v.reactions_motion.i,
                 &v.frame_member.i,
                 i,
             );
@@ -1018,6 +1029,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.lam_own,
                 v.sources,
                 &v.frame_prelude.i,
+                &v.reactions_motion.i,
                 &v.frame_member.i,
                 i,
             );
@@ -1041,6 +1053,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.lam_own,
                 v.sources,
                 &v.frame_prelude.i,
+                &v.reactions_motion.i,
                 &v.frame_member.i,
                 i,
             );
@@ -1064,6 +1077,7 @@ pub static LOADS: [LoadInfo; 11] = [
                 v.lam_own,
                 v.sources,
                 &v.frame_prelude.i,
+                &v.reactions_motion.i,
                 &v.frame_member.i,
                 i,
             );
@@ -4572,24 +4586,13 @@ impl MemberIDynamics {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PreludeIFrame {
     pub(crate) inv_N: f64,
-    pub(crate) theta_d_sq: f64,
-    pub(crate) phi_d_sq: f64,
-    pub(crate) minus_PlossL: f64,
-    pub(crate) LCR_sq: f64,
     pub(crate) cos_theta: f64,
-    pub(crate) minus_p_vap: f64,
     pub(crate) sin_theta: f64,
-    pub(crate) inv_dp_vap: f64,
-    pub(crate) minus_Ry: f64,
     pub(crate) R_sq: f64,
-    pub(crate) p_lam_sq: f64,
-    pub(crate) minus_p_case: f64,
     pub(crate) t_06523: f64,
     pub(crate) t_18d72: f64,
-    pub(crate) t_1a298: f64,
     pub(crate) t_1b855: f64,
     pub(crate) t_1f474: f64,
-    pub(crate) cos_theta_sq: f64,
     pub(crate) t_2af67: f64,
     pub(crate) t_3ae81: f64,
     pub(crate) t_3ae9a: f64,
@@ -4616,17 +4619,13 @@ pub struct PreludeIFrame {
     pub(crate) rI_2: f64,
     pub(crate) t_c183b: f64,
     pub(crate) minus_sin_theta: f64,
-    pub(crate) t_c40a0: f64,
     pub(crate) t_c8dbd: f64,
     pub(crate) t_cbddb: f64,
     pub(crate) t_cd873: f64,
     pub(crate) t_dfafa: f64,
     pub(crate) plate_2: f64,
     pub(crate) t_eb25b: f64,
-    pub(crate) t_365b2: f64,
     pub(crate) t_45584: f64,
-    pub(crate) t_45daf: f64,
-    pub(crate) t_8d4ad_sq: f64,
     pub(crate) t_6e500_sq: f64,
     pub(crate) t_a8240: f64,
     pub(crate) t_d35e1: f64,
@@ -4637,10 +4636,8 @@ pub struct PreludeIFrame {
     pub(crate) t_3c8eb: f64,
     pub(crate) e_flange_1: f64,
     pub(crate) t_64963: f64,
-    pub(crate) t_84dc6: f64,
     pub(crate) t_8e7bc: f64,
     pub(crate) t_940ce: f64,
-    pub(crate) t_c999f: f64,
     pub(crate) t_f7dbb: f64,
     pub(crate) t_f97c4: f64,
     pub(crate) t_ff93c: f64,
@@ -4650,7 +4647,6 @@ pub struct PreludeIFrame {
     pub(crate) e_barrel_1: f64,
     pub(crate) e_barrel_3: f64,
     pub(crate) t_34a92: f64,
-    pub(crate) t_34a92_sq: f64,
     pub(crate) t_1ee57: f64,
     pub(crate) t_269b7: f64,
     pub(crate) t_9a51a: f64,
@@ -4664,24 +4660,13 @@ impl PreludeIFrame {
     /// stage is computed shows.
     pub const UNSET: PreludeIFrame = PreludeIFrame {
         inv_N: f64::NAN,
-        theta_d_sq: f64::NAN,
-        phi_d_sq: f64::NAN,
-        minus_PlossL: f64::NAN,
-        LCR_sq: f64::NAN,
         cos_theta: f64::NAN,
-        minus_p_vap: f64::NAN,
         sin_theta: f64::NAN,
-        inv_dp_vap: f64::NAN,
-        minus_Ry: f64::NAN,
         R_sq: f64::NAN,
-        p_lam_sq: f64::NAN,
-        minus_p_case: f64::NAN,
         t_06523: f64::NAN,
         t_18d72: f64::NAN,
-        t_1a298: f64::NAN,
         t_1b855: f64::NAN,
         t_1f474: f64::NAN,
-        cos_theta_sq: f64::NAN,
         t_2af67: f64::NAN,
         t_3ae81: f64::NAN,
         t_3ae9a: f64::NAN,
@@ -4708,17 +4693,13 @@ impl PreludeIFrame {
         rI_2: f64::NAN,
         t_c183b: f64::NAN,
         minus_sin_theta: f64::NAN,
-        t_c40a0: f64::NAN,
         t_c8dbd: f64::NAN,
         t_cbddb: f64::NAN,
         t_cd873: f64::NAN,
         t_dfafa: f64::NAN,
         plate_2: f64::NAN,
         t_eb25b: f64::NAN,
-        t_365b2: f64::NAN,
         t_45584: f64::NAN,
-        t_45daf: f64::NAN,
-        t_8d4ad_sq: f64::NAN,
         t_6e500_sq: f64::NAN,
         t_a8240: f64::NAN,
         t_d35e1: f64::NAN,
@@ -4729,10 +4710,8 @@ impl PreludeIFrame {
         t_3c8eb: f64::NAN,
         e_flange_1: f64::NAN,
         t_64963: f64::NAN,
-        t_84dc6: f64::NAN,
         t_8e7bc: f64::NAN,
         t_940ce: f64::NAN,
-        t_c999f: f64::NAN,
         t_f7dbb: f64::NAN,
         t_f97c4: f64::NAN,
         t_ff93c: f64::NAN,
@@ -4742,7 +4721,6 @@ impl PreludeIFrame {
         e_barrel_1: f64::NAN,
         e_barrel_3: f64::NAN,
         t_34a92: f64::NAN,
-        t_34a92_sq: f64::NAN,
         t_1ee57: f64::NAN,
         t_269b7: f64::NAN,
         t_9a51a: f64::NAN,
@@ -4755,32 +4733,19 @@ impl PreludeIFrame {
 /// The fields [`crate::member_i_frame`] computes, named for what they compute.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MemberIFrame {
-    pub(crate) t_177df: f64,
-    pub(crate) t_3678c: f64,
     pub(crate) t_0bd70: f64,
     pub(crate) t_10d79: f64,
     pub(crate) t_50621: f64,
     pub(crate) t_c9f9e: f64,
-    pub(crate) t_f252b: f64,
-    pub(crate) t_b0c6a: f64,
-    pub(crate) t_cfc17: f64,
-    pub(crate) t_0e23b: f64,
-    pub(crate) t_103d5: f64,
     pub(crate) t_163b8: f64,
     pub(crate) t_1daaf: f64,
     pub(crate) t_34bac: f64,
     pub(crate) web_1: f64,
     pub(crate) port_1: f64,
     pub(crate) t_3e707: f64,
-    pub(crate) t_cfc17_sq: f64,
-    pub(crate) minus_t_cfc17: f64,
     pub(crate) t_b0c6a_sq: f64,
-    pub(crate) t_4defa: f64,
     pub(crate) t_58694: f64,
     pub(crate) t_6924d: f64,
-    pub(crate) t_bef76: f64,
-    pub(crate) t_cc771: f64,
-    pub(crate) t_dc3c8: f64,
     pub(crate) oil_cg_3: f64,
     pub(crate) port_2: f64,
     pub(crate) web_2: f64,
@@ -4788,55 +4753,36 @@ pub struct MemberIFrame {
     pub(crate) web_3: f64,
     pub(crate) oil_cg_2: f64,
     pub(crate) rE_1: f64,
-    pub(crate) w_E_1: f64,
     pub(crate) t_619ca: f64,
     pub(crate) t_9abe8: f64,
-    pub(crate) t_a2066: f64,
     pub(crate) t_b90a4: f64,
-    pub(crate) t_cea7c: f64,
-    pub(crate) t_148d8: f64,
-    pub(crate) t_43655: f64,
-    pub(crate) t_5dbd8: f64,
     pub(crate) t_10aec: f64,
     pub(crate) t_4ca9e: f64,
     pub(crate) t_8e8af: f64,
     pub(crate) t_39ba4: f64,
     pub(crate) t_7921a: f64,
     pub(crate) t_796d0: f64,
-    pub(crate) t_796d0_sq: f64,
     pub(crate) t_1225b: f64,
     pub(crate) t_292ed: f64,
     pub(crate) t_e72ad: f64,
     pub(crate) t_fbc76: f64,
     pub(crate) t_06729: f64,
     pub(crate) t_4a45b: f64,
-    pub(crate) t_5edac: f64,
     pub(crate) t_5f68a: f64,
-    pub(crate) t_8e9ca: f64,
     pub(crate) t_bb3e1: f64,
     pub(crate) t_bb589: f64,
     pub(crate) t_c170c: f64,
     pub(crate) t_cfb99: f64,
     pub(crate) t_fb0df: f64,
     pub(crate) t_8b2e1: f64,
-    pub(crate) t_90b05: f64,
-    pub(crate) rE_3: f64,
     pub(crate) t_df2fa: f64,
     pub(crate) t_eabb8: f64,
     pub(crate) t_fe5ae: f64,
     pub(crate) t_0ea6b: f64,
-    pub(crate) rE_3_sq: f64,
     pub(crate) t_21597: f64,
     pub(crate) t_3f519: f64,
-    pub(crate) t_92daf: f64,
     pub(crate) t_38a06: f64,
-    pub(crate) inv_sqrt_t_92daf: f64,
-    pub(crate) t_a1565: f64,
     pub(crate) t_c75c7: f64,
-    pub(crate) t_cf5cc: f64,
-    pub(crate) u_rod_3: f64,
-    pub(crate) u_rod_2: f64,
-    pub(crate) u_rod_1: f64,
     pub(crate) t_3c038: f64,
     pub(crate) t_62f2f: f64,
 }
@@ -4844,32 +4790,19 @@ impl MemberIFrame {
     /// Not yet computed: every field NaN, so that a read before the
     /// stage is computed shows.
     pub const UNSET: MemberIFrame = MemberIFrame {
-        t_177df: f64::NAN,
-        t_3678c: f64::NAN,
         t_0bd70: f64::NAN,
         t_10d79: f64::NAN,
         t_50621: f64::NAN,
         t_c9f9e: f64::NAN,
-        t_f252b: f64::NAN,
-        t_b0c6a: f64::NAN,
-        t_cfc17: f64::NAN,
-        t_0e23b: f64::NAN,
-        t_103d5: f64::NAN,
         t_163b8: f64::NAN,
         t_1daaf: f64::NAN,
         t_34bac: f64::NAN,
         web_1: f64::NAN,
         port_1: f64::NAN,
         t_3e707: f64::NAN,
-        t_cfc17_sq: f64::NAN,
-        minus_t_cfc17: f64::NAN,
         t_b0c6a_sq: f64::NAN,
-        t_4defa: f64::NAN,
         t_58694: f64::NAN,
         t_6924d: f64::NAN,
-        t_bef76: f64::NAN,
-        t_cc771: f64::NAN,
-        t_dc3c8: f64::NAN,
         oil_cg_3: f64::NAN,
         port_2: f64::NAN,
         web_2: f64::NAN,
@@ -4877,55 +4810,36 @@ impl MemberIFrame {
         web_3: f64::NAN,
         oil_cg_2: f64::NAN,
         rE_1: f64::NAN,
-        w_E_1: f64::NAN,
         t_619ca: f64::NAN,
         t_9abe8: f64::NAN,
-        t_a2066: f64::NAN,
         t_b90a4: f64::NAN,
-        t_cea7c: f64::NAN,
-        t_148d8: f64::NAN,
-        t_43655: f64::NAN,
-        t_5dbd8: f64::NAN,
         t_10aec: f64::NAN,
         t_4ca9e: f64::NAN,
         t_8e8af: f64::NAN,
         t_39ba4: f64::NAN,
         t_7921a: f64::NAN,
         t_796d0: f64::NAN,
-        t_796d0_sq: f64::NAN,
         t_1225b: f64::NAN,
         t_292ed: f64::NAN,
         t_e72ad: f64::NAN,
         t_fbc76: f64::NAN,
         t_06729: f64::NAN,
         t_4a45b: f64::NAN,
-        t_5edac: f64::NAN,
         t_5f68a: f64::NAN,
-        t_8e9ca: f64::NAN,
         t_bb3e1: f64::NAN,
         t_bb589: f64::NAN,
         t_c170c: f64::NAN,
         t_cfb99: f64::NAN,
         t_fb0df: f64::NAN,
         t_8b2e1: f64::NAN,
-        t_90b05: f64::NAN,
-        rE_3: f64::NAN,
         t_df2fa: f64::NAN,
         t_eabb8: f64::NAN,
         t_fe5ae: f64::NAN,
         t_0ea6b: f64::NAN,
-        rE_3_sq: f64::NAN,
         t_21597: f64::NAN,
         t_3f519: f64::NAN,
-        t_92daf: f64::NAN,
         t_38a06: f64::NAN,
-        inv_sqrt_t_92daf: f64::NAN,
-        t_a1565: f64::NAN,
         t_c75c7: f64::NAN,
-        t_cf5cc: f64::NAN,
-        u_rod_3: f64::NAN,
-        u_rod_2: f64::NAN,
-        u_rod_1: f64::NAN,
         t_3c038: f64::NAN,
         t_62f2f: f64::NAN,
     };
@@ -6152,6 +6066,14 @@ pub type MemberStageFn<T> = fn(&Params, &Coords, &Vars, usize, &mut T);
 /// global variables and the sums of the `Vars`, and the global motion
 /// for the stage.
 pub type GlobalStageFn<T> = fn(&Params, &Coords, &Vars, &mut T);
+/// What a standalone frame's reaction motion reads for the states and
+/// runtime values its caller gives none of: as many NaN as a member or
+/// the global scope has of either.
+static NO_VALUES: [f64; 4] = [f64::NAN; 4];
+/// `values`, or [`NO_VALUES`] where a caller gives none.
+fn or_none(values: &[f64]) -> &[f64] {
+    if values.is_empty() { &NO_VALUES } else { values }
+}
 /// What a family's bodies' motions, joints' geometry and loads share: its prelude
 /// (what every member shares) and a member's stage (what two or more of
 /// the member's entities share).
@@ -6180,6 +6102,7 @@ pub static FAMILY_FRAMES: [FamilyFrame; 1] = [
             v.ext_own,
             v.ext_global,
             &v.frame_prelude.i,
+            &v.reactions_motion.i,
             i,
             &mut out.i,
         ),
@@ -6195,31 +6118,84 @@ pub struct Frame {
     pub prelude: FramePrelude,
     /// The member's stage.
     pub member: FrameMember,
+    /// The member's motion in the reaction solve, which the stage and the
+    /// entities read what they share of: a solve's own, given to
+    /// [`Frame::fill_member`], or computed by [`Frame::of_with`].
+    pub motion: ReactionsMotion,
 }
 impl Frame {
     /// Nothing computed yet: a read shows as NaN.
     pub const UNSET: Frame = Frame {
         prelude: FramePrelude::UNSET,
         member: FrameMember::UNSET,
+        motion: ReactionsMotion::UNSET,
     };
-    /// Member `i` of `family`'s frame; nothing to compute for a global entity.
+    /// Member `i` of `family`'s frame, without states or runtime values
+    /// ([`Frame::of_with`] none); nothing to compute for a global entity.
     #[must_use]
     pub fn of(p: &Params, q: &Coords, family: Option<usize>, i: usize) -> Frame {
+        Frame::of_with(p, q, family, i, &Vars::EMPTY)
+    }
+    /// Member `i` of `family`'s frame, its reaction motion computed from
+    /// the states and runtime values of `v`: NaN where `v` has none,
+    /// which the bodies' motions and the joints' geometry do not read (a
+    /// field of the motion that they read is kinematic, and computed
+    /// from what it reads alone).
+    #[must_use]
+    pub fn of_with(
+        p: &Params,
+        q: &Coords,
+        family: Option<usize>,
+        i: usize,
+        v: &Vars,
+    ) -> Frame {
         let mut frame = Frame::UNSET;
-        if let Some(f) = family {
-            frame.fill_prelude(p, q, f);
-            frame.fill_member(p, q, f, i);
+        let Some(f) = family else {
+            return frame;
+        };
+        let v = Vars {
+            own: or_none(v.own),
+            global: or_none(v.global),
+            ext_own: or_none(v.ext_own),
+            ext_global: or_none(v.ext_global),
+            ..*v
+        };
+        if let Some(fr) = FAMILY_REACTIONS.iter().find(|fr| fr.family == f) {
+            let mut prelude = ReactionsPrelude::UNSET;
+            (fr.prelude)(p, q, &v, &mut prelude);
+            let v = Vars {
+                reactions_prelude: &prelude,
+                ..v
+            };
+            (fr.member_motion)(p, q, &v, i, &mut frame.motion);
         }
+        frame.fill_prelude(p, q, f);
+        frame.fill_stage(p, q, f, i);
         frame
     }
     /// Fills family `f`'s prelude: once per instant for all its members.
     pub fn fill_prelude(&mut self, p: &Params, q: &Coords, f: usize) {
         (FAMILY_FRAMES[f].prelude)(p, q, &Vars::EMPTY, &mut self.prelude);
     }
-    /// Fills member `i` of family `f`'s stage, after the family's prelude.
-    pub fn fill_member(&mut self, p: &Params, q: &Coords, f: usize, i: usize) {
+    /// Fills member `i` of family `f`'s stage after the family's prelude,
+    /// from its motion in the reaction solve (the solve's at this instant).
+    pub fn fill_member(
+        &mut self,
+        p: &Params,
+        q: &Coords,
+        f: usize,
+        i: usize,
+        motion: &ReactionsMotion,
+    ) {
+        self.motion = *motion;
+        self.fill_stage(p, q, f, i);
+    }
+    /// Fills member `i` of family `f`'s stage from the prelude and the
+    /// motion held.
+    fn fill_stage(&mut self, p: &Params, q: &Coords, f: usize, i: usize) {
         let v = Vars {
             frame_prelude: &self.prelude,
+            reactions_motion: &self.motion,
             ..Vars::EMPTY
         };
         (FAMILY_FRAMES[f].member)(p, q, &v, i, &mut self.member);
@@ -6235,6 +6211,7 @@ impl Frame {
         Vars {
             frame_prelude: &self.prelude,
             frame_member: &self.member,
+            reactions_motion: &self.motion,
             ..v
         }
     }
@@ -6252,7 +6229,7 @@ impl LoadInfo {
     /// reactions of `v`, computing the member's frame for it alone.
     #[must_use]
     pub fn eval_at(&self, p: &Params, q: &Coords, v: &Vars, i: usize) -> LoadValue {
-        let frame = Frame::of(p, q, self.family, i);
+        let frame = Frame::of_with(p, q, self.family, i, v);
         (self.eval)(p, q, &frame.with(*v), i)
     }
 }

@@ -1076,7 +1076,7 @@ impl<'a> System<'a> {
             kinetic
         });
         let (drive_power, control_power) = self.drive_powers(t, x, &q);
-        let checks = snapshot.checks(&lam);
+        let checks = snapshot.checks(&lam, stages.motions());
         let mut out = Vec::new();
         let externs = &at.members;
         for (k, info) in generated::OUTPUTS

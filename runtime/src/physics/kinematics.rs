@@ -179,8 +179,8 @@ pub fn evaluate(p: &Params, traj: &Trajectory) -> Result<Record, Error> {
     }
     let mut motion = Vec::with_capacity(traj.time.len());
     let mut values = Vec::with_capacity(traj.time.len());
-    // Each member's frame, computed once per sample for all of its bodies, and each
-    // family's prelude once per sample for all of its members.
+    // Each member's frame, computed once per sample for all of its bodies (with the
+    // member's reaction motion, which it reads, from the coordinates alone).
     let mut frames: Vec<(Option<usize>, usize, generated::Frame)> = Vec::new();
     for (t, q) in traj.time.iter().zip(&traj.coords) {
         frames.clear();
@@ -193,15 +193,7 @@ pub fn evaluate(p: &Params, traj: &Trajectory) -> Result<Record, Error> {
             {
                 Some(k) => k,
                 None => {
-                    // A family's prelude once per sample, from its first member's frame.
-                    let mut frame = generated::Frame::UNSET;
-                    if let Some(f) = b.family {
-                        match frames.iter().find(|(g, _, _)| *g == b.family) {
-                            Some((_, _, first)) => frame.prelude = first.prelude,
-                            None => frame.fill_prelude(p, q, f),
-                        }
-                        frame.fill_member(p, q, f, b.index);
-                    }
+                    let frame = generated::Frame::of(p, q, b.family, b.index);
                     frames.push((b.family, b.index, frame));
                     frames.len() - 1
                 }

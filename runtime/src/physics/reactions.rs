@@ -604,11 +604,18 @@ impl<'a> Snapshot<'a> {
     fn family_members(
         &self,
     ) -> impl Iterator<Item = (&'static generated::FamilyReactions, &Member<'a>)> {
+        self.family_positions()
+            .map(|(fr, k)| (fr, &self.members[k]))
+    }
+
+    /// [`Snapshot::family_members`] by their place in `members`.
+    fn family_positions(
+        &self,
+    ) -> impl Iterator<Item = (&'static generated::FamilyReactions, usize)> {
         FAMILY_REACTIONS.iter().flat_map(move |fr| {
-            self.members
-                .iter()
-                .filter(move |m| m.family == fr.family)
-                .map(move |m| (fr, m))
+            (0..self.members.len())
+                .filter(move |&k| self.members[k].family == fr.family)
+                .map(move |k| (fr, k))
         })
     }
 
@@ -795,7 +802,7 @@ impl<'a> Snapshot<'a> {
 
     /// Every body's balance, each family body once per member.
     pub fn residuals(&self, lam: &Solved) -> Vec<Residual> {
-        let frame = self.frame();
+        let frame = self.frame(&self.motions());
         let mut out = Vec::new();
         for (b, body) in BODIES.iter().enumerate() {
             for &(k, ref m) in &frame.motions[b] {
@@ -838,9 +845,14 @@ impl<'a> Snapshot<'a> {
     /// Every body's motion, every joint's geometry and every load at this instant,
     /// each family entity once per member: what [`Snapshot::checks`] reads many
     /// times over. A member's entities read its frame (what they share), computed
-    /// once for all of them.
-    fn frame(&self) -> Frame {
+    /// once for all of them, and its frame reads its reaction motion in `motions`
+    /// (this snapshot's) where the two compute the same kinematics.
+    fn frame(&self, motions: &Motions) -> Frame {
         let (p, q) = (self.p, &self.q);
+        let mut motion_of = vec![&ReactionsMotion::UNSET; self.members.len()];
+        for ((_, k), motion) in self.family_positions().zip(&motions.members) {
+            motion_of[k] = motion;
+        }
         // Each entity's instances, so that its list is allocated once.
         let count = |family: Option<usize>| match family {
             None => 1,
@@ -882,12 +894,14 @@ impl<'a> Snapshot<'a> {
         };
         fill(&at, None);
         for f in 0..generated::FAMILIES.len() {
-            let mut members = self.members.iter().filter(|m| m.family == f).peekable();
+            let mut members = (self.members.iter().zip(&motion_of))
+                .filter(|(m, _)| m.family == f)
+                .peekable();
             if members.peek().is_some() {
                 at.fill_prelude(p, q, f);
             }
-            for m in members {
-                at.fill_member(p, q, f, m.index);
+            for (m, motion) in members {
+                at.fill_member(p, q, f, m.index, motion);
                 fill(&at, Some(m));
             }
         }
@@ -900,9 +914,10 @@ impl<'a> Snapshot<'a> {
 
     /// The balance of the moving assembly against the case, the friction's power and
     /// the constraints' power, from one frame of the bodies' motions, the joints'
-    /// geometry and the loads.
-    pub fn checks(&self, lam: &Solved) -> Checks {
-        let frame = self.frame();
+    /// geometry and the loads, which reads the members' `motions` (this snapshot's,
+    /// [`Stages::motions`] of the solve that gave `lam`).
+    pub fn checks(&self, lam: &Solved, motions: &Motions) -> Checks {
+        let frame = self.frame(motions);
         Checks {
             balance: self.global_balance_in(&frame, lam),
             friction_power: self.friction_power_in(&frame, lam),
@@ -915,7 +930,7 @@ impl<'a> Snapshot<'a> {
     /// kinematics keeps still. A joint whose constrained direction moves (the rods'
     /// prescribed spin, say) shows here.
     pub fn constraint_power(&self, lam: &Solved) -> f64 {
-        self.constraint_power_in(&self.frame(), lam)
+        self.constraint_power_in(&self.frame(&self.motions()), lam)
     }
 
     fn constraint_power_in(&self, frame: &Frame, lam: &Solved) -> f64 {
@@ -978,7 +993,7 @@ impl<'a> Snapshot<'a> {
     /// angular velocity. Negative: friction takes power out. Zero without friction,
     /// `lam` being a solve of this snapshot's.
     pub fn friction_power(&self, lam: &Solved) -> f64 {
-        self.friction_power_in(&self.frame(), lam)
+        self.friction_power_in(&self.frame(&self.motions()), lam)
     }
 
     fn friction_power_in(&self, frame: &Frame, lam: &Solved) -> f64 {
@@ -1004,7 +1019,7 @@ impl<'a> Snapshot<'a> {
 
     /// The case reactions and all loads against the momentum of every body, about O.
     pub fn global_balance(&self, lam: &Solved) -> Balance {
-        self.global_balance_in(&self.frame(), lam)
+        self.global_balance_in(&self.frame(&self.motions()), lam)
     }
 
     fn global_balance_in(&self, frame: &Frame, lam: &Solved) -> Balance {

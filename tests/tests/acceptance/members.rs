@@ -211,8 +211,10 @@ fn a_port_timing_error_puts_sidebands_beside_the_piston_order() {
 
 /// A sample's checks fill a member's frame (what its bodies' motions, joints'
 /// geometry and loads share) once per family and then member by member over the
-/// same holder: every entity read through it is what it computes with a frame of its own,
-/// to the bit, with members whose own values differ; an entity read through a frame
+/// same holder, from the member's motion in the reaction solve: every entity read
+/// through it is what it computes with a frame of its own, to the bit, with members
+/// whose own values differ (a body's or joint's own frame computes that motion
+/// without states, whose NaN reach none of them); an entity read through a frame
 /// never filled is NaN, so that a missing fill shows.
 #[test]
 fn a_member_s_frame_gives_each_entity_its_own_motion() {
@@ -228,7 +230,44 @@ fn a_member_s_frame_gives_each_entity_its_own_motion() {
     at.fill_prelude(&p, &q, f);
     let (mut bodies, mut joints, mut loads) = (0, 0, 0);
     for i in 1..=9 {
-        at.fill_member(&p, &q, f, i);
+        // A load reads the member's hydraulics beside its frame, and the frame the
+        // member's reaction motion, which reads them too (as a sample's solve has it).
+        let fs = generated::FAMILY_SYSTEMS
+            .iter()
+            .find(|s| s.family == f)
+            .unwrap();
+        let gs = generated::GLOBAL_SYSTEM.as_ref().unwrap();
+        let own: Vec<f64> = (0..fs.states.len())
+            .map(|k| 2e7 + 1e5 * (i + k) as f64)
+            .collect();
+        let ext: Vec<f64> = (0..fs.externs.len())
+            .map(|k| 1e-5 * (1 + i + k) as f64)
+            .collect();
+        let (xg, ug) = (vec![1e6; gs.states.len()], vec![2e-5; gs.externs.len()]);
+        let hydraulics = generated::Vars {
+            own: &own,
+            ext_own: &ext,
+            global: &xg,
+            ext_global: &ug,
+            ..generated::Vars::EMPTY
+        };
+        let fr = generated::FAMILY_REACTIONS
+            .iter()
+            .find(|r| r.family == f)
+            .unwrap();
+        let (mut prelude, mut motion) = (
+            generated::ReactionsPrelude::UNSET,
+            generated::ReactionsMotion::UNSET,
+        );
+        (fr.prelude)(&p, &q, &hydraulics, &mut prelude);
+        let with_prelude = generated::Vars {
+            reactions_prelude: &prelude,
+            ..hydraulics
+        };
+        (fr.member_motion)(&p, &q, &with_prelude, i, &mut motion);
+        at.fill_member(&p, &q, f, i, &motion);
+        // The bodies and joints read only kinematics of the motion: their own frames
+        // (`motion_at`, `geometry_at`) compute it without states, to the same bits.
         let v = at.vars();
         for body in BODIES.iter().filter(|b| b.family == Some(f)) {
             let (a, b) = ((body.motion)(&p, &q, &v, i), body.motion_at(&p, &q, i));
@@ -259,26 +298,6 @@ fn a_member_s_frame_gives_each_entity_its_own_motion() {
             assert_eq!(a, b, "{} {i}", joint.name);
             joints += 1;
         }
-        // A load reads the member's hydraulics beside its frame.
-        let fs = generated::FAMILY_SYSTEMS
-            .iter()
-            .find(|s| s.family == f)
-            .unwrap();
-        let gs = generated::GLOBAL_SYSTEM.as_ref().unwrap();
-        let own: Vec<f64> = (0..fs.states.len())
-            .map(|k| 2e7 + 1e5 * (i + k) as f64)
-            .collect();
-        let ext: Vec<f64> = (0..fs.externs.len())
-            .map(|k| 1e-5 * (1 + i + k) as f64)
-            .collect();
-        let (xg, ug) = (vec![1e6; gs.states.len()], vec![2e-5; gs.externs.len()]);
-        let hydraulics = generated::Vars {
-            own: &own,
-            ext_own: &ext,
-            global: &xg,
-            ext_global: &ug,
-            ..generated::Vars::EMPTY
-        };
         let v = at.with(hydraulics);
         for load in LOADS.iter().filter(|l| l.family == Some(f)) {
             let (a, b) = (

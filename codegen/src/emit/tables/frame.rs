@@ -1,6 +1,7 @@
 //! The frame's tables: each family's prelude and member stage of its bodies'
 //! motions and joints' geometry (`FAMILY_FRAMES`), and `Frame`, which holds one
-//! member's for the runtime.
+//! member's for the runtime, with the member's motion in the reaction solve, which
+//! the frame reads where the two compute the same kinematics.
 
 use super::super::rust::RustFiles;
 use crate::stages::{Group, Holder};
@@ -18,7 +19,27 @@ impl RustFiles<'_> {
             quote!(FamilyFrame { prelude: #prelude, member: #member })
         });
         let nf = proc_macro2::Literal::usize_unsuffixed(model.families.len());
+        let layout = self.plan.layout;
+        let widest = layout
+            .family_states
+            .iter()
+            .chain(&layout.family_externs)
+            .chain([&layout.global_states, &layout.global_externs])
+            .map(Vec::len)
+            .max()
+            .unwrap_or(0);
+        let widest = proc_macro2::Literal::usize_unsuffixed(widest);
         quote! {
+            /// What a standalone frame's reaction motion reads for the states and
+            /// runtime values its caller gives none of: as many NaN as a member or
+            /// the global scope has of either.
+            static NO_VALUES: [f64; #widest] = [f64::NAN; #widest];
+
+            /// `values`, or [`NO_VALUES`] where a caller gives none.
+            fn or_none(values: &[f64]) -> &[f64] {
+                if values.is_empty() { &NO_VALUES } else { values }
+            }
+
             /// What a family's bodies' motions, joints' geometry and loads share: its prelude
             /// (what every member shares) and a member's stage (what two or more of
             /// the member's entities share).
@@ -43,20 +64,53 @@ impl RustFiles<'_> {
                 pub prelude: FramePrelude,
                 /// The member's stage.
                 pub member: FrameMember,
+                /// The member's motion in the reaction solve, which the stage and the
+                /// entities read what they share of: a solve's own, given to
+                /// [`Frame::fill_member`], or computed by [`Frame::of_with`].
+                pub motion: ReactionsMotion,
             }
 
             impl Frame {
                 /// Nothing computed yet: a read shows as NaN.
-                pub const UNSET: Frame = Frame { prelude: FramePrelude::UNSET, member: FrameMember::UNSET };
+                pub const UNSET: Frame = Frame {
+                    prelude: FramePrelude::UNSET,
+                    member: FrameMember::UNSET,
+                    motion: ReactionsMotion::UNSET,
+                };
 
-                /// Member `i` of `family`'s frame; nothing to compute for a global entity.
+                /// Member `i` of `family`'s frame, without states or runtime values
+                /// ([`Frame::of_with`] none); nothing to compute for a global entity.
                 #[must_use]
                 pub fn of(p: &Params, q: &Coords, family: Option<usize>, i: usize) -> Frame {
+                    Frame::of_with(p, q, family, i, &Vars::EMPTY)
+                }
+
+                /// Member `i` of `family`'s frame, its reaction motion computed from
+                /// the states and runtime values of `v`: NaN where `v` has none,
+                /// which the bodies' motions and the joints' geometry do not read (a
+                /// field of the motion that they read is kinematic, and computed
+                /// from what it reads alone).
+                #[must_use]
+                pub fn of_with(p: &Params, q: &Coords, family: Option<usize>, i: usize, v: &Vars) -> Frame {
                     let mut frame = Frame::UNSET;
-                    if let Some(f) = family {
-                        frame.fill_prelude(p, q, f);
-                        frame.fill_member(p, q, f, i);
+                    let Some(f) = family else {
+                        return frame;
+                    };
+                    let v = Vars {
+                        own: or_none(v.own),
+                        global: or_none(v.global),
+                        ext_own: or_none(v.ext_own),
+                        ext_global: or_none(v.ext_global),
+                        ..*v
+                    };
+                    if let Some(fr) = FAMILY_REACTIONS.iter().find(|fr| fr.family == f) {
+                        let mut prelude = ReactionsPrelude::UNSET;
+                        (fr.prelude)(p, q, &v, &mut prelude);
+                        let v = Vars { reactions_prelude: &prelude, ..v };
+                        (fr.member_motion)(p, q, &v, i, &mut frame.motion);
                     }
+                    frame.fill_prelude(p, q, f);
+                    frame.fill_stage(p, q, f, i);
                     frame
                 }
 
@@ -65,9 +119,17 @@ impl RustFiles<'_> {
                     (FAMILY_FRAMES[f].prelude)(p, q, &Vars::EMPTY, &mut self.prelude);
                 }
 
-                /// Fills member `i` of family `f`'s stage, after the family's prelude.
-                pub fn fill_member(&mut self, p: &Params, q: &Coords, f: usize, i: usize) {
-                    let v = Vars { frame_prelude: &self.prelude, ..Vars::EMPTY };
+                /// Fills member `i` of family `f`'s stage after the family's prelude,
+                /// from its motion in the reaction solve (the solve's at this instant).
+                pub fn fill_member(&mut self, p: &Params, q: &Coords, f: usize, i: usize, motion: &ReactionsMotion) {
+                    self.motion = *motion;
+                    self.fill_stage(p, q, f, i);
+                }
+
+                /// Fills member `i` of family `f`'s stage from the prelude and the
+                /// motion held.
+                fn fill_stage(&mut self, p: &Params, q: &Coords, f: usize, i: usize) {
+                    let v = Vars { frame_prelude: &self.prelude, reactions_motion: &self.motion, ..Vars::EMPTY };
                     (FAMILY_FRAMES[f].member)(p, q, &v, i, &mut self.member);
                 }
 
@@ -80,7 +142,12 @@ impl RustFiles<'_> {
                 /// `v` (a member's hydraulics, say) with this frame.
                 #[must_use]
                 pub fn with<'a>(&'a self, v: Vars<'a>) -> Vars<'a> {
-                    Vars { frame_prelude: &self.prelude, frame_member: &self.member, ..v }
+                    Vars {
+                        frame_prelude: &self.prelude,
+                        frame_member: &self.member,
+                        reactions_motion: &self.motion,
+                        ..v
+                    }
                 }
             }
 
@@ -98,7 +165,7 @@ impl RustFiles<'_> {
                 /// reactions of `v`, computing the member's frame for it alone.
                 #[must_use]
                 pub fn eval_at(&self, p: &Params, q: &Coords, v: &Vars, i: usize) -> LoadValue {
-                    let frame = Frame::of(p, q, self.family, i);
+                    let frame = Frame::of_with(p, q, self.family, i, v);
                     (self.eval)(p, q, &frame.with(*v), i)
                 }
             }
