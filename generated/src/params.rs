@@ -390,7 +390,7 @@ pub struct Params {
     /// values.
     pub members_i: Vec<MemberParamsI>,
 }
-/// The parameters that each member of the family over `i` may have                  of its own.
+/// The parameters that each member of the family over `i` may have of its own.
 #[allow(non_snake_case)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MemberParamsI {

@@ -132,8 +132,24 @@ pub fn emit(plan: &Input, model_path: &str) -> Output {
     functions.extend(more);
     let stats: std::collections::HashMap<&str, Stats> =
         functions.iter().map(|(n, s)| (n.as_str(), *s)).collect();
+    // A module that declares nothing public is not re-exported.
+    let empty: Vec<&str> = [
+        ("checks", &checks),
+        ("dynamics", &dynamics),
+        ("hydraulics", &hydraulics),
+        ("kinematics", &kin),
+        ("reactions", &reactions),
+        ("stages", &stages),
+    ]
+    .into_iter()
+    .filter(|(_, text)| !text.lines().any(|l| l.starts_with("pub ")))
+    .map(|(name, _)| name)
+    .collect();
     let files = vec![
-        rust::emitted("generated/src/lib.rs", files_rs.lib_module(model_path)),
+        rust::emitted(
+            "generated/src/lib.rs",
+            files_rs.lib_module(model_path, &empty),
+        ),
         rust::emitted("generated/src/tables.rs", files_rs.tables_module()),
         rust::emitted("generated/src/params.rs", files_rs.params_module()),
         rust::emitted("generated/src/kinematics.rs", kin),

@@ -471,11 +471,28 @@ impl<'p> RustFiles<'p> {
         });
         let (empty, no_blocks) = (HashMap::new(), HashMap::new());
         let r = self.renderer(&empty, &no_blocks, "p");
-        let derive = self.plan.derived.iter().map(|(k, node)| {
-            let id = format_ident!("{}", model.params[*k].name);
-            let e = expr(&r.operand(*node).0);
-            quote!(p.#id = #e;)
-        });
+        let derive: Vec<TokenStream> = self
+            .plan
+            .derived
+            .iter()
+            .map(|(k, node)| {
+                let id = format_ident!("{}", model.params[*k].name);
+                let e = expr(&r.operand(*node).0);
+                quote!(p.#id = #e;)
+            })
+            .collect();
+        // A model without derived parameters neither ignores a given value nor
+        // computes one after the rest.
+        let derived_init = model
+            .params
+            .iter()
+            .any(|p| p.derived.is_some())
+            .then(|| quote!(let derived = |_given: f64| f64::NAN;));
+        let p_binding = if derive.is_empty() {
+            quote!(let p)
+        } else {
+            quote!(let mut p)
+        };
         let getters = model.params.iter().map(|p| {
             let id = format_ident!("{}", p.name);
             quote!(self.#id)
@@ -605,8 +622,8 @@ impl<'p> RustFiles<'p> {
                 pub fn from_values(values: &[f64; N_PARAMS]) -> Params {
                     let mut values = values.iter().copied();
                     let mut next = || values.next().unwrap_or(f64::NAN);
-                    let derived = |_given: f64| f64::NAN;
-                    let mut p = Params { #(#inits,)* #(#member_inits,)* };
+                    #derived_init
+                    #p_binding = Params { #(#inits,)* #(#member_inits,)* };
                     #(#derive)*
                     p
                 }
@@ -714,7 +731,7 @@ impl<'p> RustFiles<'p> {
                 self.#field[member].set(name, value)
             }));
             let struct_doc = format!(
-                " The parameters that each member of the family over `{index}` may have                  of its own."
+                " The parameters that each member of the family over `{index}` may have of its own."
             );
             items.push(quote! {
                 #[doc = #struct_doc]
@@ -764,6 +781,22 @@ impl<'p> RustFiles<'p> {
                 }
             });
         }
+        // Without a member's own parameters the arguments are not read, and no value
+        // is listed.
+        let (member, name, value) = if arms.is_empty() {
+            (quote!(_member), quote!(_name), quote!(_value))
+        } else {
+            (quote!(member), quote!(name), quote!(value))
+        };
+        let member_values = if listed.is_empty() {
+            quote!(Vec::new())
+        } else {
+            quote! {
+                let mut out = Vec::new();
+                #(#listed)*
+                out
+            }
+        };
         let set = quote! {
             impl Params {
                 /// Gives member `member` of family `family` (an index into [`FAMILIES`])
@@ -771,7 +804,7 @@ impl<'p> RustFiles<'p> {
                 /// none take the nominal values. False if the family declares no such
                 /// parameter. Set them after the nominal values, which a member's own
                 /// values copy.
-                pub fn set_member(&mut self, family: usize, member: usize, name: &str, value: f64) -> bool {
+                pub fn set_member(&mut self, family: usize, #member: usize, #name: &str, #value: f64) -> bool {
                     match family {
                         #(#arms)*
                         _ => false,
@@ -782,7 +815,7 @@ impl<'p> RustFiles<'p> {
                 /// parameter `name` of family `family`; `None` if the family declares
                 /// no such parameter.
                 #[must_use]
-                pub fn member_value(&self, family: usize, member: usize, name: &str) -> Option<f64> {
+                pub fn member_value(&self, family: usize, #member: usize, #name: &str) -> Option<f64> {
                     match family {
                         #(#reads)*
                         _ => None,
@@ -793,9 +826,7 @@ impl<'p> RustFiles<'p> {
                 /// `(parameter, member, value)`, by family, member and parameter.
                 #[must_use]
                 pub fn member_values(&self) -> Vec<(&'static str, usize, f64)> {
-                    let mut out = Vec::new();
-                    #(#listed)*
-                    out
+                    #member_values
                 }
             }
         };

@@ -440,6 +440,15 @@ pub fn factors(input: &super::Input, s: &ScopeSolve) -> TokenStream {
         " Factors every block of {what} from the motion in {motion}: the motion's table computes it with the motion, for every solve and every iterate of the accelerations at its positions and velocities."
     );
     let comma = (!index.is_empty()).then(|| quote!(,));
+    // Blocks whose coefficients read no stage (no motion) do not read `v`.
+    let reads_stages = s.blocks.iter().any(|b| {
+        input
+            .stages
+            .reads
+            .get(&b.coefficients)
+            .is_some_and(|r| !r.is_empty())
+    });
+    let v = if reads_stages { quote!(v) } else { quote!(_v) };
     quote! {
         #[doc = #doc_ty]
         #[derive(Clone, Copy, Debug, PartialEq)]
@@ -454,7 +463,7 @@ pub fn factors(input: &super::Input, s: &ScopeSolve) -> TokenStream {
 
         #[doc = #doc_fn]
         #[must_use]
-        pub fn #function(p: &crate::Params, q: &crate::Coords, v: &crate::Vars #comma #index) -> #ty {
+        pub fn #function(p: &crate::Params, q: &crate::Coords, #v: &crate::Vars #comma #index) -> #ty {
             #ty { #(#fields: #factored,)* }
         }
     }

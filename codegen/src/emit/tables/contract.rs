@@ -47,6 +47,12 @@ impl RustFiles<'_> {
                 quote!(#[doc = #doc] fn #m(&self, #(#args: f64),*) -> f64;)
             })
             .collect();
+        // A model without runtime functions reads no arguments.
+        let args = if model.externs.is_empty() {
+            quote!(_args)
+        } else {
+            quote!(args)
+        };
         let arms = model.externs.iter().enumerate().map(|(k, e)| {
             let m = format_ident!("{}", snake(&e.name));
             let args = (0..e.args.len()).map(proc_macro2::Literal::usize_unsuffixed);
@@ -121,7 +127,7 @@ impl RustFiles<'_> {
                 #(#methods)*
 
                 /// Runtime function `func` (an index into [`EXTERNS`]) at `args`.
-                fn call(&self, func: usize, args: &[f64]) -> f64 {
+                fn call(&self, func: usize, #args: &[f64]) -> f64 {
                     match func {
                         #(#arms)*
                         _ => f64::NAN,

@@ -32,10 +32,11 @@ impl RustFiles<'_> {
         }
     }
 
-    /// `lib.rs`: the crate docs and its modules. The modules are prettyplease's
-    /// formatting, so rustfmt is told to leave them alone; this file is formatted the
-    /// same by both.
-    pub fn lib_module(&self, model_path: &str) -> String {
+    /// `lib.rs`: the crate docs and its modules, each re-exported but those in
+    /// `empty` (a model without hydraulics has no hydraulic functions). The modules
+    /// are prettyplease's formatting, so rustfmt is told to leave them alone; this
+    /// file is formatted the same by both.
+    pub fn lib_module(&self, model_path: &str, empty: &[&str]) -> String {
         let doc = [
             format!("The bentaxis pump model, generated from `{model_path}`."),
             String::new(),
@@ -59,14 +60,18 @@ impl RustFiles<'_> {
             "reactions",
             "stages",
             "tables",
-        ]
-        .map(|m| format_ident!("{}", m));
+        ];
+        let exported = modules
+            .iter()
+            .filter(|m| !empty.contains(m))
+            .map(|m| format_ident!("{}", m));
+        let modules = modules.map(|m| format_ident!("{}", m));
         let items = quote! {
             #(
                 #[rustfmt::skip]
                 mod #modules;
             )*
-            #(pub use #modules::*;)*
+            #(pub use #exported::*;)*
 
             /// The model file this crate was generated from.
             pub const MODEL_SOURCE: &str = #model_path;

@@ -165,6 +165,18 @@ impl RustFiles<'_> {
             }))
         });
         let families: Vec<_> = families.collect();
+        // The Jacobians' closures copy their blocks' rows: a model without hydraulics
+        // has none.
+        let copy_rows = (!families.is_empty() || has("global_rates")).then(|| {
+            quote! {
+                /// Copies rows into a row-major slice.
+                fn copy_rows<const N: usize>(rows: &[[f64; N]], out: &mut [f64]) {
+                    for (k, row) in rows.iter().enumerate() {
+                        out[k * N..(k + 1) * N].copy_from_slice(row);
+                    }
+                }
+            }
+        });
         let global = if has("global_rates") {
             let (states, externs, n_sums) = (
                 ids(&layout.global_states),
@@ -377,12 +389,7 @@ impl RustFiles<'_> {
             /// The global hydraulics, if the model has any.
             pub static GLOBAL_SYSTEM: Option<GlobalSystem> = #global;
 
-            /// Copies rows into a row-major slice.
-            fn copy_rows<const N: usize>(rows: &[[f64; N]], out: &mut [f64]) {
-                for (k, row) in rows.iter().enumerate() {
-                    out[k * N..(k + 1) * N].copy_from_slice(row);
-                }
-            }
+            #copy_rows
         }
     }
 }
