@@ -3,7 +3,7 @@
 //! would have written: its tables with a row per point in the grid's order,
 //! `sweep.json`, `scenario.toml`, the plots and the page, byte for byte the same.
 
-use super::{finish_listing, prepare};
+use super::{finish_sweep, prepare};
 use crate::Error;
 use crate::analysis::spectrum::Harmonic;
 use crate::analysis::summary_file::Summary;
@@ -203,15 +203,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(), Error> {
         }
     }
     let listing: Vec<serde_json::Value> = entries.values().map(|(_, e)| (*e).clone()).collect();
-    let (document, total) = (serde_json::json!({"points": listing}), grid.len());
-    finish_listing(
-        dir,
-        "sweep.json",
-        &document,
-        study.report,
-        failed,
-        |failed| Error::Sweep { failed, total },
-    )
+    let document = serde_json::json!({"points": listing});
+    finish_sweep(dir, &document, study.report, failed, grid.len())
 }
 
 /// Each channel's table: the header, then every point's row in the grid's order,

@@ -65,6 +65,19 @@ fn finish_listing(
     }
 }
 
+/// [`finish_listing`] of a sweep of `total` points, whole or merged from its parts.
+fn finish_sweep(
+    dir: RunDir,
+    document: &serde_json::Value,
+    report: bool,
+    failed: Vec<String>,
+    total: usize,
+) -> Result<(), Error> {
+    finish_listing(dir, "sweep.json", document, report, failed, |failed| {
+        Error::Sweep { failed, total }
+    })
+}
+
 /// Writes the page of the run staged in `dir` into it, as `report.html`.
 fn staged_report(dir: &RunDir) -> Result<(), Error> {
     let staging = dir.staging();
@@ -496,13 +509,5 @@ pub fn sweep(study: &Study, out: &Path, done: &(dyn Fn() + Sync)) -> Result<(), 
     if let Some(shard) = study.shard {
         document["shard"] = serde_json::json!({"k": shard.k, "n": shard.n, "grid": grid.len()});
     }
-    let total = points.len();
-    finish_listing(
-        dir,
-        "sweep.json",
-        &document,
-        study.report,
-        failed,
-        |failed| Error::Sweep { failed, total },
-    )
+    finish_sweep(dir, &document, study.report, failed, points.len())
 }
