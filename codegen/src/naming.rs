@@ -233,7 +233,8 @@ pub fn coord_binding(name: &str, order: u32) -> String {
 /// would be bound twice, or shadowed before it is read. (`f`, `family` and `motion`
 /// are the frame's support functions' arguments beside theirs, a member's index
 /// named `i` whatever the model calls it: listed, as the pump's index is `i`.) The test
-/// `naming::index_tests::an_index_is_bound_beside_none_of_these` keeps the list whole.
+/// `index_names::an_index_is_bound_beside_none_of_these` (acceptance) keeps the list
+/// whole.
 pub const BESIDE_INDEX: &[&str] = &[
     "f", "family", "gmo", "lam", "lf", "lg", "mem", "mot", "motion", "out", "own", "p", "pre", "q",
     "rates", "rs", "stg", "sts", "sums", "uf", "ug", "v", "w", "xf", "xg",
@@ -258,6 +259,3 @@ pub fn index_ident(model: &model_dsl::ir::Model, f: usize) -> String {
     }
     name
 }
-
-#[cfg(test)]
-mod index_tests;

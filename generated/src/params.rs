@@ -385,9 +385,8 @@ pub struct Params {
     pub theta_L: f64,
     /// distance along a1 from K to each trunnion exit (points 78, 79) \[m\]
     pub r_hose: f64,
-    /// The own parameters of the members of the family over `i`, by member                  index
-    /// (`members_i[i]` is member `i`'s); a member past its end                  takes the nominal
-    /// values.
+    /// The own parameters of the members of the family over `i`, by member index (`members_i[i]` is
+    /// member `i`'s); a member past its end takes the nominal values.
     pub members_i: Vec<MemberParamsI>,
 }
 /// The parameters that each member of the family over `i` may have of its own.

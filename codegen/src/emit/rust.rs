@@ -698,7 +698,7 @@ impl<'p> RustFiles<'p> {
             let get = format_ident!("member_{}", index);
             let nominal = format_ident!("nominal_{}", index);
             let field_doc = docs(&[format!(
-                "The own parameters of the members of the family over `{index}`, by member                  index (`{field}[{index}]` is member `{index}`'s); a member past its end                  takes the nominal values."
+                "The own parameters of the members of the family over `{index}`, by member index (`{field}[{index}]` is member `{index}`'s); a member past its end takes the nominal values."
             )]);
             fields.push(quote!(#field_doc pub #field: Vec<#ty>));
             inits.push(quote!(#field: Vec::new()));

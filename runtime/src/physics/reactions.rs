@@ -363,7 +363,8 @@ impl Stages<'_> {
         &self.motions
     }
 
-    /// Each member's motion and stage, in the order of the snapshot's members.
+    /// Each member's motion and stage, in the order of the family members
+    /// ([`Snapshot::family_members`]).
     fn members(&self) -> impl Iterator<Item = (&ReactionsMotion, &ReactionsMember)> {
         self.motions.members.iter().zip(&self.members)
     }
@@ -604,18 +605,11 @@ impl<'a> Snapshot<'a> {
     fn family_members(
         &self,
     ) -> impl Iterator<Item = (&'static generated::FamilyReactions, &Member<'a>)> {
-        self.family_positions()
-            .map(|(fr, k)| (fr, &self.members[k]))
-    }
-
-    /// [`Snapshot::family_members`] by their place in `members`.
-    fn family_positions(
-        &self,
-    ) -> impl Iterator<Item = (&'static generated::FamilyReactions, usize)> {
         FAMILY_REACTIONS.iter().flat_map(move |fr| {
-            (0..self.members.len())
-                .filter(move |&k| self.members[k].family == fr.family)
-                .map(move |k| (fr, k))
+            self.members
+                .iter()
+                .filter(move |m| m.family == fr.family)
+                .map(move |m| (fr, m))
         })
     }
 
@@ -845,14 +839,10 @@ impl<'a> Snapshot<'a> {
     /// Every body's motion, every joint's geometry and every load at this instant,
     /// each family entity once per member: what [`Snapshot::checks`] reads many
     /// times over. A member's entities read its frame (what they share), computed
-    /// once for all of them, and its frame reads its reaction motion in `motions`
+    /// once for all of them, and its frame reads its reaction motion in `solved`
     /// (this snapshot's) where the two compute the same kinematics.
-    fn frame(&self, motions: &Motions) -> Frame {
+    fn frame(&self, solved: &Motions) -> Frame {
         let (p, q) = (self.p, &self.q);
-        let mut motion_of = vec![&ReactionsMotion::UNSET; self.members.len()];
-        for ((_, k), motion) in self.family_positions().zip(&motions.members) {
-            motion_of[k] = motion;
-        }
         // Each entity's instances, so that its list is allocated once.
         let count = |family: Option<usize>| match family {
             None => 1,
@@ -894,14 +884,15 @@ impl<'a> Snapshot<'a> {
         };
         fill(&at, None);
         for f in 0..generated::FAMILIES.len() {
-            let mut members = (self.members.iter().zip(&motion_of))
-                .filter(|(m, _)| m.family == f)
-                .peekable();
+            let mut members = self.members.iter().filter(|m| m.family == f).peekable();
             if members.peek().is_some() {
                 at.fill_prelude(p, q, f);
             }
-            for (m, motion) in members {
-                at.fill_member(p, q, f, m.index, motion);
+            for m in members {
+                // A member of a family without reactions has no motion, and its frame
+                // reads none.
+                let motion = self.motion_of(solved, m);
+                at.fill_member(p, q, f, m.index, motion.unwrap_or(&ReactionsMotion::UNSET));
                 fill(&at, Some(m));
             }
         }

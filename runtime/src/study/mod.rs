@@ -236,10 +236,11 @@ pub fn simulate(
     let out = staging.as_path();
     let sim = compute(study, &checked, progress)?;
     let (run, format) = (&sim.run, study.format);
-    // The plots and the tables are written side by side: each is spread over the
-    // cores, and either's serial stretches (a file's write, a figure's encoding)
-    // leave them idle. Each file is its own, so the order changes no byte; the
-    // plots' error, if both fail, is the one told, as when they came first.
+    // The plots (with the spectrogram's table, written before them as it was) and
+    // the other tables are written side by side: each is spread over the cores, and
+    // either's serial stretches (a file's write, a figure's encoding) leave them
+    // idle. Each file is its own, so the order changes no byte; the first part's
+    // error, if both fail, is the one told, as when it came first.
     let plots = || -> Result<(), Error> {
         if let Some(sgs) = &sim.spectrograms {
             summary::spectrogram_table(run, sgs).write(out, "spectrogram", format)?;

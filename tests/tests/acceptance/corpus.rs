@@ -20,8 +20,8 @@ fn generate(model: Source) -> Result<codegen::Generated, codegen::Error> {
 }
 
 /// Compiles the generated crate `g` (its metadata: every type and borrow checked)
-/// with warnings denied, as the workspace compiles the pump's; panics with rustc's
-/// messages where it does not.
+/// with rustc's warnings denied (the workspace lints the pump's with clippy too);
+/// panics with rustc's messages where it does not, and keeps the crate there.
 pub(crate) fn assert_compiles(what: &str, g: &codegen::Generated) {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
         .join(format!("corpus-{}-{what}", std::process::id()));

@@ -16,6 +16,7 @@ mod force_terms;
 mod free;
 mod friction;
 mod hydraulics;
+mod index_names;
 mod limits;
 mod members;
 mod model_json;

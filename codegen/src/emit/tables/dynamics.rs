@@ -28,18 +28,10 @@ impl RustFiles<'_> {
             let (force, inertia) = (self.call(&s.force, None), self.call(&s.inertia, None));
             match s.family {
                 Some(f) => {
+                    let index = format_ident!("{}", crate::naming::index_ident(model, f));
                     let f = count(f);
-                    let index = format_ident!(
-                        "{}",
-                        crate::naming::index_ident(model, s.family.expect("a family"))
-                    );
-                    let prelude =
-                        self.filler(Holder::Prelude(Group::Dynamics), &index.to_string(), None);
-                    let member_stage = self.filler(
-                        Holder::Member(Group::Dynamics),
-                        &index.to_string(),
-                        s.family,
-                    );
+                    let prelude = self.filler(Holder::Prelude(Group::Dynamics), s.family, false);
+                    let member_stage = self.filler(Holder::Member(Group::Dynamics), s.family, true);
                     let slots = slots(quote!(#index));
                     quote!(GeneralizedScope {
                         family: Some(#f),

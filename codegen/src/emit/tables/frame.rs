@@ -13,10 +13,11 @@ impl RustFiles<'_> {
     pub(super) fn frame_tables(&self) -> TokenStream {
         let model = self.plan.low.model;
         let families = (0..model.families.len()).map(|f| {
-            let field = crate::naming::index_ident(model, f);
-            let prelude = self.filler(Holder::Prelude(Group::Frame), &field, None);
-            let member = self.filler(Holder::Member(Group::Frame), &field, Some(f));
-            quote!(FamilyFrame { prelude: #prelude, member: #member })
+            let prelude = self.filler(Holder::Prelude(Group::Frame), Some(f), false);
+            let member = self.filler(Holder::Member(Group::Frame), Some(f), true);
+            let reactions = self.filler(Holder::Prelude(Group::Reactions), Some(f), false);
+            let motion = self.filler(Holder::Motion(Group::Reactions), Some(f), true);
+            quote!(FamilyFrame { prelude: #prelude, member: #member, reactions: #reactions, motion: #motion })
         });
         let nf = proc_macro2::Literal::usize_unsuffixed(model.families.len());
         let layout = self.plan.layout;
@@ -30,15 +31,9 @@ impl RustFiles<'_> {
             .unwrap_or(0);
         let widest = proc_macro2::Literal::usize_unsuffixed(widest);
         quote! {
-            /// What a standalone frame's reaction motion reads for the states and
-            /// runtime values its caller gives none of: as many NaN as a member or
-            /// the global scope has of either.
+            /// What [`Frame::of`]'s reaction motion reads for the states and runtime
+            /// values: as many NaN as a member or the global scope has of either.
             static NO_VALUES: [f64; #widest] = [f64::NAN; #widest];
-
-            /// `values`, or [`NO_VALUES`] where a caller gives none.
-            fn or_none(values: &[f64]) -> &[f64] {
-                if values.is_empty() { &NO_VALUES } else { values }
-            }
 
             /// What a family's bodies' motions, joints' geometry and loads share: its prelude
             /// (what every member shares) and a member's stage (what two or more of
@@ -47,8 +42,15 @@ impl RustFiles<'_> {
             pub struct FamilyFrame {
                 /// Fills the family's prelude of the frame.
                 pub prelude: PreludeFn<FramePrelude>,
-                /// Fills a member's stage of the frame, from `v.frame_prelude`.
+                /// Fills a member's stage of the frame, from `v.frame_prelude` and the
+                /// member's reaction motion, `v.reactions_motion`.
                 pub member: MemberStageFn<FrameMember>,
+                /// Fills the family's prelude of the reaction solve, for
+                /// [`Frame::of_with`]'s motion.
+                pub reactions: PreludeFn<ReactionsPrelude>,
+                /// Fills a member's reaction motion alone (the solve's factors
+                /// aside), for [`Frame::of_with`].
+                pub motion: MemberStageFn<ReactionsMotion>,
             }
 
             /// Each family's frame, in the order of [`crate::FAMILIES`].
@@ -78,37 +80,35 @@ impl RustFiles<'_> {
                     motion: ReactionsMotion::UNSET,
                 };
 
-                /// Member `i` of `family`'s frame, without states or runtime values
-                /// ([`Frame::of_with`] none); nothing to compute for a global entity.
+                /// Member `i` of `family`'s frame without states or runtime values: its
+                /// reaction motion reads NaN for them, which the bodies' motions and
+                /// the joints' geometry do not read (a field of the motion that they
+                /// read is kinematic, and computed from what it reads alone); nothing
+                /// to compute for a global entity.
                 #[must_use]
                 pub fn of(p: &Params, q: &Coords, family: Option<usize>, i: usize) -> Frame {
-                    Frame::of_with(p, q, family, i, &Vars::EMPTY)
+                    let none = Vars {
+                        own: &NO_VALUES,
+                        global: &NO_VALUES,
+                        ext_own: &NO_VALUES,
+                        ext_global: &NO_VALUES,
+                        ..Vars::EMPTY
+                    };
+                    Frame::of_with(p, q, family, i, &none)
                 }
 
                 /// Member `i` of `family`'s frame, its reaction motion computed from
-                /// the states and runtime values of `v`: NaN where `v` has none,
-                /// which the bodies' motions and the joints' geometry do not read (a
-                /// field of the motion that they read is kinematic, and computed
-                /// from what it reads alone).
+                /// the states and runtime values of `v` (a member's hydraulics).
                 #[must_use]
                 pub fn of_with(p: &Params, q: &Coords, family: Option<usize>, i: usize, v: &Vars) -> Frame {
                     let mut frame = Frame::UNSET;
                     let Some(f) = family else {
                         return frame;
                     };
-                    let v = Vars {
-                        own: or_none(v.own),
-                        global: or_none(v.global),
-                        ext_own: or_none(v.ext_own),
-                        ext_global: or_none(v.ext_global),
-                        ..*v
-                    };
-                    if let Some(fr) = FAMILY_REACTIONS.iter().find(|fr| fr.family == f) {
-                        let mut prelude = ReactionsPrelude::UNSET;
-                        (fr.prelude)(p, q, &v, &mut prelude);
-                        let v = Vars { reactions_prelude: &prelude, ..v };
-                        (fr.member_motion)(p, q, &v, i, &mut frame.motion);
-                    }
+                    let mut reactions = ReactionsPrelude::UNSET;
+                    (FAMILY_FRAMES[f].reactions)(p, q, v, &mut reactions);
+                    let v = Vars { reactions_prelude: &reactions, ..*v };
+                    (FAMILY_FRAMES[f].motion)(p, q, &v, i, &mut frame.motion);
                     frame.fill_prelude(p, q, f);
                     frame.fill_stage(p, q, f, i);
                     frame

@@ -56,9 +56,9 @@ impl RustFiles<'_> {
                 }
                 None => quote!(|_, _, _, _, _| {}),
             };
-            let prelude = self.filler(Holder::Prelude(Group::Reactions), index, None);
+            let prelude = self.filler(Holder::Prelude(Group::Reactions), s.family, false);
             // The motion, then the blocks factored at it.
-            let motion: Vec<_> = self.stage_call(Holder::Motion(Group::Reactions), index).into_iter().collect();
+            let motion: Vec<_> = self.stage_call(Holder::Motion(Group::Reactions), s.family).into_iter().collect();
             let Factors { function, field, .. } = Factors::of(self.plan, s);
             let member_motion = quote! {
                 |p, q, v, #i, out| {
@@ -66,7 +66,7 @@ impl RustFiles<'_> {
                     out.#field = crate::#function(p, q, &crate::Vars { reactions_motion: out, ..*v }, #i);
                 }
             };
-            let member_stage = self.filler(Holder::Member(Group::Reactions), index, s.family);
+            let member_stage = self.filler(Holder::Member(Group::Reactions), s.family, true);
             // A model that declares sources weighs every term of a balance by its
             // source (they partition the terms), so the blocks' right-hand sides and the
             // sums vanish where these sources' weights do. Without sources every term
@@ -123,7 +123,7 @@ impl RustFiles<'_> {
                 };
                 let nfr = count(nfr);
                 let motion: Vec<_> = self
-                    .stage_call(Holder::GlobalMotion, "reactions")
+                    .stage_call(Holder::GlobalMotion, None)
                     .into_iter()
                     .collect();
                 let Factors {
@@ -135,7 +135,7 @@ impl RustFiles<'_> {
                         out.#field = crate::#function(p, q, &crate::Vars { global_motion: out, ..*v });
                     }
                 };
-                let stage = self.filler(Holder::Global, "reactions", None);
+                let stage = self.filler(Holder::Global, None, false);
                 quote!(Some(GlobalReactions {
                     reactions: &[#(#ids),*],
                     n_sums: #ns,

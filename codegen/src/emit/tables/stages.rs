@@ -9,15 +9,22 @@ use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 impl RustFiles<'_> {
-    /// A closure that fills `field` (a family's index) of the struct `holder` names
-    /// (for a member stage, family `member`'s, whose index is among the closure's
-    /// arguments), or does nothing when no stage is held there.
-    pub(super) fn filler(&self, holder: Holder, field: &str, member: Option<usize>) -> TokenStream {
-        let index: Vec<_> = member
+    /// A closure that fills family `family`'s stage (the global scope's for `None`)
+    /// in the struct `holder` names, or does nothing when no stage is held there; a
+    /// member stage's closure (`member`) takes the member's index among its
+    /// arguments.
+    pub(super) fn filler(
+        &self,
+        holder: Holder,
+        family: Option<usize>,
+        member: bool,
+    ) -> TokenStream {
+        let index: Vec<_> = family
+            .filter(|_| member)
             .map(|f| format_ident!("{}", crate::naming::index_ident(self.plan.low.model, f)))
             .into_iter()
             .collect();
-        match self.stage_call(holder, field) {
+        match self.stage_call(holder, family) {
             Some(call) => quote!(|p, q, v, #(#index,)* out| #call),
             None => {
                 let skip = index.iter().map(|_| quote!(_,));
@@ -26,16 +33,16 @@ impl RustFiles<'_> {
         }
     }
 
-    /// The call that fills `field` of the struct `holder` names, `out`, if a stage
-    /// is held there.
-    pub(super) fn stage_call(&self, holder: Holder, field: &str) -> Option<TokenStream> {
+    /// The call that fills family `family`'s stage (the global scope's for `None`)
+    /// in `out`, the struct `holder` names, if a stage is held there.
+    pub(super) fn stage_call(&self, holder: Holder, family: Option<usize>) -> Option<TokenStream> {
         let stage = self
             .plan
             .stages
             .stages
             .iter()
-            .find(|s| s.holder == holder && s.field == field)?;
-        let field = format_ident!("{}", field);
+            .find(|s| s.holder == holder && s.family == family)?;
+        let field = format_ident!("{}", stage.field);
         Some(self.call(&stage.function, Some(&quote!(&mut out.#field))))
     }
 

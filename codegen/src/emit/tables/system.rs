@@ -130,10 +130,10 @@ impl RustFiles<'_> {
                 self.call(&jacobian.to_string(), None),
             );
             let (prelude_rates, states_rates, prelude_jacobian, member_rates) = (
-                self.filler(Holder::Prelude(Group::Rates), index, None),
-                self.filler(Holder::States(Group::Rates), index, None),
-                self.filler(Holder::Prelude(Group::Jacobian), index, None),
-                self.filler(Holder::Member(Group::Rates), index, Some(f)),
+                self.filler(Holder::Prelude(Group::Rates), Some(f), false),
+                self.filler(Holder::States(Group::Rates), Some(f), false),
+                self.filler(Holder::Prelude(Group::Jacobian), Some(f), false),
+                self.filler(Holder::Member(Group::Rates), Some(f), true),
             );
             let add_terms = super::add_into_sums(&layout.family_sums[f], quote!(s));
             let f = count(f);

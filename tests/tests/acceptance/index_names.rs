@@ -3,7 +3,8 @@
 //! and an index of one of those names, of a keyword or of a coordinate's binding is
 //! renamed in the code alone.
 
-use super::{BESIDE_INDEX, is_keyword};
+use bentaxis_tests::root;
+use codegen::naming::{BESIDE_INDEX, is_keyword};
 use model_dsl::Source;
 use proc_macro2::{Delimiter, TokenStream, TokenTree};
 
@@ -135,14 +136,9 @@ fn binds(name: &str, index: &str) -> bool {
     name.strip_prefix('_').unwrap_or(name) == index
 }
 
-/// The corpus's family model, whose index `k` is renamed `index`.
-fn family_model(index: &str) -> String {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../tests/corpus/pass/family.bax"
-    );
-    let text = std::fs::read_to_string(path).expect("the corpus's family model");
-    // Word by word, so that `kg` stays.
+/// `text` with every word `from` (letters, digits and `_`) made `to`: a model's
+/// index renamed, `kg` left as it is.
+fn rename_word(text: &str, from: &str, to: &str) -> String {
     let mut out = String::new();
     let mut word = String::new();
     for c in text.chars().chain(std::iter::once('\n')) {
@@ -150,7 +146,7 @@ fn family_model(index: &str) -> String {
             word.push(c);
             continue;
         }
-        out.push_str(if word == "k" { index } else { &word });
+        out.push_str(if word == from { to } else { &word });
         word.clear();
         out.push(c);
     }
@@ -158,9 +154,16 @@ fn family_model(index: &str) -> String {
     out
 }
 
+/// The corpus's family model, whose index `k` is renamed `index`.
+fn family_model(index: &str) -> String {
+    let text = std::fs::read_to_string(root().join("tests/corpus/pass/family.bax"))
+        .expect("the corpus's family model");
+    rename_word(&text, "k", index)
+}
+
 /// The Rust files generated from the family model with its index named `index`.
 fn generated_rust(index: &str) -> Vec<String> {
-    let g = crate::generate(
+    let g = codegen::generate(
         Source::new("family.bax", family_model(index)),
         Source::new("params.toml", ""),
     )
@@ -177,8 +180,7 @@ fn generated_rust(index: &str) -> Vec<String> {
 /// a parameter list binds beside the index is one of [`BESIDE_INDEX`].
 #[test]
 fn an_index_is_bound_beside_none_of_these() {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../generated/src");
-    let pump: Vec<String> = std::fs::read_dir(dir)
+    let pump: Vec<String> = std::fs::read_dir(root().join("generated/src"))
         .expect("the generated tree")
         .map(|e| std::fs::read_to_string(e.expect("an entry").path()).expect("a file"))
         .collect();
@@ -223,7 +225,7 @@ fn an_index_named_as_the_emitted_code_binds_is_renamed() {
         if index == "theta" {
             // A coordinate's own name is the model's to refuse, as a duplicate.
             assert!(
-                crate::generate(
+                codegen::generate(
                     Source::new("family.bax", family_model(index)),
                     Source::new("params.toml", "")
                 )
@@ -265,4 +267,35 @@ fn an_index_named_as_the_emitted_code_binds_is_renamed() {
             "over `{index}`: the documents name the model's index"
         );
     }
+}
+
+/// The shipped pump over an index named `q`, as the generated Rust names the
+/// coordinates in every function: its code binds the index as `q_` and compiles
+/// without a warning, and its tables fill every stage the shipped code's fill (a
+/// stage missed would leave a closure that does nothing, and NaN where it is read).
+#[test]
+fn the_pump_over_an_index_named_q() {
+    let read = |rel: &str| std::fs::read_to_string(root().join(rel)).expect("a shipped file");
+    let model = rename_word(&read(model_dsl::PUMP_MODEL_PATH), "i", "q");
+    let g = codegen::generate(
+        Source::new(model_dsl::PUMP_MODEL_PATH, model),
+        Source::new(
+            model_dsl::REFERENCE_PARAMS_PATH,
+            read(model_dsl::REFERENCE_PARAMS_PATH),
+        ),
+    )
+    .unwrap_or_else(|e| panic!("the pump over `q` generates:\n{e}"));
+    crate::corpus::assert_compiles("pump-over-q", &g);
+    let tables = g
+        .files
+        .iter()
+        .find(|f| f.path == "generated/src/tables.rs")
+        .expect("the tables");
+    let does_nothing = |text: &str| text.matches("| {}").count();
+    assert_eq!(
+        does_nothing(&tables.text),
+        does_nothing(&read("generated/src/tables.rs")),
+        "closures that do nothing over `q_` against `i`"
+    );
+    assert!(tables.text.contains("|p, q, v, q_, out|"));
 }
