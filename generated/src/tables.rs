@@ -6142,6 +6142,10 @@ pub struct Frame {
     /// entities read what they share of: a solve's own, given to
     /// [`Frame::fill_member`], or computed by [`Frame::of_with`].
     pub motion: ReactionsMotion,
+    /// The family's prelude of the reaction solve, which
+    /// [`Frame::of_with`] computes the motion from (the solve's own is
+    /// not held).
+    pub reactions: ReactionsPrelude,
 }
 impl Frame {
     /// Nothing computed yet: a read shows as NaN.
@@ -6149,6 +6153,7 @@ impl Frame {
         prelude: FramePrelude::UNSET,
         member: FrameMember::UNSET,
         motion: ReactionsMotion::UNSET,
+        reactions: ReactionsPrelude::UNSET,
     };
     /// Member `i` of `family`'s frame without states or runtime values: its
     /// reaction motion reads NaN for them, which the bodies' motions and
@@ -6157,14 +6162,26 @@ impl Frame {
     /// to compute for a global entity.
     #[must_use]
     pub fn of(p: &Params, q: &Coords, family: Option<usize>, i: usize) -> Frame {
-        let none = Vars {
+        Frame::of_with(p, q, family, i, &Frame::no_values())
+    }
+    /// Member `i`'s frame, of family `f` as this one is, at this frame's
+    /// instant and without states ([`Frame::of`]), from this frame's
+    /// preludes: a family's members computed one after the other.
+    #[must_use]
+    pub fn for_member(&self, p: &Params, q: &Coords, f: usize, i: usize) -> Frame {
+        let mut frame = *self;
+        frame.fill_own(p, q, f, i, &Frame::no_values());
+        frame
+    }
+    /// Every state and runtime value NaN.
+    fn no_values() -> Vars<'static> {
+        Vars {
             own: &NO_VALUES,
             global: &NO_VALUES,
             ext_own: &NO_VALUES,
             ext_global: &NO_VALUES,
             ..Vars::EMPTY
-        };
-        Frame::of_with(p, q, family, i, &none)
+        }
     }
     /// Member `i` of `family`'s frame, its reaction motion computed from
     /// the states and runtime values of `v` (a member's hydraulics).
@@ -6180,16 +6197,20 @@ impl Frame {
         let Some(f) = family else {
             return frame;
         };
-        let mut reactions = ReactionsPrelude::UNSET;
-        (FAMILY_FRAMES[f].reactions)(p, q, v, &mut reactions);
+        (FAMILY_FRAMES[f].reactions)(p, q, v, &mut frame.reactions);
+        frame.fill_prelude(p, q, f);
+        frame.fill_own(p, q, f, i, v);
+        frame
+    }
+    /// Member `i`'s motion, from the reaction prelude held and the values
+    /// of `v`, then its stage.
+    fn fill_own(&mut self, p: &Params, q: &Coords, f: usize, i: usize, v: &Vars) {
         let v = Vars {
-            reactions_prelude: &reactions,
+            reactions_prelude: &self.reactions,
             ..*v
         };
-        (FAMILY_FRAMES[f].motion)(p, q, &v, i, &mut frame.motion);
-        frame.fill_prelude(p, q, f);
-        frame.fill_stage(p, q, f, i);
-        frame
+        (FAMILY_FRAMES[f].motion)(p, q, &v, i, &mut self.motion);
+        self.fill_stage(p, q, f, i);
     }
     /// Fills family `f`'s prelude: once per instant for all its members.
     pub fn fill_prelude(&mut self, p: &Params, q: &Coords, f: usize) {

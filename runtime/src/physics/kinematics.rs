@@ -180,7 +180,8 @@ pub fn evaluate(p: &Params, traj: &Trajectory) -> Result<Record, Error> {
     let mut motion = Vec::with_capacity(traj.time.len());
     let mut values = Vec::with_capacity(traj.time.len());
     // Each member's frame, computed once per sample for all of its bodies (with the
-    // member's reaction motion, which it reads, from the coordinates alone).
+    // member's reaction motion, which it reads, from the coordinates alone), and each
+    // family's preludes once per sample for all of its members.
     let mut frames: Vec<(Option<usize>, usize, generated::Frame)> = Vec::new();
     for (t, q) in traj.time.iter().zip(&traj.coords) {
         frames.clear();
@@ -193,7 +194,11 @@ pub fn evaluate(p: &Params, traj: &Trajectory) -> Result<Record, Error> {
             {
                 Some(k) => k,
                 None => {
-                    let frame = generated::Frame::of(p, q, b.family, b.index);
+                    let first = frames.iter().find(|(g, _, _)| *g == b.family);
+                    let frame = match (first, b.family) {
+                        (Some((_, _, first)), Some(f)) => first.for_member(p, q, f, b.index),
+                        _ => generated::Frame::of(p, q, b.family, b.index),
+                    };
                     frames.push((b.family, b.index, frame));
                     frames.len() - 1
                 }
