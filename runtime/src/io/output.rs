@@ -16,6 +16,17 @@ pub enum Format {
     Parquet,
 }
 
+/// Writes `value` to `path` as indented JSON and a final newline, as [`write_to`].
+///
+/// # Errors
+/// As [`write_to`].
+pub fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), Error> {
+    write_to(Some(path), |w| {
+        serde_json::to_writer_pretty(&mut *w, value)?;
+        writeln!(w)
+    })
+}
+
 /// The most symbolic links followed from an output path, as the OS's own limit.
 const MAX_LINKS: usize = 40;
 

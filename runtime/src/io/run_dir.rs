@@ -14,6 +14,7 @@
 //! these lists. Nothing that no bentaxis run wrote is ever removed: a directory
 //! that holds other files is refused.
 
+use super::output::write_json;
 use crate::error::Error;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -464,13 +465,6 @@ fn read_json<T: serde::de::DeserializeOwned>(
             what,
             detail: e.to_string(),
         })
-}
-
-fn write_json(path: &Path, value: &impl Serialize) -> Result<(), Error> {
-    super::output::write_to(Some(path), |w| {
-        serde_json::to_writer_pretty(&mut *w, value)?;
-        writeln!(w)
-    })
 }
 
 /// Writes the manifest atomically, so that no partial one is ever seen.

@@ -50,10 +50,7 @@ fn finish_listing(
     failed: Vec<String>,
     error: impl FnOnce(Vec<String>) -> Error,
 ) -> Result<(), Error> {
-    output::write_to(Some(&dir.staging().join(name)), |w| {
-        serde_json::to_writer_pretty(&mut *w, document)?;
-        writeln!(w)
-    })?;
+    output::write_json(&dir.staging().join(name), document)?;
     if report {
         staged_report(&dir)?;
     }
@@ -268,10 +265,7 @@ pub fn simulate(
         sim.timeseries().write(out, "timeseries", format)?;
         sim.harmonics_table().write(out, "harmonics", format)?;
         summary::spectra_table(run, &study.analysis).write(out, "spectra", format)?;
-        output::write_to(Some(&out.join("summary.json")), |w| {
-            serde_json::to_writer_pretty(&mut *w, &sim.summary.to_json())?;
-            writeln!(w)
-        })
+        output::write_json(&out.join("summary.json"), &sim.summary.to_json())
     };
     let (plotted, written) = rayon::join(plots, tables);
     plotted?;
