@@ -635,14 +635,14 @@ impl<'a> System<'a> {
             } = &mut *instant;
             *prelude = RatesPrelude::UNSET;
             self.prelude(q, xg, ug, |fs| fs.prelude_rates, prelude);
-            let v = Vars {
+            let mut v = Vars {
                 global: xg,
                 ext_global: ug,
                 rates_prelude: prelude,
                 ..Vars::EMPTY
             };
             for ((m, uf), stage) in self.members.iter().zip(&at.members).zip(members) {
-                let v = Vars { ext_own: uf, ..v };
+                v.ext_own = uf;
                 *stage = RatesMember::UNSET;
                 (self.family(m).member_rates)(self.p, q, &v, m.index, stage);
             }
@@ -661,18 +661,18 @@ impl<'a> System<'a> {
             (fs.states_rates)(self.p, q, &v, &mut states);
         }
         let mut rates = self.member_rates.borrow_mut();
-        let shared = Vars {
+        // Built once, each member's fields set in turn: a `Vars` is some thirty
+        // fields, and building one per member and call was a tenth of the rates' own
+        // work.
+        let mut v = Vars {
             rates_states: &states,
             ..v
         };
         for ((m, uf), stage) in self.members.iter().zip(&at.members).zip(stages) {
             let fs = self.family(m);
-            let v = Vars {
-                own: &x[m.offset..m.offset + fs.states.len()],
-                ext_own: uf,
-                rates_member: stage,
-                ..shared
-            };
+            v.own = &x[m.offset..m.offset + fs.states.len()];
+            v.ext_own = uf;
+            v.rates_member = stage;
             rates.resize(fs.states.len(), 0.0);
             (fs.rates)(self.p, q, &v, m.index, &mut rates, &mut sums);
             each(m, &rates);

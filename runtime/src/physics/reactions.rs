@@ -676,6 +676,12 @@ impl<'a> Snapshot<'a> {
         // without sources has no weights).
         let share = weights.contains(&0.0);
         let each = self.family_members().zip(stages.members());
+        // One `Vars` for every member, its fields set in turn (as in the rates).
+        let mut v = Vars {
+            sources: weights,
+            reactions_prelude: &stages.prelude,
+            ..self.global_vars()
+        };
         for (((fr, m), (motion, member)), (_, _, lam)) in each.zip(&mut s.family) {
             // Another source's share: the member's blocks and sums hold none of its
             // terms, and its reactions are zero.
@@ -683,15 +689,10 @@ impl<'a> Snapshot<'a> {
                 lam[..fr.reactions.len()].fill(0.0);
                 continue;
             }
-            let v = Vars {
-                sources: weights,
-                reactions_prelude: &stages.prelude,
-                reactions_motion: motion,
-                reactions_member: member,
-                ..self.member_vars(m)
-            };
+            (v.own, v.ext_own, v.lam_own) = (m.own, m.ext_own, &[]);
+            (v.reactions_motion, v.reactions_member) = (motion, member);
             (fr.solve)(self.p, &self.q, &v, m.index, lam)?;
-            let v = Vars { lam_own: lam, ..v };
+            v.lam_own = lam;
             (fr.sums)(self.p, &self.q, &v, m.index, &mut s.sums);
         }
         let v = Vars {
