@@ -226,8 +226,10 @@ fn a_member_s_frame_gives_each_entity_its_own_motion() {
     };
     let f = pistons();
     let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-    let mut at = Frame::UNSET;
-    at.fill_prelude(&p, &q, f);
+    // The family's prelude once, for every member's frame (which borrows the
+    // member's motion).
+    let mut frame = Frame::UNSET;
+    frame.fill_prelude(&p, &q, f);
     let (mut bodies, mut joints, mut loads) = (0, 0, 0);
     for i in 1..=9 {
         // A load reads the member's hydraulics beside its frame, and the frame the
@@ -265,6 +267,7 @@ fn a_member_s_frame_gives_each_entity_its_own_motion() {
             ..hydraulics
         };
         (fr.member_motion)(&p, &q, &with_prelude, i, &mut motion);
+        let mut at = frame.clone();
         at.fill_member(&p, &q, f, i, &motion);
         // The bodies and joints read only kinematics of the motion: their own frames
         // (`motion_at`, `geometry_at`) compute it without states, to the same bits.

@@ -60,28 +60,29 @@ impl RustFiles<'_> {
             /// its loads share, which [`BodyInfo::motion`], [`JointInfo::geometry`]
             /// and [`LoadInfo::eval`] read through [`Frame::vars`] (a load with the
             /// member's hydraulics). A global entity reads none of it.
-            #[derive(Clone, Copy, Debug)]
-            pub struct Frame {
+            #[derive(Clone, Debug)]
+            pub struct Frame<'m> {
                 /// The family's prelude.
                 pub prelude: FramePrelude,
                 /// The member's stage.
                 pub member: FrameMember,
                 /// The member's motion in the reaction solve, which the stage and the
-                /// entities read what they share of: a solve's own, given to
-                /// [`Frame::fill_member`], or computed by [`Frame::of_with`].
-                pub motion: ReactionsMotion,
+                /// entities read what they share of: a solve's own, borrowed by
+                /// [`Frame::fill_member`] (with the solve's factors it is some
+                /// kilobytes a member), or computed by [`Frame::of_with`].
+                pub motion: std::borrow::Cow<'m, ReactionsMotion>,
                 /// The family's prelude of the reaction solve, which
                 /// [`Frame::of_with`] computes the motion from (the solve's own is
                 /// not held).
                 pub reactions: ReactionsPrelude,
             }
 
-            impl Frame {
+            impl<'m> Frame<'m> {
                 /// Nothing computed yet: a read shows as NaN.
-                pub const UNSET: Frame = Frame {
+                pub const UNSET: Frame<'m> = Frame {
                     prelude: FramePrelude::UNSET,
                     member: FrameMember::UNSET,
-                    motion: ReactionsMotion::UNSET,
+                    motion: std::borrow::Cow::Borrowed(&ReactionsMotion::UNSET),
                     reactions: ReactionsPrelude::UNSET,
                 };
 
@@ -91,7 +92,7 @@ impl RustFiles<'_> {
                 /// read is kinematic, and computed from what it reads alone); nothing
                 /// to compute for a global entity.
                 #[must_use]
-                pub fn of(p: &Params, q: &Coords, family: Option<usize>, i: usize) -> Frame {
+                pub fn of(p: &Params, q: &Coords, family: Option<usize>, i: usize) -> Frame<'m> {
                     Frame::of_with(p, q, family, i, &Frame::no_values())
                 }
 
@@ -99,8 +100,8 @@ impl RustFiles<'_> {
                 /// instant and without states ([`Frame::of`]), from this frame's
                 /// preludes: a family's members computed one after the other.
                 #[must_use]
-                pub fn for_member(&self, p: &Params, q: &Coords, f: usize, i: usize) -> Frame {
-                    let mut frame = *self;
+                pub fn for_member(&self, p: &Params, q: &Coords, f: usize, i: usize) -> Frame<'m> {
+                    let mut frame = self.clone();
                     frame.fill_own(p, q, f, i, &Frame::no_values());
                     frame
                 }
@@ -119,7 +120,7 @@ impl RustFiles<'_> {
                 /// Member `i` of `family`'s frame, its reaction motion computed from
                 /// the states and runtime values of `v` (a member's hydraulics).
                 #[must_use]
-                pub fn of_with(p: &Params, q: &Coords, family: Option<usize>, i: usize, v: &Vars) -> Frame {
+                pub fn of_with(p: &Params, q: &Coords, family: Option<usize>, i: usize, v: &Vars) -> Frame<'m> {
                     let mut frame = Frame::UNSET;
                     let Some(f) = family else {
                         return frame;
@@ -134,7 +135,7 @@ impl RustFiles<'_> {
                 /// of `v`, then its stage.
                 fn fill_own(&mut self, p: &Params, q: &Coords, f: usize, i: usize, v: &Vars) {
                     let v = Vars { reactions_prelude: &self.reactions, ..*v };
-                    (FAMILY_FRAMES[f].motion)(p, q, &v, i, &mut self.motion);
+                    (FAMILY_FRAMES[f].motion)(p, q, &v, i, self.motion.to_mut());
                     self.fill_stage(p, q, f, i);
                 }
 
@@ -144,9 +145,10 @@ impl RustFiles<'_> {
                 }
 
                 /// Fills member `i` of family `f`'s stage after the family's prelude,
-                /// from its motion in the reaction solve (the solve's at this instant).
-                pub fn fill_member(&mut self, p: &Params, q: &Coords, f: usize, i: usize, motion: &ReactionsMotion) {
-                    self.motion = *motion;
+                /// from its motion in the reaction solve (the solve's at this instant),
+                /// which the frame borrows.
+                pub fn fill_member(&mut self, p: &Params, q: &Coords, f: usize, i: usize, motion: &'m ReactionsMotion) {
+                    self.motion = std::borrow::Cow::Borrowed(motion);
                     self.fill_stage(p, q, f, i);
                 }
 
