@@ -662,8 +662,8 @@ impl<'a> System<'a> {
         }
         let mut rates = self.member_rates.borrow_mut();
         // Built once, each member's fields set in turn: a `Vars` is some thirty
-        // fields, and building one per member and call was a tenth of the rates' own
-        // work.
+        // fields, and building one per member and call was a third of what the rates
+        // execute outside the generated functions.
         let mut v = Vars {
             rates_states: &states,
             ..v
