@@ -77,37 +77,45 @@ impl Table {
     pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
         use rayon::prelude::*;
         /// Rows formatted by one task, and blocks formatted before they are written:
-        /// a window holds a few megabytes of text.
-        const BLOCK: usize = 1024;
-        const WINDOW: usize = 16;
+        /// a window holds a few megabytes of text, in buffers that every window
+        /// reuses (the time series is some 15 MB of text, and memory that a process
+        /// touches for the first time the kernel has to clear).
+        const BLOCK: usize = 256;
+        const WINDOW: usize = 8;
         writeln!(out, "{}", self.names.join(","))?;
         let rows = self.rows();
         let starts: Vec<usize> = (0..rows).step_by(BLOCK).collect();
+        let mut texts = vec![String::new(); WINDOW.min(starts.len())];
         for window in starts.chunks(WINDOW) {
-            let texts: Vec<String> = window
-                .par_iter()
-                .map(|&start| self.csv_rows(start..(start + BLOCK).min(rows)))
-                .collect();
-            for text in texts {
+            let texts = &mut texts[..window.len()];
+            texts.par_iter_mut().zip(window).for_each(|(text, &start)| {
+                self.csv_rows(start..(start + BLOCK).min(rows), text);
+            });
+            for text in texts.iter() {
                 out.write_all(text.as_bytes())?;
             }
         }
         Ok(())
     }
 
-    /// The lines of `rows`, each ended by a newline.
-    fn csv_rows(&self, rows: std::ops::Range<usize>) -> String {
-        let (mut numbers, mut text) = (ryu::Buffer::new(), String::new());
-        for row in rows {
+    /// The lines of `rows`, each ended by a newline, in place of `text`'s.
+    fn csv_rows(&self, rows: std::ops::Range<usize>, text: &mut String) {
+        text.clear();
+        let (mut numbers, count) = (ryu::Buffer::new(), rows.len());
+        for (k, row) in rows.enumerate() {
             for (c, column) in self.columns.iter().enumerate() {
                 if c > 0 {
                     text.push(',');
                 }
-                column.write_cell(row, &mut numbers, &mut text);
+                column.write_cell(row, &mut numbers, text);
             }
             text.push('\n');
+            if k == 0 {
+                // Room for the rest at a tenth more than the first line's length,
+                // so that the text grows once if at all, not by doubling.
+                text.reserve(text.len() * count * 11 / 10);
+            }
         }
-        text
     }
 
     /// The table as one Parquet file.
@@ -246,6 +254,33 @@ mod tests {
             text,
             "channel,order,amplitude_n\nf_a,0,0.30000000000000004\nf_b,9,-1e-300\n"
         );
+    }
+
+    /// Rows over several windows of blocks, the last ones short, and lines of
+    /// lengths that differ by far (the first shorter than the rest): each line is
+    /// its row, in order.
+    #[test]
+    fn a_long_table_is_written_row_by_row_in_order() {
+        let rows = 5 * 1024 + 37;
+        let wide = |r: usize| {
+            if r == 0 {
+                0.0
+            } else {
+                (r as f64).sqrt() * 1e-7
+            }
+        };
+        let table = Table::default()
+            .with("row", Values::Int((0..rows as i64).collect()))
+            .with("x", Values::Float((0..rows).map(wide).collect()));
+        let mut out = Vec::new();
+        table.write_csv(&mut out).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), rows + 1);
+        assert_eq!(lines[0], "row,x");
+        for (r, line) in lines[1..].iter().enumerate() {
+            assert_eq!(*line, format!("{r},{:?}", wide(r)), "row {r}");
+        }
     }
 
     #[test]
