@@ -9,6 +9,7 @@ use plotters::coord::Shift;
 use plotters::coord::ranged1d::{Ranged, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+use std::cell::RefCell;
 
 /// Width and height of a figure of one chart, in pixels.
 pub const SIZE: (u32, u32) = (1000, 600);
@@ -404,12 +405,17 @@ impl Figure {
     pub fn png(&self) -> Result<Vec<u8>, DrawError> {
         register_font();
         let (w, h) = self.size();
-        let mut rgb = vec![0u8; (w * h * 3) as usize];
+        with_pixels((w * h * 3) as usize, |rgb| self.encode(rgb, w, h))
+    }
+
+    /// Draws the figure into `rgb` (every pixel: the background first) and encodes it.
+    fn encode(&self, rgb: &mut [u8], w: u32, h: u32) -> Result<Vec<u8>, DrawError> {
         {
-            let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+            let root = BitMapBackend::with_buffer(rgb, (w, h)).into_drawing_area();
             self.draw(&root).map_err(|message| self.failed(message))?;
         }
-        let mut bytes = Vec::new();
+        // A plot's PNG is a tenth of its pixels' bytes or less.
+        let mut bytes = Vec::with_capacity(rgb.len() / 8);
         {
             let mut enc = png::Encoder::new(&mut bytes, w, h);
             enc.set_color(png::ColorType::Rgb);
@@ -422,7 +428,7 @@ impl Figure {
             enc.set_compression(png::Compression::Fast);
             let mut writer = enc.write_header().map_err(|e| self.failed(e.to_string()))?;
             writer
-                .write_image_data(&rgb)
+                .write_image_data(rgb)
                 .map_err(|e| self.failed(e.to_string()))?;
         }
         Ok(bytes)
@@ -434,6 +440,22 @@ impl Figure {
             message,
         }
     }
+}
+
+/// Hands `draw` a buffer of `len` bytes, this thread's own, kept from one figure to
+/// the next: a run draws some forty figures of 1.8 MB each, and memory a process
+/// touches for the first time the kernel has to clear (a fresh buffer per figure
+/// cost the 1 s case with defaults 0.12 s of system time, of its 2 s of CPU). What
+/// it held before is drawn over.
+fn with_pixels<R>(len: usize, draw: impl FnOnce(&mut [u8]) -> R) -> R {
+    thread_local! {
+        static PIXELS: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
+    }
+    PIXELS.with(|pixels| {
+        let mut pixels = pixels.borrow_mut();
+        pixels.resize(len, 0);
+        draw(&mut pixels)
+    })
 }
 
 #[cfg(test)]
@@ -525,5 +547,42 @@ mod tests {
         };
         assert_eq!(stacked.size(), (SIZE.0, 60 + 3 * PANEL_HEIGHT));
         assert!(stacked.png().is_ok());
+    }
+
+    /// A figure's PNG does not depend on what the thread drew before it into the
+    /// pixels it keeps: a taller figure of other marks first, then a short one, is
+    /// the short one's image as a thread that drew nothing else draws it.
+    #[test]
+    fn a_figure_is_drawn_over_whatever_came_before() {
+        let line = Figure::new(
+            "line".into(),
+            "t".into(),
+            "y".into(),
+            vec![Series::new("a", Mark::Line, vec![(0.0, 0.0), (1.0, 1.0)])],
+        );
+        let bubbles = Figure {
+            panels: vec![
+                Figure::new(
+                    "dots".into(),
+                    "x".into(),
+                    "y".into(),
+                    vec![Series {
+                        name: "b".into(),
+                        points: (0..50).map(|k| (k as f64, (k * k) as f64, 9.0)).collect(),
+                        mark: Mark::Bubble,
+                    }],
+                );
+                3
+            ],
+            ..Figure::new("dots".into(), String::new(), String::new(), Vec::new())
+        };
+        let alone = std::thread::spawn({
+            let line = line.clone();
+            move || line.png().unwrap()
+        })
+        .join()
+        .unwrap();
+        assert!(bubbles.png().unwrap() != alone);
+        assert_eq!(line.png().unwrap(), alone);
     }
 }
