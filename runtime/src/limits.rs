@@ -12,6 +12,11 @@ pub const MAX_MEMORY: u64 = 4 << 30;
 /// kilobytes, and a thousand times that is not one.
 pub const MAX_INPUT_BYTES: u64 = 4 << 20;
 
+/// The largest file of a run's or a sweep's own that bentaxis reads back (a
+/// summary, a sweep part's table, a plot for a report): a run writes some tens of
+/// megabytes at most.
+pub const MAX_OUTPUT_BYTES: u64 = 1 << 30;
+
 /// `bytes` in GiB, for messages.
 pub fn gib(bytes: u64) -> f64 {
     bytes as f64 / f64::from(1u32 << 30)

@@ -52,6 +52,16 @@ pub fn read_text(path: &Path, what: &'static str, limit: u64) -> Result<String, 
     })
 }
 
+/// The text of file `name` of the run or sweep directory `dir`, the `what` of a
+/// study that reads it back (a report, a merge), as [`read_text`] reads it, at most
+/// [`crate::limits::MAX_OUTPUT_BYTES`].
+///
+/// # Errors
+/// As [`read_text`].
+pub fn read_output(dir: &Path, name: &str, what: &'static str) -> Result<String, Error> {
+    read_text(&dir.join(name), what, crate::limits::MAX_OUTPUT_BYTES)
+}
+
 fn too_large(len: u64, limit: u64) -> String {
     format!(
         "is {} bytes; a file of this kind may be at most {} bytes",

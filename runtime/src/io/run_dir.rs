@@ -299,6 +299,16 @@ fn verify(root: &Path, m: &Manifest) -> Result<(), String> {
     }
     for f in &m.files {
         let path = root.join(&f.path);
+        // Looked at before it is opened: opening a FIFO in its place would wait for
+        // a writer that never comes.
+        let meta = std::fs::metadata(&path).map_err(|_| format!("`{}` is missing", f.path))?;
+        if !meta.is_file() {
+            return Err(format!(
+                "`{}` is {}, not the file the run wrote",
+                path.display(),
+                super::input::kind_of(&meta.file_type())
+            ));
+        }
         let now = entry(root, &f.path).map_err(|_| format!("`{}` is missing", f.path))?;
         if now.bytes != f.bytes || now.sha256 != f.sha256 {
             return Err(format!(

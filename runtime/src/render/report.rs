@@ -12,8 +12,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 fn read(dir: &Path, name: &str) -> Result<String, Error> {
-    let path = dir.join(name);
-    std::fs::read_to_string(&path).map_err(|source| Error::Io { path, source })
+    crate::io::input::read_output(dir, name, "a run's file")
 }
 
 fn escape(s: &str) -> String {

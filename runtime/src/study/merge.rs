@@ -31,8 +31,7 @@ fn refused(message: String) -> Error {
 }
 
 fn read(dir: &Path, name: &str) -> Result<String, Error> {
-    let path = dir.join(name);
-    std::fs::read_to_string(&path).map_err(|source| Error::Io { path, source })
+    crate::io::input::read_output(dir, name, "a sweep's part file")
 }
 
 fn unreadable(dir: &Path, name: &str, detail: String) -> Error {

@@ -284,6 +284,25 @@ fn report_assembles_a_run_into_one_page() {
         &["report", dir.to_str().unwrap()],
         &["not the summary.json bentaxis writes", "mean_flow_lpm"],
     );
+    // A FIFO in a file's place is refused, not opened to wait for a writer. Should
+    // a check open it, a writer comes after a while and the refusal names the
+    // checksum instead.
+    #[cfg(unix)]
+    {
+        let summary = dir.join("summary.json");
+        std::fs::remove_file(&summary).unwrap();
+        let made = Command::new("mkfifo").arg(&summary).status();
+        if made.is_ok_and(|s| s.success()) {
+            std::thread::spawn(move || {
+                std::thread::sleep(std::time::Duration::from_secs(30));
+                let _ = std::fs::write(summary, "{}");
+            });
+            refused(
+                &["report", dir.to_str().unwrap()],
+                &["summary.json` is a FIFO, not the file the run wrote"],
+            );
+        }
+    }
 }
 
 /// Parquet holds exactly the numbers CSV holds, column for column.
