@@ -1011,7 +1011,7 @@ impl<'a> System<'a> {
         self.outputs_with_shares(t, x, &[])
     }
 
-    /// As [`System::outputs`], with each source's share ([`Snapshot::shares`]) of
+    /// As [`System::outputs`], with each source's share ([`Snapshot::each_share`]) of
     /// the global scalar outputs `shares_of` (indices into [`generated::OUTPUTS`]) in
     /// [`Outputs::shares`]. The outputs must be linear in the reactions (a case
     /// force, say) for the shares to add up to the output.

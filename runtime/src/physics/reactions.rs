@@ -613,27 +613,16 @@ impl<'a> Snapshot<'a> {
         })
     }
 
-    /// Each source's share of the reactions `total` (a solve of this snapshot): the
-    /// blocks solved with only that source's terms, in the order of
-    /// [`generated::SOURCES`]. The solve is linear in the terms for given friction,
-    /// so with the friction in `total`'s slices held, the shares add up to `total`;
-    /// the `friction` source's share is the response to that friction.
+    /// Each source's share of the reactions `total` (a solve of this snapshot, with
+    /// its `stages`): the blocks solved with only that source's terms, in the order
+    /// of [`generated::SOURCES`]. The solve is linear in the terms for given
+    /// friction, so with the friction in `total`'s slices held, the shares add up to
+    /// `total`; the `friction` source's share is the response to that friction.
+    /// `each` is handed each source's index, its weights (one 1, the others 0) and
+    /// its share in turn, all solved in one scratch copy of `total`.
     ///
     /// # Errors
     /// A block whose pivot vanishes (it would have in `total`'s solve too).
-    pub fn shares(&self, total: &Solved) -> Result<Vec<Solved>, Singular> {
-        let mut out = Vec::with_capacity(N_SOURCES);
-        self.each_share(total, &self.stages(), |_, _, share| out.push(share.clone()))?;
-        Ok(out)
-    }
-
-    /// As [`Snapshot::shares`], with this snapshot's `stages` computed once by the
-    /// caller (for `total`'s solve too): `each` is handed each source's index, its
-    /// weights (one 1, the others 0) and its share in turn, all solved in one scratch
-    /// copy of `total`.
-    ///
-    /// # Errors
-    /// As [`Snapshot::shares`].
     pub fn each_share(
         &self,
         total: &Solved,
