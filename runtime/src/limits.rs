@@ -13,8 +13,8 @@ pub const MAX_MEMORY: u64 = 4 << 30;
 pub const MAX_INPUT_BYTES: u64 = 4 << 20;
 
 /// The largest file of a run's or a sweep's own that bentaxis reads back (a
-/// summary, a sweep part's table, a plot for a report): a run writes some tens of
-/// megabytes at most.
+/// summary, a sweep part's table, a plot for a report): such files are some tens of
+/// megabytes at most (a time series, which may be far larger, is not read back).
 pub const MAX_OUTPUT_BYTES: u64 = 1 << 30;
 
 /// `bytes` in GiB, for messages.

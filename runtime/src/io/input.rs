@@ -14,6 +14,21 @@ use std::path::Path;
 /// [`Error::Input`] for a file that is not regular, too large or not UTF-8;
 /// [`Error::Io`] for one that cannot be read.
 pub fn read_text(path: &Path, what: &'static str, limit: u64) -> Result<String, Error> {
+    String::from_utf8(read_bytes(path, what, limit)?).map_err(|e| Error::Input {
+        path: path.to_path_buf(),
+        what,
+        reason: format!(
+            "is not UTF-8 text (byte {} is not)",
+            e.utf8_error().valid_up_to()
+        ),
+    })
+}
+
+/// The bytes of `path`, as [`read_text`] reads them but for the text.
+///
+/// # Errors
+/// As [`read_text`], but for the UTF-8.
+pub fn read_bytes(path: &Path, what: &'static str, limit: u64) -> Result<Vec<u8>, Error> {
     let io = |source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -44,12 +59,7 @@ pub fn read_text(path: &Path, what: &'static str, limit: u64) -> Result<String, 
     if bytes.len() as u64 > limit {
         return Err(refuse(too_large(bytes.len() as u64, limit)));
     }
-    String::from_utf8(bytes).map_err(|e| {
-        refuse(format!(
-            "is not UTF-8 text (byte {} is not)",
-            e.utf8_error().valid_up_to()
-        ))
-    })
+    Ok(bytes)
 }
 
 /// The text of file `name` of the run or sweep directory `dir`, the `what` of a
@@ -60,6 +70,14 @@ pub fn read_text(path: &Path, what: &'static str, limit: u64) -> Result<String, 
 /// As [`read_text`].
 pub fn read_output(dir: &Path, name: &str, what: &'static str) -> Result<String, Error> {
     read_text(&dir.join(name), what, crate::limits::MAX_OUTPUT_BYTES)
+}
+
+/// As [`read_output`], the bytes (a plot's PNG).
+///
+/// # Errors
+/// As [`read_bytes`].
+pub fn read_output_bytes(dir: &Path, name: &str, what: &'static str) -> Result<Vec<u8>, Error> {
+    read_bytes(&dir.join(name), what, crate::limits::MAX_OUTPUT_BYTES)
 }
 
 fn too_large(len: u64, limit: u64) -> String {

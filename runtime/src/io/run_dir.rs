@@ -282,7 +282,22 @@ pub fn amend(
 ) -> Result<(), Error> {
     let _lock = hold(root, "report")?;
     let mut m = complete(root)?;
-    super::output::write_to(Some(&root.join(name)), write)?;
+    let path = root.join(name);
+    // The run's own file, replaced: a FIFO or a device in its place would be written
+    // into (as an output named on the command line is) and wait for a reader.
+    if let Ok(meta) = std::fs::symlink_metadata(&path)
+        && !meta.is_file()
+    {
+        return Err(Error::Input {
+            path,
+            what: "run file",
+            reason: format!(
+                "is {}, not a file bentaxis writes into the run",
+                super::input::kind_of(&meta.file_type())
+            ),
+        });
+    }
+    super::output::write_to(Some(&path), write)?;
     m.files.retain(|f| f.path != name);
     m.files.push(entry(root, name)?);
     m.files.sort_by(|a, b| a.path.cmp(&b.path));

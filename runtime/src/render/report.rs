@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 fn read(dir: &Path, name: &str) -> Result<String, Error> {
-    crate::io::input::read_output(dir, name, "a run's file")
+    crate::io::input::read_output(dir, name, "run file")
 }
 
 fn escape(s: &str) -> String {
@@ -52,7 +52,7 @@ fn cell(v: &serde_json::Value) -> String {
 fn json(dir: &Path, name: &str) -> Result<serde_json::Value, Error> {
     serde_json::from_str(&read(dir, name)?).map_err(|e| Error::Unreadable {
         path: dir.join(name),
-        what: "a run's JSON file",
+        what: "run's JSON file",
         detail: e.to_string(),
     })
 }
@@ -377,8 +377,7 @@ fn plots(page: &mut String, run: &RunFiles) -> Result<(), Error> {
             .len();
         let png = name.replace(".svg", ".png");
         if size > INLINE_SVG_MAX && run.has(&png) {
-            let path = run.dir.join(&png);
-            let bytes = std::fs::read(&path).map_err(|source| Error::Io { path, source })?;
+            let bytes = crate::io::input::read_output_bytes(run.dir, &png, "run file")?;
             let _ = write!(
                 page,
                 "<img alt=\"{}\" src=\"data:image/png;base64,{}\">",

@@ -31,13 +31,13 @@ fn refused(message: String) -> Error {
 }
 
 fn read(dir: &Path, name: &str) -> Result<String, Error> {
-    crate::io::input::read_output(dir, name, "a sweep's part file")
+    crate::io::input::read_output(dir, name, "sweep part's file")
 }
 
 fn unreadable(dir: &Path, name: &str, detail: String) -> Error {
     Error::Unreadable {
         path: dir.join(name),
-        what: "a sweep's part",
+        what: "sweep part's file",
         detail,
     }
 }

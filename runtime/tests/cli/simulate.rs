@@ -229,6 +229,29 @@ fn report_assembles_a_run_into_one_page() {
         .collect();
     assert!(plots.iter().any(|p| p == "orders_f_thrust_a3_n.png"));
     assert!(plots.iter().all(|p| !p.contains("partial")), "{plots:?}");
+    // A FIFO where the page goes is refused, not written into to wait for a reader
+    // (should it be, a reader comes after a while, then a writer for the page's
+    // checksum, and the report succeeds).
+    #[cfg(unix)]
+    {
+        let page = dir.join("report.html");
+        let made = Command::new("mkfifo").arg(&page).status();
+        if !made.as_ref().is_ok_and(|s| s.success()) {
+            eprintln!("no mkfifo here ({made:?}): the FIFO's refusal is not tested");
+        } else {
+            let reader = page.clone();
+            std::thread::spawn(move || {
+                std::thread::sleep(std::time::Duration::from_secs(30));
+                let _ = std::fs::read(&reader);
+                let _ = std::fs::write(&reader, "");
+            });
+            refused(
+                &["report", dir.to_str().unwrap()],
+                &["report.html: the run file is a FIFO, not a file bentaxis writes into the run"],
+            );
+            std::fs::remove_file(&page).unwrap();
+        }
+    }
     ok(&["report", dir.to_str().unwrap()]);
     let page = std::fs::read_to_string(dir.join("report.html")).unwrap();
     for needle in [
@@ -292,7 +315,9 @@ fn report_assembles_a_run_into_one_page() {
         let summary = dir.join("summary.json");
         std::fs::remove_file(&summary).unwrap();
         let made = Command::new("mkfifo").arg(&summary).status();
-        if made.is_ok_and(|s| s.success()) {
+        if !made.as_ref().is_ok_and(|s| s.success()) {
+            eprintln!("no mkfifo here ({made:?}): the FIFO's refusal is not tested");
+        } else {
             std::thread::spawn(move || {
                 std::thread::sleep(std::time::Duration::from_secs(30));
                 let _ = std::fs::write(summary, "{}");
