@@ -414,7 +414,7 @@ impl Figure {
             let root = BitMapBackend::with_buffer(rgb, (w, h)).into_drawing_area();
             self.draw(&root).map_err(|message| self.failed(message))?;
         }
-        // A plot's PNG is a tenth of its pixels' bytes or less.
+        // A plot's PNG is an eighth of its pixels' bytes or less.
         let mut bytes = Vec::with_capacity(rgb.len() / 8);
         {
             let mut enc = png::Encoder::new(&mut bytes, w, h);

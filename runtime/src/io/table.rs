@@ -39,6 +39,13 @@ impl Values {
     }
 }
 
+/// Rows of a CSV formatted by one task, and blocks formatted before they are
+/// written: a window holds a few megabytes of text, in buffers that every window
+/// reuses (the time series is some 15 MB of text, and memory that a process touches
+/// for the first time the kernel has to clear).
+const BLOCK: usize = 256;
+const WINDOW: usize = 8;
+
 /// Named columns of equal length.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Table {
@@ -76,12 +83,6 @@ impl Table {
     /// written in order.
     pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
         use rayon::prelude::*;
-        /// Rows formatted by one task, and blocks formatted before they are written:
-        /// a window holds a few megabytes of text, in buffers that every window
-        /// reuses (the time series is some 15 MB of text, and memory that a process
-        /// touches for the first time the kernel has to clear).
-        const BLOCK: usize = 256;
-        const WINDOW: usize = 8;
         writeln!(out, "{}", self.names.join(","))?;
         let rows = self.rows();
         let starts: Vec<usize> = (0..rows).step_by(BLOCK).collect();
@@ -98,7 +99,8 @@ impl Table {
         Ok(())
     }
 
-    /// The lines of `rows`, each ended by a newline, in place of `text`'s.
+    /// The lines of `rows` (at least one), each ended by a newline, in place of
+    /// `text`'s.
     fn csv_rows(&self, rows: std::ops::Range<usize>, text: &mut String) {
         text.clear();
         let (mut numbers, count) = (ryu::Buffer::new(), rows.len());
@@ -113,7 +115,7 @@ impl Table {
             if k == 0 {
                 // Room for the rest at a tenth more than the first line's length,
                 // so that the text grows once if at all, not by doubling.
-                text.reserve(text.len() * count * 11 / 10);
+                text.reserve(text.len() * (count - 1) * 11 / 10);
             }
         }
     }
@@ -256,12 +258,13 @@ mod tests {
         );
     }
 
-    /// Rows over several windows of blocks, the last ones short, and lines of
-    /// lengths that differ by far (the first shorter than the rest): each line is
-    /// its row, in order.
+    /// Rows over several windows of blocks, the last window and block short, and
+    /// lines of lengths that differ by far (the first shorter than the rest): each
+    /// line is its row, in order.
     #[test]
     fn a_long_table_is_written_row_by_row_in_order() {
-        let rows = 5 * 1024 + 37;
+        let rows = 2 * WINDOW * BLOCK + 3 * BLOCK + 37;
+        let mut numbers = ryu::Buffer::new();
         let wide = |r: usize| {
             if r == 0 {
                 0.0
@@ -279,7 +282,7 @@ mod tests {
         assert_eq!(lines.len(), rows + 1);
         assert_eq!(lines[0], "row,x");
         for (r, line) in lines[1..].iter().enumerate() {
-            assert_eq!(*line, format!("{r},{:?}", wide(r)), "row {r}");
+            assert_eq!(*line, format!("{r},{}", numbers.format(wide(r))), "row {r}");
         }
     }
 

@@ -661,7 +661,7 @@ impl<'a> System<'a> {
             (fs.states_rates)(self.p, q, &v, &mut states);
         }
         let mut rates = self.member_rates.borrow_mut();
-        // Built once, each member's fields set in turn: a `Vars` is some thirty
+        // Built once, each member's fields set in turn: a `Vars` is twenty-two
         // fields, and building one per member and call was a third of what the rates
         // execute outside the generated functions.
         let mut v = Vars {

@@ -226,49 +226,66 @@ fn a_member_s_frame_gives_each_entity_its_own_motion() {
     };
     let f = pistons();
     let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-    // The family's prelude once, for every member's frame (which borrows the
-    // member's motion).
-    let mut frame = Frame::UNSET;
-    frame.fill_prelude(&p, &q, f);
-    let (mut bodies, mut joints, mut loads) = (0, 0, 0);
-    for i in 1..=9 {
-        // A load reads the member's hydraulics beside its frame, and the frame the
-        // member's reaction motion, which reads them too (as a sample's solve has it).
-        let fs = generated::FAMILY_SYSTEMS
-            .iter()
-            .find(|s| s.family == f)
-            .unwrap();
-        let gs = generated::GLOBAL_SYSTEM.as_ref().unwrap();
-        let own: Vec<f64> = (0..fs.states.len())
+    // A load reads the member's hydraulics beside its frame, and the frame the
+    // member's reaction motion, which reads them too (as a sample's solve has it).
+    let fs = generated::FAMILY_SYSTEMS
+        .iter()
+        .find(|s| s.family == f)
+        .unwrap();
+    let gs = generated::GLOBAL_SYSTEM.as_ref().unwrap();
+    let fr = generated::FAMILY_REACTIONS
+        .iter()
+        .find(|r| r.family == f)
+        .unwrap();
+    let (xg, ug) = (vec![1e6; gs.states.len()], vec![2e-5; gs.externs.len()]);
+    let values = |i: usize| -> (Vec<f64>, Vec<f64>) {
+        let own = (0..fs.states.len())
             .map(|k| 2e7 + 1e5 * (i + k) as f64)
             .collect();
-        let ext: Vec<f64> = (0..fs.externs.len())
+        let ext = (0..fs.externs.len())
             .map(|k| 1e-5 * (1 + i + k) as f64)
             .collect();
-        let (xg, ug) = (vec![1e6; gs.states.len()], vec![2e-5; gs.externs.len()]);
-        let hydraulics = generated::Vars {
-            own: &own,
-            ext_own: &ext,
-            global: &xg,
-            ext_global: &ug,
+        (own, ext)
+    };
+    fn hydraulics<'a>(
+        own: &'a [f64],
+        ext: &'a [f64],
+        xg: &'a [f64],
+        ug: &'a [f64],
+    ) -> generated::Vars<'a> {
+        generated::Vars {
+            own,
+            ext_own: ext,
+            global: xg,
+            ext_global: ug,
             ..generated::Vars::EMPTY
-        };
-        let fr = generated::FAMILY_REACTIONS
-            .iter()
-            .find(|r| r.family == f)
-            .unwrap();
-        let (mut prelude, mut motion) = (
-            generated::ReactionsPrelude::UNSET,
-            generated::ReactionsMotion::UNSET,
-        );
-        (fr.prelude)(&p, &q, &hydraulics, &mut prelude);
-        let with_prelude = generated::Vars {
-            reactions_prelude: &prelude,
-            ..hydraulics
-        };
-        (fr.member_motion)(&p, &q, &with_prelude, i, &mut motion);
-        let mut at = frame.clone();
-        at.fill_member(&p, &q, f, i, &motion);
+        }
+    }
+    // Every member's motion first, for the one holder to borrow in turn.
+    let motions: Vec<generated::ReactionsMotion> = (1..=9)
+        .map(|i| {
+            let (own, ext) = values(i);
+            let hydraulics = hydraulics(&own, &ext, &xg, &ug);
+            let (mut prelude, mut motion) = (
+                generated::ReactionsPrelude::UNSET,
+                generated::ReactionsMotion::UNSET,
+            );
+            (fr.prelude)(&p, &q, &hydraulics, &mut prelude);
+            let with_prelude = generated::Vars {
+                reactions_prelude: &prelude,
+                ..hydraulics
+            };
+            (fr.member_motion)(&p, &q, &with_prelude, i, &mut motion);
+            motion
+        })
+        .collect();
+    let mut at = Frame::UNSET;
+    at.fill_prelude(&p, &q, f);
+    let (mut bodies, mut joints, mut loads) = (0, 0, 0);
+    for i in 1..=9 {
+        let (own, ext) = values(i);
+        let hydraulics = hydraulics(&own, &ext, &xg, &ug);
+        at.fill_member(&p, &q, f, i, &motions[i - 1]);
         // The bodies and joints read only kinematics of the motion: their own frames
         // (`motion_at`, `geometry_at`) compute it without states, to the same bits.
         let v = at.vars();
