@@ -285,16 +285,11 @@ pub fn amend(
     let path = root.join(name);
     // The run's own file, replaced: a FIFO or a device in its place would be written
     // into (as an output named on the command line is) and wait for a reader.
-    if let Ok(meta) = std::fs::symlink_metadata(&path)
-        && !meta.is_file()
-    {
+    if let Some(kind) = not_regular(&path) {
         return Err(Error::Input {
             path,
             what: "run file",
-            reason: format!(
-                "is {}, not a file bentaxis writes into the run",
-                super::input::kind_of(&meta.file_type())
-            ),
+            reason: format!("is {kind}, not a file bentaxis writes into the run"),
         });
     }
     super::output::write_to(Some(&path), write)?;
@@ -302,6 +297,13 @@ pub fn amend(
     m.files.push(entry(root, name)?);
     m.files.sort_by(|a, b| a.path.cmp(&b.path));
     write_manifest(root, &m)
+}
+
+/// What `path` is, if it is there and not a regular file (a link followed): a run's
+/// file that must not be opened.
+fn not_regular(path: &Path) -> Option<&'static str> {
+    let meta = std::fs::metadata(path).ok()?;
+    (!meta.is_file()).then(|| super::input::kind_of(&meta.file_type()))
 }
 
 /// Whether every file of `m` is in `root` with its size and checksum.
@@ -316,12 +318,10 @@ fn verify(root: &Path, m: &Manifest) -> Result<(), String> {
         let path = root.join(&f.path);
         // Looked at before it is opened: opening a FIFO in its place would wait for
         // a writer that never comes.
-        let meta = std::fs::metadata(&path).map_err(|_| format!("`{}` is missing", f.path))?;
-        if !meta.is_file() {
+        if let Some(kind) = not_regular(&path) {
             return Err(format!(
-                "`{}` is {}, not the file the run wrote",
-                path.display(),
-                super::input::kind_of(&meta.file_type())
+                "`{}` is {kind}, not the file the run wrote",
+                path.display()
             ));
         }
         let now = entry(root, &f.path).map_err(|_| format!("`{}` is missing", f.path))?;
