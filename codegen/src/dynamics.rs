@@ -509,18 +509,18 @@ pub fn build(plan: &Plan, low: &mut Lowerer, params: &[f64]) -> Result<Dynamics,
                 &name,
                 "slots",
                 format!(
-                    "The coefficients of {what}'s generalized forces in the friction and the non-ideal components of its reaction slice, a row per coordinate and a column per slot: the forces' derivatives with respect to the slots"
+                    "The coefficients of {what}'s generalized forces in the friction and the non-ideal components of its reaction slice, a row per slot and a column per coordinate: the forces' derivatives with respect to the slots"
                 ),
+                // A row per slot: an iterate reads each slot's value once and adds it
+                // into every coordinate's force.
                 Ret::Rows {
-                    rows: coord_names
+                    rows: affine
+                        .slots
                         .iter()
-                        .enumerate()
-                        .map(|(k, c)| {
-                            let row = affine.coefficients.iter().map(|col| col[k]).collect();
-                            (format!("G({c})"), row)
-                        })
+                        .zip(&affine.coefficients)
+                        .map(|(s, row)| (low.g.sym_name(&s.sym), row.clone()))
                         .collect(),
-                    columns: affine.slots.iter().map(|s| low.g.sym_name(&s.sym)).collect(),
+                    columns: coord_names.iter().map(|c| format!("G({c})")).collect(),
                 },
             ));
             (name, affine.slots.iter().map(|s| s.at).collect())

@@ -191,7 +191,7 @@ pub fn generalized_inertia_i(
 /// Dynamics `generalized slots over i`, one of the family over `i`.
 ///
 /// The coefficients of a member of the family over `i`'s generalized forces in the friction and the
-/// non-ideal components of its reaction slice, a row per coordinate and a column per slot: the
+/// non-ideal components of its reaction slice, a row per slot and a column per coordinate: the
 /// forces' derivatives with respect to the slots.
 ///
 /// From `family i / dynamics generalized slots over i`. Operations: 64.
@@ -209,51 +209,28 @@ pub fn generalized_slots_i(
     _mot: &crate::MotionIReactions,
     mem: &crate::MemberIDynamics,
     _i: usize,
-) -> [[f64; 19]; 2] {
+) -> [[f64; 2]; 19] {
     let t_11352 = -(w[8] * mem.t_90ab3);
     [
-        [
-            mem.t_791c8,
-            -(w[8] * mem.t_e899f),
-            -(mem.t_16deb * w[8]),
-            -(w[8] * mem.t_5bed7),
-            t_11352,
-            -(w[8] * mem.t_733cb),
-            -(mem.t_0812f * w[8]),
-            -(mem.t_0cb19 * w[8]),
-            -(mem.t_036ad * w[8]),
-            -(mem.t_25c2a * w[8]),
-            t_11352,
-            -(w[8] * mem.t_5a64a),
-            -(w[8] * mem.t_b1f1b),
-            -(w[8] * mem.t_b8243),
-            -(w[8] * mem.t_a552f),
-            -(w[8] * mem.t_aa45b),
-            0.0,
-            0.0,
-            0.0,
-        ],
-        [
-            mem.t_bf727,
-            -(w[8] * mem.t_d173c),
-            -(w[8] * mem.t_ea096),
-            -(w[8] * mem.t_4dcdc),
-            -(w[8] * mem.t_4810f),
-            -(w[8] * mem.t_7ea6a),
-            -(w[8] * mem.t_af2e9),
-            -(w[8] * mem.t_a65d9),
-            -(w[8] * mem.t_868e5),
-            -(mem.t_37000 * w[8]),
-            -(w[8] * mem.t_ee959),
-            -(w[8] * mem.t_ce4f1),
-            -(w[8] * mem.t_81e83),
-            -(w[8] * mem.t_ed0b2),
-            -(w[8] * mem.t_bd6e5),
-            -(w[8] * mem.t_b5b2a),
-            -(w[8] * mem.t_ec816),
-            -(w[8] * mem.t_b5a8a),
-            -(w[8] * mem.t_8545e),
-        ],
+        [mem.t_791c8, mem.t_bf727],
+        [-(w[8] * mem.t_e899f), -(w[8] * mem.t_d173c)],
+        [-(mem.t_16deb * w[8]), -(w[8] * mem.t_ea096)],
+        [-(w[8] * mem.t_5bed7), -(w[8] * mem.t_4dcdc)],
+        [t_11352, -(w[8] * mem.t_4810f)],
+        [-(w[8] * mem.t_733cb), -(w[8] * mem.t_7ea6a)],
+        [-(mem.t_0812f * w[8]), -(w[8] * mem.t_af2e9)],
+        [-(mem.t_0cb19 * w[8]), -(w[8] * mem.t_a65d9)],
+        [-(mem.t_036ad * w[8]), -(w[8] * mem.t_868e5)],
+        [-(mem.t_25c2a * w[8]), -(mem.t_37000 * w[8])],
+        [t_11352, -(w[8] * mem.t_ee959)],
+        [-(w[8] * mem.t_5a64a), -(w[8] * mem.t_ce4f1)],
+        [-(w[8] * mem.t_b1f1b), -(w[8] * mem.t_81e83)],
+        [-(w[8] * mem.t_b8243), -(w[8] * mem.t_ed0b2)],
+        [-(w[8] * mem.t_a552f), -(w[8] * mem.t_bd6e5)],
+        [-(w[8] * mem.t_aa45b), -(w[8] * mem.t_b5b2a)],
+        [0.0, -(w[8] * mem.t_ec816)],
+        [0.0, -(w[8] * mem.t_b5a8a)],
+        [0.0, -(w[8] * mem.t_8545e)],
     ]
 }
 /// Dynamics `generalized forces global`.
@@ -1505,7 +1482,7 @@ pub fn generalized_inertia_global(
 /// Dynamics `generalized slots global`.
 ///
 /// The coefficients of the global bodies, loads and joints's generalized forces in the friction and
-/// the non-ideal components of its reaction slice, a row per coordinate and a column per slot: the
+/// the non-ideal components of its reaction slice, a row per slot and a column per coordinate: the
 /// forces' derivatives with respect to the slots.
 ///
 /// From `dynamics generalized slots global`. Operations: 1101.
@@ -1520,7 +1497,7 @@ pub fn generalized_slots_global(
     _rs: &[f64],
     w: &[f64],
     gmo: &crate::MotionGlobalReactions,
-) -> [[f64; 46]; 2] {
+) -> [[f64; 2]; 46] {
     let t_1a4ff = -(p.rOSz * gmo.cos_theta);
     let t_69026_sq = gmo.t_69026.powi(2);
     let t_39cfe = -(p.rOSz * gmo.sin_theta);
@@ -1749,153 +1726,153 @@ pub fn generalized_slots_global(
     let t_8956b = -(w[8] * (-1.0 + gmo.t_82e3f_sq + t_ebd81));
     let t_fd433 = -(gmo.t_3ef71 * gmo.inv_Mos * t_88450 * p.barrel_unbalance);
     [
+        [t_9a889, 0.0],
+        [t_ebaa1, 0.0],
+        [t_9a889, 0.0],
+        [t_ebaa1, 0.0],
         [
-            t_9a889,
-            t_ebaa1,
-            t_9a889,
-            t_ebaa1,
             -(w[8] * (-(p.shaft_unbalance * gmo.inv_MMS * t_c3c8c) - p.shaft_unbalance * gmo.inv_MMS * gmo.t_a8c0b)),
+            0.0,
+        ],
+        [
             -(w[8]
                 * (gmo.cos_phi * t_bd5ba
                     + gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e
                     - t_3f00e * gmo.t_748d1)),
+            -((gmo.cos_phi * t_b582f - gmo.t_748d1 * t_f9f94) * w[8]),
+        ],
+        [
             -(w[8]
                 * (gmo.sin_phi * t_bd5ba
                     + t_3f00e * gmo.t_67896 * gmo.t_9387e
                     - gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * gmo.cos_phi)),
+            -(w[8] * (gmo.sin_phi * t_b582f + gmo.t_67896 * gmo.t_9387e * t_f9f94)),
+        ],
+        [
             -(w[8] * (-1.0 + t_69026_sq + t_3f00e * gmo.t_488ea * gmo.t_9387e)),
+            -(w[8] * gmo.t_488ea * gmo.t_9387e * t_f9f94),
+        ],
+        [
             0.0,
+            -((-(p.rim1z * gmo.t_67896 * t_965d8) - gmo.t_488ea * p.rim1z * t_80fe4) * w[8]),
+        ],
+        [
             0.0,
+            -(w[8] * (t_371af * p.rim1z * gmo.t_67896 - p.rim1z * gmo.t_67896 * t_e6321)),
+        ],
+        [
             0.0,
+            -(w[8] * (t_371af * gmo.t_488ea * p.rim1z - gmo.t_488ea * p.rim1z * t_e6321)),
+        ],
+        [
             -((t_3f00e * gmo.t_748d1
                     - gmo.cos_phi * t_bd5ba
                     - gmo.t_488ea * gmo.t_69026 * gmo.sin_phi * gmo.t_9387e)
                 * w[8]),
+            -((t_09800 + t_31a56 + gmo.t_748d1 * t_f9f94 - gmo.cos_phi * t_b582f) * w[8]),
+        ],
+        [
             -(w[8]
                 * (gmo.t_488ea * gmo.t_69026 * gmo.t_9387e * gmo.cos_phi
                     - t_3f00e * gmo.t_67896 * gmo.t_9387e
                     - gmo.sin_phi * t_bd5ba
                     - gmo.t_488ea * t_b09c8)),
-            -((gmo.t_67896 * t_b09c8 - t_69026_sq - t_3f00e * gmo.t_488ea * gmo.t_9387e) * w[8]),
-            -(w[8] * (gmo.t_488ea * t_b09c8 * gmo.t_de4c4 + gmo.t_1e2d9 * gmo.t_67896 * t_b09c8)),
-            0.0,
-            0.0,
-            -(w[8] * (gmo.t_56769 * t_b15f3 + t_5662f * gmo.t_a1dec - t_086b4 * gmo.t_8b23c)),
-            -((t_5662f * gmo.cos_theta * gmo.t_82e3f
-                    + t_086b4 * gmo.t_67896 * gmo.t_6c290
-                    + t_b15f3 * gmo.t_bd797
-                    + gmo.t_488ea * t_b09c8)
-                * w[8]),
-            -(w[8]
-                * (t_5662f * gmo.t_82e3f * gmo.sin_theta
-                    + gmo.t_16a23 * t_b15f3
-                    + t_086b4 * gmo.t_488ea * gmo.t_6c290
-                    - gmo.t_67896 * t_b09c8)),
-            -(w[8]
-                * (t_42da9
-                    - t_08f12 * gmo.t_7e429 * gmo.sin_theta
-                    - t_08f12 * gmo.t_15efb * gmo.cos_theta)),
-            t_c97a8,
-            t_3369f,
-            -(w[8] * (t_086b4 * gmo.t_8b23c - t_5662f * gmo.t_a1dec - gmo.t_56769 * t_b15f3)),
-            -(w[8]
-                * (-(t_5662f * gmo.cos_theta * gmo.t_82e3f)
-                    - t_08f12 * gmo.sin_theta
-                    - t_086b4 * gmo.t_67896 * gmo.t_6c290
-                    - t_b15f3 * gmo.t_bd797)),
-            -(w[8]
-                * (t_08f12 * gmo.cos_theta
-                    - t_086b4 * gmo.t_488ea * gmo.t_6c290
-                    - gmo.t_16a23 * t_b15f3
-                    - t_5662f * gmo.t_82e3f * gmo.sin_theta)),
-            -((t_42da9
-                    - t_08f12 * gmo.t_4cf00 * gmo.sin_theta
-                    - t_08f12 * gmo.cos_theta * gmo.t_e0cea)
-                * w[8]),
-            t_c97a8,
-            t_3369f,
-            0.0,
-            t_0c6b5,
-            t_b2ec3,
-            -(w[8]
-                * (t_42da9
-                    - t_08f12 * gmo.t_29ea4 * gmo.sin_theta
-                    - t_08f12 * gmo.cos_theta * gmo.t_ddce7)),
-            t_c97a8,
-            t_3369f,
-            0.0,
-            t_0c6b5,
-            t_b2ec3,
-            -(w[8]
-                * (t_42da9
-                    - t_08f12 * gmo.cos_theta * gmo.t_833e6
-                    - t_08f12 * gmo.t_37bf3 * gmo.sin_theta)),
-            t_c97a8,
-            t_3369f,
-            0.0,
-            t_0c6b5,
-            t_b2ec3,
-            0.0,
-            0.0,
-        ],
-        [
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-            -((gmo.cos_phi * t_b582f - gmo.t_748d1 * t_f9f94) * w[8]),
-            -(w[8] * (gmo.sin_phi * t_b582f + gmo.t_67896 * gmo.t_9387e * t_f9f94)),
-            -(w[8] * gmo.t_488ea * gmo.t_9387e * t_f9f94),
-            -((-(p.rim1z * gmo.t_67896 * t_965d8) - gmo.t_488ea * p.rim1z * t_80fe4) * w[8]),
-            -(w[8] * (t_371af * p.rim1z * gmo.t_67896 - p.rim1z * gmo.t_67896 * t_e6321)),
-            -(w[8] * (t_371af * gmo.t_488ea * p.rim1z - gmo.t_488ea * p.rim1z * t_e6321)),
-            -((t_09800 + t_31a56 + gmo.t_748d1 * t_f9f94 - gmo.cos_phi * t_b582f) * w[8]),
             -(w[8]
                 * (t_4b348
                     + t_66693
                     + t_73a86
                     - gmo.sin_phi * t_b582f
                     - gmo.t_67896 * gmo.t_9387e * t_f9f94)),
+        ],
+        [
+            -((gmo.t_67896 * t_b09c8 - t_69026_sq - t_3f00e * gmo.t_488ea * gmo.t_9387e) * w[8]),
             -((t_0509e + t_84368 + t_f943a - gmo.t_488ea * gmo.t_9387e * t_f9f94) * w[8]),
+        ],
+        [
+            -(w[8] * (gmo.t_488ea * t_b09c8 * gmo.t_de4c4 + gmo.t_1e2d9 * gmo.t_67896 * t_b09c8)),
             -(w[8] * (gmo.t_1e2d9 * t_80fe4 - t_965d8 * gmo.t_de4c4)),
+        ],
+        [
+            0.0,
             -(w[8]
                 * (gmo.t_488ea * t_8ed64
                     + t_371af * gmo.t_de4c4
                     + gmo.t_17c41 * gmo.t_67896 * t_e6321
                     - gmo.cos_theta * gmo.L_KI)),
+        ],
+        [
+            0.0,
             -(w[8]
                 * (gmo.t_17c41 * gmo.t_488ea * t_e6321
                     + rI_2
                     - gmo.t_1e2d9 * t_371af
                     - gmo.t_67896 * t_8ed64)),
+        ],
+        [
+            -(w[8] * (gmo.t_56769 * t_b15f3 + t_5662f * gmo.t_a1dec - t_086b4 * gmo.t_8b23c)),
             -(w[8]
                 * (t_274bc * gmo.t_56769
                     + gmo.t_a1dec * t_c00f7
                     - gmo.t_8b23c * t_b8966
                     - gmo.t_748d1_sq * t_e6321
                     - t_3c0af * gmo.t_9387e)),
+        ],
+        [
+            -((t_5662f * gmo.cos_theta * gmo.t_82e3f
+                    + t_086b4 * gmo.t_67896 * gmo.t_6c290
+                    + t_b15f3 * gmo.t_bd797
+                    + gmo.t_488ea * t_b09c8)
+                * w[8]),
             -(w[8] * t_c35ba),
+        ],
+        [
+            -(w[8]
+                * (t_5662f * gmo.t_82e3f * gmo.sin_theta
+                    + gmo.t_16a23 * t_b15f3
+                    + t_086b4 * gmo.t_488ea * gmo.t_6c290
+                    - gmo.t_67896 * t_b09c8)),
             -(w[8] * t_dd099),
+        ],
+        [
+            -(w[8]
+                * (t_42da9
+                    - t_08f12 * gmo.t_7e429 * gmo.sin_theta
+                    - t_08f12 * gmo.t_15efb * gmo.cos_theta)),
             -((gmo.t_7e429 * t_b681d + t_a2974 - gmo.t_15efb * t_88450) * w[8]),
+        ],
+        [
+            t_c97a8,
             -(w[8]
                 * (t_1a4ff
                     + gmo.cos_theta * gmo.L_KI
                     + t_7470f
                     + t_fd433
                     - t_6614c * gmo.t_7e429)),
+        ],
+        [
+            t_3369f,
             -(w[8]
                 * (t_278bb
                     + t_39cfe
                     + t_50ad7
                     + gmo.t_15efb * t_6614c
                     + gmo.L_KI * gmo.sin_theta)),
+        ],
+        [
+            -(w[8] * (t_086b4 * gmo.t_8b23c - t_5662f * gmo.t_a1dec - gmo.t_56769 * t_b15f3)),
             -(w[8]
                 * (gmo.t_8b23c * t_b8966
                     + gmo.t_82e3f_sq
                     + t_ebd81
                     - gmo.t_a1dec * t_c00f7
                     - t_274bc * gmo.t_56769)),
+        ],
+        [
+            -(w[8]
+                * (-(t_5662f * gmo.cos_theta * gmo.t_82e3f)
+                    - t_08f12 * gmo.sin_theta
+                    - t_086b4 * gmo.t_67896 * gmo.t_6c290
+                    - t_b15f3 * gmo.t_bd797)),
             -(w[8]
                 * (t_7501a
                     + t_8c034
@@ -1903,6 +1880,13 @@ pub fn generalized_slots_global(
                     - gmo.cos_theta * gmo.t_82e3f * t_c00f7
                     - gmo.t_67896 * gmo.t_6c290 * t_b8966
                     - t_274bc * gmo.t_bd797)),
+        ],
+        [
+            -(w[8]
+                * (t_08f12 * gmo.cos_theta
+                    - t_086b4 * gmo.t_488ea * gmo.t_6c290
+                    - gmo.t_16a23 * t_b15f3
+                    - t_5662f * gmo.t_82e3f * gmo.sin_theta)),
             -(w[8]
                 * (t_008cf
                     + t_5cfcf
@@ -1910,57 +1894,93 @@ pub fn generalized_slots_global(
                     - gmo.t_16a23 * t_274bc
                     - gmo.t_82e3f * gmo.sin_theta * t_c00f7
                     - gmo.t_488ea * gmo.t_6c290 * t_b8966)),
+        ],
+        [
+            -((t_42da9
+                    - t_08f12 * gmo.t_4cf00 * gmo.sin_theta
+                    - t_08f12 * gmo.cos_theta * gmo.t_e0cea)
+                * w[8]),
             -((t_a2974 + gmo.t_4cf00 * t_b681d - t_88450 * gmo.t_e0cea) * w[8]),
+        ],
+        [
+            t_c97a8,
             -((t_1a4ff
                     + t_7470f
                     + gmo.cos_theta * p.rB3FtoBz
                     + t_fd433
                     - gmo.t_4cf00 * t_6614c)
                 * w[8]),
+        ],
+        [
+            t_3369f,
             -((t_278bb
                     + gmo.sin_theta * p.rB3FtoBz
                     + t_39cfe
                     + t_50ad7
                     + t_6614c * gmo.t_e0cea)
                 * w[8]),
-            t_8956b,
-            t_223ff,
-            t_787d0,
+        ],
+        [0.0, t_8956b],
+        [t_0c6b5, t_223ff],
+        [t_b2ec3, t_787d0],
+        [
+            -(w[8]
+                * (t_42da9
+                    - t_08f12 * gmo.t_29ea4 * gmo.sin_theta
+                    - t_08f12 * gmo.cos_theta * gmo.t_ddce7)),
             -(w[8] * (gmo.t_29ea4 * t_b681d + t_a2974 - t_88450 * gmo.t_ddce7)),
+        ],
+        [
+            t_c97a8,
             -((t_1a4ff
                     + t_7470f
                     + p.rB3StoBz * gmo.cos_theta
                     + t_fd433
                     - gmo.t_29ea4 * t_6614c)
                 * w[8]),
+        ],
+        [
+            t_3369f,
             -(w[8]
                 * (p.rB3StoBz * gmo.sin_theta
                     + t_278bb
                     + t_39cfe
                     + t_50ad7
                     + t_6614c * gmo.t_ddce7)),
-            t_8956b,
-            t_223ff,
-            t_787d0,
+        ],
+        [0.0, t_8956b],
+        [t_0c6b5, t_223ff],
+        [t_b2ec3, t_787d0],
+        [
+            -(w[8]
+                * (t_42da9
+                    - t_08f12 * gmo.cos_theta * gmo.t_833e6
+                    - t_08f12 * gmo.t_37bf3 * gmo.sin_theta)),
             -(w[8] * (t_a2974 + gmo.t_37bf3 * t_b681d - gmo.t_833e6 * t_88450)),
+        ],
+        [
+            t_c97a8,
             -(w[8]
                 * (t_1a4ff
                     + t_7470f
                     + gmo.cos_theta * p.rB4toBz
                     + t_fd433
                     - gmo.t_37bf3 * t_6614c)),
+        ],
+        [
+            t_3369f,
             -(w[8]
                 * (t_278bb
                     + t_39cfe
                     + t_6614c * gmo.t_833e6
                     + t_50ad7
                     + p.rB4toBz * gmo.sin_theta)),
-            t_8956b,
-            t_223ff,
-            t_787d0,
-            t_ebaa1,
-            t_ebaa1,
         ],
+        [0.0, t_8956b],
+        [t_0c6b5, t_223ff],
+        [t_b2ec3, t_787d0],
+        [0.0, t_ebaa1],
+        [0.0, t_ebaa1],
     ]
 }
 /// Dynamics `drive factors`.

@@ -7276,8 +7276,8 @@ pub struct GeneralizedScope {
     /// `v.lam_global`) that `G` reads: its friction and non-ideal
     /// components, by position.
     pub slots: &'static [usize],
-    /// Fills `out` with `C = ∂G/∂s`, row-major: a row per coordinate, a
-    /// column per slot of `slots`.
+    /// Fills `out` with `C = ∂G/∂s`, row-major: a row per slot of
+    /// `slots`, a column per coordinate.
     pub coefficients: fn(&Params, &Coords, &Vars, usize, &mut [f64]),
 }
 /// A joint whose one component is a coordinate's generalized force.

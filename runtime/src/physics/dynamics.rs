@@ -345,7 +345,7 @@ pub struct Affine {
     rest: [f64; N_COORDS],
     /// `M`, summed likewise: `inertia[k][l]` is ∂G_k/∂q̈_l.
     pub inertia: [[f64; N_COORDS]; N_COORDS],
-    /// `C` of each part, row-major: a row per coordinate, a column per slot.
+    /// `C` of each part, row-major: a row per slot, a column per coordinate.
     coefficients: Vec<f64>,
     /// The scope members whose forces read slots.
     parts: Vec<SlotRows>,
@@ -378,11 +378,14 @@ impl Affine {
             if slice.is_empty() {
                 continue;
             }
-            let n = part.slots.len();
-            let c = &self.coefficients[part.start..part.start + N_COORDS * n];
-            for (o, row) in out.iter_mut().zip(c.chunks_exact(n)) {
-                for (c, &at) in row.iter().zip(part.slots) {
-                    *o += c * slice[at];
+            let c = &self.coefficients[part.start..part.start + N_COORDS * part.slots.len()];
+            // Slot by slot, each slot's value read once for every coordinate (a read
+            // per coordinate and slot cost more than the products); each coordinate's
+            // force still adds its terms in the slots' order.
+            for (row, &at) in c.as_chunks::<N_COORDS>().0.iter().zip(part.slots) {
+                let s = slice[at];
+                for (o, c) in out.iter_mut().zip(row) {
+                    *o += c * s;
                 }
             }
         }
