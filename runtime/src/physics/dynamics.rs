@@ -144,6 +144,30 @@ pub enum Until {
     Solves(usize),
 }
 
+/// What an evaluation of the accelerations computes from the positions and
+/// velocities, the global states and each member's own: the members' reaction
+/// motions and stages of the generalized forces, kept for evaluations whose state
+/// differs in one member's states alone (the Jacobian's differences of a
+/// cylinder's pressure), which compute that member's and take the others'.
+#[derive(Clone)]
+pub struct Kept {
+    motions: Motions,
+    /// In the order of the snapshot's members.
+    members: Vec<DynamicsMember>,
+}
+
+/// Where an evaluation of the accelerations gets its members' motions and stages.
+pub enum Reuse<'k> {
+    /// It computes them.
+    None,
+    /// It computes them and keeps them here.
+    Keep(&'k mut Option<Kept>),
+    /// It computes member `(family, index)`'s and takes every other's from an
+    /// evaluation at the same time, positions, velocities and global states, whose
+    /// state differs in that member's states alone.
+    Member(&'k Kept, (usize, usize)),
+}
+
 /// The drive of each coordinate, if it has one.
 pub fn drive_of(coord: usize) -> Option<usize> {
     DRIVES.iter().position(|d| d.coord == coord)
@@ -170,6 +194,7 @@ pub fn accelerations(
     forces: &[f64; N_COORDS],
     start: Option<&Solved>,
     until: Until,
+    reuse: Reuse,
 ) -> Result<(Coords, Solved, usize), Failure> {
     let mut values = s.q.values();
     let needs_reactions = s.friction || !NON_IDEAL.is_empty();
@@ -177,11 +202,27 @@ pub fn accelerations(
     // of the friction and the moving constraints; without one, solve at the guess.
     // The members' motions read no acceleration: one evaluation serves the
     // generalized forces and the reaction solve of every iterate.
-    let motions = s.motions();
+    let (motions, stages);
+    match reuse {
+        Reuse::Member(kept, changed) => {
+            motions = s.motions_reusing(&kept.motions, changed);
+            stages = s.dynamics_stages_from(&motions, Some((&kept.members, changed)));
+        }
+        Reuse::None | Reuse::Keep(_) => {
+            motions = s.motions();
+            stages = s.dynamics_stages(&motions);
+        }
+    }
+    if let Reuse::Keep(out) = reuse {
+        *out = Some(Kept {
+            motions: motions.clone(),
+            members: stages.members.clone(),
+        });
+    }
     // The generalized forces' parts (their rest, inertia and slots' coefficients)
     // and the drives' partial velocities depend on the positions and velocities
     // alone: one evaluation serves every iterate.
-    let affine = s.affine(&s.dynamics_stages(&motions));
+    let affine = s.affine(&stages);
     let mut lam = match (needs_reactions, start) {
         (false, _) => Solved::default(),
         (true, Some(last)) => last.clone(),
@@ -412,6 +453,19 @@ impl Snapshot<'_> {
     /// and velocities, with the members' `motions` there: they hold for any
     /// accelerations and reactions.
     pub fn dynamics_stages<'m>(&self, motions: &'m Motions) -> DynamicsStages<'m> {
+        self.dynamics_stages_from(motions, None)
+    }
+
+    /// As [`Snapshot::dynamics_stages`], with each member's stage but `changed`'s
+    /// taken from `kept` (stages in the order of the snapshot's members), as
+    /// [`Snapshot::motions_reusing`] takes the motions: a member's stage reads the
+    /// positions and velocities, the global states and runtime values, its own and
+    /// its motion.
+    fn dynamics_stages_from<'m>(
+        &self,
+        motions: &'m Motions,
+        kept: Option<(&[DynamicsMember], (usize, usize))>,
+    ) -> DynamicsStages<'m> {
         let mut prelude = DynamicsPrelude::UNSET;
         for scope in GENERALIZED.iter().filter(|s| s.family.is_some()) {
             (scope.prelude)(self.p, &self.q, &self.global_vars(), &mut prelude);
@@ -428,7 +482,13 @@ impl Snapshot<'_> {
             .collect();
         // Each stage is filled where the vector keeps it: they are kilobytes.
         let mut members = Vec::with_capacity(self.members.len());
-        for (m, motion) in self.members.iter().zip(&motions) {
+        for (k, (m, motion)) in self.members.iter().zip(&motions).enumerate() {
+            if let Some((kept, changed)) = kept
+                && (m.family, m.index) != changed
+            {
+                members.push(kept[k].clone());
+                continue;
+            }
             let v = Vars {
                 dynamics_prelude: &prelude,
                 reactions_motion: motion,

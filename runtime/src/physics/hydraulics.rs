@@ -15,16 +15,18 @@
 use crate::error::{Error, ReactionsFailed};
 use crate::model::drive::Drive;
 use crate::model::params::members;
-use crate::physics::dynamics::{Controller, Coordinate, Forcing, Until, accelerations};
+use crate::physics::dynamics::{Controller, Coordinate, Forcing, Reuse, Until, accelerations};
 use crate::physics::reactions::{self, Snapshot, Solved};
 use crate::physics::valve_plate::{Geometry, Ports};
 use generated::{
-    Coords, EXTERNS, FAMILY_REACTIONS, FAMILY_SYSTEMS, FamilyJacobian, FamilySystem, GLOBAL_SYSTEM,
-    GlobalSystem, JacobianPrelude, N_COORDS, Params, PreludeFn, RatesMember, RatesPrelude,
-    RatesStates, RuntimeFunctions, Vars,
+    Coords, EXTERNS, FAMILY_REACTIONS, FAMILY_SYSTEMS, FamilySystem, GLOBAL_SYSTEM, GlobalSystem,
+    N_COORDS, Params, PreludeFn, RatesMember, RatesPrelude, RatesStates, RuntimeFunctions, Vars,
 };
 use std::cell::{Ref, RefCell};
 use std::sync::Arc;
+
+mod jacobian;
+use jacobian::{CachedJacobian, Differenced};
 
 /// One output's value: its index in the outputs table, the member (0 for a global
 /// output) and the value.
@@ -109,13 +111,6 @@ struct Member {
     system: usize,
     index: usize,
     offset: usize,
-}
-
-/// A Jacobian (row-major) and the time and state it belongs to.
-struct CachedJacobian {
-    t: f64,
-    x: Vec<f64>,
-    j: Vec<f64>,
 }
 
 /// The coordinates and runtime-function values at one time.
@@ -688,8 +683,8 @@ impl<'a> System<'a> {
     }
 
     /// As [`System::rhs`]; with `from`, the accelerations are those of a fixed
-    /// number of iterates from those reactions ([`System::accelerated_from`]).
-    fn rates(&self, t: f64, x: &[f64], dx: &mut [f64], from: Option<&Solved>) {
+    /// number of iterates from its reactions ([`System::accelerated_from`]).
+    fn rates(&self, t: f64, x: &[f64], dx: &mut [f64], from: Option<Differenced>) {
         self.counters.borrow_mut().rhs_evals += 1;
         // Free coordinates' accelerations read the loads, which read every runtime
         // function.
@@ -752,7 +747,7 @@ impl<'a> System<'a> {
         at: &AtTime,
         x: &[f64],
         sums: &[f64],
-        from: Option<&Solved>,
+        from: Option<Differenced>,
     ) -> Result<Coords, Error> {
         if self.free_offset == self.len {
             return Ok(at.q);
@@ -760,17 +755,19 @@ impl<'a> System<'a> {
         let snapshot = self.snapshot(at, x, sums)?;
         let forces = self.drive_forces(at.t, x, &at.q);
         let last;
-        let (start, until) = match from {
-            Some(from) => (Some(from), Until::Solves(2)),
+        let differenced = from.is_some();
+        let (start, until, reuse) = match from {
+            Some(d) => (Some(d.from), Until::Solves(2), d.reuse),
             None => {
                 last = self.last_reactions.borrow().clone();
-                (last.as_ref(), Until::Converged(self.tolerance))
+                (last.as_ref(), Until::Converged(self.tolerance), Reuse::None)
             }
         };
-        let (q, lam, solves) = accelerations(&snapshot, &self.coordinates, &forces, start, until)
-            .map_err(|e| reactions_failed(at, e))?;
+        let (q, lam, solves) =
+            accelerations(&snapshot, &self.coordinates, &forces, start, until, reuse)
+                .map_err(|e| reactions_failed(at, e))?;
         self.counters.borrow_mut().acceleration_iterates += solves;
-        if from.is_none() {
+        if !differenced {
             *self.last_reactions.borrow_mut() = Some(lam);
         }
         Ok(q)
@@ -779,153 +776,6 @@ impl<'a> System<'a> {
     /// Why the last evaluation of the rates failed, if it did.
     pub fn take_failure(&self) -> Option<Error> {
         self.failure.borrow_mut().take()
-    }
-
-    /// The Jacobian d(rhs)/dx, row-major, exact from the generated blocks.
-    pub fn jacobian(&self, t: f64, x: &[f64]) -> Vec<f64> {
-        self.counters.borrow_mut().jacobian_evals += 1;
-        let n = self.len;
-        let g0 = self.global_offset;
-        let ng = self.global.states.len();
-        let ns = self.global.n_sums;
-        let at = self.at(t, x);
-        let (q, ug) = (at.q, at.global.clone());
-        let sums = self.sums(&at, x, |_, _| {});
-        let v = Vars {
-            global: &x[g0..g0 + ng],
-            ext_global: &ug,
-            sums: &sums,
-            ..Vars::EMPTY
-        };
-        let mut d_global = vec![0.0; ng * ng];
-        let mut d_sums = vec![0.0; ng * ns];
-        (self.global.jacobian)(self.p, &q, &v, &mut d_global, &mut d_sums);
-        let mut j = vec![0.0; n * n];
-        for r in 0..ng {
-            j[(g0 + r) * n + g0..(g0 + r) * n + g0 + ng]
-                .copy_from_slice(&d_global[r * ng..(r + 1) * ng]);
-        }
-        let xg = &x[g0..g0 + ng];
-        let mut prelude = JacobianPrelude::UNSET;
-        self.prelude(&q, xg, &ug, |fs| fs.prelude_jacobian, &mut prelude);
-        for (mi, m) in self.members.iter().enumerate() {
-            let fs = self.family(m);
-            let (no, nt) = (fs.states.len(), fs.sums.len());
-            let uf = &at.members[mi];
-            let own = &x[m.offset..m.offset + no];
-            let v = Vars {
-                own,
-                global: xg,
-                ext_own: uf,
-                ext_global: &ug,
-                jacobian_prelude: &prelude,
-                ..Vars::EMPTY
-            };
-            let (mut ro, mut rg, mut so, mut sg) = (
-                vec![0.0; no * no],
-                vec![0.0; no * ng],
-                vec![0.0; nt * no],
-                vec![0.0; nt * ng],
-            );
-            let mut blocks = FamilyJacobian {
-                rates_own: &mut ro,
-                rates_global: &mut rg,
-                sums_own: &mut so,
-                sums_global: &mut sg,
-            };
-            (fs.jacobian)(self.p, &q, &v, m.index, &mut blocks);
-            for r in 0..no {
-                let row = (m.offset + r) * n;
-                j[row + m.offset..row + m.offset + no].copy_from_slice(&ro[r * no..(r + 1) * no]);
-                j[row + g0..row + g0 + ng].copy_from_slice(&rg[r * ng..(r + 1) * ng]);
-            }
-            // The global rates see this member through its sum terms.
-            for r in 0..ng {
-                let row = (g0 + r) * n;
-                for (k, &s) in fs.sums.iter().enumerate() {
-                    let h = d_sums[r * ns + s];
-                    if h == 0.0 {
-                        continue;
-                    }
-                    for c in 0..no {
-                        j[row + m.offset + c] += h * so[k * no + c];
-                    }
-                    for c in 0..ng {
-                        j[row + g0 + c] += h * sg[k * ng + c];
-                    }
-                }
-            }
-        }
-        if self.free_offset < n {
-            // The differences evaluate the rates, which refill the cache.
-            drop(at);
-            self.free_columns(t, x, &mut j);
-        }
-        j
-    }
-
-    /// The Jacobian's entries that the free coordinates bring, by forward
-    /// differences of the rates: every row of a free coordinate's column, and the
-    /// free coordinates' rows of every hydraulic column the mechanics read (the
-    /// others' are exactly zero: no acceleration reads them). The accelerations of
-    /// each difference take two solves from the reactions converged at `x`
-    /// ([`Until::Solves`]), where converging each would cost three or four.
-    fn free_columns(&self, t: f64, x: &[f64], j: &mut [f64]) {
-        let (n, f0) = (self.len, self.free_offset);
-        let mut base = vec![0.0; n];
-        self.rhs(t, x, &mut base);
-        // Without a solution at `x` the differences converge each of theirs.
-        let from = if base[f0..].iter().all(|v| v.is_finite()) {
-            self.last_reactions.borrow().clone()
-        } else {
-            None
-        };
-        if from.is_some() {
-            self.rates(t, x, &mut base, from.as_ref());
-        }
-        let mut moved = x.to_vec();
-        let mut rates = vec![0.0; n];
-        for c in 0..n {
-            if c < f0 && !self.mechanical[c] {
-                continue;
-            }
-            let floor = if c < f0 { 1e-6 } else { 1.0 };
-            let h = 1e-7 * x[c].abs().max(floor);
-            moved[c] = x[c] + h;
-            self.rates(t, &moved, &mut rates, from.as_ref());
-            moved[c] = x[c];
-            let rows = if c < f0 { f0..n } else { 0..n };
-            for r in rows {
-                j[r * n + c] = (rates[r] - base[r]) / h;
-            }
-        }
-    }
-
-    /// `J·v` at `(t, x)`, reusing the last Jacobian while the state is the same.
-    pub fn jacobian_times(&self, t: f64, x: &[f64], v: &[f64], out: &mut [f64]) {
-        let fresh = matches!(&*self.jacobian.borrow(), Some(c) if c.t == t && c.x.as_slice() == x);
-        if !fresh {
-            let j = self.jacobian(t, x);
-            *self.jacobian.borrow_mut() = Some(CachedJacobian {
-                t,
-                x: x.to_vec(),
-                j,
-            });
-        }
-        let cache = self.jacobian.borrow();
-        let j = &cache.as_ref().expect("just computed").j;
-        let n = self.len;
-        out.fill(0.0);
-        // The integrator assembles its matrix from products with unit vectors, one
-        // per column: the columns that `v` leaves out are skipped, not multiplied.
-        for (c, &vc) in v.iter().enumerate() {
-            if vc == 0.0 {
-                continue;
-            }
-            for (r, o) in out.iter_mut().enumerate() {
-                *o += j[r * n + c] * vc;
-            }
-        }
     }
 
     /// The reaction solve's inputs at `(t, x)`: every member of a family with

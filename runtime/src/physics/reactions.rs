@@ -375,13 +375,23 @@ impl<'a> Snapshot<'a> {
     /// [`Snapshot::solve_staged`] and [`Snapshot::each_share`].
     pub fn stages(&self) -> Stages<'static> {
         let prelude = self.prelude();
-        let motions = self.member_motions(&prelude);
+        let motions = self.member_motions(&prelude, None);
         self.stages_from(prelude, Cow::Owned(motions))
     }
 
     /// Each member's motion at this snapshot's positions and velocities.
     pub fn motions(&self) -> Motions {
-        self.member_motions(&self.prelude())
+        self.member_motions(&self.prelude(), None)
+    }
+
+    /// As [`Snapshot::motions`], at a snapshot that differs from the one of `kept`
+    /// in the states of member `changed` (its family and index) alone: that
+    /// member's motion and the global one are computed, every other member's is
+    /// `kept`'s. A member's motion reads the positions and velocities, the global
+    /// states and runtime values and its own (its generated signature), so the
+    /// others' are the same to the bit.
+    pub fn motions_reusing(&self, kept: &Motions, changed: (usize, usize)) -> Motions {
+        self.member_motions(&self.prelude(), Some((kept, changed)))
     }
 
     /// Every stage of the reaction solve at this instant from `motions`, computed
@@ -390,12 +400,22 @@ impl<'a> Snapshot<'a> {
         self.stages_from(self.prelude(), Cow::Borrowed(motions))
     }
 
-    fn member_motions(&self, prelude: &ReactionsPrelude) -> Motions {
+    fn member_motions(
+        &self,
+        prelude: &ReactionsPrelude,
+        kept: Option<(&Motions, (usize, usize))>,
+    ) -> Motions {
         // Sized once, each filled where the vector keeps it: the iterator cannot
         // tell its length, and a growing vector would move the kilobytes of
         // stages it holds.
         let mut motions = Vec::with_capacity(self.members.len());
-        for (fr, m) in self.family_members() {
+        for (k, (fr, m)) in self.family_members().enumerate() {
+            if let Some((kept, changed)) = kept
+                && (m.family, m.index) != changed
+            {
+                motions.push(kept.members[k].clone());
+                continue;
+            }
             let v = Vars {
                 reactions_prelude: prelude,
                 ..self.member_vars(m)

@@ -1,0 +1,257 @@
+//! The system's Jacobian: exact from the generated blocks for the hydraulics, by
+//! differences of the rates for the free coordinates' accelerations.
+
+use super::System;
+use crate::physics::dynamics::Reuse;
+use crate::physics::reactions::Solved;
+use generated::{FamilyJacobian, JacobianPrelude, Vars};
+
+/// How a difference of the Jacobian's evaluates the accelerations: from the
+/// reactions `from` converged at the base state, and with the base's members'
+/// motions and stages where it can ([`Reuse`]).
+pub(super) struct Differenced<'d> {
+    pub(super) from: &'d Solved,
+    pub(super) reuse: Reuse<'d>,
+}
+
+/// A Jacobian (row-major) and the time and state it belongs to.
+pub(super) struct CachedJacobian {
+    t: f64,
+    x: Vec<f64>,
+    j: Vec<f64>,
+}
+
+impl System<'_> {
+    /// The Jacobian d(rhs)/dx, row-major, exact from the generated blocks.
+    pub fn jacobian(&self, t: f64, x: &[f64]) -> Vec<f64> {
+        self.counters.borrow_mut().jacobian_evals += 1;
+        let n = self.len;
+        let g0 = self.global_offset;
+        let ng = self.global.states.len();
+        let ns = self.global.n_sums;
+        let at = self.at(t, x);
+        let (q, ug) = (at.q, at.global.clone());
+        let sums = self.sums(&at, x, |_, _| {});
+        let v = Vars {
+            global: &x[g0..g0 + ng],
+            ext_global: &ug,
+            sums: &sums,
+            ..Vars::EMPTY
+        };
+        let mut d_global = vec![0.0; ng * ng];
+        let mut d_sums = vec![0.0; ng * ns];
+        (self.global.jacobian)(self.p, &q, &v, &mut d_global, &mut d_sums);
+        let mut j = vec![0.0; n * n];
+        for r in 0..ng {
+            j[(g0 + r) * n + g0..(g0 + r) * n + g0 + ng]
+                .copy_from_slice(&d_global[r * ng..(r + 1) * ng]);
+        }
+        let xg = &x[g0..g0 + ng];
+        let mut prelude = JacobianPrelude::UNSET;
+        self.prelude(&q, xg, &ug, |fs| fs.prelude_jacobian, &mut prelude);
+        for (mi, m) in self.members.iter().enumerate() {
+            let fs = self.family(m);
+            let (no, nt) = (fs.states.len(), fs.sums.len());
+            let uf = &at.members[mi];
+            let own = &x[m.offset..m.offset + no];
+            let v = Vars {
+                own,
+                global: xg,
+                ext_own: uf,
+                ext_global: &ug,
+                jacobian_prelude: &prelude,
+                ..Vars::EMPTY
+            };
+            let (mut ro, mut rg, mut so, mut sg) = (
+                vec![0.0; no * no],
+                vec![0.0; no * ng],
+                vec![0.0; nt * no],
+                vec![0.0; nt * ng],
+            );
+            let mut blocks = FamilyJacobian {
+                rates_own: &mut ro,
+                rates_global: &mut rg,
+                sums_own: &mut so,
+                sums_global: &mut sg,
+            };
+            (fs.jacobian)(self.p, &q, &v, m.index, &mut blocks);
+            for r in 0..no {
+                let row = (m.offset + r) * n;
+                j[row + m.offset..row + m.offset + no].copy_from_slice(&ro[r * no..(r + 1) * no]);
+                j[row + g0..row + g0 + ng].copy_from_slice(&rg[r * ng..(r + 1) * ng]);
+            }
+            // The global rates see this member through its sum terms.
+            for r in 0..ng {
+                let row = (g0 + r) * n;
+                for (k, &s) in fs.sums.iter().enumerate() {
+                    let h = d_sums[r * ns + s];
+                    if h == 0.0 {
+                        continue;
+                    }
+                    for c in 0..no {
+                        j[row + m.offset + c] += h * so[k * no + c];
+                    }
+                    for c in 0..ng {
+                        j[row + g0 + c] += h * sg[k * ng + c];
+                    }
+                }
+            }
+        }
+        if self.free_offset < n {
+            // The differences evaluate the rates, which refill the cache.
+            drop(at);
+            self.free_columns(t, x, &mut j, true);
+        }
+        j
+    }
+
+    /// The Jacobian's entries that the free coordinates bring, by forward
+    /// differences of the rates: every row of a free coordinate's column, and the
+    /// free coordinates' rows of every hydraulic column the mechanics read (the
+    /// others' are exactly zero: no acceleration reads them). The accelerations of
+    /// each difference take two solves from the reactions converged at `x`
+    /// ([`Until::Solves`]), where converging each would cost three or four.
+    ///
+    /// With `reuse_members`, a difference in one member's states takes every other
+    /// member's motions and stages from the base evaluation's (the same bits: a
+    /// unit test compares the columns both ways).
+    fn free_columns(&self, t: f64, x: &[f64], j: &mut [f64], reuse_members: bool) {
+        let (n, f0) = (self.len, self.free_offset);
+        let mut base = vec![0.0; n];
+        self.rhs(t, x, &mut base);
+        // Without a solution at `x` the differences converge each of theirs.
+        let from = if base[f0..].iter().all(|v| v.is_finite()) {
+            self.last_reactions.borrow().clone()
+        } else {
+            None
+        };
+        // The base keeps its members' motions and stages: a difference in one
+        // member's states computes that member's alone.
+        let mut kept = None;
+        if let Some(from) = &from {
+            let keep = Differenced {
+                from,
+                reuse: Reuse::Keep(&mut kept),
+            };
+            self.rates(t, x, &mut base, Some(keep));
+        }
+        let mut moved = x.to_vec();
+        let mut rates = vec![0.0; n];
+        for c in 0..n {
+            if c < f0 && !self.mechanical[c] {
+                continue;
+            }
+            let floor = if c < f0 { 1e-6 } else { 1.0 };
+            let h = 1e-7 * x[c].abs().max(floor);
+            moved[c] = x[c] + h;
+            let reuse = match (&kept, self.member_of(c)) {
+                (Some(kept), Some(m)) if reuse_members => Reuse::Member(kept, m),
+                _ => Reuse::None,
+            };
+            let differenced = from.as_ref().map(|from| Differenced { from, reuse });
+            self.rates(t, &moved, &mut rates, differenced);
+            moved[c] = x[c];
+            let rows = if c < f0 { f0..n } else { 0..n };
+            for r in rows {
+                j[r * n + c] = (rates[r] - base[r]) / h;
+            }
+        }
+    }
+
+    /// The member whose states hold state `c`, as its family and index.
+    fn member_of(&self, c: usize) -> Option<(usize, usize)> {
+        self.members.iter().find_map(|m| {
+            let fs = self.family(m);
+            (m.offset..m.offset + fs.states.len())
+                .contains(&c)
+                .then_some((fs.family, m.index))
+        })
+    }
+
+    /// `J·v` at `(t, x)`, reusing the last Jacobian while the state is the same.
+    pub fn jacobian_times(&self, t: f64, x: &[f64], v: &[f64], out: &mut [f64]) {
+        let fresh = matches!(&*self.jacobian.borrow(), Some(c) if c.t == t && c.x.as_slice() == x);
+        if !fresh {
+            let j = self.jacobian(t, x);
+            *self.jacobian.borrow_mut() = Some(CachedJacobian {
+                t,
+                x: x.to_vec(),
+                j,
+            });
+        }
+        let cache = self.jacobian.borrow();
+        let j = &cache.as_ref().expect("just computed").j;
+        let n = self.len;
+        out.fill(0.0);
+        // The integrator assembles its matrix from products with unit vectors, one
+        // per column: the columns that `v` leaves out are skipped, not multiplied.
+        for (c, &vc) in v.iter().enumerate() {
+            if vc == 0.0 {
+                continue;
+            }
+            for (r, o) in out.iter_mut().enumerate() {
+                *o += j[r * n + c] * vc;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::*;
+    use crate::model::drive::{DEG, RPM};
+    use crate::physics::dynamics::Free;
+
+    /// The free coordinates' Jacobian columns with the members' motions and stages
+    /// taken from the base where one member's states differ are those computed
+    /// afresh, to the bit, for a free shaft and a free yoke with friction (whose
+    /// rods' moving spin constraint the accelerations iterate on too).
+    #[test]
+    fn a_member_s_difference_takes_the_others_from_the_base_to_the_bit() {
+        let p = crate::model::params::reference();
+        let (speed, yoke) = (Drive::constant(1500.0, RPM), Drive::constant(30.0, DEG));
+        let free = |start: [f64; 2], force: f64| {
+            Coordinate::Free(Free {
+                force: Forcing::Law(Arc::new(move |_: f64, _: &Coords| force)),
+                inertia: 1.0,
+                start,
+            })
+        };
+        let columns = |reuse_members: bool| {
+            let coordinates = vec![
+                free([0.0, speed.at(0.0).v], -100.0),
+                free([yoke.at(0.0).v, 0.0], -2.0e4),
+            ];
+            let mut sys = System::with_coordinates(&p, coordinates, Externs::for_model(&p))
+                .expect("the reference pump");
+            sys.friction = true;
+            let x: Vec<f64> = sys
+                .initial()
+                .iter()
+                .enumerate()
+                .map(|(k, v)| v * (1.0 + 0.01 * (k % 7) as f64))
+                .collect();
+            let n = sys.len;
+            let mut j = vec![0.0; n * n];
+            sys.free_columns(1e-4, &x, &mut j, reuse_members);
+            (j, sys)
+        };
+        let ((reused, sys), (fresh, _)) = (columns(true), columns(false));
+        let (n, f0) = (sys.len, sys.free_offset);
+        // The comparison means something only if a member's pressure moves the
+        // accelerations.
+        let member = (0..sys.global_offset)
+            .find(|&c| sys.mechanical[c])
+            .expect("a member state the mechanics read");
+        assert!((f0..n).any(|r| reused[r * n + member] != 0.0));
+        for (k, (a, b)) in reused.iter().zip(&fresh).enumerate() {
+            assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "J[{}][{}]: {a:e} reused, {b:e} afresh",
+                k / n,
+                k % n
+            );
+        }
+    }
+}
