@@ -486,7 +486,7 @@ impl Snapshot<'_> {
             if let Some((kept, changed)) = kept
                 && (m.family, m.index) != changed
             {
-                members.push(kept[k].clone());
+                members.push(kept[k]);
                 continue;
             }
             let v = Vars {

@@ -413,7 +413,7 @@ impl<'a> Snapshot<'a> {
             if let Some((kept, changed)) = kept
                 && (m.family, m.index) != changed
             {
-                motions.push(kept.members[k].clone());
+                motions.push(kept.members[k]);
                 continue;
             }
             let v = Vars {
