@@ -156,6 +156,16 @@ pub struct Kept {
     members: Vec<DynamicsMember>,
 }
 
+/// What an evaluation of the accelerations refills in place: the members' motions
+/// and their stages of the generalized forces (some 36 kB with the pump's nine
+/// members), which a fresh vector for each evaluation filled with placeholders
+/// first.
+#[derive(Default)]
+pub struct Scratch {
+    motions: Motions,
+    members: Vec<DynamicsMember>,
+}
+
 /// Where an evaluation of the accelerations gets its members' motions and stages.
 pub enum Reuse<'k> {
     /// It computes them.
@@ -195,6 +205,7 @@ pub fn accelerations(
     start: Option<&Solved>,
     until: Until,
     reuse: Reuse,
+    scratch: &mut Scratch,
 ) -> Result<(Coords, Solved, usize), Failure> {
     let mut values = s.q.values();
     let needs_reactions = s.friction || !NON_IDEAL.is_empty();
@@ -202,17 +213,18 @@ pub fn accelerations(
     // of the friction and the moving constraints; without one, solve at the guess.
     // The members' motions read no acceleration: one evaluation serves the
     // generalized forces and the reaction solve of every iterate.
-    let (motions, stages);
-    match reuse {
-        Reuse::Member(kept, changed) => {
-            motions = s.motions_reusing(&kept.motions, changed);
-            stages = s.dynamics_stages_from(&motions, Some((&kept.members, changed)));
-        }
-        Reuse::None | Reuse::Keep(_) => {
-            motions = s.motions();
-            stages = s.dynamics_stages(&motions);
-        }
-    }
+    let Scratch { motions, members } = scratch;
+    let kept = match &reuse {
+        Reuse::Member(kept, changed) => Some((*kept, *changed)),
+        Reuse::None | Reuse::Keep(_) => None,
+    };
+    s.motions_into(motions, kept.map(|(k, changed)| (&k.motions, changed)));
+    let motions = &*motions;
+    let stages = s.dynamics_stages_from(
+        motions,
+        kept.map(|(k, changed)| (k.members.as_slice(), changed)),
+        std::mem::take(members),
+    );
     if let Reuse::Keep(out) = reuse {
         *out = Some(Kept {
             motions: motions.clone(),
@@ -223,6 +235,7 @@ pub fn accelerations(
     // and the drives' partial velocities depend on the positions and velocities
     // alone: one evaluation serves every iterate.
     let affine = s.affine(&stages);
+    *members = stages.members;
     let mut lam = match (needs_reactions, start) {
         (false, _) => Solved::default(),
         (true, Some(last)) => last.clone(),
@@ -312,7 +325,7 @@ pub fn accelerations(
         // With friction, one iterate of its fixed point per iterate of the
         // accelerations: both converge together, where solving the friction to its
         // tolerance at every guess of the accelerations took four solves each.
-        let stages = moved.stages_with(&motions);
+        let stages = moved.stages_with(motions);
         // The friction's change and its scale, with friction.
         let friction = if s.friction {
             lam.iterations = 0;
@@ -453,18 +466,20 @@ impl Snapshot<'_> {
     /// and velocities, with the members' `motions` there: they hold for any
     /// accelerations and reactions.
     pub fn dynamics_stages<'m>(&self, motions: &'m Motions) -> DynamicsStages<'m> {
-        self.dynamics_stages_from(motions, None)
+        self.dynamics_stages_from(motions, None, Vec::new())
     }
 
-    /// As [`Snapshot::dynamics_stages`], with each member's stage but `changed`'s
-    /// taken from `kept` (stages in the order of the snapshot's members), as
-    /// [`Snapshot::motions_reusing`] takes the motions: a member's stage reads the
+    /// As [`Snapshot::dynamics_stages`], the members' stages refilled in place in
+    /// `members`; with `kept`, each member's stage but `changed`'s taken from it
+    /// (stages in the order of the snapshot's members), as
+    /// [`Snapshot::motions_into`] takes the motions: a member's stage reads the
     /// positions and velocities, the global states and runtime values, its own and
     /// its motion.
     fn dynamics_stages_from<'m>(
         &self,
         motions: &'m Motions,
         kept: Option<(&[DynamicsMember], (usize, usize))>,
+        mut members: Vec<DynamicsMember>,
     ) -> DynamicsStages<'m> {
         let mut prelude = DynamicsPrelude::UNSET;
         for scope in GENERALIZED.iter().filter(|s| s.family.is_some()) {
@@ -480,13 +495,15 @@ impl Snapshot<'_> {
                     .unwrap_or(&ReactionsMotion::UNSET)
             })
             .collect();
-        // Each stage is filled where the vector keeps it: they are kilobytes.
-        let mut members = Vec::with_capacity(self.members.len());
-        for (k, (m, motion)) in self.members.iter().zip(&motions).enumerate() {
+        // Each stage is filled where the vector keeps it: they are kilobytes. A
+        // generated stage writes every field of its family's part.
+        members.resize(self.members.len(), DynamicsMember::UNSET);
+        let each = self.members.iter().zip(&motions).zip(&mut members);
+        for (k, ((m, motion), stage)) in each.enumerate() {
             if let Some((kept, changed)) = kept
                 && (m.family, m.index) != changed
             {
-                members.push(kept[k]);
+                *stage = kept[k];
                 continue;
             }
             let v = Vars {
@@ -494,8 +511,6 @@ impl Snapshot<'_> {
                 reactions_motion: motion,
                 ..self.member_vars(m)
             };
-            members.push(DynamicsMember::UNSET);
-            let stage = members.last_mut().expect("just pushed");
             for scope in GENERALIZED.iter().filter(|s| s.family == Some(m.family)) {
                 (scope.member_stage)(self.p, &self.q, &v, m.index, stage);
             }

@@ -15,7 +15,9 @@
 use crate::error::{Error, ReactionsFailed};
 use crate::model::drive::Drive;
 use crate::model::params::members;
-use crate::physics::dynamics::{Controller, Coordinate, Forcing, Reuse, Until, accelerations};
+use crate::physics::dynamics::{
+    Controller, Coordinate, Forcing, Reuse, Scratch, Until, accelerations,
+};
 use crate::physics::reactions::{self, Snapshot, Solved};
 use crate::physics::valve_plate::{Geometry, Ports};
 use generated::{
@@ -191,6 +193,8 @@ pub struct System<'a> {
     /// A member's rates while the sums are added up: refilled at every
     /// right-hand side, whose allocations were a twentieth of its time.
     member_rates: RefCell<Vec<f64>>,
+    /// What the free coordinates' accelerations refill at every evaluation.
+    scratch: RefCell<Scratch>,
     /// Each controlled coordinate's holding pressure at the start.
     biases: Vec<f64>,
     /// For each hydraulic state, whether the mechanics read it
@@ -300,6 +304,7 @@ impl<'a> System<'a> {
             last_reactions: RefCell::new(None),
             failure: RefCell::new(None),
             member_rates: RefCell::new(Vec::new()),
+            scratch: RefCell::new(Scratch::default()),
         };
         sys.biases = sys.holding_pressures()?;
         Ok(sys)
@@ -763,9 +768,16 @@ impl<'a> System<'a> {
                 (last.as_ref(), Until::Converged(self.tolerance), Reuse::None)
             }
         };
-        let (q, lam, solves) =
-            accelerations(&snapshot, &self.coordinates, &forces, start, until, reuse)
-                .map_err(|e| reactions_failed(at, e))?;
+        let (q, lam, solves) = accelerations(
+            &snapshot,
+            &self.coordinates,
+            &forces,
+            start,
+            until,
+            reuse,
+            &mut self.scratch.borrow_mut(),
+        )
+        .map_err(|e| reactions_failed(at, e))?;
         self.counters.borrow_mut().acceleration_iterates += solves;
         if !differenced {
             *self.last_reactions.borrow_mut() = Some(lam);

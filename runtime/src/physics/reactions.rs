@@ -357,6 +357,17 @@ pub struct Motions {
     pub(crate) global: GlobalMotion,
 }
 
+/// No member's motion yet, the global one unset: a buffer to fill
+/// ([`Snapshot::motions_into`]).
+impl Default for Motions {
+    fn default() -> Motions {
+        Motions {
+            members: Vec::new(),
+            global: GlobalMotion::UNSET,
+        }
+    }
+}
+
 impl Stages<'_> {
     /// The motions these stages were computed from.
     pub fn motions(&self) -> &Motions {
@@ -375,23 +386,28 @@ impl<'a> Snapshot<'a> {
     /// [`Snapshot::solve_staged`] and [`Snapshot::each_share`].
     pub fn stages(&self) -> Stages<'static> {
         let prelude = self.prelude();
-        let motions = self.member_motions(&prelude, None);
+        let mut motions = Motions::default();
+        self.member_motions(&prelude, &mut motions, None);
         self.stages_from(prelude, Cow::Owned(motions))
     }
 
     /// Each member's motion at this snapshot's positions and velocities.
     pub fn motions(&self) -> Motions {
-        self.member_motions(&self.prelude(), None)
+        let mut motions = Motions::default();
+        self.motions_into(&mut motions, None);
+        motions
     }
 
-    /// As [`Snapshot::motions`], at a snapshot that differs from the one of `kept`
-    /// in the states of member `changed` (its family and index) alone: that
-    /// member's motion and the global one are computed, every other member's is
-    /// `kept`'s. A member's motion reads the positions and velocities, the global
-    /// states and runtime values and its own (its generated signature), so the
-    /// others' are the same to the bit.
-    pub fn motions_reusing(&self, kept: &Motions, changed: (usize, usize)) -> Motions {
-        self.member_motions(&self.prelude(), Some((kept, changed)))
+    /// As [`Snapshot::motions`], into `out`, whose vector and members are refilled
+    /// in place: they are kilobytes, and the free coordinates' accelerations
+    /// compute them at every evaluation. With `kept`, at a snapshot that differs
+    /// from the one of the motions `kept` in the states of member `changed` (its
+    /// family and index) alone: that member's motion and the global one are
+    /// computed, every other member's is `kept`'s. A member's motion reads the
+    /// positions and velocities, the global states and runtime values and its own
+    /// (its generated signature), so the others' are the same to the bit.
+    pub fn motions_into(&self, out: &mut Motions, kept: Option<(&Motions, (usize, usize))>) {
+        self.member_motions(&self.prelude(), out, kept);
     }
 
     /// Every stage of the reaction solve at this instant from `motions`, computed
@@ -403,34 +419,28 @@ impl<'a> Snapshot<'a> {
     fn member_motions(
         &self,
         prelude: &ReactionsPrelude,
+        out: &mut Motions,
         kept: Option<(&Motions, (usize, usize))>,
-    ) -> Motions {
-        // Sized once, each filled where the vector keeps it: the iterator cannot
-        // tell its length, and a growing vector would move the kilobytes of
-        // stages it holds.
-        let mut motions = Vec::with_capacity(self.members.len());
-        for (k, (fr, m)) in self.family_members().enumerate() {
+    ) {
+        // Each generated motion writes every field of its family's part, so a
+        // slot refilled holds nothing of the motion before it.
+        out.members
+            .resize(self.family_members().count(), ReactionsMotion::UNSET);
+        for ((k, (fr, m)), motion) in self.family_members().enumerate().zip(&mut out.members) {
             if let Some((kept, changed)) = kept
                 && (m.family, m.index) != changed
             {
-                motions.push(kept.members[k]);
+                *motion = kept.members[k];
                 continue;
             }
             let v = Vars {
                 reactions_prelude: prelude,
                 ..self.member_vars(m)
             };
-            motions.push(ReactionsMotion::UNSET);
-            let motion = motions.last_mut().expect("just pushed");
             (fr.member_motion)(self.p, &self.q, &v, m.index, motion);
         }
-        let mut global = GlobalMotion::UNSET;
         if let Some(gr) = GLOBAL_REACTIONS {
-            (gr.motion)(self.p, &self.q, &self.global_vars(), &mut global);
-        }
-        Motions {
-            members: motions,
-            global,
+            (gr.motion)(self.p, &self.q, &self.global_vars(), &mut out.global);
         }
     }
 
