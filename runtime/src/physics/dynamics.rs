@@ -148,7 +148,8 @@ pub enum Until {
 /// velocities, the global states and each member's own: the members' reaction
 /// motions and stages of the generalized forces, kept for evaluations whose state
 /// differs in one member's states alone (the Jacobian's differences of a
-/// cylinder's pressure), which compute that member's and take the others'.
+/// cylinder's pressure), which compute that member's and take the others', or in
+/// none of these (a controller's states), which take them all.
 #[derive(Clone)]
 pub struct Kept {
     motions: Motions,
@@ -172,10 +173,11 @@ pub enum Reuse<'k> {
     None,
     /// It computes them and keeps them here.
     Keep(&'k mut Option<Kept>),
-    /// It computes member `(family, index)`'s and takes every other's from an
-    /// evaluation at the same time, positions, velocities and global states, whose
-    /// state differs in that member's states alone.
-    Member(&'k Kept, (usize, usize)),
+    /// It computes member `(family, index)`'s (if one is named) and takes every
+    /// other's from an evaluation at the same time, positions, velocities and
+    /// global states, whose state differs in that member's states alone (or in no
+    /// member's).
+    Members(&'k Kept, Option<(usize, usize)>),
 }
 
 /// The drive of each coordinate, if it has one.
@@ -215,7 +217,7 @@ pub fn accelerations(
     // generalized forces and the reaction solve of every iterate.
     let Scratch { motions, members } = scratch;
     let kept = match &reuse {
-        Reuse::Member(kept, changed) => Some((*kept, *changed)),
+        Reuse::Members(kept, changed) => Some((*kept, *changed)),
         Reuse::None | Reuse::Keep(_) => None,
     };
     s.motions_into(motions, kept.map(|(k, changed)| (&k.motions, changed)));
@@ -470,7 +472,7 @@ impl Snapshot<'_> {
     }
 
     /// As [`Snapshot::dynamics_stages`], the members' stages refilled in place in
-    /// `members`; with `kept`, each member's stage but `changed`'s taken from it
+    /// `members`; with `kept`, each member's stage but `changed`'s (if any) taken from it
     /// (stages in the order of the snapshot's members), as
     /// [`Snapshot::motions_into`] takes the motions: a member's stage reads the
     /// positions and velocities, the global states and runtime values, its own and
@@ -478,7 +480,7 @@ impl Snapshot<'_> {
     fn dynamics_stages_from<'m>(
         &self,
         motions: &'m Motions,
-        kept: Option<(&[DynamicsMember], (usize, usize))>,
+        kept: Option<(&[DynamicsMember], Option<(usize, usize)>)>,
         mut members: Vec<DynamicsMember>,
     ) -> DynamicsStages<'m> {
         let mut prelude = DynamicsPrelude::UNSET;
@@ -501,7 +503,7 @@ impl Snapshot<'_> {
         let each = self.members.iter().zip(&motions).zip(&mut members);
         for (k, ((m, motion), stage)) in each.enumerate() {
             if let Some((kept, changed)) = kept
-                && (m.family, m.index) != changed
+                && changed != Some((m.family, m.index))
             {
                 *stage = kept[k];
                 continue;

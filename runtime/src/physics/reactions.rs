@@ -402,11 +402,15 @@ impl<'a> Snapshot<'a> {
     /// in place: they are kilobytes, and the free coordinates' accelerations
     /// compute them at every evaluation. With `kept`, at a snapshot that differs
     /// from the one of the motions `kept` in the states of member `changed` (its
-    /// family and index) alone: that member's motion and the global one are
-    /// computed, every other member's is `kept`'s. A member's motion reads the
-    /// positions and velocities, the global states and runtime values and its own
-    /// (its generated signature), so the others' are the same to the bit.
-    pub fn motions_into(&self, out: &mut Motions, kept: Option<(&Motions, (usize, usize))>) {
+    /// family and index) alone, or of none: that member's motion and the global
+    /// one are computed, every other member's is `kept`'s. A member's motion reads
+    /// the positions and velocities, the global states and runtime values and its
+    /// own (its generated signature), so the others' are the same to the bit.
+    pub fn motions_into(
+        &self,
+        out: &mut Motions,
+        kept: Option<(&Motions, Option<(usize, usize)>)>,
+    ) {
         self.member_motions(&self.prelude(), out, kept);
     }
 
@@ -420,7 +424,7 @@ impl<'a> Snapshot<'a> {
         &self,
         prelude: &ReactionsPrelude,
         out: &mut Motions,
-        kept: Option<(&Motions, (usize, usize))>,
+        kept: Option<(&Motions, Option<(usize, usize)>)>,
     ) {
         // Each generated motion writes every field of its family's part, so a
         // slot refilled holds nothing of the motion before it.
@@ -428,7 +432,7 @@ impl<'a> Snapshot<'a> {
             .resize(self.family_members().count(), ReactionsMotion::UNSET);
         for ((k, (fr, m)), motion) in self.family_members().enumerate().zip(&mut out.members) {
             if let Some((kept, changed)) = kept
-                && (m.family, m.index) != changed
+                && changed != Some((m.family, m.index))
             {
                 *motion = kept.members[k];
                 continue;

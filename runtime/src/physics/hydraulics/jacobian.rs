@@ -113,8 +113,9 @@ impl System<'_> {
     /// ([`Until::Solves`]), where converging each would cost three or four.
     ///
     /// With `reuse_members`, a difference in one member's states takes every other
-    /// member's motions and stages from the base evaluation's (the same bits: a
-    /// unit test compares the columns both ways).
+    /// member's motions and stages from the base evaluation's, and one in a free
+    /// state that moves no coordinate (a controller's) takes them all (the same
+    /// bits: a unit test compares the columns both ways).
     fn free_columns(&self, t: f64, x: &[f64], j: &mut [f64], reuse_members: bool) {
         let (n, f0) = (self.len, self.free_offset);
         let mut base = vec![0.0; n];
@@ -135,6 +136,7 @@ impl System<'_> {
             };
             self.rates(t, x, &mut base, Some(keep));
         }
+        let q = self.coords(t, x);
         let mut moved = x.to_vec();
         let mut rates = vec![0.0; n];
         for c in 0..n {
@@ -144,8 +146,17 @@ impl System<'_> {
             let floor = if c < f0 { 1e-6 } else { 1.0 };
             let h = 1e-7 * x[c].abs().max(floor);
             moved[c] = x[c] + h;
-            let reuse = match (&kept, self.member_of(c)) {
-                (Some(kept), Some(m)) if reuse_members => Reuse::Member(kept, m),
+            // A member's states change that member's motion and stages alone; a
+            // free state that moves no coordinate (a controller's) changes none.
+            let changed = if c < self.global_offset {
+                self.member_of(c).map(Some)
+            } else if c >= f0 && self.coords(t, &moved) == q {
+                Some(None)
+            } else {
+                None
+            };
+            let reuse = match (&kept, changed) {
+                (Some(kept), Some(changed)) if reuse_members => Reuse::Members(kept, changed),
                 _ => Reuse::None,
             };
             let differenced = from.as_ref().map(|from| Differenced { from, reuse });
@@ -200,58 +211,75 @@ impl System<'_> {
 mod tests {
     use super::super::*;
     use crate::model::drive::{DEG, RPM};
-    use crate::physics::dynamics::Free;
+    use crate::physics::dynamics::{Controller, Free};
 
     /// The free coordinates' Jacobian columns with the members' motions and stages
-    /// taken from the base where one member's states differ are those computed
-    /// afresh, to the bit, for a free shaft and a free yoke with friction (whose
-    /// rods' moving spin constraint the accelerations iterate on too).
+    /// taken from the base where one member's states differ, or a controller's,
+    /// are those computed afresh, to the bit, for a free shaft with friction and a
+    /// yoke under a constant force or a controller (the rods' moving spin
+    /// constraint the accelerations iterate on too).
     #[test]
     fn a_member_s_difference_takes_the_others_from_the_base_to_the_bit() {
         let p = crate::model::params::reference();
         let (speed, yoke) = (Drive::constant(1500.0, RPM), Drive::constant(30.0, DEG));
-        let free = |start: [f64; 2], force: f64| {
+        let free = |start: [f64; 2], force| {
             Coordinate::Free(Free {
-                force: Forcing::Law(Arc::new(move |_: f64, _: &Coords| force)),
+                force,
                 inertia: 1.0,
                 start,
             })
         };
-        let columns = |reuse_members: bool| {
-            let coordinates = vec![
-                free([0.0, speed.at(0.0).v], -100.0),
-                free([yoke.at(0.0).v, 0.0], -2.0e4),
-            ];
-            let mut sys = System::with_coordinates(&p, coordinates, Externs::for_model(&p))
-                .expect("the reference pump");
-            sys.friction = true;
-            let x: Vec<f64> = sys
-                .initial()
-                .iter()
-                .enumerate()
-                .map(|(k, v)| v * (1.0 + 0.01 * (k % 7) as f64))
-                .collect();
-            let n = sys.len;
-            let mut j = vec![0.0; n * n];
-            sys.free_columns(1e-4, &x, &mut j, reuse_members);
-            (j, sys)
-        };
-        let ((reused, sys), (fresh, _)) = (columns(true), columns(false));
-        let (n, f0) = (sys.len, sys.free_offset);
-        // The comparison means something only if a member's pressure moves the
-        // accelerations.
-        let member = (0..sys.global_offset)
-            .find(|&c| sys.mechanical[c])
-            .expect("a member state the mechanics read");
-        assert!((f0..n).any(|r| reused[r * n + member] != 0.0));
-        for (k, (a, b)) in reused.iter().zip(&fresh).enumerate() {
-            assert_eq!(
-                a.to_bits(),
-                b.to_bits(),
-                "J[{}][{}]: {a:e} reused, {b:e} afresh",
-                k / n,
-                k % n
-            );
+        let law = |force: f64| Forcing::Law(Arc::new(move |_: f64, _: &Coords| force));
+        let command = Drive::constant(25.0, DEG);
+        let controller = Forcing::Controller(Controller {
+            command: &command,
+            kp: 2.0e8,
+            ki: 7.5e9,
+            kd: 1.9e6,
+            lag: 2e-3,
+            area: p.ARAM,
+            p_max: p.PmaxH,
+        });
+        for yoke_force in [law(-2.0e4), controller] {
+            let columns = |reuse_members: bool| {
+                let coordinates = vec![
+                    free([0.0, speed.at(0.0).v], law(-100.0)),
+                    free([yoke.at(0.0).v, 0.0], yoke_force.clone()),
+                ];
+                let mut sys = System::with_coordinates(&p, coordinates, Externs::for_model(&p))
+                    .expect("the reference pump");
+                sys.friction = true;
+                let x: Vec<f64> = sys
+                    .initial()
+                    .iter()
+                    .enumerate()
+                    .map(|(k, v)| v * (1.0 + 0.01 * (k % 7) as f64))
+                    .collect();
+                let n = sys.len;
+                let mut j = vec![0.0; n * n];
+                sys.free_columns(1e-4, &x, &mut j, reuse_members);
+                (j, sys)
+            };
+            let ((reused, sys), (fresh, _)) = (columns(true), columns(false));
+            let (n, f0) = (sys.len, sys.free_offset);
+            // The comparison means something only if a member's pressure moves the
+            // accelerations, and a controller's pressure the yoke's.
+            let member = (0..sys.global_offset)
+                .find(|&c| sys.mechanical[c])
+                .expect("a member state the mechanics read");
+            assert!((f0..n).any(|r| reused[r * n + member] != 0.0));
+            if let Some((_, at, _)) = sys.controllers().next() {
+                assert!((f0..n).any(|r| reused[r * n + at + 1] != 0.0));
+            }
+            for (k, (a, b)) in reused.iter().zip(&fresh).enumerate() {
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "J[{}][{}]: {a:e} reused, {b:e} afresh",
+                    k / n,
+                    k % n
+                );
+            }
         }
     }
 }
