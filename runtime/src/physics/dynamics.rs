@@ -8,7 +8,7 @@
 //! ([`accelerations`]).
 
 use crate::model::drive::Drive;
-use crate::physics::reactions::{Failure, Motions, Snapshot, Solved};
+use crate::physics::reactions::{Changed, Failure, Motions, Snapshot, Solved};
 use generated::{
     Coords, DRIVE_FACTORS, DRIVES, DynamicsMember, DynamicsPrelude, GENERALIZED, GlobalMotion,
     N_COORDS, NON_IDEAL, ReactionsMotion, Vars,
@@ -177,7 +177,7 @@ pub enum Reuse<'k> {
     /// other's from an evaluation at the same time, positions, velocities and
     /// global states, whose state differs in that member's states alone (or in no
     /// member's).
-    Members(&'k Kept, Option<(usize, usize)>),
+    Members(&'k Kept, Changed),
 }
 
 /// The drive of each coordinate, if it has one.
@@ -480,7 +480,7 @@ impl Snapshot<'_> {
     fn dynamics_stages_from<'m>(
         &self,
         motions: &'m Motions,
-        kept: Option<(&[DynamicsMember], Option<(usize, usize)>)>,
+        kept: Option<(&[DynamicsMember], Changed)>,
         mut members: Vec<DynamicsMember>,
     ) -> DynamicsStages<'m> {
         let mut prelude = DynamicsPrelude::UNSET;

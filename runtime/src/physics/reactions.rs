@@ -357,6 +357,10 @@ pub struct Motions {
     pub(crate) global: GlobalMotion,
 }
 
+/// The member whose states differ from a kept evaluation's ([`Snapshot::motions_into`]),
+/// as its family and index, or none.
+pub type Changed = Option<(usize, usize)>;
+
 /// No member's motion yet, the global one unset: a buffer to fill
 /// ([`Snapshot::motions_into`]).
 impl Default for Motions {
@@ -406,11 +410,7 @@ impl<'a> Snapshot<'a> {
     /// one are computed, every other member's is `kept`'s. A member's motion reads
     /// the positions and velocities, the global states and runtime values and its
     /// own (its generated signature), so the others' are the same to the bit.
-    pub fn motions_into(
-        &self,
-        out: &mut Motions,
-        kept: Option<(&Motions, Option<(usize, usize)>)>,
-    ) {
+    pub fn motions_into(&self, out: &mut Motions, kept: Option<(&Motions, Changed)>) {
         self.member_motions(&self.prelude(), out, kept);
     }
 
@@ -424,7 +424,7 @@ impl<'a> Snapshot<'a> {
         &self,
         prelude: &ReactionsPrelude,
         out: &mut Motions,
-        kept: Option<(&Motions, Option<(usize, usize)>)>,
+        kept: Option<(&Motions, Changed)>,
     ) {
         // Each generated motion writes every field of its family's part, so a
         // slot refilled holds nothing of the motion before it.
