@@ -574,11 +574,19 @@ impl Snapshot<'_> {
     /// The generalized forces at this instant's positions and velocities, as what
     /// they are affine in, with this instant's `stages`.
     pub fn affine(&self, stages: &DynamicsStages) -> Affine {
+        // Sized once: a vector grown scope by scope reallocated some ten times.
+        let (mut parts, mut coefficients) = (0, 0);
+        self.each_scope(stages, |scope, _, _| {
+            if !scope.slots.is_empty() {
+                parts += 1;
+                coefficients += N_COORDS * scope.slots.len();
+            }
+        });
         let mut out = Affine {
             rest: [0.0; N_COORDS],
             inertia: self.generalized_inertia(stages),
-            coefficients: Vec::new(),
-            parts: Vec::new(),
+            coefficients: Vec::with_capacity(coefficients),
+            parts: Vec::with_capacity(parts),
         };
         self.each_scope(stages, |scope, v, i| {
             for (o, g) in out
