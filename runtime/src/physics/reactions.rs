@@ -268,24 +268,37 @@ impl Balance {
     }
 }
 
-/// The largest difference between the friction in the slices and `family` and
-/// `global`, and the largest of the latter.
-fn difference(s: &Solved, family: &[Vec<f64>], global: &[f64]) -> (f64, f64) {
+/// The largest difference between the friction in the slices (each scope's tail,
+/// `lens` long: its members' in slice order, then the global) and `new` (the same,
+/// end to end: [`Snapshot::friction_of`]), and the largest of the latter.
+fn difference(s: &Solved, new: &[f64], lens: impl Iterator<Item = usize>) -> (f64, f64) {
     let (mut change, mut scale) = (0.0_f64, 0.0_f64);
-    let tails = s
-        .family
-        .iter()
-        .map(|(_, _, l)| l.as_slice())
-        .zip(family.iter().map(Vec::as_slice))
-        .chain([(s.global.as_slice(), global)]);
-    for (lam, new) in tails {
-        let old = &lam[lam.len() - new.len()..];
-        for (o, n) in old.iter().zip(new) {
+    let slices = s.family.iter().map(|(_, _, l)| l).chain([&s.global]);
+    let mut at = 0;
+    for (lam, n) in slices.zip(lens) {
+        let old = &lam[lam.len() - n..];
+        for (o, n) in old.iter().zip(&new[at..at + n]) {
             change = change.max((n - o).abs());
             scale = scale.max(n.abs());
         }
+        at += n;
     }
     (change, scale)
+}
+
+/// Sets the friction in the slices to `new`, as [`difference`] reads them.
+fn set_friction(s: &mut Solved, new: &[f64], lens: impl Iterator<Item = usize>) {
+    let slices = s
+        .family
+        .iter_mut()
+        .map(|(_, _, l)| l)
+        .chain([&mut s.global]);
+    let mut at = 0;
+    for (lam, n) in slices.zip(lens) {
+        let end = lam.len();
+        lam[end - n..].copy_from_slice(&new[at..at + n]);
+        at += n;
+    }
 }
 
 fn max_abs(v: &[f64]) -> f64 {
@@ -615,15 +628,10 @@ impl<'a> Snapshot<'a> {
     pub fn friction_step(&self, s: &mut Solved, stages: &Stages) -> Result<(f64, f64), Singular> {
         s.iterations += 1;
         self.solve_weighted(s, Vars::EMPTY.sources, stages)?;
-        let (family, global) = self.friction_of(s, stages);
-        let (change, scale) = difference(s, &family, &global);
+        let friction = self.friction_of(s, stages);
+        let (change, scale) = difference(s, &friction, self.friction_lens());
         if change > FRICTION_TOLERANCE * scale.max(1.0) {
-            for ((_, _, lam), new) in s.family.iter_mut().zip(&family) {
-                let n = lam.len() - new.len();
-                lam[n..].copy_from_slice(new);
-            }
-            let n = s.global.len() - global.len();
-            s.global[n..].copy_from_slice(&global);
+            set_friction(s, &friction, self.friction_lens());
         }
         Ok((change, scale))
     }
@@ -631,8 +639,8 @@ impl<'a> Snapshot<'a> {
     /// How far the friction in the slices is from the friction the solved
     /// reactions produce: the largest difference, and the largest friction term.
     pub fn friction_residual(&self, s: &Solved) -> (f64, f64) {
-        let (family, global) = self.friction_of(s, &self.stages());
-        difference(s, &family, &global)
+        let friction = self.friction_of(s, &self.stages());
+        difference(s, &friction, self.friction_lens())
     }
 
     /// Each family member with its family's solve, in slice order.
@@ -728,26 +736,39 @@ impl<'a> Snapshot<'a> {
         (gr.solve)(self.p, &self.q, &v, &mut s.global)
     }
 
-    /// The friction the solved reactions produce: each member's, and the global.
-    fn friction_of(&self, s: &Solved, stages: &Stages) -> (Vec<Vec<f64>>, Vec<f64>) {
+    /// Each scope's friction slots, its members' in slice order, then the global.
+    fn friction_lens(&self) -> impl Iterator<Item = usize> + '_ {
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
-        let family = self
-            .family_members()
-            .zip(stages.members())
-            .zip(&s.family)
-            .map(|(((fr, m), (motion, member)), (_, _, lam))| {
-                let v = Vars {
-                    lam_own: lam,
-                    reactions_prelude: &stages.prelude,
-                    reactions_motion: motion,
-                    reactions_member: member,
-                    ..self.member_vars(m)
-                };
-                let mut out = vec![0.0; fr.n_friction];
-                (fr.friction)(self.p, &self.q, &v, m.index, &mut out);
-                out
-            })
-            .collect();
+        self.family_members()
+            .map(|(fr, _)| fr.n_friction)
+            .chain([gr.n_friction])
+    }
+
+    /// The friction the solved reactions produce: each member's, then the global,
+    /// end to end in one vector (where a vector each cost the fixed point's iterate
+    /// ten allocations).
+    fn friction_of(&self, s: &Solved, stages: &Stages) -> Vec<f64> {
+        let gr = GLOBAL_REACTIONS.expect("a model with joints");
+        let mut out = vec![0.0; self.friction_lens().sum()];
+        let mut at = 0;
+        let each = self.family_members().zip(stages.members()).zip(&s.family);
+        for (((fr, m), (motion, member)), (_, _, lam)) in each {
+            let v = Vars {
+                lam_own: lam,
+                reactions_prelude: &stages.prelude,
+                reactions_motion: motion,
+                reactions_member: member,
+                ..self.member_vars(m)
+            };
+            (fr.friction)(
+                self.p,
+                &self.q,
+                &v,
+                m.index,
+                &mut out[at..at + fr.n_friction],
+            );
+            at += fr.n_friction;
+        }
         let v = Vars {
             lam_global: &s.global,
             lam_sums: &s.sums,
@@ -755,9 +776,8 @@ impl<'a> Snapshot<'a> {
             global_motion: &stages.motions.global,
             ..self.global_vars()
         };
-        let mut global = vec![0.0; gr.n_friction];
-        (gr.friction)(self.p, &self.q, &v, &mut global);
-        (family, global)
+        (gr.friction)(self.p, &self.q, &v, &mut out[at..]);
+        out
     }
 
     /// The terms acting on body `b` (member `index`) at `frame`: joint components
