@@ -759,14 +759,12 @@ impl<'a> System<'a> {
         }
         let snapshot = self.snapshot(at, x, sums)?;
         let forces = self.drive_forces(at.t, x, &at.q);
-        let last;
+        // Borrowed for the solve, not copied: it is some ten vectors.
+        let last = self.last_reactions.borrow();
         let differenced = from.is_some();
         let (start, until, reuse) = match from {
             Some(d) => (Some(d.from), Until::Solves(2), d.reuse),
-            None => {
-                last = self.last_reactions.borrow().clone();
-                (last.as_ref(), Until::Converged(self.tolerance), Reuse::None)
-            }
+            None => (last.as_ref(), Until::Converged(self.tolerance), Reuse::None),
         };
         let (q, lam, solves) = accelerations(
             &snapshot,
@@ -778,6 +776,7 @@ impl<'a> System<'a> {
             &mut self.scratch.borrow_mut(),
         )
         .map_err(|e| reactions_failed(at, e))?;
+        drop(last);
         self.counters.borrow_mut().acceleration_iterates += solves;
         if !differenced {
             *self.last_reactions.borrow_mut() = Some(lam);
@@ -858,8 +857,9 @@ impl<'a> System<'a> {
         snapshot: &Snapshot,
         stages: &reactions::Stages,
     ) -> Result<Solved, Error> {
-        let last = self.last_reactions.borrow().clone();
+        let last = self.last_reactions.borrow();
         let solved = snapshot.solve_staged(last.as_ref(), stages);
+        drop(last);
         if let Ok(s) = &solved {
             *self.last_reactions.borrow_mut() = Some(s.clone());
         }
