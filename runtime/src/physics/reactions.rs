@@ -277,9 +277,17 @@ fn difference(s: &Solved, new: &[f64], lens: impl Iterator<Item = usize>) -> (f6
     let mut at = 0;
     for (lam, n) in slices.zip(lens) {
         let old = &lam[lam.len() - n..];
+        // A comparison, not `f64::max`: the same value wherever neither is NaN
+        // and the same one kept where the new is (the running values never are),
+        // in one instruction where `max` takes five.
         for (o, n) in old.iter().zip(&new[at..at + n]) {
-            change = change.max((n - o).abs());
-            scale = scale.max(n.abs());
+            let (d, a) = ((n - o).abs(), n.abs());
+            if d > change {
+                change = d;
+            }
+            if a > scale {
+                scale = a;
+            }
         }
         at += n;
     }
