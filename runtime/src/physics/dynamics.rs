@@ -247,8 +247,9 @@ pub fn accelerations(
     // Whether the last reaction solve left the friction as it was, to the tolerance.
     let mut settled = false;
     let factors = DRIVE_FACTORS.map(|f| f(s.p, &s.q));
-    // The snapshot at each iterate's accelerations.
+    // The snapshot at each iterate's accelerations, and its reaction stages.
     let mut moved = s.clone();
+    let mut staged = None;
     for iterate in 1..=ACCELERATION_ITERATIONS {
         let g = Generalized {
             force: affine.force(&Coords::from_values(&values), &lam),
@@ -327,13 +328,19 @@ pub fn accelerations(
         // With friction, one iterate of its fixed point per iterate of the
         // accelerations: both converge together, where solving the friction to its
         // tolerance at every guess of the accelerations took four solves each.
-        let stages = moved.stages_with(motions);
+        let stages = match &mut staged {
+            Some(stages) => {
+                moved.restage(stages);
+                stages
+            }
+            None => staged.insert(moved.stages_with(motions)),
+        };
         // The friction's change and its scale, with friction.
         let friction = if s.friction {
             lam.iterations = 0;
-            Some(moved.friction_step(&mut lam, &stages)?)
+            Some(moved.friction_step(&mut lam, stages)?)
         } else {
-            lam = moved.solve_staged(Some(&lam), &stages)?;
+            lam = moved.solve_staged(Some(&lam), stages)?;
             None
         };
         settled = match until {

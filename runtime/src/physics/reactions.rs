@@ -480,46 +480,72 @@ impl<'a> Snapshot<'a> {
     }
 
     fn stages_from<'m>(&self, prelude: ReactionsPrelude, motions: Cow<'m, Motions>) -> Stages<'m> {
-        let mut members = Vec::with_capacity(motions.members.len());
-        for ((fr, m), motion) in self.family_members().zip(&motions.members) {
+        let mut stages = Stages {
+            prelude,
+            motions,
+            members: Vec::new(),
+            global: GlobalStage::UNSET,
+        };
+        self.fill_stages(&mut stages);
+        stages
+    }
+
+    /// Refills `stages` in place at this snapshot's accelerations: stages of a
+    /// snapshot at these positions and velocities (their motions) and other
+    /// accelerations, as the free coordinates' iterates move them. A fresh set at
+    /// every iterate moved its kilobytes a dozen times.
+    pub fn restage(&self, stages: &mut Stages) {
+        self.fill_prelude(&mut stages.prelude);
+        self.fill_stages(stages);
+    }
+
+    /// The members' stages and the global one from `stages`' prelude and motions,
+    /// each filled where it is kept (a generated stage writes every field of its
+    /// family's part).
+    fn fill_stages(&self, stages: &mut Stages) {
+        let Stages {
+            prelude,
+            motions,
+            members,
+            global,
+        } = stages;
+        members.resize(motions.members.len(), ReactionsMember::UNSET);
+        let each = self.family_members().zip(&motions.members).zip(members);
+        for (((fr, m), motion), stage) in each {
             let v = Vars {
-                reactions_prelude: &prelude,
+                reactions_prelude: prelude,
                 reactions_motion: motion,
                 ..self.member_vars(m)
             };
-            members.push(ReactionsMember::UNSET);
-            let stage = members.last_mut().expect("just pushed");
             (fr.member_stage)(self.p, &self.q, &v, m.index, stage);
         }
-        let mut global = GlobalStage::UNSET;
         if let Some(gr) = GLOBAL_REACTIONS {
             let v = Vars {
                 global_motion: &motions.global,
                 ..self.global_vars()
             };
-            (gr.stage)(self.p, &self.q, &v, &mut global);
-        }
-        Stages {
-            prelude,
-            motions,
-            members,
-            global,
+            (gr.stage)(self.p, &self.q, &v, global);
         }
     }
 
     /// Every family's prelude of the reaction solve: what the members' blocks,
     /// sums and friction share at this instant.
     fn prelude(&self) -> ReactionsPrelude {
+        let mut prelude = ReactionsPrelude::UNSET;
+        self.fill_prelude(&mut prelude);
+        prelude
+    }
+
+    /// [`Snapshot::prelude`] into `out`, every family's part written.
+    fn fill_prelude(&self, out: &mut ReactionsPrelude) {
         let v = Vars {
             global: self.global,
             ext_global: self.ext_global,
             ..Vars::EMPTY
         };
-        let mut prelude = ReactionsPrelude::UNSET;
         for fr in &FAMILY_REACTIONS {
-            (fr.prelude)(self.p, &self.q, &v, &mut prelude);
+            (fr.prelude)(self.p, &self.q, &v, out);
         }
-        prelude
     }
 
     /// Member `m`'s motion in `motions` (this snapshot's, or one's at the same
