@@ -27,7 +27,7 @@
 
 use crate::lower::Lowerer;
 use crate::mechanics::{Term, add3, inertia_and_weight, load_wrench, source_weight, sub3};
-use crate::plan::{Function, Kind, Plan, Ret, Signature};
+use crate::plan::{Derivative, Function, Kind, Plan, Ret, Signature};
 use crate::probe::{Rng, eval_with, family_members, random_coords};
 use crate::sym::{Graph, Node, NodeId, Sym, Wrt};
 use model_dsl::ir::BodyRef;
@@ -521,6 +521,7 @@ pub fn build(plan: &Plan, low: &mut Lowerer, params: &[f64]) -> Result<Dynamics,
                         .map(|(s, row)| (low.g.sym_name(&s.sym), row.clone()))
                         .collect(),
                     columns: coord_names.iter().map(|c| format!("G({c})")).collect(),
+                    derivative: Derivative::ColumnByRow,
                 },
             ));
             (name, affine.slots.iter().map(|s| s.at).collect())
@@ -555,6 +556,7 @@ pub fn build(plan: &Plan, low: &mut Lowerer, params: &[f64]) -> Result<Dynamics,
                 .map(|(row, d)| (low.component_label(d.joint, d.component - low.reaction_base(d.joint)), row))
                 .collect(),
             columns: coord_names.clone(),
+            derivative: Derivative::RowByColumn,
         },
     });
     out.factors = Some("drive_factors".to_string());

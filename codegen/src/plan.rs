@@ -31,9 +31,22 @@ pub enum Ret {
         rows: Vec<(String, Vec<NodeId>)>,
         /// Each column's label.
         columns: Vec<String>,
+        /// Which axis is differentiated by the other, as the listing writes each
+        /// entry.
+        derivative: Derivative,
     },
     /// Parts, each with its name.
     Tuple(Vec<(&'static str, Ret)>),
+}
+
+/// How a [`Ret::Rows`] table's entries read as derivatives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Derivative {
+    /// d(row)/d(column): a Jacobian's rows are rates, its columns states.
+    RowByColumn,
+    /// d(column)/d(row): the generalized forces' slot coefficients, a row per slot
+    /// so that the runtime reads each slot's value once for every coordinate.
+    ColumnByRow,
 }
 
 impl Ret {
@@ -74,7 +87,9 @@ impl Ret {
             Ret::Matrix(_) => "[[f64; 3]; 3]".into(),
             Ret::Struct(name, _) => format!("crate::{name}"),
             Ret::Array(v) => format!("[f64; {}]", v.len()),
-            Ret::Rows { rows, columns } => format!("[[f64; {}]; {}]", columns.len(), rows.len()),
+            Ret::Rows { rows, columns, .. } => {
+                format!("[[f64; {}]; {}]", columns.len(), rows.len())
+            }
             Ret::Tuple(parts) => format!(
                 "({})",
                 parts
@@ -330,6 +345,7 @@ pub fn plan(model: &Model) -> Result<(Lowerer<'_>, Plan), Vec<Diagnostic>> {
                 .map(|((_, d), e)| (low.text(e).to_string(), d.to_vec()))
                 .collect(),
             columns: axes(),
+            derivative: Derivative::RowByColumn,
         };
         functions.push(Function {
             kind: Kind::Joint,
@@ -587,6 +603,7 @@ fn system_functions(low: &mut Lowerer) -> Vec<Function> {
         Ret::Rows {
             rows,
             columns: wrt.iter().map(|(l, _)| l.clone()).collect(),
+            derivative: Derivative::RowByColumn,
         }
     };
     // Each runtime-function call's arguments, labelled `A_S(phi_i) ph`.

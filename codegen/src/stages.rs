@@ -24,6 +24,12 @@
 //!   the rest (the accelerations' terms). The free coordinates' accelerations are
 //!   iterated at fixed positions and velocities, each iterate with a reaction
 //!   solve: the motion is computed once for all of them.
+//! - A member's motion and stages (their signature, [`Signature::Member`]) read the
+//!   positions and velocities, the global states and runtime values, the prelude
+//!   and the member's own variables, never another member's or the sums: the
+//!   runtime's Jacobian relies on it, taking every other member's motion and
+//!   stage from the base evaluation where a difference moves one member's states
+//!   (`physics::dynamics::Reuse` in the runtime).
 //! - The generalized forces' member stage reads that motion too (`v.reactions_motion`):
 //!   both are evaluated at the same positions and velocities, so the member's
 //!   kinematics are computed once for the reaction solve and the equations of motion.

@@ -4,7 +4,7 @@
 use super::Input;
 use super::layout::{self, Doc};
 use super::schedule::Schedule;
-use crate::plan::Ret;
+use crate::plan::{Derivative, Ret};
 use crate::sym::{Graph, Node, NodeId, Sym};
 use std::collections::{BTreeSet, HashMap};
 use std::fmt::Write;
@@ -260,18 +260,30 @@ impl Text<'_> {
                     line(out, label, op(n));
                 }
             }
-            Ret::Rows { rows, columns } => {
+            Ret::Rows {
+                rows,
+                columns,
+                derivative,
+            } => {
                 if *columns == crate::plan::axes() {
                     for (label, row) in rows {
                         let d = Doc::array(row.iter().map(op).collect());
                         line(out, &format!("{name}({label})"), d);
                     }
                 } else {
-                    writeln!(out, "# {name}: d(row)/d(column), where not 0").unwrap();
+                    let (of, by) = match derivative {
+                        Derivative::RowByColumn => ("row", "column"),
+                        Derivative::ColumnByRow => ("column", "row"),
+                    };
+                    writeln!(out, "# {name}: d({of})/d({by}), where not 0").unwrap();
                     for (label, row) in rows {
                         for (c, n) in columns.iter().zip(row) {
                             if self.g.as_const(*n) != Some(0.0) {
-                                line(out, &format!("d({label})/d({c})"), op(n));
+                                let entry = match derivative {
+                                    Derivative::RowByColumn => format!("d({label})/d({c})"),
+                                    Derivative::ColumnByRow => format!("d({c})/d({label})"),
+                                };
+                                line(out, &entry, op(n));
                             }
                         }
                     }

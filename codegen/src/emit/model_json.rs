@@ -90,7 +90,7 @@ fn flatten(ret: &Ret, name: &str, out: &mut Vec<Output>) {
             nodes: v.iter().map(|(_, n)| *n).collect(),
             labels: Some((v.iter().map(|(l, _)| l.clone()).collect(), None)),
         }),
-        Ret::Rows { rows, columns } => out.push(Output {
+        Ret::Rows { rows, columns, .. } => out.push(Output {
             name: name.to_string(),
             shape: vec![rows.len(), columns.len()],
             nodes: rows.iter().flat_map(|(_, r)| r.iter().copied()).collect(),

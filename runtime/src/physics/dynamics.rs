@@ -152,6 +152,7 @@ pub enum Until {
 /// none of these (a controller's states), which take them all.
 #[derive(Clone)]
 pub struct Kept {
+    /// In the order of the snapshot's family members ([`Snapshot::motions`]).
     motions: Motions,
     /// In the order of the snapshot's members.
     members: Vec<DynamicsMember>,
@@ -170,7 +171,7 @@ pub struct Scratch {
 /// Where an evaluation of the accelerations gets its members' motions and stages.
 pub enum Reuse<'k> {
     /// It computes them.
-    None,
+    Compute,
     /// It computes them and keeps them here.
     Keep(&'k mut Option<Kept>),
     /// It computes member `(family, index)`'s (if one is named) and takes every
@@ -194,8 +195,10 @@ pub fn drive_of(coord: usize) -> Option<usize> {
 /// an iterate moves the accelerations by at most the tolerance and the reaction
 /// solve before it left the friction as it found it: the reactions that gave these
 /// accelerations are then the solution, and the iterate solves no reactions again.
-/// A prescribed coordinate's drive force is solved alongside. Returns the
-/// coordinates, the reactions and the reaction solves taken.
+/// A prescribed coordinate's drive force is solved alongside. The members'
+/// motions and stages are computed, kept or taken from a kept evaluation as
+/// `reuse` says, and refilled in `scratch`. Returns the coordinates, the reactions
+/// and the reaction solves taken.
 ///
 /// # Errors
 /// A reaction block's pivot vanishes, the equations of motion are singular, or the
@@ -218,7 +221,7 @@ pub fn accelerations(
     let Scratch { motions, members } = scratch;
     let kept = match &reuse {
         Reuse::Members(kept, changed) => Some((*kept, *changed)),
-        Reuse::None | Reuse::Keep(_) => None,
+        Reuse::Compute | Reuse::Keep(_) => None,
     };
     s.motions_into(motions, kept.map(|(k, changed)| (&k.motions, changed)));
     let motions = &*motions;

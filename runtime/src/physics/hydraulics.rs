@@ -744,9 +744,10 @@ impl<'a> System<'a> {
 
     /// As [`System::accelerated`], started from the last evaluation's reactions and
     /// converged to [`System::tolerance`]; or, with `from` (a converged solution's
-    /// reactions near `x`), two solves of the equations of motion with a reaction
-    /// solve between them ([`Until::Solves`]), for the Jacobian's differences, which
-    /// leave the last evaluation's reactions as they were.
+    /// reactions near `x`, and what of the base evaluation's members' motions and
+    /// stages to keep or take), two solves of the equations of motion with a
+    /// reaction solve between them ([`Until::Solves`]), for the Jacobian's
+    /// differences, which leave the last evaluation's reactions as they were.
     fn accelerated_from(
         &self,
         at: &AtTime,
@@ -764,7 +765,11 @@ impl<'a> System<'a> {
         let differenced = from.is_some();
         let (start, until, reuse) = match from {
             Some(d) => (Some(d.from), Until::Solves(2), d.reuse),
-            None => (last.as_ref(), Until::Converged(self.tolerance), Reuse::None),
+            None => (
+                last.as_ref(),
+                Until::Converged(self.tolerance),
+                Reuse::Compute,
+            ),
         };
         let (q, lam, solves) = accelerations(
             &snapshot,

@@ -670,8 +670,9 @@ impl<'a> Snapshot<'a> {
         Ok((change, scale))
     }
 
-    /// How far the friction in the slices is from the friction the solved
-    /// reactions produce: the largest difference, and the largest friction term.
+    /// How far the friction in the slices of `s` (a solve of this snapshot) is from
+    /// the friction the solved reactions produce: the largest difference, and the
+    /// largest friction term.
     pub fn friction_residual(&self, s: &Solved) -> (f64, f64) {
         let friction = self.friction_of(s, &self.stages());
         difference(s, &friction, self.friction_lens())
@@ -783,6 +784,8 @@ impl<'a> Snapshot<'a> {
     /// ten allocations).
     fn friction_of(&self, s: &Solved, stages: &Stages) -> Vec<f64> {
         let gr = GLOBAL_REACTIONS.expect("a model with joints");
+        // Every solve of a snapshot has a slice per family member, in its order.
+        debug_assert_eq!(s.family.len(), self.family_members().count());
         let mut out = vec![0.0; self.friction_lens().sum()];
         let mut at = 0;
         let each = self.family_members().zip(stages.members()).zip(&s.family);

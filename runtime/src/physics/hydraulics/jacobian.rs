@@ -157,7 +157,7 @@ impl System<'_> {
             };
             let reuse = match (&kept, changed) {
                 (Some(kept), Some(changed)) if reuse_members => Reuse::Members(kept, changed),
-                _ => Reuse::None,
+                _ => Reuse::Compute,
             };
             let differenced = from.as_ref().map(|from| Differenced { from, reuse });
             self.rates(t, &moved, &mut rates, differenced);
@@ -256,6 +256,11 @@ mod tests {
                     .map(|(k, v)| v * (1.0 + 0.01 * (k % 7) as f64))
                     .collect();
                 let n = sys.len;
+                // A base whose accelerations solve, so that the differences start
+                // from its reactions and keep its members' motions.
+                let mut dx = vec![0.0; n];
+                sys.rhs(1e-4, &x, &mut dx);
+                assert!(dx.iter().all(|v| v.is_finite()));
                 let mut j = vec![0.0; n * n];
                 sys.free_columns(1e-4, &x, &mut j, reuse_members);
                 (j, sys)
@@ -263,13 +268,14 @@ mod tests {
             let ((reused, sys), (fresh, _)) = (columns(true), columns(false));
             let (n, f0) = (sys.len, sys.free_offset);
             // The comparison means something only if a member's pressure moves the
-            // accelerations, and a controller's pressure the yoke's.
+            // accelerations, and a controller's pressure the yoke's acceleration.
             let member = (0..sys.global_offset)
                 .find(|&c| sys.mechanical[c])
                 .expect("a member state the mechanics read");
             assert!((f0..n).any(|r| reused[r * n + member] != 0.0));
-            if let Some((_, at, _)) = sys.controllers().next() {
-                assert!((f0..n).any(|r| reused[r * n + at + 1] != 0.0));
+            if let Some((k, at, _)) = sys.controllers().next() {
+                let (_, yoke) = sys.free().find(|&(c, _)| c == k).expect("a free yoke");
+                assert_ne!(reused[(yoke + 1) * n + at + 1], 0.0);
             }
             for (k, (a, b)) in reused.iter().zip(&fresh).enumerate() {
                 assert_eq!(
