@@ -231,12 +231,13 @@ mod tests {
         };
         let law = |force: f64| Forcing::Law(Arc::new(move |_: f64, _: &Coords| force));
         let command = Drive::constant(25.0, DEG);
+        let gains = crate::study::scenario::Control::reference();
         let controller = Forcing::Controller(Controller {
             command: &command,
-            kp: 2.0e8,
-            ki: 7.5e9,
-            kd: 1.9e6,
-            lag: 2e-3,
+            kp: gains.kp,
+            ki: gains.ki,
+            kd: gains.kd,
+            lag: gains.lag,
             area: p.ARAM,
             p_max: p.PmaxH,
         });
