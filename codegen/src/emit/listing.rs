@@ -271,20 +271,24 @@ impl Text<'_> {
                         line(out, &format!("{name}({label})"), d);
                     }
                 } else {
-                    let (of, by) = match derivative {
-                        Derivative::RowByColumn => ("row", "column"),
-                        Derivative::ColumnByRow => ("column", "row"),
+                    // Each entry as d(what is differentiated)/d(by what), in that
+                    // order whichever way the table is stored: how the runtime
+                    // lays the table out is not a change of the equations.
+                    let entries: Vec<(&String, &String, NodeId)> = match derivative {
+                        Derivative::RowByColumn => rows
+                            .iter()
+                            .flat_map(|(r, row)| {
+                                columns.iter().zip(row).map(move |(c, n)| (r, c, *n))
+                            })
+                            .collect(),
+                        Derivative::ColumnByRow => (0..columns.len())
+                            .flat_map(|k| rows.iter().map(move |(r, row)| (&columns[k], r, row[k])))
+                            .collect(),
                     };
-                    writeln!(out, "# {name}: d({of})/d({by}), where not 0").unwrap();
-                    for (label, row) in rows {
-                        for (c, n) in columns.iter().zip(row) {
-                            if self.g.as_const(*n) != Some(0.0) {
-                                let entry = match derivative {
-                                    Derivative::RowByColumn => format!("d({label})/d({c})"),
-                                    Derivative::ColumnByRow => format!("d({c})/d({label})"),
-                                };
-                                line(out, &entry, op(n));
-                            }
+                    writeln!(out, "# {name}: d(row)/d(column), where not 0").unwrap();
+                    for (of, by, n) in entries {
+                        if self.g.as_const(n) != Some(0.0) {
+                            line(out, &format!("d({of})/d({by})"), op(&n));
                         }
                     }
                 }

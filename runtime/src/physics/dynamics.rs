@@ -144,27 +144,19 @@ pub enum Until {
     Solves(usize),
 }
 
-/// What an evaluation of the accelerations computes from the positions and
-/// velocities, the global states and each member's own: the members' reaction
-/// motions and stages of the generalized forces, kept for evaluations whose state
-/// differs in one member's states alone (the Jacobian's differences of a
-/// cylinder's pressure), which compute that member's and take the others', or in
-/// none of these (a controller's states), which take them all.
-#[derive(Clone)]
-pub struct Kept {
+/// The members' reaction motions and stages of the generalized forces at one
+/// evaluation of the accelerations (some 36 kB with the pump's nine members), which
+/// read its positions and velocities, global states and each member's own: the
+/// scratch every evaluation refills in place (a fresh vector for each, filled with
+/// placeholders first, cost as much again), and the copy a Jacobian's base keeps for
+/// the evaluations whose state differs in one member's states alone (a cylinder's
+/// pressure), which compute that member's and take the others', or in none of these
+/// (a controller's states), which take them all.
+#[derive(Clone, Default)]
+pub struct MemberStages {
     /// In the order of the snapshot's family members ([`Snapshot::motions`]).
     motions: Motions,
     /// In the order of the snapshot's members.
-    members: Vec<DynamicsMember>,
-}
-
-/// What an evaluation of the accelerations refills in place: the members' motions
-/// and their stages of the generalized forces (some 36 kB with the pump's nine
-/// members), which a fresh vector for each evaluation filled with placeholders
-/// first.
-#[derive(Default)]
-pub struct Scratch {
-    motions: Motions,
     members: Vec<DynamicsMember>,
 }
 
@@ -173,12 +165,12 @@ pub enum Reuse<'k> {
     /// It computes them.
     Compute,
     /// It computes them and keeps them here.
-    Keep(&'k mut Option<Kept>),
+    Keep(&'k mut Option<MemberStages>),
     /// It computes member `(family, index)`'s (if one is named) and takes every
     /// other's from an evaluation at the same time, positions, velocities and
     /// global states, whose state differs in that member's states alone (or in no
     /// member's).
-    Members(&'k Kept, Changed),
+    Members(&'k MemberStages, Changed),
 }
 
 /// The drive of each coordinate, if it has one.
@@ -210,7 +202,7 @@ pub fn accelerations(
     start: Option<&Solved>,
     until: Until,
     reuse: Reuse,
-    scratch: &mut Scratch,
+    scratch: &mut MemberStages,
 ) -> Result<(Coords, Solved, usize), Failure> {
     let mut values = s.q.values();
     let needs_reactions = s.friction || !NON_IDEAL.is_empty();
@@ -218,7 +210,7 @@ pub fn accelerations(
     // of the friction and the moving constraints; without one, solve at the guess.
     // The members' motions read no acceleration: one evaluation serves the
     // generalized forces and the reaction solve of every iterate.
-    let Scratch { motions, members } = scratch;
+    let MemberStages { motions, members } = scratch;
     let kept = match &reuse {
         Reuse::Members(kept, changed) => Some((*kept, *changed)),
         Reuse::Compute | Reuse::Keep(_) => None,
@@ -231,7 +223,7 @@ pub fn accelerations(
         std::mem::take(members),
     );
     if let Reuse::Keep(out) = reuse {
-        *out = Some(Kept {
+        *out = Some(MemberStages {
             motions: motions.clone(),
             members: stages.members.clone(),
         });

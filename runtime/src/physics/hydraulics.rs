@@ -16,7 +16,7 @@ use crate::error::{Error, ReactionsFailed};
 use crate::model::drive::Drive;
 use crate::model::params::members;
 use crate::physics::dynamics::{
-    Controller, Coordinate, Forcing, Reuse, Scratch, Until, accelerations,
+    Controller, Coordinate, Forcing, MemberStages, Reuse, Until, accelerations,
 };
 use crate::physics::reactions::{self, Snapshot, Solved};
 use crate::physics::valve_plate::{Geometry, Ports};
@@ -194,7 +194,7 @@ pub struct System<'a> {
     /// right-hand side, whose allocations were a twentieth of its time.
     member_rates: RefCell<Vec<f64>>,
     /// What the free coordinates' accelerations refill at every evaluation.
-    scratch: RefCell<Scratch>,
+    scratch: RefCell<MemberStages>,
     /// Each controlled coordinate's holding pressure at the start.
     biases: Vec<f64>,
     /// For each hydraulic state, whether the mechanics read it
@@ -304,7 +304,7 @@ impl<'a> System<'a> {
             last_reactions: RefCell::new(None),
             failure: RefCell::new(None),
             member_rates: RefCell::new(Vec::new()),
-            scratch: RefCell::new(Scratch::default()),
+            scratch: RefCell::new(MemberStages::default()),
         };
         sys.biases = sys.holding_pressures()?;
         Ok(sys)
