@@ -54,5 +54,10 @@ pub use error::Error;
 // 11.5 % of a run's CPU (`perf` of the 1 s case with defaults), mimalloc's per-thread
 // heaps 3.8 %. Declared here, not in the command line's `main`, so that the benches,
 // the tests and the Python module measure and run what the command line does.
+// Built without its `madvise` for transparent huge pages (`no_thp`): a run's memory
+// is short-lived and some 60 MB, and each first touch of a huge page had the kernel
+// clear 2 MB of it, a time that varied from run to run (the 1 s case with defaults:
+// system time 0.12 to 0.46 s with huge pages, 0.09 to 0.19 s without, eight runs
+// of each alternately).
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
